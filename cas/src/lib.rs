@@ -1,0 +1,15 @@
+//! Exact computer algebra for spacetime metrics.
+//!
+//! Expressions live in a hash-consed [`expr::Arena`] in canonical form; [`diff`] differentiates
+//! them, [`eval`] evaluates them, [`metric`] reads `.metric` files and [`curvature`] derives
+//! the inverse metric, Christoffel symbols, Riemann and Ricci tensors and invariants.
+#![warn(missing_docs)]
+
+pub mod diff;
+pub mod eval;
+pub mod expr;
+pub mod metric;
+pub mod rational;
+
+pub use expr::{Arena, Func, Node, NodeId, SymId, SymKind};
+pub use rational::Q;

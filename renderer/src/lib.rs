@@ -1,0 +1,1 @@
+//! Ray tracing through curved spacetimes. Not implemented yet.
