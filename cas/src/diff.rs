@@ -206,7 +206,8 @@ impl Arena {
         let r = match self.node(id).clone() {
             Node::Num(_) | Node::Sym(_) => id,
             Node::Add(c, ts) => {
-                let mut parts: Vec<NodeId> = ts.iter().map(|&t| self.subst_memo(t, map, memo)).collect();
+                let mut parts: Vec<NodeId> =
+                    ts.iter().map(|&t| self.subst_memo(t, map, memo)).collect();
                 let cn = self.num(c);
                 parts.push(cn);
                 self.add(&parts)

@@ -280,7 +280,9 @@ impl Arena {
                     *like.entry(fs.clone()).or_insert_with(Q::zero) += &k;
                 }
                 _ => {
-                    *like.entry(Box::new([(t, Q::one())])).or_insert_with(Q::zero) += &scale;
+                    *like
+                        .entry(Box::new([(t, Q::one())]))
+                        .or_insert_with(Q::zero) += &scale;
                 }
             }
         }

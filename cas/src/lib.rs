@@ -5,10 +5,12 @@
 //! the inverse metric, Christoffel symbols, Riemann and Ricci tensors and invariants.
 #![warn(missing_docs)]
 
+pub mod curvature;
 pub mod diff;
 pub mod eval;
 pub mod expr;
 pub mod metric;
+pub mod poly;
 pub mod rational;
 
 pub use expr::{Arena, Func, Node, NodeId, SymId, SymKind};

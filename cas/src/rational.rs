@@ -51,10 +51,13 @@ impl Q {
     /// `n / d` reduced; panics if `d == 0` (callers check user input first).
     pub fn new(n: i64, d: i64) -> Q {
         assert!(d != 0, "rational with zero denominator");
-        let (n, d) = if d < 0 { (-(n as i128), -(d as i128)) } else { (n as i128, d as i128) };
-        small(n, d).unwrap_or_else(|| {
-            Q::from_big(BigRational::new(BigInt::from(n), BigInt::from(d)))
-        })
+        let (n, d) = if d < 0 {
+            (-(n as i128), -(d as i128))
+        } else {
+            (n as i128, d as i128)
+        };
+        small(n, d)
+            .unwrap_or_else(|| Q::from_big(BigRational::new(BigInt::from(n), BigInt::from(d))))
     }
 
     /// Zero.
@@ -195,7 +198,10 @@ impl Q {
     /// Integer power (`0^-n` is not allowed; callers keep it symbolic).
     pub fn pow(&self, e: i32) -> Q {
         if let Q::Small(n, d) = self {
-            if let (Some(a), Some(b)) = (checked_powi(*n, e.unsigned_abs()), checked_powi(*d, e.unsigned_abs())) {
+            if let (Some(a), Some(b)) = (
+                checked_powi(*n, e.unsigned_abs()),
+                checked_powi(*d, e.unsigned_abs()),
+            ) {
                 return if e >= 0 {
                     Q::Small(a, b)
                 } else if a < 0 {
