@@ -142,3 +142,87 @@ pub fn eval_all(arena: &Arena, env: &Env, roots: &[NodeId]) -> Vec<f64> {
     let mut ev = Evaluator::new(arena, env.clone());
     roots.iter().map(|&r| ev.eval(r)).collect()
 }
+
+/// Exact evaluation in rational arithmetic, for identity testing at exact points.
+///
+/// `syms` gives rational values to free symbols; `calls` gives values to function-call nodes
+/// (e.g. `sin θ = 2t/(1+t²)`, `cos θ = (1-t²)/(1+t²)` at a rational `t`, which makes every
+/// expression in `sin θ, cos θ` rational). Definitions are evaluated from their values.
+/// Returns `None` where the value is not rational (an irrational root, an unknown call,
+/// division by zero).
+pub struct ExactEvaluator<'a> {
+    arena: &'a Arena,
+    syms: rustc_hash::FxHashMap<SymId, crate::rational::Q>,
+    calls: rustc_hash::FxHashMap<NodeId, crate::rational::Q>,
+    memo: rustc_hash::FxHashMap<NodeId, Option<crate::rational::Q>>,
+}
+
+impl<'a> ExactEvaluator<'a> {
+    /// An exact evaluator with the given symbol and call values.
+    pub fn new(
+        arena: &'a Arena,
+        syms: rustc_hash::FxHashMap<SymId, crate::rational::Q>,
+        calls: rustc_hash::FxHashMap<NodeId, crate::rational::Q>,
+    ) -> ExactEvaluator<'a> {
+        ExactEvaluator {
+            arena,
+            syms,
+            calls,
+            memo: Default::default(),
+        }
+    }
+
+    /// The exact value of `id`, if rational.
+    pub fn eval(&mut self, id: NodeId) -> Option<crate::rational::Q> {
+        use crate::rational::Q;
+        if let Some(v) = self.memo.get(&id) {
+            return v.clone();
+        }
+        if let Some(v) = self.calls.get(&id) {
+            return Some(v.clone());
+        }
+        let a = self.arena;
+        let v: Option<Q> = match a.node(id) {
+            Node::Num(q) => Some(q.clone()),
+            Node::Sym(s) => match &a.symbol(*s).kind {
+                SymKind::Def { value, .. } => self.eval(*value),
+                _ => self.syms.get(s).cloned(),
+            },
+            Node::Add(c, ts) => {
+                let mut acc = c.clone();
+                let mut ok = true;
+                for &t in ts.iter() {
+                    match self.eval(t) {
+                        Some(v) => acc += &v,
+                        None => {
+                            ok = false;
+                            break;
+                        }
+                    }
+                }
+                ok.then_some(acc)
+            }
+            Node::Mul(c, fs) => {
+                let mut acc = Some(c.clone());
+                for (b, e) in fs.iter() {
+                    let x = self.eval(*b);
+                    acc = match (acc, x) {
+                        (Some(acc), Some(x)) => {
+                            let p = match e.to_i32() {
+                                Some(i) if !(x.is_zero() && i < 0) => Some(x.pow(i)),
+                                Some(_) => None,
+                                None => x.exact_pow(e),
+                            };
+                            p.map(|p| &acc * &p)
+                        }
+                        _ => None,
+                    };
+                }
+                acc
+            }
+            Node::Call(..) => None,
+        };
+        self.memo.insert(id, v.clone());
+        v
+    }
+}

@@ -177,6 +177,12 @@ impl Arena {
         self.nodes.is_empty()
     }
 
+    /// The id of the `i`-th node (ids are dense: `0..len()`).
+    pub fn node_id(&self, i: usize) -> NodeId {
+        assert!(i < self.len(), "node index out of range");
+        NodeId(i as u32)
+    }
+
     /// The node behind an id.
     pub fn node(&self, id: NodeId) -> &Node {
         &self.nodes[id.index()]
