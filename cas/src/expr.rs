@@ -375,7 +375,7 @@ impl Arena {
             if e.is_zero() {
                 continue;
             }
-            if self.as_num(b).is_some() && (e.is_integer() || e.abs() >= Q::one()) {
+            if matches!(self.as_num(b), Some(q) if !q.is_zero()) && (e.is_integer() || e.abs() >= Q::one()) {
                 refold = true;
             }
             fs.push((b, e));
@@ -384,7 +384,7 @@ impl Arena {
             // Numeric bases whose exponents summed to something foldable (2^(1/2) 2^(1/2)).
             let mut keep = Vec::with_capacity(fs.len());
             for (b, e) in fs {
-                let q = self.as_num(b).cloned();
+                let q = self.as_num(b).filter(|q| !q.is_zero()).cloned();
                 match q {
                     Some(q) if e.is_integer() => c *= &q.pow(e.to_i32().unwrap_or(0)),
                     Some(q) if e.abs() >= Q::one() => {
