@@ -219,6 +219,9 @@ impl Q {
     pub fn exact_pow(&self, e: &Q) -> Option<Q> {
         let (p, q) = e.to_i64_pair()?;
         let (n, d) = self.to_i64_pair()?;
+        if n == 0 && p < 0 {
+            return None;
+        }
         if n < 0 && q % 2 == 0 {
             return None;
         }

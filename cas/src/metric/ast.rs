@@ -28,7 +28,10 @@ pub struct Span {
 impl Span {
     /// The span from the start of `self` to the end of `other` (line and column of `self`).
     pub fn to(self, other: Span) -> Span {
-        Span { end: other.end.max(self.start), ..self }
+        Span {
+            end: other.end.max(self.start),
+            ..self
+        }
     }
 }
 

@@ -19,6 +19,12 @@ use indexmap::IndexMap;
 /// A located error (the same shape as a syntax error).
 pub type Error = ParseError;
 
+/// Most coordinates a chart may have (the metric's determinant is checked by cofactors).
+pub const MAX_COORDINATES: usize = 6;
+
+/// Most explicit components one indexed definition may expand to.
+pub const MAX_COMPONENTS: usize = 4096;
+
 fn err(span: Span, message: impl Into<String>) -> Error {
     ParseError {
         span,
@@ -97,6 +103,13 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
                     }
                 }
                 lw.n = lw.coords.len();
+                if lw.n > MAX_COORDINATES {
+                    lw.errors.push(err(
+                        names[MAX_COORDINATES].span,
+                        format!("at most {MAX_COORDINATES} coordinates are supported, found {}", lw.n),
+                    ));
+                    return Err(lw.errors);
+                }
             }
             StatementKind::Parameters { names } => {
                 for id in names {
@@ -445,7 +458,13 @@ impl Lowerer {
             return None;
         }
         let n = self.n;
-        let total = n.checked_pow(lhs.len() as u32)?;
+        let total = match n.checked_pow(lhs.len() as u32) {
+            Some(t) if t <= MAX_COMPONENTS => t,
+            _ => {
+                self.errors.push(err(e.span(), format!("this tensor has more than {MAX_COMPONENTS} components")));
+                return None;
+            }
+        };
         let mut out = Vec::with_capacity(total);
         for flat in 0..total {
             let mut asg = IndexMap::new();
@@ -674,7 +693,10 @@ impl Lowerer {
         }
         let n = self.n;
         let k = dummies.len();
-        let total = n.checked_pow(k as u32)?;
+        let total = match n.checked_pow(k as u32) {
+            Some(t) if t <= MAX_COMPONENTS => t,
+            _ => return None,
+        };
         let mut terms = Vec::with_capacity(total);
         for flat in 0..total {
             let mut rest = flat;
@@ -698,21 +720,23 @@ impl Lowerer {
             self.errors.push(err(id.span, "`pi` is not supported in exact expressions yet"));
             return None;
         }
-        let mut known: Vec<String> = self.names.keys().cloned().collect();
-        known.truncate(12);
-        self.errors.push(err(
-            id.span,
-            format!(
-                "unknown name `{}`; declared coordinates are {}{}",
-                id.text,
-                self.coord_list(),
-                if known.len() > self.coords.len() {
-                    format!(", and names {}", known[self.coords.len()..].join(", "))
-                } else {
-                    String::new()
-                }
-            ),
-        ));
+        let mut groups = vec![format!("coordinates are {}", self.coord_list())];
+        let list = |pred: &dyn Fn(&SymKind) -> bool| -> Vec<String> {
+            self.names
+                .iter()
+                .filter(|(_, Name::Sym(s))| pred(&self.arena.symbol(*s).kind))
+                .map(|(k, _)| k.clone())
+                .collect()
+        };
+        let params = list(&|k| matches!(k, SymKind::Param));
+        if !params.is_empty() {
+            groups.push(format!("parameters {}", params.join(", ")));
+        }
+        let defs = list(&|k| matches!(k, SymKind::Def { .. } | SymKind::Opaque { .. }));
+        if !defs.is_empty() {
+            groups.push(format!("definitions {}", defs.join(", ")));
+        }
+        self.errors.push(err(id.span, format!("unknown name `{}`; declared {}", id.text, groups.join("; "))));
         None
     }
 

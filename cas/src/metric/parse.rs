@@ -70,7 +70,10 @@ pub struct ParseError {
 
 impl ParseError {
     fn new(span: Span, message: impl Into<String>) -> Self {
-        ParseError { span, message: message.into() }
+        ParseError {
+            span,
+            message: message.into(),
+        }
     }
 
     /// Formats the error like a compiler: `file:line:col: error: message`, then the source
@@ -89,12 +92,20 @@ impl ParseError {
     /// );
     /// ```
     pub fn render(&self, file_name: &str, src: &str) -> String {
-        let Span { start, end, line, col } = self.span;
+        let Span {
+            start,
+            end,
+            line,
+            col,
+        } = self.span;
         let text = src.split('\n').nth(line.saturating_sub(1)).unwrap_or("");
         let text = text.strip_suffix('\r').unwrap_or(text);
         // Keep tabs so that the caret lines up however the terminal expands them.
-        let mut pad: String =
-            text.chars().take(col.saturating_sub(1)).map(|c| if c == '\t' { '\t' } else { ' ' }).collect();
+        let mut pad: String = text
+            .chars()
+            .take(col.saturating_sub(1))
+            .map(|c| if c == '\t' { '\t' } else { ' ' })
+            .collect();
         while pad.chars().count() < col.saturating_sub(1) {
             pad.push(' ');
         }
@@ -141,7 +152,10 @@ pub fn parse(src: &str) -> Result<MetricFile, Vec<ParseError>> {
         depth: 0,
         last: Span::default(),
         tensors: BUILTIN_TENSORS.iter().map(|s| s.to_string()).collect(),
-        eof: Token { tok: Tok::Eof, span: Span::default() },
+        eof: Token {
+            tok: Tok::Eof,
+            span: Span::default(),
+        },
     };
     if let Some(t) = parser.toks.last() {
         parser.eof = t.clone();
@@ -158,7 +172,7 @@ pub fn parse(src: &str) -> Result<MetricFile, Vec<ParseError>> {
         match parser.statement(previous) {
             Ok(s) => statements.push(s),
             Err(e) => {
-                errors.push(e);
+                errors.push(*e);
                 parser.recover();
             }
         }
@@ -230,11 +244,22 @@ impl<'s> Lexer<'s> {
     }
 
     fn mark(&self) -> Span {
-        Span { start: self.pos, end: self.pos, line: self.line, col: self.col }
+        Span {
+            start: self.pos,
+            end: self.pos,
+            line: self.line,
+            col: self.col,
+        }
     }
 
     fn push(&mut self, tok: Tok<'s>, start: Span) {
-        self.toks.push(Token { tok, span: Span { end: self.pos, ..start } });
+        self.toks.push(Token {
+            tok,
+            span: Span {
+                end: self.pos,
+                ..start
+            },
+        });
     }
 
     fn text(&self, start: Span) -> &'s str {
@@ -253,14 +278,18 @@ impl<'s> Lexer<'s> {
         if self.nth(0) == Some('.') {
             if !digit(self.nth(1)) {
                 self.bump();
-                let msg = format!("expected a digit after the decimal point in `{}`", self.text(start));
+                let msg = format!(
+                    "expected a digit after the decimal point in `{}`",
+                    self.text(start)
+                );
                 return self.push(Tok::Error(msg), start);
             }
             self.bump();
             self.bump_while(|c| c.is_ascii_digit());
         }
         if matches!(self.nth(0), Some('e' | 'E'))
-            && (digit(self.nth(1)) || (matches!(self.nth(1), Some('+' | '-')) && digit(self.nth(2))))
+            && (digit(self.nth(1))
+                || (matches!(self.nth(1), Some('+' | '-')) && digit(self.nth(2))))
         {
             self.bump();
             self.bump();
@@ -310,7 +339,13 @@ impl<'s> Lexer<'s> {
                     let at = comment.take().unwrap_or(start);
                     self.bump_while(|c| c == '\r');
                     self.bump();
-                    self.toks.push(Token { tok: Tok::Newline, span: Span { end: at.start, ..at } });
+                    self.toks.push(Token {
+                        tok: Tok::Newline,
+                        span: Span {
+                            end: at.start,
+                            ..at
+                        },
+                    });
                 }
                 '#' => {
                     comment = Some(start);
@@ -339,8 +374,10 @@ impl<'s> Lexer<'s> {
                 '.' if self.nth(1).is_some_and(|c| c.is_ascii_digit()) => {
                     self.bump();
                     self.bump_while(|c| c.is_ascii_digit());
-                    let msg =
-                        format!("a decimal number must start with a digit: write `0{}`", self.text(start));
+                    let msg = format!(
+                        "a decimal number must start with a digit: write `0{}`",
+                        self.text(start)
+                    );
                     self.push(Tok::Error(msg), start);
                 }
                 c => {
@@ -355,12 +392,21 @@ impl<'s> Lexer<'s> {
                     } else {
                         "; expected a name, a number or an operator"
                     };
-                    self.push(Tok::Error(format!("unexpected character {shown}{hint}")), start);
+                    self.push(
+                        Tok::Error(format!("unexpected character {shown}{hint}")),
+                        start,
+                    );
                 }
             }
         }
         let start = comment.unwrap_or_else(|| self.mark());
-        self.toks.push(Token { tok: Tok::Eof, span: Span { end: start.start, ..start } });
+        self.toks.push(Token {
+            tok: Tok::Eof,
+            span: Span {
+                end: start.start,
+                ..start
+            },
+        });
         self.toks
     }
 }
@@ -370,13 +416,26 @@ fn is_ident_char(c: char) -> bool {
 }
 
 fn lex(src: &str) -> Vec<Token<'_>> {
-    Lexer { src, pos: 0, line: 1, col: 1, toks: Vec::new() }.run()
+    Lexer {
+        src,
+        pos: 0,
+        line: 1,
+        col: 1,
+        toks: Vec::new(),
+    }
+    .run()
 }
 
 // ---------------------------------------------------------------------------------------------
 // Parser
 
-type PResult<T> = Result<T, ParseError>;
+/// Errors are boxed and expressions returned boxed so that the frames of the recursive functions
+/// stay small (see `nested`).
+type PResult<T> = Result<T, Box<ParseError>>;
+
+fn error(span: Span, message: impl Into<String>) -> Box<ParseError> {
+    Box::new(ParseError::new(span, message))
+}
 
 struct Parser<'s> {
     src: &'s str,
@@ -407,7 +466,16 @@ fn indices_of(letters: &str, span: Span, offset: usize, upper: bool) -> Vec<Inde
         .enumerate()
         .map(|(k, letter)| {
             let start = span.start + offset + k;
-            Index { letter, upper, span: Span { start, end: start + 1, line: span.line, col: span.col + offset + k } }
+            Index {
+                letter,
+                upper,
+                span: Span {
+                    start,
+                    end: start + 1,
+                    line: span.line,
+                    col: span.col + offset + k,
+                },
+            }
         })
         .collect()
 }
@@ -426,13 +494,22 @@ fn has_indices(e: &Expr) -> bool {
 }
 
 fn ident(text: &str, span: Span) -> Ident {
-    Ident { text: text.to_string(), span }
+    Ident {
+        text: text.to_string(),
+        span,
+    }
 }
 
 /// A name part of an identifier token: `len` bytes from its start.
 fn prefix_ident(text: &str, span: Span, len: usize) -> Ident {
     let text = text.get(..len).unwrap_or(text);
-    ident(text, Span { end: span.start + text.len(), ..span })
+    ident(
+        text,
+        Span {
+            end: span.start + text.len(),
+            ..span
+        },
+    )
 }
 
 const STATEMENTS: &str = "metric, coordinates, parameters, function, let, capture, escape, \
@@ -449,13 +526,15 @@ impl<'s> Parser<'s> {
         self.toks.get(self.pos + n).unwrap_or(&self.eof)
     }
 
-    fn bump(&mut self) -> Token<'s> {
-        let t = self.peek().clone();
+    /// Consumes the current token and returns its span.
+    fn advance(&mut self) -> Span {
+        let t = self.peek();
+        let span = t.span;
         if t.tok != Tok::Eof {
             self.pos += 1;
-            self.last = t.span;
+            self.last = span;
         }
-        t
+        span
     }
 
     fn at_eol(&self) -> bool {
@@ -464,7 +543,7 @@ impl<'s> Parser<'s> {
 
     fn skip_newlines(&mut self) {
         while self.peek().tok == Tok::Newline {
-            self.bump();
+            self.advance();
         }
     }
 
@@ -486,12 +565,14 @@ impl<'s> Parser<'s> {
     fn recover(&mut self) {
         loop {
             while !self.at_eol() {
-                self.bump();
+                self.advance();
             }
             match self.continuation() {
-                Some(n) => (0..n).for_each(|_| {
-                    self.bump();
-                }),
+                Some(n) => {
+                    for _ in 0..n {
+                        self.advance();
+                    }
+                }
                 None => break,
             }
         }
@@ -534,17 +615,20 @@ impl<'s> Parser<'s> {
     }
 
     /// "expected {what}, found {the current token}", or the lexer's message for a bad token.
-    fn expected(&self, what: &str) -> ParseError {
+    fn expected(&self, what: &str) -> Box<ParseError> {
         let t = self.peek();
         match &t.tok {
-            Tok::Error(msg) => ParseError::new(t.span, msg.clone()),
-            _ => ParseError::new(t.span, format!("expected {what}, found {}", Self::describe(t))),
+            Tok::Error(msg) => error(t.span, msg.clone()),
+            _ => error(
+                t.span,
+                format!("expected {what}, found {}", Self::describe(t)),
+            ),
         }
     }
 
-    fn expect(&mut self, tok: Tok<'static>, what: &str) -> PResult<Token<'s>> {
+    fn expect(&mut self, tok: Tok<'static>, what: &str) -> PResult<Span> {
         if self.peek().tok == tok {
-            Ok(self.bump())
+            Ok(self.advance())
         } else {
             Err(self.expected(what))
         }
@@ -553,8 +637,8 @@ impl<'s> Parser<'s> {
     fn expect_name(&mut self, what: &str) -> PResult<Ident> {
         match self.peek().tok {
             Tok::Ident(text) => {
-                let t = self.bump();
-                Ok(ident(text, t.span))
+                let span = self.advance();
+                Ok(ident(text, span))
             }
             _ => Err(self.expected(what)),
         }
@@ -566,9 +650,9 @@ impl<'s> Parser<'s> {
         }
         let t = self.peek();
         Err(match t.tok {
-            Tok::RParen => ParseError::new(t.span, "found `)` without a matching `(`; expected end of line"),
-            Tok::RBracket => ParseError::new(t.span, "found `]` without a matching `[`; expected end of line"),
-            _ if self.such_that_at(0) => ParseError::new(
+            Tok::RParen => error(t.span, "found `)` without a matching `(`; expected end of line"),
+            Tok::RBracket => error(t.span, "found `]` without a matching `[`; expected end of line"),
+            _ if self.such_that_at(0) => error(
                 t.span.to(self.peek_at(1).span),
                 "found `such that` outside a `let` statement; only `let` takes a `such that` condition",
             ),
@@ -582,7 +666,7 @@ impl<'s> Parser<'s> {
         let first = self.peek().clone();
         let kind = match first.tok {
             Tok::Ident("metric") => {
-                self.bump();
+                self.advance();
                 let name = self.expect_name("the metric's name after `metric`")?;
                 if !self.at_eol() {
                     return Err(self.expected("end of line after the metric name"));
@@ -590,19 +674,27 @@ impl<'s> Parser<'s> {
                 StatementKind::Metric { name }
             }
             Tok::Ident(kw @ ("coordinates" | "parameters")) => {
-                self.bump();
+                self.advance();
                 let mut names = Vec::new();
                 while let Tok::Ident(text) = self.peek().tok {
-                    let t = self.bump();
-                    names.push(ident(text, t.span));
+                    let span = self.advance();
+                    names.push(ident(text, span));
                 }
-                let noun = if kw == "coordinates" { "coordinate" } else { "parameter" };
+                let noun = if kw == "coordinates" {
+                    "coordinate"
+                } else {
+                    "parameter"
+                };
                 if !self.at_eol() {
-                    return Err(self.expected(&format!("a {noun} name (names are separated by spaces)")));
+                    return Err(
+                        self.expected(&format!("a {noun} name (names are separated by spaces)"))
+                    );
                 }
                 if kw == "coordinates" {
                     if names.is_empty() {
-                        return Err(self.expected("at least one coordinate name after `coordinates`"));
+                        return Err(
+                            self.expected("at least one coordinate name after `coordinates`")
+                        );
                     }
                     StatementKind::Coordinates { names }
                 } else {
@@ -612,8 +704,8 @@ impl<'s> Parser<'s> {
             Tok::Ident("function") => self.function()?,
             Tok::Ident("let") => self.let_statement()?,
             Tok::Ident(kw @ ("capture" | "escape")) => {
-                self.bump();
-                let lhs = self.operand(&format!("`{kw}`"))?;
+                self.advance();
+                let lhs = *self.operand(&format!("`{kw}`"))?;
                 let op = match self.peek().tok {
                     Tok::Lt => CmpOp::Lt,
                     Tok::Le => CmpOp::Le,
@@ -621,8 +713,8 @@ impl<'s> Parser<'s> {
                     Tok::Ge => CmpOp::Ge,
                     _ => return Err(self.expected("a comparison `<`, `<=`, `>` or `>=`")),
                 };
-                self.bump();
-                let rhs = self.operand(&format!("`{}`", op.as_str()))?;
+                self.advance();
+                let rhs = *self.operand(&format!("`{}`", op.as_str()))?;
                 if kw == "capture" {
                     StatementKind::Capture { lhs, op, rhs }
                 } else {
@@ -637,29 +729,35 @@ impl<'s> Parser<'s> {
                     }
                     _ => "`such that` must continue a `let` statement: put it on the `let` line or on an indented line right after it",
                 };
-                return Err(ParseError::new(span, message));
+                return Err(error(span, message));
             }
             Tok::Ident(text) => self.assignment(text, first.span)?,
             _ => return Err(self.expected(&format!("a statement ({STATEMENTS})"))),
         };
         self.expect_eol()?;
-        Ok(Statement { kind, span: first.span.to(self.last) })
+        Ok(Statement {
+            kind,
+            span: first.span.to(self.last),
+        })
     }
 
     fn function(&mut self) -> PResult<StatementKind> {
-        self.bump();
+        self.advance();
         let name = self.expect_name("the function's name after `function`")?;
-        let open = self.expect(Tok::LParen, &format!("`(` after the function name `{}`", name.text))?;
+        let open = self.expect(
+            Tok::LParen,
+            &format!("`(` after the function name `{}`", name.text),
+        )?;
         let mut args = Vec::new();
         if self.peek().tok == Tok::RParen {
-            self.bump();
+            self.advance();
         } else {
             loop {
                 args.push(self.expect_name("an argument name")?);
                 if self.peek().tok == Tok::Comma {
-                    self.bump();
+                    self.advance();
                 } else {
-                    self.close(Tok::RParen, open.span, "`,` or `)`")?;
+                    self.close(Tok::RParen, open, "`,` or `)`")?;
                     break;
                 }
             }
@@ -670,50 +768,60 @@ impl<'s> Parser<'s> {
     /// Expects the closing bracket `tok` of the bracket opened at `open`.
     fn close(&mut self, tok: Tok<'static>, open: Span, what: &str) -> PResult<()> {
         if self.peek().tok == tok {
-            self.bump();
+            self.advance();
             return Ok(());
         }
         let opener = if tok == Tok::RParen { "(" } else { "[" };
-        Err(self.expected(&format!("{what} to close `{opener}` opened at {}:{}", open.line, open.col)))
+        Err(self.expected(&format!(
+            "{what} to close `{opener}` opened at {}:{}",
+            open.line, open.col
+        )))
     }
 
     /// Upper index groups `^ab_c^d` after a tensor name, appended to `indices`.
     fn upper_groups(&mut self, indices: &mut Vec<Index>) -> PResult<()> {
         while self.peek().tok == Tok::Caret {
-            let Tok::Ident(text) = self.peek_at(1).tok else { return Ok(()) };
-            self.bump();
-            let t = self.bump();
+            let Tok::Ident(text) = self.peek_at(1).tok else {
+                return Ok(());
+            };
+            self.advance();
+            let span = self.advance();
             let mut offset = 0;
             for (k, group) in text.split('_').enumerate() {
                 if group.is_empty() || !group.bytes().all(|b| b.is_ascii_alphabetic()) {
-                    return Err(ParseError::new(
-                        t.span,
+                    return Err(error(
+                        span,
                         format!("expected index letters after `^`, found `{text}`; indices are single letters, like `^ab` or `^a_b`"),
                     ));
                 }
-                indices.extend(indices_of(group, t.span, offset, k == 0));
+                indices.extend(indices_of(group, span, offset, k == 0));
                 offset += group.len() + 1;
             }
         }
         Ok(())
     }
 
+    /// Upper index groups on the left of `=`, where `^` cannot be a power.
+    fn lhs_upper_groups(&mut self, indices: &mut Vec<Index>) -> PResult<()> {
+        if self.peek().tok == Tok::Caret && !matches!(self.peek_at(1).tok, Tok::Ident(_)) {
+            self.advance();
+            return Err(self.expected("index letters after `^`"));
+        }
+        self.upper_groups(indices)
+    }
+
     fn let_statement(&mut self) -> PResult<StatementKind> {
-        self.bump();
+        self.advance();
         let name_tok = self.peek().clone();
         let Tok::Ident(text) = name_tok.tok else {
             return Err(self.expected("a name after `let`"));
         };
-        self.bump();
+        self.advance();
         let mut upper = Vec::new();
-        if self.peek().tok == Tok::Caret && !matches!(self.peek_at(1).tok, Tok::Ident(_)) {
-            self.bump();
-            return Err(self.expected("index letters after `^`"));
-        }
-        self.upper_groups(&mut upper)?;
+        self.lhs_upper_groups(&mut upper)?;
         let lhs = self.text(name_tok.span.to(self.last));
         self.expect(Tok::Eq, &format!("`=` after `let {lhs}`"))?;
-        let value = self.operand("`=`")?;
+        let value = *self.operand("`=`")?;
         let split = split_lower(text).filter(|(base, _)| {
             !upper.is_empty() || self.tensors.contains(*base) || has_indices(&value)
         });
@@ -732,16 +840,21 @@ impl<'s> Parser<'s> {
         let on_next_line = self.continuation();
         if self.such_that_at(0) || on_next_line.is_some() {
             for _ in 0..on_next_line.unwrap_or(0) {
-                self.bump();
+                self.advance();
             }
-            self.bump();
-            self.bump();
-            let lhs = self.operand("`such that`")?;
+            self.advance();
+            self.advance();
+            let lhs = *self.operand("`such that`")?;
             self.expect(Tok::Eq, "`=` in the `such that` condition")?;
-            let rhs = self.operand("`=`")?;
+            let rhs = *self.operand("`=`")?;
             such_that = Some((lhs, rhs));
         }
-        Ok(StatementKind::Let { name, indices, value, such_that })
+        Ok(StatementKind::Let {
+            name,
+            indices,
+            value,
+            such_that,
+        })
     }
 
     /// A statement starting with a name that is not a keyword: a component assignment, an index
@@ -749,21 +862,24 @@ impl<'s> Parser<'s> {
     fn assignment(&mut self, text: &'s str, span: Span) -> PResult<StatementKind> {
         let next = self.peek_at(1).tok.clone();
         if next == Tok::LBracket {
-            self.bump();
-            let open = self.bump().span;
+            self.advance();
+            let open = self.advance();
             let mut components = Vec::new();
             loop {
                 let t = self.peek().clone();
                 match t.tok {
                     Tok::Ident(c) => components.push(ComponentIndex::Coordinate(ident(c, t.span))),
                     Tok::Number(n) if n.bytes().all(|b| b.is_ascii_digit()) => {
-                        components.push(ComponentIndex::Integer(Number { text: n.to_string(), span: t.span }))
+                        components.push(ComponentIndex::Integer(Number {
+                            text: n.to_string(),
+                            span: t.span,
+                        }))
                     }
                     _ => return Err(self.expected("a coordinate name or an integer")),
                 }
-                self.bump();
+                self.advance();
                 if self.peek().tok == Tok::Comma {
-                    self.bump();
+                    self.advance();
                 } else {
                     self.close(Tok::RBracket, open, "`,` or `]`")?;
                     break;
@@ -771,37 +887,45 @@ impl<'s> Parser<'s> {
             }
             let lhs = self.text(span.to(self.last));
             self.expect(Tok::Eq, &format!("`=` after `{lhs}`"))?;
-            let value = self.operand("`=`")?;
+            let value = *self.operand("`=`")?;
             self.tensors.insert(text.to_string());
-            return Ok(StatementKind::Component { tensor: ident(text, span), components, value });
+            return Ok(StatementKind::Component {
+                tensor: ident(text, span),
+                components,
+                value,
+            });
         }
         let split = split_lower(text);
         if next == Tok::Caret || (split.is_some() && next == Tok::Eq) {
-            self.bump();
+            self.advance();
             let (tensor, mut indices) = match split {
-                Some((base, letters)) => {
-                    (prefix_ident(text, span, base.len()), indices_of(letters, span, base.len() + 1, false))
-                }
+                Some((base, letters)) => (
+                    prefix_ident(text, span, base.len()),
+                    indices_of(letters, span, base.len() + 1, false),
+                ),
                 None => (ident(text, span), Vec::new()),
             };
-            if self.peek().tok == Tok::Caret && !matches!(self.peek_at(1).tok, Tok::Ident(_)) {
-                self.bump();
-                return Err(self.expected("index letters after `^`"));
-            }
-            self.upper_groups(&mut indices)?;
+            self.lhs_upper_groups(&mut indices)?;
             let lhs = self.text(span.to(self.last));
             self.expect(Tok::Eq, &format!("`=` after `{lhs}`"))?;
-            let value = self.operand("`=`")?;
+            let value = *self.operand("`=`")?;
             self.tensors.insert(tensor.text.clone());
-            return Ok(StatementKind::IndexFormula { tensor, indices, value });
+            return Ok(StatementKind::IndexFormula {
+                tensor,
+                indices,
+                value,
+            });
         }
         if next == Tok::Eq {
-            return Err(ParseError::new(
+            return Err(error(
                 span,
                 format!("`{text} = ...` defines nothing: write `let {text} = ...` for a definition, or give indices (`{text}_ab = ...`) or components (`{text}[t,t] = ...`)"),
             ));
         }
-        Err(ParseError::new(span, format!("unknown statement `{text}`; expected one of {STATEMENTS}")))
+        Err(error(
+            span,
+            format!("unknown statement `{text}`; expected one of {STATEMENTS}"),
+        ))
     }
 
     // --- expressions --------------------------------------------------------------------------
@@ -823,8 +947,8 @@ impl<'s> Parser<'s> {
 
     #[cold]
     #[inline(never)]
-    fn too_deep(&self) -> ParseError {
-        ParseError::new(
+    fn too_deep(&self) -> Box<ParseError> {
+        error(
             self.peek().span,
             format!("expression nested too deeply (more than {MAX_DEPTH} levels of brackets, signs, powers or derivatives)"),
         )
@@ -850,77 +974,96 @@ impl<'s> Parser<'s> {
 
     #[cold]
     #[inline(never)]
-    fn no_operand(&self, after: &str) -> ParseError {
+    fn no_operand(&self, after: &str) -> Box<ParseError> {
         self.expected(&format!("an expression after {after}"))
     }
 
     /// A whole expression after `after`, one nesting level deeper.
-    fn operand(&mut self, after: &str) -> PResult<Expr> {
+    fn operand(&mut self, after: &str) -> PResult<Box<Expr>> {
         self.check_operand(after)?;
         self.nested(Self::sum)
     }
 
-    /// Builds a sum or product, or returns its single operand.
-    fn collect<Op>(mut items: Vec<(Op, Expr)>, make: fn(Vec<(Op, Expr)>, Span) -> Expr) -> Expr {
-        if items.len() == 1 {
-            if let Some((_, e)) = items.pop() {
-                return e;
+    fn sum(&mut self) -> PResult<Box<Expr>> {
+        let first = self.product()?;
+        let Some(mut op) = self.add_op() else {
+            return Ok(first);
+        };
+        let mut terms = Vec::new();
+        push_item(&mut terms, AddOp::Add, first);
+        loop {
+            self.advance();
+            self.check_operand(if op == AddOp::Add { "`+`" } else { "`-`" })?;
+            let term = self.product()?;
+            push_item(&mut terms, op, term);
+            match self.add_op() {
+                Some(next) => op = next,
+                None => return Ok(collect(terms, |terms, span| Expr::Sum { terms, span })),
             }
         }
-        let span = match (items.first(), items.last()) {
-            (Some(a), Some(b)) => a.1.span().to(b.1.span()),
-            _ => Span::default(),
+    }
+
+    fn add_op(&self) -> Option<AddOp> {
+        match self.peek().tok {
+            Tok::Plus => Some(AddOp::Add),
+            Tok::Minus => Some(AddOp::Sub),
+            _ => None,
+        }
+    }
+
+    fn product(&mut self) -> PResult<Box<Expr>> {
+        let first = self.signed()?;
+        let Some(mut op) = self.mul_op() else {
+            return Ok(first);
         };
-        make(items, span)
-    }
-
-    fn sum(&mut self) -> PResult<Expr> {
-        let mut terms = vec![(AddOp::Add, self.product()?)];
+        let mut factors = Vec::new();
+        push_item(&mut factors, MulOp::Mul, first);
         loop {
-            let (op, name) = match self.peek().tok {
-                Tok::Plus => (AddOp::Add, "`+`"),
-                Tok::Minus => (AddOp::Sub, "`-`"),
-                _ => break,
-            };
-            self.bump();
-            self.check_operand(name)?;
-            terms.push((op, self.product()?));
-        }
-        Ok(Self::collect(terms, |terms, span| Expr::Sum { terms, span }))
-    }
-
-    fn product(&mut self) -> PResult<Expr> {
-        let mut factors = vec![(MulOp::Mul, self.signed()?)];
-        loop {
-            let (op, name) = match self.peek().tok {
-                Tok::Star => (MulOp::Mul, "`*`"),
-                Tok::Slash => (MulOp::Div, "`/`"),
-                _ if self.starts_factor() => {
-                    factors.push((MulOp::Mul, self.factor()?));
-                    continue;
+            let factor = match op {
+                // Juxtaposition: the factor cannot start with a sign.
+                None => self.factor()?,
+                Some(op) => {
+                    self.advance();
+                    self.check_operand(if op == MulOp::Mul { "`*`" } else { "`/`" })?;
+                    self.signed()?
                 }
-                _ => break,
             };
-            self.bump();
-            self.check_operand(name)?;
-            factors.push((op, self.signed()?));
+            push_item(&mut factors, op.unwrap_or(MulOp::Mul), factor);
+            match self.mul_op() {
+                Some(next) => op = next,
+                None => {
+                    return Ok(collect(factors, |factors, span| Expr::Product {
+                        factors,
+                        span,
+                    }))
+                }
+            }
         }
-        Ok(Self::collect(factors, |factors, span| Expr::Product { factors, span }))
+    }
+
+    /// `Some(Some(op))` before `*` or `/`, `Some(None)` before a juxtaposed factor.
+    fn mul_op(&self) -> Option<Option<MulOp>> {
+        match self.peek().tok {
+            Tok::Star => Some(Some(MulOp::Mul)),
+            Tok::Slash => Some(Some(MulOp::Div)),
+            _ if self.starts_factor() => Some(None),
+            _ => None,
+        }
     }
 
     /// `-` signed | factor.
-    fn signed(&mut self) -> PResult<Expr> {
+    fn signed(&mut self) -> PResult<Box<Expr>> {
         if self.peek().tok != Tok::Minus {
             return self.factor();
         }
-        let minus = self.bump().span;
+        let minus = self.advance();
         self.check_operand("`-`")?;
         let arg = self.nested(Self::signed)?;
-        Ok(Expr::Neg { span: minus.to(arg.span()), arg: Box::new(arg) })
+        Ok(neg(minus, arg))
     }
 
     /// `d INDEX factor` | primary [`^` exponent].
-    fn factor(&mut self) -> PResult<Expr> {
+    fn factor(&mut self) -> PResult<Box<Expr>> {
         if self.at_derivative() {
             return self.derivative();
         }
@@ -928,14 +1071,16 @@ impl<'s> Parser<'s> {
         if self.peek().tok != Tok::Caret {
             return Ok(base);
         }
-        self.bump();
+        self.advance();
         let exp = self.nested(Self::exponent)?;
-        Ok(Expr::Pow { span: base.span().to(exp.span()), base: Box::new(base), exp: Box::new(exp) })
+        Ok(pow(base, exp))
     }
 
     /// Is the current token `d` with indices (`d_b`, `d^b`)?
     fn at_derivative(&self) -> bool {
-        let Tok::Ident(text) = self.peek().tok else { return false };
+        let Tok::Ident(text) = self.peek().tok else {
+            return false;
+        };
         match split_lower(text) {
             Some((base, _)) => base == "d",
             None => {
@@ -947,36 +1092,49 @@ impl<'s> Parser<'s> {
     }
 
     /// `d_b factor`.
-    fn derivative(&mut self) -> PResult<Expr> {
-        let t = self.bump();
-        let Tok::Ident(text) = t.tok else { return Err(self.expected("`d`")) };
-        let (_, indices) = self.tensor_indices(text, t.span)?;
-        let written = t.span.to(self.last);
-        let [index] = indices[..] else { return Err(self.bad_derivative(written, indices.len())) };
+    fn derivative(&mut self) -> PResult<Box<Expr>> {
+        let (index, start) = self.derivative_index()?;
+        let arg = self.nested(Self::factor)?;
+        Ok(deriv(index, start, arg))
+    }
+
+    /// The `d_b` of a derivative, checked to have one index and to be followed by a factor.
+    fn derivative_index(&mut self) -> PResult<(Index, Span)> {
+        let Tok::Ident(text) = self.peek().tok else {
+            return Err(self.expected("`d`"));
+        };
+        let start = self.advance();
+        let (_, indices) = self.tensor_indices(text, start)?;
+        let written = start.to(self.last);
+        let [index] = indices[..] else {
+            return Err(self.bad_derivative(written, indices.len()));
+        };
         if !self.starts_factor() {
             return Err(self.bad_derivative(written, 1));
         }
-        let arg = self.nested(Self::factor)?;
-        Ok(Expr::Deriv { index, span: t.span.to(arg.span()), arg: Box::new(arg) })
+        Ok((index, start))
     }
 
     #[cold]
     #[inline(never)]
-    fn bad_derivative(&self, span: Span, count: usize) -> ParseError {
+    fn bad_derivative(&self, span: Span, count: usize) -> Box<ParseError> {
         let written = self.text(span);
         if count == 1 {
             self.expected(&format!("the expression that `{written}` differentiates"))
         } else {
-            ParseError::new(span, format!("the derivative `{written}` must have exactly one index, found {count}"))
+            error(
+                span,
+                format!("the derivative `{written}` must have exactly one index, found {count}"),
+            )
         }
     }
 
     /// After `^`: `-` exponent | factor.
-    fn exponent(&mut self) -> PResult<Expr> {
+    fn exponent(&mut self) -> PResult<Box<Expr>> {
         if self.peek().tok == Tok::Minus {
-            let minus = self.bump().span;
+            let minus = self.advance();
             let arg = self.nested(Self::exponent)?;
-            return Ok(Expr::Neg { span: minus.to(arg.span()), arg: Box::new(arg) });
+            return Ok(neg(minus, arg));
         }
         if !self.starts_factor() {
             return Err(self.expected("an exponent after `^`"));
@@ -988,24 +1146,25 @@ impl<'s> Parser<'s> {
     /// `^ad`).
     fn tensor_indices(&mut self, text: &str, span: Span) -> PResult<(Ident, Vec<Index>)> {
         let (name, mut indices) = match split_lower(text) {
-            Some((base, letters)) => {
-                (prefix_ident(text, span, base.len()), indices_of(letters, span, base.len() + 1, false))
-            }
+            Some((base, letters)) => (
+                prefix_ident(text, span, base.len()),
+                indices_of(letters, span, base.len() + 1, false),
+            ),
             None => (ident(text, span), Vec::new()),
         };
         self.upper_groups(&mut indices)?;
         Ok((name, indices))
     }
 
-    fn primary(&mut self) -> PResult<Expr> {
+    fn primary(&mut self) -> PResult<Box<Expr>> {
         match self.peek().tok {
             Tok::Number(text) => {
-                let span = self.bump().span;
-                Ok(Expr::Number(Number { text: text.to_string(), span }))
+                let span = self.advance();
+                Ok(number(text, span))
             }
             Tok::Ident(_) => self.name(),
             Tok::LParen => {
-                let open = self.bump().span;
+                let open = self.advance();
                 let inner = self.operand("`(`")?;
                 self.close(Tok::RParen, open, "`)`")?;
                 Ok(inner)
@@ -1016,11 +1175,12 @@ impl<'s> Parser<'s> {
     }
 
     /// A name, a tensor or a call.
-    fn name(&mut self) -> PResult<Expr> {
-        let t = self.bump();
-        let Tok::Ident(text) = t.tok else { return Err(self.expected("a name")) };
+    fn name(&mut self) -> PResult<Box<Expr>> {
+        let Tok::Ident(text) = self.peek().tok else {
+            return Err(self.expected("a name"));
+        };
+        let span = self.advance();
         let next = self.peek();
-        let adjacent = next.span.start == t.span.end;
         let tensor = match split_lower(text) {
             Some((base, _)) => self.tensors.contains(base),
             None => {
@@ -1030,60 +1190,150 @@ impl<'s> Parser<'s> {
             }
         };
         if tensor {
-            let (name, indices) = self.tensor_indices(text, t.span)?;
-            return Ok(Expr::Tensor { name, indices, span: t.span.to(self.last) });
+            return self.tensor(text, span);
         }
+        let adjacent = next.span.start == span.end;
         match next.tok {
-            Tok::LParen if adjacent => self.call(text, t.span),
-            Tok::LBracket if adjacent => Err(self.component_in_expression(text, t.span)),
-            _ => Ok(Expr::Name(ident(text, t.span))),
+            Tok::LParen if adjacent => self.call(text, span),
+            Tok::LBracket if adjacent => Err(self.component_in_expression(text, span)),
+            _ => Ok(name(text, span)),
         }
+    }
+
+    /// A tensor with indices; its name is consumed.
+    fn tensor(&mut self, text: &str, span: Span) -> PResult<Box<Expr>> {
+        let (name, indices) = self.tensor_indices(text, span)?;
+        Ok(Box::new(Expr::Tensor {
+            name,
+            indices,
+            span: span.to(self.last),
+        }))
     }
 
     #[cold]
     #[inline(never)]
-    fn component_in_expression(&self, text: &str, span: Span) -> ParseError {
-        ParseError::new(
+    fn component_in_expression(&self, text: &str, span: Span) -> Box<ParseError> {
+        error(
             span.to(self.peek().span),
             format!("found `{text}[` in an expression; components like `{text}[t,t]` can only be assigned, and a vector after a name needs a space: `{text} [...]`"),
         )
     }
 
     /// `[e1, e2, ...]`.
-    fn vector(&mut self) -> PResult<Expr> {
-        let open = self.bump().span;
+    fn vector(&mut self) -> PResult<Box<Expr>> {
+        let open = self.advance();
         let mut elements = Vec::new();
         loop {
-            elements.push(self.operand(if elements.is_empty() { "`[`" } else { "`,`" })?);
+            let element = self.operand(if elements.is_empty() { "`[`" } else { "`,`" })?;
+            push_expr(&mut elements, element);
             if self.peek().tok == Tok::Comma {
-                self.bump();
+                self.advance();
             } else {
                 self.close(Tok::RBracket, open, "`,` or `]`")?;
-                break;
+                return Ok(vector(elements, open.to(self.last)));
             }
         }
-        Ok(Expr::Vector { elements, span: open.to(self.last) })
     }
 
     /// `func(args)`; the name is consumed, `(` is next.
-    fn call(&mut self, func: &str, func_span: Span) -> PResult<Expr> {
-        let open = self.bump().span;
+    fn call(&mut self, func: &str, func_span: Span) -> PResult<Box<Expr>> {
+        let open = self.advance();
         let mut args = Vec::new();
         if self.peek().tok == Tok::RParen {
-            self.bump();
+            self.advance();
         } else {
             loop {
-                args.push(self.operand(if args.is_empty() { "`(`" } else { "`,`" })?);
+                let arg = self.operand(if args.is_empty() { "`(`" } else { "`,`" })?;
+                push_expr(&mut args, arg);
                 if self.peek().tok == Tok::Comma {
-                    self.bump();
+                    self.advance();
                 } else {
                     self.close(Tok::RParen, open, "`,` or `)`")?;
                     break;
                 }
             }
         }
-        Ok(Expr::Call { func: func.to_string(), func_span, args, span: func_span.to(self.last) })
+        Ok(call(func, func_span, args, func_span.to(self.last)))
     }
+}
+
+// Node builders. They are kept out of line so that the 120-byte `Expr` temporaries they need
+// live in their own short-lived frames, not in the frames of the recursive functions above.
+
+#[inline(never)]
+#[allow(clippy::boxed_local)] // the box is what the recursive functions return
+fn push_item<Op>(items: &mut Vec<(Op, Expr)>, op: Op, e: Box<Expr>) {
+    items.push((op, *e));
+}
+
+#[inline(never)]
+#[allow(clippy::boxed_local)]
+fn push_expr(items: &mut Vec<Expr>, e: Box<Expr>) {
+    items.push(*e);
+}
+
+/// Builds a sum or product from at least two items.
+#[inline(never)]
+fn collect<Op>(items: Vec<(Op, Expr)>, make: fn(Vec<(Op, Expr)>, Span) -> Expr) -> Box<Expr> {
+    let span = match (items.first(), items.last()) {
+        (Some(a), Some(b)) => a.1.span().to(b.1.span()),
+        _ => Span::default(),
+    };
+    Box::new(make(items, span))
+}
+
+#[inline(never)]
+fn neg(minus: Span, arg: Box<Expr>) -> Box<Expr> {
+    Box::new(Expr::Neg {
+        span: minus.to(arg.span()),
+        arg,
+    })
+}
+
+#[inline(never)]
+fn pow(base: Box<Expr>, exp: Box<Expr>) -> Box<Expr> {
+    Box::new(Expr::Pow {
+        span: base.span().to(exp.span()),
+        base,
+        exp,
+    })
+}
+
+#[inline(never)]
+fn deriv(index: Index, start: Span, arg: Box<Expr>) -> Box<Expr> {
+    Box::new(Expr::Deriv {
+        index,
+        span: start.to(arg.span()),
+        arg,
+    })
+}
+
+#[inline(never)]
+fn number(text: &str, span: Span) -> Box<Expr> {
+    Box::new(Expr::Number(Number {
+        text: text.to_string(),
+        span,
+    }))
+}
+
+#[inline(never)]
+fn name(text: &str, span: Span) -> Box<Expr> {
+    Box::new(Expr::Name(ident(text, span)))
+}
+
+#[inline(never)]
+fn vector(elements: Vec<Expr>, span: Span) -> Box<Expr> {
+    Box::new(Expr::Vector { elements, span })
+}
+
+#[inline(never)]
+fn call(func: &str, func_span: Span, args: Vec<Expr>, span: Span) -> Box<Expr> {
+    Box::new(Expr::Call {
+        func: func.to_string(),
+        func_span,
+        args,
+        span,
+    })
 }
 
 #[cfg(test)]
@@ -1119,14 +1369,23 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
     fn ok(src: &str) -> Vec<Statement> {
         match parse(src) {
             Ok(file) => file.statements,
-            Err(errors) => panic!("{}", errors.iter().map(|e| e.render("t.metric", src)).collect::<Vec<_>>().join("\n")),
+            Err(errors) => panic!(
+                "{}",
+                errors
+                    .iter()
+                    .map(|e| e.render("t.metric", src))
+                    .collect::<Vec<_>>()
+                    .join("\n")
+            ),
         }
     }
 
     /// The value of the single `let` (or index formula) in `src`, printed.
     fn show(src: &str) -> String {
         match &ok(src).last().expect("a statement").kind {
-            StatementKind::Let { value, .. } | StatementKind::IndexFormula { value, .. } => value.to_string(),
+            StatementKind::Let { value, .. } | StatementKind::IndexFormula { value, .. } => {
+                value.to_string()
+            }
             other => panic!("not a definition: {other:?}"),
         }
     }
@@ -1144,21 +1403,42 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
     }
 
     fn letters(indices: &[Index]) -> String {
-        indices.iter().map(|i| format!("{}{}", if i.upper { '^' } else { '_' }, i.letter)).collect()
+        indices
+            .iter()
+            .map(|i| format!("{}{}", if i.upper { '^' } else { '_' }, i.letter))
+            .collect()
     }
 
     #[test]
     fn kerr_example() {
         let s = ok(KERR);
         assert_eq!(s.len(), 9);
-        let StatementKind::Metric { name } = &s[0].kind else { panic!() };
-        assert_eq!((name.text.as_str(), name.span.line, name.span.col), ("kerr", 1, 8));
-        let StatementKind::Coordinates { names } = &s[1].kind else { panic!() };
-        assert_eq!(names.iter().map(|n| n.text.as_str()).collect::<Vec<_>>(), ["t", "x", "y", "z"]);
-        let StatementKind::Parameters { names } = &s[2].kind else { panic!() };
+        let StatementKind::Metric { name } = &s[0].kind else {
+            panic!()
+        };
+        assert_eq!(
+            (name.text.as_str(), name.span.line, name.span.col),
+            ("kerr", 1, 8)
+        );
+        let StatementKind::Coordinates { names } = &s[1].kind else {
+            panic!()
+        };
+        assert_eq!(
+            names.iter().map(|n| n.text.as_str()).collect::<Vec<_>>(),
+            ["t", "x", "y", "z"]
+        );
+        let StatementKind::Parameters { names } = &s[2].kind else {
+            panic!()
+        };
         assert_eq!(names.len(), 2);
 
-        let StatementKind::Let { name, indices, value, such_that: Some((lhs, rhs)) } = &s[4].kind else {
+        let StatementKind::Let {
+            name,
+            indices,
+            value,
+            such_that: Some((lhs, rhs)),
+        } = &s[4].kind
+        else {
             panic!("{:?}", s[4])
         };
         assert_eq!(name.text, "r");
@@ -1167,15 +1447,29 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
             value.to_string(),
             "sqrt((((R2 - (a ^ 2)) / 2) + sqrt(((((R2 - (a ^ 2)) / 2) ^ 2) + ((a ^ 2) * (z ^ 2))))))"
         );
-        assert_eq!(lhs.to_string(), "((r ^ 4) - ((R2 - (a ^ 2)) * (r ^ 2)) - ((a ^ 2) * (z ^ 2)))");
+        assert_eq!(
+            lhs.to_string(),
+            "((r ^ 4) - ((R2 - (a ^ 2)) * (r ^ 2)) - ((a ^ 2) * (z ^ 2)))"
+        );
         assert_eq!(rhs.to_string(), "0");
         assert_eq!((lhs.span().line, lhs.span().col), (6, 15));
         assert_eq!(s[4].span.line, 5);
-        assert!(s[4].span.end > rhs.span().start, "the statement span covers the continuation");
+        assert!(
+            s[4].span.end > rhs.span().start,
+            "the statement span covers the continuation"
+        );
 
-        assert_eq!(show(&KERR[..KERR.find("let l_a").unwrap()]), "(M * (r ^ 3) / ((r ^ 4) + ((a ^ 2) * (z ^ 2))))");
+        assert_eq!(
+            show(&KERR[..KERR.find("let l_a").unwrap()]),
+            "(M * (r ^ 3) / ((r ^ 4) + ((a ^ 2) * (z ^ 2))))"
+        );
 
-        let StatementKind::Let { name, indices, value: Expr::Vector { elements, .. }, such_that: None } = &s[6].kind
+        let StatementKind::Let {
+            name,
+            indices,
+            value: Expr::Vector { elements, .. },
+            such_that: None,
+        } = &s[6].kind
         else {
             panic!("{:?}", s[6])
         };
@@ -1183,17 +1477,48 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
         assert_eq!(elements.len(), 4);
         assert_eq!(elements[3].to_string(), "(z / r)");
 
-        let StatementKind::IndexFormula { tensor, indices, value } = &s[7].kind else { panic!() };
-        assert_eq!((tensor.text.as_str(), letters(indices).as_str()), ("g", "_a_b"));
+        let StatementKind::IndexFormula {
+            tensor,
+            indices,
+            value,
+        } = &s[7].kind
+        else {
+            panic!()
+        };
+        assert_eq!(
+            (tensor.text.as_str(), letters(indices).as_str()),
+            ("g", "_a_b")
+        );
         assert_eq!((indices[1].span.line, indices[1].span.col), (9, 4));
         assert_eq!(value.to_string(), "(eta_ab + (2 * H * l_a * l_b))");
-        let Expr::Sum { terms, .. } = value else { panic!() };
-        let Expr::Tensor { name, indices, span } = &terms[0].1 else { panic!() };
-        assert_eq!((name.text.as_str(), letters(indices).as_str(), span.col, span.end - span.start), ("eta", "_a_b", 8, 6));
-        let Expr::Product { factors, .. } = &terms[1].1 else { panic!() };
+        let Expr::Sum { terms, .. } = value else {
+            panic!()
+        };
+        let Expr::Tensor {
+            name,
+            indices,
+            span,
+        } = &terms[0].1
+        else {
+            panic!()
+        };
+        assert_eq!(
+            (
+                name.text.as_str(),
+                letters(indices).as_str(),
+                span.col,
+                span.end - span.start
+            ),
+            ("eta", "_a_b", 8, 6)
+        );
+        let Expr::Product { factors, .. } = &terms[1].1 else {
+            panic!()
+        };
         assert!(matches!(&factors[3].1, Expr::Tensor { name, .. } if name.text == "l"));
 
-        let StatementKind::Capture { lhs, op, rhs } = &s[8].kind else { panic!() };
+        let StatementKind::Capture { lhs, op, rhs } = &s[8].kind else {
+            panic!()
+        };
         assert_eq!((lhs.to_string().as_str(), *op), ("r", CmpOp::Lt));
         assert_eq!(rhs.to_string(), "(M + sqrt(((M ^ 2) - (a ^ 2))))");
     }
@@ -1202,15 +1527,34 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
     fn boyer_lindquist_example() {
         let s = ok(KERR_BL);
         assert_eq!(s.len(), 10);
-        let StatementKind::Component { tensor, components, value } = &s[6].kind else { panic!() };
+        let StatementKind::Component {
+            tensor,
+            components,
+            value,
+        } = &s[6].kind
+        else {
+            panic!()
+        };
         assert_eq!(tensor.text, "g");
-        assert!(matches!(&components[..], [ComponentIndex::Coordinate(a), ComponentIndex::Coordinate(b)]
-            if a.text == "t" && b.text == "phi" && b.span.col == 5));
-        assert_eq!(value.to_string(), "((-2) * M * a * r * (sin(theta) ^ 2) / Sigma)");
-        let StatementKind::Component { value, .. } = &s[5].kind else { panic!() };
+        assert!(
+            matches!(&components[..], [ComponentIndex::Coordinate(a), ComponentIndex::Coordinate(b)]
+            if a.text == "t" && b.text == "phi" && b.span.col == 5)
+        );
+        assert_eq!(
+            value.to_string(),
+            "((-2) * M * a * r * (sin(theta) ^ 2) / Sigma)"
+        );
+        let StatementKind::Component { value, .. } = &s[5].kind else {
+            panic!()
+        };
         assert_eq!(value.to_string(), "(-(1 - (2 * M * r / Sigma)))");
-        assert_eq!(show(&KERR_BL[..KERR_BL.find("let Delta").unwrap()]), "((r ^ 2) + ((a ^ 2) * (cos(theta) ^ 2)))");
-        let StatementKind::Component { value, .. } = &s[9].kind else { panic!() };
+        assert_eq!(
+            show(&KERR_BL[..KERR_BL.find("let Delta").unwrap()]),
+            "((r ^ 2) + ((a ^ 2) * (cos(theta) ^ 2)))"
+        );
+        let StatementKind::Component { value, .. } = &s[9].kind else {
+            panic!()
+        };
         assert_eq!(
             value.to_string(),
             "(((r ^ 2) + (a ^ 2) + (2 * M * (a ^ 2) * r * (sin(theta) ^ 2) / Sigma)) * (sin(theta) ^ 2))"
@@ -1221,30 +1565,72 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
     fn index_groups_and_derivatives() {
         let christoffel = "let Gamma^a_bc = 1/2 g^ad (d_b g_dc + d_c g_db - d_d g_bc)";
         let s = ok(christoffel);
-        let StatementKind::Let { name, indices, value, .. } = &s[0].kind else { panic!() };
-        assert_eq!((name.text.as_str(), letters(indices).as_str()), ("Gamma", "^a_b_c"));
-        assert_eq!(value.to_string(), "(1 / 2 * g^ad * ((d_b g_dc) + (d_c g_db) - (d_d g_bc)))");
-        let Expr::Product { factors, .. } = value else { panic!() };
-        assert_eq!(factors.iter().map(|f| f.0).collect::<Vec<_>>(), [MulOp::Mul, MulOp::Div, MulOp::Mul, MulOp::Mul]);
-        let Expr::Tensor { indices, .. } = &factors[2].1 else { panic!() };
+        let StatementKind::Let {
+            name,
+            indices,
+            value,
+            ..
+        } = &s[0].kind
+        else {
+            panic!()
+        };
+        assert_eq!(
+            (name.text.as_str(), letters(indices).as_str()),
+            ("Gamma", "^a_b_c")
+        );
+        assert_eq!(
+            value.to_string(),
+            "(1 / 2 * g^ad * ((d_b g_dc) + (d_c g_db) - (d_d g_bc)))"
+        );
+        let Expr::Product { factors, .. } = value else {
+            panic!()
+        };
+        assert_eq!(
+            factors.iter().map(|f| f.0).collect::<Vec<_>>(),
+            [MulOp::Mul, MulOp::Div, MulOp::Mul, MulOp::Mul]
+        );
+        let Expr::Tensor { indices, .. } = &factors[2].1 else {
+            panic!()
+        };
         assert_eq!(letters(indices), "^a^d");
         assert_eq!(indices[1].span.col, christoffel.find("ad").unwrap() + 2);
-        let Expr::Sum { terms, .. } = &factors[3].1 else { panic!() };
-        let Expr::Deriv { index, arg, .. } = &terms[0].1 else { panic!() };
+        let Expr::Sum { terms, .. } = &factors[3].1 else {
+            panic!()
+        };
+        let Expr::Deriv { index, arg, .. } = &terms[0].1 else {
+            panic!()
+        };
         assert_eq!((index.letter, index.upper), ('b', false));
         assert!(matches!(&**arg, Expr::Tensor { name, .. } if name.text == "g"));
 
         let src = "let T^a_bc = delta^a_b l_c\nlet S^a_bc = T^a_bc + T^a_cb\nR^a_bcd = T^a_bc^d - d_c (H l_a)\n";
         let s = ok(src);
-        let StatementKind::Let { value, .. } = &s[0].kind else { panic!() };
+        let StatementKind::Let { value, .. } = &s[0].kind else {
+            panic!()
+        };
         assert_eq!(value.to_string(), "(delta^a_b * l_c)");
-        let StatementKind::Let { value, .. } = &s[1].kind else { panic!() };
+        let StatementKind::Let { value, .. } = &s[1].kind else {
+            panic!()
+        };
         assert_eq!(value.to_string(), "(T^a_bc + T^a_cb)");
-        let StatementKind::IndexFormula { tensor, indices, value } = &s[2].kind else { panic!() };
-        assert_eq!((tensor.text.as_str(), letters(indices).as_str()), ("R", "^a_b_c_d"));
+        let StatementKind::IndexFormula {
+            tensor,
+            indices,
+            value,
+        } = &s[2].kind
+        else {
+            panic!()
+        };
+        assert_eq!(
+            (tensor.text.as_str(), letters(indices).as_str()),
+            ("R", "^a_b_c_d")
+        );
         assert_eq!(value.to_string(), "(T^a_bc^d - (d_c (H * l_a)))");
         // Chained derivatives, and `d_b X^2` differentiates the power.
-        assert_eq!(show("let q_ab = d_a d_b f x^2"), "((d_a (d_b f)) * (x ^ 2))");
+        assert_eq!(
+            show("let q_ab = d_a d_b f x^2"),
+            "((d_a (d_b f)) * (x ^ 2))"
+        );
         assert_eq!(show("let q_a = d_a x^2"), "(d_a (x ^ 2))");
         assert_eq!(show("let q_a = d_a(x)"), "(d_a x)");
         assert_eq!(show("let q_a = l_a^2"), "(l_a ^ 2)");
@@ -1255,8 +1641,16 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
         assert_eq!(show("let v = r^(3/2)"), "(r ^ (3 / 2))");
         assert_eq!(show("let v = a^2 z^2"), "((a ^ 2) * (z ^ 2))");
         let s = ok("let v = a^2 z^2");
-        let StatementKind::Let { value: Expr::Product { factors, .. }, .. } = &s[0].kind else { panic!() };
-        assert!(factors.iter().all(|(op, f)| *op == MulOp::Mul && matches!(f, Expr::Pow { .. })));
+        let StatementKind::Let {
+            value: Expr::Product { factors, .. },
+            ..
+        } = &s[0].kind
+        else {
+            panic!()
+        };
+        assert!(factors
+            .iter()
+            .all(|(op, f)| *op == MulOp::Mul && matches!(f, Expr::Pow { .. })));
         assert_eq!(show("let v = -x^2"), "(-(x ^ 2))");
         assert_eq!(show("let v = x^-1"), "(x ^ (-1))");
         assert_eq!(show("let v = x^y^z"), "(x ^ (y ^ z))");
@@ -1275,12 +1669,18 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
     fn names_with_underscores() {
         // `r` is no tensor, so `r_s` is a scalar, on both sides.
         let s = ok("let r_s = 2 M\nlet v = r_s x_a\nlet u_a = [1, 0]\nlet w = u_b\n");
-        let StatementKind::Let { name, indices, .. } = &s[0].kind else { panic!() };
+        let StatementKind::Let { name, indices, .. } = &s[0].kind else {
+            panic!()
+        };
         assert_eq!((name.text.as_str(), indices.len()), ("r_s", 0));
         assert_eq!(show("let v = r_s x_a"), "(r_s * x_a)");
-        let StatementKind::Let { name, indices, .. } = &s[2].kind else { panic!() };
+        let StatementKind::Let { name, indices, .. } = &s[2].kind else {
+            panic!()
+        };
         assert_eq!((name.text.as_str(), letters(indices).as_str()), ("u", "_a"));
-        let StatementKind::Let { value, .. } = &s[3].kind else { panic!() };
+        let StatementKind::Let { value, .. } = &s[3].kind else {
+            panic!()
+        };
         assert!(matches!(value, Expr::Tensor { name, .. } if name.text == "u"));
         // Not letters after `_`, or nothing before it: plain names.
         assert_eq!(show("let v = g_1 _ab"), "(g_1 * _ab)");
@@ -1288,7 +1688,9 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
         assert_eq!(show("let v = x^a_b"), "(x ^ a_b)");
         // Top-level index formulas always split.
         let s = ok("h_ab = 0\nlet k = h_ab");
-        let StatementKind::Let { value, .. } = &s[1].kind else { panic!() };
+        let StatementKind::Let { value, .. } = &s[1].kind else {
+            panic!()
+        };
         assert!(matches!(value, Expr::Tensor { .. }));
     }
 
@@ -1298,23 +1700,50 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
                    escape r >= 100\r\ncapture r <= 2 M\r\nlet x = 1 such that x = 1\r\n\r\n# only a comment\r\n";
         let s = ok(src);
         assert_eq!(s.len(), 8);
-        assert!(matches!(&s[1].kind, StatementKind::Coordinates { names } if names.len() == 2 && names[0].span.col == 14));
+        assert!(
+            matches!(&s[1].kind, StatementKind::Coordinates { names } if names.len() == 2 && names[0].span.col == 14)
+        );
         assert!(matches!(&s[2].kind, StatementKind::Parameters { names } if names.is_empty()));
-        assert!(matches!(&s[3].kind, StatementKind::Function { name, args } if name.text == "f" && args.len() == 2));
+        assert!(
+            matches!(&s[3].kind, StatementKind::Function { name, args } if name.text == "f" && args.len() == 2)
+        );
         assert!(matches!(&s[4].kind, StatementKind::Function { args, .. } if args.is_empty()));
-        assert!(matches!(&s[5].kind, StatementKind::Escape { op: CmpOp::Ge, .. }));
-        assert!(matches!(&s[6].kind, StatementKind::Capture { op: CmpOp::Le, .. }));
-        assert!(matches!(&s[7].kind, StatementKind::Let { such_that: Some(_), .. }));
+        assert!(matches!(
+            &s[5].kind,
+            StatementKind::Escape { op: CmpOp::Ge, .. }
+        ));
+        assert!(matches!(
+            &s[6].kind,
+            StatementKind::Capture { op: CmpOp::Le, .. }
+        ));
+        assert!(matches!(
+            &s[7].kind,
+            StatementKind::Let {
+                such_that: Some(_),
+                ..
+            }
+        ));
         assert_eq!((s[7].span.line, s[7].span.col), (8, 1));
-        assert_eq!(&src[s[7].span.start..s[7].span.end], "let x = 1 such that x = 1");
+        assert_eq!(
+            &src[s[7].span.start..s[7].span.end],
+            "let x = 1 such that x = 1"
+        );
         // A continuation line may follow blank and comment lines.
         let s = ok("let x = 1\n\n# why\n  such that x = 1\nlet y = 2");
-        assert!(matches!(&s[0].kind, StatementKind::Let { such_that: Some(_), .. }));
+        assert!(matches!(
+            &s[0].kind,
+            StatementKind::Let {
+                such_that: Some(_),
+                ..
+            }
+        ));
         assert_eq!(s.len(), 2);
         // Integer components.
         let s = ok("g[0, 1] = 1");
-        assert!(matches!(&s[0].kind, StatementKind::Component { components, .. }
-            if matches!(&components[1], ComponentIndex::Integer(n) if n.text == "1")));
+        assert!(
+            matches!(&s[0].kind, StatementKind::Component { components, .. }
+            if matches!(&components[1], ComponentIndex::Integer(n) if n.text == "1"))
+        );
         assert!(parse("").is_ok_and(|f| f.statements.is_empty()));
     }
 
@@ -1372,13 +1801,19 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
              let x = 12M\n        ^^^"
         );
         let src = "let x =\ta 🦀 b";
-        assert_eq!(errors(src)[0].render("a.metric", src).lines().last(), Some("       \t  ^"));
+        assert_eq!(
+            errors(src)[0].render("a.metric", src).lines().last(),
+            Some("       \t  ^")
+        );
     }
 
     #[test]
     fn several_errors_are_collected() {
         let src = "metric m\nlet x = (1\n    such that x = (\nlet y = 2\nfoo bar\nlet z = 3 3 )\n";
-        let found: Vec<_> = errors(src).iter().map(|e| (e.span.line, e.span.col)).collect();
+        let found: Vec<_> = errors(src)
+            .iter()
+            .map(|e| (e.span.line, e.span.col))
+            .collect();
         assert_eq!(found, [(2, 11), (5, 1), (6, 13)]);
     }
 
@@ -1392,14 +1827,22 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
             format!("let x = {}1", "sqrt(".repeat(100_000)),
             format!("let x = {}1", "[".repeat(100_000)),
             format!("let x = 2{}", "^-x".repeat(100_000)),
+            format!("let x = {}1", "f(x, ".repeat(100_000)),
+            format!("let x = {}1", "a + (".repeat(100_000)),
+            format!("let x = {}1", "sqrt(1 + [2, -(3 * d_a x^(".repeat(20_000)),
         ] {
             let e = error(&src);
             assert!(e.contains("expression nested too deeply"), "{e}");
         }
         // Just under the limit is fine; long flat chains are fine.
         let depth = MAX_DEPTH - 2;
-        ok(&format!("let x = {}1{}", "(".repeat(depth), ")".repeat(depth)));
+        ok(&format!(
+            "let x = {}1{}",
+            "(".repeat(depth),
+            ")".repeat(depth)
+        ));
         ok(&format!("let x = 1{}", " + x y".repeat(100_000)));
+        ok(&format!("let x = {}1", "a * -".repeat(100_000)));
     }
 
     mod fuzz {
@@ -1409,11 +1852,66 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
         use proptest::sample::Index as Pos;
 
         const PIECES: &[&str] = &[
-            "x", "M", "r", "a", "z", "l_a", "g_ab", "eta_ab", "delta^a_b", "d_b", "T", "^a_bc", "g", "d", "_",
-            "2", "0.5", "1e-3", "12", "+", "-", "*", "/", "^", "(", ")", "[", "]", ",", "=", "#", "<", ">",
-            "<=", ">=", " ", " ", " ", "\n", "\n", "\t", "\r\n", "such that", "    such that ", "let ", "metric ",
-            "coordinates ", "parameters ", "function ", "capture ", "escape ", "sqrt(", "sin(", "g[", "2M",
-            "é", "🦀", "\0", ".", "\r",
+            "x",
+            "M",
+            "r",
+            "a",
+            "z",
+            "l_a",
+            "g_ab",
+            "eta_ab",
+            "delta^a_b",
+            "d_b",
+            "T",
+            "^a_bc",
+            "g",
+            "d",
+            "_",
+            "2",
+            "0.5",
+            "1e-3",
+            "12",
+            "+",
+            "-",
+            "*",
+            "/",
+            "^",
+            "(",
+            ")",
+            "[",
+            "]",
+            ",",
+            "=",
+            "#",
+            "<",
+            ">",
+            "<=",
+            ">=",
+            " ",
+            " ",
+            " ",
+            "\n",
+            "\n",
+            "\t",
+            "\r\n",
+            "such that",
+            "    such that ",
+            "let ",
+            "metric ",
+            "coordinates ",
+            "parameters ",
+            "function ",
+            "capture ",
+            "escape ",
+            "sqrt(",
+            "sin(",
+            "g[",
+            "2M",
+            "é",
+            "🦀",
+            "\0",
+            ".",
+            "\r",
         ];
 
         fn piece() -> impl Strategy<Value = String> {
@@ -1480,7 +1978,13 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
                     prop_assert!(!errors.is_empty());
                     for e in &errors {
                         let r = e.render("f.metric", src);
-                        prop_assert!(r.starts_with("f.metric:") && r.contains(&e.message) && r.ends_with('^'), "{}", r);
+                        prop_assert!(
+                            r.starts_with("f.metric:")
+                                && r.contains(&e.message)
+                                && r.ends_with('^'),
+                            "{}",
+                            r
+                        );
                         prop_assert!(!e.message.is_empty());
                     }
                     errors.iter().map(|e| e.span).collect()
@@ -1488,7 +1992,11 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
             };
             for s in spans {
                 prop_assert!(s.start <= s.end && s.end <= src.len(), "{:?}", s);
-                prop_assert!(src.is_char_boundary(s.start) && src.is_char_boundary(s.end), "{:?}", s);
+                prop_assert!(
+                    src.is_char_boundary(s.start) && src.is_char_boundary(s.end),
+                    "{:?}",
+                    s
+                );
                 let before = &src[..s.start];
                 let line = before.matches('\n').count() + 1;
                 let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;

@@ -1,0 +1,77 @@
+//! The `metricgen` command: evaluation output and located errors on bad input.
+use std::io::Write;
+use std::process::Command;
+
+fn metricgen(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_metricgen")).args(args).output().expect("run metricgen");
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+fn kerr() -> String {
+    format!("{}/../kernels/metrics/kerr.metric", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn eval_prints_json_with_every_component() {
+    let (ok, out, err) = metricgen(&["eval", &kerr(), "--at", "0,3,4,5", "--set", "M=1", "--set", "a=0.9", "--quantity", "christoffel", "--json"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["quantity"], "christoffel");
+    let g = &v["value"];
+    assert_eq!(g.as_array().unwrap().len(), 4);
+    for a in 0..4 {
+        for b in 0..4 {
+            for c in 0..4 {
+                assert_eq!(g[a][b][c], g[a][c][b], "Γ^{a}_{b}{c} symmetric");
+            }
+        }
+    }
+    let (ok, out, _) = metricgen(&["eval", &kerr(), "--at", "0,3,4,5", "--set", "M=1", "--set", "a=0.9", "--quantity", "riemann", "--json"]);
+    assert!(ok);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let r = &v["value"];
+    // Antisymmetry in the last pair, reconstructed from the independent components.
+    for a in 0..4 {
+        for b in 0..4 {
+            for c in 0..4 {
+                for d in 0..4 {
+                    let x = r[a][b][c][d].as_f64().unwrap();
+                    let y = r[a][b][d][c].as_f64().unwrap();
+                    assert!((x + y).abs() <= 1e-14 * (1.0 + x.abs()));
+                }
+            }
+        }
+    }
+}
+
+fn write_temp(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("metricgen-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::File::create(&p).unwrap().write_all(text.as_bytes()).unwrap();
+    p
+}
+
+#[test]
+fn bad_metric_gives_located_error_and_nonzero_exit() {
+    let cases = [
+        ("unknown.metric", "metric m\ncoordinates t r\nparameters M\ng[t,t] = -(1 - 2 M / rr)\ng[r,r] = 1\n", "unknown.metric:4:22", "unknown name `rr`"),
+        ("coord.metric", "metric m\ncoordinates t r\ng[t,q] = 1\n", "coord.metric:3:5", "unknown coordinate `q`"),
+        ("syntax.metric", "metric m\ncoordinates t r\ng[t,t] = (1 +\n", "syntax.metric:3:", "error"),
+        ("twice.metric", "metric m\ncoordinates t r\ng[t,t] = -1\ng[t,t] = -2\ng[r,r] = 1\n", "twice.metric:4:1", "given twice"),
+        ("degenerate.metric", "metric m\ncoordinates t r\ng[t,t] = 1\ng[t,r] = 1\ng[r,r] = 1\n", "degenerate.metric:", "degenerate"),
+        ("index.metric", "metric m\ncoordinates t x\nlet l_a = [1, 1]\ng_ab = eta_ab + l_a l_a\n", "index.metric:4:", "index"),
+    ];
+    for (name, text, loc, msg) in cases {
+        let p = write_temp(name, text);
+        let (ok, out, err) = metricgen(&["eval", p.to_str().unwrap(), "--at", "0,3", "--quantity", "metric", "--json"]);
+        assert!(!ok, "{name} should fail");
+        assert!(out.is_empty(), "{name}: nothing on stdout, got {out}");
+        assert!(err.contains(loc), "{name}: expected location {loc} in:\n{err}");
+        assert!(err.contains(msg), "{name}: expected `{msg}` in:\n{err}");
+        assert!(err.contains('^'), "{name}: expected a caret in:\n{err}");
+        assert!(!err.contains("panicked"), "{name}: panicked:\n{err}");
+    }
+    let (ok, _, err) = metricgen(&["eval", "/nonexistent/file.metric", "--at", "0", "--quantity", "metric"]);
+    assert!(!ok && err.contains("cannot read"), "{err}");
+}
