@@ -4,7 +4,10 @@ use cas::curvature::Curvature;
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn source(name: &str) -> String {
-    let p = format!("{}/../kernels/metrics/{name}.metric", env!("CARGO_MANIFEST_DIR"));
+    let p = format!(
+        "{}/../kernels/metrics/{name}.metric",
+        env!("CARGO_MANIFEST_DIR")
+    );
     std::fs::read_to_string(p).expect("metric file")
 }
 

@@ -93,6 +93,8 @@ pub struct Curvature {
     pub n: usize,
     /// `g^ab`.
     pub g_inv: Vec<Vec<NodeId>>,
+    /// The rank-one structure of `g^ab`, when the metric is Kerr-Schild with a null vector.
+    pub rank_one: Option<RankOneInverse>,
     /// How `g^ab` was found.
     pub inverse_method: InverseMethod,
     /// `dg[c][a][b] = ∂_c g_ab`.
@@ -209,22 +211,26 @@ impl Curvature {
                 }
             }
         }
+        let rank_one = metric
+            .kerr_schild
+            .as_ref()
+            .map(|ks| RankOneInverse::new(arena, ks))
+            .filter(|ro| ro.null);
         let mut gamma = vec![vec![vec![arena.int(0); n]; n]; n];
-        for a in 0..n {
-            for b in 0..n {
-                for c in b..n {
-                    let terms: Vec<NodeId> = (0..n)
-                        .map(|d| arena.mul(&[g_inv[a][d], gamma_first[d][b][c]]))
-                        .collect();
-                    let v = arena.add(&terms);
-                    gamma[a][b][c] = v;
-                    gamma[a][c][b] = v;
+        for b in 0..n {
+            for c in b..n {
+                let low: Vec<NodeId> = (0..n).map(|d| gamma_first[d][b][c]).collect();
+                let up = raise_with(arena, &g_inv, rank_one.as_ref(), &low);
+                for a in 0..n {
+                    gamma[a][b][c] = up[a];
+                    gamma[a][c][b] = up[a];
                 }
             }
         }
         let mut curv = Curvature {
             n,
             g_inv,
+            rank_one,
             inverse_method,
             dg,
             gamma_first,
@@ -262,6 +268,11 @@ impl Curvature {
             terms.push(q);
         }
         arena.add(&terms)
+    }
+
+    /// Raises an index with this metric's inverse (see [`raise_with`]).
+    pub fn raise(&self, arena: &mut Arena, low: &[NodeId]) -> Vec<NodeId> {
+        raise_with(arena, &self.g_inv, self.rank_one.as_ref(), low)
     }
 
     /// The independent `R_abcd` indices, in storage order.
@@ -388,13 +399,60 @@ impl Curvature {
     }
 }
 
-/// The inverse metric: the Kerr-Schild shortcut when the vector is proved null, otherwise
-/// Sherman-Morrison for a rank-one update or cofactors within blocks.
-pub fn inverse_metric(arena: &mut Arena, metric: &Metric) -> (Vec<Vec<NodeId>>, InverseMethod) {
-    let n = metric.coords.len();
-    if let Some(ks) = &metric.kerr_schild {
+/// Raises an index: `T^a = g^ab T_b`. With a rank-one inverse `g^ab = F^ab − f u^a u^b` this is
+/// `F^ab T_b − f u^a (u·T)`, so the scalar `u·T` is formed once instead of contracting a dense
+/// `g^ab` row by row.
+pub fn raise_with(
+    arena: &mut Arena,
+    g_inv: &[Vec<NodeId>],
+    rank_one: Option<&RankOneInverse>,
+    low: &[NodeId],
+) -> Vec<NodeId> {
+    let n = low.len();
+    match rank_one {
+        Some(ro) => {
+            let dot: Vec<NodeId> = (0..n).map(|b| arena.mul(&[ro.up[b], low[b]])).collect();
+            let dot = arena.add(&dot);
+            let fd = arena.mul(&[ro.factor, dot]);
+            (0..n)
+                .map(|a| {
+                    let mut t: Vec<NodeId> = (0..n)
+                        .map(|b| arena.mul(&[ro.flat_inv[a][b], low[b]]))
+                        .collect();
+                    let r = arena.mul(&[ro.up[a], fd]);
+                    t.push(arena.neg(r));
+                    arena.add(&t)
+                })
+                .collect()
+        }
+        None => (0..n)
+            .map(|a| {
+                let t: Vec<NodeId> = (0..n).map(|b| arena.mul(&[g_inv[a][b], low[b]])).collect();
+                arena.add(&t)
+            })
+            .collect(),
+    }
+}
+
+/// The inverse of a rank-one update `g = F + s l l`: `g^-1 = F^-1 - factor u u` with
+/// `u = F^-1 l` and `factor = s` when `l` is null (proved), else `s / (1 + s l·u)`.
+#[derive(Clone, Debug)]
+pub struct RankOneInverse {
+    /// `F^-1`, constant.
+    pub flat_inv: Vec<Vec<NodeId>>,
+    /// `u^a = F^ab l_b`.
+    pub up: Vec<NodeId>,
+    /// The factor in front of `u^a u^b`.
+    pub factor: NodeId,
+    /// Whether `l` was proved null, so that `factor` is the plain scale.
+    pub null: bool,
+}
+
+impl RankOneInverse {
+    /// Derives the inverse pieces of a Kerr-Schild structure.
+    pub fn new(arena: &mut Arena, ks: &KerrSchild) -> RankOneInverse {
+        let n = ks.l.len();
         let flat_inv = block_inverse(arena, &ks.flat);
-        // l^a = flat^ab l_b and N = l^a l_a.
         let up: Vec<NodeId> = (0..n)
             .map(|a| {
                 let t: Vec<NodeId> = (0..n)
@@ -406,7 +464,6 @@ pub fn inverse_metric(arena: &mut Arena, metric: &Metric) -> (Vec<Vec<NodeId>>, 
         let t: Vec<NodeId> = (0..n).map(|a| arena.mul(&[up[a], ks.l[a]])).collect();
         let norm = arena.add(&t);
         let null = arena.is_zero(norm) || crate::poly::proves_zero(arena, norm) == Some(true);
-        // g^ab = flat^ab - scale l^a l^b / (1 + scale N).
         let factor = if null {
             ks.scale
         } else {
@@ -415,16 +472,31 @@ pub fn inverse_metric(arena: &mut Arena, metric: &Metric) -> (Vec<Vec<NodeId>>, 
             let den = arena.add(&[one, sn]);
             arena.div(ks.scale, den)
         };
+        RankOneInverse {
+            flat_inv,
+            up,
+            factor,
+            null,
+        }
+    }
+}
+
+/// The inverse metric: the Kerr-Schild shortcut when the vector is proved null, otherwise
+/// Sherman-Morrison for a rank-one update or cofactors within blocks.
+pub fn inverse_metric(arena: &mut Arena, metric: &Metric) -> (Vec<Vec<NodeId>>, InverseMethod) {
+    let n = metric.coords.len();
+    if let Some(ks) = &metric.kerr_schild {
+        let ro = RankOneInverse::new(arena, ks);
         let mut inv = vec![vec![arena.int(0); n]; n];
         for a in 0..n {
             for b in a..n {
-                let p = arena.mul(&[factor, up[a], up[b]]);
-                let v = arena.sub(flat_inv[a][b], p);
+                let p = arena.mul(&[ro.factor, ro.up[a], ro.up[b]]);
+                let v = arena.sub(ro.flat_inv[a][b], p);
                 inv[a][b] = v;
                 inv[b][a] = v;
             }
         }
-        let method = if null {
+        let method = if ro.null {
             InverseMethod::KerrSchildNull
         } else {
             InverseMethod::ShermanMorrison

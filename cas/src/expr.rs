@@ -375,7 +375,9 @@ impl Arena {
             if e.is_zero() {
                 continue;
             }
-            if matches!(self.as_num(b), Some(q) if !q.is_zero()) && (e.is_integer() || e.abs() >= Q::one()) {
+            if matches!(self.as_num(b), Some(q) if !q.is_zero())
+                && (e.is_integer() || e.abs() >= Q::one())
+            {
                 refold = true;
             }
             fs.push((b, e));

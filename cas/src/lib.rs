@@ -5,12 +5,15 @@
 //! the inverse metric, Christoffel symbols, Riemann and Ricci tensors and invariants.
 #![warn(missing_docs)]
 
+pub mod cse;
 pub mod curvature;
 pub mod diff;
 pub mod eval;
 pub mod expr;
+pub mod kernel;
 pub mod metric;
 pub mod poly;
+pub mod program;
 pub mod rational;
 
 pub use expr::{Arena, Func, Node, NodeId, SymId, SymKind};

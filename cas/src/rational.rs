@@ -197,7 +197,10 @@ impl Q {
 
     /// Integer power (`0^-n` is not allowed; callers keep it symbolic).
     pub fn pow(&self, e: i32) -> Q {
-        assert!(!(self.is_zero() && e < 0), "rational zero raised to a negative power");
+        assert!(
+            !(self.is_zero() && e < 0),
+            "rational zero raised to a negative power"
+        );
         if let Q::Small(n, d) = self {
             if let (Some(a), Some(b)) = (
                 checked_powi(*n, e.unsigned_abs()),

@@ -3,17 +3,39 @@ use std::io::Write;
 use std::process::Command;
 
 fn metricgen(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_metricgen")).args(args).output().expect("run metricgen");
-    (out.status.success(), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+    let out = Command::new(env!("CARGO_BIN_EXE_metricgen"))
+        .args(args)
+        .output()
+        .expect("run metricgen");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
 }
 
 fn kerr() -> String {
-    format!("{}/../kernels/metrics/kerr.metric", env!("CARGO_MANIFEST_DIR"))
+    format!(
+        "{}/../kernels/metrics/kerr.metric",
+        env!("CARGO_MANIFEST_DIR")
+    )
 }
 
 #[test]
 fn eval_prints_json_with_every_component() {
-    let (ok, out, err) = metricgen(&["eval", &kerr(), "--at", "0,3,4,5", "--set", "M=1", "--set", "a=0.9", "--quantity", "christoffel", "--json"]);
+    let (ok, out, err) = metricgen(&[
+        "eval",
+        &kerr(),
+        "--at",
+        "0,3,4,5",
+        "--set",
+        "M=1",
+        "--set",
+        "a=0.9",
+        "--quantity",
+        "christoffel",
+        "--json",
+    ]);
     assert!(ok, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["quantity"], "christoffel");
@@ -26,7 +48,19 @@ fn eval_prints_json_with_every_component() {
             }
         }
     }
-    let (ok, out, _) = metricgen(&["eval", &kerr(), "--at", "0,3,4,5", "--set", "M=1", "--set", "a=0.9", "--quantity", "riemann", "--json"]);
+    let (ok, out, _) = metricgen(&[
+        "eval",
+        &kerr(),
+        "--at",
+        "0,3,4,5",
+        "--set",
+        "M=1",
+        "--set",
+        "a=0.9",
+        "--quantity",
+        "riemann",
+        "--json",
+    ]);
     assert!(ok);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let r = &v["value"];
@@ -48,30 +82,81 @@ fn write_temp(name: &str, text: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("metricgen-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join(name);
-    std::fs::File::create(&p).unwrap().write_all(text.as_bytes()).unwrap();
+    std::fs::File::create(&p)
+        .unwrap()
+        .write_all(text.as_bytes())
+        .unwrap();
     p
 }
 
 #[test]
 fn bad_metric_gives_located_error_and_nonzero_exit() {
     let cases = [
-        ("unknown.metric", "metric m\ncoordinates t r\nparameters M\ng[t,t] = -(1 - 2 M / rr)\ng[r,r] = 1\n", "unknown.metric:4:22", "unknown name `rr`"),
-        ("coord.metric", "metric m\ncoordinates t r\ng[t,q] = 1\n", "coord.metric:3:5", "unknown coordinate `q`"),
-        ("syntax.metric", "metric m\ncoordinates t r\ng[t,t] = (1 +\n", "syntax.metric:3:", "error"),
-        ("twice.metric", "metric m\ncoordinates t r\ng[t,t] = -1\ng[t,t] = -2\ng[r,r] = 1\n", "twice.metric:4:1", "given twice"),
-        ("degenerate.metric", "metric m\ncoordinates t r\ng[t,t] = 1\ng[t,r] = 1\ng[r,r] = 1\n", "degenerate.metric:", "degenerate"),
-        ("index.metric", "metric m\ncoordinates t x\nlet l_a = [1, 1]\ng_ab = eta_ab + l_a l_a\n", "index.metric:4:", "index"),
+        (
+            "unknown.metric",
+            "metric m\ncoordinates t r\nparameters M\ng[t,t] = -(1 - 2 M / rr)\ng[r,r] = 1\n",
+            "unknown.metric:4:22",
+            "unknown name `rr`",
+        ),
+        (
+            "coord.metric",
+            "metric m\ncoordinates t r\ng[t,q] = 1\n",
+            "coord.metric:3:5",
+            "unknown coordinate `q`",
+        ),
+        (
+            "syntax.metric",
+            "metric m\ncoordinates t r\ng[t,t] = (1 +\n",
+            "syntax.metric:3:",
+            "error",
+        ),
+        (
+            "twice.metric",
+            "metric m\ncoordinates t r\ng[t,t] = -1\ng[t,t] = -2\ng[r,r] = 1\n",
+            "twice.metric:4:1",
+            "given twice",
+        ),
+        (
+            "degenerate.metric",
+            "metric m\ncoordinates t r\ng[t,t] = 1\ng[t,r] = 1\ng[r,r] = 1\n",
+            "degenerate.metric:",
+            "degenerate",
+        ),
+        (
+            "index.metric",
+            "metric m\ncoordinates t x\nlet l_a = [1, 1]\ng_ab = eta_ab + l_a l_a\n",
+            "index.metric:4:",
+            "index",
+        ),
     ];
     for (name, text, loc, msg) in cases {
         let p = write_temp(name, text);
-        let (ok, out, err) = metricgen(&["eval", p.to_str().unwrap(), "--at", "0,3", "--quantity", "metric", "--json"]);
+        let (ok, out, err) = metricgen(&[
+            "eval",
+            p.to_str().unwrap(),
+            "--at",
+            "0,3",
+            "--quantity",
+            "metric",
+            "--json",
+        ]);
         assert!(!ok, "{name} should fail");
         assert!(out.is_empty(), "{name}: nothing on stdout, got {out}");
-        assert!(err.contains(loc), "{name}: expected location {loc} in:\n{err}");
+        assert!(
+            err.contains(loc),
+            "{name}: expected location {loc} in:\n{err}"
+        );
         assert!(err.contains(msg), "{name}: expected `{msg}` in:\n{err}");
         assert!(err.contains('^'), "{name}: expected a caret in:\n{err}");
         assert!(!err.contains("panicked"), "{name}: panicked:\n{err}");
     }
-    let (ok, _, err) = metricgen(&["eval", "/nonexistent/file.metric", "--at", "0", "--quantity", "metric"]);
+    let (ok, _, err) = metricgen(&[
+        "eval",
+        "/nonexistent/file.metric",
+        "--at",
+        "0",
+        "--quantity",
+        "metric",
+    ]);
     assert!(!ok && err.contains("cannot read"), "{err}");
 }

@@ -27,9 +27,22 @@ fn tree() -> impl Strategy<Value = Tree> {
             (inner.clone(), inner.clone()).prop_map(|(a, b)| Tree::Sub(Box::new(a), Box::new(b))),
             (inner.clone(), inner.clone()).prop_map(|(a, b)| Tree::Mul(Box::new(a), Box::new(b))),
             (inner.clone(), inner.clone()).prop_map(|(a, b)| Tree::Div(Box::new(a), Box::new(b))),
-            (inner.clone(), -3i64..4, prop_oneof![Just(1i64), Just(2), Just(3)])
+            (
+                inner.clone(),
+                -3i64..4,
+                prop_oneof![Just(1i64), Just(2), Just(3)]
+            )
                 .prop_map(|(a, p, q)| Tree::Pow(Box::new(a), p, q)),
-            (inner, prop_oneof![Just(Func::Sin), Just(Func::Cos), Just(Func::Exp), Just(Func::Log), Just(Func::Tan)])
+            (
+                inner,
+                prop_oneof![
+                    Just(Func::Sin),
+                    Just(Func::Cos),
+                    Just(Func::Exp),
+                    Just(Func::Log),
+                    Just(Func::Tan)
+                ]
+            )
                 .prop_map(|(a, f)| Tree::Call(f, Box::new(a))),
         ]
     })

@@ -12,7 +12,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "metricgen", version, about = "Exact curvature and numeric kernels from a metric file")]
+#[command(
+    name = "metricgen",
+    version,
+    about = "Exact curvature and numeric kernels from a metric file"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -89,7 +93,11 @@ enum Tree {
 }
 
 fn tree2(m: &[Vec<NodeId>]) -> Tree {
-    Tree::List(m.iter().map(|r| Tree::List(r.iter().map(|&x| Tree::Leaf(x)).collect())).collect())
+    Tree::List(
+        m.iter()
+            .map(|r| Tree::List(r.iter().map(|&x| Tree::Leaf(x)).collect()))
+            .collect(),
+    )
 }
 
 fn tree3(m: &[Vec<Vec<NodeId>>]) -> Tree {
@@ -108,14 +116,23 @@ fn eval(args: EvalArgs) -> Result<String, String> {
     let point: Vec<f64> = args
         .at
         .split(',')
-        .map(|s| s.trim().parse::<f64>().map_err(|_| format!("error: `--at`: `{s}` is not a number")))
+        .map(|s| {
+            s.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("error: `--at`: `{s}` is not a number"))
+        })
         .collect::<Result<_, _>>()?;
     if point.len() != metric.coords.len() {
         return Err(format!(
             "error: `--at` has {} values; the metric has {} coordinates ({})",
             point.len(),
             metric.coords.len(),
-            metric.coords.iter().map(|&c| arena.symbol(c).name.clone()).collect::<Vec<_>>().join(", ")
+            metric
+                .coords
+                .iter()
+                .map(|&c| arena.symbol(c).name.clone())
+                .collect::<Vec<_>>()
+                .join(", ")
         ));
     }
     let mut env = Env::new();
@@ -147,7 +164,10 @@ fn eval(args: EvalArgs) -> Result<String, String> {
         .map(|(&p, _)| arena.symbol(p).name.clone())
         .collect();
     if !missing.is_empty() {
-        return Err(format!("error: no value for parameter(s) {}; pass `--set NAME=VALUE`", missing.join(", ")));
+        return Err(format!(
+            "error: no value for parameter(s) {}; pass `--set NAME=VALUE`",
+            missing.join(", ")
+        ));
     }
     let tree = match args.quantity {
         Quantity::Metric => tree2(&metric.g),
@@ -166,7 +186,11 @@ fn eval(args: EvalArgs) -> Result<String, String> {
             }
         }
     };
-    if let Some(s) = arena.symbols().iter().find(|s| matches!(s.kind, cas::SymKind::Opaque { .. })) {
+    if let Some(s) = arena
+        .symbols()
+        .iter()
+        .find(|s| matches!(s.kind, cas::SymKind::Opaque { .. }))
+    {
         return Err(format!(
             "error: the metric uses the function `{}`, which has no explicit form and cannot be evaluated",
             s.name

@@ -86,7 +86,10 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
         match &st.kind {
             StatementKind::Metric { name: id } => {
                 if name.is_some() {
-                    lw.errors.push(err(id.span, "a second `metric` statement; a file defines one metric"));
+                    lw.errors.push(err(
+                        id.span,
+                        "a second `metric` statement; a file defines one metric",
+                    ));
                 }
                 name = Some(id.text.clone());
             }
@@ -106,7 +109,10 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
                 if lw.n > MAX_COORDINATES {
                     lw.errors.push(err(
                         names[MAX_COORDINATES].span,
-                        format!("at most {MAX_COORDINATES} coordinates are supported, found {}", lw.n),
+                        format!(
+                            "at most {MAX_COORDINATES} coordinates are supported, found {}",
+                            lw.n
+                        ),
                     ));
                     return Err(lw.errors);
                 }
@@ -147,7 +153,14 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
                     );
                     // `base` must be the symbol itself.
                     if let SymKind::Opaque { deps, orders, .. } = lw.arena.symbol(s).kind.clone() {
-                        lw.arena.set_symbol_kind(s, SymKind::Opaque { base: s, deps, orders });
+                        lw.arena.set_symbol_kind(
+                            s,
+                            SymKind::Opaque {
+                                base: s,
+                                deps,
+                                orders,
+                            },
+                        );
                     }
                     lw.names.insert(id.text.clone(), Name::Sym(s));
                 }
@@ -166,12 +179,18 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
                 if tensor.text != "g" {
                     lw.errors.push(err(
                         tensor.span,
-                        format!("unknown tensor `{}`; components can be given for the metric `g`", tensor.text),
+                        format!(
+                            "unknown tensor `{}`; components can be given for the metric `g`",
+                            tensor.text
+                        ),
                     ));
                     continue;
                 }
                 if g.is_some() {
-                    lw.errors.push(err(st.span, "the metric is already given by an index formula"));
+                    lw.errors.push(err(
+                        st.span,
+                        "the metric is already given by an index formula",
+                    ));
                     continue;
                 }
                 first_component.get_or_insert(st.span);
@@ -182,7 +201,8 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
                     ));
                     continue;
                 }
-                let (Some(i), Some(j)) = (lw.component_index(&idx[0]), lw.component_index(&idx[1])) else {
+                let (Some(i), Some(j)) = (lw.component_index(&idx[0]), lw.component_index(&idx[1]))
+                else {
                     continue;
                 };
                 let Some(v) = lw.scalar(value) else { continue };
@@ -218,7 +238,10 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
                     lw.errors.push(err(st.span, "the metric is given twice"));
                     continue;
                 }
-                if indices.len() != 2 || indices.iter().any(|i| i.upper) || indices[0].letter == indices[1].letter {
+                if indices.len() != 2
+                    || indices.iter().any(|i| i.upper)
+                    || indices[0].letter == indices[1].letter
+                {
                     lw.errors.push(err(
                         tensor.span,
                         "the metric formula must have two different lower indices, as in `g_ab = ...`",
@@ -227,7 +250,8 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
                 }
                 if let Some(comps) = lw.tensor_components(indices, value) {
                     let n = lw.n;
-                    let m: Vec<Vec<NodeId>> = (0..n).map(|i| comps[i * n..(i + 1) * n].to_vec()).collect();
+                    let m: Vec<Vec<NodeId>> =
+                        (0..n).map(|i| comps[i * n..(i + 1) * n].to_vec()).collect();
                     let ks = lw.kerr_schild(indices, value);
                     g = Some((m, ks, st.span));
                 }
@@ -246,10 +270,26 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
     }
     let end = file.statements.last().map(|s| s.span).unwrap_or_default();
     if name.is_none() {
-        lw.errors.push(err(Span { start: 0, end: 0, line: 1, col: 1 }, "missing `metric NAME` statement"));
+        lw.errors.push(err(
+            Span {
+                start: 0,
+                end: 0,
+                line: 1,
+                col: 1,
+            },
+            "missing `metric NAME` statement",
+        ));
     }
     if lw.coords.is_empty() {
-        lw.errors.push(err(Span { start: 0, end: 0, line: 1, col: 1 }, "missing `coordinates` statement"));
+        lw.errors.push(err(
+            Span {
+                start: 0,
+                end: 0,
+                line: 1,
+                col: 1,
+            },
+            "missing `coordinates` statement",
+        ));
     }
     let n = lw.n;
     let (g, kerr_schild, gspan) = match g {
@@ -265,7 +305,10 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
         }
         None => {
             if lw.errors.is_empty() {
-                lw.errors.push(err(end, "no metric given; write `g_ab = ...` or components `g[t,t] = ...`"));
+                lw.errors.push(err(
+                    end,
+                    "no metric given; write `g_ab = ...` or components `g[t,t] = ...`",
+                ));
             }
             return Err(lw.errors);
         }
@@ -289,7 +332,10 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
     }
     let det = determinant(&mut lw.arena, &g);
     if lw.arena.is_zero(det) {
-        lw.errors.push(err(gspan, "the metric is degenerate: its determinant is identically zero"));
+        lw.errors.push(err(
+            gspan,
+            "the metric is degenerate: its determinant is identically zero",
+        ));
     }
     if !lw.errors.is_empty() {
         return Err(lw.errors);
@@ -311,7 +357,11 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
 
 impl Lowerer {
     fn coord_list(&self) -> String {
-        let v: Vec<String> = self.coords.iter().map(|&c| self.arena.symbol(c).name.clone()).collect();
+        let v: Vec<String> = self
+            .coords
+            .iter()
+            .map(|&c| self.arena.symbol(c).name.clone())
+            .collect();
         if v.is_empty() {
             "none".into()
         } else {
@@ -320,13 +370,19 @@ impl Lowerer {
     }
 
     fn check_fresh(&mut self, id: &Ident) -> bool {
-        let reserved = ["eta", "delta", "g", "d", "sqrt", "sin", "cos", "tan", "exp", "log", "pi"];
+        let reserved = [
+            "eta", "delta", "g", "d", "sqrt", "sin", "cos", "tan", "exp", "log", "pi",
+        ];
         if reserved.contains(&id.text.as_str()) {
-            self.errors.push(err(id.span, format!("`{}` is reserved and cannot be declared", id.text)));
+            self.errors.push(err(
+                id.span,
+                format!("`{}` is reserved and cannot be declared", id.text),
+            ));
             return false;
         }
         if self.names.contains_key(&id.text) || self.tensors.contains_key(&id.text) {
-            self.errors.push(err(id.span, format!("`{}` is already declared", id.text)));
+            self.errors
+                .push(err(id.span, format!("`{}` is already declared", id.text)));
             return false;
         }
         true
@@ -335,11 +391,18 @@ impl Lowerer {
     fn component_index(&mut self, c: &ComponentIndex) -> Option<usize> {
         match c {
             ComponentIndex::Coordinate(id) => {
-                let pos = self.coords.iter().position(|&s| self.arena.symbol(s).name == id.text);
+                let pos = self
+                    .coords
+                    .iter()
+                    .position(|&s| self.arena.symbol(s).name == id.text);
                 if pos.is_none() {
                     self.errors.push(err(
                         id.span,
-                        format!("unknown coordinate `{}`; declared coordinates are {}", id.text, self.coord_list()),
+                        format!(
+                            "unknown coordinate `{}`; declared coordinates are {}",
+                            id.text,
+                            self.coord_list()
+                        ),
                     ));
                 }
                 pos
@@ -357,16 +420,30 @@ impl Lowerer {
         }
     }
 
-    fn lower_let(&mut self, id: &Ident, indices: &[Index], value: &Expr, such_that: Option<&(Expr, Expr)>) {
+    fn lower_let(
+        &mut self,
+        id: &Ident,
+        indices: &[Index],
+        value: &Expr,
+        such_that: Option<&(Expr, Expr)>,
+    ) {
         if indices.is_empty() {
             let Some(v) = self.scalar(value) else { return };
             if !self.check_fresh(id) {
                 return;
             }
-            let s = self.arena.new_symbol(id.text.clone(), SymKind::Def { value: v, relation: None });
+            let s = self.arena.new_symbol(
+                id.text.clone(),
+                SymKind::Def {
+                    value: v,
+                    relation: None,
+                },
+            );
             self.names.insert(id.text.clone(), Name::Sym(s));
             if let Some((lhs, rhs)) = such_that {
-                let (Some(l), Some(r)) = (self.scalar(lhs), self.scalar(rhs)) else { return };
+                let (Some(l), Some(r)) = (self.scalar(lhs), self.scalar(rhs)) else {
+                    return;
+                };
                 let rel = self.arena.sub(l, r);
                 if !self.arena.depends_on(rel, s) {
                     self.errors.push(err(
@@ -375,13 +452,22 @@ impl Lowerer {
                     ));
                     return;
                 }
-                self.arena.set_symbol_kind(s, SymKind::Def { value: v, relation: Some(rel) });
+                self.arena.set_symbol_kind(
+                    s,
+                    SymKind::Def {
+                        value: v,
+                        relation: Some(rel),
+                    },
+                );
                 self.arena.implicit(s);
             }
             return;
         }
         if let Some((lhs, _)) = such_that {
-            self.errors.push(err(lhs.span(), "`such that` applies to scalar definitions only"));
+            self.errors.push(err(
+                lhs.span(),
+                "`such that` applies to scalar definitions only",
+            ));
             return;
         }
         if let Some(c) = self.tensor_components(indices, value) {
@@ -413,7 +499,10 @@ impl Lowerer {
     fn scalar(&mut self, e: &Expr) -> Option<NodeId> {
         let free = self.free(e)?;
         if let Some(i) = free.first() {
-            self.errors.push(err(i.span, format!("free index `{}` in a scalar expression", i.letter)));
+            self.errors.push(err(
+                i.span,
+                format!("free index `{}` in a scalar expression", i.letter),
+            ));
             return None;
         }
         self.value(e, &mut IndexMap::new())
@@ -423,13 +512,20 @@ impl Lowerer {
     fn tensor_components(&mut self, lhs: &[Index], e: &Expr) -> Option<Vec<NodeId>> {
         if let Expr::Vector { elements, span } = e {
             if lhs.len() != 1 {
-                self.errors.push(err(*span, "a vector literal defines a tensor with one index"));
+                self.errors.push(err(
+                    *span,
+                    "a vector literal defines a tensor with one index",
+                ));
                 return None;
             }
             if elements.len() != self.n {
                 self.errors.push(err(
                     *span,
-                    format!("expected {} components (one per coordinate), found {}", self.n, elements.len()),
+                    format!(
+                        "expected {} components (one per coordinate), found {}",
+                        self.n,
+                        elements.len()
+                    ),
                 ));
                 return None;
             }
@@ -448,12 +544,19 @@ impl Lowerer {
                 if v.is_empty() {
                     "none".to_string()
                 } else {
-                    v.iter().map(|(c, u)| format!("{}{c}", if *u { '^' } else { '_' })).collect::<Vec<_>>().join(" ")
+                    v.iter()
+                        .map(|(c, u)| format!("{}{c}", if *u { '^' } else { '_' }))
+                        .collect::<Vec<_>>()
+                        .join(" ")
                 }
             };
             self.errors.push(err(
                 e.span(),
-                format!("free indices {} on the right do not match {} on the left", show(&got), show(&want)),
+                format!(
+                    "free indices {} on the right do not match {} on the left",
+                    show(&got),
+                    show(&want)
+                ),
             ));
             return None;
         }
@@ -461,7 +564,10 @@ impl Lowerer {
         let total = match n.checked_pow(lhs.len() as u32) {
             Some(t) if t <= MAX_COMPONENTS => t,
             _ => {
-                self.errors.push(err(e.span(), format!("this tensor has more than {MAX_COMPONENTS} components")));
+                self.errors.push(err(
+                    e.span(),
+                    format!("this tensor has more than {MAX_COMPONENTS} components"),
+                ));
                 return None;
             }
         };
@@ -486,14 +592,20 @@ impl Lowerer {
                 for a in args {
                     let f = self.free(a)?;
                     if let Some(i) = f.first() {
-                        self.errors.push(err(i.span, "functions take scalar arguments; this index is free"));
+                        self.errors.push(err(
+                            i.span,
+                            "functions take scalar arguments; this index is free",
+                        ));
                         return None;
                     }
                 }
                 Some(vec![])
             }
             Expr::Vector { span, .. } => {
-                self.errors.push(err(*span, "a vector literal can only be the whole value of `let NAME_a = [...]`"));
+                self.errors.push(err(
+                    *span,
+                    "a vector literal can only be the whole value of `let NAME_a = [...]`",
+                ));
                 None
             }
             Expr::Tensor { indices, .. } => self.contract(vec![indices.clone()]),
@@ -502,7 +614,10 @@ impl Lowerer {
                 for x in [base, exp] {
                     let f = self.free(x)?;
                     if let Some(i) = f.first() {
-                        self.errors.push(err(i.span, "a power takes scalar operands; this index is free"));
+                        self.errors.push(err(
+                            i.span,
+                            "a power takes scalar operands; this index is free",
+                        ));
                         return None;
                     }
                 }
@@ -535,7 +650,10 @@ impl Lowerer {
                 for (op, f) in factors {
                     let fi = self.free(f)?;
                     if *op == MulOp::Div && !fi.is_empty() {
-                        self.errors.push(err(f.span(), "cannot divide by an expression with free indices"));
+                        self.errors.push(err(
+                            f.span(),
+                            "cannot divide by an expression with free indices",
+                        ));
                         return None;
                     }
                     groups.push(fi);
@@ -559,7 +677,9 @@ impl Lowerer {
             match same.len() {
                 1 => free.push(*i),
                 2 => {
-                    if same[0].upper == same[1].upper && k == all.iter().position(|j| j.letter == i.letter).unwrap_or(k) {
+                    if same[0].upper == same[1].upper
+                        && k == all.iter().position(|j| j.letter == i.letter).unwrap_or(k)
+                    {
                         let pos = if i.upper { "upper" } else { "lower" };
                         self.errors.push(err(
                             same[1].span,
@@ -587,12 +707,18 @@ impl Lowerer {
             Expr::Number(num) => match Q::parse_decimal(&num.text) {
                 Some(q) => Some(self.arena.num(q)),
                 None => {
-                    self.errors.push(err(num.span, format!("malformed number `{}`", num.text)));
+                    self.errors
+                        .push(err(num.span, format!("malformed number `{}`", num.text)));
                     None
                 }
             },
             Expr::Name(id) => self.name(id),
-            Expr::Call { func, func_span, args, span } => {
+            Expr::Call {
+                func,
+                func_span,
+                args,
+                span,
+            } => {
                 let vals: Option<Vec<NodeId>> = args.iter().map(|a| self.value(a, asg)).collect();
                 let vals = vals?;
                 if let Some(Name::Sym(s)) = self.names.get(func.as_str()).copied() {
@@ -601,7 +727,10 @@ impl Lowerer {
                     }
                 }
                 if vals.len() != 1 {
-                    self.errors.push(err(*span, format!("`{func}` takes one argument, found {}", vals.len())));
+                    self.errors.push(err(
+                        *span,
+                        format!("`{func}` takes one argument, found {}", vals.len()),
+                    ));
                     return None;
                 }
                 if func == "sqrt" {
@@ -632,7 +761,10 @@ impl Lowerer {
                 match self.arena.as_num(x).cloned() {
                     Some(q) => Some(self.arena.pow(b, q)),
                     None => {
-                        self.errors.push(err(exp.span(), "an exponent must be a rational number such as `2` or `(3/2)`"));
+                        self.errors.push(err(
+                            exp.span(),
+                            "an exponent must be a rational number such as `2` or `(3/2)`",
+                        ));
                         None
                     }
                 }
@@ -641,7 +773,11 @@ impl Lowerer {
                 let mut vs = Vec::with_capacity(terms.len());
                 for (op, t) in terms {
                     let v = self.value(t, asg)?;
-                    vs.push(if *op == AddOp::Sub { self.arena.neg(v) } else { v });
+                    vs.push(if *op == AddOp::Sub {
+                        self.arena.neg(v)
+                    } else {
+                        v
+                    });
                 }
                 Some(self.arena.add(&vs))
             }
@@ -655,7 +791,14 @@ impl Lowerer {
                     let mut parts = Vec::with_capacity(factors.len());
                     for (op, f) in factors {
                         let v = lw.value(f, asg)?;
-                        parts.push((v, if *op == MulOp::Div { Q::from(-1) } else { Q::one() }));
+                        parts.push((
+                            v,
+                            if *op == MulOp::Div {
+                                Q::from(-1)
+                            } else {
+                                Q::one()
+                            },
+                        ));
                     }
                     Some(lw.arena.mul_pow(Q::one(), &parts))
                 })
@@ -665,7 +808,9 @@ impl Lowerer {
                 let dummies = dummy_letters(&groups, asg);
                 let name = name.clone();
                 let indices = indices.clone();
-                self.sum_over(&dummies, asg, |lw, asg| lw.tensor_value(&name, &indices, asg))
+                self.sum_over(&dummies, asg, |lw, asg| {
+                    lw.tensor_value(&name, &indices, asg)
+                })
             }
             Expr::Deriv { index, arg, .. } => {
                 let fa = self.free(arg)?;
@@ -717,7 +862,10 @@ impl Lowerer {
             return Some(self.arena.sym(s));
         }
         if id.text == "pi" {
-            self.errors.push(err(id.span, "`pi` is not supported in exact expressions yet"));
+            self.errors.push(err(
+                id.span,
+                "`pi` is not supported in exact expressions yet",
+            ));
             return None;
         }
         let mut groups = vec![format!("coordinates are {}", self.coord_list())];
@@ -736,18 +884,32 @@ impl Lowerer {
         if !defs.is_empty() {
             groups.push(format!("definitions {}", defs.join(", ")));
         }
-        self.errors.push(err(id.span, format!("unknown name `{}`; declared {}", id.text, groups.join("; "))));
+        self.errors.push(err(
+            id.span,
+            format!("unknown name `{}`; declared {}", id.text, groups.join("; ")),
+        ));
         None
     }
 
-    fn tensor_value(&mut self, name: &Ident, indices: &[Index], asg: &IndexMap<char, usize>) -> Option<NodeId> {
-        let vals: Option<Vec<usize>> = indices.iter().map(|i| asg.get(&i.letter).copied()).collect();
+    fn tensor_value(
+        &mut self,
+        name: &Ident,
+        indices: &[Index],
+        asg: &IndexMap<char, usize>,
+    ) -> Option<NodeId> {
+        let vals: Option<Vec<usize>> = indices
+            .iter()
+            .map(|i| asg.get(&i.letter).copied())
+            .collect();
         let vals = vals?;
         let n = self.n;
         match name.text.as_str() {
             "eta" => {
                 if indices.len() != 2 || indices[0].upper != indices[1].upper {
-                    self.errors.push(err(name.span, "`eta` takes two indices in the same position: `eta_ab` or `eta^ab`"));
+                    self.errors.push(err(
+                        name.span,
+                        "`eta` takes two indices in the same position: `eta_ab` or `eta^ab`",
+                    ));
                     return None;
                 }
                 let v = if vals[0] != vals[1] {
@@ -761,24 +923,35 @@ impl Lowerer {
             }
             "delta" => {
                 if indices.len() != 2 || indices[0].upper == indices[1].upper {
-                    self.errors.push(err(name.span, "`delta` takes one upper and one lower index: `delta^a_b`"));
+                    self.errors.push(err(
+                        name.span,
+                        "`delta` takes one upper and one lower index: `delta^a_b`",
+                    ));
                     return None;
                 }
                 Some(self.arena.int(i64::from(vals[0] == vals[1])))
             }
             "g" => {
-                self.errors.push(err(name.span, "the metric `g` cannot be used before it is defined"));
+                self.errors.push(err(
+                    name.span,
+                    "the metric `g` cannot be used before it is defined",
+                ));
                 None
             }
             other => {
                 let Some(t) = self.tensors.get(other).cloned() else {
-                    self.errors.push(err(name.span, format!("unknown tensor `{other}`")));
+                    self.errors
+                        .push(err(name.span, format!("unknown tensor `{other}`")));
                     return None;
                 };
                 if t.upper.len() != indices.len() {
                     self.errors.push(err(
                         name.span,
-                        format!("`{other}` has {} indices, written with {}", t.upper.len(), indices.len()),
+                        format!(
+                            "`{other}` has {} indices, written with {}",
+                            t.upper.len(),
+                            indices.len()
+                        ),
                     ));
                     return None;
                 }
@@ -801,20 +974,26 @@ impl Lowerer {
 
     /// Recognises `g_ab = F_ab + S l_a l_b` (in either order) with `F` a constant tensor.
     fn kerr_schild(&mut self, lhs: &[Index], e: &Expr) -> Option<KerrSchild> {
-        let Expr::Sum { terms, .. } = e else { return None };
+        let Expr::Sum { terms, .. } = e else {
+            return None;
+        };
         if terms.len() != 2 || terms.iter().any(|(op, _)| *op != AddOp::Add) {
             return None;
         }
         let n = self.n;
         for (flat_i, prod_i) in [(0, 1), (1, 0)] {
             let flat_e = &terms[flat_i].1;
-            let Expr::Product { factors, .. } = &terms[prod_i].1 else { continue };
+            let Expr::Product { factors, .. } = &terms[prod_i].1 else {
+                continue;
+            };
             // Exactly two factors carrying indices, the same rank-1 tensor with lhs[0], lhs[1].
             let mut vecs = vec![];
             let mut scalars = vec![];
             for (op, f) in factors {
                 match f {
-                    Expr::Tensor { name, indices, .. } if indices.len() == 1 && *op == MulOp::Mul => {
+                    Expr::Tensor { name, indices, .. }
+                        if indices.len() == 1 && *op == MulOp::Mul =>
+                    {
                         vecs.push((name.text.clone(), indices[0].letter))
                     }
                     _ => scalars.push((op, f)),
@@ -824,7 +1003,9 @@ impl Lowerer {
                 continue;
             }
             let letters = [vecs[0].1, vecs[1].1];
-            if !(letters == [lhs[0].letter, lhs[1].letter] || letters == [lhs[1].letter, lhs[0].letter]) {
+            if !(letters == [lhs[0].letter, lhs[1].letter]
+                || letters == [lhs[1].letter, lhs[0].letter])
+            {
                 continue;
             }
             let flat_c = self.tensor_components(lhs, flat_e)?;
@@ -838,14 +1019,27 @@ impl Lowerer {
                     return None;
                 }
                 let v = self.value(f, &mut asg)?;
-                parts.push((v, if *op == MulOp::Div { Q::from(-1) } else { Q::one() }));
+                parts.push((
+                    v,
+                    if *op == MulOp::Div {
+                        Q::from(-1)
+                    } else {
+                        Q::one()
+                    },
+                ));
             }
             let scale = self.arena.mul_pow(Q::one(), &parts);
             let l = self.tensors.get(&vecs[0].0)?.comps.clone();
-            let flat: Vec<Vec<NodeId>> = (0..n).map(|i| flat_c[i * n..(i + 1) * n].to_vec()).collect();
+            let flat: Vec<Vec<NodeId>> = (0..n)
+                .map(|i| flat_c[i * n..(i + 1) * n].to_vec())
+                .collect();
             // The flat part must be invertible for the shortcut to apply.
             let inv = block_inverse(&mut self.arena, &flat);
-            if inv.iter().flatten().any(|&c| self.arena.as_num(c).is_none()) {
+            if inv
+                .iter()
+                .flatten()
+                .any(|&c| self.arena.as_num(c).is_none())
+            {
                 return None;
             }
             return Some(KerrSchild { flat, scale, l });

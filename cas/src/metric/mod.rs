@@ -29,6 +29,9 @@ pub fn render_errors(errors: &[ParseError], file_name: &str, src: &str) -> Strin
 pub fn load_file(path: &std::path::Path) -> Result<Lowered, String> {
     let src = std::fs::read_to_string(path)
         .map_err(|e| format!("error: cannot read `{}`: {e}", path.display()))?;
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     load(&src).map_err(|errs| render_errors(&errs, &name, &src))
 }

@@ -1,0 +1,361 @@
+//! The numeric kernels of a metric: which functions are generated, their inputs, their
+//! independent components as arena nodes, and how the full outputs are rebuilt from them.
+//!
+//! Every function is a set of roots in the metric's arena; [`crate::cse::compile`] turns
+//! them into one straight-line program each, which `metricgen eval` runs and
+//! [`crate::emit`] writes as Rust.
+
+use crate::curvature::{Condition, Curvature, Metric, RankOneInverse};
+use crate::expr::{Arena, NodeId, SymId, SymKind};
+use crate::rational::Q;
+
+/// How a function's independent values fill its return value.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// A nested array with these dimensions, filled position by position (row-major).
+    Array(Vec<usize>),
+    /// A pair of arrays of this length: `([f64; n], [f64; n])`.
+    Pair(usize),
+    /// A comparison of the two values (the capture predicate).
+    Bool(crate::curvature::Cmp),
+}
+
+/// Where one output position's value comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fill {
+    /// Zero by symmetry or identically.
+    Zero,
+    /// Independent value `i`.
+    Value(usize),
+    /// Minus independent value `i`.
+    Neg(usize),
+}
+
+/// One generated function.
+#[derive(Clone, Debug)]
+pub struct KernelFn {
+    /// Function name in the generated module.
+    pub name: &'static str,
+    /// Doc comment: the formula and the index convention.
+    pub doc: String,
+    /// Extra vector arguments after `x` and the parameters, e.g. `k` for the geodesic.
+    pub extra: Vec<&'static str>,
+    /// The return value's shape.
+    pub shape: Shape,
+    /// For every output position (row-major), where its value comes from.
+    pub fill: Vec<Fill>,
+    /// The independent values, as arena nodes (only nonzero ones are computed).
+    pub roots: Vec<NodeId>,
+}
+
+impl KernelFn {
+    /// Number of independent components computed (nonzero roots).
+    pub fn components(&self, arena: &Arena) -> usize {
+        match self.shape {
+            Shape::Bool(_) => 1,
+            _ => self.roots.iter().filter(|&&r| !arena.is_zero(r)).count(),
+        }
+    }
+}
+
+/// All kernels of a metric, with the symbols of their extra inputs.
+#[derive(Clone, Debug)]
+pub struct Kernels {
+    /// The functions, in emission order.
+    pub functions: Vec<KernelFn>,
+    /// Extra input symbols by name (`k` → 4 symbols), in the order the functions take them.
+    pub extra_symbols: Vec<(&'static str, Vec<SymId>)>,
+    /// The derived curvature (shared by the functions).
+    pub curvature: Curvature,
+}
+
+impl Kernels {
+    /// The input symbols of a function, in program input order: coordinates, parameters,
+    /// then its extra vectors.
+    pub fn inputs(&self, metric: &Metric, f: &KernelFn) -> Vec<SymId> {
+        let mut v: Vec<SymId> = metric.coords.clone();
+        v.extend(&metric.params);
+        for e in &f.extra {
+            if let Some((_, syms)) = self.extra_symbols.iter().find(|(n, _)| n == e) {
+                v.extend(syms);
+            }
+        }
+        v
+    }
+
+    /// A function by name.
+    pub fn get(&self, name: &str) -> Option<&KernelFn> {
+        self.functions.iter().find(|f| f.name == name)
+    }
+}
+
+fn vector_symbols(arena: &mut Arena, name: &str, n: usize) -> Vec<SymId> {
+    (0..n)
+        .map(|i| {
+            let s = format!("{name}{i}");
+            arena
+                .symbol_by_name(&s)
+                .unwrap_or_else(|| arena.new_symbol(s, SymKind::Temp))
+        })
+        .collect()
+}
+
+/// Symmetric-matrix roots (`a <= b`) and their fill.
+fn symmetric2(m: &[Vec<NodeId>]) -> (Vec<NodeId>, Vec<Fill>) {
+    let n = m.len();
+    let mut roots = Vec::new();
+    let mut idx = vec![vec![0usize; n]; n];
+    for a in 0..n {
+        for b in a..n {
+            idx[a][b] = roots.len();
+            idx[b][a] = roots.len();
+            roots.push(m[a][b]);
+        }
+    }
+    let mut fill = Vec::new();
+    for a in 0..n {
+        for b in 0..n {
+            fill.push(Fill::Value(idx[a][b]));
+        }
+    }
+    (roots, fill)
+}
+
+/// Derives every kernel of `metric`.
+pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
+    let n = metric.coords.len();
+    let curv = Curvature::derive(arena, metric);
+    let k = vector_symbols(arena, "k", n);
+    let j = vector_symbols(arena, "j", n);
+    let p = vector_symbols(arena, "p", n);
+    let kn: Vec<NodeId> = k.iter().map(|&s| arena.sym(s)).collect();
+    let jn: Vec<NodeId> = j.iter().map(|&s| arena.sym(s)).collect();
+    let pn: Vec<NodeId> = p.iter().map(|&s| arena.sym(s)).collect();
+    let mut functions = Vec::new();
+
+    let (roots, fill) = symmetric2(&metric.g);
+    functions.push(KernelFn {
+        name: "metric",
+        doc: "The metric `g_ab`: `g[a][b]`.".into(),
+        extra: vec![],
+        shape: Shape::Array(vec![n, n]),
+        fill,
+        roots,
+    });
+    let (roots, fill) = symmetric2(&curv.g_inv);
+    functions.push(KernelFn {
+        name: "inverse_metric",
+        doc: format!(
+            "The inverse metric `g^ab`: `g_inv[a][b]` ({:?}).",
+            curv.inverse_method
+        ),
+        extra: vec![],
+        shape: Shape::Array(vec![n, n]),
+        fill,
+        roots,
+    });
+
+    // ∂_c g_ab: independent in a <= b.
+    let mut roots = Vec::new();
+    let mut fill = Vec::new();
+    let mut index = vec![vec![vec![0usize; n]; n]; n];
+    for c in 0..n {
+        for a in 0..n {
+            for b in a..n {
+                index[c][a][b] = roots.len();
+                index[c][b][a] = roots.len();
+                roots.push(curv.dg[c][a][b]);
+            }
+        }
+    }
+    for c in 0..n {
+        for a in 0..n {
+            for b in 0..n {
+                fill.push(Fill::Value(index[c][a][b]));
+            }
+        }
+    }
+    functions.push(KernelFn {
+        name: "metric_derivatives",
+        doc: "Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`.".into(),
+        extra: vec![],
+        shape: Shape::Array(vec![n, n, n]),
+        fill,
+        roots,
+    });
+
+    // Γ^a_bc: independent in b <= c.
+    let mut roots = Vec::new();
+    let mut fill = Vec::new();
+    for a in 0..n {
+        for b in 0..n {
+            for c in b..n {
+                index[a][b][c] = roots.len();
+                index[a][c][b] = roots.len();
+                roots.push(curv.gamma[a][b][c]);
+            }
+        }
+    }
+    for a in 0..n {
+        for b in 0..n {
+            for c in 0..n {
+                fill.push(Fill::Value(index[a][b][c]));
+            }
+        }
+    }
+    functions.push(KernelFn {
+        name: "christoffel",
+        doc: "Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; \
+              only `b <= c` is computed, the rest is copied."
+            .into(),
+        extra: vec![],
+        shape: Shape::Array(vec![n, n, n]),
+        fill,
+        roots,
+    });
+
+    // Geodesic acceleration −Γ^a_bc k^b k^c = −g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c).
+    let mut lowered = Vec::new();
+    for d in 0..n {
+        let mut terms = Vec::new();
+        for b in 0..n {
+            for c in 0..n {
+                let t1 = arena.mul(&[curv.dg[b][d][c], kn[b], kn[c]]);
+                let t2 = arena.mul(&[curv.dg[d][b][c], kn[b], kn[c]]);
+                let t2 = arena.scale(Q::new(-1, 2), t2);
+                terms.push(t1);
+                terms.push(t2);
+            }
+        }
+        lowered.push(arena.add(&terms));
+    }
+    let roots: Vec<NodeId> = curv
+        .raise(arena, &lowered)
+        .into_iter()
+        .map(|v| arena.neg(v))
+        .collect();
+    functions.push(KernelFn {
+        name: "geodesic_acceleration",
+        doc: "The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, \
+              contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`."
+            .into(),
+        extra: vec!["k"],
+        shape: Shape::Array(vec![n]),
+        fill: (0..n).map(Fill::Value).collect(),
+        roots,
+    });
+
+    // Hamiltonian H = ½ g^ab p_a p_b, with the rank-one structure kept when there is one:
+    // H = ½ p·F^-1·p − ½ factor (u·p)².
+    let ham = match &metric.kerr_schild {
+        Some(ks) => {
+            let ro = RankOneInverse::new(arena, ks);
+            let mut flat_terms = Vec::new();
+            for a in 0..n {
+                for b in 0..n {
+                    flat_terms.push(arena.mul(&[ro.flat_inv[a][b], pn[a], pn[b]]));
+                }
+            }
+            let flat = arena.add(&flat_terms);
+            let up_terms: Vec<NodeId> = (0..n).map(|a| arena.mul(&[ro.up[a], pn[a]])).collect();
+            let up = arena.add(&up_terms);
+            let up2 = arena.powi(up, 2);
+            let rank = arena.mul(&[ro.factor, up2]);
+            let diff = arena.sub(flat, rank);
+            arena.scale(Q::new(1, 2), diff)
+        }
+        None => {
+            let mut terms = Vec::new();
+            for a in 0..n {
+                for b in 0..n {
+                    terms.push(arena.mul(&[curv.g_inv[a][b], pn[a], pn[b]]));
+                }
+            }
+            let s = arena.add(&terms);
+            arena.scale(Q::new(1, 2), s)
+        }
+    };
+    let mut roots = Vec::new();
+    for &ps in &p {
+        roots.push(arena.diff(ham, ps));
+    }
+    for &c in &metric.coords {
+        let d = arena.diff(ham, c);
+        roots.push(arena.neg(d));
+    }
+    functions.push(KernelFn {
+        name: "hamiltonian_rhs",
+        doc: "Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: \
+              returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`."
+            .into(),
+        extra: vec!["p"],
+        shape: Shape::Pair(n),
+        fill: (0..2 * n).map(Fill::Value).collect(),
+        roots,
+    });
+
+    // Riemann: the independent R_abcd.
+    let roots: Vec<NodeId> = curv.riemann_low.iter().map(|p| p.1).collect();
+    let count = roots.len();
+    functions.push(KernelFn {
+        name: "riemann",
+        doc: format!(
+            "The {count} independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; \
+             `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. \
+             The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`."
+        ),
+        extra: vec![],
+        shape: Shape::Array(vec![count]),
+        fill: (0..count).map(Fill::Value).collect(),
+        roots,
+    });
+
+    // Geodesic deviation −R^a_bcd k^b J^c k^d = −g^ae R_ebcd k^b J^c k^d.
+    let low = curv.riemann_low_full(arena);
+    let mut lowered = Vec::new();
+    for e in 0..n {
+        let mut terms = Vec::new();
+        for b in 0..n {
+            for c in 0..n {
+                for d in 0..n {
+                    if !arena.is_zero(low[e][b][c][d]) {
+                        terms.push(arena.mul(&[low[e][b][c][d], kn[b], jn[c], kn[d]]));
+                    }
+                }
+            }
+        }
+        lowered.push(arena.add(&terms));
+    }
+    let roots: Vec<NodeId> = curv
+        .raise(arena, &lowered)
+        .into_iter()
+        .map(|v| arena.neg(v))
+        .collect();
+    functions.push(KernelFn {
+        name: "geodesic_deviation",
+        doc: "The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` \
+              and the deviation vector `J`, contracted inside the kernel."
+            .into(),
+        extra: vec!["k", "j"],
+        shape: Shape::Array(vec![n]),
+        fill: (0..n).map(Fill::Value).collect(),
+        roots,
+    });
+
+    if let Some(Condition { lhs, op, rhs }) = metric.capture {
+        functions.push(KernelFn {
+            name: "is_captured",
+            doc: "Whether a ray at `x` counts as captured (the metric file's `capture` condition)."
+                .into(),
+            extra: vec![],
+            shape: Shape::Bool(op),
+            fill: vec![],
+            roots: vec![lhs, rhs],
+        });
+    }
+    Kernels {
+        functions,
+        extra_symbols: vec![("k", k), ("j", j), ("p", p)],
+        curvature: curv,
+    }
+}
