@@ -889,6 +889,14 @@ impl<'g> Lowerer<'g> {
     }
 
     fn add(&mut self, a: Reg, b: Reg) -> Reg {
+        if let Some(q) = self.as_const(b).filter(|q| q.is_negative()).cloned() {
+            let k = self.emit(Inst::Const(-q));
+            return self.sub(a, k);
+        }
+        if let Some(q) = self.as_const(a).filter(|q| q.is_negative()).cloned() {
+            let k = self.emit(Inst::Const(-q));
+            return self.sub(b, k);
+        }
         match (self.as_neg(a), self.as_neg(b)) {
             (Some(x), Some(y)) => {
                 let s = self.add(x, y);

@@ -8,6 +8,7 @@
 pub mod cse;
 pub mod curvature;
 pub mod diff;
+pub mod emit;
 pub mod eval;
 pub mod expr;
 pub mod kernel;

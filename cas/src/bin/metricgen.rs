@@ -1,31 +1,57 @@
-//! `metricgen`: metric files in; curvature values, operation counts and kernels out.
+//! `metricgen`: metric files in; Rust kernels, operation counts and curvature values out.
 //!
-//! `metricgen eval FILE.metric --at t,x,y,z --set M=1 --quantity riemann --json` evaluates a
-//! derived quantity at a point (every component, including those rebuilt from symmetries).
+//! - `metricgen kerr.metric > kernels/src/kerr.rs` prints the generated kernel module
+//!   (`--no-cse` for the raw expression trees, `-o FILE` to write a file atomically);
+//! - `metricgen stats kerr.metric [--json]` prints operation counts per function;
+//! - `metricgen eval kerr.metric --at 0,3,4,5 --set M=1 --set a=0.9 --quantity riemann --json`
+//!   evaluates a quantity by running the same optimised programs that are emitted.
 
-use cas::curvature::Curvature;
-use cas::eval::{Env, Evaluator};
+use cas::cse::{compile, raw_counts, CseOptions};
+use cas::curvature::riemann_lookup;
+use cas::emit::{emit_file, EmitOptions};
+use cas::kernel::{kernels, Fill, Kernels};
 use cas::metric::{load_file, Lowered};
-use cas::NodeId;
 use clap::{Parser, Subcommand, ValueEnum};
-use std::path::PathBuf;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
 #[command(
     name = "metricgen",
     version,
-    about = "Exact curvature and numeric kernels from a metric file"
+    about = "Exact curvature and optimised Rust kernels from a metric file",
+    args_conflicts_with_subcommands = true,
+    after_help = "With a FILE and no subcommand, prints the generated Rust kernel module."
 )]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
+    /// The metric file to generate kernels for.
+    file: Option<PathBuf>,
+    /// Emit the raw expression trees (no common-subexpression elimination).
+    #[arg(long)]
+    no_cse: bool,
+    /// Write to this file (a temporary file renamed into place) instead of stdout.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
 enum Command {
-    /// Evaluate a derived quantity at a point.
+    /// Evaluate a derived quantity at a point, running the optimised programs.
     Eval(EvalArgs),
+    /// Operation counts per generated function, raw and CSE'd.
+    Stats(StatsArgs),
+}
+
+#[derive(clap::Args)]
+struct StatsArgs {
+    /// The metric file.
+    file: PathBuf,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(clap::Args)]
@@ -41,7 +67,7 @@ struct EvalArgs {
     /// What to evaluate.
     #[arg(long, value_enum)]
     quantity: Quantity,
-    /// Print JSON `{"quantity": Q, "value": V}` (the default and only format for now).
+    /// Print JSON `{"quantity": Q, "value": V}` (the only format).
     #[arg(long)]
     json: bool,
 }
@@ -72,11 +98,24 @@ impl Quantity {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Eval(args) => eval(args),
+        Some(Command::Eval(args)) => eval(args),
+        Some(Command::Stats(args)) => stats(args),
+        None => match cli.file {
+            Some(file) => generate(&file, cli.no_cse, cli.output.as_deref()),
+            None => Err("error: no metric file given; try `metricgen --help`".into()),
+        },
     };
     match result {
         Ok(out) => {
-            println!("{out}");
+            if !out.is_empty() {
+                let mut stdout = std::io::stdout().lock();
+                if let Err(e) = stdout.write_all(out.as_bytes()).and_then(|_| stdout.flush()) {
+                    if e.kind() != std::io::ErrorKind::BrokenPipe {
+                        eprintln!("error: cannot write the output: {e}");
+                        return ExitCode::FAILURE;
+                    }
+                }
+            }
             ExitCode::SUCCESS
         }
         Err(msg) => {
@@ -86,64 +125,125 @@ fn main() -> ExitCode {
     }
 }
 
-/// A nested array of nodes of any rank.
-enum Tree {
-    Leaf(NodeId),
-    List(Vec<Tree>),
+fn file_name(path: &Path) -> String {
+    path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
 }
 
-fn tree2(m: &[Vec<NodeId>]) -> Tree {
-    Tree::List(
-        m.iter()
-            .map(|r| Tree::List(r.iter().map(|&x| Tree::Leaf(x)).collect()))
-            .collect(),
-    )
-}
-
-fn tree3(m: &[Vec<Vec<NodeId>>]) -> Tree {
-    Tree::List(m.iter().map(|r| tree2(r)).collect())
-}
-
-fn to_json(t: &Tree, ev: &mut Evaluator) -> serde_json::Value {
-    match t {
-        Tree::Leaf(id) => serde_json::json!(ev.eval(*id)),
-        Tree::List(v) => serde_json::Value::Array(v.iter().map(|x| to_json(x, ev)).collect()),
+/// Generates the kernel module; returns it for stdout, or writes it atomically to `output`.
+fn generate(file: &Path, no_cse: bool, output: Option<&Path>) -> Result<String, String> {
+    let Lowered { mut arena, metric } = load_file(file)?;
+    let ks = kernels(&mut arena, &metric);
+    let opts = EmitOptions {
+        raw: no_cse,
+        raw_limit: 0,
+        source_name: file_name(file),
+    };
+    let (text, report) = emit_file(&arena, &metric, &ks, &opts).map_err(|e| format!("error: {e}"))?;
+    for (name, ops) in &report.skipped {
+        eprintln!("note: raw `{name}` not emitted: {ops} operations, over the 50,000 limit");
     }
+    match output {
+        None => Ok(text),
+        Some(path) => {
+            write_atomically(path, text.as_bytes())
+                .map_err(|e| format!("error: cannot write `{}`: {e}", path.display()))?;
+            Ok(String::new())
+        }
+    }
+}
+
+/// Writes to a temporary file beside `path`, then renames it into place.
+fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let tmp = dir.join(format!(".{}.{}.tmp", file_name(path), std::process::id()));
+    let result = std::fs::File::create(&tmp)
+        .and_then(|mut f| f.write_all(bytes).and_then(|_| f.sync_all()))
+        .and_then(|_| std::fs::rename(&tmp, path));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+fn stats(args: StatsArgs) -> Result<String, String> {
+    let Lowered { mut arena, metric } = load_file(&args.file)?;
+    let ks = kernels(&mut arena, &metric);
+    let mut rows = Vec::new();
+    let mut prelude_total = 0;
+    for f in &ks.functions {
+        let inputs = ks.inputs(&metric, f);
+        let prog = compile(&arena, &f.roots, &inputs, &CseOptions::default()).map_err(|e| format!("error: {e}"))?;
+        let (cse, prelude) = prog.counts();
+        prelude_total = prelude_total.max(prelude.total());
+        let raw = raw_counts(&arena, &f.roots, &inputs).map_err(|e| format!("error: {e}"))?;
+        rows.push((f.name, f.components(&arena), raw, cse));
+    }
+    if args.json {
+        let counts = |c: &cas::program::OpCounts| {
+            serde_json::json!({"add": c.add, "mul": c.mul, "div": c.div, "call": c.call, "total": c.total()})
+        };
+        let functions: Vec<serde_json::Value> = rows
+            .iter()
+            .map(|(name, n, raw, cse)| {
+                serde_json::json!({"name": name, "components": n, "raw": counts(raw), "cse": counts(cse)})
+            })
+            .collect();
+        let v = serde_json::json!({"metric": metric.name, "functions": functions, "prelude": prelude_total});
+        return Ok(format!("{v}\n"));
+    }
+    let mut out = format!("metric {} (counts exclude the {prelude_total}-operation prelude)\n", metric.name);
+    out.push_str(&format!(
+        "{:<24} {:>10} {:>12} {:>8} {:>22} {:>8}\n",
+        "function", "components", "raw", "cse", "cse add/mul/div/call", "ratio"
+    ));
+    for (name, n, raw, cse) in &rows {
+        out.push_str(&format!(
+            "{:<24} {:>10} {:>12} {:>8} {:>22} {:>7.1}x\n",
+            name,
+            n,
+            raw.total(),
+            cse.total(),
+            format!("{}/{}/{}/{}", cse.add, cse.mul, cse.div, cse.call),
+            raw.total() as f64 / cse.total().max(1) as f64
+        ));
+    }
+    Ok(out)
+}
+
+/// Runs a kernel's optimised program and returns its full (filled) output.
+fn run(arena: &cas::Arena, metric: &cas::curvature::Metric, ks: &Kernels, name: &str, inputs: &[f64]) -> Result<Vec<f64>, String> {
+    let f = ks.get(name).ok_or_else(|| format!("error: no `{name}` kernel"))?;
+    let syms = ks.inputs(metric, f);
+    let prog = compile(arena, &f.roots, &syms, &CseOptions::default()).map_err(|e| format!("error: {e}"))?;
+    let v = prog.eval(inputs);
+    Ok(f.fill
+        .iter()
+        .map(|fl| match fl {
+            Fill::Zero => 0.0,
+            Fill::Value(i) => v[*i],
+            Fill::Neg(i) => -v[*i],
+        })
+        .collect())
 }
 
 fn eval(args: EvalArgs) -> Result<String, String> {
     let Lowered { mut arena, metric } = load_file(&args.file)?;
+    let n = metric.coords.len();
     let point: Vec<f64> = args
         .at
         .split(',')
-        .map(|s| {
-            s.trim()
-                .parse::<f64>()
-                .map_err(|_| format!("error: `--at`: `{s}` is not a number"))
-        })
+        .map(|s| s.trim().parse::<f64>().map_err(|_| format!("error: `--at`: `{s}` is not a number")))
         .collect::<Result<_, _>>()?;
-    if point.len() != metric.coords.len() {
+    if point.len() != n {
         return Err(format!(
-            "error: `--at` has {} values; the metric has {} coordinates ({})",
+            "error: `--at` has {} values; the metric has {n} coordinates ({})",
             point.len(),
-            metric.coords.len(),
-            metric
-                .coords
-                .iter()
-                .map(|&c| arena.symbol(c).name.clone())
-                .collect::<Vec<_>>()
-                .join(", ")
+            metric.coords.iter().map(|&c| arena.symbol(c).name.clone()).collect::<Vec<_>>().join(", ")
         ));
     }
-    let mut env = Env::new();
-    for (&c, &v) in metric.coords.iter().zip(&point) {
-        env.set(c, v);
-    }
-    let mut given = vec![false; metric.params.len()];
+    let mut params = vec![None; metric.params.len()];
     for s in &args.set {
-        let (name, value) = s
-            .split_once('=')
-            .ok_or_else(|| format!("error: `--set {s}`: expected NAME=VALUE"))?;
+        let (name, value) = s.split_once('=').ok_or_else(|| format!("error: `--set {s}`: expected NAME=VALUE"))?;
         let value: f64 = value
             .trim()
             .parse()
@@ -153,52 +253,117 @@ fn eval(args: EvalArgs) -> Result<String, String> {
             .iter()
             .position(|&p| arena.symbol(p).name == name.trim())
             .ok_or_else(|| format!("error: `--set {s}`: the metric has no parameter `{name}`"))?;
-        env.set(metric.params[k], value);
-        given[k] = true;
+        params[k] = Some(value);
     }
     let missing: Vec<String> = metric
         .params
         .iter()
-        .zip(&given)
-        .filter(|(_, g)| !**g)
+        .zip(&params)
+        .filter(|(_, g)| g.is_none())
         .map(|(&p, _)| arena.symbol(p).name.clone())
         .collect();
     if !missing.is_empty() {
-        return Err(format!(
-            "error: no value for parameter(s) {}; pass `--set NAME=VALUE`",
-            missing.join(", ")
-        ));
+        return Err(format!("error: no value for parameter(s) {}; pass `--set NAME=VALUE`", missing.join(", ")));
     }
-    let tree = match args.quantity {
-        Quantity::Metric => tree2(&metric.g),
+    let mut inputs = point.clone();
+    inputs.extend(params.iter().map(|p| p.unwrap_or(f64::NAN)));
+    let ks = kernels(&mut arena, &metric);
+    let nested = |flat: &[f64], dims: &[usize]| -> serde_json::Value { nest(flat, dims) };
+    let value = match args.quantity {
+        Quantity::Metric => nested(&run(&arena, &metric, &ks, "metric", &inputs)?, &[n, n]),
+        Quantity::InverseMetric => nested(&run(&arena, &metric, &ks, "inverse_metric", &inputs)?, &[n, n]),
+        Quantity::Christoffel => nested(&run(&arena, &metric, &ks, "christoffel", &inputs)?, &[n, n, n]),
         q => {
-            let c = Curvature::derive(&mut arena, &metric);
+            let g_inv = run(&arena, &metric, &ks, "inverse_metric", &inputs)?;
+            let stored = run(&arena, &metric, &ks, "riemann", &inputs)?;
+            let keys = ks.curvature.riemann_indices();
+            let low = |ix: [usize; 4]| -> f64 {
+                riemann_lookup(&keys, ix).into_iter().map(|(s, i)| s as f64 * stored[i]).sum()
+            };
+            let mut r_low = vec![0.0; n * n * n * n];
+            for (flat, v) in r_low.iter_mut().enumerate() {
+                let ix = [flat / (n * n * n), (flat / (n * n)) % n, (flat / n) % n, flat % n];
+                *v = low(ix);
+            }
+            let at = |a: usize, b: usize, c: usize, d: usize| r_low[((a * n + b) * n + c) * n + d];
+            let gi = |a: usize, b: usize| g_inv[a * n + b];
             match q {
-                Quantity::InverseMetric => tree2(&c.g_inv),
-                Quantity::Christoffel => tree3(&c.gamma),
                 Quantity::Riemann => {
-                    let r = c.riemann_up(&mut arena);
-                    Tree::List(r.iter().map(|x| tree3(x)).collect())
+                    let mut up = vec![0.0; n * n * n * n];
+                    for a in 0..n {
+                        for b in 0..n {
+                            for c in 0..n {
+                                for d in 0..n {
+                                    up[((a * n + b) * n + c) * n + d] = (0..n).map(|e| gi(a, e) * at(e, b, c, d)).sum();
+                                }
+                            }
+                        }
+                    }
+                    nested(&up, &[n, n, n, n])
                 }
-                Quantity::Ricci => tree2(&c.ricci(&mut arena)),
-                Quantity::Kretschmann => Tree::Leaf(c.kretschmann(&mut arena)),
-                Quantity::Metric => unreachable!(),
+                Quantity::Ricci => {
+                    let mut ric = vec![0.0; n * n];
+                    for b in 0..n {
+                        for d in 0..n {
+                            let mut s = 0.0;
+                            for a in 0..n {
+                                for c in 0..n {
+                                    s += gi(a, c) * at(a, b, c, d);
+                                }
+                            }
+                            ric[b * n + d] = s;
+                        }
+                    }
+                    nested(&ric, &[n, n])
+                }
+                _ => {
+                    // K = R_abcd R^abcd with all indices raised numerically.
+                    let mut k = 0.0;
+                    let mut up1 = vec![0.0; n * n * n * n];
+                    for a in 0..n {
+                        for b in 0..n {
+                            for c in 0..n {
+                                for d in 0..n {
+                                    let mut s = 0.0;
+                                    for e in 0..n {
+                                        for f in 0..n {
+                                            s += gi(a, e) * gi(b, f) * at(e, f, c, d);
+                                        }
+                                    }
+                                    up1[((a * n + b) * n + c) * n + d] = s;
+                                }
+                            }
+                        }
+                    }
+                    for a in 0..n {
+                        for b in 0..n {
+                            for c in 0..n {
+                                for d in 0..n {
+                                    let mut s = 0.0;
+                                    for e in 0..n {
+                                        for f in 0..n {
+                                            s += gi(c, e) * gi(d, f) * up1[((a * n + b) * n + e) * n + f];
+                                        }
+                                    }
+                                    k += at(a, b, c, d) * s;
+                                }
+                            }
+                        }
+                    }
+                    serde_json::json!(k)
+                }
             }
         }
     };
-    if let Some(s) = arena
-        .symbols()
-        .iter()
-        .find(|s| matches!(s.kind, cas::SymKind::Opaque { .. }))
-    {
-        return Err(format!(
-            "error: the metric uses the function `{}`, which has no explicit form and cannot be evaluated",
-            s.name
-        ));
-    }
     let _ = args.json;
-    let mut ev = Evaluator::new(&arena, env);
-    let value = to_json(&tree, &mut ev);
     let out = serde_json::json!({ "quantity": args.quantity.name(), "value": value });
-    Ok(out.to_string())
+    Ok(format!("{out}\n"))
+}
+
+fn nest(flat: &[f64], dims: &[usize]) -> serde_json::Value {
+    if dims.len() == 1 {
+        return serde_json::Value::Array(flat.iter().map(|&x| serde_json::json!(x)).collect());
+    }
+    let stride: usize = dims[1..].iter().product();
+    serde_json::Value::Array(flat.chunks(stride).map(|c| nest(c, &dims[1..])).collect())
 }

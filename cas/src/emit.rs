@@ -1,0 +1,441 @@
+//! Rust emission: straight-line programs become `#[inline]`, allocation-free `f64` functions,
+//! built as token streams with `quote` (never as strings) and formatted with `prettyplease`.
+//!
+//! A register used more than once becomes a `let`; one used once is inlined into its single
+//! use, with parentheses exactly where the evaluation order needs them, so the compiled code
+//! performs the program's operations in the program's order (and `metricgen eval`, which runs
+//! the program, agrees with it to the last bit).
+
+use crate::cse::{compile, CompileError, CseOptions};
+use crate::curvature::{Cmp, Metric};
+use crate::expr::{Arena, Func};
+use crate::kernel::{Fill, KernelFn, Kernels, Shape};
+use crate::program::{Inst, Program, Reg};
+use crate::rational::Q;
+use proc_macro2::{Ident, Literal, Span, TokenStream};
+use quote::{format_ident, quote};
+
+/// Options for [`emit_module`].
+#[derive(Clone, Debug, Default)]
+pub struct EmitOptions {
+    /// Emit the raw (unshared) expression trees instead of the CSE'd programs, skipping
+    /// functions whose raw form exceeds `raw_limit` operations.
+    pub raw: bool,
+    /// The raw-form size limit in operations (0: 50,000).
+    pub raw_limit: u64,
+    /// The file the metric came from, named in the docs.
+    pub source_name: String,
+}
+
+/// What was emitted, for reports.
+#[derive(Clone, Debug, Default)]
+pub struct EmitReport {
+    /// Functions skipped in raw mode, with their raw operation counts.
+    pub skipped: Vec<(String, u64)>,
+}
+
+/// `kerr_bl` → `KerrBl`.
+pub fn camel_case(name: &str) -> String {
+    name.split('_')
+        .filter(|p| !p.is_empty())
+        .map(|p| {
+            let mut c = p.chars();
+            match c.next() {
+                Some(f) => f.to_uppercase().collect::<String>() + c.as_str(),
+                None => String::new(),
+            }
+        })
+        .collect()
+}
+
+fn ident(name: &str) -> Ident {
+    if syn::parse_str::<syn::Ident>(name).is_ok() {
+        Ident::new(name, Span::call_site())
+    } else {
+        Ident::new_raw(name, Span::call_site())
+    }
+}
+
+fn lit(q: &Q) -> TokenStream {
+    let v = q.to_f64();
+    let l = Literal::f64_unsuffixed(v.abs());
+    if v < 0.0 {
+        quote!(-#l)
+    } else {
+        quote!(#l)
+    }
+}
+
+/// Operator precedence of an emitted expression, to place parentheses.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Prec {
+    Sum = 1,
+    Product = 2,
+    Unary = 3,
+    Atom = 4,
+}
+
+struct Body<'p> {
+    prog: &'p Program,
+    names: Vec<Option<Ident>>,
+    inputs: Vec<Ident>,
+    inline_all: bool,
+}
+
+impl Body<'_> {
+    /// The expression for a register and its precedence.
+    fn expr(&self, r: Reg) -> (TokenStream, Prec) {
+        if let Some(n) = &self.names[r.index()] {
+            return (quote!(#n), Prec::Atom);
+        }
+        self.def(r)
+    }
+
+    fn operand(&self, r: Reg, min: Prec) -> TokenStream {
+        let (e, p) = self.expr(r);
+        if p < min {
+            quote!((#e))
+        } else {
+            e
+        }
+    }
+
+    /// The defining expression of a register (ignoring its own name).
+    fn def(&self, r: Reg) -> (TokenStream, Prec) {
+        match &self.prog.insts[r.index()] {
+            Inst::Input(k) => {
+                let n = &self.inputs[*k];
+                (quote!(#n), Prec::Atom)
+            }
+            Inst::Const(q) => {
+                let l = lit(q);
+                (l, if q.is_negative() { Prec::Unary } else { Prec::Atom })
+            }
+            Inst::Add(a, b) => {
+                let (a, b) = (self.operand(*a, Prec::Sum), self.operand(*b, Prec::Product));
+                (quote!(#a + #b), Prec::Sum)
+            }
+            Inst::Sub(a, b) => {
+                let (a, b) = (self.operand(*a, Prec::Sum), self.operand(*b, Prec::Product));
+                (quote!(#a - #b), Prec::Sum)
+            }
+            Inst::Mul(a, b) => {
+                let (a, b) = (self.operand(*a, Prec::Product), self.operand(*b, Prec::Unary));
+                (quote!(#a * #b), Prec::Product)
+            }
+            Inst::Div(a, b) => {
+                let (a, b) = (self.operand(*a, Prec::Product), self.operand(*b, Prec::Unary));
+                (quote!(#a / #b), Prec::Product)
+            }
+            Inst::Neg(a) => {
+                let a = self.operand(*a, Prec::Unary);
+                (quote!(-#a), Prec::Unary)
+            }
+            Inst::Sqrt(a) => {
+                let a = self.operand(*a, Prec::Atom);
+                (quote!(#a.sqrt()), Prec::Atom)
+            }
+            Inst::Powf(a, q) => {
+                let a = self.operand(*a, Prec::Atom);
+                let l = lit(q);
+                (quote!(#a.powf(#l)), Prec::Atom)
+            }
+            Inst::Call(f, a) => {
+                let a = self.operand(*a, Prec::Atom);
+                let m = match f {
+                    Func::Sin => quote!(sin),
+                    Func::Cos => quote!(cos),
+                    Func::Tan => quote!(tan),
+                    Func::Exp => quote!(exp),
+                    Func::Log => quote!(ln),
+                };
+                (quote!(#a.#m()), Prec::Atom)
+            }
+        }
+    }
+}
+
+/// The body of one function: `let` statements and the returned expression.
+fn function_body(prog: &Program, f: &KernelFn, input_names: &[Ident], raw: bool) -> TokenStream {
+    let mut uses = prog.use_counts();
+    // Outputs used at several positions of the result (symmetric fills) count each time.
+    let mut fill_uses = vec![0u32; prog.outputs.len()];
+    for fl in &f.fill {
+        if let Fill::Value(i) | Fill::Neg(i) = fl {
+            fill_uses[*i] += 1;
+        }
+    }
+    for (i, r) in prog.outputs.iter().enumerate() {
+        uses[r.index()] += fill_uses[i].saturating_sub(1);
+    }
+    let used_names: Vec<String> = input_names.iter().map(|i| i.to_string()).collect();
+    let prefix = ["t", "tmp", "w", "v"]
+        .into_iter()
+        .find(|p| !used_names.iter().any(|n| n.starts_with(p)))
+        .unwrap_or("tmp_");
+    let mut names: Vec<Option<Ident>> = vec![None; prog.insts.len()];
+    let mut lets = Vec::new();
+    let mut next = 0usize;
+    let mut body = Body {
+        prog,
+        names: names.clone(),
+        inputs: input_names.to_vec(),
+        inline_all: raw,
+    };
+    for (i, inst) in prog.insts.iter().enumerate() {
+        let named = match inst {
+            Inst::Input(_) | Inst::Const(_) => false,
+            _ if body.inline_all => prog.prelude[i] && uses[i] > 1,
+            _ => uses[i] > 1,
+        };
+        if named {
+            let (e, _) = body.def(Reg(i as u32));
+            let n = format_ident!("{}{}", prefix, next);
+            next += 1;
+            lets.push(quote!(let #n = #e;));
+            names[i] = Some(n);
+            body.names = names.clone();
+        }
+    }
+    let value = |i: usize| -> TokenStream {
+        let (e, _) = body.expr(prog.outputs[i]);
+        e
+    };
+    let fill_expr = |fl: &Fill| -> TokenStream {
+        match fl {
+            Fill::Zero => quote!(0.0),
+            Fill::Value(i) => value(*i),
+            Fill::Neg(i) => {
+                let e = body.operand(prog.outputs[*i], Prec::Unary);
+                quote!(-#e)
+            }
+        }
+    };
+    let result = match &f.shape {
+        Shape::Bool(op) => {
+            let a = body.operand(prog.outputs[0], Prec::Sum);
+            let b = body.operand(prog.outputs[1], Prec::Sum);
+            match op {
+                Cmp::Lt => quote!(#a < #b),
+                Cmp::Le => quote!(#a <= #b),
+                Cmp::Gt => quote!(#a > #b),
+                Cmp::Ge => quote!(#a >= #b),
+            }
+        }
+        Shape::Pair(n) => {
+            let first: Vec<TokenStream> = f.fill[..*n].iter().map(&fill_expr).collect();
+            let second: Vec<TokenStream> = f.fill[*n..].iter().map(&fill_expr).collect();
+            quote!(([#(#first),*], [#(#second),*]))
+        }
+        Shape::Array(dims) => nested(&dims[..], &f.fill.iter().map(&fill_expr).collect::<Vec<_>>()),
+    };
+    quote! {
+        #(#lets)*
+        #result
+    }
+}
+
+fn nested(dims: &[usize], flat: &[TokenStream]) -> TokenStream {
+    if dims.len() <= 1 {
+        return quote!([#(#flat),*]);
+    }
+    let stride: usize = dims[1..].iter().product();
+    let parts: Vec<TokenStream> = flat.chunks(stride).map(|c| nested(&dims[1..], c)).collect();
+    quote!([#(#parts),*])
+}
+
+fn array_type(dims: &[usize]) -> TokenStream {
+    match dims.split_last() {
+        None => quote!(f64),
+        Some((last, rest)) => {
+            let inner = array_type(rest);
+            let l = Literal::usize_unsuffixed(*last);
+            quote!([#inner; #l])
+        }
+    }
+}
+
+/// Emits the kernel module items for a metric (without the file header).
+pub fn emit_module(
+    arena: &Arena,
+    metric: &Metric,
+    kernels: &Kernels,
+    opts: &EmitOptions,
+) -> Result<(TokenStream, EmitReport), CompileError> {
+    let n = metric.coords.len();
+    let camel = camel_case(&metric.name);
+    let params_ty = format_ident!("{}Params", camel);
+    let struct_ty = ident(&camel);
+    let coord_names: Vec<String> = metric.coords.iter().map(|&c| arena.symbol(c).name.clone()).collect();
+    let param_names: Vec<String> = metric.params.iter().map(|&p| arena.symbol(p).name.clone()).collect();
+    let coord_idents: Vec<Ident> = coord_names.iter().map(|s| ident(s)).collect();
+    let param_idents: Vec<Ident> = param_names.iter().map(|s| ident(s)).collect();
+    let nl = Literal::usize_unsuffixed(n);
+    let mut items = Vec::new();
+    let mut report = EmitReport::default();
+
+    let params_doc = format!(
+        " Parameters of the `{}` metric ({}).",
+        metric.name,
+        if param_names.is_empty() { "none".to_string() } else { param_names.join(", ") }
+    );
+    items.push(quote! {
+        #[doc = #params_doc]
+        #[derive(Clone, Copy, Debug, Default, PartialEq)]
+        #[allow(non_snake_case)]
+        pub struct #params_ty {
+            #(pub #param_idents: f64,)*
+        }
+    });
+
+    let coords_doc = format!(" Coordinates in chart order: {}.", coord_names.join(", "));
+    let names_lits: Vec<Literal> = coord_names.iter().map(|s| Literal::string(s)).collect();
+    let pnames_lits: Vec<Literal> = param_names.iter().map(|s| Literal::string(s)).collect();
+    let np = Literal::usize_unsuffixed(param_names.len());
+    items.push(quote! {
+        #[doc = #coords_doc]
+        pub const COORDINATES: [&str; #nl] = [#(#names_lits),*];
+        /// Parameter names, in the order of the parameter struct's fields.
+        pub const PARAMETERS: [&str; #np] = [#(#pnames_lits),*];
+    });
+
+    for f in &kernels.functions {
+        let inputs = kernels.inputs(metric, f);
+        let opts_c = CseOptions {
+            enable_cse: !opts.raw,
+            refine_implicit: 0,
+        };
+        let prog = compile(arena, &f.roots, &inputs, &opts_c)?;
+        if opts.raw {
+            let raw = crate::cse::raw_counts(arena, &f.roots, &inputs)?.total();
+            let limit = if opts.raw_limit == 0 { 50_000 } else { opts.raw_limit };
+            if raw > limit {
+                report.skipped.push((f.name.to_string(), raw));
+                continue;
+            }
+        }
+        let mut input_names: Vec<Ident> = coord_idents.clone();
+        input_names.extend(param_idents.iter().cloned());
+        let mut extra_args = Vec::new();
+        let mut extra_binds = Vec::new();
+        for e in &f.extra {
+            let syms = &kernels.extra_symbols.iter().find(|(x, _)| x == e).expect("extra symbols").1;
+            let names: Vec<Ident> = syms.iter().map(|&s| ident(&arena.symbol(s).name)).collect();
+            let arg = ident(e);
+            extra_args.push(quote!(#arg: &[f64; #nl]));
+            extra_binds.push(quote!(let [#(#names),*] = *#arg;));
+            input_names.extend(names);
+        }
+        let body = function_body(&prog, f, &input_names, opts.raw);
+        let name = ident(f.name);
+        let ret = match &f.shape {
+            Shape::Array(d) => array_type(&d.iter().rev().copied().collect::<Vec<_>>()),
+            Shape::Pair(k) => {
+                let l = Literal::usize_unsuffixed(*k);
+                quote!(([f64; #l], [f64; #l]))
+            }
+            Shape::Bool(_) => quote!(bool),
+        };
+        let (body_ops, prelude_ops) = prog.counts();
+        let doc = format!(
+            " {} Computes {} independent component(s) in {} operations (plus {} in the prelude).",
+            f.doc,
+            f.components(arena),
+            body_ops.total(),
+            prelude_ops.total()
+        );
+        let p_bind = if param_idents.is_empty() {
+            quote!(let _ = params;)
+        } else {
+            quote!(let #params_ty { #(#param_idents),* } = *params;)
+        };
+        items.push(quote! {
+            #[doc = #doc]
+            #[inline]
+            #[allow(unused_variables, non_snake_case, clippy::all)]
+            pub fn #name(x: &[f64; #nl], params: &#params_ty #(, #extra_args)*) -> #ret {
+                #p_bind
+                #(#extra_binds)*
+                let [#(#coord_idents),*] = *x;
+                #body
+            }
+        });
+    }
+
+    if !opts.raw {
+        let ri = &kernels.curvature.riemann_low;
+        let rows: Vec<TokenStream> = ri
+            .iter()
+            .map(|(ix, _)| {
+                let ls = ix.iter().map(|&i| Literal::usize_unsuffixed(i));
+                quote!([#(#ls),*])
+            })
+            .collect();
+        let count = Literal::usize_unsuffixed(ri.len());
+        items.push(quote! {
+            /// Index tuples `(a, b, c, d)` of the independent `R_abcd` returned by [`riemann`].
+            pub const RIEMANN_INDICES: [[usize; 4]; #count] = [#(#rows),*];
+        });
+        let struct_doc = format!(
+            " The `{}` spacetime with fixed parameters: the generated kernels behind the renderer's trait.",
+            metric.name
+        );
+        let captured = if kernels.get("is_captured").is_some() {
+            quote!(is_captured(x, &self.params))
+        } else {
+            quote!(false)
+        };
+        items.push(quote! {
+            #[doc = #struct_doc]
+            #[derive(Clone, Copy, Debug, Default, PartialEq)]
+            pub struct #struct_ty {
+                /// The metric's parameters.
+                pub params: #params_ty,
+            }
+
+            #[automatically_derived]
+            impl ::kernels::Spacetime for #struct_ty {
+                #[inline]
+                fn metric(&self, x: &[f64; #nl]) -> [[f64; #nl]; #nl] {
+                    metric(x, &self.params)
+                }
+                #[inline]
+                fn inverse_metric(&self, x: &[f64; #nl]) -> [[f64; #nl]; #nl] {
+                    inverse_metric(x, &self.params)
+                }
+                #[inline]
+                fn hamiltonian_rhs(&self, x: &[f64; #nl], p: &[f64; #nl]) -> ([f64; #nl], [f64; #nl]) {
+                    hamiltonian_rhs(x, &self.params, p)
+                }
+                #[inline]
+                fn is_captured(&self, x: &[f64; #nl]) -> bool {
+                    #captured
+                }
+            }
+        });
+    }
+    let _ = &opts.source_name;
+    Ok((quote!(#(#items)*), report))
+}
+
+/// The whole generated file: header comment and the formatted module.
+pub fn emit_file(
+    arena: &Arena,
+    metric: &Metric,
+    kernels: &Kernels,
+    opts: &EmitOptions,
+) -> Result<(String, EmitReport), CompileError> {
+    let (tokens, report) = emit_module(arena, metric, kernels, opts)?;
+    let file: syn::File = syn::parse2(tokens).expect("emitted tokens form a Rust file");
+    let mut out = format!(
+        "// Generated by metricgen from {}{}. Do not edit.\n",
+        opts.source_name,
+        if opts.raw { " with --no-cse" } else { "" }
+    );
+    if !report.skipped.is_empty() {
+        let s: Vec<String> = report.skipped.iter().map(|(n, c)| format!("{n} ({c} ops)")).collect();
+        out.push_str(&format!("// Raw forms over the size limit, not emitted: {}.\n", s.join(", ")));
+    }
+    out.push_str(&prettyplease::unparse(&file));
+    Ok((out, report))
+}
