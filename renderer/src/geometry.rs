@@ -5,21 +5,21 @@ use kernels::Spacetime;
 
 /// A spacetime moved in space: `Shifted { inner, offset }` at `x` is `inner` at `x - offset`
 /// (the scene's black-hole `position`). Time is not shifted.
-#[derive(Clone, Copy, Debug)]
-pub struct Shifted<S> {
+#[derive(Debug)]
+pub struct Shifted<'a, S> {
     /// The spacetime with its hole at the origin.
-    pub inner: S,
+    pub inner: &'a S,
     /// Where the origin of `inner` sits, in spatial coordinates.
     pub offset: [f64; 3],
 }
 
-impl<S> Shifted<S> {
+impl<S> Shifted<'_, S> {
     fn local(&self, x: &[f64; 4]) -> [f64; 4] {
         [x[0], x[1] - self.offset[0], x[2] - self.offset[1], x[3] - self.offset[2]]
     }
 }
 
-impl<S: Spacetime> Spacetime for Shifted<S> {
+impl<S: Spacetime> Spacetime for Shifted<'_, S> {
     fn metric(&self, x: &[f64; 4]) -> [[f64; 4]; 4] {
         self.inner.metric(&self.local(x))
     }

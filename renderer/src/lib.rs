@@ -1,1 +1,301 @@
-//! Ray tracing through curved spacetimes. Not implemented yet.
+//! Ray tracing through curved spacetimes.
+//!
+//! The renderer knows metrics only through [`kernels::Spacetime`]; everything here is generic
+//! over it. A [`Scene`] (DESIGN.md "Scenes (TOML) and the `render` command") fixes the image,
+//! the camera, at most one black hole, the sky and the integrator; [`render`] traces one photon
+//! per pixel backwards in time from the camera and returns the image, a record per ray and a
+//! [`Summary`].
+//!
+//! Until the generated Kerr kernel lands, [`render_scene`] uses the hand-written
+//! [`standin::KerrStandin`]; swapping in `kernels::kerr` is the one line in [`render_scene`].
+//!
+//! ```
+//! use renderer::{render_scene, RenderOptions, Scene, Sky};
+//! let mut scene = Scene::builtin();
+//! scene.image.width = 8;
+//! scene.image.height = 8;
+//! let out = render_scene(&scene, &Sky::Procedural, &RenderOptions::default()).unwrap();
+//! assert_eq!(out.summary.rays, 64);
+//! assert!(out.summary.captured > 0 && out.summary.escaped > 0);
+//! ```
+
+#![warn(missing_docs)]
+// Tensor components are clearest indexed as in the formulas.
+#![allow(clippy::needless_range_loop)]
+
+pub mod camera;
+pub mod geometry;
+pub mod npy;
+pub mod ode;
+pub mod output;
+pub mod scene;
+pub mod sky;
+pub mod standin;
+pub mod trace;
+
+pub use camera::{pixel_direction, Camera};
+pub use kernels::Spacetime;
+pub use scene::{Scene, SceneError};
+pub use sky::Sky;
+pub use trace::Fate;
+
+use geometry::{Minkowski, Shifted};
+use image::RgbImage;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::io::IsTerminal;
+use std::time::Instant;
+use trace::{trace, TraceSettings};
+
+/// Colour of a captured ray.
+pub const CAPTURED_COLOUR: [u8; 3] = [0, 0, 0];
+/// Colour of a ray still undecided after `max_steps`.
+pub const UNDECIDED_COLOUR: [u8; 3] = [0, 0, 255];
+/// Colour of a ray whose state went NaN or infinite.
+pub const NAN_COLOUR: [u8; 3] = [255, 0, 255];
+
+/// How [`render`] runs (not what it draws).
+#[derive(Clone, Debug, Default)]
+pub struct RenderOptions {
+    /// Show a progress bar on stderr, if stderr is a terminal.
+    pub progress: bool,
+}
+
+/// What happened to one pixel's ray.
+#[derive(Clone, Copy, Debug)]
+pub struct RayRecord {
+    /// Escaped, captured, undecided or NaN.
+    pub fate: Fate,
+    /// Unit sky direction (coordinate components) when escaped.
+    pub direction: Option<[f64; 3]>,
+    /// Polar angle of the sky direction from +z (NaN unless escaped).
+    pub theta: f64,
+    /// Azimuth `atan2(y, x)` of the sky direction (NaN unless escaped).
+    pub phi: f64,
+    /// `g = nu_observed / nu_emitted` (NaN unless escaped and the scene asked for redshift).
+    pub redshift: f64,
+    /// Integrator steps (0 in flat space).
+    pub steps: u64,
+    /// Calls of `hamiltonian_rhs`.
+    pub rhs_evaluations: u64,
+    /// Null-constraint violation along the ray, see [`trace::Traced::max_constraint`] (0 in flat space).
+    pub max_constraint: f64,
+}
+
+impl RayRecord {
+    /// The ray-map row `[fate, theta, phi, redshift, steps]`.
+    pub fn raymap_row(&self) -> [f64; 5] {
+        [self.fate.code() as f64, self.theta, self.phi, self.redshift, self.steps as f64]
+    }
+}
+
+/// Counts over a whole render (DESIGN.md `--summary`), plus `constraint_max`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    /// Rays traced (pixels).
+    pub rays: u64,
+    /// Rays that reached the escape sphere.
+    pub escaped: u64,
+    /// Rays captured by the hole.
+    pub captured: u64,
+    /// Rays undecided after `max_steps`.
+    pub undecided: u64,
+    /// Rays whose state went NaN or infinite.
+    pub nan: u64,
+    /// Mean integrator steps per ray.
+    pub steps_mean: f64,
+    /// Most steps any ray took.
+    pub steps_max: u64,
+    /// Wall-clock seconds of the tracing.
+    pub seconds: f64,
+    /// Effects turned on in `[effects]` (lensing is always on and not listed).
+    pub effects: Vec<String>,
+    /// Calls of `hamiltonian_rhs` over all rays.
+    pub rhs_evaluations: u64,
+    /// Riemann-tensor evaluations (0: no effect uses them yet).
+    pub riemann_evaluations: u64,
+    /// Largest null-constraint violation of any ray (relative, see [`trace::Traced::max_constraint`]).
+    pub constraint_max: f64,
+}
+
+impl Summary {
+    /// One short human line.
+    pub fn line(&self) -> String {
+        format!(
+            "{} rays: {} escaped, {} captured, {} undecided, {} nan; {:.1} steps/ray (max {}); {:.2} s ({:.0} rays/s)",
+            self.rays,
+            self.escaped,
+            self.captured,
+            self.undecided,
+            self.nan,
+            self.steps_mean,
+            self.steps_max,
+            self.seconds,
+            self.rays as f64 / self.seconds.max(1e-9)
+        )
+    }
+}
+
+/// Everything a render produced.
+#[derive(Clone, Debug)]
+pub struct RenderOutput {
+    /// The picture.
+    pub image: RgbImage,
+    /// One record per pixel, row-major from the top row.
+    pub rays: Vec<RayRecord>,
+    /// Counts.
+    pub summary: Summary,
+}
+
+impl RenderOutput {
+    /// The record of pixel `(i, j)` (column, row).
+    pub fn ray(&self, i: u32, j: u32) -> &RayRecord {
+        &self.rays[(j * self.image.width() + i) as usize]
+    }
+
+    /// The ray map as `.npy` bytes: shape `(height, width, 5)`.
+    pub fn raymap_npy(&self) -> Vec<u8> {
+        let data: Vec<f64> = self.rays.iter().flat_map(|r| r.raymap_row()).collect();
+        npy::encode(&[self.image.height() as usize, self.image.width() as usize, 5], &data)
+    }
+}
+
+fn escaped(direction: [f64; 3], redshift: f64, steps: u64, rhs: u64, constraint: f64) -> RayRecord {
+    let (theta, phi) = sky::angles(&direction);
+    RayRecord {
+        fate: Fate::Escaped,
+        direction: Some(direction),
+        theta,
+        phi,
+        redshift,
+        steps,
+        rhs_evaluations: rhs,
+        max_constraint: constraint,
+    }
+}
+
+/// Renders `scene` with `spacetime` as the metric of its black hole placed at the origin (the
+/// hole's `position` is applied here). Scenes without a black hole are flat space: `spacetime`
+/// is then unused and rays are straight lines. The scene is validated first; errors name the
+/// offending field.
+pub fn render<S: Spacetime>(
+    spacetime: &S,
+    scene: &Scene,
+    sky: &Sky,
+    opts: &RenderOptions,
+) -> Result<RenderOutput, SceneError> {
+    scene.validate()?;
+    match scene.black_holes.first() {
+        None => {
+            let camera = Camera::new(&Minkowski, &scene.camera)?;
+            Ok(run(scene, sky, opts, |n| {
+                let k = camera.ray(n);
+                let p = camera.covariant(&k);
+                let g = if scene.effects.redshift { 1.0 / p[0] } else { f64::NAN };
+                let d = [k[1], k[2], k[3]];
+                let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                escaped([d[0] / len, d[1] / len, d[2] / len], g, 0, 0, 0.0)
+            }))
+        }
+        Some(bh) => {
+            let st = Shifted { inner: spacetime, offset: bh.position };
+            let camera = Camera::new(&st, &scene.camera)?;
+            let settings = TraceSettings {
+                tolerance: scene.integrator.tolerance,
+                max_steps: scene.integrator.max_steps,
+                escape_radius: scene.escape_radius(),
+                centre: bh.position,
+            };
+            Ok(run(scene, sky, opts, |n| {
+                let k = camera.ray(n);
+                let p = camera.covariant(&k);
+                let t = trace(&st, camera.x, p, &settings);
+                match t.crossing {
+                    Some(c) => {
+                        // nu_observed = 1 by construction; nu_emitted = -p_t of the
+                        // future-directed photon = +p_t of the traced (past-directed) one.
+                        let g = if scene.effects.redshift { 1.0 / c.p[0] } else { f64::NAN };
+                        escaped(c.direction(), g, t.steps, t.rhs_evaluations, t.max_constraint)
+                    }
+                    None => RayRecord {
+                        fate: t.fate,
+                        direction: None,
+                        theta: f64::NAN,
+                        phi: f64::NAN,
+                        redshift: f64::NAN,
+                        steps: t.steps,
+                        rhs_evaluations: t.rhs_evaluations,
+                        max_constraint: t.max_constraint,
+                    },
+                }
+            }))
+        }
+    }
+}
+
+/// [`render`] with the spacetime the scene's black hole describes. Until the generated kernels
+/// land this is the hand-written stand-in; replace `KerrStandin::new` by `kernels::kerr`.
+pub fn render_scene(scene: &Scene, sky: &Sky, opts: &RenderOptions) -> Result<RenderOutput, SceneError> {
+    scene.validate()?;
+    let bh = scene.black_holes.first().cloned().unwrap_or_default();
+    let spacetime = standin::KerrStandin::new(bh.mass, bh.spin);
+    render(&spacetime, scene, sky, opts)
+}
+
+fn colour(sky: &Sky, r: &RayRecord) -> [u8; 3] {
+    match (r.fate, r.direction) {
+        (Fate::Escaped, Some(d)) => sky.sample(&d),
+        (Fate::Captured, _) => CAPTURED_COLOUR,
+        (Fate::Undecided, _) => UNDECIDED_COLOUR,
+        _ => NAN_COLOUR,
+    }
+}
+
+fn run(scene: &Scene, sky: &Sky, opts: &RenderOptions, shade: impl Fn(&[f64; 3]) -> RayRecord + Sync) -> RenderOutput {
+    let (w, h) = (scene.image.width, scene.image.height);
+    let start = Instant::now();
+    let bar = (opts.progress && std::io::stderr().is_terminal()).then(|| {
+        let bar = indicatif::ProgressBar::new(h as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} rows, {elapsed} elapsed, {eta} left")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let rows: Vec<Vec<RayRecord>> = (0..h)
+        .into_par_iter()
+        .map(|j| {
+            let row = (0..w).map(|i| shade(&pixel_direction(&scene.image, i, j))).collect();
+            if let Some(b) = &bar {
+                b.inc(1);
+            }
+            row
+        })
+        .collect();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    let rays: Vec<RayRecord> = rows.into_iter().flatten().collect();
+    let mut image = RgbImage::new(w, h);
+    for (px, r) in image.pixels_mut().zip(&rays) {
+        *px = image::Rgb(colour(sky, r));
+    }
+    let count = |f: Fate| rays.iter().filter(|r| r.fate == f).count() as u64;
+    let steps: u64 = rays.iter().map(|r| r.steps).sum();
+    let summary = Summary {
+        rays: rays.len() as u64,
+        escaped: count(Fate::Escaped),
+        captured: count(Fate::Captured),
+        undecided: count(Fate::Undecided),
+        nan: count(Fate::Nan),
+        steps_mean: steps as f64 / rays.len() as f64,
+        steps_max: rays.iter().map(|r| r.steps).max().unwrap_or(0),
+        seconds,
+        effects: scene.effect_names(),
+        rhs_evaluations: rays.iter().map(|r| r.rhs_evaluations).sum(),
+        riemann_evaluations: 0,
+        constraint_max: rays.iter().map(|r| r.max_constraint).filter(|c| c.is_finite()).fold(0.0, f64::max),
+    };
+    RenderOutput { image, rays, summary }
+}

@@ -10,8 +10,6 @@
 //! (`h_new = h * 0.9 * err^-0.17 * err_old^0.04`, limited to `[0.2 h, 10 h]`, never growing right
 //! after a rejection).
 
-/// Nodes `c_i` of the Dormand-Prince tableau.
-const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
 const A21: f64 = 1.0 / 5.0;
 const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
 const A4: [f64; 3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0];
@@ -104,7 +102,6 @@ pub fn dopri5_step<const N: usize>(
     k1: &[f64; N],
     h: f64,
 ) -> Step<N> {
-    debug_assert!(C[6] == 1.0);
     let k2 = f(&combo(y, h, &[k1], &[A21]));
     let k3 = f(&combo(y, h, &[k1, &k2], &A3));
     let k4 = f(&combo(y, h, &[k1, &k2, &k3], &A4));
@@ -212,7 +209,7 @@ impl<const N: usize> Dopri5<N> {
     pub fn advance(&mut self, f: &mut impl FnMut(&[f64; N]) -> [f64; N]) -> Result<Dense<N>, StepFailure> {
         loop {
             let h = self.h;
-            if !(h.abs() > 1e-14 * self.lambda.abs().max(1e-3)) {
+            if h.is_nan() || h.abs() <= 1e-14 * self.lambda.abs().max(1e-3) {
                 return Err(StepFailure::Underflow);
             }
             let step = dopri5_step(f, &self.y, &self.f, h);

@@ -1,1 +1,67 @@
-fn main() {}
+//! `render [SCENE.toml] -o out.png [--raymap out.npy] [--summary out.json]`
+//!
+//! Parses and validates the scene (or takes the built-in one), renders it on all cores and
+//! writes every requested output atomically: on any error nothing is written and the exit
+//! status is 1.
+
+use clap::Parser;
+use renderer::{output, render_scene, RenderOptions, Scene, Sky};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Ray-trace a scene through a curved spacetime.
+#[derive(Parser, Debug)]
+#[command(name = "render", version)]
+struct Args {
+    /// Scene file (TOML); without one, a built-in Kerr scene.
+    scene: Option<PathBuf>,
+    /// Output image (PNG, or JPEG by extension).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Also write the per-pixel ray map as NumPy .npy, shape (height, width, 5).
+    #[arg(long)]
+    raymap: Option<PathBuf>,
+    /// Also write the summary as JSON.
+    #[arg(long)]
+    summary: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+fn run(args: &Args) -> Result<String, String> {
+    let scene = match &args.scene {
+        Some(p) => Scene::from_file(p).map_err(|e| e.to_string())?,
+        None => Scene::builtin(),
+    };
+    let sky = Sky::for_scene(&scene).map_err(|e| e.to_string())?;
+    let out = render_scene(&scene, &sky, &RenderOptions { progress: !args.quiet }).map_err(|e| e.to_string())?;
+
+    let png = output::encode_image(&out.image, &args.output)
+        .map_err(|e| format!("cannot encode `{}`: {e}", args.output.display()))?;
+    let mut files = vec![(args.output.as_path(), png)];
+    if let Some(p) = &args.raymap {
+        files.push((p.as_path(), out.raymap_npy()));
+    }
+    if let Some(p) = &args.summary {
+        let mut json = serde_json::to_vec_pretty(&out.summary).map_err(|e| e.to_string())?;
+        json.push(b'\n');
+        files.push((p.as_path(), json));
+    }
+    output::write_all(&files).map_err(|e| format!("cannot write output: {e}"))?;
+    Ok(out.summary.line())
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    match run(&args) {
+        Ok(line) => {
+            eprintln!("{line}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,205 @@
+//! The `render` binary: outputs on success, and on every invalid scene an error naming the
+//! field, exit status 1 and no file written.
+
+use renderer::npy;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_render");
+
+/// A fresh, empty directory for one test case.
+fn tempdir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("renderer-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    v.sort();
+    v
+}
+
+const SMALL: &str = r#"
+[image]
+width = 6
+height = 4
+fov_deg = 60.0
+[camera]
+position = [20.0, 0.0, 2.0]
+[[black_hole]]
+mass = 1.0
+spin = 0.9
+[effects]
+redshift = true
+"#;
+
+#[test]
+fn renders_all_outputs() {
+    let dir = tempdir("ok");
+    std::fs::write(dir.join("scene.toml"), SMALL).unwrap();
+    let out = Command::new(BIN)
+        .arg(dir.join("scene.toml"))
+        .arg("-o")
+        .arg(dir.join("out.png"))
+        .arg("--raymap")
+        .arg(dir.join("map.npy"))
+        .arg("--summary")
+        .arg(dir.join("summary.json"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("24 rays"), "the summary line goes to stderr: {stderr}");
+    assert!(out.stdout.is_empty());
+    assert_eq!(files_in(&dir), ["map.npy", "out.png", "scene.toml", "summary.json"], "no temporary files left");
+
+    let img = image::open(dir.join("out.png")).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (6, 4));
+
+    let (shape, data) = npy::decode(&std::fs::read(dir.join("map.npy")).unwrap()).unwrap();
+    assert_eq!(shape, vec![4, 6, 5]);
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "rays", "escaped", "captured", "undecided", "nan", "steps_mean", "steps_max", "seconds", "effects",
+        "rhs_evaluations", "riemann_evaluations",
+    ] {
+        assert!(summary.get(key).is_some(), "summary lacks {key}: {summary}");
+    }
+    assert_eq!(summary["rays"], 24);
+    assert_eq!(summary["effects"], serde_json::json!(["redshift"]));
+    assert_eq!(summary["riemann_evaluations"], 0);
+    let (mut escaped, mut captured, mut steps) = (0, 0, 0.0);
+    for (k, px) in data.chunks(5).zip(img.pixels()) {
+        match k[0] as u8 {
+            0 => {
+                escaped += 1;
+                assert!(k[1].is_finite() && k[2].is_finite() && k[3] > 0.0, "{k:?}");
+                assert_ne!(px.0, [0, 0, 0]);
+            }
+            1 => {
+                captured += 1;
+                assert!(k[1].is_nan() && k[2].is_nan() && k[3].is_nan());
+                assert_eq!(px.0, [0, 0, 0]);
+            }
+            f => panic!("fate {f}"),
+        }
+        steps += k[4];
+    }
+    assert_eq!(summary["escaped"], escaped);
+    assert_eq!(summary["captured"], captured);
+    assert!(captured > 0 && escaped > 0);
+    assert!((summary["steps_mean"].as_f64().unwrap() - steps / 24.0).abs() < 1e-9);
+    assert!(summary["rhs_evaluations"].as_u64().unwrap() as f64 >= 6.0 * steps);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Runs the binary on `scene` (or on a path that does not exist when `None`) and checks that it
+/// fails, names every string of `expect` and writes nothing.
+fn rejects(name: &str, scene: Option<&str>, expect: &[&str]) {
+    let dir = tempdir(name);
+    let scene_path = dir.join("scene.toml");
+    if let Some(text) = scene {
+        std::fs::write(&scene_path, text).unwrap();
+    }
+    let before = files_in(&dir);
+    let out = Command::new(BIN)
+        .arg(&scene_path)
+        .args(["-o".as_ref(), dir.join("out.png").as_os_str()])
+        .args(["--raymap".as_ref(), dir.join("map.npy").as_os_str()])
+        .args(["--summary".as_ref(), dir.join("summary.json").as_os_str()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{name}: should fail: {stderr}");
+    assert!(stderr.starts_with("error: "), "{name}: {stderr}");
+    for e in expect {
+        assert!(stderr.contains(e), "{name}: message lacks {e:?}: {stderr}");
+    }
+    assert_eq!(files_in(&dir), before, "{name}: nothing may be written");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn with_hole(hole: &str) -> String {
+    format!("[image]\nwidth = 4\nheight = 4\n[[black_hole]]\n{hole}\n")
+}
+
+#[test]
+fn rejects_bad_black_holes() {
+    rejects("spin-one", Some(&with_hole("spin = 1.0")), &["black_hole[0].spin", "1.0", "spin < 1"]);
+    rejects("spin-negative", Some(&with_hole("spin = -0.1")), &["black_hole[0].spin", "-0.1"]);
+    rejects("mass-zero", Some(&with_hole("mass = 0.0")), &["black_hole[0].mass", "0.0", "> 0"]);
+    rejects("mass-negative", Some(&with_hole("mass = -2.0")), &["black_hole[0].mass", "-2.0"]);
+    rejects(
+        "two-holes",
+        Some("[[black_hole]]\nmass = 1.0\n[[black_hole]]\nmass = 2.0\nposition = [0.0, 10.0, 0.0]\n"),
+        &["`black_hole`", "at most one"],
+    );
+}
+
+#[test]
+fn rejects_bad_cameras() {
+    rejects(
+        "inside-horizon",
+        Some("[camera]\nposition = [1.5, 0.0, 0.0]\n[[black_hole]]\nmass = 1.0\n"),
+        &["camera.position", "1.5", "horizon"],
+    );
+    rejects(
+        "ergoregion",
+        Some("[camera]\nposition = [1.8, 0.0, 0.0]\n[[black_hole]]\nmass = 1.0\nspin = 0.9\n"),
+        &["camera.frame", "static", "ergoregion"],
+    );
+    rejects("too-fast", Some("[camera]\nvelocity = [0.6, 0.8, 0.0]\n"), &["camera.velocity", "0.6", "below 1"]);
+    rejects("faster", Some("[camera]\nvelocity = [0.0, 0.0, 1.5]\n"), &["camera.velocity"]);
+    rejects("bad-frame", Some("[camera]\nframe = \"moving\"\n"), &["frame", "static", "normal"]);
+    rejects("up-parallel", Some("[camera]\nup = [1.0, 0.0, 0.0]\n"), &["camera.up"]);
+}
+
+#[test]
+fn rejects_bad_images_and_integrators() {
+    rejects("width-zero", Some("[image]\nwidth = 0\n"), &["image.width", "0"]);
+    rejects("height-zero", Some("[image]\nheight = 0\n"), &["image.height", "0"]);
+    rejects("fov-180", Some("[image]\nfov_deg = 180.0\n"), &["image.fov_deg", "180.0", "0 < fov_deg < 180"]);
+    rejects("fov-zero", Some("[image]\nfov_deg = 0.0\n"), &["image.fov_deg"]);
+    rejects("projection", Some("[image]\nprojection = \"fisheye\"\n"), &["projection", "pinhole", "equirectangular"]);
+    rejects("tolerance-zero", Some("[integrator]\ntolerance = 0.0\n"), &["integrator.tolerance", "0.0"]);
+    rejects("tolerance-negative", Some("[integrator]\ntolerance = -1e-8\n"), &["integrator.tolerance"]);
+    rejects("typo", Some("[image]\nwidht = 4\n"), &["widht", "width"]);
+    rejects("unknown-table", Some("[lens]\nzoom = 2\n"), &["lens"]);
+    rejects("wrong-type", Some("[image]\nwidth = \"big\"\n"), &["width"]);
+    rejects("intensity", Some("[effects]\nintensity = true\n"), &["effects.intensity", "not supported yet"]);
+    rejects("no-scene-file", None, &["scene.toml"]);
+}
+
+#[test]
+fn rejects_bad_sky_images() {
+    rejects("sky-missing", Some("[sky]\nimage = \"nowhere.png\"\n"), &["sky.image", "nowhere.png"]);
+    let dir = tempdir("sky-garbage-src");
+    let garbage = dir.join("garbage.png");
+    std::fs::write(&garbage, b"this is not a png").unwrap();
+    let scene = format!("[sky]\nimage = {:?}\n", garbage.display().to_string());
+    rejects("sky-garbage", Some(&scene), &["sky.image", "garbage.png"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn sky_image_is_found_beside_the_scene() {
+    let dir = tempdir("sky-ok");
+    // A 2 x 1 sky: the half with phi < 0 (column 0) red, the other green.
+    let sky = image::RgbImage::from_fn(2, 1, |c, _| if c == 0 { image::Rgb([200, 0, 0]) } else { image::Rgb([0, 200, 0]) });
+    sky.save(dir.join("sky.png")).unwrap();
+    let scene = "[image]\nwidth = 8\nheight = 2\nprojection = \"equirectangular\"\n\
+                 [camera]\nposition = [0.0, 0.0, 0.0]\nlook_at = [1.0, 0.0, 0.0]\n[sky]\nimage = \"sky.png\"\n";
+    std::fs::write(dir.join("scene.toml"), scene).unwrap();
+    let out = Command::new(BIN).arg(dir.join("scene.toml")).arg("-o").arg(dir.join("out.png")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let img = image::open(dir.join("out.png")).unwrap().to_rgb8();
+    // Column 6 looks at azimuth +112.5 degrees, toward right = -y: phi = -112.5, sky column
+    // (phi + pi) / 2pi * 2 - 0.5 = -0.125, i.e. 7/8 red and 1/8 green (wrapped round).
+    // Column 1 looks at azimuth -112.5, toward +y: phi = +112.5, sky column 1.125: 7/8 green.
+    assert_eq!(img.get_pixel(6, 0).0, [175, 25, 0]);
+    assert_eq!(img.get_pixel(1, 0).0, [25, 175, 0]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
