@@ -86,9 +86,20 @@ impl Body<'_> {
     /// The expression for a register and its precedence.
     fn expr(&self, r: Reg) -> (TokenStream, Prec) {
         if let Some(n) = &self.names[r.index()] {
-            return (quote!(#n), Prec::Atom);
+            return (self.leaf(quote!(#n)), Prec::Atom);
         }
         self.def(r)
+    }
+
+    /// A variable reference. In raw code every reference is opaque to the optimiser, so that
+    /// the compiler evaluates the expression trees as written instead of finding the shared
+    /// subexpressions itself (which, given hash-consed identical subtrees, it otherwise does).
+    fn leaf(&self, v: TokenStream) -> TokenStream {
+        if self.inline_all {
+            quote!(opaque(&#v))
+        } else {
+            v
+        }
     }
 
     fn operand(&self, r: Reg, min: Prec) -> TokenStream {
@@ -105,11 +116,18 @@ impl Body<'_> {
         match &self.prog.insts[r.index()] {
             Inst::Input(k) => {
                 let n = &self.inputs[*k];
-                (quote!(#n), Prec::Atom)
+                (self.leaf(quote!(#n)), Prec::Atom)
             }
             Inst::Const(q) => {
                 let l = lit(q);
-                (l, if q.is_negative() { Prec::Unary } else { Prec::Atom })
+                (
+                    l,
+                    if q.is_negative() {
+                        Prec::Unary
+                    } else {
+                        Prec::Atom
+                    },
+                )
             }
             Inst::Add(a, b) => {
                 let (a, b) = (self.operand(*a, Prec::Sum), self.operand(*b, Prec::Product));
@@ -120,11 +138,17 @@ impl Body<'_> {
                 (quote!(#a - #b), Prec::Sum)
             }
             Inst::Mul(a, b) => {
-                let (a, b) = (self.operand(*a, Prec::Product), self.operand(*b, Prec::Unary));
+                let (a, b) = (
+                    self.operand(*a, Prec::Product),
+                    self.operand(*b, Prec::Unary),
+                );
                 (quote!(#a * #b), Prec::Product)
             }
             Inst::Div(a, b) => {
-                let (a, b) = (self.operand(*a, Prec::Product), self.operand(*b, Prec::Unary));
+                let (a, b) = (
+                    self.operand(*a, Prec::Product),
+                    self.operand(*b, Prec::Unary),
+                );
                 (quote!(#a / #b), Prec::Product)
             }
             Inst::Neg(a) => {
@@ -227,7 +251,10 @@ fn function_body(prog: &Program, f: &KernelFn, input_names: &[Ident], raw: bool)
             let second: Vec<TokenStream> = f.fill[*n..].iter().map(&fill_expr).collect();
             quote!(([#(#first),*], [#(#second),*]))
         }
-        Shape::Array(dims) => nested(&dims[..], &f.fill.iter().map(&fill_expr).collect::<Vec<_>>()),
+        Shape::Array(dims) => nested(
+            &dims[..],
+            &f.fill.iter().map(&fill_expr).collect::<Vec<_>>(),
+        ),
     };
     quote! {
         #(#lets)*
@@ -266,8 +293,16 @@ pub fn emit_module(
     let camel = camel_case(&metric.name);
     let params_ty = format_ident!("{}Params", camel);
     let struct_ty = ident(&camel);
-    let coord_names: Vec<String> = metric.coords.iter().map(|&c| arena.symbol(c).name.clone()).collect();
-    let param_names: Vec<String> = metric.params.iter().map(|&p| arena.symbol(p).name.clone()).collect();
+    let coord_names: Vec<String> = metric
+        .coords
+        .iter()
+        .map(|&c| arena.symbol(c).name.clone())
+        .collect();
+    let param_names: Vec<String> = metric
+        .params
+        .iter()
+        .map(|&p| arena.symbol(p).name.clone())
+        .collect();
     let coord_idents: Vec<Ident> = coord_names.iter().map(|s| ident(s)).collect();
     let param_idents: Vec<Ident> = param_names.iter().map(|s| ident(s)).collect();
     let nl = Literal::usize_unsuffixed(n);
@@ -277,27 +312,50 @@ pub fn emit_module(
     let params_doc = format!(
         " Parameters of the `{}` metric ({}).",
         metric.name,
-        if param_names.is_empty() { "none".to_string() } else { param_names.join(", ") }
-    );
-    items.push(quote! {
-        #[doc = #params_doc]
-        #[derive(Clone, Copy, Debug, Default, PartialEq)]
-        #[allow(non_snake_case)]
-        pub struct #params_ty {
-            #(pub #param_idents: f64,)*
+        if param_names.is_empty() {
+            "none".to_string()
+        } else {
+            param_names.join(", ")
         }
-    });
+    );
+    if opts.raw {
+        // The raw variants live beside the CSE'd module in the kernels crate and share its
+        // parameter type, so benchmarks call both with the same value.
+        let module = ident(&metric.name);
+        items.push(quote! {
+            pub use ::kernels::#module::#params_ty;
+
+            /// A variable read the optimiser cannot merge with another read of it (a volatile
+            /// load), so each expression tree is evaluated as written.
+            #[inline(always)]
+            fn opaque(v: &f64) -> f64 {
+                // SAFETY: `v` is a valid, aligned reference to an initialised f64.
+                unsafe { ::core::ptr::read_volatile(v) }
+            }
+        });
+    } else {
+        items.push(quote! {
+            #[doc = #params_doc]
+            #[derive(Clone, Copy, Debug, Default, PartialEq)]
+            #[allow(non_snake_case)]
+            pub struct #params_ty {
+                #(pub #param_idents: f64,)*
+            }
+        });
+    }
 
     let coords_doc = format!(" Coordinates in chart order: {}.", coord_names.join(", "));
     let names_lits: Vec<Literal> = coord_names.iter().map(|s| Literal::string(s)).collect();
     let pnames_lits: Vec<Literal> = param_names.iter().map(|s| Literal::string(s)).collect();
     let np = Literal::usize_unsuffixed(param_names.len());
-    items.push(quote! {
+    if !opts.raw {
+        items.push(quote! {
         #[doc = #coords_doc]
         pub const COORDINATES: [&str; #nl] = [#(#names_lits),*];
         /// Parameter names, in the order of the parameter struct's fields.
         pub const PARAMETERS: [&str; #np] = [#(#pnames_lits),*];
-    });
+        });
+    }
 
     for f in &kernels.functions {
         let inputs = kernels.inputs(metric, f);
@@ -308,7 +366,11 @@ pub fn emit_module(
         let prog = compile(arena, &f.roots, &inputs, &opts_c)?;
         if opts.raw {
             let raw = crate::cse::raw_counts(arena, &f.roots, &inputs)?.total();
-            let limit = if opts.raw_limit == 0 { 50_000 } else { opts.raw_limit };
+            let limit = if opts.raw_limit == 0 {
+                50_000
+            } else {
+                opts.raw_limit
+            };
             if raw > limit {
                 report.skipped.push((f.name.to_string(), raw));
                 continue;
@@ -319,7 +381,12 @@ pub fn emit_module(
         let mut extra_args = Vec::new();
         let mut extra_binds = Vec::new();
         for e in &f.extra {
-            let syms = &kernels.extra_symbols.iter().find(|(x, _)| x == e).expect("extra symbols").1;
+            let syms = &kernels
+                .extra_symbols
+                .iter()
+                .find(|(x, _)| x == e)
+                .expect("extra symbols")
+                .1;
             let names: Vec<Ident> = syms.iter().map(|&s| ident(&arena.symbol(s).name)).collect();
             let arg = ident(e);
             extra_args.push(quote!(#arg: &[f64; #nl]));
@@ -404,8 +471,24 @@ pub fn emit_module(
                     inverse_metric(x, &self.params)
                 }
                 #[inline]
+                fn metric_derivatives(&self, x: &[f64; #nl]) -> [[[f64; #nl]; #nl]; #nl] {
+                    metric_derivatives(x, &self.params)
+                }
+                #[inline]
+                fn christoffel(&self, x: &[f64; #nl]) -> [[[f64; #nl]; #nl]; #nl] {
+                    christoffel(x, &self.params)
+                }
+                #[inline]
+                fn geodesic_acceleration(&self, x: &[f64; #nl], k: &[f64; #nl]) -> [f64; #nl] {
+                    geodesic_acceleration(x, &self.params, k)
+                }
+                #[inline]
                 fn hamiltonian_rhs(&self, x: &[f64; #nl], p: &[f64; #nl]) -> ([f64; #nl], [f64; #nl]) {
                     hamiltonian_rhs(x, &self.params, p)
+                }
+                #[inline]
+                fn geodesic_deviation(&self, x: &[f64; #nl], k: &[f64; #nl], j: &[f64; #nl]) -> [f64; #nl] {
+                    geodesic_deviation(x, &self.params, k, j)
                 }
                 #[inline]
                 fn is_captured(&self, x: &[f64; #nl]) -> bool {
@@ -433,8 +516,15 @@ pub fn emit_file(
         if opts.raw { " with --no-cse" } else { "" }
     );
     if !report.skipped.is_empty() {
-        let s: Vec<String> = report.skipped.iter().map(|(n, c)| format!("{n} ({c} ops)")).collect();
-        out.push_str(&format!("// Raw forms over the size limit, not emitted: {}.\n", s.join(", ")));
+        let s: Vec<String> = report
+            .skipped
+            .iter()
+            .map(|(n, c)| format!("{n} ({c} ops)"))
+            .collect();
+        out.push_str(&format!(
+            "// Raw forms over the size limit, not emitted: {}.\n",
+            s.join(", ")
+        ));
     }
     out.push_str(&prettyplease::unparse(&file));
     Ok((out, report))

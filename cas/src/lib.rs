@@ -7,6 +7,7 @@
 
 pub mod cse;
 pub mod curvature;
+pub mod derive;
 pub mod diff;
 pub mod emit;
 pub mod eval;
@@ -16,6 +17,8 @@ pub mod metric;
 pub mod poly;
 pub mod program;
 pub mod rational;
+pub mod symmetry;
+pub mod tensor;
 
 pub use expr::{Arena, Func, Node, NodeId, SymId, SymKind};
 pub use rational::Q;

@@ -10,43 +10,69 @@
 //! metric file says when a ray is captured, `is_captured`, plus a struct implementing
 //! [`Spacetime`].
 
+// Generated modules are formatted by metricgen (prettyplease) and must stay byte-identical
+// to its output, hence `rustfmt::skip`.
 // Generated code names this crate by its absolute path, as downstream crates do.
 extern crate self as kernels;
 
+#[rustfmt::skip]
 pub mod kerr;
+#[rustfmt::skip]
 pub mod kerr_bl;
+#[rustfmt::skip]
 pub mod kerr_newman;
+#[rustfmt::skip]
 pub mod minkowski;
+#[rustfmt::skip]
 pub mod reissner_nordstrom;
+#[rustfmt::skip]
 pub mod schwarzschild;
+#[rustfmt::skip]
 pub mod schwarzschild_ks;
 
 /// The raw expression trees without common-subexpression elimination (benchmarks only).
 #[cfg(feature = "raw")]
 pub mod raw {
+    #[rustfmt::skip]
     pub mod kerr;
+    #[rustfmt::skip]
     pub mod kerr_bl;
+    #[rustfmt::skip]
     pub mod kerr_newman;
+    #[rustfmt::skip]
     pub mod minkowski;
+    #[rustfmt::skip]
     pub mod reissner_nordstrom;
+    #[rustfmt::skip]
     pub mod schwarzschild;
+    #[rustfmt::skip]
     pub mod schwarzschild_ks;
 }
 
-/// A spacetime as the ray tracer sees it: the metric, its inverse, the Hamiltonian geodesic
-/// right-hand side and the capture predicate, all at a coordinate point `x = [x^0, x^1, x^2, x^3]`.
+/// A spacetime as the ray tracer sees it, at a coordinate point `x = [x^0, x^1, x^2, x^3]`:
+/// the metric and its derivatives, the geodesic and geodesic-deviation right-hand sides, and
+/// the capture predicate. Generated modules implement it for their metric's struct.
 ///
-/// Index conventions: `g[a][b] = g_ab`, `g_inv[a][b] = g^ab`. Photons are traced with the
-/// Hamiltonian `H = 1/2 g^ab p_a p_b` in covariant momentum `p_a`.
+/// Index conventions: `g[a][b] = g_ab`, `g_inv[a][b] = g^ab`, `dg[c][a][b] = ∂_c g_ab`,
+/// `gamma[a][b][c] = Γ^a_bc`. Photons are traced with the Hamiltonian `H = 1/2 g^ab p_a p_b`
+/// in covariant momentum `p_a`, or with the geodesic equation in the tangent `k^a`.
 pub trait Spacetime: Sync {
-    /// The metric components `g_ab` at `x`.
+    /// The metric components `g_ab`.
     fn metric(&self, x: &[f64; 4]) -> [[f64; 4]; 4];
-    /// The inverse metric `g^ab` at `x`.
+    /// The inverse metric `g^ab`.
     fn inverse_metric(&self, x: &[f64; 4]) -> [[f64; 4]; 4];
+    /// The metric's coordinate derivatives `∂_c g_ab` (what superposing metrics needs).
+    fn metric_derivatives(&self, x: &[f64; 4]) -> [[[f64; 4]; 4]; 4];
+    /// The Christoffel symbols `Γ^a_bc`.
+    fn christoffel(&self, x: &[f64; 4]) -> [[[f64; 4]; 4]; 4];
+    /// `d²x^a/dλ² = −Γ^a_bc k^b k^c`.
+    fn geodesic_acceleration(&self, x: &[f64; 4], k: &[f64; 4]) -> [f64; 4];
     /// Hamilton's equations for `H = 1/2 g^ab p_a p_b`:
     /// returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, -1/2 ∂_a g^bc p_b p_c)`.
     fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]);
-    /// Whether a ray at `x` counts as captured (inside the horizon or another region the
-    /// metric file declares with `capture`).
+    /// The geodesic deviation `D²J^a/dλ² = −R^a_bcd k^b J^c k^d`.
+    fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4];
+    /// Whether a ray at `x` counts as captured (the metric file's `capture` condition;
+    /// `false` everywhere when the file states none).
     fn is_captured(&self, x: &[f64; 4]) -> bool;
 }

@@ -293,8 +293,24 @@ impl ::kernels::Spacetime for Schwarzschild {
         inverse_metric(x, &self.params)
     }
     #[inline]
+    fn metric_derivatives(&self, x: &[f64; 4]) -> [[[f64; 4]; 4]; 4] {
+        metric_derivatives(x, &self.params)
+    }
+    #[inline]
+    fn christoffel(&self, x: &[f64; 4]) -> [[[f64; 4]; 4]; 4] {
+        christoffel(x, &self.params)
+    }
+    #[inline]
+    fn geodesic_acceleration(&self, x: &[f64; 4], k: &[f64; 4]) -> [f64; 4] {
+        geodesic_acceleration(x, &self.params, k)
+    }
+    #[inline]
     fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
         hamiltonian_rhs(x, &self.params, p)
+    }
+    #[inline]
+    fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4] {
+        geodesic_deviation(x, &self.params, k, j)
     }
     #[inline]
     fn is_captured(&self, x: &[f64; 4]) -> bool {

@@ -109,7 +109,10 @@ fn main() -> ExitCode {
         Ok(out) => {
             if !out.is_empty() {
                 let mut stdout = std::io::stdout().lock();
-                if let Err(e) = stdout.write_all(out.as_bytes()).and_then(|_| stdout.flush()) {
+                if let Err(e) = stdout
+                    .write_all(out.as_bytes())
+                    .and_then(|_| stdout.flush())
+                {
                     if e.kind() != std::io::ErrorKind::BrokenPipe {
                         eprintln!("error: cannot write the output: {e}");
                         return ExitCode::FAILURE;
@@ -126,7 +129,9 @@ fn main() -> ExitCode {
 }
 
 fn file_name(path: &Path) -> String {
-    path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 /// Generates the kernel module; returns it for stdout, or writes it atomically to `output`.
@@ -138,7 +143,8 @@ fn generate(file: &Path, no_cse: bool, output: Option<&Path>) -> Result<String, 
         raw_limit: 0,
         source_name: file_name(file),
     };
-    let (text, report) = emit_file(&arena, &metric, &ks, &opts).map_err(|e| format!("error: {e}"))?;
+    let (text, report) =
+        emit_file(&arena, &metric, &ks, &opts).map_err(|e| format!("error: {e}"))?;
     for (name, ops) in &report.skipped {
         eprintln!("note: raw `{name}` not emitted: {ops} operations, over the 50,000 limit");
     }
@@ -154,7 +160,10 @@ fn generate(file: &Path, no_cse: bool, output: Option<&Path>) -> Result<String, 
 
 /// Writes to a temporary file beside `path`, then renames it into place.
 fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     let tmp = dir.join(format!(".{}.{}.tmp", file_name(path), std::process::id()));
     let result = std::fs::File::create(&tmp)
         .and_then(|mut f| f.write_all(bytes).and_then(|_| f.sync_all()))
@@ -172,16 +181,15 @@ fn stats(args: StatsArgs) -> Result<String, String> {
     let mut prelude_total = 0;
     for f in &ks.functions {
         let inputs = ks.inputs(&metric, f);
-        let prog = compile(&arena, &f.roots, &inputs, &CseOptions::default()).map_err(|e| format!("error: {e}"))?;
+        let prog = compile(&arena, &f.roots, &inputs, &CseOptions::default())
+            .map_err(|e| format!("error: {e}"))?;
         let (cse, prelude) = prog.counts();
         prelude_total = prelude_total.max(prelude.total());
         let raw = raw_counts(&arena, &f.roots, &inputs).map_err(|e| format!("error: {e}"))?;
         rows.push((f.name, f.components(&arena), raw, cse));
     }
     if args.json {
-        let counts = |c: &cas::program::OpCounts| {
-            serde_json::json!({"add": c.add, "mul": c.mul, "div": c.div, "call": c.call, "total": c.total()})
-        };
+        let counts = |c: &cas::program::OpCounts| serde_json::json!({"add": c.add, "mul": c.mul, "div": c.div, "call": c.call, "total": c.total()});
         let functions: Vec<serde_json::Value> = rows
             .iter()
             .map(|(name, n, raw, cse)| {
@@ -191,7 +199,10 @@ fn stats(args: StatsArgs) -> Result<String, String> {
         let v = serde_json::json!({"metric": metric.name, "functions": functions, "prelude": prelude_total});
         return Ok(format!("{v}\n"));
     }
-    let mut out = format!("metric {} (counts exclude the {prelude_total}-operation prelude)\n", metric.name);
+    let mut out = format!(
+        "metric {} (counts exclude the {prelude_total}-operation prelude)\n",
+        metric.name
+    );
     out.push_str(&format!(
         "{:<24} {:>10} {:>12} {:>8} {:>22} {:>8}\n",
         "function", "components", "raw", "cse", "cse add/mul/div/call", "ratio"
@@ -211,10 +222,19 @@ fn stats(args: StatsArgs) -> Result<String, String> {
 }
 
 /// Runs a kernel's optimised program and returns its full (filled) output.
-fn run(arena: &cas::Arena, metric: &cas::curvature::Metric, ks: &Kernels, name: &str, inputs: &[f64]) -> Result<Vec<f64>, String> {
-    let f = ks.get(name).ok_or_else(|| format!("error: no `{name}` kernel"))?;
+fn run(
+    arena: &cas::Arena,
+    metric: &cas::curvature::Metric,
+    ks: &Kernels,
+    name: &str,
+    inputs: &[f64],
+) -> Result<Vec<f64>, String> {
+    let f = ks
+        .get(name)
+        .ok_or_else(|| format!("error: no `{name}` kernel"))?;
     let syms = ks.inputs(metric, f);
-    let prog = compile(arena, &f.roots, &syms, &CseOptions::default()).map_err(|e| format!("error: {e}"))?;
+    let prog = compile(arena, &f.roots, &syms, &CseOptions::default())
+        .map_err(|e| format!("error: {e}"))?;
     let v = prog.eval(inputs);
     Ok(f.fill
         .iter()
@@ -232,18 +252,29 @@ fn eval(args: EvalArgs) -> Result<String, String> {
     let point: Vec<f64> = args
         .at
         .split(',')
-        .map(|s| s.trim().parse::<f64>().map_err(|_| format!("error: `--at`: `{s}` is not a number")))
+        .map(|s| {
+            s.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("error: `--at`: `{s}` is not a number"))
+        })
         .collect::<Result<_, _>>()?;
     if point.len() != n {
         return Err(format!(
             "error: `--at` has {} values; the metric has {n} coordinates ({})",
             point.len(),
-            metric.coords.iter().map(|&c| arena.symbol(c).name.clone()).collect::<Vec<_>>().join(", ")
+            metric
+                .coords
+                .iter()
+                .map(|&c| arena.symbol(c).name.clone())
+                .collect::<Vec<_>>()
+                .join(", ")
         ));
     }
     let mut params = vec![None; metric.params.len()];
     for s in &args.set {
-        let (name, value) = s.split_once('=').ok_or_else(|| format!("error: `--set {s}`: expected NAME=VALUE"))?;
+        let (name, value) = s
+            .split_once('=')
+            .ok_or_else(|| format!("error: `--set {s}`: expected NAME=VALUE"))?;
         let value: f64 = value
             .trim()
             .parse()
@@ -263,7 +294,10 @@ fn eval(args: EvalArgs) -> Result<String, String> {
         .map(|(&p, _)| arena.symbol(p).name.clone())
         .collect();
     if !missing.is_empty() {
-        return Err(format!("error: no value for parameter(s) {}; pass `--set NAME=VALUE`", missing.join(", ")));
+        return Err(format!(
+            "error: no value for parameter(s) {}; pass `--set NAME=VALUE`",
+            missing.join(", ")
+        ));
     }
     let mut inputs = point.clone();
     inputs.extend(params.iter().map(|p| p.unwrap_or(f64::NAN)));
@@ -271,18 +305,32 @@ fn eval(args: EvalArgs) -> Result<String, String> {
     let nested = |flat: &[f64], dims: &[usize]| -> serde_json::Value { nest(flat, dims) };
     let value = match args.quantity {
         Quantity::Metric => nested(&run(&arena, &metric, &ks, "metric", &inputs)?, &[n, n]),
-        Quantity::InverseMetric => nested(&run(&arena, &metric, &ks, "inverse_metric", &inputs)?, &[n, n]),
-        Quantity::Christoffel => nested(&run(&arena, &metric, &ks, "christoffel", &inputs)?, &[n, n, n]),
+        Quantity::InverseMetric => nested(
+            &run(&arena, &metric, &ks, "inverse_metric", &inputs)?,
+            &[n, n],
+        ),
+        Quantity::Christoffel => nested(
+            &run(&arena, &metric, &ks, "christoffel", &inputs)?,
+            &[n, n, n],
+        ),
         q => {
             let g_inv = run(&arena, &metric, &ks, "inverse_metric", &inputs)?;
             let stored = run(&arena, &metric, &ks, "riemann", &inputs)?;
             let keys = ks.curvature.riemann_indices();
             let low = |ix: [usize; 4]| -> f64 {
-                riemann_lookup(&keys, ix).into_iter().map(|(s, i)| s as f64 * stored[i]).sum()
+                riemann_lookup(&keys, ix)
+                    .into_iter()
+                    .map(|(s, i)| s as f64 * stored[i])
+                    .sum()
             };
             let mut r_low = vec![0.0; n * n * n * n];
             for (flat, v) in r_low.iter_mut().enumerate() {
-                let ix = [flat / (n * n * n), (flat / (n * n)) % n, (flat / n) % n, flat % n];
+                let ix = [
+                    flat / (n * n * n),
+                    (flat / (n * n)) % n,
+                    (flat / n) % n,
+                    flat % n,
+                ];
                 *v = low(ix);
             }
             let at = |a: usize, b: usize, c: usize, d: usize| r_low[((a * n + b) * n + c) * n + d];
@@ -294,7 +342,8 @@ fn eval(args: EvalArgs) -> Result<String, String> {
                         for b in 0..n {
                             for c in 0..n {
                                 for d in 0..n {
-                                    up[((a * n + b) * n + c) * n + d] = (0..n).map(|e| gi(a, e) * at(e, b, c, d)).sum();
+                                    up[((a * n + b) * n + c) * n + d] =
+                                        (0..n).map(|e| gi(a, e) * at(e, b, c, d)).sum();
                                 }
                             }
                         }
@@ -342,7 +391,9 @@ fn eval(args: EvalArgs) -> Result<String, String> {
                                     let mut s = 0.0;
                                     for e in 0..n {
                                         for f in 0..n {
-                                            s += gi(c, e) * gi(d, f) * up1[((a * n + b) * n + e) * n + f];
+                                            s += gi(c, e)
+                                                * gi(d, f)
+                                                * up1[((a * n + b) * n + e) * n + f];
                                         }
                                     }
                                     k += at(a, b, c, d) * s;

@@ -1,0 +1,792 @@
+//! Explicit components: tensor expressions expanded in a chart into arrays of arena nodes.
+//!
+//! Invariant: the components are ordinary nodes of the caller's [`Arena`], the same ones the
+//! code generator and the evaluator use. Expansion follows the tree as written: a product is a
+//! left-to-right contraction in which a summed index is summed as soon as its second factor
+//! arrives; a negation is pushed into the summands of products. So
+//! `1/2 g^ad (d_b g_dc + d_c g_db - d_d g_bc)` builds, node for node, what a hand-written loop
+//! `Σ_d g^ad · ½(∂_b g_dc + ∂_c g_db − ∂_d g_bc)` builds. Derivatives are [`Arena::diff`]'s,
+//! memoised per node, so ∂g is shared by every formula that uses it.
+
+use super::context::{Context, HeadId, HeadKind, Role, Slot};
+use super::expr::{err, free_indices, Idx, TensorExpr, Tree};
+use crate::curvature::{inverse_metric, InverseMethod, Metric};
+use crate::expr::{Arena, NodeId, SymId, SymKind};
+use crate::metric::ast::Span;
+use crate::metric::parse::ParseError;
+use rustc_hash::FxHashMap;
+
+/// The components of a tensor in a chart: row-major over `shape`, one node each.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Components {
+    /// Number of values per slot.
+    pub shape: Vec<usize>,
+    /// Position per slot.
+    pub upper: Vec<bool>,
+    /// Components, row-major (the last slot varies fastest).
+    pub data: Vec<NodeId>,
+}
+
+impl Components {
+    /// Components from their parts (`data.len()` must be the product of `shape`).
+    pub fn new(shape: Vec<usize>, upper: Vec<bool>, data: Vec<NodeId>) -> Components {
+        debug_assert_eq!(
+            data.len(),
+            shape.iter().product::<usize>(),
+            "components do not fill the shape"
+        );
+        debug_assert_eq!(shape.len(), upper.len(), "one position per slot");
+        Components { shape, upper, data }
+    }
+
+    /// A scalar.
+    pub fn scalar(id: NodeId) -> Components {
+        Components::new(vec![], vec![], vec![id])
+    }
+
+    /// Components computed per index tuple.
+    pub fn from_fn(
+        shape: Vec<usize>,
+        upper: Vec<bool>,
+        mut f: impl FnMut(&[usize]) -> NodeId,
+    ) -> Components {
+        let n: usize = shape.iter().product();
+        let mut data = Vec::with_capacity(n);
+        let mut ix = vec![0; shape.len()];
+        for flat in 0..n {
+            unflatten(&shape, flat, &mut ix);
+            data.push(f(&ix));
+        }
+        Components::new(shape, upper, data)
+    }
+
+    /// A matrix `m[i][j]`.
+    pub fn matrix(m: &[Vec<NodeId>], upper: [bool; 2]) -> Components {
+        let n = m.len();
+        Components::from_fn(
+            vec![n, m.first().map_or(0, |r| r.len())],
+            upper.to_vec(),
+            |ix| m[ix[0]][ix[1]],
+        )
+    }
+
+    /// Number of slots.
+    pub fn rank(&self) -> usize {
+        self.shape.len()
+    }
+
+    /// Number of components.
+    pub fn len(&self) -> usize {
+        self.data.len()
+    }
+
+    /// Whether there is no component (a zero-size shape).
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+
+    /// Row-major position of an index tuple.
+    pub fn flat(&self, ix: &[usize]) -> usize {
+        flatten(&self.shape, ix)
+    }
+
+    /// The index tuple at a row-major position.
+    pub fn index(&self, flat: usize) -> Vec<usize> {
+        let mut ix = vec![0; self.shape.len()];
+        unflatten(&self.shape, flat, &mut ix);
+        ix
+    }
+
+    /// One component.
+    pub fn get(&self, ix: &[usize]) -> NodeId {
+        self.data[self.flat(ix)]
+    }
+}
+
+/// Row-major position of `ix` in `shape`.
+pub fn flatten(shape: &[usize], ix: &[usize]) -> usize {
+    let mut f = 0;
+    for (d, i) in shape.iter().zip(ix) {
+        f = f * d + i;
+    }
+    f
+}
+
+/// The tuple at row-major position `flat`, written into `ix`.
+pub fn unflatten(shape: &[usize], mut flat: usize, ix: &mut [usize]) {
+    for k in (0..shape.len()).rev() {
+        let d = shape[k].max(1);
+        ix[k] = flat % d;
+        flat /= d;
+    }
+}
+
+/// A chart: the coordinates, and explicit components for heads.
+#[derive(Clone, Debug, Default)]
+pub struct Chart {
+    /// Coordinate symbols in chart order.
+    pub coords: Vec<SymId>,
+    values: FxHashMap<HeadId, Components>,
+    /// How the inverse metric was found, when [`Chart::from_metric`] built it.
+    pub inverse_method: Option<InverseMethod>,
+}
+
+impl Chart {
+    /// A chart with these coordinates and no components.
+    pub fn new(coords: Vec<SymId>) -> Chart {
+        Chart {
+            coords,
+            ..Chart::default()
+        }
+    }
+
+    /// Gives a head its components.
+    pub fn set(&mut self, head: HeadId, c: Components) {
+        self.values.insert(head, c);
+    }
+
+    /// A head's components, if given.
+    pub fn get(&self, head: HeadId) -> Option<&Components> {
+        self.values.get(&head)
+    }
+
+    /// The chart of a metric: `g_ab`, `g^ab` (by [`inverse_metric`]), and scalar heads for
+    /// the coordinates, parameters (constant) and named definitions (`H`, `r`) declared in
+    /// `ctx` where not yet declared. `ctx` must have a spacetime kind of the metric's
+    /// dimension as its first kind (see [`Context::spacetime`]).
+    pub fn from_metric(
+        arena: &mut Arena,
+        ctx: &mut Context,
+        metric: &Metric,
+    ) -> Result<Chart, ParseError> {
+        let n = metric.coords.len();
+        let Some(kind) = ctx.kinds().first().map(|_| super::context::KindId(0)) else {
+            return Err(err(Span::default(), "the context declares no index kind"));
+        };
+        if ctx.kind(kind).dim != n {
+            return Err(err(
+                Span::default(),
+                format!(
+                    "the index kind `{}` has dimension {}, the metric {n}",
+                    ctx.kind(kind).name,
+                    ctx.kind(kind).dim
+                ),
+            ));
+        }
+        let mut chart = Chart::new(metric.coords.clone());
+        let lo = Slot { kind, upper: false };
+        let up = Slot { kind, upper: true };
+        let g = ctx
+            .find_kind(HeadKind::Metric, &[lo, lo])
+            .ok_or_else(|| err(Span::default(), "the context declares no metric `g_ab`"))?;
+        chart.set(g, Components::matrix(&metric.g, [false, false]));
+        let (inv, method) = inverse_metric(arena, metric);
+        if let Some(gi) = ctx.find_kind(HeadKind::InverseMetric, &[up, up]) {
+            chart.set(gi, Components::matrix(&inv, [true, true]));
+        }
+        chart.inverse_method = Some(method);
+        let syms: Vec<(String, bool, NodeId)> = arena
+            .symbols()
+            .iter()
+            .filter_map(|s| match s.kind {
+                SymKind::Coord(_) => Some((s.name.clone(), false, s.node)),
+                SymKind::Param => Some((s.name.clone(), true, s.node)),
+                SymKind::Def { .. } | SymKind::Opaque { .. } => {
+                    Some((s.name.clone(), false, s.node))
+                }
+                SymKind::Temp => None,
+            })
+            .collect();
+        for (name, constant, node) in syms {
+            let valid = name.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+                && name.chars().all(|c| c.is_ascii_alphanumeric());
+            if !valid || name == "d" || ctx.find(&name, &[]).is_some() {
+                continue;
+            }
+            if let Ok(h) = ctx.scalar(&name, constant) {
+                chart.set(h, Components::scalar(node));
+            }
+        }
+        Ok(chart)
+    }
+}
+
+/// Expands an expression into all its components (slots in the order of [`TensorExpr::free`]).
+///
+/// # Example
+/// ```
+/// use cas::tensor::{expand, Chart, Components, Context, TensorExpr};
+/// use cas::{Arena, SymKind};
+/// let mut arena = Arena::new();
+/// let coords: Vec<_> = (0..2).map(|i| arena.new_symbol(format!("x{i}"), SymKind::Coord(i))).collect();
+/// let ctx = Context::spacetime(2);
+/// let chart = Chart::new(coords);
+/// let e = TensorExpr::parse("d_b x^a", &ctx).unwrap();
+/// let c = expand(&mut arena, &ctx, &chart, &e).unwrap();
+/// let one = arena.int(1);
+/// assert_eq!(c.get(&[1, 1]), one); // ∂_1 x^1 = 1, with slots (a, b)
+/// ```
+pub fn expand(
+    arena: &mut Arena,
+    ctx: &Context,
+    chart: &Chart,
+    e: &TensorExpr,
+) -> Result<Components, ParseError> {
+    let mut ex = Expander::new(arena, ctx, chart);
+    let mut asg = Asg::default();
+    let t = ex.value(e.tree(), &mut asg, false)?;
+    let order: Vec<char> = e.free().iter().map(|i| i.letter).collect();
+    let data = t.reorder(&order);
+    let shape = e.free().iter().map(|i| ctx.kind(i.kind).dim).collect();
+    let upper = e.free().iter().map(|i| i.upper).collect();
+    Ok(Components::new(shape, upper, data))
+}
+
+/// Expands only the components at the given index tuples (in the order of
+/// [`TensorExpr::free`]).
+pub fn expand_at(
+    arena: &mut Arena,
+    ctx: &Context,
+    chart: &Chart,
+    e: &TensorExpr,
+    tuples: &[Vec<usize>],
+) -> Result<Vec<NodeId>, ParseError> {
+    let mut ex = Expander::new(arena, ctx, chart);
+    let mut out = Vec::with_capacity(tuples.len());
+    for t in tuples {
+        let fits = t.len() == e.rank() && e.free().iter().zip(t).all(|(i, &v)| v < ctx.kind(i.kind).dim);
+        if !fits {
+            return Err(err(
+                e.span(),
+                format!("index tuple {t:?} does not fit the {} free indices of the expression", e.rank()),
+            ));
+        }
+        let mut asg = Asg::default();
+        for (i, &v) in e.free().iter().zip(t) {
+            asg.set(i.letter, v);
+        }
+        let tab = ex.value(e.tree(), &mut asg, false)?;
+        out.push(tab.data.first().copied().unwrap_or_else(|| ex.arena.int(0)));
+    }
+    Ok(out)
+}
+
+/// Letter assignments.
+#[derive(Clone)]
+struct Asg {
+    v: [u16; 128],
+}
+
+impl Default for Asg {
+    fn default() -> Self {
+        Asg { v: [u16::MAX; 128] }
+    }
+}
+
+impl Asg {
+    fn get(&self, c: char) -> Option<usize> {
+        let x = self.v[(c as usize) & 127];
+        (x != u16::MAX).then_some(x as usize)
+    }
+    fn set(&mut self, c: char, v: usize) {
+        self.v[(c as usize) & 127] = v as u16;
+    }
+    fn unset(&mut self, c: char) {
+        self.v[(c as usize) & 127] = u16::MAX;
+    }
+}
+
+/// Components over some letters, row-major in `letters` order.
+struct Table {
+    letters: Vec<char>,
+    dims: Vec<usize>,
+    data: Vec<NodeId>,
+}
+
+impl Table {
+    fn scalar(id: NodeId) -> Table {
+        Table {
+            letters: vec![],
+            dims: vec![],
+            data: vec![id],
+        }
+    }
+
+    /// The data with letters in `order` (a permutation of `letters`).
+    fn reorder(&self, order: &[char]) -> Vec<NodeId> {
+        if order == self.letters.as_slice() {
+            return self.data.clone();
+        }
+        let pos: Vec<usize> = order
+            .iter()
+            .map(|c| self.letters.iter().position(|l| l == c).unwrap_or(0))
+            .collect();
+        let dims: Vec<usize> = pos.iter().map(|&p| self.dims[p]).collect();
+        let n: usize = dims.iter().product();
+        let mut out = Vec::with_capacity(n);
+        let mut ix = vec![0; dims.len()];
+        let mut src = vec![0; self.dims.len()];
+        for flat in 0..n {
+            unflatten(&dims, flat, &mut ix);
+            for (k, &p) in pos.iter().enumerate() {
+                src[p] = ix[k];
+            }
+            out.push(self.data[flatten(&self.dims, &src)]);
+        }
+        out
+    }
+}
+
+struct Expander<'a> {
+    arena: &'a mut Arena,
+    ctx: &'a Context,
+    chart: &'a Chart,
+    free_memo: FxHashMap<*const Tree, Vec<Idx>>,
+}
+
+impl<'a> Expander<'a> {
+    fn new(arena: &'a mut Arena, ctx: &'a Context, chart: &'a Chart) -> Expander<'a> {
+        Expander {
+            arena,
+            ctx,
+            chart,
+            free_memo: FxHashMap::default(),
+        }
+    }
+
+    fn free(&mut self, t: &Tree) -> Result<Vec<Idx>, ParseError> {
+        let key = t as *const Tree;
+        if let Some(f) = self.free_memo.get(&key) {
+            return Ok(f.clone());
+        }
+        let f = free_indices(t, self.ctx)?;
+        self.free_memo.insert(key, f.clone());
+        Ok(f)
+    }
+
+    fn signed(&mut self, x: NodeId, neg: bool) -> NodeId {
+        if neg {
+            self.arena.neg(x)
+        } else {
+            x
+        }
+    }
+
+    fn coordinate(
+        &self,
+        kind: super::context::KindId,
+        v: usize,
+        span: Span,
+    ) -> Result<SymId, ParseError> {
+        let k = self.ctx.kind(kind);
+        k.coords
+            .as_ref()
+            .and_then(|c| c.get(v))
+            .and_then(|&i| self.chart.coords.get(i))
+            .copied()
+            .ok_or_else(|| {
+                err(
+                    span,
+                    format!(
+                        "the chart has no coordinate for value {v} of the index kind `{}`",
+                        k.name
+                    ),
+                )
+            })
+    }
+
+    /// One component of a head.
+    fn component(&mut self, head: HeadId, ix: &[usize], span: Span) -> Result<NodeId, ParseError> {
+        let h = self.ctx.head(head);
+        Ok(match h.kind {
+            HeadKind::Delta => self.arena.int(i64::from(ix[0] == ix[1])),
+            HeadKind::Flat => {
+                let role = self.ctx.kind(h.slots[0].kind).role;
+                let v = if ix[0] != ix[1] {
+                    0
+                } else if ix[0] == 0 && role == Role::Spacetime {
+                    -1
+                } else {
+                    1
+                };
+                self.arena.int(v)
+            }
+            HeadKind::Coordinates if self.chart.get(head).is_none() => {
+                let s = self.coordinate(h.slots[0].kind, ix[0], span)?;
+                self.arena.sym(s)
+            }
+            _ => match self.chart.get(head) {
+                Some(c) => {
+                    if c.shape.len() != ix.len() || ix.iter().zip(&c.shape).any(|(i, d)| i >= d) {
+                        return Err(err(
+                            span,
+                            format!(
+                                "the components of `{}` do not have the shape of its slots",
+                                h.name
+                            ),
+                        ));
+                    }
+                    c.get(ix)
+                }
+                None => {
+                    return Err(err(
+                        span,
+                        format!("tensor `{}` has no components in this chart", h.name),
+                    ))
+                }
+            },
+        })
+    }
+
+    fn dim(&self, i: &Idx) -> usize {
+        self.ctx.kind(i.kind).dim
+    }
+
+    fn value(&mut self, t: &Tree, asg: &mut Asg, neg: bool) -> Result<Table, ParseError> {
+        match t {
+            Tree::Num(q) => {
+                let q = if neg { -q.clone() } else { q.clone() };
+                Ok(Table::scalar(self.arena.num(q)))
+            }
+            Tree::Atom {
+                head,
+                indices,
+                span,
+            } => self.atom(*head, indices, *span, asg, neg),
+            Tree::Neg(a) => self.value(a, asg, !neg),
+            Tree::Sum(terms) => {
+                let mut tables = Vec::with_capacity(terms.len());
+                for (sub, term) in terms {
+                    tables.push(self.value(term, asg, neg != *sub)?);
+                }
+                let Some(first) = tables.first() else {
+                    return Ok(Table::scalar(self.arena.int(0)));
+                };
+                let letters = first.letters.clone();
+                let dims = first.dims.clone();
+                let aligned: Vec<Vec<NodeId>> =
+                    tables.iter().map(|t| t.reorder(&letters)).collect();
+                let n = aligned[0].len();
+                let mut data = Vec::with_capacity(n);
+                let mut parts = Vec::with_capacity(aligned.len());
+                for k in 0..n {
+                    parts.clear();
+                    parts.extend(aligned.iter().map(|a| a[k]));
+                    data.push(self.arena.add(&parts));
+                }
+                Ok(Table {
+                    letters,
+                    dims,
+                    data,
+                })
+            }
+            Tree::Product(factors) => {
+                // Letters summed by this product shadow any outer assignment.
+                let mut groups = Vec::with_capacity(factors.len());
+                for (_, f) in factors {
+                    groups.push(self.free(f)?);
+                }
+                let dummies = repeated(&groups);
+                let saved: Vec<(char, Option<usize>)> =
+                    dummies.iter().map(|&c| (c, asg.get(c))).collect();
+                for &c in &dummies {
+                    asg.unset(c);
+                }
+                let sign = self.arena.int(if neg { -1 } else { 1 });
+                let mut acc = Table::scalar(sign);
+                let mut result = Ok(());
+                for (div, f) in factors {
+                    let t = match self.value(f, asg, false) {
+                        Ok(t) => t,
+                        Err(e) => {
+                            result = Err(e);
+                            break;
+                        }
+                    };
+                    let t = if *div {
+                        let x = t.data[0];
+                        Table::scalar(self.arena.powi(x, -1))
+                    } else {
+                        t
+                    };
+                    acc = self.contract(&acc, &t);
+                }
+                for (c, v) in saved {
+                    match v {
+                        Some(v) => asg.set(c, v),
+                        None => asg.unset(c),
+                    }
+                }
+                result.map(|_| acc)
+            }
+            Tree::Pow(b, q) => {
+                let mut fresh = Asg::default();
+                let x = self.value(b, &mut fresh, false)?.data[0];
+                let p = self.arena.pow(x, q.clone());
+                Ok(Table::scalar(self.signed(p, neg)))
+            }
+            Tree::Call(f, a) => {
+                let mut fresh = Asg::default();
+                let x = self.value(a, &mut fresh, false)?.data[0];
+                let c = self.arena.call(*f, x);
+                Ok(Table::scalar(self.signed(c, neg)))
+            }
+            Tree::Deriv { index, arg } => {
+                let fa = self.free(arg)?;
+                let contracted = fa.iter().any(|i| i.letter == index.letter);
+                let saved = asg.get(index.letter);
+                let result = if !contracted && saved.is_some() {
+                    let v = saved.unwrap_or(0);
+                    let x = self.coordinate(index.kind, v, index.span)?;
+                    let t = self.value(arg, asg, false)?;
+                    let data = t
+                        .data
+                        .iter()
+                        .map(|&c| {
+                            let d = self.arena.diff(c, x);
+                            self.signed(d, neg)
+                        })
+                        .collect();
+                    Ok(Table {
+                        letters: t.letters,
+                        dims: t.dims,
+                        data,
+                    })
+                } else {
+                    let n = self.dim(index);
+                    let mut parts: Vec<Table> = Vec::with_capacity(n);
+                    let mut res = Ok(());
+                    for v in 0..n {
+                        asg.set(index.letter, v);
+                        let x = match self.coordinate(index.kind, v, index.span) {
+                            Ok(x) => x,
+                            Err(e) => {
+                                res = Err(e);
+                                break;
+                            }
+                        };
+                        match self.value(arg, asg, false) {
+                            Ok(t) => {
+                                let data = t.data.iter().map(|&c| self.arena.diff(c, x)).collect();
+                                parts.push(Table {
+                                    letters: t.letters,
+                                    dims: t.dims,
+                                    data,
+                                });
+                            }
+                            Err(e) => {
+                                res = Err(e);
+                                break;
+                            }
+                        }
+                    }
+                    match saved {
+                        Some(v) => asg.set(index.letter, v),
+                        None => asg.unset(index.letter),
+                    }
+                    res?;
+                    let letters = parts[0].letters.clone();
+                    let dims = parts[0].dims.clone();
+                    let aligned: Vec<Vec<NodeId>> =
+                        parts.iter().map(|t| t.reorder(&letters)).collect();
+                    if contracted {
+                        let m = aligned[0].len();
+                        let mut data = Vec::with_capacity(m);
+                        for k in 0..m {
+                            let terms: Vec<NodeId> = aligned.iter().map(|a| a[k]).collect();
+                            let s = self.arena.add(&terms);
+                            data.push(self.signed(s, neg));
+                        }
+                        Ok(Table {
+                            letters,
+                            dims,
+                            data,
+                        })
+                    } else {
+                        let mut out_letters = vec![index.letter];
+                        out_letters.extend(letters.iter().copied());
+                        let mut out_dims = vec![n];
+                        out_dims.extend(dims.iter().copied());
+                        let mut data = Vec::with_capacity(n * aligned[0].len());
+                        for a in &aligned {
+                            for &c in a {
+                                data.push(self.signed(c, neg));
+                            }
+                        }
+                        Ok(Table {
+                            letters: out_letters,
+                            dims: out_dims,
+                            data,
+                        })
+                    }
+                };
+                result
+            }
+        }
+    }
+
+    fn atom(
+        &mut self,
+        head: HeadId,
+        indices: &[Idx],
+        span: Span,
+        asg: &mut Asg,
+        neg: bool,
+    ) -> Result<Table, ParseError> {
+        // Letters repeated inside the atom are traced over, whatever the outer assignment.
+        let mut out_letters: Vec<char> = Vec::new();
+        let mut out_dims: Vec<usize> = Vec::new();
+        let mut traced: Vec<char> = Vec::new();
+        for i in indices {
+            let count = indices.iter().filter(|j| j.letter == i.letter).count();
+            if count >= 2 {
+                if !traced.contains(&i.letter) {
+                    traced.push(i.letter);
+                }
+            } else if asg.get(i.letter).is_none() && !out_letters.contains(&i.letter) {
+                out_letters.push(i.letter);
+                out_dims.push(self.dim(i));
+            }
+        }
+        let traced_dims: Vec<usize> = traced
+            .iter()
+            .map(|c| {
+                indices
+                    .iter()
+                    .find(|i| i.letter == *c)
+                    .map_or(0, |i| self.dim(i))
+            })
+            .collect();
+        let n: usize = out_dims.iter().product();
+        let m: usize = traced_dims.iter().product();
+        let mut data = Vec::with_capacity(n);
+        let mut oix = vec![0; out_dims.len()];
+        let mut tix = vec![0; traced_dims.len()];
+        let mut ix = vec![0; indices.len()];
+        let mut terms = Vec::new();
+        for flat in 0..n {
+            unflatten(&out_dims, flat, &mut oix);
+            terms.clear();
+            for tflat in 0..m {
+                unflatten(&traced_dims, tflat, &mut tix);
+                for (k, i) in indices.iter().enumerate() {
+                    ix[k] = if let Some(p) = traced.iter().position(|c| *c == i.letter) {
+                        tix[p]
+                    } else if let Some(p) = out_letters.iter().position(|c| *c == i.letter) {
+                        oix[p]
+                    } else {
+                        asg.get(i.letter).unwrap_or(0)
+                    };
+                }
+                let c = self.component(head, &ix, span)?;
+                terms.push(c);
+            }
+            let v = if terms.len() == 1 {
+                terms[0]
+            } else {
+                self.arena.add(&terms)
+            };
+            data.push(self.signed(v, neg));
+        }
+        Ok(Table {
+            letters: out_letters,
+            dims: out_dims,
+            data,
+        })
+    }
+
+    /// `a ⊗ b`, summing over the letters they share.
+    fn contract(&mut self, a: &Table, b: &Table) -> Table {
+        let shared: Vec<char> = a
+            .letters
+            .iter()
+            .copied()
+            .filter(|c| b.letters.contains(c))
+            .collect();
+        let mut letters = Vec::new();
+        let mut dims = Vec::new();
+        for (k, &c) in a.letters.iter().enumerate() {
+            if !shared.contains(&c) {
+                letters.push(c);
+                dims.push(a.dims[k]);
+            }
+        }
+        for (k, &c) in b.letters.iter().enumerate() {
+            if !shared.contains(&c) {
+                letters.push(c);
+                dims.push(b.dims[k]);
+            }
+        }
+        let sdims: Vec<usize> = shared
+            .iter()
+            .map(|c| a.dims[a.letters.iter().position(|l| l == c).unwrap_or(0)])
+            .collect();
+        // Where each letter of a and b comes from: (result position) or (shared position).
+        let src = |t: &Table| -> Vec<(bool, usize)> {
+            t.letters
+                .iter()
+                .map(|c| match shared.iter().position(|s| s == c) {
+                    Some(p) => (true, p),
+                    None => (false, letters.iter().position(|l| l == c).unwrap_or(0)),
+                })
+                .collect()
+        };
+        let (sa, sb) = (src(a), src(b));
+        let n: usize = dims.iter().product();
+        let m: usize = sdims.iter().product();
+        let mut data = Vec::with_capacity(n);
+        let mut rix = vec![0; dims.len()];
+        let mut six = vec![0; sdims.len()];
+        let mut aix = vec![0; a.letters.len()];
+        let mut bix = vec![0; b.letters.len()];
+        let mut terms = Vec::new();
+        for flat in 0..n {
+            unflatten(&dims, flat, &mut rix);
+            terms.clear();
+            for sflat in 0..m {
+                unflatten(&sdims, sflat, &mut six);
+                for (k, &(s, p)) in sa.iter().enumerate() {
+                    aix[k] = if s { six[p] } else { rix[p] };
+                }
+                for (k, &(s, p)) in sb.iter().enumerate() {
+                    bix[k] = if s { six[p] } else { rix[p] };
+                }
+                let x = a.data[flatten(&a.dims, &aix)];
+                let y = b.data[flatten(&b.dims, &bix)];
+                if self.arena.is_zero(x) || self.arena.is_zero(y) {
+                    continue;
+                }
+                terms.push(self.arena.mul(&[x, y]));
+            }
+            let v = match terms.len() {
+                0 => self.arena.int(0),
+                1 => terms[0],
+                _ => self.arena.add(&terms),
+            };
+            data.push(v);
+        }
+        Table {
+            letters,
+            dims,
+            data,
+        }
+    }
+}
+
+/// Letters occurring in two of the groups (the summed indices of a product).
+fn repeated(groups: &[Vec<Idx>]) -> Vec<char> {
+    let mut seen: Vec<char> = Vec::new();
+    let mut out = Vec::new();
+    for g in groups {
+        for i in g {
+            if seen.contains(&i.letter) {
+                if !out.contains(&i.letter) {
+                    out.push(i.letter);
+                }
+            } else {
+                seen.push(i.letter);
+            }
+        }
+    }
+    out
+}

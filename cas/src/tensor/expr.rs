@@ -1,0 +1,907 @@
+//! Tensor expressions in abstract index notation, as written: a tree over declared heads,
+//! checked for index consistency when built.
+//!
+//! Invariant: a [`TensorExpr`] is consistent. Every index letter belongs to a declared kind and
+//! sits in a slot of that kind; in a product (a derivative counts as a factor) a letter occurs
+//! once (free) or twice, once up and once down (summed); the terms of a sum have the same free
+//! indices; powers, function arguments and divisors are scalars. Summed letters are local to
+//! the product that sums them, so `(x_a x^a) (y_a y^a)` is two independent sums.
+
+use super::context::{Context, HeadId, HeadKind, KindId, Slot};
+use super::display::pattern_of;
+use crate::expr::Func;
+use crate::metric::ast::{self, AddOp, MulOp, Span};
+use crate::metric::parse::{self, ParseError};
+use crate::rational::Q;
+use std::fmt;
+
+/// One index as written: a letter, its position and its kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Idx {
+    /// The letter.
+    pub letter: char,
+    /// Upper (`^a`) or lower (`_a`).
+    pub upper: bool,
+    /// The kind the letter belongs to.
+    pub kind: KindId,
+    /// Where it was written (default for expressions built in code).
+    pub span: Span,
+}
+
+impl Idx {
+    /// `(letter, upper)`, the identity of an index up to where it was written.
+    pub fn key(&self) -> (char, bool) {
+        (self.letter, self.upper)
+    }
+}
+
+/// A tensor expression tree, mirroring the metric-file syntax.
+#[derive(Clone, Debug)]
+pub enum Tree {
+    /// An exact number.
+    Num(Q),
+    /// A head with indices in slot order (a scalar head has none).
+    Atom {
+        /// The head.
+        head: HeadId,
+        /// One index per slot.
+        indices: Vec<Idx>,
+        /// Where it was written.
+        span: Span,
+    },
+    /// Terms, each with `true` when subtracted.
+    Sum(Vec<(bool, Tree)>),
+    /// Factors, each with `true` when divided by.
+    Product(Vec<(bool, Tree)>),
+    /// Negation.
+    Neg(Box<Tree>),
+    /// A scalar to a rational power.
+    Pow(Box<Tree>, Q),
+    /// A function of a scalar.
+    Call(Func, Box<Tree>),
+    /// The coordinate derivative `∂_index arg`.
+    Deriv {
+        /// The derivative's index.
+        index: Idx,
+        /// What is differentiated.
+        arg: Box<Tree>,
+    },
+}
+
+/// A checked tensor expression and its free indices in slot order.
+#[derive(Clone, Debug)]
+pub struct TensorExpr {
+    tree: Tree,
+    free: Vec<Idx>,
+}
+
+/// An equation `NAME_indices = expression`, as used to define a tensor.
+#[derive(Clone, Debug)]
+pub struct Formula {
+    /// The defined tensor's name.
+    pub name: String,
+    /// Its indices, in slot order.
+    pub indices: Vec<Idx>,
+    /// The right-hand side, with its free indices in the order of `indices`.
+    pub rhs: TensorExpr,
+}
+
+pub(crate) fn err(span: Span, message: impl Into<String>) -> ParseError {
+    ParseError {
+        span,
+        message: message.into(),
+    }
+}
+
+fn show_indices(v: &[(char, bool)]) -> String {
+    if v.is_empty() {
+        return "none".into();
+    }
+    v.iter()
+        .map(|(c, u)| format!("{}{c}", if *u { '^' } else { '_' }))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+impl TensorExpr {
+    /// Parses one line of abstract index notation, such as `T^a_bc + T^a_cb` or
+    /// `1/2 g^ad (d_b g_dc + d_c g_db - d_d g_bc)`.
+    ///
+    /// The text is read by the metric-file parser (see [`crate::metric::parse`]): indices are
+    /// single letters, `d_b X` is the coordinate derivative, juxtaposition multiplies. Errors
+    /// are located in `src` (line 1).
+    ///
+    /// # Example
+    /// ```
+    /// use cas::tensor::{Context, HeadSymmetry, TensorExpr};
+    /// let mut ctx = Context::spacetime(4);
+    /// ctx.declare("T^abc", HeadSymmetry::none()).unwrap();
+    /// let e = TensorExpr::parse("T^abc + T^acb", &ctx).unwrap();
+    /// assert_eq!(e.rank(), 3);
+    /// let bad = TensorExpr::parse("T^abc + T^abd", &ctx).unwrap_err();
+    /// assert_eq!(bad.span.col, 9);
+    /// ```
+    pub fn parse(src: &str, ctx: &Context) -> Result<TensorExpr, ParseError> {
+        let e = parse_expr(src, ctx, &[], (0, 0))?;
+        TensorExpr::from_ast(&e, ctx)
+    }
+
+    /// Builds a checked expression from the metric parser's syntax tree.
+    pub fn from_ast(e: &ast::Expr, ctx: &Context) -> Result<TensorExpr, ParseError> {
+        let tree = resolve(e, ctx)?;
+        TensorExpr::from_tree(tree, ctx)
+    }
+
+    /// Checks a tree built in code; the free indices come in order of first appearance.
+    pub fn from_tree(tree: Tree, ctx: &Context) -> Result<TensorExpr, ParseError> {
+        let free = free_indices(&tree, ctx)?;
+        Ok(TensorExpr { tree, free })
+    }
+
+    /// An expression with stated free indices (used for simplified forms, which may be `0`).
+    pub(crate) fn with_free_unchecked(tree: Tree, free: Vec<Idx>) -> TensorExpr {
+        TensorExpr { tree, free }
+    }
+
+    /// The same expression with its free indices put in the order of `order` (same letters
+    /// and positions).
+    pub fn with_free_order(mut self, order: &[Idx]) -> Result<TensorExpr, ParseError> {
+        let mut a: Vec<(char, bool)> = self.free.iter().map(Idx::key).collect();
+        let mut b: Vec<(char, bool)> = order.iter().map(Idx::key).collect();
+        a.sort_unstable();
+        b.sort_unstable();
+        if a != b {
+            return Err(err(
+                self.span(),
+                format!(
+                    "free indices {} do not match {}",
+                    show_indices(&a),
+                    show_indices(&b)
+                ),
+            ));
+        }
+        let mut free = Vec::with_capacity(order.len());
+        for o in order {
+            let i = self
+                .free
+                .iter()
+                .find(|i| i.key() == o.key())
+                .copied()
+                .unwrap_or(*o);
+            free.push(i);
+        }
+        self.free = free;
+        Ok(self)
+    }
+
+    /// The tree.
+    pub fn tree(&self) -> &Tree {
+        &self.tree
+    }
+
+    /// Free indices in slot order.
+    pub fn free(&self) -> &[Idx] {
+        &self.free
+    }
+
+    /// Number of free indices.
+    pub fn rank(&self) -> usize {
+        self.free.len()
+    }
+
+    /// Where the expression was written (its first atom), or the default span.
+    pub fn span(&self) -> Span {
+        first_span(&self.tree).unwrap_or_default()
+    }
+
+    /// The slots (kind, position) of the free indices, in order.
+    pub fn slots(&self) -> Vec<Slot> {
+        self.free
+            .iter()
+            .map(|i| Slot {
+                kind: i.kind,
+                upper: i.upper,
+            })
+            .collect()
+    }
+
+    /// `∂_index self`, unexpanded (see [`TensorExpr::simplify`] for the product rule).
+    pub fn deriv(&self, index: Idx, ctx: &Context) -> Result<TensorExpr, ParseError> {
+        let tree = Tree::Deriv {
+            index,
+            arg: Box::new(self.tree.clone()),
+        };
+        let e = TensorExpr::from_tree(tree, ctx)?;
+        let mut order: Vec<Idx> = self.free.clone();
+        if !order.iter().any(|i| i.letter == index.letter) {
+            order.push(index);
+        } else {
+            order.retain(|i| i.letter != index.letter);
+        }
+        e.with_free_order(&order)
+    }
+
+    /// Prints the expression in metric-file syntax.
+    pub fn display<'a>(&'a self, ctx: &'a Context) -> impl fmt::Display + 'a {
+        super::display::TreeDisplay {
+            tree: &self.tree,
+            ctx,
+        }
+    }
+}
+
+impl Formula {
+    /// Parses `NAME_indices = expression`, e.g. `Gamma^a_bc = 1/2 g^ad (d_b g_dc + ...)`, or a
+    /// scalar `K = R_abcd R^abcd`. The defined name need not be declared.
+    pub fn parse(src: &str, ctx: &Context) -> Result<Formula, ParseError> {
+        let Some(eq) = src.find('=') else {
+            return Err(err(
+                Span {
+                    start: 0,
+                    end: src.len(),
+                    line: 1,
+                    col: 1,
+                },
+                "expected `NAME_indices = expression`",
+            ));
+        };
+        let lhs_text = &src[..eq];
+        let name_end = lhs_text.find(['^', '_']).unwrap_or(lhs_text.len());
+        let name = lhs_text[..name_end].trim().to_string();
+        let lhs = parse_expr(lhs_text, ctx, &[&name], (0, 0))?;
+        let mut indices = Vec::new();
+        match &lhs {
+            ast::Expr::Tensor { indices: ix, .. } => {
+                for i in ix {
+                    let Some(kind) = ctx.kind_of(i.letter) else {
+                        return Err(err(i.span, unknown_letter(i.letter)));
+                    };
+                    if indices.iter().any(|j: &Idx| j.letter == i.letter) {
+                        return Err(err(
+                            i.span,
+                            format!("index `{}` appears twice on the left", i.letter),
+                        ));
+                    }
+                    indices.push(Idx {
+                        letter: i.letter,
+                        upper: i.upper,
+                        kind,
+                        span: i.span,
+                    });
+                }
+            }
+            ast::Expr::Name(_) => {}
+            other => {
+                return Err(err(
+                    other.span(),
+                    "expected a tensor name with indices on the left of `=`",
+                ));
+            }
+        }
+        let rhs_src = &src[eq + 1..];
+        let at = (eq + 1, src[..eq + 1].chars().count());
+        let rhs = parse_expr(rhs_src, ctx, &[], at)?;
+        let rhs = TensorExpr::from_ast(&rhs, ctx)?;
+        let span = rhs.span();
+        let rhs = rhs.with_free_order(&indices).map_err(|e| {
+            err(
+                span,
+                format!(
+                    "{} on the left of `=`",
+                    e.message
+                        .replace("do not match", "on the right do not match")
+                ),
+            )
+        })?;
+        Ok(Formula { name, indices, rhs })
+    }
+}
+
+fn unknown_tensor(name: &str, span: Span, ctx: &Context) -> ParseError {
+    let mut known: Vec<String> = ctx
+        .heads()
+        .iter()
+        .filter(|h| h.rank() > 0 && h.kind == HeadKind::Field)
+        .map(|h| pattern_of(ctx, &h.name, &h.slots))
+        .collect();
+    known.truncate(12);
+    let list = if known.is_empty() {
+        String::new()
+    } else {
+        format!("; declared tensors are {}", known.join(", "))
+    };
+    err(span, format!("unknown tensor `{name}`{list}"))
+}
+
+fn unknown_letter(c: char) -> String {
+    format!("`{c}` is not an index letter of any declared kind")
+}
+
+/// Parses one line with the metric parser; `extra` names are made known as tensors. Spans come
+/// back relative to a line of which `src` starts at byte `at.0`, column `at.1 + 1`.
+fn parse_expr(
+    src: &str,
+    ctx: &Context,
+    extra: &[&str],
+    at: (usize, usize),
+) -> Result<ast::Expr, ParseError> {
+    if let Some(p) = src.find(['\n', '\r', '#']) {
+        let what = if src[p..].starts_with('#') {
+            "unexpected `#` in a tensor expression"
+        } else {
+            "a tensor expression is one line"
+        };
+        return Err(err(
+            Span {
+                start: at.0 + p,
+                end: at.0 + p + 1,
+                line: 1,
+                col: at.1 + src[..p].chars().count() + 1,
+            },
+            what,
+        ));
+    }
+    let mut pre = String::new();
+    let mut names: Vec<&str> = ctx
+        .heads()
+        .iter()
+        .filter(|h| h.rank() > 0)
+        .map(|h| h.name.as_str())
+        .collect();
+    names.extend(extra.iter().filter(|n| !n.is_empty()));
+    names.sort_unstable();
+    names.dedup();
+    for n in names {
+        if n.chars().all(|c| c.is_ascii_alphanumeric()) && n != "d" {
+            pre.push_str(n);
+            pre.push_str("_q = 0\n");
+        }
+    }
+    let lines = pre.matches('\n').count();
+    let head = "let e = ";
+    let offset = pre.len() + head.len();
+    let full = format!("{pre}{head}{src}\n");
+    let fix = |mut e: ParseError| {
+        if e.span.line == lines + 1 && e.span.start >= offset {
+            e.span.line = 1;
+            e.span.col = e.span.col.saturating_sub(head.len()).max(1) + at.1;
+            e.span.start = e.span.start - offset + at.0;
+            e.span.end = e.span.end.saturating_sub(offset).max(e.span.start - at.0) + at.0;
+        } else {
+            e.span = Span {
+                start: at.0,
+                end: at.0 + src.len(),
+                line: 1,
+                col: at.1 + 1,
+            };
+        }
+        e
+    };
+    let file = parse::parse(&full).map_err(|errs| {
+        fix(errs
+            .into_iter()
+            .next()
+            .unwrap_or_else(|| err(Span::default(), "syntax error")))
+    })?;
+    match file.statements.last().map(|s| &s.kind) {
+        Some(ast::StatementKind::Let { value, .. }) => {
+            Ok(shift_expr(value.clone(), lines, offset, head.len(), at))
+        }
+        _ => Err(err(Span::default(), "expected an expression")),
+    }
+}
+
+/// Moves every span of `e` from the synthetic source back into the caller's text.
+fn shift_expr(
+    e: ast::Expr,
+    lines: usize,
+    offset: usize,
+    cols: usize,
+    at: (usize, usize),
+) -> ast::Expr {
+    let fix = |s: Span| Span {
+        start: s.start.saturating_sub(offset) + at.0,
+        end: s.end.saturating_sub(offset) + at.0,
+        line: s.line.saturating_sub(lines).max(1),
+        col: s.col.saturating_sub(cols).max(1) + at.1,
+    };
+    let fix_id = |i: ast::Ident| ast::Ident {
+        text: i.text,
+        span: fix(i.span),
+    };
+    let fix_ix = |i: &ast::Index| ast::Index {
+        span: fix(i.span),
+        ..*i
+    };
+    let rec = |x: ast::Expr| shift_expr(x, lines, offset, cols, at);
+    match e {
+        ast::Expr::Number(n) => ast::Expr::Number(ast::Number {
+            text: n.text,
+            span: fix(n.span),
+        }),
+        ast::Expr::Name(i) => ast::Expr::Name(fix_id(i)),
+        ast::Expr::Tensor {
+            name,
+            indices,
+            span,
+        } => ast::Expr::Tensor {
+            name: fix_id(name),
+            indices: indices.iter().map(fix_ix).collect(),
+            span: fix(span),
+        },
+        ast::Expr::Call {
+            func,
+            func_span,
+            args,
+            span,
+        } => ast::Expr::Call {
+            func,
+            func_span: fix(func_span),
+            args: args.into_iter().map(rec).collect(),
+            span: fix(span),
+        },
+        ast::Expr::Vector { elements, span } => ast::Expr::Vector {
+            elements: elements.into_iter().map(rec).collect(),
+            span: fix(span),
+        },
+        ast::Expr::Neg { arg, span } => ast::Expr::Neg {
+            arg: Box::new(rec(*arg)),
+            span: fix(span),
+        },
+        ast::Expr::Sum { terms, span } => ast::Expr::Sum {
+            terms: terms.into_iter().map(|(o, t)| (o, rec(t))).collect(),
+            span: fix(span),
+        },
+        ast::Expr::Product { factors, span } => ast::Expr::Product {
+            factors: factors.into_iter().map(|(o, t)| (o, rec(t))).collect(),
+            span: fix(span),
+        },
+        ast::Expr::Pow { base, exp, span } => ast::Expr::Pow {
+            base: Box::new(rec(*base)),
+            exp: Box::new(rec(*exp)),
+            span: fix(span),
+        },
+        ast::Expr::Deriv { index, arg, span } => ast::Expr::Deriv {
+            index: fix_ix(&index),
+            arg: Box::new(rec(*arg)),
+            span: fix(span),
+        },
+    }
+}
+
+fn first_span(t: &Tree) -> Option<Span> {
+    match t {
+        Tree::Num(_) => None,
+        Tree::Atom { span, .. } => Some(*span),
+        Tree::Sum(ts) | Tree::Product(ts) => ts.iter().find_map(|(_, t)| first_span(t)),
+        Tree::Neg(a) | Tree::Pow(a, _) | Tree::Call(_, a) => first_span(a),
+        Tree::Deriv { index, arg } => {
+            Some(first_span(arg).map_or(index.span, |s| index.span.to(s)))
+        }
+    }
+}
+
+/// A constant exponent: numbers combined by `+ - * / ^`.
+fn constant(e: &ast::Expr) -> Option<Q> {
+    match e {
+        ast::Expr::Number(n) => Q::parse_decimal(&n.text),
+        ast::Expr::Neg { arg, .. } => constant(arg).map(|q| -q),
+        ast::Expr::Sum { terms, .. } => {
+            let mut acc = Q::zero();
+            for (op, t) in terms {
+                let v = constant(t)?;
+                acc += &(if *op == AddOp::Sub { -v } else { v });
+            }
+            Some(acc)
+        }
+        ast::Expr::Product { factors, .. } => {
+            let mut acc = Q::one();
+            for (op, f) in factors {
+                let v = constant(f)?;
+                if *op == MulOp::Div {
+                    if v.is_zero() {
+                        return None;
+                    }
+                    acc = &acc * &v.pow(-1);
+                } else {
+                    acc = &acc * &v;
+                }
+            }
+            Some(acc)
+        }
+        ast::Expr::Pow { base, exp, .. } => {
+            let b = constant(base)?;
+            let x = constant(exp)?;
+            match x.to_i32() {
+                Some(i) if i.unsigned_abs() <= 64 && !(b.is_zero() && i < 0) => Some(b.pow(i)),
+                _ => b.exact_pow(&x),
+            }
+        }
+        _ => None,
+    }
+}
+
+fn resolve(e: &ast::Expr, ctx: &Context) -> Result<Tree, ParseError> {
+    Ok(match e {
+        ast::Expr::Number(n) => match Q::parse_decimal(&n.text) {
+            Some(q) => Tree::Num(q),
+            None => return Err(err(n.span, format!("malformed number `{}`", n.text))),
+        },
+        ast::Expr::Name(id) => {
+            let heads = ctx.named(&id.text);
+            match heads.iter().find(|&&h| ctx.head(h).rank() == 0) {
+                Some(&head) => Tree::Atom {
+                    head,
+                    indices: vec![],
+                    span: id.span,
+                },
+                None if !heads.is_empty() => {
+                    let h = ctx.head(heads[0]);
+                    return Err(err(
+                        id.span,
+                        format!(
+                            "`{}` is a tensor with indices (`{}`), written without indices",
+                            id.text,
+                            pattern_of(ctx, &h.name, &h.slots)
+                        ),
+                    ));
+                }
+                None => {
+                    if let Some((base, rest)) = id.text.split_once('_') {
+                        if !base.is_empty() && !rest.is_empty() && rest.bytes().all(|b| b.is_ascii_alphabetic()) {
+                            let span = Span { end: id.span.start + base.len(), ..id.span };
+                            return Err(unknown_tensor(base, span, ctx));
+                        }
+                    }
+                    let mut scalars: Vec<&str> = ctx
+                        .heads()
+                        .iter()
+                        .filter(|h| h.rank() == 0)
+                        .map(|h| h.name.as_str())
+                        .collect();
+                    scalars.truncate(12);
+                    let list = if scalars.is_empty() {
+                        "none".to_string()
+                    } else {
+                        scalars.join(", ")
+                    };
+                    return Err(err(
+                        id.span,
+                        format!("unknown name `{}`; declared scalars are {list}", id.text),
+                    ));
+                }
+            }
+        }
+        ast::Expr::Tensor { name, indices, span } => resolve_tensor(name, indices, *span, ctx)?,
+        ast::Expr::Call { func, func_span, args, span } => {
+            if args.len() != 1 {
+                return Err(err(*span, format!("`{func}` takes one argument, found {}", args.len())));
+            }
+            let arg = Box::new(resolve(&args[0], ctx)?);
+            if func == "sqrt" {
+                Tree::Pow(arg, Q::new(1, 2))
+            } else {
+                match Func::from_name(func) {
+                    Some(f) => Tree::Call(f, arg),
+                    None => {
+                        return Err(err(
+                            *func_span,
+                            format!("unknown function `{func}`; expected one of sqrt, sin, cos, tan, exp, log"),
+                        ))
+                    }
+                }
+            }
+        }
+        ast::Expr::Vector { span, .. } => {
+            return Err(err(*span, "a vector literal is not a tensor expression; declare the tensor and give its components in the chart"))
+        }
+        ast::Expr::Neg { arg, .. } => Tree::Neg(Box::new(resolve(arg, ctx)?)),
+        ast::Expr::Sum { terms, .. } => Tree::Sum(
+            terms
+                .iter()
+                .map(|(op, t)| Ok((*op == AddOp::Sub, resolve(t, ctx)?)))
+                .collect::<Result<_, ParseError>>()?,
+        ),
+        ast::Expr::Product { factors, .. } => Tree::Product(
+            factors
+                .iter()
+                .map(|(op, f)| Ok((*op == MulOp::Div, resolve(f, ctx)?)))
+                .collect::<Result<_, ParseError>>()?,
+        ),
+        ast::Expr::Pow { base, exp, .. } => {
+            // `Q^ab` with `Q` unknown reads as a power; say what was meant.
+            if let (ast::Expr::Name(id), ast::Expr::Name(ix)) = (&**base, &**exp) {
+                let letters = ix.text.split('_').all(|g| !g.is_empty() && g.bytes().all(|b| b.is_ascii_alphabetic()));
+                if letters && ctx.named(&id.text).is_empty() {
+                    return Err(unknown_tensor(&id.text, id.span, ctx));
+                }
+            }
+            let Some(q) = constant(exp) else {
+                return Err(err(exp.span(), "an exponent must be a rational number such as `2` or `(3/2)`"));
+            };
+            Tree::Pow(Box::new(resolve(base, ctx)?), q)
+        }
+        ast::Expr::Deriv { index, arg, .. } => {
+            let Some(kind) = ctx.kind_of(index.letter) else {
+                return Err(err(index.span, unknown_letter(index.letter)));
+            };
+            let k = ctx.kind(kind);
+            if index.upper {
+                return Err(err(
+                    index.span,
+                    format!("a coordinate derivative takes a lower index: write `d_{0}`, or `g^{0}c d_c` to raise it", index.letter),
+                ));
+            }
+            if k.coords.is_none() {
+                return Err(err(
+                    index.span,
+                    format!(
+                        "the derivative index `{}` is a {} index (kind `{}`), which has no coordinates to differentiate by",
+                        index.letter,
+                        k.role.name(),
+                        k.name
+                    ),
+                ));
+            }
+            Tree::Deriv {
+                index: Idx {
+                    letter: index.letter,
+                    upper: index.upper,
+                    kind,
+                    span: index.span,
+                },
+                arg: Box::new(resolve(arg, ctx)?),
+            }
+        }
+    })
+}
+
+fn resolve_tensor(
+    name: &ast::Ident,
+    indices: &[ast::Index],
+    span: Span,
+    ctx: &Context,
+) -> Result<Tree, ParseError> {
+    let mut ix = Vec::with_capacity(indices.len());
+    for i in indices {
+        let Some(kind) = ctx.kind_of(i.letter) else {
+            return Err(err(i.span, unknown_letter(i.letter)));
+        };
+        ix.push(Idx {
+            letter: i.letter,
+            upper: i.upper,
+            kind,
+            span: i.span,
+        });
+    }
+    let slots: Vec<Slot> = ix
+        .iter()
+        .map(|i| Slot {
+            kind: i.kind,
+            upper: i.upper,
+        })
+        .collect();
+    if let Some(head) = ctx.find(&name.text, &slots) {
+        return Ok(Tree::Atom {
+            head,
+            indices: ix,
+            span,
+        });
+    }
+    let heads = ctx.named(&name.text);
+    // The metric with one index up and one down is the identity.
+    if slots.len() == 2 && slots[0].kind == slots[1].kind && slots[0].upper != slots[1].upper {
+        let is_metric = heads.iter().any(|&h| {
+            matches!(ctx.head(h).kind, HeadKind::Metric | HeadKind::InverseMetric)
+                && ctx.head(h).slots[0].kind == slots[0].kind
+        });
+        if is_metric {
+            if let Some(head) = ctx.find("delta", &slots) {
+                return Ok(Tree::Atom {
+                    head,
+                    indices: ix,
+                    span,
+                });
+            }
+        }
+    }
+    if heads.is_empty() {
+        return Err(unknown_tensor(&name.text, name.span, ctx));
+    }
+    // Same rank and positions but another kind: name the offending index.
+    for &h in &heads {
+        let hs = &ctx.head(h).slots;
+        if hs.len() == slots.len() && hs.iter().zip(&slots).all(|(a, b)| a.upper == b.upper) {
+            if let Some(k) = (0..hs.len()).find(|&k| hs[k].kind != slots[k].kind) {
+                let want = ctx.kind(hs[k].kind);
+                let got = ctx.kind(slots[k].kind);
+                return Err(err(
+                    ix[k].span,
+                    format!(
+                        "index `{}` is a {} index (kind `{}`), but slot {} of `{}` takes a {} index (kind `{}`)",
+                        ix[k].letter,
+                        got.role.name(),
+                        got.name,
+                        k + 1,
+                        name.text,
+                        want.role.name(),
+                        want.name
+                    ),
+                ));
+            }
+        }
+    }
+    let forms: Vec<String> = heads
+        .iter()
+        .map(|&h| {
+            format!(
+                "`{}`",
+                pattern_of(ctx, &ctx.head(h).name, &ctx.head(h).slots)
+            )
+        })
+        .collect();
+    let rank_ok = heads.iter().any(|&h| ctx.head(h).rank() == slots.len());
+    let what = if rank_ok {
+        "with its indices in other positions".to_string()
+    } else {
+        format!("with {} indices", slots.len())
+    };
+    Err(err(
+        span,
+        format!(
+            "`{}` is declared as {}, but written {what}",
+            name.text,
+            forms.join(" and ")
+        ),
+    ))
+}
+
+/// Sorted `(letter, upper)` keys of a set of indices.
+type IndexKeys = Vec<(char, bool)>;
+
+/// Free indices of a tree, checking consistency (the rules of the module docs).
+pub(crate) fn free_indices(t: &Tree, ctx: &Context) -> Result<Vec<Idx>, ParseError> {
+    match t {
+        Tree::Num(_) => Ok(vec![]),
+        Tree::Atom {
+            head,
+            indices,
+            span,
+        } => {
+            let h = ctx.head(*head);
+            if h.rank() != indices.len() {
+                return Err(err(
+                    *span,
+                    format!(
+                        "`{}` has {} indices, written with {}",
+                        h.name,
+                        h.rank(),
+                        indices.len()
+                    ),
+                ));
+            }
+            for (k, (i, s)) in indices.iter().zip(&h.slots).enumerate() {
+                if i.kind != s.kind || i.upper != s.upper {
+                    return Err(err(
+                        i.span,
+                        format!(
+                            "index `{}` does not fit slot {} of `{}`",
+                            i.letter,
+                            k + 1,
+                            h.name
+                        ),
+                    ));
+                }
+            }
+            contract(vec![indices.clone()])
+        }
+        Tree::Neg(a) => free_indices(a, ctx),
+        Tree::Sum(terms) => {
+            let mut first: Option<(Vec<Idx>, IndexKeys)> = None;
+            for (_, term) in terms {
+                let f = free_indices(term, ctx)?;
+                let mut key: Vec<(char, bool)> = f.iter().map(Idx::key).collect();
+                key.sort_unstable();
+                match &first {
+                    None => first = Some((f, key)),
+                    Some((_, k0)) => {
+                        if *k0 != key {
+                            let span = first_span(term).unwrap_or_default();
+                            return Err(err(
+                                span,
+                                format!(
+                                    "the terms of a sum must have the same free indices: this term has {}, the first has {}",
+                                    show_indices(&key),
+                                    show_indices(k0)
+                                ),
+                            ));
+                        }
+                    }
+                }
+            }
+            Ok(first.map(|f| f.0).unwrap_or_default())
+        }
+        Tree::Product(factors) => {
+            let mut groups = Vec::with_capacity(factors.len());
+            for (div, f) in factors {
+                let fi = free_indices(f, ctx)?;
+                if *div {
+                    if let Some(i) = fi.first() {
+                        return Err(err(
+                            i.span,
+                            format!(
+                                "cannot divide by an expression with free indices (`{}` is free)",
+                                i.letter
+                            ),
+                        ));
+                    }
+                }
+                groups.push(fi);
+            }
+            contract(groups)
+        }
+        Tree::Pow(base, _) => {
+            let f = free_indices(base, ctx)?;
+            if let Some(i) = f.first() {
+                return Err(err(
+                    i.span,
+                    format!("a power takes a scalar base; index `{}` is free", i.letter),
+                ));
+            }
+            Ok(vec![])
+        }
+        Tree::Call(func, arg) => {
+            let f = free_indices(arg, ctx)?;
+            if let Some(i) = f.first() {
+                return Err(err(
+                    i.span,
+                    format!(
+                        "`{}` takes a scalar argument; index `{}` is free",
+                        func.name(),
+                        i.letter
+                    ),
+                ));
+            }
+            Ok(vec![])
+        }
+        Tree::Deriv { index, arg } => {
+            let fa = free_indices(arg, ctx)?;
+            contract(vec![vec![*index], fa])
+        }
+    }
+}
+
+/// Free indices left when the index groups of one product are contracted.
+fn contract(groups: Vec<Vec<Idx>>) -> Result<Vec<Idx>, ParseError> {
+    let all: Vec<Idx> = groups.into_iter().flatten().collect();
+    let mut free = Vec::new();
+    for (k, i) in all.iter().enumerate() {
+        let same: Vec<&Idx> = all.iter().filter(|j| j.letter == i.letter).collect();
+        match same.len() {
+            1 => free.push(*i),
+            2 => {
+                let first = all.iter().position(|j| j.letter == i.letter) == Some(k);
+                if first && same[0].upper == same[1].upper {
+                    let pos = if i.upper { "upper" } else { "lower" };
+                    return Err(err(
+                        same[1].span,
+                        format!(
+                            "index `{}` is contracted between two {pos} indices; a sum needs one upper and one lower",
+                            i.letter
+                        ),
+                    ));
+                }
+            }
+            n => {
+                return Err(err(
+                    same[2].span,
+                    format!(
+                        "index `{}` appears {n} times in one product; at most twice (once up, once down)",
+                        i.letter
+                    ),
+                ))
+            }
+        }
+    }
+    Ok(free)
+}

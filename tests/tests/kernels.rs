@@ -1,0 +1,176 @@
+//! The compiled kernels, CSE'd and raw, agree with the exact derivation evaluated by the CAS
+//! at seeded points (to 1e-12 relative), and with finite differences of the compiled metric.
+use cas::eval::{Env, Evaluator};
+use cas::kernel::Fill;
+use metricgen_tests::{ks_point, max_abs, metric_path, Rng};
+
+/// The CAS's value of a kernel's full output at a point (the exact expressions, evaluated).
+fn truth(name: &str, func: &str, inputs: &[f64]) -> Vec<f64> {
+    let mut l = cas::metric::load_file(&metric_path(name)).unwrap();
+    let ks = cas::kernel::kernels(&mut l.arena, &l.metric);
+    let f = ks.get(func).unwrap();
+    let syms = ks.inputs(&l.metric, f);
+    let mut env = Env::new();
+    for (s, v) in syms.iter().zip(inputs) {
+        env.set(*s, *v);
+    }
+    let mut ev = Evaluator::new(&l.arena, env);
+    ev.refine_steps = 0;
+    let vals: Vec<f64> = f.roots.iter().map(|&r| ev.eval(r)).collect();
+    f.fill
+        .iter()
+        .map(|fl| match fl {
+            Fill::Zero => 0.0,
+            Fill::Value(i) => vals[*i],
+            Fill::Neg(i) => -vals[*i],
+        })
+        .collect()
+}
+
+fn close(label: &str, got: &[f64], want: &[f64], tol: f64) {
+    let scale = max_abs(want.iter().copied()).max(1e-300);
+    for (i, (a, b)) in got.iter().zip(want).enumerate() {
+        assert!((a - b).abs() <= tol * scale, "{label}[{i}]: kernel {a} vs {b} (scale {scale:e})");
+    }
+}
+
+/// Flattening of kernel outputs for comparison.
+trait Flat {
+    fn flat(self) -> Vec<f64>;
+}
+impl Flat for [[[f64; 4]; 4]; 4] {
+    fn flat(self) -> Vec<f64> {
+        flat3(self)
+    }
+}
+impl Flat for [f64; 20] {
+    fn flat(self) -> Vec<f64> {
+        self.to_vec()
+    }
+}
+
+fn flat2(m: [[f64; 4]; 4]) -> Vec<f64> {
+    m.iter().flatten().copied().collect()
+}
+fn flat3(m: [[[f64; 4]; 4]; 4]) -> Vec<f64> {
+    m.iter().flatten().flatten().copied().collect()
+}
+
+/// Eighth-order central difference of `f` along coordinate `c`.
+fn fd<const N: usize>(f: impl Fn(&[f64; 4]) -> [f64; N], x: &[f64; 4], c: usize, h: f64) -> [f64; N] {
+    let w = [4.0 / 5.0, -1.0 / 5.0, 4.0 / 105.0, -1.0 / 280.0];
+    let mut out = [0.0; N];
+    for (k, wk) in w.iter().enumerate() {
+        let s = (k + 1) as f64 * h;
+        let (mut xp, mut xm) = (*x, *x);
+        xp[c] += s;
+        xm[c] -= s;
+        let (fp, fm) = (f(&xp), f(&xm));
+        for i in 0..N {
+            out[i] += wk * (fp[i] - fm[i]) / h;
+        }
+    }
+    out
+}
+
+macro_rules! check_kernels {
+    ($test:ident, $name:literal, $module:ident, $params:expr, $point:expr, raw: [$($rawfn:ident),*]) => {
+        #[test]
+        fn $test() {
+            use kernels::$module as k;
+            let mut rng = Rng::new(17);
+            for _ in 0..25 {
+                let (x, pv): ([f64; 4], Vec<f64>) = $point(&mut rng);
+                let params = $params(&pv);
+                let mut inputs = x.to_vec();
+                inputs.extend(&pv);
+                let kv: [f64; 4] = [1.0, rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)];
+                let jv: [f64; 4] = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)];
+                let with = |extra: &[&[f64; 4]]| {
+                    let mut v = inputs.clone();
+                    for e in extra {
+                        v.extend(e.iter());
+                    }
+                    v
+                };
+                close("metric", &flat2(k::metric(&x, &params)), &truth($name, "metric", &inputs), 1e-12);
+                close("inverse_metric", &flat2(k::inverse_metric(&x, &params)), &truth($name, "inverse_metric", &inputs), 1e-12);
+                close("metric_derivatives", &flat3(k::metric_derivatives(&x, &params)), &truth($name, "metric_derivatives", &inputs), 1e-12);
+                close("christoffel", &flat3(k::christoffel(&x, &params)), &truth($name, "christoffel", &inputs), 1e-12);
+                close("geodesic_acceleration", &k::geodesic_acceleration(&x, &params, &kv), &truth($name, "geodesic_acceleration", &with(&[&kv])), 1e-12);
+                let (dx, dp) = k::hamiltonian_rhs(&x, &params, &jv);
+                let ham: Vec<f64> = dx.iter().chain(&dp).copied().collect();
+                close("hamiltonian_rhs", &ham, &truth($name, "hamiltonian_rhs", &with(&[&jv])), 1e-12);
+                close("riemann", &k::riemann(&x, &params), &truth($name, "riemann", &inputs), 1e-12);
+                close("geodesic_deviation", &k::geodesic_deviation(&x, &params, &kv, &jv), &truth($name, "geodesic_deviation", &with(&[&kv, &jv])), 1e-12);
+                // The raw expression trees compute the same numbers.
+                {
+                    use kernels::raw::$module as raw;
+                    close("raw metric", &flat2(raw::metric(&x, &params)), &flat2(k::metric(&x, &params)), 1e-12);
+                    close("raw inverse_metric", &flat2(raw::inverse_metric(&x, &params)), &flat2(k::inverse_metric(&x, &params)), 1e-12);
+                    close("raw metric_derivatives", &flat3(raw::metric_derivatives(&x, &params)), &flat3(k::metric_derivatives(&x, &params)), 1e-12);
+                    close("raw geodesic_acceleration", &raw::geodesic_acceleration(&x, &params, &kv), &k::geodesic_acceleration(&x, &params, &kv), 1e-12);
+                    let (rx, rp) = raw::hamiltonian_rhs(&x, &params, &jv);
+                    let raw_ham: Vec<f64> = rx.iter().chain(&rp).copied().collect();
+                    close("raw hamiltonian_rhs", &raw_ham, &ham, 1e-12);
+                    $( close(concat!("raw ", stringify!($rawfn)), &Flat::flat(raw::$rawfn(&x, &params)), &Flat::flat(k::$rawfn(&x, &params)), 1e-12); )*
+                }
+                // Independent truth: finite differences of the compiled metric.
+                let g = |y: &[f64; 4]| { let m = k::metric(y, &params); let mut o = [0.0; 16]; for a in 0..4 { for b in 0..4 { o[4 * a + b] = m[a][b]; } } o };
+                let dg = k::metric_derivatives(&x, &params);
+                let scale = max_abs(flat3(dg));
+                for c in 0..4 {
+                    let num = fd(g, &x, c, 1e-3);
+                    for a in 0..4 {
+                        for b in 0..4 {
+                            assert!((num[4 * a + b] - dg[c][a][b]).abs() <= 1e-9 * scale.max(1e-12), "∂_{c} g_{a}{b}: {} vs finite difference {}", dg[c][a][b], num[4 * a + b]);
+                        }
+                    }
+                }
+                // dp_a = −∂_a H with H = ½ g^bc p_b p_c.
+                let h = |y: &[f64; 4]| { let gi = k::inverse_metric(y, &params); let mut s = 0.0; for b in 0..4 { for c in 0..4 { s += 0.5 * gi[b][c] * jv[b] * jv[c]; } } [s] };
+                for a in 0..4 {
+                    let num = -fd(h, &x, a, 1e-3)[0];
+                    // Rounding in the difference quotient is ~1e-16 |H| / h.
+                    assert!((num - dp[a]).abs() <= 1e-8 * max_abs(dp) + 1e-11, "dp_{a}: {} vs finite difference {num}", dp[a]);
+                }
+            }
+        }
+    };
+}
+
+fn kerr_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
+    let a = rng.range(0.0, 0.998);
+    let x = ks_point(a, rng.range(1.5, 30.0), rng.range(0.2, 2.9), rng.range(-3.1, 3.1));
+    (x, vec![1.0, a])
+}
+fn bl_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
+    let a = rng.range(0.0, 0.998);
+    (
+        [0.0, rng.range(2.5, 30.0), rng.range(0.2, 2.9), rng.range(-3.1, 3.1)],
+        vec![1.0, a],
+    )
+}
+
+check_kernels!(kerr_kernels, "kerr", kerr, |p: &[f64]| kernels::kerr::KerrParams { M: p[0], a: p[1] }, kerr_point, raw: [christoffel]);
+check_kernels!(kerr_bl_kernels, "kerr_bl", kerr_bl, |p: &[f64]| kernels::kerr_bl::KerrBlParams { M: p[0], a: p[1] }, bl_point, raw: [christoffel, riemann]);
+
+fn schwarzschild_ks_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
+    (ks_point(0.0, rng.range(2.5, 30.0), rng.range(0.2, 2.9), rng.range(-3.1, 3.1)), vec![1.0])
+}
+fn schwarzschild_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
+    ([0.0, rng.range(2.5, 30.0), rng.range(0.2, 2.9), rng.range(-3.1, 3.1)], vec![1.0])
+}
+fn kerr_newman_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
+    let a = rng.range(0.0, 0.8);
+    let x = ks_point(a, rng.range(2.0, 30.0), rng.range(0.2, 2.9), rng.range(-3.1, 3.1));
+    (x, vec![1.0, a, rng.range(0.0, 0.5)])
+}
+fn rn_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
+    ([0.0, rng.range(2.5, 30.0), rng.range(0.2, 2.9), rng.range(-3.1, 3.1)], vec![1.0, rng.range(0.0, 0.9)])
+}
+
+check_kernels!(schwarzschild_ks_kernels, "schwarzschild_ks", schwarzschild_ks, |p: &[f64]| kernels::schwarzschild_ks::SchwarzschildKsParams { M: p[0] }, schwarzschild_ks_point, raw: [christoffel]);
+check_kernels!(schwarzschild_kernels, "schwarzschild", schwarzschild, |p: &[f64]| kernels::schwarzschild::SchwarzschildParams { M: p[0] }, schwarzschild_point, raw: [christoffel, riemann]);
+check_kernels!(kerr_newman_kernels, "kerr_newman", kerr_newman, |p: &[f64]| kernels::kerr_newman::KerrNewmanParams { M: p[0], a: p[1], Q: p[2] }, kerr_newman_point, raw: []);
+check_kernels!(reissner_nordstrom_kernels, "reissner_nordstrom", reissner_nordstrom, |p: &[f64]| kernels::reissner_nordstrom::ReissnerNordstromParams { M: p[0], Q: p[1] }, rn_point, raw: [christoffel, riemann]);
