@@ -292,6 +292,43 @@ impl Arena {
                 }
             }
         }
+        // A scaled sum `c·S` stays one term (keeping the structure that CSE shares), unless one
+        // of its terms meets a term of this sum: then it is distributed, so that `x - x` is
+        // zero when `x` is itself a sum, as it is for symbols.
+        loop {
+            let mut expand: Option<Box<[(NodeId, Q)]>> = None;
+            for (key, _) in like.iter() {
+                if key.len() != 1 || !key[0].1.is_one() {
+                    continue;
+                }
+                if let Node::Add(_, inner) = self.node(key[0].0) {
+                    let meets = inner.iter().any(|&t| {
+                        let k: Box<[(NodeId, Q)]> = match self.node(t) {
+                            Node::Mul(_, fs) => fs.clone(),
+                            _ => Box::new([(t, Q::one())]),
+                        };
+                        like.contains_key(&k)
+                    });
+                    if meets {
+                        expand = Some(key.clone());
+                        break;
+                    }
+                }
+            }
+            let Some(key) = expand else { break };
+            let c = like.shift_remove(&key).unwrap_or_else(Q::zero);
+            let Node::Add(k0, inner) = self.node(key[0].0).clone() else {
+                break;
+            };
+            constant += &(&k0 * &c);
+            for &t in inner.iter() {
+                let (k, f): (Q, Box<[(NodeId, Q)]>) = match self.node(t) {
+                    Node::Mul(m, fs) => (m * &c, fs.clone()),
+                    _ => (c.clone(), Box::new([(t, Q::one())])),
+                };
+                *like.entry(f).or_insert_with(Q::zero) += &k;
+            }
+        }
         let mut out: Vec<NodeId> = Vec::with_capacity(like.len());
         for (fs, c) in like {
             if !c.is_zero() {
@@ -583,6 +620,21 @@ mod tests {
         let yx = a.mul(&[y, x]);
         assert_eq!(xy, yx);
         assert_eq!(a.div(xy, yx), one);
+    }
+
+    #[test]
+    fn sums_cancel_like_symbols() {
+        let (mut a, x, y) = setup();
+        let one = a.int(1);
+        let s = a.add(&[x, y, one]);
+        let d = a.sub(s, s);
+        assert!(a.is_zero(d));
+        let three = a.scale(Q::from(3), s);
+        let t = a.scale(Q::from(-3), x);
+        let u = a.scale(Q::from(-3), y);
+        let m3 = a.int(-3);
+        let z = a.add(&[three, t, u, m3]);
+        assert!(a.is_zero(z), "{}", a.display(z));
     }
 
     #[test]

@@ -252,7 +252,12 @@ fn random_tensors_get_no_symmetry_and_hand_symmetrised_ones_get_theirs() {
     let (s, n) = count(&arena, &anti, &DetectOptions::default());
     assert_eq!(s.antisymmetric, vec![vec![0, 1, 2]]);
     assert_eq!(n, 1);
-    assert_eq!(s.evidence, Evidence::Exact);
+    // Node identity (canonical sums cancel) or exact rational evaluation proves it.
+    assert!(
+        matches!(s.evidence, Evidence::Exact | Evidence::Proved),
+        "{:?}",
+        s.evidence
+    );
     // Pair-symmetric rank 4: T_abcd + T_cdab.
     let (_, q) = random_tensor(&mut arena, &[2, 2, 2, 2], 11);
     let pair = Components::from_fn(vec![2; 4], vec![false; 4], |ix| {

@@ -232,7 +232,7 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 636 operations (plus 15 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 605 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
@@ -268,225 +268,201 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let tmp24 = 6.0 * (M * (y * tmp20));
     let tmp25 = tmp23 * tmp24;
     let tmp26 = (tmp22 + tmp25) / tmp14 - tmp17 * tmp18;
-    let tmp27 = tmp14 * tmp14;
-    let tmp28 = tmp27 / tmp15;
-    let tmp29 = tmp7 / tmp28;
-    let tmp30 = tmp19 * tmp29;
-    let tmp31 = tmp15 / tmp14;
-    let tmp32 = 0.5 * tmp31;
-    let tmp33 = z + tmp32;
-    let tmp34 = x * tmp33;
-    let tmp35 = tmp18 * tmp21;
-    let tmp36 = tmp19 / tmp14;
-    let tmp37 = tmp17 * tmp36;
-    let tmp38 = 4.0 * (tmp12 * ((tmp34 - tmp30) / tmp13));
-    let tmp39 = 2.0 * (tmp35 + tmp37);
-    let tmp40 = tmp39 - tmp38;
-    let tmp41 = tmp21 * tmp23;
-    let tmp42 = tmp19 * tmp24;
-    let tmp43 = x * tmp23;
-    let tmp44 = y * tmp19;
-    let tmp45 = tmp43 - tmp44;
-    let tmp46 = 2.0 * (tmp8 * (x * y) / tmp13);
-    let tmp47 = tmp46 - a;
-    let tmp48 = a + tmp46;
-    let tmp49 = tmp47 - tmp48;
-    let tmp50 = 2.0
-        * ((tmp41 + tmp12 * (tmp49 - 4.0 * (tmp9 * (tmp45 / tmp13 / tmp14))) - tmp42)
+    let tmp27 = tmp21 * tmp23;
+    let tmp28 = tmp19 * tmp24;
+    let tmp29 = x * tmp23;
+    let tmp30 = y * tmp19;
+    let tmp31 = tmp29 - tmp30;
+    let tmp32 = 2.0 * (tmp8 * (x * y) / tmp13);
+    let tmp33 = tmp32 - a;
+    let tmp34 = a + tmp32;
+    let tmp35 = tmp33 - tmp34;
+    let tmp36 = 2.0
+        * ((tmp27 + tmp12 * (tmp35 - 4.0 * (tmp9 * (tmp31 / tmp13 / tmp14))) - tmp28)
             / tmp14);
-    let tmp51 = 0.5 * (tmp18 * tmp40 + (tmp19 * 0.0 + tmp23 * tmp50) / tmp14) - tmp21;
-    let tmp52 = 2.0 * (tmp12 * tmp51) - tmp21;
-    let tmp53 = tmp23 * tmp29;
-    let tmp54 = y * tmp33;
-    let tmp55 = tmp18 * tmp24;
-    let tmp56 = tmp14 / tmp23;
-    let tmp57 = tmp17 / tmp56;
-    let tmp58 = 4.0 * (tmp12 * ((tmp54 - tmp53) / tmp13));
-    let tmp59 = 2.0 * (tmp55 + tmp57);
-    let tmp60 = tmp59 - tmp58;
-    let tmp61 = 0.5 * (tmp18 * tmp60 + (tmp23 * 0.0 - tmp19 * tmp50) / tmp14) - tmp24;
-    let tmp62 = 2.0 * (tmp12 * tmp61) - tmp24;
-    let tmp63 = tmp38 - tmp39;
-    let tmp64 = tmp58 - tmp59;
-    let tmp65 = tmp17 + 0.5 * (tmp18 * 0.0 + (tmp19 * tmp63 + tmp23 * tmp64) / tmp14);
-    let tmp66 = tmp17 + 2.0 * (tmp12 * tmp65);
-    let tmp67 = tmp7 / tmp13;
-    let tmp68 = tmp7 * (1.0 + 2.0 * (tmp0 * tmp67));
-    let tmp69 = x * tmp16;
-    let tmp70 = tmp12 * (tmp68 - 4.0 * (tmp36 * tmp69));
-    let tmp71 = 4.0 * ((tmp22 + tmp70) / tmp14);
-    let tmp72 = tmp12 * tmp18;
-    let tmp73 = tmp31 + 2.0 * (z * (1.0 + 2.0 * (tmp8 / tmp14)));
-    let tmp74 = 4.0
-        * ((tmp68 * tmp72
-            - 0.5
-                * (tmp19
-                    * (4.0 * (tmp12 * ((0.5 * (x * tmp73) - tmp30) / tmp13)) - tmp37
-                        - 2.0 * tmp35))) / tmp14);
-    let tmp75 = 2.0 * (tmp19 * ((tmp22 + 2.0 * tmp70) / tmp27));
-    let tmp76 = tmp12 * tmp23;
+    let tmp37 = tmp14 / tmp23;
+    let tmp38 = tmp14 * tmp14;
+    let tmp39 = tmp7 / tmp38;
+    let tmp40 = tmp15 * tmp19;
+    let tmp41 = tmp39 * tmp40;
+    let tmp42 = 0.5 * (tmp15 / tmp14);
+    let tmp43 = z + tmp42;
+    let tmp44 = tmp18 * tmp21;
+    let tmp45 = tmp19 / tmp14;
+    let tmp46 = tmp17 * tmp45;
+    let tmp47 = 4.0 * (tmp12 * ((x * tmp43 - tmp41) / tmp13));
+    let tmp48 = 2.0 * (tmp44 + tmp46);
+    let tmp49 = tmp48 - tmp47;
+    let tmp50 = 0.5 * (tmp36 / tmp37 + tmp18 * tmp49) - tmp21;
+    let tmp51 = 2.0 * (tmp12 * tmp50) - tmp21;
+    let tmp52 = tmp39 * (tmp15 * tmp23);
+    let tmp53 = tmp18 * tmp24;
+    let tmp54 = tmp17 / tmp37;
+    let tmp55 = 4.0 * (tmp12 * ((y * tmp43 - tmp52) / tmp13));
+    let tmp56 = 2.0 * (tmp53 + tmp54);
+    let tmp57 = tmp56 - tmp55;
+    let tmp58 = 0.5 * (tmp18 * tmp57 - tmp36 * tmp45) - tmp24;
+    let tmp59 = 2.0 * (tmp12 * tmp58) - tmp24;
+    let tmp60 = tmp47 - tmp48;
+    let tmp61 = tmp55 - tmp56;
+    let tmp62 = tmp17 + 0.5 * ((tmp19 * tmp60 + tmp23 * tmp61) / tmp14);
+    let tmp63 = tmp17 + 2.0 * (tmp12 * tmp62);
+    let tmp64 = tmp7 / tmp13;
+    let tmp65 = tmp7 * (1.0 + 2.0 * (tmp0 * tmp64));
+    let tmp66 = tmp16 * tmp45;
+    let tmp67 = tmp12 * (tmp65 - 4.0 * (x * tmp66));
+    let tmp68 = 4.0 * ((tmp22 + tmp67) / tmp14);
+    let tmp69 = tmp17 * tmp19;
+    let tmp70 = 2.0
+        * (tmp19
+            * ((2.0 * (tmp12 * (tmp15 * ((x - 2.0 * (tmp7 * tmp45)) / tmp13))) - tmp69)
+                / tmp38));
+    let tmp71 = (1.0 + 2.0 * (tmp8 / tmp14)) / tmp13;
+    let tmp72 = 4.0
+        * (z
+            * ((tmp22 / tmp7 + tmp12 * (tmp65 / tmp7 - 2.0 * (x * (tmp19 * tmp71))))
+                / tmp14)) - tmp70;
+    let tmp73 = 2.0 * (tmp19 * ((tmp22 + 2.0 * tmp67) / tmp38));
+    let tmp74 = 2.0
+        * (tmp19 * ((tmp28 + 2.0 * (tmp12 * (tmp34 - 4.0 * (y * tmp66)))) / tmp38));
+    let tmp75 = tmp37 / tmp16;
+    let tmp76 = x / tmp75;
     let tmp77 = 4.0
-        * ((tmp68 * tmp76
-            - 0.5
-                * (tmp19
-                    * (tmp42
-                        - 2.0
-                            * (tmp41
-                                + tmp12
-                                    * (tmp49
-                                        + 4.0
-                                            * (tmp9 * ((tmp44 - 2.0 * tmp43) / tmp13 / tmp14)))))))
-            / tmp27);
-    let tmp78 = 0.5 * (tmp18 * tmp74 + (tmp19 * tmp75 + tmp23 * tmp77) / tmp14 - tmp71);
-    let tmp79 = tmp43 + tmp44;
-    let tmp80 = tmp47 + tmp48;
-    let tmp81 = tmp41 + tmp42;
+        * ((tmp22 * tmp23
+            + tmp12 * (tmp23 * tmp65 - tmp19 * (tmp76 - tmp33 * 0.125) * 8.0)) / tmp38)
+        - tmp74;
+    let tmp78 = 0.5 * (tmp18 * tmp72 + (tmp19 * tmp73 + tmp23 * tmp77) / tmp14 - tmp68);
+    let tmp79 = tmp29 + tmp30;
+    let tmp80 = tmp33 + tmp34;
+    let tmp81 = tmp27 + tmp28;
     let tmp82 = 2.0
         * ((tmp12 * (tmp80 - 4.0 * (tmp9 * (tmp79 / tmp13 / tmp14))) + tmp81) / tmp14);
-    let tmp83 = tmp23 * tmp36;
-    let tmp84 = tmp17 * tmp83;
-    let tmp85 = tmp15 * tmp83;
-    let tmp86 = 0.25 * (tmp15 * tmp79);
-    let tmp87 = 2.0
+    let tmp83 = tmp19 * tmp54;
+    let tmp84 = 1.0 / (tmp37 / tmp40);
+    let tmp85 = 0.25 * (tmp15 * tmp79);
+    let tmp86 = 2.0
         * ((4.0
             * (tmp12
-                * (((tmp7 * (z * (tmp7 * tmp79) - tmp85) + tmp86) / tmp14
+                * (((tmp7 * (z * (tmp7 * tmp79) - tmp84) + tmp85) / tmp14
                     + 0.5 * (z * tmp79)) / tmp13 - 0.25 * (z * (tmp80 / tmp7))))
-            - (tmp84 + z * (tmp81 / tmp7))) / tmp14);
-    let tmp88 = y * tmp16;
-    let tmp89 = 2.0
-        * (tmp19 * ((tmp42 + 2.0 * (tmp12 * (tmp48 - 4.0 * (tmp36 * tmp88)))) / tmp27));
-    let tmp90 = 2.0
-        * (tmp23 * ((tmp41 - tmp12 * (tmp69 / tmp56 - 0.25 * tmp47) * 8.0) / tmp27));
-    let tmp91 = 0.5 * ((tmp19 * tmp89 + tmp23 * tmp90) / tmp14 - tmp18 * tmp87 - tmp82);
-    let tmp92 = 2.0 * (tmp12 * tmp91) - 0.5 * tmp82;
-    let tmp93 = z - tmp32;
-    let tmp94 = 2.0 * (tmp35 - tmp37) - 4.0 * (tmp12 * ((tmp30 + x * tmp93) / tmp13));
-    let tmp95 = tmp12 / tmp13;
-    let tmp96 = 8.0 * (tmp2 * ((x * tmp95 - 0.25 * (tmp21 / tmp7)) / tmp7));
-    let tmp97 = 2.0
-        * (tmp19
-            * ((2.0 * (tmp12 * (tmp15 * ((x - 2.0 * (tmp7 * tmp36)) / tmp13)))
-                - tmp17 * tmp19) / tmp27));
-    let tmp98 = z * (tmp7 * tmp45);
-    let tmp99 = 0.5 * (z * tmp45);
-    let tmp100 = 0.25 * (z * (tmp49 / tmp7));
-    let tmp101 = z * ((tmp41 - tmp42) / tmp7);
-    let tmp102 = 2.0
-        * ((tmp101 - tmp84
+            - (tmp83 + z * (tmp81 / tmp7))) / tmp14);
+    let tmp87 = 2.0
+        * (tmp23 * ((tmp27 - 8.0 * (tmp12 * (tmp76 - 0.25 * tmp33))) / tmp38));
+    let tmp88 = 0.5 * ((tmp19 * tmp74 + tmp23 * tmp87) / tmp14 - tmp18 * tmp86 - tmp82);
+    let tmp89 = 2.0 * (tmp12 * tmp88) - 0.5 * tmp82;
+    let tmp90 = z - tmp42;
+    let tmp91 = 2.0 * (tmp44 - tmp46) - 4.0 * (tmp12 * ((tmp41 + x * tmp90) / tmp13));
+    let tmp92 = tmp12 / tmp13;
+    let tmp93 = 8.0 * (tmp2 * ((x * tmp92 - 0.25 * (tmp21 / tmp7)) / tmp7));
+    let tmp94 = z * (tmp7 * tmp31);
+    let tmp95 = 0.5 * (z * tmp31);
+    let tmp96 = 0.25 * (z * (tmp35 / tmp7));
+    let tmp97 = z * ((tmp27 - tmp28) / tmp7);
+    let tmp98 = 2.0
+        * ((tmp97 - tmp83
             + 4.0
                 * (tmp12
-                    * (((tmp86 - tmp7 * (tmp85 + tmp98)) / tmp14 - tmp99) / tmp13
-                        + tmp100))) / tmp14);
-    let tmp103 = 0.5
-        * ((tmp19 * tmp97 + tmp23 * tmp102) / tmp14 - tmp18 * tmp96 - tmp94);
-    let tmp104 = 2.0 * (tmp12 * tmp103) - 0.5 * tmp94;
-    let tmp105 = tmp7 * (1.0 + 2.0 * (tmp1 * tmp67));
-    let tmp106 = tmp12 * (1.0 / (tmp56 / tmp88) - 0.25 * tmp105);
-    let tmp107 = 4.0 * ((tmp25 - 4.0 * tmp106) / tmp14);
-    let tmp108 = 4.0
-        * ((tmp72 * tmp105
-            - 0.5
-                * (tmp23
-                    * (4.0 * (tmp12 * ((0.5 * (y * tmp73) - tmp53) / tmp13)) - tmp57
-                        - 2.0 * tmp55))) / tmp14);
-    let tmp109 = 4.0
-        * ((tmp105 * (tmp12 * tmp19)
-            - 0.5
-                * (tmp23
-                    * (tmp41
-                        + 2.0
-                            * (tmp12
-                                * (tmp49
-                                    - 4.0 * (tmp9 * ((tmp43 - 2.0 * tmp44) / tmp13 / tmp14)))
-                                - tmp42)))) / tmp27);
-    let tmp110 = 2.0 * (tmp23 * ((tmp25 - 8.0 * tmp106) / tmp27));
-    let tmp111 = 0.5
-        * (tmp18 * tmp108 + (tmp19 * tmp109 + tmp23 * tmp110) / tmp14 - tmp107);
-    let tmp112 = 2.0 * (tmp55 - tmp57) - 4.0 * (tmp12 * ((tmp53 + y * tmp93) / tmp13));
-    let tmp113 = 8.0 * (tmp2 * ((y * tmp95 - 0.25 * (tmp24 / tmp7)) / tmp7));
-    let tmp114 = 2.0
-        * ((4.0
-            * (tmp12
-                * ((tmp99 + (tmp86 + tmp7 * (tmp98 - tmp85)) / tmp14) / tmp13 - tmp100))
-            - (tmp84 + tmp101)) / tmp14);
-    let tmp115 = 2.0
+                    * (((tmp85 - tmp7 * (tmp84 + tmp94)) / tmp14 - tmp95) / tmp13
+                        + tmp96))) / tmp14);
+    let tmp99 = 0.5 * ((tmp19 * tmp70 + tmp23 * tmp98) / tmp14 - tmp18 * tmp93 - tmp91);
+    let tmp100 = 2.0 * (tmp12 * tmp99) - 0.5 * tmp91;
+    let tmp101 = tmp7 * (1.0 + 2.0 * (tmp1 * tmp64));
+    let tmp102 = y / tmp75;
+    let tmp103 = tmp12 * (tmp102 - 0.25 * tmp101);
+    let tmp104 = 4.0 * ((tmp25 - 4.0 * tmp103) / tmp14);
+    let tmp105 = 2.0
         * (tmp23
             * ((tmp17 * tmp23
-                + 4.0 * (tmp12 * (tmp15 * ((tmp7 / tmp56 - y * 0.5) / tmp13))))
-                / tmp27));
-    let tmp116 = 0.5
-        * ((tmp19 * tmp114 - tmp23 * tmp115) / tmp14 - tmp18 * tmp113 - tmp112);
-    let tmp117 = 2.0 * (tmp12 * tmp116) - 0.5 * tmp112;
-    let tmp118 = tmp7 / tmp15;
-    let tmp119 = tmp95 / tmp118;
-    let tmp120 = 4.0 * ((tmp12 - z * (tmp17 + tmp119)) / tmp7);
-    let tmp121 = 4.0 * (z * ((tmp12 - z * (tmp119 + 0.5 * tmp17)) / tmp8));
-    let tmp122 = tmp12 * tmp36;
-    let tmp123 = 4.0 * (tmp122 / tmp7)
-        - 8.0
+                + 4.0 * (tmp12 * (tmp15 * ((tmp7 / tmp37 - y * 0.5) / tmp13))))
+                / tmp38));
+    let tmp106 = tmp7 / tmp23;
+    let tmp107 = tmp105
+        + 4.0
             * (z
-                * (tmp19 * tmp95 / tmp28
-                    + 0.25
-                        * ((tmp35
-                            - 2.0
-                                * (tmp12 * ((2.0 * tmp34 - tmp36 / tmp118) / tmp13)
-                                    - tmp37)) / tmp7)));
-    let tmp124 = tmp14 / tmp76;
-    let tmp125 = 4.0 * (1.0 / (tmp7 * tmp124))
-        - 8.0
-            * (z
-                * (tmp76 / (tmp13 * tmp28)
-                    + 0.25
-                        * ((tmp55
-                            - 2.0
-                                * (tmp12 * ((2.0 * tmp54 - 1.0 / (tmp56 * tmp118)) / tmp13)
-                                    - tmp57)) / tmp7)));
-    let tmp126 = 0.5
-        * (tmp18 * tmp121 + (tmp19 * tmp123 + tmp23 * tmp125) / tmp14 - tmp120);
-    let tmp127 = -(2.0 * (tmp51 * tmp122));
-    let tmp128 = 0.5 * tmp50;
-    let tmp129 = -(tmp128 + 2.0 * (tmp61 * tmp122));
-    let tmp130 = 0.5 * tmp63 - 2.0 * (tmp65 * tmp122);
-    let tmp131 = 0.5 * tmp89 - 2.0 * (tmp91 * tmp122);
-    let tmp132 = 0.5 * tmp97 - 2.0 * (tmp103 * tmp122);
-    let tmp133 = 0.5 * tmp114 - 2.0 * (tmp116 * tmp122);
-    let tmp134 = tmp128 - 2.0 * (tmp51 / tmp124);
-    let tmp135 = -(2.0 * (tmp61 / tmp124));
-    let tmp136 = 0.5 * tmp64 - 2.0 * (tmp65 / tmp124);
-    let tmp137 = 0.5 * tmp90 - 2.0 * (tmp91 / tmp124);
-    let tmp138 = 0.5 * tmp102 - 2.0 * (tmp103 / tmp124);
-    let tmp139 = -(0.5 * tmp115 + 2.0 * (tmp116 / tmp124));
-    let tmp140 = 0.5 * tmp40 - 2.0 * (tmp51 * tmp72);
-    let tmp141 = 0.5 * tmp60 - 2.0 * (tmp61 * tmp72);
-    let tmp142 = -(2.0 * (tmp65 * tmp72));
-    let tmp143 = -(0.5 * tmp87 + 2.0 * (tmp72 * tmp91));
-    let tmp144 = -(0.5 * tmp96 + 2.0 * (tmp72 * tmp103));
-    let tmp145 = -(0.5 * tmp113 + 2.0 * (tmp72 * tmp116));
+                * ((tmp24 / tmp106
+                    + tmp12 * (tmp101 / tmp7 - 2.0 * (y * (tmp23 * tmp71)))) / tmp14));
+    let tmp108 = 4.0
+        * ((tmp24 * (tmp19 * tmp23)
+            + tmp12 * (tmp23 * tmp34 - 8.0 * (tmp19 * (tmp102 - 0.125 * tmp101))))
+            / tmp38) - tmp87;
+    let tmp109 = 2.0 * (tmp23 * ((tmp25 - 8.0 * tmp103) / tmp38));
+    let tmp110 = 0.5
+        * (tmp18 * tmp107 + (tmp19 * tmp108 + tmp23 * tmp109) / tmp14 - tmp104);
+    let tmp111 = 2.0 * (tmp53 - tmp54) - 4.0 * (tmp12 * ((tmp52 + y * tmp90) / tmp13));
+    let tmp112 = 8.0 * (tmp2 * ((y * tmp92 - 0.25 * (tmp24 / tmp7)) / tmp7));
+    let tmp113 = 2.0
+        * ((4.0
+            * (tmp12
+                * ((tmp95 + (tmp85 + tmp7 * (tmp94 - tmp84)) / tmp14) / tmp13 - tmp96))
+            - (tmp83 + tmp97)) / tmp14);
+    let tmp114 = 0.5
+        * ((tmp19 * tmp113 - tmp23 * tmp105) / tmp14 - tmp18 * tmp112 - tmp111);
+    let tmp115 = 2.0 * (tmp12 * tmp114) - 0.5 * tmp111;
+    let tmp116 = tmp92 / (tmp7 / tmp15);
+    let tmp117 = 4.0 * ((tmp12 - z * (tmp17 + tmp116)) / tmp7);
+    let tmp118 = 4.0 * (z * ((tmp12 - z * (tmp116 + 0.5 * tmp17)) / tmp8));
+    let tmp119 = tmp12 * tmp19;
+    let tmp120 = 1.0 / tmp8 + 2.0 * (1.0 / tmp14);
+    let tmp121 = tmp93
+        + 4.0
+            * ((tmp119 / tmp7
+                + z
+                    * (tmp12 * (tmp15 * ((x / tmp7 - tmp19 * tmp120) / tmp13))
+                        - tmp69 / tmp7)) / tmp14);
+    let tmp122 = tmp112
+        + 4.0
+            * ((tmp12 / tmp106
+                + z
+                    * (tmp12 * (tmp15 * ((y / tmp7 - tmp23 * tmp120) / tmp13))
+                        - tmp17 / tmp106)) / tmp14);
+    let tmp123 = 0.5
+        * (tmp18 * tmp118 + (tmp19 * tmp121 + tmp23 * tmp122) / tmp14 - tmp117);
+    let tmp124 = tmp14 / tmp119;
+    let tmp125 = -(2.0 * (tmp50 / tmp124));
+    let tmp126 = 0.5 * tmp36;
+    let tmp127 = -(tmp126 + 2.0 * (tmp58 / tmp124));
+    let tmp128 = 0.5 * tmp60 - 2.0 * (tmp62 / tmp124);
+    let tmp129 = 0.5 * tmp74 - 2.0 * (tmp88 / tmp124);
+    let tmp130 = 0.5 * tmp70 - 2.0 * (tmp99 / tmp124);
+    let tmp131 = 0.5 * tmp113 - 2.0 * (tmp114 / tmp124);
+    let tmp132 = tmp12 / tmp37;
+    let tmp133 = tmp126 - 2.0 * (tmp50 * tmp132);
+    let tmp134 = -(2.0 * (tmp58 * tmp132));
+    let tmp135 = 0.5 * tmp61 - 2.0 * (tmp62 * tmp132);
+    let tmp136 = 0.5 * tmp87 - 2.0 * (tmp88 * tmp132);
+    let tmp137 = 0.5 * tmp98 - 2.0 * (tmp99 * tmp132);
+    let tmp138 = -(0.5 * tmp105 + 2.0 * (tmp114 * tmp132));
+    let tmp139 = tmp12 * tmp18;
+    let tmp140 = 0.5 * tmp49 - 2.0 * (tmp50 * tmp139);
+    let tmp141 = 0.5 * tmp57 - 2.0 * (tmp58 * tmp139);
+    let tmp142 = -(2.0 * (tmp62 * tmp139));
+    let tmp143 = -(0.5 * tmp86 + 2.0 * (tmp88 * tmp139));
+    let tmp144 = -(0.5 * tmp93 + 2.0 * (tmp99 * tmp139));
+    let tmp145 = -(0.5 * tmp112 + 2.0 * (tmp114 * tmp139));
     [
         [
-            [-(2.0 * (tmp12 * tmp26)), tmp52, tmp62, tmp66],
-            [tmp52, 2.0 * (tmp12 * tmp78) - 0.5 * tmp71, tmp92, tmp104],
-            [tmp62, tmp92, 2.0 * (tmp12 * tmp111) - 0.5 * tmp107, tmp117],
-            [tmp66, tmp104, tmp117, 2.0 * (tmp12 * tmp126) - 0.5 * tmp120],
+            [-(2.0 * (tmp12 * tmp26)), tmp51, tmp59, tmp63],
+            [tmp51, 2.0 * (tmp12 * tmp78) - 0.5 * tmp68, tmp89, tmp100],
+            [tmp59, tmp89, 2.0 * (tmp12 * tmp110) - 0.5 * tmp104, tmp115],
+            [tmp63, tmp100, tmp115, 2.0 * (tmp12 * tmp123) - 0.5 * tmp117],
         ],
         [
-            [2.0 * (tmp26 * tmp122) - tmp21, tmp127, tmp129, tmp130],
-            [tmp127, 0.5 * tmp75 - 2.0 * (tmp78 * tmp122), tmp131, tmp132],
-            [tmp129, tmp131, 0.5 * tmp109 - 2.0 * (tmp111 * tmp122), tmp133],
-            [tmp130, tmp132, tmp133, 0.5 * tmp123 - 2.0 * (tmp122 * tmp126)],
+            [2.0 * (tmp26 / tmp124) - tmp21, tmp125, tmp127, tmp128],
+            [tmp125, 0.5 * tmp73 - 2.0 * (tmp78 / tmp124), tmp129, tmp130],
+            [tmp127, tmp129, 0.5 * tmp108 - 2.0 * (tmp110 / tmp124), tmp131],
+            [tmp128, tmp130, tmp131, 0.5 * tmp121 - 2.0 * (tmp123 / tmp124)],
         ],
         [
-            [2.0 * (tmp26 / tmp124) - tmp24, tmp134, tmp135, tmp136],
-            [tmp134, 0.5 * tmp77 - 2.0 * (tmp78 / tmp124), tmp137, tmp138],
-            [tmp135, tmp137, 0.5 * tmp110 - 2.0 * (tmp111 / tmp124), tmp139],
-            [tmp136, tmp138, tmp139, 0.5 * tmp125 - 2.0 * (tmp126 / tmp124)],
+            [2.0 * (tmp26 * tmp132) - tmp24, tmp133, tmp134, tmp135],
+            [tmp133, 0.5 * tmp77 - 2.0 * (tmp78 * tmp132), tmp136, tmp137],
+            [tmp134, tmp136, 0.5 * tmp109 - 2.0 * (tmp110 * tmp132), tmp138],
+            [tmp135, tmp137, tmp138, 0.5 * tmp122 - 2.0 * (tmp123 * tmp132)],
         ],
         [
-            [tmp17 + 2.0 * (tmp26 * tmp72), tmp140, tmp141, tmp142],
-            [tmp140, 0.5 * tmp74 - 2.0 * (tmp72 * tmp78), tmp143, tmp144],
-            [tmp141, tmp143, 0.5 * tmp108 - 2.0 * (tmp72 * tmp111), tmp145],
-            [tmp142, tmp144, tmp145, 0.5 * tmp121 - 2.0 * (tmp72 * tmp126)],
+            [tmp17 + 2.0 * (tmp26 * tmp139), tmp140, tmp141, tmp142],
+            [tmp140, 0.5 * tmp72 - 2.0 * (tmp78 * tmp139), tmp143, tmp144],
+            [tmp141, tmp143, 0.5 * tmp107 - 2.0 * (tmp110 * tmp139), tmp145],
+            [tmp142, tmp144, tmp145, 0.5 * tmp118 - 2.0 * (tmp123 * tmp139)],
         ],
     ]
 }
@@ -744,7 +720,7 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2216 operations (plus 15 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2177 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
@@ -776,207 +752,195 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp21 = tmp9 * ((1.0 - tmp19) / tmp11 / tmp10);
     let tmp22 = 6.0 * (M * (x * tmp21));
     let tmp23 = M * tmp16;
-    let tmp24 = x * tmp7;
-    let tmp25 = tmp24 + y * a;
-    let tmp26 = tmp3 + tmp8;
-    let tmp27 = tmp26 * tmp26;
-    let tmp28 = z * tmp26 * 2.0;
-    let tmp29 = tmp7 * tmp28;
-    let tmp30 = tmp27 / tmp29;
-    let tmp31 = tmp25 / tmp30;
-    let tmp32 = tmp28 / tmp26;
-    let tmp33 = 0.5 * tmp32;
-    let tmp34 = z + tmp33;
-    let tmp35 = x * tmp34;
-    let tmp36 = z / tmp7;
-    let tmp37 = tmp22 * tmp36;
-    let tmp38 = tmp28 / tmp11;
-    let tmp39 = tmp15 / tmp11;
-    let tmp40 = 2.0 * (z * tmp3) + 4.0 * (tmp28 * tmp39);
-    let tmp41 = tmp40 * (tmp7 / tmp10);
-    let tmp42 = M * (tmp8 * ((tmp41 * 0.3333333333333333 - tmp38) / tmp10)) * 3.0;
-    let tmp43 = tmp25 / tmp26;
-    let tmp44 = tmp42 * tmp43;
-    let tmp45 = 4.0 * (tmp23 * ((tmp35 - tmp31) / tmp11));
-    let tmp46 = 2.0 * (tmp37 + tmp44);
-    let tmp47 = tmp46 - tmp45;
-    let tmp48 = y * tmp7;
-    let tmp49 = tmp48 - x * a;
-    let tmp50 = tmp22 * tmp49;
-    let tmp51 = 6.0 * (M * (y * tmp21));
-    let tmp52 = tmp25 * tmp51;
-    let tmp53 = x * tmp49;
-    let tmp54 = y * tmp25;
-    let tmp55 = tmp53 - tmp54;
-    let tmp56 = y * tmp8;
-    let tmp57 = 2.0 * (x * tmp56 / tmp11);
-    let tmp58 = tmp57 - a;
-    let tmp59 = a + tmp57;
-    let tmp60 = tmp58 - tmp59;
-    let tmp61 = 2.0
-        * ((tmp50 + tmp23 * (tmp60 - 4.0 * (tmp15 * (tmp55 / tmp26 / tmp11))) - tmp52)
-            / tmp26);
-    let tmp62 = 0.5 * (tmp36 * tmp47 + (tmp25 * 0.0 + tmp49 * tmp61) / tmp26) - tmp22;
-    let tmp63 = 2.0 * (tmp23 * tmp62) - tmp22;
-    let tmp64 = tmp22 * tmp25;
-    let tmp65 = tmp7 * (1.0 + 2.0 * (tmp0 * tmp7 / tmp11));
-    let tmp66 = x * tmp39;
-    let tmp67 = tmp23 * (tmp65 - 4.0 * (tmp43 * tmp66));
-    let tmp68 = 4.0 * ((tmp64 + tmp67) / tmp26);
-    let tmp69 = tmp49 * tmp51;
-    let tmp70 = (tmp64 + tmp69) / tmp26 - tmp36 * tmp42;
-    let tmp71 = 2.0 * (tmp25 * ((tmp64 + 2.0 * tmp67) / tmp27));
-    let tmp72 = tmp23 * tmp43;
-    let tmp73 = 2.0 * (tmp70 * tmp72) - tmp22;
-    let tmp74 = tmp26 / tmp49;
-    let tmp75 = tmp23 / tmp74;
-    let tmp76 = 0.5 * tmp61;
-    let tmp77 = tmp76 - 2.0 * (tmp62 * tmp75);
-    let tmp78 = tmp49 * tmp65;
-    let tmp79 = tmp23 * tmp78;
-    let tmp80 = 4.0
-        * ((tmp79
-            - 0.5
-                * (tmp25
-                    * (tmp52
-                        - 2.0
-                            * (tmp50
-                                + tmp23
-                                    * (tmp60
-                                        + 4.0
-                                            * (tmp15 * ((tmp54 - 2.0 * tmp53) / tmp26 / tmp11)))))))
-            / tmp27);
-    let tmp81 = 2.0 * (tmp70 * tmp75) - tmp51;
-    let tmp82 = tmp23 * tmp36;
-    let tmp83 = 0.5 * tmp47 - 2.0 * (tmp62 * tmp82);
-    let tmp84 = tmp8 / tmp26;
-    let tmp85 = 2.0 * tmp84;
-    let tmp86 = 1.0 + tmp85;
-    let tmp87 = tmp32 + 2.0 * (z * tmp86);
-    let tmp88 = 4.0
-        * ((tmp65 * tmp82
-            - 0.5
-                * (tmp25
-                    * (4.0 * (tmp23 * ((0.5 * (x * tmp87) - tmp31) / tmp11)) - tmp44
-                        - 2.0 * tmp37))) / tmp26);
-    let tmp89 = tmp42 + 2.0 * (tmp70 * tmp82);
-    let tmp90 = tmp62 * tmp72;
-    let tmp91 = tmp11 * tmp11;
-    let tmp92 = 6.0 * (M * (y * (tmp9 * (tmp18 / tmp91 / tmp10))));
-    let tmp93 = tmp49 / tmp30;
-    let tmp94 = y * tmp34;
-    let tmp95 = tmp36 * tmp51;
-    let tmp96 = tmp42 / tmp74;
-    let tmp97 = 4.0 * (tmp23 * ((tmp94 - tmp93) / tmp11));
-    let tmp98 = 2.0 * (tmp95 + tmp96);
-    let tmp99 = tmp98 - tmp97;
-    let tmp100 = 0.5 * (tmp36 * tmp99 + (0.0 * tmp49 - tmp25 * tmp61) / tmp26) - tmp51;
-    let tmp101 = 2.0 * (tmp23 * tmp100) - tmp51;
-    let tmp102 = tmp53 + tmp54;
-    let tmp103 = tmp58 + tmp59;
-    let tmp104 = tmp50 + tmp52;
-    let tmp105 = 2.0
-        * ((tmp23 * (tmp103 - 4.0 * (tmp15 * (tmp102 / tmp26 / tmp11))) + tmp104)
-            / tmp26);
-    let tmp106 = tmp23 * tmp70;
-    let tmp107 = tmp76 + 2.0 * (tmp72 * tmp100);
-    let tmp108 = y * tmp39;
-    let tmp109 = 4.0 * (tmp43 * tmp108);
-    let tmp110 = 2.0 * (tmp25 * ((tmp52 + 2.0 * (tmp23 * (tmp59 - tmp109))) / tmp27));
-    let tmp111 = 1.0 / (tmp74 / tmp66);
-    let tmp112 = 2.0
-        * (tmp49 * ((tmp50 - tmp23 * (tmp111 - 0.25 * tmp58) * 8.0) / tmp27));
-    let tmp113 = 0.5 * tmp99 - 2.0 * (tmp82 * tmp100);
-    let tmp114 = tmp43 * tmp49;
-    let tmp115 = tmp42 * tmp114;
-    let tmp116 = tmp28 * tmp114;
-    let tmp117 = tmp7 * tmp102;
-    let tmp118 = 0.25 * (tmp28 * tmp102);
-    let tmp119 = 2.0
+    let tmp24 = tmp3 + tmp8;
+    let tmp25 = y * tmp7;
+    let tmp26 = tmp25 - x * a;
+    let tmp27 = tmp22 * tmp26;
+    let tmp28 = x * tmp7;
+    let tmp29 = tmp28 + y * a;
+    let tmp30 = 6.0 * (M * (y * tmp21));
+    let tmp31 = tmp29 * tmp30;
+    let tmp32 = x * tmp26;
+    let tmp33 = y * tmp29;
+    let tmp34 = tmp32 - tmp33;
+    let tmp35 = x * tmp8;
+    let tmp36 = y * tmp35 / tmp11 * 2.0;
+    let tmp37 = tmp36 - a;
+    let tmp38 = a + tmp36;
+    let tmp39 = tmp37 - tmp38;
+    let tmp40 = 2.0
+        * ((tmp27 + tmp23 * (tmp39 - 4.0 * (tmp15 * (tmp34 / tmp24 / tmp11))) - tmp31)
+            / tmp24);
+    let tmp41 = tmp24 / tmp26;
+    let tmp42 = tmp40 / tmp41;
+    let tmp43 = tmp24 * tmp24;
+    let tmp44 = 2.0 * (z * tmp24);
+    let tmp45 = tmp7 * tmp44;
+    let tmp46 = tmp43 / tmp45;
+    let tmp47 = tmp29 / tmp46;
+    let tmp48 = tmp44 / tmp24;
+    let tmp49 = 0.5 * tmp48;
+    let tmp50 = z + tmp49;
+    let tmp51 = z / tmp7;
+    let tmp52 = tmp22 * tmp51;
+    let tmp53 = tmp44 / tmp11;
+    let tmp54 = tmp15 / tmp11;
+    let tmp55 = 2.0 * (z * tmp3) + 4.0 * (tmp44 * tmp54);
+    let tmp56 = tmp55 * (tmp7 / tmp10);
+    let tmp57 = M * (tmp8 * ((tmp56 * 0.3333333333333333 - tmp53) / tmp10)) * 3.0;
+    let tmp58 = tmp24 / tmp29;
+    let tmp59 = tmp57 / tmp58;
+    let tmp60 = 4.0 * (tmp23 * ((x * tmp50 - tmp47) / tmp11));
+    let tmp61 = 2.0 * (tmp52 + tmp59);
+    let tmp62 = tmp61 - tmp60;
+    let tmp63 = tmp51 * tmp62;
+    let tmp64 = 0.5 * (tmp42 + tmp63) - tmp22;
+    let tmp65 = tmp23 * tmp64;
+    let tmp66 = 2.0 * tmp65 - tmp22;
+    let tmp67 = tmp22 * tmp29;
+    let tmp68 = tmp7 * (1.0 + 2.0 * (tmp0 * tmp7 / tmp11));
+    let tmp69 = x * tmp54;
+    let tmp70 = 1.0 / (tmp58 / tmp69);
+    let tmp71 = tmp23 * (tmp68 - 4.0 * tmp70);
+    let tmp72 = 4.0 * ((tmp67 + tmp71) / tmp24);
+    let tmp73 = tmp26 * tmp30;
+    let tmp74 = (tmp67 + tmp73) / tmp24 - tmp51 * tmp57;
+    let tmp75 = 2.0 * (tmp29 * ((tmp67 + 2.0 * tmp71) / tmp43));
+    let tmp76 = tmp23 / tmp58;
+    let tmp77 = 2.0 * (tmp74 * tmp76) - tmp22;
+    let tmp78 = tmp23 / tmp41;
+    let tmp79 = 0.5 * tmp40;
+    let tmp80 = tmp79 - 2.0 * (tmp64 * tmp78);
+    let tmp81 = y * tmp54;
+    let tmp82 = 1.0 / (tmp58 / tmp81);
+    let tmp83 = 2.0
+        * (tmp29 * ((tmp31 + 2.0 * (tmp23 * (tmp38 - 4.0 * tmp82))) / tmp43));
+    let tmp84 = 4.0
+        * ((tmp26 * tmp67 + tmp23 * (tmp29 * tmp37 + tmp26 * (tmp68 - tmp70 * 8.0)))
+            / tmp43) - tmp83;
+    let tmp85 = 2.0 * (tmp74 * tmp78) - tmp30;
+    let tmp86 = tmp23 * tmp51;
+    let tmp87 = 0.5 * tmp62 - 2.0 * (tmp64 * tmp86);
+    let tmp88 = tmp29 * tmp57;
+    let tmp89 = tmp7 / tmp58;
+    let tmp90 = x - 2.0 * tmp89;
+    let tmp91 = 2.0
+        * (tmp29 * ((2.0 * (tmp23 * (tmp44 * (tmp90 / tmp11))) - tmp88) / tmp43));
+    let tmp92 = tmp8 / tmp24;
+    let tmp93 = 2.0 * tmp92;
+    let tmp94 = 1.0 + tmp93;
+    let tmp95 = tmp94 / tmp11;
+    let tmp96 = 4.0
+        * (z
+            * ((tmp67 / tmp7 + tmp23 * (tmp68 / tmp7 - 2.0 * (x * (tmp29 * tmp95))))
+                / tmp24)) - tmp91;
+    let tmp97 = tmp57 + 2.0 * (tmp74 * tmp86);
+    let tmp98 = tmp11 * tmp11;
+    let tmp99 = 6.0 * (M * (y * (tmp9 * (tmp18 / tmp98 / tmp10))));
+    let tmp100 = tmp26 / tmp46;
+    let tmp101 = tmp30 * tmp51;
+    let tmp102 = tmp57 / tmp41;
+    let tmp103 = 4.0 * (tmp23 * ((y * tmp50 - tmp100) / tmp11));
+    let tmp104 = 2.0 * (tmp101 + tmp102);
+    let tmp105 = tmp104 - tmp103;
+    let tmp106 = tmp51 * tmp105;
+    let tmp107 = 0.5 * (tmp106 - tmp40 / tmp58) - tmp30;
+    let tmp108 = tmp23 * tmp107;
+    let tmp109 = 2.0 * tmp108 - tmp30;
+    let tmp110 = 2.0
+        * (tmp26 * ((tmp27 - 8.0 * (tmp23 * (tmp69 / tmp41 - 0.25 * tmp37))) / tmp43));
+    let tmp111 = 0.5 * tmp105 - 2.0 * (tmp86 * tmp107);
+    let tmp112 = tmp26 / tmp58;
+    let tmp113 = tmp57 * tmp112;
+    let tmp114 = tmp44 * tmp112;
+    let tmp115 = tmp32 + tmp33;
+    let tmp116 = tmp7 * tmp115;
+    let tmp117 = 0.25 * (tmp44 * tmp115);
+    let tmp118 = tmp37 + tmp38;
+    let tmp119 = tmp27 + tmp31;
+    let tmp120 = 2.0
         * ((4.0
             * (tmp23
-                * (((tmp7 * (z * tmp117 - tmp116) + tmp118) / tmp26 + 0.5 * (z * tmp102))
-                    / tmp11 - 0.25 * (z * (tmp103 / tmp7))))
-            - (tmp115 + z * (tmp104 / tmp7))) / tmp26);
-    let tmp120 = tmp75 * tmp100;
-    let tmp121 = tmp91 / tmp28;
-    let tmp122 = z * tmp8;
-    let tmp123 = tmp7 * (tmp28 + 1.3333333333333333 * tmp122);
-    let tmp124 = tmp40 / tmp10;
-    let tmp125 = (0.5
+                * (((tmp7 * (z * tmp116 - tmp114) + tmp117) / tmp24 + 0.5 * (z * tmp115))
+                    / tmp11 - 0.25 * (z * (tmp118 / tmp7))))
+            - (tmp113 + z * (tmp119 / tmp7))) / tmp24);
+    let tmp121 = 2.0
+        * ((tmp119 + tmp23 * (tmp118 - 4.0 * (tmp15 * (tmp115 / tmp24 / tmp11))))
+            / tmp24);
+    let tmp122 = tmp98 / tmp44;
+    let tmp123 = z * tmp8;
+    let tmp124 = tmp7 * (tmp44 + 1.3333333333333333 * tmp123);
+    let tmp125 = tmp55 / tmp10;
+    let tmp126 = (0.5
         * (tmp7
-            * (tmp124
+            * (tmp125
                 - 4.0
                     * (tmp7
                         * (z / tmp11
-                            + tmp8 * ((tmp41 * 0.6666666666666666 - tmp38) / tmp10)))))
-        - tmp38) / tmp11;
-    let tmp126 = 3.0
+                            + tmp8 * ((tmp56 * 0.6666666666666666 - tmp53) / tmp10)))))
+        - tmp53) / tmp11;
+    let tmp127 = 3.0
         * (M
             * (tmp8
-                * ((tmp14 / tmp121
+                * ((tmp14 / tmp122
                     - 0.3333333333333333
                         * (tmp7
                             * (4.0
-                                * (tmp15 * ((tmp14 * tmp28 + 6.0 * (x * tmp123)) / tmp91))
-                                / tmp10 + x * tmp125 * 12.0))) / tmp10)));
-    let tmp127 = tmp45 - tmp46;
-    let tmp128 = tmp97 - tmp98;
-    let tmp129 = tmp42 + 0.5 * (tmp36 * 0.0 + (tmp25 * tmp127 + tmp49 * tmp128) / tmp26);
-    let tmp130 = tmp42 + 2.0 * (tmp23 * tmp129);
-    let tmp131 = z - tmp33;
-    let tmp132 = 2.0 * (tmp37 - tmp44) - 4.0 * (tmp23 * ((tmp31 + x * tmp131) / tmp11));
-    let tmp133 = 0.5 * tmp127 - 2.0 * (tmp72 * tmp129);
-    let tmp134 = tmp7 * tmp43;
-    let tmp135 = x - 2.0 * tmp134;
-    let tmp136 = 2.0
-        * (tmp25
-            * ((2.0 * (tmp23 * (tmp28 * (tmp135 / tmp11))) - tmp25 * tmp42) / tmp27));
-    let tmp137 = 0.5 * tmp128 - 2.0 * (tmp75 * tmp129);
-    let tmp138 = z * (tmp7 * tmp55);
-    let tmp139 = z * tmp55;
-    let tmp140 = 0.5 * tmp139;
-    let tmp141 = 0.25 * (z * (tmp60 / tmp7));
-    let tmp142 = tmp50 - tmp52;
-    let tmp143 = z * (tmp142 / tmp7);
-    let tmp144 = 2.0
-        * ((tmp143 - tmp115
+                                * (tmp15 * ((tmp14 * tmp44 + 6.0 * (x * tmp124)) / tmp98))
+                                / tmp10 + x * tmp126 * 12.0))) / tmp10)));
+    let tmp128 = tmp60 - tmp61;
+    let tmp129 = tmp103 - tmp104;
+    let tmp130 = tmp57 + 0.5 * ((tmp29 * tmp128 + tmp26 * tmp129) / tmp24);
+    let tmp131 = tmp23 * tmp130;
+    let tmp132 = tmp57 + 2.0 * tmp131;
+    let tmp133 = 0.5 * tmp129 - 2.0 * (tmp131 / tmp41);
+    let tmp134 = z * (tmp7 * tmp34);
+    let tmp135 = 0.5 * (z * tmp34);
+    let tmp136 = 0.25 * (z * (tmp39 / tmp7));
+    let tmp137 = tmp27 - tmp31;
+    let tmp138 = z * (tmp137 / tmp7);
+    let tmp139 = 2.0
+        * ((tmp138 - tmp113
             + 4.0
                 * (tmp23
-                    * (((tmp118 - tmp7 * (tmp116 + tmp138)) / tmp26 - tmp140) / tmp11
-                        + tmp141))) / tmp26);
-    let tmp145 = tmp11 / tmp23;
-    let tmp146 = 8.0 * (tmp2 * ((x / tmp145 - 0.25 * (tmp22 / tmp7)) / tmp7));
-    let tmp147 = tmp82 * tmp129;
-    let tmp148 = tmp20 * tmp49;
-    let tmp149 = tmp51 * tmp65;
-    let tmp150 = y * tmp22;
-    let tmp151 = tmp25 * tmp150;
-    let tmp152 = tmp14 * tmp49;
-    let tmp153 = 1.0 - 1.3333333333333333 * tmp84;
-    let tmp154 = 6.0 * (tmp7 * (x * (tmp49 * tmp153) - y * (tmp25 * tmp153)));
-    let tmp155 = tmp58 - 0.5 * tmp59;
-    let tmp156 = tmp14 * tmp25;
-    let tmp157 = y * (tmp65 + 1.0 / (tmp11 / tmp156));
-    let tmp158 = tmp50 - 0.5 * tmp52;
-    let tmp159 = tmp8 * (z / tmp145);
-    let tmp160 = x * z;
-    let tmp161 = tmp7 * (tmp25 + tmp7 * (x - 4.0 * tmp134));
-    let tmp162 = 0.5 * (tmp22 * tmp28) - tmp42 * (x * tmp8);
-    let tmp163 = tmp14 / tmp145;
-    let tmp164 = tmp22 + tmp163;
-    let tmp165 = tmp23 + x * (tmp163 + tmp22 * 2.0);
-    let tmp166 = tmp42 * tmp65;
-    let tmp167 = tmp56 / (tmp145 / tmp160);
-    let tmp168 = tmp49 * tmp160;
-    let tmp169 = tmp7 / tmp74;
-    let tmp170 = tmp169 - y * 0.25;
-    let tmp171 = tmp7 * (tmp49 - 4.0 * (tmp7 * tmp170));
-    let tmp172 = x * tmp51;
-    let tmp173 = tmp172 + y * tmp164;
-    let tmp174 = tmp49 * tmp126;
-    let tmp175 = tmp105 * tmp130 + tmp110 * tmp133
-        + (tmp112 * tmp137 + 2.0 * (tmp119 * tmp147));
+                    * (((tmp117 - tmp7 * (tmp114 + tmp134)) / tmp24 - tmp135) / tmp11
+                        + tmp136))) / tmp24);
+    let tmp140 = tmp11 / tmp23;
+    let tmp141 = 8.0 * (tmp2 * ((x / tmp140 - 0.25 * (tmp22 / tmp7)) / tmp7));
+    let tmp142 = z - tmp49;
+    let tmp143 = 2.0 * (tmp52 - tmp59) - 4.0 * (tmp23 * ((tmp47 + x * tmp142) / tmp11));
+    let tmp144 = tmp79 + 2.0 * (tmp76 * tmp107);
+    let tmp145 = tmp20 * tmp26;
+    let tmp146 = tmp30 * tmp68;
+    let tmp147 = y * tmp67;
+    let tmp148 = tmp14 * tmp26;
+    let tmp149 = 1.0 - 1.3333333333333333 * tmp92;
+    let tmp150 = 6.0 * (tmp7 * (x * (tmp26 * tmp149) - y * (tmp29 * tmp149)));
+    let tmp151 = tmp37 - 0.5 * tmp38;
+    let tmp152 = tmp14 * tmp29;
+    let tmp153 = 1.0 / (tmp11 / tmp152);
+    let tmp154 = y * (tmp68 + tmp153);
+    let tmp155 = tmp27 - 0.5 * tmp31;
+    let tmp156 = tmp29 * tmp64;
+    let tmp157 = tmp26 * tmp84;
+    let tmp158 = 0.5 * tmp128 - 2.0 * (tmp131 / tmp58);
+    let tmp159 = tmp8 * (z / tmp140);
+    let tmp160 = z * tmp29;
+    let tmp161 = x - 4.0 * tmp89;
+    let tmp162 = tmp7 * (tmp29 + tmp7 * tmp161);
+    let tmp163 = 0.5 * (tmp22 * tmp44) - tmp35 * tmp57;
+    let tmp164 = tmp14 / tmp140;
+    let tmp165 = tmp22 + tmp164;
+    let tmp166 = tmp23 + x * (tmp164 + tmp22 * 2.0);
+    let tmp167 = tmp57 * tmp68;
+    let tmp168 = y * z;
+    let tmp169 = tmp168 / (tmp140 / tmp35);
+    let tmp170 = z * tmp26;
+    let tmp171 = tmp7 / tmp41;
+    let tmp172 = tmp7 * (tmp26 - 4.0 * (tmp7 * (tmp171 - y * 0.25)));
+    let tmp173 = x * tmp30 + y * tmp165;
+    let tmp174 = tmp120 * tmp131;
+    let tmp175 = tmp110 * tmp133 + (tmp121 * tmp132 + tmp83 * tmp158);
     let tmp176 = 4.0 * (y * tmp13);
     let tmp177 = tmp176
         + 1.3333333333333333 * (tmp7 * (6.0 * (y * tmp17) - tmp16 * tmp176));
@@ -984,611 +948,591 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
         * (M * (tmp9 * ((1.0 + y * (tmp177 / tmp11) - tmp19) / tmp11 / tmp10)));
     let tmp179 = 1.0 / (tmp11 / (tmp1 * tmp7));
     let tmp180 = tmp7 * (1.0 + 2.0 * tmp179);
-    let tmp181 = tmp23 * (1.0 / (tmp74 / tmp108) - 0.25 * tmp180);
-    let tmp182 = 4.0 * ((tmp69 - 4.0 * tmp181) / tmp26);
-    let tmp183 = tmp25 * tmp180;
-    let tmp184 = tmp23 * tmp183;
-    let tmp185 = 4.0
-        * ((tmp184
-            - 0.5
-                * (tmp49
-                    * (tmp50
-                        + 2.0
-                            * (tmp23
-                                * (tmp60
-                                    - 4.0 * (tmp15 * ((tmp53 - 2.0 * tmp54) / tmp26 / tmp11)))
-                                - tmp52)))) / tmp27);
-    let tmp186 = 2.0 * (tmp49 * ((tmp69 - 8.0 * tmp181) / tmp27));
-    let tmp187 = 4.0
-        * ((tmp82 * tmp180
-            - 0.5
-                * (tmp49
-                    * (4.0 * (tmp23 * ((0.5 * (y * tmp87) - tmp93) / tmp11)) - tmp96
-                        - 2.0 * tmp95))) / tmp26);
-    let tmp188 = 3.0
+    let tmp181 = tmp23 * (1.0 / (tmp41 / tmp81) - 0.25 * tmp180);
+    let tmp182 = 4.0 * ((tmp73 - 4.0 * tmp181) / tmp24);
+    let tmp183 = tmp23 * tmp74;
+    let tmp184 = tmp29 * tmp180;
+    let tmp185 = tmp82 * 8.0;
+    let tmp186 = 4.0
+        * ((tmp29 * tmp73 + tmp23 * (tmp184 + tmp26 * (tmp38 - tmp185))) / tmp43)
+        - tmp110;
+    let tmp187 = 2.0 * (tmp26 * ((tmp73 - 8.0 * tmp181) / tmp43));
+    let tmp188 = tmp26 * tmp57;
+    let tmp189 = tmp171 - y * 0.5;
+    let tmp190 = 2.0
+        * (tmp26 * ((tmp188 + 4.0 * (tmp23 * (tmp44 * (tmp189 / tmp11)))) / tmp43));
+    let tmp191 = tmp190
+        + 4.0
+            * (z
+                * ((tmp73 / tmp7 + tmp23 * (tmp180 / tmp7 - 2.0 * (y * (tmp26 * tmp95))))
+                    / tmp24));
+    let tmp192 = 3.0
         * (M
             * (tmp8
-                * ((tmp176 / tmp121
+                * ((tmp176 / tmp122
                     - 0.3333333333333333
                         * (tmp7
                             * (4.0
-                                * (tmp15 * ((tmp28 * tmp176 + 6.0 * (y * tmp123)) / tmp91))
-                                / tmp10 + 12.0 * (y * tmp125)))) / tmp10)));
-    let tmp189 = 2.0 * (tmp95 - tmp96) - 4.0 * (tmp23 * ((tmp93 + y * tmp131) / tmp11));
-    let tmp190 = 2.0
+                                * (tmp15 * ((tmp44 * tmp176 + 6.0 * (y * tmp124)) / tmp98))
+                                / tmp10 + 12.0 * (y * tmp126)))) / tmp10)));
+    let tmp193 = 2.0
         * ((4.0
             * (tmp23
-                * ((tmp140 + (tmp118 + tmp7 * (tmp138 - tmp116)) / tmp26) / tmp11
-                    - tmp141)) - (tmp115 + tmp143)) / tmp26);
-    let tmp191 = tmp169 - y * 0.5;
-    let tmp192 = 2.0
-        * (tmp49
-            * ((tmp42 * tmp49 + 4.0 * (tmp23 * (tmp28 * (tmp191 / tmp11)))) / tmp27));
-    let tmp193 = 8.0 * (tmp2 * ((y / tmp145 - 0.25 * (tmp51 / tmp7)) / tmp7));
-    let tmp194 = tmp22 * tmp180;
-    let tmp195 = 6.0 * (M * (x * (tmp9 * (tmp177 / tmp91 / tmp10))));
-    let tmp196 = tmp25 * tmp178;
-    let tmp197 = tmp49 * tmp172;
-    let tmp198 = tmp25 * tmp176;
-    let tmp199 = tmp58 - 2.0 * tmp59;
-    let tmp200 = tmp49 * tmp176;
-    let tmp201 = 1.0 / (tmp11 / tmp200);
-    let tmp202 = x * (tmp180 + tmp201);
-    let tmp203 = tmp50 - 2.0 * tmp52;
-    let tmp204 = z * tmp25;
-    let tmp205 = 0.5 * (tmp28 * tmp51) - tmp42 * tmp56;
-    let tmp206 = tmp176 / tmp145;
-    let tmp207 = tmp51 + tmp206;
-    let tmp208 = tmp25 * tmp188;
-    let tmp209 = z * tmp49;
-    let tmp210 = tmp23 + y * (tmp206 + 2.0 * tmp51);
-    let tmp211 = tmp42 * tmp180;
-    let tmp212 = tmp28 * tmp28;
-    let tmp213 = 2.0 * (tmp3 + tmp7 * (tmp7 + 2.0 * (z * tmp28 / tmp11)));
-    let tmp214 = 2.0 * (tmp4 * tmp28 / tmp11)
-        + 12.0 * (tmp7 * (z * 0.3333333333333333 - tmp29 / tmp11));
-    let tmp215 = tmp11 / tmp214;
-    let tmp216 = tmp213 + tmp28 / tmp215;
-    let tmp217 = 6.0
+                * ((tmp135 + (tmp117 + tmp7 * (tmp134 - tmp114)) / tmp24) / tmp11
+                    - tmp136)) - (tmp113 + tmp138)) / tmp24);
+    let tmp194 = 8.0 * (tmp2 * ((y / tmp140 - 0.25 * (tmp30 / tmp7)) / tmp7));
+    let tmp195 = 2.0 * (tmp101 - tmp102)
+        - 4.0 * (tmp23 * ((tmp100 + y * tmp142) / tmp11));
+    let tmp196 = tmp22 * tmp180;
+    let tmp197 = 6.0 * (M * (x * (tmp9 * (tmp177 / tmp98 / tmp10))));
+    let tmp198 = tmp29 * tmp178;
+    let tmp199 = x * tmp73;
+    let tmp200 = tmp29 * tmp176;
+    let tmp201 = tmp37 - 2.0 * tmp38;
+    let tmp202 = tmp26 * tmp176;
+    let tmp203 = x * (tmp180 + 1.0 / (tmp11 / tmp202));
+    let tmp204 = tmp27 - tmp31 * 2.0;
+    let tmp205 = 0.5 * (tmp30 * tmp44) - tmp57 * (y * tmp8);
+    let tmp206 = tmp176 / tmp140;
+    let tmp207 = tmp30 + tmp206;
+    let tmp208 = tmp23 + y * (tmp206 + tmp30 * 2.0);
+    let tmp209 = tmp57 * tmp180;
+    let tmp210 = tmp44 * tmp44;
+    let tmp211 = 2.0 * (tmp3 + tmp7 * (tmp7 + 2.0 * (z * tmp44 / tmp11)));
+    let tmp212 = 2.0 * (tmp4 * tmp44 / tmp11)
+        + 12.0 * (tmp7 * (z * 0.3333333333333333 - tmp45 / tmp11));
+    let tmp213 = tmp11 / tmp212;
+    let tmp214 = tmp211 + tmp44 / tmp213;
+    let tmp215 = 6.0
         * (M
             * (tmp7
-                * ((tmp212 / tmp91
+                * ((tmp210 / tmp98
                     + tmp7
                         * ((0.3333333333333333
                             * (tmp7
-                                * (tmp40 * tmp40 / tmp10 - tmp3
+                                * (tmp55 * tmp55 / tmp10 - tmp3
                                     - 6.0
                                         * (tmp8
-                                            * ((tmp212 / tmp11 + 0.3333333333333333 * (tmp7 * tmp216))
-                                                / tmp11)))) - tmp28 * tmp40 / tmp11) / tmp10
-                            + 0.5 * (tmp216 / tmp11))) / tmp10)));
-    let tmp218 = tmp7 / tmp28;
-    let tmp219 = 1.0 / (tmp145 * tmp218);
-    let tmp220 = 4.0 * ((tmp23 - z * (tmp42 + tmp219)) / tmp7);
-    let tmp221 = tmp25 / tmp27;
-    let tmp222 = tmp28 / tmp145;
-    let tmp223 = 4.0 * (tmp72 / tmp7)
-        - 8.0
-            * (z
-                * (tmp221 * tmp222
-                    + 0.25
-                        * ((tmp37
-                            - 2.0
-                                * (tmp23 * ((2.0 * tmp35 - tmp43 / tmp218) / tmp11)
-                                    - tmp44)) / tmp7)));
-    let tmp224 = tmp27 / tmp49;
-    let tmp225 = 4.0 * (tmp75 / tmp7)
-        - 8.0
-            * (z
-                * (tmp222 / tmp224
-                    + 0.25
-                        * ((tmp95
-                            - 2.0
-                                * (tmp23 * ((2.0 * tmp94 - 1.0 / (tmp74 * tmp218)) / tmp11)
-                                    - tmp96)) / tmp7)));
-    let tmp226 = 4.0 * (z * ((tmp23 - z * (tmp219 + 0.5 * tmp42)) / tmp8));
-    let tmp227 = x * tmp214;
-    let tmp228 = x * tmp28;
-    let tmp229 = 1.0 / (tmp26 / tmp29);
-    let tmp230 = 0.25 * tmp214 - tmp229;
-    let tmp231 = 1.0 + z / tmp215;
-    let tmp232 = z / tmp8;
-    let tmp233 = tmp42 * (tmp135 / tmp26);
-    let tmp234 = tmp214 / tmp11;
-    let tmp235 = tmp15
+                                            * ((tmp210 / tmp11 + 0.3333333333333333 * (tmp7 * tmp214))
+                                                / tmp11)))) - tmp44 * tmp55 / tmp11) / tmp10
+                            + 0.5 * (tmp214 / tmp11))) / tmp10)));
+    let tmp216 = 1.0 / (tmp140 * (tmp7 / tmp44));
+    let tmp217 = 4.0 * ((tmp23 - z * (tmp57 + tmp216)) / tmp7);
+    let tmp218 = tmp23 * tmp29;
+    let tmp219 = 1.0 / tmp8 + 2.0 * (1.0 / tmp24);
+    let tmp220 = tmp141
+        + 4.0
+            * ((tmp218 / tmp7
+                + z
+                    * (tmp23 * (tmp44 * ((x / tmp7 - tmp29 * tmp219) / tmp11))
+                        - tmp88 / tmp7)) / tmp24);
+    let tmp221 = tmp23 * tmp26;
+    let tmp222 = tmp194
+        + 4.0
+            * ((tmp221 / tmp7
+                + z
+                    * (tmp23 * (tmp44 * ((y / tmp7 - tmp26 * tmp219) / tmp11))
+                        - tmp188 / tmp7)) / tmp24);
+    let tmp223 = 4.0 * (z * ((tmp23 - z * (tmp216 + 0.5 * tmp57)) / tmp8));
+    let tmp224 = x * z;
+    let tmp225 = x * tmp212;
+    let tmp226 = x * tmp44;
+    let tmp227 = 1.0 / (tmp24 / tmp45);
+    let tmp228 = 0.25 * tmp212 - tmp227;
+    let tmp229 = 1.0 + z / tmp213;
+    let tmp230 = z / tmp8;
+    let tmp231 = tmp57 * (tmp90 / tmp24);
+    let tmp232 = tmp212 / tmp11;
+    let tmp233 = tmp15
         * ((0.25
             * (tmp7
-                * ((tmp40
-                    - tmp15 * (0.25 * (tmp7 * (tmp124 - 0.5 * tmp234)) - tmp38)
-                        * 10.666666666666666) / tmp10 - tmp234)) - tmp38) / tmp11
+                * ((tmp55
+                    - tmp15 * (0.25 * (tmp7 * (tmp125 - 0.5 * tmp232)) - tmp53)
+                        * 10.666666666666666) / tmp10 - tmp232)) - tmp53) / tmp11
             / tmp10);
-    let tmp236 = M * (x * tmp235) * 24.0;
-    let tmp237 = y * z;
-    let tmp238 = y * tmp214;
-    let tmp239 = y * tmp28;
-    let tmp240 = tmp42 * (tmp191 / tmp26);
-    let tmp241 = 24.0 * (M * (y * tmp235));
-    let tmp242 = 0.5
-        * ((tmp25 * tmp110 + tmp49 * tmp112) / tmp26 - tmp36 * tmp119 - tmp105);
-    let tmp243 = 2.0 * (tmp23 * tmp242) - 0.5 * tmp105;
-    let tmp244 = 0.5 * (tmp36 * tmp88 + (tmp25 * tmp71 + tmp49 * tmp80) / tmp26 - tmp68);
-    let tmp245 = 2.0 * (tmp23 * tmp244) - 0.5 * tmp68;
-    let tmp246 = 0.5 * tmp110 - 2.0 * (tmp72 * tmp242);
-    let tmp247 = 0.5 * tmp71 - 2.0 * (tmp72 * tmp244);
-    let tmp248 = 0.5 * tmp112 - 2.0 * (tmp75 * tmp242);
-    let tmp249 = 0.5 * tmp80 - 2.0 * (tmp75 * tmp244);
-    let tmp250 = 0.5 * tmp119 + 2.0 * (tmp82 * tmp242);
-    let tmp251 = 0.5 * tmp88 - 2.0 * (tmp82 * tmp244);
-    let tmp252 = 1.0 - tmp85;
-    let tmp253 = tmp198 - tmp152;
-    let tmp254 = 0.5 * tmp199;
-    let tmp255 = y * tmp65;
-    let tmp256 = 0.25 * tmp176;
-    let tmp257 = (tmp48 + tmp256) / tmp11;
-    let tmp258 = 2.0 * (x * (tmp8 * ((1.0 + 4.0 * (y * tmp257)) / tmp11)))
-        - 2.0 * (tmp8 * ((tmp1 * tmp14 / tmp11 + x * (1.0 + 4.0 * tmp179)) / tmp11));
-    let tmp259 = 0.25 * tmp14;
-    let tmp260 = 2.0 * (tmp8 * ((y + 4.0 * (tmp0 * tmp257)) / tmp11))
-        - 2.0 * (y * (tmp8 * ((1.0 + 4.0 * (x * ((tmp24 + tmp259) / tmp11))) / tmp11)));
-    let tmp261 = 0.5
-        * ((tmp25 * tmp136 + tmp49 * tmp144) / tmp26 - tmp36 * tmp146 - tmp132);
-    let tmp262 = 2.0 * (tmp23 * tmp261) - 0.5 * tmp132;
-    let tmp263 = 0.5 * tmp136 - 2.0 * (tmp72 * tmp261);
-    let tmp264 = 0.5 * tmp144 - 2.0 * (tmp75 * tmp261);
-    let tmp265 = 0.5 * tmp146 + 2.0 * (tmp82 * tmp261);
-    let tmp266 = tmp25 * tmp49;
-    let tmp267 = tmp54 - tmp53;
-    let tmp268 = tmp7 * tmp267;
-    let tmp269 = 0.16666666666666666 * (tmp28 * tmp55);
-    let tmp270 = tmp152 - tmp198;
-    let tmp271 = 0.5 * (z * tmp270);
-    let tmp272 = tmp25 * tmp25;
-    let tmp273 = (tmp28 + 6.0 * (tmp8 * (z * 0.6666666666666666 - tmp32))) / tmp26;
-    let tmp274 = tmp59 - 2.0 * tmp58;
-    let tmp275 = z * tmp51;
-    let tmp276 = tmp42 * tmp169;
-    let tmp277 = z * tmp22;
-    let tmp278 = 2.0 * (tmp42 * tmp134);
-    let tmp279 = tmp253 / tmp11;
-    let tmp280 = tmp270 / tmp11;
-    let tmp281 = tmp64 + tmp23 * tmp65;
-    let tmp282 = tmp49 * tmp49;
-    let tmp283 = tmp59 - 0.5 * tmp58;
-    let tmp284 = tmp69 + tmp23 * tmp180;
-    let tmp285 = tmp25 * tmp214;
-    let tmp286 = tmp214 + 4.0 * (tmp7 * (z - 2.0 * tmp32));
-    let tmp287 = 8.0 * tmp229 - tmp214;
-    let tmp288 = z * tmp14;
-    let tmp289 = 0.16666666666666666 * tmp214 - tmp229;
-    let tmp290 = (tmp28 + 6.0 * (tmp7 * tmp289)) / tmp26;
-    let tmp291 = tmp7 * tmp213;
-    let tmp292 = 1.0 + 0.5 * ((tmp213 + tmp8 * 4.0) / tmp26);
-    let tmp293 = 1.0 / tmp7;
-    let tmp294 = 1.0 / tmp8 + 2.0 * (1.0 / tmp26);
-    let tmp295 = tmp42 * tmp86;
-    let tmp296 = tmp28 * tmp294;
-    let tmp297 = tmp28 + 0.5 * (tmp7 * tmp214);
-    let tmp298 = tmp7 * (tmp297 / tmp11);
-    let tmp299 = tmp91 / tmp23;
-    let tmp300 = tmp122 + 0.5 * tmp28;
-    let tmp301 = x * y;
-    let tmp302 = tmp49 / tmp7 - y;
-    let tmp303 = 0.5
-        * ((tmp25 * tmp190 - tmp49 * tmp192) / tmp26 - tmp36 * tmp193 - tmp189);
+    let tmp234 = M * (x * tmp233) * 24.0;
+    let tmp235 = y * tmp212;
+    let tmp236 = y * tmp44;
+    let tmp237 = tmp57 * (tmp189 / tmp24);
+    let tmp238 = 24.0 * (M * (y * tmp233));
+    let tmp239 = 0.5
+        * ((tmp29 * tmp83 + tmp26 * tmp110) / tmp24 - tmp51 * tmp120 - tmp121);
+    let tmp240 = 2.0 * (tmp23 * tmp239) - 0.5 * tmp121;
+    let tmp241 = 0.5 * (tmp51 * tmp96 + (tmp157 + tmp29 * tmp75) / tmp24 - tmp72);
+    let tmp242 = 2.0 * (tmp23 * tmp241) - 0.5 * tmp72;
+    let tmp243 = 0.5 * tmp83 - 2.0 * (tmp76 * tmp239);
+    let tmp244 = 0.5 * tmp75 - 2.0 * (tmp76 * tmp241);
+    let tmp245 = 0.5 * tmp110 - 2.0 * (tmp78 * tmp239);
+    let tmp246 = 0.5 * tmp84 - 2.0 * (tmp78 * tmp241);
+    let tmp247 = 0.5 * tmp120 + 2.0 * (tmp86 * tmp239);
+    let tmp248 = 0.5 * tmp96 - 2.0 * (tmp86 * tmp241);
+    let tmp249 = 1.0 - tmp93;
+    let tmp250 = tmp148 - tmp200;
+    let tmp251 = 2.0 * tmp151;
+    let tmp252 = x * tmp180;
+    let tmp253 = 0.25 * tmp176;
+    let tmp254 = (tmp25 + tmp253) / tmp11;
+    let tmp255 = 0.25 * tmp14;
+    let tmp256 = 2.0 * (tmp8 * ((y + 4.0 * (tmp0 * tmp254)) / tmp11))
+        - 2.0 * (y * (tmp8 * ((1.0 + 4.0 * (x * ((tmp28 + tmp255) / tmp11))) / tmp11)));
+    let tmp257 = 2.0
+        * (tmp8 * ((tmp1 * tmp14 / tmp11 + x * (1.0 + 4.0 * tmp179)) / tmp11));
+    let tmp258 = 2.0 * (x * (tmp8 * ((1.0 + 4.0 * (y * tmp254)) / tmp11)));
+    let tmp259 = tmp33 - tmp32;
+    let tmp260 = 0.5
+        * ((tmp29 * tmp91 + tmp26 * tmp139) / tmp24 - tmp51 * tmp141 - tmp143);
+    let tmp261 = 2.0 * (tmp23 * tmp260) - 0.5 * tmp143;
+    let tmp262 = 0.5 * tmp91 - 2.0 * (tmp76 * tmp260);
+    let tmp263 = 0.5 * tmp139 - 2.0 * (tmp78 * tmp260);
+    let tmp264 = 0.5 * tmp141 + 2.0 * (tmp86 * tmp260);
+    let tmp265 = x * tmp22;
+    let tmp266 = tmp26 * tmp29;
+    let tmp267 = tmp7 * tmp259;
+    let tmp268 = 0.16666666666666666 * (tmp34 * tmp44);
+    let tmp269 = 0.3333333333333333 * (z * tmp259);
+    let tmp270 = 0.5 * (z * tmp250);
+    let tmp271 = tmp29 * tmp29;
+    let tmp272 = (tmp44 + 6.0 * (tmp8 * (z * 0.6666666666666666 - tmp48))) / tmp24;
+    let tmp273 = tmp38 - 2.0 * tmp37;
+    let tmp274 = z * tmp30;
+    let tmp275 = tmp57 * tmp171;
+    let tmp276 = z * tmp22;
+    let tmp277 = 2.0 * (tmp57 * tmp89);
+    let tmp278 = tmp26 * tmp68;
+    let tmp279 = (tmp200 - tmp148) / tmp11;
+    let tmp280 = tmp250 / tmp11;
+    let tmp281 = tmp67 + tmp23 * tmp68;
+    let tmp282 = tmp26 * tmp127;
+    let tmp283 = tmp29 * tmp192;
+    let tmp284 = tmp26 * tmp26;
+    let tmp285 = tmp38 - 0.5 * tmp37;
+    let tmp286 = tmp73 + tmp23 * tmp180;
+    let tmp287 = tmp29 * tmp212;
+    let tmp288 = tmp212 + 4.0 * (tmp7 * (z - 2.0 * tmp48));
+    let tmp289 = 8.0 * tmp227 - tmp212;
+    let tmp290 = z * tmp14;
+    let tmp291 = 0.16666666666666666 * tmp212 - tmp227;
+    let tmp292 = (tmp44 + 6.0 * (tmp7 * tmp291)) / tmp24;
+    let tmp293 = tmp43 / (tmp7 * tmp211);
+    let tmp294 = 1.0 + 0.5 * ((tmp211 + tmp8 * 4.0) / tmp24);
+    let tmp295 = 1.0 / tmp7;
+    let tmp296 = tmp57 * tmp94;
+    let tmp297 = tmp44 * tmp219;
+    let tmp298 = tmp44 + 0.5 * (tmp7 * tmp212);
+    let tmp299 = tmp7 * (tmp298 / tmp11);
+    let tmp300 = tmp98 / tmp23;
+    let tmp301 = tmp123 + 0.5 * tmp44;
+    let tmp302 = x * y;
+    let tmp303 = tmp26 / tmp7 - y;
     let tmp304 = 0.5
-        * (tmp36 * tmp187 + (tmp25 * tmp185 + tmp49 * tmp186) / tmp26 - tmp182);
+        * ((tmp29 * tmp193 - tmp26 * tmp190) / tmp24 - tmp51 * tmp194 - tmp195);
+    let tmp305 = 0.5
+        * (tmp51 * tmp191 + (tmp29 * tmp186 + tmp26 * tmp187) / tmp24 - tmp182);
     [
-        tmp22 * tmp63 - (tmp20 + 0.0 * tmp90 - tmp70 * (tmp23 * tmp68))
+        tmp22 * tmp66 - (tmp20 - tmp74 * (tmp23 * tmp72))
             + 0.5
-                * (tmp61 * tmp77 + tmp47 * tmp83
-                    - (tmp88 * tmp89 + (tmp71 * tmp73 + tmp80 * tmp81))),
-        tmp22 * tmp101 - (tmp92 + tmp61 * tmp120 - tmp105 * tmp106)
+                * (tmp40 * tmp80 + tmp62 * tmp87
+                    - (tmp96 * tmp97 + (tmp75 * tmp77 + tmp84 * tmp85))),
+        tmp22 * tmp109 - (tmp99 + tmp23 * (tmp42 * tmp107 - tmp74 * tmp121))
+            + 0.5 * (tmp62 * tmp111 - (tmp77 * tmp83 + tmp85 * tmp110 - tmp97 * tmp120)),
+        tmp22 * tmp132 - (tmp127 + tmp23 * (tmp63 * tmp130 - tmp74 * tmp143))
+            + 0.5 * (tmp40 * tmp133 - (tmp77 * tmp91 + tmp85 * tmp139 - tmp97 * tmp141)),
+        (2.0 * (tmp22 * tmp151)
+            + (tmp145 + tmp23 * (tmp83 * tmp156 - tmp107 * tmp157)
+                - (tmp146 + tmp29 * tmp99)
+                + 4.0
+                    * (tmp15
+                        * ((tmp147
+                            - tmp23
+                                * (tmp26 - tmp154
+                                    + 2.0 * (x * (tmp151 + 0.5 * ((tmp148 + tmp150) / tmp11))))
+                            - 2.0 * (x * tmp155)) / tmp24 / tmp11)))) / tmp24
             + 0.5
-                * (tmp47 * tmp113 - 0.0 * tmp107
-                    - (tmp73 * tmp110 + tmp81 * tmp112 - tmp89 * tmp119)),
-        tmp22 * tmp130 - (tmp126 + tmp47 * tmp147 - tmp106 * tmp132)
-            + 0.5
-                * (0.0 * tmp133 + tmp61 * tmp137
-                    - (tmp73 * tmp136 + tmp81 * tmp144 - tmp89 * tmp146)),
+                * (tmp72 * tmp109 + tmp96 * tmp111 - tmp75 * tmp144
+                    - (tmp66 * tmp121 + tmp80 * tmp110 - tmp87 * tmp120)),
         0.5
-            * (tmp68 * tmp101 + tmp88 * tmp113 - tmp71 * tmp107
-                - (tmp63 * tmp105 + tmp77 * tmp112 - tmp83 * tmp119))
-            + (tmp90 * tmp110
-                + (2.0 * (tmp22 * tmp155)
-                    + (tmp148 - (tmp149 + tmp25 * tmp92)
-                        + 4.0
-                            * (tmp15
-                                * ((tmp151
-                                    - tmp23
-                                        * (tmp49 - tmp157
-                                            + 2.0 * (x * (tmp155 + 0.5 * ((tmp152 + tmp154) / tmp11))))
-                                    - 2.0 * (x * tmp158)) / tmp26 / tmp11)))) / tmp26
-                - tmp80 * tmp120),
-        tmp20 * tmp36 + tmp90 * tmp136
-            - (tmp88 * tmp147 + (tmp25 * tmp126 - tmp166) / tmp26)
-            + 0.5
-                * (tmp80 * tmp137 + (tmp68 * tmp130 + tmp71 * tmp133)
-                    - (tmp63 * tmp132 + tmp77 * tmp144 - tmp83 * tmp146))
+            * (tmp84 * tmp133 + (tmp72 * tmp132 + tmp75 * tmp158)
+                - (tmp66 * tmp143 + tmp80 * tmp139 - tmp87 * tmp141))
+            + (z * ((tmp20 - tmp96 * tmp131) / tmp7)
+                - (tmp29 * (tmp127 - tmp65 * tmp91) - tmp167) / tmp24)
             - 8.0
                 * (((tmp7
                     * (tmp0 * tmp159
                         - 2.0
                             * ((tmp23
-                                * (tmp160 * (tmp25 * tmp39)
-                                    + tmp28 * (tmp65 + (tmp156 + 2.0 * (x * tmp161)) / tmp11)
-                                        * 0.125) + 0.25 * (tmp25 * tmp162)) / tmp26))
-                    + 0.125 * (tmp28 * (tmp23 + x * tmp164))) / tmp26
-                    + 0.25 * (z * tmp165)) / tmp11),
-        tmp36 * tmp92 + tmp120 * tmp144 - (tmp174 - tmp42 * tmp58) / tmp26
-            + 0.5 * (tmp175 - (tmp101 * tmp132 - tmp107 * tmp136 - tmp113 * tmp146))
+                                * (tmp69 * tmp160
+                                    + tmp44 * (tmp68 + (tmp152 + 2.0 * (x * tmp162)) / tmp11)
+                                        * 0.125) + 0.25 * (tmp29 * tmp163)) / tmp24))
+                    + 0.125 * (tmp44 * (tmp23 + x * tmp165))) / tmp24
+                    + 0.25 * (z * tmp166)) / tmp11),
+        0.5 * (tmp175 - (tmp109 * tmp143 - tmp91 * tmp144 - tmp111 * tmp141))
+            + (z * ((tmp99 + tmp174) / tmp7)
+                - (tmp26 * (tmp127 - tmp108 * tmp139) - tmp37 * tmp57) / tmp24)
             - 8.0
                 * (((tmp7
-                    * (tmp167
+                    * (tmp169
                         - 2.0
                             * ((tmp23
-                                * (tmp39 * tmp168
+                                * (tmp69 * tmp170
                                     + 0.125
-                                        * (tmp28 * (tmp58 + (tmp152 + 2.0 * (x * tmp171)) / tmp11)))
-                                + 0.25 * (tmp49 * tmp162)) / tmp26))
-                    + 0.125 * (y * (tmp28 * tmp164))) / tmp26 + 0.25 * (z * tmp173))
+                                        * (tmp44 * (tmp37 + (tmp148 + 2.0 * (x * tmp172)) / tmp11)))
+                                + 0.25 * (tmp26 * tmp163)) / tmp24))
+                    + 0.125 * (y * (tmp44 * tmp165))) / tmp24 + 0.25 * (z * tmp173))
                     / tmp11),
-        tmp51 * tmp101 - (tmp178 + 0.0 * tmp120 - tmp106 * tmp182)
+        tmp30 * tmp109 - (tmp178 - tmp182 * tmp183)
             + 0.5
-                * (tmp61 * tmp107 + tmp99 * tmp113
-                    - (tmp89 * tmp187 + (tmp73 * tmp185 + tmp81 * tmp186))),
-        tmp51 * tmp130 - (tmp188 + tmp99 * tmp147 - tmp106 * tmp189)
+                * (tmp40 * tmp144 + tmp105 * tmp111
+                    - (tmp97 * tmp191 + (tmp77 * tmp186 + tmp85 * tmp187))),
+        tmp30 * tmp132 - (tmp192 + tmp23 * (tmp106 * tmp130 - tmp74 * tmp195))
+            - 0.5
+                * (tmp40 * tmp158 + (tmp77 * tmp193 - tmp85 * tmp190 - tmp97 * tmp194)),
+        (tmp30 * tmp201
+            + (tmp23 * (tmp156 * tmp186 - tmp110 * (tmp26 * tmp107))
+                + (tmp196 + tmp26 * tmp197)) - tmp198
+            - 4.0
+                * (tmp15
+                    * ((tmp199 + y * tmp204
+                        - tmp23
+                            * (tmp29
+                                - (y * ((tmp150 - tmp200) / tmp11 + tmp201) + tmp203)))
+                        / tmp24 / tmp11))) / tmp24
             + 0.5
-                * (0.0 * tmp137 - tmp61 * tmp133
-                    - (tmp73 * tmp190 - tmp81 * tmp192 - tmp89 * tmp193)),
-        0.5
-            * (tmp101 * tmp105 - tmp107 * tmp110 - tmp113 * tmp119
-                - (tmp83 * tmp187 + (tmp63 * tmp182 + tmp77 * tmp186)))
-            + (tmp90 * tmp185
-                + (tmp51 * tmp199 + (tmp194 + tmp49 * tmp195) - tmp196
-                    - 4.0
-                        * (tmp15
-                            * ((tmp197 + y * tmp203
-                                - tmp23
-                                    * (tmp25
-                                        - (y * ((tmp154 - tmp198) / tmp11 + tmp199) + tmp202)))
-                                / tmp26 / tmp11))) / tmp26 - tmp112 * tmp120),
-        tmp36 * tmp195 + tmp90 * tmp190 - (tmp208 - tmp42 * tmp59) / tmp26
-            + 0.5 * (tmp175 - (tmp63 * tmp189 - tmp77 * tmp192 - tmp83 * tmp193))
+                * (tmp109 * tmp121 - tmp83 * tmp144 - tmp111 * tmp120
+                    - (tmp87 * tmp191 + (tmp66 * tmp182 + tmp80 * tmp187))),
+        0.5 * (tmp175 - (tmp66 * tmp195 - tmp80 * tmp190 - tmp87 * tmp194))
             - 8.0
                 * (((tmp7
-                    * (tmp167
+                    * (tmp169
                         - 2.0
                             * ((tmp23
-                                * (tmp108 * tmp204
+                                * (tmp81 * tmp160
                                     + 0.125
-                                        * (tmp28 * (tmp59 + (tmp198 + 2.0 * (y * tmp161)) / tmp11)))
-                                + 0.25 * (tmp25 * tmp205)) / tmp26))
-                    + 0.125 * (x * (tmp28 * tmp207))) / tmp26
-                    + 0.25 * (z * (tmp150 + x * tmp207))) / tmp11),
-        tmp36 * tmp178 - tmp120 * tmp192
-            - (tmp147 * tmp187 + (tmp49 * tmp188 - tmp211) / tmp26)
-            + 0.5
-                * (tmp137 * tmp186 + (tmp130 * tmp182 + tmp133 * tmp185)
-                    - (tmp101 * tmp189 - tmp107 * tmp190 - tmp113 * tmp193))
+                                        * (tmp44 * (tmp38 + (tmp200 + 2.0 * (y * tmp162)) / tmp11)))
+                                + 0.25 * (tmp29 * tmp205)) / tmp24))
+                    + 0.125 * (x * (tmp44 * tmp207))) / tmp24
+                    + 0.25 * (z * (y * tmp22 + x * tmp207))) / tmp11)
+            - ((tmp29 * (tmp192 - tmp65 * tmp193) - tmp38 * tmp57) / tmp24
+                - z * ((tmp174 + tmp197) / tmp7)),
+        0.5
+            * (tmp133 * tmp187 + (tmp132 * tmp182 + tmp158 * tmp186)
+                - (tmp109 * tmp195 - tmp144 * tmp193 - tmp111 * tmp194))
+            + (z * ((tmp178 - tmp131 * tmp191) / tmp7)
+                - (tmp26 * (tmp192 + tmp108 * tmp190) - tmp209) / tmp24)
             - 8.0
                 * (((tmp7
                     * (tmp1 * tmp159
                         - 2.0
                             * ((tmp23
-                                * (tmp108 * tmp209
+                                * (tmp81 * tmp170
                                     + 0.125
-                                        * (tmp28
-                                            * (tmp180 + (tmp200 + 2.0 * (y * tmp171)) / tmp11)))
-                                + 0.25 * (tmp49 * tmp205)) / tmp26))
-                    + 0.125 * (tmp28 * (tmp23 + y * tmp207))) / tmp26
-                    + 0.25 * (z * tmp210)) / tmp11),
+                                        * (tmp44
+                                            * (tmp180 + (tmp202 + 2.0 * (y * tmp172)) / tmp11)))
+                                + 0.25 * (tmp26 * tmp205)) / tmp24))
+                    + 0.125 * (tmp44 * (tmp23 + y * tmp207))) / tmp24
+                    + 0.25 * (z * tmp208)) / tmp11),
         0.5
-            * (tmp127 * tmp133 + tmp128 * tmp137
-                - (tmp89 * tmp226 + (tmp73 * tmp223 + tmp81 * tmp225)))
-            - (tmp42 * tmp130 + (tmp217 + 0.0 * tmp147 - tmp106 * tmp220)),
-        tmp90 * tmp223 + (tmp22 - z * tmp236) / tmp7 - (tmp43 * tmp217 - tmp146 * tmp147)
-            + 0.5
-                * (tmp137 * tmp144 + (tmp130 * tmp132 + tmp133 * tmp136)
-                    - (tmp83 * tmp226 + (tmp63 * tmp220 + tmp77 * tmp225)))
+            * (tmp128 * tmp158 + tmp129 * tmp133
+                - (tmp97 * tmp223 + (tmp77 * tmp220 + tmp85 * tmp222)))
+            - (tmp57 * tmp132 + (tmp215 - tmp183 * tmp217)),
+        0.5
+            * (tmp133 * tmp139 + (tmp132 * tmp143 + tmp91 * tmp158)
+                - (tmp87 * tmp223 + (tmp66 * tmp217 + tmp80 * tmp222)))
+            + ((tmp22 + z * (tmp131 * tmp141 - tmp234)) / tmp7
+                - tmp29 * ((tmp215 - tmp65 * tmp220) / tmp24))
             - 2.0
                 * ((0.5
                     * (tmp23
-                        * ((tmp135 * tmp213
-                            - tmp28
+                        * ((tmp90 * tmp211
+                            - tmp44
                                 * ((2.0
-                                    * ((tmp25 * tmp28
-                                        + 2.0 * (tmp7 * (tmp228 + 2.0 * (tmp25 * tmp230)))) / tmp26)
-                                    - tmp227) / tmp11)) / tmp26 + 2.0 * (x * tmp231))
-                        + tmp28 * (tmp22 * tmp232 - 2.0 * tmp233)) - tmp42 * tmp160)
+                                    * ((tmp29 * tmp44
+                                        + 2.0 * (tmp7 * (tmp226 + 2.0 * (tmp29 * tmp228)))) / tmp24)
+                                    - tmp225) / tmp11)) / tmp24 + 2.0 * (x * tmp229))
+                        + tmp44 * (tmp22 * tmp230 - 2.0 * tmp231)) - tmp57 * tmp224)
                     / tmp11),
-        tmp120 * tmp225 + (tmp51 - z * tmp241) / tmp7
-            - (tmp217 / tmp74 - tmp147 * tmp193)
-            + 0.5
-                * (tmp130 * tmp189 + tmp133 * tmp190 - tmp137 * tmp192
-                    - (tmp101 * tmp220 + tmp113 * tmp226 - tmp107 * tmp223))
+        0.5
+            * (tmp132 * tmp195 + tmp158 * tmp193 - tmp133 * tmp190
+                - (tmp109 * tmp217 + tmp111 * tmp223 - tmp144 * tmp220))
+            + ((tmp30 + z * (tmp131 * tmp194 - tmp238)) / tmp7
+                - tmp26 * ((tmp215 - tmp108 * tmp222) / tmp24))
             - 2.0
                 * ((0.5
                     * (tmp23
-                        * (2.0 * (y * tmp231)
-                            - (tmp28
+                        * (2.0 * (y * tmp229)
+                            - (tmp44
                                 * ((2.0
-                                    * ((tmp28 * tmp49
-                                        + 2.0 * (tmp7 * (tmp239 + 2.0 * (tmp49 * tmp230)))) / tmp26)
-                                    - tmp238) / tmp11) + 2.0 * (tmp191 * tmp213)) / tmp26)
-                        + tmp28 * (tmp51 * tmp232 + 4.0 * tmp240)) - tmp42 * tmp237)
+                                    * ((tmp26 * tmp44
+                                        + 2.0 * (tmp7 * (tmp236 + 2.0 * (tmp26 * tmp228)))) / tmp24)
+                                    - tmp235) / tmp11) + 2.0 * (tmp189 * tmp211)) / tmp24)
+                        + tmp44 * (tmp30 * tmp230 + 4.0 * tmp237)) - tmp57 * tmp168)
                     / tmp11),
         0.5
-            * (tmp119 * tmp250 + (tmp112 * tmp248 + (tmp105 * tmp243 + tmp110 * tmp246))
-                - (tmp187 * tmp251
-                    + (tmp186 * tmp249 + (tmp182 * tmp245 + tmp185 * tmp247))))
-            - 2.0
-                * ((tmp23
-                    * (tmp59 * tmp59 + tmp58 * tmp60 - tmp65 * tmp180
-                        + 0.5 * (tmp25 * tmp258 - tmp49 * tmp260)
-                        - 4.0
-                            * (tmp15
-                                * ((tmp25
-                                    * (tmp25 - x * (tmp201 + 2.0 * tmp180)
-                                        + 4.0
-                                            * (y
-                                                * (0.25
-                                                    * ((tmp253
-                                                        - 12.0
-                                                            * (tmp7
-                                                                * (x * (tmp49 * tmp252) - 0.5 * (y * (tmp25 * tmp252)))))
-                                                        / tmp11) - tmp254)))
-                                    + tmp49
-                                        * (tmp49
-                                            + 4.0
-                                                * (x
-                                                    * (tmp155
-                                                        + 0.25
-                                                            * (tmp49
-                                                                * ((tmp14 + 6.0 * (x * (tmp7 * tmp252))) / tmp11))))
-                                            - 2.0 * tmp255)) / tmp26 / tmp11)))
-                    + 0.5
-                        * (tmp25
-                            * (tmp196
-                                - tmp49
-                                    * (tmp92 + tmp195
-                                        - tmp15 * ((tmp150 + tmp172) / tmp26 / tmp11) * 16.0)
-                                - 2.0 * tmp194 - 4.0 * (tmp51 * (tmp109 + tmp254)))
-                            + tmp49
-                                * (tmp148 - 2.0 * tmp149
-                                    - 16.0 * (tmp22 * (tmp111 - 0.25 * tmp155))))) / tmp27),
+            * (tmp120 * tmp247 + (tmp110 * tmp245 + (tmp121 * tmp240 + tmp83 * tmp243))
+                - (tmp191 * tmp248
+                    + (tmp187 * tmp246 + (tmp182 * tmp242 + tmp186 * tmp244))))
+            + 2.0
+                * ((tmp29 * (tmp196 + tmp30 * (tmp185 + tmp201) - 0.5 * tmp198)
+                    + (tmp23
+                        * (0.5 * (tmp26 * tmp256 + tmp29 * (tmp257 - tmp258))
+                            + (tmp68 * tmp180 + tmp37 * (tmp38 - tmp37) - tmp38 * tmp38
+                                + 4.0
+                                    * (tmp15
+                                        * ((tmp26
+                                            * (tmp26 - y * (tmp153 + 2.0 * tmp68)
+                                                + 2.0
+                                                    * (x
+                                                        * (0.5
+                                                            * ((tmp250
+                                                                + 6.0
+                                                                    * (tmp7
+                                                                        * (x * (tmp26 * tmp249) - 2.0 * (y * (tmp29 * tmp249)))))
+                                                                / tmp11) + tmp251)))
+                                            - 2.0
+                                                * (tmp29
+                                                    * (tmp252
+                                                        + y
+                                                            * (tmp201
+                                                                - 0.5
+                                                                    * (tmp29
+                                                                        * ((tmp176 + 6.0 * (y * (tmp7 * tmp249))) / tmp11)))
+                                                        - 0.5 * tmp29))) / tmp24 / tmp11))))
+                        + tmp26
+                            * (tmp146
+                                - tmp22
+                                    * (tmp251 + 8.0 * (tmp15 * (tmp259 / tmp24 / tmp11)))
+                                + 0.5
+                                    * (tmp29 * (tmp99 + tmp197 - tmp30 * tmp69 / tmp24 * 16.0)
+                                        - tmp145)))) / tmp43),
         0.5
-            * (tmp119 * tmp265 + (tmp112 * tmp264 + (tmp105 * tmp262 + tmp110 * tmp263))
-                - (tmp189 * tmp245 + tmp190 * tmp247 - tmp192 * tmp249
-                    - tmp193 * tmp251))
+            * (tmp120 * tmp264 + (tmp110 * tmp263 + (tmp121 * tmp261 + tmp83 * tmp262))
+                - (tmp195 * tmp242 + tmp193 * tmp244 - tmp190 * tmp246
+                    - tmp194 * tmp248))
             + 8.0
                 * ((((tmp7
                     * (tmp7
-                        * (tmp22 * tmp168
+                        * (tmp170 * tmp265
                             + tmp23
                                 * ((x
-                                    * (tmp271 - tmp116
+                                    * (tmp270 - tmp114
                                         - 6.0
                                             * (tmp7
                                                 * ((tmp7
-                                                    * (0.6666666666666666 * (z * (tmp266 - tmp268)) - tmp116)
-                                                    + tmp269) / tmp26 - 0.3333333333333333 * tmp139)))
-                                    + y * (tmp272 * tmp273)) / tmp11
-                                    - 0.5 * (z * (tmp255 + x * tmp274 - tmp49)))
+                                                    * (0.6666666666666666 * (z * (tmp266 - tmp267)) - tmp114)
+                                                    + tmp268) / tmp24 + tmp269))) + y * (tmp271 * tmp272))
+                                    / tmp11 - 0.5 * (z * (y * tmp68 + x * tmp273 - tmp26)))
                             - 0.5
-                                * (tmp25
-                                    * (x * (tmp275 - 2.0 * tmp276) + y * (tmp277 + tmp278))))
+                                * (tmp29
+                                    * (x * (tmp274 - 2.0 * tmp275) + y * (tmp276 + tmp277))))
                         - 0.5
-                            * (tmp28
-                                * ((tmp79
-                                    + tmp25 * (tmp50 + tmp23 * (tmp199 - tmp279) - tmp52))
-                                    / tmp26)))
+                            * (tmp44
+                                * ((tmp23 * tmp278
+                                    + tmp29 * (tmp27 + tmp23 * (tmp201 - tmp279) - tmp31))
+                                    / tmp24)))
                     + 0.125
-                        * (tmp28
-                            * (x * tmp203
-                                + (tmp151
+                        * (tmp44
+                            * (x * tmp204
+                                + (tmp147
                                     + tmp23
-                                        * (x * (tmp199 - (2.0 * tmp198 - tmp152) / tmp11)
-                                            + (tmp49 + tmp157)))))) / tmp26
+                                        * (x * (tmp201 - (2.0 * tmp200 - tmp148) / tmp11)
+                                            + (tmp26 + tmp154)))))) / tmp24
                     + 0.25
                         * (z
-                            * (tmp23 * tmp49
-                                - (x
-                                    * (tmp52 - tmp23 * (tmp280 + 2.0 * tmp155) - 2.0 * tmp50)
+                            * (tmp221
+                                - (x * (tmp31 - tmp23 * (tmp251 + tmp280) - tmp27 * 2.0)
                                     + y * tmp281)))) / tmp11
                     + 0.125
                         * (z
-                            * ((tmp23 * tmp260
-                                + (tmp22 * tmp274 + (tmp149 + tmp25 * tmp195)) - tmp148)
+                            * ((tmp23 * tmp256
+                                + (tmp22 * tmp273 + (tmp146 + tmp29 * tmp197)) - tmp145)
                                 / tmp7)
-                            + (tmp25 * (tmp174 - tmp42 * tmp199 - tmp208)
-                                - tmp42 * tmp78) / tmp26)) / tmp26),
+                            + (tmp29 * (tmp282 - tmp57 * tmp201 - tmp283)
+                                - tmp57 * tmp278) / tmp24)) / tmp24),
         0.5
-            * (tmp186 * tmp264 + (tmp182 * tmp262 + tmp185 * tmp263) - tmp187 * tmp265
-                - (tmp193 * tmp250 + (tmp189 * tmp243 + tmp190 * tmp246)
-                    - tmp192 * tmp248))
+            * (tmp187 * tmp263 + (tmp182 * tmp261 + tmp186 * tmp262) - tmp191 * tmp264
+                - (tmp194 * tmp247 + (tmp195 * tmp240 + tmp193 * tmp243)
+                    - tmp190 * tmp245))
             - 8.0
                 * ((((tmp7
                     * (tmp7
-                        * (tmp204 * (y * tmp51)
+                        * (tmp31 * tmp168
                             + tmp23
-                                * ((x * (tmp273 * tmp282)
+                                * ((x * (tmp272 * tmp284)
                                     - y
-                                        * (tmp271
-                                            + (tmp116
+                                        * (tmp270
+                                            + (tmp114
                                                 + 6.0
                                                     * (tmp7
                                                         * ((tmp7
-                                                            * (0.6666666666666666 * (z * (tmp266 + tmp268)) - tmp116)
-                                                            - tmp269) / tmp26 - 0.3333333333333333 * (z * tmp267))))))
-                                    / tmp11
-                                    + 0.5 * (z * (tmp25 - x * tmp180 + 2.0 * (y * tmp283))))
-                            - tmp49
-                                * (x * (tmp276 + 0.5 * tmp275)
-                                    + 0.5 * (y * (tmp277 - tmp278))))
+                                                            * (0.6666666666666666 * (z * (tmp266 + tmp267)) - tmp114)
+                                                            - tmp268) / tmp24 - tmp269))))) / tmp11
+                                    + 0.5 * (z * (tmp29 - tmp252 + 2.0 * (y * tmp285))))
+                            - tmp26
+                                * (x * (tmp275 + 0.5 * tmp274)
+                                    + 0.5 * (y * (tmp276 - tmp277))))
                         - 0.5
-                            * (tmp28
-                                * ((tmp184
-                                    - tmp49
-                                        * (tmp142 + 2.0 * (tmp23 * (tmp155 - 0.5 * tmp279))))
-                                    / tmp26)))
+                            * (tmp44
+                                * ((tmp23 * tmp184
+                                    - tmp26
+                                        * (tmp137 + 2.0 * (tmp23 * (tmp151 - 0.5 * tmp279))))
+                                    / tmp24)))
                     + 0.125
-                        * (tmp28
-                            * (tmp197
+                        * (tmp44
+                            * (tmp199
                                 + tmp23
-                                    * (tmp25 + tmp202
-                                        - 2.0 * (y * (tmp155 - (0.5 * tmp198 - tmp152) / tmp11)))
-                                - 2.0 * (y * tmp158)))) / tmp26
+                                    * (tmp29 + tmp203
+                                        - 2.0 * (y * (tmp151 - (0.5 * tmp200 - tmp148) / tmp11)))
+                                - 2.0 * (y * tmp155)))) / tmp24
                     + 0.25
                         * (z
-                            * (tmp23 * tmp25 - x * tmp284
+                            * (tmp218 - x * tmp286
                                 + 2.0
                                     * (y
-                                        * (tmp52 - tmp23 * (0.5 * (tmp199 + tmp280))
-                                            - 0.5 * tmp50))))) / tmp11
+                                        * (tmp31 - tmp23 * (0.5 * (tmp201 + tmp280))
+                                            - 0.5 * tmp27))))) / tmp11
                     - 0.125
                         * (z
-                            * ((tmp196 + tmp23 * tmp258 - (tmp194 + tmp49 * tmp92)
-                                + 2.0 * (tmp51 * tmp283)) / tmp7)
-                            + (tmp42 * tmp183
-                                + tmp49 * (tmp174 - tmp208 - 2.0 * (tmp42 * tmp155)))
-                                / tmp26)) / tmp26),
+                            * ((tmp198 + tmp23 * (tmp258 - tmp257)
+                                - (tmp196 + tmp26 * tmp99) + 2.0 * (tmp30 * tmp285)) / tmp7)
+                            + (tmp57 * tmp184
+                                + tmp26 * (tmp282 - tmp283 - 2.0 * (tmp57 * tmp151)))
+                                / tmp24)) / tmp24),
         0.5
-            * (tmp146 * tmp265 + (tmp144 * tmp264 + (tmp132 * tmp262 + tmp136 * tmp263))
-                - (tmp226 * tmp251
-                    + (tmp225 * tmp249 + (tmp220 * tmp245 + tmp223 * tmp247))))
-            - (tmp217 * tmp272 / tmp26
+            * (tmp141 * tmp264 + (tmp139 * tmp263 + (tmp143 * tmp261 + tmp91 * tmp262))
+                - (tmp223 * tmp248
+                    + (tmp222 * tmp246 + (tmp217 * tmp242 + tmp220 * tmp244))))
+            - (tmp215 * tmp271 / tmp24
                 + 2.0
                     * ((2.0
-                        * (tmp25
-                            * (z * (0.5 * (tmp22 * tmp296) - x * tmp295)
-                                - tmp28 * tmp233))
-                        - (tmp37 * tmp228
+                        * (tmp29
+                            * (z * (0.5 * (tmp22 * tmp297) - x * tmp296)
+                                - tmp44 * tmp231))
+                        - (tmp265 * (tmp44 * tmp51)
                             + tmp23
                                 * ((x
-                                    * (tmp28 * ((tmp25 * tmp287 - tmp228) / tmp26)
+                                    * (tmp44 * ((tmp29 * tmp289 - tmp226) / tmp24)
                                         - z
-                                            * (2.0 * (tmp28 * (x - (tmp25 + tmp259) / tmp7))
-                                                + (tmp285
+                                            * (2.0 * (tmp44 * (x - (tmp29 + tmp255) / tmp7))
+                                                + (tmp287
                                                     + 4.0
                                                         * (tmp7
-                                                            * (tmp204
+                                                            * (tmp160
                                                                 - tmp7
-                                                                    * (tmp160 - (tmp228 + 0.5 * (tmp25 * tmp286)) / tmp26))))))
+                                                                    * (tmp224 - (tmp226 + 0.5 * (tmp29 * tmp288)) / tmp24))))))
                                     + 0.5
-                                        * (tmp25
-                                            * (tmp28
-                                                * (2.0 * ((2.0 * (tmp25 * tmp290) - tmp288) / tmp26)
-                                                    - tmp14 * tmp232)))) / tmp11
-                                    + 0.5 * (z * (tmp28 * (tmp293 - 2.0 * (tmp65 * tmp294))))
-                                    - 2.0 * (tmp25 * (x * tmp292 - tmp221 * tmp291))))) / tmp11
+                                        * (tmp29
+                                            * (tmp44
+                                                * (2.0 * ((2.0 * (tmp29 * tmp292) - tmp290) / tmp24)
+                                                    - tmp14 * tmp230)))) / tmp11
+                                    + 0.5 * (z * (tmp44 * (tmp295 - 2.0 * (tmp68 * tmp219))))
+                                    - 2.0 * (tmp29 * (x * tmp294 - tmp29 / tmp293))))) / tmp11
                         - (tmp281
                             + 0.5
                                 * (z
-                                    * (tmp23 * ((tmp28 + 4.0 * (tmp0 * tmp298)) / tmp11)
-                                        + tmp25 * (tmp126 - tmp236) - 2.0 * tmp166))) / tmp7))
-                / tmp26
+                                    * (tmp23 * ((tmp44 + 4.0 * (tmp0 * tmp299)) / tmp11)
+                                        + tmp29 * (tmp127 - tmp234) - 2.0 * tmp167))) / tmp7))
+                / tmp24
             - 8.0
                 * (tmp2
-                    * (tmp0 / tmp299
-                        + 0.125 * ((tmp20 / tmp7 - 4.0 * (tmp165 / tmp11)) / tmp7))),
+                    * (tmp0 / tmp300
+                        + 0.125 * ((tmp20 / tmp7 - 4.0 * (tmp166 / tmp11)) / tmp7))),
         0.5
-            * (tmp193 * tmp265 + (tmp189 * tmp262 + tmp190 * tmp263) - tmp192 * tmp264
-                - (tmp225 * tmp248 + (tmp220 * tmp243 + tmp223 * tmp246)
-                    - tmp226 * tmp250))
-            - (tmp114 * tmp217
-                - (tmp23 * tmp103
-                    + (tmp104
+            * (tmp194 * tmp264 + (tmp195 * tmp261 + tmp193 * tmp262) - tmp190 * tmp263
+                - (tmp222 * tmp245 + (tmp217 * tmp240 + tmp220 * tmp243)
+                    - tmp223 * tmp247))
+            - (tmp112 * tmp215
+                - (tmp23 * tmp118
+                    + (tmp119
                         + z
-                            * (tmp174
-                                + tmp23 * (4.0 * (x * (y * (tmp7 * (tmp297 / tmp91)))))
-                                - tmp25 * tmp241 - tmp42 * tmp103))) / tmp7
+                            * (tmp282
+                                + tmp23 * (4.0 * (x * (y * (tmp7 * (tmp298 / tmp98)))))
+                                - tmp29 * tmp238 - tmp57 * tmp118))) / tmp7
                 + 2.0
                     * ((tmp23
-                        * (0.5 * (z * (tmp28 * (tmp103 / tmp8)))
+                        * (0.5 * (z * (tmp44 * (tmp118 / tmp8)))
                             + (2.0
-                                * ((0.25 * (tmp102 * tmp213)
-                                    + (tmp7 * (tmp117 - tmp114 * tmp213)
-                                        + 0.5 * (z * (tmp28 * tmp103)))) / tmp26)
-                                + (tmp102
+                                * ((0.25 * (tmp115 * tmp211)
+                                    + (tmp7 * (tmp116 - tmp112 * tmp211)
+                                        + 0.5 * (z * (tmp44 * tmp118)))) / tmp24)
+                                + (tmp115
                                     + 8.0
                                         * ((0.125
                                             * (z
-                                                * (tmp25 * tmp238
+                                                * (tmp29 * tmp235
                                                     + 2.0
                                                         * (tmp7
-                                                            * (tmp134 * tmp238
-                                                                + 2.0 * (x * (z * (tmp49 + 2.0 * (tmp7 * tmp191))))))))
-                                            - tmp28
+                                                            * (tmp89 * tmp235
+                                                                + 2.0 * (x * (z * (tmp26 + 2.0 * (tmp7 * tmp189))))))))
+                                            - tmp44
                                                 * ((tmp7
-                                                    * ((tmp25 * (y * tmp300 + tmp49 * tmp289 * 1.5)
-                                                        + x * (tmp49 * tmp300)) / tmp26
-                                                        - 0.25 * (z * (tmp54 - x * (tmp49 - 2.0 * tmp48))))
+                                                    * ((tmp26 * (x * tmp301 + tmp29 * tmp291 * 1.5)
+                                                        + y * (tmp29 * tmp301)) / tmp24
+                                                        - 0.25 * (z * (tmp33 - x * (tmp26 - tmp25 * 2.0))))
                                                     + 0.125
-                                                        * (tmp49 * (2.0 * (tmp28 * tmp43) - tmp288 - 0.5 * tmp227))
-                                                    - y * (tmp285 + 2.0 * tmp228) * 0.0625) / tmp26
+                                                        * (tmp26 * (2.0 * (tmp44 / tmp58) - tmp290 - 0.5 * tmp225))
+                                                    - y * (tmp287 + 2.0 * tmp226) * 0.0625) / tmp24
                                                     - 0.25
                                                         * (z
-                                                            * (tmp301 - (tmp53 - 0.25 * (tmp14 * tmp302)) / tmp7))))
+                                                            * (tmp302 - (tmp32 - 0.25 * (tmp14 * tmp303)) / tmp7))))
                                             / tmp11))))
-                        - tmp28 * (tmp42 * ((tmp53 - 4.0 * (tmp25 * tmp170)) / tmp26))
+                        - tmp44 * (tmp57 * ((tmp33 + tmp26 * tmp161) / tmp24))
                         - 0.5
                             * (z
                                 * (2.0
-                                    * (tmp42 * (x * (tmp49 * tmp86) + y * (tmp25 * tmp86)))
-                                    - tmp28
-                                        * ((tmp22 * tmp302 + tmp51 * (tmp25 / tmp7 - x)) / tmp7
-                                            + 2.0 * (tmp104 / tmp26))))) / tmp11)) / tmp26
+                                    * (tmp57 * (x * (tmp26 * tmp94) + y * (tmp29 * tmp94)))
+                                    - tmp44
+                                        * ((tmp22 * tmp303 + tmp30 * (tmp29 / tmp7 - x)) / tmp7
+                                            + 2.0 * (tmp119 / tmp24))))) / tmp11)) / tmp24
             - 8.0
                 * (tmp2
-                    * (tmp301 / tmp299
-                        + 0.125 * ((tmp92 / tmp7 - 4.0 * (tmp173 / tmp11)) / tmp7))),
+                    * (tmp302 / tmp300
+                        + 0.125 * ((tmp99 / tmp7 - 4.0 * (tmp173 / tmp11)) / tmp7))),
         0.5
-            * (tmp193 * (0.5 * tmp193 + 2.0 * (tmp82 * tmp303))
-                + (tmp192 * (0.5 * tmp192 + 2.0 * (tmp75 * tmp303))
-                    + (tmp189 * (2.0 * (tmp23 * tmp303) - 0.5 * tmp189)
-                        + tmp190 * (0.5 * tmp190 - 2.0 * (tmp72 * tmp303))))
-                - (tmp226 * (0.5 * tmp187 - 2.0 * (tmp82 * tmp304))
-                    + (tmp225 * (0.5 * tmp186 - 2.0 * (tmp75 * tmp304))
-                        + (tmp220 * (2.0 * (tmp23 * tmp304) - 0.5 * tmp182)
-                            + tmp223 * (0.5 * tmp185 - 2.0 * (tmp72 * tmp304))))))
-            - (tmp217 * tmp282 / tmp26
+            * (tmp194 * (0.5 * tmp194 + 2.0 * (tmp86 * tmp304))
+                + (tmp190 * (0.5 * tmp190 + 2.0 * (tmp78 * tmp304))
+                    + (tmp195 * (2.0 * (tmp23 * tmp304) - 0.5 * tmp195)
+                        + tmp193 * (0.5 * tmp193 - 2.0 * (tmp76 * tmp304))))
+                - (tmp223 * (0.5 * tmp191 - 2.0 * (tmp86 * tmp305))
+                    + (tmp222 * (0.5 * tmp187 - 2.0 * (tmp78 * tmp305))
+                        + (tmp217 * (2.0 * (tmp23 * tmp305) - 0.5 * tmp182)
+                            + tmp220 * (0.5 * tmp186 - 2.0 * (tmp76 * tmp305))))))
+            - (tmp215 * tmp284 / tmp24
                 + 2.0
                     * ((2.0
-                        * (tmp49
-                            * (z * (0.5 * (tmp51 * tmp296) - y * tmp295)
-                                + 2.0 * (tmp28 * tmp240)))
-                        - (tmp95 * tmp239
+                        * (tmp26
+                            * (z * (0.5 * (tmp30 * tmp297) - y * tmp296)
+                                + 2.0 * (tmp44 * tmp237)))
+                        - (tmp101 * tmp236
                             + tmp23
                                 * ((y
-                                    * (tmp28 * ((tmp49 * tmp287 - tmp239) / tmp26)
+                                    * (tmp44 * ((tmp26 * tmp289 - tmp236) / tmp24)
                                         - z
-                                            * (2.0 * (tmp28 * (y - (tmp49 + tmp256) / tmp7))
-                                                + (tmp49 * tmp214
+                                            * (2.0 * (tmp44 * (y - (tmp26 + tmp253) / tmp7))
+                                                + (tmp26 * tmp212
                                                     + 4.0
                                                         * (tmp7
-                                                            * (tmp209
+                                                            * (tmp170
                                                                 - tmp7
-                                                                    * (tmp237 - (tmp239 + 0.5 * (tmp49 * tmp286)) / tmp26))))))
+                                                                    * (tmp168 - (tmp236 + 0.5 * (tmp26 * tmp288)) / tmp24))))))
                                     + 0.5
-                                        * (tmp49
-                                            * (tmp28
-                                                * (2.0 * ((2.0 * (tmp49 * tmp290) - z * tmp176) / tmp26)
-                                                    - tmp176 * tmp232)))) / tmp11
-                                    + 0.5 * (z * (tmp28 * (tmp293 - 2.0 * (tmp180 * tmp294))))
-                                    - 2.0 * (tmp49 * (y * tmp292 - tmp291 / tmp224))))) / tmp11
-                        - (tmp284
+                                        * (tmp26
+                                            * (tmp44
+                                                * (2.0 * ((2.0 * (tmp26 * tmp292) - z * tmp176) / tmp24)
+                                                    - tmp176 * tmp230)))) / tmp11
+                                    + 0.5 * (z * (tmp44 * (tmp295 - 2.0 * (tmp180 * tmp219))))
+                                    - 2.0 * (tmp26 * (y * tmp294 - tmp26 / tmp293))))) / tmp11
+                        - (tmp286
                             + 0.5
                                 * (z
-                                    * (tmp23 * ((tmp28 + 4.0 * (tmp1 * tmp298)) / tmp11)
-                                        + tmp49 * (tmp188 - tmp241) - 2.0 * tmp211))) / tmp7))
-                / tmp26
+                                    * (tmp23 * ((tmp44 + 4.0 * (tmp1 * tmp299)) / tmp11)
+                                        + tmp26 * (tmp192 - tmp238) - 2.0 * tmp209))) / tmp7))
+                / tmp24
             - 8.0
                 * (tmp2
-                    * (tmp1 / tmp299
-                        + 0.125 * ((tmp178 / tmp7 - 4.0 * (tmp210 / tmp11)) / tmp7))),
+                    * (tmp1 / tmp300
+                        + 0.125 * ((tmp178 / tmp7 - 4.0 * (tmp208 / tmp11)) / tmp7))),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2473 operations (plus 15 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2441 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -1625,871 +1569,835 @@ pub fn geodesic_deviation(
     let tmp21 = tmp20 / tmp11;
     let tmp22 = M * tmp21;
     let tmp23 = tmp7 * (1.0 + tmp1 * tmp7 / tmp12 * 2.0);
-    let tmp24 = tmp18 / tmp9;
+    let tmp24 = tmp9 / tmp18;
     let tmp25 = tmp20 / tmp12;
     let tmp26 = x * tmp25;
-    let tmp27 = tmp22 * (tmp23 - 4.0 * (tmp24 * tmp26));
-    let tmp28 = 4.0 * ((tmp19 + tmp27) / tmp9);
-    let tmp29 = 6.0 * (M * (y * tmp15));
-    let tmp30 = y * tmp7;
-    let tmp31 = tmp30 - a * x;
-    let tmp32 = tmp9 * tmp9;
-    let tmp33 = 2.0 * (z * tmp9);
-    let tmp34 = tmp7 * tmp33;
-    let tmp35 = tmp32 / tmp34;
-    let tmp36 = tmp31 / tmp35;
-    let tmp37 = tmp33 / tmp9;
-    let tmp38 = 0.5 * tmp37;
-    let tmp39 = z + tmp38;
-    let tmp40 = y * tmp39;
-    let tmp41 = z / tmp7;
-    let tmp42 = tmp29 * tmp41;
-    let tmp43 = tmp33 / tmp12;
-    let tmp44 = 2.0 * (tmp0 * z) + 4.0 * (tmp25 * tmp33);
-    let tmp45 = tmp44 * (tmp7 / tmp11);
-    let tmp46 = M * (tmp8 * ((tmp45 * 0.3333333333333333 - tmp43) / tmp11)) * 3.0;
-    let tmp47 = tmp9 / tmp31;
-    let tmp48 = tmp46 / tmp47;
-    let tmp49 = 4.0 * (tmp22 * ((tmp40 - tmp36) / tmp12));
-    let tmp50 = 2.0 * (tmp42 + tmp48);
-    let tmp51 = tmp50 - tmp49;
-    let tmp52 = tmp16 * tmp31;
-    let tmp53 = tmp18 * tmp29;
-    let tmp54 = x * tmp31;
-    let tmp55 = y * tmp18;
-    let tmp56 = tmp54 - tmp55;
-    let tmp57 = y * tmp8;
-    let tmp58 = 2.0 * (x * tmp57 / tmp12);
-    let tmp59 = tmp58 - a;
-    let tmp60 = a + tmp58;
-    let tmp61 = tmp59 - tmp60;
-    let tmp62 = 2.0
-        * ((tmp52 + tmp22 * (tmp61 - 4.0 * (tmp20 * (tmp56 / tmp9 / tmp12))) - tmp53)
+    let tmp27 = 1.0 / (tmp24 / tmp26);
+    let tmp28 = tmp22 * (tmp23 - 4.0 * tmp27);
+    let tmp29 = 4.0 * ((tmp19 + tmp28) / tmp9);
+    let tmp30 = 6.0 * (M * (y * tmp15));
+    let tmp31 = y * tmp7;
+    let tmp32 = tmp31 - a * x;
+    let tmp33 = tmp16 * tmp32;
+    let tmp34 = tmp18 * tmp30;
+    let tmp35 = x * tmp32;
+    let tmp36 = y * tmp18;
+    let tmp37 = tmp35 - tmp36;
+    let tmp38 = x * tmp8;
+    let tmp39 = 2.0 * (y * tmp38 / tmp12);
+    let tmp40 = tmp39 - a;
+    let tmp41 = a + tmp39;
+    let tmp42 = tmp40 - tmp41;
+    let tmp43 = 2.0
+        * ((tmp33 + tmp22 * (tmp42 - 4.0 * (tmp20 * (tmp37 / tmp9 / tmp12))) - tmp34)
             / tmp9);
-    let tmp63 = 0.5 * (tmp41 * tmp51 + (tmp31 * 0.0 - tmp18 * tmp62) / tmp9) - tmp29;
-    let tmp64 = 2.0 * (tmp22 * tmp63) - tmp29;
-    let tmp65 = tmp18 / tmp35;
-    let tmp66 = x * tmp39;
-    let tmp67 = tmp16 * tmp41;
-    let tmp68 = tmp24 * tmp46;
-    let tmp69 = 4.0 * (tmp22 * ((tmp66 - tmp65) / tmp12));
-    let tmp70 = 2.0 * (tmp67 + tmp68);
-    let tmp71 = tmp70 - tmp69;
-    let tmp72 = 0.5 * (tmp41 * tmp71 + (tmp18 * 0.0 + tmp31 * tmp62) / tmp9) - tmp16;
-    let tmp73 = 2.0 * (tmp22 * tmp72) - tmp16;
-    let tmp74 = tmp54 + tmp55;
-    let tmp75 = tmp59 + tmp60;
-    let tmp76 = tmp52 + tmp53;
-    let tmp77 = 2.0
-        * ((tmp22 * (tmp75 - 4.0 * (tmp20 * (tmp74 / tmp9 / tmp12))) + tmp76) / tmp9);
-    let tmp78 = 2.0 * (tmp18 * ((tmp19 + 2.0 * tmp27) / tmp32));
-    let tmp79 = tmp22 * tmp24;
-    let tmp80 = 0.5 * tmp62;
-    let tmp81 = tmp80 + 2.0 * (tmp63 * tmp79);
-    let tmp82 = tmp22 / tmp47;
-    let tmp83 = tmp80 - 2.0 * (tmp72 * tmp82);
-    let tmp84 = 1.0 / (tmp47 / tmp26);
-    let tmp85 = 2.0 * (tmp31 * ((tmp52 - tmp22 * (tmp84 - 0.25 * tmp59) * 8.0) / tmp32));
-    let tmp86 = tmp22 * tmp41;
-    let tmp87 = tmp8 / tmp9;
-    let tmp88 = 2.0 * tmp87;
-    let tmp89 = 1.0 + tmp88;
-    let tmp90 = tmp37 + 2.0 * (z * tmp89);
-    let tmp91 = 4.0
-        * ((tmp23 * tmp86
-            - 0.5
-                * (tmp18
-                    * (4.0 * (tmp22 * ((0.5 * (x * tmp90) - tmp65) / tmp12)) - tmp68
-                        - 2.0 * tmp67))) / tmp9);
-    let tmp92 = 0.5 * tmp51 - 2.0 * (tmp63 * tmp86);
-    let tmp93 = 0.5 * tmp71 - 2.0 * (tmp72 * tmp86);
-    let tmp94 = tmp24 * tmp31;
-    let tmp95 = tmp46 * tmp94;
-    let tmp96 = tmp33 * tmp94;
-    let tmp97 = tmp7 * tmp74;
-    let tmp98 = 0.25 * (tmp33 * tmp74);
-    let tmp99 = 2.0
+    let tmp44 = tmp9 * tmp9;
+    let tmp45 = 2.0 * (z * tmp9);
+    let tmp46 = tmp7 * tmp45;
+    let tmp47 = tmp44 / tmp46;
+    let tmp48 = tmp32 / tmp47;
+    let tmp49 = tmp45 / tmp9;
+    let tmp50 = 0.5 * tmp49;
+    let tmp51 = z + tmp50;
+    let tmp52 = z / tmp7;
+    let tmp53 = tmp30 * tmp52;
+    let tmp54 = tmp45 / tmp12;
+    let tmp55 = 2.0 * (tmp0 * z) + 4.0 * (tmp25 * tmp45);
+    let tmp56 = tmp55 * (tmp7 / tmp11);
+    let tmp57 = M * (tmp8 * ((tmp56 * 0.3333333333333333 - tmp54) / tmp11)) * 3.0;
+    let tmp58 = tmp9 / tmp32;
+    let tmp59 = tmp57 / tmp58;
+    let tmp60 = 4.0 * (tmp22 * ((y * tmp51 - tmp48) / tmp12));
+    let tmp61 = 2.0 * (tmp53 + tmp59);
+    let tmp62 = tmp61 - tmp60;
+    let tmp63 = 0.5 * (tmp52 * tmp62 - tmp43 / tmp24) - tmp30;
+    let tmp64 = tmp22 * tmp63;
+    let tmp65 = 2.0 * tmp64 - tmp30;
+    let tmp66 = tmp43 / tmp58;
+    let tmp67 = tmp18 / tmp47;
+    let tmp68 = tmp16 * tmp52;
+    let tmp69 = tmp57 / tmp24;
+    let tmp70 = 4.0 * (tmp22 * ((x * tmp51 - tmp67) / tmp12));
+    let tmp71 = 2.0 * (tmp68 + tmp69);
+    let tmp72 = tmp71 - tmp70;
+    let tmp73 = 0.5 * (tmp66 + tmp52 * tmp72) - tmp16;
+    let tmp74 = tmp22 * tmp73;
+    let tmp75 = 2.0 * tmp74 - tmp16;
+    let tmp76 = tmp35 + tmp36;
+    let tmp77 = tmp40 + tmp41;
+    let tmp78 = tmp33 + tmp34;
+    let tmp79 = 2.0
+        * ((tmp22 * (tmp77 - 4.0 * (tmp20 * (tmp76 / tmp9 / tmp12))) + tmp78) / tmp9);
+    let tmp80 = 2.0 * (tmp18 * ((tmp19 + 2.0 * tmp28) / tmp44));
+    let tmp81 = tmp22 / tmp24;
+    let tmp82 = 0.5 * tmp43;
+    let tmp83 = tmp82 + 2.0 * (tmp63 * tmp81);
+    let tmp84 = tmp22 / tmp58;
+    let tmp85 = tmp82 - 2.0 * (tmp73 * tmp84);
+    let tmp86 = 2.0
+        * (tmp32 * ((tmp33 - tmp22 * (tmp26 / tmp58 - 0.25 * tmp40) * 8.0) / tmp44));
+    let tmp87 = tmp18 * tmp57;
+    let tmp88 = tmp7 / tmp24;
+    let tmp89 = x - 2.0 * tmp88;
+    let tmp90 = 2.0
+        * (tmp18 * ((2.0 * (tmp22 * (tmp45 * (tmp89 / tmp12))) - tmp87) / tmp44));
+    let tmp91 = tmp8 / tmp9;
+    let tmp92 = 2.0 * tmp91;
+    let tmp93 = 1.0 + tmp92;
+    let tmp94 = tmp93 / tmp12;
+    let tmp95 = 4.0
+        * (z
+            * ((tmp19 / tmp7 + tmp22 * (tmp23 / tmp7 - 2.0 * (x * (tmp18 * tmp94))))
+                / tmp9)) - tmp90;
+    let tmp96 = tmp22 * tmp52;
+    let tmp97 = 0.5 * tmp62 - 2.0 * (tmp63 * tmp96);
+    let tmp98 = 0.5 * tmp72 - 2.0 * (tmp73 * tmp96);
+    let tmp99 = tmp32 / tmp24;
+    let tmp100 = tmp57 * tmp99;
+    let tmp101 = tmp45 * tmp99;
+    let tmp102 = tmp7 * tmp76;
+    let tmp103 = 0.25 * (tmp45 * tmp76);
+    let tmp104 = 2.0
         * ((4.0
             * (tmp22
-                * (((tmp7 * (z * tmp97 - tmp96) + tmp98) / tmp9 + 0.5 * (z * tmp74))
-                    / tmp12 - 0.25 * (z * (tmp75 / tmp7))))
-            - (tmp95 + z * (tmp76 / tmp7))) / tmp9);
-    let tmp100 = tmp72 * tmp79;
-    let tmp101 = y * tmp25;
-    let tmp102 = 4.0 * (tmp24 * tmp101);
-    let tmp103 = 2.0 * (tmp18 * ((tmp53 + 2.0 * (tmp22 * (tmp60 - tmp102))) / tmp32));
-    let tmp104 = tmp23 * tmp31;
-    let tmp105 = tmp22 * tmp104;
-    let tmp106 = 4.0
-        * ((tmp105
-            - 0.5
-                * (tmp18
-                    * (tmp53
-                        - 2.0
-                            * (tmp52
-                                + tmp22
-                                    * (tmp61
-                                        + 4.0
-                                            * (tmp20 * ((tmp55 - 2.0 * tmp54) / tmp9 / tmp12)))))))
-            / tmp32);
-    let tmp107 = tmp63 * tmp82;
-    let tmp108 = tmp7
+                * (((tmp7 * (z * tmp102 - tmp101) + tmp103) / tmp9 + 0.5 * (z * tmp76))
+                    / tmp12 - 0.25 * (z * (tmp77 / tmp7))))
+            - (tmp100 + z * (tmp78 / tmp7))) / tmp9);
+    let tmp105 = tmp7
         * (1.0 - 6.0 * (tmp7 * ((tmp8 - tmp4 * 0.16666666666666666) / tmp12)));
-    let tmp109 = 4.0 * (x * tmp108);
-    let tmp110 = 1.0 + tmp10 * ((tmp13 - 1.375) / tmp11) * 2.6666666666666665;
-    let tmp111 = tmp109
-        + 1.3333333333333333 * (tmp7 * (6.0 * (x * tmp110) - tmp21 * tmp109));
-    let tmp112 = 6.0
-        * (M * (tmp10 * ((1.0 + x * (tmp111 / tmp12) - tmp14) / tmp12 / tmp11)));
-    let tmp113 = tmp31 * tmp112;
-    let tmp114 = tmp23 * tmp29;
-    let tmp115 = tmp12 * tmp12;
-    let tmp116 = 6.0 * (M * (y * (tmp10 * (tmp111 / tmp115 / tmp11))));
-    let tmp117 = y * tmp16;
-    let tmp118 = tmp18 * tmp117;
-    let tmp119 = tmp31 * tmp109;
-    let tmp120 = 1.0 - 1.3333333333333333 * tmp87;
-    let tmp121 = 6.0 * (tmp7 * (x * (tmp31 * tmp120) - y * (tmp18 * tmp120)));
-    let tmp122 = tmp59 - 0.5 * tmp60;
-    let tmp123 = tmp18 * tmp109;
-    let tmp124 = y * (tmp23 + 1.0 / (tmp12 / tmp123));
-    let tmp125 = tmp52 - 0.5 * tmp53;
-    let tmp126 = 0.5
-        * (tmp28 * tmp64 + tmp91 * tmp92 - tmp78 * tmp81
-            - (tmp73 * tmp77 + tmp83 * tmp85 - tmp93 * tmp99))
-        + (tmp100 * tmp103
-            + (2.0 * (tmp16 * tmp122)
-                + (tmp113 - (tmp114 + tmp18 * tmp116)
-                    + 4.0
-                        * (tmp20
-                            * ((tmp118
-                                - tmp22
-                                    * (tmp31 - tmp124
-                                        + 2.0 * (x * (tmp122 + 0.5 * ((tmp119 + tmp121) / tmp12))))
-                                - 2.0 * (x * tmp125)) / tmp9 / tmp12)))) / tmp9
-            - tmp106 * tmp107);
-    let tmp127 = j1 * tmp126;
-    let tmp128 = tmp29 * tmp31;
-    let tmp129 = 1.0 / (tmp12 / (tmp2 * tmp7));
-    let tmp130 = tmp7 * (1.0 + 2.0 * tmp129);
-    let tmp131 = tmp22 * (1.0 / (tmp47 / tmp101) - 0.25 * tmp130);
-    let tmp132 = 4.0 * ((tmp128 - 4.0 * tmp131) / tmp9);
-    let tmp133 = 2.0 * (tmp31 * ((tmp128 - 8.0 * tmp131) / tmp32));
-    let tmp134 = 4.0
-        * ((tmp86 * tmp130
-            - 0.5
-                * (tmp31
-                    * (4.0 * (tmp22 * ((0.5 * (y * tmp90) - tmp36) / tmp12)) - tmp48
-                        - 2.0 * tmp42))) / tmp9);
-    let tmp135 = tmp18 * tmp130;
-    let tmp136 = tmp22 * tmp135;
-    let tmp137 = 4.0
-        * ((tmp136
-            - 0.5
-                * (tmp31
-                    * (tmp52
-                        + 2.0
-                            * (tmp22
-                                * (tmp61
-                                    - 4.0 * (tmp20 * ((tmp54 - 2.0 * tmp55) / tmp9 / tmp12)))
-                                - tmp53)))) / tmp32);
-    let tmp138 = tmp16 * tmp130;
-    let tmp139 = 4.0 * (y * tmp108);
-    let tmp140 = tmp139
-        + 1.3333333333333333 * (tmp7 * (6.0 * (y * tmp110) - tmp21 * tmp139));
-    let tmp141 = 6.0 * (M * (x * (tmp10 * (tmp140 / tmp115 / tmp11))));
-    let tmp142 = 6.0
-        * (M * (tmp10 * ((1.0 + y * (tmp140 / tmp12) - tmp14) / tmp12 / tmp11)));
-    let tmp143 = tmp18 * tmp142;
-    let tmp144 = x * tmp29;
-    let tmp145 = tmp31 * tmp144;
-    let tmp146 = tmp18 * tmp139;
-    let tmp147 = tmp59 - 2.0 * tmp60;
-    let tmp148 = tmp31 * tmp139;
-    let tmp149 = 1.0 / (tmp12 / tmp148);
-    let tmp150 = x * (tmp130 + tmp149);
-    let tmp151 = tmp52 - 2.0 * tmp53;
-    let tmp152 = 0.5
-        * (tmp64 * tmp77 - tmp81 * tmp103 - tmp92 * tmp99
-            - (tmp93 * tmp134 + (tmp73 * tmp132 + tmp83 * tmp133)))
-        + (tmp100 * tmp137
-            + (tmp29 * tmp147 + (tmp138 + tmp31 * tmp141) - tmp143
-                - 4.0
-                    * (tmp20
-                        * ((tmp145 + y * tmp151
-                            - tmp22
-                                * (tmp18
-                                    - (y * ((tmp121 - tmp146) / tmp12 + tmp147) + tmp150)))
-                            / tmp9 / tmp12))) / tmp9 - tmp85 * tmp107);
-    let tmp153 = j2 * tmp152;
-    let tmp154 = (tmp19 + tmp128) / tmp9 - tmp41 * tmp46;
-    let tmp155 = 2.0 * (tmp79 * tmp154) - tmp16;
-    let tmp156 = 2.0 * (tmp82 * tmp154) - tmp29;
-    let tmp157 = tmp46 + 2.0 * (tmp86 * tmp154);
-    let tmp158 = tmp16 * tmp64 - (tmp116 + tmp62 * tmp107 - tmp154 * (tmp22 * tmp77))
+    let tmp106 = 4.0 * (x * tmp105);
+    let tmp107 = 1.0 + tmp10 * ((tmp13 - 1.375) / tmp11) * 2.6666666666666665;
+    let tmp108 = tmp106
+        + 1.3333333333333333 * (tmp7 * (6.0 * (x * tmp107) - tmp21 * tmp106));
+    let tmp109 = 6.0
+        * (M * (tmp10 * ((1.0 + x * (tmp108 / tmp12) - tmp14) / tmp12 / tmp11)));
+    let tmp110 = tmp32 * tmp109;
+    let tmp111 = tmp23 * tmp30;
+    let tmp112 = tmp12 * tmp12;
+    let tmp113 = 6.0 * (M * (y * (tmp10 * (tmp108 / tmp112 / tmp11))));
+    let tmp114 = y * tmp19;
+    let tmp115 = tmp32 * tmp106;
+    let tmp116 = 1.0 - 1.3333333333333333 * tmp91;
+    let tmp117 = 6.0 * (tmp7 * (x * (tmp32 * tmp116) - y * (tmp18 * tmp116)));
+    let tmp118 = tmp40 - 0.5 * tmp41;
+    let tmp119 = tmp18 * tmp106;
+    let tmp120 = 1.0 / (tmp12 / tmp119);
+    let tmp121 = y * (tmp23 + tmp120);
+    let tmp122 = tmp33 - 0.5 * tmp34;
+    let tmp123 = y * tmp25;
+    let tmp124 = 1.0 / (tmp24 / tmp123);
+    let tmp125 = 2.0
+        * (tmp18 * ((tmp34 + 2.0 * (tmp22 * (tmp41 - 4.0 * tmp124))) / tmp44));
+    let tmp126 = tmp18 * tmp73;
+    let tmp127 = 4.0
+        * ((tmp19 * tmp32 + tmp22 * (tmp18 * tmp40 + tmp32 * (tmp23 - tmp27 * 8.0)))
+            / tmp44) - tmp125;
+    let tmp128 = tmp32 * tmp63;
+    let tmp129 = (2.0 * (tmp16 * tmp118)
+        + (tmp110 + tmp22 * (tmp125 * tmp126 - tmp127 * tmp128)
+            - (tmp111 + tmp18 * tmp113)
+            + 4.0
+                * (tmp20
+                    * ((tmp114
+                        - tmp22
+                            * (tmp32 - tmp121
+                                + 2.0 * (x * (tmp118 + 0.5 * ((tmp115 + tmp117) / tmp12))))
+                        - 2.0 * (x * tmp122)) / tmp9 / tmp12)))) / tmp9
         + 0.5
-            * (tmp71 * tmp92 - 0.0 * tmp81
-                - (tmp103 * tmp155 + tmp85 * tmp156 - tmp99 * tmp157));
-    let tmp159 = j0 * tmp158;
-    let tmp160 = z * (tmp7 * tmp56);
-    let tmp161 = z * tmp56;
-    let tmp162 = 0.5 * tmp161;
-    let tmp163 = 0.25 * (z * (tmp61 / tmp7));
-    let tmp164 = tmp52 - tmp53;
-    let tmp165 = z * (tmp164 / tmp7);
-    let tmp166 = 2.0
-        * ((tmp165 - tmp95
+            * (tmp29 * tmp65 + tmp95 * tmp97 - tmp80 * tmp83
+                - (tmp75 * tmp79 + tmp85 * tmp86 - tmp98 * tmp104));
+    let tmp130 = j1 * tmp129;
+    let tmp131 = tmp30 * tmp32;
+    let tmp132 = 1.0 / (tmp12 / (tmp2 * tmp7));
+    let tmp133 = tmp7 * (1.0 + 2.0 * tmp132);
+    let tmp134 = tmp22 * (1.0 / (tmp58 / tmp123) - 0.25 * tmp133);
+    let tmp135 = 4.0 * ((tmp131 - 4.0 * tmp134) / tmp9);
+    let tmp136 = 2.0 * (tmp32 * ((tmp131 - 8.0 * tmp134) / tmp44));
+    let tmp137 = tmp32 * tmp57;
+    let tmp138 = tmp7 / tmp58;
+    let tmp139 = tmp138 - y * 0.5;
+    let tmp140 = 2.0
+        * (tmp32 * ((tmp137 + 4.0 * (tmp22 * (tmp45 * (tmp139 / tmp12)))) / tmp44));
+    let tmp141 = tmp140
+        + 4.0
+            * (z
+                * ((tmp131 / tmp7
+                    + tmp22 * (tmp133 / tmp7 - 2.0 * (y * (tmp32 * tmp94)))) / tmp9));
+    let tmp142 = tmp16 * tmp133;
+    let tmp143 = 4.0 * (y * tmp105);
+    let tmp144 = tmp143
+        + 1.3333333333333333 * (tmp7 * (6.0 * (y * tmp107) - tmp21 * tmp143));
+    let tmp145 = 6.0 * (M * (x * (tmp10 * (tmp144 / tmp112 / tmp11))));
+    let tmp146 = 6.0
+        * (M * (tmp10 * ((1.0 + y * (tmp144 / tmp12) - tmp14) / tmp12 / tmp11)));
+    let tmp147 = tmp18 * tmp146;
+    let tmp148 = x * tmp131;
+    let tmp149 = tmp18 * tmp143;
+    let tmp150 = tmp40 - 2.0 * tmp41;
+    let tmp151 = tmp32 * tmp143;
+    let tmp152 = x * (tmp133 + 1.0 / (tmp12 / tmp151));
+    let tmp153 = tmp33 - 2.0 * tmp34;
+    let tmp154 = tmp18 * tmp133;
+    let tmp155 = 8.0 * tmp124;
+    let tmp156 = 4.0
+        * ((tmp18 * tmp131 + tmp22 * (tmp154 + tmp32 * (tmp41 - tmp155))) / tmp44)
+        - tmp86;
+    let tmp157 = (tmp30 * tmp150
+        + (tmp22 * (tmp126 * tmp156 - tmp86 * tmp128) + (tmp142 + tmp32 * tmp145))
+        - tmp147
+        - 4.0
+            * (tmp20
+                * ((tmp148 + y * tmp153
+                    - tmp22
+                        * (tmp18 - (y * ((tmp117 - tmp149) / tmp12 + tmp150) + tmp152)))
+                    / tmp9 / tmp12))) / tmp9
+        + 0.5
+            * (tmp65 * tmp79 - tmp83 * tmp125 - tmp97 * tmp104
+                - (tmp98 * tmp141 + (tmp75 * tmp135 + tmp85 * tmp136)));
+    let tmp158 = j2 * tmp157;
+    let tmp159 = (tmp19 + tmp131) / tmp9 - tmp52 * tmp57;
+    let tmp160 = 2.0 * (tmp81 * tmp159) - tmp16;
+    let tmp161 = 2.0 * (tmp84 * tmp159) - tmp30;
+    let tmp162 = tmp57 + 2.0 * (tmp96 * tmp159);
+    let tmp163 = tmp16 * tmp65 - (tmp113 + tmp22 * (tmp63 * tmp66 - tmp79 * tmp159))
+        + 0.5 * (tmp72 * tmp97 - (tmp125 * tmp160 + tmp86 * tmp161 - tmp104 * tmp162));
+    let tmp164 = j0 * tmp163;
+    let tmp165 = z * (tmp7 * tmp37);
+    let tmp166 = 0.5 * (z * tmp37);
+    let tmp167 = 0.25 * (z * (tmp42 / tmp7));
+    let tmp168 = tmp33 - tmp34;
+    let tmp169 = z * (tmp168 / tmp7);
+    let tmp170 = 2.0
+        * ((tmp169 - tmp100
             + 4.0
                 * (tmp22
-                    * (((tmp98 - tmp7 * (tmp96 + tmp160)) / tmp9 - tmp162) / tmp12
-                        + tmp163))) / tmp9);
-    let tmp167 = tmp69 - tmp70;
-    let tmp168 = tmp49 - tmp50;
-    let tmp169 = tmp46 + 0.5 * (tmp41 * 0.0 + (tmp18 * tmp167 + tmp31 * tmp168) / tmp9);
-    let tmp170 = tmp46 + 2.0 * (tmp22 * tmp169);
-    let tmp171 = 0.5 * tmp167 - 2.0 * (tmp79 * tmp169);
-    let tmp172 = 0.5 * tmp168 - 2.0 * (tmp82 * tmp169);
-    let tmp173 = tmp86 * tmp169;
-    let tmp174 = 0.5
-        * (tmp77 * tmp170 + tmp103 * tmp171 + (tmp85 * tmp172 + 2.0 * (tmp99 * tmp173)));
-    let tmp175 = tmp12 / tmp22;
-    let tmp176 = x * z;
-    let tmp177 = tmp57 / (tmp175 / tmp176);
-    let tmp178 = tmp31 * tmp176;
-    let tmp179 = tmp7 / tmp47;
-    let tmp180 = tmp179 - y * 0.25;
-    let tmp181 = tmp7 * (tmp31 - 4.0 * (tmp7 * tmp180));
-    let tmp182 = 0.5 * (tmp16 * tmp33) - tmp46 * (x * tmp8);
-    let tmp183 = tmp109 / tmp175;
+                    * (((tmp103 - tmp7 * (tmp101 + tmp165)) / tmp9 - tmp166) / tmp12
+                        + tmp167))) / tmp9);
+    let tmp171 = tmp63 * tmp170;
+    let tmp172 = tmp70 - tmp71;
+    let tmp173 = tmp60 - tmp61;
+    let tmp174 = tmp57 + 0.5 * ((tmp18 * tmp172 + tmp32 * tmp173) / tmp9);
+    let tmp175 = tmp52 * tmp174;
+    let tmp176 = tmp104 * tmp175;
+    let tmp177 = y * z;
+    let tmp178 = tmp12 / tmp22;
+    let tmp179 = tmp177 / (tmp178 / tmp38);
+    let tmp180 = z * tmp32;
+    let tmp181 = tmp7 * (tmp32 - 4.0 * (tmp7 * (tmp138 - y * 0.25)));
+    let tmp182 = 0.5 * (tmp16 * tmp45) - tmp38 * tmp57;
+    let tmp183 = tmp106 / tmp178;
     let tmp184 = tmp16 + tmp183;
-    let tmp185 = tmp144 + y * tmp184;
-    let tmp186 = tmp115 / tmp33;
+    let tmp185 = x * tmp30 + y * tmp184;
+    let tmp186 = tmp112 / tmp45;
     let tmp187 = z * tmp8;
-    let tmp188 = tmp7 * (tmp33 + 1.3333333333333333 * tmp187);
-    let tmp189 = tmp44 / tmp11;
+    let tmp188 = tmp7 * (tmp45 + 1.3333333333333333 * tmp187);
+    let tmp189 = tmp55 / tmp11;
     let tmp190 = (0.5
         * (tmp7
             * (tmp189
                 - 4.0
                     * (tmp7
                         * (z / tmp12
-                            + tmp8 * ((tmp45 * 0.6666666666666666 - tmp43) / tmp11)))))
-        - tmp43) / tmp12;
+                            + tmp8 * ((tmp56 * 0.6666666666666666 - tmp54) / tmp11)))))
+        - tmp54) / tmp12;
     let tmp191 = 3.0
         * (M
             * (tmp8
-                * ((tmp109 / tmp186
+                * ((tmp106 / tmp186
                     - 0.3333333333333333
                         * (tmp7
                             * (4.0
-                                * (tmp20 * ((tmp33 * tmp109 + 6.0 * (x * tmp188)) / tmp115))
+                                * (tmp20 * ((tmp45 * tmp106 + 6.0 * (x * tmp188)) / tmp112))
                                 / tmp11 + x * tmp190 * 12.0))) / tmp11)));
-    let tmp192 = tmp31 * tmp191;
-    let tmp193 = z - tmp38;
-    let tmp194 = 2.0 * (tmp67 - tmp68) - 4.0 * (tmp22 * ((tmp65 + x * tmp193) / tmp12));
-    let tmp195 = tmp7 * tmp24;
-    let tmp196 = x - 2.0 * tmp195;
-    let tmp197 = 2.0
-        * (tmp18
-            * ((2.0 * (tmp22 * (tmp33 * (tmp196 / tmp12))) - tmp18 * tmp46) / tmp32));
-    let tmp198 = 8.0 * (tmp3 * ((x / tmp175 - 0.25 * (tmp16 / tmp7)) / tmp7));
-    let tmp199 = tmp107 * tmp166 + tmp174
-        + 0.5
-            * (2.0 * (tmp41 * tmp116 - (tmp192 - tmp46 * tmp59) / tmp9)
-                - ((tmp7
-                    * (tmp177
-                        - 2.0
-                            * ((tmp22
-                                * (tmp25 * tmp178
-                                    + tmp33 * (tmp59 + (tmp119 + 2.0 * (x * tmp181)) / tmp12)
-                                        * 0.125) + 0.25 * (tmp31 * tmp182)) / tmp9))
-                    + 0.125 * (y * (tmp33 * tmp184))) / tmp9 + 0.25 * (z * tmp185))
-                    / tmp12 * 16.0 - tmp64 * tmp194 + (tmp81 * tmp197 + tmp92 * tmp198));
-    let tmp200 = 2.0
+    let tmp192 = tmp32 * tmp191;
+    let tmp193 = z - tmp50;
+    let tmp194 = 2.0 * (tmp68 - tmp69) - 4.0 * (tmp22 * ((tmp67 + x * tmp193) / tmp12));
+    let tmp195 = 8.0 * (tmp3 * ((x / tmp178 - 0.25 * (tmp16 / tmp7)) / tmp7));
+    let tmp196 = 2.0 * (tmp52 * tmp113 - (tmp192 - tmp40 * tmp57) / tmp9)
+        - ((tmp7
+            * (tmp179
+                - 2.0
+                    * ((tmp22
+                        * (tmp26 * tmp180
+                            + tmp45 * (tmp40 + (tmp115 + 2.0 * (x * tmp181)) / tmp12)
+                                * 0.125) + 0.25 * (tmp32 * tmp182)) / tmp9))
+            + 0.125 * (y * (tmp45 * tmp184))) / tmp9 + 0.25 * (z * tmp185)) / tmp12
+            * 16.0 - tmp65 * tmp194 + (tmp83 * tmp90 + tmp97 * tmp195);
+    let tmp197 = 0.5 * tmp173 - 2.0 * (tmp84 * tmp174);
+    let tmp198 = tmp22 * tmp174;
+    let tmp199 = tmp57 + 2.0 * tmp198;
+    let tmp200 = 0.5 * tmp172 - 2.0 * (tmp81 * tmp174);
+    let tmp201 = tmp86 * tmp197 + (tmp79 * tmp199 + tmp125 * tmp200);
+    let tmp202 = tmp22 * (tmp171 / tmp58 + tmp176) + 0.5 * (tmp196 + tmp201);
+    let tmp203 = 2.0
         * ((4.0
             * (tmp22
-                * ((tmp162 + (tmp98 + tmp7 * (tmp160 - tmp96)) / tmp9) / tmp12 - tmp163))
-            - (tmp95 + tmp165)) / tmp9);
-    let tmp201 = z * tmp18;
-    let tmp202 = tmp7 * (tmp18 + tmp7 * (x - 4.0 * tmp195));
-    let tmp203 = 0.5 * (tmp29 * tmp33) - tmp46 * tmp57;
-    let tmp204 = tmp139 / tmp175;
-    let tmp205 = tmp29 + tmp204;
-    let tmp206 = 3.0
+                * ((tmp166 + (tmp103 + tmp7 * (tmp165 - tmp101)) / tmp9) / tmp12
+                    - tmp167)) - (tmp100 + tmp169)) / tmp9);
+    let tmp204 = tmp73 * tmp203;
+    let tmp205 = z * tmp18;
+    let tmp206 = x - 4.0 * tmp88;
+    let tmp207 = tmp7 * (tmp18 + tmp7 * tmp206);
+    let tmp208 = 0.5 * (tmp30 * tmp45) - tmp57 * (y * tmp8);
+    let tmp209 = tmp143 / tmp178;
+    let tmp210 = tmp30 + tmp209;
+    let tmp211 = 3.0
         * (M
             * (tmp8
-                * ((tmp139 / tmp186
+                * ((tmp143 / tmp186
                     - 0.3333333333333333
                         * (tmp7
                             * (4.0
-                                * (tmp20 * ((tmp33 * tmp139 + 6.0 * (y * tmp188)) / tmp115))
+                                * (tmp20 * ((tmp45 * tmp143 + 6.0 * (y * tmp188)) / tmp112))
                                 / tmp11 + 12.0 * (y * tmp190)))) / tmp11)));
-    let tmp207 = tmp18 * tmp206;
-    let tmp208 = 2.0 * (tmp42 - tmp48) - 4.0 * (tmp22 * ((tmp36 + y * tmp193) / tmp12));
-    let tmp209 = tmp179 - y * 0.5;
-    let tmp210 = 2.0
-        * (tmp31
-            * ((tmp31 * tmp46 + 4.0 * (tmp22 * (tmp33 * (tmp209 / tmp12)))) / tmp32));
-    let tmp211 = 8.0 * (tmp3 * ((y / tmp175 - 0.25 * (tmp29 / tmp7)) / tmp7));
-    let tmp212 = tmp174 + tmp100 * tmp200
-        + 0.5
-            * (2.0 * (tmp41 * tmp141 - (tmp207 - tmp46 * tmp60) / tmp9)
-                - 16.0
-                    * (((tmp7
-                        * (tmp177
-                            - 2.0
-                                * ((tmp22
-                                    * (tmp101 * tmp201
-                                        + 0.125
-                                            * (tmp33 * (tmp60 + (tmp146 + 2.0 * (y * tmp202)) / tmp12)))
-                                    + 0.25 * (tmp18 * tmp203)) / tmp9))
-                        + 0.125 * (x * (tmp33 * tmp205))) / tmp9
-                        + 0.25 * (z * (tmp117 + x * tmp205))) / tmp12) - tmp73 * tmp208
-                + (tmp83 * tmp210 + tmp93 * tmp211));
-    let tmp213 = tmp199 + tmp212;
-    let tmp214 = tmp8 * (z / tmp175);
-    let tmp215 = tmp22 + x * (tmp183 + tmp16 * 2.0);
-    let tmp216 = tmp23 * tmp46;
-    let tmp217 = tmp41 * tmp112 + tmp100 * tmp197
-        - (tmp91 * tmp173 + (tmp18 * tmp191 - tmp216) / tmp9)
-        + 0.5
-            * (tmp106 * tmp172 + (tmp28 * tmp170 + tmp78 * tmp171)
-                - (tmp73 * tmp194 + tmp83 * tmp166 - tmp93 * tmp198))
-        - 8.0
+    let tmp212 = tmp18 * tmp211;
+    let tmp213 = 2.0 * (tmp53 - tmp59) - 4.0 * (tmp22 * ((tmp48 + y * tmp193) / tmp12));
+    let tmp214 = 8.0 * (tmp3 * ((y / tmp178 - 0.25 * (tmp30 / tmp7)) / tmp7));
+    let tmp215 = 2.0 * (tmp52 * tmp145 - (tmp212 - tmp41 * tmp57) / tmp9)
+        - 16.0
             * (((tmp7
-                * (tmp1 * tmp214
+                * (tmp179
                     - 2.0
                         * ((tmp22
-                            * (tmp176 * (tmp18 * tmp25)
+                            * (tmp123 * tmp205
                                 + 0.125
-                                    * (tmp33 * (tmp23 + (tmp123 + 2.0 * (x * tmp202)) / tmp12)))
+                                    * (tmp45 * (tmp41 + (tmp149 + 2.0 * (y * tmp207)) / tmp12)))
+                            + 0.25 * (tmp18 * tmp208)) / tmp9))
+                + 0.125 * (x * (tmp45 * tmp210))) / tmp9
+                + 0.25 * (z * (y * tmp16 + x * tmp210))) / tmp12) - tmp75 * tmp213
+        + (tmp85 * tmp140 + tmp98 * tmp214);
+    let tmp216 = tmp22 * (tmp176 + tmp204 / tmp24) + 0.5 * (tmp201 + tmp215);
+    let tmp217 = tmp202 + tmp216;
+    let tmp218 = tmp8 * (z / tmp178);
+    let tmp219 = tmp22 + x * (tmp183 + tmp16 * 2.0);
+    let tmp220 = tmp23 * tmp57;
+    let tmp221 = 0.5
+        * (tmp127 * tmp197 + (tmp29 * tmp199 + tmp80 * tmp200)
+            - (tmp75 * tmp194 + tmp85 * tmp170 - tmp98 * tmp195))
+        + (z * ((tmp109 - tmp174 * (tmp22 * tmp95)) / tmp7)
+            - (tmp18 * (tmp191 - tmp74 * tmp90) - tmp220) / tmp9)
+        - 8.0
+            * (((tmp7
+                * (tmp1 * tmp218
+                    - 2.0
+                        * ((tmp22
+                            * (tmp26 * tmp205
+                                + 0.125
+                                    * (tmp45 * (tmp23 + (tmp119 + 2.0 * (x * tmp207)) / tmp12)))
                             + 0.25 * (tmp18 * tmp182)) / tmp9))
-                + 0.125 * (tmp33 * (tmp22 + x * tmp184))) / tmp9 + 0.25 * (z * tmp215))
+                + 0.125 * (tmp45 * (tmp22 + x * tmp184))) / tmp9 + 0.25 * (z * tmp219))
                 / tmp12);
-    let tmp218 = j1 * tmp217;
-    let tmp219 = tmp33 * tmp33;
-    let tmp220 = 2.0 * (tmp0 + tmp7 * (tmp7 + 2.0 * (z * tmp33 / tmp12)));
-    let tmp221 = 2.0 * (tmp4 * tmp33 / tmp12)
-        + 12.0 * (tmp7 * (z * 0.3333333333333333 - tmp34 / tmp12));
-    let tmp222 = tmp12 / tmp221;
-    let tmp223 = tmp220 + tmp33 / tmp222;
-    let tmp224 = 6.0
+    let tmp222 = j1 * tmp221;
+    let tmp223 = 1.0 / (tmp178 * (tmp7 / tmp45));
+    let tmp224 = 4.0 * ((tmp22 - z * (tmp57 + tmp223)) / tmp7);
+    let tmp225 = tmp22 * tmp32;
+    let tmp226 = 1.0 / tmp8 + 2.0 * (1.0 / tmp9);
+    let tmp227 = tmp214
+        + 4.0
+            * ((tmp225 / tmp7
+                + z
+                    * (tmp22 * (tmp45 * ((y / tmp7 - tmp32 * tmp226) / tmp12))
+                        - tmp137 / tmp7)) / tmp9);
+    let tmp228 = 4.0 * (z * ((tmp22 - z * (tmp223 + 0.5 * tmp57)) / tmp8));
+    let tmp229 = x * z;
+    let tmp230 = 2.0 * (tmp4 * tmp45 / tmp12)
+        + 12.0 * (tmp7 * (z * 0.3333333333333333 - tmp46 / tmp12));
+    let tmp231 = x * tmp230;
+    let tmp232 = x * tmp45;
+    let tmp233 = 1.0 / (tmp9 / tmp46);
+    let tmp234 = 0.25 * tmp230 - tmp233;
+    let tmp235 = 2.0 * (tmp0 + tmp7 * (tmp7 + 2.0 * (z * tmp45 / tmp12)));
+    let tmp236 = tmp12 / tmp230;
+    let tmp237 = 1.0 + z / tmp236;
+    let tmp238 = z / tmp8;
+    let tmp239 = tmp57 * (tmp89 / tmp9);
+    let tmp240 = tmp230 / tmp12;
+    let tmp241 = tmp20
+        * ((0.25
+            * (tmp7
+                * ((tmp55
+                    - tmp20 * (0.25 * (tmp7 * (tmp189 - 0.5 * tmp240)) - tmp54)
+                        * 10.666666666666666) / tmp11 - tmp240)) - tmp54) / tmp12
+            / tmp11);
+    let tmp242 = M * (x * tmp241) * 24.0;
+    let tmp243 = tmp45 * tmp45;
+    let tmp244 = tmp235 + tmp45 / tmp236;
+    let tmp245 = 6.0
         * (M
             * (tmp7
-                * ((tmp219 / tmp115
+                * ((tmp243 / tmp112
                     + tmp7
                         * ((0.3333333333333333
                             * (tmp7
-                                * (tmp44 * tmp44 / tmp11 - tmp0
+                                * (tmp55 * tmp55 / tmp11 - tmp0
                                     - 6.0
                                         * (tmp8
-                                            * ((tmp219 / tmp12 + 0.3333333333333333 * (tmp7 * tmp223))
-                                                / tmp12)))) - tmp33 * tmp44 / tmp12) / tmp11
-                            + 0.5 * (tmp223 / tmp12))) / tmp11)));
-    let tmp225 = tmp7 / tmp33;
-    let tmp226 = 1.0 / (tmp175 * tmp225);
-    let tmp227 = 4.0 * ((tmp22 - z * (tmp46 + tmp226)) / tmp7);
-    let tmp228 = tmp32 / tmp31;
-    let tmp229 = tmp33 / tmp175;
-    let tmp230 = 4.0 * (tmp82 / tmp7)
-        - 8.0
-            * (z
-                * (tmp229 / tmp228
-                    + 0.25
-                        * ((tmp42
-                            - 2.0
-                                * (tmp22 * ((2.0 * tmp40 - 1.0 / (tmp47 * tmp225)) / tmp12)
-                                    - tmp48)) / tmp7)));
-    let tmp231 = 4.0 * (z * ((tmp22 - z * (tmp226 + 0.5 * tmp46)) / tmp8));
-    let tmp232 = tmp18 / tmp32;
-    let tmp233 = 4.0 * (tmp79 / tmp7)
-        - 8.0
-            * (z
-                * (tmp229 * tmp232
-                    + 0.25
-                        * ((tmp67
-                            - 2.0
-                                * (tmp22 * ((2.0 * tmp66 - tmp24 / tmp225) / tmp12)
-                                    - tmp68)) / tmp7)));
-    let tmp234 = x * tmp221;
-    let tmp235 = x * tmp33;
-    let tmp236 = 1.0 / (tmp9 / tmp34);
-    let tmp237 = 0.25 * tmp221 - tmp236;
-    let tmp238 = 1.0 + z / tmp222;
-    let tmp239 = z / tmp8;
-    let tmp240 = tmp46 * (tmp196 / tmp9);
-    let tmp241 = tmp221 / tmp12;
-    let tmp242 = tmp20
-        * ((0.25
-            * (tmp7
-                * ((tmp44
-                    - tmp20 * (0.25 * (tmp7 * (tmp189 - 0.5 * tmp241)) - tmp43)
-                        * 10.666666666666666) / tmp11 - tmp241)) - tmp43) / tmp12
-            / tmp11);
-    let tmp243 = M * (x * tmp242) * 24.0;
-    let tmp244 = tmp100 * tmp233 + (tmp16 - z * tmp243) / tmp7
-        - (tmp24 * tmp224 - tmp173 * tmp198)
-        + 0.5
-            * (tmp166 * tmp172 + (tmp170 * tmp194 + tmp171 * tmp197)
-                - (tmp93 * tmp231 + (tmp73 * tmp227 + tmp83 * tmp230)))
+                                            * ((tmp243 / tmp12 + 0.3333333333333333 * (tmp7 * tmp244))
+                                                / tmp12)))) - tmp45 * tmp55 / tmp12) / tmp11
+                            + 0.5 * (tmp244 / tmp12))) / tmp11)));
+    let tmp246 = tmp18 * tmp22;
+    let tmp247 = tmp195
+        + 4.0
+            * ((tmp246 / tmp7
+                + z
+                    * (tmp22 * (tmp45 * ((x / tmp7 - tmp18 * tmp226) / tmp12))
+                        - tmp87 / tmp7)) / tmp9);
+    let tmp248 = 0.5
+        * (tmp170 * tmp197 + (tmp194 * tmp199 + tmp90 * tmp200)
+            - (tmp98 * tmp228 + (tmp75 * tmp224 + tmp85 * tmp227)))
+        + ((tmp16 + z * (tmp195 * tmp198 - tmp242)) / tmp7
+            - tmp18 * ((tmp245 - tmp74 * tmp247) / tmp9))
         - 2.0
             * ((0.5
                 * (tmp22
-                    * ((tmp196 * tmp220
-                        - tmp33
+                    * ((tmp89 * tmp235
+                        - tmp45
                             * ((2.0
-                                * ((tmp18 * tmp33
-                                    + 2.0 * (tmp7 * (tmp235 + 2.0 * (tmp18 * tmp237)))) / tmp9)
-                                - tmp234) / tmp12)) / tmp9 + 2.0 * (x * tmp238))
-                    + tmp33 * (tmp16 * tmp239 - 2.0 * tmp240)) - tmp46 * tmp176)
+                                * ((tmp18 * tmp45
+                                    + 2.0 * (tmp7 * (tmp232 + 2.0 * (tmp18 * tmp234)))) / tmp9)
+                                - tmp231) / tmp12)) / tmp9 + 2.0 * (x * tmp237))
+                    + tmp45 * (tmp16 * tmp238 - 2.0 * tmp239)) - tmp57 * tmp229)
                 / tmp12);
-    let tmp245 = j3 * tmp244;
-    let tmp246 = tmp22 * tmp154;
-    let tmp247 = tmp16 * tmp170 - (tmp191 + tmp71 * tmp173 - tmp194 * tmp246)
+    let tmp249 = j3 * tmp248;
+    let tmp250 = tmp16 * tmp199 - (tmp191 + tmp22 * (tmp72 * tmp175 - tmp159 * tmp194))
+        + 0.5 * (tmp43 * tmp197 - (tmp90 * tmp160 + tmp161 * tmp170 - tmp162 * tmp195));
+    let tmp251 = j0 * tmp250;
+    let tmp252 = tmp22 * ((tmp32 * tmp171 - tmp18 * tmp204) / tmp9)
+        + 0.5 * (tmp196 - tmp215);
+    let tmp253 = tmp202 + tmp252;
+    let tmp254 = tmp16 * tmp75 - (tmp109 - tmp159 * (tmp22 * tmp29))
         + 0.5
-            * (0.0 * tmp171 + tmp62 * tmp172
-                - (tmp155 * tmp197 + tmp156 * tmp166 - tmp157 * tmp198));
-    let tmp248 = j0 * tmp247;
-    let tmp249 = tmp199 + (tmp199 - tmp212);
-    let tmp250 = tmp16 * tmp73 - (tmp112 + 0.0 * tmp100 - tmp154 * (tmp22 * tmp28))
-        + 0.5
-            * (tmp62 * tmp83 + tmp71 * tmp93
-                - (tmp91 * tmp157 + (tmp78 * tmp155 + tmp106 * tmp156)));
-    let tmp251 = k1 * (j0 * tmp250 - (tmp126 * j2 + j3 * tmp217));
-    let tmp252 = k0 * (j3 * tmp247 + (j1 * tmp250 + j2 * tmp158));
-    let tmp253 = z * tmp31;
-    let tmp254 = tmp22 + y * (tmp204 + 2.0 * tmp29);
-    let tmp255 = tmp46 * tmp130;
-    let tmp256 = tmp41 * tmp142 - tmp107 * tmp210
-        - (tmp134 * tmp173 + (tmp31 * tmp206 - tmp255) / tmp9)
-        + 0.5
-            * (tmp133 * tmp172 + (tmp132 * tmp170 + tmp137 * tmp171)
-                - (tmp64 * tmp208 - tmp81 * tmp200 - tmp92 * tmp211))
+            * (tmp43 * tmp85 + tmp72 * tmp98
+                - (tmp95 * tmp162 + (tmp80 * tmp160 + tmp127 * tmp161)));
+    let tmp255 = k1 * (j0 * tmp254 - (tmp129 * j2 + j3 * tmp221));
+    let tmp256 = k0 * (j3 * tmp250 + (j1 * tmp254 + j2 * tmp163));
+    let tmp257 = tmp22 + y * (tmp209 + 2.0 * tmp30);
+    let tmp258 = tmp57 * tmp133;
+    let tmp259 = 0.5
+        * (tmp136 * tmp197 + (tmp135 * tmp199 + tmp156 * tmp200)
+            - (tmp65 * tmp213 - tmp83 * tmp203 - tmp97 * tmp214))
+        + (z * ((tmp146 - tmp174 * (tmp22 * tmp141)) / tmp7)
+            - (tmp32 * (tmp211 + tmp64 * tmp140) - tmp258) / tmp9)
         - 8.0
             * (((tmp7
-                * (tmp2 * tmp214
+                * (tmp2 * tmp218
                     - 2.0
                         * ((tmp22
-                            * (tmp101 * tmp253
+                            * (tmp123 * tmp180
                                 + 0.125
-                                    * (tmp33
-                                        * (tmp130 + (tmp148 + 2.0 * (y * tmp181)) / tmp12)))
-                            + 0.25 * (tmp31 * tmp203)) / tmp9))
-                + 0.125 * (tmp33 * (tmp22 + y * tmp205))) / tmp9 + 0.25 * (z * tmp254))
+                                    * (tmp45
+                                        * (tmp133 + (tmp151 + 2.0 * (y * tmp181)) / tmp12)))
+                            + 0.25 * (tmp32 * tmp208)) / tmp9))
+                + 0.125 * (tmp45 * (tmp22 + y * tmp210))) / tmp9 + 0.25 * (z * tmp257))
                 / tmp12);
-    let tmp257 = j2 * tmp256;
-    let tmp258 = y * z;
-    let tmp259 = y * tmp221;
-    let tmp260 = y * tmp33;
-    let tmp261 = tmp46 * (tmp209 / tmp9);
-    let tmp262 = 24.0 * (M * (y * tmp242));
-    let tmp263 = tmp107 * tmp230 + (tmp29 - z * tmp262) / tmp7
-        - (tmp224 / tmp47 - tmp173 * tmp211)
-        + 0.5
-            * (tmp170 * tmp208 + tmp171 * tmp200 - tmp172 * tmp210
-                - (tmp64 * tmp227 + tmp92 * tmp231 - tmp81 * tmp233))
+    let tmp260 = j2 * tmp259;
+    let tmp261 = y * tmp230;
+    let tmp262 = y * tmp45;
+    let tmp263 = tmp57 * (tmp139 / tmp9);
+    let tmp264 = 24.0 * (M * (y * tmp241));
+    let tmp265 = 0.5
+        * (tmp199 * tmp213 + tmp200 * tmp203 - tmp140 * tmp197
+            - (tmp65 * tmp224 + tmp97 * tmp228 - tmp83 * tmp247))
+        + ((tmp30 + z * (tmp198 * tmp214 - tmp264)) / tmp7
+            - tmp32 * ((tmp245 - tmp64 * tmp227) / tmp9))
         - 2.0
             * ((0.5
                 * (tmp22
-                    * (2.0 * (y * tmp238)
-                        - (tmp33
+                    * (2.0 * (y * tmp237)
+                        - (tmp45
                             * ((2.0
-                                * ((tmp31 * tmp33
-                                    + 2.0 * (tmp7 * (tmp260 + 2.0 * (tmp31 * tmp237)))) / tmp9)
-                                - tmp259) / tmp12) + 2.0 * (tmp209 * tmp220)) / tmp9)
-                    + tmp33 * (tmp29 * tmp239 + 4.0 * tmp261)) - tmp46 * tmp258)
+                                * ((tmp32 * tmp45
+                                    + 2.0 * (tmp7 * (tmp262 + 2.0 * (tmp32 * tmp234)))) / tmp9)
+                                - tmp261) / tmp12) + 2.0 * (tmp139 * tmp235)) / tmp9)
+                    + tmp45 * (tmp30 * tmp238 + 4.0 * tmp263)) - tmp57 * tmp177)
                 / tmp12);
-    let tmp264 = j3 * tmp263;
-    let tmp265 = tmp29 * tmp170 - (tmp206 + tmp51 * tmp173 - tmp208 * tmp246)
+    let tmp266 = j3 * tmp265;
+    let tmp267 = tmp30 * tmp199 - (tmp211 + tmp22 * (tmp62 * tmp175 - tmp159 * tmp213))
+        - 0.5 * (tmp43 * tmp200 + (tmp160 * tmp203 - tmp140 * tmp161 - tmp162 * tmp214));
+    let tmp268 = j0 * tmp267;
+    let tmp269 = tmp216 - tmp252;
+    let tmp270 = tmp30 * tmp65 - (tmp146 - tmp159 * (tmp22 * tmp135))
         + 0.5
-            * (0.0 * tmp172 - tmp62 * tmp171
-                - (tmp155 * tmp200 - tmp156 * tmp210 - tmp157 * tmp211));
-    let tmp266 = j0 * tmp265;
-    let tmp267 = tmp212 + (tmp212 - tmp199);
-    let tmp268 = tmp29 * tmp64 - (tmp142 + 0.0 * tmp107 - tmp154 * (tmp22 * tmp132))
-        + 0.5
-            * (tmp62 * tmp81 + tmp51 * tmp92
-                - (tmp134 * tmp157 + (tmp137 * tmp155 + tmp133 * tmp156)));
-    let tmp269 = k0 * (j3 * tmp265 + (j1 * tmp158 + j2 * tmp268));
-    let tmp270 = k2 * (j0 * tmp268 + j1 * tmp152 - j3 * tmp256);
-    let tmp271 = 0.5
-        * (tmp167 * tmp171 + tmp168 * tmp172
-            - (tmp157 * tmp231 + (tmp155 * tmp233 + tmp156 * tmp230)))
-        - (tmp46 * tmp170 + (tmp224 + 0.0 * tmp173 - tmp227 * tmp246));
-    let tmp272 = k0 * (j3 * tmp271 + (j1 * tmp247 + j2 * tmp265));
-    let tmp273 = k3 * (j2 * tmp263 + (j0 * tmp271 + j1 * tmp244));
-    let tmp274 = k1
-        * (tmp251
-            + (k2 * (tmp127 - (tmp153 + j3 * tmp213) + 2.0 * tmp159)
-                + k3 * (tmp218 + j2 * tmp249 - tmp245 + 2.0 * tmp248)) - tmp252)
-        + k2 * (k3 * (tmp257 + j1 * tmp267 - tmp264 + 2.0 * tmp266) + tmp270 - tmp269)
-        - k3 * (tmp272 - tmp273);
-    let tmp275 = 0.5
-        * ((tmp18 * tmp197 + tmp31 * tmp166) / tmp9 - tmp41 * tmp198 - tmp194);
-    let tmp276 = 2.0 * (tmp22 * tmp275) - 0.5 * tmp194;
-    let tmp277 = 0.5 * (tmp41 * tmp91 + (tmp18 * tmp78 + tmp31 * tmp106) / tmp9 - tmp28);
-    let tmp278 = 2.0 * (tmp22 * tmp277) - 0.5 * tmp28;
-    let tmp279 = 0.5 * tmp197 - 2.0 * (tmp79 * tmp275);
-    let tmp280 = 0.5 * tmp78 - 2.0 * (tmp79 * tmp277);
-    let tmp281 = 0.5 * tmp166 - 2.0 * (tmp82 * tmp275);
-    let tmp282 = 0.5 * tmp106 - 2.0 * (tmp82 * tmp277);
-    let tmp283 = 0.5 * tmp198 + 2.0 * (tmp86 * tmp275);
-    let tmp284 = 0.5 * tmp91 - 2.0 * (tmp86 * tmp277);
-    let tmp285 = tmp18 * tmp31;
-    let tmp286 = tmp55 - tmp54;
-    let tmp287 = tmp7 * tmp286;
-    let tmp288 = 0.16666666666666666 * (tmp33 * tmp56);
-    let tmp289 = tmp119 - tmp146;
-    let tmp290 = 0.5 * (z * tmp289);
-    let tmp291 = tmp18 * tmp18;
-    let tmp292 = (tmp33 + 6.0 * (tmp8 * (z * 0.6666666666666666 - tmp37))) / tmp9;
-    let tmp293 = y * tmp23;
-    let tmp294 = tmp60 - 2.0 * tmp59;
-    let tmp295 = z * tmp29;
-    let tmp296 = tmp46 * tmp179;
-    let tmp297 = z * tmp16;
-    let tmp298 = 2.0 * (tmp46 * tmp195);
-    let tmp299 = tmp146 - tmp119;
-    let tmp300 = tmp299 / tmp12;
-    let tmp301 = tmp289 / tmp12;
-    let tmp302 = tmp19 + tmp22 * tmp23;
-    let tmp303 = 0.25 * tmp109;
-    let tmp304 = 0.25 * tmp139;
-    let tmp305 = (tmp30 + tmp304) / tmp12;
-    let tmp306 = 2.0 * (tmp8 * ((y + 4.0 * (tmp1 * tmp305)) / tmp12))
-        - 2.0 * (y * (tmp8 * ((1.0 + 4.0 * (x * ((tmp17 + tmp303) / tmp12))) / tmp12)));
-    let tmp307 = 0.5
-        * (tmp99 * tmp283 + (tmp85 * tmp281 + (tmp77 * tmp276 + tmp103 * tmp279))
-            - (tmp208 * tmp278 + tmp200 * tmp280 - tmp210 * tmp282 - tmp211 * tmp284))
+            * (tmp43 * tmp83 + tmp62 * tmp97
+                - (tmp141 * tmp162 + (tmp156 * tmp160 + tmp136 * tmp161)));
+    let tmp271 = k0 * (j3 * tmp267 + (j1 * tmp163 + j2 * tmp270));
+    let tmp272 = k2 * (j0 * tmp270 + j1 * tmp157 - j3 * tmp259);
+    let tmp273 = 0.5
+        * (tmp172 * tmp200 + tmp173 * tmp197
+            - (tmp162 * tmp228 + (tmp160 * tmp247 + tmp161 * tmp227)))
+        - (tmp57 * tmp199 + (tmp245 - tmp224 * (tmp22 * tmp159)));
+    let tmp274 = k0 * (j3 * tmp273 + (j1 * tmp250 + j2 * tmp267));
+    let tmp275 = k3 * (j2 * tmp265 + (j0 * tmp273 + j1 * tmp248));
+    let tmp276 = k1
+        * (tmp255
+            + (k2 * (tmp130 - (tmp158 + j3 * tmp217) + 2.0 * tmp164)
+                + k3 * (tmp222 + j2 * tmp253 - tmp249 + 2.0 * tmp251)) - tmp256)
+        + k2 * (k3 * (tmp260 + j1 * tmp269 - tmp266 + 2.0 * tmp268) + tmp272 - tmp271)
+        - k3 * (tmp274 - tmp275);
+    let tmp277 = 0.5
+        * ((tmp18 * tmp90 + tmp32 * tmp170) / tmp9 - tmp52 * tmp195 - tmp194);
+    let tmp278 = 2.0 * (tmp22 * tmp277) - 0.5 * tmp194;
+    let tmp279 = 0.5 * (tmp52 * tmp95 + (tmp18 * tmp80 + tmp32 * tmp127) / tmp9 - tmp29);
+    let tmp280 = 2.0 * (tmp22 * tmp279) - 0.5 * tmp29;
+    let tmp281 = 0.5 * tmp90 - 2.0 * (tmp81 * tmp277);
+    let tmp282 = 0.5 * tmp80 - 2.0 * (tmp81 * tmp279);
+    let tmp283 = 0.5 * tmp170 - 2.0 * (tmp84 * tmp277);
+    let tmp284 = 0.5 * tmp127 - 2.0 * (tmp84 * tmp279);
+    let tmp285 = 0.5 * tmp195 + 2.0 * (tmp96 * tmp277);
+    let tmp286 = 0.5 * tmp95 - 2.0 * (tmp96 * tmp279);
+    let tmp287 = x * tmp16;
+    let tmp288 = tmp18 * tmp32;
+    let tmp289 = tmp36 - tmp35;
+    let tmp290 = tmp7 * tmp289;
+    let tmp291 = 0.16666666666666666 * (tmp37 * tmp45);
+    let tmp292 = 0.3333333333333333 * (z * tmp289);
+    let tmp293 = tmp115 - tmp149;
+    let tmp294 = 0.5 * (z * tmp293);
+    let tmp295 = tmp18 * tmp18;
+    let tmp296 = (tmp45 + 6.0 * (tmp8 * (z * 0.6666666666666666 - tmp49))) / tmp9;
+    let tmp297 = tmp41 - 2.0 * tmp40;
+    let tmp298 = z * tmp30;
+    let tmp299 = tmp57 * tmp138;
+    let tmp300 = z * tmp16;
+    let tmp301 = 2.0 * (tmp57 * tmp88);
+    let tmp302 = tmp23 * tmp32;
+    let tmp303 = (tmp149 - tmp115) / tmp12;
+    let tmp304 = tmp293 / tmp12;
+    let tmp305 = 2.0 * tmp118;
+    let tmp306 = tmp19 + tmp22 * tmp23;
+    let tmp307 = 0.25 * tmp143;
+    let tmp308 = (tmp31 + tmp307) / tmp12;
+    let tmp309 = 0.25 * tmp106;
+    let tmp310 = 2.0 * (tmp8 * ((y + 4.0 * (tmp1 * tmp308)) / tmp12))
+        - 2.0 * (y * (tmp8 * ((1.0 + 4.0 * (x * ((tmp17 + tmp309) / tmp12))) / tmp12)));
+    let tmp311 = 0.5
+        * (tmp104 * tmp285 + (tmp86 * tmp283 + (tmp79 * tmp278 + tmp125 * tmp281))
+            - (tmp213 * tmp280 + tmp203 * tmp282 - tmp140 * tmp284 - tmp214 * tmp286))
         + 8.0
             * ((((tmp7
                 * (tmp7
-                    * (tmp16 * tmp178
+                    * (tmp180 * tmp287
                         + tmp22
                             * ((x
-                                * (tmp290 - tmp96
+                                * (tmp294 - tmp101
                                     - 6.0
                                         * (tmp7
                                             * ((tmp7
-                                                * (0.6666666666666666 * (z * (tmp285 - tmp287)) - tmp96)
-                                                + tmp288) / tmp9 - 0.3333333333333333 * tmp161)))
-                                + y * (tmp291 * tmp292)) / tmp12
-                                - 0.5 * (z * (tmp293 + x * tmp294 - tmp31)))
+                                                * (0.6666666666666666 * (z * (tmp288 - tmp290)) - tmp101)
+                                                + tmp291) / tmp9 + tmp292))) + y * (tmp295 * tmp296))
+                                / tmp12 - 0.5 * (z * (y * tmp23 + x * tmp297 - tmp32)))
                         - 0.5
                             * (tmp18
-                                * (x * (tmp295 - 2.0 * tmp296) + y * (tmp297 + tmp298))))
+                                * (x * (tmp298 - 2.0 * tmp299) + y * (tmp300 + tmp301))))
                     - 0.5
-                        * (tmp33
-                            * ((tmp105
-                                + tmp18 * (tmp52 + tmp22 * (tmp147 - tmp300) - tmp53))
+                        * (tmp45
+                            * ((tmp22 * tmp302
+                                + tmp18 * (tmp33 + tmp22 * (tmp150 - tmp303) - tmp34))
                                 / tmp9)))
                 + 0.125
-                    * (tmp33
-                        * (x * tmp151
-                            + (tmp118
+                    * (tmp45
+                        * (x * tmp153
+                            + (tmp114
                                 + tmp22
-                                    * (x * (tmp147 - (2.0 * tmp146 - tmp119) / tmp12)
-                                        + (tmp31 + tmp124)))))) / tmp9
+                                    * (x * (tmp150 - (2.0 * tmp149 - tmp115) / tmp12)
+                                        + (tmp32 + tmp121)))))) / tmp9
                 + 0.25
                     * (z
-                        * (tmp22 * tmp31
-                            - (x
-                                * (tmp53 - tmp22 * (tmp301 + 2.0 * tmp122) - 2.0 * tmp52)
-                                + y * tmp302)))) / tmp12
+                        * (tmp225
+                            - (x * (tmp34 - tmp22 * (tmp304 + tmp305) - 2.0 * tmp33)
+                                + y * tmp306)))) / tmp12
                 + 0.125
                     * (z
-                        * ((tmp22 * tmp306 + (tmp16 * tmp294 + (tmp114 + tmp18 * tmp141))
-                            - tmp113) / tmp7)
-                        + (tmp18 * (tmp192 - tmp46 * tmp147 - tmp207) - tmp46 * tmp104)
+                        * ((tmp22 * tmp310 + (tmp16 * tmp297 + (tmp111 + tmp18 * tmp145))
+                            - tmp110) / tmp7)
+                        + (tmp18 * (tmp192 - tmp57 * tmp150 - tmp212) - tmp57 * tmp302)
                             / tmp9)) / tmp9);
-    let tmp308 = 0.5 * ((tmp18 * tmp103 + tmp31 * tmp85) / tmp9 - tmp41 * tmp99 - tmp77);
-    let tmp309 = 2.0 * (tmp22 * tmp308) - 0.5 * tmp77;
-    let tmp310 = 0.5 * tmp103 - 2.0 * (tmp79 * tmp308);
-    let tmp311 = 0.5 * tmp85 - 2.0 * (tmp82 * tmp308);
-    let tmp312 = 0.5 * tmp99 + 2.0 * (tmp86 * tmp308);
-    let tmp313 = tmp187 + 0.5 * tmp33;
-    let tmp314 = 0.16666666666666666 * tmp221 - tmp236;
-    let tmp315 = z * tmp109;
-    let tmp316 = tmp18 * tmp221;
-    let tmp317 = x * y;
-    let tmp318 = tmp31 / tmp7 - y;
-    let tmp319 = tmp33 + 0.5 * (tmp7 * tmp221);
-    let tmp320 = tmp115 / tmp22;
-    let tmp321 = 0.5
-        * (tmp211 * tmp283 + (tmp208 * tmp276 + tmp200 * tmp279) - tmp210 * tmp281
-            - (tmp230 * tmp311 + (tmp227 * tmp309 + tmp233 * tmp310) - tmp231 * tmp312))
-        - (tmp94 * tmp224
-            - (tmp22 * tmp75
-                + (tmp76
+    let tmp312 = 0.5
+        * ((tmp18 * tmp125 + tmp32 * tmp86) / tmp9 - tmp52 * tmp104 - tmp79);
+    let tmp313 = 2.0 * (tmp22 * tmp312) - 0.5 * tmp79;
+    let tmp314 = 0.5 * tmp125 - 2.0 * (tmp81 * tmp312);
+    let tmp315 = 0.5 * tmp86 - 2.0 * (tmp84 * tmp312);
+    let tmp316 = 0.5 * tmp104 + 2.0 * (tmp96 * tmp312);
+    let tmp317 = tmp187 + 0.5 * tmp45;
+    let tmp318 = 0.16666666666666666 * tmp230 - tmp233;
+    let tmp319 = z * tmp106;
+    let tmp320 = tmp18 * tmp230;
+    let tmp321 = x * y;
+    let tmp322 = tmp32 / tmp7 - y;
+    let tmp323 = tmp45 + 0.5 * (tmp7 * tmp230);
+    let tmp324 = tmp112 / tmp22;
+    let tmp325 = 0.5
+        * (tmp214 * tmp285 + (tmp213 * tmp278 + tmp203 * tmp281) - tmp140 * tmp283
+            - (tmp227 * tmp315 + (tmp224 * tmp313 + tmp247 * tmp314) - tmp228 * tmp316))
+        - (tmp99 * tmp245
+            - (tmp22 * tmp77
+                + (tmp78
                     + z
                         * (tmp192
-                            + tmp22 * (4.0 * (x * (y * (tmp7 * (tmp319 / tmp115)))))
-                            - tmp18 * tmp262 - tmp46 * tmp75))) / tmp7
+                            + tmp22 * (4.0 * (x * (y * (tmp7 * (tmp323 / tmp112)))))
+                            - tmp18 * tmp264 - tmp57 * tmp77))) / tmp7
             + 2.0
                 * ((tmp22
-                    * (0.5 * (z * (tmp33 * (tmp75 / tmp8)))
+                    * (0.5 * (z * (tmp45 * (tmp77 / tmp8)))
                         + (2.0
-                            * ((0.25 * (tmp74 * tmp220)
-                                + (tmp7 * (tmp97 - tmp94 * tmp220)
-                                    + 0.5 * (z * (tmp33 * tmp75)))) / tmp9)
-                            + (tmp74
+                            * ((0.25 * (tmp76 * tmp235)
+                                + (tmp7 * (tmp102 - tmp99 * tmp235)
+                                    + 0.5 * (z * (tmp45 * tmp77)))) / tmp9)
+                            + (tmp76
                                 + 8.0
                                     * ((0.125
                                         * (z
-                                            * (tmp18 * tmp259
+                                            * (tmp18 * tmp261
                                                 + 2.0
                                                     * (tmp7
-                                                        * (tmp195 * tmp259
-                                                            + 2.0 * (x * (z * (tmp31 + 2.0 * (tmp7 * tmp209))))))))
-                                        - tmp33
+                                                        * (tmp88 * tmp261
+                                                            + 2.0 * (x * (z * (tmp32 + 2.0 * (tmp7 * tmp139))))))))
+                                        - tmp45
                                             * ((tmp7
-                                                * ((tmp18 * (y * tmp313 + tmp31 * tmp314 * 1.5)
-                                                    + x * (tmp31 * tmp313)) / tmp9
-                                                    - 0.25 * (z * (tmp55 - x * (tmp31 - 2.0 * tmp30))))
+                                                * ((tmp32 * (x * tmp317 + tmp18 * tmp318 * 1.5)
+                                                    + y * (tmp18 * tmp317)) / tmp9
+                                                    - 0.25 * (z * (tmp36 - x * (tmp32 - 2.0 * tmp31))))
                                                 + 0.125
-                                                    * (tmp31 * (2.0 * (tmp24 * tmp33) - tmp315 - 0.5 * tmp234))
-                                                - y * (tmp316 + 2.0 * tmp235) * 0.0625) / tmp9
+                                                    * (tmp32 * (2.0 * (tmp45 / tmp24) - tmp319 - 0.5 * tmp231))
+                                                - y * (tmp320 + 2.0 * tmp232) * 0.0625) / tmp9
                                                 - 0.25
                                                     * (z
-                                                        * (tmp317 - (tmp54 - 0.25 * (tmp109 * tmp318)) / tmp7))))
+                                                        * (tmp321 - (tmp35 - 0.25 * (tmp106 * tmp322)) / tmp7))))
                                         / tmp12))))
-                    - tmp33 * (tmp46 * ((tmp54 - 4.0 * (tmp18 * tmp180)) / tmp9))
+                    - tmp45 * (tmp57 * ((tmp36 + tmp32 * tmp206) / tmp9))
                     - 0.5
                         * (z
                             * (2.0
-                                * (tmp46 * (x * (tmp31 * tmp89) + y * (tmp18 * tmp89)))
-                                - tmp33
-                                    * ((tmp16 * tmp318 + tmp29 * (tmp18 / tmp7 - x)) / tmp7
-                                        + 2.0 * (tmp76 / tmp9))))) / tmp12)) / tmp9
+                                * (tmp57 * (x * (tmp32 * tmp93) + y * (tmp18 * tmp93)))
+                                - tmp45
+                                    * ((tmp16 * tmp322 + tmp30 * (tmp18 / tmp7 - x)) / tmp7
+                                        + 2.0 * (tmp78 / tmp9))))) / tmp12)) / tmp9
         - 8.0
             * (tmp3
-                * (tmp317 / tmp320
-                    + 0.125 * ((tmp116 / tmp7 - 4.0 * (tmp185 / tmp12)) / tmp7)));
-    let tmp322 = tmp31 * tmp31;
-    let tmp323 = tmp60 - 0.5 * tmp59;
-    let tmp324 = tmp128 + tmp22 * tmp130;
-    let tmp325 = 2.0 * (x * (tmp8 * ((1.0 + 4.0 * (y * tmp305)) / tmp12)))
-        - 2.0 * (tmp8 * ((tmp2 * tmp109 / tmp12 + x * (1.0 + 4.0 * tmp129)) / tmp12));
-    let tmp326 = 0.5
-        * (tmp133 * tmp281 + (tmp132 * tmp276 + tmp137 * tmp279) - tmp134 * tmp283
-            - (tmp211 * tmp312 + (tmp208 * tmp309 + tmp200 * tmp310) - tmp210 * tmp311))
+                * (tmp321 / tmp324
+                    + 0.125 * ((tmp113 / tmp7 - 4.0 * (tmp185 / tmp12)) / tmp7)));
+    let tmp326 = tmp32 * tmp32;
+    let tmp327 = x * tmp133;
+    let tmp328 = tmp41 - 0.5 * tmp40;
+    let tmp329 = tmp131 + tmp22 * tmp133;
+    let tmp330 = 2.0
+        * (tmp8 * ((tmp2 * tmp106 / tmp12 + x * (1.0 + 4.0 * tmp132)) / tmp12));
+    let tmp331 = 2.0 * (x * (tmp8 * ((1.0 + 4.0 * (y * tmp308)) / tmp12)));
+    let tmp332 = 0.5
+        * (tmp136 * tmp283 + (tmp135 * tmp278 + tmp156 * tmp281) - tmp141 * tmp285
+            - (tmp214 * tmp316 + (tmp213 * tmp313 + tmp203 * tmp314) - tmp140 * tmp315))
         - 8.0
             * ((((tmp7
                 * (tmp7
-                    * (tmp201 * (y * tmp29)
+                    * (tmp34 * tmp177
                         + tmp22
-                            * ((x * (tmp292 * tmp322)
+                            * ((x * (tmp296 * tmp326)
                                 - y
-                                    * (tmp290
-                                        + (tmp96
+                                    * (tmp294
+                                        + (tmp101
                                             + 6.0
                                                 * (tmp7
                                                     * ((tmp7
-                                                        * (0.6666666666666666 * (z * (tmp285 + tmp287)) - tmp96)
-                                                        - tmp288) / tmp9 - 0.3333333333333333 * (z * tmp286))))))
-                                / tmp12
-                                + 0.5 * (z * (tmp18 - x * tmp130 + 2.0 * (y * tmp323))))
-                        - tmp31
-                            * (x * (tmp296 + 0.5 * tmp295)
-                                + 0.5 * (y * (tmp297 - tmp298))))
+                                                        * (0.6666666666666666 * (z * (tmp288 + tmp290)) - tmp101)
+                                                        - tmp291) / tmp9 - tmp292))))) / tmp12
+                                + 0.5 * (z * (tmp18 - tmp327 + 2.0 * (y * tmp328))))
+                        - tmp32
+                            * (x * (tmp299 + 0.5 * tmp298)
+                                + 0.5 * (y * (tmp300 - tmp301))))
                     - 0.5
-                        * (tmp33
-                            * ((tmp136
-                                - tmp31
-                                    * (tmp164 + 2.0 * (tmp22 * (tmp122 - 0.5 * tmp300))))
+                        * (tmp45
+                            * ((tmp22 * tmp154
+                                - tmp32
+                                    * (tmp168 + 2.0 * (tmp22 * (tmp118 - 0.5 * tmp303))))
                                 / tmp9)))
                 + 0.125
-                    * (tmp33
-                        * (tmp145
+                    * (tmp45
+                        * (tmp148
                             + tmp22
-                                * (tmp18 + tmp150
-                                    - 2.0 * (y * (tmp122 - (0.5 * tmp146 - tmp119) / tmp12)))
-                            - 2.0 * (y * tmp125)))) / tmp9
+                                * (tmp18 + tmp152
+                                    - 2.0 * (y * (tmp118 - (0.5 * tmp149 - tmp115) / tmp12)))
+                            - 2.0 * (y * tmp122)))) / tmp9
                 + 0.25
                     * (z
-                        * (tmp18 * tmp22 - x * tmp324
+                        * (tmp246 - x * tmp329
                             + 2.0
                                 * (y
-                                    * (tmp53 - tmp22 * (0.5 * (tmp147 + tmp301))
-                                        - 0.5 * tmp52))))) / tmp12
+                                    * (tmp34 - tmp22 * (0.5 * (tmp150 + tmp304))
+                                        - 0.5 * tmp33))))) / tmp12
                 - 0.125
                     * (z
-                        * ((tmp143 + tmp22 * tmp325 - (tmp138 + tmp31 * tmp116)
-                            + 2.0 * (tmp29 * tmp323)) / tmp7)
-                        + (tmp46 * tmp135
-                            + tmp31 * (tmp192 - tmp207 - 2.0 * (tmp46 * tmp122)))
+                        * ((tmp147 + tmp22 * (tmp331 - tmp330)
+                            - (tmp142 + tmp32 * tmp113) + 2.0 * (tmp30 * tmp328)) / tmp7)
+                        + (tmp57 * tmp154
+                            + tmp32 * (tmp192 - tmp212 - 2.0 * (tmp57 * tmp118)))
                             / tmp9)) / tmp9);
-    let tmp327 = k0 * tmp267 + (k1 * tmp307 + k2 * tmp326) - k3 * tmp321;
-    let tmp328 = tmp221 + 4.0 * (tmp7 * (z - 2.0 * tmp37));
-    let tmp329 = 8.0 * tmp236 - tmp221;
-    let tmp330 = (tmp33 + 6.0 * (tmp7 * tmp314)) / tmp9;
-    let tmp331 = tmp7 * tmp220;
-    let tmp332 = 1.0 + 0.5 * ((tmp220 + tmp8 * 4.0) / tmp9);
-    let tmp333 = 1.0 / tmp7;
-    let tmp334 = 1.0 / tmp8 + 2.0 * (1.0 / tmp9);
-    let tmp335 = tmp46 * tmp89;
-    let tmp336 = tmp33 * tmp334;
-    let tmp337 = tmp7 * (tmp319 / tmp12);
-    let tmp338 = 0.5
-        * (tmp198 * tmp283 + (tmp166 * tmp281 + (tmp194 * tmp276 + tmp197 * tmp279))
-            - (tmp231 * tmp284
-                + (tmp230 * tmp282 + (tmp227 * tmp278 + tmp233 * tmp280))))
-        - (tmp224 * tmp291 / tmp9
+    let tmp333 = k0 * tmp269 + (k1 * tmp311 + k2 * tmp332) - k3 * tmp325;
+    let tmp334 = tmp230 + 4.0 * (tmp7 * (z - 2.0 * tmp49));
+    let tmp335 = 8.0 * tmp233 - tmp230;
+    let tmp336 = (tmp45 + 6.0 * (tmp7 * tmp318)) / tmp9;
+    let tmp337 = tmp44 / (tmp7 * tmp235);
+    let tmp338 = 1.0 + 0.5 * ((tmp235 + tmp8 * 4.0) / tmp9);
+    let tmp339 = 1.0 / tmp7;
+    let tmp340 = tmp57 * tmp93;
+    let tmp341 = tmp45 * tmp226;
+    let tmp342 = tmp7 * (tmp323 / tmp12);
+    let tmp343 = 0.5
+        * (tmp195 * tmp285 + (tmp170 * tmp283 + (tmp194 * tmp278 + tmp90 * tmp281))
+            - (tmp228 * tmp286
+                + (tmp227 * tmp284 + (tmp224 * tmp280 + tmp247 * tmp282))))
+        - (tmp245 * tmp295 / tmp9
             + 2.0
                 * ((2.0
                     * (tmp18
-                        * (z * (0.5 * (tmp16 * tmp336) - x * tmp335) - tmp33 * tmp240))
-                    - (tmp67 * tmp235
+                        * (z * (0.5 * (tmp16 * tmp341) - x * tmp340) - tmp45 * tmp239))
+                    - (tmp287 * (tmp45 * tmp52)
                         + tmp22
                             * ((x
-                                * (tmp33 * ((tmp18 * tmp329 - tmp235) / tmp9)
+                                * (tmp45 * ((tmp18 * tmp335 - tmp232) / tmp9)
                                     - z
-                                        * (2.0 * (tmp33 * (x - (tmp18 + tmp303) / tmp7))
-                                            + (tmp316
+                                        * (2.0 * (tmp45 * (x - (tmp18 + tmp309) / tmp7))
+                                            + (tmp320
                                                 + 4.0
                                                     * (tmp7
-                                                        * (tmp201
+                                                        * (tmp205
                                                             - tmp7
-                                                                * (tmp176 - (tmp235 + 0.5 * (tmp18 * tmp328)) / tmp9))))))
+                                                                * (tmp229 - (tmp232 + 0.5 * (tmp18 * tmp334)) / tmp9))))))
                                 + 0.5
                                     * (tmp18
-                                        * (tmp33
-                                            * (2.0 * ((2.0 * (tmp18 * tmp330) - tmp315) / tmp9)
-                                                - tmp109 * tmp239)))) / tmp12
-                                + 0.5 * (z * (tmp33 * (tmp333 - 2.0 * (tmp23 * tmp334))))
-                                - 2.0 * (tmp18 * (x * tmp332 - tmp232 * tmp331))))) / tmp12
-                    - (tmp302
+                                        * (tmp45
+                                            * (2.0 * ((2.0 * (tmp18 * tmp336) - tmp319) / tmp9)
+                                                - tmp106 * tmp238)))) / tmp12
+                                + 0.5 * (z * (tmp45 * (tmp339 - 2.0 * (tmp23 * tmp226))))
+                                - 2.0 * (tmp18 * (x * tmp338 - tmp18 / tmp337))))) / tmp12
+                    - (tmp306
                         + 0.5
                             * (z
-                                * (tmp22 * ((tmp33 + 4.0 * (tmp1 * tmp337)) / tmp12)
-                                    + tmp18 * (tmp191 - tmp243) - 2.0 * tmp216))) / tmp7))
+                                * (tmp22 * ((tmp45 + 4.0 * (tmp1 * tmp342)) / tmp12)
+                                    + tmp18 * (tmp191 - tmp242) - 2.0 * tmp220))) / tmp7))
             / tmp9
         - 8.0
             * (tmp3
-                * (tmp1 / tmp320
-                    + 0.125 * ((tmp112 / tmp7 - 4.0 * (tmp215 / tmp12)) / tmp7)));
-    let tmp339 = 0.5
-        * ((tmp18 * tmp200 - tmp31 * tmp210) / tmp9 - tmp41 * tmp211 - tmp208);
-    let tmp340 = 0.5
-        * (tmp41 * tmp134 + (tmp18 * tmp137 + tmp31 * tmp133) / tmp9 - tmp132);
-    let tmp341 = 0.5
-        * (tmp211 * (0.5 * tmp211 + 2.0 * (tmp86 * tmp339))
-            + (tmp210 * (0.5 * tmp210 + 2.0 * (tmp82 * tmp339))
-                + (tmp208 * (2.0 * (tmp22 * tmp339) - 0.5 * tmp208)
-                    + tmp200 * (0.5 * tmp200 - 2.0 * (tmp79 * tmp339))))
-            - (tmp231 * (0.5 * tmp134 - 2.0 * (tmp86 * tmp340))
-                + (tmp230 * (0.5 * tmp133 - 2.0 * (tmp82 * tmp340))
-                    + (tmp227 * (2.0 * (tmp22 * tmp340) - 0.5 * tmp132)
-                        + tmp233 * (0.5 * tmp137 - 2.0 * (tmp79 * tmp340))))))
-        - (tmp224 * tmp322 / tmp9
+                * (tmp1 / tmp324
+                    + 0.125 * ((tmp109 / tmp7 - 4.0 * (tmp219 / tmp12)) / tmp7)));
+    let tmp344 = 0.5
+        * ((tmp18 * tmp203 - tmp32 * tmp140) / tmp9 - tmp52 * tmp214 - tmp213);
+    let tmp345 = 0.5
+        * (tmp52 * tmp141 + (tmp18 * tmp156 + tmp32 * tmp136) / tmp9 - tmp135);
+    let tmp346 = 0.5
+        * (tmp214 * (0.5 * tmp214 + 2.0 * (tmp96 * tmp344))
+            + (tmp140 * (0.5 * tmp140 + 2.0 * (tmp84 * tmp344))
+                + (tmp213 * (2.0 * (tmp22 * tmp344) - 0.5 * tmp213)
+                    + tmp203 * (0.5 * tmp203 - 2.0 * (tmp81 * tmp344))))
+            - (tmp228 * (0.5 * tmp141 - 2.0 * (tmp96 * tmp345))
+                + (tmp227 * (0.5 * tmp136 - 2.0 * (tmp84 * tmp345))
+                    + (tmp224 * (2.0 * (tmp22 * tmp345) - 0.5 * tmp135)
+                        + tmp247 * (0.5 * tmp156 - 2.0 * (tmp81 * tmp345))))))
+        - (tmp245 * tmp326 / tmp9
             + 2.0
                 * ((2.0
-                    * (tmp31
-                        * (z * (0.5 * (tmp29 * tmp336) - y * tmp335)
-                            + 2.0 * (tmp33 * tmp261)))
-                    - (tmp42 * tmp260
+                    * (tmp32
+                        * (z * (0.5 * (tmp30 * tmp341) - y * tmp340)
+                            + 2.0 * (tmp45 * tmp263)))
+                    - (tmp53 * tmp262
                         + tmp22
                             * ((y
-                                * (tmp33 * ((tmp31 * tmp329 - tmp260) / tmp9)
+                                * (tmp45 * ((tmp32 * tmp335 - tmp262) / tmp9)
                                     - z
-                                        * (2.0 * (tmp33 * (y - (tmp31 + tmp304) / tmp7))
-                                            + (tmp31 * tmp221
+                                        * (2.0 * (tmp45 * (y - (tmp32 + tmp307) / tmp7))
+                                            + (tmp32 * tmp230
                                                 + 4.0
                                                     * (tmp7
-                                                        * (tmp253
+                                                        * (tmp180
                                                             - tmp7
-                                                                * (tmp258 - (tmp260 + 0.5 * (tmp31 * tmp328)) / tmp9))))))
+                                                                * (tmp177 - (tmp262 + 0.5 * (tmp32 * tmp334)) / tmp9))))))
                                 + 0.5
-                                    * (tmp31
-                                        * (tmp33
-                                            * (2.0 * ((2.0 * (tmp31 * tmp330) - z * tmp139) / tmp9)
-                                                - tmp139 * tmp239)))) / tmp12
-                                + 0.5 * (z * (tmp33 * (tmp333 - 2.0 * (tmp130 * tmp334))))
-                                - 2.0 * (tmp31 * (y * tmp332 - tmp331 / tmp228))))) / tmp12
-                    - (tmp324
+                                    * (tmp32
+                                        * (tmp45
+                                            * (2.0 * ((2.0 * (tmp32 * tmp336) - z * tmp143) / tmp9)
+                                                - tmp143 * tmp238)))) / tmp12
+                                + 0.5 * (z * (tmp45 * (tmp339 - 2.0 * (tmp133 * tmp226))))
+                                - 2.0 * (tmp32 * (y * tmp338 - tmp32 / tmp337))))) / tmp12
+                    - (tmp329
                         + 0.5
                             * (z
-                                * (tmp22 * ((tmp33 + 4.0 * (tmp2 * tmp337)) / tmp12)
-                                    + tmp31 * (tmp206 - tmp262) - 2.0 * tmp255))) / tmp7))
+                                * (tmp22 * ((tmp45 + 4.0 * (tmp2 * tmp342)) / tmp12)
+                                    + tmp32 * (tmp211 - tmp264) - 2.0 * tmp258))) / tmp7))
             / tmp9
         - 8.0
             * (tmp3
-                * (tmp2 / tmp320
-                    + 0.125 * ((tmp142 / tmp7 - 4.0 * (tmp254 / tmp12)) / tmp7)));
-    let tmp342 = k2 * (j0 * tmp256 + j1 * tmp326 - j3 * tmp341)
-        + k3 * (j2 * tmp341 + (j0 * tmp263 + j1 * tmp321));
-    let tmp343 = k2 * tmp342
+                * (tmp2 / tmp324
+                    + 0.125 * ((tmp146 / tmp7 - 4.0 * (tmp257 / tmp12)) / tmp7)));
+    let tmp347 = k2 * (j0 * tmp259 + j1 * tmp332 - j3 * tmp346)
+        + k3 * (j2 * tmp346 + (j0 * tmp265 + j1 * tmp325));
+    let tmp348 = k2 * tmp347
         + (k1
-            * (j0 * (k2 * tmp213 + (k3 * tmp244 + (tmp247 * k0 + k1 * tmp217)))
-                - (j3 * (k1 * tmp338 + 2.0 * (tmp244 * k0 + k2 * tmp321))
-                    + (j2 * tmp327 + j1 * (tmp217 * k0 - (k2 * tmp307 + k3 * tmp338)))))
+            * (j0 * (k2 * tmp217 + (k3 * tmp248 + (tmp250 * k0 + k1 * tmp221)))
+                - (j3 * (k1 * tmp343 + 2.0 * (tmp248 * k0 + k2 * tmp325))
+                    + (j2 * tmp333 + j1 * (tmp221 * k0 - (k2 * tmp311 + k3 * tmp343)))))
             + k0
-                * (tmp273 + k2 * (tmp266 - (tmp257 + j1 * tmp249) - 2.0 * tmp264)
-                    - tmp272));
-    let tmp344 = k0
-        * (k3 * (j2 * tmp213 + (tmp245 + tmp248) + 2.0 * tmp218)
-            + (tmp251 + k2 * (tmp153 + tmp159 - j3 * tmp249 + 2.0 * tmp127)) - tmp252);
-    let tmp345 = 1.0 - tmp88;
-    let tmp346 = 0.5 * tmp147;
-    let tmp347 = 0.5
-        * (tmp99 * tmp312 + (tmp85 * tmp311 + (tmp77 * tmp309 + tmp103 * tmp310))
-            - (tmp134 * tmp284
-                + (tmp133 * tmp282 + (tmp132 * tmp278 + tmp137 * tmp280))))
-        - 2.0
-            * ((tmp22
-                * (tmp60 * tmp60 + tmp59 * tmp61 - tmp23 * tmp130
-                    + 0.5 * (tmp18 * tmp325 - tmp31 * tmp306)
-                    - 4.0
-                        * (tmp20
-                            * ((tmp18
-                                * (tmp18 - x * (tmp149 + 2.0 * tmp130)
-                                    + 4.0
-                                        * (y
-                                            * (0.25
-                                                * ((tmp299
-                                                    - 12.0
-                                                        * (tmp7
-                                                            * (x * (tmp31 * tmp345) - 0.5 * (y * (tmp18 * tmp345)))))
-                                                    / tmp12) - tmp346)))
-                                + tmp31
-                                    * (tmp31
-                                        + 4.0
-                                            * (x
-                                                * (tmp122
-                                                    + 0.25
-                                                        * (tmp31
-                                                            * ((tmp109 + 6.0 * (x * (tmp7 * tmp345))) / tmp12))))
-                                        - 2.0 * tmp293)) / tmp9 / tmp12)))
-                + 0.5
-                    * (tmp18
-                        * (tmp143
-                            - tmp31
-                                * (tmp116 + tmp141
-                                    - 16.0 * (tmp20 * ((tmp117 + tmp144) / tmp9 / tmp12)))
-                            - 2.0 * tmp138 - 4.0 * (tmp29 * (tmp102 + tmp346)))
-                        + tmp31
-                            * (tmp113 - 2.0 * tmp114
-                                - 16.0 * (tmp16 * (tmp84 - 0.25 * tmp122))))) / tmp32);
-    let tmp348 = k2
-        * (k2 * (tmp152 * j0 + j1 * tmp347 - j3 * tmp326)
-            + (k3 * (j2 * tmp326 + j0 * tmp267 - j3 * tmp321 + 2.0 * (j1 * tmp307))
-                + k1 * (tmp126 * j0 - (j2 * tmp347 + j3 * tmp307))))
+                * (tmp275 + k2 * (tmp268 - (tmp260 + j1 * tmp253) - 2.0 * tmp266)
+                    - tmp274));
+    let tmp349 = k0
+        * (k3 * (j2 * tmp217 + (tmp249 + tmp251) + 2.0 * tmp222)
+            + (tmp255 + k2 * (tmp158 + tmp164 - j3 * tmp253 + 2.0 * tmp130)) - tmp256);
+    let tmp350 = 1.0 - tmp92;
+    let tmp351 = 0.5
+        * (tmp104 * tmp316 + (tmp86 * tmp315 + (tmp79 * tmp313 + tmp125 * tmp314))
+            - (tmp141 * tmp286
+                + (tmp136 * tmp284 + (tmp135 * tmp280 + tmp156 * tmp282))))
+        + 2.0
+            * ((tmp18 * (tmp142 + tmp30 * (tmp150 + tmp155) - 0.5 * tmp147)
+                + (tmp22
+                    * (0.5 * (tmp32 * tmp310 + tmp18 * (tmp330 - tmp331))
+                        + (tmp23 * tmp133 + tmp40 * (tmp41 - tmp40) - tmp41 * tmp41
+                            + 4.0
+                                * (tmp20
+                                    * ((tmp32
+                                        * (tmp32 - y * (tmp120 + 2.0 * tmp23)
+                                            + 2.0
+                                                * (x
+                                                    * (tmp305
+                                                        + 0.5
+                                                            * ((tmp293
+                                                                + 6.0
+                                                                    * (tmp7
+                                                                        * (x * (tmp32 * tmp350) - 2.0 * (y * (tmp18 * tmp350)))))
+                                                                / tmp12))))
+                                        - 2.0
+                                            * (tmp18
+                                                * (tmp327
+                                                    + y
+                                                        * (tmp150
+                                                            - 0.5
+                                                                * (tmp18
+                                                                    * ((tmp143 + 6.0 * (y * (tmp7 * tmp350))) / tmp12)))
+                                                    - 0.5 * tmp18))) / tmp9 / tmp12))))
+                    + tmp32
+                        * (tmp111
+                            - tmp16 * (tmp305 + 8.0 * (tmp20 * (tmp289 / tmp9 / tmp12)))
+                            + 0.5
+                                * (tmp18 * (tmp113 + tmp145 - 16.0 * (tmp26 * tmp30 / tmp9))
+                                    - tmp110)))) / tmp44);
+    let tmp352 = k2
+        * (k2 * (tmp157 * j0 + j1 * tmp351 - j3 * tmp332)
+            + (k3 * (j2 * tmp332 + j0 * tmp269 - j3 * tmp325 + 2.0 * (j1 * tmp311))
+                + k1 * (tmp129 * j0 - (j2 * tmp351 + j3 * tmp311))))
         + k3
-            * (k1 * (j0 * tmp217 - (j2 * tmp307 + j3 * tmp338))
-                + k3 * (j2 * tmp321 + (j0 * tmp244 + j1 * tmp338)));
-    let tmp349 = k3 * tmp342;
-    let tmp350 = k1
-        * (j0 * (k2 * tmp152 + (tmp158 * k0 + k1 * tmp126) - k3 * tmp249)
-            - (j2 * (k1 * tmp347 + 2.0 * (tmp152 * k0 - k3 * tmp326))
-                + (j3 * tmp327 + j1 * (tmp126 * k0 - (k2 * tmp347 + k3 * tmp307)))))
-        + k0 * (tmp270 + k3 * (j1 * tmp213 + (tmp264 + tmp266) + 2.0 * tmp257) - tmp269);
-    let tmp351 = (tmp18 * (tmp348 - tmp344) + tmp31 * (tmp349 - tmp350)) / tmp9
-        - tmp41 * tmp343 - tmp274;
+            * (k1 * (j0 * tmp221 - (j2 * tmp311 + j3 * tmp343))
+                + k3 * (j2 * tmp325 + (j0 * tmp248 + j1 * tmp343)));
+    let tmp353 = k3 * tmp347;
+    let tmp354 = k1
+        * (j0 * (k2 * tmp157 + (tmp163 * k0 + k1 * tmp129) - k3 * tmp253)
+            - (j2 * (k1 * tmp351 + 2.0 * (tmp157 * k0 - k3 * tmp332))
+                + (j3 * tmp333 + j1 * (tmp129 * k0 - (k2 * tmp351 + k3 * tmp311)))))
+        + k0 * (tmp272 + k3 * (j1 * tmp217 + (tmp266 + tmp268) + 2.0 * tmp260) - tmp271);
+    let tmp355 = (tmp18 * (tmp352 - tmp349) + tmp32 * (tmp353 - tmp354)) / tmp9
+        - tmp52 * tmp348 - tmp276;
     [
-        tmp274 - 2.0 * (tmp22 * tmp351),
-        2.0 * (tmp79 * tmp351) + (tmp344 - tmp348),
-        2.0 * (tmp82 * tmp351) + (tmp350 - tmp349),
-        tmp343 + 2.0 * (tmp86 * tmp351),
+        tmp276 - 2.0 * (tmp22 * tmp355),
+        2.0 * (tmp81 * tmp355) + (tmp349 - tmp352),
+        2.0 * (tmp84 * tmp355) + (tmp354 - tmp353),
+        tmp348 + 2.0 * (tmp96 * tmp355),
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 4 operations (plus 15 in the prelude).

@@ -350,7 +350,7 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 361 operations (plus 0 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 360 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
@@ -424,10 +424,9 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
                                     * 1.3333333333333333) / tmp4)) * 24.0) / tmp4),
         0.5
             * (tmp19 * tmp38
-                - tmp1
+                + tmp1
                     * (tmp2
-                        * (tmp8
-                            * ((tmp7 + 4.0 * (M * ((1.0 - tmp5 * 5.0) / tmp4))) / tmp4)))
+                        * (tmp8 * ((M * ((tmp5 - 0.2) / tmp4) * 20.0 - tmp7) / tmp4)))
                 - tmp7 * tmp36),
         0.0,
         0.0,
@@ -447,7 +446,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
                         * (M
                             * (tmp1
                                 * ((tmp9
-                                    - tmp2 * (tmp8 * tmp36 + 5.0 * (tmp2 * (tmp31 + 0.2))))
+                                    - tmp2 * (tmp8 * tmp36 + tmp2 * (tmp31 + 0.2) * 5.0))
                                     / tmp4))) - tmp28) / tmp4)),
         0.0,
         0.0,
@@ -492,7 +491,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
                     + tmp47 * ((tmp23 * tmp33 + 0.5 * (tmp17 * tmp47)) / tmp18)),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 508 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 513 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -543,133 +542,135 @@ pub fn geodesic_deviation(
             * (tmp0 * (r * (a * (M * ((tmp20 - 0.75) / tmp27))) * 16.0 - tmp25 * tmp26)
                 - tmp16 / tmp19) - tmp24 * (tmp29 + 0.5 * tmp32));
     let tmp34 = j1 * tmp33;
-    let tmp35 = tmp18 * tmp24;
-    let tmp36 = tmp0 * tmp12;
-    let tmp37 = 4.0
-        * ((tmp36 * (tmp36 * tmp36) * (tmp4 * (tmp10 * tmp10)) + tmp11 * tmp16 * 0.125)
-            / tmp14);
-    let tmp38 = tmp0 * tmp26;
-    let tmp39 = M
+    let tmp35 = M
         * (tmp4
             * ((1.0
                 - 2.0 * ((tmp3 - 0.5 * (tmp1 * (tmp2 * (1.0 - 4.0 * tmp20)))) / tmp6))
                 / tmp6));
-    let tmp40 = 4.0 * (tmp0 * (a * tmp39));
-    let tmp41 = tmp4 * tmp9;
-    let tmp42 = 2.0
-        * (tmp1 * (r * (a * (M * ((tmp36 * tmp41 - tmp16 * 0.5) / tmp14 / tmp6)))));
+    let tmp36 = 4.0 * (tmp0 * (a * tmp35));
+    let tmp37 = tmp0 * tmp4;
+    let tmp38 = 2.0
+        * (tmp1
+            * (r * (a * (M * ((tmp37 * (tmp9 * tmp12) - tmp16 * 0.5) / tmp14 / tmp6)))));
+    let tmp39 = tmp24 * tmp38;
+    let tmp40 = tmp12 * tmp12;
+    let tmp41 = 4.0
+        * ((tmp12 * tmp40 * (tmp10 * tmp10 * (tmp4 * (tmp0 * tmp1)))
+            + tmp11 * tmp16 * 0.125) / tmp14);
+    let tmp42 = tmp0 * tmp26;
     let tmp43 = 0.5
-        * (tmp0 * (tmp37 * tmp38 - tmp35) - (tmp40 + tmp24 * tmp42 - r * tmp16 / tmp6));
-    let tmp44 = r / tmp6;
-    let tmp45 = 4.0 * (tmp0 * (r * (tmp2 * tmp15)));
-    let tmp46 = 2.0 * (tmp0 * (tmp41 + 0.5 * (tmp0 * tmp45)));
-    let tmp47 = 0.5 * (tmp40 + tmp0 * tmp35 - tmp25 * tmp46 - tmp16 * (tmp29 + tmp44));
-    let tmp48 = tmp43 + tmp47;
-    let tmp49 = tmp43 + tmp48;
-    let tmp50 = k1 * tmp33;
-    let tmp51 = tmp43 - tmp47;
-    let tmp52 = k2 * tmp51 - tmp50;
-    let tmp53 = tmp17 * tmp22;
-    let tmp54 = (0.5 * (tmp22 * tmp29 + tmp24 * tmp25)
+        * (tmp0 * (tmp41 * tmp42 - tmp18 * tmp24) - tmp36 - (tmp39 - r * tmp16 / tmp6));
+    let tmp44 = 4.0 * (tmp0 * (r * (tmp2 * tmp15)));
+    let tmp45 = 2.0 * (tmp0 * (tmp4 * tmp9 + 0.5 * (tmp0 * tmp44)));
+    let tmp46 = tmp25 * tmp45;
+    let tmp47 = 0.5 * (tmp39 - tmp41 * (tmp1 * tmp26) + (tmp16 * tmp29 + tmp46));
+    let tmp48 = tmp43 - tmp47;
+    let tmp49 = k1 * tmp33;
+    let tmp50 = tmp7 * tmp37;
+    let tmp51 = r / tmp6;
+    let tmp52 = 0.5 * (tmp46 + tmp16 * (tmp29 + tmp51) - (tmp36 + tmp24 * tmp50));
+    let tmp53 = tmp43 + tmp52;
+    let tmp54 = k2 * tmp53 - tmp49;
+    let tmp55 = tmp17 * tmp22;
+    let tmp56 = tmp2 * tmp37;
+    let tmp57 = (0.5 * (tmp22 * tmp29 + tmp24 * tmp25)
         + 0.25
-            * ((tmp31 * tmp53
+            * ((tmp31 * tmp55
                 + r
                     * (M
                         * ((1.0
-                            - (tmp3 - tmp2 * tmp2 * (tmp1 * tmp5) / tmp17 * 0.25) / tmp6
+                            - (tmp3 - tmp56 * tmp56 / tmp17 * 0.25) / tmp6
                                 * 1.3333333333333333) / tmp6)) * 24.0) / tmp6))
         * (k1 * j0 - j1 * k0);
-    let tmp55 = 0.5
-        * (tmp24 * tmp37
-            - tmp0
-                * (tmp2
-                    * (tmp4
-                        * ((tmp22 + 4.0 * (M * ((1.0 - tmp20 * 5.0) / tmp6))) / tmp6)))
-            - tmp22 * tmp42);
-    let tmp56 = j2 * k0;
-    let tmp57 = k2 * j0;
-    let tmp58 = k0 * tmp55;
-    let tmp59 = tmp47 + tmp48;
-    let tmp60 = tmp5 * tmp7;
-    let tmp61 = 0.5
-        * (tmp16 * tmp37
+    let tmp58 = 0.5
+        * (tmp24 * tmp41
+            + tmp0
+                * (tmp2 * (tmp4 * ((M * ((tmp20 - 0.2) / tmp6) * 20.0 - tmp22) / tmp6)))
+            - tmp22 * tmp38);
+    let tmp59 = j2 * k0;
+    let tmp60 = k2 * j0;
+    let tmp61 = k0 * tmp58;
+    let tmp62 = tmp47 + tmp52;
+    let tmp63 = tmp5 * tmp7;
+    let tmp64 = 0.5
+        * (tmp16 * tmp41
             - r
-                * ((tmp53
+                * ((tmp55
                     + 4.0
                         * (tmp2
                             * (M
                                 * ((tmp5
-                                    - tmp0 * (tmp0 * (1.0 - 5.0 * tmp60) - tmp4 * tmp42))
+                                    + tmp0 * (tmp4 * tmp38 + tmp0 * (tmp63 - 0.2) * 5.0))
                                     / tmp6)))) / tmp6));
-    let tmp62 = k0 * tmp61;
-    let tmp63 = tmp5
+    let tmp65 = k0 * tmp64;
+    let tmp66 = tmp5
         - tmp1
-            * (1.0 - 5.0 * (tmp2 * ((tmp5 - tmp1 * (1.0 - 4.0 * tmp60) * 0.2) / tmp6)));
-    let tmp64 = 0.5
-        * ((tmp16 * (tmp4 * (tmp0 * tmp2))
-            + r * (tmp17 * tmp24 + 4.0 * (a * (M * tmp63)))) / tmp6
-            + (tmp16 * tmp42 - tmp37 * tmp46));
-    let tmp65 = k3 * tmp64;
-    let tmp66 = k2 * (j0 * tmp61 + j3 * tmp64);
-    let tmp67 = 0.25
+            * (1.0
+                - 5.0 * (tmp2 * ((tmp5 - 0.2 * (tmp1 * (1.0 - 4.0 * tmp63))) / tmp6)));
+    let tmp67 = 0.5
+        * ((tmp16 * tmp56 + r * (tmp17 * tmp24 + 4.0 * (a * (M * tmp66)))) / tmp6
+            + (tmp16 * tmp38 - tmp41 * tmp45));
+    let tmp68 = k3 * tmp67;
+    let tmp69 = k2 * (j0 * tmp64 + j3 * tmp67);
+    let tmp70 = 0.25
         * ((tmp17 * (tmp24 * tmp24) + tmp16 * tmp16
-            - tmp0 * (tmp38 * tmp53 + 4.0 * (tmp12 * tmp12 * (tmp46 * (tmp4 * tmp10)))))
-            / tmp6) * (k3 * j0 - j3 * k0);
-    let tmp68 = k1
-        * (k3 * (j2 * tmp49 - tmp34) + tmp54
-            - (j3 * tmp52 + tmp55 * (tmp56 - 2.0 * tmp57))) + k3 * tmp67
-        - k2 * (j1 * (tmp58 + k3 * tmp59) + j2 * (tmp62 + tmp65) - tmp66);
-    let tmp69 = 0.5 * (tmp1 * ((2.0 * (tmp23 * tmp26) - tmp9 * tmp24) / tmp14));
-    let tmp70 = tmp1 * ((tmp28 + 0.5 * (tmp11 * tmp26)) / tmp14);
-    let tmp71 = 0.5
-        * (tmp24 * tmp69
+            - tmp0 * (tmp42 * tmp55 + 4.0 * (tmp45 * (tmp40 * (tmp4 * tmp10))))) / tmp6)
+        * (k3 * j0 - j3 * k0);
+    let tmp71 = k1
+        * (k3 * (j2 * tmp48 - tmp34) + tmp57
+            - (j3 * tmp54 + tmp58 * (tmp59 - 2.0 * tmp60))) + k3 * tmp70
+        - k2 * (j1 * (tmp61 - k3 * tmp62) + j2 * (tmp65 + tmp68) - tmp69);
+    let tmp72 = 0.5 * (tmp1 * ((2.0 * (tmp23 * tmp26) - tmp9 * tmp24) / tmp14));
+    let tmp73 = tmp1 * ((tmp28 + 0.5 * (tmp11 * tmp26)) / tmp14);
+    let tmp74 = 0.5
+        * (tmp24 * tmp72
             + tmp0
-                * (tmp46 / tmp19
+                * (tmp45 / tmp19
                     - tmp0
                         * (2.0
                             - tmp1
                                 * (r
                                     * (tmp2
                                         * (M * ((1.0 - tmp20 * 1.3333333333333333) / tmp27))))
-                                * 12.0 - 0.5 * (tmp26 * (tmp32 + 2.0 * tmp70)))));
-    let tmp72 = 0.5 * (tmp16 * tmp69 + tmp46 * (tmp44 + tmp70))
+                                * 12.0 - 0.5 * (tmp26 * (tmp32 + 2.0 * tmp73)))));
+    let tmp75 = 0.5 * (tmp16 * tmp72 + tmp45 * (tmp51 + tmp73))
         - tmp0
             * (tmp4 * tmp26
-                + 0.5 * (tmp0 * (tmp18 * tmp38 + 4.0 * (tmp0 * (tmp2 * tmp39)))));
-    let tmp73 = k3 * (j1 * tmp71 + j2 * tmp72);
-    let tmp74 = k1 * tmp71;
-    let tmp75 = k2 * tmp72;
-    let tmp76 = tmp0
+                + 0.5 * (tmp0 * (tmp26 * tmp50 + 4.0 * (tmp0 * (tmp2 * tmp35)))));
+    let tmp76 = k3 * (j1 * tmp74 + j2 * tmp75);
+    let tmp77 = k1 * tmp74;
+    let tmp78 = k2 * tmp75;
+    let tmp79 = tmp0
         * (tmp0
-            * (tmp9 - 2.0 * (r * (tmp2 * (M * (tmp63 / tmp6))))
+            * (tmp9 - 2.0 * (r * (tmp2 * (M * (tmp66 / tmp6))))
                 - 0.5 * (r * tmp26 / tmp30))
-            - 2.0 * (tmp4 * (tmp45 + 0.25 * (tmp7 * tmp46)))) - tmp5 * tmp9
+            - 2.0 * (tmp4 * (tmp44 + 0.25 * (tmp7 * tmp45)))) - tmp5 * tmp9
         + 0.5
-            * (tmp16 * (0.5 * (tmp1 * ((2.0 * (tmp13 * tmp46) - tmp9 * tmp16) / tmp14)))
-                + tmp46 * ((tmp16 * tmp23 + 0.5 * (tmp11 * tmp46)) / tmp14));
-    let tmp77 = k3 * (j1 * tmp72 + j2 * tmp76) - k2 * (j0 * tmp64 + j3 * tmp76);
-    let tmp78 = k2 * (k0 * (j1 * tmp49 - j2 * tmp64) - tmp77)
+            * (tmp16 * (0.5 * (tmp1 * ((2.0 * (tmp13 * tmp45) - tmp9 * tmp16) / tmp14)))
+                + tmp45 * ((tmp16 * tmp23 + 0.5 * (tmp11 * tmp45)) / tmp14));
+    let tmp80 = k3 * (j1 * tmp75 + j2 * tmp79) - k2 * (j0 * tmp67 + j3 * tmp79);
+    let tmp81 = k2 * (k0 * (j1 * tmp48 - j2 * tmp67) - tmp80)
         - (k1
-            * (tmp52 * j0 + tmp73
-                - (j3 * (tmp74 + 2.0 * tmp75) - k0 * (tmp34 + j2 * tmp59)))
-            + k0 * tmp67);
-    let tmp79 = (tmp2 * ((tmp5 - tmp1 * (1.0 - 2.0 * tmp60)) / tmp17)
+            * (tmp54 * j0 + tmp76
+                - (k0 * (j2 * tmp62 - tmp34) + j3 * (tmp77 + 2.0 * tmp78)))
+            + k0 * tmp70);
+    let tmp82 = (tmp2 * ((tmp5 - tmp1 * (1.0 - 2.0 * tmp63)) / tmp17)
         + 0.5 * (r * ((tmp17 * tmp31 + r * 2.0) / tmp6)) - 1.0) * (j1 * k2 - k1 * j2);
     [
-        tmp1 * ((tmp9 * tmp68 + 2.0 * (tmp13 * tmp78)) / tmp14),
-        -((k3 * (tmp73 - j0 * (tmp50 + k2 * tmp59) - j3 * (tmp74 + tmp75)) + k2 * tmp79
+        tmp1 * ((tmp9 * tmp71 + 2.0 * (tmp13 * tmp81)) / tmp14),
+        -((k3 * (tmp76 + j0 * (k2 * tmp62 - tmp49) - j3 * (tmp77 + tmp78)) + k2 * tmp82
             - 2.0
                 * (k0
-                    * (k3 * (0.5 * (j2 * tmp51) - tmp34)
+                    * (k3 * (0.5 * (j2 * tmp53) - tmp34)
                         + 0.5
-                            * (tmp54 + tmp55 * (tmp57 - tmp56)
-                                - j3 * (tmp49 * k2 - tmp50))))) / tmp30),
-        (k1 * tmp79
+                            * (tmp57 + tmp58 * (tmp60 - tmp59)
+                                - j3 * (tmp48 * k2 - tmp49))))) / tmp30),
+        (k1 * tmp82
             + (k0
-                * (tmp66 + k1 * (j0 * tmp55 + j3 * tmp59)
-                    - (j1 * (tmp58 - k3 * tmp51) + j2 * (tmp62 + 2.0 * tmp65)))
-                + k3 * (k1 * (j3 * tmp72 - tmp49 * j0) - tmp77))) / tmp6,
-        2.0 * ((tmp23 * tmp68 - 0.5 * (tmp11 * tmp78)) / tmp14),
+                * (tmp69 + k1 * (j0 * tmp58 - j3 * tmp62)
+                    - (j1 * (tmp61 - k3 * tmp53) + j2 * (tmp65 + 2.0 * tmp68)))
+                + k3 * (k1 * (j3 * tmp75 - tmp48 * j0) - tmp80))) / tmp6,
+        2.0 * ((tmp23 * tmp71 - 0.5 * (tmp11 * tmp81)) / tmp14),
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 5 operations (plus 0 in the prelude).

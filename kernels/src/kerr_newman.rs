@@ -221,7 +221,7 @@ pub fn metric_derivatives(
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 594 operations (plus 15 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 577 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4] {
@@ -258,216 +258,206 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp25 = 2.0 * (y * tmp21);
     let tmp26 = tmp24 * tmp25;
     let tmp27 = (tmp23 + tmp26) / tmp14 - tmp18 * tmp19;
-    let tmp28 = tmp14 * tmp14;
-    let tmp29 = tmp28 / tmp15;
-    let tmp30 = tmp7 / tmp29;
-    let tmp31 = tmp20 * tmp30;
-    let tmp32 = tmp15 / tmp14;
-    let tmp33 = 0.5 * tmp32;
-    let tmp34 = z + tmp33;
-    let tmp35 = x * tmp34;
-    let tmp36 = tmp12 * ((tmp35 - tmp31) / tmp13);
-    let tmp37 = tmp19 * tmp22;
-    let tmp38 = tmp20 / tmp14;
-    let tmp39 = tmp18 * tmp38;
-    let tmp40 = tmp37 + tmp39;
-    let tmp41 = 2.0 * (tmp40 - tmp36);
-    let tmp42 = tmp22 * tmp24;
-    let tmp43 = tmp20 * tmp25;
-    let tmp44 = x * tmp24;
-    let tmp45 = y * tmp20;
-    let tmp46 = tmp44 - tmp45;
-    let tmp47 = 2.0 * (tmp8 * (x * y) / tmp13);
-    let tmp48 = tmp47 - a;
-    let tmp49 = a + tmp47;
-    let tmp50 = tmp48 - tmp49;
-    let tmp51 = tmp42 - tmp43;
-    let tmp52 = 2.0
-        * ((tmp51 + 0.5 * (tmp12 * (tmp50 - 4.0 * (tmp16 * (tmp46 / tmp13 / tmp14)))))
+    let tmp28 = tmp22 * tmp24;
+    let tmp29 = tmp20 * tmp25;
+    let tmp30 = x * tmp24;
+    let tmp31 = y * tmp20;
+    let tmp32 = tmp30 - tmp31;
+    let tmp33 = 2.0 * (tmp8 * (x * y) / tmp13);
+    let tmp34 = tmp33 - a;
+    let tmp35 = a + tmp33;
+    let tmp36 = tmp34 - tmp35;
+    let tmp37 = tmp28 - tmp29;
+    let tmp38 = 2.0
+        * ((tmp37 + 0.5 * (tmp12 * (tmp36 - 4.0 * (tmp16 * (tmp32 / tmp13 / tmp14)))))
             / tmp14);
-    let tmp53 = 0.5 * (tmp19 * tmp41 + (tmp20 * 0.0 + tmp24 * tmp52) / tmp14) - tmp22;
-    let tmp54 = tmp12 * tmp53 - tmp22;
-    let tmp55 = tmp24 * tmp30;
-    let tmp56 = y * tmp34;
-    let tmp57 = tmp12 * ((tmp56 - tmp55) / tmp13);
-    let tmp58 = tmp19 * tmp25;
-    let tmp59 = tmp14 / tmp24;
-    let tmp60 = tmp18 / tmp59;
-    let tmp61 = tmp58 + tmp60;
-    let tmp62 = 2.0 * (tmp61 - tmp57);
-    let tmp63 = 0.5 * (tmp19 * tmp62 + (tmp24 * 0.0 - tmp20 * tmp52) / tmp14) - tmp25;
-    let tmp64 = tmp12 * tmp63 - tmp25;
-    let tmp65 = 2.0 * (tmp36 - tmp40);
-    let tmp66 = 2.0 * (tmp57 - tmp61);
-    let tmp67 = tmp18 + 0.5 * (tmp19 * 0.0 + (tmp20 * tmp65 + tmp24 * tmp66) / tmp14);
-    let tmp68 = tmp18 + tmp12 * tmp67;
-    let tmp69 = tmp7 / tmp13;
-    let tmp70 = tmp7 * (2.0 * (tmp0 * tmp69) + 1.0);
-    let tmp71 = x * tmp17;
-    let tmp72 = tmp12 * (tmp70 - 4.0 * (tmp38 * tmp71));
-    let tmp73 = 4.0 * ((tmp23 + 0.5 * tmp72) / tmp14);
-    let tmp74 = tmp12 * tmp19;
-    let tmp75 = tmp32 + 2.0 * (z * (1.0 + 2.0 * (tmp8 / tmp14)));
-    let tmp76 = 2.0
-        * ((tmp70 * tmp74
-            - tmp20
-                * (2.0 * (tmp12 * ((0.5 * (x * tmp75) - tmp31) / tmp13) - tmp37)
-                    - tmp39)) / tmp14);
-    let tmp77 = 2.0 * (tmp20 * ((tmp23 + tmp72) / tmp28));
-    let tmp78 = tmp12 * tmp24;
-    let tmp79 = 2.0
-        * ((tmp70 * tmp78
-            - tmp20
-                * (tmp43
-                    - tmp12
-                        * (tmp50
-                            + 4.0 * (tmp16 * ((tmp45 - 2.0 * tmp44) / tmp13 / tmp14)))
-                    - 2.0 * tmp42)) / tmp28);
-    let tmp80 = 0.5 * (tmp19 * tmp76 + (tmp20 * tmp77 + tmp24 * tmp79) / tmp14 - tmp73);
-    let tmp81 = tmp44 + tmp45;
-    let tmp82 = tmp48 + tmp49;
-    let tmp83 = tmp42 + tmp43;
+    let tmp39 = tmp14 / tmp24;
+    let tmp40 = tmp14 * tmp14;
+    let tmp41 = tmp7 / tmp40;
+    let tmp42 = tmp15 * tmp20;
+    let tmp43 = tmp41 * tmp42;
+    let tmp44 = 0.5 * (tmp15 / tmp14);
+    let tmp45 = z + tmp44;
+    let tmp46 = tmp12 * ((x * tmp45 - tmp43) / tmp13);
+    let tmp47 = tmp19 * tmp22;
+    let tmp48 = tmp20 / tmp14;
+    let tmp49 = tmp18 * tmp48;
+    let tmp50 = tmp47 + tmp49;
+    let tmp51 = 2.0 * (tmp50 - tmp46);
+    let tmp52 = 0.5 * (tmp38 / tmp39 + tmp19 * tmp51) - tmp22;
+    let tmp53 = tmp12 * tmp52 - tmp22;
+    let tmp54 = tmp41 * (tmp15 * tmp24);
+    let tmp55 = tmp12 * ((y * tmp45 - tmp54) / tmp13);
+    let tmp56 = tmp19 * tmp25;
+    let tmp57 = tmp18 / tmp39;
+    let tmp58 = tmp56 + tmp57;
+    let tmp59 = 2.0 * (tmp58 - tmp55);
+    let tmp60 = 0.5 * (tmp19 * tmp59 - tmp38 * tmp48) - tmp25;
+    let tmp61 = tmp12 * tmp60 - tmp25;
+    let tmp62 = 2.0 * (tmp46 - tmp50);
+    let tmp63 = 2.0 * (tmp55 - tmp58);
+    let tmp64 = tmp18 + 0.5 * ((tmp20 * tmp62 + tmp24 * tmp63) / tmp14);
+    let tmp65 = tmp18 + tmp12 * tmp64;
+    let tmp66 = tmp7 / tmp13;
+    let tmp67 = tmp7 * (2.0 * (tmp0 * tmp66) + 1.0);
+    let tmp68 = tmp17 * tmp48;
+    let tmp69 = tmp12 * (tmp67 - 4.0 * (x * tmp68));
+    let tmp70 = 4.0 * ((tmp23 + 0.5 * tmp69) / tmp14);
+    let tmp71 = tmp18 * tmp20;
+    let tmp72 = 2.0
+        * (tmp20
+            * ((tmp12 * (tmp15 * ((x - 2.0 * (tmp7 * tmp48)) / tmp13)) - tmp71)
+                / tmp40));
+    let tmp73 = (1.0 + 2.0 * (tmp8 / tmp14)) / tmp13;
+    let tmp74 = 4.0
+        * (z
+            * ((tmp23 / tmp7
+                + 0.5 * (tmp12 * (tmp67 / tmp7 - 2.0 * (x * (tmp20 * tmp73))))) / tmp14))
+        - tmp72;
+    let tmp75 = 2.0 * (tmp20 * ((tmp23 + tmp69) / tmp40));
+    let tmp76 = 2.0 * (tmp20 * ((tmp29 + tmp12 * (tmp35 - 4.0 * (y * tmp68))) / tmp40));
+    let tmp77 = tmp39 / tmp17;
+    let tmp78 = x / tmp77;
+    let tmp79 = 4.0
+        * ((tmp23 * tmp24
+            + 0.5 * (tmp12 * (tmp24 * tmp67 - tmp20 * (tmp78 - tmp34 * 0.125) * 8.0)))
+            / tmp40) - tmp76;
+    let tmp80 = 0.5 * (tmp19 * tmp74 + (tmp20 * tmp75 + tmp24 * tmp79) / tmp14 - tmp70);
+    let tmp81 = tmp30 + tmp31;
+    let tmp82 = tmp34 + tmp35;
+    let tmp83 = tmp28 + tmp29;
     let tmp84 = 2.0
         * ((tmp83 + 0.5 * (tmp12 * (tmp82 - 4.0 * (tmp16 * (tmp81 / tmp13 / tmp14)))))
             / tmp14);
-    let tmp85 = tmp24 * tmp38;
-    let tmp86 = tmp18 * tmp85;
-    let tmp87 = tmp15 * tmp85;
-    let tmp88 = 0.25 * (tmp15 * tmp81);
-    let tmp89 = 2.0
+    let tmp85 = tmp20 * tmp57;
+    let tmp86 = 1.0 / (tmp39 / tmp42);
+    let tmp87 = 0.25 * (tmp15 * tmp81);
+    let tmp88 = 2.0
         * ((2.0
             * (tmp12
-                * (((tmp7 * (z * (tmp7 * tmp81) - tmp87) + tmp88) / tmp14
+                * (((tmp7 * (z * (tmp7 * tmp81) - tmp86) + tmp87) / tmp14
                     + 0.5 * (z * tmp81)) / tmp13 - 0.25 * (z * (tmp82 / tmp7))))
-            - (tmp86 + z * (tmp83 / tmp7))) / tmp14);
-    let tmp90 = y * tmp17;
-    let tmp91 = 2.0
-        * (tmp20 * ((tmp43 + tmp12 * (tmp49 - 4.0 * (tmp38 * tmp90))) / tmp28));
-    let tmp92 = 2.0
-        * (tmp24 * ((tmp42 - 4.0 * (tmp12 * (tmp71 / tmp59 - 0.25 * tmp48))) / tmp28));
-    let tmp93 = 0.5 * ((tmp20 * tmp91 + tmp24 * tmp92) / tmp14 - tmp19 * tmp89 - tmp84);
-    let tmp94 = tmp12 * tmp93 - 0.5 * tmp84;
-    let tmp95 = z - tmp33;
-    let tmp96 = 2.0 * (tmp37 - tmp39 - tmp12 * ((tmp31 + x * tmp95) / tmp13));
-    let tmp97 = tmp12 / tmp13;
-    let tmp98 = 2.0 * (tmp2 * ((tmp22 / tmp7 - 2.0 * (x * tmp97)) / tmp7));
-    let tmp99 = 2.0
-        * (tmp20
-            * ((tmp12 * (tmp15 * ((x - 2.0 * (tmp7 * tmp38)) / tmp13)) - tmp18 * tmp20)
-                / tmp28));
-    let tmp100 = z * (tmp7 * tmp46);
-    let tmp101 = 0.5 * (z * tmp46);
-    let tmp102 = 0.25 * (z * (tmp50 / tmp7));
-    let tmp103 = z * (tmp51 / tmp7);
-    let tmp104 = 2.0
-        * ((tmp103 - tmp86
+            - (tmp85 + z * (tmp83 / tmp7))) / tmp14);
+    let tmp89 = 2.0
+        * (tmp24 * ((tmp28 - 4.0 * (tmp12 * (tmp78 - 0.25 * tmp34))) / tmp40));
+    let tmp90 = 0.5 * ((tmp20 * tmp76 + tmp24 * tmp89) / tmp14 - tmp19 * tmp88 - tmp84);
+    let tmp91 = tmp12 * tmp90 - 0.5 * tmp84;
+    let tmp92 = z - tmp44;
+    let tmp93 = 2.0 * (tmp47 - tmp49 - tmp12 * ((tmp43 + x * tmp92) / tmp13));
+    let tmp94 = tmp12 / tmp13;
+    let tmp95 = 2.0 * (tmp2 * ((tmp22 / tmp7 - 2.0 * (x * tmp94)) / tmp7));
+    let tmp96 = z * (tmp7 * tmp32);
+    let tmp97 = 0.5 * (z * tmp32);
+    let tmp98 = 0.25 * (z * (tmp36 / tmp7));
+    let tmp99 = z * (tmp37 / tmp7);
+    let tmp100 = 2.0
+        * ((tmp99 - tmp85
             + 2.0
                 * (tmp12
-                    * (((tmp88 - tmp7 * (tmp87 + tmp100)) / tmp14 - tmp101) / tmp13
-                        + tmp102))) / tmp14);
-    let tmp105 = 0.5
-        * (tmp19 * tmp98 + (tmp20 * tmp99 + tmp24 * tmp104) / tmp14 - tmp96);
-    let tmp106 = tmp12 * tmp105 - 0.5 * tmp96;
-    let tmp107 = tmp7 * (1.0 + 2.0 * (tmp1 * tmp69));
-    let tmp108 = tmp12 * (1.0 / (tmp59 / tmp90) - 0.25 * tmp107);
-    let tmp109 = 4.0 * ((tmp26 - 2.0 * tmp108) / tmp14);
-    let tmp110 = 2.0
-        * ((tmp74 * tmp107
-            - tmp24
-                * (2.0 * (tmp12 * ((0.5 * (y * tmp75) - tmp55) / tmp13) - tmp58)
-                    - tmp60)) / tmp14);
-    let tmp111 = 2.0
-        * ((tmp107 * (tmp12 * tmp20)
-            - tmp24
-                * (tmp42
-                    + tmp12
-                        * (tmp50
-                            - 4.0 * (tmp16 * ((tmp44 - 2.0 * tmp45) / tmp13 / tmp14)))
-                    - 2.0 * tmp43)) / tmp28);
-    let tmp112 = 2.0 * (tmp24 * ((tmp26 - 4.0 * tmp108) / tmp28));
-    let tmp113 = 0.5
-        * (tmp19 * tmp110 + (tmp20 * tmp111 + tmp24 * tmp112) / tmp14 - tmp109);
-    let tmp114 = 2.0 * (tmp58 - tmp60 - tmp12 * ((tmp55 + y * tmp95) / tmp13));
-    let tmp115 = 2.0 * (tmp2 * ((tmp25 / tmp7 - 2.0 * (y * tmp97)) / tmp7));
-    let tmp116 = 2.0
-        * ((2.0
-            * (tmp12
-                * ((tmp101 + (tmp88 + tmp7 * (tmp100 - tmp87)) / tmp14) / tmp13
-                    - tmp102)) - (tmp86 + tmp103)) / tmp14);
-    let tmp117 = 2.0
+                    * (((tmp87 - tmp7 * (tmp86 + tmp96)) / tmp14 - tmp97) / tmp13
+                        + tmp98))) / tmp14);
+    let tmp101 = 0.5
+        * (tmp19 * tmp95 + (tmp20 * tmp72 + tmp24 * tmp100) / tmp14 - tmp93);
+    let tmp102 = tmp12 * tmp101 - 0.5 * tmp93;
+    let tmp103 = tmp7 * (1.0 + 2.0 * (tmp1 * tmp66));
+    let tmp104 = y / tmp77;
+    let tmp105 = tmp12 * (tmp104 - 0.25 * tmp103);
+    let tmp106 = 4.0 * ((tmp26 - 2.0 * tmp105) / tmp14);
+    let tmp107 = 2.0
         * (tmp24
             * ((tmp18 * tmp24
-                + 2.0 * (tmp12 * (tmp15 * ((tmp7 / tmp59 - y * 0.5) / tmp13))))
-                / tmp28));
-    let tmp118 = 0.5
-        * (tmp19 * tmp115 + (tmp20 * tmp116 - tmp24 * tmp117) / tmp14 - tmp114);
-    let tmp119 = tmp12 * tmp118 - 0.5 * tmp114;
-    let tmp120 = tmp7 / tmp15;
-    let tmp121 = tmp97 / tmp120;
-    let tmp122 = 2.0 * ((tmp12 - 2.0 * (z * (tmp18 + 0.5 * tmp121))) / tmp7);
-    let tmp123 = 2.0 * (z * ((tmp12 - z * (tmp18 + tmp121)) / tmp8));
-    let tmp124 = tmp12 * tmp38;
-    let tmp125 = 2.0 * (tmp124 / tmp7)
-        - 4.0
+                + 2.0 * (tmp12 * (tmp15 * ((tmp7 / tmp39 - y * 0.5) / tmp13))))
+                / tmp40));
+    let tmp108 = tmp7 / tmp24;
+    let tmp109 = tmp107
+        + 4.0
             * (z
-                * (tmp20 * tmp97 / tmp29
-                    + 0.5
-                        * ((tmp37 - tmp12 * ((2.0 * tmp35 - tmp38 / tmp120) / tmp13)
-                            + 2.0 * tmp39) / tmp7)));
-    let tmp126 = tmp14 / tmp78;
-    let tmp127 = 2.0 * (1.0 / (tmp7 * tmp126))
-        - 4.0
-            * (z
-                * (tmp78 / (tmp13 * tmp29)
-                    + 0.5
-                        * ((tmp58
-                            - tmp12 * ((2.0 * tmp56 - 1.0 / (tmp59 * tmp120)) / tmp13)
-                            + 2.0 * tmp60) / tmp7)));
-    let tmp128 = 0.5
-        * (tmp19 * tmp123 + (tmp20 * tmp125 + tmp24 * tmp127) / tmp14 - tmp122);
-    let tmp129 = -(tmp53 * tmp124);
-    let tmp130 = 0.5 * tmp52;
-    let tmp131 = -(tmp63 * tmp124 + tmp130);
-    let tmp132 = 0.5 * tmp65 - tmp67 * tmp124;
-    let tmp133 = 0.5 * tmp91 - tmp93 * tmp124;
-    let tmp134 = 0.5 * tmp99 - tmp105 * tmp124;
-    let tmp135 = 0.5 * tmp116 - tmp118 * tmp124;
-    let tmp136 = tmp130 - tmp53 / tmp126;
-    let tmp137 = -(tmp63 / tmp126);
-    let tmp138 = 0.5 * tmp66 - tmp67 / tmp126;
-    let tmp139 = 0.5 * tmp92 - tmp93 / tmp126;
-    let tmp140 = 0.5 * tmp104 - tmp105 / tmp126;
-    let tmp141 = -(tmp118 / tmp126 + 0.5 * tmp117);
-    let tmp142 = 0.5 * tmp41 - tmp53 * tmp74;
-    let tmp143 = 0.5 * tmp62 - tmp63 * tmp74;
-    let tmp144 = -(tmp67 * tmp74);
-    let tmp145 = -(tmp74 * tmp93 + 0.5 * tmp89);
-    let tmp146 = 0.5 * tmp98 - tmp74 * tmp105;
-    let tmp147 = 0.5 * tmp115 - tmp74 * tmp118;
+                * ((tmp25 / tmp108
+                    + 0.5 * (tmp12 * (tmp103 / tmp7 - 2.0 * (y * (tmp24 * tmp73)))))
+                    / tmp14));
+    let tmp110 = 4.0
+        * ((tmp25 * (tmp20 * tmp24)
+            + 0.5
+                * (tmp12 * (tmp24 * tmp35 - 8.0 * (tmp20 * (tmp104 - 0.125 * tmp103)))))
+            / tmp40) - tmp89;
+    let tmp111 = 2.0 * (tmp24 * ((tmp26 - 4.0 * tmp105) / tmp40));
+    let tmp112 = 0.5
+        * (tmp19 * tmp109 + (tmp20 * tmp110 + tmp24 * tmp111) / tmp14 - tmp106);
+    let tmp113 = 2.0 * (tmp56 - tmp57 - tmp12 * ((tmp54 + y * tmp92) / tmp13));
+    let tmp114 = 2.0 * (tmp2 * ((tmp25 / tmp7 - 2.0 * (y * tmp94)) / tmp7));
+    let tmp115 = 2.0
+        * ((2.0
+            * (tmp12
+                * ((tmp97 + (tmp87 + tmp7 * (tmp96 - tmp86)) / tmp14) / tmp13 - tmp98))
+            - (tmp85 + tmp99)) / tmp14);
+    let tmp116 = 0.5
+        * (tmp19 * tmp114 + (tmp20 * tmp115 - tmp24 * tmp107) / tmp14 - tmp113);
+    let tmp117 = tmp12 * tmp116 - 0.5 * tmp113;
+    let tmp118 = tmp94 / (tmp7 / tmp15);
+    let tmp119 = 2.0 * ((tmp12 - 2.0 * (z * (tmp18 + 0.5 * tmp118))) / tmp7);
+    let tmp120 = 2.0 * (z * ((tmp12 - z * (tmp18 + tmp118)) / tmp8));
+    let tmp121 = tmp12 * tmp20;
+    let tmp122 = 1.0 / tmp8 + 2.0 * (1.0 / tmp14);
+    let tmp123 = 2.0
+        * ((tmp121 / tmp7
+            + 2.0
+                * (z
+                    * (0.5 * (tmp12 * (tmp15 * ((x / tmp7 - tmp20 * tmp122) / tmp13)))
+                        - tmp71 / tmp7))) / tmp14) - tmp95;
+    let tmp124 = 2.0
+        * ((tmp12 / tmp108
+            + 2.0
+                * (z
+                    * (0.5 * (tmp12 * (tmp15 * ((y / tmp7 - tmp24 * tmp122) / tmp13)))
+                        - tmp18 / tmp108))) / tmp14) - tmp114;
+    let tmp125 = 0.5
+        * (tmp19 * tmp120 + (tmp20 * tmp123 + tmp24 * tmp124) / tmp14 - tmp119);
+    let tmp126 = tmp14 / tmp121;
+    let tmp127 = -(tmp52 / tmp126);
+    let tmp128 = 0.5 * tmp38;
+    let tmp129 = -(tmp60 / tmp126 + tmp128);
+    let tmp130 = 0.5 * tmp62 - tmp64 / tmp126;
+    let tmp131 = 0.5 * tmp76 - tmp90 / tmp126;
+    let tmp132 = 0.5 * tmp72 - tmp101 / tmp126;
+    let tmp133 = 0.5 * tmp115 - tmp116 / tmp126;
+    let tmp134 = tmp12 / tmp39;
+    let tmp135 = tmp128 - tmp52 * tmp134;
+    let tmp136 = -(tmp60 * tmp134);
+    let tmp137 = 0.5 * tmp63 - tmp64 * tmp134;
+    let tmp138 = 0.5 * tmp89 - tmp90 * tmp134;
+    let tmp139 = 0.5 * tmp100 - tmp101 * tmp134;
+    let tmp140 = -(tmp116 * tmp134 + 0.5 * tmp107);
+    let tmp141 = tmp12 * tmp19;
+    let tmp142 = 0.5 * tmp51 - tmp52 * tmp141;
+    let tmp143 = 0.5 * tmp59 - tmp60 * tmp141;
+    let tmp144 = -(tmp64 * tmp141);
+    let tmp145 = -(tmp90 * tmp141 + 0.5 * tmp88);
+    let tmp146 = 0.5 * tmp95 - tmp101 * tmp141;
+    let tmp147 = 0.5 * tmp114 - tmp116 * tmp141;
     [
         [
-            [-(tmp12 * tmp27), tmp54, tmp64, tmp68],
-            [tmp54, tmp12 * tmp80 - 0.5 * tmp73, tmp94, tmp106],
-            [tmp64, tmp94, tmp12 * tmp113 - 0.5 * tmp109, tmp119],
-            [tmp68, tmp106, tmp119, tmp12 * tmp128 - 0.5 * tmp122],
+            [-(tmp12 * tmp27), tmp53, tmp61, tmp65],
+            [tmp53, tmp12 * tmp80 - 0.5 * tmp70, tmp91, tmp102],
+            [tmp61, tmp91, tmp12 * tmp112 - 0.5 * tmp106, tmp117],
+            [tmp65, tmp102, tmp117, tmp12 * tmp125 - 0.5 * tmp119],
         ],
         [
-            [-(tmp22 - tmp27 * tmp124), tmp129, tmp131, tmp132],
-            [tmp129, 0.5 * tmp77 - tmp80 * tmp124, tmp133, tmp134],
-            [tmp131, tmp133, 0.5 * tmp111 - tmp113 * tmp124, tmp135],
-            [tmp132, tmp134, tmp135, 0.5 * tmp125 - tmp124 * tmp128],
+            [-(tmp22 - tmp27 / tmp126), tmp127, tmp129, tmp130],
+            [tmp127, 0.5 * tmp75 - tmp80 / tmp126, tmp131, tmp132],
+            [tmp129, tmp131, 0.5 * tmp110 - tmp112 / tmp126, tmp133],
+            [tmp130, tmp132, tmp133, 0.5 * tmp123 - tmp125 / tmp126],
         ],
         [
-            [-(tmp25 - tmp27 / tmp126), tmp136, tmp137, tmp138],
-            [tmp136, 0.5 * tmp79 - tmp80 / tmp126, tmp139, tmp140],
-            [tmp137, tmp139, 0.5 * tmp112 - tmp113 / tmp126, tmp141],
-            [tmp138, tmp140, tmp141, 0.5 * tmp127 - tmp128 / tmp126],
+            [-(tmp25 - tmp27 * tmp134), tmp135, tmp136, tmp137],
+            [tmp135, 0.5 * tmp79 - tmp80 * tmp134, tmp138, tmp139],
+            [tmp136, tmp138, 0.5 * tmp111 - tmp112 * tmp134, tmp140],
+            [tmp137, tmp139, tmp140, 0.5 * tmp124 - tmp125 * tmp134],
         ],
         [
-            [tmp18 + tmp27 * tmp74, tmp142, tmp143, tmp144],
-            [tmp142, 0.5 * tmp76 - tmp74 * tmp80, tmp145, tmp146],
-            [tmp143, tmp145, 0.5 * tmp110 - tmp74 * tmp113, tmp147],
-            [tmp144, tmp146, tmp147, 0.5 * tmp123 - tmp74 * tmp128],
+            [tmp18 + tmp27 * tmp141, tmp142, tmp143, tmp144],
+            [tmp142, 0.5 * tmp74 - tmp80 * tmp141, tmp145, tmp146],
+            [tmp143, tmp145, 0.5 * tmp109 - tmp112 * tmp141, tmp147],
+            [tmp144, tmp146, tmp147, 0.5 * tmp120 - tmp125 * tmp141],
         ],
     ]
 }
@@ -716,7 +706,7 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2256 operations (plus 15 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2249 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
@@ -760,837 +750,820 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp25 = 2.0 * (x * tmp24);
     let tmp26 = tmp8 * tmp14;
     let tmp27 = tmp3 + tmp8;
-    let tmp28 = tmp27 * tmp27;
-    let tmp29 = 2.0 * (z * tmp27);
-    let tmp30 = tmp28 / tmp29;
+    let tmp28 = y * tmp7;
+    let tmp29 = tmp28 - x * a;
+    let tmp30 = tmp25 * tmp29;
     let tmp31 = x * tmp7;
     let tmp32 = tmp31 + y * a;
-    let tmp33 = tmp7 * tmp32;
-    let tmp34 = 1.0 / (tmp30 / tmp33);
-    let tmp35 = tmp29 / tmp27;
-    let tmp36 = 0.5 * tmp35;
-    let tmp37 = z + tmp36;
-    let tmp38 = x * tmp37;
-    let tmp39 = tmp26 * ((tmp38 - tmp34) / tmp11);
-    let tmp40 = z / tmp7;
-    let tmp41 = tmp25 * tmp40;
-    let tmp42 = tmp11 / tmp29;
-    let tmp43 = tmp13 / tmp42;
-    let tmp44 = M / tmp42;
-    let tmp45 = 2.0 * (z * tmp3) + 4.0 * (tmp9 / tmp42);
-    let tmp46 = tmp14 * tmp45;
-    let tmp47 = tmp7 * ((tmp7 * (0.5 * tmp46 - tmp44) - tmp43) / tmp10);
-    let tmp48 = tmp32 / tmp27;
-    let tmp49 = tmp47 * tmp48;
-    let tmp50 = tmp41 + tmp49;
-    let tmp51 = 2.0 * (tmp50 - tmp39);
-    let tmp52 = y * tmp7;
-    let tmp53 = tmp52 - x * a;
-    let tmp54 = tmp25 * tmp53;
-    let tmp55 = 2.0 * (y * tmp24);
-    let tmp56 = tmp32 * tmp55;
-    let tmp57 = x * tmp53;
-    let tmp58 = y * tmp32;
-    let tmp59 = tmp57 - tmp58;
-    let tmp60 = y * tmp8;
-    let tmp61 = tmp22 * tmp60;
-    let tmp62 = 2.0 * tmp61;
-    let tmp63 = tmp62 - a;
-    let tmp64 = a + tmp62;
-    let tmp65 = tmp63 - tmp64;
-    let tmp66 = tmp54 - tmp56;
-    let tmp67 = 2.0
-        * ((tmp66 + 0.5 * (tmp26 * (tmp65 - 4.0 * (tmp9 * (tmp59 / tmp27 / tmp11)))))
+    let tmp33 = 2.0 * (y * tmp24);
+    let tmp34 = tmp32 * tmp33;
+    let tmp35 = x * tmp29;
+    let tmp36 = y * tmp32;
+    let tmp37 = tmp35 - tmp36;
+    let tmp38 = y * tmp8;
+    let tmp39 = tmp22 * tmp38;
+    let tmp40 = 2.0 * tmp39;
+    let tmp41 = tmp40 - a;
+    let tmp42 = a + tmp40;
+    let tmp43 = tmp41 - tmp42;
+    let tmp44 = tmp30 - tmp34;
+    let tmp45 = 2.0
+        * ((tmp44 + 0.5 * (tmp26 * (tmp43 - 4.0 * (tmp9 * (tmp37 / tmp27 / tmp11)))))
             / tmp27);
-    let tmp68 = 0.5 * (tmp40 * tmp51 + (tmp32 * 0.0 + tmp53 * tmp67) / tmp27) - tmp25;
-    let tmp69 = tmp26 * tmp68 - tmp25;
-    let tmp70 = tmp25 * tmp32;
-    let tmp71 = tmp0 / tmp11;
-    let tmp72 = tmp7 * (1.0 + 2.0 * (tmp7 * tmp71));
-    let tmp73 = tmp9 * tmp22;
-    let tmp74 = tmp26 * (tmp72 - 4.0 * (tmp48 * tmp73));
-    let tmp75 = 2.0 * (tmp32 * ((tmp70 + tmp74) / tmp28));
-    let tmp76 = tmp53 * tmp55;
-    let tmp77 = (tmp70 + tmp76) / tmp27 - tmp40 * tmp47;
-    let tmp78 = tmp26 * tmp48;
-    let tmp79 = tmp25 - tmp77 * tmp78;
-    let tmp80 = tmp26 * tmp53;
-    let tmp81 = tmp27 / tmp80;
-    let tmp82 = 0.5 * tmp67;
-    let tmp83 = tmp82 - tmp68 / tmp81;
-    let tmp84 = tmp72 * tmp80;
-    let tmp85 = 2.0 * tmp54;
-    let tmp86 = 2.0
-        * ((tmp84
-            - tmp32
-                * (tmp56
-                    - tmp26
-                        * (tmp65
-                            + 4.0 * (tmp9 * ((tmp58 - 2.0 * tmp57) / tmp27 / tmp11)))
-                    - tmp85)) / tmp28);
-    let tmp87 = tmp55 - tmp77 / tmp81;
-    let tmp88 = tmp26 * tmp40;
-    let tmp89 = 0.5 * tmp51 - tmp68 * tmp88;
-    let tmp90 = tmp8 / tmp27;
-    let tmp91 = 2.0 * tmp90;
-    let tmp92 = 1.0 + tmp91;
-    let tmp93 = tmp35 + 2.0 * (z * tmp92);
-    let tmp94 = 2.0
-        * ((tmp72 * tmp88
-            - tmp32
-                * (2.0 * (tmp26 * ((0.5 * (x * tmp93) - tmp34) / tmp11) - tmp41)
-                    - tmp49)) / tmp27);
-    let tmp95 = tmp47 + tmp77 * tmp88;
-    let tmp96 = 4.0 * ((tmp70 + 0.5 * tmp74) / tmp27);
-    let tmp97 = tmp26 * tmp77;
-    let tmp98 = tmp68 * tmp78;
-    let tmp99 = tmp11 * tmp11;
-    let tmp100 = 2.0
-        * (y * (tmp9 * ((tmp13 * tmp18 + 6.0 * (tmp7 * tmp21)) / tmp99 / tmp10)));
-    let tmp101 = tmp7 * tmp53;
-    let tmp102 = tmp101 / tmp30;
-    let tmp103 = y * tmp37;
-    let tmp104 = tmp26 * ((tmp103 - tmp102) / tmp11);
-    let tmp105 = tmp40 * tmp55;
-    let tmp106 = tmp27 / tmp53;
-    let tmp107 = tmp47 / tmp106;
-    let tmp108 = tmp105 + tmp107;
-    let tmp109 = 2.0 * (tmp108 - tmp104);
-    let tmp110 = 0.5 * (tmp40 * tmp109 + (0.0 * tmp53 - tmp32 * tmp67) / tmp27) - tmp55;
-    let tmp111 = tmp26 * tmp110 - tmp55;
-    let tmp112 = tmp82 + tmp78 * tmp110;
-    let tmp113 = y / tmp11;
-    let tmp114 = tmp9 * tmp113;
-    let tmp115 = 4.0 * (tmp48 * tmp114);
-    let tmp116 = 2.0 * (tmp32 * ((tmp56 + tmp26 * (tmp64 - tmp115)) / tmp28));
-    let tmp117 = 1.0 / (tmp106 / tmp73);
-    let tmp118 = 2.0
-        * (tmp53 * ((tmp54 - 4.0 * (tmp26 * (tmp117 - 0.25 * tmp63))) / tmp28));
-    let tmp119 = 0.5 * tmp109 - tmp88 * tmp110;
-    let tmp120 = tmp48 * tmp53;
-    let tmp121 = tmp47 * tmp120;
-    let tmp122 = tmp29 * tmp120;
-    let tmp123 = tmp57 + tmp58;
-    let tmp124 = tmp7 * tmp123;
-    let tmp125 = 0.25 * (tmp29 * tmp123);
-    let tmp126 = tmp63 + tmp64;
-    let tmp127 = tmp54 + tmp56;
-    let tmp128 = 2.0
+    let tmp46 = tmp27 / tmp29;
+    let tmp47 = tmp45 / tmp46;
+    let tmp48 = 2.0 * (z * tmp27);
+    let tmp49 = tmp27 * tmp27;
+    let tmp50 = tmp7 / tmp49;
+    let tmp51 = tmp48 * tmp50;
+    let tmp52 = tmp32 * tmp51;
+    let tmp53 = tmp48 / tmp27;
+    let tmp54 = 0.5 * tmp53;
+    let tmp55 = z + tmp54;
+    let tmp56 = tmp26 * ((x * tmp55 - tmp52) / tmp11);
+    let tmp57 = z / tmp7;
+    let tmp58 = tmp25 * tmp57;
+    let tmp59 = tmp11 / tmp48;
+    let tmp60 = tmp13 / tmp59;
+    let tmp61 = M / tmp59;
+    let tmp62 = 2.0 * (z * tmp3) + 4.0 * (tmp9 / tmp59);
+    let tmp63 = tmp14 * tmp62;
+    let tmp64 = tmp7 * ((tmp7 * (0.5 * tmp63 - tmp61) - tmp60) / tmp10);
+    let tmp65 = tmp27 / tmp32;
+    let tmp66 = tmp64 / tmp65;
+    let tmp67 = tmp58 + tmp66;
+    let tmp68 = 2.0 * (tmp67 - tmp56);
+    let tmp69 = tmp57 * tmp68;
+    let tmp70 = 0.5 * (tmp47 + tmp69) - tmp25;
+    let tmp71 = tmp26 * tmp70;
+    let tmp72 = tmp71 - tmp25;
+    let tmp73 = tmp25 * tmp32;
+    let tmp74 = tmp0 / tmp11;
+    let tmp75 = tmp7 * (1.0 + 2.0 * (tmp7 * tmp74));
+    let tmp76 = tmp9 * tmp22;
+    let tmp77 = 1.0 / (tmp65 / tmp76);
+    let tmp78 = tmp26 * (tmp75 - 4.0 * tmp77);
+    let tmp79 = 2.0 * (tmp32 * ((tmp73 + tmp78) / tmp49));
+    let tmp80 = tmp29 * tmp33;
+    let tmp81 = (tmp73 + tmp80) / tmp27 - tmp57 * tmp64;
+    let tmp82 = tmp26 / tmp65;
+    let tmp83 = tmp25 - tmp81 * tmp82;
+    let tmp84 = tmp26 / tmp46;
+    let tmp85 = 0.5 * tmp45;
+    let tmp86 = tmp85 - tmp70 * tmp84;
+    let tmp87 = y / tmp11;
+    let tmp88 = tmp9 * tmp87;
+    let tmp89 = 1.0 / (tmp65 / tmp88);
+    let tmp90 = 2.0 * (tmp32 * ((tmp34 + tmp26 * (tmp42 - 4.0 * tmp89)) / tmp49));
+    let tmp91 = 4.0
+        * ((tmp29 * tmp73
+            + 0.5 * (tmp26 * (tmp32 * tmp41 + tmp29 * (tmp75 - tmp77 * 8.0)))) / tmp49)
+        - tmp90;
+    let tmp92 = tmp33 - tmp81 * tmp84;
+    let tmp93 = tmp26 * tmp57;
+    let tmp94 = 0.5 * tmp68 - tmp70 * tmp93;
+    let tmp95 = tmp32 * tmp64;
+    let tmp96 = tmp7 / tmp65;
+    let tmp97 = x - 2.0 * tmp96;
+    let tmp98 = 2.0 * (tmp32 * ((tmp26 * (tmp48 * (tmp97 / tmp11)) - tmp95) / tmp49));
+    let tmp99 = tmp8 / tmp27;
+    let tmp100 = 2.0 * tmp99;
+    let tmp101 = 1.0 + tmp100;
+    let tmp102 = tmp101 / tmp11;
+    let tmp103 = 4.0
+        * (z
+            * ((tmp73 / tmp7
+                + 0.5 * (tmp26 * (tmp75 / tmp7 - 2.0 * (x * (tmp32 * tmp102)))))
+                / tmp27)) - tmp98;
+    let tmp104 = tmp64 + tmp81 * tmp93;
+    let tmp105 = 4.0 * ((tmp73 + 0.5 * tmp78) / tmp27);
+    let tmp106 = tmp26 * tmp81;
+    let tmp107 = tmp11 * tmp11;
+    let tmp108 = 2.0
+        * (y * (tmp9 * ((tmp13 * tmp18 + 6.0 * (tmp7 * tmp21)) / tmp107 / tmp10)));
+    let tmp109 = tmp29 * tmp51;
+    let tmp110 = tmp26 * ((y * tmp55 - tmp109) / tmp11);
+    let tmp111 = tmp33 * tmp57;
+    let tmp112 = tmp64 / tmp46;
+    let tmp113 = tmp111 + tmp112;
+    let tmp114 = 2.0 * (tmp113 - tmp110);
+    let tmp115 = tmp57 * tmp114;
+    let tmp116 = 0.5 * (tmp115 - tmp45 / tmp65) - tmp33;
+    let tmp117 = tmp26 * tmp116;
+    let tmp118 = tmp117 - tmp33;
+    let tmp119 = 2.0
+        * (tmp29 * ((tmp30 - 4.0 * (tmp26 * (tmp76 / tmp46 - 0.25 * tmp41))) / tmp49));
+    let tmp120 = 0.5 * tmp114 - tmp93 * tmp116;
+    let tmp121 = tmp29 / tmp65;
+    let tmp122 = tmp64 * tmp121;
+    let tmp123 = tmp48 * tmp121;
+    let tmp124 = tmp35 + tmp36;
+    let tmp125 = tmp7 * tmp124;
+    let tmp126 = 0.25 * (tmp48 * tmp124);
+    let tmp127 = tmp41 + tmp42;
+    let tmp128 = tmp30 + tmp34;
+    let tmp129 = 2.0
         * ((2.0
             * (tmp26
-                * (((tmp7 * (z * tmp124 - tmp122) + tmp125) / tmp27 + 0.5 * (z * tmp123))
-                    / tmp11 - 0.25 * (z * (tmp126 / tmp7))))
-            - (tmp121 + z * (tmp127 / tmp7))) / tmp27);
-    let tmp129 = 2.0
-        * ((tmp127 + 0.5 * (tmp26 * (tmp126 - 4.0 * (tmp9 * (tmp123 / tmp27 / tmp11)))))
+                * (((tmp7 * (z * tmp125 - tmp123) + tmp126) / tmp27 + 0.5 * (z * tmp124))
+                    / tmp11 - 0.25 * (z * (tmp127 / tmp7))))
+            - (tmp122 + z * (tmp128 / tmp7))) / tmp27);
+    let tmp130 = 2.0
+        * ((tmp128 + 0.5 * (tmp26 * (tmp127 - 4.0 * (tmp9 * (tmp124 / tmp27 / tmp11)))))
             / tmp27);
-    let tmp130 = tmp110 / tmp81;
-    let tmp131 = tmp13 / (tmp99 / tmp29);
+    let tmp131 = tmp13 / (tmp107 / tmp48);
     let tmp132 = z * tmp8;
-    let tmp133 = tmp7 * (tmp29 + tmp132 * 1.3333333333333333);
+    let tmp133 = tmp7 * (tmp48 + tmp132 * 1.3333333333333333);
     let tmp134 = tmp7
-        * (tmp46
+        * (tmp63
             - 4.0
-                * (tmp44
+                * (tmp61
                     + tmp7
                         * (1.0 / (tmp11 / (z * tmp13))
                             + tmp7
                                 * (1.0 / (tmp11 / (z * M))
-                                    + tmp7 * ((tmp7 * (tmp46 - tmp44) - tmp43) / tmp10))
-                            - 0.25 * (tmp45 * (M / tmp10))))) - tmp43;
+                                    + tmp7 * ((tmp7 * (tmp63 - tmp61) - tmp60) / tmp10))
+                            - 0.25 * (tmp62 * (M / tmp10))))) - tmp60;
     let tmp135 = tmp7
         * ((tmp18 * tmp131
             - 0.5
                 * (tmp7
                     * (tmp14
-                        * (4.0 * (tmp9 * ((tmp18 * tmp29 + 6.0 * (x * tmp133)) / tmp99)))
-                        - 2.0 * ((tmp18 * tmp44 - 2.0 * (x * tmp134)) / tmp11))))
+                        * (4.0
+                            * (tmp9 * ((tmp18 * tmp48 + 6.0 * (x * tmp133)) / tmp107)))
+                        - 2.0 * ((tmp18 * tmp61 - 2.0 * (x * tmp134)) / tmp11))))
             / tmp10);
-    let tmp136 = 2.0 * (tmp39 - tmp50);
-    let tmp137 = 2.0 * (tmp104 - tmp108);
-    let tmp138 = tmp47 + 0.5 * (tmp40 * 0.0 + (tmp32 * tmp136 + tmp53 * tmp137) / tmp27);
-    let tmp139 = tmp47 + tmp26 * tmp138;
-    let tmp140 = 0.5 * tmp136 - tmp78 * tmp138;
-    let tmp141 = tmp32 * tmp47;
-    let tmp142 = tmp7 * tmp48;
-    let tmp143 = x - 2.0 * tmp142;
-    let tmp144 = 2.0 * (tmp32 * ((tmp26 * (tmp29 * (tmp143 / tmp11)) - tmp141) / tmp28));
-    let tmp145 = 0.5 * tmp137 - tmp138 / tmp81;
-    let tmp146 = z * (tmp7 * tmp59);
-    let tmp147 = z * tmp59;
-    let tmp148 = 0.5 * tmp147;
-    let tmp149 = 0.25 * (z * (tmp65 / tmp7));
-    let tmp150 = z * (tmp66 / tmp7);
-    let tmp151 = 2.0
-        * ((tmp150 - tmp121
+    let tmp136 = 2.0 * (tmp56 - tmp67);
+    let tmp137 = 2.0 * (tmp110 - tmp113);
+    let tmp138 = tmp64 + 0.5 * ((tmp32 * tmp136 + tmp29 * tmp137) / tmp27);
+    let tmp139 = tmp26 * tmp138;
+    let tmp140 = tmp64 + tmp139;
+    let tmp141 = 0.5 * tmp137 - tmp139 / tmp46;
+    let tmp142 = z * (tmp7 * tmp37);
+    let tmp143 = 0.5 * (z * tmp37);
+    let tmp144 = 0.25 * (z * (tmp43 / tmp7));
+    let tmp145 = z * (tmp44 / tmp7);
+    let tmp146 = 2.0
+        * ((tmp145 - tmp122
             + 2.0
                 * (tmp26
-                    * (((tmp125 - tmp7 * (tmp122 + tmp146)) / tmp27 - tmp148) / tmp11
-                        + tmp149))) / tmp27);
-    let tmp152 = 2.0 * (tmp2 * ((tmp25 / tmp7 - 2.0 * (tmp22 * tmp26)) / tmp7));
-    let tmp153 = z - tmp36;
-    let tmp154 = 2.0 * (tmp41 - tmp49 - tmp26 * ((tmp34 + x * tmp153) / tmp11));
-    let tmp155 = tmp88 * tmp138;
-    let tmp156 = tmp23 * tmp53;
-    let tmp157 = tmp55 * tmp72;
-    let tmp158 = y * tmp25;
-    let tmp159 = tmp32 * tmp158;
-    let tmp160 = tmp18 * tmp53;
-    let tmp161 = 1.0 - tmp90 * 1.3333333333333333;
-    let tmp162 = 6.0 * (tmp7 * (x * (tmp53 * tmp161) - y * (tmp32 * tmp161)));
-    let tmp163 = tmp63 - 0.5 * tmp64;
-    let tmp164 = tmp18 * tmp32;
-    let tmp165 = y * (tmp72 + 1.0 / (tmp11 / tmp164));
-    let tmp166 = tmp54 - 0.5 * tmp56;
-    let tmp167 = z * tmp26;
-    let tmp168 = tmp8 * tmp167;
-    let tmp169 = z * tmp32;
-    let tmp170 = tmp7 * (tmp32 + tmp7 * (x - 4.0 * tmp142));
-    let tmp171 = x * tmp47;
-    let tmp172 = 0.5 * (tmp25 * tmp29) - tmp8 * tmp171;
-    let tmp173 = 1.0 / (tmp11 / (tmp18 * tmp26));
-    let tmp174 = tmp25 + 0.5 * tmp173;
-    let tmp175 = tmp26 + 4.0 * (x * (tmp25 + 0.25 * tmp173));
-    let tmp176 = tmp47 * tmp72;
-    let tmp177 = tmp61 * tmp167;
-    let tmp178 = z * tmp53;
-    let tmp179 = tmp27 / tmp101;
-    let tmp180 = 1.0 / tmp179;
-    let tmp181 = tmp180 - y * 0.25;
-    let tmp182 = tmp7 * (tmp53 - 4.0 * (tmp7 * tmp181));
-    let tmp183 = x * tmp55;
-    let tmp184 = tmp183 + y * tmp174;
-    let tmp185 = tmp53 * tmp135;
-    let tmp186 = tmp129 * tmp139 + tmp116 * tmp140 + (tmp118 * tmp145 + tmp128 * tmp155);
-    let tmp187 = 4.0 * (y * tmp17);
-    let tmp188 = y * tmp16 + 0.16666666666666666 * (tmp20 * tmp187);
-    let tmp189 = 2.0
+                    * (((tmp126 - tmp7 * (tmp123 + tmp142)) / tmp27 - tmp143) / tmp11
+                        + tmp144))) / tmp27);
+    let tmp147 = 2.0 * (tmp2 * ((tmp25 / tmp7 - 2.0 * (tmp22 * tmp26)) / tmp7));
+    let tmp148 = z - tmp54;
+    let tmp149 = 2.0 * (tmp58 - tmp66 - tmp26 * ((tmp52 + x * tmp148) / tmp11));
+    let tmp150 = tmp85 + tmp82 * tmp116;
+    let tmp151 = tmp23 * tmp29;
+    let tmp152 = tmp33 * tmp75;
+    let tmp153 = y * tmp73;
+    let tmp154 = tmp18 * tmp29;
+    let tmp155 = 1.0 - tmp99 * 1.3333333333333333;
+    let tmp156 = 6.0 * (tmp7 * (x * (tmp29 * tmp155) - y * (tmp32 * tmp155)));
+    let tmp157 = tmp41 - 0.5 * tmp42;
+    let tmp158 = tmp18 * tmp32;
+    let tmp159 = 1.0 / (tmp11 / tmp158);
+    let tmp160 = y * (tmp75 + tmp159);
+    let tmp161 = tmp30 - 0.5 * tmp34;
+    let tmp162 = tmp32 * tmp70;
+    let tmp163 = tmp29 * tmp91;
+    let tmp164 = 0.5 * tmp136 - tmp139 / tmp65;
+    let tmp165 = z * tmp26;
+    let tmp166 = tmp8 * tmp165;
+    let tmp167 = z * tmp32;
+    let tmp168 = x - 4.0 * tmp96;
+    let tmp169 = tmp7 * (tmp32 + tmp7 * tmp168);
+    let tmp170 = x * tmp64;
+    let tmp171 = 0.5 * (tmp25 * tmp48) - tmp8 * tmp170;
+    let tmp172 = 1.0 / (tmp11 / (tmp18 * tmp26));
+    let tmp173 = tmp25 + 0.5 * tmp172;
+    let tmp174 = tmp26 + 4.0 * (x * (tmp25 + 0.25 * tmp172));
+    let tmp175 = tmp64 * tmp75;
+    let tmp176 = tmp39 * tmp165;
+    let tmp177 = z * tmp29;
+    let tmp178 = tmp7 / tmp46;
+    let tmp179 = tmp7 * (tmp29 - 4.0 * (tmp7 * (tmp178 - y * 0.25)));
+    let tmp180 = x * tmp33 + y * tmp173;
+    let tmp181 = 0.5 * (tmp129 * tmp139);
+    let tmp182 = tmp119 * tmp141 + (tmp130 * tmp140 + tmp90 * tmp164);
+    let tmp183 = 4.0 * (y * tmp17);
+    let tmp184 = y * tmp16 + 0.16666666666666666 * (tmp20 * tmp183);
+    let tmp185 = 2.0
         * (tmp9
-            * ((tmp7 * (M + 6.0 * (y * (tmp188 / tmp11)) - tmp19)
-                + tmp13 * (1.0 + tmp113 * tmp187)) / tmp11 / tmp10));
-    let tmp190 = tmp1 / tmp11;
-    let tmp191 = tmp7 * tmp190;
-    let tmp192 = tmp7 * (1.0 + 2.0 * tmp191);
-    let tmp193 = tmp26 * tmp32;
-    let tmp194 = tmp192 * tmp193;
-    let tmp195 = 2.0 * tmp56;
+            * ((tmp7 * (M + 6.0 * (y * (tmp184 / tmp11)) - tmp19)
+                + tmp13 * (1.0 + tmp87 * tmp183)) / tmp11 / tmp10));
+    let tmp186 = tmp1 / tmp11;
+    let tmp187 = tmp7 * tmp186;
+    let tmp188 = tmp7 * (1.0 + 2.0 * tmp187);
+    let tmp189 = tmp32 * tmp188;
+    let tmp190 = tmp89 * 8.0;
+    let tmp191 = 4.0
+        * ((tmp32 * tmp80 + 0.5 * (tmp26 * (tmp189 + tmp29 * (tmp42 - tmp190)))) / tmp49)
+        - tmp119;
+    let tmp192 = tmp26 * (1.0 / (tmp46 / tmp88) - 0.25 * tmp188);
+    let tmp193 = 2.0 * (tmp29 * ((tmp80 - 4.0 * tmp192) / tmp49));
+    let tmp194 = tmp29 * tmp64;
+    let tmp195 = tmp178 - y * 0.5;
     let tmp196 = 2.0
-        * ((tmp194
-            - tmp53
-                * (tmp54
-                    + tmp26
-                        * (tmp65
-                            - 4.0 * (tmp9 * ((tmp57 - 2.0 * tmp58) / tmp27 / tmp11)))
-                    - tmp195)) / tmp28);
-    let tmp197 = tmp26 * (1.0 / (tmp106 / tmp114) - 0.25 * tmp192);
-    let tmp198 = 2.0 * (tmp53 * ((tmp76 - 4.0 * tmp197) / tmp28));
-    let tmp199 = 2.0
-        * ((tmp88 * tmp192
-            - tmp53
-                * (2.0 * (tmp26 * ((0.5 * (y * tmp93) - tmp102) / tmp11) - tmp105)
-                    - tmp107)) / tmp27);
-    let tmp200 = 4.0 * ((tmp76 - 2.0 * tmp197) / tmp27);
-    let tmp201 = tmp7
-        * ((tmp131 * tmp187
+        * (tmp29 * ((tmp194 + 2.0 * (tmp26 * (tmp48 * (tmp195 / tmp11)))) / tmp49));
+    let tmp197 = tmp196
+        + 4.0
+            * (z
+                * ((tmp80 / tmp7
+                    + 0.5 * (tmp26 * (tmp188 / tmp7 - 2.0 * (y * (tmp29 * tmp102)))))
+                    / tmp27));
+    let tmp198 = 4.0 * ((tmp80 - 2.0 * tmp192) / tmp27);
+    let tmp199 = tmp7
+        * ((tmp131 * tmp183
             - 0.5
                 * (tmp7
                     * (tmp14
                         * (4.0
-                            * (tmp9 * ((tmp29 * tmp187 + 6.0 * (y * tmp133)) / tmp99)))
-                        - 2.0 * ((tmp44 * tmp187 - 2.0 * (y * tmp134)) / tmp11))))
+                            * (tmp9 * ((tmp48 * tmp183 + 6.0 * (y * tmp133)) / tmp107)))
+                        - 2.0 * ((tmp61 * tmp183 - 2.0 * (y * tmp134)) / tmp11))))
             / tmp10);
-    let tmp202 = 2.0
+    let tmp200 = 2.0
         * ((2.0
             * (tmp26
-                * ((tmp148 + (tmp125 + tmp7 * (tmp146 - tmp122)) / tmp27) / tmp11
-                    - tmp149)) - (tmp121 + tmp150)) / tmp27);
-    let tmp203 = tmp47 * tmp53;
-    let tmp204 = tmp180 - y * 0.5;
-    let tmp205 = 2.0
-        * (tmp53 * ((tmp203 + 2.0 * (tmp26 * (tmp29 * (tmp204 / tmp11)))) / tmp28));
-    let tmp206 = 2.0 * (tmp2 * ((tmp55 / tmp7 - 2.0 * (tmp26 * tmp113)) / tmp7));
-    let tmp207 = 2.0 * (tmp105 - tmp107 - tmp26 * ((tmp102 + y * tmp153) / tmp11));
-    let tmp208 = tmp25 * tmp192;
-    let tmp209 = 2.0
-        * (x * (tmp9 * ((tmp13 * tmp187 + 6.0 * (tmp7 * tmp188)) / tmp99 / tmp10)));
-    let tmp210 = tmp32 * tmp189;
-    let tmp211 = tmp53 * tmp183;
-    let tmp212 = tmp32 * tmp187;
-    let tmp213 = tmp63 - 2.0 * tmp64;
-    let tmp214 = tmp53 * tmp187;
-    let tmp215 = 1.0 / (tmp11 / tmp214);
-    let tmp216 = x * (tmp192 + tmp215);
-    let tmp217 = tmp54 - tmp195;
-    let tmp218 = 0.5 * (tmp29 * tmp55) - tmp47 * tmp60;
-    let tmp219 = 1.0 / (tmp11 / (tmp26 * tmp187));
-    let tmp220 = tmp55 + 0.5 * tmp219;
-    let tmp221 = tmp32 * tmp201;
-    let tmp222 = tmp26 + 4.0 * (y * (tmp55 + 0.25 * tmp219));
-    let tmp223 = tmp47 * tmp192;
-    let tmp224 = 2.0 * (tmp4 / tmp42)
-        + tmp7 * (z * 0.3333333333333333 - tmp7 / tmp42) * 12.0;
-    let tmp225 = tmp224 / tmp11;
-    let tmp226 = tmp45 / tmp10;
-    let tmp227 = 2.0 * tmp226 - tmp225;
-    let tmp228 = 2.0 * (tmp3 + tmp7 * (tmp7 + 2.0 * (z / tmp42)));
-    let tmp229 = (tmp13 / (tmp42 * tmp42)
+                * ((tmp143 + (tmp126 + tmp7 * (tmp142 - tmp123)) / tmp27) / tmp11
+                    - tmp144)) - (tmp122 + tmp145)) / tmp27);
+    let tmp201 = 2.0 * (tmp2 * ((tmp33 / tmp7 - 2.0 * (tmp26 * tmp87)) / tmp7));
+    let tmp202 = 2.0 * (tmp111 - tmp112 - tmp26 * ((tmp109 + y * tmp148) / tmp11));
+    let tmp203 = tmp25 * tmp188;
+    let tmp204 = 2.0
+        * (x * (tmp9 * ((tmp13 * tmp183 + 6.0 * (tmp7 * tmp184)) / tmp107 / tmp10)));
+    let tmp205 = tmp32 * tmp185;
+    let tmp206 = x * tmp80;
+    let tmp207 = tmp32 * tmp183;
+    let tmp208 = tmp41 - 2.0 * tmp42;
+    let tmp209 = tmp29 * tmp183;
+    let tmp210 = x * (tmp188 + 1.0 / (tmp11 / tmp209));
+    let tmp211 = tmp30 - 2.0 * tmp34;
+    let tmp212 = 0.5 * (tmp33 * tmp48) - tmp38 * tmp64;
+    let tmp213 = 1.0 / (tmp11 / (tmp26 * tmp183));
+    let tmp214 = tmp33 + 0.5 * tmp213;
+    let tmp215 = tmp26 + 4.0 * (y * (tmp33 + 0.25 * tmp213));
+    let tmp216 = tmp64 * tmp188;
+    let tmp217 = 2.0 * (tmp4 / tmp59)
+        + tmp7 * (z * 0.3333333333333333 - tmp7 / tmp59) * 12.0;
+    let tmp218 = tmp217 / tmp11;
+    let tmp219 = tmp62 / tmp10;
+    let tmp220 = 2.0 * tmp219 - tmp218;
+    let tmp221 = 2.0 * (tmp3 + tmp7 * (tmp7 + 2.0 * (z / tmp59)));
+    let tmp222 = (tmp13 / (tmp59 * tmp59)
         + 4.0
             * (tmp7
-                * ((0.25 * (tmp228 * (tmp12 + tmp13))
-                    - tmp29
-                        * (M * (0.25 * (tmp7 * tmp227) - tmp29 / tmp11)
-                            + 0.25 * (tmp13 * tmp227))) / tmp11
+                * ((0.25 * (tmp221 * (tmp12 + tmp13))
+                    - tmp48
+                        * (M * (0.25 * (tmp7 * tmp220) - tmp48 / tmp11)
+                            + 0.25 * (tmp13 * tmp220))) / tmp11
                     + 0.25
                         * (tmp7
                             * (tmp13
-                                * ((tmp45 * tmp45 / tmp10 - tmp3
+                                * ((tmp62 * tmp62 / tmp10 - tmp3
                                     - 6.0
                                         * (tmp8
-                                            * ((tmp29 * tmp29 / tmp11
-                                                + 0.3333333333333333 * (tmp7 * (tmp228 + tmp224 / tmp42)))
+                                            * ((tmp48 * tmp48 / tmp11
+                                                + 0.3333333333333333 * (tmp7 * (tmp221 + tmp217 / tmp59)))
                                                 / tmp11))) / tmp10)))))) / tmp10;
-    let tmp230 = tmp28 * tmp42;
-    let tmp231 = tmp7 / tmp29;
-    let tmp232 = 2.0 * (tmp78 / tmp7)
-        - 4.0
-            * (z
-                * (tmp193 / tmp230
-                    + 0.5
-                        * ((tmp41 - tmp26 * ((2.0 * tmp38 - tmp48 / tmp231) / tmp11)
-                            + 2.0 * tmp49) / tmp7)));
-    let tmp233 = 2.0 * (1.0 / (tmp7 * tmp81))
-        - 4.0
-            * (z
-                * (tmp80 / tmp230
-                    + 0.5
-                        * ((tmp105
-                            - tmp26 * ((2.0 * tmp103 - 1.0 / (tmp106 * tmp231)) / tmp11)
-                            + 2.0 * tmp107) / tmp7)));
-    let tmp234 = tmp26 / (tmp7 * tmp42);
-    let tmp235 = 2.0 * (z * ((tmp26 - z * (tmp47 + tmp234)) / tmp8));
-    let tmp236 = 2.0 * ((tmp26 - 2.0 * (z * (tmp47 + 0.5 * tmp234))) / tmp7);
-    let tmp237 = x * tmp224;
-    let tmp238 = x * tmp29;
-    let tmp239 = tmp7 * tmp29 / tmp27;
-    let tmp240 = 0.25 * tmp224 - tmp239;
-    let tmp241 = 1.0 + 1.0 / (tmp11 / (z * tmp224));
-    let tmp242 = z / tmp8;
-    let tmp243 = tmp47 * (tmp143 / tmp27);
-    let tmp244 = tmp8
+    let tmp223 = tmp26 * tmp32;
+    let tmp224 = 1.0 / tmp8 + 2.0 * (1.0 / tmp27);
+    let tmp225 = 2.0
+        * ((tmp223 / tmp7
+            + 2.0
+                * (z
+                    * (0.5 * (tmp26 * (tmp48 * ((x / tmp7 - tmp32 * tmp224) / tmp11)))
+                        - tmp95 / tmp7))) / tmp27) - tmp147;
+    let tmp226 = tmp26 * tmp29;
+    let tmp227 = 2.0
+        * ((tmp226 / tmp7
+            + 2.0
+                * (z
+                    * (0.5 * (tmp26 * (tmp48 * ((y / tmp7 - tmp29 * tmp224) / tmp11)))
+                        - tmp194 / tmp7))) / tmp27) - tmp201;
+    let tmp228 = tmp26 / (tmp7 * tmp59);
+    let tmp229 = 2.0 * (z * ((tmp26 - z * (tmp64 + tmp228)) / tmp8));
+    let tmp230 = 2.0 * ((tmp26 - 2.0 * (z * (tmp64 + 0.5 * tmp228))) / tmp7);
+    let tmp231 = x * tmp217;
+    let tmp232 = x * tmp48;
+    let tmp233 = tmp7 * tmp48 / tmp27;
+    let tmp234 = 0.25 * tmp217 - tmp233;
+    let tmp235 = 1.0 + 1.0 / (tmp11 / (z * tmp217));
+    let tmp236 = z / tmp8;
+    let tmp237 = tmp64 * (tmp97 / tmp27);
+    let tmp238 = tmp8
         * ((2.0
             * (tmp7
                 * (0.16666666666666666
                     * (tmp7
-                        * ((M * tmp45
+                        * ((M * tmp62
                             - tmp8
-                                * (tmp7 * (tmp13 * (tmp226 - 0.5 * tmp225) - tmp44)
-                                    * 0.2857142857142857 - tmp43) * 14.0) / tmp10
-                            - 1.0 / (tmp11 / (M * tmp224))) + tmp13 * (tmp226 - tmp225))
-                    - tmp44)) - tmp43) / tmp11 / tmp10);
-    let tmp245 = 6.0 * (x * tmp244);
-    let tmp246 = y * z;
-    let tmp247 = y * tmp224;
-    let tmp248 = y * tmp29;
-    let tmp249 = tmp47 * (tmp204 / tmp27);
-    let tmp250 = 6.0 * (y * tmp244);
-    let tmp251 = 0.5
-        * ((tmp32 * tmp116 + tmp53 * tmp118) / tmp27 - tmp40 * tmp128 - tmp129);
-    let tmp252 = tmp26 * tmp251 - 0.5 * tmp129;
-    let tmp253 = 0.5 * (tmp40 * tmp94 + (tmp32 * tmp75 + tmp53 * tmp86) / tmp27 - tmp96);
-    let tmp254 = tmp26 * tmp253 - 0.5 * tmp96;
-    let tmp255 = 0.5 * tmp116 - tmp78 * tmp251;
-    let tmp256 = 0.5 * tmp75 - tmp78 * tmp253;
-    let tmp257 = 0.5 * tmp118 - tmp251 / tmp81;
-    let tmp258 = 0.5 * tmp86 - tmp253 / tmp81;
-    let tmp259 = tmp88 * tmp251 + 0.5 * tmp128;
-    let tmp260 = 0.5 * tmp94 - tmp88 * tmp253;
-    let tmp261 = 1.0 - tmp91;
-    let tmp262 = tmp212 - tmp160;
-    let tmp263 = 0.5 * tmp213;
-    let tmp264 = y * tmp72;
-    let tmp265 = 0.25 * tmp187;
-    let tmp266 = (tmp52 + tmp265) / tmp11;
-    let tmp267 = 2.0 * (x * (tmp8 * ((1.0 + 4.0 * (y * tmp266)) / tmp11)))
-        - 2.0 * (tmp8 * ((tmp18 * tmp190 + x * (1.0 + 4.0 * tmp191)) / tmp11));
-    let tmp268 = 0.25 * tmp18;
-    let tmp269 = 2.0 * (tmp8 * ((y + 4.0 * (tmp0 * tmp266)) / tmp11))
-        - 2.0 * (y * (tmp8 * ((1.0 + 4.0 * (x * ((tmp31 + tmp268) / tmp11))) / tmp11)));
-    let tmp270 = 0.5
-        * (tmp40 * tmp152 + (tmp32 * tmp144 + tmp53 * tmp151) / tmp27 - tmp154);
-    let tmp271 = tmp26 * tmp270 - 0.5 * tmp154;
-    let tmp272 = 0.5 * tmp144 - tmp78 * tmp270;
-    let tmp273 = 0.5 * tmp151 - tmp270 / tmp81;
-    let tmp274 = 0.5 * tmp152 - tmp88 * tmp270;
-    let tmp275 = tmp32 * tmp53;
-    let tmp276 = tmp58 - tmp57;
-    let tmp277 = tmp7 * tmp276;
-    let tmp278 = 0.16666666666666666 * (tmp29 * tmp59);
-    let tmp279 = tmp160 - tmp212;
-    let tmp280 = 0.5 * (z * tmp279);
-    let tmp281 = tmp32 * tmp32;
-    let tmp282 = (tmp29 + 6.0 * (tmp8 * (z * 0.6666666666666666 - tmp35))) / tmp27;
-    let tmp283 = tmp64 - 2.0 * tmp63;
-    let tmp284 = z * tmp55;
-    let tmp285 = tmp47 / tmp179;
-    let tmp286 = z * tmp25;
-    let tmp287 = 2.0 * (tmp47 * tmp142);
-    let tmp288 = tmp262 / tmp11;
-    let tmp289 = tmp279 / tmp11;
-    let tmp290 = 0.5 * (tmp26 * tmp72);
-    let tmp291 = tmp53 * tmp53;
-    let tmp292 = tmp64 - 0.5 * tmp63;
-    let tmp293 = 0.5 * (tmp26 * tmp192);
-    let tmp294 = tmp32 * tmp224;
-    let tmp295 = tmp224 + 4.0 * (tmp7 * (z - 2.0 * tmp35));
-    let tmp296 = tmp239 * 8.0 - tmp224;
-    let tmp297 = z * tmp18;
-    let tmp298 = 0.16666666666666666 * tmp224 - tmp239;
-    let tmp299 = (tmp29 + 6.0 * (tmp7 * tmp298)) / tmp27;
-    let tmp300 = tmp28 / tmp228;
-    let tmp301 = 1.0 + 0.5 * ((tmp228 + tmp8 * 4.0) / tmp27);
-    let tmp302 = 1.0 / tmp7;
-    let tmp303 = 1.0 / tmp8 + 2.0 * (1.0 / tmp27);
-    let tmp304 = tmp47 * tmp92;
-    let tmp305 = tmp29 * tmp303;
-    let tmp306 = tmp29 + 0.5 * (tmp7 * tmp224);
+                                * (tmp7 * (tmp13 * (tmp219 - 0.5 * tmp218) - tmp61)
+                                    * 0.2857142857142857 - tmp60) * 14.0) / tmp10
+                            - 1.0 / (tmp11 / (M * tmp217))) + tmp13 * (tmp219 - tmp218))
+                    - tmp61)) - tmp60) / tmp11 / tmp10);
+    let tmp239 = 6.0 * (x * tmp238);
+    let tmp240 = y * z;
+    let tmp241 = y * tmp217;
+    let tmp242 = y * tmp48;
+    let tmp243 = tmp64 * (tmp195 / tmp27);
+    let tmp244 = 6.0 * (y * tmp238);
+    let tmp245 = 0.5
+        * ((tmp32 * tmp90 + tmp29 * tmp119) / tmp27 - tmp57 * tmp129 - tmp130);
+    let tmp246 = tmp26 * tmp245 - 0.5 * tmp130;
+    let tmp247 = 0.5 * (tmp57 * tmp103 + (tmp163 + tmp32 * tmp79) / tmp27 - tmp105);
+    let tmp248 = tmp26 * tmp247 - 0.5 * tmp105;
+    let tmp249 = 0.5 * tmp90 - tmp82 * tmp245;
+    let tmp250 = 0.5 * tmp79 - tmp82 * tmp247;
+    let tmp251 = 0.5 * tmp119 - tmp84 * tmp245;
+    let tmp252 = 0.5 * tmp91 - tmp84 * tmp247;
+    let tmp253 = tmp93 * tmp245 + 0.5 * tmp129;
+    let tmp254 = 0.5 * tmp103 - tmp93 * tmp247;
+    let tmp255 = 1.0 - tmp100;
+    let tmp256 = tmp154 - tmp207;
+    let tmp257 = 2.0 * tmp157;
+    let tmp258 = x * tmp188;
+    let tmp259 = 0.25 * tmp183;
+    let tmp260 = (tmp28 + tmp259) / tmp11;
+    let tmp261 = 0.25 * tmp18;
+    let tmp262 = 2.0 * (tmp8 * ((y + 4.0 * (tmp0 * tmp260)) / tmp11))
+        - 2.0 * (y * (tmp8 * ((1.0 + 4.0 * (x * ((tmp31 + tmp261) / tmp11))) / tmp11)));
+    let tmp263 = 2.0 * (tmp8 * ((tmp18 * tmp186 + x * (1.0 + 4.0 * tmp187)) / tmp11));
+    let tmp264 = 2.0 * (x * (tmp8 * ((1.0 + 4.0 * (y * tmp260)) / tmp11)));
+    let tmp265 = tmp36 - tmp35;
+    let tmp266 = 0.5
+        * (tmp57 * tmp147 + (tmp32 * tmp98 + tmp29 * tmp146) / tmp27 - tmp149);
+    let tmp267 = tmp26 * tmp266 - 0.5 * tmp149;
+    let tmp268 = 0.5 * tmp98 - tmp82 * tmp266;
+    let tmp269 = 0.5 * tmp146 - tmp84 * tmp266;
+    let tmp270 = 0.5 * tmp147 - tmp93 * tmp266;
+    let tmp271 = x * tmp25;
+    let tmp272 = tmp29 * tmp32;
+    let tmp273 = tmp7 * tmp265;
+    let tmp274 = 0.16666666666666666 * (tmp37 * tmp48);
+    let tmp275 = 0.3333333333333333 * (z * tmp265);
+    let tmp276 = 0.5 * (z * tmp256);
+    let tmp277 = tmp32 * tmp32;
+    let tmp278 = (tmp48 + 6.0 * (tmp8 * (z * 0.6666666666666666 - tmp53))) / tmp27;
+    let tmp279 = tmp42 - 2.0 * tmp41;
+    let tmp280 = z * tmp33;
+    let tmp281 = tmp64 * tmp178;
+    let tmp282 = z * tmp25;
+    let tmp283 = 2.0 * (tmp64 * tmp96);
+    let tmp284 = tmp29 * tmp75;
+    let tmp285 = (tmp207 - tmp154) / tmp11;
+    let tmp286 = tmp256 / tmp11;
+    let tmp287 = 0.5 * (tmp26 * tmp75);
+    let tmp288 = tmp29 * tmp135;
+    let tmp289 = tmp32 * tmp199;
+    let tmp290 = y * tmp33;
+    let tmp291 = tmp29 * tmp29;
+    let tmp292 = tmp42 - 0.5 * tmp41;
+    let tmp293 = 0.5 * (tmp26 * tmp188);
+    let tmp294 = tmp48 * tmp57;
+    let tmp295 = tmp32 * tmp217;
+    let tmp296 = tmp217 + 4.0 * (tmp7 * (z - 2.0 * tmp53));
+    let tmp297 = 8.0 * tmp233 - tmp217;
+    let tmp298 = z * tmp18;
+    let tmp299 = 0.16666666666666666 * tmp217 - tmp233;
+    let tmp300 = (tmp48 + 6.0 * (tmp7 * tmp299)) / tmp27;
+    let tmp301 = tmp50 * tmp221;
+    let tmp302 = 1.0 + 0.5 * ((tmp221 + tmp8 * 4.0) / tmp27);
+    let tmp303 = 1.0 / tmp7;
+    let tmp304 = tmp64 * tmp101;
+    let tmp305 = tmp48 * tmp224;
+    let tmp306 = tmp48 + 0.5 * (tmp7 * tmp217);
     let tmp307 = tmp7 * (tmp306 / tmp11);
-    let tmp308 = tmp132 + 0.5 * tmp29;
+    let tmp308 = tmp132 + 0.5 * tmp48;
     let tmp309 = x * y;
-    let tmp310 = tmp53 / tmp7 - y;
+    let tmp310 = tmp29 / tmp7 - y;
     let tmp311 = 0.5
-        * (tmp40 * tmp206 + (tmp32 * tmp202 - tmp53 * tmp205) / tmp27 - tmp207);
+        * (tmp57 * tmp201 + (tmp32 * tmp200 - tmp29 * tmp196) / tmp27 - tmp202);
     let tmp312 = 0.5
-        * (tmp40 * tmp199 + (tmp32 * tmp196 + tmp53 * tmp198) / tmp27 - tmp200);
+        * (tmp57 * tmp197 + (tmp32 * tmp191 + tmp29 * tmp193) / tmp27 - tmp198);
     [
-        tmp25 * tmp69 - tmp23
+        tmp25 * tmp72 - tmp23
             + 0.5
-                * (tmp67 * tmp83 + tmp51 * tmp89
-                    - (tmp94 * tmp95 + 0.0 * tmp98 - tmp75 * tmp79 - tmp86 * tmp87
-                        - tmp96 * tmp97)),
-        tmp25 * tmp111 - tmp100
+                * (tmp45 * tmp86 + tmp68 * tmp94
+                    - (tmp103 * tmp104 - tmp79 * tmp83 - tmp91 * tmp92
+                        - tmp105 * tmp106)),
+        tmp25 * tmp118 - tmp108
             + 0.5
-                * (tmp51 * tmp119 - 0.0 * tmp112
-                    - (tmp67 * tmp130 - tmp79 * tmp116 - tmp87 * tmp118 - tmp95 * tmp128
-                        - tmp97 * tmp129)),
-        tmp25 * tmp139 - tmp135
+                * (tmp68 * tmp120
+                    - (tmp26 * (tmp47 * tmp116 - tmp81 * tmp130) - tmp83 * tmp90
+                        - tmp92 * tmp119 - tmp104 * tmp129)),
+        tmp25 * tmp140 - tmp135
             + 0.5
-                * (0.0 * tmp140 + tmp67 * tmp145
-                    - (tmp95 * tmp152 + tmp51 * tmp155 - tmp79 * tmp144 - tmp87 * tmp151
-                        - tmp97 * tmp154)),
-        (2.0 * (tmp25 * tmp163)
-            + (tmp156 - (tmp157 + tmp32 * tmp100)
-                + 4.0
-                    * (tmp9
-                        * ((tmp159
-                            - 0.5
-                                * (tmp26
-                                    * (tmp53 - tmp165
-                                        + 2.0 * (x * (tmp163 + 0.5 * ((tmp160 + tmp162) / tmp11)))))
-                            - 2.0 * (x * tmp166)) / tmp27 / tmp11)))) / tmp27
+                * (tmp45 * tmp141
+                    - (tmp104 * tmp147 + tmp26 * (tmp69 * tmp138 - tmp81 * tmp149)
+                        - tmp83 * tmp98 - tmp92 * tmp146)),
+        (0.5 * (tmp26 * (tmp90 * tmp162 - tmp116 * tmp163))
+            + (2.0 * (tmp25 * tmp157)
+                + (tmp151 - (tmp152 + tmp32 * tmp108)
+                    + 4.0
+                        * (tmp9
+                            * ((tmp153
+                                - 0.5
+                                    * (tmp26
+                                        * (tmp29 - tmp160
+                                            + 2.0 * (x * (tmp157 + 0.5 * ((tmp154 + tmp156) / tmp11)))))
+                                - 2.0 * (x * tmp161)) / tmp27 / tmp11))))) / tmp27
             + 0.5
-                * (tmp98 * tmp116 + (tmp96 * tmp111 + tmp94 * tmp119) - tmp75 * tmp112
-                    - (tmp86 * tmp130 + (tmp69 * tmp129 + tmp83 * tmp118)
-                        - tmp89 * tmp128)),
-        tmp23 * tmp40 - (tmp32 * tmp135 - tmp176) / tmp27
-            + 0.5
-                * (tmp98 * tmp144 + (tmp86 * tmp145 + (tmp96 * tmp139 + tmp75 * tmp140))
-                    - (tmp94 * tmp155
-                        + (tmp89 * tmp152 + (tmp69 * tmp154 + tmp83 * tmp151))))
+                * (tmp105 * tmp118 + tmp103 * tmp120 - tmp79 * tmp150
+                    - (tmp72 * tmp130 + tmp86 * tmp119 - tmp94 * tmp129)),
+        0.5
+            * (tmp91 * tmp141 + (tmp105 * tmp140 + tmp79 * tmp164)
+                - (tmp94 * tmp147 + (tmp72 * tmp149 + tmp86 * tmp146)))
+            + (z * ((tmp23 - 0.5 * (tmp103 * tmp139)) / tmp7)
+                - (tmp32 * (tmp135 - 0.5 * (tmp71 * tmp98)) - tmp175) / tmp27)
             - 4.0
                 * (((tmp7
-                    * (tmp71 * tmp168
+                    * (tmp74 * tmp166
                         - 2.0
                             * ((tmp26
-                                * (tmp73 * tmp169
-                                    + tmp29 * (tmp72 + (tmp164 + 2.0 * (x * tmp170)) / tmp11)
-                                        * 0.125) + 0.5 * (tmp32 * tmp172)) / tmp27))
-                    + 0.125 * (tmp29 * (tmp26 + 2.0 * (x * tmp174)))) / tmp27
-                    + 0.25 * (z * tmp175)) / tmp11),
-        tmp40 * tmp100 - (tmp185 - tmp47 * tmp63) / tmp27
-            + 0.5
-                * (tmp130 * tmp151 + tmp186
-                    - (tmp111 * tmp154 + tmp119 * tmp152 - tmp112 * tmp144))
+                                * (tmp76 * tmp167
+                                    + tmp48 * (tmp75 + (tmp158 + 2.0 * (x * tmp169)) / tmp11)
+                                        * 0.125) + 0.5 * (tmp32 * tmp171)) / tmp27))
+                    + 0.125 * (tmp48 * (tmp26 + 2.0 * (x * tmp173)))) / tmp27
+                    + 0.25 * (z * tmp174)) / tmp11),
+        0.5 * (tmp182 - (tmp118 * tmp149 + tmp120 * tmp147 - tmp98 * tmp150))
+            + (z * ((tmp108 + tmp181) / tmp7)
+                - (tmp29 * (tmp135 - 0.5 * (tmp117 * tmp146)) - tmp41 * tmp64) / tmp27)
             - 4.0
                 * (((tmp7
-                    * (tmp177
+                    * (tmp176
                         - 2.0
                             * ((tmp26
-                                * (tmp73 * tmp178
+                                * (tmp76 * tmp177
                                     + 0.125
-                                        * (tmp29 * (tmp63 + (tmp160 + 2.0 * (x * tmp182)) / tmp11)))
-                                + 0.5 * (tmp53 * tmp172)) / tmp27))
-                    + 0.25 * (y * (tmp29 * tmp174))) / tmp27 + 0.5 * (z * tmp184))
+                                        * (tmp48 * (tmp41 + (tmp154 + 2.0 * (x * tmp179)) / tmp11)))
+                                + 0.5 * (tmp29 * tmp171)) / tmp27))
+                    + 0.25 * (y * (tmp48 * tmp173))) / tmp27 + 0.5 * (z * tmp180))
                     / tmp11),
-        tmp55 * tmp111 - tmp189
+        tmp33 * tmp118 - tmp185
             + 0.5
-                * (tmp67 * tmp112 + tmp109 * tmp119
-                    - (tmp95 * tmp199 + 0.0 * tmp130 - tmp79 * tmp196 - tmp87 * tmp198
-                        - tmp97 * tmp200)),
-        tmp55 * tmp139 - tmp201
-            + 0.5
-                * (0.0 * tmp145 - tmp67 * tmp140
-                    - (tmp109 * tmp155 + (tmp87 * tmp205 + tmp95 * tmp206)
-                        - tmp79 * tmp202 - tmp97 * tmp207)),
-        (tmp55 * tmp213 + (tmp208 + tmp53 * tmp209) - tmp210
+                * (tmp45 * tmp150 + tmp114 * tmp120
+                    - (tmp104 * tmp197 - tmp83 * tmp191 - tmp92 * tmp193
+                        - tmp106 * tmp198)),
+        tmp33 * tmp140 - tmp199
+            - 0.5
+                * (tmp45 * tmp164
+                    + (tmp26 * (tmp115 * tmp138 - tmp81 * tmp202)
+                        + (tmp92 * tmp196 + tmp104 * tmp201) - tmp83 * tmp200)),
+        (tmp33 * tmp208 + (tmp203 + tmp29 * tmp204) - tmp205
+            + 0.5 * (tmp26 * (tmp162 * tmp191 - tmp119 * (tmp29 * tmp116)))
             - 4.0
                 * (tmp9
-                    * ((tmp211 + y * tmp217
+                    * ((tmp206 + y * tmp211
                         - 0.5
                             * (tmp26
                                 * (tmp32
-                                    - (y * ((tmp162 - tmp212) / tmp11 + tmp213) + tmp216))))
+                                    - (y * ((tmp156 - tmp207) / tmp11 + tmp208) + tmp210))))
                         / tmp27 / tmp11))) / tmp27
             + 0.5
-                * (tmp111 * tmp129 + tmp98 * tmp196 - tmp112 * tmp116 - tmp119 * tmp128
-                    - (tmp118 * tmp130
-                        + (tmp89 * tmp199 + (tmp69 * tmp200 + tmp83 * tmp198)))),
-        tmp40 * tmp209 - (tmp221 - tmp47 * tmp64) / tmp27
-            + 0.5
-                * (tmp186 + tmp98 * tmp202
-                    - (tmp69 * tmp207 + tmp89 * tmp206 - tmp83 * tmp205))
+                * (tmp118 * tmp130 - tmp90 * tmp150 - tmp120 * tmp129
+                    - (tmp94 * tmp197 + (tmp72 * tmp198 + tmp86 * tmp193))),
+        0.5 * (tmp182 - (tmp72 * tmp202 + tmp94 * tmp201 - tmp86 * tmp196))
+            + (z * ((tmp181 + tmp204) / tmp7)
+                - (tmp32 * (tmp199 - 0.5 * (tmp71 * tmp200)) - tmp42 * tmp64) / tmp27)
             - 4.0
                 * (((tmp7
-                    * (tmp177
+                    * (tmp176
                         - 2.0
                             * ((tmp26
-                                * (tmp114 * tmp169
+                                * (tmp88 * tmp167
                                     + 0.125
-                                        * (tmp29 * (tmp64 + (tmp212 + 2.0 * (y * tmp170)) / tmp11)))
-                                + 0.5 * (tmp32 * tmp218)) / tmp27))
-                    + 0.25 * (x * (tmp29 * tmp220))) / tmp27
-                    + 0.5 * (z * (tmp158 + x * tmp220))) / tmp11),
-        tmp40 * tmp189 - (tmp53 * tmp201 - tmp223) / tmp27
-            + 0.5
-                * (tmp145 * tmp198 + (tmp139 * tmp200 + tmp140 * tmp196)
-                    - tmp130 * tmp205
-                    - (tmp155 * tmp199 + (tmp111 * tmp207 + tmp119 * tmp206)
-                        - tmp112 * tmp202))
-            - 4.0
-                * (((tmp7
-                    * (tmp168 * tmp190
-                        - 2.0
-                            * ((tmp26
-                                * (tmp114 * tmp178
-                                    + 0.125
-                                        * (tmp29
-                                            * (tmp192 + (tmp214 + 2.0 * (y * tmp182)) / tmp11)))
-                                + 0.5 * (tmp53 * tmp218)) / tmp27))
-                    + 0.125 * (tmp29 * (tmp26 + 2.0 * (y * tmp220)))) / tmp27
-                    + 0.25 * (z * tmp222)) / tmp11),
+                                        * (tmp48 * (tmp42 + (tmp207 + 2.0 * (y * tmp169)) / tmp11)))
+                                + 0.5 * (tmp32 * tmp212)) / tmp27))
+                    + 0.25 * (x * (tmp48 * tmp214))) / tmp27
+                    + 0.5 * (z * (y * tmp25 + x * tmp214))) / tmp11),
         0.5
-            * (tmp136 * tmp140 + tmp137 * tmp145
-                - (tmp95 * tmp235 + 0.0 * tmp155 - tmp79 * tmp232 - tmp87 * tmp233
-                    - tmp97 * tmp236)) - (tmp229 + tmp47 * tmp139),
-        (tmp25 - z * tmp245) / tmp7 - tmp48 * tmp229
-            + 0.5
-                * (tmp98 * tmp232
-                    + (tmp145 * tmp151 + (tmp139 * tmp154 + tmp140 * tmp144))
-                    - (tmp152 * tmp155
-                        + (tmp89 * tmp235 + (tmp69 * tmp236 + tmp83 * tmp233))))
+            * (tmp141 * tmp193 + (tmp140 * tmp198 + tmp164 * tmp191)
+                - (tmp118 * tmp202 + tmp120 * tmp201 - tmp150 * tmp200))
+            + (z * ((tmp185 - 0.5 * (tmp139 * tmp197)) / tmp7)
+                - (tmp29 * (tmp199 + 0.5 * (tmp117 * tmp196)) - tmp216) / tmp27)
+            - 4.0
+                * (((tmp7
+                    * (tmp166 * tmp186
+                        - 2.0
+                            * ((tmp26
+                                * (tmp88 * tmp177
+                                    + 0.125
+                                        * (tmp48
+                                            * (tmp188 + (tmp209 + 2.0 * (y * tmp179)) / tmp11)))
+                                + 0.5 * (tmp29 * tmp212)) / tmp27))
+                    + 0.125 * (tmp48 * (tmp26 + 2.0 * (y * tmp214)))) / tmp27
+                    + 0.25 * (z * tmp215)) / tmp11),
+        0.5
+            * (tmp136 * tmp164 + tmp137 * tmp141
+                - (tmp104 * tmp229 - tmp83 * tmp225 - tmp92 * tmp227 - tmp106 * tmp230))
+            - (tmp222 + tmp64 * tmp140),
+        0.5
+            * (tmp141 * tmp146 + (tmp140 * tmp149 + tmp98 * tmp164)
+                - (tmp94 * tmp229 + (tmp72 * tmp230 + tmp86 * tmp227)))
+            + ((tmp25 - z * (tmp239 + 0.5 * (tmp139 * tmp147))) / tmp7
+                - tmp32 * ((tmp222 - 0.5 * (tmp71 * tmp225)) / tmp27))
             - 2.0
                 * ((0.25
                     * (tmp26
-                        * ((tmp143 * tmp228
-                            - tmp29
+                        * ((tmp97 * tmp221
+                            - tmp48
                                 * ((2.0
-                                    * ((tmp29 * tmp32
-                                        + 2.0 * (tmp7 * (tmp238 + 2.0 * (tmp32 * tmp240)))) / tmp27)
-                                    - tmp237) / tmp11)) / tmp27 + 2.0 * (x * tmp241)))
-                    + 0.5 * (tmp29 * (tmp25 * tmp242 - 2.0 * tmp243)) - z * tmp171)
+                                    * ((tmp32 * tmp48
+                                        + 2.0 * (tmp7 * (tmp232 + 2.0 * (tmp32 * tmp234)))) / tmp27)
+                                    - tmp231) / tmp11)) / tmp27 + 2.0 * (x * tmp235)))
+                    + 0.5 * (tmp48 * (tmp25 * tmp236 - 2.0 * tmp237)) - z * tmp170)
                     / tmp11),
-        (tmp55 - z * tmp250) / tmp7 - tmp229 / tmp106
-            + 0.5
-                * (tmp130 * tmp233 + (tmp139 * tmp207 + tmp140 * tmp202)
-                    - tmp145 * tmp205
-                    - (tmp155 * tmp206 + (tmp111 * tmp236 + tmp119 * tmp235)
-                        - tmp112 * tmp232))
+        0.5
+            * (tmp140 * tmp202 + tmp164 * tmp200 - tmp141 * tmp196
+                - (tmp118 * tmp230 + tmp120 * tmp229 - tmp150 * tmp225))
+            + ((tmp33 - z * (tmp244 + 0.5 * (tmp139 * tmp201))) / tmp7
+                - tmp29 * ((tmp222 - 0.5 * (tmp117 * tmp227)) / tmp27))
             - 2.0
                 * ((0.25
                     * (tmp26
-                        * (2.0 * (y * tmp241)
-                            - (tmp29
+                        * (2.0 * (y * tmp235)
+                            - (tmp48
                                 * ((2.0
-                                    * ((tmp29 * tmp53
-                                        + 2.0 * (tmp7 * (tmp248 + 2.0 * (tmp53 * tmp240)))) / tmp27)
-                                    - tmp247) / tmp11) + 2.0 * (tmp204 * tmp228)) / tmp27))
-                    + 0.5 * (tmp29 * (tmp55 * tmp242 + 4.0 * tmp249)) - tmp47 * tmp246)
+                                    * ((tmp29 * tmp48
+                                        + 2.0 * (tmp7 * (tmp242 + 2.0 * (tmp29 * tmp234)))) / tmp27)
+                                    - tmp241) / tmp11) + 2.0 * (tmp195 * tmp221)) / tmp27))
+                    + 0.5 * (tmp48 * (tmp33 * tmp236 + 4.0 * tmp243)) - tmp64 * tmp240)
                     / tmp11),
-        0.5
-            * (tmp128 * tmp259 + (tmp118 * tmp257 + (tmp129 * tmp252 + tmp116 * tmp255))
-                - (tmp199 * tmp260
-                    + (tmp198 * tmp258 + (tmp200 * tmp254 + tmp196 * tmp256))))
-            - (tmp53
-                * (tmp156 - 2.0 * tmp157 - 16.0 * (tmp25 * (tmp117 - 0.25 * tmp163)))
-                + (tmp26
-                    * (tmp64 * tmp64 + tmp63 * tmp65 - tmp72 * tmp192
-                        + 0.5 * (tmp32 * tmp267 - tmp53 * tmp269)
-                        - 4.0
-                            * (tmp9
-                                * ((tmp32
-                                    * (tmp32 - x * (tmp215 + 2.0 * tmp192)
-                                        + 4.0
-                                            * (y
-                                                * (0.25
-                                                    * ((tmp262
-                                                        - 12.0
-                                                            * (tmp7
-                                                                * (x * (tmp53 * tmp261) - 0.5 * (y * (tmp32 * tmp261)))))
-                                                        / tmp11) - tmp263)))
-                                    + tmp53
-                                        * (tmp53
-                                            + 4.0
-                                                * (x
-                                                    * (tmp163
-                                                        + 0.25
-                                                            * (tmp53
-                                                                * ((tmp18 + 6.0 * (x * (tmp7 * tmp261))) / tmp11))))
-                                            - 2.0 * tmp264)) / tmp27 / tmp11)))
-                    + tmp32
-                        * (tmp210
-                            - tmp53
-                                * (tmp100 + tmp209
-                                    - tmp9 * ((tmp158 + tmp183) / tmp27 / tmp11) * 16.0)
-                            - 2.0 * tmp208 - 4.0 * (tmp55 * (tmp115 + tmp263)))))
-                / tmp28,
-        0.5
-            * (tmp118 * tmp273 + (tmp129 * tmp271 + tmp116 * tmp272) - tmp128 * tmp274
-                - (tmp206 * tmp260 + (tmp207 * tmp254 + tmp202 * tmp256)
-                    - tmp205 * tmp258))
-            + (((tmp7
-                * (tmp7
-                    * (tmp178 * (x * tmp25)
+        (tmp26
+            * (0.5 * (tmp29 * tmp262 + tmp32 * (tmp263 - tmp264))
+                + (tmp75 * tmp188 + tmp41 * (tmp42 - tmp41) - tmp42 * tmp42
+                    + 4.0
+                        * (tmp9
+                            * ((tmp29
+                                * (tmp29 - y * (tmp159 + 2.0 * tmp75)
+                                    + 2.0
+                                        * (x
+                                            * (0.5
+                                                * ((tmp256
+                                                    + 6.0
+                                                        * (tmp7
+                                                            * (x * (tmp29 * tmp255) - 2.0 * (y * (tmp32 * tmp255)))))
+                                                    / tmp11) + tmp257)))
+                                - 2.0
+                                    * (tmp32
+                                        * (tmp258
+                                            + y
+                                                * (tmp208
+                                                    - 0.5
+                                                        * (tmp32
+                                                            * ((tmp183 + 6.0 * (y * (tmp7 * tmp255))) / tmp11)))
+                                            - 0.5 * tmp32))) / tmp27 / tmp11))))
+            + 2.0
+                * (tmp29
+                    * (tmp152
+                        - tmp25 * (tmp257 + 8.0 * (tmp9 * (tmp265 / tmp27 / tmp11)))
                         + 0.5
-                            * (tmp26
-                                * ((x
-                                    * (tmp280 - tmp122
-                                        - 6.0
-                                            * (tmp7
-                                                * ((tmp7
-                                                    * (z * (tmp275 - tmp277) * 0.6666666666666666 - tmp122)
-                                                    + tmp278) / tmp27 - tmp147 * 0.3333333333333333)))
-                                    + y * (tmp281 * tmp282)) / tmp11
-                                    - 0.5 * (z * (tmp264 + x * tmp283 - tmp53)))
-                                - tmp32
-                                    * (x * (tmp284 - 2.0 * tmp285) + y * (tmp286 + tmp287))))
-                    - 0.25
-                        * (tmp29
-                            * ((tmp84
-                                + 2.0
-                                    * (tmp32 * (tmp66 + 0.5 * (tmp26 * (tmp213 - tmp288)))))
-                                / tmp27)))
-                + 0.125
-                    * (tmp29
-                        * (tmp159 + x * tmp217
+                            * (tmp32 * (tmp108 + tmp204 - tmp33 * tmp76 / tmp27 * 16.0)
+                                - tmp151))
+                    + tmp32 * (tmp203 + tmp33 * (tmp190 + tmp208) - 0.5 * tmp205)))
+            / tmp49
+            + 0.5
+                * (tmp129 * tmp253
+                    + (tmp119 * tmp251 + (tmp130 * tmp246 + tmp90 * tmp249))
+                    - (tmp197 * tmp254
+                        + (tmp193 * tmp252 + (tmp198 * tmp248 + tmp191 * tmp250)))),
+        0.5
+            * (tmp119 * tmp269 + (tmp130 * tmp267 + tmp90 * tmp268) - tmp129 * tmp270
+                - (tmp201 * tmp254 + (tmp202 * tmp248 + tmp200 * tmp250)
+                    - tmp196 * tmp252))
+            + 8.0
+                * ((((tmp7
+                    * (tmp7
+                        * (tmp177 * tmp271
                             + 0.5
                                 * (tmp26
-                                    * (x * (tmp213 - (2.0 * tmp212 - tmp160) / tmp11)
-                                        + (tmp53 + tmp165)))))) / tmp27
-                + 0.125
-                    * (z
-                        * (tmp80
-                            - 2.0
-                                * (x
-                                    * (tmp56 - tmp85 - 0.5 * (tmp26 * (tmp289 + 2.0 * tmp163)))
-                                    + y * (tmp70 + tmp290))))) / tmp11
-                + 0.125
-                    * (z
-                        * ((tmp25 * tmp283 + (tmp157 + tmp32 * tmp209) - tmp156
-                            + 0.5 * (tmp26 * tmp269)) / tmp7)
-                        + (tmp32 * (tmp185 - tmp47 * tmp213 - tmp221) - tmp72 * tmp203)
-                            / tmp27)) / tmp27 * 8.0,
+                                    * ((x
+                                        * (tmp276 - tmp123
+                                            - 6.0
+                                                * (tmp7
+                                                    * ((tmp7
+                                                        * (z * (tmp272 - tmp273) * 0.6666666666666666 - tmp123)
+                                                        + tmp274) / tmp27 + tmp275))) + y * (tmp277 * tmp278))
+                                        / tmp11 - 0.5 * (z * (y * tmp75 + x * tmp279 - tmp29)))
+                                    - tmp32
+                                        * (x * (tmp280 - 2.0 * tmp281) + y * (tmp282 + tmp283))))
+                        - 0.25
+                            * (tmp48
+                                * ((tmp26 * tmp284
+                                    + 2.0
+                                        * (tmp32 * (tmp44 + 0.5 * (tmp26 * (tmp208 - tmp285)))))
+                                    / tmp27)))
+                    + 0.125
+                        * (tmp48
+                            * (tmp153 + x * tmp211
+                                + 0.5
+                                    * (tmp26
+                                        * (x * (tmp208 - (2.0 * tmp207 - tmp154) / tmp11)
+                                            + (tmp29 + tmp160)))))) / tmp27
+                    + 0.125
+                        * (z
+                            * (tmp226
+                                - 2.0
+                                    * (x
+                                        * (tmp34 - 2.0 * tmp30 - 0.5 * (tmp26 * (tmp257 + tmp286)))
+                                        + y * (tmp73 + tmp287))))) / tmp11
+                    + 0.125
+                        * (z
+                            * ((tmp25 * tmp279 + (tmp152 + tmp32 * tmp204) - tmp151
+                                + 0.5 * (tmp26 * tmp262)) / tmp7)
+                            + (tmp32 * (tmp288 - tmp64 * tmp208 - tmp289)
+                                - tmp64 * tmp284) / tmp27)) / tmp27),
         0.5
-            * (tmp199 * tmp274 + (tmp198 * tmp273 + (tmp200 * tmp271 + tmp196 * tmp272))
-                - (tmp207 * tmp252 + tmp202 * tmp255 - tmp205 * tmp257
-                    - tmp206 * tmp259))
+            * (tmp197 * tmp270 + (tmp193 * tmp269 + (tmp198 * tmp267 + tmp191 * tmp268))
+                - (tmp202 * tmp246 + tmp200 * tmp249 - tmp196 * tmp251
+                    - tmp201 * tmp253))
             - 8.0
                 * ((((tmp7
                     * (tmp7
-                        * (tmp169 * (y * tmp55)
-                            - tmp53
-                                * (x * (tmp285 + 0.5 * tmp284)
-                                    + 0.5 * (y * (tmp286 - tmp287)))
+                        * (tmp167 * tmp290
+                            - tmp29
+                                * (x * (tmp281 + 0.5 * tmp280)
+                                    + 0.5 * (y * (tmp282 - tmp283)))
                             + 0.5
                                 * (tmp26
-                                    * ((x * (tmp282 * tmp291)
+                                    * ((x * (tmp278 * tmp291)
                                         - y
-                                            * (tmp280
-                                                + (tmp122
+                                            * (tmp276
+                                                + (tmp123
                                                     + 6.0
                                                         * (tmp7
                                                             * ((tmp7
-                                                                * (0.6666666666666666 * (z * (tmp275 + tmp277)) - tmp122)
-                                                                - tmp278) / tmp27 - 0.3333333333333333 * (z * tmp276))))))
-                                        / tmp11
-                                        + 0.5 * (z * (tmp32 - x * tmp192 + 2.0 * (y * tmp292))))))
+                                                                * (0.6666666666666666 * (z * (tmp272 + tmp273)) - tmp123)
+                                                                - tmp274) / tmp27 - tmp275))))) / tmp11
+                                        + 0.5 * (z * (tmp32 - tmp258 + 2.0 * (y * tmp292))))))
                         - 0.25
-                            * (tmp29
-                                * ((tmp194
+                            * (tmp48
+                                * ((tmp26 * tmp189
                                     - 2.0
-                                        * (tmp53
-                                            * (tmp54 + tmp26 * (tmp163 - 0.5 * tmp288) - tmp56)))
+                                        * (tmp29
+                                            * (tmp30 + tmp26 * (tmp157 - 0.5 * tmp285) - tmp34)))
                                     / tmp27)))
                     + 0.125
-                        * (tmp29
-                            * (tmp211
+                        * (tmp48
+                            * (tmp206
                                 + 0.5
                                     * (tmp26
-                                        * (tmp32 + tmp216
-                                            - 2.0 * (y * (tmp163 - (0.5 * tmp212 - tmp160) / tmp11))))
-                                - 2.0 * (y * tmp166)))) / tmp27
+                                        * (tmp32 + tmp210
+                                            - 2.0 * (y * (tmp157 - (0.5 * tmp207 - tmp154) / tmp11))))
+                                - 2.0 * (y * tmp161)))) / tmp27
                     + 0.125
                         * (z
-                            * (tmp193
+                            * (tmp223
                                 + 4.0
                                     * (y
-                                        * (tmp56
-                                            - 0.5 * (tmp54 + tmp26 * (0.5 * (tmp213 + tmp289)))))
-                                - 2.0 * (x * (tmp76 + tmp293))))) / tmp11
+                                        * (tmp34
+                                            - 0.5 * (tmp30 + tmp26 * (0.5 * (tmp208 + tmp286)))))
+                                - 2.0 * (x * (tmp80 + tmp293))))) / tmp11
                     - 0.125
                         * (z
-                            * ((2.0 * (tmp55 * tmp292)
-                                + (tmp210 - (tmp208 + tmp53 * tmp100)
-                                    + 0.5 * (tmp26 * tmp267))) / tmp7)
-                            + (tmp141 * tmp192
-                                + tmp53 * (tmp185 - tmp221 - 2.0 * (tmp47 * tmp163)))
+                            * ((2.0 * (tmp33 * tmp292)
+                                + (tmp205 - (tmp203 + tmp29 * tmp108)
+                                    + 0.5 * (tmp26 * (tmp264 - tmp263)))) / tmp7)
+                            + (tmp64 * tmp189
+                                + tmp29 * (tmp288 - tmp289 - 2.0 * (tmp64 * tmp157)))
                                 / tmp27)) / tmp27),
         0.5
-            * (tmp152 * tmp274 + (tmp151 * tmp273 + (tmp154 * tmp271 + tmp144 * tmp272))
-                - (tmp235 * tmp260
-                    + (tmp233 * tmp258 + (tmp236 * tmp254 + tmp232 * tmp256))))
-            - (tmp229 * tmp281 / tmp27
+            * (tmp147 * tmp270 + (tmp146 * tmp269 + (tmp149 * tmp267 + tmp98 * tmp268))
+                - (tmp229 * tmp254
+                    + (tmp227 * tmp252 + (tmp230 * tmp248 + tmp225 * tmp250))))
+            - (tmp222 * tmp277 / tmp27
                 + 2.0
                     * ((2.0
                         * (tmp32
                             * (z * (0.5 * (tmp25 * tmp305) - x * tmp304)
-                                - tmp29 * tmp243)) - tmp41 * tmp238
+                                - tmp48 * tmp237)) - tmp271 * tmp294
                         - 0.5
                             * (tmp26
                                 * ((x
-                                    * (tmp29 * ((tmp32 * tmp296 - tmp238) / tmp27)
+                                    * (tmp48 * ((tmp32 * tmp297 - tmp232) / tmp27)
                                         - z
-                                            * (2.0 * (tmp29 * (x - (tmp32 + tmp268) / tmp7))
-                                                + (tmp294
+                                            * (2.0 * (tmp48 * (x - (tmp32 + tmp261) / tmp7))
+                                                + (tmp295
                                                     + 4.0
                                                         * (tmp7
-                                                            * (tmp169
+                                                            * (tmp167
                                                                 - tmp7
-                                                                    * (x * z - (tmp238 + 0.5 * (tmp32 * tmp295)) / tmp27))))))
+                                                                    * (x * z - (tmp232 + 0.5 * (tmp32 * tmp296)) / tmp27))))))
                                     + 0.5
                                         * (tmp32
-                                            * (tmp29
-                                                * (2.0 * ((2.0 * (tmp32 * tmp299) - tmp297) / tmp27)
-                                                    - tmp18 * tmp242)))) / tmp11
-                                    + 0.5 * (z * (tmp29 * (tmp302 - 2.0 * (tmp72 * tmp303))))
-                                    - 2.0 * (tmp32 * (x * tmp301 - tmp33 / tmp300))))) / tmp11
-                        - (tmp290
-                            + (tmp70
+                                            * (tmp48
+                                                * (2.0 * ((2.0 * (tmp32 * tmp300) - tmp298) / tmp27)
+                                                    - tmp18 * tmp236)))) / tmp11
+                                    + 0.5 * (z * (tmp48 * (tmp303 - 2.0 * (tmp75 * tmp224))))
+                                    - 2.0 * (tmp32 * (x * tmp302 - tmp32 * tmp301))))) / tmp11
+                        - (tmp287
+                            + (tmp73
                                 + z
                                     * (0.25
-                                        * (tmp26 * ((tmp29 + 4.0 * (tmp0 * tmp307)) / tmp11))
-                                        + 0.5 * (tmp32 * (tmp135 - tmp245)) - tmp176))) / tmp7))
+                                        * (tmp26 * ((tmp48 + 4.0 * (tmp0 * tmp307)) / tmp11))
+                                        + 0.5 * (tmp32 * (tmp135 - tmp239)) - tmp175))) / tmp7))
                 / tmp27
             - 4.0
                 * (tmp2
                     * (tmp26 * (tmp22 * tmp22)
-                        + 0.25 * ((tmp23 / tmp7 - 2.0 * (tmp175 / tmp11)) / tmp7))),
+                        + 0.25 * ((tmp23 / tmp7 - 2.0 * (tmp174 / tmp11)) / tmp7))),
         0.5
-            * (tmp206 * tmp274 + (tmp207 * tmp271 + tmp202 * tmp272) - tmp205 * tmp273
-                - (tmp233 * tmp257 + (tmp236 * tmp252 + tmp232 * tmp255)
-                    - tmp235 * tmp259))
-            - (tmp120 * tmp229
+            * (tmp201 * tmp270 + (tmp202 * tmp267 + tmp200 * tmp268) - tmp196 * tmp269
+                - (tmp227 * tmp251 + (tmp230 * tmp246 + tmp225 * tmp249)
+                    - tmp229 * tmp253))
+            - (tmp121 * tmp222
                 + (tmp26
-                    * (0.5 * (z * (tmp29 * (tmp126 / tmp8)))
+                    * (0.5 * (z * (tmp48 * (tmp127 / tmp8)))
                         + (2.0
-                            * ((0.25 * (tmp123 * tmp228)
-                                + (tmp7 * (tmp124 - tmp120 * tmp228)
-                                    + 0.5 * (z * (tmp29 * tmp126)))) / tmp27)
-                            + (tmp123
+                            * ((0.25 * (tmp124 * tmp221)
+                                + (tmp7 * (tmp125 - tmp121 * tmp221)
+                                    + 0.5 * (z * (tmp48 * tmp127)))) / tmp27)
+                            + (tmp124
                                 + 8.0
                                     * ((0.125
                                         * (z
-                                            * (tmp32 * tmp247
+                                            * (tmp32 * tmp241
                                                 + 2.0
                                                     * (tmp7
-                                                        * (tmp142 * tmp247
-                                                            + 2.0 * (x * (z * (tmp53 + 2.0 * (tmp7 * tmp204))))))))
-                                        - tmp29
+                                                        * (tmp96 * tmp241
+                                                            + 2.0 * (x * (z * (tmp29 + 2.0 * (tmp7 * tmp195))))))))
+                                        - tmp48
                                             * ((tmp7
-                                                * ((tmp32 * (y * tmp308 + tmp53 * tmp298 * 1.5)
-                                                    + x * (tmp53 * tmp308)) / tmp27
-                                                    - 0.25 * (z * (tmp58 - x * (tmp53 - 2.0 * tmp52))))
+                                                * ((tmp29 * (x * tmp308 + tmp32 * tmp299 * 1.5)
+                                                    + y * (tmp32 * tmp308)) / tmp27
+                                                    - 0.25 * (z * (tmp36 - x * (tmp29 - 2.0 * tmp28))))
                                                 + 0.125
-                                                    * (tmp53 * (2.0 * (tmp29 * tmp48) - tmp297 - 0.5 * tmp237))
-                                                - y * (tmp294 + 2.0 * tmp238) * 0.0625) / tmp27
+                                                    * (tmp29 * (2.0 * (tmp48 / tmp65) - tmp298 - 0.5 * tmp231))
+                                                - y * (tmp295 + 2.0 * tmp232) * 0.0625) / tmp27
                                                 - 0.25
                                                     * (z
-                                                        * (tmp309 - (tmp57 - 0.25 * (tmp18 * tmp310)) / tmp7))))
+                                                        * (tmp309 - (tmp35 - 0.25 * (tmp18 * tmp310)) / tmp7))))
                                         / tmp11))))
                     - z
-                        * (2.0 * (tmp47 * (x * (tmp53 * tmp92) + y * (tmp32 * tmp92)))
-                            - tmp29
-                                * ((tmp25 * tmp310 + tmp55 * (tmp32 / tmp7 - x)) / tmp7
-                                    + 2.0 * (tmp127 / tmp27)))
-                    - 2.0
-                        * (tmp29 * (tmp47 * ((tmp57 - 4.0 * (tmp32 * tmp181)) / tmp27))))
+                        * (2.0 * (tmp64 * (x * (tmp29 * tmp101) + y * (tmp32 * tmp101)))
+                            - tmp48
+                                * ((tmp25 * tmp310 + tmp33 * (tmp32 / tmp7 - x)) / tmp7
+                                    + 2.0 * (tmp128 / tmp27)))
+                    - 2.0 * (tmp48 * (tmp64 * ((tmp36 + tmp29 * tmp168) / tmp27))))
                     / tmp11
-                - (tmp127
+                - (tmp128
                     + z
-                        * (tmp185 - tmp32 * tmp250 - tmp47 * tmp126
+                        * (tmp288 - tmp32 * tmp244 - tmp64 * tmp127
                             + 0.5
-                                * (tmp26 * (4.0 * (x * (y * (tmp7 * (tmp306 / tmp99)))))))
-                    + 0.5 * (tmp26 * tmp126)) / tmp7) / tmp27
+                                * (tmp26 * (4.0 * (x * (y * (tmp7 * (tmp306 / tmp107)))))))
+                    + 0.5 * (tmp26 * tmp127)) / tmp7) / tmp27
             - 4.0
                 * (tmp2
-                    * (tmp26 * tmp309 / tmp99
-                        + 0.25 * ((tmp100 / tmp7 - 4.0 * (tmp184 / tmp11)) / tmp7))),
+                    * (tmp26 * tmp309 / tmp107
+                        + 0.25 * ((tmp108 / tmp7 - 4.0 * (tmp180 / tmp11)) / tmp7))),
         0.5
-            * (tmp206 * (0.5 * tmp206 - tmp88 * tmp311)
-                + (tmp205 * (tmp311 / tmp81 + 0.5 * tmp205)
-                    + (tmp207 * (tmp26 * tmp311 - 0.5 * tmp207)
-                        + tmp202 * (0.5 * tmp202 - tmp78 * tmp311)))
-                - (tmp235 * (0.5 * tmp199 - tmp88 * tmp312)
-                    + (tmp233 * (0.5 * tmp198 - tmp312 / tmp81)
-                        + (tmp236 * (tmp26 * tmp312 - 0.5 * tmp200)
-                            + tmp232 * (0.5 * tmp196 - tmp78 * tmp312)))))
-            - (tmp229 * tmp291 / tmp27
+            * (tmp201 * (0.5 * tmp201 - tmp93 * tmp311)
+                + (tmp196 * (tmp84 * tmp311 + 0.5 * tmp196)
+                    + (tmp202 * (tmp26 * tmp311 - 0.5 * tmp202)
+                        + tmp200 * (0.5 * tmp200 - tmp82 * tmp311)))
+                - (tmp229 * (0.5 * tmp197 - tmp93 * tmp312)
+                    + (tmp227 * (0.5 * tmp193 - tmp84 * tmp312)
+                        + (tmp230 * (tmp26 * tmp312 - 0.5 * tmp198)
+                            + tmp225 * (0.5 * tmp191 - tmp82 * tmp312)))))
+            - (tmp222 * tmp291 / tmp27
                 + 2.0
                     * ((2.0
-                        * (tmp53
-                            * (z * (0.5 * (tmp55 * tmp305) - y * tmp304)
-                                + 2.0 * (tmp29 * tmp249))) - tmp105 * tmp248
+                        * (tmp29
+                            * (z * (0.5 * (tmp33 * tmp305) - y * tmp304)
+                                + 2.0 * (tmp48 * tmp243))) - tmp290 * tmp294
                         - 0.5
                             * (tmp26
                                 * ((y
-                                    * (tmp29 * ((tmp53 * tmp296 - tmp248) / tmp27)
+                                    * (tmp48 * ((tmp29 * tmp297 - tmp242) / tmp27)
                                         - z
-                                            * (2.0 * (tmp29 * (y - (tmp53 + tmp265) / tmp7))
-                                                + (tmp53 * tmp224
+                                            * (2.0 * (tmp48 * (y - (tmp29 + tmp259) / tmp7))
+                                                + (tmp29 * tmp217
                                                     + 4.0
                                                         * (tmp7
-                                                            * (tmp178
+                                                            * (tmp177
                                                                 - tmp7
-                                                                    * (tmp246 - (tmp248 + 0.5 * (tmp53 * tmp295)) / tmp27))))))
+                                                                    * (tmp240 - (tmp242 + 0.5 * (tmp29 * tmp296)) / tmp27))))))
                                     + 0.5
-                                        * (tmp53
-                                            * (tmp29
-                                                * (2.0 * ((2.0 * (tmp53 * tmp299) - z * tmp187) / tmp27)
-                                                    - tmp187 * tmp242)))) / tmp11
-                                    + 0.5 * (z * (tmp29 * (tmp302 - 2.0 * (tmp192 * tmp303))))
-                                    - 2.0 * (tmp53 * (y * tmp301 - tmp101 / tmp300))))) / tmp11
+                                        * (tmp29
+                                            * (tmp48
+                                                * (2.0 * ((2.0 * (tmp29 * tmp300) - z * tmp183) / tmp27)
+                                                    - tmp183 * tmp236)))) / tmp11
+                                    + 0.5 * (z * (tmp48 * (tmp303 - 2.0 * (tmp188 * tmp224))))
+                                    - 2.0 * (tmp29 * (y * tmp302 - tmp29 * tmp301))))) / tmp11
                         - (tmp293
-                            + (tmp76
+                            + (tmp80
                                 + z
                                     * (0.25
-                                        * (tmp26 * ((tmp29 + 4.0 * (tmp1 * tmp307)) / tmp11))
-                                        + 0.5 * (tmp53 * (tmp201 - tmp250)) - tmp223))) / tmp7))
+                                        * (tmp26 * ((tmp48 + 4.0 * (tmp1 * tmp307)) / tmp11))
+                                        + 0.5 * (tmp29 * (tmp199 - tmp244)) - tmp216))) / tmp7))
                 / tmp27
             - 4.0
                 * (tmp2
-                    * (tmp26 * (tmp113 * tmp113)
-                        + 0.25 * ((tmp189 / tmp7 - 2.0 * (tmp222 / tmp11)) / tmp7))),
+                    * (tmp26 * (tmp87 * tmp87)
+                        + 0.25 * ((tmp185 / tmp7 - 2.0 * (tmp215 / tmp11)) / tmp7))),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2510 operations (plus 15 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2508 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -1630,891 +1603,878 @@ pub fn geodesic_deviation(
     let tmp24 = tmp8 * tmp15;
     let tmp25 = tmp1 / tmp12;
     let tmp26 = tmp7 * (2.0 * (tmp7 * tmp25) + 1.0);
-    let tmp27 = tmp22 / tmp9;
+    let tmp27 = tmp9 / tmp22;
     let tmp28 = x / tmp12;
     let tmp29 = tmp10 * tmp28;
-    let tmp30 = tmp24 * (tmp26 - 4.0 * (tmp27 * tmp29));
-    let tmp31 = 4.0 * ((tmp23 + 0.5 * tmp30) / tmp9);
-    let tmp32 = 2.0 * (y * tmp19);
-    let tmp33 = y * tmp7;
-    let tmp34 = tmp33 - a * x;
-    let tmp35 = tmp7 * tmp34;
-    let tmp36 = tmp9 * tmp9;
-    let tmp37 = 2.0 * (z * tmp9);
-    let tmp38 = tmp36 / tmp37;
-    let tmp39 = tmp35 / tmp38;
-    let tmp40 = tmp37 / tmp9;
-    let tmp41 = 0.5 * tmp40;
-    let tmp42 = z + tmp41;
-    let tmp43 = y * tmp42;
-    let tmp44 = tmp24 * ((tmp43 - tmp39) / tmp12);
-    let tmp45 = z / tmp7;
-    let tmp46 = tmp32 * tmp45;
-    let tmp47 = tmp12 / tmp37;
-    let tmp48 = tmp14 / tmp47;
-    let tmp49 = M / tmp47;
-    let tmp50 = 2.0 * (tmp0 * z) + 4.0 * (tmp10 / tmp47);
-    let tmp51 = tmp15 * tmp50;
-    let tmp52 = tmp7 * ((tmp7 * (0.5 * tmp51 - tmp49) - tmp48) / tmp11);
-    let tmp53 = tmp9 / tmp34;
-    let tmp54 = tmp52 / tmp53;
-    let tmp55 = tmp46 + tmp54;
-    let tmp56 = 2.0 * (tmp55 - tmp44);
-    let tmp57 = tmp20 * tmp34;
-    let tmp58 = tmp22 * tmp32;
-    let tmp59 = x * tmp34;
-    let tmp60 = y * tmp22;
-    let tmp61 = tmp59 - tmp60;
-    let tmp62 = y * tmp8;
-    let tmp63 = tmp28 * tmp62;
-    let tmp64 = 2.0 * tmp63;
-    let tmp65 = tmp64 - a;
-    let tmp66 = a + tmp64;
-    let tmp67 = tmp65 - tmp66;
-    let tmp68 = tmp57 - tmp58;
-    let tmp69 = 2.0
-        * ((tmp68 + 0.5 * (tmp24 * (tmp67 - 4.0 * (tmp10 * (tmp61 / tmp9 / tmp12)))))
+    let tmp30 = 1.0 / (tmp27 / tmp29);
+    let tmp31 = tmp24 * (tmp26 - 4.0 * tmp30);
+    let tmp32 = 4.0 * ((tmp23 + 0.5 * tmp31) / tmp9);
+    let tmp33 = 2.0 * (y * tmp19);
+    let tmp34 = y * tmp7;
+    let tmp35 = tmp34 - a * x;
+    let tmp36 = tmp20 * tmp35;
+    let tmp37 = tmp22 * tmp33;
+    let tmp38 = x * tmp35;
+    let tmp39 = y * tmp22;
+    let tmp40 = tmp38 - tmp39;
+    let tmp41 = y * tmp8;
+    let tmp42 = tmp28 * tmp41;
+    let tmp43 = 2.0 * tmp42;
+    let tmp44 = tmp43 - a;
+    let tmp45 = a + tmp43;
+    let tmp46 = tmp44 - tmp45;
+    let tmp47 = tmp36 - tmp37;
+    let tmp48 = 2.0
+        * ((tmp47 + 0.5 * (tmp24 * (tmp46 - 4.0 * (tmp10 * (tmp40 / tmp9 / tmp12)))))
             / tmp9);
-    let tmp70 = 0.5 * (tmp45 * tmp56 + (tmp34 * 0.0 - tmp22 * tmp69) / tmp9) - tmp32;
-    let tmp71 = tmp24 * tmp70 - tmp32;
-    let tmp72 = tmp7 * tmp22;
-    let tmp73 = 1.0 / (tmp38 / tmp72);
-    let tmp74 = x * tmp42;
-    let tmp75 = tmp24 * ((tmp74 - tmp73) / tmp12);
-    let tmp76 = tmp20 * tmp45;
-    let tmp77 = tmp27 * tmp52;
+    let tmp49 = 2.0 * (z * tmp9);
+    let tmp50 = tmp9 * tmp9;
+    let tmp51 = tmp7 / tmp50;
+    let tmp52 = tmp49 * tmp51;
+    let tmp53 = tmp35 * tmp52;
+    let tmp54 = tmp49 / tmp9;
+    let tmp55 = 0.5 * tmp54;
+    let tmp56 = z + tmp55;
+    let tmp57 = tmp24 * ((y * tmp56 - tmp53) / tmp12);
+    let tmp58 = z / tmp7;
+    let tmp59 = tmp33 * tmp58;
+    let tmp60 = tmp12 / tmp49;
+    let tmp61 = tmp14 / tmp60;
+    let tmp62 = M / tmp60;
+    let tmp63 = 2.0 * (tmp0 * z) + 4.0 * (tmp10 / tmp60);
+    let tmp64 = tmp15 * tmp63;
+    let tmp65 = tmp7 * ((tmp7 * (0.5 * tmp64 - tmp62) - tmp61) / tmp11);
+    let tmp66 = tmp9 / tmp35;
+    let tmp67 = tmp65 / tmp66;
+    let tmp68 = tmp59 + tmp67;
+    let tmp69 = 2.0 * (tmp68 - tmp57);
+    let tmp70 = 0.5 * (tmp58 * tmp69 - tmp48 / tmp27) - tmp33;
+    let tmp71 = tmp24 * tmp70;
+    let tmp72 = tmp71 - tmp33;
+    let tmp73 = tmp48 / tmp66;
+    let tmp74 = tmp22 * tmp52;
+    let tmp75 = tmp24 * ((x * tmp56 - tmp74) / tmp12);
+    let tmp76 = tmp20 * tmp58;
+    let tmp77 = tmp65 / tmp27;
     let tmp78 = tmp76 + tmp77;
     let tmp79 = 2.0 * (tmp78 - tmp75);
-    let tmp80 = 0.5 * (tmp45 * tmp79 + (tmp22 * 0.0 + tmp34 * tmp69) / tmp9) - tmp20;
-    let tmp81 = tmp24 * tmp80 - tmp20;
-    let tmp82 = tmp59 + tmp60;
-    let tmp83 = tmp65 + tmp66;
-    let tmp84 = tmp57 + tmp58;
-    let tmp85 = 2.0
-        * ((tmp84 + 0.5 * (tmp24 * (tmp83 - 4.0 * (tmp10 * (tmp82 / tmp9 / tmp12)))))
+    let tmp80 = 0.5 * (tmp73 + tmp58 * tmp79) - tmp20;
+    let tmp81 = tmp24 * tmp80;
+    let tmp82 = tmp81 - tmp20;
+    let tmp83 = tmp38 + tmp39;
+    let tmp84 = tmp44 + tmp45;
+    let tmp85 = tmp36 + tmp37;
+    let tmp86 = 2.0
+        * ((tmp85 + 0.5 * (tmp24 * (tmp84 - 4.0 * (tmp10 * (tmp83 / tmp9 / tmp12)))))
             / tmp9);
-    let tmp86 = 2.0 * (tmp22 * ((tmp23 + tmp30) / tmp36));
-    let tmp87 = tmp24 * tmp27;
-    let tmp88 = 0.5 * tmp69;
-    let tmp89 = tmp70 * tmp87 + tmp88;
-    let tmp90 = tmp24 * tmp34;
-    let tmp91 = tmp9 / tmp90;
-    let tmp92 = tmp88 - tmp80 / tmp91;
-    let tmp93 = 1.0 / (tmp53 / tmp29);
-    let tmp94 = 2.0
-        * (tmp34 * ((tmp57 - 4.0 * (tmp24 * (tmp93 - 0.25 * tmp65))) / tmp36));
-    let tmp95 = tmp24 * tmp45;
-    let tmp96 = tmp8 / tmp9;
-    let tmp97 = 2.0 * tmp96;
-    let tmp98 = 1.0 + tmp97;
-    let tmp99 = tmp40 + 2.0 * (z * tmp98);
-    let tmp100 = 2.0
-        * ((tmp26 * tmp95
-            - tmp22
-                * (2.0 * (tmp24 * ((0.5 * (x * tmp99) - tmp73) / tmp12) - tmp76)
-                    - tmp77)) / tmp9);
-    let tmp101 = 0.5 * tmp56 - tmp70 * tmp95;
-    let tmp102 = 0.5 * tmp79 - tmp80 * tmp95;
-    let tmp103 = tmp27 * tmp34;
-    let tmp104 = tmp52 * tmp103;
-    let tmp105 = tmp37 * tmp103;
-    let tmp106 = tmp7 * tmp82;
-    let tmp107 = 0.25 * (tmp37 * tmp82);
-    let tmp108 = 2.0
+    let tmp87 = 2.0 * (tmp22 * ((tmp23 + tmp31) / tmp50));
+    let tmp88 = tmp24 / tmp27;
+    let tmp89 = 0.5 * tmp48;
+    let tmp90 = tmp70 * tmp88 + tmp89;
+    let tmp91 = tmp24 / tmp66;
+    let tmp92 = tmp89 - tmp80 * tmp91;
+    let tmp93 = 2.0
+        * (tmp35 * ((tmp36 - 4.0 * (tmp24 * (tmp29 / tmp66 - 0.25 * tmp44))) / tmp50));
+    let tmp94 = tmp22 * tmp65;
+    let tmp95 = tmp7 / tmp27;
+    let tmp96 = x - 2.0 * tmp95;
+    let tmp97 = 2.0 * (tmp22 * ((tmp24 * (tmp49 * (tmp96 / tmp12)) - tmp94) / tmp50));
+    let tmp98 = tmp8 / tmp9;
+    let tmp99 = 2.0 * tmp98;
+    let tmp100 = 1.0 + tmp99;
+    let tmp101 = tmp100 / tmp12;
+    let tmp102 = 4.0
+        * (z
+            * ((tmp23 / tmp7
+                + 0.5 * (tmp24 * (tmp26 / tmp7 - 2.0 * (x * (tmp22 * tmp101))))) / tmp9))
+        - tmp97;
+    let tmp103 = tmp24 * tmp58;
+    let tmp104 = 0.5 * tmp69 - tmp70 * tmp103;
+    let tmp105 = 0.5 * tmp79 - tmp80 * tmp103;
+    let tmp106 = tmp35 / tmp27;
+    let tmp107 = tmp65 * tmp106;
+    let tmp108 = tmp49 * tmp106;
+    let tmp109 = tmp7 * tmp83;
+    let tmp110 = 0.25 * (tmp49 * tmp83);
+    let tmp111 = 2.0
         * ((2.0
             * (tmp24
-                * (((tmp7 * (z * tmp106 - tmp105) + tmp107) / tmp9 + 0.5 * (z * tmp82))
-                    / tmp12 - 0.25 * (z * (tmp83 / tmp7))))
-            - (tmp104 + z * (tmp84 / tmp7))) / tmp9);
-    let tmp109 = y / tmp12;
-    let tmp110 = tmp10 * tmp109;
-    let tmp111 = 4.0 * (tmp27 * tmp110);
-    let tmp112 = 2.0 * (tmp22 * ((tmp58 + tmp24 * (tmp66 - tmp111)) / tmp36));
-    let tmp113 = tmp80 * tmp87;
-    let tmp114 = tmp26 * tmp90;
-    let tmp115 = 2.0 * tmp57;
-    let tmp116 = 2.0
-        * ((tmp114
-            - tmp22
-                * (tmp58
-                    - tmp24
-                        * (tmp67
-                            + 4.0 * (tmp10 * ((tmp60 - 2.0 * tmp59) / tmp9 / tmp12)))
-                    - tmp115)) / tmp36);
-    let tmp117 = tmp70 / tmp91;
-    let tmp118 = tmp14
+                * (((tmp7 * (z * tmp109 - tmp108) + tmp110) / tmp9 + 0.5 * (z * tmp83))
+                    / tmp12 - 0.25 * (z * (tmp84 / tmp7))))
+            - (tmp107 + z * (tmp85 / tmp7))) / tmp9);
+    let tmp112 = tmp14
         + 2.0
             * (tmp7
                 * (M
                     - tmp10
                         * ((tmp14 - tmp7 * (tmp16 - 0.5 * M) * 0.8888888888888888)
                             / tmp11) * 3.0));
-    let tmp119 = tmp7
+    let tmp113 = tmp7
         * (1.0 - tmp7 * ((tmp8 - tmp4 * 0.16666666666666666) / tmp12) * 6.0);
-    let tmp120 = 4.0 * (x * tmp119);
-    let tmp121 = x * tmp118 + 0.16666666666666666 * (tmp18 * tmp120);
-    let tmp122 = 2.0
+    let tmp114 = 4.0 * (x * tmp113);
+    let tmp115 = x * tmp112 + 0.16666666666666666 * (tmp18 * tmp114);
+    let tmp116 = 2.0
         * (tmp10
-            * ((tmp7 * (M + 6.0 * (x * (tmp121 / tmp12)) - tmp17)
-                + tmp14 * (1.0 + tmp28 * tmp120)) / tmp12 / tmp11));
-    let tmp123 = tmp34 * tmp122;
-    let tmp124 = tmp26 * tmp32;
-    let tmp125 = tmp12 * tmp12;
-    let tmp126 = 2.0
-        * (y * (tmp10 * ((tmp14 * tmp120 + 6.0 * (tmp7 * tmp121)) / tmp125 / tmp11)));
-    let tmp127 = y * tmp20;
-    let tmp128 = tmp22 * tmp127;
-    let tmp129 = tmp34 * tmp120;
-    let tmp130 = 1.0 - tmp96 * 1.3333333333333333;
-    let tmp131 = 6.0 * (tmp7 * (x * (tmp34 * tmp130) - y * (tmp22 * tmp130)));
-    let tmp132 = tmp65 - 0.5 * tmp66;
-    let tmp133 = tmp22 * tmp120;
-    let tmp134 = y * (tmp26 + 1.0 / (tmp12 / tmp133));
-    let tmp135 = tmp57 - 0.5 * tmp58;
-    let tmp136 = (2.0 * (tmp20 * tmp132)
-        + (tmp123 - (tmp124 + tmp22 * tmp126)
-            + 4.0
-                * (tmp10
-                    * ((tmp128
-                        - 0.5
-                            * (tmp24
-                                * (tmp34 - tmp134
-                                    + 2.0 * (x * (tmp132 + 0.5 * ((tmp129 + tmp131) / tmp12)))))
-                        - 2.0 * (x * tmp135)) / tmp9 / tmp12)))) / tmp9
+            * ((tmp7 * (M + 6.0 * (x * (tmp115 / tmp12)) - tmp17)
+                + tmp14 * (1.0 + tmp28 * tmp114)) / tmp12 / tmp11));
+    let tmp117 = tmp35 * tmp116;
+    let tmp118 = tmp26 * tmp33;
+    let tmp119 = tmp12 * tmp12;
+    let tmp120 = 2.0
+        * (y * (tmp10 * ((tmp14 * tmp114 + 6.0 * (tmp7 * tmp115)) / tmp119 / tmp11)));
+    let tmp121 = y * tmp23;
+    let tmp122 = tmp35 * tmp114;
+    let tmp123 = 1.0 - tmp98 * 1.3333333333333333;
+    let tmp124 = 6.0 * (tmp7 * (x * (tmp35 * tmp123) - y * (tmp22 * tmp123)));
+    let tmp125 = tmp44 - 0.5 * tmp45;
+    let tmp126 = tmp22 * tmp114;
+    let tmp127 = 1.0 / (tmp12 / tmp126);
+    let tmp128 = y * (tmp26 + tmp127);
+    let tmp129 = tmp36 - 0.5 * tmp37;
+    let tmp130 = y / tmp12;
+    let tmp131 = tmp10 * tmp130;
+    let tmp132 = 1.0 / (tmp27 / tmp131);
+    let tmp133 = 2.0 * (tmp22 * ((tmp37 + tmp24 * (tmp45 - 4.0 * tmp132)) / tmp50));
+    let tmp134 = tmp22 * tmp80;
+    let tmp135 = 4.0
+        * ((tmp23 * tmp35
+            + 0.5 * (tmp24 * (tmp22 * tmp44 + tmp35 * (tmp26 - tmp30 * 8.0)))) / tmp50)
+        - tmp133;
+    let tmp136 = tmp35 * tmp70;
+    let tmp137 = (0.5 * (tmp24 * (tmp133 * tmp134 - tmp135 * tmp136))
+        + (2.0 * (tmp20 * tmp125)
+            + (tmp117 - (tmp118 + tmp22 * tmp120)
+                + 4.0
+                    * (tmp10
+                        * ((tmp121
+                            - 0.5
+                                * (tmp24
+                                    * (tmp35 - tmp128
+                                        + 2.0 * (x * (tmp125 + 0.5 * ((tmp122 + tmp124) / tmp12)))))
+                            - 2.0 * (x * tmp129)) / tmp9 / tmp12))))) / tmp9
         + 0.5
-            * (tmp112 * tmp113 + (tmp31 * tmp71 + tmp100 * tmp101) - tmp86 * tmp89
-                - (tmp116 * tmp117 + (tmp81 * tmp85 + tmp92 * tmp94) - tmp102 * tmp108));
-    let tmp137 = j1 * tmp136;
-    let tmp138 = tmp32 * tmp34;
-    let tmp139 = tmp2 / tmp12;
-    let tmp140 = tmp7 * tmp139;
-    let tmp141 = tmp7 * (1.0 + 2.0 * tmp140);
-    let tmp142 = tmp24 * (1.0 / (tmp53 / tmp110) - 0.25 * tmp141);
-    let tmp143 = 4.0 * ((tmp138 - 2.0 * tmp142) / tmp9);
-    let tmp144 = 2.0 * (tmp34 * ((tmp138 - 4.0 * tmp142) / tmp36));
-    let tmp145 = 2.0
-        * ((tmp95 * tmp141
-            - tmp34
-                * (2.0 * (tmp24 * ((0.5 * (y * tmp99) - tmp39) / tmp12) - tmp46)
-                    - tmp54)) / tmp9);
-    let tmp146 = tmp22 * tmp24;
-    let tmp147 = tmp141 * tmp146;
-    let tmp148 = 2.0 * tmp58;
+            * (tmp32 * tmp72 + tmp102 * tmp104 - tmp87 * tmp90
+                - (tmp82 * tmp86 + tmp92 * tmp93 - tmp105 * tmp111));
+    let tmp138 = j1 * tmp137;
+    let tmp139 = tmp33 * tmp35;
+    let tmp140 = tmp2 / tmp12;
+    let tmp141 = tmp7 * tmp140;
+    let tmp142 = tmp7 * (1.0 + 2.0 * tmp141);
+    let tmp143 = tmp24 * (1.0 / (tmp66 / tmp131) - 0.25 * tmp142);
+    let tmp144 = 4.0 * ((tmp139 - 2.0 * tmp143) / tmp9);
+    let tmp145 = 2.0 * (tmp35 * ((tmp139 - 4.0 * tmp143) / tmp50));
+    let tmp146 = tmp35 * tmp65;
+    let tmp147 = tmp7 / tmp66;
+    let tmp148 = tmp147 - y * 0.5;
     let tmp149 = 2.0
-        * ((tmp147
-            - tmp34
-                * (tmp57
-                    + tmp24
-                        * (tmp67
-                            - 4.0 * (tmp10 * ((tmp59 - 2.0 * tmp60) / tmp9 / tmp12)))
-                    - tmp148)) / tmp36);
-    let tmp150 = tmp20 * tmp141;
-    let tmp151 = 4.0 * (y * tmp119);
-    let tmp152 = y * tmp118 + 0.16666666666666666 * (tmp18 * tmp151);
-    let tmp153 = 2.0
-        * (x * (tmp10 * ((tmp14 * tmp151 + 6.0 * (tmp7 * tmp152)) / tmp125 / tmp11)));
+        * (tmp35 * ((tmp146 + 2.0 * (tmp24 * (tmp49 * (tmp148 / tmp12)))) / tmp50));
+    let tmp150 = tmp149
+        + 4.0
+            * (z
+                * ((tmp139 / tmp7
+                    + 0.5 * (tmp24 * (tmp142 / tmp7 - 2.0 * (y * (tmp35 * tmp101)))))
+                    / tmp9));
+    let tmp151 = tmp20 * tmp142;
+    let tmp152 = 4.0 * (y * tmp113);
+    let tmp153 = y * tmp112 + 0.16666666666666666 * (tmp18 * tmp152);
     let tmp154 = 2.0
+        * (x * (tmp10 * ((tmp14 * tmp152 + 6.0 * (tmp7 * tmp153)) / tmp119 / tmp11)));
+    let tmp155 = 2.0
         * (tmp10
-            * ((tmp7 * (M + 6.0 * (y * (tmp152 / tmp12)) - tmp17)
-                + tmp14 * (1.0 + tmp109 * tmp151)) / tmp12 / tmp11));
-    let tmp155 = tmp22 * tmp154;
-    let tmp156 = x * tmp32;
-    let tmp157 = tmp34 * tmp156;
-    let tmp158 = tmp22 * tmp151;
-    let tmp159 = tmp65 - 2.0 * tmp66;
-    let tmp160 = tmp34 * tmp151;
-    let tmp161 = 1.0 / (tmp12 / tmp160);
-    let tmp162 = x * (tmp141 + tmp161);
-    let tmp163 = tmp57 - tmp148;
-    let tmp164 = (tmp32 * tmp159 + (tmp150 + tmp34 * tmp153) - tmp155
+            * ((tmp7 * (M + 6.0 * (y * (tmp153 / tmp12)) - tmp17)
+                + tmp14 * (1.0 + tmp130 * tmp152)) / tmp12 / tmp11));
+    let tmp156 = tmp22 * tmp155;
+    let tmp157 = x * tmp139;
+    let tmp158 = tmp22 * tmp152;
+    let tmp159 = tmp44 - 2.0 * tmp45;
+    let tmp160 = tmp35 * tmp152;
+    let tmp161 = x * (tmp142 + 1.0 / (tmp12 / tmp160));
+    let tmp162 = tmp36 - 2.0 * tmp37;
+    let tmp163 = tmp22 * tmp142;
+    let tmp164 = tmp132 * 8.0;
+    let tmp165 = 4.0
+        * ((tmp22 * tmp139 + 0.5 * (tmp24 * (tmp163 + tmp35 * (tmp45 - tmp164))))
+            / tmp50) - tmp93;
+    let tmp166 = (tmp33 * tmp159 + (tmp151 + tmp35 * tmp154) - tmp156
+        + 0.5 * (tmp24 * (tmp134 * tmp165 - tmp93 * tmp136))
         - 4.0
             * (tmp10
-                * ((tmp157 + y * tmp163
+                * ((tmp157 + y * tmp162
                     - 0.5
                         * (tmp24
                             * (tmp22
-                                - (y * ((tmp131 - tmp158) / tmp12 + tmp159) + tmp162))))
+                                - (y * ((tmp124 - tmp158) / tmp12 + tmp159) + tmp161))))
                     / tmp9 / tmp12))) / tmp9
         + 0.5
-            * (tmp71 * tmp85 + tmp113 * tmp149 - tmp89 * tmp112 - tmp101 * tmp108
-                - (tmp94 * tmp117
-                    + (tmp102 * tmp145 + (tmp81 * tmp143 + tmp92 * tmp144))));
-    let tmp165 = j2 * tmp164;
-    let tmp166 = (tmp23 + tmp138) / tmp9 - tmp45 * tmp52;
-    let tmp167 = tmp20 - tmp87 * tmp166;
-    let tmp168 = tmp32 - tmp166 / tmp91;
-    let tmp169 = tmp52 + tmp95 * tmp166;
-    let tmp170 = tmp20 * tmp71 - tmp126
+            * (tmp72 * tmp86 - tmp90 * tmp133 - tmp104 * tmp111
+                - (tmp105 * tmp150 + (tmp82 * tmp144 + tmp92 * tmp145)));
+    let tmp167 = j2 * tmp166;
+    let tmp168 = (tmp23 + tmp139) / tmp9 - tmp58 * tmp65;
+    let tmp169 = tmp20 - tmp88 * tmp168;
+    let tmp170 = tmp33 - tmp91 * tmp168;
+    let tmp171 = tmp65 + tmp103 * tmp168;
+    let tmp172 = tmp20 * tmp72 - tmp120
         + 0.5
-            * (tmp79 * tmp101 - 0.0 * tmp89
-                - (tmp69 * tmp117 - tmp112 * tmp167 - tmp94 * tmp168 - tmp108 * tmp169
-                    - tmp166 * (tmp24 * tmp85)));
-    let tmp171 = j0 * tmp170;
-    let tmp172 = z * (tmp7 * tmp61);
-    let tmp173 = z * tmp61;
-    let tmp174 = 0.5 * tmp173;
-    let tmp175 = 0.25 * (z * (tmp67 / tmp7));
-    let tmp176 = z * (tmp68 / tmp7);
-    let tmp177 = 2.0
-        * ((tmp176 - tmp104
+            * (tmp79 * tmp104
+                - (tmp24 * (tmp70 * tmp73 - tmp86 * tmp168) - tmp133 * tmp169
+                    - tmp93 * tmp170 - tmp111 * tmp171));
+    let tmp173 = j0 * tmp172;
+    let tmp174 = z * (tmp7 * tmp40);
+    let tmp175 = 0.5 * (z * tmp40);
+    let tmp176 = 0.25 * (z * (tmp46 / tmp7));
+    let tmp177 = z * (tmp47 / tmp7);
+    let tmp178 = 2.0
+        * ((tmp177 - tmp107
             + 2.0
                 * (tmp24
-                    * (((tmp107 - tmp7 * (tmp105 + tmp172)) / tmp9 - tmp174) / tmp12
-                        + tmp175))) / tmp9);
-    let tmp178 = 2.0 * (tmp75 - tmp78);
-    let tmp179 = 2.0 * (tmp44 - tmp55);
-    let tmp180 = tmp52 + 0.5 * (tmp45 * 0.0 + (tmp22 * tmp178 + tmp34 * tmp179) / tmp9);
-    let tmp181 = tmp52 + tmp24 * tmp180;
-    let tmp182 = 0.5 * tmp178 - tmp87 * tmp180;
-    let tmp183 = 0.5 * tmp179 - tmp180 / tmp91;
-    let tmp184 = tmp95 * tmp180;
-    let tmp185 = tmp85 * tmp181 + tmp112 * tmp182 + (tmp94 * tmp183 + tmp108 * tmp184);
-    let tmp186 = z * tmp24;
-    let tmp187 = tmp63 * tmp186;
-    let tmp188 = z * tmp34;
-    let tmp189 = tmp9 / tmp35;
-    let tmp190 = 1.0 / tmp189;
-    let tmp191 = tmp190 - y * 0.25;
-    let tmp192 = tmp7 * (tmp34 - 4.0 * (tmp7 * tmp191));
-    let tmp193 = x * tmp52;
-    let tmp194 = 0.5 * (tmp20 * tmp37) - tmp8 * tmp193;
-    let tmp195 = 1.0 / (tmp12 / (tmp24 * tmp120));
-    let tmp196 = tmp20 + 0.5 * tmp195;
-    let tmp197 = tmp156 + y * tmp196;
-    let tmp198 = tmp14 / (tmp125 / tmp37);
-    let tmp199 = z * tmp8;
-    let tmp200 = tmp7 * (tmp37 + 1.3333333333333333 * tmp199);
-    let tmp201 = tmp7
-        * (tmp51
+                    * (((tmp110 - tmp7 * (tmp108 + tmp174)) / tmp9 - tmp175) / tmp12
+                        + tmp176))) / tmp9);
+    let tmp179 = tmp70 * tmp178;
+    let tmp180 = 2.0 * (tmp75 - tmp78);
+    let tmp181 = 2.0 * (tmp57 - tmp68);
+    let tmp182 = tmp65 + 0.5 * ((tmp22 * tmp180 + tmp35 * tmp181) / tmp9);
+    let tmp183 = tmp58 * tmp182;
+    let tmp184 = tmp111 * tmp183;
+    let tmp185 = z * tmp24;
+    let tmp186 = tmp42 * tmp185;
+    let tmp187 = z * tmp35;
+    let tmp188 = tmp7 * (tmp35 - 4.0 * (tmp7 * (tmp147 - y * 0.25)));
+    let tmp189 = x * tmp65;
+    let tmp190 = 0.5 * (tmp20 * tmp49) - tmp8 * tmp189;
+    let tmp191 = 1.0 / (tmp12 / (tmp24 * tmp114));
+    let tmp192 = tmp20 + 0.5 * tmp191;
+    let tmp193 = x * tmp33 + y * tmp192;
+    let tmp194 = tmp14 / (tmp119 / tmp49);
+    let tmp195 = z * tmp8;
+    let tmp196 = tmp7 * (tmp49 + 1.3333333333333333 * tmp195);
+    let tmp197 = tmp7
+        * (tmp64
             - 4.0
-                * (tmp49
+                * (tmp62
                     + tmp7
                         * (1.0 / (tmp12 / (z * tmp14))
                             + tmp7
                                 * (1.0 / (tmp12 / (z * M))
-                                    + tmp7 * ((tmp7 * (tmp51 - tmp49) - tmp48) / tmp11))
-                            - 0.25 * (tmp50 * (M / tmp11))))) - tmp48;
-    let tmp202 = tmp7
-        * ((tmp120 * tmp198
+                                    + tmp7 * ((tmp7 * (tmp64 - tmp62) - tmp61) / tmp11))
+                            - 0.25 * (tmp63 * (M / tmp11))))) - tmp61;
+    let tmp198 = tmp7
+        * ((tmp114 * tmp194
             - 0.5
                 * (tmp7
                     * (tmp15
                         * (4.0
-                            * (tmp10 * ((tmp37 * tmp120 + 6.0 * (x * tmp200)) / tmp125)))
-                        - 2.0 * ((tmp49 * tmp120 - 2.0 * (x * tmp201)) / tmp12))))
+                            * (tmp10 * ((tmp49 * tmp114 + 6.0 * (x * tmp196)) / tmp119)))
+                        - 2.0 * ((tmp62 * tmp114 - 2.0 * (x * tmp197)) / tmp12))))
             / tmp11);
-    let tmp203 = tmp34 * tmp202;
-    let tmp204 = z - tmp41;
-    let tmp205 = 2.0 * (tmp76 - tmp77 - tmp24 * ((tmp73 + x * tmp204) / tmp12));
-    let tmp206 = tmp22 * tmp52;
-    let tmp207 = tmp7 * tmp27;
-    let tmp208 = x - 2.0 * tmp207;
-    let tmp209 = 2.0 * (tmp22 * ((tmp24 * (tmp37 * (tmp208 / tmp12)) - tmp206) / tmp36));
-    let tmp210 = 2.0 * (tmp3 * ((tmp20 / tmp7 - 2.0 * (tmp24 * tmp28)) / tmp7));
-    let tmp211 = 0.5
-        * (tmp117 * tmp177 + tmp185
-            + (2.0 * (tmp45 * tmp126 - (tmp203 - tmp52 * tmp65) / tmp9)
-                - ((tmp7
-                    * (tmp187
-                        - 2.0
-                            * ((tmp24
-                                * (tmp29 * tmp188
-                                    + tmp37 * (tmp65 + (tmp129 + 2.0 * (x * tmp192)) / tmp12)
-                                        * 0.125) + 0.5 * (tmp34 * tmp194)) / tmp9))
-                    + 0.25 * (y * (tmp37 * tmp196))) / tmp9 + 0.5 * (z * tmp197)) / tmp12
-                    * 8.0 - tmp71 * tmp205 - (tmp101 * tmp210 - tmp89 * tmp209)));
-    let tmp212 = 2.0
-        * ((2.0
-            * (tmp24
-                * ((tmp174 + (tmp107 + tmp7 * (tmp172 - tmp105)) / tmp9) / tmp12
-                    - tmp175)) - (tmp104 + tmp176)) / tmp9);
-    let tmp213 = z * tmp22;
-    let tmp214 = tmp7 * (tmp22 + tmp7 * (x - 4.0 * tmp207));
-    let tmp215 = 0.5 * (tmp32 * tmp37) - tmp52 * tmp62;
-    let tmp216 = 1.0 / (tmp12 / (tmp24 * tmp151));
-    let tmp217 = tmp32 + 0.5 * tmp216;
-    let tmp218 = tmp7
-        * ((tmp151 * tmp198
-            - 0.5
-                * (tmp7
-                    * (tmp15
-                        * (4.0
-                            * (tmp10 * ((tmp37 * tmp151 + 6.0 * (y * tmp200)) / tmp125)))
-                        - 2.0 * ((tmp49 * tmp151 - 2.0 * (y * tmp201)) / tmp12))))
-            / tmp11);
-    let tmp219 = tmp22 * tmp218;
-    let tmp220 = 2.0 * (tmp46 - tmp54 - tmp24 * ((tmp39 + y * tmp204) / tmp12));
-    let tmp221 = tmp190 - y * 0.5;
-    let tmp222 = 2.0
-        * (tmp34
-            * ((tmp34 * tmp52 + 2.0 * (tmp24 * (tmp37 * (tmp221 / tmp12)))) / tmp36));
-    let tmp223 = 2.0 * (tmp3 * ((tmp32 / tmp7 - 2.0 * (tmp24 * tmp109)) / tmp7));
-    let tmp224 = 0.5
-        * (tmp185 + tmp113 * tmp212
-            + (2.0 * (tmp45 * tmp153 - (tmp219 - tmp52 * tmp66) / tmp9)
-                - 8.0
-                    * (((tmp7
-                        * (tmp187
-                            - 2.0
-                                * ((tmp24
-                                    * (tmp110 * tmp213
-                                        + 0.125
-                                            * (tmp37 * (tmp66 + (tmp158 + 2.0 * (y * tmp214)) / tmp12)))
-                                    + 0.5 * (tmp22 * tmp215)) / tmp9))
-                        + 0.25 * (x * (tmp37 * tmp217))) / tmp9
-                        + 0.5 * (z * (tmp127 + x * tmp217))) / tmp12) - tmp81 * tmp220
-                - (tmp102 * tmp223 - tmp92 * tmp222)));
-    let tmp225 = tmp211 + tmp224;
-    let tmp226 = tmp8 * tmp186;
-    let tmp227 = tmp24 + 4.0 * (x * (tmp20 + 0.25 * tmp195));
-    let tmp228 = tmp26 * tmp52;
-    let tmp229 = tmp45 * tmp122 - (tmp22 * tmp202 - tmp228) / tmp9
-        + 0.5
-            * (tmp113 * tmp209 + (tmp116 * tmp183 + (tmp31 * tmp181 + tmp86 * tmp182))
-                - (tmp100 * tmp184
-                    + (tmp102 * tmp210 + (tmp81 * tmp205 + tmp92 * tmp177))))
-        - 4.0
+    let tmp199 = tmp35 * tmp198;
+    let tmp200 = z - tmp55;
+    let tmp201 = 2.0 * (tmp76 - tmp77 - tmp24 * ((tmp74 + x * tmp200) / tmp12));
+    let tmp202 = 2.0 * (tmp3 * ((tmp20 / tmp7 - 2.0 * (tmp24 * tmp28)) / tmp7));
+    let tmp203 = 2.0 * (tmp58 * tmp120 - (tmp199 - tmp44 * tmp65) / tmp9)
+        - 8.0
             * (((tmp7
-                * (tmp25 * tmp226
+                * (tmp186
                     - 2.0
                         * ((tmp24
-                            * (tmp29 * tmp213
+                            * (tmp29 * tmp187
+                                + tmp49 * (tmp44 + (tmp122 + 2.0 * (x * tmp188)) / tmp12)
+                                    * 0.125) + 0.5 * (tmp35 * tmp190)) / tmp9))
+                + 0.25 * (y * (tmp49 * tmp192))) / tmp9 + 0.5 * (z * tmp193)) / tmp12)
+        - tmp72 * tmp201 - (tmp104 * tmp202 - tmp90 * tmp97);
+    let tmp204 = 0.5 * tmp181 - tmp91 * tmp182;
+    let tmp205 = tmp24 * tmp182;
+    let tmp206 = tmp65 + tmp205;
+    let tmp207 = 0.5 * tmp180 - tmp88 * tmp182;
+    let tmp208 = tmp93 * tmp204 + (tmp86 * tmp206 + tmp133 * tmp207);
+    let tmp209 = 0.5 * (tmp208 + (tmp24 * (tmp179 / tmp66 + tmp184) + tmp203));
+    let tmp210 = 2.0
+        * ((2.0
+            * (tmp24
+                * ((tmp175 + (tmp110 + tmp7 * (tmp174 - tmp108)) / tmp9) / tmp12
+                    - tmp176)) - (tmp107 + tmp177)) / tmp9);
+    let tmp211 = tmp80 * tmp210;
+    let tmp212 = z * tmp22;
+    let tmp213 = x - 4.0 * tmp95;
+    let tmp214 = tmp7 * (tmp22 + tmp7 * tmp213);
+    let tmp215 = 0.5 * (tmp33 * tmp49) - tmp41 * tmp65;
+    let tmp216 = 1.0 / (tmp12 / (tmp24 * tmp152));
+    let tmp217 = tmp33 + 0.5 * tmp216;
+    let tmp218 = tmp7
+        * ((tmp152 * tmp194
+            - 0.5
+                * (tmp7
+                    * (tmp15
+                        * (4.0
+                            * (tmp10 * ((tmp49 * tmp152 + 6.0 * (y * tmp196)) / tmp119)))
+                        - 2.0 * ((tmp62 * tmp152 - 2.0 * (y * tmp197)) / tmp12))))
+            / tmp11);
+    let tmp219 = tmp22 * tmp218;
+    let tmp220 = 2.0 * (tmp59 - tmp67 - tmp24 * ((tmp53 + y * tmp200) / tmp12));
+    let tmp221 = 2.0 * (tmp3 * ((tmp33 / tmp7 - 2.0 * (tmp24 * tmp130)) / tmp7));
+    let tmp222 = 2.0 * (tmp58 * tmp154 - (tmp219 - tmp45 * tmp65) / tmp9)
+        - 8.0
+            * (((tmp7
+                * (tmp186
+                    - 2.0
+                        * ((tmp24
+                            * (tmp131 * tmp212
                                 + 0.125
-                                    * (tmp37 * (tmp26 + (tmp133 + 2.0 * (x * tmp214)) / tmp12)))
-                            + 0.5 * (tmp22 * tmp194)) / tmp9))
-                + 0.125 * (tmp37 * (tmp24 + 2.0 * (x * tmp196)))) / tmp9
-                + 0.25 * (z * tmp227)) / tmp12);
-    let tmp230 = j1 * tmp229;
-    let tmp231 = 2.0 * (tmp4 / tmp47)
-        + tmp7 * (z * 0.3333333333333333 - tmp7 / tmp47) * 12.0;
-    let tmp232 = tmp231 / tmp12;
-    let tmp233 = tmp50 / tmp11;
-    let tmp234 = 2.0 * tmp233 - tmp232;
-    let tmp235 = 2.0 * (tmp0 + tmp7 * (tmp7 + 2.0 * (z / tmp47)));
-    let tmp236 = (tmp14 / (tmp47 * tmp47)
-        + 4.0
-            * (tmp7
-                * ((0.25 * (tmp235 * (tmp13 + tmp14))
-                    - tmp37
-                        * (M * (0.25 * (tmp7 * tmp234) - tmp37 / tmp12)
-                            + 0.25 * (tmp14 * tmp234))) / tmp12
-                    + 0.25
-                        * (tmp7
-                            * (tmp14
-                                * ((tmp50 * tmp50 / tmp11 - tmp0
-                                    - 6.0
-                                        * (tmp8
-                                            * ((tmp37 * tmp37 / tmp12
-                                                + 0.3333333333333333 * (tmp7 * (tmp235 + tmp231 / tmp47)))
-                                                / tmp12))) / tmp11)))))) / tmp11;
-    let tmp237 = tmp24 / (tmp7 * tmp47);
-    let tmp238 = 2.0 * ((tmp24 - 2.0 * (z * (tmp52 + 0.5 * tmp237))) / tmp7);
-    let tmp239 = tmp36 * tmp47;
-    let tmp240 = tmp7 / tmp37;
-    let tmp241 = 2.0 * (1.0 / (tmp7 * tmp91))
+                                    * (tmp49 * (tmp45 + (tmp158 + 2.0 * (y * tmp214)) / tmp12)))
+                            + 0.5 * (tmp22 * tmp215)) / tmp9))
+                + 0.25 * (x * (tmp49 * tmp217))) / tmp9
+                + 0.5 * (z * (y * tmp20 + x * tmp217))) / tmp12) - tmp82 * tmp220
+        - (tmp105 * tmp221 - tmp92 * tmp149);
+    let tmp223 = 0.5 * (tmp24 * (tmp184 + tmp211 / tmp27) + (tmp208 + tmp222));
+    let tmp224 = tmp209 + tmp223;
+    let tmp225 = tmp8 * tmp185;
+    let tmp226 = tmp24 + 4.0 * (x * (tmp20 + 0.25 * tmp191));
+    let tmp227 = tmp26 * tmp65;
+    let tmp228 = 0.5
+        * (tmp135 * tmp204 + (tmp32 * tmp206 + tmp87 * tmp207)
+            - (tmp105 * tmp202 + (tmp82 * tmp201 + tmp92 * tmp178)))
+        + (z * ((tmp116 - 0.5 * (tmp182 * (tmp24 * tmp102))) / tmp7)
+            - (tmp22 * (tmp198 - 0.5 * (tmp81 * tmp97)) - tmp227) / tmp9)
         - 4.0
-            * (z
-                * (tmp90 / tmp239
-                    + 0.5
-                        * ((tmp46
-                            - tmp24 * ((2.0 * tmp43 - 1.0 / (tmp53 * tmp240)) / tmp12)
-                            + 2.0 * tmp54) / tmp7)));
-    let tmp242 = 2.0 * (z * ((tmp24 - z * (tmp52 + tmp237)) / tmp8));
-    let tmp243 = 2.0 * (tmp87 / tmp7)
-        - 4.0
-            * (z
-                * (tmp146 / tmp239
-                    + 0.5
-                        * ((tmp76 - tmp24 * ((2.0 * tmp74 - tmp27 / tmp240) / tmp12)
-                            + 2.0 * tmp77) / tmp7)));
-    let tmp244 = x * tmp231;
-    let tmp245 = x * tmp37;
-    let tmp246 = tmp7 * tmp37 / tmp9;
-    let tmp247 = 0.25 * tmp231 - tmp246;
-    let tmp248 = 1.0 + 1.0 / (tmp12 / (z * tmp231));
-    let tmp249 = z / tmp8;
-    let tmp250 = tmp52 * (tmp208 / tmp9);
-    let tmp251 = tmp8
+            * (((tmp7
+                * (tmp25 * tmp225
+                    - 2.0
+                        * ((tmp24
+                            * (tmp29 * tmp212
+                                + 0.125
+                                    * (tmp49 * (tmp26 + (tmp126 + 2.0 * (x * tmp214)) / tmp12)))
+                            + 0.5 * (tmp22 * tmp190)) / tmp9))
+                + 0.125 * (tmp49 * (tmp24 + 2.0 * (x * tmp192)))) / tmp9
+                + 0.25 * (z * tmp226)) / tmp12);
+    let tmp229 = j1 * tmp228;
+    let tmp230 = tmp7 / tmp24;
+    let tmp231 = 1.0 / (tmp60 * tmp230);
+    let tmp232 = 2.0 * ((tmp24 - 2.0 * (z * (tmp65 + 0.5 * tmp231))) / tmp7);
+    let tmp233 = 1.0 / tmp8 + 2.0 * (1.0 / tmp9);
+    let tmp234 = 2.0
+        * ((tmp35 / tmp230
+            + 2.0
+                * (z
+                    * (0.5 * (tmp24 * (tmp49 * ((y / tmp7 - tmp35 * tmp233) / tmp12)))
+                        - tmp146 / tmp7))) / tmp9) - tmp221;
+    let tmp235 = 2.0 * (z * ((tmp24 - z * (tmp65 + tmp231)) / tmp8));
+    let tmp236 = 2.0 * (tmp4 / tmp60)
+        + tmp7 * (z * 0.3333333333333333 - tmp7 / tmp60) * 12.0;
+    let tmp237 = x * tmp236;
+    let tmp238 = x * tmp49;
+    let tmp239 = tmp7 * tmp49 / tmp9;
+    let tmp240 = 0.25 * tmp236 - tmp239;
+    let tmp241 = 2.0 * (tmp0 + tmp7 * (tmp7 + 2.0 * (z / tmp60)));
+    let tmp242 = 1.0 + 1.0 / (tmp12 / (z * tmp236));
+    let tmp243 = z / tmp8;
+    let tmp244 = tmp65 * (tmp96 / tmp9);
+    let tmp245 = tmp63 / tmp11;
+    let tmp246 = tmp236 / tmp12;
+    let tmp247 = tmp8
         * ((2.0
             * (tmp7
                 * (0.16666666666666666
                     * (tmp7
-                        * ((M * tmp50
+                        * ((M * tmp63
                             - tmp8
-                                * (tmp7 * (tmp14 * (tmp233 - 0.5 * tmp232) - tmp49)
-                                    * 0.2857142857142857 - tmp48) * 14.0) / tmp11
-                            - 1.0 / (tmp12 / (M * tmp231))) + tmp14 * (tmp233 - tmp232))
-                    - tmp49)) - tmp48) / tmp12 / tmp11);
-    let tmp252 = 6.0 * (x * tmp251);
-    let tmp253 = (tmp20 - z * tmp252) / tmp7 - tmp27 * tmp236
-        + 0.5
-            * (tmp113 * tmp243 + (tmp177 * tmp183 + (tmp181 * tmp205 + tmp182 * tmp209))
-                - (tmp184 * tmp210
-                    + (tmp102 * tmp242 + (tmp81 * tmp238 + tmp92 * tmp241))))
+                                * (tmp7 * (tmp14 * (tmp245 - 0.5 * tmp246) - tmp62)
+                                    * 0.2857142857142857 - tmp61) * 14.0) / tmp11
+                            - 1.0 / (tmp12 / (M * tmp236))) + tmp14 * (tmp245 - tmp246))
+                    - tmp62)) - tmp61) / tmp12 / tmp11);
+    let tmp248 = 6.0 * (x * tmp247);
+    let tmp249 = 2.0 * tmp245 - tmp246;
+    let tmp250 = (tmp14 / (tmp60 * tmp60)
+        + 4.0
+            * (tmp7
+                * ((0.25 * (tmp241 * (tmp13 + tmp14))
+                    - tmp49
+                        * (M * (0.25 * (tmp7 * tmp249) - tmp49 / tmp12)
+                            + 0.25 * (tmp14 * tmp249))) / tmp12
+                    + 0.25
+                        * (tmp7
+                            * (tmp14
+                                * ((tmp63 * tmp63 / tmp11 - tmp0
+                                    - 6.0
+                                        * (tmp8
+                                            * ((tmp49 * tmp49 / tmp12
+                                                + 0.3333333333333333 * (tmp7 * (tmp241 + tmp236 / tmp60)))
+                                                / tmp12))) / tmp11)))))) / tmp11;
+    let tmp251 = 2.0
+        * ((tmp22 / tmp230
+            + 2.0
+                * (z
+                    * (0.5 * (tmp24 * (tmp49 * ((x / tmp7 - tmp22 * tmp233) / tmp12)))
+                        - tmp94 / tmp7))) / tmp9) - tmp202;
+    let tmp252 = 0.5
+        * (tmp178 * tmp204 + (tmp201 * tmp206 + tmp97 * tmp207)
+            - (tmp105 * tmp235 + (tmp82 * tmp232 + tmp92 * tmp234)))
+        + ((tmp20 - z * (tmp248 + 0.5 * (tmp202 * tmp205))) / tmp7
+            - tmp22 * ((tmp250 - 0.5 * (tmp81 * tmp251)) / tmp9))
         - 2.0
             * ((0.25
                 * (tmp24
-                    * ((tmp208 * tmp235
-                        - tmp37
+                    * ((tmp96 * tmp241
+                        - tmp49
                             * ((2.0
-                                * ((tmp22 * tmp37
-                                    + 2.0 * (tmp7 * (tmp245 + 2.0 * (tmp22 * tmp247)))) / tmp9)
-                                - tmp244) / tmp12)) / tmp9 + 2.0 * (x * tmp248)))
-                + 0.5 * (tmp37 * (tmp20 * tmp249 - 2.0 * tmp250)) - z * tmp193) / tmp12);
-    let tmp254 = j3 * tmp253;
-    let tmp255 = tmp24 * tmp166;
-    let tmp256 = tmp20 * tmp181 - tmp202
+                                * ((tmp22 * tmp49
+                                    + 2.0 * (tmp7 * (tmp238 + 2.0 * (tmp22 * tmp240)))) / tmp9)
+                                - tmp237) / tmp12)) / tmp9 + 2.0 * (x * tmp242)))
+                + 0.5 * (tmp49 * (tmp20 * tmp243 - 2.0 * tmp244)) - z * tmp189) / tmp12);
+    let tmp253 = j3 * tmp252;
+    let tmp254 = tmp20 * tmp206 - tmp198
         + 0.5
-            * (0.0 * tmp182 + tmp69 * tmp183
-                - (tmp169 * tmp210 + tmp79 * tmp184 - tmp167 * tmp209 - tmp168 * tmp177
-                    - tmp205 * tmp255));
-    let tmp257 = j0 * tmp256;
-    let tmp258 = tmp211 + (tmp211 - tmp224);
-    let tmp259 = tmp20 * tmp81 - tmp122
+            * (tmp48 * tmp204
+                - (tmp171 * tmp202 + tmp24 * (tmp79 * tmp183 - tmp168 * tmp201)
+                    - tmp97 * tmp169 - tmp170 * tmp178));
+    let tmp255 = j0 * tmp254;
+    let tmp256 = 0.5
+        * (tmp24 * ((tmp35 * tmp179 - tmp22 * tmp211) / tmp9) + (tmp203 - tmp222));
+    let tmp257 = tmp209 + tmp256;
+    let tmp258 = tmp20 * tmp82 - tmp116
         + 0.5
-            * (tmp69 * tmp92 + tmp79 * tmp102
-                - (tmp100 * tmp169 + 0.0 * tmp113 - tmp86 * tmp167 - tmp116 * tmp168
-                    - tmp166 * (tmp24 * tmp31)));
-    let tmp260 = k1 * (j0 * tmp259 - (tmp136 * j2 + j3 * tmp229));
-    let tmp261 = k0 * (j3 * tmp256 + (j1 * tmp259 + j2 * tmp170));
-    let tmp262 = tmp24 + 4.0 * (y * (tmp32 + 0.25 * tmp216));
-    let tmp263 = tmp52 * tmp141;
-    let tmp264 = tmp45 * tmp154 - (tmp34 * tmp218 - tmp263) / tmp9
-        + 0.5
-            * (tmp144 * tmp183 + (tmp143 * tmp181 + tmp149 * tmp182) - tmp117 * tmp222
-                - (tmp145 * tmp184 + (tmp71 * tmp220 + tmp101 * tmp223)
-                    - tmp89 * tmp212))
+            * (tmp48 * tmp92 + tmp79 * tmp105
+                - (tmp102 * tmp171 - tmp87 * tmp169 - tmp135 * tmp170
+                    - tmp168 * (tmp24 * tmp32)));
+    let tmp259 = k1 * (j0 * tmp258 - (tmp137 * j2 + j3 * tmp228));
+    let tmp260 = k0 * (j3 * tmp254 + (j1 * tmp258 + j2 * tmp172));
+    let tmp261 = tmp24 + 4.0 * (y * (tmp33 + 0.25 * tmp216));
+    let tmp262 = tmp65 * tmp142;
+    let tmp263 = 0.5
+        * (tmp145 * tmp204 + (tmp144 * tmp206 + tmp165 * tmp207)
+            - (tmp72 * tmp220 + tmp104 * tmp221 - tmp90 * tmp210))
+        + (z * ((tmp155 - 0.5 * (tmp182 * (tmp24 * tmp150))) / tmp7)
+            - (tmp35 * (tmp218 + 0.5 * (tmp71 * tmp149)) - tmp262) / tmp9)
         - 4.0
             * (((tmp7
-                * (tmp139 * tmp226
+                * (tmp140 * tmp225
                     - 2.0
                         * ((tmp24
-                            * (tmp110 * tmp188
+                            * (tmp131 * tmp187
                                 + 0.125
-                                    * (tmp37
-                                        * (tmp141 + (tmp160 + 2.0 * (y * tmp192)) / tmp12)))
-                            + 0.5 * (tmp34 * tmp215)) / tmp9))
-                + 0.125 * (tmp37 * (tmp24 + 2.0 * (y * tmp217)))) / tmp9
-                + 0.25 * (z * tmp262)) / tmp12);
-    let tmp265 = j2 * tmp264;
-    let tmp266 = y * z;
-    let tmp267 = y * tmp231;
-    let tmp268 = y * tmp37;
-    let tmp269 = tmp52 * (tmp221 / tmp9);
-    let tmp270 = 6.0 * (y * tmp251);
-    let tmp271 = (tmp32 - z * tmp270) / tmp7 - tmp236 / tmp53
-        + 0.5
-            * (tmp117 * tmp241 + (tmp181 * tmp220 + tmp182 * tmp212) - tmp183 * tmp222
-                - (tmp184 * tmp223 + (tmp71 * tmp238 + tmp101 * tmp242)
-                    - tmp89 * tmp243))
+                                    * (tmp49
+                                        * (tmp142 + (tmp160 + 2.0 * (y * tmp188)) / tmp12)))
+                            + 0.5 * (tmp35 * tmp215)) / tmp9))
+                + 0.125 * (tmp49 * (tmp24 + 2.0 * (y * tmp217)))) / tmp9
+                + 0.25 * (z * tmp261)) / tmp12);
+    let tmp264 = j2 * tmp263;
+    let tmp265 = y * z;
+    let tmp266 = y * tmp236;
+    let tmp267 = y * tmp49;
+    let tmp268 = tmp65 * (tmp148 / tmp9);
+    let tmp269 = 6.0 * (y * tmp247);
+    let tmp270 = 0.5
+        * (tmp206 * tmp220 + tmp207 * tmp210 - tmp149 * tmp204
+            - (tmp72 * tmp232 + tmp104 * tmp235 - tmp90 * tmp251))
+        + ((tmp33 - z * (tmp269 + 0.5 * (tmp205 * tmp221))) / tmp7
+            - tmp35 * ((tmp250 - 0.5 * (tmp71 * tmp234)) / tmp9))
         - 2.0
             * ((0.25
                 * (tmp24
-                    * (2.0 * (y * tmp248)
-                        - (tmp37
+                    * (2.0 * (y * tmp242)
+                        - (tmp49
                             * ((2.0
-                                * ((tmp34 * tmp37
-                                    + 2.0 * (tmp7 * (tmp268 + 2.0 * (tmp34 * tmp247)))) / tmp9)
-                                - tmp267) / tmp12) + 2.0 * (tmp221 * tmp235)) / tmp9))
-                + 0.5 * (tmp37 * (tmp32 * tmp249 + 4.0 * tmp269)) - tmp52 * tmp266)
+                                * ((tmp35 * tmp49
+                                    + 2.0 * (tmp7 * (tmp267 + 2.0 * (tmp35 * tmp240)))) / tmp9)
+                                - tmp266) / tmp12) + 2.0 * (tmp148 * tmp241)) / tmp9))
+                + 0.5 * (tmp49 * (tmp33 * tmp243 + 4.0 * tmp268)) - tmp65 * tmp265)
                 / tmp12);
-    let tmp272 = j3 * tmp271;
-    let tmp273 = tmp32 * tmp181 - tmp218
+    let tmp271 = j3 * tmp270;
+    let tmp272 = tmp33 * tmp206 - tmp218
+        - 0.5
+            * (tmp48 * tmp207
+                + (tmp24 * (tmp69 * tmp183 - tmp168 * tmp220)
+                    + (tmp149 * tmp170 + tmp171 * tmp221) - tmp169 * tmp210));
+    let tmp273 = j0 * tmp272;
+    let tmp274 = tmp223 - tmp256;
+    let tmp275 = tmp33 * tmp72 - tmp155
         + 0.5
-            * (0.0 * tmp183 - tmp69 * tmp182
-                - (tmp56 * tmp184 + (tmp168 * tmp222 + tmp169 * tmp223) - tmp167 * tmp212
-                    - tmp220 * tmp255));
-    let tmp274 = j0 * tmp273;
-    let tmp275 = tmp224 + (tmp224 - tmp211);
-    let tmp276 = tmp32 * tmp71 - tmp154
-        + 0.5
-            * (tmp69 * tmp89 + tmp56 * tmp101
-                - (tmp145 * tmp169 + 0.0 * tmp117 - tmp149 * tmp167 - tmp144 * tmp168
-                    - tmp166 * (tmp24 * tmp143)));
-    let tmp277 = k0 * (j3 * tmp273 + (j1 * tmp170 + j2 * tmp276));
-    let tmp278 = k2 * (j0 * tmp276 + j1 * tmp164 - j3 * tmp264);
-    let tmp279 = 0.5
-        * (tmp178 * tmp182 + tmp179 * tmp183
-            - (tmp169 * tmp242 + 0.0 * tmp184 - tmp167 * tmp243 - tmp168 * tmp241
-                - tmp238 * tmp255)) - (tmp236 + tmp52 * tmp181);
-    let tmp280 = k0 * (j3 * tmp279 + (j1 * tmp256 + j2 * tmp273));
-    let tmp281 = k3 * (j2 * tmp271 + (j0 * tmp279 + j1 * tmp253));
-    let tmp282 = k1
-        * (tmp260
-            + (k2 * (tmp137 - (tmp165 + j3 * tmp225) + 2.0 * tmp171)
-                + k3 * (tmp230 + j2 * tmp258 - tmp254 + 2.0 * tmp257)) - tmp261)
-        + k2 * (k3 * (tmp265 + j1 * tmp275 - tmp272 + 2.0 * tmp274) + tmp278 - tmp277)
-        - k3 * (tmp280 - tmp281);
-    let tmp283 = 0.5
-        * (tmp45 * tmp210 + (tmp22 * tmp209 + tmp34 * tmp177) / tmp9 - tmp205);
-    let tmp284 = tmp24 * tmp283 - 0.5 * tmp205;
-    let tmp285 = 0.5
-        * (tmp45 * tmp100 + (tmp22 * tmp86 + tmp34 * tmp116) / tmp9 - tmp31);
-    let tmp286 = tmp24 * tmp285 - 0.5 * tmp31;
-    let tmp287 = 0.5 * tmp209 - tmp87 * tmp283;
-    let tmp288 = 0.5 * tmp86 - tmp87 * tmp285;
-    let tmp289 = 0.5 * tmp177 - tmp283 / tmp91;
-    let tmp290 = 0.5 * tmp116 - tmp285 / tmp91;
-    let tmp291 = 0.5 * tmp210 - tmp95 * tmp283;
-    let tmp292 = 0.5 * tmp100 - tmp95 * tmp285;
-    let tmp293 = tmp22 * tmp34;
-    let tmp294 = tmp60 - tmp59;
+            * (tmp48 * tmp90 + tmp69 * tmp104
+                - (tmp150 * tmp171 - tmp165 * tmp169 - tmp145 * tmp170
+                    - tmp168 * (tmp24 * tmp144)));
+    let tmp276 = k0 * (j3 * tmp272 + (j1 * tmp172 + j2 * tmp275));
+    let tmp277 = k2 * (j0 * tmp275 + j1 * tmp166 - j3 * tmp263);
+    let tmp278 = 0.5
+        * (tmp180 * tmp207 + tmp181 * tmp204
+            - (tmp171 * tmp235 - tmp169 * tmp251 - tmp170 * tmp234
+                - tmp232 * (tmp24 * tmp168))) - (tmp250 + tmp65 * tmp206);
+    let tmp279 = k0 * (j3 * tmp278 + (j1 * tmp254 + j2 * tmp272));
+    let tmp280 = k3 * (j2 * tmp270 + (j0 * tmp278 + j1 * tmp252));
+    let tmp281 = k1
+        * (tmp259
+            + (k2 * (tmp138 - (tmp167 + j3 * tmp224) + 2.0 * tmp173)
+                + k3 * (tmp229 + j2 * tmp257 - tmp253 + 2.0 * tmp255)) - tmp260)
+        + k2 * (k3 * (tmp264 + j1 * tmp274 - tmp271 + 2.0 * tmp273) + tmp277 - tmp276)
+        - k3 * (tmp279 - tmp280);
+    let tmp282 = 0.5
+        * (tmp58 * tmp202 + (tmp22 * tmp97 + tmp35 * tmp178) / tmp9 - tmp201);
+    let tmp283 = tmp24 * tmp282 - 0.5 * tmp201;
+    let tmp284 = 0.5
+        * (tmp58 * tmp102 + (tmp22 * tmp87 + tmp35 * tmp135) / tmp9 - tmp32);
+    let tmp285 = tmp24 * tmp284 - 0.5 * tmp32;
+    let tmp286 = 0.5 * tmp97 - tmp88 * tmp282;
+    let tmp287 = 0.5 * tmp87 - tmp88 * tmp284;
+    let tmp288 = 0.5 * tmp178 - tmp91 * tmp282;
+    let tmp289 = 0.5 * tmp135 - tmp91 * tmp284;
+    let tmp290 = 0.5 * tmp202 - tmp103 * tmp282;
+    let tmp291 = 0.5 * tmp102 - tmp103 * tmp284;
+    let tmp292 = x * tmp20;
+    let tmp293 = tmp22 * tmp35;
+    let tmp294 = tmp39 - tmp38;
     let tmp295 = tmp7 * tmp294;
-    let tmp296 = 0.16666666666666666 * (tmp37 * tmp61);
-    let tmp297 = tmp129 - tmp158;
-    let tmp298 = 0.5 * (z * tmp297);
-    let tmp299 = tmp22 * tmp22;
-    let tmp300 = (tmp37 + 6.0 * (tmp8 * (z * 0.6666666666666666 - tmp40))) / tmp9;
-    let tmp301 = y * tmp26;
-    let tmp302 = tmp66 - 2.0 * tmp65;
-    let tmp303 = z * tmp32;
-    let tmp304 = tmp52 / tmp189;
+    let tmp296 = 0.16666666666666666 * (tmp40 * tmp49);
+    let tmp297 = 0.3333333333333333 * (z * tmp294);
+    let tmp298 = tmp122 - tmp158;
+    let tmp299 = 0.5 * (z * tmp298);
+    let tmp300 = tmp22 * tmp22;
+    let tmp301 = (tmp49 + 6.0 * (tmp8 * (z * 0.6666666666666666 - tmp54))) / tmp9;
+    let tmp302 = tmp45 - 2.0 * tmp44;
+    let tmp303 = z * tmp33;
+    let tmp304 = tmp65 * tmp147;
     let tmp305 = z * tmp20;
-    let tmp306 = 2.0 * (tmp52 * tmp207);
-    let tmp307 = tmp158 - tmp129;
-    let tmp308 = tmp307 / tmp12;
-    let tmp309 = tmp297 / tmp12;
-    let tmp310 = 0.5 * (tmp24 * tmp26);
-    let tmp311 = 0.25 * tmp120;
-    let tmp312 = 0.25 * tmp151;
-    let tmp313 = (tmp33 + tmp312) / tmp12;
-    let tmp314 = 2.0 * (tmp8 * ((y + 4.0 * (tmp1 * tmp313)) / tmp12))
-        - 2.0 * (y * (tmp8 * ((1.0 + 4.0 * (x * ((tmp21 + tmp311) / tmp12))) / tmp12)));
-    let tmp315 = 0.5
-        * (tmp94 * tmp289 + (tmp85 * tmp284 + tmp112 * tmp287) - tmp108 * tmp291
-            - (tmp223 * tmp292 + (tmp220 * tmp286 + tmp212 * tmp288) - tmp222 * tmp290))
+    let tmp306 = 2.0 * (tmp65 * tmp95);
+    let tmp307 = tmp26 * tmp35;
+    let tmp308 = (tmp158 - tmp122) / tmp12;
+    let tmp309 = tmp298 / tmp12;
+    let tmp310 = 2.0 * tmp125;
+    let tmp311 = 0.5 * (tmp24 * tmp26);
+    let tmp312 = 0.25 * tmp152;
+    let tmp313 = (tmp34 + tmp312) / tmp12;
+    let tmp314 = 0.25 * tmp114;
+    let tmp315 = 2.0 * (tmp8 * ((y + 4.0 * (tmp1 * tmp313)) / tmp12))
+        - 2.0 * (y * (tmp8 * ((1.0 + 4.0 * (x * ((tmp21 + tmp314) / tmp12))) / tmp12)));
+    let tmp316 = 0.5
+        * (tmp93 * tmp288 + (tmp86 * tmp283 + tmp133 * tmp286) - tmp111 * tmp290
+            - (tmp221 * tmp291 + (tmp220 * tmp285 + tmp210 * tmp287) - tmp149 * tmp289))
         + 8.0
             * ((((tmp7
                 * (tmp7
-                    * (tmp188 * (x * tmp20)
+                    * (tmp187 * tmp292
                         + 0.5
                             * (tmp24
                                 * ((x
-                                    * (tmp298 - tmp105
+                                    * (tmp299 - tmp108
                                         - 6.0
                                             * (tmp7
                                                 * ((tmp7
-                                                    * (z * (tmp293 - tmp295) * 0.6666666666666666 - tmp105)
-                                                    + tmp296) / tmp9 - tmp173 * 0.3333333333333333)))
-                                    + y * (tmp299 * tmp300)) / tmp12
-                                    - 0.5 * (z * (tmp301 + x * tmp302 - tmp34)))
+                                                    * (z * (tmp293 - tmp295) * 0.6666666666666666 - tmp108)
+                                                    + tmp296) / tmp9 + tmp297))) + y * (tmp300 * tmp301))
+                                    / tmp12 - 0.5 * (z * (y * tmp26 + x * tmp302 - tmp35)))
                                 - tmp22
                                     * (x * (tmp303 - 2.0 * tmp304) + y * (tmp305 + tmp306))))
                     - 0.25
-                        * (tmp37
-                            * ((tmp114
+                        * (tmp49
+                            * ((tmp24 * tmp307
                                 + 2.0
-                                    * (tmp22 * (tmp68 + 0.5 * (tmp24 * (tmp159 - tmp308)))))
+                                    * (tmp22 * (tmp47 + 0.5 * (tmp24 * (tmp159 - tmp308)))))
                                 / tmp9)))
                 + 0.125
-                    * (tmp37
-                        * (tmp128 + x * tmp163
+                    * (tmp49
+                        * (tmp121 + x * tmp162
                             + 0.5
                                 * (tmp24
-                                    * (x * (tmp159 - (2.0 * tmp158 - tmp129) / tmp12)
-                                        + (tmp34 + tmp134)))))) / tmp9
+                                    * (x * (tmp159 - (2.0 * tmp158 - tmp122) / tmp12)
+                                        + (tmp35 + tmp128)))))) / tmp9
                 + 0.125
                     * (z
-                        * (tmp90
+                        * (tmp24 * tmp35
                             - 2.0
                                 * (x
-                                    * (tmp58 - tmp115 - 0.5 * (tmp24 * (tmp309 + 2.0 * tmp132)))
-                                    + y * (tmp23 + tmp310))))) / tmp12
+                                    * (tmp37 - 2.0 * tmp36 - 0.5 * (tmp24 * (tmp309 + tmp310)))
+                                    + y * (tmp23 + tmp311))))) / tmp12
                 + 0.125
                     * (z
-                        * ((tmp20 * tmp302 + (tmp124 + tmp22 * tmp153) - tmp123
-                            + 0.5 * (tmp24 * tmp314)) / tmp7)
-                        + (tmp22 * (tmp203 - tmp52 * tmp159 - tmp219)
-                            - tmp52 * (tmp26 * tmp34)) / tmp9)) / tmp9);
-    let tmp316 = 0.5
-        * ((tmp22 * tmp112 + tmp34 * tmp94) / tmp9 - tmp45 * tmp108 - tmp85);
-    let tmp317 = tmp24 * tmp316 - 0.5 * tmp85;
-    let tmp318 = 0.5 * tmp112 - tmp87 * tmp316;
-    let tmp319 = 0.5 * tmp94 - tmp316 / tmp91;
-    let tmp320 = tmp95 * tmp316 + 0.5 * tmp108;
-    let tmp321 = tmp199 + 0.5 * tmp37;
-    let tmp322 = 0.16666666666666666 * tmp231 - tmp246;
-    let tmp323 = z * tmp120;
-    let tmp324 = tmp22 * tmp231;
-    let tmp325 = x * y;
-    let tmp326 = tmp34 / tmp7 - y;
-    let tmp327 = tmp37 + 0.5 * (tmp7 * tmp231);
-    let tmp328 = 0.5
-        * (tmp223 * tmp291 + (tmp220 * tmp284 + tmp212 * tmp287) - tmp222 * tmp289
-            - (tmp241 * tmp319 + (tmp238 * tmp317 + tmp243 * tmp318) - tmp242 * tmp320))
-        - (tmp103 * tmp236
+                        * ((tmp20 * tmp302 + (tmp118 + tmp22 * tmp154) - tmp117
+                            + 0.5 * (tmp24 * tmp315)) / tmp7)
+                        + (tmp22 * (tmp199 - tmp65 * tmp159 - tmp219) - tmp65 * tmp307)
+                            / tmp9)) / tmp9);
+    let tmp317 = 0.5
+        * ((tmp22 * tmp133 + tmp35 * tmp93) / tmp9 - tmp58 * tmp111 - tmp86);
+    let tmp318 = tmp24 * tmp317 - 0.5 * tmp86;
+    let tmp319 = 0.5 * tmp133 - tmp88 * tmp317;
+    let tmp320 = 0.5 * tmp93 - tmp91 * tmp317;
+    let tmp321 = tmp103 * tmp317 + 0.5 * tmp111;
+    let tmp322 = tmp195 + 0.5 * tmp49;
+    let tmp323 = 0.16666666666666666 * tmp236 - tmp239;
+    let tmp324 = z * tmp114;
+    let tmp325 = tmp22 * tmp236;
+    let tmp326 = x * y;
+    let tmp327 = tmp35 / tmp7 - y;
+    let tmp328 = tmp49 + 0.5 * (tmp7 * tmp236);
+    let tmp329 = 0.5
+        * (tmp221 * tmp290 + (tmp220 * tmp283 + tmp210 * tmp286) - tmp149 * tmp288
+            - (tmp234 * tmp320 + (tmp232 * tmp318 + tmp251 * tmp319) - tmp235 * tmp321))
+        - (tmp106 * tmp250
             + (tmp24
-                * (0.5 * (z * (tmp37 * (tmp83 / tmp8)))
+                * (0.5 * (z * (tmp49 * (tmp84 / tmp8)))
                     + (2.0
-                        * ((0.25 * (tmp82 * tmp235)
-                            + (tmp7 * (tmp106 - tmp103 * tmp235)
-                                + 0.5 * (z * (tmp37 * tmp83)))) / tmp9)
-                        + (tmp82
+                        * ((0.25 * (tmp83 * tmp241)
+                            + (tmp7 * (tmp109 - tmp106 * tmp241)
+                                + 0.5 * (z * (tmp49 * tmp84)))) / tmp9)
+                        + (tmp83
                             + 8.0
                                 * ((0.125
                                     * (z
-                                        * (tmp22 * tmp267
+                                        * (tmp22 * tmp266
                                             + 2.0
                                                 * (tmp7
-                                                    * (tmp207 * tmp267
-                                                        + 2.0 * (x * (z * (tmp34 + 2.0 * (tmp7 * tmp221))))))))
-                                    - tmp37
+                                                    * (tmp95 * tmp266
+                                                        + 2.0 * (x * (z * (tmp35 + 2.0 * (tmp7 * tmp148))))))))
+                                    - tmp49
                                         * ((tmp7
-                                            * ((tmp22 * (y * tmp321 + tmp34 * tmp322 * 1.5)
-                                                + x * (tmp34 * tmp321)) / tmp9
-                                                - 0.25 * (z * (tmp60 - x * (tmp34 - 2.0 * tmp33))))
+                                            * ((tmp35 * (x * tmp322 + tmp22 * tmp323 * 1.5)
+                                                + y * (tmp22 * tmp322)) / tmp9
+                                                - 0.25 * (z * (tmp39 - x * (tmp35 - 2.0 * tmp34))))
                                             + 0.125
-                                                * (tmp34 * (2.0 * (tmp27 * tmp37) - tmp323 - 0.5 * tmp244))
-                                            - y * (tmp324 + 2.0 * tmp245) * 0.0625) / tmp9
+                                                * (tmp35 * (2.0 * (tmp49 / tmp27) - tmp324 - 0.5 * tmp237))
+                                            - y * (tmp325 + 2.0 * tmp238) * 0.0625) / tmp9
                                             - 0.25
                                                 * (z
-                                                    * (tmp325 - (tmp59 - 0.25 * (tmp120 * tmp326)) / tmp7))))
+                                                    * (tmp326 - (tmp38 - 0.25 * (tmp114 * tmp327)) / tmp7))))
                                     / tmp12))))
                 - z
-                    * (2.0 * (tmp52 * (x * (tmp34 * tmp98) + y * (tmp22 * tmp98)))
-                        - tmp37
-                            * ((tmp20 * tmp326 + tmp32 * (tmp22 / tmp7 - x)) / tmp7
-                                + 2.0 * (tmp84 / tmp9)))
-                - 2.0 * (tmp37 * (tmp52 * ((tmp59 - 4.0 * (tmp22 * tmp191)) / tmp9))))
-                / tmp12
-            - (tmp84
+                    * (2.0 * (tmp65 * (x * (tmp35 * tmp100) + y * (tmp22 * tmp100)))
+                        - tmp49
+                            * ((tmp20 * tmp327 + tmp33 * (tmp22 / tmp7 - x)) / tmp7
+                                + 2.0 * (tmp85 / tmp9)))
+                - 2.0 * (tmp49 * (tmp65 * ((tmp39 + tmp35 * tmp213) / tmp9)))) / tmp12
+            - (tmp85
                 + z
-                    * (tmp203 - tmp22 * tmp270 - tmp52 * tmp83
-                        + 0.5 * (tmp24 * (4.0 * (x * (y * (tmp7 * (tmp327 / tmp125)))))))
-                + 0.5 * (tmp24 * tmp83)) / tmp7) / tmp9
+                    * (tmp199 - tmp22 * tmp269 - tmp65 * tmp84
+                        + 0.5 * (tmp24 * (4.0 * (x * (y * (tmp7 * (tmp328 / tmp119)))))))
+                + 0.5 * (tmp24 * tmp84)) / tmp7) / tmp9
         - 4.0
             * (tmp3
-                * (tmp24 * tmp325 / tmp125
-                    + 0.25 * ((tmp126 / tmp7 - 4.0 * (tmp197 / tmp12)) / tmp7)));
-    let tmp329 = tmp34 * tmp34;
-    let tmp330 = tmp66 - 0.5 * tmp65;
-    let tmp331 = 0.5 * (tmp24 * tmp141);
-    let tmp332 = 2.0 * (x * (tmp8 * ((1.0 + 4.0 * (y * tmp313)) / tmp12)))
-        - 2.0 * (tmp8 * ((tmp120 * tmp139 + x * (1.0 + 4.0 * tmp140)) / tmp12));
-    let tmp333 = 0.5
-        * (tmp145 * tmp291 + (tmp144 * tmp289 + (tmp143 * tmp284 + tmp149 * tmp287))
-            - (tmp220 * tmp317 + tmp212 * tmp318 - tmp222 * tmp319 - tmp223 * tmp320))
+                * (tmp24 * tmp326 / tmp119
+                    + 0.25 * ((tmp120 / tmp7 - 4.0 * (tmp193 / tmp12)) / tmp7)));
+    let tmp330 = y * tmp33;
+    let tmp331 = tmp35 * tmp35;
+    let tmp332 = x * tmp142;
+    let tmp333 = tmp45 - 0.5 * tmp44;
+    let tmp334 = 0.5 * (tmp24 * tmp142);
+    let tmp335 = 2.0 * (tmp8 * ((tmp114 * tmp140 + x * (1.0 + 4.0 * tmp141)) / tmp12));
+    let tmp336 = 2.0 * (x * (tmp8 * ((1.0 + 4.0 * (y * tmp313)) / tmp12)));
+    let tmp337 = 0.5
+        * (tmp150 * tmp290 + (tmp145 * tmp288 + (tmp144 * tmp283 + tmp165 * tmp286))
+            - (tmp220 * tmp318 + tmp210 * tmp319 - tmp149 * tmp320 - tmp221 * tmp321))
         - 8.0
             * ((((tmp7
                 * (tmp7
-                    * (tmp213 * (y * tmp32)
-                        - tmp34
+                    * (tmp212 * tmp330
+                        - tmp35
                             * (x * (tmp304 + 0.5 * tmp303)
                                 + 0.5 * (y * (tmp305 - tmp306)))
                         + 0.5
                             * (tmp24
-                                * ((x * (tmp300 * tmp329)
+                                * ((x * (tmp301 * tmp331)
                                     - y
-                                        * (tmp298
-                                            + (tmp105
+                                        * (tmp299
+                                            + (tmp108
                                                 + 6.0
                                                     * (tmp7
                                                         * ((tmp7
-                                                            * (0.6666666666666666 * (z * (tmp293 + tmp295)) - tmp105)
-                                                            - tmp296) / tmp9 - 0.3333333333333333 * (z * tmp294))))))
-                                    / tmp12
-                                    + 0.5 * (z * (tmp22 - x * tmp141 + 2.0 * (y * tmp330))))))
+                                                            * (0.6666666666666666 * (z * (tmp293 + tmp295)) - tmp108)
+                                                            - tmp296) / tmp9 - tmp297))))) / tmp12
+                                    + 0.5 * (z * (tmp22 - tmp332 + 2.0 * (y * tmp333))))))
                     - 0.25
-                        * (tmp37
-                            * ((tmp147
+                        * (tmp49
+                            * ((tmp24 * tmp163
                                 - 2.0
-                                    * (tmp34
-                                        * (tmp57 + tmp24 * (tmp132 - 0.5 * tmp308) - tmp58)))
+                                    * (tmp35
+                                        * (tmp36 + tmp24 * (tmp125 - 0.5 * tmp308) - tmp37)))
                                 / tmp9)))
                 + 0.125
-                    * (tmp37
+                    * (tmp49
                         * (tmp157
                             + 0.5
                                 * (tmp24
-                                    * (tmp22 + tmp162
-                                        - 2.0 * (y * (tmp132 - (0.5 * tmp158 - tmp129) / tmp12))))
-                            - 2.0 * (y * tmp135)))) / tmp9
+                                    * (tmp22 + tmp161
+                                        - 2.0 * (y * (tmp125 - (0.5 * tmp158 - tmp122) / tmp12))))
+                            - 2.0 * (y * tmp129)))) / tmp9
                 + 0.125
                     * (z
-                        * (tmp146
+                        * (tmp22 * tmp24
                             + 4.0
                                 * (y
-                                    * (tmp58
-                                        - 0.5 * (tmp57 + tmp24 * (0.5 * (tmp159 + tmp309)))))
-                            - 2.0 * (x * (tmp138 + tmp331))))) / tmp12
+                                    * (tmp37
+                                        - 0.5 * (tmp36 + tmp24 * (0.5 * (tmp159 + tmp309)))))
+                            - 2.0 * (x * (tmp139 + tmp334))))) / tmp12
                 - 0.125
                     * (z
-                        * ((2.0 * (tmp32 * tmp330)
-                            + (tmp155 - (tmp150 + tmp34 * tmp126)
-                                + 0.5 * (tmp24 * tmp332))) / tmp7)
-                        + (tmp141 * tmp206
-                            + tmp34 * (tmp203 - tmp219 - 2.0 * (tmp52 * tmp132)))
+                        * ((2.0 * (tmp33 * tmp333)
+                            + (tmp156 - (tmp151 + tmp35 * tmp120)
+                                + 0.5 * (tmp24 * (tmp336 - tmp335)))) / tmp7)
+                        + (tmp65 * tmp163
+                            + tmp35 * (tmp199 - tmp219 - 2.0 * (tmp65 * tmp125)))
                             / tmp9)) / tmp9);
-    let tmp334 = k0 * tmp275 + (k1 * tmp315 + k2 * tmp333) - k3 * tmp328;
-    let tmp335 = tmp231 + 4.0 * (tmp7 * (z - 2.0 * tmp40));
-    let tmp336 = 8.0 * tmp246 - tmp231;
-    let tmp337 = (tmp37 + 6.0 * (tmp7 * tmp322)) / tmp9;
-    let tmp338 = tmp36 / tmp235;
-    let tmp339 = 1.0 + 0.5 * ((tmp235 + tmp8 * 4.0) / tmp9);
-    let tmp340 = 1.0 / tmp7;
-    let tmp341 = 1.0 / tmp8 + 2.0 * (1.0 / tmp9);
-    let tmp342 = tmp52 * tmp98;
-    let tmp343 = tmp37 * tmp341;
-    let tmp344 = tmp7 * (tmp327 / tmp12);
-    let tmp345 = 0.5
-        * (tmp210 * tmp291 + (tmp177 * tmp289 + (tmp205 * tmp284 + tmp209 * tmp287))
-            - (tmp242 * tmp292
-                + (tmp241 * tmp290 + (tmp238 * tmp286 + tmp243 * tmp288))))
-        - (tmp236 * tmp299 / tmp9
+    let tmp338 = k0 * tmp274 + (k1 * tmp316 + k2 * tmp337) - k3 * tmp329;
+    let tmp339 = tmp49 * tmp58;
+    let tmp340 = tmp236 + 4.0 * (tmp7 * (z - 2.0 * tmp54));
+    let tmp341 = 8.0 * tmp239 - tmp236;
+    let tmp342 = (tmp49 + 6.0 * (tmp7 * tmp323)) / tmp9;
+    let tmp343 = tmp51 * tmp241;
+    let tmp344 = 1.0 + 0.5 * ((tmp241 + tmp8 * 4.0) / tmp9);
+    let tmp345 = 1.0 / tmp7;
+    let tmp346 = tmp65 * tmp100;
+    let tmp347 = tmp49 * tmp233;
+    let tmp348 = tmp7 * (tmp328 / tmp12);
+    let tmp349 = 0.5
+        * (tmp202 * tmp290 + (tmp178 * tmp288 + (tmp201 * tmp283 + tmp97 * tmp286))
+            - (tmp235 * tmp291
+                + (tmp234 * tmp289 + (tmp232 * tmp285 + tmp251 * tmp287))))
+        - (tmp250 * tmp300 / tmp9
             + 2.0
                 * ((2.0
                     * (tmp22
-                        * (z * (0.5 * (tmp20 * tmp343) - x * tmp342) - tmp37 * tmp250))
-                    - tmp76 * tmp245
+                        * (z * (0.5 * (tmp20 * tmp347) - x * tmp346) - tmp49 * tmp244))
+                    - tmp292 * tmp339
                     - 0.5
                         * (tmp24
                             * ((x
-                                * (tmp37 * ((tmp22 * tmp336 - tmp245) / tmp9)
+                                * (tmp49 * ((tmp22 * tmp341 - tmp238) / tmp9)
                                     - z
-                                        * (2.0 * (tmp37 * (x - (tmp22 + tmp311) / tmp7))
-                                            + (tmp324
+                                        * (2.0 * (tmp49 * (x - (tmp22 + tmp314) / tmp7))
+                                            + (tmp325
                                                 + 4.0
                                                     * (tmp7
-                                                        * (tmp213
+                                                        * (tmp212
                                                             - tmp7
-                                                                * (x * z - (tmp245 + 0.5 * (tmp22 * tmp335)) / tmp9))))))
+                                                                * (x * z - (tmp238 + 0.5 * (tmp22 * tmp340)) / tmp9))))))
                                 + 0.5
                                     * (tmp22
-                                        * (tmp37
-                                            * (2.0 * ((2.0 * (tmp22 * tmp337) - tmp323) / tmp9)
-                                                - tmp120 * tmp249)))) / tmp12
-                                + 0.5 * (z * (tmp37 * (tmp340 - 2.0 * (tmp26 * tmp341))))
-                                - 2.0 * (tmp22 * (x * tmp339 - tmp72 / tmp338))))) / tmp12
-                    - (tmp310
+                                        * (tmp49
+                                            * (2.0 * ((2.0 * (tmp22 * tmp342) - tmp324) / tmp9)
+                                                - tmp114 * tmp243)))) / tmp12
+                                + 0.5 * (z * (tmp49 * (tmp345 - 2.0 * (tmp26 * tmp233))))
+                                - 2.0 * (tmp22 * (x * tmp344 - tmp22 * tmp343))))) / tmp12
+                    - (tmp311
                         + (tmp23
                             + z
                                 * (0.25
-                                    * (tmp24 * ((tmp37 + 4.0 * (tmp1 * tmp344)) / tmp12))
-                                    + 0.5 * (tmp22 * (tmp202 - tmp252)) - tmp228))) / tmp7))
+                                    * (tmp24 * ((tmp49 + 4.0 * (tmp1 * tmp348)) / tmp12))
+                                    + 0.5 * (tmp22 * (tmp198 - tmp248)) - tmp227))) / tmp7))
             / tmp9
         - 4.0
             * (tmp3
                 * (tmp24 * (tmp28 * tmp28)
-                    + 0.25 * ((tmp122 / tmp7 - 2.0 * (tmp227 / tmp12)) / tmp7)));
-    let tmp346 = 0.5
-        * (tmp45 * tmp223 + (tmp22 * tmp212 - tmp34 * tmp222) / tmp9 - tmp220);
-    let tmp347 = 0.5
-        * (tmp45 * tmp145 + (tmp22 * tmp149 + tmp34 * tmp144) / tmp9 - tmp143);
-    let tmp348 = 0.5
-        * (tmp223 * (0.5 * tmp223 - tmp95 * tmp346)
-            + (tmp222 * (tmp346 / tmp91 + 0.5 * tmp222)
-                + (tmp220 * (tmp24 * tmp346 - 0.5 * tmp220)
-                    + tmp212 * (0.5 * tmp212 - tmp87 * tmp346)))
-            - (tmp242 * (0.5 * tmp145 - tmp95 * tmp347)
-                + (tmp241 * (0.5 * tmp144 - tmp347 / tmp91)
-                    + (tmp238 * (tmp24 * tmp347 - 0.5 * tmp143)
-                        + tmp243 * (0.5 * tmp149 - tmp87 * tmp347)))))
-        - (tmp236 * tmp329 / tmp9
+                    + 0.25 * ((tmp116 / tmp7 - 2.0 * (tmp226 / tmp12)) / tmp7)));
+    let tmp350 = 0.5
+        * (tmp58 * tmp221 + (tmp22 * tmp210 - tmp35 * tmp149) / tmp9 - tmp220);
+    let tmp351 = 0.5
+        * (tmp58 * tmp150 + (tmp22 * tmp165 + tmp35 * tmp145) / tmp9 - tmp144);
+    let tmp352 = 0.5
+        * (tmp221 * (0.5 * tmp221 - tmp103 * tmp350)
+            + (tmp149 * (tmp91 * tmp350 + 0.5 * tmp149)
+                + (tmp220 * (tmp24 * tmp350 - 0.5 * tmp220)
+                    + tmp210 * (0.5 * tmp210 - tmp88 * tmp350)))
+            - (tmp235 * (0.5 * tmp150 - tmp103 * tmp351)
+                + (tmp234 * (0.5 * tmp145 - tmp91 * tmp351)
+                    + (tmp232 * (tmp24 * tmp351 - 0.5 * tmp144)
+                        + tmp251 * (0.5 * tmp165 - tmp88 * tmp351)))))
+        - (tmp250 * tmp331 / tmp9
             + 2.0
                 * ((2.0
-                    * (tmp34
-                        * (z * (0.5 * (tmp32 * tmp343) - y * tmp342)
-                            + 2.0 * (tmp37 * tmp269))) - tmp46 * tmp268
+                    * (tmp35
+                        * (z * (0.5 * (tmp33 * tmp347) - y * tmp346)
+                            + 2.0 * (tmp49 * tmp268))) - tmp330 * tmp339
                     - 0.5
                         * (tmp24
                             * ((y
-                                * (tmp37 * ((tmp34 * tmp336 - tmp268) / tmp9)
+                                * (tmp49 * ((tmp35 * tmp341 - tmp267) / tmp9)
                                     - z
-                                        * (2.0 * (tmp37 * (y - (tmp34 + tmp312) / tmp7))
-                                            + (tmp34 * tmp231
+                                        * (2.0 * (tmp49 * (y - (tmp35 + tmp312) / tmp7))
+                                            + (tmp35 * tmp236
                                                 + 4.0
                                                     * (tmp7
-                                                        * (tmp188
+                                                        * (tmp187
                                                             - tmp7
-                                                                * (tmp266 - (tmp268 + 0.5 * (tmp34 * tmp335)) / tmp9))))))
+                                                                * (tmp265 - (tmp267 + 0.5 * (tmp35 * tmp340)) / tmp9))))))
                                 + 0.5
-                                    * (tmp34
-                                        * (tmp37
-                                            * (2.0 * ((2.0 * (tmp34 * tmp337) - z * tmp151) / tmp9)
-                                                - tmp151 * tmp249)))) / tmp12
-                                + 0.5 * (z * (tmp37 * (tmp340 - 2.0 * (tmp141 * tmp341))))
-                                - 2.0 * (tmp34 * (y * tmp339 - tmp35 / tmp338))))) / tmp12
-                    - (tmp331
-                        + (tmp138
+                                    * (tmp35
+                                        * (tmp49
+                                            * (2.0 * ((2.0 * (tmp35 * tmp342) - z * tmp152) / tmp9)
+                                                - tmp152 * tmp243)))) / tmp12
+                                + 0.5 * (z * (tmp49 * (tmp345 - 2.0 * (tmp142 * tmp233))))
+                                - 2.0 * (tmp35 * (y * tmp344 - tmp35 * tmp343))))) / tmp12
+                    - (tmp334
+                        + (tmp139
                             + z
                                 * (0.25
-                                    * (tmp24 * ((tmp37 + 4.0 * (tmp2 * tmp344)) / tmp12))
-                                    + 0.5 * (tmp34 * (tmp218 - tmp270)) - tmp263))) / tmp7))
+                                    * (tmp24 * ((tmp49 + 4.0 * (tmp2 * tmp348)) / tmp12))
+                                    + 0.5 * (tmp35 * (tmp218 - tmp269)) - tmp262))) / tmp7))
             / tmp9
         - 4.0
             * (tmp3
-                * (tmp24 * (tmp109 * tmp109)
-                    + 0.25 * ((tmp154 / tmp7 - 2.0 * (tmp262 / tmp12)) / tmp7)));
-    let tmp349 = k2 * (j0 * tmp264 + j1 * tmp333 - j3 * tmp348)
-        + k3 * (j2 * tmp348 + (j0 * tmp271 + j1 * tmp328));
-    let tmp350 = k2 * tmp349
+                * (tmp24 * (tmp130 * tmp130)
+                    + 0.25 * ((tmp155 / tmp7 - 2.0 * (tmp261 / tmp12)) / tmp7)));
+    let tmp353 = k2 * (j0 * tmp263 + j1 * tmp337 - j3 * tmp352)
+        + k3 * (j2 * tmp352 + (j0 * tmp270 + j1 * tmp329));
+    let tmp354 = k2 * tmp353
         + (k1
-            * (j0 * (k2 * tmp225 + (k3 * tmp253 + (tmp256 * k0 + k1 * tmp229)))
-                - (j3 * (k1 * tmp345 + 2.0 * (tmp253 * k0 + k2 * tmp328))
-                    + (j2 * tmp334 + j1 * (tmp229 * k0 - (k2 * tmp315 + k3 * tmp345)))))
+            * (j0 * (k2 * tmp224 + (k3 * tmp252 + (tmp254 * k0 + k1 * tmp228)))
+                - (j3 * (k1 * tmp349 + 2.0 * (tmp252 * k0 + k2 * tmp329))
+                    + (j2 * tmp338 + j1 * (tmp228 * k0 - (k2 * tmp316 + k3 * tmp349)))))
             + k0
-                * (tmp281 + k2 * (tmp274 - (tmp265 + j1 * tmp258) - 2.0 * tmp272)
-                    - tmp280));
-    let tmp351 = k0
-        * (k3 * (j2 * tmp225 + (tmp254 + tmp257) + 2.0 * tmp230)
-            + (tmp260 + k2 * (tmp165 + tmp171 - j3 * tmp258 + 2.0 * tmp137)) - tmp261);
-    let tmp352 = 1.0 - tmp97;
-    let tmp353 = 0.5 * tmp159;
-    let tmp354 = 0.5
-        * (tmp108 * tmp320 + (tmp94 * tmp319 + (tmp85 * tmp317 + tmp112 * tmp318))
-            - (tmp145 * tmp292
-                + (tmp144 * tmp290 + (tmp143 * tmp286 + tmp149 * tmp288))))
-        - (tmp34 * (tmp123 - 2.0 * tmp124 - 16.0 * (tmp20 * (tmp93 - 0.25 * tmp132)))
-            + (tmp24
-                * (tmp66 * tmp66 + tmp65 * tmp67 - tmp26 * tmp141
-                    + 0.5 * (tmp22 * tmp332 - tmp34 * tmp314)
-                    - 4.0
-                        * (tmp10
-                            * ((tmp22
-                                * (tmp22 - x * (tmp161 + 2.0 * tmp141)
-                                    + 4.0
-                                        * (y
-                                            * (0.25
-                                                * ((tmp307
-                                                    - 12.0
+                * (tmp280 + k2 * (tmp273 - (tmp264 + j1 * tmp257) - 2.0 * tmp271)
+                    - tmp279));
+    let tmp355 = k0
+        * (k3 * (j2 * tmp224 + (tmp253 + tmp255) + 2.0 * tmp229)
+            + (tmp259 + k2 * (tmp167 + tmp173 - j3 * tmp257 + 2.0 * tmp138)) - tmp260);
+    let tmp356 = 1.0 - tmp99;
+    let tmp357 = (tmp24
+        * (0.5 * (tmp35 * tmp315 + tmp22 * (tmp335 - tmp336))
+            + (tmp26 * tmp142 + tmp44 * (tmp45 - tmp44) - tmp45 * tmp45
+                + 4.0
+                    * (tmp10
+                        * ((tmp35
+                            * (tmp35 - y * (tmp127 + 2.0 * tmp26)
+                                + 2.0
+                                    * (x
+                                        * (tmp310
+                                            + 0.5
+                                                * ((tmp298
+                                                    + 6.0
                                                         * (tmp7
-                                                            * (x * (tmp34 * tmp352) - 0.5 * (y * (tmp22 * tmp352)))))
-                                                    / tmp12) - tmp353)))
-                                + tmp34
-                                    * (tmp34
-                                        + 4.0
-                                            * (x
-                                                * (tmp132
-                                                    + 0.25
-                                                        * (tmp34
-                                                            * ((tmp120 + 6.0 * (x * (tmp7 * tmp352))) / tmp12))))
-                                        - 2.0 * tmp301)) / tmp9 / tmp12)))
-                + tmp22
-                    * (tmp155
-                        - tmp34
-                            * (tmp126 + tmp153
-                                - tmp10 * ((tmp127 + tmp156) / tmp9 / tmp12) * 16.0)
-                        - 2.0 * tmp150 - 4.0 * (tmp32 * (tmp111 + tmp353))))) / tmp36;
-    let tmp355 = k2
-        * (k2 * (tmp164 * j0 + j1 * tmp354 - j3 * tmp333)
-            + (k3 * (j2 * tmp333 + j0 * tmp275 - j3 * tmp328 + 2.0 * (j1 * tmp315))
-                + k1 * (tmp136 * j0 - (j2 * tmp354 + j3 * tmp315))))
+                                                            * (x * (tmp35 * tmp356) - 2.0 * (y * (tmp22 * tmp356)))))
+                                                    / tmp12))))
+                            - 2.0
+                                * (tmp22
+                                    * (tmp332
+                                        + y
+                                            * (tmp159
+                                                - 0.5
+                                                    * (tmp22
+                                                        * ((tmp152 + 6.0 * (y * (tmp7 * tmp356))) / tmp12)))
+                                        - 0.5 * tmp22))) / tmp9 / tmp12))))
+        + 2.0
+            * (tmp35
+                * (tmp118 - tmp20 * (tmp310 + 8.0 * (tmp10 * (tmp294 / tmp9 / tmp12)))
+                    + 0.5
+                        * (tmp22 * (tmp120 + tmp154 - tmp29 * tmp33 / tmp9 * 16.0)
+                            - tmp117))
+                + tmp22 * (tmp151 + tmp33 * (tmp159 + tmp164) - 0.5 * tmp156))) / tmp50
+        + 0.5
+            * (tmp111 * tmp321 + (tmp93 * tmp320 + (tmp86 * tmp318 + tmp133 * tmp319))
+                - (tmp150 * tmp291
+                    + (tmp145 * tmp289 + (tmp144 * tmp285 + tmp165 * tmp287))));
+    let tmp358 = k2
+        * (k2 * (tmp166 * j0 + j1 * tmp357 - j3 * tmp337)
+            + (k3 * (j2 * tmp337 + j0 * tmp274 - j3 * tmp329 + 2.0 * (j1 * tmp316))
+                + k1 * (tmp137 * j0 - (j2 * tmp357 + j3 * tmp316))))
         + k3
-            * (k1 * (j0 * tmp229 - (j2 * tmp315 + j3 * tmp345))
-                + k3 * (j2 * tmp328 + (j0 * tmp253 + j1 * tmp345)));
-    let tmp356 = k3 * tmp349;
-    let tmp357 = k1
-        * (j0 * (k2 * tmp164 + (tmp170 * k0 + k1 * tmp136) - k3 * tmp258)
-            - (j2 * (k1 * tmp354 + 2.0 * (tmp164 * k0 - k3 * tmp333))
-                + (j3 * tmp334 + j1 * (tmp136 * k0 - (k2 * tmp354 + k3 * tmp315)))))
-        + k0 * (tmp278 + k3 * (j1 * tmp225 + (tmp272 + tmp274) + 2.0 * tmp265) - tmp277);
-    let tmp358 = (tmp22 * (tmp355 - tmp351) + tmp34 * (tmp356 - tmp357)) / tmp9
-        - tmp45 * tmp350 - tmp282;
+            * (k1 * (j0 * tmp228 - (j2 * tmp316 + j3 * tmp349))
+                + k3 * (j2 * tmp329 + (j0 * tmp252 + j1 * tmp349)));
+    let tmp359 = k3 * tmp353;
+    let tmp360 = k1
+        * (j0 * (k2 * tmp166 + (tmp172 * k0 + k1 * tmp137) - k3 * tmp257)
+            - (j2 * (k1 * tmp357 + 2.0 * (tmp166 * k0 - k3 * tmp337))
+                + (j3 * tmp338 + j1 * (tmp137 * k0 - (k2 * tmp357 + k3 * tmp316)))))
+        + k0 * (tmp277 + k3 * (j1 * tmp224 + (tmp271 + tmp273) + 2.0 * tmp264) - tmp276);
+    let tmp361 = (tmp22 * (tmp358 - tmp355) + tmp35 * (tmp359 - tmp360)) / tmp9
+        - tmp58 * tmp354 - tmp281;
     [
-        tmp282 - tmp24 * tmp358,
-        tmp351 + tmp87 * tmp358 - tmp355,
-        tmp357 + tmp358 / tmp91 - tmp356,
-        tmp350 + tmp95 * tmp358,
+        tmp281 - tmp24 * tmp361,
+        tmp355 + tmp88 * tmp361 - tmp358,
+        tmp360 + tmp91 * tmp361 - tmp359,
+        tmp354 + tmp103 * tmp361,
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 6 operations (plus 15 in the prelude).

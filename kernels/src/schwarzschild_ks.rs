@@ -150,7 +150,7 @@ pub fn metric_derivatives(
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 483 operations (plus 0 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 411 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 4]; 4] {
@@ -166,237 +166,220 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp7 = tmp5 * tmp5;
     let tmp8 = tmp7 * tmp7;
     let tmp9 = 1.0 + tmp6 * (tmp4 / tmp7 - 1.0) * 2.0;
-    let tmp10 = 1.0 + 2.0 * (tmp6 / tmp9);
-    let tmp11 = M / tmp7;
-    let tmp12 = tmp10 * tmp11;
-    let tmp13 = x * 0.0;
-    let tmp14 = y * 0.0;
-    let tmp15 = z * 0.0;
-    let tmp16 = tmp13 + tmp14;
-    let tmp17 = tmp6 * ((tmp15 + tmp16) / tmp9);
-    let tmp18 = (x * tmp12 + tmp17) / tmp5;
-    let tmp19 = (tmp17 + y * tmp12) / tmp5;
-    let tmp20 = (tmp17 + z * tmp12) / tmp5;
-    let tmp21 = M * (2.0 / tmp5);
-    let tmp22 = (M - tmp0 * (tmp21 / tmp5)) / tmp5 / tmp5 * 4.0;
-    let tmp23 = M * (1.5 / tmp5);
-    let tmp24 = (M - tmp0 * (tmp23 / tmp5)) / tmp5 / tmp7;
-    let tmp25 = 4.0 * (x * tmp24);
-    let tmp26 = x * tmp25;
-    let tmp27 = 4.0 * (y * tmp24);
-    let tmp28 = y * tmp27;
-    let tmp29 = 4.0 * (z * tmp24);
-    let tmp30 = z * tmp29;
-    let tmp31 = tmp26 + tmp28;
-    let tmp32 = tmp5 * tmp7;
-    let tmp33 = tmp21 / tmp32;
-    let tmp34 = 4.0 * (x * (y * tmp33));
-    let tmp35 = tmp23 / tmp8;
-    let tmp36 = 4.0 * (tmp0 * (y * tmp35));
-    let tmp37 = x * tmp36;
-    let tmp38 = 4.0 * (x * (tmp1 * tmp35));
-    let tmp39 = y * tmp38;
-    let tmp40 = z * tmp35;
-    let tmp41 = 4.0 * (x * (y * tmp40));
-    let tmp42 = z * tmp41;
-    let tmp43 = tmp37 + tmp39;
-    let tmp44 = 0.5 * (tmp10 * tmp34) - tmp6 * ((tmp42 + tmp43) / tmp9 / tmp5);
-    let tmp45 = z * tmp33;
+    let tmp10 = tmp6 / tmp9;
+    let tmp11 = 1.0 + 2.0 * tmp10;
+    let tmp12 = tmp5 * tmp7;
+    let tmp13 = tmp11 * (M / tmp12);
+    let tmp14 = x * tmp13;
+    let tmp15 = y * tmp13;
+    let tmp16 = z * tmp13;
+    let tmp17 = M * (2.0 / tmp5);
+    let tmp18 = (M - tmp0 * (tmp17 / tmp5)) / tmp5 / tmp5 * 4.0;
+    let tmp19 = M * (1.5 / tmp5);
+    let tmp20 = (M - tmp0 * (tmp19 / tmp5)) / tmp5 / tmp7;
+    let tmp21 = 4.0 * (x * tmp20);
+    let tmp22 = x * tmp21;
+    let tmp23 = 4.0 * (y * tmp20);
+    let tmp24 = y * tmp23;
+    let tmp25 = 4.0 * (z * tmp20);
+    let tmp26 = z * tmp25;
+    let tmp27 = tmp22 + tmp24;
+    let tmp28 = tmp17 / tmp12;
+    let tmp29 = 4.0 * (x * (y * tmp28));
+    let tmp30 = tmp19 / tmp8;
+    let tmp31 = 4.0 * (tmp0 * (y * tmp30));
+    let tmp32 = x * tmp31;
+    let tmp33 = 4.0 * (x * (tmp1 * tmp30));
+    let tmp34 = y * tmp33;
+    let tmp35 = z * tmp30;
+    let tmp36 = 4.0 * (x * (y * tmp35));
+    let tmp37 = z * tmp36;
+    let tmp38 = tmp32 + tmp34;
+    let tmp39 = 0.5 * (tmp11 * tmp29) - tmp6 * ((tmp37 + tmp38) / tmp9 / tmp5);
+    let tmp40 = z * tmp28;
+    let tmp41 = 4.0 * (x * tmp40);
+    let tmp42 = 4.0 * (tmp0 * tmp35);
+    let tmp43 = x * tmp42;
+    let tmp44 = y * tmp36;
+    let tmp45 = tmp2 * tmp30;
     let tmp46 = 4.0 * (x * tmp45);
-    let tmp47 = 4.0 * (tmp0 * tmp40);
-    let tmp48 = x * tmp47;
-    let tmp49 = y * tmp41;
-    let tmp50 = tmp2 * tmp35;
-    let tmp51 = 4.0 * (x * tmp50);
-    let tmp52 = z * tmp51;
-    let tmp53 = tmp48 + tmp49;
-    let tmp54 = 0.5 * (tmp10 * tmp46) - tmp6 * ((tmp52 + tmp53) / tmp9 / tmp5);
-    let tmp55 = tmp5 / tmp6;
-    let tmp56 = tmp1 / tmp55;
-    let tmp57 = tmp1 / tmp7;
-    let tmp58 = 4.0 * ((tmp56 - M * (1.0 - tmp57)) / tmp5 / tmp5);
-    let tmp59 = (tmp56 - M * (1.0 - 0.5 * tmp57)) / tmp5 / tmp7;
-    let tmp60 = 4.0 * (x * tmp59);
-    let tmp61 = x * tmp60;
-    let tmp62 = 4.0 * (y * tmp59);
-    let tmp63 = y * tmp62;
-    let tmp64 = 4.0 * (z * tmp59);
-    let tmp65 = z * tmp64;
-    let tmp66 = tmp61 + tmp63;
-    let tmp67 = 4.0 * (y * tmp45);
-    let tmp68 = x * tmp41;
-    let tmp69 = 4.0 * (tmp1 * tmp40);
-    let tmp70 = y * tmp69;
-    let tmp71 = 4.0 * (y * tmp50);
-    let tmp72 = z * tmp71;
-    let tmp73 = tmp68 + tmp70;
-    let tmp74 = 0.5 * (tmp10 * tmp67) - tmp6 * ((tmp72 + tmp73) / tmp9 / tmp5);
-    let tmp75 = tmp2 / tmp55;
-    let tmp76 = tmp2 / tmp7;
-    let tmp77 = 4.0 * ((tmp75 - M * (1.0 - tmp76)) / tmp5 / tmp5);
-    let tmp78 = (tmp75 - M * (1.0 - 0.5 * tmp76)) / tmp5 / tmp7;
-    let tmp79 = 4.0 * (x * tmp78);
-    let tmp80 = x * tmp79;
-    let tmp81 = 4.0 * (y * tmp78);
-    let tmp82 = y * tmp81;
-    let tmp83 = 4.0 * (z * tmp78);
-    let tmp84 = z * tmp83;
-    let tmp85 = tmp80 + tmp82;
-    let tmp86 = tmp9 * (tmp7 / tmp6);
-    let tmp87 = 1.0 - 2.0 * (tmp0 / tmp86);
-    let tmp88 = x * tmp11;
-    let tmp89 = 0.5 * (0.0 * tmp87);
-    let tmp90 = tmp89
-        - 2.0 * (x * (tmp6 * ((tmp88 + 0.5 * (tmp14 + tmp15)) / tmp9 / tmp7)));
-    let tmp91 = y * tmp11;
-    let tmp92 = 2.0 * tmp91;
-    let tmp93 = tmp89 - x * (tmp6 * ((tmp15 + tmp92) / tmp9 / tmp7));
-    let tmp94 = z * tmp11;
-    let tmp95 = 2.0 * tmp94;
-    let tmp96 = tmp89 - x * (tmp6 * ((tmp14 + tmp95) / tmp9 / tmp7));
-    let tmp97 = x * (tmp6 * (((tmp39 + tmp42) / tmp5 - tmp34) / tmp9 / tmp5))
-        - 0.5 * (tmp36 * tmp87);
-    let tmp98 = x * (tmp6 * (((tmp49 + tmp52) / tmp5 - tmp46) / tmp9 / tmp5))
-        - 0.5 * (tmp47 * tmp87);
-    let tmp99 = x * (tmp6 * (((tmp70 + tmp72) / tmp5 - tmp67) / tmp9 / tmp5))
-        - 0.5 * (tmp41 * tmp87);
-    let tmp100 = 1.0 - 2.0 * (tmp1 / tmp86);
-    let tmp101 = 2.0 * tmp88;
-    let tmp102 = 0.5 * (0.0 * tmp100);
-    let tmp103 = tmp102 - y * (tmp6 * ((tmp15 + tmp101) / tmp9 / tmp7));
-    let tmp104 = tmp102
-        - 2.0 * (y * (tmp6 * ((tmp91 + 0.5 * (tmp13 + tmp15)) / tmp9 / tmp7)));
-    let tmp105 = tmp102 - y * (tmp6 * ((tmp13 + tmp95) / tmp9 / tmp7));
-    let tmp106 = y * (tmp6 * (((tmp37 + tmp42) / tmp5 - tmp34) / tmp9 / tmp5))
-        - 0.5 * (tmp38 * tmp100);
-    let tmp107 = y * (tmp6 * (((tmp48 + tmp52) / tmp5 - tmp46) / tmp9 / tmp5))
-        - 0.5 * (tmp41 * tmp100);
-    let tmp108 = y * (tmp6 * (((tmp68 + tmp72) / tmp5 - tmp67) / tmp9 / tmp5))
-        - 0.5 * (tmp69 * tmp100);
-    let tmp109 = 1.0 - 2.0 * (tmp2 / tmp86);
-    let tmp110 = 0.5 * (0.0 * tmp109);
-    let tmp111 = tmp110 - z * (tmp6 * ((tmp14 + tmp101) / tmp9 / tmp7));
-    let tmp112 = tmp110 - z * (tmp6 * ((tmp13 + tmp92) / tmp9 / tmp7));
-    let tmp113 = tmp110 - 2.0 * (z * (tmp6 * ((tmp94 + tmp16 * 0.5) / tmp9 / tmp7)));
-    let tmp114 = z * (tmp6 * ((tmp43 / tmp5 - tmp34) / tmp9 / tmp5))
-        - 0.5 * (tmp41 * tmp109);
-    let tmp115 = z * (tmp6 * ((tmp53 / tmp5 - tmp46) / tmp9 / tmp5))
-        - 0.5 * (tmp51 * tmp109);
-    let tmp116 = z * (tmp6 * ((tmp73 / tmp5 - tmp67) / tmp9 / tmp5))
-        - 0.5 * (tmp71 * tmp109);
+    let tmp47 = z * tmp46;
+    let tmp48 = tmp43 + tmp44;
+    let tmp49 = 0.5 * (tmp11 * tmp41) - tmp6 * ((tmp47 + tmp48) / tmp9 / tmp5);
+    let tmp50 = tmp5 / tmp6;
+    let tmp51 = tmp1 / tmp50;
+    let tmp52 = tmp1 / tmp7;
+    let tmp53 = 4.0 * ((tmp51 - M * (1.0 - tmp52)) / tmp5 / tmp5);
+    let tmp54 = (tmp51 - M * (1.0 - 0.5 * tmp52)) / tmp5 / tmp7;
+    let tmp55 = 4.0 * (x * tmp54);
+    let tmp56 = x * tmp55;
+    let tmp57 = 4.0 * (y * tmp54);
+    let tmp58 = y * tmp57;
+    let tmp59 = 4.0 * (z * tmp54);
+    let tmp60 = z * tmp59;
+    let tmp61 = tmp56 + tmp58;
+    let tmp62 = 4.0 * (y * tmp40);
+    let tmp63 = x * tmp36;
+    let tmp64 = 4.0 * (tmp1 * tmp35);
+    let tmp65 = y * tmp64;
+    let tmp66 = 4.0 * (y * tmp45);
+    let tmp67 = z * tmp66;
+    let tmp68 = tmp63 + tmp65;
+    let tmp69 = 0.5 * (tmp11 * tmp62) - tmp6 * ((tmp67 + tmp68) / tmp9 / tmp5);
+    let tmp70 = tmp2 / tmp50;
+    let tmp71 = tmp2 / tmp7;
+    let tmp72 = 4.0 * ((tmp70 - M * (1.0 - tmp71)) / tmp5 / tmp5);
+    let tmp73 = (tmp70 - M * (1.0 - 0.5 * tmp71)) / tmp5 / tmp7;
+    let tmp74 = 4.0 * (x * tmp73);
+    let tmp75 = x * tmp74;
+    let tmp76 = 4.0 * (y * tmp73);
+    let tmp77 = y * tmp76;
+    let tmp78 = 4.0 * (z * tmp73);
+    let tmp79 = z * tmp78;
+    let tmp80 = tmp75 + tmp77;
+    let tmp81 = tmp7 / tmp10;
+    let tmp82 = 1.0 - 2.0 * (tmp0 / tmp81);
+    let tmp83 = tmp10 * (M / tmp8);
+    let tmp84 = -(2.0 * (tmp0 * tmp83));
+    let tmp85 = x * tmp83;
+    let tmp86 = -(2.0 * (y * tmp85));
+    let tmp87 = -(2.0 * (z * tmp85));
+    let tmp88 = x * (tmp6 * (((tmp34 + tmp37) / tmp5 - tmp29) / tmp9 / tmp5))
+        - 0.5 * (tmp31 * tmp82);
+    let tmp89 = x * (tmp6 * (((tmp44 + tmp47) / tmp5 - tmp41) / tmp9 / tmp5))
+        - 0.5 * (tmp42 * tmp82);
+    let tmp90 = x * (tmp6 * (((tmp65 + tmp67) / tmp5 - tmp62) / tmp9 / tmp5))
+        - 0.5 * (tmp36 * tmp82);
+    let tmp91 = 1.0 - 2.0 * (tmp1 / tmp81);
+    let tmp92 = -(2.0 * (tmp1 * tmp83));
+    let tmp93 = -(2.0 * (tmp83 * (y * z)));
+    let tmp94 = y * (tmp6 * (((tmp32 + tmp37) / tmp5 - tmp29) / tmp9 / tmp5))
+        - 0.5 * (tmp33 * tmp91);
+    let tmp95 = y * (tmp6 * (((tmp43 + tmp47) / tmp5 - tmp41) / tmp9 / tmp5))
+        - 0.5 * (tmp36 * tmp91);
+    let tmp96 = y * (tmp6 * (((tmp63 + tmp67) / tmp5 - tmp62) / tmp9 / tmp5))
+        - 0.5 * (tmp64 * tmp91);
+    let tmp97 = 1.0 - 2.0 * (tmp2 / tmp81);
+    let tmp98 = -(2.0 * (tmp2 * tmp83));
+    let tmp99 = z * (tmp6 * ((tmp38 / tmp5 - tmp29) / tmp9 / tmp5))
+        - 0.5 * (tmp36 * tmp97);
+    let tmp100 = z * (tmp6 * ((tmp48 / tmp5 - tmp41) / tmp9 / tmp5))
+        - 0.5 * (tmp46 * tmp97);
+    let tmp101 = z * (tmp6 * ((tmp68 / tmp5 - tmp62) / tmp9 / tmp5))
+        - 0.5 * (tmp66 * tmp97);
     [
         [
-            [2.0 * (M * (tmp6 * (tmp4 / tmp9 / tmp8))), tmp18, tmp19, tmp20],
+            [2.0 * (M * (tmp6 * (tmp4 / tmp9 / tmp8))), tmp14, tmp15, tmp16],
             [
-                tmp18,
-                tmp6 * ((tmp30 + tmp31) / tmp9 / tmp5) - tmp10 * tmp22 * 0.5,
-                tmp44,
-                tmp54,
+                tmp14,
+                tmp6 * ((tmp26 + tmp27) / tmp9 / tmp5) - tmp11 * tmp18 * 0.5,
+                tmp39,
+                tmp49,
             ],
             [
-                tmp19,
-                tmp44,
-                0.5 * (tmp10 * tmp58) - tmp6 * ((tmp65 + tmp66) / tmp9 / tmp5),
-                tmp74,
+                tmp15,
+                tmp39,
+                0.5 * (tmp11 * tmp53) - tmp6 * ((tmp60 + tmp61) / tmp9 / tmp5),
+                tmp69,
             ],
             [
-                tmp20,
-                tmp54,
-                tmp74,
-                0.5 * (tmp10 * tmp77) - tmp6 * ((tmp84 + tmp85) / tmp9 / tmp5),
+                tmp16,
+                tmp49,
+                tmp69,
+                0.5 * (tmp11 * tmp72) - tmp6 * ((tmp79 + tmp80) / tmp9 / tmp5),
             ],
         ],
         [
             [
                 x
                     * (M
-                        * ((tmp87 - 2.0 * (tmp6 * ((tmp1 + tmp2) / tmp9 / tmp7)))
-                            / tmp32)),
+                        * ((tmp82 - 2.0 * (tmp6 * ((tmp1 + tmp2) / tmp9 / tmp7)))
+                            / tmp12)),
+                tmp84,
+                tmp86,
+                tmp87,
+            ],
+            [
+                tmp84,
+                x * (tmp6 * ((tmp18 - (tmp24 + tmp26) / tmp5) / tmp9 / tmp5))
+                    + 0.5 * (tmp21 * tmp82),
+                tmp88,
+                tmp89,
+            ],
+            [
+                tmp86,
+                tmp88,
+                x * (tmp6 * (((tmp58 + tmp60) / tmp5 - tmp53) / tmp9 / tmp5))
+                    - 0.5 * (tmp55 * tmp82),
                 tmp90,
-                tmp93,
-                tmp96,
             ],
             [
+                tmp87,
+                tmp89,
                 tmp90,
-                x * (tmp6 * ((tmp22 - (tmp28 + tmp30) / tmp5) / tmp9 / tmp5))
-                    + 0.5 * (tmp25 * tmp87),
-                tmp97,
-                tmp98,
-            ],
-            [
-                tmp93,
-                tmp97,
-                x * (tmp6 * (((tmp63 + tmp65) / tmp5 - tmp58) / tmp9 / tmp5))
-                    - 0.5 * (tmp60 * tmp87),
-                tmp99,
-            ],
-            [
-                tmp96,
-                tmp98,
-                tmp99,
-                x * (tmp6 * (((tmp82 + tmp84) / tmp5 - tmp77) / tmp9 / tmp5))
-                    - 0.5 * (tmp79 * tmp87),
+                x * (tmp6 * (((tmp77 + tmp79) / tmp5 - tmp72) / tmp9 / tmp5))
+                    - 0.5 * (tmp74 * tmp82),
             ],
         ],
         [
             [
                 M
                     * (y
-                        * ((tmp100 - 2.0 * (tmp6 * ((tmp0 + tmp2) / tmp9 / tmp7)))
-                            / tmp32)),
-                tmp103,
-                tmp104,
-                tmp105,
+                        * ((tmp91 - 2.0 * (tmp6 * ((tmp0 + tmp2) / tmp9 / tmp7)))
+                            / tmp12)),
+                tmp86,
+                tmp92,
+                tmp93,
             ],
             [
-                tmp103,
-                y * (tmp6 * ((tmp22 - (tmp26 + tmp30) / tmp5) / tmp9 / tmp5))
-                    + 0.5 * (tmp27 * tmp100),
-                tmp106,
-                tmp107,
+                tmp86,
+                y * (tmp6 * ((tmp18 - (tmp22 + tmp26) / tmp5) / tmp9 / tmp5))
+                    + 0.5 * (tmp23 * tmp91),
+                tmp94,
+                tmp95,
             ],
             [
-                tmp104,
-                tmp106,
-                y * (tmp6 * (((tmp61 + tmp65) / tmp5 - tmp58) / tmp9 / tmp5))
-                    - 0.5 * (tmp62 * tmp100),
-                tmp108,
+                tmp92,
+                tmp94,
+                y * (tmp6 * (((tmp56 + tmp60) / tmp5 - tmp53) / tmp9 / tmp5))
+                    - 0.5 * (tmp57 * tmp91),
+                tmp96,
             ],
             [
-                tmp105,
-                tmp107,
-                tmp108,
-                y * (tmp6 * (((tmp80 + tmp84) / tmp5 - tmp77) / tmp9 / tmp5))
-                    - 0.5 * (tmp81 * tmp100),
+                tmp93,
+                tmp95,
+                tmp96,
+                y * (tmp6 * (((tmp75 + tmp79) / tmp5 - tmp72) / tmp9 / tmp5))
+                    - 0.5 * (tmp76 * tmp91),
             ],
         ],
         [
             [
-                M * (z * ((tmp109 - 2.0 * (tmp6 * (tmp3 / tmp9 / tmp7))) / tmp32)),
-                tmp111,
-                tmp112,
-                tmp113,
+                M * (z * ((tmp97 - 2.0 * (tmp6 * (tmp3 / tmp9 / tmp7))) / tmp12)),
+                tmp87,
+                tmp93,
+                tmp98,
             ],
             [
-                tmp111,
-                z * (tmp6 * ((tmp22 - tmp31 / tmp5) / tmp9 / tmp5))
-                    + 0.5 * (tmp29 * tmp109),
-                tmp114,
-                tmp115,
+                tmp87,
+                z * (tmp6 * ((tmp18 - tmp27 / tmp5) / tmp9 / tmp5))
+                    + 0.5 * (tmp25 * tmp97),
+                tmp99,
+                tmp100,
             ],
             [
-                tmp112,
-                tmp114,
-                z * (tmp6 * ((tmp66 / tmp5 - tmp58) / tmp9 / tmp5))
-                    - 0.5 * (tmp64 * tmp109),
-                tmp116,
+                tmp93,
+                tmp99,
+                z * (tmp6 * ((tmp61 / tmp5 - tmp53) / tmp9 / tmp5))
+                    - 0.5 * (tmp59 * tmp97),
+                tmp101,
             ],
             [
-                tmp113,
-                tmp115,
-                tmp116,
-                z * (tmp6 * ((tmp85 / tmp5 - tmp77) / tmp9 / tmp5))
-                    - 0.5 * (tmp83 * tmp109),
+                tmp98,
+                tmp100,
+                tmp101,
+                z * (tmp6 * ((tmp80 / tmp5 - tmp72) / tmp9 / tmp5))
+                    - 0.5 * (tmp78 * tmp97),
             ],
         ],
     ]
@@ -547,7 +530,7 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 816 operations (plus 0 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 723 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 20] {
@@ -568,245 +551,197 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 20] {
     let tmp12 = tmp9 * tmp9;
     let tmp13 = 1.0 + tmp6 * (tmp4 / tmp9 - 1.0) * 2.0;
     let tmp14 = 2.0 * (M * (tmp6 * (tmp4 / tmp13 / tmp12)));
-    let tmp15 = tmp13 * (tmp9 / tmp6);
-    let tmp16 = 1.0 - 2.0 * (tmp0 / tmp15);
-    let tmp17 = M / tmp9;
-    let tmp18 = x * tmp17;
-    let tmp19 = y * 0.0;
-    let tmp20 = z * 0.0;
-    let tmp21 = tmp19 + tmp20;
-    let tmp22 = 0.0 * tmp16 * 0.5;
-    let tmp23 = tmp22 - 2.0 * (x * (tmp6 * ((tmp18 + tmp21 * 0.5) / tmp13 / tmp9)));
-    let tmp24 = (tmp8 - M * (1.0 - tmp10 * 0.5)) / tmp5 / tmp9;
-    let tmp25 = 4.0 * (x * tmp24);
-    let tmp26 = tmp5 * tmp9;
-    let tmp27 = tmp1 + tmp2;
-    let tmp28 = M * (x * ((tmp16 - 2.0 * (tmp6 * (tmp27 / tmp13 / tmp9))) / tmp26));
-    let tmp29 = 1.0 - 2.0 * (tmp1 / tmp15);
-    let tmp30 = 2.0 * tmp18;
-    let tmp31 = 0.5 * (0.0 * tmp29);
-    let tmp32 = tmp31 - y * (tmp6 * ((tmp20 + tmp30) / tmp13 / tmp9));
-    let tmp33 = 4.0 * (y * tmp24);
-    let tmp34 = tmp0 + tmp2;
-    let tmp35 = M * (y * ((tmp29 - 2.0 * (tmp6 * (tmp34 / tmp13 / tmp9))) / tmp26));
-    let tmp36 = 1.0 - 2.0 * (tmp2 / tmp15);
-    let tmp37 = 0.5 * (0.0 * tmp36);
-    let tmp38 = tmp37 - z * (tmp6 * ((tmp19 + tmp30) / tmp13 / tmp9));
-    let tmp39 = 4.0 * (z * tmp24);
-    let tmp40 = M * (z * ((tmp36 - 2.0 * (tmp6 * (tmp3 / tmp13 / tmp9))) / tmp26));
-    let tmp41 = 1.0 + 2.0 * (tmp6 / tmp13);
-    let tmp42 = tmp17 * tmp41;
-    let tmp43 = x * 0.0;
-    let tmp44 = tmp6 * ((tmp21 + tmp43) / tmp13);
-    let tmp45 = (x * tmp42 + tmp44) / tmp5;
-    let tmp46 = M * (2.0 / tmp5) / tmp26;
-    let tmp47 = 4.0 * (x * (y * tmp46));
-    let tmp48 = y * tmp17;
-    let tmp49 = 2.0 * tmp48;
-    let tmp50 = tmp22 - x * (tmp6 * ((tmp20 + tmp49) / tmp13 / tmp9));
-    let tmp51 = M * (1.5 / tmp5) / tmp12;
-    let tmp52 = y * tmp51;
-    let tmp53 = 4.0 * (tmp0 * tmp52);
-    let tmp54 = tmp31
-        - 2.0 * (y * (tmp6 * ((tmp48 + 0.5 * (tmp20 + tmp43)) / tmp13 / tmp9)));
-    let tmp55 = 4.0 * (x * (tmp1 * tmp51));
-    let tmp56 = tmp37 - z * (tmp6 * ((tmp43 + tmp49) / tmp13 / tmp9));
-    let tmp57 = z * tmp51;
-    let tmp58 = y * tmp57;
-    let tmp59 = 4.0 * (x * tmp58);
-    let tmp60 = (tmp44 + y * tmp42) / tmp5;
-    let tmp61 = y / tmp4 + 0.3333333333333333 * tmp60;
-    let tmp62 = 0.0 * tmp56 + (0.0 * tmp50 + 0.0 * tmp54);
-    let tmp63 = z * tmp46;
-    let tmp64 = 4.0 * (x * tmp63);
-    let tmp65 = z * tmp17;
-    let tmp66 = 2.0 * tmp65;
-    let tmp67 = tmp22 - x * (tmp6 * ((tmp19 + tmp66) / tmp13 / tmp9));
-    let tmp68 = 4.0 * (tmp0 * tmp57);
-    let tmp69 = tmp31 - y * (tmp6 * ((tmp43 + tmp66) / tmp13 / tmp9));
-    let tmp70 = tmp37
-        - 2.0 * (z * (tmp6 * ((tmp65 + 0.5 * (tmp19 + tmp43)) / tmp13 / tmp9)));
-    let tmp71 = tmp2 * tmp51;
-    let tmp72 = 4.0 * (x * tmp71);
-    let tmp73 = (tmp44 + z * tmp42) / tmp5;
-    let tmp74 = z / tmp4 + 0.3333333333333333 * tmp73;
-    let tmp75 = tmp74 / tmp26;
-    let tmp76 = 0.0 * tmp70 + (0.0 * tmp67 + 0.0 * tmp69);
-    let tmp77 = tmp55 * tmp69 + (tmp47 * tmp73 + tmp53 * tmp67);
-    let tmp78 = tmp1 / tmp7;
-    let tmp79 = tmp1 / tmp9;
-    let tmp80 = 4.0 * ((tmp78 - M * (1.0 - tmp79)) / tmp5 / tmp5);
-    let tmp81 = (tmp78 - M * (1.0 - 0.5 * tmp79)) / tmp5 / tmp9;
-    let tmp82 = 4.0 * (x * tmp81);
-    let tmp83 = 4.0 * (y * tmp81);
-    let tmp84 = 4.0 * (z * tmp81);
-    let tmp85 = 4.0 * (y * tmp63);
-    let tmp86 = 4.0 * (tmp1 * tmp57);
-    let tmp87 = 4.0 * (y * tmp71);
-    let tmp88 = tmp2 / tmp7;
-    let tmp89 = tmp2 / tmp9;
-    let tmp90 = 4.0 * ((tmp88 - M * (1.0 - tmp89)) / tmp5 / tmp5);
-    let tmp91 = (tmp88 - M * (1.0 - 0.5 * tmp89)) / tmp5 / tmp9;
-    let tmp92 = 4.0 * (x * tmp91);
-    let tmp93 = 4.0 * (y * tmp91);
-    let tmp94 = 4.0 * (z * tmp91);
-    let tmp95 = x * tmp53;
-    let tmp96 = y * tmp55;
-    let tmp97 = z * tmp59;
-    let tmp98 = tmp95 + tmp96;
-    let tmp99 = 0.5 * (tmp41 * tmp47) - tmp6 * ((tmp97 + tmp98) / tmp13 / tmp5);
-    let tmp100 = x * tmp25;
-    let tmp101 = y * tmp33;
-    let tmp102 = z * tmp39;
-    let tmp103 = tmp100 + tmp101;
-    let tmp104 = 0.5 * (tmp11 * tmp41) - tmp6 * ((tmp102 + tmp103) / tmp13 / tmp5);
-    let tmp105 = x * (tmp6 * (((tmp96 + tmp97) / tmp5 - tmp47) / tmp13 / tmp5))
-        - 0.5 * (tmp16 * tmp53);
-    let tmp106 = x * (tmp6 * (((tmp101 + tmp102) / tmp5 - tmp11) / tmp13 / tmp5))
-        - 0.5 * (tmp16 * tmp25);
-    let tmp107 = y * (tmp6 * (((tmp95 + tmp97) / tmp5 - tmp47) / tmp13 / tmp5))
-        - 0.5 * (tmp29 * tmp55);
-    let tmp108 = y * (tmp6 * (((tmp100 + tmp102) / tmp5 - tmp11) / tmp13 / tmp5))
-        - 0.5 * (tmp29 * tmp33);
-    let tmp109 = z * (tmp6 * ((tmp98 / tmp5 - tmp47) / tmp13 / tmp5))
-        - 0.5 * (tmp36 * tmp59);
-    let tmp110 = z * (tmp6 * ((tmp103 / tmp5 - tmp11) / tmp13 / tmp5))
-        - 0.5 * (tmp36 * tmp39);
-    let tmp111 = x * tmp68;
-    let tmp112 = y * tmp59;
-    let tmp113 = z * tmp72;
-    let tmp114 = tmp111 + tmp112;
-    let tmp115 = 0.5 * (tmp41 * tmp64) - tmp6 * ((tmp113 + tmp114) / tmp13 / tmp5);
-    let tmp116 = x * (tmp6 * (((tmp112 + tmp113) / tmp5 - tmp64) / tmp13 / tmp5))
-        - 0.5 * (tmp16 * tmp68);
-    let tmp117 = y * (tmp6 * (((tmp111 + tmp113) / tmp5 - tmp64) / tmp13 / tmp5))
-        - 0.5 * (tmp29 * tmp59);
-    let tmp118 = z * (tmp6 * ((tmp114 / tmp5 - tmp64) / tmp13 / tmp5))
-        - 0.5 * (tmp36 * tmp72);
-    let tmp119 = x * tmp59;
-    let tmp120 = y * tmp86;
-    let tmp121 = z * tmp87;
-    let tmp122 = tmp119 + tmp120;
-    let tmp123 = x * tmp82;
-    let tmp124 = y * tmp83;
-    let tmp125 = z * tmp84;
-    let tmp126 = tmp123 + tmp124;
+    let tmp15 = 4.0 * (x * ((tmp8 - M * (1.0 - tmp10 * 0.5)) / tmp5 / tmp9));
+    let tmp16 = tmp5 * tmp9;
+    let tmp17 = tmp13 * (tmp9 / tmp6);
+    let tmp18 = 1.0 - 2.0 * (tmp0 / tmp17);
+    let tmp19 = tmp1 + tmp2;
+    let tmp20 = M * (x * ((tmp18 - 2.0 * (tmp6 * (tmp19 / tmp13 / tmp9))) / tmp16));
+    let tmp21 = (tmp8 + 0.5 * (M * (tmp10 - 2.0))) / tmp5 / tmp9;
+    let tmp22 = 4.0 * (y * tmp21);
+    let tmp23 = 1.0 - 2.0 * (tmp1 / tmp17);
+    let tmp24 = tmp0 + tmp2;
+    let tmp25 = M * (y * ((tmp23 - 2.0 * (tmp6 * (tmp24 / tmp13 / tmp9))) / tmp16));
+    let tmp26 = 4.0 * (z * tmp21);
+    let tmp27 = 1.0 - 2.0 * (tmp2 / tmp17);
+    let tmp28 = M * (z * ((tmp27 - 2.0 * (tmp6 * (tmp3 / tmp13 / tmp9))) / tmp16));
+    let tmp29 = 1.0 + 2.0 * (tmp6 / tmp13);
+    let tmp30 = 1.0 + tmp6 * tmp29 * 0.3333333333333333;
+    let tmp31 = tmp30 / tmp4;
+    let tmp32 = M * (2.0 / tmp5) / tmp16;
+    let tmp33 = 4.0 * (x * (y * tmp32));
+    let tmp34 = M * (1.5 / tmp5) / tmp12;
+    let tmp35 = y * tmp34;
+    let tmp36 = 4.0 * (tmp0 * tmp35);
+    let tmp37 = 4.0 * (x * (tmp1 * tmp34));
+    let tmp38 = z * tmp34;
+    let tmp39 = y * tmp38;
+    let tmp40 = 4.0 * (x * tmp39);
+    let tmp41 = tmp30 / tmp16 / tmp4;
+    let tmp42 = z * tmp32;
+    let tmp43 = 4.0 * (x * tmp42);
+    let tmp44 = 4.0 * (tmp0 * tmp38);
+    let tmp45 = tmp2 * tmp34;
+    let tmp46 = 4.0 * (x * tmp45);
+    let tmp47 = z * tmp41;
+    let tmp48 = x * tmp36;
+    let tmp49 = z * tmp40;
+    let tmp50 = tmp48 + tmp49;
+    let tmp51 = y * tmp22;
+    let tmp52 = z * tmp26;
+    let tmp53 = tmp51 + tmp52;
+    let tmp54 = x * tmp44;
+    let tmp55 = y * tmp40;
+    let tmp56 = tmp54 + tmp55;
+    let tmp57 = z * tmp33;
+    let tmp58 = tmp1 / tmp7;
+    let tmp59 = tmp1 / tmp9;
+    let tmp60 = 4.0 * ((tmp58 - M * (1.0 - tmp59)) / tmp5 / tmp5);
+    let tmp61 = (tmp58 - M * (1.0 - 0.5 * tmp59)) / tmp5 / tmp9;
+    let tmp62 = 4.0 * (x * tmp61);
+    let tmp63 = 4.0 * (y * tmp61);
+    let tmp64 = 4.0 * (z * tmp61);
+    let tmp65 = 4.0 * (y * tmp42);
+    let tmp66 = 4.0 * (tmp1 * tmp38);
+    let tmp67 = 4.0 * (y * tmp45);
+    let tmp68 = x * tmp62;
+    let tmp69 = z * tmp64;
+    let tmp70 = tmp68 + tmp69;
+    let tmp71 = y * tmp37;
+    let tmp72 = tmp49 + tmp71;
+    let tmp73 = x * tmp40;
+    let tmp74 = y * tmp66;
+    let tmp75 = tmp73 + tmp74;
+    let tmp76 = tmp2 / tmp7;
+    let tmp77 = tmp2 / tmp9;
+    let tmp78 = 4.0 * ((tmp76 - M * (1.0 - tmp77)) / tmp5 / tmp5);
+    let tmp79 = (tmp76 - M * (1.0 - 0.5 * tmp77)) / tmp5 / tmp9;
+    let tmp80 = 4.0 * (x * tmp79);
+    let tmp81 = 4.0 * (y * tmp79);
+    let tmp82 = 4.0 * (z * tmp79);
+    let tmp83 = x * tmp80 + y * tmp81;
+    let tmp84 = z * tmp46;
+    let tmp85 = tmp55 + tmp84;
+    let tmp86 = z * tmp67;
+    let tmp87 = tmp73 + tmp86;
+    let tmp88 = 0.5 * (tmp29 * tmp33) - tmp6 * ((tmp50 + tmp71) / tmp13 / tmp5);
+    let tmp89 = x * tmp15;
+    let tmp90 = 0.5 * (tmp11 * tmp29) - tmp6 * ((tmp53 + tmp89) / tmp13 / tmp5);
+    let tmp91 = x * (tmp6 * ((tmp72 / tmp5 - tmp33) / tmp13 / tmp5))
+        - 0.5 * (tmp18 * tmp36);
+    let tmp92 = x * (tmp6 * ((tmp53 / tmp5 - tmp11) / tmp13 / tmp5))
+        - 0.5 * (tmp15 * tmp18);
+    let tmp93 = y * (tmp6 * ((tmp50 / tmp5 - tmp33) / tmp13 / tmp5))
+        - 0.5 * (tmp23 * tmp37);
+    let tmp94 = y * (tmp6 * (((tmp52 + tmp89) / tmp5 - tmp11) / tmp13 / tmp5))
+        - 0.5 * (tmp22 * tmp23);
+    let tmp95 = z * (tmp6 * (((tmp48 + tmp71) / tmp5 - tmp33) / tmp13 / tmp5))
+        - 0.5 * (tmp27 * tmp40);
+    let tmp96 = z * (tmp6 * (((tmp51 + tmp89) / tmp5 - tmp11) / tmp13 / tmp5))
+        - 0.5 * (tmp26 * tmp27);
+    let tmp97 = 0.5 * (tmp29 * tmp43) - tmp6 * ((tmp56 + tmp84) / tmp13 / tmp5);
+    let tmp98 = x * (tmp6 * ((tmp85 / tmp5 - tmp43) / tmp13 / tmp5))
+        - 0.5 * (tmp18 * tmp44);
+    let tmp99 = y * (tmp6 * (((tmp54 + tmp84) / tmp5 - tmp43) / tmp13 / tmp5))
+        - 0.5 * (tmp23 * tmp40);
+    let tmp100 = z * (tmp6 * ((tmp56 / tmp5 - tmp43) / tmp13 / tmp5))
+        - 0.5 * (tmp27 * tmp46);
+    let tmp101 = y * tmp63;
     [
-        M * ((1.0 - x * (x / tmp4 + tmp45 * 0.3333333333333333) * 3.0) / tmp26)
-            + 0.5
-                * (0.0 * tmp38 + (0.0 * tmp23 + 0.0 * tmp32)
-                    + (tmp39 * tmp40
-                        + (tmp33 * tmp35 + (tmp11 * tmp14 + tmp25 * tmp28)))),
+        M * ((1.0 - tmp0 * tmp31 * 3.0) / tmp16)
+            + 0.5 * (tmp26 * tmp28 + (tmp22 * tmp25 + (tmp11 * tmp14 + tmp15 * tmp20))),
+        0.5 * (tmp28 * tmp40 + (tmp25 * tmp37 + (tmp14 * tmp33 + tmp20 * tmp36)))
+            - 3.0 * (M * (x * (y * tmp41))),
+        0.5 * (tmp28 * tmp46 + (tmp25 * tmp40 + (tmp14 * tmp43 + tmp20 * tmp44)))
+            - 3.0 * (M * (x * tmp47)),
+        M
+            * ((tmp6 * ((y * tmp53 - x * (y * (tmp37 - tmp15) + tmp50)) / tmp13 / tmp5)
+                + 0.5 * (tmp29 * (x * tmp33 - y * tmp11))) / tmp16),
+        M
+            * ((tmp6 * ((z * tmp53 - x * (z * (tmp46 - tmp15) + tmp56)) / tmp13 / tmp5)
+                + 0.5 * (tmp29 * (x * tmp43 - z * tmp11))) / tmp16),
+        M
+            * ((tmp6 * ((z * tmp50 - y * (tmp56 + z * (tmp46 - tmp37))) / tmp13 / tmp5)
+                + 0.5 * (tmp29 * (y * tmp43 - tmp57))) / tmp16),
+        M * ((1.0 - 3.0 * (tmp1 * tmp31)) / tmp16)
+            + 0.5 * (tmp28 * tmp64 + (tmp25 * tmp63 + (tmp14 * tmp60 + tmp20 * tmp62))),
+        0.5 * (tmp28 * tmp67 + (tmp25 * tmp66 + (tmp14 * tmp65 + tmp20 * tmp40)))
+            - 3.0 * (M * (y * tmp47)),
+        M
+            * ((tmp6 * ((y * tmp72 - x * (y * (tmp63 - tmp36) + tmp70)) / tmp13 / tmp5)
+                + 0.5 * (tmp29 * (x * tmp60 - y * tmp33))) / tmp16),
+        M
+            * ((tmp6 * ((z * tmp72 - x * (z * (tmp67 - tmp36) + tmp75)) / tmp13 / tmp5)
+                + 0.5 * (tmp29 * (x * tmp65 - tmp57))) / tmp16),
+        M
+            * ((tmp6 * ((z * tmp70 - y * (tmp75 + z * (tmp67 - tmp63))) / tmp13 / tmp5)
+                + 0.5 * (tmp29 * (y * tmp65 - z * tmp60))) / tmp16),
+        M * ((1.0 - 3.0 * (tmp2 * tmp31)) / tmp16)
+            + 0.5 * (tmp28 * tmp82 + (tmp25 * tmp81 + (tmp14 * tmp78 + tmp20 * tmp80))),
+        M
+            * ((tmp6 * ((z * tmp85 - x * (z * (tmp82 - tmp44) + tmp83)) / tmp13 / tmp5)
+                + 0.5 * (tmp29 * (x * tmp78 - z * tmp43))) / tmp16),
+        M
+            * ((tmp6 * ((z * tmp87 - y * (tmp83 + z * (tmp82 - tmp66))) / tmp13 / tmp5)
+                + 0.5 * (tmp29 * (y * tmp78 - z * tmp65))) / tmp16),
         0.5
-            * (tmp62
-                + (tmp40 * tmp59 + (tmp35 * tmp55 + (tmp14 * tmp47 + tmp28 * tmp53))))
-            - 3.0 * (M * (x * (tmp61 / tmp26))),
-        0.5
-            * (tmp76
-                + (tmp40 * tmp72 + (tmp35 * tmp59 + (tmp14 * tmp64 + tmp28 * tmp68))))
-            - 3.0 * (M * (x * tmp75)),
-        0.5
-            * (tmp38 * tmp59 + (tmp32 * tmp55 + (tmp45 * tmp47 + tmp23 * tmp53))
-                - (tmp39 * tmp56 + (tmp33 * tmp54 + (tmp11 * tmp60 + tmp25 * tmp50)))),
-        0.5
-            * (tmp38 * tmp72 + (tmp32 * tmp59 + (tmp45 * tmp64 + tmp23 * tmp68))
-                - (tmp39 * tmp70 + (tmp33 * tmp69 + (tmp11 * tmp73 + tmp25 * tmp67)))),
-        0.5
-            * (tmp59 * (tmp54 - tmp70)
-                + (tmp56 * tmp72 + (tmp60 * tmp64 + tmp50 * tmp68)) - tmp77),
-        M * ((1.0 - 3.0 * (y * tmp61)) / tmp26)
-            + 0.5
-                * (tmp62
-                    + (tmp40 * tmp84
-                        + (tmp35 * tmp83 + (tmp14 * tmp80 + tmp28 * tmp82)))),
-        0.5
-            * (tmp76
-                + (tmp40 * tmp87 + (tmp35 * tmp86 + (tmp14 * tmp85 + tmp28 * tmp59))))
-            - 3.0 * (M * (y * tmp75)),
-        0.5
-            * (tmp38 * tmp84 + (tmp32 * tmp83 + (tmp45 * tmp80 + tmp23 * tmp82))
-                - (tmp56 * tmp59 + (tmp54 * tmp55 + (tmp47 * tmp60 + tmp50 * tmp53)))),
-        0.5
-            * (tmp38 * tmp87 + (tmp45 * tmp85 + tmp32 * tmp86)
-                - (tmp77 + tmp59 * (tmp70 - tmp23))),
-        0.5
-            * (tmp56 * tmp87 + (tmp54 * tmp86 + (tmp60 * tmp85 + tmp50 * tmp59))
-                - (tmp70 * tmp84 + (tmp69 * tmp83 + (tmp73 * tmp80 + tmp67 * tmp82)))),
-        M * ((1.0 - 3.0 * (z * tmp74)) / tmp26)
-            + 0.5
-                * (tmp76
-                    + (tmp40 * tmp94
-                        + (tmp35 * tmp93 + (tmp14 * tmp90 + tmp28 * tmp92)))),
-        0.5
-            * (tmp38 * tmp94 + (tmp32 * tmp93 + (tmp45 * tmp90 + tmp23 * tmp92))
-                - (tmp70 * tmp72 + (tmp59 * tmp69 + (tmp64 * tmp73 + tmp67 * tmp68)))),
-        0.5
-            * (tmp56 * tmp94 + (tmp54 * tmp93 + (tmp60 * tmp90 + tmp50 * tmp92))
-                - (tmp70 * tmp87 + (tmp69 * tmp86 + (tmp73 * tmp85 + tmp59 * tmp67)))),
-        0.5
-            * (tmp84 * tmp110 + (tmp83 * tmp108 + (tmp80 * tmp104 + tmp82 * tmp106))
-                - (tmp59 * tmp109 + (tmp55 * tmp107 + (tmp47 * tmp99 + tmp53 * tmp105))))
+            * (tmp64 * tmp96 + (tmp63 * tmp94 + (tmp60 * tmp90 + tmp62 * tmp92))
+                - (tmp40 * tmp95 + (tmp37 * tmp93 + (tmp33 * tmp88 + tmp36 * tmp91))))
             + 2.0
                 * ((M - 0.5 * ((M * (tmp3 / tmp5) + 2.0 * (tmp3 * tmp6)) / tmp5)) / tmp5
                     / tmp9),
         0.5
-            * (tmp59 * (tmp106 - tmp118)
-                + (tmp87 * tmp110 + (tmp85 * tmp104 + tmp86 * tmp108))
-                - (tmp55 * tmp117 + (tmp47 * tmp115 + tmp53 * tmp116))) - 2.0 * tmp58,
+            * (tmp40 * (tmp92 - tmp100)
+                + (tmp67 * tmp96 + (tmp65 * tmp90 + tmp66 * tmp94))
+                - (tmp37 * tmp99 + (tmp33 * tmp97 + tmp36 * tmp98))) - 2.0 * tmp39,
         0.5
-            * (tmp87 * tmp109 + (tmp86 * tmp107 + (tmp85 * tmp99 + tmp59 * tmp105))
-                - (tmp84 * tmp118
-                    + (tmp83 * tmp117 + (tmp80 * tmp115 + tmp82 * tmp116))))
-            + 2.0 * (x * tmp57),
+            * (tmp67 * tmp95 + (tmp66 * tmp93 + (tmp65 * tmp88 + tmp40 * tmp91))
+                - (tmp64 * tmp100 + (tmp63 * tmp99 + (tmp60 * tmp97 + tmp62 * tmp98))))
+            + 2.0 * (x * tmp38),
         0.5
-            * (tmp94 * tmp110 + (tmp93 * tmp108 + (tmp90 * tmp104 + tmp92 * tmp106))
-                - (tmp72 * tmp118
-                    + (tmp59 * tmp117 + (tmp64 * tmp115 + tmp68 * tmp116))))
+            * (tmp82 * tmp96 + (tmp81 * tmp94 + (tmp78 * tmp90 + tmp80 * tmp92))
+                - (tmp46 * tmp100 + (tmp40 * tmp99 + (tmp43 * tmp97 + tmp44 * tmp98))))
             + 2.0
-                * ((M - 0.5 * ((M * (tmp34 / tmp5) + 2.0 * (tmp6 * tmp34)) / tmp5))
+                * ((M - 0.5 * ((M * (tmp24 / tmp5) + 2.0 * (tmp6 * tmp24)) / tmp5))
                     / tmp5 / tmp9),
         0.5
-            * (tmp94 * tmp109 + (tmp93 * tmp107 + (tmp90 * tmp99 + tmp92 * tmp105))
-                - (tmp87 * tmp118
-                    + (tmp86 * tmp117 + (tmp85 * tmp115 + tmp59 * tmp116))))
-            - 2.0 * (x * tmp52),
+            * (tmp82 * tmp95 + (tmp81 * tmp93 + (tmp78 * tmp88 + tmp80 * tmp91))
+                - (tmp67 * tmp100 + (tmp66 * tmp99 + (tmp65 * tmp97 + tmp40 * tmp98))))
+            - 2.0 * (x * tmp35),
         0.5
-            * (tmp94
-                * (z * (tmp6 * ((tmp126 / tmp5 - tmp80) / tmp13 / tmp5))
-                    - 0.5 * (tmp36 * tmp84))
-                + (tmp93
-                    * (y * (tmp6 * (((tmp123 + tmp125) / tmp5 - tmp80) / tmp13 / tmp5))
-                        - 0.5 * (tmp29 * tmp83))
-                    + (tmp90
-                        * (0.5 * (tmp41 * tmp80)
-                            - tmp6 * ((tmp125 + tmp126) / tmp13 / tmp5))
-                        + tmp92
+            * (tmp82
+                * (z * (tmp6 * (((tmp68 + tmp101) / tmp5 - tmp60) / tmp13 / tmp5))
+                    - 0.5 * (tmp27 * tmp64))
+                + (tmp81
+                    * (y * (tmp6 * ((tmp70 / tmp5 - tmp60) / tmp13 / tmp5))
+                        - 0.5 * (tmp23 * tmp63))
+                    + (tmp78
+                        * (0.5 * (tmp29 * tmp60)
+                            - tmp6 * ((tmp70 + tmp101) / tmp13 / tmp5))
+                        + tmp80
                             * (x
                                 * (tmp6
-                                    * (((tmp124 + tmp125) / tmp5 - tmp80) / tmp13 / tmp5))
-                                - 0.5 * (tmp16 * tmp82))))
-                - (tmp87
-                    * (z * (tmp6 * ((tmp122 / tmp5 - tmp85) / tmp13 / tmp5))
-                        - 0.5 * (tmp36 * tmp87))
-                    + (tmp86
-                        * (y
-                            * (tmp6
-                                * (((tmp119 + tmp121) / tmp5 - tmp85) / tmp13 / tmp5))
-                            - 0.5 * (tmp29 * tmp86))
-                        + (tmp85
-                            * (0.5 * (tmp41 * tmp85)
-                                - tmp6 * ((tmp121 + tmp122) / tmp13 / tmp5))
-                            + tmp59
+                                    * (((tmp69 + tmp101) / tmp5 - tmp60) / tmp13 / tmp5))
+                                - 0.5 * (tmp18 * tmp62))))
+                - (tmp67
+                    * (z * (tmp6 * ((tmp75 / tmp5 - tmp65) / tmp13 / tmp5))
+                        - 0.5 * (tmp27 * tmp67))
+                    + (tmp66
+                        * (y * (tmp6 * ((tmp87 / tmp5 - tmp65) / tmp13 / tmp5))
+                            - 0.5 * (tmp23 * tmp66))
+                        + (tmp65
+                            * (0.5 * (tmp29 * tmp65)
+                                - tmp6 * ((tmp75 + tmp86) / tmp13 / tmp5))
+                            + tmp40
                                 * (x
-                                    * (tmp6
-                                        * (((tmp120 + tmp121) / tmp5 - tmp85) / tmp13 / tmp5))
-                                    - 0.5 * (tmp16 * tmp59))))))
+                                    * (tmp6 * (((tmp74 + tmp86) / tmp5 - tmp65) / tmp13 / tmp5))
+                                    - 0.5 * (tmp18 * tmp40))))))
             + 2.0
-                * ((M - 0.5 * ((M * (tmp27 / tmp5) + 2.0 * (tmp6 * tmp27)) / tmp5))
+                * ((M - 0.5 * ((M * (tmp19 / tmp5) + 2.0 * (tmp6 * tmp19)) / tmp5))
                     / tmp5 / tmp9),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 1087 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 1007 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -829,299 +764,266 @@ pub fn geodesic_deviation(
     let tmp7 = tmp5 * tmp5;
     let tmp8 = 1.0 + tmp6 * (tmp4 / tmp7 - 1.0) * 2.0;
     let tmp9 = 1.0 + 2.0 * (tmp6 / tmp8);
-    let tmp10 = tmp5 / tmp6;
-    let tmp11 = tmp0 / tmp10;
-    let tmp12 = tmp0 / tmp7;
-    let tmp13 = (tmp11 - M * (1.0 - tmp12)) / tmp5 / tmp5 * 4.0;
-    let tmp14 = M / tmp7;
-    let tmp15 = tmp9 * tmp14;
-    let tmp16 = x * 0.0;
-    let tmp17 = y * 0.0;
-    let tmp18 = z * 0.0;
-    let tmp19 = tmp16 + tmp17;
-    let tmp20 = tmp6 * ((tmp18 + tmp19) / tmp8);
-    let tmp21 = (y * tmp15 + tmp20) / tmp5;
-    let tmp22 = (tmp20 + x * tmp15) / tmp5;
-    let tmp23 = tmp5 * tmp7;
-    let tmp24 = M * (2.0 / tmp5) / tmp23;
-    let tmp25 = 4.0 * (x * (y * tmp24));
-    let tmp26 = (tmp11 - M * (1.0 - tmp12 * 0.5)) / tmp5 / tmp7;
-    let tmp27 = 4.0 * (x * tmp26);
-    let tmp28 = tmp8 * (tmp7 / tmp6);
-    let tmp29 = 1.0 - 2.0 * (tmp0 / tmp28);
-    let tmp30 = y * tmp14;
-    let tmp31 = 2.0 * tmp30;
-    let tmp32 = 0.5 * (0.0 * tmp29);
-    let tmp33 = tmp32 - x * (tmp6 * ((tmp18 + tmp31) / tmp8 / tmp7));
-    let tmp34 = x * tmp14;
-    let tmp35 = tmp32
-        - 2.0 * (x * (tmp6 * ((tmp34 + 0.5 * (tmp17 + tmp18)) / tmp8 / tmp7)));
-    let tmp36 = tmp7 * tmp7;
-    let tmp37 = M * (1.5 / tmp5) / tmp36;
-    let tmp38 = y * tmp37;
-    let tmp39 = 4.0 * (tmp0 * tmp38);
-    let tmp40 = 4.0 * (y * tmp26);
-    let tmp41 = 1.0 - 2.0 * (tmp1 / tmp28);
-    let tmp42 = 0.5 * (0.0 * tmp41);
-    let tmp43 = tmp42
-        - 2.0 * (y * (tmp6 * ((tmp30 + 0.5 * (tmp16 + tmp18)) / tmp8 / tmp7)));
-    let tmp44 = 2.0 * tmp34;
-    let tmp45 = tmp42 - y * (tmp6 * ((tmp18 + tmp44) / tmp8 / tmp7));
-    let tmp46 = 4.0 * (x * (tmp1 * tmp37));
-    let tmp47 = 4.0 * (z * tmp26);
-    let tmp48 = 1.0 - 2.0 * (tmp2 / tmp28);
-    let tmp49 = 0.5 * (0.0 * tmp48);
-    let tmp50 = tmp49 - z * (tmp6 * ((tmp16 + tmp31) / tmp8 / tmp7));
-    let tmp51 = tmp49 - z * (tmp6 * ((tmp17 + tmp44) / tmp8 / tmp7));
-    let tmp52 = z * tmp37;
-    let tmp53 = y * tmp52;
-    let tmp54 = 4.0 * (x * tmp53);
-    let tmp55 = 0.5
-        * (tmp51 * tmp54 + (tmp45 * tmp46 + (tmp22 * tmp25 + tmp35 * tmp39))
-            - (tmp47 * tmp50 + (tmp40 * tmp43 + (tmp13 * tmp21 + tmp27 * tmp33))));
-    let tmp56 = j1 * tmp55;
-    let tmp57 = tmp1 / tmp10;
-    let tmp58 = tmp1 / tmp7;
-    let tmp59 = 4.0 * ((tmp57 - M * (1.0 - tmp58)) / tmp5 / tmp5);
-    let tmp60 = (tmp57 - M * (1.0 - 0.5 * tmp58)) / tmp5 / tmp7;
-    let tmp61 = 4.0 * (x * tmp60);
-    let tmp62 = 4.0 * (y * tmp60);
-    let tmp63 = 4.0 * (z * tmp60);
-    let tmp64 = 0.5
-        * (tmp51 * tmp63 + (tmp45 * tmp62 + (tmp22 * tmp59 + tmp35 * tmp61))
-            - (tmp50 * tmp54 + (tmp43 * tmp46 + (tmp21 * tmp25 + tmp33 * tmp39))));
-    let tmp65 = j2 * tmp64;
-    let tmp66 = 2.0 * (M * (tmp6 * (tmp4 / tmp8 / tmp36)));
-    let tmp67 = tmp1 + tmp2;
-    let tmp68 = M * (x * ((tmp29 - 2.0 * (tmp6 * (tmp67 / tmp8 / tmp7))) / tmp23));
-    let tmp69 = tmp0 + tmp2;
-    let tmp70 = M * (y * ((tmp41 - 2.0 * (tmp6 * (tmp69 / tmp8 / tmp7))) / tmp23));
-    let tmp71 = M * (z * ((tmp48 - 2.0 * (tmp6 * (tmp3 / tmp8 / tmp7))) / tmp23));
-    let tmp72 = y / tmp4 + tmp21 * 0.3333333333333333;
-    let tmp73 = 0.0 * tmp50 + (0.0 * tmp33 + 0.0 * tmp43);
-    let tmp74 = 0.5
-        * (tmp73 + (tmp54 * tmp71 + (tmp46 * tmp70 + (tmp25 * tmp66 + tmp39 * tmp68))))
-        - M * (x * (tmp72 / tmp23)) * 3.0;
-    let tmp75 = j0 * tmp74;
-    let tmp76 = z * tmp14;
-    let tmp77 = tmp49 - 2.0 * (z * (tmp6 * ((tmp76 + tmp19 * 0.5) / tmp8 / tmp7)));
-    let tmp78 = z * tmp24;
-    let tmp79 = 4.0 * (x * tmp78);
-    let tmp80 = 4.0 * (tmp0 * tmp52);
-    let tmp81 = tmp2 * tmp37;
-    let tmp82 = 4.0 * (x * tmp81);
-    let tmp83 = 2.0 * tmp76;
-    let tmp84 = tmp42 - y * (tmp6 * ((tmp16 + tmp83) / tmp8 / tmp7));
-    let tmp85 = (tmp20 + z * tmp15) / tmp5;
-    let tmp86 = tmp32 - x * (tmp6 * ((tmp17 + tmp83) / tmp8 / tmp7));
-    let tmp87 = tmp46 * tmp84 + (tmp25 * tmp85 + tmp39 * tmp86);
-    let tmp88 = 0.5
-        * (tmp87 - tmp50 * tmp82 - (tmp21 * tmp79 + tmp33 * tmp80)
-            - tmp54 * (tmp43 - tmp77));
-    let tmp89 = 4.0 * (y * tmp78);
-    let tmp90 = 4.0 * (tmp1 * tmp52);
-    let tmp91 = 4.0 * (y * tmp81);
-    let tmp92 = 0.5
-        * (tmp54 * (tmp77 - tmp35)
-            + (tmp87 - tmp51 * tmp91 - (tmp22 * tmp89 + tmp45 * tmp90)));
-    let tmp93 = tmp88 + tmp92;
-    let tmp94 = 0.5
-        * (tmp51 * tmp82 + (tmp45 * tmp54 + (tmp22 * tmp79 + tmp35 * tmp80))
-            - (tmp47 * tmp77 + (tmp40 * tmp84 + (tmp13 * tmp85 + tmp27 * tmp86))));
-    let tmp95 = j1 * tmp94;
-    let tmp96 = tmp2 / tmp10;
-    let tmp97 = tmp2 / tmp7;
-    let tmp98 = 4.0 * ((tmp96 - M * (1.0 - tmp97)) / tmp5 / tmp5);
-    let tmp99 = (tmp96 - M * (1.0 - 0.5 * tmp97)) / tmp5 / tmp7;
-    let tmp100 = 4.0 * (x * tmp99);
-    let tmp101 = 4.0 * (y * tmp99);
-    let tmp102 = 4.0 * (z * tmp99);
-    let tmp103 = 0.5
-        * (tmp51 * tmp102 + (tmp45 * tmp101 + (tmp22 * tmp98 + tmp35 * tmp100))
-            - (tmp77 * tmp82 + (tmp54 * tmp84 + (tmp79 * tmp85 + tmp80 * tmp86))));
-    let tmp104 = j3 * tmp103;
-    let tmp105 = z / tmp4 + 0.3333333333333333 * tmp85;
-    let tmp106 = tmp105 / tmp23;
-    let tmp107 = 0.0 * tmp77 + (0.0 * tmp86 + 0.0 * tmp84);
-    let tmp108 = 0.5
-        * (tmp107 + (tmp71 * tmp82 + (tmp54 * tmp70 + (tmp66 * tmp79 + tmp68 * tmp80))))
-        - 3.0 * (M * (x * tmp106));
-    let tmp109 = j0 * tmp108;
-    let tmp110 = tmp92 - tmp88 - tmp88;
-    let tmp111 = M
-        * ((1.0 - 3.0 * (x * (x / tmp4 + tmp22 * 0.3333333333333333))) / tmp23)
-        + 0.5
-            * (0.0 * tmp51 + (0.0 * tmp35 + 0.0 * tmp45)
-                + (tmp47 * tmp71 + (tmp40 * tmp70 + (tmp13 * tmp66 + tmp27 * tmp68))));
-    let tmp112 = k1 * (j0 * tmp111 - (tmp55 * j2 + j3 * tmp94));
-    let tmp113 = k0 * (j3 * tmp108 + (j1 * tmp111 + j2 * tmp74));
+    let tmp10 = tmp5 * tmp7;
+    let tmp11 = tmp7 * tmp7;
+    let tmp12 = M * (1.5 / tmp5) / tmp11;
+    let tmp13 = y * tmp12;
+    let tmp14 = tmp0 * tmp13 * 4.0;
+    let tmp15 = x * tmp14;
+    let tmp16 = z * tmp12;
+    let tmp17 = y * tmp16;
+    let tmp18 = 4.0 * (x * tmp17);
+    let tmp19 = z * tmp18;
+    let tmp20 = tmp5 / tmp6;
+    let tmp21 = tmp0 / tmp20;
+    let tmp22 = tmp0 / tmp7;
+    let tmp23 = 4.0 * (x * ((tmp21 - M * (1.0 - tmp22 * 0.5)) / tmp5 / tmp7));
+    let tmp24 = 4.0 * (x * (tmp1 * tmp12));
+    let tmp25 = tmp15 + tmp19;
+    let tmp26 = (tmp21 + 0.5 * (M * (tmp22 - 2.0))) / tmp5 / tmp7;
+    let tmp27 = 4.0 * (y * tmp26);
+    let tmp28 = y * tmp27;
+    let tmp29 = 4.0 * (z * tmp26);
+    let tmp30 = z * tmp29;
+    let tmp31 = tmp28 + tmp30;
+    let tmp32 = 4.0 * ((tmp21 - M * (1.0 - tmp22)) / tmp5 / tmp5);
+    let tmp33 = M * (2.0 / tmp5) / tmp10;
+    let tmp34 = 4.0 * (x * (y * tmp33));
+    let tmp35 = M
+        * ((tmp6 * ((y * tmp31 - x * (y * (tmp24 - tmp23) + tmp25)) / tmp8 / tmp5)
+            + 0.5 * (tmp9 * (x * tmp34 - y * tmp32))) / tmp10);
+    let tmp36 = j1 * tmp35;
+    let tmp37 = tmp1 / tmp20;
+    let tmp38 = tmp1 / tmp7;
+    let tmp39 = (tmp37 - M * (1.0 - 0.5 * tmp38)) / tmp5 / tmp7;
+    let tmp40 = 4.0 * (x * tmp39);
+    let tmp41 = x * tmp40;
+    let tmp42 = 4.0 * (z * tmp39);
+    let tmp43 = z * tmp42;
+    let tmp44 = 4.0 * (y * tmp39);
+    let tmp45 = tmp41 + tmp43;
+    let tmp46 = y * tmp24;
+    let tmp47 = tmp19 + tmp46;
+    let tmp48 = 4.0 * ((tmp37 - M * (1.0 - tmp38)) / tmp5 / tmp5);
+    let tmp49 = M
+        * ((tmp6 * ((y * tmp47 - x * (y * (tmp44 - tmp14) + tmp45)) / tmp8 / tmp5)
+            + 0.5 * (tmp9 * (x * tmp48 - y * tmp34))) / tmp10);
+    let tmp50 = j2 * tmp49;
+    let tmp51 = 2.0 * (M * (tmp6 * (tmp4 / tmp8 / tmp11)));
+    let tmp52 = tmp8 * (tmp7 / tmp6);
+    let tmp53 = 1.0 - 2.0 * (tmp0 / tmp52);
+    let tmp54 = tmp1 + tmp2;
+    let tmp55 = M * (x * ((tmp53 - 2.0 * (tmp6 * (tmp54 / tmp8 / tmp7))) / tmp10));
+    let tmp56 = 1.0 - 2.0 * (tmp1 / tmp52);
+    let tmp57 = tmp0 + tmp2;
+    let tmp58 = M * (y * ((tmp56 - 2.0 * (tmp6 * (tmp57 / tmp8 / tmp7))) / tmp10));
+    let tmp59 = 1.0 - 2.0 * (tmp2 / tmp52);
+    let tmp60 = M * (z * ((tmp59 - 2.0 * (tmp6 * (tmp3 / tmp8 / tmp7))) / tmp10));
+    let tmp61 = 1.0 + tmp6 * tmp9 * 0.3333333333333333;
+    let tmp62 = tmp61 / tmp10 / tmp4;
+    let tmp63 = 0.5 * (tmp18 * tmp60 + (tmp24 * tmp58 + (tmp34 * tmp51 + tmp14 * tmp55)))
+        - M * (x * (y * tmp62)) * 3.0;
+    let tmp64 = j0 * tmp63;
+    let tmp65 = 4.0 * (tmp0 * tmp16);
+    let tmp66 = x * tmp65;
+    let tmp67 = y * tmp18;
+    let tmp68 = tmp2 * tmp12;
+    let tmp69 = 4.0 * (x * tmp68);
+    let tmp70 = tmp66 + tmp67;
+    let tmp71 = z * tmp34;
+    let tmp72 = z * tmp33;
+    let tmp73 = 4.0 * (x * tmp72);
+    let tmp74 = y * tmp73;
+    let tmp75 = M
+        * ((tmp6 * ((z * tmp25 - y * (z * (tmp69 - tmp24) + tmp70)) / tmp8 / tmp5)
+            + 0.5 * (tmp9 * (tmp74 - tmp71))) / tmp10);
+    let tmp76 = x * tmp18;
+    let tmp77 = 4.0 * (tmp1 * tmp16);
+    let tmp78 = y * tmp77;
+    let tmp79 = 4.0 * (y * tmp68);
+    let tmp80 = tmp76 + tmp78;
+    let tmp81 = 4.0 * (y * tmp72);
+    let tmp82 = x * tmp81;
+    let tmp83 = M
+        * ((tmp6 * ((z * tmp47 - x * (z * (tmp79 - tmp14) + tmp80)) / tmp8 / tmp5)
+            + 0.5 * (tmp9 * (tmp82 - tmp71))) / tmp10);
+    let tmp84 = tmp75 + tmp83;
+    let tmp85 = M
+        * ((tmp6 * ((z * tmp31 - x * (tmp70 + z * (tmp69 - tmp23))) / tmp8 / tmp5)
+            + 0.5 * (tmp9 * (x * tmp73 - z * tmp32))) / tmp10);
+    let tmp86 = j1 * tmp85;
+    let tmp87 = tmp2 / tmp20;
+    let tmp88 = tmp2 / tmp7;
+    let tmp89 = (tmp87 - M * (1.0 - 0.5 * tmp88)) / tmp5 / tmp7;
+    let tmp90 = 4.0 * (x * tmp89);
+    let tmp91 = 4.0 * (y * tmp89);
+    let tmp92 = 4.0 * (z * tmp89);
+    let tmp93 = x * tmp90 + y * tmp91;
+    let tmp94 = z * tmp69;
+    let tmp95 = tmp67 + tmp94;
+    let tmp96 = 4.0 * ((tmp87 - M * (1.0 - tmp88)) / tmp5 / tmp5);
+    let tmp97 = M
+        * ((tmp6 * ((z * tmp95 - x * (z * (tmp92 - tmp65) + tmp93)) / tmp8 / tmp5)
+            + 0.5 * (tmp9 * (x * tmp96 - z * tmp73))) / tmp10);
+    let tmp98 = j3 * tmp97;
+    let tmp99 = z * tmp62;
+    let tmp100 = 0.5
+        * (tmp60 * tmp69 + (tmp18 * tmp58 + (tmp51 * tmp73 + tmp55 * tmp65)))
+        - 3.0 * (M * (x * tmp99));
+    let tmp101 = j0 * tmp100;
+    let tmp102 = z * tmp79;
+    let tmp103 = tmp76 + tmp102;
+    let tmp104 = M
+        * ((tmp6 * ((y * tmp95 - x * (y * (tmp77 - tmp65) + tmp103)) / tmp8 / tmp5)
+            + 0.5 * (tmp9 * (tmp82 - tmp74))) / tmp10);
+    let tmp105 = tmp75 - tmp104;
+    let tmp106 = tmp61 / tmp4;
+    let tmp107 = M * ((1.0 - 3.0 * (tmp0 * tmp106)) / tmp10)
+        + 0.5 * (tmp29 * tmp60 + (tmp27 * tmp58 + (tmp32 * tmp51 + tmp23 * tmp55)));
+    let tmp108 = k1 * (j0 * tmp107 - (tmp35 * j2 + j3 * tmp85));
+    let tmp109 = k0 * (j3 * tmp100 + (j1 * tmp107 + j2 * tmp63));
+    let tmp110 = M
+        * ((tmp6 * ((z * tmp45 - y * (tmp80 + z * (tmp79 - tmp44))) / tmp8 / tmp5)
+            + 0.5 * (tmp9 * (y * tmp81 - z * tmp48))) / tmp10);
+    let tmp111 = j2 * tmp110;
+    let tmp112 = M
+        * ((tmp6 * ((z * tmp103 - y * (tmp93 + z * (tmp92 - tmp77))) / tmp8 / tmp5)
+            + 0.5 * (tmp9 * (y * tmp96 - z * tmp81))) / tmp10);
+    let tmp113 = j3 * tmp112;
     let tmp114 = 0.5
-        * (tmp50 * tmp91 + (tmp43 * tmp90 + (tmp21 * tmp89 + tmp33 * tmp54))
-            - (tmp63 * tmp77 + (tmp62 * tmp84 + (tmp59 * tmp85 + tmp61 * tmp86))));
-    let tmp115 = j2 * tmp114;
-    let tmp116 = 0.5
-        * (tmp50 * tmp102 + (tmp43 * tmp101 + (tmp21 * tmp98 + tmp33 * tmp100))
-            - (tmp77 * tmp91 + (tmp84 * tmp90 + (tmp85 * tmp89 + tmp54 * tmp86))));
-    let tmp117 = j3 * tmp116;
-    let tmp118 = 0.5
-        * (tmp107 + (tmp71 * tmp91 + (tmp70 * tmp90 + (tmp66 * tmp89 + tmp54 * tmp68))))
-        - 3.0 * (M * (y * tmp106));
-    let tmp119 = j0 * tmp118;
-    let tmp120 = tmp88 - tmp92 - tmp92;
-    let tmp121 = M * ((1.0 - 3.0 * (y * tmp72)) / tmp23)
-        + 0.5
-            * (tmp73
-                + (tmp63 * tmp71 + (tmp62 * tmp70 + (tmp59 * tmp66 + tmp61 * tmp68))));
-    let tmp122 = k0 * (j3 * tmp118 + (j1 * tmp74 + j2 * tmp121));
-    let tmp123 = k2 * (j0 * tmp121 + j1 * tmp64 - j3 * tmp114);
-    let tmp124 = M * ((1.0 - 3.0 * (z * tmp105)) / tmp23)
-        + 0.5
-            * (tmp107
-                + (tmp71 * tmp102
-                    + (tmp70 * tmp101 + (tmp66 * tmp98 + tmp68 * tmp100))));
-    let tmp125 = k0 * (j3 * tmp124 + (j1 * tmp108 + j2 * tmp118));
-    let tmp126 = k3 * (j2 * tmp116 + (j0 * tmp124 + j1 * tmp103));
-    let tmp127 = k1
-        * (tmp112
-            + (k2 * (tmp56 - (tmp65 - j3 * tmp93) + 2.0 * tmp75)
-                + k3 * (tmp95 + j2 * tmp110 - tmp104 + 2.0 * tmp109)) - tmp113)
-        + k2 * (k3 * (tmp115 + j1 * tmp120 - tmp117 + 2.0 * tmp119) + tmp123 - tmp122)
-        - k3 * (tmp125 - tmp126);
-    let tmp128 = x * tmp80;
-    let tmp129 = y * tmp54;
-    let tmp130 = z * tmp82;
-    let tmp131 = tmp128 + tmp129;
-    let tmp132 = 0.5 * (tmp9 * tmp79) - tmp6 * ((tmp130 + tmp131) / tmp8 / tmp5);
-    let tmp133 = x * tmp39;
-    let tmp134 = y * tmp46;
-    let tmp135 = z * tmp54;
-    let tmp136 = tmp133 + tmp134;
-    let tmp137 = 0.5 * (tmp9 * tmp25) - tmp6 * ((tmp135 + tmp136) / tmp8 / tmp5);
-    let tmp138 = x * (tmp6 * (((tmp129 + tmp130) / tmp5 - tmp79) / tmp8 / tmp5))
-        - 0.5 * (tmp29 * tmp80);
-    let tmp139 = x * (tmp6 * (((tmp134 + tmp135) / tmp5 - tmp25) / tmp8 / tmp5))
-        - 0.5 * (tmp29 * tmp39);
-    let tmp140 = y * (tmp6 * (((tmp128 + tmp130) / tmp5 - tmp79) / tmp8 / tmp5))
-        - 0.5 * (tmp41 * tmp54);
-    let tmp141 = y * (tmp6 * (((tmp133 + tmp135) / tmp5 - tmp25) / tmp8 / tmp5))
-        - 0.5 * (tmp41 * tmp46);
-    let tmp142 = z * (tmp6 * ((tmp131 / tmp5 - tmp79) / tmp8 / tmp5))
-        - 0.5 * (tmp48 * tmp82);
-    let tmp143 = z * (tmp6 * ((tmp136 / tmp5 - tmp25) / tmp8 / tmp5))
-        - 0.5 * (tmp48 * tmp54);
-    let tmp144 = 0.5
-        * (tmp91 * tmp143 + (tmp90 * tmp141 + (tmp89 * tmp137 + tmp54 * tmp139))
-            - (tmp63 * tmp142 + (tmp62 * tmp140 + (tmp59 * tmp132 + tmp61 * tmp138))))
-        + 2.0 * (x * tmp52);
-    let tmp145 = 0.5
-        * (tmp102 * tmp143 + (tmp101 * tmp141 + (tmp98 * tmp137 + tmp100 * tmp139))
-            - (tmp91 * tmp142 + (tmp90 * tmp140 + (tmp89 * tmp132 + tmp54 * tmp138))))
-        - 2.0 * (x * tmp38);
-    let tmp146 = x * tmp27;
-    let tmp147 = y * tmp40;
-    let tmp148 = z * tmp47;
-    let tmp149 = tmp146 + tmp147;
-    let tmp150 = 0.5 * (tmp9 * tmp13) - tmp6 * ((tmp148 + tmp149) / tmp8 / tmp5);
-    let tmp151 = y * (tmp6 * (((tmp146 + tmp148) / tmp5 - tmp13) / tmp8 / tmp5))
-        - 0.5 * (tmp40 * tmp41);
-    let tmp152 = z * (tmp6 * ((tmp149 / tmp5 - tmp13) / tmp8 / tmp5))
-        - 0.5 * (tmp47 * tmp48);
-    let tmp153 = x * (tmp6 * (((tmp147 + tmp148) / tmp5 - tmp13) / tmp8 / tmp5))
-        - 0.5 * (tmp27 * tmp29);
-    let tmp154 = 0.5
-        * (tmp54 * (tmp153 - tmp142)
-            + (tmp91 * tmp152 + (tmp89 * tmp150 + tmp90 * tmp151))
-            - (tmp46 * tmp140 + (tmp25 * tmp132 + tmp39 * tmp138))) - 2.0 * tmp53;
-    let tmp155 = 0.5
-        * (tmp63 * tmp152 + (tmp62 * tmp151 + (tmp59 * tmp150 + tmp61 * tmp153))
-            - (tmp54 * tmp143 + (tmp46 * tmp141 + (tmp25 * tmp137 + tmp39 * tmp139))))
+        * (tmp60 * tmp79 + (tmp58 * tmp77 + (tmp51 * tmp81 + tmp18 * tmp55)))
+        - 3.0 * (M * (y * tmp99));
+    let tmp115 = j0 * tmp114;
+    let tmp116 = tmp83 + tmp104;
+    let tmp117 = M * ((1.0 - 3.0 * (tmp1 * tmp106)) / tmp10)
+        + 0.5 * (tmp42 * tmp60 + (tmp44 * tmp58 + (tmp48 * tmp51 + tmp40 * tmp55)));
+    let tmp118 = k0 * (j3 * tmp114 + (j1 * tmp63 + j2 * tmp117));
+    let tmp119 = k2 * (j0 * tmp117 + j1 * tmp49 - j3 * tmp110);
+    let tmp120 = M * ((1.0 - 3.0 * (tmp2 * tmp106)) / tmp10)
+        + 0.5 * (tmp60 * tmp92 + (tmp58 * tmp91 + (tmp51 * tmp96 + tmp55 * tmp90)));
+    let tmp121 = k0 * (j3 * tmp120 + (j1 * tmp100 + j2 * tmp114));
+    let tmp122 = k3 * (j2 * tmp112 + (j0 * tmp120 + j1 * tmp97));
+    let tmp123 = k1
+        * (tmp108
+            + (k2 * (tmp36 - (tmp50 + j3 * tmp84) + 2.0 * tmp64)
+                + k3 * (tmp86 + j2 * tmp105 - tmp98 + 2.0 * tmp101)) - tmp109)
+        + k2 * (k3 * (tmp111 + j1 * tmp116 - tmp113 + 2.0 * tmp115) + tmp119 - tmp118)
+        - k3 * (tmp121 - tmp122);
+    let tmp124 = 0.5 * (tmp9 * tmp73) - tmp6 * ((tmp70 + tmp94) / tmp8 / tmp5);
+    let tmp125 = 0.5 * (tmp9 * tmp34) - tmp6 * ((tmp25 + tmp46) / tmp8 / tmp5);
+    let tmp126 = x * (tmp6 * ((tmp95 / tmp5 - tmp73) / tmp8 / tmp5))
+        - 0.5 * (tmp53 * tmp65);
+    let tmp127 = x * (tmp6 * ((tmp47 / tmp5 - tmp34) / tmp8 / tmp5))
+        - 0.5 * (tmp14 * tmp53);
+    let tmp128 = y * (tmp6 * (((tmp66 + tmp94) / tmp5 - tmp73) / tmp8 / tmp5))
+        - 0.5 * (tmp18 * tmp56);
+    let tmp129 = y * (tmp6 * ((tmp25 / tmp5 - tmp34) / tmp8 / tmp5))
+        - 0.5 * (tmp24 * tmp56);
+    let tmp130 = z * (tmp6 * ((tmp70 / tmp5 - tmp73) / tmp8 / tmp5))
+        - 0.5 * (tmp59 * tmp69);
+    let tmp131 = z * (tmp6 * (((tmp15 + tmp46) / tmp5 - tmp34) / tmp8 / tmp5))
+        - 0.5 * (tmp18 * tmp59);
+    let tmp132 = 0.5
+        * (tmp79 * tmp131 + (tmp77 * tmp129 + (tmp81 * tmp125 + tmp18 * tmp127))
+            - (tmp42 * tmp130 + (tmp44 * tmp128 + (tmp48 * tmp124 + tmp40 * tmp126))))
+        + 2.0 * (x * tmp16);
+    let tmp133 = 0.5
+        * (tmp92 * tmp131 + (tmp91 * tmp129 + (tmp96 * tmp125 + tmp90 * tmp127))
+            - (tmp79 * tmp130 + (tmp77 * tmp128 + (tmp81 * tmp124 + tmp18 * tmp126))))
+        - 2.0 * (x * tmp13);
+    let tmp134 = x * tmp23;
+    let tmp135 = 0.5 * (tmp9 * tmp32) - tmp6 * ((tmp31 + tmp134) / tmp8 / tmp5);
+    let tmp136 = y * (tmp6 * (((tmp30 + tmp134) / tmp5 - tmp32) / tmp8 / tmp5))
+        - 0.5 * (tmp27 * tmp56);
+    let tmp137 = z * (tmp6 * (((tmp28 + tmp134) / tmp5 - tmp32) / tmp8 / tmp5))
+        - 0.5 * (tmp29 * tmp59);
+    let tmp138 = x * (tmp6 * ((tmp31 / tmp5 - tmp32) / tmp8 / tmp5))
+        - 0.5 * (tmp23 * tmp53);
+    let tmp139 = 0.5
+        * (tmp18 * (tmp138 - tmp130)
+            + (tmp79 * tmp137 + (tmp81 * tmp135 + tmp77 * tmp136))
+            - (tmp24 * tmp128 + (tmp34 * tmp124 + tmp14 * tmp126))) - 2.0 * tmp17;
+    let tmp140 = 0.5
+        * (tmp42 * tmp137 + (tmp44 * tmp136 + (tmp48 * tmp135 + tmp40 * tmp138))
+            - (tmp18 * tmp131 + (tmp24 * tmp129 + (tmp34 * tmp125 + tmp14 * tmp127))))
         + 2.0
             * ((M - 0.5 * ((M * (tmp3 / tmp5) + 2.0 * (tmp3 * tmp6)) / tmp5)) / tmp5
                 / tmp7);
-    let tmp156 = 0.5
-        * (tmp102 * tmp152 + (tmp101 * tmp151 + (tmp98 * tmp150 + tmp100 * tmp153))
-            - (tmp82 * tmp142 + (tmp54 * tmp140 + (tmp79 * tmp132 + tmp80 * tmp138))))
+    let tmp141 = 0.5
+        * (tmp92 * tmp137 + (tmp91 * tmp136 + (tmp96 * tmp135 + tmp90 * tmp138))
+            - (tmp69 * tmp130 + (tmp18 * tmp128 + (tmp73 * tmp124 + tmp65 * tmp126))))
         + 2.0
-            * ((M - 0.5 * ((M * (tmp69 / tmp5) + 2.0 * (tmp6 * tmp69)) / tmp5)) / tmp5
+            * ((M - 0.5 * ((M * (tmp57 / tmp5) + 2.0 * (tmp6 * tmp57)) / tmp5)) / tmp5
                 / tmp7);
-    let tmp157 = k2
-        * (k2 * (tmp64 * j0 + j1 * tmp155 - j3 * tmp144)
-            + (k3 * (j2 * tmp144 + j0 * tmp120 - j3 * tmp145 + 2.0 * (j1 * tmp154))
-                + k1 * (tmp55 * j0 - (j2 * tmp155 + j3 * tmp154))))
+    let tmp142 = k2
+        * (k2 * (tmp49 * j0 + j1 * tmp140 - j3 * tmp132)
+            + (k3 * (j2 * tmp132 + j0 * tmp116 - j3 * tmp133 + 2.0 * (j1 * tmp139))
+                + k1 * (tmp35 * j0 - (j2 * tmp140 + j3 * tmp139))))
         + k3
-            * (k1 * (j0 * tmp94 - (j2 * tmp154 + j3 * tmp156))
-                + k3 * (j2 * tmp145 + (j0 * tmp103 + j1 * tmp156)))
+            * (k1 * (j0 * tmp85 - (j2 * tmp139 + j3 * tmp141))
+                + k3 * (j2 * tmp133 + (j0 * tmp97 + j1 * tmp141)))
         - k0
-            * (k3 * (tmp104 + tmp109 - j2 * tmp93 + 2.0 * tmp95)
-                + (tmp112 + k2 * (tmp65 + tmp75 - j3 * tmp110 + 2.0 * tmp56)) - tmp113);
-    let tmp158 = x * tmp157;
-    let tmp159 = k0 * tmp120 + (k1 * tmp154 + k2 * tmp144) - k3 * tmp145;
-    let tmp160 = x * tmp54;
-    let tmp161 = y * tmp90;
-    let tmp162 = z * tmp91;
-    let tmp163 = tmp160 + tmp161;
-    let tmp164 = x * tmp61;
-    let tmp165 = y * tmp62;
-    let tmp166 = z * tmp63;
-    let tmp167 = tmp164 + tmp165;
-    let tmp168 = 0.5
-        * (tmp102
-            * (z * (tmp6 * ((tmp167 / tmp5 - tmp59) / tmp8 / tmp5))
-                - 0.5 * (tmp48 * tmp63))
-            + (tmp101
-                * (y * (tmp6 * (((tmp164 + tmp166) / tmp5 - tmp59) / tmp8 / tmp5))
-                    - 0.5 * (tmp41 * tmp62))
-                + (tmp98
-                    * (0.5 * (tmp9 * tmp59) - tmp6 * ((tmp166 + tmp167) / tmp8 / tmp5))
-                    + tmp100
-                        * (x
-                            * (tmp6 * (((tmp165 + tmp166) / tmp5 - tmp59) / tmp8 / tmp5))
-                            - 0.5 * (tmp29 * tmp61))))
-            - (tmp91
-                * (z * (tmp6 * ((tmp163 / tmp5 - tmp89) / tmp8 / tmp5))
-                    - 0.5 * (tmp48 * tmp91))
-                + (tmp90
-                    * (y * (tmp6 * (((tmp160 + tmp162) / tmp5 - tmp89) / tmp8 / tmp5))
-                        - 0.5 * (tmp41 * tmp90))
-                    + (tmp89
-                        * (0.5 * (tmp9 * tmp89)
-                            - tmp6 * ((tmp162 + tmp163) / tmp8 / tmp5))
-                        + tmp54
+            * (k3 * (j2 * tmp84 + (tmp98 + tmp101) + 2.0 * tmp86)
+                + (tmp108 + k2 * (tmp50 + tmp64 - j3 * tmp105 + 2.0 * tmp36)) - tmp109);
+    let tmp143 = x * tmp142;
+    let tmp144 = k0 * tmp116 + (k1 * tmp139 + k2 * tmp132) - k3 * tmp133;
+    let tmp145 = y * tmp44;
+    let tmp146 = 0.5
+        * (tmp92
+            * (z * (tmp6 * (((tmp41 + tmp145) / tmp5 - tmp48) / tmp8 / tmp5))
+                - 0.5 * (tmp42 * tmp59))
+            + (tmp91
+                * (y * (tmp6 * ((tmp45 / tmp5 - tmp48) / tmp8 / tmp5))
+                    - 0.5 * (tmp44 * tmp56))
+                + (tmp96
+                    * (0.5 * (tmp9 * tmp48) - tmp6 * ((tmp45 + tmp145) / tmp8 / tmp5))
+                    + tmp90
+                        * (x * (tmp6 * (((tmp43 + tmp145) / tmp5 - tmp48) / tmp8 / tmp5))
+                            - 0.5 * (tmp40 * tmp53))))
+            - (tmp79
+                * (z * (tmp6 * ((tmp80 / tmp5 - tmp81) / tmp8 / tmp5))
+                    - 0.5 * (tmp59 * tmp79))
+                + (tmp77
+                    * (y * (tmp6 * ((tmp103 / tmp5 - tmp81) / tmp8 / tmp5))
+                        - 0.5 * (tmp56 * tmp77))
+                    + (tmp81
+                        * (0.5 * (tmp9 * tmp81)
+                            - tmp6 * ((tmp80 + tmp102) / tmp8 / tmp5))
+                        + tmp18
                             * (x
-                                * (tmp6
-                                    * (((tmp161 + tmp162) / tmp5 - tmp89) / tmp8 / tmp5))
-                                - 0.5 * (tmp29 * tmp54))))))
+                                * (tmp6 * (((tmp78 + tmp102) / tmp5 - tmp81) / tmp8 / tmp5))
+                                - 0.5 * (tmp18 * tmp53))))))
         + 2.0
-            * ((M - 0.5 * ((M * (tmp67 / tmp5) + 2.0 * (tmp6 * tmp67)) / tmp5)) / tmp5
+            * ((M - 0.5 * ((M * (tmp54 / tmp5) + 2.0 * (tmp6 * tmp54)) / tmp5)) / tmp5
                 / tmp7);
-    let tmp169 = k2 * (j0 * tmp114 + j1 * tmp144 - j3 * tmp168)
-        + k3 * (j2 * tmp168 + (j0 * tmp116 + j1 * tmp145));
-    let tmp170 = k3 * tmp169
+    let tmp147 = k2 * (j0 * tmp110 + j1 * tmp132 - j3 * tmp146)
+        + k3 * (j2 * tmp146 + (j0 * tmp112 + j1 * tmp133));
+    let tmp148 = k3 * tmp147
         - (k1
-            * (j0 * (k2 * tmp64 + (tmp74 * k0 + k1 * tmp55) - k3 * tmp110)
-                - (j2 * (k1 * tmp155 + 2.0 * (tmp64 * k0 - k3 * tmp144))
-                    + (j3 * tmp159 + j1 * (tmp55 * k0 - (k2 * tmp155 + k3 * tmp154)))))
+            * (j0 * (k2 * tmp49 + (tmp63 * k0 + k1 * tmp35) - k3 * tmp105)
+                - (j2 * (k1 * tmp140 + 2.0 * (tmp49 * k0 - k3 * tmp132))
+                    + (j3 * tmp144 + j1 * (tmp35 * k0 - (k2 * tmp140 + k3 * tmp139)))))
             + k0
-                * (tmp123 + k3 * (tmp117 + tmp119 - j1 * tmp93 + 2.0 * tmp115)
-                    - tmp122));
-    let tmp171 = y * tmp170;
-    let tmp172 = k2 * tmp169
+                * (tmp119 + k3 * (j1 * tmp84 + (tmp113 + tmp115) + 2.0 * tmp111)
+                    - tmp118));
+    let tmp149 = y * tmp148;
+    let tmp150 = k2 * tmp147
         + (k1
-            * (j0 * (k3 * tmp103 + (tmp108 * k0 + k1 * tmp94) - k2 * tmp93)
-                - (j3 * (k1 * tmp156 + 2.0 * (tmp103 * k0 + k2 * tmp145))
-                    + (j2 * tmp159 + j1 * (tmp94 * k0 - (k2 * tmp154 + k3 * tmp156)))))
+            * (j0 * (k2 * tmp84 + (k3 * tmp97 + (tmp100 * k0 + k1 * tmp85)))
+                - (j3 * (k1 * tmp141 + 2.0 * (tmp97 * k0 + k2 * tmp133))
+                    + (j2 * tmp144 + j1 * (tmp85 * k0 - (k2 * tmp139 + k3 * tmp141)))))
             + k0
-                * (tmp126 + k2 * (tmp119 - (tmp115 + j1 * tmp110) - 2.0 * tmp117)
-                    - tmp125));
-    let tmp173 = z * tmp172;
-    let tmp174 = tmp158 + tmp171;
+                * (tmp122 + k2 * (tmp115 - (tmp111 + j1 * tmp105) - 2.0 * tmp113)
+                    - tmp121));
+    let tmp151 = z * tmp150;
+    let tmp152 = tmp143 + tmp149;
     [
-        tmp9 * tmp127 - 2.0 * (tmp6 * ((tmp174 - tmp173) / tmp8 / tmp5)),
-        -(tmp29 * tmp157
-            + 2.0 * (x * (tmp6 * ((tmp127 - (tmp171 - tmp173) / tmp5) / tmp8 / tmp5)))),
-        -(tmp41 * tmp170
-            + 2.0 * (y * (tmp6 * ((tmp127 - (tmp158 - tmp173) / tmp5) / tmp8 / tmp5)))),
-        tmp48 * tmp172 - 2.0 * (z * (tmp6 * ((tmp127 - tmp174 / tmp5) / tmp8 / tmp5))),
+        tmp9 * tmp123 - 2.0 * (tmp6 * ((tmp152 - tmp151) / tmp8 / tmp5)),
+        -(tmp53 * tmp142
+            + 2.0 * (x * (tmp6 * ((tmp123 - (tmp149 - tmp151) / tmp5) / tmp8 / tmp5)))),
+        -(tmp56 * tmp148
+            + 2.0 * (y * (tmp6 * ((tmp123 - (tmp143 - tmp151) / tmp5) / tmp8 / tmp5)))),
+        tmp59 * tmp150 - 2.0 * (z * (tmp6 * ((tmp123 - tmp152 / tmp5) / tmp8 / tmp5))),
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 7 operations (plus 0 in the prelude).

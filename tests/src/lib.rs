@@ -9,7 +9,9 @@ use std::path::PathBuf;
 
 /// Path of a metric shipped in `kernels/metrics/`.
 pub fn metric_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../kernels/metrics").join(format!("{name}.metric"))
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../kernels/metrics")
+        .join(format!("{name}.metric"))
 }
 
 /// A loaded metric with its curvature derived, and all component nodes at hand.
@@ -30,12 +32,20 @@ pub struct Derived {
 
 /// Loads and derives a shipped metric.
 pub fn derive(name: &str) -> Derived {
-    let Lowered { mut arena, metric } = load_file(&metric_path(name)).unwrap_or_else(|e| panic!("{e}"));
+    let Lowered { mut arena, metric } =
+        load_file(&metric_path(name)).unwrap_or_else(|e| panic!("{e}"));
     let curv = Curvature::derive(&mut arena, &metric);
     let riemann_up = curv.riemann_up(&mut arena);
     let ricci = curv.ricci(&mut arena);
     let kretschmann = curv.kretschmann(&mut arena);
-    Derived { arena, lowered_metric: metric, curv, riemann_up, ricci, kretschmann }
+    Derived {
+        arena,
+        lowered_metric: metric,
+        curv,
+        riemann_up,
+        ricci,
+        kretschmann,
+    }
 }
 
 /// Numeric values of a derived metric's quantities at one point.
@@ -119,11 +129,16 @@ pub struct Rng(u64);
 impl Rng {
     /// Seeded generator.
     pub fn new(seed: u64) -> Rng {
-        Rng(seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407))
+        Rng(seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407))
     }
     /// Uniform in [0, 1).
     pub fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64) / ((1u64 << 53) as f64)
     }
     /// Uniform in [lo, hi).
@@ -135,14 +150,22 @@ impl Rng {
 /// Kerr's Kretschmann scalar in terms of the spheroidal `r` and `c = cos θ`.
 pub fn kerr_kretschmann(m: f64, a: f64, r: f64, c: f64) -> f64 {
     let (a2, c2) = (a * a, c * c);
-    48.0 * m * m * (r.powi(6) - 15.0 * a2 * r.powi(4) * c2 + 15.0 * a2 * a2 * r * r * c2 * c2 - a2.powi(3) * c2.powi(3))
+    48.0 * m
+        * m
+        * (r.powi(6) - 15.0 * a2 * r.powi(4) * c2 + 15.0 * a2 * a2 * r * r * c2 * c2
+            - a2.powi(3) * c2.powi(3))
         / (r * r + a2 * c2).powi(6)
 }
 
 /// Kerr-Schild Cartesian point from spheroidal `(r, θ, φ)`: `x + i y = (r + i a) sin θ e^{iφ}`.
 pub fn ks_point(a: f64, r: f64, th: f64, ph: f64) -> [f64; 4] {
     let (s, c) = th.sin_cos();
-    [0.0, (r * ph.cos() - a * ph.sin()) * s, (r * ph.sin() + a * ph.cos()) * s, r * c]
+    [
+        0.0,
+        (r * ph.cos() - a * ph.sin()) * s,
+        (r * ph.sin() + a * ph.cos()) * s,
+        r * c,
+    ]
 }
 
 /// The Kerr-Schild `r` of a Cartesian point.

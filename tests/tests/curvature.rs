@@ -18,26 +18,52 @@ struct Point {
 /// over Boyer-Lindquist-like (r, θ, φ).
 fn points(spinning: bool, cartesian: bool, seed: u64) -> Vec<Point> {
     let mut rng = Rng::new(seed);
-    let spins = if spinning { vec![0.5, 0.9, 0.998] } else { vec![0.0] };
+    let spins = if spinning {
+        vec![0.5, 0.9, 0.998]
+    } else {
+        vec![0.0]
+    };
     let mut out = Vec::new();
     for k in 0..240 {
         let a = spins[k % spins.len()];
         let m: f64 = 1.0;
         let r_plus = m + (m * m - a * a).sqrt();
         let (label, r, th) = match k % 4 {
-            0 => ("strong field", rng.range(r_plus + 0.05, 4.0), rng.range(0.1, PI - 0.1)),
-            1 => ("inside horizon", rng.range(0.45 * r_plus, 0.97 * r_plus), rng.range(0.2, PI - 0.2)),
+            0 => (
+                "strong field",
+                rng.range(r_plus + 0.05, 4.0),
+                rng.range(0.1, PI - 0.1),
+            ),
+            1 => (
+                "inside horizon",
+                rng.range(0.45 * r_plus, 0.97 * r_plus),
+                rng.range(0.2, PI - 0.2),
+            ),
             2 => {
                 let th = rng.range(1e-7, 3e-6);
                 let th = if rng.uniform() < 0.5 { th } else { PI - th };
                 ("near axis", rng.range(0.5, 30.0), th)
             }
-            _ => ("far field", rng.range(4.0, 200.0), rng.range(0.05, PI - 0.05)),
+            _ => (
+                "far field",
+                rng.range(4.0, 200.0),
+                rng.range(0.05, PI - 0.05),
+            ),
         };
         let ph = rng.range(-PI, PI);
-        let x = if cartesian { ks_point(a, r, th, ph) } else { [0.0, r, th, ph] };
+        let x = if cartesian {
+            ks_point(a, r, th, ph)
+        } else {
+            [0.0, r, th, ph]
+        };
         let params = if spinning { vec![m, a] } else { vec![m] };
-        out.push(Point { x, params, r, cos_th: th.cos(), label });
+        out.push(Point {
+            x,
+            params,
+            r,
+            cos_th: th.cos(),
+            label,
+        });
     }
     out
 }
@@ -67,12 +93,21 @@ fn check_vacuum(name: &str, spinning: bool, cartesian: bool) {
         let v = d.values(p.x, &p.params);
         let scale = riemann_max(&v);
         let ric = max_abs(v.ricci.iter().flatten().copied());
-        assert!(scale.is_finite() && scale > 0.0, "{name}: bad Riemann at {:?}", p.x);
+        assert!(
+            scale.is_finite() && scale > 0.0,
+            "{name}: bad Riemann at {:?}",
+            p.x
+        );
         let rel = ric / scale;
         if rel > worst.0 {
             worst = (rel, p.label);
         }
-        assert!(rel < 1e-9, "{name}: Ricci/Riemann = {rel:e} at {:?} ({})", p.x, p.label);
+        assert!(
+            rel < 1e-9,
+            "{name}: Ricci/Riemann = {rel:e} at {:?} ({})",
+            p.x,
+            p.label
+        );
         if spinning || name.starts_with("schwarzschild") {
             let a = if spinning { p.params[1] } else { 0.0 };
             // Kerr-Schild points carry the spheroidal r; recompute it from x as a check.
@@ -80,7 +115,13 @@ fn check_vacuum(name: &str, spinning: bool, cartesian: bool) {
             let c = if cartesian { p.x[3] / r } else { p.cos_th };
             let k = kerr_kretschmann(p.params[0], a, r, c);
             let kr = (v.kretschmann - k).abs() / k.abs();
-            assert!(kr < 1e-10, "{name}: Kretschmann {} vs analytic {k} (rel {kr:e}) at {:?} ({})", v.kretschmann, p.x, p.label);
+            assert!(
+                kr < 1e-10,
+                "{name}: Kretschmann {} vs analytic {k} (rel {kr:e}) at {:?} ({})",
+                v.kretschmann,
+                p.x,
+                p.label
+            );
         }
     }
     eprintln!("{name}: worst Ricci/Riemann {:e} ({})", worst.0, worst.1);
@@ -93,10 +134,19 @@ fn check_exact_at(d: &Derived, p: &Point, spinning: bool) {
     // tan(θ/2) rational and close to the point's angle.
     let th = p.cos_th.acos();
     let half = (th / 2.0).tan();
-    let half_tan = if half < 1.0 { Q::new((half * 1e9).round().max(1.0) as i64, 1_000_000_000) } else { Q::new(1_000_000_000, (1e9 / half).round().max(1.0) as i64) };
+    let half_tan = if half < 1.0 {
+        Q::new((half * 1e9).round().max(1.0) as i64, 1_000_000_000)
+    } else {
+        Q::new(1_000_000_000, (1e9 / half).round().max(1.0) as i64)
+    };
     let r = rat(p.x[1]);
     let params: Vec<Q> = p.params.iter().map(|&v| rat(v)).collect();
-    let ep = metricgen_tests::ExactPoint { coords: vec![Q::zero(), r.clone(), Q::zero(), rat(p.x[3])], angle: 2, half_tan: half_tan.clone(), params: params.clone() };
+    let ep = metricgen_tests::ExactPoint {
+        coords: vec![Q::zero(), r.clone(), Q::zero(), rat(p.x[3])],
+        angle: 2,
+        half_tan: half_tan.clone(),
+        params: params.clone(),
+    };
     let mut ev = d.exact(&ep);
     for b in 0..4 {
         for e in 0..4 {
@@ -113,7 +163,11 @@ fn check_exact_at(d: &Derived, p: &Point, spinning: bool) {
     num += &Q::one();
     let c = &num * &den.pow(-1);
     let m = params[0].clone();
-    let a = if spinning { params[1].clone() } else { Q::zero() };
+    let a = if spinning {
+        params[1].clone()
+    } else {
+        Q::zero()
+    };
     let (a2, c2) = (&a * &a, &c * &c);
     let mut poly = r.pow(6);
     poly += &(&(&Q::from(-15) * &a2) * &(&r.pow(4) * &c2));
@@ -169,7 +223,10 @@ fn reissner_nordstrom_ricci_is_electrovacuum() {
             for b in 0..4 {
                 let mixed: f64 = (0..4).map(|c| v.g_inv[a][c] * v.ricci[c][b]).sum();
                 let expect = if a == b { want[a] } else { 0.0 };
-                assert!((mixed - expect).abs() < 1e-9 * scale, "R^{a}_{b} = {mixed} vs {expect} at r={r}, Q={q}");
+                assert!(
+                    (mixed - expect).abs() < 1e-9 * scale,
+                    "R^{a}_{b} = {mixed} vs {expect} at r={r}, Q={q}"
+                );
             }
         }
     }
@@ -206,8 +263,14 @@ fn kerr_newman_ricci_is_electrovacuum() {
         let want = 4.0 * q.powi(4) / sigma.powi(4);
         let scale = riemann_max(&v);
         assert!(trace.abs() < 1e-9 * scale, "Ricci scalar {trace} at r={r}");
-        assert!((sq.sqrt() - want.sqrt()).abs() < 1e-9 * scale, "R_ab R^ab = {sq} vs {want} at r={r} th={th} a={a} Q={q}");
-        assert!((sq - want).abs() < 1e-6 * want, "R_ab R^ab = {sq} vs {want} at r={r} th={th} a={a} Q={q}");
+        assert!(
+            (sq.sqrt() - want.sqrt()).abs() < 1e-9 * scale,
+            "R_ab R^ab = {sq} vs {want} at r={r} th={th} a={a} Q={q}"
+        );
+        assert!(
+            (sq - want).abs() < 1e-6 * want,
+            "R_ab R^ab = {sq} vs {want} at r={r} th={th} a={a} Q={q}"
+        );
     }
 }
 
@@ -266,7 +329,11 @@ fn christoffels_match_finite_differences() {
             let r = rng.range(2.5, 12.0);
             let th = rng.range(0.3, PI - 0.3);
             let ph = rng.range(-PI, PI);
-            let x = if cartesian { ks_point(a, r, th, ph) } else { [0.0, r, th, ph] };
+            let x = if cartesian {
+                ks_point(a, r, th, ph)
+            } else {
+                [0.0, r, th, ph]
+            };
             let params: Vec<f64> = match name {
                 "kerr_newman" => vec![1.0, a, 0.2],
                 "reissner_nordstrom" => vec![1.0, 0.4],
@@ -274,7 +341,10 @@ fn christoffels_match_finite_differences() {
                 _ => vec![1.0],
             };
             let err = check_christoffel_fd(&d, x, &params, 1e-2);
-            assert!(err < 1e-9, "{name}: Christoffel vs finite differences {err:e} at {x:?}");
+            assert!(
+                err < 1e-9,
+                "{name}: Christoffel vs finite differences {err:e} at {x:?}"
+            );
         }
     }
 }

@@ -30,7 +30,10 @@ fn truth(name: &str, func: &str, inputs: &[f64]) -> Vec<f64> {
 fn close(label: &str, got: &[f64], want: &[f64], tol: f64) {
     let scale = max_abs(want.iter().copied()).max(1e-300);
     for (i, (a, b)) in got.iter().zip(want).enumerate() {
-        assert!((a - b).abs() <= tol * scale, "{label}[{i}]: kernel {a} vs {b} (scale {scale:e})");
+        assert!(
+            (a - b).abs() <= tol * scale,
+            "{label}[{i}]: kernel {a} vs {b} (scale {scale:e})"
+        );
     }
 }
 
@@ -57,7 +60,12 @@ fn flat3(m: [[[f64; 4]; 4]; 4]) -> Vec<f64> {
 }
 
 /// Eighth-order central difference of `f` along coordinate `c`.
-fn fd<const N: usize>(f: impl Fn(&[f64; 4]) -> [f64; N], x: &[f64; 4], c: usize, h: f64) -> [f64; N] {
+fn fd<const N: usize>(
+    f: impl Fn(&[f64; 4]) -> [f64; N],
+    x: &[f64; 4],
+    c: usize,
+    h: f64,
+) -> [f64; N] {
     let w = [4.0 / 5.0, -1.0 / 5.0, 4.0 / 105.0, -1.0 / 280.0];
     let mut out = [0.0; N];
     for (k, wk) in w.iter().enumerate() {
@@ -141,13 +149,23 @@ macro_rules! check_kernels {
 
 fn kerr_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
     let a = rng.range(0.0, 0.998);
-    let x = ks_point(a, rng.range(1.5, 30.0), rng.range(0.2, 2.9), rng.range(-3.1, 3.1));
+    let x = ks_point(
+        a,
+        rng.range(1.5, 30.0),
+        rng.range(0.2, 2.9),
+        rng.range(-3.1, 3.1),
+    );
     (x, vec![1.0, a])
 }
 fn bl_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
     let a = rng.range(0.0, 0.998);
     (
-        [0.0, rng.range(2.5, 30.0), rng.range(0.2, 2.9), rng.range(-3.1, 3.1)],
+        [
+            0.0,
+            rng.range(2.5, 30.0),
+            rng.range(0.2, 2.9),
+            rng.range(-3.1, 3.1),
+        ],
         vec![1.0, a],
     )
 }
@@ -156,18 +174,47 @@ check_kernels!(kerr_kernels, "kerr", kerr, |p: &[f64]| kernels::kerr::KerrParams
 check_kernels!(kerr_bl_kernels, "kerr_bl", kerr_bl, |p: &[f64]| kernels::kerr_bl::KerrBlParams { M: p[0], a: p[1] }, bl_point, raw: [christoffel, riemann]);
 
 fn schwarzschild_ks_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
-    (ks_point(0.0, rng.range(2.5, 30.0), rng.range(0.2, 2.9), rng.range(-3.1, 3.1)), vec![1.0])
+    (
+        ks_point(
+            0.0,
+            rng.range(2.5, 30.0),
+            rng.range(0.2, 2.9),
+            rng.range(-3.1, 3.1),
+        ),
+        vec![1.0],
+    )
 }
 fn schwarzschild_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
-    ([0.0, rng.range(2.5, 30.0), rng.range(0.2, 2.9), rng.range(-3.1, 3.1)], vec![1.0])
+    (
+        [
+            0.0,
+            rng.range(2.5, 30.0),
+            rng.range(0.2, 2.9),
+            rng.range(-3.1, 3.1),
+        ],
+        vec![1.0],
+    )
 }
 fn kerr_newman_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
     let a = rng.range(0.0, 0.8);
-    let x = ks_point(a, rng.range(2.0, 30.0), rng.range(0.2, 2.9), rng.range(-3.1, 3.1));
+    let x = ks_point(
+        a,
+        rng.range(2.0, 30.0),
+        rng.range(0.2, 2.9),
+        rng.range(-3.1, 3.1),
+    );
     (x, vec![1.0, a, rng.range(0.0, 0.5)])
 }
 fn rn_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
-    ([0.0, rng.range(2.5, 30.0), rng.range(0.2, 2.9), rng.range(-3.1, 3.1)], vec![1.0, rng.range(0.0, 0.9)])
+    (
+        [
+            0.0,
+            rng.range(2.5, 30.0),
+            rng.range(0.2, 2.9),
+            rng.range(-3.1, 3.1),
+        ],
+        vec![1.0, rng.range(0.0, 0.9)],
+    )
 }
 
 check_kernels!(schwarzschild_ks_kernels, "schwarzschild_ks", schwarzschild_ks, |p: &[f64]| kernels::schwarzschild_ks::SchwarzschildKsParams { M: p[0] }, schwarzschild_ks_point, raw: [christoffel]);

@@ -24,9 +24,16 @@ fn committed_kernels_are_fresh() {
         for raw in [false, true] {
             let mut l = cas::metric::load_file(path).unwrap();
             let ks = cas::kernel::kernels(&mut l.arena, &l.metric);
-            let opts = EmitOptions { raw, raw_limit: 0, source_name: format!("{stem}.metric") };
+            let opts = EmitOptions {
+                raw,
+                raw_limit: 0,
+                source_name: format!("{stem}.metric"),
+            };
             let (text, _) = emit_file(&l.arena, &l.metric, &ks, &opts).unwrap();
-            let out = root().join("kernels/src").join(if raw { "raw" } else { "" }).join(format!("{stem}.rs"));
+            let out = root()
+                .join("kernels/src")
+                .join(if raw { "raw" } else { "" })
+                .join(format!("{stem}.rs"));
             let committed = std::fs::read_to_string(&out).unwrap_or_default();
             if committed != text {
                 if bless {
@@ -50,7 +57,17 @@ fn generation_is_deterministic() {
     let gen = || {
         let mut l = cas::metric::load_file(&path).unwrap();
         let ks = cas::kernel::kernels(&mut l.arena, &l.metric);
-        emit_file(&l.arena, &l.metric, &ks, &EmitOptions { source_name: "kerr.metric".into(), ..Default::default() }).unwrap().0
+        emit_file(
+            &l.arena,
+            &l.metric,
+            &ks,
+            &EmitOptions {
+                source_name: "kerr.metric".into(),
+                ..Default::default()
+            },
+        )
+        .unwrap()
+        .0
     };
     assert_eq!(gen(), gen());
 }

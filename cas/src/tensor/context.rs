@@ -270,7 +270,9 @@ impl Context {
         coords: Option<Vec<usize>>,
     ) -> Result<KindId, ParseError> {
         if dim == 0 {
-            return Err(decl_error(format!("index kind `{name}` must have dimension at least 1")));
+            return Err(decl_error(format!(
+                "index kind `{name}` must have dimension at least 1"
+            )));
         }
         let letters: Vec<char> = letters.chars().collect();
         for &c in &letters {

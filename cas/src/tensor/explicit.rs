@@ -254,11 +254,18 @@ pub fn expand_at(
     let mut ex = Expander::new(arena, ctx, chart);
     let mut out = Vec::with_capacity(tuples.len());
     for t in tuples {
-        let fits = t.len() == e.rank() && e.free().iter().zip(t).all(|(i, &v)| v < ctx.kind(i.kind).dim);
+        let fits = t.len() == e.rank()
+            && e.free()
+                .iter()
+                .zip(t)
+                .all(|(i, &v)| v < ctx.kind(i.kind).dim);
         if !fits {
             return Err(err(
                 e.span(),
-                format!("index tuple {t:?} does not fit the {} free indices of the expression", e.rank()),
+                format!(
+                    "index tuple {t:?} does not fit the {} free indices of the expression",
+                    e.rank()
+                ),
             ));
         }
         let mut asg = Asg::default();

@@ -335,7 +335,7 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 43 operations (plus 0 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 36 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 20] {
@@ -390,20 +390,14 @@ pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 20] {
                 / (opaque(&Q) * opaque(&Q) / (opaque(&r) * opaque(&r)) + 1.0
                     - opaque(&M) / opaque(&r) * 2.0))),
         0.0,
-        opaque(&r) * opaque(&r) * (opaque(&theta).cos() * opaque(&theta).cos())
+        opaque(&r) * opaque(&r) * (opaque(&theta).sin() * opaque(&theta).sin())
             - opaque(&theta).sin() * opaque(&theta).sin()
                 * (opaque(&r) * opaque(&r)
                     * (opaque(&Q) * opaque(&Q) / (opaque(&r) * opaque(&r)) + 1.0
-                        - opaque(&M) / opaque(&r) * 2.0))
-            - 0.5
-                * (2.0
-                    * (opaque(&r) * opaque(&r)
-                        * (opaque(&theta).cos() * opaque(&theta).cos())
-                        - opaque(&r) * opaque(&r)
-                            * (opaque(&theta).sin() * opaque(&theta).sin()))),
+                        - opaque(&M) / opaque(&r) * 2.0)),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 136 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 129 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -556,30 +550,18 @@ pub fn geodesic_deviation(
                             * (opaque(&r) * (opaque(&k1) * opaque(&k1))))
                         / (opaque(&Q) * opaque(&Q) / (opaque(&r) * opaque(&r)) + 1.0
                             - opaque(&M) / opaque(&r) * 2.0)))
-            + ((opaque(&r) * opaque(&r) * (opaque(&theta).cos() * opaque(&theta).cos())
+            + ((opaque(&r) * opaque(&r) * (opaque(&theta).sin() * opaque(&theta).sin())
                 - opaque(&theta).sin() * opaque(&theta).sin()
                     * (opaque(&r) * opaque(&r)
                         * (opaque(&Q) * opaque(&Q) / (opaque(&r) * opaque(&r)) + 1.0
-                            - opaque(&M) / opaque(&r) * 2.0))
-                - 0.5
-                    * (2.0
-                        * (opaque(&r) * opaque(&r)
-                            * (opaque(&theta).cos() * opaque(&theta).cos())
-                            - opaque(&r) * opaque(&r)
-                                * (opaque(&theta).sin() * opaque(&theta).sin()))))
+                            - opaque(&M) / opaque(&r) * 2.0)))
                 * (opaque(&j2) * (opaque(&k3) * opaque(&k3)))
                 - (opaque(&r) * opaque(&r)
-                    * (opaque(&theta).cos() * opaque(&theta).cos())
+                    * (opaque(&theta).sin() * opaque(&theta).sin())
                     - opaque(&theta).sin() * opaque(&theta).sin()
                         * (opaque(&r) * opaque(&r)
                             * (opaque(&Q) * opaque(&Q) / (opaque(&r) * opaque(&r)) + 1.0
-                                - opaque(&M) / opaque(&r) * 2.0))
-                    - 0.5
-                        * (2.0
-                            * (opaque(&r) * opaque(&r)
-                                * (opaque(&theta).cos() * opaque(&theta).cos())
-                                - opaque(&r) * opaque(&r)
-                                    * (opaque(&theta).sin() * opaque(&theta).sin()))))
+                                - opaque(&M) / opaque(&r) * 2.0)))
                     * (opaque(&j3) * (opaque(&k2) * opaque(&k3)))))
             / (opaque(&r) * opaque(&r))),
         -((0.5
@@ -622,30 +604,18 @@ pub fn geodesic_deviation(
                                 * (opaque(&r) * (opaque(&k1) * opaque(&k1)))))
                         / (opaque(&Q) * opaque(&Q) / (opaque(&r) * opaque(&r)) + 1.0
                             - opaque(&M) / opaque(&r) * 2.0)))
-            + ((opaque(&r) * opaque(&r) * (opaque(&theta).cos() * opaque(&theta).cos())
+            + ((opaque(&r) * opaque(&r) * (opaque(&theta).sin() * opaque(&theta).sin())
                 - opaque(&theta).sin() * opaque(&theta).sin()
                     * (opaque(&r) * opaque(&r)
                         * (opaque(&Q) * opaque(&Q) / (opaque(&r) * opaque(&r)) + 1.0
-                            - opaque(&M) / opaque(&r) * 2.0))
-                - 0.5
-                    * (2.0
-                        * (opaque(&r) * opaque(&r)
-                            * (opaque(&theta).cos() * opaque(&theta).cos())
-                            - opaque(&r) * opaque(&r)
-                                * (opaque(&theta).sin() * opaque(&theta).sin()))))
+                            - opaque(&M) / opaque(&r) * 2.0)))
                 * (opaque(&k2) * opaque(&k2) * opaque(&j3))
                 - (opaque(&r) * opaque(&r)
-                    * (opaque(&theta).cos() * opaque(&theta).cos())
+                    * (opaque(&theta).sin() * opaque(&theta).sin())
                     - opaque(&theta).sin() * opaque(&theta).sin()
                         * (opaque(&r) * opaque(&r)
                             * (opaque(&Q) * opaque(&Q) / (opaque(&r) * opaque(&r)) + 1.0
-                                - opaque(&M) / opaque(&r) * 2.0))
-                    - 0.5
-                        * (2.0
-                            * (opaque(&r) * opaque(&r)
-                                * (opaque(&theta).cos() * opaque(&theta).cos())
-                                - opaque(&r) * opaque(&r)
-                                    * (opaque(&theta).sin() * opaque(&theta).sin()))))
+                                - opaque(&M) / opaque(&r) * 2.0)))
                     * (opaque(&k3) * (opaque(&k2) * opaque(&j2)))))
             / (opaque(&r) * opaque(&r) * (opaque(&theta).sin() * opaque(&theta).sin()))),
     ]

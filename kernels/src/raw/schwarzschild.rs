@@ -247,7 +247,7 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 28 operations (plus 0 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 21 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &SchwarzschildParams) -> [f64; 20] {
@@ -275,17 +275,12 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildParams) -> [f64; 20] {
         -(opaque(&M) * (opaque(&theta).sin() * opaque(&theta).sin())
             / (opaque(&r) * (1.0 - 2.0 * (opaque(&M) / opaque(&r))))),
         0.0,
-        opaque(&r) * opaque(&r) * (opaque(&theta).cos() * opaque(&theta).cos())
+        opaque(&r) * opaque(&r) * (opaque(&theta).sin() * opaque(&theta).sin())
             - opaque(&theta).sin() * opaque(&theta).sin()
-                * (opaque(&r) * opaque(&r) * (1.0 - 2.0 * (opaque(&M) / opaque(&r))))
-            - 2.0
-                * (opaque(&r) * opaque(&r)
-                    * (opaque(&theta).cos() * opaque(&theta).cos())
-                    - opaque(&r) * opaque(&r)
-                        * (opaque(&theta).sin() * opaque(&theta).sin())) * 0.5,
+                * (opaque(&r) * opaque(&r) * (1.0 - 2.0 * (opaque(&M) / opaque(&r)))),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 123 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 116 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -340,28 +335,19 @@ pub fn geodesic_deviation(
                             * (opaque(&theta).sin() * opaque(&theta).sin()
                                 * (opaque(&M) * opaque(&j1)))
                             / (opaque(&r) * (1.0 - opaque(&M) / opaque(&r) * 2.0)))))),
-        -(((opaque(&r) * opaque(&r) * (opaque(&theta).cos() * opaque(&theta).cos())
+        -(((opaque(&r) * opaque(&r) * (opaque(&theta).sin() * opaque(&theta).sin())
             - opaque(&theta).sin() * opaque(&theta).sin()
-                * ((1.0 - opaque(&M) / opaque(&r) * 2.0) * (opaque(&r) * opaque(&r)))
-            - 2.0
-                * (opaque(&r) * opaque(&r)
-                    * (opaque(&theta).cos() * opaque(&theta).cos())
-                    - opaque(&r) * opaque(&r)
-                        * (opaque(&theta).sin() * opaque(&theta).sin())) * 0.5)
+                * ((1.0 - opaque(&M) / opaque(&r) * 2.0) * (opaque(&r) * opaque(&r))))
             * (opaque(&j2) * (opaque(&k3) * opaque(&k3)))
             + (opaque(&k0) * opaque(&k0)
                 * (opaque(&M) * (1.0 - opaque(&M) / opaque(&r) * 2.0) * opaque(&j2))
                 / opaque(&r)
                 + opaque(&k2) * (opaque(&j1) * (opaque(&M) * opaque(&k1)))
                     / (opaque(&r) * (1.0 - opaque(&M) / opaque(&r) * 2.0)))
-            - ((opaque(&r) * opaque(&r) * (opaque(&theta).cos() * opaque(&theta).cos())
+            - ((opaque(&r) * opaque(&r) * (opaque(&theta).sin() * opaque(&theta).sin())
                 - opaque(&theta).sin() * opaque(&theta).sin()
-                    * ((1.0 - opaque(&M) / opaque(&r) * 2.0) * (opaque(&r) * opaque(&r)))
-                - 2.0
-                    * (opaque(&r) * opaque(&r)
-                        * (opaque(&theta).cos() * opaque(&theta).cos())
-                        - opaque(&r) * opaque(&r)
-                            * (opaque(&theta).sin() * opaque(&theta).sin())) * 0.5)
+                    * ((1.0 - opaque(&M) / opaque(&r) * 2.0)
+                        * (opaque(&r) * opaque(&r))))
                 * (opaque(&j3) * (opaque(&k2) * opaque(&k3)))
                 + (opaque(&k2)
                     * (opaque(&k0)
@@ -371,14 +357,9 @@ pub fn geodesic_deviation(
                     + opaque(&M) * (opaque(&k1) * opaque(&k1)) * opaque(&j2)
                         / (opaque(&r) * (1.0 - opaque(&M) / opaque(&r) * 2.0)))))
             / (opaque(&r) * opaque(&r))),
-        -(((opaque(&r) * opaque(&r) * (opaque(&theta).cos() * opaque(&theta).cos())
+        -(((opaque(&r) * opaque(&r) * (opaque(&theta).sin() * opaque(&theta).sin())
             - opaque(&theta).sin() * opaque(&theta).sin()
-                * ((1.0 - opaque(&M) / opaque(&r) * 2.0) * (opaque(&r) * opaque(&r)))
-            - 2.0
-                * (opaque(&r) * opaque(&r)
-                    * (opaque(&theta).cos() * opaque(&theta).cos())
-                    - opaque(&r) * opaque(&r)
-                        * (opaque(&theta).sin() * opaque(&theta).sin())) * 0.5)
+                * ((1.0 - opaque(&M) / opaque(&r) * 2.0) * (opaque(&r) * opaque(&r))))
             * (opaque(&k2) * opaque(&k2) * opaque(&j3))
             + (opaque(&k0) * opaque(&k0)
                 * (opaque(&j3)
@@ -388,14 +369,10 @@ pub fn geodesic_deviation(
                     * (opaque(&theta).sin() * opaque(&theta).sin()
                         * (opaque(&j1) * (opaque(&M) * opaque(&k1))))
                     / (opaque(&r) * (1.0 - opaque(&M) / opaque(&r) * 2.0)))
-            - ((opaque(&r) * opaque(&r) * (opaque(&theta).cos() * opaque(&theta).cos())
+            - ((opaque(&r) * opaque(&r) * (opaque(&theta).sin() * opaque(&theta).sin())
                 - opaque(&theta).sin() * opaque(&theta).sin()
-                    * ((1.0 - opaque(&M) / opaque(&r) * 2.0) * (opaque(&r) * opaque(&r)))
-                - 2.0
-                    * (opaque(&r) * opaque(&r)
-                        * (opaque(&theta).cos() * opaque(&theta).cos())
-                        - opaque(&r) * opaque(&r)
-                            * (opaque(&theta).sin() * opaque(&theta).sin())) * 0.5)
+                    * ((1.0 - opaque(&M) / opaque(&r) * 2.0)
+                        * (opaque(&r) * opaque(&r))))
                 * (opaque(&k3) * (opaque(&k2) * opaque(&j2)))
                 + (opaque(&k3)
                     * (opaque(&theta).sin() * opaque(&theta).sin()
