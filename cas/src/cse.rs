@@ -423,6 +423,10 @@ impl IrGraph {
                             self.nodes[i] = Ir::Scale(&c * &d, u);
                             changed = true;
                         }
+                        Ir::Prod(_) if uses[t as usize] == 1 && self.absorb_constant(t, &c, &uses) => {
+                            self.nodes[i] = self.nodes[t as usize].clone();
+                            changed = true;
+                        }
                         Ir::Sum(k, terms) if uses[t as usize] == 1 => {
                             let terms = terms.into_iter().map(|(u, q)| (u, &q * &c)).collect();
                             self.nodes[i] = Ir::Sum(&k * &c, terms);
@@ -430,6 +434,11 @@ impl IrGraph {
                         }
                         _ => {}
                     },
+                    Ir::Sum(k, terms) if k.is_zero() && terms.len() == 1 => {
+                        let (t, q) = terms[0].clone();
+                        self.nodes[i] = if q.is_one() { self.nodes[t as usize].clone() } else { Ir::Scale(q, t) };
+                        changed = true;
+                    }
                     Ir::Sum(k, terms) => {
                         let mut nk = k.clone();
                         let mut nt: Vec<(IrId, Q)> = Vec::with_capacity(terms.len());
@@ -438,6 +447,14 @@ impl IrGraph {
                             match self.nodes[t as usize].clone() {
                                 Ir::Scale(c, u) => {
                                     nt.push((u, &q * &c));
+                                    any = true;
+                                }
+                                Ir::Prod(_)
+                                    if q.abs() != Q::one()
+                                        && uses[t as usize] == 1
+                                        && self.absorb_constant(t, &q.abs(), &uses) =>
+                                {
+                                    nt.push((t, if q.is_negative() { Q::from(-1) } else { Q::one() }));
                                     any = true;
                                 }
                                 Ir::Sum(k2, inner) if uses[t as usize] == 1 => {
@@ -485,6 +502,33 @@ impl IrGraph {
                 break;
             }
         }
+    }
+
+    /// Multiplies the single-use product `p` by `c` in place by scaling one of its factors
+    /// that is a single-use sum with exponent 1 (`2 · x (a + b) = x (2a + 2b)`), so the
+    /// constant meets the sum's own coefficients instead of costing a multiplication.
+    fn absorb_constant(&mut self, p: IrId, c: &Q, uses: &[u32]) -> bool {
+        let Ir::Prod(fs) = &self.nodes[p as usize] else { return false };
+        let target = fs
+            .iter()
+            .find(|(b, e)| *e == 1 && uses[*b as usize] == 1 && matches!(self.nodes[*b as usize], Ir::Sum(..)))
+            .map(|f| f.0);
+        let Some(b) = target else { return false };
+        let Ir::Sum(k, terms) = self.nodes[b as usize].clone() else { return false };
+        let scaled: Vec<(IrId, Q)> = terms.iter().map(|(t, q)| (*t, q * c)).collect();
+        // Worth it only if the scaled sum needs no more constant multiplications than the
+        // sum did plus the one the scale itself costs.
+        let groups = |ts: &[(IrId, Q)]| {
+            let mut mags: Vec<Q> = ts.iter().map(|x| x.1.abs()).filter(|m| !m.is_one()).collect();
+            mags.sort();
+            mags.dedup();
+            mags.len()
+        };
+        if groups(&scaled) > groups(&terms) {
+            return false;
+        }
+        self.nodes[b as usize] = Ir::Sum(&k * c, scaled);
+        true
     }
 
     /// Pulls common factors out of sums: `a x + a y + z = a (x + y) + z`.

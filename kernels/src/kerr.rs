@@ -78,7 +78,7 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
         [tmp16, tmp19, tmp20, 1.0 - 2.0 * (tmp6 * (tmp15 * tmp15))],
     ]
 }
-/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 307 operations (plus 15 in the prelude).
+/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 306 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
@@ -95,90 +95,96 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 
     let tmp8 = tmp7 * tmp7;
     let tmp9 = tmp8 * tmp8;
     let tmp10 = tmp5 + tmp9;
-    let tmp11 = tmp7 * (tmp8 - tmp6) * 4.0;
+    let tmp11 = tmp7 * (tmp8 - tmp6);
     let tmp12 = tmp9 * ((1.0 - tmp9 / tmp10 * 1.3333333333333333) / tmp11 / tmp10);
-    let tmp13 = x * (M * tmp12) * 6.0;
+    let tmp13 = x * (M * tmp12);
     let tmp14 = tmp3 + tmp8;
     let tmp15 = tmp7 * tmp8;
     let tmp16 = M * tmp15 / tmp10;
-    let tmp17 = tmp16 * (tmp7 * (1.0 + 2.0 * (tmp0 * tmp7 / tmp11)));
+    let tmp17 = tmp16 * (tmp7 * (1.0 + 0.5 * (tmp0 * tmp7 / tmp11)));
     let tmp18 = x * tmp7 + y * a;
     let tmp19 = tmp15 / tmp14;
-    let tmp20 = tmp11 / tmp16;
-    let tmp21 = x / tmp20;
+    let tmp20 = tmp16 / tmp11;
+    let tmp21 = x * tmp20;
     let tmp22 = tmp19 * tmp21;
-    let tmp23 = 2.0 * ((tmp17 + tmp18 * (tmp13 - 4.0 * tmp22)) / tmp14);
-    let tmp24 = y * tmp7 - x * a;
-    let tmp25 = tmp13 * tmp24;
-    let tmp26 = 2.0 * (tmp8 * (x * y) / tmp11);
-    let tmp27 = tmp26 - a;
-    let tmp28 = tmp19 / (tmp11 / tmp24);
-    let tmp29 = x * tmp28;
-    let tmp30 = tmp16 * (tmp29 - 0.25 * tmp27);
-    let tmp31 = 2.0 * ((tmp25 - 4.0 * tmp30) / tmp14);
+    let tmp23 = (tmp17 + tmp18 * (tmp13 * 1.5 - tmp22)) / tmp14 * 2.0;
+    let tmp24 = 0.5 * (tmp8 * (x * y) / tmp11);
+    let tmp25 = tmp24 - a;
+    let tmp26 = y * tmp7 - x * a;
+    let tmp27 = tmp19 * (tmp26 / tmp11);
+    let tmp28 = x * tmp27;
+    let tmp29 = tmp28 - tmp25;
+    let tmp30 = 1.5 * (tmp13 * tmp26);
+    let tmp31 = 2.0 * ((tmp30 - tmp16 * tmp29) / tmp14);
     let tmp32 = tmp13 / tmp7;
-    let tmp33 = -(4.0 * (z * (tmp21 - 0.5 * tmp32)));
+    let tmp33 = z * (3.0 * tmp32 - tmp21);
     let tmp34 = tmp14 * tmp14;
     let tmp35 = 2.0
-        * ((tmp17 * tmp24 + tmp18 * (tmp25 - 8.0 * (tmp16 * (tmp29 - tmp27 * 0.125))))
-            / tmp34);
+        * ((tmp17 * tmp26 + tmp18 * (tmp30 - tmp16 * (2.0 * tmp28 - tmp25))) / tmp34);
     let tmp36 = (1.0 + 2.0 * (tmp8 / tmp14)) / tmp11;
     let tmp37 = tmp16 * tmp36;
     let tmp38 = 2.0
-        * (z * ((tmp17 / tmp7 + tmp18 * (tmp32 - 2.0 * (x * tmp37))) / tmp14));
-    let tmp39 = tmp7 / tmp24;
-    let tmp40 = tmp24 * tmp36;
+        * (z * ((tmp17 / tmp7 + tmp18 * (1.5 * tmp32 - 0.5 * (x * tmp37))) / tmp14));
+    let tmp39 = tmp26 * tmp36;
+    let tmp40 = tmp7 / tmp26;
     let tmp41 = 2.0
-        * (z * ((tmp13 / tmp39 + tmp16 * (tmp27 / tmp7 - 2.0 * (x * tmp40))) / tmp14));
-    let tmp42 = 6.0 * (M * (y * tmp12));
-    let tmp43 = tmp16 * (a + tmp26);
-    let tmp44 = y / tmp20;
+        * (z
+            * ((tmp16 * (tmp25 / tmp7 - 0.5 * (x * tmp39)) + 1.5 * (tmp13 / tmp40))
+                / tmp14));
+    let tmp42 = M * (y * tmp12);
+    let tmp43 = tmp16 * (a + tmp24);
+    let tmp44 = y * tmp20;
     let tmp45 = tmp19 * tmp44;
-    let tmp46 = 2.0 * ((tmp43 + tmp18 * (tmp42 - 4.0 * tmp45)) / tmp14);
-    let tmp47 = tmp24 * tmp42;
-    let tmp48 = tmp7 * (1.0 + 2.0 * (tmp1 * tmp7 / tmp11));
-    let tmp49 = y * tmp28;
-    let tmp50 = tmp16 * (tmp49 - 0.25 * tmp48);
-    let tmp51 = 2.0 * ((tmp47 - 4.0 * tmp50) / tmp14);
+    let tmp46 = 2.0 * ((tmp43 + tmp18 * (1.5 * tmp42 - tmp45)) / tmp14);
+    let tmp47 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp7 / tmp11));
+    let tmp48 = y * tmp27;
+    let tmp49 = tmp48 - tmp47;
+    let tmp50 = 1.5 * (tmp26 * tmp42);
+    let tmp51 = 2.0 * ((tmp50 - tmp16 * tmp49) / tmp14);
     let tmp52 = tmp42 / tmp7;
-    let tmp53 = -(4.0 * (z * (tmp44 - 0.5 * tmp52)));
+    let tmp53 = z * (3.0 * tmp52 - tmp44);
     let tmp54 = 2.0
-        * ((tmp24 * tmp43 + tmp18 * (tmp47 - 8.0 * (tmp16 * (tmp49 - 0.125 * tmp48))))
-            / tmp34);
+        * ((tmp26 * tmp43 + tmp18 * (tmp50 - tmp16 * (2.0 * tmp48 - tmp47))) / tmp34);
     let tmp55 = 2.0
-        * (z * ((tmp43 / tmp7 + tmp18 * (tmp52 - 2.0 * (y * tmp37))) / tmp14));
+        * (z * ((tmp43 / tmp7 + tmp18 * (1.5 * tmp52 - 0.5 * (y * tmp37))) / tmp14));
     let tmp56 = 2.0
-        * (z * ((tmp42 / tmp39 + tmp16 * (tmp48 / tmp7 - 2.0 * (y * tmp40))) / tmp14));
-    let tmp57 = 2.0 * (z * tmp14);
+        * (z
+            * ((tmp16 * (tmp47 / tmp7 - 0.5 * (y * tmp39)) + 1.5 * (tmp42 / tmp40))
+                / tmp14));
+    let tmp57 = z * tmp14;
     let tmp58 = M
         * (tmp8
-            * ((tmp7 * (2.0 * (z * tmp3) + 4.0 * (tmp15 * tmp57 / tmp11)) / tmp10
-                * 0.3333333333333333 - tmp57 / tmp11) / tmp10)) * 3.0;
-    let tmp59 = tmp21 * tmp57;
-    let tmp60 = tmp7 / tmp14;
-    let tmp61 = tmp57 / tmp20;
-    let tmp62 = tmp60 * tmp61;
-    let tmp63 = -(2.0 * ((tmp18 * (tmp58 + 2.0 * tmp62) - tmp59) / tmp14));
-    let tmp64 = tmp24 * tmp58;
-    let tmp65 = tmp24 * tmp60;
-    let tmp66 = tmp16 * (tmp57 * ((tmp65 - y * 0.5) / tmp11));
-    let tmp67 = -(2.0 * ((tmp64 + 2.0 * tmp66) / tmp14));
-    let tmp68 = 1.0 / (tmp7 / tmp61);
-    let tmp69 = 2.0 * ((tmp16 - z * (tmp58 + tmp68)) / tmp7);
-    let tmp70 = -(2.0
-        * ((tmp18 * (tmp64 + 4.0 * (tmp16 * (tmp57 * ((tmp65 - y * 0.25) / tmp11))))
-            - tmp24 * tmp59) / tmp34));
-    let tmp71 = 1.0 / tmp8 + 2.0 * (1.0 / tmp14);
-    let tmp72 = 2.0
+            * ((tmp7 * ((z * tmp3 + tmp15 * tmp57 / tmp11) * 0.6666666666666666) / tmp10
+                - 0.5 * (tmp57 / tmp11)) / tmp10));
+    let tmp59 = tmp7 / tmp14;
+    let tmp60 = tmp20 * tmp57;
+    let tmp61 = tmp59 * tmp60;
+    let tmp62 = 3.0 * tmp58;
+    let tmp63 = tmp21 * tmp57;
+    let tmp64 = (tmp63 - 2.0 * (tmp18 * (tmp61 + tmp62))) / tmp14;
+    let tmp65 = tmp26 * tmp58;
+    let tmp66 = tmp26 * tmp59;
+    let tmp67 = tmp16 * (tmp57 * ((tmp66 - y * 0.5) / tmp11));
+    let tmp68 = 3.0 * tmp65;
+    let tmp69 = -(2.0 * ((tmp67 + tmp68) / tmp14));
+    let tmp70 = 0.5 * (1.0 / (tmp7 / tmp60));
+    let tmp71 = 2.0 * ((tmp16 - z * (tmp62 + tmp70)) / tmp7);
+    let tmp72 = 1.5 * tmp58;
+    let tmp73 = (tmp26 * tmp63
+        - tmp18 * (6.0 * tmp65 + 4.0 * (tmp16 * (tmp57 * ((tmp66 - y * 0.25) / tmp11)))))
+        / tmp34;
+    let tmp74 = 1.0 / tmp8 + 2.0 * (1.0 / tmp14);
+    let tmp75 = 2.0
         * ((tmp16 * tmp18 / tmp7
             - z
-                * (tmp18 * (tmp58 / tmp7 + tmp16 * (tmp57 * (tmp71 / tmp11)))
-                    - tmp59 / tmp7)) / tmp14);
-    let tmp73 = 2.0
-        * ((tmp16 / tmp39
+                * (tmp18
+                    * (3.0 * (tmp58 / tmp7) + 0.5 * (tmp16 * (tmp57 * (tmp74 / tmp11))))
+                    - 0.5 * (tmp63 / tmp7))) / tmp14);
+    let tmp76 = 2.0
+        * ((tmp16 / tmp40
             + z
-                * (tmp16 * (tmp57 * ((y / tmp7 - tmp24 * tmp71) / tmp11))
-                    - tmp58 / tmp39)) / tmp14);
+                * (0.5 * (tmp16 * (tmp57 * ((y / tmp7 - tmp26 * tmp74) / tmp11)))
+                    - 3.0 * (tmp58 / tmp40))) / tmp14);
     [
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -187,52 +193,61 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [tmp13 * 2.0, tmp23, tmp31, tmp33],
+            [tmp13 * 3.0, tmp23, tmp31, tmp33],
             [
                 tmp23,
-                4.0
-                    * (tmp18
-                        * ((tmp17 + 0.5 * (tmp18 * (tmp13 - tmp22 * 8.0))) / tmp34)),
+                tmp18 * ((tmp17 + tmp18 * (tmp13 * 0.75 - tmp22)) / tmp34) * 4.0,
                 tmp35,
                 tmp38,
             ],
-            [tmp31, tmp35, 2.0 * (tmp24 * ((tmp25 - tmp30 * 8.0) / tmp34)), tmp41],
-            [tmp33, tmp38, tmp41, -(8.0 * (tmp2 * ((tmp21 - 0.25 * tmp32) / tmp7)))],
+            [
+                tmp31,
+                tmp35,
+                2.0 * (tmp26 * ((tmp30 - tmp16 * (2.0 * tmp29)) / tmp34)),
+                tmp41,
+            ],
+            [
+                tmp33,
+                tmp38,
+                tmp41,
+                -(tmp2 * ((0.25 * tmp21 - tmp32 * 0.375) / tmp7) * 8.0),
+            ],
         ],
         [
-            [2.0 * tmp42, tmp46, tmp51, tmp53],
+            [3.0 * tmp42, tmp46, tmp51, tmp53],
             [
                 tmp46,
-                4.0
-                    * (tmp18
-                        * ((tmp43 + 0.5 * (tmp18 * (tmp42 - 8.0 * tmp45))) / tmp34)),
+                4.0 * (tmp18 * ((tmp43 + tmp18 * (0.75 * tmp42 - tmp45)) / tmp34)),
                 tmp54,
                 tmp55,
             ],
-            [tmp51, tmp54, 2.0 * (tmp24 * ((tmp47 - 8.0 * tmp50) / tmp34)), tmp56],
-            [tmp53, tmp55, tmp56, -(8.0 * (tmp2 * ((tmp44 - 0.25 * tmp52) / tmp7)))],
+            [
+                tmp51,
+                tmp54,
+                2.0 * (tmp26 * ((tmp50 - tmp16 * (2.0 * tmp49)) / tmp34)),
+                tmp56,
+            ],
+            [
+                tmp53,
+                tmp55,
+                tmp56,
+                -(8.0 * (tmp2 * ((0.25 * tmp44 - 0.375 * tmp52) / tmp7))),
+            ],
         ],
         [
-            [-(2.0 * tmp58), tmp63, tmp67, tmp69],
+            [-(tmp58 * 6.0), tmp64, tmp69, tmp71],
             [
-                tmp63,
-                -(4.0
-                    * (tmp18
-                        * ((0.5 * (tmp18 * (tmp58 + 4.0 * tmp62)) - tmp59) / tmp34))),
-                tmp70,
-                tmp72,
-            ],
-            [tmp67, tmp70, -(2.0 * (tmp24 * ((tmp64 + 4.0 * tmp66) / tmp34))), tmp73],
-            [
-                tmp69,
-                tmp72,
+                tmp64,
+                -(4.0 * (tmp18 * ((tmp18 * (tmp61 + tmp72) - 0.5 * tmp63) / tmp34))),
                 tmp73,
-                4.0 * (z * ((tmp16 - z * (tmp68 + 0.5 * tmp58)) / tmp8)),
+                tmp75,
             ],
+            [tmp69, tmp73, -(2.0 * (tmp26 * ((tmp68 + 2.0 * tmp67) / tmp34))), tmp76],
+            [tmp71, tmp75, tmp76, 4.0 * (z * ((tmp16 - z * (tmp70 + tmp72)) / tmp8))],
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 605 operations (plus 15 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 589 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
@@ -251,222 +266,212 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let tmp10 = tmp8 * tmp8;
     let tmp11 = tmp5 + tmp10;
     let tmp12 = M * tmp9 / tmp11;
-    let tmp13 = tmp7 * (tmp8 - tmp6) * 4.0;
-    let tmp14 = tmp3 + tmp8;
-    let tmp15 = z * tmp14 * 2.0;
-    let tmp16 = tmp9 / tmp13;
-    let tmp17 = M
+    let tmp13 = tmp3 + tmp8;
+    let tmp14 = x * tmp7 + y * a;
+    let tmp15 = tmp7 * (tmp8 - tmp6);
+    let tmp16 = tmp10 * ((1.0 - tmp10 / tmp11 * 1.3333333333333333) / tmp15 / tmp11);
+    let tmp17 = M * (x * tmp16);
+    let tmp18 = tmp14 * tmp17;
+    let tmp19 = y * tmp7 - x * a;
+    let tmp20 = M * (y * tmp16);
+    let tmp21 = tmp19 * tmp20;
+    let tmp22 = z * tmp13;
+    let tmp23 = tmp9 / tmp15;
+    let tmp24 = M
         * (tmp8
-            * ((tmp7 * (2.0 * (z * tmp3) + 4.0 * (tmp15 * tmp16)) / tmp11
-                * 0.3333333333333333 - tmp15 / tmp13) / tmp11)) * 3.0;
-    let tmp18 = z / tmp7;
-    let tmp19 = x * tmp7 + y * a;
-    let tmp20 = tmp10 * ((1.0 - tmp10 / tmp11 * 1.3333333333333333) / tmp13 / tmp11);
-    let tmp21 = M * (x * tmp20) * 6.0;
-    let tmp22 = tmp19 * tmp21;
-    let tmp23 = y * tmp7 - x * a;
-    let tmp24 = 6.0 * (M * (y * tmp20));
-    let tmp25 = tmp23 * tmp24;
-    let tmp26 = (tmp22 + tmp25) / tmp14 - tmp17 * tmp18;
-    let tmp27 = tmp21 * tmp23;
-    let tmp28 = tmp19 * tmp24;
-    let tmp29 = x * tmp23;
-    let tmp30 = y * tmp19;
-    let tmp31 = tmp29 - tmp30;
-    let tmp32 = 2.0 * (tmp8 * (x * y) / tmp13);
-    let tmp33 = tmp32 - a;
-    let tmp34 = a + tmp32;
-    let tmp35 = tmp33 - tmp34;
-    let tmp36 = 2.0
-        * ((tmp27 + tmp12 * (tmp35 - 4.0 * (tmp9 * (tmp31 / tmp13 / tmp14))) - tmp28)
-            / tmp14);
-    let tmp37 = tmp14 / tmp23;
-    let tmp38 = tmp14 * tmp14;
-    let tmp39 = tmp7 / tmp38;
-    let tmp40 = tmp15 * tmp19;
-    let tmp41 = tmp39 * tmp40;
-    let tmp42 = 0.5 * (tmp15 / tmp14);
-    let tmp43 = z + tmp42;
-    let tmp44 = tmp18 * tmp21;
-    let tmp45 = tmp19 / tmp14;
-    let tmp46 = tmp17 * tmp45;
-    let tmp47 = 4.0 * (tmp12 * ((x * tmp43 - tmp41) / tmp13));
-    let tmp48 = 2.0 * (tmp44 + tmp46);
-    let tmp49 = tmp48 - tmp47;
-    let tmp50 = 0.5 * (tmp36 / tmp37 + tmp18 * tmp49) - tmp21;
-    let tmp51 = 2.0 * (tmp12 * tmp50) - tmp21;
-    let tmp52 = tmp39 * (tmp15 * tmp23);
-    let tmp53 = tmp18 * tmp24;
-    let tmp54 = tmp17 / tmp37;
-    let tmp55 = 4.0 * (tmp12 * ((y * tmp43 - tmp52) / tmp13));
-    let tmp56 = 2.0 * (tmp53 + tmp54);
-    let tmp57 = tmp56 - tmp55;
-    let tmp58 = 0.5 * (tmp18 * tmp57 - tmp36 * tmp45) - tmp24;
-    let tmp59 = 2.0 * (tmp12 * tmp58) - tmp24;
-    let tmp60 = tmp47 - tmp48;
-    let tmp61 = tmp55 - tmp56;
-    let tmp62 = tmp17 + 0.5 * ((tmp19 * tmp60 + tmp23 * tmp61) / tmp14);
-    let tmp63 = tmp17 + 2.0 * (tmp12 * tmp62);
-    let tmp64 = tmp7 / tmp13;
-    let tmp65 = tmp7 * (1.0 + 2.0 * (tmp0 * tmp64));
-    let tmp66 = tmp16 * tmp45;
-    let tmp67 = tmp12 * (tmp65 - 4.0 * (x * tmp66));
-    let tmp68 = 4.0 * ((tmp22 + tmp67) / tmp14);
-    let tmp69 = tmp17 * tmp19;
-    let tmp70 = 2.0
-        * (tmp19
-            * ((2.0 * (tmp12 * (tmp15 * ((x - 2.0 * (tmp7 * tmp45)) / tmp13))) - tmp69)
-                / tmp38));
-    let tmp71 = (1.0 + 2.0 * (tmp8 / tmp14)) / tmp13;
-    let tmp72 = 4.0
-        * (z
-            * ((tmp22 / tmp7 + tmp12 * (tmp65 / tmp7 - 2.0 * (x * (tmp19 * tmp71))))
-                / tmp14)) - tmp70;
-    let tmp73 = 2.0 * (tmp19 * ((tmp22 + 2.0 * tmp67) / tmp38));
-    let tmp74 = 2.0
-        * (tmp19 * ((tmp28 + 2.0 * (tmp12 * (tmp34 - 4.0 * (y * tmp66)))) / tmp38));
-    let tmp75 = tmp37 / tmp16;
-    let tmp76 = x / tmp75;
-    let tmp77 = 4.0
-        * ((tmp22 * tmp23
-            + tmp12 * (tmp23 * tmp65 - tmp19 * (tmp76 - tmp33 * 0.125) * 8.0)) / tmp38)
-        - tmp74;
-    let tmp78 = 0.5 * (tmp18 * tmp72 + (tmp19 * tmp73 + tmp23 * tmp77) / tmp14 - tmp68);
-    let tmp79 = tmp29 + tmp30;
-    let tmp80 = tmp33 + tmp34;
-    let tmp81 = tmp27 + tmp28;
-    let tmp82 = 2.0
-        * ((tmp12 * (tmp80 - 4.0 * (tmp9 * (tmp79 / tmp13 / tmp14))) + tmp81) / tmp14);
-    let tmp83 = tmp19 * tmp54;
-    let tmp84 = 1.0 / (tmp37 / tmp40);
-    let tmp85 = 0.25 * (tmp15 * tmp79);
-    let tmp86 = 2.0
-        * ((4.0
-            * (tmp12
-                * (((tmp7 * (z * (tmp7 * tmp79) - tmp84) + tmp85) / tmp14
-                    + 0.5 * (z * tmp79)) / tmp13 - 0.25 * (z * (tmp80 / tmp7))))
-            - (tmp83 + z * (tmp81 / tmp7))) / tmp14);
-    let tmp87 = 2.0
-        * (tmp23 * ((tmp27 - 8.0 * (tmp12 * (tmp76 - 0.25 * tmp33))) / tmp38));
-    let tmp88 = 0.5 * ((tmp19 * tmp74 + tmp23 * tmp87) / tmp14 - tmp18 * tmp86 - tmp82);
-    let tmp89 = 2.0 * (tmp12 * tmp88) - 0.5 * tmp82;
-    let tmp90 = z - tmp42;
-    let tmp91 = 2.0 * (tmp44 - tmp46) - 4.0 * (tmp12 * ((tmp41 + x * tmp90) / tmp13));
-    let tmp92 = tmp12 / tmp13;
-    let tmp93 = 8.0 * (tmp2 * ((x * tmp92 - 0.25 * (tmp21 / tmp7)) / tmp7));
-    let tmp94 = z * (tmp7 * tmp31);
-    let tmp95 = 0.5 * (z * tmp31);
-    let tmp96 = 0.25 * (z * (tmp35 / tmp7));
-    let tmp97 = z * ((tmp27 - tmp28) / tmp7);
-    let tmp98 = 2.0
-        * ((tmp97 - tmp83
-            + 4.0
-                * (tmp12
-                    * (((tmp85 - tmp7 * (tmp84 + tmp94)) / tmp14 - tmp95) / tmp13
-                        + tmp96))) / tmp14);
-    let tmp99 = 0.5 * ((tmp19 * tmp70 + tmp23 * tmp98) / tmp14 - tmp18 * tmp93 - tmp91);
-    let tmp100 = 2.0 * (tmp12 * tmp99) - 0.5 * tmp91;
-    let tmp101 = tmp7 * (1.0 + 2.0 * (tmp1 * tmp64));
-    let tmp102 = y / tmp75;
-    let tmp103 = tmp12 * (tmp102 - 0.25 * tmp101);
-    let tmp104 = 4.0 * ((tmp25 - 4.0 * tmp103) / tmp14);
-    let tmp105 = 2.0
-        * (tmp23
-            * ((tmp17 * tmp23
-                + 4.0 * (tmp12 * (tmp15 * ((tmp7 / tmp37 - y * 0.5) / tmp13))))
-                / tmp38));
-    let tmp106 = tmp7 / tmp23;
-    let tmp107 = tmp105
+            * ((tmp7 * ((z * tmp3 + tmp22 * tmp23) * 0.6666666666666666) / tmp11
+                - 0.5 * (tmp22 / tmp15)) / tmp11));
+    let tmp25 = z / tmp7;
+    let tmp26 = tmp24 * tmp25 * 3.0 - (tmp18 + tmp21) * 1.5 / tmp13;
+    let tmp27 = tmp22 / tmp13;
+    let tmp28 = z + tmp27;
+    let tmp29 = tmp13 * tmp13;
+    let tmp30 = tmp7 / tmp29;
+    let tmp31 = tmp14 * tmp22;
+    let tmp32 = 2.0 * (tmp30 * tmp31);
+    let tmp33 = tmp12 * ((x * tmp28 - tmp32) / tmp15);
+    let tmp34 = tmp14 / tmp13;
+    let tmp35 = tmp24 * tmp34;
+    let tmp36 = tmp17 * tmp25;
+    let tmp37 = (tmp35 + 0.5 * tmp36) * 6.0;
+    let tmp38 = tmp37 - tmp33;
+    let tmp39 = x * tmp19;
+    let tmp40 = y * tmp14;
+    let tmp41 = tmp39 - tmp40;
+    let tmp42 = 0.5 * (tmp8 * (x * y) / tmp15);
+    let tmp43 = tmp42 - a;
+    let tmp44 = a + tmp42;
+    let tmp45 = tmp43 - tmp44;
+    let tmp46 = tmp17 * tmp19;
+    let tmp47 = tmp14 * tmp20;
+    let tmp48 = 1.5 * (tmp46 - tmp47);
+    let tmp49 = (tmp12 * (tmp45 - tmp9 * (tmp41 / tmp15 / tmp13)) + tmp48) / tmp13;
+    let tmp50 = tmp13 / tmp19;
+    let tmp51 = tmp17 * 1.5;
+    let tmp52 = tmp49 / tmp50 + 0.5 * (tmp25 * tmp38) - tmp51;
+    let tmp53 = 2.0 * (tmp12 * tmp52) - tmp51;
+    let tmp54 = 2.0 * (tmp30 * (tmp19 * tmp22));
+    let tmp55 = tmp12 * ((y * tmp28 - tmp54) / tmp15);
+    let tmp56 = tmp24 / tmp50;
+    let tmp57 = tmp20 * tmp25;
+    let tmp58 = 6.0 * (tmp56 + 0.5 * tmp57);
+    let tmp59 = tmp58 - tmp55;
+    let tmp60 = tmp20 * 1.5;
+    let tmp61 = 0.5 * (tmp25 * tmp59) - tmp34 * tmp49 - tmp60;
+    let tmp62 = 2.0 * (tmp12 * tmp61) - tmp60;
+    let tmp63 = tmp33 - tmp37;
+    let tmp64 = tmp55 - tmp58;
+    let tmp65 = tmp24 * 3.0;
+    let tmp66 = tmp65 + 0.5 * ((tmp14 * tmp63 + tmp19 * tmp64) / tmp13);
+    let tmp67 = tmp65 + 2.0 * (tmp12 * tmp66);
+    let tmp68 = tmp14 * tmp24;
+    let tmp69 = tmp14
+        * ((tmp12 * (tmp22 * ((x - 2.0 * (tmp7 * tmp34)) / tmp15)) - 3.0 * tmp68)
+            / tmp29);
+    let tmp70 = tmp7 / tmp15;
+    let tmp71 = tmp7 * (1.0 + 0.5 * (tmp0 * tmp70));
+    let tmp72 = (1.0 + 2.0 * (tmp8 / tmp13)) / tmp15;
+    let tmp73 = z
+        * ((tmp12 * (tmp71 / tmp7 - 0.5 * (x * (tmp14 * tmp72))) + 1.5 * (tmp18 / tmp7))
+            / tmp13) * 4.0 - 2.0 * tmp69;
+    let tmp74 = tmp23 * tmp34;
+    let tmp75 = tmp12 * (tmp71 - x * tmp74);
+    let tmp76 = tmp18 * 1.5;
+    let tmp77 = (tmp75 + tmp76) / tmp13;
+    let tmp78 = tmp14 * ((2.0 * (tmp12 * (tmp44 - y * tmp74)) + 1.5 * tmp47) / tmp29);
+    let tmp79 = tmp50 / tmp23;
+    let tmp80 = x / tmp79;
+    let tmp81 = 4.0
+        * ((tmp12 * (tmp19 * tmp71 - tmp14 * (2.0 * tmp80 - tmp43))
+            + 1.5 * (tmp18 * tmp19)) / tmp29) - 2.0 * tmp78;
+    let tmp82 = tmp14 * ((tmp76 + 2.0 * tmp75) / tmp29);
+    let tmp83 = (tmp14 * tmp82 + 0.5 * (tmp19 * tmp81)) / tmp13 + 0.5 * (tmp25 * tmp73)
+        - 2.0 * tmp77;
+    let tmp84 = tmp39 + tmp40;
+    let tmp85 = tmp43 + tmp44;
+    let tmp86 = 1.5 * (tmp46 + tmp47);
+    let tmp87 = (tmp12 * (tmp85 - tmp9 * (tmp84 / tmp15 / tmp13)) + tmp86) / tmp13;
+    let tmp88 = tmp19 * ((1.5 * tmp46 - tmp12 * (2.0 * (tmp80 - tmp43))) / tmp29);
+    let tmp89 = 2.0 * (1.0 / (tmp50 / tmp31));
+    let tmp90 = 0.5 * (tmp22 * tmp84);
+    let tmp91 = 3.0 * (tmp14 * tmp56);
+    let tmp92 = (tmp12
+        * (((tmp7 * (z * (tmp7 * tmp84) - tmp89) + tmp90) / tmp13 + 0.5 * (z * tmp84))
+            / tmp15 - z * (tmp85 / tmp7)) - z * (tmp86 / tmp7) - tmp91) / tmp13;
+    let tmp93 = (tmp14 * tmp78 + tmp19 * tmp88) / tmp13 - (tmp87 + tmp25 * tmp92);
+    let tmp94 = 2.0 * (tmp12 * tmp93) - tmp87;
+    let tmp95 = z - tmp27;
+    let tmp96 = z * (tmp45 / tmp7);
+    let tmp97 = z * (tmp7 * tmp41);
+    let tmp98 = 0.5 * (z * tmp41);
+    let tmp99 = z * (tmp48 / tmp7);
+    let tmp100 = (tmp12
+        * (tmp96 + ((tmp90 - tmp7 * (tmp89 + tmp97)) / tmp13 - tmp98) / tmp15) + tmp99
+        - tmp91) / tmp13;
+    let tmp101 = tmp12 / tmp15;
+    let tmp102 = tmp2 * ((0.25 * (x * tmp101) - tmp17 / tmp7 * 0.375) / tmp7);
+    let tmp103 = 0.5
+        * (3.0 * tmp36 - tmp12 * ((tmp32 + x * tmp95) / tmp15) - tmp35 * 6.0);
+    let tmp104 = (tmp14 * tmp69 + tmp19 * tmp100) / tmp13 - tmp103
+        - 4.0 * (tmp25 * tmp102);
+    let tmp105 = 2.0 * (tmp12 * tmp104) - tmp103;
+    let tmp106 = tmp19
+        * ((3.0 * (tmp19 * tmp24)
+            + 2.0 * (tmp12 * (tmp22 * ((tmp7 / tmp50 - y * 0.5) / tmp15)))) / tmp29);
+    let tmp107 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp70));
+    let tmp108 = tmp7 / tmp19;
+    let tmp109 = 2.0 * tmp106
         + 4.0
             * (z
-                * ((tmp24 / tmp106
-                    + tmp12 * (tmp101 / tmp7 - 2.0 * (y * (tmp23 * tmp71)))) / tmp14));
-    let tmp108 = 4.0
-        * ((tmp24 * (tmp19 * tmp23)
-            + tmp12 * (tmp23 * tmp34 - 8.0 * (tmp19 * (tmp102 - 0.125 * tmp101))))
-            / tmp38) - tmp87;
-    let tmp109 = 2.0 * (tmp23 * ((tmp25 - 8.0 * tmp103) / tmp38));
-    let tmp110 = 0.5
-        * (tmp18 * tmp107 + (tmp19 * tmp108 + tmp23 * tmp109) / tmp14 - tmp104);
-    let tmp111 = 2.0 * (tmp53 - tmp54) - 4.0 * (tmp12 * ((tmp52 + y * tmp90) / tmp13));
-    let tmp112 = 8.0 * (tmp2 * ((y * tmp92 - 0.25 * (tmp24 / tmp7)) / tmp7));
-    let tmp113 = 2.0
-        * ((4.0
-            * (tmp12
-                * ((tmp95 + (tmp85 + tmp7 * (tmp94 - tmp84)) / tmp14) / tmp13 - tmp96))
-            - (tmp83 + tmp97)) / tmp14);
-    let tmp114 = 0.5
-        * ((tmp19 * tmp113 - tmp23 * tmp105) / tmp14 - tmp18 * tmp112 - tmp111);
-    let tmp115 = 2.0 * (tmp12 * tmp114) - 0.5 * tmp111;
-    let tmp116 = tmp92 / (tmp7 / tmp15);
-    let tmp117 = 4.0 * ((tmp12 - z * (tmp17 + tmp116)) / tmp7);
-    let tmp118 = 4.0 * (z * ((tmp12 - z * (tmp116 + 0.5 * tmp17)) / tmp8));
-    let tmp119 = tmp12 * tmp19;
-    let tmp120 = 1.0 / tmp8 + 2.0 * (1.0 / tmp14);
-    let tmp121 = tmp93
+                * ((tmp12 * (tmp107 / tmp7 - 0.5 * (y * (tmp19 * tmp72)))
+                    + 1.5 * (tmp20 / tmp108)) / tmp13));
+    let tmp110 = y / tmp79;
+    let tmp111 = tmp110 - tmp107;
+    let tmp112 = tmp21 * 1.5;
+    let tmp113 = (tmp112 - tmp12 * tmp111) / tmp13;
+    let tmp114 = 4.0
+        * ((tmp12 * (tmp19 * tmp44 - tmp14 * (2.0 * tmp110 - tmp107))
+            + 1.5 * (tmp20 * (tmp14 * tmp19))) / tmp29) - 2.0 * tmp88;
+    let tmp115 = tmp19 * ((tmp112 - tmp12 * (2.0 * tmp111)) / tmp29);
+    let tmp116 = (tmp19 * tmp115 + 0.5 * (tmp14 * tmp114)) / tmp13
+        + 0.5 * (tmp25 * tmp109) - 2.0 * tmp113;
+    let tmp117 = (tmp12
+        * ((tmp98 + (tmp90 + tmp7 * (tmp97 - tmp89)) / tmp13) / tmp15 - tmp96) - tmp99
+        - tmp91) / tmp13;
+    let tmp118 = tmp2 * ((0.25 * (y * tmp101) - 0.375 * (tmp20 / tmp7)) / tmp7);
+    let tmp119 = 0.5
+        * (3.0 * tmp57 - tmp12 * ((tmp54 + y * tmp95) / tmp15) - 6.0 * tmp56);
+    let tmp120 = (tmp14 * tmp117 - tmp19 * tmp106) / tmp13 - tmp119
+        - 4.0 * (tmp25 * tmp118);
+    let tmp121 = 2.0 * (tmp12 * tmp120) - tmp119;
+    let tmp122 = 0.5 * (tmp101 / (tmp7 / tmp22));
+    let tmp123 = (tmp12 - z * (tmp65 + tmp122)) / tmp7;
+    let tmp124 = tmp12 * tmp14;
+    let tmp125 = 1.0 / tmp8 + 2.0 * (1.0 / tmp13);
+    let tmp126 = tmp102 * 8.0
         + 4.0
-            * ((tmp119 / tmp7
+            * ((tmp124 / tmp7
                 + z
-                    * (tmp12 * (tmp15 * ((x / tmp7 - tmp19 * tmp120) / tmp13))
-                        - tmp69 / tmp7)) / tmp14);
-    let tmp122 = tmp112
+                    * (0.5 * (tmp12 * (tmp22 * ((x / tmp7 - tmp14 * tmp125) / tmp15)))
+                        - 3.0 * (tmp68 / tmp7))) / tmp13);
+    let tmp127 = tmp118 * 8.0
         + 4.0
-            * ((tmp12 / tmp106
+            * ((tmp12 / tmp108
                 + z
-                    * (tmp12 * (tmp15 * ((y / tmp7 - tmp23 * tmp120) / tmp13))
-                        - tmp17 / tmp106)) / tmp14);
-    let tmp123 = 0.5
-        * (tmp18 * tmp118 + (tmp19 * tmp121 + tmp23 * tmp122) / tmp14 - tmp117);
-    let tmp124 = tmp14 / tmp119;
-    let tmp125 = -(2.0 * (tmp50 / tmp124));
-    let tmp126 = 0.5 * tmp36;
-    let tmp127 = -(tmp126 + 2.0 * (tmp58 / tmp124));
-    let tmp128 = 0.5 * tmp60 - 2.0 * (tmp62 / tmp124);
-    let tmp129 = 0.5 * tmp74 - 2.0 * (tmp88 / tmp124);
-    let tmp130 = 0.5 * tmp70 - 2.0 * (tmp99 / tmp124);
-    let tmp131 = 0.5 * tmp113 - 2.0 * (tmp114 / tmp124);
-    let tmp132 = tmp12 / tmp37;
-    let tmp133 = tmp126 - 2.0 * (tmp50 * tmp132);
-    let tmp134 = -(2.0 * (tmp58 * tmp132));
-    let tmp135 = 0.5 * tmp61 - 2.0 * (tmp62 * tmp132);
-    let tmp136 = 0.5 * tmp87 - 2.0 * (tmp88 * tmp132);
-    let tmp137 = 0.5 * tmp98 - 2.0 * (tmp99 * tmp132);
-    let tmp138 = -(0.5 * tmp105 + 2.0 * (tmp114 * tmp132));
-    let tmp139 = tmp12 * tmp18;
-    let tmp140 = 0.5 * tmp49 - 2.0 * (tmp50 * tmp139);
-    let tmp141 = 0.5 * tmp57 - 2.0 * (tmp58 * tmp139);
-    let tmp142 = -(2.0 * (tmp62 * tmp139));
-    let tmp143 = -(0.5 * tmp86 + 2.0 * (tmp88 * tmp139));
-    let tmp144 = -(0.5 * tmp93 + 2.0 * (tmp99 * tmp139));
-    let tmp145 = -(0.5 * tmp112 + 2.0 * (tmp114 * tmp139));
+                    * (0.5 * (tmp12 * (tmp22 * ((y / tmp7 - tmp19 * tmp125) / tmp15)))
+                        - 3.0 * (tmp24 / tmp108))) / tmp13);
+    let tmp128 = z * ((tmp12 - z * (tmp122 + 1.5 * tmp24)) / tmp8);
+    let tmp129 = 2.0 * (tmp25 * tmp128 - tmp123)
+        + 0.5 * ((tmp14 * tmp126 + tmp19 * tmp127) / tmp13);
+    let tmp130 = tmp13 / tmp124;
+    let tmp131 = -(2.0 * (tmp52 / tmp130));
+    let tmp132 = -(tmp49 + 2.0 * (tmp61 / tmp130));
+    let tmp133 = 0.5 * tmp63 - 2.0 * (tmp66 / tmp130);
+    let tmp134 = tmp78 - 2.0 * (tmp93 / tmp130);
+    let tmp135 = tmp69 - 2.0 * (tmp104 / tmp130);
+    let tmp136 = tmp117 - 2.0 * (tmp120 / tmp130);
+    let tmp137 = tmp12 / tmp50;
+    let tmp138 = tmp49 - 2.0 * (tmp52 * tmp137);
+    let tmp139 = -(2.0 * (tmp61 * tmp137));
+    let tmp140 = 0.5 * tmp64 - 2.0 * (tmp66 * tmp137);
+    let tmp141 = tmp88 - 2.0 * (tmp93 * tmp137);
+    let tmp142 = tmp100 - 2.0 * (tmp104 * tmp137);
+    let tmp143 = -(tmp106 + 2.0 * (tmp120 * tmp137));
+    let tmp144 = tmp12 * tmp25;
+    let tmp145 = 0.5 * tmp38 - 2.0 * (tmp52 * tmp144);
+    let tmp146 = 0.5 * tmp59 - 2.0 * (tmp61 * tmp144);
+    let tmp147 = -(2.0 * (tmp66 * tmp144));
+    let tmp148 = -(tmp92 + 2.0 * (tmp93 * tmp144));
+    let tmp149 = -(2.0 * (tmp104 * tmp144) + 4.0 * tmp102);
+    let tmp150 = -(2.0 * (tmp120 * tmp144) + 4.0 * tmp118);
     [
         [
-            [-(2.0 * (tmp12 * tmp26)), tmp51, tmp59, tmp63],
-            [tmp51, 2.0 * (tmp12 * tmp78) - 0.5 * tmp68, tmp89, tmp100],
-            [tmp59, tmp89, 2.0 * (tmp12 * tmp110) - 0.5 * tmp104, tmp115],
-            [tmp63, tmp100, tmp115, 2.0 * (tmp12 * tmp123) - 0.5 * tmp117],
+            [tmp12 * tmp26 * 2.0, tmp53, tmp62, tmp67],
+            [tmp53, 2.0 * (tmp12 * tmp83 - tmp77), tmp94, tmp105],
+            [tmp62, tmp94, 2.0 * (tmp12 * tmp116 - tmp113), tmp121],
+            [tmp67, tmp105, tmp121, 2.0 * (tmp12 * tmp129 - tmp123)],
         ],
         [
-            [2.0 * (tmp26 / tmp124) - tmp21, tmp125, tmp127, tmp128],
-            [tmp125, 0.5 * tmp73 - 2.0 * (tmp78 / tmp124), tmp129, tmp130],
-            [tmp127, tmp129, 0.5 * tmp108 - 2.0 * (tmp110 / tmp124), tmp131],
-            [tmp128, tmp130, tmp131, 0.5 * tmp121 - 2.0 * (tmp123 / tmp124)],
+            [-(tmp51 + 2.0 * (tmp26 / tmp130)), tmp131, tmp132, tmp133],
+            [tmp131, tmp82 - 2.0 * (tmp83 / tmp130), tmp134, tmp135],
+            [tmp132, tmp134, 0.5 * tmp114 - 2.0 * (tmp116 / tmp130), tmp136],
+            [tmp133, tmp135, tmp136, 0.5 * tmp126 - 2.0 * (tmp129 / tmp130)],
         ],
         [
-            [2.0 * (tmp26 * tmp132) - tmp24, tmp133, tmp134, tmp135],
-            [tmp133, 0.5 * tmp77 - 2.0 * (tmp78 * tmp132), tmp136, tmp137],
-            [tmp134, tmp136, 0.5 * tmp109 - 2.0 * (tmp110 * tmp132), tmp138],
-            [tmp135, tmp137, tmp138, 0.5 * tmp122 - 2.0 * (tmp123 * tmp132)],
+            [-(tmp60 + 2.0 * (tmp26 * tmp137)), tmp138, tmp139, tmp140],
+            [tmp138, 0.5 * tmp81 - 2.0 * (tmp83 * tmp137), tmp141, tmp142],
+            [tmp139, tmp141, tmp115 - 2.0 * (tmp116 * tmp137), tmp143],
+            [tmp140, tmp142, tmp143, 0.5 * tmp127 - 2.0 * (tmp129 * tmp137)],
         ],
         [
-            [tmp17 + 2.0 * (tmp26 * tmp139), tmp140, tmp141, tmp142],
-            [tmp140, 0.5 * tmp72 - 2.0 * (tmp78 * tmp139), tmp143, tmp144],
-            [tmp141, tmp143, 0.5 * tmp107 - 2.0 * (tmp110 * tmp139), tmp145],
-            [tmp142, tmp144, tmp145, 0.5 * tmp118 - 2.0 * (tmp123 * tmp139)],
+            [tmp65 - 2.0 * (tmp26 * tmp144), tmp145, tmp146, tmp147],
+            [tmp145, 0.5 * tmp73 - 2.0 * (tmp83 * tmp144), tmp148, tmp149],
+            [tmp146, tmp148, 0.5 * tmp109 - 2.0 * (tmp116 * tmp144), tmp150],
+            [tmp147, tmp149, tmp150, 2.0 * (tmp128 - tmp129 * tmp144)],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 441 operations (plus 15 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 438 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -477,170 +482,170 @@ pub fn geodesic_acceleration(
     let KerrParams { M, a } = *params;
     let [k0, k1, k2, k3] = *k;
     let [t, x, y, z] = *x;
-    let tmp0 = x * x;
-    let tmp1 = y * y;
-    let tmp2 = z * z;
-    let tmp3 = a * a;
-    let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
-    let tmp5 = tmp2 * tmp3;
+    let tmp0 = a * a;
+    let tmp1 = x * x;
+    let tmp2 = y * y;
+    let tmp3 = z * z;
+    let tmp4 = tmp3 + (tmp1 + tmp2) - tmp0;
+    let tmp5 = tmp0 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
     let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp8 * tmp8;
-    let tmp10 = tmp5 + tmp9;
-    let tmp11 = tmp7 * (tmp8 - tmp6) * 4.0;
-    let tmp12 = tmp9 * ((1.0 - tmp9 / tmp10 * 1.3333333333333333) / tmp11 / tmp10);
-    let tmp13 = x * (M * tmp12) * 6.0;
-    let tmp14 = tmp3 + tmp8;
-    let tmp15 = tmp7 * tmp8;
-    let tmp16 = M * tmp15 / tmp10;
-    let tmp17 = tmp16 * (tmp7 * (1.0 + tmp0 * tmp7 / tmp11 * 2.0));
-    let tmp18 = x * tmp7 + y * a;
-    let tmp19 = tmp15 / tmp14;
-    let tmp20 = tmp11 / tmp16;
-    let tmp21 = x / tmp20;
-    let tmp22 = tmp19 * tmp21;
-    let tmp23 = y * tmp7 - x * a;
-    let tmp24 = tmp13 * tmp23;
-    let tmp25 = 2.0 * (tmp8 * (x * y) / tmp11);
-    let tmp26 = tmp25 - a;
-    let tmp27 = tmp19 / (tmp11 / tmp23);
-    let tmp28 = x * tmp27;
-    let tmp29 = tmp16 * (tmp28 - 0.25 * tmp26);
-    let tmp30 = 2.0 * ((tmp24 - 4.0 * tmp29) / tmp14);
-    let tmp31 = tmp16 * (a + tmp25);
-    let tmp32 = 6.0 * (M * (y * tmp12));
-    let tmp33 = y / tmp20;
-    let tmp34 = tmp19 * tmp33;
-    let tmp35 = 2.0 * ((tmp31 + tmp18 * (tmp32 - 4.0 * tmp34)) / tmp14);
-    let tmp36 = tmp13 / tmp7;
-    let tmp37 = 4.0 * (z * (tmp21 - 0.5 * tmp36));
-    let tmp38 = 2.0 * (z * tmp14);
-    let tmp39 = tmp21 * tmp38;
-    let tmp40 = M
+    let tmp9 = tmp0 + tmp8;
+    let tmp10 = tmp7 * tmp8;
+    let tmp11 = tmp8 * tmp8;
+    let tmp12 = tmp5 + tmp11;
+    let tmp13 = M * tmp10 / tmp12;
+    let tmp14 = tmp7 * (tmp8 - tmp6);
+    let tmp15 = 0.5 * (tmp8 * (x * y) / tmp14);
+    let tmp16 = tmp15 - a;
+    let tmp17 = tmp10 / tmp9;
+    let tmp18 = y * tmp7 - a * x;
+    let tmp19 = tmp17 * (tmp18 / tmp14);
+    let tmp20 = x * tmp19;
+    let tmp21 = tmp20 - tmp16;
+    let tmp22 = tmp11 * ((1.0 - tmp11 / tmp12 * 1.3333333333333333) / tmp14 / tmp12);
+    let tmp23 = x * (M * tmp22);
+    let tmp24 = tmp18 * tmp23 * 1.5;
+    let tmp25 = (tmp24 - tmp13 * tmp21) / tmp9;
+    let tmp26 = tmp13 * (a + tmp15);
+    let tmp27 = x * tmp7 + a * y;
+    let tmp28 = M * (y * tmp22);
+    let tmp29 = tmp13 / tmp14;
+    let tmp30 = y * tmp29;
+    let tmp31 = tmp17 * tmp30;
+    let tmp32 = (tmp26 + tmp27 * (1.5 * tmp28 - tmp31)) / tmp9;
+    let tmp33 = x * tmp29;
+    let tmp34 = tmp23 / tmp7;
+    let tmp35 = 0.25 * tmp33;
+    let tmp36 = z * tmp9;
+    let tmp37 = M
         * (tmp8
-            * ((tmp7 * (2.0 * (z * tmp3) + 4.0 * (tmp15 * tmp38 / tmp11)) / tmp10
-                * 0.3333333333333333 - tmp38 / tmp11) / tmp10)) * 3.0;
-    let tmp41 = tmp7 / tmp14;
-    let tmp42 = tmp38 / tmp20;
-    let tmp43 = tmp41 * tmp42;
-    let tmp44 = 2.0 * ((tmp18 * (tmp40 + 2.0 * tmp43) - tmp39) / tmp14);
-    let tmp45 = tmp23 * tmp32;
-    let tmp46 = tmp7 * (1.0 + 2.0 * (tmp1 * tmp7 / tmp11));
-    let tmp47 = y * tmp27;
-    let tmp48 = tmp16 * (tmp47 - 0.25 * tmp46);
-    let tmp49 = tmp32 / tmp7;
-    let tmp50 = 4.0 * (z * (tmp33 - 0.5 * tmp49));
-    let tmp51 = tmp23 * tmp40;
-    let tmp52 = tmp23 * tmp41;
-    let tmp53 = tmp16 * (tmp38 * ((tmp52 - y * 0.5) / tmp11));
-    let tmp54 = 2.0 * ((tmp51 + 2.0 * tmp53) / tmp14);
-    let tmp55 = 1.0 / (tmp7 / tmp42);
-    let tmp56 = 2.0
-        * (k3
-            * (0.5 * (k3 * (2.0 * ((tmp16 - z * (tmp40 + tmp55)) / tmp7))) - k0 * tmp40)
-            + (k1
-                * (tmp13 * k0
-                    + 0.5
-                        * (k1 * (2.0 * ((tmp17 + tmp18 * (tmp13 - 4.0 * tmp22)) / tmp14))
-                            + k2 * (tmp30 + tmp35) - k3 * (tmp37 + tmp44)))
+            * ((tmp7 * ((tmp0 * z + tmp10 * tmp36 / tmp14) * 0.6666666666666666) / tmp12
+                - 0.5 * (tmp36 / tmp14)) / tmp12));
+    let tmp38 = tmp7 / tmp9;
+    let tmp39 = tmp29 * tmp36;
+    let tmp40 = tmp38 * tmp39;
+    let tmp41 = tmp37 * 3.0;
+    let tmp42 = tmp33 * tmp36;
+    let tmp43 = 0.5 * tmp42;
+    let tmp44 = z * (tmp35 - tmp34 * 0.75) * 4.0;
+    let tmp45 = 2.0 * ((tmp27 * (tmp40 + tmp41) - tmp43) / tmp9);
+    let tmp46 = tmp13 * (tmp7 * (1.0 + 0.5 * (tmp1 * tmp7 / tmp14)));
+    let tmp47 = tmp17 * tmp33;
+    let tmp48 = tmp28 / tmp7;
+    let tmp49 = 0.25 * tmp30;
+    let tmp50 = tmp18 * tmp38;
+    let tmp51 = tmp13 * (tmp36 * ((tmp50 - y * 0.5) / tmp14));
+    let tmp52 = 3.0 * (tmp18 * tmp37);
+    let tmp53 = 4.0 * (z * (tmp49 - 0.75 * tmp48));
+    let tmp54 = 2.0 * ((tmp51 + tmp52) / tmp9);
+    let tmp55 = tmp7 * (1.0 + 0.5 * (tmp2 * tmp7 / tmp14));
+    let tmp56 = y * tmp19;
+    let tmp57 = tmp56 - tmp55;
+    let tmp58 = 1.5 * (tmp18 * tmp28);
+    let tmp59 = 0.5 * (1.0 / (tmp7 / tmp39));
+    let tmp60 = k3
+        * (2.0 * (k3 * ((tmp13 - z * (tmp41 + tmp59)) / tmp7)) - tmp37 * k0 * 6.0)
+        + (k1
+            * (3.0 * (tmp23 * k0)
+                + (k2 * ((tmp25 + tmp32) * 2.0) - k3 * (tmp44 + tmp45)
+                    + 2.0 * (k1 * ((tmp46 + tmp27 * (tmp23 * 1.5 - tmp47)) / tmp9))))
+            + k2
+                * (2.0 * (k2 * ((tmp58 - tmp13 * tmp57) / tmp9)) + 3.0 * (tmp28 * k0)
+                    - k3 * (tmp53 + tmp54)));
+    let tmp61 = (1.0 + 2.0 * (tmp8 / tmp9)) / tmp14;
+    let tmp62 = tmp18 * tmp61;
+    let tmp63 = tmp7 / tmp18;
+    let tmp64 = z
+        * ((tmp13 * (tmp16 / tmp7 - 0.5 * (x * tmp62)) + 1.5 * (tmp23 / tmp63)) / tmp9);
+    let tmp65 = tmp13 * tmp61;
+    let tmp66 = z * ((tmp26 / tmp7 + tmp27 * (1.5 * tmp48 - 0.5 * (y * tmp65))) / tmp9);
+    let tmp67 = tmp9 * tmp9;
+    let tmp68 = (tmp27 * (tmp52 + 2.0 * (tmp13 * (tmp36 * ((tmp50 - y * 0.25) / tmp14))))
+        - 0.5 * (tmp18 * tmp42)) / tmp67;
+    let tmp69 = tmp66 + tmp68;
+    let tmp70 = 1.5 * tmp37;
+    let tmp71 = tmp27 * ((tmp27 * (tmp40 + tmp70) - tmp43) / tmp67);
+    let tmp72 = tmp3 * ((tmp35 - tmp34 * 0.375) / tmp7);
+    let tmp73 = tmp18 * ((tmp52 + 2.0 * tmp51) / tmp67);
+    let tmp74 = tmp3 * ((tmp49 - tmp48 * 0.375) / tmp7);
+    let tmp75 = k0 * k0;
+    let tmp76 = k1
+        * (k1
+            * (2.0
+                * (tmp71
+                    + z
+                        * ((tmp46 / tmp7 + tmp27 * (1.5 * tmp34 - 0.5 * (x * tmp65)))
+                            / tmp9)))
+            + (k2 * (2.0 * (tmp64 + tmp69)) + k0 * (tmp45 - tmp44)) - k3 * tmp72 * 8.0)
+        + k2
+            * (k0 * (tmp54 - tmp53)
                 + k2
-                    * (k0 * tmp32
-                        + 0.5
-                            * (k2 * (2.0 * ((tmp45 - 4.0 * tmp48) / tmp14))
-                                - k3 * (tmp50 + tmp54)))));
-    let tmp57 = tmp2 * ((tmp21 - 0.25 * tmp36) / tmp7) * 8.0;
-    let tmp58 = tmp7 / tmp23;
-    let tmp59 = (1.0 + 2.0 * (tmp8 / tmp14)) / tmp11;
-    let tmp60 = tmp23 * tmp59;
-    let tmp61 = 2.0
-        * (z * ((tmp13 / tmp58 + tmp16 * (tmp26 / tmp7 - 2.0 * (x * tmp60))) / tmp14));
-    let tmp62 = tmp16 * tmp59;
-    let tmp63 = 2.0
-        * (z * ((tmp31 / tmp7 + tmp18 * (tmp49 - 2.0 * (y * tmp62))) / tmp14));
-    let tmp64 = tmp14 * tmp14;
-    let tmp65 = 2.0
-        * ((tmp18 * (tmp51 + 4.0 * (tmp16 * (tmp38 * ((tmp52 - y * 0.25) / tmp11))))
-            - tmp23 * tmp39) / tmp64);
-    let tmp66 = tmp63 + tmp65;
-    let tmp67 = 4.0
-        * (tmp18 * ((0.5 * (tmp18 * (tmp40 + 4.0 * tmp43)) - tmp39) / tmp64));
-    let tmp68 = 8.0 * (tmp2 * ((tmp33 - 0.25 * tmp49) / tmp7));
-    let tmp69 = 2.0 * (tmp23 * ((tmp51 + 4.0 * tmp53) / tmp64));
-    let tmp70 = k0 * k0;
-    let tmp71 = tmp40 * tmp70
-        + 0.5 * (k3 * k3 * (4.0 * (z * ((tmp16 - z * (tmp55 + 0.5 * tmp40)) / tmp8))))
+                    * (tmp73
+                        + 2.0
+                            * (z
+                                * ((tmp13 * (tmp55 / tmp7 - 0.5 * (y * tmp62))
+                                    + 1.5 * (tmp28 / tmp63)) / tmp9))) - 8.0 * (k3 * tmp74));
+    let tmp77 = 3.0
+        * (tmp37 * tmp75
+            + 0.6666666666666666
+                * (k3 * k3 * (z * ((tmp13 - z * (tmp59 + tmp70)) / tmp8))));
+    let tmp78 = z / tmp7;
+    let tmp79 = tmp18 * ((tmp24 - tmp13 * (tmp21 * 2.0)) / tmp67);
+    let tmp80 = tmp27 * ((tmp26 + tmp27 * (tmp28 * 0.75 - tmp31)) / tmp67);
+    let tmp81 = 1.0 / tmp8 + 2.0 * (1.0 / tmp9);
+    let tmp82 = k1 * k1 * (tmp27 * ((tmp46 + tmp27 * (tmp23 * 0.75 - tmp47)) / tmp67))
+        - 0.75 * (tmp23 * tmp75);
+    let tmp83 = k2
+        * (k0 * (2.0 * (tmp32 - tmp25))
+            + k2
+                * (2.0
+                    * ((tmp18 * tmp26 + tmp27 * (tmp58 - tmp13 * (2.0 * tmp56 - tmp55)))
+                        / tmp67) - tmp79) - k3 * (2.0 * (tmp64 - (tmp66 - tmp68)))
+            + 4.0 * (k1 * tmp80))
+        + k3
+            * (k0 * (tmp44 - tmp45)
+                + k3
+                    * (2.0
+                        * ((tmp13 * tmp27 / tmp7
+                            - z
+                                * (tmp27
+                                    * (3.0 * (tmp37 / tmp7)
+                                        + 0.5 * (tmp13 * (tmp36 * (tmp81 / tmp14))))
+                                    - 0.5 * (tmp42 / tmp7))) / tmp9) + 4.0 * tmp72)
+                - 4.0 * (k1 * tmp71));
+    let tmp84 = k2 * k2 * (tmp18 * ((tmp58 - tmp13 * (2.0 * tmp57)) / tmp67))
+        - 1.5 * (tmp28 * tmp75)
         + (k1
             * (k1
                 * (2.0
-                    * (z
-                        * ((tmp17 / tmp7 + tmp18 * (tmp36 - 2.0 * (x * tmp62))) / tmp14))
-                    + 0.5 * tmp67) + (k2 * (tmp61 + tmp66) + k0 * (tmp44 - tmp37))
-                - k3 * tmp57)
-            + k2
-                * (k0 * (tmp54 - tmp50)
-                    + k2
+                    * ((tmp18 * tmp46 + tmp27 * (tmp24 - tmp13 * (tmp20 * 2.0 - tmp16)))
+                        / tmp67 - tmp80))
+                + (k3 * (2.0 * (tmp64 - tmp69)) + k0 * (2.0 * (tmp25 - tmp32)))
+                + 2.0 * (k2 * tmp79))
+            + k3
+                * (k0 * (tmp53 - tmp54)
+                    + k3
                         * (2.0
-                            * (z
-                                * ((tmp32 / tmp58
-                                    + tmp16 * (tmp46 / tmp7 - 2.0 * (y * tmp60))) / tmp14))
-                            + 0.5 * tmp69) - k3 * tmp68));
-    let tmp72 = z / tmp7;
-    let tmp73 = 4.0
-        * (tmp18 * ((tmp31 + 0.5 * (tmp18 * (tmp32 - tmp34 * 8.0))) / tmp64));
-    let tmp74 = 2.0 * (tmp23 * ((tmp24 - tmp29 * 8.0) / tmp64));
-    let tmp75 = 1.0 / tmp8 + 2.0 * (1.0 / tmp14);
-    let tmp76 = tmp13 * tmp70
-        - 0.5
-            * (k1 * k1
-                * (4.0
-                    * (tmp18
-                        * ((tmp17 + 0.5 * (tmp18 * (tmp13 - tmp22 * 8.0))) / tmp64))));
-    let tmp77 = k2
-        * (k2
-            * (2.0
-                * ((tmp23 * tmp31
-                    + tmp18 * (tmp45 - 8.0 * (tmp16 * (tmp47 - tmp46 * 0.125)))) / tmp64)
-                - 0.5 * tmp74) + (k1 * tmp73 + k0 * (tmp35 - tmp30))
-            - k3 * (tmp61 - (tmp63 - tmp65)))
-        + k3
-            * (k0 * (tmp37 - tmp44)
-                + k3
-                    * (2.0
-                        * ((tmp16 * tmp18 / tmp7
-                            - z
-                                * (tmp18
-                                    * (tmp40 / tmp7 + tmp16 * (tmp38 * (tmp75 / tmp11)))
-                                    - tmp39 / tmp7)) / tmp14) + 0.5 * tmp57) - k1 * tmp67);
-    let tmp78 = tmp32 * tmp70
-        - 0.5 * (k2 * k2 * (2.0 * (tmp23 * ((tmp45 - tmp48 * 8.0) / tmp64))));
-    let tmp79 = k1
-        * (k1
-            * (2.0
-                * ((tmp17 * tmp23
-                    + tmp18 * (tmp24 - 8.0 * (tmp16 * (tmp28 - tmp26 * 0.125)))) / tmp64)
-                - 0.5 * tmp73)
-            + (k0 * (tmp30 - tmp35) + (k2 * tmp74 + k3 * (tmp61 - tmp66))))
-        + k3
-            * (k0 * (tmp50 - tmp54)
-                + k3
-                    * (2.0
-                        * ((tmp16 / tmp58
-                            + z
-                                * (tmp16 * (tmp38 * ((y / tmp7 - tmp23 * tmp75) / tmp11))
-                                    - tmp40 / tmp58)) / tmp14) + 0.5 * tmp68) - k2 * tmp69);
-    let tmp80 = tmp16
-        * (tmp71 * tmp72 + (tmp18 * (tmp77 - tmp76) + tmp23 * (tmp79 - tmp78)) / tmp14
-            - tmp56);
-    let tmp81 = tmp14 / tmp80;
+                            * ((tmp13 / tmp63
+                                + z
+                                    * (0.5
+                                        * (tmp13 * (tmp36 * ((y / tmp7 - tmp18 * tmp81) / tmp14)))
+                                        - 3.0 * (tmp37 / tmp63))) / tmp9) + 4.0 * tmp74)
+                    - 2.0 * (k2 * tmp73)));
+    let tmp85 = tmp13
+        * ((tmp76 + tmp77) * tmp78
+            + (tmp27 * (tmp83 + 2.0 * tmp82) + tmp18 * tmp84) / tmp9 - tmp60);
+    let tmp86 = tmp9 / tmp85;
     [
-        tmp56 - 2.0 * tmp80,
-        2.0 * (tmp18 / tmp81) + (tmp76 - tmp77),
-        2.0 * (tmp23 / tmp81) + (tmp78 - tmp79),
-        2.0 * (tmp72 * tmp80) - tmp71,
+        tmp60 - 2.0 * tmp85,
+        2.0 * (tmp27 / tmp86 - tmp82) - tmp83,
+        2.0 * (tmp18 / tmp86) - tmp84,
+        2.0 * (tmp78 * tmp85) - tmp76 - tmp77,
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 134 operations (plus 15 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 127 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -673,13 +678,13 @@ pub fn hamiltonian_rhs(
     let tmp19 = tmp13 / tmp7 + tmp18 - p0;
     let tmp20 = tmp12 * tmp19;
     let tmp21 = tmp14 / tmp20;
-    let tmp22 = tmp7 * (tmp8 - tmp6) * 4.0;
-    let tmp23 = tmp10 * ((1.0 - tmp10 / tmp11 * 1.3333333333333333) / tmp22 / tmp11);
+    let tmp22 = tmp7 * (tmp8 - tmp6);
+    let tmp23 = tmp7 / tmp22;
     let tmp24 = x / tmp22;
-    let tmp25 = tmp7 / tmp22;
-    let tmp26 = 2.0 * (tmp24 * (y * tmp8));
-    let tmp27 = tmp9 * (tmp17 / tmp22 / tmp14);
-    let tmp28 = 2.0 * (z * tmp14);
+    let tmp25 = 0.5 * (tmp24 * (y * tmp8));
+    let tmp26 = tmp9 * (tmp17 / tmp22 / tmp14);
+    let tmp27 = tmp10 * ((1.0 - tmp10 / tmp11 * 1.3333333333333333) / tmp22 / tmp11);
+    let tmp28 = z * tmp14;
     (
         [
             tmp20 * 2.0 - p0,
@@ -690,37 +695,34 @@ pub fn hamiltonian_rhs(
         [
             0.0,
             tmp19
-                * (tmp19 * (M * (x * tmp23) * 6.0)
-                    + 2.0
-                        * (tmp12
-                            * ((p1 * (tmp7 * (1.0 + 2.0 * (tmp0 * tmp25)))
-                                + p2 * (tmp26 - a) - 4.0 * (x * tmp27)) / tmp14
-                                - 2.0 * (tmp13 * tmp24)))),
+                * (tmp12
+                    * (2.0
+                        * ((p1 * (tmp7 * (0.5 * (tmp0 * tmp23) + 1.0)) + p2 * (tmp25 - a)
+                            - x * tmp26) / tmp14) - tmp13 * tmp24)
+                    + tmp19 * (M * (x * tmp27)) * 1.5),
             tmp19
-                * (tmp19 * (6.0 * (M * (y * tmp23)))
-                    + 2.0
-                        * (tmp12
-                            * ((p1 * (a + tmp26)
-                                + p2 * (tmp7 * (1.0 + 2.0 * (tmp1 * tmp25)))
-                                - 4.0 * (y * tmp27)) / tmp14 - 2.0 * (y * tmp13 / tmp22)))),
+                * (tmp12
+                    * (2.0
+                        * ((p1 * (a + tmp25) + p2 * (tmp7 * (1.0 + 0.5 * (tmp1 * tmp23)))
+                            - y * tmp26) / tmp14) - y * tmp13 / tmp22)
+                    + 1.5 * (tmp19 * (M * (y * tmp27)))),
             tmp19
-                * (2.0
-                    * (tmp12
-                        * (p3 / tmp7
-                            - tmp28
-                                * ((tmp13 / tmp8
-                                    - (x * p1 + y * p2 - 2.0 * (tmp7 * tmp18)) / tmp14)
-                                    / tmp22)))
+                * (tmp12
+                    * (2.0 * (p3 / tmp7)
+                        - tmp28
+                            * ((tmp13 / tmp8
+                                - (x * p1 + y * p2 - 2.0 * (tmp7 * tmp18)) / tmp14)
+                                / tmp22))
                     - tmp19
                         * (M
                             * (tmp8
-                                * ((tmp7 * (2.0 * (z * tmp3) + 4.0 * (tmp9 * tmp28 / tmp22))
-                                    / tmp11 * 0.3333333333333333 - tmp28 / tmp22) / tmp11))
-                            * 3.0)),
+                                * ((tmp7
+                                    * ((z * tmp3 + tmp9 * tmp28 / tmp22) * 0.6666666666666666)
+                                    / tmp11 - 0.5 * (tmp28 / tmp22)) / tmp11))) * 3.0),
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2177 operations (plus 15 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2211 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
@@ -734,805 +736,779 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp8 * tmp8;
-    let tmp10 = tmp5 + tmp9;
-    let tmp11 = tmp7 * (tmp8 - tmp6) * 4.0;
-    let tmp12 = tmp9 / tmp10;
-    let tmp13 = tmp7
-        * (1.0 - tmp7 * ((tmp8 - tmp4 * 0.16666666666666666) / tmp11) * 6.0);
-    let tmp14 = 4.0 * (x * tmp13);
-    let tmp15 = tmp7 * tmp8;
-    let tmp16 = tmp15 / tmp10;
-    let tmp17 = 1.0 + tmp9 * ((tmp12 - 1.375) / tmp10) * 2.6666666666666665;
-    let tmp18 = tmp14 + tmp7 * (6.0 * (x * tmp17) - tmp14 * tmp16) * 1.3333333333333333;
-    let tmp19 = tmp12 * 1.3333333333333333;
-    let tmp20 = 6.0
-        * (M * (tmp9 * ((1.0 + x * (tmp18 / tmp11) - tmp19) / tmp11 / tmp10)));
-    let tmp21 = tmp9 * ((1.0 - tmp19) / tmp11 / tmp10);
-    let tmp22 = 6.0 * (M * (x * tmp21));
-    let tmp23 = M * tmp16;
-    let tmp24 = tmp3 + tmp8;
-    let tmp25 = y * tmp7;
-    let tmp26 = tmp25 - x * a;
-    let tmp27 = tmp22 * tmp26;
-    let tmp28 = x * tmp7;
-    let tmp29 = tmp28 + y * a;
-    let tmp30 = 6.0 * (M * (y * tmp21));
-    let tmp31 = tmp29 * tmp30;
-    let tmp32 = x * tmp26;
-    let tmp33 = y * tmp29;
-    let tmp34 = tmp32 - tmp33;
-    let tmp35 = x * tmp8;
-    let tmp36 = y * tmp35 / tmp11 * 2.0;
-    let tmp37 = tmp36 - a;
-    let tmp38 = a + tmp36;
-    let tmp39 = tmp37 - tmp38;
-    let tmp40 = 2.0
-        * ((tmp27 + tmp23 * (tmp39 - 4.0 * (tmp15 * (tmp34 / tmp24 / tmp11))) - tmp31)
-            / tmp24);
-    let tmp41 = tmp24 / tmp26;
-    let tmp42 = tmp40 / tmp41;
-    let tmp43 = tmp24 * tmp24;
-    let tmp44 = 2.0 * (z * tmp24);
-    let tmp45 = tmp7 * tmp44;
-    let tmp46 = tmp43 / tmp45;
-    let tmp47 = tmp29 / tmp46;
-    let tmp48 = tmp44 / tmp24;
-    let tmp49 = 0.5 * tmp48;
-    let tmp50 = z + tmp49;
-    let tmp51 = z / tmp7;
-    let tmp52 = tmp22 * tmp51;
-    let tmp53 = tmp44 / tmp11;
-    let tmp54 = tmp15 / tmp11;
-    let tmp55 = 2.0 * (z * tmp3) + 4.0 * (tmp44 * tmp54);
-    let tmp56 = tmp55 * (tmp7 / tmp10);
-    let tmp57 = M * (tmp8 * ((tmp56 * 0.3333333333333333 - tmp53) / tmp10)) * 3.0;
-    let tmp58 = tmp24 / tmp29;
-    let tmp59 = tmp57 / tmp58;
-    let tmp60 = 4.0 * (tmp23 * ((x * tmp50 - tmp47) / tmp11));
-    let tmp61 = 2.0 * (tmp52 + tmp59);
-    let tmp62 = tmp61 - tmp60;
-    let tmp63 = tmp51 * tmp62;
-    let tmp64 = 0.5 * (tmp42 + tmp63) - tmp22;
-    let tmp65 = tmp23 * tmp64;
-    let tmp66 = 2.0 * tmp65 - tmp22;
-    let tmp67 = tmp22 * tmp29;
-    let tmp68 = tmp7 * (1.0 + 2.0 * (tmp0 * tmp7 / tmp11));
-    let tmp69 = x * tmp54;
-    let tmp70 = 1.0 / (tmp58 / tmp69);
-    let tmp71 = tmp23 * (tmp68 - 4.0 * tmp70);
-    let tmp72 = 4.0 * ((tmp67 + tmp71) / tmp24);
-    let tmp73 = tmp26 * tmp30;
-    let tmp74 = (tmp67 + tmp73) / tmp24 - tmp51 * tmp57;
-    let tmp75 = 2.0 * (tmp29 * ((tmp67 + 2.0 * tmp71) / tmp43));
-    let tmp76 = tmp23 / tmp58;
-    let tmp77 = 2.0 * (tmp74 * tmp76) - tmp22;
-    let tmp78 = tmp23 / tmp41;
-    let tmp79 = 0.5 * tmp40;
-    let tmp80 = tmp79 - 2.0 * (tmp64 * tmp78);
-    let tmp81 = y * tmp54;
-    let tmp82 = 1.0 / (tmp58 / tmp81);
-    let tmp83 = 2.0
-        * (tmp29 * ((tmp31 + 2.0 * (tmp23 * (tmp38 - 4.0 * tmp82))) / tmp43));
-    let tmp84 = 4.0
-        * ((tmp26 * tmp67 + tmp23 * (tmp29 * tmp37 + tmp26 * (tmp68 - tmp70 * 8.0)))
-            / tmp43) - tmp83;
-    let tmp85 = 2.0 * (tmp74 * tmp78) - tmp30;
-    let tmp86 = tmp23 * tmp51;
-    let tmp87 = 0.5 * tmp62 - 2.0 * (tmp64 * tmp86);
-    let tmp88 = tmp29 * tmp57;
-    let tmp89 = tmp7 / tmp58;
-    let tmp90 = x - 2.0 * tmp89;
-    let tmp91 = 2.0
-        * (tmp29 * ((2.0 * (tmp23 * (tmp44 * (tmp90 / tmp11))) - tmp88) / tmp43));
-    let tmp92 = tmp8 / tmp24;
-    let tmp93 = 2.0 * tmp92;
-    let tmp94 = 1.0 + tmp93;
-    let tmp95 = tmp94 / tmp11;
-    let tmp96 = 4.0
+    let tmp8 = x * tmp7;
+    let tmp9 = tmp8 + y * a;
+    let tmp10 = tmp7 * tmp7;
+    let tmp11 = tmp3 + tmp10;
+    let tmp12 = tmp11 * tmp11;
+    let tmp13 = tmp7 * tmp10;
+    let tmp14 = tmp10 * tmp10;
+    let tmp15 = tmp5 + tmp14;
+    let tmp16 = tmp13 / tmp15;
+    let tmp17 = M * tmp16;
+    let tmp18 = tmp7 * (tmp10 - tmp6);
+    let tmp19 = x * tmp10;
+    let tmp20 = 0.5 * (y * tmp19 / tmp18);
+    let tmp21 = a + tmp20;
+    let tmp22 = tmp11 / tmp9;
+    let tmp23 = tmp13 / tmp18;
+    let tmp24 = y * tmp23;
+    let tmp25 = 1.0 / (tmp22 / tmp24);
+    let tmp26 = tmp14 / tmp15;
+    let tmp27 = tmp26 * 1.3333333333333333;
+    let tmp28 = tmp14 * ((1.0 - tmp27) / tmp18 / tmp15);
+    let tmp29 = M * (y * tmp28);
+    let tmp30 = tmp9 * tmp29;
+    let tmp31 = tmp30 * 1.5;
+    let tmp32 = tmp9 * ((tmp17 * (tmp21 - tmp25) * 2.0 + tmp31) / tmp12);
+    let tmp33 = tmp20 - a;
+    let tmp34 = y * tmp7;
+    let tmp35 = tmp34 - x * a;
+    let tmp36 = tmp7 * (1.0 + 0.5 * (tmp0 * tmp7 / tmp18));
+    let tmp37 = x * tmp23;
+    let tmp38 = 1.0 / (tmp22 / tmp37);
+    let tmp39 = M * (x * tmp28);
+    let tmp40 = tmp9 * tmp39;
+    let tmp41 = (tmp17 * (tmp9 * tmp33 + tmp35 * (tmp36 - 2.0 * tmp38))
+        + 1.5 * (tmp35 * tmp40)) / tmp12 * 4.0 - 2.0 * tmp32;
+    let tmp42 = tmp29 * tmp35;
+    let tmp43 = z * tmp11;
+    let tmp44 = 2.0 * (z * tmp3 + tmp23 * tmp43);
+    let tmp45 = tmp44 * (tmp7 / tmp15);
+    let tmp46 = tmp43 / tmp18;
+    let tmp47 = 0.5 * tmp46;
+    let tmp48 = M * (tmp10 * ((tmp45 * 0.3333333333333333 - tmp47) / tmp15));
+    let tmp49 = z / tmp7;
+    let tmp50 = tmp48 * tmp49 * 3.0 - 1.5 * (tmp40 + tmp42) / tmp11;
+    let tmp51 = tmp11 / tmp35;
+    let tmp52 = tmp17 / tmp51;
+    let tmp53 = tmp29 * 1.5;
+    let tmp54 = 2.0 * (tmp50 * tmp52) + tmp53;
+    let tmp55 = tmp43 / tmp11;
+    let tmp56 = z + tmp55;
+    let tmp57 = tmp7 * tmp43;
+    let tmp58 = tmp12 / tmp57;
+    let tmp59 = 2.0 * (tmp9 / tmp58);
+    let tmp60 = tmp17 * ((x * tmp56 - tmp59) / tmp18);
+    let tmp61 = tmp48 / tmp22;
+    let tmp62 = tmp39 * tmp49;
+    let tmp63 = (tmp61 + 0.5 * tmp62) * 6.0;
+    let tmp64 = tmp63 - tmp60;
+    let tmp65 = tmp49 * tmp64;
+    let tmp66 = x * tmp35;
+    let tmp67 = y * tmp9;
+    let tmp68 = tmp66 - tmp67;
+    let tmp69 = tmp33 - tmp21;
+    let tmp70 = tmp35 * tmp39;
+    let tmp71 = 1.5 * (tmp70 - tmp30);
+    let tmp72 = (tmp17 * (tmp69 - tmp13 * (tmp68 / tmp11 / tmp18)) + tmp71) / tmp11;
+    let tmp73 = tmp72 / tmp51;
+    let tmp74 = 1.5 * tmp39;
+    let tmp75 = tmp73 + 0.5 * tmp65 - tmp74;
+    let tmp76 = tmp17 * tmp49;
+    let tmp77 = 0.5 * tmp64 - 2.0 * (tmp75 * tmp76);
+    let tmp78 = tmp9 * tmp48;
+    let tmp79 = tmp7 / tmp22;
+    let tmp80 = x - 2.0 * tmp79;
+    let tmp81 = tmp9 * ((tmp17 * (tmp43 * (tmp80 / tmp18)) - 3.0 * tmp78) / tmp12);
+    let tmp82 = tmp10 / tmp11;
+    let tmp83 = 2.0 * tmp82;
+    let tmp84 = 1.0 + tmp83;
+    let tmp85 = tmp84 / tmp18;
+    let tmp86 = 4.0
         * (z
-            * ((tmp67 / tmp7 + tmp23 * (tmp68 / tmp7 - 2.0 * (x * (tmp29 * tmp95))))
-                / tmp24)) - tmp91;
-    let tmp97 = tmp57 + 2.0 * (tmp74 * tmp86);
-    let tmp98 = tmp11 * tmp11;
-    let tmp99 = 6.0 * (M * (y * (tmp9 * (tmp18 / tmp98 / tmp10))));
-    let tmp100 = tmp26 / tmp46;
-    let tmp101 = tmp30 * tmp51;
-    let tmp102 = tmp57 / tmp41;
-    let tmp103 = 4.0 * (tmp23 * ((y * tmp50 - tmp100) / tmp11));
-    let tmp104 = 2.0 * (tmp101 + tmp102);
-    let tmp105 = tmp104 - tmp103;
-    let tmp106 = tmp51 * tmp105;
-    let tmp107 = 0.5 * (tmp106 - tmp40 / tmp58) - tmp30;
-    let tmp108 = tmp23 * tmp107;
-    let tmp109 = 2.0 * tmp108 - tmp30;
-    let tmp110 = 2.0
-        * (tmp26 * ((tmp27 - 8.0 * (tmp23 * (tmp69 / tmp41 - 0.25 * tmp37))) / tmp43));
-    let tmp111 = 0.5 * tmp105 - 2.0 * (tmp86 * tmp107);
-    let tmp112 = tmp26 / tmp58;
-    let tmp113 = tmp57 * tmp112;
-    let tmp114 = tmp44 * tmp112;
-    let tmp115 = tmp32 + tmp33;
-    let tmp116 = tmp7 * tmp115;
-    let tmp117 = 0.25 * (tmp44 * tmp115);
-    let tmp118 = tmp37 + tmp38;
-    let tmp119 = tmp27 + tmp31;
-    let tmp120 = 2.0
-        * ((4.0
-            * (tmp23
-                * (((tmp7 * (z * tmp116 - tmp114) + tmp117) / tmp24 + 0.5 * (z * tmp115))
-                    / tmp11 - 0.25 * (z * (tmp118 / tmp7))))
-            - (tmp113 + z * (tmp119 / tmp7))) / tmp24);
-    let tmp121 = 2.0
-        * ((tmp119 + tmp23 * (tmp118 - 4.0 * (tmp15 * (tmp115 / tmp24 / tmp11))))
-            / tmp24);
-    let tmp122 = tmp98 / tmp44;
-    let tmp123 = z * tmp8;
-    let tmp124 = tmp7 * (tmp44 + 1.3333333333333333 * tmp123);
-    let tmp125 = tmp55 / tmp10;
-    let tmp126 = (0.5
+            * ((tmp17 * (tmp36 / tmp7 - 0.5 * (x * (tmp9 * tmp85)))
+                + 1.5 * (tmp40 / tmp7)) / tmp11)) - 2.0 * tmp81;
+    let tmp87 = tmp48 * 3.0;
+    let tmp88 = tmp87 - 2.0 * (tmp50 * tmp76);
+    let tmp89 = tmp17 * (tmp36 - tmp38);
+    let tmp90 = 1.5 * tmp40;
+    let tmp91 = (tmp89 + tmp90) / tmp11;
+    let tmp92 = tmp17 * tmp50;
+    let tmp93 = tmp17 / tmp22;
+    let tmp94 = tmp74 + 2.0 * (tmp50 * tmp93);
+    let tmp95 = tmp9 * ((tmp90 + 2.0 * tmp89) / tmp12);
+    let tmp96 = tmp72 - 2.0 * (tmp52 * tmp75);
+    let tmp97 = tmp7
+        * (1.0 - 1.5 * (tmp7 * ((tmp10 - tmp4 * 0.16666666666666666) / tmp18)));
+    let tmp98 = x * tmp97;
+    let tmp99 = 6.0 + tmp14 * ((tmp26 - 1.375) / tmp15) * 16.0;
+    let tmp100 = 4.0 * tmp98
+        + 1.3333333333333333 * (tmp7 * (x * tmp99 - 4.0 * (tmp16 * tmp98)));
+    let tmp101 = M
+        * (tmp14 * ((1.0 + 0.25 * (x * (tmp100 / tmp18)) - tmp27) / tmp18 / tmp15));
+    let tmp102 = tmp17 * tmp75;
+    let tmp103 = 2.0 * tmp102 - tmp74;
+    let tmp104 = 2.0 * (tmp35 / tmp58);
+    let tmp105 = tmp17 * ((y * tmp56 - tmp104) / tmp18);
+    let tmp106 = tmp48 / tmp51;
+    let tmp107 = tmp29 * tmp49;
+    let tmp108 = 6.0 * (tmp106 + 0.5 * tmp107);
+    let tmp109 = tmp108 - tmp105;
+    let tmp110 = tmp49 * tmp109;
+    let tmp111 = 0.5 * tmp110 - tmp53 - tmp72 / tmp22;
+    let tmp112 = 0.5 * tmp109 - 2.0 * (tmp76 * tmp111);
+    let tmp113 = tmp66 + tmp67;
+    let tmp114 = tmp21 + tmp33;
+    let tmp115 = tmp30 + tmp70;
+    let tmp116 = 1.5 * tmp115;
+    let tmp117 = (tmp17 * (tmp114 - tmp13 * (tmp113 / tmp11 / tmp18)) + tmp116) / tmp11;
+    let tmp118 = 1.5 * tmp70;
+    let tmp119 = tmp35 * ((tmp118 - tmp17 * (2.0 * (tmp37 / tmp51 - tmp33))) / tmp12);
+    let tmp120 = tmp7 * tmp113;
+    let tmp121 = tmp35 / tmp22;
+    let tmp122 = 2.0 * (tmp43 * tmp121);
+    let tmp123 = 0.5 * (tmp43 * tmp113);
+    let tmp124 = 3.0 * (tmp48 * tmp121);
+    let tmp125 = (tmp17
+        * (((tmp7 * (z * tmp120 - tmp122) + tmp123) / tmp11 + 0.5 * (z * tmp113)) / tmp18
+            - z * (tmp114 / tmp7)) - z * (tmp116 / tmp7) - tmp124) / tmp11;
+    let tmp126 = tmp18 * tmp18;
+    let tmp127 = M * (y * (tmp14 * (tmp100 / tmp126 / tmp15)));
+    let tmp128 = tmp17 * tmp111;
+    let tmp129 = 2.0 * tmp128 - tmp53;
+    let tmp130 = tmp127 * 0.375;
+    let tmp131 = tmp44 / tmp15;
+    let tmp132 = 0.5
         * (tmp7
-            * (tmp125
-                - 4.0
-                    * (tmp7
-                        * (z / tmp11
-                            + tmp8 * ((tmp56 * 0.6666666666666666 - tmp53) / tmp10)))))
-        - tmp53) / tmp11;
-    let tmp127 = 3.0
-        * (M
-            * (tmp8
-                * ((tmp14 / tmp122
-                    - 0.3333333333333333
-                        * (tmp7
-                            * (4.0
-                                * (tmp15 * ((tmp14 * tmp44 + 6.0 * (x * tmp124)) / tmp98))
-                                / tmp10 + x * tmp126 * 12.0))) / tmp10)));
-    let tmp128 = tmp60 - tmp61;
-    let tmp129 = tmp103 - tmp104;
-    let tmp130 = tmp57 + 0.5 * ((tmp29 * tmp128 + tmp26 * tmp129) / tmp24);
-    let tmp131 = tmp23 * tmp130;
-    let tmp132 = tmp57 + 2.0 * tmp131;
-    let tmp133 = 0.5 * tmp129 - 2.0 * (tmp131 / tmp41);
-    let tmp134 = z * (tmp7 * tmp34);
-    let tmp135 = 0.5 * (z * tmp34);
-    let tmp136 = 0.25 * (z * (tmp39 / tmp7));
-    let tmp137 = tmp27 - tmp31;
-    let tmp138 = z * (tmp137 / tmp7);
-    let tmp139 = 2.0
-        * ((tmp138 - tmp113
-            + 4.0
-                * (tmp23
-                    * (((tmp117 - tmp7 * (tmp114 + tmp134)) / tmp24 - tmp135) / tmp11
-                        + tmp136))) / tmp24);
-    let tmp140 = tmp11 / tmp23;
-    let tmp141 = 8.0 * (tmp2 * ((x / tmp140 - 0.25 * (tmp22 / tmp7)) / tmp7));
-    let tmp142 = z - tmp49;
-    let tmp143 = 2.0 * (tmp52 - tmp59) - 4.0 * (tmp23 * ((tmp47 + x * tmp142) / tmp11));
-    let tmp144 = tmp79 + 2.0 * (tmp76 * tmp107);
-    let tmp145 = tmp20 * tmp26;
-    let tmp146 = tmp30 * tmp68;
-    let tmp147 = y * tmp67;
-    let tmp148 = tmp14 * tmp26;
-    let tmp149 = 1.0 - 1.3333333333333333 * tmp92;
-    let tmp150 = 6.0 * (tmp7 * (x * (tmp26 * tmp149) - y * (tmp29 * tmp149)));
-    let tmp151 = tmp37 - 0.5 * tmp38;
-    let tmp152 = tmp14 * tmp29;
-    let tmp153 = 1.0 / (tmp11 / tmp152);
-    let tmp154 = y * (tmp68 + tmp153);
-    let tmp155 = tmp27 - 0.5 * tmp31;
-    let tmp156 = tmp29 * tmp64;
-    let tmp157 = tmp26 * tmp84;
-    let tmp158 = 0.5 * tmp128 - 2.0 * (tmp131 / tmp58);
-    let tmp159 = tmp8 * (z / tmp140);
-    let tmp160 = z * tmp29;
-    let tmp161 = x - 4.0 * tmp89;
-    let tmp162 = tmp7 * (tmp29 + tmp7 * tmp161);
-    let tmp163 = 0.5 * (tmp22 * tmp44) - tmp35 * tmp57;
-    let tmp164 = tmp14 / tmp140;
-    let tmp165 = tmp22 + tmp164;
-    let tmp166 = tmp23 + x * (tmp164 + tmp22 * 2.0);
-    let tmp167 = tmp57 * tmp68;
-    let tmp168 = y * z;
-    let tmp169 = tmp168 / (tmp140 / tmp35);
-    let tmp170 = z * tmp26;
-    let tmp171 = tmp7 / tmp41;
-    let tmp172 = tmp7 * (tmp26 - 4.0 * (tmp7 * (tmp171 - y * 0.25)));
-    let tmp173 = x * tmp30 + y * tmp165;
-    let tmp174 = tmp120 * tmp131;
-    let tmp175 = tmp110 * tmp133 + (tmp121 * tmp132 + tmp83 * tmp158);
-    let tmp176 = 4.0 * (y * tmp13);
-    let tmp177 = tmp176
-        + 1.3333333333333333 * (tmp7 * (6.0 * (y * tmp17) - tmp16 * tmp176));
-    let tmp178 = 6.0
-        * (M * (tmp9 * ((1.0 + y * (tmp177 / tmp11) - tmp19) / tmp11 / tmp10)));
-    let tmp179 = 1.0 / (tmp11 / (tmp1 * tmp7));
-    let tmp180 = tmp7 * (1.0 + 2.0 * tmp179);
-    let tmp181 = tmp23 * (1.0 / (tmp41 / tmp81) - 0.25 * tmp180);
-    let tmp182 = 4.0 * ((tmp73 - 4.0 * tmp181) / tmp24);
-    let tmp183 = tmp23 * tmp74;
-    let tmp184 = tmp29 * tmp180;
-    let tmp185 = tmp82 * 8.0;
-    let tmp186 = 4.0
-        * ((tmp29 * tmp73 + tmp23 * (tmp184 + tmp26 * (tmp38 - tmp185))) / tmp43)
-        - tmp110;
-    let tmp187 = 2.0 * (tmp26 * ((tmp73 - 8.0 * tmp181) / tmp43));
-    let tmp188 = tmp26 * tmp57;
-    let tmp189 = tmp171 - y * 0.5;
-    let tmp190 = 2.0
-        * (tmp26 * ((tmp188 + 4.0 * (tmp23 * (tmp44 * (tmp189 / tmp11)))) / tmp43));
-    let tmp191 = tmp190
+            * (tmp131
+                - tmp7
+                    * (z / tmp18
+                        + 4.0
+                            * (tmp10 * ((tmp45 * 0.6666666666666666 - tmp47) / tmp15))))
+            - tmp46) / tmp18;
+    let tmp133 = z * tmp10;
+    let tmp134 = 2.0 * tmp43;
+    let tmp135 = tmp7 * (tmp134 + 1.3333333333333333 * tmp133);
+    let tmp136 = tmp126 / tmp43;
+    let tmp137 = M
+        * (tmp10
+            * ((0.5 * (tmp98 / tmp136)
+                - tmp7
+                    * (x * tmp132
+                        + tmp13 * ((6.0 * (x * tmp135) + tmp43 * tmp98 * 8.0) / tmp126)
+                            / tmp15 * 0.08333333333333333)) / tmp15));
+    let tmp138 = z - tmp55;
+    let tmp139 = 3.0 * tmp62 - tmp17 * ((tmp59 + x * tmp138) / tmp18) - tmp61 * 6.0;
+    let tmp140 = tmp60 - tmp63;
+    let tmp141 = tmp105 - tmp108;
+    let tmp142 = tmp87 + 0.5 * ((tmp9 * tmp140 + tmp35 * tmp141) / tmp11);
+    let tmp143 = tmp17 * tmp142;
+    let tmp144 = 0.5 * tmp141 - 2.0 * (tmp143 / tmp51);
+    let tmp145 = z * (tmp69 / tmp7);
+    let tmp146 = z * (tmp7 * tmp68);
+    let tmp147 = 0.5 * (z * tmp68);
+    let tmp148 = z * (tmp71 / tmp7);
+    let tmp149 = (tmp17
+        * (tmp145 + ((tmp123 - tmp7 * (tmp122 + tmp146)) / tmp11 - tmp147) / tmp18)
+        + tmp148 - tmp124) / tmp11;
+    let tmp150 = tmp17 / tmp18;
+    let tmp151 = tmp2 * ((0.25 * (x * tmp150) - 0.375 * (tmp39 / tmp7)) / tmp7);
+    let tmp152 = tmp87 + 2.0 * tmp143;
+    let tmp153 = 3.0 * tmp137;
+    let tmp154 = tmp35 * tmp41;
+    let tmp155 = tmp9 * tmp75;
+    let tmp156 = 1.0 - 1.3333333333333333 * tmp82;
+    let tmp157 = tmp35 * tmp98;
+    let tmp158 = 1.5 * (tmp7 * (x * (tmp35 * tmp156) - y * (tmp9 * tmp156)));
+    let tmp159 = tmp33 - 0.5 * tmp21;
+    let tmp160 = 2.0 * tmp159;
+    let tmp161 = tmp9 * tmp98;
+    let tmp162 = 1.0 / (tmp18 / tmp161);
+    let tmp163 = y * (tmp36 + tmp162);
+    let tmp164 = 3.0 * tmp70;
+    let tmp165 = tmp164 - tmp31;
+    let tmp166 = 1.5 * (y * tmp40);
+    let tmp167 = tmp35 * tmp101;
+    let tmp168 = tmp29 * tmp36;
+    let tmp169 = tmp72 + 2.0 * (tmp93 * tmp111);
+    let tmp170 = tmp36 * tmp48;
+    let tmp171 = 0.5 * tmp140 - 2.0 * (tmp143 / tmp22);
+    let tmp172 = z * tmp9;
+    let tmp173 = x - 4.0 * tmp79;
+    let tmp174 = tmp7 * (tmp9 + tmp7 * tmp173);
+    let tmp175 = 0.375 * (tmp39 * tmp43) - tmp19 * tmp48 * 0.75;
+    let tmp176 = tmp10 * (z * tmp150);
+    let tmp177 = tmp98 * tmp150;
+    let tmp178 = tmp74 + tmp177;
+    let tmp179 = tmp17 + x * (tmp177 + tmp39 * 3.0);
+    let tmp180 = 2.0 * (tmp125 * tmp143);
+    let tmp181 = z * tmp35;
+    let tmp182 = tmp7 / tmp51;
+    let tmp183 = tmp7 * (tmp35 - tmp7 * (4.0 * tmp182 - y));
+    let tmp184 = y * z;
+    let tmp185 = 0.25 * (tmp184 * (tmp19 * tmp150));
+    let tmp186 = y * tmp178 + 1.5 * (x * tmp29);
+    let tmp187 = tmp119 * tmp144 + (tmp117 * tmp152 + tmp32 * tmp171);
+    let tmp188 = 1.0 / (tmp18 / (tmp1 * tmp7));
+    let tmp189 = tmp7 * (1.0 + 0.5 * tmp188);
+    let tmp190 = tmp9 * tmp189;
+    let tmp191 = tmp25 * 2.0;
+    let tmp192 = 4.0
+        * ((tmp17 * (tmp190 + tmp35 * (tmp21 - tmp191)) + 1.5 * (tmp9 * tmp42)) / tmp12)
+        - 2.0 * tmp119;
+    let tmp193 = tmp35 * tmp48;
+    let tmp194 = tmp182 - y * 0.5;
+    let tmp195 = tmp35
+        * ((3.0 * tmp193 + 2.0 * (tmp17 * (tmp43 * (tmp194 / tmp18)))) / tmp12);
+    let tmp196 = 2.0 * tmp195
         + 4.0
             * (z
-                * ((tmp73 / tmp7 + tmp23 * (tmp180 / tmp7 - 2.0 * (y * (tmp26 * tmp95))))
-                    / tmp24));
-    let tmp192 = 3.0
-        * (M
-            * (tmp8
-                * ((tmp176 / tmp122
-                    - 0.3333333333333333
-                        * (tmp7
-                            * (4.0
-                                * (tmp15 * ((tmp44 * tmp176 + 6.0 * (y * tmp124)) / tmp98))
-                                / tmp10 + 12.0 * (y * tmp126)))) / tmp10)));
-    let tmp193 = 2.0
-        * ((4.0
-            * (tmp23
-                * ((tmp135 + (tmp117 + tmp7 * (tmp134 - tmp114)) / tmp24) / tmp11
-                    - tmp136)) - (tmp113 + tmp138)) / tmp24);
-    let tmp194 = 8.0 * (tmp2 * ((y / tmp140 - 0.25 * (tmp30 / tmp7)) / tmp7));
-    let tmp195 = 2.0 * (tmp101 - tmp102)
-        - 4.0 * (tmp23 * ((tmp100 + y * tmp142) / tmp11));
-    let tmp196 = tmp22 * tmp180;
-    let tmp197 = 6.0 * (M * (x * (tmp9 * (tmp177 / tmp98 / tmp10))));
-    let tmp198 = tmp29 * tmp178;
-    let tmp199 = x * tmp73;
-    let tmp200 = tmp29 * tmp176;
-    let tmp201 = tmp37 - 2.0 * tmp38;
-    let tmp202 = tmp26 * tmp176;
-    let tmp203 = x * (tmp180 + 1.0 / (tmp11 / tmp202));
-    let tmp204 = tmp27 - tmp31 * 2.0;
-    let tmp205 = 0.5 * (tmp30 * tmp44) - tmp57 * (y * tmp8);
-    let tmp206 = tmp176 / tmp140;
-    let tmp207 = tmp30 + tmp206;
-    let tmp208 = tmp23 + y * (tmp206 + tmp30 * 2.0);
-    let tmp209 = tmp57 * tmp180;
-    let tmp210 = tmp44 * tmp44;
-    let tmp211 = 2.0 * (tmp3 + tmp7 * (tmp7 + 2.0 * (z * tmp44 / tmp11)));
-    let tmp212 = 2.0 * (tmp4 * tmp44 / tmp11)
-        + 12.0 * (tmp7 * (z * 0.3333333333333333 - tmp45 / tmp11));
-    let tmp213 = tmp11 / tmp212;
-    let tmp214 = tmp211 + tmp44 / tmp213;
-    let tmp215 = 6.0
-        * (M
-            * (tmp7
-                * ((tmp210 / tmp98
-                    + tmp7
-                        * ((0.3333333333333333
-                            * (tmp7
-                                * (tmp55 * tmp55 / tmp10 - tmp3
-                                    - 6.0
-                                        * (tmp8
-                                            * ((tmp210 / tmp11 + 0.3333333333333333 * (tmp7 * tmp214))
-                                                / tmp11)))) - tmp44 * tmp55 / tmp11) / tmp10
-                            + 0.5 * (tmp214 / tmp11))) / tmp10)));
-    let tmp216 = 1.0 / (tmp140 * (tmp7 / tmp44));
-    let tmp217 = 4.0 * ((tmp23 - z * (tmp57 + tmp216)) / tmp7);
-    let tmp218 = tmp23 * tmp29;
-    let tmp219 = 1.0 / tmp8 + 2.0 * (1.0 / tmp24);
-    let tmp220 = tmp141
+                * ((tmp17 * (tmp189 / tmp7 - 0.5 * (y * (tmp35 * tmp85)))
+                    + 1.5 * (tmp42 / tmp7)) / tmp11));
+    let tmp197 = 1.0 / (tmp51 / tmp24) - tmp189;
+    let tmp198 = 1.5 * tmp42;
+    let tmp199 = (tmp198 - tmp17 * tmp197) / tmp11;
+    let tmp200 = tmp35 * ((tmp198 - tmp17 * (2.0 * tmp197)) / tmp12);
+    let tmp201 = y * tmp97;
+    let tmp202 = 4.0 * tmp201;
+    let tmp203 = tmp202
+        + 1.3333333333333333 * (tmp7 * (y * tmp99 - 4.0 * (tmp16 * tmp201)));
+    let tmp204 = M
+        * (tmp14 * ((1.0 + 0.25 * (y * (tmp203 / tmp18)) - tmp27) / tmp18 / tmp15));
+    let tmp205 = M
+        * (tmp10
+            * ((0.5 * (tmp201 / tmp136)
+                - tmp7
+                    * (y * tmp132
+                        + 0.08333333333333333
+                            * (tmp13
+                                * ((6.0 * (y * tmp135) + 8.0 * (tmp43 * tmp201)) / tmp126)
+                                / tmp15))) / tmp15));
+    let tmp206 = 3.0 * tmp107 - tmp17 * ((tmp104 + y * tmp138) / tmp18) - 6.0 * tmp106;
+    let tmp207 = (tmp17
+        * ((tmp147 + (tmp123 + tmp7 * (tmp146 - tmp122)) / tmp11) / tmp18 - tmp145)
+        - tmp148 - tmp124) / tmp11;
+    let tmp208 = tmp2 * ((0.25 * (y * tmp150) - 0.375 * (tmp29 / tmp7)) / tmp7);
+    let tmp209 = 3.0 * tmp205;
+    let tmp210 = tmp9 * tmp201;
+    let tmp211 = tmp21 * 2.0;
+    let tmp212 = tmp33 - tmp211;
+    let tmp213 = tmp35 * tmp201;
+    let tmp214 = x * (tmp189 + 1.0 / (tmp18 / tmp213));
+    let tmp215 = tmp118 - tmp30 * 3.0;
+    let tmp216 = 1.5 * (x * tmp42);
+    let tmp217 = tmp39 * tmp189;
+    let tmp218 = M * (x * (tmp14 * (tmp203 / tmp126 / tmp15)));
+    let tmp219 = tmp9 * tmp204;
+    let tmp220 = 0.375 * (tmp29 * tmp43) - 0.75 * (tmp48 * (y * tmp10));
+    let tmp221 = tmp150 * tmp201;
+    let tmp222 = tmp53 + tmp221;
+    let tmp223 = tmp48 * tmp189;
+    let tmp224 = tmp17 + y * (tmp221 + tmp29 * 3.0);
+    let tmp225 = tmp9 * tmp17;
+    let tmp226 = 1.0 / tmp10 + 2.0 * (1.0 / tmp11);
+    let tmp227 = 8.0 * tmp151
         + 4.0
-            * ((tmp218 / tmp7
+            * ((tmp225 / tmp7
                 + z
-                    * (tmp23 * (tmp44 * ((x / tmp7 - tmp29 * tmp219) / tmp11))
-                        - tmp88 / tmp7)) / tmp24);
-    let tmp221 = tmp23 * tmp26;
-    let tmp222 = tmp194
+                    * (0.5 * (tmp17 * (tmp43 * ((x / tmp7 - tmp9 * tmp226) / tmp18)))
+                        - 3.0 * (tmp78 / tmp7))) / tmp11);
+    let tmp228 = tmp17 * tmp35;
+    let tmp229 = 8.0 * tmp208
         + 4.0
-            * ((tmp221 / tmp7
+            * ((tmp228 / tmp7
                 + z
-                    * (tmp23 * (tmp44 * ((y / tmp7 - tmp26 * tmp219) / tmp11))
-                        - tmp188 / tmp7)) / tmp24);
-    let tmp223 = 4.0 * (z * ((tmp23 - z * (tmp216 + 0.5 * tmp57)) / tmp8));
-    let tmp224 = x * z;
-    let tmp225 = x * tmp212;
-    let tmp226 = x * tmp44;
-    let tmp227 = 1.0 / (tmp24 / tmp45);
-    let tmp228 = 0.25 * tmp212 - tmp227;
-    let tmp229 = 1.0 + z / tmp213;
-    let tmp230 = z / tmp8;
-    let tmp231 = tmp57 * (tmp90 / tmp24);
-    let tmp232 = tmp212 / tmp11;
-    let tmp233 = tmp15
+                    * (0.5 * (tmp17 * (tmp43 * ((y / tmp7 - tmp35 * tmp226) / tmp18)))
+                        - 3.0 * (tmp193 / tmp7))) / tmp11);
+    let tmp230 = tmp43 * tmp43;
+    let tmp231 = 2.0 * (tmp3 + tmp7 * (tmp7 + z * tmp43 / tmp18));
+    let tmp232 = z * 4.0;
+    let tmp233 = tmp7 * (tmp232 - 6.0 * (tmp57 / tmp18)) + tmp4 * tmp43 / tmp18;
+    let tmp234 = tmp233 / tmp18;
+    let tmp235 = tmp231 + 0.5 * (tmp43 * tmp234);
+    let tmp236 = M
+        * (tmp7
+            * ((tmp7
+                * ((0.3333333333333333
+                    * (tmp7
+                        * (tmp44 * tmp44 / tmp15 - tmp3
+                            - 1.5
+                                * (tmp10
+                                    * ((tmp230 / tmp18 + 0.3333333333333333 * (tmp7 * tmp235))
+                                        / tmp18)))) - 0.5 * (tmp43 * tmp44 / tmp18)) / tmp15
+                    + tmp235 / tmp18 * 0.125) + 0.25 * (tmp230 / tmp126)) / tmp15));
+    let tmp237 = 0.5 * (tmp150 / (tmp7 / tmp43));
+    let tmp238 = (tmp17 - z * (tmp87 + tmp237)) / tmp7;
+    let tmp239 = z * ((tmp17 - z * (tmp237 + 1.5 * tmp48)) / tmp10);
+    let tmp240 = 6.0 * tmp236;
+    let tmp241 = tmp13
         * ((0.25
             * (tmp7
-                * ((tmp55
-                    - tmp15 * (0.25 * (tmp7 * (tmp125 - 0.5 * tmp232)) - tmp53)
-                        * 10.666666666666666) / tmp10 - tmp232)) - tmp53) / tmp11
-            / tmp10);
-    let tmp234 = M * (x * tmp233) * 24.0;
-    let tmp235 = y * tmp212;
-    let tmp236 = y * tmp44;
-    let tmp237 = tmp57 * (tmp189 / tmp24);
-    let tmp238 = 24.0 * (M * (y * tmp233));
-    let tmp239 = 0.5
-        * ((tmp29 * tmp83 + tmp26 * tmp110) / tmp24 - tmp51 * tmp120 - tmp121);
-    let tmp240 = 2.0 * (tmp23 * tmp239) - 0.5 * tmp121;
-    let tmp241 = 0.5 * (tmp51 * tmp96 + (tmp157 + tmp29 * tmp75) / tmp24 - tmp72);
-    let tmp242 = 2.0 * (tmp23 * tmp241) - 0.5 * tmp72;
-    let tmp243 = 0.5 * tmp83 - 2.0 * (tmp76 * tmp239);
-    let tmp244 = 0.5 * tmp75 - 2.0 * (tmp76 * tmp241);
-    let tmp245 = 0.5 * tmp110 - 2.0 * (tmp78 * tmp239);
-    let tmp246 = 0.5 * tmp84 - 2.0 * (tmp78 * tmp241);
-    let tmp247 = 0.5 * tmp120 + 2.0 * (tmp86 * tmp239);
-    let tmp248 = 0.5 * tmp96 - 2.0 * (tmp86 * tmp241);
-    let tmp249 = 1.0 - tmp93;
-    let tmp250 = tmp148 - tmp200;
-    let tmp251 = 2.0 * tmp151;
-    let tmp252 = x * tmp180;
-    let tmp253 = 0.25 * tmp176;
-    let tmp254 = (tmp25 + tmp253) / tmp11;
-    let tmp255 = 0.25 * tmp14;
-    let tmp256 = 2.0 * (tmp8 * ((y + 4.0 * (tmp0 * tmp254)) / tmp11))
-        - 2.0 * (y * (tmp8 * ((1.0 + 4.0 * (x * ((tmp28 + tmp255) / tmp11))) / tmp11)));
-    let tmp257 = 2.0
-        * (tmp8 * ((tmp1 * tmp14 / tmp11 + x * (1.0 + 4.0 * tmp179)) / tmp11));
-    let tmp258 = 2.0 * (x * (tmp8 * ((1.0 + 4.0 * (y * tmp254)) / tmp11)));
-    let tmp259 = tmp33 - tmp32;
-    let tmp260 = 0.5
-        * ((tmp29 * tmp91 + tmp26 * tmp139) / tmp24 - tmp51 * tmp141 - tmp143);
-    let tmp261 = 2.0 * (tmp23 * tmp260) - 0.5 * tmp143;
-    let tmp262 = 0.5 * tmp91 - 2.0 * (tmp76 * tmp260);
-    let tmp263 = 0.5 * tmp139 - 2.0 * (tmp78 * tmp260);
-    let tmp264 = 0.5 * tmp141 + 2.0 * (tmp86 * tmp260);
-    let tmp265 = x * tmp22;
-    let tmp266 = tmp26 * tmp29;
-    let tmp267 = tmp7 * tmp259;
-    let tmp268 = 0.16666666666666666 * (tmp34 * tmp44);
-    let tmp269 = 0.3333333333333333 * (z * tmp259);
-    let tmp270 = 0.5 * (z * tmp250);
-    let tmp271 = tmp29 * tmp29;
-    let tmp272 = (tmp44 + 6.0 * (tmp8 * (z * 0.6666666666666666 - tmp48))) / tmp24;
-    let tmp273 = tmp38 - 2.0 * tmp37;
-    let tmp274 = z * tmp30;
-    let tmp275 = tmp57 * tmp171;
-    let tmp276 = z * tmp22;
-    let tmp277 = 2.0 * (tmp57 * tmp89);
-    let tmp278 = tmp26 * tmp68;
-    let tmp279 = (tmp200 - tmp148) / tmp11;
-    let tmp280 = tmp250 / tmp11;
-    let tmp281 = tmp67 + tmp23 * tmp68;
-    let tmp282 = tmp26 * tmp127;
-    let tmp283 = tmp29 * tmp192;
-    let tmp284 = tmp26 * tmp26;
-    let tmp285 = tmp38 - 0.5 * tmp37;
-    let tmp286 = tmp73 + tmp23 * tmp180;
-    let tmp287 = tmp29 * tmp212;
-    let tmp288 = tmp212 + 4.0 * (tmp7 * (z - 2.0 * tmp48));
-    let tmp289 = 8.0 * tmp227 - tmp212;
-    let tmp290 = z * tmp14;
-    let tmp291 = 0.16666666666666666 * tmp212 - tmp227;
-    let tmp292 = (tmp44 + 6.0 * (tmp7 * tmp291)) / tmp24;
-    let tmp293 = tmp43 / (tmp7 * tmp211);
-    let tmp294 = 1.0 + 0.5 * ((tmp211 + tmp8 * 4.0) / tmp24);
-    let tmp295 = 1.0 / tmp7;
-    let tmp296 = tmp57 * tmp94;
-    let tmp297 = tmp44 * tmp219;
-    let tmp298 = tmp44 + 0.5 * (tmp7 * tmp212);
-    let tmp299 = tmp7 * (tmp298 / tmp11);
-    let tmp300 = tmp98 / tmp23;
-    let tmp301 = tmp123 + 0.5 * tmp44;
-    let tmp302 = x * y;
-    let tmp303 = tmp26 / tmp7 - y;
-    let tmp304 = 0.5
-        * ((tmp29 * tmp193 - tmp26 * tmp190) / tmp24 - tmp51 * tmp194 - tmp195);
-    let tmp305 = 0.5
-        * (tmp51 * tmp191 + (tmp29 * tmp186 + tmp26 * tmp187) / tmp24 - tmp182);
+                * ((tmp44
+                    - tmp13
+                        * (tmp7 * (tmp131 - tmp234 * 0.125) * 2.6666666666666665
+                            - tmp46 * 5.333333333333333)) / tmp15 - 0.25 * tmp234))
+            - tmp47) / tmp18 / tmp15);
+    let tmp242 = 6.0 * (M * (x * tmp241));
+    let tmp243 = x * tmp233;
+    let tmp244 = 1.0 / (tmp11 / tmp57);
+    let tmp245 = 0.5 * tmp233 - 4.0 * tmp244;
+    let tmp246 = x * tmp43;
+    let tmp247 = 2.0 * tmp246;
+    let tmp248 = 2.0 + 0.5 * (z * tmp234);
+    let tmp249 = x * z;
+    let tmp250 = tmp48 * (tmp80 / tmp11);
+    let tmp251 = z / tmp10;
+    let tmp252 = M * (y * tmp241);
+    let tmp253 = 6.0 * tmp252;
+    let tmp254 = 2.0 * tmp182 - y;
+    let tmp255 = y * tmp233;
+    let tmp256 = 2.0 * (y * tmp43);
+    let tmp257 = tmp48 * (tmp194 / tmp11);
+    let tmp258 = (tmp9 * tmp95 + 0.5 * tmp154) / tmp11 + 0.5 * (tmp49 * tmp86)
+        - 2.0 * tmp91;
+    let tmp259 = tmp95 - 2.0 * (tmp93 * tmp258);
+    let tmp260 = 0.5 * tmp86 - 2.0 * (tmp76 * tmp258);
+    let tmp261 = (tmp34 + tmp201) / tmp18;
+    let tmp262 = tmp10 * ((y + tmp0 * tmp261) / tmp18)
+        - y * (tmp10 * ((1.0 + x * ((tmp8 + tmp98) / tmp18)) / tmp18));
+    let tmp263 = x * (tmp10 * ((1.0 + y * tmp261) / tmp18))
+        - tmp10 * ((x * (1.0 + tmp188) + tmp1 * tmp98 / tmp18) / tmp18);
+    let tmp264 = 1.0 - tmp83;
+    let tmp265 = tmp157 - tmp210;
+    let tmp266 = 0.5 * tmp265;
+    let tmp267 = x * tmp189;
+    let tmp268 = tmp67 - tmp66;
+    let tmp269 = (tmp9 * tmp32 + tmp35 * tmp119) / tmp11 - (tmp117 + tmp49 * tmp125);
+    let tmp270 = 2.0 * (tmp17 * tmp269) - tmp117;
+    let tmp271 = 2.0 * (tmp17 * tmp258 - tmp91);
+    let tmp272 = tmp32 - 2.0 * (tmp93 * tmp269);
+    let tmp273 = tmp119 - 2.0 * (tmp52 * tmp269);
+    let tmp274 = 0.5 * tmp41 - 2.0 * (tmp52 * tmp258);
+    let tmp275 = tmp125 + 2.0 * (tmp76 * tmp269);
+    let tmp276 = tmp21 - 2.0 * tmp33;
+    let tmp277 = tmp35 * tmp137;
+    let tmp278 = tmp9 * tmp205;
+    let tmp279 = tmp35 * tmp36;
+    let tmp280 = tmp9 * tmp35;
+    let tmp281 = tmp7 * tmp268;
+    let tmp282 = 0.3333333333333333 * (tmp43 * tmp68);
+    let tmp283 = 0.3333333333333333 * (z * tmp268);
+    let tmp284 = z * (2.0 * tmp265);
+    let tmp285 = tmp9 * tmp9;
+    let tmp286 = (tmp134 + tmp10 * (tmp232 - tmp55 * 12.0)) / tmp11;
+    let tmp287 = tmp48 * tmp182;
+    let tmp288 = z * tmp29;
+    let tmp289 = tmp48 * tmp79;
+    let tmp290 = z * tmp39;
+    let tmp291 = x * tmp39;
+    let tmp292 = (tmp210 - tmp157) / tmp18;
+    let tmp293 = tmp17 * tmp36;
+    let tmp294 = 0.5 * tmp139;
+    let tmp295 = (tmp9 * tmp81 + tmp35 * tmp149) / tmp11 - tmp294
+        - 4.0 * (tmp49 * tmp151);
+    let tmp296 = 2.0 * (tmp17 * tmp295) - tmp294;
+    let tmp297 = tmp81 - 2.0 * (tmp93 * tmp295);
+    let tmp298 = tmp149 - 2.0 * (tmp52 * tmp295);
+    let tmp299 = 2.0 * (tmp76 * tmp295) + 4.0 * tmp151;
+    let tmp300 = tmp35 * tmp35;
+    let tmp301 = tmp17 * tmp189;
+    let tmp302 = tmp134 + 0.5 * (tmp7 * tmp233);
+    let tmp303 = tmp7 * (tmp302 / tmp18);
+    let tmp304 = tmp12 / (tmp7 * tmp231);
+    let tmp305 = 1.0 + 0.5 * ((tmp231 + tmp10 * 4.0) / tmp11);
+    let tmp306 = tmp9 * tmp233;
+    let tmp307 = tmp233 + 4.0 * (tmp7 * (z - 4.0 * tmp55));
+    let tmp308 = 16.0 * tmp244 - tmp233;
+    let tmp309 = (tmp134 + tmp7 * (tmp233 - tmp244 * 12.0)) / tmp11;
+    let tmp310 = z * tmp98;
+    let tmp311 = 1.0 / tmp7;
+    let tmp312 = tmp48 * tmp84;
+    let tmp313 = tmp43 * tmp226;
+    let tmp314 = tmp43 * tmp49;
+    let tmp315 = tmp17 / tmp126;
+    let tmp316 = tmp43 + tmp133;
+    let tmp317 = x * y;
+    let tmp318 = tmp35 / tmp7 - y;
+    let tmp319 = (tmp9 * tmp207 - tmp35 * tmp195) / tmp11 - 0.5 * tmp206
+        - 4.0 * (tmp49 * tmp208);
+    let tmp320 = (tmp35 * tmp200 + 0.5 * (tmp9 * tmp192)) / tmp11
+        + 0.5 * (tmp49 * tmp196) - 2.0 * tmp199;
     [
-        tmp22 * tmp66 - (tmp20 - tmp74 * (tmp23 * tmp72))
-            + 0.5
-                * (tmp40 * tmp80 + tmp62 * tmp87
-                    - (tmp96 * tmp97 + (tmp75 * tmp77 + tmp84 * tmp85))),
-        tmp22 * tmp109 - (tmp99 + tmp23 * (tmp42 * tmp107 - tmp74 * tmp121))
-            + 0.5 * (tmp62 * tmp111 - (tmp77 * tmp83 + tmp85 * tmp110 - tmp97 * tmp120)),
-        tmp22 * tmp132 - (tmp127 + tmp23 * (tmp63 * tmp130 - tmp74 * tmp143))
-            + 0.5 * (tmp40 * tmp133 - (tmp77 * tmp91 + tmp85 * tmp139 - tmp97 * tmp141)),
-        (2.0 * (tmp22 * tmp151)
-            + (tmp145 + tmp23 * (tmp83 * tmp156 - tmp107 * tmp157)
-                - (tmp146 + tmp29 * tmp99)
-                + 4.0
-                    * (tmp15
-                        * ((tmp147
-                            - tmp23
-                                * (tmp26 - tmp154
-                                    + 2.0 * (x * (tmp151 + 0.5 * ((tmp148 + tmp150) / tmp11))))
-                            - 2.0 * (x * tmp155)) / tmp24 / tmp11)))) / tmp24
-            + 0.5
-                * (tmp72 * tmp109 + tmp96 * tmp111 - tmp75 * tmp144
-                    - (tmp66 * tmp121 + tmp80 * tmp110 - tmp87 * tmp120)),
-        0.5
-            * (tmp84 * tmp133 + (tmp72 * tmp132 + tmp75 * tmp158)
-                - (tmp66 * tmp143 + tmp80 * tmp139 - tmp87 * tmp141))
-            + (z * ((tmp20 - tmp96 * tmp131) / tmp7)
-                - (tmp29 * (tmp127 - tmp65 * tmp91) - tmp167) / tmp24)
-            - 8.0
-                * (((tmp7
-                    * (tmp0 * tmp159
-                        - 2.0
-                            * ((tmp23
-                                * (tmp69 * tmp160
-                                    + tmp44 * (tmp68 + (tmp152 + 2.0 * (x * tmp162)) / tmp11)
-                                        * 0.125) + 0.25 * (tmp29 * tmp163)) / tmp24))
-                    + 0.125 * (tmp44 * (tmp23 + x * tmp165))) / tmp24
-                    + 0.25 * (z * tmp166)) / tmp11),
-        0.5 * (tmp175 - (tmp109 * tmp143 - tmp91 * tmp144 - tmp111 * tmp141))
-            + (z * ((tmp99 + tmp174) / tmp7)
-                - (tmp26 * (tmp127 - tmp108 * tmp139) - tmp37 * tmp57) / tmp24)
-            - 8.0
-                * (((tmp7
-                    * (tmp169
-                        - 2.0
-                            * ((tmp23
-                                * (tmp69 * tmp170
-                                    + 0.125
-                                        * (tmp44 * (tmp37 + (tmp148 + 2.0 * (x * tmp172)) / tmp11)))
-                                + 0.25 * (tmp26 * tmp163)) / tmp24))
-                    + 0.125 * (y * (tmp44 * tmp165))) / tmp24 + 0.25 * (z * tmp173))
-                    / tmp11),
-        tmp30 * tmp109 - (tmp178 - tmp182 * tmp183)
-            + 0.5
-                * (tmp40 * tmp144 + tmp105 * tmp111
-                    - (tmp97 * tmp191 + (tmp77 * tmp186 + tmp85 * tmp187))),
-        tmp30 * tmp132 - (tmp192 + tmp23 * (tmp106 * tmp130 - tmp74 * tmp195))
-            - 0.5
-                * (tmp40 * tmp158 + (tmp77 * tmp193 - tmp85 * tmp190 - tmp97 * tmp194)),
-        (tmp30 * tmp201
-            + (tmp23 * (tmp156 * tmp186 - tmp110 * (tmp26 * tmp107))
-                + (tmp196 + tmp26 * tmp197)) - tmp198
-            - 4.0
-                * (tmp15
-                    * ((tmp199 + y * tmp204
-                        - tmp23
-                            * (tmp29
-                                - (y * ((tmp150 - tmp200) / tmp11 + tmp201) + tmp203)))
-                        / tmp24 / tmp11))) / tmp24
-            + 0.5
-                * (tmp109 * tmp121 - tmp83 * tmp144 - tmp111 * tmp120
-                    - (tmp87 * tmp191 + (tmp66 * tmp182 + tmp80 * tmp187))),
-        0.5 * (tmp175 - (tmp66 * tmp195 - tmp80 * tmp190 - tmp87 * tmp194))
-            - 8.0
-                * (((tmp7
-                    * (tmp169
-                        - 2.0
-                            * ((tmp23
-                                * (tmp81 * tmp160
-                                    + 0.125
-                                        * (tmp44 * (tmp38 + (tmp200 + 2.0 * (y * tmp162)) / tmp11)))
-                                + 0.25 * (tmp29 * tmp205)) / tmp24))
-                    + 0.125 * (x * (tmp44 * tmp207))) / tmp24
-                    + 0.25 * (z * (y * tmp22 + x * tmp207))) / tmp11)
-            - ((tmp29 * (tmp192 - tmp65 * tmp193) - tmp38 * tmp57) / tmp24
-                - z * ((tmp174 + tmp197) / tmp7)),
-        0.5
-            * (tmp133 * tmp187 + (tmp132 * tmp182 + tmp158 * tmp186)
-                - (tmp109 * tmp195 - tmp144 * tmp193 - tmp111 * tmp194))
-            + (z * ((tmp178 - tmp131 * tmp191) / tmp7)
-                - (tmp26 * (tmp192 + tmp108 * tmp190) - tmp209) / tmp24)
-            - 8.0
-                * (((tmp7
-                    * (tmp1 * tmp159
-                        - 2.0
-                            * ((tmp23
-                                * (tmp81 * tmp170
-                                    + 0.125
-                                        * (tmp44
-                                            * (tmp180 + (tmp202 + 2.0 * (y * tmp172)) / tmp11)))
-                                + 0.25 * (tmp26 * tmp205)) / tmp24))
-                    + 0.125 * (tmp44 * (tmp23 + y * tmp207))) / tmp24
-                    + 0.25 * (z * tmp208)) / tmp11),
-        0.5
-            * (tmp128 * tmp158 + tmp129 * tmp133
-                - (tmp97 * tmp223 + (tmp77 * tmp220 + tmp85 * tmp222)))
-            - (tmp57 * tmp132 + (tmp215 - tmp183 * tmp217)),
-        0.5
-            * (tmp133 * tmp139 + (tmp132 * tmp143 + tmp91 * tmp158)
-                - (tmp87 * tmp223 + (tmp66 * tmp217 + tmp80 * tmp222)))
-            + ((tmp22 + z * (tmp131 * tmp141 - tmp234)) / tmp7
-                - tmp29 * ((tmp215 - tmp65 * tmp220) / tmp24))
+        1.5 * (tmp39 * tmp103 - tmp101)
+            + (0.5 * (tmp64 * tmp77 - (tmp86 * tmp88 - tmp41 * tmp54))
+                + (tmp94 * tmp95 + tmp72 * tmp96)) - 4.0 * (tmp91 * tmp92),
+        1.5 * (tmp39 * tmp129)
+            + (0.5 * (tmp64 * tmp112)
+                + (tmp88 * tmp125
+                    - (tmp17 * (2.0 * (tmp50 * tmp117 + tmp73 * tmp111)) - tmp32 * tmp94
+                        - tmp54 * tmp119))) - tmp130,
+        1.5 * (tmp39 * tmp152)
+            + (tmp72 * tmp144
+                - (tmp17 * (tmp50 * tmp139 + tmp65 * tmp142) - tmp81 * tmp94
+                    - tmp54 * tmp149) + 4.0 * (tmp88 * tmp151)) - tmp153,
+        2.0 * (tmp91 * tmp129)
+            + (0.5 * (tmp86 * tmp112)
+                + ((3.0 * (tmp39 * tmp159)
+                    + (tmp17 * (2.0 * (tmp32 * tmp155) - tmp111 * tmp154)
+                        + tmp13
+                            * ((tmp166
+                                - (tmp17
+                                    * (tmp35 + x * ((tmp157 + tmp158) / tmp18 + tmp160)
+                                        - tmp163) + x * tmp165)) / tmp11 / tmp18)
+                        + 1.5 * (tmp167 - tmp168)) - 0.375 * (tmp9 * tmp127)) / tmp11
+                    + tmp77 * tmp125 - tmp95 * tmp169
+                    - (tmp103 * tmp117 + tmp96 * tmp119))),
+        4.0 * (tmp77 * tmp151)
+            + (2.0
+                * (tmp91 * tmp152
+                    - ((tmp7
+                        * (0.25 * (tmp0 * tmp176)
+                            - 2.0
+                                * ((tmp17
+                                    * (0.25
+                                        * (tmp37 * tmp172
+                                            + tmp43 * (tmp36 + (tmp161 + 0.5 * (x * tmp174)) / tmp18)))
+                                    + tmp9 * tmp175) / tmp11))
+                        + 0.25 * (tmp43 * (tmp17 + x * tmp178))) / tmp11
+                        + 0.25 * (z * tmp179)) / tmp18)
+                + (0.5 * (tmp41 * tmp144 - tmp103 * tmp139)
+                    + (z * ((1.5 * tmp101 - tmp86 * tmp143) / tmp7) + tmp95 * tmp171
+                        - ((tmp9 * (tmp153 - 2.0 * (tmp81 * tmp102)) - 3.0 * tmp170)
+                            / tmp11 + tmp96 * tmp149)))),
+        z * ((tmp130 + tmp180) / tmp7) + tmp187
+            - ((tmp35 * (tmp153 - 2.0 * (tmp128 * tmp149)) - 3.0 * (tmp33 * tmp48))
+                / tmp11 - tmp81 * tmp169) + 4.0 * (tmp112 * tmp151)
+            - 0.5 * (tmp129 * tmp139)
             - 2.0
-                * ((0.5
-                    * (tmp23
-                        * ((tmp90 * tmp211
-                            - tmp44
-                                * ((2.0
-                                    * ((tmp29 * tmp44
-                                        + 2.0 * (tmp7 * (tmp226 + 2.0 * (tmp29 * tmp228)))) / tmp24)
-                                    - tmp225) / tmp11)) / tmp24 + 2.0 * (x * tmp229))
-                        + tmp44 * (tmp22 * tmp230 - 2.0 * tmp231)) - tmp57 * tmp224)
-                    / tmp11),
-        0.5
-            * (tmp132 * tmp195 + tmp158 * tmp193 - tmp133 * tmp190
-                - (tmp109 * tmp217 + tmp111 * tmp223 - tmp144 * tmp220))
-            + ((tmp30 + z * (tmp131 * tmp194 - tmp238)) / tmp7
-                - tmp26 * ((tmp215 - tmp108 * tmp222) / tmp24))
+                * (((tmp7
+                    * (tmp185
+                        - 2.0
+                            * ((tmp17
+                                * (0.25
+                                    * (tmp37 * tmp181
+                                        + tmp43 * (tmp33 + (tmp157 + 0.5 * (x * tmp183)) / tmp18)))
+                                + tmp35 * tmp175) / tmp11)) + 0.25 * (y * (tmp43 * tmp178)))
+                    / tmp11 + 0.25 * (z * tmp186)) / tmp18),
+        1.5 * (tmp29 * tmp129 - tmp204)
+            + (0.5 * (tmp109 * tmp112 - (tmp88 * tmp196 - tmp94 * tmp192))
+                + (tmp72 * tmp169 + tmp54 * tmp200)) - 4.0 * (tmp92 * tmp199),
+        4.0 * (tmp88 * tmp208) + 1.5 * (tmp29 * tmp152) - tmp209
+            - (tmp54 * tmp195
+                + (tmp17 * (tmp50 * tmp206 + tmp110 * tmp142) + tmp72 * tmp171)
+                - tmp94 * tmp207),
+        (0.375 * (tmp35 * tmp218)
+            + (tmp17 * (tmp155 * tmp192 - 2.0 * (tmp119 * (tmp35 * tmp111)))
+                - tmp13
+                    * ((y * tmp215
+                        - tmp17
+                            * (tmp9
+                                - (y * ((tmp158 - tmp210) / tmp18 + tmp212) + tmp214))
+                        + tmp216) / tmp11 / tmp18)
+                + 1.5 * (tmp217 + tmp29 * tmp212 - tmp219))) / tmp11 + tmp117 * tmp129
+            - tmp32 * tmp169 - (tmp96 * tmp200 + tmp112 * tmp125)
+            - 0.5 * (tmp77 * tmp196) - 2.0 * (tmp103 * tmp199),
+        tmp187
+            - ((tmp9 * (tmp209 - 2.0 * (tmp102 * tmp207)) - 3.0 * (tmp21 * tmp48))
+                / tmp11 - z * ((tmp180 + 0.375 * tmp218) / tmp7) - tmp96 * tmp195)
+            + 4.0 * (tmp77 * tmp208) - 0.5 * (tmp103 * tmp206)
             - 2.0
-                * ((0.5
-                    * (tmp23
-                        * (2.0 * (y * tmp229)
-                            - (tmp44
-                                * ((2.0
-                                    * ((tmp26 * tmp44
-                                        + 2.0 * (tmp7 * (tmp236 + 2.0 * (tmp26 * tmp228)))) / tmp24)
-                                    - tmp235) / tmp11) + 2.0 * (tmp189 * tmp211)) / tmp24)
-                        + tmp44 * (tmp30 * tmp230 + 4.0 * tmp237)) - tmp57 * tmp168)
-                    / tmp11),
-        0.5
-            * (tmp120 * tmp247 + (tmp110 * tmp245 + (tmp121 * tmp240 + tmp83 * tmp243))
-                - (tmp191 * tmp248
-                    + (tmp187 * tmp246 + (tmp182 * tmp242 + tmp186 * tmp244))))
-            + 2.0
-                * ((tmp29 * (tmp196 + tmp30 * (tmp185 + tmp201) - 0.5 * tmp198)
-                    + (tmp23
-                        * (0.5 * (tmp26 * tmp256 + tmp29 * (tmp257 - tmp258))
-                            + (tmp68 * tmp180 + tmp37 * (tmp38 - tmp37) - tmp38 * tmp38
-                                + 4.0
-                                    * (tmp15
-                                        * ((tmp26
-                                            * (tmp26 - y * (tmp153 + 2.0 * tmp68)
-                                                + 2.0
-                                                    * (x
-                                                        * (0.5
-                                                            * ((tmp250
-                                                                + 6.0
-                                                                    * (tmp7
-                                                                        * (x * (tmp26 * tmp249) - 2.0 * (y * (tmp29 * tmp249)))))
-                                                                / tmp11) + tmp251)))
-                                            - 2.0
-                                                * (tmp29
-                                                    * (tmp252
-                                                        + y
-                                                            * (tmp201
-                                                                - 0.5
-                                                                    * (tmp29
-                                                                        * ((tmp176 + 6.0 * (y * (tmp7 * tmp249))) / tmp11)))
-                                                        - 0.5 * tmp29))) / tmp24 / tmp11))))
-                        + tmp26
-                            * (tmp146
-                                - tmp22
-                                    * (tmp251 + 8.0 * (tmp15 * (tmp259 / tmp24 / tmp11)))
-                                + 0.5
-                                    * (tmp29 * (tmp99 + tmp197 - tmp30 * tmp69 / tmp24 * 16.0)
-                                        - tmp145)))) / tmp43),
-        0.5
-            * (tmp120 * tmp264 + (tmp110 * tmp263 + (tmp121 * tmp261 + tmp83 * tmp262))
-                - (tmp195 * tmp242 + tmp193 * tmp244 - tmp190 * tmp246
-                    - tmp194 * tmp248))
-            + 8.0
-                * ((((tmp7
-                    * (tmp7
-                        * (tmp170 * tmp265
-                            + tmp23
-                                * ((x
-                                    * (tmp270 - tmp114
-                                        - 6.0
-                                            * (tmp7
-                                                * ((tmp7
-                                                    * (0.6666666666666666 * (z * (tmp266 - tmp267)) - tmp114)
-                                                    + tmp268) / tmp24 + tmp269))) + y * (tmp271 * tmp272))
-                                    / tmp11 - 0.5 * (z * (y * tmp68 + x * tmp273 - tmp26)))
-                            - 0.5
-                                * (tmp29
-                                    * (x * (tmp274 - 2.0 * tmp275) + y * (tmp276 + tmp277))))
+                * (((tmp7
+                    * (tmp185
+                        - 2.0
+                            * ((tmp17
+                                * (0.25
+                                    * (tmp24 * tmp172
+                                        + tmp43 * (tmp21 + (tmp210 + 0.5 * (y * tmp174)) / tmp18)))
+                                + tmp9 * tmp220) / tmp11)) + 0.25 * (x * (tmp43 * tmp222)))
+                    / tmp11 + 0.25 * (z * (x * tmp222 + 1.5 * (y * tmp39)))) / tmp18),
+        4.0 * (tmp112 * tmp208)
+            + (2.0
+                * (tmp152 * tmp199
+                    - ((tmp7
+                        * (0.25 * (tmp1 * tmp176)
+                            - 2.0
+                                * ((tmp17
+                                    * (0.25
+                                        * (tmp24 * tmp181
+                                            + tmp43 * (tmp189 + (tmp213 + 0.5 * (y * tmp183)) / tmp18)))
+                                    + tmp35 * tmp220) / tmp11))
+                        + 0.25 * (tmp43 * (tmp17 + y * tmp222))) / tmp11
+                        + 0.25 * (z * tmp224)) / tmp18)
+                + (0.5 * (tmp171 * tmp192 - tmp129 * tmp206)
+                    + (z * ((1.5 * tmp204 - tmp143 * tmp196) / tmp7) + tmp144 * tmp200
+                        - ((tmp35 * (tmp209 + 2.0 * (tmp128 * tmp195)) - 3.0 * tmp223)
+                            / tmp11 - tmp169 * tmp207)))),
+        0.5 * (tmp140 * tmp171 + tmp141 * tmp144 + (tmp94 * tmp227 + tmp54 * tmp229))
+            - tmp240 - 3.0 * (tmp48 * tmp152) - 4.0 * (tmp92 * tmp238)
+            - 2.0 * (tmp88 * tmp239),
+        0.5 * (tmp139 * tmp152 - tmp96 * tmp229)
+            + (tmp144 * tmp149
+                + ((tmp74 + z * (8.0 * (tmp143 * tmp151) - tmp242)) / tmp7
+                    + tmp81 * tmp171) - tmp9 * ((tmp240 - tmp102 * tmp227) / tmp11))
+            - 2.0 * (tmp103 * tmp238 + tmp77 * tmp239)
+            - 0.25
+                * ((tmp17
+                    * ((tmp80 * tmp231
                         - 0.5
-                            * (tmp44
-                                * ((tmp23 * tmp278
-                                    + tmp29 * (tmp27 + tmp23 * (tmp201 - tmp279) - tmp31))
-                                    / tmp24)))
-                    + 0.125
-                        * (tmp44
-                            * (x * tmp204
-                                + (tmp147
-                                    + tmp23
-                                        * (x * (tmp201 - (2.0 * tmp200 - tmp148) / tmp11)
-                                            + (tmp26 + tmp154)))))) / tmp24
-                    + 0.25
-                        * (z
-                            * (tmp221
-                                - (x * (tmp31 - tmp23 * (tmp251 + tmp280) - tmp27 * 2.0)
-                                    + y * tmp281)))) / tmp11
-                    + 0.125
-                        * (z
-                            * ((tmp23 * tmp256
-                                + (tmp22 * tmp273 + (tmp146 + tmp29 * tmp197)) - tmp145)
-                                / tmp7)
-                            + (tmp29 * (tmp282 - tmp57 * tmp201 - tmp283)
-                                - tmp57 * tmp278) / tmp24)) / tmp24),
-        0.5
-            * (tmp187 * tmp263 + (tmp182 * tmp261 + tmp186 * tmp262) - tmp191 * tmp264
-                - (tmp194 * tmp247 + (tmp195 * tmp240 + tmp193 * tmp243)
-                    - tmp190 * tmp245))
-            - 8.0
-                * ((((tmp7
-                    * (tmp7
-                        * (tmp31 * tmp168
-                            + tmp23
-                                * ((x * (tmp272 * tmp284)
-                                    - y
-                                        * (tmp270
-                                            + (tmp114
-                                                + 6.0
+                            * (tmp43
+                                * ((4.0 * (tmp7 * (tmp9 * tmp245 + tmp247) + tmp9 * tmp43)
+                                    / tmp11 - tmp243) / tmp18))) / tmp11 + x * tmp248)
+                    + tmp43 * (3.0 * (tmp39 * tmp251) - tmp250 * 12.0)
+                    - 6.0 * (tmp48 * tmp249)) / tmp18),
+        0.5 * (tmp152 * tmp206 + tmp169 * tmp227)
+            + ((tmp53 + z * (8.0 * (tmp143 * tmp208) - tmp253)) / tmp7 + tmp171 * tmp207
+                - tmp144 * tmp195 - tmp35 * ((tmp240 - tmp128 * tmp229) / tmp11))
+            - 2.0 * (tmp129 * tmp238 + tmp112 * tmp239)
+            - 0.25
+                * ((tmp17
+                    * (y * tmp248
+                        - (tmp231 * tmp254
+                            + 0.5
+                                * (tmp43
+                                    * ((4.0 * (tmp7 * (tmp35 * tmp245 + tmp256) + tmp35 * tmp43)
+                                        / tmp11 - tmp255) / tmp18))) / tmp11)
+                    + tmp43 * (tmp257 * 24.0 + 3.0 * (tmp29 * tmp251))
+                    - 6.0 * (tmp48 * tmp184)) / tmp18),
+        2.0
+            * ((tmp9 * (1.5 * (tmp217 + tmp29 * (tmp191 + tmp212)) - 0.75 * tmp219)
+                + (tmp17
+                    * (tmp13
+                        * ((tmp35
+                            * (tmp35 - y * (tmp162 + 2.0 * tmp36)
+                                + 2.0
+                                    * (x
+                                        * (tmp160
+                                            + (0.75
+                                                * (tmp7
+                                                    * (x * (tmp35 * tmp264) - 2.0 * (y * (tmp9 * tmp264))))
+                                                + tmp266) / tmp18)))
+                            - tmp9
+                                * (2.0
+                                    * (tmp267
+                                        + y
+                                            * (tmp212
+                                                - 0.125
+                                                    * (tmp9
+                                                        * ((tmp202 + 6.0 * (y * (tmp7 * tmp264))) / tmp18))))
+                                    - tmp9)) / tmp11 / tmp18)
+                        + (tmp33 * (tmp21 - tmp33)
+                            + (tmp36 * tmp189 + tmp35 * (0.25 * tmp262)))
+                        - tmp9 * (0.25 * tmp263) - tmp21 * tmp21)
+                    + tmp35
+                        * (tmp9
+                            * ((tmp127 + tmp218) * 0.1875
+                                - 3.0 * (tmp29 * tmp37 / tmp11))
+                            + 1.5
+                                * (tmp168
+                                    - tmp39
+                                        * (2.0 * (tmp159 + tmp13 * (tmp268 / tmp11 / tmp18))))
+                            - tmp167 * 0.75))) / tmp12 - tmp199 * tmp271)
+            + (tmp119 * tmp273 + (tmp117 * tmp270 + tmp32 * tmp272)
+                - (tmp200 * tmp274 - tmp125 * tmp275))
+            - 0.5 * (tmp192 * tmp259 + tmp196 * tmp260),
+        tmp119 * tmp298
+            + (tmp32 * tmp297
+                + ((z
+                    * ((1.5 * (tmp168 + tmp39 * tmp276 - tmp167)
+                        + (tmp17 * (0.5 * tmp262) + 0.375 * (tmp9 * tmp218))) / tmp7)
+                    + (tmp9 * (3.0 * (tmp277 - (tmp278 + tmp48 * tmp212)))
+                        - 3.0 * (tmp48 * tmp279)) / tmp11
+                    + 2.0
+                        * (((tmp7
+                            * (tmp7
+                                * (tmp17
+                                    * (0.25
+                                        * ((x
+                                            * (tmp284 - tmp122
+                                                - 6.0
                                                     * (tmp7
                                                         * ((tmp7
-                                                            * (0.6666666666666666 * (z * (tmp266 + tmp267)) - tmp114)
-                                                            - tmp268) / tmp24 - tmp269))))) / tmp11
-                                    + 0.5 * (z * (tmp29 - tmp252 + 2.0 * (y * tmp285))))
-                            - tmp26
-                                * (x * (tmp275 + 0.5 * tmp274)
-                                    + 0.5 * (y * (tmp276 - tmp277))))
-                        - 0.5
-                            * (tmp44
-                                * ((tmp23 * tmp184
-                                    - tmp26
-                                        * (tmp137 + 2.0 * (tmp23 * (tmp151 - 0.5 * tmp279))))
-                                    / tmp24)))
-                    + 0.125
-                        * (tmp44
-                            * (tmp199
-                                + tmp23
-                                    * (tmp29 + tmp203
-                                        - 2.0 * (y * (tmp151 - (0.5 * tmp200 - tmp148) / tmp11)))
-                                - 2.0 * (y * tmp155)))) / tmp24
-                    + 0.25
-                        * (z
-                            * (tmp218 - x * tmp286
-                                + 2.0
-                                    * (y
-                                        * (tmp31 - tmp23 * (0.5 * (tmp201 + tmp280))
-                                            - 0.5 * tmp27))))) / tmp11
-                    - 0.125
-                        * (z
-                            * ((tmp198 + tmp23 * (tmp258 - tmp257)
-                                - (tmp196 + tmp26 * tmp99) + 2.0 * (tmp30 * tmp285)) / tmp7)
-                            + (tmp57 * tmp184
-                                + tmp26 * (tmp282 - tmp283 - 2.0 * (tmp57 * tmp151)))
-                                / tmp24)) / tmp24),
-        0.5
-            * (tmp141 * tmp264 + (tmp139 * tmp263 + (tmp143 * tmp261 + tmp91 * tmp262))
-                - (tmp223 * tmp248
-                    + (tmp222 * tmp246 + (tmp217 * tmp242 + tmp220 * tmp244))))
-            - (tmp215 * tmp271 / tmp24
-                + 2.0
-                    * ((2.0
-                        * (tmp29
-                            * (z * (0.5 * (tmp22 * tmp297) - x * tmp296)
-                                - tmp44 * tmp231))
-                        - (tmp265 * (tmp44 * tmp51)
-                            + tmp23
-                                * ((x
-                                    * (tmp44 * ((tmp29 * tmp289 - tmp226) / tmp24)
-                                        - z
-                                            * (2.0 * (tmp44 * (x - (tmp29 + tmp255) / tmp7))
-                                                + (tmp287
-                                                    + 4.0
-                                                        * (tmp7
-                                                            * (tmp160
-                                                                - tmp7
-                                                                    * (tmp224 - (tmp226 + 0.5 * (tmp29 * tmp288)) / tmp24))))))
-                                    + 0.5
-                                        * (tmp29
-                                            * (tmp44
-                                                * (2.0 * ((2.0 * (tmp29 * tmp292) - tmp290) / tmp24)
-                                                    - tmp14 * tmp230)))) / tmp11
-                                    + 0.5 * (z * (tmp44 * (tmp295 - 2.0 * (tmp68 * tmp219))))
-                                    - 2.0 * (tmp29 * (x * tmp294 - tmp29 / tmp293))))) / tmp11
-                        - (tmp281
-                            + 0.5
+                                                            * (0.6666666666666666 * (z * (tmp280 - tmp281)) - tmp122)
+                                                            + tmp282) / tmp11 + tmp283))) + y * (tmp285 * tmp286))
+                                            / tmp18) - 0.5 * (z * (y * tmp36 + x * tmp276 - tmp35)))
+                                    + 1.5 * (tmp181 * tmp291)
+                                    - 0.5
+                                        * (tmp9
+                                            * (x * (1.5 * tmp288 - 6.0 * tmp287)
+                                                + y * (6.0 * tmp289 + 1.5 * tmp290))))
+                                - tmp43
+                                    * ((tmp17 * tmp279
+                                        + tmp9 * (tmp71 + tmp17 * (tmp212 - tmp292))) / tmp11))
+                            + 0.25
+                                * (tmp43
+                                    * (tmp166
+                                        + (tmp17
+                                            * (x * (tmp212 - (2.0 * tmp210 - tmp157) / tmp18)
+                                                + (tmp35 + tmp163)) + x * tmp215)))) / tmp11
+                            + 0.25
                                 * (z
-                                    * (tmp23 * ((tmp44 + 4.0 * (tmp0 * tmp299)) / tmp11)
-                                        + tmp29 * (tmp127 - tmp234) - 2.0 * tmp167))) / tmp7))
-                / tmp24
-            - 8.0
-                * (tmp2
-                    * (tmp0 / tmp300
-                        + 0.125 * ((tmp20 / tmp7 - 4.0 * (tmp166 / tmp11)) / tmp7))),
-        0.5
-            * (tmp194 * tmp264 + (tmp195 * tmp261 + tmp193 * tmp262) - tmp190 * tmp263
-                - (tmp222 * tmp245 + (tmp217 * tmp240 + tmp220 * tmp243)
-                    - tmp223 * tmp247))
-            - (tmp112 * tmp215
-                - (tmp23 * tmp118
-                    + (tmp119
-                        + z
-                            * (tmp282
-                                + tmp23 * (4.0 * (x * (y * (tmp7 * (tmp298 / tmp98)))))
-                                - tmp29 * tmp238 - tmp57 * tmp118))) / tmp7
-                + 2.0
-                    * ((tmp23
-                        * (0.5 * (z * (tmp44 * (tmp118 / tmp8)))
-                            + (2.0
-                                * ((0.25 * (tmp115 * tmp211)
-                                    + (tmp7 * (tmp116 - tmp112 * tmp211)
-                                        + 0.5 * (z * (tmp44 * tmp118)))) / tmp24)
-                                + (tmp115
-                                    + 8.0
-                                        * ((0.125
+                                    * (tmp228
+                                        - (x * (tmp31 - tmp17 * (tmp160 + tmp265 / tmp18) - tmp164)
+                                            + y * (tmp90 + tmp293))))) / tmp18)) / tmp11
+                    + tmp117 * tmp296))
+            - (tmp207 * tmp259 - tmp195 * tmp274 - tmp125 * tmp299)
+            + 4.0 * (tmp208 * tmp260) - 0.5 * (tmp206 * tmp271),
+        2.0 * (tmp199 * tmp296)
+            + (0.5 * (tmp192 * tmp297 - tmp196 * tmp299 - tmp206 * tmp270)
+                + (tmp200 * tmp298
+                    - ((2.0
+                        * (((tmp7
+                            * (tmp7
+                                * (tmp17
+                                    * (0.5 * (z * (tmp9 + y * (tmp211 - tmp33) - tmp267))
+                                        + 0.25
+                                            * ((x * (tmp286 * tmp300)
+                                                - y
+                                                    * (tmp284
+                                                        + (tmp122
+                                                            + 6.0
+                                                                * (tmp7
+                                                                    * ((tmp7
+                                                                        * (0.6666666666666666 * (z * (tmp280 + tmp281)) - tmp122)
+                                                                        - tmp282) / tmp11 - tmp283))))) / tmp18))
+                                    - tmp35
+                                        * (x * (3.0 * tmp287 + 0.75 * tmp288)
+                                            + y * (0.75 * tmp290 - 3.0 * tmp289))
+                                    + 1.5 * (tmp30 * tmp184))
+                                - tmp43
+                                    * ((tmp17 * tmp190
+                                        - tmp35 * (tmp71 + tmp17 * (tmp160 - tmp292))) / tmp11))
+                            + 0.25
+                                * (tmp43
+                                    * (tmp216
+                                        + (tmp17
+                                            * (tmp9 + tmp214
+                                                - y * (tmp160 - (tmp210 - 2.0 * tmp157) / tmp18))
+                                            - y * tmp165)))) / tmp11
+                            + 0.25
+                                * (z
+                                    * (tmp225 - x * (tmp198 + tmp301)
+                                        + 2.0
+                                            * (y
+                                                * (tmp31 - tmp17 * (tmp266 / tmp18 + 0.5 * tmp212)
+                                                    - tmp70 * 0.75))))) / tmp18)
+                        - (z
+                            * ((3.0 * (tmp29 * (tmp21 - 0.5 * tmp33))
+                                + (tmp17 * (0.5 * tmp263) + 1.5 * (tmp219 - tmp217))
+                                - 0.375 * (tmp35 * tmp127)) / tmp7)
+                            + (tmp35 * (3.0 * (tmp277 - tmp278) - 6.0 * (tmp48 * tmp159))
+                                + 3.0 * (tmp48 * tmp190)) / tmp11)) / tmp11
+                        + tmp207 * tmp272 - tmp195 * tmp273))) - 4.0 * (tmp208 * tmp275),
+        4.0 * (tmp151 * tmp299)
+            + (0.5 * (tmp139 * tmp296 - (tmp227 * tmp259 + tmp229 * tmp274))
+                + (tmp81 * tmp297 + tmp149 * tmp298
+                    - (((tmp9
+                        * (z * (1.5 * (tmp39 * tmp313) - 3.0 * (x * tmp312))
+                            - 6.0 * (tmp43 * tmp250))
+                        - tmp17
+                            * (0.125
+                                * ((x
+                                    * (2.0 * (tmp43 * ((tmp9 * tmp308 - tmp247) / tmp11))
+                                        - z
+                                            * (tmp306
+                                                + 4.0
+                                                    * (tmp7
+                                                        * (tmp172
+                                                            - tmp7
+                                                                * (tmp249 - (tmp247 + 0.5 * (tmp9 * tmp307)) / tmp11))
+                                                        + tmp43 * (x - (tmp9 + tmp98) / tmp7))))
+                                    + tmp9
+                                        * (tmp43
+                                            * ((4.0 * (tmp9 * tmp309) - 8.0 * tmp310) / tmp11
+                                                - 4.0 * (tmp98 * tmp251)))) / tmp18)
+                                + 0.5 * (z * (tmp43 * (tmp311 - 2.0 * (tmp36 * tmp226))))
+                                - tmp9 * (x * tmp305 - tmp9 / tmp304))
+                        - 1.5 * (tmp291 * tmp314)) / tmp18
+                        - (tmp40 * 3.0
+                            + (z
+                                * (tmp9 * (tmp153 - tmp242)
+                                    + 0.25 * (tmp17 * ((tmp134 + tmp0 * tmp303) / tmp18))
+                                    - 6.0 * tmp170) + 2.0 * tmp293)) / tmp7
+                        + 6.0 * (tmp236 * tmp285 / tmp11)) / tmp11
+                        + tmp2
+                            * ((1.5 * (tmp101 / tmp7) - tmp179 / tmp18) / tmp7
+                                + 0.5 * (tmp0 * tmp315)))))
+            - 2.0 * (tmp238 * tmp271 + tmp239 * tmp260),
+        4.0 * (tmp208 * tmp299)
+            + (0.5 * (tmp206 * tmp296 - (tmp227 * tmp272 + tmp229 * tmp273))
+                + (tmp207 * tmp297 - tmp195 * tmp298
+                    - ((6.0 * (tmp121 * tmp236)
+                        + 0.5
+                            * ((tmp17
+                                * (z * (tmp43 * (tmp114 / tmp10))
+                                    + (tmp113
+                                        + (0.25
                                             * (z
-                                                * (tmp29 * tmp235
+                                                * (tmp9 * tmp255
                                                     + 2.0
                                                         * (tmp7
-                                                            * (tmp89 * tmp235
-                                                                + 2.0 * (x * (z * (tmp26 + 2.0 * (tmp7 * tmp189))))))))
-                                            - tmp44
-                                                * ((tmp7
-                                                    * ((tmp26 * (x * tmp301 + tmp29 * tmp291 * 1.5)
-                                                        + y * (tmp29 * tmp301)) / tmp24
-                                                        - 0.25 * (z * (tmp33 - x * (tmp26 - tmp25 * 2.0))))
-                                                    + 0.125
-                                                        * (tmp26 * (2.0 * (tmp44 / tmp58) - tmp290 - 0.5 * tmp225))
-                                                    - y * (tmp287 + 2.0 * tmp226) * 0.0625) / tmp24
-                                                    - 0.25
-                                                        * (z
-                                                            * (tmp302 - (tmp32 - 0.25 * (tmp14 * tmp303)) / tmp7))))
-                                            / tmp11))))
-                        - tmp44 * (tmp57 * ((tmp33 + tmp26 * tmp161) / tmp24))
-                        - 0.5
-                            * (z
-                                * (2.0
-                                    * (tmp57 * (x * (tmp26 * tmp94) + y * (tmp29 * tmp94)))
-                                    - tmp44
-                                        * ((tmp22 * tmp303 + tmp30 * (tmp29 / tmp7 - x)) / tmp7
-                                            + 2.0 * (tmp119 / tmp24))))) / tmp11)) / tmp24
-            - 8.0
-                * (tmp2
-                    * (tmp302 / tmp300
-                        + 0.125 * ((tmp99 / tmp7 - 4.0 * (tmp173 / tmp11)) / tmp7))),
-        0.5
-            * (tmp194 * (0.5 * tmp194 + 2.0 * (tmp86 * tmp304))
-                + (tmp190 * (0.5 * tmp190 + 2.0 * (tmp78 * tmp304))
-                    + (tmp195 * (2.0 * (tmp23 * tmp304) - 0.5 * tmp195)
-                        + tmp193 * (0.5 * tmp193 - 2.0 * (tmp76 * tmp304))))
-                - (tmp223 * (0.5 * tmp191 - 2.0 * (tmp86 * tmp305))
-                    + (tmp222 * (0.5 * tmp187 - 2.0 * (tmp78 * tmp305))
-                        + (tmp217 * (2.0 * (tmp23 * tmp305) - 0.5 * tmp182)
-                            + tmp220 * (0.5 * tmp186 - 2.0 * (tmp76 * tmp305))))))
-            - (tmp215 * tmp284 / tmp24
-                + 2.0
-                    * ((2.0
-                        * (tmp26
-                            * (z * (0.5 * (tmp30 * tmp297) - y * tmp296)
-                                + 2.0 * (tmp44 * tmp237)))
-                        - (tmp101 * tmp236
-                            + tmp23
+                                                            * (tmp79 * tmp255
+                                                                + 2.0 * (x * (z * (tmp35 + tmp7 * tmp254)))))))
+                                            - tmp43
+                                                * (4.0
+                                                    * ((tmp7
+                                                        * ((tmp35
+                                                            * (x * tmp316 + tmp9 * (0.25 * tmp233 - 3.0 * tmp244))
+                                                            + y * (tmp9 * tmp316)) / tmp11
+                                                            - 0.25 * (z * (tmp67 - x * (tmp35 - 2.0 * tmp34))))
+                                                        + tmp35 * (0.5 * (tmp43 / tmp22 - tmp310) - tmp243 * 0.0625)
+                                                        - 0.0625 * (y * (tmp306 + 4.0 * tmp246))) / tmp11)
+                                                    - z * (tmp317 - (tmp66 - tmp98 * tmp318) / tmp7))) / tmp18)
+                                    + 2.0
+                                        * ((tmp7 * (tmp120 - tmp121 * tmp231) + z * (tmp43 * tmp114)
+                                            + 0.25 * (tmp113 * tmp231)) / tmp11))
+                                - z
+                                    * (3.0
+                                        * (tmp48 * (x * (tmp35 * tmp84) + y * (tmp9 * tmp84)))
+                                        - tmp43
+                                            * (1.5 * (tmp39 * tmp318 + tmp29 * (tmp9 / tmp7 - x)) / tmp7
+                                                + 3.0 * tmp115 / tmp11))
+                                - 6.0
+                                    * (tmp43 * (tmp48 * ((tmp67 + tmp35 * tmp173) / tmp11))))
+                                / tmp18)
+                        - (tmp116
+                            + (z
+                                * (3.0 * (tmp277 - tmp48 * tmp114)
+                                    + 0.25 * (tmp17 * (x * (y * (tmp7 * (tmp302 / tmp126)))))
+                                    - 6.0 * (tmp9 * tmp252)) + tmp17 * tmp114)) / tmp7) / tmp11
+                        + tmp2
+                            * ((0.375 * (tmp127 / tmp7) - tmp186 / tmp18) / tmp7
+                                + 0.5 * (tmp315 * tmp317)))))
+            - 2.0 * (tmp238 * tmp270 - tmp239 * tmp275),
+        tmp195 * (tmp195 + 2.0 * (tmp52 * tmp319))
+            + (tmp206 * (tmp17 * tmp319 - 0.25 * tmp206)
+                + tmp207 * (tmp207 - 2.0 * (tmp93 * tmp319)))
+            - (tmp239 * (tmp196 - 4.0 * (tmp76 * tmp320))
+                + (tmp2
+                    * ((1.5 * (tmp204 / tmp7) - tmp224 / tmp18) / tmp7
+                        + 0.5 * (tmp1 * tmp315))
+                    + (((tmp35
+                        * (z * (1.5 * (tmp29 * tmp313) - 3.0 * (y * tmp312))
+                            + 12.0 * (tmp43 * tmp257))
+                        - tmp17
+                            * (0.125
                                 * ((y
-                                    * (tmp44 * ((tmp26 * tmp289 - tmp236) / tmp24)
+                                    * (2.0 * (tmp43 * ((tmp35 * tmp308 - tmp256) / tmp11))
                                         - z
-                                            * (2.0 * (tmp44 * (y - (tmp26 + tmp253) / tmp7))
-                                                + (tmp26 * tmp212
-                                                    + 4.0
-                                                        * (tmp7
-                                                            * (tmp170
-                                                                - tmp7
-                                                                    * (tmp168 - (tmp236 + 0.5 * (tmp26 * tmp288)) / tmp24))))))
-                                    + 0.5
-                                        * (tmp26
-                                            * (tmp44
-                                                * (2.0 * ((2.0 * (tmp26 * tmp292) - z * tmp176) / tmp24)
-                                                    - tmp176 * tmp230)))) / tmp11
-                                    + 0.5 * (z * (tmp44 * (tmp295 - 2.0 * (tmp180 * tmp219))))
-                                    - 2.0 * (tmp26 * (y * tmp294 - tmp26 / tmp293))))) / tmp11
-                        - (tmp286
-                            + 0.5
-                                * (z
-                                    * (tmp23 * ((tmp44 + 4.0 * (tmp1 * tmp299)) / tmp11)
-                                        + tmp26 * (tmp192 - tmp238) - 2.0 * tmp209))) / tmp7))
-                / tmp24
-            - 8.0
-                * (tmp2
-                    * (tmp1 / tmp300
-                        + 0.125 * ((tmp178 / tmp7 - 4.0 * (tmp208 / tmp11)) / tmp7))),
+                                            * (tmp35 * tmp233
+                                                + 4.0
+                                                    * (tmp7
+                                                        * (tmp181
+                                                            - tmp7
+                                                                * (tmp184 - (tmp256 + 0.5 * (tmp35 * tmp307)) / tmp11))
+                                                        + tmp43 * (y - (tmp35 + tmp201) / tmp7))))
+                                    + tmp35
+                                        * (tmp43
+                                            * ((4.0 * (tmp35 * tmp309) - 8.0 * (z * tmp201)) / tmp11
+                                                - 4.0 * (tmp201 * tmp251)))) / tmp18)
+                                + 0.5 * (z * (tmp43 * (tmp311 - 2.0 * (tmp189 * tmp226))))
+                                - tmp35 * (y * tmp305 - tmp35 / tmp304))
+                        - 1.5 * (tmp314 * (y * tmp29))) / tmp18
+                        - (tmp42 * 3.0
+                            + (z
+                                * (tmp35 * (tmp209 - tmp253)
+                                    + 0.25 * (tmp17 * ((tmp134 + tmp1 * tmp303) / tmp18))
+                                    - 6.0 * tmp223) + 2.0 * tmp301)) / tmp7
+                        + 6.0 * (tmp236 * tmp300 / tmp11)) / tmp11
+                        + (tmp227 * (0.25 * tmp192 - tmp93 * tmp320)
+                            + tmp229 * (0.5 * tmp200 - tmp52 * tmp320)))))
+            + 8.0 * (tmp208 * (tmp76 * tmp319 + 2.0 * tmp208))
+            - 4.0 * (tmp238 * (tmp17 * tmp320 - tmp199)),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2441 operations (plus 15 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2471 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -1545,859 +1521,840 @@ pub fn geodesic_deviation(
     let [k0, k1, k2, k3] = *k;
     let [j0, j1, j2, j3] = *j;
     let [t, x, y, z] = *x;
-    let tmp0 = a * a;
-    let tmp1 = x * x;
-    let tmp2 = y * y;
-    let tmp3 = z * z;
-    let tmp4 = tmp3 + (tmp1 + tmp2) - tmp0;
-    let tmp5 = tmp0 * tmp3;
+    let tmp0 = x * x;
+    let tmp1 = y * y;
+    let tmp2 = z * z;
+    let tmp3 = a * a;
+    let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
+    let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp0 + tmp8;
-    let tmp10 = tmp8 * tmp8;
-    let tmp11 = tmp5 + tmp10;
-    let tmp12 = tmp7 * (tmp8 - tmp6) * 4.0;
-    let tmp13 = tmp10 / tmp11;
-    let tmp14 = tmp13 * 1.3333333333333333;
-    let tmp15 = tmp10 * ((1.0 - tmp14) / tmp12 / tmp11);
-    let tmp16 = M * (x * tmp15) * 6.0;
-    let tmp17 = x * tmp7;
-    let tmp18 = tmp17 + a * y;
-    let tmp19 = tmp16 * tmp18;
-    let tmp20 = tmp7 * tmp8;
-    let tmp21 = tmp20 / tmp11;
-    let tmp22 = M * tmp21;
-    let tmp23 = tmp7 * (1.0 + tmp1 * tmp7 / tmp12 * 2.0);
-    let tmp24 = tmp9 / tmp18;
-    let tmp25 = tmp20 / tmp12;
-    let tmp26 = x * tmp25;
-    let tmp27 = 1.0 / (tmp24 / tmp26);
-    let tmp28 = tmp22 * (tmp23 - 4.0 * tmp27);
-    let tmp29 = 4.0 * ((tmp19 + tmp28) / tmp9);
-    let tmp30 = 6.0 * (M * (y * tmp15));
-    let tmp31 = y * tmp7;
-    let tmp32 = tmp31 - a * x;
-    let tmp33 = tmp16 * tmp32;
-    let tmp34 = tmp18 * tmp30;
-    let tmp35 = x * tmp32;
-    let tmp36 = y * tmp18;
-    let tmp37 = tmp35 - tmp36;
-    let tmp38 = x * tmp8;
-    let tmp39 = 2.0 * (y * tmp38 / tmp12);
-    let tmp40 = tmp39 - a;
-    let tmp41 = a + tmp39;
-    let tmp42 = tmp40 - tmp41;
-    let tmp43 = 2.0
-        * ((tmp33 + tmp22 * (tmp42 - 4.0 * (tmp20 * (tmp37 / tmp9 / tmp12))) - tmp34)
-            / tmp9);
-    let tmp44 = tmp9 * tmp9;
-    let tmp45 = 2.0 * (z * tmp9);
-    let tmp46 = tmp7 * tmp45;
-    let tmp47 = tmp44 / tmp46;
-    let tmp48 = tmp32 / tmp47;
-    let tmp49 = tmp45 / tmp9;
-    let tmp50 = 0.5 * tmp49;
-    let tmp51 = z + tmp50;
-    let tmp52 = z / tmp7;
-    let tmp53 = tmp30 * tmp52;
-    let tmp54 = tmp45 / tmp12;
-    let tmp55 = 2.0 * (tmp0 * z) + 4.0 * (tmp25 * tmp45);
-    let tmp56 = tmp55 * (tmp7 / tmp11);
-    let tmp57 = M * (tmp8 * ((tmp56 * 0.3333333333333333 - tmp54) / tmp11)) * 3.0;
-    let tmp58 = tmp9 / tmp32;
-    let tmp59 = tmp57 / tmp58;
-    let tmp60 = 4.0 * (tmp22 * ((y * tmp51 - tmp48) / tmp12));
-    let tmp61 = 2.0 * (tmp53 + tmp59);
-    let tmp62 = tmp61 - tmp60;
-    let tmp63 = 0.5 * (tmp52 * tmp62 - tmp43 / tmp24) - tmp30;
-    let tmp64 = tmp22 * tmp63;
-    let tmp65 = 2.0 * tmp64 - tmp30;
-    let tmp66 = tmp43 / tmp58;
-    let tmp67 = tmp18 / tmp47;
-    let tmp68 = tmp16 * tmp52;
-    let tmp69 = tmp57 / tmp24;
-    let tmp70 = 4.0 * (tmp22 * ((x * tmp51 - tmp67) / tmp12));
-    let tmp71 = 2.0 * (tmp68 + tmp69);
-    let tmp72 = tmp71 - tmp70;
-    let tmp73 = 0.5 * (tmp66 + tmp52 * tmp72) - tmp16;
-    let tmp74 = tmp22 * tmp73;
-    let tmp75 = 2.0 * tmp74 - tmp16;
-    let tmp76 = tmp35 + tmp36;
-    let tmp77 = tmp40 + tmp41;
-    let tmp78 = tmp33 + tmp34;
-    let tmp79 = 2.0
-        * ((tmp22 * (tmp77 - 4.0 * (tmp20 * (tmp76 / tmp9 / tmp12))) + tmp78) / tmp9);
-    let tmp80 = 2.0 * (tmp18 * ((tmp19 + 2.0 * tmp28) / tmp44));
-    let tmp81 = tmp22 / tmp24;
-    let tmp82 = 0.5 * tmp43;
-    let tmp83 = tmp82 + 2.0 * (tmp63 * tmp81);
-    let tmp84 = tmp22 / tmp58;
-    let tmp85 = tmp82 - 2.0 * (tmp73 * tmp84);
-    let tmp86 = 2.0
-        * (tmp32 * ((tmp33 - tmp22 * (tmp26 / tmp58 - 0.25 * tmp40) * 8.0) / tmp44));
-    let tmp87 = tmp18 * tmp57;
-    let tmp88 = tmp7 / tmp24;
-    let tmp89 = x - 2.0 * tmp88;
-    let tmp90 = 2.0
-        * (tmp18 * ((2.0 * (tmp22 * (tmp45 * (tmp89 / tmp12))) - tmp87) / tmp44));
-    let tmp91 = tmp8 / tmp9;
-    let tmp92 = 2.0 * tmp91;
-    let tmp93 = 1.0 + tmp92;
-    let tmp94 = tmp93 / tmp12;
-    let tmp95 = 4.0
-        * (z
-            * ((tmp19 / tmp7 + tmp22 * (tmp23 / tmp7 - 2.0 * (x * (tmp18 * tmp94))))
-                / tmp9)) - tmp90;
-    let tmp96 = tmp22 * tmp52;
-    let tmp97 = 0.5 * tmp62 - 2.0 * (tmp63 * tmp96);
-    let tmp98 = 0.5 * tmp72 - 2.0 * (tmp73 * tmp96);
-    let tmp99 = tmp32 / tmp24;
-    let tmp100 = tmp57 * tmp99;
-    let tmp101 = tmp45 * tmp99;
-    let tmp102 = tmp7 * tmp76;
-    let tmp103 = 0.25 * (tmp45 * tmp76);
-    let tmp104 = 2.0
-        * ((4.0
-            * (tmp22
-                * (((tmp7 * (z * tmp102 - tmp101) + tmp103) / tmp9 + 0.5 * (z * tmp76))
-                    / tmp12 - 0.25 * (z * (tmp77 / tmp7))))
-            - (tmp100 + z * (tmp78 / tmp7))) / tmp9);
-    let tmp105 = tmp7
-        * (1.0 - 6.0 * (tmp7 * ((tmp8 - tmp4 * 0.16666666666666666) / tmp12)));
-    let tmp106 = 4.0 * (x * tmp105);
-    let tmp107 = 1.0 + tmp10 * ((tmp13 - 1.375) / tmp11) * 2.6666666666666665;
-    let tmp108 = tmp106
-        + 1.3333333333333333 * (tmp7 * (6.0 * (x * tmp107) - tmp21 * tmp106));
-    let tmp109 = 6.0
-        * (M * (tmp10 * ((1.0 + x * (tmp108 / tmp12) - tmp14) / tmp12 / tmp11)));
-    let tmp110 = tmp32 * tmp109;
-    let tmp111 = tmp23 * tmp30;
-    let tmp112 = tmp12 * tmp12;
-    let tmp113 = 6.0 * (M * (y * (tmp10 * (tmp108 / tmp112 / tmp11))));
-    let tmp114 = y * tmp19;
-    let tmp115 = tmp32 * tmp106;
-    let tmp116 = 1.0 - 1.3333333333333333 * tmp91;
-    let tmp117 = 6.0 * (tmp7 * (x * (tmp32 * tmp116) - y * (tmp18 * tmp116)));
-    let tmp118 = tmp40 - 0.5 * tmp41;
-    let tmp119 = tmp18 * tmp106;
-    let tmp120 = 1.0 / (tmp12 / tmp119);
-    let tmp121 = y * (tmp23 + tmp120);
-    let tmp122 = tmp33 - 0.5 * tmp34;
-    let tmp123 = y * tmp25;
-    let tmp124 = 1.0 / (tmp24 / tmp123);
-    let tmp125 = 2.0
-        * (tmp18 * ((tmp34 + 2.0 * (tmp22 * (tmp41 - 4.0 * tmp124))) / tmp44));
-    let tmp126 = tmp18 * tmp73;
-    let tmp127 = 4.0
-        * ((tmp19 * tmp32 + tmp22 * (tmp18 * tmp40 + tmp32 * (tmp23 - tmp27 * 8.0)))
-            / tmp44) - tmp125;
-    let tmp128 = tmp32 * tmp63;
-    let tmp129 = (2.0 * (tmp16 * tmp118)
-        + (tmp110 + tmp22 * (tmp125 * tmp126 - tmp127 * tmp128)
-            - (tmp111 + tmp18 * tmp113)
-            + 4.0
-                * (tmp20
-                    * ((tmp114
-                        - tmp22
-                            * (tmp32 - tmp121
-                                + 2.0 * (x * (tmp118 + 0.5 * ((tmp115 + tmp117) / tmp12))))
-                        - 2.0 * (x * tmp122)) / tmp9 / tmp12)))) / tmp9
-        + 0.5
-            * (tmp29 * tmp65 + tmp95 * tmp97 - tmp80 * tmp83
-                - (tmp75 * tmp79 + tmp85 * tmp86 - tmp98 * tmp104));
-    let tmp130 = j1 * tmp129;
-    let tmp131 = tmp30 * tmp32;
-    let tmp132 = 1.0 / (tmp12 / (tmp2 * tmp7));
-    let tmp133 = tmp7 * (1.0 + 2.0 * tmp132);
-    let tmp134 = tmp22 * (1.0 / (tmp58 / tmp123) - 0.25 * tmp133);
-    let tmp135 = 4.0 * ((tmp131 - 4.0 * tmp134) / tmp9);
-    let tmp136 = 2.0 * (tmp32 * ((tmp131 - 8.0 * tmp134) / tmp44));
-    let tmp137 = tmp32 * tmp57;
-    let tmp138 = tmp7 / tmp58;
-    let tmp139 = tmp138 - y * 0.5;
-    let tmp140 = 2.0
-        * (tmp32 * ((tmp137 + 4.0 * (tmp22 * (tmp45 * (tmp139 / tmp12)))) / tmp44));
-    let tmp141 = tmp140
+    let tmp8 = x * tmp7;
+    let tmp9 = tmp8 + y * a;
+    let tmp10 = tmp7 * tmp7;
+    let tmp11 = tmp3 + tmp10;
+    let tmp12 = tmp11 * tmp11;
+    let tmp13 = tmp10 * tmp10;
+    let tmp14 = tmp5 + tmp13;
+    let tmp15 = z * tmp11;
+    let tmp16 = tmp7 * tmp10;
+    let tmp17 = tmp7 * (tmp10 - tmp6);
+    let tmp18 = tmp16 / tmp17;
+    let tmp19 = (z * tmp3 + tmp15 * tmp18) * 2.0;
+    let tmp20 = tmp19 * (tmp7 / tmp14);
+    let tmp21 = tmp15 / tmp17;
+    let tmp22 = 0.5 * tmp21;
+    let tmp23 = M * (tmp10 * ((tmp20 * 0.3333333333333333 - tmp22) / tmp14));
+    let tmp24 = tmp9 * tmp23;
+    let tmp25 = tmp16 / tmp14;
+    let tmp26 = M * tmp25;
+    let tmp27 = tmp11 / tmp9;
+    let tmp28 = tmp7 / tmp27;
+    let tmp29 = x - 2.0 * tmp28;
+    let tmp30 = tmp9 * ((tmp26 * (tmp15 * (tmp29 / tmp17)) - tmp24 * 3.0) / tmp12);
+    let tmp31 = tmp7 * (0.5 * (tmp0 * tmp7 / tmp17) + 1.0);
+    let tmp32 = tmp10 / tmp11;
+    let tmp33 = 2.0 * tmp32;
+    let tmp34 = 1.0 + tmp33;
+    let tmp35 = tmp34 / tmp17;
+    let tmp36 = tmp13 / tmp14;
+    let tmp37 = tmp36 * 1.3333333333333333;
+    let tmp38 = tmp13 * ((1.0 - tmp37) / tmp17 / tmp14);
+    let tmp39 = M * (x * tmp38);
+    let tmp40 = tmp9 * tmp39;
+    let tmp41 = z
+        * ((tmp26 * (tmp31 / tmp7 - 0.5 * (x * (tmp9 * tmp35))) + tmp40 / tmp7 * 1.5)
+            / tmp11) * 4.0 - 2.0 * tmp30;
+    let tmp42 = tmp15 / tmp11;
+    let tmp43 = z + tmp42;
+    let tmp44 = y * tmp7;
+    let tmp45 = tmp44 - x * a;
+    let tmp46 = tmp7 * tmp15;
+    let tmp47 = tmp12 / tmp46;
+    let tmp48 = 2.0 * (tmp45 / tmp47);
+    let tmp49 = tmp26 * ((y * tmp43 - tmp48) / tmp17);
+    let tmp50 = tmp11 / tmp45;
+    let tmp51 = tmp23 / tmp50;
+    let tmp52 = M * (y * tmp38);
+    let tmp53 = z / tmp7;
+    let tmp54 = tmp52 * tmp53;
+    let tmp55 = (tmp51 + 0.5 * tmp54) * 6.0;
+    let tmp56 = tmp55 - tmp49;
+    let tmp57 = x * tmp45;
+    let tmp58 = y * tmp9;
+    let tmp59 = tmp57 - tmp58;
+    let tmp60 = x * tmp10;
+    let tmp61 = 0.5 * (y * tmp60 / tmp17);
+    let tmp62 = tmp61 - a;
+    let tmp63 = a + tmp61;
+    let tmp64 = tmp62 - tmp63;
+    let tmp65 = tmp39 * tmp45;
+    let tmp66 = tmp9 * tmp52;
+    let tmp67 = 1.5 * (tmp65 - tmp66);
+    let tmp68 = (tmp26 * (tmp64 - tmp16 * (tmp59 / tmp11 / tmp17)) + tmp67) / tmp11;
+    let tmp69 = 1.5 * tmp52;
+    let tmp70 = 0.5 * (tmp53 * tmp56) - tmp68 / tmp27 - tmp69;
+    let tmp71 = tmp26 * tmp53;
+    let tmp72 = 0.5 * tmp56 - 2.0 * (tmp70 * tmp71);
+    let tmp73 = y * tmp18;
+    let tmp74 = 1.0 / (tmp27 / tmp73);
+    let tmp75 = 1.5 * tmp66;
+    let tmp76 = tmp9 * ((2.0 * (tmp26 * (tmp63 - tmp74)) + tmp75) / tmp12);
+    let tmp77 = x * tmp18;
+    let tmp78 = 1.0 / (tmp27 / tmp77);
+    let tmp79 = 4.0
+        * ((tmp26 * (tmp9 * tmp62 + tmp45 * (tmp31 - 2.0 * tmp78))
+            + 1.5 * (tmp40 * tmp45)) / tmp12) - 2.0 * tmp76;
+    let tmp80 = tmp45 * tmp70;
+    let tmp81 = 2.0 * (tmp9 / tmp47);
+    let tmp82 = tmp26 * ((x * tmp43 - tmp81) / tmp17);
+    let tmp83 = tmp23 / tmp27;
+    let tmp84 = tmp39 * tmp53;
+    let tmp85 = 6.0 * (tmp83 + 0.5 * tmp84);
+    let tmp86 = tmp85 - tmp82;
+    let tmp87 = tmp68 / tmp50;
+    let tmp88 = tmp39 * 1.5;
+    let tmp89 = tmp87 + 0.5 * (tmp53 * tmp86) - tmp88;
+    let tmp90 = tmp9 * tmp76;
+    let tmp91 = 1.0 - tmp32 * 1.3333333333333333;
+    let tmp92 = tmp7
+        * (1.0 - 1.5 * (tmp7 * ((tmp10 - tmp4 * 0.16666666666666666) / tmp17)));
+    let tmp93 = x * tmp92;
+    let tmp94 = tmp45 * tmp93;
+    let tmp95 = 1.5 * (tmp7 * (x * (tmp45 * tmp91) - y * (tmp9 * tmp91)));
+    let tmp96 = tmp62 - 0.5 * tmp63;
+    let tmp97 = 2.0 * tmp96;
+    let tmp98 = tmp9 * tmp93;
+    let tmp99 = 1.0 / (tmp17 / tmp98);
+    let tmp100 = y * (tmp31 + tmp99);
+    let tmp101 = 3.0 * tmp65;
+    let tmp102 = tmp101 - tmp75;
+    let tmp103 = 1.5 * (y * tmp40);
+    let tmp104 = 6.0 + tmp13 * ((tmp36 - 1.375) / tmp14) * 16.0;
+    let tmp105 = 4.0 * tmp93
+        + 1.3333333333333333 * (tmp7 * (x * tmp104 - 4.0 * (tmp25 * tmp93)));
+    let tmp106 = M
+        * (tmp13 * ((1.0 + 0.25 * (x * (tmp105 / tmp17)) - tmp37) / tmp17 / tmp14));
+    let tmp107 = tmp45 * tmp106;
+    let tmp108 = tmp31 * tmp52;
+    let tmp109 = tmp17 * tmp17;
+    let tmp110 = M * (y * (tmp13 * (tmp105 / tmp109 / tmp14)));
+    let tmp111 = tmp26 * tmp70;
+    let tmp112 = 2.0 * tmp111 - tmp69;
+    let tmp113 = tmp26 * (tmp31 - tmp78);
+    let tmp114 = tmp40 * 1.5;
+    let tmp115 = (tmp113 + tmp114) / tmp11;
+    let tmp116 = tmp26 * tmp89;
+    let tmp117 = 2.0 * tmp116 - tmp88;
+    let tmp118 = tmp57 + tmp58;
+    let tmp119 = tmp62 + tmp63;
+    let tmp120 = tmp65 + tmp66;
+    let tmp121 = 1.5 * tmp120;
+    let tmp122 = (tmp26 * (tmp119 - tmp16 * (tmp118 / tmp11 / tmp17)) + tmp121) / tmp11;
+    let tmp123 = tmp26 / tmp27;
+    let tmp124 = tmp68 + 2.0 * (tmp70 * tmp123);
+    let tmp125 = tmp9 * ((tmp114 + 2.0 * tmp113) / tmp12);
+    let tmp126 = tmp26 / tmp50;
+    let tmp127 = tmp68 - 2.0 * (tmp89 * tmp126);
+    let tmp128 = 1.5 * tmp65;
+    let tmp129 = tmp45 * ((tmp128 - tmp26 * (2.0 * (tmp77 / tmp50 - tmp62))) / tmp12);
+    let tmp130 = 0.5 * tmp86 - 2.0 * (tmp71 * tmp89);
+    let tmp131 = tmp7 * tmp118;
+    let tmp132 = tmp45 / tmp27;
+    let tmp133 = 2.0 * (tmp15 * tmp132);
+    let tmp134 = 0.5 * (tmp15 * tmp118);
+    let tmp135 = 3.0 * (tmp23 * tmp132);
+    let tmp136 = (tmp26
+        * (((tmp7 * (z * tmp131 - tmp133) + tmp134) / tmp11 + 0.5 * (z * tmp118)) / tmp17
+            - z * (tmp119 / tmp7)) - z * (tmp121 / tmp7) - tmp135) / tmp11;
+    let tmp137 = 2.0 * (tmp112 * tmp115)
+        + (0.5 * (tmp41 * tmp72)
+            + ((3.0 * (tmp39 * tmp96)
+                + (tmp26 * (2.0 * (tmp89 * tmp90) - tmp79 * tmp80)
+                    + tmp16
+                        * ((tmp103
+                            - (tmp26
+                                * (tmp45 + x * ((tmp94 + tmp95) / tmp17 + tmp97) - tmp100)
+                                + x * tmp102)) / tmp11 / tmp17) + 1.5 * (tmp107 - tmp108))
+                - tmp9 * tmp110 * 0.375) / tmp11 + tmp130 * tmp136 - tmp124 * tmp125
+                - (tmp117 * tmp122 + tmp127 * tmp129)));
+    let tmp138 = j1 * tmp137;
+    let tmp139 = tmp23 * tmp45;
+    let tmp140 = tmp7 / tmp50;
+    let tmp141 = tmp140 - y * 0.5;
+    let tmp142 = tmp45
+        * ((3.0 * tmp139 + 2.0 * (tmp26 * (tmp15 * (tmp141 / tmp17)))) / tmp12);
+    let tmp143 = 1.0 / (tmp17 / (tmp1 * tmp7));
+    let tmp144 = tmp7 * (1.0 + 0.5 * tmp143);
+    let tmp145 = tmp45 * tmp52;
+    let tmp146 = 2.0 * tmp142
         + 4.0
             * (z
-                * ((tmp131 / tmp7
-                    + tmp22 * (tmp133 / tmp7 - 2.0 * (y * (tmp32 * tmp94)))) / tmp9));
-    let tmp142 = tmp16 * tmp133;
-    let tmp143 = 4.0 * (y * tmp105);
-    let tmp144 = tmp143
-        + 1.3333333333333333 * (tmp7 * (6.0 * (y * tmp107) - tmp21 * tmp143));
-    let tmp145 = 6.0 * (M * (x * (tmp10 * (tmp144 / tmp112 / tmp11))));
-    let tmp146 = 6.0
-        * (M * (tmp10 * ((1.0 + y * (tmp144 / tmp12) - tmp14) / tmp12 / tmp11)));
-    let tmp147 = tmp18 * tmp146;
-    let tmp148 = x * tmp131;
-    let tmp149 = tmp18 * tmp143;
-    let tmp150 = tmp40 - 2.0 * tmp41;
-    let tmp151 = tmp32 * tmp143;
-    let tmp152 = x * (tmp133 + 1.0 / (tmp12 / tmp151));
-    let tmp153 = tmp33 - 2.0 * tmp34;
-    let tmp154 = tmp18 * tmp133;
-    let tmp155 = 8.0 * tmp124;
-    let tmp156 = 4.0
-        * ((tmp18 * tmp131 + tmp22 * (tmp154 + tmp32 * (tmp41 - tmp155))) / tmp44)
-        - tmp86;
-    let tmp157 = (tmp30 * tmp150
-        + (tmp22 * (tmp126 * tmp156 - tmp86 * tmp128) + (tmp142 + tmp32 * tmp145))
-        - tmp147
-        - 4.0
-            * (tmp20
-                * ((tmp148 + y * tmp153
-                    - tmp22
-                        * (tmp18 - (y * ((tmp117 - tmp149) / tmp12 + tmp150) + tmp152)))
-                    / tmp9 / tmp12))) / tmp9
-        + 0.5
-            * (tmp65 * tmp79 - tmp83 * tmp125 - tmp97 * tmp104
-                - (tmp98 * tmp141 + (tmp75 * tmp135 + tmp85 * tmp136)));
-    let tmp158 = j2 * tmp157;
-    let tmp159 = (tmp19 + tmp131) / tmp9 - tmp52 * tmp57;
-    let tmp160 = 2.0 * (tmp81 * tmp159) - tmp16;
-    let tmp161 = 2.0 * (tmp84 * tmp159) - tmp30;
-    let tmp162 = tmp57 + 2.0 * (tmp96 * tmp159);
-    let tmp163 = tmp16 * tmp65 - (tmp113 + tmp22 * (tmp63 * tmp66 - tmp79 * tmp159))
-        + 0.5 * (tmp72 * tmp97 - (tmp125 * tmp160 + tmp86 * tmp161 - tmp104 * tmp162));
-    let tmp164 = j0 * tmp163;
-    let tmp165 = z * (tmp7 * tmp37);
-    let tmp166 = 0.5 * (z * tmp37);
-    let tmp167 = 0.25 * (z * (tmp42 / tmp7));
-    let tmp168 = tmp33 - tmp34;
-    let tmp169 = z * (tmp168 / tmp7);
-    let tmp170 = 2.0
-        * ((tmp169 - tmp100
-            + 4.0
-                * (tmp22
-                    * (((tmp103 - tmp7 * (tmp101 + tmp165)) / tmp9 - tmp166) / tmp12
-                        + tmp167))) / tmp9);
-    let tmp171 = tmp63 * tmp170;
-    let tmp172 = tmp70 - tmp71;
-    let tmp173 = tmp60 - tmp61;
-    let tmp174 = tmp57 + 0.5 * ((tmp18 * tmp172 + tmp32 * tmp173) / tmp9);
-    let tmp175 = tmp52 * tmp174;
-    let tmp176 = tmp104 * tmp175;
-    let tmp177 = y * z;
-    let tmp178 = tmp12 / tmp22;
-    let tmp179 = tmp177 / (tmp178 / tmp38);
-    let tmp180 = z * tmp32;
-    let tmp181 = tmp7 * (tmp32 - 4.0 * (tmp7 * (tmp138 - y * 0.25)));
-    let tmp182 = 0.5 * (tmp16 * tmp45) - tmp38 * tmp57;
-    let tmp183 = tmp106 / tmp178;
-    let tmp184 = tmp16 + tmp183;
-    let tmp185 = x * tmp30 + y * tmp184;
-    let tmp186 = tmp112 / tmp45;
-    let tmp187 = z * tmp8;
-    let tmp188 = tmp7 * (tmp45 + 1.3333333333333333 * tmp187);
-    let tmp189 = tmp55 / tmp11;
-    let tmp190 = (0.5
+                * ((tmp26 * (tmp144 / tmp7 - 0.5 * (y * (tmp35 * tmp45)))
+                    + 1.5 * (tmp145 / tmp7)) / tmp11));
+    let tmp147 = tmp9 * tmp144;
+    let tmp148 = 2.0 * tmp74;
+    let tmp149 = 4.0
+        * ((tmp26 * (tmp147 + tmp45 * (tmp63 - tmp148)) + 1.5 * (tmp9 * tmp145)) / tmp12)
+        - 2.0 * tmp129;
+    let tmp150 = y * tmp92;
+    let tmp151 = tmp9 * tmp150;
+    let tmp152 = 2.0 * tmp63;
+    let tmp153 = tmp62 - tmp152;
+    let tmp154 = tmp45 * tmp150;
+    let tmp155 = x * (tmp144 + 1.0 / (tmp17 / tmp154));
+    let tmp156 = tmp128 - 3.0 * tmp66;
+    let tmp157 = 1.5 * (x * tmp145);
+    let tmp158 = tmp39 * tmp144;
+    let tmp159 = 4.0 * tmp150;
+    let tmp160 = tmp159
+        + 1.3333333333333333 * (tmp7 * (y * tmp104 - 4.0 * (tmp25 * tmp150)));
+    let tmp161 = M * (x * (tmp13 * (tmp160 / tmp109 / tmp14)));
+    let tmp162 = M
+        * (tmp13 * ((1.0 + 0.25 * (y * (tmp160 / tmp17)) - tmp37) / tmp17 / tmp14));
+    let tmp163 = tmp9 * tmp162;
+    let tmp164 = 1.0 / (tmp50 / tmp73) - tmp144;
+    let tmp165 = 1.5 * tmp145;
+    let tmp166 = (tmp165 - tmp26 * tmp164) / tmp11;
+    let tmp167 = tmp45 * ((tmp165 - tmp26 * (2.0 * tmp164)) / tmp12);
+    let tmp168 = (0.375 * (tmp45 * tmp161)
+        + (tmp26 * (tmp149 * (tmp9 * tmp89) - 2.0 * (tmp80 * tmp129))
+            - tmp16
+                * ((y * tmp156
+                    - tmp26 * (tmp9 - (y * ((tmp95 - tmp151) / tmp17 + tmp153) + tmp155))
+                    + tmp157) / tmp11 / tmp17)
+            + 1.5 * (tmp158 + tmp52 * tmp153 - tmp163))) / tmp11 + tmp112 * tmp122
+        - tmp76 * tmp124 - (tmp127 * tmp167 + tmp72 * tmp136) - 0.5 * (tmp130 * tmp146)
+        - 2.0 * (tmp117 * tmp166);
+    let tmp169 = j2 * tmp168;
+    let tmp170 = 3.0 * (tmp23 * tmp53) - 1.5 * (tmp40 + tmp145) / tmp11;
+    let tmp171 = tmp88 + 2.0 * (tmp123 * tmp170);
+    let tmp172 = tmp69 + 2.0 * (tmp126 * tmp170);
+    let tmp173 = tmp23 * 3.0;
+    let tmp174 = tmp173 - 2.0 * (tmp71 * tmp170);
+    let tmp175 = 1.5 * (tmp39 * tmp112)
+        + (0.5 * (tmp72 * tmp86)
+            + (tmp136 * tmp174
+                - (tmp26 * (2.0 * (tmp122 * tmp170 + tmp70 * tmp87)) - tmp76 * tmp171
+                    - tmp129 * tmp172))) - tmp110 * 0.375;
+    let tmp176 = j0 * tmp175;
+    let tmp177 = z * (tmp64 / tmp7);
+    let tmp178 = z * (tmp7 * tmp59);
+    let tmp179 = 0.5 * (z * tmp59);
+    let tmp180 = z * (tmp67 / tmp7);
+    let tmp181 = (tmp26
+        * (tmp177 + ((tmp134 - tmp7 * (tmp133 + tmp178)) / tmp11 - tmp179) / tmp17)
+        + tmp180 - tmp135) / tmp11;
+    let tmp182 = tmp70 * tmp181;
+    let tmp183 = tmp82 - tmp85;
+    let tmp184 = tmp49 - tmp55;
+    let tmp185 = tmp173 + 0.5 * ((tmp9 * tmp183 + tmp45 * tmp184) / tmp11);
+    let tmp186 = tmp53 * tmp185;
+    let tmp187 = tmp136 * tmp186;
+    let tmp188 = tmp19 / tmp14;
+    let tmp189 = 0.5
         * (tmp7
-            * (tmp189
-                - 4.0
-                    * (tmp7
-                        * (z / tmp12
-                            + tmp8 * ((tmp56 * 0.6666666666666666 - tmp54) / tmp11)))))
-        - tmp54) / tmp12;
-    let tmp191 = 3.0
-        * (M
-            * (tmp8
-                * ((tmp106 / tmp186
-                    - 0.3333333333333333
-                        * (tmp7
-                            * (4.0
-                                * (tmp20 * ((tmp45 * tmp106 + 6.0 * (x * tmp188)) / tmp112))
-                                / tmp11 + x * tmp190 * 12.0))) / tmp11)));
-    let tmp192 = tmp32 * tmp191;
-    let tmp193 = z - tmp50;
-    let tmp194 = 2.0 * (tmp68 - tmp69) - 4.0 * (tmp22 * ((tmp67 + x * tmp193) / tmp12));
-    let tmp195 = 8.0 * (tmp3 * ((x / tmp178 - 0.25 * (tmp16 / tmp7)) / tmp7));
-    let tmp196 = 2.0 * (tmp52 * tmp113 - (tmp192 - tmp40 * tmp57) / tmp9)
-        - ((tmp7
-            * (tmp179
-                - 2.0
-                    * ((tmp22
-                        * (tmp26 * tmp180
-                            + tmp45 * (tmp40 + (tmp115 + 2.0 * (x * tmp181)) / tmp12)
-                                * 0.125) + 0.25 * (tmp32 * tmp182)) / tmp9))
-            + 0.125 * (y * (tmp45 * tmp184))) / tmp9 + 0.25 * (z * tmp185)) / tmp12
-            * 16.0 - tmp65 * tmp194 + (tmp83 * tmp90 + tmp97 * tmp195);
-    let tmp197 = 0.5 * tmp173 - 2.0 * (tmp84 * tmp174);
-    let tmp198 = tmp22 * tmp174;
-    let tmp199 = tmp57 + 2.0 * tmp198;
-    let tmp200 = 0.5 * tmp172 - 2.0 * (tmp81 * tmp174);
-    let tmp201 = tmp86 * tmp197 + (tmp79 * tmp199 + tmp125 * tmp200);
-    let tmp202 = tmp22 * (tmp171 / tmp58 + tmp176) + 0.5 * (tmp196 + tmp201);
-    let tmp203 = 2.0
-        * ((4.0
-            * (tmp22
-                * ((tmp166 + (tmp103 + tmp7 * (tmp165 - tmp101)) / tmp9) / tmp12
-                    - tmp167)) - (tmp100 + tmp169)) / tmp9);
-    let tmp204 = tmp73 * tmp203;
-    let tmp205 = z * tmp18;
-    let tmp206 = x - 4.0 * tmp88;
-    let tmp207 = tmp7 * (tmp18 + tmp7 * tmp206);
-    let tmp208 = 0.5 * (tmp30 * tmp45) - tmp57 * (y * tmp8);
-    let tmp209 = tmp143 / tmp178;
-    let tmp210 = tmp30 + tmp209;
-    let tmp211 = 3.0
-        * (M
-            * (tmp8
-                * ((tmp143 / tmp186
-                    - 0.3333333333333333
-                        * (tmp7
-                            * (4.0
-                                * (tmp20 * ((tmp45 * tmp143 + 6.0 * (y * tmp188)) / tmp112))
-                                / tmp11 + 12.0 * (y * tmp190)))) / tmp11)));
-    let tmp212 = tmp18 * tmp211;
-    let tmp213 = 2.0 * (tmp53 - tmp59) - 4.0 * (tmp22 * ((tmp48 + y * tmp193) / tmp12));
-    let tmp214 = 8.0 * (tmp3 * ((y / tmp178 - 0.25 * (tmp30 / tmp7)) / tmp7));
-    let tmp215 = 2.0 * (tmp52 * tmp145 - (tmp212 - tmp41 * tmp57) / tmp9)
-        - 16.0
-            * (((tmp7
-                * (tmp179
-                    - 2.0
-                        * ((tmp22
-                            * (tmp123 * tmp205
-                                + 0.125
-                                    * (tmp45 * (tmp41 + (tmp149 + 2.0 * (y * tmp207)) / tmp12)))
-                            + 0.25 * (tmp18 * tmp208)) / tmp9))
-                + 0.125 * (x * (tmp45 * tmp210))) / tmp9
-                + 0.25 * (z * (y * tmp16 + x * tmp210))) / tmp12) - tmp75 * tmp213
-        + (tmp85 * tmp140 + tmp98 * tmp214);
-    let tmp216 = tmp22 * (tmp176 + tmp204 / tmp24) + 0.5 * (tmp201 + tmp215);
-    let tmp217 = tmp202 + tmp216;
-    let tmp218 = tmp8 * (z / tmp178);
-    let tmp219 = tmp22 + x * (tmp183 + tmp16 * 2.0);
-    let tmp220 = tmp23 * tmp57;
-    let tmp221 = 0.5
-        * (tmp127 * tmp197 + (tmp29 * tmp199 + tmp80 * tmp200)
-            - (tmp75 * tmp194 + tmp85 * tmp170 - tmp98 * tmp195))
-        + (z * ((tmp109 - tmp174 * (tmp22 * tmp95)) / tmp7)
-            - (tmp18 * (tmp191 - tmp74 * tmp90) - tmp220) / tmp9)
-        - 8.0
-            * (((tmp7
-                * (tmp1 * tmp218
-                    - 2.0
-                        * ((tmp22
-                            * (tmp26 * tmp205
-                                + 0.125
-                                    * (tmp45 * (tmp23 + (tmp119 + 2.0 * (x * tmp207)) / tmp12)))
-                            + 0.25 * (tmp18 * tmp182)) / tmp9))
-                + 0.125 * (tmp45 * (tmp22 + x * tmp184))) / tmp9 + 0.25 * (z * tmp219))
-                / tmp12);
-    let tmp222 = j1 * tmp221;
-    let tmp223 = 1.0 / (tmp178 * (tmp7 / tmp45));
-    let tmp224 = 4.0 * ((tmp22 - z * (tmp57 + tmp223)) / tmp7);
-    let tmp225 = tmp22 * tmp32;
-    let tmp226 = 1.0 / tmp8 + 2.0 * (1.0 / tmp9);
-    let tmp227 = tmp214
+            * (tmp188
+                - tmp7
+                    * (z / tmp17
+                        + 4.0
+                            * (tmp10 * ((tmp20 * 0.6666666666666666 - tmp22) / tmp14))))
+            - tmp21) / tmp17;
+    let tmp190 = z * tmp10;
+    let tmp191 = tmp15 * 2.0;
+    let tmp192 = tmp7 * (tmp191 + 1.3333333333333333 * tmp190);
+    let tmp193 = tmp109 / tmp15;
+    let tmp194 = M
+        * (tmp10
+            * ((0.5 * (tmp93 / tmp193)
+                - tmp7
+                    * (x * tmp189
+                        + tmp16 * ((6.0 * (x * tmp192) + tmp15 * tmp93 * 8.0) / tmp109)
+                            / tmp14 * 0.08333333333333333)) / tmp14));
+    let tmp195 = tmp45 * tmp194;
+    let tmp196 = z * tmp45;
+    let tmp197 = tmp7 * (tmp45 - tmp7 * (4.0 * tmp140 - y));
+    let tmp198 = 0.375 * (tmp15 * tmp39) - tmp23 * tmp60 * 0.75;
+    let tmp199 = y * z;
+    let tmp200 = tmp26 / tmp17;
+    let tmp201 = tmp199 * (tmp60 * tmp200);
+    let tmp202 = tmp93 * tmp200;
+    let tmp203 = tmp88 + tmp202;
+    let tmp204 = y * tmp203 + 1.5 * (x * tmp52);
+    let tmp205 = z - tmp42;
+    let tmp206 = 3.0 * tmp84 - tmp26 * ((tmp81 + x * tmp205) / tmp17) - 6.0 * tmp83;
+    let tmp207 = tmp2 * ((0.25 * (x * tmp200) - 0.375 * (tmp39 / tmp7)) / tmp7);
+    let tmp208 = 0.75 * (tmp53 * tmp110)
+        - (6.0 * (tmp195 - tmp23 * tmp62) / tmp11
+            + ((tmp7
+                * (tmp201
+                    - 8.0
+                        * ((tmp26
+                            * (0.25
+                                * (tmp77 * tmp196
+                                    + tmp15 * (tmp62 + (tmp94 + 0.5 * (x * tmp197)) / tmp17)))
+                            + tmp45 * tmp198) / tmp11)) + y * (tmp15 * tmp203)) / tmp11
+                + z * tmp204) / tmp17) - tmp112 * tmp206
+        + 2.0 * (tmp30 * tmp124 + 4.0 * (tmp72 * tmp207));
+    let tmp209 = 0.5 * tmp184 - 2.0 * (tmp126 * tmp185);
+    let tmp210 = tmp26 * tmp185;
+    let tmp211 = tmp173 + 2.0 * tmp210;
+    let tmp212 = 0.5 * tmp183 - 2.0 * (tmp123 * tmp185);
+    let tmp213 = tmp129 * tmp209 + (tmp122 * tmp211 + tmp76 * tmp212);
+    let tmp214 = tmp26 * (2.0 * (tmp182 / tmp50 + tmp187)) + tmp213 + 0.5 * tmp208;
+    let tmp215 = (tmp26
+        * ((tmp179 + (tmp134 + tmp7 * (tmp178 - tmp133)) / tmp11) / tmp17 - tmp177)
+        - tmp180 - tmp135) / tmp11;
+    let tmp216 = tmp89 * tmp215;
+    let tmp217 = M
+        * (tmp10
+            * ((0.5 * (tmp150 / tmp193)
+                - tmp7
+                    * (y * tmp189
+                        + 0.08333333333333333
+                            * (tmp16
+                                * ((6.0 * (y * tmp192) + 8.0 * (tmp15 * tmp150)) / tmp109)
+                                / tmp14))) / tmp14));
+    let tmp218 = tmp9 * tmp217;
+    let tmp219 = z * tmp9;
+    let tmp220 = x - tmp28 * 4.0;
+    let tmp221 = tmp7 * (tmp9 + tmp7 * tmp220);
+    let tmp222 = 0.375 * (tmp15 * tmp52) - 0.75 * (tmp23 * (y * tmp10));
+    let tmp223 = tmp150 * tmp200;
+    let tmp224 = tmp69 + tmp223;
+    let tmp225 = 3.0 * tmp54 - tmp26 * ((tmp48 + y * tmp205) / tmp17) - tmp51 * 6.0;
+    let tmp226 = tmp2 * ((0.25 * (y * tmp200) - 0.375 * (tmp52 / tmp7)) / tmp7);
+    let tmp227 = 0.75 * (tmp53 * tmp161)
+        - (6.0 * (tmp218 - tmp23 * tmp63) / tmp11
+            + ((tmp7
+                * (tmp201
+                    - 8.0
+                        * ((tmp26
+                            * (0.25
+                                * (tmp73 * tmp219
+                                    + tmp15 * (tmp63 + (tmp151 + 0.5 * (y * tmp221)) / tmp17)))
+                            + tmp9 * tmp222) / tmp11)) + x * (tmp15 * tmp224)) / tmp11
+                + z * (x * tmp224 + 1.5 * (y * tmp39))) / tmp17) - tmp117 * tmp225
+        + 2.0 * (tmp127 * tmp142 + 4.0 * (tmp130 * tmp226));
+    let tmp228 = tmp213 + tmp26 * (2.0 * (tmp187 + tmp216 / tmp27)) + 0.5 * tmp227;
+    let tmp229 = tmp214 + tmp228;
+    let tmp230 = 3.0 * tmp194;
+    let tmp231 = tmp23 * tmp31;
+    let tmp232 = tmp10 * (z * tmp200);
+    let tmp233 = tmp26 + x * (tmp202 + 3.0 * tmp39);
+    let tmp234 = 4.0 * (tmp130 * tmp207)
+        + (2.0
+            * (tmp115 * tmp211
+                - ((tmp7
+                    * (0.25 * (tmp0 * tmp232)
+                        - 2.0
+                            * ((tmp26
+                                * (0.25
+                                    * (tmp77 * tmp219
+                                        + tmp15 * (tmp31 + (tmp98 + 0.5 * (x * tmp221)) / tmp17)))
+                                + tmp9 * tmp198) / tmp11))
+                    + 0.25 * (tmp15 * (tmp26 + x * tmp203))) / tmp11
+                    + 0.25 * (z * tmp233)) / tmp17)
+            + (0.5 * (tmp79 * tmp209 - tmp117 * tmp206)
+                + (z * ((1.5 * tmp106 - tmp185 * (tmp26 * tmp41)) / tmp7)
+                    + tmp125 * tmp212
+                    - ((tmp9 * (tmp230 - 2.0 * (tmp89 * (tmp26 * tmp30))) - 3.0 * tmp231)
+                        / tmp11 + tmp127 * tmp181))));
+    let tmp235 = j1 * tmp234;
+    let tmp236 = tmp26 * tmp45;
+    let tmp237 = 1.0 / tmp10 + 2.0 * (1.0 / tmp11);
+    let tmp238 = 8.0 * tmp226
         + 4.0
-            * ((tmp225 / tmp7
+            * ((tmp236 / tmp7
                 + z
-                    * (tmp22 * (tmp45 * ((y / tmp7 - tmp32 * tmp226) / tmp12))
-                        - tmp137 / tmp7)) / tmp9);
-    let tmp228 = 4.0 * (z * ((tmp22 - z * (tmp223 + 0.5 * tmp57)) / tmp8));
-    let tmp229 = x * z;
-    let tmp230 = 2.0 * (tmp4 * tmp45 / tmp12)
-        + 12.0 * (tmp7 * (z * 0.3333333333333333 - tmp46 / tmp12));
-    let tmp231 = x * tmp230;
-    let tmp232 = x * tmp45;
-    let tmp233 = 1.0 / (tmp9 / tmp46);
-    let tmp234 = 0.25 * tmp230 - tmp233;
-    let tmp235 = 2.0 * (tmp0 + tmp7 * (tmp7 + 2.0 * (z * tmp45 / tmp12)));
-    let tmp236 = tmp12 / tmp230;
-    let tmp237 = 1.0 + z / tmp236;
-    let tmp238 = z / tmp8;
-    let tmp239 = tmp57 * (tmp89 / tmp9);
-    let tmp240 = tmp230 / tmp12;
-    let tmp241 = tmp20
+                    * (0.5 * (tmp26 * (tmp15 * ((y / tmp7 - tmp45 * tmp237) / tmp17)))
+                        - 3.0 * (tmp139 / tmp7))) / tmp11);
+    let tmp239 = z * 4.0;
+    let tmp240 = tmp7 * (tmp239 - 6.0 * (tmp46 / tmp17)) + tmp4 * tmp15 / tmp17;
+    let tmp241 = tmp240 / tmp17;
+    let tmp242 = tmp16
         * ((0.25
             * (tmp7
-                * ((tmp55
-                    - tmp20 * (0.25 * (tmp7 * (tmp189 - 0.5 * tmp240)) - tmp54)
-                        * 10.666666666666666) / tmp11 - tmp240)) - tmp54) / tmp12
-            / tmp11);
-    let tmp242 = M * (x * tmp241) * 24.0;
-    let tmp243 = tmp45 * tmp45;
-    let tmp244 = tmp235 + tmp45 / tmp236;
-    let tmp245 = 6.0
-        * (M
-            * (tmp7
-                * ((tmp243 / tmp112
-                    + tmp7
-                        * ((0.3333333333333333
-                            * (tmp7
-                                * (tmp55 * tmp55 / tmp11 - tmp0
-                                    - 6.0
-                                        * (tmp8
-                                            * ((tmp243 / tmp12 + 0.3333333333333333 * (tmp7 * tmp244))
-                                                / tmp12)))) - tmp45 * tmp55 / tmp12) / tmp11
-                            + 0.5 * (tmp244 / tmp12))) / tmp11)));
-    let tmp246 = tmp18 * tmp22;
-    let tmp247 = tmp195
+                * ((tmp19
+                    - tmp16
+                        * (tmp7 * (tmp188 - tmp241 * 0.125) * 2.6666666666666665
+                            - tmp21 * 5.333333333333333)) / tmp14 - 0.25 * tmp241))
+            - tmp22) / tmp17 / tmp14);
+    let tmp243 = 6.0 * (M * (x * tmp242));
+    let tmp244 = tmp15 * tmp15;
+    let tmp245 = 2.0 * (tmp3 + tmp7 * (tmp7 + z * tmp15 / tmp17));
+    let tmp246 = tmp245 + 0.5 * (tmp15 * tmp241);
+    let tmp247 = M
+        * (tmp7
+            * ((tmp7
+                * ((0.3333333333333333
+                    * (tmp7
+                        * (tmp19 * tmp19 / tmp14 - tmp3
+                            - 1.5
+                                * (tmp10
+                                    * ((tmp244 / tmp17 + 0.3333333333333333 * (tmp7 * tmp246))
+                                        / tmp17)))) - 0.5 * (tmp15 * tmp19 / tmp17)) / tmp14
+                    + 0.125 * (tmp246 / tmp17)) + 0.25 * (tmp244 / tmp109)) / tmp14));
+    let tmp248 = tmp9 * tmp26;
+    let tmp249 = 8.0 * tmp207
         + 4.0
-            * ((tmp246 / tmp7
+            * ((tmp248 / tmp7
                 + z
-                    * (tmp22 * (tmp45 * ((x / tmp7 - tmp18 * tmp226) / tmp12))
-                        - tmp87 / tmp7)) / tmp9);
-    let tmp248 = 0.5
-        * (tmp170 * tmp197 + (tmp194 * tmp199 + tmp90 * tmp200)
-            - (tmp98 * tmp228 + (tmp75 * tmp224 + tmp85 * tmp227)))
-        + ((tmp16 + z * (tmp195 * tmp198 - tmp242)) / tmp7
-            - tmp18 * ((tmp245 - tmp74 * tmp247) / tmp9))
-        - 2.0
-            * ((0.5
-                * (tmp22
-                    * ((tmp89 * tmp235
-                        - tmp45
-                            * ((2.0
-                                * ((tmp18 * tmp45
-                                    + 2.0 * (tmp7 * (tmp232 + 2.0 * (tmp18 * tmp234)))) / tmp9)
-                                - tmp231) / tmp12)) / tmp9 + 2.0 * (x * tmp237))
-                    + tmp45 * (tmp16 * tmp238 - 2.0 * tmp239)) - tmp57 * tmp229)
-                / tmp12);
-    let tmp249 = j3 * tmp248;
-    let tmp250 = tmp16 * tmp199 - (tmp191 + tmp22 * (tmp72 * tmp175 - tmp159 * tmp194))
-        + 0.5 * (tmp43 * tmp197 - (tmp90 * tmp160 + tmp161 * tmp170 - tmp162 * tmp195));
-    let tmp251 = j0 * tmp250;
-    let tmp252 = tmp22 * ((tmp32 * tmp171 - tmp18 * tmp204) / tmp9)
-        + 0.5 * (tmp196 - tmp215);
-    let tmp253 = tmp202 + tmp252;
-    let tmp254 = tmp16 * tmp75 - (tmp109 - tmp159 * (tmp22 * tmp29))
-        + 0.5
-            * (tmp43 * tmp85 + tmp72 * tmp98
-                - (tmp95 * tmp162 + (tmp80 * tmp160 + tmp127 * tmp161)));
-    let tmp255 = k1 * (j0 * tmp254 - (tmp129 * j2 + j3 * tmp221));
-    let tmp256 = k0 * (j3 * tmp250 + (j1 * tmp254 + j2 * tmp163));
-    let tmp257 = tmp22 + y * (tmp209 + 2.0 * tmp30);
-    let tmp258 = tmp57 * tmp133;
-    let tmp259 = 0.5
-        * (tmp136 * tmp197 + (tmp135 * tmp199 + tmp156 * tmp200)
-            - (tmp65 * tmp213 - tmp83 * tmp203 - tmp97 * tmp214))
-        + (z * ((tmp146 - tmp174 * (tmp22 * tmp141)) / tmp7)
-            - (tmp32 * (tmp211 + tmp64 * tmp140) - tmp258) / tmp9)
-        - 8.0
-            * (((tmp7
-                * (tmp2 * tmp218
-                    - 2.0
-                        * ((tmp22
-                            * (tmp123 * tmp180
-                                + 0.125
-                                    * (tmp45
-                                        * (tmp133 + (tmp151 + 2.0 * (y * tmp181)) / tmp12)))
-                            + 0.25 * (tmp32 * tmp208)) / tmp9))
-                + 0.125 * (tmp45 * (tmp22 + y * tmp210))) / tmp9 + 0.25 * (z * tmp257))
-                / tmp12);
-    let tmp260 = j2 * tmp259;
-    let tmp261 = y * tmp230;
-    let tmp262 = y * tmp45;
-    let tmp263 = tmp57 * (tmp139 / tmp9);
-    let tmp264 = 24.0 * (M * (y * tmp241));
-    let tmp265 = 0.5
-        * (tmp199 * tmp213 + tmp200 * tmp203 - tmp140 * tmp197
-            - (tmp65 * tmp224 + tmp97 * tmp228 - tmp83 * tmp247))
-        + ((tmp30 + z * (tmp198 * tmp214 - tmp264)) / tmp7
-            - tmp32 * ((tmp245 - tmp64 * tmp227) / tmp9))
-        - 2.0
-            * ((0.5
-                * (tmp22
-                    * (2.0 * (y * tmp237)
-                        - (tmp45
-                            * ((2.0
-                                * ((tmp32 * tmp45
-                                    + 2.0 * (tmp7 * (tmp262 + 2.0 * (tmp32 * tmp234)))) / tmp9)
-                                - tmp261) / tmp12) + 2.0 * (tmp139 * tmp235)) / tmp9)
-                    + tmp45 * (tmp30 * tmp238 + 4.0 * tmp263)) - tmp57 * tmp177)
-                / tmp12);
-    let tmp266 = j3 * tmp265;
-    let tmp267 = tmp30 * tmp199 - (tmp211 + tmp22 * (tmp62 * tmp175 - tmp159 * tmp213))
-        - 0.5 * (tmp43 * tmp200 + (tmp160 * tmp203 - tmp140 * tmp161 - tmp162 * tmp214));
-    let tmp268 = j0 * tmp267;
-    let tmp269 = tmp216 - tmp252;
-    let tmp270 = tmp30 * tmp65 - (tmp146 - tmp159 * (tmp22 * tmp135))
-        + 0.5
-            * (tmp43 * tmp83 + tmp62 * tmp97
-                - (tmp141 * tmp162 + (tmp156 * tmp160 + tmp136 * tmp161)));
-    let tmp271 = k0 * (j3 * tmp267 + (j1 * tmp163 + j2 * tmp270));
-    let tmp272 = k2 * (j0 * tmp270 + j1 * tmp157 - j3 * tmp259);
-    let tmp273 = 0.5
-        * (tmp172 * tmp200 + tmp173 * tmp197
-            - (tmp162 * tmp228 + (tmp160 * tmp247 + tmp161 * tmp227)))
-        - (tmp57 * tmp199 + (tmp245 - tmp224 * (tmp22 * tmp159)));
-    let tmp274 = k0 * (j3 * tmp273 + (j1 * tmp250 + j2 * tmp267));
-    let tmp275 = k3 * (j2 * tmp265 + (j0 * tmp273 + j1 * tmp248));
-    let tmp276 = k1
-        * (tmp255
-            + (k2 * (tmp130 - (tmp158 + j3 * tmp217) + 2.0 * tmp164)
-                + k3 * (tmp222 + j2 * tmp253 - tmp249 + 2.0 * tmp251)) - tmp256)
-        + k2 * (k3 * (tmp260 + j1 * tmp269 - tmp266 + 2.0 * tmp268) + tmp272 - tmp271)
-        - k3 * (tmp274 - tmp275);
-    let tmp277 = 0.5
-        * ((tmp18 * tmp90 + tmp32 * tmp170) / tmp9 - tmp52 * tmp195 - tmp194);
-    let tmp278 = 2.0 * (tmp22 * tmp277) - 0.5 * tmp194;
-    let tmp279 = 0.5 * (tmp52 * tmp95 + (tmp18 * tmp80 + tmp32 * tmp127) / tmp9 - tmp29);
-    let tmp280 = 2.0 * (tmp22 * tmp279) - 0.5 * tmp29;
-    let tmp281 = 0.5 * tmp90 - 2.0 * (tmp81 * tmp277);
-    let tmp282 = 0.5 * tmp80 - 2.0 * (tmp81 * tmp279);
-    let tmp283 = 0.5 * tmp170 - 2.0 * (tmp84 * tmp277);
-    let tmp284 = 0.5 * tmp127 - 2.0 * (tmp84 * tmp279);
-    let tmp285 = 0.5 * tmp195 + 2.0 * (tmp96 * tmp277);
-    let tmp286 = 0.5 * tmp95 - 2.0 * (tmp96 * tmp279);
-    let tmp287 = x * tmp16;
-    let tmp288 = tmp18 * tmp32;
-    let tmp289 = tmp36 - tmp35;
-    let tmp290 = tmp7 * tmp289;
-    let tmp291 = 0.16666666666666666 * (tmp37 * tmp45);
-    let tmp292 = 0.3333333333333333 * (z * tmp289);
-    let tmp293 = tmp115 - tmp149;
-    let tmp294 = 0.5 * (z * tmp293);
-    let tmp295 = tmp18 * tmp18;
-    let tmp296 = (tmp45 + 6.0 * (tmp8 * (z * 0.6666666666666666 - tmp49))) / tmp9;
-    let tmp297 = tmp41 - 2.0 * tmp40;
-    let tmp298 = z * tmp30;
-    let tmp299 = tmp57 * tmp138;
-    let tmp300 = z * tmp16;
-    let tmp301 = 2.0 * (tmp57 * tmp88);
-    let tmp302 = tmp23 * tmp32;
-    let tmp303 = (tmp149 - tmp115) / tmp12;
-    let tmp304 = tmp293 / tmp12;
-    let tmp305 = 2.0 * tmp118;
-    let tmp306 = tmp19 + tmp22 * tmp23;
-    let tmp307 = 0.25 * tmp143;
-    let tmp308 = (tmp31 + tmp307) / tmp12;
-    let tmp309 = 0.25 * tmp106;
-    let tmp310 = 2.0 * (tmp8 * ((y + 4.0 * (tmp1 * tmp308)) / tmp12))
-        - 2.0 * (y * (tmp8 * ((1.0 + 4.0 * (x * ((tmp17 + tmp309) / tmp12))) / tmp12)));
-    let tmp311 = 0.5
-        * (tmp104 * tmp285 + (tmp86 * tmp283 + (tmp79 * tmp278 + tmp125 * tmp281))
-            - (tmp213 * tmp280 + tmp203 * tmp282 - tmp140 * tmp284 - tmp214 * tmp286))
-        + 8.0
-            * ((((tmp7
-                * (tmp7
-                    * (tmp180 * tmp287
-                        + tmp22
-                            * ((x
-                                * (tmp294 - tmp101
-                                    - 6.0
-                                        * (tmp7
-                                            * ((tmp7
-                                                * (0.6666666666666666 * (z * (tmp288 - tmp290)) - tmp101)
-                                                + tmp291) / tmp9 + tmp292))) + y * (tmp295 * tmp296))
-                                / tmp12 - 0.5 * (z * (y * tmp23 + x * tmp297 - tmp32)))
-                        - 0.5
-                            * (tmp18
-                                * (x * (tmp298 - 2.0 * tmp299) + y * (tmp300 + tmp301))))
+                    * (0.5 * (tmp26 * (tmp15 * ((x / tmp7 - tmp9 * tmp237) / tmp17)))
+                        - 3.0 * (tmp24 / tmp7))) / tmp11);
+    let tmp250 = 6.0 * tmp247;
+    let tmp251 = 0.5 * (tmp200 / (tmp7 / tmp15));
+    let tmp252 = (tmp26 - z * (tmp173 + tmp251)) / tmp7;
+    let tmp253 = z * ((tmp26 - z * (tmp251 + tmp23 * 1.5)) / tmp10);
+    let tmp254 = x * tmp240;
+    let tmp255 = 1.0 / (tmp11 / tmp46);
+    let tmp256 = 0.5 * tmp240 - 4.0 * tmp255;
+    let tmp257 = x * tmp15;
+    let tmp258 = 2.0 * tmp257;
+    let tmp259 = 2.0 + 0.5 * (z * tmp241);
+    let tmp260 = x * z;
+    let tmp261 = tmp23 * (tmp29 / tmp11);
+    let tmp262 = z / tmp10;
+    let tmp263 = 0.5 * (tmp206 * tmp211 - tmp127 * tmp238)
+        + (tmp181 * tmp209
+            + ((tmp88 + z * (8.0 * (tmp207 * tmp210) - tmp243)) / tmp7 + tmp30 * tmp212)
+            - tmp9 * ((tmp250 - tmp116 * tmp249) / tmp11))
+        - 2.0 * (tmp117 * tmp252 + tmp130 * tmp253)
+        - 0.25
+            * ((tmp26
+                * ((tmp29 * tmp245
                     - 0.5
-                        * (tmp45
-                            * ((tmp22 * tmp302
-                                + tmp18 * (tmp33 + tmp22 * (tmp150 - tmp303) - tmp34))
-                                / tmp9)))
-                + 0.125
-                    * (tmp45
-                        * (x * tmp153
-                            + (tmp114
-                                + tmp22
-                                    * (x * (tmp150 - (2.0 * tmp149 - tmp115) / tmp12)
-                                        + (tmp32 + tmp121)))))) / tmp9
-                + 0.25
-                    * (z
-                        * (tmp225
-                            - (x * (tmp34 - tmp22 * (tmp304 + tmp305) - 2.0 * tmp33)
-                                + y * tmp306)))) / tmp12
-                + 0.125
-                    * (z
-                        * ((tmp22 * tmp310 + (tmp16 * tmp297 + (tmp111 + tmp18 * tmp145))
-                            - tmp110) / tmp7)
-                        + (tmp18 * (tmp192 - tmp57 * tmp150 - tmp212) - tmp57 * tmp302)
-                            / tmp9)) / tmp9);
-    let tmp312 = 0.5
-        * ((tmp18 * tmp125 + tmp32 * tmp86) / tmp9 - tmp52 * tmp104 - tmp79);
-    let tmp313 = 2.0 * (tmp22 * tmp312) - 0.5 * tmp79;
-    let tmp314 = 0.5 * tmp125 - 2.0 * (tmp81 * tmp312);
-    let tmp315 = 0.5 * tmp86 - 2.0 * (tmp84 * tmp312);
-    let tmp316 = 0.5 * tmp104 + 2.0 * (tmp96 * tmp312);
-    let tmp317 = tmp187 + 0.5 * tmp45;
-    let tmp318 = 0.16666666666666666 * tmp230 - tmp233;
-    let tmp319 = z * tmp106;
-    let tmp320 = tmp18 * tmp230;
-    let tmp321 = x * y;
-    let tmp322 = tmp32 / tmp7 - y;
-    let tmp323 = tmp45 + 0.5 * (tmp7 * tmp230);
-    let tmp324 = tmp112 / tmp22;
-    let tmp325 = 0.5
-        * (tmp214 * tmp285 + (tmp213 * tmp278 + tmp203 * tmp281) - tmp140 * tmp283
-            - (tmp227 * tmp315 + (tmp224 * tmp313 + tmp247 * tmp314) - tmp228 * tmp316))
-        - (tmp99 * tmp245
-            - (tmp22 * tmp77
-                + (tmp78
-                    + z
-                        * (tmp192
-                            + tmp22 * (4.0 * (x * (y * (tmp7 * (tmp323 / tmp112)))))
-                            - tmp18 * tmp264 - tmp57 * tmp77))) / tmp7
-            + 2.0
-                * ((tmp22
-                    * (0.5 * (z * (tmp45 * (tmp77 / tmp8)))
-                        + (2.0
-                            * ((0.25 * (tmp76 * tmp235)
-                                + (tmp7 * (tmp102 - tmp99 * tmp235)
-                                    + 0.5 * (z * (tmp45 * tmp77)))) / tmp9)
-                            + (tmp76
-                                + 8.0
-                                    * ((0.125
-                                        * (z
-                                            * (tmp18 * tmp261
-                                                + 2.0
-                                                    * (tmp7
-                                                        * (tmp88 * tmp261
-                                                            + 2.0 * (x * (z * (tmp32 + 2.0 * (tmp7 * tmp139))))))))
-                                        - tmp45
-                                            * ((tmp7
-                                                * ((tmp32 * (x * tmp317 + tmp18 * tmp318 * 1.5)
-                                                    + y * (tmp18 * tmp317)) / tmp9
-                                                    - 0.25 * (z * (tmp36 - x * (tmp32 - 2.0 * tmp31))))
-                                                + 0.125
-                                                    * (tmp32 * (2.0 * (tmp45 / tmp24) - tmp319 - 0.5 * tmp231))
-                                                - y * (tmp320 + 2.0 * tmp232) * 0.0625) / tmp9
-                                                - 0.25
-                                                    * (z
-                                                        * (tmp321 - (tmp35 - 0.25 * (tmp106 * tmp322)) / tmp7))))
-                                        / tmp12))))
-                    - tmp45 * (tmp57 * ((tmp36 + tmp32 * tmp206) / tmp9))
-                    - 0.5
-                        * (z
-                            * (2.0
-                                * (tmp57 * (x * (tmp32 * tmp93) + y * (tmp18 * tmp93)))
-                                - tmp45
-                                    * ((tmp16 * tmp322 + tmp30 * (tmp18 / tmp7 - x)) / tmp7
-                                        + 2.0 * (tmp78 / tmp9))))) / tmp12)) / tmp9
-        - 8.0
-            * (tmp3
-                * (tmp321 / tmp324
-                    + 0.125 * ((tmp113 / tmp7 - 4.0 * (tmp185 / tmp12)) / tmp7)));
-    let tmp326 = tmp32 * tmp32;
-    let tmp327 = x * tmp133;
-    let tmp328 = tmp41 - 0.5 * tmp40;
-    let tmp329 = tmp131 + tmp22 * tmp133;
-    let tmp330 = 2.0
-        * (tmp8 * ((tmp2 * tmp106 / tmp12 + x * (1.0 + 4.0 * tmp132)) / tmp12));
-    let tmp331 = 2.0 * (x * (tmp8 * ((1.0 + 4.0 * (y * tmp308)) / tmp12)));
-    let tmp332 = 0.5
-        * (tmp136 * tmp283 + (tmp135 * tmp278 + tmp156 * tmp281) - tmp141 * tmp285
-            - (tmp214 * tmp316 + (tmp213 * tmp313 + tmp203 * tmp314) - tmp140 * tmp315))
-        - 8.0
-            * ((((tmp7
-                * (tmp7
-                    * (tmp34 * tmp177
-                        + tmp22
-                            * ((x * (tmp296 * tmp326)
-                                - y
-                                    * (tmp294
-                                        + (tmp101
-                                            + 6.0
+                        * (tmp15
+                            * ((4.0 * (tmp7 * (tmp9 * tmp256 + tmp258) + tmp9 * tmp15)
+                                / tmp11 - tmp254) / tmp17))) / tmp11 + x * tmp259)
+                + tmp15 * (3.0 * (tmp39 * tmp262) - tmp261 * 12.0)
+                - 6.0 * (tmp23 * tmp260)) / tmp17);
+    let tmp264 = j3 * tmp263;
+    let tmp265 = 1.5 * (tmp39 * tmp211)
+        + (tmp68 * tmp209
+            - (tmp26 * (tmp170 * tmp206 + tmp86 * tmp186) - tmp30 * tmp171
+                - tmp172 * tmp181) + 4.0 * (tmp174 * tmp207)) - tmp230;
+    let tmp266 = j0 * tmp265;
+    let tmp267 = tmp26 * (2.0 * (tmp45 * tmp182 - tmp9 * tmp216) / tmp11)
+        + 0.5 * (tmp208 - tmp227);
+    let tmp268 = tmp214 + tmp267;
+    let tmp269 = 1.5 * (tmp39 * tmp117 - tmp106)
+        + (0.5 * (tmp86 * tmp130 - (tmp41 * tmp174 - tmp79 * tmp172))
+            + (tmp125 * tmp171 + tmp68 * tmp127)) - 4.0 * (tmp170 * (tmp26 * tmp115));
+    let tmp270 = k1 * (j0 * tmp269 - (tmp137 * j2 + j3 * tmp234));
+    let tmp271 = k0 * (j3 * tmp265 + (j1 * tmp269 + j2 * tmp175));
+    let tmp272 = 3.0 * tmp217;
+    let tmp273 = tmp23 * tmp144;
+    let tmp274 = tmp26 + y * (tmp223 + 3.0 * tmp52);
+    let tmp275 = 4.0 * (tmp72 * tmp226)
+        + (2.0
+            * (tmp166 * tmp211
+                - ((tmp7
+                    * (0.25 * (tmp1 * tmp232)
+                        - 2.0
+                            * ((tmp26
+                                * (0.25
+                                    * (tmp73 * tmp196
+                                        + tmp15 * (tmp144 + (tmp154 + 0.5 * (y * tmp197)) / tmp17)))
+                                + tmp45 * tmp222) / tmp11))
+                    + 0.25 * (tmp15 * (tmp26 + y * tmp224))) / tmp11
+                    + 0.25 * (z * tmp274)) / tmp17)
+            + (0.5 * (tmp149 * tmp212 - tmp112 * tmp225)
+                + (z * ((1.5 * tmp162 - tmp185 * (tmp26 * tmp146)) / tmp7)
+                    + tmp167 * tmp209
+                    - ((tmp45 * (tmp272 + 2.0 * (tmp111 * tmp142)) - 3.0 * tmp273)
+                        / tmp11 - tmp124 * tmp215))));
+    let tmp276 = j2 * tmp275;
+    let tmp277 = M * (y * tmp242);
+    let tmp278 = 6.0 * tmp277;
+    let tmp279 = 2.0 * tmp140 - y;
+    let tmp280 = y * tmp240;
+    let tmp281 = 2.0 * (y * tmp15);
+    let tmp282 = tmp23 * (tmp141 / tmp11);
+    let tmp283 = 0.5 * (tmp211 * tmp225 + tmp124 * tmp249)
+        + ((tmp69 + z * (8.0 * (tmp210 * tmp226) - tmp278)) / tmp7 + tmp212 * tmp215
+            - tmp142 * tmp209 - tmp45 * ((tmp250 - tmp111 * tmp238) / tmp11))
+        - 2.0 * (tmp112 * tmp252 + tmp72 * tmp253)
+        - 0.25
+            * ((tmp26
+                * (y * tmp259
+                    - (tmp245 * tmp279
+                        + 0.5
+                            * (tmp15
+                                * ((4.0 * (tmp7 * (tmp45 * tmp256 + tmp281) + tmp15 * tmp45)
+                                    / tmp11 - tmp280) / tmp17))) / tmp11)
+                + tmp15 * (tmp282 * 24.0 + 3.0 * (tmp52 * tmp262))
+                - 6.0 * (tmp23 * tmp199)) / tmp17);
+    let tmp284 = j3 * tmp283;
+    let tmp285 = 4.0 * (tmp174 * tmp226) + 1.5 * (tmp52 * tmp211) - tmp272
+        - (tmp142 * tmp172
+            + (tmp26 * (tmp170 * tmp225 + tmp56 * tmp186) + tmp68 * tmp212)
+            - tmp171 * tmp215);
+    let tmp286 = j0 * tmp285;
+    let tmp287 = tmp228 - tmp267;
+    let tmp288 = 1.5 * (tmp52 * tmp112 - tmp162)
+        + (0.5 * (tmp56 * tmp72 - (tmp146 * tmp174 - tmp149 * tmp171))
+            + (tmp68 * tmp124 + tmp167 * tmp172)) - 4.0 * (tmp170 * (tmp26 * tmp166));
+    let tmp289 = k0 * (j3 * tmp285 + (j1 * tmp175 + j2 * tmp288));
+    let tmp290 = k2 * (j0 * tmp288 + j1 * tmp168 - j3 * tmp275);
+    let tmp291 = 0.5
+        * (tmp183 * tmp212 + tmp184 * tmp209 + (tmp171 * tmp249 + tmp172 * tmp238))
+        - tmp250 - 3.0 * (tmp23 * tmp211) - 4.0 * (tmp252 * (tmp26 * tmp170))
+        - 2.0 * (tmp174 * tmp253);
+    let tmp292 = k0 * (j3 * tmp291 + (j1 * tmp265 + j2 * tmp285));
+    let tmp293 = k3 * (j2 * tmp283 + (j0 * tmp291 + j1 * tmp263));
+    let tmp294 = k1
+        * (tmp270
+            + (k2 * (tmp138 - (tmp169 + j3 * tmp229) + 2.0 * tmp176)
+                + k3 * (tmp235 + j2 * tmp268 - tmp264 + 2.0 * tmp266)) - tmp271)
+        + k2 * (k3 * (tmp276 + j1 * tmp287 - tmp284 + 2.0 * tmp286) + tmp290 - tmp289)
+        - k3 * (tmp292 - tmp293);
+    let tmp295 = (tmp9 * tmp125 + 0.5 * (tmp45 * tmp79)) / tmp11 + 0.5 * (tmp41 * tmp53)
+        - 2.0 * tmp115;
+    let tmp296 = 2.0 * (tmp26 * tmp295 - tmp115);
+    let tmp297 = (tmp44 + tmp150) / tmp17;
+    let tmp298 = tmp10 * ((y + tmp0 * tmp297) / tmp17)
+        - y * (tmp10 * ((1.0 + x * ((tmp8 + tmp93) / tmp17)) / tmp17));
+    let tmp299 = tmp63 - 2.0 * tmp62;
+    let tmp300 = tmp31 * tmp45;
+    let tmp301 = tmp9 * tmp45;
+    let tmp302 = tmp58 - tmp57;
+    let tmp303 = tmp7 * tmp302;
+    let tmp304 = 0.3333333333333333 * (tmp15 * tmp59);
+    let tmp305 = 0.3333333333333333 * (z * tmp302);
+    let tmp306 = tmp94 - tmp151;
+    let tmp307 = z * (2.0 * tmp306);
+    let tmp308 = tmp9 * tmp9;
+    let tmp309 = (tmp191 + tmp10 * (tmp239 - tmp42 * 12.0)) / tmp11;
+    let tmp310 = tmp23 * tmp140;
+    let tmp311 = z * tmp52;
+    let tmp312 = tmp23 * tmp28;
+    let tmp313 = z * tmp39;
+    let tmp314 = x * tmp39;
+    let tmp315 = (tmp151 - tmp94) / tmp17;
+    let tmp316 = tmp26 * tmp31;
+    let tmp317 = 0.5 * tmp206;
+    let tmp318 = (tmp9 * tmp30 + tmp45 * tmp181) / tmp11 - tmp317
+        - 4.0 * (tmp53 * tmp207);
+    let tmp319 = 2.0 * (tmp26 * tmp318) - tmp317;
+    let tmp320 = tmp30 - 2.0 * (tmp123 * tmp318);
+    let tmp321 = tmp125 - 2.0 * (tmp123 * tmp295);
+    let tmp322 = tmp181 - 2.0 * (tmp126 * tmp318);
+    let tmp323 = 0.5 * tmp79 - 2.0 * (tmp126 * tmp295);
+    let tmp324 = 2.0 * (tmp71 * tmp318) + 4.0 * tmp207;
+    let tmp325 = 0.5 * tmp41 - 2.0 * (tmp71 * tmp295);
+    let tmp326 = tmp129 * tmp322
+        + (tmp76 * tmp320
+            + ((z
+                * ((1.5 * (tmp108 + tmp39 * tmp299 - tmp107)
+                    + (tmp26 * (0.5 * tmp298) + 0.375 * (tmp9 * tmp161))) / tmp7)
+                + (tmp9 * (3.0 * (tmp195 - (tmp218 + tmp23 * tmp153)))
+                    - 3.0 * (tmp23 * tmp300)) / tmp11
+                + 2.0
+                    * (((tmp7
+                        * (tmp7
+                            * (tmp26
+                                * (0.25
+                                    * ((x
+                                        * (tmp307 - tmp133
+                                            - 6.0
                                                 * (tmp7
                                                     * ((tmp7
-                                                        * (0.6666666666666666 * (z * (tmp288 + tmp290)) - tmp101)
-                                                        - tmp291) / tmp9 - tmp292))))) / tmp12
-                                + 0.5 * (z * (tmp18 - tmp327 + 2.0 * (y * tmp328))))
-                        - tmp32
-                            * (x * (tmp299 + 0.5 * tmp298)
-                                + 0.5 * (y * (tmp300 - tmp301))))
-                    - 0.5
-                        * (tmp45
-                            * ((tmp22 * tmp154
-                                - tmp32
-                                    * (tmp168 + 2.0 * (tmp22 * (tmp118 - 0.5 * tmp303))))
-                                / tmp9)))
-                + 0.125
-                    * (tmp45
-                        * (tmp148
-                            + tmp22
-                                * (tmp18 + tmp152
-                                    - 2.0 * (y * (tmp118 - (0.5 * tmp149 - tmp115) / tmp12)))
-                            - 2.0 * (y * tmp122)))) / tmp9
-                + 0.25
-                    * (z
-                        * (tmp246 - x * tmp329
-                            + 2.0
-                                * (y
-                                    * (tmp34 - tmp22 * (0.5 * (tmp150 + tmp304))
-                                        - 0.5 * tmp33))))) / tmp12
-                - 0.125
-                    * (z
-                        * ((tmp147 + tmp22 * (tmp331 - tmp330)
-                            - (tmp142 + tmp32 * tmp113) + 2.0 * (tmp30 * tmp328)) / tmp7)
-                        + (tmp57 * tmp154
-                            + tmp32 * (tmp192 - tmp212 - 2.0 * (tmp57 * tmp118)))
-                            / tmp9)) / tmp9);
-    let tmp333 = k0 * tmp269 + (k1 * tmp311 + k2 * tmp332) - k3 * tmp325;
-    let tmp334 = tmp230 + 4.0 * (tmp7 * (z - 2.0 * tmp49));
-    let tmp335 = 8.0 * tmp233 - tmp230;
-    let tmp336 = (tmp45 + 6.0 * (tmp7 * tmp318)) / tmp9;
-    let tmp337 = tmp44 / (tmp7 * tmp235);
-    let tmp338 = 1.0 + 0.5 * ((tmp235 + tmp8 * 4.0) / tmp9);
-    let tmp339 = 1.0 / tmp7;
-    let tmp340 = tmp57 * tmp93;
-    let tmp341 = tmp45 * tmp226;
-    let tmp342 = tmp7 * (tmp323 / tmp12);
-    let tmp343 = 0.5
-        * (tmp195 * tmp285 + (tmp170 * tmp283 + (tmp194 * tmp278 + tmp90 * tmp281))
-            - (tmp228 * tmp286
-                + (tmp227 * tmp284 + (tmp224 * tmp280 + tmp247 * tmp282))))
-        - (tmp245 * tmp295 / tmp9
-            + 2.0
-                * ((2.0
-                    * (tmp18
-                        * (z * (0.5 * (tmp16 * tmp341) - x * tmp340) - tmp45 * tmp239))
-                    - (tmp287 * (tmp45 * tmp52)
-                        + tmp22
+                                                        * (0.6666666666666666 * (z * (tmp301 - tmp303)) - tmp133)
+                                                        + tmp304) / tmp11 + tmp305))) + y * (tmp308 * tmp309))
+                                        / tmp17) - 0.5 * (z * (y * tmp31 + x * tmp299 - tmp45)))
+                                + 1.5 * (tmp196 * tmp314)
+                                - 0.5
+                                    * (tmp9
+                                        * (x * (1.5 * tmp311 - 6.0 * tmp310)
+                                            + y * (6.0 * tmp312 + 1.5 * tmp313))))
+                            - tmp15
+                                * ((tmp26 * tmp300
+                                    + tmp9 * (tmp67 + tmp26 * (tmp153 - tmp315))) / tmp11))
+                        + 0.25
+                            * (tmp15
+                                * (tmp103
+                                    + (tmp26
+                                        * (x * (tmp153 - (2.0 * tmp151 - tmp94) / tmp17)
+                                            + (tmp45 + tmp100)) + x * tmp156)))) / tmp11
+                        + 0.25
+                            * (z
+                                * (tmp236
+                                    - (x * (tmp75 - tmp26 * (tmp97 + tmp306 / tmp17) - tmp101)
+                                        + y * (tmp114 + tmp316))))) / tmp17)) / tmp11
+                + tmp122 * tmp319))
+        - (tmp215 * tmp321 - tmp142 * tmp323 - tmp136 * tmp324) + 4.0 * (tmp226 * tmp325)
+        - 0.5 * (tmp225 * tmp296);
+    let tmp327 = (tmp90 + tmp45 * tmp129) / tmp11 - (tmp122 + tmp53 * tmp136);
+    let tmp328 = tmp76 - 2.0 * (tmp123 * tmp327);
+    let tmp329 = tmp129 - 2.0 * (tmp126 * tmp327);
+    let tmp330 = tmp191 + 0.5 * (tmp7 * tmp240);
+    let tmp331 = tmp15 + tmp190;
+    let tmp332 = z * tmp93;
+    let tmp333 = tmp9 * tmp240;
+    let tmp334 = x * y;
+    let tmp335 = tmp45 / tmp7 - y;
+    let tmp336 = tmp26 / tmp109;
+    let tmp337 = 2.0 * (tmp26 * tmp327) - tmp122;
+    let tmp338 = tmp136 + 2.0 * (tmp71 * tmp327);
+    let tmp339 = 4.0 * (tmp226 * tmp324)
+        + (0.5 * (tmp225 * tmp319 - (tmp249 * tmp328 + tmp238 * tmp329))
+            + (tmp215 * tmp320 - tmp142 * tmp322
+                - ((6.0 * (tmp132 * tmp247)
+                    + 0.5
+                        * ((tmp26
+                            * (z * (tmp15 * (tmp119 / tmp10))
+                                + (tmp118
+                                    + (0.25
+                                        * (z
+                                            * (tmp9 * tmp280
+                                                + 2.0
+                                                    * (tmp7
+                                                        * (tmp28 * tmp280
+                                                            + 2.0 * (x * (z * (tmp45 + tmp7 * tmp279)))))))
+                                        - tmp15
+                                            * (4.0
+                                                * ((tmp7
+                                                    * ((tmp45
+                                                        * (x * tmp331 + tmp9 * (0.25 * tmp240 - 3.0 * tmp255))
+                                                        + y * (tmp9 * tmp331)) / tmp11
+                                                        - 0.25 * (z * (tmp58 - x * (tmp45 - 2.0 * tmp44))))
+                                                    + tmp45 * (0.5 * (tmp15 / tmp27 - tmp332) - tmp254 * 0.0625)
+                                                    - 0.0625 * (y * (tmp333 + 4.0 * tmp257))) / tmp11)
+                                                - z * (tmp334 - (tmp57 - tmp93 * tmp335) / tmp7))) / tmp17)
+                                + 2.0
+                                    * ((tmp7 * (tmp131 - tmp132 * tmp245) + z * (tmp15 * tmp119)
+                                        + 0.25 * (tmp118 * tmp245)) / tmp11))
+                            - z
+                                * (3.0
+                                    * (tmp23 * (x * (tmp34 * tmp45) + y * (tmp9 * tmp34)))
+                                    - tmp15
+                                        * (1.5 * (tmp39 * tmp335 + tmp52 * (tmp9 / tmp7 - x)) / tmp7
+                                            + 3.0 * tmp120 / tmp11))
+                            - 6.0
+                                * (tmp15 * (tmp23 * ((tmp58 + tmp45 * tmp220) / tmp11))))
+                            / tmp17)
+                    - (tmp121
+                        + (z
+                            * (3.0 * (tmp195 - tmp23 * tmp119)
+                                + 0.25 * (tmp26 * (x * (y * (tmp7 * (tmp330 / tmp109)))))
+                                - 6.0 * (tmp9 * tmp277)) + tmp26 * tmp119)) / tmp7) / tmp11
+                    + tmp2
+                        * ((0.375 * (tmp110 / tmp7) - tmp204 / tmp17) / tmp7
+                            + 0.5 * (tmp334 * tmp336)))))
+        - 2.0 * (tmp252 * tmp337 - tmp253 * tmp338);
+    let tmp340 = x * (tmp10 * ((1.0 + y * tmp297) / tmp17))
+        - tmp10 * ((x * (1.0 + tmp143) + tmp1 * tmp93 / tmp17) / tmp17);
+    let tmp341 = x * tmp144;
+    let tmp342 = tmp45 * tmp45;
+    let tmp343 = 0.5 * tmp306;
+    let tmp344 = tmp26 * tmp144;
+    let tmp345 = 2.0 * (tmp166 * tmp319)
+        + (0.5 * (tmp149 * tmp320 - tmp146 * tmp324 - tmp225 * tmp337)
+            + (tmp167 * tmp322
+                - ((2.0
+                    * (((tmp7
+                        * (tmp7
+                            * (tmp26
+                                * (0.5 * (z * (tmp9 + y * (tmp152 - tmp62) - tmp341))
+                                    + 0.25
+                                        * ((x * (tmp309 * tmp342)
+                                            - y
+                                                * (tmp307
+                                                    + (tmp133
+                                                        + 6.0
+                                                            * (tmp7
+                                                                * ((tmp7
+                                                                    * (0.6666666666666666 * (z * (tmp301 + tmp303)) - tmp133)
+                                                                    - tmp304) / tmp11 - tmp305))))) / tmp17))
+                                - tmp45
+                                    * (x * (3.0 * tmp310 + 0.75 * tmp311)
+                                        + y * (0.75 * tmp313 - 3.0 * tmp312))
+                                + 1.5 * (tmp66 * tmp199))
+                            - tmp15
+                                * ((tmp26 * tmp147
+                                    - tmp45 * (tmp67 + tmp26 * (tmp97 - tmp315))) / tmp11))
+                        + 0.25
+                            * (tmp15
+                                * (tmp157
+                                    + (tmp26
+                                        * (tmp9 + tmp155
+                                            - y * (tmp97 - (tmp151 - 2.0 * tmp94) / tmp17))
+                                        - y * tmp102)))) / tmp11
+                        + 0.25
+                            * (z
+                                * (tmp248 - x * (tmp165 + tmp344)
+                                    + 2.0
+                                        * (y
+                                            * (tmp75 - tmp26 * (tmp343 / tmp17 + 0.5 * tmp153)
+                                                - tmp65 * 0.75))))) / tmp17)
+                    - (z
+                        * ((3.0 * (tmp52 * (tmp63 - 0.5 * tmp62))
+                            + (tmp26 * (0.5 * tmp340) + 1.5 * (tmp163 - tmp158))
+                            - 0.375 * (tmp45 * tmp110)) / tmp7)
+                        + (tmp45 * (3.0 * (tmp195 - tmp218) - 6.0 * (tmp23 * tmp96))
+                            + 3.0 * (tmp23 * tmp147)) / tmp11)) / tmp11 + tmp215 * tmp328
+                    - tmp142 * tmp329))) - 4.0 * (tmp226 * tmp338);
+    let tmp346 = k0 * tmp287 + (k1 * tmp326 + k2 * tmp345) - k3 * tmp339;
+    let tmp347 = tmp7 * (tmp330 / tmp17);
+    let tmp348 = tmp12 / (tmp7 * tmp245);
+    let tmp349 = 1.0 + 0.5 * ((tmp245 + tmp10 * 4.0) / tmp11);
+    let tmp350 = tmp240 + 4.0 * (tmp7 * (z - 4.0 * tmp42));
+    let tmp351 = 16.0 * tmp255 - tmp240;
+    let tmp352 = (tmp191 + tmp7 * (tmp240 - tmp255 * 12.0)) / tmp11;
+    let tmp353 = 1.0 / tmp7;
+    let tmp354 = tmp23 * tmp34;
+    let tmp355 = tmp15 * tmp237;
+    let tmp356 = tmp15 * tmp53;
+    let tmp357 = 4.0 * (tmp207 * tmp324)
+        + (0.5 * (tmp206 * tmp319 - (tmp249 * tmp321 + tmp238 * tmp323))
+            + (tmp30 * tmp320 + tmp181 * tmp322
+                - (((tmp9
+                    * (z * (1.5 * (tmp39 * tmp355) - 3.0 * (x * tmp354))
+                        - 6.0 * (tmp15 * tmp261))
+                    - tmp26
+                        * (0.125
                             * ((x
-                                * (tmp45 * ((tmp18 * tmp335 - tmp232) / tmp9)
+                                * (2.0 * (tmp15 * ((tmp9 * tmp351 - tmp258) / tmp11))
                                     - z
-                                        * (2.0 * (tmp45 * (x - (tmp18 + tmp309) / tmp7))
-                                            + (tmp320
-                                                + 4.0
-                                                    * (tmp7
-                                                        * (tmp205
-                                                            - tmp7
-                                                                * (tmp229 - (tmp232 + 0.5 * (tmp18 * tmp334)) / tmp9))))))
-                                + 0.5
-                                    * (tmp18
-                                        * (tmp45
-                                            * (2.0 * ((2.0 * (tmp18 * tmp336) - tmp319) / tmp9)
-                                                - tmp106 * tmp238)))) / tmp12
-                                + 0.5 * (z * (tmp45 * (tmp339 - 2.0 * (tmp23 * tmp226))))
-                                - 2.0 * (tmp18 * (x * tmp338 - tmp18 / tmp337))))) / tmp12
-                    - (tmp306
-                        + 0.5
-                            * (z
-                                * (tmp22 * ((tmp45 + 4.0 * (tmp1 * tmp342)) / tmp12)
-                                    + tmp18 * (tmp191 - tmp242) - 2.0 * tmp220))) / tmp7))
-            / tmp9
-        - 8.0
-            * (tmp3
-                * (tmp1 / tmp324
-                    + 0.125 * ((tmp109 / tmp7 - 4.0 * (tmp219 / tmp12)) / tmp7)));
-    let tmp344 = 0.5
-        * ((tmp18 * tmp203 - tmp32 * tmp140) / tmp9 - tmp52 * tmp214 - tmp213);
-    let tmp345 = 0.5
-        * (tmp52 * tmp141 + (tmp18 * tmp156 + tmp32 * tmp136) / tmp9 - tmp135);
-    let tmp346 = 0.5
-        * (tmp214 * (0.5 * tmp214 + 2.0 * (tmp96 * tmp344))
-            + (tmp140 * (0.5 * tmp140 + 2.0 * (tmp84 * tmp344))
-                + (tmp213 * (2.0 * (tmp22 * tmp344) - 0.5 * tmp213)
-                    + tmp203 * (0.5 * tmp203 - 2.0 * (tmp81 * tmp344))))
-            - (tmp228 * (0.5 * tmp141 - 2.0 * (tmp96 * tmp345))
-                + (tmp227 * (0.5 * tmp136 - 2.0 * (tmp84 * tmp345))
-                    + (tmp224 * (2.0 * (tmp22 * tmp345) - 0.5 * tmp135)
-                        + tmp247 * (0.5 * tmp156 - 2.0 * (tmp81 * tmp345))))))
-        - (tmp245 * tmp326 / tmp9
-            + 2.0
-                * ((2.0
-                    * (tmp32
-                        * (z * (0.5 * (tmp30 * tmp341) - y * tmp340)
-                            + 2.0 * (tmp45 * tmp263)))
-                    - (tmp53 * tmp262
-                        + tmp22
+                                        * (tmp333
+                                            + 4.0
+                                                * (tmp7
+                                                    * (tmp219
+                                                        - tmp7
+                                                            * (tmp260 - (tmp258 + 0.5 * (tmp9 * tmp350)) / tmp11))
+                                                    + tmp15 * (x - (tmp9 + tmp93) / tmp7))))
+                                + tmp9
+                                    * (tmp15
+                                        * ((4.0 * (tmp9 * tmp352) - 8.0 * tmp332) / tmp11
+                                            - 4.0 * (tmp93 * tmp262)))) / tmp17)
+                            + 0.5 * (z * (tmp15 * (tmp353 - 2.0 * (tmp31 * tmp237))))
+                            - tmp9 * (x * tmp349 - tmp9 / tmp348))
+                    - 1.5 * (tmp314 * tmp356)) / tmp17
+                    - (3.0 * tmp40
+                        + (z
+                            * (tmp9 * (tmp230 - tmp243)
+                                + 0.25 * (tmp26 * ((tmp191 + tmp0 * tmp347) / tmp17))
+                                - 6.0 * tmp231) + 2.0 * tmp316)) / tmp7
+                    + 6.0 * (tmp247 * tmp308 / tmp11)) / tmp11
+                    + tmp2
+                        * ((1.5 * (tmp106 / tmp7) - tmp233 / tmp17) / tmp7
+                            + 0.5 * (tmp0 * tmp336)))))
+        - 2.0 * (tmp252 * tmp296 + tmp253 * tmp325);
+    let tmp358 = (tmp9 * tmp215 - tmp45 * tmp142) / tmp11 - 0.5 * tmp225
+        - 4.0 * (tmp53 * tmp226);
+    let tmp359 = (tmp45 * tmp167 + 0.5 * (tmp9 * tmp149)) / tmp11
+        + 0.5 * (tmp53 * tmp146) - 2.0 * tmp166;
+    let tmp360 = tmp142 * (tmp142 + 2.0 * (tmp126 * tmp358))
+        + (tmp225 * (tmp26 * tmp358 - 0.25 * tmp225)
+            + tmp215 * (tmp215 - 2.0 * (tmp123 * tmp358)))
+        - (tmp253 * (tmp146 - 4.0 * (tmp71 * tmp359))
+            + (tmp2
+                * ((1.5 * (tmp162 / tmp7) - tmp274 / tmp17) / tmp7
+                    + 0.5 * (tmp1 * tmp336))
+                + (((tmp45
+                    * (z * (1.5 * (tmp52 * tmp355) - 3.0 * (y * tmp354))
+                        + 12.0 * (tmp15 * tmp282))
+                    - tmp26
+                        * (0.125
                             * ((y
-                                * (tmp45 * ((tmp32 * tmp335 - tmp262) / tmp9)
+                                * (2.0 * (tmp15 * ((tmp45 * tmp351 - tmp281) / tmp11))
                                     - z
-                                        * (2.0 * (tmp45 * (y - (tmp32 + tmp307) / tmp7))
-                                            + (tmp32 * tmp230
-                                                + 4.0
-                                                    * (tmp7
-                                                        * (tmp180
-                                                            - tmp7
-                                                                * (tmp177 - (tmp262 + 0.5 * (tmp32 * tmp334)) / tmp9))))))
-                                + 0.5
-                                    * (tmp32
-                                        * (tmp45
-                                            * (2.0 * ((2.0 * (tmp32 * tmp336) - z * tmp143) / tmp9)
-                                                - tmp143 * tmp238)))) / tmp12
-                                + 0.5 * (z * (tmp45 * (tmp339 - 2.0 * (tmp133 * tmp226))))
-                                - 2.0 * (tmp32 * (y * tmp338 - tmp32 / tmp337))))) / tmp12
-                    - (tmp329
-                        + 0.5
-                            * (z
-                                * (tmp22 * ((tmp45 + 4.0 * (tmp2 * tmp342)) / tmp12)
-                                    + tmp32 * (tmp211 - tmp264) - 2.0 * tmp258))) / tmp7))
-            / tmp9
-        - 8.0
-            * (tmp3
-                * (tmp2 / tmp324
-                    + 0.125 * ((tmp146 / tmp7 - 4.0 * (tmp257 / tmp12)) / tmp7)));
-    let tmp347 = k2 * (j0 * tmp259 + j1 * tmp332 - j3 * tmp346)
-        + k3 * (j2 * tmp346 + (j0 * tmp265 + j1 * tmp325));
-    let tmp348 = k2 * tmp347
+                                        * (tmp45 * tmp240
+                                            + 4.0
+                                                * (tmp7
+                                                    * (tmp196
+                                                        - tmp7
+                                                            * (tmp199 - (tmp281 + 0.5 * (tmp45 * tmp350)) / tmp11))
+                                                    + tmp15 * (y - (tmp45 + tmp150) / tmp7))))
+                                + tmp45
+                                    * (tmp15
+                                        * ((4.0 * (tmp45 * tmp352) - 8.0 * (z * tmp150)) / tmp11
+                                            - 4.0 * (tmp150 * tmp262)))) / tmp17)
+                            + 0.5 * (z * (tmp15 * (tmp353 - 2.0 * (tmp144 * tmp237))))
+                            - tmp45 * (y * tmp349 - tmp45 / tmp348))
+                    - 1.5 * (tmp356 * (y * tmp52))) / tmp17
+                    - (3.0 * tmp145
+                        + (z
+                            * (tmp45 * (tmp272 - tmp278)
+                                + 0.25 * (tmp26 * ((tmp191 + tmp1 * tmp347) / tmp17))
+                                - 6.0 * tmp273) + 2.0 * tmp344)) / tmp7
+                    + 6.0 * (tmp247 * tmp342 / tmp11)) / tmp11
+                    + (tmp249 * (0.25 * tmp149 - tmp123 * tmp359)
+                        + tmp238 * (0.5 * tmp167 - tmp126 * tmp359)))))
+        + 8.0 * (tmp226 * (tmp71 * tmp358 + 2.0 * tmp226))
+        - 4.0 * (tmp252 * (tmp26 * tmp359 - tmp166));
+    let tmp361 = k2 * (j0 * tmp275 + j1 * tmp345 - j3 * tmp360)
+        + k3 * (j2 * tmp360 + (j0 * tmp283 + j1 * tmp339));
+    let tmp362 = k2 * tmp361
         + (k1
-            * (j0 * (k2 * tmp217 + (k3 * tmp248 + (tmp250 * k0 + k1 * tmp221)))
-                - (j3 * (k1 * tmp343 + 2.0 * (tmp248 * k0 + k2 * tmp325))
-                    + (j2 * tmp333 + j1 * (tmp221 * k0 - (k2 * tmp311 + k3 * tmp343)))))
+            * (j0 * (k2 * tmp229 + (k3 * tmp263 + (tmp265 * k0 + k1 * tmp234)))
+                - (j3 * (k1 * tmp357 + 2.0 * (tmp263 * k0 + k2 * tmp339))
+                    + (j2 * tmp346 + j1 * (tmp234 * k0 - (k2 * tmp326 + k3 * tmp357)))))
             + k0
-                * (tmp275 + k2 * (tmp268 - (tmp260 + j1 * tmp253) - 2.0 * tmp266)
-                    - tmp274));
-    let tmp349 = k0
-        * (k3 * (j2 * tmp217 + (tmp249 + tmp251) + 2.0 * tmp222)
-            + (tmp255 + k2 * (tmp158 + tmp164 - j3 * tmp253 + 2.0 * tmp130)) - tmp256);
-    let tmp350 = 1.0 - tmp92;
-    let tmp351 = 0.5
-        * (tmp104 * tmp316 + (tmp86 * tmp315 + (tmp79 * tmp313 + tmp125 * tmp314))
-            - (tmp141 * tmp286
-                + (tmp136 * tmp284 + (tmp135 * tmp280 + tmp156 * tmp282))))
-        + 2.0
-            * ((tmp18 * (tmp142 + tmp30 * (tmp150 + tmp155) - 0.5 * tmp147)
-                + (tmp22
-                    * (0.5 * (tmp32 * tmp310 + tmp18 * (tmp330 - tmp331))
-                        + (tmp23 * tmp133 + tmp40 * (tmp41 - tmp40) - tmp41 * tmp41
-                            + 4.0
-                                * (tmp20
-                                    * ((tmp32
-                                        * (tmp32 - y * (tmp120 + 2.0 * tmp23)
-                                            + 2.0
-                                                * (x
-                                                    * (tmp305
-                                                        + 0.5
-                                                            * ((tmp293
-                                                                + 6.0
-                                                                    * (tmp7
-                                                                        * (x * (tmp32 * tmp350) - 2.0 * (y * (tmp18 * tmp350)))))
-                                                                / tmp12))))
-                                        - 2.0
-                                            * (tmp18
-                                                * (tmp327
-                                                    + y
-                                                        * (tmp150
-                                                            - 0.5
-                                                                * (tmp18
-                                                                    * ((tmp143 + 6.0 * (y * (tmp7 * tmp350))) / tmp12)))
-                                                    - 0.5 * tmp18))) / tmp9 / tmp12))))
-                    + tmp32
-                        * (tmp111
-                            - tmp16 * (tmp305 + 8.0 * (tmp20 * (tmp289 / tmp9 / tmp12)))
-                            + 0.5
-                                * (tmp18 * (tmp113 + tmp145 - 16.0 * (tmp26 * tmp30 / tmp9))
-                                    - tmp110)))) / tmp44);
-    let tmp352 = k2
-        * (k2 * (tmp157 * j0 + j1 * tmp351 - j3 * tmp332)
-            + (k3 * (j2 * tmp332 + j0 * tmp269 - j3 * tmp325 + 2.0 * (j1 * tmp311))
-                + k1 * (tmp129 * j0 - (j2 * tmp351 + j3 * tmp311))))
+                * (tmp293 + k2 * (tmp286 - (tmp276 + j1 * tmp268) - 2.0 * tmp284)
+                    - tmp292));
+    let tmp363 = k0
+        * (k3 * (j2 * tmp229 + (tmp264 + tmp266) + 2.0 * tmp235)
+            + (tmp270 + k2 * (tmp169 + tmp176 - j3 * tmp268 + 2.0 * tmp138)) - tmp271);
+    let tmp364 = 1.0 - tmp33;
+    let tmp365 = 2.0
+        * ((tmp9 * (1.5 * (tmp158 + tmp52 * (tmp148 + tmp153)) - tmp163 * 0.75)
+            + (tmp26
+                * (tmp16
+                    * ((tmp45
+                        * (tmp45 - y * (tmp99 + 2.0 * tmp31)
+                            + 2.0
+                                * (x
+                                    * (tmp97
+                                        + (tmp343
+                                            + 0.75
+                                                * (tmp7
+                                                    * (x * (tmp45 * tmp364) - 2.0 * (y * (tmp9 * tmp364)))))
+                                            / tmp17)))
+                        - tmp9
+                            * (2.0
+                                * (tmp341
+                                    + y
+                                        * (tmp153
+                                            - 0.125
+                                                * (tmp9
+                                                    * ((tmp159 + 6.0 * (y * (tmp7 * tmp364))) / tmp17))))
+                                - tmp9)) / tmp11 / tmp17)
+                    + (tmp62 * (tmp63 - tmp62)
+                        + (tmp31 * tmp144 + tmp45 * (0.25 * tmp298)))
+                    - tmp9 * (0.25 * tmp340) - tmp63 * tmp63)
+                + tmp45
+                    * (tmp9
+                        * ((tmp110 + tmp161) * 0.1875 - 3.0 * (tmp52 * tmp77 / tmp11))
+                        + 1.5
+                            * (tmp108
+                                - tmp39
+                                    * (2.0 * (tmp96 + tmp16 * (tmp302 / tmp11 / tmp17))))
+                        - tmp107 * 0.75))) / tmp12 - tmp166 * tmp296)
+        + (tmp129 * tmp329 + (tmp122 * tmp337 + tmp76 * tmp328)
+            - (tmp167 * tmp323 - tmp136 * tmp338))
+        - 0.5 * (tmp149 * tmp321 + tmp146 * tmp325);
+    let tmp366 = k2
+        * (k2 * (tmp168 * j0 + j1 * tmp365 - j3 * tmp345)
+            + (k3 * (j2 * tmp345 + j0 * tmp287 - j3 * tmp339 + 2.0 * (j1 * tmp326))
+                + k1 * (tmp137 * j0 - (j2 * tmp365 + j3 * tmp326))))
         + k3
-            * (k1 * (j0 * tmp221 - (j2 * tmp311 + j3 * tmp343))
-                + k3 * (j2 * tmp325 + (j0 * tmp248 + j1 * tmp343)));
-    let tmp353 = k3 * tmp347;
-    let tmp354 = k1
-        * (j0 * (k2 * tmp157 + (tmp163 * k0 + k1 * tmp129) - k3 * tmp253)
-            - (j2 * (k1 * tmp351 + 2.0 * (tmp157 * k0 - k3 * tmp332))
-                + (j3 * tmp333 + j1 * (tmp129 * k0 - (k2 * tmp351 + k3 * tmp311)))))
-        + k0 * (tmp272 + k3 * (j1 * tmp217 + (tmp266 + tmp268) + 2.0 * tmp260) - tmp271);
-    let tmp355 = (tmp18 * (tmp352 - tmp349) + tmp32 * (tmp353 - tmp354)) / tmp9
-        - tmp52 * tmp348 - tmp276;
+            * (k1 * (j0 * tmp234 - (j2 * tmp326 + j3 * tmp357))
+                + k3 * (j2 * tmp339 + (j0 * tmp263 + j1 * tmp357)));
+    let tmp367 = k3 * tmp361;
+    let tmp368 = k1
+        * (j0 * (k2 * tmp168 + (tmp175 * k0 + k1 * tmp137) - k3 * tmp268)
+            - (j2 * (k1 * tmp365 + 2.0 * (tmp168 * k0 - k3 * tmp345))
+                + (j3 * tmp346 + j1 * (tmp137 * k0 - (k2 * tmp365 + k3 * tmp326)))))
+        + k0 * (tmp290 + k3 * (j1 * tmp229 + (tmp284 + tmp286) + 2.0 * tmp276) - tmp289);
+    let tmp369 = (tmp9 * (tmp366 - tmp363) + tmp45 * (tmp367 - tmp368)) / tmp11
+        - tmp53 * tmp362 - tmp294;
     [
-        tmp276 - 2.0 * (tmp22 * tmp355),
-        2.0 * (tmp81 * tmp355) + (tmp349 - tmp352),
-        2.0 * (tmp84 * tmp355) + (tmp354 - tmp353),
-        tmp348 + 2.0 * (tmp96 * tmp355),
+        tmp294 - 2.0 * (tmp26 * tmp369),
+        2.0 * (tmp123 * tmp369) + (tmp363 - tmp366),
+        2.0 * (tmp126 * tmp369) + (tmp368 - tmp367),
+        tmp362 + 2.0 * (tmp71 * tmp369),
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 4 operations (plus 15 in the prelude).

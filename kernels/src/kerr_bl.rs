@@ -58,7 +58,7 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrBlParams) -> [[f64; 4]; 4] {
         [tmp13, 0.0, 0.0, tmp10 / tmp11],
     ]
 }
-/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 10 independent component(s) in 73 operations (plus 0 in the prelude).
+/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 10 independent component(s) in 70 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
@@ -88,7 +88,7 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]
         ],
         [
             [2.0 * (M * tmp4), 0.0, 0.0, tmp8],
-            [0.0, 2.0 * ((r - tmp3 * (2.0 * (r - M)) / tmp9 * 0.5) / tmp9), 0.0, 0.0],
+            [0.0, 2.0 * ((r - tmp3 * (r - M) / tmp9) / tmp9), 0.0, 0.0],
             [0.0, 0.0, r * 2.0, 0.0],
             [tmp8, 0.0, 0.0, tmp6 * (2.0 * (r + M * (tmp1 * tmp7)))],
         ],
@@ -103,7 +103,7 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]
                 2.0
                     * (tmp5
                         * (tmp2 * (tmp1 + r * (r + 2.0 * (M / tmp12)))
-                            + 0.5 * (tmp5 * (4.0 * (M * (r * (tmp1 * tmp13))))))),
+                            + 2.0 * (tmp5 * (M * (r * (tmp1 * tmp13)))))),
             ],
         ],
         [
@@ -114,7 +114,7 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 20 independent component(s) in 154 operations (plus 0 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 20 independent component(s) in 144 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
@@ -135,69 +135,62 @@ pub fn christoffel(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
     let tmp12 = tmp9 * tmp11;
     let tmp13 = tmp1 * (tmp8 * tmp10 + tmp1 * (tmp12 * tmp12) * 4.0);
     let tmp14 = M * ((1.0 - 2.0 * (tmp3 / tmp5)) / tmp5);
-    let tmp15 = 2.0 * tmp14;
-    let tmp16 = 2.0 * (tmp1 * (a * tmp14));
-    let tmp17 = tmp12 * tmp16;
-    let tmp18 = tmp1 * ((2.0 * tmp17 - tmp8 * tmp15) / tmp13) * 0.5;
-    let tmp19 = M * (tmp4 * ((tmp7 + 1.0) / tmp5));
-    let tmp20 = 4.0 * (tmp0 * (r * (a * tmp19)));
-    let tmp21 = tmp0 * tmp4;
-    let tmp22 = -(2.0
+    let tmp15 = tmp1 * (a * tmp14);
+    let tmp16 = tmp12 * tmp15;
+    let tmp17 = tmp1 * ((4.0 * tmp16 - 2.0 * (tmp8 * tmp14)) / tmp13) * 0.5;
+    let tmp18 = M * (tmp4 * ((tmp7 + 1.0) / tmp5));
+    let tmp19 = tmp0 * (r * (a * tmp18));
+    let tmp20 = tmp0 * tmp4;
+    let tmp21 = -(2.0
         * (tmp1
             * (r
-                * (a * (M * ((tmp21 * (tmp8 * tmp11) - 0.5 * tmp20) / tmp13 / tmp5))))));
-    let tmp23 = 2.0 * (r + tmp1 * (tmp2 * tmp14));
-    let tmp24 = tmp1 * tmp12;
-    let tmp25 = -(0.5 * (tmp1 * ((2.0 * (tmp23 * tmp24) - tmp8 * tmp16) / tmp13)));
-    let tmp26 = 2.0
-        * (tmp0 * (tmp4 * tmp8 + 0.5 * (tmp0 * (4.0 * (tmp0 * (r * (tmp2 * tmp19)))))));
-    let tmp27 = -(0.5 * (tmp1 * ((2.0 * (tmp12 * tmp26) - tmp8 * tmp20) / tmp13)));
-    let tmp28 = tmp2 + r * (r - M * 2.0);
-    let tmp29 = tmp5 / tmp28;
-    let tmp30 = 0.5 * (tmp16 / tmp29);
-    let tmp31 = tmp6 * tmp21;
-    let tmp32 = -tmp31;
-    let tmp33 = 0.5 * (tmp20 / tmp5);
-    let tmp34 = r / tmp5;
-    let tmp35 = -((tmp15 * tmp24 + 0.5 * (tmp10 * tmp16)) / tmp13);
-    let tmp36 = -(4.0
+                * (a * (M * ((tmp20 * (tmp8 * tmp11) - 2.0 * tmp19) / tmp13 / tmp5))))));
+    let tmp22 = 2.0 * (r + tmp1 * (tmp2 * tmp14));
+    let tmp23 = tmp1 * tmp12;
+    let tmp24 = -(0.5 * (tmp1 * (2.0 * (tmp22 * tmp23 - tmp8 * tmp15) / tmp13)));
+    let tmp25 = tmp0 * (tmp4 * tmp8 + 2.0 * (tmp0 * (tmp0 * (r * (tmp2 * tmp18)))));
+    let tmp26 = -(0.5 * (tmp1 * (4.0 * (tmp12 * tmp25 - tmp8 * tmp19) / tmp13)));
+    let tmp27 = tmp2 + r * (r - M * 2.0);
+    let tmp28 = tmp5 / tmp27;
+    let tmp29 = tmp15 / tmp28;
+    let tmp30 = tmp6 * tmp20;
+    let tmp31 = -tmp30;
+    let tmp32 = 2.0 * (tmp19 / tmp5);
+    let tmp33 = r / tmp5;
+    let tmp34 = (tmp10 * tmp15 + 2.0 * (tmp14 * tmp23)) / tmp13;
+    let tmp35 = 4.0
         * ((tmp11 * (tmp11 * tmp11) * (tmp9 * tmp9 * (tmp4 * (tmp0 * tmp1)))
-            + tmp10 * tmp20 * 0.125) / tmp13));
-    let tmp37 = tmp1 * ((tmp17 + 0.5 * (tmp10 * tmp23)) / tmp13);
-    let tmp38 = (tmp20 * tmp24 + 0.5 * (tmp10 * tmp26)) / tmp13;
+            + 0.5 * (tmp10 * tmp19)) / tmp13);
+    let tmp36 = -(tmp1 * ((0.5 * (tmp10 * tmp22) + 2.0 * tmp16) / tmp13));
+    let tmp37 = (tmp10 * tmp25 + 4.0 * (tmp19 * tmp23)) / tmp13;
     [
         [
-            [0.0, tmp18, tmp22, 0.0],
-            [tmp18, 0.0, 0.0, tmp25],
-            [tmp22, 0.0, 0.0, tmp27],
-            [0.0, tmp25, tmp27, 0.0],
+            [0.0, tmp17, tmp21, 0.0],
+            [tmp17, 0.0, 0.0, tmp24],
+            [tmp21, 0.0, 0.0, tmp26],
+            [0.0, tmp24, tmp26, 0.0],
         ],
         [
-            [-(0.5 * (tmp15 / tmp29)), 0.0, 0.0, tmp30],
-            [
-                0.0,
-                0.5 * (2.0 * ((r - 0.5 * (tmp29 * (2.0 * (r - M)))) / tmp28) / tmp29),
-                tmp32,
-                0.0,
-            ],
-            [0.0, tmp32, -(r / tmp29), 0.0],
-            [tmp30, 0.0, 0.0, -(0.5 * (tmp1 * tmp23 / tmp29))],
+            [-(tmp14 / tmp28), 0.0, 0.0, tmp29],
+            [0.0, (r - tmp28 * (r - M)) / tmp27 / tmp28, tmp31, 0.0],
+            [0.0, tmp31, -(r / tmp28), 0.0],
+            [tmp29, 0.0, 0.0, -(0.5 * (tmp1 * tmp22 / tmp28))],
         ],
         [
-            [-(2.0 * (tmp21 * (tmp2 * tmp9) / (tmp5 * (tmp5 * tmp5)))), 0.0, 0.0, tmp33],
-            [0.0, tmp31 / tmp28, tmp34, 0.0],
-            [0.0, tmp34, tmp32, 0.0],
-            [tmp33, 0.0, 0.0, -(0.5 * (tmp26 / tmp5))],
+            [-(2.0 * (tmp20 * (tmp2 * tmp9) / (tmp5 * (tmp5 * tmp5)))), 0.0, 0.0, tmp32],
+            [0.0, tmp30 / tmp27, tmp33, 0.0],
+            [0.0, tmp33, tmp31, 0.0],
+            [tmp32, 0.0, 0.0, -(tmp25 / tmp5)],
         ],
         [
-            [0.0, tmp35, tmp36, 0.0],
+            [0.0, tmp34, tmp35, 0.0],
+            [tmp34, 0.0, 0.0, tmp36],
             [tmp35, 0.0, 0.0, tmp37],
-            [tmp36, 0.0, 0.0, tmp38],
-            [0.0, tmp37, tmp38, 0.0],
+            [0.0, tmp36, tmp37, 0.0],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 151 operations (plus 0 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 144 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -222,42 +215,40 @@ pub fn geodesic_acceleration(
     let tmp11 = tmp5 / tmp10;
     let tmp12 = 1.0 - 2.0 * (1.0 / tmp11);
     let tmp13 = tmp1 * (tmp9 * tmp12 + tmp7 / (tmp11 * tmp11) * 4.0);
-    let tmp14 = M * ((1.0 - 2.0 * (tmp3 / tmp5)) / tmp5);
-    let tmp15 = 2.0 * tmp14;
-    let tmp16 = tmp2 * tmp4;
-    let tmp17 = tmp5 * tmp5 / tmp10;
-    let tmp18 = 2.0 * (tmp1 * (a * tmp14));
-    let tmp19 = M * (tmp4 * ((1.0 + 1.0 / tmp8) / tmp5));
-    let tmp20 = 4.0 * (tmp0 * (r * (a * tmp19)));
-    let tmp21 = k1 * tmp18 + k2 * tmp20;
-    let tmp22 = k0 * (tmp15 * k1 + 4.0 * (tmp16 * (tmp0 * k2) / tmp17)) - k3 * tmp21;
-    let tmp23 = 2.0 * (r + tmp1 * (tmp2 * tmp14));
-    let tmp24 = 2.0
-        * (tmp0 * (tmp4 * tmp9 + tmp0 * (4.0 * (tmp0 * (r * (tmp2 * tmp19)))) * 0.5));
-    let tmp25 = k3 * (tmp23 * (tmp1 * k1) + k2 * tmp24) - k0 * tmp21;
-    let tmp26 = a / tmp11;
-    let tmp27 = k2 * k2;
-    let tmp28 = k1 * k1;
-    let tmp29 = tmp2 + r * (r - M * 2.0);
-    let tmp30 = tmp5 / tmp29;
-    let tmp31 = k1 * k2;
+    let tmp14 = tmp2 * tmp4;
+    let tmp15 = tmp5 * tmp5 / tmp10;
+    let tmp16 = M * ((1.0 - 2.0 * (tmp3 / tmp5)) / tmp5);
+    let tmp17 = tmp1 * (a * tmp16);
+    let tmp18 = M * (tmp4 * ((1.0 + 1.0 / tmp8) / tmp5));
+    let tmp19 = tmp0 * (r * (a * tmp18));
+    let tmp20 = 2.0 * (k1 * tmp17) + 4.0 * (k2 * tmp19);
+    let tmp21 = k0 * (4.0 * (tmp14 * (tmp0 * k2) / tmp15) + 2.0 * (k1 * tmp16))
+        - k3 * tmp20;
+    let tmp22 = 2.0 * (r + tmp1 * (tmp2 * tmp16));
+    let tmp23 = tmp0 * (tmp4 * tmp9 + 2.0 * (tmp0 * (tmp0 * (r * (tmp2 * tmp18)))));
+    let tmp24 = k3 * (tmp22 * (tmp1 * k1) + 2.0 * (k2 * tmp23)) - k0 * tmp20;
+    let tmp25 = a / tmp11;
+    let tmp26 = k2 * k2;
+    let tmp27 = k1 * k1;
+    let tmp28 = tmp2 + r * (r - M * 2.0);
+    let tmp29 = tmp5 / tmp28;
+    let tmp30 = k2 * k1;
     [
-        tmp1 * ((tmp9 * tmp22 + 2.0 * (tmp25 * tmp26)) / tmp13),
-        -((0.5
-            * (tmp28 * (2.0 * ((r - 0.5 * (2.0 * (r - M) * tmp30)) / tmp29))
-                + k0 * (2.0 * (k3 * tmp18) - k0 * tmp15)) - r * tmp27
-            - 2.0 * (tmp0 * (tmp16 * tmp31 / tmp29 + k3 * k3 * (tmp0 * tmp23) * 0.25)))
-            / tmp30),
-        -((2.0
-            * (r * tmp31
-                - tmp0
-                    * (tmp2
-                        * (tmp4 * (k0 * k0 / tmp17 + 0.5 * (tmp27 - tmp28 / tmp29)))))
-            - 0.5 * (k3 * (k3 * tmp24 - 2.0 * (k0 * tmp20)))) / tmp5),
-        2.0 * ((tmp26 * (tmp1 * tmp22) - 0.5 * (tmp12 * tmp25)) / tmp13),
+        tmp1 * ((tmp9 * tmp21 + 2.0 * (tmp24 * tmp25)) / tmp13),
+        (r * tmp26
+            - (tmp27 * ((r - (r - M) * tmp29) / tmp28)
+                + k0 * (2.0 * (k3 * tmp17) - k0 * tmp16))
+            + 2.0 * (tmp0 * (tmp14 * tmp30 / tmp28 + k3 * k3 * (tmp0 * tmp22) * 0.25)))
+            / tmp29,
+        (k3 * (k3 * tmp23 - 4.0 * (k0 * tmp19))
+            + 2.0
+                * (tmp0
+                    * (tmp2 * (tmp4 * (k0 * k0 / tmp15 + (tmp26 - tmp27 / tmp28) * 0.5)))
+                    - r * tmp30)) / tmp5,
+        (tmp12 * tmp24 - 2.0 * (tmp25 * (tmp1 * tmp21))) / tmp13,
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 181 operations (plus 0 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 172 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -285,72 +276,68 @@ pub fn hamiltonian_rhs(
     let tmp14 = tmp8 * p0;
     let tmp15 = tmp12 * p3;
     let tmp16 = tmp2 + r * (r - M * 2.0);
-    let tmp17 = 1.0 - 2.0 * (tmp3 / tmp5);
-    let tmp18 = M * (tmp17 / tmp5);
-    let tmp19 = 2.0 * tmp18;
-    let tmp20 = 2.0 * (r + tmp1 * (tmp2 * tmp18));
-    let tmp21 = tmp5 * tmp5;
-    let tmp22 = tmp1
-        * (tmp10 * tmp20 - tmp8 * tmp19
-            + tmp1 * (r * (tmp2 * (M * M * (tmp17 / tmp21)))) * 8.0);
-    let tmp23 = tmp8 / tmp13;
-    let tmp24 = p3 * p3;
-    let tmp25 = p1 * p1;
-    let tmp26 = tmp16 * tmp25 + p2 * p2;
-    let tmp27 = tmp7 + 1.0;
-    let tmp28 = 4.0 * (tmp0 * (r * (tmp2 * (M * (tmp4 * (tmp27 / tmp5))))));
-    let tmp29 = 2.0
-        * (tmp0
-            * (tmp10 * (tmp4 * tmp8)
-                + 0.5
-                    * (tmp0
-                        * (tmp10 * tmp28
-                            - 4.0
-                                * (tmp0
-                                    * (r
-                                        * (tmp2
-                                            * (M
-                                                * (tmp4
-                                                    * ((tmp8 - 4.0 * (r * (M * tmp27))) / tmp21))))))))));
+    let tmp17 = p1 * p1;
+    let tmp18 = tmp16 * tmp17 + p2 * p2;
+    let tmp19 = 1.0 - 2.0 * (tmp3 / tmp5);
+    let tmp20 = M * (tmp19 / tmp5);
+    let tmp21 = 2.0 * (r + tmp1 * (tmp2 * tmp20));
+    let tmp22 = tmp5 * tmp5;
+    let tmp23 = tmp1
+        * (tmp10 * tmp21 + tmp1 * (r * (tmp2 * (M * M * (tmp19 / tmp22)))) * 8.0
+            - 2.0 * (tmp8 * tmp20));
+    let tmp24 = tmp8 / tmp13;
+    let tmp25 = p3 * p3;
+    let tmp26 = tmp7 + 1.0;
+    let tmp27 = tmp0 * (r * (tmp2 * (M * (tmp4 * (tmp26 / tmp5)))));
+    let tmp28 = tmp0
+        * (tmp10 * (tmp4 * tmp8)
+            + tmp0
+                * (2.0
+                    * (tmp10 * tmp27
+                        - tmp0
+                            * (r
+                                * (tmp2
+                                    * (M
+                                        * (tmp4 * ((tmp8 - 4.0 * (r * (M * tmp26))) / tmp22))))))));
     (
         [
-            -(tmp1 * ((tmp14 + 2.0 * tmp15) / tmp13)),
+            tmp1 * ((tmp14 + 2.0 * tmp15) / tmp13),
             tmp16 * p1 / tmp5,
             p2 / tmp5,
-            (tmp10 * p3 - 2.0 * (p0 * (tmp1 * tmp12))) / tmp13,
+            (2.0 * (p0 * (tmp1 * tmp12)) - tmp10 * p3) / tmp13,
         ],
         [
             0.0,
-            2.0
-                * ((tmp1
-                    * (p0
-                        * (a
-                            * (M
-                                * (p3
-                                    * ((1.0 - 2.0 * (r * (r / tmp5 + tmp22 / tmp13 * 0.5)))
-                                        / tmp5))) + p0 * (tmp20 - tmp22 * tmp23) * 0.25))
-                    + 0.25 * (tmp24 * (tmp19 + tmp10 * tmp22 / tmp13))) / tmp13)
-                - 0.5 * ((tmp25 * (2.0 * (r - M)) - 2.0 * (r * (tmp26 / tmp5))) / tmp5),
-            0.5 * (tmp29 * (tmp10 * tmp24) / (tmp13 * tmp13))
-                - 2.0
-                    * (tmp0
-                        * (0.5 * (tmp2 * (tmp4 * (tmp26 / tmp21)))
-                            - (tmp11 * tmp11 * (tmp24 * (tmp4 * tmp9))
+            -((tmp17 * (r - M) - r * (tmp18 / tmp5)) / tmp5
+                + 2.0
+                    * ((tmp1
+                        * (p0
+                            * (a
+                                * (M
+                                    * (p3
+                                        * ((1.0 - r * (tmp23 / tmp13 + 2.0 * (r / tmp5))) / tmp5)))
+                                + p0 * (tmp21 - tmp23 * tmp24) * 0.25))
+                        + 0.25 * (tmp25 * (tmp10 * tmp23 / tmp13 + 2.0 * tmp20)))
+                        / tmp13)),
+            tmp28 * (tmp10 * tmp25) / (tmp13 * tmp13)
+                - tmp0
+                    * (tmp2 * (tmp4 * (tmp18 / tmp22))
+                        - 2.0
+                            * ((tmp11 * tmp11 * (tmp25 * (tmp4 * tmp9))
                                 + 2.0
                                     * (p0
                                         * (tmp0
                                             * (r
                                                 * (a
                                                     * (M
-                                                        * (p3
-                                                            * ((tmp6 * (tmp0 * tmp4) - 0.5 * (tmp29 / tmp13)) / tmp5))))
-                                                + p0 * (tmp28 - tmp23 * tmp29) * 0.125)
-                                            + 0.25 * (tmp4 * (tmp14 + 4.0 * tmp15))))) / tmp13)),
+                                                        * (p3 * ((tmp6 * (tmp0 * tmp4) - tmp28 / tmp13) / tmp5))))
+                                                + p0 * (tmp27 * 0.5 - 0.25 * (tmp24 * tmp28)))
+                                            + tmp4 * (tmp15 + tmp14 * 0.25)))) / tmp13)),
             0.0,
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 360 operations (plus 0 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 354 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
@@ -361,137 +348,129 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
     let tmp2 = theta.cos();
     let tmp3 = tmp2 * tmp2;
     let tmp4 = tmp0 + tmp1 * tmp3;
-    let tmp5 = tmp0 / tmp4;
-    let tmp6 = (1.0 - tmp5 * 2.0) / tmp4;
-    let tmp7 = 2.0 * (M * tmp6);
-    let tmp8 = theta.sin();
-    let tmp9 = tmp8 * tmp8;
-    let tmp10 = a * tmp8;
-    let tmp11 = tmp10 * tmp10;
-    let tmp12 = tmp4 / tmp11;
-    let tmp13 = M / tmp12;
-    let tmp14 = tmp1 + r * (r + 2.0 * tmp13);
-    let tmp15 = M * r;
-    let tmp16 = tmp4 / tmp15;
-    let tmp17 = 1.0 - 2.0 * (1.0 / tmp16);
-    let tmp18 = tmp9 * (tmp14 * tmp17 + tmp11 / (tmp16 * tmp16) * 4.0);
-    let tmp19 = 2.0 * (M * (a * (tmp6 * tmp9)));
-    let tmp20 = a / tmp16;
-    let tmp21 = tmp19 * tmp20;
-    let tmp22 = tmp9 * ((2.0 * tmp21 - tmp7 * tmp14) / tmp18) * 0.5;
-    let tmp23 = tmp9 * tmp20;
-    let tmp24 = (tmp7 * tmp23 + 0.5 * (tmp17 * tmp19)) / tmp18;
-    let tmp25 = tmp1 + r * (r - M * 2.0);
-    let tmp26 = tmp4 / tmp25;
-    let tmp27 = 2.0 * ((r - 0.5 * (2.0 * (r - M) * tmp26)) / tmp25);
-    let tmp28 = tmp7 * tmp25;
-    let tmp29 = tmp1 * tmp2;
-    let tmp30 = tmp8 * tmp29;
-    let tmp31 = 1.0 / tmp12;
-    let tmp32 = tmp2 * (tmp8 * ((1.0 + tmp31) / tmp4));
-    let tmp33 = 4.0 * (r * (M * (a * tmp32)));
-    let tmp34 = tmp4 / tmp10;
-    let tmp35 = tmp2 * tmp14;
-    let tmp36 = 2.0
-        * (r * (M * (a * (tmp9 * ((tmp35 / tmp34 - 0.5 * tmp33) / tmp18 / tmp4)))));
-    let tmp37 = tmp34 * tmp34;
-    let tmp38 = 4.0
-        * ((tmp2 * (tmp15 * tmp15) / (tmp34 * tmp37) + tmp17 * tmp33 * 0.125) / tmp18);
-    let tmp39 = 2.0 * (tmp13 + r * (1.0 - 2.0 * (tmp15 / tmp37)));
-    let tmp40 = tmp8 * tmp39;
-    let tmp41 = tmp27 / tmp26;
+    let tmp5 = tmp1 + r * (r - M * 2.0);
+    let tmp6 = theta.sin();
+    let tmp7 = tmp1 * tmp2;
+    let tmp8 = tmp6 * tmp7;
+    let tmp9 = tmp4 / tmp5;
+    let tmp10 = (r - (r - M) * tmp9) / tmp5;
+    let tmp11 = tmp0 / tmp4;
+    let tmp12 = (1.0 - 2.0 * tmp11) / tmp4;
+    let tmp13 = M * tmp12;
+    let tmp14 = tmp5 * tmp13;
+    let tmp15 = tmp6 * tmp6;
+    let tmp16 = M * (a * (tmp12 * tmp15));
+    let tmp17 = a * tmp6;
+    let tmp18 = tmp17 * tmp17;
+    let tmp19 = tmp4 / tmp18;
+    let tmp20 = 2.0 * (M / tmp19);
+    let tmp21 = tmp1 + r * (r + tmp20);
+    let tmp22 = r * M;
+    let tmp23 = tmp4 / tmp22;
+    let tmp24 = 1.0 - 2.0 * (1.0 / tmp23);
+    let tmp25 = tmp15 * (tmp21 * tmp24 + tmp18 / (tmp23 * tmp23) * 4.0);
+    let tmp26 = a / tmp23;
+    let tmp27 = tmp15 * tmp26;
+    let tmp28 = (tmp16 * tmp24 + 2.0 * (tmp13 * tmp27)) / tmp25;
+    let tmp29 = tmp16 * tmp26;
+    let tmp30 = tmp15 * ((4.0 * tmp29 - 2.0 * (tmp13 * tmp21)) / tmp25);
+    let tmp31 = tmp4 / tmp17;
+    let tmp32 = tmp31 * tmp31;
+    let tmp33 = 1.0 / tmp19;
+    let tmp34 = tmp2 * (tmp6 * ((1.0 + tmp33) / tmp4));
+    let tmp35 = r * (M * (a * tmp34));
+    let tmp36 = (tmp2 * (tmp22 * tmp22) / (tmp31 * tmp32) + 0.5 * (tmp24 * tmp35))
+        / tmp25;
+    let tmp37 = tmp2 * tmp21;
+    let tmp38 = r * (M * (a * (tmp15 * ((tmp37 / tmp31 - 2.0 * tmp35) / tmp25 / tmp4))));
+    let tmp39 = tmp20 + r * (2.0 - 4.0 * (tmp22 / tmp32));
+    let tmp40 = tmp6 * tmp39;
+    let tmp41 = tmp10 / tmp9;
     let tmp42 = tmp2
-        * (tmp8 * ((1.0 + (tmp1 * tmp9 - 4.0 * (tmp0 * (0.5 + tmp31))) / tmp4) / tmp4));
-    let tmp43 = 4.0 * (M * (a * tmp42));
-    let tmp44 = tmp4 / tmp29;
-    let tmp45 = tmp19 / tmp44;
-    let tmp46 = 4.0 * (r * (M * (tmp1 * tmp32)));
-    let tmp47 = 2.0 * (tmp8 * (tmp35 + 0.5 * (tmp8 * tmp46)));
+        * (tmp6 * ((1.0 + (tmp1 * tmp15 - 4.0 * (tmp0 * (0.5 + tmp33))) / tmp4) / tmp4));
+    let tmp43 = M * (a * tmp42);
+    let tmp44 = tmp4 / tmp7;
+    let tmp45 = tmp16 / tmp44;
+    let tmp46 = r * (M * (tmp1 * tmp34));
+    let tmp47 = tmp6 * (tmp37 + 2.0 * (tmp6 * tmp46));
     let tmp48 = r / tmp4;
     let tmp49 = tmp3
-        - tmp9 * (1.0 + tmp1 * ((tmp9 - 4.0 * (tmp3 * (tmp31 + 1.25))) / tmp4));
+        - tmp15 * (1.0 + tmp1 * ((tmp15 - 4.0 * (tmp3 * (tmp33 + 1.25))) / tmp4));
     let tmp50 = tmp4 * tmp4;
-    let tmp51 = 0.5 * (tmp9 * ((2.0 * (tmp23 * tmp39) - tmp14 * tmp19) / tmp18));
-    let tmp52 = tmp9 * ((tmp21 + 0.5 * (tmp17 * tmp39)) / tmp18);
+    let tmp51 = tmp15 * ((0.5 * (tmp24 * tmp39) + 2.0 * tmp29) / tmp25);
+    let tmp52 = tmp15 * (2.0 * (tmp27 * tmp39 - tmp16 * tmp21) / tmp25);
     [
-        0.5 * (tmp7 * tmp22 + tmp19 * tmp24)
-            + 0.25
-                * ((tmp27 * tmp28
-                    + r
-                        * (M
-                            * ((1.0
-                                - (tmp0 - tmp30 * tmp30 / tmp25 * 0.25) / tmp4
-                                    * 1.3333333333333333) / tmp4)) * 24.0) / tmp4),
+        (tmp10 * tmp14
+            + r
+                * (M
+                    * ((1.0
+                        - (tmp0 - tmp8 * tmp8 / tmp5 * 0.25) / tmp4 * 1.3333333333333333)
+                        / tmp4)) * 6.0) / tmp4 + tmp16 * tmp28 + tmp13 * tmp30 * 0.5,
         0.5
-            * (tmp19 * tmp38
-                + tmp1
-                    * (tmp2
-                        * (tmp8 * ((M * ((tmp5 - 0.2) / tmp4) * 20.0 - tmp7) / tmp4)))
-                - tmp7 * tmp36),
+            * (tmp1
+                * (tmp2
+                    * (tmp6
+                        * ((M * ((tmp11 - 0.2) / tmp4) * 20.0 - 2.0 * tmp13) / tmp4))))
+            + 4.0 * (tmp16 * tmp36) - 2.0 * (tmp13 * tmp38),
         0.0,
         0.0,
-        -(0.5
-            * (tmp8
-                * (a
-                    * ((r * (M * (tmp8 * ((tmp5 - 0.75) / tmp4))) * 16.0
-                        - tmp33 * (a * tmp2) / tmp25) / tmp4) - tmp24 * tmp40)
-                - tmp19 * (tmp22 + 0.5 * tmp41))),
-        0.5
-            * (tmp8 * (tmp38 * tmp40 - tmp45) - tmp43
-                - (tmp19 * tmp36 - r * tmp33 / tmp4)),
-        0.5
-            * (tmp33 * tmp38
-                + r
-                    * ((4.0
-                        * (M
-                            * (tmp1
-                                * ((tmp9
-                                    - tmp2 * (tmp8 * tmp36 + tmp2 * (tmp31 + 0.2) * 5.0))
-                                    / tmp4))) - tmp28) / tmp4)),
-        0.0,
-        0.0,
-        0.5 * (tmp24 * tmp47 + tmp33 * (tmp22 + tmp48) - (tmp43 + tmp8 * tmp45)),
-        -(0.5
-            * ((tmp30 * tmp33 + r * (tmp19 * tmp25 + 4.0 * (M * (a * tmp49)))) / tmp4
-                + (tmp33 * tmp36 - tmp38 * tmp47))),
-        0.25
-            * ((tmp25 * (tmp19 * tmp19) + tmp33 * tmp33
-                - tmp8 * (tmp28 * tmp40 + 4.0 * (tmp47 * (tmp15 * tmp29) / tmp50)))
-                / tmp4),
-        0.0,
-        0.0,
-        0.5 * (r * ((tmp25 * tmp27 + r * 2.0) / tmp4)) - 1.0
-            - tmp1 * ((tmp9 - tmp3 * (1.0 + 2.0 * tmp31)) / tmp25),
-        0.0,
-        0.0,
-        0.5
-            * (tmp19 * tmp51
-                + tmp8
-                    * (tmp47 / (tmp25 * tmp44)
-                        - tmp8
-                            * (2.0
-                                - r
-                                    * (M
-                                        * (tmp1
-                                            * (tmp9 * ((1.0 - tmp5 * 1.3333333333333333) / tmp50))))
-                                    * 12.0 - 0.5 * (tmp39 * (tmp41 + 2.0 * tmp52))))),
-        0.5
-            * (tmp33 * tmp51 + tmp47 * (tmp48 + tmp52)
-                - tmp8
-                    * (tmp8 * (4.0 * (M * (tmp1 * tmp42)))
-                        + 2.0 * (tmp2 * (tmp39 * (1.0 + 0.5 * tmp31))))),
-        tmp8
-            * (tmp8
-                * (tmp14 - 2.0 * (r * (M * (tmp1 * (tmp49 / tmp4))))
-                    - 0.5 * (r * tmp39 / tmp26))
-                - 2.0 * (tmp2 * (tmp46 + 0.25 * (tmp1 * tmp47 / tmp4)))) - tmp3 * tmp14
+        -(tmp16 * (tmp30 + 2.0 * tmp41)
             + 0.5
-                * (tmp33
-                    * (0.5 * (tmp9 * ((2.0 * (tmp20 * tmp47) - tmp14 * tmp33) / tmp18)))
-                    + tmp47 * ((tmp23 * tmp33 + 0.5 * (tmp17 * tmp47)) / tmp18)),
+                * (tmp6
+                    * (a
+                        * ((r * (M * (tmp6 * ((tmp11 - 0.75) / tmp4))) * 16.0
+                            - 4.0 * (tmp35 * (a * tmp2) / tmp5)) / tmp4)
+                        - tmp28 * tmp40))),
+        tmp6 * (2.0 * (tmp36 * tmp40) - tmp45)
+            + 2.0 * (r * tmp35 / tmp4 - (tmp43 + tmp16 * tmp38)),
+        0.5
+            * (r
+                * ((4.0
+                    * (M
+                        * (tmp1
+                            * ((tmp15
+                                - tmp2
+                                    * (tmp2 * (0.2 + tmp33) * 5.0 + 2.0 * (tmp6 * tmp38)))
+                                / tmp4))) - 2.0 * tmp14) / tmp4)) + tmp35 * tmp36 * 8.0,
+        0.0,
+        0.0,
+        tmp28 * tmp47 + tmp35 * (tmp30 + 2.0 * tmp48) - tmp6 * tmp45 - 2.0 * tmp43,
+        -(0.5
+            * ((r * (4.0 * (M * (a * tmp49)) + 2.0 * (tmp5 * tmp16))
+                + 4.0 * (tmp8 * tmp35)) / tmp4) + 4.0 * (tmp35 * tmp38 - tmp36 * tmp47)),
+        (tmp5 * (tmp16 * tmp16)
+            - tmp6 * (0.5 * (tmp14 * tmp40) + 2.0 * (tmp47 * (tmp7 * tmp22) / tmp50))
+            + 4.0 * (tmp35 * tmp35)) / tmp4,
+        0.0,
+        0.0,
+        0.5 * (r * (2.0 * (r + tmp5 * tmp10) / tmp4)) - 1.0
+            - tmp1 * ((tmp15 - tmp3 * (1.0 + 2.0 * tmp33)) / tmp5),
+        0.0,
+        0.0,
+        tmp6
+            * (tmp47 / (tmp5 * tmp44)
+                - tmp6
+                    * (1.0
+                        - 6.0
+                            * (r
+                                * (M
+                                    * (tmp1
+                                        * (tmp15 * ((1.0 - 1.3333333333333333 * tmp11) / tmp50)))))
+                        - tmp39 * (0.5 * (tmp41 - tmp51)))) + 0.5 * (tmp16 * tmp52),
+        tmp47 * (tmp48 - tmp51) + tmp35 * tmp52
+            - tmp6
+                * (tmp2 * (tmp39 * (1.0 + 0.5 * tmp33))
+                    + 2.0 * (tmp6 * (M * (tmp1 * tmp42)))),
+        tmp6
+            * (tmp6
+                * (tmp21 - 2.0 * (r * (M * (tmp1 * (tmp49 / tmp4))))
+                    - 0.5 * (r * tmp39 / tmp9))
+                - tmp2 * (tmp1 * tmp47 / tmp4 + 8.0 * tmp46))
+            + tmp35 * (tmp15 * (4.0 * (tmp26 * tmp47 - tmp21 * tmp35) / tmp25))
+            - (tmp3 * tmp21 - tmp47 * ((tmp24 * tmp47 + 4.0 * (tmp27 * tmp35)) / tmp25)),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 513 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 509 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -519,158 +498,146 @@ pub fn geodesic_deviation(
     let tmp12 = a / tmp6;
     let tmp13 = tmp10 * tmp12;
     let tmp14 = tmp1 * (tmp9 * tmp11 + tmp1 * (tmp13 * tmp13) * 4.0);
-    let tmp15 = M * (tmp4 * ((tmp8 + 1.0) / tmp6));
-    let tmp16 = 4.0 * (tmp0 * (r * (a * tmp15)));
-    let tmp17 = tmp2 + r * (r - M * 2.0);
-    let tmp18 = tmp4 * tmp7;
-    let tmp19 = tmp17 / tmp18;
-    let tmp20 = tmp3 / tmp6;
-    let tmp21 = M * ((1.0 - 2.0 * tmp20) / tmp6);
-    let tmp22 = 2.0 * tmp21;
-    let tmp23 = tmp1 * tmp13;
-    let tmp24 = 2.0 * (tmp1 * (a * tmp21));
-    let tmp25 = (tmp22 * tmp23 + tmp11 * tmp24 * 0.5) / tmp14;
-    let tmp26 = 2.0 * (r + tmp1 * (tmp2 * tmp21));
-    let tmp27 = tmp6 * tmp6;
-    let tmp28 = tmp13 * tmp24;
-    let tmp29 = 0.5 * (tmp1 * ((2.0 * tmp28 - tmp9 * tmp22) / tmp14));
-    let tmp30 = tmp6 / tmp17;
-    let tmp31 = 2.0 * ((r - 0.5 * (2.0 * (r - M) * tmp30)) / tmp17);
-    let tmp32 = tmp31 / tmp30;
-    let tmp33 = 0.5
-        * (tmp0
-            * (tmp0 * (r * (a * (M * ((tmp20 - 0.75) / tmp27))) * 16.0 - tmp25 * tmp26)
-                - tmp16 / tmp19) - tmp24 * (tmp29 + 0.5 * tmp32));
-    let tmp34 = j1 * tmp33;
-    let tmp35 = M
+    let tmp15 = tmp6 * tmp6;
+    let tmp16 = tmp3 / tmp6;
+    let tmp17 = M * ((1.0 - 2.0 * tmp16) / tmp6);
+    let tmp18 = 2.0 * (r + tmp1 * (tmp2 * tmp17));
+    let tmp19 = tmp1 * tmp13;
+    let tmp20 = tmp1 * (a * tmp17);
+    let tmp21 = (tmp11 * tmp20 + 2.0 * (tmp17 * tmp19)) / tmp14;
+    let tmp22 = M * (tmp4 * ((tmp8 + 1.0) / tmp6));
+    let tmp23 = tmp0 * (r * (a * tmp22));
+    let tmp24 = tmp2 + r * (r - M * 2.0);
+    let tmp25 = tmp4 * tmp7;
+    let tmp26 = tmp24 / tmp25;
+    let tmp27 = tmp13 * tmp20;
+    let tmp28 = tmp1 * ((4.0 * tmp27 - 2.0 * (tmp9 * tmp17)) / tmp14);
+    let tmp29 = tmp6 / tmp24;
+    let tmp30 = (r - (r - M) * tmp29) / tmp24;
+    let tmp31 = tmp30 / tmp29;
+    let tmp32 = tmp20 * (tmp28 + 2.0 * tmp31)
+        + tmp0
+            * (tmp0 * (r * (a * (M * ((tmp16 - 0.75) / tmp15))) * 16.0 - tmp18 * tmp21)
+                - 4.0 * (tmp23 / tmp26)) * 0.5;
+    let tmp33 = j1 * tmp32;
+    let tmp34 = M
         * (tmp4
-            * ((1.0
-                - 2.0 * ((tmp3 - 0.5 * (tmp1 * (tmp2 * (1.0 - 4.0 * tmp20)))) / tmp6))
+            * ((1.0 - (tmp3 * 2.0 - tmp1 * (tmp2 * (1.0 - 4.0 * tmp16))) / tmp6)
                 / tmp6));
-    let tmp36 = 4.0 * (tmp0 * (a * tmp35));
-    let tmp37 = tmp0 * tmp4;
-    let tmp38 = 2.0
-        * (tmp1
-            * (r * (a * (M * ((tmp37 * (tmp9 * tmp12) - tmp16 * 0.5) / tmp14 / tmp6)))));
-    let tmp39 = tmp24 * tmp38;
-    let tmp40 = tmp12 * tmp12;
-    let tmp41 = 4.0
-        * ((tmp12 * tmp40 * (tmp10 * tmp10 * (tmp4 * (tmp0 * tmp1)))
-            + tmp11 * tmp16 * 0.125) / tmp14);
-    let tmp42 = tmp0 * tmp26;
-    let tmp43 = 0.5
-        * (tmp0 * (tmp41 * tmp42 - tmp18 * tmp24) - tmp36 - (tmp39 - r * tmp16 / tmp6));
-    let tmp44 = 4.0 * (tmp0 * (r * (tmp2 * tmp15)));
-    let tmp45 = 2.0 * (tmp0 * (tmp4 * tmp9 + 0.5 * (tmp0 * tmp44)));
-    let tmp46 = tmp25 * tmp45;
-    let tmp47 = 0.5 * (tmp39 - tmp41 * (tmp1 * tmp26) + (tmp16 * tmp29 + tmp46));
-    let tmp48 = tmp43 - tmp47;
-    let tmp49 = k1 * tmp33;
-    let tmp50 = tmp7 * tmp37;
-    let tmp51 = r / tmp6;
-    let tmp52 = 0.5 * (tmp46 + tmp16 * (tmp29 + tmp51) - (tmp36 + tmp24 * tmp50));
-    let tmp53 = tmp43 + tmp52;
-    let tmp54 = k2 * tmp53 - tmp49;
-    let tmp55 = tmp17 * tmp22;
-    let tmp56 = tmp2 * tmp37;
-    let tmp57 = (0.5 * (tmp22 * tmp29 + tmp24 * tmp25)
-        + 0.25
-            * ((tmp31 * tmp55
-                + r
-                    * (M
-                        * ((1.0
-                            - (tmp3 - tmp56 * tmp56 / tmp17 * 0.25) / tmp6
-                                * 1.3333333333333333) / tmp6)) * 24.0) / tmp6))
+    let tmp35 = tmp0 * (a * tmp34);
+    let tmp36 = tmp12 * tmp12;
+    let tmp37 = (tmp12 * tmp36 * (tmp10 * tmp10 * (tmp4 * (tmp0 * tmp1)))
+        + 0.5 * (tmp11 * tmp23)) / tmp14;
+    let tmp38 = tmp0 * tmp18;
+    let tmp39 = tmp0 * tmp4;
+    let tmp40 = tmp1
+        * (r * (a * (M * ((tmp39 * (tmp9 * tmp12) - 2.0 * tmp23) / tmp14 / tmp6))));
+    let tmp41 = tmp20 * tmp40;
+    let tmp42 = tmp0 * (2.0 * (tmp37 * tmp38) - tmp20 * tmp25)
+        + 2.0 * (r * tmp23 / tmp6 - (tmp35 + tmp41));
+    let tmp43 = tmp0 * (r * (tmp2 * tmp22));
+    let tmp44 = tmp0 * (tmp4 * tmp9 + 2.0 * (tmp0 * tmp43));
+    let tmp45 = tmp21 * tmp44;
+    let tmp46 = 2.0
+        * (0.5 * tmp45 - tmp37 * (tmp1 * tmp18) + (tmp41 + 0.5 * (tmp23 * tmp28)));
+    let tmp47 = tmp42 - tmp46;
+    let tmp48 = k1 * tmp32;
+    let tmp49 = tmp7 * tmp39;
+    let tmp50 = r / tmp6;
+    let tmp51 = tmp45 + tmp23 * (tmp28 + 2.0 * tmp50) - tmp20 * tmp49 - 2.0 * tmp35;
+    let tmp52 = tmp42 + tmp51;
+    let tmp53 = k2 * tmp52 - tmp48;
+    let tmp54 = tmp2 * tmp39;
+    let tmp55 = tmp17 * tmp24;
+    let tmp56 = ((tmp30 * tmp55
+        + r
+            * (M
+                * ((1.0
+                    - (tmp3 - tmp54 * tmp54 / tmp24 * 0.25) / tmp6 * 1.3333333333333333)
+                    / tmp6)) * 6.0) / tmp6 + tmp20 * tmp21 + 0.5 * (tmp17 * tmp28))
         * (k1 * j0 - j1 * k0);
-    let tmp58 = 0.5
-        * (tmp24 * tmp41
-            + tmp0
-                * (tmp2 * (tmp4 * ((M * ((tmp20 - 0.2) / tmp6) * 20.0 - tmp22) / tmp6)))
-            - tmp22 * tmp38);
-    let tmp59 = j2 * k0;
-    let tmp60 = k2 * j0;
-    let tmp61 = k0 * tmp58;
-    let tmp62 = tmp47 + tmp52;
-    let tmp63 = tmp5 * tmp7;
-    let tmp64 = 0.5
-        * (tmp16 * tmp41
-            - r
-                * ((tmp55
-                    + 4.0
-                        * (tmp2
-                            * (M
-                                * ((tmp5
-                                    + tmp0 * (tmp4 * tmp38 + tmp0 * (tmp63 - 0.2) * 5.0))
-                                    / tmp6)))) / tmp6));
-    let tmp65 = k0 * tmp64;
-    let tmp66 = tmp5
-        - tmp1
-            * (1.0
-                - 5.0 * (tmp2 * ((tmp5 - 0.2 * (tmp1 * (1.0 - 4.0 * tmp63))) / tmp6)));
-    let tmp67 = 0.5
-        * ((tmp16 * tmp56 + r * (tmp17 * tmp24 + 4.0 * (a * (M * tmp66)))) / tmp6
-            + (tmp16 * tmp38 - tmp41 * tmp45));
-    let tmp68 = k3 * tmp67;
-    let tmp69 = k2 * (j0 * tmp64 + j3 * tmp67);
-    let tmp70 = 0.25
-        * ((tmp17 * (tmp24 * tmp24) + tmp16 * tmp16
-            - tmp0 * (tmp42 * tmp55 + 4.0 * (tmp45 * (tmp40 * (tmp4 * tmp10))))) / tmp6)
-        * (k3 * j0 - j3 * k0);
-    let tmp71 = k1
-        * (k3 * (j2 * tmp48 - tmp34) + tmp57
-            - (j3 * tmp54 + tmp58 * (tmp59 - 2.0 * tmp60))) + k3 * tmp70
-        - k2 * (j1 * (tmp61 - k3 * tmp62) + j2 * (tmp65 + tmp68) - tmp69);
-    let tmp72 = 0.5 * (tmp1 * ((2.0 * (tmp23 * tmp26) - tmp9 * tmp24) / tmp14));
-    let tmp73 = tmp1 * ((tmp28 + 0.5 * (tmp11 * tmp26)) / tmp14);
-    let tmp74 = 0.5
-        * (tmp24 * tmp72
-            + tmp0
-                * (tmp45 / tmp19
-                    - tmp0
-                        * (2.0
-                            - tmp1
-                                * (r
-                                    * (tmp2
-                                        * (M * ((1.0 - tmp20 * 1.3333333333333333) / tmp27))))
-                                * 12.0 - 0.5 * (tmp26 * (tmp32 + 2.0 * tmp73)))));
-    let tmp75 = 0.5 * (tmp16 * tmp72 + tmp45 * (tmp51 + tmp73))
-        - tmp0
-            * (tmp4 * tmp26
-                + 0.5 * (tmp0 * (tmp26 * tmp50 + 4.0 * (tmp0 * (tmp2 * tmp35)))));
-    let tmp76 = k3 * (j1 * tmp74 + j2 * tmp75);
-    let tmp77 = k1 * tmp74;
-    let tmp78 = k2 * tmp75;
-    let tmp79 = tmp0
+    let tmp57 = 0.5
         * (tmp0
-            * (tmp9 - 2.0 * (r * (tmp2 * (M * (tmp66 / tmp6))))
-                - 0.5 * (r * tmp26 / tmp30))
-            - 2.0 * (tmp4 * (tmp44 + 0.25 * (tmp7 * tmp45)))) - tmp5 * tmp9
-        + 0.5
-            * (tmp16 * (0.5 * (tmp1 * ((2.0 * (tmp13 * tmp45) - tmp9 * tmp16) / tmp14)))
-                + tmp45 * ((tmp16 * tmp23 + 0.5 * (tmp11 * tmp45)) / tmp14));
-    let tmp80 = k3 * (j1 * tmp75 + j2 * tmp79) - k2 * (j0 * tmp67 + j3 * tmp79);
-    let tmp81 = k2 * (k0 * (j1 * tmp48 - j2 * tmp67) - tmp80)
-        - (k1
-            * (tmp54 * j0 + tmp76
-                - (k0 * (j2 * tmp62 - tmp34) + j3 * (tmp77 + 2.0 * tmp78)))
-            + k0 * tmp70);
-    let tmp82 = (tmp2 * ((tmp5 - tmp1 * (1.0 - 2.0 * tmp63)) / tmp17)
-        + 0.5 * (r * ((tmp17 * tmp31 + r * 2.0) / tmp6)) - 1.0) * (j1 * k2 - k1 * j2);
+            * (tmp2
+                * (tmp4 * ((M * ((tmp16 - 0.2) / tmp6) * 20.0 - 2.0 * tmp17) / tmp6))))
+        + 4.0 * (tmp20 * tmp37) - 2.0 * (tmp17 * tmp40);
+    let tmp58 = j2 * k0;
+    let tmp59 = k2 * j0;
+    let tmp60 = k0 * tmp57;
+    let tmp61 = tmp46 + tmp51;
+    let tmp62 = tmp5 * tmp7;
+    let tmp63 = tmp23 * tmp37 * 8.0
+        - 0.5
+            * (r
+                * ((4.0
+                    * (tmp2
+                        * (M
+                            * ((tmp5
+                                + tmp0
+                                    * (tmp0 * (tmp62 - 0.2) * 5.0 + 2.0 * (tmp4 * tmp40)))
+                                / tmp6))) + 2.0 * tmp55) / tmp6));
+    let tmp64 = k0 * tmp63;
+    let tmp65 = tmp5
+        - tmp1 * (1.0 - 5.0 * (tmp2 * ((tmp5 - tmp1 * (0.2 - tmp62 * 0.8)) / tmp6)));
+    let tmp66 = 0.5
+        * ((r * (4.0 * (a * (M * tmp65)) + 2.0 * (tmp20 * tmp24))
+            + 4.0 * (tmp23 * tmp54)) / tmp6) + 4.0 * (tmp23 * tmp40 - tmp37 * tmp44);
+    let tmp67 = k3 * tmp66;
+    let tmp68 = k2 * (j0 * tmp63 + j3 * tmp66);
+    let tmp69 = (4.0 * (tmp24 * (tmp20 * tmp20)) + 16.0 * (tmp23 * tmp23)
+        - tmp0 * (2.0 * (tmp38 * tmp55) + 8.0 * (tmp44 * (tmp36 * (tmp4 * tmp10)))))
+        / tmp6 * (k3 * j0 - j3 * k0);
+    let tmp70 = k1
+        * (k3 * (j2 * tmp47 - tmp33) + tmp56
+            - (j3 * tmp53 + tmp57 * (tmp58 - 2.0 * tmp59)))
+        - k2 * (j1 * (tmp60 - k3 * tmp61) + j2 * (tmp64 + tmp67) - tmp68)
+        + 0.25 * (k3 * tmp69);
+    let tmp71 = tmp1 * ((0.5 * (tmp11 * tmp18) + 2.0 * tmp27) / tmp14);
+    let tmp72 = tmp1 * (2.0 * (tmp18 * tmp19 - tmp9 * tmp20) / tmp14);
+    let tmp73 = tmp0
+        * (tmp44 / tmp26
+            - tmp0
+                * (1.0
+                    - 6.0
+                        * (tmp1
+                            * (r
+                                * (tmp2
+                                    * (M * ((1.0 - tmp16 * 1.3333333333333333) / tmp15)))))
+                    - tmp18 * (0.5 * (tmp31 - tmp71)))) + 0.5 * (tmp20 * tmp72);
+    let tmp74 = tmp44 * (tmp50 - tmp71) + tmp23 * tmp72
+        - tmp0
+            * (tmp4 * tmp18
+                + tmp0 * (2.0 * (tmp0 * (tmp2 * tmp34)) + 0.5 * (tmp18 * tmp49)));
+    let tmp75 = k3 * (j1 * tmp73 + j2 * tmp74);
+    let tmp76 = k1 * tmp73;
+    let tmp77 = k2 * tmp74;
+    let tmp78 = tmp0
+        * (tmp0
+            * (tmp9 - 2.0 * (r * (tmp2 * (M * (tmp65 / tmp6))))
+                - 0.5 * (r * tmp18 / tmp29)) - tmp4 * (tmp7 * tmp44 + tmp43 * 8.0))
+        + tmp23 * (tmp1 * (4.0 * (tmp13 * tmp44 - tmp9 * tmp23) / tmp14))
+        - (tmp5 * tmp9 - tmp44 * ((tmp11 * tmp44 + 4.0 * (tmp19 * tmp23)) / tmp14));
+    let tmp79 = k3 * (j1 * tmp74 + j2 * tmp78) - k2 * (j0 * tmp66 + j3 * tmp78);
+    let tmp80 = k2 * (k0 * (j1 * tmp47 - j2 * tmp66) - tmp79)
+        - k1
+            * (tmp53 * j0 + tmp75
+                - (k0 * (j2 * tmp61 - tmp33) + j3 * (tmp76 + 2.0 * tmp77)))
+        - 0.25 * (k0 * tmp69);
+    let tmp81 = (tmp2 * ((tmp5 - tmp1 * (1.0 - 2.0 * tmp62)) / tmp24)
+        + 0.5 * (r * (2.0 * (r + tmp24 * tmp30) / tmp6)) - 1.0) * (j1 * k2 - k1 * j2);
     [
-        tmp1 * ((tmp9 * tmp71 + 2.0 * (tmp13 * tmp81)) / tmp14),
-        -((k3 * (tmp76 + j0 * (k2 * tmp62 - tmp49) - j3 * (tmp77 + tmp78)) + k2 * tmp82
-            - 2.0
-                * (k0
-                    * (k3 * (0.5 * (j2 * tmp53) - tmp34)
-                        + 0.5
-                            * (tmp57 + tmp58 * (tmp60 - tmp59)
-                                - j3 * (tmp48 * k2 - tmp49))))) / tmp30),
-        (k1 * tmp82
+        tmp1 * ((tmp9 * tmp70 + 2.0 * (tmp13 * tmp80)) / tmp14),
+        (k0
+            * (tmp57 * (tmp59 - tmp58) + (tmp56 + k3 * (j2 * tmp52 - 2.0 * tmp33))
+                - j3 * (tmp47 * k2 - tmp48))
+            - (k3 * (tmp75 + j0 * (k2 * tmp61 - tmp48) - j3 * (tmp76 + tmp77))
+                + k2 * tmp81)) / tmp29,
+        (k1 * tmp81
             + (k0
-                * (tmp69 + k1 * (j0 * tmp58 - j3 * tmp62)
-                    - (j1 * (tmp61 - k3 * tmp53) + j2 * (tmp65 + 2.0 * tmp68)))
-                + k3 * (k1 * (j3 * tmp75 - tmp48 * j0) - tmp80))) / tmp6,
-        2.0 * ((tmp23 * tmp71 - 0.5 * (tmp11 * tmp81)) / tmp14),
+                * (tmp68 + k1 * (j0 * tmp57 - j3 * tmp61)
+                    - (j1 * (tmp60 - k3 * tmp52) + j2 * (tmp64 + 2.0 * tmp67)))
+                + k3 * (k1 * (j3 * tmp74 - tmp47 * j0) - tmp79))) / tmp6,
+        (tmp11 * tmp80 - 2.0 * (tmp19 * tmp70)) / tmp14,
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 5 operations (plus 0 in the prelude).

@@ -11,7 +11,7 @@ pub struct KerrNewmanParams {
 pub const COORDINATES: [&str; 4] = ["t", "x", "y", "z"];
 /// Parameter names, in the order of the parameter struct's fields.
 pub const PARAMETERS: [&str; 3] = ["M", "a", "Q"];
-/// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 37 operations (plus 15 in the prelude).
+/// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 47 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] {
@@ -23,27 +23,29 @@ pub fn metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] {
     let tmp3 = tmp0 * tmp1;
     let tmp4 = ((tmp3 + tmp2 * tmp2 * 0.25).sqrt() + tmp2 * 0.5).sqrt();
     let tmp5 = tmp4 * tmp4;
-    let tmp6 = tmp5 * (tmp4 * M * 2.0 - Q * Q) / (tmp3 + tmp5 * tmp5);
+    let tmp6 = tmp5 * (tmp4 * M - 0.5 * (Q * Q)) / (tmp3 + tmp5 * tmp5);
     let tmp7 = x * tmp4 + y * a;
     let tmp8 = tmp1 + tmp5;
     let tmp9 = tmp6 / tmp8;
     let tmp10 = tmp7 * tmp9;
-    let tmp11 = y * tmp4 - x * a;
-    let tmp12 = tmp9 * tmp11;
-    let tmp13 = z / tmp4;
-    let tmp14 = tmp6 * tmp13;
-    let tmp15 = tmp6 / (tmp8 * tmp8);
-    let tmp16 = tmp15 * (tmp7 * tmp11);
-    let tmp17 = tmp10 * tmp13;
-    let tmp18 = tmp12 * tmp13;
+    let tmp11 = 2.0 * tmp10;
+    let tmp12 = y * tmp4 - x * a;
+    let tmp13 = tmp9 * tmp12;
+    let tmp14 = 2.0 * tmp13;
+    let tmp15 = z / tmp4;
+    let tmp16 = 2.0 * (tmp6 * tmp15);
+    let tmp17 = tmp6 / (tmp8 * tmp8);
+    let tmp18 = 2.0 * (tmp17 * (tmp7 * tmp12));
+    let tmp19 = 2.0 * (tmp10 * tmp15);
+    let tmp20 = 2.0 * (tmp13 * tmp15);
     [
-        [tmp6 - 1.0, tmp10, tmp12, tmp14],
-        [tmp10, 1.0 + tmp7 * tmp7 * tmp15, tmp16, tmp17],
-        [tmp12, tmp16, 1.0 + tmp15 * (tmp11 * tmp11), tmp18],
-        [tmp14, tmp17, tmp18, 1.0 + tmp6 * (tmp13 * tmp13)],
+        [tmp6 * 2.0 - 1.0, tmp11, tmp14, tmp16],
+        [tmp11, 1.0 + 2.0 * (tmp7 * tmp7 * tmp17), tmp18, tmp19],
+        [tmp14, tmp18, 1.0 + 2.0 * (tmp17 * (tmp12 * tmp12)), tmp20],
+        [tmp16, tmp19, tmp20, 1.0 + 2.0 * (tmp6 * (tmp15 * tmp15))],
     ]
 }
-/// The inverse metric `g^ab`: `g_inv[a][b]` (KerrSchildNull). Computes 10 independent component(s) in 37 operations (plus 15 in the prelude).
+/// The inverse metric `g^ab`: `g_inv[a][b]` (KerrSchildNull). Computes 10 independent component(s) in 47 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn inverse_metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] {
@@ -55,27 +57,29 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] 
     let tmp3 = tmp0 * tmp1;
     let tmp4 = ((tmp3 + tmp2 * tmp2 * 0.25).sqrt() + tmp2 * 0.5).sqrt();
     let tmp5 = tmp4 * tmp4;
-    let tmp6 = tmp5 * (tmp4 * M * 2.0 - Q * Q) / (tmp3 + tmp5 * tmp5);
+    let tmp6 = tmp5 * (tmp4 * M - 0.5 * (Q * Q)) / (tmp3 + tmp5 * tmp5);
     let tmp7 = x * tmp4 + y * a;
     let tmp8 = tmp1 + tmp5;
     let tmp9 = tmp6 / tmp8;
     let tmp10 = tmp7 * tmp9;
-    let tmp11 = y * tmp4 - x * a;
-    let tmp12 = tmp9 * tmp11;
-    let tmp13 = z / tmp4;
-    let tmp14 = tmp6 * tmp13;
-    let tmp15 = tmp6 / (tmp8 * tmp8);
-    let tmp16 = -(tmp15 * (tmp7 * tmp11));
-    let tmp17 = -(tmp10 * tmp13);
-    let tmp18 = -(tmp12 * tmp13);
+    let tmp11 = 2.0 * tmp10;
+    let tmp12 = y * tmp4 - x * a;
+    let tmp13 = tmp9 * tmp12;
+    let tmp14 = 2.0 * tmp13;
+    let tmp15 = z / tmp4;
+    let tmp16 = 2.0 * (tmp6 * tmp15);
+    let tmp17 = tmp6 / (tmp8 * tmp8);
+    let tmp18 = -(2.0 * (tmp17 * (tmp7 * tmp12)));
+    let tmp19 = -(2.0 * (tmp10 * tmp15));
+    let tmp20 = -(2.0 * (tmp13 * tmp15));
     [
-        [-(tmp6 + 1.0), tmp10, tmp12, tmp14],
-        [tmp10, 1.0 - tmp7 * tmp7 * tmp15, tmp16, tmp17],
-        [tmp12, tmp16, 1.0 - tmp15 * (tmp11 * tmp11), tmp18],
-        [tmp14, tmp17, tmp18, 1.0 - tmp6 * (tmp13 * tmp13)],
+        [-(tmp6 * 2.0 + 1.0), tmp11, tmp14, tmp16],
+        [tmp11, 1.0 - 2.0 * (tmp7 * tmp7 * tmp17), tmp18, tmp19],
+        [tmp14, tmp18, 1.0 - 2.0 * (tmp17 * (tmp12 * tmp12)), tmp20],
+        [tmp16, tmp19, tmp20, 1.0 - 2.0 * (tmp6 * (tmp15 * tmp15))],
     ]
 }
-/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 308 operations (plus 15 in the prelude).
+/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 287 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric_derivatives(
@@ -95,90 +99,93 @@ pub fn metric_derivatives(
     let tmp8 = tmp7 * tmp7;
     let tmp9 = tmp7 * tmp8;
     let tmp10 = tmp5 + tmp8 * tmp8;
-    let tmp11 = tmp7 * (tmp8 - tmp6) * 4.0;
+    let tmp11 = tmp7 * (tmp8 - tmp6);
     let tmp12 = tmp7 * M * 2.0 - Q * Q;
     let tmp13 = tmp12 / tmp10;
     let tmp14 = tmp9 * ((tmp12 + tmp7 * (M - 2.0 * (tmp9 * tmp13))) / tmp11 / tmp10);
-    let tmp15 = 2.0 * (x * tmp14);
+    let tmp15 = x * tmp14;
     let tmp16 = tmp3 + tmp8;
     let tmp17 = tmp8 * tmp13;
-    let tmp18 = tmp17 * (tmp7 * (2.0 * (tmp0 * tmp7 / tmp11) + 1.0));
+    let tmp18 = tmp17 * (tmp7 * (0.5 * (tmp0 * tmp7 / tmp11) + 1.0));
     let tmp19 = x * tmp7 + y * a;
     let tmp20 = tmp9 / tmp16;
-    let tmp21 = tmp11 / tmp17;
-    let tmp22 = x / tmp21;
+    let tmp21 = tmp17 / tmp11;
+    let tmp22 = x * tmp21;
     let tmp23 = tmp20 * tmp22;
-    let tmp24 = (tmp18 + 2.0 * (tmp19 * (tmp15 - 2.0 * tmp23))) / tmp16;
-    let tmp25 = y * tmp7 - x * a;
-    let tmp26 = tmp15 * tmp25;
-    let tmp27 = 2.0 * (tmp8 * (x * y) / tmp11);
-    let tmp28 = tmp27 - a;
-    let tmp29 = tmp20 / (tmp11 / tmp25);
-    let tmp30 = x * tmp29;
-    let tmp31 = tmp17 * (tmp30 - 0.25 * tmp28);
-    let tmp32 = 2.0 * ((tmp26 - 2.0 * tmp31) / tmp16);
+    let tmp24 = (tmp18 + tmp19 * (tmp15 - tmp23)) / tmp16;
+    let tmp25 = 0.5 * (tmp8 * (x * y) / tmp11);
+    let tmp26 = tmp25 - a;
+    let tmp27 = y * tmp7 - x * a;
+    let tmp28 = tmp20 * (tmp27 / tmp11);
+    let tmp29 = x * tmp28;
+    let tmp30 = tmp17 * (tmp29 - tmp26);
+    let tmp31 = tmp15 * tmp27;
+    let tmp32 = (tmp31 - tmp30) / tmp16;
     let tmp33 = tmp15 / tmp7;
-    let tmp34 = 2.0 * (z * (tmp33 - tmp22));
+    let tmp34 = z * (tmp33 - 0.5 * tmp22);
     let tmp35 = tmp16 * tmp16;
-    let tmp36 = (tmp18 * tmp25
-        + 2.0 * (tmp19 * (tmp26 - 4.0 * (tmp17 * (tmp30 - tmp28 * 0.125))))) / tmp35;
+    let tmp36 = (tmp18 * tmp27 + tmp19 * (tmp31 - tmp17 * (2.0 * tmp29 - tmp26)))
+        / tmp35;
     let tmp37 = (1.0 + 2.0 * (tmp8 / tmp16)) / tmp11;
     let tmp38 = tmp17 * tmp37;
-    let tmp39 = z * ((tmp18 / tmp7 + 2.0 * (tmp19 * (tmp33 - x * tmp38))) / tmp16);
-    let tmp40 = tmp7 / tmp25;
-    let tmp41 = tmp25 * tmp37;
+    let tmp39 = z * ((tmp18 / tmp7 + tmp19 * (tmp33 - 0.5 * (x * tmp38))) / tmp16);
+    let tmp40 = tmp27 * tmp37;
+    let tmp41 = tmp7 / tmp27;
     let tmp42 = 2.0
         * (z
-            * ((tmp15 / tmp40 + 0.5 * (tmp17 * (tmp28 / tmp7 - 2.0 * (x * tmp41))))
+            * (0.5 * (tmp17 * (tmp26 / tmp7 - 0.5 * (x * tmp40)) + tmp15 / tmp41)
                 / tmp16));
-    let tmp43 = 2.0 * (y * tmp14);
-    let tmp44 = tmp17 * (a + tmp27);
-    let tmp45 = y / tmp21;
+    let tmp43 = y * tmp14;
+    let tmp44 = tmp17 * (a + tmp25);
+    let tmp45 = y * tmp21;
     let tmp46 = tmp20 * tmp45;
-    let tmp47 = (tmp44 + 2.0 * (tmp19 * (tmp43 - 2.0 * tmp46))) / tmp16;
-    let tmp48 = tmp25 * tmp43;
-    let tmp49 = tmp7 * (1.0 + 2.0 * (tmp1 * tmp7 / tmp11));
-    let tmp50 = y * tmp29;
-    let tmp51 = tmp17 * (tmp50 - 0.25 * tmp49);
-    let tmp52 = 2.0 * ((tmp48 - 2.0 * tmp51) / tmp16);
+    let tmp47 = (tmp44 + tmp19 * (tmp43 - tmp46)) / tmp16;
+    let tmp48 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp7 / tmp11));
+    let tmp49 = y * tmp28;
+    let tmp50 = tmp17 * (tmp49 - tmp48);
+    let tmp51 = tmp27 * tmp43;
+    let tmp52 = (tmp51 - tmp50) / tmp16;
     let tmp53 = tmp43 / tmp7;
-    let tmp54 = 2.0 * (z * (tmp53 - tmp45));
-    let tmp55 = (tmp25 * tmp44
-        + 2.0 * (tmp19 * (tmp48 - 4.0 * (tmp17 * (tmp50 - 0.125 * tmp49))))) / tmp35;
-    let tmp56 = z * ((tmp44 / tmp7 + 2.0 * (tmp19 * (tmp53 - y * tmp38))) / tmp16);
+    let tmp54 = z * (tmp53 - 0.5 * tmp45);
+    let tmp55 = (tmp27 * tmp44 + tmp19 * (tmp51 - tmp17 * (2.0 * tmp49 - tmp48)))
+        / tmp35;
+    let tmp56 = z * ((tmp44 / tmp7 + tmp19 * (tmp53 - 0.5 * (y * tmp38))) / tmp16);
     let tmp57 = 2.0
         * (z
-            * ((tmp43 / tmp40 + 0.5 * (tmp17 * (tmp49 / tmp7 - 2.0 * (y * tmp41))))
+            * (0.5 * (tmp17 * (tmp48 / tmp7 - 0.5 * (y * tmp40)) + tmp43 / tmp41)
                 / tmp16));
-    let tmp58 = 2.0 * (z * tmp16);
+    let tmp58 = z * tmp16;
     let tmp59 = tmp7
         * ((tmp7
-            * (0.5 * (tmp13 * (2.0 * (z * tmp3) + 4.0 * (tmp9 * tmp58 / tmp11)))
-                - M * tmp58 / tmp11) - tmp12 * tmp58 / tmp11) / tmp10);
-    let tmp60 = tmp22 * tmp58;
+            * (tmp13 * (z * tmp3 + tmp9 * tmp58 / tmp11) - 0.5 * (M * tmp58 / tmp11))
+            - 0.5 * (tmp12 * tmp58 / tmp11)) / tmp10);
+    let tmp60 = 2.0 * tmp59;
     let tmp61 = tmp7 / tmp16;
-    let tmp62 = tmp58 / tmp21;
+    let tmp62 = tmp21 * tmp58;
     let tmp63 = tmp61 * tmp62;
-    let tmp64 = -((2.0 * (tmp19 * (tmp59 + tmp63)) - tmp60) / tmp16);
-    let tmp65 = tmp25 * tmp59;
-    let tmp66 = tmp25 * tmp61;
-    let tmp67 = tmp17 * (tmp58 * ((tmp66 - y * 0.5) / tmp11));
-    let tmp68 = -(2.0 * ((tmp65 + tmp67) / tmp16));
-    let tmp69 = 1.0 / (tmp7 / tmp62);
-    let tmp70 = (tmp17 - 2.0 * (z * (tmp59 + 0.5 * tmp69))) / tmp7;
-    let tmp71 = -((2.0
-        * (tmp19 * (tmp65 + 2.0 * (tmp17 * (tmp58 * ((tmp66 - y * 0.25) / tmp11)))))
-        - tmp25 * tmp60) / tmp35);
-    let tmp72 = 1.0 / tmp8 + 2.0 * (1.0 / tmp16);
-    let tmp73 = (tmp17 * tmp19 / tmp7
+    let tmp64 = tmp22 * tmp58;
+    let tmp65 = 0.5 * tmp64;
+    let tmp66 = (tmp65 - tmp19 * (tmp60 + tmp63)) / tmp16;
+    let tmp67 = tmp27 * tmp59;
+    let tmp68 = tmp27 * tmp61;
+    let tmp69 = tmp17 * (tmp58 * ((tmp68 - y * 0.5) / tmp11));
+    let tmp70 = -((tmp69 + 2.0 * tmp67) / tmp16);
+    let tmp71 = 1.0 / (tmp7 / tmp62);
+    let tmp72 = (tmp17 - 2.0 * (z * (tmp59 + 0.25 * tmp71))) / tmp7;
+    let tmp73 = (0.5 * (tmp27 * tmp64)
+        - 2.0 * (tmp19 * (tmp67 + tmp17 * (tmp58 * ((tmp68 - y * 0.25) / tmp11)))))
+        / tmp35;
+    let tmp74 = 1.0 / tmp8 + 2.0 * (1.0 / tmp16);
+    let tmp75 = (tmp17 * tmp19 / tmp7
         - z
-            * (2.0 * (tmp19 * (tmp59 / tmp7 + 0.5 * (tmp17 * (tmp58 * (tmp72 / tmp11)))))
-                - tmp60 / tmp7)) / tmp16;
-    let tmp74 = (tmp17 / tmp40
+            * (2.0
+                * (tmp19 * (tmp59 / tmp7 + 0.25 * (tmp17 * (tmp58 * (tmp74 / tmp11)))))
+                - 0.5 * (tmp64 / tmp7))) / tmp16;
+    let tmp76 = (tmp17 / tmp41
         + 2.0
             * (z
-                * (0.5 * (tmp17 * (tmp58 * ((y / tmp7 - tmp25 * tmp72) / tmp11)))
-                    - tmp59 / tmp40))) / tmp16;
+                * (0.25 * (tmp17 * (tmp58 * ((y / tmp7 - tmp27 * tmp74) / tmp11)))
+                    - tmp59 / tmp41))) / tmp16;
     [
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -187,41 +194,46 @@ pub fn metric_derivatives(
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [2.0 * tmp15, tmp24, tmp32, tmp34],
+            [tmp15, tmp24, tmp32, tmp34],
             [
                 tmp24,
-                2.0 * (tmp19 * ((tmp18 + tmp19 * (tmp15 - 4.0 * tmp23)) / tmp35)),
+                2.0 * (tmp19 * ((tmp18 + tmp19 * (0.5 * tmp15 - tmp23)) / tmp35)),
                 tmp36,
                 tmp39,
             ],
-            [tmp32, tmp36, 2.0 * (tmp25 * ((tmp26 - 4.0 * tmp31) / tmp35)), tmp42],
-            [tmp34, tmp39, tmp42, 2.0 * (tmp2 * ((tmp33 - 2.0 * tmp22) / tmp7))],
+            [tmp32, tmp36, 2.0 * (tmp27 * ((0.5 * tmp31 - tmp30) / tmp35)), tmp42],
+            [tmp34, tmp39, tmp42, 2.0 * (tmp2 * (0.5 * (tmp33 - tmp22) / tmp7))],
         ],
         [
-            [2.0 * tmp43, tmp47, tmp52, tmp54],
+            [tmp43, tmp47, tmp52, tmp54],
             [
                 tmp47,
-                2.0 * (tmp19 * ((tmp44 + tmp19 * (tmp43 - 4.0 * tmp46)) / tmp35)),
+                2.0 * (tmp19 * ((tmp44 + tmp19 * (0.5 * tmp43 - tmp46)) / tmp35)),
                 tmp55,
                 tmp56,
             ],
-            [tmp52, tmp55, 2.0 * (tmp25 * ((tmp48 - 4.0 * tmp51) / tmp35)), tmp57],
-            [tmp54, tmp56, tmp57, 2.0 * (tmp2 * ((tmp53 - 2.0 * tmp45) / tmp7))],
+            [tmp52, tmp55, 2.0 * (tmp27 * ((0.5 * tmp51 - tmp50) / tmp35)), tmp57],
+            [tmp54, tmp56, tmp57, 2.0 * (tmp2 * (0.5 * (tmp53 - tmp45) / tmp7))],
         ],
         [
-            [-(2.0 * tmp59), tmp64, tmp68, tmp70],
+            [-tmp60, tmp66, tmp70, tmp72],
             [
-                tmp64,
-                -(2.0 * (tmp19 * ((tmp19 * (tmp59 + 2.0 * tmp63) - tmp60) / tmp35))),
-                tmp71,
+                tmp66,
+                -(2.0 * (tmp19 * ((tmp19 * (tmp59 + tmp63) - tmp65) / tmp35))),
                 tmp73,
+                tmp75,
             ],
-            [tmp68, tmp71, -(2.0 * (tmp25 * ((tmp65 + 2.0 * tmp67) / tmp35))), tmp74],
-            [tmp70, tmp73, tmp74, 2.0 * (z * ((tmp17 - z * (tmp59 + tmp69)) / tmp8))],
+            [tmp70, tmp73, -(2.0 * (tmp27 * ((tmp67 + tmp69) / tmp35))), tmp76],
+            [
+                tmp72,
+                tmp75,
+                tmp76,
+                2.0 * (z * ((tmp17 - z * (tmp59 + 0.5 * tmp71)) / tmp8)),
+            ],
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 577 operations (plus 15 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 547 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4] {
@@ -240,228 +252,212 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp10 = tmp5 + tmp8 * tmp8;
     let tmp11 = tmp9 / tmp10;
     let tmp12 = tmp8 * tmp11;
-    let tmp13 = tmp7 * (tmp8 - tmp6) * 4.0;
-    let tmp14 = tmp3 + tmp8;
-    let tmp15 = 2.0 * (z * tmp14);
-    let tmp16 = tmp7 * tmp8;
-    let tmp17 = tmp16 / tmp13;
-    let tmp18 = tmp7
-        * ((tmp7
-            * (0.5 * (tmp11 * (2.0 * (z * tmp3) + 4.0 * (tmp15 * tmp17)))
-                - M * tmp15 / tmp13) - tmp9 * tmp15 / tmp13) / tmp10);
-    let tmp19 = z / tmp7;
-    let tmp20 = x * tmp7 + y * a;
-    let tmp21 = tmp16 * ((tmp9 + tmp7 * (M - 2.0 * (tmp11 * tmp16))) / tmp13 / tmp10);
-    let tmp22 = 2.0 * (x * tmp21);
-    let tmp23 = tmp20 * tmp22;
-    let tmp24 = y * tmp7 - x * a;
-    let tmp25 = 2.0 * (y * tmp21);
-    let tmp26 = tmp24 * tmp25;
-    let tmp27 = (tmp23 + tmp26) / tmp14 - tmp18 * tmp19;
-    let tmp28 = tmp22 * tmp24;
-    let tmp29 = tmp20 * tmp25;
-    let tmp30 = x * tmp24;
-    let tmp31 = y * tmp20;
-    let tmp32 = tmp30 - tmp31;
-    let tmp33 = 2.0 * (tmp8 * (x * y) / tmp13);
-    let tmp34 = tmp33 - a;
-    let tmp35 = a + tmp33;
-    let tmp36 = tmp34 - tmp35;
-    let tmp37 = tmp28 - tmp29;
-    let tmp38 = 2.0
-        * ((tmp37 + 0.5 * (tmp12 * (tmp36 - 4.0 * (tmp16 * (tmp32 / tmp13 / tmp14)))))
-            / tmp14);
-    let tmp39 = tmp14 / tmp24;
-    let tmp40 = tmp14 * tmp14;
-    let tmp41 = tmp7 / tmp40;
-    let tmp42 = tmp15 * tmp20;
-    let tmp43 = tmp41 * tmp42;
-    let tmp44 = 0.5 * (tmp15 / tmp14);
-    let tmp45 = z + tmp44;
-    let tmp46 = tmp12 * ((x * tmp45 - tmp43) / tmp13);
-    let tmp47 = tmp19 * tmp22;
-    let tmp48 = tmp20 / tmp14;
-    let tmp49 = tmp18 * tmp48;
-    let tmp50 = tmp47 + tmp49;
-    let tmp51 = 2.0 * (tmp50 - tmp46);
-    let tmp52 = 0.5 * (tmp38 / tmp39 + tmp19 * tmp51) - tmp22;
-    let tmp53 = tmp12 * tmp52 - tmp22;
-    let tmp54 = tmp41 * (tmp15 * tmp24);
-    let tmp55 = tmp12 * ((y * tmp45 - tmp54) / tmp13);
-    let tmp56 = tmp19 * tmp25;
-    let tmp57 = tmp18 / tmp39;
-    let tmp58 = tmp56 + tmp57;
-    let tmp59 = 2.0 * (tmp58 - tmp55);
-    let tmp60 = 0.5 * (tmp19 * tmp59 - tmp38 * tmp48) - tmp25;
-    let tmp61 = tmp12 * tmp60 - tmp25;
-    let tmp62 = 2.0 * (tmp46 - tmp50);
-    let tmp63 = 2.0 * (tmp55 - tmp58);
-    let tmp64 = tmp18 + 0.5 * ((tmp20 * tmp62 + tmp24 * tmp63) / tmp14);
-    let tmp65 = tmp18 + tmp12 * tmp64;
-    let tmp66 = tmp7 / tmp13;
-    let tmp67 = tmp7 * (2.0 * (tmp0 * tmp66) + 1.0);
-    let tmp68 = tmp17 * tmp48;
-    let tmp69 = tmp12 * (tmp67 - 4.0 * (x * tmp68));
-    let tmp70 = 4.0 * ((tmp23 + 0.5 * tmp69) / tmp14);
-    let tmp71 = tmp18 * tmp20;
-    let tmp72 = 2.0
-        * (tmp20
-            * ((tmp12 * (tmp15 * ((x - 2.0 * (tmp7 * tmp48)) / tmp13)) - tmp71)
-                / tmp40));
-    let tmp73 = (1.0 + 2.0 * (tmp8 / tmp14)) / tmp13;
-    let tmp74 = 4.0
-        * (z
-            * ((tmp23 / tmp7
-                + 0.5 * (tmp12 * (tmp67 / tmp7 - 2.0 * (x * (tmp20 * tmp73))))) / tmp14))
-        - tmp72;
-    let tmp75 = 2.0 * (tmp20 * ((tmp23 + tmp69) / tmp40));
-    let tmp76 = 2.0 * (tmp20 * ((tmp29 + tmp12 * (tmp35 - 4.0 * (y * tmp68))) / tmp40));
-    let tmp77 = tmp39 / tmp17;
-    let tmp78 = x / tmp77;
-    let tmp79 = 4.0
-        * ((tmp23 * tmp24
-            + 0.5 * (tmp12 * (tmp24 * tmp67 - tmp20 * (tmp78 - tmp34 * 0.125) * 8.0)))
-            / tmp40) - tmp76;
-    let tmp80 = 0.5 * (tmp19 * tmp74 + (tmp20 * tmp75 + tmp24 * tmp79) / tmp14 - tmp70);
-    let tmp81 = tmp30 + tmp31;
-    let tmp82 = tmp34 + tmp35;
-    let tmp83 = tmp28 + tmp29;
-    let tmp84 = 2.0
-        * ((tmp83 + 0.5 * (tmp12 * (tmp82 - 4.0 * (tmp16 * (tmp81 / tmp13 / tmp14)))))
-            / tmp14);
-    let tmp85 = tmp20 * tmp57;
-    let tmp86 = 1.0 / (tmp39 / tmp42);
-    let tmp87 = 0.25 * (tmp15 * tmp81);
-    let tmp88 = 2.0
-        * ((2.0
-            * (tmp12
-                * (((tmp7 * (z * (tmp7 * tmp81) - tmp86) + tmp87) / tmp14
-                    + 0.5 * (z * tmp81)) / tmp13 - 0.25 * (z * (tmp82 / tmp7))))
-            - (tmp85 + z * (tmp83 / tmp7))) / tmp14);
-    let tmp89 = 2.0
-        * (tmp24 * ((tmp28 - 4.0 * (tmp12 * (tmp78 - 0.25 * tmp34))) / tmp40));
-    let tmp90 = 0.5 * ((tmp20 * tmp76 + tmp24 * tmp89) / tmp14 - tmp19 * tmp88 - tmp84);
-    let tmp91 = tmp12 * tmp90 - 0.5 * tmp84;
-    let tmp92 = z - tmp44;
-    let tmp93 = 2.0 * (tmp47 - tmp49 - tmp12 * ((tmp43 + x * tmp92) / tmp13));
-    let tmp94 = tmp12 / tmp13;
-    let tmp95 = 2.0 * (tmp2 * ((tmp22 / tmp7 - 2.0 * (x * tmp94)) / tmp7));
-    let tmp96 = z * (tmp7 * tmp32);
-    let tmp97 = 0.5 * (z * tmp32);
-    let tmp98 = 0.25 * (z * (tmp36 / tmp7));
-    let tmp99 = z * (tmp37 / tmp7);
-    let tmp100 = 2.0
-        * ((tmp99 - tmp85
-            + 2.0
-                * (tmp12
-                    * (((tmp87 - tmp7 * (tmp86 + tmp96)) / tmp14 - tmp97) / tmp13
-                        + tmp98))) / tmp14);
+    let tmp13 = tmp3 + tmp8;
+    let tmp14 = x * tmp7 + y * a;
+    let tmp15 = tmp7 * tmp8;
+    let tmp16 = tmp7 * (tmp8 - tmp6);
+    let tmp17 = tmp15 * ((tmp9 + tmp7 * (M - 2.0 * (tmp11 * tmp15))) / tmp16 / tmp10);
+    let tmp18 = x * tmp17;
+    let tmp19 = tmp14 * tmp18;
+    let tmp20 = y * tmp7 - x * a;
+    let tmp21 = y * tmp17;
+    let tmp22 = tmp20 * tmp21;
+    let tmp23 = z * tmp13;
+    let tmp24 = tmp15 / tmp16;
+    let tmp25 = tmp7
+        * ((tmp7 * (tmp11 * (z * tmp3 + tmp23 * tmp24) - 0.5 * (M * tmp23 / tmp16))
+            - 0.5 * (tmp9 * tmp23 / tmp16)) / tmp10);
+    let tmp26 = z / tmp7;
+    let tmp27 = tmp25 * tmp26 - 0.5 * (tmp19 + tmp22) / tmp13;
+    let tmp28 = tmp23 / tmp13;
+    let tmp29 = z + tmp28;
+    let tmp30 = tmp13 * tmp13;
+    let tmp31 = tmp7 / tmp30;
+    let tmp32 = tmp14 * tmp23;
+    let tmp33 = 2.0 * (tmp31 * tmp32);
+    let tmp34 = tmp14 / tmp13;
+    let tmp35 = tmp25 * tmp34;
+    let tmp36 = tmp18 * tmp26;
+    let tmp37 = 0.5 * (tmp12 * ((x * tmp29 - tmp33) / tmp16));
+    let tmp38 = 2.0 * (tmp35 + 0.5 * tmp36);
+    let tmp39 = tmp38 - tmp37;
+    let tmp40 = x * tmp20;
+    let tmp41 = y * tmp14;
+    let tmp42 = tmp40 - tmp41;
+    let tmp43 = 0.5 * (tmp8 * (x * y) / tmp16);
+    let tmp44 = tmp43 - a;
+    let tmp45 = a + tmp43;
+    let tmp46 = tmp44 - tmp45;
+    let tmp47 = tmp18 * tmp20;
+    let tmp48 = tmp14 * tmp21;
+    let tmp49 = 0.5 * (tmp12 * (tmp46 - tmp15 * (tmp42 / tmp16 / tmp13)) + tmp47 - tmp48)
+        / tmp13;
+    let tmp50 = tmp13 / tmp20;
+    let tmp51 = tmp49 / tmp50 + 0.5 * (tmp26 * tmp39 - tmp18);
+    let tmp52 = 0.5 * tmp18;
+    let tmp53 = tmp12 * tmp51 - tmp52;
+    let tmp54 = 2.0 * (tmp31 * (tmp20 * tmp23));
+    let tmp55 = tmp25 / tmp50;
+    let tmp56 = tmp21 * tmp26;
+    let tmp57 = 0.5 * (tmp12 * ((y * tmp29 - tmp54) / tmp16));
+    let tmp58 = 2.0 * (tmp55 + 0.5 * tmp56);
+    let tmp59 = tmp58 - tmp57;
+    let tmp60 = 0.5 * (tmp26 * tmp59 - tmp21) - tmp34 * tmp49;
+    let tmp61 = 0.5 * tmp21;
+    let tmp62 = tmp12 * tmp60 - tmp61;
+    let tmp63 = tmp37 - tmp38;
+    let tmp64 = tmp57 - tmp58;
+    let tmp65 = tmp25 + 0.5 * ((tmp14 * tmp63 + tmp20 * tmp64) / tmp13);
+    let tmp66 = tmp25 + tmp12 * tmp65;
+    let tmp67 = tmp14 * tmp25;
+    let tmp68 = tmp14
+        * ((0.5 * (tmp12 * (tmp23 * ((x - 2.0 * (tmp7 * tmp34)) / tmp16))) - tmp67)
+            / tmp30);
+    let tmp69 = tmp7 / tmp16;
+    let tmp70 = tmp7 * (0.5 * (tmp0 * tmp69) + 1.0);
+    let tmp71 = (1.0 + 2.0 * (tmp8 / tmp13)) / tmp16;
+    let tmp72 = z
+        * (0.5 * (tmp12 * (tmp70 / tmp7 - 0.5 * (x * (tmp14 * tmp71))) + tmp19 / tmp7)
+            / tmp13) * 4.0 - 2.0 * tmp68;
+    let tmp73 = tmp24 * tmp34;
+    let tmp74 = tmp12 * (tmp70 - x * tmp73);
+    let tmp75 = tmp14 * ((tmp12 * (tmp45 - y * tmp73) + 0.5 * tmp48) / tmp30);
+    let tmp76 = tmp50 / tmp24;
+    let tmp77 = x / tmp76;
+    let tmp78 = 2.0
+        * (tmp12 * (tmp20 * tmp70 - tmp14 * (2.0 * tmp77 - tmp44)) + tmp19 * tmp20)
+        / tmp30 - 2.0 * tmp75;
+    let tmp79 = tmp14 * ((tmp74 + 0.5 * tmp19) / tmp30);
+    let tmp80 = 2.0 * (0.5 * (tmp19 + tmp74) / tmp13);
+    let tmp81 = (tmp14 * tmp79 + 0.5 * (tmp20 * tmp78)) / tmp13 + 0.5 * (tmp26 * tmp72)
+        - tmp80;
+    let tmp82 = tmp40 + tmp41;
+    let tmp83 = tmp44 + tmp45;
+    let tmp84 = tmp47 + tmp48;
+    let tmp85 = 0.5 * (tmp12 * (tmp83 - tmp15 * (tmp82 / tmp16 / tmp13)) + tmp84)
+        / tmp13;
+    let tmp86 = tmp20 * ((0.5 * tmp47 - tmp12 * (tmp77 - tmp44)) / tmp30);
+    let tmp87 = 2.0 * (1.0 / (tmp50 / tmp32));
+    let tmp88 = 0.5 * (tmp23 * tmp82);
+    let tmp89 = tmp14 * tmp55;
+    let tmp90 = (tmp12
+        * (0.5
+            * (((tmp7 * (z * (tmp7 * tmp82) - tmp87) + tmp88) / tmp13
+                + 0.5 * (z * tmp82)) / tmp16 - z * (tmp83 / tmp7)))
+        - (z * (0.5 * tmp84 / tmp7) + tmp89)) / tmp13;
+    let tmp91 = (tmp14 * tmp75 + tmp20 * tmp86) / tmp13 - (tmp85 + tmp26 * tmp90);
+    let tmp92 = tmp12 * tmp91 - tmp85;
+    let tmp93 = z - tmp28;
+    let tmp94 = z * (tmp46 / tmp7);
+    let tmp95 = z * (tmp7 * tmp42);
+    let tmp96 = 0.5 * (z * tmp42);
+    let tmp97 = z * (0.5 * (tmp47 - tmp48) / tmp7);
+    let tmp98 = (tmp12
+        * (0.5 * (tmp94 + ((tmp88 - tmp7 * (tmp87 + tmp95)) / tmp13 - tmp96) / tmp16))
+        + tmp97 - tmp89) / tmp13;
+    let tmp99 = tmp12 / tmp16;
+    let tmp100 = tmp2 * (0.5 * (tmp18 / tmp7 - x * tmp99) / tmp7);
     let tmp101 = 0.5
-        * (tmp19 * tmp95 + (tmp20 * tmp72 + tmp24 * tmp100) / tmp14 - tmp93);
-    let tmp102 = tmp12 * tmp101 - 0.5 * tmp93;
-    let tmp103 = tmp7 * (1.0 + 2.0 * (tmp1 * tmp66));
-    let tmp104 = y / tmp77;
-    let tmp105 = tmp12 * (tmp104 - 0.25 * tmp103);
-    let tmp106 = 4.0 * ((tmp26 - 2.0 * tmp105) / tmp14);
-    let tmp107 = 2.0
-        * (tmp24
-            * ((tmp18 * tmp24
-                + 2.0 * (tmp12 * (tmp15 * ((tmp7 / tmp39 - y * 0.5) / tmp13))))
-                / tmp40));
-    let tmp108 = tmp7 / tmp24;
-    let tmp109 = tmp107
+        * (tmp36 - 2.0 * tmp35 - 0.5 * (tmp12 * ((tmp33 + x * tmp93) / tmp16)));
+    let tmp102 = (tmp14 * tmp68 + tmp20 * tmp98) / tmp13 + tmp26 * tmp100 - tmp101;
+    let tmp103 = tmp12 * tmp102 - tmp101;
+    let tmp104 = tmp20
+        * ((tmp20 * tmp25 + tmp12 * (tmp23 * ((tmp7 / tmp50 - y * 0.5) / tmp16)))
+            / tmp30);
+    let tmp105 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp69));
+    let tmp106 = tmp7 / tmp20;
+    let tmp107 = 2.0 * tmp104
         + 4.0
             * (z
-                * ((tmp25 / tmp108
-                    + 0.5 * (tmp12 * (tmp103 / tmp7 - 2.0 * (y * (tmp24 * tmp73)))))
-                    / tmp14));
-    let tmp110 = 4.0
-        * ((tmp25 * (tmp20 * tmp24)
-            + 0.5
-                * (tmp12 * (tmp24 * tmp35 - 8.0 * (tmp20 * (tmp104 - 0.125 * tmp103)))))
-            / tmp40) - tmp89;
-    let tmp111 = 2.0 * (tmp24 * ((tmp26 - 4.0 * tmp105) / tmp40));
-    let tmp112 = 0.5
-        * (tmp19 * tmp109 + (tmp20 * tmp110 + tmp24 * tmp111) / tmp14 - tmp106);
-    let tmp113 = 2.0 * (tmp56 - tmp57 - tmp12 * ((tmp54 + y * tmp92) / tmp13));
-    let tmp114 = 2.0 * (tmp2 * ((tmp25 / tmp7 - 2.0 * (y * tmp94)) / tmp7));
-    let tmp115 = 2.0
-        * ((2.0
-            * (tmp12
-                * ((tmp97 + (tmp87 + tmp7 * (tmp96 - tmp86)) / tmp14) / tmp13 - tmp98))
-            - (tmp85 + tmp99)) / tmp14);
-    let tmp116 = 0.5
-        * (tmp19 * tmp114 + (tmp20 * tmp115 - tmp24 * tmp107) / tmp14 - tmp113);
-    let tmp117 = tmp12 * tmp116 - 0.5 * tmp113;
-    let tmp118 = tmp94 / (tmp7 / tmp15);
-    let tmp119 = 2.0 * ((tmp12 - 2.0 * (z * (tmp18 + 0.5 * tmp118))) / tmp7);
-    let tmp120 = 2.0 * (z * ((tmp12 - z * (tmp18 + tmp118)) / tmp8));
-    let tmp121 = tmp12 * tmp20;
-    let tmp122 = 1.0 / tmp8 + 2.0 * (1.0 / tmp14);
-    let tmp123 = 2.0
-        * ((tmp121 / tmp7
-            + 2.0
-                * (z
-                    * (0.5 * (tmp12 * (tmp15 * ((x / tmp7 - tmp20 * tmp122) / tmp13)))
-                        - tmp71 / tmp7))) / tmp14) - tmp95;
+                * (0.5
+                    * (tmp12 * (tmp105 / tmp7 - 0.5 * (y * (tmp20 * tmp71)))
+                        + tmp21 / tmp106) / tmp13));
+    let tmp108 = y / tmp76;
+    let tmp109 = tmp108 - tmp105;
+    let tmp110 = 0.5 * tmp22;
+    let tmp111 = 2.0
+        * (tmp12 * (tmp20 * tmp45 - tmp14 * (2.0 * tmp108 - tmp105))
+            + tmp21 * (tmp14 * tmp20)) / tmp30 - 2.0 * tmp86;
+    let tmp112 = tmp20 * ((tmp110 - tmp12 * tmp109) / tmp30);
+    let tmp113 = 2.0 * ((tmp110 - tmp12 * (0.5 * tmp109)) / tmp13);
+    let tmp114 = (tmp20 * tmp112 + 0.5 * (tmp14 * tmp111)) / tmp13
+        + 0.5 * (tmp26 * tmp107) - tmp113;
+    let tmp115 = (tmp12
+        * (0.5 * ((tmp96 + (tmp88 + tmp7 * (tmp95 - tmp87)) / tmp13) / tmp16 - tmp94))
+        - (tmp89 + tmp97)) / tmp13;
+    let tmp116 = tmp2 * (0.5 * (tmp21 / tmp7 - y * tmp99) / tmp7);
+    let tmp117 = 0.5
+        * (tmp56 - 2.0 * tmp55 - 0.5 * (tmp12 * ((tmp54 + y * tmp93) / tmp16)));
+    let tmp118 = (tmp14 * tmp115 - tmp20 * tmp104) / tmp13 + tmp26 * tmp116 - tmp117;
+    let tmp119 = tmp12 * tmp118 - tmp117;
+    let tmp120 = tmp99 / (tmp7 / tmp23);
+    let tmp121 = (tmp12 - 2.0 * (z * (tmp25 + 0.25 * tmp120))) / tmp7;
+    let tmp122 = tmp12 * tmp14;
+    let tmp123 = 1.0 / tmp8 + 2.0 * (1.0 / tmp13);
     let tmp124 = 2.0
-        * ((tmp12 / tmp108
+        * ((tmp122 / tmp7
             + 2.0
                 * (z
-                    * (0.5 * (tmp12 * (tmp15 * ((y / tmp7 - tmp24 * tmp122) / tmp13)))
-                        - tmp18 / tmp108))) / tmp14) - tmp114;
-    let tmp125 = 0.5
-        * (tmp19 * tmp120 + (tmp20 * tmp123 + tmp24 * tmp124) / tmp14 - tmp119);
-    let tmp126 = tmp14 / tmp121;
-    let tmp127 = -(tmp52 / tmp126);
-    let tmp128 = 0.5 * tmp38;
-    let tmp129 = -(tmp60 / tmp126 + tmp128);
-    let tmp130 = 0.5 * tmp62 - tmp64 / tmp126;
-    let tmp131 = 0.5 * tmp76 - tmp90 / tmp126;
-    let tmp132 = 0.5 * tmp72 - tmp101 / tmp126;
-    let tmp133 = 0.5 * tmp115 - tmp116 / tmp126;
-    let tmp134 = tmp12 / tmp39;
-    let tmp135 = tmp128 - tmp52 * tmp134;
-    let tmp136 = -(tmp60 * tmp134);
-    let tmp137 = 0.5 * tmp63 - tmp64 * tmp134;
-    let tmp138 = 0.5 * tmp89 - tmp90 * tmp134;
-    let tmp139 = 0.5 * tmp100 - tmp101 * tmp134;
-    let tmp140 = -(tmp116 * tmp134 + 0.5 * tmp107);
-    let tmp141 = tmp12 * tmp19;
-    let tmp142 = 0.5 * tmp51 - tmp52 * tmp141;
-    let tmp143 = 0.5 * tmp59 - tmp60 * tmp141;
-    let tmp144 = -(tmp64 * tmp141);
-    let tmp145 = -(tmp90 * tmp141 + 0.5 * tmp88);
-    let tmp146 = 0.5 * tmp95 - tmp101 * tmp141;
-    let tmp147 = 0.5 * tmp114 - tmp116 * tmp141;
+                    * (0.25 * (tmp12 * (tmp23 * ((x / tmp7 - tmp14 * tmp123) / tmp16)))
+                        - tmp67 / tmp7))) / tmp13 - tmp100);
+    let tmp125 = 2.0
+        * ((tmp12 / tmp106
+            + 2.0
+                * (z
+                    * (0.25 * (tmp12 * (tmp23 * ((y / tmp7 - tmp20 * tmp123) / tmp16)))
+                        - tmp25 / tmp106))) / tmp13 - tmp116);
+    let tmp126 = z * ((tmp12 - z * (tmp25 + 0.5 * tmp120)) / tmp8);
+    let tmp127 = tmp26 * tmp126 - tmp121
+        + 0.5 * ((tmp14 * tmp124 + tmp20 * tmp125) / tmp13);
+    let tmp128 = tmp13 / tmp122;
+    let tmp129 = -(tmp51 / tmp128);
+    let tmp130 = -(tmp49 + tmp60 / tmp128);
+    let tmp131 = 0.5 * tmp63 - tmp65 / tmp128;
+    let tmp132 = tmp75 - tmp91 / tmp128;
+    let tmp133 = tmp68 - tmp102 / tmp128;
+    let tmp134 = tmp115 - tmp118 / tmp128;
+    let tmp135 = tmp12 / tmp50;
+    let tmp136 = tmp49 - tmp51 * tmp135;
+    let tmp137 = -(tmp60 * tmp135);
+    let tmp138 = 0.5 * tmp64 - tmp65 * tmp135;
+    let tmp139 = tmp86 - tmp91 * tmp135;
+    let tmp140 = tmp98 - tmp102 * tmp135;
+    let tmp141 = -(tmp104 + tmp118 * tmp135);
+    let tmp142 = tmp12 * tmp26;
+    let tmp143 = 0.5 * tmp39 - tmp51 * tmp142;
+    let tmp144 = 0.5 * tmp59 - tmp60 * tmp142;
+    let tmp145 = -(tmp65 * tmp142);
+    let tmp146 = -(tmp90 + tmp91 * tmp142);
+    let tmp147 = tmp100 - tmp102 * tmp142;
+    let tmp148 = tmp116 - tmp118 * tmp142;
     [
         [
-            [-(tmp12 * tmp27), tmp53, tmp61, tmp65],
-            [tmp53, tmp12 * tmp80 - 0.5 * tmp70, tmp91, tmp102],
-            [tmp61, tmp91, tmp12 * tmp112 - 0.5 * tmp106, tmp117],
-            [tmp65, tmp102, tmp117, tmp12 * tmp125 - 0.5 * tmp119],
+            [tmp12 * tmp27, tmp53, tmp62, tmp66],
+            [tmp53, tmp12 * tmp81 - tmp80, tmp92, tmp103],
+            [tmp62, tmp92, tmp12 * tmp114 - tmp113, tmp119],
+            [tmp66, tmp103, tmp119, tmp12 * tmp127 - tmp121],
         ],
         [
-            [-(tmp22 - tmp27 / tmp126), tmp127, tmp129, tmp130],
-            [tmp127, 0.5 * tmp75 - tmp80 / tmp126, tmp131, tmp132],
-            [tmp129, tmp131, 0.5 * tmp110 - tmp112 / tmp126, tmp133],
-            [tmp130, tmp132, tmp133, 0.5 * tmp123 - tmp125 / tmp126],
+            [-(tmp52 + tmp27 / tmp128), tmp129, tmp130, tmp131],
+            [tmp129, tmp79 - tmp81 / tmp128, tmp132, tmp133],
+            [tmp130, tmp132, 0.5 * tmp111 - tmp114 / tmp128, tmp134],
+            [tmp131, tmp133, tmp134, 0.5 * tmp124 - tmp127 / tmp128],
         ],
         [
-            [-(tmp25 - tmp27 * tmp134), tmp135, tmp136, tmp137],
-            [tmp135, 0.5 * tmp79 - tmp80 * tmp134, tmp138, tmp139],
-            [tmp136, tmp138, 0.5 * tmp111 - tmp112 * tmp134, tmp140],
-            [tmp137, tmp139, tmp140, 0.5 * tmp124 - tmp125 * tmp134],
+            [-(tmp61 + tmp27 * tmp135), tmp136, tmp137, tmp138],
+            [tmp136, 0.5 * tmp78 - tmp81 * tmp135, tmp139, tmp140],
+            [tmp137, tmp139, tmp112 - tmp114 * tmp135, tmp141],
+            [tmp138, tmp140, tmp141, 0.5 * tmp125 - tmp127 * tmp135],
         ],
         [
-            [tmp18 + tmp27 * tmp141, tmp142, tmp143, tmp144],
-            [tmp142, 0.5 * tmp74 - tmp80 * tmp141, tmp145, tmp146],
-            [tmp143, tmp145, 0.5 * tmp109 - tmp112 * tmp141, tmp147],
-            [tmp144, tmp146, tmp147, 0.5 * tmp120 - tmp125 * tmp141],
+            [tmp25 - tmp27 * tmp142, tmp143, tmp144, tmp145],
+            [tmp143, 0.5 * tmp72 - tmp81 * tmp142, tmp146, tmp147],
+            [tmp144, tmp146, 0.5 * tmp107 - tmp114 * tmp142, tmp148],
+            [tmp145, tmp147, tmp148, tmp126 - tmp127 * tmp142],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 435 operations (plus 15 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 416 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -472,169 +468,158 @@ pub fn geodesic_acceleration(
     let KerrNewmanParams { M, a, Q } = *params;
     let [k0, k1, k2, k3] = *k;
     let [t, x, y, z] = *x;
-    let tmp0 = x * x;
-    let tmp1 = y * y;
-    let tmp2 = z * z;
-    let tmp3 = a * a;
-    let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
-    let tmp5 = tmp2 * tmp3;
+    let tmp0 = a * a;
+    let tmp1 = x * x;
+    let tmp2 = y * y;
+    let tmp3 = z * z;
+    let tmp4 = tmp3 + (tmp1 + tmp2) - tmp0;
+    let tmp5 = tmp0 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
     let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp7 * tmp8;
-    let tmp10 = tmp5 + tmp8 * tmp8;
-    let tmp11 = tmp7 * (tmp8 - tmp6) * 4.0;
-    let tmp12 = tmp7 * M * 2.0 - Q * Q;
-    let tmp13 = tmp12 / tmp10;
-    let tmp14 = tmp9 * ((tmp12 + tmp7 * (M - 2.0 * (tmp9 * tmp13))) / tmp11 / tmp10);
-    let tmp15 = 2.0 * (x * tmp14);
-    let tmp16 = tmp3 + tmp8;
-    let tmp17 = tmp8 * tmp13;
-    let tmp18 = tmp17 * (tmp7 * (2.0 * (tmp0 * tmp7 / tmp11) + 1.0));
-    let tmp19 = x * tmp7 + y * a;
-    let tmp20 = tmp9 / tmp16;
-    let tmp21 = tmp11 / tmp17;
-    let tmp22 = x / tmp21;
+    let tmp9 = tmp0 + tmp8;
+    let tmp10 = tmp7 * M * 2.0 - Q * Q;
+    let tmp11 = tmp5 + tmp8 * tmp8;
+    let tmp12 = tmp10 / tmp11;
+    let tmp13 = tmp8 * tmp12;
+    let tmp14 = tmp7 * (tmp8 - tmp6);
+    let tmp15 = tmp13 * (tmp7 * (0.5 * (tmp1 * tmp7 / tmp14) + 1.0));
+    let tmp16 = x * tmp7 + a * y;
+    let tmp17 = tmp7 * tmp8;
+    let tmp18 = tmp17 * ((tmp10 + tmp7 * (M - 2.0 * (tmp12 * tmp17))) / tmp14 / tmp11);
+    let tmp19 = x * tmp18;
+    let tmp20 = tmp17 / tmp9;
+    let tmp21 = tmp13 / tmp14;
+    let tmp22 = x * tmp21;
     let tmp23 = tmp20 * tmp22;
-    let tmp24 = y * tmp7 - x * a;
-    let tmp25 = tmp15 * tmp24;
-    let tmp26 = 2.0 * (tmp8 * (x * y) / tmp11);
-    let tmp27 = tmp26 - a;
-    let tmp28 = tmp20 / (tmp11 / tmp24);
-    let tmp29 = x * tmp28;
-    let tmp30 = tmp17 * (tmp29 - 0.25 * tmp27);
-    let tmp31 = 2.0 * ((tmp25 - 2.0 * tmp30) / tmp16);
-    let tmp32 = tmp17 * (a + tmp26);
-    let tmp33 = 2.0 * (y * tmp14);
-    let tmp34 = y / tmp21;
-    let tmp35 = tmp20 * tmp34;
-    let tmp36 = (tmp32 + 2.0 * (tmp19 * (tmp33 - 2.0 * tmp35))) / tmp16;
-    let tmp37 = tmp15 / tmp7;
-    let tmp38 = 2.0 * (z * (tmp37 - tmp22));
-    let tmp39 = 2.0 * (z * tmp16);
-    let tmp40 = tmp22 * tmp39;
-    let tmp41 = tmp7
+    let tmp24 = 0.5 * (tmp8 * (x * y) / tmp14);
+    let tmp25 = tmp13 * (a + tmp24);
+    let tmp26 = y * tmp18;
+    let tmp27 = y * tmp21;
+    let tmp28 = tmp20 * tmp27;
+    let tmp29 = (tmp25 + tmp16 * (tmp26 - tmp28)) / tmp9;
+    let tmp30 = tmp24 - a;
+    let tmp31 = y * tmp7 - a * x;
+    let tmp32 = tmp20 * (tmp31 / tmp14);
+    let tmp33 = x * tmp32;
+    let tmp34 = tmp33 - tmp30;
+    let tmp35 = tmp19 * tmp31;
+    let tmp36 = 0.5 * tmp35;
+    let tmp37 = 2.0 * ((tmp36 - tmp13 * (0.5 * tmp34)) / tmp9);
+    let tmp38 = tmp19 / tmp7;
+    let tmp39 = z * tmp9;
+    let tmp40 = tmp7
         * ((tmp7
-            * (0.5 * (tmp13 * (2.0 * (z * tmp3) + 4.0 * (tmp9 * tmp39 / tmp11)))
-                - M * tmp39 / tmp11) - tmp12 * tmp39 / tmp11) / tmp10);
-    let tmp42 = tmp7 / tmp16;
-    let tmp43 = tmp39 / tmp21;
-    let tmp44 = tmp42 * tmp43;
-    let tmp45 = (2.0 * (tmp19 * (tmp41 + tmp44)) - tmp40) / tmp16;
-    let tmp46 = tmp24 * tmp33;
-    let tmp47 = tmp7 * (1.0 + 2.0 * (tmp1 * tmp7 / tmp11));
-    let tmp48 = y * tmp28;
-    let tmp49 = tmp17 * (tmp48 - 0.25 * tmp47);
-    let tmp50 = tmp33 / tmp7;
-    let tmp51 = 2.0 * (z * (tmp50 - tmp34));
-    let tmp52 = tmp24 * tmp41;
-    let tmp53 = tmp24 * tmp42;
-    let tmp54 = tmp17 * (tmp39 * ((tmp53 - y * 0.5) / tmp11));
-    let tmp55 = 2.0 * ((tmp52 + tmp54) / tmp16);
-    let tmp56 = 1.0 / (tmp7 / tmp43);
-    let tmp57 = 2.0
-        * (k3
-            * (0.5 * (k3 * ((tmp17 - 2.0 * (z * (tmp41 + 0.5 * tmp56))) / tmp7))
-                - k0 * tmp41)
-            + (k1
-                * (tmp15 * k0
-                    + 0.5
-                        * (k3 * (tmp38 - tmp45)
-                            + (k1
-                                * ((tmp18 + 2.0 * (tmp19 * (tmp15 - 2.0 * tmp23))) / tmp16)
-                                + k2 * (tmp31 + tmp36))))
+            * (tmp12 * (tmp0 * z + tmp17 * tmp39 / tmp14) - 0.5 * (M * tmp39 / tmp14))
+            - 0.5 * (tmp10 * tmp39 / tmp14)) / tmp11);
+    let tmp41 = tmp7 / tmp9;
+    let tmp42 = tmp21 * tmp39;
+    let tmp43 = tmp41 * tmp42;
+    let tmp44 = tmp22 * tmp39;
+    let tmp45 = 0.5 * tmp44;
+    let tmp46 = (tmp16 * (tmp43 + 2.0 * tmp40) - tmp45) / tmp9;
+    let tmp47 = 2.0 * (z * (0.5 * tmp38 - 0.25 * tmp22));
+    let tmp48 = tmp26 / tmp7;
+    let tmp49 = z * (0.5 * tmp48 - 0.25 * tmp27);
+    let tmp50 = tmp31 * tmp40;
+    let tmp51 = tmp31 * tmp41;
+    let tmp52 = tmp13 * (tmp39 * ((tmp51 - y * 0.5) / tmp14));
+    let tmp53 = (tmp50 + 0.5 * tmp52) / tmp9;
+    let tmp54 = tmp7 * (1.0 + 0.5 * (tmp2 * tmp7 / tmp14));
+    let tmp55 = y * tmp32;
+    let tmp56 = tmp55 - tmp54;
+    let tmp57 = tmp26 * tmp31;
+    let tmp58 = 0.5 * tmp57;
+    let tmp59 = 1.0 / (tmp7 / tmp42);
+    let tmp60 = k3
+        * (k3 * ((tmp13 - 2.0 * (z * (tmp40 + 0.25 * tmp59))) / tmp7)
+            - 2.0 * (tmp40 * k0))
+        + (k1
+            * (tmp19 * k0
+                + (k3 * (tmp47 - tmp46)
+                    + (k1 * ((tmp15 + tmp16 * (tmp19 - tmp23)) / tmp9)
+                        + k2 * (tmp29 + tmp37))))
+            + k2
+                * (k3 * (2.0 * (tmp49 - tmp53)) + tmp26 * k0
+                    + 2.0 * (k2 * ((tmp58 - tmp13 * (0.5 * tmp56)) / tmp9))));
+    let tmp61 = (1.0 + 2.0 * (tmp8 / tmp9)) / tmp14;
+    let tmp62 = tmp31 * tmp61;
+    let tmp63 = tmp7 / tmp31;
+    let tmp64 = z
+        * (0.5 * (tmp13 * (tmp30 / tmp7 - 0.5 * (x * tmp62)) + tmp19 / tmp63) / tmp9);
+    let tmp65 = tmp13 * tmp61;
+    let tmp66 = z * ((tmp25 / tmp7 + tmp16 * (tmp48 - 0.5 * (y * tmp65))) / tmp9);
+    let tmp67 = tmp9 * tmp9;
+    let tmp68 = (2.0 * (tmp16 * (tmp50 + tmp13 * (tmp39 * ((tmp51 - y * 0.25) / tmp14))))
+        - 0.5 * (tmp31 * tmp44)) / tmp67;
+    let tmp69 = 0.5 * (tmp66 + tmp68);
+    let tmp70 = k0 * (tmp46 + tmp47);
+    let tmp71 = tmp16 * ((tmp16 * (tmp40 + tmp43) - tmp45) / tmp67);
+    let tmp72 = tmp3 * (0.5 * (tmp38 - tmp22) / tmp7);
+    let tmp73 = k0 * (2.0 * (tmp49 + tmp53));
+    let tmp74 = tmp31 * ((tmp50 + tmp52) / tmp67);
+    let tmp75 = tmp3 * (0.5 * (tmp48 - tmp27) / tmp7);
+    let tmp76 = k0 * k0;
+    let tmp77 = tmp40 * tmp76
+        + k3 * k3 * (z * ((tmp13 - z * (tmp40 + 0.5 * tmp59)) / tmp8))
+        + (k1
+            * (k1
+                * (z * ((tmp15 / tmp7 + tmp16 * (tmp38 - 0.5 * (x * tmp65))) / tmp9)
+                    + tmp71) + (k2 * (2.0 * (tmp64 + tmp69)) + tmp70)
+                + 2.0 * (k3 * tmp72))
+            + k2
+                * (tmp73
+                    + k2
+                        * (tmp74
+                            + 2.0
+                                * (z
+                                    * (0.5
+                                        * (tmp13 * (tmp54 / tmp7 - 0.5 * (y * tmp62))
+                                            + tmp26 / tmp63) / tmp9))) + 2.0 * (k3 * tmp75)));
+    let tmp78 = z / tmp7;
+    let tmp79 = tmp31 * ((tmp36 - tmp13 * tmp34) / tmp67);
+    let tmp80 = tmp16 * ((tmp25 + tmp16 * (0.5 * tmp26 - tmp28)) / tmp67);
+    let tmp81 = 1.0 / tmp8 + 2.0 * (1.0 / tmp9);
+    let tmp82 = k1 * k1 * (tmp16 * ((tmp15 + tmp16 * (0.5 * tmp19 - tmp23)) / tmp67))
+        - 0.5 * (tmp19 * tmp76)
+        + (k2
+            * (k0 * (tmp29 - tmp37)
                 + k2
-                    * (k0 * tmp33
-                        + 0.5
-                            * (k2 * (2.0 * ((tmp46 - 2.0 * tmp49) / tmp16))
-                                + k3 * (tmp51 - tmp55)))));
-    let tmp58 = 2.0 * (tmp2 * ((tmp37 - 2.0 * tmp22) / tmp7));
-    let tmp59 = tmp7 / tmp24;
-    let tmp60 = (1.0 + 2.0 * (tmp8 / tmp16)) / tmp11;
-    let tmp61 = tmp24 * tmp60;
-    let tmp62 = 2.0
-        * (z
-            * ((tmp15 / tmp59 + 0.5 * (tmp17 * (tmp27 / tmp7 - 2.0 * (x * tmp61))))
-                / tmp16));
-    let tmp63 = tmp17 * tmp60;
-    let tmp64 = z * ((tmp32 / tmp7 + 2.0 * (tmp19 * (tmp50 - y * tmp63))) / tmp16);
-    let tmp65 = tmp16 * tmp16;
-    let tmp66 = (2.0
-        * (tmp19 * (tmp52 + 2.0 * (tmp17 * (tmp39 * ((tmp53 - y * 0.25) / tmp11)))))
-        - tmp24 * tmp40) / tmp65;
-    let tmp67 = tmp64 + tmp66;
-    let tmp68 = k0 * (tmp38 + tmp45);
-    let tmp69 = 2.0 * (tmp19 * ((tmp19 * (tmp41 + 2.0 * tmp44) - tmp40) / tmp65));
-    let tmp70 = 2.0 * (tmp2 * ((tmp50 - 2.0 * tmp34) / tmp7));
-    let tmp71 = k0 * (tmp51 + tmp55);
-    let tmp72 = 2.0 * (tmp24 * ((tmp52 + 2.0 * tmp54) / tmp65));
-    let tmp73 = k0 * k0;
-    let tmp74 = tmp41 * tmp73
-        + 0.5 * (k3 * k3 * (2.0 * (z * ((tmp17 - z * (tmp41 + tmp56)) / tmp8))));
-    let tmp75 = k1
-        * (k1
-            * (z * ((tmp18 / tmp7 + 2.0 * (tmp19 * (tmp37 - x * tmp63))) / tmp16)
-                + 0.5 * tmp69) + (tmp68 + (k3 * tmp58 + k2 * (tmp62 + tmp67))))
-        + k2
-            * (k2
-                * (2.0
-                    * (z
-                        * ((tmp33 / tmp59
-                            + 0.5 * (tmp17 * (tmp47 / tmp7 - 2.0 * (y * tmp61))))
-                            / tmp16)) + 0.5 * tmp72) + (k3 * tmp70 + tmp71));
-    let tmp76 = z / tmp7;
-    let tmp77 = 2.0 * (tmp19 * ((tmp32 + tmp19 * (tmp33 - 4.0 * tmp35)) / tmp65));
-    let tmp78 = 2.0 * (tmp24 * ((tmp25 - 4.0 * tmp30) / tmp65));
-    let tmp79 = 1.0 / tmp8 + 2.0 * (1.0 / tmp16);
-    let tmp80 = tmp15 * tmp73
-        - 0.5
-            * (k1 * k1
-                * (2.0 * (tmp19 * ((tmp18 + tmp19 * (tmp15 - 4.0 * tmp23)) / tmp65))));
-    let tmp81 = k2
-        * (k2
-            * ((tmp24 * tmp32
-                + 2.0 * (tmp19 * (tmp46 - 4.0 * (tmp17 * (tmp48 - tmp47 * 0.125)))))
-                / tmp65 - 0.5 * tmp78) + (k1 * tmp77 + k0 * (tmp36 - tmp31))
-            - k3 * (tmp62 - (tmp64 - tmp66)))
-        + k3
-            * (k3
-                * ((tmp17 * tmp19 / tmp7
-                    - z
-                        * (2.0
-                            * (tmp19
-                                * (tmp41 / tmp7
-                                    + 0.5 * (tmp17 * (tmp39 * (tmp79 / tmp11)))))
-                            - tmp40 / tmp7)) / tmp16 - 0.5 * tmp58) - k1 * tmp69
-                - tmp68);
-    let tmp82 = tmp33 * tmp73
-        - 0.5 * (k2 * k2 * (2.0 * (tmp24 * ((tmp46 - 4.0 * tmp49) / tmp65))));
-    let tmp83 = k1
-        * (k1
-            * ((tmp18 * tmp24
-                + 2.0 * (tmp19 * (tmp25 - 4.0 * (tmp17 * (tmp29 - tmp27 * 0.125)))))
-                / tmp65 - 0.5 * tmp77)
-            + (k0 * (tmp31 - tmp36) + (k2 * tmp78 + k3 * (tmp62 - tmp67))))
-        + k3
-            * (k3
-                * ((tmp17 / tmp59
-                    + 2.0
-                        * (z
-                            * (0.5
-                                * (tmp17 * (tmp39 * ((y / tmp7 - tmp24 * tmp79) / tmp11)))
-                                - tmp41 / tmp59))) / tmp16 - 0.5 * tmp70) - k2 * tmp72
-                - tmp71);
-    let tmp84 = tmp17
-        * ((tmp74 + tmp75) * tmp76
-            + (tmp19 * (tmp81 - tmp80) + tmp24 * (tmp83 - tmp82)) / tmp16 - tmp57);
-    let tmp85 = tmp16 / tmp84;
-    [
-        tmp57 - tmp84,
-        tmp80 + tmp19 / tmp85 - tmp81,
-        tmp82 + tmp24 / tmp85 - tmp83,
-        tmp76 * tmp84 - tmp74 - tmp75,
-    ]
+                    * ((tmp25 * tmp31 + tmp16 * (tmp57 - tmp13 * (2.0 * tmp55 - tmp54)))
+                        / tmp67 - tmp79) - k3 * (2.0 * (tmp64 - 0.5 * (tmp66 - tmp68)))
+                + 2.0 * (k1 * tmp80))
+            + k3
+                * (k3
+                    * ((tmp13 * tmp16 / tmp7
+                        - z
+                            * (2.0
+                                * (tmp16
+                                    * (tmp40 / tmp7
+                                        + 0.25 * (tmp13 * (tmp39 * (tmp81 / tmp14)))))
+                                - 0.5 * (tmp44 / tmp7))) / tmp9 - tmp72) - tmp70
+                    - 2.0 * (k1 * tmp71)));
+    let tmp83 = k2 * k2 * (tmp31 * ((tmp58 - tmp13 * tmp56) / tmp67))
+        - 0.5 * (tmp26 * tmp76)
+        + (k1
+            * (k1
+                * ((tmp15 * tmp31 + tmp16 * (tmp35 - tmp13 * (2.0 * tmp33 - tmp30)))
+                    / tmp67 - tmp80)
+                + (k3 * (2.0 * (tmp64 - tmp69)) + k0 * (tmp37 - tmp29))
+                + 2.0 * (k2 * tmp79))
+            + k3
+                * (k3
+                    * ((tmp13 / tmp63
+                        + 2.0
+                            * (z
+                                * (0.25
+                                    * (tmp13 * (tmp39 * ((y / tmp7 - tmp31 * tmp81) / tmp14)))
+                                    - tmp40 / tmp63))) / tmp9 - tmp75) - tmp73
+                    - 2.0 * (k2 * tmp74)));
+    let tmp84 = tmp13 * (tmp77 * tmp78 + (tmp16 * tmp82 + tmp31 * tmp83) / tmp9 - tmp60);
+    let tmp85 = tmp9 / tmp84;
+    [tmp60 - tmp84, tmp16 / tmp85 - tmp82, tmp31 / tmp85 - tmp83, tmp78 * tmp84 - tmp77]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 131 operations (plus 15 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 127 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -667,46 +652,46 @@ pub fn hamiltonian_rhs(
     let tmp19 = tmp13 / tmp7 + tmp18 - p0;
     let tmp20 = tmp12 * tmp19;
     let tmp21 = tmp14 / tmp20;
-    let tmp22 = tmp7 * tmp8;
-    let tmp23 = tmp7 * (tmp8 - tmp6) * 4.0;
-    let tmp24 = tmp22 * ((tmp9 + tmp7 * (M - 2.0 * (tmp11 * tmp22))) / tmp23 / tmp10);
-    let tmp25 = x / tmp23;
-    let tmp26 = tmp7 / tmp23;
-    let tmp27 = 2.0 * (tmp25 * (y * tmp8));
-    let tmp28 = tmp22 * (tmp17 / tmp23 / tmp14);
-    let tmp29 = 2.0 * (z * tmp14);
-    let tmp30 = tmp23 / tmp29;
+    let tmp22 = tmp7 * (tmp8 - tmp6);
+    let tmp23 = tmp7 / tmp22;
+    let tmp24 = x / tmp22;
+    let tmp25 = 0.5 * (tmp24 * (y * tmp8));
+    let tmp26 = tmp7 * tmp8;
+    let tmp27 = tmp26 * (tmp17 / tmp22 / tmp14);
+    let tmp28 = tmp26 * ((tmp9 + tmp7 * (M - 2.0 * (tmp11 * tmp26))) / tmp22 / tmp10);
+    let tmp29 = z * tmp14;
+    let tmp30 = tmp22 / tmp29;
     (
         [tmp20 - p0, p1 - tmp15 / tmp21, p2 - tmp16 / tmp21, p3 - z * tmp20 / tmp7],
         [
             0.0,
             tmp19
-                * (tmp19 * (2.0 * (x * tmp24))
-                    + tmp12
-                        * ((p1 * (tmp7 * (2.0 * (tmp0 * tmp26) + 1.0)) + p2 * (tmp27 - a)
-                            - 4.0 * (x * tmp28)) / tmp14 - 2.0 * (tmp13 * tmp25))),
+                * (tmp12
+                    * ((p1 * (tmp7 * (0.5 * (tmp0 * tmp23) + 1.0)) + p2 * (tmp25 - a)
+                        - x * tmp27) / tmp14 - 0.5 * (tmp13 * tmp24))
+                    + 0.5 * (tmp19 * (x * tmp28))),
             tmp19
-                * (tmp19 * (2.0 * (y * tmp24))
-                    + tmp12
-                        * ((p1 * (a + tmp27) + p2 * (tmp7 * (1.0 + 2.0 * (tmp1 * tmp26)))
-                            - 4.0 * (y * tmp28)) / tmp14 - 2.0 * (y * tmp13 / tmp23))),
+                * (tmp12
+                    * ((p1 * (a + tmp25) + p2 * (tmp7 * (1.0 + 0.5 * (tmp1 * tmp23)))
+                        - y * tmp27) / tmp14 - 0.5 * (y * tmp13 / tmp22))
+                    + 0.5 * (tmp19 * (y * tmp28))),
             tmp19
                 * (tmp12
                     * (p3 / tmp7
-                        - tmp29
-                            * ((tmp13 / tmp8
-                                - (x * p1 + y * p2 - 2.0 * (tmp7 * tmp18)) / tmp14)
-                                / tmp23))
+                        - 0.5
+                            * (tmp29
+                                * ((tmp13 / tmp8
+                                    - (x * p1 + y * p2 - 2.0 * (tmp7 * tmp18)) / tmp14)
+                                    / tmp22)))
                     - tmp19
                         * (tmp7
                             * ((tmp7
-                                * (0.5
-                                    * (tmp11 * (2.0 * (z * tmp3) + 4.0 * (tmp22 / tmp30)))
-                                    - M / tmp30) - tmp9 / tmp30) / tmp10))),
+                                * (tmp11 * (z * tmp3 + tmp26 / tmp30) - 0.5 * (M / tmp30))
+                                - 0.5 * (tmp9 / tmp30)) / tmp10))),
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2249 operations (plus 15 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2185 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
@@ -720,850 +705,804 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp7 * tmp8;
-    let tmp10 = tmp5 + tmp8 * tmp8;
-    let tmp11 = tmp7 * (tmp8 - tmp6) * 4.0;
-    let tmp12 = tmp7 * M;
-    let tmp13 = tmp12 * 2.0 - Q * Q;
-    let tmp14 = tmp13 / tmp10;
-    let tmp15 = tmp9 * tmp14;
-    let tmp16 = tmp13
+    let tmp8 = x * tmp7;
+    let tmp9 = tmp8 + y * a;
+    let tmp10 = tmp7 * tmp7;
+    let tmp11 = tmp3 + tmp10;
+    let tmp12 = tmp11 * tmp11;
+    let tmp13 = tmp7 * M;
+    let tmp14 = tmp13 * 2.0 - Q * Q;
+    let tmp15 = tmp5 + tmp10 * tmp10;
+    let tmp16 = tmp14 / tmp15;
+    let tmp17 = tmp10 * tmp16;
+    let tmp18 = tmp7 * (tmp10 - tmp6);
+    let tmp19 = x / tmp18;
+    let tmp20 = y * tmp10;
+    let tmp21 = tmp19 * tmp20;
+    let tmp22 = 0.5 * tmp21;
+    let tmp23 = a + tmp22;
+    let tmp24 = tmp11 / tmp9;
+    let tmp25 = tmp7 * tmp10;
+    let tmp26 = y / tmp18;
+    let tmp27 = tmp25 * tmp26;
+    let tmp28 = 1.0 / (tmp24 / tmp27);
+    let tmp29 = tmp16 * tmp25;
+    let tmp30 = 2.0 * tmp29;
+    let tmp31 = M - tmp30;
+    let tmp32 = tmp25 * ((tmp14 + tmp7 * tmp31) / tmp18 / tmp15);
+    let tmp33 = y * tmp32;
+    let tmp34 = tmp9 * tmp33;
+    let tmp35 = 0.5 * tmp34;
+    let tmp36 = tmp9 * ((tmp17 * (tmp23 - tmp28) + tmp35) / tmp12);
+    let tmp37 = tmp22 - a;
+    let tmp38 = y * tmp7;
+    let tmp39 = tmp38 - x * a;
+    let tmp40 = tmp0 / tmp18;
+    let tmp41 = tmp7 * (1.0 + 0.5 * (tmp7 * tmp40));
+    let tmp42 = tmp19 * tmp25;
+    let tmp43 = 1.0 / (tmp24 / tmp42);
+    let tmp44 = x * tmp32;
+    let tmp45 = tmp9 * tmp44;
+    let tmp46 = 2.0
+        * (tmp17 * (tmp9 * tmp37 + tmp39 * (tmp41 - 2.0 * tmp43)) + tmp39 * tmp45)
+        / tmp12 - 2.0 * tmp36;
+    let tmp47 = tmp33 * tmp39;
+    let tmp48 = z * tmp11;
+    let tmp49 = tmp18 / tmp48;
+    let tmp50 = 2.0 * (z * tmp3 + tmp25 / tmp49);
+    let tmp51 = tmp16 * tmp50;
+    let tmp52 = M / tmp49;
+    let tmp53 = tmp14 / tmp49;
+    let tmp54 = 0.5 * tmp53;
+    let tmp55 = tmp7 * ((tmp7 * (0.5 * (tmp51 - tmp52)) - tmp54) / tmp15);
+    let tmp56 = z / tmp7;
+    let tmp57 = tmp55 * tmp56 - 0.5 * (tmp45 + tmp47) / tmp11;
+    let tmp58 = tmp11 / tmp39;
+    let tmp59 = tmp17 / tmp58;
+    let tmp60 = 0.5 * tmp33;
+    let tmp61 = tmp57 * tmp59 + tmp60;
+    let tmp62 = tmp48 / tmp11;
+    let tmp63 = z + tmp62;
+    let tmp64 = tmp7 / tmp12;
+    let tmp65 = tmp48 * tmp64;
+    let tmp66 = 2.0 * (tmp9 * tmp65);
+    let tmp67 = tmp55 / tmp24;
+    let tmp68 = tmp44 * tmp56;
+    let tmp69 = 0.5 * (tmp17 * ((x * tmp63 - tmp66) / tmp18));
+    let tmp70 = 2.0 * (tmp67 + 0.5 * tmp68);
+    let tmp71 = tmp70 - tmp69;
+    let tmp72 = tmp56 * tmp71;
+    let tmp73 = x * tmp39;
+    let tmp74 = y * tmp9;
+    let tmp75 = tmp73 - tmp74;
+    let tmp76 = tmp37 - tmp23;
+    let tmp77 = tmp39 * tmp44;
+    let tmp78 = 0.5 * (tmp17 * (tmp76 - tmp25 * (tmp75 / tmp11 / tmp18)) + tmp77 - tmp34)
+        / tmp11;
+    let tmp79 = tmp78 / tmp58;
+    let tmp80 = tmp79 + 0.5 * (tmp72 - tmp44);
+    let tmp81 = tmp17 * tmp56;
+    let tmp82 = 0.5 * tmp71 - tmp80 * tmp81;
+    let tmp83 = tmp9 * tmp55;
+    let tmp84 = tmp7 / tmp24;
+    let tmp85 = x - 2.0 * tmp84;
+    let tmp86 = tmp9 * ((0.5 * (tmp17 * (tmp48 * (tmp85 / tmp18))) - tmp83) / tmp12);
+    let tmp87 = tmp10 / tmp11;
+    let tmp88 = 2.0 * tmp87;
+    let tmp89 = 1.0 + tmp88;
+    let tmp90 = tmp89 / tmp18;
+    let tmp91 = z
+        * (0.5 * (tmp17 * (tmp41 / tmp7 - 0.5 * (x * (tmp9 * tmp90))) + tmp45 / tmp7)
+            / tmp11) * 4.0 - 2.0 * tmp86;
+    let tmp92 = tmp55 - tmp57 * tmp81;
+    let tmp93 = tmp17 / tmp24;
+    let tmp94 = 0.5 * tmp44;
+    let tmp95 = tmp57 * tmp93 + tmp94;
+    let tmp96 = tmp17 * (tmp41 - tmp43);
+    let tmp97 = tmp9 * ((tmp96 + 0.5 * tmp45) / tmp12);
+    let tmp98 = tmp78 - tmp59 * tmp80;
+    let tmp99 = 0.5 * (tmp45 + tmp96) / tmp11;
+    let tmp100 = tmp17 * tmp57;
+    let tmp101 = tmp14
         + 2.0
             * (tmp7
                 * (M
-                    - tmp9
-                        * ((tmp13 - tmp7 * (tmp15 - 0.5 * M) * 0.8888888888888888)
-                            / tmp10) * 3.0));
-    let tmp17 = tmp7
-        * (1.0 - tmp7 * ((tmp8 - tmp4 * 0.16666666666666666) / tmp11) * 6.0);
-    let tmp18 = 4.0 * (x * tmp17);
-    let tmp19 = 2.0 * tmp15;
-    let tmp20 = M - tmp19;
-    let tmp21 = x * tmp16 + 0.16666666666666666 * (tmp18 * tmp20);
-    let tmp22 = x / tmp11;
-    let tmp23 = 2.0
-        * (tmp9
-            * ((tmp7 * (M + 6.0 * (x * (tmp21 / tmp11)) - tmp19)
-                + tmp13 * (1.0 + tmp18 * tmp22)) / tmp11 / tmp10));
-    let tmp24 = tmp9 * ((tmp13 + tmp7 * tmp20) / tmp11 / tmp10);
-    let tmp25 = 2.0 * (x * tmp24);
-    let tmp26 = tmp8 * tmp14;
-    let tmp27 = tmp3 + tmp8;
-    let tmp28 = y * tmp7;
-    let tmp29 = tmp28 - x * a;
-    let tmp30 = tmp25 * tmp29;
-    let tmp31 = x * tmp7;
-    let tmp32 = tmp31 + y * a;
-    let tmp33 = 2.0 * (y * tmp24);
-    let tmp34 = tmp32 * tmp33;
-    let tmp35 = x * tmp29;
-    let tmp36 = y * tmp32;
-    let tmp37 = tmp35 - tmp36;
-    let tmp38 = y * tmp8;
-    let tmp39 = tmp22 * tmp38;
-    let tmp40 = 2.0 * tmp39;
-    let tmp41 = tmp40 - a;
-    let tmp42 = a + tmp40;
-    let tmp43 = tmp41 - tmp42;
-    let tmp44 = tmp30 - tmp34;
-    let tmp45 = 2.0
-        * ((tmp44 + 0.5 * (tmp26 * (tmp43 - 4.0 * (tmp9 * (tmp37 / tmp27 / tmp11)))))
-            / tmp27);
-    let tmp46 = tmp27 / tmp29;
-    let tmp47 = tmp45 / tmp46;
-    let tmp48 = 2.0 * (z * tmp27);
-    let tmp49 = tmp27 * tmp27;
-    let tmp50 = tmp7 / tmp49;
-    let tmp51 = tmp48 * tmp50;
-    let tmp52 = tmp32 * tmp51;
-    let tmp53 = tmp48 / tmp27;
-    let tmp54 = 0.5 * tmp53;
-    let tmp55 = z + tmp54;
-    let tmp56 = tmp26 * ((x * tmp55 - tmp52) / tmp11);
-    let tmp57 = z / tmp7;
-    let tmp58 = tmp25 * tmp57;
-    let tmp59 = tmp11 / tmp48;
-    let tmp60 = tmp13 / tmp59;
-    let tmp61 = M / tmp59;
-    let tmp62 = 2.0 * (z * tmp3) + 4.0 * (tmp9 / tmp59);
-    let tmp63 = tmp14 * tmp62;
-    let tmp64 = tmp7 * ((tmp7 * (0.5 * tmp63 - tmp61) - tmp60) / tmp10);
-    let tmp65 = tmp27 / tmp32;
-    let tmp66 = tmp64 / tmp65;
-    let tmp67 = tmp58 + tmp66;
-    let tmp68 = 2.0 * (tmp67 - tmp56);
-    let tmp69 = tmp57 * tmp68;
-    let tmp70 = 0.5 * (tmp47 + tmp69) - tmp25;
-    let tmp71 = tmp26 * tmp70;
-    let tmp72 = tmp71 - tmp25;
-    let tmp73 = tmp25 * tmp32;
-    let tmp74 = tmp0 / tmp11;
-    let tmp75 = tmp7 * (1.0 + 2.0 * (tmp7 * tmp74));
-    let tmp76 = tmp9 * tmp22;
-    let tmp77 = 1.0 / (tmp65 / tmp76);
-    let tmp78 = tmp26 * (tmp75 - 4.0 * tmp77);
-    let tmp79 = 2.0 * (tmp32 * ((tmp73 + tmp78) / tmp49));
-    let tmp80 = tmp29 * tmp33;
-    let tmp81 = (tmp73 + tmp80) / tmp27 - tmp57 * tmp64;
-    let tmp82 = tmp26 / tmp65;
-    let tmp83 = tmp25 - tmp81 * tmp82;
-    let tmp84 = tmp26 / tmp46;
-    let tmp85 = 0.5 * tmp45;
-    let tmp86 = tmp85 - tmp70 * tmp84;
-    let tmp87 = y / tmp11;
-    let tmp88 = tmp9 * tmp87;
-    let tmp89 = 1.0 / (tmp65 / tmp88);
-    let tmp90 = 2.0 * (tmp32 * ((tmp34 + tmp26 * (tmp42 - 4.0 * tmp89)) / tmp49));
-    let tmp91 = 4.0
-        * ((tmp29 * tmp73
-            + 0.5 * (tmp26 * (tmp32 * tmp41 + tmp29 * (tmp75 - tmp77 * 8.0)))) / tmp49)
-        - tmp90;
-    let tmp92 = tmp33 - tmp81 * tmp84;
-    let tmp93 = tmp26 * tmp57;
-    let tmp94 = 0.5 * tmp68 - tmp70 * tmp93;
-    let tmp95 = tmp32 * tmp64;
-    let tmp96 = tmp7 / tmp65;
-    let tmp97 = x - 2.0 * tmp96;
-    let tmp98 = 2.0 * (tmp32 * ((tmp26 * (tmp48 * (tmp97 / tmp11)) - tmp95) / tmp49));
-    let tmp99 = tmp8 / tmp27;
-    let tmp100 = 2.0 * tmp99;
-    let tmp101 = 1.0 + tmp100;
-    let tmp102 = tmp101 / tmp11;
-    let tmp103 = 4.0
-        * (z
-            * ((tmp73 / tmp7
-                + 0.5 * (tmp26 * (tmp75 / tmp7 - 2.0 * (x * (tmp32 * tmp102)))))
-                / tmp27)) - tmp98;
-    let tmp104 = tmp64 + tmp81 * tmp93;
-    let tmp105 = 4.0 * ((tmp73 + 0.5 * tmp78) / tmp27);
-    let tmp106 = tmp26 * tmp81;
-    let tmp107 = tmp11 * tmp11;
-    let tmp108 = 2.0
-        * (y * (tmp9 * ((tmp13 * tmp18 + 6.0 * (tmp7 * tmp21)) / tmp107 / tmp10)));
-    let tmp109 = tmp29 * tmp51;
-    let tmp110 = tmp26 * ((y * tmp55 - tmp109) / tmp11);
-    let tmp111 = tmp33 * tmp57;
-    let tmp112 = tmp64 / tmp46;
-    let tmp113 = tmp111 + tmp112;
-    let tmp114 = 2.0 * (tmp113 - tmp110);
-    let tmp115 = tmp57 * tmp114;
-    let tmp116 = 0.5 * (tmp115 - tmp45 / tmp65) - tmp33;
-    let tmp117 = tmp26 * tmp116;
-    let tmp118 = tmp117 - tmp33;
-    let tmp119 = 2.0
-        * (tmp29 * ((tmp30 - 4.0 * (tmp26 * (tmp76 / tmp46 - 0.25 * tmp41))) / tmp49));
-    let tmp120 = 0.5 * tmp114 - tmp93 * tmp116;
-    let tmp121 = tmp29 / tmp65;
-    let tmp122 = tmp64 * tmp121;
-    let tmp123 = tmp48 * tmp121;
-    let tmp124 = tmp35 + tmp36;
-    let tmp125 = tmp7 * tmp124;
-    let tmp126 = 0.25 * (tmp48 * tmp124);
-    let tmp127 = tmp41 + tmp42;
-    let tmp128 = tmp30 + tmp34;
-    let tmp129 = 2.0
-        * ((2.0
-            * (tmp26
-                * (((tmp7 * (z * tmp125 - tmp123) + tmp126) / tmp27 + 0.5 * (z * tmp124))
-                    / tmp11 - 0.25 * (z * (tmp127 / tmp7))))
-            - (tmp122 + z * (tmp128 / tmp7))) / tmp27);
-    let tmp130 = 2.0
-        * ((tmp128 + 0.5 * (tmp26 * (tmp127 - 4.0 * (tmp9 * (tmp124 / tmp27 / tmp11)))))
-            / tmp27);
-    let tmp131 = tmp13 / (tmp107 / tmp48);
-    let tmp132 = z * tmp8;
-    let tmp133 = tmp7 * (tmp48 + tmp132 * 1.3333333333333333);
-    let tmp134 = tmp7
-        * (tmp63
-            - 4.0
-                * (tmp61
-                    + tmp7
-                        * (1.0 / (tmp11 / (z * tmp13))
-                            + tmp7
-                                * (1.0 / (tmp11 / (z * M))
-                                    + tmp7 * ((tmp7 * (tmp63 - tmp61) - tmp60) / tmp10))
-                            - 0.25 * (tmp62 * (M / tmp10))))) - tmp60;
-    let tmp135 = tmp7
-        * ((tmp18 * tmp131
-            - 0.5
-                * (tmp7
-                    * (tmp14
-                        * (4.0
-                            * (tmp9 * ((tmp18 * tmp48 + 6.0 * (x * tmp133)) / tmp107)))
-                        - 2.0 * ((tmp18 * tmp61 - 2.0 * (x * tmp134)) / tmp11))))
-            / tmp10);
-    let tmp136 = 2.0 * (tmp56 - tmp67);
-    let tmp137 = 2.0 * (tmp110 - tmp113);
-    let tmp138 = tmp64 + 0.5 * ((tmp32 * tmp136 + tmp29 * tmp137) / tmp27);
-    let tmp139 = tmp26 * tmp138;
-    let tmp140 = tmp64 + tmp139;
-    let tmp141 = 0.5 * tmp137 - tmp139 / tmp46;
-    let tmp142 = z * (tmp7 * tmp37);
-    let tmp143 = 0.5 * (z * tmp37);
-    let tmp144 = 0.25 * (z * (tmp43 / tmp7));
-    let tmp145 = z * (tmp44 / tmp7);
-    let tmp146 = 2.0
-        * ((tmp145 - tmp122
-            + 2.0
-                * (tmp26
-                    * (((tmp126 - tmp7 * (tmp123 + tmp142)) / tmp27 - tmp143) / tmp11
-                        + tmp144))) / tmp27);
-    let tmp147 = 2.0 * (tmp2 * ((tmp25 / tmp7 - 2.0 * (tmp22 * tmp26)) / tmp7));
-    let tmp148 = z - tmp54;
-    let tmp149 = 2.0 * (tmp58 - tmp66 - tmp26 * ((tmp52 + x * tmp148) / tmp11));
-    let tmp150 = tmp85 + tmp82 * tmp116;
-    let tmp151 = tmp23 * tmp29;
-    let tmp152 = tmp33 * tmp75;
-    let tmp153 = y * tmp73;
-    let tmp154 = tmp18 * tmp29;
-    let tmp155 = 1.0 - tmp99 * 1.3333333333333333;
-    let tmp156 = 6.0 * (tmp7 * (x * (tmp29 * tmp155) - y * (tmp32 * tmp155)));
-    let tmp157 = tmp41 - 0.5 * tmp42;
-    let tmp158 = tmp18 * tmp32;
-    let tmp159 = 1.0 / (tmp11 / tmp158);
-    let tmp160 = y * (tmp75 + tmp159);
-    let tmp161 = tmp30 - 0.5 * tmp34;
-    let tmp162 = tmp32 * tmp70;
-    let tmp163 = tmp29 * tmp91;
-    let tmp164 = 0.5 * tmp136 - tmp139 / tmp65;
-    let tmp165 = z * tmp26;
-    let tmp166 = tmp8 * tmp165;
-    let tmp167 = z * tmp32;
-    let tmp168 = x - 4.0 * tmp96;
-    let tmp169 = tmp7 * (tmp32 + tmp7 * tmp168);
-    let tmp170 = x * tmp64;
-    let tmp171 = 0.5 * (tmp25 * tmp48) - tmp8 * tmp170;
-    let tmp172 = 1.0 / (tmp11 / (tmp18 * tmp26));
-    let tmp173 = tmp25 + 0.5 * tmp172;
-    let tmp174 = tmp26 + 4.0 * (x * (tmp25 + 0.25 * tmp172));
-    let tmp175 = tmp64 * tmp75;
-    let tmp176 = tmp39 * tmp165;
-    let tmp177 = z * tmp29;
-    let tmp178 = tmp7 / tmp46;
-    let tmp179 = tmp7 * (tmp29 - 4.0 * (tmp7 * (tmp178 - y * 0.25)));
-    let tmp180 = x * tmp33 + y * tmp173;
-    let tmp181 = 0.5 * (tmp129 * tmp139);
-    let tmp182 = tmp119 * tmp141 + (tmp130 * tmp140 + tmp90 * tmp164);
-    let tmp183 = 4.0 * (y * tmp17);
-    let tmp184 = y * tmp16 + 0.16666666666666666 * (tmp20 * tmp183);
-    let tmp185 = 2.0
-        * (tmp9
-            * ((tmp7 * (M + 6.0 * (y * (tmp184 / tmp11)) - tmp19)
-                + tmp13 * (1.0 + tmp87 * tmp183)) / tmp11 / tmp10));
-    let tmp186 = tmp1 / tmp11;
-    let tmp187 = tmp7 * tmp186;
-    let tmp188 = tmp7 * (1.0 + 2.0 * tmp187);
-    let tmp189 = tmp32 * tmp188;
-    let tmp190 = tmp89 * 8.0;
-    let tmp191 = 4.0
-        * ((tmp32 * tmp80 + 0.5 * (tmp26 * (tmp189 + tmp29 * (tmp42 - tmp190)))) / tmp49)
-        - tmp119;
-    let tmp192 = tmp26 * (1.0 / (tmp46 / tmp88) - 0.25 * tmp188);
-    let tmp193 = 2.0 * (tmp29 * ((tmp80 - 4.0 * tmp192) / tmp49));
-    let tmp194 = tmp29 * tmp64;
-    let tmp195 = tmp178 - y * 0.5;
-    let tmp196 = 2.0
-        * (tmp29 * ((tmp194 + 2.0 * (tmp26 * (tmp48 * (tmp195 / tmp11)))) / tmp49));
-    let tmp197 = tmp196
+                    - tmp25
+                        * ((tmp14 - tmp7 * (tmp29 - 0.5 * M) * 0.8888888888888888)
+                            / tmp15) * 3.0));
+    let tmp102 = tmp7
+        * (1.0 - tmp7 * ((tmp10 - tmp4 * 0.16666666666666666) / tmp18) * 1.5);
+    let tmp103 = x * tmp102;
+    let tmp104 = x * tmp101 + tmp31 * tmp103 * 0.6666666666666666;
+    let tmp105 = tmp25
+        * ((tmp7 * (M + 1.5 * (x * (tmp104 / tmp18)) - tmp30)
+            + tmp14 * (1.0 + tmp19 * tmp103)) / tmp18 / tmp15);
+    let tmp106 = tmp17 * tmp80;
+    let tmp107 = tmp106 - tmp94;
+    let tmp108 = 2.0 * (tmp39 * tmp65);
+    let tmp109 = tmp55 / tmp58;
+    let tmp110 = tmp33 * tmp56;
+    let tmp111 = 0.5 * (tmp17 * ((y * tmp63 - tmp108) / tmp18));
+    let tmp112 = 2.0 * (tmp109 + 0.5 * tmp110);
+    let tmp113 = tmp112 - tmp111;
+    let tmp114 = tmp56 * tmp113;
+    let tmp115 = 0.5 * (tmp114 - tmp33) - tmp78 / tmp24;
+    let tmp116 = 0.5 * tmp113 - tmp81 * tmp115;
+    let tmp117 = tmp73 + tmp74;
+    let tmp118 = tmp23 + tmp37;
+    let tmp119 = tmp34 + tmp77;
+    let tmp120 = 0.5 * (tmp17 * (tmp118 - tmp25 * (tmp117 / tmp11 / tmp18)) + tmp119)
+        / tmp11;
+    let tmp121 = 0.5 * tmp77;
+    let tmp122 = tmp39 * ((tmp121 - tmp17 * (tmp42 / tmp58 - tmp37)) / tmp12);
+    let tmp123 = tmp7 * tmp117;
+    let tmp124 = tmp39 / tmp24;
+    let tmp125 = 2.0 * (tmp48 * tmp124);
+    let tmp126 = 0.5 * (tmp48 * tmp117);
+    let tmp127 = tmp55 * tmp124;
+    let tmp128 = (tmp17
+        * (0.5
+            * (((tmp7 * (z * tmp123 - tmp125) + tmp126) / tmp11 + 0.5 * (z * tmp117))
+                / tmp18 - z * (tmp118 / tmp7))) - (z * (0.5 * tmp119 / tmp7) + tmp127))
+        / tmp11;
+    let tmp129 = tmp18 * tmp18;
+    let tmp130 = y
+        * (tmp25 * ((tmp7 * tmp104 * 6.0 + 4.0 * (tmp14 * tmp103)) / tmp129 / tmp15));
+    let tmp131 = tmp17 * tmp115;
+    let tmp132 = tmp131 - tmp60;
+    let tmp133 = tmp130 * 0.125;
+    let tmp134 = 0.5 * tmp52;
+    let tmp135 = 2.0
+        * (tmp7
+            * (tmp51
+                - tmp7
+                    * (tmp7
+                        * (1.0 / (tmp18 / (z * M))
+                            + 4.0 * (tmp7 * ((tmp7 * (tmp51 - tmp134) - tmp54) / tmp15)))
+                        + 1.0 / (tmp18 / (z * tmp14)) - tmp50 * (M / tmp15))
+                - 2.0 * tmp52)) - tmp53;
+    let tmp136 = z * tmp10;
+    let tmp137 = 2.0 * tmp48;
+    let tmp138 = tmp7 * (tmp137 + tmp136 * 1.3333333333333333);
+    let tmp139 = tmp14 / (tmp129 / tmp48);
+    let tmp140 = tmp7
+        * ((0.5 * (tmp103 * tmp139)
+            - tmp7
+                * (0.125
+                    * (tmp16
+                        * (tmp25
+                            * ((6.0 * (x * tmp138) + tmp48 * tmp103 * 8.0) / tmp129)))
+                    - 0.25 * ((2.0 * (tmp52 * tmp103) - x * tmp135) / tmp18))) / tmp15);
+    let tmp141 = z - tmp62;
+    let tmp142 = tmp68 - 2.0 * tmp67 - 0.5 * (tmp17 * ((tmp66 + x * tmp141) / tmp18));
+    let tmp143 = tmp69 - tmp70;
+    let tmp144 = tmp111 - tmp112;
+    let tmp145 = tmp55 + 0.5 * ((tmp9 * tmp143 + tmp39 * tmp144) / tmp11);
+    let tmp146 = tmp17 * tmp145;
+    let tmp147 = 0.5 * tmp144 - tmp146 / tmp58;
+    let tmp148 = z * (tmp76 / tmp7);
+    let tmp149 = z * (tmp7 * tmp75);
+    let tmp150 = 0.5 * (z * tmp75);
+    let tmp151 = z * (0.5 * (tmp77 - tmp34) / tmp7);
+    let tmp152 = (tmp17
+        * (0.5
+            * (tmp148 + ((tmp126 - tmp7 * (tmp125 + tmp149)) / tmp11 - tmp150) / tmp18))
+        + tmp151 - tmp127) / tmp11;
+    let tmp153 = tmp2 * (0.5 * (tmp44 / tmp7 - tmp17 * tmp19) / tmp7);
+    let tmp154 = tmp55 + tmp146;
+    let tmp155 = tmp39 * tmp46;
+    let tmp156 = tmp9 * tmp80;
+    let tmp157 = 1.0 - tmp87 * 1.3333333333333333;
+    let tmp158 = tmp39 * tmp103;
+    let tmp159 = 1.5 * (tmp7 * (x * (tmp39 * tmp157) - y * (tmp9 * tmp157)));
+    let tmp160 = 0.5 * tmp23;
+    let tmp161 = tmp37 - tmp160;
+    let tmp162 = 2.0 * tmp161;
+    let tmp163 = tmp9 * tmp103;
+    let tmp164 = 1.0 / (tmp18 / tmp163);
+    let tmp165 = y * (tmp41 + tmp164);
+    let tmp166 = y * tmp45;
+    let tmp167 = tmp39 * tmp105;
+    let tmp168 = tmp33 * tmp41;
+    let tmp169 = tmp78 + tmp93 * tmp115;
+    let tmp170 = tmp41 * tmp55;
+    let tmp171 = 0.5 * tmp143 - tmp146 / tmp24;
+    let tmp172 = z * tmp9;
+    let tmp173 = x - tmp84 * 4.0;
+    let tmp174 = tmp7 * (tmp9 + tmp7 * tmp173);
+    let tmp175 = x * tmp55;
+    let tmp176 = 0.25 * (tmp44 * tmp48) - 0.5 * (tmp10 * tmp175);
+    let tmp177 = z * tmp17;
+    let tmp178 = tmp10 * tmp177;
+    let tmp179 = 1.0 / (tmp18 / (tmp17 * tmp103));
+    let tmp180 = tmp44 + tmp179;
+    let tmp181 = tmp17 + x * (tmp179 + 2.0 * tmp44);
+    let tmp182 = tmp128 * tmp146;
+    let tmp183 = z * tmp39;
+    let tmp184 = tmp7 / tmp58;
+    let tmp185 = tmp7 * (tmp39 - tmp7 * (4.0 * tmp184 - y));
+    let tmp186 = 0.25 * (tmp21 * tmp177);
+    let tmp187 = 0.5 * tmp180;
+    let tmp188 = x * tmp33;
+    let tmp189 = tmp122 * tmp147 + (tmp120 * tmp154 + tmp36 * tmp171);
+    let tmp190 = tmp1 / tmp18;
+    let tmp191 = tmp7 * tmp190;
+    let tmp192 = tmp7 * (1.0 + 0.5 * tmp191);
+    let tmp193 = tmp9 * tmp192;
+    let tmp194 = 2.0 * tmp28;
+    let tmp195 = 2.0 * (tmp17 * (tmp193 + tmp39 * (tmp23 - tmp194)) + tmp9 * tmp47)
+        / tmp12 - 2.0 * tmp122;
+    let tmp196 = tmp39 * tmp55;
+    let tmp197 = tmp184 - y * 0.5;
+    let tmp198 = tmp39 * ((tmp196 + tmp17 * (tmp48 * (tmp197 / tmp18))) / tmp12);
+    let tmp199 = 2.0 * tmp198
         + 4.0
             * (z
-                * ((tmp80 / tmp7
-                    + 0.5 * (tmp26 * (tmp188 / tmp7 - 2.0 * (y * (tmp29 * tmp102)))))
-                    / tmp27));
-    let tmp198 = 4.0 * ((tmp80 - 2.0 * tmp192) / tmp27);
-    let tmp199 = tmp7
-        * ((tmp131 * tmp183
-            - 0.5
+                * (0.5
+                    * (tmp17 * (tmp192 / tmp7 - 0.5 * (y * (tmp39 * tmp90)))
+                        + tmp47 / tmp7) / tmp11));
+    let tmp200 = 1.0 / (tmp58 / tmp27) - tmp192;
+    let tmp201 = 0.5 * tmp47;
+    let tmp202 = tmp39 * ((tmp201 - tmp17 * tmp200) / tmp12);
+    let tmp203 = (tmp201 - tmp17 * (0.5 * tmp200)) / tmp11;
+    let tmp204 = y * tmp102;
+    let tmp205 = y * tmp101 + 0.6666666666666666 * (tmp31 * tmp204);
+    let tmp206 = tmp25
+        * ((tmp7 * (M + 1.5 * (y * (tmp205 / tmp18)) - tmp30)
+            + tmp14 * (1.0 + tmp26 * tmp204)) / tmp18 / tmp15);
+    let tmp207 = tmp7
+        * ((0.5 * (tmp139 * tmp204)
+            - tmp7
+                * (0.125
+                    * (tmp16
+                        * (tmp25
+                            * ((6.0 * (y * tmp138) + 8.0 * (tmp48 * tmp204)) / tmp129)))
+                    - 0.25 * ((2.0 * (tmp52 * tmp204) - y * tmp135) / tmp18))) / tmp15);
+    let tmp208 = tmp110 - 2.0 * tmp109 - 0.5 * (tmp17 * ((tmp108 + y * tmp141) / tmp18));
+    let tmp209 = (tmp17
+        * (0.5
+            * ((tmp150 + (tmp126 + tmp7 * (tmp149 - tmp125)) / tmp11) / tmp18 - tmp148))
+        - (tmp127 + tmp151)) / tmp11;
+    let tmp210 = tmp2 * (0.5 * (tmp33 / tmp7 - tmp17 * tmp26) / tmp7);
+    let tmp211 = tmp9 * tmp204;
+    let tmp212 = 2.0 * tmp23;
+    let tmp213 = tmp37 - tmp212;
+    let tmp214 = tmp39 * tmp204;
+    let tmp215 = x * (tmp192 + 1.0 / (tmp18 / tmp214));
+    let tmp216 = tmp121 - tmp34;
+    let tmp217 = x * tmp47;
+    let tmp218 = tmp44 * tmp192;
+    let tmp219 = x
+        * (tmp25 * ((6.0 * (tmp7 * tmp205) + 4.0 * (tmp14 * tmp204)) / tmp129 / tmp15));
+    let tmp220 = tmp9 * tmp206;
+    let tmp221 = 0.5 * tmp37;
+    let tmp222 = 0.25 * (tmp33 * tmp48) - 0.5 * (tmp20 * tmp55);
+    let tmp223 = 1.0 / (tmp18 / (tmp17 * tmp204));
+    let tmp224 = tmp33 + tmp223;
+    let tmp225 = tmp55 * tmp192;
+    let tmp226 = tmp17 + y * (tmp223 + 2.0 * tmp33);
+    let tmp227 = 2.0 * (tmp3 + tmp7 * (tmp7 + z / tmp49));
+    let tmp228 = z * 4.0;
+    let tmp229 = tmp7 * (tmp228 - 6.0 * (tmp7 / tmp49)) + tmp4 / tmp49;
+    let tmp230 = tmp50 / tmp15;
+    let tmp231 = tmp229 / tmp18;
+    let tmp232 = 0.5 * tmp230 - tmp231 * 0.0625;
+    let tmp233 = (tmp7
+        * (tmp7
+            * (tmp14
+                * ((tmp50 * tmp50 / tmp15 - tmp3
+                    - 1.5
+                        * (tmp10
+                            * ((tmp48 * tmp48 / tmp18
+                                + tmp7 * (tmp227 + 0.5 * (tmp229 / tmp49))
+                                    * 0.3333333333333333) / tmp18))) / tmp15))
+            + (0.25 * (tmp227 * (tmp13 + tmp14))
+                - 2.0
+                    * (tmp48
+                        * (M * (tmp7 * tmp232 - 0.5 * (tmp48 / tmp18))
+                            + tmp14 * tmp232))) / tmp18)
+        + 0.25 * (tmp14 / (tmp49 * tmp49))) / tmp15;
+    let tmp234 = tmp9 * tmp17;
+    let tmp235 = 1.0 / tmp10 + 2.0 * (1.0 / tmp11);
+    let tmp236 = 2.0
+        * ((tmp234 / tmp7
+            + 2.0
+                * (z
+                    * (0.25 * (tmp17 * (tmp48 * ((x / tmp7 - tmp9 * tmp235) / tmp18)))
+                        - tmp83 / tmp7))) / tmp11 - tmp153);
+    let tmp237 = tmp17 * tmp39;
+    let tmp238 = 2.0
+        * ((tmp237 / tmp7
+            + 2.0
+                * (z
+                    * (0.25 * (tmp17 * (tmp48 * ((y / tmp7 - tmp39 * tmp235) / tmp18)))
+                        - tmp196 / tmp7))) / tmp11 - tmp210);
+    let tmp239 = tmp17 / (tmp7 * tmp49);
+    let tmp240 = z * ((tmp17 - z * (tmp55 + 0.5 * tmp239)) / tmp10);
+    let tmp241 = (tmp17 - 2.0 * (z * (tmp55 + 0.25 * tmp239))) / tmp7;
+    let tmp242 = tmp10
+        * ((tmp7
+            * (0.3333333333333333
                 * (tmp7
-                    * (tmp14
-                        * (4.0
-                            * (tmp9 * ((tmp48 * tmp183 + 6.0 * (y * tmp133)) / tmp107)))
-                        - 2.0 * ((tmp61 * tmp183 - 2.0 * (y * tmp134)) / tmp11))))
-            / tmp10);
-    let tmp200 = 2.0
-        * ((2.0
-            * (tmp26
-                * ((tmp143 + (tmp126 + tmp7 * (tmp142 - tmp123)) / tmp27) / tmp11
-                    - tmp144)) - (tmp122 + tmp145)) / tmp27);
-    let tmp201 = 2.0 * (tmp2 * ((tmp33 / tmp7 - 2.0 * (tmp26 * tmp87)) / tmp7));
-    let tmp202 = 2.0 * (tmp111 - tmp112 - tmp26 * ((tmp109 + y * tmp148) / tmp11));
-    let tmp203 = tmp25 * tmp188;
-    let tmp204 = 2.0
-        * (x * (tmp9 * ((tmp13 * tmp183 + 6.0 * (tmp7 * tmp184)) / tmp107 / tmp10)));
-    let tmp205 = tmp32 * tmp185;
-    let tmp206 = x * tmp80;
-    let tmp207 = tmp32 * tmp183;
-    let tmp208 = tmp41 - 2.0 * tmp42;
-    let tmp209 = tmp29 * tmp183;
-    let tmp210 = x * (tmp188 + 1.0 / (tmp11 / tmp209));
-    let tmp211 = tmp30 - 2.0 * tmp34;
-    let tmp212 = 0.5 * (tmp33 * tmp48) - tmp38 * tmp64;
-    let tmp213 = 1.0 / (tmp11 / (tmp26 * tmp183));
-    let tmp214 = tmp33 + 0.5 * tmp213;
-    let tmp215 = tmp26 + 4.0 * (y * (tmp33 + 0.25 * tmp213));
-    let tmp216 = tmp64 * tmp188;
-    let tmp217 = 2.0 * (tmp4 / tmp59)
-        + tmp7 * (z * 0.3333333333333333 - tmp7 / tmp59) * 12.0;
-    let tmp218 = tmp217 / tmp11;
-    let tmp219 = tmp62 / tmp10;
-    let tmp220 = 2.0 * tmp219 - tmp218;
-    let tmp221 = 2.0 * (tmp3 + tmp7 * (tmp7 + 2.0 * (z / tmp59)));
-    let tmp222 = (tmp13 / (tmp59 * tmp59)
-        + 4.0
-            * (tmp7
-                * ((0.25 * (tmp221 * (tmp12 + tmp13))
-                    - tmp48
-                        * (M * (0.25 * (tmp7 * tmp220) - tmp48 / tmp11)
-                            + 0.25 * (tmp13 * tmp220))) / tmp11
-                    + 0.25
-                        * (tmp7
-                            * (tmp13
-                                * ((tmp62 * tmp62 / tmp10 - tmp3
-                                    - 6.0
-                                        * (tmp8
-                                            * ((tmp48 * tmp48 / tmp11
-                                                + 0.3333333333333333 * (tmp7 * (tmp221 + tmp217 / tmp59)))
-                                                / tmp11))) / tmp10)))))) / tmp10;
-    let tmp223 = tmp26 * tmp32;
-    let tmp224 = 1.0 / tmp8 + 2.0 * (1.0 / tmp27);
-    let tmp225 = 2.0
-        * ((tmp223 / tmp7
-            + 2.0
-                * (z
-                    * (0.5 * (tmp26 * (tmp48 * ((x / tmp7 - tmp32 * tmp224) / tmp11)))
-                        - tmp95 / tmp7))) / tmp27) - tmp147;
-    let tmp226 = tmp26 * tmp29;
-    let tmp227 = 2.0
-        * ((tmp226 / tmp7
-            + 2.0
-                * (z
-                    * (0.5 * (tmp26 * (tmp48 * ((y / tmp7 - tmp29 * tmp224) / tmp11)))
-                        - tmp194 / tmp7))) / tmp27) - tmp201;
-    let tmp228 = tmp26 / (tmp7 * tmp59);
-    let tmp229 = 2.0 * (z * ((tmp26 - z * (tmp64 + tmp228)) / tmp8));
-    let tmp230 = 2.0 * ((tmp26 - 2.0 * (z * (tmp64 + 0.5 * tmp228))) / tmp7);
-    let tmp231 = x * tmp217;
-    let tmp232 = x * tmp48;
-    let tmp233 = tmp7 * tmp48 / tmp27;
-    let tmp234 = 0.25 * tmp217 - tmp233;
-    let tmp235 = 1.0 + 1.0 / (tmp11 / (z * tmp217));
-    let tmp236 = z / tmp8;
-    let tmp237 = tmp64 * (tmp97 / tmp27);
-    let tmp238 = tmp8
-        * ((2.0
-            * (tmp7
-                * (0.16666666666666666
-                    * (tmp7
-                        * ((M * tmp62
-                            - tmp8
-                                * (tmp7 * (tmp13 * (tmp219 - 0.5 * tmp218) - tmp61)
-                                    * 0.2857142857142857 - tmp60) * 14.0) / tmp10
-                            - 1.0 / (tmp11 / (M * tmp217))) + tmp13 * (tmp219 - tmp218))
-                    - tmp61)) - tmp60) / tmp11 / tmp10);
-    let tmp239 = 6.0 * (x * tmp238);
-    let tmp240 = y * z;
-    let tmp241 = y * tmp217;
-    let tmp242 = y * tmp48;
-    let tmp243 = tmp64 * (tmp195 / tmp27);
-    let tmp244 = 6.0 * (y * tmp238);
-    let tmp245 = 0.5
-        * ((tmp32 * tmp90 + tmp29 * tmp119) / tmp27 - tmp57 * tmp129 - tmp130);
-    let tmp246 = tmp26 * tmp245 - 0.5 * tmp130;
-    let tmp247 = 0.5 * (tmp57 * tmp103 + (tmp163 + tmp32 * tmp79) / tmp27 - tmp105);
-    let tmp248 = tmp26 * tmp247 - 0.5 * tmp105;
-    let tmp249 = 0.5 * tmp90 - tmp82 * tmp245;
-    let tmp250 = 0.5 * tmp79 - tmp82 * tmp247;
-    let tmp251 = 0.5 * tmp119 - tmp84 * tmp245;
-    let tmp252 = 0.5 * tmp91 - tmp84 * tmp247;
-    let tmp253 = tmp93 * tmp245 + 0.5 * tmp129;
-    let tmp254 = 0.5 * tmp103 - tmp93 * tmp247;
-    let tmp255 = 1.0 - tmp100;
-    let tmp256 = tmp154 - tmp207;
-    let tmp257 = 2.0 * tmp157;
-    let tmp258 = x * tmp188;
-    let tmp259 = 0.25 * tmp183;
-    let tmp260 = (tmp28 + tmp259) / tmp11;
-    let tmp261 = 0.25 * tmp18;
-    let tmp262 = 2.0 * (tmp8 * ((y + 4.0 * (tmp0 * tmp260)) / tmp11))
-        - 2.0 * (y * (tmp8 * ((1.0 + 4.0 * (x * ((tmp31 + tmp261) / tmp11))) / tmp11)));
-    let tmp263 = 2.0 * (tmp8 * ((tmp18 * tmp186 + x * (1.0 + 4.0 * tmp187)) / tmp11));
-    let tmp264 = 2.0 * (x * (tmp8 * ((1.0 + 4.0 * (y * tmp260)) / tmp11)));
-    let tmp265 = tmp36 - tmp35;
-    let tmp266 = 0.5
-        * (tmp57 * tmp147 + (tmp32 * tmp98 + tmp29 * tmp146) / tmp27 - tmp149);
-    let tmp267 = tmp26 * tmp266 - 0.5 * tmp149;
-    let tmp268 = 0.5 * tmp98 - tmp82 * tmp266;
-    let tmp269 = 0.5 * tmp146 - tmp84 * tmp266;
-    let tmp270 = 0.5 * tmp147 - tmp93 * tmp266;
-    let tmp271 = x * tmp25;
-    let tmp272 = tmp29 * tmp32;
-    let tmp273 = tmp7 * tmp265;
-    let tmp274 = 0.16666666666666666 * (tmp37 * tmp48);
-    let tmp275 = 0.3333333333333333 * (z * tmp265);
-    let tmp276 = 0.5 * (z * tmp256);
-    let tmp277 = tmp32 * tmp32;
-    let tmp278 = (tmp48 + 6.0 * (tmp8 * (z * 0.6666666666666666 - tmp53))) / tmp27;
-    let tmp279 = tmp42 - 2.0 * tmp41;
-    let tmp280 = z * tmp33;
-    let tmp281 = tmp64 * tmp178;
-    let tmp282 = z * tmp25;
-    let tmp283 = 2.0 * (tmp64 * tmp96);
-    let tmp284 = tmp29 * tmp75;
-    let tmp285 = (tmp207 - tmp154) / tmp11;
-    let tmp286 = tmp256 / tmp11;
-    let tmp287 = 0.5 * (tmp26 * tmp75);
-    let tmp288 = tmp29 * tmp135;
-    let tmp289 = tmp32 * tmp199;
-    let tmp290 = y * tmp33;
-    let tmp291 = tmp29 * tmp29;
-    let tmp292 = tmp42 - 0.5 * tmp41;
-    let tmp293 = 0.5 * (tmp26 * tmp188);
-    let tmp294 = tmp48 * tmp57;
-    let tmp295 = tmp32 * tmp217;
-    let tmp296 = tmp217 + 4.0 * (tmp7 * (z - 2.0 * tmp53));
-    let tmp297 = 8.0 * tmp233 - tmp217;
-    let tmp298 = z * tmp18;
-    let tmp299 = 0.16666666666666666 * tmp217 - tmp233;
-    let tmp300 = (tmp48 + 6.0 * (tmp7 * tmp299)) / tmp27;
-    let tmp301 = tmp50 * tmp221;
-    let tmp302 = 1.0 + 0.5 * ((tmp221 + tmp8 * 4.0) / tmp27);
-    let tmp303 = 1.0 / tmp7;
-    let tmp304 = tmp64 * tmp101;
-    let tmp305 = tmp48 * tmp224;
-    let tmp306 = tmp48 + 0.5 * (tmp7 * tmp217);
-    let tmp307 = tmp7 * (tmp306 / tmp11);
-    let tmp308 = tmp132 + 0.5 * tmp48;
-    let tmp309 = x * y;
-    let tmp310 = tmp29 / tmp7 - y;
-    let tmp311 = 0.5
-        * (tmp57 * tmp201 + (tmp32 * tmp200 - tmp29 * tmp196) / tmp27 - tmp202);
-    let tmp312 = 0.5
-        * (tmp57 * tmp197 + (tmp32 * tmp191 + tmp29 * tmp193) / tmp27 - tmp198);
+                    * ((M * tmp50
+                        - tmp10
+                            * (4.0
+                                * (tmp7 * (tmp14 * (tmp230 - 0.125 * tmp231) - tmp134))
+                                - tmp53 * 7.0)) / tmp15
+                        - 0.25 * (1.0 / (tmp18 / (M * tmp229))))
+                    + tmp14 * (tmp230 - 0.25 * tmp231)) - tmp52) - tmp54) / tmp18
+            / tmp15);
+    let tmp243 = 1.5 * (x * tmp242);
+    let tmp244 = x * tmp229;
+    let tmp245 = tmp7 * tmp48 / tmp11;
+    let tmp246 = 0.5 * tmp229 - 4.0 * tmp245;
+    let tmp247 = x * tmp48;
+    let tmp248 = 2.0 * tmp247;
+    let tmp249 = 2.0 + 0.5 * (1.0 / (tmp18 / (z * tmp229)));
+    let tmp250 = tmp55 * (tmp85 / tmp11);
+    let tmp251 = z / tmp10;
+    let tmp252 = y * tmp242;
+    let tmp253 = 1.5 * tmp252;
+    let tmp254 = 2.0 * tmp184 - y;
+    let tmp255 = y * tmp229;
+    let tmp256 = 2.0 * (y * tmp48);
+    let tmp257 = y * z;
+    let tmp258 = tmp55 * (tmp197 / tmp11);
+    let tmp259 = 2.0 * tmp99;
+    let tmp260 = (tmp9 * tmp97 + 0.5 * tmp155) / tmp11 + 0.5 * (tmp56 * tmp91) - tmp259;
+    let tmp261 = tmp97 - tmp93 * tmp260;
+    let tmp262 = 0.5 * tmp91 - tmp81 * tmp260;
+    let tmp263 = (tmp38 + tmp204) / tmp18;
+    let tmp264 = 0.25
+        * (tmp10 * ((y + tmp0 * tmp263) / tmp18)
+            - y * (tmp10 * ((1.0 + x * ((tmp8 + tmp103) / tmp18)) / tmp18)));
+    let tmp265 = 0.25
+        * (x * (tmp10 * ((1.0 + y * tmp263) / tmp18))
+            - tmp10 * ((x * (1.0 + tmp191) + tmp103 * tmp190) / tmp18));
+    let tmp266 = 1.0 - tmp88;
+    let tmp267 = tmp158 - tmp211;
+    let tmp268 = x * tmp192;
+    let tmp269 = tmp74 - tmp73;
+    let tmp270 = (tmp9 * tmp36 + tmp39 * tmp122) / tmp11 - (tmp120 + tmp56 * tmp128);
+    let tmp271 = tmp17 * tmp270 - tmp120;
+    let tmp272 = tmp17 * tmp260 - tmp259;
+    let tmp273 = tmp36 - tmp93 * tmp270;
+    let tmp274 = tmp122 - tmp59 * tmp270;
+    let tmp275 = 0.5 * tmp46 - tmp59 * tmp260;
+    let tmp276 = tmp128 + tmp81 * tmp270;
+    let tmp277 = tmp39 * tmp140;
+    let tmp278 = tmp9 * tmp207;
+    let tmp279 = tmp39 * tmp41;
+    let tmp280 = 2.0 * tmp37;
+    let tmp281 = tmp9 * tmp39;
+    let tmp282 = tmp7 * tmp269;
+    let tmp283 = 0.3333333333333333 * (tmp48 * tmp75);
+    let tmp284 = 0.3333333333333333 * (z * tmp269);
+    let tmp285 = z * (2.0 * tmp267);
+    let tmp286 = tmp9 * tmp9;
+    let tmp287 = (tmp137 + tmp10 * (tmp228 - tmp62 * 12.0)) / tmp11;
+    let tmp288 = tmp55 * tmp184;
+    let tmp289 = z * tmp33;
+    let tmp290 = tmp55 * tmp84;
+    let tmp291 = z * tmp44;
+    let tmp292 = x * tmp44;
+    let tmp293 = (tmp211 - tmp158) / tmp18;
+    let tmp294 = tmp267 / tmp18;
+    let tmp295 = tmp45 + tmp17 * tmp41;
+    let tmp296 = 0.5 * tmp142;
+    let tmp297 = (tmp9 * tmp86 + tmp39 * tmp152) / tmp11 + tmp56 * tmp153 - tmp296;
+    let tmp298 = tmp17 * tmp297 - tmp296;
+    let tmp299 = tmp86 - tmp93 * tmp297;
+    let tmp300 = tmp152 - tmp59 * tmp297;
+    let tmp301 = tmp153 - tmp81 * tmp297;
+    let tmp302 = tmp39 * tmp39;
+    let tmp303 = y * tmp33;
+    let tmp304 = tmp47 + tmp17 * tmp192;
+    let tmp305 = tmp137 + 0.5 * (tmp7 * tmp229);
+    let tmp306 = tmp7 * (tmp305 / tmp18);
+    let tmp307 = tmp64 * tmp227;
+    let tmp308 = 1.0 + 0.5 * ((tmp227 + tmp10 * 4.0) / tmp11);
+    let tmp309 = tmp9 * tmp229;
+    let tmp310 = tmp229 + 4.0 * (tmp7 * (z - tmp62 * 4.0));
+    let tmp311 = tmp245 * 16.0 - tmp229;
+    let tmp312 = (tmp137 + tmp7 * (tmp229 - tmp245 * 12.0)) / tmp11;
+    let tmp313 = z * tmp103;
+    let tmp314 = 1.0 / tmp7;
+    let tmp315 = tmp55 * tmp89;
+    let tmp316 = tmp48 * tmp235;
+    let tmp317 = tmp48 * tmp56;
+    let tmp318 = tmp48 + tmp136;
+    let tmp319 = x * y;
+    let tmp320 = tmp39 / tmp7 - y;
+    let tmp321 = 0.5 * tmp208;
+    let tmp322 = (tmp9 * tmp209 - tmp39 * tmp198) / tmp11 + tmp56 * tmp210 - tmp321;
+    let tmp323 = 2.0 * tmp203;
+    let tmp324 = (tmp39 * tmp202 + 0.5 * (tmp9 * tmp195)) / tmp11
+        + 0.5 * (tmp56 * tmp199) - tmp323;
     [
-        tmp25 * tmp72 - tmp23
-            + 0.5
-                * (tmp45 * tmp86 + tmp68 * tmp94
-                    - (tmp103 * tmp104 - tmp79 * tmp83 - tmp91 * tmp92
-                        - tmp105 * tmp106)),
-        tmp25 * tmp118 - tmp108
-            + 0.5
-                * (tmp68 * tmp120
-                    - (tmp26 * (tmp47 * tmp116 - tmp81 * tmp130) - tmp83 * tmp90
-                        - tmp92 * tmp119 - tmp104 * tmp129)),
-        tmp25 * tmp140 - tmp135
-            + 0.5
-                * (tmp45 * tmp141
-                    - (tmp104 * tmp147 + tmp26 * (tmp69 * tmp138 - tmp81 * tmp149)
-                        - tmp83 * tmp98 - tmp92 * tmp146)),
-        (0.5 * (tmp26 * (tmp90 * tmp162 - tmp116 * tmp163))
-            + (2.0 * (tmp25 * tmp157)
-                + (tmp151 - (tmp152 + tmp32 * tmp108)
-                    + 4.0
-                        * (tmp9
-                            * ((tmp153
+        0.5 * (tmp71 * tmp82 + tmp44 * tmp107 - (tmp91 * tmp92 + tmp105 - tmp46 * tmp61))
+            + (tmp95 * tmp97 + tmp78 * tmp98) - 2.0 * (tmp99 * tmp100),
+        0.5 * (tmp71 * tmp116 + tmp44 * tmp132)
+            + (tmp92 * tmp128
+                - (tmp17 * (tmp57 * tmp120 + tmp79 * tmp115) - tmp36 * tmp95
+                    - tmp61 * tmp122)) - tmp133,
+        tmp78 * tmp147 - (tmp140 + tmp92 * tmp153 - tmp86 * tmp95 - tmp61 * tmp152)
+            + 0.5 * (tmp44 * tmp154 - tmp17 * (tmp57 * tmp142 + tmp72 * tmp145)),
+        2.0 * (tmp99 * tmp132)
+            + (0.5 * (tmp91 * tmp116)
+                + ((tmp44 * tmp161
+                    + (tmp17 * (tmp36 * tmp156 - 0.5 * (tmp115 * tmp155))
+                        + tmp25
+                            * ((0.5
+                                * (tmp166
+                                    - tmp17
+                                        * (tmp39 + x * ((tmp158 + tmp159) / tmp18 + tmp162)
+                                            - tmp165)) - x * (tmp77 - tmp35)) / tmp11 / tmp18))
+                    + 0.5 * (tmp167 - tmp168) - 0.125 * (tmp9 * tmp130)) / tmp11
+                    + tmp82 * tmp128 - tmp97 * tmp169
+                    - (tmp107 * tmp120 + tmp98 * tmp122))),
+        2.0 * (tmp99 * tmp154)
+            + (0.5 * (tmp46 * tmp147 - tmp107 * tmp142)
+                + (z * (0.5 * (tmp105 - tmp91 * tmp146) / tmp7) + tmp97 * tmp171
+                    - (tmp82 * tmp153
+                        + ((tmp9 * (tmp140 - tmp86 * tmp106) - tmp170) / tmp11
+                            + tmp98 * tmp152))))
+            - 0.25
+                * (((tmp7
+                    * (tmp40 * tmp178
+                        - 8.0
+                            * ((tmp17
+                                * (0.25
+                                    * (tmp42 * tmp172
+                                        + tmp48 * (tmp41 + (tmp163 + 0.5 * (x * tmp174)) / tmp18)))
+                                + tmp9 * tmp176) / tmp11)) + tmp48 * (tmp17 + x * tmp180))
+                    / tmp11 + z * tmp181) / tmp18),
+        z * ((tmp133 + tmp182) / tmp7) + tmp189
+            - (((tmp7
+                * (tmp186
+                    - 2.0
+                        * ((tmp17
+                            * (0.25
+                                * (tmp42 * tmp183
+                                    + tmp48 * (tmp37 + (tmp158 + 0.5 * (x * tmp185)) / tmp18)))
+                            + tmp39 * tmp176) / tmp11)) + 0.5 * (y * (tmp48 * tmp187)))
+                / tmp11 + z * (y * (0.25 * tmp180) + 0.25 * tmp188)) / tmp18
+                + ((tmp39 * (tmp140 - tmp131 * tmp152) - tmp37 * tmp55) / tmp11
+                    + tmp116 * tmp153) - tmp86 * tmp169) - 0.5 * (tmp132 * tmp142),
+        0.5
+            * (tmp113 * tmp116 + tmp33 * tmp132
+                - (tmp92 * tmp199 + tmp206 - tmp95 * tmp195))
+            + (tmp78 * tmp169 + tmp61 * tmp202) - 2.0 * (tmp100 * tmp203),
+        0.5 * (tmp33 * tmp154 - tmp17 * (tmp57 * tmp208 + tmp114 * tmp145))
+            - (tmp92 * tmp210 + (tmp61 * tmp198 + (tmp207 + tmp78 * tmp171))
+                - tmp95 * tmp209),
+        (0.125 * (tmp39 * tmp219)
+            + (tmp17 * (0.5 * (tmp156 * tmp195) - tmp122 * (tmp39 * tmp115))
+                + tmp33 * (tmp221 - tmp23)
+                - tmp25
+                    * ((y * tmp216
+                        + 0.5
+                            * (tmp217
+                                - tmp17
+                                    * (tmp9
+                                        - (y * ((tmp159 - tmp211) / tmp18 + tmp213) + tmp215))))
+                        / tmp11 / tmp18) + 0.5 * (tmp218 - tmp220))) / tmp11
+            + tmp120 * tmp132 - tmp36 * tmp169 - (tmp98 * tmp202 + tmp116 * tmp128)
+            - 0.5 * (tmp82 * tmp199) - 2.0 * (tmp107 * tmp203),
+        tmp189 + z * ((tmp182 + 0.125 * tmp219) / tmp7)
+            - (((tmp7
+                * (tmp186
+                    - 2.0
+                        * ((tmp17
+                            * (0.25
+                                * (tmp27 * tmp172
+                                    + tmp48 * (tmp23 + (tmp211 + 0.5 * (y * tmp174)) / tmp18)))
+                            + tmp9 * tmp222) / tmp11))
+                + 0.5 * (x * (tmp48 * (0.5 * tmp224)))) / tmp11
+                + z * (x * (0.25 * tmp224) + 0.25 * (y * tmp44))) / tmp18
+                + ((tmp9 * (tmp207 - tmp106 * tmp209) - tmp23 * tmp55) / tmp11
+                    + tmp82 * tmp210) - tmp98 * tmp198) - 0.5 * (tmp107 * tmp208),
+        2.0 * (tmp154 * tmp203)
+            + (0.5 * (tmp171 * tmp195 - tmp132 * tmp208)
+                + (z * (0.5 * (tmp206 - tmp146 * tmp199) / tmp7) + tmp147 * tmp202
+                    - ((tmp39 * (tmp207 + tmp131 * tmp198) - tmp225) / tmp11
+                        + tmp116 * tmp210 - tmp169 * tmp209)))
+            - 0.25
+                * (((tmp7
+                    * (tmp178 * tmp190
+                        - 8.0
+                            * ((tmp17
+                                * (0.25
+                                    * (tmp27 * tmp183
+                                        + tmp48 * (tmp192 + (tmp214 + 0.5 * (y * tmp185)) / tmp18)))
+                                + tmp39 * tmp222) / tmp11)) + tmp48 * (tmp17 + y * tmp224))
+                    / tmp11 + z * tmp226) / tmp18),
+        0.5 * (tmp143 * tmp171 + tmp144 * tmp147 + (tmp95 * tmp236 + tmp61 * tmp238))
+            - (tmp100 * tmp241 + (tmp92 * tmp240 + (tmp233 + tmp55 * tmp154))),
+        0.5 * (tmp142 * tmp154 - tmp98 * tmp238)
+            + (tmp147 * tmp152
+                + ((tmp94 - z * (tmp146 * tmp153 + tmp243)) / tmp7 + tmp86 * tmp171)
+                - (tmp82 * tmp240
+                    + (tmp9 * ((tmp233 - 0.5 * (tmp106 * tmp236)) / tmp11)
+                        + tmp107 * tmp241)))
+            - 0.25
+                * ((tmp48 * (tmp44 * tmp251 - 4.0 * tmp250)
+                    + 0.5
+                        * (tmp17
+                            * ((tmp85 * tmp227
                                 - 0.5
-                                    * (tmp26
-                                        * (tmp29 - tmp160
-                                            + 2.0 * (x * (tmp157 + 0.5 * ((tmp154 + tmp156) / tmp11)))))
-                                - 2.0 * (x * tmp161)) / tmp27 / tmp11))))) / tmp27
-            + 0.5
-                * (tmp105 * tmp118 + tmp103 * tmp120 - tmp79 * tmp150
-                    - (tmp72 * tmp130 + tmp86 * tmp119 - tmp94 * tmp129)),
-        0.5
-            * (tmp91 * tmp141 + (tmp105 * tmp140 + tmp79 * tmp164)
-                - (tmp94 * tmp147 + (tmp72 * tmp149 + tmp86 * tmp146)))
-            + (z * ((tmp23 - 0.5 * (tmp103 * tmp139)) / tmp7)
-                - (tmp32 * (tmp135 - 0.5 * (tmp71 * tmp98)) - tmp175) / tmp27)
-            - 4.0
-                * (((tmp7
-                    * (tmp74 * tmp166
-                        - 2.0
-                            * ((tmp26
-                                * (tmp76 * tmp167
-                                    + tmp48 * (tmp75 + (tmp158 + 2.0 * (x * tmp169)) / tmp11)
-                                        * 0.125) + 0.5 * (tmp32 * tmp171)) / tmp27))
-                    + 0.125 * (tmp48 * (tmp26 + 2.0 * (x * tmp173)))) / tmp27
-                    + 0.25 * (z * tmp174)) / tmp11),
-        0.5 * (tmp182 - (tmp118 * tmp149 + tmp120 * tmp147 - tmp98 * tmp150))
-            + (z * ((tmp108 + tmp181) / tmp7)
-                - (tmp29 * (tmp135 - 0.5 * (tmp117 * tmp146)) - tmp41 * tmp64) / tmp27)
-            - 4.0
-                * (((tmp7
-                    * (tmp176
-                        - 2.0
-                            * ((tmp26
-                                * (tmp76 * tmp177
-                                    + 0.125
-                                        * (tmp48 * (tmp41 + (tmp154 + 2.0 * (x * tmp179)) / tmp11)))
-                                + 0.5 * (tmp29 * tmp171)) / tmp27))
-                    + 0.25 * (y * (tmp48 * tmp173))) / tmp27 + 0.5 * (z * tmp180))
-                    / tmp11),
-        tmp33 * tmp118 - tmp185
-            + 0.5
-                * (tmp45 * tmp150 + tmp114 * tmp120
-                    - (tmp104 * tmp197 - tmp83 * tmp191 - tmp92 * tmp193
-                        - tmp106 * tmp198)),
-        tmp33 * tmp140 - tmp199
-            - 0.5
-                * (tmp45 * tmp164
-                    + (tmp26 * (tmp115 * tmp138 - tmp81 * tmp202)
-                        + (tmp92 * tmp196 + tmp104 * tmp201) - tmp83 * tmp200)),
-        (tmp33 * tmp208 + (tmp203 + tmp29 * tmp204) - tmp205
-            + 0.5 * (tmp26 * (tmp162 * tmp191 - tmp119 * (tmp29 * tmp116)))
-            - 4.0
-                * (tmp9
-                    * ((tmp206 + y * tmp211
-                        - 0.5
-                            * (tmp26
-                                * (tmp32
-                                    - (y * ((tmp156 - tmp207) / tmp11 + tmp208) + tmp210))))
-                        / tmp27 / tmp11))) / tmp27
-            + 0.5
-                * (tmp118 * tmp130 - tmp90 * tmp150 - tmp120 * tmp129
-                    - (tmp94 * tmp197 + (tmp72 * tmp198 + tmp86 * tmp193))),
-        0.5 * (tmp182 - (tmp72 * tmp202 + tmp94 * tmp201 - tmp86 * tmp196))
-            + (z * ((tmp181 + tmp204) / tmp7)
-                - (tmp32 * (tmp199 - 0.5 * (tmp71 * tmp200)) - tmp42 * tmp64) / tmp27)
-            - 4.0
-                * (((tmp7
-                    * (tmp176
-                        - 2.0
-                            * ((tmp26
-                                * (tmp88 * tmp167
-                                    + 0.125
-                                        * (tmp48 * (tmp42 + (tmp207 + 2.0 * (y * tmp169)) / tmp11)))
-                                + 0.5 * (tmp32 * tmp212)) / tmp27))
-                    + 0.25 * (x * (tmp48 * tmp214))) / tmp27
-                    + 0.5 * (z * (y * tmp25 + x * tmp214))) / tmp11),
-        0.5
-            * (tmp141 * tmp193 + (tmp140 * tmp198 + tmp164 * tmp191)
-                - (tmp118 * tmp202 + tmp120 * tmp201 - tmp150 * tmp200))
-            + (z * ((tmp185 - 0.5 * (tmp139 * tmp197)) / tmp7)
-                - (tmp29 * (tmp199 + 0.5 * (tmp117 * tmp196)) - tmp216) / tmp27)
-            - 4.0
-                * (((tmp7
-                    * (tmp166 * tmp186
-                        - 2.0
-                            * ((tmp26
-                                * (tmp88 * tmp177
-                                    + 0.125
+                                    * (tmp48
+                                        * ((4.0 * (tmp7 * (tmp9 * tmp246 + tmp248) + tmp9 * tmp48)
+                                            / tmp11 - tmp244) / tmp18))) / tmp11 + x * tmp249))
+                    - 2.0 * (z * tmp175)) / tmp18),
+        0.5 * (tmp154 * tmp208 + tmp169 * tmp236)
+            + ((tmp60 - z * (tmp146 * tmp210 + tmp253)) / tmp7 + tmp171 * tmp209
+                - tmp147 * tmp198
+                - (tmp116 * tmp240
+                    + (tmp39 * ((tmp233 - 0.5 * (tmp131 * tmp238)) / tmp11)
+                        + tmp132 * tmp241)))
+            - 0.25
+                * ((tmp48 * (tmp33 * tmp251 + 8.0 * tmp258)
+                    + 0.5
+                        * (tmp17
+                            * (y * tmp249
+                                - (tmp227 * tmp254
+                                    + 0.5
                                         * (tmp48
-                                            * (tmp188 + (tmp209 + 2.0 * (y * tmp179)) / tmp11)))
-                                + 0.5 * (tmp29 * tmp212)) / tmp27))
-                    + 0.125 * (tmp48 * (tmp26 + 2.0 * (y * tmp214)))) / tmp27
-                    + 0.25 * (z * tmp215)) / tmp11),
-        0.5
-            * (tmp136 * tmp164 + tmp137 * tmp141
-                - (tmp104 * tmp229 - tmp83 * tmp225 - tmp92 * tmp227 - tmp106 * tmp230))
-            - (tmp222 + tmp64 * tmp140),
-        0.5
-            * (tmp141 * tmp146 + (tmp140 * tmp149 + tmp98 * tmp164)
-                - (tmp94 * tmp229 + (tmp72 * tmp230 + tmp86 * tmp227)))
-            + ((tmp25 - z * (tmp239 + 0.5 * (tmp139 * tmp147))) / tmp7
-                - tmp32 * ((tmp222 - 0.5 * (tmp71 * tmp225)) / tmp27))
-            - 2.0
-                * ((0.25
-                    * (tmp26
-                        * ((tmp97 * tmp221
-                            - tmp48
-                                * ((2.0
-                                    * ((tmp32 * tmp48
-                                        + 2.0 * (tmp7 * (tmp232 + 2.0 * (tmp32 * tmp234)))) / tmp27)
-                                    - tmp231) / tmp11)) / tmp27 + 2.0 * (x * tmp235)))
-                    + 0.5 * (tmp48 * (tmp25 * tmp236 - 2.0 * tmp237)) - z * tmp170)
-                    / tmp11),
-        0.5
-            * (tmp140 * tmp202 + tmp164 * tmp200 - tmp141 * tmp196
-                - (tmp118 * tmp230 + tmp120 * tmp229 - tmp150 * tmp225))
-            + ((tmp33 - z * (tmp244 + 0.5 * (tmp139 * tmp201))) / tmp7
-                - tmp29 * ((tmp222 - 0.5 * (tmp117 * tmp227)) / tmp27))
-            - 2.0
-                * ((0.25
-                    * (tmp26
-                        * (2.0 * (y * tmp235)
-                            - (tmp48
-                                * ((2.0
-                                    * ((tmp29 * tmp48
-                                        + 2.0 * (tmp7 * (tmp242 + 2.0 * (tmp29 * tmp234)))) / tmp27)
-                                    - tmp241) / tmp11) + 2.0 * (tmp195 * tmp221)) / tmp27))
-                    + 0.5 * (tmp48 * (tmp33 * tmp236 + 4.0 * tmp243)) - tmp64 * tmp240)
-                    / tmp11),
-        (tmp26
-            * (0.5 * (tmp29 * tmp262 + tmp32 * (tmp263 - tmp264))
-                + (tmp75 * tmp188 + tmp41 * (tmp42 - tmp41) - tmp42 * tmp42
-                    + 4.0
-                        * (tmp9
-                            * ((tmp29
-                                * (tmp29 - y * (tmp159 + 2.0 * tmp75)
+                                            * ((4.0 * (tmp7 * (tmp39 * tmp246 + tmp256) + tmp39 * tmp48)
+                                                / tmp11 - tmp255) / tmp18))) / tmp11))
+                    - 2.0 * (tmp55 * tmp257)) / tmp18),
+        tmp122 * tmp274
+            + (tmp36 * tmp273
+                + ((tmp9 * (tmp218 + tmp33 * (tmp194 + tmp213) - 0.5 * tmp220)
+                    + (tmp17
+                        * (tmp25
+                            * ((tmp39
+                                * (tmp39 - y * (tmp164 + 2.0 * tmp41)
                                     + 2.0
                                         * (x
-                                            * (0.5
-                                                * ((tmp256
-                                                    + 6.0
-                                                        * (tmp7
-                                                            * (x * (tmp29 * tmp255) - 2.0 * (y * (tmp32 * tmp255)))))
-                                                    / tmp11) + tmp257)))
-                                - 2.0
-                                    * (tmp32
-                                        * (tmp258
+                                            * (tmp162
+                                                + (tmp7
+                                                    * (x * (tmp39 * tmp266) - 2.0 * (y * (tmp9 * tmp266)))
+                                                    * 0.75 + 0.5 * tmp267) / tmp18)))
+                                - tmp9
+                                    * (2.0
+                                        * (tmp268
                                             + y
-                                                * (tmp208
-                                                    - 0.5
-                                                        * (tmp32
-                                                            * ((tmp183 + 6.0 * (y * (tmp7 * tmp255))) / tmp11)))
-                                            - 0.5 * tmp32))) / tmp27 / tmp11))))
-            + 2.0
-                * (tmp29
-                    * (tmp152
-                        - tmp25 * (tmp257 + 8.0 * (tmp9 * (tmp265 / tmp27 / tmp11)))
-                        + 0.5
-                            * (tmp32 * (tmp108 + tmp204 - tmp33 * tmp76 / tmp27 * 16.0)
-                                - tmp151))
-                    + tmp32 * (tmp203 + tmp33 * (tmp190 + tmp208) - 0.5 * tmp205)))
-            / tmp49
-            + 0.5
-                * (tmp129 * tmp253
-                    + (tmp119 * tmp251 + (tmp130 * tmp246 + tmp90 * tmp249))
-                    - (tmp197 * tmp254
-                        + (tmp193 * tmp252 + (tmp198 * tmp248 + tmp191 * tmp250)))),
-        0.5
-            * (tmp119 * tmp269 + (tmp130 * tmp267 + tmp90 * tmp268) - tmp129 * tmp270
-                - (tmp201 * tmp254 + (tmp202 * tmp248 + tmp200 * tmp250)
-                    - tmp196 * tmp252))
-            + 8.0
-                * ((((tmp7
-                    * (tmp7
-                        * (tmp177 * tmp271
-                            + 0.5
-                                * (tmp26
-                                    * ((x
-                                        * (tmp276 - tmp123
-                                            - 6.0
-                                                * (tmp7
-                                                    * ((tmp7
-                                                        * (z * (tmp272 - tmp273) * 0.6666666666666666 - tmp123)
-                                                        + tmp274) / tmp27 + tmp275))) + y * (tmp277 * tmp278))
-                                        / tmp11 - 0.5 * (z * (y * tmp75 + x * tmp279 - tmp29)))
-                                    - tmp32
-                                        * (x * (tmp280 - 2.0 * tmp281) + y * (tmp282 + tmp283))))
-                        - 0.25
-                            * (tmp48
-                                * ((tmp26 * tmp284
-                                    + 2.0
-                                        * (tmp32 * (tmp44 + 0.5 * (tmp26 * (tmp208 - tmp285)))))
-                                    / tmp27)))
-                    + 0.125
-                        * (tmp48
-                            * (tmp153 + x * tmp211
-                                + 0.5
-                                    * (tmp26
-                                        * (x * (tmp208 - (2.0 * tmp207 - tmp154) / tmp11)
-                                            + (tmp29 + tmp160)))))) / tmp27
-                    + 0.125
-                        * (z
-                            * (tmp226
-                                - 2.0
-                                    * (x
-                                        * (tmp34 - 2.0 * tmp30 - 0.5 * (tmp26 * (tmp257 + tmp286)))
-                                        + y * (tmp73 + tmp287))))) / tmp11
-                    + 0.125
-                        * (z
-                            * ((tmp25 * tmp279 + (tmp152 + tmp32 * tmp204) - tmp151
-                                + 0.5 * (tmp26 * tmp262)) / tmp7)
-                            + (tmp32 * (tmp288 - tmp64 * tmp208 - tmp289)
-                                - tmp64 * tmp284) / tmp27)) / tmp27),
-        0.5
-            * (tmp197 * tmp270 + (tmp193 * tmp269 + (tmp198 * tmp267 + tmp191 * tmp268))
-                - (tmp202 * tmp246 + tmp200 * tmp249 - tmp196 * tmp251
-                    - tmp201 * tmp253))
-            - 8.0
-                * ((((tmp7
-                    * (tmp7
-                        * (tmp167 * tmp290
-                            - tmp29
-                                * (x * (tmp281 + 0.5 * tmp280)
-                                    + 0.5 * (y * (tmp282 - tmp283)))
-                            + 0.5
-                                * (tmp26
-                                    * ((x * (tmp278 * tmp291)
-                                        - y
-                                            * (tmp276
-                                                + (tmp123
-                                                    + 6.0
-                                                        * (tmp7
-                                                            * ((tmp7
-                                                                * (0.6666666666666666 * (z * (tmp272 + tmp273)) - tmp123)
-                                                                - tmp274) / tmp27 - tmp275))))) / tmp11
-                                        + 0.5 * (z * (tmp32 - tmp258 + 2.0 * (y * tmp292))))))
-                        - 0.25
-                            * (tmp48
-                                * ((tmp26 * tmp189
-                                    - 2.0
-                                        * (tmp29
-                                            * (tmp30 + tmp26 * (tmp157 - 0.5 * tmp285) - tmp34)))
-                                    / tmp27)))
-                    + 0.125
-                        * (tmp48
-                            * (tmp206
-                                + 0.5
-                                    * (tmp26
-                                        * (tmp32 + tmp210
-                                            - 2.0 * (y * (tmp157 - (0.5 * tmp207 - tmp154) / tmp11))))
-                                - 2.0 * (y * tmp161)))) / tmp27
-                    + 0.125
-                        * (z
-                            * (tmp223
-                                + 4.0
-                                    * (y
-                                        * (tmp34
-                                            - 0.5 * (tmp30 + tmp26 * (0.5 * (tmp208 + tmp286)))))
-                                - 2.0 * (x * (tmp80 + tmp293))))) / tmp11
-                    - 0.125
-                        * (z
-                            * ((2.0 * (tmp33 * tmp292)
-                                + (tmp205 - (tmp203 + tmp29 * tmp108)
-                                    + 0.5 * (tmp26 * (tmp264 - tmp263)))) / tmp7)
-                            + (tmp64 * tmp189
-                                + tmp29 * (tmp288 - tmp289 - 2.0 * (tmp64 * tmp157)))
-                                / tmp27)) / tmp27),
-        0.5
-            * (tmp147 * tmp270 + (tmp146 * tmp269 + (tmp149 * tmp267 + tmp98 * tmp268))
-                - (tmp229 * tmp254
-                    + (tmp227 * tmp252 + (tmp230 * tmp248 + tmp225 * tmp250))))
-            - (tmp222 * tmp277 / tmp27
-                + 2.0
-                    * ((2.0
-                        * (tmp32
-                            * (z * (0.5 * (tmp25 * tmp305) - x * tmp304)
-                                - tmp48 * tmp237)) - tmp271 * tmp294
-                        - 0.5
-                            * (tmp26
-                                * ((x
-                                    * (tmp48 * ((tmp32 * tmp297 - tmp232) / tmp27)
-                                        - z
-                                            * (2.0 * (tmp48 * (x - (tmp32 + tmp261) / tmp7))
-                                                + (tmp295
-                                                    + 4.0
-                                                        * (tmp7
-                                                            * (tmp167
-                                                                - tmp7
-                                                                    * (x * z - (tmp232 + 0.5 * (tmp32 * tmp296)) / tmp27))))))
-                                    + 0.5
-                                        * (tmp32
-                                            * (tmp48
-                                                * (2.0 * ((2.0 * (tmp32 * tmp300) - tmp298) / tmp27)
-                                                    - tmp18 * tmp236)))) / tmp11
-                                    + 0.5 * (z * (tmp48 * (tmp303 - 2.0 * (tmp75 * tmp224))))
-                                    - 2.0 * (tmp32 * (x * tmp302 - tmp32 * tmp301))))) / tmp11
-                        - (tmp287
-                            + (tmp73
-                                + z
-                                    * (0.25
-                                        * (tmp26 * ((tmp48 + 4.0 * (tmp0 * tmp307)) / tmp11))
-                                        + 0.5 * (tmp32 * (tmp135 - tmp239)) - tmp175))) / tmp7))
-                / tmp27
-            - 4.0
-                * (tmp2
-                    * (tmp26 * (tmp22 * tmp22)
-                        + 0.25 * ((tmp23 / tmp7 - 2.0 * (tmp174 / tmp11)) / tmp7))),
-        0.5
-            * (tmp201 * tmp270 + (tmp202 * tmp267 + tmp200 * tmp268) - tmp196 * tmp269
-                - (tmp227 * tmp251 + (tmp230 * tmp246 + tmp225 * tmp249)
-                    - tmp229 * tmp253))
-            - (tmp121 * tmp222
-                + (tmp26
-                    * (0.5 * (z * (tmp48 * (tmp127 / tmp8)))
-                        + (2.0
-                            * ((0.25 * (tmp124 * tmp221)
-                                + (tmp7 * (tmp125 - tmp121 * tmp221)
-                                    + 0.5 * (z * (tmp48 * tmp127)))) / tmp27)
-                            + (tmp124
-                                + 8.0
-                                    * ((0.125
-                                        * (z
-                                            * (tmp32 * tmp241
-                                                + 2.0
+                                                * (tmp213
+                                                    - 0.125
+                                                        * (tmp9
+                                                            * ((4.0 * tmp204 + 6.0 * (y * (tmp7 * tmp266))) / tmp18))))
+                                        - tmp9)) / tmp11 / tmp18)
+                            + (tmp37 * (tmp23 - tmp37)
+                                + (tmp41 * tmp192 + tmp39 * tmp264)) - tmp9 * tmp265
+                            - tmp23 * tmp23)
+                        + tmp39
+                            * (2.0
+                                * (tmp9
+                                    * (0.0625 * (tmp130 + tmp219) - tmp33 * tmp42 / tmp11))
+                                + (tmp168
+                                    - tmp44
+                                        * (2.0 * (tmp161 + tmp25 * (tmp269 / tmp11 / tmp18))))
+                                - 0.5 * tmp167))) / tmp12 + tmp120 * tmp271))
+            - (tmp202 * tmp275 - tmp128 * tmp276)
+            - 0.5 * (tmp195 * tmp261 + tmp199 * tmp262) - 2.0 * (tmp203 * tmp272),
+        tmp122 * tmp300
+            + (tmp36 * tmp299
+                + ((z
+                    * ((0.5 * (tmp168 - tmp167)
+                        + (tmp17 * tmp264 + tmp44 * (tmp160 - tmp37)
+                            + 0.125 * (tmp9 * tmp219))) / tmp7)
+                    + (tmp9 * (tmp277 - (tmp278 + tmp55 * tmp213)) - tmp55 * tmp279)
+                        / tmp11
+                    + 2.0
+                        * (((tmp7
+                            * (tmp7
+                                * (tmp17
+                                    * (0.125
+                                        * ((x
+                                            * (tmp285 - tmp125
+                                                - 6.0
                                                     * (tmp7
-                                                        * (tmp96 * tmp241
-                                                            + 2.0 * (x * (z * (tmp29 + 2.0 * (tmp7 * tmp195))))))))
-                                        - tmp48
-                                            * ((tmp7
-                                                * ((tmp29 * (x * tmp308 + tmp32 * tmp299 * 1.5)
-                                                    + y * (tmp32 * tmp308)) / tmp27
-                                                    - 0.25 * (z * (tmp36 - x * (tmp29 - 2.0 * tmp28))))
-                                                + 0.125
-                                                    * (tmp29 * (2.0 * (tmp48 / tmp65) - tmp298 - 0.5 * tmp231))
-                                                - y * (tmp295 + 2.0 * tmp232) * 0.0625) / tmp27
-                                                - 0.25
-                                                    * (z
-                                                        * (tmp309 - (tmp35 - 0.25 * (tmp18 * tmp310)) / tmp7))))
-                                        / tmp11))))
-                    - z
-                        * (2.0 * (tmp64 * (x * (tmp29 * tmp101) + y * (tmp32 * tmp101)))
-                            - tmp48
-                                * ((tmp25 * tmp310 + tmp33 * (tmp32 / tmp7 - x)) / tmp7
-                                    + 2.0 * (tmp128 / tmp27)))
-                    - 2.0 * (tmp48 * (tmp64 * ((tmp36 + tmp29 * tmp168) / tmp27))))
-                    / tmp11
-                - (tmp128
-                    + z
-                        * (tmp288 - tmp32 * tmp244 - tmp64 * tmp127
-                            + 0.5
-                                * (tmp26 * (4.0 * (x * (y * (tmp7 * (tmp306 / tmp107)))))))
-                    + 0.5 * (tmp26 * tmp127)) / tmp7) / tmp27
-            - 4.0
-                * (tmp2
-                    * (tmp26 * tmp309 / tmp107
-                        + 0.25 * ((tmp108 / tmp7 - 4.0 * (tmp180 / tmp11)) / tmp7))),
-        0.5
-            * (tmp201 * (0.5 * tmp201 - tmp93 * tmp311)
-                + (tmp196 * (tmp84 * tmp311 + 0.5 * tmp196)
-                    + (tmp202 * (tmp26 * tmp311 - 0.5 * tmp202)
-                        + tmp200 * (0.5 * tmp200 - tmp82 * tmp311)))
-                - (tmp229 * (0.5 * tmp197 - tmp93 * tmp312)
-                    + (tmp227 * (0.5 * tmp193 - tmp84 * tmp312)
-                        + (tmp230 * (tmp26 * tmp312 - 0.5 * tmp198)
-                            + tmp225 * (0.5 * tmp191 - tmp82 * tmp312)))))
-            - (tmp222 * tmp291 / tmp27
-                + 2.0
-                    * ((2.0
-                        * (tmp29
-                            * (z * (0.5 * (tmp33 * tmp305) - y * tmp304)
-                                + 2.0 * (tmp48 * tmp243))) - tmp290 * tmp294
-                        - 0.5
-                            * (tmp26
-                                * ((y
-                                    * (tmp48 * ((tmp29 * tmp297 - tmp242) / tmp27)
-                                        - z
-                                            * (2.0 * (tmp48 * (y - (tmp29 + tmp259) / tmp7))
-                                                + (tmp29 * tmp217
-                                                    + 4.0
-                                                        * (tmp7
-                                                            * (tmp177
-                                                                - tmp7
-                                                                    * (tmp240 - (tmp242 + 0.5 * (tmp29 * tmp296)) / tmp27))))))
+                                                        * ((tmp7
+                                                            * (0.6666666666666666 * (z * (tmp281 - tmp282)) - tmp125)
+                                                            + tmp283) / tmp11 + tmp284))) + y * (tmp286 * tmp287))
+                                            / tmp18)
+                                        - 0.25 * (z * (y * tmp41 + x * (tmp23 - tmp280) - tmp39)))
                                     + 0.5
-                                        * (tmp29
-                                            * (tmp48
-                                                * (2.0 * ((2.0 * (tmp29 * tmp300) - z * tmp183) / tmp27)
-                                                    - tmp183 * tmp236)))) / tmp11
-                                    + 0.5 * (z * (tmp48 * (tmp303 - 2.0 * (tmp188 * tmp224))))
-                                    - 2.0 * (tmp29 * (y * tmp302 - tmp29 * tmp301))))) / tmp11
-                        - (tmp293
-                            + (tmp80
+                                        * (tmp183 * tmp292
+                                            - tmp9
+                                                * (x * (0.5 * tmp289 - 2.0 * tmp288)
+                                                    + y * (2.0 * tmp290 + 0.5 * tmp291))))
+                                - 0.5
+                                    * (tmp48
+                                        * ((tmp17 * tmp279
+                                            + tmp9 * (tmp77 + tmp17 * (tmp213 - tmp293) - tmp34))
+                                            / tmp11)))
+                            + 0.25
+                                * (tmp48
+                                    * (x * tmp216
+                                        + 0.5
+                                            * (tmp166
+                                                + tmp17
+                                                    * (x * (tmp213 - (2.0 * tmp211 - tmp158) / tmp18)
+                                                        + (tmp39 + tmp165)))))) / tmp11
+                            + 0.125
+                                * (z
+                                    * (tmp237
+                                        - (x * (tmp34 - tmp17 * (tmp162 + tmp294) - 2.0 * tmp77)
+                                            + y * tmp295)))) / tmp18)) / tmp11 + tmp120 * tmp298))
+            - (tmp210 * tmp262 + (tmp209 * tmp261 + tmp128 * tmp301) - tmp198 * tmp275)
+            - 0.5 * (tmp208 * tmp272),
+        2.0 * (tmp203 * tmp298)
+            + (0.5 * (tmp195 * tmp299 + tmp199 * tmp301 - tmp208 * tmp271)
+                + (tmp202 * tmp300
+                    - ((2.0
+                        * (((tmp7
+                            * (tmp7
+                                * (tmp17
+                                    * (0.25 * (z * (tmp9 + y * (tmp212 - tmp37) - tmp268))
+                                        + 0.125
+                                            * ((x * (tmp287 * tmp302)
+                                                - y
+                                                    * (tmp285
+                                                        + (tmp125
+                                                            + 6.0
+                                                                * (tmp7
+                                                                    * ((tmp7
+                                                                        * (0.6666666666666666 * (z * (tmp281 + tmp282)) - tmp125)
+                                                                        - tmp283) / tmp11 - tmp284))))) / tmp18))
+                                    - tmp39
+                                        * (x * (tmp288 + 0.25 * tmp289)
+                                            + y * (0.25 * tmp291 - tmp290)) + 0.5 * (tmp172 * tmp303))
+                                - 0.5
+                                    * (tmp48
+                                        * ((tmp17 * tmp193
+                                            - tmp39 * (tmp77 + tmp17 * (tmp162 - tmp293) - tmp34))
+                                            / tmp11)))
+                            + tmp48
+                                * (0.125
+                                    * (tmp217
+                                        + tmp17
+                                            * (tmp9 + tmp215
+                                                - y * (tmp162 - (tmp211 - 2.0 * tmp158) / tmp18)))
+                                    - y * (0.25 * tmp77 - tmp34 * 0.125))) / tmp11
+                            + 0.125
+                                * (z
+                                    * (tmp234
+                                        + y * (2.0 * tmp34 - (tmp77 + tmp17 * (tmp213 + tmp294)))
+                                        - x * tmp304))) / tmp18)
+                        - (z
+                            * ((tmp17 * tmp265 + tmp33 * (tmp23 - tmp221)
+                                + 0.5 * (tmp220 - tmp218) - 0.125 * (tmp39 * tmp130))
+                                / tmp7)
+                            + (tmp39 * (tmp277 - (tmp278 + tmp55 * (tmp280 - tmp23)))
+                                + tmp55 * tmp193) / tmp11)) / tmp11 + tmp209 * tmp273
+                        - tmp198 * tmp274 - tmp210 * tmp276))),
+        0.5 * (tmp142 * tmp298 - (tmp236 * tmp261 + tmp238 * tmp275))
+            + (tmp153 * tmp301 + (tmp86 * tmp299 + tmp152 * tmp300)
+                - (tmp240 * tmp262
+                    + (tmp241 * tmp272
+                        + ((tmp233 * tmp286 / tmp11
+                            + (tmp9
+                                * (z * (0.5 * (tmp44 * tmp316) - x * tmp315)
+                                    - 2.0 * (tmp48 * tmp250))
+                                - 0.5
+                                    * (tmp17
+                                        * (0.125
+                                            * ((x
+                                                * (2.0 * (tmp48 * ((tmp9 * tmp311 - tmp248) / tmp11))
+                                                    - z
+                                                        * (tmp309
+                                                            + 4.0
+                                                                * (tmp7
+                                                                    * (tmp172
+                                                                        - tmp7 * (x * z - (tmp248 + 0.5 * (tmp9 * tmp310)) / tmp11))
+                                                                    + tmp48 * (x - (tmp9 + tmp103) / tmp7))))
+                                                + tmp9
+                                                    * (tmp48
+                                                        * ((4.0 * (tmp9 * tmp312) - 8.0 * tmp313) / tmp11
+                                                            - 4.0 * (tmp103 * tmp251)))) / tmp18)
+                                            + 0.5 * (z * (tmp48 * (tmp314 - 2.0 * (tmp41 * tmp235))))
+                                            - tmp9 * (x * tmp308 - tmp9 * tmp307)) + tmp292 * tmp317))
+                                / tmp18
+                            - (tmp295
                                 + z
-                                    * (0.25
-                                        * (tmp26 * ((tmp48 + 4.0 * (tmp1 * tmp307)) / tmp11))
-                                        + 0.5 * (tmp29 * (tmp199 - tmp244)) - tmp216))) / tmp7))
-                / tmp27
-            - 4.0
-                * (tmp2
-                    * (tmp26 * (tmp87 * tmp87)
-                        + 0.25 * ((tmp185 / tmp7 - 2.0 * (tmp215 / tmp11)) / tmp7))),
+                                    * (tmp9 * (tmp140 - tmp243)
+                                        + 0.125 * (tmp17 * ((tmp137 + tmp0 * tmp306) / tmp18))
+                                        - 2.0 * tmp170)) / tmp7) / tmp11
+                            + tmp2
+                                * (0.5 * (tmp105 / tmp7 - tmp181 / tmp18) / tmp7
+                                    + 0.25 * (tmp17 * (tmp19 * tmp19))))))),
+        0.5 * (tmp208 * tmp298 - (tmp236 * tmp273 + tmp238 * tmp274))
+            + (tmp209 * tmp299 + tmp210 * tmp301 - tmp198 * tmp300
+                - (tmp241 * tmp271
+                    + ((tmp124 * tmp233
+                        + (0.25
+                            * (tmp17
+                                * (z * (tmp48 * (tmp118 / tmp10))
+                                    + (tmp117
+                                        + (0.25
+                                            * (z
+                                                * (tmp9 * tmp255
+                                                    + 2.0
+                                                        * (tmp7
+                                                            * (tmp84 * tmp255
+                                                                + 2.0 * (x * (z * (tmp39 + tmp7 * tmp254)))))))
+                                            - tmp48
+                                                * (4.0
+                                                    * ((tmp7
+                                                        * ((tmp39
+                                                            * (x * tmp318 + tmp9 * (0.25 * tmp229 - 3.0 * tmp245))
+                                                            + y * (tmp9 * tmp318)) / tmp11
+                                                            - 0.25 * (z * (tmp74 - x * (tmp39 - 2.0 * tmp38))))
+                                                        + tmp39 * (0.5 * (tmp48 / tmp24 - tmp313) - 0.0625 * tmp244)
+                                                        - 0.0625 * (y * (tmp309 + 4.0 * tmp247))) / tmp11)
+                                                    - z * (tmp319 - (tmp73 - tmp103 * tmp320) / tmp7))) / tmp18)
+                                    + 2.0
+                                        * ((tmp7 * (tmp123 - tmp124 * tmp227) + z * (tmp48 * tmp118)
+                                            + 0.25 * (tmp117 * tmp227)) / tmp11)))
+                            - (z
+                                * (0.5
+                                    * (tmp55 * (x * (tmp39 * tmp89) + y * (tmp9 * tmp89))
+                                        - tmp48
+                                            * (0.5 * (tmp44 * tmp320 + tmp33 * (tmp9 / tmp7 - x)) / tmp7
+                                                + tmp119 / tmp11)))
+                                + tmp48 * (tmp55 * ((tmp74 + tmp39 * tmp173) / tmp11))))
+                            / tmp18
+                        - (z
+                            * (tmp277 - tmp55 * tmp118
+                                + 0.125 * (tmp17 * (x * (y * (tmp7 * (tmp305 / tmp129)))))
+                                - 1.5 * (tmp9 * tmp252)) + 0.5 * (tmp119 + tmp17 * tmp118))
+                            / tmp7) / tmp11
+                        + tmp2
+                            * ((0.125 * (tmp130 / tmp7)
+                                - (y * tmp187 + 0.5 * tmp188) / tmp18) / tmp7
+                                + 0.25 * (tmp17 * tmp319 / tmp129))) - tmp240 * tmp276)),
+        0.5
+            * (tmp208 * (tmp17 * tmp322 - tmp321)
+                - (tmp236 * (0.5 * tmp195 - tmp93 * tmp324)
+                    + tmp238 * (tmp202 - tmp59 * tmp324)))
+            + (tmp210 * (tmp210 - tmp81 * tmp322)
+                + (tmp209 * (tmp209 - tmp93 * tmp322)
+                    + tmp198 * (tmp198 + tmp59 * tmp322))
+                - (tmp240 * (0.5 * tmp199 - tmp81 * tmp324)
+                    + (tmp241 * (tmp17 * tmp324 - tmp323)
+                        + ((tmp233 * tmp302 / tmp11
+                            + (tmp39
+                                * (z * (0.5 * (tmp33 * tmp316) - y * tmp315)
+                                    + 4.0 * (tmp48 * tmp258))
+                                - 0.5
+                                    * (tmp17
+                                        * (0.125
+                                            * ((y
+                                                * (2.0 * (tmp48 * ((tmp39 * tmp311 - tmp256) / tmp11))
+                                                    - z
+                                                        * (tmp39 * tmp229
+                                                            + 4.0
+                                                                * (tmp7
+                                                                    * (tmp183
+                                                                        - tmp7
+                                                                            * (tmp257 - (tmp256 + 0.5 * (tmp39 * tmp310)) / tmp11))
+                                                                    + tmp48 * (y - (tmp39 + tmp204) / tmp7))))
+                                                + tmp39
+                                                    * (tmp48
+                                                        * ((4.0 * (tmp39 * tmp312) - 8.0 * (z * tmp204)) / tmp11
+                                                            - 4.0 * (tmp204 * tmp251)))) / tmp18)
+                                            + 0.5 * (z * (tmp48 * (tmp314 - 2.0 * (tmp192 * tmp235))))
+                                            - tmp39 * (y * tmp308 - tmp39 * tmp307)) + tmp303 * tmp317))
+                                / tmp18
+                            - (tmp304
+                                + z
+                                    * (tmp39 * (tmp207 - tmp253)
+                                        + 0.125 * (tmp17 * ((tmp137 + tmp1 * tmp306) / tmp18))
+                                        - 2.0 * tmp225)) / tmp7) / tmp11
+                            + tmp2
+                                * (0.5 * (tmp206 / tmp7 - tmp226 / tmp18) / tmp7
+                                    + 0.25 * (tmp17 * (tmp26 * tmp26))))))),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2508 operations (plus 15 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2452 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -1576,905 +1515,868 @@ pub fn geodesic_deviation(
     let [k0, k1, k2, k3] = *k;
     let [j0, j1, j2, j3] = *j;
     let [t, x, y, z] = *x;
-    let tmp0 = a * a;
-    let tmp1 = x * x;
-    let tmp2 = y * y;
-    let tmp3 = z * z;
-    let tmp4 = tmp3 + (tmp1 + tmp2) - tmp0;
-    let tmp5 = tmp0 * tmp3;
+    let tmp0 = x * x;
+    let tmp1 = y * y;
+    let tmp2 = z * z;
+    let tmp3 = a * a;
+    let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
+    let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp0 + tmp8;
-    let tmp10 = tmp7 * tmp8;
-    let tmp11 = tmp5 + tmp8 * tmp8;
-    let tmp12 = tmp7 * (tmp8 - tmp6) * 4.0;
-    let tmp13 = tmp7 * M;
-    let tmp14 = tmp13 * 2.0 - Q * Q;
-    let tmp15 = tmp14 / tmp11;
-    let tmp16 = tmp10 * tmp15;
-    let tmp17 = 2.0 * tmp16;
-    let tmp18 = M - tmp17;
-    let tmp19 = tmp10 * ((tmp14 + tmp7 * tmp18) / tmp12 / tmp11);
-    let tmp20 = 2.0 * (x * tmp19);
-    let tmp21 = x * tmp7;
-    let tmp22 = tmp21 + a * y;
-    let tmp23 = tmp20 * tmp22;
-    let tmp24 = tmp8 * tmp15;
-    let tmp25 = tmp1 / tmp12;
-    let tmp26 = tmp7 * (2.0 * (tmp7 * tmp25) + 1.0);
-    let tmp27 = tmp9 / tmp22;
-    let tmp28 = x / tmp12;
-    let tmp29 = tmp10 * tmp28;
-    let tmp30 = 1.0 / (tmp27 / tmp29);
-    let tmp31 = tmp24 * (tmp26 - 4.0 * tmp30);
-    let tmp32 = 4.0 * ((tmp23 + 0.5 * tmp31) / tmp9);
-    let tmp33 = 2.0 * (y * tmp19);
-    let tmp34 = y * tmp7;
-    let tmp35 = tmp34 - a * x;
-    let tmp36 = tmp20 * tmp35;
-    let tmp37 = tmp22 * tmp33;
-    let tmp38 = x * tmp35;
-    let tmp39 = y * tmp22;
-    let tmp40 = tmp38 - tmp39;
-    let tmp41 = y * tmp8;
-    let tmp42 = tmp28 * tmp41;
-    let tmp43 = 2.0 * tmp42;
-    let tmp44 = tmp43 - a;
-    let tmp45 = a + tmp43;
-    let tmp46 = tmp44 - tmp45;
-    let tmp47 = tmp36 - tmp37;
-    let tmp48 = 2.0
-        * ((tmp47 + 0.5 * (tmp24 * (tmp46 - 4.0 * (tmp10 * (tmp40 / tmp9 / tmp12)))))
-            / tmp9);
-    let tmp49 = 2.0 * (z * tmp9);
-    let tmp50 = tmp9 * tmp9;
-    let tmp51 = tmp7 / tmp50;
-    let tmp52 = tmp49 * tmp51;
-    let tmp53 = tmp35 * tmp52;
-    let tmp54 = tmp49 / tmp9;
-    let tmp55 = 0.5 * tmp54;
-    let tmp56 = z + tmp55;
-    let tmp57 = tmp24 * ((y * tmp56 - tmp53) / tmp12);
-    let tmp58 = z / tmp7;
-    let tmp59 = tmp33 * tmp58;
-    let tmp60 = tmp12 / tmp49;
-    let tmp61 = tmp14 / tmp60;
-    let tmp62 = M / tmp60;
-    let tmp63 = 2.0 * (tmp0 * z) + 4.0 * (tmp10 / tmp60);
-    let tmp64 = tmp15 * tmp63;
-    let tmp65 = tmp7 * ((tmp7 * (0.5 * tmp64 - tmp62) - tmp61) / tmp11);
-    let tmp66 = tmp9 / tmp35;
-    let tmp67 = tmp65 / tmp66;
-    let tmp68 = tmp59 + tmp67;
-    let tmp69 = 2.0 * (tmp68 - tmp57);
-    let tmp70 = 0.5 * (tmp58 * tmp69 - tmp48 / tmp27) - tmp33;
-    let tmp71 = tmp24 * tmp70;
-    let tmp72 = tmp71 - tmp33;
-    let tmp73 = tmp48 / tmp66;
-    let tmp74 = tmp22 * tmp52;
-    let tmp75 = tmp24 * ((x * tmp56 - tmp74) / tmp12);
-    let tmp76 = tmp20 * tmp58;
-    let tmp77 = tmp65 / tmp27;
-    let tmp78 = tmp76 + tmp77;
-    let tmp79 = 2.0 * (tmp78 - tmp75);
-    let tmp80 = 0.5 * (tmp73 + tmp58 * tmp79) - tmp20;
-    let tmp81 = tmp24 * tmp80;
-    let tmp82 = tmp81 - tmp20;
-    let tmp83 = tmp38 + tmp39;
-    let tmp84 = tmp44 + tmp45;
-    let tmp85 = tmp36 + tmp37;
-    let tmp86 = 2.0
-        * ((tmp85 + 0.5 * (tmp24 * (tmp84 - 4.0 * (tmp10 * (tmp83 / tmp9 / tmp12)))))
-            / tmp9);
-    let tmp87 = 2.0 * (tmp22 * ((tmp23 + tmp31) / tmp50));
-    let tmp88 = tmp24 / tmp27;
-    let tmp89 = 0.5 * tmp48;
-    let tmp90 = tmp70 * tmp88 + tmp89;
-    let tmp91 = tmp24 / tmp66;
-    let tmp92 = tmp89 - tmp80 * tmp91;
-    let tmp93 = 2.0
-        * (tmp35 * ((tmp36 - 4.0 * (tmp24 * (tmp29 / tmp66 - 0.25 * tmp44))) / tmp50));
-    let tmp94 = tmp22 * tmp65;
-    let tmp95 = tmp7 / tmp27;
-    let tmp96 = x - 2.0 * tmp95;
-    let tmp97 = 2.0 * (tmp22 * ((tmp24 * (tmp49 * (tmp96 / tmp12)) - tmp94) / tmp50));
-    let tmp98 = tmp8 / tmp9;
-    let tmp99 = 2.0 * tmp98;
-    let tmp100 = 1.0 + tmp99;
-    let tmp101 = tmp100 / tmp12;
-    let tmp102 = 4.0
-        * (z
-            * ((tmp23 / tmp7
-                + 0.5 * (tmp24 * (tmp26 / tmp7 - 2.0 * (x * (tmp22 * tmp101))))) / tmp9))
-        - tmp97;
-    let tmp103 = tmp24 * tmp58;
-    let tmp104 = 0.5 * tmp69 - tmp70 * tmp103;
-    let tmp105 = 0.5 * tmp79 - tmp80 * tmp103;
-    let tmp106 = tmp35 / tmp27;
-    let tmp107 = tmp65 * tmp106;
-    let tmp108 = tmp49 * tmp106;
-    let tmp109 = tmp7 * tmp83;
-    let tmp110 = 0.25 * (tmp49 * tmp83);
-    let tmp111 = 2.0
-        * ((2.0
-            * (tmp24
-                * (((tmp7 * (z * tmp109 - tmp108) + tmp110) / tmp9 + 0.5 * (z * tmp83))
-                    / tmp12 - 0.25 * (z * (tmp84 / tmp7))))
-            - (tmp107 + z * (tmp85 / tmp7))) / tmp9);
-    let tmp112 = tmp14
+    let tmp8 = x * tmp7;
+    let tmp9 = tmp8 + y * a;
+    let tmp10 = tmp7 * tmp7;
+    let tmp11 = tmp3 + tmp10;
+    let tmp12 = tmp11 * tmp11;
+    let tmp13 = tmp5 + tmp10 * tmp10;
+    let tmp14 = tmp7 * tmp10;
+    let tmp15 = tmp7 * (tmp10 - tmp6);
+    let tmp16 = z * tmp11;
+    let tmp17 = tmp15 / tmp16;
+    let tmp18 = (z * tmp3 + tmp14 / tmp17) * 2.0;
+    let tmp19 = tmp7 * M;
+    let tmp20 = 2.0 * tmp19 - Q * Q;
+    let tmp21 = tmp20 / tmp13;
+    let tmp22 = tmp18 * tmp21;
+    let tmp23 = M / tmp17;
+    let tmp24 = tmp20 / tmp17;
+    let tmp25 = 0.5 * tmp24;
+    let tmp26 = tmp7 * ((tmp7 * (0.5 * (tmp22 - tmp23)) - tmp25) / tmp13);
+    let tmp27 = tmp9 * tmp26;
+    let tmp28 = tmp10 * tmp21;
+    let tmp29 = tmp11 / tmp9;
+    let tmp30 = tmp7 / tmp29;
+    let tmp31 = x - 2.0 * tmp30;
+    let tmp32 = tmp9 * ((0.5 * (tmp28 * (tmp16 * (tmp31 / tmp15))) - tmp27) / tmp12);
+    let tmp33 = tmp0 / tmp15;
+    let tmp34 = tmp7 * (0.5 * (tmp7 * tmp33) + 1.0);
+    let tmp35 = tmp10 / tmp11;
+    let tmp36 = 2.0 * tmp35;
+    let tmp37 = 1.0 + tmp36;
+    let tmp38 = tmp37 / tmp15;
+    let tmp39 = tmp14 * tmp21;
+    let tmp40 = 2.0 * tmp39;
+    let tmp41 = M - tmp40;
+    let tmp42 = tmp14 * ((tmp20 + tmp7 * tmp41) / tmp15 / tmp13);
+    let tmp43 = x * tmp42;
+    let tmp44 = tmp9 * tmp43;
+    let tmp45 = z
+        * (0.5 * (tmp28 * (tmp34 / tmp7 - 0.5 * (x * (tmp9 * tmp38))) + tmp44 / tmp7)
+            / tmp11) * 4.0 - 2.0 * tmp32;
+    let tmp46 = tmp16 / tmp11;
+    let tmp47 = z + tmp46;
+    let tmp48 = y * tmp7;
+    let tmp49 = tmp48 - x * a;
+    let tmp50 = tmp7 / tmp12;
+    let tmp51 = tmp16 * tmp50;
+    let tmp52 = 2.0 * (tmp49 * tmp51);
+    let tmp53 = tmp11 / tmp49;
+    let tmp54 = tmp26 / tmp53;
+    let tmp55 = y * tmp42;
+    let tmp56 = z / tmp7;
+    let tmp57 = tmp55 * tmp56;
+    let tmp58 = 0.5 * (tmp28 * ((y * tmp47 - tmp52) / tmp15));
+    let tmp59 = 2.0 * (tmp54 + 0.5 * tmp57);
+    let tmp60 = tmp59 - tmp58;
+    let tmp61 = x * tmp49;
+    let tmp62 = y * tmp9;
+    let tmp63 = tmp61 - tmp62;
+    let tmp64 = x / tmp15;
+    let tmp65 = y * tmp10;
+    let tmp66 = tmp64 * tmp65;
+    let tmp67 = 0.5 * tmp66;
+    let tmp68 = tmp67 - a;
+    let tmp69 = a + tmp67;
+    let tmp70 = tmp68 - tmp69;
+    let tmp71 = tmp43 * tmp49;
+    let tmp72 = tmp9 * tmp55;
+    let tmp73 = 0.5 * (tmp28 * (tmp70 - tmp14 * (tmp63 / tmp11 / tmp15)) + tmp71 - tmp72)
+        / tmp11;
+    let tmp74 = 0.5 * (tmp56 * tmp60 - tmp55) - tmp73 / tmp29;
+    let tmp75 = tmp28 * tmp56;
+    let tmp76 = 0.5 * tmp60 - tmp74 * tmp75;
+    let tmp77 = y / tmp15;
+    let tmp78 = tmp14 * tmp77;
+    let tmp79 = 1.0 / (tmp29 / tmp78);
+    let tmp80 = 0.5 * tmp72;
+    let tmp81 = tmp9 * ((tmp28 * (tmp69 - tmp79) + tmp80) / tmp12);
+    let tmp82 = tmp14 * tmp64;
+    let tmp83 = 1.0 / (tmp29 / tmp82);
+    let tmp84 = 2.0
+        * (tmp28 * (tmp9 * tmp68 + tmp49 * (tmp34 - 2.0 * tmp83)) + tmp44 * tmp49)
+        / tmp12 - 2.0 * tmp81;
+    let tmp85 = tmp49 * tmp74;
+    let tmp86 = 2.0 * (tmp9 * tmp51);
+    let tmp87 = tmp26 / tmp29;
+    let tmp88 = tmp43 * tmp56;
+    let tmp89 = 0.5 * (tmp28 * ((x * tmp47 - tmp86) / tmp15));
+    let tmp90 = 2.0 * (tmp87 + 0.5 * tmp88);
+    let tmp91 = tmp90 - tmp89;
+    let tmp92 = tmp73 / tmp53;
+    let tmp93 = tmp92 + 0.5 * (tmp56 * tmp91 - tmp43);
+    let tmp94 = tmp9 * tmp81;
+    let tmp95 = 1.0 - tmp35 * 1.3333333333333333;
+    let tmp96 = tmp7
+        * (1.0 - tmp7 * ((tmp10 - tmp4 * 0.16666666666666666) / tmp15) * 1.5);
+    let tmp97 = x * tmp96;
+    let tmp98 = tmp49 * tmp97;
+    let tmp99 = tmp7 * (x * (tmp49 * tmp95) - y * (tmp9 * tmp95)) * 1.5;
+    let tmp100 = 0.5 * tmp69;
+    let tmp101 = tmp68 - tmp100;
+    let tmp102 = 2.0 * tmp101;
+    let tmp103 = tmp9 * tmp97;
+    let tmp104 = 1.0 / (tmp15 / tmp103);
+    let tmp105 = y * (tmp34 + tmp104);
+    let tmp106 = y * tmp44;
+    let tmp107 = tmp20
         + 2.0
             * (tmp7
                 * (M
-                    - tmp10
-                        * ((tmp14 - tmp7 * (tmp16 - 0.5 * M) * 0.8888888888888888)
-                            / tmp11) * 3.0));
-    let tmp113 = tmp7
-        * (1.0 - tmp7 * ((tmp8 - tmp4 * 0.16666666666666666) / tmp12) * 6.0);
-    let tmp114 = 4.0 * (x * tmp113);
-    let tmp115 = x * tmp112 + 0.16666666666666666 * (tmp18 * tmp114);
-    let tmp116 = 2.0
-        * (tmp10
-            * ((tmp7 * (M + 6.0 * (x * (tmp115 / tmp12)) - tmp17)
-                + tmp14 * (1.0 + tmp28 * tmp114)) / tmp12 / tmp11));
-    let tmp117 = tmp35 * tmp116;
-    let tmp118 = tmp26 * tmp33;
-    let tmp119 = tmp12 * tmp12;
-    let tmp120 = 2.0
-        * (y * (tmp10 * ((tmp14 * tmp114 + 6.0 * (tmp7 * tmp115)) / tmp119 / tmp11)));
-    let tmp121 = y * tmp23;
-    let tmp122 = tmp35 * tmp114;
-    let tmp123 = 1.0 - tmp98 * 1.3333333333333333;
-    let tmp124 = 6.0 * (tmp7 * (x * (tmp35 * tmp123) - y * (tmp22 * tmp123)));
-    let tmp125 = tmp44 - 0.5 * tmp45;
-    let tmp126 = tmp22 * tmp114;
-    let tmp127 = 1.0 / (tmp12 / tmp126);
-    let tmp128 = y * (tmp26 + tmp127);
-    let tmp129 = tmp36 - 0.5 * tmp37;
-    let tmp130 = y / tmp12;
-    let tmp131 = tmp10 * tmp130;
-    let tmp132 = 1.0 / (tmp27 / tmp131);
-    let tmp133 = 2.0 * (tmp22 * ((tmp37 + tmp24 * (tmp45 - 4.0 * tmp132)) / tmp50));
-    let tmp134 = tmp22 * tmp80;
-    let tmp135 = 4.0
-        * ((tmp23 * tmp35
-            + 0.5 * (tmp24 * (tmp22 * tmp44 + tmp35 * (tmp26 - tmp30 * 8.0)))) / tmp50)
-        - tmp133;
-    let tmp136 = tmp35 * tmp70;
-    let tmp137 = (0.5 * (tmp24 * (tmp133 * tmp134 - tmp135 * tmp136))
-        + (2.0 * (tmp20 * tmp125)
-            + (tmp117 - (tmp118 + tmp22 * tmp120)
-                + 4.0
-                    * (tmp10
-                        * ((tmp121
-                            - 0.5
-                                * (tmp24
-                                    * (tmp35 - tmp128
-                                        + 2.0 * (x * (tmp125 + 0.5 * ((tmp122 + tmp124) / tmp12)))))
-                            - 2.0 * (x * tmp129)) / tmp9 / tmp12))))) / tmp9
-        + 0.5
-            * (tmp32 * tmp72 + tmp102 * tmp104 - tmp87 * tmp90
-                - (tmp82 * tmp86 + tmp92 * tmp93 - tmp105 * tmp111));
-    let tmp138 = j1 * tmp137;
-    let tmp139 = tmp33 * tmp35;
-    let tmp140 = tmp2 / tmp12;
-    let tmp141 = tmp7 * tmp140;
-    let tmp142 = tmp7 * (1.0 + 2.0 * tmp141);
-    let tmp143 = tmp24 * (1.0 / (tmp66 / tmp131) - 0.25 * tmp142);
-    let tmp144 = 4.0 * ((tmp139 - 2.0 * tmp143) / tmp9);
-    let tmp145 = 2.0 * (tmp35 * ((tmp139 - 4.0 * tmp143) / tmp50));
-    let tmp146 = tmp35 * tmp65;
-    let tmp147 = tmp7 / tmp66;
-    let tmp148 = tmp147 - y * 0.5;
-    let tmp149 = 2.0
-        * (tmp35 * ((tmp146 + 2.0 * (tmp24 * (tmp49 * (tmp148 / tmp12)))) / tmp50));
-    let tmp150 = tmp149
+                    - tmp14
+                        * ((tmp20 - tmp7 * (tmp39 - 0.5 * M) * 0.8888888888888888)
+                            / tmp13) * 3.0));
+    let tmp108 = x * tmp107 + tmp41 * tmp97 * 0.6666666666666666;
+    let tmp109 = tmp14
+        * ((tmp7 * (M + 1.5 * (x * (tmp108 / tmp15)) - tmp40)
+            + tmp20 * (1.0 + tmp64 * tmp97)) / tmp15 / tmp13);
+    let tmp110 = tmp49 * tmp109;
+    let tmp111 = tmp34 * tmp55;
+    let tmp112 = tmp15 * tmp15;
+    let tmp113 = y
+        * (tmp14 * ((tmp7 * tmp108 * 6.0 + 4.0 * (tmp20 * tmp97)) / tmp112 / tmp13));
+    let tmp114 = tmp28 * tmp74;
+    let tmp115 = 0.5 * tmp55;
+    let tmp116 = tmp114 - tmp115;
+    let tmp117 = tmp28 * (tmp34 - tmp83);
+    let tmp118 = 0.5 * (tmp44 + tmp117) / tmp11;
+    let tmp119 = tmp28 * tmp93;
+    let tmp120 = 0.5 * tmp43;
+    let tmp121 = tmp119 - tmp120;
+    let tmp122 = tmp61 + tmp62;
+    let tmp123 = tmp68 + tmp69;
+    let tmp124 = tmp71 + tmp72;
+    let tmp125 = 0.5 * (tmp28 * (tmp123 - tmp14 * (tmp122 / tmp11 / tmp15)) + tmp124)
+        / tmp11;
+    let tmp126 = tmp28 / tmp29;
+    let tmp127 = tmp73 + tmp74 * tmp126;
+    let tmp128 = tmp9 * ((tmp117 + 0.5 * tmp44) / tmp12);
+    let tmp129 = tmp28 / tmp53;
+    let tmp130 = tmp73 - tmp93 * tmp129;
+    let tmp131 = 0.5 * tmp71;
+    let tmp132 = tmp49 * ((tmp131 - tmp28 * (tmp82 / tmp53 - tmp68)) / tmp12);
+    let tmp133 = 0.5 * tmp91 - tmp75 * tmp93;
+    let tmp134 = tmp7 * tmp122;
+    let tmp135 = tmp49 / tmp29;
+    let tmp136 = 2.0 * (tmp16 * tmp135);
+    let tmp137 = 0.5 * (tmp16 * tmp122);
+    let tmp138 = tmp26 * tmp135;
+    let tmp139 = (tmp28
+        * (0.5
+            * (((tmp7 * (z * tmp134 - tmp136) + tmp137) / tmp11 + 0.5 * (z * tmp122))
+                / tmp15 - z * (tmp123 / tmp7))) - (z * (0.5 * tmp124 / tmp7) + tmp138))
+        / tmp11;
+    let tmp140 = 2.0 * (tmp116 * tmp118)
+        + (0.5 * (tmp45 * tmp76)
+            + ((tmp43 * tmp101
+                + (tmp28 * (tmp93 * tmp94 - 0.5 * (tmp84 * tmp85))
+                    + tmp14
+                        * ((0.5
+                            * (tmp106
+                                - tmp28
+                                    * (tmp49 + x * ((tmp98 + tmp99) / tmp15 + tmp102) - tmp105))
+                            - x * (tmp71 - tmp80)) / tmp11 / tmp15))
+                + 0.5 * (tmp110 - tmp111) - tmp9 * tmp113 * 0.125) / tmp11
+                + tmp133 * tmp139 - tmp127 * tmp128
+                - (tmp121 * tmp125 + tmp130 * tmp132)));
+    let tmp141 = j1 * tmp140;
+    let tmp142 = tmp26 * tmp49;
+    let tmp143 = tmp7 / tmp53;
+    let tmp144 = tmp143 - y * 0.5;
+    let tmp145 = tmp49 * ((tmp142 + tmp28 * (tmp16 * (tmp144 / tmp15))) / tmp12);
+    let tmp146 = tmp1 / tmp15;
+    let tmp147 = tmp7 * tmp146;
+    let tmp148 = tmp7 * (1.0 + 0.5 * tmp147);
+    let tmp149 = tmp49 * tmp55;
+    let tmp150 = 2.0 * tmp145
         + 4.0
             * (z
-                * ((tmp139 / tmp7
-                    + 0.5 * (tmp24 * (tmp142 / tmp7 - 2.0 * (y * (tmp35 * tmp101)))))
-                    / tmp9));
-    let tmp151 = tmp20 * tmp142;
-    let tmp152 = 4.0 * (y * tmp113);
-    let tmp153 = y * tmp112 + 0.16666666666666666 * (tmp18 * tmp152);
-    let tmp154 = 2.0
-        * (x * (tmp10 * ((tmp14 * tmp152 + 6.0 * (tmp7 * tmp153)) / tmp119 / tmp11)));
-    let tmp155 = 2.0
-        * (tmp10
-            * ((tmp7 * (M + 6.0 * (y * (tmp153 / tmp12)) - tmp17)
-                + tmp14 * (1.0 + tmp130 * tmp152)) / tmp12 / tmp11));
-    let tmp156 = tmp22 * tmp155;
-    let tmp157 = x * tmp139;
-    let tmp158 = tmp22 * tmp152;
-    let tmp159 = tmp44 - 2.0 * tmp45;
-    let tmp160 = tmp35 * tmp152;
-    let tmp161 = x * (tmp142 + 1.0 / (tmp12 / tmp160));
-    let tmp162 = tmp36 - 2.0 * tmp37;
-    let tmp163 = tmp22 * tmp142;
-    let tmp164 = tmp132 * 8.0;
-    let tmp165 = 4.0
-        * ((tmp22 * tmp139 + 0.5 * (tmp24 * (tmp163 + tmp35 * (tmp45 - tmp164))))
-            / tmp50) - tmp93;
-    let tmp166 = (tmp33 * tmp159 + (tmp151 + tmp35 * tmp154) - tmp156
-        + 0.5 * (tmp24 * (tmp134 * tmp165 - tmp93 * tmp136))
-        - 4.0
-            * (tmp10
-                * ((tmp157 + y * tmp162
-                    - 0.5
-                        * (tmp24
-                            * (tmp22
-                                - (y * ((tmp124 - tmp158) / tmp12 + tmp159) + tmp161))))
-                    / tmp9 / tmp12))) / tmp9
-        + 0.5
-            * (tmp72 * tmp86 - tmp90 * tmp133 - tmp104 * tmp111
-                - (tmp105 * tmp150 + (tmp82 * tmp144 + tmp92 * tmp145)));
-    let tmp167 = j2 * tmp166;
-    let tmp168 = (tmp23 + tmp139) / tmp9 - tmp58 * tmp65;
-    let tmp169 = tmp20 - tmp88 * tmp168;
-    let tmp170 = tmp33 - tmp91 * tmp168;
-    let tmp171 = tmp65 + tmp103 * tmp168;
-    let tmp172 = tmp20 * tmp72 - tmp120
-        + 0.5
-            * (tmp79 * tmp104
-                - (tmp24 * (tmp70 * tmp73 - tmp86 * tmp168) - tmp133 * tmp169
-                    - tmp93 * tmp170 - tmp111 * tmp171));
-    let tmp173 = j0 * tmp172;
-    let tmp174 = z * (tmp7 * tmp40);
-    let tmp175 = 0.5 * (z * tmp40);
-    let tmp176 = 0.25 * (z * (tmp46 / tmp7));
-    let tmp177 = z * (tmp47 / tmp7);
-    let tmp178 = 2.0
-        * ((tmp177 - tmp107
-            + 2.0
-                * (tmp24
-                    * (((tmp110 - tmp7 * (tmp108 + tmp174)) / tmp9 - tmp175) / tmp12
-                        + tmp176))) / tmp9);
-    let tmp179 = tmp70 * tmp178;
-    let tmp180 = 2.0 * (tmp75 - tmp78);
-    let tmp181 = 2.0 * (tmp57 - tmp68);
-    let tmp182 = tmp65 + 0.5 * ((tmp22 * tmp180 + tmp35 * tmp181) / tmp9);
-    let tmp183 = tmp58 * tmp182;
-    let tmp184 = tmp111 * tmp183;
-    let tmp185 = z * tmp24;
-    let tmp186 = tmp42 * tmp185;
-    let tmp187 = z * tmp35;
-    let tmp188 = tmp7 * (tmp35 - 4.0 * (tmp7 * (tmp147 - y * 0.25)));
-    let tmp189 = x * tmp65;
-    let tmp190 = 0.5 * (tmp20 * tmp49) - tmp8 * tmp189;
-    let tmp191 = 1.0 / (tmp12 / (tmp24 * tmp114));
-    let tmp192 = tmp20 + 0.5 * tmp191;
-    let tmp193 = x * tmp33 + y * tmp192;
-    let tmp194 = tmp14 / (tmp119 / tmp49);
-    let tmp195 = z * tmp8;
-    let tmp196 = tmp7 * (tmp49 + 1.3333333333333333 * tmp195);
-    let tmp197 = tmp7
-        * (tmp64
-            - 4.0
-                * (tmp62
-                    + tmp7
-                        * (1.0 / (tmp12 / (z * tmp14))
-                            + tmp7
-                                * (1.0 / (tmp12 / (z * M))
-                                    + tmp7 * ((tmp7 * (tmp64 - tmp62) - tmp61) / tmp11))
-                            - 0.25 * (tmp63 * (M / tmp11))))) - tmp61;
-    let tmp198 = tmp7
-        * ((tmp114 * tmp194
-            - 0.5
-                * (tmp7
-                    * (tmp15
-                        * (4.0
-                            * (tmp10 * ((tmp49 * tmp114 + 6.0 * (x * tmp196)) / tmp119)))
-                        - 2.0 * ((tmp62 * tmp114 - 2.0 * (x * tmp197)) / tmp12))))
-            / tmp11);
-    let tmp199 = tmp35 * tmp198;
-    let tmp200 = z - tmp55;
-    let tmp201 = 2.0 * (tmp76 - tmp77 - tmp24 * ((tmp74 + x * tmp200) / tmp12));
-    let tmp202 = 2.0 * (tmp3 * ((tmp20 / tmp7 - 2.0 * (tmp24 * tmp28)) / tmp7));
-    let tmp203 = 2.0 * (tmp58 * tmp120 - (tmp199 - tmp44 * tmp65) / tmp9)
-        - 8.0
-            * (((tmp7
-                * (tmp186
-                    - 2.0
-                        * ((tmp24
-                            * (tmp29 * tmp187
-                                + tmp49 * (tmp44 + (tmp122 + 2.0 * (x * tmp188)) / tmp12)
-                                    * 0.125) + 0.5 * (tmp35 * tmp190)) / tmp9))
-                + 0.25 * (y * (tmp49 * tmp192))) / tmp9 + 0.5 * (z * tmp193)) / tmp12)
-        - tmp72 * tmp201 - (tmp104 * tmp202 - tmp90 * tmp97);
-    let tmp204 = 0.5 * tmp181 - tmp91 * tmp182;
-    let tmp205 = tmp24 * tmp182;
-    let tmp206 = tmp65 + tmp205;
-    let tmp207 = 0.5 * tmp180 - tmp88 * tmp182;
-    let tmp208 = tmp93 * tmp204 + (tmp86 * tmp206 + tmp133 * tmp207);
-    let tmp209 = 0.5 * (tmp208 + (tmp24 * (tmp179 / tmp66 + tmp184) + tmp203));
-    let tmp210 = 2.0
-        * ((2.0
-            * (tmp24
-                * ((tmp175 + (tmp110 + tmp7 * (tmp174 - tmp108)) / tmp9) / tmp12
-                    - tmp176)) - (tmp107 + tmp177)) / tmp9);
-    let tmp211 = tmp80 * tmp210;
-    let tmp212 = z * tmp22;
-    let tmp213 = x - 4.0 * tmp95;
-    let tmp214 = tmp7 * (tmp22 + tmp7 * tmp213);
-    let tmp215 = 0.5 * (tmp33 * tmp49) - tmp41 * tmp65;
-    let tmp216 = 1.0 / (tmp12 / (tmp24 * tmp152));
-    let tmp217 = tmp33 + 0.5 * tmp216;
-    let tmp218 = tmp7
-        * ((tmp152 * tmp194
-            - 0.5
-                * (tmp7
-                    * (tmp15
-                        * (4.0
-                            * (tmp10 * ((tmp49 * tmp152 + 6.0 * (y * tmp196)) / tmp119)))
-                        - 2.0 * ((tmp62 * tmp152 - 2.0 * (y * tmp197)) / tmp12))))
-            / tmp11);
-    let tmp219 = tmp22 * tmp218;
-    let tmp220 = 2.0 * (tmp59 - tmp67 - tmp24 * ((tmp53 + y * tmp200) / tmp12));
-    let tmp221 = 2.0 * (tmp3 * ((tmp33 / tmp7 - 2.0 * (tmp24 * tmp130)) / tmp7));
-    let tmp222 = 2.0 * (tmp58 * tmp154 - (tmp219 - tmp45 * tmp65) / tmp9)
-        - 8.0
-            * (((tmp7
-                * (tmp186
-                    - 2.0
-                        * ((tmp24
-                            * (tmp131 * tmp212
-                                + 0.125
-                                    * (tmp49 * (tmp45 + (tmp158 + 2.0 * (y * tmp214)) / tmp12)))
-                            + 0.5 * (tmp22 * tmp215)) / tmp9))
-                + 0.25 * (x * (tmp49 * tmp217))) / tmp9
-                + 0.5 * (z * (y * tmp20 + x * tmp217))) / tmp12) - tmp82 * tmp220
-        - (tmp105 * tmp221 - tmp92 * tmp149);
-    let tmp223 = 0.5 * (tmp24 * (tmp184 + tmp211 / tmp27) + (tmp208 + tmp222));
-    let tmp224 = tmp209 + tmp223;
-    let tmp225 = tmp8 * tmp185;
-    let tmp226 = tmp24 + 4.0 * (x * (tmp20 + 0.25 * tmp191));
-    let tmp227 = tmp26 * tmp65;
-    let tmp228 = 0.5
-        * (tmp135 * tmp204 + (tmp32 * tmp206 + tmp87 * tmp207)
-            - (tmp105 * tmp202 + (tmp82 * tmp201 + tmp92 * tmp178)))
-        + (z * ((tmp116 - 0.5 * (tmp182 * (tmp24 * tmp102))) / tmp7)
-            - (tmp22 * (tmp198 - 0.5 * (tmp81 * tmp97)) - tmp227) / tmp9)
-        - 4.0
-            * (((tmp7
-                * (tmp25 * tmp225
-                    - 2.0
-                        * ((tmp24
-                            * (tmp29 * tmp212
-                                + 0.125
-                                    * (tmp49 * (tmp26 + (tmp126 + 2.0 * (x * tmp214)) / tmp12)))
-                            + 0.5 * (tmp22 * tmp190)) / tmp9))
-                + 0.125 * (tmp49 * (tmp24 + 2.0 * (x * tmp192)))) / tmp9
-                + 0.25 * (z * tmp226)) / tmp12);
-    let tmp229 = j1 * tmp228;
-    let tmp230 = tmp7 / tmp24;
-    let tmp231 = 1.0 / (tmp60 * tmp230);
-    let tmp232 = 2.0 * ((tmp24 - 2.0 * (z * (tmp65 + 0.5 * tmp231))) / tmp7);
-    let tmp233 = 1.0 / tmp8 + 2.0 * (1.0 / tmp9);
-    let tmp234 = 2.0
-        * ((tmp35 / tmp230
-            + 2.0
-                * (z
-                    * (0.5 * (tmp24 * (tmp49 * ((y / tmp7 - tmp35 * tmp233) / tmp12)))
-                        - tmp146 / tmp7))) / tmp9) - tmp221;
-    let tmp235 = 2.0 * (z * ((tmp24 - z * (tmp65 + tmp231)) / tmp8));
-    let tmp236 = 2.0 * (tmp4 / tmp60)
-        + tmp7 * (z * 0.3333333333333333 - tmp7 / tmp60) * 12.0;
-    let tmp237 = x * tmp236;
-    let tmp238 = x * tmp49;
-    let tmp239 = tmp7 * tmp49 / tmp9;
-    let tmp240 = 0.25 * tmp236 - tmp239;
-    let tmp241 = 2.0 * (tmp0 + tmp7 * (tmp7 + 2.0 * (z / tmp60)));
-    let tmp242 = 1.0 + 1.0 / (tmp12 / (z * tmp236));
-    let tmp243 = z / tmp8;
-    let tmp244 = tmp65 * (tmp96 / tmp9);
-    let tmp245 = tmp63 / tmp11;
-    let tmp246 = tmp236 / tmp12;
-    let tmp247 = tmp8
-        * ((2.0
-            * (tmp7
-                * (0.16666666666666666
+                * (0.5
+                    * (tmp28 * (tmp148 / tmp7 - 0.5 * (y * (tmp38 * tmp49)))
+                        + tmp149 / tmp7) / tmp11));
+    let tmp151 = tmp9 * tmp148;
+    let tmp152 = 2.0 * tmp79;
+    let tmp153 = 2.0 * (tmp28 * (tmp151 + tmp49 * (tmp69 - tmp152)) + tmp9 * tmp149)
+        / tmp12 - 2.0 * tmp132;
+    let tmp154 = y * tmp96;
+    let tmp155 = tmp9 * tmp154;
+    let tmp156 = 2.0 * tmp69;
+    let tmp157 = tmp68 - tmp156;
+    let tmp158 = tmp49 * tmp154;
+    let tmp159 = x * (tmp148 + 1.0 / (tmp15 / tmp158));
+    let tmp160 = tmp131 - tmp72;
+    let tmp161 = x * tmp149;
+    let tmp162 = tmp43 * tmp148;
+    let tmp163 = y * tmp107 + 0.6666666666666666 * (tmp41 * tmp154);
+    let tmp164 = x
+        * (tmp14 * ((6.0 * (tmp7 * tmp163) + 4.0 * (tmp20 * tmp154)) / tmp112 / tmp13));
+    let tmp165 = tmp14
+        * ((tmp7 * (M + 1.5 * (y * (tmp163 / tmp15)) - tmp40)
+            + tmp20 * (1.0 + tmp77 * tmp154)) / tmp15 / tmp13);
+    let tmp166 = tmp9 * tmp165;
+    let tmp167 = 0.5 * tmp68;
+    let tmp168 = 1.0 / (tmp53 / tmp78) - tmp148;
+    let tmp169 = 0.5 * tmp149;
+    let tmp170 = (tmp169 - tmp28 * (0.5 * tmp168)) / tmp11;
+    let tmp171 = tmp49 * ((tmp169 - tmp28 * tmp168) / tmp12);
+    let tmp172 = (0.125 * (tmp49 * tmp164)
+        + (tmp28 * (0.5 * (tmp153 * (tmp9 * tmp93)) - tmp85 * tmp132)
+            + tmp55 * (tmp167 - tmp69)
+            - tmp14
+                * ((y * tmp160
+                    + 0.5
+                        * (tmp161
+                            - tmp28
+                                * (tmp9
+                                    - (y * ((tmp99 - tmp155) / tmp15 + tmp157) + tmp159))))
+                    / tmp11 / tmp15) + 0.5 * (tmp162 - tmp166))) / tmp11
+        + tmp116 * tmp125 - tmp81 * tmp127 - (tmp130 * tmp171 + tmp76 * tmp139)
+        - 0.5 * (tmp133 * tmp150) - 2.0 * (tmp121 * tmp170);
+    let tmp173 = j2 * tmp172;
+    let tmp174 = tmp26 * tmp56 - 0.5 * (tmp44 + tmp149) / tmp11;
+    let tmp175 = tmp120 + tmp126 * tmp174;
+    let tmp176 = tmp115 + tmp129 * tmp174;
+    let tmp177 = tmp26 - tmp75 * tmp174;
+    let tmp178 = 0.5 * (tmp76 * tmp91 + tmp43 * tmp116)
+        + (tmp139 * tmp177
+            - (tmp28 * (tmp125 * tmp174 + tmp74 * tmp92) - tmp81 * tmp175
+                - tmp132 * tmp176)) - tmp113 * 0.125;
+    let tmp179 = j0 * tmp178;
+    let tmp180 = z * (tmp70 / tmp7);
+    let tmp181 = z * (tmp7 * tmp63);
+    let tmp182 = 0.5 * (z * tmp63);
+    let tmp183 = z * (0.5 * (tmp71 - tmp72) / tmp7);
+    let tmp184 = (tmp28
+        * (0.5
+            * (tmp180 + ((tmp137 - tmp7 * (tmp136 + tmp181)) / tmp11 - tmp182) / tmp15))
+        + tmp183 - tmp138) / tmp11;
+    let tmp185 = tmp74 * tmp184;
+    let tmp186 = tmp89 - tmp90;
+    let tmp187 = tmp58 - tmp59;
+    let tmp188 = tmp26 + 0.5 * ((tmp9 * tmp186 + tmp49 * tmp187) / tmp11);
+    let tmp189 = tmp56 * tmp188;
+    let tmp190 = tmp139 * tmp189;
+    let tmp191 = 0.5 * tmp23;
+    let tmp192 = 2.0
+        * (tmp7
+            * (tmp22
+                - tmp7
                     * (tmp7
-                        * ((M * tmp63
-                            - tmp8
-                                * (tmp7 * (tmp14 * (tmp245 - 0.5 * tmp246) - tmp62)
-                                    * 0.2857142857142857 - tmp61) * 14.0) / tmp11
-                            - 1.0 / (tmp12 / (M * tmp236))) + tmp14 * (tmp245 - tmp246))
-                    - tmp62)) - tmp61) / tmp12 / tmp11);
-    let tmp248 = 6.0 * (x * tmp247);
-    let tmp249 = 2.0 * tmp245 - tmp246;
-    let tmp250 = (tmp14 / (tmp60 * tmp60)
-        + 4.0
-            * (tmp7
-                * ((0.25 * (tmp241 * (tmp13 + tmp14))
-                    - tmp49
-                        * (M * (0.25 * (tmp7 * tmp249) - tmp49 / tmp12)
-                            + 0.25 * (tmp14 * tmp249))) / tmp12
-                    + 0.25
-                        * (tmp7
-                            * (tmp14
-                                * ((tmp63 * tmp63 / tmp11 - tmp0
-                                    - 6.0
-                                        * (tmp8
-                                            * ((tmp49 * tmp49 / tmp12
-                                                + 0.3333333333333333 * (tmp7 * (tmp241 + tmp236 / tmp60)))
-                                                / tmp12))) / tmp11)))))) / tmp11;
-    let tmp251 = 2.0
-        * ((tmp22 / tmp230
+                        * (1.0 / (tmp15 / (z * M))
+                            + 4.0 * (tmp7 * ((tmp7 * (tmp22 - tmp191) - tmp25) / tmp13)))
+                        + 1.0 / (tmp15 / (z * tmp20)) - tmp18 * (M / tmp13))
+                - 2.0 * tmp23)) - tmp24;
+    let tmp193 = z * tmp10;
+    let tmp194 = tmp16 * 2.0;
+    let tmp195 = tmp7 * (tmp194 + 1.3333333333333333 * tmp193);
+    let tmp196 = tmp20 / (tmp112 / tmp16);
+    let tmp197 = tmp7
+        * ((0.5 * (tmp97 * tmp196)
+            - tmp7
+                * (0.125
+                    * (tmp21
+                        * (tmp14
+                            * ((6.0 * (x * tmp195) + tmp16 * tmp97 * 8.0) / tmp112)))
+                    - 0.25 * ((2.0 * (tmp23 * tmp97) - x * tmp192) / tmp15))) / tmp13);
+    let tmp198 = tmp49 * tmp197;
+    let tmp199 = z * tmp49;
+    let tmp200 = tmp7 * (tmp49 - tmp7 * (4.0 * tmp143 - y));
+    let tmp201 = x * tmp26;
+    let tmp202 = 0.25 * (tmp16 * tmp43) - 0.5 * (tmp10 * tmp201);
+    let tmp203 = z * tmp28;
+    let tmp204 = 0.25 * (tmp66 * tmp203);
+    let tmp205 = 1.0 / (tmp15 / (tmp28 * tmp97));
+    let tmp206 = tmp43 + tmp205;
+    let tmp207 = 0.5 * tmp206;
+    let tmp208 = x * tmp55;
+    let tmp209 = z - tmp46;
+    let tmp210 = tmp88 - 2.0 * tmp87 - 0.5 * (tmp28 * ((tmp86 + x * tmp209) / tmp15));
+    let tmp211 = tmp2 * (0.5 * (tmp43 / tmp7 - tmp28 * tmp64) / tmp7);
+    let tmp212 = 0.25 * (tmp56 * tmp113)
+        - 2.0
+            * ((tmp198 - tmp26 * tmp68) / tmp11
+                + ((tmp7
+                    * (tmp204
+                        - 2.0
+                            * ((tmp28
+                                * (0.25
+                                    * (tmp82 * tmp199
+                                        + tmp16 * (tmp68 + (tmp98 + 0.5 * (x * tmp200)) / tmp15)))
+                                + tmp49 * tmp202) / tmp11)) + 0.5 * (y * (tmp16 * tmp207)))
+                    / tmp11 + z * (y * (0.25 * tmp206) + 0.25 * tmp208)) / tmp15)
+        - tmp116 * tmp210 - 2.0 * (tmp76 * tmp211 - tmp32 * tmp127);
+    let tmp213 = 0.5 * tmp187 - tmp129 * tmp188;
+    let tmp214 = tmp28 * tmp188;
+    let tmp215 = tmp26 + tmp214;
+    let tmp216 = 0.5 * tmp186 - tmp126 * tmp188;
+    let tmp217 = tmp132 * tmp213 + (tmp125 * tmp215 + tmp81 * tmp216);
+    let tmp218 = tmp28 * (tmp185 / tmp53 + tmp190) + tmp217 + 0.5 * tmp212;
+    let tmp219 = (tmp28
+        * (0.5
+            * ((tmp182 + (tmp137 + tmp7 * (tmp181 - tmp136)) / tmp11) / tmp15 - tmp180))
+        - (tmp138 + tmp183)) / tmp11;
+    let tmp220 = tmp93 * tmp219;
+    let tmp221 = tmp7
+        * ((0.5 * (tmp154 * tmp196)
+            - tmp7
+                * (0.125
+                    * (tmp21
+                        * (tmp14
+                            * ((6.0 * (y * tmp195) + 8.0 * (tmp16 * tmp154)) / tmp112)))
+                    - 0.25 * ((2.0 * (tmp23 * tmp154) - y * tmp192) / tmp15))) / tmp13);
+    let tmp222 = tmp9 * tmp221;
+    let tmp223 = z * tmp9;
+    let tmp224 = x - tmp30 * 4.0;
+    let tmp225 = tmp7 * (tmp9 + tmp7 * tmp224);
+    let tmp226 = 0.25 * (tmp16 * tmp55) - 0.5 * (tmp26 * tmp65);
+    let tmp227 = 1.0 / (tmp15 / (tmp28 * tmp154));
+    let tmp228 = tmp55 + tmp227;
+    let tmp229 = tmp57 - 2.0 * tmp54 - 0.5 * (tmp28 * ((tmp52 + y * tmp209) / tmp15));
+    let tmp230 = tmp2 * (0.5 * (tmp55 / tmp7 - tmp28 * tmp77) / tmp7);
+    let tmp231 = 0.25 * (tmp56 * tmp164)
+        - 2.0
+            * ((tmp222 - tmp26 * tmp69) / tmp11
+                + ((tmp7
+                    * (tmp204
+                        - 2.0
+                            * ((tmp28
+                                * (0.25
+                                    * (tmp78 * tmp223
+                                        + tmp16 * (tmp69 + (tmp155 + 0.5 * (y * tmp225)) / tmp15)))
+                                + tmp9 * tmp226) / tmp11))
+                    + 0.5 * (x * (tmp16 * (0.5 * tmp228)))) / tmp11
+                    + z * (x * (0.25 * tmp228) + 0.25 * (y * tmp43))) / tmp15)
+        - tmp121 * tmp229 - 2.0 * (tmp133 * tmp230 - tmp130 * tmp145);
+    let tmp232 = tmp217 + tmp28 * (tmp190 + tmp220 / tmp29) + 0.5 * tmp231;
+    let tmp233 = tmp218 + tmp232;
+    let tmp234 = tmp26 * tmp34;
+    let tmp235 = tmp10 * tmp203;
+    let tmp236 = tmp28 + x * (tmp205 + 2.0 * tmp43);
+    let tmp237 = 2.0 * (tmp118 * tmp215)
+        + (0.5 * (tmp84 * tmp213 - tmp121 * tmp210)
+            + (z * (0.5 * (tmp109 - tmp188 * (tmp28 * tmp45)) / tmp7) + tmp128 * tmp216
+                - (tmp133 * tmp211
+                    + ((tmp9 * (tmp197 - tmp93 * (tmp28 * tmp32)) - tmp234) / tmp11
+                        + tmp130 * tmp184))))
+        - 0.25
+            * (((tmp7
+                * (tmp33 * tmp235
+                    - 8.0
+                        * ((tmp28
+                            * (0.25
+                                * (tmp82 * tmp223
+                                    + tmp16 * (tmp34 + (tmp103 + 0.5 * (x * tmp225)) / tmp15)))
+                            + tmp9 * tmp202) / tmp11)) + tmp16 * (tmp28 + x * tmp206))
+                / tmp11 + z * tmp236) / tmp15);
+    let tmp238 = j1 * tmp237;
+    let tmp239 = tmp7 / tmp28;
+    let tmp240 = 1.0 / tmp10 + 2.0 * (1.0 / tmp11);
+    let tmp241 = 2.0
+        * ((tmp49 / tmp239
             + 2.0
                 * (z
-                    * (0.5 * (tmp24 * (tmp49 * ((x / tmp7 - tmp22 * tmp233) / tmp12)))
-                        - tmp94 / tmp7))) / tmp9) - tmp202;
-    let tmp252 = 0.5
-        * (tmp178 * tmp204 + (tmp201 * tmp206 + tmp97 * tmp207)
-            - (tmp105 * tmp235 + (tmp82 * tmp232 + tmp92 * tmp234)))
-        + ((tmp20 - z * (tmp248 + 0.5 * (tmp202 * tmp205))) / tmp7
-            - tmp22 * ((tmp250 - 0.5 * (tmp81 * tmp251)) / tmp9))
-        - 2.0
-            * ((0.25
-                * (tmp24
-                    * ((tmp96 * tmp241
-                        - tmp49
-                            * ((2.0
-                                * ((tmp22 * tmp49
-                                    + 2.0 * (tmp7 * (tmp238 + 2.0 * (tmp22 * tmp240)))) / tmp9)
-                                - tmp237) / tmp12)) / tmp9 + 2.0 * (x * tmp242)))
-                + 0.5 * (tmp49 * (tmp20 * tmp243 - 2.0 * tmp244)) - z * tmp189) / tmp12);
-    let tmp253 = j3 * tmp252;
-    let tmp254 = tmp20 * tmp206 - tmp198
-        + 0.5
-            * (tmp48 * tmp204
-                - (tmp171 * tmp202 + tmp24 * (tmp79 * tmp183 - tmp168 * tmp201)
-                    - tmp97 * tmp169 - tmp170 * tmp178));
-    let tmp255 = j0 * tmp254;
-    let tmp256 = 0.5
-        * (tmp24 * ((tmp35 * tmp179 - tmp22 * tmp211) / tmp9) + (tmp203 - tmp222));
-    let tmp257 = tmp209 + tmp256;
-    let tmp258 = tmp20 * tmp82 - tmp116
-        + 0.5
-            * (tmp48 * tmp92 + tmp79 * tmp105
-                - (tmp102 * tmp171 - tmp87 * tmp169 - tmp135 * tmp170
-                    - tmp168 * (tmp24 * tmp32)));
-    let tmp259 = k1 * (j0 * tmp258 - (tmp137 * j2 + j3 * tmp228));
-    let tmp260 = k0 * (j3 * tmp254 + (j1 * tmp258 + j2 * tmp172));
-    let tmp261 = tmp24 + 4.0 * (y * (tmp33 + 0.25 * tmp216));
-    let tmp262 = tmp65 * tmp142;
-    let tmp263 = 0.5
-        * (tmp145 * tmp204 + (tmp144 * tmp206 + tmp165 * tmp207)
-            - (tmp72 * tmp220 + tmp104 * tmp221 - tmp90 * tmp210))
-        + (z * ((tmp155 - 0.5 * (tmp182 * (tmp24 * tmp150))) / tmp7)
-            - (tmp35 * (tmp218 + 0.5 * (tmp71 * tmp149)) - tmp262) / tmp9)
-        - 4.0
+                    * (0.25 * (tmp28 * (tmp16 * ((y / tmp7 - tmp49 * tmp240) / tmp15)))
+                        - tmp142 / tmp7))) / tmp11 - tmp230);
+    let tmp242 = tmp18 / tmp13;
+    let tmp243 = z * 4.0;
+    let tmp244 = tmp7 * (tmp243 - 6.0 * (tmp7 / tmp17)) + tmp4 / tmp17;
+    let tmp245 = tmp244 / tmp15;
+    let tmp246 = tmp10
+        * ((tmp7
+            * ((tmp7
+                * ((tmp18 * M
+                    - tmp10
+                        * (4.0 * (tmp7 * (tmp20 * (tmp242 - 0.125 * tmp245) - tmp191))
+                            - tmp24 * 7.0)) / tmp13
+                    - 0.25 * (1.0 / (tmp15 / (M * tmp244))))
+                + tmp20 * (tmp242 - 0.25 * tmp245)) * 0.3333333333333333 - tmp23)
+            - tmp25) / tmp15 / tmp13);
+    let tmp247 = 1.5 * (x * tmp246);
+    let tmp248 = 2.0 * (tmp3 + tmp7 * (tmp7 + z / tmp17));
+    let tmp249 = 0.5 * tmp242 - tmp245 * 0.0625;
+    let tmp250 = (tmp7
+        * (tmp7
+            * (tmp20
+                * ((tmp18 * tmp18 / tmp13 - tmp3
+                    - 1.5
+                        * (tmp10
+                            * ((tmp16 * tmp16 / tmp15
+                                + 0.3333333333333333
+                                    * (tmp7 * (tmp248 + 0.5 * (tmp244 / tmp17)))) / tmp15)))
+                    / tmp13))
+            + (0.25 * (tmp248 * (tmp19 + tmp20))
+                - 2.0
+                    * (tmp16
+                        * (M * (tmp7 * tmp249 - 0.5 * (tmp16 / tmp15))
+                            + tmp20 * tmp249))) / tmp15)
+        + 0.25 * (tmp20 / (tmp17 * tmp17))) / tmp13;
+    let tmp251 = 2.0
+        * ((tmp9 / tmp239
+            + 2.0
+                * (z
+                    * (0.25 * (tmp28 * (tmp16 * ((x / tmp7 - tmp9 * tmp240) / tmp15)))
+                        - tmp27 / tmp7))) / tmp11 - tmp211);
+    let tmp252 = 1.0 / (tmp17 * tmp239);
+    let tmp253 = (tmp28 - 2.0 * (z * (tmp26 + 0.25 * tmp252))) / tmp7;
+    let tmp254 = z * ((tmp28 - z * (tmp26 + 0.5 * tmp252)) / tmp10);
+    let tmp255 = x * tmp244;
+    let tmp256 = tmp7 * tmp16 / tmp11;
+    let tmp257 = 0.5 * tmp244 - 4.0 * tmp256;
+    let tmp258 = x * tmp16;
+    let tmp259 = 2.0 * tmp258;
+    let tmp260 = 2.0 + 0.5 * (1.0 / (tmp15 / (z * tmp244)));
+    let tmp261 = tmp26 * (tmp31 / tmp11);
+    let tmp262 = z / tmp10;
+    let tmp263 = 0.5 * (tmp210 * tmp215 - tmp130 * tmp241)
+        + (tmp184 * tmp213
+            + ((tmp120 - z * (tmp211 * tmp214 + tmp247)) / tmp7 + tmp32 * tmp216)
+            - (tmp133 * tmp254
+                + (tmp9 * ((tmp250 - 0.5 * (tmp119 * tmp251)) / tmp11)
+                    + tmp121 * tmp253)))
+        - 0.25
+            * ((tmp16 * (tmp43 * tmp262 - 4.0 * tmp261)
+                + 0.5
+                    * (tmp28
+                        * ((tmp31 * tmp248
+                            - 0.5
+                                * (tmp16
+                                    * ((4.0 * (tmp7 * (tmp9 * tmp257 + tmp259) + tmp9 * tmp16)
+                                        / tmp11 - tmp255) / tmp15))) / tmp11 + x * tmp260))
+                - 2.0 * (z * tmp201)) / tmp15);
+    let tmp264 = j3 * tmp263;
+    let tmp265 = tmp73 * tmp213
+        - (tmp197 + tmp177 * tmp211 - tmp32 * tmp175 - tmp176 * tmp184)
+        + 0.5 * (tmp43 * tmp215 - tmp28 * (tmp174 * tmp210 + tmp91 * tmp189));
+    let tmp266 = j0 * tmp265;
+    let tmp267 = 0.5
+        * (tmp28 * (2.0 * (tmp49 * tmp185 - tmp9 * tmp220) / tmp11) + (tmp212 - tmp231));
+    let tmp268 = tmp218 + tmp267;
+    let tmp269 = 0.5
+        * (tmp91 * tmp133 + tmp43 * tmp121 - (tmp109 + tmp45 * tmp177 - tmp84 * tmp176))
+        + (tmp128 * tmp175 + tmp73 * tmp130) - 2.0 * (tmp174 * (tmp28 * tmp118));
+    let tmp270 = k1 * (j0 * tmp269 - (tmp140 * j2 + j3 * tmp237));
+    let tmp271 = k0 * (j3 * tmp265 + (j1 * tmp269 + j2 * tmp178));
+    let tmp272 = tmp26 * tmp148;
+    let tmp273 = tmp28 + y * (tmp227 + 2.0 * tmp55);
+    let tmp274 = 2.0 * (tmp170 * tmp215)
+        + (0.5 * (tmp153 * tmp216 - tmp116 * tmp229)
+            + (z * (0.5 * (tmp165 - tmp188 * (tmp28 * tmp150)) / tmp7) + tmp171 * tmp213
+                - ((tmp49 * (tmp221 + tmp114 * tmp145) - tmp272) / tmp11 + tmp76 * tmp230
+                    - tmp127 * tmp219)))
+        - 0.25
             * (((tmp7
-                * (tmp140 * tmp225
-                    - 2.0
-                        * ((tmp24
-                            * (tmp131 * tmp187
-                                + 0.125
-                                    * (tmp49
-                                        * (tmp142 + (tmp160 + 2.0 * (y * tmp188)) / tmp12)))
-                            + 0.5 * (tmp35 * tmp215)) / tmp9))
-                + 0.125 * (tmp49 * (tmp24 + 2.0 * (y * tmp217)))) / tmp9
-                + 0.25 * (z * tmp261)) / tmp12);
-    let tmp264 = j2 * tmp263;
-    let tmp265 = y * z;
-    let tmp266 = y * tmp236;
-    let tmp267 = y * tmp49;
-    let tmp268 = tmp65 * (tmp148 / tmp9);
-    let tmp269 = 6.0 * (y * tmp247);
-    let tmp270 = 0.5
-        * (tmp206 * tmp220 + tmp207 * tmp210 - tmp149 * tmp204
-            - (tmp72 * tmp232 + tmp104 * tmp235 - tmp90 * tmp251))
-        + ((tmp33 - z * (tmp269 + 0.5 * (tmp205 * tmp221))) / tmp7
-            - tmp35 * ((tmp250 - 0.5 * (tmp71 * tmp234)) / tmp9))
-        - 2.0
-            * ((0.25
-                * (tmp24
-                    * (2.0 * (y * tmp242)
-                        - (tmp49
-                            * ((2.0
-                                * ((tmp35 * tmp49
-                                    + 2.0 * (tmp7 * (tmp267 + 2.0 * (tmp35 * tmp240)))) / tmp9)
-                                - tmp266) / tmp12) + 2.0 * (tmp148 * tmp241)) / tmp9))
-                + 0.5 * (tmp49 * (tmp33 * tmp243 + 4.0 * tmp268)) - tmp65 * tmp265)
-                / tmp12);
-    let tmp271 = j3 * tmp270;
-    let tmp272 = tmp33 * tmp206 - tmp218
-        - 0.5
-            * (tmp48 * tmp207
-                + (tmp24 * (tmp69 * tmp183 - tmp168 * tmp220)
-                    + (tmp149 * tmp170 + tmp171 * tmp221) - tmp169 * tmp210));
-    let tmp273 = j0 * tmp272;
-    let tmp274 = tmp223 - tmp256;
-    let tmp275 = tmp33 * tmp72 - tmp155
-        + 0.5
-            * (tmp48 * tmp90 + tmp69 * tmp104
-                - (tmp150 * tmp171 - tmp165 * tmp169 - tmp145 * tmp170
-                    - tmp168 * (tmp24 * tmp144)));
-    let tmp276 = k0 * (j3 * tmp272 + (j1 * tmp172 + j2 * tmp275));
-    let tmp277 = k2 * (j0 * tmp275 + j1 * tmp166 - j3 * tmp263);
-    let tmp278 = 0.5
-        * (tmp180 * tmp207 + tmp181 * tmp204
-            - (tmp171 * tmp235 - tmp169 * tmp251 - tmp170 * tmp234
-                - tmp232 * (tmp24 * tmp168))) - (tmp250 + tmp65 * tmp206);
-    let tmp279 = k0 * (j3 * tmp278 + (j1 * tmp254 + j2 * tmp272));
-    let tmp280 = k3 * (j2 * tmp270 + (j0 * tmp278 + j1 * tmp252));
-    let tmp281 = k1
-        * (tmp259
-            + (k2 * (tmp138 - (tmp167 + j3 * tmp224) + 2.0 * tmp173)
-                + k3 * (tmp229 + j2 * tmp257 - tmp253 + 2.0 * tmp255)) - tmp260)
-        + k2 * (k3 * (tmp264 + j1 * tmp274 - tmp271 + 2.0 * tmp273) + tmp277 - tmp276)
-        - k3 * (tmp279 - tmp280);
-    let tmp282 = 0.5
-        * (tmp58 * tmp202 + (tmp22 * tmp97 + tmp35 * tmp178) / tmp9 - tmp201);
-    let tmp283 = tmp24 * tmp282 - 0.5 * tmp201;
-    let tmp284 = 0.5
-        * (tmp58 * tmp102 + (tmp22 * tmp87 + tmp35 * tmp135) / tmp9 - tmp32);
-    let tmp285 = tmp24 * tmp284 - 0.5 * tmp32;
-    let tmp286 = 0.5 * tmp97 - tmp88 * tmp282;
-    let tmp287 = 0.5 * tmp87 - tmp88 * tmp284;
-    let tmp288 = 0.5 * tmp178 - tmp91 * tmp282;
-    let tmp289 = 0.5 * tmp135 - tmp91 * tmp284;
-    let tmp290 = 0.5 * tmp202 - tmp103 * tmp282;
-    let tmp291 = 0.5 * tmp102 - tmp103 * tmp284;
-    let tmp292 = x * tmp20;
-    let tmp293 = tmp22 * tmp35;
-    let tmp294 = tmp39 - tmp38;
-    let tmp295 = tmp7 * tmp294;
-    let tmp296 = 0.16666666666666666 * (tmp40 * tmp49);
-    let tmp297 = 0.3333333333333333 * (z * tmp294);
-    let tmp298 = tmp122 - tmp158;
-    let tmp299 = 0.5 * (z * tmp298);
-    let tmp300 = tmp22 * tmp22;
-    let tmp301 = (tmp49 + 6.0 * (tmp8 * (z * 0.6666666666666666 - tmp54))) / tmp9;
-    let tmp302 = tmp45 - 2.0 * tmp44;
-    let tmp303 = z * tmp33;
-    let tmp304 = tmp65 * tmp147;
-    let tmp305 = z * tmp20;
-    let tmp306 = 2.0 * (tmp65 * tmp95);
-    let tmp307 = tmp26 * tmp35;
-    let tmp308 = (tmp158 - tmp122) / tmp12;
-    let tmp309 = tmp298 / tmp12;
-    let tmp310 = 2.0 * tmp125;
-    let tmp311 = 0.5 * (tmp24 * tmp26);
-    let tmp312 = 0.25 * tmp152;
-    let tmp313 = (tmp34 + tmp312) / tmp12;
-    let tmp314 = 0.25 * tmp114;
-    let tmp315 = 2.0 * (tmp8 * ((y + 4.0 * (tmp1 * tmp313)) / tmp12))
-        - 2.0 * (y * (tmp8 * ((1.0 + 4.0 * (x * ((tmp21 + tmp314) / tmp12))) / tmp12)));
-    let tmp316 = 0.5
-        * (tmp93 * tmp288 + (tmp86 * tmp283 + tmp133 * tmp286) - tmp111 * tmp290
-            - (tmp221 * tmp291 + (tmp220 * tmp285 + tmp210 * tmp287) - tmp149 * tmp289))
-        + 8.0
-            * ((((tmp7
-                * (tmp7
-                    * (tmp187 * tmp292
-                        + 0.5
-                            * (tmp24
-                                * ((x
-                                    * (tmp299 - tmp108
-                                        - 6.0
-                                            * (tmp7
-                                                * ((tmp7
-                                                    * (z * (tmp293 - tmp295) * 0.6666666666666666 - tmp108)
-                                                    + tmp296) / tmp9 + tmp297))) + y * (tmp300 * tmp301))
-                                    / tmp12 - 0.5 * (z * (y * tmp26 + x * tmp302 - tmp35)))
-                                - tmp22
-                                    * (x * (tmp303 - 2.0 * tmp304) + y * (tmp305 + tmp306))))
-                    - 0.25
-                        * (tmp49
-                            * ((tmp24 * tmp307
-                                + 2.0
-                                    * (tmp22 * (tmp47 + 0.5 * (tmp24 * (tmp159 - tmp308)))))
-                                / tmp9)))
-                + 0.125
-                    * (tmp49
-                        * (tmp121 + x * tmp162
-                            + 0.5
-                                * (tmp24
-                                    * (x * (tmp159 - (2.0 * tmp158 - tmp122) / tmp12)
-                                        + (tmp35 + tmp128)))))) / tmp9
-                + 0.125
-                    * (z
-                        * (tmp24 * tmp35
-                            - 2.0
-                                * (x
-                                    * (tmp37 - 2.0 * tmp36 - 0.5 * (tmp24 * (tmp309 + tmp310)))
-                                    + y * (tmp23 + tmp311))))) / tmp12
-                + 0.125
-                    * (z
-                        * ((tmp20 * tmp302 + (tmp118 + tmp22 * tmp154) - tmp117
-                            + 0.5 * (tmp24 * tmp315)) / tmp7)
-                        + (tmp22 * (tmp199 - tmp65 * tmp159 - tmp219) - tmp65 * tmp307)
-                            / tmp9)) / tmp9);
-    let tmp317 = 0.5
-        * ((tmp22 * tmp133 + tmp35 * tmp93) / tmp9 - tmp58 * tmp111 - tmp86);
-    let tmp318 = tmp24 * tmp317 - 0.5 * tmp86;
-    let tmp319 = 0.5 * tmp133 - tmp88 * tmp317;
-    let tmp320 = 0.5 * tmp93 - tmp91 * tmp317;
-    let tmp321 = tmp103 * tmp317 + 0.5 * tmp111;
-    let tmp322 = tmp195 + 0.5 * tmp49;
-    let tmp323 = 0.16666666666666666 * tmp236 - tmp239;
-    let tmp324 = z * tmp114;
-    let tmp325 = tmp22 * tmp236;
-    let tmp326 = x * y;
-    let tmp327 = tmp35 / tmp7 - y;
-    let tmp328 = tmp49 + 0.5 * (tmp7 * tmp236);
-    let tmp329 = 0.5
-        * (tmp221 * tmp290 + (tmp220 * tmp283 + tmp210 * tmp286) - tmp149 * tmp288
-            - (tmp234 * tmp320 + (tmp232 * tmp318 + tmp251 * tmp319) - tmp235 * tmp321))
-        - (tmp106 * tmp250
-            + (tmp24
-                * (0.5 * (z * (tmp49 * (tmp84 / tmp8)))
-                    + (2.0
-                        * ((0.25 * (tmp83 * tmp241)
-                            + (tmp7 * (tmp109 - tmp106 * tmp241)
-                                + 0.5 * (z * (tmp49 * tmp84)))) / tmp9)
-                        + (tmp83
-                            + 8.0
-                                * ((0.125
-                                    * (z
-                                        * (tmp22 * tmp266
-                                            + 2.0
+                * (tmp146 * tmp235
+                    - 8.0
+                        * ((tmp28
+                            * (0.25
+                                * (tmp78 * tmp199
+                                    + tmp16 * (tmp148 + (tmp158 + 0.5 * (y * tmp200)) / tmp15)))
+                            + tmp49 * tmp226) / tmp11)) + tmp16 * (tmp28 + y * tmp228))
+                / tmp11 + z * tmp273) / tmp15);
+    let tmp275 = j2 * tmp274;
+    let tmp276 = y * tmp246;
+    let tmp277 = 1.5 * tmp276;
+    let tmp278 = 2.0 * tmp143 - y;
+    let tmp279 = y * tmp244;
+    let tmp280 = 2.0 * (y * tmp16);
+    let tmp281 = y * z;
+    let tmp282 = tmp26 * (tmp144 / tmp11);
+    let tmp283 = 0.5 * (tmp215 * tmp229 + tmp127 * tmp251)
+        + ((tmp115 - z * (tmp214 * tmp230 + tmp277)) / tmp7 + tmp216 * tmp219
+            - tmp145 * tmp213
+            - (tmp76 * tmp254
+                + (tmp49 * ((tmp250 - 0.5 * (tmp114 * tmp241)) / tmp11)
+                    + tmp116 * tmp253)))
+        - 0.25
+            * ((tmp16 * (tmp55 * tmp262 + 8.0 * tmp282)
+                + 0.5
+                    * (tmp28
+                        * (y * tmp260
+                            - (tmp248 * tmp278
+                                + 0.5
+                                    * (tmp16
+                                        * ((4.0 * (tmp7 * (tmp49 * tmp257 + tmp280) + tmp16 * tmp49)
+                                            / tmp11 - tmp279) / tmp15))) / tmp11))
+                - 2.0 * (tmp26 * tmp281)) / tmp15);
+    let tmp284 = j3 * tmp283;
+    let tmp285 = 0.5 * (tmp55 * tmp215 - tmp28 * (tmp174 * tmp229 + tmp60 * tmp189))
+        - (tmp177 * tmp230 + (tmp145 * tmp176 + (tmp221 + tmp73 * tmp216))
+            - tmp175 * tmp219);
+    let tmp286 = j0 * tmp285;
+    let tmp287 = tmp232 - tmp267;
+    let tmp288 = 0.5
+        * (tmp60 * tmp76 + tmp55 * tmp116 - (tmp165 + tmp150 * tmp177 - tmp153 * tmp175))
+        + (tmp73 * tmp127 + tmp171 * tmp176) - 2.0 * (tmp174 * (tmp28 * tmp170));
+    let tmp289 = k0 * (j3 * tmp285 + (j1 * tmp178 + j2 * tmp288));
+    let tmp290 = k2 * (j0 * tmp288 + j1 * tmp172 - j3 * tmp274);
+    let tmp291 = 0.5
+        * (tmp186 * tmp216 + tmp187 * tmp213 + (tmp175 * tmp251 + tmp176 * tmp241))
+        - (tmp253 * (tmp28 * tmp174) + (tmp177 * tmp254 + (tmp250 + tmp26 * tmp215)));
+    let tmp292 = k0 * (j3 * tmp291 + (j1 * tmp265 + j2 * tmp285));
+    let tmp293 = k3 * (j2 * tmp283 + (j0 * tmp291 + j1 * tmp263));
+    let tmp294 = k1
+        * (tmp270
+            + (k2 * (tmp141 - (tmp173 + j3 * tmp233) + 2.0 * tmp179)
+                + k3 * (tmp238 + j2 * tmp268 - tmp264 + 2.0 * tmp266)) - tmp271)
+        + k2 * (k3 * (tmp275 + j1 * tmp287 - tmp284 + 2.0 * tmp286) + tmp290 - tmp289)
+        - k3 * (tmp292 - tmp293);
+    let tmp295 = 2.0 * tmp118;
+    let tmp296 = (tmp9 * tmp128 + 0.5 * (tmp49 * tmp84)) / tmp11 + 0.5 * (tmp45 * tmp56)
+        - tmp295;
+    let tmp297 = tmp28 * tmp296 - tmp295;
+    let tmp298 = (tmp48 + tmp154) / tmp15;
+    let tmp299 = 0.25
+        * (tmp10 * ((y + tmp0 * tmp298) / tmp15)
+            - y * (tmp10 * ((1.0 + x * ((tmp8 + tmp97) / tmp15)) / tmp15)));
+    let tmp300 = tmp34 * tmp49;
+    let tmp301 = 2.0 * tmp68;
+    let tmp302 = tmp9 * tmp49;
+    let tmp303 = tmp62 - tmp61;
+    let tmp304 = tmp7 * tmp303;
+    let tmp305 = 0.3333333333333333 * (tmp16 * tmp63);
+    let tmp306 = 0.3333333333333333 * (z * tmp303);
+    let tmp307 = tmp98 - tmp155;
+    let tmp308 = z * (2.0 * tmp307);
+    let tmp309 = tmp9 * tmp9;
+    let tmp310 = (tmp194 + tmp10 * (tmp243 - tmp46 * 12.0)) / tmp11;
+    let tmp311 = tmp26 * tmp143;
+    let tmp312 = z * tmp55;
+    let tmp313 = tmp26 * tmp30;
+    let tmp314 = z * tmp43;
+    let tmp315 = x * tmp43;
+    let tmp316 = (tmp155 - tmp98) / tmp15;
+    let tmp317 = tmp307 / tmp15;
+    let tmp318 = tmp44 + tmp28 * tmp34;
+    let tmp319 = 0.5 * tmp210;
+    let tmp320 = (tmp9 * tmp32 + tmp49 * tmp184) / tmp11 + tmp56 * tmp211 - tmp319;
+    let tmp321 = tmp28 * tmp320 - tmp319;
+    let tmp322 = tmp32 - tmp126 * tmp320;
+    let tmp323 = tmp128 - tmp126 * tmp296;
+    let tmp324 = tmp184 - tmp129 * tmp320;
+    let tmp325 = 0.5 * tmp84 - tmp129 * tmp296;
+    let tmp326 = tmp211 - tmp75 * tmp320;
+    let tmp327 = 0.5 * tmp45 - tmp75 * tmp296;
+    let tmp328 = tmp132 * tmp324
+        + (tmp81 * tmp322
+            + ((z
+                * ((0.5 * (tmp111 - tmp110)
+                    + (tmp28 * tmp299 + tmp43 * (tmp100 - tmp68)
+                        + 0.125 * (tmp9 * tmp164))) / tmp7)
+                + (tmp9 * (tmp198 - (tmp222 + tmp26 * tmp157)) - tmp26 * tmp300) / tmp11
+                + 2.0
+                    * (((tmp7
+                        * (tmp7
+                            * (tmp28
+                                * (0.125
+                                    * ((x
+                                        * (tmp308 - tmp136
+                                            - 6.0
                                                 * (tmp7
-                                                    * (tmp95 * tmp266
-                                                        + 2.0 * (x * (z * (tmp35 + 2.0 * (tmp7 * tmp148))))))))
-                                    - tmp49
-                                        * ((tmp7
-                                            * ((tmp35 * (x * tmp322 + tmp22 * tmp323 * 1.5)
-                                                + y * (tmp22 * tmp322)) / tmp9
-                                                - 0.25 * (z * (tmp39 - x * (tmp35 - 2.0 * tmp34))))
-                                            + 0.125
-                                                * (tmp35 * (2.0 * (tmp49 / tmp27) - tmp324 - 0.5 * tmp237))
-                                            - y * (tmp325 + 2.0 * tmp238) * 0.0625) / tmp9
-                                            - 0.25
-                                                * (z
-                                                    * (tmp326 - (tmp38 - 0.25 * (tmp114 * tmp327)) / tmp7))))
-                                    / tmp12))))
-                - z
-                    * (2.0 * (tmp65 * (x * (tmp35 * tmp100) + y * (tmp22 * tmp100)))
-                        - tmp49
-                            * ((tmp20 * tmp327 + tmp33 * (tmp22 / tmp7 - x)) / tmp7
-                                + 2.0 * (tmp85 / tmp9)))
-                - 2.0 * (tmp49 * (tmp65 * ((tmp39 + tmp35 * tmp213) / tmp9)))) / tmp12
-            - (tmp85
-                + z
-                    * (tmp199 - tmp22 * tmp269 - tmp65 * tmp84
-                        + 0.5 * (tmp24 * (4.0 * (x * (y * (tmp7 * (tmp328 / tmp119)))))))
-                + 0.5 * (tmp24 * tmp84)) / tmp7) / tmp9
-        - 4.0
-            * (tmp3
-                * (tmp24 * tmp326 / tmp119
-                    + 0.25 * ((tmp120 / tmp7 - 4.0 * (tmp193 / tmp12)) / tmp7)));
-    let tmp330 = y * tmp33;
-    let tmp331 = tmp35 * tmp35;
-    let tmp332 = x * tmp142;
-    let tmp333 = tmp45 - 0.5 * tmp44;
-    let tmp334 = 0.5 * (tmp24 * tmp142);
-    let tmp335 = 2.0 * (tmp8 * ((tmp114 * tmp140 + x * (1.0 + 4.0 * tmp141)) / tmp12));
-    let tmp336 = 2.0 * (x * (tmp8 * ((1.0 + 4.0 * (y * tmp313)) / tmp12)));
-    let tmp337 = 0.5
-        * (tmp150 * tmp290 + (tmp145 * tmp288 + (tmp144 * tmp283 + tmp165 * tmp286))
-            - (tmp220 * tmp318 + tmp210 * tmp319 - tmp149 * tmp320 - tmp221 * tmp321))
-        - 8.0
-            * ((((tmp7
-                * (tmp7
-                    * (tmp212 * tmp330
-                        - tmp35
-                            * (x * (tmp304 + 0.5 * tmp303)
-                                + 0.5 * (y * (tmp305 - tmp306)))
-                        + 0.5
-                            * (tmp24
-                                * ((x * (tmp301 * tmp331)
-                                    - y
-                                        * (tmp299
-                                            + (tmp108
-                                                + 6.0
-                                                    * (tmp7
-                                                        * ((tmp7
-                                                            * (0.6666666666666666 * (z * (tmp293 + tmp295)) - tmp108)
-                                                            - tmp296) / tmp9 - tmp297))))) / tmp12
-                                    + 0.5 * (z * (tmp22 - tmp332 + 2.0 * (y * tmp333))))))
-                    - 0.25
-                        * (tmp49
-                            * ((tmp24 * tmp163
-                                - 2.0
-                                    * (tmp35
-                                        * (tmp36 + tmp24 * (tmp125 - 0.5 * tmp308) - tmp37)))
-                                / tmp9)))
-                + 0.125
-                    * (tmp49
-                        * (tmp157
-                            + 0.5
-                                * (tmp24
-                                    * (tmp22 + tmp161
-                                        - 2.0 * (y * (tmp125 - (0.5 * tmp158 - tmp122) / tmp12))))
-                            - 2.0 * (y * tmp129)))) / tmp9
-                + 0.125
-                    * (z
-                        * (tmp22 * tmp24
-                            + 4.0
-                                * (y
-                                    * (tmp37
-                                        - 0.5 * (tmp36 + tmp24 * (0.5 * (tmp159 + tmp309)))))
-                            - 2.0 * (x * (tmp139 + tmp334))))) / tmp12
-                - 0.125
-                    * (z
-                        * ((2.0 * (tmp33 * tmp333)
-                            + (tmp156 - (tmp151 + tmp35 * tmp120)
-                                + 0.5 * (tmp24 * (tmp336 - tmp335)))) / tmp7)
-                        + (tmp65 * tmp163
-                            + tmp35 * (tmp199 - tmp219 - 2.0 * (tmp65 * tmp125)))
-                            / tmp9)) / tmp9);
-    let tmp338 = k0 * tmp274 + (k1 * tmp316 + k2 * tmp337) - k3 * tmp329;
-    let tmp339 = tmp49 * tmp58;
-    let tmp340 = tmp236 + 4.0 * (tmp7 * (z - 2.0 * tmp54));
-    let tmp341 = 8.0 * tmp239 - tmp236;
-    let tmp342 = (tmp49 + 6.0 * (tmp7 * tmp323)) / tmp9;
-    let tmp343 = tmp51 * tmp241;
-    let tmp344 = 1.0 + 0.5 * ((tmp241 + tmp8 * 4.0) / tmp9);
-    let tmp345 = 1.0 / tmp7;
-    let tmp346 = tmp65 * tmp100;
-    let tmp347 = tmp49 * tmp233;
-    let tmp348 = tmp7 * (tmp328 / tmp12);
-    let tmp349 = 0.5
-        * (tmp202 * tmp290 + (tmp178 * tmp288 + (tmp201 * tmp283 + tmp97 * tmp286))
-            - (tmp235 * tmp291
-                + (tmp234 * tmp289 + (tmp232 * tmp285 + tmp251 * tmp287))))
-        - (tmp250 * tmp300 / tmp9
-            + 2.0
-                * ((2.0
-                    * (tmp22
-                        * (z * (0.5 * (tmp20 * tmp347) - x * tmp346) - tmp49 * tmp244))
-                    - tmp292 * tmp339
-                    - 0.5
-                        * (tmp24
-                            * ((x
-                                * (tmp49 * ((tmp22 * tmp341 - tmp238) / tmp9)
-                                    - z
-                                        * (2.0 * (tmp49 * (x - (tmp22 + tmp314) / tmp7))
-                                            + (tmp325
-                                                + 4.0
-                                                    * (tmp7
-                                                        * (tmp212
-                                                            - tmp7
-                                                                * (x * z - (tmp238 + 0.5 * (tmp22 * tmp340)) / tmp9))))))
+                                                    * ((tmp7
+                                                        * (0.6666666666666666 * (z * (tmp302 - tmp304)) - tmp136)
+                                                        + tmp305) / tmp11 + tmp306))) + y * (tmp309 * tmp310))
+                                        / tmp15)
+                                    - 0.25 * (z * (y * tmp34 + x * (tmp69 - tmp301) - tmp49)))
                                 + 0.5
-                                    * (tmp22
-                                        * (tmp49
-                                            * (2.0 * ((2.0 * (tmp22 * tmp342) - tmp324) / tmp9)
-                                                - tmp114 * tmp243)))) / tmp12
-                                + 0.5 * (z * (tmp49 * (tmp345 - 2.0 * (tmp26 * tmp233))))
-                                - 2.0 * (tmp22 * (x * tmp344 - tmp22 * tmp343))))) / tmp12
-                    - (tmp311
-                        + (tmp23
-                            + z
-                                * (0.25
-                                    * (tmp24 * ((tmp49 + 4.0 * (tmp1 * tmp348)) / tmp12))
-                                    + 0.5 * (tmp22 * (tmp198 - tmp248)) - tmp227))) / tmp7))
-            / tmp9
-        - 4.0
-            * (tmp3
-                * (tmp24 * (tmp28 * tmp28)
-                    + 0.25 * ((tmp116 / tmp7 - 2.0 * (tmp226 / tmp12)) / tmp7)));
-    let tmp350 = 0.5
-        * (tmp58 * tmp221 + (tmp22 * tmp210 - tmp35 * tmp149) / tmp9 - tmp220);
-    let tmp351 = 0.5
-        * (tmp58 * tmp150 + (tmp22 * tmp165 + tmp35 * tmp145) / tmp9 - tmp144);
-    let tmp352 = 0.5
-        * (tmp221 * (0.5 * tmp221 - tmp103 * tmp350)
-            + (tmp149 * (tmp91 * tmp350 + 0.5 * tmp149)
-                + (tmp220 * (tmp24 * tmp350 - 0.5 * tmp220)
-                    + tmp210 * (0.5 * tmp210 - tmp88 * tmp350)))
-            - (tmp235 * (0.5 * tmp150 - tmp103 * tmp351)
-                + (tmp234 * (0.5 * tmp145 - tmp91 * tmp351)
-                    + (tmp232 * (tmp24 * tmp351 - 0.5 * tmp144)
-                        + tmp251 * (0.5 * tmp165 - tmp88 * tmp351)))))
-        - (tmp250 * tmp331 / tmp9
-            + 2.0
-                * ((2.0
-                    * (tmp35
-                        * (z * (0.5 * (tmp33 * tmp347) - y * tmp346)
-                            + 2.0 * (tmp49 * tmp268))) - tmp330 * tmp339
-                    - 0.5
-                        * (tmp24
-                            * ((y
-                                * (tmp49 * ((tmp35 * tmp341 - tmp267) / tmp9)
-                                    - z
-                                        * (2.0 * (tmp49 * (y - (tmp35 + tmp312) / tmp7))
-                                            + (tmp35 * tmp236
-                                                + 4.0
+                                    * (tmp199 * tmp315
+                                        - tmp9
+                                            * (x * (0.5 * tmp312 - 2.0 * tmp311)
+                                                + y * (2.0 * tmp313 + 0.5 * tmp314))))
+                            - 0.5
+                                * (tmp16
+                                    * ((tmp28 * tmp300
+                                        + tmp9 * (tmp71 + tmp28 * (tmp157 - tmp316) - tmp72))
+                                        / tmp11)))
+                        + 0.25
+                            * (tmp16
+                                * (x * tmp160
+                                    + 0.5
+                                        * (tmp106
+                                            + tmp28
+                                                * (x * (tmp157 - (2.0 * tmp155 - tmp98) / tmp15)
+                                                    + (tmp49 + tmp105)))))) / tmp11
+                        + 0.125
+                            * (z
+                                * (tmp28 * tmp49
+                                    - (x * (tmp72 - tmp28 * (tmp102 + tmp317) - 2.0 * tmp71)
+                                        + y * tmp318)))) / tmp15)) / tmp11 + tmp125 * tmp321))
+        - (tmp230 * tmp327 + (tmp219 * tmp323 + tmp139 * tmp326) - tmp145 * tmp325)
+        - 0.5 * (tmp229 * tmp297);
+    let tmp329 = (tmp94 + tmp49 * tmp132) / tmp11 - (tmp125 + tmp56 * tmp139);
+    let tmp330 = tmp81 - tmp126 * tmp329;
+    let tmp331 = tmp132 - tmp129 * tmp329;
+    let tmp332 = tmp194 + 0.5 * (tmp7 * tmp244);
+    let tmp333 = tmp16 + tmp193;
+    let tmp334 = z * tmp97;
+    let tmp335 = tmp9 * tmp244;
+    let tmp336 = x * y;
+    let tmp337 = tmp49 / tmp7 - y;
+    let tmp338 = tmp28 * tmp329 - tmp125;
+    let tmp339 = tmp139 + tmp75 * tmp329;
+    let tmp340 = 0.5 * (tmp229 * tmp321 - (tmp251 * tmp330 + tmp241 * tmp331))
+        + (tmp219 * tmp322 + tmp230 * tmp326 - tmp145 * tmp324
+            - (tmp253 * tmp338
+                + ((tmp135 * tmp250
+                    + (0.25
+                        * (tmp28
+                            * (z * (tmp16 * (tmp123 / tmp10))
+                                + (tmp122
+                                    + (0.25
+                                        * (z
+                                            * (tmp9 * tmp279
+                                                + 2.0
                                                     * (tmp7
-                                                        * (tmp187
-                                                            - tmp7
-                                                                * (tmp265 - (tmp267 + 0.5 * (tmp35 * tmp340)) / tmp9))))))
-                                + 0.5
-                                    * (tmp35
-                                        * (tmp49
-                                            * (2.0 * ((2.0 * (tmp35 * tmp342) - z * tmp152) / tmp9)
-                                                - tmp152 * tmp243)))) / tmp12
-                                + 0.5 * (z * (tmp49 * (tmp345 - 2.0 * (tmp142 * tmp233))))
-                                - 2.0 * (tmp35 * (y * tmp344 - tmp35 * tmp343))))) / tmp12
-                    - (tmp334
-                        + (tmp139
+                                                        * (tmp30 * tmp279
+                                                            + 2.0 * (x * (z * (tmp49 + tmp7 * tmp278)))))))
+                                        - tmp16
+                                            * (4.0
+                                                * ((tmp7
+                                                    * ((tmp49
+                                                        * (x * tmp333 + tmp9 * (0.25 * tmp244 - 3.0 * tmp256))
+                                                        + y * (tmp9 * tmp333)) / tmp11
+                                                        - 0.25 * (z * (tmp62 - x * (tmp49 - 2.0 * tmp48))))
+                                                    + tmp49 * (0.5 * (tmp16 / tmp29 - tmp334) - 0.0625 * tmp255)
+                                                    - 0.0625 * (y * (tmp335 + 4.0 * tmp258))) / tmp11)
+                                                - z * (tmp336 - (tmp61 - tmp97 * tmp337) / tmp7))) / tmp15)
+                                + 2.0
+                                    * ((tmp7 * (tmp134 - tmp135 * tmp248) + z * (tmp16 * tmp123)
+                                        + 0.25 * (tmp122 * tmp248)) / tmp11)))
+                        - (z
+                            * (0.5
+                                * (tmp26 * (x * (tmp37 * tmp49) + y * (tmp9 * tmp37))
+                                    - tmp16
+                                        * (0.5 * (tmp43 * tmp337 + tmp55 * (tmp9 / tmp7 - x)) / tmp7
+                                            + tmp124 / tmp11)))
+                            + tmp16 * (tmp26 * ((tmp62 + tmp49 * tmp224) / tmp11))))
+                        / tmp15
+                    - (z
+                        * (tmp198 - tmp26 * tmp123
+                            + 0.125 * (tmp28 * (x * (y * (tmp7 * (tmp332 / tmp112)))))
+                            - 1.5 * (tmp9 * tmp276)) + 0.5 * (tmp124 + tmp28 * tmp123))
+                        / tmp7) / tmp11
+                    + tmp2
+                        * ((0.125 * (tmp113 / tmp7)
+                            - (y * tmp207 + 0.5 * tmp208) / tmp15) / tmp7
+                            + 0.25 * (tmp28 * tmp336 / tmp112))) - tmp254 * tmp339));
+    let tmp341 = 0.25
+        * (x * (tmp10 * ((1.0 + y * tmp298) / tmp15))
+            - tmp10 * ((x * (1.0 + tmp147) + tmp97 * tmp146) / tmp15));
+    let tmp342 = x * tmp148;
+    let tmp343 = tmp49 * tmp49;
+    let tmp344 = y * tmp55;
+    let tmp345 = tmp149 + tmp28 * tmp148;
+    let tmp346 = 2.0 * (tmp170 * tmp321)
+        + (0.5 * (tmp153 * tmp322 + tmp150 * tmp326 - tmp229 * tmp338)
+            + (tmp171 * tmp324
+                - ((2.0
+                    * (((tmp7
+                        * (tmp7
+                            * (tmp28
+                                * (0.25 * (z * (tmp9 + y * (tmp156 - tmp68) - tmp342))
+                                    + 0.125
+                                        * ((x * (tmp310 * tmp343)
+                                            - y
+                                                * (tmp308
+                                                    + (tmp136
+                                                        + 6.0
+                                                            * (tmp7
+                                                                * ((tmp7
+                                                                    * (0.6666666666666666 * (z * (tmp302 + tmp304)) - tmp136)
+                                                                    - tmp305) / tmp11 - tmp306))))) / tmp15))
+                                - tmp49
+                                    * (x * (tmp311 + 0.25 * tmp312)
+                                        + y * (0.25 * tmp314 - tmp313)) + 0.5 * (tmp223 * tmp344))
+                            - 0.5
+                                * (tmp16
+                                    * ((tmp28 * tmp151
+                                        - tmp49 * (tmp71 + tmp28 * (tmp102 - tmp316) - tmp72))
+                                        / tmp11)))
+                        + tmp16
+                            * (0.125
+                                * (tmp161
+                                    + tmp28
+                                        * (tmp9 + tmp159
+                                            - y * (tmp102 - (tmp155 - 2.0 * tmp98) / tmp15)))
+                                - y * (0.25 * tmp71 - tmp72 * 0.125))) / tmp11
+                        + 0.125
+                            * (z
+                                * (tmp9 * tmp28
+                                    + y * (2.0 * tmp72 - (tmp71 + tmp28 * (tmp157 + tmp317)))
+                                    - x * tmp345))) / tmp15)
+                    - (z
+                        * ((tmp28 * tmp341 + tmp55 * (tmp69 - tmp167)
+                            + 0.5 * (tmp166 - tmp162) - 0.125 * (tmp49 * tmp113)) / tmp7)
+                        + (tmp49 * (tmp198 - (tmp222 + tmp26 * (tmp301 - tmp69)))
+                            + tmp26 * tmp151) / tmp11)) / tmp11 + tmp219 * tmp330
+                    - tmp145 * tmp331 - tmp230 * tmp339)));
+    let tmp347 = k0 * tmp287 + (k1 * tmp328 + k2 * tmp346) - k3 * tmp340;
+    let tmp348 = tmp7 * (tmp332 / tmp15);
+    let tmp349 = tmp50 * tmp248;
+    let tmp350 = 1.0 + 0.5 * ((tmp248 + tmp10 * 4.0) / tmp11);
+    let tmp351 = tmp244 + 4.0 * (tmp7 * (z - 4.0 * tmp46));
+    let tmp352 = tmp256 * 16.0 - tmp244;
+    let tmp353 = (tmp194 + tmp7 * (tmp244 - tmp256 * 12.0)) / tmp11;
+    let tmp354 = 1.0 / tmp7;
+    let tmp355 = tmp26 * tmp37;
+    let tmp356 = tmp16 * tmp240;
+    let tmp357 = tmp16 * tmp56;
+    let tmp358 = 0.5 * (tmp210 * tmp321 - (tmp251 * tmp323 + tmp241 * tmp325))
+        + (tmp211 * tmp326 + (tmp32 * tmp322 + tmp184 * tmp324)
+            - (tmp254 * tmp327
+                + (tmp253 * tmp297
+                    + ((tmp250 * tmp309 / tmp11
+                        + (tmp9
+                            * (z * (0.5 * (tmp43 * tmp356) - x * tmp355)
+                                - 2.0 * (tmp16 * tmp261))
+                            - 0.5
+                                * (tmp28
+                                    * (0.125
+                                        * ((x
+                                            * (2.0 * (tmp16 * ((tmp9 * tmp352 - tmp259) / tmp11))
+                                                - z
+                                                    * (tmp335
+                                                        + 4.0
+                                                            * (tmp7
+                                                                * (tmp223
+                                                                    - tmp7 * (x * z - (tmp259 + 0.5 * (tmp9 * tmp351)) / tmp11))
+                                                                + tmp16 * (x - (tmp9 + tmp97) / tmp7))))
+                                            + tmp9
+                                                * (tmp16
+                                                    * ((4.0 * (tmp9 * tmp353) - 8.0 * tmp334) / tmp11
+                                                        - 4.0 * (tmp97 * tmp262)))) / tmp15)
+                                        + 0.5 * (z * (tmp16 * (tmp354 - 2.0 * (tmp34 * tmp240))))
+                                        - tmp9 * (x * tmp350 - tmp9 * tmp349)) + tmp315 * tmp357))
+                            / tmp15
+                        - (tmp318
                             + z
-                                * (0.25
-                                    * (tmp24 * ((tmp49 + 4.0 * (tmp2 * tmp348)) / tmp12))
-                                    + 0.5 * (tmp35 * (tmp218 - tmp269)) - tmp262))) / tmp7))
-            / tmp9
-        - 4.0
-            * (tmp3
-                * (tmp24 * (tmp130 * tmp130)
-                    + 0.25 * ((tmp155 / tmp7 - 2.0 * (tmp261 / tmp12)) / tmp7)));
-    let tmp353 = k2 * (j0 * tmp263 + j1 * tmp337 - j3 * tmp352)
-        + k3 * (j2 * tmp352 + (j0 * tmp270 + j1 * tmp329));
-    let tmp354 = k2 * tmp353
+                                * (tmp9 * (tmp197 - tmp247)
+                                    + 0.125 * (tmp28 * ((tmp194 + tmp0 * tmp348) / tmp15))
+                                    - 2.0 * tmp234)) / tmp7) / tmp11
+                        + tmp2
+                            * (0.5 * (tmp109 / tmp7 - tmp236 / tmp15) / tmp7
+                                + 0.25 * (tmp28 * (tmp64 * tmp64)))))));
+    let tmp359 = 0.5 * tmp229;
+    let tmp360 = (tmp9 * tmp219 - tmp49 * tmp145) / tmp11 + tmp56 * tmp230 - tmp359;
+    let tmp361 = 2.0 * tmp170;
+    let tmp362 = (tmp49 * tmp171 + 0.5 * (tmp9 * tmp153)) / tmp11
+        + 0.5 * (tmp56 * tmp150) - tmp361;
+    let tmp363 = 0.5
+        * (tmp229 * (tmp28 * tmp360 - tmp359)
+            - (tmp251 * (0.5 * tmp153 - tmp126 * tmp362)
+                + tmp241 * (tmp171 - tmp129 * tmp362)))
+        + (tmp230 * (tmp230 - tmp75 * tmp360)
+            + (tmp219 * (tmp219 - tmp126 * tmp360) + tmp145 * (tmp145 + tmp129 * tmp360))
+            - (tmp254 * (0.5 * tmp150 - tmp75 * tmp362)
+                + (tmp253 * (tmp28 * tmp362 - tmp361)
+                    + ((tmp250 * tmp343 / tmp11
+                        + (tmp49
+                            * (z * (0.5 * (tmp55 * tmp356) - y * tmp355)
+                                + 4.0 * (tmp16 * tmp282))
+                            - 0.5
+                                * (tmp28
+                                    * (0.125
+                                        * ((y
+                                            * (2.0 * (tmp16 * ((tmp49 * tmp352 - tmp280) / tmp11))
+                                                - z
+                                                    * (tmp49 * tmp244
+                                                        + 4.0
+                                                            * (tmp7
+                                                                * (tmp199
+                                                                    - tmp7
+                                                                        * (tmp281 - (tmp280 + 0.5 * (tmp49 * tmp351)) / tmp11))
+                                                                + tmp16 * (y - (tmp49 + tmp154) / tmp7))))
+                                            + tmp49
+                                                * (tmp16
+                                                    * ((4.0 * (tmp49 * tmp353) - 8.0 * (z * tmp154)) / tmp11
+                                                        - 4.0 * (tmp154 * tmp262)))) / tmp15)
+                                        + 0.5 * (z * (tmp16 * (tmp354 - 2.0 * (tmp148 * tmp240))))
+                                        - tmp49 * (y * tmp350 - tmp49 * tmp349)) + tmp344 * tmp357))
+                            / tmp15
+                        - (tmp345
+                            + z
+                                * (tmp49 * (tmp221 - tmp277)
+                                    + 0.125 * (tmp28 * ((tmp194 + tmp1 * tmp348) / tmp15))
+                                    - 2.0 * tmp272)) / tmp7) / tmp11
+                        + tmp2
+                            * (0.5 * (tmp165 / tmp7 - tmp273 / tmp15) / tmp7
+                                + 0.25 * (tmp28 * (tmp77 * tmp77)))))));
+    let tmp364 = k2 * (j0 * tmp274 + j1 * tmp346 - j3 * tmp363)
+        + k3 * (j2 * tmp363 + (j0 * tmp283 + j1 * tmp340));
+    let tmp365 = k2 * tmp364
         + (k1
-            * (j0 * (k2 * tmp224 + (k3 * tmp252 + (tmp254 * k0 + k1 * tmp228)))
-                - (j3 * (k1 * tmp349 + 2.0 * (tmp252 * k0 + k2 * tmp329))
-                    + (j2 * tmp338 + j1 * (tmp228 * k0 - (k2 * tmp316 + k3 * tmp349)))))
+            * (j0 * (k2 * tmp233 + (k3 * tmp263 + (tmp265 * k0 + k1 * tmp237)))
+                - (j3 * (k1 * tmp358 + 2.0 * (tmp263 * k0 + k2 * tmp340))
+                    + (j2 * tmp347 + j1 * (tmp237 * k0 - (k2 * tmp328 + k3 * tmp358)))))
             + k0
-                * (tmp280 + k2 * (tmp273 - (tmp264 + j1 * tmp257) - 2.0 * tmp271)
-                    - tmp279));
-    let tmp355 = k0
-        * (k3 * (j2 * tmp224 + (tmp253 + tmp255) + 2.0 * tmp229)
-            + (tmp259 + k2 * (tmp167 + tmp173 - j3 * tmp257 + 2.0 * tmp138)) - tmp260);
-    let tmp356 = 1.0 - tmp99;
-    let tmp357 = (tmp24
-        * (0.5 * (tmp35 * tmp315 + tmp22 * (tmp335 - tmp336))
-            + (tmp26 * tmp142 + tmp44 * (tmp45 - tmp44) - tmp45 * tmp45
-                + 4.0
-                    * (tmp10
-                        * ((tmp35
-                            * (tmp35 - y * (tmp127 + 2.0 * tmp26)
+                * (tmp293 + k2 * (tmp286 - (tmp275 + j1 * tmp268) - 2.0 * tmp284)
+                    - tmp292));
+    let tmp366 = k0
+        * (k3 * (j2 * tmp233 + (tmp264 + tmp266) + 2.0 * tmp238)
+            + (tmp270 + k2 * (tmp173 + tmp179 - j3 * tmp268 + 2.0 * tmp141)) - tmp271);
+    let tmp367 = 1.0 - tmp36;
+    let tmp368 = tmp132 * tmp331
+        + (tmp81 * tmp330
+            + ((tmp9 * (tmp162 + tmp55 * (tmp152 + tmp157) - 0.5 * tmp166)
+                + (tmp28
+                    * (tmp14
+                        * ((tmp49
+                            * (tmp49 - y * (tmp104 + 2.0 * tmp34)
                                 + 2.0
                                     * (x
-                                        * (tmp310
-                                            + 0.5
-                                                * ((tmp298
-                                                    + 6.0
-                                                        * (tmp7
-                                                            * (x * (tmp35 * tmp356) - 2.0 * (y * (tmp22 * tmp356)))))
-                                                    / tmp12))))
-                            - 2.0
-                                * (tmp22
-                                    * (tmp332
+                                        * (tmp102
+                                            + (tmp7
+                                                * (x * (tmp49 * tmp367) - 2.0 * (y * (tmp9 * tmp367)))
+                                                * 0.75 + 0.5 * tmp307) / tmp15)))
+                            - tmp9
+                                * (2.0
+                                    * (tmp342
                                         + y
-                                            * (tmp159
-                                                - 0.5
-                                                    * (tmp22
-                                                        * ((tmp152 + 6.0 * (y * (tmp7 * tmp356))) / tmp12)))
-                                        - 0.5 * tmp22))) / tmp9 / tmp12))))
-        + 2.0
-            * (tmp35
-                * (tmp118 - tmp20 * (tmp310 + 8.0 * (tmp10 * (tmp294 / tmp9 / tmp12)))
-                    + 0.5
-                        * (tmp22 * (tmp120 + tmp154 - tmp29 * tmp33 / tmp9 * 16.0)
-                            - tmp117))
-                + tmp22 * (tmp151 + tmp33 * (tmp159 + tmp164) - 0.5 * tmp156))) / tmp50
-        + 0.5
-            * (tmp111 * tmp321 + (tmp93 * tmp320 + (tmp86 * tmp318 + tmp133 * tmp319))
-                - (tmp150 * tmp291
-                    + (tmp145 * tmp289 + (tmp144 * tmp285 + tmp165 * tmp287))));
-    let tmp358 = k2
-        * (k2 * (tmp166 * j0 + j1 * tmp357 - j3 * tmp337)
-            + (k3 * (j2 * tmp337 + j0 * tmp274 - j3 * tmp329 + 2.0 * (j1 * tmp316))
-                + k1 * (tmp137 * j0 - (j2 * tmp357 + j3 * tmp316))))
+                                            * (tmp157
+                                                - 0.125
+                                                    * (tmp9
+                                                        * ((4.0 * tmp154 + 6.0 * (y * (tmp7 * tmp367))) / tmp15))))
+                                    - tmp9)) / tmp11 / tmp15)
+                        + (tmp68 * (tmp69 - tmp68) + (tmp34 * tmp148 + tmp49 * tmp299))
+                        - tmp9 * tmp341 - tmp69 * tmp69)
+                    + tmp49
+                        * (2.0
+                            * (tmp9
+                                * (0.0625 * (tmp113 + tmp164) - tmp55 * tmp82 / tmp11))
+                            + (tmp111
+                                - tmp43
+                                    * (2.0 * (tmp101 + tmp14 * (tmp303 / tmp11 / tmp15))))
+                            - 0.5 * tmp110))) / tmp12 + tmp125 * tmp338))
+        - (tmp171 * tmp325 - tmp139 * tmp339) - 0.5 * (tmp153 * tmp323 + tmp150 * tmp327)
+        - 2.0 * (tmp170 * tmp297);
+    let tmp369 = k2
+        * (k2 * (tmp172 * j0 + j1 * tmp368 - j3 * tmp346)
+            + (k3 * (j2 * tmp346 + j0 * tmp287 - j3 * tmp340 + 2.0 * (j1 * tmp328))
+                + k1 * (tmp140 * j0 - (j2 * tmp368 + j3 * tmp328))))
         + k3
-            * (k1 * (j0 * tmp228 - (j2 * tmp316 + j3 * tmp349))
-                + k3 * (j2 * tmp329 + (j0 * tmp252 + j1 * tmp349)));
-    let tmp359 = k3 * tmp353;
-    let tmp360 = k1
-        * (j0 * (k2 * tmp166 + (tmp172 * k0 + k1 * tmp137) - k3 * tmp257)
-            - (j2 * (k1 * tmp357 + 2.0 * (tmp166 * k0 - k3 * tmp337))
-                + (j3 * tmp338 + j1 * (tmp137 * k0 - (k2 * tmp357 + k3 * tmp316)))))
-        + k0 * (tmp277 + k3 * (j1 * tmp224 + (tmp271 + tmp273) + 2.0 * tmp264) - tmp276);
-    let tmp361 = (tmp22 * (tmp358 - tmp355) + tmp35 * (tmp359 - tmp360)) / tmp9
-        - tmp58 * tmp354 - tmp281;
+            * (k1 * (j0 * tmp237 - (j2 * tmp328 + j3 * tmp358))
+                + k3 * (j2 * tmp340 + (j0 * tmp263 + j1 * tmp358)));
+    let tmp370 = k3 * tmp364;
+    let tmp371 = k1
+        * (j0 * (k2 * tmp172 + (tmp178 * k0 + k1 * tmp140) - k3 * tmp268)
+            - (j2 * (k1 * tmp368 + 2.0 * (tmp172 * k0 - k3 * tmp346))
+                + (j3 * tmp347 + j1 * (tmp140 * k0 - (k2 * tmp368 + k3 * tmp328)))))
+        + k0 * (tmp290 + k3 * (j1 * tmp233 + (tmp284 + tmp286) + 2.0 * tmp275) - tmp289);
+    let tmp372 = (tmp9 * (tmp369 - tmp366) + tmp49 * (tmp370 - tmp371)) / tmp11
+        - tmp56 * tmp365 - tmp294;
     [
-        tmp281 - tmp24 * tmp361,
-        tmp355 + tmp88 * tmp361 - tmp358,
-        tmp360 + tmp91 * tmp361 - tmp359,
-        tmp354 + tmp103 * tmp361,
+        tmp294 - tmp28 * tmp372,
+        tmp366 + tmp126 * tmp372 - tmp369,
+        tmp371 + tmp129 * tmp372 - tmp370,
+        tmp365 + tmp75 * tmp372,
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 6 operations (plus 15 in the prelude).

@@ -10,13 +10,13 @@ pub struct ReissnerNordstromParams {
 pub const COORDINATES: [&str; 4] = ["t", "r", "theta", "phi"];
 /// Parameter names, in the order of the parameter struct's fields.
 pub const PARAMETERS: [&str; 2] = ["M", "Q"];
-/// The metric `g_ab`: `g[a][b]`. Computes 4 independent component(s) in 12 operations (plus 0 in the prelude).
+/// The metric `g_ab`: `g[a][b]`. Computes 4 independent component(s) in 11 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric(x: &[f64; 4], params: &ReissnerNordstromParams) -> [[f64; 4]; 4] {
     let ReissnerNordstromParams { M, Q } = *params;
     let [t, r, theta, phi] = *x;
-    let tmp0 = 1.0 - (M - Q * Q / r * 0.5) / r * 2.0;
+    let tmp0 = 1.0 - (M * 2.0 - Q * Q / r) / r;
     let tmp1 = r * r;
     let tmp2 = theta.sin();
     [
@@ -26,13 +26,13 @@ pub fn metric(x: &[f64; 4], params: &ReissnerNordstromParams) -> [[f64; 4]; 4] {
         [0.0, 0.0, 0.0, tmp1 * (tmp2 * tmp2)],
     ]
 }
-/// The inverse metric `g^ab`: `g_inv[a][b]` (Blocks). Computes 4 independent component(s) in 14 operations (plus 0 in the prelude).
+/// The inverse metric `g^ab`: `g_inv[a][b]` (Blocks). Computes 4 independent component(s) in 13 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn inverse_metric(x: &[f64; 4], params: &ReissnerNordstromParams) -> [[f64; 4]; 4] {
     let ReissnerNordstromParams { M, Q } = *params;
     let [t, r, theta, phi] = *x;
-    let tmp0 = 1.0 - (M - Q * Q / r * 0.5) / r * 2.0;
+    let tmp0 = 1.0 - (M * 2.0 - Q * Q / r) / r;
     let tmp1 = r * r;
     let tmp2 = theta.sin();
     [
@@ -53,8 +53,8 @@ pub fn metric_derivatives(
     let [t, r, theta, phi] = *x;
     let tmp0 = r * r;
     let tmp1 = Q * Q / r;
-    let tmp2 = (M - tmp1) / tmp0 * 2.0;
-    let tmp3 = 1.0 - 2.0 * ((M - tmp1 * 0.5) / r);
+    let tmp2 = (M - tmp1) / tmp0;
+    let tmp3 = 1.0 - (M * 2.0 - tmp1) / r;
     let tmp4 = theta.sin();
     [
         [
@@ -64,8 +64,8 @@ pub fn metric_derivatives(
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [-tmp2, 0.0, 0.0, 0.0],
-            [0.0, -(tmp2 / (tmp3 * tmp3)), 0.0, 0.0],
+            [-(tmp2 * 2.0), 0.0, 0.0, 0.0],
+            [0.0, -(2.0 * (tmp2 / (tmp3 * tmp3))), 0.0, 0.0],
             [0.0, 0.0, r * 2.0, 0.0],
             [0.0, 0.0, 0.0, 2.0 * (r * (tmp4 * tmp4))],
         ],
@@ -83,7 +83,7 @@ pub fn metric_derivatives(
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 9 independent component(s) in 23 operations (plus 0 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 9 independent component(s) in 19 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(
@@ -93,9 +93,9 @@ pub fn christoffel(
     let ReissnerNordstromParams { M, Q } = *params;
     let [t, r, theta, phi] = *x;
     let tmp0 = Q * Q / r;
-    let tmp1 = 1.0 - (M - tmp0 * 0.5) / r * 2.0;
-    let tmp2 = 2.0 * ((M - tmp0) / (r * r));
-    let tmp3 = 0.5 * (tmp2 / tmp1);
+    let tmp1 = 1.0 - (M * 2.0 - tmp0) / r;
+    let tmp2 = (M - tmp0) / (r * r);
+    let tmp3 = tmp2 / tmp1;
     let tmp4 = r * tmp1;
     let tmp5 = theta.sin();
     let tmp6 = 1.0 / r;
@@ -109,7 +109,7 @@ pub fn christoffel(
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [0.5 * (tmp1 * tmp2), 0.0, 0.0, 0.0],
+            [tmp1 * tmp2, 0.0, 0.0, 0.0],
             [0.0, -tmp3, 0.0, 0.0],
             [0.0, 0.0, -tmp4, 0.0],
             [0.0, 0.0, 0.0, -(tmp4 * (tmp5 * tmp5))],
@@ -128,7 +128,7 @@ pub fn christoffel(
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 50 operations (plus 0 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 48 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -140,23 +140,23 @@ pub fn geodesic_acceleration(
     let [k0, k1, k2, k3] = *k;
     let [t, r, theta, phi] = *x;
     let tmp0 = Q * Q / r;
-    let tmp1 = 1.0 - (M - tmp0 * 0.5) / r * 2.0;
+    let tmp1 = 1.0 - (M * 2.0 - tmp0) / r;
     let tmp2 = r * r;
-    let tmp3 = 2.0 * ((M - tmp0) / tmp2);
+    let tmp3 = (M - tmp0) / tmp2;
     let tmp4 = theta.sin();
     let tmp5 = k3 * k3;
     let tmp6 = theta.cos();
     let tmp7 = r * tmp4;
     [
-        -(k1 * (tmp3 * k0) / tmp1),
-        -(tmp1
-            * (0.5 * (tmp3 * (k0 * k0 - k1 * k1 / (tmp1 * tmp1)))
-                - r * (k2 * k2 + tmp4 * tmp4 * tmp5))),
-        -(2.0 * (r * (k1 * k2 - 0.5 * (tmp7 * (tmp5 * tmp6)))) / tmp2),
-        -(2.0 * (r * (tmp4 * (k3 * (k1 * tmp4 + tmp6 * (r * k2))))) / (tmp7 * tmp7)),
+        -(2.0 * (tmp3 * (k0 * k1) / tmp1)),
+        tmp1
+            * (r * (k2 * k2 + tmp4 * tmp4 * tmp5)
+                - tmp3 * (k0 * k0 - k1 * k1 / (tmp1 * tmp1))),
+        -(2.0 * (r * (k1 * k2 - tmp7 * (tmp5 * tmp6) * 0.5) / tmp2)),
+        -(2.0 * (r * (tmp4 * (k3 * (k1 * tmp4 + tmp6 * (r * k2)))) / (tmp7 * tmp7))),
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 37 operations (plus 0 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 34 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -168,7 +168,7 @@ pub fn hamiltonian_rhs(
     let [p0, p1, p2, p3] = *p;
     let [t, r, theta, phi] = *x;
     let tmp0 = Q * Q / r;
-    let tmp1 = 1.0 - (M - tmp0 * 0.5) / r * 2.0;
+    let tmp1 = 1.0 - (M * 2.0 - tmp0) / r;
     let tmp2 = r * r;
     let tmp3 = theta.sin();
     let tmp4 = tmp3 * tmp3;
@@ -178,14 +178,13 @@ pub fn hamiltonian_rhs(
         [
             0.0,
             (p2 * p2 + tmp5 / tmp4) / (r * tmp2)
-                - 0.5
-                    * (2.0 * ((M - tmp0) / tmp2) * (p0 * p0 / (tmp1 * tmp1) + p1 * p1)),
+                - (M - tmp0) / tmp2 * (p0 * p0 / (tmp1 * tmp1) + p1 * p1),
             tmp5 * theta.cos() / (tmp2 * (tmp3 * tmp4)),
             0.0,
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 31 operations (plus 0 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 25 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 20] {
@@ -193,8 +192,8 @@ pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 20] {
     let [t, r, theta, phi] = *x;
     let tmp0 = r * r;
     let tmp1 = Q * Q / r;
-    let tmp2 = 1.0 - 2.0 * ((M - tmp1 * 0.5) / r);
-    let tmp3 = r * (2.0 * ((M - tmp1) / tmp0));
+    let tmp2 = 1.0 - (M * 2.0 - tmp1) / r;
+    let tmp3 = r * ((M - tmp1) / tmp0);
     let tmp4 = tmp2 * tmp3;
     let tmp5 = theta.sin();
     let tmp6 = tmp5 * tmp5;
@@ -206,23 +205,23 @@ pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 20] {
         0.0,
         0.0,
         0.0,
-        0.5 * tmp4,
+        tmp4,
         0.0,
         0.0,
         0.0,
         0.0,
-        0.5 * (tmp4 * tmp6),
+        tmp4 * tmp6,
         0.0,
         0.0,
-        -(0.5 * (1.0 / tmp7)),
+        -(1.0 / tmp7),
         0.0,
         0.0,
-        -(0.5 * (tmp6 / tmp7)),
+        -(tmp6 / tmp7),
         0.0,
         tmp0 * (tmp6 * (1.0 - tmp2)),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 94 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 89 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -236,35 +235,32 @@ pub fn geodesic_deviation(
     let [j0, j1, j2, j3] = *j;
     let [t, r, theta, phi] = *x;
     let tmp0 = Q * Q / r;
-    let tmp1 = 1.0 - (M - tmp0 * 0.5) / r * 2.0;
+    let tmp1 = 1.0 - (M * 2.0 - tmp0) / r;
     let tmp2 = r * r;
-    let tmp3 = 2.0 * ((M - tmp0) / tmp2);
+    let tmp3 = (M - tmp0) / tmp2;
     let tmp4 = theta.sin();
     let tmp5 = tmp4 * tmp4;
     let tmp6 = k2 * k2 + tmp5 * (k3 * k3);
     let tmp7 = k2 * j2 + j3 * (tmp5 * k3);
-    let tmp8 = (M - tmp0 * 1.5) / (r * tmp2) * 4.0;
+    let tmp8 = (M - tmp0 * 1.5) / (r * tmp2);
     let tmp9 = j0 * k1 - k0 * j1;
     let tmp10 = tmp2 * (tmp5 * (1.0 - tmp1)) * (k3 * j2 - k2 * j3);
     [
-        0.5 * (r * (tmp1 * (tmp3 * (j0 * tmp6 - k0 * tmp7))) - tmp8 * (k1 * tmp9))
+        (r * (tmp1 * (tmp3 * (j0 * tmp6 - k0 * tmp7))) - 2.0 * (tmp8 * (k1 * tmp9)))
             / tmp1,
         -(tmp1
-            * (0.5
-                * (r * (tmp3 * ((tmp7 * k1 - tmp6 * j1) / tmp1)) + tmp8 * (k0 * tmp9)))),
-        -((k3 * tmp10
-            - 0.5
-                * (r
-                    * (tmp3
-                        * (tmp1 * (k0 * (j0 * k2 - k0 * j2))
-                            - k1 * ((k2 * j1 - j2 * k1) / tmp1))))) / tmp2),
+            * (r * (tmp3 * ((tmp7 * k1 - tmp6 * j1) / tmp1))
+                + 2.0 * (tmp8 * (k0 * tmp9)))),
+        (r
+            * (tmp3
+                * (tmp1 * (k0 * (j0 * k2 - k0 * j2))
+                    - k1 * ((k2 * j1 - j2 * k1) / tmp1))) - k3 * tmp10) / tmp2,
         (k2 * tmp10
-            + 0.5
-                * (r
-                    * (tmp3
-                        * (tmp5
-                            * (tmp1 * (k0 * (j0 * k3 - k0 * j3))
-                                - k1 * ((k3 * j1 - j3 * k1) / tmp1)))))) / (tmp2 * tmp5),
+            + r
+                * (tmp3
+                    * (tmp5
+                        * (tmp1 * (k0 * (j0 * k3 - k0 * j3))
+                            - k1 * ((k3 * j1 - j3 * k1) / tmp1))))) / (tmp2 * tmp5),
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 5 operations (plus 0 in the prelude).

@@ -140,11 +140,11 @@ pub fn geodesic_acceleration(
     let tmp5 = r * tmp2;
     [
         -(2.0 * (k1 * (M * k0) / (tmp0 * tmp1))),
-        -(tmp1
-            * (M * ((k0 * k0 - k1 * k1 / (tmp1 * tmp1)) / tmp0)
-                - r * (k2 * k2 + tmp2 * tmp2 * tmp3))),
-        -(2.0 * (r * (k1 * k2 - tmp5 * (tmp3 * tmp4) * 0.5)) / tmp0),
-        -(2.0 * (r * (tmp2 * (k3 * (k1 * tmp2 + tmp4 * (r * k2))))) / (tmp5 * tmp5)),
+        tmp1
+            * (r * (k2 * k2 + tmp2 * tmp2 * tmp3)
+                - M * ((k0 * k0 - k1 * k1 / (tmp1 * tmp1)) / tmp0)),
+        -(2.0 * (r * (k1 * k2 - tmp5 * (tmp3 * tmp4) * 0.5) / tmp0)),
+        -(2.0 * (r * (tmp2 * (k3 * (k1 * tmp2 + tmp4 * (r * k2)))) / (tmp5 * tmp5))),
     ]
 }
 /// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 29 operations (plus 0 in the prelude).
@@ -167,8 +167,8 @@ pub fn hamiltonian_rhs(
         [-(p0 / tmp0), tmp0 * p1, p2 / tmp1, p3 / (tmp1 * tmp3)],
         [
             0.0,
-            -((M * (p0 * p0 / (tmp0 * tmp0) + p1 * p1) - (p2 * p2 + tmp4 / tmp3) / r)
-                / tmp1),
+            ((p2 * p2 + tmp4 / tmp3) / r - M * (p0 * p0 / (tmp0 * tmp0) + p1 * p1))
+                / tmp1,
             tmp4 * theta.cos() / (tmp1 * (tmp2 * tmp3)),
             0.0,
         ],
@@ -234,10 +234,9 @@ pub fn geodesic_deviation(
     [
         M * ((tmp0 * (j0 * tmp3 - k0 * tmp4) - 2.0 * (k1 * tmp6)) / r) / tmp0,
         -(tmp0 * (M * (((tmp4 * k1 - tmp3 * j1) / tmp0 + 2.0 * (k0 * tmp6)) / r))),
-        -((k3 * tmp7
-            - M
-                * ((tmp0 * (k0 * (j0 * k2 - k0 * j2))
-                    - k1 * ((k2 * j1 - j2 * k1) / tmp0)) / r)) / tmp5),
+        (M
+            * ((tmp0 * (k0 * (j0 * k2 - k0 * j2)) - k1 * ((k2 * j1 - j2 * k1) / tmp0))
+                / r) - k3 * tmp7) / tmp5,
         (M
             * (tmp2
                 * ((tmp0 * (k0 * (j0 * k3 - k0 * j3))

@@ -150,7 +150,7 @@ pub fn metric_derivatives(
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 411 operations (plus 0 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 419 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 4]; 4] {
@@ -173,70 +173,70 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp14 = x * tmp13;
     let tmp15 = y * tmp13;
     let tmp16 = z * tmp13;
-    let tmp17 = M * (2.0 / tmp5);
-    let tmp18 = (M - tmp0 * (tmp17 / tmp5)) / tmp5 / tmp5 * 4.0;
-    let tmp19 = M * (1.5 / tmp5);
-    let tmp20 = (M - tmp0 * (tmp19 / tmp5)) / tmp5 / tmp7;
-    let tmp21 = 4.0 * (x * tmp20);
-    let tmp22 = x * tmp21;
-    let tmp23 = 4.0 * (y * tmp20);
-    let tmp24 = y * tmp23;
-    let tmp25 = 4.0 * (z * tmp20);
-    let tmp26 = z * tmp25;
-    let tmp27 = tmp22 + tmp24;
-    let tmp28 = tmp17 / tmp12;
-    let tmp29 = 4.0 * (x * (y * tmp28));
-    let tmp30 = tmp19 / tmp8;
-    let tmp31 = 4.0 * (tmp0 * (y * tmp30));
-    let tmp32 = x * tmp31;
-    let tmp33 = 4.0 * (x * (tmp1 * tmp30));
-    let tmp34 = y * tmp33;
-    let tmp35 = z * tmp30;
-    let tmp36 = 4.0 * (x * (y * tmp35));
-    let tmp37 = z * tmp36;
-    let tmp38 = tmp32 + tmp34;
-    let tmp39 = 0.5 * (tmp11 * tmp29) - tmp6 * ((tmp37 + tmp38) / tmp9 / tmp5);
-    let tmp40 = z * tmp28;
-    let tmp41 = 4.0 * (x * tmp40);
-    let tmp42 = 4.0 * (tmp0 * tmp35);
-    let tmp43 = x * tmp42;
-    let tmp44 = y * tmp36;
-    let tmp45 = tmp2 * tmp30;
-    let tmp46 = 4.0 * (x * tmp45);
-    let tmp47 = z * tmp46;
-    let tmp48 = tmp43 + tmp44;
-    let tmp49 = 0.5 * (tmp11 * tmp41) - tmp6 * ((tmp47 + tmp48) / tmp9 / tmp5);
+    let tmp17 = M * (1.5 / tmp5);
+    let tmp18 = (M - tmp0 * (tmp17 / tmp5)) / tmp5 / tmp7;
+    let tmp19 = x * tmp18;
+    let tmp20 = x * tmp19;
+    let tmp21 = y * tmp18;
+    let tmp22 = y * tmp21;
+    let tmp23 = z * tmp18;
+    let tmp24 = z * tmp23;
+    let tmp25 = tmp20 + tmp22;
+    let tmp26 = M * (2.0 / tmp5);
+    let tmp27 = (M - tmp0 * (tmp26 / tmp5)) / tmp5 / tmp5;
+    let tmp28 = tmp17 / tmp8;
+    let tmp29 = tmp0 * (y * tmp28);
+    let tmp30 = x * tmp29;
+    let tmp31 = x * (tmp1 * tmp28);
+    let tmp32 = y * tmp31;
+    let tmp33 = z * tmp28;
+    let tmp34 = x * (y * tmp33);
+    let tmp35 = z * tmp34;
+    let tmp36 = tmp30 + tmp32;
+    let tmp37 = tmp26 / tmp12;
+    let tmp38 = x * (y * tmp37);
+    let tmp39 = 2.0 * (tmp11 * tmp38) - tmp6 * (4.0 * (tmp35 + tmp36) / tmp9 / tmp5);
+    let tmp40 = tmp0 * tmp33;
+    let tmp41 = x * tmp40;
+    let tmp42 = y * tmp34;
+    let tmp43 = tmp2 * tmp28;
+    let tmp44 = x * tmp43;
+    let tmp45 = z * tmp44;
+    let tmp46 = tmp41 + tmp42;
+    let tmp47 = z * tmp37;
+    let tmp48 = x * tmp47;
+    let tmp49 = 2.0 * (tmp11 * tmp48) - tmp6 * (4.0 * (tmp45 + tmp46) / tmp9 / tmp5);
     let tmp50 = tmp5 / tmp6;
     let tmp51 = tmp1 / tmp50;
     let tmp52 = tmp1 / tmp7;
-    let tmp53 = 4.0 * ((tmp51 - M * (1.0 - tmp52)) / tmp5 / tmp5);
-    let tmp54 = (tmp51 - M * (1.0 - 0.5 * tmp52)) / tmp5 / tmp7;
-    let tmp55 = 4.0 * (x * tmp54);
-    let tmp56 = x * tmp55;
-    let tmp57 = 4.0 * (y * tmp54);
-    let tmp58 = y * tmp57;
-    let tmp59 = 4.0 * (z * tmp54);
-    let tmp60 = z * tmp59;
-    let tmp61 = tmp56 + tmp58;
-    let tmp62 = 4.0 * (y * tmp40);
-    let tmp63 = x * tmp36;
-    let tmp64 = 4.0 * (tmp1 * tmp35);
-    let tmp65 = y * tmp64;
-    let tmp66 = 4.0 * (y * tmp45);
-    let tmp67 = z * tmp66;
-    let tmp68 = tmp63 + tmp65;
-    let tmp69 = 0.5 * (tmp11 * tmp62) - tmp6 * ((tmp67 + tmp68) / tmp9 / tmp5);
+    let tmp53 = (tmp51 - M * (1.0 - tmp52 * 0.5)) / tmp5 / tmp7;
+    let tmp54 = x * tmp53;
+    let tmp55 = x * tmp54;
+    let tmp56 = y * tmp53;
+    let tmp57 = y * tmp56;
+    let tmp58 = z * tmp53;
+    let tmp59 = z * tmp58;
+    let tmp60 = tmp55 + tmp57;
+    let tmp61 = (tmp51 - M * (1.0 - tmp52)) / tmp5 / tmp5;
+    let tmp62 = x * tmp34;
+    let tmp63 = tmp1 * tmp33;
+    let tmp64 = y * tmp63;
+    let tmp65 = y * tmp43;
+    let tmp66 = z * tmp65;
+    let tmp67 = tmp62 + tmp64;
+    let tmp68 = y * tmp47;
+    let tmp69 = 2.0 * (tmp11 * tmp68) - tmp6 * (4.0 * (tmp66 + tmp67) / tmp9 / tmp5);
     let tmp70 = tmp2 / tmp50;
     let tmp71 = tmp2 / tmp7;
-    let tmp72 = 4.0 * ((tmp70 - M * (1.0 - tmp71)) / tmp5 / tmp5);
-    let tmp73 = (tmp70 - M * (1.0 - 0.5 * tmp71)) / tmp5 / tmp7;
-    let tmp74 = 4.0 * (x * tmp73);
-    let tmp75 = x * tmp74;
-    let tmp76 = 4.0 * (y * tmp73);
-    let tmp77 = y * tmp76;
-    let tmp78 = 4.0 * (z * tmp73);
-    let tmp79 = z * tmp78;
-    let tmp80 = tmp75 + tmp77;
+    let tmp72 = (tmp70 - M * (1.0 - 0.5 * tmp71)) / tmp5 / tmp7;
+    let tmp73 = x * tmp72;
+    let tmp74 = x * tmp73;
+    let tmp75 = y * tmp72;
+    let tmp76 = y * tmp75;
+    let tmp77 = z * tmp72;
+    let tmp78 = z * tmp77;
+    let tmp79 = tmp74 + tmp76;
+    let tmp80 = (tmp70 - M * (1.0 - tmp71)) / tmp5 / tmp5;
     let tmp81 = tmp7 / tmp10;
     let tmp82 = 1.0 - 2.0 * (tmp0 / tmp81);
     let tmp83 = tmp10 * (M / tmp8);
@@ -244,49 +244,55 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp85 = x * tmp83;
     let tmp86 = -(2.0 * (y * tmp85));
     let tmp87 = -(2.0 * (z * tmp85));
-    let tmp88 = x * (tmp6 * (((tmp34 + tmp37) / tmp5 - tmp29) / tmp9 / tmp5))
-        - 0.5 * (tmp31 * tmp82);
-    let tmp89 = x * (tmp6 * (((tmp44 + tmp47) / tmp5 - tmp41) / tmp9 / tmp5))
-        - 0.5 * (tmp42 * tmp82);
-    let tmp90 = x * (tmp6 * (((tmp65 + tmp67) / tmp5 - tmp62) / tmp9 / tmp5))
-        - 0.5 * (tmp36 * tmp82);
-    let tmp91 = 1.0 - 2.0 * (tmp1 / tmp81);
-    let tmp92 = -(2.0 * (tmp1 * tmp83));
-    let tmp93 = -(2.0 * (tmp83 * (y * z)));
-    let tmp94 = y * (tmp6 * (((tmp32 + tmp37) / tmp5 - tmp29) / tmp9 / tmp5))
-        - 0.5 * (tmp33 * tmp91);
-    let tmp95 = y * (tmp6 * (((tmp43 + tmp47) / tmp5 - tmp41) / tmp9 / tmp5))
-        - 0.5 * (tmp36 * tmp91);
-    let tmp96 = y * (tmp6 * (((tmp63 + tmp67) / tmp5 - tmp62) / tmp9 / tmp5))
-        - 0.5 * (tmp64 * tmp91);
-    let tmp97 = 1.0 - 2.0 * (tmp2 / tmp81);
-    let tmp98 = -(2.0 * (tmp2 * tmp83));
-    let tmp99 = z * (tmp6 * ((tmp38 / tmp5 - tmp29) / tmp9 / tmp5))
-        - 0.5 * (tmp36 * tmp97);
-    let tmp100 = z * (tmp6 * ((tmp48 / tmp5 - tmp41) / tmp9 / tmp5))
-        - 0.5 * (tmp46 * tmp97);
-    let tmp101 = z * (tmp6 * ((tmp68 / tmp5 - tmp62) / tmp9 / tmp5))
-        - 0.5 * (tmp66 * tmp97);
+    let tmp88 = 4.0 * tmp27;
+    let tmp89 = 4.0 * tmp38;
+    let tmp90 = x * (tmp6 * ((4.0 * (tmp32 + tmp35) / tmp5 - tmp89) / tmp9 / tmp5))
+        - 2.0 * (tmp29 * tmp82);
+    let tmp91 = 4.0 * tmp48;
+    let tmp92 = x * (tmp6 * ((4.0 * (tmp42 + tmp45) / tmp5 - tmp91) / tmp9 / tmp5))
+        - 2.0 * (tmp40 * tmp82);
+    let tmp93 = 4.0 * tmp61;
+    let tmp94 = 4.0 * tmp68;
+    let tmp95 = x * (tmp6 * ((4.0 * (tmp64 + tmp66) / tmp5 - tmp94) / tmp9 / tmp5))
+        - 2.0 * (tmp34 * tmp82);
+    let tmp96 = 4.0 * tmp80;
+    let tmp97 = 1.0 - 2.0 * (tmp1 / tmp81);
+    let tmp98 = -(2.0 * (tmp1 * tmp83));
+    let tmp99 = -(2.0 * (tmp83 * (y * z)));
+    let tmp100 = y * (tmp6 * ((4.0 * (tmp30 + tmp35) / tmp5 - tmp89) / tmp9 / tmp5))
+        - 2.0 * (tmp31 * tmp97);
+    let tmp101 = y * (tmp6 * ((4.0 * (tmp41 + tmp45) / tmp5 - tmp91) / tmp9 / tmp5))
+        - 2.0 * (tmp34 * tmp97);
+    let tmp102 = y * (tmp6 * ((4.0 * (tmp62 + tmp66) / tmp5 - tmp94) / tmp9 / tmp5))
+        - 2.0 * (tmp63 * tmp97);
+    let tmp103 = 1.0 - 2.0 * (tmp2 / tmp81);
+    let tmp104 = -(2.0 * (tmp2 * tmp83));
+    let tmp105 = z * (tmp6 * ((4.0 * tmp36 / tmp5 - tmp89) / tmp9 / tmp5))
+        - 2.0 * (tmp34 * tmp103);
+    let tmp106 = z * (tmp6 * ((4.0 * tmp46 / tmp5 - tmp91) / tmp9 / tmp5))
+        - 2.0 * (tmp44 * tmp103);
+    let tmp107 = z * (tmp6 * ((4.0 * tmp67 / tmp5 - tmp94) / tmp9 / tmp5))
+        - 2.0 * (tmp65 * tmp103);
     [
         [
             [2.0 * (M * (tmp6 * (tmp4 / tmp9 / tmp8))), tmp14, tmp15, tmp16],
             [
                 tmp14,
-                tmp6 * ((tmp26 + tmp27) / tmp9 / tmp5) - tmp11 * tmp18 * 0.5,
+                tmp6 * ((tmp24 + tmp25) * 4.0 / tmp9 / tmp5) - 2.0 * (tmp11 * tmp27),
                 tmp39,
                 tmp49,
             ],
             [
                 tmp15,
                 tmp39,
-                0.5 * (tmp11 * tmp53) - tmp6 * ((tmp60 + tmp61) / tmp9 / tmp5),
+                2.0 * (tmp11 * tmp61) - tmp6 * (4.0 * (tmp59 + tmp60) / tmp9 / tmp5),
                 tmp69,
             ],
             [
                 tmp16,
                 tmp49,
                 tmp69,
-                0.5 * (tmp11 * tmp72) - tmp6 * ((tmp79 + tmp80) / tmp9 / tmp5),
+                2.0 * (tmp11 * tmp80) - tmp6 * (4.0 * (tmp78 + tmp79) / tmp9 / tmp5),
             ],
         ],
         [
@@ -301,90 +307,90 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
             ],
             [
                 tmp84,
-                x * (tmp6 * ((tmp18 - (tmp24 + tmp26) / tmp5) / tmp9 / tmp5))
-                    + 0.5 * (tmp21 * tmp82),
-                tmp88,
-                tmp89,
+                x * (tmp6 * ((tmp88 - 4.0 * (tmp22 + tmp24) / tmp5) / tmp9 / tmp5))
+                    + 2.0 * (tmp19 * tmp82),
+                tmp90,
+                tmp92,
             ],
             [
                 tmp86,
-                tmp88,
-                x * (tmp6 * (((tmp58 + tmp60) / tmp5 - tmp53) / tmp9 / tmp5))
-                    - 0.5 * (tmp55 * tmp82),
                 tmp90,
+                x * (tmp6 * ((4.0 * (tmp57 + tmp59) / tmp5 - tmp93) / tmp9 / tmp5))
+                    - 2.0 * (tmp54 * tmp82),
+                tmp95,
             ],
             [
                 tmp87,
-                tmp89,
-                tmp90,
-                x * (tmp6 * (((tmp77 + tmp79) / tmp5 - tmp72) / tmp9 / tmp5))
-                    - 0.5 * (tmp74 * tmp82),
+                tmp92,
+                tmp95,
+                x * (tmp6 * ((4.0 * (tmp76 + tmp78) / tmp5 - tmp96) / tmp9 / tmp5))
+                    - 2.0 * (tmp73 * tmp82),
             ],
         ],
         [
             [
                 M
                     * (y
-                        * ((tmp91 - 2.0 * (tmp6 * ((tmp0 + tmp2) / tmp9 / tmp7)))
+                        * ((tmp97 - 2.0 * (tmp6 * ((tmp0 + tmp2) / tmp9 / tmp7)))
                             / tmp12)),
                 tmp86,
-                tmp92,
-                tmp93,
+                tmp98,
+                tmp99,
             ],
             [
                 tmp86,
-                y * (tmp6 * ((tmp18 - (tmp22 + tmp26) / tmp5) / tmp9 / tmp5))
-                    + 0.5 * (tmp23 * tmp91),
-                tmp94,
-                tmp95,
+                y * (tmp6 * ((tmp88 - 4.0 * (tmp20 + tmp24) / tmp5) / tmp9 / tmp5))
+                    + 2.0 * (tmp21 * tmp97),
+                tmp100,
+                tmp101,
             ],
             [
-                tmp92,
-                tmp94,
-                y * (tmp6 * (((tmp56 + tmp60) / tmp5 - tmp53) / tmp9 / tmp5))
-                    - 0.5 * (tmp57 * tmp91),
-                tmp96,
+                tmp98,
+                tmp100,
+                y * (tmp6 * ((4.0 * (tmp55 + tmp59) / tmp5 - tmp93) / tmp9 / tmp5))
+                    - 2.0 * (tmp56 * tmp97),
+                tmp102,
             ],
             [
-                tmp93,
-                tmp95,
-                tmp96,
-                y * (tmp6 * (((tmp75 + tmp79) / tmp5 - tmp72) / tmp9 / tmp5))
-                    - 0.5 * (tmp76 * tmp91),
+                tmp99,
+                tmp101,
+                tmp102,
+                y * (tmp6 * ((4.0 * (tmp74 + tmp78) / tmp5 - tmp96) / tmp9 / tmp5))
+                    - 2.0 * (tmp75 * tmp97),
             ],
         ],
         [
             [
-                M * (z * ((tmp97 - 2.0 * (tmp6 * (tmp3 / tmp9 / tmp7))) / tmp12)),
+                M * (z * ((tmp103 - 2.0 * (tmp6 * (tmp3 / tmp9 / tmp7))) / tmp12)),
                 tmp87,
-                tmp93,
-                tmp98,
+                tmp99,
+                tmp104,
             ],
             [
                 tmp87,
-                z * (tmp6 * ((tmp18 - tmp27 / tmp5) / tmp9 / tmp5))
-                    + 0.5 * (tmp25 * tmp97),
-                tmp99,
-                tmp100,
+                z * (tmp6 * ((tmp88 - tmp25 * 4.0 / tmp5) / tmp9 / tmp5))
+                    + 2.0 * (tmp23 * tmp103),
+                tmp105,
+                tmp106,
             ],
             [
-                tmp93,
                 tmp99,
-                z * (tmp6 * ((tmp61 / tmp5 - tmp53) / tmp9 / tmp5))
-                    - 0.5 * (tmp59 * tmp97),
-                tmp101,
+                tmp105,
+                z * (tmp6 * ((4.0 * tmp60 / tmp5 - tmp93) / tmp9 / tmp5))
+                    - 2.0 * (tmp58 * tmp103),
+                tmp107,
             ],
             [
-                tmp98,
-                tmp100,
-                tmp101,
-                z * (tmp6 * ((tmp80 / tmp5 - tmp72) / tmp9 / tmp5))
-                    - 0.5 * (tmp78 * tmp97),
+                tmp104,
+                tmp106,
+                tmp107,
+                z * (tmp6 * ((4.0 * tmp79 / tmp5 - tmp96) / tmp9 / tmp5))
+                    - 2.0 * (tmp77 * tmp103),
             ],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 269 operations (plus 0 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 260 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -416,51 +422,44 @@ pub fn geodesic_acceleration(
     let tmp18 = tmp2 / tmp11;
     let tmp19 = tmp2 / tmp6;
     let tmp20 = M * (1.0 - tmp19);
-    let tmp21 = 2.0
-        * (k3 * (z * tmp10 + 0.5 * (k3 * (2.0 * ((tmp18 - tmp20) / tmp4 / tmp4))))
-            + (k1
-                * (x * tmp10
-                    + (k2 * (2.0 * (x * (y * tmp14))) + k3 * (2.0 * (x * tmp15)))
-                    + k1 * (2.0 * ((tmp12 - M * (1.0 - tmp13)) / tmp4 / tmp4)) * 0.5)
-                + k2
-                    * (y * tmp10 + k3 * (2.0 * (y * tmp15))
-                        + 0.5
-                            * (k2
-                                * (2.0 * ((tmp16 - M * (1.0 - tmp17)) / tmp4 / tmp4))))));
+    let tmp21 = k3 * (2.0 * (z * tmp10 + k3 * ((tmp18 - tmp20) / tmp4 / tmp4)))
+        + (k1
+            * (2.0 * (x * tmp10 + k1 * ((tmp12 - M * (1.0 - tmp13)) / tmp4 / tmp4))
+                + (k2 * (x * (y * tmp14)) + k3 * (x * tmp15)) * 4.0)
+            + k2
+                * (2.0 * (y * tmp10 + k2 * ((tmp16 - M * (1.0 - tmp17)) / tmp4 / tmp4))
+                    + 4.0 * (k3 * (y * tmp15))));
     let tmp22 = tmp9 * (k0 * k0);
-    let tmp23 = M * (1.5 / tmp4) / (tmp6 * tmp6);
-    let tmp24 = 4.0 * (tmp0 * (y * tmp23));
-    let tmp25 = z * tmp23;
-    let tmp26 = 4.0 * (x * (y * tmp25));
-    let tmp27 = k3 * tmp26;
-    let tmp28 = 4.0 * (x * (tmp1 * tmp23));
-    let tmp29 = (tmp16 + 0.5 * (M * (tmp17 - 1.0))) / tmp4 / tmp6;
-    let tmp30 = 4.0 * (tmp0 * tmp25);
-    let tmp31 = tmp2 * tmp23;
-    let tmp32 = 4.0 * (x * tmp31);
-    let tmp33 = (tmp18 - 0.5 * tmp20) / tmp4 / tmp6;
-    let tmp34 = k3 * (k3 * (0.5 * tmp32 - 4.0 * (x * tmp33)) - k1 * tmp30)
+    let tmp23 = (tmp16 + M * (tmp17 - 1.0) * 0.5) / tmp4 / tmp6;
+    let tmp24 = M * (1.5 / tmp4) / (tmp6 * tmp6);
+    let tmp25 = x * (tmp1 * tmp24);
+    let tmp26 = tmp0 * (y * tmp24);
+    let tmp27 = z * tmp24;
+    let tmp28 = x * (y * tmp27);
+    let tmp29 = k3 * tmp28;
+    let tmp30 = (tmp18 - tmp20 * 0.5) / tmp4 / tmp6;
+    let tmp31 = tmp2 * tmp24;
+    let tmp32 = x * tmp31;
+    let tmp33 = tmp0 * tmp27;
+    let tmp34 = k3 * (k3 * (2.0 * tmp32 - 4.0 * (x * tmp30)) - 4.0 * (k1 * tmp33))
         + (x * tmp22
-            + k2 * (k2 * (0.5 * tmp28 - 4.0 * (x * tmp29)) - k1 * tmp24 - tmp27))
-        - 0.5
-            * (k1 * k1 * (x * ((tmp12 - M * (1.0 - tmp13 * 0.5)) / tmp4 / tmp6) * 4.0));
+            + k2 * (k2 * (2.0 * tmp25 - 4.0 * (x * tmp23)) - 4.0 * (k1 * tmp26 + tmp29)))
+        - 2.0 * (k1 * k1 * (x * ((tmp12 - M * (1.0 - tmp13 * 0.5)) / tmp4 / tmp6)));
     let tmp35 = x * tmp34;
     let tmp36 = (tmp12 + 0.5 * (M * (tmp13 - 1.0))) / tmp4 / tmp6;
-    let tmp37 = 4.0 * (tmp1 * tmp25);
-    let tmp38 = 4.0 * (y * tmp31);
-    let tmp39 = k3 * (k3 * (0.5 * tmp38 - 4.0 * (y * tmp33)) - k2 * tmp37)
+    let tmp37 = y * tmp31;
+    let tmp38 = tmp1 * tmp27;
+    let tmp39 = k3 * (k3 * (2.0 * tmp37 - 4.0 * (y * tmp30)) - 4.0 * (k2 * tmp38))
         + (y * tmp22
-            + k1 * (k1 * (0.5 * tmp24 - 4.0 * (y * tmp36)) - tmp27 - k2 * tmp28))
-        - 0.5
-            * (k2 * k2
-                * (4.0 * (y * ((tmp16 - M * (1.0 - 0.5 * tmp17)) / tmp4 / tmp6))));
+            + k1 * (k1 * (2.0 * tmp26 - 4.0 * (y * tmp36)) - 4.0 * (tmp29 + k2 * tmp25)))
+        - 2.0 * (k2 * k2 * (y * ((tmp16 - M * (1.0 - tmp17 * 0.5)) / tmp4 / tmp6)));
     let tmp40 = y * tmp39;
-    let tmp41 = k2 * (k2 * (0.5 * tmp37 - 4.0 * (z * tmp29)) - k3 * tmp38)
+    let tmp41 = k2 * (k2 * (2.0 * tmp38 - 4.0 * (z * tmp23)) - 4.0 * (k3 * tmp37))
         + (z * tmp22
-            + k1 * (k1 * (0.5 * tmp30 - 4.0 * (z * tmp36)) - k2 * tmp26 - k3 * tmp32))
-        - 0.5
-            * (k3 * k3
-                * (4.0 * (z * ((tmp18 - M * (1.0 - 0.5 * tmp19)) / tmp4 / tmp6))));
+            + k1
+                * (k1 * (2.0 * tmp33 - 4.0 * (z * tmp36))
+                    - 4.0 * (k2 * tmp28 + k3 * tmp32)))
+        - 2.0 * (k3 * k3 * (z * ((tmp18 - M * (1.0 - tmp19 * 0.5)) / tmp4 / tmp6)));
     let tmp42 = z * tmp41;
     let tmp43 = tmp35 + tmp40;
     let tmp44 = tmp7 * (tmp6 / tmp5);
@@ -515,22 +514,22 @@ pub fn hamiltonian_rhs(
             -(tmp8
                 * ((x * tmp13
                     + tmp2
-                        * (2.0 * (tmp2 * (2.0 * (x * tmp16)) - x * tmp15) / tmp9
+                        * ((tmp2 * (x * tmp16) * 4.0 - 2.0 * (x * tmp15)) / tmp9
                             - 2.0 * ((p1 - x * tmp14) / tmp1))) / tmp6)),
             -(tmp8
                 * ((y * tmp13
                     + tmp2
-                        * (2.0 * (tmp2 * (2.0 * (y * tmp16)) - y * tmp15) / tmp9
+                        * ((4.0 * (tmp2 * (y * tmp16)) - 2.0 * (y * tmp15)) / tmp9
                             - 2.0 * ((p2 - y * tmp14) / tmp1))) / tmp6)),
             -(tmp8
                 * ((z * tmp13
                     + tmp2
-                        * (2.0 * (tmp2 * (2.0 * (z * tmp16)) - z * tmp15) / tmp9
+                        * ((4.0 * (tmp2 * (z * tmp16)) - 2.0 * (z * tmp15)) / tmp9
                             - 2.0 * ((p3 - z * tmp14) / tmp1))) / tmp6)),
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 723 operations (plus 0 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 731 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 20] {
@@ -542,206 +541,229 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 20] {
     let tmp3 = tmp0 + tmp1;
     let tmp4 = tmp2 + tmp3;
     let tmp5 = tmp4.sqrt();
-    let tmp6 = M / tmp5;
-    let tmp7 = tmp5 / tmp6;
-    let tmp8 = tmp0 / tmp7;
-    let tmp9 = tmp5 * tmp5;
-    let tmp10 = tmp0 / tmp9;
-    let tmp11 = (tmp8 - M * (1.0 - tmp10)) / tmp5 / tmp5 * 4.0;
-    let tmp12 = tmp9 * tmp9;
-    let tmp13 = 1.0 + tmp6 * (tmp4 / tmp9 - 1.0) * 2.0;
-    let tmp14 = 2.0 * (M * (tmp6 * (tmp4 / tmp13 / tmp12)));
-    let tmp15 = 4.0 * (x * ((tmp8 - M * (1.0 - tmp10 * 0.5)) / tmp5 / tmp9));
-    let tmp16 = tmp5 * tmp9;
-    let tmp17 = tmp13 * (tmp9 / tmp6);
-    let tmp18 = 1.0 - 2.0 * (tmp0 / tmp17);
-    let tmp19 = tmp1 + tmp2;
-    let tmp20 = M * (x * ((tmp18 - 2.0 * (tmp6 * (tmp19 / tmp13 / tmp9))) / tmp16));
-    let tmp21 = (tmp8 + 0.5 * (M * (tmp10 - 2.0))) / tmp5 / tmp9;
-    let tmp22 = 4.0 * (y * tmp21);
-    let tmp23 = 1.0 - 2.0 * (tmp1 / tmp17);
-    let tmp24 = tmp0 + tmp2;
-    let tmp25 = M * (y * ((tmp23 - 2.0 * (tmp6 * (tmp24 / tmp13 / tmp9))) / tmp16));
-    let tmp26 = 4.0 * (z * tmp21);
-    let tmp27 = 1.0 - 2.0 * (tmp2 / tmp17);
-    let tmp28 = M * (z * ((tmp27 - 2.0 * (tmp6 * (tmp3 / tmp13 / tmp9))) / tmp16));
-    let tmp29 = 1.0 + 2.0 * (tmp6 / tmp13);
-    let tmp30 = 1.0 + tmp6 * tmp29 * 0.3333333333333333;
-    let tmp31 = tmp30 / tmp4;
-    let tmp32 = M * (2.0 / tmp5) / tmp16;
-    let tmp33 = 4.0 * (x * (y * tmp32));
-    let tmp34 = M * (1.5 / tmp5) / tmp12;
-    let tmp35 = y * tmp34;
-    let tmp36 = 4.0 * (tmp0 * tmp35);
-    let tmp37 = 4.0 * (x * (tmp1 * tmp34));
-    let tmp38 = z * tmp34;
-    let tmp39 = y * tmp38;
-    let tmp40 = 4.0 * (x * tmp39);
-    let tmp41 = tmp30 / tmp16 / tmp4;
+    let tmp6 = tmp5 * tmp5;
+    let tmp7 = tmp5 * tmp6;
+    let tmp8 = M / tmp5;
+    let tmp9 = 1.0 + tmp8 * (tmp4 / tmp6 - 1.0) * 2.0;
+    let tmp10 = 1.0 + 2.0 * (tmp8 / tmp9);
+    let tmp11 = 1.0 + tmp8 * tmp10 * 0.3333333333333333;
+    let tmp12 = tmp11 / tmp4;
+    let tmp13 = tmp5 / tmp8;
+    let tmp14 = tmp0 / tmp13;
+    let tmp15 = tmp0 / tmp6;
+    let tmp16 = (tmp14 - M * (1.0 - tmp15)) / tmp5 / tmp5;
+    let tmp17 = tmp6 * tmp6;
+    let tmp18 = M * (tmp8 * (tmp4 / tmp9 / tmp17));
+    let tmp19 = tmp9 * (tmp6 / tmp8);
+    let tmp20 = 1.0 - 2.0 * (tmp0 / tmp19);
+    let tmp21 = tmp1 + tmp2;
+    let tmp22 = M * (x * ((tmp20 - 2.0 * (tmp8 * (tmp21 / tmp9 / tmp6))) / tmp7));
+    let tmp23 = x * ((tmp14 - M * (1.0 - tmp15 * 0.5)) / tmp5 / tmp6);
+    let tmp24 = 1.0 - 2.0 * (tmp1 / tmp19);
+    let tmp25 = tmp0 + tmp2;
+    let tmp26 = M * (y * ((tmp24 - 2.0 * (tmp8 * (tmp25 / tmp9 / tmp6))) / tmp7));
+    let tmp27 = (tmp14 + 0.5 * (M * (tmp15 - 2.0))) / tmp5 / tmp6;
+    let tmp28 = y * tmp27;
+    let tmp29 = 1.0 - 2.0 * (tmp2 / tmp19);
+    let tmp30 = M * (z * ((tmp29 - 2.0 * (tmp8 * (tmp3 / tmp9 / tmp6))) / tmp7));
+    let tmp31 = z * tmp27;
+    let tmp32 = tmp11 / tmp7 / tmp4;
+    let tmp33 = M * (2.0 / tmp5) / tmp7;
+    let tmp34 = x * (y * tmp33);
+    let tmp35 = M * (1.5 / tmp5) / tmp17;
+    let tmp36 = y * tmp35;
+    let tmp37 = tmp0 * tmp36;
+    let tmp38 = x * (tmp1 * tmp35);
+    let tmp39 = z * tmp35;
+    let tmp40 = y * tmp39;
+    let tmp41 = x * tmp40;
     let tmp42 = z * tmp32;
-    let tmp43 = 4.0 * (x * tmp42);
-    let tmp44 = 4.0 * (tmp0 * tmp38);
-    let tmp45 = tmp2 * tmp34;
-    let tmp46 = 4.0 * (x * tmp45);
-    let tmp47 = z * tmp41;
-    let tmp48 = x * tmp36;
-    let tmp49 = z * tmp40;
+    let tmp43 = z * tmp33;
+    let tmp44 = x * tmp43;
+    let tmp45 = tmp0 * tmp39;
+    let tmp46 = tmp2 * tmp35;
+    let tmp47 = x * tmp46;
+    let tmp48 = x * tmp37;
+    let tmp49 = z * tmp41;
     let tmp50 = tmp48 + tmp49;
-    let tmp51 = y * tmp22;
-    let tmp52 = z * tmp26;
-    let tmp53 = tmp51 + tmp52;
-    let tmp54 = x * tmp44;
-    let tmp55 = y * tmp40;
-    let tmp56 = tmp54 + tmp55;
-    let tmp57 = z * tmp33;
-    let tmp58 = tmp1 / tmp7;
-    let tmp59 = tmp1 / tmp9;
-    let tmp60 = 4.0 * ((tmp58 - M * (1.0 - tmp59)) / tmp5 / tmp5);
-    let tmp61 = (tmp58 - M * (1.0 - 0.5 * tmp59)) / tmp5 / tmp9;
-    let tmp62 = 4.0 * (x * tmp61);
-    let tmp63 = 4.0 * (y * tmp61);
-    let tmp64 = 4.0 * (z * tmp61);
-    let tmp65 = 4.0 * (y * tmp42);
-    let tmp66 = 4.0 * (tmp1 * tmp38);
-    let tmp67 = 4.0 * (y * tmp45);
-    let tmp68 = x * tmp62;
-    let tmp69 = z * tmp64;
-    let tmp70 = tmp68 + tmp69;
-    let tmp71 = y * tmp37;
-    let tmp72 = tmp49 + tmp71;
-    let tmp73 = x * tmp40;
-    let tmp74 = y * tmp66;
-    let tmp75 = tmp73 + tmp74;
-    let tmp76 = tmp2 / tmp7;
-    let tmp77 = tmp2 / tmp9;
-    let tmp78 = 4.0 * ((tmp76 - M * (1.0 - tmp77)) / tmp5 / tmp5);
-    let tmp79 = (tmp76 - M * (1.0 - 0.5 * tmp77)) / tmp5 / tmp9;
-    let tmp80 = 4.0 * (x * tmp79);
-    let tmp81 = 4.0 * (y * tmp79);
-    let tmp82 = 4.0 * (z * tmp79);
-    let tmp83 = x * tmp80 + y * tmp81;
-    let tmp84 = z * tmp46;
-    let tmp85 = tmp55 + tmp84;
-    let tmp86 = z * tmp67;
-    let tmp87 = tmp73 + tmp86;
-    let tmp88 = 0.5 * (tmp29 * tmp33) - tmp6 * ((tmp50 + tmp71) / tmp13 / tmp5);
-    let tmp89 = x * tmp15;
-    let tmp90 = 0.5 * (tmp11 * tmp29) - tmp6 * ((tmp53 + tmp89) / tmp13 / tmp5);
-    let tmp91 = x * (tmp6 * ((tmp72 / tmp5 - tmp33) / tmp13 / tmp5))
-        - 0.5 * (tmp18 * tmp36);
-    let tmp92 = x * (tmp6 * ((tmp53 / tmp5 - tmp11) / tmp13 / tmp5))
-        - 0.5 * (tmp15 * tmp18);
-    let tmp93 = y * (tmp6 * ((tmp50 / tmp5 - tmp33) / tmp13 / tmp5))
-        - 0.5 * (tmp23 * tmp37);
-    let tmp94 = y * (tmp6 * (((tmp52 + tmp89) / tmp5 - tmp11) / tmp13 / tmp5))
-        - 0.5 * (tmp22 * tmp23);
-    let tmp95 = z * (tmp6 * (((tmp48 + tmp71) / tmp5 - tmp33) / tmp13 / tmp5))
-        - 0.5 * (tmp27 * tmp40);
-    let tmp96 = z * (tmp6 * (((tmp51 + tmp89) / tmp5 - tmp11) / tmp13 / tmp5))
-        - 0.5 * (tmp26 * tmp27);
-    let tmp97 = 0.5 * (tmp29 * tmp43) - tmp6 * ((tmp56 + tmp84) / tmp13 / tmp5);
-    let tmp98 = x * (tmp6 * ((tmp85 / tmp5 - tmp43) / tmp13 / tmp5))
-        - 0.5 * (tmp18 * tmp44);
-    let tmp99 = y * (tmp6 * (((tmp54 + tmp84) / tmp5 - tmp43) / tmp13 / tmp5))
-        - 0.5 * (tmp23 * tmp40);
-    let tmp100 = z * (tmp6 * ((tmp56 / tmp5 - tmp43) / tmp13 / tmp5))
-        - 0.5 * (tmp27 * tmp46);
-    let tmp101 = y * tmp63;
+    let tmp51 = 4.0 * tmp50;
+    let tmp52 = y * tmp28;
+    let tmp53 = z * tmp31;
+    let tmp54 = tmp52 + tmp53;
+    let tmp55 = 4.0 * tmp54;
+    let tmp56 = x * tmp45;
+    let tmp57 = y * tmp41;
+    let tmp58 = tmp56 + tmp57;
+    let tmp59 = 4.0 * tmp58;
+    let tmp60 = z * tmp34;
+    let tmp61 = tmp1 / tmp13;
+    let tmp62 = tmp1 / tmp6;
+    let tmp63 = (tmp61 - M * (1.0 - tmp62)) / tmp5 / tmp5;
+    let tmp64 = (tmp61 - M * (1.0 - 0.5 * tmp62)) / tmp5 / tmp6;
+    let tmp65 = x * tmp64;
+    let tmp66 = y * tmp64;
+    let tmp67 = z * tmp64;
+    let tmp68 = y * tmp43;
+    let tmp69 = tmp1 * tmp39;
+    let tmp70 = y * tmp46;
+    let tmp71 = x * tmp65;
+    let tmp72 = z * tmp67;
+    let tmp73 = tmp71 + tmp72;
+    let tmp74 = 4.0 * tmp73;
+    let tmp75 = y * tmp38;
+    let tmp76 = 4.0 * (tmp49 + tmp75);
+    let tmp77 = x * tmp41;
+    let tmp78 = y * tmp69;
+    let tmp79 = tmp77 + tmp78;
+    let tmp80 = 4.0 * tmp79;
+    let tmp81 = tmp2 / tmp13;
+    let tmp82 = tmp2 / tmp6;
+    let tmp83 = (tmp81 - M * (1.0 - tmp82)) / tmp5 / tmp5;
+    let tmp84 = (tmp81 - M * (1.0 - 0.5 * tmp82)) / tmp5 / tmp6;
+    let tmp85 = x * tmp84;
+    let tmp86 = y * tmp84;
+    let tmp87 = z * tmp84;
+    let tmp88 = 4.0 * (x * tmp85 + y * tmp86);
+    let tmp89 = z * tmp47;
+    let tmp90 = 4.0 * (tmp57 + tmp89);
+    let tmp91 = z * tmp70;
+    let tmp92 = 4.0 * (tmp77 + tmp91);
+    let tmp93 = 2.0 * (tmp10 * tmp34) - tmp8 * (4.0 * (tmp50 + tmp75) / tmp9 / tmp5);
+    let tmp94 = x * tmp23;
+    let tmp95 = 2.0 * (tmp10 * tmp16) - tmp8 * (4.0 * (tmp54 + tmp94) / tmp9 / tmp5);
+    let tmp96 = 4.0 * tmp34;
+    let tmp97 = x * (tmp8 * ((tmp76 / tmp5 - tmp96) / tmp9 / tmp5))
+        - 2.0 * (tmp20 * tmp37);
+    let tmp98 = tmp16 * 4.0;
+    let tmp99 = x * (tmp8 * ((tmp55 / tmp5 - tmp98) / tmp9 / tmp5))
+        - 2.0 * (tmp20 * tmp23);
+    let tmp100 = y * (tmp8 * ((tmp51 / tmp5 - tmp96) / tmp9 / tmp5))
+        - 2.0 * (tmp24 * tmp38);
+    let tmp101 = y * (tmp8 * ((4.0 * (tmp53 + tmp94) / tmp5 - tmp98) / tmp9 / tmp5))
+        - 2.0 * (tmp24 * tmp28);
+    let tmp102 = z * (tmp8 * ((4.0 * (tmp48 + tmp75) / tmp5 - tmp96) / tmp9 / tmp5))
+        - 2.0 * (tmp29 * tmp41);
+    let tmp103 = z * (tmp8 * ((4.0 * (tmp52 + tmp94) / tmp5 - tmp98) / tmp9 / tmp5))
+        - 2.0 * (tmp29 * tmp31);
+    let tmp104 = 2.0 * (tmp10 * tmp44) - tmp8 * (4.0 * (tmp58 + tmp89) / tmp9 / tmp5);
+    let tmp105 = 4.0 * tmp44;
+    let tmp106 = x * (tmp8 * ((tmp90 / tmp5 - tmp105) / tmp9 / tmp5))
+        - 2.0 * (tmp20 * tmp45);
+    let tmp107 = y * (tmp8 * ((4.0 * (tmp56 + tmp89) / tmp5 - tmp105) / tmp9 / tmp5))
+        - 2.0 * (tmp24 * tmp41);
+    let tmp108 = z * (tmp8 * ((tmp59 / tmp5 - tmp105) / tmp9 / tmp5))
+        - 2.0 * (tmp29 * tmp47);
+    let tmp109 = y * tmp66;
+    let tmp110 = 4.0 * tmp68;
+    let tmp111 = 4.0 * tmp63;
     [
-        M * ((1.0 - tmp0 * tmp31 * 3.0) / tmp16)
-            + 0.5 * (tmp26 * tmp28 + (tmp22 * tmp25 + (tmp11 * tmp14 + tmp15 * tmp20))),
-        0.5 * (tmp28 * tmp40 + (tmp25 * tmp37 + (tmp14 * tmp33 + tmp20 * tmp36)))
-            - 3.0 * (M * (x * (y * tmp41))),
-        0.5 * (tmp28 * tmp46 + (tmp25 * tmp40 + (tmp14 * tmp43 + tmp20 * tmp44)))
-            - 3.0 * (M * (x * tmp47)),
+        2.0 * (tmp30 * tmp31 + (tmp22 * tmp23 + tmp26 * tmp28))
+            + (M * ((1.0 - tmp0 * tmp12 * 3.0) / tmp7) + tmp16 * tmp18 * 4.0),
+        4.0 * (tmp18 * tmp34) + 2.0 * (tmp30 * tmp41 + (tmp22 * tmp37 + tmp26 * tmp38))
+            - 3.0 * (M * (x * (y * tmp32))),
+        4.0 * (tmp18 * tmp44) + 2.0 * (tmp30 * tmp47 + (tmp22 * tmp45 + tmp26 * tmp41))
+            - 3.0 * (M * (x * tmp42)),
         M
-            * ((tmp6 * ((y * tmp53 - x * (y * (tmp37 - tmp15) + tmp50)) / tmp13 / tmp5)
-                + 0.5 * (tmp29 * (x * tmp33 - y * tmp11))) / tmp16),
+            * ((tmp8
+                * ((y * tmp55 - x * (y * (4.0 * (tmp38 - tmp23)) + tmp51)) / tmp9 / tmp5)
+                + tmp10 * (2.0 * (x * tmp34 - y * tmp16))) / tmp7),
         M
-            * ((tmp6 * ((z * tmp53 - x * (z * (tmp46 - tmp15) + tmp56)) / tmp13 / tmp5)
-                + 0.5 * (tmp29 * (x * tmp43 - z * tmp11))) / tmp16),
+            * ((tmp8
+                * ((z * tmp55 - x * (z * (4.0 * (tmp47 - tmp23)) + tmp59)) / tmp9 / tmp5)
+                + tmp10 * (2.0 * (x * tmp44 - z * tmp16))) / tmp7),
         M
-            * ((tmp6 * ((z * tmp50 - y * (tmp56 + z * (tmp46 - tmp37))) / tmp13 / tmp5)
-                + 0.5 * (tmp29 * (y * tmp43 - tmp57))) / tmp16),
-        M * ((1.0 - 3.0 * (tmp1 * tmp31)) / tmp16)
-            + 0.5 * (tmp28 * tmp64 + (tmp25 * tmp63 + (tmp14 * tmp60 + tmp20 * tmp62))),
-        0.5 * (tmp28 * tmp67 + (tmp25 * tmp66 + (tmp14 * tmp65 + tmp20 * tmp40)))
-            - 3.0 * (M * (y * tmp47)),
+            * ((tmp8
+                * ((z * tmp51 - y * (tmp59 + z * (4.0 * (tmp47 - tmp38)))) / tmp9 / tmp5)
+                + tmp10 * (2.0 * (y * tmp44 - tmp60))) / tmp7),
+        2.0 * (tmp30 * tmp67 + (tmp22 * tmp65 + tmp26 * tmp66))
+            + (M * ((1.0 - 3.0 * (tmp1 * tmp12)) / tmp7) + 4.0 * (tmp18 * tmp63)),
+        4.0 * (tmp18 * tmp68) + 2.0 * (tmp30 * tmp70 + (tmp22 * tmp41 + tmp26 * tmp69))
+            - 3.0 * (M * (y * tmp42)),
         M
-            * ((tmp6 * ((y * tmp72 - x * (y * (tmp63 - tmp36) + tmp70)) / tmp13 / tmp5)
-                + 0.5 * (tmp29 * (x * tmp60 - y * tmp33))) / tmp16),
+            * ((tmp8
+                * ((y * tmp76 - x * (y * (4.0 * (tmp66 - tmp37)) + tmp74)) / tmp9 / tmp5)
+                + tmp10 * (2.0 * (x * tmp63 - y * tmp34))) / tmp7),
         M
-            * ((tmp6 * ((z * tmp72 - x * (z * (tmp67 - tmp36) + tmp75)) / tmp13 / tmp5)
-                + 0.5 * (tmp29 * (x * tmp65 - tmp57))) / tmp16),
+            * ((tmp8
+                * ((z * tmp76 - x * (z * (4.0 * (tmp70 - tmp37)) + tmp80)) / tmp9 / tmp5)
+                + tmp10 * (2.0 * (x * tmp68 - tmp60))) / tmp7),
         M
-            * ((tmp6 * ((z * tmp70 - y * (tmp75 + z * (tmp67 - tmp63))) / tmp13 / tmp5)
-                + 0.5 * (tmp29 * (y * tmp65 - z * tmp60))) / tmp16),
-        M * ((1.0 - 3.0 * (tmp2 * tmp31)) / tmp16)
-            + 0.5 * (tmp28 * tmp82 + (tmp25 * tmp81 + (tmp14 * tmp78 + tmp20 * tmp80))),
+            * ((tmp8
+                * ((z * tmp74 - y * (tmp80 + z * (4.0 * (tmp70 - tmp66)))) / tmp9 / tmp5)
+                + tmp10 * (2.0 * (y * tmp68 - z * tmp63))) / tmp7),
+        2.0 * (tmp30 * tmp87 + (tmp22 * tmp85 + tmp26 * tmp86))
+            + (M * ((1.0 - 3.0 * (tmp2 * tmp12)) / tmp7) + 4.0 * (tmp18 * tmp83)),
         M
-            * ((tmp6 * ((z * tmp85 - x * (z * (tmp82 - tmp44) + tmp83)) / tmp13 / tmp5)
-                + 0.5 * (tmp29 * (x * tmp78 - z * tmp43))) / tmp16),
+            * ((tmp8
+                * ((z * tmp90 - x * (z * (4.0 * (tmp87 - tmp45)) + tmp88)) / tmp9 / tmp5)
+                + tmp10 * (2.0 * (x * tmp83 - z * tmp44))) / tmp7),
         M
-            * ((tmp6 * ((z * tmp87 - y * (tmp83 + z * (tmp82 - tmp66))) / tmp13 / tmp5)
-                + 0.5 * (tmp29 * (y * tmp78 - z * tmp65))) / tmp16),
-        0.5
-            * (tmp64 * tmp96 + (tmp63 * tmp94 + (tmp60 * tmp90 + tmp62 * tmp92))
-                - (tmp40 * tmp95 + (tmp37 * tmp93 + (tmp33 * tmp88 + tmp36 * tmp91))))
-            + 2.0
-                * ((M - 0.5 * ((M * (tmp3 / tmp5) + 2.0 * (tmp3 * tmp6)) / tmp5)) / tmp5
-                    / tmp9),
-        0.5
-            * (tmp40 * (tmp92 - tmp100)
-                + (tmp67 * tmp96 + (tmp65 * tmp90 + tmp66 * tmp94))
-                - (tmp37 * tmp99 + (tmp33 * tmp97 + tmp36 * tmp98))) - 2.0 * tmp39,
-        0.5
-            * (tmp67 * tmp95 + (tmp66 * tmp93 + (tmp65 * tmp88 + tmp40 * tmp91))
-                - (tmp64 * tmp100 + (tmp63 * tmp99 + (tmp60 * tmp97 + tmp62 * tmp98))))
-            + 2.0 * (x * tmp38),
-        0.5
-            * (tmp82 * tmp96 + (tmp81 * tmp94 + (tmp78 * tmp90 + tmp80 * tmp92))
-                - (tmp46 * tmp100 + (tmp40 * tmp99 + (tmp43 * tmp97 + tmp44 * tmp98))))
-            + 2.0
-                * ((M - 0.5 * ((M * (tmp24 / tmp5) + 2.0 * (tmp6 * tmp24)) / tmp5))
-                    / tmp5 / tmp9),
-        0.5
-            * (tmp82 * tmp95 + (tmp81 * tmp93 + (tmp78 * tmp88 + tmp80 * tmp91))
-                - (tmp67 * tmp100 + (tmp66 * tmp99 + (tmp65 * tmp97 + tmp40 * tmp98))))
-            - 2.0 * (x * tmp35),
-        0.5
-            * (tmp82
-                * (z * (tmp6 * (((tmp68 + tmp101) / tmp5 - tmp60) / tmp13 / tmp5))
-                    - 0.5 * (tmp27 * tmp64))
-                + (tmp81
-                    * (y * (tmp6 * ((tmp70 / tmp5 - tmp60) / tmp13 / tmp5))
-                        - 0.5 * (tmp23 * tmp63))
-                    + (tmp78
-                        * (0.5 * (tmp29 * tmp60)
-                            - tmp6 * ((tmp70 + tmp101) / tmp13 / tmp5))
-                        + tmp80
-                            * (x
-                                * (tmp6
-                                    * (((tmp69 + tmp101) / tmp5 - tmp60) / tmp13 / tmp5))
-                                - 0.5 * (tmp18 * tmp62))))
-                - (tmp67
-                    * (z * (tmp6 * ((tmp75 / tmp5 - tmp65) / tmp13 / tmp5))
-                        - 0.5 * (tmp27 * tmp67))
-                    + (tmp66
-                        * (y * (tmp6 * ((tmp87 / tmp5 - tmp65) / tmp13 / tmp5))
-                            - 0.5 * (tmp23 * tmp66))
-                        + (tmp65
-                            * (0.5 * (tmp29 * tmp65)
-                                - tmp6 * ((tmp75 + tmp86) / tmp13 / tmp5))
-                            + tmp40
+            * ((tmp8
+                * ((z * tmp92 - y * (tmp88 + z * (4.0 * (tmp87 - tmp69)))) / tmp9 / tmp5)
+                + tmp10 * (2.0 * (y * tmp83 - z * tmp68))) / tmp7),
+        2.0
+            * (tmp67 * tmp103
+                + (tmp66 * tmp101
+                    + (tmp65 * tmp99
+                        + ((M - (tmp3 * tmp8 + 0.5 * (M * (tmp3 / tmp5))) / tmp5) / tmp5
+                            / tmp6 + tmp63 * tmp95)))
+                - (tmp41 * tmp102 + (tmp38 * tmp100 + (tmp34 * tmp93 + tmp37 * tmp97)))),
+        2.0
+            * (tmp41 * (tmp99 - tmp108)
+                + (tmp70 * tmp103 + (tmp68 * tmp95 + tmp69 * tmp101))
+                - (tmp38 * tmp107 + (tmp37 * tmp106 + (tmp40 + tmp34 * tmp104)))),
+        2.0
+            * (tmp70 * tmp102
+                + (tmp69 * tmp100 + (tmp41 * tmp97 + (x * tmp39 + tmp68 * tmp93)))
+                - (tmp67 * tmp108
+                    + (tmp66 * tmp107 + (tmp63 * tmp104 + tmp65 * tmp106)))),
+        2.0
+            * (tmp87 * tmp103
+                + (tmp86 * tmp101
+                    + (tmp85 * tmp99
+                        + ((M - (tmp8 * tmp25 + 0.5 * (M * (tmp25 / tmp5))) / tmp5)
+                            / tmp5 / tmp6 + tmp83 * tmp95)))
+                - (tmp47 * tmp108
+                    + (tmp41 * tmp107 + (tmp44 * tmp104 + tmp45 * tmp106)))),
+        2.0
+            * (tmp87 * tmp102 + (tmp86 * tmp100 + (tmp83 * tmp93 + tmp85 * tmp97))
+                - (tmp70 * tmp108
+                    + (tmp69 * tmp107
+                        + (tmp41 * tmp106 + (x * tmp36 + tmp68 * tmp104))))),
+        2.0
+            * (tmp87
+                * (z * (tmp8 * ((4.0 * (tmp71 + tmp109) / tmp5 - tmp111) / tmp9 / tmp5))
+                    - 2.0 * (tmp29 * tmp67))
+                + (tmp86
+                    * (y * (tmp8 * ((tmp74 / tmp5 - tmp111) / tmp9 / tmp5))
+                        - 2.0 * (tmp24 * tmp66))
+                    + (tmp85
+                        * (x
+                            * (tmp8
+                                * ((4.0 * (tmp72 + tmp109) / tmp5 - tmp111) / tmp9 / tmp5))
+                            - 2.0 * (tmp20 * tmp65))
+                        + ((M - (tmp8 * tmp21 + 0.5 * (M * (tmp21 / tmp5))) / tmp5)
+                            / tmp5 / tmp6
+                            + tmp83
+                                * (2.0 * (tmp10 * tmp63)
+                                    - tmp8 * (4.0 * (tmp73 + tmp109) / tmp9 / tmp5)))))
+                - (tmp70
+                    * (z * (tmp8 * ((tmp80 / tmp5 - tmp110) / tmp9 / tmp5))
+                        - 2.0 * (tmp29 * tmp70))
+                    + (tmp69
+                        * (y * (tmp8 * ((tmp92 / tmp5 - tmp110) / tmp9 / tmp5))
+                            - 2.0 * (tmp24 * tmp69))
+                        + (tmp68
+                            * (2.0 * (tmp10 * tmp68)
+                                - tmp8 * (4.0 * (tmp79 + tmp91) / tmp9 / tmp5))
+                            + tmp41
                                 * (x
-                                    * (tmp6 * (((tmp74 + tmp86) / tmp5 - tmp65) / tmp13 / tmp5))
-                                    - 0.5 * (tmp18 * tmp40))))))
-            + 2.0
-                * ((M - 0.5 * ((M * (tmp19 / tmp5) + 2.0 * (tmp6 * tmp19)) / tmp5))
-                    / tmp5 / tmp9),
+                                    * (tmp8
+                                        * ((4.0 * (tmp78 + tmp91) / tmp5 - tmp110) / tmp9 / tmp5))
+                                    - 2.0 * (tmp20 * tmp41)))))),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 1007 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 1016 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -765,265 +787,290 @@ pub fn geodesic_deviation(
     let tmp8 = 1.0 + tmp6 * (tmp4 / tmp7 - 1.0) * 2.0;
     let tmp9 = 1.0 + 2.0 * (tmp6 / tmp8);
     let tmp10 = tmp5 * tmp7;
-    let tmp11 = tmp7 * tmp7;
-    let tmp12 = M * (1.5 / tmp5) / tmp11;
-    let tmp13 = y * tmp12;
-    let tmp14 = tmp0 * tmp13 * 4.0;
-    let tmp15 = x * tmp14;
-    let tmp16 = z * tmp12;
-    let tmp17 = y * tmp16;
-    let tmp18 = 4.0 * (x * tmp17);
-    let tmp19 = z * tmp18;
-    let tmp20 = tmp5 / tmp6;
-    let tmp21 = tmp0 / tmp20;
-    let tmp22 = tmp0 / tmp7;
-    let tmp23 = 4.0 * (x * ((tmp21 - M * (1.0 - tmp22 * 0.5)) / tmp5 / tmp7));
-    let tmp24 = 4.0 * (x * (tmp1 * tmp12));
-    let tmp25 = tmp15 + tmp19;
-    let tmp26 = (tmp21 + 0.5 * (M * (tmp22 - 2.0))) / tmp5 / tmp7;
-    let tmp27 = 4.0 * (y * tmp26);
+    let tmp11 = tmp5 / tmp6;
+    let tmp12 = tmp0 / tmp11;
+    let tmp13 = tmp0 / tmp7;
+    let tmp14 = x * ((tmp12 - M * (1.0 - tmp13 * 0.5)) / tmp5 / tmp7);
+    let tmp15 = tmp7 * tmp7;
+    let tmp16 = M * (1.5 / tmp5) / tmp15;
+    let tmp17 = x * (tmp1 * tmp16);
+    let tmp18 = y * tmp16;
+    let tmp19 = tmp0 * tmp18;
+    let tmp20 = x * tmp19;
+    let tmp21 = z * tmp16;
+    let tmp22 = y * tmp21;
+    let tmp23 = x * tmp22;
+    let tmp24 = z * tmp23;
+    let tmp25 = tmp20 + tmp24;
+    let tmp26 = 4.0 * tmp25;
+    let tmp27 = (tmp12 + 0.5 * (M * (tmp13 - 2.0))) / tmp5 / tmp7;
     let tmp28 = y * tmp27;
-    let tmp29 = 4.0 * (z * tmp26);
-    let tmp30 = z * tmp29;
-    let tmp31 = tmp28 + tmp30;
-    let tmp32 = 4.0 * ((tmp21 - M * (1.0 - tmp22)) / tmp5 / tmp5);
-    let tmp33 = M * (2.0 / tmp5) / tmp10;
-    let tmp34 = 4.0 * (x * (y * tmp33));
-    let tmp35 = M
-        * ((tmp6 * ((y * tmp31 - x * (y * (tmp24 - tmp23) + tmp25)) / tmp8 / tmp5)
-            + 0.5 * (tmp9 * (x * tmp34 - y * tmp32))) / tmp10);
-    let tmp36 = j1 * tmp35;
-    let tmp37 = tmp1 / tmp20;
-    let tmp38 = tmp1 / tmp7;
-    let tmp39 = (tmp37 - M * (1.0 - 0.5 * tmp38)) / tmp5 / tmp7;
-    let tmp40 = 4.0 * (x * tmp39);
-    let tmp41 = x * tmp40;
-    let tmp42 = 4.0 * (z * tmp39);
-    let tmp43 = z * tmp42;
-    let tmp44 = 4.0 * (y * tmp39);
-    let tmp45 = tmp41 + tmp43;
-    let tmp46 = y * tmp24;
-    let tmp47 = tmp19 + tmp46;
-    let tmp48 = 4.0 * ((tmp37 - M * (1.0 - tmp38)) / tmp5 / tmp5);
-    let tmp49 = M
-        * ((tmp6 * ((y * tmp47 - x * (y * (tmp44 - tmp14) + tmp45)) / tmp8 / tmp5)
-            + 0.5 * (tmp9 * (x * tmp48 - y * tmp34))) / tmp10);
-    let tmp50 = j2 * tmp49;
-    let tmp51 = 2.0 * (M * (tmp6 * (tmp4 / tmp8 / tmp11)));
-    let tmp52 = tmp8 * (tmp7 / tmp6);
-    let tmp53 = 1.0 - 2.0 * (tmp0 / tmp52);
-    let tmp54 = tmp1 + tmp2;
-    let tmp55 = M * (x * ((tmp53 - 2.0 * (tmp6 * (tmp54 / tmp8 / tmp7))) / tmp10));
-    let tmp56 = 1.0 - 2.0 * (tmp1 / tmp52);
-    let tmp57 = tmp0 + tmp2;
-    let tmp58 = M * (y * ((tmp56 - 2.0 * (tmp6 * (tmp57 / tmp8 / tmp7))) / tmp10));
-    let tmp59 = 1.0 - 2.0 * (tmp2 / tmp52);
-    let tmp60 = M * (z * ((tmp59 - 2.0 * (tmp6 * (tmp3 / tmp8 / tmp7))) / tmp10));
-    let tmp61 = 1.0 + tmp6 * tmp9 * 0.3333333333333333;
-    let tmp62 = tmp61 / tmp10 / tmp4;
-    let tmp63 = 0.5 * (tmp18 * tmp60 + (tmp24 * tmp58 + (tmp34 * tmp51 + tmp14 * tmp55)))
-        - M * (x * (y * tmp62)) * 3.0;
-    let tmp64 = j0 * tmp63;
-    let tmp65 = 4.0 * (tmp0 * tmp16);
-    let tmp66 = x * tmp65;
-    let tmp67 = y * tmp18;
-    let tmp68 = tmp2 * tmp12;
-    let tmp69 = 4.0 * (x * tmp68);
-    let tmp70 = tmp66 + tmp67;
-    let tmp71 = z * tmp34;
-    let tmp72 = z * tmp33;
-    let tmp73 = 4.0 * (x * tmp72);
-    let tmp74 = y * tmp73;
-    let tmp75 = M
-        * ((tmp6 * ((z * tmp25 - y * (z * (tmp69 - tmp24) + tmp70)) / tmp8 / tmp5)
-            + 0.5 * (tmp9 * (tmp74 - tmp71))) / tmp10);
-    let tmp76 = x * tmp18;
-    let tmp77 = 4.0 * (tmp1 * tmp16);
+    let tmp29 = y * tmp28;
+    let tmp30 = z * tmp27;
+    let tmp31 = z * tmp30;
+    let tmp32 = tmp29 + tmp31;
+    let tmp33 = 4.0 * tmp32;
+    let tmp34 = (tmp12 - M * (1.0 - tmp13)) / tmp5 / tmp5;
+    let tmp35 = M * (2.0 / tmp5) / tmp10;
+    let tmp36 = x * (y * tmp35);
+    let tmp37 = M
+        * ((tmp6
+            * ((y * tmp33 - x * (y * ((tmp17 - tmp14) * 4.0) + tmp26)) / tmp8 / tmp5)
+            + tmp9 * (2.0 * (x * tmp36 - y * tmp34))) / tmp10);
+    let tmp38 = j1 * tmp37;
+    let tmp39 = tmp1 / tmp11;
+    let tmp40 = tmp1 / tmp7;
+    let tmp41 = (tmp39 - M * (1.0 - 0.5 * tmp40)) / tmp5 / tmp7;
+    let tmp42 = y * tmp41;
+    let tmp43 = x * tmp41;
+    let tmp44 = x * tmp43;
+    let tmp45 = z * tmp41;
+    let tmp46 = z * tmp45;
+    let tmp47 = tmp44 + tmp46;
+    let tmp48 = 4.0 * tmp47;
+    let tmp49 = y * tmp17;
+    let tmp50 = 4.0 * (tmp24 + tmp49);
+    let tmp51 = (tmp39 - M * (1.0 - tmp40)) / tmp5 / tmp5;
+    let tmp52 = M
+        * ((tmp6
+            * ((y * tmp50 - x * (y * (4.0 * (tmp42 - tmp19)) + tmp48)) / tmp8 / tmp5)
+            + tmp9 * (2.0 * (x * tmp51 - y * tmp36))) / tmp10);
+    let tmp53 = j2 * tmp52;
+    let tmp54 = 1.0 + tmp6 * tmp9 * 0.3333333333333333;
+    let tmp55 = tmp54 / tmp10 / tmp4;
+    let tmp56 = M * (tmp6 * (tmp4 / tmp8 / tmp15));
+    let tmp57 = tmp8 * (tmp7 / tmp6);
+    let tmp58 = 1.0 - 2.0 * (tmp0 / tmp57);
+    let tmp59 = tmp1 + tmp2;
+    let tmp60 = M * (x * ((tmp58 - 2.0 * (tmp6 * (tmp59 / tmp8 / tmp7))) / tmp10));
+    let tmp61 = 1.0 - 2.0 * (tmp1 / tmp57);
+    let tmp62 = tmp0 + tmp2;
+    let tmp63 = M * (y * ((tmp61 - 2.0 * (tmp6 * (tmp62 / tmp8 / tmp7))) / tmp10));
+    let tmp64 = 1.0 - 2.0 * (tmp2 / tmp57);
+    let tmp65 = M * (z * ((tmp64 - 2.0 * (tmp6 * (tmp3 / tmp8 / tmp7))) / tmp10));
+    let tmp66 = 4.0 * (tmp36 * tmp56)
+        + 2.0 * (tmp23 * tmp65 + (tmp19 * tmp60 + tmp17 * tmp63))
+        - M * (x * (y * tmp55)) * 3.0;
+    let tmp67 = j0 * tmp66;
+    let tmp68 = tmp2 * tmp16;
+    let tmp69 = x * tmp68;
+    let tmp70 = tmp0 * tmp21;
+    let tmp71 = x * tmp70;
+    let tmp72 = y * tmp23;
+    let tmp73 = tmp71 + tmp72;
+    let tmp74 = 4.0 * tmp73;
+    let tmp75 = z * tmp36;
+    let tmp76 = z * tmp35;
+    let tmp77 = x * tmp76;
     let tmp78 = y * tmp77;
-    let tmp79 = 4.0 * (y * tmp68);
-    let tmp80 = tmp76 + tmp78;
-    let tmp81 = 4.0 * (y * tmp72);
-    let tmp82 = x * tmp81;
-    let tmp83 = M
-        * ((tmp6 * ((z * tmp47 - x * (z * (tmp79 - tmp14) + tmp80)) / tmp8 / tmp5)
-            + 0.5 * (tmp9 * (tmp82 - tmp71))) / tmp10);
-    let tmp84 = tmp75 + tmp83;
-    let tmp85 = M
-        * ((tmp6 * ((z * tmp31 - x * (tmp70 + z * (tmp69 - tmp23))) / tmp8 / tmp5)
-            + 0.5 * (tmp9 * (x * tmp73 - z * tmp32))) / tmp10);
-    let tmp86 = j1 * tmp85;
-    let tmp87 = tmp2 / tmp20;
-    let tmp88 = tmp2 / tmp7;
-    let tmp89 = (tmp87 - M * (1.0 - 0.5 * tmp88)) / tmp5 / tmp7;
-    let tmp90 = 4.0 * (x * tmp89);
-    let tmp91 = 4.0 * (y * tmp89);
-    let tmp92 = 4.0 * (z * tmp89);
-    let tmp93 = x * tmp90 + y * tmp91;
-    let tmp94 = z * tmp69;
-    let tmp95 = tmp67 + tmp94;
-    let tmp96 = 4.0 * ((tmp87 - M * (1.0 - tmp88)) / tmp5 / tmp5);
-    let tmp97 = M
-        * ((tmp6 * ((z * tmp95 - x * (z * (tmp92 - tmp65) + tmp93)) / tmp8 / tmp5)
-            + 0.5 * (tmp9 * (x * tmp96 - z * tmp73))) / tmp10);
-    let tmp98 = j3 * tmp97;
-    let tmp99 = z * tmp62;
-    let tmp100 = 0.5
-        * (tmp60 * tmp69 + (tmp18 * tmp58 + (tmp51 * tmp73 + tmp55 * tmp65)))
-        - 3.0 * (M * (x * tmp99));
-    let tmp101 = j0 * tmp100;
-    let tmp102 = z * tmp79;
-    let tmp103 = tmp76 + tmp102;
-    let tmp104 = M
-        * ((tmp6 * ((y * tmp95 - x * (y * (tmp77 - tmp65) + tmp103)) / tmp8 / tmp5)
-            + 0.5 * (tmp9 * (tmp82 - tmp74))) / tmp10);
-    let tmp105 = tmp75 - tmp104;
-    let tmp106 = tmp61 / tmp4;
-    let tmp107 = M * ((1.0 - 3.0 * (tmp0 * tmp106)) / tmp10)
-        + 0.5 * (tmp29 * tmp60 + (tmp27 * tmp58 + (tmp32 * tmp51 + tmp23 * tmp55)));
-    let tmp108 = k1 * (j0 * tmp107 - (tmp35 * j2 + j3 * tmp85));
-    let tmp109 = k0 * (j3 * tmp100 + (j1 * tmp107 + j2 * tmp63));
-    let tmp110 = M
-        * ((tmp6 * ((z * tmp45 - y * (tmp80 + z * (tmp79 - tmp44))) / tmp8 / tmp5)
-            + 0.5 * (tmp9 * (y * tmp81 - z * tmp48))) / tmp10);
-    let tmp111 = j2 * tmp110;
-    let tmp112 = M
-        * ((tmp6 * ((z * tmp103 - y * (tmp93 + z * (tmp92 - tmp77))) / tmp8 / tmp5)
-            + 0.5 * (tmp9 * (y * tmp96 - z * tmp81))) / tmp10);
-    let tmp113 = j3 * tmp112;
-    let tmp114 = 0.5
-        * (tmp60 * tmp79 + (tmp58 * tmp77 + (tmp51 * tmp81 + tmp18 * tmp55)))
-        - 3.0 * (M * (y * tmp99));
-    let tmp115 = j0 * tmp114;
-    let tmp116 = tmp83 + tmp104;
-    let tmp117 = M * ((1.0 - 3.0 * (tmp1 * tmp106)) / tmp10)
-        + 0.5 * (tmp42 * tmp60 + (tmp44 * tmp58 + (tmp48 * tmp51 + tmp40 * tmp55)));
-    let tmp118 = k0 * (j3 * tmp114 + (j1 * tmp63 + j2 * tmp117));
-    let tmp119 = k2 * (j0 * tmp117 + j1 * tmp49 - j3 * tmp110);
-    let tmp120 = M * ((1.0 - 3.0 * (tmp2 * tmp106)) / tmp10)
-        + 0.5 * (tmp60 * tmp92 + (tmp58 * tmp91 + (tmp51 * tmp96 + tmp55 * tmp90)));
-    let tmp121 = k0 * (j3 * tmp120 + (j1 * tmp100 + j2 * tmp114));
-    let tmp122 = k3 * (j2 * tmp112 + (j0 * tmp120 + j1 * tmp97));
-    let tmp123 = k1
-        * (tmp108
-            + (k2 * (tmp36 - (tmp50 + j3 * tmp84) + 2.0 * tmp64)
-                + k3 * (tmp86 + j2 * tmp105 - tmp98 + 2.0 * tmp101)) - tmp109)
-        + k2 * (k3 * (tmp111 + j1 * tmp116 - tmp113 + 2.0 * tmp115) + tmp119 - tmp118)
-        - k3 * (tmp121 - tmp122);
-    let tmp124 = 0.5 * (tmp9 * tmp73) - tmp6 * ((tmp70 + tmp94) / tmp8 / tmp5);
-    let tmp125 = 0.5 * (tmp9 * tmp34) - tmp6 * ((tmp25 + tmp46) / tmp8 / tmp5);
-    let tmp126 = x * (tmp6 * ((tmp95 / tmp5 - tmp73) / tmp8 / tmp5))
-        - 0.5 * (tmp53 * tmp65);
-    let tmp127 = x * (tmp6 * ((tmp47 / tmp5 - tmp34) / tmp8 / tmp5))
-        - 0.5 * (tmp14 * tmp53);
-    let tmp128 = y * (tmp6 * (((tmp66 + tmp94) / tmp5 - tmp73) / tmp8 / tmp5))
-        - 0.5 * (tmp18 * tmp56);
-    let tmp129 = y * (tmp6 * ((tmp25 / tmp5 - tmp34) / tmp8 / tmp5))
-        - 0.5 * (tmp24 * tmp56);
-    let tmp130 = z * (tmp6 * ((tmp70 / tmp5 - tmp73) / tmp8 / tmp5))
-        - 0.5 * (tmp59 * tmp69);
-    let tmp131 = z * (tmp6 * (((tmp15 + tmp46) / tmp5 - tmp34) / tmp8 / tmp5))
-        - 0.5 * (tmp18 * tmp59);
-    let tmp132 = 0.5
-        * (tmp79 * tmp131 + (tmp77 * tmp129 + (tmp81 * tmp125 + tmp18 * tmp127))
-            - (tmp42 * tmp130 + (tmp44 * tmp128 + (tmp48 * tmp124 + tmp40 * tmp126))))
-        + 2.0 * (x * tmp16);
-    let tmp133 = 0.5
-        * (tmp92 * tmp131 + (tmp91 * tmp129 + (tmp96 * tmp125 + tmp90 * tmp127))
-            - (tmp79 * tmp130 + (tmp77 * tmp128 + (tmp81 * tmp124 + tmp18 * tmp126))))
-        - 2.0 * (x * tmp13);
-    let tmp134 = x * tmp23;
-    let tmp135 = 0.5 * (tmp9 * tmp32) - tmp6 * ((tmp31 + tmp134) / tmp8 / tmp5);
-    let tmp136 = y * (tmp6 * (((tmp30 + tmp134) / tmp5 - tmp32) / tmp8 / tmp5))
-        - 0.5 * (tmp27 * tmp56);
-    let tmp137 = z * (tmp6 * (((tmp28 + tmp134) / tmp5 - tmp32) / tmp8 / tmp5))
-        - 0.5 * (tmp29 * tmp59);
-    let tmp138 = x * (tmp6 * ((tmp31 / tmp5 - tmp32) / tmp8 / tmp5))
-        - 0.5 * (tmp23 * tmp53);
-    let tmp139 = 0.5
-        * (tmp18 * (tmp138 - tmp130)
-            + (tmp79 * tmp137 + (tmp81 * tmp135 + tmp77 * tmp136))
-            - (tmp24 * tmp128 + (tmp34 * tmp124 + tmp14 * tmp126))) - 2.0 * tmp17;
-    let tmp140 = 0.5
-        * (tmp42 * tmp137 + (tmp44 * tmp136 + (tmp48 * tmp135 + tmp40 * tmp138))
-            - (tmp18 * tmp131 + (tmp24 * tmp129 + (tmp34 * tmp125 + tmp14 * tmp127))))
-        + 2.0
-            * ((M - 0.5 * ((M * (tmp3 / tmp5) + 2.0 * (tmp3 * tmp6)) / tmp5)) / tmp5
-                / tmp7);
-    let tmp141 = 0.5
-        * (tmp92 * tmp137 + (tmp91 * tmp136 + (tmp96 * tmp135 + tmp90 * tmp138))
-            - (tmp69 * tmp130 + (tmp18 * tmp128 + (tmp73 * tmp124 + tmp65 * tmp126))))
-        + 2.0
-            * ((M - 0.5 * ((M * (tmp57 / tmp5) + 2.0 * (tmp6 * tmp57)) / tmp5)) / tmp5
-                / tmp7);
-    let tmp142 = k2
-        * (k2 * (tmp49 * j0 + j1 * tmp140 - j3 * tmp132)
-            + (k3 * (j2 * tmp132 + j0 * tmp116 - j3 * tmp133 + 2.0 * (j1 * tmp139))
-                + k1 * (tmp35 * j0 - (j2 * tmp140 + j3 * tmp139))))
+    let tmp79 = M
+        * ((tmp6
+            * ((z * tmp26 - y * (z * (4.0 * (tmp69 - tmp17)) + tmp74)) / tmp8 / tmp5)
+            + tmp9 * (2.0 * (tmp78 - tmp75))) / tmp10);
+    let tmp80 = y * tmp68;
+    let tmp81 = x * tmp23;
+    let tmp82 = tmp1 * tmp21;
+    let tmp83 = y * tmp82;
+    let tmp84 = tmp81 + tmp83;
+    let tmp85 = 4.0 * tmp84;
+    let tmp86 = y * tmp76;
+    let tmp87 = x * tmp86;
+    let tmp88 = M
+        * ((tmp6
+            * ((z * tmp50 - x * (z * (4.0 * (tmp80 - tmp19)) + tmp85)) / tmp8 / tmp5)
+            + tmp9 * (2.0 * (tmp87 - tmp75))) / tmp10);
+    let tmp89 = tmp79 + tmp88;
+    let tmp90 = M
+        * ((tmp6
+            * ((z * tmp33 - x * (tmp74 + z * (4.0 * (tmp69 - tmp14)))) / tmp8 / tmp5)
+            + tmp9 * (2.0 * (x * tmp77 - z * tmp34))) / tmp10);
+    let tmp91 = j1 * tmp90;
+    let tmp92 = tmp2 / tmp11;
+    let tmp93 = tmp2 / tmp7;
+    let tmp94 = (tmp92 - M * (1.0 - 0.5 * tmp93)) / tmp5 / tmp7;
+    let tmp95 = z * tmp94;
+    let tmp96 = x * tmp94;
+    let tmp97 = y * tmp94;
+    let tmp98 = 4.0 * (x * tmp96 + y * tmp97);
+    let tmp99 = z * tmp69;
+    let tmp100 = 4.0 * (tmp72 + tmp99);
+    let tmp101 = (tmp92 - M * (1.0 - tmp93)) / tmp5 / tmp5;
+    let tmp102 = M
+        * ((tmp6
+            * ((z * tmp100 - x * (z * (4.0 * (tmp95 - tmp70)) + tmp98)) / tmp8 / tmp5)
+            + tmp9 * (2.0 * (x * tmp101 - z * tmp77))) / tmp10);
+    let tmp103 = j3 * tmp102;
+    let tmp104 = z * tmp55;
+    let tmp105 = 4.0 * (tmp56 * tmp77)
+        + 2.0 * (tmp65 * tmp69 + (tmp60 * tmp70 + tmp23 * tmp63))
+        - 3.0 * (M * (x * tmp104));
+    let tmp106 = j0 * tmp105;
+    let tmp107 = z * tmp80;
+    let tmp108 = 4.0 * (tmp81 + tmp107);
+    let tmp109 = M
+        * ((tmp6
+            * ((y * tmp100 - x * (y * (4.0 * (tmp82 - tmp70)) + tmp108)) / tmp8 / tmp5)
+            + tmp9 * (2.0 * (tmp87 - tmp78))) / tmp10);
+    let tmp110 = tmp79 - tmp109;
+    let tmp111 = tmp54 / tmp4;
+    let tmp112 = 2.0 * (tmp30 * tmp65 + (tmp14 * tmp60 + tmp28 * tmp63))
+        + (M * ((1.0 - 3.0 * (tmp0 * tmp111)) / tmp10) + 4.0 * (tmp34 * tmp56));
+    let tmp113 = k1 * (j0 * tmp112 - (tmp37 * j2 + j3 * tmp90));
+    let tmp114 = k0 * (j3 * tmp105 + (j1 * tmp112 + j2 * tmp66));
+    let tmp115 = M
+        * ((tmp6
+            * ((z * tmp48 - y * (tmp85 + z * (4.0 * (tmp80 - tmp42)))) / tmp8 / tmp5)
+            + tmp9 * (2.0 * (y * tmp86 - z * tmp51))) / tmp10);
+    let tmp116 = j2 * tmp115;
+    let tmp117 = M
+        * ((tmp6
+            * ((z * tmp108 - y * (tmp98 + z * (4.0 * (tmp95 - tmp82)))) / tmp8 / tmp5)
+            + tmp9 * (2.0 * (y * tmp101 - z * tmp86))) / tmp10);
+    let tmp118 = j3 * tmp117;
+    let tmp119 = 4.0 * (tmp56 * tmp86)
+        + 2.0 * (tmp65 * tmp80 + (tmp23 * tmp60 + tmp63 * tmp82))
+        - 3.0 * (M * (y * tmp104));
+    let tmp120 = j0 * tmp119;
+    let tmp121 = tmp88 + tmp109;
+    let tmp122 = 2.0 * (tmp45 * tmp65 + (tmp43 * tmp60 + tmp42 * tmp63))
+        + (M * ((1.0 - 3.0 * (tmp1 * tmp111)) / tmp10) + 4.0 * (tmp51 * tmp56));
+    let tmp123 = k0 * (j3 * tmp119 + (j1 * tmp66 + j2 * tmp122));
+    let tmp124 = k2 * (j0 * tmp122 + j1 * tmp52 - j3 * tmp115);
+    let tmp125 = 2.0 * (tmp65 * tmp95 + (tmp60 * tmp96 + tmp63 * tmp97))
+        + (M * ((1.0 - 3.0 * (tmp2 * tmp111)) / tmp10) + 4.0 * (tmp56 * tmp101));
+    let tmp126 = k0 * (j3 * tmp125 + (j1 * tmp105 + j2 * tmp119));
+    let tmp127 = k3 * (j2 * tmp117 + (j0 * tmp125 + j1 * tmp102));
+    let tmp128 = k1
+        * (tmp113
+            + (k2 * (tmp38 - (tmp53 + j3 * tmp89) + 2.0 * tmp67)
+                + k3 * (tmp91 + j2 * tmp110 - tmp103 + 2.0 * tmp106)) - tmp114)
+        + k2 * (k3 * (tmp116 + j1 * tmp121 - tmp118 + 2.0 * tmp120) + tmp124 - tmp123)
+        - k3 * (tmp126 - tmp127);
+    let tmp129 = 2.0 * (tmp9 * tmp77) - tmp6 * (4.0 * (tmp73 + tmp99) / tmp8 / tmp5);
+    let tmp130 = 2.0 * (tmp9 * tmp36) - tmp6 * (4.0 * (tmp25 + tmp49) / tmp8 / tmp5);
+    let tmp131 = 4.0 * tmp77;
+    let tmp132 = x * (tmp6 * ((tmp100 / tmp5 - tmp131) / tmp8 / tmp5))
+        - 2.0 * (tmp58 * tmp70);
+    let tmp133 = 4.0 * tmp36;
+    let tmp134 = x * (tmp6 * ((tmp50 / tmp5 - tmp133) / tmp8 / tmp5))
+        - 2.0 * (tmp19 * tmp58);
+    let tmp135 = y * (tmp6 * ((4.0 * (tmp71 + tmp99) / tmp5 - tmp131) / tmp8 / tmp5))
+        - 2.0 * (tmp23 * tmp61);
+    let tmp136 = y * (tmp6 * ((tmp26 / tmp5 - tmp133) / tmp8 / tmp5))
+        - 2.0 * (tmp17 * tmp61);
+    let tmp137 = z * (tmp6 * ((tmp74 / tmp5 - tmp131) / tmp8 / tmp5))
+        - 2.0 * (tmp64 * tmp69);
+    let tmp138 = z * (tmp6 * ((4.0 * (tmp20 + tmp49) / tmp5 - tmp133) / tmp8 / tmp5))
+        - 2.0 * (tmp23 * tmp64);
+    let tmp139 = 2.0
+        * (tmp80 * tmp138
+            + (tmp82 * tmp136 + (tmp23 * tmp134 + (x * tmp21 + tmp86 * tmp130)))
+            - (tmp45 * tmp137 + (tmp42 * tmp135 + (tmp51 * tmp129 + tmp43 * tmp132))));
+    let tmp140 = 2.0
+        * (tmp95 * tmp138 + (tmp97 * tmp136 + (tmp101 * tmp130 + tmp96 * tmp134))
+            - (tmp80 * tmp137
+                + (tmp82 * tmp135 + (tmp23 * tmp132 + (x * tmp18 + tmp86 * tmp129)))));
+    let tmp141 = x * tmp14;
+    let tmp142 = 2.0 * (tmp9 * tmp34) - tmp6 * (4.0 * (tmp32 + tmp141) / tmp8 / tmp5);
+    let tmp143 = 4.0 * tmp34;
+    let tmp144 = y * (tmp6 * ((4.0 * (tmp31 + tmp141) / tmp5 - tmp143) / tmp8 / tmp5))
+        - 2.0 * (tmp28 * tmp61);
+    let tmp145 = z * (tmp6 * ((4.0 * (tmp29 + tmp141) / tmp5 - tmp143) / tmp8 / tmp5))
+        - 2.0 * (tmp30 * tmp64);
+    let tmp146 = x * (tmp6 * ((tmp33 / tmp5 - tmp143) / tmp8 / tmp5))
+        - 2.0 * (tmp14 * tmp58);
+    let tmp147 = 2.0
+        * (tmp23 * (tmp146 - tmp137)
+            + (tmp80 * tmp145 + (tmp86 * tmp142 + tmp82 * tmp144))
+            - (tmp17 * tmp135 + (tmp19 * tmp132 + (tmp22 + tmp36 * tmp129))));
+    let tmp148 = 2.0
+        * (tmp45 * tmp145
+            + (tmp42 * tmp144
+                + (tmp43 * tmp146
+                    + ((M - (tmp3 * tmp6 + 0.5 * (M * (tmp3 / tmp5))) / tmp5) / tmp5
+                        / tmp7 + tmp51 * tmp142)))
+            - (tmp23 * tmp138 + (tmp17 * tmp136 + (tmp36 * tmp130 + tmp19 * tmp134))));
+    let tmp149 = 2.0
+        * (tmp95 * tmp145
+            + (tmp97 * tmp144
+                + (tmp96 * tmp146
+                    + ((M - (tmp6 * tmp62 + 0.5 * (M * (tmp62 / tmp5))) / tmp5) / tmp5
+                        / tmp7 + tmp101 * tmp142)))
+            - (tmp69 * tmp137 + (tmp23 * tmp135 + (tmp77 * tmp129 + tmp70 * tmp132))));
+    let tmp150 = k2
+        * (k2 * (tmp52 * j0 + j1 * tmp148 - j3 * tmp139)
+            + (k3 * (j2 * tmp139 + j0 * tmp121 - j3 * tmp140 + 2.0 * (j1 * tmp147))
+                + k1 * (tmp37 * j0 - (j2 * tmp148 + j3 * tmp147))))
         + k3
-            * (k1 * (j0 * tmp85 - (j2 * tmp139 + j3 * tmp141))
-                + k3 * (j2 * tmp133 + (j0 * tmp97 + j1 * tmp141)))
+            * (k1 * (j0 * tmp90 - (j2 * tmp147 + j3 * tmp149))
+                + k3 * (j2 * tmp140 + (j0 * tmp102 + j1 * tmp149)))
         - k0
-            * (k3 * (j2 * tmp84 + (tmp98 + tmp101) + 2.0 * tmp86)
-                + (tmp108 + k2 * (tmp50 + tmp64 - j3 * tmp105 + 2.0 * tmp36)) - tmp109);
-    let tmp143 = x * tmp142;
-    let tmp144 = k0 * tmp116 + (k1 * tmp139 + k2 * tmp132) - k3 * tmp133;
-    let tmp145 = y * tmp44;
-    let tmp146 = 0.5
-        * (tmp92
-            * (z * (tmp6 * (((tmp41 + tmp145) / tmp5 - tmp48) / tmp8 / tmp5))
-                - 0.5 * (tmp42 * tmp59))
-            + (tmp91
-                * (y * (tmp6 * ((tmp45 / tmp5 - tmp48) / tmp8 / tmp5))
-                    - 0.5 * (tmp44 * tmp56))
+            * (k3 * (j2 * tmp89 + (tmp103 + tmp106) + 2.0 * tmp91)
+                + (tmp113 + k2 * (tmp53 + tmp67 - j3 * tmp110 + 2.0 * tmp38)) - tmp114);
+    let tmp151 = x * tmp150;
+    let tmp152 = k0 * tmp121 + (k1 * tmp147 + k2 * tmp139) - k3 * tmp140;
+    let tmp153 = y * tmp42;
+    let tmp154 = 4.0 * tmp86;
+    let tmp155 = 4.0 * tmp51;
+    let tmp156 = 2.0
+        * (tmp95
+            * (z * (tmp6 * ((4.0 * (tmp44 + tmp153) / tmp5 - tmp155) / tmp8 / tmp5))
+                - 2.0 * (tmp45 * tmp64))
+            + (tmp97
+                * (y * (tmp6 * ((tmp48 / tmp5 - tmp155) / tmp8 / tmp5))
+                    - 2.0 * (tmp42 * tmp61))
                 + (tmp96
-                    * (0.5 * (tmp9 * tmp48) - tmp6 * ((tmp45 + tmp145) / tmp8 / tmp5))
-                    + tmp90
-                        * (x * (tmp6 * (((tmp43 + tmp145) / tmp5 - tmp48) / tmp8 / tmp5))
-                            - 0.5 * (tmp40 * tmp53))))
-            - (tmp79
-                * (z * (tmp6 * ((tmp80 / tmp5 - tmp81) / tmp8 / tmp5))
-                    - 0.5 * (tmp59 * tmp79))
-                + (tmp77
-                    * (y * (tmp6 * ((tmp103 / tmp5 - tmp81) / tmp8 / tmp5))
-                        - 0.5 * (tmp56 * tmp77))
-                    + (tmp81
-                        * (0.5 * (tmp9 * tmp81)
-                            - tmp6 * ((tmp80 + tmp102) / tmp8 / tmp5))
-                        + tmp18
+                    * (x
+                        * (tmp6
+                            * ((4.0 * (tmp46 + tmp153) / tmp5 - tmp155) / tmp8 / tmp5))
+                        - 2.0 * (tmp43 * tmp58))
+                    + ((M - (tmp6 * tmp59 + 0.5 * (M * (tmp59 / tmp5))) / tmp5) / tmp5
+                        / tmp7
+                        + tmp101
+                            * (2.0 * (tmp9 * tmp51)
+                                - tmp6 * (4.0 * (tmp47 + tmp153) / tmp8 / tmp5)))))
+            - (tmp80
+                * (z * (tmp6 * ((tmp85 / tmp5 - tmp154) / tmp8 / tmp5))
+                    - 2.0 * (tmp64 * tmp80))
+                + (tmp82
+                    * (y * (tmp6 * ((tmp108 / tmp5 - tmp154) / tmp8 / tmp5))
+                        - 2.0 * (tmp61 * tmp82))
+                    + (tmp86
+                        * (2.0 * (tmp9 * tmp86)
+                            - tmp6 * (4.0 * (tmp84 + tmp107) / tmp8 / tmp5))
+                        + tmp23
                             * (x
-                                * (tmp6 * (((tmp78 + tmp102) / tmp5 - tmp81) / tmp8 / tmp5))
-                                - 0.5 * (tmp18 * tmp53))))))
-        + 2.0
-            * ((M - 0.5 * ((M * (tmp54 / tmp5) + 2.0 * (tmp6 * tmp54)) / tmp5)) / tmp5
-                / tmp7);
-    let tmp147 = k2 * (j0 * tmp110 + j1 * tmp132 - j3 * tmp146)
-        + k3 * (j2 * tmp146 + (j0 * tmp112 + j1 * tmp133));
-    let tmp148 = k3 * tmp147
+                                * (tmp6
+                                    * ((4.0 * (tmp83 + tmp107) / tmp5 - tmp154) / tmp8 / tmp5))
+                                - 2.0 * (tmp23 * tmp58))))));
+    let tmp157 = k2 * (j0 * tmp115 + j1 * tmp139 - j3 * tmp156)
+        + k3 * (j2 * tmp156 + (j0 * tmp117 + j1 * tmp140));
+    let tmp158 = k3 * tmp157
         - (k1
-            * (j0 * (k2 * tmp49 + (tmp63 * k0 + k1 * tmp35) - k3 * tmp105)
-                - (j2 * (k1 * tmp140 + 2.0 * (tmp49 * k0 - k3 * tmp132))
-                    + (j3 * tmp144 + j1 * (tmp35 * k0 - (k2 * tmp140 + k3 * tmp139)))))
+            * (j0 * (k2 * tmp52 + (tmp66 * k0 + k1 * tmp37) - k3 * tmp110)
+                - (j2 * (k1 * tmp148 + 2.0 * (tmp52 * k0 - k3 * tmp139))
+                    + (j3 * tmp152 + j1 * (tmp37 * k0 - (k2 * tmp148 + k3 * tmp147)))))
             + k0
-                * (tmp119 + k3 * (j1 * tmp84 + (tmp113 + tmp115) + 2.0 * tmp111)
-                    - tmp118));
-    let tmp149 = y * tmp148;
-    let tmp150 = k2 * tmp147
+                * (tmp124 + k3 * (j1 * tmp89 + (tmp118 + tmp120) + 2.0 * tmp116)
+                    - tmp123));
+    let tmp159 = y * tmp158;
+    let tmp160 = k2 * tmp157
         + (k1
-            * (j0 * (k2 * tmp84 + (k3 * tmp97 + (tmp100 * k0 + k1 * tmp85)))
-                - (j3 * (k1 * tmp141 + 2.0 * (tmp97 * k0 + k2 * tmp133))
-                    + (j2 * tmp144 + j1 * (tmp85 * k0 - (k2 * tmp139 + k3 * tmp141)))))
+            * (j0 * (k2 * tmp89 + (k3 * tmp102 + (tmp105 * k0 + k1 * tmp90)))
+                - (j3 * (k1 * tmp149 + 2.0 * (tmp102 * k0 + k2 * tmp140))
+                    + (j2 * tmp152 + j1 * (tmp90 * k0 - (k2 * tmp147 + k3 * tmp149)))))
             + k0
-                * (tmp122 + k2 * (tmp115 - (tmp111 + j1 * tmp105) - 2.0 * tmp113)
-                    - tmp121));
-    let tmp151 = z * tmp150;
-    let tmp152 = tmp143 + tmp149;
+                * (tmp127 + k2 * (tmp120 - (tmp116 + j1 * tmp110) - 2.0 * tmp118)
+                    - tmp126));
+    let tmp161 = z * tmp160;
+    let tmp162 = tmp151 + tmp159;
     [
-        tmp9 * tmp123 - 2.0 * (tmp6 * ((tmp152 - tmp151) / tmp8 / tmp5)),
-        -(tmp53 * tmp142
-            + 2.0 * (x * (tmp6 * ((tmp123 - (tmp149 - tmp151) / tmp5) / tmp8 / tmp5)))),
-        -(tmp56 * tmp148
-            + 2.0 * (y * (tmp6 * ((tmp123 - (tmp143 - tmp151) / tmp5) / tmp8 / tmp5)))),
-        tmp59 * tmp150 - 2.0 * (z * (tmp6 * ((tmp123 - tmp152 / tmp5) / tmp8 / tmp5))),
+        tmp9 * tmp128 - 2.0 * (tmp6 * ((tmp162 - tmp161) / tmp8 / tmp5)),
+        -(tmp58 * tmp150
+            + 2.0 * (x * (tmp6 * ((tmp128 - (tmp159 - tmp161) / tmp5) / tmp8 / tmp5)))),
+        -(tmp61 * tmp158
+            + 2.0 * (y * (tmp6 * ((tmp128 - (tmp151 - tmp161) / tmp5) / tmp8 / tmp5)))),
+        tmp64 * tmp160 - 2.0 * (z * (tmp6 * ((tmp128 - tmp162 / tmp5) / tmp8 / tmp5))),
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 7 operations (plus 0 in the prelude).
