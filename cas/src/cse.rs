@@ -423,11 +423,13 @@ impl IrGraph {
                             self.nodes[i] = Ir::Scale(&c * &d, u);
                             changed = true;
                         }
-                        Ir::Prod(_) if uses[t as usize] == 1 && self.absorb_constant(t, &c, &uses) => {
-                            self.nodes[i] = self.nodes[t as usize].clone();
-                            changed = true;
+                        Ir::Prod(_) if use_of(&uses, t) == 1 => {
+                            if let Some(np) = self.absorb_constant(t, &c, &uses) {
+                                self.nodes[i] = self.nodes[np as usize].clone();
+                                changed = true;
+                            }
                         }
-                        Ir::Sum(k, terms) if uses[t as usize] == 1 => {
+                        Ir::Sum(k, terms) if use_of(&uses, t) == 1 => {
                             let terms = terms.into_iter().map(|(u, q)| (u, &q * &c)).collect();
                             self.nodes[i] = Ir::Sum(&k * &c, terms);
                             changed = true;
@@ -449,15 +451,16 @@ impl IrGraph {
                                     nt.push((u, &q * &c));
                                     any = true;
                                 }
-                                Ir::Prod(_)
-                                    if q.abs() != Q::one()
-                                        && uses[t as usize] == 1
-                                        && self.absorb_constant(t, &q.abs(), &uses) =>
-                                {
-                                    nt.push((t, if q.is_negative() { Q::from(-1) } else { Q::one() }));
-                                    any = true;
+                                Ir::Prod(_) if q.abs() != Q::one() && use_of(&uses, t) == 1 => {
+                                    match self.absorb_constant(t, &q.abs(), &uses) {
+                                        Some(np) => {
+                                            nt.push((np, if q.is_negative() { Q::from(-1) } else { Q::one() }));
+                                            any = true;
+                                        }
+                                        None => nt.push((t, q)),
+                                    }
                                 }
-                                Ir::Sum(k2, inner) if uses[t as usize] == 1 => {
+                                Ir::Sum(k2, inner) if use_of(&uses, t) == 1 => {
                                     nk += &(&k2 * &q);
                                     nt.extend(inner.into_iter().map(|(u, c)| (u, &c * &q)));
                                     any = true;
@@ -507,14 +510,14 @@ impl IrGraph {
     /// Multiplies the single-use product `p` by `c` in place by scaling one of its factors
     /// that is a single-use sum with exponent 1 (`2 · x (a + b) = x (2a + 2b)`), so the
     /// constant meets the sum's own coefficients instead of costing a multiplication.
-    fn absorb_constant(&mut self, p: IrId, c: &Q, uses: &[u32]) -> bool {
-        let Ir::Prod(fs) = &self.nodes[p as usize] else { return false };
+    fn absorb_constant(&mut self, p: IrId, c: &Q, uses: &[u32]) -> Option<IrId> {
+        let Ir::Prod(fs) = self.nodes[p as usize].clone() else { return None };
         let target = fs
             .iter()
-            .find(|(b, e)| *e == 1 && uses[*b as usize] == 1 && matches!(self.nodes[*b as usize], Ir::Sum(..)))
+            .find(|(b, e)| *e == 1 && use_of(uses, *b) == 1 && matches!(self.nodes[*b as usize], Ir::Sum(..)))
             .map(|f| f.0);
-        let Some(b) = target else { return false };
-        let Ir::Sum(k, terms) = self.nodes[b as usize].clone() else { return false };
+        let b = target?;
+        let Ir::Sum(k, terms) = self.nodes[b as usize].clone() else { return None };
         let scaled: Vec<(IrId, Q)> = terms.iter().map(|(t, q)| (*t, q * c)).collect();
         // Worth it only if the scaled sum needs no more constant multiplications than the
         // sum did plus the one the scale itself costs.
@@ -525,10 +528,14 @@ impl IrGraph {
             mags.len()
         };
         if groups(&scaled) > groups(&terms) {
-            return false;
+            return None;
         }
-        self.nodes[b as usize] = Ir::Sum(&k * c, scaled);
-        true
+        // New nodes, never edits in place: use counts may be stale within a pass, and other
+        // nodes may still refer to the old ones.
+        let pre = self.prelude[p as usize];
+        let sum = self.push(Ir::Sum(&k * c, scaled), pre);
+        let factors = fs.into_iter().map(|(f, e)| (if f == b { sum } else { f }, e)).collect();
+        Some(self.push(Ir::Prod(factors), pre))
     }
 
     /// Pulls common factors out of sums: `a x + a y + z = a (x + y) + z`.
@@ -818,6 +825,11 @@ impl IrGraph {
             }
         }
     }
+}
+
+/// A node's use count; nodes created after the count was taken count as shared.
+fn use_of(uses: &[u32], id: IrId) -> u32 {
+    uses.get(id as usize).copied().unwrap_or(u32::MAX)
 }
 
 /// Sorts factors and merges equal bases, dropping zero exponents.

@@ -351,29 +351,29 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let tmp85 = tmp43 + tmp44;
     let tmp86 = 1.5 * (tmp46 + tmp47);
     let tmp87 = (tmp12 * (tmp85 - tmp9 * (tmp84 / tmp15 / tmp13)) + tmp86) / tmp13;
-    let tmp88 = tmp19 * ((1.5 * tmp46 - tmp12 * (2.0 * (tmp80 - tmp43))) / tmp29);
-    let tmp89 = 2.0 * (1.0 / (tmp50 / tmp31));
-    let tmp90 = 0.5 * (tmp22 * tmp84);
-    let tmp91 = 3.0 * (tmp14 * tmp56);
-    let tmp92 = (tmp12
-        * (((tmp7 * (z * (tmp7 * tmp84) - tmp89) + tmp90) / tmp13 + 0.5 * (z * tmp84))
-            / tmp15 - z * (tmp85 / tmp7)) - z * (tmp86 / tmp7) - tmp91) / tmp13;
-    let tmp93 = (tmp14 * tmp78 + tmp19 * tmp88) / tmp13 - (tmp87 + tmp25 * tmp92);
+    let tmp88 = 2.0 * (1.0 / (tmp50 / tmp31));
+    let tmp89 = 0.5 * (tmp22 * tmp84);
+    let tmp90 = 3.0 * (tmp14 * tmp56);
+    let tmp91 = (tmp12
+        * (((tmp7 * (z * (tmp7 * tmp84) - tmp88) + tmp89) / tmp13 + 0.5 * (z * tmp84))
+            / tmp15 - z * (tmp85 / tmp7)) - z * (tmp86 / tmp7) - tmp90) / tmp13;
+    let tmp92 = tmp19 * ((1.5 * tmp46 - tmp12 * (2.0 * (tmp80 - tmp43))) / tmp29);
+    let tmp93 = (tmp14 * tmp78 + tmp19 * tmp92) / tmp13 - (tmp87 + tmp25 * tmp91);
     let tmp94 = 2.0 * (tmp12 * tmp93) - tmp87;
     let tmp95 = z - tmp27;
-    let tmp96 = z * (tmp45 / tmp7);
-    let tmp97 = z * (tmp7 * tmp41);
-    let tmp98 = 0.5 * (z * tmp41);
-    let tmp99 = z * (tmp48 / tmp7);
-    let tmp100 = (tmp12
-        * (tmp96 + ((tmp90 - tmp7 * (tmp89 + tmp97)) / tmp13 - tmp98) / tmp15) + tmp99
-        - tmp91) / tmp13;
-    let tmp101 = tmp12 / tmp15;
-    let tmp102 = tmp2 * ((0.25 * (x * tmp101) - tmp17 / tmp7 * 0.375) / tmp7);
+    let tmp96 = tmp12 / tmp15;
+    let tmp97 = tmp2 * ((0.25 * (x * tmp96) - tmp17 / tmp7 * 0.375) / tmp7);
+    let tmp98 = z * (tmp48 / tmp7);
+    let tmp99 = z * (tmp45 / tmp7);
+    let tmp100 = z * (tmp7 * tmp41);
+    let tmp101 = 0.5 * (z * tmp41);
+    let tmp102 = (tmp98
+        + tmp12 * (tmp99 + ((tmp89 - tmp7 * (tmp88 + tmp100)) / tmp13 - tmp101) / tmp15)
+        - tmp90) / tmp13;
     let tmp103 = 0.5
         * (3.0 * tmp36 - tmp12 * ((tmp32 + x * tmp95) / tmp15) - tmp35 * 6.0);
-    let tmp104 = (tmp14 * tmp69 + tmp19 * tmp100) / tmp13 - tmp103
-        - 4.0 * (tmp25 * tmp102);
+    let tmp104 = (tmp14 * tmp69 + tmp19 * tmp102) / tmp13 - tmp103
+        - 4.0 * (tmp25 * tmp97);
     let tmp105 = 2.0 * (tmp12 * tmp104) - tmp103;
     let tmp106 = tmp19
         * ((3.0 * (tmp19 * tmp24)
@@ -391,30 +391,30 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let tmp113 = (tmp112 - tmp12 * tmp111) / tmp13;
     let tmp114 = 4.0
         * ((tmp12 * (tmp19 * tmp44 - tmp14 * (2.0 * tmp110 - tmp107))
-            + 1.5 * (tmp20 * (tmp14 * tmp19))) / tmp29) - 2.0 * tmp88;
+            + 1.5 * (tmp20 * (tmp14 * tmp19))) / tmp29) - 2.0 * tmp92;
     let tmp115 = tmp19 * ((tmp112 - tmp12 * (2.0 * tmp111)) / tmp29);
     let tmp116 = (tmp19 * tmp115 + 0.5 * (tmp14 * tmp114)) / tmp13
         + 0.5 * (tmp25 * tmp109) - 2.0 * tmp113;
-    let tmp117 = (tmp12
-        * ((tmp98 + (tmp90 + tmp7 * (tmp97 - tmp89)) / tmp13) / tmp15 - tmp96) - tmp99
-        - tmp91) / tmp13;
-    let tmp118 = tmp2 * ((0.25 * (y * tmp101) - 0.375 * (tmp20 / tmp7)) / tmp7);
+    let tmp117 = tmp2 * ((0.25 * (y * tmp96) - 0.375 * (tmp20 / tmp7)) / tmp7);
+    let tmp118 = (tmp12
+        * ((tmp101 + (tmp89 + tmp7 * (tmp100 - tmp88)) / tmp13) / tmp15 - tmp99) - tmp98
+        - tmp90) / tmp13;
     let tmp119 = 0.5
         * (3.0 * tmp57 - tmp12 * ((tmp54 + y * tmp95) / tmp15) - 6.0 * tmp56);
-    let tmp120 = (tmp14 * tmp117 - tmp19 * tmp106) / tmp13 - tmp119
-        - 4.0 * (tmp25 * tmp118);
+    let tmp120 = (tmp14 * tmp118 - tmp19 * tmp106) / tmp13 - tmp119
+        - 4.0 * (tmp25 * tmp117);
     let tmp121 = 2.0 * (tmp12 * tmp120) - tmp119;
-    let tmp122 = 0.5 * (tmp101 / (tmp7 / tmp22));
+    let tmp122 = 0.5 * (tmp96 / (tmp7 / tmp22));
     let tmp123 = (tmp12 - z * (tmp65 + tmp122)) / tmp7;
     let tmp124 = tmp12 * tmp14;
     let tmp125 = 1.0 / tmp8 + 2.0 * (1.0 / tmp13);
-    let tmp126 = tmp102 * 8.0
+    let tmp126 = tmp97 * 8.0
         + 4.0
             * ((tmp124 / tmp7
                 + z
                     * (0.5 * (tmp12 * (tmp22 * ((x / tmp7 - tmp14 * tmp125) / tmp15)))
                         - 3.0 * (tmp68 / tmp7))) / tmp13);
-    let tmp127 = tmp118 * 8.0
+    let tmp127 = tmp117 * 8.0
         + 4.0
             * ((tmp12 / tmp108
                 + z
@@ -429,21 +429,21 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let tmp133 = 0.5 * tmp63 - 2.0 * (tmp66 / tmp130);
     let tmp134 = tmp78 - 2.0 * (tmp93 / tmp130);
     let tmp135 = tmp69 - 2.0 * (tmp104 / tmp130);
-    let tmp136 = tmp117 - 2.0 * (tmp120 / tmp130);
+    let tmp136 = tmp118 - 2.0 * (tmp120 / tmp130);
     let tmp137 = tmp12 / tmp50;
     let tmp138 = tmp49 - 2.0 * (tmp52 * tmp137);
     let tmp139 = -(2.0 * (tmp61 * tmp137));
     let tmp140 = 0.5 * tmp64 - 2.0 * (tmp66 * tmp137);
-    let tmp141 = tmp88 - 2.0 * (tmp93 * tmp137);
-    let tmp142 = tmp100 - 2.0 * (tmp104 * tmp137);
+    let tmp141 = tmp92 - 2.0 * (tmp93 * tmp137);
+    let tmp142 = tmp102 - 2.0 * (tmp104 * tmp137);
     let tmp143 = -(tmp106 + 2.0 * (tmp120 * tmp137));
     let tmp144 = tmp12 * tmp25;
     let tmp145 = 0.5 * tmp38 - 2.0 * (tmp52 * tmp144);
     let tmp146 = 0.5 * tmp59 - 2.0 * (tmp61 * tmp144);
     let tmp147 = -(2.0 * (tmp66 * tmp144));
-    let tmp148 = -(tmp92 + 2.0 * (tmp93 * tmp144));
-    let tmp149 = -(2.0 * (tmp104 * tmp144) + 4.0 * tmp102);
-    let tmp150 = -(2.0 * (tmp120 * tmp144) + 4.0 * tmp118);
+    let tmp148 = -(tmp91 + 2.0 * (tmp93 * tmp144));
+    let tmp149 = -(2.0 * (tmp104 * tmp144) + 4.0 * tmp97);
+    let tmp150 = -(2.0 * (tmp120 * tmp144) + 4.0 * tmp117);
     [
         [
             [tmp12 * tmp26 * 2.0, tmp53, tmp62, tmp67],
@@ -645,7 +645,7 @@ pub fn geodesic_acceleration(
         2.0 * (tmp78 * tmp85) - tmp76 - tmp77,
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 127 operations (plus 15 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 129 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -694,18 +694,18 @@ pub fn hamiltonian_rhs(
         ],
         [
             0.0,
-            tmp19
-                * (tmp12
-                    * (2.0
+            2.0
+                * (tmp19
+                    * (tmp12
                         * ((p1 * (tmp7 * (0.5 * (tmp0 * tmp23) + 1.0)) + p2 * (tmp25 - a)
-                            - x * tmp26) / tmp14) - tmp13 * tmp24)
-                    + tmp19 * (M * (x * tmp27)) * 1.5),
-            tmp19
-                * (tmp12
-                    * (2.0
+                            - x * tmp26) / tmp14 - 0.5 * (tmp13 * tmp24))
+                        + tmp19 * (M * (x * tmp27)) * 0.75)),
+            2.0
+                * (tmp19
+                    * (tmp12
                         * ((p1 * (a + tmp25) + p2 * (tmp7 * (1.0 + 0.5 * (tmp1 * tmp23)))
-                            - y * tmp26) / tmp14) - y * tmp13 / tmp22)
-                    + 1.5 * (tmp19 * (M * (y * tmp27)))),
+                            - y * tmp26) / tmp14 - 0.5 * (y * tmp13 / tmp22))
+                        + 0.75 * (tmp19 * (M * (y * tmp27))))),
             tmp19
                 * (tmp12
                     * (2.0 * (p3 / tmp7)
@@ -855,38 +855,38 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp117 = (tmp17 * (tmp114 - tmp13 * (tmp113 / tmp11 / tmp18)) + tmp116) / tmp11;
     let tmp118 = 1.5 * tmp70;
     let tmp119 = tmp35 * ((tmp118 - tmp17 * (2.0 * (tmp37 / tmp51 - tmp33))) / tmp12);
-    let tmp120 = tmp7 * tmp113;
-    let tmp121 = tmp35 / tmp22;
-    let tmp122 = 2.0 * (tmp43 * tmp121);
+    let tmp120 = tmp35 / tmp22;
+    let tmp121 = tmp7 * tmp113;
+    let tmp122 = 2.0 * (tmp43 * tmp120);
     let tmp123 = 0.5 * (tmp43 * tmp113);
-    let tmp124 = 3.0 * (tmp48 * tmp121);
+    let tmp124 = 3.0 * (tmp48 * tmp120);
     let tmp125 = (tmp17
-        * (((tmp7 * (z * tmp120 - tmp122) + tmp123) / tmp11 + 0.5 * (z * tmp113)) / tmp18
+        * (((tmp7 * (z * tmp121 - tmp122) + tmp123) / tmp11 + 0.5 * (z * tmp113)) / tmp18
             - z * (tmp114 / tmp7)) - z * (tmp116 / tmp7) - tmp124) / tmp11;
     let tmp126 = tmp18 * tmp18;
     let tmp127 = M * (y * (tmp14 * (tmp100 / tmp126 / tmp15)));
     let tmp128 = tmp17 * tmp111;
     let tmp129 = 2.0 * tmp128 - tmp53;
     let tmp130 = tmp127 * 0.375;
-    let tmp131 = tmp44 / tmp15;
-    let tmp132 = 0.5
+    let tmp131 = tmp126 / tmp43;
+    let tmp132 = tmp44 / tmp15;
+    let tmp133 = 0.5
         * (tmp7
-            * (tmp131
+            * (tmp132
                 - tmp7
                     * (z / tmp18
                         + 4.0
                             * (tmp10 * ((tmp45 * 0.6666666666666666 - tmp47) / tmp15))))
             - tmp46) / tmp18;
-    let tmp133 = z * tmp10;
-    let tmp134 = 2.0 * tmp43;
-    let tmp135 = tmp7 * (tmp134 + 1.3333333333333333 * tmp133);
-    let tmp136 = tmp126 / tmp43;
+    let tmp134 = z * tmp10;
+    let tmp135 = 2.0 * tmp43;
+    let tmp136 = tmp7 * (tmp135 + 1.3333333333333333 * tmp134);
     let tmp137 = M
         * (tmp10
-            * ((0.5 * (tmp98 / tmp136)
+            * ((0.5 * (tmp98 / tmp131)
                 - tmp7
-                    * (x * tmp132
-                        + tmp13 * ((6.0 * (x * tmp135) + tmp43 * tmp98 * 8.0) / tmp126)
+                    * (x * tmp133
+                        + tmp13 * ((6.0 * (x * tmp136) + tmp43 * tmp98 * 8.0) / tmp126)
                             / tmp15 * 0.08333333333333333)) / tmp15));
     let tmp138 = z - tmp55;
     let tmp139 = 3.0 * tmp62 - tmp17 * ((tmp59 + x * tmp138) / tmp18) - tmp61 * 6.0;
@@ -895,27 +895,28 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp142 = tmp87 + 0.5 * ((tmp9 * tmp140 + tmp35 * tmp141) / tmp11);
     let tmp143 = tmp17 * tmp142;
     let tmp144 = 0.5 * tmp141 - 2.0 * (tmp143 / tmp51);
-    let tmp145 = z * (tmp69 / tmp7);
-    let tmp146 = z * (tmp7 * tmp68);
-    let tmp147 = 0.5 * (z * tmp68);
-    let tmp148 = z * (tmp71 / tmp7);
-    let tmp149 = (tmp17
-        * (tmp145 + ((tmp123 - tmp7 * (tmp122 + tmp146)) / tmp11 - tmp147) / tmp18)
-        + tmp148 - tmp124) / tmp11;
+    let tmp145 = z * (tmp71 / tmp7);
+    let tmp146 = z * (tmp69 / tmp7);
+    let tmp147 = z * (tmp7 * tmp68);
+    let tmp148 = 0.5 * (z * tmp68);
+    let tmp149 = (tmp145
+        + tmp17
+            * (tmp146 + ((tmp123 - tmp7 * (tmp122 + tmp147)) / tmp11 - tmp148) / tmp18)
+        - tmp124) / tmp11;
     let tmp150 = tmp17 / tmp18;
     let tmp151 = tmp2 * ((0.25 * (x * tmp150) - 0.375 * (tmp39 / tmp7)) / tmp7);
     let tmp152 = tmp87 + 2.0 * tmp143;
     let tmp153 = 3.0 * tmp137;
     let tmp154 = tmp35 * tmp41;
     let tmp155 = tmp9 * tmp75;
-    let tmp156 = 1.0 - 1.3333333333333333 * tmp82;
-    let tmp157 = tmp35 * tmp98;
-    let tmp158 = 1.5 * (tmp7 * (x * (tmp35 * tmp156) - y * (tmp9 * tmp156)));
-    let tmp159 = tmp33 - 0.5 * tmp21;
-    let tmp160 = 2.0 * tmp159;
-    let tmp161 = tmp9 * tmp98;
-    let tmp162 = 1.0 / (tmp18 / tmp161);
-    let tmp163 = y * (tmp36 + tmp162);
+    let tmp156 = tmp9 * tmp98;
+    let tmp157 = 1.0 / (tmp18 / tmp156);
+    let tmp158 = y * (tmp36 + tmp157);
+    let tmp159 = 1.0 - 1.3333333333333333 * tmp82;
+    let tmp160 = tmp35 * tmp98;
+    let tmp161 = 1.5 * (tmp7 * (x * (tmp35 * tmp159) - y * (tmp9 * tmp159)));
+    let tmp162 = tmp33 - 0.5 * tmp21;
+    let tmp163 = 2.0 * tmp162;
     let tmp164 = 3.0 * tmp70;
     let tmp165 = tmp164 - tmp31;
     let tmp166 = 1.5 * (y * tmp40);
@@ -968,17 +969,17 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
         * (tmp14 * ((1.0 + 0.25 * (y * (tmp203 / tmp18)) - tmp27) / tmp18 / tmp15));
     let tmp205 = M
         * (tmp10
-            * ((0.5 * (tmp201 / tmp136)
+            * ((0.5 * (tmp201 / tmp131)
                 - tmp7
-                    * (y * tmp132
+                    * (y * tmp133
                         + 0.08333333333333333
                             * (tmp13
-                                * ((6.0 * (y * tmp135) + 8.0 * (tmp43 * tmp201)) / tmp126)
+                                * ((6.0 * (y * tmp136) + 8.0 * (tmp43 * tmp201)) / tmp126)
                                 / tmp15))) / tmp15));
     let tmp206 = 3.0 * tmp107 - tmp17 * ((tmp104 + y * tmp138) / tmp18) - 6.0 * tmp106;
     let tmp207 = (tmp17
-        * ((tmp147 + (tmp123 + tmp7 * (tmp146 - tmp122)) / tmp11) / tmp18 - tmp145)
-        - tmp148 - tmp124) / tmp11;
+        * ((tmp148 + (tmp123 + tmp7 * (tmp147 - tmp122)) / tmp11) / tmp18 - tmp146)
+        - tmp145 - tmp124) / tmp11;
     let tmp208 = tmp2 * ((0.25 * (y * tmp150) - 0.375 * (tmp29 / tmp7)) / tmp7);
     let tmp209 = 3.0 * tmp205;
     let tmp210 = tmp9 * tmp201;
@@ -1014,7 +1015,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp230 = tmp43 * tmp43;
     let tmp231 = 2.0 * (tmp3 + tmp7 * (tmp7 + z * tmp43 / tmp18));
     let tmp232 = z * 4.0;
-    let tmp233 = tmp7 * (tmp232 - 6.0 * (tmp57 / tmp18)) + tmp4 * tmp43 / tmp18;
+    let tmp233 = tmp4 * tmp43 / tmp18 + tmp7 * (tmp232 - 6.0 * (tmp57 / tmp18));
     let tmp234 = tmp233 / tmp18;
     let tmp235 = tmp231 + 0.5 * (tmp43 * tmp234);
     let tmp236 = M
@@ -1037,38 +1038,38 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
             * (tmp7
                 * ((tmp44
                     - tmp13
-                        * (tmp7 * (tmp131 - tmp234 * 0.125) * 2.6666666666666665
+                        * (tmp7 * (tmp132 - tmp234 * 0.125) * 2.6666666666666665
                             - tmp46 * 5.333333333333333)) / tmp15 - 0.25 * tmp234))
             - tmp47) / tmp18 / tmp15);
     let tmp242 = 6.0 * (M * (x * tmp241));
     let tmp243 = x * tmp233;
-    let tmp244 = 1.0 / (tmp11 / tmp57);
-    let tmp245 = 0.5 * tmp233 - 4.0 * tmp244;
-    let tmp246 = x * tmp43;
-    let tmp247 = 2.0 * tmp246;
+    let tmp244 = x * tmp43;
+    let tmp245 = 1.0 / (tmp11 / tmp57);
+    let tmp246 = 0.5 * tmp233 - 4.0 * tmp245;
+    let tmp247 = 2.0 * tmp244;
     let tmp248 = 2.0 + 0.5 * (z * tmp234);
-    let tmp249 = x * z;
-    let tmp250 = tmp48 * (tmp80 / tmp11);
-    let tmp251 = z / tmp10;
+    let tmp249 = tmp48 * (tmp80 / tmp11);
+    let tmp250 = z / tmp10;
+    let tmp251 = x * z;
     let tmp252 = M * (y * tmp241);
     let tmp253 = 6.0 * tmp252;
-    let tmp254 = 2.0 * tmp182 - y;
-    let tmp255 = y * tmp233;
-    let tmp256 = 2.0 * (y * tmp43);
+    let tmp254 = y * tmp233;
+    let tmp255 = 2.0 * (y * tmp43);
+    let tmp256 = 2.0 * tmp182 - y;
     let tmp257 = tmp48 * (tmp194 / tmp11);
     let tmp258 = (tmp9 * tmp95 + 0.5 * tmp154) / tmp11 + 0.5 * (tmp49 * tmp86)
         - 2.0 * tmp91;
     let tmp259 = tmp95 - 2.0 * (tmp93 * tmp258);
     let tmp260 = 0.5 * tmp86 - 2.0 * (tmp76 * tmp258);
-    let tmp261 = (tmp34 + tmp201) / tmp18;
-    let tmp262 = tmp10 * ((y + tmp0 * tmp261) / tmp18)
+    let tmp261 = 1.0 - tmp83;
+    let tmp262 = tmp160 - tmp210;
+    let tmp263 = 0.5 * tmp262;
+    let tmp264 = x * tmp189;
+    let tmp265 = (tmp34 + tmp201) / tmp18;
+    let tmp266 = tmp10 * ((y + tmp0 * tmp265) / tmp18)
         - y * (tmp10 * ((1.0 + x * ((tmp8 + tmp98) / tmp18)) / tmp18));
-    let tmp263 = x * (tmp10 * ((1.0 + y * tmp261) / tmp18))
+    let tmp267 = x * (tmp10 * ((1.0 + y * tmp265) / tmp18))
         - tmp10 * ((x * (1.0 + tmp188) + tmp1 * tmp98 / tmp18) / tmp18);
-    let tmp264 = 1.0 - tmp83;
-    let tmp265 = tmp157 - tmp210;
-    let tmp266 = 0.5 * tmp265;
-    let tmp267 = x * tmp189;
     let tmp268 = tmp67 - tmp66;
     let tmp269 = (tmp9 * tmp32 + tmp35 * tmp119) / tmp11 - (tmp117 + tmp49 * tmp125);
     let tmp270 = 2.0 * (tmp17 * tmp269) - tmp117;
@@ -1077,48 +1078,48 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp273 = tmp119 - 2.0 * (tmp52 * tmp269);
     let tmp274 = 0.5 * tmp41 - 2.0 * (tmp52 * tmp258);
     let tmp275 = tmp125 + 2.0 * (tmp76 * tmp269);
-    let tmp276 = tmp21 - 2.0 * tmp33;
-    let tmp277 = tmp35 * tmp137;
-    let tmp278 = tmp9 * tmp205;
-    let tmp279 = tmp35 * tmp36;
-    let tmp280 = tmp9 * tmp35;
-    let tmp281 = tmp7 * tmp268;
-    let tmp282 = 0.3333333333333333 * (tmp43 * tmp68);
-    let tmp283 = 0.3333333333333333 * (z * tmp268);
-    let tmp284 = z * (2.0 * tmp265);
-    let tmp285 = tmp9 * tmp9;
-    let tmp286 = (tmp134 + tmp10 * (tmp232 - tmp55 * 12.0)) / tmp11;
-    let tmp287 = tmp48 * tmp182;
-    let tmp288 = z * tmp29;
-    let tmp289 = tmp48 * tmp79;
-    let tmp290 = z * tmp39;
-    let tmp291 = x * tmp39;
-    let tmp292 = (tmp210 - tmp157) / tmp18;
-    let tmp293 = tmp17 * tmp36;
-    let tmp294 = 0.5 * tmp139;
-    let tmp295 = (tmp9 * tmp81 + tmp35 * tmp149) / tmp11 - tmp294
+    let tmp276 = 0.5 * tmp139;
+    let tmp277 = (tmp9 * tmp81 + tmp35 * tmp149) / tmp11 - tmp276
         - 4.0 * (tmp49 * tmp151);
-    let tmp296 = 2.0 * (tmp17 * tmp295) - tmp294;
-    let tmp297 = tmp81 - 2.0 * (tmp93 * tmp295);
-    let tmp298 = tmp149 - 2.0 * (tmp52 * tmp295);
-    let tmp299 = 2.0 * (tmp76 * tmp295) + 4.0 * tmp151;
+    let tmp278 = 2.0 * (tmp17 * tmp277) - tmp276;
+    let tmp279 = tmp81 - 2.0 * (tmp93 * tmp277);
+    let tmp280 = tmp149 - 2.0 * (tmp52 * tmp277);
+    let tmp281 = 2.0 * (tmp76 * tmp277) + 4.0 * tmp151;
+    let tmp282 = tmp21 - 2.0 * tmp33;
+    let tmp283 = tmp35 * tmp137;
+    let tmp284 = tmp9 * tmp205;
+    let tmp285 = tmp35 * tmp36;
+    let tmp286 = tmp9 * tmp35;
+    let tmp287 = tmp7 * tmp268;
+    let tmp288 = 0.3333333333333333 * (tmp43 * tmp68);
+    let tmp289 = 0.3333333333333333 * (z * tmp268);
+    let tmp290 = z * (2.0 * tmp262);
+    let tmp291 = tmp9 * tmp9;
+    let tmp292 = (tmp135 + tmp10 * (tmp232 - tmp55 * 12.0)) / tmp11;
+    let tmp293 = tmp48 * tmp182;
+    let tmp294 = z * tmp29;
+    let tmp295 = tmp48 * tmp79;
+    let tmp296 = z * tmp39;
+    let tmp297 = x * tmp39;
+    let tmp298 = (tmp210 - tmp160) / tmp18;
+    let tmp299 = tmp17 * tmp36;
     let tmp300 = tmp35 * tmp35;
     let tmp301 = tmp17 * tmp189;
-    let tmp302 = tmp134 + 0.5 * (tmp7 * tmp233);
+    let tmp302 = tmp135 + 0.5 * (tmp7 * tmp233);
     let tmp303 = tmp7 * (tmp302 / tmp18);
-    let tmp304 = tmp12 / (tmp7 * tmp231);
-    let tmp305 = 1.0 + 0.5 * ((tmp231 + tmp10 * 4.0) / tmp11);
-    let tmp306 = tmp9 * tmp233;
-    let tmp307 = tmp233 + 4.0 * (tmp7 * (z - 4.0 * tmp55));
-    let tmp308 = 16.0 * tmp244 - tmp233;
-    let tmp309 = (tmp134 + tmp7 * (tmp233 - tmp244 * 12.0)) / tmp11;
-    let tmp310 = z * tmp98;
-    let tmp311 = 1.0 / tmp7;
-    let tmp312 = tmp48 * tmp84;
-    let tmp313 = tmp43 * tmp226;
-    let tmp314 = tmp43 * tmp49;
+    let tmp304 = tmp48 * tmp84;
+    let tmp305 = tmp43 * tmp226;
+    let tmp306 = tmp43 * tmp49;
+    let tmp307 = tmp12 / (tmp7 * tmp231);
+    let tmp308 = 1.0 + 0.5 * ((tmp231 + tmp10 * 4.0) / tmp11);
+    let tmp309 = tmp9 * tmp233;
+    let tmp310 = tmp233 + 4.0 * (tmp7 * (z - 4.0 * tmp55));
+    let tmp311 = 16.0 * tmp245 - tmp233;
+    let tmp312 = (tmp135 + tmp7 * (tmp233 - tmp245 * 12.0)) / tmp11;
+    let tmp313 = z * tmp98;
+    let tmp314 = 1.0 / tmp7;
     let tmp315 = tmp17 / tmp126;
-    let tmp316 = tmp43 + tmp133;
+    let tmp316 = tmp43 + tmp134;
     let tmp317 = x * y;
     let tmp318 = tmp35 / tmp7 - y;
     let tmp319 = (tmp9 * tmp207 - tmp35 * tmp195) / tmp11 - 0.5 * tmp206
@@ -1140,13 +1141,13 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                     - tmp54 * tmp149) + 4.0 * (tmp88 * tmp151)) - tmp153,
         2.0 * (tmp91 * tmp129)
             + (0.5 * (tmp86 * tmp112)
-                + ((3.0 * (tmp39 * tmp159)
+                + ((3.0 * (tmp39 * tmp162)
                     + (tmp17 * (2.0 * (tmp32 * tmp155) - tmp111 * tmp154)
                         + tmp13
                             * ((tmp166
                                 - (tmp17
-                                    * (tmp35 + x * ((tmp157 + tmp158) / tmp18 + tmp160)
-                                        - tmp163) + x * tmp165)) / tmp11 / tmp18)
+                                    * (tmp35 + x * ((tmp160 + tmp161) / tmp18 + tmp163)
+                                        - tmp158) + x * tmp165)) / tmp11 / tmp18)
                         + 1.5 * (tmp167 - tmp168)) - 0.375 * (tmp9 * tmp127)) / tmp11
                     + tmp77 * tmp125 - tmp95 * tmp169
                     - (tmp103 * tmp117 + tmp96 * tmp119))),
@@ -1159,7 +1160,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                                 * ((tmp17
                                     * (0.25
                                         * (tmp37 * tmp172
-                                            + tmp43 * (tmp36 + (tmp161 + 0.5 * (x * tmp174)) / tmp18)))
+                                            + tmp43 * (tmp36 + (tmp156 + 0.5 * (x * tmp174)) / tmp18)))
                                     + tmp9 * tmp175) / tmp11))
                         + 0.25 * (tmp43 * (tmp17 + x * tmp178))) / tmp11
                         + 0.25 * (z * tmp179)) / tmp18)
@@ -1178,7 +1179,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                             * ((tmp17
                                 * (0.25
                                     * (tmp37 * tmp181
-                                        + tmp43 * (tmp33 + (tmp157 + 0.5 * (x * tmp183)) / tmp18)))
+                                        + tmp43 * (tmp33 + (tmp160 + 0.5 * (x * tmp183)) / tmp18)))
                                 + tmp35 * tmp175) / tmp11)) + 0.25 * (y * (tmp43 * tmp178)))
                     / tmp11 + 0.25 * (z * tmp186)) / tmp18),
         1.5 * (tmp29 * tmp129 - tmp204)
@@ -1194,7 +1195,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                     * ((y * tmp215
                         - tmp17
                             * (tmp9
-                                - (y * ((tmp158 - tmp210) / tmp18 + tmp212) + tmp214))
+                                - (y * ((tmp161 - tmp210) / tmp18 + tmp212) + tmp214))
                         + tmp216) / tmp11 / tmp18)
                 + 1.5 * (tmp217 + tmp29 * tmp212 - tmp219))) / tmp11 + tmp117 * tmp129
             - tmp32 * tmp169 - (tmp96 * tmp200 + tmp112 * tmp125)
@@ -1243,10 +1244,10 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                     * ((tmp80 * tmp231
                         - 0.5
                             * (tmp43
-                                * ((4.0 * (tmp7 * (tmp9 * tmp245 + tmp247) + tmp9 * tmp43)
+                                * ((4.0 * (tmp7 * (tmp9 * tmp246 + tmp247) + tmp9 * tmp43)
                                     / tmp11 - tmp243) / tmp18))) / tmp11 + x * tmp248)
-                    + tmp43 * (3.0 * (tmp39 * tmp251) - tmp250 * 12.0)
-                    - 6.0 * (tmp48 * tmp249)) / tmp18),
+                    - tmp43 * (tmp249 * 12.0 - 3.0 * (tmp39 * tmp250))
+                    - 6.0 * (tmp48 * tmp251)) / tmp18),
         0.5 * (tmp152 * tmp206 + tmp169 * tmp227)
             + ((tmp53 + z * (8.0 * (tmp143 * tmp208) - tmp253)) / tmp7 + tmp171 * tmp207
                 - tmp144 * tmp195 - tmp35 * ((tmp240 - tmp128 * tmp229) / tmp11))
@@ -1254,38 +1255,38 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
             - 0.25
                 * ((tmp17
                     * (y * tmp248
-                        - (tmp231 * tmp254
+                        - (tmp231 * tmp256
                             + 0.5
                                 * (tmp43
-                                    * ((4.0 * (tmp7 * (tmp35 * tmp245 + tmp256) + tmp35 * tmp43)
-                                        / tmp11 - tmp255) / tmp18))) / tmp11)
-                    + tmp43 * (tmp257 * 24.0 + 3.0 * (tmp29 * tmp251))
+                                    * ((4.0 * (tmp7 * (tmp35 * tmp246 + tmp255) + tmp35 * tmp43)
+                                        / tmp11 - tmp254) / tmp18))) / tmp11)
+                    + tmp43 * (tmp257 * 24.0 + 3.0 * (tmp29 * tmp250))
                     - 6.0 * (tmp48 * tmp184)) / tmp18),
         2.0
             * ((tmp9 * (1.5 * (tmp217 + tmp29 * (tmp191 + tmp212)) - 0.75 * tmp219)
                 + (tmp17
-                    * (tmp13
-                        * ((tmp35
-                            * (tmp35 - y * (tmp162 + 2.0 * tmp36)
-                                + 2.0
-                                    * (x
-                                        * (tmp160
-                                            + (0.75
-                                                * (tmp7
-                                                    * (x * (tmp35 * tmp264) - 2.0 * (y * (tmp9 * tmp264))))
-                                                + tmp266) / tmp18)))
-                            - tmp9
-                                * (2.0
-                                    * (tmp267
-                                        + y
-                                            * (tmp212
-                                                - 0.125
-                                                    * (tmp9
-                                                        * ((tmp202 + 6.0 * (y * (tmp7 * tmp264))) / tmp18))))
-                                    - tmp9)) / tmp11 / tmp18)
-                        + (tmp33 * (tmp21 - tmp33)
-                            + (tmp36 * tmp189 + tmp35 * (0.25 * tmp262)))
-                        - tmp9 * (0.25 * tmp263) - tmp21 * tmp21)
+                    * (tmp35 * (0.25 * tmp266)
+                        + (tmp13
+                            * ((tmp35
+                                * (tmp35 - y * (tmp157 + 2.0 * tmp36)
+                                    + 2.0
+                                        * (x
+                                            * (tmp163
+                                                + (0.75
+                                                    * (tmp7
+                                                        * (x * (tmp35 * tmp261) - 2.0 * (y * (tmp9 * tmp261))))
+                                                    + tmp263) / tmp18)))
+                                - tmp9
+                                    * (2.0
+                                        * (tmp264
+                                            + y
+                                                * (tmp212
+                                                    - 0.125
+                                                        * (tmp9
+                                                            * ((tmp202 + 6.0 * (y * (tmp7 * tmp261))) / tmp18))))
+                                        - tmp9)) / tmp11 / tmp18)
+                            + (tmp36 * tmp189 + tmp33 * (tmp21 - tmp33)))
+                        - tmp9 * (0.25 * tmp267) - tmp21 * tmp21)
                     + tmp35
                         * (tmp9
                             * ((tmp127 + tmp218) * 0.1875
@@ -1293,161 +1294,159 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                             + 1.5
                                 * (tmp168
                                     - tmp39
-                                        * (2.0 * (tmp159 + tmp13 * (tmp268 / tmp11 / tmp18))))
+                                        * (2.0 * (tmp162 + tmp13 * (tmp268 / tmp11 / tmp18))))
                             - tmp167 * 0.75))) / tmp12 - tmp199 * tmp271)
             + (tmp119 * tmp273 + (tmp117 * tmp270 + tmp32 * tmp272)
                 - (tmp200 * tmp274 - tmp125 * tmp275))
             - 0.5 * (tmp192 * tmp259 + tmp196 * tmp260),
-        tmp119 * tmp298
-            + (tmp32 * tmp297
-                + ((z
-                    * ((1.5 * (tmp168 + tmp39 * tmp276 - tmp167)
-                        + (tmp17 * (0.5 * tmp262) + 0.375 * (tmp9 * tmp218))) / tmp7)
-                    + (tmp9 * (3.0 * (tmp277 - (tmp278 + tmp48 * tmp212)))
-                        - 3.0 * (tmp48 * tmp279)) / tmp11
-                    + 2.0
-                        * (((tmp7
-                            * (tmp7
-                                * (tmp17
-                                    * (0.25
-                                        * ((x
-                                            * (tmp284 - tmp122
-                                                - 6.0
-                                                    * (tmp7
-                                                        * ((tmp7
-                                                            * (0.6666666666666666 * (z * (tmp280 - tmp281)) - tmp122)
-                                                            + tmp282) / tmp11 + tmp283))) + y * (tmp285 * tmp286))
-                                            / tmp18) - 0.5 * (z * (y * tmp36 + x * tmp276 - tmp35)))
-                                    + 1.5 * (tmp181 * tmp291)
-                                    - 0.5
-                                        * (tmp9
-                                            * (x * (1.5 * tmp288 - 6.0 * tmp287)
-                                                + y * (6.0 * tmp289 + 1.5 * tmp290))))
-                                - tmp43
-                                    * ((tmp17 * tmp279
-                                        + tmp9 * (tmp71 + tmp17 * (tmp212 - tmp292))) / tmp11))
-                            + 0.25
-                                * (tmp43
-                                    * (tmp166
-                                        + (tmp17
-                                            * (x * (tmp212 - (2.0 * tmp210 - tmp157) / tmp18)
-                                                + (tmp35 + tmp163)) + x * tmp215)))) / tmp11
-                            + 0.25
-                                * (z
-                                    * (tmp228
-                                        - (x * (tmp31 - tmp17 * (tmp160 + tmp265 / tmp18) - tmp164)
-                                            + y * (tmp90 + tmp293))))) / tmp18)) / tmp11
-                    + tmp117 * tmp296))
-            - (tmp207 * tmp259 - tmp195 * tmp274 - tmp125 * tmp299)
-            + 4.0 * (tmp208 * tmp260) - 0.5 * (tmp206 * tmp271),
-        2.0 * (tmp199 * tmp296)
-            + (0.5 * (tmp192 * tmp297 - tmp196 * tmp299 - tmp206 * tmp270)
-                + (tmp200 * tmp298
-                    - ((2.0
-                        * (((tmp7
-                            * (tmp7
-                                * (tmp17
-                                    * (0.5 * (z * (tmp9 + y * (tmp211 - tmp33) - tmp267))
-                                        + 0.25
-                                            * ((x * (tmp286 * tmp300)
-                                                - y
-                                                    * (tmp284
-                                                        + (tmp122
-                                                            + 6.0
-                                                                * (tmp7
-                                                                    * ((tmp7
-                                                                        * (0.6666666666666666 * (z * (tmp280 + tmp281)) - tmp122)
-                                                                        - tmp282) / tmp11 - tmp283))))) / tmp18))
-                                    - tmp35
-                                        * (x * (3.0 * tmp287 + 0.75 * tmp288)
-                                            + y * (0.75 * tmp290 - 3.0 * tmp289))
-                                    + 1.5 * (tmp30 * tmp184))
-                                - tmp43
-                                    * ((tmp17 * tmp190
-                                        - tmp35 * (tmp71 + tmp17 * (tmp160 - tmp292))) / tmp11))
-                            + 0.25
-                                * (tmp43
-                                    * (tmp216
-                                        + (tmp17
-                                            * (tmp9 + tmp214
-                                                - y * (tmp160 - (tmp210 - 2.0 * tmp157) / tmp18))
-                                            - y * tmp165)))) / tmp11
-                            + 0.25
-                                * (z
-                                    * (tmp225 - x * (tmp198 + tmp301)
-                                        + 2.0
-                                            * (y
-                                                * (tmp31 - tmp17 * (tmp266 / tmp18 + 0.5 * tmp212)
-                                                    - tmp70 * 0.75))))) / tmp18)
-                        - (z
-                            * ((3.0 * (tmp29 * (tmp21 - 0.5 * tmp33))
-                                + (tmp17 * (0.5 * tmp263) + 1.5 * (tmp219 - tmp217))
-                                - 0.375 * (tmp35 * tmp127)) / tmp7)
-                            + (tmp35 * (3.0 * (tmp277 - tmp278) - 6.0 * (tmp48 * tmp159))
-                                + 3.0 * (tmp48 * tmp190)) / tmp11)) / tmp11
-                        + tmp207 * tmp272 - tmp195 * tmp273))) - 4.0 * (tmp208 * tmp275),
-        4.0 * (tmp151 * tmp299)
-            + (0.5 * (tmp139 * tmp296 - (tmp227 * tmp259 + tmp229 * tmp274))
-                + (tmp81 * tmp297 + tmp149 * tmp298
-                    - (((tmp9
-                        * (z * (1.5 * (tmp39 * tmp313) - 3.0 * (x * tmp312))
-                            - 6.0 * (tmp43 * tmp250))
-                        - tmp17
-                            * (0.125
+        (z
+            * ((1.5 * (tmp168 + tmp39 * tmp282 - tmp167)
+                + (tmp17 * (0.5 * tmp266) + 0.375 * (tmp9 * tmp218))) / tmp7)
+            + (tmp9 * (3.0 * (tmp283 - (tmp284 + tmp48 * tmp212)))
+                - 3.0 * (tmp48 * tmp285)) / tmp11
+            + 2.0
+                * (((tmp7
+                    * (tmp7
+                        * (tmp17
+                            * (0.25
                                 * ((x
-                                    * (2.0 * (tmp43 * ((tmp9 * tmp308 - tmp247) / tmp11))
-                                        - z
-                                            * (tmp306
-                                                + 4.0
-                                                    * (tmp7
-                                                        * (tmp172
-                                                            - tmp7
-                                                                * (tmp249 - (tmp247 + 0.5 * (tmp9 * tmp307)) / tmp11))
-                                                        + tmp43 * (x - (tmp9 + tmp98) / tmp7))))
-                                    + tmp9
-                                        * (tmp43
-                                            * ((4.0 * (tmp9 * tmp309) - 8.0 * tmp310) / tmp11
-                                                - 4.0 * (tmp98 * tmp251)))) / tmp18)
-                                + 0.5 * (z * (tmp43 * (tmp311 - 2.0 * (tmp36 * tmp226))))
-                                - tmp9 * (x * tmp305 - tmp9 / tmp304))
-                        - 1.5 * (tmp291 * tmp314)) / tmp18
-                        - (tmp40 * 3.0
-                            + (z
-                                * (tmp9 * (tmp153 - tmp242)
-                                    + 0.25 * (tmp17 * ((tmp134 + tmp0 * tmp303) / tmp18))
-                                    - 6.0 * tmp170) + 2.0 * tmp293)) / tmp7
-                        + 6.0 * (tmp236 * tmp285 / tmp11)) / tmp11
+                                    * (tmp290 - tmp122
+                                        - 6.0
+                                            * (tmp7
+                                                * ((tmp7
+                                                    * (0.6666666666666666 * (z * (tmp286 - tmp287)) - tmp122)
+                                                    + tmp288) / tmp11 + tmp289))) + y * (tmp291 * tmp292))
+                                    / tmp18) - 0.5 * (z * (y * tmp36 + x * tmp282 - tmp35)))
+                            + 1.5 * (tmp181 * tmp297)
+                            - 0.5
+                                * (tmp9
+                                    * (x * (1.5 * tmp294 - 6.0 * tmp293)
+                                        + y * (6.0 * tmp295 + 1.5 * tmp296))))
+                        - tmp43
+                            * ((tmp17 * tmp285
+                                + tmp9 * (tmp71 + tmp17 * (tmp212 - tmp298))) / tmp11))
+                    + 0.25
+                        * (tmp43
+                            * (tmp166
+                                + (tmp17
+                                    * (x * (tmp212 - (2.0 * tmp210 - tmp160) / tmp18)
+                                        + (tmp35 + tmp158)) + x * tmp215)))) / tmp11
+                    + 0.25
+                        * (z
+                            * (tmp228
+                                - (x * (tmp31 - tmp17 * (tmp163 + tmp262 / tmp18) - tmp164)
+                                    + y * (tmp90 + tmp299))))) / tmp18)) / tmp11
+            + (tmp119 * tmp280 + (tmp117 * tmp278 + tmp32 * tmp279))
+            - (tmp207 * tmp259 - tmp195 * tmp274 - tmp125 * tmp281)
+            + 4.0 * (tmp208 * tmp260) - 0.5 * (tmp206 * tmp271),
+        tmp200 * tmp280
+            - (tmp207 * tmp272
+                + (2.0
+                    * (((tmp7
+                        * (tmp7
+                            * (tmp17
+                                * (0.5 * (z * (tmp9 + y * (tmp211 - tmp33) - tmp264))
+                                    + 0.25
+                                        * ((x * (tmp292 * tmp300)
+                                            - y
+                                                * (tmp290
+                                                    + (tmp122
+                                                        + 6.0
+                                                            * (tmp7
+                                                                * ((tmp7
+                                                                    * (0.6666666666666666 * (z * (tmp286 + tmp287)) - tmp122)
+                                                                    - tmp288) / tmp11 - tmp289))))) / tmp18))
+                                - tmp35
+                                    * (x * (3.0 * tmp293 + 0.75 * tmp294)
+                                        + y * (0.75 * tmp296 - 3.0 * tmp295))
+                                + 1.5 * (tmp30 * tmp184))
+                            - tmp43
+                                * ((tmp17 * tmp190
+                                    - tmp35 * (tmp71 + tmp17 * (tmp163 - tmp298))) / tmp11))
+                        + 0.25
+                            * (tmp43
+                                * (tmp216
+                                    + (tmp17
+                                        * (tmp9 + tmp214
+                                            - y * (tmp163 - (tmp210 - 2.0 * tmp160) / tmp18))
+                                        - y * tmp165)))) / tmp11
+                        + 0.25
+                            * (z
+                                * (tmp225 - x * (tmp198 + tmp301)
+                                    + 2.0
+                                        * (y
+                                            * (tmp31 - tmp17 * (tmp263 / tmp18 + 0.5 * tmp212)
+                                                - tmp70 * 0.75))))) / tmp18)
+                    - (z
+                        * ((3.0 * (tmp29 * (tmp21 - 0.5 * tmp33))
+                            + (tmp17 * (0.5 * tmp267) + 1.5 * (tmp219 - tmp217))
+                            - 0.375 * (tmp35 * tmp127)) / tmp7)
+                        + (tmp35 * (3.0 * (tmp283 - tmp284) - 6.0 * (tmp48 * tmp162))
+                            + 3.0 * (tmp48 * tmp190)) / tmp11)) / tmp11
+                - tmp195 * tmp273)
+            + (0.5 * (tmp192 * tmp279 - tmp196 * tmp281 - tmp206 * tmp270)
+                + 2.0 * (tmp199 * tmp278)) - 4.0 * (tmp208 * tmp275),
+        4.0 * (tmp151 * tmp281)
+            + (0.5 * (tmp139 * tmp278 - (tmp227 * tmp259 + tmp229 * tmp274))
+                + (tmp81 * tmp279 + tmp149 * tmp280
+                    - ((6.0 * (tmp236 * tmp291 / tmp11)
+                        + ((tmp9
+                            * (z * (1.5 * (tmp39 * tmp305) - 3.0 * (x * tmp304))
+                                - 6.0 * (tmp43 * tmp249))
+                            - tmp17
+                                * (0.125
+                                    * ((x
+                                        * (2.0 * (tmp43 * ((tmp9 * tmp311 - tmp247) / tmp11))
+                                            - z
+                                                * (tmp309
+                                                    + 4.0
+                                                        * (tmp7
+                                                            * (tmp172
+                                                                - tmp7
+                                                                    * (tmp251 - (tmp247 + 0.5 * (tmp9 * tmp310)) / tmp11))
+                                                            + tmp43 * (x - (tmp9 + tmp98) / tmp7))))
+                                        + tmp9
+                                            * (tmp43
+                                                * ((4.0 * (tmp9 * tmp312) - 8.0 * tmp313) / tmp11
+                                                    - 4.0 * (tmp98 * tmp250)))) / tmp18)
+                                    + 0.5 * (z * (tmp43 * (tmp314 - 2.0 * (tmp36 * tmp226))))
+                                    - tmp9 * (x * tmp308 - tmp9 / tmp307))
+                            - 1.5 * (tmp297 * tmp306)) / tmp18
+                            - (tmp40 * 3.0
+                                + (z
+                                    * (tmp9 * (tmp153 - tmp242)
+                                        + 0.25 * (tmp17 * ((tmp135 + tmp0 * tmp303) / tmp18))
+                                        - 6.0 * tmp170) + 2.0 * tmp299)) / tmp7)) / tmp11
                         + tmp2
                             * ((1.5 * (tmp101 / tmp7) - tmp179 / tmp18) / tmp7
                                 + 0.5 * (tmp0 * tmp315)))))
             - 2.0 * (tmp238 * tmp271 + tmp239 * tmp260),
-        4.0 * (tmp208 * tmp299)
-            + (0.5 * (tmp206 * tmp296 - (tmp227 * tmp272 + tmp229 * tmp273))
-                + (tmp207 * tmp297 - tmp195 * tmp298
-                    - ((6.0 * (tmp121 * tmp236)
+        4.0 * (tmp208 * tmp281)
+            + (0.5 * (tmp206 * tmp278 - (tmp227 * tmp272 + tmp229 * tmp273))
+                + (tmp207 * tmp279 - tmp195 * tmp280
+                    - ((6.0 * (tmp120 * tmp236)
                         + 0.5
                             * ((tmp17
-                                * (z * (tmp43 * (tmp114 / tmp10))
-                                    + (tmp113
-                                        + (0.25
-                                            * (z
-                                                * (tmp9 * tmp255
-                                                    + 2.0
-                                                        * (tmp7
-                                                            * (tmp79 * tmp255
-                                                                + 2.0 * (x * (z * (tmp35 + tmp7 * tmp254)))))))
-                                            - tmp43
-                                                * (4.0
-                                                    * ((tmp7
-                                                        * ((tmp35
-                                                            * (x * tmp316 + tmp9 * (0.25 * tmp233 - 3.0 * tmp244))
-                                                            + y * (tmp9 * tmp316)) / tmp11
-                                                            - 0.25 * (z * (tmp67 - x * (tmp35 - 2.0 * tmp34))))
-                                                        + tmp35 * (0.5 * (tmp43 / tmp22 - tmp310) - tmp243 * 0.0625)
-                                                        - 0.0625 * (y * (tmp306 + 4.0 * tmp246))) / tmp11)
-                                                    - z * (tmp317 - (tmp66 - tmp98 * tmp318) / tmp7))) / tmp18)
+                                * ((0.25
+                                    * (z
+                                        * (tmp9 * tmp254
+                                            + 2.0
+                                                * (tmp7
+                                                    * (tmp79 * tmp254
+                                                        + 2.0 * (x * (z * (tmp35 + tmp7 * tmp256)))))))
+                                    - tmp43
+                                        * (4.0
+                                            * ((tmp7
+                                                * ((tmp35
+                                                    * (x * tmp316 + tmp9 * (0.25 * tmp233 - 3.0 * tmp245))
+                                                    + y * (tmp9 * tmp316)) / tmp11
+                                                    - 0.25 * (z * (tmp67 - x * (tmp35 - 2.0 * tmp34))))
+                                                + tmp35 * (0.5 * (tmp43 / tmp22 - tmp313) - tmp243 * 0.0625)
+                                                - y * (tmp309 + 4.0 * tmp244) * 0.0625) / tmp11)
+                                            - z * (tmp317 - (tmp66 - tmp98 * tmp318) / tmp7))) / tmp18
+                                    + (tmp113 + z * (tmp43 * (tmp114 / tmp10)))
                                     + 2.0
-                                        * ((tmp7 * (tmp120 - tmp121 * tmp231) + z * (tmp43 * tmp114)
+                                        * ((tmp7 * (tmp121 - tmp120 * tmp231) + z * (tmp43 * tmp114)
                                             + 0.25 * (tmp113 * tmp231)) / tmp11))
                                 - z
                                     * (3.0
@@ -1460,7 +1459,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                                 / tmp18)
                         - (tmp116
                             + (z
-                                * (3.0 * (tmp277 - tmp48 * tmp114)
+                                * (3.0 * (tmp283 - tmp48 * tmp114)
                                     + 0.25 * (tmp17 * (x * (y * (tmp7 * (tmp302 / tmp126)))))
                                     - 6.0 * (tmp9 * tmp252)) + tmp17 * tmp114)) / tmp7) / tmp11
                         + tmp2
@@ -1474,34 +1473,34 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                 + (tmp2
                     * ((1.5 * (tmp204 / tmp7) - tmp224 / tmp18) / tmp7
                         + 0.5 * (tmp1 * tmp315))
-                    + (((tmp35
-                        * (z * (1.5 * (tmp29 * tmp313) - 3.0 * (y * tmp312))
-                            + 12.0 * (tmp43 * tmp257))
-                        - tmp17
-                            * (0.125
-                                * ((y
-                                    * (2.0 * (tmp43 * ((tmp35 * tmp308 - tmp256) / tmp11))
-                                        - z
-                                            * (tmp35 * tmp233
-                                                + 4.0
-                                                    * (tmp7
-                                                        * (tmp181
-                                                            - tmp7
-                                                                * (tmp184 - (tmp256 + 0.5 * (tmp35 * tmp307)) / tmp11))
-                                                        + tmp43 * (y - (tmp35 + tmp201) / tmp7))))
-                                    + tmp35
-                                        * (tmp43
-                                            * ((4.0 * (tmp35 * tmp309) - 8.0 * (z * tmp201)) / tmp11
-                                                - 4.0 * (tmp201 * tmp251)))) / tmp18)
-                                + 0.5 * (z * (tmp43 * (tmp311 - 2.0 * (tmp189 * tmp226))))
-                                - tmp35 * (y * tmp305 - tmp35 / tmp304))
-                        - 1.5 * (tmp314 * (y * tmp29))) / tmp18
-                        - (tmp42 * 3.0
-                            + (z
-                                * (tmp35 * (tmp209 - tmp253)
-                                    + 0.25 * (tmp17 * ((tmp134 + tmp1 * tmp303) / tmp18))
-                                    - 6.0 * tmp223) + 2.0 * tmp301)) / tmp7
-                        + 6.0 * (tmp236 * tmp300 / tmp11)) / tmp11
+                    + ((6.0 * (tmp236 * tmp300 / tmp11)
+                        + ((tmp35
+                            * (z * (1.5 * (tmp29 * tmp305) - 3.0 * (y * tmp304))
+                                + 12.0 * (tmp43 * tmp257))
+                            - tmp17
+                                * (0.125
+                                    * ((y
+                                        * (2.0 * (tmp43 * ((tmp35 * tmp311 - tmp255) / tmp11))
+                                            - z
+                                                * (tmp35 * tmp233
+                                                    + 4.0
+                                                        * (tmp7
+                                                            * (tmp181
+                                                                - tmp7
+                                                                    * (tmp184 - (tmp255 + 0.5 * (tmp35 * tmp310)) / tmp11))
+                                                            + tmp43 * (y - (tmp35 + tmp201) / tmp7))))
+                                        + tmp35
+                                            * (tmp43
+                                                * ((4.0 * (tmp35 * tmp312) - 8.0 * (z * tmp201)) / tmp11
+                                                    - 4.0 * (tmp201 * tmp250)))) / tmp18)
+                                    + 0.5 * (z * (tmp43 * (tmp314 - 2.0 * (tmp189 * tmp226))))
+                                    - tmp35 * (y * tmp308 - tmp35 / tmp307))
+                            - 1.5 * (tmp306 * (y * tmp29))) / tmp18
+                            - (tmp42 * 3.0
+                                + (z
+                                    * (tmp35 * (tmp209 - tmp253)
+                                        + 0.25 * (tmp17 * ((tmp135 + tmp1 * tmp303) / tmp18))
+                                        - 6.0 * tmp223) + 2.0 * tmp301)) / tmp7)) / tmp11
                         + (tmp227 * (0.25 * tmp192 - tmp93 * tmp320)
                             + tmp229 * (0.5 * tmp200 - tmp52 * tmp320)))))
             + 8.0 * (tmp208 * (tmp76 * tmp319 + 2.0 * tmp208))
@@ -1616,23 +1615,23 @@ pub fn geodesic_deviation(
     let tmp88 = tmp39 * 1.5;
     let tmp89 = tmp87 + 0.5 * (tmp53 * tmp86) - tmp88;
     let tmp90 = tmp9 * tmp76;
-    let tmp91 = 1.0 - tmp32 * 1.3333333333333333;
-    let tmp92 = tmp7
+    let tmp91 = tmp7
         * (1.0 - 1.5 * (tmp7 * ((tmp10 - tmp4 * 0.16666666666666666) / tmp17)));
-    let tmp93 = x * tmp92;
-    let tmp94 = tmp45 * tmp93;
-    let tmp95 = 1.5 * (tmp7 * (x * (tmp45 * tmp91) - y * (tmp9 * tmp91)));
-    let tmp96 = tmp62 - 0.5 * tmp63;
-    let tmp97 = 2.0 * tmp96;
-    let tmp98 = tmp9 * tmp93;
-    let tmp99 = 1.0 / (tmp17 / tmp98);
-    let tmp100 = y * (tmp31 + tmp99);
+    let tmp92 = x * tmp91;
+    let tmp93 = tmp9 * tmp92;
+    let tmp94 = 1.0 / (tmp17 / tmp93);
+    let tmp95 = y * (tmp31 + tmp94);
+    let tmp96 = 1.0 - tmp32 * 1.3333333333333333;
+    let tmp97 = tmp45 * tmp92;
+    let tmp98 = 1.5 * (tmp7 * (x * (tmp45 * tmp96) - y * (tmp9 * tmp96)));
+    let tmp99 = tmp62 - 0.5 * tmp63;
+    let tmp100 = 2.0 * tmp99;
     let tmp101 = 3.0 * tmp65;
     let tmp102 = tmp101 - tmp75;
     let tmp103 = 1.5 * (y * tmp40);
     let tmp104 = 6.0 + tmp13 * ((tmp36 - 1.375) / tmp14) * 16.0;
-    let tmp105 = 4.0 * tmp93
-        + 1.3333333333333333 * (tmp7 * (x * tmp104 - 4.0 * (tmp25 * tmp93)));
+    let tmp105 = 4.0 * tmp92
+        + 1.3333333333333333 * (tmp7 * (x * tmp104 - 4.0 * (tmp25 * tmp92)));
     let tmp106 = M
         * (tmp13 * ((1.0 + 0.25 * (x * (tmp105 / tmp17)) - tmp37) / tmp17 / tmp14));
     let tmp107 = tmp45 * tmp106;
@@ -1659,22 +1658,22 @@ pub fn geodesic_deviation(
     let tmp128 = 1.5 * tmp65;
     let tmp129 = tmp45 * ((tmp128 - tmp26 * (2.0 * (tmp77 / tmp50 - tmp62))) / tmp12);
     let tmp130 = 0.5 * tmp86 - 2.0 * (tmp71 * tmp89);
-    let tmp131 = tmp7 * tmp118;
-    let tmp132 = tmp45 / tmp27;
-    let tmp133 = 2.0 * (tmp15 * tmp132);
+    let tmp131 = tmp45 / tmp27;
+    let tmp132 = tmp7 * tmp118;
+    let tmp133 = 2.0 * (tmp15 * tmp131);
     let tmp134 = 0.5 * (tmp15 * tmp118);
-    let tmp135 = 3.0 * (tmp23 * tmp132);
+    let tmp135 = 3.0 * (tmp23 * tmp131);
     let tmp136 = (tmp26
-        * (((tmp7 * (z * tmp131 - tmp133) + tmp134) / tmp11 + 0.5 * (z * tmp118)) / tmp17
+        * (((tmp7 * (z * tmp132 - tmp133) + tmp134) / tmp11 + 0.5 * (z * tmp118)) / tmp17
             - z * (tmp119 / tmp7)) - z * (tmp121 / tmp7) - tmp135) / tmp11;
     let tmp137 = 2.0 * (tmp112 * tmp115)
         + (0.5 * (tmp41 * tmp72)
-            + ((3.0 * (tmp39 * tmp96)
+            + ((3.0 * (tmp39 * tmp99)
                 + (tmp26 * (2.0 * (tmp89 * tmp90) - tmp79 * tmp80)
                     + tmp16
                         * ((tmp103
                             - (tmp26
-                                * (tmp45 + x * ((tmp94 + tmp95) / tmp17 + tmp97) - tmp100)
+                                * (tmp45 + x * ((tmp97 + tmp98) / tmp17 + tmp100) - tmp95)
                                 + x * tmp102)) / tmp11 / tmp17) + 1.5 * (tmp107 - tmp108))
                 - tmp9 * tmp110 * 0.375) / tmp11 + tmp130 * tmp136 - tmp124 * tmp125
                 - (tmp117 * tmp122 + tmp127 * tmp129)));
@@ -1697,7 +1696,7 @@ pub fn geodesic_deviation(
     let tmp149 = 4.0
         * ((tmp26 * (tmp147 + tmp45 * (tmp63 - tmp148)) + 1.5 * (tmp9 * tmp145)) / tmp12)
         - 2.0 * tmp129;
-    let tmp150 = y * tmp92;
+    let tmp150 = y * tmp91;
     let tmp151 = tmp9 * tmp150;
     let tmp152 = 2.0 * tmp63;
     let tmp153 = tmp62 - tmp152;
@@ -1721,7 +1720,7 @@ pub fn geodesic_deviation(
         + (tmp26 * (tmp149 * (tmp9 * tmp89) - 2.0 * (tmp80 * tmp129))
             - tmp16
                 * ((y * tmp156
-                    - tmp26 * (tmp9 - (y * ((tmp95 - tmp151) / tmp17 + tmp153) + tmp155))
+                    - tmp26 * (tmp9 - (y * ((tmp98 - tmp151) / tmp17 + tmp153) + tmp155))
                     + tmp157) / tmp11 / tmp17)
             + 1.5 * (tmp158 + tmp52 * tmp153 - tmp163))) / tmp11 + tmp112 * tmp122
         - tmp76 * tmp124 - (tmp127 * tmp167 + tmp72 * tmp136) - 0.5 * (tmp130 * tmp146)
@@ -1738,64 +1737,66 @@ pub fn geodesic_deviation(
                 - (tmp26 * (2.0 * (tmp122 * tmp170 + tmp70 * tmp87)) - tmp76 * tmp171
                     - tmp129 * tmp172))) - tmp110 * 0.375;
     let tmp176 = j0 * tmp175;
-    let tmp177 = z * (tmp64 / tmp7);
-    let tmp178 = z * (tmp7 * tmp59);
-    let tmp179 = 0.5 * (z * tmp59);
-    let tmp180 = z * (tmp67 / tmp7);
-    let tmp181 = (tmp26
-        * (tmp177 + ((tmp134 - tmp7 * (tmp133 + tmp178)) / tmp11 - tmp179) / tmp17)
-        + tmp180 - tmp135) / tmp11;
+    let tmp177 = z * (tmp67 / tmp7);
+    let tmp178 = z * (tmp64 / tmp7);
+    let tmp179 = z * (tmp7 * tmp59);
+    let tmp180 = 0.5 * (z * tmp59);
+    let tmp181 = (tmp177
+        + tmp26
+            * (tmp178 + ((tmp134 - tmp7 * (tmp133 + tmp179)) / tmp11 - tmp180) / tmp17)
+        - tmp135) / tmp11;
     let tmp182 = tmp70 * tmp181;
     let tmp183 = tmp82 - tmp85;
     let tmp184 = tmp49 - tmp55;
     let tmp185 = tmp173 + 0.5 * ((tmp9 * tmp183 + tmp45 * tmp184) / tmp11);
     let tmp186 = tmp53 * tmp185;
     let tmp187 = tmp136 * tmp186;
-    let tmp188 = tmp19 / tmp14;
-    let tmp189 = 0.5
+    let tmp188 = tmp109 / tmp15;
+    let tmp189 = tmp19 / tmp14;
+    let tmp190 = 0.5
         * (tmp7
-            * (tmp188
+            * (tmp189
                 - tmp7
                     * (z / tmp17
                         + 4.0
                             * (tmp10 * ((tmp20 * 0.6666666666666666 - tmp22) / tmp14))))
             - tmp21) / tmp17;
-    let tmp190 = z * tmp10;
-    let tmp191 = tmp15 * 2.0;
-    let tmp192 = tmp7 * (tmp191 + 1.3333333333333333 * tmp190);
-    let tmp193 = tmp109 / tmp15;
+    let tmp191 = z * tmp10;
+    let tmp192 = tmp15 * 2.0;
+    let tmp193 = tmp7 * (tmp192 + 1.3333333333333333 * tmp191);
     let tmp194 = M
         * (tmp10
-            * ((0.5 * (tmp93 / tmp193)
+            * ((0.5 * (tmp92 / tmp188)
                 - tmp7
-                    * (x * tmp189
-                        + tmp16 * ((6.0 * (x * tmp192) + tmp15 * tmp93 * 8.0) / tmp109)
+                    * (x * tmp190
+                        + tmp16 * ((6.0 * (x * tmp193) + tmp15 * tmp92 * 8.0) / tmp109)
                             / tmp14 * 0.08333333333333333)) / tmp14));
     let tmp195 = tmp45 * tmp194;
-    let tmp196 = z * tmp45;
-    let tmp197 = tmp7 * (tmp45 - tmp7 * (4.0 * tmp140 - y));
-    let tmp198 = 0.375 * (tmp15 * tmp39) - tmp23 * tmp60 * 0.75;
-    let tmp199 = y * z;
-    let tmp200 = tmp26 / tmp17;
-    let tmp201 = tmp199 * (tmp60 * tmp200);
-    let tmp202 = tmp93 * tmp200;
-    let tmp203 = tmp88 + tmp202;
-    let tmp204 = y * tmp203 + 1.5 * (x * tmp52);
+    let tmp196 = tmp26 / tmp17;
+    let tmp197 = tmp92 * tmp196;
+    let tmp198 = tmp88 + tmp197;
+    let tmp199 = y * tmp198 + 1.5 * (x * tmp52);
+    let tmp200 = z * tmp45;
+    let tmp201 = tmp7 * (tmp45 - tmp7 * (4.0 * tmp140 - y));
+    let tmp202 = 0.375 * (tmp15 * tmp39) - tmp23 * tmp60 * 0.75;
+    let tmp203 = y * z;
+    let tmp204 = tmp203 * (tmp60 * tmp196);
     let tmp205 = z - tmp42;
     let tmp206 = 3.0 * tmp84 - tmp26 * ((tmp81 + x * tmp205) / tmp17) - 6.0 * tmp83;
-    let tmp207 = tmp2 * ((0.25 * (x * tmp200) - 0.375 * (tmp39 / tmp7)) / tmp7);
-    let tmp208 = 0.75 * (tmp53 * tmp110)
+    let tmp207 = tmp2 * ((0.25 * (x * tmp196) - 0.375 * (tmp39 / tmp7)) / tmp7);
+    let tmp208 = tmp53 * tmp110 * 0.75
         - (6.0 * (tmp195 - tmp23 * tmp62) / tmp11
-            + ((tmp7
-                * (tmp201
-                    - 8.0
-                        * ((tmp26
-                            * (0.25
-                                * (tmp77 * tmp196
-                                    + tmp15 * (tmp62 + (tmp94 + 0.5 * (x * tmp197)) / tmp17)))
-                            + tmp45 * tmp198) / tmp11)) + y * (tmp15 * tmp203)) / tmp11
-                + z * tmp204) / tmp17) - tmp112 * tmp206
-        + 2.0 * (tmp30 * tmp124 + 4.0 * (tmp72 * tmp207));
+            + (z * tmp199
+                + (y * (tmp15 * tmp198)
+                    + tmp7
+                        * (tmp204
+                            - 8.0
+                                * ((tmp26
+                                    * (0.25
+                                        * (tmp77 * tmp200
+                                            + tmp15 * (tmp62 + (tmp97 + 0.5 * (x * tmp201)) / tmp17)))
+                                    + tmp45 * tmp202) / tmp11))) / tmp11) / tmp17)
+        - tmp112 * tmp206 + 2.0 * (tmp30 * tmp124 + 4.0 * (tmp72 * tmp207));
     let tmp209 = 0.5 * tmp184 - 2.0 * (tmp126 * tmp185);
     let tmp210 = tmp26 * tmp185;
     let tmp211 = tmp173 + 2.0 * tmp210;
@@ -1803,45 +1804,46 @@ pub fn geodesic_deviation(
     let tmp213 = tmp129 * tmp209 + (tmp122 * tmp211 + tmp76 * tmp212);
     let tmp214 = tmp26 * (2.0 * (tmp182 / tmp50 + tmp187)) + tmp213 + 0.5 * tmp208;
     let tmp215 = (tmp26
-        * ((tmp179 + (tmp134 + tmp7 * (tmp178 - tmp133)) / tmp11) / tmp17 - tmp177)
-        - tmp180 - tmp135) / tmp11;
+        * ((tmp180 + (tmp134 + tmp7 * (tmp179 - tmp133)) / tmp11) / tmp17 - tmp178)
+        - tmp177 - tmp135) / tmp11;
     let tmp216 = tmp89 * tmp215;
     let tmp217 = M
         * (tmp10
-            * ((0.5 * (tmp150 / tmp193)
+            * ((0.5 * (tmp150 / tmp188)
                 - tmp7
-                    * (y * tmp189
+                    * (y * tmp190
                         + 0.08333333333333333
                             * (tmp16
-                                * ((6.0 * (y * tmp192) + 8.0 * (tmp15 * tmp150)) / tmp109)
+                                * ((6.0 * (y * tmp193) + 8.0 * (tmp15 * tmp150)) / tmp109)
                                 / tmp14))) / tmp14));
     let tmp218 = tmp9 * tmp217;
-    let tmp219 = z * tmp9;
-    let tmp220 = x - tmp28 * 4.0;
-    let tmp221 = tmp7 * (tmp9 + tmp7 * tmp220);
-    let tmp222 = 0.375 * (tmp15 * tmp52) - 0.75 * (tmp23 * (y * tmp10));
-    let tmp223 = tmp150 * tmp200;
-    let tmp224 = tmp69 + tmp223;
+    let tmp219 = tmp150 * tmp196;
+    let tmp220 = tmp69 + tmp219;
+    let tmp221 = z * tmp9;
+    let tmp222 = x - tmp28 * 4.0;
+    let tmp223 = tmp7 * (tmp9 + tmp7 * tmp222);
+    let tmp224 = 0.375 * (tmp15 * tmp52) - 0.75 * (tmp23 * (y * tmp10));
     let tmp225 = 3.0 * tmp54 - tmp26 * ((tmp48 + y * tmp205) / tmp17) - tmp51 * 6.0;
-    let tmp226 = tmp2 * ((0.25 * (y * tmp200) - 0.375 * (tmp52 / tmp7)) / tmp7);
+    let tmp226 = tmp2 * ((0.25 * (y * tmp196) - 0.375 * (tmp52 / tmp7)) / tmp7);
     let tmp227 = 0.75 * (tmp53 * tmp161)
         - (6.0 * (tmp218 - tmp23 * tmp63) / tmp11
-            + ((tmp7
-                * (tmp201
-                    - 8.0
-                        * ((tmp26
-                            * (0.25
-                                * (tmp73 * tmp219
-                                    + tmp15 * (tmp63 + (tmp151 + 0.5 * (y * tmp221)) / tmp17)))
-                            + tmp9 * tmp222) / tmp11)) + x * (tmp15 * tmp224)) / tmp11
-                + z * (x * tmp224 + 1.5 * (y * tmp39))) / tmp17) - tmp117 * tmp225
-        + 2.0 * (tmp127 * tmp142 + 4.0 * (tmp130 * tmp226));
+            + (z * (x * tmp220 + 1.5 * (y * tmp39))
+                + (x * (tmp15 * tmp220)
+                    + tmp7
+                        * (tmp204
+                            - 8.0
+                                * ((tmp26
+                                    * (0.25
+                                        * (tmp73 * tmp221
+                                            + tmp15 * (tmp63 + (tmp151 + 0.5 * (y * tmp223)) / tmp17)))
+                                    + tmp9 * tmp224) / tmp11))) / tmp11) / tmp17)
+        - tmp117 * tmp225 + 2.0 * (tmp127 * tmp142 + 4.0 * (tmp130 * tmp226));
     let tmp228 = tmp213 + tmp26 * (2.0 * (tmp187 + tmp216 / tmp27)) + 0.5 * tmp227;
     let tmp229 = tmp214 + tmp228;
     let tmp230 = 3.0 * tmp194;
     let tmp231 = tmp23 * tmp31;
-    let tmp232 = tmp10 * (z * tmp200);
-    let tmp233 = tmp26 + x * (tmp202 + 3.0 * tmp39);
+    let tmp232 = tmp10 * (z * tmp196);
+    let tmp233 = tmp26 + x * (tmp197 + 3.0 * tmp39);
     let tmp234 = 4.0 * (tmp130 * tmp207)
         + (2.0
             * (tmp115 * tmp211
@@ -1850,10 +1852,10 @@ pub fn geodesic_deviation(
                         - 2.0
                             * ((tmp26
                                 * (0.25
-                                    * (tmp77 * tmp219
-                                        + tmp15 * (tmp31 + (tmp98 + 0.5 * (x * tmp221)) / tmp17)))
-                                + tmp9 * tmp198) / tmp11))
-                    + 0.25 * (tmp15 * (tmp26 + x * tmp203))) / tmp11
+                                    * (tmp77 * tmp221
+                                        + tmp15 * (tmp31 + (tmp93 + 0.5 * (x * tmp223)) / tmp17)))
+                                + tmp9 * tmp202) / tmp11))
+                    + 0.25 * (tmp15 * (tmp26 + x * tmp198))) / tmp11
                     + 0.25 * (z * tmp233)) / tmp17)
             + (0.5 * (tmp79 * tmp209 - tmp117 * tmp206)
                 + (z * ((1.5 * tmp106 - tmp185 * (tmp26 * tmp41)) / tmp7)
@@ -1870,14 +1872,14 @@ pub fn geodesic_deviation(
                     * (0.5 * (tmp26 * (tmp15 * ((y / tmp7 - tmp45 * tmp237) / tmp17)))
                         - 3.0 * (tmp139 / tmp7))) / tmp11);
     let tmp239 = z * 4.0;
-    let tmp240 = tmp7 * (tmp239 - 6.0 * (tmp46 / tmp17)) + tmp4 * tmp15 / tmp17;
+    let tmp240 = tmp4 * tmp15 / tmp17 + tmp7 * (tmp239 - 6.0 * (tmp46 / tmp17));
     let tmp241 = tmp240 / tmp17;
     let tmp242 = tmp16
         * ((0.25
             * (tmp7
                 * ((tmp19
                     - tmp16
-                        * (tmp7 * (tmp188 - tmp241 * 0.125) * 2.6666666666666665
+                        * (tmp7 * (tmp189 - tmp241 * 0.125) * 2.6666666666666665
                             - tmp21 * 5.333333333333333)) / tmp14 - 0.25 * tmp241))
             - tmp22) / tmp17 / tmp14);
     let tmp243 = 6.0 * (M * (x * tmp242));
@@ -1903,18 +1905,18 @@ pub fn geodesic_deviation(
                     * (0.5 * (tmp26 * (tmp15 * ((x / tmp7 - tmp9 * tmp237) / tmp17)))
                         - 3.0 * (tmp24 / tmp7))) / tmp11);
     let tmp250 = 6.0 * tmp247;
-    let tmp251 = 0.5 * (tmp200 / (tmp7 / tmp15));
+    let tmp251 = 0.5 * (tmp196 / (tmp7 / tmp15));
     let tmp252 = (tmp26 - z * (tmp173 + tmp251)) / tmp7;
     let tmp253 = z * ((tmp26 - z * (tmp251 + tmp23 * 1.5)) / tmp10);
     let tmp254 = x * tmp240;
-    let tmp255 = 1.0 / (tmp11 / tmp46);
-    let tmp256 = 0.5 * tmp240 - 4.0 * tmp255;
-    let tmp257 = x * tmp15;
-    let tmp258 = 2.0 * tmp257;
+    let tmp255 = x * tmp15;
+    let tmp256 = 1.0 / (tmp11 / tmp46);
+    let tmp257 = 0.5 * tmp240 - 4.0 * tmp256;
+    let tmp258 = 2.0 * tmp255;
     let tmp259 = 2.0 + 0.5 * (z * tmp241);
-    let tmp260 = x * z;
-    let tmp261 = tmp23 * (tmp29 / tmp11);
-    let tmp262 = z / tmp10;
+    let tmp260 = tmp23 * (tmp29 / tmp11);
+    let tmp261 = z / tmp10;
+    let tmp262 = x * z;
     let tmp263 = 0.5 * (tmp206 * tmp211 - tmp127 * tmp238)
         + (tmp181 * tmp209
             + ((tmp88 + z * (8.0 * (tmp207 * tmp210) - tmp243)) / tmp7 + tmp30 * tmp212)
@@ -1925,10 +1927,10 @@ pub fn geodesic_deviation(
                 * ((tmp29 * tmp245
                     - 0.5
                         * (tmp15
-                            * ((4.0 * (tmp7 * (tmp9 * tmp256 + tmp258) + tmp9 * tmp15)
+                            * ((4.0 * (tmp7 * (tmp9 * tmp257 + tmp258) + tmp9 * tmp15)
                                 / tmp11 - tmp254) / tmp17))) / tmp11 + x * tmp259)
-                + tmp15 * (3.0 * (tmp39 * tmp262) - tmp261 * 12.0)
-                - 6.0 * (tmp23 * tmp260)) / tmp17);
+                - tmp15 * (tmp260 * 12.0 - 3.0 * (tmp39 * tmp261))
+                - 6.0 * (tmp23 * tmp262)) / tmp17);
     let tmp264 = j3 * tmp263;
     let tmp265 = 1.5 * (tmp39 * tmp211)
         + (tmp68 * tmp209
@@ -1945,7 +1947,7 @@ pub fn geodesic_deviation(
     let tmp271 = k0 * (j3 * tmp265 + (j1 * tmp269 + j2 * tmp175));
     let tmp272 = 3.0 * tmp217;
     let tmp273 = tmp23 * tmp144;
-    let tmp274 = tmp26 + y * (tmp223 + 3.0 * tmp52);
+    let tmp274 = tmp26 + y * (tmp219 + 3.0 * tmp52);
     let tmp275 = 4.0 * (tmp72 * tmp226)
         + (2.0
             * (tmp166 * tmp211
@@ -1954,10 +1956,10 @@ pub fn geodesic_deviation(
                         - 2.0
                             * ((tmp26
                                 * (0.25
-                                    * (tmp73 * tmp196
-                                        + tmp15 * (tmp144 + (tmp154 + 0.5 * (y * tmp197)) / tmp17)))
-                                + tmp45 * tmp222) / tmp11))
-                    + 0.25 * (tmp15 * (tmp26 + y * tmp224))) / tmp11
+                                    * (tmp73 * tmp200
+                                        + tmp15 * (tmp144 + (tmp154 + 0.5 * (y * tmp201)) / tmp17)))
+                                + tmp45 * tmp224) / tmp11))
+                    + 0.25 * (tmp15 * (tmp26 + y * tmp220))) / tmp11
                     + 0.25 * (z * tmp274)) / tmp17)
             + (0.5 * (tmp149 * tmp212 - tmp112 * tmp225)
                 + (z * ((1.5 * tmp162 - tmp185 * (tmp26 * tmp146)) / tmp7)
@@ -1967,9 +1969,9 @@ pub fn geodesic_deviation(
     let tmp276 = j2 * tmp275;
     let tmp277 = M * (y * tmp242);
     let tmp278 = 6.0 * tmp277;
-    let tmp279 = 2.0 * tmp140 - y;
-    let tmp280 = y * tmp240;
-    let tmp281 = 2.0 * (y * tmp15);
+    let tmp279 = y * tmp240;
+    let tmp280 = 2.0 * (y * tmp15);
+    let tmp281 = 2.0 * tmp140 - y;
     let tmp282 = tmp23 * (tmp141 / tmp11);
     let tmp283 = 0.5 * (tmp211 * tmp225 + tmp124 * tmp249)
         + ((tmp69 + z * (8.0 * (tmp210 * tmp226) - tmp278)) / tmp7 + tmp212 * tmp215
@@ -1978,13 +1980,13 @@ pub fn geodesic_deviation(
         - 0.25
             * ((tmp26
                 * (y * tmp259
-                    - (tmp245 * tmp279
+                    - (tmp245 * tmp281
                         + 0.5
                             * (tmp15
-                                * ((4.0 * (tmp7 * (tmp45 * tmp256 + tmp281) + tmp15 * tmp45)
-                                    / tmp11 - tmp280) / tmp17))) / tmp11)
-                + tmp15 * (tmp282 * 24.0 + 3.0 * (tmp52 * tmp262))
-                - 6.0 * (tmp23 * tmp199)) / tmp17);
+                                * ((4.0 * (tmp7 * (tmp45 * tmp257 + tmp280) + tmp15 * tmp45)
+                                    / tmp11 - tmp279) / tmp17))) / tmp11)
+                + tmp15 * (tmp282 * 24.0 + 3.0 * (tmp52 * tmp261))
+                - 6.0 * (tmp23 * tmp203)) / tmp17);
     let tmp284 = j3 * tmp283;
     let tmp285 = 4.0 * (tmp174 * tmp226) + 1.5 * (tmp52 * tmp211) - tmp272
         - (tmp142 * tmp172
@@ -2012,118 +2014,115 @@ pub fn geodesic_deviation(
     let tmp295 = (tmp9 * tmp125 + 0.5 * (tmp45 * tmp79)) / tmp11 + 0.5 * (tmp41 * tmp53)
         - 2.0 * tmp115;
     let tmp296 = 2.0 * (tmp26 * tmp295 - tmp115);
-    let tmp297 = (tmp44 + tmp150) / tmp17;
-    let tmp298 = tmp10 * ((y + tmp0 * tmp297) / tmp17)
-        - y * (tmp10 * ((1.0 + x * ((tmp8 + tmp93) / tmp17)) / tmp17));
-    let tmp299 = tmp63 - 2.0 * tmp62;
-    let tmp300 = tmp31 * tmp45;
-    let tmp301 = tmp9 * tmp45;
-    let tmp302 = tmp58 - tmp57;
-    let tmp303 = tmp7 * tmp302;
-    let tmp304 = 0.3333333333333333 * (tmp15 * tmp59);
-    let tmp305 = 0.3333333333333333 * (z * tmp302);
-    let tmp306 = tmp94 - tmp151;
-    let tmp307 = z * (2.0 * tmp306);
-    let tmp308 = tmp9 * tmp9;
-    let tmp309 = (tmp191 + tmp10 * (tmp239 - tmp42 * 12.0)) / tmp11;
-    let tmp310 = tmp23 * tmp140;
-    let tmp311 = z * tmp52;
-    let tmp312 = tmp23 * tmp28;
-    let tmp313 = z * tmp39;
-    let tmp314 = x * tmp39;
-    let tmp315 = (tmp151 - tmp94) / tmp17;
-    let tmp316 = tmp26 * tmp31;
-    let tmp317 = 0.5 * tmp206;
-    let tmp318 = (tmp9 * tmp30 + tmp45 * tmp181) / tmp11 - tmp317
+    let tmp297 = 0.5 * tmp206;
+    let tmp298 = (tmp9 * tmp30 + tmp45 * tmp181) / tmp11 - tmp297
         - 4.0 * (tmp53 * tmp207);
-    let tmp319 = 2.0 * (tmp26 * tmp318) - tmp317;
-    let tmp320 = tmp30 - 2.0 * (tmp123 * tmp318);
-    let tmp321 = tmp125 - 2.0 * (tmp123 * tmp295);
-    let tmp322 = tmp181 - 2.0 * (tmp126 * tmp318);
-    let tmp323 = 0.5 * tmp79 - 2.0 * (tmp126 * tmp295);
-    let tmp324 = 2.0 * (tmp71 * tmp318) + 4.0 * tmp207;
-    let tmp325 = 0.5 * tmp41 - 2.0 * (tmp71 * tmp295);
-    let tmp326 = tmp129 * tmp322
-        + (tmp76 * tmp320
-            + ((z
-                * ((1.5 * (tmp108 + tmp39 * tmp299 - tmp107)
-                    + (tmp26 * (0.5 * tmp298) + 0.375 * (tmp9 * tmp161))) / tmp7)
-                + (tmp9 * (3.0 * (tmp195 - (tmp218 + tmp23 * tmp153)))
-                    - 3.0 * (tmp23 * tmp300)) / tmp11
-                + 2.0
-                    * (((tmp7
-                        * (tmp7
-                            * (tmp26
-                                * (0.25
-                                    * ((x
-                                        * (tmp307 - tmp133
-                                            - 6.0
-                                                * (tmp7
-                                                    * ((tmp7
-                                                        * (0.6666666666666666 * (z * (tmp301 - tmp303)) - tmp133)
-                                                        + tmp304) / tmp11 + tmp305))) + y * (tmp308 * tmp309))
-                                        / tmp17) - 0.5 * (z * (y * tmp31 + x * tmp299 - tmp45)))
-                                + 1.5 * (tmp196 * tmp314)
-                                - 0.5
-                                    * (tmp9
-                                        * (x * (1.5 * tmp311 - 6.0 * tmp310)
-                                            + y * (6.0 * tmp312 + 1.5 * tmp313))))
-                            - tmp15
-                                * ((tmp26 * tmp300
-                                    + tmp9 * (tmp67 + tmp26 * (tmp153 - tmp315))) / tmp11))
-                        + 0.25
-                            * (tmp15
-                                * (tmp103
-                                    + (tmp26
-                                        * (x * (tmp153 - (2.0 * tmp151 - tmp94) / tmp17)
-                                            + (tmp45 + tmp100)) + x * tmp156)))) / tmp11
-                        + 0.25
-                            * (z
-                                * (tmp236
-                                    - (x * (tmp75 - tmp26 * (tmp97 + tmp306 / tmp17) - tmp101)
-                                        + y * (tmp114 + tmp316))))) / tmp17)) / tmp11
-                + tmp122 * tmp319))
-        - (tmp215 * tmp321 - tmp142 * tmp323 - tmp136 * tmp324) + 4.0 * (tmp226 * tmp325)
+    let tmp299 = 2.0 * (tmp26 * tmp298) - tmp297;
+    let tmp300 = tmp30 - 2.0 * (tmp123 * tmp298);
+    let tmp301 = tmp125 - 2.0 * (tmp123 * tmp295);
+    let tmp302 = tmp181 - 2.0 * (tmp126 * tmp298);
+    let tmp303 = 0.5 * tmp79 - 2.0 * (tmp126 * tmp295);
+    let tmp304 = 2.0 * (tmp71 * tmp298) + 4.0 * tmp207;
+    let tmp305 = 0.5 * tmp41 - 2.0 * (tmp71 * tmp295);
+    let tmp306 = (tmp44 + tmp150) / tmp17;
+    let tmp307 = tmp10 * ((y + tmp0 * tmp306) / tmp17)
+        - y * (tmp10 * ((1.0 + x * ((tmp8 + tmp92) / tmp17)) / tmp17));
+    let tmp308 = tmp63 - 2.0 * tmp62;
+    let tmp309 = tmp31 * tmp45;
+    let tmp310 = tmp9 * tmp45;
+    let tmp311 = tmp58 - tmp57;
+    let tmp312 = tmp7 * tmp311;
+    let tmp313 = 0.3333333333333333 * (tmp15 * tmp59);
+    let tmp314 = 0.3333333333333333 * (z * tmp311);
+    let tmp315 = tmp97 - tmp151;
+    let tmp316 = z * (2.0 * tmp315);
+    let tmp317 = tmp9 * tmp9;
+    let tmp318 = (tmp192 + tmp10 * (tmp239 - tmp42 * 12.0)) / tmp11;
+    let tmp319 = tmp23 * tmp140;
+    let tmp320 = z * tmp52;
+    let tmp321 = tmp23 * tmp28;
+    let tmp322 = z * tmp39;
+    let tmp323 = x * tmp39;
+    let tmp324 = (tmp151 - tmp97) / tmp17;
+    let tmp325 = tmp26 * tmp31;
+    let tmp326 = (z
+        * ((1.5 * (tmp108 + tmp39 * tmp308 - tmp107)
+            + (tmp26 * (0.5 * tmp307) + 0.375 * (tmp9 * tmp161))) / tmp7)
+        + (tmp9 * (3.0 * (tmp195 - (tmp218 + tmp23 * tmp153))) - 3.0 * (tmp23 * tmp309))
+            / tmp11
+        + 2.0
+            * (((tmp7
+                * (tmp7
+                    * (tmp26
+                        * (0.25
+                            * ((x
+                                * (tmp316 - tmp133
+                                    - 6.0
+                                        * (tmp7
+                                            * ((tmp7
+                                                * (0.6666666666666666 * (z * (tmp310 - tmp312)) - tmp133)
+                                                + tmp313) / tmp11 + tmp314))) + y * (tmp317 * tmp318))
+                                / tmp17) - 0.5 * (z * (y * tmp31 + x * tmp308 - tmp45)))
+                        + 1.5 * (tmp200 * tmp323)
+                        - 0.5
+                            * (tmp9
+                                * (x * (1.5 * tmp320 - 6.0 * tmp319)
+                                    + y * (6.0 * tmp321 + 1.5 * tmp322))))
+                    - tmp15
+                        * ((tmp26 * tmp309 + tmp9 * (tmp67 + tmp26 * (tmp153 - tmp324)))
+                            / tmp11))
+                + 0.25
+                    * (tmp15
+                        * (tmp103
+                            + (tmp26
+                                * (x * (tmp153 - (2.0 * tmp151 - tmp97) / tmp17)
+                                    + (tmp45 + tmp95)) + x * tmp156)))) / tmp11
+                + 0.25
+                    * (z
+                        * (tmp236
+                            - (x * (tmp75 - tmp26 * (tmp100 + tmp315 / tmp17) - tmp101)
+                                + y * (tmp114 + tmp325))))) / tmp17)) / tmp11
+        + (tmp129 * tmp302 + (tmp122 * tmp299 + tmp76 * tmp300))
+        - (tmp215 * tmp301 - tmp142 * tmp303 - tmp136 * tmp304) + 4.0 * (tmp226 * tmp305)
         - 0.5 * (tmp225 * tmp296);
     let tmp327 = (tmp90 + tmp45 * tmp129) / tmp11 - (tmp122 + tmp53 * tmp136);
     let tmp328 = tmp76 - 2.0 * (tmp123 * tmp327);
     let tmp329 = tmp129 - 2.0 * (tmp126 * tmp327);
-    let tmp330 = tmp191 + 0.5 * (tmp7 * tmp240);
-    let tmp331 = tmp15 + tmp190;
-    let tmp332 = z * tmp93;
-    let tmp333 = tmp9 * tmp240;
+    let tmp330 = tmp192 + 0.5 * (tmp7 * tmp240);
+    let tmp331 = tmp15 + tmp191;
+    let tmp332 = tmp9 * tmp240;
+    let tmp333 = z * tmp92;
     let tmp334 = x * y;
     let tmp335 = tmp45 / tmp7 - y;
-    let tmp336 = tmp26 / tmp109;
-    let tmp337 = 2.0 * (tmp26 * tmp327) - tmp122;
-    let tmp338 = tmp136 + 2.0 * (tmp71 * tmp327);
-    let tmp339 = 4.0 * (tmp226 * tmp324)
-        + (0.5 * (tmp225 * tmp319 - (tmp249 * tmp328 + tmp238 * tmp329))
-            + (tmp215 * tmp320 - tmp142 * tmp322
-                - ((6.0 * (tmp132 * tmp247)
+    let tmp336 = 2.0 * (tmp26 * tmp327) - tmp122;
+    let tmp337 = tmp136 + 2.0 * (tmp71 * tmp327);
+    let tmp338 = tmp26 / tmp109;
+    let tmp339 = 4.0 * (tmp226 * tmp304)
+        + (0.5 * (tmp225 * tmp299 - (tmp249 * tmp328 + tmp238 * tmp329))
+            + (tmp215 * tmp300 - tmp142 * tmp302
+                - ((6.0 * (tmp131 * tmp247)
                     + 0.5
                         * ((tmp26
-                            * (z * (tmp15 * (tmp119 / tmp10))
-                                + (tmp118
-                                    + (0.25
-                                        * (z
-                                            * (tmp9 * tmp280
-                                                + 2.0
-                                                    * (tmp7
-                                                        * (tmp28 * tmp280
-                                                            + 2.0 * (x * (z * (tmp45 + tmp7 * tmp279)))))))
-                                        - tmp15
-                                            * (4.0
-                                                * ((tmp7
-                                                    * ((tmp45
-                                                        * (x * tmp331 + tmp9 * (0.25 * tmp240 - 3.0 * tmp255))
-                                                        + y * (tmp9 * tmp331)) / tmp11
-                                                        - 0.25 * (z * (tmp58 - x * (tmp45 - 2.0 * tmp44))))
-                                                    + tmp45 * (0.5 * (tmp15 / tmp27 - tmp332) - tmp254 * 0.0625)
-                                                    - 0.0625 * (y * (tmp333 + 4.0 * tmp257))) / tmp11)
-                                                - z * (tmp334 - (tmp57 - tmp93 * tmp335) / tmp7))) / tmp17)
+                            * ((0.25
+                                * (z
+                                    * (tmp9 * tmp279
+                                        + 2.0
+                                            * (tmp7
+                                                * (tmp28 * tmp279
+                                                    + 2.0 * (x * (z * (tmp45 + tmp7 * tmp281)))))))
+                                - tmp15
+                                    * (4.0
+                                        * ((tmp7
+                                            * ((tmp45
+                                                * (x * tmp331 + tmp9 * (0.25 * tmp240 - 3.0 * tmp256))
+                                                + y * (tmp9 * tmp331)) / tmp11
+                                                - 0.25 * (z * (tmp58 - x * (tmp45 - 2.0 * tmp44))))
+                                            + tmp45 * (0.5 * (tmp15 / tmp27 - tmp333) - tmp254 * 0.0625)
+                                            - y * (tmp332 + 4.0 * tmp255) * 0.0625) / tmp11)
+                                        - z * (tmp334 - (tmp57 - tmp92 * tmp335) / tmp7))) / tmp17
+                                + (tmp118 + z * (tmp15 * (tmp119 / tmp10)))
                                 + 2.0
-                                    * ((tmp7 * (tmp131 - tmp132 * tmp245) + z * (tmp15 * tmp119)
+                                    * ((tmp7 * (tmp132 - tmp131 * tmp245) + z * (tmp15 * tmp119)
                                         + 0.25 * (tmp118 * tmp245)) / tmp11))
                             - z
                                 * (3.0
@@ -2132,7 +2131,7 @@ pub fn geodesic_deviation(
                                         * (1.5 * (tmp39 * tmp335 + tmp52 * (tmp9 / tmp7 - x)) / tmp7
                                             + 3.0 * tmp120 / tmp11))
                             - 6.0
-                                * (tmp15 * (tmp23 * ((tmp58 + tmp45 * tmp220) / tmp11))))
+                                * (tmp15 * (tmp23 * ((tmp58 + tmp45 * tmp222) / tmp11))))
                             / tmp17)
                     - (tmp121
                         + (z
@@ -2140,107 +2139,107 @@ pub fn geodesic_deviation(
                                 + 0.25 * (tmp26 * (x * (y * (tmp7 * (tmp330 / tmp109)))))
                                 - 6.0 * (tmp9 * tmp277)) + tmp26 * tmp119)) / tmp7) / tmp11
                     + tmp2
-                        * ((0.375 * (tmp110 / tmp7) - tmp204 / tmp17) / tmp7
-                            + 0.5 * (tmp334 * tmp336)))))
-        - 2.0 * (tmp252 * tmp337 - tmp253 * tmp338);
-    let tmp340 = x * (tmp10 * ((1.0 + y * tmp297) / tmp17))
-        - tmp10 * ((x * (1.0 + tmp143) + tmp1 * tmp93 / tmp17) / tmp17);
+                        * ((0.375 * (tmp110 / tmp7) - tmp199 / tmp17) / tmp7
+                            + 0.5 * (tmp334 * tmp338)))))
+        - 2.0 * (tmp252 * tmp336 - tmp253 * tmp337);
+    let tmp340 = x * (tmp10 * ((1.0 + y * tmp306) / tmp17))
+        - tmp10 * ((x * (1.0 + tmp143) + tmp1 * tmp92 / tmp17) / tmp17);
     let tmp341 = x * tmp144;
     let tmp342 = tmp45 * tmp45;
-    let tmp343 = 0.5 * tmp306;
+    let tmp343 = 0.5 * tmp315;
     let tmp344 = tmp26 * tmp144;
-    let tmp345 = 2.0 * (tmp166 * tmp319)
-        + (0.5 * (tmp149 * tmp320 - tmp146 * tmp324 - tmp225 * tmp337)
-            + (tmp167 * tmp322
-                - ((2.0
-                    * (((tmp7
-                        * (tmp7
-                            * (tmp26
-                                * (0.5 * (z * (tmp9 + y * (tmp152 - tmp62) - tmp341))
-                                    + 0.25
-                                        * ((x * (tmp309 * tmp342)
-                                            - y
-                                                * (tmp307
-                                                    + (tmp133
-                                                        + 6.0
-                                                            * (tmp7
-                                                                * ((tmp7
-                                                                    * (0.6666666666666666 * (z * (tmp301 + tmp303)) - tmp133)
-                                                                    - tmp304) / tmp11 - tmp305))))) / tmp17))
-                                - tmp45
-                                    * (x * (3.0 * tmp310 + 0.75 * tmp311)
-                                        + y * (0.75 * tmp313 - 3.0 * tmp312))
-                                + 1.5 * (tmp66 * tmp199))
-                            - tmp15
-                                * ((tmp26 * tmp147
-                                    - tmp45 * (tmp67 + tmp26 * (tmp97 - tmp315))) / tmp11))
-                        + 0.25
-                            * (tmp15
-                                * (tmp157
-                                    + (tmp26
-                                        * (tmp9 + tmp155
-                                            - y * (tmp97 - (tmp151 - 2.0 * tmp94) / tmp17))
-                                        - y * tmp102)))) / tmp11
-                        + 0.25
-                            * (z
-                                * (tmp248 - x * (tmp165 + tmp344)
-                                    + 2.0
-                                        * (y
-                                            * (tmp75 - tmp26 * (tmp343 / tmp17 + 0.5 * tmp153)
-                                                - tmp65 * 0.75))))) / tmp17)
-                    - (z
-                        * ((3.0 * (tmp52 * (tmp63 - 0.5 * tmp62))
-                            + (tmp26 * (0.5 * tmp340) + 1.5 * (tmp163 - tmp158))
-                            - 0.375 * (tmp45 * tmp110)) / tmp7)
-                        + (tmp45 * (3.0 * (tmp195 - tmp218) - 6.0 * (tmp23 * tmp96))
-                            + 3.0 * (tmp23 * tmp147)) / tmp11)) / tmp11 + tmp215 * tmp328
-                    - tmp142 * tmp329))) - 4.0 * (tmp226 * tmp338);
+    let tmp345 = tmp167 * tmp302
+        - (tmp215 * tmp328
+            + (2.0
+                * (((tmp7
+                    * (tmp7
+                        * (tmp26
+                            * (0.5 * (z * (tmp9 + y * (tmp152 - tmp62) - tmp341))
+                                + 0.25
+                                    * ((x * (tmp318 * tmp342)
+                                        - y
+                                            * (tmp316
+                                                + (tmp133
+                                                    + 6.0
+                                                        * (tmp7
+                                                            * ((tmp7
+                                                                * (0.6666666666666666 * (z * (tmp310 + tmp312)) - tmp133)
+                                                                - tmp313) / tmp11 - tmp314))))) / tmp17))
+                            - tmp45
+                                * (x * (3.0 * tmp319 + 0.75 * tmp320)
+                                    + y * (0.75 * tmp322 - 3.0 * tmp321))
+                            + 1.5 * (tmp66 * tmp203))
+                        - tmp15
+                            * ((tmp26 * tmp147
+                                - tmp45 * (tmp67 + tmp26 * (tmp100 - tmp324))) / tmp11))
+                    + 0.25
+                        * (tmp15
+                            * (tmp157
+                                + (tmp26
+                                    * (tmp9 + tmp155
+                                        - y * (tmp100 - (tmp151 - 2.0 * tmp97) / tmp17))
+                                    - y * tmp102)))) / tmp11
+                    + 0.25
+                        * (z
+                            * (tmp248 - x * (tmp165 + tmp344)
+                                + 2.0
+                                    * (y
+                                        * (tmp75 - tmp26 * (tmp343 / tmp17 + 0.5 * tmp153)
+                                            - tmp65 * 0.75))))) / tmp17)
+                - (z
+                    * ((3.0 * (tmp52 * (tmp63 - 0.5 * tmp62))
+                        + (tmp26 * (0.5 * tmp340) + 1.5 * (tmp163 - tmp158))
+                        - 0.375 * (tmp45 * tmp110)) / tmp7)
+                    + (tmp45 * (3.0 * (tmp195 - tmp218) - 6.0 * (tmp23 * tmp99))
+                        + 3.0 * (tmp23 * tmp147)) / tmp11)) / tmp11 - tmp142 * tmp329)
+        + (0.5 * (tmp149 * tmp300 - tmp146 * tmp304 - tmp225 * tmp336)
+            + 2.0 * (tmp166 * tmp299)) - 4.0 * (tmp226 * tmp337);
     let tmp346 = k0 * tmp287 + (k1 * tmp326 + k2 * tmp345) - k3 * tmp339;
     let tmp347 = tmp7 * (tmp330 / tmp17);
-    let tmp348 = tmp12 / (tmp7 * tmp245);
-    let tmp349 = 1.0 + 0.5 * ((tmp245 + tmp10 * 4.0) / tmp11);
-    let tmp350 = tmp240 + 4.0 * (tmp7 * (z - 4.0 * tmp42));
-    let tmp351 = 16.0 * tmp255 - tmp240;
-    let tmp352 = (tmp191 + tmp7 * (tmp240 - tmp255 * 12.0)) / tmp11;
-    let tmp353 = 1.0 / tmp7;
-    let tmp354 = tmp23 * tmp34;
-    let tmp355 = tmp15 * tmp237;
-    let tmp356 = tmp15 * tmp53;
-    let tmp357 = 4.0 * (tmp207 * tmp324)
-        + (0.5 * (tmp206 * tmp319 - (tmp249 * tmp321 + tmp238 * tmp323))
-            + (tmp30 * tmp320 + tmp181 * tmp322
-                - (((tmp9
-                    * (z * (1.5 * (tmp39 * tmp355) - 3.0 * (x * tmp354))
-                        - 6.0 * (tmp15 * tmp261))
-                    - tmp26
-                        * (0.125
-                            * ((x
-                                * (2.0 * (tmp15 * ((tmp9 * tmp351 - tmp258) / tmp11))
-                                    - z
-                                        * (tmp333
-                                            + 4.0
-                                                * (tmp7
-                                                    * (tmp219
-                                                        - tmp7
-                                                            * (tmp260 - (tmp258 + 0.5 * (tmp9 * tmp350)) / tmp11))
-                                                    + tmp15 * (x - (tmp9 + tmp93) / tmp7))))
-                                + tmp9
-                                    * (tmp15
-                                        * ((4.0 * (tmp9 * tmp352) - 8.0 * tmp332) / tmp11
-                                            - 4.0 * (tmp93 * tmp262)))) / tmp17)
-                            + 0.5 * (z * (tmp15 * (tmp353 - 2.0 * (tmp31 * tmp237))))
-                            - tmp9 * (x * tmp349 - tmp9 / tmp348))
-                    - 1.5 * (tmp314 * tmp356)) / tmp17
-                    - (3.0 * tmp40
-                        + (z
-                            * (tmp9 * (tmp230 - tmp243)
-                                + 0.25 * (tmp26 * ((tmp191 + tmp0 * tmp347) / tmp17))
-                                - 6.0 * tmp231) + 2.0 * tmp316)) / tmp7
-                    + 6.0 * (tmp247 * tmp308 / tmp11)) / tmp11
+    let tmp348 = tmp23 * tmp34;
+    let tmp349 = tmp15 * tmp237;
+    let tmp350 = tmp15 * tmp53;
+    let tmp351 = tmp12 / (tmp7 * tmp245);
+    let tmp352 = 1.0 + 0.5 * ((tmp245 + tmp10 * 4.0) / tmp11);
+    let tmp353 = tmp240 + 4.0 * (tmp7 * (z - 4.0 * tmp42));
+    let tmp354 = 16.0 * tmp256 - tmp240;
+    let tmp355 = (tmp192 + tmp7 * (tmp240 - tmp256 * 12.0)) / tmp11;
+    let tmp356 = 1.0 / tmp7;
+    let tmp357 = 4.0 * (tmp207 * tmp304)
+        + (0.5 * (tmp206 * tmp299 - (tmp249 * tmp301 + tmp238 * tmp303))
+            + (tmp30 * tmp300 + tmp181 * tmp302
+                - ((6.0 * (tmp247 * tmp317 / tmp11)
+                    + ((tmp9
+                        * (z * (1.5 * (tmp39 * tmp349) - 3.0 * (x * tmp348))
+                            - 6.0 * (tmp15 * tmp260))
+                        - tmp26
+                            * (0.125
+                                * ((x
+                                    * (2.0 * (tmp15 * ((tmp9 * tmp354 - tmp258) / tmp11))
+                                        - z
+                                            * (tmp332
+                                                + 4.0
+                                                    * (tmp7
+                                                        * (tmp221
+                                                            - tmp7
+                                                                * (tmp262 - (tmp258 + 0.5 * (tmp9 * tmp353)) / tmp11))
+                                                        + tmp15 * (x - (tmp9 + tmp92) / tmp7))))
+                                    + tmp9
+                                        * (tmp15
+                                            * ((4.0 * (tmp9 * tmp355) - 8.0 * tmp333) / tmp11
+                                                - 4.0 * (tmp92 * tmp261)))) / tmp17)
+                                + 0.5 * (z * (tmp15 * (tmp356 - 2.0 * (tmp31 * tmp237))))
+                                - tmp9 * (x * tmp352 - tmp9 / tmp351))
+                        - 1.5 * (tmp323 * tmp350)) / tmp17
+                        - (3.0 * tmp40
+                            + (z
+                                * (tmp9 * (tmp230 - tmp243)
+                                    + 0.25 * (tmp26 * ((tmp192 + tmp0 * tmp347) / tmp17))
+                                    - 6.0 * tmp231) + 2.0 * tmp325)) / tmp7)) / tmp11
                     + tmp2
                         * ((1.5 * (tmp106 / tmp7) - tmp233 / tmp17) / tmp7
-                            + 0.5 * (tmp0 * tmp336)))))
-        - 2.0 * (tmp252 * tmp296 + tmp253 * tmp325);
+                            + 0.5 * (tmp0 * tmp338)))))
+        - 2.0 * (tmp252 * tmp296 + tmp253 * tmp305);
     let tmp358 = (tmp9 * tmp215 - tmp45 * tmp142) / tmp11 - 0.5 * tmp225
         - 4.0 * (tmp53 * tmp226);
     let tmp359 = (tmp45 * tmp167 + 0.5 * (tmp9 * tmp149)) / tmp11
@@ -2251,35 +2250,35 @@ pub fn geodesic_deviation(
         - (tmp253 * (tmp146 - 4.0 * (tmp71 * tmp359))
             + (tmp2
                 * ((1.5 * (tmp162 / tmp7) - tmp274 / tmp17) / tmp7
-                    + 0.5 * (tmp1 * tmp336))
-                + (((tmp45
-                    * (z * (1.5 * (tmp52 * tmp355) - 3.0 * (y * tmp354))
-                        + 12.0 * (tmp15 * tmp282))
-                    - tmp26
-                        * (0.125
-                            * ((y
-                                * (2.0 * (tmp15 * ((tmp45 * tmp351 - tmp281) / tmp11))
-                                    - z
-                                        * (tmp45 * tmp240
-                                            + 4.0
-                                                * (tmp7
-                                                    * (tmp196
-                                                        - tmp7
-                                                            * (tmp199 - (tmp281 + 0.5 * (tmp45 * tmp350)) / tmp11))
-                                                    + tmp15 * (y - (tmp45 + tmp150) / tmp7))))
-                                + tmp45
-                                    * (tmp15
-                                        * ((4.0 * (tmp45 * tmp352) - 8.0 * (z * tmp150)) / tmp11
-                                            - 4.0 * (tmp150 * tmp262)))) / tmp17)
-                            + 0.5 * (z * (tmp15 * (tmp353 - 2.0 * (tmp144 * tmp237))))
-                            - tmp45 * (y * tmp349 - tmp45 / tmp348))
-                    - 1.5 * (tmp356 * (y * tmp52))) / tmp17
-                    - (3.0 * tmp145
-                        + (z
-                            * (tmp45 * (tmp272 - tmp278)
-                                + 0.25 * (tmp26 * ((tmp191 + tmp1 * tmp347) / tmp17))
-                                - 6.0 * tmp273) + 2.0 * tmp344)) / tmp7
-                    + 6.0 * (tmp247 * tmp342 / tmp11)) / tmp11
+                    + 0.5 * (tmp1 * tmp338))
+                + ((6.0 * (tmp247 * tmp342 / tmp11)
+                    + ((tmp45
+                        * (z * (1.5 * (tmp52 * tmp349) - 3.0 * (y * tmp348))
+                            + 12.0 * (tmp15 * tmp282))
+                        - tmp26
+                            * (0.125
+                                * ((y
+                                    * (2.0 * (tmp15 * ((tmp45 * tmp354 - tmp280) / tmp11))
+                                        - z
+                                            * (tmp45 * tmp240
+                                                + 4.0
+                                                    * (tmp7
+                                                        * (tmp200
+                                                            - tmp7
+                                                                * (tmp203 - (tmp280 + 0.5 * (tmp45 * tmp353)) / tmp11))
+                                                        + tmp15 * (y - (tmp45 + tmp150) / tmp7))))
+                                    + tmp45
+                                        * (tmp15
+                                            * ((4.0 * (tmp45 * tmp355) - 8.0 * (z * tmp150)) / tmp11
+                                                - 4.0 * (tmp150 * tmp261)))) / tmp17)
+                                + 0.5 * (z * (tmp15 * (tmp356 - 2.0 * (tmp144 * tmp237))))
+                                - tmp45 * (y * tmp352 - tmp45 / tmp351))
+                        - 1.5 * (tmp350 * (y * tmp52))) / tmp17
+                        - (3.0 * tmp145
+                            + (z
+                                * (tmp45 * (tmp272 - tmp278)
+                                    + 0.25 * (tmp26 * ((tmp192 + tmp1 * tmp347) / tmp17))
+                                    - 6.0 * tmp273) + 2.0 * tmp344)) / tmp7)) / tmp11
                     + (tmp249 * (0.25 * tmp149 - tmp123 * tmp359)
                         + tmp238 * (0.5 * tmp167 - tmp126 * tmp359)))))
         + 8.0 * (tmp226 * (tmp71 * tmp358 + 2.0 * tmp226))
@@ -2301,28 +2300,28 @@ pub fn geodesic_deviation(
     let tmp365 = 2.0
         * ((tmp9 * (1.5 * (tmp158 + tmp52 * (tmp148 + tmp153)) - tmp163 * 0.75)
             + (tmp26
-                * (tmp16
-                    * ((tmp45
-                        * (tmp45 - y * (tmp99 + 2.0 * tmp31)
-                            + 2.0
-                                * (x
-                                    * (tmp97
-                                        + (tmp343
-                                            + 0.75
-                                                * (tmp7
-                                                    * (x * (tmp45 * tmp364) - 2.0 * (y * (tmp9 * tmp364)))))
-                                            / tmp17)))
-                        - tmp9
-                            * (2.0
-                                * (tmp341
-                                    + y
-                                        * (tmp153
-                                            - 0.125
-                                                * (tmp9
-                                                    * ((tmp159 + 6.0 * (y * (tmp7 * tmp364))) / tmp17))))
-                                - tmp9)) / tmp11 / tmp17)
-                    + (tmp62 * (tmp63 - tmp62)
-                        + (tmp31 * tmp144 + tmp45 * (0.25 * tmp298)))
+                * (tmp45 * (0.25 * tmp307)
+                    + (tmp16
+                        * ((tmp45
+                            * (tmp45 - y * (tmp94 + 2.0 * tmp31)
+                                + 2.0
+                                    * (x
+                                        * (tmp100
+                                            + (tmp343
+                                                + 0.75
+                                                    * (tmp7
+                                                        * (x * (tmp45 * tmp364) - 2.0 * (y * (tmp9 * tmp364)))))
+                                                / tmp17)))
+                            - tmp9
+                                * (2.0
+                                    * (tmp341
+                                        + y
+                                            * (tmp153
+                                                - 0.125
+                                                    * (tmp9
+                                                        * ((tmp159 + 6.0 * (y * (tmp7 * tmp364))) / tmp17))))
+                                    - tmp9)) / tmp11 / tmp17)
+                        + (tmp31 * tmp144 + tmp62 * (tmp63 - tmp62)))
                     - tmp9 * (0.25 * tmp340) - tmp63 * tmp63)
                 + tmp45
                     * (tmp9
@@ -2330,11 +2329,11 @@ pub fn geodesic_deviation(
                         + 1.5
                             * (tmp108
                                 - tmp39
-                                    * (2.0 * (tmp96 + tmp16 * (tmp302 / tmp11 / tmp17))))
+                                    * (2.0 * (tmp99 + tmp16 * (tmp311 / tmp11 / tmp17))))
                         - tmp107 * 0.75))) / tmp12 - tmp166 * tmp296)
-        + (tmp129 * tmp329 + (tmp122 * tmp337 + tmp76 * tmp328)
-            - (tmp167 * tmp323 - tmp136 * tmp338))
-        - 0.5 * (tmp149 * tmp321 + tmp146 * tmp325);
+        + (tmp129 * tmp329 + (tmp122 * tmp336 + tmp76 * tmp328)
+            - (tmp167 * tmp303 - tmp136 * tmp337))
+        - 0.5 * (tmp149 * tmp301 + tmp146 * tmp305);
     let tmp366 = k2
         * (k2 * (tmp168 * j0 + j1 * tmp365 - j3 * tmp345)
             + (k3 * (j2 * tmp345 + j0 * tmp287 - j3 * tmp339 + 2.0 * (j1 * tmp326))

@@ -157,11 +157,11 @@ pub fn christoffel(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
     let tmp31 = -tmp30;
     let tmp32 = 2.0 * (tmp19 / tmp5);
     let tmp33 = r / tmp5;
-    let tmp34 = (tmp10 * tmp15 + 2.0 * (tmp14 * tmp23)) / tmp13;
-    let tmp35 = 4.0
+    let tmp34 = -((tmp10 * tmp15 + 2.0 * (tmp14 * tmp23)) / tmp13);
+    let tmp35 = -(4.0
         * ((tmp11 * (tmp11 * tmp11) * (tmp9 * tmp9 * (tmp4 * (tmp0 * tmp1)))
-            + 0.5 * (tmp10 * tmp19)) / tmp13);
-    let tmp36 = -(tmp1 * ((0.5 * (tmp10 * tmp22) + 2.0 * tmp16) / tmp13));
+            + 0.5 * (tmp10 * tmp19)) / tmp13));
+    let tmp36 = tmp1 * ((0.5 * (tmp10 * tmp22) + 2.0 * tmp16) / tmp13);
     let tmp37 = (tmp10 * tmp25 + 4.0 * (tmp19 * tmp23)) / tmp13;
     [
         [
@@ -245,7 +245,7 @@ pub fn geodesic_acceleration(
                 * (tmp0
                     * (tmp2 * (tmp4 * (k0 * k0 / tmp15 + (tmp26 - tmp27 / tmp28) * 0.5)))
                     - r * tmp30)) / tmp5,
-        (tmp12 * tmp24 - 2.0 * (tmp25 * (tmp1 * tmp21))) / tmp13,
+        (2.0 * (tmp25 * (tmp1 * tmp21)) - tmp12 * tmp24) / tmp13,
     ]
 }
 /// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 172 operations (plus 0 in the prelude).
@@ -301,24 +301,23 @@ pub fn hamiltonian_rhs(
                                         * (tmp4 * ((tmp8 - 4.0 * (r * (M * tmp26))) / tmp22))))))));
     (
         [
-            tmp1 * ((tmp14 + 2.0 * tmp15) / tmp13),
+            -(tmp1 * ((tmp14 + 2.0 * tmp15) / tmp13)),
             tmp16 * p1 / tmp5,
             p2 / tmp5,
-            (2.0 * (p0 * (tmp1 * tmp12)) - tmp10 * p3) / tmp13,
+            (tmp10 * p3 - 2.0 * (p0 * (tmp1 * tmp12))) / tmp13,
         ],
         [
             0.0,
-            -((tmp17 * (r - M) - r * (tmp18 / tmp5)) / tmp5
-                + 2.0
-                    * ((tmp1
-                        * (p0
-                            * (a
-                                * (M
-                                    * (p3
-                                        * ((1.0 - r * (tmp23 / tmp13 + 2.0 * (r / tmp5))) / tmp5)))
-                                + p0 * (tmp21 - tmp23 * tmp24) * 0.25))
-                        + 0.25 * (tmp25 * (tmp10 * tmp23 / tmp13 + 2.0 * tmp20)))
-                        / tmp13)),
+            2.0
+                * ((tmp1
+                    * (p0
+                        * (a
+                            * (M
+                                * (p3
+                                    * ((1.0 - r * (tmp23 / tmp13 + 2.0 * (r / tmp5))) / tmp5)))
+                            + p0 * (tmp21 - tmp23 * tmp24) * 0.25))
+                    + 0.25 * (tmp25 * (tmp10 * tmp23 / tmp13 + 2.0 * tmp20))) / tmp13)
+                - (tmp17 * (r - M) - r * (tmp18 / tmp5)) / tmp5,
             tmp28 * (tmp10 * tmp25) / (tmp13 * tmp13)
                 - tmp0
                     * (tmp2 * (tmp4 * (tmp18 / tmp22))
@@ -343,131 +342,134 @@ pub fn hamiltonian_rhs(
 pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
     let KerrBlParams { M, a } = *params;
     let [t, r, theta, phi] = *x;
-    let tmp0 = r * r;
-    let tmp1 = a * a;
-    let tmp2 = theta.cos();
-    let tmp3 = tmp2 * tmp2;
-    let tmp4 = tmp0 + tmp1 * tmp3;
-    let tmp5 = tmp1 + r * (r - M * 2.0);
-    let tmp6 = theta.sin();
-    let tmp7 = tmp1 * tmp2;
-    let tmp8 = tmp6 * tmp7;
-    let tmp9 = tmp4 / tmp5;
-    let tmp10 = (r - (r - M) * tmp9) / tmp5;
-    let tmp11 = tmp0 / tmp4;
-    let tmp12 = (1.0 - 2.0 * tmp11) / tmp4;
-    let tmp13 = M * tmp12;
-    let tmp14 = tmp5 * tmp13;
-    let tmp15 = tmp6 * tmp6;
-    let tmp16 = M * (a * (tmp12 * tmp15));
-    let tmp17 = a * tmp6;
-    let tmp18 = tmp17 * tmp17;
-    let tmp19 = tmp4 / tmp18;
-    let tmp20 = 2.0 * (M / tmp19);
-    let tmp21 = tmp1 + r * (r + tmp20);
-    let tmp22 = r * M;
-    let tmp23 = tmp4 / tmp22;
-    let tmp24 = 1.0 - 2.0 * (1.0 / tmp23);
-    let tmp25 = tmp15 * (tmp21 * tmp24 + tmp18 / (tmp23 * tmp23) * 4.0);
-    let tmp26 = a / tmp23;
-    let tmp27 = tmp15 * tmp26;
-    let tmp28 = (tmp16 * tmp24 + 2.0 * (tmp13 * tmp27)) / tmp25;
-    let tmp29 = tmp16 * tmp26;
-    let tmp30 = tmp15 * ((4.0 * tmp29 - 2.0 * (tmp13 * tmp21)) / tmp25);
-    let tmp31 = tmp4 / tmp17;
+    let tmp0 = theta.sin();
+    let tmp1 = tmp0 * tmp0;
+    let tmp2 = r * r;
+    let tmp3 = a * a;
+    let tmp4 = theta.cos();
+    let tmp5 = tmp4 * tmp4;
+    let tmp6 = tmp2 + tmp3 * tmp5;
+    let tmp7 = tmp2 / tmp6;
+    let tmp8 = (1.0 - tmp7 * 2.0) / tmp6;
+    let tmp9 = M * (a * (tmp1 * tmp8));
+    let tmp10 = a * tmp0;
+    let tmp11 = tmp10 * tmp10;
+    let tmp12 = tmp6 / tmp11;
+    let tmp13 = 2.0 * (M / tmp12);
+    let tmp14 = tmp3 + r * (r + tmp13);
+    let tmp15 = M * r;
+    let tmp16 = tmp6 / tmp15;
+    let tmp17 = 1.0 - 2.0 * (1.0 / tmp16);
+    let tmp18 = tmp1 * (tmp14 * tmp17 + tmp11 / (tmp16 * tmp16) * 4.0);
+    let tmp19 = M * tmp8;
+    let tmp20 = a / tmp16;
+    let tmp21 = tmp1 * tmp20;
+    let tmp22 = (tmp9 * tmp17 + 2.0 * (tmp19 * tmp21)) / tmp18;
+    let tmp23 = tmp9 * tmp20;
+    let tmp24 = tmp1 * ((4.0 * tmp23 - 2.0 * (tmp14 * tmp19)) / tmp18);
+    let tmp25 = tmp3 + r * (r - M * 2.0);
+    let tmp26 = tmp3 * tmp4;
+    let tmp27 = tmp0 * tmp26;
+    let tmp28 = tmp6 / tmp25;
+    let tmp29 = (r - (r - M) * tmp28) / tmp25;
+    let tmp30 = tmp19 * tmp25;
+    let tmp31 = tmp6 / tmp10;
     let tmp32 = tmp31 * tmp31;
-    let tmp33 = 1.0 / tmp19;
-    let tmp34 = tmp2 * (tmp6 * ((1.0 + tmp33) / tmp4));
+    let tmp33 = 1.0 / tmp12;
+    let tmp34 = tmp4 * (tmp0 * ((1.0 + tmp33) / tmp6));
     let tmp35 = r * (M * (a * tmp34));
-    let tmp36 = (tmp2 * (tmp22 * tmp22) / (tmp31 * tmp32) + 0.5 * (tmp24 * tmp35))
-        / tmp25;
-    let tmp37 = tmp2 * tmp21;
-    let tmp38 = r * (M * (a * (tmp15 * ((tmp37 / tmp31 - 2.0 * tmp35) / tmp25 / tmp4))));
-    let tmp39 = tmp20 + r * (2.0 - 4.0 * (tmp22 / tmp32));
-    let tmp40 = tmp6 * tmp39;
-    let tmp41 = tmp10 / tmp9;
-    let tmp42 = tmp2
-        * (tmp6 * ((1.0 + (tmp1 * tmp15 - 4.0 * (tmp0 * (0.5 + tmp33))) / tmp4) / tmp4));
+    let tmp36 = (tmp4 * (tmp15 * tmp15) / (tmp31 * tmp32) + 0.5 * (tmp17 * tmp35))
+        / tmp18;
+    let tmp37 = tmp4 * tmp14;
+    let tmp38 = r * (M * (a * (tmp1 * ((tmp37 / tmp31 - 2.0 * tmp35) / tmp18 / tmp6))));
+    let tmp39 = tmp13 + r * (2.0 - 4.0 * (tmp15 / tmp32));
+    let tmp40 = tmp0 * tmp39;
+    let tmp41 = tmp29 / tmp28;
+    let tmp42 = tmp4
+        * (tmp0 * ((1.0 + (tmp1 * tmp3 - 4.0 * (tmp2 * (0.5 + tmp33))) / tmp6) / tmp6));
     let tmp43 = M * (a * tmp42);
-    let tmp44 = tmp4 / tmp7;
-    let tmp45 = tmp16 / tmp44;
-    let tmp46 = r * (M * (tmp1 * tmp34));
-    let tmp47 = tmp6 * (tmp37 + 2.0 * (tmp6 * tmp46));
-    let tmp48 = r / tmp4;
-    let tmp49 = tmp3
-        - tmp15 * (1.0 + tmp1 * ((tmp15 - 4.0 * (tmp3 * (tmp33 + 1.25))) / tmp4));
-    let tmp50 = tmp4 * tmp4;
-    let tmp51 = tmp15 * ((0.5 * (tmp24 * tmp39) + 2.0 * tmp29) / tmp25);
-    let tmp52 = tmp15 * (2.0 * (tmp27 * tmp39 - tmp16 * tmp21) / tmp25);
+    let tmp44 = tmp6 / tmp26;
+    let tmp45 = tmp9 / tmp44;
+    let tmp46 = r * (M * (tmp3 * tmp34));
+    let tmp47 = tmp0 * (tmp37 + 2.0 * (tmp0 * tmp46));
+    let tmp48 = r / tmp6;
+    let tmp49 = tmp5
+        - tmp1 * (1.0 + tmp3 * ((tmp1 - 4.0 * (tmp5 * (tmp33 + 1.25))) / tmp6));
+    let tmp50 = tmp6 * tmp6;
+    let tmp51 = tmp1 * ((0.5 * (tmp17 * tmp39) + 2.0 * tmp23) / tmp18);
+    let tmp52 = tmp1 * (2.0 * (tmp21 * tmp39 - tmp9 * tmp14) / tmp18);
     [
-        (tmp10 * tmp14
-            + r
-                * (M
-                    * ((1.0
-                        - (tmp0 - tmp8 * tmp8 / tmp5 * 0.25) / tmp4 * 1.3333333333333333)
-                        / tmp4)) * 6.0) / tmp4 + tmp16 * tmp28 + tmp13 * tmp30 * 0.5,
+        tmp9 * tmp22
+            + (tmp29 * tmp30
+                + r
+                    * (M
+                        * ((1.0
+                            - (tmp2 - tmp27 * tmp27 / tmp25 * 0.25) / tmp6
+                                * 1.3333333333333333) / tmp6)) * 6.0) / tmp6
+            + tmp19 * tmp24 * 0.5,
         0.5
-            * (tmp1
-                * (tmp2
-                    * (tmp6
-                        * ((M * ((tmp11 - 0.2) / tmp4) * 20.0 - 2.0 * tmp13) / tmp4))))
-            + 4.0 * (tmp16 * tmp36) - 2.0 * (tmp13 * tmp38),
+            * (tmp3
+                * (tmp4
+                    * (tmp0
+                        * ((M * ((tmp7 - 0.2) / tmp6) * 20.0 - 2.0 * tmp19) / tmp6))))
+            + 4.0 * (tmp9 * tmp36) - 2.0 * (tmp19 * tmp38),
         0.0,
         0.0,
-        -(tmp16 * (tmp30 + 2.0 * tmp41)
-            + 0.5
-                * (tmp6
+        tmp9 * (tmp41 + tmp24 * 0.5)
+            - 0.5
+                * (tmp0
                     * (a
-                        * ((r * (M * (tmp6 * ((tmp11 - 0.75) / tmp4))) * 16.0
-                            - 4.0 * (tmp35 * (a * tmp2) / tmp5)) / tmp4)
-                        - tmp28 * tmp40))),
-        tmp6 * (2.0 * (tmp36 * tmp40) - tmp45)
-            + 2.0 * (r * tmp35 / tmp4 - (tmp43 + tmp16 * tmp38)),
+                        * ((r * (M * (tmp0 * ((tmp7 - 0.75) / tmp6))) * 16.0
+                            - 4.0 * (tmp35 * (a * tmp4) / tmp25)) / tmp6)
+                        - tmp22 * tmp40)),
+        tmp0 * (2.0 * (tmp36 * tmp40) - tmp45)
+            + 2.0 * (r * tmp35 / tmp6 - (tmp43 + tmp9 * tmp38)),
         0.5
             * (r
                 * ((4.0
                     * (M
-                        * (tmp1
-                            * ((tmp15
-                                - tmp2
-                                    * (tmp2 * (0.2 + tmp33) * 5.0 + 2.0 * (tmp6 * tmp38)))
-                                / tmp4))) - 2.0 * tmp14) / tmp4)) + tmp35 * tmp36 * 8.0,
+                        * (tmp3
+                            * ((tmp1
+                                - tmp4
+                                    * (tmp4 * (0.2 + tmp33) * 5.0 + 2.0 * (tmp0 * tmp38)))
+                                / tmp6))) - 2.0 * tmp30) / tmp6)) + tmp35 * tmp36 * 8.0,
         0.0,
         0.0,
-        tmp28 * tmp47 + tmp35 * (tmp30 + 2.0 * tmp48) - tmp6 * tmp45 - 2.0 * tmp43,
+        tmp22 * tmp47 + tmp35 * (tmp24 + 2.0 * tmp48) - tmp0 * tmp45 - 2.0 * tmp43,
         -(0.5
-            * ((r * (4.0 * (M * (a * tmp49)) + 2.0 * (tmp5 * tmp16))
-                + 4.0 * (tmp8 * tmp35)) / tmp4) + 4.0 * (tmp35 * tmp38 - tmp36 * tmp47)),
-        (tmp5 * (tmp16 * tmp16)
-            - tmp6 * (0.5 * (tmp14 * tmp40) + 2.0 * (tmp47 * (tmp7 * tmp22) / tmp50))
-            + 4.0 * (tmp35 * tmp35)) / tmp4,
+            * ((r * (4.0 * (M * (a * tmp49)) + 2.0 * (tmp9 * tmp25))
+                + 4.0 * (tmp27 * tmp35)) / tmp6)
+            + 4.0 * (tmp35 * tmp38 - tmp36 * tmp47)),
+        (tmp25 * (tmp9 * tmp9)
+            - tmp0 * (0.5 * (tmp30 * tmp40) + 2.0 * (tmp47 * (tmp15 * tmp26) / tmp50))
+            + 4.0 * (tmp35 * tmp35)) / tmp6,
         0.0,
         0.0,
-        0.5 * (r * (2.0 * (r + tmp5 * tmp10) / tmp4)) - 1.0
-            - tmp1 * ((tmp15 - tmp3 * (1.0 + 2.0 * tmp33)) / tmp5),
+        0.5 * (r * (2.0 * (r + tmp25 * tmp29) / tmp6)) - 1.0
+            - tmp3 * ((tmp1 - tmp5 * (1.0 + 2.0 * tmp33)) / tmp25),
         0.0,
         0.0,
-        tmp6
-            * (tmp47 / (tmp5 * tmp44)
-                - tmp6
+        tmp0
+            * (tmp47 / (tmp25 * tmp44)
+                - tmp0
                     * (1.0
                         - 6.0
                             * (r
                                 * (M
-                                    * (tmp1
-                                        * (tmp15 * ((1.0 - 1.3333333333333333 * tmp11) / tmp50)))))
-                        - tmp39 * (0.5 * (tmp41 - tmp51)))) + 0.5 * (tmp16 * tmp52),
-        tmp47 * (tmp48 - tmp51) + tmp35 * tmp52
-            - tmp6
-                * (tmp2 * (tmp39 * (1.0 + 0.5 * tmp33))
-                    + 2.0 * (tmp6 * (M * (tmp1 * tmp42)))),
-        tmp6
-            * (tmp6
-                * (tmp21 - 2.0 * (r * (M * (tmp1 * (tmp49 / tmp4))))
-                    - 0.5 * (r * tmp39 / tmp9))
-                - tmp2 * (tmp1 * tmp47 / tmp4 + 8.0 * tmp46))
-            + tmp35 * (tmp15 * (4.0 * (tmp26 * tmp47 - tmp21 * tmp35) / tmp25))
-            - (tmp3 * tmp21 - tmp47 * ((tmp24 * tmp47 + 4.0 * (tmp27 * tmp35)) / tmp25)),
+                                    * (tmp3
+                                        * (tmp1 * ((1.0 - tmp7 * 1.3333333333333333) / tmp50)))))
+                        - tmp39 * (0.5 * (tmp41 + tmp51)))) + 0.5 * (tmp9 * tmp52),
+        tmp47 * (tmp48 + tmp51) + tmp35 * tmp52
+            - tmp0
+                * (tmp4 * (tmp39 * (1.0 + 0.5 * tmp33))
+                    + 2.0 * (tmp0 * (M * (tmp3 * tmp42)))),
+        tmp0
+            * (tmp0
+                * (tmp14 - 0.5 * (r * tmp39 / tmp28)
+                    - 2.0 * (r * (M * (tmp3 * (tmp49 / tmp6)))))
+                - tmp4 * (tmp3 * tmp47 / tmp6 + 8.0 * tmp46))
+            + tmp35 * (tmp1 * (4.0 * (tmp20 * tmp47 - tmp14 * tmp35) / tmp18))
+            - (tmp5 * tmp14 - tmp47 * ((tmp17 * tmp47 + 4.0 * (tmp21 * tmp35)) / tmp18)),
     ]
 }
 /// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 509 operations (plus 0 in the prelude).
@@ -515,8 +517,8 @@ pub fn geodesic_deviation(
     let tmp29 = tmp6 / tmp24;
     let tmp30 = (r - (r - M) * tmp29) / tmp24;
     let tmp31 = tmp30 / tmp29;
-    let tmp32 = tmp20 * (tmp28 + 2.0 * tmp31)
-        + tmp0
+    let tmp32 = tmp20 * (tmp31 + tmp28 * 0.5)
+        - tmp0
             * (tmp0 * (r * (a * (M * ((tmp16 - 0.75) / tmp15))) * 16.0 - tmp18 * tmp21)
                 - 4.0 * (tmp23 / tmp26)) * 0.5;
     let tmp33 = j1 * tmp32;
@@ -546,16 +548,17 @@ pub fn geodesic_deviation(
     let tmp50 = r / tmp6;
     let tmp51 = tmp45 + tmp23 * (tmp28 + 2.0 * tmp50) - tmp20 * tmp49 - 2.0 * tmp35;
     let tmp52 = tmp42 + tmp51;
-    let tmp53 = k2 * tmp52 - tmp48;
+    let tmp53 = tmp48 + k2 * tmp52;
     let tmp54 = tmp2 * tmp39;
     let tmp55 = tmp17 * tmp24;
-    let tmp56 = ((tmp30 * tmp55
-        + r
-            * (M
-                * ((1.0
-                    - (tmp3 - tmp54 * tmp54 / tmp24 * 0.25) / tmp6 * 1.3333333333333333)
-                    / tmp6)) * 6.0) / tmp6 + tmp20 * tmp21 + 0.5 * (tmp17 * tmp28))
-        * (k1 * j0 - j1 * k0);
+    let tmp56 = (tmp20 * tmp21
+        + (tmp30 * tmp55
+            + r
+                * (M
+                    * ((1.0
+                        - (tmp3 - tmp54 * tmp54 / tmp24 * 0.25) / tmp6
+                            * 1.3333333333333333) / tmp6)) * 6.0) / tmp6
+        + 0.5 * (tmp17 * tmp28)) * (k1 * j0 - j1 * k0);
     let tmp57 = 0.5
         * (tmp0
             * (tmp2
@@ -588,7 +591,7 @@ pub fn geodesic_deviation(
         - tmp0 * (2.0 * (tmp38 * tmp55) + 8.0 * (tmp44 * (tmp36 * (tmp4 * tmp10)))))
         / tmp6 * (k3 * j0 - j3 * k0);
     let tmp70 = k1
-        * (k3 * (j2 * tmp47 - tmp33) + tmp56
+        * (k3 * (tmp33 + j2 * tmp47) + tmp56
             - (j3 * tmp53 + tmp57 * (tmp58 - 2.0 * tmp59)))
         - k2 * (j1 * (tmp60 - k3 * tmp61) + j2 * (tmp64 + tmp67) - tmp68)
         + 0.25 * (k3 * tmp69);
@@ -603,41 +606,42 @@ pub fn geodesic_deviation(
                             * (r
                                 * (tmp2
                                     * (M * ((1.0 - tmp16 * 1.3333333333333333) / tmp15)))))
-                    - tmp18 * (0.5 * (tmp31 - tmp71)))) + 0.5 * (tmp20 * tmp72);
-    let tmp74 = tmp44 * (tmp50 - tmp71) + tmp23 * tmp72
+                    - tmp18 * (0.5 * (tmp31 + tmp71)))) + 0.5 * (tmp20 * tmp72);
+    let tmp74 = tmp44 * (tmp50 + tmp71) + tmp23 * tmp72
         - tmp0
             * (tmp4 * tmp18
-                + tmp0 * (2.0 * (tmp0 * (tmp2 * tmp34)) + 0.5 * (tmp18 * tmp49)));
+                + 0.5 * (tmp0 * (tmp18 * tmp49 + 4.0 * (tmp0 * (tmp2 * tmp34)))));
     let tmp75 = k3 * (j1 * tmp73 + j2 * tmp74);
     let tmp76 = k1 * tmp73;
     let tmp77 = k2 * tmp74;
     let tmp78 = tmp0
         * (tmp0
-            * (tmp9 - 2.0 * (r * (tmp2 * (M * (tmp65 / tmp6))))
-                - 0.5 * (r * tmp18 / tmp29)) - tmp4 * (tmp7 * tmp44 + tmp43 * 8.0))
+            * (tmp9 - 0.5 * (r * tmp18 / tmp29)
+                - 2.0 * (r * (tmp2 * (M * (tmp65 / tmp6)))))
+            - tmp4 * (tmp7 * tmp44 + tmp43 * 8.0))
         + tmp23 * (tmp1 * (4.0 * (tmp13 * tmp44 - tmp9 * tmp23) / tmp14))
         - (tmp5 * tmp9 - tmp44 * ((tmp11 * tmp44 + 4.0 * (tmp19 * tmp23)) / tmp14));
     let tmp79 = k3 * (j1 * tmp74 + j2 * tmp78) - k2 * (j0 * tmp66 + j3 * tmp78);
     let tmp80 = k2 * (k0 * (j1 * tmp47 - j2 * tmp66) - tmp79)
         - k1
             * (tmp53 * j0 + tmp75
-                - (k0 * (j2 * tmp61 - tmp33) + j3 * (tmp76 + 2.0 * tmp77)))
+                - (k0 * (tmp33 + j2 * tmp61) + j3 * (tmp76 + 2.0 * tmp77)))
         - 0.25 * (k0 * tmp69);
     let tmp81 = (tmp2 * ((tmp5 - tmp1 * (1.0 - 2.0 * tmp62)) / tmp24)
         + 0.5 * (r * (2.0 * (r + tmp24 * tmp30) / tmp6)) - 1.0) * (j1 * k2 - k1 * j2);
     [
         tmp1 * ((tmp9 * tmp70 + 2.0 * (tmp13 * tmp80)) / tmp14),
         (k0
-            * (tmp57 * (tmp59 - tmp58) + (tmp56 + k3 * (j2 * tmp52 - 2.0 * tmp33))
-                - j3 * (tmp47 * k2 - tmp48))
-            - (k3 * (tmp75 + j0 * (k2 * tmp61 - tmp48) - j3 * (tmp76 + tmp77))
+            * (k3 * (j2 * tmp52 + 2.0 * tmp33) + (tmp56 + tmp57 * (tmp59 - tmp58))
+                - j3 * (tmp48 + tmp47 * k2))
+            - (k3 * (tmp75 + j0 * (tmp48 + k2 * tmp61) - j3 * (tmp76 + tmp77))
                 + k2 * tmp81)) / tmp29,
         (k1 * tmp81
             + (k0
                 * (tmp68 + k1 * (j0 * tmp57 - j3 * tmp61)
                     - (j1 * (tmp60 - k3 * tmp52) + j2 * (tmp64 + 2.0 * tmp67)))
                 + k3 * (k1 * (j3 * tmp74 - tmp47 * j0) - tmp79))) / tmp6,
-        (tmp11 * tmp80 - 2.0 * (tmp19 * tmp70)) / tmp14,
+        (2.0 * (tmp19 * tmp70) - tmp11 * tmp80) / tmp14,
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 5 operations (plus 0 in the prelude).

@@ -113,46 +113,46 @@ pub fn metric_derivatives(
     let tmp22 = x * tmp21;
     let tmp23 = tmp20 * tmp22;
     let tmp24 = (tmp18 + tmp19 * (tmp15 - tmp23)) / tmp16;
-    let tmp25 = 0.5 * (tmp8 * (x * y) / tmp11);
-    let tmp26 = tmp25 - a;
-    let tmp27 = y * tmp7 - x * a;
-    let tmp28 = tmp20 * (tmp27 / tmp11);
-    let tmp29 = x * tmp28;
-    let tmp30 = tmp17 * (tmp29 - tmp26);
-    let tmp31 = tmp15 * tmp27;
-    let tmp32 = (tmp31 - tmp30) / tmp16;
+    let tmp25 = y * tmp7 - x * a;
+    let tmp26 = tmp15 * tmp25;
+    let tmp27 = 0.5 * (tmp8 * (x * y) / tmp11);
+    let tmp28 = tmp27 - a;
+    let tmp29 = tmp20 * (tmp25 / tmp11);
+    let tmp30 = x * tmp29;
+    let tmp31 = tmp17 * (tmp30 - tmp28);
+    let tmp32 = (tmp26 - tmp31) / tmp16;
     let tmp33 = tmp15 / tmp7;
     let tmp34 = z * (tmp33 - 0.5 * tmp22);
     let tmp35 = tmp16 * tmp16;
-    let tmp36 = (tmp18 * tmp27 + tmp19 * (tmp31 - tmp17 * (2.0 * tmp29 - tmp26)))
+    let tmp36 = (tmp18 * tmp25 + tmp19 * (tmp26 - tmp17 * (2.0 * tmp30 - tmp28)))
         / tmp35;
     let tmp37 = (1.0 + 2.0 * (tmp8 / tmp16)) / tmp11;
     let tmp38 = tmp17 * tmp37;
     let tmp39 = z * ((tmp18 / tmp7 + tmp19 * (tmp33 - 0.5 * (x * tmp38))) / tmp16);
-    let tmp40 = tmp27 * tmp37;
-    let tmp41 = tmp7 / tmp27;
+    let tmp40 = tmp25 * tmp37;
+    let tmp41 = tmp7 / tmp25;
     let tmp42 = 2.0
         * (z
-            * (0.5 * (tmp17 * (tmp26 / tmp7 - 0.5 * (x * tmp40)) + tmp15 / tmp41)
+            * (0.5 * (tmp17 * (tmp28 / tmp7 - 0.5 * (x * tmp40)) + tmp15 / tmp41)
                 / tmp16));
     let tmp43 = y * tmp14;
-    let tmp44 = tmp17 * (a + tmp25);
+    let tmp44 = tmp17 * (a + tmp27);
     let tmp45 = y * tmp21;
     let tmp46 = tmp20 * tmp45;
     let tmp47 = (tmp44 + tmp19 * (tmp43 - tmp46)) / tmp16;
-    let tmp48 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp7 / tmp11));
-    let tmp49 = y * tmp28;
-    let tmp50 = tmp17 * (tmp49 - tmp48);
-    let tmp51 = tmp27 * tmp43;
-    let tmp52 = (tmp51 - tmp50) / tmp16;
+    let tmp48 = tmp25 * tmp43;
+    let tmp49 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp7 / tmp11));
+    let tmp50 = y * tmp29;
+    let tmp51 = tmp17 * (tmp50 - tmp49);
+    let tmp52 = (tmp48 - tmp51) / tmp16;
     let tmp53 = tmp43 / tmp7;
     let tmp54 = z * (tmp53 - 0.5 * tmp45);
-    let tmp55 = (tmp27 * tmp44 + tmp19 * (tmp51 - tmp17 * (2.0 * tmp49 - tmp48)))
+    let tmp55 = (tmp25 * tmp44 + tmp19 * (tmp48 - tmp17 * (2.0 * tmp50 - tmp49)))
         / tmp35;
     let tmp56 = z * ((tmp44 / tmp7 + tmp19 * (tmp53 - 0.5 * (y * tmp38))) / tmp16);
     let tmp57 = 2.0
         * (z
-            * (0.5 * (tmp17 * (tmp48 / tmp7 - 0.5 * (y * tmp40)) + tmp43 / tmp41)
+            * (0.5 * (tmp17 * (tmp49 / tmp7 - 0.5 * (y * tmp40)) + tmp43 / tmp41)
                 / tmp16));
     let tmp58 = z * tmp16;
     let tmp59 = tmp7
@@ -160,19 +160,19 @@ pub fn metric_derivatives(
             * (tmp13 * (z * tmp3 + tmp9 * tmp58 / tmp11) - 0.5 * (M * tmp58 / tmp11))
             - 0.5 * (tmp12 * tmp58 / tmp11)) / tmp10);
     let tmp60 = 2.0 * tmp59;
-    let tmp61 = tmp7 / tmp16;
-    let tmp62 = tmp21 * tmp58;
-    let tmp63 = tmp61 * tmp62;
-    let tmp64 = tmp22 * tmp58;
-    let tmp65 = 0.5 * tmp64;
-    let tmp66 = (tmp65 - tmp19 * (tmp60 + tmp63)) / tmp16;
-    let tmp67 = tmp27 * tmp59;
-    let tmp68 = tmp27 * tmp61;
+    let tmp61 = tmp22 * tmp58;
+    let tmp62 = tmp7 / tmp16;
+    let tmp63 = tmp21 * tmp58;
+    let tmp64 = tmp62 * tmp63;
+    let tmp65 = 0.5 * tmp61;
+    let tmp66 = (tmp65 - tmp19 * (tmp60 + tmp64)) / tmp16;
+    let tmp67 = tmp25 * tmp59;
+    let tmp68 = tmp25 * tmp62;
     let tmp69 = tmp17 * (tmp58 * ((tmp68 - y * 0.5) / tmp11));
     let tmp70 = -((tmp69 + 2.0 * tmp67) / tmp16);
-    let tmp71 = 1.0 / (tmp7 / tmp62);
+    let tmp71 = 1.0 / (tmp7 / tmp63);
     let tmp72 = (tmp17 - 2.0 * (z * (tmp59 + 0.25 * tmp71))) / tmp7;
-    let tmp73 = (0.5 * (tmp27 * tmp64)
+    let tmp73 = (0.5 * (tmp25 * tmp61)
         - 2.0 * (tmp19 * (tmp67 + tmp17 * (tmp58 * ((tmp68 - y * 0.25) / tmp11)))))
         / tmp35;
     let tmp74 = 1.0 / tmp8 + 2.0 * (1.0 / tmp16);
@@ -180,11 +180,11 @@ pub fn metric_derivatives(
         - z
             * (2.0
                 * (tmp19 * (tmp59 / tmp7 + 0.25 * (tmp17 * (tmp58 * (tmp74 / tmp11)))))
-                - 0.5 * (tmp64 / tmp7))) / tmp16;
+                - 0.5 * (tmp61 / tmp7))) / tmp16;
     let tmp76 = (tmp17 / tmp41
         + 2.0
             * (z
-                * (0.25 * (tmp17 * (tmp58 * ((y / tmp7 - tmp27 * tmp74) / tmp11)))
+                * (0.25 * (tmp17 * (tmp58 * ((y / tmp7 - tmp25 * tmp74) / tmp11)))
                     - tmp59 / tmp41))) / tmp16;
     [
         [
@@ -201,7 +201,7 @@ pub fn metric_derivatives(
                 tmp36,
                 tmp39,
             ],
-            [tmp32, tmp36, 2.0 * (tmp27 * ((0.5 * tmp31 - tmp30) / tmp35)), tmp42],
+            [tmp32, tmp36, 2.0 * (tmp25 * ((0.5 * tmp26 - tmp31) / tmp35)), tmp42],
             [tmp34, tmp39, tmp42, 2.0 * (tmp2 * (0.5 * (tmp33 - tmp22) / tmp7))],
         ],
         [
@@ -212,18 +212,18 @@ pub fn metric_derivatives(
                 tmp55,
                 tmp56,
             ],
-            [tmp52, tmp55, 2.0 * (tmp27 * ((0.5 * tmp51 - tmp50) / tmp35)), tmp57],
+            [tmp52, tmp55, 2.0 * (tmp25 * ((0.5 * tmp48 - tmp51) / tmp35)), tmp57],
             [tmp54, tmp56, tmp57, 2.0 * (tmp2 * (0.5 * (tmp53 - tmp45) / tmp7))],
         ],
         [
             [-tmp60, tmp66, tmp70, tmp72],
             [
                 tmp66,
-                -(2.0 * (tmp19 * ((tmp19 * (tmp59 + tmp63) - tmp65) / tmp35))),
+                -(2.0 * (tmp19 * ((tmp19 * (tmp59 + tmp64) - tmp65) / tmp35))),
                 tmp73,
                 tmp75,
             ],
-            [tmp70, tmp73, -(2.0 * (tmp27 * ((tmp67 + tmp69) / tmp35))), tmp76],
+            [tmp70, tmp73, -(2.0 * (tmp25 * ((tmp67 + tmp69) / tmp35))), tmp76],
             [
                 tmp72,
                 tmp75,
@@ -336,30 +336,32 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp84 = tmp47 + tmp48;
     let tmp85 = 0.5 * (tmp12 * (tmp83 - tmp15 * (tmp82 / tmp16 / tmp13)) + tmp84)
         / tmp13;
-    let tmp86 = tmp20 * ((0.5 * tmp47 - tmp12 * (tmp77 - tmp44)) / tmp30);
+    let tmp86 = tmp14 * tmp55;
     let tmp87 = 2.0 * (1.0 / (tmp50 / tmp32));
     let tmp88 = 0.5 * (tmp23 * tmp82);
-    let tmp89 = tmp14 * tmp55;
-    let tmp90 = (tmp12
+    let tmp89 = (tmp12
         * (0.5
             * (((tmp7 * (z * (tmp7 * tmp82) - tmp87) + tmp88) / tmp13
                 + 0.5 * (z * tmp82)) / tmp16 - z * (tmp83 / tmp7)))
-        - (z * (0.5 * tmp84 / tmp7) + tmp89)) / tmp13;
-    let tmp91 = (tmp14 * tmp75 + tmp20 * tmp86) / tmp13 - (tmp85 + tmp26 * tmp90);
+        - (z * (0.5 * tmp84 / tmp7) + tmp86)) / tmp13;
+    let tmp90 = tmp20 * ((0.5 * tmp47 - tmp12 * (tmp77 - tmp44)) / tmp30);
+    let tmp91 = (tmp14 * tmp75 + tmp20 * tmp90) / tmp13 - (tmp85 + tmp26 * tmp89);
     let tmp92 = tmp12 * tmp91 - tmp85;
     let tmp93 = z - tmp28;
-    let tmp94 = z * (tmp46 / tmp7);
-    let tmp95 = z * (tmp7 * tmp42);
-    let tmp96 = 0.5 * (z * tmp42);
-    let tmp97 = z * (0.5 * (tmp47 - tmp48) / tmp7);
-    let tmp98 = (tmp12
-        * (0.5 * (tmp94 + ((tmp88 - tmp7 * (tmp87 + tmp95)) / tmp13 - tmp96) / tmp16))
-        + tmp97 - tmp89) / tmp13;
-    let tmp99 = tmp12 / tmp16;
-    let tmp100 = tmp2 * (0.5 * (tmp18 / tmp7 - x * tmp99) / tmp7);
+    let tmp94 = tmp12 / tmp16;
+    let tmp95 = tmp2 * (0.5 * (tmp18 / tmp7 - x * tmp94) / tmp7);
+    let tmp96 = z * (0.5 * (tmp47 - tmp48) / tmp7);
+    let tmp97 = z * (tmp46 / tmp7);
+    let tmp98 = z * (tmp7 * tmp42);
+    let tmp99 = 0.5 * (z * tmp42);
+    let tmp100 = (tmp96
+        + tmp12
+            * (0.5
+                * (tmp97 + ((tmp88 - tmp7 * (tmp87 + tmp98)) / tmp13 - tmp99) / tmp16))
+        - tmp86) / tmp13;
     let tmp101 = 0.5
         * (tmp36 - 2.0 * tmp35 - 0.5 * (tmp12 * ((tmp33 + x * tmp93) / tmp16)));
-    let tmp102 = (tmp14 * tmp68 + tmp20 * tmp98) / tmp13 + tmp26 * tmp100 - tmp101;
+    let tmp102 = tmp26 * tmp95 + (tmp14 * tmp68 + tmp20 * tmp100) / tmp13 - tmp101;
     let tmp103 = tmp12 * tmp102 - tmp101;
     let tmp104 = tmp20
         * ((tmp20 * tmp25 + tmp12 * (tmp23 * ((tmp7 / tmp50 - y * 0.5) / tmp16)))
@@ -377,20 +379,20 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp110 = 0.5 * tmp22;
     let tmp111 = 2.0
         * (tmp12 * (tmp20 * tmp45 - tmp14 * (2.0 * tmp108 - tmp105))
-            + tmp21 * (tmp14 * tmp20)) / tmp30 - 2.0 * tmp86;
+            + tmp21 * (tmp14 * tmp20)) / tmp30 - 2.0 * tmp90;
     let tmp112 = tmp20 * ((tmp110 - tmp12 * tmp109) / tmp30);
     let tmp113 = 2.0 * ((tmp110 - tmp12 * (0.5 * tmp109)) / tmp13);
     let tmp114 = (tmp20 * tmp112 + 0.5 * (tmp14 * tmp111)) / tmp13
         + 0.5 * (tmp26 * tmp107) - tmp113;
-    let tmp115 = (tmp12
-        * (0.5 * ((tmp96 + (tmp88 + tmp7 * (tmp95 - tmp87)) / tmp13) / tmp16 - tmp94))
-        - (tmp89 + tmp97)) / tmp13;
-    let tmp116 = tmp2 * (0.5 * (tmp21 / tmp7 - y * tmp99) / tmp7);
+    let tmp115 = tmp2 * (0.5 * (tmp21 / tmp7 - y * tmp94) / tmp7);
+    let tmp116 = (tmp12
+        * (0.5 * ((tmp99 + (tmp88 + tmp7 * (tmp98 - tmp87)) / tmp13) / tmp16 - tmp97))
+        - (tmp86 + tmp96)) / tmp13;
     let tmp117 = 0.5
         * (tmp56 - 2.0 * tmp55 - 0.5 * (tmp12 * ((tmp54 + y * tmp93) / tmp16)));
-    let tmp118 = (tmp14 * tmp115 - tmp20 * tmp104) / tmp13 + tmp26 * tmp116 - tmp117;
+    let tmp118 = tmp26 * tmp115 + (tmp14 * tmp116 - tmp20 * tmp104) / tmp13 - tmp117;
     let tmp119 = tmp12 * tmp118 - tmp117;
-    let tmp120 = tmp99 / (tmp7 / tmp23);
+    let tmp120 = tmp94 / (tmp7 / tmp23);
     let tmp121 = (tmp12 - 2.0 * (z * (tmp25 + 0.25 * tmp120))) / tmp7;
     let tmp122 = tmp12 * tmp14;
     let tmp123 = 1.0 / tmp8 + 2.0 * (1.0 / tmp13);
@@ -399,13 +401,13 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
             + 2.0
                 * (z
                     * (0.25 * (tmp12 * (tmp23 * ((x / tmp7 - tmp14 * tmp123) / tmp16)))
-                        - tmp67 / tmp7))) / tmp13 - tmp100);
+                        - tmp67 / tmp7))) / tmp13 - tmp95);
     let tmp125 = 2.0
         * ((tmp12 / tmp106
             + 2.0
                 * (z
                     * (0.25 * (tmp12 * (tmp23 * ((y / tmp7 - tmp20 * tmp123) / tmp16)))
-                        - tmp25 / tmp106))) / tmp13 - tmp116);
+                        - tmp25 / tmp106))) / tmp13 - tmp115);
     let tmp126 = z * ((tmp12 - z * (tmp25 + 0.5 * tmp120)) / tmp8);
     let tmp127 = tmp26 * tmp126 - tmp121
         + 0.5 * ((tmp14 * tmp124 + tmp20 * tmp125) / tmp13);
@@ -415,21 +417,21 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp131 = 0.5 * tmp63 - tmp65 / tmp128;
     let tmp132 = tmp75 - tmp91 / tmp128;
     let tmp133 = tmp68 - tmp102 / tmp128;
-    let tmp134 = tmp115 - tmp118 / tmp128;
+    let tmp134 = tmp116 - tmp118 / tmp128;
     let tmp135 = tmp12 / tmp50;
     let tmp136 = tmp49 - tmp51 * tmp135;
     let tmp137 = -(tmp60 * tmp135);
     let tmp138 = 0.5 * tmp64 - tmp65 * tmp135;
-    let tmp139 = tmp86 - tmp91 * tmp135;
-    let tmp140 = tmp98 - tmp102 * tmp135;
+    let tmp139 = tmp90 - tmp91 * tmp135;
+    let tmp140 = tmp100 - tmp102 * tmp135;
     let tmp141 = -(tmp104 + tmp118 * tmp135);
     let tmp142 = tmp12 * tmp26;
     let tmp143 = 0.5 * tmp39 - tmp51 * tmp142;
     let tmp144 = 0.5 * tmp59 - tmp60 * tmp142;
     let tmp145 = -(tmp65 * tmp142);
-    let tmp146 = -(tmp90 + tmp91 * tmp142);
-    let tmp147 = tmp100 - tmp102 * tmp142;
-    let tmp148 = tmp116 - tmp118 * tmp142;
+    let tmp146 = -(tmp89 + tmp91 * tmp142);
+    let tmp147 = tmp95 - tmp102 * tmp142;
+    let tmp148 = tmp115 - tmp118 * tmp142;
     [
         [
             [tmp12 * tmp27, tmp53, tmp62, tmp66],
@@ -508,21 +510,21 @@ pub fn geodesic_acceleration(
     let tmp37 = 2.0 * ((tmp36 - tmp13 * (0.5 * tmp34)) / tmp9);
     let tmp38 = tmp19 / tmp7;
     let tmp39 = z * tmp9;
-    let tmp40 = tmp7
+    let tmp40 = tmp22 * tmp39;
+    let tmp41 = tmp7
         * ((tmp7
             * (tmp12 * (tmp0 * z + tmp17 * tmp39 / tmp14) - 0.5 * (M * tmp39 / tmp14))
             - 0.5 * (tmp10 * tmp39 / tmp14)) / tmp11);
-    let tmp41 = tmp7 / tmp9;
-    let tmp42 = tmp21 * tmp39;
-    let tmp43 = tmp41 * tmp42;
-    let tmp44 = tmp22 * tmp39;
-    let tmp45 = 0.5 * tmp44;
-    let tmp46 = (tmp16 * (tmp43 + 2.0 * tmp40) - tmp45) / tmp9;
+    let tmp42 = tmp7 / tmp9;
+    let tmp43 = tmp21 * tmp39;
+    let tmp44 = tmp42 * tmp43;
+    let tmp45 = 0.5 * tmp40;
+    let tmp46 = (tmp16 * (tmp44 + 2.0 * tmp41) - tmp45) / tmp9;
     let tmp47 = 2.0 * (z * (0.5 * tmp38 - 0.25 * tmp22));
     let tmp48 = tmp26 / tmp7;
     let tmp49 = z * (0.5 * tmp48 - 0.25 * tmp27);
-    let tmp50 = tmp31 * tmp40;
-    let tmp51 = tmp31 * tmp41;
+    let tmp50 = tmp31 * tmp41;
+    let tmp51 = tmp31 * tmp42;
     let tmp52 = tmp13 * (tmp39 * ((tmp51 - y * 0.5) / tmp14));
     let tmp53 = (tmp50 + 0.5 * tmp52) / tmp9;
     let tmp54 = tmp7 * (1.0 + 0.5 * (tmp2 * tmp7 / tmp14));
@@ -530,10 +532,10 @@ pub fn geodesic_acceleration(
     let tmp56 = tmp55 - tmp54;
     let tmp57 = tmp26 * tmp31;
     let tmp58 = 0.5 * tmp57;
-    let tmp59 = 1.0 / (tmp7 / tmp42);
+    let tmp59 = 1.0 / (tmp7 / tmp43);
     let tmp60 = k3
-        * (k3 * ((tmp13 - 2.0 * (z * (tmp40 + 0.25 * tmp59))) / tmp7)
-            - 2.0 * (tmp40 * k0))
+        * (k3 * ((tmp13 - 2.0 * (z * (tmp41 + 0.25 * tmp59))) / tmp7)
+            - 2.0 * (tmp41 * k0))
         + (k1
             * (tmp19 * k0
                 + (k3 * (tmp47 - tmp46)
@@ -551,17 +553,17 @@ pub fn geodesic_acceleration(
     let tmp66 = z * ((tmp25 / tmp7 + tmp16 * (tmp48 - 0.5 * (y * tmp65))) / tmp9);
     let tmp67 = tmp9 * tmp9;
     let tmp68 = (2.0 * (tmp16 * (tmp50 + tmp13 * (tmp39 * ((tmp51 - y * 0.25) / tmp14))))
-        - 0.5 * (tmp31 * tmp44)) / tmp67;
+        - 0.5 * (tmp31 * tmp40)) / tmp67;
     let tmp69 = 0.5 * (tmp66 + tmp68);
     let tmp70 = k0 * (tmp46 + tmp47);
-    let tmp71 = tmp16 * ((tmp16 * (tmp40 + tmp43) - tmp45) / tmp67);
+    let tmp71 = tmp16 * ((tmp16 * (tmp41 + tmp44) - tmp45) / tmp67);
     let tmp72 = tmp3 * (0.5 * (tmp38 - tmp22) / tmp7);
     let tmp73 = k0 * (2.0 * (tmp49 + tmp53));
     let tmp74 = tmp31 * ((tmp50 + tmp52) / tmp67);
     let tmp75 = tmp3 * (0.5 * (tmp48 - tmp27) / tmp7);
     let tmp76 = k0 * k0;
-    let tmp77 = tmp40 * tmp76
-        + k3 * k3 * (z * ((tmp13 - z * (tmp40 + 0.5 * tmp59)) / tmp8))
+    let tmp77 = tmp41 * tmp76
+        + k3 * k3 * (z * ((tmp13 - z * (tmp41 + 0.5 * tmp59)) / tmp8))
         + (k1
             * (k1
                 * (z * ((tmp15 / tmp7 + tmp16 * (tmp38 - 0.5 * (x * tmp65))) / tmp9)
@@ -594,9 +596,9 @@ pub fn geodesic_acceleration(
                         - z
                             * (2.0
                                 * (tmp16
-                                    * (tmp40 / tmp7
+                                    * (tmp41 / tmp7
                                         + 0.25 * (tmp13 * (tmp39 * (tmp81 / tmp14)))))
-                                - 0.5 * (tmp44 / tmp7))) / tmp9 - tmp72) - tmp70
+                                - 0.5 * (tmp40 / tmp7))) / tmp9 - tmp72) - tmp70
                     - 2.0 * (k1 * tmp71)));
     let tmp83 = k2 * k2 * (tmp31 * ((tmp58 - tmp13 * tmp56) / tmp67))
         - 0.5 * (tmp26 * tmp76)
@@ -613,7 +615,7 @@ pub fn geodesic_acceleration(
                             * (z
                                 * (0.25
                                     * (tmp13 * (tmp39 * ((y / tmp7 - tmp31 * tmp81) / tmp14)))
-                                    - tmp40 / tmp63))) / tmp9 - tmp75) - tmp73
+                                    - tmp41 / tmp63))) / tmp9 - tmp75) - tmp73
                     - 2.0 * (k2 * tmp74)));
     let tmp84 = tmp13 * (tmp77 * tmp78 + (tmp16 * tmp82 + tmp31 * tmp83) / tmp9 - tmp60);
     let tmp85 = tmp9 / tmp84;
@@ -828,50 +830,51 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp114 = tmp56 * tmp113;
     let tmp115 = 0.5 * (tmp114 - tmp33) - tmp78 / tmp24;
     let tmp116 = 0.5 * tmp113 - tmp81 * tmp115;
-    let tmp117 = tmp73 + tmp74;
-    let tmp118 = tmp23 + tmp37;
+    let tmp117 = 0.5 * tmp77;
+    let tmp118 = tmp39 * ((tmp117 - tmp17 * (tmp42 / tmp58 - tmp37)) / tmp12);
     let tmp119 = tmp34 + tmp77;
-    let tmp120 = 0.5 * (tmp17 * (tmp118 - tmp25 * (tmp117 / tmp11 / tmp18)) + tmp119)
-        / tmp11;
-    let tmp121 = 0.5 * tmp77;
-    let tmp122 = tmp39 * ((tmp121 - tmp17 * (tmp42 / tmp58 - tmp37)) / tmp12);
-    let tmp123 = tmp7 * tmp117;
-    let tmp124 = tmp39 / tmp24;
-    let tmp125 = 2.0 * (tmp48 * tmp124);
-    let tmp126 = 0.5 * (tmp48 * tmp117);
-    let tmp127 = tmp55 * tmp124;
-    let tmp128 = (tmp17
+    let tmp120 = tmp39 / tmp24;
+    let tmp121 = tmp55 * tmp120;
+    let tmp122 = tmp23 + tmp37;
+    let tmp123 = tmp73 + tmp74;
+    let tmp124 = tmp7 * tmp123;
+    let tmp125 = 2.0 * (tmp48 * tmp120);
+    let tmp126 = 0.5 * (tmp48 * tmp123);
+    let tmp127 = (tmp17
         * (0.5
-            * (((tmp7 * (z * tmp123 - tmp125) + tmp126) / tmp11 + 0.5 * (z * tmp117))
-                / tmp18 - z * (tmp118 / tmp7))) - (z * (0.5 * tmp119 / tmp7) + tmp127))
+            * (((tmp7 * (z * tmp124 - tmp125) + tmp126) / tmp11 + 0.5 * (z * tmp123))
+                / tmp18 - z * (tmp122 / tmp7))) - (z * (0.5 * tmp119 / tmp7) + tmp121))
         / tmp11;
-    let tmp129 = tmp18 * tmp18;
-    let tmp130 = y
-        * (tmp25 * ((tmp7 * tmp104 * 6.0 + 4.0 * (tmp14 * tmp103)) / tmp129 / tmp15));
+    let tmp128 = tmp18 * tmp18;
+    let tmp129 = y
+        * (tmp25 * ((tmp7 * tmp104 * 6.0 + 4.0 * (tmp14 * tmp103)) / tmp128 / tmp15));
+    let tmp130 = 0.5 * (tmp119 + tmp17 * (tmp122 - tmp25 * (tmp123 / tmp11 / tmp18)))
+        / tmp11;
     let tmp131 = tmp17 * tmp115;
     let tmp132 = tmp131 - tmp60;
-    let tmp133 = tmp130 * 0.125;
+    let tmp133 = tmp129 * 0.125;
     let tmp134 = 0.5 * tmp52;
     let tmp135 = 2.0
         * (tmp7
             * (tmp51
                 - tmp7
-                    * (tmp7
-                        * (1.0 / (tmp18 / (z * M))
-                            + 4.0 * (tmp7 * ((tmp7 * (tmp51 - tmp134) - tmp54) / tmp15)))
-                        + 1.0 / (tmp18 / (z * tmp14)) - tmp50 * (M / tmp15))
-                - 2.0 * tmp52)) - tmp53;
+                    * (1.0 / (tmp18 / (z * tmp14))
+                        + tmp7
+                            * (1.0 / (tmp18 / (z * M))
+                                + 4.0
+                                    * (tmp7 * ((tmp7 * (tmp51 - tmp134) - tmp54) / tmp15)))
+                        - tmp50 * (M / tmp15)) - 2.0 * tmp52)) - tmp53;
     let tmp136 = z * tmp10;
     let tmp137 = 2.0 * tmp48;
     let tmp138 = tmp7 * (tmp137 + tmp136 * 1.3333333333333333);
-    let tmp139 = tmp14 / (tmp129 / tmp48);
+    let tmp139 = tmp14 / (tmp128 / tmp48);
     let tmp140 = tmp7
         * ((0.5 * (tmp103 * tmp139)
             - tmp7
                 * (0.125
                     * (tmp16
                         * (tmp25
-                            * ((6.0 * (x * tmp138) + tmp48 * tmp103 * 8.0) / tmp129)))
+                            * ((6.0 * (x * tmp138) + tmp48 * tmp103 * 8.0) / tmp128)))
                     - 0.25 * ((2.0 * (tmp52 * tmp103) - x * tmp135) / tmp18))) / tmp15);
     let tmp141 = z - tmp62;
     let tmp142 = tmp68 - 2.0 * tmp67 - 0.5 * (tmp17 * ((tmp66 + x * tmp141) / tmp18));
@@ -880,58 +883,60 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp145 = tmp55 + 0.5 * ((tmp9 * tmp143 + tmp39 * tmp144) / tmp11);
     let tmp146 = tmp17 * tmp145;
     let tmp147 = 0.5 * tmp144 - tmp146 / tmp58;
-    let tmp148 = z * (tmp76 / tmp7);
-    let tmp149 = z * (tmp7 * tmp75);
-    let tmp150 = 0.5 * (z * tmp75);
-    let tmp151 = z * (0.5 * (tmp77 - tmp34) / tmp7);
-    let tmp152 = (tmp17
-        * (0.5
-            * (tmp148 + ((tmp126 - tmp7 * (tmp125 + tmp149)) / tmp11 - tmp150) / tmp18))
-        + tmp151 - tmp127) / tmp11;
+    let tmp148 = z * (0.5 * (tmp77 - tmp34) / tmp7);
+    let tmp149 = z * (tmp76 / tmp7);
+    let tmp150 = z * (tmp7 * tmp75);
+    let tmp151 = 0.5 * (z * tmp75);
+    let tmp152 = (tmp148
+        + tmp17
+            * (0.5
+                * (tmp149
+                    + ((tmp126 - tmp7 * (tmp125 + tmp150)) / tmp11 - tmp151) / tmp18))
+        - tmp121) / tmp11;
     let tmp153 = tmp2 * (0.5 * (tmp44 / tmp7 - tmp17 * tmp19) / tmp7);
     let tmp154 = tmp55 + tmp146;
-    let tmp155 = tmp39 * tmp46;
-    let tmp156 = tmp9 * tmp80;
-    let tmp157 = 1.0 - tmp87 * 1.3333333333333333;
-    let tmp158 = tmp39 * tmp103;
-    let tmp159 = 1.5 * (tmp7 * (x * (tmp39 * tmp157) - y * (tmp9 * tmp157)));
-    let tmp160 = 0.5 * tmp23;
-    let tmp161 = tmp37 - tmp160;
-    let tmp162 = 2.0 * tmp161;
-    let tmp163 = tmp9 * tmp103;
-    let tmp164 = 1.0 / (tmp18 / tmp163);
-    let tmp165 = y * (tmp41 + tmp164);
-    let tmp166 = y * tmp45;
+    let tmp155 = tmp9 * tmp103;
+    let tmp156 = 1.0 / (tmp18 / tmp155);
+    let tmp157 = y * (tmp41 + tmp156);
+    let tmp158 = 1.0 - tmp87 * 1.3333333333333333;
+    let tmp159 = tmp39 * tmp103;
+    let tmp160 = 1.5 * (tmp7 * (x * (tmp39 * tmp158) - y * (tmp9 * tmp158)));
+    let tmp161 = 0.5 * tmp23;
+    let tmp162 = tmp37 - tmp161;
+    let tmp163 = 2.0 * tmp162;
+    let tmp164 = y * tmp45;
+    let tmp165 = tmp39 * tmp46;
+    let tmp166 = tmp9 * tmp80;
     let tmp167 = tmp39 * tmp105;
     let tmp168 = tmp33 * tmp41;
     let tmp169 = tmp78 + tmp93 * tmp115;
     let tmp170 = tmp41 * tmp55;
     let tmp171 = 0.5 * tmp143 - tmp146 / tmp24;
-    let tmp172 = z * tmp9;
-    let tmp173 = x - tmp84 * 4.0;
-    let tmp174 = tmp7 * (tmp9 + tmp7 * tmp173);
-    let tmp175 = x * tmp55;
-    let tmp176 = 0.25 * (tmp44 * tmp48) - 0.5 * (tmp10 * tmp175);
-    let tmp177 = z * tmp17;
-    let tmp178 = tmp10 * tmp177;
-    let tmp179 = 1.0 / (tmp18 / (tmp17 * tmp103));
-    let tmp180 = tmp44 + tmp179;
-    let tmp181 = tmp17 + x * (tmp179 + 2.0 * tmp44);
-    let tmp182 = tmp128 * tmp146;
+    let tmp172 = 1.0 / (tmp18 / (tmp17 * tmp103));
+    let tmp173 = tmp17 + x * (tmp172 + 2.0 * tmp44);
+    let tmp174 = tmp44 + tmp172;
+    let tmp175 = z * tmp9;
+    let tmp176 = x - tmp84 * 4.0;
+    let tmp177 = tmp7 * (tmp9 + tmp7 * tmp176);
+    let tmp178 = x * tmp55;
+    let tmp179 = 0.25 * (tmp44 * tmp48) - 0.5 * (tmp10 * tmp178);
+    let tmp180 = z * tmp17;
+    let tmp181 = tmp10 * tmp180;
+    let tmp182 = tmp127 * tmp146;
     let tmp183 = z * tmp39;
     let tmp184 = tmp7 / tmp58;
     let tmp185 = tmp7 * (tmp39 - tmp7 * (4.0 * tmp184 - y));
-    let tmp186 = 0.25 * (tmp21 * tmp177);
-    let tmp187 = 0.5 * tmp180;
+    let tmp186 = 0.25 * (tmp21 * tmp180);
+    let tmp187 = 0.5 * tmp174;
     let tmp188 = x * tmp33;
-    let tmp189 = tmp122 * tmp147 + (tmp120 * tmp154 + tmp36 * tmp171);
+    let tmp189 = tmp118 * tmp147 + (tmp130 * tmp154 + tmp36 * tmp171);
     let tmp190 = tmp1 / tmp18;
     let tmp191 = tmp7 * tmp190;
     let tmp192 = tmp7 * (1.0 + 0.5 * tmp191);
     let tmp193 = tmp9 * tmp192;
     let tmp194 = 2.0 * tmp28;
     let tmp195 = 2.0 * (tmp17 * (tmp193 + tmp39 * (tmp23 - tmp194)) + tmp9 * tmp47)
-        / tmp12 - 2.0 * tmp122;
+        / tmp12 - 2.0 * tmp118;
     let tmp196 = tmp39 * tmp55;
     let tmp197 = tmp184 - y * 0.5;
     let tmp198 = tmp39 * ((tmp196 + tmp17 * (tmp48 * (tmp197 / tmp18))) / tmp12);
@@ -956,24 +961,24 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                 * (0.125
                     * (tmp16
                         * (tmp25
-                            * ((6.0 * (y * tmp138) + 8.0 * (tmp48 * tmp204)) / tmp129)))
+                            * ((6.0 * (y * tmp138) + 8.0 * (tmp48 * tmp204)) / tmp128)))
                     - 0.25 * ((2.0 * (tmp52 * tmp204) - y * tmp135) / tmp18))) / tmp15);
     let tmp208 = tmp110 - 2.0 * tmp109 - 0.5 * (tmp17 * ((tmp108 + y * tmp141) / tmp18));
     let tmp209 = (tmp17
         * (0.5
-            * ((tmp150 + (tmp126 + tmp7 * (tmp149 - tmp125)) / tmp11) / tmp18 - tmp148))
-        - (tmp127 + tmp151)) / tmp11;
+            * ((tmp151 + (tmp126 + tmp7 * (tmp150 - tmp125)) / tmp11) / tmp18 - tmp149))
+        - (tmp121 + tmp148)) / tmp11;
     let tmp210 = tmp2 * (0.5 * (tmp33 / tmp7 - tmp17 * tmp26) / tmp7);
     let tmp211 = tmp9 * tmp204;
     let tmp212 = 2.0 * tmp23;
     let tmp213 = tmp37 - tmp212;
     let tmp214 = tmp39 * tmp204;
     let tmp215 = x * (tmp192 + 1.0 / (tmp18 / tmp214));
-    let tmp216 = tmp121 - tmp34;
+    let tmp216 = tmp117 - tmp34;
     let tmp217 = x * tmp47;
     let tmp218 = tmp44 * tmp192;
     let tmp219 = x
-        * (tmp25 * ((6.0 * (tmp7 * tmp205) + 4.0 * (tmp14 * tmp204)) / tmp129 / tmp15));
+        * (tmp25 * ((6.0 * (tmp7 * tmp205) + 4.0 * (tmp14 * tmp204)) / tmp128 / tmp15));
     let tmp220 = tmp9 * tmp206;
     let tmp221 = 0.5 * tmp37;
     let tmp222 = 0.25 * (tmp33 * tmp48) - 0.5 * (tmp20 * tmp55);
@@ -983,7 +988,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp226 = tmp17 + y * (tmp223 + 2.0 * tmp33);
     let tmp227 = 2.0 * (tmp3 + tmp7 * (tmp7 + z / tmp49));
     let tmp228 = z * 4.0;
-    let tmp229 = tmp7 * (tmp228 - 6.0 * (tmp7 / tmp49)) + tmp4 / tmp49;
+    let tmp229 = tmp4 / tmp49 + tmp7 * (tmp228 - 6.0 * (tmp7 / tmp49));
     let tmp230 = tmp50 / tmp15;
     let tmp231 = tmp229 / tmp18;
     let tmp232 = 0.5 * tmp230 - tmp231 * 0.0625;
@@ -1034,88 +1039,88 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
             / tmp15);
     let tmp243 = 1.5 * (x * tmp242);
     let tmp244 = x * tmp229;
-    let tmp245 = tmp7 * tmp48 / tmp11;
-    let tmp246 = 0.5 * tmp229 - 4.0 * tmp245;
-    let tmp247 = x * tmp48;
-    let tmp248 = 2.0 * tmp247;
+    let tmp245 = x * tmp48;
+    let tmp246 = tmp7 * tmp48 / tmp11;
+    let tmp247 = 0.5 * tmp229 - 4.0 * tmp246;
+    let tmp248 = 2.0 * tmp245;
     let tmp249 = 2.0 + 0.5 * (1.0 / (tmp18 / (z * tmp229)));
     let tmp250 = tmp55 * (tmp85 / tmp11);
     let tmp251 = z / tmp10;
     let tmp252 = y * tmp242;
     let tmp253 = 1.5 * tmp252;
-    let tmp254 = 2.0 * tmp184 - y;
-    let tmp255 = y * tmp229;
-    let tmp256 = 2.0 * (y * tmp48);
-    let tmp257 = y * z;
-    let tmp258 = tmp55 * (tmp197 / tmp11);
+    let tmp254 = y * tmp229;
+    let tmp255 = 2.0 * (y * tmp48);
+    let tmp256 = 2.0 * tmp184 - y;
+    let tmp257 = tmp55 * (tmp197 / tmp11);
+    let tmp258 = y * z;
     let tmp259 = 2.0 * tmp99;
-    let tmp260 = (tmp9 * tmp97 + 0.5 * tmp155) / tmp11 + 0.5 * (tmp56 * tmp91) - tmp259;
+    let tmp260 = (tmp9 * tmp97 + 0.5 * tmp165) / tmp11 + 0.5 * (tmp56 * tmp91) - tmp259;
     let tmp261 = tmp97 - tmp93 * tmp260;
     let tmp262 = 0.5 * tmp91 - tmp81 * tmp260;
-    let tmp263 = (tmp38 + tmp204) / tmp18;
-    let tmp264 = 0.25
-        * (tmp10 * ((y + tmp0 * tmp263) / tmp18)
+    let tmp263 = 1.0 - tmp88;
+    let tmp264 = tmp159 - tmp211;
+    let tmp265 = x * tmp192;
+    let tmp266 = (tmp38 + tmp204) / tmp18;
+    let tmp267 = 0.25
+        * (tmp10 * ((y + tmp0 * tmp266) / tmp18)
             - y * (tmp10 * ((1.0 + x * ((tmp8 + tmp103) / tmp18)) / tmp18)));
-    let tmp265 = 0.25
-        * (x * (tmp10 * ((1.0 + y * tmp263) / tmp18))
+    let tmp268 = 0.25
+        * (x * (tmp10 * ((1.0 + y * tmp266) / tmp18))
             - tmp10 * ((x * (1.0 + tmp191) + tmp103 * tmp190) / tmp18));
-    let tmp266 = 1.0 - tmp88;
-    let tmp267 = tmp158 - tmp211;
-    let tmp268 = x * tmp192;
     let tmp269 = tmp74 - tmp73;
-    let tmp270 = (tmp9 * tmp36 + tmp39 * tmp122) / tmp11 - (tmp120 + tmp56 * tmp128);
-    let tmp271 = tmp17 * tmp270 - tmp120;
+    let tmp270 = (tmp9 * tmp36 + tmp39 * tmp118) / tmp11 - (tmp130 + tmp56 * tmp127);
+    let tmp271 = tmp17 * tmp270 - tmp130;
     let tmp272 = tmp17 * tmp260 - tmp259;
     let tmp273 = tmp36 - tmp93 * tmp270;
-    let tmp274 = tmp122 - tmp59 * tmp270;
+    let tmp274 = tmp118 - tmp59 * tmp270;
     let tmp275 = 0.5 * tmp46 - tmp59 * tmp260;
-    let tmp276 = tmp128 + tmp81 * tmp270;
-    let tmp277 = tmp39 * tmp140;
-    let tmp278 = tmp9 * tmp207;
-    let tmp279 = tmp39 * tmp41;
-    let tmp280 = 2.0 * tmp37;
-    let tmp281 = tmp9 * tmp39;
-    let tmp282 = tmp7 * tmp269;
-    let tmp283 = 0.3333333333333333 * (tmp48 * tmp75);
-    let tmp284 = 0.3333333333333333 * (z * tmp269);
-    let tmp285 = z * (2.0 * tmp267);
-    let tmp286 = tmp9 * tmp9;
-    let tmp287 = (tmp137 + tmp10 * (tmp228 - tmp62 * 12.0)) / tmp11;
-    let tmp288 = tmp55 * tmp184;
-    let tmp289 = z * tmp33;
-    let tmp290 = tmp55 * tmp84;
-    let tmp291 = z * tmp44;
-    let tmp292 = x * tmp44;
-    let tmp293 = (tmp211 - tmp158) / tmp18;
-    let tmp294 = tmp267 / tmp18;
-    let tmp295 = tmp45 + tmp17 * tmp41;
-    let tmp296 = 0.5 * tmp142;
-    let tmp297 = (tmp9 * tmp86 + tmp39 * tmp152) / tmp11 + tmp56 * tmp153 - tmp296;
-    let tmp298 = tmp17 * tmp297 - tmp296;
-    let tmp299 = tmp86 - tmp93 * tmp297;
-    let tmp300 = tmp152 - tmp59 * tmp297;
-    let tmp301 = tmp153 - tmp81 * tmp297;
+    let tmp276 = tmp127 + tmp81 * tmp270;
+    let tmp277 = 0.5 * tmp142;
+    let tmp278 = tmp56 * tmp153 + (tmp9 * tmp86 + tmp39 * tmp152) / tmp11 - tmp277;
+    let tmp279 = tmp17 * tmp278 - tmp277;
+    let tmp280 = tmp86 - tmp93 * tmp278;
+    let tmp281 = tmp152 - tmp59 * tmp278;
+    let tmp282 = tmp153 - tmp81 * tmp278;
+    let tmp283 = tmp39 * tmp140;
+    let tmp284 = tmp9 * tmp207;
+    let tmp285 = tmp39 * tmp41;
+    let tmp286 = tmp55 * tmp184;
+    let tmp287 = z * tmp33;
+    let tmp288 = tmp55 * tmp84;
+    let tmp289 = z * tmp44;
+    let tmp290 = 2.0 * tmp37;
+    let tmp291 = tmp9 * tmp39;
+    let tmp292 = tmp7 * tmp269;
+    let tmp293 = 0.3333333333333333 * (tmp48 * tmp75);
+    let tmp294 = 0.3333333333333333 * (z * tmp269);
+    let tmp295 = z * (2.0 * tmp264);
+    let tmp296 = tmp9 * tmp9;
+    let tmp297 = (tmp137 + tmp10 * (tmp228 - tmp62 * 12.0)) / tmp11;
+    let tmp298 = x * tmp44;
+    let tmp299 = (tmp211 - tmp159) / tmp18;
+    let tmp300 = tmp45 + tmp17 * tmp41;
+    let tmp301 = tmp264 / tmp18;
     let tmp302 = tmp39 * tmp39;
     let tmp303 = y * tmp33;
     let tmp304 = tmp47 + tmp17 * tmp192;
     let tmp305 = tmp137 + 0.5 * (tmp7 * tmp229);
     let tmp306 = tmp7 * (tmp305 / tmp18);
-    let tmp307 = tmp64 * tmp227;
-    let tmp308 = 1.0 + 0.5 * ((tmp227 + tmp10 * 4.0) / tmp11);
-    let tmp309 = tmp9 * tmp229;
-    let tmp310 = tmp229 + 4.0 * (tmp7 * (z - tmp62 * 4.0));
-    let tmp311 = tmp245 * 16.0 - tmp229;
-    let tmp312 = (tmp137 + tmp7 * (tmp229 - tmp245 * 12.0)) / tmp11;
-    let tmp313 = z * tmp103;
-    let tmp314 = 1.0 / tmp7;
-    let tmp315 = tmp55 * tmp89;
-    let tmp316 = tmp48 * tmp235;
+    let tmp307 = tmp55 * tmp89;
+    let tmp308 = tmp48 * tmp235;
+    let tmp309 = tmp64 * tmp227;
+    let tmp310 = 1.0 + 0.5 * ((tmp227 + tmp10 * 4.0) / tmp11);
+    let tmp311 = tmp9 * tmp229;
+    let tmp312 = tmp229 + 4.0 * (tmp7 * (z - tmp62 * 4.0));
+    let tmp313 = tmp246 * 16.0 - tmp229;
+    let tmp314 = (tmp137 + tmp7 * (tmp229 - tmp246 * 12.0)) / tmp11;
+    let tmp315 = z * tmp103;
+    let tmp316 = 1.0 / tmp7;
     let tmp317 = tmp48 * tmp56;
     let tmp318 = tmp48 + tmp136;
     let tmp319 = x * y;
     let tmp320 = tmp39 / tmp7 - y;
     let tmp321 = 0.5 * tmp208;
-    let tmp322 = (tmp9 * tmp209 - tmp39 * tmp198) / tmp11 + tmp56 * tmp210 - tmp321;
+    let tmp322 = tmp56 * tmp210 + (tmp9 * tmp209 - tmp39 * tmp198) / tmp11 - tmp321;
     let tmp323 = 2.0 * tmp203;
     let tmp324 = (tmp39 * tmp202 + 0.5 * (tmp9 * tmp195)) / tmp11
         + 0.5 * (tmp56 * tmp199) - tmp323;
@@ -1123,24 +1128,24 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
         0.5 * (tmp71 * tmp82 + tmp44 * tmp107 - (tmp91 * tmp92 + tmp105 - tmp46 * tmp61))
             + (tmp95 * tmp97 + tmp78 * tmp98) - 2.0 * (tmp99 * tmp100),
         0.5 * (tmp71 * tmp116 + tmp44 * tmp132)
-            + (tmp92 * tmp128
-                - (tmp17 * (tmp57 * tmp120 + tmp79 * tmp115) - tmp36 * tmp95
-                    - tmp61 * tmp122)) - tmp133,
+            + (tmp92 * tmp127
+                - (tmp17 * (tmp57 * tmp130 + tmp79 * tmp115) - tmp36 * tmp95
+                    - tmp61 * tmp118)) - tmp133,
         tmp78 * tmp147 - (tmp140 + tmp92 * tmp153 - tmp86 * tmp95 - tmp61 * tmp152)
             + 0.5 * (tmp44 * tmp154 - tmp17 * (tmp57 * tmp142 + tmp72 * tmp145)),
         2.0 * (tmp99 * tmp132)
             + (0.5 * (tmp91 * tmp116)
-                + ((tmp44 * tmp161
-                    + (tmp17 * (tmp36 * tmp156 - 0.5 * (tmp115 * tmp155))
-                        + tmp25
-                            * ((0.5
-                                * (tmp166
-                                    - tmp17
-                                        * (tmp39 + x * ((tmp158 + tmp159) / tmp18 + tmp162)
-                                            - tmp165)) - x * (tmp77 - tmp35)) / tmp11 / tmp18))
-                    + 0.5 * (tmp167 - tmp168) - 0.125 * (tmp9 * tmp130)) / tmp11
-                    + tmp82 * tmp128 - tmp97 * tmp169
-                    - (tmp107 * tmp120 + tmp98 * tmp122))),
+                + ((tmp44 * tmp162
+                    + (tmp25
+                        * ((0.5
+                            * (tmp164
+                                - tmp17
+                                    * (tmp39 + x * ((tmp159 + tmp160) / tmp18 + tmp163)
+                                        - tmp157)) - x * (tmp77 - tmp35)) / tmp11 / tmp18)
+                        + tmp17 * (tmp36 * tmp166 - 0.5 * (tmp115 * tmp165)))
+                    + 0.5 * (tmp167 - tmp168) - 0.125 * (tmp9 * tmp129)) / tmp11
+                    + tmp82 * tmp127 - tmp97 * tmp169
+                    - (tmp107 * tmp130 + tmp98 * tmp118))),
         2.0 * (tmp99 * tmp154)
             + (0.5 * (tmp46 * tmp147 - tmp107 * tmp142)
                 + (z * (0.5 * (tmp105 - tmp91 * tmp146) / tmp7) + tmp97 * tmp171
@@ -1148,15 +1153,16 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                         + ((tmp9 * (tmp140 - tmp86 * tmp106) - tmp170) / tmp11
                             + tmp98 * tmp152))))
             - 0.25
-                * (((tmp7
-                    * (tmp40 * tmp178
-                        - 8.0
-                            * ((tmp17
-                                * (0.25
-                                    * (tmp42 * tmp172
-                                        + tmp48 * (tmp41 + (tmp163 + 0.5 * (x * tmp174)) / tmp18)))
-                                + tmp9 * tmp176) / tmp11)) + tmp48 * (tmp17 + x * tmp180))
-                    / tmp11 + z * tmp181) / tmp18),
+                * ((z * tmp173
+                    + (tmp48 * (tmp17 + x * tmp174)
+                        + tmp7
+                            * (tmp40 * tmp181
+                                - 8.0
+                                    * ((tmp17
+                                        * (0.25
+                                            * (tmp42 * tmp175
+                                                + tmp48 * (tmp41 + (tmp155 + 0.5 * (x * tmp177)) / tmp18)))
+                                        + tmp9 * tmp179) / tmp11))) / tmp11) / tmp18),
         z * ((tmp133 + tmp182) / tmp7) + tmp189
             - (((tmp7
                 * (tmp186
@@ -1164,9 +1170,9 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                         * ((tmp17
                             * (0.25
                                 * (tmp42 * tmp183
-                                    + tmp48 * (tmp37 + (tmp158 + 0.5 * (x * tmp185)) / tmp18)))
-                            + tmp39 * tmp176) / tmp11)) + 0.5 * (y * (tmp48 * tmp187)))
-                / tmp11 + z * (y * (0.25 * tmp180) + 0.25 * tmp188)) / tmp18
+                                    + tmp48 * (tmp37 + (tmp159 + 0.5 * (x * tmp185)) / tmp18)))
+                            + tmp39 * tmp179) / tmp11)) + 0.5 * (y * (tmp48 * tmp187)))
+                / tmp11 + z * (y * (0.25 * tmp174) + 0.25 * tmp188)) / tmp18
                 + ((tmp39 * (tmp140 - tmp131 * tmp152) - tmp37 * tmp55) / tmp11
                     + tmp116 * tmp153) - tmp86 * tmp169) - 0.5 * (tmp132 * tmp142),
         0.5
@@ -1177,7 +1183,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
             - (tmp92 * tmp210 + (tmp61 * tmp198 + (tmp207 + tmp78 * tmp171))
                 - tmp95 * tmp209),
         (0.125 * (tmp39 * tmp219)
-            + (tmp17 * (0.5 * (tmp156 * tmp195) - tmp122 * (tmp39 * tmp115))
+            + (tmp17 * (0.5 * (tmp166 * tmp195) - tmp118 * (tmp39 * tmp115))
                 + tmp33 * (tmp221 - tmp23)
                 - tmp25
                     * ((y * tmp216
@@ -1185,9 +1191,9 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                             * (tmp217
                                 - tmp17
                                     * (tmp9
-                                        - (y * ((tmp159 - tmp211) / tmp18 + tmp213) + tmp215))))
+                                        - (y * ((tmp160 - tmp211) / tmp18 + tmp213) + tmp215))))
                         / tmp11 / tmp18) + 0.5 * (tmp218 - tmp220))) / tmp11
-            + tmp120 * tmp132 - tmp36 * tmp169 - (tmp98 * tmp202 + tmp116 * tmp128)
+            + tmp130 * tmp132 - tmp36 * tmp169 - (tmp98 * tmp202 + tmp116 * tmp127)
             - 0.5 * (tmp82 * tmp199) - 2.0 * (tmp107 * tmp203),
         tmp189 + z * ((tmp182 + 0.125 * tmp219) / tmp7)
             - (((tmp7
@@ -1195,8 +1201,8 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                     - 2.0
                         * ((tmp17
                             * (0.25
-                                * (tmp27 * tmp172
-                                    + tmp48 * (tmp23 + (tmp211 + 0.5 * (y * tmp174)) / tmp18)))
+                                * (tmp27 * tmp175
+                                    + tmp48 * (tmp23 + (tmp211 + 0.5 * (y * tmp177)) / tmp18)))
                             + tmp9 * tmp222) / tmp11))
                 + 0.5 * (x * (tmp48 * (0.5 * tmp224)))) / tmp11
                 + z * (x * (0.25 * tmp224) + 0.25 * (y * tmp44))) / tmp18
@@ -1208,15 +1214,16 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                     - ((tmp39 * (tmp207 + tmp131 * tmp198) - tmp225) / tmp11
                         + tmp116 * tmp210 - tmp169 * tmp209)))
             - 0.25
-                * (((tmp7
-                    * (tmp178 * tmp190
-                        - 8.0
-                            * ((tmp17
-                                * (0.25
-                                    * (tmp27 * tmp183
-                                        + tmp48 * (tmp192 + (tmp214 + 0.5 * (y * tmp185)) / tmp18)))
-                                + tmp39 * tmp222) / tmp11)) + tmp48 * (tmp17 + y * tmp224))
-                    / tmp11 + z * tmp226) / tmp18),
+                * ((z * tmp226
+                    + (tmp48 * (tmp17 + y * tmp224)
+                        + tmp7
+                            * (tmp181 * tmp190
+                                - 8.0
+                                    * ((tmp17
+                                        * (0.25
+                                            * (tmp27 * tmp183
+                                                + tmp48 * (tmp192 + (tmp214 + 0.5 * (y * tmp185)) / tmp18)))
+                                        + tmp39 * tmp222) / tmp11))) / tmp11) / tmp18),
         0.5 * (tmp143 * tmp171 + tmp144 * tmp147 + (tmp95 * tmp236 + tmp61 * tmp238))
             - (tmp100 * tmp241 + (tmp92 * tmp240 + (tmp233 + tmp55 * tmp154))),
         0.5 * (tmp142 * tmp154 - tmp98 * tmp238)
@@ -1226,15 +1233,15 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                     + (tmp9 * ((tmp233 - 0.5 * (tmp106 * tmp236)) / tmp11)
                         + tmp107 * tmp241)))
             - 0.25
-                * ((tmp48 * (tmp44 * tmp251 - 4.0 * tmp250)
-                    + 0.5
-                        * (tmp17
-                            * ((tmp85 * tmp227
-                                - 0.5
-                                    * (tmp48
-                                        * ((4.0 * (tmp7 * (tmp9 * tmp246 + tmp248) + tmp9 * tmp48)
-                                            / tmp11 - tmp244) / tmp18))) / tmp11 + x * tmp249))
-                    - 2.0 * (z * tmp175)) / tmp18),
+                * ((0.5
+                    * (tmp17
+                        * ((tmp85 * tmp227
+                            - 0.5
+                                * (tmp48
+                                    * ((4.0 * (tmp7 * (tmp9 * tmp247 + tmp248) + tmp9 * tmp48)
+                                        / tmp11 - tmp244) / tmp18))) / tmp11 + x * tmp249))
+                    - tmp48 * (4.0 * tmp250 - tmp44 * tmp251) - 2.0 * (z * tmp178))
+                    / tmp18),
         0.5 * (tmp154 * tmp208 + tmp169 * tmp236)
             + ((tmp60 - z * (tmp146 * tmp210 + tmp253)) / tmp7 + tmp171 * tmp209
                 - tmp147 * tmp198
@@ -1242,223 +1249,217 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                     + (tmp39 * ((tmp233 - 0.5 * (tmp131 * tmp238)) / tmp11)
                         + tmp132 * tmp241)))
             - 0.25
-                * ((tmp48 * (tmp33 * tmp251 + 8.0 * tmp258)
+                * ((tmp48 * (tmp33 * tmp251 + 8.0 * tmp257)
                     + 0.5
                         * (tmp17
                             * (y * tmp249
-                                - (tmp227 * tmp254
+                                - (tmp227 * tmp256
                                     + 0.5
                                         * (tmp48
-                                            * ((4.0 * (tmp7 * (tmp39 * tmp246 + tmp256) + tmp39 * tmp48)
-                                                / tmp11 - tmp255) / tmp18))) / tmp11))
-                    - 2.0 * (tmp55 * tmp257)) / tmp18),
-        tmp122 * tmp274
+                                            * ((4.0 * (tmp7 * (tmp39 * tmp247 + tmp255) + tmp39 * tmp48)
+                                                / tmp11 - tmp254) / tmp18))) / tmp11))
+                    - 2.0 * (tmp55 * tmp258)) / tmp18),
+        tmp118 * tmp274
             + (tmp36 * tmp273
                 + ((tmp9 * (tmp218 + tmp33 * (tmp194 + tmp213) - 0.5 * tmp220)
                     + (tmp17
-                        * (tmp25
-                            * ((tmp39
-                                * (tmp39 - y * (tmp164 + 2.0 * tmp41)
-                                    + 2.0
-                                        * (x
-                                            * (tmp162
-                                                + (tmp7
-                                                    * (x * (tmp39 * tmp266) - 2.0 * (y * (tmp9 * tmp266)))
-                                                    * 0.75 + 0.5 * tmp267) / tmp18)))
-                                - tmp9
-                                    * (2.0
-                                        * (tmp268
-                                            + y
-                                                * (tmp213
-                                                    - 0.125
-                                                        * (tmp9
-                                                            * ((4.0 * tmp204 + 6.0 * (y * (tmp7 * tmp266))) / tmp18))))
-                                        - tmp9)) / tmp11 / tmp18)
-                            + (tmp37 * (tmp23 - tmp37)
-                                + (tmp41 * tmp192 + tmp39 * tmp264)) - tmp9 * tmp265
-                            - tmp23 * tmp23)
+                        * (tmp39 * tmp267
+                            + (tmp25
+                                * ((tmp39
+                                    * (tmp39 - y * (tmp156 + 2.0 * tmp41)
+                                        + 2.0
+                                            * (x
+                                                * (tmp163
+                                                    + (tmp7
+                                                        * (x * (tmp39 * tmp263) - 2.0 * (y * (tmp9 * tmp263)))
+                                                        * 0.75 + 0.5 * tmp264) / tmp18)))
+                                    - tmp9
+                                        * (2.0
+                                            * (tmp265
+                                                + y
+                                                    * (tmp213
+                                                        - 0.125
+                                                            * (tmp9
+                                                                * ((4.0 * tmp204 + 6.0 * (y * (tmp7 * tmp263))) / tmp18))))
+                                            - tmp9)) / tmp11 / tmp18)
+                                + (tmp41 * tmp192 + tmp37 * (tmp23 - tmp37)))
+                            - tmp9 * tmp268 - tmp23 * tmp23)
                         + tmp39
                             * (2.0
                                 * (tmp9
-                                    * (0.0625 * (tmp130 + tmp219) - tmp33 * tmp42 / tmp11))
+                                    * (0.0625 * (tmp129 + tmp219) - tmp33 * tmp42 / tmp11))
                                 + (tmp168
                                     - tmp44
-                                        * (2.0 * (tmp161 + tmp25 * (tmp269 / tmp11 / tmp18))))
-                                - 0.5 * tmp167))) / tmp12 + tmp120 * tmp271))
-            - (tmp202 * tmp275 - tmp128 * tmp276)
+                                        * (2.0 * (tmp162 + tmp25 * (tmp269 / tmp11 / tmp18))))
+                                - 0.5 * tmp167))) / tmp12 + tmp130 * tmp271))
+            - (tmp202 * tmp275 - tmp127 * tmp276)
             - 0.5 * (tmp195 * tmp261 + tmp199 * tmp262) - 2.0 * (tmp203 * tmp272),
-        tmp122 * tmp300
-            + (tmp36 * tmp299
-                + ((z
-                    * ((0.5 * (tmp168 - tmp167)
-                        + (tmp17 * tmp264 + tmp44 * (tmp160 - tmp37)
-                            + 0.125 * (tmp9 * tmp219))) / tmp7)
-                    + (tmp9 * (tmp277 - (tmp278 + tmp55 * tmp213)) - tmp55 * tmp279)
-                        / tmp11
-                    + 2.0
-                        * (((tmp7
-                            * (tmp7
-                                * (tmp17
-                                    * (0.125
-                                        * ((x
-                                            * (tmp285 - tmp125
-                                                - 6.0
-                                                    * (tmp7
-                                                        * ((tmp7
-                                                            * (0.6666666666666666 * (z * (tmp281 - tmp282)) - tmp125)
-                                                            + tmp283) / tmp11 + tmp284))) + y * (tmp286 * tmp287))
-                                            / tmp18)
-                                        - 0.25 * (z * (y * tmp41 + x * (tmp23 - tmp280) - tmp39)))
-                                    + 0.5
-                                        * (tmp183 * tmp292
-                                            - tmp9
-                                                * (x * (0.5 * tmp289 - 2.0 * tmp288)
-                                                    + y * (2.0 * tmp290 + 0.5 * tmp291))))
-                                - 0.5
-                                    * (tmp48
-                                        * ((tmp17 * tmp279
-                                            + tmp9 * (tmp77 + tmp17 * (tmp213 - tmp293) - tmp34))
-                                            / tmp11)))
-                            + 0.25
-                                * (tmp48
-                                    * (x * tmp216
-                                        + 0.5
-                                            * (tmp166
-                                                + tmp17
-                                                    * (x * (tmp213 - (2.0 * tmp211 - tmp158) / tmp18)
-                                                        + (tmp39 + tmp165)))))) / tmp11
-                            + 0.125
-                                * (z
-                                    * (tmp237
-                                        - (x * (tmp34 - tmp17 * (tmp162 + tmp294) - 2.0 * tmp77)
-                                            + y * tmp295)))) / tmp18)) / tmp11 + tmp120 * tmp298))
-            - (tmp210 * tmp262 + (tmp209 * tmp261 + tmp128 * tmp301) - tmp198 * tmp275)
-            - 0.5 * (tmp208 * tmp272),
-        2.0 * (tmp203 * tmp298)
-            + (0.5 * (tmp195 * tmp299 + tmp199 * tmp301 - tmp208 * tmp271)
-                + (tmp202 * tmp300
-                    - ((2.0
-                        * (((tmp7
-                            * (tmp7
-                                * (tmp17
-                                    * (0.25 * (z * (tmp9 + y * (tmp212 - tmp37) - tmp268))
-                                        + 0.125
-                                            * ((x * (tmp287 * tmp302)
-                                                - y
-                                                    * (tmp285
-                                                        + (tmp125
-                                                            + 6.0
-                                                                * (tmp7
-                                                                    * ((tmp7
-                                                                        * (0.6666666666666666 * (z * (tmp281 + tmp282)) - tmp125)
-                                                                        - tmp283) / tmp11 - tmp284))))) / tmp18))
-                                    - tmp39
-                                        * (x * (tmp288 + 0.25 * tmp289)
-                                            + y * (0.25 * tmp291 - tmp290)) + 0.5 * (tmp172 * tmp303))
-                                - 0.5
-                                    * (tmp48
-                                        * ((tmp17 * tmp193
-                                            - tmp39 * (tmp77 + tmp17 * (tmp162 - tmp293) - tmp34))
-                                            / tmp11)))
-                            + tmp48
-                                * (0.125
-                                    * (tmp217
+        (z
+            * ((0.5 * (tmp168 - tmp167)
+                + (tmp17 * tmp267 + tmp44 * (tmp161 - tmp37) + 0.125 * (tmp9 * tmp219)))
+                / tmp7)
+            + (tmp9 * (tmp283 - (tmp284 + tmp55 * tmp213)) - tmp55 * tmp285) / tmp11
+            + 2.0
+                * (((tmp7
+                    * (tmp7
+                        * (tmp17
+                            * (0.125
+                                * ((x
+                                    * (tmp295 - tmp125
+                                        - 6.0
+                                            * (tmp7
+                                                * ((tmp7
+                                                    * (0.6666666666666666 * (z * (tmp291 - tmp292)) - tmp125)
+                                                    + tmp293) / tmp11 + tmp294))) + y * (tmp296 * tmp297))
+                                    / tmp18)
+                                - 0.25 * (z * (y * tmp41 + x * (tmp23 - tmp290) - tmp39)))
+                            + 0.5
+                                * (tmp183 * tmp298
+                                    - tmp9
+                                        * (x * (0.5 * tmp287 - 2.0 * tmp286)
+                                            + y * (2.0 * tmp288 + 0.5 * tmp289))))
+                        - 0.5
+                            * (tmp48
+                                * ((tmp17 * tmp285
+                                    + tmp9 * (tmp77 + tmp17 * (tmp213 - tmp299) - tmp34))
+                                    / tmp11)))
+                    + 0.25
+                        * (tmp48
+                            * (x * tmp216
+                                + 0.5
+                                    * (tmp164
                                         + tmp17
-                                            * (tmp9 + tmp215
-                                                - y * (tmp162 - (tmp211 - 2.0 * tmp158) / tmp18)))
-                                    - y * (0.25 * tmp77 - tmp34 * 0.125))) / tmp11
-                            + 0.125
-                                * (z
-                                    * (tmp234
-                                        + y * (2.0 * tmp34 - (tmp77 + tmp17 * (tmp213 + tmp294)))
-                                        - x * tmp304))) / tmp18)
-                        - (z
-                            * ((tmp17 * tmp265 + tmp33 * (tmp23 - tmp221)
-                                + 0.5 * (tmp220 - tmp218) - 0.125 * (tmp39 * tmp130))
-                                / tmp7)
-                            + (tmp39 * (tmp277 - (tmp278 + tmp55 * (tmp280 - tmp23)))
-                                + tmp55 * tmp193) / tmp11)) / tmp11 + tmp209 * tmp273
-                        - tmp198 * tmp274 - tmp210 * tmp276))),
-        0.5 * (tmp142 * tmp298 - (tmp236 * tmp261 + tmp238 * tmp275))
-            + (tmp153 * tmp301 + (tmp86 * tmp299 + tmp152 * tmp300)
-                - (tmp240 * tmp262
-                    + (tmp241 * tmp272
-                        + ((tmp233 * tmp286 / tmp11
+                                            * (x * (tmp213 - (2.0 * tmp211 - tmp159) / tmp18)
+                                                + (tmp39 + tmp157)))))) / tmp11
+                    + 0.125
+                        * (z
+                            * (tmp237
+                                - (y * tmp300
+                                    + x * (tmp34 - tmp17 * (tmp163 + tmp301) - 2.0 * tmp77)))))
+                    / tmp18)) / tmp11
+            + (tmp118 * tmp281 + (tmp130 * tmp279 + tmp36 * tmp280))
+            - (tmp210 * tmp262 + (tmp209 * tmp261 + tmp127 * tmp282) - tmp198 * tmp275)
+            - 0.5 * (tmp208 * tmp272),
+        tmp202 * tmp281
+            - (tmp209 * tmp273
+                + (2.0
+                    * (((tmp7
+                        * (tmp7
+                            * (tmp17
+                                * (0.25 * (z * (tmp9 + y * (tmp212 - tmp37) - tmp265))
+                                    + 0.125
+                                        * ((x * (tmp297 * tmp302)
+                                            - y
+                                                * (tmp295
+                                                    + (tmp125
+                                                        + 6.0
+                                                            * (tmp7
+                                                                * ((tmp7
+                                                                    * (0.6666666666666666 * (z * (tmp291 + tmp292)) - tmp125)
+                                                                    - tmp293) / tmp11 - tmp294))))) / tmp18))
+                                - tmp39
+                                    * (x * (tmp286 + 0.25 * tmp287)
+                                        + y * (0.25 * tmp289 - tmp288)) + 0.5 * (tmp175 * tmp303))
+                            - 0.5
+                                * (tmp48
+                                    * ((tmp17 * tmp193
+                                        - tmp39 * (tmp77 + tmp17 * (tmp163 - tmp299) - tmp34))
+                                        / tmp11)))
+                        + tmp48
+                            * (0.125
+                                * (tmp217
+                                    + tmp17
+                                        * (tmp9 + tmp215
+                                            - y * (tmp163 - (tmp211 - 2.0 * tmp159) / tmp18)))
+                                - y * (0.25 * tmp77 - tmp34 * 0.125))) / tmp11
+                        + 0.125
+                            * (z
+                                * (tmp234
+                                    + y * (2.0 * tmp34 - (tmp77 + tmp17 * (tmp213 + tmp301)))
+                                    - x * tmp304))) / tmp18)
+                    - (z
+                        * ((tmp17 * tmp268 + tmp33 * (tmp23 - tmp221)
+                            + 0.5 * (tmp220 - tmp218) - 0.125 * (tmp39 * tmp129)) / tmp7)
+                        + (tmp39 * (tmp283 - (tmp284 + tmp55 * (tmp290 - tmp23)))
+                            + tmp55 * tmp193) / tmp11)) / tmp11 - tmp198 * tmp274
+                - tmp210 * tmp276)
+            + (0.5 * (tmp195 * tmp280 + tmp199 * tmp282 - tmp208 * tmp271)
+                + 2.0 * (tmp203 * tmp279)),
+        0.5 * (tmp142 * tmp279 - (tmp236 * tmp261 + tmp238 * tmp275))
+            + (tmp153 * tmp282 + (tmp86 * tmp280 + tmp152 * tmp281)
+                - (tmp2
+                    * (0.5 * (tmp105 / tmp7 - tmp173 / tmp18) / tmp7
+                        + 0.25 * (tmp17 * (tmp19 * tmp19)))
+                    + (tmp240 * tmp262
+                        + ((tmp233 * tmp296 / tmp11
                             + (tmp9
-                                * (z * (0.5 * (tmp44 * tmp316) - x * tmp315)
+                                * (z * (0.5 * (tmp44 * tmp308) - x * tmp307)
                                     - 2.0 * (tmp48 * tmp250))
                                 - 0.5
                                     * (tmp17
                                         * (0.125
                                             * ((x
-                                                * (2.0 * (tmp48 * ((tmp9 * tmp311 - tmp248) / tmp11))
+                                                * (2.0 * (tmp48 * ((tmp9 * tmp313 - tmp248) / tmp11))
                                                     - z
-                                                        * (tmp309
+                                                        * (tmp311
                                                             + 4.0
                                                                 * (tmp7
-                                                                    * (tmp172
-                                                                        - tmp7 * (x * z - (tmp248 + 0.5 * (tmp9 * tmp310)) / tmp11))
+                                                                    * (tmp175
+                                                                        - tmp7 * (x * z - (tmp248 + 0.5 * (tmp9 * tmp312)) / tmp11))
                                                                     + tmp48 * (x - (tmp9 + tmp103) / tmp7))))
                                                 + tmp9
                                                     * (tmp48
-                                                        * ((4.0 * (tmp9 * tmp312) - 8.0 * tmp313) / tmp11
+                                                        * ((4.0 * (tmp9 * tmp314) - 8.0 * tmp315) / tmp11
                                                             - 4.0 * (tmp103 * tmp251)))) / tmp18)
-                                            + 0.5 * (z * (tmp48 * (tmp314 - 2.0 * (tmp41 * tmp235))))
-                                            - tmp9 * (x * tmp308 - tmp9 * tmp307)) + tmp292 * tmp317))
+                                            + 0.5 * (z * (tmp48 * (tmp316 - 2.0 * (tmp41 * tmp235))))
+                                            - tmp9 * (x * tmp310 - tmp9 * tmp309)) + tmp298 * tmp317))
                                 / tmp18
-                            - (tmp295
+                            - (tmp300
                                 + z
                                     * (tmp9 * (tmp140 - tmp243)
                                         + 0.125 * (tmp17 * ((tmp137 + tmp0 * tmp306) / tmp18))
-                                        - 2.0 * tmp170)) / tmp7) / tmp11
-                            + tmp2
-                                * (0.5 * (tmp105 / tmp7 - tmp181 / tmp18) / tmp7
-                                    + 0.25 * (tmp17 * (tmp19 * tmp19))))))),
-        0.5 * (tmp208 * tmp298 - (tmp236 * tmp273 + tmp238 * tmp274))
-            + (tmp209 * tmp299 + tmp210 * tmp301 - tmp198 * tmp300
-                - (tmp241 * tmp271
-                    + ((tmp124 * tmp233
+                                        - 2.0 * tmp170)) / tmp7) / tmp11 + tmp241 * tmp272)))),
+        0.5 * (tmp208 * tmp279 - (tmp236 * tmp273 + tmp238 * tmp274))
+            + (tmp209 * tmp280 + tmp210 * tmp282 - tmp198 * tmp281
+                - (tmp2
+                    * ((0.125 * (tmp129 / tmp7) - (y * tmp187 + 0.5 * tmp188) / tmp18)
+                        / tmp7 + 0.25 * (tmp17 * tmp319 / tmp128))
+                    + ((tmp120 * tmp233
                         + (0.25
                             * (tmp17
-                                * (z * (tmp48 * (tmp118 / tmp10))
-                                    + (tmp117
-                                        + (0.25
-                                            * (z
-                                                * (tmp9 * tmp255
-                                                    + 2.0
-                                                        * (tmp7
-                                                            * (tmp84 * tmp255
-                                                                + 2.0 * (x * (z * (tmp39 + tmp7 * tmp254)))))))
-                                            - tmp48
-                                                * (4.0
-                                                    * ((tmp7
-                                                        * ((tmp39
-                                                            * (x * tmp318 + tmp9 * (0.25 * tmp229 - 3.0 * tmp245))
-                                                            + y * (tmp9 * tmp318)) / tmp11
-                                                            - 0.25 * (z * (tmp74 - x * (tmp39 - 2.0 * tmp38))))
-                                                        + tmp39 * (0.5 * (tmp48 / tmp24 - tmp313) - 0.0625 * tmp244)
-                                                        - 0.0625 * (y * (tmp309 + 4.0 * tmp247))) / tmp11)
-                                                    - z * (tmp319 - (tmp73 - tmp103 * tmp320) / tmp7))) / tmp18)
+                                * ((0.25
+                                    * (z
+                                        * (tmp9 * tmp254
+                                            + 2.0
+                                                * (tmp7
+                                                    * (tmp84 * tmp254
+                                                        + 2.0 * (x * (z * (tmp39 + tmp7 * tmp256)))))))
+                                    - tmp48
+                                        * (4.0
+                                            * ((tmp7
+                                                * ((tmp39
+                                                    * (x * tmp318 + tmp9 * (0.25 * tmp229 - 3.0 * tmp246))
+                                                    + y * (tmp9 * tmp318)) / tmp11
+                                                    - 0.25 * (z * (tmp74 - x * (tmp39 - 2.0 * tmp38))))
+                                                + tmp39 * (0.5 * (tmp48 / tmp24 - tmp315) - 0.0625 * tmp244)
+                                                - 0.0625 * (y * (tmp311 + 4.0 * tmp245))) / tmp11)
+                                            - z * (tmp319 - (tmp73 - tmp103 * tmp320) / tmp7))) / tmp18
+                                    + (tmp123 + z * (tmp48 * (tmp122 / tmp10)))
                                     + 2.0
-                                        * ((tmp7 * (tmp123 - tmp124 * tmp227) + z * (tmp48 * tmp118)
-                                            + 0.25 * (tmp117 * tmp227)) / tmp11)))
-                            - (z
-                                * (0.5
-                                    * (tmp55 * (x * (tmp39 * tmp89) + y * (tmp9 * tmp89))
-                                        - tmp48
-                                            * (0.5 * (tmp44 * tmp320 + tmp33 * (tmp9 / tmp7 - x)) / tmp7
-                                                + tmp119 / tmp11)))
-                                + tmp48 * (tmp55 * ((tmp74 + tmp39 * tmp173) / tmp11))))
-                            / tmp18
+                                        * ((tmp7 * (tmp124 - tmp120 * tmp227) + z * (tmp48 * tmp122)
+                                            + 0.25 * (tmp123 * tmp227)) / tmp11)))
+                            - (tmp48 * (tmp55 * ((tmp74 + tmp39 * tmp176) / tmp11))
+                                + z
+                                    * (0.5
+                                        * (tmp55 * (x * (tmp39 * tmp89) + y * (tmp9 * tmp89))
+                                            - tmp48
+                                                * (0.5 * (tmp44 * tmp320 + tmp33 * (tmp9 / tmp7 - x)) / tmp7
+                                                    + tmp119 / tmp11))))) / tmp18
                         - (z
-                            * (tmp277 - tmp55 * tmp118
-                                + 0.125 * (tmp17 * (x * (y * (tmp7 * (tmp305 / tmp129)))))
-                                - 1.5 * (tmp9 * tmp252)) + 0.5 * (tmp119 + tmp17 * tmp118))
-                            / tmp7) / tmp11
-                        + tmp2
-                            * ((0.125 * (tmp130 / tmp7)
-                                - (y * tmp187 + 0.5 * tmp188) / tmp18) / tmp7
-                                + 0.25 * (tmp17 * tmp319 / tmp129))) - tmp240 * tmp276)),
+                            * (tmp283 - tmp55 * tmp122
+                                + 0.125 * (tmp17 * (x * (y * (tmp7 * (tmp305 / tmp128)))))
+                                - 1.5 * (tmp9 * tmp252)) + 0.5 * (tmp119 + tmp17 * tmp122))
+                            / tmp7) / tmp11 + tmp241 * tmp271) - tmp240 * tmp276)),
         0.5
             * (tmp208 * (tmp17 * tmp322 - tmp321)
                 - (tmp236 * (0.5 * tmp195 - tmp93 * tmp324)
@@ -1466,40 +1467,40 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
             + (tmp210 * (tmp210 - tmp81 * tmp322)
                 + (tmp209 * (tmp209 - tmp93 * tmp322)
                     + tmp198 * (tmp198 + tmp59 * tmp322))
-                - (tmp240 * (0.5 * tmp199 - tmp81 * tmp324)
-                    + (tmp241 * (tmp17 * tmp324 - tmp323)
+                - (tmp2
+                    * (0.5 * (tmp206 / tmp7 - tmp226 / tmp18) / tmp7
+                        + 0.25 * (tmp17 * (tmp26 * tmp26)))
+                    + (tmp240 * (0.5 * tmp199 - tmp81 * tmp324)
                         + ((tmp233 * tmp302 / tmp11
                             + (tmp39
-                                * (z * (0.5 * (tmp33 * tmp316) - y * tmp315)
-                                    + 4.0 * (tmp48 * tmp258))
+                                * (z * (0.5 * (tmp33 * tmp308) - y * tmp307)
+                                    + 4.0 * (tmp48 * tmp257))
                                 - 0.5
                                     * (tmp17
                                         * (0.125
                                             * ((y
-                                                * (2.0 * (tmp48 * ((tmp39 * tmp311 - tmp256) / tmp11))
+                                                * (2.0 * (tmp48 * ((tmp39 * tmp313 - tmp255) / tmp11))
                                                     - z
                                                         * (tmp39 * tmp229
                                                             + 4.0
                                                                 * (tmp7
                                                                     * (tmp183
                                                                         - tmp7
-                                                                            * (tmp257 - (tmp256 + 0.5 * (tmp39 * tmp310)) / tmp11))
+                                                                            * (tmp258 - (tmp255 + 0.5 * (tmp39 * tmp312)) / tmp11))
                                                                     + tmp48 * (y - (tmp39 + tmp204) / tmp7))))
                                                 + tmp39
                                                     * (tmp48
-                                                        * ((4.0 * (tmp39 * tmp312) - 8.0 * (z * tmp204)) / tmp11
+                                                        * ((4.0 * (tmp39 * tmp314) - 8.0 * (z * tmp204)) / tmp11
                                                             - 4.0 * (tmp204 * tmp251)))) / tmp18)
-                                            + 0.5 * (z * (tmp48 * (tmp314 - 2.0 * (tmp192 * tmp235))))
-                                            - tmp39 * (y * tmp308 - tmp39 * tmp307)) + tmp303 * tmp317))
+                                            + 0.5 * (z * (tmp48 * (tmp316 - 2.0 * (tmp192 * tmp235))))
+                                            - tmp39 * (y * tmp310 - tmp39 * tmp309)) + tmp303 * tmp317))
                                 / tmp18
                             - (tmp304
                                 + z
                                     * (tmp39 * (tmp207 - tmp253)
                                         + 0.125 * (tmp17 * ((tmp137 + tmp1 * tmp306) / tmp18))
                                         - 2.0 * tmp225)) / tmp7) / tmp11
-                            + tmp2
-                                * (0.5 * (tmp206 / tmp7 - tmp226 / tmp18) / tmp7
-                                    + 0.25 * (tmp17 * (tmp26 * tmp26))))))),
+                            + tmp241 * (tmp17 * tmp324 - tmp323))))),
     ]
 }
 /// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2452 operations (plus 15 in the prelude).
@@ -1595,39 +1596,39 @@ pub fn geodesic_deviation(
     let tmp74 = 0.5 * (tmp56 * tmp60 - tmp55) - tmp73 / tmp29;
     let tmp75 = tmp28 * tmp56;
     let tmp76 = 0.5 * tmp60 - tmp74 * tmp75;
-    let tmp77 = y / tmp15;
-    let tmp78 = tmp14 * tmp77;
-    let tmp79 = 1.0 / (tmp29 / tmp78);
-    let tmp80 = 0.5 * tmp72;
-    let tmp81 = tmp9 * ((tmp28 * (tmp69 - tmp79) + tmp80) / tmp12);
-    let tmp82 = tmp14 * tmp64;
-    let tmp83 = 1.0 / (tmp29 / tmp82);
-    let tmp84 = 2.0
-        * (tmp28 * (tmp9 * tmp68 + tmp49 * (tmp34 - 2.0 * tmp83)) + tmp44 * tmp49)
-        / tmp12 - 2.0 * tmp81;
-    let tmp85 = tmp49 * tmp74;
-    let tmp86 = 2.0 * (tmp9 * tmp51);
-    let tmp87 = tmp26 / tmp29;
-    let tmp88 = tmp43 * tmp56;
-    let tmp89 = 0.5 * (tmp28 * ((x * tmp47 - tmp86) / tmp15));
-    let tmp90 = 2.0 * (tmp87 + 0.5 * tmp88);
-    let tmp91 = tmp90 - tmp89;
-    let tmp92 = tmp73 / tmp53;
-    let tmp93 = tmp92 + 0.5 * (tmp56 * tmp91 - tmp43);
-    let tmp94 = tmp9 * tmp81;
-    let tmp95 = 1.0 - tmp35 * 1.3333333333333333;
-    let tmp96 = tmp7
+    let tmp77 = tmp7
         * (1.0 - tmp7 * ((tmp10 - tmp4 * 0.16666666666666666) / tmp15) * 1.5);
-    let tmp97 = x * tmp96;
-    let tmp98 = tmp49 * tmp97;
-    let tmp99 = tmp7 * (x * (tmp49 * tmp95) - y * (tmp9 * tmp95)) * 1.5;
-    let tmp100 = 0.5 * tmp69;
-    let tmp101 = tmp68 - tmp100;
-    let tmp102 = 2.0 * tmp101;
-    let tmp103 = tmp9 * tmp97;
-    let tmp104 = 1.0 / (tmp15 / tmp103);
-    let tmp105 = y * (tmp34 + tmp104);
-    let tmp106 = y * tmp44;
+    let tmp78 = x * tmp77;
+    let tmp79 = tmp9 * tmp78;
+    let tmp80 = 1.0 / (tmp15 / tmp79);
+    let tmp81 = y * (tmp34 + tmp80);
+    let tmp82 = 1.0 - tmp35 * 1.3333333333333333;
+    let tmp83 = tmp49 * tmp78;
+    let tmp84 = 1.5 * (tmp7 * (x * (tmp49 * tmp82) - y * (tmp9 * tmp82)));
+    let tmp85 = 0.5 * tmp69;
+    let tmp86 = tmp68 - tmp85;
+    let tmp87 = 2.0 * tmp86;
+    let tmp88 = y * tmp44;
+    let tmp89 = 0.5 * tmp72;
+    let tmp90 = y / tmp15;
+    let tmp91 = tmp14 * tmp90;
+    let tmp92 = 1.0 / (tmp29 / tmp91);
+    let tmp93 = tmp9 * ((tmp89 + tmp28 * (tmp69 - tmp92)) / tmp12);
+    let tmp94 = tmp14 * tmp64;
+    let tmp95 = 1.0 / (tmp29 / tmp94);
+    let tmp96 = 2.0
+        * (tmp28 * (tmp9 * tmp68 + tmp49 * (tmp34 - 2.0 * tmp95)) + tmp44 * tmp49)
+        / tmp12 - 2.0 * tmp93;
+    let tmp97 = tmp49 * tmp74;
+    let tmp98 = 2.0 * (tmp9 * tmp51);
+    let tmp99 = tmp26 / tmp29;
+    let tmp100 = tmp43 * tmp56;
+    let tmp101 = 0.5 * (tmp28 * ((x * tmp47 - tmp98) / tmp15));
+    let tmp102 = 2.0 * (tmp99 + 0.5 * tmp100);
+    let tmp103 = tmp102 - tmp101;
+    let tmp104 = tmp73 / tmp53;
+    let tmp105 = tmp104 + 0.5 * (tmp56 * tmp103 - tmp43);
+    let tmp106 = tmp9 * tmp93;
     let tmp107 = tmp20
         + 2.0
             * (tmp7
@@ -1635,21 +1636,21 @@ pub fn geodesic_deviation(
                     - tmp14
                         * ((tmp20 - tmp7 * (tmp39 - 0.5 * M) * 0.8888888888888888)
                             / tmp13) * 3.0));
-    let tmp108 = x * tmp107 + tmp41 * tmp97 * 0.6666666666666666;
+    let tmp108 = x * tmp107 + tmp41 * tmp78 * 0.6666666666666666;
     let tmp109 = tmp14
         * ((tmp7 * (M + 1.5 * (x * (tmp108 / tmp15)) - tmp40)
-            + tmp20 * (1.0 + tmp64 * tmp97)) / tmp15 / tmp13);
+            + tmp20 * (1.0 + tmp64 * tmp78)) / tmp15 / tmp13);
     let tmp110 = tmp49 * tmp109;
     let tmp111 = tmp34 * tmp55;
     let tmp112 = tmp15 * tmp15;
     let tmp113 = y
-        * (tmp14 * ((tmp7 * tmp108 * 6.0 + 4.0 * (tmp20 * tmp97)) / tmp112 / tmp13));
+        * (tmp14 * ((tmp7 * tmp108 * 6.0 + 4.0 * (tmp20 * tmp78)) / tmp112 / tmp13));
     let tmp114 = tmp28 * tmp74;
     let tmp115 = 0.5 * tmp55;
     let tmp116 = tmp114 - tmp115;
-    let tmp117 = tmp28 * (tmp34 - tmp83);
+    let tmp117 = tmp28 * (tmp34 - tmp95);
     let tmp118 = 0.5 * (tmp44 + tmp117) / tmp11;
-    let tmp119 = tmp28 * tmp93;
+    let tmp119 = tmp28 * tmp105;
     let tmp120 = 0.5 * tmp43;
     let tmp121 = tmp119 - tmp120;
     let tmp122 = tmp61 + tmp62;
@@ -1661,30 +1662,30 @@ pub fn geodesic_deviation(
     let tmp127 = tmp73 + tmp74 * tmp126;
     let tmp128 = tmp9 * ((tmp117 + 0.5 * tmp44) / tmp12);
     let tmp129 = tmp28 / tmp53;
-    let tmp130 = tmp73 - tmp93 * tmp129;
+    let tmp130 = tmp73 - tmp105 * tmp129;
     let tmp131 = 0.5 * tmp71;
-    let tmp132 = tmp49 * ((tmp131 - tmp28 * (tmp82 / tmp53 - tmp68)) / tmp12);
-    let tmp133 = 0.5 * tmp91 - tmp75 * tmp93;
-    let tmp134 = tmp7 * tmp122;
-    let tmp135 = tmp49 / tmp29;
-    let tmp136 = 2.0 * (tmp16 * tmp135);
-    let tmp137 = 0.5 * (tmp16 * tmp122);
-    let tmp138 = tmp26 * tmp135;
+    let tmp132 = tmp49 * ((tmp131 - tmp28 * (tmp94 / tmp53 - tmp68)) / tmp12);
+    let tmp133 = 0.5 * tmp103 - tmp75 * tmp105;
+    let tmp134 = tmp49 / tmp29;
+    let tmp135 = tmp26 * tmp134;
+    let tmp136 = tmp7 * tmp122;
+    let tmp137 = 2.0 * (tmp16 * tmp134);
+    let tmp138 = 0.5 * (tmp16 * tmp122);
     let tmp139 = (tmp28
         * (0.5
-            * (((tmp7 * (z * tmp134 - tmp136) + tmp137) / tmp11 + 0.5 * (z * tmp122))
-                / tmp15 - z * (tmp123 / tmp7))) - (z * (0.5 * tmp124 / tmp7) + tmp138))
+            * (((tmp7 * (z * tmp136 - tmp137) + tmp138) / tmp11 + 0.5 * (z * tmp122))
+                / tmp15 - z * (tmp123 / tmp7))) - (z * (0.5 * tmp124 / tmp7) + tmp135))
         / tmp11;
     let tmp140 = 2.0 * (tmp116 * tmp118)
         + (0.5 * (tmp45 * tmp76)
-            + ((tmp43 * tmp101
-                + (tmp28 * (tmp93 * tmp94 - 0.5 * (tmp84 * tmp85))
-                    + tmp14
-                        * ((0.5
-                            * (tmp106
-                                - tmp28
-                                    * (tmp49 + x * ((tmp98 + tmp99) / tmp15 + tmp102) - tmp105))
-                            - x * (tmp71 - tmp80)) / tmp11 / tmp15))
+            + ((tmp43 * tmp86
+                + (tmp14
+                    * ((0.5
+                        * (tmp88
+                            - tmp28
+                                * (tmp49 + x * ((tmp83 + tmp84) / tmp15 + tmp87) - tmp81))
+                        - x * (tmp71 - tmp89)) / tmp11 / tmp15)
+                    + tmp28 * (tmp105 * tmp106 - 0.5 * (tmp96 * tmp97)))
                 + 0.5 * (tmp110 - tmp111) - tmp9 * tmp113 * 0.125) / tmp11
                 + tmp133 * tmp139 - tmp127 * tmp128
                 - (tmp121 * tmp125 + tmp130 * tmp132)));
@@ -1703,64 +1704,66 @@ pub fn geodesic_deviation(
                 * (0.5
                     * (tmp28 * (tmp148 / tmp7 - 0.5 * (y * (tmp38 * tmp49)))
                         + tmp149 / tmp7) / tmp11));
-    let tmp151 = tmp9 * tmp148;
-    let tmp152 = 2.0 * tmp79;
-    let tmp153 = 2.0 * (tmp28 * (tmp151 + tmp49 * (tmp69 - tmp152)) + tmp9 * tmp149)
+    let tmp151 = y * tmp77;
+    let tmp152 = tmp9 * tmp151;
+    let tmp153 = 2.0 * tmp69;
+    let tmp154 = tmp68 - tmp153;
+    let tmp155 = tmp49 * tmp151;
+    let tmp156 = x * (tmp148 + 1.0 / (tmp15 / tmp155));
+    let tmp157 = tmp131 - tmp72;
+    let tmp158 = x * tmp149;
+    let tmp159 = tmp9 * tmp148;
+    let tmp160 = 2.0 * tmp92;
+    let tmp161 = 2.0 * (tmp28 * (tmp159 + tmp49 * (tmp69 - tmp160)) + tmp9 * tmp149)
         / tmp12 - 2.0 * tmp132;
-    let tmp154 = y * tmp96;
-    let tmp155 = tmp9 * tmp154;
-    let tmp156 = 2.0 * tmp69;
-    let tmp157 = tmp68 - tmp156;
-    let tmp158 = tmp49 * tmp154;
-    let tmp159 = x * (tmp148 + 1.0 / (tmp15 / tmp158));
-    let tmp160 = tmp131 - tmp72;
-    let tmp161 = x * tmp149;
     let tmp162 = tmp43 * tmp148;
-    let tmp163 = y * tmp107 + 0.6666666666666666 * (tmp41 * tmp154);
+    let tmp163 = y * tmp107 + 0.6666666666666666 * (tmp41 * tmp151);
     let tmp164 = x
-        * (tmp14 * ((6.0 * (tmp7 * tmp163) + 4.0 * (tmp20 * tmp154)) / tmp112 / tmp13));
+        * (tmp14 * ((6.0 * (tmp7 * tmp163) + 4.0 * (tmp20 * tmp151)) / tmp112 / tmp13));
     let tmp165 = tmp14
         * ((tmp7 * (M + 1.5 * (y * (tmp163 / tmp15)) - tmp40)
-            + tmp20 * (1.0 + tmp77 * tmp154)) / tmp15 / tmp13);
+            + tmp20 * (1.0 + tmp90 * tmp151)) / tmp15 / tmp13);
     let tmp166 = tmp9 * tmp165;
     let tmp167 = 0.5 * tmp68;
-    let tmp168 = 1.0 / (tmp53 / tmp78) - tmp148;
+    let tmp168 = 1.0 / (tmp53 / tmp91) - tmp148;
     let tmp169 = 0.5 * tmp149;
     let tmp170 = (tmp169 - tmp28 * (0.5 * tmp168)) / tmp11;
     let tmp171 = tmp49 * ((tmp169 - tmp28 * tmp168) / tmp12);
     let tmp172 = (0.125 * (tmp49 * tmp164)
-        + (tmp28 * (0.5 * (tmp153 * (tmp9 * tmp93)) - tmp85 * tmp132)
+        + (tmp28 * (0.5 * (tmp161 * (tmp9 * tmp105)) - tmp97 * tmp132)
             + tmp55 * (tmp167 - tmp69)
             - tmp14
-                * ((y * tmp160
+                * ((y * tmp157
                     + 0.5
-                        * (tmp161
+                        * (tmp158
                             - tmp28
                                 * (tmp9
-                                    - (y * ((tmp99 - tmp155) / tmp15 + tmp157) + tmp159))))
+                                    - (y * ((tmp84 - tmp152) / tmp15 + tmp154) + tmp156))))
                     / tmp11 / tmp15) + 0.5 * (tmp162 - tmp166))) / tmp11
-        + tmp116 * tmp125 - tmp81 * tmp127 - (tmp130 * tmp171 + tmp76 * tmp139)
+        + tmp116 * tmp125 - tmp93 * tmp127 - (tmp130 * tmp171 + tmp76 * tmp139)
         - 0.5 * (tmp133 * tmp150) - 2.0 * (tmp121 * tmp170);
     let tmp173 = j2 * tmp172;
     let tmp174 = tmp26 * tmp56 - 0.5 * (tmp44 + tmp149) / tmp11;
     let tmp175 = tmp120 + tmp126 * tmp174;
     let tmp176 = tmp115 + tmp129 * tmp174;
     let tmp177 = tmp26 - tmp75 * tmp174;
-    let tmp178 = 0.5 * (tmp76 * tmp91 + tmp43 * tmp116)
+    let tmp178 = 0.5 * (tmp76 * tmp103 + tmp43 * tmp116)
         + (tmp139 * tmp177
-            - (tmp28 * (tmp125 * tmp174 + tmp74 * tmp92) - tmp81 * tmp175
+            - (tmp28 * (tmp125 * tmp174 + tmp74 * tmp104) - tmp93 * tmp175
                 - tmp132 * tmp176)) - tmp113 * 0.125;
     let tmp179 = j0 * tmp178;
-    let tmp180 = z * (tmp70 / tmp7);
-    let tmp181 = z * (tmp7 * tmp63);
-    let tmp182 = 0.5 * (z * tmp63);
-    let tmp183 = z * (0.5 * (tmp71 - tmp72) / tmp7);
-    let tmp184 = (tmp28
-        * (0.5
-            * (tmp180 + ((tmp137 - tmp7 * (tmp136 + tmp181)) / tmp11 - tmp182) / tmp15))
-        + tmp183 - tmp138) / tmp11;
+    let tmp180 = z * (0.5 * (tmp71 - tmp72) / tmp7);
+    let tmp181 = z * (tmp70 / tmp7);
+    let tmp182 = z * (tmp7 * tmp63);
+    let tmp183 = 0.5 * (z * tmp63);
+    let tmp184 = (tmp180
+        + tmp28
+            * (0.5
+                * (tmp181
+                    + ((tmp138 - tmp7 * (tmp137 + tmp182)) / tmp11 - tmp183) / tmp15))
+        - tmp135) / tmp11;
     let tmp185 = tmp74 * tmp184;
-    let tmp186 = tmp89 - tmp90;
+    let tmp186 = tmp101 - tmp102;
     let tmp187 = tmp58 - tmp59;
     let tmp188 = tmp26 + 0.5 * ((tmp9 * tmp186 + tmp49 * tmp187) / tmp11);
     let tmp189 = tmp56 * tmp188;
@@ -1770,23 +1773,24 @@ pub fn geodesic_deviation(
         * (tmp7
             * (tmp22
                 - tmp7
-                    * (tmp7
-                        * (1.0 / (tmp15 / (z * M))
-                            + 4.0 * (tmp7 * ((tmp7 * (tmp22 - tmp191) - tmp25) / tmp13)))
-                        + 1.0 / (tmp15 / (z * tmp20)) - tmp18 * (M / tmp13))
-                - 2.0 * tmp23)) - tmp24;
+                    * (1.0 / (tmp15 / (z * tmp20))
+                        + tmp7
+                            * (1.0 / (tmp15 / (z * M))
+                                + 4.0
+                                    * (tmp7 * ((tmp7 * (tmp22 - tmp191) - tmp25) / tmp13)))
+                        - tmp18 * (M / tmp13)) - 2.0 * tmp23)) - tmp24;
     let tmp193 = z * tmp10;
     let tmp194 = tmp16 * 2.0;
     let tmp195 = tmp7 * (tmp194 + 1.3333333333333333 * tmp193);
     let tmp196 = tmp20 / (tmp112 / tmp16);
     let tmp197 = tmp7
-        * ((0.5 * (tmp97 * tmp196)
+        * ((0.5 * (tmp78 * tmp196)
             - tmp7
                 * (0.125
                     * (tmp21
                         * (tmp14
-                            * ((6.0 * (x * tmp195) + tmp16 * tmp97 * 8.0) / tmp112)))
-                    - 0.25 * ((2.0 * (tmp23 * tmp97) - x * tmp192) / tmp15))) / tmp13);
+                            * ((6.0 * (x * tmp195) + tmp16 * tmp78 * 8.0) / tmp112)))
+                    - 0.25 * ((2.0 * (tmp23 * tmp78) - x * tmp192) / tmp15))) / tmp13);
     let tmp198 = tmp49 * tmp197;
     let tmp199 = z * tmp49;
     let tmp200 = tmp7 * (tmp49 - tmp7 * (4.0 * tmp143 - y));
@@ -1794,12 +1798,12 @@ pub fn geodesic_deviation(
     let tmp202 = 0.25 * (tmp16 * tmp43) - 0.5 * (tmp10 * tmp201);
     let tmp203 = z * tmp28;
     let tmp204 = 0.25 * (tmp66 * tmp203);
-    let tmp205 = 1.0 / (tmp15 / (tmp28 * tmp97));
+    let tmp205 = 1.0 / (tmp15 / (tmp28 * tmp78));
     let tmp206 = tmp43 + tmp205;
     let tmp207 = 0.5 * tmp206;
     let tmp208 = x * tmp55;
     let tmp209 = z - tmp46;
-    let tmp210 = tmp88 - 2.0 * tmp87 - 0.5 * (tmp28 * ((tmp86 + x * tmp209) / tmp15));
+    let tmp210 = tmp100 - 2.0 * tmp99 - 0.5 * (tmp28 * ((tmp98 + x * tmp209) / tmp15));
     let tmp211 = tmp2 * (0.5 * (tmp43 / tmp7 - tmp28 * tmp64) / tmp7);
     let tmp212 = 0.25 * (tmp56 * tmp113)
         - 2.0
@@ -1809,8 +1813,8 @@ pub fn geodesic_deviation(
                         - 2.0
                             * ((tmp28
                                 * (0.25
-                                    * (tmp82 * tmp199
-                                        + tmp16 * (tmp68 + (tmp98 + 0.5 * (x * tmp200)) / tmp15)))
+                                    * (tmp94 * tmp199
+                                        + tmp16 * (tmp68 + (tmp83 + 0.5 * (x * tmp200)) / tmp15)))
                                 + tmp49 * tmp202) / tmp11)) + 0.5 * (y * (tmp16 * tmp207)))
                     / tmp11 + z * (y * (0.25 * tmp206) + 0.25 * tmp208)) / tmp15)
         - tmp116 * tmp210 - 2.0 * (tmp76 * tmp211 - tmp32 * tmp127);
@@ -1818,30 +1822,30 @@ pub fn geodesic_deviation(
     let tmp214 = tmp28 * tmp188;
     let tmp215 = tmp26 + tmp214;
     let tmp216 = 0.5 * tmp186 - tmp126 * tmp188;
-    let tmp217 = tmp132 * tmp213 + (tmp125 * tmp215 + tmp81 * tmp216);
+    let tmp217 = tmp132 * tmp213 + (tmp125 * tmp215 + tmp93 * tmp216);
     let tmp218 = tmp28 * (tmp185 / tmp53 + tmp190) + tmp217 + 0.5 * tmp212;
     let tmp219 = (tmp28
         * (0.5
-            * ((tmp182 + (tmp137 + tmp7 * (tmp181 - tmp136)) / tmp11) / tmp15 - tmp180))
-        - (tmp138 + tmp183)) / tmp11;
-    let tmp220 = tmp93 * tmp219;
+            * ((tmp183 + (tmp138 + tmp7 * (tmp182 - tmp137)) / tmp11) / tmp15 - tmp181))
+        - (tmp135 + tmp180)) / tmp11;
+    let tmp220 = tmp105 * tmp219;
     let tmp221 = tmp7
-        * ((0.5 * (tmp154 * tmp196)
+        * ((0.5 * (tmp151 * tmp196)
             - tmp7
                 * (0.125
                     * (tmp21
                         * (tmp14
-                            * ((6.0 * (y * tmp195) + 8.0 * (tmp16 * tmp154)) / tmp112)))
-                    - 0.25 * ((2.0 * (tmp23 * tmp154) - y * tmp192) / tmp15))) / tmp13);
+                            * ((6.0 * (y * tmp195) + 8.0 * (tmp16 * tmp151)) / tmp112)))
+                    - 0.25 * ((2.0 * (tmp23 * tmp151) - y * tmp192) / tmp15))) / tmp13);
     let tmp222 = tmp9 * tmp221;
     let tmp223 = z * tmp9;
     let tmp224 = x - tmp30 * 4.0;
     let tmp225 = tmp7 * (tmp9 + tmp7 * tmp224);
     let tmp226 = 0.25 * (tmp16 * tmp55) - 0.5 * (tmp26 * tmp65);
-    let tmp227 = 1.0 / (tmp15 / (tmp28 * tmp154));
+    let tmp227 = 1.0 / (tmp15 / (tmp28 * tmp151));
     let tmp228 = tmp55 + tmp227;
     let tmp229 = tmp57 - 2.0 * tmp54 - 0.5 * (tmp28 * ((tmp52 + y * tmp209) / tmp15));
-    let tmp230 = tmp2 * (0.5 * (tmp55 / tmp7 - tmp28 * tmp77) / tmp7);
+    let tmp230 = tmp2 * (0.5 * (tmp55 / tmp7 - tmp28 * tmp90) / tmp7);
     let tmp231 = 0.25 * (tmp56 * tmp164)
         - 2.0
             * ((tmp222 - tmp26 * tmp69) / tmp11
@@ -1850,8 +1854,8 @@ pub fn geodesic_deviation(
                         - 2.0
                             * ((tmp28
                                 * (0.25
-                                    * (tmp78 * tmp223
-                                        + tmp16 * (tmp69 + (tmp155 + 0.5 * (y * tmp225)) / tmp15)))
+                                    * (tmp91 * tmp223
+                                        + tmp16 * (tmp69 + (tmp152 + 0.5 * (y * tmp225)) / tmp15)))
                                 + tmp9 * tmp226) / tmp11))
                     + 0.5 * (x * (tmp16 * (0.5 * tmp228)))) / tmp11
                     + z * (x * (0.25 * tmp228) + 0.25 * (y * tmp43))) / tmp15)
@@ -1859,24 +1863,25 @@ pub fn geodesic_deviation(
     let tmp232 = tmp217 + tmp28 * (tmp190 + tmp220 / tmp29) + 0.5 * tmp231;
     let tmp233 = tmp218 + tmp232;
     let tmp234 = tmp26 * tmp34;
-    let tmp235 = tmp10 * tmp203;
-    let tmp236 = tmp28 + x * (tmp205 + 2.0 * tmp43);
+    let tmp235 = tmp28 + x * (tmp205 + 2.0 * tmp43);
+    let tmp236 = tmp10 * tmp203;
     let tmp237 = 2.0 * (tmp118 * tmp215)
-        + (0.5 * (tmp84 * tmp213 - tmp121 * tmp210)
+        + (0.5 * (tmp96 * tmp213 - tmp121 * tmp210)
             + (z * (0.5 * (tmp109 - tmp188 * (tmp28 * tmp45)) / tmp7) + tmp128 * tmp216
                 - (tmp133 * tmp211
-                    + ((tmp9 * (tmp197 - tmp93 * (tmp28 * tmp32)) - tmp234) / tmp11
+                    + ((tmp9 * (tmp197 - tmp105 * (tmp28 * tmp32)) - tmp234) / tmp11
                         + tmp130 * tmp184))))
         - 0.25
-            * (((tmp7
-                * (tmp33 * tmp235
-                    - 8.0
-                        * ((tmp28
-                            * (0.25
-                                * (tmp82 * tmp223
-                                    + tmp16 * (tmp34 + (tmp103 + 0.5 * (x * tmp225)) / tmp15)))
-                            + tmp9 * tmp202) / tmp11)) + tmp16 * (tmp28 + x * tmp206))
-                / tmp11 + z * tmp236) / tmp15);
+            * ((z * tmp235
+                + (tmp16 * (tmp28 + x * tmp206)
+                    + tmp7
+                        * (tmp33 * tmp236
+                            - 8.0
+                                * ((tmp28
+                                    * (0.25
+                                        * (tmp94 * tmp223
+                                            + tmp16 * (tmp34 + (tmp79 + 0.5 * (x * tmp225)) / tmp15)))
+                                    + tmp9 * tmp202) / tmp11))) / tmp11) / tmp15);
     let tmp238 = j1 * tmp237;
     let tmp239 = tmp7 / tmp28;
     let tmp240 = 1.0 / tmp10 + 2.0 * (1.0 / tmp11);
@@ -1888,7 +1893,7 @@ pub fn geodesic_deviation(
                         - tmp142 / tmp7))) / tmp11 - tmp230);
     let tmp242 = tmp18 / tmp13;
     let tmp243 = z * 4.0;
-    let tmp244 = tmp7 * (tmp243 - 6.0 * (tmp7 / tmp17)) + tmp4 / tmp17;
+    let tmp244 = tmp4 / tmp17 + tmp7 * (tmp243 - 6.0 * (tmp7 / tmp17));
     let tmp245 = tmp244 / tmp15;
     let tmp246 = tmp10
         * ((tmp7
@@ -1929,10 +1934,10 @@ pub fn geodesic_deviation(
     let tmp253 = (tmp28 - 2.0 * (z * (tmp26 + 0.25 * tmp252))) / tmp7;
     let tmp254 = z * ((tmp28 - z * (tmp26 + 0.5 * tmp252)) / tmp10);
     let tmp255 = x * tmp244;
-    let tmp256 = tmp7 * tmp16 / tmp11;
-    let tmp257 = 0.5 * tmp244 - 4.0 * tmp256;
-    let tmp258 = x * tmp16;
-    let tmp259 = 2.0 * tmp258;
+    let tmp256 = x * tmp16;
+    let tmp257 = tmp7 * tmp16 / tmp11;
+    let tmp258 = 0.5 * tmp244 - 4.0 * tmp257;
+    let tmp259 = 2.0 * tmp256;
     let tmp260 = 2.0 + 0.5 * (1.0 / (tmp15 / (z * tmp244)));
     let tmp261 = tmp26 * (tmp31 / tmp11);
     let tmp262 = z / tmp10;
@@ -1943,53 +1948,53 @@ pub fn geodesic_deviation(
                 + (tmp9 * ((tmp250 - 0.5 * (tmp119 * tmp251)) / tmp11)
                     + tmp121 * tmp253)))
         - 0.25
-            * ((tmp16 * (tmp43 * tmp262 - 4.0 * tmp261)
-                + 0.5
-                    * (tmp28
-                        * ((tmp31 * tmp248
-                            - 0.5
-                                * (tmp16
-                                    * ((4.0 * (tmp7 * (tmp9 * tmp257 + tmp259) + tmp9 * tmp16)
-                                        / tmp11 - tmp255) / tmp15))) / tmp11 + x * tmp260))
-                - 2.0 * (z * tmp201)) / tmp15);
+            * ((0.5
+                * (tmp28
+                    * ((tmp31 * tmp248
+                        - 0.5
+                            * (tmp16
+                                * ((4.0 * (tmp7 * (tmp9 * tmp258 + tmp259) + tmp9 * tmp16)
+                                    / tmp11 - tmp255) / tmp15))) / tmp11 + x * tmp260))
+                - tmp16 * (4.0 * tmp261 - tmp43 * tmp262) - 2.0 * (z * tmp201)) / tmp15);
     let tmp264 = j3 * tmp263;
     let tmp265 = tmp73 * tmp213
         - (tmp197 + tmp177 * tmp211 - tmp32 * tmp175 - tmp176 * tmp184)
-        + 0.5 * (tmp43 * tmp215 - tmp28 * (tmp174 * tmp210 + tmp91 * tmp189));
+        + 0.5 * (tmp43 * tmp215 - tmp28 * (tmp174 * tmp210 + tmp103 * tmp189));
     let tmp266 = j0 * tmp265;
     let tmp267 = 0.5
         * (tmp28 * (2.0 * (tmp49 * tmp185 - tmp9 * tmp220) / tmp11) + (tmp212 - tmp231));
     let tmp268 = tmp218 + tmp267;
     let tmp269 = 0.5
-        * (tmp91 * tmp133 + tmp43 * tmp121 - (tmp109 + tmp45 * tmp177 - tmp84 * tmp176))
+        * (tmp103 * tmp133 + tmp43 * tmp121 - (tmp109 + tmp45 * tmp177 - tmp96 * tmp176))
         + (tmp128 * tmp175 + tmp73 * tmp130) - 2.0 * (tmp174 * (tmp28 * tmp118));
     let tmp270 = k1 * (j0 * tmp269 - (tmp140 * j2 + j3 * tmp237));
     let tmp271 = k0 * (j3 * tmp265 + (j1 * tmp269 + j2 * tmp178));
     let tmp272 = tmp26 * tmp148;
     let tmp273 = tmp28 + y * (tmp227 + 2.0 * tmp55);
     let tmp274 = 2.0 * (tmp170 * tmp215)
-        + (0.5 * (tmp153 * tmp216 - tmp116 * tmp229)
+        + (0.5 * (tmp161 * tmp216 - tmp116 * tmp229)
             + (z * (0.5 * (tmp165 - tmp188 * (tmp28 * tmp150)) / tmp7) + tmp171 * tmp213
                 - ((tmp49 * (tmp221 + tmp114 * tmp145) - tmp272) / tmp11 + tmp76 * tmp230
                     - tmp127 * tmp219)))
         - 0.25
-            * (((tmp7
-                * (tmp146 * tmp235
-                    - 8.0
-                        * ((tmp28
-                            * (0.25
-                                * (tmp78 * tmp199
-                                    + tmp16 * (tmp148 + (tmp158 + 0.5 * (y * tmp200)) / tmp15)))
-                            + tmp49 * tmp226) / tmp11)) + tmp16 * (tmp28 + y * tmp228))
-                / tmp11 + z * tmp273) / tmp15);
+            * ((z * tmp273
+                + (tmp16 * (tmp28 + y * tmp228)
+                    + tmp7
+                        * (tmp146 * tmp236
+                            - 8.0
+                                * ((tmp28
+                                    * (0.25
+                                        * (tmp91 * tmp199
+                                            + tmp16 * (tmp148 + (tmp155 + 0.5 * (y * tmp200)) / tmp15)))
+                                    + tmp49 * tmp226) / tmp11))) / tmp11) / tmp15);
     let tmp275 = j2 * tmp274;
     let tmp276 = y * tmp246;
     let tmp277 = 1.5 * tmp276;
-    let tmp278 = 2.0 * tmp143 - y;
-    let tmp279 = y * tmp244;
-    let tmp280 = 2.0 * (y * tmp16);
-    let tmp281 = y * z;
-    let tmp282 = tmp26 * (tmp144 / tmp11);
+    let tmp278 = y * tmp244;
+    let tmp279 = 2.0 * (y * tmp16);
+    let tmp280 = 2.0 * tmp143 - y;
+    let tmp281 = tmp26 * (tmp144 / tmp11);
+    let tmp282 = y * z;
     let tmp283 = 0.5 * (tmp215 * tmp229 + tmp127 * tmp251)
         + ((tmp115 - z * (tmp214 * tmp230 + tmp277)) / tmp7 + tmp216 * tmp219
             - tmp145 * tmp213
@@ -1997,16 +2002,16 @@ pub fn geodesic_deviation(
                 + (tmp49 * ((tmp250 - 0.5 * (tmp114 * tmp241)) / tmp11)
                     + tmp116 * tmp253)))
         - 0.25
-            * ((tmp16 * (tmp55 * tmp262 + 8.0 * tmp282)
+            * ((tmp16 * (tmp55 * tmp262 + 8.0 * tmp281)
                 + 0.5
                     * (tmp28
                         * (y * tmp260
-                            - (tmp248 * tmp278
+                            - (tmp248 * tmp280
                                 + 0.5
                                     * (tmp16
-                                        * ((4.0 * (tmp7 * (tmp49 * tmp257 + tmp280) + tmp16 * tmp49)
-                                            / tmp11 - tmp279) / tmp15))) / tmp11))
-                - 2.0 * (tmp26 * tmp281)) / tmp15);
+                                        * ((4.0 * (tmp7 * (tmp49 * tmp258 + tmp279) + tmp16 * tmp49)
+                                            / tmp11 - tmp278) / tmp15))) / tmp11))
+                - 2.0 * (tmp26 * tmp282)) / tmp15);
     let tmp284 = j3 * tmp283;
     let tmp285 = 0.5 * (tmp55 * tmp215 - tmp28 * (tmp174 * tmp229 + tmp60 * tmp189))
         - (tmp177 * tmp230 + (tmp145 * tmp176 + (tmp221 + tmp73 * tmp216))
@@ -2014,7 +2019,7 @@ pub fn geodesic_deviation(
     let tmp286 = j0 * tmp285;
     let tmp287 = tmp232 - tmp267;
     let tmp288 = 0.5
-        * (tmp60 * tmp76 + tmp55 * tmp116 - (tmp165 + tmp150 * tmp177 - tmp153 * tmp175))
+        * (tmp60 * tmp76 + tmp55 * tmp116 - (tmp165 + tmp150 * tmp177 - tmp161 * tmp175))
         + (tmp73 * tmp127 + tmp171 * tmp176) - 2.0 * (tmp174 * (tmp28 * tmp170));
     let tmp289 = k0 * (j3 * tmp285 + (j1 * tmp178 + j2 * tmp288));
     let tmp290 = k2 * (j0 * tmp288 + j1 * tmp172 - j3 * tmp274);
@@ -2030,285 +2035,281 @@ pub fn geodesic_deviation(
         + k2 * (k3 * (tmp275 + j1 * tmp287 - tmp284 + 2.0 * tmp286) + tmp290 - tmp289)
         - k3 * (tmp292 - tmp293);
     let tmp295 = 2.0 * tmp118;
-    let tmp296 = (tmp9 * tmp128 + 0.5 * (tmp49 * tmp84)) / tmp11 + 0.5 * (tmp45 * tmp56)
+    let tmp296 = (tmp9 * tmp128 + 0.5 * (tmp49 * tmp96)) / tmp11 + 0.5 * (tmp45 * tmp56)
         - tmp295;
     let tmp297 = tmp28 * tmp296 - tmp295;
-    let tmp298 = (tmp48 + tmp154) / tmp15;
-    let tmp299 = 0.25
-        * (tmp10 * ((y + tmp0 * tmp298) / tmp15)
-            - y * (tmp10 * ((1.0 + x * ((tmp8 + tmp97) / tmp15)) / tmp15)));
-    let tmp300 = tmp34 * tmp49;
-    let tmp301 = 2.0 * tmp68;
-    let tmp302 = tmp9 * tmp49;
-    let tmp303 = tmp62 - tmp61;
-    let tmp304 = tmp7 * tmp303;
-    let tmp305 = 0.3333333333333333 * (tmp16 * tmp63);
-    let tmp306 = 0.3333333333333333 * (z * tmp303);
-    let tmp307 = tmp98 - tmp155;
-    let tmp308 = z * (2.0 * tmp307);
-    let tmp309 = tmp9 * tmp9;
-    let tmp310 = (tmp194 + tmp10 * (tmp243 - tmp46 * 12.0)) / tmp11;
-    let tmp311 = tmp26 * tmp143;
-    let tmp312 = z * tmp55;
-    let tmp313 = tmp26 * tmp30;
-    let tmp314 = z * tmp43;
-    let tmp315 = x * tmp43;
-    let tmp316 = (tmp155 - tmp98) / tmp15;
-    let tmp317 = tmp307 / tmp15;
-    let tmp318 = tmp44 + tmp28 * tmp34;
-    let tmp319 = 0.5 * tmp210;
-    let tmp320 = (tmp9 * tmp32 + tmp49 * tmp184) / tmp11 + tmp56 * tmp211 - tmp319;
-    let tmp321 = tmp28 * tmp320 - tmp319;
-    let tmp322 = tmp32 - tmp126 * tmp320;
-    let tmp323 = tmp128 - tmp126 * tmp296;
-    let tmp324 = tmp184 - tmp129 * tmp320;
-    let tmp325 = 0.5 * tmp84 - tmp129 * tmp296;
-    let tmp326 = tmp211 - tmp75 * tmp320;
-    let tmp327 = 0.5 * tmp45 - tmp75 * tmp296;
-    let tmp328 = tmp132 * tmp324
-        + (tmp81 * tmp322
-            + ((z
-                * ((0.5 * (tmp111 - tmp110)
-                    + (tmp28 * tmp299 + tmp43 * (tmp100 - tmp68)
-                        + 0.125 * (tmp9 * tmp164))) / tmp7)
-                + (tmp9 * (tmp198 - (tmp222 + tmp26 * tmp157)) - tmp26 * tmp300) / tmp11
-                + 2.0
-                    * (((tmp7
-                        * (tmp7
-                            * (tmp28
-                                * (0.125
-                                    * ((x
-                                        * (tmp308 - tmp136
-                                            - 6.0
-                                                * (tmp7
-                                                    * ((tmp7
-                                                        * (0.6666666666666666 * (z * (tmp302 - tmp304)) - tmp136)
-                                                        + tmp305) / tmp11 + tmp306))) + y * (tmp309 * tmp310))
-                                        / tmp15)
-                                    - 0.25 * (z * (y * tmp34 + x * (tmp69 - tmp301) - tmp49)))
-                                + 0.5
-                                    * (tmp199 * tmp315
-                                        - tmp9
-                                            * (x * (0.5 * tmp312 - 2.0 * tmp311)
-                                                + y * (2.0 * tmp313 + 0.5 * tmp314))))
-                            - 0.5
-                                * (tmp16
-                                    * ((tmp28 * tmp300
-                                        + tmp9 * (tmp71 + tmp28 * (tmp157 - tmp316) - tmp72))
-                                        / tmp11)))
-                        + 0.25
-                            * (tmp16
-                                * (x * tmp160
-                                    + 0.5
-                                        * (tmp106
-                                            + tmp28
-                                                * (x * (tmp157 - (2.0 * tmp155 - tmp98) / tmp15)
-                                                    + (tmp49 + tmp105)))))) / tmp11
-                        + 0.125
-                            * (z
-                                * (tmp28 * tmp49
-                                    - (x * (tmp72 - tmp28 * (tmp102 + tmp317) - 2.0 * tmp71)
-                                        + y * tmp318)))) / tmp15)) / tmp11 + tmp125 * tmp321))
-        - (tmp230 * tmp327 + (tmp219 * tmp323 + tmp139 * tmp326) - tmp145 * tmp325)
+    let tmp298 = 0.5 * tmp210;
+    let tmp299 = tmp56 * tmp211 + (tmp9 * tmp32 + tmp49 * tmp184) / tmp11 - tmp298;
+    let tmp300 = tmp28 * tmp299 - tmp298;
+    let tmp301 = tmp32 - tmp126 * tmp299;
+    let tmp302 = tmp128 - tmp126 * tmp296;
+    let tmp303 = tmp184 - tmp129 * tmp299;
+    let tmp304 = 0.5 * tmp96 - tmp129 * tmp296;
+    let tmp305 = tmp211 - tmp75 * tmp299;
+    let tmp306 = 0.5 * tmp45 - tmp75 * tmp296;
+    let tmp307 = (tmp48 + tmp151) / tmp15;
+    let tmp308 = 0.25
+        * (tmp10 * ((y + tmp0 * tmp307) / tmp15)
+            - y * (tmp10 * ((1.0 + x * ((tmp8 + tmp78) / tmp15)) / tmp15)));
+    let tmp309 = tmp34 * tmp49;
+    let tmp310 = tmp26 * tmp143;
+    let tmp311 = z * tmp55;
+    let tmp312 = tmp26 * tmp30;
+    let tmp313 = z * tmp43;
+    let tmp314 = 2.0 * tmp68;
+    let tmp315 = tmp9 * tmp49;
+    let tmp316 = tmp62 - tmp61;
+    let tmp317 = tmp7 * tmp316;
+    let tmp318 = 0.3333333333333333 * (tmp16 * tmp63);
+    let tmp319 = 0.3333333333333333 * (z * tmp316);
+    let tmp320 = tmp83 - tmp152;
+    let tmp321 = z * (2.0 * tmp320);
+    let tmp322 = tmp9 * tmp9;
+    let tmp323 = (tmp194 + tmp10 * (tmp243 - tmp46 * 12.0)) / tmp11;
+    let tmp324 = x * tmp43;
+    let tmp325 = (tmp152 - tmp83) / tmp15;
+    let tmp326 = tmp44 + tmp28 * tmp34;
+    let tmp327 = tmp320 / tmp15;
+    let tmp328 = (z
+        * ((0.5 * (tmp111 - tmp110)
+            + (tmp28 * tmp308 + tmp43 * (tmp85 - tmp68) + 0.125 * (tmp9 * tmp164)))
+            / tmp7)
+        + (tmp9 * (tmp198 - (tmp222 + tmp26 * tmp154)) - tmp26 * tmp309) / tmp11
+        + 2.0
+            * (((tmp7
+                * (tmp7
+                    * (tmp28
+                        * (0.125
+                            * ((x
+                                * (tmp321 - tmp137
+                                    - 6.0
+                                        * (tmp7
+                                            * ((tmp7
+                                                * (0.6666666666666666 * (z * (tmp315 - tmp317)) - tmp137)
+                                                + tmp318) / tmp11 + tmp319))) + y * (tmp322 * tmp323))
+                                / tmp15)
+                            - 0.25 * (z * (y * tmp34 + x * (tmp69 - tmp314) - tmp49)))
+                        + 0.5
+                            * (tmp199 * tmp324
+                                - tmp9
+                                    * (x * (0.5 * tmp311 - 2.0 * tmp310)
+                                        + y * (2.0 * tmp312 + 0.5 * tmp313))))
+                    - 0.5
+                        * (tmp16
+                            * ((tmp28 * tmp309
+                                + tmp9 * (tmp71 + tmp28 * (tmp154 - tmp325) - tmp72))
+                                / tmp11)))
+                + 0.25
+                    * (tmp16
+                        * (x * tmp157
+                            + 0.5
+                                * (tmp88
+                                    + tmp28
+                                        * (x * (tmp154 - (2.0 * tmp152 - tmp83) / tmp15)
+                                            + (tmp49 + tmp81)))))) / tmp11
+                + 0.125
+                    * (z
+                        * (tmp28 * tmp49
+                            - (y * tmp326
+                                + x * (tmp72 - tmp28 * (tmp87 + tmp327) - 2.0 * tmp71)))))
+                / tmp15)) / tmp11
+        + (tmp132 * tmp303 + (tmp125 * tmp300 + tmp93 * tmp301))
+        - (tmp230 * tmp306 + (tmp219 * tmp302 + tmp139 * tmp305) - tmp145 * tmp304)
         - 0.5 * (tmp229 * tmp297);
-    let tmp329 = (tmp94 + tmp49 * tmp132) / tmp11 - (tmp125 + tmp56 * tmp139);
-    let tmp330 = tmp81 - tmp126 * tmp329;
+    let tmp329 = (tmp106 + tmp49 * tmp132) / tmp11 - (tmp125 + tmp56 * tmp139);
+    let tmp330 = tmp93 - tmp126 * tmp329;
     let tmp331 = tmp132 - tmp129 * tmp329;
     let tmp332 = tmp194 + 0.5 * (tmp7 * tmp244);
     let tmp333 = tmp16 + tmp193;
-    let tmp334 = z * tmp97;
-    let tmp335 = tmp9 * tmp244;
+    let tmp334 = tmp9 * tmp244;
+    let tmp335 = z * tmp78;
     let tmp336 = x * y;
     let tmp337 = tmp49 / tmp7 - y;
     let tmp338 = tmp28 * tmp329 - tmp125;
     let tmp339 = tmp139 + tmp75 * tmp329;
-    let tmp340 = 0.5 * (tmp229 * tmp321 - (tmp251 * tmp330 + tmp241 * tmp331))
-        + (tmp219 * tmp322 + tmp230 * tmp326 - tmp145 * tmp324
-            - (tmp253 * tmp338
-                + ((tmp135 * tmp250
+    let tmp340 = 0.5 * (tmp229 * tmp300 - (tmp251 * tmp330 + tmp241 * tmp331))
+        + (tmp219 * tmp301 + tmp230 * tmp305 - tmp145 * tmp303
+            - (tmp2
+                * ((0.125 * (tmp113 / tmp7) - (y * tmp207 + 0.5 * tmp208) / tmp15) / tmp7
+                    + 0.25 * (tmp28 * tmp336 / tmp112))
+                + ((tmp134 * tmp250
                     + (0.25
                         * (tmp28
-                            * (z * (tmp16 * (tmp123 / tmp10))
-                                + (tmp122
-                                    + (0.25
-                                        * (z
-                                            * (tmp9 * tmp279
-                                                + 2.0
-                                                    * (tmp7
-                                                        * (tmp30 * tmp279
-                                                            + 2.0 * (x * (z * (tmp49 + tmp7 * tmp278)))))))
-                                        - tmp16
-                                            * (4.0
-                                                * ((tmp7
-                                                    * ((tmp49
-                                                        * (x * tmp333 + tmp9 * (0.25 * tmp244 - 3.0 * tmp256))
-                                                        + y * (tmp9 * tmp333)) / tmp11
-                                                        - 0.25 * (z * (tmp62 - x * (tmp49 - 2.0 * tmp48))))
-                                                    + tmp49 * (0.5 * (tmp16 / tmp29 - tmp334) - 0.0625 * tmp255)
-                                                    - 0.0625 * (y * (tmp335 + 4.0 * tmp258))) / tmp11)
-                                                - z * (tmp336 - (tmp61 - tmp97 * tmp337) / tmp7))) / tmp15)
+                            * ((0.25
+                                * (z
+                                    * (tmp9 * tmp278
+                                        + 2.0
+                                            * (tmp7
+                                                * (tmp30 * tmp278
+                                                    + 2.0 * (x * (z * (tmp49 + tmp7 * tmp280)))))))
+                                - tmp16
+                                    * (4.0
+                                        * ((tmp7
+                                            * ((tmp49
+                                                * (x * tmp333 + tmp9 * (0.25 * tmp244 - 3.0 * tmp257))
+                                                + y * (tmp9 * tmp333)) / tmp11
+                                                - 0.25 * (z * (tmp62 - x * (tmp49 - 2.0 * tmp48))))
+                                            + tmp49 * (0.5 * (tmp16 / tmp29 - tmp335) - 0.0625 * tmp255)
+                                            - 0.0625 * (y * (tmp334 + 4.0 * tmp256))) / tmp11)
+                                        - z * (tmp336 - (tmp61 - tmp78 * tmp337) / tmp7))) / tmp15
+                                + (tmp122 + z * (tmp16 * (tmp123 / tmp10)))
                                 + 2.0
-                                    * ((tmp7 * (tmp134 - tmp135 * tmp248) + z * (tmp16 * tmp123)
+                                    * ((tmp7 * (tmp136 - tmp134 * tmp248) + z * (tmp16 * tmp123)
                                         + 0.25 * (tmp122 * tmp248)) / tmp11)))
-                        - (z
-                            * (0.5
-                                * (tmp26 * (x * (tmp37 * tmp49) + y * (tmp9 * tmp37))
-                                    - tmp16
-                                        * (0.5 * (tmp43 * tmp337 + tmp55 * (tmp9 / tmp7 - x)) / tmp7
-                                            + tmp124 / tmp11)))
-                            + tmp16 * (tmp26 * ((tmp62 + tmp49 * tmp224) / tmp11))))
-                        / tmp15
+                        - (tmp16 * (tmp26 * ((tmp62 + tmp49 * tmp224) / tmp11))
+                            + z
+                                * (0.5
+                                    * (tmp26 * (x * (tmp37 * tmp49) + y * (tmp9 * tmp37))
+                                        - tmp16
+                                            * (0.5 * (tmp43 * tmp337 + tmp55 * (tmp9 / tmp7 - x)) / tmp7
+                                                + tmp124 / tmp11))))) / tmp15
                     - (z
                         * (tmp198 - tmp26 * tmp123
                             + 0.125 * (tmp28 * (x * (y * (tmp7 * (tmp332 / tmp112)))))
                             - 1.5 * (tmp9 * tmp276)) + 0.5 * (tmp124 + tmp28 * tmp123))
-                        / tmp7) / tmp11
-                    + tmp2
-                        * ((0.125 * (tmp113 / tmp7)
-                            - (y * tmp207 + 0.5 * tmp208) / tmp15) / tmp7
-                            + 0.25 * (tmp28 * tmp336 / tmp112))) - tmp254 * tmp339));
+                        / tmp7) / tmp11 + tmp253 * tmp338) - tmp254 * tmp339));
     let tmp341 = 0.25
-        * (x * (tmp10 * ((1.0 + y * tmp298) / tmp15))
-            - tmp10 * ((x * (1.0 + tmp147) + tmp97 * tmp146) / tmp15));
+        * (x * (tmp10 * ((1.0 + y * tmp307) / tmp15))
+            - tmp10 * ((x * (1.0 + tmp147) + tmp78 * tmp146) / tmp15));
     let tmp342 = x * tmp148;
     let tmp343 = tmp49 * tmp49;
     let tmp344 = y * tmp55;
     let tmp345 = tmp149 + tmp28 * tmp148;
-    let tmp346 = 2.0 * (tmp170 * tmp321)
-        + (0.5 * (tmp153 * tmp322 + tmp150 * tmp326 - tmp229 * tmp338)
-            + (tmp171 * tmp324
-                - ((2.0
-                    * (((tmp7
-                        * (tmp7
-                            * (tmp28
-                                * (0.25 * (z * (tmp9 + y * (tmp156 - tmp68) - tmp342))
-                                    + 0.125
-                                        * ((x * (tmp310 * tmp343)
-                                            - y
-                                                * (tmp308
-                                                    + (tmp136
-                                                        + 6.0
-                                                            * (tmp7
-                                                                * ((tmp7
-                                                                    * (0.6666666666666666 * (z * (tmp302 + tmp304)) - tmp136)
-                                                                    - tmp305) / tmp11 - tmp306))))) / tmp15))
-                                - tmp49
-                                    * (x * (tmp311 + 0.25 * tmp312)
-                                        + y * (0.25 * tmp314 - tmp313)) + 0.5 * (tmp223 * tmp344))
-                            - 0.5
-                                * (tmp16
-                                    * ((tmp28 * tmp151
-                                        - tmp49 * (tmp71 + tmp28 * (tmp102 - tmp316) - tmp72))
-                                        / tmp11)))
-                        + tmp16
-                            * (0.125
-                                * (tmp161
-                                    + tmp28
-                                        * (tmp9 + tmp159
-                                            - y * (tmp102 - (tmp155 - 2.0 * tmp98) / tmp15)))
-                                - y * (0.25 * tmp71 - tmp72 * 0.125))) / tmp11
-                        + 0.125
-                            * (z
-                                * (tmp9 * tmp28
-                                    + y * (2.0 * tmp72 - (tmp71 + tmp28 * (tmp157 + tmp317)))
-                                    - x * tmp345))) / tmp15)
-                    - (z
-                        * ((tmp28 * tmp341 + tmp55 * (tmp69 - tmp167)
-                            + 0.5 * (tmp166 - tmp162) - 0.125 * (tmp49 * tmp113)) / tmp7)
-                        + (tmp49 * (tmp198 - (tmp222 + tmp26 * (tmp301 - tmp69)))
-                            + tmp26 * tmp151) / tmp11)) / tmp11 + tmp219 * tmp330
-                    - tmp145 * tmp331 - tmp230 * tmp339)));
+    let tmp346 = tmp171 * tmp303
+        - (tmp219 * tmp330
+            + (2.0
+                * (((tmp7
+                    * (tmp7
+                        * (tmp28
+                            * (0.25 * (z * (tmp9 + y * (tmp153 - tmp68) - tmp342))
+                                + 0.125
+                                    * ((x * (tmp323 * tmp343)
+                                        - y
+                                            * (tmp321
+                                                + (tmp137
+                                                    + 6.0
+                                                        * (tmp7
+                                                            * ((tmp7
+                                                                * (0.6666666666666666 * (z * (tmp315 + tmp317)) - tmp137)
+                                                                - tmp318) / tmp11 - tmp319))))) / tmp15))
+                            - tmp49
+                                * (x * (tmp310 + 0.25 * tmp311)
+                                    + y * (0.25 * tmp313 - tmp312)) + 0.5 * (tmp223 * tmp344))
+                        - 0.5
+                            * (tmp16
+                                * ((tmp28 * tmp159
+                                    - tmp49 * (tmp71 + tmp28 * (tmp87 - tmp325) - tmp72))
+                                    / tmp11)))
+                    + tmp16
+                        * (0.125
+                            * (tmp158
+                                + tmp28
+                                    * (tmp9 + tmp156
+                                        - y * (tmp87 - (tmp152 - 2.0 * tmp83) / tmp15)))
+                            - y * (0.25 * tmp71 - tmp72 * 0.125))) / tmp11
+                    + 0.125
+                        * (z
+                            * (tmp9 * tmp28
+                                + y * (2.0 * tmp72 - (tmp71 + tmp28 * (tmp154 + tmp327)))
+                                - x * tmp345))) / tmp15)
+                - (z
+                    * ((tmp28 * tmp341 + tmp55 * (tmp69 - tmp167)
+                        + 0.5 * (tmp166 - tmp162) - 0.125 * (tmp49 * tmp113)) / tmp7)
+                    + (tmp49 * (tmp198 - (tmp222 + tmp26 * (tmp314 - tmp69)))
+                        + tmp26 * tmp159) / tmp11)) / tmp11 - tmp145 * tmp331
+            - tmp230 * tmp339)
+        + (0.5 * (tmp161 * tmp301 + tmp150 * tmp305 - tmp229 * tmp338)
+            + 2.0 * (tmp170 * tmp300));
     let tmp347 = k0 * tmp287 + (k1 * tmp328 + k2 * tmp346) - k3 * tmp340;
     let tmp348 = tmp7 * (tmp332 / tmp15);
-    let tmp349 = tmp50 * tmp248;
-    let tmp350 = 1.0 + 0.5 * ((tmp248 + tmp10 * 4.0) / tmp11);
-    let tmp351 = tmp244 + 4.0 * (tmp7 * (z - 4.0 * tmp46));
-    let tmp352 = tmp256 * 16.0 - tmp244;
-    let tmp353 = (tmp194 + tmp7 * (tmp244 - tmp256 * 12.0)) / tmp11;
-    let tmp354 = 1.0 / tmp7;
-    let tmp355 = tmp26 * tmp37;
-    let tmp356 = tmp16 * tmp240;
+    let tmp349 = tmp26 * tmp37;
+    let tmp350 = tmp16 * tmp240;
+    let tmp351 = tmp50 * tmp248;
+    let tmp352 = 1.0 + 0.5 * ((tmp248 + tmp10 * 4.0) / tmp11);
+    let tmp353 = tmp244 + 4.0 * (tmp7 * (z - 4.0 * tmp46));
+    let tmp354 = tmp257 * 16.0 - tmp244;
+    let tmp355 = (tmp194 + tmp7 * (tmp244 - tmp257 * 12.0)) / tmp11;
+    let tmp356 = 1.0 / tmp7;
     let tmp357 = tmp16 * tmp56;
-    let tmp358 = 0.5 * (tmp210 * tmp321 - (tmp251 * tmp323 + tmp241 * tmp325))
-        + (tmp211 * tmp326 + (tmp32 * tmp322 + tmp184 * tmp324)
-            - (tmp254 * tmp327
-                + (tmp253 * tmp297
-                    + ((tmp250 * tmp309 / tmp11
+    let tmp358 = 0.5 * (tmp210 * tmp300 - (tmp251 * tmp302 + tmp241 * tmp304))
+        + (tmp211 * tmp305 + (tmp32 * tmp301 + tmp184 * tmp303)
+            - (tmp2
+                * (0.5 * (tmp109 / tmp7 - tmp235 / tmp15) / tmp7
+                    + 0.25 * (tmp28 * (tmp64 * tmp64)))
+                + (tmp254 * tmp306
+                    + ((tmp250 * tmp322 / tmp11
                         + (tmp9
-                            * (z * (0.5 * (tmp43 * tmp356) - x * tmp355)
+                            * (z * (0.5 * (tmp43 * tmp350) - x * tmp349)
                                 - 2.0 * (tmp16 * tmp261))
                             - 0.5
                                 * (tmp28
                                     * (0.125
                                         * ((x
-                                            * (2.0 * (tmp16 * ((tmp9 * tmp352 - tmp259) / tmp11))
+                                            * (2.0 * (tmp16 * ((tmp9 * tmp354 - tmp259) / tmp11))
                                                 - z
-                                                    * (tmp335
+                                                    * (tmp334
                                                         + 4.0
                                                             * (tmp7
                                                                 * (tmp223
-                                                                    - tmp7 * (x * z - (tmp259 + 0.5 * (tmp9 * tmp351)) / tmp11))
-                                                                + tmp16 * (x - (tmp9 + tmp97) / tmp7))))
+                                                                    - tmp7 * (x * z - (tmp259 + 0.5 * (tmp9 * tmp353)) / tmp11))
+                                                                + tmp16 * (x - (tmp9 + tmp78) / tmp7))))
                                             + tmp9
                                                 * (tmp16
-                                                    * ((4.0 * (tmp9 * tmp353) - 8.0 * tmp334) / tmp11
-                                                        - 4.0 * (tmp97 * tmp262)))) / tmp15)
-                                        + 0.5 * (z * (tmp16 * (tmp354 - 2.0 * (tmp34 * tmp240))))
-                                        - tmp9 * (x * tmp350 - tmp9 * tmp349)) + tmp315 * tmp357))
+                                                    * ((4.0 * (tmp9 * tmp355) - 8.0 * tmp335) / tmp11
+                                                        - 4.0 * (tmp78 * tmp262)))) / tmp15)
+                                        + 0.5 * (z * (tmp16 * (tmp356 - 2.0 * (tmp34 * tmp240))))
+                                        - tmp9 * (x * tmp352 - tmp9 * tmp351)) + tmp324 * tmp357))
                             / tmp15
-                        - (tmp318
+                        - (tmp326
                             + z
                                 * (tmp9 * (tmp197 - tmp247)
                                     + 0.125 * (tmp28 * ((tmp194 + tmp0 * tmp348) / tmp15))
-                                    - 2.0 * tmp234)) / tmp7) / tmp11
-                        + tmp2
-                            * (0.5 * (tmp109 / tmp7 - tmp236 / tmp15) / tmp7
-                                + 0.25 * (tmp28 * (tmp64 * tmp64)))))));
+                                    - 2.0 * tmp234)) / tmp7) / tmp11 + tmp253 * tmp297))));
     let tmp359 = 0.5 * tmp229;
-    let tmp360 = (tmp9 * tmp219 - tmp49 * tmp145) / tmp11 + tmp56 * tmp230 - tmp359;
+    let tmp360 = tmp56 * tmp230 + (tmp9 * tmp219 - tmp49 * tmp145) / tmp11 - tmp359;
     let tmp361 = 2.0 * tmp170;
-    let tmp362 = (tmp49 * tmp171 + 0.5 * (tmp9 * tmp153)) / tmp11
+    let tmp362 = (tmp49 * tmp171 + 0.5 * (tmp9 * tmp161)) / tmp11
         + 0.5 * (tmp56 * tmp150) - tmp361;
     let tmp363 = 0.5
         * (tmp229 * (tmp28 * tmp360 - tmp359)
-            - (tmp251 * (0.5 * tmp153 - tmp126 * tmp362)
+            - (tmp251 * (0.5 * tmp161 - tmp126 * tmp362)
                 + tmp241 * (tmp171 - tmp129 * tmp362)))
         + (tmp230 * (tmp230 - tmp75 * tmp360)
             + (tmp219 * (tmp219 - tmp126 * tmp360) + tmp145 * (tmp145 + tmp129 * tmp360))
-            - (tmp254 * (0.5 * tmp150 - tmp75 * tmp362)
-                + (tmp253 * (tmp28 * tmp362 - tmp361)
+            - (tmp2
+                * (0.5 * (tmp165 / tmp7 - tmp273 / tmp15) / tmp7
+                    + 0.25 * (tmp28 * (tmp90 * tmp90)))
+                + (tmp254 * (0.5 * tmp150 - tmp75 * tmp362)
                     + ((tmp250 * tmp343 / tmp11
                         + (tmp49
-                            * (z * (0.5 * (tmp55 * tmp356) - y * tmp355)
-                                + 4.0 * (tmp16 * tmp282))
+                            * (z * (0.5 * (tmp55 * tmp350) - y * tmp349)
+                                + 4.0 * (tmp16 * tmp281))
                             - 0.5
                                 * (tmp28
                                     * (0.125
                                         * ((y
-                                            * (2.0 * (tmp16 * ((tmp49 * tmp352 - tmp280) / tmp11))
+                                            * (2.0 * (tmp16 * ((tmp49 * tmp354 - tmp279) / tmp11))
                                                 - z
                                                     * (tmp49 * tmp244
                                                         + 4.0
                                                             * (tmp7
                                                                 * (tmp199
                                                                     - tmp7
-                                                                        * (tmp281 - (tmp280 + 0.5 * (tmp49 * tmp351)) / tmp11))
-                                                                + tmp16 * (y - (tmp49 + tmp154) / tmp7))))
+                                                                        * (tmp282 - (tmp279 + 0.5 * (tmp49 * tmp353)) / tmp11))
+                                                                + tmp16 * (y - (tmp49 + tmp151) / tmp7))))
                                             + tmp49
                                                 * (tmp16
-                                                    * ((4.0 * (tmp49 * tmp353) - 8.0 * (z * tmp154)) / tmp11
-                                                        - 4.0 * (tmp154 * tmp262)))) / tmp15)
-                                        + 0.5 * (z * (tmp16 * (tmp354 - 2.0 * (tmp148 * tmp240))))
-                                        - tmp49 * (y * tmp350 - tmp49 * tmp349)) + tmp344 * tmp357))
+                                                    * ((4.0 * (tmp49 * tmp355) - 8.0 * (z * tmp151)) / tmp11
+                                                        - 4.0 * (tmp151 * tmp262)))) / tmp15)
+                                        + 0.5 * (z * (tmp16 * (tmp356 - 2.0 * (tmp148 * tmp240))))
+                                        - tmp49 * (y * tmp352 - tmp49 * tmp351)) + tmp344 * tmp357))
                             / tmp15
                         - (tmp345
                             + z
                                 * (tmp49 * (tmp221 - tmp277)
                                     + 0.125 * (tmp28 * ((tmp194 + tmp1 * tmp348) / tmp15))
                                     - 2.0 * tmp272)) / tmp7) / tmp11
-                        + tmp2
-                            * (0.5 * (tmp165 / tmp7 - tmp273 / tmp15) / tmp7
-                                + 0.25 * (tmp28 * (tmp77 * tmp77)))))));
+                        + tmp253 * (tmp28 * tmp362 - tmp361)))));
     let tmp364 = k2 * (j0 * tmp274 + j1 * tmp346 - j3 * tmp363)
         + k3 * (j2 * tmp363 + (j0 * tmp283 + j1 * tmp340));
     let tmp365 = k2 * tmp364
@@ -2324,38 +2325,39 @@ pub fn geodesic_deviation(
             + (tmp270 + k2 * (tmp173 + tmp179 - j3 * tmp268 + 2.0 * tmp141)) - tmp271);
     let tmp367 = 1.0 - tmp36;
     let tmp368 = tmp132 * tmp331
-        + (tmp81 * tmp330
-            + ((tmp9 * (tmp162 + tmp55 * (tmp152 + tmp157) - 0.5 * tmp166)
+        + (tmp93 * tmp330
+            + ((tmp9 * (tmp162 + tmp55 * (tmp154 + tmp160) - 0.5 * tmp166)
                 + (tmp28
-                    * (tmp14
-                        * ((tmp49
-                            * (tmp49 - y * (tmp104 + 2.0 * tmp34)
-                                + 2.0
-                                    * (x
-                                        * (tmp102
-                                            + (tmp7
-                                                * (x * (tmp49 * tmp367) - 2.0 * (y * (tmp9 * tmp367)))
-                                                * 0.75 + 0.5 * tmp307) / tmp15)))
-                            - tmp9
-                                * (2.0
-                                    * (tmp342
-                                        + y
-                                            * (tmp157
-                                                - 0.125
-                                                    * (tmp9
-                                                        * ((4.0 * tmp154 + 6.0 * (y * (tmp7 * tmp367))) / tmp15))))
-                                    - tmp9)) / tmp11 / tmp15)
-                        + (tmp68 * (tmp69 - tmp68) + (tmp34 * tmp148 + tmp49 * tmp299))
-                        - tmp9 * tmp341 - tmp69 * tmp69)
+                    * (tmp49 * tmp308
+                        + (tmp14
+                            * ((tmp49
+                                * (tmp49 - y * (tmp80 + 2.0 * tmp34)
+                                    + 2.0
+                                        * (x
+                                            * (tmp87
+                                                + (tmp7
+                                                    * (x * (tmp49 * tmp367) - 2.0 * (y * (tmp9 * tmp367)))
+                                                    * 0.75 + 0.5 * tmp320) / tmp15)))
+                                - tmp9
+                                    * (2.0
+                                        * (tmp342
+                                            + y
+                                                * (tmp154
+                                                    - 0.125
+                                                        * (tmp9
+                                                            * ((4.0 * tmp151 + 6.0 * (y * (tmp7 * tmp367))) / tmp15))))
+                                        - tmp9)) / tmp11 / tmp15)
+                            + (tmp34 * tmp148 + tmp68 * (tmp69 - tmp68))) - tmp9 * tmp341
+                        - tmp69 * tmp69)
                     + tmp49
                         * (2.0
                             * (tmp9
-                                * (0.0625 * (tmp113 + tmp164) - tmp55 * tmp82 / tmp11))
+                                * (0.0625 * (tmp113 + tmp164) - tmp55 * tmp94 / tmp11))
                             + (tmp111
                                 - tmp43
-                                    * (2.0 * (tmp101 + tmp14 * (tmp303 / tmp11 / tmp15))))
+                                    * (2.0 * (tmp86 + tmp14 * (tmp316 / tmp11 / tmp15))))
                             - 0.5 * tmp110))) / tmp12 + tmp125 * tmp338))
-        - (tmp171 * tmp325 - tmp139 * tmp339) - 0.5 * (tmp153 * tmp323 + tmp150 * tmp327)
+        - (tmp171 * tmp304 - tmp139 * tmp339) - 0.5 * (tmp161 * tmp302 + tmp150 * tmp306)
         - 2.0 * (tmp170 * tmp297);
     let tmp369 = k2
         * (k2 * (tmp172 * j0 + j1 * tmp368 - j3 * tmp346)
