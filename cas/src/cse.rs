@@ -296,6 +296,9 @@ pub fn compile(
         outputs,
         prelude: low.prelude,
     };
+    if opts.enable_cse {
+        p.share_reciprocals();
+    }
     p.dead_code_elimination();
     Ok(p)
 }

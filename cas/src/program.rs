@@ -175,6 +175,71 @@ impl Program {
         (body, prelude)
     }
 
+    /// Replaces divisions by multiplications where that is cheaper at run time: by a
+    /// constant, multiply by its reciprocal; by a register that divides two or more values,
+    /// compute its reciprocal once and multiply (one division instead of several — divisions
+    /// are the slowest arithmetic instruction, several times a multiplication).
+    pub fn share_reciprocals(&mut self) {
+        let n = self.insts.len();
+        let mut den_uses = vec![0u32; n];
+        for inst in &self.insts {
+            if let Inst::Div(_, b) = inst {
+                den_uses[b.index()] += 1;
+            }
+        }
+        let mut insts: Vec<Inst> = Vec::with_capacity(n + 8);
+        let mut prelude: Vec<bool> = Vec::with_capacity(n + 8);
+        let mut map = vec![Reg(0); n];
+        let mut inv: Vec<Option<Reg>> = vec![None; n];
+        let mut one: Option<Reg> = None;
+        let push = |insts: &mut Vec<Inst>, prelude: &mut Vec<bool>, inst: Inst, pre: bool| {
+            insts.push(inst);
+            prelude.push(pre);
+            Reg((insts.len() - 1) as u32)
+        };
+        for i in 0..n {
+            let pre = self.prelude.get(i).copied().unwrap_or(false);
+            let m = |r: &Reg| map[r.index()];
+            let inst = match &self.insts[i] {
+                Inst::Div(a, b) => {
+                    if let Inst::Const(q) = &self.insts[b.index()] {
+                        if !q.is_zero() {
+                            let k = push(&mut insts, &mut prelude, Inst::Const(q.pow(-1)), pre);
+                            Inst::Mul(m(a), k)
+                        } else {
+                            Inst::Div(m(a), m(b))
+                        }
+                    } else if let Some(r) = inv[b.index()] {
+                        Inst::Mul(m(a), r)
+                    } else {
+                        Inst::Div(m(a), m(b))
+                    }
+                }
+                other => {
+                    let mut o = other.clone();
+                    match &mut o {
+                        Inst::Add(a, b) | Inst::Sub(a, b) | Inst::Mul(a, b) => {
+                            *a = m(a);
+                            *b = m(b);
+                        }
+                        Inst::Neg(a) | Inst::Sqrt(a) | Inst::Powf(a, _) | Inst::Call(_, a) => *a = m(a),
+                        _ => {}
+                    }
+                    o
+                }
+            };
+            map[i] = push(&mut insts, &mut prelude, inst, pre);
+            if den_uses[i] >= 2 && !matches!(self.insts[i], Inst::Const(_)) {
+                let o = *one.get_or_insert_with(|| push(&mut insts, &mut prelude, Inst::Const(Q::one()), false));
+                let r = push(&mut insts, &mut prelude, Inst::Div(o, map[i]), pre);
+                inv[i] = Some(r);
+            }
+        }
+        self.outputs = self.outputs.iter().map(|r| map[r.index()]).collect();
+        self.insts = insts;
+        self.prelude = prelude;
+    }
+
     /// Removes instructions no output depends on, renumbering registers.
     pub fn dead_code_elimination(&mut self) {
         let n = self.insts.len();

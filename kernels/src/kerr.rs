@@ -78,7 +78,7 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
         [tmp16, tmp19, tmp20, 1.0 - 2.0 * (tmp6 * (tmp15 * tmp15))],
     ]
 }
-/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 306 operations (plus 15 in the prelude).
+/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 312 operations (plus 16 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
@@ -92,99 +92,102 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp8 * tmp8;
-    let tmp10 = tmp5 + tmp9;
-    let tmp11 = tmp7 * (tmp8 - tmp6);
-    let tmp12 = tmp9 * ((1.0 - tmp9 / tmp10 * 1.3333333333333333) / tmp11 / tmp10);
-    let tmp13 = x * (M * tmp12);
-    let tmp14 = tmp3 + tmp8;
-    let tmp15 = tmp7 * tmp8;
-    let tmp16 = M * tmp15 / tmp10;
-    let tmp17 = tmp16 * (tmp7 * (1.0 + 0.5 * (tmp0 * tmp7 / tmp11)));
-    let tmp18 = x * tmp7 + y * a;
-    let tmp19 = tmp15 / tmp14;
-    let tmp20 = tmp16 / tmp11;
-    let tmp21 = x * tmp20;
-    let tmp22 = tmp19 * tmp21;
-    let tmp23 = (tmp17 + tmp18 * (tmp13 * 1.5 - tmp22)) / tmp14 * 2.0;
-    let tmp24 = 0.5 * (tmp8 * (x * y) / tmp11);
-    let tmp25 = tmp24 - a;
-    let tmp26 = y * tmp7 - x * a;
-    let tmp27 = tmp19 * (tmp26 / tmp11);
-    let tmp28 = x * tmp27;
-    let tmp29 = tmp28 - tmp25;
-    let tmp30 = 1.5 * (tmp13 * tmp26);
-    let tmp31 = 2.0 * ((tmp30 - tmp16 * tmp29) / tmp14);
-    let tmp32 = tmp13 / tmp7;
-    let tmp33 = z * (3.0 * tmp32 - tmp21);
-    let tmp34 = tmp14 * tmp14;
-    let tmp35 = 2.0
-        * ((tmp17 * tmp26 + tmp18 * (tmp30 - tmp16 * (2.0 * tmp28 - tmp25))) / tmp34);
-    let tmp36 = (1.0 + 2.0 * (tmp8 / tmp14)) / tmp11;
-    let tmp37 = tmp16 * tmp36;
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = tmp7 * tmp7;
+    let tmp10 = 1.0 / tmp9;
+    let tmp11 = tmp9 * tmp9;
+    let tmp12 = 1.0 / (tmp5 + tmp11);
+    let tmp13 = 1.0 / (tmp7 * (tmp9 - tmp6));
+    let tmp14 = tmp11 * ((1.0 - tmp11 * tmp12 * 1.3333333333333333) * tmp13 * tmp12);
+    let tmp15 = x * (M * tmp14);
+    let tmp16 = tmp3 + tmp9;
+    let tmp17 = 1.0 / tmp16;
+    let tmp18 = tmp7 * tmp9;
+    let tmp19 = M * tmp18 * tmp12;
+    let tmp20 = tmp19 * (tmp7 * (1.0 + 0.5 * (tmp0 * tmp7 * tmp13)));
+    let tmp21 = x * tmp7 + y * a;
+    let tmp22 = tmp18 * tmp17;
+    let tmp23 = tmp19 * tmp13;
+    let tmp24 = x * tmp23;
+    let tmp25 = tmp22 * tmp24;
+    let tmp26 = (tmp20 + tmp21 * (tmp15 * 1.5 - tmp25)) * tmp17 * 2.0;
+    let tmp27 = 0.5 * (tmp9 * (x * y) * tmp13);
+    let tmp28 = tmp27 - a;
+    let tmp29 = y * tmp7 - x * a;
+    let tmp30 = tmp22 * (tmp29 * tmp13);
+    let tmp31 = x * tmp30;
+    let tmp32 = tmp31 - tmp28;
+    let tmp33 = 1.5 * (tmp15 * tmp29);
+    let tmp34 = 2.0 * ((tmp33 - tmp19 * tmp32) * tmp17);
+    let tmp35 = tmp15 * tmp8;
+    let tmp36 = z * (3.0 * tmp35 - tmp24);
+    let tmp37 = 1.0 / (tmp16 * tmp16);
     let tmp38 = 2.0
-        * (z * ((tmp17 / tmp7 + tmp18 * (1.5 * tmp32 - 0.5 * (x * tmp37))) / tmp14));
-    let tmp39 = tmp26 * tmp36;
-    let tmp40 = tmp7 / tmp26;
+        * ((tmp20 * tmp29 + tmp21 * (tmp33 - tmp19 * (2.0 * tmp31 - tmp28))) * tmp37);
+    let tmp39 = (1.0 + 2.0 * (tmp9 * tmp17)) * tmp13;
+    let tmp40 = tmp19 * tmp39;
     let tmp41 = 2.0
+        * (z * ((tmp20 * tmp8 + tmp21 * (1.5 * tmp35 - 0.5 * (x * tmp40))) * tmp17));
+    let tmp42 = tmp29 * tmp39;
+    let tmp43 = 1.0 / (tmp7 / tmp29);
+    let tmp44 = 2.0
         * (z
-            * ((tmp16 * (tmp25 / tmp7 - 0.5 * (x * tmp39)) + 1.5 * (tmp13 / tmp40))
-                / tmp14));
-    let tmp42 = M * (y * tmp12);
-    let tmp43 = tmp16 * (a + tmp24);
-    let tmp44 = y * tmp20;
-    let tmp45 = tmp19 * tmp44;
-    let tmp46 = 2.0 * ((tmp43 + tmp18 * (1.5 * tmp42 - tmp45)) / tmp14);
-    let tmp47 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp7 / tmp11));
-    let tmp48 = y * tmp27;
-    let tmp49 = tmp48 - tmp47;
-    let tmp50 = 1.5 * (tmp26 * tmp42);
-    let tmp51 = 2.0 * ((tmp50 - tmp16 * tmp49) / tmp14);
-    let tmp52 = tmp42 / tmp7;
-    let tmp53 = z * (3.0 * tmp52 - tmp44);
-    let tmp54 = 2.0
-        * ((tmp26 * tmp43 + tmp18 * (tmp50 - tmp16 * (2.0 * tmp48 - tmp47))) / tmp34);
-    let tmp55 = 2.0
-        * (z * ((tmp43 / tmp7 + tmp18 * (1.5 * tmp52 - 0.5 * (y * tmp37))) / tmp14));
-    let tmp56 = 2.0
+            * ((tmp19 * (tmp28 * tmp8 - 0.5 * (x * tmp42)) + 1.5 * (tmp15 * tmp43))
+                * tmp17));
+    let tmp45 = M * (y * tmp14);
+    let tmp46 = tmp19 * (a + tmp27);
+    let tmp47 = y * tmp23;
+    let tmp48 = tmp22 * tmp47;
+    let tmp49 = 2.0 * ((tmp46 + tmp21 * (1.5 * tmp45 - tmp48)) * tmp17);
+    let tmp50 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp7 * tmp13));
+    let tmp51 = y * tmp30;
+    let tmp52 = tmp51 - tmp50;
+    let tmp53 = 1.5 * (tmp29 * tmp45);
+    let tmp54 = 2.0 * ((tmp53 - tmp19 * tmp52) * tmp17);
+    let tmp55 = tmp45 * tmp8;
+    let tmp56 = z * (3.0 * tmp55 - tmp47);
+    let tmp57 = 2.0
+        * ((tmp29 * tmp46 + tmp21 * (tmp53 - tmp19 * (2.0 * tmp51 - tmp50))) * tmp37);
+    let tmp58 = 2.0
+        * (z * ((tmp46 * tmp8 + tmp21 * (1.5 * tmp55 - 0.5 * (y * tmp40))) * tmp17));
+    let tmp59 = 2.0
         * (z
-            * ((tmp16 * (tmp47 / tmp7 - 0.5 * (y * tmp39)) + 1.5 * (tmp42 / tmp40))
-                / tmp14));
-    let tmp57 = z * tmp14;
-    let tmp58 = M
-        * (tmp8
-            * ((tmp7 * ((z * tmp3 + tmp15 * tmp57 / tmp11) * 0.6666666666666666) / tmp10
-                - 0.5 * (tmp57 / tmp11)) / tmp10));
-    let tmp59 = tmp7 / tmp14;
-    let tmp60 = tmp20 * tmp57;
-    let tmp61 = tmp59 * tmp60;
-    let tmp62 = 3.0 * tmp58;
-    let tmp63 = tmp21 * tmp57;
-    let tmp64 = (tmp63 - 2.0 * (tmp18 * (tmp61 + tmp62))) / tmp14;
-    let tmp65 = tmp26 * tmp58;
-    let tmp66 = tmp26 * tmp59;
-    let tmp67 = tmp16 * (tmp57 * ((tmp66 - y * 0.5) / tmp11));
-    let tmp68 = 3.0 * tmp65;
-    let tmp69 = -(2.0 * ((tmp67 + tmp68) / tmp14));
-    let tmp70 = 0.5 * (1.0 / (tmp7 / tmp60));
-    let tmp71 = 2.0 * ((tmp16 - z * (tmp62 + tmp70)) / tmp7);
-    let tmp72 = 1.5 * tmp58;
-    let tmp73 = (tmp26 * tmp63
-        - tmp18 * (6.0 * tmp65 + 4.0 * (tmp16 * (tmp57 * ((tmp66 - y * 0.25) / tmp11)))))
-        / tmp34;
-    let tmp74 = 1.0 / tmp8 + 2.0 * (1.0 / tmp14);
-    let tmp75 = 2.0
-        * ((tmp16 * tmp18 / tmp7
+            * ((tmp19 * (tmp50 * tmp8 - 0.5 * (y * tmp42)) + 1.5 * (tmp45 * tmp43))
+                * tmp17));
+    let tmp60 = z * tmp16;
+    let tmp61 = M
+        * (tmp9
+            * ((tmp7 * ((z * tmp3 + tmp18 * tmp60 * tmp13) * 0.6666666666666666) * tmp12
+                - 0.5 * (tmp60 * tmp13)) * tmp12));
+    let tmp62 = tmp7 * tmp17;
+    let tmp63 = tmp23 * tmp60;
+    let tmp64 = tmp62 * tmp63;
+    let tmp65 = 3.0 * tmp61;
+    let tmp66 = tmp24 * tmp60;
+    let tmp67 = (tmp66 - 2.0 * (tmp21 * (tmp64 + tmp65))) * tmp17;
+    let tmp68 = tmp29 * tmp61;
+    let tmp69 = tmp29 * tmp62;
+    let tmp70 = tmp19 * (tmp60 * ((tmp69 - y * 0.5) * tmp13));
+    let tmp71 = 3.0 * tmp68;
+    let tmp72 = -(2.0 * ((tmp70 + tmp71) * tmp17));
+    let tmp73 = 0.5 * (1.0 / (tmp7 / tmp63));
+    let tmp74 = 2.0 * ((tmp19 - z * (tmp65 + tmp73)) * tmp8);
+    let tmp75 = 1.5 * tmp61;
+    let tmp76 = (tmp29 * tmp66
+        - tmp21 * (6.0 * tmp68 + 4.0 * (tmp19 * (tmp60 * ((tmp69 - y * 0.25) * tmp13)))))
+        * tmp37;
+    let tmp77 = 1.0 * tmp10 + 2.0 * (1.0 * tmp17);
+    let tmp78 = 2.0
+        * ((tmp19 * tmp21 * tmp8
             - z
-                * (tmp18
-                    * (3.0 * (tmp58 / tmp7) + 0.5 * (tmp16 * (tmp57 * (tmp74 / tmp11))))
-                    - 0.5 * (tmp63 / tmp7))) / tmp14);
-    let tmp76 = 2.0
-        * ((tmp16 / tmp40
+                * (tmp21
+                    * (3.0 * (tmp61 * tmp8) + 0.5 * (tmp19 * (tmp60 * (tmp77 * tmp13))))
+                    - 0.5 * (tmp66 * tmp8))) * tmp17);
+    let tmp79 = 2.0
+        * ((tmp19 * tmp43
             + z
-                * (0.5 * (tmp16 * (tmp57 * ((y / tmp7 - tmp26 * tmp74) / tmp11)))
-                    - 3.0 * (tmp58 / tmp40))) / tmp14);
+                * (0.5 * (tmp19 * (tmp60 * ((y * tmp8 - tmp29 * tmp77) * tmp13)))
+                    - 3.0 * (tmp61 * tmp43))) * tmp17);
     [
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -193,61 +196,61 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [tmp13 * 3.0, tmp23, tmp31, tmp33],
+            [tmp15 * 3.0, tmp26, tmp34, tmp36],
             [
-                tmp23,
-                tmp18 * ((tmp17 + tmp18 * (tmp13 * 0.75 - tmp22)) / tmp34) * 4.0,
-                tmp35,
+                tmp26,
+                tmp21 * ((tmp20 + tmp21 * (tmp15 * 0.75 - tmp25)) * tmp37) * 4.0,
                 tmp38,
-            ],
-            [
-                tmp31,
-                tmp35,
-                2.0 * (tmp26 * ((tmp30 - tmp16 * (2.0 * tmp29)) / tmp34)),
                 tmp41,
             ],
             [
-                tmp33,
+                tmp34,
                 tmp38,
+                2.0 * (tmp29 * ((tmp33 - tmp19 * (2.0 * tmp32)) * tmp37)),
+                tmp44,
+            ],
+            [
+                tmp36,
                 tmp41,
-                -(tmp2 * ((0.25 * tmp21 - tmp32 * 0.375) / tmp7) * 8.0),
+                tmp44,
+                -(tmp2 * ((0.25 * tmp24 - tmp35 * 0.375) * tmp8) * 8.0),
             ],
         ],
         [
-            [3.0 * tmp42, tmp46, tmp51, tmp53],
+            [3.0 * tmp45, tmp49, tmp54, tmp56],
             [
-                tmp46,
-                4.0 * (tmp18 * ((tmp43 + tmp18 * (0.75 * tmp42 - tmp45)) / tmp34)),
-                tmp54,
-                tmp55,
+                tmp49,
+                4.0 * (tmp21 * ((tmp46 + tmp21 * (0.75 * tmp45 - tmp48)) * tmp37)),
+                tmp57,
+                tmp58,
             ],
             [
-                tmp51,
                 tmp54,
-                2.0 * (tmp26 * ((tmp50 - tmp16 * (2.0 * tmp49)) / tmp34)),
-                tmp56,
+                tmp57,
+                2.0 * (tmp29 * ((tmp53 - tmp19 * (2.0 * tmp52)) * tmp37)),
+                tmp59,
             ],
             [
-                tmp53,
-                tmp55,
                 tmp56,
-                -(8.0 * (tmp2 * ((0.25 * tmp44 - 0.375 * tmp52) / tmp7))),
+                tmp58,
+                tmp59,
+                -(8.0 * (tmp2 * ((0.25 * tmp47 - 0.375 * tmp55) * tmp8))),
             ],
         ],
         [
-            [-(tmp58 * 6.0), tmp64, tmp69, tmp71],
+            [-(tmp61 * 6.0), tmp67, tmp72, tmp74],
             [
-                tmp64,
-                -(4.0 * (tmp18 * ((tmp18 * (tmp61 + tmp72) - 0.5 * tmp63) / tmp34))),
-                tmp73,
-                tmp75,
+                tmp67,
+                -(4.0 * (tmp21 * ((tmp21 * (tmp64 + tmp75) - 0.5 * tmp66) * tmp37))),
+                tmp76,
+                tmp78,
             ],
-            [tmp69, tmp73, -(2.0 * (tmp26 * ((tmp68 + 2.0 * tmp67) / tmp34))), tmp76],
-            [tmp71, tmp75, tmp76, 4.0 * (z * ((tmp16 - z * (tmp70 + tmp72)) / tmp8))],
+            [tmp72, tmp76, -(2.0 * (tmp29 * ((tmp71 + 2.0 * tmp70) * tmp37))), tmp79],
+            [tmp74, tmp78, tmp79, 4.0 * (z * ((tmp19 - z * (tmp73 + tmp75)) * tmp10))],
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 589 operations (plus 15 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 599 operations (plus 16 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
@@ -261,217 +264,222 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp7 * tmp8;
-    let tmp10 = tmp8 * tmp8;
-    let tmp11 = tmp5 + tmp10;
-    let tmp12 = M * tmp9 / tmp11;
-    let tmp13 = tmp3 + tmp8;
-    let tmp14 = x * tmp7 + y * a;
-    let tmp15 = tmp7 * (tmp8 - tmp6);
-    let tmp16 = tmp10 * ((1.0 - tmp10 / tmp11 * 1.3333333333333333) / tmp15 / tmp11);
-    let tmp17 = M * (x * tmp16);
-    let tmp18 = tmp14 * tmp17;
-    let tmp19 = y * tmp7 - x * a;
-    let tmp20 = M * (y * tmp16);
-    let tmp21 = tmp19 * tmp20;
-    let tmp22 = z * tmp13;
-    let tmp23 = tmp9 / tmp15;
-    let tmp24 = M
-        * (tmp8
-            * ((tmp7 * ((z * tmp3 + tmp22 * tmp23) * 0.6666666666666666) / tmp11
-                - 0.5 * (tmp22 / tmp15)) / tmp11));
-    let tmp25 = z / tmp7;
-    let tmp26 = tmp24 * tmp25 * 3.0 - (tmp18 + tmp21) * 1.5 / tmp13;
-    let tmp27 = tmp22 / tmp13;
-    let tmp28 = z + tmp27;
-    let tmp29 = tmp13 * tmp13;
-    let tmp30 = tmp7 / tmp29;
-    let tmp31 = tmp14 * tmp22;
-    let tmp32 = 2.0 * (tmp30 * tmp31);
-    let tmp33 = tmp12 * ((x * tmp28 - tmp32) / tmp15);
-    let tmp34 = tmp14 / tmp13;
-    let tmp35 = tmp24 * tmp34;
-    let tmp36 = tmp17 * tmp25;
-    let tmp37 = (tmp35 + 0.5 * tmp36) * 6.0;
-    let tmp38 = tmp37 - tmp33;
-    let tmp39 = x * tmp19;
-    let tmp40 = y * tmp14;
-    let tmp41 = tmp39 - tmp40;
-    let tmp42 = 0.5 * (tmp8 * (x * y) / tmp15);
-    let tmp43 = tmp42 - a;
-    let tmp44 = a + tmp42;
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = tmp7 * tmp7;
+    let tmp10 = 1.0 / tmp9;
+    let tmp11 = tmp7 * tmp9;
+    let tmp12 = tmp9 * tmp9;
+    let tmp13 = 1.0 / (tmp5 + tmp12);
+    let tmp14 = M * tmp11 * tmp13;
+    let tmp15 = tmp3 + tmp9;
+    let tmp16 = 1.0 / tmp15;
+    let tmp17 = x * tmp7 + y * a;
+    let tmp18 = 1.0 / (tmp7 * (tmp9 - tmp6));
+    let tmp19 = tmp12 * ((1.0 - tmp12 * tmp13 * 1.3333333333333333) * tmp18 * tmp13);
+    let tmp20 = M * (x * tmp19);
+    let tmp21 = tmp17 * tmp20;
+    let tmp22 = y * tmp7 - x * a;
+    let tmp23 = 1.0 / tmp22;
+    let tmp24 = M * (y * tmp19);
+    let tmp25 = tmp22 * tmp24;
+    let tmp26 = z * tmp15;
+    let tmp27 = tmp11 * tmp18;
+    let tmp28 = M
+        * (tmp9
+            * ((tmp7 * ((z * tmp3 + tmp26 * tmp27) * 0.6666666666666666) * tmp13
+                - 0.5 * (tmp26 * tmp18)) * tmp13));
+    let tmp29 = z * tmp8;
+    let tmp30 = tmp28 * tmp29 * 3.0 - (tmp21 + tmp25) * 1.5 * tmp16;
+    let tmp31 = tmp26 * tmp16;
+    let tmp32 = z + tmp31;
+    let tmp33 = 1.0 / (tmp15 * tmp15);
+    let tmp34 = tmp7 * tmp33;
+    let tmp35 = tmp17 * tmp26;
+    let tmp36 = 2.0 * (tmp34 * tmp35);
+    let tmp37 = tmp14 * ((x * tmp32 - tmp36) * tmp18);
+    let tmp38 = tmp17 * tmp16;
+    let tmp39 = tmp28 * tmp38;
+    let tmp40 = tmp20 * tmp29;
+    let tmp41 = (tmp39 + 0.5 * tmp40) * 6.0;
+    let tmp42 = tmp41 - tmp37;
+    let tmp43 = x * tmp22;
+    let tmp44 = y * tmp17;
     let tmp45 = tmp43 - tmp44;
-    let tmp46 = tmp17 * tmp19;
-    let tmp47 = tmp14 * tmp20;
-    let tmp48 = 1.5 * (tmp46 - tmp47);
-    let tmp49 = (tmp12 * (tmp45 - tmp9 * (tmp41 / tmp15 / tmp13)) + tmp48) / tmp13;
-    let tmp50 = tmp13 / tmp19;
-    let tmp51 = tmp17 * 1.5;
-    let tmp52 = tmp49 / tmp50 + 0.5 * (tmp25 * tmp38) - tmp51;
-    let tmp53 = 2.0 * (tmp12 * tmp52) - tmp51;
-    let tmp54 = 2.0 * (tmp30 * (tmp19 * tmp22));
-    let tmp55 = tmp12 * ((y * tmp28 - tmp54) / tmp15);
-    let tmp56 = tmp24 / tmp50;
-    let tmp57 = tmp20 * tmp25;
-    let tmp58 = 6.0 * (tmp56 + 0.5 * tmp57);
-    let tmp59 = tmp58 - tmp55;
-    let tmp60 = tmp20 * 1.5;
-    let tmp61 = 0.5 * (tmp25 * tmp59) - tmp34 * tmp49 - tmp60;
-    let tmp62 = 2.0 * (tmp12 * tmp61) - tmp60;
-    let tmp63 = tmp33 - tmp37;
-    let tmp64 = tmp55 - tmp58;
-    let tmp65 = tmp24 * 3.0;
-    let tmp66 = tmp65 + 0.5 * ((tmp14 * tmp63 + tmp19 * tmp64) / tmp13);
-    let tmp67 = tmp65 + 2.0 * (tmp12 * tmp66);
-    let tmp68 = tmp14 * tmp24;
-    let tmp69 = tmp14
-        * ((tmp12 * (tmp22 * ((x - 2.0 * (tmp7 * tmp34)) / tmp15)) - 3.0 * tmp68)
-            / tmp29);
-    let tmp70 = tmp7 / tmp15;
-    let tmp71 = tmp7 * (1.0 + 0.5 * (tmp0 * tmp70));
-    let tmp72 = (1.0 + 2.0 * (tmp8 / tmp13)) / tmp15;
-    let tmp73 = z
-        * ((tmp12 * (tmp71 / tmp7 - 0.5 * (x * (tmp14 * tmp72))) + 1.5 * (tmp18 / tmp7))
-            / tmp13) * 4.0 - 2.0 * tmp69;
-    let tmp74 = tmp23 * tmp34;
-    let tmp75 = tmp12 * (tmp71 - x * tmp74);
-    let tmp76 = tmp18 * 1.5;
-    let tmp77 = (tmp75 + tmp76) / tmp13;
-    let tmp78 = tmp14 * ((2.0 * (tmp12 * (tmp44 - y * tmp74)) + 1.5 * tmp47) / tmp29);
-    let tmp79 = tmp50 / tmp23;
-    let tmp80 = x / tmp79;
-    let tmp81 = 4.0
-        * ((tmp12 * (tmp19 * tmp71 - tmp14 * (2.0 * tmp80 - tmp43))
-            + 1.5 * (tmp18 * tmp19)) / tmp29) - 2.0 * tmp78;
-    let tmp82 = tmp14 * ((tmp76 + 2.0 * tmp75) / tmp29);
-    let tmp83 = (tmp14 * tmp82 + 0.5 * (tmp19 * tmp81)) / tmp13 + 0.5 * (tmp25 * tmp73)
-        - 2.0 * tmp77;
-    let tmp84 = tmp39 + tmp40;
-    let tmp85 = tmp43 + tmp44;
-    let tmp86 = 1.5 * (tmp46 + tmp47);
-    let tmp87 = (tmp12 * (tmp85 - tmp9 * (tmp84 / tmp15 / tmp13)) + tmp86) / tmp13;
-    let tmp88 = 2.0 * (1.0 / (tmp50 / tmp31));
-    let tmp89 = 0.5 * (tmp22 * tmp84);
-    let tmp90 = 3.0 * (tmp14 * tmp56);
-    let tmp91 = (tmp12
-        * (((tmp7 * (z * (tmp7 * tmp84) - tmp88) + tmp89) / tmp13 + 0.5 * (z * tmp84))
-            / tmp15 - z * (tmp85 / tmp7)) - z * (tmp86 / tmp7) - tmp90) / tmp13;
-    let tmp92 = tmp19 * ((1.5 * tmp46 - tmp12 * (2.0 * (tmp80 - tmp43))) / tmp29);
-    let tmp93 = (tmp14 * tmp78 + tmp19 * tmp92) / tmp13 - (tmp87 + tmp25 * tmp91);
-    let tmp94 = 2.0 * (tmp12 * tmp93) - tmp87;
-    let tmp95 = z - tmp27;
-    let tmp96 = tmp12 / tmp15;
-    let tmp97 = tmp2 * ((0.25 * (x * tmp96) - tmp17 / tmp7 * 0.375) / tmp7);
-    let tmp98 = z * (tmp48 / tmp7);
-    let tmp99 = z * (tmp45 / tmp7);
-    let tmp100 = z * (tmp7 * tmp41);
-    let tmp101 = 0.5 * (z * tmp41);
-    let tmp102 = (tmp98
-        + tmp12 * (tmp99 + ((tmp89 - tmp7 * (tmp88 + tmp100)) / tmp13 - tmp101) / tmp15)
-        - tmp90) / tmp13;
-    let tmp103 = 0.5
-        * (3.0 * tmp36 - tmp12 * ((tmp32 + x * tmp95) / tmp15) - tmp35 * 6.0);
-    let tmp104 = (tmp14 * tmp69 + tmp19 * tmp102) / tmp13 - tmp103
-        - 4.0 * (tmp25 * tmp97);
-    let tmp105 = 2.0 * (tmp12 * tmp104) - tmp103;
-    let tmp106 = tmp19
-        * ((3.0 * (tmp19 * tmp24)
-            + 2.0 * (tmp12 * (tmp22 * ((tmp7 / tmp50 - y * 0.5) / tmp15)))) / tmp29);
-    let tmp107 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp70));
-    let tmp108 = tmp7 / tmp19;
-    let tmp109 = 2.0 * tmp106
+    let tmp46 = 0.5 * (tmp9 * (x * y) * tmp18);
+    let tmp47 = tmp46 - a;
+    let tmp48 = a + tmp46;
+    let tmp49 = tmp47 - tmp48;
+    let tmp50 = tmp20 * tmp22;
+    let tmp51 = tmp17 * tmp24;
+    let tmp52 = 1.5 * (tmp50 - tmp51);
+    let tmp53 = (tmp14 * (tmp49 - tmp11 * (tmp45 * tmp18 * tmp16)) + tmp52) * tmp16;
+    let tmp54 = tmp15 * tmp23;
+    let tmp55 = 1.0 / tmp54;
+    let tmp56 = tmp20 * 1.5;
+    let tmp57 = tmp53 * tmp55 + 0.5 * (tmp29 * tmp42) - tmp56;
+    let tmp58 = 2.0 * (tmp14 * tmp57) - tmp56;
+    let tmp59 = 2.0 * (tmp34 * (tmp22 * tmp26));
+    let tmp60 = tmp14 * ((y * tmp32 - tmp59) * tmp18);
+    let tmp61 = tmp28 * tmp55;
+    let tmp62 = tmp24 * tmp29;
+    let tmp63 = 6.0 * (tmp61 + 0.5 * tmp62);
+    let tmp64 = tmp63 - tmp60;
+    let tmp65 = tmp24 * 1.5;
+    let tmp66 = 0.5 * (tmp29 * tmp64) - tmp38 * tmp53 - tmp65;
+    let tmp67 = 2.0 * (tmp14 * tmp66) - tmp65;
+    let tmp68 = tmp37 - tmp41;
+    let tmp69 = tmp60 - tmp63;
+    let tmp70 = tmp28 * 3.0;
+    let tmp71 = tmp70 + 0.5 * ((tmp17 * tmp68 + tmp22 * tmp69) * tmp16);
+    let tmp72 = tmp70 + 2.0 * (tmp14 * tmp71);
+    let tmp73 = tmp17 * tmp28;
+    let tmp74 = tmp17
+        * ((tmp14 * (tmp26 * ((x - 2.0 * (tmp7 * tmp38)) * tmp18)) - 3.0 * tmp73)
+            * tmp33);
+    let tmp75 = tmp7 * tmp18;
+    let tmp76 = tmp7 * (1.0 + 0.5 * (tmp0 * tmp75));
+    let tmp77 = (1.0 + 2.0 * (tmp9 * tmp16)) * tmp18;
+    let tmp78 = z
+        * ((tmp14 * (tmp76 * tmp8 - 0.5 * (x * (tmp17 * tmp77))) + 1.5 * (tmp21 * tmp8))
+            * tmp16) * 4.0 - 2.0 * tmp74;
+    let tmp79 = tmp27 * tmp38;
+    let tmp80 = tmp14 * (tmp76 - x * tmp79);
+    let tmp81 = tmp21 * 1.5;
+    let tmp82 = (tmp80 + tmp81) * tmp16;
+    let tmp83 = tmp17 * ((2.0 * (tmp14 * (tmp48 - y * tmp79)) + 1.5 * tmp51) * tmp33);
+    let tmp84 = 1.0 / (tmp54 / tmp27);
+    let tmp85 = x * tmp84;
+    let tmp86 = 4.0
+        * ((tmp14 * (tmp22 * tmp76 - tmp17 * (2.0 * tmp85 - tmp47))
+            + 1.5 * (tmp21 * tmp22)) * tmp33) - 2.0 * tmp83;
+    let tmp87 = tmp17 * ((tmp81 + 2.0 * tmp80) * tmp33);
+    let tmp88 = (tmp17 * tmp87 + 0.5 * (tmp22 * tmp86)) * tmp16 + 0.5 * (tmp29 * tmp78)
+        - 2.0 * tmp82;
+    let tmp89 = tmp43 + tmp44;
+    let tmp90 = tmp47 + tmp48;
+    let tmp91 = 1.5 * (tmp50 + tmp51);
+    let tmp92 = (tmp14 * (tmp90 - tmp11 * (tmp89 * tmp18 * tmp16)) + tmp91) * tmp16;
+    let tmp93 = 2.0 * (1.0 / (tmp54 / tmp35));
+    let tmp94 = 0.5 * (tmp26 * tmp89);
+    let tmp95 = 3.0 * (tmp17 * tmp61);
+    let tmp96 = (tmp14
+        * (((tmp7 * (z * (tmp7 * tmp89) - tmp93) + tmp94) * tmp16 + 0.5 * (z * tmp89))
+            * tmp18 - z * (tmp90 * tmp8)) - z * (tmp91 * tmp8) - tmp95) * tmp16;
+    let tmp97 = tmp22 * ((1.5 * tmp50 - tmp14 * (2.0 * (tmp85 - tmp47))) * tmp33);
+    let tmp98 = (tmp17 * tmp83 + tmp22 * tmp97) * tmp16 - (tmp92 + tmp29 * tmp96);
+    let tmp99 = 2.0 * (tmp14 * tmp98) - tmp92;
+    let tmp100 = z - tmp31;
+    let tmp101 = tmp14 * tmp18;
+    let tmp102 = tmp2 * ((0.25 * (x * tmp101) - tmp20 * tmp8 * 0.375) * tmp8);
+    let tmp103 = z * (tmp52 * tmp8);
+    let tmp104 = z * (tmp49 * tmp8);
+    let tmp105 = z * (tmp7 * tmp45);
+    let tmp106 = 0.5 * (z * tmp45);
+    let tmp107 = (tmp103
+        + tmp14 * (tmp104 + ((tmp94 - tmp7 * (tmp93 + tmp105)) * tmp16 - tmp106) * tmp18)
+        - tmp95) * tmp16;
+    let tmp108 = 0.5
+        * (3.0 * tmp40 - tmp14 * ((tmp36 + x * tmp100) * tmp18) - tmp39 * 6.0);
+    let tmp109 = (tmp17 * tmp74 + tmp22 * tmp107) * tmp16 - tmp108
+        - 4.0 * (tmp29 * tmp102);
+    let tmp110 = 2.0 * (tmp14 * tmp109) - tmp108;
+    let tmp111 = tmp22
+        * ((3.0 * (tmp22 * tmp28)
+            + 2.0 * (tmp14 * (tmp26 * ((tmp7 * tmp55 - y * 0.5) * tmp18)))) * tmp33);
+    let tmp112 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp75));
+    let tmp113 = 1.0 / (tmp7 * tmp23);
+    let tmp114 = 2.0 * tmp111
         + 4.0
             * (z
-                * ((tmp12 * (tmp107 / tmp7 - 0.5 * (y * (tmp19 * tmp72)))
-                    + 1.5 * (tmp20 / tmp108)) / tmp13));
-    let tmp110 = y / tmp79;
-    let tmp111 = tmp110 - tmp107;
-    let tmp112 = tmp21 * 1.5;
-    let tmp113 = (tmp112 - tmp12 * tmp111) / tmp13;
-    let tmp114 = 4.0
-        * ((tmp12 * (tmp19 * tmp44 - tmp14 * (2.0 * tmp110 - tmp107))
-            + 1.5 * (tmp20 * (tmp14 * tmp19))) / tmp29) - 2.0 * tmp92;
-    let tmp115 = tmp19 * ((tmp112 - tmp12 * (2.0 * tmp111)) / tmp29);
-    let tmp116 = (tmp19 * tmp115 + 0.5 * (tmp14 * tmp114)) / tmp13
-        + 0.5 * (tmp25 * tmp109) - 2.0 * tmp113;
-    let tmp117 = tmp2 * ((0.25 * (y * tmp96) - 0.375 * (tmp20 / tmp7)) / tmp7);
-    let tmp118 = (tmp12
-        * ((tmp101 + (tmp89 + tmp7 * (tmp100 - tmp88)) / tmp13) / tmp15 - tmp99) - tmp98
-        - tmp90) / tmp13;
-    let tmp119 = 0.5
-        * (3.0 * tmp57 - tmp12 * ((tmp54 + y * tmp95) / tmp15) - 6.0 * tmp56);
-    let tmp120 = (tmp14 * tmp118 - tmp19 * tmp106) / tmp13 - tmp119
-        - 4.0 * (tmp25 * tmp117);
-    let tmp121 = 2.0 * (tmp12 * tmp120) - tmp119;
-    let tmp122 = 0.5 * (tmp96 / (tmp7 / tmp22));
-    let tmp123 = (tmp12 - z * (tmp65 + tmp122)) / tmp7;
-    let tmp124 = tmp12 * tmp14;
-    let tmp125 = 1.0 / tmp8 + 2.0 * (1.0 / tmp13);
-    let tmp126 = tmp97 * 8.0
+                * ((tmp14 * (tmp112 * tmp8 - 0.5 * (y * (tmp22 * tmp77)))
+                    + 1.5 * (tmp24 * tmp113)) * tmp16));
+    let tmp115 = y * tmp84;
+    let tmp116 = tmp115 - tmp112;
+    let tmp117 = tmp25 * 1.5;
+    let tmp118 = (tmp117 - tmp14 * tmp116) * tmp16;
+    let tmp119 = 4.0
+        * ((tmp14 * (tmp22 * tmp48 - tmp17 * (2.0 * tmp115 - tmp112))
+            + 1.5 * (tmp24 * (tmp17 * tmp22))) * tmp33) - 2.0 * tmp97;
+    let tmp120 = tmp22 * ((tmp117 - tmp14 * (2.0 * tmp116)) * tmp33);
+    let tmp121 = (tmp22 * tmp120 + 0.5 * (tmp17 * tmp119)) * tmp16
+        + 0.5 * (tmp29 * tmp114) - 2.0 * tmp118;
+    let tmp122 = tmp2 * ((0.25 * (y * tmp101) - 0.375 * (tmp24 * tmp8)) * tmp8);
+    let tmp123 = (tmp14
+        * ((tmp106 + (tmp94 + tmp7 * (tmp105 - tmp93)) * tmp16) * tmp18 - tmp104)
+        - tmp103 - tmp95) * tmp16;
+    let tmp124 = 0.5
+        * (3.0 * tmp62 - tmp14 * ((tmp59 + y * tmp100) * tmp18) - 6.0 * tmp61);
+    let tmp125 = (tmp17 * tmp123 - tmp22 * tmp111) * tmp16 - tmp124
+        - 4.0 * (tmp29 * tmp122);
+    let tmp126 = 2.0 * (tmp14 * tmp125) - tmp124;
+    let tmp127 = 0.5 * (tmp101 / (tmp7 / tmp26));
+    let tmp128 = (tmp14 - z * (tmp70 + tmp127)) * tmp8;
+    let tmp129 = tmp14 * tmp17;
+    let tmp130 = 1.0 * tmp10 + 2.0 * (1.0 * tmp16);
+    let tmp131 = tmp102 * 8.0
         + 4.0
-            * ((tmp124 / tmp7
+            * ((tmp129 * tmp8
                 + z
-                    * (0.5 * (tmp12 * (tmp22 * ((x / tmp7 - tmp14 * tmp125) / tmp15)))
-                        - 3.0 * (tmp68 / tmp7))) / tmp13);
-    let tmp127 = tmp117 * 8.0
+                    * (0.5 * (tmp14 * (tmp26 * ((x * tmp8 - tmp17 * tmp130) * tmp18)))
+                        - 3.0 * (tmp73 * tmp8))) * tmp16);
+    let tmp132 = tmp122 * 8.0
         + 4.0
-            * ((tmp12 / tmp108
+            * ((tmp14 * tmp113
                 + z
-                    * (0.5 * (tmp12 * (tmp22 * ((y / tmp7 - tmp19 * tmp125) / tmp15)))
-                        - 3.0 * (tmp24 / tmp108))) / tmp13);
-    let tmp128 = z * ((tmp12 - z * (tmp122 + 1.5 * tmp24)) / tmp8);
-    let tmp129 = 2.0 * (tmp25 * tmp128 - tmp123)
-        + 0.5 * ((tmp14 * tmp126 + tmp19 * tmp127) / tmp13);
-    let tmp130 = tmp13 / tmp124;
-    let tmp131 = -(2.0 * (tmp52 / tmp130));
-    let tmp132 = -(tmp49 + 2.0 * (tmp61 / tmp130));
-    let tmp133 = 0.5 * tmp63 - 2.0 * (tmp66 / tmp130);
-    let tmp134 = tmp78 - 2.0 * (tmp93 / tmp130);
-    let tmp135 = tmp69 - 2.0 * (tmp104 / tmp130);
-    let tmp136 = tmp118 - 2.0 * (tmp120 / tmp130);
-    let tmp137 = tmp12 / tmp50;
-    let tmp138 = tmp49 - 2.0 * (tmp52 * tmp137);
-    let tmp139 = -(2.0 * (tmp61 * tmp137));
-    let tmp140 = 0.5 * tmp64 - 2.0 * (tmp66 * tmp137);
-    let tmp141 = tmp92 - 2.0 * (tmp93 * tmp137);
-    let tmp142 = tmp102 - 2.0 * (tmp104 * tmp137);
-    let tmp143 = -(tmp106 + 2.0 * (tmp120 * tmp137));
-    let tmp144 = tmp12 * tmp25;
-    let tmp145 = 0.5 * tmp38 - 2.0 * (tmp52 * tmp144);
-    let tmp146 = 0.5 * tmp59 - 2.0 * (tmp61 * tmp144);
-    let tmp147 = -(2.0 * (tmp66 * tmp144));
-    let tmp148 = -(tmp91 + 2.0 * (tmp93 * tmp144));
-    let tmp149 = -(2.0 * (tmp104 * tmp144) + 4.0 * tmp97);
-    let tmp150 = -(2.0 * (tmp120 * tmp144) + 4.0 * tmp117);
+                    * (0.5 * (tmp14 * (tmp26 * ((y * tmp8 - tmp22 * tmp130) * tmp18)))
+                        - 3.0 * (tmp28 * tmp113))) * tmp16);
+    let tmp133 = z * ((tmp14 - z * (tmp127 + 1.5 * tmp28)) * tmp10);
+    let tmp134 = 2.0 * (tmp29 * tmp133 - tmp128)
+        + 0.5 * ((tmp17 * tmp131 + tmp22 * tmp132) * tmp16);
+    let tmp135 = 1.0 / (tmp15 / tmp129);
+    let tmp136 = -(2.0 * (tmp57 * tmp135));
+    let tmp137 = -(tmp53 + 2.0 * (tmp66 * tmp135));
+    let tmp138 = 0.5 * tmp68 - 2.0 * (tmp71 * tmp135);
+    let tmp139 = tmp83 - 2.0 * (tmp98 * tmp135);
+    let tmp140 = tmp74 - 2.0 * (tmp109 * tmp135);
+    let tmp141 = tmp123 - 2.0 * (tmp125 * tmp135);
+    let tmp142 = tmp14 * tmp55;
+    let tmp143 = tmp53 - 2.0 * (tmp57 * tmp142);
+    let tmp144 = -(2.0 * (tmp66 * tmp142));
+    let tmp145 = 0.5 * tmp69 - 2.0 * (tmp71 * tmp142);
+    let tmp146 = tmp97 - 2.0 * (tmp98 * tmp142);
+    let tmp147 = tmp107 - 2.0 * (tmp109 * tmp142);
+    let tmp148 = -(tmp111 + 2.0 * (tmp125 * tmp142));
+    let tmp149 = tmp14 * tmp29;
+    let tmp150 = 0.5 * tmp42 - 2.0 * (tmp57 * tmp149);
+    let tmp151 = 0.5 * tmp64 - 2.0 * (tmp66 * tmp149);
+    let tmp152 = -(2.0 * (tmp71 * tmp149));
+    let tmp153 = -(tmp96 + 2.0 * (tmp98 * tmp149));
+    let tmp154 = -(2.0 * (tmp109 * tmp149) + 4.0 * tmp102);
+    let tmp155 = -(2.0 * (tmp125 * tmp149) + 4.0 * tmp122);
     [
         [
-            [tmp12 * tmp26 * 2.0, tmp53, tmp62, tmp67],
-            [tmp53, 2.0 * (tmp12 * tmp83 - tmp77), tmp94, tmp105],
-            [tmp62, tmp94, 2.0 * (tmp12 * tmp116 - tmp113), tmp121],
-            [tmp67, tmp105, tmp121, 2.0 * (tmp12 * tmp129 - tmp123)],
+            [tmp14 * tmp30 * 2.0, tmp58, tmp67, tmp72],
+            [tmp58, 2.0 * (tmp14 * tmp88 - tmp82), tmp99, tmp110],
+            [tmp67, tmp99, 2.0 * (tmp14 * tmp121 - tmp118), tmp126],
+            [tmp72, tmp110, tmp126, 2.0 * (tmp14 * tmp134 - tmp128)],
         ],
         [
-            [-(tmp51 + 2.0 * (tmp26 / tmp130)), tmp131, tmp132, tmp133],
-            [tmp131, tmp82 - 2.0 * (tmp83 / tmp130), tmp134, tmp135],
-            [tmp132, tmp134, 0.5 * tmp114 - 2.0 * (tmp116 / tmp130), tmp136],
-            [tmp133, tmp135, tmp136, 0.5 * tmp126 - 2.0 * (tmp129 / tmp130)],
+            [-(tmp56 + 2.0 * (tmp30 * tmp135)), tmp136, tmp137, tmp138],
+            [tmp136, tmp87 - 2.0 * (tmp88 * tmp135), tmp139, tmp140],
+            [tmp137, tmp139, 0.5 * tmp119 - 2.0 * (tmp121 * tmp135), tmp141],
+            [tmp138, tmp140, tmp141, 0.5 * tmp131 - 2.0 * (tmp134 * tmp135)],
         ],
         [
-            [-(tmp60 + 2.0 * (tmp26 * tmp137)), tmp138, tmp139, tmp140],
-            [tmp138, 0.5 * tmp81 - 2.0 * (tmp83 * tmp137), tmp141, tmp142],
-            [tmp139, tmp141, tmp115 - 2.0 * (tmp116 * tmp137), tmp143],
-            [tmp140, tmp142, tmp143, 0.5 * tmp127 - 2.0 * (tmp129 * tmp137)],
+            [-(tmp65 + 2.0 * (tmp30 * tmp142)), tmp143, tmp144, tmp145],
+            [tmp143, 0.5 * tmp86 - 2.0 * (tmp88 * tmp142), tmp146, tmp147],
+            [tmp144, tmp146, tmp120 - 2.0 * (tmp121 * tmp142), tmp148],
+            [tmp145, tmp147, tmp148, 0.5 * tmp132 - 2.0 * (tmp134 * tmp142)],
         ],
         [
-            [tmp65 - 2.0 * (tmp26 * tmp144), tmp145, tmp146, tmp147],
-            [tmp145, 0.5 * tmp73 - 2.0 * (tmp83 * tmp144), tmp148, tmp149],
-            [tmp146, tmp148, 0.5 * tmp109 - 2.0 * (tmp116 * tmp144), tmp150],
-            [tmp147, tmp149, tmp150, 2.0 * (tmp128 - tmp129 * tmp144)],
+            [tmp70 - 2.0 * (tmp30 * tmp149), tmp150, tmp151, tmp152],
+            [tmp150, 0.5 * tmp78 - 2.0 * (tmp88 * tmp149), tmp153, tmp154],
+            [tmp151, tmp153, 0.5 * tmp114 - 2.0 * (tmp121 * tmp149), tmp155],
+            [tmp152, tmp154, tmp155, 2.0 * (tmp133 - tmp134 * tmp149)],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 438 operations (plus 15 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 445 operations (plus 16 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -490,162 +498,165 @@ pub fn geodesic_acceleration(
     let tmp5 = tmp0 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp0 + tmp8;
-    let tmp10 = tmp7 * tmp8;
-    let tmp11 = tmp8 * tmp8;
-    let tmp12 = tmp5 + tmp11;
-    let tmp13 = M * tmp10 / tmp12;
-    let tmp14 = tmp7 * (tmp8 - tmp6);
-    let tmp15 = 0.5 * (tmp8 * (x * y) / tmp14);
-    let tmp16 = tmp15 - a;
-    let tmp17 = tmp10 / tmp9;
-    let tmp18 = y * tmp7 - a * x;
-    let tmp19 = tmp17 * (tmp18 / tmp14);
-    let tmp20 = x * tmp19;
-    let tmp21 = tmp20 - tmp16;
-    let tmp22 = tmp11 * ((1.0 - tmp11 / tmp12 * 1.3333333333333333) / tmp14 / tmp12);
-    let tmp23 = x * (M * tmp22);
-    let tmp24 = tmp18 * tmp23 * 1.5;
-    let tmp25 = (tmp24 - tmp13 * tmp21) / tmp9;
-    let tmp26 = tmp13 * (a + tmp15);
-    let tmp27 = x * tmp7 + a * y;
-    let tmp28 = M * (y * tmp22);
-    let tmp29 = tmp13 / tmp14;
-    let tmp30 = y * tmp29;
-    let tmp31 = tmp17 * tmp30;
-    let tmp32 = (tmp26 + tmp27 * (1.5 * tmp28 - tmp31)) / tmp9;
-    let tmp33 = x * tmp29;
-    let tmp34 = tmp23 / tmp7;
-    let tmp35 = 0.25 * tmp33;
-    let tmp36 = z * tmp9;
-    let tmp37 = M
-        * (tmp8
-            * ((tmp7 * ((tmp0 * z + tmp10 * tmp36 / tmp14) * 0.6666666666666666) / tmp12
-                - 0.5 * (tmp36 / tmp14)) / tmp12));
-    let tmp38 = tmp7 / tmp9;
-    let tmp39 = tmp29 * tmp36;
-    let tmp40 = tmp38 * tmp39;
-    let tmp41 = tmp37 * 3.0;
-    let tmp42 = tmp33 * tmp36;
-    let tmp43 = 0.5 * tmp42;
-    let tmp44 = z * (tmp35 - tmp34 * 0.75) * 4.0;
-    let tmp45 = 2.0 * ((tmp27 * (tmp40 + tmp41) - tmp43) / tmp9);
-    let tmp46 = tmp13 * (tmp7 * (1.0 + 0.5 * (tmp1 * tmp7 / tmp14)));
-    let tmp47 = tmp17 * tmp33;
-    let tmp48 = tmp28 / tmp7;
-    let tmp49 = 0.25 * tmp30;
-    let tmp50 = tmp18 * tmp38;
-    let tmp51 = tmp13 * (tmp36 * ((tmp50 - y * 0.5) / tmp14));
-    let tmp52 = 3.0 * (tmp18 * tmp37);
-    let tmp53 = 4.0 * (z * (tmp49 - 0.75 * tmp48));
-    let tmp54 = 2.0 * ((tmp51 + tmp52) / tmp9);
-    let tmp55 = tmp7 * (1.0 + 0.5 * (tmp2 * tmp7 / tmp14));
-    let tmp56 = y * tmp19;
-    let tmp57 = tmp56 - tmp55;
-    let tmp58 = 1.5 * (tmp18 * tmp28);
-    let tmp59 = 0.5 * (1.0 / (tmp7 / tmp39));
-    let tmp60 = k3
-        * (2.0 * (k3 * ((tmp13 - z * (tmp41 + tmp59)) / tmp7)) - tmp37 * k0 * 6.0)
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = tmp7 * tmp7;
+    let tmp10 = 1.0 / tmp9;
+    let tmp11 = tmp0 + tmp9;
+    let tmp12 = 1.0 / tmp11;
+    let tmp13 = tmp7 * tmp9;
+    let tmp14 = tmp9 * tmp9;
+    let tmp15 = 1.0 / (tmp5 + tmp14);
+    let tmp16 = M * tmp13 * tmp15;
+    let tmp17 = 1.0 / (tmp7 * (tmp9 - tmp6));
+    let tmp18 = 0.5 * (tmp9 * (x * y) * tmp17);
+    let tmp19 = tmp18 - a;
+    let tmp20 = tmp13 * tmp12;
+    let tmp21 = y * tmp7 - a * x;
+    let tmp22 = tmp20 * (tmp21 * tmp17);
+    let tmp23 = x * tmp22;
+    let tmp24 = tmp23 - tmp19;
+    let tmp25 = tmp14 * ((1.0 - tmp14 * tmp15 * 1.3333333333333333) * tmp17 * tmp15);
+    let tmp26 = x * (M * tmp25);
+    let tmp27 = tmp21 * tmp26 * 1.5;
+    let tmp28 = (tmp27 - tmp16 * tmp24) * tmp12;
+    let tmp29 = tmp16 * (a + tmp18);
+    let tmp30 = x * tmp7 + a * y;
+    let tmp31 = M * (y * tmp25);
+    let tmp32 = tmp16 * tmp17;
+    let tmp33 = y * tmp32;
+    let tmp34 = tmp20 * tmp33;
+    let tmp35 = (tmp29 + tmp30 * (1.5 * tmp31 - tmp34)) * tmp12;
+    let tmp36 = x * tmp32;
+    let tmp37 = tmp26 * tmp8;
+    let tmp38 = 0.25 * tmp36;
+    let tmp39 = z * tmp11;
+    let tmp40 = M
+        * (tmp9
+            * ((tmp7 * ((tmp0 * z + tmp13 * tmp39 * tmp17) * 0.6666666666666666) * tmp15
+                - 0.5 * (tmp39 * tmp17)) * tmp15));
+    let tmp41 = tmp7 * tmp12;
+    let tmp42 = tmp32 * tmp39;
+    let tmp43 = tmp41 * tmp42;
+    let tmp44 = tmp40 * 3.0;
+    let tmp45 = tmp36 * tmp39;
+    let tmp46 = 0.5 * tmp45;
+    let tmp47 = z * (tmp38 - tmp37 * 0.75) * 4.0;
+    let tmp48 = 2.0 * ((tmp30 * (tmp43 + tmp44) - tmp46) * tmp12);
+    let tmp49 = tmp16 * (tmp7 * (1.0 + 0.5 * (tmp1 * tmp7 * tmp17)));
+    let tmp50 = tmp20 * tmp36;
+    let tmp51 = tmp31 * tmp8;
+    let tmp52 = 0.25 * tmp33;
+    let tmp53 = tmp21 * tmp41;
+    let tmp54 = tmp16 * (tmp39 * ((tmp53 - y * 0.5) * tmp17));
+    let tmp55 = 3.0 * (tmp21 * tmp40);
+    let tmp56 = 4.0 * (z * (tmp52 - 0.75 * tmp51));
+    let tmp57 = 2.0 * ((tmp54 + tmp55) * tmp12);
+    let tmp58 = tmp7 * (1.0 + 0.5 * (tmp2 * tmp7 * tmp17));
+    let tmp59 = y * tmp22;
+    let tmp60 = tmp59 - tmp58;
+    let tmp61 = 1.5 * (tmp21 * tmp31);
+    let tmp62 = 0.5 * (1.0 / (tmp7 / tmp42));
+    let tmp63 = k3
+        * (2.0 * (k3 * ((tmp16 - z * (tmp44 + tmp62)) * tmp8)) - tmp40 * k0 * 6.0)
         + (k1
-            * (3.0 * (tmp23 * k0)
-                + (k2 * ((tmp25 + tmp32) * 2.0) - k3 * (tmp44 + tmp45)
-                    + 2.0 * (k1 * ((tmp46 + tmp27 * (tmp23 * 1.5 - tmp47)) / tmp9))))
+            * (3.0 * (tmp26 * k0)
+                + (k2 * ((tmp28 + tmp35) * 2.0) - k3 * (tmp47 + tmp48)
+                    + 2.0 * (k1 * ((tmp49 + tmp30 * (tmp26 * 1.5 - tmp50)) * tmp12))))
             + k2
-                * (2.0 * (k2 * ((tmp58 - tmp13 * tmp57) / tmp9)) + 3.0 * (tmp28 * k0)
-                    - k3 * (tmp53 + tmp54)));
-    let tmp61 = (1.0 + 2.0 * (tmp8 / tmp9)) / tmp14;
-    let tmp62 = tmp18 * tmp61;
-    let tmp63 = tmp7 / tmp18;
-    let tmp64 = z
-        * ((tmp13 * (tmp16 / tmp7 - 0.5 * (x * tmp62)) + 1.5 * (tmp23 / tmp63)) / tmp9);
-    let tmp65 = tmp13 * tmp61;
-    let tmp66 = z * ((tmp26 / tmp7 + tmp27 * (1.5 * tmp48 - 0.5 * (y * tmp65))) / tmp9);
-    let tmp67 = tmp9 * tmp9;
-    let tmp68 = (tmp27 * (tmp52 + 2.0 * (tmp13 * (tmp36 * ((tmp50 - y * 0.25) / tmp14))))
-        - 0.5 * (tmp18 * tmp42)) / tmp67;
-    let tmp69 = tmp66 + tmp68;
-    let tmp70 = 1.5 * tmp37;
-    let tmp71 = tmp27 * ((tmp27 * (tmp40 + tmp70) - tmp43) / tmp67);
-    let tmp72 = tmp3 * ((tmp35 - tmp34 * 0.375) / tmp7);
-    let tmp73 = tmp18 * ((tmp52 + 2.0 * tmp51) / tmp67);
-    let tmp74 = tmp3 * ((tmp49 - tmp48 * 0.375) / tmp7);
-    let tmp75 = k0 * k0;
-    let tmp76 = k1
+                * (2.0 * (k2 * ((tmp61 - tmp16 * tmp60) * tmp12)) + 3.0 * (tmp31 * k0)
+                    - k3 * (tmp56 + tmp57)));
+    let tmp64 = (1.0 + 2.0 * (tmp9 * tmp12)) * tmp17;
+    let tmp65 = tmp21 * tmp64;
+    let tmp66 = 1.0 / (tmp7 / tmp21);
+    let tmp67 = z
+        * ((tmp16 * (tmp19 * tmp8 - 0.5 * (x * tmp65)) + 1.5 * (tmp26 * tmp66)) * tmp12);
+    let tmp68 = tmp16 * tmp64;
+    let tmp69 = z * ((tmp29 * tmp8 + tmp30 * (1.5 * tmp51 - 0.5 * (y * tmp68))) * tmp12);
+    let tmp70 = 1.0 / (tmp11 * tmp11);
+    let tmp71 = (tmp30 * (tmp55 + 2.0 * (tmp16 * (tmp39 * ((tmp53 - y * 0.25) * tmp17))))
+        - 0.5 * (tmp21 * tmp45)) * tmp70;
+    let tmp72 = tmp69 + tmp71;
+    let tmp73 = 1.5 * tmp40;
+    let tmp74 = tmp30 * ((tmp30 * (tmp43 + tmp73) - tmp46) * tmp70);
+    let tmp75 = tmp3 * ((tmp38 - tmp37 * 0.375) * tmp8);
+    let tmp76 = tmp21 * ((tmp55 + 2.0 * tmp54) * tmp70);
+    let tmp77 = tmp3 * ((tmp52 - tmp51 * 0.375) * tmp8);
+    let tmp78 = k0 * k0;
+    let tmp79 = k1
         * (k1
             * (2.0
-                * (tmp71
+                * (tmp74
                     + z
-                        * ((tmp46 / tmp7 + tmp27 * (1.5 * tmp34 - 0.5 * (x * tmp65)))
-                            / tmp9)))
-            + (k2 * (2.0 * (tmp64 + tmp69)) + k0 * (tmp45 - tmp44)) - k3 * tmp72 * 8.0)
+                        * ((tmp49 * tmp8 + tmp30 * (1.5 * tmp37 - 0.5 * (x * tmp68)))
+                            * tmp12)))
+            + (k2 * (2.0 * (tmp67 + tmp72)) + k0 * (tmp48 - tmp47)) - k3 * tmp75 * 8.0)
         + k2
-            * (k0 * (tmp54 - tmp53)
+            * (k0 * (tmp57 - tmp56)
                 + k2
-                    * (tmp73
+                    * (tmp76
                         + 2.0
                             * (z
-                                * ((tmp13 * (tmp55 / tmp7 - 0.5 * (y * tmp62))
-                                    + 1.5 * (tmp28 / tmp63)) / tmp9))) - 8.0 * (k3 * tmp74));
-    let tmp77 = 3.0
-        * (tmp37 * tmp75
+                                * ((tmp16 * (tmp58 * tmp8 - 0.5 * (y * tmp65))
+                                    + 1.5 * (tmp31 * tmp66)) * tmp12))) - 8.0 * (k3 * tmp77));
+    let tmp80 = 3.0
+        * (tmp40 * tmp78
             + 0.6666666666666666
-                * (k3 * k3 * (z * ((tmp13 - z * (tmp59 + tmp70)) / tmp8))));
-    let tmp78 = z / tmp7;
-    let tmp79 = tmp18 * ((tmp24 - tmp13 * (tmp21 * 2.0)) / tmp67);
-    let tmp80 = tmp27 * ((tmp26 + tmp27 * (tmp28 * 0.75 - tmp31)) / tmp67);
-    let tmp81 = 1.0 / tmp8 + 2.0 * (1.0 / tmp9);
-    let tmp82 = k1 * k1 * (tmp27 * ((tmp46 + tmp27 * (tmp23 * 0.75 - tmp47)) / tmp67))
-        - 0.75 * (tmp23 * tmp75);
-    let tmp83 = k2
-        * (k0 * (2.0 * (tmp32 - tmp25))
+                * (k3 * k3 * (z * ((tmp16 - z * (tmp62 + tmp73)) * tmp10))));
+    let tmp81 = z * tmp8;
+    let tmp82 = tmp21 * ((tmp27 - tmp16 * (tmp24 * 2.0)) * tmp70);
+    let tmp83 = tmp30 * ((tmp29 + tmp30 * (tmp31 * 0.75 - tmp34)) * tmp70);
+    let tmp84 = 1.0 * tmp10 + 2.0 * (1.0 * tmp12);
+    let tmp85 = k1 * k1 * (tmp30 * ((tmp49 + tmp30 * (tmp26 * 0.75 - tmp50)) * tmp70))
+        - 0.75 * (tmp26 * tmp78);
+    let tmp86 = k2
+        * (k0 * (2.0 * (tmp35 - tmp28))
             + k2
                 * (2.0
-                    * ((tmp18 * tmp26 + tmp27 * (tmp58 - tmp13 * (2.0 * tmp56 - tmp55)))
-                        / tmp67) - tmp79) - k3 * (2.0 * (tmp64 - (tmp66 - tmp68)))
-            + 4.0 * (k1 * tmp80))
+                    * ((tmp21 * tmp29 + tmp30 * (tmp61 - tmp16 * (2.0 * tmp59 - tmp58)))
+                        * tmp70) - tmp82) - k3 * (2.0 * (tmp67 - (tmp69 - tmp71)))
+            + 4.0 * (k1 * tmp83))
         + k3
-            * (k0 * (tmp44 - tmp45)
+            * (k0 * (tmp47 - tmp48)
                 + k3
                     * (2.0
-                        * ((tmp13 * tmp27 / tmp7
+                        * ((tmp16 * tmp30 * tmp8
                             - z
-                                * (tmp27
-                                    * (3.0 * (tmp37 / tmp7)
-                                        + 0.5 * (tmp13 * (tmp36 * (tmp81 / tmp14))))
-                                    - 0.5 * (tmp42 / tmp7))) / tmp9) + 4.0 * tmp72)
-                - 4.0 * (k1 * tmp71));
-    let tmp84 = k2 * k2 * (tmp18 * ((tmp58 - tmp13 * (2.0 * tmp57)) / tmp67))
-        - 1.5 * (tmp28 * tmp75)
+                                * (tmp30
+                                    * (3.0 * (tmp40 * tmp8)
+                                        + 0.5 * (tmp16 * (tmp39 * (tmp84 * tmp17))))
+                                    - 0.5 * (tmp45 * tmp8))) * tmp12) + 4.0 * tmp75)
+                - 4.0 * (k1 * tmp74));
+    let tmp87 = k2 * k2 * (tmp21 * ((tmp61 - tmp16 * (2.0 * tmp60)) * tmp70))
+        - 1.5 * (tmp31 * tmp78)
         + (k1
             * (k1
                 * (2.0
-                    * ((tmp18 * tmp46 + tmp27 * (tmp24 - tmp13 * (tmp20 * 2.0 - tmp16)))
-                        / tmp67 - tmp80))
-                + (k3 * (2.0 * (tmp64 - tmp69)) + k0 * (2.0 * (tmp25 - tmp32)))
-                + 2.0 * (k2 * tmp79))
+                    * ((tmp21 * tmp49 + tmp30 * (tmp27 - tmp16 * (tmp23 * 2.0 - tmp19)))
+                        * tmp70 - tmp83))
+                + (k3 * (2.0 * (tmp67 - tmp72)) + k0 * (2.0 * (tmp28 - tmp35)))
+                + 2.0 * (k2 * tmp82))
             + k3
-                * (k0 * (tmp53 - tmp54)
+                * (k0 * (tmp56 - tmp57)
                     + k3
                         * (2.0
-                            * ((tmp13 / tmp63
+                            * ((tmp16 * tmp66
                                 + z
                                     * (0.5
-                                        * (tmp13 * (tmp36 * ((y / tmp7 - tmp18 * tmp81) / tmp14)))
-                                        - 3.0 * (tmp37 / tmp63))) / tmp9) + 4.0 * tmp74)
-                    - 2.0 * (k2 * tmp73)));
-    let tmp85 = tmp13
-        * ((tmp76 + tmp77) * tmp78
-            + (tmp27 * (tmp83 + 2.0 * tmp82) + tmp18 * tmp84) / tmp9 - tmp60);
-    let tmp86 = tmp9 / tmp85;
+                                        * (tmp16 * (tmp39 * ((y * tmp8 - tmp21 * tmp84) * tmp17)))
+                                        - 3.0 * (tmp40 * tmp66))) * tmp12) + 4.0 * tmp77)
+                    - 2.0 * (k2 * tmp76)));
+    let tmp88 = tmp16
+        * ((tmp79 + tmp80) * tmp81
+            + (tmp30 * (tmp86 + 2.0 * tmp85) + tmp21 * tmp87) * tmp12 - tmp63);
+    let tmp89 = 1.0 / (tmp11 / tmp88);
     [
-        tmp60 - 2.0 * tmp85,
-        2.0 * (tmp27 / tmp86 - tmp82) - tmp83,
-        2.0 * (tmp18 / tmp86) - tmp84,
-        2.0 * (tmp78 * tmp85) - tmp76 - tmp77,
+        tmp63 - 2.0 * tmp88,
+        2.0 * (tmp30 * tmp89 - tmp85) - tmp86,
+        2.0 * (tmp21 * tmp89) - tmp87,
+        2.0 * (tmp81 * tmp88) - tmp79 - tmp80,
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 129 operations (plus 15 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 133 operations (plus 16 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -664,65 +675,67 @@ pub fn hamiltonian_rhs(
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp7 * tmp8;
-    let tmp10 = tmp8 * tmp8;
-    let tmp11 = tmp5 + tmp10;
-    let tmp12 = M * tmp9 / tmp11;
-    let tmp13 = z * p3;
-    let tmp14 = tmp3 + tmp8;
-    let tmp15 = x * tmp7 + y * a;
-    let tmp16 = y * tmp7 - x * a;
-    let tmp17 = tmp15 * p1 + tmp16 * p2;
-    let tmp18 = tmp17 / tmp14;
-    let tmp19 = tmp13 / tmp7 + tmp18 - p0;
-    let tmp20 = tmp12 * tmp19;
-    let tmp21 = tmp14 / tmp20;
-    let tmp22 = tmp7 * (tmp8 - tmp6);
-    let tmp23 = tmp7 / tmp22;
-    let tmp24 = x / tmp22;
-    let tmp25 = 0.5 * (tmp24 * (y * tmp8));
-    let tmp26 = tmp9 * (tmp17 / tmp22 / tmp14);
-    let tmp27 = tmp10 * ((1.0 - tmp10 / tmp11 * 1.3333333333333333) / tmp22 / tmp11);
-    let tmp28 = z * tmp14;
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = tmp7 * tmp7;
+    let tmp10 = tmp7 * tmp9;
+    let tmp11 = tmp9 * tmp9;
+    let tmp12 = 1.0 / (tmp5 + tmp11);
+    let tmp13 = M * tmp10 * tmp12;
+    let tmp14 = z * p3;
+    let tmp15 = tmp3 + tmp9;
+    let tmp16 = 1.0 / tmp15;
+    let tmp17 = x * tmp7 + y * a;
+    let tmp18 = y * tmp7 - x * a;
+    let tmp19 = tmp17 * p1 + tmp18 * p2;
+    let tmp20 = tmp19 * tmp16;
+    let tmp21 = tmp14 * tmp8 + tmp20 - p0;
+    let tmp22 = tmp13 * tmp21;
+    let tmp23 = 1.0 / (tmp15 / tmp22);
+    let tmp24 = 1.0 / (tmp7 * (tmp9 - tmp6));
+    let tmp25 = tmp7 * tmp24;
+    let tmp26 = x * tmp24;
+    let tmp27 = 0.5 * (tmp26 * (y * tmp9));
+    let tmp28 = tmp10 * (tmp19 * tmp24 * tmp16);
+    let tmp29 = tmp11 * ((1.0 - tmp11 * tmp12 * 1.3333333333333333) * tmp24 * tmp12);
+    let tmp30 = z * tmp15;
     (
         [
-            tmp20 * 2.0 - p0,
-            p1 - 2.0 * (tmp15 / tmp21),
-            p2 - 2.0 * (tmp16 / tmp21),
-            p3 - 2.0 * (z * tmp20 / tmp7),
+            tmp22 * 2.0 - p0,
+            p1 - 2.0 * (tmp17 * tmp23),
+            p2 - 2.0 * (tmp18 * tmp23),
+            p3 - 2.0 * (z * tmp22 * tmp8),
         ],
         [
             0.0,
             2.0
-                * (tmp19
-                    * (tmp12
-                        * ((p1 * (tmp7 * (0.5 * (tmp0 * tmp23) + 1.0)) + p2 * (tmp25 - a)
-                            - x * tmp26) / tmp14 - 0.5 * (tmp13 * tmp24))
-                        + tmp19 * (M * (x * tmp27)) * 0.75)),
+                * (tmp21
+                    * (tmp13
+                        * ((p1 * (tmp7 * (0.5 * (tmp0 * tmp25) + 1.0)) + p2 * (tmp27 - a)
+                            - x * tmp28) * tmp16 - 0.5 * (tmp14 * tmp26))
+                        + tmp21 * (M * (x * tmp29)) * 0.75)),
             2.0
-                * (tmp19
-                    * (tmp12
-                        * ((p1 * (a + tmp25) + p2 * (tmp7 * (1.0 + 0.5 * (tmp1 * tmp23)))
-                            - y * tmp26) / tmp14 - 0.5 * (y * tmp13 / tmp22))
-                        + 0.75 * (tmp19 * (M * (y * tmp27))))),
-            tmp19
-                * (tmp12
-                    * (2.0 * (p3 / tmp7)
-                        - tmp28
-                            * ((tmp13 / tmp8
-                                - (x * p1 + y * p2 - 2.0 * (tmp7 * tmp18)) / tmp14)
-                                / tmp22))
-                    - tmp19
+                * (tmp21
+                    * (tmp13
+                        * ((p1 * (a + tmp27) + p2 * (tmp7 * (1.0 + 0.5 * (tmp1 * tmp25)))
+                            - y * tmp28) * tmp16 - 0.5 * (y * tmp14 * tmp24))
+                        + 0.75 * (tmp21 * (M * (y * tmp29))))),
+            tmp21
+                * (tmp13
+                    * (2.0 * (p3 * tmp8)
+                        - tmp30
+                            * ((tmp14 / tmp9
+                                - (x * p1 + y * p2 - 2.0 * (tmp7 * tmp20)) * tmp16)
+                                * tmp24))
+                    - tmp21
                         * (M
-                            * (tmp8
+                            * (tmp9
                                 * ((tmp7
-                                    * ((z * tmp3 + tmp9 * tmp28 / tmp22) * 0.6666666666666666)
-                                    / tmp11 - 0.5 * (tmp28 / tmp22)) / tmp11))) * 3.0),
+                                    * ((z * tmp3 + tmp10 * tmp30 * tmp24) * 0.6666666666666666)
+                                    * tmp12 - 0.5 * (tmp30 * tmp24)) * tmp12))) * 3.0),
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2211 operations (plus 15 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2225 operations (plus 16 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
@@ -736,778 +749,789 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = x * tmp7;
-    let tmp9 = tmp8 + y * a;
-    let tmp10 = tmp7 * tmp7;
-    let tmp11 = tmp3 + tmp10;
-    let tmp12 = tmp11 * tmp11;
-    let tmp13 = tmp7 * tmp10;
-    let tmp14 = tmp10 * tmp10;
-    let tmp15 = tmp5 + tmp14;
-    let tmp16 = tmp13 / tmp15;
-    let tmp17 = M * tmp16;
-    let tmp18 = tmp7 * (tmp10 - tmp6);
-    let tmp19 = x * tmp10;
-    let tmp20 = 0.5 * (y * tmp19 / tmp18);
-    let tmp21 = a + tmp20;
-    let tmp22 = tmp11 / tmp9;
-    let tmp23 = tmp13 / tmp18;
-    let tmp24 = y * tmp23;
-    let tmp25 = 1.0 / (tmp22 / tmp24);
-    let tmp26 = tmp14 / tmp15;
-    let tmp27 = tmp26 * 1.3333333333333333;
-    let tmp28 = tmp14 * ((1.0 - tmp27) / tmp18 / tmp15);
-    let tmp29 = M * (y * tmp28);
-    let tmp30 = tmp9 * tmp29;
-    let tmp31 = tmp30 * 1.5;
-    let tmp32 = tmp9 * ((tmp17 * (tmp21 - tmp25) * 2.0 + tmp31) / tmp12);
-    let tmp33 = tmp20 - a;
-    let tmp34 = y * tmp7;
-    let tmp35 = tmp34 - x * a;
-    let tmp36 = tmp7 * (1.0 + 0.5 * (tmp0 * tmp7 / tmp18));
-    let tmp37 = x * tmp23;
-    let tmp38 = 1.0 / (tmp22 / tmp37);
-    let tmp39 = M * (x * tmp28);
-    let tmp40 = tmp9 * tmp39;
-    let tmp41 = (tmp17 * (tmp9 * tmp33 + tmp35 * (tmp36 - 2.0 * tmp38))
-        + 1.5 * (tmp35 * tmp40)) / tmp12 * 4.0 - 2.0 * tmp32;
-    let tmp42 = tmp29 * tmp35;
-    let tmp43 = z * tmp11;
-    let tmp44 = 2.0 * (z * tmp3 + tmp23 * tmp43);
-    let tmp45 = tmp44 * (tmp7 / tmp15);
-    let tmp46 = tmp43 / tmp18;
-    let tmp47 = 0.5 * tmp46;
-    let tmp48 = M * (tmp10 * ((tmp45 * 0.3333333333333333 - tmp47) / tmp15));
-    let tmp49 = z / tmp7;
-    let tmp50 = tmp48 * tmp49 * 3.0 - 1.5 * (tmp40 + tmp42) / tmp11;
-    let tmp51 = tmp11 / tmp35;
-    let tmp52 = tmp17 / tmp51;
-    let tmp53 = tmp29 * 1.5;
-    let tmp54 = 2.0 * (tmp50 * tmp52) + tmp53;
-    let tmp55 = tmp43 / tmp11;
-    let tmp56 = z + tmp55;
-    let tmp57 = tmp7 * tmp43;
-    let tmp58 = tmp12 / tmp57;
-    let tmp59 = 2.0 * (tmp9 / tmp58);
-    let tmp60 = tmp17 * ((x * tmp56 - tmp59) / tmp18);
-    let tmp61 = tmp48 / tmp22;
-    let tmp62 = tmp39 * tmp49;
-    let tmp63 = (tmp61 + 0.5 * tmp62) * 6.0;
-    let tmp64 = tmp63 - tmp60;
-    let tmp65 = tmp49 * tmp64;
-    let tmp66 = x * tmp35;
-    let tmp67 = y * tmp9;
-    let tmp68 = tmp66 - tmp67;
-    let tmp69 = tmp33 - tmp21;
-    let tmp70 = tmp35 * tmp39;
-    let tmp71 = 1.5 * (tmp70 - tmp30);
-    let tmp72 = (tmp17 * (tmp69 - tmp13 * (tmp68 / tmp11 / tmp18)) + tmp71) / tmp11;
-    let tmp73 = tmp72 / tmp51;
-    let tmp74 = 1.5 * tmp39;
-    let tmp75 = tmp73 + 0.5 * tmp65 - tmp74;
-    let tmp76 = tmp17 * tmp49;
-    let tmp77 = 0.5 * tmp64 - 2.0 * (tmp75 * tmp76);
-    let tmp78 = tmp9 * tmp48;
-    let tmp79 = tmp7 / tmp22;
-    let tmp80 = x - 2.0 * tmp79;
-    let tmp81 = tmp9 * ((tmp17 * (tmp43 * (tmp80 / tmp18)) - 3.0 * tmp78) / tmp12);
-    let tmp82 = tmp10 / tmp11;
-    let tmp83 = 2.0 * tmp82;
-    let tmp84 = 1.0 + tmp83;
-    let tmp85 = tmp84 / tmp18;
-    let tmp86 = 4.0
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = x * tmp7;
+    let tmp10 = tmp9 + y * a;
+    let tmp11 = tmp7 * tmp7;
+    let tmp12 = 1.0 / tmp11;
+    let tmp13 = tmp3 + tmp11;
+    let tmp14 = 1.0 / tmp13;
+    let tmp15 = tmp13 * tmp13;
+    let tmp16 = 1.0 / tmp15;
+    let tmp17 = tmp7 * tmp11;
+    let tmp18 = tmp11 * tmp11;
+    let tmp19 = 1.0 / (tmp5 + tmp18);
+    let tmp20 = tmp17 * tmp19;
+    let tmp21 = M * tmp20;
+    let tmp22 = tmp7 * (tmp11 - tmp6);
+    let tmp23 = 1.0 / tmp22;
+    let tmp24 = x * tmp11;
+    let tmp25 = 0.5 * (y * tmp24 * tmp23);
+    let tmp26 = a + tmp25;
+    let tmp27 = tmp13 / tmp10;
+    let tmp28 = 1.0 / tmp27;
+    let tmp29 = tmp17 * tmp23;
+    let tmp30 = y * tmp29;
+    let tmp31 = 1.0 / tmp30;
+    let tmp32 = 1.0 / (tmp27 * tmp31);
+    let tmp33 = tmp18 * tmp19;
+    let tmp34 = tmp33 * 1.3333333333333333;
+    let tmp35 = tmp18 * ((1.0 - tmp34) * tmp23 * tmp19);
+    let tmp36 = M * (y * tmp35);
+    let tmp37 = tmp10 * tmp36;
+    let tmp38 = tmp37 * 1.5;
+    let tmp39 = tmp10 * ((tmp21 * (tmp26 - tmp32) * 2.0 + tmp38) * tmp16);
+    let tmp40 = tmp25 - a;
+    let tmp41 = y * tmp7;
+    let tmp42 = tmp41 - x * a;
+    let tmp43 = tmp7 * (1.0 + 0.5 * (tmp0 * tmp7 * tmp23));
+    let tmp44 = x * tmp29;
+    let tmp45 = 1.0 / (tmp27 / tmp44);
+    let tmp46 = M * (x * tmp35);
+    let tmp47 = tmp10 * tmp46;
+    let tmp48 = (tmp21 * (tmp10 * tmp40 + tmp42 * (tmp43 - 2.0 * tmp45))
+        + 1.5 * (tmp42 * tmp47)) * tmp16 * 4.0 - 2.0 * tmp39;
+    let tmp49 = tmp36 * tmp42;
+    let tmp50 = z * tmp13;
+    let tmp51 = 1.0 / tmp50;
+    let tmp52 = 2.0 * (z * tmp3 + tmp29 * tmp50);
+    let tmp53 = tmp52 * (tmp7 * tmp19);
+    let tmp54 = tmp50 * tmp23;
+    let tmp55 = 0.5 * tmp54;
+    let tmp56 = M * (tmp11 * ((tmp53 * 0.3333333333333333 - tmp55) * tmp19));
+    let tmp57 = z * tmp8;
+    let tmp58 = tmp56 * tmp57 * 3.0 - 1.5 * (tmp47 + tmp49) * tmp14;
+    let tmp59 = tmp13 / tmp42;
+    let tmp60 = 1.0 / tmp59;
+    let tmp61 = tmp21 * tmp60;
+    let tmp62 = tmp36 * 1.5;
+    let tmp63 = 2.0 * (tmp58 * tmp61) + tmp62;
+    let tmp64 = tmp50 * tmp14;
+    let tmp65 = z + tmp64;
+    let tmp66 = tmp7 * tmp50;
+    let tmp67 = 1.0 / tmp66;
+    let tmp68 = 1.0 / (tmp15 * tmp67);
+    let tmp69 = 2.0 * (tmp10 * tmp68);
+    let tmp70 = tmp21 * ((x * tmp65 - tmp69) * tmp23);
+    let tmp71 = tmp56 * tmp28;
+    let tmp72 = tmp46 * tmp57;
+    let tmp73 = (tmp71 + 0.5 * tmp72) * 6.0;
+    let tmp74 = tmp73 - tmp70;
+    let tmp75 = tmp57 * tmp74;
+    let tmp76 = x * tmp42;
+    let tmp77 = y * tmp10;
+    let tmp78 = tmp76 - tmp77;
+    let tmp79 = tmp40 - tmp26;
+    let tmp80 = tmp42 * tmp46;
+    let tmp81 = 1.5 * (tmp80 - tmp37);
+    let tmp82 = (tmp21 * (tmp79 - tmp17 * (tmp78 * tmp14 * tmp23)) + tmp81) * tmp14;
+    let tmp83 = tmp82 * tmp60;
+    let tmp84 = 1.5 * tmp46;
+    let tmp85 = tmp83 + 0.5 * tmp75 - tmp84;
+    let tmp86 = tmp21 * tmp57;
+    let tmp87 = 0.5 * tmp74 - 2.0 * (tmp85 * tmp86);
+    let tmp88 = tmp10 * tmp56;
+    let tmp89 = tmp7 * tmp28;
+    let tmp90 = x - 2.0 * tmp89;
+    let tmp91 = tmp10 * ((tmp21 * (tmp50 * (tmp90 * tmp23)) - 3.0 * tmp88) * tmp16);
+    let tmp92 = tmp11 * tmp14;
+    let tmp93 = 2.0 * tmp92;
+    let tmp94 = 1.0 + tmp93;
+    let tmp95 = tmp94 * tmp23;
+    let tmp96 = 4.0
         * (z
-            * ((tmp17 * (tmp36 / tmp7 - 0.5 * (x * (tmp9 * tmp85)))
-                + 1.5 * (tmp40 / tmp7)) / tmp11)) - 2.0 * tmp81;
-    let tmp87 = tmp48 * 3.0;
-    let tmp88 = tmp87 - 2.0 * (tmp50 * tmp76);
-    let tmp89 = tmp17 * (tmp36 - tmp38);
-    let tmp90 = 1.5 * tmp40;
-    let tmp91 = (tmp89 + tmp90) / tmp11;
-    let tmp92 = tmp17 * tmp50;
-    let tmp93 = tmp17 / tmp22;
-    let tmp94 = tmp74 + 2.0 * (tmp50 * tmp93);
-    let tmp95 = tmp9 * ((tmp90 + 2.0 * tmp89) / tmp12);
-    let tmp96 = tmp72 - 2.0 * (tmp52 * tmp75);
-    let tmp97 = tmp7
-        * (1.0 - 1.5 * (tmp7 * ((tmp10 - tmp4 * 0.16666666666666666) / tmp18)));
-    let tmp98 = x * tmp97;
-    let tmp99 = 6.0 + tmp14 * ((tmp26 - 1.375) / tmp15) * 16.0;
-    let tmp100 = 4.0 * tmp98
-        + 1.3333333333333333 * (tmp7 * (x * tmp99 - 4.0 * (tmp16 * tmp98)));
-    let tmp101 = M
-        * (tmp14 * ((1.0 + 0.25 * (x * (tmp100 / tmp18)) - tmp27) / tmp18 / tmp15));
-    let tmp102 = tmp17 * tmp75;
-    let tmp103 = 2.0 * tmp102 - tmp74;
-    let tmp104 = 2.0 * (tmp35 / tmp58);
-    let tmp105 = tmp17 * ((y * tmp56 - tmp104) / tmp18);
-    let tmp106 = tmp48 / tmp51;
-    let tmp107 = tmp29 * tmp49;
-    let tmp108 = 6.0 * (tmp106 + 0.5 * tmp107);
-    let tmp109 = tmp108 - tmp105;
-    let tmp110 = tmp49 * tmp109;
-    let tmp111 = 0.5 * tmp110 - tmp53 - tmp72 / tmp22;
-    let tmp112 = 0.5 * tmp109 - 2.0 * (tmp76 * tmp111);
-    let tmp113 = tmp66 + tmp67;
-    let tmp114 = tmp21 + tmp33;
-    let tmp115 = tmp30 + tmp70;
-    let tmp116 = 1.5 * tmp115;
-    let tmp117 = (tmp17 * (tmp114 - tmp13 * (tmp113 / tmp11 / tmp18)) + tmp116) / tmp11;
-    let tmp118 = 1.5 * tmp70;
-    let tmp119 = tmp35 * ((tmp118 - tmp17 * (2.0 * (tmp37 / tmp51 - tmp33))) / tmp12);
-    let tmp120 = tmp35 / tmp22;
-    let tmp121 = tmp7 * tmp113;
-    let tmp122 = 2.0 * (tmp43 * tmp120);
-    let tmp123 = 0.5 * (tmp43 * tmp113);
-    let tmp124 = 3.0 * (tmp48 * tmp120);
-    let tmp125 = (tmp17
-        * (((tmp7 * (z * tmp121 - tmp122) + tmp123) / tmp11 + 0.5 * (z * tmp113)) / tmp18
-            - z * (tmp114 / tmp7)) - z * (tmp116 / tmp7) - tmp124) / tmp11;
-    let tmp126 = tmp18 * tmp18;
-    let tmp127 = M * (y * (tmp14 * (tmp100 / tmp126 / tmp15)));
-    let tmp128 = tmp17 * tmp111;
-    let tmp129 = 2.0 * tmp128 - tmp53;
-    let tmp130 = tmp127 * 0.375;
-    let tmp131 = tmp126 / tmp43;
-    let tmp132 = tmp44 / tmp15;
-    let tmp133 = 0.5
+            * ((tmp21 * (tmp43 * tmp8 - 0.5 * (x * (tmp10 * tmp95)))
+                + 1.5 * (tmp47 * tmp8)) * tmp14)) - 2.0 * tmp91;
+    let tmp97 = tmp56 * 3.0;
+    let tmp98 = tmp97 - 2.0 * (tmp58 * tmp86);
+    let tmp99 = tmp21 * (tmp43 - tmp45);
+    let tmp100 = 1.5 * tmp47;
+    let tmp101 = (tmp99 + tmp100) * tmp14;
+    let tmp102 = tmp21 * tmp58;
+    let tmp103 = tmp21 * tmp28;
+    let tmp104 = tmp84 + 2.0 * (tmp58 * tmp103);
+    let tmp105 = tmp10 * ((tmp100 + 2.0 * tmp99) * tmp16);
+    let tmp106 = tmp82 - 2.0 * (tmp61 * tmp85);
+    let tmp107 = tmp7
+        * (1.0 - 1.5 * (tmp7 * ((tmp11 - tmp4 * 0.16666666666666666) * tmp23)));
+    let tmp108 = x * tmp107;
+    let tmp109 = 6.0 + tmp18 * ((tmp33 - 1.375) * tmp19) * 16.0;
+    let tmp110 = 4.0 * tmp108
+        + 1.3333333333333333 * (tmp7 * (x * tmp109 - 4.0 * (tmp20 * tmp108)));
+    let tmp111 = M
+        * (tmp18 * ((1.0 + 0.25 * (x * (tmp110 * tmp23)) - tmp34) * tmp23 * tmp19));
+    let tmp112 = tmp21 * tmp85;
+    let tmp113 = 2.0 * tmp112 - tmp84;
+    let tmp114 = 2.0 * (tmp42 * tmp68);
+    let tmp115 = tmp21 * ((y * tmp65 - tmp114) * tmp23);
+    let tmp116 = tmp56 * tmp60;
+    let tmp117 = tmp36 * tmp57;
+    let tmp118 = 6.0 * (tmp116 + 0.5 * tmp117);
+    let tmp119 = tmp118 - tmp115;
+    let tmp120 = tmp57 * tmp119;
+    let tmp121 = 0.5 * tmp120 - tmp62 - tmp82 * tmp28;
+    let tmp122 = 0.5 * tmp119 - 2.0 * (tmp86 * tmp121);
+    let tmp123 = tmp76 + tmp77;
+    let tmp124 = tmp26 + tmp40;
+    let tmp125 = tmp37 + tmp80;
+    let tmp126 = 1.5 * tmp125;
+    let tmp127 = (tmp21 * (tmp124 - tmp17 * (tmp123 * tmp14 * tmp23)) + tmp126) * tmp14;
+    let tmp128 = 1.5 * tmp80;
+    let tmp129 = tmp42 * ((tmp128 - tmp21 * (2.0 * (tmp44 * tmp60 - tmp40))) * tmp16);
+    let tmp130 = tmp42 * tmp28;
+    let tmp131 = tmp7 * tmp123;
+    let tmp132 = 2.0 * (tmp50 * tmp130);
+    let tmp133 = 0.5 * (tmp50 * tmp123);
+    let tmp134 = 3.0 * (tmp56 * tmp130);
+    let tmp135 = (tmp21
+        * (((tmp7 * (z * tmp131 - tmp132) + tmp133) * tmp14 + 0.5 * (z * tmp123)) * tmp23
+            - z * (tmp124 * tmp8)) - z * (tmp126 * tmp8) - tmp134) * tmp14;
+    let tmp136 = tmp22 * tmp22;
+    let tmp137 = 1.0 / tmp136;
+    let tmp138 = M * (y * (tmp18 * (tmp110 * tmp137 * tmp19)));
+    let tmp139 = tmp21 * tmp121;
+    let tmp140 = 2.0 * tmp139 - tmp62;
+    let tmp141 = tmp138 * 0.375;
+    let tmp142 = 1.0 / (tmp136 * tmp51);
+    let tmp143 = tmp52 * tmp19;
+    let tmp144 = 0.5
         * (tmp7
-            * (tmp132
+            * (tmp143
                 - tmp7
-                    * (z / tmp18
+                    * (z * tmp23
                         + 4.0
-                            * (tmp10 * ((tmp45 * 0.6666666666666666 - tmp47) / tmp15))))
-            - tmp46) / tmp18;
-    let tmp134 = z * tmp10;
-    let tmp135 = 2.0 * tmp43;
-    let tmp136 = tmp7 * (tmp135 + 1.3333333333333333 * tmp134);
-    let tmp137 = M
-        * (tmp10
-            * ((0.5 * (tmp98 / tmp131)
+                            * (tmp11 * ((tmp53 * 0.6666666666666666 - tmp55) * tmp19))))
+            - tmp54) * tmp23;
+    let tmp145 = z * tmp11;
+    let tmp146 = 2.0 * tmp50;
+    let tmp147 = tmp7 * (tmp146 + 1.3333333333333333 * tmp145);
+    let tmp148 = M
+        * (tmp11
+            * ((0.5 * (tmp108 * tmp142)
                 - tmp7
-                    * (x * tmp133
-                        + tmp13 * ((6.0 * (x * tmp136) + tmp43 * tmp98 * 8.0) / tmp126)
-                            / tmp15 * 0.08333333333333333)) / tmp15));
-    let tmp138 = z - tmp55;
-    let tmp139 = 3.0 * tmp62 - tmp17 * ((tmp59 + x * tmp138) / tmp18) - tmp61 * 6.0;
-    let tmp140 = tmp60 - tmp63;
-    let tmp141 = tmp105 - tmp108;
-    let tmp142 = tmp87 + 0.5 * ((tmp9 * tmp140 + tmp35 * tmp141) / tmp11);
-    let tmp143 = tmp17 * tmp142;
-    let tmp144 = 0.5 * tmp141 - 2.0 * (tmp143 / tmp51);
-    let tmp145 = z * (tmp71 / tmp7);
-    let tmp146 = z * (tmp69 / tmp7);
-    let tmp147 = z * (tmp7 * tmp68);
-    let tmp148 = 0.5 * (z * tmp68);
-    let tmp149 = (tmp145
-        + tmp17
-            * (tmp146 + ((tmp123 - tmp7 * (tmp122 + tmp147)) / tmp11 - tmp148) / tmp18)
-        - tmp124) / tmp11;
-    let tmp150 = tmp17 / tmp18;
-    let tmp151 = tmp2 * ((0.25 * (x * tmp150) - 0.375 * (tmp39 / tmp7)) / tmp7);
-    let tmp152 = tmp87 + 2.0 * tmp143;
-    let tmp153 = 3.0 * tmp137;
-    let tmp154 = tmp35 * tmp41;
-    let tmp155 = tmp9 * tmp75;
-    let tmp156 = tmp9 * tmp98;
-    let tmp157 = 1.0 / (tmp18 / tmp156);
-    let tmp158 = y * (tmp36 + tmp157);
-    let tmp159 = 1.0 - 1.3333333333333333 * tmp82;
-    let tmp160 = tmp35 * tmp98;
-    let tmp161 = 1.5 * (tmp7 * (x * (tmp35 * tmp159) - y * (tmp9 * tmp159)));
-    let tmp162 = tmp33 - 0.5 * tmp21;
-    let tmp163 = 2.0 * tmp162;
-    let tmp164 = 3.0 * tmp70;
-    let tmp165 = tmp164 - tmp31;
-    let tmp166 = 1.5 * (y * tmp40);
-    let tmp167 = tmp35 * tmp101;
-    let tmp168 = tmp29 * tmp36;
-    let tmp169 = tmp72 + 2.0 * (tmp93 * tmp111);
-    let tmp170 = tmp36 * tmp48;
-    let tmp171 = 0.5 * tmp140 - 2.0 * (tmp143 / tmp22);
-    let tmp172 = z * tmp9;
-    let tmp173 = x - 4.0 * tmp79;
-    let tmp174 = tmp7 * (tmp9 + tmp7 * tmp173);
-    let tmp175 = 0.375 * (tmp39 * tmp43) - tmp19 * tmp48 * 0.75;
-    let tmp176 = tmp10 * (z * tmp150);
-    let tmp177 = tmp98 * tmp150;
-    let tmp178 = tmp74 + tmp177;
-    let tmp179 = tmp17 + x * (tmp177 + tmp39 * 3.0);
-    let tmp180 = 2.0 * (tmp125 * tmp143);
-    let tmp181 = z * tmp35;
-    let tmp182 = tmp7 / tmp51;
-    let tmp183 = tmp7 * (tmp35 - tmp7 * (4.0 * tmp182 - y));
-    let tmp184 = y * z;
-    let tmp185 = 0.25 * (tmp184 * (tmp19 * tmp150));
-    let tmp186 = y * tmp178 + 1.5 * (x * tmp29);
-    let tmp187 = tmp119 * tmp144 + (tmp117 * tmp152 + tmp32 * tmp171);
-    let tmp188 = 1.0 / (tmp18 / (tmp1 * tmp7));
-    let tmp189 = tmp7 * (1.0 + 0.5 * tmp188);
-    let tmp190 = tmp9 * tmp189;
-    let tmp191 = tmp25 * 2.0;
-    let tmp192 = 4.0
-        * ((tmp17 * (tmp190 + tmp35 * (tmp21 - tmp191)) + 1.5 * (tmp9 * tmp42)) / tmp12)
-        - 2.0 * tmp119;
-    let tmp193 = tmp35 * tmp48;
-    let tmp194 = tmp182 - y * 0.5;
-    let tmp195 = tmp35
-        * ((3.0 * tmp193 + 2.0 * (tmp17 * (tmp43 * (tmp194 / tmp18)))) / tmp12);
-    let tmp196 = 2.0 * tmp195
+                    * (x * tmp144
+                        + tmp17 * ((6.0 * (x * tmp147) + tmp50 * tmp108 * 8.0) * tmp137)
+                            * tmp19 * 0.08333333333333333)) * tmp19));
+    let tmp149 = z - tmp64;
+    let tmp150 = 3.0 * tmp72 - tmp21 * ((tmp69 + x * tmp149) * tmp23) - tmp71 * 6.0;
+    let tmp151 = tmp70 - tmp73;
+    let tmp152 = tmp115 - tmp118;
+    let tmp153 = tmp97 + 0.5 * ((tmp10 * tmp151 + tmp42 * tmp152) * tmp14);
+    let tmp154 = tmp21 * tmp153;
+    let tmp155 = 0.5 * tmp152 - 2.0 * (tmp154 * tmp60);
+    let tmp156 = z * (tmp81 * tmp8);
+    let tmp157 = z * (tmp79 * tmp8);
+    let tmp158 = z * (tmp7 * tmp78);
+    let tmp159 = 0.5 * (z * tmp78);
+    let tmp160 = (tmp156
+        + tmp21
+            * (tmp157 + ((tmp133 - tmp7 * (tmp132 + tmp158)) * tmp14 - tmp159) * tmp23)
+        - tmp134) * tmp14;
+    let tmp161 = tmp21 * tmp23;
+    let tmp162 = tmp2 * ((0.25 * (x * tmp161) - 0.375 * (tmp46 * tmp8)) * tmp8);
+    let tmp163 = tmp97 + 2.0 * tmp154;
+    let tmp164 = 3.0 * tmp148;
+    let tmp165 = tmp42 * tmp48;
+    let tmp166 = tmp10 * tmp85;
+    let tmp167 = tmp10 * tmp108;
+    let tmp168 = 1.0 / (tmp22 / tmp167);
+    let tmp169 = y * (tmp43 + tmp168);
+    let tmp170 = 1.0 - 1.3333333333333333 * tmp92;
+    let tmp171 = tmp42 * tmp108;
+    let tmp172 = 1.5 * (tmp7 * (x * (tmp42 * tmp170) - y * (tmp10 * tmp170)));
+    let tmp173 = tmp40 - 0.5 * tmp26;
+    let tmp174 = 2.0 * tmp173;
+    let tmp175 = 3.0 * tmp80;
+    let tmp176 = tmp175 - tmp38;
+    let tmp177 = 1.5 * (y * tmp47);
+    let tmp178 = tmp42 * tmp111;
+    let tmp179 = tmp36 * tmp43;
+    let tmp180 = tmp82 + 2.0 * (tmp103 * tmp121);
+    let tmp181 = tmp43 * tmp56;
+    let tmp182 = 0.5 * tmp151 - 2.0 * (tmp154 * tmp28);
+    let tmp183 = z * tmp10;
+    let tmp184 = x - 4.0 * tmp89;
+    let tmp185 = tmp7 * (tmp10 + tmp7 * tmp184);
+    let tmp186 = 0.375 * (tmp46 * tmp50) - tmp24 * tmp56 * 0.75;
+    let tmp187 = tmp11 * (z * tmp161);
+    let tmp188 = tmp108 * tmp161;
+    let tmp189 = tmp84 + tmp188;
+    let tmp190 = tmp21 + x * (tmp188 + tmp46 * 3.0);
+    let tmp191 = 2.0 * (tmp135 * tmp154);
+    let tmp192 = z * tmp42;
+    let tmp193 = tmp7 * tmp60;
+    let tmp194 = tmp7 * (tmp42 - tmp7 * (4.0 * tmp193 - y));
+    let tmp195 = y * z;
+    let tmp196 = 0.25 * (tmp195 * (tmp24 * tmp161));
+    let tmp197 = y * tmp189 + 1.5 * (x * tmp36);
+    let tmp198 = tmp129 * tmp155 + (tmp127 * tmp163 + tmp39 * tmp182);
+    let tmp199 = 1.0 / (tmp22 / (tmp1 * tmp7));
+    let tmp200 = tmp7 * (1.0 + 0.5 * tmp199);
+    let tmp201 = tmp10 * tmp200;
+    let tmp202 = tmp32 * 2.0;
+    let tmp203 = 4.0
+        * ((tmp21 * (tmp201 + tmp42 * (tmp26 - tmp202)) + 1.5 * (tmp10 * tmp49)) * tmp16)
+        - 2.0 * tmp129;
+    let tmp204 = tmp42 * tmp56;
+    let tmp205 = tmp193 - y * 0.5;
+    let tmp206 = tmp42
+        * ((3.0 * tmp204 + 2.0 * (tmp21 * (tmp50 * (tmp205 * tmp23)))) * tmp16);
+    let tmp207 = 2.0 * tmp206
         + 4.0
             * (z
-                * ((tmp17 * (tmp189 / tmp7 - 0.5 * (y * (tmp35 * tmp85)))
-                    + 1.5 * (tmp42 / tmp7)) / tmp11));
-    let tmp197 = 1.0 / (tmp51 / tmp24) - tmp189;
-    let tmp198 = 1.5 * tmp42;
-    let tmp199 = (tmp198 - tmp17 * tmp197) / tmp11;
-    let tmp200 = tmp35 * ((tmp198 - tmp17 * (2.0 * tmp197)) / tmp12);
-    let tmp201 = y * tmp97;
-    let tmp202 = 4.0 * tmp201;
-    let tmp203 = tmp202
-        + 1.3333333333333333 * (tmp7 * (y * tmp99 - 4.0 * (tmp16 * tmp201)));
-    let tmp204 = M
-        * (tmp14 * ((1.0 + 0.25 * (y * (tmp203 / tmp18)) - tmp27) / tmp18 / tmp15));
-    let tmp205 = M
-        * (tmp10
-            * ((0.5 * (tmp201 / tmp131)
+                * ((tmp21 * (tmp200 * tmp8 - 0.5 * (y * (tmp42 * tmp95)))
+                    + 1.5 * (tmp49 * tmp8)) * tmp14));
+    let tmp208 = 1.0 / (tmp59 * tmp31) - tmp200;
+    let tmp209 = 1.5 * tmp49;
+    let tmp210 = (tmp209 - tmp21 * tmp208) * tmp14;
+    let tmp211 = tmp42 * ((tmp209 - tmp21 * (2.0 * tmp208)) * tmp16);
+    let tmp212 = y * tmp107;
+    let tmp213 = 4.0 * tmp212;
+    let tmp214 = tmp213
+        + 1.3333333333333333 * (tmp7 * (y * tmp109 - 4.0 * (tmp20 * tmp212)));
+    let tmp215 = M
+        * (tmp18 * ((1.0 + 0.25 * (y * (tmp214 * tmp23)) - tmp34) * tmp23 * tmp19));
+    let tmp216 = M
+        * (tmp11
+            * ((0.5 * (tmp212 * tmp142)
                 - tmp7
-                    * (y * tmp133
+                    * (y * tmp144
                         + 0.08333333333333333
-                            * (tmp13
-                                * ((6.0 * (y * tmp136) + 8.0 * (tmp43 * tmp201)) / tmp126)
-                                / tmp15))) / tmp15));
-    let tmp206 = 3.0 * tmp107 - tmp17 * ((tmp104 + y * tmp138) / tmp18) - 6.0 * tmp106;
-    let tmp207 = (tmp17
-        * ((tmp148 + (tmp123 + tmp7 * (tmp147 - tmp122)) / tmp11) / tmp18 - tmp146)
-        - tmp145 - tmp124) / tmp11;
-    let tmp208 = tmp2 * ((0.25 * (y * tmp150) - 0.375 * (tmp29 / tmp7)) / tmp7);
-    let tmp209 = 3.0 * tmp205;
-    let tmp210 = tmp9 * tmp201;
-    let tmp211 = tmp21 * 2.0;
-    let tmp212 = tmp33 - tmp211;
-    let tmp213 = tmp35 * tmp201;
-    let tmp214 = x * (tmp189 + 1.0 / (tmp18 / tmp213));
-    let tmp215 = tmp118 - tmp30 * 3.0;
-    let tmp216 = 1.5 * (x * tmp42);
-    let tmp217 = tmp39 * tmp189;
-    let tmp218 = M * (x * (tmp14 * (tmp203 / tmp126 / tmp15)));
-    let tmp219 = tmp9 * tmp204;
-    let tmp220 = 0.375 * (tmp29 * tmp43) - 0.75 * (tmp48 * (y * tmp10));
-    let tmp221 = tmp150 * tmp201;
-    let tmp222 = tmp53 + tmp221;
-    let tmp223 = tmp48 * tmp189;
-    let tmp224 = tmp17 + y * (tmp221 + tmp29 * 3.0);
-    let tmp225 = tmp9 * tmp17;
-    let tmp226 = 1.0 / tmp10 + 2.0 * (1.0 / tmp11);
-    let tmp227 = 8.0 * tmp151
+                            * (tmp17
+                                * ((6.0 * (y * tmp147) + 8.0 * (tmp50 * tmp212)) * tmp137)
+                                * tmp19))) * tmp19));
+    let tmp217 = 3.0 * tmp117 - tmp21 * ((tmp114 + y * tmp149) * tmp23) - 6.0 * tmp116;
+    let tmp218 = (tmp21
+        * ((tmp159 + (tmp133 + tmp7 * (tmp158 - tmp132)) * tmp14) * tmp23 - tmp157)
+        - tmp156 - tmp134) * tmp14;
+    let tmp219 = tmp2 * ((0.25 * (y * tmp161) - 0.375 * (tmp36 * tmp8)) * tmp8);
+    let tmp220 = 3.0 * tmp216;
+    let tmp221 = tmp10 * tmp212;
+    let tmp222 = tmp26 * 2.0;
+    let tmp223 = tmp40 - tmp222;
+    let tmp224 = tmp42 * tmp212;
+    let tmp225 = x * (tmp200 + 1.0 / (tmp22 / tmp224));
+    let tmp226 = tmp128 - tmp37 * 3.0;
+    let tmp227 = 1.5 * (x * tmp49);
+    let tmp228 = tmp46 * tmp200;
+    let tmp229 = M * (x * (tmp18 * (tmp214 * tmp137 * tmp19)));
+    let tmp230 = tmp10 * tmp215;
+    let tmp231 = 0.375 * (tmp36 * tmp50) - 0.75 * (tmp56 * (y * tmp11));
+    let tmp232 = tmp161 * tmp212;
+    let tmp233 = tmp62 + tmp232;
+    let tmp234 = tmp56 * tmp200;
+    let tmp235 = tmp21 + y * (tmp232 + tmp36 * 3.0);
+    let tmp236 = tmp10 * tmp21;
+    let tmp237 = 1.0 * tmp12 + 2.0 * (1.0 * tmp14);
+    let tmp238 = 8.0 * tmp162
         + 4.0
-            * ((tmp225 / tmp7
+            * ((tmp236 * tmp8
                 + z
-                    * (0.5 * (tmp17 * (tmp43 * ((x / tmp7 - tmp9 * tmp226) / tmp18)))
-                        - 3.0 * (tmp78 / tmp7))) / tmp11);
-    let tmp228 = tmp17 * tmp35;
-    let tmp229 = 8.0 * tmp208
+                    * (0.5 * (tmp21 * (tmp50 * ((x * tmp8 - tmp10 * tmp237) * tmp23)))
+                        - 3.0 * (tmp88 * tmp8))) * tmp14);
+    let tmp239 = tmp21 * tmp42;
+    let tmp240 = 8.0 * tmp219
         + 4.0
-            * ((tmp228 / tmp7
+            * ((tmp239 * tmp8
                 + z
-                    * (0.5 * (tmp17 * (tmp43 * ((y / tmp7 - tmp35 * tmp226) / tmp18)))
-                        - 3.0 * (tmp193 / tmp7))) / tmp11);
-    let tmp230 = tmp43 * tmp43;
-    let tmp231 = 2.0 * (tmp3 + tmp7 * (tmp7 + z * tmp43 / tmp18));
-    let tmp232 = z * 4.0;
-    let tmp233 = tmp4 * tmp43 / tmp18 + tmp7 * (tmp232 - 6.0 * (tmp57 / tmp18));
-    let tmp234 = tmp233 / tmp18;
-    let tmp235 = tmp231 + 0.5 * (tmp43 * tmp234);
-    let tmp236 = M
+                    * (0.5 * (tmp21 * (tmp50 * ((y * tmp8 - tmp42 * tmp237) * tmp23)))
+                        - 3.0 * (tmp204 * tmp8))) * tmp14);
+    let tmp241 = tmp50 * tmp50;
+    let tmp242 = 2.0 * (tmp3 + tmp7 * (tmp7 + z * tmp50 * tmp23));
+    let tmp243 = z * 4.0;
+    let tmp244 = tmp4 * tmp50 * tmp23 + tmp7 * (tmp243 - 6.0 * (tmp66 * tmp23));
+    let tmp245 = tmp244 * tmp23;
+    let tmp246 = tmp242 + 0.5 * (tmp50 * tmp245);
+    let tmp247 = M
         * (tmp7
             * ((tmp7
                 * ((0.3333333333333333
                     * (tmp7
-                        * (tmp44 * tmp44 / tmp15 - tmp3
+                        * (tmp52 * tmp52 * tmp19 - tmp3
                             - 1.5
-                                * (tmp10
-                                    * ((tmp230 / tmp18 + 0.3333333333333333 * (tmp7 * tmp235))
-                                        / tmp18)))) - 0.5 * (tmp43 * tmp44 / tmp18)) / tmp15
-                    + tmp235 / tmp18 * 0.125) + 0.25 * (tmp230 / tmp126)) / tmp15));
-    let tmp237 = 0.5 * (tmp150 / (tmp7 / tmp43));
-    let tmp238 = (tmp17 - z * (tmp87 + tmp237)) / tmp7;
-    let tmp239 = z * ((tmp17 - z * (tmp237 + 1.5 * tmp48)) / tmp10);
-    let tmp240 = 6.0 * tmp236;
-    let tmp241 = tmp13
+                                * (tmp11
+                                    * ((tmp241 * tmp23 + 0.3333333333333333 * (tmp7 * tmp246))
+                                        * tmp23)))) - 0.5 * (tmp50 * tmp52 * tmp23)) * tmp19
+                    + tmp246 * tmp23 * 0.125) + 0.25 * (tmp241 * tmp137)) * tmp19));
+    let tmp248 = 0.5 * (tmp161 / (tmp7 * tmp51));
+    let tmp249 = (tmp21 - z * (tmp97 + tmp248)) * tmp8;
+    let tmp250 = z * ((tmp21 - z * (tmp248 + 1.5 * tmp56)) * tmp12);
+    let tmp251 = 6.0 * tmp247;
+    let tmp252 = tmp17
         * ((0.25
             * (tmp7
-                * ((tmp44
-                    - tmp13
-                        * (tmp7 * (tmp132 - tmp234 * 0.125) * 2.6666666666666665
-                            - tmp46 * 5.333333333333333)) / tmp15 - 0.25 * tmp234))
-            - tmp47) / tmp18 / tmp15);
-    let tmp242 = 6.0 * (M * (x * tmp241));
-    let tmp243 = x * tmp233;
-    let tmp244 = x * tmp43;
-    let tmp245 = 1.0 / (tmp11 / tmp57);
-    let tmp246 = 0.5 * tmp233 - 4.0 * tmp245;
-    let tmp247 = 2.0 * tmp244;
-    let tmp248 = 2.0 + 0.5 * (z * tmp234);
-    let tmp249 = tmp48 * (tmp80 / tmp11);
-    let tmp250 = z / tmp10;
-    let tmp251 = x * z;
-    let tmp252 = M * (y * tmp241);
-    let tmp253 = 6.0 * tmp252;
-    let tmp254 = y * tmp233;
-    let tmp255 = 2.0 * (y * tmp43);
-    let tmp256 = 2.0 * tmp182 - y;
-    let tmp257 = tmp48 * (tmp194 / tmp11);
-    let tmp258 = (tmp9 * tmp95 + 0.5 * tmp154) / tmp11 + 0.5 * (tmp49 * tmp86)
-        - 2.0 * tmp91;
-    let tmp259 = tmp95 - 2.0 * (tmp93 * tmp258);
-    let tmp260 = 0.5 * tmp86 - 2.0 * (tmp76 * tmp258);
-    let tmp261 = 1.0 - tmp83;
-    let tmp262 = tmp160 - tmp210;
-    let tmp263 = 0.5 * tmp262;
-    let tmp264 = x * tmp189;
-    let tmp265 = (tmp34 + tmp201) / tmp18;
-    let tmp266 = tmp10 * ((y + tmp0 * tmp265) / tmp18)
-        - y * (tmp10 * ((1.0 + x * ((tmp8 + tmp98) / tmp18)) / tmp18));
-    let tmp267 = x * (tmp10 * ((1.0 + y * tmp265) / tmp18))
-        - tmp10 * ((x * (1.0 + tmp188) + tmp1 * tmp98 / tmp18) / tmp18);
-    let tmp268 = tmp67 - tmp66;
-    let tmp269 = (tmp9 * tmp32 + tmp35 * tmp119) / tmp11 - (tmp117 + tmp49 * tmp125);
-    let tmp270 = 2.0 * (tmp17 * tmp269) - tmp117;
-    let tmp271 = 2.0 * (tmp17 * tmp258 - tmp91);
-    let tmp272 = tmp32 - 2.0 * (tmp93 * tmp269);
-    let tmp273 = tmp119 - 2.0 * (tmp52 * tmp269);
-    let tmp274 = 0.5 * tmp41 - 2.0 * (tmp52 * tmp258);
-    let tmp275 = tmp125 + 2.0 * (tmp76 * tmp269);
-    let tmp276 = 0.5 * tmp139;
-    let tmp277 = (tmp9 * tmp81 + tmp35 * tmp149) / tmp11 - tmp276
-        - 4.0 * (tmp49 * tmp151);
-    let tmp278 = 2.0 * (tmp17 * tmp277) - tmp276;
-    let tmp279 = tmp81 - 2.0 * (tmp93 * tmp277);
-    let tmp280 = tmp149 - 2.0 * (tmp52 * tmp277);
-    let tmp281 = 2.0 * (tmp76 * tmp277) + 4.0 * tmp151;
-    let tmp282 = tmp21 - 2.0 * tmp33;
-    let tmp283 = tmp35 * tmp137;
-    let tmp284 = tmp9 * tmp205;
-    let tmp285 = tmp35 * tmp36;
-    let tmp286 = tmp9 * tmp35;
-    let tmp287 = tmp7 * tmp268;
-    let tmp288 = 0.3333333333333333 * (tmp43 * tmp68);
-    let tmp289 = 0.3333333333333333 * (z * tmp268);
-    let tmp290 = z * (2.0 * tmp262);
-    let tmp291 = tmp9 * tmp9;
-    let tmp292 = (tmp135 + tmp10 * (tmp232 - tmp55 * 12.0)) / tmp11;
-    let tmp293 = tmp48 * tmp182;
-    let tmp294 = z * tmp29;
-    let tmp295 = tmp48 * tmp79;
-    let tmp296 = z * tmp39;
-    let tmp297 = x * tmp39;
-    let tmp298 = (tmp210 - tmp160) / tmp18;
-    let tmp299 = tmp17 * tmp36;
-    let tmp300 = tmp35 * tmp35;
-    let tmp301 = tmp17 * tmp189;
-    let tmp302 = tmp135 + 0.5 * (tmp7 * tmp233);
-    let tmp303 = tmp7 * (tmp302 / tmp18);
-    let tmp304 = tmp48 * tmp84;
-    let tmp305 = tmp43 * tmp226;
-    let tmp306 = tmp43 * tmp49;
-    let tmp307 = tmp12 / (tmp7 * tmp231);
-    let tmp308 = 1.0 + 0.5 * ((tmp231 + tmp10 * 4.0) / tmp11);
-    let tmp309 = tmp9 * tmp233;
-    let tmp310 = tmp233 + 4.0 * (tmp7 * (z - 4.0 * tmp55));
-    let tmp311 = 16.0 * tmp245 - tmp233;
-    let tmp312 = (tmp135 + tmp7 * (tmp233 - tmp245 * 12.0)) / tmp11;
-    let tmp313 = z * tmp98;
-    let tmp314 = 1.0 / tmp7;
-    let tmp315 = tmp17 / tmp126;
-    let tmp316 = tmp43 + tmp134;
-    let tmp317 = x * y;
-    let tmp318 = tmp35 / tmp7 - y;
-    let tmp319 = (tmp9 * tmp207 - tmp35 * tmp195) / tmp11 - 0.5 * tmp206
-        - 4.0 * (tmp49 * tmp208);
-    let tmp320 = (tmp35 * tmp200 + 0.5 * (tmp9 * tmp192)) / tmp11
-        + 0.5 * (tmp49 * tmp196) - 2.0 * tmp199;
+                * ((tmp52
+                    - tmp17
+                        * (tmp7 * (tmp143 - tmp245 * 0.125) * 2.6666666666666665
+                            - tmp54 * 5.333333333333333)) * tmp19 - 0.25 * tmp245))
+            - tmp55) * tmp23 * tmp19);
+    let tmp253 = 6.0 * (M * (x * tmp252));
+    let tmp254 = x * tmp244;
+    let tmp255 = x * tmp50;
+    let tmp256 = 1.0 / (tmp13 * tmp67);
+    let tmp257 = 0.5 * tmp244 - 4.0 * tmp256;
+    let tmp258 = 2.0 * tmp255;
+    let tmp259 = 2.0 + 0.5 * (z * tmp245);
+    let tmp260 = tmp56 * (tmp90 * tmp14);
+    let tmp261 = z * tmp12;
+    let tmp262 = x * z;
+    let tmp263 = M * (y * tmp252);
+    let tmp264 = 6.0 * tmp263;
+    let tmp265 = y * tmp244;
+    let tmp266 = 2.0 * (y * tmp50);
+    let tmp267 = 2.0 * tmp193 - y;
+    let tmp268 = tmp56 * (tmp205 * tmp14);
+    let tmp269 = (tmp10 * tmp105 + 0.5 * tmp165) * tmp14 + 0.5 * (tmp57 * tmp96)
+        - 2.0 * tmp101;
+    let tmp270 = tmp105 - 2.0 * (tmp103 * tmp269);
+    let tmp271 = 0.5 * tmp96 - 2.0 * (tmp86 * tmp269);
+    let tmp272 = 1.0 - tmp93;
+    let tmp273 = tmp171 - tmp221;
+    let tmp274 = 0.5 * tmp273;
+    let tmp275 = x * tmp200;
+    let tmp276 = (tmp41 + tmp212) * tmp23;
+    let tmp277 = tmp11 * ((y + tmp0 * tmp276) * tmp23)
+        - y * (tmp11 * ((1.0 + x * ((tmp9 + tmp108) * tmp23)) * tmp23));
+    let tmp278 = x * (tmp11 * ((1.0 + y * tmp276) * tmp23))
+        - tmp11 * ((x * (1.0 + tmp199) + tmp1 * tmp108 * tmp23) * tmp23);
+    let tmp279 = tmp77 - tmp76;
+    let tmp280 = (tmp10 * tmp39 + tmp42 * tmp129) * tmp14 - (tmp127 + tmp57 * tmp135);
+    let tmp281 = 2.0 * (tmp21 * tmp280) - tmp127;
+    let tmp282 = 2.0 * (tmp21 * tmp269 - tmp101);
+    let tmp283 = tmp39 - 2.0 * (tmp103 * tmp280);
+    let tmp284 = tmp129 - 2.0 * (tmp61 * tmp280);
+    let tmp285 = 0.5 * tmp48 - 2.0 * (tmp61 * tmp269);
+    let tmp286 = tmp135 + 2.0 * (tmp86 * tmp280);
+    let tmp287 = 0.5 * tmp150;
+    let tmp288 = (tmp10 * tmp91 + tmp42 * tmp160) * tmp14 - tmp287
+        - 4.0 * (tmp57 * tmp162);
+    let tmp289 = 2.0 * (tmp21 * tmp288) - tmp287;
+    let tmp290 = tmp91 - 2.0 * (tmp103 * tmp288);
+    let tmp291 = tmp160 - 2.0 * (tmp61 * tmp288);
+    let tmp292 = 2.0 * (tmp86 * tmp288) + 4.0 * tmp162;
+    let tmp293 = tmp26 - 2.0 * tmp40;
+    let tmp294 = tmp42 * tmp148;
+    let tmp295 = tmp10 * tmp216;
+    let tmp296 = tmp42 * tmp43;
+    let tmp297 = tmp10 * tmp42;
+    let tmp298 = tmp7 * tmp279;
+    let tmp299 = 0.3333333333333333 * (tmp50 * tmp78);
+    let tmp300 = 0.3333333333333333 * (z * tmp279);
+    let tmp301 = z * (2.0 * tmp273);
+    let tmp302 = tmp10 * tmp10;
+    let tmp303 = (tmp146 + tmp11 * (tmp243 - tmp64 * 12.0)) * tmp14;
+    let tmp304 = tmp56 * tmp193;
+    let tmp305 = z * tmp36;
+    let tmp306 = tmp56 * tmp89;
+    let tmp307 = z * tmp46;
+    let tmp308 = x * tmp46;
+    let tmp309 = (tmp221 - tmp171) * tmp23;
+    let tmp310 = tmp21 * tmp43;
+    let tmp311 = tmp42 * tmp42;
+    let tmp312 = tmp21 * tmp200;
+    let tmp313 = tmp146 + 0.5 * (tmp7 * tmp244);
+    let tmp314 = tmp7 * (tmp313 * tmp23);
+    let tmp315 = tmp56 * tmp94;
+    let tmp316 = tmp50 * tmp237;
+    let tmp317 = tmp50 * tmp57;
+    let tmp318 = 1.0 / (tmp15 / (tmp7 * tmp242));
+    let tmp319 = 1.0 + 0.5 * ((tmp242 + tmp11 * 4.0) * tmp14);
+    let tmp320 = tmp10 * tmp244;
+    let tmp321 = tmp244 + 4.0 * (tmp7 * (z - 4.0 * tmp64));
+    let tmp322 = 16.0 * tmp256 - tmp244;
+    let tmp323 = (tmp146 + tmp7 * (tmp244 - tmp256 * 12.0)) * tmp14;
+    let tmp324 = z * tmp108;
+    let tmp325 = 1.0 * tmp8;
+    let tmp326 = tmp21 * tmp137;
+    let tmp327 = tmp50 + tmp145;
+    let tmp328 = x * y;
+    let tmp329 = tmp42 * tmp8 - y;
+    let tmp330 = (tmp10 * tmp218 - tmp42 * tmp206) * tmp14 - 0.5 * tmp217
+        - 4.0 * (tmp57 * tmp219);
+    let tmp331 = (tmp42 * tmp211 + 0.5 * (tmp10 * tmp203)) * tmp14
+        + 0.5 * (tmp57 * tmp207) - 2.0 * tmp210;
     [
-        1.5 * (tmp39 * tmp103 - tmp101)
-            + (0.5 * (tmp64 * tmp77 - (tmp86 * tmp88 - tmp41 * tmp54))
-                + (tmp94 * tmp95 + tmp72 * tmp96)) - 4.0 * (tmp91 * tmp92),
-        1.5 * (tmp39 * tmp129)
-            + (0.5 * (tmp64 * tmp112)
-                + (tmp88 * tmp125
-                    - (tmp17 * (2.0 * (tmp50 * tmp117 + tmp73 * tmp111)) - tmp32 * tmp94
-                        - tmp54 * tmp119))) - tmp130,
-        1.5 * (tmp39 * tmp152)
-            + (tmp72 * tmp144
-                - (tmp17 * (tmp50 * tmp139 + tmp65 * tmp142) - tmp81 * tmp94
-                    - tmp54 * tmp149) + 4.0 * (tmp88 * tmp151)) - tmp153,
-        2.0 * (tmp91 * tmp129)
-            + (0.5 * (tmp86 * tmp112)
-                + ((3.0 * (tmp39 * tmp162)
-                    + (tmp17 * (2.0 * (tmp32 * tmp155) - tmp111 * tmp154)
-                        + tmp13
-                            * ((tmp166
-                                - (tmp17
-                                    * (tmp35 + x * ((tmp160 + tmp161) / tmp18 + tmp163)
-                                        - tmp158) + x * tmp165)) / tmp11 / tmp18)
-                        + 1.5 * (tmp167 - tmp168)) - 0.375 * (tmp9 * tmp127)) / tmp11
-                    + tmp77 * tmp125 - tmp95 * tmp169
-                    - (tmp103 * tmp117 + tmp96 * tmp119))),
-        4.0 * (tmp77 * tmp151)
+        1.5 * (tmp46 * tmp113 - tmp111)
+            + (0.5 * (tmp74 * tmp87 - (tmp96 * tmp98 - tmp48 * tmp63))
+                + (tmp104 * tmp105 + tmp82 * tmp106)) - 4.0 * (tmp101 * tmp102),
+        1.5 * (tmp46 * tmp140)
+            + (0.5 * (tmp74 * tmp122)
+                + (tmp98 * tmp135
+                    - (tmp21 * (2.0 * (tmp58 * tmp127 + tmp83 * tmp121)) - tmp39 * tmp104
+                        - tmp63 * tmp129))) - tmp141,
+        1.5 * (tmp46 * tmp163)
+            + (tmp82 * tmp155
+                - (tmp21 * (tmp58 * tmp150 + tmp75 * tmp153) - tmp91 * tmp104
+                    - tmp63 * tmp160) + 4.0 * (tmp98 * tmp162)) - tmp164,
+        2.0 * (tmp101 * tmp140)
+            + (0.5 * (tmp96 * tmp122)
+                + ((3.0 * (tmp46 * tmp173)
+                    + (tmp21 * (2.0 * (tmp39 * tmp166) - tmp121 * tmp165)
+                        + tmp17
+                            * ((tmp177
+                                - (tmp21
+                                    * (tmp42 + x * ((tmp171 + tmp172) * tmp23 + tmp174)
+                                        - tmp169) + x * tmp176)) * tmp14 * tmp23)
+                        + 1.5 * (tmp178 - tmp179)) - 0.375 * (tmp10 * tmp138)) * tmp14
+                    + tmp87 * tmp135 - tmp105 * tmp180
+                    - (tmp113 * tmp127 + tmp106 * tmp129))),
+        4.0 * (tmp87 * tmp162)
             + (2.0
-                * (tmp91 * tmp152
+                * (tmp101 * tmp163
                     - ((tmp7
-                        * (0.25 * (tmp0 * tmp176)
+                        * (0.25 * (tmp0 * tmp187)
                             - 2.0
-                                * ((tmp17
+                                * ((tmp21
                                     * (0.25
-                                        * (tmp37 * tmp172
-                                            + tmp43 * (tmp36 + (tmp156 + 0.5 * (x * tmp174)) / tmp18)))
-                                    + tmp9 * tmp175) / tmp11))
-                        + 0.25 * (tmp43 * (tmp17 + x * tmp178))) / tmp11
-                        + 0.25 * (z * tmp179)) / tmp18)
-                + (0.5 * (tmp41 * tmp144 - tmp103 * tmp139)
-                    + (z * ((1.5 * tmp101 - tmp86 * tmp143) / tmp7) + tmp95 * tmp171
-                        - ((tmp9 * (tmp153 - 2.0 * (tmp81 * tmp102)) - 3.0 * tmp170)
-                            / tmp11 + tmp96 * tmp149)))),
-        z * ((tmp130 + tmp180) / tmp7) + tmp187
-            - ((tmp35 * (tmp153 - 2.0 * (tmp128 * tmp149)) - 3.0 * (tmp33 * tmp48))
-                / tmp11 - tmp81 * tmp169) + 4.0 * (tmp112 * tmp151)
-            - 0.5 * (tmp129 * tmp139)
+                                        * (tmp44 * tmp183
+                                            + tmp50 * (tmp43 + (tmp167 + 0.5 * (x * tmp185)) * tmp23)))
+                                    + tmp10 * tmp186) * tmp14))
+                        + 0.25 * (tmp50 * (tmp21 + x * tmp189))) * tmp14
+                        + 0.25 * (z * tmp190)) * tmp23)
+                + (0.5 * (tmp48 * tmp155 - tmp113 * tmp150)
+                    + (z * ((1.5 * tmp111 - tmp96 * tmp154) * tmp8) + tmp105 * tmp182
+                        - ((tmp10 * (tmp164 - 2.0 * (tmp91 * tmp112)) - 3.0 * tmp181)
+                            * tmp14 + tmp106 * tmp160)))),
+        z * ((tmp141 + tmp191) * tmp8) + tmp198
+            - ((tmp42 * (tmp164 - 2.0 * (tmp139 * tmp160)) - 3.0 * (tmp40 * tmp56))
+                * tmp14 - tmp91 * tmp180) + 4.0 * (tmp122 * tmp162)
+            - 0.5 * (tmp140 * tmp150)
             - 2.0
                 * (((tmp7
-                    * (tmp185
+                    * (tmp196
                         - 2.0
-                            * ((tmp17
+                            * ((tmp21
                                 * (0.25
-                                    * (tmp37 * tmp181
-                                        + tmp43 * (tmp33 + (tmp160 + 0.5 * (x * tmp183)) / tmp18)))
-                                + tmp35 * tmp175) / tmp11)) + 0.25 * (y * (tmp43 * tmp178)))
-                    / tmp11 + 0.25 * (z * tmp186)) / tmp18),
-        1.5 * (tmp29 * tmp129 - tmp204)
-            + (0.5 * (tmp109 * tmp112 - (tmp88 * tmp196 - tmp94 * tmp192))
-                + (tmp72 * tmp169 + tmp54 * tmp200)) - 4.0 * (tmp92 * tmp199),
-        4.0 * (tmp88 * tmp208) + 1.5 * (tmp29 * tmp152) - tmp209
-            - (tmp54 * tmp195
-                + (tmp17 * (tmp50 * tmp206 + tmp110 * tmp142) + tmp72 * tmp171)
-                - tmp94 * tmp207),
-        (0.375 * (tmp35 * tmp218)
-            + (tmp17 * (tmp155 * tmp192 - 2.0 * (tmp119 * (tmp35 * tmp111)))
-                - tmp13
-                    * ((y * tmp215
-                        - tmp17
-                            * (tmp9
-                                - (y * ((tmp161 - tmp210) / tmp18 + tmp212) + tmp214))
-                        + tmp216) / tmp11 / tmp18)
-                + 1.5 * (tmp217 + tmp29 * tmp212 - tmp219))) / tmp11 + tmp117 * tmp129
-            - tmp32 * tmp169 - (tmp96 * tmp200 + tmp112 * tmp125)
-            - 0.5 * (tmp77 * tmp196) - 2.0 * (tmp103 * tmp199),
-        tmp187
-            - ((tmp9 * (tmp209 - 2.0 * (tmp102 * tmp207)) - 3.0 * (tmp21 * tmp48))
-                / tmp11 - z * ((tmp180 + 0.375 * tmp218) / tmp7) - tmp96 * tmp195)
-            + 4.0 * (tmp77 * tmp208) - 0.5 * (tmp103 * tmp206)
+                                    * (tmp44 * tmp192
+                                        + tmp50 * (tmp40 + (tmp171 + 0.5 * (x * tmp194)) * tmp23)))
+                                + tmp42 * tmp186) * tmp14)) + 0.25 * (y * (tmp50 * tmp189)))
+                    * tmp14 + 0.25 * (z * tmp197)) * tmp23),
+        1.5 * (tmp36 * tmp140 - tmp215)
+            + (0.5 * (tmp119 * tmp122 - (tmp98 * tmp207 - tmp104 * tmp203))
+                + (tmp82 * tmp180 + tmp63 * tmp211)) - 4.0 * (tmp102 * tmp210),
+        4.0 * (tmp98 * tmp219) + 1.5 * (tmp36 * tmp163) - tmp220
+            - (tmp63 * tmp206
+                + (tmp21 * (tmp58 * tmp217 + tmp120 * tmp153) + tmp82 * tmp182)
+                - tmp104 * tmp218),
+        (0.375 * (tmp42 * tmp229)
+            + (tmp21 * (tmp166 * tmp203 - 2.0 * (tmp129 * (tmp42 * tmp121)))
+                - tmp17
+                    * ((y * tmp226
+                        - tmp21
+                            * (tmp10
+                                - (y * ((tmp172 - tmp221) * tmp23 + tmp223) + tmp225))
+                        + tmp227) * tmp14 * tmp23)
+                + 1.5 * (tmp228 + tmp36 * tmp223 - tmp230))) * tmp14 + tmp127 * tmp140
+            - tmp39 * tmp180 - (tmp106 * tmp211 + tmp122 * tmp135)
+            - 0.5 * (tmp87 * tmp207) - 2.0 * (tmp113 * tmp210),
+        tmp198
+            - ((tmp10 * (tmp220 - 2.0 * (tmp112 * tmp218)) - 3.0 * (tmp26 * tmp56))
+                * tmp14 - z * ((tmp191 + 0.375 * tmp229) * tmp8) - tmp106 * tmp206)
+            + 4.0 * (tmp87 * tmp219) - 0.5 * (tmp113 * tmp217)
             - 2.0
                 * (((tmp7
-                    * (tmp185
+                    * (tmp196
                         - 2.0
-                            * ((tmp17
+                            * ((tmp21
                                 * (0.25
-                                    * (tmp24 * tmp172
-                                        + tmp43 * (tmp21 + (tmp210 + 0.5 * (y * tmp174)) / tmp18)))
-                                + tmp9 * tmp220) / tmp11)) + 0.25 * (x * (tmp43 * tmp222)))
-                    / tmp11 + 0.25 * (z * (x * tmp222 + 1.5 * (y * tmp39)))) / tmp18),
-        4.0 * (tmp112 * tmp208)
+                                    * (tmp30 * tmp183
+                                        + tmp50 * (tmp26 + (tmp221 + 0.5 * (y * tmp185)) * tmp23)))
+                                + tmp10 * tmp231) * tmp14)) + 0.25 * (x * (tmp50 * tmp233)))
+                    * tmp14 + 0.25 * (z * (x * tmp233 + 1.5 * (y * tmp46)))) * tmp23),
+        4.0 * (tmp122 * tmp219)
             + (2.0
-                * (tmp152 * tmp199
+                * (tmp163 * tmp210
                     - ((tmp7
-                        * (0.25 * (tmp1 * tmp176)
+                        * (0.25 * (tmp1 * tmp187)
                             - 2.0
-                                * ((tmp17
+                                * ((tmp21
                                     * (0.25
-                                        * (tmp24 * tmp181
-                                            + tmp43 * (tmp189 + (tmp213 + 0.5 * (y * tmp183)) / tmp18)))
-                                    + tmp35 * tmp220) / tmp11))
-                        + 0.25 * (tmp43 * (tmp17 + y * tmp222))) / tmp11
-                        + 0.25 * (z * tmp224)) / tmp18)
-                + (0.5 * (tmp171 * tmp192 - tmp129 * tmp206)
-                    + (z * ((1.5 * tmp204 - tmp143 * tmp196) / tmp7) + tmp144 * tmp200
-                        - ((tmp35 * (tmp209 + 2.0 * (tmp128 * tmp195)) - 3.0 * tmp223)
-                            / tmp11 - tmp169 * tmp207)))),
-        0.5 * (tmp140 * tmp171 + tmp141 * tmp144 + (tmp94 * tmp227 + tmp54 * tmp229))
-            - tmp240 - 3.0 * (tmp48 * tmp152) - 4.0 * (tmp92 * tmp238)
-            - 2.0 * (tmp88 * tmp239),
-        0.5 * (tmp139 * tmp152 - tmp96 * tmp229)
-            + (tmp144 * tmp149
-                + ((tmp74 + z * (8.0 * (tmp143 * tmp151) - tmp242)) / tmp7
-                    + tmp81 * tmp171) - tmp9 * ((tmp240 - tmp102 * tmp227) / tmp11))
-            - 2.0 * (tmp103 * tmp238 + tmp77 * tmp239)
+                                        * (tmp30 * tmp192
+                                            + tmp50 * (tmp200 + (tmp224 + 0.5 * (y * tmp194)) * tmp23)))
+                                    + tmp42 * tmp231) * tmp14))
+                        + 0.25 * (tmp50 * (tmp21 + y * tmp233))) * tmp14
+                        + 0.25 * (z * tmp235)) * tmp23)
+                + (0.5 * (tmp182 * tmp203 - tmp140 * tmp217)
+                    + (z * ((1.5 * tmp215 - tmp154 * tmp207) * tmp8) + tmp155 * tmp211
+                        - ((tmp42 * (tmp220 + 2.0 * (tmp139 * tmp206)) - 3.0 * tmp234)
+                            * tmp14 - tmp180 * tmp218)))),
+        0.5 * (tmp151 * tmp182 + tmp152 * tmp155 + (tmp104 * tmp238 + tmp63 * tmp240))
+            - tmp251 - 3.0 * (tmp56 * tmp163) - 4.0 * (tmp102 * tmp249)
+            - 2.0 * (tmp98 * tmp250),
+        0.5 * (tmp150 * tmp163 - tmp106 * tmp240)
+            + (tmp155 * tmp160
+                + ((tmp84 + z * (8.0 * (tmp154 * tmp162) - tmp253)) * tmp8
+                    + tmp91 * tmp182) - tmp10 * ((tmp251 - tmp112 * tmp238) * tmp14))
+            - 2.0 * (tmp113 * tmp249 + tmp87 * tmp250)
             - 0.25
-                * ((tmp17
-                    * ((tmp80 * tmp231
+                * ((tmp21
+                    * ((tmp90 * tmp242
                         - 0.5
-                            * (tmp43
-                                * ((4.0 * (tmp7 * (tmp9 * tmp246 + tmp247) + tmp9 * tmp43)
-                                    / tmp11 - tmp243) / tmp18))) / tmp11 + x * tmp248)
-                    - tmp43 * (tmp249 * 12.0 - 3.0 * (tmp39 * tmp250))
-                    - 6.0 * (tmp48 * tmp251)) / tmp18),
-        0.5 * (tmp152 * tmp206 + tmp169 * tmp227)
-            + ((tmp53 + z * (8.0 * (tmp143 * tmp208) - tmp253)) / tmp7 + tmp171 * tmp207
-                - tmp144 * tmp195 - tmp35 * ((tmp240 - tmp128 * tmp229) / tmp11))
-            - 2.0 * (tmp129 * tmp238 + tmp112 * tmp239)
+                            * (tmp50
+                                * ((4.0 * (tmp7 * (tmp10 * tmp257 + tmp258) + tmp10 * tmp50)
+                                    * tmp14 - tmp254) * tmp23))) * tmp14 + x * tmp259)
+                    - tmp50 * (tmp260 * 12.0 - 3.0 * (tmp46 * tmp261))
+                    - 6.0 * (tmp56 * tmp262)) * tmp23),
+        0.5 * (tmp163 * tmp217 + tmp180 * tmp238)
+            + ((tmp62 + z * (8.0 * (tmp154 * tmp219) - tmp264)) * tmp8 + tmp182 * tmp218
+                - tmp155 * tmp206 - tmp42 * ((tmp251 - tmp139 * tmp240) * tmp14))
+            - 2.0 * (tmp140 * tmp249 + tmp122 * tmp250)
             - 0.25
-                * ((tmp17
-                    * (y * tmp248
-                        - (tmp231 * tmp256
+                * ((tmp21
+                    * (y * tmp259
+                        - (tmp242 * tmp267
                             + 0.5
-                                * (tmp43
-                                    * ((4.0 * (tmp7 * (tmp35 * tmp246 + tmp255) + tmp35 * tmp43)
-                                        / tmp11 - tmp254) / tmp18))) / tmp11)
-                    + tmp43 * (tmp257 * 24.0 + 3.0 * (tmp29 * tmp250))
-                    - 6.0 * (tmp48 * tmp184)) / tmp18),
+                                * (tmp50
+                                    * ((4.0 * (tmp7 * (tmp42 * tmp257 + tmp266) + tmp42 * tmp50)
+                                        * tmp14 - tmp265) * tmp23))) * tmp14)
+                    + tmp50 * (tmp268 * 24.0 + 3.0 * (tmp36 * tmp261))
+                    - 6.0 * (tmp56 * tmp195)) * tmp23),
         2.0
-            * ((tmp9 * (1.5 * (tmp217 + tmp29 * (tmp191 + tmp212)) - 0.75 * tmp219)
-                + (tmp17
-                    * (tmp35 * (0.25 * tmp266)
-                        + (tmp13
-                            * ((tmp35
-                                * (tmp35 - y * (tmp157 + 2.0 * tmp36)
+            * ((tmp10 * (1.5 * (tmp228 + tmp36 * (tmp202 + tmp223)) - 0.75 * tmp230)
+                + (tmp21
+                    * (tmp42 * (0.25 * tmp277)
+                        + (tmp17
+                            * ((tmp42
+                                * (tmp42 - y * (tmp168 + 2.0 * tmp43)
                                     + 2.0
                                         * (x
-                                            * (tmp163
+                                            * (tmp174
                                                 + (0.75
                                                     * (tmp7
-                                                        * (x * (tmp35 * tmp261) - 2.0 * (y * (tmp9 * tmp261))))
-                                                    + tmp263) / tmp18)))
-                                - tmp9
+                                                        * (x * (tmp42 * tmp272) - 2.0 * (y * (tmp10 * tmp272))))
+                                                    + tmp274) * tmp23)))
+                                - tmp10
                                     * (2.0
-                                        * (tmp264
+                                        * (tmp275
                                             + y
-                                                * (tmp212
+                                                * (tmp223
                                                     - 0.125
-                                                        * (tmp9
-                                                            * ((tmp202 + 6.0 * (y * (tmp7 * tmp261))) / tmp18))))
-                                        - tmp9)) / tmp11 / tmp18)
-                            + (tmp36 * tmp189 + tmp33 * (tmp21 - tmp33)))
-                        - tmp9 * (0.25 * tmp267) - tmp21 * tmp21)
-                    + tmp35
-                        * (tmp9
-                            * ((tmp127 + tmp218) * 0.1875
-                                - 3.0 * (tmp29 * tmp37 / tmp11))
+                                                        * (tmp10
+                                                            * ((tmp213 + 6.0 * (y * (tmp7 * tmp272))) * tmp23))))
+                                        - tmp10)) * tmp14 * tmp23)
+                            + (tmp43 * tmp200 + tmp40 * (tmp26 - tmp40)))
+                        - tmp10 * (0.25 * tmp278) - tmp26 * tmp26)
+                    + tmp42
+                        * (tmp10
+                            * ((tmp138 + tmp229) * 0.1875
+                                - 3.0 * (tmp36 * tmp44 * tmp14))
                             + 1.5
-                                * (tmp168
-                                    - tmp39
-                                        * (2.0 * (tmp162 + tmp13 * (tmp268 / tmp11 / tmp18))))
-                            - tmp167 * 0.75))) / tmp12 - tmp199 * tmp271)
-            + (tmp119 * tmp273 + (tmp117 * tmp270 + tmp32 * tmp272)
-                - (tmp200 * tmp274 - tmp125 * tmp275))
-            - 0.5 * (tmp192 * tmp259 + tmp196 * tmp260),
+                                * (tmp179
+                                    - tmp46
+                                        * (2.0 * (tmp173 + tmp17 * (tmp279 * tmp14 * tmp23))))
+                            - tmp178 * 0.75))) * tmp16 - tmp210 * tmp282)
+            + (tmp129 * tmp284 + (tmp127 * tmp281 + tmp39 * tmp283)
+                - (tmp211 * tmp285 - tmp135 * tmp286))
+            - 0.5 * (tmp203 * tmp270 + tmp207 * tmp271),
         (z
-            * ((1.5 * (tmp168 + tmp39 * tmp282 - tmp167)
-                + (tmp17 * (0.5 * tmp266) + 0.375 * (tmp9 * tmp218))) / tmp7)
-            + (tmp9 * (3.0 * (tmp283 - (tmp284 + tmp48 * tmp212)))
-                - 3.0 * (tmp48 * tmp285)) / tmp11
+            * ((1.5 * (tmp179 + tmp46 * tmp293 - tmp178)
+                + (tmp21 * (0.5 * tmp277) + 0.375 * (tmp10 * tmp229))) * tmp8)
+            + (tmp10 * (3.0 * (tmp294 - (tmp295 + tmp56 * tmp223)))
+                - 3.0 * (tmp56 * tmp296)) * tmp14
             + 2.0
                 * (((tmp7
                     * (tmp7
-                        * (tmp17
+                        * (tmp21
                             * (0.25
                                 * ((x
-                                    * (tmp290 - tmp122
+                                    * (tmp301 - tmp132
                                         - 6.0
                                             * (tmp7
                                                 * ((tmp7
-                                                    * (0.6666666666666666 * (z * (tmp286 - tmp287)) - tmp122)
-                                                    + tmp288) / tmp11 + tmp289))) + y * (tmp291 * tmp292))
-                                    / tmp18) - 0.5 * (z * (y * tmp36 + x * tmp282 - tmp35)))
-                            + 1.5 * (tmp181 * tmp297)
+                                                    * (0.6666666666666666 * (z * (tmp297 - tmp298)) - tmp132)
+                                                    + tmp299) * tmp14 + tmp300))) + y * (tmp302 * tmp303))
+                                    * tmp23) - 0.5 * (z * (y * tmp43 + x * tmp293 - tmp42)))
+                            + 1.5 * (tmp192 * tmp308)
                             - 0.5
-                                * (tmp9
-                                    * (x * (1.5 * tmp294 - 6.0 * tmp293)
-                                        + y * (6.0 * tmp295 + 1.5 * tmp296))))
-                        - tmp43
-                            * ((tmp17 * tmp285
-                                + tmp9 * (tmp71 + tmp17 * (tmp212 - tmp298))) / tmp11))
+                                * (tmp10
+                                    * (x * (1.5 * tmp305 - 6.0 * tmp304)
+                                        + y * (6.0 * tmp306 + 1.5 * tmp307))))
+                        - tmp50
+                            * ((tmp21 * tmp296
+                                + tmp10 * (tmp81 + tmp21 * (tmp223 - tmp309))) * tmp14))
                     + 0.25
-                        * (tmp43
-                            * (tmp166
-                                + (tmp17
-                                    * (x * (tmp212 - (2.0 * tmp210 - tmp160) / tmp18)
-                                        + (tmp35 + tmp158)) + x * tmp215)))) / tmp11
+                        * (tmp50
+                            * (tmp177
+                                + (tmp21
+                                    * (x * (tmp223 - (2.0 * tmp221 - tmp171) * tmp23)
+                                        + (tmp42 + tmp169)) + x * tmp226)))) * tmp14
                     + 0.25
                         * (z
-                            * (tmp228
-                                - (x * (tmp31 - tmp17 * (tmp163 + tmp262 / tmp18) - tmp164)
-                                    + y * (tmp90 + tmp299))))) / tmp18)) / tmp11
-            + (tmp119 * tmp280 + (tmp117 * tmp278 + tmp32 * tmp279))
-            - (tmp207 * tmp259 - tmp195 * tmp274 - tmp125 * tmp281)
-            + 4.0 * (tmp208 * tmp260) - 0.5 * (tmp206 * tmp271),
-        tmp200 * tmp280
-            - (tmp207 * tmp272
+                            * (tmp239
+                                - (x * (tmp38 - tmp21 * (tmp174 + tmp273 * tmp23) - tmp175)
+                                    + y * (tmp100 + tmp310))))) * tmp23)) * tmp14
+            + (tmp129 * tmp291 + (tmp127 * tmp289 + tmp39 * tmp290))
+            - (tmp218 * tmp270 - tmp206 * tmp285 - tmp135 * tmp292)
+            + 4.0 * (tmp219 * tmp271) - 0.5 * (tmp217 * tmp282),
+        tmp211 * tmp291
+            - (tmp218 * tmp283
                 + (2.0
                     * (((tmp7
                         * (tmp7
-                            * (tmp17
-                                * (0.5 * (z * (tmp9 + y * (tmp211 - tmp33) - tmp264))
+                            * (tmp21
+                                * (0.5 * (z * (tmp10 + y * (tmp222 - tmp40) - tmp275))
                                     + 0.25
-                                        * ((x * (tmp292 * tmp300)
+                                        * ((x * (tmp303 * tmp311)
                                             - y
-                                                * (tmp290
-                                                    + (tmp122
+                                                * (tmp301
+                                                    + (tmp132
                                                         + 6.0
                                                             * (tmp7
                                                                 * ((tmp7
-                                                                    * (0.6666666666666666 * (z * (tmp286 + tmp287)) - tmp122)
-                                                                    - tmp288) / tmp11 - tmp289))))) / tmp18))
-                                - tmp35
-                                    * (x * (3.0 * tmp293 + 0.75 * tmp294)
-                                        + y * (0.75 * tmp296 - 3.0 * tmp295))
-                                + 1.5 * (tmp30 * tmp184))
-                            - tmp43
-                                * ((tmp17 * tmp190
-                                    - tmp35 * (tmp71 + tmp17 * (tmp163 - tmp298))) / tmp11))
+                                                                    * (0.6666666666666666 * (z * (tmp297 + tmp298)) - tmp132)
+                                                                    - tmp299) * tmp14 - tmp300))))) * tmp23))
+                                - tmp42
+                                    * (x * (3.0 * tmp304 + 0.75 * tmp305)
+                                        + y * (0.75 * tmp307 - 3.0 * tmp306))
+                                + 1.5 * (tmp37 * tmp195))
+                            - tmp50
+                                * ((tmp21 * tmp201
+                                    - tmp42 * (tmp81 + tmp21 * (tmp174 - tmp309))) * tmp14))
                         + 0.25
-                            * (tmp43
-                                * (tmp216
-                                    + (tmp17
-                                        * (tmp9 + tmp214
-                                            - y * (tmp163 - (tmp210 - 2.0 * tmp160) / tmp18))
-                                        - y * tmp165)))) / tmp11
+                            * (tmp50
+                                * (tmp227
+                                    + (tmp21
+                                        * (tmp10 + tmp225
+                                            - y * (tmp174 - (tmp221 - 2.0 * tmp171) * tmp23))
+                                        - y * tmp176)))) * tmp14
                         + 0.25
                             * (z
-                                * (tmp225 - x * (tmp198 + tmp301)
+                                * (tmp236 - x * (tmp209 + tmp312)
                                     + 2.0
                                         * (y
-                                            * (tmp31 - tmp17 * (tmp263 / tmp18 + 0.5 * tmp212)
-                                                - tmp70 * 0.75))))) / tmp18)
+                                            * (tmp38 - tmp21 * (tmp274 * tmp23 + 0.5 * tmp223)
+                                                - tmp80 * 0.75))))) * tmp23)
                     - (z
-                        * ((3.0 * (tmp29 * (tmp21 - 0.5 * tmp33))
-                            + (tmp17 * (0.5 * tmp267) + 1.5 * (tmp219 - tmp217))
-                            - 0.375 * (tmp35 * tmp127)) / tmp7)
-                        + (tmp35 * (3.0 * (tmp283 - tmp284) - 6.0 * (tmp48 * tmp162))
-                            + 3.0 * (tmp48 * tmp190)) / tmp11)) / tmp11
-                - tmp195 * tmp273)
-            + (0.5 * (tmp192 * tmp279 - tmp196 * tmp281 - tmp206 * tmp270)
-                + 2.0 * (tmp199 * tmp278)) - 4.0 * (tmp208 * tmp275),
-        4.0 * (tmp151 * tmp281)
-            + (0.5 * (tmp139 * tmp278 - (tmp227 * tmp259 + tmp229 * tmp274))
-                + (tmp81 * tmp279 + tmp149 * tmp280
-                    - ((6.0 * (tmp236 * tmp291 / tmp11)
-                        + ((tmp9
-                            * (z * (1.5 * (tmp39 * tmp305) - 3.0 * (x * tmp304))
-                                - 6.0 * (tmp43 * tmp249))
-                            - tmp17
+                        * ((3.0 * (tmp36 * (tmp26 - 0.5 * tmp40))
+                            + (tmp21 * (0.5 * tmp278) + 1.5 * (tmp230 - tmp228))
+                            - 0.375 * (tmp42 * tmp138)) * tmp8)
+                        + (tmp42 * (3.0 * (tmp294 - tmp295) - 6.0 * (tmp56 * tmp173))
+                            + 3.0 * (tmp56 * tmp201)) * tmp14)) * tmp14
+                - tmp206 * tmp284)
+            + (0.5 * (tmp203 * tmp290 - tmp207 * tmp292 - tmp217 * tmp281)
+                + 2.0 * (tmp210 * tmp289)) - 4.0 * (tmp219 * tmp286),
+        4.0 * (tmp162 * tmp292)
+            + (0.5 * (tmp150 * tmp289 - (tmp238 * tmp270 + tmp240 * tmp285))
+                + (tmp91 * tmp290 + tmp160 * tmp291
+                    - ((6.0 * (tmp247 * tmp302 * tmp14)
+                        + ((tmp10
+                            * (z * (1.5 * (tmp46 * tmp316) - 3.0 * (x * tmp315))
+                                - 6.0 * (tmp50 * tmp260))
+                            - tmp21
                                 * (0.125
                                     * ((x
-                                        * (2.0 * (tmp43 * ((tmp9 * tmp311 - tmp247) / tmp11))
+                                        * (2.0 * (tmp50 * ((tmp10 * tmp322 - tmp258) * tmp14))
                                             - z
-                                                * (tmp309
+                                                * (tmp320
                                                     + 4.0
                                                         * (tmp7
-                                                            * (tmp172
+                                                            * (tmp183
                                                                 - tmp7
-                                                                    * (tmp251 - (tmp247 + 0.5 * (tmp9 * tmp310)) / tmp11))
-                                                            + tmp43 * (x - (tmp9 + tmp98) / tmp7))))
-                                        + tmp9
-                                            * (tmp43
-                                                * ((4.0 * (tmp9 * tmp312) - 8.0 * tmp313) / tmp11
-                                                    - 4.0 * (tmp98 * tmp250)))) / tmp18)
-                                    + 0.5 * (z * (tmp43 * (tmp314 - 2.0 * (tmp36 * tmp226))))
-                                    - tmp9 * (x * tmp308 - tmp9 / tmp307))
-                            - 1.5 * (tmp297 * tmp306)) / tmp18
-                            - (tmp40 * 3.0
+                                                                    * (tmp262 - (tmp258 + 0.5 * (tmp10 * tmp321)) * tmp14))
+                                                            + tmp50 * (x - (tmp10 + tmp108) * tmp8))))
+                                        + tmp10
+                                            * (tmp50
+                                                * ((4.0 * (tmp10 * tmp323) - 8.0 * tmp324) * tmp14
+                                                    - 4.0 * (tmp108 * tmp261)))) * tmp23)
+                                    + 0.5 * (z * (tmp50 * (tmp325 - 2.0 * (tmp43 * tmp237))))
+                                    - tmp10 * (x * tmp319 - tmp10 * tmp318))
+                            - 1.5 * (tmp308 * tmp317)) * tmp23
+                            - (tmp47 * 3.0
                                 + (z
-                                    * (tmp9 * (tmp153 - tmp242)
-                                        + 0.25 * (tmp17 * ((tmp135 + tmp0 * tmp303) / tmp18))
-                                        - 6.0 * tmp170) + 2.0 * tmp299)) / tmp7)) / tmp11
+                                    * (tmp10 * (tmp164 - tmp253)
+                                        + 0.25 * (tmp21 * ((tmp146 + tmp0 * tmp314) * tmp23))
+                                        - 6.0 * tmp181) + 2.0 * tmp310)) * tmp8)) * tmp14
                         + tmp2
-                            * ((1.5 * (tmp101 / tmp7) - tmp179 / tmp18) / tmp7
-                                + 0.5 * (tmp0 * tmp315)))))
-            - 2.0 * (tmp238 * tmp271 + tmp239 * tmp260),
-        4.0 * (tmp208 * tmp281)
-            + (0.5 * (tmp206 * tmp278 - (tmp227 * tmp272 + tmp229 * tmp273))
-                + (tmp207 * tmp279 - tmp195 * tmp280
-                    - ((6.0 * (tmp120 * tmp236)
+                            * ((1.5 * (tmp111 * tmp8) - tmp190 * tmp23) * tmp8
+                                + 0.5 * (tmp0 * tmp326)))))
+            - 2.0 * (tmp249 * tmp282 + tmp250 * tmp271),
+        4.0 * (tmp219 * tmp292)
+            + (0.5 * (tmp217 * tmp289 - (tmp238 * tmp283 + tmp240 * tmp284))
+                + (tmp218 * tmp290 - tmp206 * tmp291
+                    - ((6.0 * (tmp130 * tmp247)
                         + 0.5
-                            * ((tmp17
+                            * ((tmp21
                                 * ((0.25
                                     * (z
-                                        * (tmp9 * tmp254
+                                        * (tmp10 * tmp265
                                             + 2.0
                                                 * (tmp7
-                                                    * (tmp79 * tmp254
-                                                        + 2.0 * (x * (z * (tmp35 + tmp7 * tmp256)))))))
-                                    - tmp43
+                                                    * (tmp89 * tmp265
+                                                        + 2.0 * (x * (z * (tmp42 + tmp7 * tmp267)))))))
+                                    - tmp50
                                         * (4.0
                                             * ((tmp7
-                                                * ((tmp35
-                                                    * (x * tmp316 + tmp9 * (0.25 * tmp233 - 3.0 * tmp245))
-                                                    + y * (tmp9 * tmp316)) / tmp11
-                                                    - 0.25 * (z * (tmp67 - x * (tmp35 - 2.0 * tmp34))))
-                                                + tmp35 * (0.5 * (tmp43 / tmp22 - tmp313) - tmp243 * 0.0625)
-                                                - y * (tmp309 + 4.0 * tmp244) * 0.0625) / tmp11)
-                                            - z * (tmp317 - (tmp66 - tmp98 * tmp318) / tmp7))) / tmp18
-                                    + (tmp113 + z * (tmp43 * (tmp114 / tmp10)))
+                                                * ((tmp42
+                                                    * (x * tmp327 + tmp10 * (0.25 * tmp244 - 3.0 * tmp256))
+                                                    + y * (tmp10 * tmp327)) * tmp14
+                                                    - 0.25 * (z * (tmp77 - x * (tmp42 - 2.0 * tmp41))))
+                                                + tmp42 * (0.5 * (tmp50 * tmp28 - tmp324) - tmp254 * 0.0625)
+                                                - y * (tmp320 + 4.0 * tmp255) * 0.0625) * tmp14)
+                                            - z * (tmp328 - (tmp76 - tmp108 * tmp329) * tmp8))) * tmp23
+                                    + (tmp123 + z * (tmp50 * (tmp124 * tmp12)))
                                     + 2.0
-                                        * ((tmp7 * (tmp121 - tmp120 * tmp231) + z * (tmp43 * tmp114)
-                                            + 0.25 * (tmp113 * tmp231)) / tmp11))
+                                        * ((tmp7 * (tmp131 - tmp130 * tmp242) + z * (tmp50 * tmp124)
+                                            + 0.25 * (tmp123 * tmp242)) * tmp14))
                                 - z
                                     * (3.0
-                                        * (tmp48 * (x * (tmp35 * tmp84) + y * (tmp9 * tmp84)))
-                                        - tmp43
-                                            * (1.5 * (tmp39 * tmp318 + tmp29 * (tmp9 / tmp7 - x)) / tmp7
-                                                + 3.0 * tmp115 / tmp11))
+                                        * (tmp56 * (x * (tmp42 * tmp94) + y * (tmp10 * tmp94)))
+                                        - tmp50
+                                            * (1.5 * (tmp46 * tmp329 + tmp36 * (tmp10 * tmp8 - x))
+                                                * tmp8 + 3.0 * tmp125 * tmp14))
                                 - 6.0
-                                    * (tmp43 * (tmp48 * ((tmp67 + tmp35 * tmp173) / tmp11))))
-                                / tmp18)
-                        - (tmp116
+                                    * (tmp50 * (tmp56 * ((tmp77 + tmp42 * tmp184) * tmp14))))
+                                * tmp23)
+                        - (tmp126
                             + (z
-                                * (3.0 * (tmp283 - tmp48 * tmp114)
-                                    + 0.25 * (tmp17 * (x * (y * (tmp7 * (tmp302 / tmp126)))))
-                                    - 6.0 * (tmp9 * tmp252)) + tmp17 * tmp114)) / tmp7) / tmp11
+                                * (3.0 * (tmp294 - tmp56 * tmp124)
+                                    + 0.25 * (tmp21 * (x * (y * (tmp7 * (tmp313 * tmp137)))))
+                                    - 6.0 * (tmp10 * tmp263)) + tmp21 * tmp124)) * tmp8) * tmp14
                         + tmp2
-                            * ((0.375 * (tmp127 / tmp7) - tmp186 / tmp18) / tmp7
-                                + 0.5 * (tmp315 * tmp317)))))
-            - 2.0 * (tmp238 * tmp270 - tmp239 * tmp275),
-        tmp195 * (tmp195 + 2.0 * (tmp52 * tmp319))
-            + (tmp206 * (tmp17 * tmp319 - 0.25 * tmp206)
-                + tmp207 * (tmp207 - 2.0 * (tmp93 * tmp319)))
-            - (tmp239 * (tmp196 - 4.0 * (tmp76 * tmp320))
+                            * ((0.375 * (tmp138 * tmp8) - tmp197 * tmp23) * tmp8
+                                + 0.5 * (tmp326 * tmp328)))))
+            - 2.0 * (tmp249 * tmp281 - tmp250 * tmp286),
+        tmp206 * (tmp206 + 2.0 * (tmp61 * tmp330))
+            + (tmp217 * (tmp21 * tmp330 - 0.25 * tmp217)
+                + tmp218 * (tmp218 - 2.0 * (tmp103 * tmp330)))
+            - (tmp250 * (tmp207 - 4.0 * (tmp86 * tmp331))
                 + (tmp2
-                    * ((1.5 * (tmp204 / tmp7) - tmp224 / tmp18) / tmp7
-                        + 0.5 * (tmp1 * tmp315))
-                    + ((6.0 * (tmp236 * tmp300 / tmp11)
-                        + ((tmp35
-                            * (z * (1.5 * (tmp29 * tmp305) - 3.0 * (y * tmp304))
-                                + 12.0 * (tmp43 * tmp257))
-                            - tmp17
+                    * ((1.5 * (tmp215 * tmp8) - tmp235 * tmp23) * tmp8
+                        + 0.5 * (tmp1 * tmp326))
+                    + ((6.0 * (tmp247 * tmp311 * tmp14)
+                        + ((tmp42
+                            * (z * (1.5 * (tmp36 * tmp316) - 3.0 * (y * tmp315))
+                                + 12.0 * (tmp50 * tmp268))
+                            - tmp21
                                 * (0.125
                                     * ((y
-                                        * (2.0 * (tmp43 * ((tmp35 * tmp311 - tmp255) / tmp11))
+                                        * (2.0 * (tmp50 * ((tmp42 * tmp322 - tmp266) * tmp14))
                                             - z
-                                                * (tmp35 * tmp233
+                                                * (tmp42 * tmp244
                                                     + 4.0
                                                         * (tmp7
-                                                            * (tmp181
+                                                            * (tmp192
                                                                 - tmp7
-                                                                    * (tmp184 - (tmp255 + 0.5 * (tmp35 * tmp310)) / tmp11))
-                                                            + tmp43 * (y - (tmp35 + tmp201) / tmp7))))
-                                        + tmp35
-                                            * (tmp43
-                                                * ((4.0 * (tmp35 * tmp312) - 8.0 * (z * tmp201)) / tmp11
-                                                    - 4.0 * (tmp201 * tmp250)))) / tmp18)
-                                    + 0.5 * (z * (tmp43 * (tmp314 - 2.0 * (tmp189 * tmp226))))
-                                    - tmp35 * (y * tmp308 - tmp35 / tmp307))
-                            - 1.5 * (tmp306 * (y * tmp29))) / tmp18
-                            - (tmp42 * 3.0
+                                                                    * (tmp195 - (tmp266 + 0.5 * (tmp42 * tmp321)) * tmp14))
+                                                            + tmp50 * (y - (tmp42 + tmp212) * tmp8))))
+                                        + tmp42
+                                            * (tmp50
+                                                * ((4.0 * (tmp42 * tmp323) - 8.0 * (z * tmp212)) * tmp14
+                                                    - 4.0 * (tmp212 * tmp261)))) * tmp23)
+                                    + 0.5 * (z * (tmp50 * (tmp325 - 2.0 * (tmp200 * tmp237))))
+                                    - tmp42 * (y * tmp319 - tmp42 * tmp318))
+                            - 1.5 * (tmp317 * (y * tmp36))) * tmp23
+                            - (tmp49 * 3.0
                                 + (z
-                                    * (tmp35 * (tmp209 - tmp253)
-                                        + 0.25 * (tmp17 * ((tmp135 + tmp1 * tmp303) / tmp18))
-                                        - 6.0 * tmp223) + 2.0 * tmp301)) / tmp7)) / tmp11
-                        + (tmp227 * (0.25 * tmp192 - tmp93 * tmp320)
-                            + tmp229 * (0.5 * tmp200 - tmp52 * tmp320)))))
-            + 8.0 * (tmp208 * (tmp76 * tmp319 + 2.0 * tmp208))
-            - 4.0 * (tmp238 * (tmp17 * tmp320 - tmp199)),
+                                    * (tmp42 * (tmp220 - tmp264)
+                                        + 0.25 * (tmp21 * ((tmp146 + tmp1 * tmp314) * tmp23))
+                                        - 6.0 * tmp234) + 2.0 * tmp312)) * tmp8)) * tmp14
+                        + (tmp238 * (0.25 * tmp203 - tmp103 * tmp331)
+                            + tmp240 * (0.5 * tmp211 - tmp61 * tmp331)))))
+            + 8.0 * (tmp219 * (tmp86 * tmp330 + 2.0 * tmp219))
+            - 4.0 * (tmp249 * (tmp21 * tmp331 - tmp210)),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2471 operations (plus 15 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2485 operations (plus 16 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -1528,832 +1552,845 @@ pub fn geodesic_deviation(
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = x * tmp7;
-    let tmp9 = tmp8 + y * a;
-    let tmp10 = tmp7 * tmp7;
-    let tmp11 = tmp3 + tmp10;
-    let tmp12 = tmp11 * tmp11;
-    let tmp13 = tmp10 * tmp10;
-    let tmp14 = tmp5 + tmp13;
-    let tmp15 = z * tmp11;
-    let tmp16 = tmp7 * tmp10;
-    let tmp17 = tmp7 * (tmp10 - tmp6);
-    let tmp18 = tmp16 / tmp17;
-    let tmp19 = (z * tmp3 + tmp15 * tmp18) * 2.0;
-    let tmp20 = tmp19 * (tmp7 / tmp14);
-    let tmp21 = tmp15 / tmp17;
-    let tmp22 = 0.5 * tmp21;
-    let tmp23 = M * (tmp10 * ((tmp20 * 0.3333333333333333 - tmp22) / tmp14));
-    let tmp24 = tmp9 * tmp23;
-    let tmp25 = tmp16 / tmp14;
-    let tmp26 = M * tmp25;
-    let tmp27 = tmp11 / tmp9;
-    let tmp28 = tmp7 / tmp27;
-    let tmp29 = x - 2.0 * tmp28;
-    let tmp30 = tmp9 * ((tmp26 * (tmp15 * (tmp29 / tmp17)) - tmp24 * 3.0) / tmp12);
-    let tmp31 = tmp7 * (0.5 * (tmp0 * tmp7 / tmp17) + 1.0);
-    let tmp32 = tmp10 / tmp11;
-    let tmp33 = 2.0 * tmp32;
-    let tmp34 = 1.0 + tmp33;
-    let tmp35 = tmp34 / tmp17;
-    let tmp36 = tmp13 / tmp14;
-    let tmp37 = tmp36 * 1.3333333333333333;
-    let tmp38 = tmp13 * ((1.0 - tmp37) / tmp17 / tmp14);
-    let tmp39 = M * (x * tmp38);
-    let tmp40 = tmp9 * tmp39;
-    let tmp41 = z
-        * ((tmp26 * (tmp31 / tmp7 - 0.5 * (x * (tmp9 * tmp35))) + tmp40 / tmp7 * 1.5)
-            / tmp11) * 4.0 - 2.0 * tmp30;
-    let tmp42 = tmp15 / tmp11;
-    let tmp43 = z + tmp42;
-    let tmp44 = y * tmp7;
-    let tmp45 = tmp44 - x * a;
-    let tmp46 = tmp7 * tmp15;
-    let tmp47 = tmp12 / tmp46;
-    let tmp48 = 2.0 * (tmp45 / tmp47);
-    let tmp49 = tmp26 * ((y * tmp43 - tmp48) / tmp17);
-    let tmp50 = tmp11 / tmp45;
-    let tmp51 = tmp23 / tmp50;
-    let tmp52 = M * (y * tmp38);
-    let tmp53 = z / tmp7;
-    let tmp54 = tmp52 * tmp53;
-    let tmp55 = (tmp51 + 0.5 * tmp54) * 6.0;
-    let tmp56 = tmp55 - tmp49;
-    let tmp57 = x * tmp45;
-    let tmp58 = y * tmp9;
-    let tmp59 = tmp57 - tmp58;
-    let tmp60 = x * tmp10;
-    let tmp61 = 0.5 * (y * tmp60 / tmp17);
-    let tmp62 = tmp61 - a;
-    let tmp63 = a + tmp61;
-    let tmp64 = tmp62 - tmp63;
-    let tmp65 = tmp39 * tmp45;
-    let tmp66 = tmp9 * tmp52;
-    let tmp67 = 1.5 * (tmp65 - tmp66);
-    let tmp68 = (tmp26 * (tmp64 - tmp16 * (tmp59 / tmp11 / tmp17)) + tmp67) / tmp11;
-    let tmp69 = 1.5 * tmp52;
-    let tmp70 = 0.5 * (tmp53 * tmp56) - tmp68 / tmp27 - tmp69;
-    let tmp71 = tmp26 * tmp53;
-    let tmp72 = 0.5 * tmp56 - 2.0 * (tmp70 * tmp71);
-    let tmp73 = y * tmp18;
-    let tmp74 = 1.0 / (tmp27 / tmp73);
-    let tmp75 = 1.5 * tmp66;
-    let tmp76 = tmp9 * ((2.0 * (tmp26 * (tmp63 - tmp74)) + tmp75) / tmp12);
-    let tmp77 = x * tmp18;
-    let tmp78 = 1.0 / (tmp27 / tmp77);
-    let tmp79 = 4.0
-        * ((tmp26 * (tmp9 * tmp62 + tmp45 * (tmp31 - 2.0 * tmp78))
-            + 1.5 * (tmp40 * tmp45)) / tmp12) - 2.0 * tmp76;
-    let tmp80 = tmp45 * tmp70;
-    let tmp81 = 2.0 * (tmp9 / tmp47);
-    let tmp82 = tmp26 * ((x * tmp43 - tmp81) / tmp17);
-    let tmp83 = tmp23 / tmp27;
-    let tmp84 = tmp39 * tmp53;
-    let tmp85 = 6.0 * (tmp83 + 0.5 * tmp84);
-    let tmp86 = tmp85 - tmp82;
-    let tmp87 = tmp68 / tmp50;
-    let tmp88 = tmp39 * 1.5;
-    let tmp89 = tmp87 + 0.5 * (tmp53 * tmp86) - tmp88;
-    let tmp90 = tmp9 * tmp76;
-    let tmp91 = tmp7
-        * (1.0 - 1.5 * (tmp7 * ((tmp10 - tmp4 * 0.16666666666666666) / tmp17)));
-    let tmp92 = x * tmp91;
-    let tmp93 = tmp9 * tmp92;
-    let tmp94 = 1.0 / (tmp17 / tmp93);
-    let tmp95 = y * (tmp31 + tmp94);
-    let tmp96 = 1.0 - tmp32 * 1.3333333333333333;
-    let tmp97 = tmp45 * tmp92;
-    let tmp98 = 1.5 * (tmp7 * (x * (tmp45 * tmp96) - y * (tmp9 * tmp96)));
-    let tmp99 = tmp62 - 0.5 * tmp63;
-    let tmp100 = 2.0 * tmp99;
-    let tmp101 = 3.0 * tmp65;
-    let tmp102 = tmp101 - tmp75;
-    let tmp103 = 1.5 * (y * tmp40);
-    let tmp104 = 6.0 + tmp13 * ((tmp36 - 1.375) / tmp14) * 16.0;
-    let tmp105 = 4.0 * tmp92
-        + 1.3333333333333333 * (tmp7 * (x * tmp104 - 4.0 * (tmp25 * tmp92)));
-    let tmp106 = M
-        * (tmp13 * ((1.0 + 0.25 * (x * (tmp105 / tmp17)) - tmp37) / tmp17 / tmp14));
-    let tmp107 = tmp45 * tmp106;
-    let tmp108 = tmp31 * tmp52;
-    let tmp109 = tmp17 * tmp17;
-    let tmp110 = M * (y * (tmp13 * (tmp105 / tmp109 / tmp14)));
-    let tmp111 = tmp26 * tmp70;
-    let tmp112 = 2.0 * tmp111 - tmp69;
-    let tmp113 = tmp26 * (tmp31 - tmp78);
-    let tmp114 = tmp40 * 1.5;
-    let tmp115 = (tmp113 + tmp114) / tmp11;
-    let tmp116 = tmp26 * tmp89;
-    let tmp117 = 2.0 * tmp116 - tmp88;
-    let tmp118 = tmp57 + tmp58;
-    let tmp119 = tmp62 + tmp63;
-    let tmp120 = tmp65 + tmp66;
-    let tmp121 = 1.5 * tmp120;
-    let tmp122 = (tmp26 * (tmp119 - tmp16 * (tmp118 / tmp11 / tmp17)) + tmp121) / tmp11;
-    let tmp123 = tmp26 / tmp27;
-    let tmp124 = tmp68 + 2.0 * (tmp70 * tmp123);
-    let tmp125 = tmp9 * ((tmp114 + 2.0 * tmp113) / tmp12);
-    let tmp126 = tmp26 / tmp50;
-    let tmp127 = tmp68 - 2.0 * (tmp89 * tmp126);
-    let tmp128 = 1.5 * tmp65;
-    let tmp129 = tmp45 * ((tmp128 - tmp26 * (2.0 * (tmp77 / tmp50 - tmp62))) / tmp12);
-    let tmp130 = 0.5 * tmp86 - 2.0 * (tmp71 * tmp89);
-    let tmp131 = tmp45 / tmp27;
-    let tmp132 = tmp7 * tmp118;
-    let tmp133 = 2.0 * (tmp15 * tmp131);
-    let tmp134 = 0.5 * (tmp15 * tmp118);
-    let tmp135 = 3.0 * (tmp23 * tmp131);
-    let tmp136 = (tmp26
-        * (((tmp7 * (z * tmp132 - tmp133) + tmp134) / tmp11 + 0.5 * (z * tmp118)) / tmp17
-            - z * (tmp119 / tmp7)) - z * (tmp121 / tmp7) - tmp135) / tmp11;
-    let tmp137 = 2.0 * (tmp112 * tmp115)
-        + (0.5 * (tmp41 * tmp72)
-            + ((3.0 * (tmp39 * tmp99)
-                + (tmp26 * (2.0 * (tmp89 * tmp90) - tmp79 * tmp80)
-                    + tmp16
-                        * ((tmp103
-                            - (tmp26
-                                * (tmp45 + x * ((tmp97 + tmp98) / tmp17 + tmp100) - tmp95)
-                                + x * tmp102)) / tmp11 / tmp17) + 1.5 * (tmp107 - tmp108))
-                - tmp9 * tmp110 * 0.375) / tmp11 + tmp130 * tmp136 - tmp124 * tmp125
-                - (tmp117 * tmp122 + tmp127 * tmp129)));
-    let tmp138 = j1 * tmp137;
-    let tmp139 = tmp23 * tmp45;
-    let tmp140 = tmp7 / tmp50;
-    let tmp141 = tmp140 - y * 0.5;
-    let tmp142 = tmp45
-        * ((3.0 * tmp139 + 2.0 * (tmp26 * (tmp15 * (tmp141 / tmp17)))) / tmp12);
-    let tmp143 = 1.0 / (tmp17 / (tmp1 * tmp7));
-    let tmp144 = tmp7 * (1.0 + 0.5 * tmp143);
-    let tmp145 = tmp45 * tmp52;
-    let tmp146 = 2.0 * tmp142
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = x * tmp7;
+    let tmp10 = tmp9 + y * a;
+    let tmp11 = tmp7 * tmp7;
+    let tmp12 = 1.0 / tmp11;
+    let tmp13 = tmp3 + tmp11;
+    let tmp14 = 1.0 / tmp13;
+    let tmp15 = tmp13 * tmp13;
+    let tmp16 = 1.0 / tmp15;
+    let tmp17 = tmp11 * tmp11;
+    let tmp18 = 1.0 / (tmp5 + tmp17);
+    let tmp19 = z * tmp13;
+    let tmp20 = 1.0 / tmp19;
+    let tmp21 = tmp7 * tmp11;
+    let tmp22 = tmp7 * (tmp11 - tmp6);
+    let tmp23 = 1.0 / tmp22;
+    let tmp24 = tmp21 * tmp23;
+    let tmp25 = (z * tmp3 + tmp19 * tmp24) * 2.0;
+    let tmp26 = tmp25 * (tmp7 * tmp18);
+    let tmp27 = tmp19 * tmp23;
+    let tmp28 = 0.5 * tmp27;
+    let tmp29 = M * (tmp11 * ((tmp26 * 0.3333333333333333 - tmp28) * tmp18));
+    let tmp30 = tmp10 * tmp29;
+    let tmp31 = tmp21 * tmp18;
+    let tmp32 = M * tmp31;
+    let tmp33 = tmp13 / tmp10;
+    let tmp34 = 1.0 / tmp33;
+    let tmp35 = tmp7 * tmp34;
+    let tmp36 = x - 2.0 * tmp35;
+    let tmp37 = tmp10 * ((tmp32 * (tmp19 * (tmp36 * tmp23)) - tmp30 * 3.0) * tmp16);
+    let tmp38 = tmp7 * (0.5 * (tmp0 * tmp7 * tmp23) + 1.0);
+    let tmp39 = tmp11 * tmp14;
+    let tmp40 = 2.0 * tmp39;
+    let tmp41 = 1.0 + tmp40;
+    let tmp42 = tmp41 * tmp23;
+    let tmp43 = tmp17 * tmp18;
+    let tmp44 = tmp43 * 1.3333333333333333;
+    let tmp45 = tmp17 * ((1.0 - tmp44) * tmp23 * tmp18);
+    let tmp46 = M * (x * tmp45);
+    let tmp47 = tmp10 * tmp46;
+    let tmp48 = z
+        * ((tmp32 * (tmp38 * tmp8 - 0.5 * (x * (tmp10 * tmp42))) + tmp47 * tmp8 * 1.5)
+            * tmp14) * 4.0 - 2.0 * tmp37;
+    let tmp49 = tmp19 * tmp14;
+    let tmp50 = z + tmp49;
+    let tmp51 = y * tmp7;
+    let tmp52 = tmp51 - x * a;
+    let tmp53 = tmp7 * tmp19;
+    let tmp54 = 1.0 / tmp53;
+    let tmp55 = 1.0 / (tmp15 * tmp54);
+    let tmp56 = 2.0 * (tmp52 * tmp55);
+    let tmp57 = tmp32 * ((y * tmp50 - tmp56) * tmp23);
+    let tmp58 = tmp13 / tmp52;
+    let tmp59 = 1.0 / tmp58;
+    let tmp60 = tmp29 * tmp59;
+    let tmp61 = M * (y * tmp45);
+    let tmp62 = z * tmp8;
+    let tmp63 = tmp61 * tmp62;
+    let tmp64 = (tmp60 + 0.5 * tmp63) * 6.0;
+    let tmp65 = tmp64 - tmp57;
+    let tmp66 = x * tmp52;
+    let tmp67 = y * tmp10;
+    let tmp68 = tmp66 - tmp67;
+    let tmp69 = x * tmp11;
+    let tmp70 = 0.5 * (y * tmp69 * tmp23);
+    let tmp71 = tmp70 - a;
+    let tmp72 = a + tmp70;
+    let tmp73 = tmp71 - tmp72;
+    let tmp74 = tmp46 * tmp52;
+    let tmp75 = tmp10 * tmp61;
+    let tmp76 = 1.5 * (tmp74 - tmp75);
+    let tmp77 = (tmp32 * (tmp73 - tmp21 * (tmp68 * tmp14 * tmp23)) + tmp76) * tmp14;
+    let tmp78 = 1.5 * tmp61;
+    let tmp79 = 0.5 * (tmp62 * tmp65) - tmp77 * tmp34 - tmp78;
+    let tmp80 = tmp32 * tmp62;
+    let tmp81 = 0.5 * tmp65 - 2.0 * (tmp79 * tmp80);
+    let tmp82 = y * tmp24;
+    let tmp83 = 1.0 / tmp82;
+    let tmp84 = 1.0 / (tmp33 * tmp83);
+    let tmp85 = 1.5 * tmp75;
+    let tmp86 = tmp10 * ((2.0 * (tmp32 * (tmp72 - tmp84)) + tmp85) * tmp16);
+    let tmp87 = x * tmp24;
+    let tmp88 = 1.0 / (tmp33 / tmp87);
+    let tmp89 = 4.0
+        * ((tmp32 * (tmp10 * tmp71 + tmp52 * (tmp38 - 2.0 * tmp88))
+            + 1.5 * (tmp47 * tmp52)) * tmp16) - 2.0 * tmp86;
+    let tmp90 = tmp52 * tmp79;
+    let tmp91 = 2.0 * (tmp10 * tmp55);
+    let tmp92 = tmp32 * ((x * tmp50 - tmp91) * tmp23);
+    let tmp93 = tmp29 * tmp34;
+    let tmp94 = tmp46 * tmp62;
+    let tmp95 = 6.0 * (tmp93 + 0.5 * tmp94);
+    let tmp96 = tmp95 - tmp92;
+    let tmp97 = tmp77 * tmp59;
+    let tmp98 = tmp46 * 1.5;
+    let tmp99 = tmp97 + 0.5 * (tmp62 * tmp96) - tmp98;
+    let tmp100 = tmp10 * tmp86;
+    let tmp101 = tmp7
+        * (1.0 - 1.5 * (tmp7 * ((tmp11 - tmp4 * 0.16666666666666666) * tmp23)));
+    let tmp102 = x * tmp101;
+    let tmp103 = tmp10 * tmp102;
+    let tmp104 = 1.0 / (tmp22 / tmp103);
+    let tmp105 = y * (tmp38 + tmp104);
+    let tmp106 = 1.0 - tmp39 * 1.3333333333333333;
+    let tmp107 = tmp52 * tmp102;
+    let tmp108 = 1.5 * (tmp7 * (x * (tmp52 * tmp106) - y * (tmp10 * tmp106)));
+    let tmp109 = tmp71 - 0.5 * tmp72;
+    let tmp110 = 2.0 * tmp109;
+    let tmp111 = 3.0 * tmp74;
+    let tmp112 = tmp111 - tmp85;
+    let tmp113 = 1.5 * (y * tmp47);
+    let tmp114 = 6.0 + tmp17 * ((tmp43 - 1.375) * tmp18) * 16.0;
+    let tmp115 = 4.0 * tmp102
+        + 1.3333333333333333 * (tmp7 * (x * tmp114 - 4.0 * (tmp31 * tmp102)));
+    let tmp116 = M
+        * (tmp17 * ((1.0 + 0.25 * (x * (tmp115 * tmp23)) - tmp44) * tmp23 * tmp18));
+    let tmp117 = tmp52 * tmp116;
+    let tmp118 = tmp38 * tmp61;
+    let tmp119 = tmp22 * tmp22;
+    let tmp120 = 1.0 / tmp119;
+    let tmp121 = M * (y * (tmp17 * (tmp115 * tmp120 * tmp18)));
+    let tmp122 = tmp32 * tmp79;
+    let tmp123 = 2.0 * tmp122 - tmp78;
+    let tmp124 = tmp32 * (tmp38 - tmp88);
+    let tmp125 = tmp47 * 1.5;
+    let tmp126 = (tmp124 + tmp125) * tmp14;
+    let tmp127 = tmp32 * tmp99;
+    let tmp128 = 2.0 * tmp127 - tmp98;
+    let tmp129 = tmp66 + tmp67;
+    let tmp130 = tmp71 + tmp72;
+    let tmp131 = tmp74 + tmp75;
+    let tmp132 = 1.5 * tmp131;
+    let tmp133 = (tmp32 * (tmp130 - tmp21 * (tmp129 * tmp14 * tmp23)) + tmp132) * tmp14;
+    let tmp134 = tmp32 * tmp34;
+    let tmp135 = tmp77 + 2.0 * (tmp79 * tmp134);
+    let tmp136 = tmp10 * ((tmp125 + 2.0 * tmp124) * tmp16);
+    let tmp137 = tmp32 * tmp59;
+    let tmp138 = tmp77 - 2.0 * (tmp99 * tmp137);
+    let tmp139 = 1.5 * tmp74;
+    let tmp140 = tmp52 * ((tmp139 - tmp32 * (2.0 * (tmp87 * tmp59 - tmp71))) * tmp16);
+    let tmp141 = 0.5 * tmp96 - 2.0 * (tmp80 * tmp99);
+    let tmp142 = tmp52 * tmp34;
+    let tmp143 = tmp7 * tmp129;
+    let tmp144 = 2.0 * (tmp19 * tmp142);
+    let tmp145 = 0.5 * (tmp19 * tmp129);
+    let tmp146 = 3.0 * (tmp29 * tmp142);
+    let tmp147 = (tmp32
+        * (((tmp7 * (z * tmp143 - tmp144) + tmp145) * tmp14 + 0.5 * (z * tmp129)) * tmp23
+            - z * (tmp130 * tmp8)) - z * (tmp132 * tmp8) - tmp146) * tmp14;
+    let tmp148 = 2.0 * (tmp123 * tmp126)
+        + (0.5 * (tmp48 * tmp81)
+            + ((3.0 * (tmp46 * tmp109)
+                + (tmp32 * (2.0 * (tmp99 * tmp100) - tmp89 * tmp90)
+                    + tmp21
+                        * ((tmp113
+                            - (tmp32
+                                * (tmp52 + x * ((tmp107 + tmp108) * tmp23 + tmp110)
+                                    - tmp105) + x * tmp112)) * tmp14 * tmp23)
+                    + 1.5 * (tmp117 - tmp118)) - tmp10 * tmp121 * 0.375) * tmp14
+                + tmp141 * tmp147 - tmp135 * tmp136
+                - (tmp128 * tmp133 + tmp138 * tmp140)));
+    let tmp149 = j1 * tmp148;
+    let tmp150 = tmp29 * tmp52;
+    let tmp151 = tmp7 * tmp59;
+    let tmp152 = tmp151 - y * 0.5;
+    let tmp153 = tmp52
+        * ((3.0 * tmp150 + 2.0 * (tmp32 * (tmp19 * (tmp152 * tmp23)))) * tmp16);
+    let tmp154 = 1.0 / (tmp22 / (tmp1 * tmp7));
+    let tmp155 = tmp7 * (1.0 + 0.5 * tmp154);
+    let tmp156 = tmp52 * tmp61;
+    let tmp157 = 2.0 * tmp153
         + 4.0
             * (z
-                * ((tmp26 * (tmp144 / tmp7 - 0.5 * (y * (tmp35 * tmp45)))
-                    + 1.5 * (tmp145 / tmp7)) / tmp11));
-    let tmp147 = tmp9 * tmp144;
-    let tmp148 = 2.0 * tmp74;
-    let tmp149 = 4.0
-        * ((tmp26 * (tmp147 + tmp45 * (tmp63 - tmp148)) + 1.5 * (tmp9 * tmp145)) / tmp12)
-        - 2.0 * tmp129;
-    let tmp150 = y * tmp91;
-    let tmp151 = tmp9 * tmp150;
-    let tmp152 = 2.0 * tmp63;
-    let tmp153 = tmp62 - tmp152;
-    let tmp154 = tmp45 * tmp150;
-    let tmp155 = x * (tmp144 + 1.0 / (tmp17 / tmp154));
-    let tmp156 = tmp128 - 3.0 * tmp66;
-    let tmp157 = 1.5 * (x * tmp145);
-    let tmp158 = tmp39 * tmp144;
-    let tmp159 = 4.0 * tmp150;
-    let tmp160 = tmp159
-        + 1.3333333333333333 * (tmp7 * (y * tmp104 - 4.0 * (tmp25 * tmp150)));
-    let tmp161 = M * (x * (tmp13 * (tmp160 / tmp109 / tmp14)));
-    let tmp162 = M
-        * (tmp13 * ((1.0 + 0.25 * (y * (tmp160 / tmp17)) - tmp37) / tmp17 / tmp14));
-    let tmp163 = tmp9 * tmp162;
-    let tmp164 = 1.0 / (tmp50 / tmp73) - tmp144;
-    let tmp165 = 1.5 * tmp145;
-    let tmp166 = (tmp165 - tmp26 * tmp164) / tmp11;
-    let tmp167 = tmp45 * ((tmp165 - tmp26 * (2.0 * tmp164)) / tmp12);
-    let tmp168 = (0.375 * (tmp45 * tmp161)
-        + (tmp26 * (tmp149 * (tmp9 * tmp89) - 2.0 * (tmp80 * tmp129))
-            - tmp16
-                * ((y * tmp156
-                    - tmp26 * (tmp9 - (y * ((tmp98 - tmp151) / tmp17 + tmp153) + tmp155))
-                    + tmp157) / tmp11 / tmp17)
-            + 1.5 * (tmp158 + tmp52 * tmp153 - tmp163))) / tmp11 + tmp112 * tmp122
-        - tmp76 * tmp124 - (tmp127 * tmp167 + tmp72 * tmp136) - 0.5 * (tmp130 * tmp146)
-        - 2.0 * (tmp117 * tmp166);
-    let tmp169 = j2 * tmp168;
-    let tmp170 = 3.0 * (tmp23 * tmp53) - 1.5 * (tmp40 + tmp145) / tmp11;
-    let tmp171 = tmp88 + 2.0 * (tmp123 * tmp170);
-    let tmp172 = tmp69 + 2.0 * (tmp126 * tmp170);
-    let tmp173 = tmp23 * 3.0;
-    let tmp174 = tmp173 - 2.0 * (tmp71 * tmp170);
-    let tmp175 = 1.5 * (tmp39 * tmp112)
-        + (0.5 * (tmp72 * tmp86)
-            + (tmp136 * tmp174
-                - (tmp26 * (2.0 * (tmp122 * tmp170 + tmp70 * tmp87)) - tmp76 * tmp171
-                    - tmp129 * tmp172))) - tmp110 * 0.375;
-    let tmp176 = j0 * tmp175;
-    let tmp177 = z * (tmp67 / tmp7);
-    let tmp178 = z * (tmp64 / tmp7);
-    let tmp179 = z * (tmp7 * tmp59);
-    let tmp180 = 0.5 * (z * tmp59);
-    let tmp181 = (tmp177
-        + tmp26
-            * (tmp178 + ((tmp134 - tmp7 * (tmp133 + tmp179)) / tmp11 - tmp180) / tmp17)
-        - tmp135) / tmp11;
-    let tmp182 = tmp70 * tmp181;
-    let tmp183 = tmp82 - tmp85;
-    let tmp184 = tmp49 - tmp55;
-    let tmp185 = tmp173 + 0.5 * ((tmp9 * tmp183 + tmp45 * tmp184) / tmp11);
-    let tmp186 = tmp53 * tmp185;
-    let tmp187 = tmp136 * tmp186;
-    let tmp188 = tmp109 / tmp15;
-    let tmp189 = tmp19 / tmp14;
-    let tmp190 = 0.5
+                * ((tmp32 * (tmp155 * tmp8 - 0.5 * (y * (tmp42 * tmp52)))
+                    + 1.5 * (tmp156 * tmp8)) * tmp14));
+    let tmp158 = tmp10 * tmp155;
+    let tmp159 = 2.0 * tmp84;
+    let tmp160 = 4.0
+        * ((tmp32 * (tmp158 + tmp52 * (tmp72 - tmp159)) + 1.5 * (tmp10 * tmp156))
+            * tmp16) - 2.0 * tmp140;
+    let tmp161 = y * tmp101;
+    let tmp162 = tmp10 * tmp161;
+    let tmp163 = 2.0 * tmp72;
+    let tmp164 = tmp71 - tmp163;
+    let tmp165 = tmp52 * tmp161;
+    let tmp166 = x * (tmp155 + 1.0 / (tmp22 / tmp165));
+    let tmp167 = tmp139 - 3.0 * tmp75;
+    let tmp168 = 1.5 * (x * tmp156);
+    let tmp169 = tmp46 * tmp155;
+    let tmp170 = 4.0 * tmp161;
+    let tmp171 = tmp170
+        + 1.3333333333333333 * (tmp7 * (y * tmp114 - 4.0 * (tmp31 * tmp161)));
+    let tmp172 = M * (x * (tmp17 * (tmp171 * tmp120 * tmp18)));
+    let tmp173 = M
+        * (tmp17 * ((1.0 + 0.25 * (y * (tmp171 * tmp23)) - tmp44) * tmp23 * tmp18));
+    let tmp174 = tmp10 * tmp173;
+    let tmp175 = 1.0 / (tmp58 * tmp83) - tmp155;
+    let tmp176 = 1.5 * tmp156;
+    let tmp177 = (tmp176 - tmp32 * tmp175) * tmp14;
+    let tmp178 = tmp52 * ((tmp176 - tmp32 * (2.0 * tmp175)) * tmp16);
+    let tmp179 = (0.375 * (tmp52 * tmp172)
+        + (tmp32 * (tmp160 * (tmp10 * tmp99) - 2.0 * (tmp90 * tmp140))
+            - tmp21
+                * ((y * tmp167
+                    - tmp32
+                        * (tmp10 - (y * ((tmp108 - tmp162) * tmp23 + tmp164) + tmp166))
+                    + tmp168) * tmp14 * tmp23)
+            + 1.5 * (tmp169 + tmp61 * tmp164 - tmp174))) * tmp14 + tmp123 * tmp133
+        - tmp86 * tmp135 - (tmp138 * tmp178 + tmp81 * tmp147) - 0.5 * (tmp141 * tmp157)
+        - 2.0 * (tmp128 * tmp177);
+    let tmp180 = j2 * tmp179;
+    let tmp181 = 3.0 * (tmp29 * tmp62) - 1.5 * (tmp47 + tmp156) * tmp14;
+    let tmp182 = tmp98 + 2.0 * (tmp134 * tmp181);
+    let tmp183 = tmp78 + 2.0 * (tmp137 * tmp181);
+    let tmp184 = tmp29 * 3.0;
+    let tmp185 = tmp184 - 2.0 * (tmp80 * tmp181);
+    let tmp186 = 1.5 * (tmp46 * tmp123)
+        + (0.5 * (tmp81 * tmp96)
+            + (tmp147 * tmp185
+                - (tmp32 * (2.0 * (tmp133 * tmp181 + tmp79 * tmp97)) - tmp86 * tmp182
+                    - tmp140 * tmp183))) - tmp121 * 0.375;
+    let tmp187 = j0 * tmp186;
+    let tmp188 = z * (tmp76 * tmp8);
+    let tmp189 = z * (tmp73 * tmp8);
+    let tmp190 = z * (tmp7 * tmp68);
+    let tmp191 = 0.5 * (z * tmp68);
+    let tmp192 = (tmp188
+        + tmp32
+            * (tmp189 + ((tmp145 - tmp7 * (tmp144 + tmp190)) * tmp14 - tmp191) * tmp23)
+        - tmp146) * tmp14;
+    let tmp193 = tmp79 * tmp192;
+    let tmp194 = tmp92 - tmp95;
+    let tmp195 = tmp57 - tmp64;
+    let tmp196 = tmp184 + 0.5 * ((tmp10 * tmp194 + tmp52 * tmp195) * tmp14);
+    let tmp197 = tmp62 * tmp196;
+    let tmp198 = tmp147 * tmp197;
+    let tmp199 = 1.0 / (tmp119 * tmp20);
+    let tmp200 = tmp25 * tmp18;
+    let tmp201 = 0.5
         * (tmp7
-            * (tmp189
+            * (tmp200
                 - tmp7
-                    * (z / tmp17
+                    * (z * tmp23
                         + 4.0
-                            * (tmp10 * ((tmp20 * 0.6666666666666666 - tmp22) / tmp14))))
-            - tmp21) / tmp17;
-    let tmp191 = z * tmp10;
-    let tmp192 = tmp15 * 2.0;
-    let tmp193 = tmp7 * (tmp192 + 1.3333333333333333 * tmp191);
-    let tmp194 = M
-        * (tmp10
-            * ((0.5 * (tmp92 / tmp188)
+                            * (tmp11 * ((tmp26 * 0.6666666666666666 - tmp28) * tmp18))))
+            - tmp27) * tmp23;
+    let tmp202 = z * tmp11;
+    let tmp203 = tmp19 * 2.0;
+    let tmp204 = tmp7 * (tmp203 + 1.3333333333333333 * tmp202);
+    let tmp205 = M
+        * (tmp11
+            * ((0.5 * (tmp102 * tmp199)
                 - tmp7
-                    * (x * tmp190
-                        + tmp16 * ((6.0 * (x * tmp193) + tmp15 * tmp92 * 8.0) / tmp109)
-                            / tmp14 * 0.08333333333333333)) / tmp14));
-    let tmp195 = tmp45 * tmp194;
-    let tmp196 = tmp26 / tmp17;
-    let tmp197 = tmp92 * tmp196;
-    let tmp198 = tmp88 + tmp197;
-    let tmp199 = y * tmp198 + 1.5 * (x * tmp52);
-    let tmp200 = z * tmp45;
-    let tmp201 = tmp7 * (tmp45 - tmp7 * (4.0 * tmp140 - y));
-    let tmp202 = 0.375 * (tmp15 * tmp39) - tmp23 * tmp60 * 0.75;
-    let tmp203 = y * z;
-    let tmp204 = tmp203 * (tmp60 * tmp196);
-    let tmp205 = z - tmp42;
-    let tmp206 = 3.0 * tmp84 - tmp26 * ((tmp81 + x * tmp205) / tmp17) - 6.0 * tmp83;
-    let tmp207 = tmp2 * ((0.25 * (x * tmp196) - 0.375 * (tmp39 / tmp7)) / tmp7);
-    let tmp208 = tmp53 * tmp110 * 0.75
-        - (6.0 * (tmp195 - tmp23 * tmp62) / tmp11
-            + (z * tmp199
-                + (y * (tmp15 * tmp198)
+                    * (x * tmp201
+                        + tmp21 * ((6.0 * (x * tmp204) + tmp19 * tmp102 * 8.0) * tmp120)
+                            * tmp18 * 0.08333333333333333)) * tmp18));
+    let tmp206 = tmp52 * tmp205;
+    let tmp207 = tmp32 * tmp23;
+    let tmp208 = tmp102 * tmp207;
+    let tmp209 = tmp98 + tmp208;
+    let tmp210 = y * tmp209 + 1.5 * (x * tmp61);
+    let tmp211 = z * tmp52;
+    let tmp212 = tmp7 * (tmp52 - tmp7 * (4.0 * tmp151 - y));
+    let tmp213 = 0.375 * (tmp19 * tmp46) - tmp29 * tmp69 * 0.75;
+    let tmp214 = y * z;
+    let tmp215 = tmp214 * (tmp69 * tmp207);
+    let tmp216 = z - tmp49;
+    let tmp217 = 3.0 * tmp94 - tmp32 * ((tmp91 + x * tmp216) * tmp23) - 6.0 * tmp93;
+    let tmp218 = tmp2 * ((0.25 * (x * tmp207) - 0.375 * (tmp46 * tmp8)) * tmp8);
+    let tmp219 = tmp62 * tmp121 * 0.75
+        - (6.0 * (tmp206 - tmp29 * tmp71) * tmp14
+            + (z * tmp210
+                + (y * (tmp19 * tmp209)
                     + tmp7
-                        * (tmp204
+                        * (tmp215
                             - 8.0
-                                * ((tmp26
+                                * ((tmp32
                                     * (0.25
-                                        * (tmp77 * tmp200
-                                            + tmp15 * (tmp62 + (tmp97 + 0.5 * (x * tmp201)) / tmp17)))
-                                    + tmp45 * tmp202) / tmp11))) / tmp11) / tmp17)
-        - tmp112 * tmp206 + 2.0 * (tmp30 * tmp124 + 4.0 * (tmp72 * tmp207));
-    let tmp209 = 0.5 * tmp184 - 2.0 * (tmp126 * tmp185);
-    let tmp210 = tmp26 * tmp185;
-    let tmp211 = tmp173 + 2.0 * tmp210;
-    let tmp212 = 0.5 * tmp183 - 2.0 * (tmp123 * tmp185);
-    let tmp213 = tmp129 * tmp209 + (tmp122 * tmp211 + tmp76 * tmp212);
-    let tmp214 = tmp26 * (2.0 * (tmp182 / tmp50 + tmp187)) + tmp213 + 0.5 * tmp208;
-    let tmp215 = (tmp26
-        * ((tmp180 + (tmp134 + tmp7 * (tmp179 - tmp133)) / tmp11) / tmp17 - tmp178)
-        - tmp177 - tmp135) / tmp11;
-    let tmp216 = tmp89 * tmp215;
-    let tmp217 = M
-        * (tmp10
-            * ((0.5 * (tmp150 / tmp188)
+                                        * (tmp87 * tmp211
+                                            + tmp19 * (tmp71 + (tmp107 + 0.5 * (x * tmp212)) * tmp23)))
+                                    + tmp52 * tmp213) * tmp14))) * tmp14) * tmp23)
+        - tmp123 * tmp217 + 2.0 * (tmp37 * tmp135 + 4.0 * (tmp81 * tmp218));
+    let tmp220 = 0.5 * tmp195 - 2.0 * (tmp137 * tmp196);
+    let tmp221 = tmp32 * tmp196;
+    let tmp222 = tmp184 + 2.0 * tmp221;
+    let tmp223 = 0.5 * tmp194 - 2.0 * (tmp134 * tmp196);
+    let tmp224 = tmp140 * tmp220 + (tmp133 * tmp222 + tmp86 * tmp223);
+    let tmp225 = tmp32 * (2.0 * (tmp193 * tmp59 + tmp198)) + tmp224 + 0.5 * tmp219;
+    let tmp226 = (tmp32
+        * ((tmp191 + (tmp145 + tmp7 * (tmp190 - tmp144)) * tmp14) * tmp23 - tmp189)
+        - tmp188 - tmp146) * tmp14;
+    let tmp227 = tmp99 * tmp226;
+    let tmp228 = M
+        * (tmp11
+            * ((0.5 * (tmp161 * tmp199)
                 - tmp7
-                    * (y * tmp190
+                    * (y * tmp201
                         + 0.08333333333333333
-                            * (tmp16
-                                * ((6.0 * (y * tmp193) + 8.0 * (tmp15 * tmp150)) / tmp109)
-                                / tmp14))) / tmp14));
-    let tmp218 = tmp9 * tmp217;
-    let tmp219 = tmp150 * tmp196;
-    let tmp220 = tmp69 + tmp219;
-    let tmp221 = z * tmp9;
-    let tmp222 = x - tmp28 * 4.0;
-    let tmp223 = tmp7 * (tmp9 + tmp7 * tmp222);
-    let tmp224 = 0.375 * (tmp15 * tmp52) - 0.75 * (tmp23 * (y * tmp10));
-    let tmp225 = 3.0 * tmp54 - tmp26 * ((tmp48 + y * tmp205) / tmp17) - tmp51 * 6.0;
-    let tmp226 = tmp2 * ((0.25 * (y * tmp196) - 0.375 * (tmp52 / tmp7)) / tmp7);
-    let tmp227 = 0.75 * (tmp53 * tmp161)
-        - (6.0 * (tmp218 - tmp23 * tmp63) / tmp11
-            + (z * (x * tmp220 + 1.5 * (y * tmp39))
-                + (x * (tmp15 * tmp220)
+                            * (tmp21
+                                * ((6.0 * (y * tmp204) + 8.0 * (tmp19 * tmp161)) * tmp120)
+                                * tmp18))) * tmp18));
+    let tmp229 = tmp10 * tmp228;
+    let tmp230 = tmp161 * tmp207;
+    let tmp231 = tmp78 + tmp230;
+    let tmp232 = z * tmp10;
+    let tmp233 = x - tmp35 * 4.0;
+    let tmp234 = tmp7 * (tmp10 + tmp7 * tmp233);
+    let tmp235 = 0.375 * (tmp19 * tmp61) - 0.75 * (tmp29 * (y * tmp11));
+    let tmp236 = 3.0 * tmp63 - tmp32 * ((tmp56 + y * tmp216) * tmp23) - tmp60 * 6.0;
+    let tmp237 = tmp2 * ((0.25 * (y * tmp207) - 0.375 * (tmp61 * tmp8)) * tmp8);
+    let tmp238 = 0.75 * (tmp62 * tmp172)
+        - (6.0 * (tmp229 - tmp29 * tmp72) * tmp14
+            + (z * (x * tmp231 + 1.5 * (y * tmp46))
+                + (x * (tmp19 * tmp231)
                     + tmp7
-                        * (tmp204
+                        * (tmp215
                             - 8.0
-                                * ((tmp26
+                                * ((tmp32
                                     * (0.25
-                                        * (tmp73 * tmp221
-                                            + tmp15 * (tmp63 + (tmp151 + 0.5 * (y * tmp223)) / tmp17)))
-                                    + tmp9 * tmp224) / tmp11))) / tmp11) / tmp17)
-        - tmp117 * tmp225 + 2.0 * (tmp127 * tmp142 + 4.0 * (tmp130 * tmp226));
-    let tmp228 = tmp213 + tmp26 * (2.0 * (tmp187 + tmp216 / tmp27)) + 0.5 * tmp227;
-    let tmp229 = tmp214 + tmp228;
-    let tmp230 = 3.0 * tmp194;
-    let tmp231 = tmp23 * tmp31;
-    let tmp232 = tmp10 * (z * tmp196);
-    let tmp233 = tmp26 + x * (tmp197 + 3.0 * tmp39);
-    let tmp234 = 4.0 * (tmp130 * tmp207)
+                                        * (tmp82 * tmp232
+                                            + tmp19 * (tmp72 + (tmp162 + 0.5 * (y * tmp234)) * tmp23)))
+                                    + tmp10 * tmp235) * tmp14))) * tmp14) * tmp23)
+        - tmp128 * tmp236 + 2.0 * (tmp138 * tmp153 + 4.0 * (tmp141 * tmp237));
+    let tmp239 = tmp224 + tmp32 * (2.0 * (tmp198 + tmp227 * tmp34)) + 0.5 * tmp238;
+    let tmp240 = tmp225 + tmp239;
+    let tmp241 = 3.0 * tmp205;
+    let tmp242 = tmp29 * tmp38;
+    let tmp243 = tmp11 * (z * tmp207);
+    let tmp244 = tmp32 + x * (tmp208 + 3.0 * tmp46);
+    let tmp245 = 4.0 * (tmp141 * tmp218)
         + (2.0
-            * (tmp115 * tmp211
+            * (tmp126 * tmp222
                 - ((tmp7
-                    * (0.25 * (tmp0 * tmp232)
+                    * (0.25 * (tmp0 * tmp243)
                         - 2.0
-                            * ((tmp26
+                            * ((tmp32
                                 * (0.25
-                                    * (tmp77 * tmp221
-                                        + tmp15 * (tmp31 + (tmp93 + 0.5 * (x * tmp223)) / tmp17)))
-                                + tmp9 * tmp202) / tmp11))
-                    + 0.25 * (tmp15 * (tmp26 + x * tmp198))) / tmp11
-                    + 0.25 * (z * tmp233)) / tmp17)
-            + (0.5 * (tmp79 * tmp209 - tmp117 * tmp206)
-                + (z * ((1.5 * tmp106 - tmp185 * (tmp26 * tmp41)) / tmp7)
-                    + tmp125 * tmp212
-                    - ((tmp9 * (tmp230 - 2.0 * (tmp89 * (tmp26 * tmp30))) - 3.0 * tmp231)
-                        / tmp11 + tmp127 * tmp181))));
-    let tmp235 = j1 * tmp234;
-    let tmp236 = tmp26 * tmp45;
-    let tmp237 = 1.0 / tmp10 + 2.0 * (1.0 / tmp11);
-    let tmp238 = 8.0 * tmp226
+                                    * (tmp87 * tmp232
+                                        + tmp19 * (tmp38 + (tmp103 + 0.5 * (x * tmp234)) * tmp23)))
+                                + tmp10 * tmp213) * tmp14))
+                    + 0.25 * (tmp19 * (tmp32 + x * tmp209))) * tmp14
+                    + 0.25 * (z * tmp244)) * tmp23)
+            + (0.5 * (tmp89 * tmp220 - tmp128 * tmp217)
+                + (z * ((1.5 * tmp116 - tmp196 * (tmp32 * tmp48)) * tmp8)
+                    + tmp136 * tmp223
+                    - ((tmp10 * (tmp241 - 2.0 * (tmp99 * (tmp32 * tmp37)))
+                        - 3.0 * tmp242) * tmp14 + tmp138 * tmp192))));
+    let tmp246 = j1 * tmp245;
+    let tmp247 = tmp32 * tmp52;
+    let tmp248 = 1.0 * tmp12 + 2.0 * (1.0 * tmp14);
+    let tmp249 = 8.0 * tmp237
         + 4.0
-            * ((tmp236 / tmp7
+            * ((tmp247 * tmp8
                 + z
-                    * (0.5 * (tmp26 * (tmp15 * ((y / tmp7 - tmp45 * tmp237) / tmp17)))
-                        - 3.0 * (tmp139 / tmp7))) / tmp11);
-    let tmp239 = z * 4.0;
-    let tmp240 = tmp4 * tmp15 / tmp17 + tmp7 * (tmp239 - 6.0 * (tmp46 / tmp17));
-    let tmp241 = tmp240 / tmp17;
-    let tmp242 = tmp16
+                    * (0.5 * (tmp32 * (tmp19 * ((y * tmp8 - tmp52 * tmp248) * tmp23)))
+                        - 3.0 * (tmp150 * tmp8))) * tmp14);
+    let tmp250 = z * 4.0;
+    let tmp251 = tmp4 * tmp19 * tmp23 + tmp7 * (tmp250 - 6.0 * (tmp53 * tmp23));
+    let tmp252 = tmp251 * tmp23;
+    let tmp253 = tmp21
         * ((0.25
             * (tmp7
-                * ((tmp19
-                    - tmp16
-                        * (tmp7 * (tmp189 - tmp241 * 0.125) * 2.6666666666666665
-                            - tmp21 * 5.333333333333333)) / tmp14 - 0.25 * tmp241))
-            - tmp22) / tmp17 / tmp14);
-    let tmp243 = 6.0 * (M * (x * tmp242));
-    let tmp244 = tmp15 * tmp15;
-    let tmp245 = 2.0 * (tmp3 + tmp7 * (tmp7 + z * tmp15 / tmp17));
-    let tmp246 = tmp245 + 0.5 * (tmp15 * tmp241);
-    let tmp247 = M
+                * ((tmp25
+                    - tmp21
+                        * (tmp7 * (tmp200 - tmp252 * 0.125) * 2.6666666666666665
+                            - tmp27 * 5.333333333333333)) * tmp18 - 0.25 * tmp252))
+            - tmp28) * tmp23 * tmp18);
+    let tmp254 = 6.0 * (M * (x * tmp253));
+    let tmp255 = tmp19 * tmp19;
+    let tmp256 = 2.0 * (tmp3 + tmp7 * (tmp7 + z * tmp19 * tmp23));
+    let tmp257 = tmp256 + 0.5 * (tmp19 * tmp252);
+    let tmp258 = M
         * (tmp7
             * ((tmp7
                 * ((0.3333333333333333
                     * (tmp7
-                        * (tmp19 * tmp19 / tmp14 - tmp3
+                        * (tmp25 * tmp25 * tmp18 - tmp3
                             - 1.5
-                                * (tmp10
-                                    * ((tmp244 / tmp17 + 0.3333333333333333 * (tmp7 * tmp246))
-                                        / tmp17)))) - 0.5 * (tmp15 * tmp19 / tmp17)) / tmp14
-                    + 0.125 * (tmp246 / tmp17)) + 0.25 * (tmp244 / tmp109)) / tmp14));
-    let tmp248 = tmp9 * tmp26;
-    let tmp249 = 8.0 * tmp207
+                                * (tmp11
+                                    * ((tmp255 * tmp23 + 0.3333333333333333 * (tmp7 * tmp257))
+                                        * tmp23)))) - 0.5 * (tmp19 * tmp25 * tmp23)) * tmp18
+                    + 0.125 * (tmp257 * tmp23)) + 0.25 * (tmp255 * tmp120)) * tmp18));
+    let tmp259 = tmp10 * tmp32;
+    let tmp260 = 8.0 * tmp218
         + 4.0
-            * ((tmp248 / tmp7
+            * ((tmp259 * tmp8
                 + z
-                    * (0.5 * (tmp26 * (tmp15 * ((x / tmp7 - tmp9 * tmp237) / tmp17)))
-                        - 3.0 * (tmp24 / tmp7))) / tmp11);
-    let tmp250 = 6.0 * tmp247;
-    let tmp251 = 0.5 * (tmp196 / (tmp7 / tmp15));
-    let tmp252 = (tmp26 - z * (tmp173 + tmp251)) / tmp7;
-    let tmp253 = z * ((tmp26 - z * (tmp251 + tmp23 * 1.5)) / tmp10);
-    let tmp254 = x * tmp240;
-    let tmp255 = x * tmp15;
-    let tmp256 = 1.0 / (tmp11 / tmp46);
-    let tmp257 = 0.5 * tmp240 - 4.0 * tmp256;
-    let tmp258 = 2.0 * tmp255;
-    let tmp259 = 2.0 + 0.5 * (z * tmp241);
-    let tmp260 = tmp23 * (tmp29 / tmp11);
-    let tmp261 = z / tmp10;
-    let tmp262 = x * z;
-    let tmp263 = 0.5 * (tmp206 * tmp211 - tmp127 * tmp238)
-        + (tmp181 * tmp209
-            + ((tmp88 + z * (8.0 * (tmp207 * tmp210) - tmp243)) / tmp7 + tmp30 * tmp212)
-            - tmp9 * ((tmp250 - tmp116 * tmp249) / tmp11))
-        - 2.0 * (tmp117 * tmp252 + tmp130 * tmp253)
+                    * (0.5 * (tmp32 * (tmp19 * ((x * tmp8 - tmp10 * tmp248) * tmp23)))
+                        - 3.0 * (tmp30 * tmp8))) * tmp14);
+    let tmp261 = 6.0 * tmp258;
+    let tmp262 = 0.5 * (tmp207 / (tmp7 * tmp20));
+    let tmp263 = (tmp32 - z * (tmp184 + tmp262)) * tmp8;
+    let tmp264 = z * ((tmp32 - z * (tmp262 + tmp29 * 1.5)) * tmp12);
+    let tmp265 = x * tmp251;
+    let tmp266 = x * tmp19;
+    let tmp267 = 1.0 / (tmp13 * tmp54);
+    let tmp268 = 0.5 * tmp251 - 4.0 * tmp267;
+    let tmp269 = 2.0 * tmp266;
+    let tmp270 = 2.0 + 0.5 * (z * tmp252);
+    let tmp271 = tmp29 * (tmp36 * tmp14);
+    let tmp272 = z * tmp12;
+    let tmp273 = x * z;
+    let tmp274 = 0.5 * (tmp217 * tmp222 - tmp138 * tmp249)
+        + (tmp192 * tmp220
+            + ((tmp98 + z * (8.0 * (tmp218 * tmp221) - tmp254)) * tmp8 + tmp37 * tmp223)
+            - tmp10 * ((tmp261 - tmp127 * tmp260) * tmp14))
+        - 2.0 * (tmp128 * tmp263 + tmp141 * tmp264)
         - 0.25
-            * ((tmp26
-                * ((tmp29 * tmp245
+            * ((tmp32
+                * ((tmp36 * tmp256
                     - 0.5
-                        * (tmp15
-                            * ((4.0 * (tmp7 * (tmp9 * tmp257 + tmp258) + tmp9 * tmp15)
-                                / tmp11 - tmp254) / tmp17))) / tmp11 + x * tmp259)
-                - tmp15 * (tmp260 * 12.0 - 3.0 * (tmp39 * tmp261))
-                - 6.0 * (tmp23 * tmp262)) / tmp17);
-    let tmp264 = j3 * tmp263;
-    let tmp265 = 1.5 * (tmp39 * tmp211)
-        + (tmp68 * tmp209
-            - (tmp26 * (tmp170 * tmp206 + tmp86 * tmp186) - tmp30 * tmp171
-                - tmp172 * tmp181) + 4.0 * (tmp174 * tmp207)) - tmp230;
-    let tmp266 = j0 * tmp265;
-    let tmp267 = tmp26 * (2.0 * (tmp45 * tmp182 - tmp9 * tmp216) / tmp11)
-        + 0.5 * (tmp208 - tmp227);
-    let tmp268 = tmp214 + tmp267;
-    let tmp269 = 1.5 * (tmp39 * tmp117 - tmp106)
-        + (0.5 * (tmp86 * tmp130 - (tmp41 * tmp174 - tmp79 * tmp172))
-            + (tmp125 * tmp171 + tmp68 * tmp127)) - 4.0 * (tmp170 * (tmp26 * tmp115));
-    let tmp270 = k1 * (j0 * tmp269 - (tmp137 * j2 + j3 * tmp234));
-    let tmp271 = k0 * (j3 * tmp265 + (j1 * tmp269 + j2 * tmp175));
-    let tmp272 = 3.0 * tmp217;
-    let tmp273 = tmp23 * tmp144;
-    let tmp274 = tmp26 + y * (tmp219 + 3.0 * tmp52);
-    let tmp275 = 4.0 * (tmp72 * tmp226)
+                        * (tmp19
+                            * ((4.0 * (tmp7 * (tmp10 * tmp268 + tmp269) + tmp10 * tmp19)
+                                * tmp14 - tmp265) * tmp23))) * tmp14 + x * tmp270)
+                - tmp19 * (tmp271 * 12.0 - 3.0 * (tmp46 * tmp272))
+                - 6.0 * (tmp29 * tmp273)) * tmp23);
+    let tmp275 = j3 * tmp274;
+    let tmp276 = 1.5 * (tmp46 * tmp222)
+        + (tmp77 * tmp220
+            - (tmp32 * (tmp181 * tmp217 + tmp96 * tmp197) - tmp37 * tmp182
+                - tmp183 * tmp192) + 4.0 * (tmp185 * tmp218)) - tmp241;
+    let tmp277 = j0 * tmp276;
+    let tmp278 = tmp32 * (2.0 * (tmp52 * tmp193 - tmp10 * tmp227) * tmp14)
+        + 0.5 * (tmp219 - tmp238);
+    let tmp279 = tmp225 + tmp278;
+    let tmp280 = 1.5 * (tmp46 * tmp128 - tmp116)
+        + (0.5 * (tmp96 * tmp141 - (tmp48 * tmp185 - tmp89 * tmp183))
+            + (tmp136 * tmp182 + tmp77 * tmp138)) - 4.0 * (tmp181 * (tmp32 * tmp126));
+    let tmp281 = k1 * (j0 * tmp280 - (tmp148 * j2 + j3 * tmp245));
+    let tmp282 = k0 * (j3 * tmp276 + (j1 * tmp280 + j2 * tmp186));
+    let tmp283 = 3.0 * tmp228;
+    let tmp284 = tmp29 * tmp155;
+    let tmp285 = tmp32 + y * (tmp230 + 3.0 * tmp61);
+    let tmp286 = 4.0 * (tmp81 * tmp237)
         + (2.0
-            * (tmp166 * tmp211
+            * (tmp177 * tmp222
                 - ((tmp7
-                    * (0.25 * (tmp1 * tmp232)
+                    * (0.25 * (tmp1 * tmp243)
                         - 2.0
-                            * ((tmp26
+                            * ((tmp32
                                 * (0.25
-                                    * (tmp73 * tmp200
-                                        + tmp15 * (tmp144 + (tmp154 + 0.5 * (y * tmp201)) / tmp17)))
-                                + tmp45 * tmp224) / tmp11))
-                    + 0.25 * (tmp15 * (tmp26 + y * tmp220))) / tmp11
-                    + 0.25 * (z * tmp274)) / tmp17)
-            + (0.5 * (tmp149 * tmp212 - tmp112 * tmp225)
-                + (z * ((1.5 * tmp162 - tmp185 * (tmp26 * tmp146)) / tmp7)
-                    + tmp167 * tmp209
-                    - ((tmp45 * (tmp272 + 2.0 * (tmp111 * tmp142)) - 3.0 * tmp273)
-                        / tmp11 - tmp124 * tmp215))));
-    let tmp276 = j2 * tmp275;
-    let tmp277 = M * (y * tmp242);
-    let tmp278 = 6.0 * tmp277;
-    let tmp279 = y * tmp240;
-    let tmp280 = 2.0 * (y * tmp15);
-    let tmp281 = 2.0 * tmp140 - y;
-    let tmp282 = tmp23 * (tmp141 / tmp11);
-    let tmp283 = 0.5 * (tmp211 * tmp225 + tmp124 * tmp249)
-        + ((tmp69 + z * (8.0 * (tmp210 * tmp226) - tmp278)) / tmp7 + tmp212 * tmp215
-            - tmp142 * tmp209 - tmp45 * ((tmp250 - tmp111 * tmp238) / tmp11))
-        - 2.0 * (tmp112 * tmp252 + tmp72 * tmp253)
+                                    * (tmp82 * tmp211
+                                        + tmp19 * (tmp155 + (tmp165 + 0.5 * (y * tmp212)) * tmp23)))
+                                + tmp52 * tmp235) * tmp14))
+                    + 0.25 * (tmp19 * (tmp32 + y * tmp231))) * tmp14
+                    + 0.25 * (z * tmp285)) * tmp23)
+            + (0.5 * (tmp160 * tmp223 - tmp123 * tmp236)
+                + (z * ((1.5 * tmp173 - tmp196 * (tmp32 * tmp157)) * tmp8)
+                    + tmp178 * tmp220
+                    - ((tmp52 * (tmp283 + 2.0 * (tmp122 * tmp153)) - 3.0 * tmp284)
+                        * tmp14 - tmp135 * tmp226))));
+    let tmp287 = j2 * tmp286;
+    let tmp288 = M * (y * tmp253);
+    let tmp289 = 6.0 * tmp288;
+    let tmp290 = y * tmp251;
+    let tmp291 = 2.0 * (y * tmp19);
+    let tmp292 = 2.0 * tmp151 - y;
+    let tmp293 = tmp29 * (tmp152 * tmp14);
+    let tmp294 = 0.5 * (tmp222 * tmp236 + tmp135 * tmp260)
+        + ((tmp78 + z * (8.0 * (tmp221 * tmp237) - tmp289)) * tmp8 + tmp223 * tmp226
+            - tmp153 * tmp220 - tmp52 * ((tmp261 - tmp122 * tmp249) * tmp14))
+        - 2.0 * (tmp123 * tmp263 + tmp81 * tmp264)
         - 0.25
-            * ((tmp26
-                * (y * tmp259
-                    - (tmp245 * tmp281
+            * ((tmp32
+                * (y * tmp270
+                    - (tmp256 * tmp292
                         + 0.5
-                            * (tmp15
-                                * ((4.0 * (tmp7 * (tmp45 * tmp257 + tmp280) + tmp15 * tmp45)
-                                    / tmp11 - tmp279) / tmp17))) / tmp11)
-                + tmp15 * (tmp282 * 24.0 + 3.0 * (tmp52 * tmp261))
-                - 6.0 * (tmp23 * tmp203)) / tmp17);
-    let tmp284 = j3 * tmp283;
-    let tmp285 = 4.0 * (tmp174 * tmp226) + 1.5 * (tmp52 * tmp211) - tmp272
-        - (tmp142 * tmp172
-            + (tmp26 * (tmp170 * tmp225 + tmp56 * tmp186) + tmp68 * tmp212)
-            - tmp171 * tmp215);
-    let tmp286 = j0 * tmp285;
-    let tmp287 = tmp228 - tmp267;
-    let tmp288 = 1.5 * (tmp52 * tmp112 - tmp162)
-        + (0.5 * (tmp56 * tmp72 - (tmp146 * tmp174 - tmp149 * tmp171))
-            + (tmp68 * tmp124 + tmp167 * tmp172)) - 4.0 * (tmp170 * (tmp26 * tmp166));
-    let tmp289 = k0 * (j3 * tmp285 + (j1 * tmp175 + j2 * tmp288));
-    let tmp290 = k2 * (j0 * tmp288 + j1 * tmp168 - j3 * tmp275);
-    let tmp291 = 0.5
-        * (tmp183 * tmp212 + tmp184 * tmp209 + (tmp171 * tmp249 + tmp172 * tmp238))
-        - tmp250 - 3.0 * (tmp23 * tmp211) - 4.0 * (tmp252 * (tmp26 * tmp170))
-        - 2.0 * (tmp174 * tmp253);
-    let tmp292 = k0 * (j3 * tmp291 + (j1 * tmp265 + j2 * tmp285));
-    let tmp293 = k3 * (j2 * tmp283 + (j0 * tmp291 + j1 * tmp263));
-    let tmp294 = k1
-        * (tmp270
-            + (k2 * (tmp138 - (tmp169 + j3 * tmp229) + 2.0 * tmp176)
-                + k3 * (tmp235 + j2 * tmp268 - tmp264 + 2.0 * tmp266)) - tmp271)
-        + k2 * (k3 * (tmp276 + j1 * tmp287 - tmp284 + 2.0 * tmp286) + tmp290 - tmp289)
-        - k3 * (tmp292 - tmp293);
-    let tmp295 = (tmp9 * tmp125 + 0.5 * (tmp45 * tmp79)) / tmp11 + 0.5 * (tmp41 * tmp53)
-        - 2.0 * tmp115;
-    let tmp296 = 2.0 * (tmp26 * tmp295 - tmp115);
-    let tmp297 = 0.5 * tmp206;
-    let tmp298 = (tmp9 * tmp30 + tmp45 * tmp181) / tmp11 - tmp297
-        - 4.0 * (tmp53 * tmp207);
-    let tmp299 = 2.0 * (tmp26 * tmp298) - tmp297;
-    let tmp300 = tmp30 - 2.0 * (tmp123 * tmp298);
-    let tmp301 = tmp125 - 2.0 * (tmp123 * tmp295);
-    let tmp302 = tmp181 - 2.0 * (tmp126 * tmp298);
-    let tmp303 = 0.5 * tmp79 - 2.0 * (tmp126 * tmp295);
-    let tmp304 = 2.0 * (tmp71 * tmp298) + 4.0 * tmp207;
-    let tmp305 = 0.5 * tmp41 - 2.0 * (tmp71 * tmp295);
-    let tmp306 = (tmp44 + tmp150) / tmp17;
-    let tmp307 = tmp10 * ((y + tmp0 * tmp306) / tmp17)
-        - y * (tmp10 * ((1.0 + x * ((tmp8 + tmp92) / tmp17)) / tmp17));
-    let tmp308 = tmp63 - 2.0 * tmp62;
-    let tmp309 = tmp31 * tmp45;
-    let tmp310 = tmp9 * tmp45;
-    let tmp311 = tmp58 - tmp57;
-    let tmp312 = tmp7 * tmp311;
-    let tmp313 = 0.3333333333333333 * (tmp15 * tmp59);
-    let tmp314 = 0.3333333333333333 * (z * tmp311);
-    let tmp315 = tmp97 - tmp151;
-    let tmp316 = z * (2.0 * tmp315);
-    let tmp317 = tmp9 * tmp9;
-    let tmp318 = (tmp192 + tmp10 * (tmp239 - tmp42 * 12.0)) / tmp11;
-    let tmp319 = tmp23 * tmp140;
-    let tmp320 = z * tmp52;
-    let tmp321 = tmp23 * tmp28;
-    let tmp322 = z * tmp39;
-    let tmp323 = x * tmp39;
-    let tmp324 = (tmp151 - tmp97) / tmp17;
-    let tmp325 = tmp26 * tmp31;
-    let tmp326 = (z
-        * ((1.5 * (tmp108 + tmp39 * tmp308 - tmp107)
-            + (tmp26 * (0.5 * tmp307) + 0.375 * (tmp9 * tmp161))) / tmp7)
-        + (tmp9 * (3.0 * (tmp195 - (tmp218 + tmp23 * tmp153))) - 3.0 * (tmp23 * tmp309))
-            / tmp11
+                            * (tmp19
+                                * ((4.0 * (tmp7 * (tmp52 * tmp268 + tmp291) + tmp19 * tmp52)
+                                    * tmp14 - tmp290) * tmp23))) * tmp14)
+                + tmp19 * (tmp293 * 24.0 + 3.0 * (tmp61 * tmp272))
+                - 6.0 * (tmp29 * tmp214)) * tmp23);
+    let tmp295 = j3 * tmp294;
+    let tmp296 = 4.0 * (tmp185 * tmp237) + 1.5 * (tmp61 * tmp222) - tmp283
+        - (tmp153 * tmp183
+            + (tmp32 * (tmp181 * tmp236 + tmp65 * tmp197) + tmp77 * tmp223)
+            - tmp182 * tmp226);
+    let tmp297 = j0 * tmp296;
+    let tmp298 = tmp239 - tmp278;
+    let tmp299 = 1.5 * (tmp61 * tmp123 - tmp173)
+        + (0.5 * (tmp65 * tmp81 - (tmp157 * tmp185 - tmp160 * tmp182))
+            + (tmp77 * tmp135 + tmp178 * tmp183)) - 4.0 * (tmp181 * (tmp32 * tmp177));
+    let tmp300 = k0 * (j3 * tmp296 + (j1 * tmp186 + j2 * tmp299));
+    let tmp301 = k2 * (j0 * tmp299 + j1 * tmp179 - j3 * tmp286);
+    let tmp302 = 0.5
+        * (tmp194 * tmp223 + tmp195 * tmp220 + (tmp182 * tmp260 + tmp183 * tmp249))
+        - tmp261 - 3.0 * (tmp29 * tmp222) - 4.0 * (tmp263 * (tmp32 * tmp181))
+        - 2.0 * (tmp185 * tmp264);
+    let tmp303 = k0 * (j3 * tmp302 + (j1 * tmp276 + j2 * tmp296));
+    let tmp304 = k3 * (j2 * tmp294 + (j0 * tmp302 + j1 * tmp274));
+    let tmp305 = k1
+        * (tmp281
+            + (k2 * (tmp149 - (tmp180 + j3 * tmp240) + 2.0 * tmp187)
+                + k3 * (tmp246 + j2 * tmp279 - tmp275 + 2.0 * tmp277)) - tmp282)
+        + k2 * (k3 * (tmp287 + j1 * tmp298 - tmp295 + 2.0 * tmp297) + tmp301 - tmp300)
+        - k3 * (tmp303 - tmp304);
+    let tmp306 = (tmp10 * tmp136 + 0.5 * (tmp52 * tmp89)) * tmp14 + 0.5 * (tmp48 * tmp62)
+        - 2.0 * tmp126;
+    let tmp307 = 2.0 * (tmp32 * tmp306 - tmp126);
+    let tmp308 = 0.5 * tmp217;
+    let tmp309 = (tmp10 * tmp37 + tmp52 * tmp192) * tmp14 - tmp308
+        - 4.0 * (tmp62 * tmp218);
+    let tmp310 = 2.0 * (tmp32 * tmp309) - tmp308;
+    let tmp311 = tmp37 - 2.0 * (tmp134 * tmp309);
+    let tmp312 = tmp136 - 2.0 * (tmp134 * tmp306);
+    let tmp313 = tmp192 - 2.0 * (tmp137 * tmp309);
+    let tmp314 = 0.5 * tmp89 - 2.0 * (tmp137 * tmp306);
+    let tmp315 = 2.0 * (tmp80 * tmp309) + 4.0 * tmp218;
+    let tmp316 = 0.5 * tmp48 - 2.0 * (tmp80 * tmp306);
+    let tmp317 = (tmp51 + tmp161) * tmp23;
+    let tmp318 = tmp11 * ((y + tmp0 * tmp317) * tmp23)
+        - y * (tmp11 * ((1.0 + x * ((tmp9 + tmp102) * tmp23)) * tmp23));
+    let tmp319 = tmp72 - 2.0 * tmp71;
+    let tmp320 = tmp38 * tmp52;
+    let tmp321 = tmp10 * tmp52;
+    let tmp322 = tmp67 - tmp66;
+    let tmp323 = tmp7 * tmp322;
+    let tmp324 = 0.3333333333333333 * (tmp19 * tmp68);
+    let tmp325 = 0.3333333333333333 * (z * tmp322);
+    let tmp326 = tmp107 - tmp162;
+    let tmp327 = z * (2.0 * tmp326);
+    let tmp328 = tmp10 * tmp10;
+    let tmp329 = (tmp203 + tmp11 * (tmp250 - tmp49 * 12.0)) * tmp14;
+    let tmp330 = tmp29 * tmp151;
+    let tmp331 = z * tmp61;
+    let tmp332 = tmp29 * tmp35;
+    let tmp333 = z * tmp46;
+    let tmp334 = x * tmp46;
+    let tmp335 = (tmp162 - tmp107) * tmp23;
+    let tmp336 = tmp32 * tmp38;
+    let tmp337 = (z
+        * ((1.5 * (tmp118 + tmp46 * tmp319 - tmp117)
+            + (tmp32 * (0.5 * tmp318) + 0.375 * (tmp10 * tmp172))) * tmp8)
+        + (tmp10 * (3.0 * (tmp206 - (tmp229 + tmp29 * tmp164))) - 3.0 * (tmp29 * tmp320))
+            * tmp14
         + 2.0
             * (((tmp7
                 * (tmp7
-                    * (tmp26
+                    * (tmp32
                         * (0.25
                             * ((x
-                                * (tmp316 - tmp133
+                                * (tmp327 - tmp144
                                     - 6.0
                                         * (tmp7
                                             * ((tmp7
-                                                * (0.6666666666666666 * (z * (tmp310 - tmp312)) - tmp133)
-                                                + tmp313) / tmp11 + tmp314))) + y * (tmp317 * tmp318))
-                                / tmp17) - 0.5 * (z * (y * tmp31 + x * tmp308 - tmp45)))
-                        + 1.5 * (tmp200 * tmp323)
+                                                * (0.6666666666666666 * (z * (tmp321 - tmp323)) - tmp144)
+                                                + tmp324) * tmp14 + tmp325))) + y * (tmp328 * tmp329))
+                                * tmp23) - 0.5 * (z * (y * tmp38 + x * tmp319 - tmp52)))
+                        + 1.5 * (tmp211 * tmp334)
                         - 0.5
-                            * (tmp9
-                                * (x * (1.5 * tmp320 - 6.0 * tmp319)
-                                    + y * (6.0 * tmp321 + 1.5 * tmp322))))
-                    - tmp15
-                        * ((tmp26 * tmp309 + tmp9 * (tmp67 + tmp26 * (tmp153 - tmp324)))
-                            / tmp11))
+                            * (tmp10
+                                * (x * (1.5 * tmp331 - 6.0 * tmp330)
+                                    + y * (6.0 * tmp332 + 1.5 * tmp333))))
+                    - tmp19
+                        * ((tmp32 * tmp320 + tmp10 * (tmp76 + tmp32 * (tmp164 - tmp335)))
+                            * tmp14))
                 + 0.25
-                    * (tmp15
-                        * (tmp103
-                            + (tmp26
-                                * (x * (tmp153 - (2.0 * tmp151 - tmp97) / tmp17)
-                                    + (tmp45 + tmp95)) + x * tmp156)))) / tmp11
+                    * (tmp19
+                        * (tmp113
+                            + (tmp32
+                                * (x * (tmp164 - (2.0 * tmp162 - tmp107) * tmp23)
+                                    + (tmp52 + tmp105)) + x * tmp167)))) * tmp14
                 + 0.25
                     * (z
-                        * (tmp236
-                            - (x * (tmp75 - tmp26 * (tmp100 + tmp315 / tmp17) - tmp101)
-                                + y * (tmp114 + tmp325))))) / tmp17)) / tmp11
-        + (tmp129 * tmp302 + (tmp122 * tmp299 + tmp76 * tmp300))
-        - (tmp215 * tmp301 - tmp142 * tmp303 - tmp136 * tmp304) + 4.0 * (tmp226 * tmp305)
-        - 0.5 * (tmp225 * tmp296);
-    let tmp327 = (tmp90 + tmp45 * tmp129) / tmp11 - (tmp122 + tmp53 * tmp136);
-    let tmp328 = tmp76 - 2.0 * (tmp123 * tmp327);
-    let tmp329 = tmp129 - 2.0 * (tmp126 * tmp327);
-    let tmp330 = tmp192 + 0.5 * (tmp7 * tmp240);
-    let tmp331 = tmp15 + tmp191;
-    let tmp332 = tmp9 * tmp240;
-    let tmp333 = z * tmp92;
-    let tmp334 = x * y;
-    let tmp335 = tmp45 / tmp7 - y;
-    let tmp336 = 2.0 * (tmp26 * tmp327) - tmp122;
-    let tmp337 = tmp136 + 2.0 * (tmp71 * tmp327);
-    let tmp338 = tmp26 / tmp109;
-    let tmp339 = 4.0 * (tmp226 * tmp304)
-        + (0.5 * (tmp225 * tmp299 - (tmp249 * tmp328 + tmp238 * tmp329))
-            + (tmp215 * tmp300 - tmp142 * tmp302
-                - ((6.0 * (tmp131 * tmp247)
+                        * (tmp247
+                            - (x * (tmp85 - tmp32 * (tmp110 + tmp326 * tmp23) - tmp111)
+                                + y * (tmp125 + tmp336))))) * tmp23)) * tmp14
+        + (tmp140 * tmp313 + (tmp133 * tmp310 + tmp86 * tmp311))
+        - (tmp226 * tmp312 - tmp153 * tmp314 - tmp147 * tmp315) + 4.0 * (tmp237 * tmp316)
+        - 0.5 * (tmp236 * tmp307);
+    let tmp338 = (tmp100 + tmp52 * tmp140) * tmp14 - (tmp133 + tmp62 * tmp147);
+    let tmp339 = tmp86 - 2.0 * (tmp134 * tmp338);
+    let tmp340 = tmp140 - 2.0 * (tmp137 * tmp338);
+    let tmp341 = tmp203 + 0.5 * (tmp7 * tmp251);
+    let tmp342 = tmp19 + tmp202;
+    let tmp343 = tmp10 * tmp251;
+    let tmp344 = z * tmp102;
+    let tmp345 = x * y;
+    let tmp346 = tmp52 * tmp8 - y;
+    let tmp347 = 2.0 * (tmp32 * tmp338) - tmp133;
+    let tmp348 = tmp147 + 2.0 * (tmp80 * tmp338);
+    let tmp349 = tmp32 * tmp120;
+    let tmp350 = 4.0 * (tmp237 * tmp315)
+        + (0.5 * (tmp236 * tmp310 - (tmp260 * tmp339 + tmp249 * tmp340))
+            + (tmp226 * tmp311 - tmp153 * tmp313
+                - ((6.0 * (tmp142 * tmp258)
                     + 0.5
-                        * ((tmp26
+                        * ((tmp32
                             * ((0.25
                                 * (z
-                                    * (tmp9 * tmp279
+                                    * (tmp10 * tmp290
                                         + 2.0
                                             * (tmp7
-                                                * (tmp28 * tmp279
-                                                    + 2.0 * (x * (z * (tmp45 + tmp7 * tmp281)))))))
-                                - tmp15
+                                                * (tmp35 * tmp290
+                                                    + 2.0 * (x * (z * (tmp52 + tmp7 * tmp292)))))))
+                                - tmp19
                                     * (4.0
                                         * ((tmp7
-                                            * ((tmp45
-                                                * (x * tmp331 + tmp9 * (0.25 * tmp240 - 3.0 * tmp256))
-                                                + y * (tmp9 * tmp331)) / tmp11
-                                                - 0.25 * (z * (tmp58 - x * (tmp45 - 2.0 * tmp44))))
-                                            + tmp45 * (0.5 * (tmp15 / tmp27 - tmp333) - tmp254 * 0.0625)
-                                            - y * (tmp332 + 4.0 * tmp255) * 0.0625) / tmp11)
-                                        - z * (tmp334 - (tmp57 - tmp92 * tmp335) / tmp7))) / tmp17
-                                + (tmp118 + z * (tmp15 * (tmp119 / tmp10)))
+                                            * ((tmp52
+                                                * (x * tmp342 + tmp10 * (0.25 * tmp251 - 3.0 * tmp267))
+                                                + y * (tmp10 * tmp342)) * tmp14
+                                                - 0.25 * (z * (tmp67 - x * (tmp52 - 2.0 * tmp51))))
+                                            + tmp52 * (0.5 * (tmp19 * tmp34 - tmp344) - tmp265 * 0.0625)
+                                            - y * (tmp343 + 4.0 * tmp266) * 0.0625) * tmp14)
+                                        - z * (tmp345 - (tmp66 - tmp102 * tmp346) * tmp8))) * tmp23
+                                + (tmp129 + z * (tmp19 * (tmp130 * tmp12)))
                                 + 2.0
-                                    * ((tmp7 * (tmp132 - tmp131 * tmp245) + z * (tmp15 * tmp119)
-                                        + 0.25 * (tmp118 * tmp245)) / tmp11))
+                                    * ((tmp7 * (tmp143 - tmp142 * tmp256) + z * (tmp19 * tmp130)
+                                        + 0.25 * (tmp129 * tmp256)) * tmp14))
                             - z
                                 * (3.0
-                                    * (tmp23 * (x * (tmp34 * tmp45) + y * (tmp9 * tmp34)))
-                                    - tmp15
-                                        * (1.5 * (tmp39 * tmp335 + tmp52 * (tmp9 / tmp7 - x)) / tmp7
-                                            + 3.0 * tmp120 / tmp11))
+                                    * (tmp29 * (x * (tmp41 * tmp52) + y * (tmp10 * tmp41)))
+                                    - tmp19
+                                        * (1.5 * (tmp46 * tmp346 + tmp61 * (tmp10 * tmp8 - x))
+                                            * tmp8 + 3.0 * tmp131 * tmp14))
                             - 6.0
-                                * (tmp15 * (tmp23 * ((tmp58 + tmp45 * tmp222) / tmp11))))
-                            / tmp17)
-                    - (tmp121
+                                * (tmp19 * (tmp29 * ((tmp67 + tmp52 * tmp233) * tmp14))))
+                            * tmp23)
+                    - (tmp132
                         + (z
-                            * (3.0 * (tmp195 - tmp23 * tmp119)
-                                + 0.25 * (tmp26 * (x * (y * (tmp7 * (tmp330 / tmp109)))))
-                                - 6.0 * (tmp9 * tmp277)) + tmp26 * tmp119)) / tmp7) / tmp11
+                            * (3.0 * (tmp206 - tmp29 * tmp130)
+                                + 0.25 * (tmp32 * (x * (y * (tmp7 * (tmp341 * tmp120)))))
+                                - 6.0 * (tmp10 * tmp288)) + tmp32 * tmp130)) * tmp8) * tmp14
                     + tmp2
-                        * ((0.375 * (tmp110 / tmp7) - tmp199 / tmp17) / tmp7
-                            + 0.5 * (tmp334 * tmp338)))))
-        - 2.0 * (tmp252 * tmp336 - tmp253 * tmp337);
-    let tmp340 = x * (tmp10 * ((1.0 + y * tmp306) / tmp17))
-        - tmp10 * ((x * (1.0 + tmp143) + tmp1 * tmp92 / tmp17) / tmp17);
-    let tmp341 = x * tmp144;
-    let tmp342 = tmp45 * tmp45;
-    let tmp343 = 0.5 * tmp315;
-    let tmp344 = tmp26 * tmp144;
-    let tmp345 = tmp167 * tmp302
-        - (tmp215 * tmp328
+                        * ((0.375 * (tmp121 * tmp8) - tmp210 * tmp23) * tmp8
+                            + 0.5 * (tmp345 * tmp349)))))
+        - 2.0 * (tmp263 * tmp347 - tmp264 * tmp348);
+    let tmp351 = x * (tmp11 * ((1.0 + y * tmp317) * tmp23))
+        - tmp11 * ((x * (1.0 + tmp154) + tmp1 * tmp102 * tmp23) * tmp23);
+    let tmp352 = x * tmp155;
+    let tmp353 = tmp52 * tmp52;
+    let tmp354 = 0.5 * tmp326;
+    let tmp355 = tmp32 * tmp155;
+    let tmp356 = tmp178 * tmp313
+        - (tmp226 * tmp339
             + (2.0
                 * (((tmp7
                     * (tmp7
-                        * (tmp26
-                            * (0.5 * (z * (tmp9 + y * (tmp152 - tmp62) - tmp341))
+                        * (tmp32
+                            * (0.5 * (z * (tmp10 + y * (tmp163 - tmp71) - tmp352))
                                 + 0.25
-                                    * ((x * (tmp318 * tmp342)
+                                    * ((x * (tmp329 * tmp353)
                                         - y
-                                            * (tmp316
-                                                + (tmp133
+                                            * (tmp327
+                                                + (tmp144
                                                     + 6.0
                                                         * (tmp7
                                                             * ((tmp7
-                                                                * (0.6666666666666666 * (z * (tmp310 + tmp312)) - tmp133)
-                                                                - tmp313) / tmp11 - tmp314))))) / tmp17))
-                            - tmp45
-                                * (x * (3.0 * tmp319 + 0.75 * tmp320)
-                                    + y * (0.75 * tmp322 - 3.0 * tmp321))
-                            + 1.5 * (tmp66 * tmp203))
-                        - tmp15
-                            * ((tmp26 * tmp147
-                                - tmp45 * (tmp67 + tmp26 * (tmp100 - tmp324))) / tmp11))
+                                                                * (0.6666666666666666 * (z * (tmp321 + tmp323)) - tmp144)
+                                                                - tmp324) * tmp14 - tmp325))))) * tmp23))
+                            - tmp52
+                                * (x * (3.0 * tmp330 + 0.75 * tmp331)
+                                    + y * (0.75 * tmp333 - 3.0 * tmp332))
+                            + 1.5 * (tmp75 * tmp214))
+                        - tmp19
+                            * ((tmp32 * tmp158
+                                - tmp52 * (tmp76 + tmp32 * (tmp110 - tmp335))) * tmp14))
                     + 0.25
-                        * (tmp15
-                            * (tmp157
-                                + (tmp26
-                                    * (tmp9 + tmp155
-                                        - y * (tmp100 - (tmp151 - 2.0 * tmp97) / tmp17))
-                                    - y * tmp102)))) / tmp11
+                        * (tmp19
+                            * (tmp168
+                                + (tmp32
+                                    * (tmp10 + tmp166
+                                        - y * (tmp110 - (tmp162 - 2.0 * tmp107) * tmp23))
+                                    - y * tmp112)))) * tmp14
                     + 0.25
                         * (z
-                            * (tmp248 - x * (tmp165 + tmp344)
+                            * (tmp259 - x * (tmp176 + tmp355)
                                 + 2.0
                                     * (y
-                                        * (tmp75 - tmp26 * (tmp343 / tmp17 + 0.5 * tmp153)
-                                            - tmp65 * 0.75))))) / tmp17)
+                                        * (tmp85 - tmp32 * (tmp354 * tmp23 + 0.5 * tmp164)
+                                            - tmp74 * 0.75))))) * tmp23)
                 - (z
-                    * ((3.0 * (tmp52 * (tmp63 - 0.5 * tmp62))
-                        + (tmp26 * (0.5 * tmp340) + 1.5 * (tmp163 - tmp158))
-                        - 0.375 * (tmp45 * tmp110)) / tmp7)
-                    + (tmp45 * (3.0 * (tmp195 - tmp218) - 6.0 * (tmp23 * tmp99))
-                        + 3.0 * (tmp23 * tmp147)) / tmp11)) / tmp11 - tmp142 * tmp329)
-        + (0.5 * (tmp149 * tmp300 - tmp146 * tmp304 - tmp225 * tmp336)
-            + 2.0 * (tmp166 * tmp299)) - 4.0 * (tmp226 * tmp337);
-    let tmp346 = k0 * tmp287 + (k1 * tmp326 + k2 * tmp345) - k3 * tmp339;
-    let tmp347 = tmp7 * (tmp330 / tmp17);
-    let tmp348 = tmp23 * tmp34;
-    let tmp349 = tmp15 * tmp237;
-    let tmp350 = tmp15 * tmp53;
-    let tmp351 = tmp12 / (tmp7 * tmp245);
-    let tmp352 = 1.0 + 0.5 * ((tmp245 + tmp10 * 4.0) / tmp11);
-    let tmp353 = tmp240 + 4.0 * (tmp7 * (z - 4.0 * tmp42));
-    let tmp354 = 16.0 * tmp256 - tmp240;
-    let tmp355 = (tmp192 + tmp7 * (tmp240 - tmp256 * 12.0)) / tmp11;
-    let tmp356 = 1.0 / tmp7;
-    let tmp357 = 4.0 * (tmp207 * tmp304)
-        + (0.5 * (tmp206 * tmp299 - (tmp249 * tmp301 + tmp238 * tmp303))
-            + (tmp30 * tmp300 + tmp181 * tmp302
-                - ((6.0 * (tmp247 * tmp317 / tmp11)
-                    + ((tmp9
-                        * (z * (1.5 * (tmp39 * tmp349) - 3.0 * (x * tmp348))
-                            - 6.0 * (tmp15 * tmp260))
-                        - tmp26
+                    * ((3.0 * (tmp61 * (tmp72 - 0.5 * tmp71))
+                        + (tmp32 * (0.5 * tmp351) + 1.5 * (tmp174 - tmp169))
+                        - 0.375 * (tmp52 * tmp121)) * tmp8)
+                    + (tmp52 * (3.0 * (tmp206 - tmp229) - 6.0 * (tmp29 * tmp109))
+                        + 3.0 * (tmp29 * tmp158)) * tmp14)) * tmp14 - tmp153 * tmp340)
+        + (0.5 * (tmp160 * tmp311 - tmp157 * tmp315 - tmp236 * tmp347)
+            + 2.0 * (tmp177 * tmp310)) - 4.0 * (tmp237 * tmp348);
+    let tmp357 = k0 * tmp298 + (k1 * tmp337 + k2 * tmp356) - k3 * tmp350;
+    let tmp358 = tmp7 * (tmp341 * tmp23);
+    let tmp359 = tmp29 * tmp41;
+    let tmp360 = tmp19 * tmp248;
+    let tmp361 = tmp19 * tmp62;
+    let tmp362 = 1.0 / (tmp15 / (tmp7 * tmp256));
+    let tmp363 = 1.0 + 0.5 * ((tmp256 + tmp11 * 4.0) * tmp14);
+    let tmp364 = tmp251 + 4.0 * (tmp7 * (z - 4.0 * tmp49));
+    let tmp365 = 16.0 * tmp267 - tmp251;
+    let tmp366 = (tmp203 + tmp7 * (tmp251 - tmp267 * 12.0)) * tmp14;
+    let tmp367 = 1.0 * tmp8;
+    let tmp368 = 4.0 * (tmp218 * tmp315)
+        + (0.5 * (tmp217 * tmp310 - (tmp260 * tmp312 + tmp249 * tmp314))
+            + (tmp37 * tmp311 + tmp192 * tmp313
+                - ((6.0 * (tmp258 * tmp328 * tmp14)
+                    + ((tmp10
+                        * (z * (1.5 * (tmp46 * tmp360) - 3.0 * (x * tmp359))
+                            - 6.0 * (tmp19 * tmp271))
+                        - tmp32
                             * (0.125
                                 * ((x
-                                    * (2.0 * (tmp15 * ((tmp9 * tmp354 - tmp258) / tmp11))
+                                    * (2.0 * (tmp19 * ((tmp10 * tmp365 - tmp269) * tmp14))
                                         - z
-                                            * (tmp332
+                                            * (tmp343
                                                 + 4.0
                                                     * (tmp7
-                                                        * (tmp221
+                                                        * (tmp232
                                                             - tmp7
-                                                                * (tmp262 - (tmp258 + 0.5 * (tmp9 * tmp353)) / tmp11))
-                                                        + tmp15 * (x - (tmp9 + tmp92) / tmp7))))
-                                    + tmp9
-                                        * (tmp15
-                                            * ((4.0 * (tmp9 * tmp355) - 8.0 * tmp333) / tmp11
-                                                - 4.0 * (tmp92 * tmp261)))) / tmp17)
-                                + 0.5 * (z * (tmp15 * (tmp356 - 2.0 * (tmp31 * tmp237))))
-                                - tmp9 * (x * tmp352 - tmp9 / tmp351))
-                        - 1.5 * (tmp323 * tmp350)) / tmp17
-                        - (3.0 * tmp40
+                                                                * (tmp273 - (tmp269 + 0.5 * (tmp10 * tmp364)) * tmp14))
+                                                        + tmp19 * (x - (tmp10 + tmp102) * tmp8))))
+                                    + tmp10
+                                        * (tmp19
+                                            * ((4.0 * (tmp10 * tmp366) - 8.0 * tmp344) * tmp14
+                                                - 4.0 * (tmp102 * tmp272)))) * tmp23)
+                                + 0.5 * (z * (tmp19 * (tmp367 - 2.0 * (tmp38 * tmp248))))
+                                - tmp10 * (x * tmp363 - tmp10 * tmp362))
+                        - 1.5 * (tmp334 * tmp361)) * tmp23
+                        - (3.0 * tmp47
                             + (z
-                                * (tmp9 * (tmp230 - tmp243)
-                                    + 0.25 * (tmp26 * ((tmp192 + tmp0 * tmp347) / tmp17))
-                                    - 6.0 * tmp231) + 2.0 * tmp325)) / tmp7)) / tmp11
+                                * (tmp10 * (tmp241 - tmp254)
+                                    + 0.25 * (tmp32 * ((tmp203 + tmp0 * tmp358) * tmp23))
+                                    - 6.0 * tmp242) + 2.0 * tmp336)) * tmp8)) * tmp14
                     + tmp2
-                        * ((1.5 * (tmp106 / tmp7) - tmp233 / tmp17) / tmp7
-                            + 0.5 * (tmp0 * tmp338)))))
-        - 2.0 * (tmp252 * tmp296 + tmp253 * tmp305);
-    let tmp358 = (tmp9 * tmp215 - tmp45 * tmp142) / tmp11 - 0.5 * tmp225
-        - 4.0 * (tmp53 * tmp226);
-    let tmp359 = (tmp45 * tmp167 + 0.5 * (tmp9 * tmp149)) / tmp11
-        + 0.5 * (tmp53 * tmp146) - 2.0 * tmp166;
-    let tmp360 = tmp142 * (tmp142 + 2.0 * (tmp126 * tmp358))
-        + (tmp225 * (tmp26 * tmp358 - 0.25 * tmp225)
-            + tmp215 * (tmp215 - 2.0 * (tmp123 * tmp358)))
-        - (tmp253 * (tmp146 - 4.0 * (tmp71 * tmp359))
+                        * ((1.5 * (tmp116 * tmp8) - tmp244 * tmp23) * tmp8
+                            + 0.5 * (tmp0 * tmp349)))))
+        - 2.0 * (tmp263 * tmp307 + tmp264 * tmp316);
+    let tmp369 = (tmp10 * tmp226 - tmp52 * tmp153) * tmp14 - 0.5 * tmp236
+        - 4.0 * (tmp62 * tmp237);
+    let tmp370 = (tmp52 * tmp178 + 0.5 * (tmp10 * tmp160)) * tmp14
+        + 0.5 * (tmp62 * tmp157) - 2.0 * tmp177;
+    let tmp371 = tmp153 * (tmp153 + 2.0 * (tmp137 * tmp369))
+        + (tmp236 * (tmp32 * tmp369 - 0.25 * tmp236)
+            + tmp226 * (tmp226 - 2.0 * (tmp134 * tmp369)))
+        - (tmp264 * (tmp157 - 4.0 * (tmp80 * tmp370))
             + (tmp2
-                * ((1.5 * (tmp162 / tmp7) - tmp274 / tmp17) / tmp7
-                    + 0.5 * (tmp1 * tmp338))
-                + ((6.0 * (tmp247 * tmp342 / tmp11)
-                    + ((tmp45
-                        * (z * (1.5 * (tmp52 * tmp349) - 3.0 * (y * tmp348))
-                            + 12.0 * (tmp15 * tmp282))
-                        - tmp26
+                * ((1.5 * (tmp173 * tmp8) - tmp285 * tmp23) * tmp8
+                    + 0.5 * (tmp1 * tmp349))
+                + ((6.0 * (tmp258 * tmp353 * tmp14)
+                    + ((tmp52
+                        * (z * (1.5 * (tmp61 * tmp360) - 3.0 * (y * tmp359))
+                            + 12.0 * (tmp19 * tmp293))
+                        - tmp32
                             * (0.125
                                 * ((y
-                                    * (2.0 * (tmp15 * ((tmp45 * tmp354 - tmp280) / tmp11))
+                                    * (2.0 * (tmp19 * ((tmp52 * tmp365 - tmp291) * tmp14))
                                         - z
-                                            * (tmp45 * tmp240
+                                            * (tmp52 * tmp251
                                                 + 4.0
                                                     * (tmp7
-                                                        * (tmp200
+                                                        * (tmp211
                                                             - tmp7
-                                                                * (tmp203 - (tmp280 + 0.5 * (tmp45 * tmp353)) / tmp11))
-                                                        + tmp15 * (y - (tmp45 + tmp150) / tmp7))))
-                                    + tmp45
-                                        * (tmp15
-                                            * ((4.0 * (tmp45 * tmp355) - 8.0 * (z * tmp150)) / tmp11
-                                                - 4.0 * (tmp150 * tmp261)))) / tmp17)
-                                + 0.5 * (z * (tmp15 * (tmp356 - 2.0 * (tmp144 * tmp237))))
-                                - tmp45 * (y * tmp352 - tmp45 / tmp351))
-                        - 1.5 * (tmp350 * (y * tmp52))) / tmp17
-                        - (3.0 * tmp145
+                                                                * (tmp214 - (tmp291 + 0.5 * (tmp52 * tmp364)) * tmp14))
+                                                        + tmp19 * (y - (tmp52 + tmp161) * tmp8))))
+                                    + tmp52
+                                        * (tmp19
+                                            * ((4.0 * (tmp52 * tmp366) - 8.0 * (z * tmp161)) * tmp14
+                                                - 4.0 * (tmp161 * tmp272)))) * tmp23)
+                                + 0.5 * (z * (tmp19 * (tmp367 - 2.0 * (tmp155 * tmp248))))
+                                - tmp52 * (y * tmp363 - tmp52 * tmp362))
+                        - 1.5 * (tmp361 * (y * tmp61))) * tmp23
+                        - (3.0 * tmp156
                             + (z
-                                * (tmp45 * (tmp272 - tmp278)
-                                    + 0.25 * (tmp26 * ((tmp192 + tmp1 * tmp347) / tmp17))
-                                    - 6.0 * tmp273) + 2.0 * tmp344)) / tmp7)) / tmp11
-                    + (tmp249 * (0.25 * tmp149 - tmp123 * tmp359)
-                        + tmp238 * (0.5 * tmp167 - tmp126 * tmp359)))))
-        + 8.0 * (tmp226 * (tmp71 * tmp358 + 2.0 * tmp226))
-        - 4.0 * (tmp252 * (tmp26 * tmp359 - tmp166));
-    let tmp361 = k2 * (j0 * tmp275 + j1 * tmp345 - j3 * tmp360)
-        + k3 * (j2 * tmp360 + (j0 * tmp283 + j1 * tmp339));
-    let tmp362 = k2 * tmp361
+                                * (tmp52 * (tmp283 - tmp289)
+                                    + 0.25 * (tmp32 * ((tmp203 + tmp1 * tmp358) * tmp23))
+                                    - 6.0 * tmp284) + 2.0 * tmp355)) * tmp8)) * tmp14
+                    + (tmp260 * (0.25 * tmp160 - tmp134 * tmp370)
+                        + tmp249 * (0.5 * tmp178 - tmp137 * tmp370)))))
+        + 8.0 * (tmp237 * (tmp80 * tmp369 + 2.0 * tmp237))
+        - 4.0 * (tmp263 * (tmp32 * tmp370 - tmp177));
+    let tmp372 = k2 * (j0 * tmp286 + j1 * tmp356 - j3 * tmp371)
+        + k3 * (j2 * tmp371 + (j0 * tmp294 + j1 * tmp350));
+    let tmp373 = k2 * tmp372
         + (k1
-            * (j0 * (k2 * tmp229 + (k3 * tmp263 + (tmp265 * k0 + k1 * tmp234)))
-                - (j3 * (k1 * tmp357 + 2.0 * (tmp263 * k0 + k2 * tmp339))
-                    + (j2 * tmp346 + j1 * (tmp234 * k0 - (k2 * tmp326 + k3 * tmp357)))))
+            * (j0 * (k2 * tmp240 + (k3 * tmp274 + (tmp276 * k0 + k1 * tmp245)))
+                - (j3 * (k1 * tmp368 + 2.0 * (tmp274 * k0 + k2 * tmp350))
+                    + (j2 * tmp357 + j1 * (tmp245 * k0 - (k2 * tmp337 + k3 * tmp368)))))
             + k0
-                * (tmp293 + k2 * (tmp286 - (tmp276 + j1 * tmp268) - 2.0 * tmp284)
-                    - tmp292));
-    let tmp363 = k0
-        * (k3 * (j2 * tmp229 + (tmp264 + tmp266) + 2.0 * tmp235)
-            + (tmp270 + k2 * (tmp169 + tmp176 - j3 * tmp268 + 2.0 * tmp138)) - tmp271);
-    let tmp364 = 1.0 - tmp33;
-    let tmp365 = 2.0
-        * ((tmp9 * (1.5 * (tmp158 + tmp52 * (tmp148 + tmp153)) - tmp163 * 0.75)
-            + (tmp26
-                * (tmp45 * (0.25 * tmp307)
-                    + (tmp16
-                        * ((tmp45
-                            * (tmp45 - y * (tmp94 + 2.0 * tmp31)
+                * (tmp304 + k2 * (tmp297 - (tmp287 + j1 * tmp279) - 2.0 * tmp295)
+                    - tmp303));
+    let tmp374 = k0
+        * (k3 * (j2 * tmp240 + (tmp275 + tmp277) + 2.0 * tmp246)
+            + (tmp281 + k2 * (tmp180 + tmp187 - j3 * tmp279 + 2.0 * tmp149)) - tmp282);
+    let tmp375 = 1.0 - tmp40;
+    let tmp376 = 2.0
+        * ((tmp10 * (1.5 * (tmp169 + tmp61 * (tmp159 + tmp164)) - tmp174 * 0.75)
+            + (tmp32
+                * (tmp52 * (0.25 * tmp318)
+                    + (tmp21
+                        * ((tmp52
+                            * (tmp52 - y * (tmp104 + 2.0 * tmp38)
                                 + 2.0
                                     * (x
-                                        * (tmp100
-                                            + (tmp343
+                                        * (tmp110
+                                            + (tmp354
                                                 + 0.75
                                                     * (tmp7
-                                                        * (x * (tmp45 * tmp364) - 2.0 * (y * (tmp9 * tmp364)))))
-                                                / tmp17)))
-                            - tmp9
+                                                        * (x * (tmp52 * tmp375) - 2.0 * (y * (tmp10 * tmp375)))))
+                                                * tmp23)))
+                            - tmp10
                                 * (2.0
-                                    * (tmp341
+                                    * (tmp352
                                         + y
-                                            * (tmp153
+                                            * (tmp164
                                                 - 0.125
-                                                    * (tmp9
-                                                        * ((tmp159 + 6.0 * (y * (tmp7 * tmp364))) / tmp17))))
-                                    - tmp9)) / tmp11 / tmp17)
-                        + (tmp31 * tmp144 + tmp62 * (tmp63 - tmp62)))
-                    - tmp9 * (0.25 * tmp340) - tmp63 * tmp63)
-                + tmp45
-                    * (tmp9
-                        * ((tmp110 + tmp161) * 0.1875 - 3.0 * (tmp52 * tmp77 / tmp11))
+                                                    * (tmp10
+                                                        * ((tmp170 + 6.0 * (y * (tmp7 * tmp375))) * tmp23))))
+                                    - tmp10)) * tmp14 * tmp23)
+                        + (tmp38 * tmp155 + tmp71 * (tmp72 - tmp71)))
+                    - tmp10 * (0.25 * tmp351) - tmp72 * tmp72)
+                + tmp52
+                    * (tmp10
+                        * ((tmp121 + tmp172) * 0.1875 - 3.0 * (tmp61 * tmp87 * tmp14))
                         + 1.5
-                            * (tmp108
-                                - tmp39
-                                    * (2.0 * (tmp99 + tmp16 * (tmp311 / tmp11 / tmp17))))
-                        - tmp107 * 0.75))) / tmp12 - tmp166 * tmp296)
-        + (tmp129 * tmp329 + (tmp122 * tmp336 + tmp76 * tmp328)
-            - (tmp167 * tmp303 - tmp136 * tmp337))
-        - 0.5 * (tmp149 * tmp301 + tmp146 * tmp305);
-    let tmp366 = k2
-        * (k2 * (tmp168 * j0 + j1 * tmp365 - j3 * tmp345)
-            + (k3 * (j2 * tmp345 + j0 * tmp287 - j3 * tmp339 + 2.0 * (j1 * tmp326))
-                + k1 * (tmp137 * j0 - (j2 * tmp365 + j3 * tmp326))))
+                            * (tmp118
+                                - tmp46
+                                    * (2.0 * (tmp109 + tmp21 * (tmp322 * tmp14 * tmp23))))
+                        - tmp117 * 0.75))) * tmp16 - tmp177 * tmp307)
+        + (tmp140 * tmp340 + (tmp133 * tmp347 + tmp86 * tmp339)
+            - (tmp178 * tmp314 - tmp147 * tmp348))
+        - 0.5 * (tmp160 * tmp312 + tmp157 * tmp316);
+    let tmp377 = k2
+        * (k2 * (tmp179 * j0 + j1 * tmp376 - j3 * tmp356)
+            + (k3 * (j2 * tmp356 + j0 * tmp298 - j3 * tmp350 + 2.0 * (j1 * tmp337))
+                + k1 * (tmp148 * j0 - (j2 * tmp376 + j3 * tmp337))))
         + k3
-            * (k1 * (j0 * tmp234 - (j2 * tmp326 + j3 * tmp357))
-                + k3 * (j2 * tmp339 + (j0 * tmp263 + j1 * tmp357)));
-    let tmp367 = k3 * tmp361;
-    let tmp368 = k1
-        * (j0 * (k2 * tmp168 + (tmp175 * k0 + k1 * tmp137) - k3 * tmp268)
-            - (j2 * (k1 * tmp365 + 2.0 * (tmp168 * k0 - k3 * tmp345))
-                + (j3 * tmp346 + j1 * (tmp137 * k0 - (k2 * tmp365 + k3 * tmp326)))))
-        + k0 * (tmp290 + k3 * (j1 * tmp229 + (tmp284 + tmp286) + 2.0 * tmp276) - tmp289);
-    let tmp369 = (tmp9 * (tmp366 - tmp363) + tmp45 * (tmp367 - tmp368)) / tmp11
-        - tmp53 * tmp362 - tmp294;
+            * (k1 * (j0 * tmp245 - (j2 * tmp337 + j3 * tmp368))
+                + k3 * (j2 * tmp350 + (j0 * tmp274 + j1 * tmp368)));
+    let tmp378 = k3 * tmp372;
+    let tmp379 = k1
+        * (j0 * (k2 * tmp179 + (tmp186 * k0 + k1 * tmp148) - k3 * tmp279)
+            - (j2 * (k1 * tmp376 + 2.0 * (tmp179 * k0 - k3 * tmp356))
+                + (j3 * tmp357 + j1 * (tmp148 * k0 - (k2 * tmp376 + k3 * tmp337)))))
+        + k0 * (tmp301 + k3 * (j1 * tmp240 + (tmp295 + tmp297) + 2.0 * tmp287) - tmp300);
+    let tmp380 = (tmp10 * (tmp377 - tmp374) + tmp52 * (tmp378 - tmp379)) * tmp14
+        - tmp62 * tmp373 - tmp305;
     [
-        tmp294 - 2.0 * (tmp26 * tmp369),
-        2.0 * (tmp123 * tmp369) + (tmp363 - tmp366),
-        2.0 * (tmp126 * tmp369) + (tmp368 - tmp367),
-        tmp362 + 2.0 * (tmp71 * tmp369),
+        tmp305 - 2.0 * (tmp32 * tmp380),
+        2.0 * (tmp134 * tmp380) + (tmp374 - tmp377),
+        2.0 * (tmp137 * tmp380) + (tmp379 - tmp378),
+        tmp373 + 2.0 * (tmp80 * tmp380),
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 4 operations (plus 15 in the prelude).

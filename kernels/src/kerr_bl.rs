@@ -31,7 +31,7 @@ pub fn metric(x: &[f64; 4], params: &KerrBlParams) -> [[f64; 4]; 4] {
         [tmp7, 0.0, 0.0, tmp6 * (tmp0 + r * (r + 2.0 * (tmp6 * (tmp0 * tmp3))))],
     ]
 }
-/// The inverse metric `g^ab`: `g_inv[a][b]` (Blocks). Computes 5 independent component(s) in 37 operations (plus 0 in the prelude).
+/// The inverse metric `g^ab`: `g_inv[a][b]` (Blocks). Computes 5 independent component(s) in 39 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn inverse_metric(x: &[f64; 4], params: &KerrBlParams) -> [[f64; 4]; 4] {
@@ -39,8 +39,8 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrBlParams) -> [[f64; 4]; 4] {
     let [t, r, theta, phi] = *x;
     let tmp0 = a * a;
     let tmp1 = theta.cos();
-    let tmp2 = r * r + tmp0 * (tmp1 * tmp1);
-    let tmp3 = M / tmp2;
+    let tmp2 = 1.0 / (r * r + tmp0 * (tmp1 * tmp1));
+    let tmp3 = M * tmp2;
     let tmp4 = theta.sin();
     let tmp5 = a * tmp4;
     let tmp6 = tmp5 * tmp5;
@@ -48,17 +48,17 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrBlParams) -> [[f64; 4]; 4] {
     let tmp8 = tmp4 * tmp4;
     let tmp9 = r * tmp3;
     let tmp10 = 1.0 - 2.0 * tmp9;
-    let tmp11 = tmp8 * (tmp7 * tmp10 + tmp6 * (tmp9 * tmp9) * 4.0);
-    let tmp12 = tmp8 / tmp11;
+    let tmp11 = 1.0 / (tmp8 * (tmp7 * tmp10 + tmp6 * (tmp9 * tmp9) * 4.0));
+    let tmp12 = tmp8 * tmp11;
     let tmp13 = -(2.0 * (tmp12 * (a * tmp9)));
     [
         [-(tmp7 * tmp12), 0.0, 0.0, tmp13],
-        [0.0, (tmp0 + r * (r - M * 2.0)) / tmp2, 0.0, 0.0],
-        [0.0, 0.0, 1.0 / tmp2, 0.0],
-        [tmp13, 0.0, 0.0, tmp10 / tmp11],
+        [0.0, (tmp0 + r * (r - M * 2.0)) * tmp2, 0.0, 0.0],
+        [0.0, 0.0, 1.0 * tmp2, 0.0],
+        [tmp13, 0.0, 0.0, tmp10 * tmp11],
     ]
 }
-/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 10 independent component(s) in 70 operations (plus 0 in the prelude).
+/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 10 independent component(s) in 73 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
@@ -68,17 +68,18 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]
     let tmp1 = a * a;
     let tmp2 = theta.cos();
     let tmp3 = tmp0 + tmp1 * (tmp2 * tmp2);
-    let tmp4 = (1.0 - tmp0 / tmp3 * 2.0) / tmp3;
-    let tmp5 = theta.sin();
-    let tmp6 = tmp5 * tmp5;
-    let tmp7 = tmp4 * tmp6;
-    let tmp8 = -(2.0 * (M * (a * tmp7)));
-    let tmp9 = tmp1 + r * (r - M * 2.0);
-    let tmp10 = tmp5 * (tmp1 * tmp2);
-    let tmp11 = a * tmp5;
-    let tmp12 = tmp3 / (tmp11 * tmp11);
-    let tmp13 = tmp2 * (tmp5 * ((1.0 + 1.0 / tmp12) / tmp3));
-    let tmp14 = -(4.0 * (M * (r * (a * tmp13))));
+    let tmp4 = 1.0 / tmp3;
+    let tmp5 = (1.0 - tmp0 * tmp4 * 2.0) * tmp4;
+    let tmp6 = theta.sin();
+    let tmp7 = tmp6 * tmp6;
+    let tmp8 = tmp5 * tmp7;
+    let tmp9 = -(2.0 * (M * (a * tmp8)));
+    let tmp10 = 1.0 / (tmp1 + r * (r - M * 2.0));
+    let tmp11 = tmp6 * (tmp1 * tmp2);
+    let tmp12 = a * tmp6;
+    let tmp13 = 1.0 / (tmp3 / (tmp12 * tmp12));
+    let tmp14 = tmp2 * (tmp6 * ((1.0 + 1.0 * tmp13) * tmp4));
+    let tmp15 = -(4.0 * (M * (r * (a * tmp14))));
     [
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -87,23 +88,23 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [2.0 * (M * tmp4), 0.0, 0.0, tmp8],
-            [0.0, 2.0 * ((r - tmp3 * (r - M) / tmp9) / tmp9), 0.0, 0.0],
+            [2.0 * (M * tmp5), 0.0, 0.0, tmp9],
+            [0.0, 2.0 * ((r - tmp3 * (r - M) * tmp10) * tmp10), 0.0, 0.0],
             [0.0, 0.0, r * 2.0, 0.0],
-            [tmp8, 0.0, 0.0, tmp6 * (2.0 * (r + M * (tmp1 * tmp7)))],
+            [tmp9, 0.0, 0.0, tmp7 * (2.0 * (r + M * (tmp1 * tmp8)))],
         ],
         [
-            [tmp10 * (M * r) / (tmp3 * tmp3) * 4.0, 0.0, 0.0, tmp14],
-            [0.0, -(2.0 * (tmp10 / tmp9)), 0.0, 0.0],
-            [0.0, 0.0, -(2.0 * tmp10), 0.0],
+            [tmp11 * (M * r) / (tmp3 * tmp3) * 4.0, 0.0, 0.0, tmp15],
+            [0.0, -(2.0 * (tmp11 * tmp10)), 0.0, 0.0],
+            [0.0, 0.0, -(2.0 * tmp11), 0.0],
             [
-                tmp14,
+                tmp15,
                 0.0,
                 0.0,
                 2.0
-                    * (tmp5
-                        * (tmp2 * (tmp1 + r * (r + 2.0 * (M / tmp12)))
-                            + 2.0 * (tmp5 * (M * (r * (tmp1 * tmp13)))))),
+                    * (tmp6
+                        * (tmp2 * (tmp1 + r * (r + 2.0 * (M * tmp13)))
+                            + 2.0 * (tmp6 * (M * (r * (tmp1 * tmp14)))))),
             ],
         ],
         [
@@ -114,7 +115,7 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 20 independent component(s) in 144 operations (plus 0 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 20 independent component(s) in 148 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
@@ -126,71 +127,78 @@ pub fn christoffel(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
     let tmp3 = r * r;
     let tmp4 = theta.cos();
     let tmp5 = tmp3 + tmp2 * (tmp4 * tmp4);
-    let tmp6 = tmp2 / tmp5;
-    let tmp7 = tmp1 * tmp6;
-    let tmp8 = tmp2 + r * (r + M * tmp7 * 2.0);
-    let tmp9 = r * M;
-    let tmp10 = 1.0 - 2.0 * (tmp9 / tmp5);
-    let tmp11 = a / tmp5;
-    let tmp12 = tmp9 * tmp11;
-    let tmp13 = tmp1 * (tmp8 * tmp10 + tmp1 * (tmp12 * tmp12) * 4.0);
-    let tmp14 = M * ((1.0 - 2.0 * (tmp3 / tmp5)) / tmp5);
-    let tmp15 = tmp1 * (a * tmp14);
-    let tmp16 = tmp12 * tmp15;
-    let tmp17 = tmp1 * ((4.0 * tmp16 - 2.0 * (tmp8 * tmp14)) / tmp13) * 0.5;
-    let tmp18 = M * (tmp4 * ((tmp7 + 1.0) / tmp5));
-    let tmp19 = tmp0 * (r * (a * tmp18));
-    let tmp20 = tmp0 * tmp4;
-    let tmp21 = -(2.0
+    let tmp6 = 1.0 / tmp5;
+    let tmp7 = tmp2 * tmp6;
+    let tmp8 = tmp1 * tmp7;
+    let tmp9 = tmp2 + r * (r + M * tmp8 * 2.0);
+    let tmp10 = r * M;
+    let tmp11 = 1.0 - 2.0 * (tmp10 * tmp6);
+    let tmp12 = a * tmp6;
+    let tmp13 = tmp10 * tmp12;
+    let tmp14 = 1.0 / (tmp1 * (tmp9 * tmp11 + tmp1 * (tmp13 * tmp13) * 4.0));
+    let tmp15 = M * ((1.0 - 2.0 * (tmp3 * tmp6)) * tmp6);
+    let tmp16 = tmp1 * (a * tmp15);
+    let tmp17 = tmp13 * tmp16;
+    let tmp18 = tmp1 * ((4.0 * tmp17 - 2.0 * (tmp9 * tmp15)) * tmp14) * 0.5;
+    let tmp19 = M * (tmp4 * ((tmp8 + 1.0) * tmp6));
+    let tmp20 = tmp0 * (r * (a * tmp19));
+    let tmp21 = tmp0 * tmp4;
+    let tmp22 = -(2.0
         * (tmp1
             * (r
-                * (a * (M * ((tmp20 * (tmp8 * tmp11) - 2.0 * tmp19) / tmp13 / tmp5))))));
-    let tmp22 = 2.0 * (r + tmp1 * (tmp2 * tmp14));
-    let tmp23 = tmp1 * tmp12;
-    let tmp24 = -(0.5 * (tmp1 * (2.0 * (tmp22 * tmp23 - tmp8 * tmp15) / tmp13)));
-    let tmp25 = tmp0 * (tmp4 * tmp8 + 2.0 * (tmp0 * (tmp0 * (r * (tmp2 * tmp18)))));
-    let tmp26 = -(0.5 * (tmp1 * (4.0 * (tmp12 * tmp25 - tmp8 * tmp19) / tmp13)));
-    let tmp27 = tmp2 + r * (r - M * 2.0);
-    let tmp28 = tmp5 / tmp27;
-    let tmp29 = tmp15 / tmp28;
-    let tmp30 = tmp6 * tmp20;
-    let tmp31 = -tmp30;
-    let tmp32 = 2.0 * (tmp19 / tmp5);
-    let tmp33 = r / tmp5;
-    let tmp34 = -((tmp10 * tmp15 + 2.0 * (tmp14 * tmp23)) / tmp13);
-    let tmp35 = -(4.0
-        * ((tmp11 * (tmp11 * tmp11) * (tmp9 * tmp9 * (tmp4 * (tmp0 * tmp1)))
-            + 0.5 * (tmp10 * tmp19)) / tmp13));
-    let tmp36 = tmp1 * ((0.5 * (tmp10 * tmp22) + 2.0 * tmp16) / tmp13);
-    let tmp37 = (tmp10 * tmp25 + 4.0 * (tmp19 * tmp23)) / tmp13;
+                * (a * (M * ((tmp21 * (tmp9 * tmp12) - 2.0 * tmp20) * tmp14 * tmp6))))));
+    let tmp23 = 2.0 * (r + tmp1 * (tmp2 * tmp15));
+    let tmp24 = tmp1 * tmp13;
+    let tmp25 = -(0.5 * (tmp1 * (2.0 * (tmp23 * tmp24 - tmp9 * tmp16) * tmp14)));
+    let tmp26 = tmp0 * (tmp4 * tmp9 + 2.0 * (tmp0 * (tmp0 * (r * (tmp2 * tmp19)))));
+    let tmp27 = -(0.5 * (tmp1 * (4.0 * (tmp13 * tmp26 - tmp9 * tmp20) * tmp14)));
+    let tmp28 = 1.0 / (tmp2 + r * (r - M * 2.0));
+    let tmp29 = tmp5 * tmp28;
+    let tmp30 = 1.0 / tmp29;
+    let tmp31 = tmp16 * tmp30;
+    let tmp32 = tmp7 * tmp21;
+    let tmp33 = -tmp32;
+    let tmp34 = 2.0 * (tmp20 * tmp6);
+    let tmp35 = r * tmp6;
+    let tmp36 = -((tmp11 * tmp16 + 2.0 * (tmp15 * tmp24)) * tmp14);
+    let tmp37 = -(4.0
+        * ((tmp12 * (tmp12 * tmp12) * (tmp10 * tmp10 * (tmp4 * (tmp0 * tmp1)))
+            + 0.5 * (tmp11 * tmp20)) * tmp14));
+    let tmp38 = tmp1 * ((0.5 * (tmp11 * tmp23) + 2.0 * tmp17) * tmp14);
+    let tmp39 = (tmp11 * tmp26 + 4.0 * (tmp20 * tmp24)) * tmp14;
     [
         [
-            [0.0, tmp17, tmp21, 0.0],
-            [tmp17, 0.0, 0.0, tmp24],
-            [tmp21, 0.0, 0.0, tmp26],
-            [0.0, tmp24, tmp26, 0.0],
+            [0.0, tmp18, tmp22, 0.0],
+            [tmp18, 0.0, 0.0, tmp25],
+            [tmp22, 0.0, 0.0, tmp27],
+            [0.0, tmp25, tmp27, 0.0],
         ],
         [
-            [-(tmp14 / tmp28), 0.0, 0.0, tmp29],
-            [0.0, (r - tmp28 * (r - M)) / tmp27 / tmp28, tmp31, 0.0],
-            [0.0, tmp31, -(r / tmp28), 0.0],
-            [tmp29, 0.0, 0.0, -(0.5 * (tmp1 * tmp22 / tmp28))],
+            [-(tmp15 * tmp30), 0.0, 0.0, tmp31],
+            [0.0, (r - tmp29 * (r - M)) * tmp28 * tmp30, tmp33, 0.0],
+            [0.0, tmp33, -(r * tmp30), 0.0],
+            [tmp31, 0.0, 0.0, -(0.5 * (tmp1 * tmp23 * tmp30))],
         ],
         [
-            [-(2.0 * (tmp20 * (tmp2 * tmp9) / (tmp5 * (tmp5 * tmp5)))), 0.0, 0.0, tmp32],
-            [0.0, tmp30 / tmp27, tmp33, 0.0],
-            [0.0, tmp33, tmp31, 0.0],
-            [tmp32, 0.0, 0.0, -(tmp25 / tmp5)],
+            [
+                -(2.0 * (tmp21 * (tmp2 * tmp10) / (tmp5 * (tmp5 * tmp5)))),
+                0.0,
+                0.0,
+                tmp34,
+            ],
+            [0.0, tmp32 * tmp28, tmp35, 0.0],
+            [0.0, tmp35, tmp33, 0.0],
+            [tmp34, 0.0, 0.0, -(tmp26 * tmp6)],
         ],
         [
-            [0.0, tmp34, tmp35, 0.0],
-            [tmp34, 0.0, 0.0, tmp36],
-            [tmp35, 0.0, 0.0, tmp37],
             [0.0, tmp36, tmp37, 0.0],
+            [tmp36, 0.0, 0.0, tmp38],
+            [tmp37, 0.0, 0.0, tmp39],
+            [0.0, tmp38, tmp39, 0.0],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 144 operations (plus 0 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 151 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -207,48 +215,50 @@ pub fn geodesic_acceleration(
     let tmp3 = r * r;
     let tmp4 = theta.cos();
     let tmp5 = tmp3 + tmp2 * (tmp4 * tmp4);
-    let tmp6 = tmp0 * a;
-    let tmp7 = tmp6 * tmp6;
-    let tmp8 = tmp5 / tmp7;
-    let tmp9 = tmp2 + r * (r + M / tmp8 * 2.0);
-    let tmp10 = r * M;
-    let tmp11 = tmp5 / tmp10;
-    let tmp12 = 1.0 - 2.0 * (1.0 / tmp11);
-    let tmp13 = tmp1 * (tmp9 * tmp12 + tmp7 / (tmp11 * tmp11) * 4.0);
-    let tmp14 = tmp2 * tmp4;
-    let tmp15 = tmp5 * tmp5 / tmp10;
-    let tmp16 = M * ((1.0 - 2.0 * (tmp3 / tmp5)) / tmp5);
-    let tmp17 = tmp1 * (a * tmp16);
-    let tmp18 = M * (tmp4 * ((1.0 + 1.0 / tmp8) / tmp5));
-    let tmp19 = tmp0 * (r * (a * tmp18));
-    let tmp20 = 2.0 * (k1 * tmp17) + 4.0 * (k2 * tmp19);
-    let tmp21 = k0 * (4.0 * (tmp14 * (tmp0 * k2) / tmp15) + 2.0 * (k1 * tmp16))
-        - k3 * tmp20;
-    let tmp22 = 2.0 * (r + tmp1 * (tmp2 * tmp16));
-    let tmp23 = tmp0 * (tmp4 * tmp9 + 2.0 * (tmp0 * (tmp0 * (r * (tmp2 * tmp18)))));
-    let tmp24 = k3 * (tmp22 * (tmp1 * k1) + 2.0 * (k2 * tmp23)) - k0 * tmp20;
-    let tmp25 = a / tmp11;
-    let tmp26 = k2 * k2;
-    let tmp27 = k1 * k1;
-    let tmp28 = tmp2 + r * (r - M * 2.0);
-    let tmp29 = tmp5 / tmp28;
-    let tmp30 = k2 * k1;
+    let tmp6 = 1.0 / tmp5;
+    let tmp7 = tmp0 * a;
+    let tmp8 = tmp7 * tmp7;
+    let tmp9 = 1.0 / (tmp5 / tmp8);
+    let tmp10 = tmp2 + r * (r + M * tmp9 * 2.0);
+    let tmp11 = 1.0 / (r * M);
+    let tmp12 = tmp5 * tmp11;
+    let tmp13 = 1.0 / tmp12;
+    let tmp14 = 1.0 - 2.0 * (1.0 * tmp13);
+    let tmp15 = 1.0 / (tmp1 * (tmp10 * tmp14 + tmp8 / (tmp12 * tmp12) * 4.0));
+    let tmp16 = tmp2 * tmp4;
+    let tmp17 = 1.0 / (tmp5 * tmp5 * tmp11);
+    let tmp18 = M * ((1.0 - 2.0 * (tmp3 * tmp6)) * tmp6);
+    let tmp19 = tmp1 * (a * tmp18);
+    let tmp20 = M * (tmp4 * ((1.0 + 1.0 * tmp9) * tmp6));
+    let tmp21 = tmp0 * (r * (a * tmp20));
+    let tmp22 = 2.0 * (k1 * tmp19) + 4.0 * (k2 * tmp21);
+    let tmp23 = k0 * (4.0 * (tmp16 * (tmp0 * k2) * tmp17) + 2.0 * (k1 * tmp18))
+        - k3 * tmp22;
+    let tmp24 = 2.0 * (r + tmp1 * (tmp2 * tmp18));
+    let tmp25 = tmp0 * (tmp4 * tmp10 + 2.0 * (tmp0 * (tmp0 * (r * (tmp2 * tmp20)))));
+    let tmp26 = k3 * (tmp24 * (tmp1 * k1) + 2.0 * (k2 * tmp25)) - k0 * tmp22;
+    let tmp27 = a * tmp13;
+    let tmp28 = k2 * k2;
+    let tmp29 = k1 * k1;
+    let tmp30 = 1.0 / (tmp2 + r * (r - M * 2.0));
+    let tmp31 = tmp5 * tmp30;
+    let tmp32 = k2 * k1;
     [
-        tmp1 * ((tmp9 * tmp21 + 2.0 * (tmp24 * tmp25)) / tmp13),
-        (r * tmp26
-            - (tmp27 * ((r - (r - M) * tmp29) / tmp28)
-                + k0 * (2.0 * (k3 * tmp17) - k0 * tmp16))
-            + 2.0 * (tmp0 * (tmp14 * tmp30 / tmp28 + k3 * k3 * (tmp0 * tmp22) * 0.25)))
-            / tmp29,
-        (k3 * (k3 * tmp23 - 4.0 * (k0 * tmp19))
+        tmp1 * ((tmp10 * tmp23 + 2.0 * (tmp26 * tmp27)) * tmp15),
+        (r * tmp28
+            - (tmp29 * ((r - (r - M) * tmp31) * tmp30)
+                + k0 * (2.0 * (k3 * tmp19) - k0 * tmp18))
+            + 2.0 * (tmp0 * (tmp16 * tmp32 * tmp30 + k3 * k3 * (tmp0 * tmp24) * 0.25)))
+            / tmp31,
+        (k3 * (k3 * tmp25 - 4.0 * (k0 * tmp21))
             + 2.0
                 * (tmp0
-                    * (tmp2 * (tmp4 * (k0 * k0 / tmp15 + (tmp26 - tmp27 / tmp28) * 0.5)))
-                    - r * tmp30)) / tmp5,
-        (2.0 * (tmp25 * (tmp1 * tmp21)) - tmp12 * tmp24) / tmp13,
+                    * (tmp2 * (tmp4 * (k0 * k0 * tmp17 + (tmp28 - tmp29 * tmp30) * 0.5)))
+                    - r * tmp32)) * tmp6,
+        (2.0 * (tmp27 * (tmp1 * tmp23)) - tmp14 * tmp26) * tmp15,
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 172 operations (plus 0 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 175 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -265,46 +275,48 @@ pub fn hamiltonian_rhs(
     let tmp3 = r * r;
     let tmp4 = theta.cos();
     let tmp5 = tmp3 + tmp2 * (tmp4 * tmp4);
-    let tmp6 = tmp2 / tmp5;
-    let tmp7 = tmp1 * tmp6;
-    let tmp8 = tmp2 + r * (r + M * tmp7 * 2.0);
-    let tmp9 = r * M;
-    let tmp10 = 1.0 - 2.0 * (tmp9 / tmp5);
-    let tmp11 = a / tmp5;
-    let tmp12 = tmp9 * tmp11;
-    let tmp13 = tmp1 * (tmp8 * tmp10 + tmp1 * (tmp12 * tmp12) * 4.0);
-    let tmp14 = tmp8 * p0;
-    let tmp15 = tmp12 * p3;
-    let tmp16 = tmp2 + r * (r - M * 2.0);
-    let tmp17 = p1 * p1;
-    let tmp18 = tmp16 * tmp17 + p2 * p2;
-    let tmp19 = 1.0 - 2.0 * (tmp3 / tmp5);
-    let tmp20 = M * (tmp19 / tmp5);
-    let tmp21 = 2.0 * (r + tmp1 * (tmp2 * tmp20));
-    let tmp22 = tmp5 * tmp5;
-    let tmp23 = tmp1
-        * (tmp10 * tmp21 + tmp1 * (r * (tmp2 * (M * M * (tmp19 / tmp22)))) * 8.0
-            - 2.0 * (tmp8 * tmp20));
-    let tmp24 = tmp8 / tmp13;
-    let tmp25 = p3 * p3;
-    let tmp26 = tmp7 + 1.0;
-    let tmp27 = tmp0 * (r * (tmp2 * (M * (tmp4 * (tmp26 / tmp5)))));
-    let tmp28 = tmp0
-        * (tmp10 * (tmp4 * tmp8)
+    let tmp6 = 1.0 / tmp5;
+    let tmp7 = tmp2 * tmp6;
+    let tmp8 = tmp1 * tmp7;
+    let tmp9 = tmp2 + r * (r + M * tmp8 * 2.0);
+    let tmp10 = r * M;
+    let tmp11 = 1.0 - 2.0 * (tmp10 * tmp6);
+    let tmp12 = a * tmp6;
+    let tmp13 = tmp10 * tmp12;
+    let tmp14 = tmp1 * (tmp9 * tmp11 + tmp1 * (tmp13 * tmp13) * 4.0);
+    let tmp15 = 1.0 / tmp14;
+    let tmp16 = tmp9 * p0;
+    let tmp17 = tmp13 * p3;
+    let tmp18 = tmp2 + r * (r - M * 2.0);
+    let tmp19 = p1 * p1;
+    let tmp20 = tmp18 * tmp19 + p2 * p2;
+    let tmp21 = 1.0 - 2.0 * (tmp3 * tmp6);
+    let tmp22 = M * (tmp21 * tmp6);
+    let tmp23 = 2.0 * (r + tmp1 * (tmp2 * tmp22));
+    let tmp24 = 1.0 / (tmp5 * tmp5);
+    let tmp25 = tmp1
+        * (tmp11 * tmp23 + tmp1 * (r * (tmp2 * (M * M * (tmp21 * tmp24)))) * 8.0
+            - 2.0 * (tmp9 * tmp22));
+    let tmp26 = tmp9 * tmp15;
+    let tmp27 = p3 * p3;
+    let tmp28 = tmp8 + 1.0;
+    let tmp29 = tmp0 * (r * (tmp2 * (M * (tmp4 * (tmp28 * tmp6)))));
+    let tmp30 = tmp0
+        * (tmp11 * (tmp4 * tmp9)
             + tmp0
                 * (2.0
-                    * (tmp10 * tmp27
+                    * (tmp11 * tmp29
                         - tmp0
                             * (r
                                 * (tmp2
                                     * (M
-                                        * (tmp4 * ((tmp8 - 4.0 * (r * (M * tmp26))) / tmp22))))))));
+                                        * (tmp4 * ((tmp9 - 4.0 * (r * (M * tmp28))) * tmp24))))))));
     (
         [
-            -(tmp1 * ((tmp14 + 2.0 * tmp15) / tmp13)),
-            tmp16 * p1 / tmp5,
-            p2 / tmp5,
-            (tmp10 * p3 - 2.0 * (p0 * (tmp1 * tmp12))) / tmp13,
+            -(tmp1 * ((tmp16 + 2.0 * tmp17) * tmp15)),
+            tmp18 * p1 * tmp6,
+            p2 * tmp6,
+            (tmp11 * p3 - 2.0 * (p0 * (tmp1 * tmp13))) * tmp15,
         ],
         [
             0.0,
@@ -314,29 +326,29 @@ pub fn hamiltonian_rhs(
                         * (a
                             * (M
                                 * (p3
-                                    * ((1.0 - r * (tmp23 / tmp13 + 2.0 * (r / tmp5))) / tmp5)))
-                            + p0 * (tmp21 - tmp23 * tmp24) * 0.25))
-                    + 0.25 * (tmp25 * (tmp10 * tmp23 / tmp13 + 2.0 * tmp20))) / tmp13)
-                - (tmp17 * (r - M) - r * (tmp18 / tmp5)) / tmp5,
-            tmp28 * (tmp10 * tmp25) / (tmp13 * tmp13)
+                                    * ((1.0 - r * (tmp25 * tmp15 + 2.0 * (r * tmp6))) * tmp6)))
+                            + p0 * (tmp23 - tmp25 * tmp26) * 0.25))
+                    + 0.25 * (tmp27 * (tmp11 * tmp25 * tmp15 + 2.0 * tmp22))) * tmp15)
+                - (tmp19 * (r - M) - r * (tmp20 * tmp6)) * tmp6,
+            tmp30 * (tmp11 * tmp27) / (tmp14 * tmp14)
                 - tmp0
-                    * (tmp2 * (tmp4 * (tmp18 / tmp22))
+                    * (tmp2 * (tmp4 * (tmp20 * tmp24))
                         - 2.0
-                            * ((tmp11 * tmp11 * (tmp25 * (tmp4 * tmp9))
+                            * ((tmp12 * tmp12 * (tmp27 * (tmp4 * tmp10))
                                 + 2.0
                                     * (p0
                                         * (tmp0
                                             * (r
                                                 * (a
                                                     * (M
-                                                        * (p3 * ((tmp6 * (tmp0 * tmp4) - tmp28 / tmp13) / tmp5))))
-                                                + p0 * (tmp27 * 0.5 - 0.25 * (tmp24 * tmp28)))
-                                            + tmp4 * (tmp15 + tmp14 * 0.25)))) / tmp13)),
+                                                        * (p3 * ((tmp7 * (tmp0 * tmp4) - tmp30 * tmp15) * tmp6))))
+                                                + p0 * (tmp29 * 0.5 - 0.25 * (tmp26 * tmp30)))
+                                            + tmp4 * (tmp17 + tmp16 * 0.25)))) * tmp15)),
             0.0,
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 354 operations (plus 0 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 361 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
@@ -349,81 +361,85 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
     let tmp4 = theta.cos();
     let tmp5 = tmp4 * tmp4;
     let tmp6 = tmp2 + tmp3 * tmp5;
-    let tmp7 = tmp2 / tmp6;
-    let tmp8 = (1.0 - tmp7 * 2.0) / tmp6;
-    let tmp9 = M * (a * (tmp1 * tmp8));
-    let tmp10 = a * tmp0;
-    let tmp11 = tmp10 * tmp10;
-    let tmp12 = tmp6 / tmp11;
-    let tmp13 = 2.0 * (M / tmp12);
-    let tmp14 = tmp3 + r * (r + tmp13);
-    let tmp15 = M * r;
-    let tmp16 = tmp6 / tmp15;
-    let tmp17 = 1.0 - 2.0 * (1.0 / tmp16);
-    let tmp18 = tmp1 * (tmp14 * tmp17 + tmp11 / (tmp16 * tmp16) * 4.0);
-    let tmp19 = M * tmp8;
-    let tmp20 = a / tmp16;
-    let tmp21 = tmp1 * tmp20;
-    let tmp22 = (tmp9 * tmp17 + 2.0 * (tmp19 * tmp21)) / tmp18;
-    let tmp23 = tmp9 * tmp20;
-    let tmp24 = tmp1 * ((4.0 * tmp23 - 2.0 * (tmp14 * tmp19)) / tmp18);
-    let tmp25 = tmp3 + r * (r - M * 2.0);
-    let tmp26 = tmp3 * tmp4;
-    let tmp27 = tmp0 * tmp26;
-    let tmp28 = tmp6 / tmp25;
-    let tmp29 = (r - (r - M) * tmp28) / tmp25;
-    let tmp30 = tmp19 * tmp25;
-    let tmp31 = tmp6 / tmp10;
-    let tmp32 = tmp31 * tmp31;
-    let tmp33 = 1.0 / tmp12;
-    let tmp34 = tmp4 * (tmp0 * ((1.0 + tmp33) / tmp6));
-    let tmp35 = r * (M * (a * tmp34));
-    let tmp36 = (tmp4 * (tmp15 * tmp15) / (tmp31 * tmp32) + 0.5 * (tmp17 * tmp35))
-        / tmp18;
-    let tmp37 = tmp4 * tmp14;
-    let tmp38 = r * (M * (a * (tmp1 * ((tmp37 / tmp31 - 2.0 * tmp35) / tmp18 / tmp6))));
-    let tmp39 = tmp13 + r * (2.0 - 4.0 * (tmp15 / tmp32));
-    let tmp40 = tmp0 * tmp39;
-    let tmp41 = tmp29 / tmp28;
-    let tmp42 = tmp4
-        * (tmp0 * ((1.0 + (tmp1 * tmp3 - 4.0 * (tmp2 * (0.5 + tmp33))) / tmp6) / tmp6));
-    let tmp43 = M * (a * tmp42);
-    let tmp44 = tmp6 / tmp26;
-    let tmp45 = tmp9 / tmp44;
-    let tmp46 = r * (M * (tmp3 * tmp34));
-    let tmp47 = tmp0 * (tmp37 + 2.0 * (tmp0 * tmp46));
-    let tmp48 = r / tmp6;
-    let tmp49 = tmp5
-        - tmp1 * (1.0 + tmp3 * ((tmp1 - 4.0 * (tmp5 * (tmp33 + 1.25))) / tmp6));
-    let tmp50 = tmp6 * tmp6;
-    let tmp51 = tmp1 * ((0.5 * (tmp17 * tmp39) + 2.0 * tmp23) / tmp18);
-    let tmp52 = tmp1 * (2.0 * (tmp21 * tmp39 - tmp9 * tmp14) / tmp18);
+    let tmp7 = 1.0 / tmp6;
+    let tmp8 = tmp2 * tmp7;
+    let tmp9 = (1.0 - tmp8 * 2.0) * tmp7;
+    let tmp10 = M * (a * (tmp1 * tmp9));
+    let tmp11 = a * tmp0;
+    let tmp12 = tmp11 * tmp11;
+    let tmp13 = 1.0 / (tmp6 / tmp12);
+    let tmp14 = 2.0 * (M * tmp13);
+    let tmp15 = tmp3 + r * (r + tmp14);
+    let tmp16 = M * r;
+    let tmp17 = tmp6 / tmp16;
+    let tmp18 = 1.0 / tmp17;
+    let tmp19 = 1.0 - 2.0 * (1.0 * tmp18);
+    let tmp20 = 1.0 / (tmp1 * (tmp15 * tmp19 + tmp12 / (tmp17 * tmp17) * 4.0));
+    let tmp21 = M * tmp9;
+    let tmp22 = a * tmp18;
+    let tmp23 = tmp1 * tmp22;
+    let tmp24 = (tmp10 * tmp19 + 2.0 * (tmp21 * tmp23)) * tmp20;
+    let tmp25 = tmp10 * tmp22;
+    let tmp26 = tmp1 * ((4.0 * tmp25 - 2.0 * (tmp15 * tmp21)) * tmp20);
+    let tmp27 = tmp3 + r * (r - M * 2.0);
+    let tmp28 = 1.0 / tmp27;
+    let tmp29 = tmp3 * tmp4;
+    let tmp30 = tmp0 * tmp29;
+    let tmp31 = tmp6 * tmp28;
+    let tmp32 = 1.0 / tmp31;
+    let tmp33 = (r - (r - M) * tmp31) * tmp28;
+    let tmp34 = tmp21 * tmp27;
+    let tmp35 = tmp6 / tmp11;
+    let tmp36 = tmp35 * tmp35;
+    let tmp37 = 1.0 * tmp13;
+    let tmp38 = tmp4 * (tmp0 * ((1.0 + tmp37) * tmp7));
+    let tmp39 = r * (M * (a * tmp38));
+    let tmp40 = (tmp4 * (tmp16 * tmp16) / (tmp35 * tmp36) + 0.5 * (tmp19 * tmp39))
+        * tmp20;
+    let tmp41 = tmp4 * tmp15;
+    let tmp42 = r * (M * (a * (tmp1 * ((tmp41 / tmp35 - 2.0 * tmp39) * tmp20 * tmp7))));
+    let tmp43 = tmp14 + r * (2.0 - 4.0 * (tmp16 / tmp36));
+    let tmp44 = tmp0 * tmp43;
+    let tmp45 = tmp33 * tmp32;
+    let tmp46 = tmp4
+        * (tmp0 * ((1.0 + (tmp1 * tmp3 - 4.0 * (tmp2 * (0.5 + tmp37))) * tmp7) * tmp7));
+    let tmp47 = M * (a * tmp46);
+    let tmp48 = tmp6 / tmp29;
+    let tmp49 = tmp10 / tmp48;
+    let tmp50 = r * (M * (tmp3 * tmp38));
+    let tmp51 = tmp0 * (tmp41 + 2.0 * (tmp0 * tmp50));
+    let tmp52 = r * tmp7;
+    let tmp53 = tmp5
+        - tmp1 * (1.0 + tmp3 * ((tmp1 - 4.0 * (tmp5 * (tmp37 + 1.25))) * tmp7));
+    let tmp54 = 1.0 / (tmp6 * tmp6);
+    let tmp55 = tmp1 * ((0.5 * (tmp19 * tmp43) + 2.0 * tmp25) * tmp20);
+    let tmp56 = tmp1 * (2.0 * (tmp23 * tmp43 - tmp10 * tmp15) * tmp20);
     [
-        tmp9 * tmp22
-            + (tmp29 * tmp30
+        tmp10 * tmp24
+            + (tmp33 * tmp34
                 + r
                     * (M
                         * ((1.0
-                            - (tmp2 - tmp27 * tmp27 / tmp25 * 0.25) / tmp6
-                                * 1.3333333333333333) / tmp6)) * 6.0) / tmp6
-            + tmp19 * tmp24 * 0.5,
+                            - (tmp2 - tmp30 * tmp30 * tmp28 * 0.25) * tmp7
+                                * 1.3333333333333333) * tmp7)) * 6.0) * tmp7
+            + tmp21 * tmp26 * 0.5,
         0.5
             * (tmp3
                 * (tmp4
                     * (tmp0
-                        * ((M * ((tmp7 - 0.2) / tmp6) * 20.0 - 2.0 * tmp19) / tmp6))))
-            + 4.0 * (tmp9 * tmp36) - 2.0 * (tmp19 * tmp38),
+                        * ((M * ((tmp8 - 0.2) * tmp7) * 20.0 - 2.0 * tmp21) * tmp7))))
+            + 4.0 * (tmp10 * tmp40) - 2.0 * (tmp21 * tmp42),
         0.0,
         0.0,
-        tmp9 * (tmp41 + tmp24 * 0.5)
+        tmp10 * (tmp45 + tmp26 * 0.5)
             - 0.5
                 * (tmp0
                     * (a
-                        * ((r * (M * (tmp0 * ((tmp7 - 0.75) / tmp6))) * 16.0
-                            - 4.0 * (tmp35 * (a * tmp4) / tmp25)) / tmp6)
-                        - tmp22 * tmp40)),
-        tmp0 * (2.0 * (tmp36 * tmp40) - tmp45)
-            + 2.0 * (r * tmp35 / tmp6 - (tmp43 + tmp9 * tmp38)),
+                        * ((r * (M * (tmp0 * ((tmp8 - 0.75) * tmp7))) * 16.0
+                            - 4.0 * (tmp39 * (a * tmp4) * tmp28)) * tmp7)
+                        - tmp24 * tmp44)),
+        tmp0 * (2.0 * (tmp40 * tmp44) - tmp49)
+            + 2.0 * (r * tmp39 * tmp7 - (tmp47 + tmp10 * tmp42)),
         0.5
             * (r
                 * ((4.0
@@ -431,48 +447,48 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
                         * (tmp3
                             * ((tmp1
                                 - tmp4
-                                    * (tmp4 * (0.2 + tmp33) * 5.0 + 2.0 * (tmp0 * tmp38)))
-                                / tmp6))) - 2.0 * tmp30) / tmp6)) + tmp35 * tmp36 * 8.0,
+                                    * (tmp4 * (0.2 + tmp37) * 5.0 + 2.0 * (tmp0 * tmp42)))
+                                * tmp7))) - 2.0 * tmp34) * tmp7)) + tmp39 * tmp40 * 8.0,
         0.0,
         0.0,
-        tmp22 * tmp47 + tmp35 * (tmp24 + 2.0 * tmp48) - tmp0 * tmp45 - 2.0 * tmp43,
+        tmp24 * tmp51 + tmp39 * (tmp26 + 2.0 * tmp52) - tmp0 * tmp49 - 2.0 * tmp47,
         -(0.5
-            * ((r * (4.0 * (M * (a * tmp49)) + 2.0 * (tmp9 * tmp25))
-                + 4.0 * (tmp27 * tmp35)) / tmp6)
-            + 4.0 * (tmp35 * tmp38 - tmp36 * tmp47)),
-        (tmp25 * (tmp9 * tmp9)
-            - tmp0 * (0.5 * (tmp30 * tmp40) + 2.0 * (tmp47 * (tmp15 * tmp26) / tmp50))
-            + 4.0 * (tmp35 * tmp35)) / tmp6,
+            * ((r * (4.0 * (M * (a * tmp53)) + 2.0 * (tmp10 * tmp27))
+                + 4.0 * (tmp30 * tmp39)) * tmp7)
+            + 4.0 * (tmp39 * tmp42 - tmp40 * tmp51)),
+        (tmp27 * (tmp10 * tmp10)
+            - tmp0 * (0.5 * (tmp34 * tmp44) + 2.0 * (tmp51 * (tmp16 * tmp29) * tmp54))
+            + 4.0 * (tmp39 * tmp39)) * tmp7,
         0.0,
         0.0,
-        0.5 * (r * (2.0 * (r + tmp25 * tmp29) / tmp6)) - 1.0
-            - tmp3 * ((tmp1 - tmp5 * (1.0 + 2.0 * tmp33)) / tmp25),
+        0.5 * (r * (2.0 * (r + tmp27 * tmp33) * tmp7)) - 1.0
+            - tmp3 * ((tmp1 - tmp5 * (1.0 + 2.0 * tmp37)) * tmp28),
         0.0,
         0.0,
         tmp0
-            * (tmp47 / (tmp25 * tmp44)
+            * (tmp51 / (tmp27 * tmp48)
                 - tmp0
                     * (1.0
                         - 6.0
                             * (r
                                 * (M
                                     * (tmp3
-                                        * (tmp1 * ((1.0 - tmp7 * 1.3333333333333333) / tmp50)))))
-                        - tmp39 * (0.5 * (tmp41 + tmp51)))) + 0.5 * (tmp9 * tmp52),
-        tmp47 * (tmp48 + tmp51) + tmp35 * tmp52
+                                        * (tmp1 * ((1.0 - tmp8 * 1.3333333333333333) * tmp54)))))
+                        - tmp43 * (0.5 * (tmp45 + tmp55)))) + 0.5 * (tmp10 * tmp56),
+        tmp51 * (tmp52 + tmp55) + tmp39 * tmp56
             - tmp0
-                * (tmp4 * (tmp39 * (1.0 + 0.5 * tmp33))
-                    + 2.0 * (tmp0 * (M * (tmp3 * tmp42)))),
+                * (tmp4 * (tmp43 * (1.0 + 0.5 * tmp37))
+                    + 2.0 * (tmp0 * (M * (tmp3 * tmp46)))),
         tmp0
             * (tmp0
-                * (tmp14 - 0.5 * (r * tmp39 / tmp28)
-                    - 2.0 * (r * (M * (tmp3 * (tmp49 / tmp6)))))
-                - tmp4 * (tmp3 * tmp47 / tmp6 + 8.0 * tmp46))
-            + tmp35 * (tmp1 * (4.0 * (tmp20 * tmp47 - tmp14 * tmp35) / tmp18))
-            - (tmp5 * tmp14 - tmp47 * ((tmp17 * tmp47 + 4.0 * (tmp21 * tmp35)) / tmp18)),
+                * (tmp15 - 0.5 * (r * tmp43 * tmp32)
+                    - 2.0 * (r * (M * (tmp3 * (tmp53 * tmp7)))))
+                - tmp4 * (tmp3 * tmp51 * tmp7 + 8.0 * tmp50))
+            + tmp39 * (tmp1 * (4.0 * (tmp22 * tmp51 - tmp15 * tmp39) * tmp20))
+            - (tmp5 * tmp15 - tmp51 * ((tmp19 * tmp51 + 4.0 * (tmp23 * tmp39)) * tmp20)),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 509 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 515 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -492,84 +508,87 @@ pub fn geodesic_deviation(
     let tmp4 = theta.cos();
     let tmp5 = tmp4 * tmp4;
     let tmp6 = tmp3 + tmp2 * tmp5;
-    let tmp7 = tmp2 / tmp6;
-    let tmp8 = tmp1 * tmp7;
-    let tmp9 = tmp2 + r * (r + M * tmp8 * 2.0);
-    let tmp10 = r * M;
-    let tmp11 = 1.0 - 2.0 * (tmp10 / tmp6);
-    let tmp12 = a / tmp6;
-    let tmp13 = tmp10 * tmp12;
-    let tmp14 = tmp1 * (tmp9 * tmp11 + tmp1 * (tmp13 * tmp13) * 4.0);
-    let tmp15 = tmp6 * tmp6;
-    let tmp16 = tmp3 / tmp6;
-    let tmp17 = M * ((1.0 - 2.0 * tmp16) / tmp6);
-    let tmp18 = 2.0 * (r + tmp1 * (tmp2 * tmp17));
-    let tmp19 = tmp1 * tmp13;
-    let tmp20 = tmp1 * (a * tmp17);
-    let tmp21 = (tmp11 * tmp20 + 2.0 * (tmp17 * tmp19)) / tmp14;
-    let tmp22 = M * (tmp4 * ((tmp8 + 1.0) / tmp6));
-    let tmp23 = tmp0 * (r * (a * tmp22));
-    let tmp24 = tmp2 + r * (r - M * 2.0);
-    let tmp25 = tmp4 * tmp7;
-    let tmp26 = tmp24 / tmp25;
-    let tmp27 = tmp13 * tmp20;
-    let tmp28 = tmp1 * ((4.0 * tmp27 - 2.0 * (tmp9 * tmp17)) / tmp14);
-    let tmp29 = tmp6 / tmp24;
-    let tmp30 = (r - (r - M) * tmp29) / tmp24;
-    let tmp31 = tmp30 / tmp29;
-    let tmp32 = tmp20 * (tmp31 + tmp28 * 0.5)
+    let tmp7 = 1.0 / tmp6;
+    let tmp8 = tmp2 * tmp7;
+    let tmp9 = tmp1 * tmp8;
+    let tmp10 = tmp2 + r * (r + M * tmp9 * 2.0);
+    let tmp11 = r * M;
+    let tmp12 = 1.0 - 2.0 * (tmp11 * tmp7);
+    let tmp13 = a * tmp7;
+    let tmp14 = tmp11 * tmp13;
+    let tmp15 = 1.0 / (tmp1 * (tmp10 * tmp12 + tmp1 * (tmp14 * tmp14) * 4.0));
+    let tmp16 = 1.0 / (tmp6 * tmp6);
+    let tmp17 = tmp3 * tmp7;
+    let tmp18 = M * ((1.0 - 2.0 * tmp17) * tmp7);
+    let tmp19 = 2.0 * (r + tmp1 * (tmp2 * tmp18));
+    let tmp20 = tmp1 * tmp14;
+    let tmp21 = tmp1 * (a * tmp18);
+    let tmp22 = (tmp12 * tmp21 + 2.0 * (tmp18 * tmp20)) * tmp15;
+    let tmp23 = M * (tmp4 * ((tmp9 + 1.0) * tmp7));
+    let tmp24 = tmp0 * (r * (a * tmp23));
+    let tmp25 = tmp2 + r * (r - M * 2.0);
+    let tmp26 = 1.0 / tmp25;
+    let tmp27 = tmp4 * tmp8;
+    let tmp28 = 1.0 / (tmp25 / tmp27);
+    let tmp29 = tmp14 * tmp21;
+    let tmp30 = tmp1 * ((4.0 * tmp29 - 2.0 * (tmp10 * tmp18)) * tmp15);
+    let tmp31 = tmp6 * tmp26;
+    let tmp32 = 1.0 / tmp31;
+    let tmp33 = (r - (r - M) * tmp31) * tmp26;
+    let tmp34 = tmp33 * tmp32;
+    let tmp35 = tmp21 * (tmp34 + tmp30 * 0.5)
         - tmp0
-            * (tmp0 * (r * (a * (M * ((tmp16 - 0.75) / tmp15))) * 16.0 - tmp18 * tmp21)
-                - 4.0 * (tmp23 / tmp26)) * 0.5;
-    let tmp33 = j1 * tmp32;
-    let tmp34 = M
+            * (tmp0 * (r * (a * (M * ((tmp17 - 0.75) * tmp16))) * 16.0 - tmp19 * tmp22)
+                - 4.0 * (tmp24 * tmp28)) * 0.5;
+    let tmp36 = j1 * tmp35;
+    let tmp37 = M
         * (tmp4
-            * ((1.0 - (tmp3 * 2.0 - tmp1 * (tmp2 * (1.0 - 4.0 * tmp16))) / tmp6)
-                / tmp6));
-    let tmp35 = tmp0 * (a * tmp34);
-    let tmp36 = tmp12 * tmp12;
-    let tmp37 = (tmp12 * tmp36 * (tmp10 * tmp10 * (tmp4 * (tmp0 * tmp1)))
-        + 0.5 * (tmp11 * tmp23)) / tmp14;
-    let tmp38 = tmp0 * tmp18;
-    let tmp39 = tmp0 * tmp4;
-    let tmp40 = tmp1
-        * (r * (a * (M * ((tmp39 * (tmp9 * tmp12) - 2.0 * tmp23) / tmp14 / tmp6))));
-    let tmp41 = tmp20 * tmp40;
-    let tmp42 = tmp0 * (2.0 * (tmp37 * tmp38) - tmp20 * tmp25)
-        + 2.0 * (r * tmp23 / tmp6 - (tmp35 + tmp41));
-    let tmp43 = tmp0 * (r * (tmp2 * tmp22));
-    let tmp44 = tmp0 * (tmp4 * tmp9 + 2.0 * (tmp0 * tmp43));
-    let tmp45 = tmp21 * tmp44;
-    let tmp46 = 2.0
-        * (0.5 * tmp45 - tmp37 * (tmp1 * tmp18) + (tmp41 + 0.5 * (tmp23 * tmp28)));
-    let tmp47 = tmp42 - tmp46;
-    let tmp48 = k1 * tmp32;
-    let tmp49 = tmp7 * tmp39;
-    let tmp50 = r / tmp6;
-    let tmp51 = tmp45 + tmp23 * (tmp28 + 2.0 * tmp50) - tmp20 * tmp49 - 2.0 * tmp35;
-    let tmp52 = tmp42 + tmp51;
-    let tmp53 = tmp48 + k2 * tmp52;
-    let tmp54 = tmp2 * tmp39;
-    let tmp55 = tmp17 * tmp24;
-    let tmp56 = (tmp20 * tmp21
-        + (tmp30 * tmp55
+            * ((1.0 - (tmp3 * 2.0 - tmp1 * (tmp2 * (1.0 - 4.0 * tmp17))) * tmp7)
+                * tmp7));
+    let tmp38 = tmp0 * (a * tmp37);
+    let tmp39 = tmp13 * tmp13;
+    let tmp40 = (tmp13 * tmp39 * (tmp11 * tmp11 * (tmp4 * (tmp0 * tmp1)))
+        + 0.5 * (tmp12 * tmp24)) * tmp15;
+    let tmp41 = tmp0 * tmp19;
+    let tmp42 = tmp0 * tmp4;
+    let tmp43 = tmp1
+        * (r * (a * (M * ((tmp42 * (tmp10 * tmp13) - 2.0 * tmp24) * tmp15 * tmp7))));
+    let tmp44 = tmp21 * tmp43;
+    let tmp45 = tmp0 * (2.0 * (tmp40 * tmp41) - tmp21 * tmp27)
+        + 2.0 * (r * tmp24 * tmp7 - (tmp38 + tmp44));
+    let tmp46 = tmp0 * (r * (tmp2 * tmp23));
+    let tmp47 = tmp0 * (tmp4 * tmp10 + 2.0 * (tmp0 * tmp46));
+    let tmp48 = tmp22 * tmp47;
+    let tmp49 = 2.0
+        * (0.5 * tmp48 - tmp40 * (tmp1 * tmp19) + (tmp44 + 0.5 * (tmp24 * tmp30)));
+    let tmp50 = tmp45 - tmp49;
+    let tmp51 = k1 * tmp35;
+    let tmp52 = tmp8 * tmp42;
+    let tmp53 = r * tmp7;
+    let tmp54 = tmp48 + tmp24 * (tmp30 + 2.0 * tmp53) - tmp21 * tmp52 - 2.0 * tmp38;
+    let tmp55 = tmp45 + tmp54;
+    let tmp56 = tmp51 + k2 * tmp55;
+    let tmp57 = tmp2 * tmp42;
+    let tmp58 = tmp18 * tmp25;
+    let tmp59 = (tmp21 * tmp22
+        + (tmp33 * tmp58
             + r
                 * (M
                     * ((1.0
-                        - (tmp3 - tmp54 * tmp54 / tmp24 * 0.25) / tmp6
-                            * 1.3333333333333333) / tmp6)) * 6.0) / tmp6
-        + 0.5 * (tmp17 * tmp28)) * (k1 * j0 - j1 * k0);
-    let tmp57 = 0.5
+                        - (tmp3 - tmp57 * tmp57 * tmp26 * 0.25) * tmp7
+                            * 1.3333333333333333) * tmp7)) * 6.0) * tmp7
+        + 0.5 * (tmp18 * tmp30)) * (k1 * j0 - j1 * k0);
+    let tmp60 = 0.5
         * (tmp0
             * (tmp2
-                * (tmp4 * ((M * ((tmp16 - 0.2) / tmp6) * 20.0 - 2.0 * tmp17) / tmp6))))
-        + 4.0 * (tmp20 * tmp37) - 2.0 * (tmp17 * tmp40);
-    let tmp58 = j2 * k0;
-    let tmp59 = k2 * j0;
-    let tmp60 = k0 * tmp57;
-    let tmp61 = tmp46 + tmp51;
-    let tmp62 = tmp5 * tmp7;
-    let tmp63 = tmp23 * tmp37 * 8.0
+                * (tmp4 * ((M * ((tmp17 - 0.2) * tmp7) * 20.0 - 2.0 * tmp18) * tmp7))))
+        + 4.0 * (tmp21 * tmp40) - 2.0 * (tmp18 * tmp43);
+    let tmp61 = j2 * k0;
+    let tmp62 = k2 * j0;
+    let tmp63 = k0 * tmp60;
+    let tmp64 = tmp49 + tmp54;
+    let tmp65 = tmp5 * tmp8;
+    let tmp66 = tmp24 * tmp40 * 8.0
         - 0.5
             * (r
                 * ((4.0
@@ -577,71 +596,71 @@ pub fn geodesic_deviation(
                         * (M
                             * ((tmp5
                                 + tmp0
-                                    * (tmp0 * (tmp62 - 0.2) * 5.0 + 2.0 * (tmp4 * tmp40)))
-                                / tmp6))) + 2.0 * tmp55) / tmp6));
-    let tmp64 = k0 * tmp63;
-    let tmp65 = tmp5
-        - tmp1 * (1.0 - 5.0 * (tmp2 * ((tmp5 - tmp1 * (0.2 - tmp62 * 0.8)) / tmp6)));
-    let tmp66 = 0.5
-        * ((r * (4.0 * (a * (M * tmp65)) + 2.0 * (tmp20 * tmp24))
-            + 4.0 * (tmp23 * tmp54)) / tmp6) + 4.0 * (tmp23 * tmp40 - tmp37 * tmp44);
-    let tmp67 = k3 * tmp66;
-    let tmp68 = k2 * (j0 * tmp63 + j3 * tmp66);
-    let tmp69 = (4.0 * (tmp24 * (tmp20 * tmp20)) + 16.0 * (tmp23 * tmp23)
-        - tmp0 * (2.0 * (tmp38 * tmp55) + 8.0 * (tmp44 * (tmp36 * (tmp4 * tmp10)))))
-        / tmp6 * (k3 * j0 - j3 * k0);
-    let tmp70 = k1
-        * (k3 * (tmp33 + j2 * tmp47) + tmp56
-            - (j3 * tmp53 + tmp57 * (tmp58 - 2.0 * tmp59)))
-        - k2 * (j1 * (tmp60 - k3 * tmp61) + j2 * (tmp64 + tmp67) - tmp68)
-        + 0.25 * (k3 * tmp69);
-    let tmp71 = tmp1 * ((0.5 * (tmp11 * tmp18) + 2.0 * tmp27) / tmp14);
-    let tmp72 = tmp1 * (2.0 * (tmp18 * tmp19 - tmp9 * tmp20) / tmp14);
-    let tmp73 = tmp0
-        * (tmp44 / tmp26
+                                    * (tmp0 * (tmp65 - 0.2) * 5.0 + 2.0 * (tmp4 * tmp43)))
+                                * tmp7))) + 2.0 * tmp58) * tmp7));
+    let tmp67 = k0 * tmp66;
+    let tmp68 = tmp5
+        - tmp1 * (1.0 - 5.0 * (tmp2 * ((tmp5 - tmp1 * (0.2 - tmp65 * 0.8)) * tmp7)));
+    let tmp69 = 0.5
+        * ((r * (4.0 * (a * (M * tmp68)) + 2.0 * (tmp21 * tmp25))
+            + 4.0 * (tmp24 * tmp57)) * tmp7) + 4.0 * (tmp24 * tmp43 - tmp40 * tmp47);
+    let tmp70 = k3 * tmp69;
+    let tmp71 = k2 * (j0 * tmp66 + j3 * tmp69);
+    let tmp72 = (4.0 * (tmp25 * (tmp21 * tmp21)) + 16.0 * (tmp24 * tmp24)
+        - tmp0 * (2.0 * (tmp41 * tmp58) + 8.0 * (tmp47 * (tmp39 * (tmp4 * tmp11)))))
+        * tmp7 * (k3 * j0 - j3 * k0);
+    let tmp73 = k1
+        * (k3 * (tmp36 + j2 * tmp50) + tmp59
+            - (j3 * tmp56 + tmp60 * (tmp61 - 2.0 * tmp62)))
+        - k2 * (j1 * (tmp63 - k3 * tmp64) + j2 * (tmp67 + tmp70) - tmp71)
+        + 0.25 * (k3 * tmp72);
+    let tmp74 = tmp1 * ((0.5 * (tmp12 * tmp19) + 2.0 * tmp29) * tmp15);
+    let tmp75 = tmp1 * (2.0 * (tmp19 * tmp20 - tmp10 * tmp21) * tmp15);
+    let tmp76 = tmp0
+        * (tmp47 * tmp28
             - tmp0
                 * (1.0
                     - 6.0
                         * (tmp1
                             * (r
                                 * (tmp2
-                                    * (M * ((1.0 - tmp16 * 1.3333333333333333) / tmp15)))))
-                    - tmp18 * (0.5 * (tmp31 + tmp71)))) + 0.5 * (tmp20 * tmp72);
-    let tmp74 = tmp44 * (tmp50 + tmp71) + tmp23 * tmp72
+                                    * (M * ((1.0 - tmp17 * 1.3333333333333333) * tmp16)))))
+                    - tmp19 * (0.5 * (tmp34 + tmp74)))) + 0.5 * (tmp21 * tmp75);
+    let tmp77 = tmp47 * (tmp53 + tmp74) + tmp24 * tmp75
         - tmp0
-            * (tmp4 * tmp18
-                + 0.5 * (tmp0 * (tmp18 * tmp49 + 4.0 * (tmp0 * (tmp2 * tmp34)))));
-    let tmp75 = k3 * (j1 * tmp73 + j2 * tmp74);
-    let tmp76 = k1 * tmp73;
-    let tmp77 = k2 * tmp74;
-    let tmp78 = tmp0
+            * (tmp4 * tmp19
+                + 0.5 * (tmp0 * (tmp19 * tmp52 + 4.0 * (tmp0 * (tmp2 * tmp37)))));
+    let tmp78 = k3 * (j1 * tmp76 + j2 * tmp77);
+    let tmp79 = k1 * tmp76;
+    let tmp80 = k2 * tmp77;
+    let tmp81 = tmp0
         * (tmp0
-            * (tmp9 - 0.5 * (r * tmp18 / tmp29)
-                - 2.0 * (r * (tmp2 * (M * (tmp65 / tmp6)))))
-            - tmp4 * (tmp7 * tmp44 + tmp43 * 8.0))
-        + tmp23 * (tmp1 * (4.0 * (tmp13 * tmp44 - tmp9 * tmp23) / tmp14))
-        - (tmp5 * tmp9 - tmp44 * ((tmp11 * tmp44 + 4.0 * (tmp19 * tmp23)) / tmp14));
-    let tmp79 = k3 * (j1 * tmp74 + j2 * tmp78) - k2 * (j0 * tmp66 + j3 * tmp78);
-    let tmp80 = k2 * (k0 * (j1 * tmp47 - j2 * tmp66) - tmp79)
+            * (tmp10 - 0.5 * (r * tmp19 * tmp32)
+                - 2.0 * (r * (tmp2 * (M * (tmp68 * tmp7)))))
+            - tmp4 * (tmp8 * tmp47 + tmp46 * 8.0))
+        + tmp24 * (tmp1 * (4.0 * (tmp14 * tmp47 - tmp10 * tmp24) * tmp15))
+        - (tmp5 * tmp10 - tmp47 * ((tmp12 * tmp47 + 4.0 * (tmp20 * tmp24)) * tmp15));
+    let tmp82 = k3 * (j1 * tmp77 + j2 * tmp81) - k2 * (j0 * tmp69 + j3 * tmp81);
+    let tmp83 = k2 * (k0 * (j1 * tmp50 - j2 * tmp69) - tmp82)
         - k1
-            * (tmp53 * j0 + tmp75
-                - (k0 * (tmp33 + j2 * tmp61) + j3 * (tmp76 + 2.0 * tmp77)))
-        - 0.25 * (k0 * tmp69);
-    let tmp81 = (tmp2 * ((tmp5 - tmp1 * (1.0 - 2.0 * tmp62)) / tmp24)
-        + 0.5 * (r * (2.0 * (r + tmp24 * tmp30) / tmp6)) - 1.0) * (j1 * k2 - k1 * j2);
+            * (tmp56 * j0 + tmp78
+                - (k0 * (tmp36 + j2 * tmp64) + j3 * (tmp79 + 2.0 * tmp80)))
+        - 0.25 * (k0 * tmp72);
+    let tmp84 = (tmp2 * ((tmp5 - tmp1 * (1.0 - 2.0 * tmp65)) * tmp26)
+        + 0.5 * (r * (2.0 * (r + tmp25 * tmp33) * tmp7)) - 1.0) * (j1 * k2 - k1 * j2);
     [
-        tmp1 * ((tmp9 * tmp70 + 2.0 * (tmp13 * tmp80)) / tmp14),
+        tmp1 * ((tmp10 * tmp73 + 2.0 * (tmp14 * tmp83)) * tmp15),
         (k0
-            * (k3 * (j2 * tmp52 + 2.0 * tmp33) + (tmp56 + tmp57 * (tmp59 - tmp58))
-                - j3 * (tmp48 + tmp47 * k2))
-            - (k3 * (tmp75 + j0 * (tmp48 + k2 * tmp61) - j3 * (tmp76 + tmp77))
-                + k2 * tmp81)) / tmp29,
-        (k1 * tmp81
+            * (k3 * (j2 * tmp55 + 2.0 * tmp36) + (tmp59 + tmp60 * (tmp62 - tmp61))
+                - j3 * (tmp51 + tmp50 * k2))
+            - (k3 * (tmp78 + j0 * (tmp51 + k2 * tmp64) - j3 * (tmp79 + tmp80))
+                + k2 * tmp84)) * tmp32,
+        (k1 * tmp84
             + (k0
-                * (tmp68 + k1 * (j0 * tmp57 - j3 * tmp61)
-                    - (j1 * (tmp60 - k3 * tmp52) + j2 * (tmp64 + 2.0 * tmp67)))
-                + k3 * (k1 * (j3 * tmp74 - tmp47 * j0) - tmp79))) / tmp6,
-        (2.0 * (tmp19 * tmp70) - tmp11 * tmp80) / tmp14,
+                * (tmp71 + k1 * (j0 * tmp60 - j3 * tmp64)
+                    - (j1 * (tmp63 - k3 * tmp55) + j2 * (tmp67 + 2.0 * tmp70)))
+                + k3 * (k1 * (j3 * tmp77 - tmp50 * j0) - tmp82))) * tmp7,
+        (2.0 * (tmp20 * tmp73) - tmp12 * tmp83) * tmp15,
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 5 operations (plus 0 in the prelude).

@@ -79,7 +79,7 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] 
         [tmp16, tmp19, tmp20, 1.0 - 2.0 * (tmp6 * (tmp15 * tmp15))],
     ]
 }
-/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 287 operations (plus 15 in the prelude).
+/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 293 operations (plus 16 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric_derivatives(
@@ -96,96 +96,99 @@ pub fn metric_derivatives(
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp7 * tmp8;
-    let tmp10 = tmp5 + tmp8 * tmp8;
-    let tmp11 = tmp7 * (tmp8 - tmp6);
-    let tmp12 = tmp7 * M * 2.0 - Q * Q;
-    let tmp13 = tmp12 / tmp10;
-    let tmp14 = tmp9 * ((tmp12 + tmp7 * (M - 2.0 * (tmp9 * tmp13))) / tmp11 / tmp10);
-    let tmp15 = x * tmp14;
-    let tmp16 = tmp3 + tmp8;
-    let tmp17 = tmp8 * tmp13;
-    let tmp18 = tmp17 * (tmp7 * (0.5 * (tmp0 * tmp7 / tmp11) + 1.0));
-    let tmp19 = x * tmp7 + y * a;
-    let tmp20 = tmp9 / tmp16;
-    let tmp21 = tmp17 / tmp11;
-    let tmp22 = x * tmp21;
-    let tmp23 = tmp20 * tmp22;
-    let tmp24 = (tmp18 + tmp19 * (tmp15 - tmp23)) / tmp16;
-    let tmp25 = y * tmp7 - x * a;
-    let tmp26 = tmp15 * tmp25;
-    let tmp27 = 0.5 * (tmp8 * (x * y) / tmp11);
-    let tmp28 = tmp27 - a;
-    let tmp29 = tmp20 * (tmp25 / tmp11);
-    let tmp30 = x * tmp29;
-    let tmp31 = tmp17 * (tmp30 - tmp28);
-    let tmp32 = (tmp26 - tmp31) / tmp16;
-    let tmp33 = tmp15 / tmp7;
-    let tmp34 = z * (tmp33 - 0.5 * tmp22);
-    let tmp35 = tmp16 * tmp16;
-    let tmp36 = (tmp18 * tmp25 + tmp19 * (tmp26 - tmp17 * (2.0 * tmp30 - tmp28)))
-        / tmp35;
-    let tmp37 = (1.0 + 2.0 * (tmp8 / tmp16)) / tmp11;
-    let tmp38 = tmp17 * tmp37;
-    let tmp39 = z * ((tmp18 / tmp7 + tmp19 * (tmp33 - 0.5 * (x * tmp38))) / tmp16);
-    let tmp40 = tmp25 * tmp37;
-    let tmp41 = tmp7 / tmp25;
-    let tmp42 = 2.0
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = tmp7 * tmp7;
+    let tmp10 = 1.0 / tmp9;
+    let tmp11 = tmp7 * tmp9;
+    let tmp12 = 1.0 / (tmp5 + tmp9 * tmp9);
+    let tmp13 = 1.0 / (tmp7 * (tmp9 - tmp6));
+    let tmp14 = tmp7 * M * 2.0 - Q * Q;
+    let tmp15 = tmp14 * tmp12;
+    let tmp16 = tmp11 * ((tmp14 + tmp7 * (M - 2.0 * (tmp11 * tmp15))) * tmp13 * tmp12);
+    let tmp17 = x * tmp16;
+    let tmp18 = tmp3 + tmp9;
+    let tmp19 = 1.0 / tmp18;
+    let tmp20 = tmp9 * tmp15;
+    let tmp21 = tmp20 * (tmp7 * (0.5 * (tmp0 * tmp7 * tmp13) + 1.0));
+    let tmp22 = x * tmp7 + y * a;
+    let tmp23 = tmp11 * tmp19;
+    let tmp24 = tmp20 * tmp13;
+    let tmp25 = x * tmp24;
+    let tmp26 = tmp23 * tmp25;
+    let tmp27 = (tmp21 + tmp22 * (tmp17 - tmp26)) * tmp19;
+    let tmp28 = y * tmp7 - x * a;
+    let tmp29 = tmp17 * tmp28;
+    let tmp30 = 0.5 * (tmp9 * (x * y) * tmp13);
+    let tmp31 = tmp30 - a;
+    let tmp32 = tmp23 * (tmp28 * tmp13);
+    let tmp33 = x * tmp32;
+    let tmp34 = tmp20 * (tmp33 - tmp31);
+    let tmp35 = (tmp29 - tmp34) * tmp19;
+    let tmp36 = tmp17 * tmp8;
+    let tmp37 = z * (tmp36 - 0.5 * tmp25);
+    let tmp38 = 1.0 / (tmp18 * tmp18);
+    let tmp39 = (tmp21 * tmp28 + tmp22 * (tmp29 - tmp20 * (2.0 * tmp33 - tmp31)))
+        * tmp38;
+    let tmp40 = (1.0 + 2.0 * (tmp9 * tmp19)) * tmp13;
+    let tmp41 = tmp20 * tmp40;
+    let tmp42 = z * ((tmp21 * tmp8 + tmp22 * (tmp36 - 0.5 * (x * tmp41))) * tmp19);
+    let tmp43 = tmp28 * tmp40;
+    let tmp44 = 1.0 / (tmp7 / tmp28);
+    let tmp45 = 2.0
         * (z
-            * (0.5 * (tmp17 * (tmp28 / tmp7 - 0.5 * (x * tmp40)) + tmp15 / tmp41)
-                / tmp16));
-    let tmp43 = y * tmp14;
-    let tmp44 = tmp17 * (a + tmp27);
-    let tmp45 = y * tmp21;
-    let tmp46 = tmp20 * tmp45;
-    let tmp47 = (tmp44 + tmp19 * (tmp43 - tmp46)) / tmp16;
-    let tmp48 = tmp25 * tmp43;
-    let tmp49 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp7 / tmp11));
-    let tmp50 = y * tmp29;
-    let tmp51 = tmp17 * (tmp50 - tmp49);
-    let tmp52 = (tmp48 - tmp51) / tmp16;
-    let tmp53 = tmp43 / tmp7;
-    let tmp54 = z * (tmp53 - 0.5 * tmp45);
-    let tmp55 = (tmp25 * tmp44 + tmp19 * (tmp48 - tmp17 * (2.0 * tmp50 - tmp49)))
-        / tmp35;
-    let tmp56 = z * ((tmp44 / tmp7 + tmp19 * (tmp53 - 0.5 * (y * tmp38))) / tmp16);
-    let tmp57 = 2.0
+            * (0.5 * (tmp20 * (tmp31 * tmp8 - 0.5 * (x * tmp43)) + tmp17 * tmp44)
+                * tmp19));
+    let tmp46 = y * tmp16;
+    let tmp47 = tmp20 * (a + tmp30);
+    let tmp48 = y * tmp24;
+    let tmp49 = tmp23 * tmp48;
+    let tmp50 = (tmp47 + tmp22 * (tmp46 - tmp49)) * tmp19;
+    let tmp51 = tmp28 * tmp46;
+    let tmp52 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp7 * tmp13));
+    let tmp53 = y * tmp32;
+    let tmp54 = tmp20 * (tmp53 - tmp52);
+    let tmp55 = (tmp51 - tmp54) * tmp19;
+    let tmp56 = tmp46 * tmp8;
+    let tmp57 = z * (tmp56 - 0.5 * tmp48);
+    let tmp58 = (tmp28 * tmp47 + tmp22 * (tmp51 - tmp20 * (2.0 * tmp53 - tmp52)))
+        * tmp38;
+    let tmp59 = z * ((tmp47 * tmp8 + tmp22 * (tmp56 - 0.5 * (y * tmp41))) * tmp19);
+    let tmp60 = 2.0
         * (z
-            * (0.5 * (tmp17 * (tmp49 / tmp7 - 0.5 * (y * tmp40)) + tmp43 / tmp41)
-                / tmp16));
-    let tmp58 = z * tmp16;
-    let tmp59 = tmp7
+            * (0.5 * (tmp20 * (tmp52 * tmp8 - 0.5 * (y * tmp43)) + tmp46 * tmp44)
+                * tmp19));
+    let tmp61 = z * tmp18;
+    let tmp62 = tmp7
         * ((tmp7
-            * (tmp13 * (z * tmp3 + tmp9 * tmp58 / tmp11) - 0.5 * (M * tmp58 / tmp11))
-            - 0.5 * (tmp12 * tmp58 / tmp11)) / tmp10);
-    let tmp60 = 2.0 * tmp59;
-    let tmp61 = tmp22 * tmp58;
-    let tmp62 = tmp7 / tmp16;
-    let tmp63 = tmp21 * tmp58;
-    let tmp64 = tmp62 * tmp63;
-    let tmp65 = 0.5 * tmp61;
-    let tmp66 = (tmp65 - tmp19 * (tmp60 + tmp64)) / tmp16;
-    let tmp67 = tmp25 * tmp59;
-    let tmp68 = tmp25 * tmp62;
-    let tmp69 = tmp17 * (tmp58 * ((tmp68 - y * 0.5) / tmp11));
-    let tmp70 = -((tmp69 + 2.0 * tmp67) / tmp16);
-    let tmp71 = 1.0 / (tmp7 / tmp63);
-    let tmp72 = (tmp17 - 2.0 * (z * (tmp59 + 0.25 * tmp71))) / tmp7;
-    let tmp73 = (0.5 * (tmp25 * tmp61)
-        - 2.0 * (tmp19 * (tmp67 + tmp17 * (tmp58 * ((tmp68 - y * 0.25) / tmp11)))))
-        / tmp35;
-    let tmp74 = 1.0 / tmp8 + 2.0 * (1.0 / tmp16);
-    let tmp75 = (tmp17 * tmp19 / tmp7
+            * (tmp15 * (z * tmp3 + tmp11 * tmp61 * tmp13) - 0.5 * (M * tmp61 * tmp13))
+            - 0.5 * (tmp14 * tmp61 * tmp13)) * tmp12);
+    let tmp63 = 2.0 * tmp62;
+    let tmp64 = tmp25 * tmp61;
+    let tmp65 = tmp7 * tmp19;
+    let tmp66 = tmp24 * tmp61;
+    let tmp67 = tmp65 * tmp66;
+    let tmp68 = 0.5 * tmp64;
+    let tmp69 = (tmp68 - tmp22 * (tmp63 + tmp67)) * tmp19;
+    let tmp70 = tmp28 * tmp62;
+    let tmp71 = tmp28 * tmp65;
+    let tmp72 = tmp20 * (tmp61 * ((tmp71 - y * 0.5) * tmp13));
+    let tmp73 = -((tmp72 + 2.0 * tmp70) * tmp19);
+    let tmp74 = 1.0 / (tmp7 / tmp66);
+    let tmp75 = (tmp20 - 2.0 * (z * (tmp62 + 0.25 * tmp74))) * tmp8;
+    let tmp76 = (0.5 * (tmp28 * tmp64)
+        - 2.0 * (tmp22 * (tmp70 + tmp20 * (tmp61 * ((tmp71 - y * 0.25) * tmp13)))))
+        * tmp38;
+    let tmp77 = 1.0 * tmp10 + 2.0 * (1.0 * tmp19);
+    let tmp78 = (tmp20 * tmp22 * tmp8
         - z
             * (2.0
-                * (tmp19 * (tmp59 / tmp7 + 0.25 * (tmp17 * (tmp58 * (tmp74 / tmp11)))))
-                - 0.5 * (tmp61 / tmp7))) / tmp16;
-    let tmp76 = (tmp17 / tmp41
+                * (tmp22 * (tmp62 * tmp8 + 0.25 * (tmp20 * (tmp61 * (tmp77 * tmp13)))))
+                - 0.5 * (tmp64 * tmp8))) * tmp19;
+    let tmp79 = (tmp20 * tmp44
         + 2.0
             * (z
-                * (0.25 * (tmp17 * (tmp58 * ((y / tmp7 - tmp25 * tmp74) / tmp11)))
-                    - tmp59 / tmp41))) / tmp16;
+                * (0.25 * (tmp20 * (tmp61 * ((y * tmp8 - tmp28 * tmp77) * tmp13)))
+                    - tmp62 * tmp44))) * tmp19;
     [
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -194,46 +197,46 @@ pub fn metric_derivatives(
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [tmp15, tmp24, tmp32, tmp34],
+            [tmp17, tmp27, tmp35, tmp37],
             [
-                tmp24,
-                2.0 * (tmp19 * ((tmp18 + tmp19 * (0.5 * tmp15 - tmp23)) / tmp35)),
-                tmp36,
+                tmp27,
+                2.0 * (tmp22 * ((tmp21 + tmp22 * (0.5 * tmp17 - tmp26)) * tmp38)),
                 tmp39,
+                tmp42,
             ],
-            [tmp32, tmp36, 2.0 * (tmp25 * ((0.5 * tmp26 - tmp31) / tmp35)), tmp42],
-            [tmp34, tmp39, tmp42, 2.0 * (tmp2 * (0.5 * (tmp33 - tmp22) / tmp7))],
+            [tmp35, tmp39, 2.0 * (tmp28 * ((0.5 * tmp29 - tmp34) * tmp38)), tmp45],
+            [tmp37, tmp42, tmp45, 2.0 * (tmp2 * (0.5 * (tmp36 - tmp25) * tmp8))],
         ],
         [
-            [tmp43, tmp47, tmp52, tmp54],
+            [tmp46, tmp50, tmp55, tmp57],
             [
-                tmp47,
-                2.0 * (tmp19 * ((tmp44 + tmp19 * (0.5 * tmp43 - tmp46)) / tmp35)),
-                tmp55,
-                tmp56,
+                tmp50,
+                2.0 * (tmp22 * ((tmp47 + tmp22 * (0.5 * tmp46 - tmp49)) * tmp38)),
+                tmp58,
+                tmp59,
             ],
-            [tmp52, tmp55, 2.0 * (tmp25 * ((0.5 * tmp48 - tmp51) / tmp35)), tmp57],
-            [tmp54, tmp56, tmp57, 2.0 * (tmp2 * (0.5 * (tmp53 - tmp45) / tmp7))],
+            [tmp55, tmp58, 2.0 * (tmp28 * ((0.5 * tmp51 - tmp54) * tmp38)), tmp60],
+            [tmp57, tmp59, tmp60, 2.0 * (tmp2 * (0.5 * (tmp56 - tmp48) * tmp8))],
         ],
         [
-            [-tmp60, tmp66, tmp70, tmp72],
+            [-tmp63, tmp69, tmp73, tmp75],
             [
-                tmp66,
-                -(2.0 * (tmp19 * ((tmp19 * (tmp59 + tmp64) - tmp65) / tmp35))),
-                tmp73,
-                tmp75,
-            ],
-            [tmp70, tmp73, -(2.0 * (tmp25 * ((tmp67 + tmp69) / tmp35))), tmp76],
-            [
-                tmp72,
-                tmp75,
+                tmp69,
+                -(2.0 * (tmp22 * ((tmp22 * (tmp62 + tmp67) - tmp68) * tmp38))),
                 tmp76,
-                2.0 * (z * ((tmp17 - z * (tmp59 + 0.5 * tmp71)) / tmp8)),
+                tmp78,
+            ],
+            [tmp73, tmp76, -(2.0 * (tmp28 * ((tmp70 + tmp72) * tmp38))), tmp79],
+            [
+                tmp75,
+                tmp78,
+                tmp79,
+                2.0 * (z * ((tmp20 - z * (tmp62 + 0.5 * tmp74)) * tmp10)),
             ],
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 547 operations (plus 15 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 557 operations (plus 16 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4] {
@@ -247,219 +250,225 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp7 * M * 2.0 - Q * Q;
-    let tmp10 = tmp5 + tmp8 * tmp8;
-    let tmp11 = tmp9 / tmp10;
-    let tmp12 = tmp8 * tmp11;
-    let tmp13 = tmp3 + tmp8;
-    let tmp14 = x * tmp7 + y * a;
-    let tmp15 = tmp7 * tmp8;
-    let tmp16 = tmp7 * (tmp8 - tmp6);
-    let tmp17 = tmp15 * ((tmp9 + tmp7 * (M - 2.0 * (tmp11 * tmp15))) / tmp16 / tmp10);
-    let tmp18 = x * tmp17;
-    let tmp19 = tmp14 * tmp18;
-    let tmp20 = y * tmp7 - x * a;
-    let tmp21 = y * tmp17;
-    let tmp22 = tmp20 * tmp21;
-    let tmp23 = z * tmp13;
-    let tmp24 = tmp15 / tmp16;
-    let tmp25 = tmp7
-        * ((tmp7 * (tmp11 * (z * tmp3 + tmp23 * tmp24) - 0.5 * (M * tmp23 / tmp16))
-            - 0.5 * (tmp9 * tmp23 / tmp16)) / tmp10);
-    let tmp26 = z / tmp7;
-    let tmp27 = tmp25 * tmp26 - 0.5 * (tmp19 + tmp22) / tmp13;
-    let tmp28 = tmp23 / tmp13;
-    let tmp29 = z + tmp28;
-    let tmp30 = tmp13 * tmp13;
-    let tmp31 = tmp7 / tmp30;
-    let tmp32 = tmp14 * tmp23;
-    let tmp33 = 2.0 * (tmp31 * tmp32);
-    let tmp34 = tmp14 / tmp13;
-    let tmp35 = tmp25 * tmp34;
-    let tmp36 = tmp18 * tmp26;
-    let tmp37 = 0.5 * (tmp12 * ((x * tmp29 - tmp33) / tmp16));
-    let tmp38 = 2.0 * (tmp35 + 0.5 * tmp36);
-    let tmp39 = tmp38 - tmp37;
-    let tmp40 = x * tmp20;
-    let tmp41 = y * tmp14;
-    let tmp42 = tmp40 - tmp41;
-    let tmp43 = 0.5 * (tmp8 * (x * y) / tmp16);
-    let tmp44 = tmp43 - a;
-    let tmp45 = a + tmp43;
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = tmp7 * tmp7;
+    let tmp10 = 1.0 / tmp9;
+    let tmp11 = tmp7 * M * 2.0 - Q * Q;
+    let tmp12 = 1.0 / (tmp5 + tmp9 * tmp9);
+    let tmp13 = tmp11 * tmp12;
+    let tmp14 = tmp9 * tmp13;
+    let tmp15 = tmp3 + tmp9;
+    let tmp16 = 1.0 / tmp15;
+    let tmp17 = x * tmp7 + y * a;
+    let tmp18 = tmp7 * tmp9;
+    let tmp19 = 1.0 / (tmp7 * (tmp9 - tmp6));
+    let tmp20 = tmp18 * ((tmp11 + tmp7 * (M - 2.0 * (tmp13 * tmp18))) * tmp19 * tmp12);
+    let tmp21 = x * tmp20;
+    let tmp22 = tmp17 * tmp21;
+    let tmp23 = y * tmp7 - x * a;
+    let tmp24 = 1.0 / tmp23;
+    let tmp25 = y * tmp20;
+    let tmp26 = tmp23 * tmp25;
+    let tmp27 = z * tmp15;
+    let tmp28 = tmp18 * tmp19;
+    let tmp29 = tmp7
+        * ((tmp7 * (tmp13 * (z * tmp3 + tmp27 * tmp28) - 0.5 * (M * tmp27 * tmp19))
+            - 0.5 * (tmp11 * tmp27 * tmp19)) * tmp12);
+    let tmp30 = z * tmp8;
+    let tmp31 = tmp29 * tmp30 - 0.5 * (tmp22 + tmp26) * tmp16;
+    let tmp32 = tmp27 * tmp16;
+    let tmp33 = z + tmp32;
+    let tmp34 = 1.0 / (tmp15 * tmp15);
+    let tmp35 = tmp7 * tmp34;
+    let tmp36 = tmp17 * tmp27;
+    let tmp37 = 2.0 * (tmp35 * tmp36);
+    let tmp38 = tmp17 * tmp16;
+    let tmp39 = tmp29 * tmp38;
+    let tmp40 = tmp21 * tmp30;
+    let tmp41 = 0.5 * (tmp14 * ((x * tmp33 - tmp37) * tmp19));
+    let tmp42 = 2.0 * (tmp39 + 0.5 * tmp40);
+    let tmp43 = tmp42 - tmp41;
+    let tmp44 = x * tmp23;
+    let tmp45 = y * tmp17;
     let tmp46 = tmp44 - tmp45;
-    let tmp47 = tmp18 * tmp20;
-    let tmp48 = tmp14 * tmp21;
-    let tmp49 = 0.5 * (tmp12 * (tmp46 - tmp15 * (tmp42 / tmp16 / tmp13)) + tmp47 - tmp48)
-        / tmp13;
-    let tmp50 = tmp13 / tmp20;
-    let tmp51 = tmp49 / tmp50 + 0.5 * (tmp26 * tmp39 - tmp18);
-    let tmp52 = 0.5 * tmp18;
-    let tmp53 = tmp12 * tmp51 - tmp52;
-    let tmp54 = 2.0 * (tmp31 * (tmp20 * tmp23));
-    let tmp55 = tmp25 / tmp50;
-    let tmp56 = tmp21 * tmp26;
-    let tmp57 = 0.5 * (tmp12 * ((y * tmp29 - tmp54) / tmp16));
-    let tmp58 = 2.0 * (tmp55 + 0.5 * tmp56);
-    let tmp59 = tmp58 - tmp57;
-    let tmp60 = 0.5 * (tmp26 * tmp59 - tmp21) - tmp34 * tmp49;
-    let tmp61 = 0.5 * tmp21;
-    let tmp62 = tmp12 * tmp60 - tmp61;
-    let tmp63 = tmp37 - tmp38;
-    let tmp64 = tmp57 - tmp58;
-    let tmp65 = tmp25 + 0.5 * ((tmp14 * tmp63 + tmp20 * tmp64) / tmp13);
-    let tmp66 = tmp25 + tmp12 * tmp65;
-    let tmp67 = tmp14 * tmp25;
-    let tmp68 = tmp14
-        * ((0.5 * (tmp12 * (tmp23 * ((x - 2.0 * (tmp7 * tmp34)) / tmp16))) - tmp67)
-            / tmp30);
-    let tmp69 = tmp7 / tmp16;
-    let tmp70 = tmp7 * (0.5 * (tmp0 * tmp69) + 1.0);
-    let tmp71 = (1.0 + 2.0 * (tmp8 / tmp13)) / tmp16;
-    let tmp72 = z
-        * (0.5 * (tmp12 * (tmp70 / tmp7 - 0.5 * (x * (tmp14 * tmp71))) + tmp19 / tmp7)
-            / tmp13) * 4.0 - 2.0 * tmp68;
-    let tmp73 = tmp24 * tmp34;
-    let tmp74 = tmp12 * (tmp70 - x * tmp73);
-    let tmp75 = tmp14 * ((tmp12 * (tmp45 - y * tmp73) + 0.5 * tmp48) / tmp30);
-    let tmp76 = tmp50 / tmp24;
-    let tmp77 = x / tmp76;
-    let tmp78 = 2.0
-        * (tmp12 * (tmp20 * tmp70 - tmp14 * (2.0 * tmp77 - tmp44)) + tmp19 * tmp20)
-        / tmp30 - 2.0 * tmp75;
-    let tmp79 = tmp14 * ((tmp74 + 0.5 * tmp19) / tmp30);
-    let tmp80 = 2.0 * (0.5 * (tmp19 + tmp74) / tmp13);
-    let tmp81 = (tmp14 * tmp79 + 0.5 * (tmp20 * tmp78)) / tmp13 + 0.5 * (tmp26 * tmp72)
-        - tmp80;
-    let tmp82 = tmp40 + tmp41;
-    let tmp83 = tmp44 + tmp45;
-    let tmp84 = tmp47 + tmp48;
-    let tmp85 = 0.5 * (tmp12 * (tmp83 - tmp15 * (tmp82 / tmp16 / tmp13)) + tmp84)
-        / tmp13;
-    let tmp86 = tmp14 * tmp55;
-    let tmp87 = 2.0 * (1.0 / (tmp50 / tmp32));
-    let tmp88 = 0.5 * (tmp23 * tmp82);
-    let tmp89 = (tmp12
+    let tmp47 = 0.5 * (tmp9 * (x * y) * tmp19);
+    let tmp48 = tmp47 - a;
+    let tmp49 = a + tmp47;
+    let tmp50 = tmp48 - tmp49;
+    let tmp51 = tmp21 * tmp23;
+    let tmp52 = tmp17 * tmp25;
+    let tmp53 = 0.5 * (tmp14 * (tmp50 - tmp18 * (tmp46 * tmp19 * tmp16)) + tmp51 - tmp52)
+        * tmp16;
+    let tmp54 = tmp15 * tmp24;
+    let tmp55 = 1.0 / tmp54;
+    let tmp56 = tmp53 * tmp55 + 0.5 * (tmp30 * tmp43 - tmp21);
+    let tmp57 = 0.5 * tmp21;
+    let tmp58 = tmp14 * tmp56 - tmp57;
+    let tmp59 = 2.0 * (tmp35 * (tmp23 * tmp27));
+    let tmp60 = tmp29 * tmp55;
+    let tmp61 = tmp25 * tmp30;
+    let tmp62 = 0.5 * (tmp14 * ((y * tmp33 - tmp59) * tmp19));
+    let tmp63 = 2.0 * (tmp60 + 0.5 * tmp61);
+    let tmp64 = tmp63 - tmp62;
+    let tmp65 = 0.5 * (tmp30 * tmp64 - tmp25) - tmp38 * tmp53;
+    let tmp66 = 0.5 * tmp25;
+    let tmp67 = tmp14 * tmp65 - tmp66;
+    let tmp68 = tmp41 - tmp42;
+    let tmp69 = tmp62 - tmp63;
+    let tmp70 = tmp29 + 0.5 * ((tmp17 * tmp68 + tmp23 * tmp69) * tmp16);
+    let tmp71 = tmp29 + tmp14 * tmp70;
+    let tmp72 = tmp17 * tmp29;
+    let tmp73 = tmp17
+        * ((0.5 * (tmp14 * (tmp27 * ((x - 2.0 * (tmp7 * tmp38)) * tmp19))) - tmp72)
+            * tmp34);
+    let tmp74 = tmp7 * tmp19;
+    let tmp75 = tmp7 * (0.5 * (tmp0 * tmp74) + 1.0);
+    let tmp76 = (1.0 + 2.0 * (tmp9 * tmp16)) * tmp19;
+    let tmp77 = z
+        * (0.5 * (tmp14 * (tmp75 * tmp8 - 0.5 * (x * (tmp17 * tmp76))) + tmp22 * tmp8)
+            * tmp16) * 4.0 - 2.0 * tmp73;
+    let tmp78 = tmp28 * tmp38;
+    let tmp79 = tmp14 * (tmp75 - x * tmp78);
+    let tmp80 = tmp17 * ((tmp14 * (tmp49 - y * tmp78) + 0.5 * tmp52) * tmp34);
+    let tmp81 = 1.0 / (tmp54 / tmp28);
+    let tmp82 = x * tmp81;
+    let tmp83 = 2.0
+        * (tmp14 * (tmp23 * tmp75 - tmp17 * (2.0 * tmp82 - tmp48)) + tmp22 * tmp23)
+        * tmp34 - 2.0 * tmp80;
+    let tmp84 = tmp17 * ((tmp79 + 0.5 * tmp22) * tmp34);
+    let tmp85 = 2.0 * (0.5 * (tmp22 + tmp79) * tmp16);
+    let tmp86 = (tmp17 * tmp84 + 0.5 * (tmp23 * tmp83)) * tmp16 + 0.5 * (tmp30 * tmp77)
+        - tmp85;
+    let tmp87 = tmp44 + tmp45;
+    let tmp88 = tmp48 + tmp49;
+    let tmp89 = tmp51 + tmp52;
+    let tmp90 = 0.5 * (tmp14 * (tmp88 - tmp18 * (tmp87 * tmp19 * tmp16)) + tmp89)
+        * tmp16;
+    let tmp91 = tmp17 * tmp60;
+    let tmp92 = 2.0 * (1.0 / (tmp54 / tmp36));
+    let tmp93 = 0.5 * (tmp27 * tmp87);
+    let tmp94 = (tmp14
         * (0.5
-            * (((tmp7 * (z * (tmp7 * tmp82) - tmp87) + tmp88) / tmp13
-                + 0.5 * (z * tmp82)) / tmp16 - z * (tmp83 / tmp7)))
-        - (z * (0.5 * tmp84 / tmp7) + tmp86)) / tmp13;
-    let tmp90 = tmp20 * ((0.5 * tmp47 - tmp12 * (tmp77 - tmp44)) / tmp30);
-    let tmp91 = (tmp14 * tmp75 + tmp20 * tmp90) / tmp13 - (tmp85 + tmp26 * tmp89);
-    let tmp92 = tmp12 * tmp91 - tmp85;
-    let tmp93 = z - tmp28;
-    let tmp94 = tmp12 / tmp16;
-    let tmp95 = tmp2 * (0.5 * (tmp18 / tmp7 - x * tmp94) / tmp7);
-    let tmp96 = z * (0.5 * (tmp47 - tmp48) / tmp7);
-    let tmp97 = z * (tmp46 / tmp7);
-    let tmp98 = z * (tmp7 * tmp42);
-    let tmp99 = 0.5 * (z * tmp42);
-    let tmp100 = (tmp96
-        + tmp12
+            * (((tmp7 * (z * (tmp7 * tmp87) - tmp92) + tmp93) * tmp16
+                + 0.5 * (z * tmp87)) * tmp19 - z * (tmp88 * tmp8)))
+        - (z * (0.5 * tmp89 * tmp8) + tmp91)) * tmp16;
+    let tmp95 = tmp23 * ((0.5 * tmp51 - tmp14 * (tmp82 - tmp48)) * tmp34);
+    let tmp96 = (tmp17 * tmp80 + tmp23 * tmp95) * tmp16 - (tmp90 + tmp30 * tmp94);
+    let tmp97 = tmp14 * tmp96 - tmp90;
+    let tmp98 = z - tmp32;
+    let tmp99 = tmp14 * tmp19;
+    let tmp100 = tmp2 * (0.5 * (tmp21 * tmp8 - x * tmp99) * tmp8);
+    let tmp101 = z * (0.5 * (tmp51 - tmp52) * tmp8);
+    let tmp102 = z * (tmp50 * tmp8);
+    let tmp103 = z * (tmp7 * tmp46);
+    let tmp104 = 0.5 * (z * tmp46);
+    let tmp105 = (tmp101
+        + tmp14
             * (0.5
-                * (tmp97 + ((tmp88 - tmp7 * (tmp87 + tmp98)) / tmp13 - tmp99) / tmp16))
-        - tmp86) / tmp13;
-    let tmp101 = 0.5
-        * (tmp36 - 2.0 * tmp35 - 0.5 * (tmp12 * ((tmp33 + x * tmp93) / tmp16)));
-    let tmp102 = tmp26 * tmp95 + (tmp14 * tmp68 + tmp20 * tmp100) / tmp13 - tmp101;
-    let tmp103 = tmp12 * tmp102 - tmp101;
-    let tmp104 = tmp20
-        * ((tmp20 * tmp25 + tmp12 * (tmp23 * ((tmp7 / tmp50 - y * 0.5) / tmp16)))
-            / tmp30);
-    let tmp105 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp69));
-    let tmp106 = tmp7 / tmp20;
-    let tmp107 = 2.0 * tmp104
+                * (tmp102
+                    + ((tmp93 - tmp7 * (tmp92 + tmp103)) * tmp16 - tmp104) * tmp19))
+        - tmp91) * tmp16;
+    let tmp106 = 0.5
+        * (tmp40 - 2.0 * tmp39 - 0.5 * (tmp14 * ((tmp37 + x * tmp98) * tmp19)));
+    let tmp107 = tmp30 * tmp100 + (tmp17 * tmp73 + tmp23 * tmp105) * tmp16 - tmp106;
+    let tmp108 = tmp14 * tmp107 - tmp106;
+    let tmp109 = tmp23
+        * ((tmp23 * tmp29 + tmp14 * (tmp27 * ((tmp7 * tmp55 - y * 0.5) * tmp19)))
+            * tmp34);
+    let tmp110 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp74));
+    let tmp111 = 1.0 / (tmp7 * tmp24);
+    let tmp112 = 2.0 * tmp109
         + 4.0
             * (z
                 * (0.5
-                    * (tmp12 * (tmp105 / tmp7 - 0.5 * (y * (tmp20 * tmp71)))
-                        + tmp21 / tmp106) / tmp13));
-    let tmp108 = y / tmp76;
-    let tmp109 = tmp108 - tmp105;
-    let tmp110 = 0.5 * tmp22;
-    let tmp111 = 2.0
-        * (tmp12 * (tmp20 * tmp45 - tmp14 * (2.0 * tmp108 - tmp105))
-            + tmp21 * (tmp14 * tmp20)) / tmp30 - 2.0 * tmp90;
-    let tmp112 = tmp20 * ((tmp110 - tmp12 * tmp109) / tmp30);
-    let tmp113 = 2.0 * ((tmp110 - tmp12 * (0.5 * tmp109)) / tmp13);
-    let tmp114 = (tmp20 * tmp112 + 0.5 * (tmp14 * tmp111)) / tmp13
-        + 0.5 * (tmp26 * tmp107) - tmp113;
-    let tmp115 = tmp2 * (0.5 * (tmp21 / tmp7 - y * tmp94) / tmp7);
-    let tmp116 = (tmp12
-        * (0.5 * ((tmp99 + (tmp88 + tmp7 * (tmp98 - tmp87)) / tmp13) / tmp16 - tmp97))
-        - (tmp86 + tmp96)) / tmp13;
-    let tmp117 = 0.5
-        * (tmp56 - 2.0 * tmp55 - 0.5 * (tmp12 * ((tmp54 + y * tmp93) / tmp16)));
-    let tmp118 = tmp26 * tmp115 + (tmp14 * tmp116 - tmp20 * tmp104) / tmp13 - tmp117;
-    let tmp119 = tmp12 * tmp118 - tmp117;
-    let tmp120 = tmp94 / (tmp7 / tmp23);
-    let tmp121 = (tmp12 - 2.0 * (z * (tmp25 + 0.25 * tmp120))) / tmp7;
-    let tmp122 = tmp12 * tmp14;
-    let tmp123 = 1.0 / tmp8 + 2.0 * (1.0 / tmp13);
-    let tmp124 = 2.0
-        * ((tmp122 / tmp7
+                    * (tmp14 * (tmp110 * tmp8 - 0.5 * (y * (tmp23 * tmp76)))
+                        + tmp25 * tmp111) * tmp16));
+    let tmp113 = y * tmp81;
+    let tmp114 = tmp113 - tmp110;
+    let tmp115 = 0.5 * tmp26;
+    let tmp116 = 2.0
+        * (tmp14 * (tmp23 * tmp49 - tmp17 * (2.0 * tmp113 - tmp110))
+            + tmp25 * (tmp17 * tmp23)) * tmp34 - 2.0 * tmp95;
+    let tmp117 = tmp23 * ((tmp115 - tmp14 * tmp114) * tmp34);
+    let tmp118 = 2.0 * ((tmp115 - tmp14 * (0.5 * tmp114)) * tmp16);
+    let tmp119 = (tmp23 * tmp117 + 0.5 * (tmp17 * tmp116)) * tmp16
+        + 0.5 * (tmp30 * tmp112) - tmp118;
+    let tmp120 = tmp2 * (0.5 * (tmp25 * tmp8 - y * tmp99) * tmp8);
+    let tmp121 = (tmp14
+        * (0.5 * ((tmp104 + (tmp93 + tmp7 * (tmp103 - tmp92)) * tmp16) * tmp19 - tmp102))
+        - (tmp91 + tmp101)) * tmp16;
+    let tmp122 = 0.5
+        * (tmp61 - 2.0 * tmp60 - 0.5 * (tmp14 * ((tmp59 + y * tmp98) * tmp19)));
+    let tmp123 = tmp30 * tmp120 + (tmp17 * tmp121 - tmp23 * tmp109) * tmp16 - tmp122;
+    let tmp124 = tmp14 * tmp123 - tmp122;
+    let tmp125 = tmp99 / (tmp7 / tmp27);
+    let tmp126 = (tmp14 - 2.0 * (z * (tmp29 + 0.25 * tmp125))) * tmp8;
+    let tmp127 = tmp14 * tmp17;
+    let tmp128 = 1.0 * tmp10 + 2.0 * (1.0 * tmp16);
+    let tmp129 = 2.0
+        * ((tmp127 * tmp8
             + 2.0
                 * (z
-                    * (0.25 * (tmp12 * (tmp23 * ((x / tmp7 - tmp14 * tmp123) / tmp16)))
-                        - tmp67 / tmp7))) / tmp13 - tmp95);
-    let tmp125 = 2.0
-        * ((tmp12 / tmp106
+                    * (0.25 * (tmp14 * (tmp27 * ((x * tmp8 - tmp17 * tmp128) * tmp19)))
+                        - tmp72 * tmp8))) * tmp16 - tmp100);
+    let tmp130 = 2.0
+        * ((tmp14 * tmp111
             + 2.0
                 * (z
-                    * (0.25 * (tmp12 * (tmp23 * ((y / tmp7 - tmp20 * tmp123) / tmp16)))
-                        - tmp25 / tmp106))) / tmp13 - tmp115);
-    let tmp126 = z * ((tmp12 - z * (tmp25 + 0.5 * tmp120)) / tmp8);
-    let tmp127 = tmp26 * tmp126 - tmp121
-        + 0.5 * ((tmp14 * tmp124 + tmp20 * tmp125) / tmp13);
-    let tmp128 = tmp13 / tmp122;
-    let tmp129 = -(tmp51 / tmp128);
-    let tmp130 = -(tmp49 + tmp60 / tmp128);
-    let tmp131 = 0.5 * tmp63 - tmp65 / tmp128;
-    let tmp132 = tmp75 - tmp91 / tmp128;
-    let tmp133 = tmp68 - tmp102 / tmp128;
-    let tmp134 = tmp116 - tmp118 / tmp128;
-    let tmp135 = tmp12 / tmp50;
-    let tmp136 = tmp49 - tmp51 * tmp135;
-    let tmp137 = -(tmp60 * tmp135);
-    let tmp138 = 0.5 * tmp64 - tmp65 * tmp135;
-    let tmp139 = tmp90 - tmp91 * tmp135;
-    let tmp140 = tmp100 - tmp102 * tmp135;
-    let tmp141 = -(tmp104 + tmp118 * tmp135);
-    let tmp142 = tmp12 * tmp26;
-    let tmp143 = 0.5 * tmp39 - tmp51 * tmp142;
-    let tmp144 = 0.5 * tmp59 - tmp60 * tmp142;
-    let tmp145 = -(tmp65 * tmp142);
-    let tmp146 = -(tmp89 + tmp91 * tmp142);
-    let tmp147 = tmp95 - tmp102 * tmp142;
-    let tmp148 = tmp115 - tmp118 * tmp142;
+                    * (0.25 * (tmp14 * (tmp27 * ((y * tmp8 - tmp23 * tmp128) * tmp19)))
+                        - tmp29 * tmp111))) * tmp16 - tmp120);
+    let tmp131 = z * ((tmp14 - z * (tmp29 + 0.5 * tmp125)) * tmp10);
+    let tmp132 = tmp30 * tmp131 - tmp126
+        + 0.5 * ((tmp17 * tmp129 + tmp23 * tmp130) * tmp16);
+    let tmp133 = 1.0 / (tmp15 / tmp127);
+    let tmp134 = -(tmp56 * tmp133);
+    let tmp135 = -(tmp53 + tmp65 * tmp133);
+    let tmp136 = 0.5 * tmp68 - tmp70 * tmp133;
+    let tmp137 = tmp80 - tmp96 * tmp133;
+    let tmp138 = tmp73 - tmp107 * tmp133;
+    let tmp139 = tmp121 - tmp123 * tmp133;
+    let tmp140 = tmp14 * tmp55;
+    let tmp141 = tmp53 - tmp56 * tmp140;
+    let tmp142 = -(tmp65 * tmp140);
+    let tmp143 = 0.5 * tmp69 - tmp70 * tmp140;
+    let tmp144 = tmp95 - tmp96 * tmp140;
+    let tmp145 = tmp105 - tmp107 * tmp140;
+    let tmp146 = -(tmp109 + tmp123 * tmp140);
+    let tmp147 = tmp14 * tmp30;
+    let tmp148 = 0.5 * tmp43 - tmp56 * tmp147;
+    let tmp149 = 0.5 * tmp64 - tmp65 * tmp147;
+    let tmp150 = -(tmp70 * tmp147);
+    let tmp151 = -(tmp94 + tmp96 * tmp147);
+    let tmp152 = tmp100 - tmp107 * tmp147;
+    let tmp153 = tmp120 - tmp123 * tmp147;
     [
         [
-            [tmp12 * tmp27, tmp53, tmp62, tmp66],
-            [tmp53, tmp12 * tmp81 - tmp80, tmp92, tmp103],
-            [tmp62, tmp92, tmp12 * tmp114 - tmp113, tmp119],
-            [tmp66, tmp103, tmp119, tmp12 * tmp127 - tmp121],
+            [tmp14 * tmp31, tmp58, tmp67, tmp71],
+            [tmp58, tmp14 * tmp86 - tmp85, tmp97, tmp108],
+            [tmp67, tmp97, tmp14 * tmp119 - tmp118, tmp124],
+            [tmp71, tmp108, tmp124, tmp14 * tmp132 - tmp126],
         ],
         [
-            [-(tmp52 + tmp27 / tmp128), tmp129, tmp130, tmp131],
-            [tmp129, tmp79 - tmp81 / tmp128, tmp132, tmp133],
-            [tmp130, tmp132, 0.5 * tmp111 - tmp114 / tmp128, tmp134],
-            [tmp131, tmp133, tmp134, 0.5 * tmp124 - tmp127 / tmp128],
+            [-(tmp57 + tmp31 * tmp133), tmp134, tmp135, tmp136],
+            [tmp134, tmp84 - tmp86 * tmp133, tmp137, tmp138],
+            [tmp135, tmp137, 0.5 * tmp116 - tmp119 * tmp133, tmp139],
+            [tmp136, tmp138, tmp139, 0.5 * tmp129 - tmp132 * tmp133],
         ],
         [
-            [-(tmp61 + tmp27 * tmp135), tmp136, tmp137, tmp138],
-            [tmp136, 0.5 * tmp78 - tmp81 * tmp135, tmp139, tmp140],
-            [tmp137, tmp139, tmp112 - tmp114 * tmp135, tmp141],
-            [tmp138, tmp140, tmp141, 0.5 * tmp125 - tmp127 * tmp135],
+            [-(tmp66 + tmp31 * tmp140), tmp141, tmp142, tmp143],
+            [tmp141, 0.5 * tmp83 - tmp86 * tmp140, tmp144, tmp145],
+            [tmp142, tmp144, tmp117 - tmp119 * tmp140, tmp146],
+            [tmp143, tmp145, tmp146, 0.5 * tmp130 - tmp132 * tmp140],
         ],
         [
-            [tmp25 - tmp27 * tmp142, tmp143, tmp144, tmp145],
-            [tmp143, 0.5 * tmp72 - tmp81 * tmp142, tmp146, tmp147],
-            [tmp144, tmp146, 0.5 * tmp107 - tmp114 * tmp142, tmp148],
-            [tmp145, tmp147, tmp148, tmp126 - tmp127 * tmp142],
+            [tmp29 - tmp31 * tmp147, tmp148, tmp149, tmp150],
+            [tmp148, 0.5 * tmp77 - tmp86 * tmp147, tmp151, tmp152],
+            [tmp149, tmp151, 0.5 * tmp112 - tmp119 * tmp147, tmp153],
+            [tmp150, tmp152, tmp153, tmp131 - tmp132 * tmp147],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 416 operations (plus 15 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 423 operations (plus 16 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -478,150 +487,154 @@ pub fn geodesic_acceleration(
     let tmp5 = tmp0 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp0 + tmp8;
-    let tmp10 = tmp7 * M * 2.0 - Q * Q;
-    let tmp11 = tmp5 + tmp8 * tmp8;
-    let tmp12 = tmp10 / tmp11;
-    let tmp13 = tmp8 * tmp12;
-    let tmp14 = tmp7 * (tmp8 - tmp6);
-    let tmp15 = tmp13 * (tmp7 * (0.5 * (tmp1 * tmp7 / tmp14) + 1.0));
-    let tmp16 = x * tmp7 + a * y;
-    let tmp17 = tmp7 * tmp8;
-    let tmp18 = tmp17 * ((tmp10 + tmp7 * (M - 2.0 * (tmp12 * tmp17))) / tmp14 / tmp11);
-    let tmp19 = x * tmp18;
-    let tmp20 = tmp17 / tmp9;
-    let tmp21 = tmp13 / tmp14;
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = tmp7 * tmp7;
+    let tmp10 = 1.0 / tmp9;
+    let tmp11 = tmp0 + tmp9;
+    let tmp12 = 1.0 / tmp11;
+    let tmp13 = tmp7 * M * 2.0 - Q * Q;
+    let tmp14 = 1.0 / (tmp5 + tmp9 * tmp9);
+    let tmp15 = tmp13 * tmp14;
+    let tmp16 = tmp9 * tmp15;
+    let tmp17 = 1.0 / (tmp7 * (tmp9 - tmp6));
+    let tmp18 = tmp16 * (tmp7 * (0.5 * (tmp1 * tmp7 * tmp17) + 1.0));
+    let tmp19 = x * tmp7 + a * y;
+    let tmp20 = tmp7 * tmp9;
+    let tmp21 = tmp20 * ((tmp13 + tmp7 * (M - 2.0 * (tmp15 * tmp20))) * tmp17 * tmp14);
     let tmp22 = x * tmp21;
-    let tmp23 = tmp20 * tmp22;
-    let tmp24 = 0.5 * (tmp8 * (x * y) / tmp14);
-    let tmp25 = tmp13 * (a + tmp24);
-    let tmp26 = y * tmp18;
-    let tmp27 = y * tmp21;
-    let tmp28 = tmp20 * tmp27;
-    let tmp29 = (tmp25 + tmp16 * (tmp26 - tmp28)) / tmp9;
-    let tmp30 = tmp24 - a;
-    let tmp31 = y * tmp7 - a * x;
-    let tmp32 = tmp20 * (tmp31 / tmp14);
-    let tmp33 = x * tmp32;
-    let tmp34 = tmp33 - tmp30;
-    let tmp35 = tmp19 * tmp31;
-    let tmp36 = 0.5 * tmp35;
-    let tmp37 = 2.0 * ((tmp36 - tmp13 * (0.5 * tmp34)) / tmp9);
-    let tmp38 = tmp19 / tmp7;
-    let tmp39 = z * tmp9;
-    let tmp40 = tmp22 * tmp39;
-    let tmp41 = tmp7
+    let tmp23 = tmp20 * tmp12;
+    let tmp24 = tmp16 * tmp17;
+    let tmp25 = x * tmp24;
+    let tmp26 = tmp23 * tmp25;
+    let tmp27 = 0.5 * (tmp9 * (x * y) * tmp17);
+    let tmp28 = tmp16 * (a + tmp27);
+    let tmp29 = y * tmp21;
+    let tmp30 = y * tmp24;
+    let tmp31 = tmp23 * tmp30;
+    let tmp32 = (tmp28 + tmp19 * (tmp29 - tmp31)) * tmp12;
+    let tmp33 = tmp27 - a;
+    let tmp34 = y * tmp7 - a * x;
+    let tmp35 = tmp23 * (tmp34 * tmp17);
+    let tmp36 = x * tmp35;
+    let tmp37 = tmp36 - tmp33;
+    let tmp38 = tmp22 * tmp34;
+    let tmp39 = 0.5 * tmp38;
+    let tmp40 = 2.0 * ((tmp39 - tmp16 * (0.5 * tmp37)) * tmp12);
+    let tmp41 = tmp22 * tmp8;
+    let tmp42 = z * tmp11;
+    let tmp43 = tmp25 * tmp42;
+    let tmp44 = tmp7
         * ((tmp7
-            * (tmp12 * (tmp0 * z + tmp17 * tmp39 / tmp14) - 0.5 * (M * tmp39 / tmp14))
-            - 0.5 * (tmp10 * tmp39 / tmp14)) / tmp11);
-    let tmp42 = tmp7 / tmp9;
-    let tmp43 = tmp21 * tmp39;
-    let tmp44 = tmp42 * tmp43;
-    let tmp45 = 0.5 * tmp40;
-    let tmp46 = (tmp16 * (tmp44 + 2.0 * tmp41) - tmp45) / tmp9;
-    let tmp47 = 2.0 * (z * (0.5 * tmp38 - 0.25 * tmp22));
-    let tmp48 = tmp26 / tmp7;
-    let tmp49 = z * (0.5 * tmp48 - 0.25 * tmp27);
-    let tmp50 = tmp31 * tmp41;
-    let tmp51 = tmp31 * tmp42;
-    let tmp52 = tmp13 * (tmp39 * ((tmp51 - y * 0.5) / tmp14));
-    let tmp53 = (tmp50 + 0.5 * tmp52) / tmp9;
-    let tmp54 = tmp7 * (1.0 + 0.5 * (tmp2 * tmp7 / tmp14));
-    let tmp55 = y * tmp32;
-    let tmp56 = tmp55 - tmp54;
-    let tmp57 = tmp26 * tmp31;
-    let tmp58 = 0.5 * tmp57;
-    let tmp59 = 1.0 / (tmp7 / tmp43);
-    let tmp60 = k3
-        * (k3 * ((tmp13 - 2.0 * (z * (tmp41 + 0.25 * tmp59))) / tmp7)
-            - 2.0 * (tmp41 * k0))
+            * (tmp15 * (tmp0 * z + tmp20 * tmp42 * tmp17) - 0.5 * (M * tmp42 * tmp17))
+            - 0.5 * (tmp13 * tmp42 * tmp17)) * tmp14);
+    let tmp45 = tmp7 * tmp12;
+    let tmp46 = tmp24 * tmp42;
+    let tmp47 = tmp45 * tmp46;
+    let tmp48 = 0.5 * tmp43;
+    let tmp49 = (tmp19 * (tmp47 + 2.0 * tmp44) - tmp48) * tmp12;
+    let tmp50 = 2.0 * (z * (0.5 * tmp41 - 0.25 * tmp25));
+    let tmp51 = tmp29 * tmp8;
+    let tmp52 = z * (0.5 * tmp51 - 0.25 * tmp30);
+    let tmp53 = tmp34 * tmp44;
+    let tmp54 = tmp34 * tmp45;
+    let tmp55 = tmp16 * (tmp42 * ((tmp54 - y * 0.5) * tmp17));
+    let tmp56 = (tmp53 + 0.5 * tmp55) * tmp12;
+    let tmp57 = tmp7 * (1.0 + 0.5 * (tmp2 * tmp7 * tmp17));
+    let tmp58 = y * tmp35;
+    let tmp59 = tmp58 - tmp57;
+    let tmp60 = tmp29 * tmp34;
+    let tmp61 = 0.5 * tmp60;
+    let tmp62 = 1.0 / (tmp7 / tmp46);
+    let tmp63 = k3
+        * (k3 * ((tmp16 - 2.0 * (z * (tmp44 + 0.25 * tmp62))) * tmp8)
+            - 2.0 * (tmp44 * k0))
         + (k1
-            * (tmp19 * k0
-                + (k3 * (tmp47 - tmp46)
-                    + (k1 * ((tmp15 + tmp16 * (tmp19 - tmp23)) / tmp9)
-                        + k2 * (tmp29 + tmp37))))
+            * (tmp22 * k0
+                + (k3 * (tmp50 - tmp49)
+                    + (k1 * ((tmp18 + tmp19 * (tmp22 - tmp26)) * tmp12)
+                        + k2 * (tmp32 + tmp40))))
             + k2
-                * (k3 * (2.0 * (tmp49 - tmp53)) + tmp26 * k0
-                    + 2.0 * (k2 * ((tmp58 - tmp13 * (0.5 * tmp56)) / tmp9))));
-    let tmp61 = (1.0 + 2.0 * (tmp8 / tmp9)) / tmp14;
-    let tmp62 = tmp31 * tmp61;
-    let tmp63 = tmp7 / tmp31;
-    let tmp64 = z
-        * (0.5 * (tmp13 * (tmp30 / tmp7 - 0.5 * (x * tmp62)) + tmp19 / tmp63) / tmp9);
-    let tmp65 = tmp13 * tmp61;
-    let tmp66 = z * ((tmp25 / tmp7 + tmp16 * (tmp48 - 0.5 * (y * tmp65))) / tmp9);
-    let tmp67 = tmp9 * tmp9;
-    let tmp68 = (2.0 * (tmp16 * (tmp50 + tmp13 * (tmp39 * ((tmp51 - y * 0.25) / tmp14))))
-        - 0.5 * (tmp31 * tmp40)) / tmp67;
-    let tmp69 = 0.5 * (tmp66 + tmp68);
-    let tmp70 = k0 * (tmp46 + tmp47);
-    let tmp71 = tmp16 * ((tmp16 * (tmp41 + tmp44) - tmp45) / tmp67);
-    let tmp72 = tmp3 * (0.5 * (tmp38 - tmp22) / tmp7);
-    let tmp73 = k0 * (2.0 * (tmp49 + tmp53));
-    let tmp74 = tmp31 * ((tmp50 + tmp52) / tmp67);
-    let tmp75 = tmp3 * (0.5 * (tmp48 - tmp27) / tmp7);
-    let tmp76 = k0 * k0;
-    let tmp77 = tmp41 * tmp76
-        + k3 * k3 * (z * ((tmp13 - z * (tmp41 + 0.5 * tmp59)) / tmp8))
+                * (k3 * (2.0 * (tmp52 - tmp56)) + tmp29 * k0
+                    + 2.0 * (k2 * ((tmp61 - tmp16 * (0.5 * tmp59)) * tmp12))));
+    let tmp64 = (1.0 + 2.0 * (tmp9 * tmp12)) * tmp17;
+    let tmp65 = tmp34 * tmp64;
+    let tmp66 = 1.0 / (tmp7 / tmp34);
+    let tmp67 = z
+        * (0.5 * (tmp16 * (tmp33 * tmp8 - 0.5 * (x * tmp65)) + tmp22 * tmp66) * tmp12);
+    let tmp68 = tmp16 * tmp64;
+    let tmp69 = z * ((tmp28 * tmp8 + tmp19 * (tmp51 - 0.5 * (y * tmp68))) * tmp12);
+    let tmp70 = 1.0 / (tmp11 * tmp11);
+    let tmp71 = (2.0 * (tmp19 * (tmp53 + tmp16 * (tmp42 * ((tmp54 - y * 0.25) * tmp17))))
+        - 0.5 * (tmp34 * tmp43)) * tmp70;
+    let tmp72 = 0.5 * (tmp69 + tmp71);
+    let tmp73 = k0 * (tmp49 + tmp50);
+    let tmp74 = tmp19 * ((tmp19 * (tmp44 + tmp47) - tmp48) * tmp70);
+    let tmp75 = tmp3 * (0.5 * (tmp41 - tmp25) * tmp8);
+    let tmp76 = k0 * (2.0 * (tmp52 + tmp56));
+    let tmp77 = tmp34 * ((tmp53 + tmp55) * tmp70);
+    let tmp78 = tmp3 * (0.5 * (tmp51 - tmp30) * tmp8);
+    let tmp79 = k0 * k0;
+    let tmp80 = tmp44 * tmp79
+        + k3 * k3 * (z * ((tmp16 - z * (tmp44 + 0.5 * tmp62)) * tmp10))
         + (k1
             * (k1
-                * (z * ((tmp15 / tmp7 + tmp16 * (tmp38 - 0.5 * (x * tmp65))) / tmp9)
-                    + tmp71) + (k2 * (2.0 * (tmp64 + tmp69)) + tmp70)
-                + 2.0 * (k3 * tmp72))
+                * (z * ((tmp18 * tmp8 + tmp19 * (tmp41 - 0.5 * (x * tmp68))) * tmp12)
+                    + tmp74) + (k2 * (2.0 * (tmp67 + tmp72)) + tmp73)
+                + 2.0 * (k3 * tmp75))
             + k2
-                * (tmp73
+                * (tmp76
                     + k2
-                        * (tmp74
+                        * (tmp77
                             + 2.0
                                 * (z
                                     * (0.5
-                                        * (tmp13 * (tmp54 / tmp7 - 0.5 * (y * tmp62))
-                                            + tmp26 / tmp63) / tmp9))) + 2.0 * (k3 * tmp75)));
-    let tmp78 = z / tmp7;
-    let tmp79 = tmp31 * ((tmp36 - tmp13 * tmp34) / tmp67);
-    let tmp80 = tmp16 * ((tmp25 + tmp16 * (0.5 * tmp26 - tmp28)) / tmp67);
-    let tmp81 = 1.0 / tmp8 + 2.0 * (1.0 / tmp9);
-    let tmp82 = k1 * k1 * (tmp16 * ((tmp15 + tmp16 * (0.5 * tmp19 - tmp23)) / tmp67))
-        - 0.5 * (tmp19 * tmp76)
+                                        * (tmp16 * (tmp57 * tmp8 - 0.5 * (y * tmp65))
+                                            + tmp29 * tmp66) * tmp12))) + 2.0 * (k3 * tmp78)));
+    let tmp81 = z * tmp8;
+    let tmp82 = tmp34 * ((tmp39 - tmp16 * tmp37) * tmp70);
+    let tmp83 = tmp19 * ((tmp28 + tmp19 * (0.5 * tmp29 - tmp31)) * tmp70);
+    let tmp84 = 1.0 * tmp10 + 2.0 * (1.0 * tmp12);
+    let tmp85 = k1 * k1 * (tmp19 * ((tmp18 + tmp19 * (0.5 * tmp22 - tmp26)) * tmp70))
+        - 0.5 * (tmp22 * tmp79)
         + (k2
-            * (k0 * (tmp29 - tmp37)
+            * (k0 * (tmp32 - tmp40)
                 + k2
-                    * ((tmp25 * tmp31 + tmp16 * (tmp57 - tmp13 * (2.0 * tmp55 - tmp54)))
-                        / tmp67 - tmp79) - k3 * (2.0 * (tmp64 - 0.5 * (tmp66 - tmp68)))
-                + 2.0 * (k1 * tmp80))
+                    * ((tmp28 * tmp34 + tmp19 * (tmp60 - tmp16 * (2.0 * tmp58 - tmp57)))
+                        * tmp70 - tmp82) - k3 * (2.0 * (tmp67 - 0.5 * (tmp69 - tmp71)))
+                + 2.0 * (k1 * tmp83))
             + k3
                 * (k3
-                    * ((tmp13 * tmp16 / tmp7
+                    * ((tmp16 * tmp19 * tmp8
                         - z
                             * (2.0
-                                * (tmp16
-                                    * (tmp41 / tmp7
-                                        + 0.25 * (tmp13 * (tmp39 * (tmp81 / tmp14)))))
-                                - 0.5 * (tmp40 / tmp7))) / tmp9 - tmp72) - tmp70
-                    - 2.0 * (k1 * tmp71)));
-    let tmp83 = k2 * k2 * (tmp31 * ((tmp58 - tmp13 * tmp56) / tmp67))
-        - 0.5 * (tmp26 * tmp76)
+                                * (tmp19
+                                    * (tmp44 * tmp8
+                                        + 0.25 * (tmp16 * (tmp42 * (tmp84 * tmp17)))))
+                                - 0.5 * (tmp43 * tmp8))) * tmp12 - tmp75) - tmp73
+                    - 2.0 * (k1 * tmp74)));
+    let tmp86 = k2 * k2 * (tmp34 * ((tmp61 - tmp16 * tmp59) * tmp70))
+        - 0.5 * (tmp29 * tmp79)
         + (k1
             * (k1
-                * ((tmp15 * tmp31 + tmp16 * (tmp35 - tmp13 * (2.0 * tmp33 - tmp30)))
-                    / tmp67 - tmp80)
-                + (k3 * (2.0 * (tmp64 - tmp69)) + k0 * (tmp37 - tmp29))
-                + 2.0 * (k2 * tmp79))
+                * ((tmp18 * tmp34 + tmp19 * (tmp38 - tmp16 * (2.0 * tmp36 - tmp33)))
+                    * tmp70 - tmp83)
+                + (k3 * (2.0 * (tmp67 - tmp72)) + k0 * (tmp40 - tmp32))
+                + 2.0 * (k2 * tmp82))
             + k3
                 * (k3
-                    * ((tmp13 / tmp63
+                    * ((tmp16 * tmp66
                         + 2.0
                             * (z
                                 * (0.25
-                                    * (tmp13 * (tmp39 * ((y / tmp7 - tmp31 * tmp81) / tmp14)))
-                                    - tmp41 / tmp63))) / tmp9 - tmp75) - tmp73
-                    - 2.0 * (k2 * tmp74)));
-    let tmp84 = tmp13 * (tmp77 * tmp78 + (tmp16 * tmp82 + tmp31 * tmp83) / tmp9 - tmp60);
-    let tmp85 = tmp9 / tmp84;
-    [tmp60 - tmp84, tmp16 / tmp85 - tmp82, tmp31 / tmp85 - tmp83, tmp78 * tmp84 - tmp77]
+                                    * (tmp16 * (tmp42 * ((y * tmp8 - tmp34 * tmp84) * tmp17)))
+                                    - tmp44 * tmp66))) * tmp12 - tmp78) - tmp76
+                    - 2.0 * (k2 * tmp77)));
+    let tmp87 = tmp16
+        * (tmp80 * tmp81 + (tmp19 * tmp85 + tmp34 * tmp86) * tmp12 - tmp63);
+    let tmp88 = 1.0 / (tmp11 / tmp87);
+    [tmp63 - tmp87, tmp19 * tmp88 - tmp85, tmp34 * tmp88 - tmp86, tmp81 * tmp87 - tmp80]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 127 operations (plus 15 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 132 operations (plus 16 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -640,60 +653,63 @@ pub fn hamiltonian_rhs(
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp7 * M * 2.0 - Q * Q;
-    let tmp10 = tmp5 + tmp8 * tmp8;
-    let tmp11 = tmp9 / tmp10;
-    let tmp12 = tmp8 * tmp11;
-    let tmp13 = z * p3;
-    let tmp14 = tmp3 + tmp8;
-    let tmp15 = x * tmp7 + y * a;
-    let tmp16 = y * tmp7 - x * a;
-    let tmp17 = tmp15 * p1 + tmp16 * p2;
-    let tmp18 = tmp17 / tmp14;
-    let tmp19 = tmp13 / tmp7 + tmp18 - p0;
-    let tmp20 = tmp12 * tmp19;
-    let tmp21 = tmp14 / tmp20;
-    let tmp22 = tmp7 * (tmp8 - tmp6);
-    let tmp23 = tmp7 / tmp22;
-    let tmp24 = x / tmp22;
-    let tmp25 = 0.5 * (tmp24 * (y * tmp8));
-    let tmp26 = tmp7 * tmp8;
-    let tmp27 = tmp26 * (tmp17 / tmp22 / tmp14);
-    let tmp28 = tmp26 * ((tmp9 + tmp7 * (M - 2.0 * (tmp11 * tmp26))) / tmp22 / tmp10);
-    let tmp29 = z * tmp14;
-    let tmp30 = tmp22 / tmp29;
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = tmp7 * tmp7;
+    let tmp10 = tmp7 * M * 2.0 - Q * Q;
+    let tmp11 = 1.0 / (tmp5 + tmp9 * tmp9);
+    let tmp12 = tmp10 * tmp11;
+    let tmp13 = tmp9 * tmp12;
+    let tmp14 = z * p3;
+    let tmp15 = tmp3 + tmp9;
+    let tmp16 = 1.0 / tmp15;
+    let tmp17 = x * tmp7 + y * a;
+    let tmp18 = y * tmp7 - x * a;
+    let tmp19 = tmp17 * p1 + tmp18 * p2;
+    let tmp20 = tmp19 * tmp16;
+    let tmp21 = tmp14 * tmp8 + tmp20 - p0;
+    let tmp22 = tmp13 * tmp21;
+    let tmp23 = 1.0 / (tmp15 / tmp22);
+    let tmp24 = tmp7 * (tmp9 - tmp6);
+    let tmp25 = 1.0 / tmp24;
+    let tmp26 = tmp7 * tmp25;
+    let tmp27 = x * tmp25;
+    let tmp28 = 0.5 * (tmp27 * (y * tmp9));
+    let tmp29 = tmp7 * tmp9;
+    let tmp30 = tmp29 * (tmp19 * tmp25 * tmp16);
+    let tmp31 = tmp29 * ((tmp10 + tmp7 * (M - 2.0 * (tmp12 * tmp29))) * tmp25 * tmp11);
+    let tmp32 = z * tmp15;
+    let tmp33 = 1.0 / (tmp24 / tmp32);
     (
-        [tmp20 - p0, p1 - tmp15 / tmp21, p2 - tmp16 / tmp21, p3 - z * tmp20 / tmp7],
+        [tmp22 - p0, p1 - tmp17 * tmp23, p2 - tmp18 * tmp23, p3 - z * tmp22 * tmp8],
         [
             0.0,
-            tmp19
-                * (tmp12
-                    * ((p1 * (tmp7 * (0.5 * (tmp0 * tmp23) + 1.0)) + p2 * (tmp25 - a)
-                        - x * tmp27) / tmp14 - 0.5 * (tmp13 * tmp24))
-                    + 0.5 * (tmp19 * (x * tmp28))),
-            tmp19
-                * (tmp12
-                    * ((p1 * (a + tmp25) + p2 * (tmp7 * (1.0 + 0.5 * (tmp1 * tmp23)))
-                        - y * tmp27) / tmp14 - 0.5 * (y * tmp13 / tmp22))
-                    + 0.5 * (tmp19 * (y * tmp28))),
-            tmp19
-                * (tmp12
-                    * (p3 / tmp7
+            tmp21
+                * (tmp13
+                    * ((p1 * (tmp7 * (0.5 * (tmp0 * tmp26) + 1.0)) + p2 * (tmp28 - a)
+                        - x * tmp30) * tmp16 - 0.5 * (tmp14 * tmp27))
+                    + 0.5 * (tmp21 * (x * tmp31))),
+            tmp21
+                * (tmp13
+                    * ((p1 * (a + tmp28) + p2 * (tmp7 * (1.0 + 0.5 * (tmp1 * tmp26)))
+                        - y * tmp30) * tmp16 - 0.5 * (y * tmp14 * tmp25))
+                    + 0.5 * (tmp21 * (y * tmp31))),
+            tmp21
+                * (tmp13
+                    * (p3 * tmp8
                         - 0.5
-                            * (tmp29
-                                * ((tmp13 / tmp8
-                                    - (x * p1 + y * p2 - 2.0 * (tmp7 * tmp18)) / tmp14)
-                                    / tmp22)))
-                    - tmp19
+                            * (tmp32
+                                * ((tmp14 / tmp9
+                                    - (x * p1 + y * p2 - 2.0 * (tmp7 * tmp20)) * tmp16)
+                                    * tmp25)))
+                    - tmp21
                         * (tmp7
                             * ((tmp7
-                                * (tmp11 * (z * tmp3 + tmp26 / tmp30) - 0.5 * (M / tmp30))
-                                - 0.5 * (tmp9 / tmp30)) / tmp10))),
+                                * (tmp12 * (z * tmp3 + tmp29 * tmp33) - 0.5 * (M * tmp33))
+                                - 0.5 * (tmp10 * tmp33)) * tmp11))),
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2185 operations (plus 15 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2196 operations (plus 16 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
@@ -707,803 +723,817 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = x * tmp7;
-    let tmp9 = tmp8 + y * a;
-    let tmp10 = tmp7 * tmp7;
-    let tmp11 = tmp3 + tmp10;
-    let tmp12 = tmp11 * tmp11;
-    let tmp13 = tmp7 * M;
-    let tmp14 = tmp13 * 2.0 - Q * Q;
-    let tmp15 = tmp5 + tmp10 * tmp10;
-    let tmp16 = tmp14 / tmp15;
-    let tmp17 = tmp10 * tmp16;
-    let tmp18 = tmp7 * (tmp10 - tmp6);
-    let tmp19 = x / tmp18;
-    let tmp20 = y * tmp10;
-    let tmp21 = tmp19 * tmp20;
-    let tmp22 = 0.5 * tmp21;
-    let tmp23 = a + tmp22;
-    let tmp24 = tmp11 / tmp9;
-    let tmp25 = tmp7 * tmp10;
-    let tmp26 = y / tmp18;
-    let tmp27 = tmp25 * tmp26;
-    let tmp28 = 1.0 / (tmp24 / tmp27);
-    let tmp29 = tmp16 * tmp25;
-    let tmp30 = 2.0 * tmp29;
-    let tmp31 = M - tmp30;
-    let tmp32 = tmp25 * ((tmp14 + tmp7 * tmp31) / tmp18 / tmp15);
-    let tmp33 = y * tmp32;
-    let tmp34 = tmp9 * tmp33;
-    let tmp35 = 0.5 * tmp34;
-    let tmp36 = tmp9 * ((tmp17 * (tmp23 - tmp28) + tmp35) / tmp12);
-    let tmp37 = tmp22 - a;
-    let tmp38 = y * tmp7;
-    let tmp39 = tmp38 - x * a;
-    let tmp40 = tmp0 / tmp18;
-    let tmp41 = tmp7 * (1.0 + 0.5 * (tmp7 * tmp40));
-    let tmp42 = tmp19 * tmp25;
-    let tmp43 = 1.0 / (tmp24 / tmp42);
-    let tmp44 = x * tmp32;
-    let tmp45 = tmp9 * tmp44;
-    let tmp46 = 2.0
-        * (tmp17 * (tmp9 * tmp37 + tmp39 * (tmp41 - 2.0 * tmp43)) + tmp39 * tmp45)
-        / tmp12 - 2.0 * tmp36;
-    let tmp47 = tmp33 * tmp39;
-    let tmp48 = z * tmp11;
-    let tmp49 = tmp18 / tmp48;
-    let tmp50 = 2.0 * (z * tmp3 + tmp25 / tmp49);
-    let tmp51 = tmp16 * tmp50;
-    let tmp52 = M / tmp49;
-    let tmp53 = tmp14 / tmp49;
-    let tmp54 = 0.5 * tmp53;
-    let tmp55 = tmp7 * ((tmp7 * (0.5 * (tmp51 - tmp52)) - tmp54) / tmp15);
-    let tmp56 = z / tmp7;
-    let tmp57 = tmp55 * tmp56 - 0.5 * (tmp45 + tmp47) / tmp11;
-    let tmp58 = tmp11 / tmp39;
-    let tmp59 = tmp17 / tmp58;
-    let tmp60 = 0.5 * tmp33;
-    let tmp61 = tmp57 * tmp59 + tmp60;
-    let tmp62 = tmp48 / tmp11;
-    let tmp63 = z + tmp62;
-    let tmp64 = tmp7 / tmp12;
-    let tmp65 = tmp48 * tmp64;
-    let tmp66 = 2.0 * (tmp9 * tmp65);
-    let tmp67 = tmp55 / tmp24;
-    let tmp68 = tmp44 * tmp56;
-    let tmp69 = 0.5 * (tmp17 * ((x * tmp63 - tmp66) / tmp18));
-    let tmp70 = 2.0 * (tmp67 + 0.5 * tmp68);
-    let tmp71 = tmp70 - tmp69;
-    let tmp72 = tmp56 * tmp71;
-    let tmp73 = x * tmp39;
-    let tmp74 = y * tmp9;
-    let tmp75 = tmp73 - tmp74;
-    let tmp76 = tmp37 - tmp23;
-    let tmp77 = tmp39 * tmp44;
-    let tmp78 = 0.5 * (tmp17 * (tmp76 - tmp25 * (tmp75 / tmp11 / tmp18)) + tmp77 - tmp34)
-        / tmp11;
-    let tmp79 = tmp78 / tmp58;
-    let tmp80 = tmp79 + 0.5 * (tmp72 - tmp44);
-    let tmp81 = tmp17 * tmp56;
-    let tmp82 = 0.5 * tmp71 - tmp80 * tmp81;
-    let tmp83 = tmp9 * tmp55;
-    let tmp84 = tmp7 / tmp24;
-    let tmp85 = x - 2.0 * tmp84;
-    let tmp86 = tmp9 * ((0.5 * (tmp17 * (tmp48 * (tmp85 / tmp18))) - tmp83) / tmp12);
-    let tmp87 = tmp10 / tmp11;
-    let tmp88 = 2.0 * tmp87;
-    let tmp89 = 1.0 + tmp88;
-    let tmp90 = tmp89 / tmp18;
-    let tmp91 = z
-        * (0.5 * (tmp17 * (tmp41 / tmp7 - 0.5 * (x * (tmp9 * tmp90))) + tmp45 / tmp7)
-            / tmp11) * 4.0 - 2.0 * tmp86;
-    let tmp92 = tmp55 - tmp57 * tmp81;
-    let tmp93 = tmp17 / tmp24;
-    let tmp94 = 0.5 * tmp44;
-    let tmp95 = tmp57 * tmp93 + tmp94;
-    let tmp96 = tmp17 * (tmp41 - tmp43);
-    let tmp97 = tmp9 * ((tmp96 + 0.5 * tmp45) / tmp12);
-    let tmp98 = tmp78 - tmp59 * tmp80;
-    let tmp99 = 0.5 * (tmp45 + tmp96) / tmp11;
-    let tmp100 = tmp17 * tmp57;
-    let tmp101 = tmp14
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = x * tmp7;
+    let tmp10 = tmp9 + y * a;
+    let tmp11 = tmp7 * tmp7;
+    let tmp12 = 1.0 / tmp11;
+    let tmp13 = tmp3 + tmp11;
+    let tmp14 = 1.0 / tmp13;
+    let tmp15 = 1.0 / (tmp13 * tmp13);
+    let tmp16 = tmp7 * M;
+    let tmp17 = tmp16 * 2.0 - Q * Q;
+    let tmp18 = 1.0 / (tmp5 + tmp11 * tmp11);
+    let tmp19 = tmp17 * tmp18;
+    let tmp20 = tmp11 * tmp19;
+    let tmp21 = tmp7 * (tmp11 - tmp6);
+    let tmp22 = 1.0 / tmp21;
+    let tmp23 = x * tmp22;
+    let tmp24 = y * tmp11;
+    let tmp25 = tmp23 * tmp24;
+    let tmp26 = 0.5 * tmp25;
+    let tmp27 = a + tmp26;
+    let tmp28 = tmp13 / tmp10;
+    let tmp29 = 1.0 / tmp28;
+    let tmp30 = tmp7 * tmp11;
+    let tmp31 = y * tmp22;
+    let tmp32 = tmp30 * tmp31;
+    let tmp33 = 1.0 / tmp32;
+    let tmp34 = 1.0 / (tmp28 * tmp33);
+    let tmp35 = tmp19 * tmp30;
+    let tmp36 = 2.0 * tmp35;
+    let tmp37 = M - tmp36;
+    let tmp38 = tmp30 * ((tmp17 + tmp7 * tmp37) * tmp22 * tmp18);
+    let tmp39 = y * tmp38;
+    let tmp40 = tmp10 * tmp39;
+    let tmp41 = 0.5 * tmp40;
+    let tmp42 = tmp10 * ((tmp20 * (tmp27 - tmp34) + tmp41) * tmp15);
+    let tmp43 = tmp26 - a;
+    let tmp44 = y * tmp7;
+    let tmp45 = tmp44 - x * a;
+    let tmp46 = tmp0 * tmp22;
+    let tmp47 = tmp7 * (1.0 + 0.5 * (tmp7 * tmp46));
+    let tmp48 = tmp23 * tmp30;
+    let tmp49 = 1.0 / (tmp28 / tmp48);
+    let tmp50 = x * tmp38;
+    let tmp51 = tmp10 * tmp50;
+    let tmp52 = 2.0
+        * (tmp20 * (tmp10 * tmp43 + tmp45 * (tmp47 - 2.0 * tmp49)) + tmp45 * tmp51)
+        * tmp15 - 2.0 * tmp42;
+    let tmp53 = tmp39 * tmp45;
+    let tmp54 = z * tmp13;
+    let tmp55 = 1.0 / tmp54;
+    let tmp56 = tmp21 * tmp55;
+    let tmp57 = 1.0 / tmp56;
+    let tmp58 = 2.0 * (z * tmp3 + tmp30 * tmp57);
+    let tmp59 = tmp19 * tmp58;
+    let tmp60 = M * tmp57;
+    let tmp61 = tmp17 * tmp57;
+    let tmp62 = 0.5 * tmp61;
+    let tmp63 = tmp7 * ((tmp7 * (0.5 * (tmp59 - tmp60)) - tmp62) * tmp18);
+    let tmp64 = z * tmp8;
+    let tmp65 = tmp63 * tmp64 - 0.5 * (tmp51 + tmp53) * tmp14;
+    let tmp66 = tmp13 / tmp45;
+    let tmp67 = 1.0 / tmp66;
+    let tmp68 = tmp20 * tmp67;
+    let tmp69 = 0.5 * tmp39;
+    let tmp70 = tmp65 * tmp68 + tmp69;
+    let tmp71 = tmp54 * tmp14;
+    let tmp72 = z + tmp71;
+    let tmp73 = tmp7 * tmp15;
+    let tmp74 = tmp54 * tmp73;
+    let tmp75 = 2.0 * (tmp10 * tmp74);
+    let tmp76 = tmp63 * tmp29;
+    let tmp77 = tmp50 * tmp64;
+    let tmp78 = 0.5 * (tmp20 * ((x * tmp72 - tmp75) * tmp22));
+    let tmp79 = 2.0 * (tmp76 + 0.5 * tmp77);
+    let tmp80 = tmp79 - tmp78;
+    let tmp81 = tmp64 * tmp80;
+    let tmp82 = x * tmp45;
+    let tmp83 = y * tmp10;
+    let tmp84 = tmp82 - tmp83;
+    let tmp85 = tmp43 - tmp27;
+    let tmp86 = tmp45 * tmp50;
+    let tmp87 = 0.5 * (tmp20 * (tmp85 - tmp30 * (tmp84 * tmp14 * tmp22)) + tmp86 - tmp40)
+        * tmp14;
+    let tmp88 = tmp87 * tmp67;
+    let tmp89 = tmp88 + 0.5 * (tmp81 - tmp50);
+    let tmp90 = tmp20 * tmp64;
+    let tmp91 = 0.5 * tmp80 - tmp89 * tmp90;
+    let tmp92 = tmp10 * tmp63;
+    let tmp93 = tmp7 * tmp29;
+    let tmp94 = x - 2.0 * tmp93;
+    let tmp95 = tmp10 * ((0.5 * (tmp20 * (tmp54 * (tmp94 * tmp22))) - tmp92) * tmp15);
+    let tmp96 = tmp11 * tmp14;
+    let tmp97 = 2.0 * tmp96;
+    let tmp98 = 1.0 + tmp97;
+    let tmp99 = tmp98 * tmp22;
+    let tmp100 = z
+        * (0.5 * (tmp20 * (tmp47 * tmp8 - 0.5 * (x * (tmp10 * tmp99))) + tmp51 * tmp8)
+            * tmp14) * 4.0 - 2.0 * tmp95;
+    let tmp101 = tmp63 - tmp65 * tmp90;
+    let tmp102 = tmp20 * tmp29;
+    let tmp103 = 0.5 * tmp50;
+    let tmp104 = tmp65 * tmp102 + tmp103;
+    let tmp105 = tmp20 * (tmp47 - tmp49);
+    let tmp106 = tmp10 * ((tmp105 + 0.5 * tmp51) * tmp15);
+    let tmp107 = tmp87 - tmp68 * tmp89;
+    let tmp108 = 0.5 * (tmp51 + tmp105) * tmp14;
+    let tmp109 = tmp20 * tmp65;
+    let tmp110 = tmp17
         + 2.0
             * (tmp7
                 * (M
-                    - tmp25
-                        * ((tmp14 - tmp7 * (tmp29 - 0.5 * M) * 0.8888888888888888)
-                            / tmp15) * 3.0));
-    let tmp102 = tmp7
-        * (1.0 - tmp7 * ((tmp10 - tmp4 * 0.16666666666666666) / tmp18) * 1.5);
-    let tmp103 = x * tmp102;
-    let tmp104 = x * tmp101 + tmp31 * tmp103 * 0.6666666666666666;
-    let tmp105 = tmp25
-        * ((tmp7 * (M + 1.5 * (x * (tmp104 / tmp18)) - tmp30)
-            + tmp14 * (1.0 + tmp19 * tmp103)) / tmp18 / tmp15);
-    let tmp106 = tmp17 * tmp80;
-    let tmp107 = tmp106 - tmp94;
-    let tmp108 = 2.0 * (tmp39 * tmp65);
-    let tmp109 = tmp55 / tmp58;
-    let tmp110 = tmp33 * tmp56;
-    let tmp111 = 0.5 * (tmp17 * ((y * tmp63 - tmp108) / tmp18));
-    let tmp112 = 2.0 * (tmp109 + 0.5 * tmp110);
-    let tmp113 = tmp112 - tmp111;
-    let tmp114 = tmp56 * tmp113;
-    let tmp115 = 0.5 * (tmp114 - tmp33) - tmp78 / tmp24;
-    let tmp116 = 0.5 * tmp113 - tmp81 * tmp115;
-    let tmp117 = 0.5 * tmp77;
-    let tmp118 = tmp39 * ((tmp117 - tmp17 * (tmp42 / tmp58 - tmp37)) / tmp12);
-    let tmp119 = tmp34 + tmp77;
-    let tmp120 = tmp39 / tmp24;
-    let tmp121 = tmp55 * tmp120;
-    let tmp122 = tmp23 + tmp37;
-    let tmp123 = tmp73 + tmp74;
-    let tmp124 = tmp7 * tmp123;
-    let tmp125 = 2.0 * (tmp48 * tmp120);
-    let tmp126 = 0.5 * (tmp48 * tmp123);
-    let tmp127 = (tmp17
+                    - tmp30
+                        * ((tmp17 - tmp7 * (tmp35 - 0.5 * M) * 0.8888888888888888)
+                            * tmp18) * 3.0));
+    let tmp111 = tmp7
+        * (1.0 - tmp7 * ((tmp11 - tmp4 * 0.16666666666666666) * tmp22) * 1.5);
+    let tmp112 = x * tmp111;
+    let tmp113 = x * tmp110 + tmp37 * tmp112 * 0.6666666666666666;
+    let tmp114 = tmp30
+        * ((tmp7 * (M + 1.5 * (x * (tmp113 * tmp22)) - tmp36)
+            + tmp17 * (1.0 + tmp23 * tmp112)) * tmp22 * tmp18);
+    let tmp115 = tmp20 * tmp89;
+    let tmp116 = tmp115 - tmp103;
+    let tmp117 = 2.0 * (tmp45 * tmp74);
+    let tmp118 = tmp63 * tmp67;
+    let tmp119 = tmp39 * tmp64;
+    let tmp120 = 0.5 * (tmp20 * ((y * tmp72 - tmp117) * tmp22));
+    let tmp121 = 2.0 * (tmp118 + 0.5 * tmp119);
+    let tmp122 = tmp121 - tmp120;
+    let tmp123 = tmp64 * tmp122;
+    let tmp124 = 0.5 * (tmp123 - tmp39) - tmp87 * tmp29;
+    let tmp125 = 0.5 * tmp122 - tmp90 * tmp124;
+    let tmp126 = 0.5 * tmp86;
+    let tmp127 = tmp45 * ((tmp126 - tmp20 * (tmp48 * tmp67 - tmp43)) * tmp15);
+    let tmp128 = tmp40 + tmp86;
+    let tmp129 = tmp45 * tmp29;
+    let tmp130 = tmp63 * tmp129;
+    let tmp131 = tmp27 + tmp43;
+    let tmp132 = tmp82 + tmp83;
+    let tmp133 = tmp7 * tmp132;
+    let tmp134 = 2.0 * (tmp54 * tmp129);
+    let tmp135 = 0.5 * (tmp54 * tmp132);
+    let tmp136 = (tmp20
         * (0.5
-            * (((tmp7 * (z * tmp124 - tmp125) + tmp126) / tmp11 + 0.5 * (z * tmp123))
-                / tmp18 - z * (tmp122 / tmp7))) - (z * (0.5 * tmp119 / tmp7) + tmp121))
-        / tmp11;
-    let tmp128 = tmp18 * tmp18;
-    let tmp129 = y
-        * (tmp25 * ((tmp7 * tmp104 * 6.0 + 4.0 * (tmp14 * tmp103)) / tmp128 / tmp15));
-    let tmp130 = 0.5 * (tmp119 + tmp17 * (tmp122 - tmp25 * (tmp123 / tmp11 / tmp18)))
-        / tmp11;
-    let tmp131 = tmp17 * tmp115;
-    let tmp132 = tmp131 - tmp60;
-    let tmp133 = tmp129 * 0.125;
-    let tmp134 = 0.5 * tmp52;
-    let tmp135 = 2.0
+            * (((tmp7 * (z * tmp133 - tmp134) + tmp135) * tmp14 + 0.5 * (z * tmp132))
+                * tmp22 - z * (tmp131 * tmp8))) - (z * (0.5 * tmp128 * tmp8) + tmp130))
+        * tmp14;
+    let tmp137 = tmp21 * tmp21;
+    let tmp138 = 1.0 / tmp137;
+    let tmp139 = y
+        * (tmp30 * ((tmp7 * tmp113 * 6.0 + 4.0 * (tmp17 * tmp112)) * tmp138 * tmp18));
+    let tmp140 = 0.5 * (tmp128 + tmp20 * (tmp131 - tmp30 * (tmp132 * tmp14 * tmp22)))
+        * tmp14;
+    let tmp141 = tmp20 * tmp124;
+    let tmp142 = tmp141 - tmp69;
+    let tmp143 = tmp139 * 0.125;
+    let tmp144 = 0.5 * tmp60;
+    let tmp145 = 2.0
         * (tmp7
-            * (tmp51
+            * (tmp59
                 - tmp7
-                    * (1.0 / (tmp18 / (z * tmp14))
+                    * (1.0 / (tmp21 / (z * tmp17))
                         + tmp7
-                            * (1.0 / (tmp18 / (z * M))
+                            * (1.0 / (tmp21 / (z * M))
                                 + 4.0
-                                    * (tmp7 * ((tmp7 * (tmp51 - tmp134) - tmp54) / tmp15)))
-                        - tmp50 * (M / tmp15)) - 2.0 * tmp52)) - tmp53;
-    let tmp136 = z * tmp10;
-    let tmp137 = 2.0 * tmp48;
-    let tmp138 = tmp7 * (tmp137 + tmp136 * 1.3333333333333333);
-    let tmp139 = tmp14 / (tmp128 / tmp48);
-    let tmp140 = tmp7
-        * ((0.5 * (tmp103 * tmp139)
+                                    * (tmp7 * ((tmp7 * (tmp59 - tmp144) - tmp62) * tmp18)))
+                        - tmp58 * (M * tmp18)) - 2.0 * tmp60)) - tmp61;
+    let tmp146 = z * tmp11;
+    let tmp147 = 2.0 * tmp54;
+    let tmp148 = tmp7 * (tmp147 + tmp146 * 1.3333333333333333);
+    let tmp149 = tmp17 / (tmp137 * tmp55);
+    let tmp150 = tmp7
+        * ((0.5 * (tmp112 * tmp149)
             - tmp7
                 * (0.125
-                    * (tmp16
-                        * (tmp25
-                            * ((6.0 * (x * tmp138) + tmp48 * tmp103 * 8.0) / tmp128)))
-                    - 0.25 * ((2.0 * (tmp52 * tmp103) - x * tmp135) / tmp18))) / tmp15);
-    let tmp141 = z - tmp62;
-    let tmp142 = tmp68 - 2.0 * tmp67 - 0.5 * (tmp17 * ((tmp66 + x * tmp141) / tmp18));
-    let tmp143 = tmp69 - tmp70;
-    let tmp144 = tmp111 - tmp112;
-    let tmp145 = tmp55 + 0.5 * ((tmp9 * tmp143 + tmp39 * tmp144) / tmp11);
-    let tmp146 = tmp17 * tmp145;
-    let tmp147 = 0.5 * tmp144 - tmp146 / tmp58;
-    let tmp148 = z * (0.5 * (tmp77 - tmp34) / tmp7);
-    let tmp149 = z * (tmp76 / tmp7);
-    let tmp150 = z * (tmp7 * tmp75);
-    let tmp151 = 0.5 * (z * tmp75);
-    let tmp152 = (tmp148
-        + tmp17
+                    * (tmp19
+                        * (tmp30
+                            * ((6.0 * (x * tmp148) + tmp54 * tmp112 * 8.0) * tmp138)))
+                    - 0.25 * ((2.0 * (tmp60 * tmp112) - x * tmp145) * tmp22))) * tmp18);
+    let tmp151 = z - tmp71;
+    let tmp152 = tmp77 - 2.0 * tmp76 - 0.5 * (tmp20 * ((tmp75 + x * tmp151) * tmp22));
+    let tmp153 = tmp78 - tmp79;
+    let tmp154 = tmp120 - tmp121;
+    let tmp155 = tmp63 + 0.5 * ((tmp10 * tmp153 + tmp45 * tmp154) * tmp14);
+    let tmp156 = tmp20 * tmp155;
+    let tmp157 = 0.5 * tmp154 - tmp156 * tmp67;
+    let tmp158 = z * (0.5 * (tmp86 - tmp40) * tmp8);
+    let tmp159 = z * (tmp85 * tmp8);
+    let tmp160 = z * (tmp7 * tmp84);
+    let tmp161 = 0.5 * (z * tmp84);
+    let tmp162 = (tmp158
+        + tmp20
             * (0.5
-                * (tmp149
-                    + ((tmp126 - tmp7 * (tmp125 + tmp150)) / tmp11 - tmp151) / tmp18))
-        - tmp121) / tmp11;
-    let tmp153 = tmp2 * (0.5 * (tmp44 / tmp7 - tmp17 * tmp19) / tmp7);
-    let tmp154 = tmp55 + tmp146;
-    let tmp155 = tmp9 * tmp103;
-    let tmp156 = 1.0 / (tmp18 / tmp155);
-    let tmp157 = y * (tmp41 + tmp156);
-    let tmp158 = 1.0 - tmp87 * 1.3333333333333333;
-    let tmp159 = tmp39 * tmp103;
-    let tmp160 = 1.5 * (tmp7 * (x * (tmp39 * tmp158) - y * (tmp9 * tmp158)));
-    let tmp161 = 0.5 * tmp23;
-    let tmp162 = tmp37 - tmp161;
-    let tmp163 = 2.0 * tmp162;
-    let tmp164 = y * tmp45;
-    let tmp165 = tmp39 * tmp46;
-    let tmp166 = tmp9 * tmp80;
-    let tmp167 = tmp39 * tmp105;
-    let tmp168 = tmp33 * tmp41;
-    let tmp169 = tmp78 + tmp93 * tmp115;
-    let tmp170 = tmp41 * tmp55;
-    let tmp171 = 0.5 * tmp143 - tmp146 / tmp24;
-    let tmp172 = 1.0 / (tmp18 / (tmp17 * tmp103));
-    let tmp173 = tmp17 + x * (tmp172 + 2.0 * tmp44);
-    let tmp174 = tmp44 + tmp172;
-    let tmp175 = z * tmp9;
-    let tmp176 = x - tmp84 * 4.0;
-    let tmp177 = tmp7 * (tmp9 + tmp7 * tmp176);
-    let tmp178 = x * tmp55;
-    let tmp179 = 0.25 * (tmp44 * tmp48) - 0.5 * (tmp10 * tmp178);
-    let tmp180 = z * tmp17;
-    let tmp181 = tmp10 * tmp180;
-    let tmp182 = tmp127 * tmp146;
-    let tmp183 = z * tmp39;
-    let tmp184 = tmp7 / tmp58;
-    let tmp185 = tmp7 * (tmp39 - tmp7 * (4.0 * tmp184 - y));
-    let tmp186 = 0.25 * (tmp21 * tmp180);
-    let tmp187 = 0.5 * tmp174;
-    let tmp188 = x * tmp33;
-    let tmp189 = tmp118 * tmp147 + (tmp130 * tmp154 + tmp36 * tmp171);
-    let tmp190 = tmp1 / tmp18;
-    let tmp191 = tmp7 * tmp190;
-    let tmp192 = tmp7 * (1.0 + 0.5 * tmp191);
-    let tmp193 = tmp9 * tmp192;
-    let tmp194 = 2.0 * tmp28;
-    let tmp195 = 2.0 * (tmp17 * (tmp193 + tmp39 * (tmp23 - tmp194)) + tmp9 * tmp47)
-        / tmp12 - 2.0 * tmp118;
-    let tmp196 = tmp39 * tmp55;
-    let tmp197 = tmp184 - y * 0.5;
-    let tmp198 = tmp39 * ((tmp196 + tmp17 * (tmp48 * (tmp197 / tmp18))) / tmp12);
-    let tmp199 = 2.0 * tmp198
+                * (tmp159
+                    + ((tmp135 - tmp7 * (tmp134 + tmp160)) * tmp14 - tmp161) * tmp22))
+        - tmp130) * tmp14;
+    let tmp163 = tmp2 * (0.5 * (tmp50 * tmp8 - tmp20 * tmp23) * tmp8);
+    let tmp164 = tmp63 + tmp156;
+    let tmp165 = tmp10 * tmp112;
+    let tmp166 = 1.0 / (tmp21 / tmp165);
+    let tmp167 = y * (tmp47 + tmp166);
+    let tmp168 = 1.0 - tmp96 * 1.3333333333333333;
+    let tmp169 = tmp45 * tmp112;
+    let tmp170 = 1.5 * (tmp7 * (x * (tmp45 * tmp168) - y * (tmp10 * tmp168)));
+    let tmp171 = 0.5 * tmp27;
+    let tmp172 = tmp43 - tmp171;
+    let tmp173 = 2.0 * tmp172;
+    let tmp174 = y * tmp51;
+    let tmp175 = tmp45 * tmp52;
+    let tmp176 = tmp10 * tmp89;
+    let tmp177 = tmp45 * tmp114;
+    let tmp178 = tmp39 * tmp47;
+    let tmp179 = tmp87 + tmp102 * tmp124;
+    let tmp180 = tmp47 * tmp63;
+    let tmp181 = 0.5 * tmp153 - tmp156 * tmp29;
+    let tmp182 = 1.0 / (tmp21 / (tmp20 * tmp112));
+    let tmp183 = tmp20 + x * (tmp182 + 2.0 * tmp50);
+    let tmp184 = tmp50 + tmp182;
+    let tmp185 = z * tmp10;
+    let tmp186 = x - tmp93 * 4.0;
+    let tmp187 = tmp7 * (tmp10 + tmp7 * tmp186);
+    let tmp188 = x * tmp63;
+    let tmp189 = 0.25 * (tmp50 * tmp54) - 0.5 * (tmp11 * tmp188);
+    let tmp190 = z * tmp20;
+    let tmp191 = tmp11 * tmp190;
+    let tmp192 = tmp136 * tmp156;
+    let tmp193 = z * tmp45;
+    let tmp194 = tmp7 * tmp67;
+    let tmp195 = tmp7 * (tmp45 - tmp7 * (4.0 * tmp194 - y));
+    let tmp196 = 0.25 * (tmp25 * tmp190);
+    let tmp197 = 0.5 * tmp184;
+    let tmp198 = x * tmp39;
+    let tmp199 = tmp127 * tmp157 + (tmp140 * tmp164 + tmp42 * tmp181);
+    let tmp200 = tmp1 * tmp22;
+    let tmp201 = tmp7 * tmp200;
+    let tmp202 = tmp7 * (1.0 + 0.5 * tmp201);
+    let tmp203 = tmp10 * tmp202;
+    let tmp204 = 2.0 * tmp34;
+    let tmp205 = 2.0 * (tmp20 * (tmp203 + tmp45 * (tmp27 - tmp204)) + tmp10 * tmp53)
+        * tmp15 - 2.0 * tmp127;
+    let tmp206 = tmp45 * tmp63;
+    let tmp207 = tmp194 - y * 0.5;
+    let tmp208 = tmp45 * ((tmp206 + tmp20 * (tmp54 * (tmp207 * tmp22))) * tmp15);
+    let tmp209 = 2.0 * tmp208
         + 4.0
             * (z
                 * (0.5
-                    * (tmp17 * (tmp192 / tmp7 - 0.5 * (y * (tmp39 * tmp90)))
-                        + tmp47 / tmp7) / tmp11));
-    let tmp200 = 1.0 / (tmp58 / tmp27) - tmp192;
-    let tmp201 = 0.5 * tmp47;
-    let tmp202 = tmp39 * ((tmp201 - tmp17 * tmp200) / tmp12);
-    let tmp203 = (tmp201 - tmp17 * (0.5 * tmp200)) / tmp11;
-    let tmp204 = y * tmp102;
-    let tmp205 = y * tmp101 + 0.6666666666666666 * (tmp31 * tmp204);
-    let tmp206 = tmp25
-        * ((tmp7 * (M + 1.5 * (y * (tmp205 / tmp18)) - tmp30)
-            + tmp14 * (1.0 + tmp26 * tmp204)) / tmp18 / tmp15);
-    let tmp207 = tmp7
-        * ((0.5 * (tmp139 * tmp204)
+                    * (tmp20 * (tmp202 * tmp8 - 0.5 * (y * (tmp45 * tmp99)))
+                        + tmp53 * tmp8) * tmp14));
+    let tmp210 = 1.0 / (tmp66 * tmp33) - tmp202;
+    let tmp211 = 0.5 * tmp53;
+    let tmp212 = tmp45 * ((tmp211 - tmp20 * tmp210) * tmp15);
+    let tmp213 = (tmp211 - tmp20 * (0.5 * tmp210)) * tmp14;
+    let tmp214 = y * tmp111;
+    let tmp215 = y * tmp110 + 0.6666666666666666 * (tmp37 * tmp214);
+    let tmp216 = tmp30
+        * ((tmp7 * (M + 1.5 * (y * (tmp215 * tmp22)) - tmp36)
+            + tmp17 * (1.0 + tmp31 * tmp214)) * tmp22 * tmp18);
+    let tmp217 = tmp7
+        * ((0.5 * (tmp149 * tmp214)
             - tmp7
                 * (0.125
-                    * (tmp16
-                        * (tmp25
-                            * ((6.0 * (y * tmp138) + 8.0 * (tmp48 * tmp204)) / tmp128)))
-                    - 0.25 * ((2.0 * (tmp52 * tmp204) - y * tmp135) / tmp18))) / tmp15);
-    let tmp208 = tmp110 - 2.0 * tmp109 - 0.5 * (tmp17 * ((tmp108 + y * tmp141) / tmp18));
-    let tmp209 = (tmp17
+                    * (tmp19
+                        * (tmp30
+                            * ((6.0 * (y * tmp148) + 8.0 * (tmp54 * tmp214)) * tmp138)))
+                    - 0.25 * ((2.0 * (tmp60 * tmp214) - y * tmp145) * tmp22))) * tmp18);
+    let tmp218 = tmp119 - 2.0 * tmp118 - 0.5 * (tmp20 * ((tmp117 + y * tmp151) * tmp22));
+    let tmp219 = (tmp20
         * (0.5
-            * ((tmp151 + (tmp126 + tmp7 * (tmp150 - tmp125)) / tmp11) / tmp18 - tmp149))
-        - (tmp121 + tmp148)) / tmp11;
-    let tmp210 = tmp2 * (0.5 * (tmp33 / tmp7 - tmp17 * tmp26) / tmp7);
-    let tmp211 = tmp9 * tmp204;
-    let tmp212 = 2.0 * tmp23;
-    let tmp213 = tmp37 - tmp212;
-    let tmp214 = tmp39 * tmp204;
-    let tmp215 = x * (tmp192 + 1.0 / (tmp18 / tmp214));
-    let tmp216 = tmp117 - tmp34;
-    let tmp217 = x * tmp47;
-    let tmp218 = tmp44 * tmp192;
-    let tmp219 = x
-        * (tmp25 * ((6.0 * (tmp7 * tmp205) + 4.0 * (tmp14 * tmp204)) / tmp128 / tmp15));
-    let tmp220 = tmp9 * tmp206;
-    let tmp221 = 0.5 * tmp37;
-    let tmp222 = 0.25 * (tmp33 * tmp48) - 0.5 * (tmp20 * tmp55);
-    let tmp223 = 1.0 / (tmp18 / (tmp17 * tmp204));
-    let tmp224 = tmp33 + tmp223;
-    let tmp225 = tmp55 * tmp192;
-    let tmp226 = tmp17 + y * (tmp223 + 2.0 * tmp33);
-    let tmp227 = 2.0 * (tmp3 + tmp7 * (tmp7 + z / tmp49));
-    let tmp228 = z * 4.0;
-    let tmp229 = tmp4 / tmp49 + tmp7 * (tmp228 - 6.0 * (tmp7 / tmp49));
-    let tmp230 = tmp50 / tmp15;
-    let tmp231 = tmp229 / tmp18;
-    let tmp232 = 0.5 * tmp230 - tmp231 * 0.0625;
-    let tmp233 = (tmp7
+            * ((tmp161 + (tmp135 + tmp7 * (tmp160 - tmp134)) * tmp14) * tmp22 - tmp159))
+        - (tmp130 + tmp158)) * tmp14;
+    let tmp220 = tmp2 * (0.5 * (tmp39 * tmp8 - tmp20 * tmp31) * tmp8);
+    let tmp221 = tmp10 * tmp214;
+    let tmp222 = 2.0 * tmp27;
+    let tmp223 = tmp43 - tmp222;
+    let tmp224 = tmp45 * tmp214;
+    let tmp225 = x * (tmp202 + 1.0 / (tmp21 / tmp224));
+    let tmp226 = tmp126 - tmp40;
+    let tmp227 = x * tmp53;
+    let tmp228 = tmp50 * tmp202;
+    let tmp229 = x
+        * (tmp30 * ((6.0 * (tmp7 * tmp215) + 4.0 * (tmp17 * tmp214)) * tmp138 * tmp18));
+    let tmp230 = tmp10 * tmp216;
+    let tmp231 = 0.5 * tmp43;
+    let tmp232 = 0.25 * (tmp39 * tmp54) - 0.5 * (tmp24 * tmp63);
+    let tmp233 = 1.0 / (tmp21 / (tmp20 * tmp214));
+    let tmp234 = tmp39 + tmp233;
+    let tmp235 = tmp63 * tmp202;
+    let tmp236 = tmp20 + y * (tmp233 + 2.0 * tmp39);
+    let tmp237 = 2.0 * (tmp3 + tmp7 * (tmp7 + z * tmp57));
+    let tmp238 = z * 4.0;
+    let tmp239 = tmp4 * tmp57 + tmp7 * (tmp238 - 6.0 * (tmp7 * tmp57));
+    let tmp240 = tmp58 * tmp18;
+    let tmp241 = tmp239 * tmp22;
+    let tmp242 = 0.5 * tmp240 - tmp241 * 0.0625;
+    let tmp243 = (tmp7
         * (tmp7
-            * (tmp14
-                * ((tmp50 * tmp50 / tmp15 - tmp3
+            * (tmp17
+                * ((tmp58 * tmp58 * tmp18 - tmp3
                     - 1.5
-                        * (tmp10
-                            * ((tmp48 * tmp48 / tmp18
-                                + tmp7 * (tmp227 + 0.5 * (tmp229 / tmp49))
-                                    * 0.3333333333333333) / tmp18))) / tmp15))
-            + (0.25 * (tmp227 * (tmp13 + tmp14))
+                        * (tmp11
+                            * ((tmp54 * tmp54 * tmp22
+                                + tmp7 * (tmp237 + 0.5 * (tmp239 * tmp57))
+                                    * 0.3333333333333333) * tmp22))) * tmp18))
+            + (0.25 * (tmp237 * (tmp16 + tmp17))
                 - 2.0
-                    * (tmp48
-                        * (M * (tmp7 * tmp232 - 0.5 * (tmp48 / tmp18))
-                            + tmp14 * tmp232))) / tmp18)
-        + 0.25 * (tmp14 / (tmp49 * tmp49))) / tmp15;
-    let tmp234 = tmp9 * tmp17;
-    let tmp235 = 1.0 / tmp10 + 2.0 * (1.0 / tmp11);
-    let tmp236 = 2.0
-        * ((tmp234 / tmp7
+                    * (tmp54
+                        * (M * (tmp7 * tmp242 - 0.5 * (tmp54 * tmp22))
+                            + tmp17 * tmp242))) * tmp22)
+        + 0.25 * (tmp17 / (tmp56 * tmp56))) * tmp18;
+    let tmp244 = tmp10 * tmp20;
+    let tmp245 = 1.0 * tmp12 + 2.0 * (1.0 * tmp14);
+    let tmp246 = 2.0
+        * ((tmp244 * tmp8
             + 2.0
                 * (z
-                    * (0.25 * (tmp17 * (tmp48 * ((x / tmp7 - tmp9 * tmp235) / tmp18)))
-                        - tmp83 / tmp7))) / tmp11 - tmp153);
-    let tmp237 = tmp17 * tmp39;
-    let tmp238 = 2.0
-        * ((tmp237 / tmp7
+                    * (0.25 * (tmp20 * (tmp54 * ((x * tmp8 - tmp10 * tmp245) * tmp22)))
+                        - tmp92 * tmp8))) * tmp14 - tmp163);
+    let tmp247 = tmp20 * tmp45;
+    let tmp248 = 2.0
+        * ((tmp247 * tmp8
             + 2.0
                 * (z
-                    * (0.25 * (tmp17 * (tmp48 * ((y / tmp7 - tmp39 * tmp235) / tmp18)))
-                        - tmp196 / tmp7))) / tmp11 - tmp210);
-    let tmp239 = tmp17 / (tmp7 * tmp49);
-    let tmp240 = z * ((tmp17 - z * (tmp55 + 0.5 * tmp239)) / tmp10);
-    let tmp241 = (tmp17 - 2.0 * (z * (tmp55 + 0.25 * tmp239))) / tmp7;
-    let tmp242 = tmp10
+                    * (0.25 * (tmp20 * (tmp54 * ((y * tmp8 - tmp45 * tmp245) * tmp22)))
+                        - tmp206 * tmp8))) * tmp14 - tmp220);
+    let tmp249 = tmp20 / (tmp7 * tmp56);
+    let tmp250 = z * ((tmp20 - z * (tmp63 + 0.5 * tmp249)) * tmp12);
+    let tmp251 = (tmp20 - 2.0 * (z * (tmp63 + 0.25 * tmp249))) * tmp8;
+    let tmp252 = tmp11
         * ((tmp7
             * (0.3333333333333333
                 * (tmp7
-                    * ((M * tmp50
-                        - tmp10
+                    * ((M * tmp58
+                        - tmp11
                             * (4.0
-                                * (tmp7 * (tmp14 * (tmp230 - 0.125 * tmp231) - tmp134))
-                                - tmp53 * 7.0)) / tmp15
-                        - 0.25 * (1.0 / (tmp18 / (M * tmp229))))
-                    + tmp14 * (tmp230 - 0.25 * tmp231)) - tmp52) - tmp54) / tmp18
-            / tmp15);
-    let tmp243 = 1.5 * (x * tmp242);
-    let tmp244 = x * tmp229;
-    let tmp245 = x * tmp48;
-    let tmp246 = tmp7 * tmp48 / tmp11;
-    let tmp247 = 0.5 * tmp229 - 4.0 * tmp246;
-    let tmp248 = 2.0 * tmp245;
-    let tmp249 = 2.0 + 0.5 * (1.0 / (tmp18 / (z * tmp229)));
-    let tmp250 = tmp55 * (tmp85 / tmp11);
-    let tmp251 = z / tmp10;
-    let tmp252 = y * tmp242;
-    let tmp253 = 1.5 * tmp252;
-    let tmp254 = y * tmp229;
-    let tmp255 = 2.0 * (y * tmp48);
-    let tmp256 = 2.0 * tmp184 - y;
-    let tmp257 = tmp55 * (tmp197 / tmp11);
-    let tmp258 = y * z;
-    let tmp259 = 2.0 * tmp99;
-    let tmp260 = (tmp9 * tmp97 + 0.5 * tmp165) / tmp11 + 0.5 * (tmp56 * tmp91) - tmp259;
-    let tmp261 = tmp97 - tmp93 * tmp260;
-    let tmp262 = 0.5 * tmp91 - tmp81 * tmp260;
-    let tmp263 = 1.0 - tmp88;
-    let tmp264 = tmp159 - tmp211;
-    let tmp265 = x * tmp192;
-    let tmp266 = (tmp38 + tmp204) / tmp18;
-    let tmp267 = 0.25
-        * (tmp10 * ((y + tmp0 * tmp266) / tmp18)
-            - y * (tmp10 * ((1.0 + x * ((tmp8 + tmp103) / tmp18)) / tmp18)));
-    let tmp268 = 0.25
-        * (x * (tmp10 * ((1.0 + y * tmp266) / tmp18))
-            - tmp10 * ((x * (1.0 + tmp191) + tmp103 * tmp190) / tmp18));
-    let tmp269 = tmp74 - tmp73;
-    let tmp270 = (tmp9 * tmp36 + tmp39 * tmp118) / tmp11 - (tmp130 + tmp56 * tmp127);
-    let tmp271 = tmp17 * tmp270 - tmp130;
-    let tmp272 = tmp17 * tmp260 - tmp259;
-    let tmp273 = tmp36 - tmp93 * tmp270;
-    let tmp274 = tmp118 - tmp59 * tmp270;
-    let tmp275 = 0.5 * tmp46 - tmp59 * tmp260;
-    let tmp276 = tmp127 + tmp81 * tmp270;
-    let tmp277 = 0.5 * tmp142;
-    let tmp278 = tmp56 * tmp153 + (tmp9 * tmp86 + tmp39 * tmp152) / tmp11 - tmp277;
-    let tmp279 = tmp17 * tmp278 - tmp277;
-    let tmp280 = tmp86 - tmp93 * tmp278;
-    let tmp281 = tmp152 - tmp59 * tmp278;
-    let tmp282 = tmp153 - tmp81 * tmp278;
-    let tmp283 = tmp39 * tmp140;
-    let tmp284 = tmp9 * tmp207;
-    let tmp285 = tmp39 * tmp41;
-    let tmp286 = tmp55 * tmp184;
-    let tmp287 = z * tmp33;
-    let tmp288 = tmp55 * tmp84;
-    let tmp289 = z * tmp44;
-    let tmp290 = 2.0 * tmp37;
-    let tmp291 = tmp9 * tmp39;
-    let tmp292 = tmp7 * tmp269;
-    let tmp293 = 0.3333333333333333 * (tmp48 * tmp75);
-    let tmp294 = 0.3333333333333333 * (z * tmp269);
-    let tmp295 = z * (2.0 * tmp264);
-    let tmp296 = tmp9 * tmp9;
-    let tmp297 = (tmp137 + tmp10 * (tmp228 - tmp62 * 12.0)) / tmp11;
-    let tmp298 = x * tmp44;
-    let tmp299 = (tmp211 - tmp159) / tmp18;
-    let tmp300 = tmp45 + tmp17 * tmp41;
-    let tmp301 = tmp264 / tmp18;
-    let tmp302 = tmp39 * tmp39;
-    let tmp303 = y * tmp33;
-    let tmp304 = tmp47 + tmp17 * tmp192;
-    let tmp305 = tmp137 + 0.5 * (tmp7 * tmp229);
-    let tmp306 = tmp7 * (tmp305 / tmp18);
-    let tmp307 = tmp55 * tmp89;
-    let tmp308 = tmp48 * tmp235;
-    let tmp309 = tmp64 * tmp227;
-    let tmp310 = 1.0 + 0.5 * ((tmp227 + tmp10 * 4.0) / tmp11);
-    let tmp311 = tmp9 * tmp229;
-    let tmp312 = tmp229 + 4.0 * (tmp7 * (z - tmp62 * 4.0));
-    let tmp313 = tmp246 * 16.0 - tmp229;
-    let tmp314 = (tmp137 + tmp7 * (tmp229 - tmp246 * 12.0)) / tmp11;
-    let tmp315 = z * tmp103;
-    let tmp316 = 1.0 / tmp7;
-    let tmp317 = tmp48 * tmp56;
-    let tmp318 = tmp48 + tmp136;
-    let tmp319 = x * y;
-    let tmp320 = tmp39 / tmp7 - y;
-    let tmp321 = 0.5 * tmp208;
-    let tmp322 = tmp56 * tmp210 + (tmp9 * tmp209 - tmp39 * tmp198) / tmp11 - tmp321;
-    let tmp323 = 2.0 * tmp203;
-    let tmp324 = (tmp39 * tmp202 + 0.5 * (tmp9 * tmp195)) / tmp11
-        + 0.5 * (tmp56 * tmp199) - tmp323;
+                                * (tmp7 * (tmp17 * (tmp240 - 0.125 * tmp241) - tmp144))
+                                - tmp61 * 7.0)) * tmp18
+                        - 0.25 * (1.0 / (tmp21 / (M * tmp239))))
+                    + tmp17 * (tmp240 - 0.25 * tmp241)) - tmp60) - tmp62) * tmp22
+            * tmp18);
+    let tmp253 = 1.5 * (x * tmp252);
+    let tmp254 = x * tmp239;
+    let tmp255 = x * tmp54;
+    let tmp256 = tmp7 * tmp54 * tmp14;
+    let tmp257 = 0.5 * tmp239 - 4.0 * tmp256;
+    let tmp258 = 2.0 * tmp255;
+    let tmp259 = 2.0 + 0.5 * (1.0 / (tmp21 / (z * tmp239)));
+    let tmp260 = tmp63 * (tmp94 * tmp14);
+    let tmp261 = z * tmp12;
+    let tmp262 = y * tmp252;
+    let tmp263 = 1.5 * tmp262;
+    let tmp264 = y * tmp239;
+    let tmp265 = 2.0 * (y * tmp54);
+    let tmp266 = 2.0 * tmp194 - y;
+    let tmp267 = tmp63 * (tmp207 * tmp14);
+    let tmp268 = y * z;
+    let tmp269 = 2.0 * tmp108;
+    let tmp270 = (tmp10 * tmp106 + 0.5 * tmp175) * tmp14 + 0.5 * (tmp64 * tmp100)
+        - tmp269;
+    let tmp271 = tmp106 - tmp102 * tmp270;
+    let tmp272 = 0.5 * tmp100 - tmp90 * tmp270;
+    let tmp273 = 1.0 - tmp97;
+    let tmp274 = tmp169 - tmp221;
+    let tmp275 = x * tmp202;
+    let tmp276 = (tmp44 + tmp214) * tmp22;
+    let tmp277 = 0.25
+        * (tmp11 * ((y + tmp0 * tmp276) * tmp22)
+            - y * (tmp11 * ((1.0 + x * ((tmp9 + tmp112) * tmp22)) * tmp22)));
+    let tmp278 = 0.25
+        * (x * (tmp11 * ((1.0 + y * tmp276) * tmp22))
+            - tmp11 * ((x * (1.0 + tmp201) + tmp112 * tmp200) * tmp22));
+    let tmp279 = tmp83 - tmp82;
+    let tmp280 = (tmp10 * tmp42 + tmp45 * tmp127) * tmp14 - (tmp140 + tmp64 * tmp136);
+    let tmp281 = tmp20 * tmp280 - tmp140;
+    let tmp282 = tmp20 * tmp270 - tmp269;
+    let tmp283 = tmp42 - tmp102 * tmp280;
+    let tmp284 = tmp127 - tmp68 * tmp280;
+    let tmp285 = 0.5 * tmp52 - tmp68 * tmp270;
+    let tmp286 = tmp136 + tmp90 * tmp280;
+    let tmp287 = 0.5 * tmp152;
+    let tmp288 = tmp64 * tmp163 + (tmp10 * tmp95 + tmp45 * tmp162) * tmp14 - tmp287;
+    let tmp289 = tmp20 * tmp288 - tmp287;
+    let tmp290 = tmp95 - tmp102 * tmp288;
+    let tmp291 = tmp162 - tmp68 * tmp288;
+    let tmp292 = tmp163 - tmp90 * tmp288;
+    let tmp293 = tmp45 * tmp150;
+    let tmp294 = tmp10 * tmp217;
+    let tmp295 = tmp45 * tmp47;
+    let tmp296 = tmp63 * tmp194;
+    let tmp297 = z * tmp39;
+    let tmp298 = tmp63 * tmp93;
+    let tmp299 = z * tmp50;
+    let tmp300 = 2.0 * tmp43;
+    let tmp301 = tmp10 * tmp45;
+    let tmp302 = tmp7 * tmp279;
+    let tmp303 = 0.3333333333333333 * (tmp54 * tmp84);
+    let tmp304 = 0.3333333333333333 * (z * tmp279);
+    let tmp305 = z * (2.0 * tmp274);
+    let tmp306 = tmp10 * tmp10;
+    let tmp307 = (tmp147 + tmp11 * (tmp238 - tmp71 * 12.0)) * tmp14;
+    let tmp308 = x * tmp50;
+    let tmp309 = (tmp221 - tmp169) * tmp22;
+    let tmp310 = tmp51 + tmp20 * tmp47;
+    let tmp311 = tmp274 * tmp22;
+    let tmp312 = tmp45 * tmp45;
+    let tmp313 = y * tmp39;
+    let tmp314 = tmp53 + tmp20 * tmp202;
+    let tmp315 = tmp147 + 0.5 * (tmp7 * tmp239);
+    let tmp316 = tmp7 * (tmp315 * tmp22);
+    let tmp317 = tmp63 * tmp98;
+    let tmp318 = tmp54 * tmp245;
+    let tmp319 = tmp73 * tmp237;
+    let tmp320 = 1.0 + 0.5 * ((tmp237 + tmp11 * 4.0) * tmp14);
+    let tmp321 = tmp10 * tmp239;
+    let tmp322 = tmp239 + 4.0 * (tmp7 * (z - tmp71 * 4.0));
+    let tmp323 = tmp256 * 16.0 - tmp239;
+    let tmp324 = (tmp147 + tmp7 * (tmp239 - tmp256 * 12.0)) * tmp14;
+    let tmp325 = z * tmp112;
+    let tmp326 = 1.0 * tmp8;
+    let tmp327 = tmp54 * tmp64;
+    let tmp328 = tmp54 + tmp146;
+    let tmp329 = x * y;
+    let tmp330 = tmp45 * tmp8 - y;
+    let tmp331 = 0.5 * tmp218;
+    let tmp332 = tmp64 * tmp220 + (tmp10 * tmp219 - tmp45 * tmp208) * tmp14 - tmp331;
+    let tmp333 = 2.0 * tmp213;
+    let tmp334 = (tmp45 * tmp212 + 0.5 * (tmp10 * tmp205)) * tmp14
+        + 0.5 * (tmp64 * tmp209) - tmp333;
     [
-        0.5 * (tmp71 * tmp82 + tmp44 * tmp107 - (tmp91 * tmp92 + tmp105 - tmp46 * tmp61))
-            + (tmp95 * tmp97 + tmp78 * tmp98) - 2.0 * (tmp99 * tmp100),
-        0.5 * (tmp71 * tmp116 + tmp44 * tmp132)
-            + (tmp92 * tmp127
-                - (tmp17 * (tmp57 * tmp130 + tmp79 * tmp115) - tmp36 * tmp95
-                    - tmp61 * tmp118)) - tmp133,
-        tmp78 * tmp147 - (tmp140 + tmp92 * tmp153 - tmp86 * tmp95 - tmp61 * tmp152)
-            + 0.5 * (tmp44 * tmp154 - tmp17 * (tmp57 * tmp142 + tmp72 * tmp145)),
-        2.0 * (tmp99 * tmp132)
-            + (0.5 * (tmp91 * tmp116)
-                + ((tmp44 * tmp162
-                    + (tmp25
-                        * ((0.5
-                            * (tmp164
-                                - tmp17
-                                    * (tmp39 + x * ((tmp159 + tmp160) / tmp18 + tmp163)
-                                        - tmp157)) - x * (tmp77 - tmp35)) / tmp11 / tmp18)
-                        + tmp17 * (tmp36 * tmp166 - 0.5 * (tmp115 * tmp165)))
-                    + 0.5 * (tmp167 - tmp168) - 0.125 * (tmp9 * tmp129)) / tmp11
-                    + tmp82 * tmp127 - tmp97 * tmp169
-                    - (tmp107 * tmp130 + tmp98 * tmp118))),
-        2.0 * (tmp99 * tmp154)
-            + (0.5 * (tmp46 * tmp147 - tmp107 * tmp142)
-                + (z * (0.5 * (tmp105 - tmp91 * tmp146) / tmp7) + tmp97 * tmp171
-                    - (tmp82 * tmp153
-                        + ((tmp9 * (tmp140 - tmp86 * tmp106) - tmp170) / tmp11
-                            + tmp98 * tmp152))))
-            - 0.25
-                * ((z * tmp173
-                    + (tmp48 * (tmp17 + x * tmp174)
-                        + tmp7
-                            * (tmp40 * tmp181
-                                - 8.0
-                                    * ((tmp17
-                                        * (0.25
-                                            * (tmp42 * tmp175
-                                                + tmp48 * (tmp41 + (tmp155 + 0.5 * (x * tmp177)) / tmp18)))
-                                        + tmp9 * tmp179) / tmp11))) / tmp11) / tmp18),
-        z * ((tmp133 + tmp182) / tmp7) + tmp189
-            - (((tmp7
-                * (tmp186
-                    - 2.0
-                        * ((tmp17
-                            * (0.25
-                                * (tmp42 * tmp183
-                                    + tmp48 * (tmp37 + (tmp159 + 0.5 * (x * tmp185)) / tmp18)))
-                            + tmp39 * tmp179) / tmp11)) + 0.5 * (y * (tmp48 * tmp187)))
-                / tmp11 + z * (y * (0.25 * tmp174) + 0.25 * tmp188)) / tmp18
-                + ((tmp39 * (tmp140 - tmp131 * tmp152) - tmp37 * tmp55) / tmp11
-                    + tmp116 * tmp153) - tmp86 * tmp169) - 0.5 * (tmp132 * tmp142),
         0.5
-            * (tmp113 * tmp116 + tmp33 * tmp132
-                - (tmp92 * tmp199 + tmp206 - tmp95 * tmp195))
-            + (tmp78 * tmp169 + tmp61 * tmp202) - 2.0 * (tmp100 * tmp203),
-        0.5 * (tmp33 * tmp154 - tmp17 * (tmp57 * tmp208 + tmp114 * tmp145))
-            - (tmp92 * tmp210 + (tmp61 * tmp198 + (tmp207 + tmp78 * tmp171))
-                - tmp95 * tmp209),
-        (0.125 * (tmp39 * tmp219)
-            + (tmp17 * (0.5 * (tmp166 * tmp195) - tmp118 * (tmp39 * tmp115))
-                + tmp33 * (tmp221 - tmp23)
-                - tmp25
-                    * ((y * tmp216
-                        + 0.5
-                            * (tmp217
-                                - tmp17
-                                    * (tmp9
-                                        - (y * ((tmp160 - tmp211) / tmp18 + tmp213) + tmp215))))
-                        / tmp11 / tmp18) + 0.5 * (tmp218 - tmp220))) / tmp11
-            + tmp130 * tmp132 - tmp36 * tmp169 - (tmp98 * tmp202 + tmp116 * tmp127)
-            - 0.5 * (tmp82 * tmp199) - 2.0 * (tmp107 * tmp203),
-        tmp189 + z * ((tmp182 + 0.125 * tmp219) / tmp7)
-            - (((tmp7
-                * (tmp186
-                    - 2.0
-                        * ((tmp17
-                            * (0.25
-                                * (tmp27 * tmp175
-                                    + tmp48 * (tmp23 + (tmp211 + 0.5 * (y * tmp177)) / tmp18)))
-                            + tmp9 * tmp222) / tmp11))
-                + 0.5 * (x * (tmp48 * (0.5 * tmp224)))) / tmp11
-                + z * (x * (0.25 * tmp224) + 0.25 * (y * tmp44))) / tmp18
-                + ((tmp9 * (tmp207 - tmp106 * tmp209) - tmp23 * tmp55) / tmp11
-                    + tmp82 * tmp210) - tmp98 * tmp198) - 0.5 * (tmp107 * tmp208),
-        2.0 * (tmp154 * tmp203)
-            + (0.5 * (tmp171 * tmp195 - tmp132 * tmp208)
-                + (z * (0.5 * (tmp206 - tmp146 * tmp199) / tmp7) + tmp147 * tmp202
-                    - ((tmp39 * (tmp207 + tmp131 * tmp198) - tmp225) / tmp11
-                        + tmp116 * tmp210 - tmp169 * tmp209)))
+            * (tmp80 * tmp91 + tmp50 * tmp116
+                - (tmp100 * tmp101 + tmp114 - tmp52 * tmp70))
+            + (tmp104 * tmp106 + tmp87 * tmp107) - 2.0 * (tmp108 * tmp109),
+        0.5 * (tmp80 * tmp125 + tmp50 * tmp142)
+            + (tmp101 * tmp136
+                - (tmp20 * (tmp65 * tmp140 + tmp88 * tmp124) - tmp42 * tmp104
+                    - tmp70 * tmp127)) - tmp143,
+        tmp87 * tmp157 - (tmp150 + tmp101 * tmp163 - tmp95 * tmp104 - tmp70 * tmp162)
+            + 0.5 * (tmp50 * tmp164 - tmp20 * (tmp65 * tmp152 + tmp81 * tmp155)),
+        2.0 * (tmp108 * tmp142)
+            + (0.5 * (tmp100 * tmp125)
+                + ((tmp50 * tmp172
+                    + (tmp30
+                        * ((0.5
+                            * (tmp174
+                                - tmp20
+                                    * (tmp45 + x * ((tmp169 + tmp170) * tmp22 + tmp173)
+                                        - tmp167)) - x * (tmp86 - tmp41)) * tmp14 * tmp22)
+                        + tmp20 * (tmp42 * tmp176 - 0.5 * (tmp124 * tmp175)))
+                    + 0.5 * (tmp177 - tmp178) - 0.125 * (tmp10 * tmp139)) * tmp14
+                    + tmp91 * tmp136 - tmp106 * tmp179
+                    - (tmp116 * tmp140 + tmp107 * tmp127))),
+        2.0 * (tmp108 * tmp164)
+            + (0.5 * (tmp52 * tmp157 - tmp116 * tmp152)
+                + (z * (0.5 * (tmp114 - tmp100 * tmp156) * tmp8) + tmp106 * tmp181
+                    - (tmp91 * tmp163
+                        + ((tmp10 * (tmp150 - tmp95 * tmp115) - tmp180) * tmp14
+                            + tmp107 * tmp162))))
             - 0.25
-                * ((z * tmp226
-                    + (tmp48 * (tmp17 + y * tmp224)
+                * ((z * tmp183
+                    + (tmp54 * (tmp20 + x * tmp184)
                         + tmp7
-                            * (tmp181 * tmp190
+                            * (tmp46 * tmp191
                                 - 8.0
-                                    * ((tmp17
+                                    * ((tmp20
                                         * (0.25
-                                            * (tmp27 * tmp183
-                                                + tmp48 * (tmp192 + (tmp214 + 0.5 * (y * tmp185)) / tmp18)))
-                                        + tmp39 * tmp222) / tmp11))) / tmp11) / tmp18),
-        0.5 * (tmp143 * tmp171 + tmp144 * tmp147 + (tmp95 * tmp236 + tmp61 * tmp238))
-            - (tmp100 * tmp241 + (tmp92 * tmp240 + (tmp233 + tmp55 * tmp154))),
-        0.5 * (tmp142 * tmp154 - tmp98 * tmp238)
-            + (tmp147 * tmp152
-                + ((tmp94 - z * (tmp146 * tmp153 + tmp243)) / tmp7 + tmp86 * tmp171)
-                - (tmp82 * tmp240
-                    + (tmp9 * ((tmp233 - 0.5 * (tmp106 * tmp236)) / tmp11)
-                        + tmp107 * tmp241)))
+                                            * (tmp48 * tmp185
+                                                + tmp54 * (tmp47 + (tmp165 + 0.5 * (x * tmp187)) * tmp22)))
+                                        + tmp10 * tmp189) * tmp14))) * tmp14) * tmp22),
+        z * ((tmp143 + tmp192) * tmp8) + tmp199
+            - (((tmp7
+                * (tmp196
+                    - 2.0
+                        * ((tmp20
+                            * (0.25
+                                * (tmp48 * tmp193
+                                    + tmp54 * (tmp43 + (tmp169 + 0.5 * (x * tmp195)) * tmp22)))
+                            + tmp45 * tmp189) * tmp14)) + 0.5 * (y * (tmp54 * tmp197)))
+                * tmp14 + z * (y * (0.25 * tmp184) + 0.25 * tmp198)) * tmp22
+                + ((tmp45 * (tmp150 - tmp141 * tmp162) - tmp43 * tmp63) * tmp14
+                    + tmp125 * tmp163) - tmp95 * tmp179) - 0.5 * (tmp142 * tmp152),
+        0.5
+            * (tmp122 * tmp125 + tmp39 * tmp142
+                - (tmp101 * tmp209 + tmp216 - tmp104 * tmp205))
+            + (tmp87 * tmp179 + tmp70 * tmp212) - 2.0 * (tmp109 * tmp213),
+        0.5 * (tmp39 * tmp164 - tmp20 * (tmp65 * tmp218 + tmp123 * tmp155))
+            - (tmp101 * tmp220 + (tmp70 * tmp208 + (tmp217 + tmp87 * tmp181))
+                - tmp104 * tmp219),
+        (0.125 * (tmp45 * tmp229)
+            + (tmp20 * (0.5 * (tmp176 * tmp205) - tmp127 * (tmp45 * tmp124))
+                + tmp39 * (tmp231 - tmp27)
+                - tmp30
+                    * ((y * tmp226
+                        + 0.5
+                            * (tmp227
+                                - tmp20
+                                    * (tmp10
+                                        - (y * ((tmp170 - tmp221) * tmp22 + tmp223) + tmp225))))
+                        * tmp14 * tmp22) + 0.5 * (tmp228 - tmp230))) * tmp14
+            + tmp140 * tmp142 - tmp42 * tmp179 - (tmp107 * tmp212 + tmp125 * tmp136)
+            - 0.5 * (tmp91 * tmp209) - 2.0 * (tmp116 * tmp213),
+        tmp199 + z * ((tmp192 + 0.125 * tmp229) * tmp8)
+            - (((tmp7
+                * (tmp196
+                    - 2.0
+                        * ((tmp20
+                            * (0.25
+                                * (tmp32 * tmp185
+                                    + tmp54 * (tmp27 + (tmp221 + 0.5 * (y * tmp187)) * tmp22)))
+                            + tmp10 * tmp232) * tmp14))
+                + 0.5 * (x * (tmp54 * (0.5 * tmp234)))) * tmp14
+                + z * (x * (0.25 * tmp234) + 0.25 * (y * tmp50))) * tmp22
+                + ((tmp10 * (tmp217 - tmp115 * tmp219) - tmp27 * tmp63) * tmp14
+                    + tmp91 * tmp220) - tmp107 * tmp208) - 0.5 * (tmp116 * tmp218),
+        2.0 * (tmp164 * tmp213)
+            + (0.5 * (tmp181 * tmp205 - tmp142 * tmp218)
+                + (z * (0.5 * (tmp216 - tmp156 * tmp209) * tmp8) + tmp157 * tmp212
+                    - ((tmp45 * (tmp217 + tmp141 * tmp208) - tmp235) * tmp14
+                        + tmp125 * tmp220 - tmp179 * tmp219)))
+            - 0.25
+                * ((z * tmp236
+                    + (tmp54 * (tmp20 + y * tmp234)
+                        + tmp7
+                            * (tmp191 * tmp200
+                                - 8.0
+                                    * ((tmp20
+                                        * (0.25
+                                            * (tmp32 * tmp193
+                                                + tmp54 * (tmp202 + (tmp224 + 0.5 * (y * tmp195)) * tmp22)))
+                                        + tmp45 * tmp232) * tmp14))) * tmp14) * tmp22),
+        0.5 * (tmp153 * tmp181 + tmp154 * tmp157 + (tmp104 * tmp246 + tmp70 * tmp248))
+            - (tmp109 * tmp251 + (tmp101 * tmp250 + (tmp243 + tmp63 * tmp164))),
+        0.5 * (tmp152 * tmp164 - tmp107 * tmp248)
+            + (tmp157 * tmp162
+                + ((tmp103 - z * (tmp156 * tmp163 + tmp253)) * tmp8 + tmp95 * tmp181)
+                - (tmp91 * tmp250
+                    + (tmp10 * ((tmp243 - 0.5 * (tmp115 * tmp246)) * tmp14)
+                        + tmp116 * tmp251)))
             - 0.25
                 * ((0.5
-                    * (tmp17
-                        * ((tmp85 * tmp227
+                    * (tmp20
+                        * ((tmp94 * tmp237
                             - 0.5
-                                * (tmp48
-                                    * ((4.0 * (tmp7 * (tmp9 * tmp247 + tmp248) + tmp9 * tmp48)
-                                        / tmp11 - tmp244) / tmp18))) / tmp11 + x * tmp249))
-                    - tmp48 * (4.0 * tmp250 - tmp44 * tmp251) - 2.0 * (z * tmp178))
-                    / tmp18),
-        0.5 * (tmp154 * tmp208 + tmp169 * tmp236)
-            + ((tmp60 - z * (tmp146 * tmp210 + tmp253)) / tmp7 + tmp171 * tmp209
-                - tmp147 * tmp198
-                - (tmp116 * tmp240
-                    + (tmp39 * ((tmp233 - 0.5 * (tmp131 * tmp238)) / tmp11)
-                        + tmp132 * tmp241)))
+                                * (tmp54
+                                    * ((4.0 * (tmp7 * (tmp10 * tmp257 + tmp258) + tmp10 * tmp54)
+                                        * tmp14 - tmp254) * tmp22))) * tmp14 + x * tmp259))
+                    - tmp54 * (4.0 * tmp260 - tmp50 * tmp261) - 2.0 * (z * tmp188))
+                    * tmp22),
+        0.5 * (tmp164 * tmp218 + tmp179 * tmp246)
+            + ((tmp69 - z * (tmp156 * tmp220 + tmp263)) * tmp8 + tmp181 * tmp219
+                - tmp157 * tmp208
+                - (tmp125 * tmp250
+                    + (tmp45 * ((tmp243 - 0.5 * (tmp141 * tmp248)) * tmp14)
+                        + tmp142 * tmp251)))
             - 0.25
-                * ((tmp48 * (tmp33 * tmp251 + 8.0 * tmp257)
+                * ((tmp54 * (tmp39 * tmp261 + 8.0 * tmp267)
                     + 0.5
-                        * (tmp17
-                            * (y * tmp249
-                                - (tmp227 * tmp256
+                        * (tmp20
+                            * (y * tmp259
+                                - (tmp237 * tmp266
                                     + 0.5
-                                        * (tmp48
-                                            * ((4.0 * (tmp7 * (tmp39 * tmp247 + tmp255) + tmp39 * tmp48)
-                                                / tmp11 - tmp254) / tmp18))) / tmp11))
-                    - 2.0 * (tmp55 * tmp258)) / tmp18),
-        tmp118 * tmp274
-            + (tmp36 * tmp273
-                + ((tmp9 * (tmp218 + tmp33 * (tmp194 + tmp213) - 0.5 * tmp220)
-                    + (tmp17
-                        * (tmp39 * tmp267
-                            + (tmp25
-                                * ((tmp39
-                                    * (tmp39 - y * (tmp156 + 2.0 * tmp41)
+                                        * (tmp54
+                                            * ((4.0 * (tmp7 * (tmp45 * tmp257 + tmp265) + tmp45 * tmp54)
+                                                * tmp14 - tmp264) * tmp22))) * tmp14))
+                    - 2.0 * (tmp63 * tmp268)) * tmp22),
+        tmp127 * tmp284
+            + (tmp42 * tmp283
+                + ((tmp10 * (tmp228 + tmp39 * (tmp204 + tmp223) - 0.5 * tmp230)
+                    + (tmp20
+                        * (tmp45 * tmp277
+                            + (tmp30
+                                * ((tmp45
+                                    * (tmp45 - y * (tmp166 + 2.0 * tmp47)
                                         + 2.0
                                             * (x
-                                                * (tmp163
+                                                * (tmp173
                                                     + (tmp7
-                                                        * (x * (tmp39 * tmp263) - 2.0 * (y * (tmp9 * tmp263)))
-                                                        * 0.75 + 0.5 * tmp264) / tmp18)))
-                                    - tmp9
+                                                        * (x * (tmp45 * tmp273) - 2.0 * (y * (tmp10 * tmp273)))
+                                                        * 0.75 + 0.5 * tmp274) * tmp22)))
+                                    - tmp10
                                         * (2.0
-                                            * (tmp265
+                                            * (tmp275
                                                 + y
-                                                    * (tmp213
+                                                    * (tmp223
                                                         - 0.125
-                                                            * (tmp9
-                                                                * ((4.0 * tmp204 + 6.0 * (y * (tmp7 * tmp263))) / tmp18))))
-                                            - tmp9)) / tmp11 / tmp18)
-                                + (tmp41 * tmp192 + tmp37 * (tmp23 - tmp37)))
-                            - tmp9 * tmp268 - tmp23 * tmp23)
-                        + tmp39
+                                                            * (tmp10
+                                                                * ((4.0 * tmp214 + 6.0 * (y * (tmp7 * tmp273))) * tmp22))))
+                                            - tmp10)) * tmp14 * tmp22)
+                                + (tmp47 * tmp202 + tmp43 * (tmp27 - tmp43)))
+                            - tmp10 * tmp278 - tmp27 * tmp27)
+                        + tmp45
                             * (2.0
-                                * (tmp9
-                                    * (0.0625 * (tmp129 + tmp219) - tmp33 * tmp42 / tmp11))
-                                + (tmp168
-                                    - tmp44
-                                        * (2.0 * (tmp162 + tmp25 * (tmp269 / tmp11 / tmp18))))
-                                - 0.5 * tmp167))) / tmp12 + tmp130 * tmp271))
-            - (tmp202 * tmp275 - tmp127 * tmp276)
-            - 0.5 * (tmp195 * tmp261 + tmp199 * tmp262) - 2.0 * (tmp203 * tmp272),
+                                * (tmp10
+                                    * (0.0625 * (tmp139 + tmp229) - tmp39 * tmp48 * tmp14))
+                                + (tmp178
+                                    - tmp50
+                                        * (2.0 * (tmp172 + tmp30 * (tmp279 * tmp14 * tmp22))))
+                                - 0.5 * tmp177))) * tmp15 + tmp140 * tmp281))
+            - (tmp212 * tmp285 - tmp136 * tmp286)
+            - 0.5 * (tmp205 * tmp271 + tmp209 * tmp272) - 2.0 * (tmp213 * tmp282),
         (z
-            * ((0.5 * (tmp168 - tmp167)
-                + (tmp17 * tmp267 + tmp44 * (tmp161 - tmp37) + 0.125 * (tmp9 * tmp219)))
-                / tmp7)
-            + (tmp9 * (tmp283 - (tmp284 + tmp55 * tmp213)) - tmp55 * tmp285) / tmp11
+            * ((0.5 * (tmp178 - tmp177)
+                + (tmp20 * tmp277 + tmp50 * (tmp171 - tmp43) + 0.125 * (tmp10 * tmp229)))
+                * tmp8)
+            + (tmp10 * (tmp293 - (tmp294 + tmp63 * tmp223)) - tmp63 * tmp295) * tmp14
             + 2.0
                 * (((tmp7
                     * (tmp7
-                        * (tmp17
+                        * (tmp20
                             * (0.125
                                 * ((x
-                                    * (tmp295 - tmp125
+                                    * (tmp305 - tmp134
                                         - 6.0
                                             * (tmp7
                                                 * ((tmp7
-                                                    * (0.6666666666666666 * (z * (tmp291 - tmp292)) - tmp125)
-                                                    + tmp293) / tmp11 + tmp294))) + y * (tmp296 * tmp297))
-                                    / tmp18)
-                                - 0.25 * (z * (y * tmp41 + x * (tmp23 - tmp290) - tmp39)))
+                                                    * (0.6666666666666666 * (z * (tmp301 - tmp302)) - tmp134)
+                                                    + tmp303) * tmp14 + tmp304))) + y * (tmp306 * tmp307))
+                                    * tmp22)
+                                - 0.25 * (z * (y * tmp47 + x * (tmp27 - tmp300) - tmp45)))
                             + 0.5
-                                * (tmp183 * tmp298
-                                    - tmp9
-                                        * (x * (0.5 * tmp287 - 2.0 * tmp286)
-                                            + y * (2.0 * tmp288 + 0.5 * tmp289))))
+                                * (tmp193 * tmp308
+                                    - tmp10
+                                        * (x * (0.5 * tmp297 - 2.0 * tmp296)
+                                            + y * (2.0 * tmp298 + 0.5 * tmp299))))
                         - 0.5
-                            * (tmp48
-                                * ((tmp17 * tmp285
-                                    + tmp9 * (tmp77 + tmp17 * (tmp213 - tmp299) - tmp34))
-                                    / tmp11)))
+                            * (tmp54
+                                * ((tmp20 * tmp295
+                                    + tmp10 * (tmp86 + tmp20 * (tmp223 - tmp309) - tmp40))
+                                    * tmp14)))
                     + 0.25
-                        * (tmp48
-                            * (x * tmp216
+                        * (tmp54
+                            * (x * tmp226
                                 + 0.5
-                                    * (tmp164
-                                        + tmp17
-                                            * (x * (tmp213 - (2.0 * tmp211 - tmp159) / tmp18)
-                                                + (tmp39 + tmp157)))))) / tmp11
+                                    * (tmp174
+                                        + tmp20
+                                            * (x * (tmp223 - (2.0 * tmp221 - tmp169) * tmp22)
+                                                + (tmp45 + tmp167)))))) * tmp14
                     + 0.125
                         * (z
-                            * (tmp237
-                                - (y * tmp300
-                                    + x * (tmp34 - tmp17 * (tmp163 + tmp301) - 2.0 * tmp77)))))
-                    / tmp18)) / tmp11
-            + (tmp118 * tmp281 + (tmp130 * tmp279 + tmp36 * tmp280))
-            - (tmp210 * tmp262 + (tmp209 * tmp261 + tmp127 * tmp282) - tmp198 * tmp275)
-            - 0.5 * (tmp208 * tmp272),
-        tmp202 * tmp281
-            - (tmp209 * tmp273
+                            * (tmp247
+                                - (y * tmp310
+                                    + x * (tmp40 - tmp20 * (tmp173 + tmp311) - 2.0 * tmp86)))))
+                    * tmp22)) * tmp14
+            + (tmp127 * tmp291 + (tmp140 * tmp289 + tmp42 * tmp290))
+            - (tmp220 * tmp272 + (tmp219 * tmp271 + tmp136 * tmp292) - tmp208 * tmp285)
+            - 0.5 * (tmp218 * tmp282),
+        tmp212 * tmp291
+            - (tmp219 * tmp283
                 + (2.0
                     * (((tmp7
                         * (tmp7
-                            * (tmp17
-                                * (0.25 * (z * (tmp9 + y * (tmp212 - tmp37) - tmp265))
+                            * (tmp20
+                                * (0.25 * (z * (tmp10 + y * (tmp222 - tmp43) - tmp275))
                                     + 0.125
-                                        * ((x * (tmp297 * tmp302)
+                                        * ((x * (tmp307 * tmp312)
                                             - y
-                                                * (tmp295
-                                                    + (tmp125
+                                                * (tmp305
+                                                    + (tmp134
                                                         + 6.0
                                                             * (tmp7
                                                                 * ((tmp7
-                                                                    * (0.6666666666666666 * (z * (tmp291 + tmp292)) - tmp125)
-                                                                    - tmp293) / tmp11 - tmp294))))) / tmp18))
-                                - tmp39
-                                    * (x * (tmp286 + 0.25 * tmp287)
-                                        + y * (0.25 * tmp289 - tmp288)) + 0.5 * (tmp175 * tmp303))
+                                                                    * (0.6666666666666666 * (z * (tmp301 + tmp302)) - tmp134)
+                                                                    - tmp303) * tmp14 - tmp304))))) * tmp22))
+                                - tmp45
+                                    * (x * (tmp296 + 0.25 * tmp297)
+                                        + y * (0.25 * tmp299 - tmp298)) + 0.5 * (tmp185 * tmp313))
                             - 0.5
-                                * (tmp48
-                                    * ((tmp17 * tmp193
-                                        - tmp39 * (tmp77 + tmp17 * (tmp163 - tmp299) - tmp34))
-                                        / tmp11)))
-                        + tmp48
+                                * (tmp54
+                                    * ((tmp20 * tmp203
+                                        - tmp45 * (tmp86 + tmp20 * (tmp173 - tmp309) - tmp40))
+                                        * tmp14)))
+                        + tmp54
                             * (0.125
-                                * (tmp217
-                                    + tmp17
-                                        * (tmp9 + tmp215
-                                            - y * (tmp163 - (tmp211 - 2.0 * tmp159) / tmp18)))
-                                - y * (0.25 * tmp77 - tmp34 * 0.125))) / tmp11
+                                * (tmp227
+                                    + tmp20
+                                        * (tmp10 + tmp225
+                                            - y * (tmp173 - (tmp221 - 2.0 * tmp169) * tmp22)))
+                                - y * (0.25 * tmp86 - tmp40 * 0.125))) * tmp14
                         + 0.125
                             * (z
-                                * (tmp234
-                                    + y * (2.0 * tmp34 - (tmp77 + tmp17 * (tmp213 + tmp301)))
-                                    - x * tmp304))) / tmp18)
+                                * (tmp244
+                                    + y * (2.0 * tmp40 - (tmp86 + tmp20 * (tmp223 + tmp311)))
+                                    - x * tmp314))) * tmp22)
                     - (z
-                        * ((tmp17 * tmp268 + tmp33 * (tmp23 - tmp221)
-                            + 0.5 * (tmp220 - tmp218) - 0.125 * (tmp39 * tmp129)) / tmp7)
-                        + (tmp39 * (tmp283 - (tmp284 + tmp55 * (tmp290 - tmp23)))
-                            + tmp55 * tmp193) / tmp11)) / tmp11 - tmp198 * tmp274
-                - tmp210 * tmp276)
-            + (0.5 * (tmp195 * tmp280 + tmp199 * tmp282 - tmp208 * tmp271)
-                + 2.0 * (tmp203 * tmp279)),
-        0.5 * (tmp142 * tmp279 - (tmp236 * tmp261 + tmp238 * tmp275))
-            + (tmp153 * tmp282 + (tmp86 * tmp280 + tmp152 * tmp281)
+                        * ((tmp20 * tmp278 + tmp39 * (tmp27 - tmp231)
+                            + 0.5 * (tmp230 - tmp228) - 0.125 * (tmp45 * tmp139)) * tmp8)
+                        + (tmp45 * (tmp293 - (tmp294 + tmp63 * (tmp300 - tmp27)))
+                            + tmp63 * tmp203) * tmp14)) * tmp14 - tmp208 * tmp284
+                - tmp220 * tmp286)
+            + (0.5 * (tmp205 * tmp290 + tmp209 * tmp292 - tmp218 * tmp281)
+                + 2.0 * (tmp213 * tmp289)),
+        0.5 * (tmp152 * tmp289 - (tmp246 * tmp271 + tmp248 * tmp285))
+            + (tmp163 * tmp292 + (tmp95 * tmp290 + tmp162 * tmp291)
                 - (tmp2
-                    * (0.5 * (tmp105 / tmp7 - tmp173 / tmp18) / tmp7
-                        + 0.25 * (tmp17 * (tmp19 * tmp19)))
-                    + (tmp240 * tmp262
-                        + ((tmp233 * tmp296 / tmp11
-                            + (tmp9
-                                * (z * (0.5 * (tmp44 * tmp308) - x * tmp307)
-                                    - 2.0 * (tmp48 * tmp250))
+                    * (0.5 * (tmp114 * tmp8 - tmp183 * tmp22) * tmp8
+                        + 0.25 * (tmp20 * (tmp23 * tmp23)))
+                    + (tmp250 * tmp272
+                        + ((tmp243 * tmp306 * tmp14
+                            + (tmp10
+                                * (z * (0.5 * (tmp50 * tmp318) - x * tmp317)
+                                    - 2.0 * (tmp54 * tmp260))
                                 - 0.5
-                                    * (tmp17
+                                    * (tmp20
                                         * (0.125
                                             * ((x
-                                                * (2.0 * (tmp48 * ((tmp9 * tmp313 - tmp248) / tmp11))
+                                                * (2.0 * (tmp54 * ((tmp10 * tmp323 - tmp258) * tmp14))
                                                     - z
-                                                        * (tmp311
+                                                        * (tmp321
                                                             + 4.0
                                                                 * (tmp7
-                                                                    * (tmp175
-                                                                        - tmp7 * (x * z - (tmp248 + 0.5 * (tmp9 * tmp312)) / tmp11))
-                                                                    + tmp48 * (x - (tmp9 + tmp103) / tmp7))))
-                                                + tmp9
-                                                    * (tmp48
-                                                        * ((4.0 * (tmp9 * tmp314) - 8.0 * tmp315) / tmp11
-                                                            - 4.0 * (tmp103 * tmp251)))) / tmp18)
-                                            + 0.5 * (z * (tmp48 * (tmp316 - 2.0 * (tmp41 * tmp235))))
-                                            - tmp9 * (x * tmp310 - tmp9 * tmp309)) + tmp298 * tmp317))
-                                / tmp18
-                            - (tmp300
+                                                                    * (tmp185
+                                                                        - tmp7
+                                                                            * (x * z - (tmp258 + 0.5 * (tmp10 * tmp322)) * tmp14))
+                                                                    + tmp54 * (x - (tmp10 + tmp112) * tmp8))))
+                                                + tmp10
+                                                    * (tmp54
+                                                        * ((4.0 * (tmp10 * tmp324) - 8.0 * tmp325) * tmp14
+                                                            - 4.0 * (tmp112 * tmp261)))) * tmp22)
+                                            + 0.5 * (z * (tmp54 * (tmp326 - 2.0 * (tmp47 * tmp245))))
+                                            - tmp10 * (x * tmp320 - tmp10 * tmp319)) + tmp308 * tmp327))
+                                * tmp22
+                            - (tmp310
                                 + z
-                                    * (tmp9 * (tmp140 - tmp243)
-                                        + 0.125 * (tmp17 * ((tmp137 + tmp0 * tmp306) / tmp18))
-                                        - 2.0 * tmp170)) / tmp7) / tmp11 + tmp241 * tmp272)))),
-        0.5 * (tmp208 * tmp279 - (tmp236 * tmp273 + tmp238 * tmp274))
-            + (tmp209 * tmp280 + tmp210 * tmp282 - tmp198 * tmp281
+                                    * (tmp10 * (tmp150 - tmp253)
+                                        + 0.125 * (tmp20 * ((tmp147 + tmp0 * tmp316) * tmp22))
+                                        - 2.0 * tmp180)) * tmp8) * tmp14 + tmp251 * tmp282)))),
+        0.5 * (tmp218 * tmp289 - (tmp246 * tmp283 + tmp248 * tmp284))
+            + (tmp219 * tmp290 + tmp220 * tmp292 - tmp208 * tmp291
                 - (tmp2
-                    * ((0.125 * (tmp129 / tmp7) - (y * tmp187 + 0.5 * tmp188) / tmp18)
-                        / tmp7 + 0.25 * (tmp17 * tmp319 / tmp128))
-                    + ((tmp120 * tmp233
+                    * ((0.125 * (tmp139 * tmp8) - (y * tmp197 + 0.5 * tmp198) * tmp22)
+                        * tmp8 + 0.25 * (tmp20 * tmp329 * tmp138))
+                    + ((tmp129 * tmp243
                         + (0.25
-                            * (tmp17
+                            * (tmp20
                                 * ((0.25
                                     * (z
-                                        * (tmp9 * tmp254
+                                        * (tmp10 * tmp264
                                             + 2.0
                                                 * (tmp7
-                                                    * (tmp84 * tmp254
-                                                        + 2.0 * (x * (z * (tmp39 + tmp7 * tmp256)))))))
-                                    - tmp48
+                                                    * (tmp93 * tmp264
+                                                        + 2.0 * (x * (z * (tmp45 + tmp7 * tmp266)))))))
+                                    - tmp54
                                         * (4.0
                                             * ((tmp7
-                                                * ((tmp39
-                                                    * (x * tmp318 + tmp9 * (0.25 * tmp229 - 3.0 * tmp246))
-                                                    + y * (tmp9 * tmp318)) / tmp11
-                                                    - 0.25 * (z * (tmp74 - x * (tmp39 - 2.0 * tmp38))))
-                                                + tmp39 * (0.5 * (tmp48 / tmp24 - tmp315) - 0.0625 * tmp244)
-                                                - 0.0625 * (y * (tmp311 + 4.0 * tmp245))) / tmp11)
-                                            - z * (tmp319 - (tmp73 - tmp103 * tmp320) / tmp7))) / tmp18
-                                    + (tmp123 + z * (tmp48 * (tmp122 / tmp10)))
+                                                * ((tmp45
+                                                    * (x * tmp328 + tmp10 * (0.25 * tmp239 - 3.0 * tmp256))
+                                                    + y * (tmp10 * tmp328)) * tmp14
+                                                    - 0.25 * (z * (tmp83 - x * (tmp45 - 2.0 * tmp44))))
+                                                + tmp45 * (0.5 * (tmp54 * tmp29 - tmp325) - 0.0625 * tmp254)
+                                                - 0.0625 * (y * (tmp321 + 4.0 * tmp255))) * tmp14)
+                                            - z * (tmp329 - (tmp82 - tmp112 * tmp330) * tmp8))) * tmp22
+                                    + (tmp132 + z * (tmp54 * (tmp131 * tmp12)))
                                     + 2.0
-                                        * ((tmp7 * (tmp124 - tmp120 * tmp227) + z * (tmp48 * tmp122)
-                                            + 0.25 * (tmp123 * tmp227)) / tmp11)))
-                            - (tmp48 * (tmp55 * ((tmp74 + tmp39 * tmp176) / tmp11))
+                                        * ((tmp7 * (tmp133 - tmp129 * tmp237) + z * (tmp54 * tmp131)
+                                            + 0.25 * (tmp132 * tmp237)) * tmp14)))
+                            - (tmp54 * (tmp63 * ((tmp83 + tmp45 * tmp186) * tmp14))
                                 + z
                                     * (0.5
-                                        * (tmp55 * (x * (tmp39 * tmp89) + y * (tmp9 * tmp89))
-                                            - tmp48
-                                                * (0.5 * (tmp44 * tmp320 + tmp33 * (tmp9 / tmp7 - x)) / tmp7
-                                                    + tmp119 / tmp11))))) / tmp18
+                                        * (tmp63 * (x * (tmp45 * tmp98) + y * (tmp10 * tmp98))
+                                            - tmp54
+                                                * (0.5 * (tmp50 * tmp330 + tmp39 * (tmp10 * tmp8 - x))
+                                                    * tmp8 + tmp128 * tmp14))))) * tmp22
                         - (z
-                            * (tmp283 - tmp55 * tmp122
-                                + 0.125 * (tmp17 * (x * (y * (tmp7 * (tmp305 / tmp128)))))
-                                - 1.5 * (tmp9 * tmp252)) + 0.5 * (tmp119 + tmp17 * tmp122))
-                            / tmp7) / tmp11 + tmp241 * tmp271) - tmp240 * tmp276)),
+                            * (tmp293 - tmp63 * tmp131
+                                + 0.125 * (tmp20 * (x * (y * (tmp7 * (tmp315 * tmp138)))))
+                                - 1.5 * (tmp10 * tmp262)) + 0.5 * (tmp128 + tmp20 * tmp131))
+                            * tmp8) * tmp14 + tmp251 * tmp281) - tmp250 * tmp286)),
         0.5
-            * (tmp208 * (tmp17 * tmp322 - tmp321)
-                - (tmp236 * (0.5 * tmp195 - tmp93 * tmp324)
-                    + tmp238 * (tmp202 - tmp59 * tmp324)))
-            + (tmp210 * (tmp210 - tmp81 * tmp322)
-                + (tmp209 * (tmp209 - tmp93 * tmp322)
-                    + tmp198 * (tmp198 + tmp59 * tmp322))
+            * (tmp218 * (tmp20 * tmp332 - tmp331)
+                - (tmp246 * (0.5 * tmp205 - tmp102 * tmp334)
+                    + tmp248 * (tmp212 - tmp68 * tmp334)))
+            + (tmp220 * (tmp220 - tmp90 * tmp332)
+                + (tmp219 * (tmp219 - tmp102 * tmp332)
+                    + tmp208 * (tmp208 + tmp68 * tmp332))
                 - (tmp2
-                    * (0.5 * (tmp206 / tmp7 - tmp226 / tmp18) / tmp7
-                        + 0.25 * (tmp17 * (tmp26 * tmp26)))
-                    + (tmp240 * (0.5 * tmp199 - tmp81 * tmp324)
-                        + ((tmp233 * tmp302 / tmp11
-                            + (tmp39
-                                * (z * (0.5 * (tmp33 * tmp308) - y * tmp307)
-                                    + 4.0 * (tmp48 * tmp257))
+                    * (0.5 * (tmp216 * tmp8 - tmp236 * tmp22) * tmp8
+                        + 0.25 * (tmp20 * (tmp31 * tmp31)))
+                    + (tmp250 * (0.5 * tmp209 - tmp90 * tmp334)
+                        + ((tmp243 * tmp312 * tmp14
+                            + (tmp45
+                                * (z * (0.5 * (tmp39 * tmp318) - y * tmp317)
+                                    + 4.0 * (tmp54 * tmp267))
                                 - 0.5
-                                    * (tmp17
+                                    * (tmp20
                                         * (0.125
                                             * ((y
-                                                * (2.0 * (tmp48 * ((tmp39 * tmp313 - tmp255) / tmp11))
+                                                * (2.0 * (tmp54 * ((tmp45 * tmp323 - tmp265) * tmp14))
                                                     - z
-                                                        * (tmp39 * tmp229
+                                                        * (tmp45 * tmp239
                                                             + 4.0
                                                                 * (tmp7
-                                                                    * (tmp183
+                                                                    * (tmp193
                                                                         - tmp7
-                                                                            * (tmp258 - (tmp255 + 0.5 * (tmp39 * tmp312)) / tmp11))
-                                                                    + tmp48 * (y - (tmp39 + tmp204) / tmp7))))
-                                                + tmp39
-                                                    * (tmp48
-                                                        * ((4.0 * (tmp39 * tmp314) - 8.0 * (z * tmp204)) / tmp11
-                                                            - 4.0 * (tmp204 * tmp251)))) / tmp18)
-                                            + 0.5 * (z * (tmp48 * (tmp316 - 2.0 * (tmp192 * tmp235))))
-                                            - tmp39 * (y * tmp310 - tmp39 * tmp309)) + tmp303 * tmp317))
-                                / tmp18
-                            - (tmp304
+                                                                            * (tmp268 - (tmp265 + 0.5 * (tmp45 * tmp322)) * tmp14))
+                                                                    + tmp54 * (y - (tmp45 + tmp214) * tmp8))))
+                                                + tmp45
+                                                    * (tmp54
+                                                        * ((4.0 * (tmp45 * tmp324) - 8.0 * (z * tmp214)) * tmp14
+                                                            - 4.0 * (tmp214 * tmp261)))) * tmp22)
+                                            + 0.5 * (z * (tmp54 * (tmp326 - 2.0 * (tmp202 * tmp245))))
+                                            - tmp45 * (y * tmp320 - tmp45 * tmp319)) + tmp313 * tmp327))
+                                * tmp22
+                            - (tmp314
                                 + z
-                                    * (tmp39 * (tmp207 - tmp253)
-                                        + 0.125 * (tmp17 * ((tmp137 + tmp1 * tmp306) / tmp18))
-                                        - 2.0 * tmp225)) / tmp7) / tmp11
-                            + tmp241 * (tmp17 * tmp324 - tmp323))))),
+                                    * (tmp45 * (tmp217 - tmp263)
+                                        + 0.125 * (tmp20 * ((tmp147 + tmp1 * tmp316) * tmp22))
+                                        - 2.0 * tmp235)) * tmp8) * tmp14
+                            + tmp251 * (tmp20 * tmp334 - tmp333))))),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2452 operations (plus 15 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2464 operations (plus 16 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -1524,861 +1554,875 @@ pub fn geodesic_deviation(
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = x * tmp7;
-    let tmp9 = tmp8 + y * a;
-    let tmp10 = tmp7 * tmp7;
-    let tmp11 = tmp3 + tmp10;
-    let tmp12 = tmp11 * tmp11;
-    let tmp13 = tmp5 + tmp10 * tmp10;
-    let tmp14 = tmp7 * tmp10;
-    let tmp15 = tmp7 * (tmp10 - tmp6);
-    let tmp16 = z * tmp11;
-    let tmp17 = tmp15 / tmp16;
-    let tmp18 = (z * tmp3 + tmp14 / tmp17) * 2.0;
-    let tmp19 = tmp7 * M;
-    let tmp20 = 2.0 * tmp19 - Q * Q;
-    let tmp21 = tmp20 / tmp13;
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = x * tmp7;
+    let tmp10 = tmp9 + y * a;
+    let tmp11 = tmp7 * tmp7;
+    let tmp12 = 1.0 / tmp11;
+    let tmp13 = tmp3 + tmp11;
+    let tmp14 = 1.0 / tmp13;
+    let tmp15 = 1.0 / (tmp13 * tmp13);
+    let tmp16 = 1.0 / (tmp5 + tmp11 * tmp11);
+    let tmp17 = tmp7 * tmp11;
+    let tmp18 = tmp7 * (tmp11 - tmp6);
+    let tmp19 = 1.0 / tmp18;
+    let tmp20 = z * tmp13;
+    let tmp21 = 1.0 / tmp20;
     let tmp22 = tmp18 * tmp21;
-    let tmp23 = M / tmp17;
-    let tmp24 = tmp20 / tmp17;
-    let tmp25 = 0.5 * tmp24;
-    let tmp26 = tmp7 * ((tmp7 * (0.5 * (tmp22 - tmp23)) - tmp25) / tmp13);
-    let tmp27 = tmp9 * tmp26;
-    let tmp28 = tmp10 * tmp21;
-    let tmp29 = tmp11 / tmp9;
-    let tmp30 = tmp7 / tmp29;
-    let tmp31 = x - 2.0 * tmp30;
-    let tmp32 = tmp9 * ((0.5 * (tmp28 * (tmp16 * (tmp31 / tmp15))) - tmp27) / tmp12);
-    let tmp33 = tmp0 / tmp15;
-    let tmp34 = tmp7 * (0.5 * (tmp7 * tmp33) + 1.0);
-    let tmp35 = tmp10 / tmp11;
-    let tmp36 = 2.0 * tmp35;
-    let tmp37 = 1.0 + tmp36;
-    let tmp38 = tmp37 / tmp15;
-    let tmp39 = tmp14 * tmp21;
-    let tmp40 = 2.0 * tmp39;
-    let tmp41 = M - tmp40;
-    let tmp42 = tmp14 * ((tmp20 + tmp7 * tmp41) / tmp15 / tmp13);
-    let tmp43 = x * tmp42;
-    let tmp44 = tmp9 * tmp43;
-    let tmp45 = z
-        * (0.5 * (tmp28 * (tmp34 / tmp7 - 0.5 * (x * (tmp9 * tmp38))) + tmp44 / tmp7)
-            / tmp11) * 4.0 - 2.0 * tmp32;
-    let tmp46 = tmp16 / tmp11;
-    let tmp47 = z + tmp46;
-    let tmp48 = y * tmp7;
-    let tmp49 = tmp48 - x * a;
-    let tmp50 = tmp7 / tmp12;
-    let tmp51 = tmp16 * tmp50;
-    let tmp52 = 2.0 * (tmp49 * tmp51);
-    let tmp53 = tmp11 / tmp49;
-    let tmp54 = tmp26 / tmp53;
-    let tmp55 = y * tmp42;
-    let tmp56 = z / tmp7;
-    let tmp57 = tmp55 * tmp56;
-    let tmp58 = 0.5 * (tmp28 * ((y * tmp47 - tmp52) / tmp15));
-    let tmp59 = 2.0 * (tmp54 + 0.5 * tmp57);
-    let tmp60 = tmp59 - tmp58;
-    let tmp61 = x * tmp49;
-    let tmp62 = y * tmp9;
-    let tmp63 = tmp61 - tmp62;
-    let tmp64 = x / tmp15;
-    let tmp65 = y * tmp10;
-    let tmp66 = tmp64 * tmp65;
-    let tmp67 = 0.5 * tmp66;
-    let tmp68 = tmp67 - a;
-    let tmp69 = a + tmp67;
-    let tmp70 = tmp68 - tmp69;
-    let tmp71 = tmp43 * tmp49;
-    let tmp72 = tmp9 * tmp55;
-    let tmp73 = 0.5 * (tmp28 * (tmp70 - tmp14 * (tmp63 / tmp11 / tmp15)) + tmp71 - tmp72)
-        / tmp11;
-    let tmp74 = 0.5 * (tmp56 * tmp60 - tmp55) - tmp73 / tmp29;
-    let tmp75 = tmp28 * tmp56;
-    let tmp76 = 0.5 * tmp60 - tmp74 * tmp75;
-    let tmp77 = tmp7
-        * (1.0 - tmp7 * ((tmp10 - tmp4 * 0.16666666666666666) / tmp15) * 1.5);
-    let tmp78 = x * tmp77;
-    let tmp79 = tmp9 * tmp78;
-    let tmp80 = 1.0 / (tmp15 / tmp79);
-    let tmp81 = y * (tmp34 + tmp80);
-    let tmp82 = 1.0 - tmp35 * 1.3333333333333333;
-    let tmp83 = tmp49 * tmp78;
-    let tmp84 = 1.5 * (tmp7 * (x * (tmp49 * tmp82) - y * (tmp9 * tmp82)));
-    let tmp85 = 0.5 * tmp69;
-    let tmp86 = tmp68 - tmp85;
-    let tmp87 = 2.0 * tmp86;
-    let tmp88 = y * tmp44;
-    let tmp89 = 0.5 * tmp72;
-    let tmp90 = y / tmp15;
-    let tmp91 = tmp14 * tmp90;
-    let tmp92 = 1.0 / (tmp29 / tmp91);
-    let tmp93 = tmp9 * ((tmp89 + tmp28 * (tmp69 - tmp92)) / tmp12);
-    let tmp94 = tmp14 * tmp64;
-    let tmp95 = 1.0 / (tmp29 / tmp94);
-    let tmp96 = 2.0
-        * (tmp28 * (tmp9 * tmp68 + tmp49 * (tmp34 - 2.0 * tmp95)) + tmp44 * tmp49)
-        / tmp12 - 2.0 * tmp93;
-    let tmp97 = tmp49 * tmp74;
-    let tmp98 = 2.0 * (tmp9 * tmp51);
-    let tmp99 = tmp26 / tmp29;
-    let tmp100 = tmp43 * tmp56;
-    let tmp101 = 0.5 * (tmp28 * ((x * tmp47 - tmp98) / tmp15));
-    let tmp102 = 2.0 * (tmp99 + 0.5 * tmp100);
-    let tmp103 = tmp102 - tmp101;
-    let tmp104 = tmp73 / tmp53;
-    let tmp105 = tmp104 + 0.5 * (tmp56 * tmp103 - tmp43);
-    let tmp106 = tmp9 * tmp93;
-    let tmp107 = tmp20
+    let tmp23 = 1.0 / tmp22;
+    let tmp24 = (z * tmp3 + tmp17 * tmp23) * 2.0;
+    let tmp25 = tmp7 * M;
+    let tmp26 = 2.0 * tmp25 - Q * Q;
+    let tmp27 = tmp26 * tmp16;
+    let tmp28 = tmp24 * tmp27;
+    let tmp29 = M * tmp23;
+    let tmp30 = tmp26 * tmp23;
+    let tmp31 = 0.5 * tmp30;
+    let tmp32 = tmp7 * ((tmp7 * (0.5 * (tmp28 - tmp29)) - tmp31) * tmp16);
+    let tmp33 = tmp10 * tmp32;
+    let tmp34 = tmp11 * tmp27;
+    let tmp35 = tmp13 / tmp10;
+    let tmp36 = 1.0 / tmp35;
+    let tmp37 = tmp7 * tmp36;
+    let tmp38 = x - 2.0 * tmp37;
+    let tmp39 = tmp10 * ((0.5 * (tmp34 * (tmp20 * (tmp38 * tmp19))) - tmp33) * tmp15);
+    let tmp40 = tmp0 * tmp19;
+    let tmp41 = tmp7 * (0.5 * (tmp7 * tmp40) + 1.0);
+    let tmp42 = tmp11 * tmp14;
+    let tmp43 = 2.0 * tmp42;
+    let tmp44 = 1.0 + tmp43;
+    let tmp45 = tmp44 * tmp19;
+    let tmp46 = tmp17 * tmp27;
+    let tmp47 = 2.0 * tmp46;
+    let tmp48 = M - tmp47;
+    let tmp49 = tmp17 * ((tmp26 + tmp7 * tmp48) * tmp19 * tmp16);
+    let tmp50 = x * tmp49;
+    let tmp51 = tmp10 * tmp50;
+    let tmp52 = z
+        * (0.5 * (tmp34 * (tmp41 * tmp8 - 0.5 * (x * (tmp10 * tmp45))) + tmp51 * tmp8)
+            * tmp14) * 4.0 - 2.0 * tmp39;
+    let tmp53 = tmp20 * tmp14;
+    let tmp54 = z + tmp53;
+    let tmp55 = y * tmp7;
+    let tmp56 = tmp55 - x * a;
+    let tmp57 = tmp7 * tmp15;
+    let tmp58 = tmp20 * tmp57;
+    let tmp59 = 2.0 * (tmp56 * tmp58);
+    let tmp60 = tmp13 / tmp56;
+    let tmp61 = 1.0 / tmp60;
+    let tmp62 = tmp32 * tmp61;
+    let tmp63 = y * tmp49;
+    let tmp64 = z * tmp8;
+    let tmp65 = tmp63 * tmp64;
+    let tmp66 = 0.5 * (tmp34 * ((y * tmp54 - tmp59) * tmp19));
+    let tmp67 = 2.0 * (tmp62 + 0.5 * tmp65);
+    let tmp68 = tmp67 - tmp66;
+    let tmp69 = x * tmp56;
+    let tmp70 = y * tmp10;
+    let tmp71 = tmp69 - tmp70;
+    let tmp72 = x * tmp19;
+    let tmp73 = y * tmp11;
+    let tmp74 = tmp72 * tmp73;
+    let tmp75 = 0.5 * tmp74;
+    let tmp76 = tmp75 - a;
+    let tmp77 = a + tmp75;
+    let tmp78 = tmp76 - tmp77;
+    let tmp79 = tmp50 * tmp56;
+    let tmp80 = tmp10 * tmp63;
+    let tmp81 = 0.5 * (tmp34 * (tmp78 - tmp17 * (tmp71 * tmp14 * tmp19)) + tmp79 - tmp80)
+        * tmp14;
+    let tmp82 = 0.5 * (tmp64 * tmp68 - tmp63) - tmp81 * tmp36;
+    let tmp83 = tmp34 * tmp64;
+    let tmp84 = 0.5 * tmp68 - tmp82 * tmp83;
+    let tmp85 = tmp7
+        * (1.0 - tmp7 * ((tmp11 - tmp4 * 0.16666666666666666) * tmp19) * 1.5);
+    let tmp86 = x * tmp85;
+    let tmp87 = tmp10 * tmp86;
+    let tmp88 = 1.0 / (tmp18 / tmp87);
+    let tmp89 = y * (tmp41 + tmp88);
+    let tmp90 = 1.0 - tmp42 * 1.3333333333333333;
+    let tmp91 = tmp56 * tmp86;
+    let tmp92 = 1.5 * (tmp7 * (x * (tmp56 * tmp90) - y * (tmp10 * tmp90)));
+    let tmp93 = 0.5 * tmp77;
+    let tmp94 = tmp76 - tmp93;
+    let tmp95 = 2.0 * tmp94;
+    let tmp96 = y * tmp51;
+    let tmp97 = 0.5 * tmp80;
+    let tmp98 = y * tmp19;
+    let tmp99 = tmp17 * tmp98;
+    let tmp100 = 1.0 / tmp99;
+    let tmp101 = 1.0 / (tmp35 * tmp100);
+    let tmp102 = tmp10 * ((tmp97 + tmp34 * (tmp77 - tmp101)) * tmp15);
+    let tmp103 = tmp17 * tmp72;
+    let tmp104 = 1.0 / (tmp35 / tmp103);
+    let tmp105 = 2.0
+        * (tmp34 * (tmp10 * tmp76 + tmp56 * (tmp41 - 2.0 * tmp104)) + tmp51 * tmp56)
+        * tmp15 - 2.0 * tmp102;
+    let tmp106 = tmp56 * tmp82;
+    let tmp107 = 2.0 * (tmp10 * tmp58);
+    let tmp108 = tmp32 * tmp36;
+    let tmp109 = tmp50 * tmp64;
+    let tmp110 = 0.5 * (tmp34 * ((x * tmp54 - tmp107) * tmp19));
+    let tmp111 = 2.0 * (tmp108 + 0.5 * tmp109);
+    let tmp112 = tmp111 - tmp110;
+    let tmp113 = tmp81 * tmp61;
+    let tmp114 = tmp113 + 0.5 * (tmp64 * tmp112 - tmp50);
+    let tmp115 = tmp10 * tmp102;
+    let tmp116 = tmp26
         + 2.0
             * (tmp7
                 * (M
-                    - tmp14
-                        * ((tmp20 - tmp7 * (tmp39 - 0.5 * M) * 0.8888888888888888)
-                            / tmp13) * 3.0));
-    let tmp108 = x * tmp107 + tmp41 * tmp78 * 0.6666666666666666;
-    let tmp109 = tmp14
-        * ((tmp7 * (M + 1.5 * (x * (tmp108 / tmp15)) - tmp40)
-            + tmp20 * (1.0 + tmp64 * tmp78)) / tmp15 / tmp13);
-    let tmp110 = tmp49 * tmp109;
-    let tmp111 = tmp34 * tmp55;
-    let tmp112 = tmp15 * tmp15;
-    let tmp113 = y
-        * (tmp14 * ((tmp7 * tmp108 * 6.0 + 4.0 * (tmp20 * tmp78)) / tmp112 / tmp13));
-    let tmp114 = tmp28 * tmp74;
-    let tmp115 = 0.5 * tmp55;
-    let tmp116 = tmp114 - tmp115;
-    let tmp117 = tmp28 * (tmp34 - tmp95);
-    let tmp118 = 0.5 * (tmp44 + tmp117) / tmp11;
-    let tmp119 = tmp28 * tmp105;
-    let tmp120 = 0.5 * tmp43;
-    let tmp121 = tmp119 - tmp120;
-    let tmp122 = tmp61 + tmp62;
-    let tmp123 = tmp68 + tmp69;
-    let tmp124 = tmp71 + tmp72;
-    let tmp125 = 0.5 * (tmp28 * (tmp123 - tmp14 * (tmp122 / tmp11 / tmp15)) + tmp124)
-        / tmp11;
-    let tmp126 = tmp28 / tmp29;
-    let tmp127 = tmp73 + tmp74 * tmp126;
-    let tmp128 = tmp9 * ((tmp117 + 0.5 * tmp44) / tmp12);
-    let tmp129 = tmp28 / tmp53;
-    let tmp130 = tmp73 - tmp105 * tmp129;
-    let tmp131 = 0.5 * tmp71;
-    let tmp132 = tmp49 * ((tmp131 - tmp28 * (tmp94 / tmp53 - tmp68)) / tmp12);
-    let tmp133 = 0.5 * tmp103 - tmp75 * tmp105;
-    let tmp134 = tmp49 / tmp29;
-    let tmp135 = tmp26 * tmp134;
-    let tmp136 = tmp7 * tmp122;
-    let tmp137 = 2.0 * (tmp16 * tmp134);
-    let tmp138 = 0.5 * (tmp16 * tmp122);
-    let tmp139 = (tmp28
+                    - tmp17
+                        * ((tmp26 - tmp7 * (tmp46 - 0.5 * M) * 0.8888888888888888)
+                            * tmp16) * 3.0));
+    let tmp117 = x * tmp116 + tmp48 * tmp86 * 0.6666666666666666;
+    let tmp118 = tmp17
+        * ((tmp7 * (M + 1.5 * (x * (tmp117 * tmp19)) - tmp47)
+            + tmp26 * (1.0 + tmp72 * tmp86)) * tmp19 * tmp16);
+    let tmp119 = tmp56 * tmp118;
+    let tmp120 = tmp41 * tmp63;
+    let tmp121 = tmp18 * tmp18;
+    let tmp122 = 1.0 / tmp121;
+    let tmp123 = y
+        * (tmp17 * ((tmp7 * tmp117 * 6.0 + 4.0 * (tmp26 * tmp86)) * tmp122 * tmp16));
+    let tmp124 = tmp34 * tmp82;
+    let tmp125 = 0.5 * tmp63;
+    let tmp126 = tmp124 - tmp125;
+    let tmp127 = tmp34 * (tmp41 - tmp104);
+    let tmp128 = 0.5 * (tmp51 + tmp127) * tmp14;
+    let tmp129 = tmp34 * tmp114;
+    let tmp130 = 0.5 * tmp50;
+    let tmp131 = tmp129 - tmp130;
+    let tmp132 = tmp69 + tmp70;
+    let tmp133 = tmp76 + tmp77;
+    let tmp134 = tmp79 + tmp80;
+    let tmp135 = 0.5 * (tmp34 * (tmp133 - tmp17 * (tmp132 * tmp14 * tmp19)) + tmp134)
+        * tmp14;
+    let tmp136 = tmp34 * tmp36;
+    let tmp137 = tmp81 + tmp82 * tmp136;
+    let tmp138 = tmp10 * ((tmp127 + 0.5 * tmp51) * tmp15);
+    let tmp139 = tmp34 * tmp61;
+    let tmp140 = tmp81 - tmp114 * tmp139;
+    let tmp141 = 0.5 * tmp79;
+    let tmp142 = tmp56 * ((tmp141 - tmp34 * (tmp103 * tmp61 - tmp76)) * tmp15);
+    let tmp143 = 0.5 * tmp112 - tmp83 * tmp114;
+    let tmp144 = tmp56 * tmp36;
+    let tmp145 = tmp32 * tmp144;
+    let tmp146 = tmp7 * tmp132;
+    let tmp147 = 2.0 * (tmp20 * tmp144);
+    let tmp148 = 0.5 * (tmp20 * tmp132);
+    let tmp149 = (tmp34
         * (0.5
-            * (((tmp7 * (z * tmp136 - tmp137) + tmp138) / tmp11 + 0.5 * (z * tmp122))
-                / tmp15 - z * (tmp123 / tmp7))) - (z * (0.5 * tmp124 / tmp7) + tmp135))
-        / tmp11;
-    let tmp140 = 2.0 * (tmp116 * tmp118)
-        + (0.5 * (tmp45 * tmp76)
-            + ((tmp43 * tmp86
-                + (tmp14
+            * (((tmp7 * (z * tmp146 - tmp147) + tmp148) * tmp14 + 0.5 * (z * tmp132))
+                * tmp19 - z * (tmp133 * tmp8))) - (z * (0.5 * tmp134 * tmp8) + tmp145))
+        * tmp14;
+    let tmp150 = 2.0 * (tmp126 * tmp128)
+        + (0.5 * (tmp52 * tmp84)
+            + ((tmp50 * tmp94
+                + (tmp17
                     * ((0.5
-                        * (tmp88
-                            - tmp28
-                                * (tmp49 + x * ((tmp83 + tmp84) / tmp15 + tmp87) - tmp81))
-                        - x * (tmp71 - tmp89)) / tmp11 / tmp15)
-                    + tmp28 * (tmp105 * tmp106 - 0.5 * (tmp96 * tmp97)))
-                + 0.5 * (tmp110 - tmp111) - tmp9 * tmp113 * 0.125) / tmp11
-                + tmp133 * tmp139 - tmp127 * tmp128
-                - (tmp121 * tmp125 + tmp130 * tmp132)));
-    let tmp141 = j1 * tmp140;
-    let tmp142 = tmp26 * tmp49;
-    let tmp143 = tmp7 / tmp53;
-    let tmp144 = tmp143 - y * 0.5;
-    let tmp145 = tmp49 * ((tmp142 + tmp28 * (tmp16 * (tmp144 / tmp15))) / tmp12);
-    let tmp146 = tmp1 / tmp15;
-    let tmp147 = tmp7 * tmp146;
-    let tmp148 = tmp7 * (1.0 + 0.5 * tmp147);
-    let tmp149 = tmp49 * tmp55;
-    let tmp150 = 2.0 * tmp145
+                        * (tmp96
+                            - tmp34
+                                * (tmp56 + x * ((tmp91 + tmp92) * tmp19 + tmp95) - tmp89))
+                        - x * (tmp79 - tmp97)) * tmp14 * tmp19)
+                    + tmp34 * (tmp114 * tmp115 - 0.5 * (tmp105 * tmp106)))
+                + 0.5 * (tmp119 - tmp120) - tmp10 * tmp123 * 0.125) * tmp14
+                + tmp143 * tmp149 - tmp137 * tmp138
+                - (tmp131 * tmp135 + tmp140 * tmp142)));
+    let tmp151 = j1 * tmp150;
+    let tmp152 = tmp32 * tmp56;
+    let tmp153 = tmp7 * tmp61;
+    let tmp154 = tmp153 - y * 0.5;
+    let tmp155 = tmp56 * ((tmp152 + tmp34 * (tmp20 * (tmp154 * tmp19))) * tmp15);
+    let tmp156 = tmp1 * tmp19;
+    let tmp157 = tmp7 * tmp156;
+    let tmp158 = tmp7 * (1.0 + 0.5 * tmp157);
+    let tmp159 = tmp56 * tmp63;
+    let tmp160 = 2.0 * tmp155
         + 4.0
             * (z
                 * (0.5
-                    * (tmp28 * (tmp148 / tmp7 - 0.5 * (y * (tmp38 * tmp49)))
-                        + tmp149 / tmp7) / tmp11));
-    let tmp151 = y * tmp77;
-    let tmp152 = tmp9 * tmp151;
-    let tmp153 = 2.0 * tmp69;
-    let tmp154 = tmp68 - tmp153;
-    let tmp155 = tmp49 * tmp151;
-    let tmp156 = x * (tmp148 + 1.0 / (tmp15 / tmp155));
-    let tmp157 = tmp131 - tmp72;
-    let tmp158 = x * tmp149;
-    let tmp159 = tmp9 * tmp148;
-    let tmp160 = 2.0 * tmp92;
-    let tmp161 = 2.0 * (tmp28 * (tmp159 + tmp49 * (tmp69 - tmp160)) + tmp9 * tmp149)
-        / tmp12 - 2.0 * tmp132;
-    let tmp162 = tmp43 * tmp148;
-    let tmp163 = y * tmp107 + 0.6666666666666666 * (tmp41 * tmp151);
-    let tmp164 = x
-        * (tmp14 * ((6.0 * (tmp7 * tmp163) + 4.0 * (tmp20 * tmp151)) / tmp112 / tmp13));
-    let tmp165 = tmp14
-        * ((tmp7 * (M + 1.5 * (y * (tmp163 / tmp15)) - tmp40)
-            + tmp20 * (1.0 + tmp90 * tmp151)) / tmp15 / tmp13);
-    let tmp166 = tmp9 * tmp165;
-    let tmp167 = 0.5 * tmp68;
-    let tmp168 = 1.0 / (tmp53 / tmp91) - tmp148;
-    let tmp169 = 0.5 * tmp149;
-    let tmp170 = (tmp169 - tmp28 * (0.5 * tmp168)) / tmp11;
-    let tmp171 = tmp49 * ((tmp169 - tmp28 * tmp168) / tmp12);
-    let tmp172 = (0.125 * (tmp49 * tmp164)
-        + (tmp28 * (0.5 * (tmp161 * (tmp9 * tmp105)) - tmp97 * tmp132)
-            + tmp55 * (tmp167 - tmp69)
-            - tmp14
-                * ((y * tmp157
+                    * (tmp34 * (tmp158 * tmp8 - 0.5 * (y * (tmp45 * tmp56)))
+                        + tmp159 * tmp8) * tmp14));
+    let tmp161 = y * tmp85;
+    let tmp162 = tmp10 * tmp161;
+    let tmp163 = 2.0 * tmp77;
+    let tmp164 = tmp76 - tmp163;
+    let tmp165 = tmp56 * tmp161;
+    let tmp166 = x * (tmp158 + 1.0 / (tmp18 / tmp165));
+    let tmp167 = tmp141 - tmp80;
+    let tmp168 = x * tmp159;
+    let tmp169 = tmp10 * tmp158;
+    let tmp170 = 2.0 * tmp101;
+    let tmp171 = 2.0 * (tmp34 * (tmp169 + tmp56 * (tmp77 - tmp170)) + tmp10 * tmp159)
+        * tmp15 - 2.0 * tmp142;
+    let tmp172 = tmp50 * tmp158;
+    let tmp173 = y * tmp116 + 0.6666666666666666 * (tmp48 * tmp161);
+    let tmp174 = x
+        * (tmp17 * ((6.0 * (tmp7 * tmp173) + 4.0 * (tmp26 * tmp161)) * tmp122 * tmp16));
+    let tmp175 = tmp17
+        * ((tmp7 * (M + 1.5 * (y * (tmp173 * tmp19)) - tmp47)
+            + tmp26 * (1.0 + tmp98 * tmp161)) * tmp19 * tmp16);
+    let tmp176 = tmp10 * tmp175;
+    let tmp177 = 0.5 * tmp76;
+    let tmp178 = 1.0 / (tmp60 * tmp100) - tmp158;
+    let tmp179 = 0.5 * tmp159;
+    let tmp180 = (tmp179 - tmp34 * (0.5 * tmp178)) * tmp14;
+    let tmp181 = tmp56 * ((tmp179 - tmp34 * tmp178) * tmp15);
+    let tmp182 = (0.125 * (tmp56 * tmp174)
+        + (tmp34 * (0.5 * (tmp171 * (tmp10 * tmp114)) - tmp106 * tmp142)
+            + tmp63 * (tmp177 - tmp77)
+            - tmp17
+                * ((y * tmp167
                     + 0.5
-                        * (tmp158
-                            - tmp28
-                                * (tmp9
-                                    - (y * ((tmp84 - tmp152) / tmp15 + tmp154) + tmp156))))
-                    / tmp11 / tmp15) + 0.5 * (tmp162 - tmp166))) / tmp11
-        + tmp116 * tmp125 - tmp93 * tmp127 - (tmp130 * tmp171 + tmp76 * tmp139)
-        - 0.5 * (tmp133 * tmp150) - 2.0 * (tmp121 * tmp170);
-    let tmp173 = j2 * tmp172;
-    let tmp174 = tmp26 * tmp56 - 0.5 * (tmp44 + tmp149) / tmp11;
-    let tmp175 = tmp120 + tmp126 * tmp174;
-    let tmp176 = tmp115 + tmp129 * tmp174;
-    let tmp177 = tmp26 - tmp75 * tmp174;
-    let tmp178 = 0.5 * (tmp76 * tmp103 + tmp43 * tmp116)
-        + (tmp139 * tmp177
-            - (tmp28 * (tmp125 * tmp174 + tmp74 * tmp104) - tmp93 * tmp175
-                - tmp132 * tmp176)) - tmp113 * 0.125;
-    let tmp179 = j0 * tmp178;
-    let tmp180 = z * (0.5 * (tmp71 - tmp72) / tmp7);
-    let tmp181 = z * (tmp70 / tmp7);
-    let tmp182 = z * (tmp7 * tmp63);
-    let tmp183 = 0.5 * (z * tmp63);
-    let tmp184 = (tmp180
-        + tmp28
+                        * (tmp168
+                            - tmp34
+                                * (tmp10
+                                    - (y * ((tmp92 - tmp162) * tmp19 + tmp164) + tmp166))))
+                    * tmp14 * tmp19) + 0.5 * (tmp172 - tmp176))) * tmp14
+        + tmp126 * tmp135 - tmp102 * tmp137 - (tmp140 * tmp181 + tmp84 * tmp149)
+        - 0.5 * (tmp143 * tmp160) - 2.0 * (tmp131 * tmp180);
+    let tmp183 = j2 * tmp182;
+    let tmp184 = tmp32 * tmp64 - 0.5 * (tmp51 + tmp159) * tmp14;
+    let tmp185 = tmp130 + tmp136 * tmp184;
+    let tmp186 = tmp125 + tmp139 * tmp184;
+    let tmp187 = tmp32 - tmp83 * tmp184;
+    let tmp188 = 0.5 * (tmp84 * tmp112 + tmp50 * tmp126)
+        + (tmp149 * tmp187
+            - (tmp34 * (tmp135 * tmp184 + tmp82 * tmp113) - tmp102 * tmp185
+                - tmp142 * tmp186)) - tmp123 * 0.125;
+    let tmp189 = j0 * tmp188;
+    let tmp190 = z * (0.5 * (tmp79 - tmp80) * tmp8);
+    let tmp191 = z * (tmp78 * tmp8);
+    let tmp192 = z * (tmp7 * tmp71);
+    let tmp193 = 0.5 * (z * tmp71);
+    let tmp194 = (tmp190
+        + tmp34
             * (0.5
-                * (tmp181
-                    + ((tmp138 - tmp7 * (tmp137 + tmp182)) / tmp11 - tmp183) / tmp15))
-        - tmp135) / tmp11;
-    let tmp185 = tmp74 * tmp184;
-    let tmp186 = tmp101 - tmp102;
-    let tmp187 = tmp58 - tmp59;
-    let tmp188 = tmp26 + 0.5 * ((tmp9 * tmp186 + tmp49 * tmp187) / tmp11);
-    let tmp189 = tmp56 * tmp188;
-    let tmp190 = tmp139 * tmp189;
-    let tmp191 = 0.5 * tmp23;
-    let tmp192 = 2.0
+                * (tmp191
+                    + ((tmp148 - tmp7 * (tmp147 + tmp192)) * tmp14 - tmp193) * tmp19))
+        - tmp145) * tmp14;
+    let tmp195 = tmp82 * tmp194;
+    let tmp196 = tmp110 - tmp111;
+    let tmp197 = tmp66 - tmp67;
+    let tmp198 = tmp32 + 0.5 * ((tmp10 * tmp196 + tmp56 * tmp197) * tmp14);
+    let tmp199 = tmp64 * tmp198;
+    let tmp200 = tmp149 * tmp199;
+    let tmp201 = 0.5 * tmp29;
+    let tmp202 = 2.0
         * (tmp7
-            * (tmp22
+            * (tmp28
                 - tmp7
-                    * (1.0 / (tmp15 / (z * tmp20))
+                    * (1.0 / (tmp18 / (z * tmp26))
                         + tmp7
-                            * (1.0 / (tmp15 / (z * M))
+                            * (1.0 / (tmp18 / (z * M))
                                 + 4.0
-                                    * (tmp7 * ((tmp7 * (tmp22 - tmp191) - tmp25) / tmp13)))
-                        - tmp18 * (M / tmp13)) - 2.0 * tmp23)) - tmp24;
-    let tmp193 = z * tmp10;
-    let tmp194 = tmp16 * 2.0;
-    let tmp195 = tmp7 * (tmp194 + 1.3333333333333333 * tmp193);
-    let tmp196 = tmp20 / (tmp112 / tmp16);
-    let tmp197 = tmp7
-        * ((0.5 * (tmp78 * tmp196)
+                                    * (tmp7 * ((tmp7 * (tmp28 - tmp201) - tmp31) * tmp16)))
+                        - tmp24 * (M * tmp16)) - 2.0 * tmp29)) - tmp30;
+    let tmp203 = z * tmp11;
+    let tmp204 = tmp20 * 2.0;
+    let tmp205 = tmp7 * (tmp204 + 1.3333333333333333 * tmp203);
+    let tmp206 = tmp26 / (tmp121 * tmp21);
+    let tmp207 = tmp7
+        * ((0.5 * (tmp86 * tmp206)
             - tmp7
                 * (0.125
-                    * (tmp21
-                        * (tmp14
-                            * ((6.0 * (x * tmp195) + tmp16 * tmp78 * 8.0) / tmp112)))
-                    - 0.25 * ((2.0 * (tmp23 * tmp78) - x * tmp192) / tmp15))) / tmp13);
-    let tmp198 = tmp49 * tmp197;
-    let tmp199 = z * tmp49;
-    let tmp200 = tmp7 * (tmp49 - tmp7 * (4.0 * tmp143 - y));
-    let tmp201 = x * tmp26;
-    let tmp202 = 0.25 * (tmp16 * tmp43) - 0.5 * (tmp10 * tmp201);
-    let tmp203 = z * tmp28;
-    let tmp204 = 0.25 * (tmp66 * tmp203);
-    let tmp205 = 1.0 / (tmp15 / (tmp28 * tmp78));
-    let tmp206 = tmp43 + tmp205;
-    let tmp207 = 0.5 * tmp206;
-    let tmp208 = x * tmp55;
-    let tmp209 = z - tmp46;
-    let tmp210 = tmp100 - 2.0 * tmp99 - 0.5 * (tmp28 * ((tmp98 + x * tmp209) / tmp15));
-    let tmp211 = tmp2 * (0.5 * (tmp43 / tmp7 - tmp28 * tmp64) / tmp7);
-    let tmp212 = 0.25 * (tmp56 * tmp113)
+                    * (tmp27
+                        * (tmp17
+                            * ((6.0 * (x * tmp205) + tmp20 * tmp86 * 8.0) * tmp122)))
+                    - 0.25 * ((2.0 * (tmp29 * tmp86) - x * tmp202) * tmp19))) * tmp16);
+    let tmp208 = tmp56 * tmp207;
+    let tmp209 = z * tmp56;
+    let tmp210 = tmp7 * (tmp56 - tmp7 * (4.0 * tmp153 - y));
+    let tmp211 = x * tmp32;
+    let tmp212 = 0.25 * (tmp20 * tmp50) - 0.5 * (tmp11 * tmp211);
+    let tmp213 = z * tmp34;
+    let tmp214 = 0.25 * (tmp74 * tmp213);
+    let tmp215 = 1.0 / (tmp18 / (tmp34 * tmp86));
+    let tmp216 = tmp50 + tmp215;
+    let tmp217 = 0.5 * tmp216;
+    let tmp218 = x * tmp63;
+    let tmp219 = z - tmp53;
+    let tmp220 = tmp109 - 2.0 * tmp108 - 0.5 * (tmp34 * ((tmp107 + x * tmp219) * tmp19));
+    let tmp221 = tmp2 * (0.5 * (tmp50 * tmp8 - tmp34 * tmp72) * tmp8);
+    let tmp222 = 0.25 * (tmp64 * tmp123)
         - 2.0
-            * ((tmp198 - tmp26 * tmp68) / tmp11
+            * ((tmp208 - tmp32 * tmp76) * tmp14
                 + ((tmp7
-                    * (tmp204
+                    * (tmp214
                         - 2.0
-                            * ((tmp28
+                            * ((tmp34
                                 * (0.25
-                                    * (tmp94 * tmp199
-                                        + tmp16 * (tmp68 + (tmp83 + 0.5 * (x * tmp200)) / tmp15)))
-                                + tmp49 * tmp202) / tmp11)) + 0.5 * (y * (tmp16 * tmp207)))
-                    / tmp11 + z * (y * (0.25 * tmp206) + 0.25 * tmp208)) / tmp15)
-        - tmp116 * tmp210 - 2.0 * (tmp76 * tmp211 - tmp32 * tmp127);
-    let tmp213 = 0.5 * tmp187 - tmp129 * tmp188;
-    let tmp214 = tmp28 * tmp188;
-    let tmp215 = tmp26 + tmp214;
-    let tmp216 = 0.5 * tmp186 - tmp126 * tmp188;
-    let tmp217 = tmp132 * tmp213 + (tmp125 * tmp215 + tmp93 * tmp216);
-    let tmp218 = tmp28 * (tmp185 / tmp53 + tmp190) + tmp217 + 0.5 * tmp212;
-    let tmp219 = (tmp28
+                                    * (tmp103 * tmp209
+                                        + tmp20 * (tmp76 + (tmp91 + 0.5 * (x * tmp210)) * tmp19)))
+                                + tmp56 * tmp212) * tmp14)) + 0.5 * (y * (tmp20 * tmp217)))
+                    * tmp14 + z * (y * (0.25 * tmp216) + 0.25 * tmp218)) * tmp19)
+        - tmp126 * tmp220 - 2.0 * (tmp84 * tmp221 - tmp39 * tmp137);
+    let tmp223 = 0.5 * tmp197 - tmp139 * tmp198;
+    let tmp224 = tmp34 * tmp198;
+    let tmp225 = tmp32 + tmp224;
+    let tmp226 = 0.5 * tmp196 - tmp136 * tmp198;
+    let tmp227 = tmp142 * tmp223 + (tmp135 * tmp225 + tmp102 * tmp226);
+    let tmp228 = tmp34 * (tmp195 * tmp61 + tmp200) + tmp227 + 0.5 * tmp222;
+    let tmp229 = (tmp34
         * (0.5
-            * ((tmp183 + (tmp138 + tmp7 * (tmp182 - tmp137)) / tmp11) / tmp15 - tmp181))
-        - (tmp135 + tmp180)) / tmp11;
-    let tmp220 = tmp105 * tmp219;
-    let tmp221 = tmp7
-        * ((0.5 * (tmp151 * tmp196)
+            * ((tmp193 + (tmp148 + tmp7 * (tmp192 - tmp147)) * tmp14) * tmp19 - tmp191))
+        - (tmp145 + tmp190)) * tmp14;
+    let tmp230 = tmp114 * tmp229;
+    let tmp231 = tmp7
+        * ((0.5 * (tmp161 * tmp206)
             - tmp7
                 * (0.125
-                    * (tmp21
-                        * (tmp14
-                            * ((6.0 * (y * tmp195) + 8.0 * (tmp16 * tmp151)) / tmp112)))
-                    - 0.25 * ((2.0 * (tmp23 * tmp151) - y * tmp192) / tmp15))) / tmp13);
-    let tmp222 = tmp9 * tmp221;
-    let tmp223 = z * tmp9;
-    let tmp224 = x - tmp30 * 4.0;
-    let tmp225 = tmp7 * (tmp9 + tmp7 * tmp224);
-    let tmp226 = 0.25 * (tmp16 * tmp55) - 0.5 * (tmp26 * tmp65);
-    let tmp227 = 1.0 / (tmp15 / (tmp28 * tmp151));
-    let tmp228 = tmp55 + tmp227;
-    let tmp229 = tmp57 - 2.0 * tmp54 - 0.5 * (tmp28 * ((tmp52 + y * tmp209) / tmp15));
-    let tmp230 = tmp2 * (0.5 * (tmp55 / tmp7 - tmp28 * tmp90) / tmp7);
-    let tmp231 = 0.25 * (tmp56 * tmp164)
+                    * (tmp27
+                        * (tmp17
+                            * ((6.0 * (y * tmp205) + 8.0 * (tmp20 * tmp161)) * tmp122)))
+                    - 0.25 * ((2.0 * (tmp29 * tmp161) - y * tmp202) * tmp19))) * tmp16);
+    let tmp232 = tmp10 * tmp231;
+    let tmp233 = z * tmp10;
+    let tmp234 = x - tmp37 * 4.0;
+    let tmp235 = tmp7 * (tmp10 + tmp7 * tmp234);
+    let tmp236 = 0.25 * (tmp20 * tmp63) - 0.5 * (tmp32 * tmp73);
+    let tmp237 = 1.0 / (tmp18 / (tmp34 * tmp161));
+    let tmp238 = tmp63 + tmp237;
+    let tmp239 = tmp65 - 2.0 * tmp62 - 0.5 * (tmp34 * ((tmp59 + y * tmp219) * tmp19));
+    let tmp240 = tmp2 * (0.5 * (tmp63 * tmp8 - tmp34 * tmp98) * tmp8);
+    let tmp241 = 0.25 * (tmp64 * tmp174)
         - 2.0
-            * ((tmp222 - tmp26 * tmp69) / tmp11
+            * ((tmp232 - tmp32 * tmp77) * tmp14
                 + ((tmp7
-                    * (tmp204
+                    * (tmp214
                         - 2.0
-                            * ((tmp28
+                            * ((tmp34
                                 * (0.25
-                                    * (tmp91 * tmp223
-                                        + tmp16 * (tmp69 + (tmp152 + 0.5 * (y * tmp225)) / tmp15)))
-                                + tmp9 * tmp226) / tmp11))
-                    + 0.5 * (x * (tmp16 * (0.5 * tmp228)))) / tmp11
-                    + z * (x * (0.25 * tmp228) + 0.25 * (y * tmp43))) / tmp15)
-        - tmp121 * tmp229 - 2.0 * (tmp133 * tmp230 - tmp130 * tmp145);
-    let tmp232 = tmp217 + tmp28 * (tmp190 + tmp220 / tmp29) + 0.5 * tmp231;
-    let tmp233 = tmp218 + tmp232;
-    let tmp234 = tmp26 * tmp34;
-    let tmp235 = tmp28 + x * (tmp205 + 2.0 * tmp43);
-    let tmp236 = tmp10 * tmp203;
-    let tmp237 = 2.0 * (tmp118 * tmp215)
-        + (0.5 * (tmp96 * tmp213 - tmp121 * tmp210)
-            + (z * (0.5 * (tmp109 - tmp188 * (tmp28 * tmp45)) / tmp7) + tmp128 * tmp216
-                - (tmp133 * tmp211
-                    + ((tmp9 * (tmp197 - tmp105 * (tmp28 * tmp32)) - tmp234) / tmp11
-                        + tmp130 * tmp184))))
+                                    * (tmp99 * tmp233
+                                        + tmp20 * (tmp77 + (tmp162 + 0.5 * (y * tmp235)) * tmp19)))
+                                + tmp10 * tmp236) * tmp14))
+                    + 0.5 * (x * (tmp20 * (0.5 * tmp238)))) * tmp14
+                    + z * (x * (0.25 * tmp238) + 0.25 * (y * tmp50))) * tmp19)
+        - tmp131 * tmp239 - 2.0 * (tmp143 * tmp240 - tmp140 * tmp155);
+    let tmp242 = tmp227 + tmp34 * (tmp200 + tmp230 * tmp36) + 0.5 * tmp241;
+    let tmp243 = tmp228 + tmp242;
+    let tmp244 = tmp32 * tmp41;
+    let tmp245 = tmp34 + x * (tmp215 + 2.0 * tmp50);
+    let tmp246 = tmp11 * tmp213;
+    let tmp247 = 2.0 * (tmp128 * tmp225)
+        + (0.5 * (tmp105 * tmp223 - tmp131 * tmp220)
+            + (z * (0.5 * (tmp118 - tmp198 * (tmp34 * tmp52)) * tmp8) + tmp138 * tmp226
+                - (tmp143 * tmp221
+                    + ((tmp10 * (tmp207 - tmp114 * (tmp34 * tmp39)) - tmp244) * tmp14
+                        + tmp140 * tmp194))))
         - 0.25
-            * ((z * tmp235
-                + (tmp16 * (tmp28 + x * tmp206)
+            * ((z * tmp245
+                + (tmp20 * (tmp34 + x * tmp216)
                     + tmp7
-                        * (tmp33 * tmp236
+                        * (tmp40 * tmp246
                             - 8.0
-                                * ((tmp28
+                                * ((tmp34
                                     * (0.25
-                                        * (tmp94 * tmp223
-                                            + tmp16 * (tmp34 + (tmp79 + 0.5 * (x * tmp225)) / tmp15)))
-                                    + tmp9 * tmp202) / tmp11))) / tmp11) / tmp15);
-    let tmp238 = j1 * tmp237;
-    let tmp239 = tmp7 / tmp28;
-    let tmp240 = 1.0 / tmp10 + 2.0 * (1.0 / tmp11);
-    let tmp241 = 2.0
-        * ((tmp49 / tmp239
+                                        * (tmp103 * tmp233
+                                            + tmp20 * (tmp41 + (tmp87 + 0.5 * (x * tmp235)) * tmp19)))
+                                    + tmp10 * tmp212) * tmp14))) * tmp14) * tmp19);
+    let tmp248 = j1 * tmp247;
+    let tmp249 = tmp7 / tmp34;
+    let tmp250 = 1.0 / tmp249;
+    let tmp251 = 1.0 * tmp12 + 2.0 * (1.0 * tmp14);
+    let tmp252 = 2.0
+        * ((tmp56 * tmp250
             + 2.0
                 * (z
-                    * (0.25 * (tmp28 * (tmp16 * ((y / tmp7 - tmp49 * tmp240) / tmp15)))
-                        - tmp142 / tmp7))) / tmp11 - tmp230);
-    let tmp242 = tmp18 / tmp13;
-    let tmp243 = z * 4.0;
-    let tmp244 = tmp4 / tmp17 + tmp7 * (tmp243 - 6.0 * (tmp7 / tmp17));
-    let tmp245 = tmp244 / tmp15;
-    let tmp246 = tmp10
+                    * (0.25 * (tmp34 * (tmp20 * ((y * tmp8 - tmp56 * tmp251) * tmp19)))
+                        - tmp152 * tmp8))) * tmp14 - tmp240);
+    let tmp253 = tmp24 * tmp16;
+    let tmp254 = z * 4.0;
+    let tmp255 = tmp4 * tmp23 + tmp7 * (tmp254 - 6.0 * (tmp7 * tmp23));
+    let tmp256 = tmp255 * tmp19;
+    let tmp257 = tmp11
         * ((tmp7
             * ((tmp7
-                * ((tmp18 * M
-                    - tmp10
-                        * (4.0 * (tmp7 * (tmp20 * (tmp242 - 0.125 * tmp245) - tmp191))
-                            - tmp24 * 7.0)) / tmp13
-                    - 0.25 * (1.0 / (tmp15 / (M * tmp244))))
-                + tmp20 * (tmp242 - 0.25 * tmp245)) * 0.3333333333333333 - tmp23)
-            - tmp25) / tmp15 / tmp13);
-    let tmp247 = 1.5 * (x * tmp246);
-    let tmp248 = 2.0 * (tmp3 + tmp7 * (tmp7 + z / tmp17));
-    let tmp249 = 0.5 * tmp242 - tmp245 * 0.0625;
-    let tmp250 = (tmp7
+                * ((tmp24 * M
+                    - tmp11
+                        * (4.0 * (tmp7 * (tmp26 * (tmp253 - 0.125 * tmp256) - tmp201))
+                            - tmp30 * 7.0)) * tmp16
+                    - 0.25 * (1.0 / (tmp18 / (M * tmp255))))
+                + tmp26 * (tmp253 - 0.25 * tmp256)) * 0.3333333333333333 - tmp29)
+            - tmp31) * tmp19 * tmp16);
+    let tmp258 = 1.5 * (x * tmp257);
+    let tmp259 = 2.0 * (tmp3 + tmp7 * (tmp7 + z * tmp23));
+    let tmp260 = 0.5 * tmp253 - tmp256 * 0.0625;
+    let tmp261 = (tmp7
         * (tmp7
-            * (tmp20
-                * ((tmp18 * tmp18 / tmp13 - tmp3
+            * (tmp26
+                * ((tmp24 * tmp24 * tmp16 - tmp3
                     - 1.5
-                        * (tmp10
-                            * ((tmp16 * tmp16 / tmp15
+                        * (tmp11
+                            * ((tmp20 * tmp20 * tmp19
                                 + 0.3333333333333333
-                                    * (tmp7 * (tmp248 + 0.5 * (tmp244 / tmp17)))) / tmp15)))
-                    / tmp13))
-            + (0.25 * (tmp248 * (tmp19 + tmp20))
+                                    * (tmp7 * (tmp259 + 0.5 * (tmp255 * tmp23)))) * tmp19)))
+                    * tmp16))
+            + (0.25 * (tmp259 * (tmp25 + tmp26))
                 - 2.0
-                    * (tmp16
-                        * (M * (tmp7 * tmp249 - 0.5 * (tmp16 / tmp15))
-                            + tmp20 * tmp249))) / tmp15)
-        + 0.25 * (tmp20 / (tmp17 * tmp17))) / tmp13;
-    let tmp251 = 2.0
-        * ((tmp9 / tmp239
+                    * (tmp20
+                        * (M * (tmp7 * tmp260 - 0.5 * (tmp20 * tmp19))
+                            + tmp26 * tmp260))) * tmp19)
+        + 0.25 * (tmp26 / (tmp22 * tmp22))) * tmp16;
+    let tmp262 = 2.0
+        * ((tmp10 * tmp250
             + 2.0
                 * (z
-                    * (0.25 * (tmp28 * (tmp16 * ((x / tmp7 - tmp9 * tmp240) / tmp15)))
-                        - tmp27 / tmp7))) / tmp11 - tmp211);
-    let tmp252 = 1.0 / (tmp17 * tmp239);
-    let tmp253 = (tmp28 - 2.0 * (z * (tmp26 + 0.25 * tmp252))) / tmp7;
-    let tmp254 = z * ((tmp28 - z * (tmp26 + 0.5 * tmp252)) / tmp10);
-    let tmp255 = x * tmp244;
-    let tmp256 = x * tmp16;
-    let tmp257 = tmp7 * tmp16 / tmp11;
-    let tmp258 = 0.5 * tmp244 - 4.0 * tmp257;
-    let tmp259 = 2.0 * tmp256;
-    let tmp260 = 2.0 + 0.5 * (1.0 / (tmp15 / (z * tmp244)));
-    let tmp261 = tmp26 * (tmp31 / tmp11);
-    let tmp262 = z / tmp10;
-    let tmp263 = 0.5 * (tmp210 * tmp215 - tmp130 * tmp241)
-        + (tmp184 * tmp213
-            + ((tmp120 - z * (tmp211 * tmp214 + tmp247)) / tmp7 + tmp32 * tmp216)
-            - (tmp133 * tmp254
-                + (tmp9 * ((tmp250 - 0.5 * (tmp119 * tmp251)) / tmp11)
-                    + tmp121 * tmp253)))
+                    * (0.25 * (tmp34 * (tmp20 * ((x * tmp8 - tmp10 * tmp251) * tmp19)))
+                        - tmp33 * tmp8))) * tmp14 - tmp221);
+    let tmp263 = 1.0 / (tmp22 * tmp249);
+    let tmp264 = (tmp34 - 2.0 * (z * (tmp32 + 0.25 * tmp263))) * tmp8;
+    let tmp265 = z * ((tmp34 - z * (tmp32 + 0.5 * tmp263)) * tmp12);
+    let tmp266 = x * tmp255;
+    let tmp267 = x * tmp20;
+    let tmp268 = tmp7 * tmp20 * tmp14;
+    let tmp269 = 0.5 * tmp255 - 4.0 * tmp268;
+    let tmp270 = 2.0 * tmp267;
+    let tmp271 = 2.0 + 0.5 * (1.0 / (tmp18 / (z * tmp255)));
+    let tmp272 = tmp32 * (tmp38 * tmp14);
+    let tmp273 = z * tmp12;
+    let tmp274 = 0.5 * (tmp220 * tmp225 - tmp140 * tmp252)
+        + (tmp194 * tmp223
+            + ((tmp130 - z * (tmp221 * tmp224 + tmp258)) * tmp8 + tmp39 * tmp226)
+            - (tmp143 * tmp265
+                + (tmp10 * ((tmp261 - 0.5 * (tmp129 * tmp262)) * tmp14)
+                    + tmp131 * tmp264)))
         - 0.25
             * ((0.5
-                * (tmp28
-                    * ((tmp31 * tmp248
+                * (tmp34
+                    * ((tmp38 * tmp259
                         - 0.5
-                            * (tmp16
-                                * ((4.0 * (tmp7 * (tmp9 * tmp258 + tmp259) + tmp9 * tmp16)
-                                    / tmp11 - tmp255) / tmp15))) / tmp11 + x * tmp260))
-                - tmp16 * (4.0 * tmp261 - tmp43 * tmp262) - 2.0 * (z * tmp201)) / tmp15);
-    let tmp264 = j3 * tmp263;
-    let tmp265 = tmp73 * tmp213
-        - (tmp197 + tmp177 * tmp211 - tmp32 * tmp175 - tmp176 * tmp184)
-        + 0.5 * (tmp43 * tmp215 - tmp28 * (tmp174 * tmp210 + tmp103 * tmp189));
-    let tmp266 = j0 * tmp265;
-    let tmp267 = 0.5
-        * (tmp28 * (2.0 * (tmp49 * tmp185 - tmp9 * tmp220) / tmp11) + (tmp212 - tmp231));
-    let tmp268 = tmp218 + tmp267;
-    let tmp269 = 0.5
-        * (tmp103 * tmp133 + tmp43 * tmp121 - (tmp109 + tmp45 * tmp177 - tmp96 * tmp176))
-        + (tmp128 * tmp175 + tmp73 * tmp130) - 2.0 * (tmp174 * (tmp28 * tmp118));
-    let tmp270 = k1 * (j0 * tmp269 - (tmp140 * j2 + j3 * tmp237));
-    let tmp271 = k0 * (j3 * tmp265 + (j1 * tmp269 + j2 * tmp178));
-    let tmp272 = tmp26 * tmp148;
-    let tmp273 = tmp28 + y * (tmp227 + 2.0 * tmp55);
-    let tmp274 = 2.0 * (tmp170 * tmp215)
-        + (0.5 * (tmp161 * tmp216 - tmp116 * tmp229)
-            + (z * (0.5 * (tmp165 - tmp188 * (tmp28 * tmp150)) / tmp7) + tmp171 * tmp213
-                - ((tmp49 * (tmp221 + tmp114 * tmp145) - tmp272) / tmp11 + tmp76 * tmp230
-                    - tmp127 * tmp219)))
+                            * (tmp20
+                                * ((4.0 * (tmp7 * (tmp10 * tmp269 + tmp270) + tmp10 * tmp20)
+                                    * tmp14 - tmp266) * tmp19))) * tmp14 + x * tmp271))
+                - tmp20 * (4.0 * tmp272 - tmp50 * tmp273) - 2.0 * (z * tmp211)) * tmp19);
+    let tmp275 = j3 * tmp274;
+    let tmp276 = tmp81 * tmp223
+        - (tmp207 + tmp187 * tmp221 - tmp39 * tmp185 - tmp186 * tmp194)
+        + 0.5 * (tmp50 * tmp225 - tmp34 * (tmp184 * tmp220 + tmp112 * tmp199));
+    let tmp277 = j0 * tmp276;
+    let tmp278 = 0.5
+        * (tmp34 * (2.0 * (tmp56 * tmp195 - tmp10 * tmp230) * tmp14)
+            + (tmp222 - tmp241));
+    let tmp279 = tmp228 + tmp278;
+    let tmp280 = 0.5
+        * (tmp112 * tmp143 + tmp50 * tmp131
+            - (tmp118 + tmp52 * tmp187 - tmp105 * tmp186))
+        + (tmp138 * tmp185 + tmp81 * tmp140) - 2.0 * (tmp184 * (tmp34 * tmp128));
+    let tmp281 = k1 * (j0 * tmp280 - (tmp150 * j2 + j3 * tmp247));
+    let tmp282 = k0 * (j3 * tmp276 + (j1 * tmp280 + j2 * tmp188));
+    let tmp283 = tmp32 * tmp158;
+    let tmp284 = tmp34 + y * (tmp237 + 2.0 * tmp63);
+    let tmp285 = 2.0 * (tmp180 * tmp225)
+        + (0.5 * (tmp171 * tmp226 - tmp126 * tmp239)
+            + (z * (0.5 * (tmp175 - tmp198 * (tmp34 * tmp160)) * tmp8) + tmp181 * tmp223
+                - ((tmp56 * (tmp231 + tmp124 * tmp155) - tmp283) * tmp14 + tmp84 * tmp240
+                    - tmp137 * tmp229)))
         - 0.25
-            * ((z * tmp273
-                + (tmp16 * (tmp28 + y * tmp228)
+            * ((z * tmp284
+                + (tmp20 * (tmp34 + y * tmp238)
                     + tmp7
-                        * (tmp146 * tmp236
+                        * (tmp156 * tmp246
                             - 8.0
-                                * ((tmp28
+                                * ((tmp34
                                     * (0.25
-                                        * (tmp91 * tmp199
-                                            + tmp16 * (tmp148 + (tmp155 + 0.5 * (y * tmp200)) / tmp15)))
-                                    + tmp49 * tmp226) / tmp11))) / tmp11) / tmp15);
-    let tmp275 = j2 * tmp274;
-    let tmp276 = y * tmp246;
-    let tmp277 = 1.5 * tmp276;
-    let tmp278 = y * tmp244;
-    let tmp279 = 2.0 * (y * tmp16);
-    let tmp280 = 2.0 * tmp143 - y;
-    let tmp281 = tmp26 * (tmp144 / tmp11);
-    let tmp282 = y * z;
-    let tmp283 = 0.5 * (tmp215 * tmp229 + tmp127 * tmp251)
-        + ((tmp115 - z * (tmp214 * tmp230 + tmp277)) / tmp7 + tmp216 * tmp219
-            - tmp145 * tmp213
-            - (tmp76 * tmp254
-                + (tmp49 * ((tmp250 - 0.5 * (tmp114 * tmp241)) / tmp11)
-                    + tmp116 * tmp253)))
+                                        * (tmp99 * tmp209
+                                            + tmp20 * (tmp158 + (tmp165 + 0.5 * (y * tmp210)) * tmp19)))
+                                    + tmp56 * tmp236) * tmp14))) * tmp14) * tmp19);
+    let tmp286 = j2 * tmp285;
+    let tmp287 = y * tmp257;
+    let tmp288 = 1.5 * tmp287;
+    let tmp289 = y * tmp255;
+    let tmp290 = 2.0 * (y * tmp20);
+    let tmp291 = 2.0 * tmp153 - y;
+    let tmp292 = tmp32 * (tmp154 * tmp14);
+    let tmp293 = y * z;
+    let tmp294 = 0.5 * (tmp225 * tmp239 + tmp137 * tmp262)
+        + ((tmp125 - z * (tmp224 * tmp240 + tmp288)) * tmp8 + tmp226 * tmp229
+            - tmp155 * tmp223
+            - (tmp84 * tmp265
+                + (tmp56 * ((tmp261 - 0.5 * (tmp124 * tmp252)) * tmp14)
+                    + tmp126 * tmp264)))
         - 0.25
-            * ((tmp16 * (tmp55 * tmp262 + 8.0 * tmp281)
+            * ((tmp20 * (tmp63 * tmp273 + 8.0 * tmp292)
                 + 0.5
-                    * (tmp28
-                        * (y * tmp260
-                            - (tmp248 * tmp280
+                    * (tmp34
+                        * (y * tmp271
+                            - (tmp259 * tmp291
                                 + 0.5
-                                    * (tmp16
-                                        * ((4.0 * (tmp7 * (tmp49 * tmp258 + tmp279) + tmp16 * tmp49)
-                                            / tmp11 - tmp278) / tmp15))) / tmp11))
-                - 2.0 * (tmp26 * tmp282)) / tmp15);
-    let tmp284 = j3 * tmp283;
-    let tmp285 = 0.5 * (tmp55 * tmp215 - tmp28 * (tmp174 * tmp229 + tmp60 * tmp189))
-        - (tmp177 * tmp230 + (tmp145 * tmp176 + (tmp221 + tmp73 * tmp216))
-            - tmp175 * tmp219);
-    let tmp286 = j0 * tmp285;
-    let tmp287 = tmp232 - tmp267;
-    let tmp288 = 0.5
-        * (tmp60 * tmp76 + tmp55 * tmp116 - (tmp165 + tmp150 * tmp177 - tmp161 * tmp175))
-        + (tmp73 * tmp127 + tmp171 * tmp176) - 2.0 * (tmp174 * (tmp28 * tmp170));
-    let tmp289 = k0 * (j3 * tmp285 + (j1 * tmp178 + j2 * tmp288));
-    let tmp290 = k2 * (j0 * tmp288 + j1 * tmp172 - j3 * tmp274);
-    let tmp291 = 0.5
-        * (tmp186 * tmp216 + tmp187 * tmp213 + (tmp175 * tmp251 + tmp176 * tmp241))
-        - (tmp253 * (tmp28 * tmp174) + (tmp177 * tmp254 + (tmp250 + tmp26 * tmp215)));
-    let tmp292 = k0 * (j3 * tmp291 + (j1 * tmp265 + j2 * tmp285));
-    let tmp293 = k3 * (j2 * tmp283 + (j0 * tmp291 + j1 * tmp263));
-    let tmp294 = k1
-        * (tmp270
-            + (k2 * (tmp141 - (tmp173 + j3 * tmp233) + 2.0 * tmp179)
-                + k3 * (tmp238 + j2 * tmp268 - tmp264 + 2.0 * tmp266)) - tmp271)
-        + k2 * (k3 * (tmp275 + j1 * tmp287 - tmp284 + 2.0 * tmp286) + tmp290 - tmp289)
-        - k3 * (tmp292 - tmp293);
-    let tmp295 = 2.0 * tmp118;
-    let tmp296 = (tmp9 * tmp128 + 0.5 * (tmp49 * tmp96)) / tmp11 + 0.5 * (tmp45 * tmp56)
-        - tmp295;
-    let tmp297 = tmp28 * tmp296 - tmp295;
-    let tmp298 = 0.5 * tmp210;
-    let tmp299 = tmp56 * tmp211 + (tmp9 * tmp32 + tmp49 * tmp184) / tmp11 - tmp298;
-    let tmp300 = tmp28 * tmp299 - tmp298;
-    let tmp301 = tmp32 - tmp126 * tmp299;
-    let tmp302 = tmp128 - tmp126 * tmp296;
-    let tmp303 = tmp184 - tmp129 * tmp299;
-    let tmp304 = 0.5 * tmp96 - tmp129 * tmp296;
-    let tmp305 = tmp211 - tmp75 * tmp299;
-    let tmp306 = 0.5 * tmp45 - tmp75 * tmp296;
-    let tmp307 = (tmp48 + tmp151) / tmp15;
-    let tmp308 = 0.25
-        * (tmp10 * ((y + tmp0 * tmp307) / tmp15)
-            - y * (tmp10 * ((1.0 + x * ((tmp8 + tmp78) / tmp15)) / tmp15)));
-    let tmp309 = tmp34 * tmp49;
-    let tmp310 = tmp26 * tmp143;
-    let tmp311 = z * tmp55;
-    let tmp312 = tmp26 * tmp30;
-    let tmp313 = z * tmp43;
-    let tmp314 = 2.0 * tmp68;
-    let tmp315 = tmp9 * tmp49;
-    let tmp316 = tmp62 - tmp61;
-    let tmp317 = tmp7 * tmp316;
-    let tmp318 = 0.3333333333333333 * (tmp16 * tmp63);
-    let tmp319 = 0.3333333333333333 * (z * tmp316);
-    let tmp320 = tmp83 - tmp152;
-    let tmp321 = z * (2.0 * tmp320);
-    let tmp322 = tmp9 * tmp9;
-    let tmp323 = (tmp194 + tmp10 * (tmp243 - tmp46 * 12.0)) / tmp11;
-    let tmp324 = x * tmp43;
-    let tmp325 = (tmp152 - tmp83) / tmp15;
-    let tmp326 = tmp44 + tmp28 * tmp34;
-    let tmp327 = tmp320 / tmp15;
-    let tmp328 = (z
-        * ((0.5 * (tmp111 - tmp110)
-            + (tmp28 * tmp308 + tmp43 * (tmp85 - tmp68) + 0.125 * (tmp9 * tmp164)))
-            / tmp7)
-        + (tmp9 * (tmp198 - (tmp222 + tmp26 * tmp154)) - tmp26 * tmp309) / tmp11
+                                    * (tmp20
+                                        * ((4.0 * (tmp7 * (tmp56 * tmp269 + tmp290) + tmp20 * tmp56)
+                                            * tmp14 - tmp289) * tmp19))) * tmp14))
+                - 2.0 * (tmp32 * tmp293)) * tmp19);
+    let tmp295 = j3 * tmp294;
+    let tmp296 = 0.5 * (tmp63 * tmp225 - tmp34 * (tmp184 * tmp239 + tmp68 * tmp199))
+        - (tmp187 * tmp240 + (tmp155 * tmp186 + (tmp231 + tmp81 * tmp226))
+            - tmp185 * tmp229);
+    let tmp297 = j0 * tmp296;
+    let tmp298 = tmp242 - tmp278;
+    let tmp299 = 0.5
+        * (tmp68 * tmp84 + tmp63 * tmp126 - (tmp175 + tmp160 * tmp187 - tmp171 * tmp185))
+        + (tmp81 * tmp137 + tmp181 * tmp186) - 2.0 * (tmp184 * (tmp34 * tmp180));
+    let tmp300 = k0 * (j3 * tmp296 + (j1 * tmp188 + j2 * tmp299));
+    let tmp301 = k2 * (j0 * tmp299 + j1 * tmp182 - j3 * tmp285);
+    let tmp302 = 0.5
+        * (tmp196 * tmp226 + tmp197 * tmp223 + (tmp185 * tmp262 + tmp186 * tmp252))
+        - (tmp264 * (tmp34 * tmp184) + (tmp187 * tmp265 + (tmp261 + tmp32 * tmp225)));
+    let tmp303 = k0 * (j3 * tmp302 + (j1 * tmp276 + j2 * tmp296));
+    let tmp304 = k3 * (j2 * tmp294 + (j0 * tmp302 + j1 * tmp274));
+    let tmp305 = k1
+        * (tmp281
+            + (k2 * (tmp151 - (tmp183 + j3 * tmp243) + 2.0 * tmp189)
+                + k3 * (tmp248 + j2 * tmp279 - tmp275 + 2.0 * tmp277)) - tmp282)
+        + k2 * (k3 * (tmp286 + j1 * tmp298 - tmp295 + 2.0 * tmp297) + tmp301 - tmp300)
+        - k3 * (tmp303 - tmp304);
+    let tmp306 = 2.0 * tmp128;
+    let tmp307 = (tmp10 * tmp138 + 0.5 * (tmp56 * tmp105)) * tmp14
+        + 0.5 * (tmp52 * tmp64) - tmp306;
+    let tmp308 = tmp34 * tmp307 - tmp306;
+    let tmp309 = 0.5 * tmp220;
+    let tmp310 = tmp64 * tmp221 + (tmp10 * tmp39 + tmp56 * tmp194) * tmp14 - tmp309;
+    let tmp311 = tmp34 * tmp310 - tmp309;
+    let tmp312 = tmp39 - tmp136 * tmp310;
+    let tmp313 = tmp138 - tmp136 * tmp307;
+    let tmp314 = tmp194 - tmp139 * tmp310;
+    let tmp315 = 0.5 * tmp105 - tmp139 * tmp307;
+    let tmp316 = tmp221 - tmp83 * tmp310;
+    let tmp317 = 0.5 * tmp52 - tmp83 * tmp307;
+    let tmp318 = (tmp55 + tmp161) * tmp19;
+    let tmp319 = 0.25
+        * (tmp11 * ((y + tmp0 * tmp318) * tmp19)
+            - y * (tmp11 * ((1.0 + x * ((tmp9 + tmp86) * tmp19)) * tmp19)));
+    let tmp320 = tmp41 * tmp56;
+    let tmp321 = tmp32 * tmp153;
+    let tmp322 = z * tmp63;
+    let tmp323 = tmp32 * tmp37;
+    let tmp324 = z * tmp50;
+    let tmp325 = 2.0 * tmp76;
+    let tmp326 = tmp10 * tmp56;
+    let tmp327 = tmp70 - tmp69;
+    let tmp328 = tmp7 * tmp327;
+    let tmp329 = 0.3333333333333333 * (tmp20 * tmp71);
+    let tmp330 = 0.3333333333333333 * (z * tmp327);
+    let tmp331 = tmp91 - tmp162;
+    let tmp332 = z * (2.0 * tmp331);
+    let tmp333 = tmp10 * tmp10;
+    let tmp334 = (tmp204 + tmp11 * (tmp254 - tmp53 * 12.0)) * tmp14;
+    let tmp335 = x * tmp50;
+    let tmp336 = (tmp162 - tmp91) * tmp19;
+    let tmp337 = tmp51 + tmp34 * tmp41;
+    let tmp338 = tmp331 * tmp19;
+    let tmp339 = (z
+        * ((0.5 * (tmp120 - tmp119)
+            + (tmp34 * tmp319 + tmp50 * (tmp93 - tmp76) + 0.125 * (tmp10 * tmp174)))
+            * tmp8)
+        + (tmp10 * (tmp208 - (tmp232 + tmp32 * tmp164)) - tmp32 * tmp320) * tmp14
         + 2.0
             * (((tmp7
                 * (tmp7
-                    * (tmp28
+                    * (tmp34
                         * (0.125
                             * ((x
-                                * (tmp321 - tmp137
+                                * (tmp332 - tmp147
                                     - 6.0
                                         * (tmp7
                                             * ((tmp7
-                                                * (0.6666666666666666 * (z * (tmp315 - tmp317)) - tmp137)
-                                                + tmp318) / tmp11 + tmp319))) + y * (tmp322 * tmp323))
-                                / tmp15)
-                            - 0.25 * (z * (y * tmp34 + x * (tmp69 - tmp314) - tmp49)))
+                                                * (0.6666666666666666 * (z * (tmp326 - tmp328)) - tmp147)
+                                                + tmp329) * tmp14 + tmp330))) + y * (tmp333 * tmp334))
+                                * tmp19)
+                            - 0.25 * (z * (y * tmp41 + x * (tmp77 - tmp325) - tmp56)))
                         + 0.5
-                            * (tmp199 * tmp324
-                                - tmp9
-                                    * (x * (0.5 * tmp311 - 2.0 * tmp310)
-                                        + y * (2.0 * tmp312 + 0.5 * tmp313))))
+                            * (tmp209 * tmp335
+                                - tmp10
+                                    * (x * (0.5 * tmp322 - 2.0 * tmp321)
+                                        + y * (2.0 * tmp323 + 0.5 * tmp324))))
                     - 0.5
-                        * (tmp16
-                            * ((tmp28 * tmp309
-                                + tmp9 * (tmp71 + tmp28 * (tmp154 - tmp325) - tmp72))
-                                / tmp11)))
+                        * (tmp20
+                            * ((tmp34 * tmp320
+                                + tmp10 * (tmp79 + tmp34 * (tmp164 - tmp336) - tmp80))
+                                * tmp14)))
                 + 0.25
-                    * (tmp16
-                        * (x * tmp157
+                    * (tmp20
+                        * (x * tmp167
                             + 0.5
-                                * (tmp88
-                                    + tmp28
-                                        * (x * (tmp154 - (2.0 * tmp152 - tmp83) / tmp15)
-                                            + (tmp49 + tmp81)))))) / tmp11
+                                * (tmp96
+                                    + tmp34
+                                        * (x * (tmp164 - (2.0 * tmp162 - tmp91) * tmp19)
+                                            + (tmp56 + tmp89)))))) * tmp14
                 + 0.125
                     * (z
-                        * (tmp28 * tmp49
-                            - (y * tmp326
-                                + x * (tmp72 - tmp28 * (tmp87 + tmp327) - 2.0 * tmp71)))))
-                / tmp15)) / tmp11
-        + (tmp132 * tmp303 + (tmp125 * tmp300 + tmp93 * tmp301))
-        - (tmp230 * tmp306 + (tmp219 * tmp302 + tmp139 * tmp305) - tmp145 * tmp304)
-        - 0.5 * (tmp229 * tmp297);
-    let tmp329 = (tmp106 + tmp49 * tmp132) / tmp11 - (tmp125 + tmp56 * tmp139);
-    let tmp330 = tmp93 - tmp126 * tmp329;
-    let tmp331 = tmp132 - tmp129 * tmp329;
-    let tmp332 = tmp194 + 0.5 * (tmp7 * tmp244);
-    let tmp333 = tmp16 + tmp193;
-    let tmp334 = tmp9 * tmp244;
-    let tmp335 = z * tmp78;
-    let tmp336 = x * y;
-    let tmp337 = tmp49 / tmp7 - y;
-    let tmp338 = tmp28 * tmp329 - tmp125;
-    let tmp339 = tmp139 + tmp75 * tmp329;
-    let tmp340 = 0.5 * (tmp229 * tmp300 - (tmp251 * tmp330 + tmp241 * tmp331))
-        + (tmp219 * tmp301 + tmp230 * tmp305 - tmp145 * tmp303
+                        * (tmp34 * tmp56
+                            - (y * tmp337
+                                + x * (tmp80 - tmp34 * (tmp95 + tmp338) - 2.0 * tmp79)))))
+                * tmp19)) * tmp14
+        + (tmp142 * tmp314 + (tmp135 * tmp311 + tmp102 * tmp312))
+        - (tmp240 * tmp317 + (tmp229 * tmp313 + tmp149 * tmp316) - tmp155 * tmp315)
+        - 0.5 * (tmp239 * tmp308);
+    let tmp340 = (tmp115 + tmp56 * tmp142) * tmp14 - (tmp135 + tmp64 * tmp149);
+    let tmp341 = tmp102 - tmp136 * tmp340;
+    let tmp342 = tmp142 - tmp139 * tmp340;
+    let tmp343 = tmp204 + 0.5 * (tmp7 * tmp255);
+    let tmp344 = tmp20 + tmp203;
+    let tmp345 = tmp10 * tmp255;
+    let tmp346 = z * tmp86;
+    let tmp347 = x * y;
+    let tmp348 = tmp56 * tmp8 - y;
+    let tmp349 = tmp34 * tmp340 - tmp135;
+    let tmp350 = tmp149 + tmp83 * tmp340;
+    let tmp351 = 0.5 * (tmp239 * tmp311 - (tmp262 * tmp341 + tmp252 * tmp342))
+        + (tmp229 * tmp312 + tmp240 * tmp316 - tmp155 * tmp314
             - (tmp2
-                * ((0.125 * (tmp113 / tmp7) - (y * tmp207 + 0.5 * tmp208) / tmp15) / tmp7
-                    + 0.25 * (tmp28 * tmp336 / tmp112))
-                + ((tmp134 * tmp250
+                * ((0.125 * (tmp123 * tmp8) - (y * tmp217 + 0.5 * tmp218) * tmp19) * tmp8
+                    + 0.25 * (tmp34 * tmp347 * tmp122))
+                + ((tmp144 * tmp261
                     + (0.25
-                        * (tmp28
+                        * (tmp34
                             * ((0.25
                                 * (z
-                                    * (tmp9 * tmp278
+                                    * (tmp10 * tmp289
                                         + 2.0
                                             * (tmp7
-                                                * (tmp30 * tmp278
-                                                    + 2.0 * (x * (z * (tmp49 + tmp7 * tmp280)))))))
-                                - tmp16
+                                                * (tmp37 * tmp289
+                                                    + 2.0 * (x * (z * (tmp56 + tmp7 * tmp291)))))))
+                                - tmp20
                                     * (4.0
                                         * ((tmp7
-                                            * ((tmp49
-                                                * (x * tmp333 + tmp9 * (0.25 * tmp244 - 3.0 * tmp257))
-                                                + y * (tmp9 * tmp333)) / tmp11
-                                                - 0.25 * (z * (tmp62 - x * (tmp49 - 2.0 * tmp48))))
-                                            + tmp49 * (0.5 * (tmp16 / tmp29 - tmp335) - 0.0625 * tmp255)
-                                            - 0.0625 * (y * (tmp334 + 4.0 * tmp256))) / tmp11)
-                                        - z * (tmp336 - (tmp61 - tmp78 * tmp337) / tmp7))) / tmp15
-                                + (tmp122 + z * (tmp16 * (tmp123 / tmp10)))
+                                            * ((tmp56
+                                                * (x * tmp344 + tmp10 * (0.25 * tmp255 - 3.0 * tmp268))
+                                                + y * (tmp10 * tmp344)) * tmp14
+                                                - 0.25 * (z * (tmp70 - x * (tmp56 - 2.0 * tmp55))))
+                                            + tmp56 * (0.5 * (tmp20 * tmp36 - tmp346) - 0.0625 * tmp266)
+                                            - 0.0625 * (y * (tmp345 + 4.0 * tmp267))) * tmp14)
+                                        - z * (tmp347 - (tmp69 - tmp86 * tmp348) * tmp8))) * tmp19
+                                + (tmp132 + z * (tmp20 * (tmp133 * tmp12)))
                                 + 2.0
-                                    * ((tmp7 * (tmp136 - tmp134 * tmp248) + z * (tmp16 * tmp123)
-                                        + 0.25 * (tmp122 * tmp248)) / tmp11)))
-                        - (tmp16 * (tmp26 * ((tmp62 + tmp49 * tmp224) / tmp11))
+                                    * ((tmp7 * (tmp146 - tmp144 * tmp259) + z * (tmp20 * tmp133)
+                                        + 0.25 * (tmp132 * tmp259)) * tmp14)))
+                        - (tmp20 * (tmp32 * ((tmp70 + tmp56 * tmp234) * tmp14))
                             + z
                                 * (0.5
-                                    * (tmp26 * (x * (tmp37 * tmp49) + y * (tmp9 * tmp37))
-                                        - tmp16
-                                            * (0.5 * (tmp43 * tmp337 + tmp55 * (tmp9 / tmp7 - x)) / tmp7
-                                                + tmp124 / tmp11))))) / tmp15
+                                    * (tmp32 * (x * (tmp44 * tmp56) + y * (tmp10 * tmp44))
+                                        - tmp20
+                                            * (0.5 * (tmp50 * tmp348 + tmp63 * (tmp10 * tmp8 - x))
+                                                * tmp8 + tmp134 * tmp14))))) * tmp19
                     - (z
-                        * (tmp198 - tmp26 * tmp123
-                            + 0.125 * (tmp28 * (x * (y * (tmp7 * (tmp332 / tmp112)))))
-                            - 1.5 * (tmp9 * tmp276)) + 0.5 * (tmp124 + tmp28 * tmp123))
-                        / tmp7) / tmp11 + tmp253 * tmp338) - tmp254 * tmp339));
-    let tmp341 = 0.25
-        * (x * (tmp10 * ((1.0 + y * tmp307) / tmp15))
-            - tmp10 * ((x * (1.0 + tmp147) + tmp78 * tmp146) / tmp15));
-    let tmp342 = x * tmp148;
-    let tmp343 = tmp49 * tmp49;
-    let tmp344 = y * tmp55;
-    let tmp345 = tmp149 + tmp28 * tmp148;
-    let tmp346 = tmp171 * tmp303
-        - (tmp219 * tmp330
+                        * (tmp208 - tmp32 * tmp133
+                            + 0.125 * (tmp34 * (x * (y * (tmp7 * (tmp343 * tmp122)))))
+                            - 1.5 * (tmp10 * tmp287)) + 0.5 * (tmp134 + tmp34 * tmp133))
+                        * tmp8) * tmp14 + tmp264 * tmp349) - tmp265 * tmp350));
+    let tmp352 = 0.25
+        * (x * (tmp11 * ((1.0 + y * tmp318) * tmp19))
+            - tmp11 * ((x * (1.0 + tmp157) + tmp86 * tmp156) * tmp19));
+    let tmp353 = x * tmp158;
+    let tmp354 = tmp56 * tmp56;
+    let tmp355 = y * tmp63;
+    let tmp356 = tmp159 + tmp34 * tmp158;
+    let tmp357 = tmp181 * tmp314
+        - (tmp229 * tmp341
             + (2.0
                 * (((tmp7
                     * (tmp7
-                        * (tmp28
-                            * (0.25 * (z * (tmp9 + y * (tmp153 - tmp68) - tmp342))
+                        * (tmp34
+                            * (0.25 * (z * (tmp10 + y * (tmp163 - tmp76) - tmp353))
                                 + 0.125
-                                    * ((x * (tmp323 * tmp343)
+                                    * ((x * (tmp334 * tmp354)
                                         - y
-                                            * (tmp321
-                                                + (tmp137
+                                            * (tmp332
+                                                + (tmp147
                                                     + 6.0
                                                         * (tmp7
                                                             * ((tmp7
-                                                                * (0.6666666666666666 * (z * (tmp315 + tmp317)) - tmp137)
-                                                                - tmp318) / tmp11 - tmp319))))) / tmp15))
-                            - tmp49
-                                * (x * (tmp310 + 0.25 * tmp311)
-                                    + y * (0.25 * tmp313 - tmp312)) + 0.5 * (tmp223 * tmp344))
+                                                                * (0.6666666666666666 * (z * (tmp326 + tmp328)) - tmp147)
+                                                                - tmp329) * tmp14 - tmp330))))) * tmp19))
+                            - tmp56
+                                * (x * (tmp321 + 0.25 * tmp322)
+                                    + y * (0.25 * tmp324 - tmp323)) + 0.5 * (tmp233 * tmp355))
                         - 0.5
-                            * (tmp16
-                                * ((tmp28 * tmp159
-                                    - tmp49 * (tmp71 + tmp28 * (tmp87 - tmp325) - tmp72))
-                                    / tmp11)))
-                    + tmp16
+                            * (tmp20
+                                * ((tmp34 * tmp169
+                                    - tmp56 * (tmp79 + tmp34 * (tmp95 - tmp336) - tmp80))
+                                    * tmp14)))
+                    + tmp20
                         * (0.125
-                            * (tmp158
-                                + tmp28
-                                    * (tmp9 + tmp156
-                                        - y * (tmp87 - (tmp152 - 2.0 * tmp83) / tmp15)))
-                            - y * (0.25 * tmp71 - tmp72 * 0.125))) / tmp11
+                            * (tmp168
+                                + tmp34
+                                    * (tmp10 + tmp166
+                                        - y * (tmp95 - (tmp162 - 2.0 * tmp91) * tmp19)))
+                            - y * (0.25 * tmp79 - tmp80 * 0.125))) * tmp14
                     + 0.125
                         * (z
-                            * (tmp9 * tmp28
-                                + y * (2.0 * tmp72 - (tmp71 + tmp28 * (tmp154 + tmp327)))
-                                - x * tmp345))) / tmp15)
+                            * (tmp10 * tmp34
+                                + y * (2.0 * tmp80 - (tmp79 + tmp34 * (tmp164 + tmp338)))
+                                - x * tmp356))) * tmp19)
                 - (z
-                    * ((tmp28 * tmp341 + tmp55 * (tmp69 - tmp167)
-                        + 0.5 * (tmp166 - tmp162) - 0.125 * (tmp49 * tmp113)) / tmp7)
-                    + (tmp49 * (tmp198 - (tmp222 + tmp26 * (tmp314 - tmp69)))
-                        + tmp26 * tmp159) / tmp11)) / tmp11 - tmp145 * tmp331
-            - tmp230 * tmp339)
-        + (0.5 * (tmp161 * tmp301 + tmp150 * tmp305 - tmp229 * tmp338)
-            + 2.0 * (tmp170 * tmp300));
-    let tmp347 = k0 * tmp287 + (k1 * tmp328 + k2 * tmp346) - k3 * tmp340;
-    let tmp348 = tmp7 * (tmp332 / tmp15);
-    let tmp349 = tmp26 * tmp37;
-    let tmp350 = tmp16 * tmp240;
-    let tmp351 = tmp50 * tmp248;
-    let tmp352 = 1.0 + 0.5 * ((tmp248 + tmp10 * 4.0) / tmp11);
-    let tmp353 = tmp244 + 4.0 * (tmp7 * (z - 4.0 * tmp46));
-    let tmp354 = tmp257 * 16.0 - tmp244;
-    let tmp355 = (tmp194 + tmp7 * (tmp244 - tmp257 * 12.0)) / tmp11;
-    let tmp356 = 1.0 / tmp7;
-    let tmp357 = tmp16 * tmp56;
-    let tmp358 = 0.5 * (tmp210 * tmp300 - (tmp251 * tmp302 + tmp241 * tmp304))
-        + (tmp211 * tmp305 + (tmp32 * tmp301 + tmp184 * tmp303)
+                    * ((tmp34 * tmp352 + tmp63 * (tmp77 - tmp177)
+                        + 0.5 * (tmp176 - tmp172) - 0.125 * (tmp56 * tmp123)) * tmp8)
+                    + (tmp56 * (tmp208 - (tmp232 + tmp32 * (tmp325 - tmp77)))
+                        + tmp32 * tmp169) * tmp14)) * tmp14 - tmp155 * tmp342
+            - tmp240 * tmp350)
+        + (0.5 * (tmp171 * tmp312 + tmp160 * tmp316 - tmp239 * tmp349)
+            + 2.0 * (tmp180 * tmp311));
+    let tmp358 = k0 * tmp298 + (k1 * tmp339 + k2 * tmp357) - k3 * tmp351;
+    let tmp359 = tmp7 * (tmp343 * tmp19);
+    let tmp360 = tmp32 * tmp44;
+    let tmp361 = tmp20 * tmp251;
+    let tmp362 = tmp57 * tmp259;
+    let tmp363 = 1.0 + 0.5 * ((tmp259 + tmp11 * 4.0) * tmp14);
+    let tmp364 = tmp255 + 4.0 * (tmp7 * (z - 4.0 * tmp53));
+    let tmp365 = tmp268 * 16.0 - tmp255;
+    let tmp366 = (tmp204 + tmp7 * (tmp255 - tmp268 * 12.0)) * tmp14;
+    let tmp367 = 1.0 * tmp8;
+    let tmp368 = tmp20 * tmp64;
+    let tmp369 = 0.5 * (tmp220 * tmp311 - (tmp262 * tmp313 + tmp252 * tmp315))
+        + (tmp221 * tmp316 + (tmp39 * tmp312 + tmp194 * tmp314)
             - (tmp2
-                * (0.5 * (tmp109 / tmp7 - tmp235 / tmp15) / tmp7
-                    + 0.25 * (tmp28 * (tmp64 * tmp64)))
-                + (tmp254 * tmp306
-                    + ((tmp250 * tmp322 / tmp11
-                        + (tmp9
-                            * (z * (0.5 * (tmp43 * tmp350) - x * tmp349)
-                                - 2.0 * (tmp16 * tmp261))
+                * (0.5 * (tmp118 * tmp8 - tmp245 * tmp19) * tmp8
+                    + 0.25 * (tmp34 * (tmp72 * tmp72)))
+                + (tmp265 * tmp317
+                    + ((tmp261 * tmp333 * tmp14
+                        + (tmp10
+                            * (z * (0.5 * (tmp50 * tmp361) - x * tmp360)
+                                - 2.0 * (tmp20 * tmp272))
                             - 0.5
-                                * (tmp28
+                                * (tmp34
                                     * (0.125
                                         * ((x
-                                            * (2.0 * (tmp16 * ((tmp9 * tmp354 - tmp259) / tmp11))
+                                            * (2.0 * (tmp20 * ((tmp10 * tmp365 - tmp270) * tmp14))
                                                 - z
-                                                    * (tmp334
+                                                    * (tmp345
                                                         + 4.0
                                                             * (tmp7
-                                                                * (tmp223
-                                                                    - tmp7 * (x * z - (tmp259 + 0.5 * (tmp9 * tmp353)) / tmp11))
-                                                                + tmp16 * (x - (tmp9 + tmp78) / tmp7))))
-                                            + tmp9
-                                                * (tmp16
-                                                    * ((4.0 * (tmp9 * tmp355) - 8.0 * tmp335) / tmp11
-                                                        - 4.0 * (tmp78 * tmp262)))) / tmp15)
-                                        + 0.5 * (z * (tmp16 * (tmp356 - 2.0 * (tmp34 * tmp240))))
-                                        - tmp9 * (x * tmp352 - tmp9 * tmp351)) + tmp324 * tmp357))
-                            / tmp15
-                        - (tmp326
+                                                                * (tmp233
+                                                                    - tmp7
+                                                                        * (x * z - (tmp270 + 0.5 * (tmp10 * tmp364)) * tmp14))
+                                                                + tmp20 * (x - (tmp10 + tmp86) * tmp8))))
+                                            + tmp10
+                                                * (tmp20
+                                                    * ((4.0 * (tmp10 * tmp366) - 8.0 * tmp346) * tmp14
+                                                        - 4.0 * (tmp86 * tmp273)))) * tmp19)
+                                        + 0.5 * (z * (tmp20 * (tmp367 - 2.0 * (tmp41 * tmp251))))
+                                        - tmp10 * (x * tmp363 - tmp10 * tmp362)) + tmp335 * tmp368))
+                            * tmp19
+                        - (tmp337
                             + z
-                                * (tmp9 * (tmp197 - tmp247)
-                                    + 0.125 * (tmp28 * ((tmp194 + tmp0 * tmp348) / tmp15))
-                                    - 2.0 * tmp234)) / tmp7) / tmp11 + tmp253 * tmp297))));
-    let tmp359 = 0.5 * tmp229;
-    let tmp360 = tmp56 * tmp230 + (tmp9 * tmp219 - tmp49 * tmp145) / tmp11 - tmp359;
-    let tmp361 = 2.0 * tmp170;
-    let tmp362 = (tmp49 * tmp171 + 0.5 * (tmp9 * tmp161)) / tmp11
-        + 0.5 * (tmp56 * tmp150) - tmp361;
-    let tmp363 = 0.5
-        * (tmp229 * (tmp28 * tmp360 - tmp359)
-            - (tmp251 * (0.5 * tmp161 - tmp126 * tmp362)
-                + tmp241 * (tmp171 - tmp129 * tmp362)))
-        + (tmp230 * (tmp230 - tmp75 * tmp360)
-            + (tmp219 * (tmp219 - tmp126 * tmp360) + tmp145 * (tmp145 + tmp129 * tmp360))
+                                * (tmp10 * (tmp207 - tmp258)
+                                    + 0.125 * (tmp34 * ((tmp204 + tmp0 * tmp359) * tmp19))
+                                    - 2.0 * tmp244)) * tmp8) * tmp14 + tmp264 * tmp308))));
+    let tmp370 = 0.5 * tmp239;
+    let tmp371 = tmp64 * tmp240 + (tmp10 * tmp229 - tmp56 * tmp155) * tmp14 - tmp370;
+    let tmp372 = 2.0 * tmp180;
+    let tmp373 = (tmp56 * tmp181 + 0.5 * (tmp10 * tmp171)) * tmp14
+        + 0.5 * (tmp64 * tmp160) - tmp372;
+    let tmp374 = 0.5
+        * (tmp239 * (tmp34 * tmp371 - tmp370)
+            - (tmp262 * (0.5 * tmp171 - tmp136 * tmp373)
+                + tmp252 * (tmp181 - tmp139 * tmp373)))
+        + (tmp240 * (tmp240 - tmp83 * tmp371)
+            + (tmp229 * (tmp229 - tmp136 * tmp371) + tmp155 * (tmp155 + tmp139 * tmp371))
             - (tmp2
-                * (0.5 * (tmp165 / tmp7 - tmp273 / tmp15) / tmp7
-                    + 0.25 * (tmp28 * (tmp90 * tmp90)))
-                + (tmp254 * (0.5 * tmp150 - tmp75 * tmp362)
-                    + ((tmp250 * tmp343 / tmp11
-                        + (tmp49
-                            * (z * (0.5 * (tmp55 * tmp350) - y * tmp349)
-                                + 4.0 * (tmp16 * tmp281))
+                * (0.5 * (tmp175 * tmp8 - tmp284 * tmp19) * tmp8
+                    + 0.25 * (tmp34 * (tmp98 * tmp98)))
+                + (tmp265 * (0.5 * tmp160 - tmp83 * tmp373)
+                    + ((tmp261 * tmp354 * tmp14
+                        + (tmp56
+                            * (z * (0.5 * (tmp63 * tmp361) - y * tmp360)
+                                + 4.0 * (tmp20 * tmp292))
                             - 0.5
-                                * (tmp28
+                                * (tmp34
                                     * (0.125
                                         * ((y
-                                            * (2.0 * (tmp16 * ((tmp49 * tmp354 - tmp279) / tmp11))
+                                            * (2.0 * (tmp20 * ((tmp56 * tmp365 - tmp290) * tmp14))
                                                 - z
-                                                    * (tmp49 * tmp244
+                                                    * (tmp56 * tmp255
                                                         + 4.0
                                                             * (tmp7
-                                                                * (tmp199
+                                                                * (tmp209
                                                                     - tmp7
-                                                                        * (tmp282 - (tmp279 + 0.5 * (tmp49 * tmp353)) / tmp11))
-                                                                + tmp16 * (y - (tmp49 + tmp151) / tmp7))))
-                                            + tmp49
-                                                * (tmp16
-                                                    * ((4.0 * (tmp49 * tmp355) - 8.0 * (z * tmp151)) / tmp11
-                                                        - 4.0 * (tmp151 * tmp262)))) / tmp15)
-                                        + 0.5 * (z * (tmp16 * (tmp356 - 2.0 * (tmp148 * tmp240))))
-                                        - tmp49 * (y * tmp352 - tmp49 * tmp351)) + tmp344 * tmp357))
-                            / tmp15
-                        - (tmp345
+                                                                        * (tmp293 - (tmp290 + 0.5 * (tmp56 * tmp364)) * tmp14))
+                                                                + tmp20 * (y - (tmp56 + tmp161) * tmp8))))
+                                            + tmp56
+                                                * (tmp20
+                                                    * ((4.0 * (tmp56 * tmp366) - 8.0 * (z * tmp161)) * tmp14
+                                                        - 4.0 * (tmp161 * tmp273)))) * tmp19)
+                                        + 0.5 * (z * (tmp20 * (tmp367 - 2.0 * (tmp158 * tmp251))))
+                                        - tmp56 * (y * tmp363 - tmp56 * tmp362)) + tmp355 * tmp368))
+                            * tmp19
+                        - (tmp356
                             + z
-                                * (tmp49 * (tmp221 - tmp277)
-                                    + 0.125 * (tmp28 * ((tmp194 + tmp1 * tmp348) / tmp15))
-                                    - 2.0 * tmp272)) / tmp7) / tmp11
-                        + tmp253 * (tmp28 * tmp362 - tmp361)))));
-    let tmp364 = k2 * (j0 * tmp274 + j1 * tmp346 - j3 * tmp363)
-        + k3 * (j2 * tmp363 + (j0 * tmp283 + j1 * tmp340));
-    let tmp365 = k2 * tmp364
+                                * (tmp56 * (tmp231 - tmp288)
+                                    + 0.125 * (tmp34 * ((tmp204 + tmp1 * tmp359) * tmp19))
+                                    - 2.0 * tmp283)) * tmp8) * tmp14
+                        + tmp264 * (tmp34 * tmp373 - tmp372)))));
+    let tmp375 = k2 * (j0 * tmp285 + j1 * tmp357 - j3 * tmp374)
+        + k3 * (j2 * tmp374 + (j0 * tmp294 + j1 * tmp351));
+    let tmp376 = k2 * tmp375
         + (k1
-            * (j0 * (k2 * tmp233 + (k3 * tmp263 + (tmp265 * k0 + k1 * tmp237)))
-                - (j3 * (k1 * tmp358 + 2.0 * (tmp263 * k0 + k2 * tmp340))
-                    + (j2 * tmp347 + j1 * (tmp237 * k0 - (k2 * tmp328 + k3 * tmp358)))))
+            * (j0 * (k2 * tmp243 + (k3 * tmp274 + (tmp276 * k0 + k1 * tmp247)))
+                - (j3 * (k1 * tmp369 + 2.0 * (tmp274 * k0 + k2 * tmp351))
+                    + (j2 * tmp358 + j1 * (tmp247 * k0 - (k2 * tmp339 + k3 * tmp369)))))
             + k0
-                * (tmp293 + k2 * (tmp286 - (tmp275 + j1 * tmp268) - 2.0 * tmp284)
-                    - tmp292));
-    let tmp366 = k0
-        * (k3 * (j2 * tmp233 + (tmp264 + tmp266) + 2.0 * tmp238)
-            + (tmp270 + k2 * (tmp173 + tmp179 - j3 * tmp268 + 2.0 * tmp141)) - tmp271);
-    let tmp367 = 1.0 - tmp36;
-    let tmp368 = tmp132 * tmp331
-        + (tmp93 * tmp330
-            + ((tmp9 * (tmp162 + tmp55 * (tmp154 + tmp160) - 0.5 * tmp166)
-                + (tmp28
-                    * (tmp49 * tmp308
-                        + (tmp14
-                            * ((tmp49
-                                * (tmp49 - y * (tmp80 + 2.0 * tmp34)
+                * (tmp304 + k2 * (tmp297 - (tmp286 + j1 * tmp279) - 2.0 * tmp295)
+                    - tmp303));
+    let tmp377 = k0
+        * (k3 * (j2 * tmp243 + (tmp275 + tmp277) + 2.0 * tmp248)
+            + (tmp281 + k2 * (tmp183 + tmp189 - j3 * tmp279 + 2.0 * tmp151)) - tmp282);
+    let tmp378 = 1.0 - tmp43;
+    let tmp379 = tmp142 * tmp342
+        + (tmp102 * tmp341
+            + ((tmp10 * (tmp172 + tmp63 * (tmp164 + tmp170) - 0.5 * tmp176)
+                + (tmp34
+                    * (tmp56 * tmp319
+                        + (tmp17
+                            * ((tmp56
+                                * (tmp56 - y * (tmp88 + 2.0 * tmp41)
                                     + 2.0
                                         * (x
-                                            * (tmp87
+                                            * (tmp95
                                                 + (tmp7
-                                                    * (x * (tmp49 * tmp367) - 2.0 * (y * (tmp9 * tmp367)))
-                                                    * 0.75 + 0.5 * tmp320) / tmp15)))
-                                - tmp9
+                                                    * (x * (tmp56 * tmp378) - 2.0 * (y * (tmp10 * tmp378)))
+                                                    * 0.75 + 0.5 * tmp331) * tmp19)))
+                                - tmp10
                                     * (2.0
-                                        * (tmp342
+                                        * (tmp353
                                             + y
-                                                * (tmp154
+                                                * (tmp164
                                                     - 0.125
-                                                        * (tmp9
-                                                            * ((4.0 * tmp151 + 6.0 * (y * (tmp7 * tmp367))) / tmp15))))
-                                        - tmp9)) / tmp11 / tmp15)
-                            + (tmp34 * tmp148 + tmp68 * (tmp69 - tmp68))) - tmp9 * tmp341
-                        - tmp69 * tmp69)
-                    + tmp49
+                                                        * (tmp10
+                                                            * ((4.0 * tmp161 + 6.0 * (y * (tmp7 * tmp378))) * tmp19))))
+                                        - tmp10)) * tmp14 * tmp19)
+                            + (tmp41 * tmp158 + tmp76 * (tmp77 - tmp76)))
+                        - tmp10 * tmp352 - tmp77 * tmp77)
+                    + tmp56
                         * (2.0
-                            * (tmp9
-                                * (0.0625 * (tmp113 + tmp164) - tmp55 * tmp94 / tmp11))
-                            + (tmp111
-                                - tmp43
-                                    * (2.0 * (tmp86 + tmp14 * (tmp316 / tmp11 / tmp15))))
-                            - 0.5 * tmp110))) / tmp12 + tmp125 * tmp338))
-        - (tmp171 * tmp304 - tmp139 * tmp339) - 0.5 * (tmp161 * tmp302 + tmp150 * tmp306)
-        - 2.0 * (tmp170 * tmp297);
-    let tmp369 = k2
-        * (k2 * (tmp172 * j0 + j1 * tmp368 - j3 * tmp346)
-            + (k3 * (j2 * tmp346 + j0 * tmp287 - j3 * tmp340 + 2.0 * (j1 * tmp328))
-                + k1 * (tmp140 * j0 - (j2 * tmp368 + j3 * tmp328))))
+                            * (tmp10
+                                * (0.0625 * (tmp123 + tmp174) - tmp63 * tmp103 * tmp14))
+                            + (tmp120
+                                - tmp50
+                                    * (2.0 * (tmp94 + tmp17 * (tmp327 * tmp14 * tmp19))))
+                            - 0.5 * tmp119))) * tmp15 + tmp135 * tmp349))
+        - (tmp181 * tmp315 - tmp149 * tmp350) - 0.5 * (tmp171 * tmp313 + tmp160 * tmp317)
+        - 2.0 * (tmp180 * tmp308);
+    let tmp380 = k2
+        * (k2 * (tmp182 * j0 + j1 * tmp379 - j3 * tmp357)
+            + (k3 * (j2 * tmp357 + j0 * tmp298 - j3 * tmp351 + 2.0 * (j1 * tmp339))
+                + k1 * (tmp150 * j0 - (j2 * tmp379 + j3 * tmp339))))
         + k3
-            * (k1 * (j0 * tmp237 - (j2 * tmp328 + j3 * tmp358))
-                + k3 * (j2 * tmp340 + (j0 * tmp263 + j1 * tmp358)));
-    let tmp370 = k3 * tmp364;
-    let tmp371 = k1
-        * (j0 * (k2 * tmp172 + (tmp178 * k0 + k1 * tmp140) - k3 * tmp268)
-            - (j2 * (k1 * tmp368 + 2.0 * (tmp172 * k0 - k3 * tmp346))
-                + (j3 * tmp347 + j1 * (tmp140 * k0 - (k2 * tmp368 + k3 * tmp328)))))
-        + k0 * (tmp290 + k3 * (j1 * tmp233 + (tmp284 + tmp286) + 2.0 * tmp275) - tmp289);
-    let tmp372 = (tmp9 * (tmp369 - tmp366) + tmp49 * (tmp370 - tmp371)) / tmp11
-        - tmp56 * tmp365 - tmp294;
+            * (k1 * (j0 * tmp247 - (j2 * tmp339 + j3 * tmp369))
+                + k3 * (j2 * tmp351 + (j0 * tmp274 + j1 * tmp369)));
+    let tmp381 = k3 * tmp375;
+    let tmp382 = k1
+        * (j0 * (k2 * tmp182 + (tmp188 * k0 + k1 * tmp150) - k3 * tmp279)
+            - (j2 * (k1 * tmp379 + 2.0 * (tmp182 * k0 - k3 * tmp357))
+                + (j3 * tmp358 + j1 * (tmp150 * k0 - (k2 * tmp379 + k3 * tmp339)))))
+        + k0 * (tmp301 + k3 * (j1 * tmp243 + (tmp295 + tmp297) + 2.0 * tmp286) - tmp300);
+    let tmp383 = (tmp10 * (tmp380 - tmp377) + tmp56 * (tmp381 - tmp382)) * tmp14
+        - tmp64 * tmp376 - tmp305;
     [
-        tmp294 - tmp28 * tmp372,
-        tmp366 + tmp126 * tmp372 - tmp369,
-        tmp371 + tmp129 * tmp372 - tmp370,
-        tmp365 + tmp75 * tmp372,
+        tmp305 - tmp34 * tmp383,
+        tmp377 + tmp136 * tmp383 - tmp380,
+        tmp382 + tmp139 * tmp383 - tmp381,
+        tmp376 + tmp83 * tmp383,
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 6 operations (plus 15 in the prelude).

@@ -9,7 +9,7 @@ pub struct SchwarzschildKsParams {
 pub const COORDINATES: [&str; 4] = ["t", "x", "y", "z"];
 /// Parameter names, in the order of the parameter struct's fields.
 pub const PARAMETERS: [&str; 1] = ["M"];
-/// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 35 operations (plus 0 in the prelude).
+/// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 38 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[f64; 4]; 4] {
@@ -20,23 +20,24 @@ pub fn metric(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[f64; 4]; 4] {
     let tmp2 = z * z;
     let tmp3 = (tmp2 + (tmp0 + tmp1)).sqrt();
     let tmp4 = M / tmp3;
-    let tmp5 = tmp3 / tmp4;
-    let tmp6 = 2.0 * (x / tmp5);
-    let tmp7 = 2.0 * (y / tmp5);
-    let tmp8 = 2.0 * (z / tmp5);
-    let tmp9 = tmp3 * tmp3 / tmp4;
-    let tmp10 = x / tmp9;
-    let tmp11 = 2.0 * (y * tmp10);
-    let tmp12 = 2.0 * (z * tmp10);
-    let tmp13 = 2.0 * (y * z / tmp9);
+    let tmp5 = 1.0 / tmp4;
+    let tmp6 = 1.0 / (tmp3 * tmp5);
+    let tmp7 = 2.0 * (x * tmp6);
+    let tmp8 = 2.0 * (y * tmp6);
+    let tmp9 = 2.0 * (z * tmp6);
+    let tmp10 = 1.0 / (tmp3 * tmp3 * tmp5);
+    let tmp11 = x * tmp10;
+    let tmp12 = 2.0 * (y * tmp11);
+    let tmp13 = 2.0 * (z * tmp11);
+    let tmp14 = 2.0 * (y * z * tmp10);
     [
-        [tmp4 * 2.0 - 1.0, tmp6, tmp7, tmp8],
-        [tmp6, 1.0 + 2.0 * (tmp0 / tmp9), tmp11, tmp12],
-        [tmp7, tmp11, 1.0 + 2.0 * (tmp1 / tmp9), tmp13],
-        [tmp8, tmp12, tmp13, 1.0 + 2.0 * (tmp2 / tmp9)],
+        [tmp4 * 2.0 - 1.0, tmp7, tmp8, tmp9],
+        [tmp7, 1.0 + 2.0 * (tmp0 * tmp10), tmp12, tmp13],
+        [tmp8, tmp12, 1.0 + 2.0 * (tmp1 * tmp10), tmp14],
+        [tmp9, tmp13, tmp14, 1.0 + 2.0 * (tmp2 * tmp10)],
     ]
 }
-/// The inverse metric `g^ab`: `g_inv[a][b]` (ShermanMorrison). Computes 10 independent component(s) in 41 operations (plus 0 in the prelude).
+/// The inverse metric `g^ab`: `g_inv[a][b]` (ShermanMorrison). Computes 10 independent component(s) in 44 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn inverse_metric(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[f64; 4]; 4] {
@@ -50,23 +51,24 @@ pub fn inverse_metric(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[f64; 4]
     let tmp5 = M / tmp4;
     let tmp6 = tmp4 * tmp4;
     let tmp7 = tmp5 / (1.0 + tmp5 * (tmp3 / tmp6 - 1.0) * 2.0);
-    let tmp8 = tmp4 / tmp7;
-    let tmp9 = 2.0 * (x / tmp8);
-    let tmp10 = 2.0 * (y / tmp8);
-    let tmp11 = 2.0 * (z / tmp8);
-    let tmp12 = tmp6 / tmp7;
-    let tmp13 = x / tmp12;
-    let tmp14 = -(2.0 * (y * tmp13));
-    let tmp15 = -(2.0 * (z * tmp13));
-    let tmp16 = -(2.0 * (y * z / tmp12));
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = 1.0 / (tmp4 * tmp8);
+    let tmp10 = 2.0 * (x * tmp9);
+    let tmp11 = 2.0 * (y * tmp9);
+    let tmp12 = 2.0 * (z * tmp9);
+    let tmp13 = 1.0 / (tmp6 * tmp8);
+    let tmp14 = x * tmp13;
+    let tmp15 = -(2.0 * (y * tmp14));
+    let tmp16 = -(2.0 * (z * tmp14));
+    let tmp17 = -(2.0 * (y * z * tmp13));
     [
-        [-(1.0 + 2.0 * tmp7), tmp9, tmp10, tmp11],
-        [tmp9, 1.0 - 2.0 * (tmp0 / tmp12), tmp14, tmp15],
-        [tmp10, tmp14, 1.0 - 2.0 * (tmp1 / tmp12), tmp16],
-        [tmp11, tmp15, tmp16, 1.0 - 2.0 * (tmp2 / tmp12)],
+        [-(1.0 + 2.0 * tmp7), tmp10, tmp11, tmp12],
+        [tmp10, 1.0 - 2.0 * (tmp0 * tmp13), tmp15, tmp16],
+        [tmp11, tmp15, 1.0 - 2.0 * (tmp1 * tmp13), tmp17],
+        [tmp12, tmp16, tmp17, 1.0 - 2.0 * (tmp2 * tmp13)],
     ]
 }
-/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 120 operations (plus 0 in the prelude).
+/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 124 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric_derivatives(
@@ -79,40 +81,42 @@ pub fn metric_derivatives(
     let tmp1 = y * y;
     let tmp2 = z * z;
     let tmp3 = (tmp2 + (tmp0 + tmp1)).sqrt();
-    let tmp4 = tmp3 * tmp3;
-    let tmp5 = tmp3 * tmp4;
-    let tmp6 = M / tmp5;
-    let tmp7 = M * (2.0 / tmp3);
-    let tmp8 = 2.0 * ((M - tmp0 * (tmp7 / tmp3)) / tmp3 / tmp3);
-    let tmp9 = tmp7 / tmp5;
-    let tmp10 = -(2.0 * (x * (y * tmp9)));
-    let tmp11 = z * tmp9;
-    let tmp12 = -(2.0 * (x * tmp11));
-    let tmp13 = M * (1.5 / tmp3);
-    let tmp14 = tmp0 * (tmp13 / tmp3);
-    let tmp15 = (M - 2.0 * tmp14) / tmp3 / tmp4;
-    let tmp16 = 2.0 * (y * tmp15);
-    let tmp17 = 2.0 * (z * tmp15);
-    let tmp18 = tmp13 / (tmp4 * tmp4);
-    let tmp19 = z * tmp18;
-    let tmp20 = -(4.0 * (x * (y * tmp19)));
-    let tmp21 = tmp2 * tmp18;
-    let tmp22 = tmp3 / (M / tmp3);
-    let tmp23 = tmp1 / tmp22;
-    let tmp24 = tmp1 / tmp4;
-    let tmp25 = M * (1.0 - tmp24);
-    let tmp26 = -(2.0 * ((tmp23 - tmp25) / tmp3 / tmp3));
-    let tmp27 = -(2.0 * (y * tmp11));
-    let tmp28 = (tmp23 - tmp25 * 0.5) / tmp3 / tmp4;
-    let tmp29 = -(4.0 * (x * tmp28));
-    let tmp30 = -(4.0 * (z * tmp28));
-    let tmp31 = tmp2 / tmp22;
-    let tmp32 = tmp2 / tmp4;
-    let tmp33 = M * (1.0 - tmp32);
-    let tmp34 = -(2.0 * ((tmp31 - tmp33) / tmp3 / tmp3));
-    let tmp35 = (tmp31 - 0.5 * tmp33) / tmp3 / tmp4;
-    let tmp36 = -(4.0 * (x * tmp35));
-    let tmp37 = -(4.0 * (y * tmp35));
+    let tmp4 = 1.0 / tmp3;
+    let tmp5 = tmp3 * tmp3;
+    let tmp6 = 1.0 / tmp5;
+    let tmp7 = 1.0 / (tmp3 * tmp5);
+    let tmp8 = M * tmp7;
+    let tmp9 = M * (2.0 * tmp4);
+    let tmp10 = 2.0 * ((M - tmp0 * (tmp9 * tmp4)) * tmp4 * tmp4);
+    let tmp11 = tmp9 * tmp7;
+    let tmp12 = -(2.0 * (x * (y * tmp11)));
+    let tmp13 = z * tmp11;
+    let tmp14 = -(2.0 * (x * tmp13));
+    let tmp15 = M * (1.5 * tmp4);
+    let tmp16 = tmp0 * (tmp15 * tmp4);
+    let tmp17 = (M - 2.0 * tmp16) * tmp4 * tmp6;
+    let tmp18 = 2.0 * (y * tmp17);
+    let tmp19 = 2.0 * (z * tmp17);
+    let tmp20 = tmp15 / (tmp5 * tmp5);
+    let tmp21 = z * tmp20;
+    let tmp22 = -(4.0 * (x * (y * tmp21)));
+    let tmp23 = tmp2 * tmp20;
+    let tmp24 = 1.0 / (tmp3 / (M * tmp4));
+    let tmp25 = tmp1 * tmp24;
+    let tmp26 = tmp1 * tmp6;
+    let tmp27 = M * (1.0 - tmp26);
+    let tmp28 = -(2.0 * ((tmp25 - tmp27) * tmp4 * tmp4));
+    let tmp29 = -(2.0 * (y * tmp13));
+    let tmp30 = (tmp25 - tmp27 * 0.5) * tmp4 * tmp6;
+    let tmp31 = -(4.0 * (x * tmp30));
+    let tmp32 = -(4.0 * (z * tmp30));
+    let tmp33 = tmp2 * tmp24;
+    let tmp34 = tmp2 * tmp6;
+    let tmp35 = M * (1.0 - tmp34);
+    let tmp36 = -(2.0 * ((tmp33 - tmp35) * tmp4 * tmp4));
+    let tmp37 = (tmp33 - 0.5 * tmp35) * tmp4 * tmp6;
+    let tmp38 = -(4.0 * (x * tmp37));
+    let tmp39 = -(4.0 * (y * tmp37));
     [
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -121,36 +125,36 @@ pub fn metric_derivatives(
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [-(x * tmp6 * 2.0), tmp8, tmp10, tmp12],
-            [tmp8, x * ((M - tmp14) / tmp3 / tmp4) * 4.0, tmp16, tmp17],
-            [tmp10, tmp16, -(4.0 * (x * (tmp1 * tmp18))), tmp20],
-            [tmp12, tmp17, tmp20, -(4.0 * (x * tmp21))],
+            [-(x * tmp8 * 2.0), tmp10, tmp12, tmp14],
+            [tmp10, x * ((M - tmp16) * tmp4 * tmp6) * 4.0, tmp18, tmp19],
+            [tmp12, tmp18, -(4.0 * (x * (tmp1 * tmp20))), tmp22],
+            [tmp14, tmp19, tmp22, -(4.0 * (x * tmp23))],
         ],
         [
-            [-(2.0 * (y * tmp6)), tmp10, tmp26, tmp27],
-            [tmp10, -(4.0 * (tmp0 * (y * tmp18))), tmp29, tmp20],
+            [-(2.0 * (y * tmp8)), tmp12, tmp28, tmp29],
+            [tmp12, -(4.0 * (tmp0 * (y * tmp20))), tmp31, tmp22],
             [
-                tmp26,
-                tmp29,
-                -(4.0 * (y * ((tmp23 - M * (1.0 - tmp24 * 0.5)) / tmp3 / tmp4))),
-                tmp30,
+                tmp28,
+                tmp31,
+                -(4.0 * (y * ((tmp25 - M * (1.0 - tmp26 * 0.5)) * tmp4 * tmp6))),
+                tmp32,
             ],
-            [tmp27, tmp20, tmp30, -(4.0 * (y * tmp21))],
+            [tmp29, tmp22, tmp32, -(4.0 * (y * tmp23))],
         ],
         [
-            [-(2.0 * (z * tmp6)), tmp12, tmp27, tmp34],
-            [tmp12, -(4.0 * (tmp0 * tmp19)), tmp20, tmp36],
-            [tmp27, tmp20, -(4.0 * (tmp1 * tmp19)), tmp37],
+            [-(2.0 * (z * tmp8)), tmp14, tmp29, tmp36],
+            [tmp14, -(4.0 * (tmp0 * tmp21)), tmp22, tmp38],
+            [tmp29, tmp22, -(4.0 * (tmp1 * tmp21)), tmp39],
             [
-                tmp34,
                 tmp36,
-                tmp37,
-                -(4.0 * (z * ((tmp31 - M * (1.0 - 0.5 * tmp32)) / tmp3 / tmp4))),
+                tmp38,
+                tmp39,
+                -(4.0 * (z * ((tmp33 - M * (1.0 - 0.5 * tmp34)) * tmp4 * tmp6))),
             ],
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 419 operations (plus 0 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 426 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 4]; 4] {
@@ -162,235 +166,237 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp3 = tmp0 + tmp1;
     let tmp4 = tmp2 + tmp3;
     let tmp5 = tmp4.sqrt();
-    let tmp6 = M / tmp5;
-    let tmp7 = tmp5 * tmp5;
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = 1.0 + tmp6 * (tmp4 / tmp7 - 1.0) * 2.0;
-    let tmp10 = tmp6 / tmp9;
-    let tmp11 = 1.0 + 2.0 * tmp10;
-    let tmp12 = tmp5 * tmp7;
-    let tmp13 = tmp11 * (M / tmp12);
-    let tmp14 = x * tmp13;
-    let tmp15 = y * tmp13;
-    let tmp16 = z * tmp13;
-    let tmp17 = M * (1.5 / tmp5);
-    let tmp18 = (M - tmp0 * (tmp17 / tmp5)) / tmp5 / tmp7;
-    let tmp19 = x * tmp18;
-    let tmp20 = x * tmp19;
-    let tmp21 = y * tmp18;
-    let tmp22 = y * tmp21;
-    let tmp23 = z * tmp18;
-    let tmp24 = z * tmp23;
-    let tmp25 = tmp20 + tmp22;
-    let tmp26 = M * (2.0 / tmp5);
-    let tmp27 = (M - tmp0 * (tmp26 / tmp5)) / tmp5 / tmp5;
-    let tmp28 = tmp17 / tmp8;
-    let tmp29 = tmp0 * (y * tmp28);
-    let tmp30 = x * tmp29;
-    let tmp31 = x * (tmp1 * tmp28);
-    let tmp32 = y * tmp31;
-    let tmp33 = z * tmp28;
-    let tmp34 = x * (y * tmp33);
-    let tmp35 = z * tmp34;
-    let tmp36 = tmp30 + tmp32;
-    let tmp37 = tmp26 / tmp12;
-    let tmp38 = x * (y * tmp37);
-    let tmp39 = 2.0 * (tmp11 * tmp38) - tmp6 * (4.0 * (tmp35 + tmp36) / tmp9 / tmp5);
-    let tmp40 = tmp0 * tmp33;
-    let tmp41 = x * tmp40;
-    let tmp42 = y * tmp34;
-    let tmp43 = tmp2 * tmp28;
-    let tmp44 = x * tmp43;
-    let tmp45 = z * tmp44;
-    let tmp46 = tmp41 + tmp42;
-    let tmp47 = z * tmp37;
-    let tmp48 = x * tmp47;
-    let tmp49 = 2.0 * (tmp11 * tmp48) - tmp6 * (4.0 * (tmp45 + tmp46) / tmp9 / tmp5);
-    let tmp50 = tmp5 / tmp6;
-    let tmp51 = tmp1 / tmp50;
-    let tmp52 = tmp1 / tmp7;
-    let tmp53 = (tmp51 - M * (1.0 - tmp52 * 0.5)) / tmp5 / tmp7;
-    let tmp54 = x * tmp53;
-    let tmp55 = x * tmp54;
-    let tmp56 = y * tmp53;
-    let tmp57 = y * tmp56;
-    let tmp58 = z * tmp53;
-    let tmp59 = z * tmp58;
-    let tmp60 = tmp55 + tmp57;
-    let tmp61 = (tmp51 - M * (1.0 - tmp52)) / tmp5 / tmp5;
-    let tmp62 = x * tmp34;
-    let tmp63 = tmp1 * tmp33;
-    let tmp64 = y * tmp63;
-    let tmp65 = y * tmp43;
-    let tmp66 = z * tmp65;
-    let tmp67 = tmp62 + tmp64;
-    let tmp68 = y * tmp47;
-    let tmp69 = 2.0 * (tmp11 * tmp68) - tmp6 * (4.0 * (tmp66 + tmp67) / tmp9 / tmp5);
-    let tmp70 = tmp2 / tmp50;
-    let tmp71 = tmp2 / tmp7;
-    let tmp72 = (tmp70 - M * (1.0 - 0.5 * tmp71)) / tmp5 / tmp7;
-    let tmp73 = x * tmp72;
-    let tmp74 = x * tmp73;
-    let tmp75 = y * tmp72;
-    let tmp76 = y * tmp75;
-    let tmp77 = z * tmp72;
-    let tmp78 = z * tmp77;
-    let tmp79 = tmp74 + tmp76;
-    let tmp80 = (tmp70 - M * (1.0 - tmp71)) / tmp5 / tmp5;
-    let tmp81 = tmp7 / tmp10;
-    let tmp82 = 1.0 - 2.0 * (tmp0 / tmp81);
-    let tmp83 = tmp10 * (M / tmp8);
-    let tmp84 = -(2.0 * (tmp0 * tmp83));
-    let tmp85 = x * tmp83;
-    let tmp86 = -(2.0 * (y * tmp85));
-    let tmp87 = -(2.0 * (z * tmp85));
-    let tmp88 = 4.0 * tmp27;
-    let tmp89 = 4.0 * tmp38;
-    let tmp90 = x * (tmp6 * ((4.0 * (tmp32 + tmp35) / tmp5 - tmp89) / tmp9 / tmp5))
-        - 2.0 * (tmp29 * tmp82);
-    let tmp91 = 4.0 * tmp48;
-    let tmp92 = x * (tmp6 * ((4.0 * (tmp42 + tmp45) / tmp5 - tmp91) / tmp9 / tmp5))
-        - 2.0 * (tmp40 * tmp82);
-    let tmp93 = 4.0 * tmp61;
-    let tmp94 = 4.0 * tmp68;
-    let tmp95 = x * (tmp6 * ((4.0 * (tmp64 + tmp66) / tmp5 - tmp94) / tmp9 / tmp5))
-        - 2.0 * (tmp34 * tmp82);
-    let tmp96 = 4.0 * tmp80;
-    let tmp97 = 1.0 - 2.0 * (tmp1 / tmp81);
-    let tmp98 = -(2.0 * (tmp1 * tmp83));
-    let tmp99 = -(2.0 * (tmp83 * (y * z)));
-    let tmp100 = y * (tmp6 * ((4.0 * (tmp30 + tmp35) / tmp5 - tmp89) / tmp9 / tmp5))
-        - 2.0 * (tmp31 * tmp97);
-    let tmp101 = y * (tmp6 * ((4.0 * (tmp41 + tmp45) / tmp5 - tmp91) / tmp9 / tmp5))
-        - 2.0 * (tmp34 * tmp97);
-    let tmp102 = y * (tmp6 * ((4.0 * (tmp62 + tmp66) / tmp5 - tmp94) / tmp9 / tmp5))
-        - 2.0 * (tmp63 * tmp97);
-    let tmp103 = 1.0 - 2.0 * (tmp2 / tmp81);
-    let tmp104 = -(2.0 * (tmp2 * tmp83));
-    let tmp105 = z * (tmp6 * ((4.0 * tmp36 / tmp5 - tmp89) / tmp9 / tmp5))
-        - 2.0 * (tmp34 * tmp103);
-    let tmp106 = z * (tmp6 * ((4.0 * tmp46 / tmp5 - tmp91) / tmp9 / tmp5))
-        - 2.0 * (tmp44 * tmp103);
-    let tmp107 = z * (tmp6 * ((4.0 * tmp67 / tmp5 - tmp94) / tmp9 / tmp5))
-        - 2.0 * (tmp65 * tmp103);
+    let tmp6 = 1.0 / tmp5;
+    let tmp7 = M * tmp6;
+    let tmp8 = tmp5 * tmp5;
+    let tmp9 = 1.0 / tmp8;
+    let tmp10 = 1.0 / (tmp8 * tmp8);
+    let tmp11 = 1.0 / (1.0 + tmp7 * (tmp4 * tmp9 - 1.0) * 2.0);
+    let tmp12 = tmp7 * tmp11;
+    let tmp13 = 1.0 + 2.0 * tmp12;
+    let tmp14 = 1.0 / (tmp5 * tmp8);
+    let tmp15 = tmp13 * (M * tmp14);
+    let tmp16 = x * tmp15;
+    let tmp17 = y * tmp15;
+    let tmp18 = z * tmp15;
+    let tmp19 = M * (1.5 * tmp6);
+    let tmp20 = (M - tmp0 * (tmp19 * tmp6)) * tmp6 * tmp9;
+    let tmp21 = x * tmp20;
+    let tmp22 = x * tmp21;
+    let tmp23 = y * tmp20;
+    let tmp24 = y * tmp23;
+    let tmp25 = z * tmp20;
+    let tmp26 = z * tmp25;
+    let tmp27 = tmp22 + tmp24;
+    let tmp28 = M * (2.0 * tmp6);
+    let tmp29 = (M - tmp0 * (tmp28 * tmp6)) * tmp6 * tmp6;
+    let tmp30 = tmp19 * tmp10;
+    let tmp31 = tmp0 * (y * tmp30);
+    let tmp32 = x * tmp31;
+    let tmp33 = x * (tmp1 * tmp30);
+    let tmp34 = y * tmp33;
+    let tmp35 = z * tmp30;
+    let tmp36 = x * (y * tmp35);
+    let tmp37 = z * tmp36;
+    let tmp38 = tmp32 + tmp34;
+    let tmp39 = tmp28 * tmp14;
+    let tmp40 = x * (y * tmp39);
+    let tmp41 = 2.0 * (tmp13 * tmp40) - tmp7 * (4.0 * (tmp37 + tmp38) * tmp11 * tmp6);
+    let tmp42 = tmp0 * tmp35;
+    let tmp43 = x * tmp42;
+    let tmp44 = y * tmp36;
+    let tmp45 = tmp2 * tmp30;
+    let tmp46 = x * tmp45;
+    let tmp47 = z * tmp46;
+    let tmp48 = tmp43 + tmp44;
+    let tmp49 = z * tmp39;
+    let tmp50 = x * tmp49;
+    let tmp51 = 2.0 * (tmp13 * tmp50) - tmp7 * (4.0 * (tmp47 + tmp48) * tmp11 * tmp6);
+    let tmp52 = 1.0 / (tmp5 / tmp7);
+    let tmp53 = tmp1 * tmp52;
+    let tmp54 = tmp1 * tmp9;
+    let tmp55 = (tmp53 - M * (1.0 - tmp54 * 0.5)) * tmp6 * tmp9;
+    let tmp56 = x * tmp55;
+    let tmp57 = x * tmp56;
+    let tmp58 = y * tmp55;
+    let tmp59 = y * tmp58;
+    let tmp60 = z * tmp55;
+    let tmp61 = z * tmp60;
+    let tmp62 = tmp57 + tmp59;
+    let tmp63 = (tmp53 - M * (1.0 - tmp54)) * tmp6 * tmp6;
+    let tmp64 = x * tmp36;
+    let tmp65 = tmp1 * tmp35;
+    let tmp66 = y * tmp65;
+    let tmp67 = y * tmp45;
+    let tmp68 = z * tmp67;
+    let tmp69 = tmp64 + tmp66;
+    let tmp70 = y * tmp49;
+    let tmp71 = 2.0 * (tmp13 * tmp70) - tmp7 * (4.0 * (tmp68 + tmp69) * tmp11 * tmp6);
+    let tmp72 = tmp2 * tmp52;
+    let tmp73 = tmp2 * tmp9;
+    let tmp74 = (tmp72 - M * (1.0 - 0.5 * tmp73)) * tmp6 * tmp9;
+    let tmp75 = x * tmp74;
+    let tmp76 = x * tmp75;
+    let tmp77 = y * tmp74;
+    let tmp78 = y * tmp77;
+    let tmp79 = z * tmp74;
+    let tmp80 = z * tmp79;
+    let tmp81 = tmp76 + tmp78;
+    let tmp82 = (tmp72 - M * (1.0 - tmp73)) * tmp6 * tmp6;
+    let tmp83 = 1.0 / (tmp8 / tmp12);
+    let tmp84 = 1.0 - 2.0 * (tmp0 * tmp83);
+    let tmp85 = tmp12 * (M * tmp10);
+    let tmp86 = -(2.0 * (tmp0 * tmp85));
+    let tmp87 = x * tmp85;
+    let tmp88 = -(2.0 * (y * tmp87));
+    let tmp89 = -(2.0 * (z * tmp87));
+    let tmp90 = 4.0 * tmp29;
+    let tmp91 = 4.0 * tmp40;
+    let tmp92 = x * (tmp7 * ((4.0 * (tmp34 + tmp37) * tmp6 - tmp91) * tmp11 * tmp6))
+        - 2.0 * (tmp31 * tmp84);
+    let tmp93 = 4.0 * tmp50;
+    let tmp94 = x * (tmp7 * ((4.0 * (tmp44 + tmp47) * tmp6 - tmp93) * tmp11 * tmp6))
+        - 2.0 * (tmp42 * tmp84);
+    let tmp95 = 4.0 * tmp63;
+    let tmp96 = 4.0 * tmp70;
+    let tmp97 = x * (tmp7 * ((4.0 * (tmp66 + tmp68) * tmp6 - tmp96) * tmp11 * tmp6))
+        - 2.0 * (tmp36 * tmp84);
+    let tmp98 = 4.0 * tmp82;
+    let tmp99 = 1.0 - 2.0 * (tmp1 * tmp83);
+    let tmp100 = -(2.0 * (tmp1 * tmp85));
+    let tmp101 = -(2.0 * (tmp85 * (y * z)));
+    let tmp102 = y * (tmp7 * ((4.0 * (tmp32 + tmp37) * tmp6 - tmp91) * tmp11 * tmp6))
+        - 2.0 * (tmp33 * tmp99);
+    let tmp103 = y * (tmp7 * ((4.0 * (tmp43 + tmp47) * tmp6 - tmp93) * tmp11 * tmp6))
+        - 2.0 * (tmp36 * tmp99);
+    let tmp104 = y * (tmp7 * ((4.0 * (tmp64 + tmp68) * tmp6 - tmp96) * tmp11 * tmp6))
+        - 2.0 * (tmp65 * tmp99);
+    let tmp105 = 1.0 - 2.0 * (tmp2 * tmp83);
+    let tmp106 = -(2.0 * (tmp2 * tmp85));
+    let tmp107 = z * (tmp7 * ((4.0 * tmp38 * tmp6 - tmp91) * tmp11 * tmp6))
+        - 2.0 * (tmp36 * tmp105);
+    let tmp108 = z * (tmp7 * ((4.0 * tmp48 * tmp6 - tmp93) * tmp11 * tmp6))
+        - 2.0 * (tmp46 * tmp105);
+    let tmp109 = z * (tmp7 * ((4.0 * tmp69 * tmp6 - tmp96) * tmp11 * tmp6))
+        - 2.0 * (tmp67 * tmp105);
     [
         [
-            [2.0 * (M * (tmp6 * (tmp4 / tmp9 / tmp8))), tmp14, tmp15, tmp16],
-            [
-                tmp14,
-                tmp6 * ((tmp24 + tmp25) * 4.0 / tmp9 / tmp5) - 2.0 * (tmp11 * tmp27),
-                tmp39,
-                tmp49,
-            ],
-            [
-                tmp15,
-                tmp39,
-                2.0 * (tmp11 * tmp61) - tmp6 * (4.0 * (tmp59 + tmp60) / tmp9 / tmp5),
-                tmp69,
-            ],
+            [2.0 * (M * (tmp7 * (tmp4 * tmp11 * tmp10))), tmp16, tmp17, tmp18],
             [
                 tmp16,
-                tmp49,
-                tmp69,
-                2.0 * (tmp11 * tmp80) - tmp6 * (4.0 * (tmp78 + tmp79) / tmp9 / tmp5),
+                tmp7 * ((tmp26 + tmp27) * 4.0 * tmp11 * tmp6) - 2.0 * (tmp13 * tmp29),
+                tmp41,
+                tmp51,
+            ],
+            [
+                tmp17,
+                tmp41,
+                2.0 * (tmp13 * tmp63) - tmp7 * (4.0 * (tmp61 + tmp62) * tmp11 * tmp6),
+                tmp71,
+            ],
+            [
+                tmp18,
+                tmp51,
+                tmp71,
+                2.0 * (tmp13 * tmp82) - tmp7 * (4.0 * (tmp80 + tmp81) * tmp11 * tmp6),
             ],
         ],
         [
             [
                 x
                     * (M
-                        * ((tmp82 - 2.0 * (tmp6 * ((tmp1 + tmp2) / tmp9 / tmp7)))
-                            / tmp12)),
-                tmp84,
+                        * ((tmp84 - 2.0 * (tmp7 * ((tmp1 + tmp2) * tmp11 * tmp9)))
+                            * tmp14)),
                 tmp86,
-                tmp87,
-            ],
-            [
-                tmp84,
-                x * (tmp6 * ((tmp88 - 4.0 * (tmp22 + tmp24) / tmp5) / tmp9 / tmp5))
-                    + 2.0 * (tmp19 * tmp82),
-                tmp90,
-                tmp92,
+                tmp88,
+                tmp89,
             ],
             [
                 tmp86,
-                tmp90,
-                x * (tmp6 * ((4.0 * (tmp57 + tmp59) / tmp5 - tmp93) / tmp9 / tmp5))
-                    - 2.0 * (tmp54 * tmp82),
-                tmp95,
+                x * (tmp7 * ((tmp90 - 4.0 * (tmp24 + tmp26) * tmp6) * tmp11 * tmp6))
+                    + 2.0 * (tmp21 * tmp84),
+                tmp92,
+                tmp94,
             ],
             [
-                tmp87,
+                tmp88,
                 tmp92,
-                tmp95,
-                x * (tmp6 * ((4.0 * (tmp76 + tmp78) / tmp5 - tmp96) / tmp9 / tmp5))
-                    - 2.0 * (tmp73 * tmp82),
+                x * (tmp7 * ((4.0 * (tmp59 + tmp61) * tmp6 - tmp95) * tmp11 * tmp6))
+                    - 2.0 * (tmp56 * tmp84),
+                tmp97,
+            ],
+            [
+                tmp89,
+                tmp94,
+                tmp97,
+                x * (tmp7 * ((4.0 * (tmp78 + tmp80) * tmp6 - tmp98) * tmp11 * tmp6))
+                    - 2.0 * (tmp75 * tmp84),
             ],
         ],
         [
             [
                 M
                     * (y
-                        * ((tmp97 - 2.0 * (tmp6 * ((tmp0 + tmp2) / tmp9 / tmp7)))
-                            / tmp12)),
-                tmp86,
-                tmp98,
-                tmp99,
-            ],
-            [
-                tmp86,
-                y * (tmp6 * ((tmp88 - 4.0 * (tmp20 + tmp24) / tmp5) / tmp9 / tmp5))
-                    + 2.0 * (tmp21 * tmp97),
+                        * ((tmp99 - 2.0 * (tmp7 * ((tmp0 + tmp2) * tmp11 * tmp9)))
+                            * tmp14)),
+                tmp88,
                 tmp100,
                 tmp101,
             ],
             [
-                tmp98,
-                tmp100,
-                y * (tmp6 * ((4.0 * (tmp55 + tmp59) / tmp5 - tmp93) / tmp9 / tmp5))
-                    - 2.0 * (tmp56 * tmp97),
+                tmp88,
+                y * (tmp7 * ((tmp90 - 4.0 * (tmp22 + tmp26) * tmp6) * tmp11 * tmp6))
+                    + 2.0 * (tmp23 * tmp99),
                 tmp102,
+                tmp103,
             ],
             [
-                tmp99,
-                tmp101,
+                tmp100,
                 tmp102,
-                y * (tmp6 * ((4.0 * (tmp74 + tmp78) / tmp5 - tmp96) / tmp9 / tmp5))
-                    - 2.0 * (tmp75 * tmp97),
+                y * (tmp7 * ((4.0 * (tmp57 + tmp61) * tmp6 - tmp95) * tmp11 * tmp6))
+                    - 2.0 * (tmp58 * tmp99),
+                tmp104,
+            ],
+            [
+                tmp101,
+                tmp103,
+                tmp104,
+                y * (tmp7 * ((4.0 * (tmp76 + tmp80) * tmp6 - tmp98) * tmp11 * tmp6))
+                    - 2.0 * (tmp77 * tmp99),
             ],
         ],
         [
             [
-                M * (z * ((tmp103 - 2.0 * (tmp6 * (tmp3 / tmp9 / tmp7))) / tmp12)),
-                tmp87,
-                tmp99,
-                tmp104,
-            ],
-            [
-                tmp87,
-                z * (tmp6 * ((tmp88 - tmp25 * 4.0 / tmp5) / tmp9 / tmp5))
-                    + 2.0 * (tmp23 * tmp103),
-                tmp105,
+                M * (z * ((tmp105 - 2.0 * (tmp7 * (tmp3 * tmp11 * tmp9))) * tmp14)),
+                tmp89,
+                tmp101,
                 tmp106,
             ],
             [
-                tmp99,
-                tmp105,
-                z * (tmp6 * ((4.0 * tmp60 / tmp5 - tmp93) / tmp9 / tmp5))
-                    - 2.0 * (tmp58 * tmp103),
+                tmp89,
+                z * (tmp7 * ((tmp90 - tmp27 * 4.0 * tmp6) * tmp11 * tmp6))
+                    + 2.0 * (tmp25 * tmp105),
                 tmp107,
+                tmp108,
             ],
             [
-                tmp104,
-                tmp106,
+                tmp101,
                 tmp107,
-                z * (tmp6 * ((4.0 * tmp79 / tmp5 - tmp96) / tmp9 / tmp5))
-                    - 2.0 * (tmp77 * tmp103),
+                z * (tmp7 * ((4.0 * tmp62 * tmp6 - tmp95) * tmp11 * tmp6))
+                    - 2.0 * (tmp60 * tmp105),
+                tmp109,
+            ],
+            [
+                tmp106,
+                tmp108,
+                tmp109,
+                z * (tmp7 * ((4.0 * tmp81 * tmp6 - tmp98) * tmp11 * tmp6))
+                    - 2.0 * (tmp79 * tmp105),
             ],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 260 operations (plus 0 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 267 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -406,75 +412,79 @@ pub fn geodesic_acceleration(
     let tmp2 = z * z;
     let tmp3 = tmp2 + (tmp0 + tmp1);
     let tmp4 = tmp3.sqrt();
-    let tmp5 = M / tmp4;
-    let tmp6 = tmp4 * tmp4;
-    let tmp7 = 1.0 + tmp5 * (tmp3 / tmp6 - 1.0) * 2.0;
-    let tmp8 = tmp4 * tmp6;
-    let tmp9 = M / tmp8;
-    let tmp10 = k0 * tmp9;
-    let tmp11 = tmp4 / tmp5;
-    let tmp12 = tmp0 / tmp11;
-    let tmp13 = tmp0 / tmp6;
-    let tmp14 = M * (2.0 / tmp4) / tmp8;
-    let tmp15 = z * tmp14;
-    let tmp16 = tmp1 / tmp11;
-    let tmp17 = tmp1 / tmp6;
-    let tmp18 = tmp2 / tmp11;
-    let tmp19 = tmp2 / tmp6;
-    let tmp20 = M * (1.0 - tmp19);
-    let tmp21 = k3 * (2.0 * (z * tmp10 + k3 * ((tmp18 - tmp20) / tmp4 / tmp4)))
+    let tmp5 = 1.0 / tmp4;
+    let tmp6 = M * tmp5;
+    let tmp7 = 1.0 / tmp6;
+    let tmp8 = tmp4 * tmp4;
+    let tmp9 = 1.0 / tmp8;
+    let tmp10 = 1.0 + tmp6 * (tmp3 * tmp9 - 1.0) * 2.0;
+    let tmp11 = 1.0 / tmp10;
+    let tmp12 = 1.0 / (tmp4 * tmp8);
+    let tmp13 = M * tmp12;
+    let tmp14 = k0 * tmp13;
+    let tmp15 = 1.0 / (tmp4 * tmp7);
+    let tmp16 = tmp0 * tmp15;
+    let tmp17 = tmp0 * tmp9;
+    let tmp18 = M * (2.0 * tmp5) * tmp12;
+    let tmp19 = z * tmp18;
+    let tmp20 = tmp1 * tmp15;
+    let tmp21 = tmp1 * tmp9;
+    let tmp22 = tmp2 * tmp15;
+    let tmp23 = tmp2 * tmp9;
+    let tmp24 = M * (1.0 - tmp23);
+    let tmp25 = k3 * (2.0 * (z * tmp14 + k3 * ((tmp22 - tmp24) * tmp5 * tmp5)))
         + (k1
-            * (2.0 * (x * tmp10 + k1 * ((tmp12 - M * (1.0 - tmp13)) / tmp4 / tmp4))
-                + (k2 * (x * (y * tmp14)) + k3 * (x * tmp15)) * 4.0)
+            * (2.0 * (x * tmp14 + k1 * ((tmp16 - M * (1.0 - tmp17)) * tmp5 * tmp5))
+                + (k2 * (x * (y * tmp18)) + k3 * (x * tmp19)) * 4.0)
             + k2
-                * (2.0 * (y * tmp10 + k2 * ((tmp16 - M * (1.0 - tmp17)) / tmp4 / tmp4))
-                    + 4.0 * (k3 * (y * tmp15))));
-    let tmp22 = tmp9 * (k0 * k0);
-    let tmp23 = (tmp16 + M * (tmp17 - 1.0) * 0.5) / tmp4 / tmp6;
-    let tmp24 = M * (1.5 / tmp4) / (tmp6 * tmp6);
-    let tmp25 = x * (tmp1 * tmp24);
-    let tmp26 = tmp0 * (y * tmp24);
-    let tmp27 = z * tmp24;
-    let tmp28 = x * (y * tmp27);
-    let tmp29 = k3 * tmp28;
-    let tmp30 = (tmp18 - tmp20 * 0.5) / tmp4 / tmp6;
-    let tmp31 = tmp2 * tmp24;
-    let tmp32 = x * tmp31;
-    let tmp33 = tmp0 * tmp27;
-    let tmp34 = k3 * (k3 * (2.0 * tmp32 - 4.0 * (x * tmp30)) - 4.0 * (k1 * tmp33))
-        + (x * tmp22
-            + k2 * (k2 * (2.0 * tmp25 - 4.0 * (x * tmp23)) - 4.0 * (k1 * tmp26 + tmp29)))
-        - 2.0 * (k1 * k1 * (x * ((tmp12 - M * (1.0 - tmp13 * 0.5)) / tmp4 / tmp6)));
-    let tmp35 = x * tmp34;
-    let tmp36 = (tmp12 + 0.5 * (M * (tmp13 - 1.0))) / tmp4 / tmp6;
-    let tmp37 = y * tmp31;
-    let tmp38 = tmp1 * tmp27;
-    let tmp39 = k3 * (k3 * (2.0 * tmp37 - 4.0 * (y * tmp30)) - 4.0 * (k2 * tmp38))
-        + (y * tmp22
-            + k1 * (k1 * (2.0 * tmp26 - 4.0 * (y * tmp36)) - 4.0 * (tmp29 + k2 * tmp25)))
-        - 2.0 * (k2 * k2 * (y * ((tmp16 - M * (1.0 - tmp17 * 0.5)) / tmp4 / tmp6)));
-    let tmp40 = y * tmp39;
-    let tmp41 = k2 * (k2 * (2.0 * tmp38 - 4.0 * (z * tmp23)) - 4.0 * (k3 * tmp37))
-        + (z * tmp22
+                * (2.0 * (y * tmp14 + k2 * ((tmp20 - M * (1.0 - tmp21)) * tmp5 * tmp5))
+                    + 4.0 * (k3 * (y * tmp19))));
+    let tmp26 = tmp13 * (k0 * k0);
+    let tmp27 = (tmp20 + M * (tmp21 - 1.0) * 0.5) * tmp5 * tmp9;
+    let tmp28 = M * (1.5 * tmp5) / (tmp8 * tmp8);
+    let tmp29 = x * (tmp1 * tmp28);
+    let tmp30 = tmp0 * (y * tmp28);
+    let tmp31 = z * tmp28;
+    let tmp32 = x * (y * tmp31);
+    let tmp33 = k3 * tmp32;
+    let tmp34 = (tmp22 - tmp24 * 0.5) * tmp5 * tmp9;
+    let tmp35 = tmp2 * tmp28;
+    let tmp36 = x * tmp35;
+    let tmp37 = tmp0 * tmp31;
+    let tmp38 = k3 * (k3 * (2.0 * tmp36 - 4.0 * (x * tmp34)) - 4.0 * (k1 * tmp37))
+        + (x * tmp26
+            + k2 * (k2 * (2.0 * tmp29 - 4.0 * (x * tmp27)) - 4.0 * (k1 * tmp30 + tmp33)))
+        - 2.0 * (k1 * k1 * (x * ((tmp16 - M * (1.0 - tmp17 * 0.5)) * tmp5 * tmp9)));
+    let tmp39 = x * tmp38;
+    let tmp40 = (tmp16 + 0.5 * (M * (tmp17 - 1.0))) * tmp5 * tmp9;
+    let tmp41 = y * tmp35;
+    let tmp42 = tmp1 * tmp31;
+    let tmp43 = k3 * (k3 * (2.0 * tmp41 - 4.0 * (y * tmp34)) - 4.0 * (k2 * tmp42))
+        + (y * tmp26
+            + k1 * (k1 * (2.0 * tmp30 - 4.0 * (y * tmp40)) - 4.0 * (tmp33 + k2 * tmp29)))
+        - 2.0 * (k2 * k2 * (y * ((tmp20 - M * (1.0 - tmp21 * 0.5)) * tmp5 * tmp9)));
+    let tmp44 = y * tmp43;
+    let tmp45 = k2 * (k2 * (2.0 * tmp42 - 4.0 * (z * tmp27)) - 4.0 * (k3 * tmp41))
+        + (z * tmp26
             + k1
-                * (k1 * (2.0 * tmp33 - 4.0 * (z * tmp36))
-                    - 4.0 * (k2 * tmp28 + k3 * tmp32)))
-        - 2.0 * (k3 * k3 * (z * ((tmp18 - M * (1.0 - tmp19 * 0.5)) / tmp4 / tmp6)));
-    let tmp42 = z * tmp41;
-    let tmp43 = tmp35 + tmp40;
-    let tmp44 = tmp7 * (tmp6 / tmp5);
+                * (k1 * (2.0 * tmp37 - 4.0 * (z * tmp40))
+                    - 4.0 * (k2 * tmp32 + k3 * tmp36)))
+        - 2.0 * (k3 * k3 * (z * ((tmp22 - M * (1.0 - tmp23 * 0.5)) * tmp5 * tmp9)));
+    let tmp46 = z * tmp45;
+    let tmp47 = tmp39 + tmp44;
+    let tmp48 = 1.0 / (tmp10 * (tmp8 * tmp7));
     [
-        -((1.0 + 2.0 * (tmp5 / tmp7)) * tmp21
-            + 2.0 * (tmp5 * ((tmp42 + tmp43) / tmp7 / tmp4))),
-        2.0 * (x * (tmp5 * ((tmp21 + (tmp40 + tmp42) / tmp4) / tmp7 / tmp4)))
-            - tmp34 * (1.0 - 2.0 * (tmp0 / tmp44)),
-        2.0 * (y * (tmp5 * ((tmp21 + (tmp35 + tmp42) / tmp4) / tmp7 / tmp4)))
-            - tmp39 * (1.0 - 2.0 * (tmp1 / tmp44)),
-        2.0 * (z * (tmp5 * ((tmp21 + tmp43 / tmp4) / tmp7 / tmp4)))
-            - tmp41 * (1.0 - 2.0 * (tmp2 / tmp44)),
+        -((1.0 + 2.0 * (tmp6 * tmp11)) * tmp25
+            + 2.0 * (tmp6 * ((tmp46 + tmp47) * tmp11 * tmp5))),
+        2.0 * (x * (tmp6 * ((tmp25 + (tmp44 + tmp46) * tmp5) * tmp11 * tmp5)))
+            - tmp38 * (1.0 - 2.0 * (tmp0 * tmp48)),
+        2.0 * (y * (tmp6 * ((tmp25 + (tmp39 + tmp46) * tmp5) * tmp11 * tmp5)))
+            - tmp43 * (1.0 - 2.0 * (tmp1 * tmp48)),
+        2.0 * (z * (tmp6 * ((tmp25 + tmp47 * tmp5) * tmp11 * tmp5)))
+            - tmp45 * (1.0 - 2.0 * (tmp2 * tmp48)),
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 92 operations (plus 0 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 97 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -487,49 +497,52 @@ pub fn hamiltonian_rhs(
     let [t, x, y, z] = *x;
     let tmp0 = z * z + (x * x + y * y);
     let tmp1 = tmp0.sqrt();
-    let tmp2 = M / tmp1;
-    let tmp3 = tmp1 * tmp1;
-    let tmp4 = tmp0 / tmp3;
-    let tmp5 = tmp4 - 1.0;
-    let tmp6 = 1.0 + tmp2 * tmp5 * 2.0;
-    let tmp7 = z * p3 + (x * p1 + y * p2);
-    let tmp8 = tmp7 / tmp1 - p0;
-    let tmp9 = tmp6 / tmp8;
-    let tmp10 = tmp2 / tmp9;
-    let tmp11 = tmp1 / tmp10;
-    let tmp12 = M / (tmp1 * tmp3);
-    let tmp13 = tmp8 * tmp12;
-    let tmp14 = tmp7 / tmp3;
-    let tmp15 = tmp5 * tmp12;
-    let tmp16 = (1.0 - tmp4) / tmp3;
+    let tmp2 = 1.0 / tmp1;
+    let tmp3 = M * tmp2;
+    let tmp4 = tmp1 * tmp1;
+    let tmp5 = 1.0 / tmp4;
+    let tmp6 = tmp0 * tmp5;
+    let tmp7 = tmp6 - 1.0;
+    let tmp8 = 1.0 + tmp3 * tmp7 * 2.0;
+    let tmp9 = 1.0 / tmp8;
+    let tmp10 = z * p3 + (x * p1 + y * p2);
+    let tmp11 = tmp10 * tmp2 - p0;
+    let tmp12 = 1.0 / (tmp8 / tmp11);
+    let tmp13 = tmp3 * tmp12;
+    let tmp14 = 1.0 / (tmp1 / tmp13);
+    let tmp15 = M / (tmp1 * tmp4);
+    let tmp16 = tmp11 * tmp15;
+    let tmp17 = tmp10 * tmp5;
+    let tmp18 = tmp7 * tmp15;
+    let tmp19 = (1.0 - tmp6) * tmp5;
     (
         [
-            2.0 * tmp10 - p0,
-            p1 - 2.0 * (x / tmp11),
-            p2 - 2.0 * (y / tmp11),
-            p3 - 2.0 * (z / tmp11),
+            2.0 * tmp13 - p0,
+            p1 - 2.0 * (x * tmp14),
+            p2 - 2.0 * (y * tmp14),
+            p3 - 2.0 * (z * tmp14),
         ],
         [
             0.0,
-            -(tmp8
-                * ((x * tmp13
-                    + tmp2
-                        * ((tmp2 * (x * tmp16) * 4.0 - 2.0 * (x * tmp15)) / tmp9
-                            - 2.0 * ((p1 - x * tmp14) / tmp1))) / tmp6)),
-            -(tmp8
-                * ((y * tmp13
-                    + tmp2
-                        * ((4.0 * (tmp2 * (y * tmp16)) - 2.0 * (y * tmp15)) / tmp9
-                            - 2.0 * ((p2 - y * tmp14) / tmp1))) / tmp6)),
-            -(tmp8
-                * ((z * tmp13
-                    + tmp2
-                        * ((4.0 * (tmp2 * (z * tmp16)) - 2.0 * (z * tmp15)) / tmp9
-                            - 2.0 * ((p3 - z * tmp14) / tmp1))) / tmp6)),
+            -(tmp11
+                * ((x * tmp16
+                    + tmp3
+                        * ((tmp3 * (x * tmp19) * 4.0 - 2.0 * (x * tmp18)) * tmp12
+                            - 2.0 * ((p1 - x * tmp17) * tmp2))) * tmp9)),
+            -(tmp11
+                * ((y * tmp16
+                    + tmp3
+                        * ((4.0 * (tmp3 * (y * tmp19)) - 2.0 * (y * tmp18)) * tmp12
+                            - 2.0 * ((p2 - y * tmp17) * tmp2))) * tmp9)),
+            -(tmp11
+                * ((z * tmp16
+                    + tmp3
+                        * ((4.0 * (tmp3 * (z * tmp19)) - 2.0 * (z * tmp18)) * tmp12
+                            - 2.0 * ((p3 - z * tmp17) * tmp2))) * tmp9)),
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 731 operations (plus 0 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 740 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 20] {
@@ -540,230 +553,237 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 20] {
     let tmp2 = z * z;
     let tmp3 = tmp0 + tmp1;
     let tmp4 = tmp2 + tmp3;
-    let tmp5 = tmp4.sqrt();
-    let tmp6 = tmp5 * tmp5;
-    let tmp7 = tmp5 * tmp6;
-    let tmp8 = M / tmp5;
-    let tmp9 = 1.0 + tmp8 * (tmp4 / tmp6 - 1.0) * 2.0;
-    let tmp10 = 1.0 + 2.0 * (tmp8 / tmp9);
-    let tmp11 = 1.0 + tmp8 * tmp10 * 0.3333333333333333;
-    let tmp12 = tmp11 / tmp4;
-    let tmp13 = tmp5 / tmp8;
-    let tmp14 = tmp0 / tmp13;
-    let tmp15 = tmp0 / tmp6;
-    let tmp16 = (tmp14 - M * (1.0 - tmp15)) / tmp5 / tmp5;
-    let tmp17 = tmp6 * tmp6;
-    let tmp18 = M * (tmp8 * (tmp4 / tmp9 / tmp17));
-    let tmp19 = tmp9 * (tmp6 / tmp8);
-    let tmp20 = 1.0 - 2.0 * (tmp0 / tmp19);
-    let tmp21 = tmp1 + tmp2;
-    let tmp22 = M * (x * ((tmp20 - 2.0 * (tmp8 * (tmp21 / tmp9 / tmp6))) / tmp7));
-    let tmp23 = x * ((tmp14 - M * (1.0 - tmp15 * 0.5)) / tmp5 / tmp6);
-    let tmp24 = 1.0 - 2.0 * (tmp1 / tmp19);
-    let tmp25 = tmp0 + tmp2;
-    let tmp26 = M * (y * ((tmp24 - 2.0 * (tmp8 * (tmp25 / tmp9 / tmp6))) / tmp7));
-    let tmp27 = (tmp14 + 0.5 * (M * (tmp15 - 2.0))) / tmp5 / tmp6;
-    let tmp28 = y * tmp27;
-    let tmp29 = 1.0 - 2.0 * (tmp2 / tmp19);
-    let tmp30 = M * (z * ((tmp29 - 2.0 * (tmp8 * (tmp3 / tmp9 / tmp6))) / tmp7));
-    let tmp31 = z * tmp27;
-    let tmp32 = tmp11 / tmp7 / tmp4;
-    let tmp33 = M * (2.0 / tmp5) / tmp7;
-    let tmp34 = x * (y * tmp33);
-    let tmp35 = M * (1.5 / tmp5) / tmp17;
-    let tmp36 = y * tmp35;
-    let tmp37 = tmp0 * tmp36;
-    let tmp38 = x * (tmp1 * tmp35);
-    let tmp39 = z * tmp35;
-    let tmp40 = y * tmp39;
-    let tmp41 = x * tmp40;
-    let tmp42 = z * tmp32;
-    let tmp43 = z * tmp33;
-    let tmp44 = x * tmp43;
-    let tmp45 = tmp0 * tmp39;
-    let tmp46 = tmp2 * tmp35;
-    let tmp47 = x * tmp46;
-    let tmp48 = x * tmp37;
-    let tmp49 = z * tmp41;
-    let tmp50 = tmp48 + tmp49;
-    let tmp51 = 4.0 * tmp50;
-    let tmp52 = y * tmp28;
-    let tmp53 = z * tmp31;
-    let tmp54 = tmp52 + tmp53;
-    let tmp55 = 4.0 * tmp54;
-    let tmp56 = x * tmp45;
-    let tmp57 = y * tmp41;
-    let tmp58 = tmp56 + tmp57;
-    let tmp59 = 4.0 * tmp58;
-    let tmp60 = z * tmp34;
-    let tmp61 = tmp1 / tmp13;
-    let tmp62 = tmp1 / tmp6;
-    let tmp63 = (tmp61 - M * (1.0 - tmp62)) / tmp5 / tmp5;
-    let tmp64 = (tmp61 - M * (1.0 - 0.5 * tmp62)) / tmp5 / tmp6;
-    let tmp65 = x * tmp64;
-    let tmp66 = y * tmp64;
-    let tmp67 = z * tmp64;
-    let tmp68 = y * tmp43;
-    let tmp69 = tmp1 * tmp39;
-    let tmp70 = y * tmp46;
-    let tmp71 = x * tmp65;
-    let tmp72 = z * tmp67;
-    let tmp73 = tmp71 + tmp72;
-    let tmp74 = 4.0 * tmp73;
-    let tmp75 = y * tmp38;
-    let tmp76 = 4.0 * (tmp49 + tmp75);
-    let tmp77 = x * tmp41;
-    let tmp78 = y * tmp69;
-    let tmp79 = tmp77 + tmp78;
-    let tmp80 = 4.0 * tmp79;
-    let tmp81 = tmp2 / tmp13;
-    let tmp82 = tmp2 / tmp6;
-    let tmp83 = (tmp81 - M * (1.0 - tmp82)) / tmp5 / tmp5;
-    let tmp84 = (tmp81 - M * (1.0 - 0.5 * tmp82)) / tmp5 / tmp6;
-    let tmp85 = x * tmp84;
-    let tmp86 = y * tmp84;
-    let tmp87 = z * tmp84;
-    let tmp88 = 4.0 * (x * tmp85 + y * tmp86);
-    let tmp89 = z * tmp47;
-    let tmp90 = 4.0 * (tmp57 + tmp89);
-    let tmp91 = z * tmp70;
-    let tmp92 = 4.0 * (tmp77 + tmp91);
-    let tmp93 = 2.0 * (tmp10 * tmp34) - tmp8 * (4.0 * (tmp50 + tmp75) / tmp9 / tmp5);
-    let tmp94 = x * tmp23;
-    let tmp95 = 2.0 * (tmp10 * tmp16) - tmp8 * (4.0 * (tmp54 + tmp94) / tmp9 / tmp5);
-    let tmp96 = 4.0 * tmp34;
-    let tmp97 = x * (tmp8 * ((tmp76 / tmp5 - tmp96) / tmp9 / tmp5))
-        - 2.0 * (tmp20 * tmp37);
-    let tmp98 = tmp16 * 4.0;
-    let tmp99 = x * (tmp8 * ((tmp55 / tmp5 - tmp98) / tmp9 / tmp5))
-        - 2.0 * (tmp20 * tmp23);
-    let tmp100 = y * (tmp8 * ((tmp51 / tmp5 - tmp96) / tmp9 / tmp5))
-        - 2.0 * (tmp24 * tmp38);
-    let tmp101 = y * (tmp8 * ((4.0 * (tmp53 + tmp94) / tmp5 - tmp98) / tmp9 / tmp5))
-        - 2.0 * (tmp24 * tmp28);
-    let tmp102 = z * (tmp8 * ((4.0 * (tmp48 + tmp75) / tmp5 - tmp96) / tmp9 / tmp5))
-        - 2.0 * (tmp29 * tmp41);
-    let tmp103 = z * (tmp8 * ((4.0 * (tmp52 + tmp94) / tmp5 - tmp98) / tmp9 / tmp5))
-        - 2.0 * (tmp29 * tmp31);
-    let tmp104 = 2.0 * (tmp10 * tmp44) - tmp8 * (4.0 * (tmp58 + tmp89) / tmp9 / tmp5);
-    let tmp105 = 4.0 * tmp44;
-    let tmp106 = x * (tmp8 * ((tmp90 / tmp5 - tmp105) / tmp9 / tmp5))
-        - 2.0 * (tmp20 * tmp45);
-    let tmp107 = y * (tmp8 * ((4.0 * (tmp56 + tmp89) / tmp5 - tmp105) / tmp9 / tmp5))
-        - 2.0 * (tmp24 * tmp41);
-    let tmp108 = z * (tmp8 * ((tmp59 / tmp5 - tmp105) / tmp9 / tmp5))
-        - 2.0 * (tmp29 * tmp47);
-    let tmp109 = y * tmp66;
-    let tmp110 = 4.0 * tmp68;
-    let tmp111 = 4.0 * tmp63;
+    let tmp5 = 1.0 / tmp4;
+    let tmp6 = tmp4.sqrt();
+    let tmp7 = 1.0 / tmp6;
+    let tmp8 = tmp6 * tmp6;
+    let tmp9 = 1.0 / tmp8;
+    let tmp10 = 1.0 / (tmp6 * tmp8);
+    let tmp11 = M * tmp7;
+    let tmp12 = 1.0 / tmp11;
+    let tmp13 = 1.0 + tmp11 * (tmp4 * tmp9 - 1.0) * 2.0;
+    let tmp14 = 1.0 / tmp13;
+    let tmp15 = 1.0 + 2.0 * (tmp11 * tmp14);
+    let tmp16 = 1.0 + tmp11 * tmp15 * 0.3333333333333333;
+    let tmp17 = tmp16 * tmp5;
+    let tmp18 = 1.0 / (tmp6 * tmp12);
+    let tmp19 = tmp0 * tmp18;
+    let tmp20 = tmp0 * tmp9;
+    let tmp21 = (tmp19 - M * (1.0 - tmp20)) * tmp7 * tmp7;
+    let tmp22 = 1.0 / (tmp8 * tmp8);
+    let tmp23 = M * (tmp11 * (tmp4 * tmp14 * tmp22));
+    let tmp24 = 1.0 / (tmp13 * (tmp8 * tmp12));
+    let tmp25 = 1.0 - 2.0 * (tmp0 * tmp24);
+    let tmp26 = tmp1 + tmp2;
+    let tmp27 = M * (x * ((tmp25 - 2.0 * (tmp11 * (tmp26 * tmp14 * tmp9))) * tmp10));
+    let tmp28 = x * ((tmp19 - M * (1.0 - tmp20 * 0.5)) * tmp7 * tmp9);
+    let tmp29 = 1.0 - 2.0 * (tmp1 * tmp24);
+    let tmp30 = tmp0 + tmp2;
+    let tmp31 = M * (y * ((tmp29 - 2.0 * (tmp11 * (tmp30 * tmp14 * tmp9))) * tmp10));
+    let tmp32 = (tmp19 + 0.5 * (M * (tmp20 - 2.0))) * tmp7 * tmp9;
+    let tmp33 = y * tmp32;
+    let tmp34 = 1.0 - 2.0 * (tmp2 * tmp24);
+    let tmp35 = M * (z * ((tmp34 - 2.0 * (tmp11 * (tmp3 * tmp14 * tmp9))) * tmp10));
+    let tmp36 = z * tmp32;
+    let tmp37 = tmp16 * tmp10 * tmp5;
+    let tmp38 = M * (2.0 * tmp7) * tmp10;
+    let tmp39 = x * (y * tmp38);
+    let tmp40 = M * (1.5 * tmp7) * tmp22;
+    let tmp41 = y * tmp40;
+    let tmp42 = tmp0 * tmp41;
+    let tmp43 = x * (tmp1 * tmp40);
+    let tmp44 = z * tmp40;
+    let tmp45 = y * tmp44;
+    let tmp46 = x * tmp45;
+    let tmp47 = z * tmp37;
+    let tmp48 = z * tmp38;
+    let tmp49 = x * tmp48;
+    let tmp50 = tmp0 * tmp44;
+    let tmp51 = tmp2 * tmp40;
+    let tmp52 = x * tmp51;
+    let tmp53 = x * tmp42;
+    let tmp54 = z * tmp46;
+    let tmp55 = tmp53 + tmp54;
+    let tmp56 = 4.0 * tmp55;
+    let tmp57 = y * tmp33;
+    let tmp58 = z * tmp36;
+    let tmp59 = tmp57 + tmp58;
+    let tmp60 = 4.0 * tmp59;
+    let tmp61 = x * tmp50;
+    let tmp62 = y * tmp46;
+    let tmp63 = tmp61 + tmp62;
+    let tmp64 = 4.0 * tmp63;
+    let tmp65 = z * tmp39;
+    let tmp66 = tmp1 * tmp18;
+    let tmp67 = tmp1 * tmp9;
+    let tmp68 = (tmp66 - M * (1.0 - tmp67)) * tmp7 * tmp7;
+    let tmp69 = (tmp66 - M * (1.0 - 0.5 * tmp67)) * tmp7 * tmp9;
+    let tmp70 = x * tmp69;
+    let tmp71 = y * tmp69;
+    let tmp72 = z * tmp69;
+    let tmp73 = y * tmp48;
+    let tmp74 = tmp1 * tmp44;
+    let tmp75 = y * tmp51;
+    let tmp76 = x * tmp70;
+    let tmp77 = z * tmp72;
+    let tmp78 = tmp76 + tmp77;
+    let tmp79 = 4.0 * tmp78;
+    let tmp80 = y * tmp43;
+    let tmp81 = 4.0 * (tmp54 + tmp80);
+    let tmp82 = x * tmp46;
+    let tmp83 = y * tmp74;
+    let tmp84 = tmp82 + tmp83;
+    let tmp85 = 4.0 * tmp84;
+    let tmp86 = tmp2 * tmp18;
+    let tmp87 = tmp2 * tmp9;
+    let tmp88 = (tmp86 - M * (1.0 - tmp87)) * tmp7 * tmp7;
+    let tmp89 = (tmp86 - M * (1.0 - 0.5 * tmp87)) * tmp7 * tmp9;
+    let tmp90 = x * tmp89;
+    let tmp91 = y * tmp89;
+    let tmp92 = z * tmp89;
+    let tmp93 = 4.0 * (x * tmp90 + y * tmp91);
+    let tmp94 = z * tmp52;
+    let tmp95 = 4.0 * (tmp62 + tmp94);
+    let tmp96 = z * tmp75;
+    let tmp97 = 4.0 * (tmp82 + tmp96);
+    let tmp98 = 2.0 * (tmp15 * tmp39) - tmp11 * (4.0 * (tmp55 + tmp80) * tmp14 * tmp7);
+    let tmp99 = x * tmp28;
+    let tmp100 = 2.0 * (tmp15 * tmp21) - tmp11 * (4.0 * (tmp59 + tmp99) * tmp14 * tmp7);
+    let tmp101 = 4.0 * tmp39;
+    let tmp102 = x * (tmp11 * ((tmp81 * tmp7 - tmp101) * tmp14 * tmp7))
+        - 2.0 * (tmp25 * tmp42);
+    let tmp103 = tmp21 * 4.0;
+    let tmp104 = x * (tmp11 * ((tmp60 * tmp7 - tmp103) * tmp14 * tmp7))
+        - 2.0 * (tmp25 * tmp28);
+    let tmp105 = y * (tmp11 * ((tmp56 * tmp7 - tmp101) * tmp14 * tmp7))
+        - 2.0 * (tmp29 * tmp43);
+    let tmp106 = y * (tmp11 * ((4.0 * (tmp58 + tmp99) * tmp7 - tmp103) * tmp14 * tmp7))
+        - 2.0 * (tmp29 * tmp33);
+    let tmp107 = z * (tmp11 * ((4.0 * (tmp53 + tmp80) * tmp7 - tmp101) * tmp14 * tmp7))
+        - 2.0 * (tmp34 * tmp46);
+    let tmp108 = z * (tmp11 * ((4.0 * (tmp57 + tmp99) * tmp7 - tmp103) * tmp14 * tmp7))
+        - 2.0 * (tmp34 * tmp36);
+    let tmp109 = 2.0 * (tmp15 * tmp49) - tmp11 * (4.0 * (tmp63 + tmp94) * tmp14 * tmp7);
+    let tmp110 = 4.0 * tmp49;
+    let tmp111 = x * (tmp11 * ((tmp95 * tmp7 - tmp110) * tmp14 * tmp7))
+        - 2.0 * (tmp25 * tmp50);
+    let tmp112 = y * (tmp11 * ((4.0 * (tmp61 + tmp94) * tmp7 - tmp110) * tmp14 * tmp7))
+        - 2.0 * (tmp29 * tmp46);
+    let tmp113 = z * (tmp11 * ((tmp64 * tmp7 - tmp110) * tmp14 * tmp7))
+        - 2.0 * (tmp34 * tmp52);
+    let tmp114 = y * tmp71;
+    let tmp115 = 4.0 * tmp73;
+    let tmp116 = 4.0 * tmp68;
     [
-        2.0 * (tmp30 * tmp31 + (tmp22 * tmp23 + tmp26 * tmp28))
-            + (M * ((1.0 - tmp0 * tmp12 * 3.0) / tmp7) + tmp16 * tmp18 * 4.0),
-        4.0 * (tmp18 * tmp34) + 2.0 * (tmp30 * tmp41 + (tmp22 * tmp37 + tmp26 * tmp38))
-            - 3.0 * (M * (x * (y * tmp32))),
-        4.0 * (tmp18 * tmp44) + 2.0 * (tmp30 * tmp47 + (tmp22 * tmp45 + tmp26 * tmp41))
-            - 3.0 * (M * (x * tmp42)),
+        2.0 * (tmp35 * tmp36 + (tmp27 * tmp28 + tmp31 * tmp33))
+            + (M * ((1.0 - tmp0 * tmp17 * 3.0) * tmp10) + tmp21 * tmp23 * 4.0),
+        4.0 * (tmp23 * tmp39) + 2.0 * (tmp35 * tmp46 + (tmp27 * tmp42 + tmp31 * tmp43))
+            - 3.0 * (M * (x * (y * tmp37))),
+        4.0 * (tmp23 * tmp49) + 2.0 * (tmp35 * tmp52 + (tmp27 * tmp50 + tmp31 * tmp46))
+            - 3.0 * (M * (x * tmp47)),
         M
-            * ((tmp8
-                * ((y * tmp55 - x * (y * (4.0 * (tmp38 - tmp23)) + tmp51)) / tmp9 / tmp5)
-                + tmp10 * (2.0 * (x * tmp34 - y * tmp16))) / tmp7),
+            * ((tmp11
+                * ((y * tmp60 - x * (y * (4.0 * (tmp43 - tmp28)) + tmp56)) * tmp14
+                    * tmp7) + tmp15 * (2.0 * (x * tmp39 - y * tmp21))) * tmp10),
         M
-            * ((tmp8
-                * ((z * tmp55 - x * (z * (4.0 * (tmp47 - tmp23)) + tmp59)) / tmp9 / tmp5)
-                + tmp10 * (2.0 * (x * tmp44 - z * tmp16))) / tmp7),
+            * ((tmp11
+                * ((z * tmp60 - x * (z * (4.0 * (tmp52 - tmp28)) + tmp64)) * tmp14
+                    * tmp7) + tmp15 * (2.0 * (x * tmp49 - z * tmp21))) * tmp10),
         M
-            * ((tmp8
-                * ((z * tmp51 - y * (tmp59 + z * (4.0 * (tmp47 - tmp38)))) / tmp9 / tmp5)
-                + tmp10 * (2.0 * (y * tmp44 - tmp60))) / tmp7),
-        2.0 * (tmp30 * tmp67 + (tmp22 * tmp65 + tmp26 * tmp66))
-            + (M * ((1.0 - 3.0 * (tmp1 * tmp12)) / tmp7) + 4.0 * (tmp18 * tmp63)),
-        4.0 * (tmp18 * tmp68) + 2.0 * (tmp30 * tmp70 + (tmp22 * tmp41 + tmp26 * tmp69))
-            - 3.0 * (M * (y * tmp42)),
+            * ((tmp11
+                * ((z * tmp56 - y * (tmp64 + z * (4.0 * (tmp52 - tmp43)))) * tmp14
+                    * tmp7) + tmp15 * (2.0 * (y * tmp49 - tmp65))) * tmp10),
+        2.0 * (tmp35 * tmp72 + (tmp27 * tmp70 + tmp31 * tmp71))
+            + (M * ((1.0 - 3.0 * (tmp1 * tmp17)) * tmp10) + 4.0 * (tmp23 * tmp68)),
+        4.0 * (tmp23 * tmp73) + 2.0 * (tmp35 * tmp75 + (tmp27 * tmp46 + tmp31 * tmp74))
+            - 3.0 * (M * (y * tmp47)),
         M
-            * ((tmp8
-                * ((y * tmp76 - x * (y * (4.0 * (tmp66 - tmp37)) + tmp74)) / tmp9 / tmp5)
-                + tmp10 * (2.0 * (x * tmp63 - y * tmp34))) / tmp7),
+            * ((tmp11
+                * ((y * tmp81 - x * (y * (4.0 * (tmp71 - tmp42)) + tmp79)) * tmp14
+                    * tmp7) + tmp15 * (2.0 * (x * tmp68 - y * tmp39))) * tmp10),
         M
-            * ((tmp8
-                * ((z * tmp76 - x * (z * (4.0 * (tmp70 - tmp37)) + tmp80)) / tmp9 / tmp5)
-                + tmp10 * (2.0 * (x * tmp68 - tmp60))) / tmp7),
+            * ((tmp11
+                * ((z * tmp81 - x * (z * (4.0 * (tmp75 - tmp42)) + tmp85)) * tmp14
+                    * tmp7) + tmp15 * (2.0 * (x * tmp73 - tmp65))) * tmp10),
         M
-            * ((tmp8
-                * ((z * tmp74 - y * (tmp80 + z * (4.0 * (tmp70 - tmp66)))) / tmp9 / tmp5)
-                + tmp10 * (2.0 * (y * tmp68 - z * tmp63))) / tmp7),
-        2.0 * (tmp30 * tmp87 + (tmp22 * tmp85 + tmp26 * tmp86))
-            + (M * ((1.0 - 3.0 * (tmp2 * tmp12)) / tmp7) + 4.0 * (tmp18 * tmp83)),
+            * ((tmp11
+                * ((z * tmp79 - y * (tmp85 + z * (4.0 * (tmp75 - tmp71)))) * tmp14
+                    * tmp7) + tmp15 * (2.0 * (y * tmp73 - z * tmp68))) * tmp10),
+        2.0 * (tmp35 * tmp92 + (tmp27 * tmp90 + tmp31 * tmp91))
+            + (M * ((1.0 - 3.0 * (tmp2 * tmp17)) * tmp10) + 4.0 * (tmp23 * tmp88)),
         M
-            * ((tmp8
-                * ((z * tmp90 - x * (z * (4.0 * (tmp87 - tmp45)) + tmp88)) / tmp9 / tmp5)
-                + tmp10 * (2.0 * (x * tmp83 - z * tmp44))) / tmp7),
+            * ((tmp11
+                * ((z * tmp95 - x * (z * (4.0 * (tmp92 - tmp50)) + tmp93)) * tmp14
+                    * tmp7) + tmp15 * (2.0 * (x * tmp88 - z * tmp49))) * tmp10),
         M
-            * ((tmp8
-                * ((z * tmp92 - y * (tmp88 + z * (4.0 * (tmp87 - tmp69)))) / tmp9 / tmp5)
-                + tmp10 * (2.0 * (y * tmp83 - z * tmp68))) / tmp7),
+            * ((tmp11
+                * ((z * tmp97 - y * (tmp93 + z * (4.0 * (tmp92 - tmp74)))) * tmp14
+                    * tmp7) + tmp15 * (2.0 * (y * tmp88 - z * tmp73))) * tmp10),
         2.0
-            * (tmp67 * tmp103
-                + (tmp66 * tmp101
-                    + (tmp65 * tmp99
-                        + ((M - (tmp3 * tmp8 + 0.5 * (M * (tmp3 / tmp5))) / tmp5) / tmp5
-                            / tmp6 + tmp63 * tmp95)))
-                - (tmp41 * tmp102 + (tmp38 * tmp100 + (tmp34 * tmp93 + tmp37 * tmp97)))),
+            * (tmp72 * tmp108
+                + (tmp71 * tmp106
+                    + (tmp70 * tmp104
+                        + ((M - (tmp3 * tmp11 + 0.5 * (M * (tmp3 * tmp7))) * tmp7) * tmp7
+                            * tmp9 + tmp68 * tmp100)))
+                - (tmp46 * tmp107
+                    + (tmp43 * tmp105 + (tmp39 * tmp98 + tmp42 * tmp102)))),
         2.0
-            * (tmp41 * (tmp99 - tmp108)
-                + (tmp70 * tmp103 + (tmp68 * tmp95 + tmp69 * tmp101))
-                - (tmp38 * tmp107 + (tmp37 * tmp106 + (tmp40 + tmp34 * tmp104)))),
+            * (tmp46 * (tmp104 - tmp113)
+                + (tmp75 * tmp108 + (tmp73 * tmp100 + tmp74 * tmp106))
+                - (tmp43 * tmp112 + (tmp42 * tmp111 + (tmp45 + tmp39 * tmp109)))),
         2.0
-            * (tmp70 * tmp102
-                + (tmp69 * tmp100 + (tmp41 * tmp97 + (x * tmp39 + tmp68 * tmp93)))
-                - (tmp67 * tmp108
-                    + (tmp66 * tmp107 + (tmp63 * tmp104 + tmp65 * tmp106)))),
+            * (tmp75 * tmp107
+                + (tmp74 * tmp105 + (tmp46 * tmp102 + (x * tmp44 + tmp73 * tmp98)))
+                - (tmp72 * tmp113
+                    + (tmp71 * tmp112 + (tmp68 * tmp109 + tmp70 * tmp111)))),
         2.0
-            * (tmp87 * tmp103
-                + (tmp86 * tmp101
-                    + (tmp85 * tmp99
-                        + ((M - (tmp8 * tmp25 + 0.5 * (M * (tmp25 / tmp5))) / tmp5)
-                            / tmp5 / tmp6 + tmp83 * tmp95)))
-                - (tmp47 * tmp108
-                    + (tmp41 * tmp107 + (tmp44 * tmp104 + tmp45 * tmp106)))),
+            * (tmp92 * tmp108
+                + (tmp91 * tmp106
+                    + (tmp90 * tmp104
+                        + ((M - (tmp11 * tmp30 + 0.5 * (M * (tmp30 * tmp7))) * tmp7)
+                            * tmp7 * tmp9 + tmp88 * tmp100)))
+                - (tmp52 * tmp113
+                    + (tmp46 * tmp112 + (tmp49 * tmp109 + tmp50 * tmp111)))),
         2.0
-            * (tmp87 * tmp102 + (tmp86 * tmp100 + (tmp83 * tmp93 + tmp85 * tmp97))
-                - (tmp70 * tmp108
-                    + (tmp69 * tmp107
-                        + (tmp41 * tmp106 + (x * tmp36 + tmp68 * tmp104))))),
+            * (tmp92 * tmp107 + (tmp91 * tmp105 + (tmp88 * tmp98 + tmp90 * tmp102))
+                - (tmp75 * tmp113
+                    + (tmp74 * tmp112
+                        + (tmp46 * tmp111 + (x * tmp41 + tmp73 * tmp109))))),
         2.0
-            * (tmp87
-                * (z * (tmp8 * ((4.0 * (tmp71 + tmp109) / tmp5 - tmp111) / tmp9 / tmp5))
-                    - 2.0 * (tmp29 * tmp67))
-                + (tmp86
-                    * (y * (tmp8 * ((tmp74 / tmp5 - tmp111) / tmp9 / tmp5))
-                        - 2.0 * (tmp24 * tmp66))
-                    + (tmp85
+            * (tmp92
+                * (z
+                    * (tmp11 * ((4.0 * (tmp76 + tmp114) * tmp7 - tmp116) * tmp14 * tmp7))
+                    - 2.0 * (tmp34 * tmp72))
+                + (tmp91
+                    * (y * (tmp11 * ((tmp79 * tmp7 - tmp116) * tmp14 * tmp7))
+                        - 2.0 * (tmp29 * tmp71))
+                    + (tmp90
                         * (x
-                            * (tmp8
-                                * ((4.0 * (tmp72 + tmp109) / tmp5 - tmp111) / tmp9 / tmp5))
-                            - 2.0 * (tmp20 * tmp65))
-                        + ((M - (tmp8 * tmp21 + 0.5 * (M * (tmp21 / tmp5))) / tmp5)
-                            / tmp5 / tmp6
-                            + tmp83
-                                * (2.0 * (tmp10 * tmp63)
-                                    - tmp8 * (4.0 * (tmp73 + tmp109) / tmp9 / tmp5)))))
-                - (tmp70
-                    * (z * (tmp8 * ((tmp80 / tmp5 - tmp110) / tmp9 / tmp5))
-                        - 2.0 * (tmp29 * tmp70))
-                    + (tmp69
-                        * (y * (tmp8 * ((tmp92 / tmp5 - tmp110) / tmp9 / tmp5))
-                            - 2.0 * (tmp24 * tmp69))
-                        + (tmp68
-                            * (2.0 * (tmp10 * tmp68)
-                                - tmp8 * (4.0 * (tmp79 + tmp91) / tmp9 / tmp5))
-                            + tmp41
+                            * (tmp11
+                                * ((4.0 * (tmp77 + tmp114) * tmp7 - tmp116) * tmp14 * tmp7))
+                            - 2.0 * (tmp25 * tmp70))
+                        + ((M - (tmp11 * tmp26 + 0.5 * (M * (tmp26 * tmp7))) * tmp7)
+                            * tmp7 * tmp9
+                            + tmp88
+                                * (2.0 * (tmp15 * tmp68)
+                                    - tmp11 * (4.0 * (tmp78 + tmp114) * tmp14 * tmp7)))))
+                - (tmp75
+                    * (z * (tmp11 * ((tmp85 * tmp7 - tmp115) * tmp14 * tmp7))
+                        - 2.0 * (tmp34 * tmp75))
+                    + (tmp74
+                        * (y * (tmp11 * ((tmp97 * tmp7 - tmp115) * tmp14 * tmp7))
+                            - 2.0 * (tmp29 * tmp74))
+                        + (tmp73
+                            * (2.0 * (tmp15 * tmp73)
+                                - tmp11 * (4.0 * (tmp84 + tmp96) * tmp14 * tmp7))
+                            + tmp46
                                 * (x
-                                    * (tmp8
-                                        * ((4.0 * (tmp78 + tmp91) / tmp5 - tmp110) / tmp9 / tmp5))
-                                    - 2.0 * (tmp20 * tmp41)))))),
+                                    * (tmp11
+                                        * ((4.0 * (tmp83 + tmp96) * tmp7 - tmp115) * tmp14 * tmp7))
+                                    - 2.0 * (tmp25 * tmp46)))))),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 1016 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 1025 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -781,296 +801,301 @@ pub fn geodesic_deviation(
     let tmp2 = z * z;
     let tmp3 = tmp0 + tmp1;
     let tmp4 = tmp2 + tmp3;
-    let tmp5 = tmp4.sqrt();
-    let tmp6 = M / tmp5;
-    let tmp7 = tmp5 * tmp5;
-    let tmp8 = 1.0 + tmp6 * (tmp4 / tmp7 - 1.0) * 2.0;
-    let tmp9 = 1.0 + 2.0 * (tmp6 / tmp8);
-    let tmp10 = tmp5 * tmp7;
-    let tmp11 = tmp5 / tmp6;
-    let tmp12 = tmp0 / tmp11;
-    let tmp13 = tmp0 / tmp7;
-    let tmp14 = x * ((tmp12 - M * (1.0 - tmp13 * 0.5)) / tmp5 / tmp7);
-    let tmp15 = tmp7 * tmp7;
-    let tmp16 = M * (1.5 / tmp5) / tmp15;
-    let tmp17 = x * (tmp1 * tmp16);
-    let tmp18 = y * tmp16;
-    let tmp19 = tmp0 * tmp18;
-    let tmp20 = x * tmp19;
-    let tmp21 = z * tmp16;
-    let tmp22 = y * tmp21;
-    let tmp23 = x * tmp22;
-    let tmp24 = z * tmp23;
-    let tmp25 = tmp20 + tmp24;
-    let tmp26 = 4.0 * tmp25;
-    let tmp27 = (tmp12 + 0.5 * (M * (tmp13 - 2.0))) / tmp5 / tmp7;
-    let tmp28 = y * tmp27;
-    let tmp29 = y * tmp28;
-    let tmp30 = z * tmp27;
-    let tmp31 = z * tmp30;
-    let tmp32 = tmp29 + tmp31;
-    let tmp33 = 4.0 * tmp32;
-    let tmp34 = (tmp12 - M * (1.0 - tmp13)) / tmp5 / tmp5;
-    let tmp35 = M * (2.0 / tmp5) / tmp10;
-    let tmp36 = x * (y * tmp35);
-    let tmp37 = M
-        * ((tmp6
-            * ((y * tmp33 - x * (y * ((tmp17 - tmp14) * 4.0) + tmp26)) / tmp8 / tmp5)
-            + tmp9 * (2.0 * (x * tmp36 - y * tmp34))) / tmp10);
-    let tmp38 = j1 * tmp37;
-    let tmp39 = tmp1 / tmp11;
-    let tmp40 = tmp1 / tmp7;
-    let tmp41 = (tmp39 - M * (1.0 - 0.5 * tmp40)) / tmp5 / tmp7;
-    let tmp42 = y * tmp41;
-    let tmp43 = x * tmp41;
-    let tmp44 = x * tmp43;
-    let tmp45 = z * tmp41;
-    let tmp46 = z * tmp45;
-    let tmp47 = tmp44 + tmp46;
-    let tmp48 = 4.0 * tmp47;
-    let tmp49 = y * tmp17;
-    let tmp50 = 4.0 * (tmp24 + tmp49);
-    let tmp51 = (tmp39 - M * (1.0 - tmp40)) / tmp5 / tmp5;
-    let tmp52 = M
-        * ((tmp6
-            * ((y * tmp50 - x * (y * (4.0 * (tmp42 - tmp19)) + tmp48)) / tmp8 / tmp5)
-            + tmp9 * (2.0 * (x * tmp51 - y * tmp36))) / tmp10);
-    let tmp53 = j2 * tmp52;
-    let tmp54 = 1.0 + tmp6 * tmp9 * 0.3333333333333333;
-    let tmp55 = tmp54 / tmp10 / tmp4;
-    let tmp56 = M * (tmp6 * (tmp4 / tmp8 / tmp15));
-    let tmp57 = tmp8 * (tmp7 / tmp6);
-    let tmp58 = 1.0 - 2.0 * (tmp0 / tmp57);
-    let tmp59 = tmp1 + tmp2;
-    let tmp60 = M * (x * ((tmp58 - 2.0 * (tmp6 * (tmp59 / tmp8 / tmp7))) / tmp10));
-    let tmp61 = 1.0 - 2.0 * (tmp1 / tmp57);
-    let tmp62 = tmp0 + tmp2;
-    let tmp63 = M * (y * ((tmp61 - 2.0 * (tmp6 * (tmp62 / tmp8 / tmp7))) / tmp10));
-    let tmp64 = 1.0 - 2.0 * (tmp2 / tmp57);
-    let tmp65 = M * (z * ((tmp64 - 2.0 * (tmp6 * (tmp3 / tmp8 / tmp7))) / tmp10));
-    let tmp66 = 4.0 * (tmp36 * tmp56)
-        + 2.0 * (tmp23 * tmp65 + (tmp19 * tmp60 + tmp17 * tmp63))
-        - M * (x * (y * tmp55)) * 3.0;
-    let tmp67 = j0 * tmp66;
-    let tmp68 = tmp2 * tmp16;
-    let tmp69 = x * tmp68;
-    let tmp70 = tmp0 * tmp21;
-    let tmp71 = x * tmp70;
-    let tmp72 = y * tmp23;
-    let tmp73 = tmp71 + tmp72;
-    let tmp74 = 4.0 * tmp73;
-    let tmp75 = z * tmp36;
-    let tmp76 = z * tmp35;
-    let tmp77 = x * tmp76;
-    let tmp78 = y * tmp77;
-    let tmp79 = M
-        * ((tmp6
-            * ((z * tmp26 - y * (z * (4.0 * (tmp69 - tmp17)) + tmp74)) / tmp8 / tmp5)
-            + tmp9 * (2.0 * (tmp78 - tmp75))) / tmp10);
-    let tmp80 = y * tmp68;
-    let tmp81 = x * tmp23;
-    let tmp82 = tmp1 * tmp21;
+    let tmp5 = 1.0 / tmp4;
+    let tmp6 = tmp4.sqrt();
+    let tmp7 = 1.0 / tmp6;
+    let tmp8 = M * tmp7;
+    let tmp9 = 1.0 / tmp8;
+    let tmp10 = tmp6 * tmp6;
+    let tmp11 = 1.0 / tmp10;
+    let tmp12 = 1.0 + tmp8 * (tmp4 * tmp11 - 1.0) * 2.0;
+    let tmp13 = 1.0 / tmp12;
+    let tmp14 = 1.0 + 2.0 * (tmp8 * tmp13);
+    let tmp15 = 1.0 / (tmp6 * tmp10);
+    let tmp16 = 1.0 / (tmp6 * tmp9);
+    let tmp17 = tmp0 * tmp16;
+    let tmp18 = tmp0 * tmp11;
+    let tmp19 = x * ((tmp17 - M * (1.0 - tmp18 * 0.5)) * tmp7 * tmp11);
+    let tmp20 = 1.0 / (tmp10 * tmp10);
+    let tmp21 = M * (1.5 * tmp7) * tmp20;
+    let tmp22 = x * (tmp1 * tmp21);
+    let tmp23 = y * tmp21;
+    let tmp24 = tmp0 * tmp23;
+    let tmp25 = x * tmp24;
+    let tmp26 = z * tmp21;
+    let tmp27 = y * tmp26;
+    let tmp28 = x * tmp27;
+    let tmp29 = z * tmp28;
+    let tmp30 = tmp25 + tmp29;
+    let tmp31 = 4.0 * tmp30;
+    let tmp32 = (tmp17 + 0.5 * (M * (tmp18 - 2.0))) * tmp7 * tmp11;
+    let tmp33 = y * tmp32;
+    let tmp34 = y * tmp33;
+    let tmp35 = z * tmp32;
+    let tmp36 = z * tmp35;
+    let tmp37 = tmp34 + tmp36;
+    let tmp38 = 4.0 * tmp37;
+    let tmp39 = (tmp17 - M * (1.0 - tmp18)) * tmp7 * tmp7;
+    let tmp40 = M * (2.0 * tmp7) * tmp15;
+    let tmp41 = x * (y * tmp40);
+    let tmp42 = M
+        * ((tmp8
+            * ((y * tmp38 - x * (y * ((tmp22 - tmp19) * 4.0) + tmp31)) * tmp13 * tmp7)
+            + tmp14 * (2.0 * (x * tmp41 - y * tmp39))) * tmp15);
+    let tmp43 = j1 * tmp42;
+    let tmp44 = tmp1 * tmp16;
+    let tmp45 = tmp1 * tmp11;
+    let tmp46 = (tmp44 - M * (1.0 - 0.5 * tmp45)) * tmp7 * tmp11;
+    let tmp47 = y * tmp46;
+    let tmp48 = x * tmp46;
+    let tmp49 = x * tmp48;
+    let tmp50 = z * tmp46;
+    let tmp51 = z * tmp50;
+    let tmp52 = tmp49 + tmp51;
+    let tmp53 = 4.0 * tmp52;
+    let tmp54 = y * tmp22;
+    let tmp55 = 4.0 * (tmp29 + tmp54);
+    let tmp56 = (tmp44 - M * (1.0 - tmp45)) * tmp7 * tmp7;
+    let tmp57 = M
+        * ((tmp8
+            * ((y * tmp55 - x * (y * (4.0 * (tmp47 - tmp24)) + tmp53)) * tmp13 * tmp7)
+            + tmp14 * (2.0 * (x * tmp56 - y * tmp41))) * tmp15);
+    let tmp58 = j2 * tmp57;
+    let tmp59 = 1.0 + tmp8 * tmp14 * 0.3333333333333333;
+    let tmp60 = tmp59 * tmp15 * tmp5;
+    let tmp61 = M * (tmp8 * (tmp4 * tmp13 * tmp20));
+    let tmp62 = 1.0 / (tmp12 * (tmp10 * tmp9));
+    let tmp63 = 1.0 - 2.0 * (tmp0 * tmp62);
+    let tmp64 = tmp1 + tmp2;
+    let tmp65 = M * (x * ((tmp63 - 2.0 * (tmp8 * (tmp64 * tmp13 * tmp11))) * tmp15));
+    let tmp66 = 1.0 - 2.0 * (tmp1 * tmp62);
+    let tmp67 = tmp0 + tmp2;
+    let tmp68 = M * (y * ((tmp66 - 2.0 * (tmp8 * (tmp67 * tmp13 * tmp11))) * tmp15));
+    let tmp69 = 1.0 - 2.0 * (tmp2 * tmp62);
+    let tmp70 = M * (z * ((tmp69 - 2.0 * (tmp8 * (tmp3 * tmp13 * tmp11))) * tmp15));
+    let tmp71 = 4.0 * (tmp41 * tmp61)
+        + 2.0 * (tmp28 * tmp70 + (tmp24 * tmp65 + tmp22 * tmp68))
+        - M * (x * (y * tmp60)) * 3.0;
+    let tmp72 = j0 * tmp71;
+    let tmp73 = tmp2 * tmp21;
+    let tmp74 = x * tmp73;
+    let tmp75 = tmp0 * tmp26;
+    let tmp76 = x * tmp75;
+    let tmp77 = y * tmp28;
+    let tmp78 = tmp76 + tmp77;
+    let tmp79 = 4.0 * tmp78;
+    let tmp80 = z * tmp41;
+    let tmp81 = z * tmp40;
+    let tmp82 = x * tmp81;
     let tmp83 = y * tmp82;
-    let tmp84 = tmp81 + tmp83;
-    let tmp85 = 4.0 * tmp84;
-    let tmp86 = y * tmp76;
-    let tmp87 = x * tmp86;
-    let tmp88 = M
-        * ((tmp6
-            * ((z * tmp50 - x * (z * (4.0 * (tmp80 - tmp19)) + tmp85)) / tmp8 / tmp5)
-            + tmp9 * (2.0 * (tmp87 - tmp75))) / tmp10);
-    let tmp89 = tmp79 + tmp88;
-    let tmp90 = M
-        * ((tmp6
-            * ((z * tmp33 - x * (tmp74 + z * (4.0 * (tmp69 - tmp14)))) / tmp8 / tmp5)
-            + tmp9 * (2.0 * (x * tmp77 - z * tmp34))) / tmp10);
-    let tmp91 = j1 * tmp90;
-    let tmp92 = tmp2 / tmp11;
-    let tmp93 = tmp2 / tmp7;
-    let tmp94 = (tmp92 - M * (1.0 - 0.5 * tmp93)) / tmp5 / tmp7;
-    let tmp95 = z * tmp94;
-    let tmp96 = x * tmp94;
-    let tmp97 = y * tmp94;
-    let tmp98 = 4.0 * (x * tmp96 + y * tmp97);
-    let tmp99 = z * tmp69;
-    let tmp100 = 4.0 * (tmp72 + tmp99);
-    let tmp101 = (tmp92 - M * (1.0 - tmp93)) / tmp5 / tmp5;
-    let tmp102 = M
-        * ((tmp6
-            * ((z * tmp100 - x * (z * (4.0 * (tmp95 - tmp70)) + tmp98)) / tmp8 / tmp5)
-            + tmp9 * (2.0 * (x * tmp101 - z * tmp77))) / tmp10);
-    let tmp103 = j3 * tmp102;
-    let tmp104 = z * tmp55;
-    let tmp105 = 4.0 * (tmp56 * tmp77)
-        + 2.0 * (tmp65 * tmp69 + (tmp60 * tmp70 + tmp23 * tmp63))
-        - 3.0 * (M * (x * tmp104));
-    let tmp106 = j0 * tmp105;
-    let tmp107 = z * tmp80;
-    let tmp108 = 4.0 * (tmp81 + tmp107);
-    let tmp109 = M
-        * ((tmp6
-            * ((y * tmp100 - x * (y * (4.0 * (tmp82 - tmp70)) + tmp108)) / tmp8 / tmp5)
-            + tmp9 * (2.0 * (tmp87 - tmp78))) / tmp10);
-    let tmp110 = tmp79 - tmp109;
-    let tmp111 = tmp54 / tmp4;
-    let tmp112 = 2.0 * (tmp30 * tmp65 + (tmp14 * tmp60 + tmp28 * tmp63))
-        + (M * ((1.0 - 3.0 * (tmp0 * tmp111)) / tmp10) + 4.0 * (tmp34 * tmp56));
-    let tmp113 = k1 * (j0 * tmp112 - (tmp37 * j2 + j3 * tmp90));
-    let tmp114 = k0 * (j3 * tmp105 + (j1 * tmp112 + j2 * tmp66));
-    let tmp115 = M
-        * ((tmp6
-            * ((z * tmp48 - y * (tmp85 + z * (4.0 * (tmp80 - tmp42)))) / tmp8 / tmp5)
-            + tmp9 * (2.0 * (y * tmp86 - z * tmp51))) / tmp10);
-    let tmp116 = j2 * tmp115;
-    let tmp117 = M
-        * ((tmp6
-            * ((z * tmp108 - y * (tmp98 + z * (4.0 * (tmp95 - tmp82)))) / tmp8 / tmp5)
-            + tmp9 * (2.0 * (y * tmp101 - z * tmp86))) / tmp10);
-    let tmp118 = j3 * tmp117;
-    let tmp119 = 4.0 * (tmp56 * tmp86)
-        + 2.0 * (tmp65 * tmp80 + (tmp23 * tmp60 + tmp63 * tmp82))
-        - 3.0 * (M * (y * tmp104));
-    let tmp120 = j0 * tmp119;
-    let tmp121 = tmp88 + tmp109;
-    let tmp122 = 2.0 * (tmp45 * tmp65 + (tmp43 * tmp60 + tmp42 * tmp63))
-        + (M * ((1.0 - 3.0 * (tmp1 * tmp111)) / tmp10) + 4.0 * (tmp51 * tmp56));
-    let tmp123 = k0 * (j3 * tmp119 + (j1 * tmp66 + j2 * tmp122));
-    let tmp124 = k2 * (j0 * tmp122 + j1 * tmp52 - j3 * tmp115);
-    let tmp125 = 2.0 * (tmp65 * tmp95 + (tmp60 * tmp96 + tmp63 * tmp97))
-        + (M * ((1.0 - 3.0 * (tmp2 * tmp111)) / tmp10) + 4.0 * (tmp56 * tmp101));
-    let tmp126 = k0 * (j3 * tmp125 + (j1 * tmp105 + j2 * tmp119));
-    let tmp127 = k3 * (j2 * tmp117 + (j0 * tmp125 + j1 * tmp102));
-    let tmp128 = k1
-        * (tmp113
-            + (k2 * (tmp38 - (tmp53 + j3 * tmp89) + 2.0 * tmp67)
-                + k3 * (tmp91 + j2 * tmp110 - tmp103 + 2.0 * tmp106)) - tmp114)
-        + k2 * (k3 * (tmp116 + j1 * tmp121 - tmp118 + 2.0 * tmp120) + tmp124 - tmp123)
-        - k3 * (tmp126 - tmp127);
-    let tmp129 = 2.0 * (tmp9 * tmp77) - tmp6 * (4.0 * (tmp73 + tmp99) / tmp8 / tmp5);
-    let tmp130 = 2.0 * (tmp9 * tmp36) - tmp6 * (4.0 * (tmp25 + tmp49) / tmp8 / tmp5);
-    let tmp131 = 4.0 * tmp77;
-    let tmp132 = x * (tmp6 * ((tmp100 / tmp5 - tmp131) / tmp8 / tmp5))
-        - 2.0 * (tmp58 * tmp70);
-    let tmp133 = 4.0 * tmp36;
-    let tmp134 = x * (tmp6 * ((tmp50 / tmp5 - tmp133) / tmp8 / tmp5))
-        - 2.0 * (tmp19 * tmp58);
-    let tmp135 = y * (tmp6 * ((4.0 * (tmp71 + tmp99) / tmp5 - tmp131) / tmp8 / tmp5))
-        - 2.0 * (tmp23 * tmp61);
-    let tmp136 = y * (tmp6 * ((tmp26 / tmp5 - tmp133) / tmp8 / tmp5))
-        - 2.0 * (tmp17 * tmp61);
-    let tmp137 = z * (tmp6 * ((tmp74 / tmp5 - tmp131) / tmp8 / tmp5))
-        - 2.0 * (tmp64 * tmp69);
-    let tmp138 = z * (tmp6 * ((4.0 * (tmp20 + tmp49) / tmp5 - tmp133) / tmp8 / tmp5))
-        - 2.0 * (tmp23 * tmp64);
-    let tmp139 = 2.0
-        * (tmp80 * tmp138
-            + (tmp82 * tmp136 + (tmp23 * tmp134 + (x * tmp21 + tmp86 * tmp130)))
-            - (tmp45 * tmp137 + (tmp42 * tmp135 + (tmp51 * tmp129 + tmp43 * tmp132))));
-    let tmp140 = 2.0
-        * (tmp95 * tmp138 + (tmp97 * tmp136 + (tmp101 * tmp130 + tmp96 * tmp134))
-            - (tmp80 * tmp137
-                + (tmp82 * tmp135 + (tmp23 * tmp132 + (x * tmp18 + tmp86 * tmp129)))));
-    let tmp141 = x * tmp14;
-    let tmp142 = 2.0 * (tmp9 * tmp34) - tmp6 * (4.0 * (tmp32 + tmp141) / tmp8 / tmp5);
-    let tmp143 = 4.0 * tmp34;
-    let tmp144 = y * (tmp6 * ((4.0 * (tmp31 + tmp141) / tmp5 - tmp143) / tmp8 / tmp5))
-        - 2.0 * (tmp28 * tmp61);
-    let tmp145 = z * (tmp6 * ((4.0 * (tmp29 + tmp141) / tmp5 - tmp143) / tmp8 / tmp5))
-        - 2.0 * (tmp30 * tmp64);
-    let tmp146 = x * (tmp6 * ((tmp33 / tmp5 - tmp143) / tmp8 / tmp5))
-        - 2.0 * (tmp14 * tmp58);
-    let tmp147 = 2.0
-        * (tmp23 * (tmp146 - tmp137)
-            + (tmp80 * tmp145 + (tmp86 * tmp142 + tmp82 * tmp144))
-            - (tmp17 * tmp135 + (tmp19 * tmp132 + (tmp22 + tmp36 * tmp129))));
-    let tmp148 = 2.0
-        * (tmp45 * tmp145
-            + (tmp42 * tmp144
-                + (tmp43 * tmp146
-                    + ((M - (tmp3 * tmp6 + 0.5 * (M * (tmp3 / tmp5))) / tmp5) / tmp5
-                        / tmp7 + tmp51 * tmp142)))
-            - (tmp23 * tmp138 + (tmp17 * tmp136 + (tmp36 * tmp130 + tmp19 * tmp134))));
-    let tmp149 = 2.0
-        * (tmp95 * tmp145
-            + (tmp97 * tmp144
-                + (tmp96 * tmp146
-                    + ((M - (tmp6 * tmp62 + 0.5 * (M * (tmp62 / tmp5))) / tmp5) / tmp5
-                        / tmp7 + tmp101 * tmp142)))
-            - (tmp69 * tmp137 + (tmp23 * tmp135 + (tmp77 * tmp129 + tmp70 * tmp132))));
-    let tmp150 = k2
-        * (k2 * (tmp52 * j0 + j1 * tmp148 - j3 * tmp139)
-            + (k3 * (j2 * tmp139 + j0 * tmp121 - j3 * tmp140 + 2.0 * (j1 * tmp147))
-                + k1 * (tmp37 * j0 - (j2 * tmp148 + j3 * tmp147))))
+    let tmp84 = M
+        * ((tmp8
+            * ((z * tmp31 - y * (z * (4.0 * (tmp74 - tmp22)) + tmp79)) * tmp13 * tmp7)
+            + tmp14 * (2.0 * (tmp83 - tmp80))) * tmp15);
+    let tmp85 = y * tmp73;
+    let tmp86 = x * tmp28;
+    let tmp87 = tmp1 * tmp26;
+    let tmp88 = y * tmp87;
+    let tmp89 = tmp86 + tmp88;
+    let tmp90 = 4.0 * tmp89;
+    let tmp91 = y * tmp81;
+    let tmp92 = x * tmp91;
+    let tmp93 = M
+        * ((tmp8
+            * ((z * tmp55 - x * (z * (4.0 * (tmp85 - tmp24)) + tmp90)) * tmp13 * tmp7)
+            + tmp14 * (2.0 * (tmp92 - tmp80))) * tmp15);
+    let tmp94 = tmp84 + tmp93;
+    let tmp95 = M
+        * ((tmp8
+            * ((z * tmp38 - x * (tmp79 + z * (4.0 * (tmp74 - tmp19)))) * tmp13 * tmp7)
+            + tmp14 * (2.0 * (x * tmp82 - z * tmp39))) * tmp15);
+    let tmp96 = j1 * tmp95;
+    let tmp97 = tmp2 * tmp16;
+    let tmp98 = tmp2 * tmp11;
+    let tmp99 = (tmp97 - M * (1.0 - 0.5 * tmp98)) * tmp7 * tmp11;
+    let tmp100 = z * tmp99;
+    let tmp101 = x * tmp99;
+    let tmp102 = y * tmp99;
+    let tmp103 = 4.0 * (x * tmp101 + y * tmp102);
+    let tmp104 = z * tmp74;
+    let tmp105 = 4.0 * (tmp77 + tmp104);
+    let tmp106 = (tmp97 - M * (1.0 - tmp98)) * tmp7 * tmp7;
+    let tmp107 = M
+        * ((tmp8
+            * ((z * tmp105 - x * (z * (4.0 * (tmp100 - tmp75)) + tmp103)) * tmp13 * tmp7)
+            + tmp14 * (2.0 * (x * tmp106 - z * tmp82))) * tmp15);
+    let tmp108 = j3 * tmp107;
+    let tmp109 = z * tmp60;
+    let tmp110 = 4.0 * (tmp61 * tmp82)
+        + 2.0 * (tmp70 * tmp74 + (tmp65 * tmp75 + tmp28 * tmp68))
+        - 3.0 * (M * (x * tmp109));
+    let tmp111 = j0 * tmp110;
+    let tmp112 = z * tmp85;
+    let tmp113 = 4.0 * (tmp86 + tmp112);
+    let tmp114 = M
+        * ((tmp8
+            * ((y * tmp105 - x * (y * (4.0 * (tmp87 - tmp75)) + tmp113)) * tmp13 * tmp7)
+            + tmp14 * (2.0 * (tmp92 - tmp83))) * tmp15);
+    let tmp115 = tmp84 - tmp114;
+    let tmp116 = tmp59 * tmp5;
+    let tmp117 = 2.0 * (tmp35 * tmp70 + (tmp19 * tmp65 + tmp33 * tmp68))
+        + (M * ((1.0 - 3.0 * (tmp0 * tmp116)) * tmp15) + 4.0 * (tmp39 * tmp61));
+    let tmp118 = k1 * (j0 * tmp117 - (tmp42 * j2 + j3 * tmp95));
+    let tmp119 = k0 * (j3 * tmp110 + (j1 * tmp117 + j2 * tmp71));
+    let tmp120 = M
+        * ((tmp8
+            * ((z * tmp53 - y * (tmp90 + z * (4.0 * (tmp85 - tmp47)))) * tmp13 * tmp7)
+            + tmp14 * (2.0 * (y * tmp91 - z * tmp56))) * tmp15);
+    let tmp121 = j2 * tmp120;
+    let tmp122 = M
+        * ((tmp8
+            * ((z * tmp113 - y * (tmp103 + z * (4.0 * (tmp100 - tmp87)))) * tmp13 * tmp7)
+            + tmp14 * (2.0 * (y * tmp106 - z * tmp91))) * tmp15);
+    let tmp123 = j3 * tmp122;
+    let tmp124 = 4.0 * (tmp61 * tmp91)
+        + 2.0 * (tmp70 * tmp85 + (tmp28 * tmp65 + tmp68 * tmp87))
+        - 3.0 * (M * (y * tmp109));
+    let tmp125 = j0 * tmp124;
+    let tmp126 = tmp93 + tmp114;
+    let tmp127 = 2.0 * (tmp50 * tmp70 + (tmp48 * tmp65 + tmp47 * tmp68))
+        + (M * ((1.0 - 3.0 * (tmp1 * tmp116)) * tmp15) + 4.0 * (tmp56 * tmp61));
+    let tmp128 = k0 * (j3 * tmp124 + (j1 * tmp71 + j2 * tmp127));
+    let tmp129 = k2 * (j0 * tmp127 + j1 * tmp57 - j3 * tmp120);
+    let tmp130 = 2.0 * (tmp70 * tmp100 + (tmp65 * tmp101 + tmp68 * tmp102))
+        + (M * ((1.0 - 3.0 * (tmp2 * tmp116)) * tmp15) + 4.0 * (tmp61 * tmp106));
+    let tmp131 = k0 * (j3 * tmp130 + (j1 * tmp110 + j2 * tmp124));
+    let tmp132 = k3 * (j2 * tmp122 + (j0 * tmp130 + j1 * tmp107));
+    let tmp133 = k1
+        * (tmp118
+            + (k2 * (tmp43 - (tmp58 + j3 * tmp94) + 2.0 * tmp72)
+                + k3 * (tmp96 + j2 * tmp115 - tmp108 + 2.0 * tmp111)) - tmp119)
+        + k2 * (k3 * (tmp121 + j1 * tmp126 - tmp123 + 2.0 * tmp125) + tmp129 - tmp128)
+        - k3 * (tmp131 - tmp132);
+    let tmp134 = 2.0 * (tmp14 * tmp82) - tmp8 * (4.0 * (tmp78 + tmp104) * tmp13 * tmp7);
+    let tmp135 = 2.0 * (tmp14 * tmp41) - tmp8 * (4.0 * (tmp30 + tmp54) * tmp13 * tmp7);
+    let tmp136 = 4.0 * tmp82;
+    let tmp137 = x * (tmp8 * ((tmp105 * tmp7 - tmp136) * tmp13 * tmp7))
+        - 2.0 * (tmp63 * tmp75);
+    let tmp138 = 4.0 * tmp41;
+    let tmp139 = x * (tmp8 * ((tmp55 * tmp7 - tmp138) * tmp13 * tmp7))
+        - 2.0 * (tmp24 * tmp63);
+    let tmp140 = y * (tmp8 * ((4.0 * (tmp76 + tmp104) * tmp7 - tmp136) * tmp13 * tmp7))
+        - 2.0 * (tmp28 * tmp66);
+    let tmp141 = y * (tmp8 * ((tmp31 * tmp7 - tmp138) * tmp13 * tmp7))
+        - 2.0 * (tmp22 * tmp66);
+    let tmp142 = z * (tmp8 * ((tmp79 * tmp7 - tmp136) * tmp13 * tmp7))
+        - 2.0 * (tmp69 * tmp74);
+    let tmp143 = z * (tmp8 * ((4.0 * (tmp25 + tmp54) * tmp7 - tmp138) * tmp13 * tmp7))
+        - 2.0 * (tmp28 * tmp69);
+    let tmp144 = 2.0
+        * (tmp85 * tmp143
+            + (tmp87 * tmp141 + (tmp28 * tmp139 + (x * tmp26 + tmp91 * tmp135)))
+            - (tmp50 * tmp142 + (tmp47 * tmp140 + (tmp56 * tmp134 + tmp48 * tmp137))));
+    let tmp145 = 2.0
+        * (tmp100 * tmp143 + (tmp102 * tmp141 + (tmp106 * tmp135 + tmp101 * tmp139))
+            - (tmp85 * tmp142
+                + (tmp87 * tmp140 + (tmp28 * tmp137 + (x * tmp23 + tmp91 * tmp134)))));
+    let tmp146 = x * tmp19;
+    let tmp147 = 2.0 * (tmp14 * tmp39) - tmp8 * (4.0 * (tmp37 + tmp146) * tmp13 * tmp7);
+    let tmp148 = 4.0 * tmp39;
+    let tmp149 = y * (tmp8 * ((4.0 * (tmp36 + tmp146) * tmp7 - tmp148) * tmp13 * tmp7))
+        - 2.0 * (tmp33 * tmp66);
+    let tmp150 = z * (tmp8 * ((4.0 * (tmp34 + tmp146) * tmp7 - tmp148) * tmp13 * tmp7))
+        - 2.0 * (tmp35 * tmp69);
+    let tmp151 = x * (tmp8 * ((tmp38 * tmp7 - tmp148) * tmp13 * tmp7))
+        - 2.0 * (tmp19 * tmp63);
+    let tmp152 = 2.0
+        * (tmp28 * (tmp151 - tmp142)
+            + (tmp85 * tmp150 + (tmp91 * tmp147 + tmp87 * tmp149))
+            - (tmp22 * tmp140 + (tmp24 * tmp137 + (tmp27 + tmp41 * tmp134))));
+    let tmp153 = 2.0
+        * (tmp50 * tmp150
+            + (tmp47 * tmp149
+                + (tmp48 * tmp151
+                    + ((M - (tmp3 * tmp8 + 0.5 * (M * (tmp3 * tmp7))) * tmp7) * tmp7
+                        * tmp11 + tmp56 * tmp147)))
+            - (tmp28 * tmp143 + (tmp22 * tmp141 + (tmp41 * tmp135 + tmp24 * tmp139))));
+    let tmp154 = 2.0
+        * (tmp100 * tmp150
+            + (tmp102 * tmp149
+                + (tmp101 * tmp151
+                    + ((M - (tmp8 * tmp67 + 0.5 * (M * (tmp67 * tmp7))) * tmp7) * tmp7
+                        * tmp11 + tmp106 * tmp147)))
+            - (tmp74 * tmp142 + (tmp28 * tmp140 + (tmp82 * tmp134 + tmp75 * tmp137))));
+    let tmp155 = k2
+        * (k2 * (tmp57 * j0 + j1 * tmp153 - j3 * tmp144)
+            + (k3 * (j2 * tmp144 + j0 * tmp126 - j3 * tmp145 + 2.0 * (j1 * tmp152))
+                + k1 * (tmp42 * j0 - (j2 * tmp153 + j3 * tmp152))))
         + k3
-            * (k1 * (j0 * tmp90 - (j2 * tmp147 + j3 * tmp149))
-                + k3 * (j2 * tmp140 + (j0 * tmp102 + j1 * tmp149)))
+            * (k1 * (j0 * tmp95 - (j2 * tmp152 + j3 * tmp154))
+                + k3 * (j2 * tmp145 + (j0 * tmp107 + j1 * tmp154)))
         - k0
-            * (k3 * (j2 * tmp89 + (tmp103 + tmp106) + 2.0 * tmp91)
-                + (tmp113 + k2 * (tmp53 + tmp67 - j3 * tmp110 + 2.0 * tmp38)) - tmp114);
-    let tmp151 = x * tmp150;
-    let tmp152 = k0 * tmp121 + (k1 * tmp147 + k2 * tmp139) - k3 * tmp140;
-    let tmp153 = y * tmp42;
-    let tmp154 = 4.0 * tmp86;
-    let tmp155 = 4.0 * tmp51;
-    let tmp156 = 2.0
-        * (tmp95
-            * (z * (tmp6 * ((4.0 * (tmp44 + tmp153) / tmp5 - tmp155) / tmp8 / tmp5))
-                - 2.0 * (tmp45 * tmp64))
-            + (tmp97
-                * (y * (tmp6 * ((tmp48 / tmp5 - tmp155) / tmp8 / tmp5))
-                    - 2.0 * (tmp42 * tmp61))
-                + (tmp96
+            * (k3 * (j2 * tmp94 + (tmp108 + tmp111) + 2.0 * tmp96)
+                + (tmp118 + k2 * (tmp58 + tmp72 - j3 * tmp115 + 2.0 * tmp43)) - tmp119);
+    let tmp156 = x * tmp155;
+    let tmp157 = k0 * tmp126 + (k1 * tmp152 + k2 * tmp144) - k3 * tmp145;
+    let tmp158 = y * tmp47;
+    let tmp159 = 4.0 * tmp91;
+    let tmp160 = 4.0 * tmp56;
+    let tmp161 = 2.0
+        * (tmp100
+            * (z * (tmp8 * ((4.0 * (tmp49 + tmp158) * tmp7 - tmp160) * tmp13 * tmp7))
+                - 2.0 * (tmp50 * tmp69))
+            + (tmp102
+                * (y * (tmp8 * ((tmp53 * tmp7 - tmp160) * tmp13 * tmp7))
+                    - 2.0 * (tmp47 * tmp66))
+                + (tmp101
                     * (x
-                        * (tmp6
-                            * ((4.0 * (tmp46 + tmp153) / tmp5 - tmp155) / tmp8 / tmp5))
-                        - 2.0 * (tmp43 * tmp58))
-                    + ((M - (tmp6 * tmp59 + 0.5 * (M * (tmp59 / tmp5))) / tmp5) / tmp5
-                        / tmp7
-                        + tmp101
-                            * (2.0 * (tmp9 * tmp51)
-                                - tmp6 * (4.0 * (tmp47 + tmp153) / tmp8 / tmp5)))))
-            - (tmp80
-                * (z * (tmp6 * ((tmp85 / tmp5 - tmp154) / tmp8 / tmp5))
-                    - 2.0 * (tmp64 * tmp80))
-                + (tmp82
-                    * (y * (tmp6 * ((tmp108 / tmp5 - tmp154) / tmp8 / tmp5))
-                        - 2.0 * (tmp61 * tmp82))
-                    + (tmp86
-                        * (2.0 * (tmp9 * tmp86)
-                            - tmp6 * (4.0 * (tmp84 + tmp107) / tmp8 / tmp5))
-                        + tmp23
+                        * (tmp8
+                            * ((4.0 * (tmp51 + tmp158) * tmp7 - tmp160) * tmp13 * tmp7))
+                        - 2.0 * (tmp48 * tmp63))
+                    + ((M - (tmp8 * tmp64 + 0.5 * (M * (tmp64 * tmp7))) * tmp7) * tmp7
+                        * tmp11
+                        + tmp106
+                            * (2.0 * (tmp14 * tmp56)
+                                - tmp8 * (4.0 * (tmp52 + tmp158) * tmp13 * tmp7)))))
+            - (tmp85
+                * (z * (tmp8 * ((tmp90 * tmp7 - tmp159) * tmp13 * tmp7))
+                    - 2.0 * (tmp69 * tmp85))
+                + (tmp87
+                    * (y * (tmp8 * ((tmp113 * tmp7 - tmp159) * tmp13 * tmp7))
+                        - 2.0 * (tmp66 * tmp87))
+                    + (tmp91
+                        * (2.0 * (tmp14 * tmp91)
+                            - tmp8 * (4.0 * (tmp89 + tmp112) * tmp13 * tmp7))
+                        + tmp28
                             * (x
-                                * (tmp6
-                                    * ((4.0 * (tmp83 + tmp107) / tmp5 - tmp154) / tmp8 / tmp5))
-                                - 2.0 * (tmp23 * tmp58))))));
-    let tmp157 = k2 * (j0 * tmp115 + j1 * tmp139 - j3 * tmp156)
-        + k3 * (j2 * tmp156 + (j0 * tmp117 + j1 * tmp140));
-    let tmp158 = k3 * tmp157
+                                * (tmp8
+                                    * ((4.0 * (tmp88 + tmp112) * tmp7 - tmp159) * tmp13 * tmp7))
+                                - 2.0 * (tmp28 * tmp63))))));
+    let tmp162 = k2 * (j0 * tmp120 + j1 * tmp144 - j3 * tmp161)
+        + k3 * (j2 * tmp161 + (j0 * tmp122 + j1 * tmp145));
+    let tmp163 = k3 * tmp162
         - (k1
-            * (j0 * (k2 * tmp52 + (tmp66 * k0 + k1 * tmp37) - k3 * tmp110)
-                - (j2 * (k1 * tmp148 + 2.0 * (tmp52 * k0 - k3 * tmp139))
-                    + (j3 * tmp152 + j1 * (tmp37 * k0 - (k2 * tmp148 + k3 * tmp147)))))
+            * (j0 * (k2 * tmp57 + (tmp71 * k0 + k1 * tmp42) - k3 * tmp115)
+                - (j2 * (k1 * tmp153 + 2.0 * (tmp57 * k0 - k3 * tmp144))
+                    + (j3 * tmp157 + j1 * (tmp42 * k0 - (k2 * tmp153 + k3 * tmp152)))))
             + k0
-                * (tmp124 + k3 * (j1 * tmp89 + (tmp118 + tmp120) + 2.0 * tmp116)
-                    - tmp123));
-    let tmp159 = y * tmp158;
-    let tmp160 = k2 * tmp157
+                * (tmp129 + k3 * (j1 * tmp94 + (tmp123 + tmp125) + 2.0 * tmp121)
+                    - tmp128));
+    let tmp164 = y * tmp163;
+    let tmp165 = k2 * tmp162
         + (k1
-            * (j0 * (k2 * tmp89 + (k3 * tmp102 + (tmp105 * k0 + k1 * tmp90)))
-                - (j3 * (k1 * tmp149 + 2.0 * (tmp102 * k0 + k2 * tmp140))
-                    + (j2 * tmp152 + j1 * (tmp90 * k0 - (k2 * tmp147 + k3 * tmp149)))))
+            * (j0 * (k2 * tmp94 + (k3 * tmp107 + (tmp110 * k0 + k1 * tmp95)))
+                - (j3 * (k1 * tmp154 + 2.0 * (tmp107 * k0 + k2 * tmp145))
+                    + (j2 * tmp157 + j1 * (tmp95 * k0 - (k2 * tmp152 + k3 * tmp154)))))
             + k0
-                * (tmp127 + k2 * (tmp120 - (tmp116 + j1 * tmp110) - 2.0 * tmp118)
-                    - tmp126));
-    let tmp161 = z * tmp160;
-    let tmp162 = tmp151 + tmp159;
+                * (tmp132 + k2 * (tmp125 - (tmp121 + j1 * tmp115) - 2.0 * tmp123)
+                    - tmp131));
+    let tmp166 = z * tmp165;
+    let tmp167 = tmp156 + tmp164;
     [
-        tmp9 * tmp128 - 2.0 * (tmp6 * ((tmp162 - tmp161) / tmp8 / tmp5)),
-        -(tmp58 * tmp150
-            + 2.0 * (x * (tmp6 * ((tmp128 - (tmp159 - tmp161) / tmp5) / tmp8 / tmp5)))),
-        -(tmp61 * tmp158
-            + 2.0 * (y * (tmp6 * ((tmp128 - (tmp151 - tmp161) / tmp5) / tmp8 / tmp5)))),
-        tmp64 * tmp160 - 2.0 * (z * (tmp6 * ((tmp128 - tmp162 / tmp5) / tmp8 / tmp5))),
+        tmp14 * tmp133 - 2.0 * (tmp8 * ((tmp167 - tmp166) * tmp13 * tmp7)),
+        -(tmp63 * tmp155
+            + 2.0 * (x * (tmp8 * ((tmp133 - (tmp164 - tmp166) * tmp7) * tmp13 * tmp7)))),
+        -(tmp66 * tmp163
+            + 2.0 * (y * (tmp8 * ((tmp133 - (tmp156 - tmp166) * tmp7) * tmp13 * tmp7)))),
+        tmp69 * tmp165 - 2.0 * (z * (tmp8 * ((tmp133 - tmp167 * tmp7) * tmp13 * tmp7))),
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 7 operations (plus 0 in the prelude).
