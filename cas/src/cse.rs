@@ -441,7 +441,11 @@ impl IrGraph {
                     },
                     Ir::Sum(k, terms) if k.is_zero() && terms.len() == 1 => {
                         let (t, q) = terms[0].clone();
-                        self.nodes[i] = if q.is_one() { self.nodes[t as usize].clone() } else { Ir::Scale(q, t) };
+                        self.nodes[i] = if q.is_one() {
+                            self.nodes[t as usize].clone()
+                        } else {
+                            Ir::Scale(q, t)
+                        };
                         changed = true;
                     }
                     Ir::Sum(k, terms) => {
@@ -457,7 +461,14 @@ impl IrGraph {
                                 Ir::Prod(_) if q.abs() != Q::one() && use_of(&uses, t) == 1 => {
                                     match self.absorb_constant(t, &q.abs(), &uses) {
                                         Some(np) => {
-                                            nt.push((np, if q.is_negative() { Q::from(-1) } else { Q::one() }));
+                                            nt.push((
+                                                np,
+                                                if q.is_negative() {
+                                                    Q::from(-1)
+                                                } else {
+                                                    Q::one()
+                                                },
+                                            ));
                                             any = true;
                                         }
                                         None => nt.push((t, q)),
@@ -514,18 +525,28 @@ impl IrGraph {
     /// that is a single-use sum with exponent 1 (`2 · x (a + b) = x (2a + 2b)`), so the
     /// constant meets the sum's own coefficients instead of costing a multiplication.
     fn absorb_constant(&mut self, p: IrId, c: &Q, uses: &[u32]) -> Option<IrId> {
-        let Ir::Prod(fs) = self.nodes[p as usize].clone() else { return None };
+        let Ir::Prod(fs) = self.nodes[p as usize].clone() else {
+            return None;
+        };
         let target = fs
             .iter()
-            .find(|(b, e)| *e == 1 && use_of(uses, *b) == 1 && matches!(self.nodes[*b as usize], Ir::Sum(..)))
+            .find(|(b, e)| {
+                *e == 1 && use_of(uses, *b) == 1 && matches!(self.nodes[*b as usize], Ir::Sum(..))
+            })
             .map(|f| f.0);
         let b = target?;
-        let Ir::Sum(k, terms) = self.nodes[b as usize].clone() else { return None };
+        let Ir::Sum(k, terms) = self.nodes[b as usize].clone() else {
+            return None;
+        };
         let scaled: Vec<(IrId, Q)> = terms.iter().map(|(t, q)| (*t, q * c)).collect();
         // Worth it only if the scaled sum needs no more constant multiplications than the
         // sum did plus the one the scale itself costs.
         let groups = |ts: &[(IrId, Q)]| {
-            let mut mags: Vec<Q> = ts.iter().map(|x| x.1.abs()).filter(|m| !m.is_one()).collect();
+            let mut mags: Vec<Q> = ts
+                .iter()
+                .map(|x| x.1.abs())
+                .filter(|m| !m.is_one())
+                .collect();
             mags.sort();
             mags.dedup();
             mags.len()
@@ -537,7 +558,10 @@ impl IrGraph {
         // nodes may still refer to the old ones.
         let pre = self.prelude[p as usize];
         let sum = self.push(Ir::Sum(&k * c, scaled), pre);
-        let factors = fs.into_iter().map(|(f, e)| (if f == b { sum } else { f }, e)).collect();
+        let factors = fs
+            .into_iter()
+            .map(|(f, e)| (if f == b { sum } else { f }, e))
+            .collect();
         Some(self.push(Ir::Prod(factors), pre))
     }
 

@@ -430,10 +430,10 @@ pub fn emit_module(
     }
 
     if !opts.raw {
-        let ri = &kernels.curvature.riemann_low;
+        let ri = &kernels.riemann_basis.independent;
         let rows: Vec<TokenStream> = ri
             .iter()
-            .map(|(ix, _)| {
+            .map(|ix| {
                 let ls = ix.iter().map(|&i| Literal::usize_unsuffixed(i));
                 quote!([#(#ls),*])
             })

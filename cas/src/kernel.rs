@@ -8,6 +8,7 @@
 use crate::curvature::{Condition, Curvature, Metric, RankOneInverse};
 use crate::expr::{Arena, NodeId, SymId, SymKind};
 use crate::rational::Q;
+use crate::symmetry::Basis;
 
 /// How a function's independent values fill its return value.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -67,6 +68,8 @@ pub struct Kernels {
     pub extra_symbols: Vec<(&'static str, Vec<SymId>)>,
     /// The derived curvature (shared by the functions).
     pub curvature: Curvature,
+    /// The independent `R_abcd` returned by `riemann` and how every component is rebuilt.
+    pub riemann_basis: Basis,
 }
 
 impl Kernels {
@@ -184,25 +187,37 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         roots,
     });
 
-    // Γ^a_bc: independent in b <= c.
-    let mut roots = Vec::new();
-    let mut fill = Vec::new();
-    for a in 0..n {
-        for b in 0..n {
-            for c in b..n {
-                index[a][b][c] = roots.len();
-                index[a][c][b] = roots.len();
-                roots.push(curv.gamma[a][b][c]);
+    // Γ^a_bc and R_abcd come from their tensor formulas, stored in the independent-component
+    // basis that symmetry detection found (Γ symmetric in b c; Riemann's antisymmetries, pair
+    // exchange and cyclic identity); every other component is rebuilt from that basis.
+    let derivation = crate::derive::Derivation::new(arena, metric).ok();
+    let (roots, fill) = match derivation
+        .as_ref()
+        .and_then(|d| from_basis(d.christoffel()))
+    {
+        Some(rf) => rf,
+        None => {
+            let mut roots = Vec::new();
+            let mut fill = Vec::new();
+            for a in 0..n {
+                for b in 0..n {
+                    for c in b..n {
+                        index[a][b][c] = roots.len();
+                        index[a][c][b] = roots.len();
+                        roots.push(curv.gamma[a][b][c]);
+                    }
+                }
             }
-        }
-    }
-    for a in 0..n {
-        for b in 0..n {
-            for c in 0..n {
-                fill.push(Fill::Value(index[a][b][c]));
+            for a in 0..n {
+                for b in 0..n {
+                    for c in 0..n {
+                        fill.push(Fill::Value(index[a][b][c]));
+                    }
+                }
             }
+            (roots, fill)
         }
-    }
+    };
     functions.push(KernelFn {
         name: "christoffel",
         doc: "Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; \
@@ -295,7 +310,29 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
     });
 
     // Riemann: the independent R_abcd.
-    let roots: Vec<NodeId> = curv.riemann_low.iter().map(|p| p.1).collect();
+    let (roots, riemann_basis) = match derivation.as_ref().map(|d| d.riemann()) {
+        Some(st) if st.basis.weighted.is_empty() => (st.values.clone(), st.basis.clone()),
+        _ => {
+            let stored = curv.riemann_indices();
+            let mut rebuild = Vec::with_capacity(n.pow(4));
+            for flat in 0..n.pow(4) {
+                let ix = [
+                    flat / (n * n * n),
+                    (flat / (n * n)) % n,
+                    (flat / n) % n,
+                    flat % n,
+                ];
+                rebuild.push(crate::curvature::riemann_lookup(&stored, ix));
+            }
+            let basis = Basis {
+                shape: vec![n; 4],
+                independent: stored.iter().map(|ix| ix.to_vec()).collect(),
+                rebuild,
+                weighted: vec![],
+            };
+            (curv.riemann_low.iter().map(|p| p.1).collect(), basis)
+        }
+    };
     let count = roots.len();
     functions.push(KernelFn {
         name: "riemann",
@@ -357,5 +394,26 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         functions,
         extra_symbols: vec![("k", k), ("j", j), ("p", p)],
         curvature: curv,
+        riemann_basis,
     }
+}
+
+/// Roots and fill of a stored tensor whose components are each zero or ± one independent
+/// value (`None` if a component needs a longer combination).
+fn from_basis(st: &crate::derive::Stored) -> Option<(Vec<NodeId>, Vec<Fill>)> {
+    if !st.basis.weighted.is_empty() {
+        return None;
+    }
+    let fill = st
+        .basis
+        .rebuild
+        .iter()
+        .map(|terms| match terms.as_slice() {
+            [] => Some(Fill::Zero),
+            [(1, i)] => Some(Fill::Value(*i)),
+            [(-1, i)] => Some(Fill::Neg(*i)),
+            _ => None,
+        })
+        .collect::<Option<Vec<Fill>>>()?;
+    Some((st.values.clone(), fill))
 }

@@ -222,7 +222,9 @@ impl Program {
                             *a = m(a);
                             *b = m(b);
                         }
-                        Inst::Neg(a) | Inst::Sqrt(a) | Inst::Powf(a, _) | Inst::Call(_, a) => *a = m(a),
+                        Inst::Neg(a) | Inst::Sqrt(a) | Inst::Powf(a, _) | Inst::Call(_, a) => {
+                            *a = m(a)
+                        }
                         _ => {}
                     }
                     o
@@ -230,7 +232,9 @@ impl Program {
             };
             map[i] = push(&mut insts, &mut prelude, inst, pre);
             if den_uses[i] >= 2 && !matches!(self.insts[i], Inst::Const(_)) {
-                let o = *one.get_or_insert_with(|| push(&mut insts, &mut prelude, Inst::Const(Q::one()), false));
+                let o = *one.get_or_insert_with(|| {
+                    push(&mut insts, &mut prelude, Inst::Const(Q::one()), false)
+                });
                 let r = push(&mut insts, &mut prelude, Inst::Div(o, map[i]), pre);
                 inv[i] = Some(r);
             }

@@ -348,10 +348,10 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 361 operations (plus 0 in the prelude).
+/// The 12 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 361 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
-pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
+pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 12] {
     let KerrBlParams { M, a } = *params;
     let [t, r, theta, phi] = *x;
     let tmp0 = theta.sin();
@@ -429,8 +429,6 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
                     * (tmp0
                         * ((M * ((tmp8 - 0.2) * tmp7) * 20.0 - 2.0 * tmp21) * tmp7))))
             + 4.0 * (tmp10 * tmp40) - 2.0 * (tmp21 * tmp42),
-        0.0,
-        0.0,
         tmp10 * (tmp45 + tmp26 * 0.5)
             - 0.5
                 * (tmp0
@@ -449,8 +447,6 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
                                 - tmp4
                                     * (tmp4 * (0.2 + tmp37) * 5.0 + 2.0 * (tmp0 * tmp42)))
                                 * tmp7))) - 2.0 * tmp34) * tmp7)) + tmp39 * tmp40 * 8.0,
-        0.0,
-        0.0,
         tmp24 * tmp51 + tmp39 * (tmp26 + 2.0 * tmp52) - tmp0 * tmp49 - 2.0 * tmp47,
         -(0.5
             * ((r * (4.0 * (M * (a * tmp53)) + 2.0 * (tmp10 * tmp27))
@@ -459,12 +455,8 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
         (tmp27 * (tmp10 * tmp10)
             - tmp0 * (0.5 * (tmp34 * tmp44) + 2.0 * (tmp51 * (tmp16 * tmp29) * tmp54))
             + 4.0 * (tmp39 * tmp39)) * tmp7,
-        0.0,
-        0.0,
         0.5 * (r * (2.0 * (r + tmp27 * tmp33) * tmp7)) - 1.0
             - tmp3 * ((tmp1 - tmp5 * (1.0 + 2.0 * tmp37)) * tmp28),
-        0.0,
-        0.0,
         tmp0
             * (tmp51 / (tmp27 * tmp48)
                 - tmp0
@@ -672,24 +664,16 @@ pub fn is_captured(x: &[f64; 4], params: &KerrBlParams) -> bool {
     r < M + (M * M - a * a).sqrt()
 }
 /// Index tuples `(a, b, c, d)` of the independent `R_abcd` returned by [`riemann`].
-pub const RIEMANN_INDICES: [[usize; 4]; 20] = [
+pub const RIEMANN_INDICES: [[usize; 4]; 12] = [
     [0, 1, 0, 1],
     [0, 1, 0, 2],
-    [0, 1, 0, 3],
-    [0, 1, 1, 2],
     [0, 1, 1, 3],
     [0, 1, 2, 3],
     [0, 2, 0, 2],
-    [0, 2, 0, 3],
-    [0, 2, 1, 2],
     [0, 2, 1, 3],
     [0, 2, 2, 3],
     [0, 3, 0, 3],
-    [0, 3, 1, 3],
-    [0, 3, 2, 3],
     [1, 2, 1, 2],
-    [1, 2, 1, 3],
-    [1, 2, 2, 3],
     [1, 3, 1, 3],
     [1, 3, 2, 3],
     [2, 3, 2, 3],

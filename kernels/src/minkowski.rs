@@ -125,34 +125,13 @@ pub fn hamiltonian_rhs(
     let [t, x, y, z] = *x;
     ([-p0, p1, p2, p3], [0.0, 0.0, 0.0, 0.0])
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 0 independent component(s) in 0 operations (plus 0 in the prelude).
+/// The 0 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 0 independent component(s) in 0 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
-pub fn riemann(x: &[f64; 4], params: &MinkowskiParams) -> [f64; 20] {
+pub fn riemann(x: &[f64; 4], params: &MinkowskiParams) -> [f64; 0] {
     let _ = params;
     let [t, x, y, z] = *x;
-    [
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-    ]
+    []
 }
 /// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 0 independent component(s) in 0 operations (plus 0 in the prelude).
 #[inline]
@@ -170,28 +149,7 @@ pub fn geodesic_deviation(
     [0.0, 0.0, 0.0, 0.0]
 }
 /// Index tuples `(a, b, c, d)` of the independent `R_abcd` returned by [`riemann`].
-pub const RIEMANN_INDICES: [[usize; 4]; 20] = [
-    [0, 1, 0, 1],
-    [0, 1, 0, 2],
-    [0, 1, 0, 3],
-    [0, 1, 1, 2],
-    [0, 1, 1, 3],
-    [0, 1, 2, 3],
-    [0, 2, 0, 2],
-    [0, 2, 0, 3],
-    [0, 2, 1, 2],
-    [0, 2, 1, 3],
-    [0, 2, 2, 3],
-    [0, 3, 0, 3],
-    [0, 3, 1, 3],
-    [0, 3, 2, 3],
-    [1, 2, 1, 2],
-    [1, 2, 1, 3],
-    [1, 2, 2, 3],
-    [1, 3, 1, 3],
-    [1, 3, 2, 3],
-    [2, 3, 2, 3],
-];
+pub const RIEMANN_INDICES: [[usize; 4]; 0] = [];
 /// The `minkowski` spacetime with fixed parameters: the generated kernels behind the renderer's trait.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Minkowski {

@@ -191,10 +191,10 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 27 operations (plus 0 in the prelude).
+/// The 6 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 27 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
-pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 20] {
+pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 6] {
     let ReissnerNordstromParams { M, Q } = *params;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
@@ -208,24 +208,10 @@ pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 20] {
     let tmp8 = 1.0 / (tmp3 / tmp4);
     [
         -((M - tmp2 * 1.5) / (r * tmp1) * 2.0),
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
         tmp5,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
         tmp5 * tmp7,
-        0.0,
-        0.0,
         -(1.0 * tmp8),
-        0.0,
-        0.0,
         -(tmp7 * tmp8),
-        0.0,
         tmp1 * (tmp7 * (1.0 - tmp3)),
     ]
 }
@@ -283,26 +269,12 @@ pub fn is_captured(x: &[f64; 4], params: &ReissnerNordstromParams) -> bool {
     r < M + (M * M - Q * Q).sqrt()
 }
 /// Index tuples `(a, b, c, d)` of the independent `R_abcd` returned by [`riemann`].
-pub const RIEMANN_INDICES: [[usize; 4]; 20] = [
+pub const RIEMANN_INDICES: [[usize; 4]; 6] = [
     [0, 1, 0, 1],
-    [0, 1, 0, 2],
-    [0, 1, 0, 3],
-    [0, 1, 1, 2],
-    [0, 1, 1, 3],
-    [0, 1, 2, 3],
     [0, 2, 0, 2],
-    [0, 2, 0, 3],
-    [0, 2, 1, 2],
-    [0, 2, 1, 3],
-    [0, 2, 2, 3],
     [0, 3, 0, 3],
-    [0, 3, 1, 3],
-    [0, 3, 2, 3],
     [1, 2, 1, 2],
-    [1, 2, 1, 3],
-    [1, 2, 2, 3],
     [1, 3, 1, 3],
-    [1, 3, 2, 3],
     [2, 3, 2, 3],
 ];
 /// The `reissner_nordstrom` spacetime with fixed parameters: the generated kernels behind the renderer's trait.

@@ -542,10 +542,10 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 740 operations (plus 0 in the prelude).
+/// The 18 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 18 independent component(s) in 705 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
-pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 20] {
+pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
     let SchwarzschildKsParams { M } = *params;
     let [t, x, y, z] = *x;
     let tmp0 = x * x;
@@ -613,67 +613,66 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 20] {
     let tmp62 = y * tmp46;
     let tmp63 = tmp61 + tmp62;
     let tmp64 = 4.0 * tmp63;
-    let tmp65 = z * tmp39;
-    let tmp66 = tmp1 * tmp18;
-    let tmp67 = tmp1 * tmp9;
-    let tmp68 = (tmp66 - M * (1.0 - tmp67)) * tmp7 * tmp7;
-    let tmp69 = (tmp66 - M * (1.0 - 0.5 * tmp67)) * tmp7 * tmp9;
-    let tmp70 = x * tmp69;
-    let tmp71 = y * tmp69;
-    let tmp72 = z * tmp69;
-    let tmp73 = y * tmp48;
-    let tmp74 = tmp1 * tmp44;
-    let tmp75 = y * tmp51;
-    let tmp76 = x * tmp70;
-    let tmp77 = z * tmp72;
-    let tmp78 = tmp76 + tmp77;
-    let tmp79 = 4.0 * tmp78;
-    let tmp80 = y * tmp43;
-    let tmp81 = 4.0 * (tmp54 + tmp80);
-    let tmp82 = x * tmp46;
-    let tmp83 = y * tmp74;
-    let tmp84 = tmp82 + tmp83;
-    let tmp85 = 4.0 * tmp84;
-    let tmp86 = tmp2 * tmp18;
-    let tmp87 = tmp2 * tmp9;
-    let tmp88 = (tmp86 - M * (1.0 - tmp87)) * tmp7 * tmp7;
-    let tmp89 = (tmp86 - M * (1.0 - 0.5 * tmp87)) * tmp7 * tmp9;
-    let tmp90 = x * tmp89;
-    let tmp91 = y * tmp89;
-    let tmp92 = z * tmp89;
-    let tmp93 = 4.0 * (x * tmp90 + y * tmp91);
-    let tmp94 = z * tmp52;
-    let tmp95 = 4.0 * (tmp62 + tmp94);
-    let tmp96 = z * tmp75;
-    let tmp97 = 4.0 * (tmp82 + tmp96);
-    let tmp98 = 2.0 * (tmp15 * tmp39) - tmp11 * (4.0 * (tmp55 + tmp80) * tmp14 * tmp7);
-    let tmp99 = x * tmp28;
-    let tmp100 = 2.0 * (tmp15 * tmp21) - tmp11 * (4.0 * (tmp59 + tmp99) * tmp14 * tmp7);
-    let tmp101 = 4.0 * tmp39;
-    let tmp102 = x * (tmp11 * ((tmp81 * tmp7 - tmp101) * tmp14 * tmp7))
+    let tmp65 = tmp1 * tmp18;
+    let tmp66 = tmp1 * tmp9;
+    let tmp67 = (tmp65 - M * (1.0 - tmp66)) * tmp7 * tmp7;
+    let tmp68 = (tmp65 - M * (1.0 - 0.5 * tmp66)) * tmp7 * tmp9;
+    let tmp69 = x * tmp68;
+    let tmp70 = y * tmp68;
+    let tmp71 = z * tmp68;
+    let tmp72 = y * tmp48;
+    let tmp73 = tmp1 * tmp44;
+    let tmp74 = y * tmp51;
+    let tmp75 = x * tmp69;
+    let tmp76 = z * tmp71;
+    let tmp77 = tmp75 + tmp76;
+    let tmp78 = 4.0 * tmp77;
+    let tmp79 = y * tmp43;
+    let tmp80 = 4.0 * (tmp54 + tmp79);
+    let tmp81 = x * tmp46;
+    let tmp82 = y * tmp73;
+    let tmp83 = tmp81 + tmp82;
+    let tmp84 = 4.0 * tmp83;
+    let tmp85 = tmp2 * tmp18;
+    let tmp86 = tmp2 * tmp9;
+    let tmp87 = (tmp85 - M * (1.0 - tmp86)) * tmp7 * tmp7;
+    let tmp88 = (tmp85 - M * (1.0 - 0.5 * tmp86)) * tmp7 * tmp9;
+    let tmp89 = x * tmp88;
+    let tmp90 = y * tmp88;
+    let tmp91 = z * tmp88;
+    let tmp92 = 4.0 * (x * tmp89 + y * tmp90);
+    let tmp93 = z * tmp52;
+    let tmp94 = 4.0 * (tmp62 + tmp93);
+    let tmp95 = z * tmp74;
+    let tmp96 = 4.0 * (tmp81 + tmp95);
+    let tmp97 = 2.0 * (tmp15 * tmp39) - tmp11 * (4.0 * (tmp55 + tmp79) * tmp14 * tmp7);
+    let tmp98 = x * tmp28;
+    let tmp99 = 2.0 * (tmp15 * tmp21) - tmp11 * (4.0 * (tmp59 + tmp98) * tmp14 * tmp7);
+    let tmp100 = 4.0 * tmp39;
+    let tmp101 = x * (tmp11 * ((tmp80 * tmp7 - tmp100) * tmp14 * tmp7))
         - 2.0 * (tmp25 * tmp42);
-    let tmp103 = tmp21 * 4.0;
-    let tmp104 = x * (tmp11 * ((tmp60 * tmp7 - tmp103) * tmp14 * tmp7))
+    let tmp102 = tmp21 * 4.0;
+    let tmp103 = x * (tmp11 * ((tmp60 * tmp7 - tmp102) * tmp14 * tmp7))
         - 2.0 * (tmp25 * tmp28);
-    let tmp105 = y * (tmp11 * ((tmp56 * tmp7 - tmp101) * tmp14 * tmp7))
+    let tmp104 = y * (tmp11 * ((tmp56 * tmp7 - tmp100) * tmp14 * tmp7))
         - 2.0 * (tmp29 * tmp43);
-    let tmp106 = y * (tmp11 * ((4.0 * (tmp58 + tmp99) * tmp7 - tmp103) * tmp14 * tmp7))
+    let tmp105 = y * (tmp11 * ((4.0 * (tmp58 + tmp98) * tmp7 - tmp102) * tmp14 * tmp7))
         - 2.0 * (tmp29 * tmp33);
-    let tmp107 = z * (tmp11 * ((4.0 * (tmp53 + tmp80) * tmp7 - tmp101) * tmp14 * tmp7))
+    let tmp106 = z * (tmp11 * ((4.0 * (tmp53 + tmp79) * tmp7 - tmp100) * tmp14 * tmp7))
         - 2.0 * (tmp34 * tmp46);
-    let tmp108 = z * (tmp11 * ((4.0 * (tmp57 + tmp99) * tmp7 - tmp103) * tmp14 * tmp7))
+    let tmp107 = z * (tmp11 * ((4.0 * (tmp57 + tmp98) * tmp7 - tmp102) * tmp14 * tmp7))
         - 2.0 * (tmp34 * tmp36);
-    let tmp109 = 2.0 * (tmp15 * tmp49) - tmp11 * (4.0 * (tmp63 + tmp94) * tmp14 * tmp7);
-    let tmp110 = 4.0 * tmp49;
-    let tmp111 = x * (tmp11 * ((tmp95 * tmp7 - tmp110) * tmp14 * tmp7))
+    let tmp108 = 2.0 * (tmp15 * tmp49) - tmp11 * (4.0 * (tmp63 + tmp93) * tmp14 * tmp7);
+    let tmp109 = 4.0 * tmp49;
+    let tmp110 = x * (tmp11 * ((tmp94 * tmp7 - tmp109) * tmp14 * tmp7))
         - 2.0 * (tmp25 * tmp50);
-    let tmp112 = y * (tmp11 * ((4.0 * (tmp61 + tmp94) * tmp7 - tmp110) * tmp14 * tmp7))
+    let tmp111 = y * (tmp11 * ((4.0 * (tmp61 + tmp93) * tmp7 - tmp109) * tmp14 * tmp7))
         - 2.0 * (tmp29 * tmp46);
-    let tmp113 = z * (tmp11 * ((tmp64 * tmp7 - tmp110) * tmp14 * tmp7))
+    let tmp112 = z * (tmp11 * ((tmp64 * tmp7 - tmp109) * tmp14 * tmp7))
         - 2.0 * (tmp34 * tmp52);
-    let tmp114 = y * tmp71;
-    let tmp115 = 4.0 * tmp73;
-    let tmp116 = 4.0 * tmp68;
+    let tmp113 = y * tmp70;
+    let tmp114 = 4.0 * tmp72;
+    let tmp115 = 4.0 * tmp67;
     [
         2.0 * (tmp35 * tmp36 + (tmp27 * tmp28 + tmp31 * tmp33))
             + (M * ((1.0 - tmp0 * tmp17 * 3.0) * tmp10) + tmp21 * tmp23 * 4.0),
@@ -689,97 +688,89 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 20] {
             * ((tmp11
                 * ((z * tmp60 - x * (z * (4.0 * (tmp52 - tmp28)) + tmp64)) * tmp14
                     * tmp7) + tmp15 * (2.0 * (x * tmp49 - z * tmp21))) * tmp10),
-        M
-            * ((tmp11
-                * ((z * tmp56 - y * (tmp64 + z * (4.0 * (tmp52 - tmp43)))) * tmp14
-                    * tmp7) + tmp15 * (2.0 * (y * tmp49 - tmp65))) * tmp10),
-        2.0 * (tmp35 * tmp72 + (tmp27 * tmp70 + tmp31 * tmp71))
-            + (M * ((1.0 - 3.0 * (tmp1 * tmp17)) * tmp10) + 4.0 * (tmp23 * tmp68)),
-        4.0 * (tmp23 * tmp73) + 2.0 * (tmp35 * tmp75 + (tmp27 * tmp46 + tmp31 * tmp74))
+        2.0 * (tmp35 * tmp71 + (tmp27 * tmp69 + tmp31 * tmp70))
+            + (M * ((1.0 - 3.0 * (tmp1 * tmp17)) * tmp10) + 4.0 * (tmp23 * tmp67)),
+        4.0 * (tmp23 * tmp72) + 2.0 * (tmp35 * tmp74 + (tmp27 * tmp46 + tmp31 * tmp73))
             - 3.0 * (M * (y * tmp47)),
         M
             * ((tmp11
-                * ((y * tmp81 - x * (y * (4.0 * (tmp71 - tmp42)) + tmp79)) * tmp14
-                    * tmp7) + tmp15 * (2.0 * (x * tmp68 - y * tmp39))) * tmp10),
+                * ((y * tmp80 - x * (y * (4.0 * (tmp70 - tmp42)) + tmp78)) * tmp14
+                    * tmp7) + tmp15 * (2.0 * (x * tmp67 - y * tmp39))) * tmp10),
         M
             * ((tmp11
-                * ((z * tmp81 - x * (z * (4.0 * (tmp75 - tmp42)) + tmp85)) * tmp14
-                    * tmp7) + tmp15 * (2.0 * (x * tmp73 - tmp65))) * tmp10),
+                * ((z * tmp78 - y * (z * (4.0 * (tmp74 - tmp70)) + tmp84)) * tmp14
+                    * tmp7) + tmp15 * (2.0 * (y * tmp72 - z * tmp67))) * tmp10),
+        2.0 * (tmp35 * tmp91 + (tmp27 * tmp89 + tmp31 * tmp90))
+            + (M * ((1.0 - 3.0 * (tmp2 * tmp17)) * tmp10) + 4.0 * (tmp23 * tmp87)),
         M
             * ((tmp11
-                * ((z * tmp79 - y * (tmp85 + z * (4.0 * (tmp75 - tmp71)))) * tmp14
-                    * tmp7) + tmp15 * (2.0 * (y * tmp73 - z * tmp68))) * tmp10),
-        2.0 * (tmp35 * tmp92 + (tmp27 * tmp90 + tmp31 * tmp91))
-            + (M * ((1.0 - 3.0 * (tmp2 * tmp17)) * tmp10) + 4.0 * (tmp23 * tmp88)),
+                * ((z * tmp94 - x * (z * (4.0 * (tmp91 - tmp50)) + tmp92)) * tmp14
+                    * tmp7) + tmp15 * (2.0 * (x * tmp87 - z * tmp49))) * tmp10),
         M
             * ((tmp11
-                * ((z * tmp95 - x * (z * (4.0 * (tmp92 - tmp50)) + tmp93)) * tmp14
-                    * tmp7) + tmp15 * (2.0 * (x * tmp88 - z * tmp49))) * tmp10),
-        M
-            * ((tmp11
-                * ((z * tmp97 - y * (tmp93 + z * (4.0 * (tmp92 - tmp74)))) * tmp14
-                    * tmp7) + tmp15 * (2.0 * (y * tmp88 - z * tmp73))) * tmp10),
+                * ((z * tmp96 - y * (tmp92 + z * (4.0 * (tmp91 - tmp73)))) * tmp14
+                    * tmp7) + tmp15 * (2.0 * (y * tmp87 - z * tmp72))) * tmp10),
         2.0
-            * (tmp72 * tmp108
-                + (tmp71 * tmp106
-                    + (tmp70 * tmp104
+            * (tmp71 * tmp107
+                + (tmp70 * tmp105
+                    + (tmp69 * tmp103
                         + ((M - (tmp3 * tmp11 + 0.5 * (M * (tmp3 * tmp7))) * tmp7) * tmp7
-                            * tmp9 + tmp68 * tmp100)))
-                - (tmp46 * tmp107
-                    + (tmp43 * tmp105 + (tmp39 * tmp98 + tmp42 * tmp102)))),
+                            * tmp9 + tmp67 * tmp99)))
+                - (tmp46 * tmp106
+                    + (tmp43 * tmp104 + (tmp39 * tmp97 + tmp42 * tmp101)))),
         2.0
-            * (tmp46 * (tmp104 - tmp113)
-                + (tmp75 * tmp108 + (tmp73 * tmp100 + tmp74 * tmp106))
-                - (tmp43 * tmp112 + (tmp42 * tmp111 + (tmp45 + tmp39 * tmp109)))),
+            * (tmp46 * (tmp103 - tmp112)
+                + (tmp74 * tmp107 + (tmp72 * tmp99 + tmp73 * tmp105))
+                - (tmp43 * tmp111 + (tmp42 * tmp110 + (tmp45 + tmp39 * tmp108)))),
         2.0
-            * (tmp75 * tmp107
-                + (tmp74 * tmp105 + (tmp46 * tmp102 + (x * tmp44 + tmp73 * tmp98)))
-                - (tmp72 * tmp113
-                    + (tmp71 * tmp112 + (tmp68 * tmp109 + tmp70 * tmp111)))),
+            * (tmp74 * tmp106
+                + (tmp73 * tmp104 + (tmp46 * tmp101 + (x * tmp44 + tmp72 * tmp97)))
+                - (tmp71 * tmp112
+                    + (tmp70 * tmp111 + (tmp67 * tmp108 + tmp69 * tmp110)))),
         2.0
-            * (tmp92 * tmp108
-                + (tmp91 * tmp106
-                    + (tmp90 * tmp104
+            * (tmp91 * tmp107
+                + (tmp90 * tmp105
+                    + (tmp89 * tmp103
                         + ((M - (tmp11 * tmp30 + 0.5 * (M * (tmp30 * tmp7))) * tmp7)
-                            * tmp7 * tmp9 + tmp88 * tmp100)))
-                - (tmp52 * tmp113
-                    + (tmp46 * tmp112 + (tmp49 * tmp109 + tmp50 * tmp111)))),
+                            * tmp7 * tmp9 + tmp87 * tmp99)))
+                - (tmp52 * tmp112
+                    + (tmp46 * tmp111 + (tmp49 * tmp108 + tmp50 * tmp110)))),
         2.0
-            * (tmp92 * tmp107 + (tmp91 * tmp105 + (tmp88 * tmp98 + tmp90 * tmp102))
-                - (tmp75 * tmp113
-                    + (tmp74 * tmp112
-                        + (tmp46 * tmp111 + (x * tmp41 + tmp73 * tmp109))))),
+            * (tmp91 * tmp106 + (tmp90 * tmp104 + (tmp87 * tmp97 + tmp89 * tmp101))
+                - (tmp74 * tmp112
+                    + (tmp73 * tmp111
+                        + (tmp46 * tmp110 + (x * tmp41 + tmp72 * tmp108))))),
         2.0
-            * (tmp92
+            * (tmp91
                 * (z
-                    * (tmp11 * ((4.0 * (tmp76 + tmp114) * tmp7 - tmp116) * tmp14 * tmp7))
-                    - 2.0 * (tmp34 * tmp72))
-                + (tmp91
-                    * (y * (tmp11 * ((tmp79 * tmp7 - tmp116) * tmp14 * tmp7))
-                        - 2.0 * (tmp29 * tmp71))
-                    + (tmp90
+                    * (tmp11 * ((4.0 * (tmp75 + tmp113) * tmp7 - tmp115) * tmp14 * tmp7))
+                    - 2.0 * (tmp34 * tmp71))
+                + (tmp90
+                    * (y * (tmp11 * ((tmp78 * tmp7 - tmp115) * tmp14 * tmp7))
+                        - 2.0 * (tmp29 * tmp70))
+                    + (tmp89
                         * (x
                             * (tmp11
-                                * ((4.0 * (tmp77 + tmp114) * tmp7 - tmp116) * tmp14 * tmp7))
-                            - 2.0 * (tmp25 * tmp70))
+                                * ((4.0 * (tmp76 + tmp113) * tmp7 - tmp115) * tmp14 * tmp7))
+                            - 2.0 * (tmp25 * tmp69))
                         + ((M - (tmp11 * tmp26 + 0.5 * (M * (tmp26 * tmp7))) * tmp7)
                             * tmp7 * tmp9
-                            + tmp88
-                                * (2.0 * (tmp15 * tmp68)
-                                    - tmp11 * (4.0 * (tmp78 + tmp114) * tmp14 * tmp7)))))
-                - (tmp75
-                    * (z * (tmp11 * ((tmp85 * tmp7 - tmp115) * tmp14 * tmp7))
-                        - 2.0 * (tmp34 * tmp75))
-                    + (tmp74
-                        * (y * (tmp11 * ((tmp97 * tmp7 - tmp115) * tmp14 * tmp7))
-                            - 2.0 * (tmp29 * tmp74))
-                        + (tmp73
-                            * (2.0 * (tmp15 * tmp73)
-                                - tmp11 * (4.0 * (tmp84 + tmp96) * tmp14 * tmp7))
+                            + tmp87
+                                * (2.0 * (tmp15 * tmp67)
+                                    - tmp11 * (4.0 * (tmp77 + tmp113) * tmp14 * tmp7)))))
+                - (tmp74
+                    * (z * (tmp11 * ((tmp84 * tmp7 - tmp114) * tmp14 * tmp7))
+                        - 2.0 * (tmp34 * tmp74))
+                    + (tmp73
+                        * (y * (tmp11 * ((tmp96 * tmp7 - tmp114) * tmp14 * tmp7))
+                            - 2.0 * (tmp29 * tmp73))
+                        + (tmp72
+                            * (2.0 * (tmp15 * tmp72)
+                                - tmp11 * (4.0 * (tmp83 + tmp95) * tmp14 * tmp7))
                             + tmp46
                                 * (x
                                     * (tmp11
-                                        * ((4.0 * (tmp83 + tmp96) * tmp7 - tmp115) * tmp14 * tmp7))
+                                        * ((4.0 * (tmp82 + tmp95) * tmp7 - tmp114) * tmp14 * tmp7))
                                     - 2.0 * (tmp25 * tmp46)))))),
     ]
 }
@@ -1107,17 +1098,15 @@ pub fn is_captured(x: &[f64; 4], params: &SchwarzschildKsParams) -> bool {
     (z * z + (x * x + y * y)).sqrt() < M * 2.0
 }
 /// Index tuples `(a, b, c, d)` of the independent `R_abcd` returned by [`riemann`].
-pub const RIEMANN_INDICES: [[usize; 4]; 20] = [
+pub const RIEMANN_INDICES: [[usize; 4]; 18] = [
     [0, 1, 0, 1],
     [0, 1, 0, 2],
     [0, 1, 0, 3],
     [0, 1, 1, 2],
     [0, 1, 1, 3],
-    [0, 1, 2, 3],
     [0, 2, 0, 2],
     [0, 2, 0, 3],
     [0, 2, 1, 2],
-    [0, 2, 1, 3],
     [0, 2, 2, 3],
     [0, 3, 0, 3],
     [0, 3, 1, 3],

@@ -46,7 +46,7 @@ impl Flat for [[[f64; 4]; 4]; 4] {
         flat3(self)
     }
 }
-impl Flat for [f64; 20] {
+impl<const N: usize> Flat for [f64; N] {
     fn flat(self) -> Vec<f64> {
         self.to_vec()
     }

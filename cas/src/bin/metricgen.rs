@@ -7,7 +7,6 @@
 //!   evaluates a quantity by running the same optimised programs that are emitted.
 
 use cas::cse::{compile, raw_counts, CseOptions};
-use cas::curvature::riemann_lookup;
 use cas::emit::{emit_file, EmitOptions};
 use cas::kernel::{kernels, Fill, Kernels};
 use cas::metric::{load_file, Lowered};
@@ -316,22 +315,15 @@ fn eval(args: EvalArgs) -> Result<String, String> {
         q => {
             let g_inv = run(&arena, &metric, &ks, "inverse_metric", &inputs)?;
             let stored = run(&arena, &metric, &ks, "riemann", &inputs)?;
-            let keys = ks.curvature.riemann_indices();
-            let low = |ix: [usize; 4]| -> f64 {
-                riemann_lookup(&keys, ix)
-                    .into_iter()
-                    .map(|(s, i)| s as f64 * stored[i])
-                    .sum()
-            };
+            // The generated `riemann` returns the independent components of the detected
+            // basis; every other component is rebuilt from it with its sign.
+            let basis = &ks.riemann_basis;
             let mut r_low = vec![0.0; n * n * n * n];
             for (flat, v) in r_low.iter_mut().enumerate() {
-                let ix = [
-                    flat / (n * n * n),
-                    (flat / (n * n)) % n,
-                    (flat / n) % n,
-                    flat % n,
-                ];
-                *v = low(ix);
+                *v = basis.rebuild[flat]
+                    .iter()
+                    .map(|&(s, i)| s as f64 * stored[i])
+                    .sum();
             }
             let at = |a: usize, b: usize, c: usize, d: usize| r_low[((a * n + b) * n + c) * n + d];
             let gi = |a: usize, b: usize| g_inv[a * n + b];

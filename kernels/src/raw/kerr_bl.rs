@@ -4335,10 +4335,10 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 419 operations (plus 0 in the prelude).
+/// The 12 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 419 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
-pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
+pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 12] {
     let KerrBlParams { M, a } = *params;
     let [t, r, theta, phi] = *x;
     [
@@ -4850,8 +4850,6 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
                         * (opaque(&r) * opaque(&r)
                             + opaque(&a) * opaque(&a)
                                 * (opaque(&theta).cos() * opaque(&theta).cos())))),
-        0.0,
-        0.0,
         0.5
             * (12.0
                 * (opaque(&theta).sin() * opaque(&theta).sin()
@@ -5690,8 +5688,6 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
                             * (opaque(&r) * opaque(&r)
                                 + opaque(&a) * opaque(&a)
                                     * (opaque(&theta).cos() * opaque(&theta).cos()))))),
-        0.0,
-        0.0,
         0.5
             * (16.0
                 * (opaque(&a) * (opaque(&a) * opaque(&a))
@@ -6454,8 +6450,6 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
                         * (opaque(&r) * opaque(&r)
                             + opaque(&a) * opaque(&a)
                                 * (opaque(&theta).cos() * opaque(&theta).cos())))),
-        0.0,
-        0.0,
         2.0
             * (opaque(&a) * opaque(&a) * (opaque(&a) * opaque(&a))
                 * (opaque(&theta).cos() * opaque(&theta).cos()
@@ -6498,8 +6492,6 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 20] {
                                         * (opaque(&theta).cos() * opaque(&theta).cos())
                                         / (opaque(&r) * opaque(&r) + opaque(&a) * opaque(&a)
                                             - opaque(&r) * opaque(&M) * 2.0))))),
-        0.0,
-        0.0,
         0.5
             * (opaque(&theta).sin() * (opaque(&a) * opaque(&a) * opaque(&theta).cos())
                 * (opaque(&theta).sin() * opaque(&theta).sin()

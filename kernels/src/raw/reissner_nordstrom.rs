@@ -335,20 +335,15 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 36 operations (plus 0 in the prelude).
+/// The 6 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 36 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
-pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 20] {
+pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 6] {
     let ReissnerNordstromParams { M, Q } = *params;
     let [t, r, theta, phi] = *x;
     [
         (opaque(&Q) * opaque(&Q) / (opaque(&r) * opaque(&r) * (opaque(&r) * opaque(&r)))
             * 6.0 - opaque(&M) / (opaque(&r) * (opaque(&r) * opaque(&r))) * 4.0) * 0.5,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
         0.5
             * (2.0
                 * (opaque(&M) / (opaque(&r) * opaque(&r))
@@ -356,10 +351,6 @@ pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 20] {
                 * (opaque(&r)
                     * (opaque(&Q) * opaque(&Q) / (opaque(&r) * opaque(&r)) + 1.0
                         - opaque(&M) / opaque(&r) * 2.0))),
-        0.0,
-        0.0,
-        0.0,
-        0.0,
         0.5
             * (2.0
                 * (opaque(&M) / (opaque(&r) * opaque(&r))
@@ -368,8 +359,6 @@ pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 20] {
                     * (opaque(&Q) * opaque(&Q) / (opaque(&r) * opaque(&r)) + 1.0
                         - opaque(&M) / opaque(&r) * 2.0))
                 * (opaque(&theta).sin() * opaque(&theta).sin())),
-        0.0,
-        0.0,
         -(0.5
             * (opaque(&r)
                 * (2.0
@@ -378,8 +367,6 @@ pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 20] {
                             / (opaque(&r) * (opaque(&r) * opaque(&r)))))
                 / (opaque(&Q) * opaque(&Q) / (opaque(&r) * opaque(&r)) + 1.0
                     - opaque(&M) / opaque(&r) * 2.0))),
-        0.0,
-        0.0,
         -(0.5
             * (opaque(&theta).sin() * opaque(&theta).sin()
                 * (opaque(&r)
@@ -389,7 +376,6 @@ pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 20] {
                                 / (opaque(&r) * (opaque(&r) * opaque(&r))))))
                 / (opaque(&Q) * opaque(&Q) / (opaque(&r) * opaque(&r)) + 1.0
                     - opaque(&M) / opaque(&r) * 2.0))),
-        0.0,
         opaque(&r) * opaque(&r) * (opaque(&theta).sin() * opaque(&theta).sin())
             - opaque(&theta).sin() * opaque(&theta).sin()
                 * (opaque(&r) * opaque(&r)
