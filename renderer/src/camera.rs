@@ -112,9 +112,11 @@ impl Camera {
         let axis_err = |field: &str, v: &[f64; 3]| {
             bad(field, format!("{v:?}"), "expected axes that stay independent in the local metric".to_owned())
         };
-        let fwd = gram_schmidt(&g, spatial(&f3), &u, &[]).ok_or_else(|| axis_err("camera.look_at", &settings.look_at))?;
+        let fwd =
+            gram_schmidt(&g, spatial(&f3), &u, &[]).ok_or_else(|| axis_err("camera.look_at", &settings.look_at))?;
         let right = gram_schmidt(&g, spatial(&r3), &u, &[&fwd]).ok_or_else(|| axis_err("camera.up", &settings.up))?;
-        let up = gram_schmidt(&g, spatial(&u3), &u, &[&fwd, &right]).ok_or_else(|| axis_err("camera.up", &settings.up))?;
+        let up =
+            gram_schmidt(&g, spatial(&u3), &u, &[&fwd, &right]).ok_or_else(|| axis_err("camera.up", &settings.up))?;
 
         let v = &settings.velocity;
         let s = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
@@ -174,14 +176,22 @@ pub fn pixel_direction(image: &ImageSettings, i: u32, j: u32) -> [f64; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::Minkowski;
-    use crate::standin::KerrStandin;
+    use kernels::kerr::{Kerr, KerrParams};
+    use kernels::minkowski::Minkowski;
+
+    const KERR: Kerr = Kerr { params: KerrParams { M: 1.0, a: 0.9 } };
 
     fn check_orthonormal(c: &Camera) {
         let legs = [c.e0, c.forward, c.right, c.up];
         for a in 0..4 {
             for b in 0..4 {
-                let want = if a != b { 0.0 } else if a == 0 { -1.0 } else { 1.0 };
+                let want = if a != b {
+                    0.0
+                } else if a == 0 {
+                    -1.0
+                } else {
+                    1.0
+                };
                 let got = dot(&c.g, &legs[a], &legs[b]);
                 assert!((got - want).abs() < 1e-12, "g(e{a}, e{b}) = {got}");
             }
@@ -191,7 +201,7 @@ mod tests {
 
     #[test]
     fn tetrads_are_orthonormal() {
-        let kerr = KerrStandin::new(1.0, 0.9);
+        let kerr = KERR;
         for frame in [Frame::Static, Frame::Normal] {
             for velocity in [[0.0; 3], [0.3, -0.2, 0.5], [0.0, 0.0, 0.97]] {
                 let s = CameraSettings {
@@ -202,14 +212,14 @@ mod tests {
                     frame,
                 };
                 check_orthonormal(&Camera::new(&kerr, &s).unwrap());
-                check_orthonormal(&Camera::new(&Minkowski, &s).unwrap());
+                check_orthonormal(&Camera::new(&Minkowski::default(), &s).unwrap());
             }
         }
     }
 
     #[test]
     fn flat_static_axes() {
-        let c = Camera::new(&Minkowski, &CameraSettings::default()).unwrap();
+        let c = Camera::new(&Minkowski::default(), &CameraSettings::default()).unwrap();
         // Looking from +x toward the origin with z up: right is +y.
         assert_eq!(c.forward, [0.0, -1.0, 0.0, 0.0]);
         assert_eq!(c.right, [0.0, 0.0, 1.0, 0.0]);
@@ -220,7 +230,7 @@ mod tests {
 
     #[test]
     fn ergoregion_rejects_static_frame() {
-        let kerr = KerrStandin::new(1.0, 0.9);
+        let kerr = KERR;
         let s = CameraSettings { position: [1.8, 0.0, 0.0], ..CameraSettings::default() };
         let e = Camera::new(&kerr, &s).unwrap_err().to_string();
         assert!(e.contains("camera.frame") && e.contains("ergoregion"), "{e}");

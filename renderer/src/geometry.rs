@@ -1,5 +1,6 @@
-//! Generic helpers over [`Spacetime`]: a translated spacetime, flat space, and the metric
-//! products the camera needs. Nothing here knows a curved metric's formula.
+//! Generic helpers over [`Spacetime`]: a translated spacetime and the metric products the
+//! camera needs. Nothing here knows a metric's formula: the metrics themselves (flat space
+//! included, `kernels::minkowski::Minkowski`) all come from the generated kernels.
 
 use kernels::Spacetime;
 
@@ -14,48 +15,46 @@ pub struct Shifted<'a, S> {
 }
 
 impl<S> Shifted<'_, S> {
+    #[inline]
     fn local(&self, x: &[f64; 4]) -> [f64; 4] {
         [x[0], x[1] - self.offset[0], x[2] - self.offset[1], x[3] - self.offset[2]]
     }
 }
 
 impl<S: Spacetime> Spacetime for Shifted<'_, S> {
+    // A translation by a constant vector is a change of chart with unit Jacobian: no component
+    // of any tensor changes, only the point at which it is evaluated.
+    #[inline]
     fn metric(&self, x: &[f64; 4]) -> [[f64; 4]; 4] {
         self.inner.metric(&self.local(x))
     }
+    #[inline]
     fn inverse_metric(&self, x: &[f64; 4]) -> [[f64; 4]; 4] {
         self.inner.inverse_metric(&self.local(x))
     }
+    #[inline]
+    fn metric_derivatives(&self, x: &[f64; 4]) -> [[[f64; 4]; 4]; 4] {
+        self.inner.metric_derivatives(&self.local(x))
+    }
+    #[inline]
+    fn christoffel(&self, x: &[f64; 4]) -> [[[f64; 4]; 4]; 4] {
+        self.inner.christoffel(&self.local(x))
+    }
+    #[inline]
+    fn geodesic_acceleration(&self, x: &[f64; 4], k: &[f64; 4]) -> [f64; 4] {
+        self.inner.geodesic_acceleration(&self.local(x), k)
+    }
+    #[inline]
     fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
         self.inner.hamiltonian_rhs(&self.local(x), p)
     }
+    #[inline]
+    fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4] {
+        self.inner.geodesic_deviation(&self.local(x), k, j)
+    }
+    #[inline]
     fn is_captured(&self, x: &[f64; 4]) -> bool {
         self.inner.is_captured(&self.local(x))
-    }
-}
-
-/// Minkowski space in Cartesian coordinates, `eta = diag(-1, 1, 1, 1)`: what a scene without a
-/// black hole is. The renderer never integrates through it (rays are straight lines); it is a
-/// [`Spacetime`] so the camera and the tests can treat it like any other.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Minkowski;
-
-/// The flat metric `eta_ab`.
-pub const ETA: [[f64; 4]; 4] =
-    [[-1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
-
-impl Spacetime for Minkowski {
-    fn metric(&self, _x: &[f64; 4]) -> [[f64; 4]; 4] {
-        ETA
-    }
-    fn inverse_metric(&self, _x: &[f64; 4]) -> [[f64; 4]; 4] {
-        ETA
-    }
-    fn hamiltonian_rhs(&self, _x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
-        ([-p[0], p[1], p[2], p[3]], [0.0; 4])
-    }
-    fn is_captured(&self, _x: &[f64; 4]) -> bool {
-        false
     }
 }
 

@@ -6,8 +6,12 @@
 //! per pixel backwards in time from the camera and returns the image, a record per ray and a
 //! [`Summary`].
 //!
-//! Until the generated Kerr kernel lands, [`render_scene`] uses the hand-written
-//! [`standin::KerrStandin`]; swapping in `kernels::kerr` is the one line in [`render_scene`].
+//! [`render_scene`] picks the generated kernel for the scene's hole once, before any ray is
+//! traced, and [`render`] is monomorphised for it: spin 0 is
+//! [`kernels::schwarzschild_ks::SchwarzschildKs`] (no Kerr terms paid for), spin > 0
+//! [`kernels::kerr::Kerr`], and a scene without a hole is flat space, drawn with straight lines
+//! and no integration (its camera tetrad uses [`kernels::minkowski::Minkowski`]). The renderer
+//! itself contains no metric formula.
 //!
 //! ```
 //! use renderer::{render_scene, RenderOptions, Scene, Sky};
@@ -30,22 +34,24 @@ pub mod ode;
 pub mod output;
 pub mod scene;
 pub mod sky;
-pub mod standin;
 pub mod trace;
 
 pub use camera::{pixel_direction, Camera};
 pub use kernels::Spacetime;
 pub use scene::{Scene, SceneError};
 pub use sky::Sky;
-pub use trace::Fate;
+pub use trace::{CaptureRule, Fate};
 
-use geometry::{Minkowski, Shifted};
+use geometry::Shifted;
 use image::RgbImage;
+use kernels::kerr::{Kerr, KerrParams};
+use kernels::minkowski::Minkowski;
+use kernels::schwarzschild_ks::{SchwarzschildKs, SchwarzschildKsParams};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::io::IsTerminal;
 use std::time::Instant;
-use trace::{trace, TraceSettings};
+use trace::{trace_many, TraceSettings};
 
 /// Colour of a captured ray.
 pub const CAPTURED_COLOUR: [u8; 3] = [0, 0, 0];
@@ -66,6 +72,8 @@ pub struct RenderOptions {
 pub struct RayRecord {
     /// Escaped, captured, undecided or NaN.
     pub fate: Fate,
+    /// For a captured ray, the rule that caught it.
+    pub capture: Option<CaptureRule>,
     /// Unit sky direction (coordinate components) when escaped.
     pub direction: Option<[f64; 3]>,
     /// Polar angle of the sky direction from +z (NaN unless escaped).
@@ -80,6 +88,8 @@ pub struct RayRecord {
     pub rhs_evaluations: u64,
     /// Null-constraint violation along the ray, see [`trace::Traced::max_constraint`] (0 in flat space).
     pub max_constraint: f64,
+    /// Largest growth of `|dx^0/dλ|` along the ray, see [`trace::Traced::max_rate`] (0 in flat space).
+    pub max_rate: f64,
 }
 
 impl RayRecord {
@@ -87,17 +97,63 @@ impl RayRecord {
     pub fn raymap_row(&self) -> [f64; 5] {
         [self.fate.code() as f64, self.theta, self.phi, self.redshift, self.steps as f64]
     }
+
+    fn straight(direction: [f64; 3], redshift: f64) -> RayRecord {
+        let (theta, phi) = sky::angles(&direction);
+        RayRecord {
+            fate: Fate::Escaped,
+            capture: None,
+            direction: Some(direction),
+            theta,
+            phi,
+            redshift,
+            steps: 0,
+            rhs_evaluations: 0,
+            max_constraint: 0.0,
+            max_rate: 0.0,
+        }
+    }
+
+    fn traced(t: &trace::Traced, want_redshift: bool) -> RayRecord {
+        let mut r = RayRecord {
+            fate: t.fate,
+            capture: t.capture,
+            direction: None,
+            theta: f64::NAN,
+            phi: f64::NAN,
+            redshift: f64::NAN,
+            steps: t.steps,
+            rhs_evaluations: t.rhs_evaluations,
+            max_constraint: t.max_constraint,
+            max_rate: t.max_rate,
+        };
+        if let Some(c) = &t.crossing {
+            let d = c.direction();
+            (r.theta, r.phi) = sky::angles(&d);
+            r.direction = Some(d);
+            // nu_observed = 1 by construction; nu_emitted = -p_t of the future-directed photon
+            // = +p_t of the traced (past-directed) one.
+            if want_redshift {
+                r.redshift = 1.0 / c.p[0];
+            }
+        }
+        r
+    }
 }
 
-/// Counts over a whole render (DESIGN.md `--summary`), plus `constraint_max`.
+/// Counts over a whole render (DESIGN.md `--summary`), plus `captured_frozen`,
+/// `steps_mean_escaped`, `steps_mean_captured`, `constraint_max` and `rate_max_escaped`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Summary {
     /// Rays traced (pixels).
     pub rays: u64,
     /// Rays that reached the escape sphere.
     pub escaped: u64,
-    /// Rays captured by the hole.
+    /// Rays captured by the hole (by either rule).
     pub captured: u64,
+    /// Of the captured rays, those caught by the freeze rule (the rest by the metric's
+    /// `is_captured`; see [`trace`]).
+    pub captured_frozen: u64,
     /// Rays undecided after `max_steps`.
     pub undecided: u64,
     /// Rays whose state went NaN or infinite.
@@ -106,6 +162,10 @@ pub struct Summary {
     pub steps_mean: f64,
     /// Most steps any ray took.
     pub steps_max: u64,
+    /// Mean steps of the escaped rays (0 if none).
+    pub steps_mean_escaped: f64,
+    /// Mean steps of the captured rays (0 if none).
+    pub steps_mean_captured: f64,
     /// Wall-clock seconds of the tracing.
     pub seconds: f64,
     /// Effects turned on in `[effects]` (lensing is always on and not listed).
@@ -116,19 +176,26 @@ pub struct Summary {
     pub riemann_evaluations: u64,
     /// Largest null-constraint violation of any ray (relative, see [`trace::Traced::max_constraint`]).
     pub constraint_max: f64,
+    /// Largest growth of `|dx^0/dλ|` on any escaped ray (what [`trace::FREEZE_FACTOR`] must
+    /// exceed).
+    pub rate_max_escaped: f64,
 }
 
 impl Summary {
     /// One short human line.
     pub fn line(&self) -> String {
         format!(
-            "{} rays: {} escaped, {} captured, {} undecided, {} nan; {:.1} steps/ray (max {}); {:.2} s ({:.0} rays/s)",
+            "{} rays: {} escaped, {} captured ({} frozen at the horizon), {} undecided, {} nan; \
+             {:.1} steps/ray (escaped {:.1}, captured {:.1}, max {}); {:.2} s ({:.0} rays/s)",
             self.rays,
             self.escaped,
             self.captured,
+            self.captured_frozen,
             self.undecided,
             self.nan,
             self.steps_mean,
+            self.steps_mean_escaped,
+            self.steps_mean_captured,
             self.steps_max,
             self.seconds,
             self.rays as f64 / self.seconds.max(1e-9)
@@ -160,20 +227,6 @@ impl RenderOutput {
     }
 }
 
-fn escaped(direction: [f64; 3], redshift: f64, steps: u64, rhs: u64, constraint: f64) -> RayRecord {
-    let (theta, phi) = sky::angles(&direction);
-    RayRecord {
-        fate: Fate::Escaped,
-        direction: Some(direction),
-        theta,
-        phi,
-        redshift,
-        steps,
-        rhs_evaluations: rhs,
-        max_constraint: constraint,
-    }
-}
-
 /// Renders `scene` with `spacetime` as the metric of its black hole placed at the origin (the
 /// hole's `position` is applied here). Scenes without a black hole are flat space: `spacetime`
 /// is then unused and rays are straight lines. The scene is validated first; errors name the
@@ -185,61 +238,48 @@ pub fn render<S: Spacetime>(
     opts: &RenderOptions,
 ) -> Result<RenderOutput, SceneError> {
     scene.validate()?;
+    let redshift = scene.effects.redshift;
     match scene.black_holes.first() {
         None => {
-            let camera = Camera::new(&Minkowski, &scene.camera)?;
-            Ok(run(scene, sky, opts, |n| {
-                let k = camera.ray(n);
-                let p = camera.covariant(&k);
-                let g = if scene.effects.redshift { 1.0 / p[0] } else { f64::NAN };
-                let d = [k[1], k[2], k[3]];
-                let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-                escaped([d[0] / len, d[1] / len, d[2] / len], g, 0, 0, 0.0)
+            let camera = Camera::new(&Minkowski::default(), &scene.camera)?;
+            Ok(run(scene, sky, opts, |j| {
+                (0..scene.image.width)
+                    .map(|i| {
+                        let k = camera.ray(&pixel_direction(&scene.image, i, j));
+                        let p = camera.covariant(&k);
+                        let g = if redshift { 1.0 / p[0] } else { f64::NAN };
+                        let len = (k[1] * k[1] + k[2] * k[2] + k[3] * k[3]).sqrt();
+                        RayRecord::straight([k[1] / len, k[2] / len, k[3] / len], g)
+                    })
+                    .collect()
             }))
         }
         Some(bh) => {
             let st = Shifted { inner: spacetime, offset: bh.position };
             let camera = Camera::new(&st, &scene.camera)?;
-            let settings = TraceSettings {
-                tolerance: scene.integrator.tolerance,
-                max_steps: scene.integrator.max_steps,
-                escape_radius: scene.escape_radius(),
-                centre: bh.position,
-            };
-            Ok(run(scene, sky, opts, |n| {
-                let k = camera.ray(n);
-                let p = camera.covariant(&k);
-                let t = trace(&st, camera.x, p, &settings);
-                match t.crossing {
-                    Some(c) => {
-                        // nu_observed = 1 by construction; nu_emitted = -p_t of the
-                        // future-directed photon = +p_t of the traced (past-directed) one.
-                        let g = if scene.effects.redshift { 1.0 / c.p[0] } else { f64::NAN };
-                        escaped(c.direction(), g, t.steps, t.rhs_evaluations, t.max_constraint)
-                    }
-                    None => RayRecord {
-                        fate: t.fate,
-                        direction: None,
-                        theta: f64::NAN,
-                        phi: f64::NAN,
-                        redshift: f64::NAN,
-                        steps: t.steps,
-                        rhs_evaluations: t.rhs_evaluations,
-                        max_constraint: t.max_constraint,
-                    },
-                }
+            let ig = &scene.integrator;
+            let settings = TraceSettings::new(ig.tolerance, ig.max_steps, scene.escape_radius(), bh.position, bh.mass);
+            Ok(run(scene, sky, opts, |j| {
+                let starts: Vec<([f64; 4], [f64; 4])> = (0..scene.image.width)
+                    .map(|i| (camera.x, camera.covariant(&camera.ray(&pixel_direction(&scene.image, i, j)))))
+                    .collect();
+                trace_many(&st, &starts, &settings).iter().map(|t| RayRecord::traced(t, redshift)).collect()
             }))
         }
     }
 }
 
-/// [`render`] with the spacetime the scene's black hole describes. Until the generated kernels
-/// land this is the hand-written stand-in; replace `KerrStandin::new` by `kernels::kerr`.
+/// [`render`] with the generated kernel of the scene's black hole: `SchwarzschildKs` for spin
+/// 0, `Kerr` with `a = spin * mass` otherwise; flat space when there is no hole.
 pub fn render_scene(scene: &Scene, sky: &Sky, opts: &RenderOptions) -> Result<RenderOutput, SceneError> {
     scene.validate()?;
-    let bh = scene.black_holes.first().cloned().unwrap_or_default();
-    let spacetime = standin::KerrStandin::new(bh.mass, bh.spin);
-    render(&spacetime, scene, sky, opts)
+    match scene.black_holes.first() {
+        None => render(&Minkowski::default(), scene, sky, opts),
+        Some(bh) if bh.spin == 0.0 => {
+            render(&SchwarzschildKs { params: SchwarzschildKsParams { M: bh.mass } }, scene, sky, opts)
+        }
+        Some(bh) => render(&Kerr { params: KerrParams { M: bh.mass, a: bh.spin * bh.mass } }, scene, sky, opts),
+    }
 }
 
 fn colour(sky: &Sky, r: &RayRecord) -> [u8; 3] {
@@ -251,7 +291,15 @@ fn colour(sky: &Sky, r: &RayRecord) -> [u8; 3] {
     }
 }
 
-fn run(scene: &Scene, sky: &Sky, opts: &RenderOptions, shade: impl Fn(&[f64; 3]) -> RayRecord + Sync) -> RenderOutput {
+/// Renders row by row on all cores (`shade_row(j)` gives row `j`'s records): rayon splits the
+/// rows among the threads and steals whole rows when a thread runs dry, so the expensive rows
+/// through the shadow do not hold the others up.
+fn run(
+    scene: &Scene,
+    sky: &Sky,
+    opts: &RenderOptions,
+    shade_row: impl Fn(u32) -> Vec<RayRecord> + Sync,
+) -> RenderOutput {
     let (w, h) = (scene.image.width, scene.image.height);
     let start = Instant::now();
     let bar = (opts.progress && std::io::stderr().is_terminal()).then(|| {
@@ -265,7 +313,7 @@ fn run(scene: &Scene, sky: &Sky, opts: &RenderOptions, shade: impl Fn(&[f64; 3])
     let rows: Vec<Vec<RayRecord>> = (0..h)
         .into_par_iter()
         .map(|j| {
-            let row = (0..w).map(|i| shade(&pixel_direction(&scene.image, i, j))).collect();
+            let row = shade_row(j);
             if let Some(b) = &bar {
                 b.inc(1);
             }
@@ -283,19 +331,31 @@ fn run(scene: &Scene, sky: &Sky, opts: &RenderOptions, shade: impl Fn(&[f64; 3])
     }
     let count = |f: Fate| rays.iter().filter(|r| r.fate == f).count() as u64;
     let steps: u64 = rays.iter().map(|r| r.steps).sum();
+    let mean_steps = |f: Fate| {
+        let (n, s) = rays.iter().filter(|r| r.fate == f).fold((0u64, 0u64), |(n, s), r| (n + 1, s + r.steps));
+        if n == 0 {
+            0.0
+        } else {
+            s as f64 / n as f64
+        }
+    };
     let summary = Summary {
         rays: rays.len() as u64,
         escaped: count(Fate::Escaped),
         captured: count(Fate::Captured),
+        captured_frozen: rays.iter().filter(|r| r.capture == Some(CaptureRule::Frozen)).count() as u64,
         undecided: count(Fate::Undecided),
         nan: count(Fate::Nan),
         steps_mean: steps as f64 / rays.len() as f64,
         steps_max: rays.iter().map(|r| r.steps).max().unwrap_or(0),
+        steps_mean_escaped: mean_steps(Fate::Escaped),
+        steps_mean_captured: mean_steps(Fate::Captured),
         seconds,
         effects: scene.effect_names(),
         rhs_evaluations: rays.iter().map(|r| r.rhs_evaluations).sum(),
         riemann_evaluations: 0,
         constraint_max: rays.iter().map(|r| r.max_constraint).filter(|c| c.is_finite()).fold(0.0, f64::max),
+        rate_max_escaped: rays.iter().filter(|r| r.fate == Fate::Escaped).map(|r| r.max_rate).fold(0.0, f64::max),
     };
     RenderOutput { image, rays, summary }
 }

@@ -313,7 +313,8 @@ impl Scene {
         finite3("camera.look_at", &cam.look_at)?;
         finite3("camera.up", &cam.up)?;
         finite3("camera.velocity", &cam.velocity)?;
-        let fwd = [cam.look_at[0] - cam.position[0], cam.look_at[1] - cam.position[1], cam.look_at[2] - cam.position[2]];
+        let fwd =
+            [cam.look_at[0] - cam.position[0], cam.look_at[1] - cam.position[1], cam.look_at[2] - cam.position[2]];
         if norm(&fwd) == 0.0 {
             return Err(invalid("camera.look_at", cam.look_at, "expected a point other than camera.position"));
         }

@@ -1,44 +1,73 @@
-//! Tracing one photon through a [`Spacetime`] with Hamilton's equations.
+//! Tracing photons through a [`Spacetime`] with Hamilton's equations.
 //!
 //! The state is `y = (x^0..x^3, p_0..p_3)` with covariant momentum; the right-hand side is the
-//! spacetime's `hamiltonian_rhs`, integrated by [`crate::ode::Dopri5`]. After every accepted step
-//! the ray is tested, in this order:
+//! spacetime's `hamiltonian_rhs`, integrated by [`crate::ode::Dopri5`] with the error norm
+//! [`PhotonNorm`]. After every accepted step the ray is tested, in this order:
 //! 1. NaN or infinity anywhere: fate [`Fate::Nan`] (never drawn as a colour).
 //! 2. It ended outside the escape sphere (radius `escape_radius` about `centre`): the crossing
 //!    is located inside the step on the dense output (safeguarded Newton on
 //!    `|x - centre|^2 - R^2`), so where the ray meets the sphere does not depend on where the
 //!    steps happen to fall; fate [`Fate::Escaped`].
-//! 3. The spacetime's `is_captured` holds at the end of the step: [`Fate::Captured`].
-//! 4. The ray has stalled at a horizon: [`Fate::Captured`]. A ray traced backwards in time into
-//!    the shadow of a Kerr-Schild hole never crosses the (future) horizon: it approaches it from
-//!    outside as `t -> -inf`, reaching it at finite affine parameter with `dx^0/dλ` and the
-//!    momentum diverging there, so the steps shrink geometrically and `is_captured` alone would
-//!    never fire. A ray whose coordinate-time rate `|dx^0/dλ|` grows past [`STALL_FACTOR`] times
-//!    its starting value (an infinite-redshift surface) or whose step size underflows counts as
-//!    captured. (The thesis' program did the same: "the step size approaches zero".)
-//! 5. After `max_steps` accepted steps: [`Fate::Undecided`].
+//! 3. The spacetime's `is_captured` holds at the end of the step: [`Fate::Captured`] by
+//!    [`CaptureRule::Predicate`]. This is the rule whenever it fires (a ray that really
+//!    crosses the horizon: a camera falling inward, or a chart that continues through the
+//!    horizon).
+//! 4. The ray is frozen at the horizon: [`Fate::Captured`] by [`CaptureRule::Frozen`]. A ray
+//!    traced backwards in time into the shadow of a hole in ingoing (Kerr-Schild) coordinates
+//!    never crosses the horizon, so the predicate `r < r_+` never fires for it (except by
+//!    rounding, after the momentum has grown by ~1e9): what it meets is the past horizon, which
+//!    this chart does not cover; in it the ray approaches `r_+` from outside as `t -> -inf`, at
+//!    a finite affine parameter, with `dx^0/dλ` and the momentum growing without bound, like
+//!    `e^{κ |t|}` (κ the surface gravity). So a ray whose `|dx^0/dλ|` has grown past
+//!    [`FREEZE_FACTOR`] = 1000 times its reference rate (the larger of `|dx^0/dλ|` and `|p_0|`
+//!    at the camera; `|p_0|` is the conserved energy in a stationary spacetime) counts as
+//!    captured. The test is one comparison on the FSAL derivative the step already has.
+//!
+//!    Why it is safe: an escaping ray turns round outside the photon orbits, and its
+//!    `|dx^0/dλ|` is largest there, bounded by its value on the innermost (prograde) photon
+//!    orbit. Measured on escaping rays bisected to within 1e-15 of the critical curve (they
+//!    circle the prograde photon orbit dozens of times before leaving), the largest growth is
+//!    3 for spin 0, 8 for 0.9, 25 for 0.99, 55 for 0.998 (an orbit 0.011 M outside the
+//!    horizon) and 250 for 0.9999; over the scenes of `scenes/` and the benchmark it is at most 15. 1000 leaves
+//!    a factor 18 at spin 0.998 and 4 at 0.9999 (`cargo run --release -p renderer --example
+//!    freeze`, table in `renderer/README.md`); beyond spin ~0.99999 the prograde photon orbit
+//!    hugs the horizon so closely that rays grazing it would be taken for captured.
+//!
+//!    What it costs: close to the horizon a Kerr ray also winds round the hole with the
+//!    horizon's angular velocity Ω_H, so each revolution (about 100 steps at tolerance 1e-8)
+//!    multiplies `dx^0/dλ` by only `e^{2πκ/Ω_H} = e^{π (r_+ - r_-) / a}`: 2.4 at spin 0.99,
+//!    1.5 at 0.998 (Schwarzschild does not wind: a factor 10 takes ~35 steps). A decade of
+//!    [`FREEZE_FACTOR`] costs a captured ray ~60 steps at spin 0.9, ~170 at 0.99, ~300 at
+//!    0.998; 1000 is the smallest round factor with a margin over the spins the tests use.
+//! 5. After `max_steps` accepted steps, or when the step size underflows: [`Fate::Undecided`].
 //!
 //! The null constraint `H = 1/2 g^ab p_a p_b = 1/2 p_a dx^a/dλ` is monitored for free from the
 //! FSAL derivative; its maximum relative to `max(E^2, sum_a p_a^2)` is recorded, `E = |p_0|` at
 //! the start. Far from the hole that is `|H| / E^2`; near a horizon, where the momentum
 //! components diverge, it stays relative to their size (rounding alone makes `|H| / E^2` grow
 //! like `|p|^2` there).
+//!
+//! Speed: [`trace_many`] advances [`LANES`] rays in lockstep, stage by stage, so the
+//! processor's out-of-order engine overlaps their right-hand sides (one right-hand side is a
+//! chain of dependent divisions and square roots: alone it leaves most of the core idle). A
+//! lane whose ray is decided takes the next ray at once.
 
-use crate::ode::{Dense, Dopri5, StepFailure};
+use crate::ode::{Dense, Dopri5, Norm, Outcome, StepFailure};
 use kernels::Spacetime;
-use std::cell::Cell;
 
-/// A ray whose `|dx^0/dλ|` exceeds this many times its value at the camera has stalled at a
-/// horizon (see the module documentation). Escaping rays never come near: even grazing the
-/// prograde photon orbit of a spin-0.99 hole the factor stays below ~10^3.
-pub const STALL_FACTOR: f64 = 1e6;
+/// A ray whose `|dx^0/dλ|` exceeds this many times its reference rate is frozen at the horizon
+/// (see the module documentation for why this is safe and what it costs).
+pub const FREEZE_FACTOR: f64 = 1e3;
+
+/// Rays traced in lockstep by [`trace_many`].
+pub const LANES: usize = 4;
 
 /// What became of a ray.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Fate {
     /// Reached the escape sphere: shows the sky.
     Escaped,
-    /// Fell into the hole (or stalled at its horizon).
+    /// Fell into the hole (or froze at its horizon).
     Captured,
     /// Still neither after `max_steps`.
     Undecided,
@@ -58,10 +87,19 @@ impl Fate {
     }
 }
 
+/// Which rule decided that a ray was captured.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum CaptureRule {
+    /// The metric's `is_captured`.
+    Predicate,
+    /// `|dx^0/dλ|` grew past [`FREEZE_FACTOR`] times its start: frozen at the horizon.
+    Frozen,
+}
+
 /// Integration settings for one ray.
 #[derive(Clone, Copy, Debug)]
 pub struct TraceSettings {
-    /// Error target of the adaptive step (see [`crate::ode`]).
+    /// Error target of the adaptive step (see [`PhotonNorm`]).
     pub tolerance: f64,
     /// Accepted steps after which the ray is undecided.
     pub max_steps: u64,
@@ -69,6 +107,75 @@ pub struct TraceSettings {
     pub escape_radius: f64,
     /// Centre of the escape sphere (the hole's position).
     pub centre: [f64; 3],
+    /// The length scale of the spacetime (the hole's mass): the absolute part of the position
+    /// tolerance.
+    pub length_scale: f64,
+    /// The freeze rule's factor ([`FREEZE_FACTOR`] unless experimenting).
+    pub freeze_factor: f64,
+}
+
+impl TraceSettings {
+    /// Settings for a hole of mass `length_scale` centred at `centre`, with [`FREEZE_FACTOR`].
+    pub fn new(tolerance: f64, max_steps: u64, escape_radius: f64, centre: [f64; 3], length_scale: f64) -> Self {
+        TraceSettings { tolerance, max_steps, escape_radius, centre, length_scale, freeze_factor: FREEZE_FACTOR }
+    }
+}
+
+/// The error norm of a photon's state `(x^a, p_a)`: Hairer's root mean square
+/// `sqrt(1/8 sum_i (v_i / sc_i)^2)` over the eight components, with scales chosen per block
+/// rather than per component: `sc = tol sqrt(rho^2 + L^2)` for the four position components
+/// (`rho` the larger distance from the hole's centre at the two ends of the step, `L` the
+/// length scale, the hole's mass: the absolute part) and `sc = tol |p|` for the four momentum
+/// components (`|p|` the larger Euclidean length of `p_a` at the two ends).
+///
+/// So a step may move the ray by about `tol` of its distance from the hole and turn its
+/// momentum by about `tol` radians: rotation invariant, and steps that grow faster than the
+/// distance far from the hole, where the rays straighten (Hairer's per-component
+/// `atol + rtol |y_i|` would hold a coordinate that happens to be near zero to `atol` while the
+/// ray is hundreds of masses away).
+#[derive(Clone, Copy, Debug)]
+pub struct PhotonNorm {
+    /// The hole's centre.
+    centre: [f64; 3],
+    /// The square of the hole's mass.
+    length2: f64,
+    /// `1 / (8 tol^2)`.
+    inv8tol2: f64,
+}
+
+impl PhotonNorm {
+    /// The norm for relative error target `tolerance` about a hole of mass `length_scale` at
+    /// `centre`.
+    pub fn new(tolerance: f64, centre: [f64; 3], length_scale: f64) -> Self {
+        PhotonNorm { centre, length2: length_scale * length_scale, inv8tol2: 1.0 / (8.0 * tolerance * tolerance) }
+    }
+}
+
+#[inline]
+fn dist2(y: &[f64; 8], c: &[f64; 3]) -> f64 {
+    let (a, b, d) = (y[1] - c[0], y[2] - c[1], y[3] - c[2]);
+    a * a + b * b + d * d
+}
+
+#[inline]
+fn p2(y: &[f64; 8]) -> f64 {
+    y[4] * y[4] + y[5] * y[5] + y[6] * y[6] + y[7] * y[7]
+}
+
+impl Norm<8> for PhotonNorm {
+    #[inline]
+    fn scaled(&self, v: &[f64; 8], y0: &[f64; 8], y1: &[f64; 8]) -> f64 {
+        self.scaled2(v, y0, y1).sqrt()
+    }
+
+    #[inline]
+    fn scaled2(&self, v: &[f64; 8], y0: &[f64; 8], y1: &[f64; 8]) -> f64 {
+        let rho2 = dist2(y0, &self.centre).max(dist2(y1, &self.centre)) + self.length2;
+        let pp2 = p2(y0).max(p2(y1));
+        let ex2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3];
+        // ex2 / rho2 + ep2 / pp2 with one division.
+        (ex2 * pp2 + p2(v) * rho2) / (rho2 * pp2) * self.inv8tol2
+    }
 }
 
 /// Where a ray met the escape sphere.
@@ -96,6 +203,8 @@ impl Crossing {
 pub struct Traced {
     /// What became of the ray.
     pub fate: Fate,
+    /// For a captured ray, the rule that caught it.
+    pub capture: Option<CaptureRule>,
     /// Accepted integrator steps.
     pub steps: u64,
     /// Calls of `hamiltonian_rhs`.
@@ -104,18 +213,26 @@ pub struct Traced {
     pub crossing: Option<Crossing>,
     /// `max |H| / max(E^2, sum_a p_a^2)` over the accepted steps (`E = |p_0|` at the start).
     pub max_constraint: f64,
+    /// The largest `|dx^0/dλ|` over the accepted steps, relative to the reference rate of the
+    /// freeze rule (the quantity [`FREEZE_FACTOR`] bounds).
+    pub max_rate: f64,
 }
 
+#[inline(always)]
 fn split(y: &[f64; 8]) -> ([f64; 4], [f64; 4]) {
     ([y[0], y[1], y[2], y[3]], [y[4], y[5], y[6], y[7]])
 }
 
+#[inline(always)]
 fn join(a: [f64; 4], b: [f64; 4]) -> [f64; 8] {
     [a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]]
 }
 
-fn dist2(y: &[f64; 8], c: &[f64; 3]) -> f64 {
-    (y[1] - c[0]).powi(2) + (y[2] - c[1]).powi(2) + (y[3] - c[2]).powi(2)
+#[inline(always)]
+fn rhs<S: Spacetime>(st: &S, y: &[f64; 8]) -> [f64; 8] {
+    let (x, p) = split(y);
+    let (dx, dp) = st.hamiltonian_rhs(&x, &p);
+    join(dx, dp)
 }
 
 /// The fraction `theta` of the step at which the dense output crosses the sphere, given that
@@ -152,52 +269,188 @@ pub fn crossing_fraction(dense: &Dense<8>, centre: &[f64; 3], radius: f64) -> f6
     th
 }
 
-/// Traces the photon starting at `x0` with covariant momentum `p0` forward in the affine
-/// parameter until it escapes, is captured, goes NaN or runs out of steps.
-pub fn trace<S: Spacetime>(st: &S, x0: [f64; 4], p0: [f64; 4], settings: &TraceSettings) -> Traced {
-    let evaluations = Cell::new(0u64);
-    let rhs = |y: &[f64; 8]| {
-        evaluations.set(evaluations.get() + 1);
-        let (x, p) = split(y);
-        let (dx, dp) = st.hamiltonian_rhs(&x, &p);
-        join(dx, dp)
-    };
-    let mut f = rhs;
-    let e2 = (p0[0] * p0[0]).max(f64::MIN_POSITIVE);
-    let constraint = |y: &[f64; 8], k: &[f64; 8]| {
-        let scale = e2.max(y[4] * y[4] + y[5] * y[5] + y[6] * y[6] + y[7] * y[7]);
-        0.5 * (y[4] * k[0] + y[5] * k[1] + y[6] * k[2] + y[7] * k[3]).abs() / scale
-    };
-    let mut ig = Dopri5::new(&mut f, join(x0, p0), settings.tolerance);
-    let rate0 = ig.f[0].abs().max(1e-300);
-    let mut max_constraint = constraint(&ig.y, &ig.f);
-    let r2 = settings.escape_radius * settings.escape_radius;
-    let mut crossing = None;
-    let fate = loop {
-        if ig.steps >= settings.max_steps {
-            break Fate::Undecided;
+/// One ray in flight.
+struct Ray {
+    ig: Dopri5<8>,
+    /// Index of the ray in the batch.
+    index: usize,
+    /// The freeze rule's reference rate.
+    rate0: f64,
+    /// `E^2` of the null-constraint scale.
+    e2: f64,
+    max_constraint: f64,
+    max_rate: f64,
+}
+
+impl Ray {
+    fn start<S: Spacetime>(st: &S, index: usize, x0: [f64; 4], p0: [f64; 4], norm: &PhotonNorm) -> Ray {
+        // The ray's own time scale: the affine time to cross its distance from the hole at its
+        // initial coordinate speed (see `Dopri5::new`).
+        let y0 = join(x0, p0);
+        let k = rhs(st, &y0);
+        let speed = (k[1] * k[1] + k[2] * k[2] + k[3] * k[3]).sqrt();
+        let tau = (dist2(&y0, &norm.centre).sqrt() + norm.length2.sqrt()) / speed;
+        let tau = if tau.is_finite() && tau > 0.0 { tau } else { 1.0 };
+        let ig = Dopri5::new(&mut |y: &[f64; 8]| rhs(st, y), y0, norm, tau);
+        let rate0 = ig.f[0].abs().max(p0[0].abs()).max(f64::MIN_POSITIVE);
+        let e2 = (p0[0] * p0[0]).max(f64::MIN_POSITIVE);
+        let mut ray = Ray { ig, index, rate0, e2, max_constraint: 0.0, max_rate: 0.0 };
+        ray.monitor();
+        ray
+    }
+
+    #[inline]
+    fn monitor(&mut self) {
+        let (y, k) = (&self.ig.y, &self.ig.f);
+        let scale = self.e2.max(p2(y));
+        let h = 0.5 * (y[4] * k[0] + y[5] * k[1] + y[6] * k[2] + y[7] * k[3]).abs();
+        // Maxima of ratios, dividing only when one grows (the divider is the kernel's
+        // bottleneck; see `renderer/README.md`).
+        if h > self.max_constraint * scale {
+            self.max_constraint = h / scale;
         }
-        let dense = match ig.advance(&mut f) {
-            Ok(d) => d,
-            Err(StepFailure::NonFinite) => break Fate::Nan,
-            Err(StepFailure::Underflow) => break Fate::Captured,
-        };
-        max_constraint = max_constraint.max(constraint(&ig.y, &ig.f));
-        if dist2(&ig.y, &settings.centre) >= r2 {
+        let rate = k[0].abs();
+        if rate > self.max_rate * self.rate0 {
+            self.max_rate = rate / self.rate0;
+        }
+    }
+
+    fn done(&self, fate: Fate, capture: Option<CaptureRule>, crossing: Option<Crossing>, extra: u64) -> Traced {
+        Traced {
+            fate,
+            capture,
+            steps: self.ig.steps,
+            rhs_evaluations: self.ig.evaluations + extra,
+            crossing,
+            max_constraint: self.max_constraint,
+            max_rate: self.max_rate,
+        }
+    }
+
+    /// The tests after an accepted step (module documentation); `Some` when the ray is decided.
+    #[inline]
+    fn after_step<S: Spacetime>(&mut self, st: &S, settings: &TraceSettings) -> Option<Traced> {
+        self.monitor();
+        let y = &self.ig.y;
+        if dist2(y, &settings.centre) >= settings.escape_radius * settings.escape_radius {
+            let dense = self.ig.dense();
             let th = crossing_fraction(&dense, &settings.centre, settings.escape_radius);
             let y = dense.eval(th);
-            let k = f(&y);
+            let k = rhs(st, &y);
             if y.iter().chain(&k).any(|v| !v.is_finite()) {
-                break Fate::Nan;
+                return Some(self.done(Fate::Nan, None, None, 1));
             }
             let (x, p) = split(&y);
             let (velocity, _) = split(&k);
-            crossing = Some(Crossing { x, p, velocity });
-            break Fate::Escaped;
+            return Some(self.done(Fate::Escaped, None, Some(Crossing { x, p, velocity }), 1));
         }
-        if st.is_captured(&[ig.y[0], ig.y[1], ig.y[2], ig.y[3]]) || ig.f[0].abs() > STALL_FACTOR * rate0 {
-            break Fate::Captured;
+        if st.is_captured(&[y[0], y[1], y[2], y[3]]) {
+            return Some(self.done(Fate::Captured, Some(CaptureRule::Predicate), None, 0));
         }
-    };
-    Traced { fate, steps: ig.steps, rhs_evaluations: evaluations.get(), crossing, max_constraint }
+        if self.ig.f[0].abs() > settings.freeze_factor * self.rate0 {
+            return Some(self.done(Fate::Captured, Some(CaptureRule::Frozen), None, 0));
+        }
+        if self.ig.steps >= settings.max_steps {
+            return Some(self.done(Fate::Undecided, None, None, 0));
+        }
+        None
+    }
+}
+
+/// Traces the photon starting at `x0` with covariant momentum `p0` forward in the affine
+/// parameter until it escapes, is captured, goes NaN or runs out of steps.
+pub fn trace<S: Spacetime>(st: &S, x0: [f64; 4], p0: [f64; 4], settings: &TraceSettings) -> Traced {
+    trace_many(st, &[(x0, p0)], settings)[0]
+}
+
+/// [`trace`] for every `(x0, p0)` of `rays`, [`LANES`] at a time; the results in order. Each
+/// ray's result is exactly what [`trace`] gives it alone (lanes share nothing).
+pub fn trace_many<S: Spacetime>(st: &S, rays: &[([f64; 4], [f64; 4])], settings: &TraceSettings) -> Vec<Traced> {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2, checked just above.
+        return unsafe { trace_lanes_avx2::<S, LANES>(st, rays, settings) };
+    }
+    trace_lanes::<S, LANES>(st, rays, settings)
+}
+
+/// [`trace_lanes`] compiled for AVX2 (the kernel inlined into it, too): three-operand
+/// instructions save register copies in the long chains of the right-hand side, about 5%.
+/// Floating-point results are bit for bit those of the baseline build (Rust never contracts
+/// `a * b + c` into a fused multiply-add on its own).
+///
+/// # Safety
+/// The processor must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn trace_lanes_avx2<S: Spacetime, const L: usize>(
+    st: &S,
+    rays: &[([f64; 4], [f64; 4])],
+    settings: &TraceSettings,
+) -> Vec<Traced> {
+    trace_lanes::<S, L>(st, rays, settings)
+}
+
+/// [`trace_many`] with `L` lanes (`L = 1` traces one ray after the other), for the baseline
+/// instruction set.
+#[inline(always)]
+pub fn trace_lanes<S: Spacetime, const L: usize>(
+    st: &S,
+    rays: &[([f64; 4], [f64; 4])],
+    settings: &TraceSettings,
+) -> Vec<Traced> {
+    let norm = PhotonNorm::new(settings.tolerance, settings.centre, settings.length_scale);
+    let mut out: Vec<Option<Traced>> = vec![None; rays.len()];
+    let mut lanes: [Option<Ray>; L] = std::array::from_fn(|_| None);
+    let mut next = 0;
+    loop {
+        for lane in lanes.iter_mut() {
+            while lane.is_none() && next < rays.len() {
+                let ray = Ray::start(st, next, rays[next].0, rays[next].1, &norm);
+                let (y, f) = (&ray.ig.y, &ray.ig.f);
+                if y.iter().chain(f).any(|v| !v.is_finite()) {
+                    out[next] = Some(ray.done(Fate::Nan, None, None, 0));
+                } else if ray.ig.underflow() {
+                    out[next] = Some(ray.done(Fate::Undecided, None, None, 0));
+                } else {
+                    *lane = Some(ray);
+                }
+                next += 1;
+            }
+        }
+        if lanes.iter().all(Option::is_none) {
+            break;
+        }
+        macro_rules! stage {
+            ($s:literal) => {
+                for ray in lanes.iter_mut().flatten() {
+                    let v = rhs(st, &ray.ig.stage_input::<$s>());
+                    ray.ig.set_stage::<$s>(v);
+                }
+            };
+        }
+        stage!(0);
+        stage!(1);
+        stage!(2);
+        stage!(3);
+        stage!(4);
+        stage!(5);
+        for lane in lanes.iter_mut() {
+            let Some(ray) = lane else { continue };
+            let result = match ray.ig.conclude(&norm) {
+                Outcome::Accepted => ray.after_step(st, settings),
+                Outcome::Rejected => None,
+                Outcome::Failed(StepFailure::NonFinite) => Some(ray.done(Fate::Nan, None, None, 0)),
+                Outcome::Failed(StepFailure::Underflow) => Some(ray.done(Fate::Undecided, None, None, 0)),
+            };
+            // A step size below rounding level of the affine parameter: the integrator cannot
+            // decide (this is not taken as capture; see the module documentation).
+            let result = result.or_else(|| ray.ig.underflow().then(|| ray.done(Fate::Undecided, None, None, 0)));
+            if let Some(t) = result {
+                out[ray.index] = Some(t);
+                *lane = None;
+            }
+        }
+    }
+    out.into_iter().map(|t| t.expect("every ray is decided")).collect()
 }

@@ -29,11 +29,8 @@ fn check(projection: Projection, (w, h): (u32, u32), speed: f64, dir: [f64; 3]) 
     let f = unit([7.0, 3.0, -1.0]);
     let r = unit(cross(&f, &camera.up));
     let u = cross(&r, &f);
-    let mut scene = Scene {
-        image: ImageSettings { width: w, height: h, projection, fov_deg: 100.0 },
-        camera,
-        ..Scene::default()
-    };
+    let mut scene =
+        Scene { image: ImageSettings { width: w, height: h, projection, fov_deg: 100.0 }, camera, ..Scene::default() };
     scene.effects.redshift = true;
     let out = render_scene(&scene, &Sky::Procedural, &RenderOptions::default()).unwrap();
     assert_eq!(out.summary.escaped, (w * h) as u64);

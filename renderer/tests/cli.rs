@@ -63,8 +63,17 @@ fn renders_all_outputs() {
     assert_eq!(shape, vec![4, 6, 5]);
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
     for key in [
-        "rays", "escaped", "captured", "undecided", "nan", "steps_mean", "steps_max", "seconds", "effects",
-        "rhs_evaluations", "riemann_evaluations",
+        "rays",
+        "escaped",
+        "captured",
+        "undecided",
+        "nan",
+        "steps_mean",
+        "steps_max",
+        "seconds",
+        "effects",
+        "rhs_evaluations",
+        "riemann_evaluations",
     ] {
         assert!(summary.get(key).is_some(), "summary lacks {key}: {summary}");
     }
@@ -188,7 +197,8 @@ fn rejects_bad_sky_images() {
 fn sky_image_is_found_beside_the_scene() {
     let dir = tempdir("sky-ok");
     // A 2 x 1 sky: the half with phi < 0 (column 0) red, the other green.
-    let sky = image::RgbImage::from_fn(2, 1, |c, _| if c == 0 { image::Rgb([200, 0, 0]) } else { image::Rgb([0, 200, 0]) });
+    let sky =
+        image::RgbImage::from_fn(2, 1, |c, _| if c == 0 { image::Rgb([200, 0, 0]) } else { image::Rgb([0, 200, 0]) });
     sky.save(dir.join("sky.png")).unwrap();
     let scene = "[image]\nwidth = 8\nheight = 2\nprojection = \"equirectangular\"\n\
                  [camera]\nposition = [0.0, 0.0, 0.0]\nlook_at = [1.0, 0.0, 0.0]\n[sky]\nimage = \"sky.png\"\n";
@@ -201,5 +211,31 @@ fn sky_image_is_found_beside_the_scene() {
     // Column 1 looks at azimuth -112.5, toward +y: phi = +112.5, sky column 1.125: 7/8 green.
     assert_eq!(img.get_pixel(6, 0).0, [175, 25, 0]);
     assert_eq!(img.get_pixel(1, 0).0, [25, 175, 0]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `render -o out.png` with no scene draws the built-in scene (here shrunk with the size flags,
+/// which override `image.width` and `image.height` and are validated like them).
+#[test]
+fn builtin_scene_and_size_flags() {
+    let dir = tempdir("builtin");
+    let out = Command::new(BIN)
+        .args(["-o".as_ref(), dir.join("out.png").as_os_str()])
+        .args(["--width", "16", "--height", "12", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let img = image::open(dir.join("out.png")).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (16, 12));
+    assert!(img.pixels().any(|p| p.0 == [0, 0, 0]), "the built-in scene shows a hole");
+    assert!(img.pixels().any(|p| p.0 != [0, 0, 0]));
+    let out = Command::new(BIN)
+        .args(["-o".as_ref(), dir.join("zero.png").as_os_str()])
+        .args(["--width", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("image.width"));
+    assert_eq!(files_in(&dir), ["out.png"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,18 +1,21 @@
-//! Kerr rays (the stand-in, spin 0.9): conserved quantities, the null constraint, escape-sphere
+//! Kerr rays (the generated `kernels::kerr`, spin 0.9): conserved quantities, the null constraint, escape-sphere
 //! crossings, stable fates across tolerances, and the NaN / undecided fates.
 
-use renderer::geometry::{hamiltonian, Minkowski, Shifted};
+use kernels::kerr::{Kerr, KerrParams};
+use kernels::minkowski::Minkowski;
+use renderer::geometry::{hamiltonian, Shifted};
 use renderer::scene::{BlackHole, CameraSettings, ImageSettings, Projection};
-use renderer::standin::KerrStandin;
 use renderer::trace::{trace, TraceSettings};
 use renderer::{pixel_direction, render, Camera, Fate, RenderOptions, Scene, Sky, Spacetime};
 
+const KERR: Kerr = Kerr { params: KerrParams { M: 1.0, a: 0.9 } };
+
 fn settings(tolerance: f64, escape_radius: f64) -> TraceSettings {
-    TraceSettings { tolerance, max_steps: 100_000, escape_radius, centre: [0.0; 3] }
+    TraceSettings::new(tolerance, 100_000, escape_radius, [0.0; 3], 1.0)
 }
 
 /// Photons from a camera at (25, 0, 6) aimed over a fan of directions around the hole.
-fn fan(kerr: &KerrStandin) -> Vec<([f64; 4], [f64; 4])> {
+fn fan(kerr: &Kerr) -> Vec<([f64; 4], [f64; 4])> {
     let cam = Camera::new(kerr, &CameraSettings { position: [25.0, 0.0, 6.0], ..CameraSettings::default() }).unwrap();
     let mut out = Vec::new();
     for k in 0..24 {
@@ -29,7 +32,7 @@ fn fan(kerr: &KerrStandin) -> Vec<([f64; 4], [f64; 4])> {
 
 #[test]
 fn conserved_quantities_along_kerr_rays() {
-    let kerr = KerrStandin::new(1.0, 0.9);
+    let kerr = KERR;
     let tol = 1e-8;
     let (mut escaped, mut captured) = (0, 0);
     for (x0, p0) in fan(&kerr) {
@@ -75,7 +78,7 @@ fn escape_crossing_matches_straight_line() {
         let p0 = [1.0, d[0], d[1], d[2]];
         let radius = 137.0;
         let s = TraceSettings { centre, ..settings(1e-8, radius) };
-        let t = trace(&Minkowski, x0, p0, &s);
+        let t = trace(&Minkowski::default(), x0, p0, &s);
         assert_eq!(t.fate, Fate::Escaped);
         let c = t.crossing.unwrap();
         // Exact: |x0 + s d - centre| = R.
@@ -96,7 +99,7 @@ fn escape_crossing_matches_straight_line() {
 /// tolerances 1e-7 and 1e-11 agree on the sky direction to about the looser tolerance.
 #[test]
 fn escape_direction_is_smooth_in_tolerance() {
-    let kerr = KerrStandin::new(1.0, 0.9);
+    let kerr = KERR;
     let mut checked = 0;
     for (x0, p0) in fan(&kerr).into_iter().step_by(3) {
         let a = trace(&kerr, x0, p0, &settings(1e-7, 500.0));
@@ -127,7 +130,7 @@ fn small_kerr_scene(tolerance: f64, n: u32) -> Scene {
 #[test]
 fn fates_are_stable_across_tolerances() {
     let n = 28;
-    let kerr = KerrStandin::new(1.0, 0.9);
+    let kerr = KERR;
     let loose = render(&kerr, &small_kerr_scene(1e-6, n), &Sky::Procedural, &RenderOptions::default()).unwrap();
     let tight = render(&kerr, &small_kerr_scene(1e-10, n), &Sky::Procedural, &RenderOptions::default()).unwrap();
     let fate = |o: &renderer::RenderOutput, i: i64, j: i64| {
@@ -158,13 +161,25 @@ fn fates_are_stable_across_tolerances() {
 struct Poisoned;
 impl Spacetime for Poisoned {
     fn metric(&self, x: &[f64; 4]) -> [[f64; 4]; 4] {
-        Minkowski.metric(x)
+        Minkowski::default().metric(x)
     }
     fn inverse_metric(&self, x: &[f64; 4]) -> [[f64; 4]; 4] {
-        Minkowski.inverse_metric(x)
+        Minkowski::default().inverse_metric(x)
+    }
+    fn metric_derivatives(&self, x: &[f64; 4]) -> [[[f64; 4]; 4]; 4] {
+        Minkowski::default().metric_derivatives(x)
+    }
+    fn christoffel(&self, x: &[f64; 4]) -> [[[f64; 4]; 4]; 4] {
+        Minkowski::default().christoffel(x)
+    }
+    fn geodesic_acceleration(&self, x: &[f64; 4], k: &[f64; 4]) -> [f64; 4] {
+        Minkowski::default().geodesic_acceleration(x, k)
+    }
+    fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4] {
+        Minkowski::default().geodesic_deviation(x, k, j)
     }
     fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
-        let (dx, mut dp) = Minkowski.hamiltonian_rhs(x, p);
+        let (dx, mut dp) = Minkowski::default().hamiltonian_rhs(x, p);
         if x[1] * x[1] + x[2] * x[2] + x[3] * x[3] > 64.0 {
             dp[1] = f64::NAN;
         }
@@ -184,7 +199,7 @@ fn nan_and_undecided_rays_are_marked() {
     assert!(out.image.pixels().all(|p| p.0 == renderer::NAN_COLOUR));
     assert!(out.rays.iter().all(|r| r.fate.code() == 3 && r.theta.is_nan()));
 
-    let kerr = KerrStandin::new(1.0, 0.9);
+    let kerr = KERR;
     let mut scene = small_kerr_scene(1e-8, 4);
     scene.integrator.max_steps = 3;
     let out = render(&kerr, &scene, &Sky::Procedural, &RenderOptions::default()).unwrap();
@@ -196,7 +211,7 @@ fn nan_and_undecided_rays_are_marked() {
 #[test]
 fn hole_position_translates_the_picture() {
     // Moving hole and camera together changes no sky direction (the sky is at infinity).
-    let kerr = KerrStandin::new(1.0, 0.9);
+    let kerr = KERR;
     let base = small_kerr_scene(1e-8, 6);
     let mut moved = base.clone();
     let shift = [3.0, -40.0, 7.0];

@@ -1,4 +1,4 @@
-//! Schwarzschild (the stand-in with spin 0): the shadow's angular size and the gravitational
+//! Schwarzschild (spin 0: the generated `kernels::schwarzschild_ks`): the shadow's angular size and the gravitational
 //! blueshift seen by a static camera.
 
 use renderer::scene::{BlackHole, CameraSettings, ImageSettings, Projection};
@@ -73,4 +73,37 @@ fn heavier_holes_cast_bigger_shadows() {
     let x_edge = alpha.tan() / 45f64.to_radians().tan();
     let width = (0..W).filter(|&i| out.ray(i, 0).fate == Fate::Captured).count() as f64;
     assert!((width - x_edge * W as f64).abs() <= 2.0, "shadow {width} px wide, predicted {}", x_edge * W as f64);
+}
+
+/// A spin-0 scene is rendered with the generated Schwarzschild kernel (no Kerr terms paid for):
+/// `render_scene` gives exactly what `render` with `SchwarzschildKs` gives, and the Kerr kernel
+/// with `a = 0`, which computes the same metric along another expression tree, agrees to
+/// rounding.
+#[test]
+fn spin_zero_uses_the_schwarzschild_kernel() {
+    use kernels::kerr::{Kerr, KerrParams};
+    use kernels::schwarzschild_ks::{SchwarzschildKs, SchwarzschildKsParams};
+    let mut scene = Scene {
+        image: ImageSettings { width: 24, height: 16, projection: Projection::Pinhole, fov_deg: 50.0 },
+        camera: CameraSettings { position: [R_CAM * 0.6, 0.0, R_CAM * 0.8], ..CameraSettings::default() },
+        black_holes: vec![BlackHole { mass: 1.5, spin: 0.0, position: [0.0; 3] }],
+        ..Scene::default()
+    };
+    scene.integrator.tolerance = 1e-9;
+    let a = render_scene(&scene, &Sky::Procedural, &RenderOptions::default()).unwrap();
+    let schw = SchwarzschildKs { params: SchwarzschildKsParams { M: 1.5 } };
+    let b = renderer::render(&schw, &scene, &Sky::Procedural, &RenderOptions::default()).unwrap();
+    let kerr = Kerr { params: KerrParams { M: 1.5, a: 0.0 } };
+    let c = renderer::render(&kerr, &scene, &Sky::Procedural, &RenderOptions::default()).unwrap();
+    assert!(a.summary.captured > 0 && a.summary.escaped > 0);
+    for ((ra, rb), rc) in a.rays.iter().zip(&b.rays).zip(&c.rays) {
+        assert_eq!(
+            (ra.fate, ra.steps, ra.theta.to_bits(), ra.phi.to_bits()),
+            (rb.fate, rb.steps, rb.theta.to_bits(), rb.phi.to_bits())
+        );
+        assert_eq!(ra.fate, rc.fate);
+        if ra.fate == Fate::Escaped {
+            assert!((ra.theta - rc.theta).abs() < 1e-7 && (ra.phi - rc.phi).abs() < 1e-7);
+        }
+    }
 }

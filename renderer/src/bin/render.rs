@@ -1,4 +1,4 @@
-//! `render [SCENE.toml] -o out.png [--raymap out.npy] [--summary out.json]`
+//! `render [SCENE.toml] -o out.png [--raymap out.npy] [--summary out.json] [--width W] [--height H]`
 //!
 //! Parses and validates the scene (or takes the built-in one), renders it on all cores and
 //! writes every requested output atomically: on any error nothing is written and the exit
@@ -24,16 +24,28 @@ struct Args {
     /// Also write the summary as JSON.
     #[arg(long)]
     summary: Option<PathBuf>,
+    /// Override the scene's `image.width` (pixels).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Override the scene's `image.height` (pixels).
+    #[arg(long)]
+    height: Option<u32>,
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
 }
 
 fn run(args: &Args) -> Result<String, String> {
-    let scene = match &args.scene {
+    let mut scene = match &args.scene {
         Some(p) => Scene::from_file(p).map_err(|e| e.to_string())?,
         None => Scene::builtin(),
     };
+    if let Some(w) = args.width {
+        scene.image.width = w;
+    }
+    if let Some(h) = args.height {
+        scene.image.height = h;
+    }
     let sky = Sky::for_scene(&scene).map_err(|e| e.to_string())?;
     let out = render_scene(&scene, &sky, &RenderOptions { progress: !args.quiet }).map_err(|e| e.to_string())?;
 

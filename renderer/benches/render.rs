@@ -1,0 +1,169 @@
+//! The speed benchmark of the issue: a 1024 x 1024 pinhole image (60 degree field of view) of a
+//! Kerr hole with spin 0.99 seen from (100, 0, 8), tolerance 1e-8, on all cores; then where the
+//! time goes: the bare right-hand side and the lockstep lanes.
+//!
+//! `cargo bench -p renderer --bench render` (environment: `RENDER_BENCH_SIZE=256` for a
+//! smaller image, `RENDER_BENCH_REPEAT=3` for the best of three renders, `RENDER_BENCH_THREADS=2`
+//! to pin the thread count, `RENDER_BENCH_OUT=x.png` to keep the picture). Prints a Markdown
+//! table.
+
+use kernels::kerr::{Kerr, KerrParams};
+use kernels::Spacetime;
+use renderer::scene::{BlackHole, CameraSettings, ImageSettings, Projection};
+use renderer::trace::{trace_lanes, TraceSettings, Traced};
+use renderer::{pixel_direction, render, Camera, Fate, RenderOptions, Scene, Sky};
+use std::hint::black_box;
+use std::time::Instant;
+
+/// User + system CPU seconds of this process so far (Linux `/proc`; `None` elsewhere).
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name: state is field 3, utime 14, stime 15.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0) // USER_HZ is 100 on Linux.
+}
+
+/// Seconds this thread has run on a CPU (Linux `/proc`; the wall clock elsewhere). Other
+/// processes on the machine do not inflate it, as they do the wall clock.
+fn thread_seconds() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map(|ns| ns * 1e-9)
+        .unwrap_or_else(|| {
+            static START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
+            START.get_or_init(Instant::now).elapsed().as_secs_f64()
+        })
+}
+
+fn scene(n: u32) -> Scene {
+    Scene {
+        image: ImageSettings { width: n, height: n, projection: Projection::Pinhole, fov_deg: 60.0 },
+        camera: CameraSettings { position: [100.0, 0.0, 8.0], ..CameraSettings::default() },
+        black_holes: vec![BlackHole { mass: 1.0, spin: 0.99, position: [0.0; 3] }],
+        ..Scene::default()
+    }
+}
+
+/// Nanoseconds per `hamiltonian_rhs` call: each call's input depending on the previous output
+/// (latency, as inside one Dormand-Prince step), and independent calls (throughput).
+fn rhs_ns(st: &Kerr) -> (f64, f64) {
+    let n = 4_000_000;
+    let mut x = [0.0, 30.0, 5.0, 8.0];
+    let mut p = [1.0, 0.5, -0.3, 0.2];
+    let t = thread_seconds();
+    for _ in 0..n {
+        let (dx, dp) = st.hamiltonian_rhs(&x, &p);
+        for i in 0..4 {
+            x[i] += 1e-9 * dx[i];
+            p[i] += 1e-12 * dp[i];
+        }
+    }
+    let latency = (thread_seconds() - t) / n as f64 * 1e9;
+    black_box((x, p));
+    // 1024 different states, every component varying (nothing can be hoisted out of the loop).
+    let states: Vec<([f64; 4], [f64; 4])> = (0..1024)
+        .map(|i| {
+            let s = i as f64 * 0.01;
+            ([s, 3.0 + 7.0 * s, 5.0 - 2.0 * s, 8.0 - 3.0 * s], [1.0, 0.5 + 0.1 * s, -0.3 + 0.05 * s, 0.2 - 0.1 * s])
+        })
+        .collect();
+    let t = thread_seconds();
+    let mut acc = 0.0;
+    for _ in 0..n / 1024 {
+        for (x, p) in &states {
+            let (dx, dp) = st.hamiltonian_rhs(black_box(x), black_box(p));
+            acc += dx[1] + dp[2] + dx[0] + dp[1] + dx[2] + dx[3] + dp[3];
+        }
+    }
+    let throughput = (thread_seconds() - t) / (n / 1024 * 1024) as f64 * 1e9;
+    black_box(acc);
+    (latency, throughput)
+}
+
+fn main() {
+    let n: u32 = std::env::var("RENDER_BENCH_SIZE").ok().and_then(|s| s.parse().ok()).unwrap_or(1024);
+    if let Some(t) = std::env::var("RENDER_BENCH_THREADS").ok().and_then(|s| s.parse::<usize>().ok()) {
+        rayon::ThreadPoolBuilder::new().num_threads(t).build_global().expect("thread pool");
+    }
+    let threads = rayon::current_num_threads();
+    let st = Kerr { params: KerrParams { M: 1.0, a: 0.99 } };
+    let sc = scene(n);
+
+    // The render, timed by the wall clock and by the CPU time the process used; the best of
+    // `RENDER_BENCH_REPEAT` runs (other processes on the machine only ever slow a run down).
+    let repeat: usize = std::env::var("RENDER_BENCH_REPEAT").ok().and_then(|s| s.parse().ok()).unwrap_or(1);
+    let mut best: Option<(f64, Option<f64>, renderer::RenderOutput)> = None;
+    for _ in 0..repeat.max(1) {
+        let cpu0 = cpu_seconds();
+        let t0 = Instant::now();
+        let out = render(&st, &sc, &Sky::Procedural, &RenderOptions::default()).expect("valid scene");
+        let wall = t0.elapsed().as_secs_f64();
+        let cpu = cpu_seconds().zip(cpu0).map(|(a, b)| a - b);
+        let better = match &best {
+            None => true,
+            Some(b) => wall < b.0,
+        };
+        if better {
+            best = Some((wall, cpu, out));
+        }
+    }
+    let (wall, cpu, out) = best.expect("at least one run");
+    if let Ok(path) = std::env::var("RENDER_BENCH_OUT") {
+        out.image.save(&path).expect("write the picture");
+    }
+    let s = &out.summary;
+    let pixels = s.rays as f64;
+    let rhs_per_ray = s.rhs_evaluations as f64 / pixels;
+    let (lat, thr) = rhs_ns(&st);
+    // CPU time per rhs evaluation inside the render (integrator overhead included).
+    let cpu_for_ns = cpu.unwrap_or(wall * threads as f64);
+    let render_ns = cpu_for_ns / s.rhs_evaluations as f64 * 1e9;
+
+    println!("| quantity | value |");
+    println!("| --- | --- |");
+    println!("| image | {n} x {n}, Kerr spin 0.99, camera (100, 0, 8), fov 60, tolerance 1e-8 |");
+    println!("| threads | {threads} |");
+    println!("| wall time | {wall:.3} s |");
+    println!("| pixels per second | {:.0} |", pixels / wall);
+    println!("| pixels per CPU-second (wall x {threads} threads) | {:.0} |", pixels / (wall * threads as f64));
+    if let Some(c) = cpu {
+        println!("| pixels per CPU-second (process CPU time {c:.2} s) | {:.0} |", pixels / c);
+    }
+    println!(
+        "| escaped / captured (frozen) / undecided / nan | {} / {} ({}) / {} / {} |",
+        s.escaped, s.captured, s.captured_frozen, s.undecided, s.nan
+    );
+    println!(
+        "| mean steps per ray: all / escaped / captured | {:.1} / {:.1} / {:.1} (max {}) |",
+        s.steps_mean, s.steps_mean_escaped, s.steps_mean_captured, s.steps_max
+    );
+    println!("| rhs evaluations per ray | {rhs_per_ray:.1} |");
+    println!("| CPU ns per rhs evaluation in the render (integrator included) | {render_ns:.1} |");
+    println!("| CPU ns per bare `hamiltonian_rhs`: dependent / independent calls | {lat:.1} / {thr:.1} |");
+    println!("| largest dx^0/dλ growth on an escaped ray | {:.2} |", s.rate_max_escaped);
+
+    // Lockstep lanes on one thread: the central 64 rows' worth of rays, traced L at a time.
+    let cam = Camera::new(&st, &sc.camera).expect("camera");
+    let settings = TraceSettings::new(1e-8, 100_000, sc.escape_radius(), [0.0; 3], 1.0);
+    let rows = 64.min(n);
+    let rays: Vec<([f64; 4], [f64; 4])> = (n / 2 - rows / 2..n / 2 + rows / 2)
+        .flat_map(|j| (0..n).step_by((n / 256).max(1) as usize).map(move |i| (i, j)))
+        .map(|(i, j)| (cam.x, cam.covariant(&cam.ray(&pixel_direction(&sc.image, i, j)))))
+        .collect();
+    let time = |f: &dyn Fn() -> Vec<Traced>| {
+        let t = thread_seconds();
+        let r = f();
+        let dt = thread_seconds() - t;
+        let evals: u64 = r.iter().map(|t| t.rhs_evaluations).sum();
+        assert!(r.iter().all(|t| t.fate == Fate::Escaped || t.fate == Fate::Captured));
+        dt / evals as f64 * 1e9
+    };
+    let l1 = time(&|| trace_lanes::<Kerr, 1>(&st, &rays, &settings));
+    let l2 = time(&|| trace_lanes::<Kerr, 2>(&st, &rays, &settings));
+    let l4 = time(&|| trace_lanes::<Kerr, 4>(&st, &rays, &settings));
+    let l8 = time(&|| trace_lanes::<Kerr, 8>(&st, &rays, &settings));
+    println!("| CPU ns per rhs evaluation, one thread, 1 / 2 / 4 / 8 lanes ({} rays) | {l1:.1} / {l2:.1} / {l4:.1} / {l8:.1} |", rays.len());
+}
