@@ -1,7 +1,7 @@
 #!/bin/sh
 # Regenerates docs/renders/ from scenes/: run from the repository root,
 #   sh renderer/render-docs.sh
-# Pinhole scenes at 256 x 256, panoramas at 384 x 192 (the scenes' own sizes are 512 x 512 and
+# Pinhole scenes at 256 x 256, panoramas at 512 x 256 (the scenes' own sizes are 512 x 512 and
 # 1024 x 512; `--width` / `--height` override them). The summaries go to docs/renders/*.json.
 set -e
 cargo build -q --release -p renderer --bin render
@@ -10,7 +10,7 @@ mkdir -p "$out"
 for scene in scenes/*.toml; do
     name=$(basename "$scene" .toml)
     case "$name" in
-        panorama*) size="--width 384 --height 192" ;;
+        panorama*) size="--width 512 --height 256" ;;
         *) size="--width 256 --height 256" ;;
     esac
     # shellcheck disable=SC2086

@@ -283,6 +283,18 @@ impl<const N: usize> Dopri5<N> {
     /// small and the controller, growing steps at most tenfold, needs three steps to catch up.
     pub fn new(f: &mut impl FnMut(&[f64; N]) -> [f64; N], y0: [f64; N], norm: &impl Norm<N>, time_scale: f64) -> Self {
         let f0 = f(&y0);
+        Self::starting(f, y0, f0, norm, time_scale)
+    }
+
+    /// [`Dopri5::new`] when `f0 = f(y0)` is known already (one evaluation of `f` instead of two;
+    /// both are counted in [`Dopri5::evaluations`]).
+    pub fn starting(
+        f: &mut impl FnMut(&[f64; N]) -> [f64; N],
+        y0: [f64; N],
+        f0: [f64; N],
+        norm: &impl Norm<N>,
+        time_scale: f64,
+    ) -> Self {
         let tau = time_scale;
         // In s = t / tau: f_s = tau f, so d1_s = tau d1 and d2_s = tau^2 d2; h = tau h_s.
         let (d0, d1) = (norm.scaled(&y0, &y0, &y0), tau * norm.scaled(&f0, &y0, &y0));

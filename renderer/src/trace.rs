@@ -291,7 +291,7 @@ impl Ray {
         let speed = (k[1] * k[1] + k[2] * k[2] + k[3] * k[3]).sqrt();
         let tau = (dist2(&y0, &norm.centre).sqrt() + norm.length2.sqrt()) / speed;
         let tau = if tau.is_finite() && tau > 0.0 { tau } else { 1.0 };
-        let ig = Dopri5::new(&mut |y: &[f64; 8]| rhs(st, y), y0, norm, tau);
+        let ig = Dopri5::starting(&mut |y: &[f64; 8]| rhs(st, y), y0, k, norm, tau);
         let rate0 = ig.f[0].abs().max(p0[0].abs()).max(f64::MIN_POSITIVE);
         let e2 = (p0[0] * p0[0]).max(f64::MIN_POSITIVE);
         let mut ray = Ray { ig, index, rate0, e2, max_constraint: 0.0, max_rate: 0.0 };

@@ -1,0 +1,6 @@
+use codegen_macros::metric;
+
+#[metric(file = "metrics/no-such.metric")]
+struct Missing;
+
+fn main() {}
