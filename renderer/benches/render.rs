@@ -83,6 +83,13 @@ fn rhs_ns(st: &Kerr) -> (f64, f64) {
     (latency, throughput)
 }
 
+/// [`trace_lanes`] with `L` lanes, results in order.
+fn lanes<const L: usize>(st: &Kerr, rays: &[([f64; 4], [f64; 4])], settings: &TraceSettings) -> Vec<Traced> {
+    let mut out: Vec<Option<Traced>> = vec![None; rays.len()];
+    trace_lanes::<Kerr, L>(st, rays, settings, |i, t| out[i] = Some(t));
+    out.into_iter().map(|t| t.expect("decided")).collect()
+}
+
 fn main() {
     let n: u32 = std::env::var("RENDER_BENCH_SIZE").ok().and_then(|s| s.parse().ok()).unwrap_or(1024);
     if let Some(t) = std::env::var("RENDER_BENCH_THREADS").ok().and_then(|s| s.parse::<usize>().ok()) {
@@ -161,9 +168,9 @@ fn main() {
         assert!(r.iter().all(|t| t.fate == Fate::Escaped || t.fate == Fate::Captured));
         dt / evals as f64 * 1e9
     };
-    let l1 = time(&|| trace_lanes::<Kerr, 1>(&st, &rays, &settings));
-    let l2 = time(&|| trace_lanes::<Kerr, 2>(&st, &rays, &settings));
-    let l4 = time(&|| trace_lanes::<Kerr, 4>(&st, &rays, &settings));
-    let l8 = time(&|| trace_lanes::<Kerr, 8>(&st, &rays, &settings));
+    let l1 = time(&|| lanes::<1>(&st, &rays, &settings));
+    let l2 = time(&|| lanes::<2>(&st, &rays, &settings));
+    let l4 = time(&|| lanes::<4>(&st, &rays, &settings));
+    let l8 = time(&|| lanes::<8>(&st, &rays, &settings));
     println!("| CPU ns per rhs evaluation, one thread, 1 / 2 / 4 / 8 lanes ({} rays) | {l1:.1} / {l2:.1} / {l4:.1} / {l8:.1} |", rays.len());
 }

@@ -51,7 +51,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::io::IsTerminal;
 use std::time::Instant;
-use trace::{trace_many, TraceSettings};
+use trace::{trace_each, TraceSettings};
 
 /// Colour of a captured ray.
 pub const CAPTURED_COLOUR: [u8; 3] = [0, 0, 0];
@@ -93,6 +93,20 @@ pub struct RayRecord {
 }
 
 impl RayRecord {
+    /// A placeholder for a ray not traced yet.
+    const PENDING: RayRecord = RayRecord {
+        fate: Fate::Undecided,
+        capture: None,
+        direction: None,
+        theta: f64::NAN,
+        phi: f64::NAN,
+        redshift: f64::NAN,
+        steps: 0,
+        rhs_evaluations: 0,
+        max_constraint: 0.0,
+        max_rate: 0.0,
+    };
+
     /// The ray-map row `[fate, theta, phi, redshift, steps]`.
     pub fn raymap_row(&self) -> [f64; 5] {
         [self.fate.code() as f64, self.theta, self.phi, self.redshift, self.steps as f64]
@@ -166,7 +180,7 @@ pub struct Summary {
     pub steps_mean_escaped: f64,
     /// Mean steps of the captured rays (0 if none).
     pub steps_mean_captured: f64,
-    /// Wall-clock seconds of the tracing.
+    /// Wall-clock seconds of the tracing (and colouring) of the rays.
     pub seconds: f64,
     /// Effects turned on in `[effects]` (lensing is always on and not listed).
     pub effects: Vec<String>,
@@ -242,16 +256,14 @@ pub fn render<S: Spacetime>(
     match scene.black_holes.first() {
         None => {
             let camera = Camera::new(&Minkowski::default(), &scene.camera)?;
-            Ok(run(scene, sky, opts, |j| {
-                (0..scene.image.width)
-                    .map(|i| {
-                        let k = camera.ray(&pixel_direction(&scene.image, i, j));
-                        let p = camera.covariant(&k);
-                        let g = if redshift { 1.0 / p[0] } else { f64::NAN };
-                        let len = (k[1] * k[1] + k[2] * k[2] + k[3] * k[3]).sqrt();
-                        RayRecord::straight([k[1] / len, k[2] / len, k[3] / len], g)
-                    })
-                    .collect()
+            Ok(run(scene, sky, opts, |j, row| {
+                for (i, out) in row.iter_mut().enumerate() {
+                    let k = camera.ray(&pixel_direction(&scene.image, i as u32, j));
+                    let p = camera.covariant(&k);
+                    let g = if redshift { 1.0 / p[0] } else { f64::NAN };
+                    let len = (k[1] * k[1] + k[2] * k[2] + k[3] * k[3]).sqrt();
+                    *out = RayRecord::straight([k[1] / len, k[2] / len, k[3] / len], g);
+                }
             }))
         }
         Some(bh) => {
@@ -259,11 +271,11 @@ pub fn render<S: Spacetime>(
             let camera = Camera::new(&st, &scene.camera)?;
             let ig = &scene.integrator;
             let settings = TraceSettings::new(ig.tolerance, ig.max_steps, scene.escape_radius(), bh.position, bh.mass);
-            Ok(run(scene, sky, opts, |j| {
+            Ok(run(scene, sky, opts, |j, row| {
                 let starts: Vec<([f64; 4], [f64; 4])> = (0..scene.image.width)
                     .map(|i| (camera.x, camera.covariant(&camera.ray(&pixel_direction(&scene.image, i, j)))))
                     .collect();
-                trace_many(&st, &starts, &settings).iter().map(|t| RayRecord::traced(t, redshift)).collect()
+                trace_each(&st, &starts, &settings, |i, t| row[i] = RayRecord::traced(&t, redshift));
             }))
         }
     }
@@ -291,14 +303,14 @@ fn colour(sky: &Sky, r: &RayRecord) -> [u8; 3] {
     }
 }
 
-/// Renders row by row on all cores (`shade_row(j)` gives row `j`'s records): rayon splits the
+/// Renders row by row on all cores (`shade_row(j, row)` fills row `j`'s records): rayon splits the
 /// rows among the threads and steals whole rows when a thread runs dry, so the expensive rows
 /// through the shadow do not hold the others up.
 fn run(
     scene: &Scene,
     sky: &Sky,
     opts: &RenderOptions,
-    shade_row: impl Fn(u32) -> Vec<RayRecord> + Sync,
+    shade_row: impl Fn(u32, &mut [RayRecord]) + Sync,
 ) -> RenderOutput {
     let (w, h) = (scene.image.width, scene.image.height);
     let start = Instant::now();
@@ -310,52 +322,62 @@ fn run(
         );
         bar
     });
-    let rows: Vec<Vec<RayRecord>> = (0..h)
-        .into_par_iter()
-        .map(|j| {
-            let row = shade_row(j);
+    // One record and one pixel per ray, written in place row by row (no per-row vectors to
+    // collect and copy: fresh memory is slow to come by in a virtual machine).
+    let mut rays = vec![RayRecord::PENDING; w as usize * h as usize];
+    let mut pixels = vec![0u8; 3 * w as usize * h as usize];
+    rays.par_chunks_mut(w as usize).zip(pixels.par_chunks_mut(3 * w as usize)).enumerate().for_each(
+        |(j, (row, px))| {
+            shade_row(j as u32, row);
+            for (p, r) in px.chunks_exact_mut(3).zip(row.iter()) {
+                p.copy_from_slice(&colour(sky, r));
+            }
             if let Some(b) = &bar {
                 b.inc(1);
             }
-            row
-        })
-        .collect();
+        },
+    );
     if let Some(b) = bar {
         b.finish_and_clear();
     }
     let seconds = start.elapsed().as_secs_f64();
-    let rays: Vec<RayRecord> = rows.into_iter().flatten().collect();
-    let mut image = RgbImage::new(w, h);
-    for (px, r) in image.pixels_mut().zip(&rays) {
-        *px = image::Rgb(colour(sky, r));
-    }
-    let count = |f: Fate| rays.iter().filter(|r| r.fate == f).count() as u64;
-    let steps: u64 = rays.iter().map(|r| r.steps).sum();
-    let mean_steps = |f: Fate| {
-        let (n, s) = rays.iter().filter(|r| r.fate == f).fold((0u64, 0u64), |(n, s), r| (n + 1, s + r.steps));
-        if n == 0 {
-            0.0
-        } else {
-            s as f64 / n as f64
+    let image = RgbImage::from_raw(w, h, pixels).expect("3 bytes per pixel");
+    // Everything the summary needs, in one pass over the records.
+    let (mut n, mut steps) = ([0u64; 4], [0u64; 4]);
+    let (mut frozen, mut steps_max, mut rhs) = (0u64, 0u64, 0u64);
+    let (mut constraint_max, mut rate_max_escaped) = (0.0f64, 0.0f64);
+    for r in &rays {
+        let f = r.fate.code() as usize;
+        n[f] += 1;
+        steps[f] += r.steps;
+        frozen += (r.capture == Some(CaptureRule::Frozen)) as u64;
+        steps_max = steps_max.max(r.steps);
+        rhs += r.rhs_evaluations;
+        if r.max_constraint.is_finite() {
+            constraint_max = constraint_max.max(r.max_constraint);
         }
-    };
+        if r.fate == Fate::Escaped {
+            rate_max_escaped = rate_max_escaped.max(r.max_rate);
+        }
+    }
+    let mean = |s: u64, n: u64| if n == 0 { 0.0 } else { s as f64 / n as f64 };
     let summary = Summary {
         rays: rays.len() as u64,
-        escaped: count(Fate::Escaped),
-        captured: count(Fate::Captured),
-        captured_frozen: rays.iter().filter(|r| r.capture == Some(CaptureRule::Frozen)).count() as u64,
-        undecided: count(Fate::Undecided),
-        nan: count(Fate::Nan),
-        steps_mean: steps as f64 / rays.len() as f64,
-        steps_max: rays.iter().map(|r| r.steps).max().unwrap_or(0),
-        steps_mean_escaped: mean_steps(Fate::Escaped),
-        steps_mean_captured: mean_steps(Fate::Captured),
+        escaped: n[0],
+        captured: n[1],
+        captured_frozen: frozen,
+        undecided: n[2],
+        nan: n[3],
+        steps_mean: mean(steps.iter().sum(), rays.len() as u64),
+        steps_max,
+        steps_mean_escaped: mean(steps[0], n[0]),
+        steps_mean_captured: mean(steps[1], n[1]),
         seconds,
         effects: scene.effect_names(),
-        rhs_evaluations: rays.iter().map(|r| r.rhs_evaluations).sum(),
+        rhs_evaluations: rhs,
         riemann_evaluations: 0,
-        constraint_max: rays.iter().map(|r| r.max_constraint).filter(|c| c.is_finite()).fold(0.0, f64::max),
-        rate_max_escaped: rays.iter().filter(|r| r.fate == Fate::Escaped).map(|r| r.max_rate).fold(0.0, f64::max),
+        constraint_max,
+        rate_max_escaped,
     };
     RenderOutput { image, rays, summary }
 }

@@ -303,7 +303,7 @@ impl<const N: usize> Dopri5<N> {
         let f1 = f(&y1);
         let d2 = tau * norm.scaled(&std::array::from_fn(|i| f1[i] - f0[i]), &y0, &y0) / h0;
         let dm = d1.max(d2);
-        let h1 = if dm <= 1e-15 { (h0 * 1e-3).max(1e-6) } else { (0.01 / dm).powf(0.2) };
+        let h1 = if dm <= 1e-15 { (h0 * 1e-3).max(1e-6) } else { pow_approx((0.01 / dm).clamp(1e-300, 1e300), 0.2) };
         let mut ig = Self::with_step(y0, f0, tau * (100.0 * h0).min(h1));
         ig.evaluations = 2;
         ig

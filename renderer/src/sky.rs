@@ -213,8 +213,9 @@ mod tests {
     #[test]
     fn lookup_interpolates_and_wraps() {
         let img = checker();
-        let theta = 0.25 * PI; // centre of row 0
-                               // Halfway between columns 1 and 2.
+        // The centre of row 0.
+        let theta = 0.25 * PI;
+        // Halfway between columns 1 and 2.
         assert_eq!(bilinear(&img, theta, 0.0)[0], 100);
         // phi = pi (right edge) is halfway between the last and the first column: (190 + 10) / 2.
         assert_eq!(bilinear(&img, theta, PI)[0], 100);

@@ -28,17 +28,19 @@
 //!    orbit. Measured on escaping rays bisected to within 1e-15 of the critical curve (they
 //!    circle the prograde photon orbit dozens of times before leaving), the largest growth is
 //!    3 for spin 0, 8 for 0.9, 25 for 0.99, 55 for 0.998 (an orbit 0.011 M outside the
-//!    horizon) and 250 for 0.9999; over the scenes of `scenes/` and the benchmark it is at most 15. 1000 leaves
-//!    a factor 18 at spin 0.998 and 4 at 0.9999 (`cargo run --release -p renderer --example
-//!    freeze`, table in `renderer/README.md`); beyond spin ~0.99999 the prograde photon orbit
-//!    hugs the horizon so closely that rays grazing it would be taken for captured.
+//!    horizon) and 250 for 0.9999; over the scenes of `scenes/` and the benchmark it is at most
+//!    15. 1000 leaves a factor 18 at spin 0.998 and 4 at 0.9999 (`cargo run --release -p
+//!    renderer --example freeze`, table in `renderer/README.md`); beyond spin ~0.99999 the
+//!    prograde photon orbit hugs the horizon so closely that rays grazing it would be taken for
+//!    captured.
 //!
 //!    What it costs: close to the horizon a Kerr ray also winds round the hole with the
 //!    horizon's angular velocity Ω_H, so each revolution (about 100 steps at tolerance 1e-8)
 //!    multiplies `dx^0/dλ` by only `e^{2πκ/Ω_H} = e^{π (r_+ - r_-) / a}`: 2.4 at spin 0.99,
 //!    1.5 at 0.998 (Schwarzschild does not wind: a factor 10 takes ~35 steps). A decade of
-//!    [`FREEZE_FACTOR`] costs a captured ray ~60 steps at spin 0.9, ~170 at 0.99, ~300 at
-//!    0.998; 1000 is the smallest round factor with a margin over the spins the tests use.
+//!    [`FREEZE_FACTOR`] costs a captured ray ~60 steps at spin 0.9, 140 to 200 at 0.99, 180 to
+//!    390 at 0.998; 1000 is the smallest round factor with a margin over the spins the tests
+//!    use.
 //! 5. After `max_steps` accepted steps, or when the step size underflows: [`Fate::Undecided`].
 //!
 //! The null constraint `H = 1/2 g^ab p_a p_b = 1/2 p_a dx^a/dλ` is monitored for free from the
@@ -49,8 +51,10 @@
 //!
 //! Speed: [`trace_many`] advances [`LANES`] rays in lockstep, stage by stage, so the
 //! processor's out-of-order engine overlaps their right-hand sides (one right-hand side is a
-//! chain of dependent divisions and square roots: alone it leaves most of the core idle). A
-//! lane whose ray is decided takes the next ray at once.
+//! long chain of dependent operations, square roots and divisions among them: alone it leaves
+//! much of the core idle). A lane whose ray is decided takes the next ray at once. The loop is
+//! compiled twice, for the baseline instruction set and for AVX2, chosen at run time; both give
+//! the same bits.
 
 use crate::ode::{Dense, Dopri5, Norm, Outcome, StepFailure};
 use kernels::Spacetime;
@@ -230,8 +234,9 @@ fn join(a: [f64; 4], b: [f64; 4]) -> [f64; 8] {
 
 #[inline(always)]
 fn rhs<S: Spacetime>(st: &S, y: &[f64; 8]) -> [f64; 8] {
-    let (x, p) = split(y);
-    let (dx, dp) = st.hamiltonian_rhs(&x, &p);
+    // The two halves by reference, not copied.
+    let (x, p) = y.split_at(4);
+    let (dx, dp) = st.hamiltonian_rhs(x.try_into().expect("4 of 8"), p.try_into().expect("4 of 8"));
     join(dx, dp)
 }
 
@@ -328,21 +333,12 @@ impl Ray {
     }
 
     /// The tests after an accepted step (module documentation); `Some` when the ray is decided.
-    #[inline]
+    #[inline(always)]
     fn after_step<S: Spacetime>(&mut self, st: &S, settings: &TraceSettings) -> Option<Traced> {
         self.monitor();
         let y = &self.ig.y;
         if dist2(y, &settings.centre) >= settings.escape_radius * settings.escape_radius {
-            let dense = self.ig.dense();
-            let th = crossing_fraction(&dense, &settings.centre, settings.escape_radius);
-            let y = dense.eval(th);
-            let k = rhs(st, &y);
-            if y.iter().chain(&k).any(|v| !v.is_finite()) {
-                return Some(self.done(Fate::Nan, None, None, 1));
-            }
-            let (x, p) = split(&y);
-            let (velocity, _) = split(&k);
-            return Some(self.done(Fate::Escaped, None, Some(Crossing { x, p, velocity }), 1));
+            return Some(self.escape(st, settings));
         }
         if st.is_captured(&[y[0], y[1], y[2], y[3]]) {
             return Some(self.done(Fate::Captured, Some(CaptureRule::Predicate), None, 0));
@@ -355,6 +351,22 @@ impl Ray {
         }
         None
     }
+
+    /// The ray's last step left the escape sphere: where it crossed, and its velocity there.
+    #[cold]
+    #[inline(never)]
+    fn escape<S: Spacetime>(&self, st: &S, settings: &TraceSettings) -> Traced {
+        let dense = self.ig.dense();
+        let th = crossing_fraction(&dense, &settings.centre, settings.escape_radius);
+        let y = dense.eval(th);
+        let k = rhs(st, &y);
+        if y.iter().chain(&k).any(|v| !v.is_finite()) {
+            return self.done(Fate::Nan, None, None, 1);
+        }
+        let (x, p) = split(&y);
+        let (velocity, _) = split(&k);
+        self.done(Fate::Escaped, None, Some(Crossing { x, p, velocity }), 1)
+    }
 }
 
 /// Traces the photon starting at `x0` with covariant momentum `p0` forward in the affine
@@ -366,12 +378,25 @@ pub fn trace<S: Spacetime>(st: &S, x0: [f64; 4], p0: [f64; 4], settings: &TraceS
 /// [`trace`] for every `(x0, p0)` of `rays`, [`LANES`] at a time; the results in order. Each
 /// ray's result is exactly what [`trace`] gives it alone (lanes share nothing).
 pub fn trace_many<S: Spacetime>(st: &S, rays: &[([f64; 4], [f64; 4])], settings: &TraceSettings) -> Vec<Traced> {
+    let mut out: Vec<Option<Traced>> = vec![None; rays.len()];
+    trace_each(st, rays, settings, |i, t| out[i] = Some(t));
+    out.into_iter().map(|t| t.expect("every ray is decided")).collect()
+}
+
+/// [`trace_many`] handing each result to `sink(index, result)` as soon as its ray is decided
+/// (in no particular order).
+pub fn trace_each<S: Spacetime>(
+    st: &S,
+    rays: &[([f64; 4], [f64; 4])],
+    settings: &TraceSettings,
+    sink: impl FnMut(usize, Traced),
+) {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the processor has AVX2, checked just above.
-        return unsafe { trace_lanes_avx2::<S, LANES>(st, rays, settings) };
+        return unsafe { trace_lanes_avx2::<S, LANES>(st, rays, settings, sink) };
     }
-    trace_lanes::<S, LANES>(st, rays, settings)
+    trace_lanes::<S, LANES>(st, rays, settings, sink)
 }
 
 /// [`trace_lanes`] compiled for AVX2 (the kernel inlined into it, too): three-operand
@@ -387,8 +412,9 @@ unsafe fn trace_lanes_avx2<S: Spacetime, const L: usize>(
     st: &S,
     rays: &[([f64; 4], [f64; 4])],
     settings: &TraceSettings,
-) -> Vec<Traced> {
-    trace_lanes::<S, L>(st, rays, settings)
+    sink: impl FnMut(usize, Traced),
+) {
+    trace_lanes::<S, L>(st, rays, settings, sink)
 }
 
 /// [`trace_many`] with `L` lanes (`L = 1` traces one ray after the other), for the baseline
@@ -398,9 +424,9 @@ pub fn trace_lanes<S: Spacetime, const L: usize>(
     st: &S,
     rays: &[([f64; 4], [f64; 4])],
     settings: &TraceSettings,
-) -> Vec<Traced> {
+    mut sink: impl FnMut(usize, Traced),
+) {
     let norm = PhotonNorm::new(settings.tolerance, settings.centre, settings.length_scale);
-    let mut out: Vec<Option<Traced>> = vec![None; rays.len()];
     let mut lanes: [Option<Ray>; L] = std::array::from_fn(|_| None);
     let mut next = 0;
     loop {
@@ -409,9 +435,9 @@ pub fn trace_lanes<S: Spacetime, const L: usize>(
                 let ray = Ray::start(st, next, rays[next].0, rays[next].1, &norm);
                 let (y, f) = (&ray.ig.y, &ray.ig.f);
                 if y.iter().chain(f).any(|v| !v.is_finite()) {
-                    out[next] = Some(ray.done(Fate::Nan, None, None, 0));
+                    sink(next, ray.done(Fate::Nan, None, None, 0));
                 } else if ray.ig.underflow() {
-                    out[next] = Some(ray.done(Fate::Undecided, None, None, 0));
+                    sink(next, ray.done(Fate::Undecided, None, None, 0));
                 } else {
                     *lane = Some(ray);
                 }
@@ -447,10 +473,9 @@ pub fn trace_lanes<S: Spacetime, const L: usize>(
             // decide (this is not taken as capture; see the module documentation).
             let result = result.or_else(|| ray.ig.underflow().then(|| ray.done(Fate::Undecided, None, None, 0)));
             if let Some(t) = result {
-                out[ray.index] = Some(t);
+                sink(ray.index, t);
                 *lane = None;
             }
         }
     }
-    out.into_iter().map(|t| t.expect("every ray is decided")).collect()
 }

@@ -235,3 +235,27 @@ fn hole_position_translates_the_picture() {
     assert_eq!(s.metric(&[0.0, 13.0, -40.0, 7.0]), kerr.metric(&[0.0, 10.0, 0.0, 0.0]));
     let _ = pixel_direction(&base.image, 0, 0);
 }
+
+/// Lanes share nothing, and the AVX2 build of the loop computes the same numbers: tracing rays
+/// four at a time (`trace_many`, AVX2 where available) gives bit for bit what tracing them one
+/// by one with the baseline build gives.
+#[test]
+fn lanes_and_instruction_sets_agree_bitwise() {
+    use renderer::trace::{trace_lanes, trace_many};
+    let rays = fan(&KERR);
+    let s = settings(1e-8, 1000.0);
+    let many = trace_many(&KERR, &rays, &s);
+    let mut one = vec![None; rays.len()];
+    trace_lanes::<_, 1>(&KERR, &rays, &s, |i, t| one[i] = Some(t));
+    for (a, b) in many.iter().zip(&one) {
+        let b = b.unwrap();
+        assert_eq!((a.fate, a.steps, a.rhs_evaluations), (b.fate, b.steps, b.rhs_evaluations));
+        assert_eq!(a.max_constraint.to_bits(), b.max_constraint.to_bits());
+        if let (Some(ca), Some(cb)) = (a.crossing, b.crossing) {
+            for i in 0..4 {
+                assert_eq!(ca.x[i].to_bits(), cb.x[i].to_bits());
+                assert_eq!(ca.velocity[i].to_bits(), cb.velocity[i].to_bits());
+            }
+        }
+    }
+}
