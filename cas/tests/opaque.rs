@@ -31,5 +31,8 @@ fn opaque_function_of_an_undeclared_coordinate_is_a_located_error() {
     let src = "metric m\ncoordinates t r\nfunction f(q)\ng[t,t] = -f\ng[r,r] = 1\n";
     let errs = cas::metric::load(src).err().expect("error");
     let shown = cas::metric::render_errors(&errs, "m.metric", src);
-    assert!(shown.contains("m.metric:3:12") && shown.contains("unknown coordinate `q`"), "{shown}");
+    assert!(
+        shown.contains("m.metric:3:12") && shown.contains("unknown coordinate `q`"),
+        "{shown}"
+    );
 }

@@ -40,9 +40,21 @@ fn thread_seconds() -> f64 {
 
 fn scene(n: u32) -> Scene {
     Scene {
-        image: ImageSettings { width: n, height: n, projection: Projection::Pinhole, fov_deg: 60.0 },
-        camera: CameraSettings { position: [100.0, 0.0, 8.0], ..CameraSettings::default() },
-        black_holes: vec![BlackHole { mass: 1.0, spin: 0.99, position: [0.0; 3] }],
+        image: ImageSettings {
+            width: n,
+            height: n,
+            projection: Projection::Pinhole,
+            fov_deg: 60.0,
+        },
+        camera: CameraSettings {
+            position: [100.0, 0.0, 8.0],
+            ..CameraSettings::default()
+        },
+        black_holes: vec![BlackHole {
+            mass: 1.0,
+            spin: 0.99,
+            position: [0.0; 3],
+        }],
         ..Scene::default()
     }
 }
@@ -67,7 +79,10 @@ fn rhs_ns(st: &Kerr) -> (f64, f64) {
     let states: Vec<([f64; 4], [f64; 4])> = (0..1024)
         .map(|i| {
             let s = i as f64 * 0.01;
-            ([s, 3.0 + 7.0 * s, 5.0 - 2.0 * s, 8.0 - 3.0 * s], [1.0, 0.5 + 0.1 * s, -0.3 + 0.05 * s, 0.2 - 0.1 * s])
+            (
+                [s, 3.0 + 7.0 * s, 5.0 - 2.0 * s, 8.0 - 3.0 * s],
+                [1.0, 0.5 + 0.1 * s, -0.3 + 0.05 * s, 0.2 - 0.1 * s],
+            )
         })
         .collect();
     let t = thread_seconds();
@@ -84,29 +99,48 @@ fn rhs_ns(st: &Kerr) -> (f64, f64) {
 }
 
 /// [`trace_lanes`] with `L` lanes, results in order.
-fn lanes<const L: usize>(st: &Kerr, rays: &[([f64; 4], [f64; 4])], settings: &TraceSettings) -> Vec<Traced> {
+fn lanes<const L: usize>(
+    st: &Kerr,
+    rays: &[([f64; 4], [f64; 4])],
+    settings: &TraceSettings,
+) -> Vec<Traced> {
     let mut out: Vec<Option<Traced>> = vec![None; rays.len()];
     trace_lanes::<Kerr, L>(st, rays, settings, |i, t| out[i] = Some(t));
     out.into_iter().map(|t| t.expect("decided")).collect()
 }
 
 fn main() {
-    let n: u32 = std::env::var("RENDER_BENCH_SIZE").ok().and_then(|s| s.parse().ok()).unwrap_or(1024);
-    if let Some(t) = std::env::var("RENDER_BENCH_THREADS").ok().and_then(|s| s.parse::<usize>().ok()) {
-        rayon::ThreadPoolBuilder::new().num_threads(t).build_global().expect("thread pool");
+    let n: u32 = std::env::var("RENDER_BENCH_SIZE")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1024);
+    if let Some(t) = std::env::var("RENDER_BENCH_THREADS")
+        .ok()
+        .and_then(|s| s.parse::<usize>().ok())
+    {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build_global()
+            .expect("thread pool");
     }
     let threads = rayon::current_num_threads();
-    let st = Kerr { params: KerrParams { M: 1.0, a: 0.99 } };
+    let st = Kerr {
+        params: KerrParams { M: 1.0, a: 0.99 },
+    };
     let sc = scene(n);
 
     // The render, timed by the wall clock and by the CPU time the process used; the best of
     // `RENDER_BENCH_REPEAT` runs (other processes on the machine only ever slow a run down).
-    let repeat: usize = std::env::var("RENDER_BENCH_REPEAT").ok().and_then(|s| s.parse().ok()).unwrap_or(1);
+    let repeat: usize = std::env::var("RENDER_BENCH_REPEAT")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
     let mut best: Option<(f64, Option<f64>, renderer::RenderOutput)> = None;
     for _ in 0..repeat.max(1) {
         let cpu0 = cpu_seconds();
         let t0 = Instant::now();
-        let out = render(&st, &sc, &Sky::Procedural, &RenderOptions::default()).expect("valid scene");
+        let out =
+            render(&st, &sc, &Sky::Procedural, &RenderOptions::default()).expect("valid scene");
         let wall = t0.elapsed().as_secs_f64();
         let cpu = cpu_seconds().zip(cpu0).map(|(a, b)| a - b);
         let better = match &best {
@@ -135,9 +169,15 @@ fn main() {
     println!("| threads | {threads} |");
     println!("| wall time | {wall:.3} s |");
     println!("| pixels per second | {:.0} |", pixels / wall);
-    println!("| pixels per CPU-second (wall x {threads} threads) | {:.0} |", pixels / (wall * threads as f64));
+    println!(
+        "| pixels per CPU-second (wall x {threads} threads) | {:.0} |",
+        pixels / (wall * threads as f64)
+    );
     if let Some(c) = cpu {
-        println!("| pixels per CPU-second (process CPU time {c:.2} s) | {:.0} |", pixels / c);
+        println!(
+            "| pixels per CPU-second (process CPU time {c:.2} s) | {:.0} |",
+            pixels / c
+        );
     }
     println!(
         "| escaped / captured (frozen) / undecided / nan | {} / {} ({}) / {} / {} |",
@@ -150,22 +190,36 @@ fn main() {
     println!("| rhs evaluations per ray | {rhs_per_ray:.1} |");
     println!("| CPU ns per rhs evaluation in the render (integrator included) | {render_ns:.1} |");
     println!("| CPU ns per bare `hamiltonian_rhs`: dependent / independent calls | {lat:.1} / {thr:.1} |");
-    println!("| largest dx^0/dλ growth on an escaped ray | {:.2} |", s.rate_max_escaped);
+    println!(
+        "| largest dx^0/dλ growth on an escaped ray | {:.2} |",
+        s.rate_max_escaped
+    );
 
     // Lockstep lanes on one thread: the central 64 rows' worth of rays, traced L at a time.
     let cam = Camera::new(&st, &sc.camera).expect("camera");
     let settings = TraceSettings::new(1e-8, 100_000, sc.escape_radius(), [0.0; 3], 1.0);
     let rows = 64.min(n);
     let rays: Vec<([f64; 4], [f64; 4])> = (n / 2 - rows / 2..n / 2 + rows / 2)
-        .flat_map(|j| (0..n).step_by((n / 256).max(1) as usize).map(move |i| (i, j)))
-        .map(|(i, j)| (cam.x, cam.covariant(&cam.ray(&pixel_direction(&sc.image, i, j)))))
+        .flat_map(|j| {
+            (0..n)
+                .step_by((n / 256).max(1) as usize)
+                .map(move |i| (i, j))
+        })
+        .map(|(i, j)| {
+            (
+                cam.x,
+                cam.covariant(&cam.ray(&pixel_direction(&sc.image, i, j))),
+            )
+        })
         .collect();
     let time = |f: &dyn Fn() -> Vec<Traced>| {
         let t = thread_seconds();
         let r = f();
         let dt = thread_seconds() - t;
         let evals: u64 = r.iter().map(|t| t.rhs_evaluations).sum();
-        assert!(r.iter().all(|t| t.fate == Fate::Escaped || t.fate == Fate::Captured));
+        assert!(r
+            .iter()
+            .all(|t| t.fate == Fate::Escaped || t.fate == Fate::Captured));
         dt / evals as f64 * 1e9
     };
     let l1 = time(&|| lanes::<1>(&st, &rays, &settings));

@@ -16,17 +16,34 @@ fn main() {
     println!("| spin | camera at | central ray: steps to a growth of 1e2 / 1e3 / 1e4 | escaping ray at the prograde edge: growth (steps) |");
     println!("| --- | --- | --- | --- |");
     for spin in [0.0, 0.9, 0.99, 0.998, 0.9999] {
-        let st = Kerr { params: KerrParams { M: 1.0, a: spin } };
+        let st = Kerr {
+            params: KerrParams { M: 1.0, a: spin },
+        };
         for dist in [1000.0, 100.0] {
-            let cam = Camera::new(&st, &CameraSettings { position: [dist, 0.0, 0.0], ..Default::default() })
-                .expect("camera outside the hole");
+            let cam = Camera::new(
+                &st,
+                &CameraSettings {
+                    position: [dist, 0.0, 0.0],
+                    ..Default::default()
+                },
+            )
+            .expect("camera outside the hole");
             let shoot = |u: f64, factor: f64| {
-                let mut s = TraceSettings::new(1e-8, 1_000_000, 1000.0f64.max(10.0 * dist), [0.0; 3], 1.0);
+                let mut s =
+                    TraceSettings::new(1e-8, 1_000_000, 1000.0f64.max(10.0 * dist), [0.0; 3], 1.0);
                 s.freeze_factor = factor;
                 let n = (1.0 + u * u).sqrt();
-                trace(&st, cam.x, cam.covariant(&cam.ray(&[1.0 / n, u / n, 0.0])), &s)
+                trace(
+                    &st,
+                    cam.x,
+                    cam.covariant(&cam.ray(&[1.0 / n, u / n, 0.0])),
+                    &s,
+                )
             };
-            let central: Vec<String> = [1e2, 1e3, 1e4].iter().map(|&f| shoot(0.0, f).steps.to_string()).collect();
+            let central: Vec<String> = [1e2, 1e3, 1e4]
+                .iter()
+                .map(|&f| shoot(0.0, f).steps.to_string())
+                .collect();
             // The prograde (left) edge: captured at u = 0, escaped at u = -8 M / dist.
             let (mut lo, mut hi) = (0.0, -8.0 / dist);
             let mut best = None;
@@ -40,7 +57,9 @@ fn main() {
                     lo = mid;
                 }
             }
-            let edge = best.map(|t| format!("{:.1} ({})", t.max_rate, t.steps)).unwrap_or_else(|| "-".into());
+            let edge = best
+                .map(|t| format!("{:.1} ({})", t.max_rate, t.steps))
+                .unwrap_or_else(|| "-".into());
             println!("| {spin} | {dist} M | {} | {edge} |", central.join(" / "));
         }
     }

@@ -44,11 +44,20 @@ fn spatial(v: &[f64; 3]) -> [f64; 4] {
 }
 
 fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 /// `v` made orthogonal to the unit timelike `u` and the unit spacelike `es`, then unit.
-fn gram_schmidt(g: &[[f64; 4]; 4], v: [f64; 4], u: &[f64; 4], es: &[&[f64; 4]]) -> Option<[f64; 4]> {
+fn gram_schmidt(
+    g: &[[f64; 4]; 4],
+    v: [f64; 4],
+    u: &[f64; 4],
+    es: &[&[f64; 4]],
+) -> Option<[f64; 4]> {
     let scale0 = dot(g, &v, &v).abs().sqrt();
     let mut w = axpy(&v, dot(g, &v, u), u);
     for e in es {
@@ -62,7 +71,10 @@ impl Camera {
     /// The camera of `settings` in `spacetime` (which must already include the hole's
     /// position). Errors: camera inside the capture region (`camera.position`), no static
     /// observer there (`camera.frame`), and degenerate axes (`camera.look_at`, `camera.up`).
-    pub fn new<S: Spacetime>(spacetime: &S, settings: &CameraSettings) -> Result<Camera, SceneError> {
+    pub fn new<S: Spacetime>(
+        spacetime: &S,
+        settings: &CameraSettings,
+    ) -> Result<Camera, SceneError> {
         let p = &settings.position;
         let x = [0.0, p[0], p[1], p[2]];
         let bad = |field: &str, value: String, allowed: String| SceneError::Invalid {
@@ -99,35 +111,67 @@ impl Camera {
                     return Err(bad(
                         "camera.frame",
                         "\"normal\"".to_owned(),
-                        format!("the slice t = const is not spacelike at {p:?} (g^tt = {} >= 0)", gi[0][0]),
+                        format!(
+                            "the slice t = const is not spacelike at {p:?} (g^tt = {} >= 0)",
+                            gi[0][0]
+                        ),
                     ));
                 }
                 let alpha = 1.0 / (-gi[0][0]).sqrt();
-                [-alpha * gi[0][0], -alpha * gi[1][0], -alpha * gi[2][0], -alpha * gi[3][0]]
+                [
+                    -alpha * gi[0][0],
+                    -alpha * gi[1][0],
+                    -alpha * gi[2][0],
+                    -alpha * gi[3][0],
+                ]
             }
         };
-        let f3 = [settings.look_at[0] - p[0], settings.look_at[1] - p[1], settings.look_at[2] - p[2]];
+        let f3 = [
+            settings.look_at[0] - p[0],
+            settings.look_at[1] - p[1],
+            settings.look_at[2] - p[2],
+        ];
         let r3 = cross(&f3, &settings.up);
         let u3 = cross(&r3, &f3);
         let axis_err = |field: &str, v: &[f64; 3]| {
-            bad(field, format!("{v:?}"), "expected axes that stay independent in the local metric".to_owned())
+            bad(
+                field,
+                format!("{v:?}"),
+                "expected axes that stay independent in the local metric".to_owned(),
+            )
         };
-        let fwd =
-            gram_schmidt(&g, spatial(&f3), &u, &[]).ok_or_else(|| axis_err("camera.look_at", &settings.look_at))?;
-        let right = gram_schmidt(&g, spatial(&r3), &u, &[&fwd]).ok_or_else(|| axis_err("camera.up", &settings.up))?;
-        let up =
-            gram_schmidt(&g, spatial(&u3), &u, &[&fwd, &right]).ok_or_else(|| axis_err("camera.up", &settings.up))?;
+        let fwd = gram_schmidt(&g, spatial(&f3), &u, &[])
+            .ok_or_else(|| axis_err("camera.look_at", &settings.look_at))?;
+        let right = gram_schmidt(&g, spatial(&r3), &u, &[&fwd])
+            .ok_or_else(|| axis_err("camera.up", &settings.up))?;
+        let up = gram_schmidt(&g, spatial(&u3), &u, &[&fwd, &right])
+            .ok_or_else(|| axis_err("camera.up", &settings.up))?;
 
         let v = &settings.velocity;
         let s = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         if s == 0.0 {
-            return Ok(Camera { x, g, e0: u, forward: fwd, right, up });
+            return Ok(Camera {
+                x,
+                g,
+                e0: u,
+                forward: fwd,
+                right,
+                up,
+            });
         }
         if s >= 1.0 {
-            return Err(bad("camera.velocity", format!("{v:?}"), "expected a speed below 1".to_owned()));
+            return Err(bad(
+                "camera.velocity",
+                format!("{v:?}"),
+                "expected a speed below 1".to_owned(),
+            ));
         }
         let d = gram_schmidt(&g, spatial(v), &u, &[]).ok_or_else(|| {
-            bad("camera.velocity", format!("{v:?}"), "expected a direction that is spacelike at the camera".to_owned())
+            bad(
+                "camera.velocity",
+                format!("{v:?}"),
+                "expected a direction that is spacelike at the camera".to_owned(),
+            )
         })?;
         let gamma = 1.0 / (1.0 - s * s).sqrt();
         let boost = |e: &[f64; 4]| {
@@ -135,7 +179,14 @@ impl Camera {
             axpy(&axpy(e, c * (gamma - 1.0), &d), c * gamma * s, &u)
         };
         let e0 = scale(gamma, &axpy(&u, s, &d));
-        Ok(Camera { x, g, e0, forward: boost(&fwd), right: boost(&right), up: boost(&up) })
+        Ok(Camera {
+            x,
+            g,
+            e0,
+            forward: boost(&fwd),
+            right: boost(&right),
+            up: boost(&up),
+        })
     }
 
     /// The backward-traced null vector `k^a` for the unit direction `n` = (forward, right, up)
@@ -168,7 +219,11 @@ pub fn pixel_direction(image: &ImageSettings, i: u32, j: u32) -> [f64; 3] {
         Projection::Equirectangular => {
             let azimuth = (u * 2.0 - 1.0) * PI;
             let polar = v * PI;
-            [polar.sin() * azimuth.cos(), polar.sin() * azimuth.sin(), polar.cos()]
+            [
+                polar.sin() * azimuth.cos(),
+                polar.sin() * azimuth.sin(),
+                polar.cos(),
+            ]
         }
     }
 }
@@ -179,7 +234,9 @@ mod tests {
     use kernels::kerr::{Kerr, KerrParams};
     use kernels::minkowski::Minkowski;
 
-    const KERR: Kerr = Kerr { params: KerrParams { M: 1.0, a: 0.9 } };
+    const KERR: Kerr = Kerr {
+        params: KerrParams { M: 1.0, a: 0.9 },
+    };
 
     fn check_orthonormal(c: &Camera) {
         let legs = [c.e0, c.forward, c.right, c.up];
@@ -231,19 +288,36 @@ mod tests {
     #[test]
     fn ergoregion_rejects_static_frame() {
         let kerr = KERR;
-        let s = CameraSettings { position: [1.8, 0.0, 0.0], ..CameraSettings::default() };
+        let s = CameraSettings {
+            position: [1.8, 0.0, 0.0],
+            ..CameraSettings::default()
+        };
         let e = Camera::new(&kerr, &s).unwrap_err().to_string();
-        assert!(e.contains("camera.frame") && e.contains("ergoregion"), "{e}");
-        let s = CameraSettings { frame: Frame::Normal, ..s };
+        assert!(
+            e.contains("camera.frame") && e.contains("ergoregion"),
+            "{e}"
+        );
+        let s = CameraSettings {
+            frame: Frame::Normal,
+            ..s
+        };
         check_orthonormal(&Camera::new(&kerr, &s).unwrap());
-        let s = CameraSettings { position: [1.0, 0.0, 0.5], ..s };
+        let s = CameraSettings {
+            position: [1.0, 0.0, 0.5],
+            ..s
+        };
         let e = Camera::new(&kerr, &s).unwrap_err().to_string();
         assert!(e.contains("camera.position"), "{e}");
     }
 
     #[test]
     fn projections_follow_design() {
-        let mut im = ImageSettings { width: 4, height: 2, projection: Projection::Equirectangular, fov_deg: 90.0 };
+        let mut im = ImageSettings {
+            width: 4,
+            height: 2,
+            projection: Projection::Equirectangular,
+            fov_deg: 90.0,
+        };
         // Column 0 is near azimuth -180 (behind), top row near up.
         let d = pixel_direction(&im, 0, 0);
         assert!(d[0] < 0.0 && d[1] < 0.0 && d[2] > 0.0, "{d:?}");

@@ -17,7 +17,12 @@ pub struct Shifted<'a, S> {
 impl<S> Shifted<'_, S> {
     #[inline]
     fn local(&self, x: &[f64; 4]) -> [f64; 4] {
-        [x[0], x[1] - self.offset[0], x[2] - self.offset[1], x[3] - self.offset[2]]
+        [
+            x[0],
+            x[1] - self.offset[0],
+            x[2] - self.offset[1],
+            x[3] - self.offset[2],
+        ]
     }
 }
 
@@ -80,7 +85,12 @@ pub fn lower(g: &[[f64; 4]; 4], v: &[f64; 4]) -> [f64; 4] {
 
 /// `u + s v`.
 pub fn axpy(u: &[f64; 4], s: f64, v: &[f64; 4]) -> [f64; 4] {
-    [u[0] + s * v[0], u[1] + s * v[1], u[2] + s * v[2], u[3] + s * v[3]]
+    [
+        u[0] + s * v[0],
+        u[1] + s * v[1],
+        u[2] + s * v[2],
+        u[3] + s * v[3],
+    ]
 }
 
 /// `s v`.

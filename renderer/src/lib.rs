@@ -109,7 +109,13 @@ impl RayRecord {
 
     /// The ray-map row `[fate, theta, phi, redshift, steps]`.
     pub fn raymap_row(&self) -> [f64; 5] {
-        [self.fate.code() as f64, self.theta, self.phi, self.redshift, self.steps as f64]
+        [
+            self.fate.code() as f64,
+            self.theta,
+            self.phi,
+            self.redshift,
+            self.steps as f64,
+        ]
     }
 
     fn straight(direction: [f64; 3], redshift: f64) -> RayRecord {
@@ -237,7 +243,10 @@ impl RenderOutput {
     /// The ray map as `.npy` bytes: shape `(height, width, 5)`.
     pub fn raymap_npy(&self) -> Vec<u8> {
         let data: Vec<f64> = self.rays.iter().flat_map(|r| r.raymap_row()).collect();
-        npy::encode(&[self.image.height() as usize, self.image.width() as usize, 5], &data)
+        npy::encode(
+            &[self.image.height() as usize, self.image.width() as usize, 5],
+            &data,
+        )
     }
 }
 
@@ -267,15 +276,31 @@ pub fn render<S: Spacetime>(
             }))
         }
         Some(bh) => {
-            let st = Shifted { inner: spacetime, offset: bh.position };
+            let st = Shifted {
+                inner: spacetime,
+                offset: bh.position,
+            };
             let camera = Camera::new(&st, &scene.camera)?;
             let ig = &scene.integrator;
-            let settings = TraceSettings::new(ig.tolerance, ig.max_steps, scene.escape_radius(), bh.position, bh.mass);
+            let settings = TraceSettings::new(
+                ig.tolerance,
+                ig.max_steps,
+                scene.escape_radius(),
+                bh.position,
+                bh.mass,
+            );
             Ok(run(scene, sky, opts, |j, row| {
                 let starts: Vec<([f64; 4], [f64; 4])> = (0..scene.image.width)
-                    .map(|i| (camera.x, camera.covariant(&camera.ray(&pixel_direction(&scene.image, i, j)))))
+                    .map(|i| {
+                        (
+                            camera.x,
+                            camera.covariant(&camera.ray(&pixel_direction(&scene.image, i, j))),
+                        )
+                    })
                     .collect();
-                trace_each(&st, &starts, &settings, |i, t| row[i] = RayRecord::traced(&t, redshift));
+                trace_each(&st, &starts, &settings, |i, t| {
+                    row[i] = RayRecord::traced(&t, redshift)
+                });
             }))
         }
     }
@@ -283,14 +308,33 @@ pub fn render<S: Spacetime>(
 
 /// [`render`] with the generated kernel of the scene's black hole: `SchwarzschildKs` for spin
 /// 0, `Kerr` with `a = spin * mass` otherwise; flat space when there is no hole.
-pub fn render_scene(scene: &Scene, sky: &Sky, opts: &RenderOptions) -> Result<RenderOutput, SceneError> {
+pub fn render_scene(
+    scene: &Scene,
+    sky: &Sky,
+    opts: &RenderOptions,
+) -> Result<RenderOutput, SceneError> {
     scene.validate()?;
     match scene.black_holes.first() {
         None => render(&Minkowski::default(), scene, sky, opts),
-        Some(bh) if bh.spin == 0.0 => {
-            render(&SchwarzschildKs { params: SchwarzschildKsParams { M: bh.mass } }, scene, sky, opts)
-        }
-        Some(bh) => render(&Kerr { params: KerrParams { M: bh.mass, a: bh.spin * bh.mass } }, scene, sky, opts),
+        Some(bh) if bh.spin == 0.0 => render(
+            &SchwarzschildKs {
+                params: SchwarzschildKsParams { M: bh.mass },
+            },
+            scene,
+            sky,
+            opts,
+        ),
+        Some(bh) => render(
+            &Kerr {
+                params: KerrParams {
+                    M: bh.mass,
+                    a: bh.spin * bh.mass,
+                },
+            },
+            scene,
+            sky,
+            opts,
+        ),
     }
 }
 
@@ -317,8 +361,10 @@ fn run(
     let bar = (opts.progress && std::io::stderr().is_terminal()).then(|| {
         let bar = indicatif::ProgressBar::new(h as u64);
         bar.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} rows, {elapsed} elapsed, {eta} left")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} rows, {elapsed} elapsed, {eta} left",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         bar
     });
@@ -326,8 +372,10 @@ fn run(
     // collect and copy: fresh memory is slow to come by in a virtual machine).
     let mut rays = vec![RayRecord::PENDING; w as usize * h as usize];
     let mut pixels = vec![0u8; 3 * w as usize * h as usize];
-    rays.par_chunks_mut(w as usize).zip(pixels.par_chunks_mut(3 * w as usize)).enumerate().for_each(
-        |(j, (row, px))| {
+    rays.par_chunks_mut(w as usize)
+        .zip(pixels.par_chunks_mut(3 * w as usize))
+        .enumerate()
+        .for_each(|(j, (row, px))| {
             shade_row(j as u32, row);
             for (p, r) in px.chunks_exact_mut(3).zip(row.iter()) {
                 p.copy_from_slice(&colour(sky, r));
@@ -335,8 +383,7 @@ fn run(
             if let Some(b) = &bar {
                 b.inc(1);
             }
-        },
-    );
+        });
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -379,5 +426,9 @@ fn run(
         constraint_max,
         rate_max_escaped,
     };
-    RenderOutput { image, rays, summary }
+    RenderOutput {
+        image,
+        rays,
+        summary,
+    }
 }

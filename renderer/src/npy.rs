@@ -7,9 +7,17 @@
 
 /// The `.npy` bytes of a C-ordered `float64` array of `shape`.
 pub fn encode(shape: &[usize], data: &[f64]) -> Vec<u8> {
-    debug_assert_eq!(shape.iter().product::<usize>(), data.len(), "npy shape does not match the data");
+    debug_assert_eq!(
+        shape.iter().product::<usize>(),
+        data.len(),
+        "npy shape does not match the data"
+    );
     let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
-    let shape_text = if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
+    let shape_text = if dims.len() == 1 {
+        format!("({},)", dims[0])
+    } else {
+        format!("({})", dims.join(", "))
+    };
     let mut header = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': {shape_text}, }}");
     let unpadded = 10 + header.len() + 1;
     header.push_str(&" ".repeat((64 - unpadded % 64) % 64));
@@ -31,7 +39,10 @@ pub fn decode(bytes: &[u8]) -> Option<(Vec<usize>, Vec<f64>)> {
     }
     let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
     let header = std::str::from_utf8(bytes.get(10..10 + hlen)?).ok()?;
-    if !header.contains("'descr': '<f8'") || !header.contains("'fortran_order': False") || !header.ends_with('\n') {
+    if !header.contains("'descr': '<f8'")
+        || !header.contains("'fortran_order': False")
+        || !header.ends_with('\n')
+    {
         return None;
     }
     let start = header.find("'shape': (")? + "'shape': (".len();
@@ -46,7 +57,10 @@ pub fn decode(bytes: &[u8]) -> Option<(Vec<usize>, Vec<f64>)> {
     if body.len() != 8 * shape.iter().product::<usize>() {
         return None;
     }
-    let data = body.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+    let data = body
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect();
     Some((shape, data))
 }
 
@@ -56,12 +70,18 @@ mod tests {
 
     #[test]
     fn round_trip_and_alignment() {
-        let data: Vec<f64> = (0..30).map(|i| i as f64 * 0.5 - 3.0).chain([f64::NAN, f64::INFINITY]).collect();
+        let data: Vec<f64> = (0..30)
+            .map(|i| i as f64 * 0.5 - 3.0)
+            .chain([f64::NAN, f64::INFINITY])
+            .collect();
         let bytes = encode(&[2, 16], &data);
         let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
         assert_eq!((10 + hlen) % 64, 0);
         let header = std::str::from_utf8(&bytes[10..10 + hlen]).unwrap();
-        assert!(header.starts_with("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 16), }"), "{header}");
+        assert!(
+            header.starts_with("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 16), }"),
+            "{header}"
+        );
         let (shape, back) = decode(&bytes).unwrap();
         assert_eq!(shape, vec![2, 16]);
         assert_eq!(back.len(), data.len());

@@ -29,13 +29,38 @@
 const A21: f64 = 1.0 / 5.0;
 const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
 const A4: [f64; 3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0];
-const A5: [f64; 4] = [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0];
-const A6: [f64; 5] = [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0];
+const A5: [f64; 4] = [
+    19372.0 / 6561.0,
+    -25360.0 / 2187.0,
+    64448.0 / 6561.0,
+    -212.0 / 729.0,
+];
+const A6: [f64; 5] = [
+    9017.0 / 3168.0,
+    -355.0 / 33.0,
+    46732.0 / 5247.0,
+    49.0 / 176.0,
+    -5103.0 / 18656.0,
+];
 /// 5th-order weights (also the last row of the tableau: FSAL).
-const B: [f64; 6] = [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0];
+const B: [f64; 6] = [
+    35.0 / 384.0,
+    0.0,
+    500.0 / 1113.0,
+    125.0 / 192.0,
+    -2187.0 / 6784.0,
+    11.0 / 84.0,
+];
 /// `b - b*`: 5th minus embedded 4th order, for stages 1..7.
-const E: [f64; 7] =
-    [71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0];
+const E: [f64; 7] = [
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
 /// Dense-output coefficients of `CONTD5`.
 const D: [f64; 7] = [
     -12715105075.0 / 11282082432.0,
@@ -73,7 +98,8 @@ fn log2_approx(x: f64) -> f64 {
     let t2 = t * t;
     // Estrin's scheme: two independent halves, then one multiply-add.
     let lo = 1.145_799_603_823_922_5e-4 + 1.436_874_896_223_249_8 * t;
-    let hi = -0.670_882_679_014_775_2 + 0.312_269_477_327_307_25 * t - 0.078_440_676_209_127_54 * t2;
+    let hi =
+        -0.670_882_679_014_775_2 + 0.312_269_477_327_307_25 * t - 0.078_440_676_209_127_54 * t2;
     e as f64 + lo + t2 * hi
 }
 
@@ -183,7 +209,9 @@ impl<const N: usize> Dense<N> {
     pub fn eval(&self, theta: f64) -> [f64; N] {
         let s = 1.0 - theta;
         let r = &self.r;
-        std::array::from_fn(|i| r[0][i] + theta * (r[1][i] + s * (r[2][i] + theta * (r[3][i] + s * r[4][i]))))
+        std::array::from_fn(|i| {
+            r[0][i] + theta * (r[1][i] + s * (r[2][i] + theta * (r[3][i] + s * r[4][i])))
+        })
     }
 
     /// `d y(theta) / d theta` (divide by `h` for the derivative in the independent variable).
@@ -281,7 +309,12 @@ impl<const N: usize> Dopri5<N> {
     /// (`tau = 1` is the original). A ray far from the hole moves on the time scale of its
     /// distance from it, hundreds of units: in unit time Hairer's guess is about 300 times too
     /// small and the controller, growing steps at most tenfold, needs three steps to catch up.
-    pub fn new(f: &mut impl FnMut(&[f64; N]) -> [f64; N], y0: [f64; N], norm: &impl Norm<N>, time_scale: f64) -> Self {
+    pub fn new(
+        f: &mut impl FnMut(&[f64; N]) -> [f64; N],
+        y0: [f64; N],
+        norm: &impl Norm<N>,
+        time_scale: f64,
+    ) -> Self {
         let f0 = f(&y0);
         Self::starting(f, y0, f0, norm, time_scale)
     }
@@ -298,12 +331,20 @@ impl<const N: usize> Dopri5<N> {
         let tau = time_scale;
         // In s = t / tau: f_s = tau f, so d1_s = tau d1 and d2_s = tau^2 d2; h = tau h_s.
         let (d0, d1) = (norm.scaled(&y0, &y0, &y0), tau * norm.scaled(&f0, &y0, &y0));
-        let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        };
         let y1 = std::array::from_fn(|i| y0[i] + tau * h0 * f0[i]);
         let f1 = f(&y1);
         let d2 = tau * norm.scaled(&std::array::from_fn(|i| f1[i] - f0[i]), &y0, &y0) / h0;
         let dm = d1.max(d2);
-        let h1 = if dm <= 1e-15 { (h0 * 1e-3).max(1e-6) } else { pow_approx((0.01 / dm).clamp(1e-300, 1e300), 0.2) };
+        let h1 = if dm <= 1e-15 {
+            (h0 * 1e-3).max(1e-6)
+        } else {
+            pow_approx((0.01 / dm).clamp(1e-300, 1e300), 0.2)
+        };
         let mut ig = Self::with_step(y0, f0, tau * (100.0 * h0).min(h1));
         ig.evaluations = 2;
         ig
@@ -320,8 +361,16 @@ impl<const N: usize> Dopri5<N> {
                 1 => A3[0] * k1[i] + A3[1] * k[0][i],
                 2 => A4[0] * k1[i] + A4[1] * k[0][i] + A4[2] * k[1][i],
                 3 => A5[0] * k1[i] + A5[1] * k[0][i] + A5[2] * k[1][i] + A5[3] * k[2][i],
-                4 => A6[0] * k1[i] + A6[1] * k[0][i] + A6[2] * k[1][i] + A6[3] * k[2][i] + A6[4] * k[3][i],
-                _ => B[0] * k1[i] + B[2] * k[1][i] + B[3] * k[2][i] + B[4] * k[3][i] + B[5] * k[4][i],
+                4 => {
+                    A6[0] * k1[i]
+                        + A6[1] * k[0][i]
+                        + A6[2] * k[1][i]
+                        + A6[3] * k[2][i]
+                        + A6[4] * k[3][i]
+                }
+                _ => {
+                    B[0] * k1[i] + B[2] * k[1][i] + B[3] * k[2][i] + B[4] * k[3][i] + B[5] * k[4][i]
+                }
             };
             y[i] + h * s
         });
@@ -350,14 +399,20 @@ impl<const N: usize> Dopri5<N> {
         self.evaluations += 6;
         let (h, k1, k) = (self.h, &self.f, &self.k);
         let est: [f64; N] = std::array::from_fn(|i| {
-            h * (E[0] * k1[i] + E[2] * k[1][i] + E[3] * k[2][i] + E[4] * k[3][i] + E[5] * k[4][i] + E[6] * k[5][i])
+            h * (E[0] * k1[i]
+                + E[2] * k[1][i]
+                + E[3] * k[2][i]
+                + E[4] * k[3][i]
+                + E[5] * k[4][i]
+                + E[6] * k[5][i])
         });
         let err2 = norm.scaled2(&est, &self.y, &self.y_new);
         // NaN if any component of the new state or its derivative is NaN or infinite (a
         // balanced sum, so the check adds no long chain of dependent additions).
         // (x - x is 0 for finite x and NaN otherwise.)
         #[allow(clippy::eq_op)]
-        let c: [f64; N] = std::array::from_fn(|i| (self.y_new[i] - self.y_new[i]) + (k[5][i] - k[5][i]));
+        let c: [f64; N] =
+            std::array::from_fn(|i| (self.y_new[i] - self.y_new[i]) + (k[5][i] - k[5][i]));
         let check = tree_sum(&c);
         if !err2.is_finite() || !check.is_finite() {
             return Outcome::Failed(StepFailure::NonFinite);
@@ -370,7 +425,8 @@ impl<const N: usize> Dopri5<N> {
             if self.steps > 0 {
                 // Gustafsson's predictive controller: extrapolate the trend of the last two
                 // steps, h_new = 0.95 h (h / h_acc) (err_acc / err^2)^(1/5); take the smaller.
-                let pred = LOG2_SAFETY + (log_h - self.log_h_acc) - 0.2 * (2.0 * log_err - self.log_err_acc);
+                let pred = LOG2_SAFETY + (log_h - self.log_h_acc)
+                    - 0.2 * (2.0 * log_err - self.log_err_acc);
                 log_fac = log_fac.min(pred);
             }
             self.log_h_acc = log_h;
@@ -392,7 +448,8 @@ impl<const N: usize> Dopri5<N> {
             Outcome::Accepted
         } else {
             self.rejected_last = true;
-            self.h = h * exp2_approx((LOG2_SAFETY - ALPHA * log_err).clamp(-60.0, 60.0)).max(FAC_MIN);
+            self.h =
+                h * exp2_approx((LOG2_SAFETY - ALPHA * log_err).clamp(-60.0, 60.0)).max(FAC_MIN);
             Outcome::Rejected
         }
     }
@@ -400,7 +457,12 @@ impl<const N: usize> Dopri5<N> {
     /// The continuous extension of the last accepted step (valid until the next attempt).
     pub fn dense(&self) -> Dense<N> {
         let k = &self.k;
-        Dense::new(&self.y_prev, &self.y, &[&self.f_prev, &k[0], &k[1], &k[2], &k[3], &k[4], &k[5]], self.h_prev)
+        Dense::new(
+            &self.y_prev,
+            &self.y,
+            &[&self.f_prev, &k[0], &k[1], &k[2], &k[3], &k[4], &k[5]],
+            self.h_prev,
+        )
     }
 
     /// Attempts steps until one is accepted.
@@ -472,7 +534,10 @@ mod tests {
         let errs: Vec<f64> = [10, 20, 40].iter().map(|&n| fixed_step_error(n)).collect();
         for w in errs.windows(2) {
             let order = (w[0] / w[1]).log2();
-            assert!((4.7..5.5).contains(&order), "observed order {order} from errors {errs:?}");
+            assert!(
+                (4.7..5.5).contains(&order),
+                "observed order {order} from errors {errs:?}"
+            );
         }
     }
 
@@ -489,7 +554,9 @@ mod tests {
                 let th = k as f64 / 10.0;
                 let y = dense.eval(th);
                 let t = t0 + th * h;
-                worst = worst.max((y[0] - t.cos()).abs()).max((y[1] + t.sin()).abs());
+                worst = worst
+                    .max((y[0] - t.cos()).abs())
+                    .max((y[1] + t.sin()).abs());
             }
             // The endpoints are the step itself.
             assert_eq!(dense.eval(0.0), y0);
@@ -499,7 +566,10 @@ mod tests {
         let (e1, e2, e3) = (err_at(0.4), err_at(0.2), err_at(0.1));
         for (a, b) in [(e1, e2), (e2, e3)] {
             let order = (a / b).log2();
-            assert!((4.6..5.6).contains(&order), "local dense error order {order} (4th-order interpolant gives 5)");
+            assert!(
+                (4.6..5.6).contains(&order),
+                "local dense error order {order} (4th-order interpolant gives 5)"
+            );
         }
     }
 
@@ -520,22 +590,36 @@ mod tests {
     fn adaptive_meets_tolerance() {
         for tol in [1e-6, 1e-9, 1e-12] {
             let mut f = osc;
-            let norm = MixedNorm { atol: tol, rtol: tol };
+            let norm = MixedNorm {
+                atol: tol,
+                rtol: tol,
+            };
             let mut ig = Dopri5::new(&mut f, [1.0, 0.0], &norm, 1.0);
             while ig.lambda < 10.0 {
                 ig.advance(&mut f, &norm).unwrap();
             }
             let t = ig.lambda;
             let err = (ig.y[0] - t.cos()).abs().max((ig.y[1] + t.sin()).abs());
-            assert!(err < 100.0 * tol && err > 1e-3 * tol, "tol {tol}: error {err} after {} steps", ig.steps);
-            assert_eq!(ig.evaluations % 6, 2, "FSAL: 6 evaluations per attempted step");
+            assert!(
+                err < 100.0 * tol && err > 1e-3 * tol,
+                "tol {tol}: error {err} after {} steps",
+                ig.steps
+            );
+            assert_eq!(
+                ig.evaluations % 6,
+                2,
+                "FSAL: 6 evaluations per attempted step"
+            );
         }
     }
 
     #[test]
     fn nan_is_reported() {
         let mut f = |y: &[f64; 1]| [if y[0] > 2.0 { f64::NAN } else { 1.0 }];
-        let norm = MixedNorm { atol: 1e-8, rtol: 1e-8 };
+        let norm = MixedNorm {
+            atol: 1e-8,
+            rtol: 1e-8,
+        };
         let mut ig = Dopri5::with_step([0.0], [1.0], 0.5);
         let mut out = Ok(());
         for _ in 0..10 {

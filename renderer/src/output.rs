@@ -20,16 +20,25 @@ impl Drop for Staged {
 }
 
 fn temp_path(dest: &Path) -> PathBuf {
-    let name = dest.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = dest
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     dest.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
 /// Writes `bytes` to a temporary file next to `dest`.
 pub fn stage(dest: &Path, bytes: &[u8]) -> io::Result<Staged> {
     if dest.file_name().is_none() {
-        return Err(io::Error::new(io::ErrorKind::InvalidInput, format!("`{}` is not a file name", dest.display())));
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("`{}` is not a file name", dest.display()),
+        ));
     }
-    let staged = Staged { tmp: temp_path(dest), dest: dest.to_owned() };
+    let staged = Staged {
+        tmp: temp_path(dest),
+        dest: dest.to_owned(),
+    };
     std::fs::write(&staged.tmp, bytes)?;
     Ok(staged)
 }
@@ -46,7 +55,10 @@ pub fn commit(staged: Vec<Staged>) -> io::Result<()> {
 pub fn write_all(outputs: &[(&Path, Vec<u8>)]) -> io::Result<()> {
     let mut staged = Vec::new();
     for (dest, bytes) in outputs {
-        staged.push(stage(dest, bytes).map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", dest.display())))?);
+        staged.push(
+            stage(dest, bytes)
+                .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", dest.display())))?,
+        );
     }
     commit(staged)
 }
@@ -72,9 +84,17 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let good = dir.join("a.txt");
         let bad = dir.join("missing-dir").join("b.txt");
-        assert!(write_all(&[(good.as_path(), b"x".to_vec()), (bad.as_path(), b"y".to_vec())]).is_err());
+        assert!(write_all(&[
+            (good.as_path(), b"x".to_vec()),
+            (bad.as_path(), b"y".to_vec())
+        ])
+        .is_err());
         assert!(!good.exists());
-        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "temporary files are cleaned up");
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            0,
+            "temporary files are cleaned up"
+        );
         write_all(&[(good.as_path(), b"x".to_vec())]).unwrap();
         assert_eq!(std::fs::read(&good).unwrap(), b"x");
         std::fs::remove_dir_all(&dir).unwrap();

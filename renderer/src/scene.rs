@@ -57,7 +57,12 @@ pub struct ImageSettings {
 
 impl Default for ImageSettings {
     fn default() -> Self {
-        ImageSettings { width: 512, height: 512, projection: Projection::Pinhole, fov_deg: 90.0 }
+        ImageSettings {
+            width: 512,
+            height: 512,
+            projection: Projection::Pinhole,
+            fov_deg: 90.0,
+        }
     }
 }
 
@@ -114,7 +119,11 @@ pub struct BlackHole {
 
 impl Default for BlackHole {
     fn default() -> Self {
-        BlackHole { mass: 1.0, spin: 0.0, position: [0.0; 3] }
+        BlackHole {
+            mass: 1.0,
+            spin: 0.0,
+            position: [0.0; 3],
+        }
     }
 }
 
@@ -141,7 +150,11 @@ pub struct IntegratorSettings {
 
 impl Default for IntegratorSettings {
     fn default() -> Self {
-        IntegratorSettings { tolerance: 1e-8, max_steps: 100_000, escape_radius: None }
+        IntegratorSettings {
+            tolerance: 1e-8,
+            max_steps: 100_000,
+            escape_radius: None,
+        }
     }
 }
 
@@ -200,13 +213,31 @@ pub enum SceneError {
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            SceneError::Read { path, reason } => write!(f, "cannot read scene `{}`: {reason}", path.display()),
-            SceneError::Parse { path: Some(p), message } => write!(f, "invalid scene `{}`: {message}", p.display()),
-            SceneError::Parse { path: None, message } => write!(f, "invalid scene: {message}"),
-            SceneError::Invalid { field, value, allowed } => write!(f, "invalid `{field}` = {value}: {allowed}"),
-            SceneError::Unsupported { field, reason } => write!(f, "`{field}` is not supported yet: {reason}"),
+            SceneError::Read { path, reason } => {
+                write!(f, "cannot read scene `{}`: {reason}", path.display())
+            }
+            SceneError::Parse {
+                path: Some(p),
+                message,
+            } => write!(f, "invalid scene `{}`: {message}", p.display()),
+            SceneError::Parse {
+                path: None,
+                message,
+            } => write!(f, "invalid scene: {message}"),
+            SceneError::Invalid {
+                field,
+                value,
+                allowed,
+            } => write!(f, "invalid `{field}` = {value}: {allowed}"),
+            SceneError::Unsupported { field, reason } => {
+                write!(f, "`{field}` is not supported yet: {reason}")
+            }
             SceneError::Sky { path, reason } => {
-                write!(f, "cannot use `sky.image` = {:?}: {reason}", path.display().to_string())
+                write!(
+                    f,
+                    "cannot use `sky.image` = {:?}: {reason}",
+                    path.display().to_string()
+                )
             }
         }
     }
@@ -214,8 +245,16 @@ impl fmt::Display for SceneError {
 
 impl std::error::Error for SceneError {}
 
-fn invalid(field: impl Into<String>, value: impl fmt::Debug, allowed: impl Into<String>) -> SceneError {
-    SceneError::Invalid { field: field.into(), value: format!("{value:?}"), allowed: allowed.into() }
+fn invalid(
+    field: impl Into<String>,
+    value: impl fmt::Debug,
+    allowed: impl Into<String>,
+) -> SceneError {
+    SceneError::Invalid {
+        field: field.into(),
+        value: format!("{value:?}"),
+        allowed: allowed.into(),
+    }
 }
 
 fn norm(v: &[f64; 3]) -> f64 {
@@ -233,15 +272,23 @@ fn finite3(field: &str, v: &[f64; 3]) -> Result<(), SceneError> {
 impl Scene {
     /// Parses scene TOML. Relative `sky.image` paths stay as written (see [`Scene::from_file`]).
     pub fn from_toml(text: &str) -> Result<Scene, SceneError> {
-        toml::from_str(text).map_err(|e| SceneError::Parse { path: None, message: e.to_string() })
+        toml::from_str(text).map_err(|e| SceneError::Parse {
+            path: None,
+            message: e.to_string(),
+        })
     }
 
     /// Reads, parses and validates a scene file; `sky.image` is resolved relative to its folder.
     pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SceneError::Read { path: path.to_owned(), reason: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Read {
+            path: path.to_owned(),
+            reason: e.to_string(),
+        })?;
         let mut scene = Scene::from_toml(&text).map_err(|e| match e {
-            SceneError::Parse { message, .. } => SceneError::Parse { path: Some(path.to_owned()), message },
+            SceneError::Parse { message, .. } => SceneError::Parse {
+                path: Some(path.to_owned()),
+                message,
+            },
             other => other,
         })?;
         if let Some(img) = &scene.sky.image {
@@ -260,9 +307,19 @@ impl Scene {
     pub fn builtin() -> Scene {
         let inc = 84f64.to_radians();
         Scene {
-            image: ImageSettings { fov_deg: 60.0, ..ImageSettings::default() },
-            camera: CameraSettings { position: [30.0 * inc.sin(), 0.0, 30.0 * inc.cos()], ..CameraSettings::default() },
-            black_holes: vec![BlackHole { mass: 1.0, spin: 0.9, position: [0.0; 3] }],
+            image: ImageSettings {
+                fov_deg: 60.0,
+                ..ImageSettings::default()
+            },
+            camera: CameraSettings {
+                position: [30.0 * inc.sin(), 0.0, 30.0 * inc.cos()],
+                ..CameraSettings::default()
+            },
+            black_holes: vec![BlackHole {
+                mass: 1.0,
+                spin: 0.9,
+                position: [0.0; 3],
+            }],
             ..Scene::default()
         }
     }
@@ -281,7 +338,11 @@ impl Scene {
 
     fn camera_distance(&self, bh: &BlackHole) -> f64 {
         let c = &self.camera.position;
-        norm(&[c[0] - bh.position[0], c[1] - bh.position[1], c[2] - bh.position[2]])
+        norm(&[
+            c[0] - bh.position[0],
+            c[1] - bh.position[1],
+            c[2] - bh.position[2],
+        ])
     }
 
     /// The effects asked for, as named in the summary.
@@ -305,7 +366,11 @@ impl Scene {
             }
         }
         if !(im.fov_deg > 0.0 && im.fov_deg < 180.0) {
-            return Err(invalid("image.fov_deg", im.fov_deg, "expected 0 < fov_deg < 180 (degrees)"));
+            return Err(invalid(
+                "image.fov_deg",
+                im.fov_deg,
+                "expected 0 < fov_deg < 180 (degrees)",
+            ));
         }
 
         let cam = &self.camera;
@@ -313,15 +378,30 @@ impl Scene {
         finite3("camera.look_at", &cam.look_at)?;
         finite3("camera.up", &cam.up)?;
         finite3("camera.velocity", &cam.velocity)?;
-        let fwd =
-            [cam.look_at[0] - cam.position[0], cam.look_at[1] - cam.position[1], cam.look_at[2] - cam.position[2]];
+        let fwd = [
+            cam.look_at[0] - cam.position[0],
+            cam.look_at[1] - cam.position[1],
+            cam.look_at[2] - cam.position[2],
+        ];
         if norm(&fwd) == 0.0 {
-            return Err(invalid("camera.look_at", cam.look_at, "expected a point other than camera.position"));
+            return Err(invalid(
+                "camera.look_at",
+                cam.look_at,
+                "expected a point other than camera.position",
+            ));
         }
         let up = &cam.up;
-        let cross = [fwd[1] * up[2] - fwd[2] * up[1], fwd[2] * up[0] - fwd[0] * up[2], fwd[0] * up[1] - fwd[1] * up[0]];
+        let cross = [
+            fwd[1] * up[2] - fwd[2] * up[1],
+            fwd[2] * up[0] - fwd[0] * up[2],
+            fwd[0] * up[1] - fwd[1] * up[0],
+        ];
         if norm(&cross) <= 1e-9 * norm(&fwd) * norm(up) {
-            return Err(invalid("camera.up", cam.up, "expected a direction not parallel to look_at - position"));
+            return Err(invalid(
+                "camera.up",
+                cam.up,
+                "expected a direction not parallel to look_at - position",
+            ));
         }
         let speed = norm(&cam.velocity);
         if speed >= 1.0 {
@@ -341,24 +421,44 @@ impl Scene {
         }
         for (i, bh) in self.black_holes.iter().enumerate() {
             if !(bh.mass > 0.0 && bh.mass.is_finite()) {
-                return Err(invalid(format!("black_hole[{i}].mass"), bh.mass, "expected a finite mass > 0"));
+                return Err(invalid(
+                    format!("black_hole[{i}].mass"),
+                    bh.mass,
+                    "expected a finite mass > 0",
+                ));
             }
             if !(bh.spin >= 0.0 && bh.spin < 1.0) {
-                return Err(invalid(format!("black_hole[{i}].spin"), bh.spin, "expected 0 <= spin < 1 (spin is a/M)"));
+                return Err(invalid(
+                    format!("black_hole[{i}].spin"),
+                    bh.spin,
+                    "expected 0 <= spin < 1 (spin is a/M)",
+                ));
             }
             finite3(&format!("black_hole[{i}].position"), &bh.position)?;
         }
 
         let ig = &self.integrator;
         if !(ig.tolerance > 0.0 && ig.tolerance < 1.0) {
-            return Err(invalid("integrator.tolerance", ig.tolerance, "expected 0 < tolerance < 1"));
+            return Err(invalid(
+                "integrator.tolerance",
+                ig.tolerance,
+                "expected 0 < tolerance < 1",
+            ));
         }
         if ig.max_steps == 0 {
-            return Err(invalid("integrator.max_steps", ig.max_steps, "expected at least 1 step"));
+            return Err(invalid(
+                "integrator.max_steps",
+                ig.max_steps,
+                "expected at least 1 step",
+            ));
         }
         if let Some(r) = ig.escape_radius {
             if !(r > 0.0 && r.is_finite()) {
-                return Err(invalid("integrator.escape_radius", r, "expected a finite radius > 0"));
+                return Err(invalid(
+                    "integrator.escape_radius",
+                    r,
+                    "expected a finite radius > 0",
+                ));
             }
             if let Some(bh) = self.black_holes.first() {
                 let d = self.camera_distance(bh);
@@ -375,7 +475,8 @@ impl Scene {
         if self.effects.intensity {
             return Err(SceneError::Unsupported {
                 field: "effects.intensity".to_owned(),
-                reason: "ray-bundle magnification needs the Riemann kernels; set intensity = false".to_owned(),
+                reason: "ray-bundle magnification needs the Riemann kernels; set intensity = false"
+                    .to_owned(),
             });
         }
         Ok(())
@@ -390,7 +491,10 @@ mod tests {
     fn empty_scene_is_the_documented_defaults() {
         let s = Scene::from_toml("").unwrap();
         assert_eq!(s, Scene::default());
-        assert_eq!((s.image.width, s.image.height, s.image.fov_deg), (512, 512, 90.0));
+        assert_eq!(
+            (s.image.width, s.image.height, s.image.fov_deg),
+            (512, 512, 90.0)
+        );
         assert_eq!(s.integrator.tolerance, 1e-8);
         assert_eq!(s.integrator.max_steps, 100_000);
         assert!(s.black_holes.is_empty());
@@ -430,7 +534,14 @@ mod tests {
         .unwrap();
         assert_eq!(s.image.projection, Projection::Equirectangular);
         assert_eq!(s.camera.frame, Frame::Normal);
-        assert_eq!(s.black_holes[0], BlackHole { mass: 2.0, spin: 0.5, position: [1.0, 0.0, 0.0] });
+        assert_eq!(
+            s.black_holes[0],
+            BlackHole {
+                mass: 2.0,
+                spin: 0.5,
+                position: [1.0, 0.0, 0.0]
+            }
+        );
         assert_eq!(s.escape_radius(), 800.0);
         assert_eq!(s.effect_names(), vec!["redshift"]);
         s.validate().unwrap();
@@ -438,7 +549,8 @@ mod tests {
 
     #[test]
     fn integers_are_accepted_for_numbers() {
-        let s = Scene::from_toml("[camera]\nposition = [1, 2, 50]\n[[black_hole]]\nmass = 5\n").unwrap();
+        let s = Scene::from_toml("[camera]\nposition = [1, 2, 50]\n[[black_hole]]\nmass = 5\n")
+            .unwrap();
         assert_eq!(s.camera.position, [1.0, 2.0, 50.0]);
         assert_eq!(s.black_holes[0].mass, 5.0);
     }
@@ -454,9 +566,13 @@ mod tests {
 
     #[test]
     fn typos_are_reported() {
-        let e = Scene::from_toml("[image]\nwidht = 3\n").unwrap_err().to_string();
+        let e = Scene::from_toml("[image]\nwidht = 3\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("widht"), "{e}");
-        let e = Scene::from_toml("[camera]\nframe = \"still\"\n").unwrap_err().to_string();
+        let e = Scene::from_toml("[camera]\nframe = \"still\"\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("frame") && e.contains("static"), "{e}");
     }
 }

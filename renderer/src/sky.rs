@@ -32,9 +32,14 @@ pub fn angles(d: &[f64; 3]) -> (f64, f64) {
 impl Sky {
     /// Loads an equirectangular PNG or JPEG (any size).
     pub fn load(path: &Path) -> Result<Sky, SceneError> {
-        let err = |reason: String| SceneError::Sky { path: path.to_owned(), reason };
+        let err = |reason: String| SceneError::Sky {
+            path: path.to_owned(),
+            reason,
+        };
         let reader = image::ImageReader::open(path).map_err(|e| err(e.to_string()))?;
-        let reader = reader.with_guessed_format().map_err(|e| err(e.to_string()))?;
+        let reader = reader
+            .with_guessed_format()
+            .map_err(|e| err(e.to_string()))?;
         let img = reader.decode().map_err(|e| err(e.to_string()))?;
         if img.width() == 0 || img.height() == 0 {
             return Err(err("the image is empty".to_owned()));
@@ -118,7 +123,8 @@ fn star(d: &[f64; 3]) -> f64 {
     if unit(key) > 0.06 {
         return 0.0;
     }
-    let centre: [f64; 3] = std::array::from_fn(|i| cell[i] + 0.2 + 0.6 * unit(hash(key + i as u64 + 1)));
+    let centre: [f64; 3] =
+        std::array::from_fn(|i| cell[i] + 0.2 + 0.6 * unit(hash(key + i as u64 + 1)));
     let dist = ((0..3).map(|i| (q[i] - centre[i]).powi(2)).sum::<f64>()).sqrt();
     let radius = 0.12 + 0.2 * unit(hash(key + 7));
     (2.0 * (1.0 - dist / radius)).clamp(0.0, 1.0)
@@ -148,7 +154,11 @@ pub fn procedural(d: &[f64; 3]) -> [u8; 3] {
     if s > 0.0 {
         c = c.map(|v| (1.0 - s) * v + s * 255.0);
     }
-    [c[0].round().max(40.0) as u8, c[1].round().max(40.0) as u8, c[2].round() as u8]
+    [
+        c[0].round().max(40.0) as u8,
+        c[1].round().max(40.0) as u8,
+        c[2].round() as u8,
+    ]
 }
 
 #[cfg(test)]
@@ -164,7 +174,11 @@ mod tests {
             let theta = it as f64 / nt as f64 * PI;
             for ip in 0..np {
                 let phi = ip as f64 / np as f64 * 2.0 * PI - PI;
-                let d = [theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos()];
+                let d = [
+                    theta.sin() * phi.cos(),
+                    theta.sin() * phi.sin(),
+                    theta.cos(),
+                ];
                 let c = procedural(&d);
                 assert_ne!(c, [0, 0, 0], "pure black at theta {theta} phi {phi}");
                 assert_ne!(c, [0, 0, 255], "pure blue at theta {theta} phi {phi}");
@@ -185,7 +199,8 @@ mod tests {
                 if s & 2 != 0 { 0.62 } else { -0.62 },
                 if s & 4 != 0 { 0.56 } else { -0.56 },
             ];
-            let oct = (d[0] >= 0.0) as usize + 2 * (d[1] >= 0.0) as usize + 4 * (d[2] >= 0.0) as usize;
+            let oct =
+                (d[0] >= 0.0) as usize + 2 * (d[1] >= 0.0) as usize + 4 * (d[2] >= 0.0) as usize;
             assert_eq!(oct, s);
             seen.insert(OCTANTS[oct].map(|v| v as u32));
         }
@@ -194,7 +209,9 @@ mod tests {
 
     fn checker() -> RgbImage {
         // 4 x 2: column c, row r has red = 10 + 60 c, green = 100 r.
-        RgbImage::from_fn(4, 2, |c, r| image::Rgb([(10 + 60 * c) as u8, (100 * r) as u8, 7]))
+        RgbImage::from_fn(4, 2, |c, r| {
+            image::Rgb([(10 + 60 * c) as u8, (100 * r) as u8, 7])
+        })
     }
 
     #[test]
@@ -205,7 +222,11 @@ mod tests {
             for r in 0..2 {
                 let phi = (c as f64 + 0.5) / 4.0 * 2.0 * PI - PI;
                 let theta = (r as f64 + 0.5) / 2.0 * PI;
-                assert_eq!(bilinear(&img, theta, phi), img.get_pixel(c, r).0, "pixel ({c}, {r})");
+                assert_eq!(
+                    bilinear(&img, theta, phi),
+                    img.get_pixel(c, r).0,
+                    "pixel ({c}, {r})"
+                );
             }
         }
     }
@@ -231,7 +252,10 @@ mod tests {
     fn sample_uses_direction_angles() {
         let sky = Sky::Image(checker());
         // +x: phi = 0, theta = pi/2.
-        assert_eq!(sky.sample(&[2.0, 0.0, 0.0]), bilinear(&checker(), 0.5 * PI, 0.0));
+        assert_eq!(
+            sky.sample(&[2.0, 0.0, 0.0]),
+            bilinear(&checker(), 0.5 * PI, 0.0)
+        );
         // -y: phi = -pi/2 -> column 1 centre... (u = 0.5) between columns 0 and 1.
         let c = sky.sample(&[0.0, -1.0, 0.0]);
         assert_eq!(c[0], 40);

@@ -120,8 +120,21 @@ pub struct TraceSettings {
 
 impl TraceSettings {
     /// Settings for a hole of mass `length_scale` centred at `centre`, with [`FREEZE_FACTOR`].
-    pub fn new(tolerance: f64, max_steps: u64, escape_radius: f64, centre: [f64; 3], length_scale: f64) -> Self {
-        TraceSettings { tolerance, max_steps, escape_radius, centre, length_scale, freeze_factor: FREEZE_FACTOR }
+    pub fn new(
+        tolerance: f64,
+        max_steps: u64,
+        escape_radius: f64,
+        centre: [f64; 3],
+        length_scale: f64,
+    ) -> Self {
+        TraceSettings {
+            tolerance,
+            max_steps,
+            escape_radius,
+            centre,
+            length_scale,
+            freeze_factor: FREEZE_FACTOR,
+        }
     }
 }
 
@@ -151,7 +164,11 @@ impl PhotonNorm {
     /// The norm for relative error target `tolerance` about a hole of mass `length_scale` at
     /// `centre`.
     pub fn new(tolerance: f64, centre: [f64; 3], length_scale: f64) -> Self {
-        PhotonNorm { centre, length2: length_scale * length_scale, inv8tol2: 1.0 / (8.0 * tolerance * tolerance) }
+        PhotonNorm {
+            centre,
+            length2: length_scale * length_scale,
+            inv8tol2: 1.0 / (8.0 * tolerance * tolerance),
+        }
     }
 }
 
@@ -248,12 +265,17 @@ pub fn crossing_fraction(dense: &Dense<8>, centre: &[f64; 3], radius: f64) -> f6
         let y = dense.eval(th);
         let d = dense.eval_dtheta(th);
         let v = dist2(&y, centre) - r2;
-        let dv = 2.0 * ((y[1] - centre[0]) * d[1] + (y[2] - centre[1]) * d[2] + (y[3] - centre[2]) * d[3]);
+        let dv = 2.0
+            * ((y[1] - centre[0]) * d[1] + (y[2] - centre[1]) * d[2] + (y[3] - centre[2]) * d[3]);
         (v, dv)
     };
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     let (g0, g1) = (g(0.0).0, g(1.0).0);
-    let mut th = if g1 > g0 { (-g0 / (g1 - g0)).clamp(0.0, 1.0) } else { 0.5 };
+    let mut th = if g1 > g0 {
+        (-g0 / (g1 - g0)).clamp(0.0, 1.0)
+    } else {
+        0.5
+    };
     for _ in 0..60 {
         let (v, dv) = g(th);
         if v == 0.0 {
@@ -265,7 +287,11 @@ pub fn crossing_fraction(dense: &Dense<8>, centre: &[f64; 3], radius: f64) -> f6
             hi = th;
         }
         let newton = th - v / dv;
-        let next = if dv != 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+        let next = if dv != 0.0 && newton > lo && newton < hi {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
         if (next - th).abs() <= 4.0 * f64::EPSILON || hi - lo <= 4.0 * f64::EPSILON {
             return next;
         }
@@ -288,18 +314,35 @@ struct Ray {
 }
 
 impl Ray {
-    fn start<S: Spacetime>(st: &S, index: usize, x0: [f64; 4], p0: [f64; 4], norm: &PhotonNorm) -> Ray {
+    fn start<S: Spacetime>(
+        st: &S,
+        index: usize,
+        x0: [f64; 4],
+        p0: [f64; 4],
+        norm: &PhotonNorm,
+    ) -> Ray {
         // The ray's own time scale: the affine time to cross its distance from the hole at its
         // initial coordinate speed (see `Dopri5::new`).
         let y0 = join(x0, p0);
         let k = rhs(st, &y0);
         let speed = (k[1] * k[1] + k[2] * k[2] + k[3] * k[3]).sqrt();
         let tau = (dist2(&y0, &norm.centre).sqrt() + norm.length2.sqrt()) / speed;
-        let tau = if tau.is_finite() && tau > 0.0 { tau } else { 1.0 };
+        let tau = if tau.is_finite() && tau > 0.0 {
+            tau
+        } else {
+            1.0
+        };
         let ig = Dopri5::starting(&mut |y: &[f64; 8]| rhs(st, y), y0, k, norm, tau);
         let rate0 = ig.f[0].abs().max(p0[0].abs()).max(f64::MIN_POSITIVE);
         let e2 = (p0[0] * p0[0]).max(f64::MIN_POSITIVE);
-        let mut ray = Ray { ig, index, rate0, e2, max_constraint: 0.0, max_rate: 0.0 };
+        let mut ray = Ray {
+            ig,
+            index,
+            rate0,
+            e2,
+            max_constraint: 0.0,
+            max_rate: 0.0,
+        };
         ray.monitor();
         ray
     }
@@ -320,7 +363,13 @@ impl Ray {
         }
     }
 
-    fn done(&self, fate: Fate, capture: Option<CaptureRule>, crossing: Option<Crossing>, extra: u64) -> Traced {
+    fn done(
+        &self,
+        fate: Fate,
+        capture: Option<CaptureRule>,
+        crossing: Option<Crossing>,
+        extra: u64,
+    ) -> Traced {
         Traced {
             fate,
             capture,
@@ -377,10 +426,16 @@ pub fn trace<S: Spacetime>(st: &S, x0: [f64; 4], p0: [f64; 4], settings: &TraceS
 
 /// [`trace`] for every `(x0, p0)` of `rays`, [`LANES`] at a time; the results in order. Each
 /// ray's result is exactly what [`trace`] gives it alone (lanes share nothing).
-pub fn trace_many<S: Spacetime>(st: &S, rays: &[([f64; 4], [f64; 4])], settings: &TraceSettings) -> Vec<Traced> {
+pub fn trace_many<S: Spacetime>(
+    st: &S,
+    rays: &[([f64; 4], [f64; 4])],
+    settings: &TraceSettings,
+) -> Vec<Traced> {
     let mut out: Vec<Option<Traced>> = vec![None; rays.len()];
     trace_each(st, rays, settings, |i, t| out[i] = Some(t));
-    out.into_iter().map(|t| t.expect("every ray is decided")).collect()
+    out.into_iter()
+        .map(|t| t.expect("every ray is decided"))
+        .collect()
 }
 
 /// [`trace_many`] handing each result to `sink(index, result)` as soon as its ray is decided
@@ -467,11 +522,17 @@ pub fn trace_lanes<S: Spacetime, const L: usize>(
                 Outcome::Accepted => ray.after_step(st, settings),
                 Outcome::Rejected => None,
                 Outcome::Failed(StepFailure::NonFinite) => Some(ray.done(Fate::Nan, None, None, 0)),
-                Outcome::Failed(StepFailure::Underflow) => Some(ray.done(Fate::Undecided, None, None, 0)),
+                Outcome::Failed(StepFailure::Underflow) => {
+                    Some(ray.done(Fate::Undecided, None, None, 0))
+                }
             };
             // A step size below rounding level of the affine parameter: the integrator cannot
             // decide (this is not taken as capture; see the module documentation).
-            let result = result.or_else(|| ray.ig.underflow().then(|| ray.done(Fate::Undecided, None, None, 0)));
+            let result = result.or_else(|| {
+                ray.ig
+                    .underflow()
+                    .then(|| ray.done(Fate::Undecided, None, None, 0))
+            });
             if let Some(t) = result {
                 sink(ray.index, t);
                 *lane = None;

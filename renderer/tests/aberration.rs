@@ -8,7 +8,11 @@ fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn unit(a: [f64; 3]) -> [f64; 3] {
     let n = dot(&a, &a).sqrt();
@@ -29,8 +33,16 @@ fn check(projection: Projection, (w, h): (u32, u32), speed: f64, dir: [f64; 3]) 
     let f = unit([7.0, 3.0, -1.0]);
     let r = unit(cross(&f, &camera.up));
     let u = cross(&r, &f);
-    let mut scene =
-        Scene { image: ImageSettings { width: w, height: h, projection, fov_deg: 100.0 }, camera, ..Scene::default() };
+    let mut scene = Scene {
+        image: ImageSettings {
+            width: w,
+            height: h,
+            projection,
+            fov_deg: 100.0,
+        },
+        camera,
+        ..Scene::default()
+    };
     scene.effects.redshift = true;
     let out = render_scene(&scene, &Sky::Procedural, &RenderOptions::default()).unwrap();
     assert_eq!(out.summary.escaped, (w * h) as u64);
@@ -59,11 +71,17 @@ fn check(projection: Projection, (w, h): (u32, u32), speed: f64, dir: [f64; 3]) 
             let n_world = [0, 1, 2].map(|k| n[0] * f[k] + n[1] * r[k] + n[2] * u[k]);
             let normal = cross(&vhat, &n_world);
             if dot(&normal, &normal) > 1e-6 {
-                assert!(dot(&unit(normal), &sky).abs() < 1e-9, "pixel ({i}, {j}) left the plane of motion");
+                assert!(
+                    dot(&unit(normal), &sky).abs() < 1e-9,
+                    "pixel ({i}, {j}) left the plane of motion"
+                );
             }
             // Doppler: g = nu_camera / nu_sky = gamma (1 + v cos th) = 1 / (gamma (1 - v cos th')).
             let g = ray.redshift;
-            assert!((g - gamma * (1.0 + speed * cos_sky)).abs() < 1e-9 * g, "pixel ({i}, {j}): g = {g}");
+            assert!(
+                (g - gamma * (1.0 + speed * cos_sky)).abs() < 1e-9 * g,
+                "pixel ({i}, {j}): g = {g}"
+            );
             assert!((g - 1.0 / (gamma * (1.0 - speed * cos_cam))).abs() < 1e-9 * g);
         }
     }
@@ -95,8 +113,17 @@ fn pinhole_along_forward_and_sideways() {
 #[test]
 fn at_rest_the_sky_is_the_viewing_direction() {
     let scene = Scene {
-        image: ImageSettings { width: 16, height: 8, projection: Projection::Equirectangular, fov_deg: 90.0 },
-        camera: CameraSettings { position: [0.0; 3], look_at: [1.0, 0.0, 0.0], ..CameraSettings::default() },
+        image: ImageSettings {
+            width: 16,
+            height: 8,
+            projection: Projection::Equirectangular,
+            fov_deg: 90.0,
+        },
+        camera: CameraSettings {
+            position: [0.0; 3],
+            look_at: [1.0, 0.0, 0.0],
+            ..CameraSettings::default()
+        },
         ..Scene::default()
     };
     let out = render_scene(&scene, &Sky::Procedural, &RenderOptions::default()).unwrap();
@@ -109,8 +136,15 @@ fn at_rest_the_sky_is_the_viewing_direction() {
             let pol = (j as f64 + 0.5) / 8.0 * std::f64::consts::PI;
             assert!((ray.theta - pol).abs() < 1e-12, "row {j}");
             let dphi = (ray.phi + az).rem_euclid(2.0 * std::f64::consts::PI);
-            assert!(!(1e-12..=2.0 * std::f64::consts::PI - 1e-12).contains(&dphi), "column {i}: phi {}", ray.phi);
-            assert!(ray.redshift.is_nan(), "redshift is only computed when asked for");
+            assert!(
+                !(1e-12..=2.0 * std::f64::consts::PI - 1e-12).contains(&dphi),
+                "column {i}: phi {}",
+                ray.phi
+            );
+            assert!(
+                ray.redshift.is_nan(),
+                "redshift is only computed when asked for"
+            );
         }
     }
 }

@@ -109,20 +109,41 @@ struct Shooter {
 
 impl Shooter {
     fn new(spin: f64) -> Shooter {
-        let kerr = Kerr { params: KerrParams { M: 1.0, a: spin } };
-        let camera =
-            Camera::new(&kerr, &CameraSettings { position: [R_OBS, 0.0, 0.0], ..CameraSettings::default() }).unwrap();
+        let kerr = Kerr {
+            params: KerrParams { M: 1.0, a: spin },
+        };
+        let camera = Camera::new(
+            &kerr,
+            &CameraSettings {
+                position: [R_OBS, 0.0, 0.0],
+                ..CameraSettings::default()
+            },
+        )
+        .unwrap();
         // The render's default escape radius: max(1000 M, 10 x the camera's distance).
         let settings = TraceSettings::new(1e-8, 100_000, 10.0 * R_OBS, [0.0; 3], 1.0);
-        Shooter { kerr, camera, settings }
+        Shooter {
+            kerr,
+            camera,
+            settings,
+        }
     }
 
     /// The ray through image-plane point `(u, v)` (right, up; `tan` of the angles).
     fn shoot(&self, u: f64, v: f64) -> Traced {
         let n = (1.0 + u * u + v * v).sqrt();
         let k = self.camera.ray(&[1.0 / n, u / n, v / n]);
-        let t = trace(&self.kerr, self.camera.x, self.camera.covariant(&k), &self.settings);
-        assert!(t.fate == Fate::Escaped || t.fate == Fate::Captured, "({u}, {v}): {:?}", t.fate);
+        let t = trace(
+            &self.kerr,
+            self.camera.x,
+            self.camera.covariant(&k),
+            &self.settings,
+        );
+        assert!(
+            t.fate == Fate::Escaped || t.fate == Fate::Captured,
+            "({u}, {v}): {:?}",
+            t.fate
+        );
         t
     }
 
@@ -131,7 +152,11 @@ impl Shooter {
     /// escaped ray closest to it.
     fn edge(&self, (u0, v0): (f64, f64), (du, dv): (f64, f64), precision: f64) -> (f64, Traced) {
         let (mut lo, mut hi) = (0.0, 0.02);
-        assert_eq!(self.shoot(u0, v0).fate, Fate::Captured, "the start must be in the shadow");
+        assert_eq!(
+            self.shoot(u0, v0).fate,
+            Fate::Captured,
+            "the start must be in the shadow"
+        );
         let mut outside = self.shoot(u0 + hi * du, v0 + hi * dv);
         assert_eq!(outside.fate, Fate::Escaped);
         while hi - lo > precision {
@@ -184,10 +209,22 @@ fn check(spin: f64) {
          height at alpha = 0 {height0:.5} ({want_height0:.5}); height {height:.5} ({want_height:.5} at alpha {alpha_top:.4})"
     );
     let rel = |m: f64, w: f64| ((m - w) / w).abs();
-    assert!(rel(width, want_width) < 0.01, "width {width} vs {want_width}");
-    assert!(rel(centre, want_centre) < 0.01, "centre offset {centre} vs {want_centre}");
-    assert!(rel(height0, want_height0) < 0.01, "height at alpha = 0: {height0} vs {want_height0}");
-    assert!(rel(height, want_height) < 0.01, "height {height} vs {want_height}");
+    assert!(
+        rel(width, want_width) < 0.01,
+        "width {width} vs {want_width}"
+    );
+    assert!(
+        rel(centre, want_centre) < 0.01,
+        "centre offset {centre} vs {want_centre}"
+    );
+    assert!(
+        rel(height0, want_height0) < 0.01,
+        "height at alpha = 0: {height0} vs {want_height0}"
+    );
+    assert!(
+        rel(height, want_height) < 0.01,
+        "height {height} vs {want_height}"
+    );
     // Up and down are mirror images (the equatorial plane is a plane of symmetry).
     assert!((up - down).abs() < 2.0 * p);
     // Flattened on the side moving toward the camera: the left edge is the near one and the
@@ -201,9 +238,15 @@ fn check(spin: f64) {
     let (al_half, ar_half) = (-b_of(l_half), b_of(r_half));
     let (wl_half, wr_half) = curve.row_at(beta_half);
     eprintln!("  at beta {beta_half:.4}: alpha {al_half:.5} .. {ar_half:.5} (Bardeen {wl_half:.5} .. {wr_half:.5})");
-    assert!((al_half - wl_half).abs() < 0.01 * want_width && (ar_half - wr_half).abs() < 0.01 * want_width);
+    assert!(
+        (al_half - wl_half).abs() < 0.01 * want_width
+            && (ar_half - wr_half).abs() < 0.01 * want_width
+    );
     let (inward_l, inward_r) = (al_half - al, ar - ar_half);
-    assert!(inward_l > 0.0 && inward_l < inward_r, "left edge moves in by {inward_l}, right by {inward_r}");
+    assert!(
+        inward_l > 0.0 && inward_l < inward_r,
+        "left edge moves in by {inward_l}, right by {inward_r}"
+    );
 }
 
 #[test]
@@ -229,8 +272,15 @@ fn freeze_rule_has_a_margin_at_the_prograde_edge() {
         "prograde edge at u = {edge}: escaped ray grew dx^0/dλ by {:.1} in {} steps",
         outside.max_rate, outside.steps
     );
-    assert!(outside.max_rate < FREEZE_FACTOR / 10.0, "{}", outside.max_rate);
-    assert!(outside.max_rate > 10.0, "the bisection should have reached the photon orbit");
+    assert!(
+        outside.max_rate < FREEZE_FACTOR / 10.0,
+        "{}",
+        outside.max_rate
+    );
+    assert!(
+        outside.max_rate > 10.0,
+        "the bisection should have reached the photon orbit"
+    );
     let inside = shooter.shoot(-(edge - 1e-12), 0.0);
     assert_eq!(inside.fate, Fate::Captured);
 }

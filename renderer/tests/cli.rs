@@ -16,8 +16,10 @@ fn tempdir(name: &str) -> PathBuf {
 }
 
 fn files_in(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> =
-        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     v.sort();
     v
 }
@@ -52,16 +54,24 @@ fn renders_all_outputs() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
-    assert!(stderr.contains("24 rays"), "the summary line goes to stderr: {stderr}");
+    assert!(
+        stderr.contains("24 rays"),
+        "the summary line goes to stderr: {stderr}"
+    );
     assert!(out.stdout.is_empty());
-    assert_eq!(files_in(&dir), ["map.npy", "out.png", "scene.toml", "summary.json"], "no temporary files left");
+    assert_eq!(
+        files_in(&dir),
+        ["map.npy", "out.png", "scene.toml", "summary.json"],
+        "no temporary files left"
+    );
 
     let img = image::open(dir.join("out.png")).unwrap().to_rgb8();
     assert_eq!(img.dimensions(), (6, 4));
 
     let (shape, data) = npy::decode(&std::fs::read(dir.join("map.npy")).unwrap()).unwrap();
     assert_eq!(shape, vec![4, 6, 5]);
-    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
     for key in [
         "rays",
         "escaped",
@@ -137,13 +147,31 @@ fn with_hole(hole: &str) -> String {
 
 #[test]
 fn rejects_bad_black_holes() {
-    rejects("spin-one", Some(&with_hole("spin = 1.0")), &["black_hole[0].spin", "1.0", "spin < 1"]);
-    rejects("spin-negative", Some(&with_hole("spin = -0.1")), &["black_hole[0].spin", "-0.1"]);
-    rejects("mass-zero", Some(&with_hole("mass = 0.0")), &["black_hole[0].mass", "0.0", "> 0"]);
-    rejects("mass-negative", Some(&with_hole("mass = -2.0")), &["black_hole[0].mass", "-2.0"]);
+    rejects(
+        "spin-one",
+        Some(&with_hole("spin = 1.0")),
+        &["black_hole[0].spin", "1.0", "spin < 1"],
+    );
+    rejects(
+        "spin-negative",
+        Some(&with_hole("spin = -0.1")),
+        &["black_hole[0].spin", "-0.1"],
+    );
+    rejects(
+        "mass-zero",
+        Some(&with_hole("mass = 0.0")),
+        &["black_hole[0].mass", "0.0", "> 0"],
+    );
+    rejects(
+        "mass-negative",
+        Some(&with_hole("mass = -2.0")),
+        &["black_hole[0].mass", "-2.0"],
+    );
     rejects(
         "two-holes",
-        Some("[[black_hole]]\nmass = 1.0\n[[black_hole]]\nmass = 2.0\nposition = [0.0, 10.0, 0.0]\n"),
+        Some(
+            "[[black_hole]]\nmass = 1.0\n[[black_hole]]\nmass = 2.0\nposition = [0.0, 10.0, 0.0]\n",
+        ),
         &["`black_hole`", "at most one"],
     );
 }
@@ -160,31 +188,83 @@ fn rejects_bad_cameras() {
         Some("[camera]\nposition = [1.8, 0.0, 0.0]\n[[black_hole]]\nmass = 1.0\nspin = 0.9\n"),
         &["camera.frame", "static", "ergoregion"],
     );
-    rejects("too-fast", Some("[camera]\nvelocity = [0.6, 0.8, 0.0]\n"), &["camera.velocity", "0.6", "below 1"]);
-    rejects("faster", Some("[camera]\nvelocity = [0.0, 0.0, 1.5]\n"), &["camera.velocity"]);
-    rejects("bad-frame", Some("[camera]\nframe = \"moving\"\n"), &["frame", "static", "normal"]);
-    rejects("up-parallel", Some("[camera]\nup = [1.0, 0.0, 0.0]\n"), &["camera.up"]);
+    rejects(
+        "too-fast",
+        Some("[camera]\nvelocity = [0.6, 0.8, 0.0]\n"),
+        &["camera.velocity", "0.6", "below 1"],
+    );
+    rejects(
+        "faster",
+        Some("[camera]\nvelocity = [0.0, 0.0, 1.5]\n"),
+        &["camera.velocity"],
+    );
+    rejects(
+        "bad-frame",
+        Some("[camera]\nframe = \"moving\"\n"),
+        &["frame", "static", "normal"],
+    );
+    rejects(
+        "up-parallel",
+        Some("[camera]\nup = [1.0, 0.0, 0.0]\n"),
+        &["camera.up"],
+    );
 }
 
 #[test]
 fn rejects_bad_images_and_integrators() {
-    rejects("width-zero", Some("[image]\nwidth = 0\n"), &["image.width", "0"]);
-    rejects("height-zero", Some("[image]\nheight = 0\n"), &["image.height", "0"]);
-    rejects("fov-180", Some("[image]\nfov_deg = 180.0\n"), &["image.fov_deg", "180.0", "0 < fov_deg < 180"]);
-    rejects("fov-zero", Some("[image]\nfov_deg = 0.0\n"), &["image.fov_deg"]);
-    rejects("projection", Some("[image]\nprojection = \"fisheye\"\n"), &["projection", "pinhole", "equirectangular"]);
-    rejects("tolerance-zero", Some("[integrator]\ntolerance = 0.0\n"), &["integrator.tolerance", "0.0"]);
-    rejects("tolerance-negative", Some("[integrator]\ntolerance = -1e-8\n"), &["integrator.tolerance"]);
+    rejects(
+        "width-zero",
+        Some("[image]\nwidth = 0\n"),
+        &["image.width", "0"],
+    );
+    rejects(
+        "height-zero",
+        Some("[image]\nheight = 0\n"),
+        &["image.height", "0"],
+    );
+    rejects(
+        "fov-180",
+        Some("[image]\nfov_deg = 180.0\n"),
+        &["image.fov_deg", "180.0", "0 < fov_deg < 180"],
+    );
+    rejects(
+        "fov-zero",
+        Some("[image]\nfov_deg = 0.0\n"),
+        &["image.fov_deg"],
+    );
+    rejects(
+        "projection",
+        Some("[image]\nprojection = \"fisheye\"\n"),
+        &["projection", "pinhole", "equirectangular"],
+    );
+    rejects(
+        "tolerance-zero",
+        Some("[integrator]\ntolerance = 0.0\n"),
+        &["integrator.tolerance", "0.0"],
+    );
+    rejects(
+        "tolerance-negative",
+        Some("[integrator]\ntolerance = -1e-8\n"),
+        &["integrator.tolerance"],
+    );
     rejects("typo", Some("[image]\nwidht = 4\n"), &["widht", "width"]);
     rejects("unknown-table", Some("[lens]\nzoom = 2\n"), &["lens"]);
     rejects("wrong-type", Some("[image]\nwidth = \"big\"\n"), &["width"]);
-    rejects("intensity", Some("[effects]\nintensity = true\n"), &["effects.intensity", "not supported yet"]);
+    rejects(
+        "intensity",
+        Some("[effects]\nintensity = true\n"),
+        &["effects.intensity", "not supported yet"],
+    );
     rejects("no-scene-file", None, &["scene.toml"]);
 }
 
 #[test]
 fn rejects_bad_sky_images() {
-    rejects("sky-missing", Some("[sky]\nimage = \"nowhere.png\"\n"), &["sky.image", "nowhere.png"]);
+    rejects(
+        "sky-missing",
+        Some("[sky]\nimage = \"nowhere.png\"\n"),
+        &["sky.image", "nowhere.png"],
+    );
     let dir = tempdir("sky-garbage-src");
     let garbage = dir.join("garbage.png");
     std::fs::write(&garbage, b"this is not a png").unwrap();
@@ -197,14 +277,28 @@ fn rejects_bad_sky_images() {
 fn sky_image_is_found_beside_the_scene() {
     let dir = tempdir("sky-ok");
     // A 2 x 1 sky: the half with phi < 0 (column 0) red, the other green.
-    let sky =
-        image::RgbImage::from_fn(2, 1, |c, _| if c == 0 { image::Rgb([200, 0, 0]) } else { image::Rgb([0, 200, 0]) });
+    let sky = image::RgbImage::from_fn(2, 1, |c, _| {
+        if c == 0 {
+            image::Rgb([200, 0, 0])
+        } else {
+            image::Rgb([0, 200, 0])
+        }
+    });
     sky.save(dir.join("sky.png")).unwrap();
     let scene = "[image]\nwidth = 8\nheight = 2\nprojection = \"equirectangular\"\n\
                  [camera]\nposition = [0.0, 0.0, 0.0]\nlook_at = [1.0, 0.0, 0.0]\n[sky]\nimage = \"sky.png\"\n";
     std::fs::write(dir.join("scene.toml"), scene).unwrap();
-    let out = Command::new(BIN).arg(dir.join("scene.toml")).arg("-o").arg(dir.join("out.png")).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = Command::new(BIN)
+        .arg(dir.join("scene.toml"))
+        .arg("-o")
+        .arg(dir.join("out.png"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let img = image::open(dir.join("out.png")).unwrap().to_rgb8();
     // Column 6 looks at azimuth +112.5 degrees, toward right = -y: phi = -112.5, sky column
     // (phi + pi) / 2pi * 2 - 0.5 = -0.125, i.e. 7/8 red and 1/8 green (wrapped round).
@@ -224,10 +318,17 @@ fn builtin_scene_and_size_flags() {
         .args(["--width", "16", "--height", "12", "--quiet"])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let img = image::open(dir.join("out.png")).unwrap().to_rgb8();
     assert_eq!(img.dimensions(), (16, 12));
-    assert!(img.pixels().any(|p| p.0 == [0, 0, 0]), "the built-in scene shows a hole");
+    assert!(
+        img.pixels().any(|p| p.0 == [0, 0, 0]),
+        "the built-in scene shows a hole"
+    );
     assert!(img.pixels().any(|p| p.0 != [0, 0, 0]));
     let out = Command::new(BIN)
         .args(["-o".as_ref(), dir.join("zero.png").as_os_str()])

@@ -8,7 +8,9 @@ use renderer::scene::{BlackHole, CameraSettings, ImageSettings, Projection};
 use renderer::trace::{trace, TraceSettings};
 use renderer::{pixel_direction, render, Camera, Fate, RenderOptions, Scene, Sky, Spacetime};
 
-const KERR: Kerr = Kerr { params: KerrParams { M: 1.0, a: 0.9 } };
+const KERR: Kerr = Kerr {
+    params: KerrParams { M: 1.0, a: 0.9 },
+};
 
 fn settings(tolerance: f64, escape_radius: f64) -> TraceSettings {
     TraceSettings::new(tolerance, 100_000, escape_radius, [0.0; 3], 1.0)
@@ -16,7 +18,14 @@ fn settings(tolerance: f64, escape_radius: f64) -> TraceSettings {
 
 /// Photons from a camera at (25, 0, 6) aimed over a fan of directions around the hole.
 fn fan(kerr: &Kerr) -> Vec<([f64; 4], [f64; 4])> {
-    let cam = Camera::new(kerr, &CameraSettings { position: [25.0, 0.0, 6.0], ..CameraSettings::default() }).unwrap();
+    let cam = Camera::new(
+        kerr,
+        &CameraSettings {
+            position: [25.0, 0.0, 6.0],
+            ..CameraSettings::default()
+        },
+    )
+    .unwrap();
     let mut out = Vec::new();
     for k in 0..24 {
         let a = k as f64 / 24.0 * std::f64::consts::TAU;
@@ -36,9 +45,17 @@ fn conserved_quantities_along_kerr_rays() {
     let tol = 1e-8;
     let (mut escaped, mut captured) = (0, 0);
     for (x0, p0) in fan(&kerr) {
-        assert!(hamiltonian(&kerr, &x0, &p0).abs() < 1e-14, "the initial momentum is null");
+        assert!(
+            hamiltonian(&kerr, &x0, &p0).abs() < 1e-14,
+            "the initial momentum is null"
+        );
         let t = trace(&kerr, x0, p0, &settings(tol, 1000.0));
-        assert!(t.max_constraint < 1e3 * tol, "null constraint {} (fate {:?})", t.max_constraint, t.fate);
+        assert!(
+            t.max_constraint < 1e3 * tol,
+            "null constraint {} (fate {:?})",
+            t.max_constraint,
+            t.fate
+        );
         match t.fate {
             Fate::Escaped => {
                 escaped += 1;
@@ -51,7 +68,10 @@ fn conserved_quantities_along_kerr_rays() {
                 // L_z = x p_y - y p_x: the metric is axisymmetric about z.
                 let lz0 = x0[1] * p0[2] - x0[2] * p0[1];
                 let lz = c.x[1] * c.p[2] - c.x[2] * c.p[1];
-                assert!((lz - lz0).abs() < 1e3 * tol * (e0 + lz0.abs()), "L_z {lz0} -> {lz}");
+                assert!(
+                    (lz - lz0).abs() < 1e3 * tol * (e0 + lz0.abs()),
+                    "L_z {lz0} -> {lz}"
+                );
                 // H at the crossing, directly from the metric.
                 assert!(hamiltonian(&kerr, &c.x, &c.p).abs() < 1e3 * tol * e0 * e0);
                 let r = (c.x[1].powi(2) + c.x[2].powi(2) + c.x[3].powi(2)).sqrt();
@@ -61,7 +81,10 @@ fn conserved_quantities_along_kerr_rays() {
             f => panic!("unexpected fate {f:?}"),
         }
     }
-    assert!(escaped > 20 && captured > 10, "the fan should hit and miss: {escaped} escaped, {captured} captured");
+    assert!(
+        escaped > 20 && captured > 10,
+        "the fan should hit and miss: {escaped} escaped, {captured} captured"
+    );
 }
 
 /// In flat space the ray is a straight line, so the escape crossing is known exactly. The
@@ -77,7 +100,10 @@ fn escape_crossing_matches_straight_line() {
         // Backward-traced photon: p_a = eta_ab k^b with k = (-1, d).
         let p0 = [1.0, d[0], d[1], d[2]];
         let radius = 137.0;
-        let s = TraceSettings { centre, ..settings(1e-8, radius) };
+        let s = TraceSettings {
+            centre,
+            ..settings(1e-8, radius)
+        };
         let t = trace(&Minkowski::default(), x0, p0, &s);
         assert_eq!(t.fate, Fate::Escaped);
         let c = t.crossing.unwrap();
@@ -87,7 +113,11 @@ fn escape_crossing_matches_straight_line() {
         let cc = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] - radius * radius;
         let lam = -b + (b * b - cc).sqrt();
         for i in 0..3 {
-            assert!((c.x[i + 1] - (x0[i + 1] + lam * d[i])).abs() < 1e-9 * radius, "crossing {:?}", c.x);
+            assert!(
+                (c.x[i + 1] - (x0[i + 1] + lam * d[i])).abs() < 1e-9 * radius,
+                "crossing {:?}",
+                c.x
+            );
             assert!((c.direction()[i] - d[i]).abs() < 1e-12);
         }
         assert!((c.x[0] - (x0[0] - lam)).abs() < 1e-9 * radius);
@@ -109,7 +139,9 @@ fn escape_direction_is_smooth_in_tolerance() {
             let (da, db) = (ca.direction(), cb.direction());
             let err = (0..3).map(|i| (da[i] - db[i]).abs()).fold(0.0, f64::max);
             assert!(err < 1e-4, "directions differ by {err}");
-            let pos = (1..4).map(|i| (ca.x[i] - cb.x[i]).abs()).fold(0.0, f64::max);
+            let pos = (1..4)
+                .map(|i| (ca.x[i] - cb.x[i]).abs())
+                .fold(0.0, f64::max);
             assert!(pos < 1e-4 * 500.0, "crossings differ by {pos}");
         }
     }
@@ -118,9 +150,21 @@ fn escape_direction_is_smooth_in_tolerance() {
 
 fn small_kerr_scene(tolerance: f64, n: u32) -> Scene {
     let mut scene = Scene {
-        image: ImageSettings { width: n, height: n, projection: Projection::Pinhole, fov_deg: 45.0 },
-        camera: CameraSettings { position: [20.0, 0.0, 3.0], ..CameraSettings::default() },
-        black_holes: vec![BlackHole { mass: 1.0, spin: 0.9, position: [0.0; 3] }],
+        image: ImageSettings {
+            width: n,
+            height: n,
+            projection: Projection::Pinhole,
+            fov_deg: 45.0,
+        },
+        camera: CameraSettings {
+            position: [20.0, 0.0, 3.0],
+            ..CameraSettings::default()
+        },
+        black_holes: vec![BlackHole {
+            mass: 1.0,
+            spin: 0.9,
+            position: [0.0; 3],
+        }],
         ..Scene::default()
     };
     scene.integrator.tolerance = tolerance;
@@ -131,14 +175,28 @@ fn small_kerr_scene(tolerance: f64, n: u32) -> Scene {
 fn fates_are_stable_across_tolerances() {
     let n = 28;
     let kerr = KERR;
-    let loose = render(&kerr, &small_kerr_scene(1e-6, n), &Sky::Procedural, &RenderOptions::default()).unwrap();
-    let tight = render(&kerr, &small_kerr_scene(1e-10, n), &Sky::Procedural, &RenderOptions::default()).unwrap();
+    let loose = render(
+        &kerr,
+        &small_kerr_scene(1e-6, n),
+        &Sky::Procedural,
+        &RenderOptions::default(),
+    )
+    .unwrap();
+    let tight = render(
+        &kerr,
+        &small_kerr_scene(1e-10, n),
+        &Sky::Procedural,
+        &RenderOptions::default(),
+    )
+    .unwrap();
     let fate = |o: &renderer::RenderOutput, i: i64, j: i64| {
         (i >= 0 && j >= 0 && i < n as i64 && j < n as i64).then(|| o.ray(i as u32, j as u32).fate)
     };
     let near_edge = |i: i64, j: i64| {
         let mine = fate(&tight, i, j);
-        (-1..=1).any(|di| (-1..=1).any(|dj| fate(&tight, i + di, j + dj).is_some_and(|f| Some(f) != mine)))
+        (-1..=1).any(|di| {
+            (-1..=1).any(|dj| fate(&tight, i + di, j + dj).is_some_and(|f| Some(f) != mine))
+        })
     };
     let (mut same, mut edge) = (0, 0);
     for j in 0..n as i64 {
@@ -148,12 +206,19 @@ fn fates_are_stable_across_tolerances() {
             if near_edge(i, j) {
                 edge += 1;
             } else {
-                assert_eq!(a, b, "pixel ({i}, {j}) away from the shadow edge changed fate");
+                assert_eq!(
+                    a, b,
+                    "pixel ({i}, {j}) away from the shadow edge changed fate"
+                );
                 same += 1;
             }
         }
     }
-    assert!(tight.summary.captured > 30 && same > edge, "captured {}, edge {edge}", tight.summary.captured);
+    assert!(
+        tight.summary.captured > 30 && same > edge,
+        "captured {}, edge {edge}",
+        tight.summary.captured
+    );
     assert!(tight.summary.steps_mean > loose.summary.steps_mean);
 }
 
@@ -194,10 +259,19 @@ impl Spacetime for Poisoned {
 fn nan_and_undecided_rays_are_marked() {
     let mut scene = small_kerr_scene(1e-8, 4);
     scene.camera.position = [5.0, 0.0, 0.0];
-    let out = render(&Poisoned, &scene, &Sky::Procedural, &RenderOptions::default()).unwrap();
+    let out = render(
+        &Poisoned,
+        &scene,
+        &Sky::Procedural,
+        &RenderOptions::default(),
+    )
+    .unwrap();
     assert_eq!(out.summary.nan, 16, "{:?}", out.summary);
     assert!(out.image.pixels().all(|p| p.0 == renderer::NAN_COLOUR));
-    assert!(out.rays.iter().all(|r| r.fate.code() == 3 && r.theta.is_nan()));
+    assert!(out
+        .rays
+        .iter()
+        .all(|r| r.fate.code() == 3 && r.theta.is_nan()));
 
     let kerr = KERR;
     let mut scene = small_kerr_scene(1e-8, 4);
@@ -205,7 +279,10 @@ fn nan_and_undecided_rays_are_marked() {
     let out = render(&kerr, &scene, &Sky::Procedural, &RenderOptions::default()).unwrap();
     assert_eq!(out.summary.undecided, 16);
     assert_eq!(out.summary.steps_max, 3);
-    assert!(out.image.pixels().all(|p| p.0 == renderer::UNDECIDED_COLOUR));
+    assert!(out
+        .image
+        .pixels()
+        .all(|p| p.0 == renderer::UNDECIDED_COLOUR));
 }
 
 #[test]
@@ -231,8 +308,14 @@ fn hole_position_translates_the_picture() {
         }
     }
     // Shifted is what render uses internally.
-    let s = Shifted { inner: &kerr, offset: shift };
-    assert_eq!(s.metric(&[0.0, 13.0, -40.0, 7.0]), kerr.metric(&[0.0, 10.0, 0.0, 0.0]));
+    let s = Shifted {
+        inner: &kerr,
+        offset: shift,
+    };
+    assert_eq!(
+        s.metric(&[0.0, 13.0, -40.0, 7.0]),
+        kerr.metric(&[0.0, 10.0, 0.0, 0.0])
+    );
     let _ = pixel_direction(&base.image, 0, 0);
 }
 
@@ -249,7 +332,10 @@ fn lanes_and_instruction_sets_agree_bitwise() {
     trace_lanes::<_, 1>(&KERR, &rays, &s, |i, t| one[i] = Some(t));
     for (a, b) in many.iter().zip(&one) {
         let b = b.unwrap();
-        assert_eq!((a.fate, a.steps, a.rhs_evaluations), (b.fate, b.steps, b.rhs_evaluations));
+        assert_eq!(
+            (a.fate, a.steps, a.rhs_evaluations),
+            (b.fate, b.steps, b.rhs_evaluations)
+        );
         assert_eq!(a.max_constraint.to_bits(), b.max_constraint.to_bits());
         if let (Some(ca), Some(cb)) = (a.crossing, b.crossing) {
             for i in 0..4 {

@@ -33,7 +33,10 @@ fn render(scene: &Scene) -> RenderOutput {
 
 #[test]
 fn shipped_scenes_are_there() {
-    let names: Vec<String> = shipped().iter().map(|p| p.file_stem().unwrap().to_string_lossy().into_owned()).collect();
+    let names: Vec<String> = shipped()
+        .iter()
+        .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+        .collect();
     for want in [
         "mass1",
         "mass2",
@@ -59,7 +62,10 @@ fn shipped_scenes_are_there() {
         "panorama_hole_v08",
         "panorama_hole_v097",
     ] {
-        assert!(names.iter().any(|n| n == want), "scenes/{want}.toml is missing: {names:?}");
+        assert!(
+            names.iter().any(|n| n == want),
+            "scenes/{want}.toml is missing: {names:?}"
+        );
     }
 }
 
@@ -73,7 +79,11 @@ fn shipped_scenes_render_cleanly_at_1e_8() {
         if Scene::from_file(&path).unwrap().black_holes.is_empty() {
             assert_eq!(s.steps_max, 0, "flat space takes straight lines");
         } else {
-            assert!(s.captured > 0, "{}: every hole in the scenes is in view", path.display());
+            assert!(
+                s.captured > 0,
+                "{}: every hole in the scenes is in view",
+                path.display()
+            );
         }
     }
 }
@@ -104,12 +114,22 @@ fn fates_agree_between_tolerances() {
         let wrap = loose.image.projection == renderer::scene::Projection::Equirectangular;
         let a = render(&loose);
         let b = render(&small(&path, 1e-10));
-        assert_eq!(b.summary.nan + b.summary.undecided, 0, "{}: {:?}", path.display(), b.summary);
+        assert_eq!(
+            b.summary.nan + b.summary.undecided,
+            0,
+            "{}: {:?}",
+            path.display(),
+            b.summary
+        );
         let mut changed_at_edge = 0;
         for j in 0..a.image.height() {
             for i in 0..a.image.width() {
                 let (fa, fb) = (a.ray(i, j).fate, b.ray(i, j).fate);
-                assert!(fa == Fate::Escaped || fa == Fate::Captured, "{}: {fa:?}", path.display());
+                assert!(
+                    fa == Fate::Escaped || fa == Fate::Captured,
+                    "{}: {fa:?}",
+                    path.display()
+                );
                 if fa != fb {
                     assert!(
                         near_edge(&b, i, j, wrap),
@@ -120,7 +140,11 @@ fn fates_agree_between_tolerances() {
                 }
             }
         }
-        assert!(changed_at_edge <= a.image.width() as usize, "{}: {changed_at_edge} pixels changed", path.display());
+        assert!(
+            changed_at_edge <= a.image.width() as usize,
+            "{}: {changed_at_edge} pixels changed",
+            path.display()
+        );
     }
 }
 
@@ -128,6 +152,9 @@ fn fates_agree_between_tolerances() {
 fn builtin_scene_is_valid() {
     let scene = Scene::builtin();
     scene.validate().unwrap();
-    assert_eq!((scene.image.width, scene.image.height, scene.image.fov_deg), (512, 512, 60.0));
+    assert_eq!(
+        (scene.image.width, scene.image.height, scene.image.fov_deg),
+        (512, 512, 60.0)
+    );
     assert_eq!(scene.black_holes[0].spin, 0.9);
 }

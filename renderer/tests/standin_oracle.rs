@@ -45,7 +45,10 @@ struct Fields {
 impl KerrStandin {
     /// A hole of mass `mass` and dimensionless spin `spin = a / M`.
     pub fn new(mass: f64, spin: f64) -> Self {
-        KerrStandin { mass, a: spin * mass }
+        KerrStandin {
+            mass,
+            a: spin * mass,
+        }
     }
 
     /// Outer horizon radius `r_+ = M + sqrt(M^2 - a^2)`.
@@ -168,7 +171,11 @@ fn points() -> Vec<[f64; 4]> {
 }
 
 fn momenta() -> Vec<[f64; 4]> {
-    vec![[-1.0, 0.3, -0.7, 0.45], [1.0, -0.9, 0.1, 0.2], [1.3, 0.0, 0.0, -1.1]]
+    vec![
+        [-1.0, 0.3, -0.7, 0.45],
+        [1.0, -0.9, 0.1, 0.2],
+        [1.3, 0.0, 0.0, -1.1],
+    ]
 }
 
 fn close(a: f64, b: f64, scale: f64, eps: f64) -> bool {
@@ -221,8 +228,15 @@ fn oracle_rhs_matches_finite_differences() {
                     y[i] += s * h;
                     ham(&y)
                 };
-                let d = (45.0 * (at(1.0) - at(-1.0)) - 9.0 * (at(2.0) - at(-2.0)) + (at(3.0) - at(-3.0))) / (60.0 * h);
-                assert!((dp[i] + d).abs() < 1e-8, "dp[{i}] = {} vs {} at {x:?}", dp[i], -d);
+                let d = (45.0 * (at(1.0) - at(-1.0)) - 9.0 * (at(2.0) - at(-2.0))
+                    + (at(3.0) - at(-3.0)))
+                    / (60.0 * h);
+                assert!(
+                    (dp[i] + d).abs() < 1e-8,
+                    "dp[{i}] = {} vs {} at {x:?}",
+                    dp[i],
+                    -d
+                );
             }
         }
     }
@@ -232,9 +246,17 @@ fn oracle_rhs_matches_finite_differences() {
 /// the capture predicate, for several spins and masses, near and far (outside `r = M / 2`).
 #[test]
 fn generated_kerr_matches_oracle() {
-    for (m, spin) in [(1.0, 0.0), (1.0, 0.5), (1.0, 0.9), (2.5, 0.99), (1.0, 0.998)] {
+    for (m, spin) in [
+        (1.0, 0.0),
+        (1.0, 0.5),
+        (1.0, 0.9),
+        (2.5, 0.99),
+        (1.0, 0.998),
+    ] {
         let oracle = KerrStandin::new(m, spin);
-        let kerr = Kerr { params: KerrParams { M: m, a: spin * m } };
+        let kerr = Kerr {
+            params: KerrParams { M: m, a: spin * m },
+        };
         for x in points() {
             // Inside the ring's disc (r -> 0) the kernel's closed form for r cancels
             // catastrophically; no ray is traced there (it is far inside the horizon).
@@ -245,8 +267,14 @@ fn generated_kerr_matches_oracle() {
             let (gi, gio) = (kerr.inverse_metric(&x), oracle.inverse_metric(&x));
             for a in 0..4 {
                 for b in 0..4 {
-                    assert!(close(g[a][b], go[a][b], go[a][b].abs(), 1e-12), "g[{a}][{b}] at {x:?}, spin {spin}");
-                    assert!(close(gi[a][b], gio[a][b], gio[a][b].abs(), 1e-12), "g^[{a}][{b}] at {x:?}");
+                    assert!(
+                        close(g[a][b], go[a][b], go[a][b].abs(), 1e-12),
+                        "g[{a}][{b}] at {x:?}, spin {spin}"
+                    );
+                    assert!(
+                        close(gi[a][b], gio[a][b], gio[a][b].abs(), 1e-12),
+                        "g^[{a}][{b}] at {x:?}"
+                    );
                 }
             }
             for p in momenta() {
@@ -254,11 +282,25 @@ fn generated_kerr_matches_oracle() {
                 let (dxo, dpo) = oracle.hamiltonian_rhs(&x, &p);
                 let scale = dpo.iter().chain(&dxo).fold(0.0f64, |s, v| s.max(v.abs()));
                 for a in 0..4 {
-                    assert!(close(dx[a], dxo[a], scale, 1e-12), "dx[{a}] {} vs {} at {x:?}", dx[a], dxo[a]);
-                    assert!(close(dp[a], dpo[a], scale, 1e-11), "dp[{a}] {} vs {} at {x:?} spin {spin}", dp[a], dpo[a]);
+                    assert!(
+                        close(dx[a], dxo[a], scale, 1e-12),
+                        "dx[{a}] {} vs {} at {x:?}",
+                        dx[a],
+                        dxo[a]
+                    );
+                    assert!(
+                        close(dp[a], dpo[a], scale, 1e-11),
+                        "dp[{a}] {} vs {} at {x:?} spin {spin}",
+                        dp[a],
+                        dpo[a]
+                    );
                 }
             }
-            assert_eq!(kerr.is_captured(&x), oracle.is_captured(&x), "capture at {x:?}");
+            assert_eq!(
+                kerr.is_captured(&x),
+                oracle.is_captured(&x),
+                "capture at {x:?}"
+            );
         }
         // Just inside and just outside the horizon on the equator and on the axis.
         let rh = oracle.horizon_radius();
@@ -281,14 +323,19 @@ fn generated_kerr_matches_oracle() {
 fn generated_schwarzschild_matches_oracle() {
     for m in [1.0, 5.0] {
         let oracle = KerrStandin::new(m, 0.0);
-        let st = SchwarzschildKs { params: SchwarzschildKsParams { M: m } };
+        let st = SchwarzschildKs {
+            params: SchwarzschildKsParams { M: m },
+        };
         for x in points() {
             for p in momenta() {
                 let (dx, dp) = st.hamiltonian_rhs(&x, &p);
                 let (dxo, dpo) = oracle.hamiltonian_rhs(&x, &p);
                 let scale = dpo.iter().chain(&dxo).fold(0.0f64, |s, v| s.max(v.abs()));
                 for a in 0..4 {
-                    assert!(close(dx[a], dxo[a], scale, 1e-12) && close(dp[a], dpo[a], scale, 1e-11), "at {x:?}");
+                    assert!(
+                        close(dx[a], dxo[a], scale, 1e-12) && close(dp[a], dpo[a], scale, 1e-11),
+                        "at {x:?}"
+                    );
                 }
             }
             assert_eq!(st.is_captured(&x), oracle.is_captured(&x));

@@ -47,7 +47,14 @@ fn run(args: &Args) -> Result<String, String> {
         scene.image.height = h;
     }
     let sky = Sky::for_scene(&scene).map_err(|e| e.to_string())?;
-    let out = render_scene(&scene, &sky, &RenderOptions { progress: !args.quiet }).map_err(|e| e.to_string())?;
+    let out = render_scene(
+        &scene,
+        &sky,
+        &RenderOptions {
+            progress: !args.quiet,
+        },
+    )
+    .map_err(|e| e.to_string())?;
 
     let png = output::encode_image(&out.image, &args.output)
         .map_err(|e| format!("cannot encode `{}`: {e}", args.output.display()))?;
