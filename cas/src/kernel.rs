@@ -159,25 +159,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
     });
 
     // ∂_c g_ab: independent in a <= b.
-    let mut roots = Vec::new();
-    let mut fill = Vec::new();
-    let mut index = vec![vec![vec![0usize; n]; n]; n];
-    for c in 0..n {
-        for a in 0..n {
-            for b in a..n {
-                index[c][a][b] = roots.len();
-                index[c][b][a] = roots.len();
-                roots.push(curv.dg[c][a][b]);
-            }
-        }
-    }
-    for c in 0..n {
-        for a in 0..n {
-            for b in 0..n {
-                fill.push(Fill::Value(index[c][a][b]));
-            }
-        }
-    }
+    let (roots, fill) = symmetric_last_two(&curv.dg);
     functions.push(KernelFn {
         name: "metric_derivatives",
         doc: "Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`.".into(),
@@ -196,27 +178,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         .and_then(|d| from_basis(d.christoffel()))
     {
         Some(rf) => rf,
-        None => {
-            let mut roots = Vec::new();
-            let mut fill = Vec::new();
-            for a in 0..n {
-                for b in 0..n {
-                    for c in b..n {
-                        index[a][b][c] = roots.len();
-                        index[a][c][b] = roots.len();
-                        roots.push(curv.gamma[a][b][c]);
-                    }
-                }
-            }
-            for a in 0..n {
-                for b in 0..n {
-                    for c in 0..n {
-                        fill.push(Fill::Value(index[a][b][c]));
-                    }
-                }
-            }
-            (roots, fill)
-        }
+        None => symmetric_last_two(&curv.gamma),
     };
     functions.push(KernelFn {
         name: "christoffel",
@@ -396,6 +358,25 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         curvature: curv,
         riemann_basis,
     }
+}
+
+/// Roots and fill of a rank-3 tensor symmetric in its last two indices (`t[a][b][c]`,
+/// independent for `b <= c`).
+fn symmetric_last_two(t: &[Vec<Vec<NodeId>>]) -> (Vec<NodeId>, Vec<Fill>) {
+    let n = t.len();
+    let mut roots = Vec::new();
+    let mut index = vec![vec![vec![0usize; n]; n]; n];
+    for a in 0..n {
+        for b in 0..n {
+            for c in b..n {
+                index[a][b][c] = roots.len();
+                index[a][c][b] = roots.len();
+                roots.push(t[a][b][c]);
+            }
+        }
+    }
+    let fill = index.iter().flatten().flatten().map(|&i| Fill::Value(i)).collect();
+    (roots, fill)
 }
 
 /// Roots and fill of a stored tensor whose components are each zero or ± one independent
