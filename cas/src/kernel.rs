@@ -375,7 +375,12 @@ fn symmetric_last_two(t: &[Vec<Vec<NodeId>>]) -> (Vec<NodeId>, Vec<Fill>) {
             }
         }
     }
-    let fill = index.iter().flatten().flatten().map(|&i| Fill::Value(i)).collect();
+    let fill = index
+        .iter()
+        .flatten()
+        .flatten()
+        .map(|&i| Fill::Value(i))
+        .collect();
     (roots, fill)
 }
 
