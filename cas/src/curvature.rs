@@ -540,7 +540,15 @@ pub fn block_inverse(arena: &mut Arena, m: &[Vec<NodeId>]) -> Vec<Vec<NodeId>> {
             .iter()
             .map(|&i| members.iter().map(|&j| m[i][j]).collect())
             .collect();
-        let det = determinant(arena, &sub);
+        let mut det = determinant(arena, &sub);
+        if members.len() > 1 {
+            // Prefer the exactly reduced determinant when it is smaller (BL Kerr: −Δ sin²θ).
+            if let Some(d) = crate::poly::simplify_quotient(arena, det) {
+                if arena.reachable(&[d]).len() < arena.reachable(&[det]).len() {
+                    det = d;
+                }
+            }
+        }
         let inv_det = arena.powi(det, -1);
         let k = members.len();
         for (bi, &i) in members.iter().enumerate() {

@@ -249,10 +249,18 @@ impl RatFn {
 /// a non-definition, a function call) or grows beyond a fixed size.
 pub fn to_ratfn(arena: &Arena, id: NodeId) -> Option<RatFn> {
     let mut memo: BTreeMap<NodeId, RatFn> = BTreeMap::new();
-    convert(arena, id, &mut memo)
+    convert(arena, id, &mut memo, false)
 }
 
-fn convert(arena: &Arena, id: NodeId, memo: &mut BTreeMap<NodeId, RatFn>) -> Option<RatFn> {
+/// Variable number of a function-call atom (`sin θ`), above every symbol's.
+const ATOM_BASE: u32 = 1 << 30;
+
+fn convert(
+    arena: &Arena,
+    id: NodeId,
+    memo: &mut BTreeMap<NodeId, RatFn>,
+    atoms: bool,
+) -> Option<RatFn> {
     if let Some(r) = memo.get(&id) {
         return Some(r.clone());
     }
@@ -262,7 +270,7 @@ fn convert(arena: &Arena, id: NodeId, memo: &mut BTreeMap<NodeId, RatFn>) -> Opt
             SymKind::Def {
                 value,
                 relation: None,
-            } => convert(arena, *value, memo)?,
+            } => convert(arena, *value, memo, atoms)?,
             _ => RatFn {
                 num: Poly::var(s.0),
                 den: Poly::constant(Q::one()),
@@ -271,7 +279,7 @@ fn convert(arena: &Arena, id: NodeId, memo: &mut BTreeMap<NodeId, RatFn>) -> Opt
         Node::Add(c, ts) => {
             let mut acc = RatFn::constant(c.clone());
             for &t in ts.iter() {
-                acc = acc.add(&convert(arena, t, memo)?);
+                acc = acc.add(&convert(arena, t, memo, atoms)?);
                 if acc.too_big() {
                     return None;
                 }
@@ -285,13 +293,17 @@ fn convert(arena: &Arena, id: NodeId, memo: &mut BTreeMap<NodeId, RatFn>) -> Opt
                 if n.unsigned_abs() > 16 {
                     return None;
                 }
-                acc = acc.mul(&convert(arena, *b, memo)?.powi(n)?);
+                acc = acc.mul(&convert(arena, *b, memo, atoms)?.powi(n)?);
                 if acc.too_big() {
                     return None;
                 }
             }
             acc
         }
+        Node::Call(..) if atoms => RatFn {
+            num: Poly::var(ATOM_BASE + id.0),
+            den: Poly::constant(Q::one()),
+        },
         Node::Call(..) => return None,
     };
     memo.insert(id, r.clone());
@@ -325,4 +337,134 @@ pub fn proves_zero(arena: &Arena, id: NodeId) -> Option<bool> {
         num = num.pseudo_rem(&relp, s.0)?;
     }
     Some(num.is_zero())
+}
+
+/// Lexicographic monomial order (smaller variable numbers first), as division needs.
+fn lex_cmp(a: &Monomial, b: &Monomial) -> std::cmp::Ordering {
+    let (mut i, mut j) = (0, 0);
+    loop {
+        match (a.get(i), b.get(j)) {
+            (None, None) => return std::cmp::Ordering::Equal,
+            (Some(_), None) => return std::cmp::Ordering::Greater,
+            (None, Some(_)) => return std::cmp::Ordering::Less,
+            (Some(&(va, ea)), Some(&(vb, eb))) => {
+                if va != vb {
+                    return if va < vb {
+                        std::cmp::Ordering::Greater
+                    } else {
+                        std::cmp::Ordering::Less
+                    };
+                }
+                if ea != eb {
+                    return ea.cmp(&eb);
+                }
+                i += 1;
+                j += 1;
+            }
+        }
+    }
+}
+
+impl Poly {
+    fn leading(&self) -> Option<(&Monomial, &Q)> {
+        self.terms.iter().max_by(|x, y| lex_cmp(x.0, y.0))
+    }
+
+    /// `self / d` if `d` divides `self` exactly.
+    pub fn exact_div(&self, d: &Poly) -> Option<Poly> {
+        let (dm, dc) = d.leading()?;
+        let (dm, dc) = (dm.clone(), dc.clone());
+        let inv = dc.pow(-1);
+        let mut rem = self.clone();
+        let mut quo = Poly::zero();
+        let mut guard = 0;
+        while let Some((rm, rc)) = rem.leading().map(|(m, c)| (m.clone(), c.clone())) {
+            guard += 1;
+            if guard > TERM_LIMIT {
+                return None;
+            }
+            // The leading monomial of d must divide that of the remainder.
+            let mut q: Monomial = Vec::new();
+            for &(v, e) in &rm {
+                let de = exp_of(&dm, v);
+                if de > e {
+                    return None;
+                }
+                if e > de {
+                    q.push((v, e - de));
+                }
+            }
+            if dm.iter().any(|&(v, _)| exp_of(&rm, v) == 0) {
+                return None;
+            }
+            let t = Poly {
+                terms: [(q, &rc * &inv)].into_iter().collect(),
+            };
+            quo = quo.add(&t);
+            rem = rem.add(&t.mul(d).scale(&Q::from(-1)));
+        }
+        Some(quo)
+    }
+
+    /// Eliminates `c^2` by `c^2 = 1 - s^2` for variables `c`, `s`.
+    fn reduce_pythagoras(&self, c: u32, s: u32) -> Poly {
+        // c^2 + s^2 - 1 is monic in c, so the pseudo-remainder is the exact reduction.
+        let mut rel = Poly::zero();
+        rel.add_term(vec![(c, 2)], Q::one());
+        rel.add_term(vec![(s, 2)], Q::one());
+        rel.add_term(vec![], Q::from(-1));
+        self.pseudo_rem(&rel, c).unwrap_or_else(|| self.clone())
+    }
+}
+
+/// Rebuilds an arena expression from a polynomial of [`to_ratfn`]'s variables.
+fn to_expr(arena: &mut Arena, p: &Poly) -> NodeId {
+    let mut terms = Vec::with_capacity(p.terms.len());
+    for (m, c) in &p.terms {
+        let factors: Vec<(NodeId, Q)> = m
+            .iter()
+            .map(|&(v, e)| {
+                let node = if v >= ATOM_BASE {
+                    arena.node_id((v - ATOM_BASE) as usize)
+                } else {
+                    arena.sym(SymId(v))
+                };
+                (node, Q::from(e as i64))
+            })
+            .collect();
+        terms.push(arena.mul_pow(c.clone(), &factors));
+    }
+    arena.add(&terms)
+}
+
+/// Simplifies a rational expression in its symbols and in `sin u`, `cos u` atoms: both sides
+/// of the quotient are reduced with `cos² u = 1 − sin² u` and the denominator divided out when
+/// it divides the numerator exactly (`g_tt g_φφ − g_tφ²` of Boyer-Lindquist Kerr becomes
+/// `−Δ sin² θ`). `None` when the expression is outside this or nothing divides.
+pub fn simplify_quotient(arena: &mut Arena, id: NodeId) -> Option<NodeId> {
+    let mut memo = BTreeMap::new();
+    let f = convert(arena, id, &mut memo, true)?;
+    let (mut num, mut den) = (f.num, f.den);
+    // Pair sin u with cos u atoms.
+    let atoms: Vec<(NodeId, crate::expr::Func, NodeId)> = (0..arena.len())
+        .filter_map(|i| match arena.node(arena.node_id(i)) {
+            Node::Call(func, x) => Some((arena.node_id(i), *func, *x)),
+            _ => None,
+        })
+        .collect();
+    for &(c_id, func, x) in &atoms {
+        if func != crate::expr::Func::Cos {
+            continue;
+        }
+        if let Some(&(s_id, _, _)) = atoms
+            .iter()
+            .find(|a| a.1 == crate::expr::Func::Sin && a.2 == x)
+        {
+            let (c, s) = (ATOM_BASE + c_id.0, ATOM_BASE + s_id.0);
+            num = num.reduce_pythagoras(c, s);
+            den = den.reduce_pythagoras(c, s);
+        }
+    }
+    let q = num.exact_div(&den)?;
+    Some(to_expr(arena, &q))
 }

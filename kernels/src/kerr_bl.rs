@@ -31,31 +31,28 @@ pub fn metric(x: &[f64; 4], params: &KerrBlParams) -> [[f64; 4]; 4] {
         [tmp7, 0.0, 0.0, tmp6 * (tmp0 + r * (r + 2.0 * (tmp6 * (tmp0 * tmp3))))],
     ]
 }
-/// The inverse metric `g^ab`: `g_inv[a][b]` (Blocks). Computes 5 independent component(s) in 39 operations (plus 0 in the prelude).
+/// The inverse metric `g^ab`: `g_inv[a][b]` (Blocks). Computes 5 independent component(s) in 36 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn inverse_metric(x: &[f64; 4], params: &KerrBlParams) -> [[f64; 4]; 4] {
     let KerrBlParams { M, a } = *params;
     let [t, r, theta, phi] = *x;
     let tmp0 = a * a;
-    let tmp1 = theta.cos();
-    let tmp2 = 1.0 / (r * r + tmp0 * (tmp1 * tmp1));
-    let tmp3 = M * tmp2;
-    let tmp4 = theta.sin();
-    let tmp5 = a * tmp4;
-    let tmp6 = tmp5 * tmp5;
-    let tmp7 = tmp0 + r * (r + tmp3 * tmp6 * 2.0);
-    let tmp8 = tmp4 * tmp4;
-    let tmp9 = r * tmp3;
-    let tmp10 = 1.0 - 2.0 * tmp9;
-    let tmp11 = 1.0 / (tmp8 * (tmp7 * tmp10 + tmp6 * (tmp9 * tmp9) * 4.0));
-    let tmp12 = tmp8 * tmp11;
-    let tmp13 = -(2.0 * (tmp12 * (a * tmp9)));
+    let tmp1 = theta.sin();
+    let tmp2 = tmp1 * tmp1;
+    let tmp3 = theta.cos();
+    let tmp4 = 1.0 / (r * r + tmp0 * (tmp3 * tmp3));
+    let tmp5 = M * tmp4;
+    let tmp6 = M * 2.0;
+    let tmp7 = 1.0 / (tmp2 * (tmp0 - r * (tmp6 - r)));
+    let tmp8 = tmp2 * tmp7;
+    let tmp9 = r * tmp5;
+    let tmp10 = -(2.0 * (tmp9 * (a * tmp8)));
     [
-        [-(tmp7 * tmp12), 0.0, 0.0, tmp13],
-        [0.0, (tmp0 + r * (r - M * 2.0)) * tmp2, 0.0, 0.0],
-        [0.0, 0.0, 1.0 * tmp2, 0.0],
-        [tmp13, 0.0, 0.0, tmp10 * tmp11],
+        [-((tmp0 + r * (r + tmp5 * (tmp0 * tmp2) * 2.0)) * tmp8), 0.0, 0.0, tmp10],
+        [0.0, (tmp0 + r * (r - tmp6)) * tmp4, 0.0, 0.0],
+        [0.0, 0.0, 1.0 * tmp4, 0.0],
+        [tmp10, 0.0, 0.0, (1.0 - 2.0 * tmp9) * tmp7],
     ]
 }
 /// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 10 independent component(s) in 73 operations (plus 0 in the prelude).
@@ -115,7 +112,7 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 20 independent component(s) in 148 operations (plus 0 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 20 independent component(s) in 146 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
@@ -124,48 +121,49 @@ pub fn christoffel(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
     let tmp0 = theta.sin();
     let tmp1 = tmp0 * tmp0;
     let tmp2 = a * a;
-    let tmp3 = r * r;
-    let tmp4 = theta.cos();
-    let tmp5 = tmp3 + tmp2 * (tmp4 * tmp4);
-    let tmp6 = 1.0 / tmp5;
-    let tmp7 = tmp2 * tmp6;
-    let tmp8 = tmp1 * tmp7;
-    let tmp9 = tmp2 + r * (r + M * tmp8 * 2.0);
-    let tmp10 = r * M;
-    let tmp11 = 1.0 - 2.0 * (tmp10 * tmp6);
-    let tmp12 = a * tmp6;
-    let tmp13 = tmp10 * tmp12;
-    let tmp14 = 1.0 / (tmp1 * (tmp9 * tmp11 + tmp1 * (tmp13 * tmp13) * 4.0));
-    let tmp15 = M * ((1.0 - 2.0 * (tmp3 * tmp6)) * tmp6);
-    let tmp16 = tmp1 * (a * tmp15);
+    let tmp3 = M * 2.0;
+    let tmp4 = 1.0 / (tmp1 * (tmp2 - r * (tmp3 - r)));
+    let tmp5 = r * r;
+    let tmp6 = theta.cos();
+    let tmp7 = tmp5 + tmp2 * (tmp6 * tmp6);
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = tmp2 * tmp8;
+    let tmp10 = tmp1 * tmp9;
+    let tmp11 = tmp2 + r * (r + 2.0 * (M * tmp10));
+    let tmp12 = M * ((1.0 - 2.0 * (tmp5 * tmp8)) * tmp8);
+    let tmp13 = tmp1 * (a * tmp12);
+    let tmp14 = r * M;
+    let tmp15 = a * tmp8;
+    let tmp16 = tmp14 * tmp15;
     let tmp17 = tmp13 * tmp16;
-    let tmp18 = tmp1 * ((4.0 * tmp17 - 2.0 * (tmp9 * tmp15)) * tmp14) * 0.5;
-    let tmp19 = M * (tmp4 * ((tmp8 + 1.0) * tmp6));
+    let tmp18 = tmp1 * ((tmp17 * 4.0 - 2.0 * (tmp11 * tmp12)) * tmp4) * 0.5;
+    let tmp19 = M * (tmp6 * ((tmp10 + 1.0) * tmp8));
     let tmp20 = tmp0 * (r * (a * tmp19));
-    let tmp21 = tmp0 * tmp4;
+    let tmp21 = tmp0 * tmp6;
     let tmp22 = -(2.0
         * (tmp1
             * (r
-                * (a * (M * ((tmp21 * (tmp9 * tmp12) - 2.0 * tmp20) * tmp14 * tmp6))))));
-    let tmp23 = 2.0 * (r + tmp1 * (tmp2 * tmp15));
-    let tmp24 = tmp1 * tmp13;
-    let tmp25 = -(0.5 * (tmp1 * (2.0 * (tmp23 * tmp24 - tmp9 * tmp16) * tmp14)));
-    let tmp26 = tmp0 * (tmp4 * tmp9 + 2.0 * (tmp0 * (tmp0 * (r * (tmp2 * tmp19)))));
-    let tmp27 = -(0.5 * (tmp1 * (4.0 * (tmp13 * tmp26 - tmp9 * tmp20) * tmp14)));
-    let tmp28 = 1.0 / (tmp2 + r * (r - M * 2.0));
-    let tmp29 = tmp5 * tmp28;
+                * (a * (M * ((tmp21 * (tmp11 * tmp15) - 2.0 * tmp20) * tmp4 * tmp8))))));
+    let tmp23 = 2.0 * (r + tmp1 * (tmp2 * tmp12));
+    let tmp24 = tmp1 * tmp16;
+    let tmp25 = -(0.5 * (tmp1 * (2.0 * (tmp23 * tmp24 - tmp11 * tmp13) * tmp4)));
+    let tmp26 = tmp0 * (tmp6 * tmp11 + 2.0 * (tmp0 * (tmp0 * (r * (tmp2 * tmp19)))));
+    let tmp27 = -(0.5 * (tmp1 * (4.0 * (tmp16 * tmp26 - tmp11 * tmp20) * tmp4)));
+    let tmp28 = 1.0 / (tmp2 + r * (r - tmp3));
+    let tmp29 = tmp7 * tmp28;
     let tmp30 = 1.0 / tmp29;
-    let tmp31 = tmp16 * tmp30;
-    let tmp32 = tmp7 * tmp21;
+    let tmp31 = tmp13 * tmp30;
+    let tmp32 = tmp9 * tmp21;
     let tmp33 = -tmp32;
-    let tmp34 = 2.0 * (tmp20 * tmp6);
-    let tmp35 = r * tmp6;
-    let tmp36 = -((tmp11 * tmp16 + 2.0 * (tmp15 * tmp24)) * tmp14);
-    let tmp37 = -(4.0
-        * ((tmp12 * (tmp12 * tmp12) * (tmp10 * tmp10 * (tmp4 * (tmp0 * tmp1)))
-            + 0.5 * (tmp11 * tmp20)) * tmp14));
-    let tmp38 = tmp1 * ((0.5 * (tmp11 * tmp23) + 2.0 * tmp17) * tmp14);
-    let tmp39 = (tmp11 * tmp26 + 4.0 * (tmp20 * tmp24)) * tmp14;
+    let tmp34 = 2.0 * (tmp20 * tmp8);
+    let tmp35 = r * tmp8;
+    let tmp36 = 1.0 - 2.0 * (tmp14 * tmp8);
+    let tmp37 = -((tmp13 * tmp36 + 2.0 * (tmp12 * tmp24)) * tmp4);
+    let tmp38 = -(4.0
+        * ((tmp15 * (tmp15 * tmp15) * (tmp14 * tmp14 * (tmp6 * (tmp0 * tmp1)))
+            + 0.5 * (tmp20 * tmp36)) * tmp4));
+    let tmp39 = tmp1 * ((0.5 * (tmp23 * tmp36) + 2.0 * tmp17) * tmp4);
+    let tmp40 = (tmp26 * tmp36 + 4.0 * (tmp20 * tmp24)) * tmp4;
     [
         [
             [0.0, tmp18, tmp22, 0.0],
@@ -174,31 +172,31 @@ pub fn christoffel(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
             [0.0, tmp25, tmp27, 0.0],
         ],
         [
-            [-(tmp15 * tmp30), 0.0, 0.0, tmp31],
+            [-(tmp12 * tmp30), 0.0, 0.0, tmp31],
             [0.0, (r - tmp29 * (r - M)) * tmp28 * tmp30, tmp33, 0.0],
             [0.0, tmp33, -(r * tmp30), 0.0],
             [tmp31, 0.0, 0.0, -(0.5 * (tmp1 * tmp23 * tmp30))],
         ],
         [
             [
-                -(2.0 * (tmp21 * (tmp2 * tmp10) / (tmp5 * (tmp5 * tmp5)))),
+                -(2.0 * (tmp21 * (tmp2 * tmp14) / (tmp7 * (tmp7 * tmp7)))),
                 0.0,
                 0.0,
                 tmp34,
             ],
             [0.0, tmp32 * tmp28, tmp35, 0.0],
             [0.0, tmp35, tmp33, 0.0],
-            [tmp34, 0.0, 0.0, -(tmp26 * tmp6)],
+            [tmp34, 0.0, 0.0, -(tmp26 * tmp8)],
         ],
         [
-            [0.0, tmp36, tmp37, 0.0],
-            [tmp36, 0.0, 0.0, tmp38],
+            [0.0, tmp37, tmp38, 0.0],
             [tmp37, 0.0, 0.0, tmp39],
-            [0.0, tmp38, tmp39, 0.0],
+            [tmp38, 0.0, 0.0, tmp40],
+            [0.0, tmp39, tmp40, 0.0],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 151 operations (plus 0 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 143 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -212,53 +210,50 @@ pub fn geodesic_acceleration(
     let tmp0 = theta.sin();
     let tmp1 = tmp0 * tmp0;
     let tmp2 = a * a;
-    let tmp3 = r * r;
-    let tmp4 = theta.cos();
-    let tmp5 = tmp3 + tmp2 * (tmp4 * tmp4);
-    let tmp6 = 1.0 / tmp5;
-    let tmp7 = tmp0 * a;
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = 1.0 / (tmp5 / tmp8);
-    let tmp10 = tmp2 + r * (r + M * tmp9 * 2.0);
-    let tmp11 = 1.0 / (r * M);
-    let tmp12 = tmp5 * tmp11;
-    let tmp13 = 1.0 / tmp12;
-    let tmp14 = 1.0 - 2.0 * (1.0 * tmp13);
-    let tmp15 = 1.0 / (tmp1 * (tmp10 * tmp14 + tmp8 / (tmp12 * tmp12) * 4.0));
-    let tmp16 = tmp2 * tmp4;
-    let tmp17 = 1.0 / (tmp5 * tmp5 * tmp11);
-    let tmp18 = M * ((1.0 - 2.0 * (tmp3 * tmp6)) * tmp6);
-    let tmp19 = tmp1 * (a * tmp18);
-    let tmp20 = M * (tmp4 * ((1.0 + 1.0 * tmp9) * tmp6));
-    let tmp21 = tmp0 * (r * (a * tmp20));
-    let tmp22 = 2.0 * (k1 * tmp19) + 4.0 * (k2 * tmp21);
-    let tmp23 = k0 * (4.0 * (tmp16 * (tmp0 * k2) * tmp17) + 2.0 * (k1 * tmp18))
-        - k3 * tmp22;
-    let tmp24 = 2.0 * (r + tmp1 * (tmp2 * tmp18));
-    let tmp25 = tmp0 * (tmp4 * tmp10 + 2.0 * (tmp0 * (tmp0 * (r * (tmp2 * tmp20)))));
-    let tmp26 = k3 * (tmp24 * (tmp1 * k1) + 2.0 * (k2 * tmp25)) - k0 * tmp22;
-    let tmp27 = a * tmp13;
-    let tmp28 = k2 * k2;
-    let tmp29 = k1 * k1;
-    let tmp30 = 1.0 / (tmp2 + r * (r - M * 2.0));
-    let tmp31 = tmp5 * tmp30;
-    let tmp32 = k2 * k1;
+    let tmp3 = M * 2.0;
+    let tmp4 = 1.0 / (tmp1 * (tmp2 - r * (tmp3 - r)));
+    let tmp5 = r * r;
+    let tmp6 = theta.cos();
+    let tmp7 = tmp5 + tmp2 * (tmp6 * tmp6);
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = tmp1 * tmp8;
+    let tmp10 = tmp2 * tmp9;
+    let tmp11 = tmp2 + r * (r + 2.0 * (M * tmp10));
+    let tmp12 = tmp2 * tmp6;
+    let tmp13 = r * M;
+    let tmp14 = 1.0 / (tmp7 * tmp7 / tmp13);
+    let tmp15 = M * ((1.0 - 2.0 * (tmp5 * tmp8)) * tmp8);
+    let tmp16 = tmp1 * (a * tmp15);
+    let tmp17 = M * (tmp6 * ((tmp10 + 1.0) * tmp8));
+    let tmp18 = tmp0 * (r * (a * tmp17));
+    let tmp19 = 2.0 * (k1 * tmp16) + 4.0 * (k2 * tmp18);
+    let tmp20 = k0 * (tmp12 * (tmp0 * k2) * tmp14 * 4.0 + 2.0 * (k1 * tmp15))
+        - k3 * tmp19;
+    let tmp21 = 2.0 * (r + tmp1 * (tmp2 * tmp15));
+    let tmp22 = tmp0 * (tmp6 * tmp11 + 2.0 * (tmp0 * (tmp0 * (r * (tmp2 * tmp17)))));
+    let tmp23 = k3 * (tmp21 * (tmp1 * k1) + 2.0 * (k2 * tmp22)) - k0 * tmp19;
+    let tmp24 = a * tmp13;
+    let tmp25 = k2 * k2;
+    let tmp26 = k1 * k1;
+    let tmp27 = 1.0 / (tmp2 + r * (r - tmp3));
+    let tmp28 = tmp7 * tmp27;
+    let tmp29 = k2 * k1;
     [
-        tmp1 * ((tmp10 * tmp23 + 2.0 * (tmp26 * tmp27)) * tmp15),
-        (r * tmp28
-            - (tmp29 * ((r - (r - M) * tmp31) * tmp30)
-                + k0 * (2.0 * (k3 * tmp19) - k0 * tmp18))
-            + 2.0 * (tmp0 * (tmp16 * tmp32 * tmp30 + k3 * k3 * (tmp0 * tmp24) * 0.25)))
-            / tmp31,
-        (k3 * (k3 * tmp25 - 4.0 * (k0 * tmp21))
+        tmp1 * ((tmp11 * tmp20 + 2.0 * (tmp23 * tmp24 * tmp8)) * tmp4),
+        (r * tmp25
+            - (tmp26 * ((r - (r - M) * tmp28) * tmp27)
+                + k0 * (2.0 * (k3 * tmp16) - k0 * tmp15))
+            + 2.0 * (tmp0 * (tmp12 * tmp29 * tmp27 + k3 * k3 * (tmp0 * tmp21) * 0.25)))
+            / tmp28,
+        (k3 * (k3 * tmp22 - 4.0 * (k0 * tmp18))
             + 2.0
                 * (tmp0
-                    * (tmp2 * (tmp4 * (k0 * k0 * tmp17 + (tmp28 - tmp29 * tmp30) * 0.5)))
-                    - r * tmp32)) * tmp6,
-        (2.0 * (tmp27 * (tmp1 * tmp23)) - tmp14 * tmp26) * tmp15,
+                    * (tmp2 * (tmp6 * (k0 * k0 * tmp14 + (tmp25 - tmp26 * tmp27) * 0.5)))
+                    - r * tmp29)) * tmp8,
+        2.0 * ((tmp24 * (tmp9 * tmp20) - tmp23 * (0.5 - tmp13 * tmp8)) * tmp4),
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 175 operations (plus 0 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 143 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -272,51 +267,37 @@ pub fn hamiltonian_rhs(
     let tmp0 = theta.sin();
     let tmp1 = tmp0 * tmp0;
     let tmp2 = a * a;
-    let tmp3 = r * r;
-    let tmp4 = theta.cos();
-    let tmp5 = tmp3 + tmp2 * (tmp4 * tmp4);
+    let tmp3 = M * 2.0;
+    let tmp4 = tmp2 - r * (tmp3 - r);
+    let tmp5 = tmp1 * tmp4;
     let tmp6 = 1.0 / tmp5;
-    let tmp7 = tmp2 * tmp6;
-    let tmp8 = tmp1 * tmp7;
-    let tmp9 = tmp2 + r * (r + M * tmp8 * 2.0);
-    let tmp10 = r * M;
-    let tmp11 = 1.0 - 2.0 * (tmp10 * tmp6);
-    let tmp12 = a * tmp6;
-    let tmp13 = tmp10 * tmp12;
-    let tmp14 = tmp1 * (tmp9 * tmp11 + tmp1 * (tmp13 * tmp13) * 4.0);
-    let tmp15 = 1.0 / tmp14;
-    let tmp16 = tmp9 * p0;
-    let tmp17 = tmp13 * p3;
-    let tmp18 = tmp2 + r * (r - M * 2.0);
-    let tmp19 = p1 * p1;
-    let tmp20 = tmp18 * tmp19 + p2 * p2;
-    let tmp21 = 1.0 - 2.0 * (tmp3 * tmp6);
-    let tmp22 = M * (tmp21 * tmp6);
-    let tmp23 = 2.0 * (r + tmp1 * (tmp2 * tmp22));
-    let tmp24 = 1.0 / (tmp5 * tmp5);
-    let tmp25 = tmp1
-        * (tmp11 * tmp23 + tmp1 * (r * (tmp2 * (M * M * (tmp21 * tmp24)))) * 8.0
-            - 2.0 * (tmp9 * tmp22));
-    let tmp26 = tmp9 * tmp15;
-    let tmp27 = p3 * p3;
-    let tmp28 = tmp8 + 1.0;
-    let tmp29 = tmp0 * (r * (tmp2 * (M * (tmp4 * (tmp28 * tmp6)))));
-    let tmp30 = tmp0
-        * (tmp11 * (tmp4 * tmp9)
-            + tmp0
-                * (2.0
-                    * (tmp11 * tmp29
-                        - tmp0
-                            * (r
-                                * (tmp2
-                                    * (M
-                                        * (tmp4 * ((tmp9 - 4.0 * (r * (M * tmp28))) * tmp24))))))));
+    let tmp7 = r * r;
+    let tmp8 = theta.cos();
+    let tmp9 = tmp7 + tmp2 * (tmp8 * tmp8);
+    let tmp10 = 1.0 / tmp9;
+    let tmp11 = tmp2 * tmp10;
+    let tmp12 = tmp1 * tmp11;
+    let tmp13 = tmp2 + r * (r + 2.0 * (M * tmp12));
+    let tmp14 = tmp13 * p0;
+    let tmp15 = r * M;
+    let tmp16 = a * tmp10;
+    let tmp17 = p3 * tmp16;
+    let tmp18 = tmp15 * tmp17;
+    let tmp19 = tmp2 + r * (r - tmp3);
+    let tmp20 = 1.0 - 2.0 * (tmp15 * tmp10);
+    let tmp21 = p1 * p1;
+    let tmp22 = tmp19 * tmp21 + p2 * p2;
+    let tmp23 = tmp1 * (M - r);
+    let tmp24 = M * ((1.0 - 2.0 * (tmp7 * tmp10)) * tmp10);
+    let tmp25 = tmp13 * tmp6;
+    let tmp26 = p3 * p3;
+    let tmp27 = tmp0 * (tmp4 * tmp8);
     (
         [
-            -(tmp1 * ((tmp16 + 2.0 * tmp17) * tmp15)),
-            tmp18 * p1 * tmp6,
-            p2 * tmp6,
-            (tmp11 * p3 - 2.0 * (p0 * (tmp1 * tmp13))) * tmp15,
+            -(tmp1 * ((tmp14 + 2.0 * tmp18) * tmp6)),
+            tmp19 * p1 * tmp10,
+            p2 * tmp10,
+            (p3 * tmp20 - 2.0 * (tmp16 * (tmp15 * (tmp1 * p0)))) * tmp6,
         ],
         [
             0.0,
@@ -326,29 +307,34 @@ pub fn hamiltonian_rhs(
                         * (a
                             * (M
                                 * (p3
-                                    * ((1.0 - r * (tmp25 * tmp15 + 2.0 * (r * tmp6))) * tmp6)))
-                            + p0 * (tmp23 - tmp25 * tmp26) * 0.25))
-                    + 0.25 * (tmp27 * (tmp11 * tmp25 * tmp15 + 2.0 * tmp22))) * tmp15)
-                - (tmp19 * (r - M) - r * (tmp20 * tmp6)) * tmp6,
-            tmp30 * (tmp11 * tmp27) / (tmp14 * tmp14)
+                                    * ((1.0 - 2.0 * (r * (r * tmp10 - tmp23 * tmp6))) * tmp10)))
+                            + p0
+                                * ((tmp23 * tmp25 + (r + tmp1 * (tmp2 * tmp24))) * 0.5)))
+                    + tmp26 * (0.5 * (tmp24 - tmp20 * tmp23 * tmp6))) * tmp6)
+                - (tmp21 * (r - M) - r * (tmp22 * tmp10)) * tmp10,
+            tmp27 * (tmp20 * tmp26) / (tmp5 * tmp5)
                 - tmp0
-                    * (tmp2 * (tmp4 * (tmp20 * tmp24))
+                    * (tmp2 * (tmp8 * (tmp22 / (tmp9 * tmp9)))
                         - 2.0
-                            * ((tmp12 * tmp12 * (tmp27 * (tmp4 * tmp10))
+                            * ((tmp17 * tmp17 * (tmp8 * tmp15)
                                 + 2.0
                                     * (p0
                                         * (tmp0
                                             * (r
                                                 * (a
                                                     * (M
-                                                        * (p3 * ((tmp7 * (tmp0 * tmp4) - tmp30 * tmp15) * tmp6))))
-                                                + p0 * (tmp29 * 0.5 - 0.25 * (tmp26 * tmp30)))
-                                            + tmp4 * (tmp17 + tmp16 * 0.25)))) * tmp15)),
+                                                        * (p3 * ((tmp11 * (tmp0 * tmp8) - tmp27 * tmp6) * tmp10))))
+                                                - p0
+                                                    * (tmp25 * tmp27 * 0.25
+                                                        - 0.5
+                                                            * (tmp0
+                                                                * (r * (tmp2 * (M * (tmp8 * ((tmp12 + 1.0) * tmp10))))))))
+                                            + tmp8 * (tmp18 + tmp14 * 0.25)))) * tmp6)),
             0.0,
         ],
     )
 }
-/// The 12 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 361 operations (plus 0 in the prelude).
+/// The 12 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 354 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 12] {
@@ -365,79 +351,76 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 12] {
     let tmp8 = tmp2 * tmp7;
     let tmp9 = (1.0 - tmp8 * 2.0) * tmp7;
     let tmp10 = M * (a * (tmp1 * tmp9));
-    let tmp11 = a * tmp0;
-    let tmp12 = tmp11 * tmp11;
-    let tmp13 = 1.0 / (tmp6 / tmp12);
-    let tmp14 = 2.0 * (M * tmp13);
-    let tmp15 = tmp3 + r * (r + tmp14);
-    let tmp16 = M * r;
-    let tmp17 = tmp6 / tmp16;
-    let tmp18 = 1.0 / tmp17;
-    let tmp19 = 1.0 - 2.0 * (1.0 * tmp18);
-    let tmp20 = 1.0 / (tmp1 * (tmp15 * tmp19 + tmp12 / (tmp17 * tmp17) * 4.0));
-    let tmp21 = M * tmp9;
-    let tmp22 = a * tmp18;
-    let tmp23 = tmp1 * tmp22;
-    let tmp24 = (tmp10 * tmp19 + 2.0 * (tmp21 * tmp23)) * tmp20;
-    let tmp25 = tmp10 * tmp22;
-    let tmp26 = tmp1 * ((4.0 * tmp25 - 2.0 * (tmp15 * tmp21)) * tmp20);
-    let tmp27 = tmp3 + r * (r - M * 2.0);
-    let tmp28 = 1.0 / tmp27;
-    let tmp29 = tmp3 * tmp4;
-    let tmp30 = tmp0 * tmp29;
-    let tmp31 = tmp6 * tmp28;
-    let tmp32 = 1.0 / tmp31;
-    let tmp33 = (r - (r - M) * tmp31) * tmp28;
-    let tmp34 = tmp21 * tmp27;
-    let tmp35 = tmp6 / tmp11;
-    let tmp36 = tmp35 * tmp35;
-    let tmp37 = 1.0 * tmp13;
-    let tmp38 = tmp4 * (tmp0 * ((1.0 + tmp37) * tmp7));
-    let tmp39 = r * (M * (a * tmp38));
-    let tmp40 = (tmp4 * (tmp16 * tmp16) / (tmp35 * tmp36) + 0.5 * (tmp19 * tmp39))
-        * tmp20;
-    let tmp41 = tmp4 * tmp15;
-    let tmp42 = r * (M * (a * (tmp1 * ((tmp41 / tmp35 - 2.0 * tmp39) * tmp20 * tmp7))));
-    let tmp43 = tmp14 + r * (2.0 - 4.0 * (tmp16 / tmp36));
-    let tmp44 = tmp0 * tmp43;
-    let tmp45 = tmp33 * tmp32;
-    let tmp46 = tmp4
-        * (tmp0 * ((1.0 + (tmp1 * tmp3 - 4.0 * (tmp2 * (0.5 + tmp37))) * tmp7) * tmp7));
-    let tmp47 = M * (a * tmp46);
-    let tmp48 = tmp6 / tmp29;
-    let tmp49 = tmp10 / tmp48;
-    let tmp50 = r * (M * (tmp3 * tmp38));
-    let tmp51 = tmp0 * (tmp41 + 2.0 * (tmp0 * tmp50));
-    let tmp52 = r * tmp7;
-    let tmp53 = tmp5
-        - tmp1 * (1.0 + tmp3 * ((tmp1 - 4.0 * (tmp5 * (tmp37 + 1.25))) * tmp7));
-    let tmp54 = 1.0 / (tmp6 * tmp6);
-    let tmp55 = tmp1 * ((0.5 * (tmp19 * tmp43) + 2.0 * tmp25) * tmp20);
-    let tmp56 = tmp1 * (2.0 * (tmp23 * tmp43 - tmp10 * tmp15) * tmp20);
+    let tmp11 = M * 2.0;
+    let tmp12 = 1.0 / (tmp1 * (tmp3 - r * (tmp11 - r)));
+    let tmp13 = M * tmp9;
+    let tmp14 = M * r;
+    let tmp15 = a * tmp7;
+    let tmp16 = tmp14 * tmp15;
+    let tmp17 = tmp1 * tmp16;
+    let tmp18 = 1.0 - 2.0 * (tmp14 * tmp7);
+    let tmp19 = (tmp10 * tmp18 + 2.0 * (tmp13 * tmp17)) * tmp12;
+    let tmp20 = tmp3 * tmp7;
+    let tmp21 = tmp1 * tmp20;
+    let tmp22 = 2.0 * (M * tmp21);
+    let tmp23 = tmp3 + r * (r + tmp22);
+    let tmp24 = tmp10 * tmp16;
+    let tmp25 = tmp1 * ((tmp24 * 4.0 - 2.0 * (tmp13 * tmp23)) * tmp12);
+    let tmp26 = tmp3 + r * (r - tmp11);
+    let tmp27 = 1.0 / tmp26;
+    let tmp28 = tmp0 * tmp4;
+    let tmp29 = tmp3 * tmp28;
+    let tmp30 = tmp6 * tmp27;
+    let tmp31 = 1.0 / tmp30;
+    let tmp32 = (r - (r - M) * tmp30) * tmp27;
+    let tmp33 = tmp13 * tmp26;
+    let tmp34 = tmp0 * tmp15;
+    let tmp35 = tmp34 * tmp34;
+    let tmp36 = tmp4 * (tmp0 * ((1.0 + tmp21) * tmp7));
+    let tmp37 = r * (M * (a * tmp36));
+    let tmp38 = (tmp34 * tmp35 * (tmp4 * (tmp14 * tmp14)) + 0.5 * (tmp18 * tmp37))
+        * tmp12;
+    let tmp39 = r
+        * (M * (a * (tmp1 * ((tmp28 * (tmp15 * tmp23) - 2.0 * tmp37) * tmp12 * tmp7))));
+    let tmp40 = tmp4 * tmp27;
+    let tmp41 = tmp22 + r * (2.0 - 4.0 * (tmp14 * tmp35));
+    let tmp42 = tmp0 * tmp41;
+    let tmp43 = tmp32 * tmp31;
+    let tmp44 = tmp4
+        * (tmp0 * ((1.0 + (tmp1 * tmp3 - 4.0 * (tmp2 * (tmp21 + 0.5))) * tmp7) * tmp7));
+    let tmp45 = M * (a * tmp44);
+    let tmp46 = tmp10 * tmp20;
+    let tmp47 = r * (M * (tmp3 * tmp36));
+    let tmp48 = tmp0 * (tmp4 * tmp23 + 2.0 * (tmp0 * tmp47));
+    let tmp49 = r * tmp7;
+    let tmp50 = tmp5
+        - tmp1 * (1.0 + tmp3 * ((tmp1 - 4.0 * (tmp5 * (tmp21 + 1.25))) * tmp7));
+    let tmp51 = tmp1 * ((0.5 * (tmp18 * tmp41) + 2.0 * tmp24) * tmp12);
+    let tmp52 = tmp20 * tmp48;
+    let tmp53 = tmp1 * (2.0 * (tmp17 * tmp41 - tmp10 * tmp23) * tmp12);
     [
-        tmp10 * tmp24
-            + (tmp33 * tmp34
+        tmp10 * tmp19
+            + (tmp32 * tmp33
                 + r
                     * (M
                         * ((1.0
-                            - (tmp2 - tmp30 * tmp30 * tmp28 * 0.25) * tmp7
+                            - (tmp2 - tmp29 * tmp29 * tmp27 * 0.25) * tmp7
                                 * 1.3333333333333333) * tmp7)) * 6.0) * tmp7
-            + tmp21 * tmp26 * 0.5,
+            + tmp13 * tmp25 * 0.5,
         0.5
             * (tmp3
                 * (tmp4
                     * (tmp0
-                        * ((M * ((tmp8 - 0.2) * tmp7) * 20.0 - 2.0 * tmp21) * tmp7))))
-            + 4.0 * (tmp10 * tmp40) - 2.0 * (tmp21 * tmp42),
-        tmp10 * (tmp45 + tmp26 * 0.5)
+                        * ((M * ((tmp8 - 0.2) * tmp7) * 20.0 - 2.0 * tmp13) * tmp7))))
+            + 4.0 * (tmp10 * tmp38) - 2.0 * (tmp13 * tmp39),
+        tmp10 * (tmp43 + tmp25 * 0.5)
             - 0.5
                 * (tmp0
                     * (a
                         * ((r * (M * (tmp0 * ((tmp8 - 0.75) * tmp7))) * 16.0
-                            - 4.0 * (tmp39 * (a * tmp4) * tmp28)) * tmp7)
-                        - tmp24 * tmp44)),
-        tmp0 * (2.0 * (tmp40 * tmp44) - tmp49)
-            + 2.0 * (r * tmp39 * tmp7 - (tmp47 + tmp10 * tmp42)),
+                            - 4.0 * (tmp40 * (a * tmp37))) * tmp7) - tmp19 * tmp42)),
+        tmp0 * (2.0 * (tmp38 * tmp42) - tmp4 * tmp46)
+            + 2.0 * (r * tmp37 * tmp7 - (tmp45 + tmp10 * tmp39)),
         0.5
             * (r
                 * ((4.0
@@ -445,42 +428,45 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 12] {
                         * (tmp3
                             * ((tmp1
                                 - tmp4
-                                    * (tmp4 * (0.2 + tmp37) * 5.0 + 2.0 * (tmp0 * tmp42)))
-                                * tmp7))) - 2.0 * tmp34) * tmp7)) + tmp39 * tmp40 * 8.0,
-        tmp24 * tmp51 + tmp39 * (tmp26 + 2.0 * tmp52) - tmp0 * tmp49 - 2.0 * tmp47,
+                                    * (tmp4 * (tmp21 + 0.2) * 5.0 + 2.0 * (tmp0 * tmp39)))
+                                * tmp7))) - 2.0 * tmp33) * tmp7)) + tmp37 * tmp38 * 8.0,
+        tmp19 * tmp48 + tmp37 * (tmp25 + 2.0 * tmp49) - tmp28 * tmp46 - 2.0 * tmp45,
         -(0.5
-            * ((r * (4.0 * (M * (a * tmp53)) + 2.0 * (tmp10 * tmp27))
-                + 4.0 * (tmp30 * tmp39)) * tmp7)
-            + 4.0 * (tmp39 * tmp42 - tmp40 * tmp51)),
-        (tmp27 * (tmp10 * tmp10)
-            - tmp0 * (0.5 * (tmp34 * tmp44) + 2.0 * (tmp51 * (tmp16 * tmp29) * tmp54))
-            + 4.0 * (tmp39 * tmp39)) * tmp7,
-        0.5 * (r * (2.0 * (r + tmp27 * tmp33) * tmp7)) - 1.0
-            - tmp3 * ((tmp1 - tmp5 * (1.0 + 2.0 * tmp37)) * tmp28),
+            * ((r * (4.0 * (M * (a * tmp50)) + 2.0 * (tmp10 * tmp26))
+                + 4.0 * (tmp29 * tmp37)) * tmp7)
+            + 4.0 * (tmp37 * tmp39 - tmp38 * tmp48)),
+        (tmp26 * (tmp10 * tmp10)
+            - tmp0
+                * (0.5 * (tmp33 * tmp42)
+                    + 2.0 * (tmp15 * tmp15 * (tmp48 * (tmp4 * tmp14))))
+            + 4.0 * (tmp37 * tmp37)) * tmp7,
+        0.5 * (r * (2.0 * (r + tmp26 * tmp32) * tmp7)) - 1.0
+            - tmp3 * ((tmp1 - tmp5 * (1.0 + 2.0 * tmp21)) * tmp27),
         tmp0
-            * (tmp51 / (tmp27 * tmp48)
+            * (tmp40 * tmp52
                 - tmp0
                     * (1.0
                         - 6.0
                             * (r
                                 * (M
                                     * (tmp3
-                                        * (tmp1 * ((1.0 - tmp8 * 1.3333333333333333) * tmp54)))))
-                        - tmp43 * (0.5 * (tmp45 + tmp55)))) + 0.5 * (tmp10 * tmp56),
-        tmp51 * (tmp52 + tmp55) + tmp39 * tmp56
+                                        * (tmp1
+                                            * ((1.0 - tmp8 * 1.3333333333333333) / (tmp6 * tmp6))))))
+                        - tmp41 * (0.5 * (tmp43 + tmp51)))) + 0.5 * (tmp10 * tmp53),
+        tmp48 * (tmp49 + tmp51) + tmp37 * tmp53
             - tmp0
-                * (tmp4 * (tmp43 * (1.0 + 0.5 * tmp37))
-                    + 2.0 * (tmp0 * (M * (tmp3 * tmp46)))),
+                * (tmp4 * (tmp41 * (1.0 + tmp21 * 0.5))
+                    + 2.0 * (tmp0 * (M * (tmp3 * tmp44)))),
         tmp0
             * (tmp0
-                * (tmp15 - 0.5 * (r * tmp43 * tmp32)
-                    - 2.0 * (r * (M * (tmp3 * (tmp53 * tmp7)))))
-                - tmp4 * (tmp3 * tmp51 * tmp7 + 8.0 * tmp50))
-            + tmp39 * (tmp1 * (4.0 * (tmp22 * tmp51 - tmp15 * tmp39) * tmp20))
-            - (tmp5 * tmp15 - tmp51 * ((tmp19 * tmp51 + 4.0 * (tmp23 * tmp39)) * tmp20)),
+                * (tmp23 - 0.5 * (r * tmp41 * tmp31)
+                    - 2.0 * (r * (M * (tmp3 * (tmp50 * tmp7)))))
+                - tmp4 * (tmp52 + 8.0 * tmp47))
+            + tmp37 * (tmp1 * (4.0 * (tmp16 * tmp48 - tmp23 * tmp37) * tmp12))
+            - (tmp5 * tmp23 - tmp48 * ((tmp18 * tmp48 + 4.0 * (tmp17 * tmp37)) * tmp12)),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 515 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 513 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -496,163 +482,164 @@ pub fn geodesic_deviation(
     let tmp0 = theta.sin();
     let tmp1 = tmp0 * tmp0;
     let tmp2 = a * a;
-    let tmp3 = r * r;
-    let tmp4 = theta.cos();
-    let tmp5 = tmp4 * tmp4;
-    let tmp6 = tmp3 + tmp2 * tmp5;
-    let tmp7 = 1.0 / tmp6;
-    let tmp8 = tmp2 * tmp7;
-    let tmp9 = tmp1 * tmp8;
-    let tmp10 = tmp2 + r * (r + M * tmp9 * 2.0);
-    let tmp11 = r * M;
-    let tmp12 = 1.0 - 2.0 * (tmp11 * tmp7);
-    let tmp13 = a * tmp7;
-    let tmp14 = tmp11 * tmp13;
-    let tmp15 = 1.0 / (tmp1 * (tmp10 * tmp12 + tmp1 * (tmp14 * tmp14) * 4.0));
-    let tmp16 = 1.0 / (tmp6 * tmp6);
-    let tmp17 = tmp3 * tmp7;
-    let tmp18 = M * ((1.0 - 2.0 * tmp17) * tmp7);
-    let tmp19 = 2.0 * (r + tmp1 * (tmp2 * tmp18));
-    let tmp20 = tmp1 * tmp14;
-    let tmp21 = tmp1 * (a * tmp18);
-    let tmp22 = (tmp12 * tmp21 + 2.0 * (tmp18 * tmp20)) * tmp15;
-    let tmp23 = M * (tmp4 * ((tmp9 + 1.0) * tmp7));
-    let tmp24 = tmp0 * (r * (a * tmp23));
-    let tmp25 = tmp2 + r * (r - M * 2.0);
-    let tmp26 = 1.0 / tmp25;
-    let tmp27 = tmp4 * tmp8;
-    let tmp28 = 1.0 / (tmp25 / tmp27);
-    let tmp29 = tmp14 * tmp21;
-    let tmp30 = tmp1 * ((4.0 * tmp29 - 2.0 * (tmp10 * tmp18)) * tmp15);
-    let tmp31 = tmp6 * tmp26;
-    let tmp32 = 1.0 / tmp31;
-    let tmp33 = (r - (r - M) * tmp31) * tmp26;
-    let tmp34 = tmp33 * tmp32;
-    let tmp35 = tmp21 * (tmp34 + tmp30 * 0.5)
+    let tmp3 = M * 2.0;
+    let tmp4 = 1.0 / (tmp1 * (tmp2 - r * (tmp3 - r)));
+    let tmp5 = r * r;
+    let tmp6 = theta.cos();
+    let tmp7 = tmp6 * tmp6;
+    let tmp8 = tmp5 + tmp2 * tmp7;
+    let tmp9 = 1.0 / tmp8;
+    let tmp10 = tmp2 * tmp9;
+    let tmp11 = tmp1 * tmp10;
+    let tmp12 = tmp2 + r * (r + 2.0 * (M * tmp11));
+    let tmp13 = 1.0 / (tmp8 * tmp8);
+    let tmp14 = tmp5 * tmp9;
+    let tmp15 = M * ((1.0 - 2.0 * tmp14) * tmp9);
+    let tmp16 = 2.0 * (r + tmp1 * (tmp2 * tmp15));
+    let tmp17 = r * M;
+    let tmp18 = a * tmp9;
+    let tmp19 = tmp17 * tmp18;
+    let tmp20 = tmp1 * tmp19;
+    let tmp21 = 1.0 - 2.0 * (tmp17 * tmp9);
+    let tmp22 = tmp1 * (a * tmp15);
+    let tmp23 = (tmp21 * tmp22 + 2.0 * (tmp15 * tmp20)) * tmp4;
+    let tmp24 = M * (tmp6 * ((tmp11 + 1.0) * tmp9));
+    let tmp25 = tmp0 * (r * (a * tmp24));
+    let tmp26 = tmp2 + r * (r - tmp3);
+    let tmp27 = 1.0 / tmp26;
+    let tmp28 = tmp6 * tmp10;
+    let tmp29 = 1.0 / (tmp26 / tmp28);
+    let tmp30 = tmp19 * tmp22;
+    let tmp31 = tmp1 * ((4.0 * tmp30 - 2.0 * (tmp12 * tmp15)) * tmp4);
+    let tmp32 = tmp8 * tmp27;
+    let tmp33 = 1.0 / tmp32;
+    let tmp34 = (r - (r - M) * tmp32) * tmp27;
+    let tmp35 = tmp34 * tmp33;
+    let tmp36 = tmp22 * (tmp35 + tmp31 * 0.5)
         - tmp0
-            * (tmp0 * (r * (a * (M * ((tmp17 - 0.75) * tmp16))) * 16.0 - tmp19 * tmp22)
-                - 4.0 * (tmp24 * tmp28)) * 0.5;
-    let tmp36 = j1 * tmp35;
-    let tmp37 = M
-        * (tmp4
-            * ((1.0 - (tmp3 * 2.0 - tmp1 * (tmp2 * (1.0 - 4.0 * tmp17))) * tmp7)
-                * tmp7));
-    let tmp38 = tmp0 * (a * tmp37);
-    let tmp39 = tmp13 * tmp13;
-    let tmp40 = (tmp13 * tmp39 * (tmp11 * tmp11 * (tmp4 * (tmp0 * tmp1)))
-        + 0.5 * (tmp12 * tmp24)) * tmp15;
-    let tmp41 = tmp0 * tmp19;
-    let tmp42 = tmp0 * tmp4;
-    let tmp43 = tmp1
-        * (r * (a * (M * ((tmp42 * (tmp10 * tmp13) - 2.0 * tmp24) * tmp15 * tmp7))));
-    let tmp44 = tmp21 * tmp43;
-    let tmp45 = tmp0 * (2.0 * (tmp40 * tmp41) - tmp21 * tmp27)
-        + 2.0 * (r * tmp24 * tmp7 - (tmp38 + tmp44));
-    let tmp46 = tmp0 * (r * (tmp2 * tmp23));
-    let tmp47 = tmp0 * (tmp4 * tmp10 + 2.0 * (tmp0 * tmp46));
-    let tmp48 = tmp22 * tmp47;
-    let tmp49 = 2.0
-        * (0.5 * tmp48 - tmp40 * (tmp1 * tmp19) + (tmp44 + 0.5 * (tmp24 * tmp30)));
-    let tmp50 = tmp45 - tmp49;
-    let tmp51 = k1 * tmp35;
-    let tmp52 = tmp8 * tmp42;
-    let tmp53 = r * tmp7;
-    let tmp54 = tmp48 + tmp24 * (tmp30 + 2.0 * tmp53) - tmp21 * tmp52 - 2.0 * tmp38;
-    let tmp55 = tmp45 + tmp54;
-    let tmp56 = tmp51 + k2 * tmp55;
-    let tmp57 = tmp2 * tmp42;
-    let tmp58 = tmp18 * tmp25;
-    let tmp59 = (tmp21 * tmp22
-        + (tmp33 * tmp58
+            * (tmp0 * (r * (a * (M * ((tmp14 - 0.75) * tmp13))) * 16.0 - tmp16 * tmp23)
+                - tmp25 * tmp29 * 4.0) * 0.5;
+    let tmp37 = j1 * tmp36;
+    let tmp38 = M
+        * (tmp6
+            * ((1.0 - (2.0 * tmp5 - tmp1 * (tmp2 * (1.0 - tmp14 * 4.0))) * tmp9)
+                * tmp9));
+    let tmp39 = tmp0 * (a * tmp38);
+    let tmp40 = tmp18 * tmp18;
+    let tmp41 = (tmp18 * tmp40 * (tmp17 * tmp17 * (tmp6 * (tmp0 * tmp1)))
+        + 0.5 * (tmp21 * tmp25)) * tmp4;
+    let tmp42 = tmp0 * tmp16;
+    let tmp43 = tmp0 * tmp6;
+    let tmp44 = tmp1
+        * (r * (a * (M * ((tmp43 * (tmp12 * tmp18) - 2.0 * tmp25) * tmp4 * tmp9))));
+    let tmp45 = tmp22 * tmp44;
+    let tmp46 = tmp0 * (2.0 * (tmp41 * tmp42) - tmp22 * tmp28)
+        + 2.0 * (r * tmp25 * tmp9 - (tmp39 + tmp45));
+    let tmp47 = tmp0 * (r * (tmp2 * tmp24));
+    let tmp48 = tmp0 * (tmp6 * tmp12 + 2.0 * (tmp0 * tmp47));
+    let tmp49 = tmp23 * tmp48;
+    let tmp50 = 2.0
+        * (0.5 * tmp49 - tmp41 * (tmp1 * tmp16) + (tmp45 + 0.5 * (tmp25 * tmp31)));
+    let tmp51 = tmp46 - tmp50;
+    let tmp52 = k1 * tmp36;
+    let tmp53 = tmp10 * tmp43;
+    let tmp54 = r * tmp9;
+    let tmp55 = tmp49 + tmp25 * (tmp31 + 2.0 * tmp54) - tmp22 * tmp53 - 2.0 * tmp39;
+    let tmp56 = tmp46 + tmp55;
+    let tmp57 = tmp52 + k2 * tmp56;
+    let tmp58 = tmp2 * tmp43;
+    let tmp59 = tmp15 * tmp26;
+    let tmp60 = (tmp22 * tmp23
+        + (tmp34 * tmp59
             + r
                 * (M
                     * ((1.0
-                        - (tmp3 - tmp57 * tmp57 * tmp26 * 0.25) * tmp7
-                            * 1.3333333333333333) * tmp7)) * 6.0) * tmp7
-        + 0.5 * (tmp18 * tmp30)) * (k1 * j0 - j1 * k0);
-    let tmp60 = 0.5
+                        - (tmp5 - tmp58 * tmp58 * tmp27 * 0.25) * tmp9
+                            * 1.3333333333333333) * tmp9)) * 6.0) * tmp9
+        + 0.5 * (tmp15 * tmp31)) * (k1 * j0 - j1 * k0);
+    let tmp61 = 0.5
         * (tmp0
             * (tmp2
-                * (tmp4 * ((M * ((tmp17 - 0.2) * tmp7) * 20.0 - 2.0 * tmp18) * tmp7))))
-        + 4.0 * (tmp21 * tmp40) - 2.0 * (tmp18 * tmp43);
-    let tmp61 = j2 * k0;
-    let tmp62 = k2 * j0;
-    let tmp63 = k0 * tmp60;
-    let tmp64 = tmp49 + tmp54;
-    let tmp65 = tmp5 * tmp8;
-    let tmp66 = tmp24 * tmp40 * 8.0
+                * (tmp6 * ((M * ((tmp14 - 0.2) * tmp9) * 20.0 - 2.0 * tmp15) * tmp9))))
+        + 4.0 * (tmp22 * tmp41) - 2.0 * (tmp15 * tmp44);
+    let tmp62 = j2 * k0;
+    let tmp63 = k2 * j0;
+    let tmp64 = k0 * tmp61;
+    let tmp65 = tmp50 + tmp55;
+    let tmp66 = tmp7 * tmp10;
+    let tmp67 = tmp25 * tmp41 * 8.0
         - 0.5
             * (r
                 * ((4.0
                     * (tmp2
                         * (M
-                            * ((tmp5
+                            * ((tmp7
                                 + tmp0
-                                    * (tmp0 * (tmp65 - 0.2) * 5.0 + 2.0 * (tmp4 * tmp43)))
-                                * tmp7))) + 2.0 * tmp58) * tmp7));
-    let tmp67 = k0 * tmp66;
-    let tmp68 = tmp5
-        - tmp1 * (1.0 - 5.0 * (tmp2 * ((tmp5 - tmp1 * (0.2 - tmp65 * 0.8)) * tmp7)));
-    let tmp69 = 0.5
-        * ((r * (4.0 * (a * (M * tmp68)) + 2.0 * (tmp21 * tmp25))
-            + 4.0 * (tmp24 * tmp57)) * tmp7) + 4.0 * (tmp24 * tmp43 - tmp40 * tmp47);
-    let tmp70 = k3 * tmp69;
-    let tmp71 = k2 * (j0 * tmp66 + j3 * tmp69);
-    let tmp72 = (4.0 * (tmp25 * (tmp21 * tmp21)) + 16.0 * (tmp24 * tmp24)
-        - tmp0 * (2.0 * (tmp41 * tmp58) + 8.0 * (tmp47 * (tmp39 * (tmp4 * tmp11)))))
-        * tmp7 * (k3 * j0 - j3 * k0);
-    let tmp73 = k1
-        * (k3 * (tmp36 + j2 * tmp50) + tmp59
-            - (j3 * tmp56 + tmp60 * (tmp61 - 2.0 * tmp62)))
-        - k2 * (j1 * (tmp63 - k3 * tmp64) + j2 * (tmp67 + tmp70) - tmp71)
-        + 0.25 * (k3 * tmp72);
-    let tmp74 = tmp1 * ((0.5 * (tmp12 * tmp19) + 2.0 * tmp29) * tmp15);
-    let tmp75 = tmp1 * (2.0 * (tmp19 * tmp20 - tmp10 * tmp21) * tmp15);
-    let tmp76 = tmp0
-        * (tmp47 * tmp28
+                                    * (tmp0 * (tmp66 - 0.2) * 5.0 + 2.0 * (tmp6 * tmp44)))
+                                * tmp9))) + 2.0 * tmp59) * tmp9));
+    let tmp68 = k0 * tmp67;
+    let tmp69 = tmp7
+        - tmp1 * (1.0 - 5.0 * (tmp2 * ((tmp7 - tmp1 * (0.2 - tmp66 * 0.8)) * tmp9)));
+    let tmp70 = 0.5
+        * ((r * (4.0 * (a * (M * tmp69)) + 2.0 * (tmp22 * tmp26))
+            + 4.0 * (tmp25 * tmp58)) * tmp9) + 4.0 * (tmp25 * tmp44 - tmp41 * tmp48);
+    let tmp71 = k3 * tmp70;
+    let tmp72 = k2 * (j0 * tmp67 + j3 * tmp70);
+    let tmp73 = (4.0 * (tmp26 * (tmp22 * tmp22)) + 16.0 * (tmp25 * tmp25)
+        - tmp0 * (2.0 * (tmp42 * tmp59) + 8.0 * (tmp48 * (tmp40 * (tmp6 * tmp17)))))
+        * tmp9 * (k3 * j0 - j3 * k0);
+    let tmp74 = k1
+        * (k3 * (tmp37 + j2 * tmp51) + tmp60
+            - (j3 * tmp57 + tmp61 * (tmp62 - 2.0 * tmp63)))
+        - k2 * (j1 * (tmp64 - k3 * tmp65) + j2 * (tmp68 + tmp71) - tmp72)
+        + 0.25 * (k3 * tmp73);
+    let tmp75 = tmp1 * ((0.5 * (tmp16 * tmp21) + 2.0 * tmp30) * tmp4);
+    let tmp76 = tmp1 * (2.0 * (tmp16 * tmp20 - tmp12 * tmp22) * tmp4);
+    let tmp77 = tmp0
+        * (tmp48 * tmp29
             - tmp0
                 * (1.0
                     - 6.0
                         * (tmp1
                             * (r
                                 * (tmp2
-                                    * (M * ((1.0 - tmp17 * 1.3333333333333333) * tmp16)))))
-                    - tmp19 * (0.5 * (tmp34 + tmp74)))) + 0.5 * (tmp21 * tmp75);
-    let tmp77 = tmp47 * (tmp53 + tmp74) + tmp24 * tmp75
+                                    * (M * ((1.0 - tmp14 * 1.3333333333333333) * tmp13)))))
+                    - tmp16 * (0.5 * (tmp35 + tmp75)))) + 0.5 * (tmp22 * tmp76);
+    let tmp78 = tmp48 * (tmp54 + tmp75) + tmp25 * tmp76
         - tmp0
-            * (tmp4 * tmp19
-                + 0.5 * (tmp0 * (tmp19 * tmp52 + 4.0 * (tmp0 * (tmp2 * tmp37)))));
-    let tmp78 = k3 * (j1 * tmp76 + j2 * tmp77);
-    let tmp79 = k1 * tmp76;
-    let tmp80 = k2 * tmp77;
-    let tmp81 = tmp0
+            * (tmp6 * tmp16
+                + 0.5 * (tmp0 * (tmp16 * tmp53 + 4.0 * (tmp0 * (tmp2 * tmp38)))));
+    let tmp79 = k3 * (j1 * tmp77 + j2 * tmp78);
+    let tmp80 = k1 * tmp77;
+    let tmp81 = k2 * tmp78;
+    let tmp82 = tmp0
         * (tmp0
-            * (tmp10 - 0.5 * (r * tmp19 * tmp32)
-                - 2.0 * (r * (tmp2 * (M * (tmp68 * tmp7)))))
-            - tmp4 * (tmp8 * tmp47 + tmp46 * 8.0))
-        + tmp24 * (tmp1 * (4.0 * (tmp14 * tmp47 - tmp10 * tmp24) * tmp15))
-        - (tmp5 * tmp10 - tmp47 * ((tmp12 * tmp47 + 4.0 * (tmp20 * tmp24)) * tmp15));
-    let tmp82 = k3 * (j1 * tmp77 + j2 * tmp81) - k2 * (j0 * tmp69 + j3 * tmp81);
-    let tmp83 = k2 * (k0 * (j1 * tmp50 - j2 * tmp69) - tmp82)
+            * (tmp12 - 0.5 * (r * tmp16 * tmp33)
+                - 2.0 * (r * (tmp2 * (M * (tmp69 * tmp9)))))
+            - tmp6 * (tmp10 * tmp48 + tmp47 * 8.0))
+        + tmp25 * (tmp1 * (4.0 * (tmp19 * tmp48 - tmp12 * tmp25) * tmp4))
+        - (tmp7 * tmp12 - tmp48 * ((tmp21 * tmp48 + 4.0 * (tmp20 * tmp25)) * tmp4));
+    let tmp83 = k3 * (j1 * tmp78 + j2 * tmp82) - k2 * (j0 * tmp70 + j3 * tmp82);
+    let tmp84 = k2 * (k0 * (j1 * tmp51 - j2 * tmp70) - tmp83)
         - k1
-            * (tmp56 * j0 + tmp78
-                - (k0 * (tmp36 + j2 * tmp64) + j3 * (tmp79 + 2.0 * tmp80)))
-        - 0.25 * (k0 * tmp72);
-    let tmp84 = (tmp2 * ((tmp5 - tmp1 * (1.0 - 2.0 * tmp65)) * tmp26)
-        + 0.5 * (r * (2.0 * (r + tmp25 * tmp33) * tmp7)) - 1.0) * (j1 * k2 - k1 * j2);
+            * (tmp57 * j0 + tmp79
+                - (k0 * (tmp37 + j2 * tmp65) + j3 * (tmp80 + 2.0 * tmp81)))
+        - 0.25 * (k0 * tmp73);
+    let tmp85 = (tmp2 * ((tmp7 - tmp1 * (1.0 - 2.0 * tmp66)) * tmp27)
+        + 0.5 * (r * (2.0 * (r + tmp26 * tmp34) * tmp9)) - 1.0) * (j1 * k2 - k1 * j2);
     [
-        tmp1 * ((tmp10 * tmp73 + 2.0 * (tmp14 * tmp83)) * tmp15),
+        tmp1 * ((tmp12 * tmp74 + 2.0 * (tmp19 * tmp84)) * tmp4),
         (k0
-            * (k3 * (j2 * tmp55 + 2.0 * tmp36) + (tmp59 + tmp60 * (tmp62 - tmp61))
-                - j3 * (tmp51 + tmp50 * k2))
-            - (k3 * (tmp78 + j0 * (tmp51 + k2 * tmp64) - j3 * (tmp79 + tmp80))
-                + k2 * tmp84)) * tmp32,
-        (k1 * tmp84
+            * (k3 * (j2 * tmp56 + 2.0 * tmp37) + (tmp60 + tmp61 * (tmp63 - tmp62))
+                - j3 * (tmp52 + tmp51 * k2))
+            - (k3 * (tmp79 + j0 * (tmp52 + k2 * tmp65) - j3 * (tmp80 + tmp81))
+                + k2 * tmp85)) * tmp33,
+        (k1 * tmp85
             + (k0
-                * (tmp71 + k1 * (j0 * tmp60 - j3 * tmp64)
-                    - (j1 * (tmp63 - k3 * tmp55) + j2 * (tmp67 + 2.0 * tmp70)))
-                + k3 * (k1 * (j3 * tmp77 - tmp50 * j0) - tmp82))) * tmp7,
-        (2.0 * (tmp20 * tmp73) - tmp12 * tmp83) * tmp15,
+                * (tmp72 + k1 * (j0 * tmp61 - j3 * tmp65)
+                    - (j1 * (tmp64 - k3 * tmp56) + j2 * (tmp68 + 2.0 * tmp71)))
+                + k3 * (k1 * (j3 * tmp78 - tmp51 * j0) - tmp83))) * tmp9,
+        (2.0 * (tmp20 * tmp74) - tmp21 * tmp84) * tmp4,
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 5 operations (plus 0 in the prelude).
