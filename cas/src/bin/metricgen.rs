@@ -328,20 +328,7 @@ fn eval(args: EvalArgs) -> Result<String, String> {
             let at = |a: usize, b: usize, c: usize, d: usize| r_low[((a * n + b) * n + c) * n + d];
             let gi = |a: usize, b: usize| g_inv[a * n + b];
             match q {
-                Quantity::Riemann => {
-                    let mut up = vec![0.0; n * n * n * n];
-                    for a in 0..n {
-                        for b in 0..n {
-                            for c in 0..n {
-                                for d in 0..n {
-                                    up[((a * n + b) * n + c) * n + d] =
-                                        (0..n).map(|e| gi(a, e) * at(e, b, c, d)).sum();
-                                }
-                            }
-                        }
-                    }
-                    nested(&up, &[n, n, n, n])
-                }
+                Quantity::Riemann => nested(&raise_index(&r_low, &g_inv, n, 0), &[n, n, n, n]),
                 Quantity::Ricci => {
                     let mut ric = vec![0.0; n * n];
                     for b in 0..n {
@@ -359,40 +346,11 @@ fn eval(args: EvalArgs) -> Result<String, String> {
                 }
                 _ => {
                     // K = R_abcd R^abcd with all indices raised numerically.
-                    let mut k = 0.0;
-                    let mut up1 = vec![0.0; n * n * n * n];
-                    for a in 0..n {
-                        for b in 0..n {
-                            for c in 0..n {
-                                for d in 0..n {
-                                    let mut s = 0.0;
-                                    for e in 0..n {
-                                        for f in 0..n {
-                                            s += gi(a, e) * gi(b, f) * at(e, f, c, d);
-                                        }
-                                    }
-                                    up1[((a * n + b) * n + c) * n + d] = s;
-                                }
-                            }
-                        }
+                    let mut up = r_low.clone();
+                    for slot in 0..4 {
+                        up = raise_index(&up, &g_inv, n, slot);
                     }
-                    for a in 0..n {
-                        for b in 0..n {
-                            for c in 0..n {
-                                for d in 0..n {
-                                    let mut s = 0.0;
-                                    for e in 0..n {
-                                        for f in 0..n {
-                                            s += gi(c, e)
-                                                * gi(d, f)
-                                                * up1[((a * n + b) * n + e) * n + f];
-                                        }
-                                    }
-                                    k += at(a, b, c, d) * s;
-                                }
-                            }
-                        }
-                    }
+                    let k: f64 = r_low.iter().zip(&up).map(|(a, b)| a * b).sum();
                     serde_json::json!(k)
                 }
             }
@@ -401,6 +359,20 @@ fn eval(args: EvalArgs) -> Result<String, String> {
     let _ = args.json;
     let out = serde_json::json!({ "quantity": args.quantity.name(), "value": value });
     Ok(format!("{out}\n"))
+}
+
+/// Raises index `slot` of a rank-4 array `t` (row-major, dimension `n`) with `g_inv`.
+fn raise_index(t: &[f64], g_inv: &[f64], n: usize, slot: usize) -> Vec<f64> {
+    let stride = n.pow(3 - slot as u32);
+    (0..t.len())
+        .map(|flat| {
+            let i = (flat / stride) % n;
+            let base = flat - i * stride;
+            (0..n)
+                .map(|e| g_inv[i * n + e] * t[base + e * stride])
+                .sum()
+        })
+        .collect()
 }
 
 fn nest(flat: &[f64], dims: &[usize]) -> serde_json::Value {
