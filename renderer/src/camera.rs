@@ -198,6 +198,15 @@ impl Camera {
         axpy(&k, n[2], &self.up)
     }
 
+    /// The spatial vector `n_f forward + n_r right + n_u up` of camera-frame components `n`:
+    /// the linear part of [`Camera::ray`], so the change of a ray's tangent when its viewing
+    /// direction changes by `dn` is `direction(dn)`.
+    pub fn direction(&self, n: &[f64; 3]) -> [f64; 4] {
+        let mut k = scale(n[0], &self.forward);
+        k = axpy(&k, n[1], &self.right);
+        axpy(&k, n[2], &self.up)
+    }
+
     /// `k_a = g_ab k^b` at the camera.
     pub fn covariant(&self, k: &[f64; 4]) -> [f64; 4] {
         lower(&self.g, k)
@@ -207,8 +216,14 @@ impl Camera {
 /// The unit viewing direction of pixel `(i, j)` (column, row; row 0 at the top) as components
 /// along the camera's (forward, right, up), per DESIGN.md's pinhole and equirectangular rules.
 pub fn pixel_direction(image: &ImageSettings, i: u32, j: u32) -> [f64; 3] {
+    image_direction(image, i as f64 + 0.5, j as f64 + 0.5)
+}
+
+/// The unit viewing direction at the continuous image position `(column, row)` in pixels from
+/// the top-left corner (pixel `(i, j)`'s centre is `(i + 0.5, j + 0.5)`).
+pub fn image_direction(image: &ImageSettings, column: f64, row: f64) -> [f64; 3] {
     let (w, h) = (image.width as f64, image.height as f64);
-    let (u, v) = ((i as f64 + 0.5) / w, (j as f64 + 0.5) / h);
+    let (u, v) = (column / w, row / h);
     match image.projection {
         Projection::Pinhole => {
             let t = (0.5 * image.fov_deg.to_radians()).tan();
@@ -226,6 +241,19 @@ pub fn pixel_direction(image: &ImageSettings, i: u32, j: u32) -> [f64; 3] {
             ]
         }
     }
+}
+
+/// Pixel `(i, j)`'s viewing direction and its change across the pixel, along the row (one
+/// column to the right) and along the column (one row down): central differences of
+/// [`image_direction`] over a hundredth of a pixel (the direction varies on the scale of the
+/// whole image, so truncation is ~(0.01 / width)^2 relative and rounding ~1e-16 width / 0.01).
+pub fn pixel_span(image: &ImageSettings, i: u32, j: u32) -> ([f64; 3], [[f64; 3]; 2]) {
+    const H: f64 = 0.01;
+    let (c, r) = (i as f64 + 0.5, j as f64 + 0.5);
+    let diff = |a: [f64; 3], b: [f64; 3]| [0, 1, 2].map(|k| (a[k] - b[k]) / (2.0 * H));
+    let along_row = diff(image_direction(image, c + H, r), image_direction(image, c - H, r));
+    let along_col = diff(image_direction(image, c, r + H), image_direction(image, c, r - H));
+    (pixel_direction(image, i, j), [along_row, along_col])
 }
 
 #[cfg(test)]

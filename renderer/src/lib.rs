@@ -27,7 +27,9 @@
 // Tensor components are clearest indexed as in the formulas.
 #![allow(clippy::needless_range_loop)]
 
+pub mod bundle;
 pub mod camera;
+pub mod effects;
 pub mod geometry;
 pub mod npy;
 pub mod ode;
@@ -36,7 +38,7 @@ pub mod scene;
 pub mod sky;
 pub mod trace;
 
-pub use camera::{pixel_direction, Camera};
+pub use camera::{pixel_direction, pixel_span, Camera};
 pub use kernels::Spacetime;
 pub use scene::{Scene, SceneError};
 pub use sky::Sky;
@@ -90,6 +92,14 @@ pub struct RayRecord {
     pub max_constraint: f64,
     /// Largest growth of `|dx^0/dλ|` along the ray, see [`trace::Traced::max_rate`] (0 in flat space).
     pub max_rate: f64,
+    /// Evaluations of the geodesic-deviation (Riemann) kernel (0 unless the scene asked for
+    /// intensity).
+    pub riemann_evaluations: u64,
+    /// With the intensity effect, the escaped ray's image of the pixel on the sky.
+    pub footprint: Option<bundle::Footprint>,
+    /// With the intensity effect, the magnification `dΩ_camera / dΩ_sky` of the pixel's
+    /// bundle (negative for a mirrored image; NaN otherwise).
+    pub magnification: f64,
 }
 
 impl RayRecord {
@@ -105,6 +115,9 @@ impl RayRecord {
         rhs_evaluations: 0,
         max_constraint: 0.0,
         max_rate: 0.0,
+        riemann_evaluations: 0,
+        footprint: None,
+        magnification: f64::NAN,
     };
 
     /// The ray-map row `[fate, theta, phi, redshift, steps]`.
@@ -122,15 +135,11 @@ impl RayRecord {
         let (theta, phi) = sky::angles(&direction);
         RayRecord {
             fate: Fate::Escaped,
-            capture: None,
             direction: Some(direction),
             theta,
             phi,
             redshift,
-            steps: 0,
-            rhs_evaluations: 0,
-            max_constraint: 0.0,
-            max_rate: 0.0,
+            ..RayRecord::PENDING
         }
     }
 
@@ -146,6 +155,7 @@ impl RayRecord {
             rhs_evaluations: t.rhs_evaluations,
             max_constraint: t.max_constraint,
             max_rate: t.max_rate,
+            ..RayRecord::PENDING
         };
         if let Some(c) = &t.crossing {
             let d = c.direction();
@@ -192,7 +202,7 @@ pub struct Summary {
     pub effects: Vec<String>,
     /// Calls of `hamiltonian_rhs` over all rays.
     pub rhs_evaluations: u64,
-    /// Riemann-tensor evaluations (0: no effect uses them yet).
+    /// Geodesic-deviation (Riemann) kernel evaluations over all rays (0 without intensity).
     pub riemann_evaluations: u64,
     /// Largest null-constraint violation of any ray (relative, see [`trace::Traced::max_constraint`]).
     pub constraint_max: f64,
@@ -262,16 +272,28 @@ pub fn render<S: Spacetime>(
 ) -> Result<RenderOutput, SceneError> {
     scene.validate()?;
     let redshift = scene.effects.redshift;
+    let intensity = scene.effects.intensity;
     match scene.black_holes.first() {
         None => {
             let camera = Camera::new(&Minkowski::default(), &scene.camera)?;
             Ok(run(scene, sky, opts, |j, row| {
                 for (i, out) in row.iter_mut().enumerate() {
-                    let k = camera.ray(&pixel_direction(&scene.image, i as u32, j));
+                    let (n, sides) = pixel_span(&scene.image, i as u32, j);
+                    let k = camera.ray(&n);
                     let p = camera.covariant(&k);
                     let g = if redshift { 1.0 / p[0] } else { f64::NAN };
                     let len = (k[1] * k[1] + k[2] * k[2] + k[3] * k[3]).sqrt();
                     *out = RayRecord::straight([k[1] / len, k[2] / len, k[3] / len], g);
+                    if intensity {
+                        // Straight rays: the footprint is the camera's own map of directions.
+                        let dv = sides.map(|s| {
+                            let d = camera.direction(&s);
+                            [d[1], d[2], d[3]]
+                        });
+                        let fp = bundle::Footprint::from_velocity(&[k[1], k[2], k[3]], &dv);
+                        out.magnification = bundle::magnification(&n, &sides, &fp);
+                        out.footprint = Some(fp);
+                    }
                 }
             }))
         }
@@ -289,6 +311,20 @@ pub fn render<S: Spacetime>(
                 bh.position,
                 bh.mass,
             );
+            if intensity {
+                return Ok(run(scene, sky, opts, |j, row| {
+                    for (i, out) in row.iter_mut().enumerate() {
+                        let (n, sides) = pixel_span(&scene.image, i as u32, j);
+                        let b = bundle::trace_pixel(&st, &camera, &n, &sides, &settings);
+                        *out = RayRecord::traced(&b.traced, redshift);
+                        out.riemann_evaluations = b.riemann_evaluations;
+                        if let Some(fp) = b.footprint {
+                            out.magnification = bundle::magnification(&n, &sides, &fp);
+                            out.footprint = Some(fp);
+                        }
+                    }
+                }));
+            }
             Ok(run(scene, sky, opts, |j, row| {
                 let starts: Vec<([f64; 4], [f64; 4])> = (0..scene.image.width)
                     .map(|i| {
@@ -338,9 +374,20 @@ pub fn render_scene(
     }
 }
 
-fn colour(sky: &Sky, r: &RayRecord) -> [u8; 3] {
+/// The colour of a ray: the sky where it escaped (averaged over its footprint with the intensity
+/// effect, shifted by `g` with the redshift effect), or its fate's colour.
+fn colour(sky: &Sky, effects: &scene::Effects, r: &RayRecord) -> [u8; 3] {
     match (r.fate, r.direction) {
-        (Fate::Escaped, Some(d)) => sky.sample(&d),
+        (Fate::Escaped, Some(d)) => {
+            let g = if effects.redshift { r.redshift } else { 1.0 };
+            match r.footprint {
+                Some(fp) if effects.intensity => {
+                    let linear = effects::footprint_average(|d| sky.sample_linear(d), &fp);
+                    effects::shift_linear(linear, g).map(effects::linear_to_srgb)
+                }
+                _ => effects::shift_srgb(sky.sample(&d), g),
+            }
+        }
         (Fate::Captured, _) => CAPTURED_COLOUR,
         (Fate::Undecided, _) => UNDECIDED_COLOUR,
         _ => NAN_COLOUR,
@@ -378,7 +425,7 @@ fn run(
         .for_each(|(j, (row, px))| {
             shade_row(j as u32, row);
             for (p, r) in px.chunks_exact_mut(3).zip(row.iter()) {
-                p.copy_from_slice(&colour(sky, r));
+                p.copy_from_slice(&colour(sky, &scene.effects, r));
             }
             if let Some(b) = &bar {
                 b.inc(1);
@@ -391,7 +438,7 @@ fn run(
     let image = RgbImage::from_raw(w, h, pixels).expect("3 bytes per pixel");
     // Everything the summary needs, in one pass over the records.
     let (mut n, mut steps) = ([0u64; 4], [0u64; 4]);
-    let (mut frozen, mut steps_max, mut rhs) = (0u64, 0u64, 0u64);
+    let (mut frozen, mut steps_max, mut rhs, mut riemann) = (0u64, 0u64, 0u64, 0u64);
     let (mut constraint_max, mut rate_max_escaped) = (0.0f64, 0.0f64);
     for r in &rays {
         let f = r.fate.code() as usize;
@@ -400,6 +447,7 @@ fn run(
         frozen += (r.capture == Some(CaptureRule::Frozen)) as u64;
         steps_max = steps_max.max(r.steps);
         rhs += r.rhs_evaluations;
+        riemann += r.riemann_evaluations;
         if r.max_constraint.is_finite() {
             constraint_max = constraint_max.max(r.max_constraint);
         }
@@ -422,7 +470,7 @@ fn run(
         seconds,
         effects: scene.effect_names(),
         rhs_evaluations: rhs,
-        riemann_evaluations: 0,
+        riemann_evaluations: riemann,
         constraint_max,
         rate_max_escaped,
     };

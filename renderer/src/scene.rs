@@ -162,9 +162,12 @@ impl Default for IntegratorSettings {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Effects {
-    /// Store the frequency shift `g = nu_observed / nu_emitted` of each ray.
+    /// Track the frequency shift `g = nu_observed / nu_emitted` of each ray and shift the sky's
+    /// colour and brightness by it ([`crate::effects`]).
     pub redshift: bool,
-    /// Ray-bundle magnification (not supported yet).
+    /// Trace each pixel's thin ray bundle (geodesic deviation, the Riemann kernel) and show the
+    /// sky averaged over the pixel's footprint, so point sources are magnified
+    /// ([`crate::bundle`], [`crate::effects`]).
     pub intensity: bool,
 }
 
@@ -472,13 +475,6 @@ impl Scene {
             }
         }
 
-        if self.effects.intensity {
-            return Err(SceneError::Unsupported {
-                field: "effects.intensity".to_owned(),
-                reason: "ray-bundle magnification needs the Riemann kernels; set intensity = false"
-                    .to_owned(),
-            });
-        }
         Ok(())
     }
 }

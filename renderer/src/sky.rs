@@ -55,6 +55,11 @@ impl Sky {
         }
     }
 
+    /// [`Sky::sample`] as linear light (sRGB decoded), for averaging.
+    pub fn sample_linear(&self, d: &[f64; 3]) -> [f64; 3] {
+        self.sample(d).map(crate::effects::srgb_to_linear)
+    }
+
     /// The colour in direction `d` (coordinate components; need not be unit).
     pub fn sample(&self, d: &[f64; 3]) -> [u8; 3] {
         let (theta, phi) = angles(d);

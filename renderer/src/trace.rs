@@ -173,24 +173,26 @@ impl PhotonNorm {
 }
 
 #[inline]
-fn dist2(y: &[f64; 8], c: &[f64; 3]) -> f64 {
+fn dist2<const N: usize>(y: &[f64; N], c: &[f64; 3]) -> f64 {
     let (a, b, d) = (y[1] - c[0], y[2] - c[1], y[3] - c[2]);
     a * a + b * b + d * d
 }
 
 #[inline]
-fn p2(y: &[f64; 8]) -> f64 {
+fn p2<const N: usize>(y: &[f64; N]) -> f64 {
     y[4] * y[4] + y[5] * y[5] + y[6] * y[6] + y[7] * y[7]
 }
 
-impl Norm<8> for PhotonNorm {
+/// The photon's eight components are measured; any further ones (fields carried along with
+/// the ray, such as [`crate::bundle`]'s Jacobi fields) are not error-controlled.
+impl<const N: usize> Norm<N> for PhotonNorm {
     #[inline]
-    fn scaled(&self, v: &[f64; 8], y0: &[f64; 8], y1: &[f64; 8]) -> f64 {
+    fn scaled(&self, v: &[f64; N], y0: &[f64; N], y1: &[f64; N]) -> f64 {
         self.scaled2(v, y0, y1).sqrt()
     }
 
     #[inline]
-    fn scaled2(&self, v: &[f64; 8], y0: &[f64; 8], y1: &[f64; 8]) -> f64 {
+    fn scaled2(&self, v: &[f64; N], y0: &[f64; N], y1: &[f64; N]) -> f64 {
         let rho2 = dist2(y0, &self.centre).max(dist2(y1, &self.centre)) + self.length2;
         let pp2 = p2(y0).max(p2(y1));
         let ex2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3];
@@ -240,11 +242,6 @@ pub struct Traced {
 }
 
 #[inline(always)]
-fn split(y: &[f64; 8]) -> ([f64; 4], [f64; 4]) {
-    ([y[0], y[1], y[2], y[3]], [y[4], y[5], y[6], y[7]])
-}
-
-#[inline(always)]
 fn join(a: [f64; 4], b: [f64; 4]) -> [f64; 8] {
     [a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]]
 }
@@ -259,7 +256,7 @@ fn rhs<S: Spacetime>(st: &S, y: &[f64; 8]) -> [f64; 8] {
 
 /// The fraction `theta` of the step at which the dense output crosses the sphere, given that
 /// it starts inside and ends outside.
-pub fn crossing_fraction(dense: &Dense<8>, centre: &[f64; 3], radius: f64) -> f64 {
+pub fn crossing_fraction<const N: usize>(dense: &Dense<N>, centre: &[f64; 3], radius: f64) -> f64 {
     let r2 = radius * radius;
     let g = |th: f64| {
         let y = dense.eval(th);
@@ -300,9 +297,9 @@ pub fn crossing_fraction(dense: &Dense<8>, centre: &[f64; 3], radius: f64) -> f6
     th
 }
 
-/// One ray in flight.
-struct Ray {
-    ig: Dopri5<8>,
+/// One ray in flight: the photon `y[0..8]` and whatever rides along in `y[8..N]`.
+struct Ray<const N: usize> {
+    ig: Dopri5<N>,
     /// Index of the ray in the batch.
     index: usize,
     /// The freeze rule's reference rate.
@@ -313,18 +310,17 @@ struct Ray {
     max_rate: f64,
 }
 
-impl Ray {
-    fn start<S: Spacetime>(
-        st: &S,
+impl<const N: usize> Ray<N> {
+    fn start(
+        f: &mut impl FnMut(&[f64; N]) -> [f64; N],
         index: usize,
-        x0: [f64; 4],
-        p0: [f64; 4],
+        y0: [f64; N],
         norm: &PhotonNorm,
-    ) -> Ray {
+    ) -> Ray<N> {
         // The ray's own time scale: the affine time to cross its distance from the hole at its
         // initial coordinate speed (see `Dopri5::new`).
-        let y0 = join(x0, p0);
-        let k = rhs(st, &y0);
+        let p0 = [y0[4], y0[5], y0[6], y0[7]];
+        let k = f(&y0);
         let speed = (k[1] * k[1] + k[2] * k[2] + k[3] * k[3]).sqrt();
         let tau = (dist2(&y0, &norm.centre).sqrt() + norm.length2.sqrt()) / speed;
         let tau = if tau.is_finite() && tau > 0.0 {
@@ -332,7 +328,7 @@ impl Ray {
         } else {
             1.0
         };
-        let ig = Dopri5::starting(&mut |y: &[f64; 8]| rhs(st, y), y0, k, norm, tau);
+        let ig = Dopri5::starting(f, y0, k, norm, tau);
         let rate0 = ig.f[0].abs().max(p0[0].abs()).max(f64::MIN_POSITIVE);
         let e2 = (p0[0] * p0[0]).max(f64::MIN_POSITIVE);
         let mut ray = Ray {
@@ -383,38 +379,83 @@ impl Ray {
 
     /// The tests after an accepted step (module documentation); `Some` when the ray is decided.
     #[inline(always)]
-    fn after_step<S: Spacetime>(&mut self, st: &S, settings: &TraceSettings) -> Option<Traced> {
+    fn after_step<S: Spacetime>(
+        &mut self,
+        st: &S,
+        f: &mut impl FnMut(&[f64; N]) -> [f64; N],
+        settings: &TraceSettings,
+    ) -> Option<(Traced, Option<[f64; N]>)> {
         self.monitor();
         let y = &self.ig.y;
         if dist2(y, &settings.centre) >= settings.escape_radius * settings.escape_radius {
-            return Some(self.escape(st, settings));
+            return Some(self.escape(f, settings));
         }
-        if st.is_captured(&[y[0], y[1], y[2], y[3]]) {
-            return Some(self.done(Fate::Captured, Some(CaptureRule::Predicate), None, 0));
-        }
-        if self.ig.f[0].abs() > settings.freeze_factor * self.rate0 {
-            return Some(self.done(Fate::Captured, Some(CaptureRule::Frozen), None, 0));
-        }
-        if self.ig.steps >= settings.max_steps {
-            return Some(self.done(Fate::Undecided, None, None, 0));
-        }
-        None
+        let decided = if st.is_captured(&[y[0], y[1], y[2], y[3]]) {
+            self.done(Fate::Captured, Some(CaptureRule::Predicate), None, 0)
+        } else if self.ig.f[0].abs() > settings.freeze_factor * self.rate0 {
+            self.done(Fate::Captured, Some(CaptureRule::Frozen), None, 0)
+        } else if self.ig.steps >= settings.max_steps {
+            self.done(Fate::Undecided, None, None, 0)
+        } else {
+            return None;
+        };
+        Some((decided, None))
     }
 
-    /// The ray's last step left the escape sphere: where it crossed, and its velocity there.
+    /// The ray's last step left the escape sphere: where it crossed, and its velocity there
+    /// (with the whole state's derivative there).
     #[cold]
     #[inline(never)]
-    fn escape<S: Spacetime>(&self, st: &S, settings: &TraceSettings) -> Traced {
+    fn escape(
+        &self,
+        f: &mut impl FnMut(&[f64; N]) -> [f64; N],
+        settings: &TraceSettings,
+    ) -> (Traced, Option<[f64; N]>) {
         let dense = self.ig.dense();
         let th = crossing_fraction(&dense, &settings.centre, settings.escape_radius);
         let y = dense.eval(th);
-        let k = rhs(st, &y);
+        let k = f(&y);
         if y.iter().chain(&k).any(|v| !v.is_finite()) {
-            return self.done(Fate::Nan, None, None, 1);
+            return (self.done(Fate::Nan, None, None, 1), None);
         }
-        let (x, p) = split(&y);
-        let (velocity, _) = split(&k);
-        self.done(Fate::Escaped, None, Some(Crossing { x, p, velocity }), 1)
+        let x = [y[0], y[1], y[2], y[3]];
+        let p = [y[4], y[5], y[6], y[7]];
+        let velocity = [k[0], k[1], k[2], k[3]];
+        let crossing = Crossing { x, p, velocity };
+        (self.done(Fate::Escaped, None, Some(crossing), 1), Some(k))
+    }
+}
+
+/// Traces the state `y0` (a photon `(x^a, p_a)` in `y0[0..8]`, and any fields carried along
+/// with it after that) with the right-hand side `f` by the rules of [`trace`], one ray alone.
+/// Returns the photon's result and, when it escaped, the derivative `f(y)` of the whole state
+/// at the escape crossing.
+pub fn trace_state<S: Spacetime, const N: usize>(
+    st: &S,
+    mut f: impl FnMut(&[f64; N]) -> [f64; N],
+    y0: [f64; N],
+    settings: &TraceSettings,
+) -> (Traced, Option<[f64; N]>) {
+    let norm = PhotonNorm::new(settings.tolerance, settings.centre, settings.length_scale);
+    let mut ray = Ray::start(&mut f, 0, y0, &norm);
+    if ray.ig.y.iter().chain(&ray.ig.f).any(|v| !v.is_finite()) {
+        return (ray.done(Fate::Nan, None, None, 0), None);
+    }
+    loop {
+        if ray.ig.underflow() {
+            return (ray.done(Fate::Undecided, None, None, 0), None);
+        }
+        match ray.ig.advance(&mut f, &norm) {
+            Ok(()) => {
+                if let Some(out) = ray.after_step(st, &mut f, settings) {
+                    return out;
+                }
+            }
+            Err(StepFailure::NonFinite) => return (ray.done(Fate::Nan, None, None, 0), None),
+            Err(StepFailure::Underflow) => {
+                return (ray.done(Fate::Undecided, None, None, 0), None)
+            }
+        }
     }
 }
 
@@ -482,12 +523,13 @@ pub fn trace_lanes<S: Spacetime, const L: usize>(
     mut sink: impl FnMut(usize, Traced),
 ) {
     let norm = PhotonNorm::new(settings.tolerance, settings.centre, settings.length_scale);
-    let mut lanes: [Option<Ray>; L] = std::array::from_fn(|_| None);
+    let mut lanes: [Option<Ray<8>>; L] = std::array::from_fn(|_| None);
     let mut next = 0;
     loop {
         for lane in lanes.iter_mut() {
             while lane.is_none() && next < rays.len() {
-                let ray = Ray::start(st, next, rays[next].0, rays[next].1, &norm);
+                let mut f = |y: &[f64; 8]| rhs(st, y);
+                let ray = Ray::start(&mut f, next, join(rays[next].0, rays[next].1), &norm);
                 let (y, f) = (&ray.ig.y, &ray.ig.f);
                 if y.iter().chain(f).any(|v| !v.is_finite()) {
                     sink(next, ray.done(Fate::Nan, None, None, 0));
@@ -519,7 +561,9 @@ pub fn trace_lanes<S: Spacetime, const L: usize>(
         for lane in lanes.iter_mut() {
             let Some(ray) = lane else { continue };
             let result = match ray.ig.conclude(&norm) {
-                Outcome::Accepted => ray.after_step(st, settings),
+                Outcome::Accepted => ray
+                    .after_step(st, &mut |y: &[f64; 8]| rhs(st, y), settings)
+                    .map(|(t, _)| t),
                 Outcome::Rejected => None,
                 Outcome::Failed(StepFailure::NonFinite) => Some(ray.done(Fate::Nan, None, None, 0)),
                 Outcome::Failed(StepFailure::Underflow) => {

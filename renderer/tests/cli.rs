@@ -251,9 +251,9 @@ fn rejects_bad_images_and_integrators() {
     rejects("unknown-table", Some("[lens]\nzoom = 2\n"), &["lens"]);
     rejects("wrong-type", Some("[image]\nwidth = \"big\"\n"), &["width"]);
     rejects(
-        "intensity",
-        Some("[effects]\nintensity = true\n"),
-        &["effects.intensity", "not supported yet"],
+        "intensity-not-bool",
+        Some("[effects]\nintensity = 1\n"),
+        &["intensity"],
     );
     rejects("no-scene-file", None, &["scene.toml"]);
 }
