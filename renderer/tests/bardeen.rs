@@ -259,6 +259,12 @@ fn shadow_matches_bardeen_spin_0_998() {
     check(0.998);
 }
 
+/// Within 1e-4 of extremal: the prograde photon orbit is 0.03 M outside the horizon.
+#[test]
+fn shadow_matches_bardeen_spin_0_9999() {
+    check(0.9999);
+}
+
 /// The freeze rule's safety margin (see `renderer::trace`): rays that escape after grazing the
 /// prograde photon orbit of a spin-0.998 hole, 1e-13 in image-plane units (1e-10 M in impact
 /// parameter) from the critical curve, never have their `dx^0/dλ` grow by more than a tenth of
