@@ -251,8 +251,14 @@ pub fn pixel_span(image: &ImageSettings, i: u32, j: u32) -> ([f64; 3], [[f64; 3]
     const H: f64 = 0.01;
     let (c, r) = (i as f64 + 0.5, j as f64 + 0.5);
     let diff = |a: [f64; 3], b: [f64; 3]| [0, 1, 2].map(|k| (a[k] - b[k]) / (2.0 * H));
-    let along_row = diff(image_direction(image, c + H, r), image_direction(image, c - H, r));
-    let along_col = diff(image_direction(image, c, r + H), image_direction(image, c, r - H));
+    let along_row = diff(
+        image_direction(image, c + H, r),
+        image_direction(image, c - H, r),
+    );
+    let along_col = diff(
+        image_direction(image, c, r + H),
+        image_direction(image, c, r - H),
+    );
     (pixel_direction(image, i, j), [along_row, along_col])
 }
 

@@ -452,9 +452,7 @@ pub fn trace_state<S: Spacetime, const N: usize>(
                 }
             }
             Err(StepFailure::NonFinite) => return (ray.done(Fate::Nan, None, None, 0), None),
-            Err(StepFailure::Underflow) => {
-                return (ray.done(Fate::Undecided, None, None, 0), None)
-            }
+            Err(StepFailure::Underflow) => return (ray.done(Fate::Undecided, None, None, 0), None),
         }
     }
 }

@@ -62,7 +62,10 @@ fn flat_space_magnification_is_the_aberration_of_solid_angles() {
         scene.effects.redshift = true;
         scene.effects.intensity = true;
         let out = render_scene(&scene, &Sky::Procedural, &RenderOptions::default()).unwrap();
-        assert_eq!(out.summary.riemann_evaluations, 0, "flat space is not integrated");
+        assert_eq!(
+            out.summary.riemann_evaluations, 0,
+            "flat space is not integrated"
+        );
         for r in &out.rays {
             let want = 1.0 / (r.redshift * r.redshift);
             assert!(
@@ -82,8 +85,7 @@ const D: f64 = 1e4;
 fn point_lens(u: f64, theta_e: f64) -> [(f64, f64); 2] {
     let s = (u * u + 4.0).sqrt();
     let mu = (u * u + 2.0) / (2.0 * u * s);
-    [(0.5 * (u + s), mu + 0.5), (0.5 * (u - s), mu - 0.5)]
-        .map(|(theta, mu)| (theta * theta_e, mu))
+    [(0.5 * (u + s), mu + 0.5), (0.5 * (u - s), mu - 0.5)].map(|(theta, mu)| (theta * theta_e, mu))
 }
 
 #[test]
@@ -150,7 +152,10 @@ fn point_source_flux_matches_the_weak_field_lens() {
             .collect();
         let flux: f64 = fluxes.iter().map(|f| f.0).sum();
         let on_edge: f64 = fluxes.iter().filter(|f| f.1).map(|f| f.0).sum();
-        assert!(on_edge == 0.0, "the image at {theta} reaches the patch's edge");
+        assert!(
+            on_edge == 0.0,
+            "the image at {theta} reaches the patch's edge"
+        );
         let measured = flux / source_flux;
         // Beyond the weak field: the deflection's next order is ~ (15 pi / 16) M / b ~ 1% of it
         // here (b = 150 to 250 M), the finite source and the pixels ~0.5%.
@@ -187,7 +192,15 @@ fn footprints_match_neighbouring_rays() {
         t.crossing.map(|x| x.direction())
     };
     let mut checked = 0;
-    for (i, j) in [(10, 10), (20, 32), (32, 20), (40, 50), (55, 33), (5, 60), (26, 32)] {
+    for (i, j) in [
+        (10, 10),
+        (20, 32),
+        (32, 20),
+        (40, 50),
+        (55, 33),
+        (5, 60),
+        (26, 32),
+    ] {
         let (n, sides) = pixel_span(&image, i, j);
         let b = trace_pixel(&kerr, &camera, &n, &sides, &settings);
         assert!(b.riemann_evaluations > 0);
