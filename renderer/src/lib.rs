@@ -30,12 +30,15 @@
 pub mod bundle;
 pub mod camera;
 pub mod effects;
+pub mod exact;
 pub mod geometry;
+pub mod methods;
 pub mod npy;
 pub mod ode;
 pub mod output;
 pub mod scene;
 pub mod sky;
+pub mod study;
 pub mod trace;
 
 pub use camera::{pixel_direction, pixel_span, Camera};

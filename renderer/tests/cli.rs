@@ -340,3 +340,31 @@ fn builtin_scene_and_size_flags() {
     assert_eq!(files_in(&dir), ["out.png"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn accuracy_study_writes_its_tables_and_plot() {
+    let dir = tempdir("study");
+    let out = Command::new(BIN)
+        .args(["study", "accuracy", "--quick", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(files_in(&dir), ["accuracy.csv", "accuracy.md", "accuracy.png"]);
+    let csv = std::fs::read_to_string(dir.join("accuracy.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    // Header, then the renderer, dopri5 and dop853 at two tolerances each and RK4 at one step.
+    assert_eq!(lines.len(), 1 + 2 + 2 + 2 + 1, "{csv}");
+    for line in &lines[1..] {
+        let fields: Vec<&str> = line.split(',').collect();
+        assert_eq!(fields.len(), 15);
+        for f in &fields[1..] {
+            let v: f64 = f.parse().unwrap();
+            assert!(v.is_finite() && v >= 0.0, "{line}");
+        }
+    }
+    let md = std::fs::read_to_string(dir.join("accuracy.md")).unwrap();
+    assert!(md.contains("| intensity |") && md.contains("| dop853 |"));
+    let png = image::open(dir.join("accuracy.png")).unwrap();
+    assert!(png.width() > 500 && png.height() > 300);
+}

@@ -1,23 +1,33 @@
 //! `render [SCENE.toml] -o out.png [--raymap out.npy] [--summary out.json] [--width W] [--height H]`
+//! `render study accuracy [--out DIR] [--quick]`
 //!
 //! Parses and validates the scene (or takes the built-in one), renders it on all cores and
 //! writes every requested output atomically: on any error nothing is written and the exit
-//! status is 1.
+//! status is 1. `render study accuracy` measures what accuracy costs in time
+//! (`renderer::study`) and writes its tables and plot into DIR (default `docs/study`).
 
-use clap::Parser;
+use clap::{Parser, Subcommand};
+use renderer::study::{write_accuracy, StudyOptions};
 use renderer::{output, render_scene, RenderOptions, Scene, Sky};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Ray-trace a scene through a curved spacetime.
 #[derive(Parser, Debug)]
-#[command(name = "render", version)]
+#[command(
+    name = "render",
+    version,
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
 struct Args {
+    #[command(subcommand)]
+    command: Option<Command>,
     /// Scene file (TOML); without one, a built-in Kerr scene.
     scene: Option<PathBuf>,
     /// Output image (PNG, or JPEG by extension).
-    #[arg(short, long)]
-    output: PathBuf,
+    #[arg(short, long, required = true)]
+    output: Option<PathBuf>,
     /// Also write the per-pixel ray map as NumPy .npy, shape (height, width, 5).
     #[arg(long)]
     raymap: Option<PathBuf>,
@@ -35,7 +45,49 @@ struct Args {
     quiet: bool,
 }
 
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Measurements behind the documentation.
+    Study {
+        #[command(subcommand)]
+        study: Study,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+enum Study {
+    /// Accuracy against time for each integrator and tolerance: accuracy.md, accuracy.csv and
+    /// accuracy.png.
+    Accuracy {
+        /// Directory to write into.
+        #[arg(long, default_value = "docs/study")]
+        out: PathBuf,
+        /// A small version that takes seconds (a check that the study runs).
+        #[arg(long)]
+        quick: bool,
+    },
+}
+
+fn study(study: &Study) -> Result<String, String> {
+    match study {
+        Study::Accuracy { out, quick } => {
+            let opts = if *quick {
+                StudyOptions::quick()
+            } else {
+                StudyOptions::full()
+            };
+            let md = write_accuracy(out, &opts, |what| eprintln!("measuring {what}"))?;
+            println!("{md}");
+            Ok(format!("wrote {}", out.join("accuracy.{md,csv,png}").display()))
+        }
+    }
+}
+
 fn run(args: &Args) -> Result<String, String> {
+    if let Some(Command::Study { study: s }) = &args.command {
+        return study(s);
+    }
+    let output_path = args.output.as_ref().ok_or("an output file (-o) is required")?;
     let mut scene = match &args.scene {
         Some(p) => Scene::from_file(p).map_err(|e| e.to_string())?,
         None => Scene::builtin(),
@@ -56,9 +108,9 @@ fn run(args: &Args) -> Result<String, String> {
     )
     .map_err(|e| e.to_string())?;
 
-    let png = output::encode_image(&out.image, &args.output)
-        .map_err(|e| format!("cannot encode `{}`: {e}", args.output.display()))?;
-    let mut files = vec![(args.output.as_path(), png)];
+    let png = output::encode_image(&out.image, output_path)
+        .map_err(|e| format!("cannot encode `{}`: {e}", output_path.display()))?;
+    let mut files = vec![(output_path.as_path(), png)];
     if let Some(p) = &args.raymap {
         files.push((p.as_path(), out.raymap_npy()));
     }
