@@ -3,15 +3,13 @@
 //! knows it, the shadow where theory puts it.
 //!
 //! Conserved along every Kerr photon (Kerr-Schild Cartesian coordinates, spin along +z):
-//! `E = p_t` (of the backward-traced ray), `L_z = x p_y - y p_x`, Carter's
-//! `Q = p_theta^2 + cos^2 theta (L_z^2 / sin^2 theta - a^2 E^2)` with
-//! `p_theta = cot theta (x p_x + y p_y) - r sin theta p_z` (the chain rule through
-//! `x + i y = (r + i a) e^{i phi} sin theta`, `z = r cos theta` at fixed `r` and `phi`), and
-//! the null constraint `H = 1/2 g^ab p_a p_b = 0`.
+//! `E = p_t` (of the backward-traced ray), `L_z = x p_y - y p_x`, Carter's `Q`
+//! ([`renderer::exact::KerrChart::constants`]) and the null constraint `H = 1/2 g^ab p_a p_b = 0`.
 
 use kernels::kerr::{Kerr, KerrParams};
 use kernels::schwarzschild_ks::{SchwarzschildKs, SchwarzschildKsParams};
 use kernels::Spacetime;
+use renderer::exact::KerrChart;
 use renderer::geometry::hamiltonian;
 use renderer::scene::{CameraSettings, Frame};
 use renderer::trace::{trace, trace_state, TraceSettings, Traced};
@@ -35,25 +33,16 @@ fn settings(tol: f64, escape_radius: f64) -> TraceSettings {
     TraceSettings::new(tol, 200_000, escape_radius, [0.0; 3], 1.0)
 }
 
-/// Boyer-Lindquist `r` and `cos theta` of a Kerr-Schild point.
-fn r_cos(a: f64, x: &[f64]) -> (f64, f64) {
-    let rho2 = x[1] * x[1] + x[2] * x[2] + x[3] * x[3];
-    let b = rho2 - a * a;
-    let r2 = 0.5 * (b + (b * b + 4.0 * a * a * x[3] * x[3]).sqrt());
-    let r = r2.sqrt();
-    (r, x[3] / r)
+/// Boyer-Lindquist `r` of a Kerr-Schild point.
+fn radius(a: f64, x: &[f64]) -> f64 {
+    KerrChart { a }.radius(&[x[1], x[2], x[3]])
 }
 
-/// `(E, L_z, Q)` of a photon at `x` with covariant momentum `p` in Kerr of spin `a` (M = 1).
+/// `(E, L_z, Q)` of a photon at `x` with covariant momentum `p` in Kerr of spin `a`.
 fn constants(a: f64, x: &[f64; 4], p: &[f64; 4]) -> (f64, f64, f64) {
-    let (r, c) = r_cos(a, x);
-    let s2 = 1.0 - c * c;
-    let s = s2.sqrt();
-    let e = p[0];
-    let lz = x[1] * p[2] - x[2] * p[1];
-    let p_theta = c / s * (x[1] * p[1] + x[2] * p[2]) - r * s * p[3];
-    let q = p_theta * p_theta + c * c * (lz * lz / s2 - a * a * e * e);
-    (e, lz, q)
+    let k = KerrChart { a }.constants(x, p);
+    // E of the backward-traced ray: +p_t.
+    (-k.energy, k.angular_momentum, k.carter)
 }
 
 /// What a case checks of one traced ray, returned for comparison across tolerances.
@@ -209,9 +198,9 @@ fn rays_grazing_the_photon_orbit() {
     for rel in [-1e-6, -3e-7, 3e-7, 1e-6] {
         let b = bc * (1.0 + rel);
         let psi = (b * (1.0 - 2.0 / r).sqrt() / r).asin();
-        for turn in [0.0, 1.0, 2.5] {
+        for turn in [0.0f64, 1.0, 2.5] {
             // The same ray in several planes through the line of sight.
-            let (c, s) = (turn as f64).sin_cos();
+            let (s, c) = turn.sin_cos();
             rays.push(photon(&cam, [psi.cos(), psi.sin() * s, psi.sin() * c]));
             expect.push(if rel < 0.0 {
                 Fate::Captured
@@ -444,7 +433,7 @@ fn rays_crossing_the_equator_inside_the_ergosphere() {
         let (t, _) = trace_state(
             &st,
             |y: &[f64; 8]| {
-                let (r, _) = r_cos(a, y);
+                let r = radius(a, y);
                 if y[3].signum() != last_z.signum() && r < 2.0 {
                     crossed = true;
                 }

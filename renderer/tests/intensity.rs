@@ -218,8 +218,8 @@ fn footprints_match_neighbouring_rays() {
         let along_row = fd(&|d| sky_at(c + d, r).unwrap());
         let along_col = fd(&|d| sky_at(c, r + d).unwrap());
         let centre = sky_at(c, r).unwrap();
-        for k in 0..3 {
-            assert!((fp.centre[k] - centre[k]).abs() < 1e-9);
+        for (a, b) in fp.centre.iter().zip(centre) {
+            assert!((a - b).abs() < 1e-9);
         }
         for (side, want) in fp.sides.iter().zip([along_row, along_col]) {
             let scale = dot(&want, &want).sqrt();
