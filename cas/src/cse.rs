@@ -26,7 +26,7 @@ use crate::expr::{Arena, Func, Node, NodeId, SymId, SymKind};
 use crate::program::{Inst, OpCounts, Program, Reg};
 use crate::rational::Q;
 use indexmap::IndexMap;
-use rustc_hash::{FxBuildHasher, FxHashMap};
+use rustc_hash::{FxBuildHasher, FxHashMap, FxHashSet};
 use std::collections::BinaryHeap;
 
 /// Options for [`compile`].
@@ -275,7 +275,7 @@ pub fn compile(
         memo: FxHashMap::default(),
         refine: opts.refine_implicit,
     };
-    let outs: Vec<IrId> = roots
+    let mut outs: Vec<IrId> = roots
         .iter()
         .map(|&r| b.convert(r))
         .collect::<Result<_, _>>()?;
@@ -285,22 +285,46 @@ pub fn compile(
     };
     if opts.enable_cse {
         ir.normalize(&outs);
+        ir.dedup(&mut outs);
+        ir.normalize(&outs);
         ir.factor_sums(&outs);
         ir.normalize(&outs);
+        ir.dedup(&mut outs);
+        ir.normalize(&outs);
         ir.extract_pairs(&outs);
+        ir.dedup(&mut outs);
     }
-    let mut low = Lowerer::new(&ir);
-    let outputs: Vec<Reg> = outs.iter().map(|&o| low.lower(o)).collect();
-    let mut p = Program {
-        insts: low.insts,
-        outputs,
-        prelude: low.prelude,
+    let lower = |recip: FxHashSet<IrId>| {
+        let mut low = Lowerer::new(&ir);
+        low.recip = recip;
+        let outputs: Vec<Reg> = outs.iter().map(|&o| low.lower(o)).collect();
+        let mut p = Program {
+            insts: low.insts,
+            outputs,
+            prelude: low.prelude,
+        };
+        if opts.enable_cse {
+            p.share_reciprocals();
+        }
+        p.dead_code_elimination();
+        p
     };
-    if opts.enable_cse {
-        p.share_reciprocals();
+    let plain = lower(FxHashSet::default());
+    if !opts.enable_cse {
+        return Ok(plain);
     }
-    p.dead_code_elimination();
-    Ok(p)
+    // Also lower with the reciprocal of every base that two or more products divide by, and
+    // keep whichever program has fewer operations (then fewer divisions).
+    let shared = lower(ir.shared_denominators(&outs));
+    let cost = |p: &Program| {
+        let (body, pre) = p.counts();
+        (body.total() + pre.total(), body.div + pre.div)
+    };
+    Ok(if cost(&shared) < cost(&plain) {
+        shared
+    } else {
+        plain
+    })
 }
 
 /// The operation count of the roots as plain expression trees: every use of a subexpression
@@ -377,8 +401,13 @@ impl IrGraph {
                 }
             }
         }
+        // An output counts once however many components it fills (`Γ^a_bc = Γ^a_cb` is one
+        // value, not two uses of it).
+        let mut seen = FxHashSet::default();
         for &o in outs {
-            uses[o as usize] += 1;
+            if seen.insert(o) {
+                uses[o as usize] += 1;
+            }
         }
         uses
     }
@@ -406,6 +435,17 @@ impl IrGraph {
                                 Ir::Scale(k, t) => {
                                     c *= &k.pow(e);
                                     nf.push((*t, e));
+                                    any = true;
+                                }
+                                // A product used only here merges into this one, and so
+                                // does an inverted quotient: `(a / b)^-1 = b / a`.
+                                Ir::Prod(inner)
+                                    if use_of(&uses, b) == 1
+                                        || (e < 0
+                                            && inner.len() == 2
+                                            && inner.iter().any(|f| f.1 < 0)) =>
+                                {
+                                    nf.extend(inner.iter().map(|&(u, f)| (u, f * e)));
                                     any = true;
                                 }
                                 _ => nf.push((b, e)),
@@ -563,6 +603,124 @@ impl IrGraph {
             .map(|(f, e)| (if f == b { sum } else { f }, e))
             .collect();
         Some(self.push(Ir::Prod(factors), pre))
+    }
+
+    /// Global value numbering of the live graph: every node's operands are replaced by their
+    /// representatives and put in canonical order (sums by operand, coefficients of equal
+    /// operands added; products by base, exponents added), and nodes that are then equal
+    /// become one. A sum whose first operand has a negative coefficient is made the negation
+    /// of the sum with that coefficient positive (`-a + b` is `-(a - b)`), so that a sum and
+    /// its negative are one node (the negation is free: it folds into the parent). Rewrites
+    /// `outs` to the representatives.
+    fn dedup(&mut self, outs: &mut [IrId]) {
+        // Post-order from the outputs (children first).
+        let n = self.nodes.len();
+        let mut order = Vec::with_capacity(n);
+        let mut state = vec![0u8; n];
+        let mut stack: Vec<(IrId, bool)> = outs.iter().rev().map(|&o| (o, false)).collect();
+        while let Some((id, expanded)) = stack.pop() {
+            let i = id as usize;
+            if expanded {
+                if state[i] == 1 {
+                    state[i] = 2;
+                    order.push(id);
+                }
+                continue;
+            }
+            if state[i] != 0 {
+                continue;
+            }
+            state[i] = 1;
+            stack.push((id, true));
+            for c in children(&self.nodes[i]).into_iter().rev() {
+                if state[c as usize] == 0 {
+                    stack.push((c, false));
+                }
+            }
+        }
+        let mut rep: Vec<IrId> = (0..n as IrId).collect();
+        let mut seen: FxHashMap<Ir, IrId> = FxHashMap::default();
+        for id in order {
+            let i = id as usize;
+            let r = |c: IrId| rep[c as usize];
+            let node = match &self.nodes[i] {
+                Ir::Sum(k, terms) => {
+                    let mut t: Vec<(IrId, Q)> =
+                        terms.iter().map(|(c, q)| (r(*c), q.clone())).collect();
+                    t.sort_by_key(|x| x.0);
+                    let mut merged: Vec<(IrId, Q)> = Vec::with_capacity(t.len());
+                    for (c, q) in t {
+                        match merged.last_mut() {
+                            Some(last) if last.0 == c => last.1 += &q,
+                            _ => merged.push((c, q)),
+                        }
+                    }
+                    merged.retain(|x| !x.1.is_zero());
+                    if merged.len() >= 2 && merged[0].1.is_negative() {
+                        let neg: Vec<(IrId, Q)> =
+                            merged.into_iter().map(|(c, q)| (c, -q)).collect();
+                        let inner = Ir::Sum(-k.clone(), neg);
+                        let pre = self.prelude[i];
+                        let inner_id = match seen.get(&inner) {
+                            Some(&e) => {
+                                self.prelude[e as usize] |= pre;
+                                e
+                            }
+                            None => {
+                                let e = self.push(inner.clone(), pre);
+                                seen.insert(inner, e);
+                                rep.push(e);
+                                e
+                            }
+                        };
+                        Ir::Scale(Q::from(-1), inner_id)
+                    } else {
+                        Ir::Sum(k.clone(), merged)
+                    }
+                }
+                Ir::Prod(fs) => {
+                    Ir::Prod(merge_factors(fs.iter().map(|(c, e)| (r(*c), *e)).collect()))
+                }
+                Ir::Scale(q, t) => Ir::Scale(q.clone(), r(*t)),
+                Ir::Root(t, q) => Ir::Root(r(*t), q.clone()),
+                Ir::Call(f, t) => Ir::Call(*f, r(*t)),
+                other => other.clone(),
+            };
+            match seen.get(&node) {
+                Some(&e) => {
+                    let pre = self.prelude[i];
+                    self.prelude[e as usize] |= pre;
+                    rep[i] = e;
+                }
+                None => {
+                    self.nodes[i] = node.clone();
+                    seen.insert(node, id);
+                }
+            }
+        }
+        for o in outs.iter_mut() {
+            *o = rep[*o as usize];
+        }
+    }
+
+    /// Bases that occur with a negative exponent in two or more live products.
+    fn shared_denominators(&self, outs: &[IrId]) -> FxHashSet<IrId> {
+        let live = self.live(outs);
+        let mut count: FxHashMap<IrId, u32> = FxHashMap::default();
+        for (i, ir) in self.nodes.iter().enumerate() {
+            if let (true, Ir::Prod(fs)) = (live[i], ir) {
+                for &(b, e) in fs {
+                    if e < 0 {
+                        *count.entry(b).or_default() += 1;
+                    }
+                }
+            }
+        }
+        count
+            .into_iter()
+            .filter(|&(_, n)| n >= 2)
+            .map(|(b, _)| b)
+            .collect()
     }
 
     /// Pulls common factors out of sums: `a x + a y + z = a (x + y) + z`.
@@ -916,6 +1074,9 @@ struct Lowerer<'g> {
     memo: FxHashMap<IrId, Reg>,
     powers: FxHashMap<(Reg, u32), Reg>,
     in_prelude: bool,
+    /// Bases whose negative powers are taken as powers of their reciprocal, `b^-n = (1/b)^n`
+    /// (one division for all the products that divide by `b`).
+    recip: FxHashSet<IrId>,
 }
 
 impl<'g> Lowerer<'g> {
@@ -928,6 +1089,7 @@ impl<'g> Lowerer<'g> {
             memo: FxHashMap::default(),
             powers: FxHashMap::default(),
             in_prelude: false,
+            recip: FxHashSet::default(),
         }
     }
 
@@ -1110,29 +1272,7 @@ impl<'g> Lowerer<'g> {
                 let t = self.lower(t);
                 self.emit(Inst::Call(f, t))
             }
-            Ir::Prod(fs) => {
-                let mut num: Vec<Reg> = Vec::new();
-                let mut den: Vec<Reg> = Vec::new();
-                for (b, e) in fs {
-                    let br = self.lower(b);
-                    let p = self.power(br, e.unsigned_abs());
-                    if e > 0 {
-                        num.push(p)
-                    } else {
-                        den.push(p)
-                    }
-                }
-                let n = self.chain_mul(num);
-                match (n, self.chain_mul(den)) {
-                    (Some(n), Some(d)) => self.div(n, d),
-                    (Some(n), None) => n,
-                    (None, Some(d)) => {
-                        let one = self.emit(Inst::Const(Q::one()));
-                        self.div(one, d)
-                    }
-                    (None, None) => self.emit(Inst::Const(Q::one())),
-                }
-            }
+            Ir::Prod(fs) => self.lower_prod(fs),
             Ir::Sum(c, terms) => {
                 // Group terms by coefficient magnitude: Σ_m m (Σ pos − Σ neg).
                 let mut groups: IndexMap<Q, (Vec<Reg>, Vec<Reg>), FxBuildHasher> =
@@ -1168,6 +1308,46 @@ impl<'g> Lowerer<'g> {
         self.in_prelude = was;
         self.memo.insert(id, r);
         r
+    }
+
+    /// A product: numerator over denominator, one division (or none).
+    fn lower_prod(&mut self, fs: Vec<(IrId, i32)>) -> Reg {
+        let mut num: Vec<Reg> = Vec::new();
+        let mut den: Vec<Reg> = Vec::new();
+        for (b, e) in fs {
+            // An inverted quotient `(u / v)^-n` is `(v / u)^n`: no reciprocal of a quotient.
+            if let (true, Ir::Prod(q)) = (e < 0, &self.ir.nodes[b as usize]) {
+                if q.len() == 2 && q.iter().filter(|f| f.1 < 0).count() == 1 {
+                    let flipped: Vec<(IrId, i32)> = q.iter().map(|&(u, f)| (u, -f)).collect();
+                    let r = self.lower_prod(flipped);
+                    num.push(self.power(r, e.unsigned_abs()));
+                    continue;
+                }
+            }
+            let br = self.lower(b);
+            if e < 0 && self.recip.contains(&b) {
+                let one = self.emit(Inst::Const(Q::one()));
+                let inv = self.emit(Inst::Div(one, br));
+                num.push(self.power(inv, e.unsigned_abs()));
+                continue;
+            }
+            let p = self.power(br, e.unsigned_abs());
+            if e > 0 {
+                num.push(p)
+            } else {
+                den.push(p)
+            }
+        }
+        let n = self.chain_mul(num);
+        match (n, self.chain_mul(den)) {
+            (Some(n), Some(d)) => self.div(n, d),
+            (Some(n), None) => n,
+            (None, Some(d)) => {
+                let one = self.emit(Inst::Const(Q::one()));
+                self.div(one, d)
+            }
+            (None, None) => self.emit(Inst::Const(Q::one())),
+        }
     }
 
     fn chain_mul(&mut self, mut v: Vec<Reg>) -> Option<Reg> {

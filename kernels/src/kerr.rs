@@ -78,7 +78,7 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
         [tmp16, tmp19, tmp20, 1.0 - 2.0 * (tmp6 * (tmp15 * tmp15))],
     ]
 }
-/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 312 operations (plus 16 in the prelude).
+/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 276 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
@@ -92,102 +92,102 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = 1.0 / tmp7;
-    let tmp9 = tmp7 * tmp7;
-    let tmp10 = 1.0 / tmp9;
-    let tmp11 = tmp9 * tmp9;
+    let tmp8 = tmp7 * tmp7;
+    let tmp9 = 1.0 / -(tmp7 * (tmp6 - tmp8));
+    let tmp10 = x * tmp9;
+    let tmp11 = tmp8 * tmp8;
     let tmp12 = 1.0 / (tmp5 + tmp11);
-    let tmp13 = 1.0 / (tmp7 * (tmp9 - tmp6));
-    let tmp14 = tmp11 * ((1.0 - tmp11 * tmp12 * 1.3333333333333333) * tmp13 * tmp12);
-    let tmp15 = x * (M * tmp14);
-    let tmp16 = tmp3 + tmp9;
+    let tmp13 = M * tmp12;
+    let tmp14 = tmp13 * (tmp11 * (1.0 - tmp11 * tmp12 * 1.3333333333333333));
+    let tmp15 = tmp10 * tmp14;
+    let tmp16 = tmp3 + tmp8;
     let tmp17 = 1.0 / tmp16;
-    let tmp18 = tmp7 * tmp9;
-    let tmp19 = M * tmp18 * tmp12;
-    let tmp20 = tmp19 * (tmp7 * (1.0 + 0.5 * (tmp0 * tmp7 * tmp13)));
+    let tmp18 = tmp7 * tmp8;
+    let tmp19 = tmp13 * tmp18;
+    let tmp20 = tmp19 * (tmp7 * (1.0 + 0.5 * (tmp9 * (tmp0 * tmp7))));
     let tmp21 = x * tmp7 + y * a;
-    let tmp22 = tmp18 * tmp17;
-    let tmp23 = tmp19 * tmp13;
+    let tmp22 = tmp17 * tmp18;
+    let tmp23 = tmp9 * tmp19;
     let tmp24 = x * tmp23;
     let tmp25 = tmp22 * tmp24;
-    let tmp26 = (tmp20 + tmp21 * (tmp15 * 1.5 - tmp25)) * tmp17 * 2.0;
-    let tmp27 = 0.5 * (tmp9 * (x * y) * tmp13);
-    let tmp28 = tmp27 - a;
+    let tmp26 = tmp17 * (tmp20 + tmp21 * (tmp15 * 1.5 - tmp25)) * 2.0;
+    let tmp27 = 0.5 * (tmp10 * (y * tmp8));
+    let tmp28 = a - tmp27;
     let tmp29 = y * tmp7 - x * a;
-    let tmp30 = tmp22 * (tmp29 * tmp13);
-    let tmp31 = x * tmp30;
-    let tmp32 = tmp31 - tmp28;
+    let tmp30 = tmp22 * tmp29;
+    let tmp31 = tmp10 * tmp30;
+    let tmp32 = tmp28 + tmp31;
     let tmp33 = 1.5 * (tmp15 * tmp29);
-    let tmp34 = 2.0 * ((tmp33 - tmp19 * tmp32) * tmp17);
-    let tmp35 = tmp15 * tmp8;
-    let tmp36 = z * (3.0 * tmp35 - tmp24);
-    let tmp37 = 1.0 / (tmp16 * tmp16);
-    let tmp38 = 2.0
-        * ((tmp20 * tmp29 + tmp21 * (tmp33 - tmp19 * (2.0 * tmp31 - tmp28))) * tmp37);
-    let tmp39 = (1.0 + 2.0 * (tmp9 * tmp17)) * tmp13;
-    let tmp40 = tmp19 * tmp39;
+    let tmp34 = -(2.0 * (tmp17 * (tmp19 * tmp32 - tmp33)));
+    let tmp35 = 1.0 / tmp7;
+    let tmp36 = tmp15 * tmp35;
+    let tmp37 = 3.0 * tmp36;
+    let tmp38 = -(z * (tmp24 - tmp37));
+    let tmp39 = tmp17 * tmp17;
+    let tmp40 = tmp21 * tmp39;
     let tmp41 = 2.0
-        * (z * ((tmp20 * tmp8 + tmp21 * (1.5 * tmp35 - 0.5 * (x * tmp40))) * tmp17));
-    let tmp42 = tmp29 * tmp39;
-    let tmp43 = 1.0 / (tmp7 / tmp29);
-    let tmp44 = 2.0
-        * (z
-            * ((tmp19 * (tmp28 * tmp8 - 0.5 * (x * tmp42)) + 1.5 * (tmp15 * tmp43))
-                * tmp17));
-    let tmp45 = M * (y * tmp14);
-    let tmp46 = tmp19 * (a + tmp27);
-    let tmp47 = y * tmp23;
-    let tmp48 = tmp22 * tmp47;
-    let tmp49 = 2.0 * ((tmp46 + tmp21 * (1.5 * tmp45 - tmp48)) * tmp17);
-    let tmp50 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp7 * tmp13));
-    let tmp51 = y * tmp30;
-    let tmp52 = tmp51 - tmp50;
-    let tmp53 = 1.5 * (tmp29 * tmp45);
-    let tmp54 = 2.0 * ((tmp53 - tmp19 * tmp52) * tmp17);
-    let tmp55 = tmp45 * tmp8;
-    let tmp56 = z * (3.0 * tmp55 - tmp47);
-    let tmp57 = 2.0
-        * ((tmp29 * tmp46 + tmp21 * (tmp53 - tmp19 * (2.0 * tmp51 - tmp50))) * tmp37);
-    let tmp58 = 2.0
-        * (z * ((tmp46 * tmp8 + tmp21 * (1.5 * tmp55 - 0.5 * (y * tmp40))) * tmp17));
-    let tmp59 = 2.0
-        * (z
-            * ((tmp19 * (tmp50 * tmp8 - 0.5 * (y * tmp42)) + 1.5 * (tmp45 * tmp43))
-                * tmp17));
-    let tmp60 = z * tmp16;
-    let tmp61 = M
-        * (tmp9
-            * ((tmp7 * ((z * tmp3 + tmp18 * tmp60 * tmp13) * 0.6666666666666666) * tmp12
-                - 0.5 * (tmp60 * tmp13)) * tmp12));
-    let tmp62 = tmp7 * tmp17;
-    let tmp63 = tmp23 * tmp60;
-    let tmp64 = tmp62 * tmp63;
-    let tmp65 = 3.0 * tmp61;
-    let tmp66 = tmp24 * tmp60;
-    let tmp67 = (tmp66 - 2.0 * (tmp21 * (tmp64 + tmp65))) * tmp17;
-    let tmp68 = tmp29 * tmp61;
-    let tmp69 = tmp29 * tmp62;
-    let tmp70 = tmp19 * (tmp60 * ((tmp69 - y * 0.5) * tmp13));
-    let tmp71 = 3.0 * tmp68;
-    let tmp72 = -(2.0 * ((tmp70 + tmp71) * tmp17));
-    let tmp73 = 0.5 * (1.0 / (tmp7 / tmp63));
-    let tmp74 = 2.0 * ((tmp19 - z * (tmp65 + tmp73)) * tmp8);
-    let tmp75 = 1.5 * tmp61;
-    let tmp76 = (tmp29 * tmp66
-        - tmp21 * (6.0 * tmp68 + 4.0 * (tmp19 * (tmp60 * ((tmp69 - y * 0.25) * tmp13)))))
-        * tmp37;
-    let tmp77 = 1.0 * tmp10 + 2.0 * (1.0 * tmp17);
-    let tmp78 = 2.0
-        * ((tmp19 * tmp21 * tmp8
-            - z
-                * (tmp21
-                    * (3.0 * (tmp61 * tmp8) + 0.5 * (tmp19 * (tmp60 * (tmp77 * tmp13))))
-                    - 0.5 * (tmp66 * tmp8))) * tmp17);
-    let tmp79 = 2.0
-        * ((tmp19 * tmp43
-            + z
-                * (0.5 * (tmp19 * (tmp60 * ((y * tmp8 - tmp29 * tmp77) * tmp13)))
-                    - 3.0 * (tmp61 * tmp43))) * tmp17);
+        * (tmp39 * (tmp20 * tmp29 - tmp21 * (tmp19 * (tmp28 + 2.0 * tmp31) - tmp33)));
+    let tmp42 = 0.5 + tmp8 * tmp17;
+    let tmp43 = z * tmp17;
+    let tmp44 = 2.0 * ((tmp20 * tmp35 + tmp21 * (1.5 * tmp36 - tmp24 * tmp42)) * tmp43);
+    let tmp45 = tmp29 * tmp39;
+    let tmp46 = tmp29 * tmp42;
+    let tmp47 = tmp29 * tmp35;
+    let tmp48 = 2.0
+        * (tmp43 * (1.5 * (tmp15 * tmp47) - tmp19 * (tmp28 * tmp35 + tmp10 * tmp46)));
+    let tmp49 = tmp2 * tmp35;
+    let tmp50 = y * tmp9;
+    let tmp51 = tmp14 * tmp50;
+    let tmp52 = tmp19 * (a + tmp27);
+    let tmp53 = y * tmp23;
+    let tmp54 = tmp22 * tmp53;
+    let tmp55 = 2.0 * (tmp17 * (tmp52 + tmp21 * (1.5 * tmp51 - tmp54)));
+    let tmp56 = tmp7 * (1.0 + 0.5 * (tmp9 * (tmp1 * tmp7)));
+    let tmp57 = tmp30 * tmp50;
+    let tmp58 = tmp56 - tmp57;
+    let tmp59 = 1.5 * (tmp29 * tmp51);
+    let tmp60 = 2.0 * (tmp17 * (tmp19 * tmp58 + tmp59));
+    let tmp61 = tmp35 * tmp51;
+    let tmp62 = 3.0 * tmp61;
+    let tmp63 = -(z * (tmp53 - tmp62));
+    let tmp64 = 2.0
+        * (tmp39 * (tmp29 * tmp52 + tmp21 * (tmp59 + tmp19 * (tmp56 - 2.0 * tmp57))));
+    let tmp65 = 2.0 * (tmp43 * (tmp35 * tmp52 + tmp21 * (1.5 * tmp61 - tmp42 * tmp53)));
+    let tmp66 = 2.0
+        * (tmp43 * (tmp19 * (tmp35 * tmp56 - tmp46 * tmp50) + 1.5 * (tmp47 * tmp51)));
+    let tmp67 = z * tmp16;
+    let tmp68 = (0.5 * (tmp9 * tmp67)
+        - (z * tmp3 + tmp67 * (tmp9 * tmp18)) * 0.6666666666666666 * (tmp7 * tmp12))
+        * (tmp8 * tmp13);
+    let tmp69 = tmp23 * tmp67;
+    let tmp70 = tmp7 * tmp17;
+    let tmp71 = tmp69 * tmp70;
+    let tmp72 = 3.0 * tmp68;
+    let tmp73 = x * tmp69;
+    let tmp74 = tmp17 * (tmp73 - 2.0 * (tmp21 * (tmp71 - tmp72)));
+    let tmp75 = tmp29 * tmp68;
+    let tmp76 = tmp29 * tmp70;
+    let tmp77 = tmp69 * (y * 0.5 - tmp76);
+    let tmp78 = 2.0 * (tmp17 * (tmp77 + 3.0 * tmp75));
+    let tmp79 = 0.5 * (tmp35 * tmp69);
+    let tmp80 = 2.0 * (tmp35 * (tmp19 - z * (tmp79 - tmp72)));
+    let tmp81 = 1.5 * tmp68;
+    let tmp82 = 6.0 * tmp75;
+    let tmp83 = tmp39 * (tmp29 * tmp73 + tmp21 * (tmp69 * (y - 4.0 * tmp76) + tmp82));
+    let tmp84 = tmp35 * tmp35;
+    let tmp85 = 2.0
+        * (tmp17
+            * (tmp35 * (tmp19 * tmp21)
+                + z
+                    * (0.5 * (tmp35 * tmp73)
+                        - tmp21
+                            * (tmp69 * (tmp17 + 0.5 * tmp84) - 3.0 * (tmp35 * tmp68)))));
+    let tmp86 = 2.0
+        * (tmp17
+            * (tmp19 * tmp47
+                + z
+                    * (3.0 * (tmp47 * tmp68)
+                        + 0.5 * (tmp69 * (y * tmp35 - tmp29 * (tmp84 + tmp17 * 2.0))))));
     [
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -196,61 +196,41 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [tmp15 * 3.0, tmp26, tmp34, tmp36],
+            [tmp15 * 3.0, tmp26, tmp34, tmp38],
             [
                 tmp26,
-                tmp21 * ((tmp20 + tmp21 * (tmp15 * 0.75 - tmp25)) * tmp37) * 4.0,
-                tmp38,
-                tmp41,
-            ],
-            [
-                tmp34,
-                tmp38,
-                2.0 * (tmp29 * ((tmp33 - tmp19 * (2.0 * tmp32)) * tmp37)),
-                tmp44,
-            ],
-            [
-                tmp36,
+                (tmp20 + tmp21 * (tmp15 * 0.75 - tmp25)) * tmp40 * 4.0,
                 tmp41,
                 tmp44,
-                -(tmp2 * ((0.25 * tmp24 - tmp35 * 0.375) * tmp8) * 8.0),
             ],
+            [tmp34, tmp41, -(2.0 * ((tmp19 * (2.0 * tmp32) - tmp33) * tmp45)), tmp48],
+            [tmp38, tmp44, tmp48, -((tmp24 * 2.0 - tmp37) * tmp49)],
         ],
         [
-            [3.0 * tmp45, tmp49, tmp54, tmp56],
+            [3.0 * tmp51, tmp55, tmp60, tmp63],
             [
-                tmp49,
-                4.0 * (tmp21 * ((tmp46 + tmp21 * (0.75 * tmp45 - tmp48)) * tmp37)),
-                tmp57,
-                tmp58,
+                tmp55,
+                4.0 * (tmp40 * (tmp52 + tmp21 * (0.75 * tmp51 - tmp54))),
+                tmp64,
+                tmp65,
             ],
-            [
-                tmp54,
-                tmp57,
-                2.0 * (tmp29 * ((tmp53 - tmp19 * (2.0 * tmp52)) * tmp37)),
-                tmp59,
-            ],
-            [
-                tmp56,
-                tmp58,
-                tmp59,
-                -(8.0 * (tmp2 * ((0.25 * tmp47 - 0.375 * tmp55) * tmp8))),
-            ],
+            [tmp60, tmp64, 2.0 * (tmp45 * (tmp59 + tmp19 * (2.0 * tmp58))), tmp66],
+            [tmp63, tmp65, tmp66, -(tmp49 * (2.0 * tmp53 - tmp62))],
         ],
         [
-            [-(tmp61 * 6.0), tmp67, tmp72, tmp74],
+            [tmp68 * 6.0, tmp74, tmp78, tmp80],
             [
-                tmp67,
-                -(4.0 * (tmp21 * ((tmp21 * (tmp64 + tmp75) - 0.5 * tmp66) * tmp37))),
-                tmp76,
-                tmp78,
+                tmp74,
+                4.0 * (tmp40 * (0.5 * tmp73 - tmp21 * (tmp71 - tmp81))),
+                tmp83,
+                tmp85,
             ],
-            [tmp72, tmp76, -(2.0 * (tmp29 * ((tmp71 + 2.0 * tmp70) * tmp37))), tmp79],
-            [tmp74, tmp78, tmp79, 4.0 * (z * ((tmp19 - z * (tmp73 + tmp75)) * tmp10))],
+            [tmp78, tmp83, tmp45 * (tmp82 + 4.0 * tmp77), tmp86],
+            [tmp80, tmp85, tmp86, 4.0 * ((tmp19 - z * (tmp79 - tmp81)) * (z * tmp84))],
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 599 operations (plus 16 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 551 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
@@ -264,222 +244,233 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = 1.0 / tmp7;
-    let tmp9 = tmp7 * tmp7;
-    let tmp10 = 1.0 / tmp9;
-    let tmp11 = tmp7 * tmp9;
-    let tmp12 = tmp9 * tmp9;
-    let tmp13 = 1.0 / (tmp5 + tmp12);
-    let tmp14 = M * tmp11 * tmp13;
-    let tmp15 = tmp3 + tmp9;
-    let tmp16 = 1.0 / tmp15;
-    let tmp17 = x * tmp7 + y * a;
-    let tmp18 = 1.0 / (tmp7 * (tmp9 - tmp6));
-    let tmp19 = tmp12 * ((1.0 - tmp12 * tmp13 * 1.3333333333333333) * tmp18 * tmp13);
-    let tmp20 = M * (x * tmp19);
-    let tmp21 = tmp17 * tmp20;
+    let tmp8 = tmp7 * tmp7;
+    let tmp9 = tmp7 * tmp8;
+    let tmp10 = tmp8 * tmp8;
+    let tmp11 = 1.0 / (tmp5 + tmp10);
+    let tmp12 = M * tmp11;
+    let tmp13 = tmp9 * tmp12;
+    let tmp14 = tmp3 + tmp8;
+    let tmp15 = 1.0 / tmp14;
+    let tmp16 = x * tmp7 + y * a;
+    let tmp17 = 1.0 / -(tmp7 * (tmp6 - tmp8));
+    let tmp18 = x * tmp17;
+    let tmp19 = tmp12 * (tmp10 * (1.0 - tmp10 * tmp11 * 1.3333333333333333));
+    let tmp20 = tmp18 * tmp19;
+    let tmp21 = tmp16 * tmp20;
     let tmp22 = y * tmp7 - x * a;
-    let tmp23 = 1.0 / tmp22;
-    let tmp24 = M * (y * tmp19);
-    let tmp25 = tmp22 * tmp24;
-    let tmp26 = z * tmp15;
-    let tmp27 = tmp11 * tmp18;
-    let tmp28 = M
-        * (tmp9
-            * ((tmp7 * ((z * tmp3 + tmp26 * tmp27) * 0.6666666666666666) * tmp13
-                - 0.5 * (tmp26 * tmp18)) * tmp13));
-    let tmp29 = z * tmp8;
-    let tmp30 = tmp28 * tmp29 * 3.0 - (tmp21 + tmp25) * 1.5 * tmp16;
-    let tmp31 = tmp26 * tmp16;
-    let tmp32 = z + tmp31;
-    let tmp33 = 1.0 / (tmp15 * tmp15);
-    let tmp34 = tmp7 * tmp33;
-    let tmp35 = tmp17 * tmp26;
-    let tmp36 = 2.0 * (tmp34 * tmp35);
-    let tmp37 = tmp14 * ((x * tmp32 - tmp36) * tmp18);
-    let tmp38 = tmp17 * tmp16;
-    let tmp39 = tmp28 * tmp38;
-    let tmp40 = tmp20 * tmp29;
-    let tmp41 = (tmp39 + 0.5 * tmp40) * 6.0;
-    let tmp42 = tmp41 - tmp37;
-    let tmp43 = x * tmp22;
-    let tmp44 = y * tmp17;
-    let tmp45 = tmp43 - tmp44;
-    let tmp46 = 0.5 * (tmp9 * (x * y) * tmp18);
-    let tmp47 = tmp46 - a;
-    let tmp48 = a + tmp46;
-    let tmp49 = tmp47 - tmp48;
-    let tmp50 = tmp20 * tmp22;
-    let tmp51 = tmp17 * tmp24;
-    let tmp52 = 1.5 * (tmp50 - tmp51);
-    let tmp53 = (tmp14 * (tmp49 - tmp11 * (tmp45 * tmp18 * tmp16)) + tmp52) * tmp16;
-    let tmp54 = tmp15 * tmp23;
-    let tmp55 = 1.0 / tmp54;
-    let tmp56 = tmp20 * 1.5;
-    let tmp57 = tmp53 * tmp55 + 0.5 * (tmp29 * tmp42) - tmp56;
-    let tmp58 = 2.0 * (tmp14 * tmp57) - tmp56;
-    let tmp59 = 2.0 * (tmp34 * (tmp22 * tmp26));
-    let tmp60 = tmp14 * ((y * tmp32 - tmp59) * tmp18);
-    let tmp61 = tmp28 * tmp55;
-    let tmp62 = tmp24 * tmp29;
-    let tmp63 = 6.0 * (tmp61 + 0.5 * tmp62);
-    let tmp64 = tmp63 - tmp60;
-    let tmp65 = tmp24 * 1.5;
-    let tmp66 = 0.5 * (tmp29 * tmp64) - tmp38 * tmp53 - tmp65;
-    let tmp67 = 2.0 * (tmp14 * tmp66) - tmp65;
-    let tmp68 = tmp37 - tmp41;
-    let tmp69 = tmp60 - tmp63;
-    let tmp70 = tmp28 * 3.0;
-    let tmp71 = tmp70 + 0.5 * ((tmp17 * tmp68 + tmp22 * tmp69) * tmp16);
-    let tmp72 = tmp70 + 2.0 * (tmp14 * tmp71);
-    let tmp73 = tmp17 * tmp28;
-    let tmp74 = tmp17
-        * ((tmp14 * (tmp26 * ((x - 2.0 * (tmp7 * tmp38)) * tmp18)) - 3.0 * tmp73)
-            * tmp33);
-    let tmp75 = tmp7 * tmp18;
-    let tmp76 = tmp7 * (1.0 + 0.5 * (tmp0 * tmp75));
-    let tmp77 = (1.0 + 2.0 * (tmp9 * tmp16)) * tmp18;
-    let tmp78 = z
-        * ((tmp14 * (tmp76 * tmp8 - 0.5 * (x * (tmp17 * tmp77))) + 1.5 * (tmp21 * tmp8))
-            * tmp16) * 4.0 - 2.0 * tmp74;
-    let tmp79 = tmp27 * tmp38;
-    let tmp80 = tmp14 * (tmp76 - x * tmp79);
-    let tmp81 = tmp21 * 1.5;
-    let tmp82 = (tmp80 + tmp81) * tmp16;
-    let tmp83 = tmp17 * ((2.0 * (tmp14 * (tmp48 - y * tmp79)) + 1.5 * tmp51) * tmp33);
-    let tmp84 = 1.0 / (tmp54 / tmp27);
-    let tmp85 = x * tmp84;
-    let tmp86 = 4.0
-        * ((tmp14 * (tmp22 * tmp76 - tmp17 * (2.0 * tmp85 - tmp47))
-            + 1.5 * (tmp21 * tmp22)) * tmp33) - 2.0 * tmp83;
-    let tmp87 = tmp17 * ((tmp81 + 2.0 * tmp80) * tmp33);
-    let tmp88 = (tmp17 * tmp87 + 0.5 * (tmp22 * tmp86)) * tmp16 + 0.5 * (tmp29 * tmp78)
-        - 2.0 * tmp82;
-    let tmp89 = tmp43 + tmp44;
-    let tmp90 = tmp47 + tmp48;
-    let tmp91 = 1.5 * (tmp50 + tmp51);
-    let tmp92 = (tmp14 * (tmp90 - tmp11 * (tmp89 * tmp18 * tmp16)) + tmp91) * tmp16;
-    let tmp93 = 2.0 * (1.0 / (tmp54 / tmp35));
-    let tmp94 = 0.5 * (tmp26 * tmp89);
-    let tmp95 = 3.0 * (tmp17 * tmp61);
-    let tmp96 = (tmp14
-        * (((tmp7 * (z * (tmp7 * tmp89) - tmp93) + tmp94) * tmp16 + 0.5 * (z * tmp89))
-            * tmp18 - z * (tmp90 * tmp8)) - z * (tmp91 * tmp8) - tmp95) * tmp16;
-    let tmp97 = tmp22 * ((1.5 * tmp50 - tmp14 * (2.0 * (tmp85 - tmp47))) * tmp33);
-    let tmp98 = (tmp17 * tmp83 + tmp22 * tmp97) * tmp16 - (tmp92 + tmp29 * tmp96);
-    let tmp99 = 2.0 * (tmp14 * tmp98) - tmp92;
-    let tmp100 = z - tmp31;
-    let tmp101 = tmp14 * tmp18;
-    let tmp102 = tmp2 * ((0.25 * (x * tmp101) - tmp20 * tmp8 * 0.375) * tmp8);
-    let tmp103 = z * (tmp52 * tmp8);
-    let tmp104 = z * (tmp49 * tmp8);
-    let tmp105 = z * (tmp7 * tmp45);
-    let tmp106 = 0.5 * (z * tmp45);
-    let tmp107 = (tmp103
-        + tmp14 * (tmp104 + ((tmp94 - tmp7 * (tmp93 + tmp105)) * tmp16 - tmp106) * tmp18)
-        - tmp95) * tmp16;
-    let tmp108 = 0.5
-        * (3.0 * tmp40 - tmp14 * ((tmp36 + x * tmp100) * tmp18) - tmp39 * 6.0);
-    let tmp109 = (tmp17 * tmp74 + tmp22 * tmp107) * tmp16 - tmp108
-        - 4.0 * (tmp29 * tmp102);
-    let tmp110 = 2.0 * (tmp14 * tmp109) - tmp108;
-    let tmp111 = tmp22
-        * ((3.0 * (tmp22 * tmp28)
-            + 2.0 * (tmp14 * (tmp26 * ((tmp7 * tmp55 - y * 0.5) * tmp18)))) * tmp33);
-    let tmp112 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp75));
-    let tmp113 = 1.0 / (tmp7 * tmp23);
-    let tmp114 = 2.0 * tmp111
+    let tmp23 = tmp19 * (y * tmp17);
+    let tmp24 = tmp22 * tmp23;
+    let tmp25 = z * tmp14;
+    let tmp26 = tmp9 * tmp17;
+    let tmp27 = (0.5 * (tmp17 * tmp25)
+        - (z * tmp3 + tmp25 * tmp26) * 0.6666666666666666 * (tmp7 * tmp11))
+        * (tmp8 * tmp12);
+    let tmp28 = 1.0 / tmp7;
+    let tmp29 = z * tmp28;
+    let tmp30 = tmp15 * ((tmp21 + tmp24) * 1.5) + tmp27 * tmp29 * 3.0;
+    let tmp31 = tmp15 * tmp16;
+    let tmp32 = tmp15 * tmp25;
+    let tmp33 = z + tmp32;
+    let tmp34 = tmp15 * tmp15;
+    let tmp35 = tmp16 * tmp34;
+    let tmp36 = tmp7 * tmp25;
+    let tmp37 = 2.0 * (tmp35 * tmp36);
+    let tmp38 = tmp13 * tmp17;
+    let tmp39 = tmp27 * tmp31 * 6.0;
+    let tmp40 = 3.0 * (tmp20 * tmp29);
+    let tmp41 = tmp40 - tmp39 - (x * tmp33 - tmp37) * tmp38;
+    let tmp42 = 0.5 * (tmp18 * (y * tmp8));
+    let tmp43 = a - tmp42;
+    let tmp44 = a + tmp42;
+    let tmp45 = x * tmp22;
+    let tmp46 = y * tmp16;
+    let tmp47 = tmp45 - tmp46;
+    let tmp48 = tmp15 * tmp26;
+    let tmp49 = tmp20 * tmp22;
+    let tmp50 = tmp16 * tmp23;
+    let tmp51 = 1.5 * (tmp49 - tmp50);
+    let tmp52 = tmp15 * (tmp51 - tmp13 * (tmp43 + (tmp44 + tmp47 * tmp48)));
+    let tmp53 = tmp15 * tmp22;
+    let tmp54 = tmp20 * 1.5;
+    let tmp55 = tmp54 - 0.5 * (tmp29 * tmp41) - tmp52 * tmp53;
+    let tmp56 = -(tmp54 + 2.0 * (tmp13 * tmp55));
+    let tmp57 = tmp22 * tmp34;
+    let tmp58 = 2.0 * (tmp36 * tmp57);
+    let tmp59 = 6.0 * (tmp27 * tmp53);
+    let tmp60 = 3.0 * (tmp23 * tmp29);
+    let tmp61 = tmp60 - tmp59 - tmp38 * (y * tmp33 - tmp58);
+    let tmp62 = tmp23 * 1.5;
+    let tmp63 = tmp31 * tmp52 + tmp62 - 0.5 * (tmp29 * tmp61);
+    let tmp64 = -(tmp62 + 2.0 * (tmp13 * tmp63));
+    let tmp65 = tmp27 * 3.0;
+    let tmp66 = tmp65 + 0.5 * (tmp15 * (tmp16 * tmp41 + tmp22 * tmp61));
+    let tmp67 = -(tmp65 + 2.0 * (tmp13 * tmp66));
+    let tmp68 = tmp25 * tmp38;
+    let tmp69 = tmp35 * ((x - 2.0 * (tmp7 * tmp31)) * tmp68 + 3.0 * (tmp16 * tmp27));
+    let tmp70 = tmp7 * tmp17;
+    let tmp71 = tmp7 * (1.0 + 0.5 * (tmp0 * tmp70));
+    let tmp72 = 0.5 + tmp8 * tmp15;
+    let tmp73 = tmp16 * tmp28;
+    let tmp74 = z * tmp15;
+    let tmp75 = 2.0 * tmp69
+        - (tmp13 * (tmp28 * tmp71 - tmp72 * (tmp16 * tmp18)) + 1.5 * (tmp20 * tmp73))
+            * tmp74 * 4.0;
+    let tmp76 = tmp26 * tmp31;
+    let tmp77 = tmp13 * (tmp71 - x * tmp76);
+    let tmp78 = tmp21 * 1.5;
+    let tmp79 = tmp15 * (tmp77 + tmp78);
+    let tmp80 = tmp35 * (2.0 * (tmp13 * (tmp44 - y * tmp76)) + 1.5 * tmp50);
+    let tmp81 = tmp45 * tmp48;
+    let tmp82 = 2.0 * tmp80
+        - 4.0
+            * (tmp34
+                * (tmp13 * (tmp22 * tmp71 - tmp16 * (tmp43 + 2.0 * tmp81))
+                    + 1.5 * (tmp21 * tmp22)));
+    let tmp83 = tmp35 * (tmp78 + 2.0 * tmp77);
+    let tmp84 = tmp15 * (tmp16 * tmp83 - 0.5 * (tmp22 * tmp82)) - 0.5 * (tmp29 * tmp75)
+        - 2.0 * tmp79;
+    let tmp85 = tmp45 + tmp46;
+    let tmp86 = tmp44 - tmp43;
+    let tmp87 = 1.5 * (tmp49 + tmp50);
+    let tmp88 = tmp15 * (tmp13 * (tmp86 - tmp48 * tmp85) + tmp87);
+    let tmp89 = tmp22 * tmp31;
+    let tmp90 = z * tmp7;
+    let tmp91 = 2.0 * (tmp25 * tmp89);
+    let tmp92 = 0.5 * (tmp25 * tmp85);
+    let tmp93 = 3.0 * (tmp27 * tmp89);
+    let tmp94 = tmp15
+        * (tmp29 * tmp87
+            + tmp13
+                * (tmp29 * tmp86
+                    - tmp17
+                        * (tmp15 * (tmp7 * (tmp85 * tmp90 - tmp91) + tmp92)
+                            + 0.5 * (z * tmp85))) - tmp93);
+    let tmp95 = tmp57 * (tmp13 * (2.0 * (tmp43 + tmp81)) - 1.5 * tmp49);
+    let tmp96 = tmp88 - tmp29 * tmp94 - tmp15 * (tmp16 * tmp80 - tmp22 * tmp95);
+    let tmp97 = -(tmp88 + 2.0 * (tmp13 * tmp96));
+    let tmp98 = z - tmp32;
+    let tmp99 = tmp2 * tmp28;
+    let tmp100 = (0.25 * (x * tmp38) - tmp20 * tmp28 * 0.375) * tmp99;
+    let tmp101 = tmp29 * tmp51;
+    let tmp102 = tmp29 * (tmp43 + tmp44);
+    let tmp103 = tmp47 * tmp90;
+    let tmp104 = 0.5 * (z * tmp47);
+    let tmp105 = tmp15
+        * (tmp93
+            + (tmp101
+                + tmp13
+                    * (tmp17 * (tmp15 * (tmp92 - tmp7 * (tmp91 + tmp103)) - tmp104)
+                        - tmp102)));
+    let tmp106 = 0.5 * (tmp38 * (tmp37 + x * tmp98) - tmp39 - tmp40);
+    let tmp107 = 4.0 * (tmp29 * tmp100) - tmp106
+        - tmp15 * (tmp16 * tmp69 + tmp22 * tmp105);
+    let tmp108 = -(2.0 * (tmp13 * tmp107) - tmp106);
+    let tmp109 = tmp57
+        * (tmp68 * (y - 2.0 * (tmp22 * (tmp7 * tmp15))) + 3.0 * (tmp22 * tmp27));
+    let tmp110 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp70));
+    let tmp111 = y * tmp22;
+    let tmp112 = tmp22 * tmp28;
+    let tmp113 = 2.0 * tmp109
+        - 4.0
+            * (tmp74
+                * (tmp13 * (tmp28 * tmp110 - tmp111 * (tmp17 * tmp72))
+                    + 1.5 * (tmp23 * tmp112)));
+    let tmp114 = tmp48 * tmp111;
+    let tmp115 = tmp110 - tmp114;
+    let tmp116 = tmp24 * 1.5;
+    let tmp117 = tmp15 * (tmp13 * tmp115 + tmp116);
+    let tmp118 = 2.0 * tmp95
         + 4.0
-            * (z
-                * ((tmp14 * (tmp112 * tmp8 - 0.5 * (y * (tmp22 * tmp77)))
-                    + 1.5 * (tmp24 * tmp113)) * tmp16));
-    let tmp115 = y * tmp84;
-    let tmp116 = tmp115 - tmp112;
-    let tmp117 = tmp25 * 1.5;
-    let tmp118 = (tmp117 - tmp14 * tmp116) * tmp16;
-    let tmp119 = 4.0
-        * ((tmp14 * (tmp22 * tmp48 - tmp17 * (2.0 * tmp115 - tmp112))
-            + 1.5 * (tmp24 * (tmp17 * tmp22))) * tmp33) - 2.0 * tmp97;
-    let tmp120 = tmp22 * ((tmp117 - tmp14 * (2.0 * tmp116)) * tmp33);
-    let tmp121 = (tmp22 * tmp120 + 0.5 * (tmp17 * tmp119)) * tmp16
-        + 0.5 * (tmp29 * tmp114) - 2.0 * tmp118;
-    let tmp122 = tmp2 * ((0.25 * (y * tmp101) - 0.375 * (tmp24 * tmp8)) * tmp8);
-    let tmp123 = (tmp14
-        * ((tmp106 + (tmp94 + tmp7 * (tmp105 - tmp93)) * tmp16) * tmp18 - tmp104)
-        - tmp103 - tmp95) * tmp16;
-    let tmp124 = 0.5
-        * (3.0 * tmp62 - tmp14 * ((tmp59 + y * tmp100) * tmp18) - 6.0 * tmp61);
-    let tmp125 = (tmp17 * tmp123 - tmp22 * tmp111) * tmp16 - tmp124
-        - 4.0 * (tmp29 * tmp122);
-    let tmp126 = 2.0 * (tmp14 * tmp125) - tmp124;
-    let tmp127 = 0.5 * (tmp101 / (tmp7 / tmp26));
-    let tmp128 = (tmp14 - z * (tmp70 + tmp127)) * tmp8;
-    let tmp129 = tmp14 * tmp17;
-    let tmp130 = 1.0 * tmp10 + 2.0 * (1.0 * tmp16);
-    let tmp131 = tmp102 * 8.0
+            * (tmp34
+                * (tmp13 * (tmp22 * tmp44 + tmp16 * (tmp110 - 2.0 * tmp114))
+                    + 1.5 * (tmp23 * (tmp16 * tmp22))));
+    let tmp119 = tmp57 * (tmp116 + tmp13 * (2.0 * tmp115));
+    let tmp120 = tmp15 * (tmp22 * tmp119 + 0.5 * (tmp16 * tmp118))
+        - 0.5 * (tmp29 * tmp113) - 2.0 * tmp117;
+    let tmp121 = tmp99 * (0.25 * (y * tmp38) - 0.375 * (tmp23 * tmp28));
+    let tmp122 = tmp15
+        * (tmp101
+            - tmp13
+                * (tmp102 + tmp17 * (tmp104 + tmp15 * (tmp92 + tmp7 * (tmp103 - tmp91))))
+            - tmp93);
+    let tmp123 = 0.5 * (tmp38 * (tmp58 + y * tmp98) - tmp59 - tmp60);
+    let tmp124 = 4.0 * (tmp29 * tmp121) - tmp123
+        - tmp15 * (tmp22 * tmp109 - tmp16 * tmp122);
+    let tmp125 = -(2.0 * (tmp13 * tmp124) - tmp123);
+    let tmp126 = 0.5 * (tmp28 * tmp68);
+    let tmp127 = tmp28 * (tmp13 - z * (tmp126 - tmp65));
+    let tmp128 = tmp28 * tmp28;
+    let tmp129 = tmp128 + tmp15 * 2.0;
+    let tmp130 = tmp100 * 8.0
         + 4.0
-            * ((tmp129 * tmp8
-                + z
-                    * (0.5 * (tmp14 * (tmp26 * ((x * tmp8 - tmp17 * tmp130) * tmp18)))
-                        - 3.0 * (tmp73 * tmp8))) * tmp16);
-    let tmp132 = tmp122 * 8.0
+            * (tmp15
+                * (tmp13 * tmp73
+                    + z
+                        * (3.0 * (tmp27 * tmp73)
+                            + 0.5 * (tmp68 * (x * tmp28 - tmp16 * tmp129)))));
+    let tmp131 = tmp121 * 8.0
         + 4.0
-            * ((tmp14 * tmp113
-                + z
-                    * (0.5 * (tmp14 * (tmp26 * ((y * tmp8 - tmp22 * tmp130) * tmp18)))
-                        - 3.0 * (tmp28 * tmp113))) * tmp16);
-    let tmp133 = z * ((tmp14 - z * (tmp127 + 1.5 * tmp28)) * tmp10);
-    let tmp134 = 2.0 * (tmp29 * tmp133 - tmp128)
-        + 0.5 * ((tmp17 * tmp131 + tmp22 * tmp132) * tmp16);
-    let tmp135 = 1.0 / (tmp15 / tmp129);
-    let tmp136 = -(2.0 * (tmp57 * tmp135));
-    let tmp137 = -(tmp53 + 2.0 * (tmp66 * tmp135));
-    let tmp138 = 0.5 * tmp68 - 2.0 * (tmp71 * tmp135);
-    let tmp139 = tmp83 - 2.0 * (tmp98 * tmp135);
-    let tmp140 = tmp74 - 2.0 * (tmp109 * tmp135);
-    let tmp141 = tmp123 - 2.0 * (tmp125 * tmp135);
-    let tmp142 = tmp14 * tmp55;
-    let tmp143 = tmp53 - 2.0 * (tmp57 * tmp142);
-    let tmp144 = -(2.0 * (tmp66 * tmp142));
-    let tmp145 = 0.5 * tmp69 - 2.0 * (tmp71 * tmp142);
-    let tmp146 = tmp97 - 2.0 * (tmp98 * tmp142);
-    let tmp147 = tmp107 - 2.0 * (tmp109 * tmp142);
-    let tmp148 = -(tmp111 + 2.0 * (tmp125 * tmp142));
-    let tmp149 = tmp14 * tmp29;
-    let tmp150 = 0.5 * tmp42 - 2.0 * (tmp57 * tmp149);
-    let tmp151 = 0.5 * tmp64 - 2.0 * (tmp66 * tmp149);
-    let tmp152 = -(2.0 * (tmp71 * tmp149));
-    let tmp153 = -(tmp96 + 2.0 * (tmp98 * tmp149));
-    let tmp154 = -(2.0 * (tmp109 * tmp149) + 4.0 * tmp102);
-    let tmp155 = -(2.0 * (tmp125 * tmp149) + 4.0 * tmp122);
+            * (tmp15
+                * (tmp13 * tmp112
+                    + z
+                        * (3.0 * (tmp27 * tmp112)
+                            + 0.5 * (tmp68 * (y * tmp28 - tmp22 * tmp129)))));
+    let tmp132 = (tmp13 - z * (tmp126 - 1.5 * tmp27)) * (z * tmp128);
+    let tmp133 = 2.0 * (tmp127 - tmp29 * tmp132)
+        - 0.5 * (tmp15 * (tmp16 * tmp130 + tmp22 * tmp131));
+    let tmp134 = tmp13 * tmp15;
+    let tmp135 = tmp16 * tmp134;
+    let tmp136 = 2.0 * (tmp55 * tmp135);
+    let tmp137 = -(tmp52 - 2.0 * (tmp63 * tmp135));
+    let tmp138 = 0.5 * tmp41;
+    let tmp139 = -(tmp138 - 2.0 * (tmp66 * tmp135));
+    let tmp140 = tmp80 + 2.0 * (tmp96 * tmp135);
+    let tmp141 = tmp69 + 2.0 * (tmp107 * tmp135);
+    let tmp142 = -(tmp122 - 2.0 * (tmp124 * tmp135));
+    let tmp143 = tmp22 * tmp134;
+    let tmp144 = tmp52 + 2.0 * (tmp55 * tmp143);
+    let tmp145 = 2.0 * (tmp63 * tmp143);
+    let tmp146 = 0.5 * tmp61;
+    let tmp147 = -(tmp146 - 2.0 * (tmp66 * tmp143));
+    let tmp148 = -(tmp95 - 2.0 * (tmp96 * tmp143));
+    let tmp149 = tmp105 + 2.0 * (tmp107 * tmp143);
+    let tmp150 = tmp109 + 2.0 * (tmp124 * tmp143);
+    let tmp151 = tmp13 * tmp29;
+    let tmp152 = tmp138 + 2.0 * (tmp55 * tmp151);
+    let tmp153 = tmp146 + 2.0 * (tmp63 * tmp151);
+    let tmp154 = 2.0 * (tmp66 * tmp151);
+    let tmp155 = tmp94 + 2.0 * (tmp96 * tmp151);
+    let tmp156 = -(4.0 * tmp100 - 2.0 * (tmp107 * tmp151));
+    let tmp157 = -(4.0 * tmp121 - 2.0 * (tmp124 * tmp151));
     [
         [
-            [tmp14 * tmp30 * 2.0, tmp58, tmp67, tmp72],
-            [tmp58, 2.0 * (tmp14 * tmp88 - tmp82), tmp99, tmp110],
-            [tmp67, tmp99, 2.0 * (tmp14 * tmp121 - tmp118), tmp126],
-            [tmp72, tmp110, tmp126, 2.0 * (tmp14 * tmp134 - tmp128)],
+            [-(tmp13 * tmp30 * 2.0), tmp56, tmp64, tmp67],
+            [tmp56, 2.0 * (tmp13 * tmp84 - tmp79), tmp97, tmp108],
+            [tmp64, tmp97, 2.0 * (tmp13 * tmp120 - tmp117), tmp125],
+            [tmp67, tmp108, tmp125, -(2.0 * (tmp127 + tmp13 * tmp133))],
         ],
         [
-            [-(tmp56 + 2.0 * (tmp30 * tmp135)), tmp136, tmp137, tmp138],
-            [tmp136, tmp87 - 2.0 * (tmp88 * tmp135), tmp139, tmp140],
-            [tmp137, tmp139, 0.5 * tmp119 - 2.0 * (tmp121 * tmp135), tmp141],
-            [tmp138, tmp140, tmp141, 0.5 * tmp131 - 2.0 * (tmp134 * tmp135)],
+            [-(tmp54 - 2.0 * (tmp30 * tmp135)), tmp136, tmp137, tmp139],
+            [tmp136, -(2.0 * (tmp84 * tmp135) - tmp83), tmp140, tmp141],
+            [tmp137, tmp140, 0.5 * tmp118 - 2.0 * (tmp120 * tmp135), tmp142],
+            [tmp139, tmp141, tmp142, 0.5 * tmp130 + 2.0 * (tmp133 * tmp135)],
         ],
         [
-            [-(tmp65 + 2.0 * (tmp30 * tmp142)), tmp143, tmp144, tmp145],
-            [tmp143, 0.5 * tmp86 - 2.0 * (tmp88 * tmp142), tmp146, tmp147],
-            [tmp144, tmp146, tmp120 - 2.0 * (tmp121 * tmp142), tmp148],
-            [tmp145, tmp147, tmp148, 0.5 * tmp132 - 2.0 * (tmp134 * tmp142)],
+            [-(tmp62 - 2.0 * (tmp30 * tmp143)), tmp144, tmp145, tmp147],
+            [tmp144, -(0.5 * tmp82 + 2.0 * (tmp84 * tmp143)), tmp148, tmp149],
+            [tmp145, tmp148, -(2.0 * (tmp120 * tmp143) - tmp119), tmp150],
+            [tmp147, tmp149, tmp150, 0.5 * tmp131 + 2.0 * (tmp133 * tmp143)],
         ],
         [
-            [tmp70 - 2.0 * (tmp30 * tmp149), tmp150, tmp151, tmp152],
-            [tmp150, 0.5 * tmp78 - 2.0 * (tmp88 * tmp149), tmp153, tmp154],
-            [tmp151, tmp153, 0.5 * tmp114 - 2.0 * (tmp121 * tmp149), tmp155],
-            [tmp152, tmp154, tmp155, 2.0 * (tmp133 - tmp134 * tmp149)],
+            [-(tmp65 - 2.0 * (tmp30 * tmp151)), tmp152, tmp153, tmp154],
+            [tmp152, -(0.5 * tmp75 + 2.0 * (tmp84 * tmp151)), tmp155, tmp156],
+            [tmp153, tmp155, -(0.5 * tmp113 + 2.0 * (tmp120 * tmp151)), tmp157],
+            [tmp154, tmp156, tmp157, 2.0 * (tmp132 + tmp133 * tmp151)],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 445 operations (plus 16 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 406 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -498,165 +489,173 @@ pub fn geodesic_acceleration(
     let tmp5 = tmp0 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = 1.0 / tmp7;
-    let tmp9 = tmp7 * tmp7;
+    let tmp8 = tmp7 * tmp7;
+    let tmp9 = tmp0 + tmp8;
     let tmp10 = 1.0 / tmp9;
-    let tmp11 = tmp0 + tmp9;
-    let tmp12 = 1.0 / tmp11;
-    let tmp13 = tmp7 * tmp9;
-    let tmp14 = tmp9 * tmp9;
-    let tmp15 = 1.0 / (tmp5 + tmp14);
-    let tmp16 = M * tmp13 * tmp15;
-    let tmp17 = 1.0 / (tmp7 * (tmp9 - tmp6));
-    let tmp18 = 0.5 * (tmp9 * (x * y) * tmp17);
-    let tmp19 = tmp18 - a;
-    let tmp20 = tmp13 * tmp12;
-    let tmp21 = y * tmp7 - a * x;
-    let tmp22 = tmp20 * (tmp21 * tmp17);
-    let tmp23 = x * tmp22;
-    let tmp24 = tmp23 - tmp19;
-    let tmp25 = tmp14 * ((1.0 - tmp14 * tmp15 * 1.3333333333333333) * tmp17 * tmp15);
-    let tmp26 = x * (M * tmp25);
-    let tmp27 = tmp21 * tmp26 * 1.5;
-    let tmp28 = (tmp27 - tmp16 * tmp24) * tmp12;
-    let tmp29 = tmp16 * (a + tmp18);
+    let tmp11 = tmp7 * tmp8;
+    let tmp12 = tmp8 * tmp8;
+    let tmp13 = 1.0 / (tmp5 + tmp12);
+    let tmp14 = M * tmp13;
+    let tmp15 = tmp11 * tmp14;
+    let tmp16 = 1.0 / -(tmp7 * (tmp6 - tmp8));
+    let tmp17 = x * tmp16;
+    let tmp18 = 0.5 * (tmp17 * (y * tmp8));
+    let tmp19 = a - tmp18;
+    let tmp20 = y * tmp7 - a * x;
+    let tmp21 = tmp10 * tmp11;
+    let tmp22 = tmp20 * tmp21;
+    let tmp23 = tmp17 * tmp22;
+    let tmp24 = tmp19 + tmp23;
+    let tmp25 = tmp14 * (tmp12 * (1.0 - tmp12 * tmp13 * 1.3333333333333333));
+    let tmp26 = tmp17 * tmp25;
+    let tmp27 = tmp20 * tmp26 * 1.5;
+    let tmp28 = tmp10 * (tmp15 * tmp24 - tmp27);
+    let tmp29 = tmp15 * (a + tmp18);
     let tmp30 = x * tmp7 + a * y;
-    let tmp31 = M * (y * tmp25);
-    let tmp32 = tmp16 * tmp17;
-    let tmp33 = y * tmp32;
-    let tmp34 = tmp20 * tmp33;
-    let tmp35 = (tmp29 + tmp30 * (1.5 * tmp31 - tmp34)) * tmp12;
-    let tmp36 = x * tmp32;
-    let tmp37 = tmp26 * tmp8;
-    let tmp38 = 0.25 * tmp36;
-    let tmp39 = z * tmp11;
-    let tmp40 = M
-        * (tmp9
-            * ((tmp7 * ((tmp0 * z + tmp13 * tmp39 * tmp17) * 0.6666666666666666) * tmp15
-                - 0.5 * (tmp39 * tmp17)) * tmp15));
-    let tmp41 = tmp7 * tmp12;
-    let tmp42 = tmp32 * tmp39;
-    let tmp43 = tmp41 * tmp42;
-    let tmp44 = tmp40 * 3.0;
-    let tmp45 = tmp36 * tmp39;
-    let tmp46 = 0.5 * tmp45;
-    let tmp47 = z * (tmp38 - tmp37 * 0.75) * 4.0;
-    let tmp48 = 2.0 * ((tmp30 * (tmp43 + tmp44) - tmp46) * tmp12);
-    let tmp49 = tmp16 * (tmp7 * (1.0 + 0.5 * (tmp1 * tmp7 * tmp17)));
-    let tmp50 = tmp20 * tmp36;
-    let tmp51 = tmp31 * tmp8;
-    let tmp52 = 0.25 * tmp33;
-    let tmp53 = tmp21 * tmp41;
-    let tmp54 = tmp16 * (tmp39 * ((tmp53 - y * 0.5) * tmp17));
-    let tmp55 = 3.0 * (tmp21 * tmp40);
-    let tmp56 = 4.0 * (z * (tmp52 - 0.75 * tmp51));
-    let tmp57 = 2.0 * ((tmp54 + tmp55) * tmp12);
-    let tmp58 = tmp7 * (1.0 + 0.5 * (tmp2 * tmp7 * tmp17));
-    let tmp59 = y * tmp22;
-    let tmp60 = tmp59 - tmp58;
-    let tmp61 = 1.5 * (tmp21 * tmp31);
-    let tmp62 = 0.5 * (1.0 / (tmp7 / tmp42));
-    let tmp63 = k3
-        * (2.0 * (k3 * ((tmp16 - z * (tmp44 + tmp62)) * tmp8)) - tmp40 * k0 * 6.0)
+    let tmp31 = y * tmp16;
+    let tmp32 = tmp25 * tmp31;
+    let tmp33 = tmp15 * tmp16;
+    let tmp34 = y * tmp33;
+    let tmp35 = tmp21 * tmp34;
+    let tmp36 = tmp10 * (tmp29 + tmp30 * (1.5 * tmp32 - tmp35));
+    let tmp37 = x * tmp33;
+    let tmp38 = 1.0 / tmp7;
+    let tmp39 = tmp26 * tmp38;
+    let tmp40 = 0.25 * tmp37;
+    let tmp41 = z * tmp9;
+    let tmp42 = (0.5 * (tmp16 * tmp41)
+        - (tmp0 * z + tmp41 * (tmp11 * tmp16)) * 0.6666666666666666 * (tmp7 * tmp13))
+        * (tmp8 * tmp14);
+    let tmp43 = tmp33 * tmp41;
+    let tmp44 = tmp7 * tmp10;
+    let tmp45 = tmp43 * tmp44;
+    let tmp46 = tmp42 * 3.0;
+    let tmp47 = x * tmp43;
+    let tmp48 = 0.5 * tmp47;
+    let tmp49 = z * (tmp40 - tmp39 * 0.75) * 4.0;
+    let tmp50 = 2.0 * (tmp10 * (tmp48 - tmp30 * (tmp45 - tmp46)));
+    let tmp51 = tmp15 * (tmp7 * (1.0 + 0.5 * (tmp16 * (tmp1 * tmp7))));
+    let tmp52 = tmp21 * tmp37;
+    let tmp53 = tmp32 * tmp38;
+    let tmp54 = 0.25 * tmp34;
+    let tmp55 = tmp20 * tmp44;
+    let tmp56 = 3.0 * (tmp20 * tmp42);
+    let tmp57 = 4.0 * (z * (tmp54 - 0.75 * tmp53));
+    let tmp58 = 2.0 * (tmp10 * (tmp43 * (y * 0.5 - tmp55) + tmp56));
+    let tmp59 = tmp7 * (1.0 + 0.5 * (tmp16 * (tmp2 * tmp7)));
+    let tmp60 = tmp22 * tmp31;
+    let tmp61 = tmp59 - tmp60;
+    let tmp62 = 1.5 * (tmp20 * tmp32);
+    let tmp63 = 0.5 * (tmp38 * tmp43);
+    let tmp64 = k3 * tmp38;
+    let tmp65 = k3 * (tmp42 * k0 * 6.0 + 2.0 * ((tmp15 - z * (tmp63 - tmp46)) * tmp64))
         + (k1
             * (3.0 * (tmp26 * k0)
-                + (k2 * ((tmp28 + tmp35) * 2.0) - k3 * (tmp47 + tmp48)
-                    + 2.0 * (k1 * ((tmp49 + tmp30 * (tmp26 * 1.5 - tmp50)) * tmp12))))
+                + (k2 * ((tmp36 - tmp28) * 2.0) - k3 * (tmp49 - tmp50)
+                    + 2.0 * ((tmp51 + tmp30 * (tmp26 * 1.5 - tmp52)) * (k1 * tmp10))))
             + k2
-                * (2.0 * (k2 * ((tmp61 - tmp16 * tmp60) * tmp12)) + 3.0 * (tmp31 * k0)
-                    - k3 * (tmp56 + tmp57)));
-    let tmp64 = (1.0 + 2.0 * (tmp9 * tmp12)) * tmp17;
-    let tmp65 = tmp21 * tmp64;
-    let tmp66 = 1.0 / (tmp7 / tmp21);
-    let tmp67 = z
-        * ((tmp16 * (tmp19 * tmp8 - 0.5 * (x * tmp65)) + 1.5 * (tmp26 * tmp66)) * tmp12);
-    let tmp68 = tmp16 * tmp64;
-    let tmp69 = z * ((tmp29 * tmp8 + tmp30 * (1.5 * tmp51 - 0.5 * (y * tmp68))) * tmp12);
-    let tmp70 = 1.0 / (tmp11 * tmp11);
-    let tmp71 = (tmp30 * (tmp55 + 2.0 * (tmp16 * (tmp39 * ((tmp53 - y * 0.25) * tmp17))))
-        - 0.5 * (tmp21 * tmp45)) * tmp70;
-    let tmp72 = tmp69 + tmp71;
-    let tmp73 = 1.5 * tmp40;
-    let tmp74 = tmp30 * ((tmp30 * (tmp43 + tmp73) - tmp46) * tmp70);
-    let tmp75 = tmp3 * ((tmp38 - tmp37 * 0.375) * tmp8);
-    let tmp76 = tmp21 * ((tmp55 + 2.0 * tmp54) * tmp70);
-    let tmp77 = tmp3 * ((tmp52 - tmp51 * 0.375) * tmp8);
-    let tmp78 = k0 * k0;
-    let tmp79 = k1
-        * (k1
-            * (2.0
-                * (tmp74
-                    + z
-                        * ((tmp49 * tmp8 + tmp30 * (1.5 * tmp37 - 0.5 * (x * tmp68)))
-                            * tmp12)))
-            + (k2 * (2.0 * (tmp67 + tmp72)) + k0 * (tmp48 - tmp47)) - k3 * tmp75 * 8.0)
-        + k2
-            * (k0 * (tmp57 - tmp56)
-                + k2
-                    * (tmp76
-                        + 2.0
-                            * (z
-                                * ((tmp16 * (tmp58 * tmp8 - 0.5 * (y * tmp65))
-                                    + 1.5 * (tmp31 * tmp66)) * tmp12))) - 8.0 * (k3 * tmp77));
-    let tmp80 = 3.0
-        * (tmp40 * tmp78
-            + 0.6666666666666666
-                * (k3 * k3 * (z * ((tmp16 - z * (tmp62 + tmp73)) * tmp10))));
-    let tmp81 = z * tmp8;
-    let tmp82 = tmp21 * ((tmp27 - tmp16 * (tmp24 * 2.0)) * tmp70);
-    let tmp83 = tmp30 * ((tmp29 + tmp30 * (tmp31 * 0.75 - tmp34)) * tmp70);
-    let tmp84 = 1.0 * tmp10 + 2.0 * (1.0 * tmp12);
-    let tmp85 = k1 * k1 * (tmp30 * ((tmp49 + tmp30 * (tmp26 * 0.75 - tmp50)) * tmp70))
-        - 0.75 * (tmp26 * tmp78);
-    let tmp86 = k2
-        * (k0 * (2.0 * (tmp35 - tmp28))
-            + k2
+                * (2.0 * ((tmp15 * tmp61 + tmp62) * (k2 * tmp10)) + 3.0 * (tmp32 * k0)
+                    - k3 * (tmp57 - tmp58)));
+    let tmp66 = 0.5 + tmp8 * tmp10;
+    let tmp67 = tmp20 * tmp66;
+    let tmp68 = tmp20 * tmp38;
+    let tmp69 = z * tmp10;
+    let tmp70 = (1.5 * (tmp26 * tmp68) - tmp15 * (tmp19 * tmp38 + tmp17 * tmp67))
+        * tmp69;
+    let tmp71 = tmp69 * (tmp29 * tmp38 + tmp30 * (1.5 * tmp53 - tmp34 * tmp66));
+    let tmp72 = tmp10 * tmp10;
+    let tmp73 = tmp72
+        * (tmp30 * (tmp56 + 2.0 * (tmp43 * (y * 0.25 - tmp55))) + 0.5 * (tmp20 * tmp47));
+    let tmp74 = tmp71 - tmp73;
+    let tmp75 = 1.5 * tmp42;
+    let tmp76 = tmp30 * tmp72;
+    let tmp77 = (tmp48 - tmp30 * (tmp45 - tmp75)) * tmp76;
+    let tmp78 = tmp3 * tmp38;
+    let tmp79 = (tmp40 - tmp39 * 0.375) * tmp78;
+    let tmp80 = k0 * (tmp49 + tmp50);
+    let tmp81 = tmp20 * tmp72;
+    let tmp82 = (tmp56 + tmp43 * (y - 2.0 * tmp55)) * tmp81;
+    let tmp83 = tmp78 * (tmp54 - tmp53 * 0.375);
+    let tmp84 = k0 * (tmp57 + tmp58);
+    let tmp85 = k0 * k0;
+    let tmp86 = k1
+        * (k2 * (2.0 * (tmp70 + tmp74))
+            + k1
                 * (2.0
-                    * ((tmp21 * tmp29 + tmp30 * (tmp61 - tmp16 * (2.0 * tmp59 - tmp58)))
-                        * tmp70) - tmp82) - k3 * (2.0 * (tmp67 - (tmp69 - tmp71)))
-            + 4.0 * (k1 * tmp83))
+                    * (tmp69 * (tmp38 * tmp51 + tmp30 * (1.5 * tmp39 - tmp37 * tmp66))
+                        - tmp77)) - tmp80 - k3 * tmp79 * 8.0)
+        - k2
+            * (k2
+                * (tmp82
+                    - 2.0
+                        * (tmp69
+                            * (tmp15 * (tmp38 * tmp59 - tmp31 * tmp67)
+                                + 1.5 * (tmp32 * tmp68)))) + tmp84 + 8.0 * (k3 * tmp83))
+        + 3.0
+            * (0.6666666666666666 * (tmp64 * tmp64 * (z * (tmp15 - z * (tmp63 - tmp75))))
+                - tmp42 * tmp85);
+    let tmp87 = z * tmp38;
+    let tmp88 = tmp81 * (tmp15 * (tmp24 * 2.0) - tmp27);
+    let tmp89 = tmp76 * (tmp29 + tmp30 * (tmp32 * 0.75 - tmp35));
+    let tmp90 = k0 * (2.0 * (tmp28 + tmp36));
+    let tmp91 = tmp38 * tmp38;
+    let tmp92 = k2
+        * (tmp90
+            + (k3 * (2.0 * (tmp71 - (tmp70 - tmp73)))
+                + k2
+                    * (tmp88
+                        + 2.0
+                            * (tmp72
+                                * (tmp20 * tmp29
+                                    + tmp30 * (tmp62 + tmp15 * (tmp59 - 2.0 * tmp60))))))
+            + 4.0 * (k1 * tmp89))
         + k3
-            * (k0 * (tmp47 - tmp48)
+            * (tmp80
                 + k3
                     * (2.0
-                        * ((tmp16 * tmp30 * tmp8
-                            - z
-                                * (tmp30
-                                    * (3.0 * (tmp40 * tmp8)
-                                        + 0.5 * (tmp16 * (tmp39 * (tmp84 * tmp17))))
-                                    - 0.5 * (tmp45 * tmp8))) * tmp12) + 4.0 * tmp75)
-                - 4.0 * (k1 * tmp74));
-    let tmp87 = k2 * k2 * (tmp21 * ((tmp61 - tmp16 * (2.0 * tmp60)) * tmp70))
-        - 1.5 * (tmp31 * tmp78)
-        + (k1
-            * (k1
-                * (2.0
-                    * ((tmp21 * tmp49 + tmp30 * (tmp27 - tmp16 * (tmp23 * 2.0 - tmp19)))
-                        * tmp70 - tmp83))
-                + (k3 * (2.0 * (tmp67 - tmp72)) + k0 * (2.0 * (tmp28 - tmp35)))
-                + 2.0 * (k2 * tmp82))
-            + k3
-                * (k0 * (tmp56 - tmp57)
-                    + k3
-                        * (2.0
-                            * ((tmp16 * tmp66
+                        * (tmp10
+                            * (tmp38 * (tmp15 * tmp30)
                                 + z
-                                    * (0.5
-                                        * (tmp16 * (tmp39 * ((y * tmp8 - tmp21 * tmp84) * tmp17)))
-                                        - 3.0 * (tmp40 * tmp66))) * tmp12) + 4.0 * tmp77)
-                    - 2.0 * (k2 * tmp76)));
-    let tmp88 = tmp16
-        * ((tmp79 + tmp80) * tmp81
-            + (tmp30 * (tmp86 + 2.0 * tmp85) + tmp21 * tmp87) * tmp12 - tmp63);
-    let tmp89 = 1.0 / (tmp11 / tmp88);
+                                    * (0.5 * (tmp38 * tmp47)
+                                        - tmp30
+                                            * (tmp43 * (tmp10 + 0.5 * tmp91) - 3.0 * (tmp38 * tmp42)))))
+                        + 4.0 * tmp79) + 4.0 * (k1 * tmp77))
+        + 2.0
+            * ((tmp51 + tmp30 * (tmp26 * 0.75 - tmp52)) * (tmp76 * (k1 * k1))
+                - 0.75 * (tmp26 * tmp85));
+    let tmp93 = k1
+        * (k3 * (2.0 * (tmp70 - tmp74)) - tmp90
+            - k1
+                * (2.0
+                    * (tmp89
+                        - tmp72
+                            * (tmp20 * tmp51
+                                - tmp30 * (tmp15 * (tmp19 + tmp23 * 2.0) - tmp27))))
+            - 2.0 * (k2 * tmp88))
+        + k3
+            * (tmp84
+                + k3
+                    * (2.0
+                        * (tmp10
+                            * (tmp15 * tmp68
+                                + z
+                                    * (3.0 * (tmp42 * tmp68)
+                                        + 0.5
+                                            * (tmp43 * (y * tmp38 - tmp20 * (tmp91 + tmp10 * 2.0))))))
+                        + 4.0 * tmp83) + 2.0 * (k2 * tmp82))
+        + ((tmp62 + tmp15 * (2.0 * tmp61)) * (tmp81 * (k2 * k2))
+            - 1.5 * (tmp32 * tmp85));
+    let tmp94 = tmp15
+        * (tmp65 - (tmp86 * tmp87 + tmp10 * (tmp30 * tmp92 + tmp20 * tmp93)));
+    let tmp95 = tmp10 * tmp94;
     [
-        tmp63 - 2.0 * tmp88,
-        2.0 * (tmp30 * tmp89 - tmp85) - tmp86,
-        2.0 * (tmp21 * tmp89) - tmp87,
-        2.0 * (tmp81 * tmp88) - tmp79 - tmp80,
+        tmp65 + 2.0 * tmp94,
+        -(tmp92 + 2.0 * (tmp30 * tmp95)),
+        -(tmp93 + 2.0 * (tmp20 * tmp95)),
+        -(tmp86 + 2.0 * (tmp87 * tmp94)),
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 133 operations (plus 16 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 119 operations (plus 16 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -680,62 +679,61 @@ pub fn hamiltonian_rhs(
     let tmp10 = tmp7 * tmp9;
     let tmp11 = tmp9 * tmp9;
     let tmp12 = 1.0 / (tmp5 + tmp11);
-    let tmp13 = M * tmp10 * tmp12;
-    let tmp14 = z * p3;
-    let tmp15 = tmp3 + tmp9;
-    let tmp16 = 1.0 / tmp15;
-    let tmp17 = x * tmp7 + y * a;
-    let tmp18 = y * tmp7 - x * a;
-    let tmp19 = tmp17 * p1 + tmp18 * p2;
-    let tmp20 = tmp19 * tmp16;
-    let tmp21 = tmp14 * tmp8 + tmp20 - p0;
-    let tmp22 = tmp13 * tmp21;
-    let tmp23 = 1.0 / (tmp15 / tmp22);
-    let tmp24 = 1.0 / (tmp7 * (tmp9 - tmp6));
+    let tmp13 = M * tmp12;
+    let tmp14 = tmp10 * tmp13;
+    let tmp15 = z * p3;
+    let tmp16 = tmp3 + tmp9;
+    let tmp17 = 1.0 / tmp16;
+    let tmp18 = x * tmp7 + y * a;
+    let tmp19 = y * tmp7 - x * a;
+    let tmp20 = (tmp18 * p1 + tmp19 * p2) * tmp17;
+    let tmp21 = p0 - (tmp15 * tmp8 + tmp20);
+    let tmp22 = tmp14 * tmp21;
+    let tmp23 = tmp22 * tmp17;
+    let tmp24 = 1.0 / (tmp7 * (tmp6 - tmp9));
     let tmp25 = tmp7 * tmp24;
     let tmp26 = x * tmp24;
     let tmp27 = 0.5 * (tmp26 * (y * tmp9));
-    let tmp28 = tmp10 * (tmp19 * tmp24 * tmp16);
-    let tmp29 = tmp11 * ((1.0 - tmp11 * tmp12 * 1.3333333333333333) * tmp24 * tmp12);
-    let tmp30 = z * tmp15;
+    let tmp28 = tmp10 * tmp20;
+    let tmp29 = tmp13 * tmp21;
+    let tmp30 = tmp29 * (tmp11 * (0.75 - tmp11 * tmp12));
+    let tmp31 = y * tmp24;
+    let tmp32 = z * tmp16 * tmp24;
     (
         [
-            tmp22 * 2.0 - p0,
-            p1 - 2.0 * (tmp17 * tmp23),
-            p2 - 2.0 * (tmp18 * tmp23),
-            p3 - 2.0 * (z * tmp22 * tmp8),
+            -(p0 + tmp22 * 2.0),
+            p1 + 2.0 * (tmp18 * tmp23),
+            p2 + 2.0 * (tmp19 * tmp23),
+            p3 + 2.0 * (z * tmp22 * tmp8),
         ],
         [
             0.0,
-            2.0
+            -(2.0
                 * (tmp21
-                    * (tmp13
-                        * ((p1 * (tmp7 * (0.5 * (tmp0 * tmp25) + 1.0)) + p2 * (tmp27 - a)
-                            - x * tmp28) * tmp16 - 0.5 * (tmp14 * tmp26))
-                        + tmp21 * (M * (x * tmp29)) * 0.75)),
-            2.0
+                    * (tmp14
+                        * ((tmp26 * tmp28
+                            + ((1.0 - 0.5 * (tmp0 * tmp25)) * (tmp7 * p1)
+                                - p2 * (a + tmp27))) * tmp17 + 0.5 * (tmp15 * tmp26))
+                        + tmp26 * tmp30))),
+            -(2.0
                 * (tmp21
-                    * (tmp13
-                        * ((p1 * (a + tmp27) + p2 * (tmp7 * (1.0 + 0.5 * (tmp1 * tmp25)))
-                            - y * tmp28) * tmp16 - 0.5 * (y * tmp14 * tmp24))
-                        + 0.75 * (tmp21 * (M * (y * tmp29))))),
-            tmp21
-                * (tmp13
-                    * (2.0 * (p3 * tmp8)
-                        - tmp30
-                            * ((tmp14 / tmp9
-                                - (x * p1 + y * p2 - 2.0 * (tmp7 * tmp20)) * tmp16)
-                                * tmp24))
-                    - tmp21
-                        * (M
-                            * (tmp9
-                                * ((tmp7
-                                    * ((z * tmp3 + tmp10 * tmp30 * tmp24) * 0.6666666666666666)
-                                    * tmp12 - 0.5 * (tmp30 * tmp24)) * tmp12))) * 3.0),
+                    * (tmp14
+                        * ((tmp28 * tmp31
+                            + (p1 * (a - tmp27)
+                                + (1.0 - 0.5 * (tmp1 * tmp25)) * (tmp7 * p2))) * tmp17
+                            + 0.5 * (tmp15 * tmp31)) + tmp30 * tmp31))),
+            -(tmp21
+                * (tmp14
+                    * (tmp32
+                        * (tmp15 / tmp9
+                            - (x * p1 + y * p2 - 2.0 * (tmp7 * tmp20)) * tmp17)
+                        + 2.0 * (p3 * tmp8))
+                    + (tmp7 * ((z * tmp3 - tmp10 * tmp32) * 0.6666666666666666) * tmp12
+                        + 0.5 * tmp32) * (tmp9 * tmp29) * 3.0)),
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2225 operations (plus 16 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2084 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
@@ -749,789 +747,839 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = 1.0 / tmp7;
-    let tmp9 = x * tmp7;
-    let tmp10 = tmp9 + y * a;
-    let tmp11 = tmp7 * tmp7;
-    let tmp12 = 1.0 / tmp11;
-    let tmp13 = tmp3 + tmp11;
-    let tmp14 = 1.0 / tmp13;
-    let tmp15 = tmp13 * tmp13;
-    let tmp16 = 1.0 / tmp15;
-    let tmp17 = tmp7 * tmp11;
-    let tmp18 = tmp11 * tmp11;
-    let tmp19 = 1.0 / (tmp5 + tmp18);
-    let tmp20 = tmp17 * tmp19;
-    let tmp21 = M * tmp20;
-    let tmp22 = tmp7 * (tmp11 - tmp6);
-    let tmp23 = 1.0 / tmp22;
-    let tmp24 = x * tmp11;
-    let tmp25 = 0.5 * (y * tmp24 * tmp23);
-    let tmp26 = a + tmp25;
-    let tmp27 = tmp13 / tmp10;
-    let tmp28 = 1.0 / tmp27;
-    let tmp29 = tmp17 * tmp23;
-    let tmp30 = y * tmp29;
-    let tmp31 = 1.0 / tmp30;
-    let tmp32 = 1.0 / (tmp27 * tmp31);
-    let tmp33 = tmp18 * tmp19;
-    let tmp34 = tmp33 * 1.3333333333333333;
-    let tmp35 = tmp18 * ((1.0 - tmp34) * tmp23 * tmp19);
-    let tmp36 = M * (y * tmp35);
-    let tmp37 = tmp10 * tmp36;
-    let tmp38 = tmp37 * 1.5;
-    let tmp39 = tmp10 * ((tmp21 * (tmp26 - tmp32) * 2.0 + tmp38) * tmp16);
-    let tmp40 = tmp25 - a;
-    let tmp41 = y * tmp7;
-    let tmp42 = tmp41 - x * a;
-    let tmp43 = tmp7 * (1.0 + 0.5 * (tmp0 * tmp7 * tmp23));
-    let tmp44 = x * tmp29;
-    let tmp45 = 1.0 / (tmp27 / tmp44);
-    let tmp46 = M * (x * tmp35);
-    let tmp47 = tmp10 * tmp46;
-    let tmp48 = (tmp21 * (tmp10 * tmp40 + tmp42 * (tmp43 - 2.0 * tmp45))
-        + 1.5 * (tmp42 * tmp47)) * tmp16 * 4.0 - 2.0 * tmp39;
-    let tmp49 = tmp36 * tmp42;
-    let tmp50 = z * tmp13;
-    let tmp51 = 1.0 / tmp50;
-    let tmp52 = 2.0 * (z * tmp3 + tmp29 * tmp50);
-    let tmp53 = tmp52 * (tmp7 * tmp19);
-    let tmp54 = tmp50 * tmp23;
+    let tmp8 = tmp7 * tmp7;
+    let tmp9 = tmp7 * tmp8;
+    let tmp10 = tmp8 * tmp8;
+    let tmp11 = 1.0 / (tmp5 + tmp10);
+    let tmp12 = M * tmp11;
+    let tmp13 = tmp9 * tmp12;
+    let tmp14 = 1.0 / -(tmp7 * (tmp6 - tmp8));
+    let tmp15 = x * tmp14;
+    let tmp16 = tmp8 * tmp15;
+    let tmp17 = 0.5 * (y * tmp16);
+    let tmp18 = a + tmp17;
+    let tmp19 = tmp3 + tmp8;
+    let tmp20 = 1.0 / tmp19;
+    let tmp21 = x * tmp7;
+    let tmp22 = tmp21 + y * a;
+    let tmp23 = tmp20 * tmp22;
+    let tmp24 = tmp9 * tmp14;
+    let tmp25 = y * tmp24;
+    let tmp26 = tmp23 * tmp25;
+    let tmp27 = y * tmp14;
+    let tmp28 = tmp10 * tmp11;
+    let tmp29 = tmp28 * 1.3333333333333333;
+    let tmp30 = tmp10 * tmp12;
+    let tmp31 = (1.0 - tmp29) * tmp30;
+    let tmp32 = tmp27 * tmp31;
+    let tmp33 = tmp22 * tmp32;
+    let tmp34 = tmp33 * 1.5;
+    let tmp35 = tmp20 * tmp20;
+    let tmp36 = tmp22 * tmp35;
+    let tmp37 = (tmp13 * (tmp18 - tmp26) * 2.0 + tmp34) * tmp36;
+    let tmp38 = a - tmp17;
+    let tmp39 = y * tmp7;
+    let tmp40 = tmp39 - x * a;
+    let tmp41 = tmp7 * tmp14;
+    let tmp42 = tmp0 * tmp41;
+    let tmp43 = tmp7 * (1.0 + 0.5 * tmp42);
+    let tmp44 = x * tmp24;
+    let tmp45 = tmp23 * tmp44;
+    let tmp46 = tmp15 * tmp31;
+    let tmp47 = tmp40 * tmp46;
+    let tmp48 = 2.0 * tmp37
+        - tmp35
+            * (tmp13 * (tmp40 * (tmp43 - 2.0 * tmp45) - tmp22 * tmp38)
+                + 1.5 * (tmp22 * tmp47)) * 4.0;
+    let tmp49 = tmp22 * tmp46;
+    let tmp50 = tmp32 * tmp40;
+    let tmp51 = z * tmp19;
+    let tmp52 = 2.0 * (z * tmp3 + tmp24 * tmp51);
+    let tmp53 = tmp52 * (tmp7 * tmp11);
+    let tmp54 = tmp14 * tmp51;
     let tmp55 = 0.5 * tmp54;
-    let tmp56 = M * (tmp11 * ((tmp53 * 0.3333333333333333 - tmp55) * tmp19));
-    let tmp57 = z * tmp8;
-    let tmp58 = tmp56 * tmp57 * 3.0 - 1.5 * (tmp47 + tmp49) * tmp14;
-    let tmp59 = tmp13 / tmp42;
-    let tmp60 = 1.0 / tmp59;
-    let tmp61 = tmp21 * tmp60;
-    let tmp62 = tmp36 * 1.5;
-    let tmp63 = 2.0 * (tmp58 * tmp61) + tmp62;
-    let tmp64 = tmp50 * tmp14;
-    let tmp65 = z + tmp64;
-    let tmp66 = tmp7 * tmp50;
-    let tmp67 = 1.0 / tmp66;
-    let tmp68 = 1.0 / (tmp15 * tmp67);
-    let tmp69 = 2.0 * (tmp10 * tmp68);
-    let tmp70 = tmp21 * ((x * tmp65 - tmp69) * tmp23);
-    let tmp71 = tmp56 * tmp28;
-    let tmp72 = tmp46 * tmp57;
-    let tmp73 = (tmp71 + 0.5 * tmp72) * 6.0;
-    let tmp74 = tmp73 - tmp70;
-    let tmp75 = tmp57 * tmp74;
-    let tmp76 = x * tmp42;
-    let tmp77 = y * tmp10;
-    let tmp78 = tmp76 - tmp77;
-    let tmp79 = tmp40 - tmp26;
-    let tmp80 = tmp42 * tmp46;
-    let tmp81 = 1.5 * (tmp80 - tmp37);
-    let tmp82 = (tmp21 * (tmp79 - tmp17 * (tmp78 * tmp14 * tmp23)) + tmp81) * tmp14;
-    let tmp83 = tmp82 * tmp60;
-    let tmp84 = 1.5 * tmp46;
-    let tmp85 = tmp83 + 0.5 * tmp75 - tmp84;
-    let tmp86 = tmp21 * tmp57;
-    let tmp87 = 0.5 * tmp74 - 2.0 * (tmp85 * tmp86);
-    let tmp88 = tmp10 * tmp56;
-    let tmp89 = tmp7 * tmp28;
-    let tmp90 = x - 2.0 * tmp89;
-    let tmp91 = tmp10 * ((tmp21 * (tmp50 * (tmp90 * tmp23)) - 3.0 * tmp88) * tmp16);
-    let tmp92 = tmp11 * tmp14;
-    let tmp93 = 2.0 * tmp92;
-    let tmp94 = 1.0 + tmp93;
-    let tmp95 = tmp94 * tmp23;
-    let tmp96 = 4.0
-        * (z
-            * ((tmp21 * (tmp43 * tmp8 - 0.5 * (x * (tmp10 * tmp95)))
-                + 1.5 * (tmp47 * tmp8)) * tmp14)) - 2.0 * tmp91;
-    let tmp97 = tmp56 * 3.0;
-    let tmp98 = tmp97 - 2.0 * (tmp58 * tmp86);
-    let tmp99 = tmp21 * (tmp43 - tmp45);
-    let tmp100 = 1.5 * tmp47;
-    let tmp101 = (tmp99 + tmp100) * tmp14;
-    let tmp102 = tmp21 * tmp58;
-    let tmp103 = tmp21 * tmp28;
-    let tmp104 = tmp84 + 2.0 * (tmp58 * tmp103);
-    let tmp105 = tmp10 * ((tmp100 + 2.0 * tmp99) * tmp16);
-    let tmp106 = tmp82 - 2.0 * (tmp61 * tmp85);
-    let tmp107 = tmp7
-        * (1.0 - 1.5 * (tmp7 * ((tmp11 - tmp4 * 0.16666666666666666) * tmp23)));
-    let tmp108 = x * tmp107;
-    let tmp109 = 6.0 + tmp18 * ((tmp33 - 1.375) * tmp19) * 16.0;
-    let tmp110 = 4.0 * tmp108
-        + 1.3333333333333333 * (tmp7 * (x * tmp109 - 4.0 * (tmp20 * tmp108)));
-    let tmp111 = M
-        * (tmp18 * ((1.0 + 0.25 * (x * (tmp110 * tmp23)) - tmp34) * tmp23 * tmp19));
-    let tmp112 = tmp21 * tmp85;
-    let tmp113 = 2.0 * tmp112 - tmp84;
-    let tmp114 = 2.0 * (tmp42 * tmp68);
-    let tmp115 = tmp21 * ((y * tmp65 - tmp114) * tmp23);
-    let tmp116 = tmp56 * tmp60;
-    let tmp117 = tmp36 * tmp57;
-    let tmp118 = 6.0 * (tmp116 + 0.5 * tmp117);
-    let tmp119 = tmp118 - tmp115;
-    let tmp120 = tmp57 * tmp119;
-    let tmp121 = 0.5 * tmp120 - tmp62 - tmp82 * tmp28;
-    let tmp122 = 0.5 * tmp119 - 2.0 * (tmp86 * tmp121);
-    let tmp123 = tmp76 + tmp77;
-    let tmp124 = tmp26 + tmp40;
-    let tmp125 = tmp37 + tmp80;
+    let tmp56 = tmp8 * tmp12;
+    let tmp57 = (tmp53 * 0.3333333333333333 - tmp55) * tmp56;
+    let tmp58 = 1.0 / tmp7;
+    let tmp59 = z * tmp58;
+    let tmp60 = tmp20 * (1.5 * (tmp49 + tmp50)) - tmp57 * tmp59 * 3.0;
+    let tmp61 = tmp20 * tmp40;
+    let tmp62 = tmp13 * tmp61;
+    let tmp63 = tmp32 * 1.5;
+    let tmp64 = tmp63 - 2.0 * (tmp60 * tmp62);
+    let tmp65 = tmp7 * tmp23;
+    let tmp66 = x - 2.0 * tmp65;
+    let tmp67 = tmp13 * tmp14;
+    let tmp68 = tmp51 * tmp67;
+    let tmp69 = tmp36 * (3.0 * (tmp22 * tmp57) - tmp66 * tmp68);
+    let tmp70 = tmp8 * tmp20;
+    let tmp71 = 0.5 + tmp70;
+    let tmp72 = tmp22 * tmp58;
+    let tmp73 = z * tmp20;
+    let tmp74 = 2.0 * tmp69
+        + 4.0
+            * ((tmp13 * (tmp43 * tmp58 - tmp71 * (tmp15 * tmp22))
+                + 1.5 * (tmp46 * tmp72)) * tmp73);
+    let tmp75 = tmp13 * tmp59;
+    let tmp76 = tmp57 * 3.0;
+    let tmp77 = 2.0 * (tmp60 * tmp75) + tmp76;
+    let tmp78 = tmp46 * tmp59;
+    let tmp79 = tmp23 * tmp57;
+    let tmp80 = tmp20 * tmp51;
+    let tmp81 = z + tmp80;
+    let tmp82 = tmp7 * tmp51;
+    let tmp83 = 2.0 * (tmp36 * tmp82);
+    let tmp84 = 3.0
+        * (tmp78 + 2.0 * (tmp79 - tmp67 * (x * tmp81 - tmp83) * 0.16666666666666666));
+    let tmp85 = x * tmp40;
+    let tmp86 = y * tmp22;
+    let tmp87 = tmp85 - tmp86;
+    let tmp88 = tmp20 * tmp24;
+    let tmp89 = tmp87 * tmp88;
+    let tmp90 = 1.5 * (tmp33 - tmp47);
+    let tmp91 = tmp20 * (tmp13 * (tmp38 + (tmp18 + tmp89)) + tmp90);
+    let tmp92 = tmp61 * tmp91;
+    let tmp93 = 1.5 * tmp46;
+    let tmp94 = tmp92 + tmp93 - 0.5 * (tmp59 * tmp84);
+    let tmp95 = 0.5 * tmp84;
+    let tmp96 = 2.0 * (tmp75 * tmp94) + tmp95;
+    let tmp97 = tmp13 * (tmp43 - tmp45);
+    let tmp98 = 1.5 * tmp49;
+    let tmp99 = tmp20 * (tmp97 + tmp98);
+    let tmp100 = tmp13 * tmp60;
+    let tmp101 = tmp13 * tmp23;
+    let tmp102 = tmp93 - 2.0 * (tmp60 * tmp101);
+    let tmp103 = tmp36 * (tmp98 + 2.0 * tmp97);
+    let tmp104 = tmp91 - 2.0 * (tmp62 * tmp94);
+    let tmp105 = 1.0 + 1.5 * (tmp41 * (tmp4 * 0.16666666666666666 - tmp8));
+    let tmp106 = tmp21 * tmp105;
+    let tmp107 = tmp9 * tmp11;
+    let tmp108 = tmp28 * (tmp28 - 1.375) * 16.0 + 6.0;
+    let tmp109 = tmp7 * (4.0 * (tmp106 * tmp107) - x * tmp108);
+    let tmp110 = tmp29 - 1.0;
+    let tmp111 = tmp14 * tmp30;
+    let tmp112 = (tmp110 - tmp15 * (tmp106 - 0.3333333333333333 * tmp109)) * tmp111;
+    let tmp113 = tmp13 * tmp94;
+    let tmp114 = tmp93 + 2.0 * tmp113;
+    let tmp115 = tmp32 * tmp59;
+    let tmp116 = tmp57 * tmp61;
+    let tmp117 = tmp35 * tmp40;
+    let tmp118 = 2.0 * (tmp82 * tmp117);
+    let tmp119 = 3.0
+        * (tmp115
+            + 2.0 * (tmp116 - 0.16666666666666666 * (tmp67 * (y * tmp81 - tmp118))));
+    let tmp120 = tmp63 - tmp23 * tmp91 - 0.5 * (tmp59 * tmp119);
+    let tmp121 = 0.5 * tmp119;
+    let tmp122 = 2.0 * (tmp75 * tmp120) + tmp121;
+    let tmp123 = tmp85 + tmp86;
+    let tmp124 = tmp18 - tmp38;
+    let tmp125 = tmp33 + tmp47;
     let tmp126 = 1.5 * tmp125;
-    let tmp127 = (tmp21 * (tmp124 - tmp17 * (tmp123 * tmp14 * tmp23)) + tmp126) * tmp14;
-    let tmp128 = 1.5 * tmp80;
-    let tmp129 = tmp42 * ((tmp128 - tmp21 * (2.0 * (tmp44 * tmp60 - tmp40))) * tmp16);
-    let tmp130 = tmp42 * tmp28;
-    let tmp131 = tmp7 * tmp123;
-    let tmp132 = 2.0 * (tmp50 * tmp130);
-    let tmp133 = 0.5 * (tmp50 * tmp123);
-    let tmp134 = 3.0 * (tmp56 * tmp130);
-    let tmp135 = (tmp21
-        * (((tmp7 * (z * tmp131 - tmp132) + tmp133) * tmp14 + 0.5 * (z * tmp123)) * tmp23
-            - z * (tmp124 * tmp8)) - z * (tmp126 * tmp8) - tmp134) * tmp14;
-    let tmp136 = tmp22 * tmp22;
-    let tmp137 = 1.0 / tmp136;
-    let tmp138 = M * (y * (tmp18 * (tmp110 * tmp137 * tmp19)));
-    let tmp139 = tmp21 * tmp121;
-    let tmp140 = 2.0 * tmp139 - tmp62;
-    let tmp141 = tmp138 * 0.375;
-    let tmp142 = 1.0 / (tmp136 * tmp51);
-    let tmp143 = tmp52 * tmp19;
+    let tmp127 = tmp20 * (tmp13 * (tmp124 - tmp88 * tmp123) + tmp126);
+    let tmp128 = 1.5 * tmp47;
+    let tmp129 = tmp117 * (tmp13 * (2.0 * (tmp38 + tmp44 * tmp61)) - tmp128);
+    let tmp130 = tmp23 * tmp40;
+    let tmp131 = z * tmp7;
+    let tmp132 = 2.0 * (tmp51 * tmp130);
+    let tmp133 = 0.5 * (tmp51 * tmp123);
+    let tmp134 = 3.0 * (tmp57 * tmp130);
+    let tmp135 = tmp20
+        * (tmp59 * tmp126
+            + tmp13
+                * (tmp59 * tmp124
+                    - tmp14
+                        * (tmp20 * (tmp7 * (tmp123 * tmp131 - tmp132) + tmp133)
+                            + 0.5 * (z * tmp123))) + tmp134);
+    let tmp136 = tmp14 * tmp14;
+    let tmp137 = (4.0 * tmp106 - 1.3333333333333333 * tmp109) * (tmp136 * (y * tmp30));
+    let tmp138 = tmp13 * tmp120;
+    let tmp139 = tmp63 + 2.0 * tmp138;
+    let tmp140 = tmp137 * 0.375;
+    let tmp141 = tmp51 * tmp136;
+    let tmp142 = tmp11 * tmp52;
+    let tmp143 = z * tmp14;
     let tmp144 = 0.5
         * (tmp7
-            * (tmp143
+            * (tmp142
                 - tmp7
-                    * (z * tmp23
-                        + 4.0
-                            * (tmp11 * ((tmp53 * 0.6666666666666666 - tmp55) * tmp19))))
-            - tmp54) * tmp23;
-    let tmp145 = z * tmp11;
-    let tmp146 = 2.0 * tmp50;
-    let tmp147 = tmp7 * (tmp146 + 1.3333333333333333 * tmp145);
-    let tmp148 = M
-        * (tmp11
-            * ((0.5 * (tmp108 * tmp142)
-                - tmp7
-                    * (x * tmp144
-                        + tmp17 * ((6.0 * (x * tmp147) + tmp50 * tmp108 * 8.0) * tmp137)
-                            * tmp19 * 0.08333333333333333)) * tmp19));
-    let tmp149 = z - tmp64;
-    let tmp150 = 3.0 * tmp72 - tmp21 * ((tmp69 + x * tmp149) * tmp23) - tmp71 * 6.0;
-    let tmp151 = tmp70 - tmp73;
-    let tmp152 = tmp115 - tmp118;
-    let tmp153 = tmp97 + 0.5 * ((tmp10 * tmp151 + tmp42 * tmp152) * tmp14);
-    let tmp154 = tmp21 * tmp153;
-    let tmp155 = 0.5 * tmp152 - 2.0 * (tmp154 * tmp60);
-    let tmp156 = z * (tmp81 * tmp8);
-    let tmp157 = z * (tmp79 * tmp8);
-    let tmp158 = z * (tmp7 * tmp78);
-    let tmp159 = 0.5 * (z * tmp78);
-    let tmp160 = (tmp156
-        + tmp21
-            * (tmp157 + ((tmp133 - tmp7 * (tmp132 + tmp158)) * tmp14 - tmp159) * tmp23)
-        - tmp134) * tmp14;
-    let tmp161 = tmp21 * tmp23;
-    let tmp162 = tmp2 * ((0.25 * (x * tmp161) - 0.375 * (tmp46 * tmp8)) * tmp8);
-    let tmp163 = tmp97 + 2.0 * tmp154;
-    let tmp164 = 3.0 * tmp148;
-    let tmp165 = tmp42 * tmp48;
-    let tmp166 = tmp10 * tmp85;
-    let tmp167 = tmp10 * tmp108;
-    let tmp168 = 1.0 / (tmp22 / tmp167);
-    let tmp169 = y * (tmp43 + tmp168);
-    let tmp170 = 1.0 - 1.3333333333333333 * tmp92;
-    let tmp171 = tmp42 * tmp108;
-    let tmp172 = 1.5 * (tmp7 * (x * (tmp42 * tmp170) - y * (tmp10 * tmp170)));
-    let tmp173 = tmp40 - 0.5 * tmp26;
-    let tmp174 = 2.0 * tmp173;
-    let tmp175 = 3.0 * tmp80;
-    let tmp176 = tmp175 - tmp38;
-    let tmp177 = 1.5 * (y * tmp47);
-    let tmp178 = tmp42 * tmp111;
-    let tmp179 = tmp36 * tmp43;
-    let tmp180 = tmp82 + 2.0 * (tmp103 * tmp121);
-    let tmp181 = tmp43 * tmp56;
-    let tmp182 = 0.5 * tmp151 - 2.0 * (tmp154 * tmp28);
-    let tmp183 = z * tmp10;
-    let tmp184 = x - 4.0 * tmp89;
-    let tmp185 = tmp7 * (tmp10 + tmp7 * tmp184);
-    let tmp186 = 0.375 * (tmp46 * tmp50) - tmp24 * tmp56 * 0.75;
-    let tmp187 = tmp11 * (z * tmp161);
-    let tmp188 = tmp108 * tmp161;
-    let tmp189 = tmp84 + tmp188;
-    let tmp190 = tmp21 + x * (tmp188 + tmp46 * 3.0);
-    let tmp191 = 2.0 * (tmp135 * tmp154);
-    let tmp192 = z * tmp42;
-    let tmp193 = tmp7 * tmp60;
-    let tmp194 = tmp7 * (tmp42 - tmp7 * (4.0 * tmp193 - y));
-    let tmp195 = y * z;
-    let tmp196 = 0.25 * (tmp195 * (tmp24 * tmp161));
-    let tmp197 = y * tmp189 + 1.5 * (x * tmp36);
-    let tmp198 = tmp129 * tmp155 + (tmp127 * tmp163 + tmp39 * tmp182);
-    let tmp199 = 1.0 / (tmp22 / (tmp1 * tmp7));
-    let tmp200 = tmp7 * (1.0 + 0.5 * tmp199);
-    let tmp201 = tmp10 * tmp200;
-    let tmp202 = tmp32 * 2.0;
-    let tmp203 = 4.0
-        * ((tmp21 * (tmp201 + tmp42 * (tmp26 - tmp202)) + 1.5 * (tmp10 * tmp49)) * tmp16)
-        - 2.0 * tmp129;
-    let tmp204 = tmp42 * tmp56;
-    let tmp205 = tmp193 - y * 0.5;
-    let tmp206 = tmp42
-        * ((3.0 * tmp204 + 2.0 * (tmp21 * (tmp50 * (tmp205 * tmp23)))) * tmp16);
-    let tmp207 = 2.0 * tmp206
+                    * (tmp143
+                        + (tmp53 * 2.6666666666666665 - 2.0 * tmp54) * (tmp8 * tmp11)))
+            - tmp54);
+    let tmp145 = z * tmp8;
+    let tmp146 = tmp51 * 12.0 + tmp145 * 8.0;
+    let tmp147 = tmp11 * (tmp9 * tmp136);
+    let tmp148 = tmp56
+        * (0.5 * (tmp106 * tmp141)
+            - tmp7
+                * (tmp15 * tmp144
+                    + (tmp21 * tmp146 + tmp51 * tmp106 * 8.0) * tmp147
+                        * 0.08333333333333333));
+    let tmp149 = z - tmp80;
+    let tmp150 = tmp67 * (tmp83 + x * tmp149) + tmp79 * 6.0 - 3.0 * tmp78;
+    let tmp151 = tmp76 - 0.5 * (tmp20 * (tmp22 * tmp84 + tmp40 * tmp119));
+    let tmp152 = tmp59 * tmp151;
+    let tmp153 = tmp121 + 2.0 * (tmp62 * tmp151);
+    let tmp154 = tmp59 * tmp90;
+    let tmp155 = tmp18 + tmp38;
+    let tmp156 = tmp59 * tmp155;
+    let tmp157 = tmp87 * tmp131;
+    let tmp158 = z * tmp87;
+    let tmp159 = 0.5 * tmp158;
+    let tmp160 = tmp20
+        * (tmp13
+            * (tmp14 * (tmp20 * (tmp133 - tmp7 * (tmp132 + tmp157)) - tmp159) - tmp156)
+            - tmp154 - tmp134);
+    let tmp161 = tmp2 * tmp58;
+    let tmp162 = (0.25 * (x * tmp67) - 0.375 * (tmp46 * tmp58)) * tmp161;
+    let tmp163 = tmp13 * tmp151;
+    let tmp164 = tmp76 + 2.0 * tmp163;
+    let tmp165 = 3.0 * tmp148;
+    let tmp166 = tmp40 * tmp48;
+    let tmp167 = tmp22 * tmp94;
+    let tmp168 = tmp14 * tmp22;
+    let tmp169 = tmp106 * tmp168;
+    let tmp170 = y * (tmp43 + tmp169);
+    let tmp171 = 1.0 - 1.3333333333333333 * tmp70;
+    let tmp172 = tmp40 * tmp106;
+    let tmp173 = 1.5 * (tmp7 * (tmp85 * tmp171 - tmp86 * tmp171));
+    let tmp174 = tmp38 + 0.5 * tmp18;
+    let tmp175 = 2.0 * tmp174;
+    let tmp176 = tmp34 - tmp47 * 3.0;
+    let tmp177 = 1.5 * (tmp46 * tmp86);
+    let tmp178 = tmp40 * tmp112;
+    let tmp179 = tmp32 * tmp43;
+    let tmp180 = tmp178 + tmp179;
+    let tmp181 = tmp91 + 2.0 * (tmp101 * tmp120);
+    let tmp182 = tmp43 * tmp57;
+    let tmp183 = tmp95 + 2.0 * (tmp101 * tmp151);
+    let tmp184 = x * z;
+    let tmp185 = tmp24 * tmp184;
+    let tmp186 = x - 4.0 * tmp65;
+    let tmp187 = tmp22 + tmp7 * tmp186;
+    let tmp188 = tmp57 * (x * tmp8) * 0.75 - 0.375 * (tmp46 * tmp51);
+    let tmp189 = z * tmp67;
+    let tmp190 = tmp67 * tmp106;
+    let tmp191 = tmp93 + tmp190;
+    let tmp192 = tmp13 + x * (tmp190 + tmp46 * 3.0);
+    let tmp193 = 2.0 * (tmp151 * (tmp13 * tmp135));
+    let tmp194 = tmp7 * tmp61;
+    let tmp195 = tmp40 + tmp7 * (y - 4.0 * tmp194);
+    let tmp196 = y * tmp67;
+    let tmp197 = 0.25 * (tmp196 * (tmp8 * tmp184));
+    let tmp198 = y * tmp51;
+    let tmp199 = x * tmp32;
+    let tmp200 = y * tmp191 + 1.5 * tmp199;
+    let tmp201 = tmp129 * tmp153 + (tmp127 * tmp164 - tmp37 * tmp183);
+    let tmp202 = tmp1 * tmp41;
+    let tmp203 = tmp7 * (1.0 + 0.5 * tmp202);
+    let tmp204 = tmp22 * tmp203;
+    let tmp205 = tmp26 * 2.0;
+    let tmp206 = 2.0 * tmp129
         + 4.0
-            * (z
-                * ((tmp21 * (tmp200 * tmp8 - 0.5 * (y * (tmp42 * tmp95)))
-                    + 1.5 * (tmp49 * tmp8)) * tmp14));
-    let tmp208 = 1.0 / (tmp59 * tmp31) - tmp200;
-    let tmp209 = 1.5 * tmp49;
-    let tmp210 = (tmp209 - tmp21 * tmp208) * tmp14;
-    let tmp211 = tmp42 * ((tmp209 - tmp21 * (2.0 * tmp208)) * tmp16);
-    let tmp212 = y * tmp107;
-    let tmp213 = 4.0 * tmp212;
-    let tmp214 = tmp213
-        + 1.3333333333333333 * (tmp7 * (y * tmp109 - 4.0 * (tmp20 * tmp212)));
-    let tmp215 = M
-        * (tmp18 * ((1.0 + 0.25 * (y * (tmp214 * tmp23)) - tmp34) * tmp23 * tmp19));
-    let tmp216 = M
-        * (tmp11
-            * ((0.5 * (tmp212 * tmp142)
-                - tmp7
-                    * (y * tmp144
-                        + 0.08333333333333333
-                            * (tmp17
-                                * ((6.0 * (y * tmp147) + 8.0 * (tmp50 * tmp212)) * tmp137)
-                                * tmp19))) * tmp19));
-    let tmp217 = 3.0 * tmp117 - tmp21 * ((tmp114 + y * tmp149) * tmp23) - 6.0 * tmp116;
-    let tmp218 = (tmp21
-        * ((tmp159 + (tmp133 + tmp7 * (tmp158 - tmp132)) * tmp14) * tmp23 - tmp157)
-        - tmp156 - tmp134) * tmp14;
-    let tmp219 = tmp2 * ((0.25 * (y * tmp161) - 0.375 * (tmp36 * tmp8)) * tmp8);
-    let tmp220 = 3.0 * tmp216;
-    let tmp221 = tmp10 * tmp212;
-    let tmp222 = tmp26 * 2.0;
-    let tmp223 = tmp40 - tmp222;
-    let tmp224 = tmp42 * tmp212;
-    let tmp225 = x * (tmp200 + 1.0 / (tmp22 / tmp224));
-    let tmp226 = tmp128 - tmp37 * 3.0;
-    let tmp227 = 1.5 * (x * tmp49);
-    let tmp228 = tmp46 * tmp200;
-    let tmp229 = M * (x * (tmp18 * (tmp214 * tmp137 * tmp19)));
-    let tmp230 = tmp10 * tmp215;
-    let tmp231 = 0.375 * (tmp36 * tmp50) - 0.75 * (tmp56 * (y * tmp11));
-    let tmp232 = tmp161 * tmp212;
-    let tmp233 = tmp62 + tmp232;
-    let tmp234 = tmp56 * tmp200;
-    let tmp235 = tmp21 + y * (tmp232 + tmp36 * 3.0);
-    let tmp236 = tmp10 * tmp21;
-    let tmp237 = 1.0 * tmp12 + 2.0 * (1.0 * tmp14);
-    let tmp238 = 8.0 * tmp162
+            * (tmp35
+                * (tmp13 * (tmp204 + tmp40 * (tmp18 - tmp205)) + 1.5 * (tmp33 * tmp40)));
+    let tmp207 = y - 2.0 * tmp194;
+    let tmp208 = tmp117 * (3.0 * (tmp40 * tmp57) - tmp68 * tmp207);
+    let tmp209 = tmp40 * tmp58;
+    let tmp210 = 2.0 * tmp208
         + 4.0
-            * ((tmp236 * tmp8
-                + z
-                    * (0.5 * (tmp21 * (tmp50 * ((x * tmp8 - tmp10 * tmp237) * tmp23)))
-                        - 3.0 * (tmp88 * tmp8))) * tmp14);
-    let tmp239 = tmp21 * tmp42;
-    let tmp240 = 8.0 * tmp219
+            * (tmp73
+                * (tmp13 * (tmp58 * tmp203 - tmp71 * (tmp27 * tmp40))
+                    + 1.5 * (tmp32 * tmp209)));
+    let tmp211 = tmp203 - tmp25 * tmp61;
+    let tmp212 = 1.5 * tmp50;
+    let tmp213 = tmp20 * (tmp13 * tmp211 + tmp212);
+    let tmp214 = tmp117 * (tmp212 + tmp13 * (2.0 * tmp211));
+    let tmp215 = tmp39 * tmp105;
+    let tmp216 = tmp7 * (4.0 * (tmp107 * tmp215) - y * tmp108);
+    let tmp217 = tmp111 * (tmp110 - tmp27 * (tmp215 - 0.3333333333333333 * tmp216));
+    let tmp218 = tmp56
+        * (0.5 * (tmp141 * tmp215)
+            - tmp7
+                * (tmp27 * tmp144
+                    + 0.08333333333333333
+                        * (tmp147 * (tmp39 * tmp146 + 8.0 * (tmp51 * tmp215)))));
+    let tmp219 = tmp67 * (tmp118 + y * tmp149) + 6.0 * tmp116 - 3.0 * tmp115;
+    let tmp220 = tmp20
+        * (tmp134
+            - (tmp154
+                + tmp13
+                    * (tmp156
+                        + tmp14
+                            * (tmp159 + tmp20 * (tmp133 + tmp7 * (tmp157 - tmp132))))));
+    let tmp221 = tmp161 * (0.25 * tmp196 - 0.375 * (tmp32 * tmp58));
+    let tmp222 = 3.0 * tmp218;
+    let tmp223 = tmp22 * tmp215;
+    let tmp224 = tmp38 + tmp18 * 2.0;
+    let tmp225 = x * (tmp203 + tmp215 * (tmp14 * tmp40));
+    let tmp226 = tmp33 * 3.0 - tmp128;
+    let tmp227 = 1.5 * (tmp40 * tmp199);
+    let tmp228 = 4.0 * tmp215;
+    let tmp229 = x * tmp136;
+    let tmp230 = tmp229 * (tmp30 * (tmp228 - 1.3333333333333333 * tmp216));
+    let tmp231 = tmp46 * tmp203;
+    let tmp232 = tmp22 * tmp217;
+    let tmp233 = tmp231 + tmp232;
+    let tmp234 = z * tmp86;
+    let tmp235 = y * tmp57;
+    let tmp236 = 0.75 * (tmp8 * tmp235) - 0.375 * (tmp32 * tmp51);
+    let tmp237 = tmp67 * tmp215;
+    let tmp238 = tmp63 + tmp237;
+    let tmp239 = x * tmp51;
+    let tmp240 = tmp57 * tmp203;
+    let tmp241 = tmp13 + y * (tmp237 + tmp32 * 3.0);
+    let tmp242 = tmp58 * tmp58;
+    let tmp243 = tmp242 + tmp20 * 2.0;
+    let tmp244 = 8.0 * tmp162
         + 4.0
-            * ((tmp239 * tmp8
-                + z
-                    * (0.5 * (tmp21 * (tmp50 * ((y * tmp8 - tmp42 * tmp237) * tmp23)))
-                        - 3.0 * (tmp204 * tmp8))) * tmp14);
-    let tmp241 = tmp50 * tmp50;
-    let tmp242 = 2.0 * (tmp3 + tmp7 * (tmp7 + z * tmp50 * tmp23));
-    let tmp243 = z * 4.0;
-    let tmp244 = tmp4 * tmp50 * tmp23 + tmp7 * (tmp243 - 6.0 * (tmp66 * tmp23));
-    let tmp245 = tmp244 * tmp23;
-    let tmp246 = tmp242 + 0.5 * (tmp50 * tmp245);
-    let tmp247 = M
-        * (tmp7
-            * ((tmp7
-                * ((0.3333333333333333
+            * (tmp20
+                * (tmp13 * tmp72
+                    - z
+                        * (3.0 * (tmp57 * tmp72)
+                            - 0.5 * (tmp68 * (x * tmp58 - tmp22 * tmp243)))));
+    let tmp245 = 8.0 * tmp221
+        + 4.0
+            * (tmp20
+                * (tmp13 * tmp209
+                    - z
+                        * (3.0 * (tmp57 * tmp209)
+                            - 0.5 * (tmp68 * (y * tmp58 - tmp40 * tmp243)))));
+    let tmp246 = tmp51 * tmp51;
+    let tmp247 = 2.0 * (tmp3 + tmp7 * (tmp7 + tmp51 * tmp143));
+    let tmp248 = z * 4.0;
+    let tmp249 = tmp51 * (tmp4 * tmp14) + tmp7 * (tmp248 - 6.0 * (tmp41 * tmp51));
+    let tmp250 = tmp14 * tmp249;
+    let tmp251 = tmp247 + 0.5 * (tmp51 * tmp250);
+    let tmp252 = tmp8 * tmp14;
+    let tmp253 = (tmp7
+        * (tmp14 * tmp251 * 0.125
+            - tmp11
+                * (0.3333333333333333
                     * (tmp7
-                        * (tmp52 * tmp52 * tmp19 - tmp3
-                            - 1.5
-                                * (tmp11
-                                    * ((tmp241 * tmp23 + 0.3333333333333333 * (tmp7 * tmp246))
-                                        * tmp23)))) - 0.5 * (tmp50 * tmp52 * tmp23)) * tmp19
-                    + tmp246 * tmp23 * 0.125) + 0.25 * (tmp241 * tmp137)) * tmp19));
-    let tmp248 = 0.5 * (tmp161 / (tmp7 * tmp51));
-    let tmp249 = (tmp21 - z * (tmp97 + tmp248)) * tmp8;
-    let tmp250 = z * ((tmp21 - z * (tmp248 + 1.5 * tmp56)) * tmp12);
-    let tmp251 = 6.0 * tmp247;
-    let tmp252 = tmp17
-        * ((0.25
-            * (tmp7
-                * ((tmp52
-                    - tmp17
-                        * (tmp7 * (tmp143 - tmp245 * 0.125) * 2.6666666666666665
-                            - tmp54 * 5.333333333333333)) * tmp19 - 0.25 * tmp245))
-            - tmp55) * tmp23 * tmp19);
-    let tmp253 = 6.0 * (M * (x * tmp252));
-    let tmp254 = x * tmp244;
-    let tmp255 = x * tmp50;
-    let tmp256 = 1.0 / (tmp13 * tmp67);
-    let tmp257 = 0.5 * tmp244 - 4.0 * tmp256;
-    let tmp258 = 2.0 * tmp255;
-    let tmp259 = 2.0 + 0.5 * (z * tmp245);
-    let tmp260 = tmp56 * (tmp90 * tmp14);
-    let tmp261 = z * tmp12;
-    let tmp262 = x * z;
-    let tmp263 = M * (y * tmp252);
-    let tmp264 = 6.0 * tmp263;
-    let tmp265 = y * tmp244;
-    let tmp266 = 2.0 * (y * tmp50);
-    let tmp267 = 2.0 * tmp193 - y;
-    let tmp268 = tmp56 * (tmp205 * tmp14);
-    let tmp269 = (tmp10 * tmp105 + 0.5 * tmp165) * tmp14 + 0.5 * (tmp57 * tmp96)
-        - 2.0 * tmp101;
-    let tmp270 = tmp105 - 2.0 * (tmp103 * tmp269);
-    let tmp271 = 0.5 * tmp96 - 2.0 * (tmp86 * tmp269);
-    let tmp272 = 1.0 - tmp93;
-    let tmp273 = tmp171 - tmp221;
-    let tmp274 = 0.5 * tmp273;
-    let tmp275 = x * tmp200;
-    let tmp276 = (tmp41 + tmp212) * tmp23;
-    let tmp277 = tmp11 * ((y + tmp0 * tmp276) * tmp23)
-        - y * (tmp11 * ((1.0 + x * ((tmp9 + tmp108) * tmp23)) * tmp23));
-    let tmp278 = x * (tmp11 * ((1.0 + y * tmp276) * tmp23))
-        - tmp11 * ((x * (1.0 + tmp199) + tmp1 * tmp108 * tmp23) * tmp23);
-    let tmp279 = tmp77 - tmp76;
-    let tmp280 = (tmp10 * tmp39 + tmp42 * tmp129) * tmp14 - (tmp127 + tmp57 * tmp135);
-    let tmp281 = 2.0 * (tmp21 * tmp280) - tmp127;
-    let tmp282 = 2.0 * (tmp21 * tmp269 - tmp101);
-    let tmp283 = tmp39 - 2.0 * (tmp103 * tmp280);
-    let tmp284 = tmp129 - 2.0 * (tmp61 * tmp280);
-    let tmp285 = 0.5 * tmp48 - 2.0 * (tmp61 * tmp269);
-    let tmp286 = tmp135 + 2.0 * (tmp86 * tmp280);
-    let tmp287 = 0.5 * tmp150;
-    let tmp288 = (tmp10 * tmp91 + tmp42 * tmp160) * tmp14 - tmp287
-        - 4.0 * (tmp57 * tmp162);
-    let tmp289 = 2.0 * (tmp21 * tmp288) - tmp287;
-    let tmp290 = tmp91 - 2.0 * (tmp103 * tmp288);
-    let tmp291 = tmp160 - 2.0 * (tmp61 * tmp288);
-    let tmp292 = 2.0 * (tmp86 * tmp288) + 4.0 * tmp162;
-    let tmp293 = tmp26 - 2.0 * tmp40;
-    let tmp294 = tmp42 * tmp148;
-    let tmp295 = tmp10 * tmp216;
-    let tmp296 = tmp42 * tmp43;
-    let tmp297 = tmp10 * tmp42;
-    let tmp298 = tmp7 * tmp279;
-    let tmp299 = 0.3333333333333333 * (tmp50 * tmp78);
-    let tmp300 = 0.3333333333333333 * (z * tmp279);
-    let tmp301 = z * (2.0 * tmp273);
-    let tmp302 = tmp10 * tmp10;
-    let tmp303 = (tmp146 + tmp11 * (tmp243 - tmp64 * 12.0)) * tmp14;
-    let tmp304 = tmp56 * tmp193;
-    let tmp305 = z * tmp36;
-    let tmp306 = tmp56 * tmp89;
-    let tmp307 = z * tmp46;
-    let tmp308 = x * tmp46;
-    let tmp309 = (tmp221 - tmp171) * tmp23;
-    let tmp310 = tmp21 * tmp43;
-    let tmp311 = tmp42 * tmp42;
-    let tmp312 = tmp21 * tmp200;
-    let tmp313 = tmp146 + 0.5 * (tmp7 * tmp244);
-    let tmp314 = tmp7 * (tmp313 * tmp23);
-    let tmp315 = tmp56 * tmp94;
-    let tmp316 = tmp50 * tmp237;
-    let tmp317 = tmp50 * tmp57;
-    let tmp318 = 1.0 / (tmp15 / (tmp7 * tmp242));
-    let tmp319 = 1.0 + 0.5 * ((tmp242 + tmp11 * 4.0) * tmp14);
-    let tmp320 = tmp10 * tmp244;
-    let tmp321 = tmp244 + 4.0 * (tmp7 * (z - 4.0 * tmp64));
-    let tmp322 = 16.0 * tmp256 - tmp244;
-    let tmp323 = (tmp146 + tmp7 * (tmp244 - tmp256 * 12.0)) * tmp14;
-    let tmp324 = z * tmp108;
-    let tmp325 = 1.0 * tmp8;
-    let tmp326 = tmp21 * tmp137;
-    let tmp327 = tmp50 + tmp145;
-    let tmp328 = x * y;
-    let tmp329 = tmp42 * tmp8 - y;
-    let tmp330 = (tmp10 * tmp218 - tmp42 * tmp206) * tmp14 - 0.5 * tmp217
-        - 4.0 * (tmp57 * tmp219);
-    let tmp331 = (tmp42 * tmp211 + 0.5 * (tmp10 * tmp203)) * tmp14
-        + 0.5 * (tmp57 * tmp207) - 2.0 * tmp210;
-    [
-        1.5 * (tmp46 * tmp113 - tmp111)
-            + (0.5 * (tmp74 * tmp87 - (tmp96 * tmp98 - tmp48 * tmp63))
-                + (tmp104 * tmp105 + tmp82 * tmp106)) - 4.0 * (tmp101 * tmp102),
-        1.5 * (tmp46 * tmp140)
-            + (0.5 * (tmp74 * tmp122)
-                + (tmp98 * tmp135
-                    - (tmp21 * (2.0 * (tmp58 * tmp127 + tmp83 * tmp121)) - tmp39 * tmp104
-                        - tmp63 * tmp129))) - tmp141,
-        1.5 * (tmp46 * tmp163)
-            + (tmp82 * tmp155
-                - (tmp21 * (tmp58 * tmp150 + tmp75 * tmp153) - tmp91 * tmp104
-                    - tmp63 * tmp160) + 4.0 * (tmp98 * tmp162)) - tmp164,
-        2.0 * (tmp101 * tmp140)
-            + (0.5 * (tmp96 * tmp122)
-                + ((3.0 * (tmp46 * tmp173)
-                    + (tmp21 * (2.0 * (tmp39 * tmp166) - tmp121 * tmp165)
-                        + tmp17
-                            * ((tmp177
-                                - (tmp21
-                                    * (tmp42 + x * ((tmp171 + tmp172) * tmp23 + tmp174)
-                                        - tmp169) + x * tmp176)) * tmp14 * tmp23)
-                        + 1.5 * (tmp178 - tmp179)) - 0.375 * (tmp10 * tmp138)) * tmp14
-                    + tmp87 * tmp135 - tmp105 * tmp180
-                    - (tmp113 * tmp127 + tmp106 * tmp129))),
-        4.0 * (tmp87 * tmp162)
-            + (2.0
-                * (tmp101 * tmp163
-                    - ((tmp7
-                        * (0.25 * (tmp0 * tmp187)
-                            - 2.0
-                                * ((tmp21
-                                    * (0.25
-                                        * (tmp44 * tmp183
-                                            + tmp50 * (tmp43 + (tmp167 + 0.5 * (x * tmp185)) * tmp23)))
-                                    + tmp10 * tmp186) * tmp14))
-                        + 0.25 * (tmp50 * (tmp21 + x * tmp189))) * tmp14
-                        + 0.25 * (z * tmp190)) * tmp23)
-                + (0.5 * (tmp48 * tmp155 - tmp113 * tmp150)
-                    + (z * ((1.5 * tmp111 - tmp96 * tmp154) * tmp8) + tmp105 * tmp182
-                        - ((tmp10 * (tmp164 - 2.0 * (tmp91 * tmp112)) - 3.0 * tmp181)
-                            * tmp14 + tmp106 * tmp160)))),
-        z * ((tmp141 + tmp191) * tmp8) + tmp198
-            - ((tmp42 * (tmp164 - 2.0 * (tmp139 * tmp160)) - 3.0 * (tmp40 * tmp56))
-                * tmp14 - tmp91 * tmp180) + 4.0 * (tmp122 * tmp162)
-            - 0.5 * (tmp140 * tmp150)
-            - 2.0
-                * (((tmp7
-                    * (tmp196
-                        - 2.0
-                            * ((tmp21
-                                * (0.25
-                                    * (tmp44 * tmp192
-                                        + tmp50 * (tmp40 + (tmp171 + 0.5 * (x * tmp194)) * tmp23)))
-                                + tmp42 * tmp186) * tmp14)) + 0.25 * (y * (tmp50 * tmp189)))
-                    * tmp14 + 0.25 * (z * tmp197)) * tmp23),
-        1.5 * (tmp36 * tmp140 - tmp215)
-            + (0.5 * (tmp119 * tmp122 - (tmp98 * tmp207 - tmp104 * tmp203))
-                + (tmp82 * tmp180 + tmp63 * tmp211)) - 4.0 * (tmp102 * tmp210),
-        4.0 * (tmp98 * tmp219) + 1.5 * (tmp36 * tmp163) - tmp220
-            - (tmp63 * tmp206
-                + (tmp21 * (tmp58 * tmp217 + tmp120 * tmp153) + tmp82 * tmp182)
-                - tmp104 * tmp218),
-        (0.375 * (tmp42 * tmp229)
-            + (tmp21 * (tmp166 * tmp203 - 2.0 * (tmp129 * (tmp42 * tmp121)))
-                - tmp17
-                    * ((y * tmp226
-                        - tmp21
-                            * (tmp10
-                                - (y * ((tmp172 - tmp221) * tmp23 + tmp223) + tmp225))
-                        + tmp227) * tmp14 * tmp23)
-                + 1.5 * (tmp228 + tmp36 * tmp223 - tmp230))) * tmp14 + tmp127 * tmp140
-            - tmp39 * tmp180 - (tmp106 * tmp211 + tmp122 * tmp135)
-            - 0.5 * (tmp87 * tmp207) - 2.0 * (tmp113 * tmp210),
-        tmp198
-            - ((tmp10 * (tmp220 - 2.0 * (tmp112 * tmp218)) - 3.0 * (tmp26 * tmp56))
-                * tmp14 - z * ((tmp191 + 0.375 * tmp229) * tmp8) - tmp106 * tmp206)
-            + 4.0 * (tmp87 * tmp219) - 0.5 * (tmp113 * tmp217)
-            - 2.0
-                * (((tmp7
-                    * (tmp196
-                        - 2.0
-                            * ((tmp21
-                                * (0.25
-                                    * (tmp30 * tmp183
-                                        + tmp50 * (tmp26 + (tmp221 + 0.5 * (y * tmp185)) * tmp23)))
-                                + tmp10 * tmp231) * tmp14)) + 0.25 * (x * (tmp50 * tmp233)))
-                    * tmp14 + 0.25 * (z * (x * tmp233 + 1.5 * (y * tmp46)))) * tmp23),
-        4.0 * (tmp122 * tmp219)
-            + (2.0
-                * (tmp163 * tmp210
-                    - ((tmp7
-                        * (0.25 * (tmp1 * tmp187)
-                            - 2.0
-                                * ((tmp21
-                                    * (0.25
-                                        * (tmp30 * tmp192
-                                            + tmp50 * (tmp200 + (tmp224 + 0.5 * (y * tmp194)) * tmp23)))
-                                    + tmp42 * tmp231) * tmp14))
-                        + 0.25 * (tmp50 * (tmp21 + y * tmp233))) * tmp14
-                        + 0.25 * (z * tmp235)) * tmp23)
-                + (0.5 * (tmp182 * tmp203 - tmp140 * tmp217)
-                    + (z * ((1.5 * tmp215 - tmp154 * tmp207) * tmp8) + tmp155 * tmp211
-                        - ((tmp42 * (tmp220 + 2.0 * (tmp139 * tmp206)) - 3.0 * tmp234)
-                            * tmp14 - tmp180 * tmp218)))),
-        0.5 * (tmp151 * tmp182 + tmp152 * tmp155 + (tmp104 * tmp238 + tmp63 * tmp240))
-            - tmp251 - 3.0 * (tmp56 * tmp163) - 4.0 * (tmp102 * tmp249)
-            - 2.0 * (tmp98 * tmp250),
-        0.5 * (tmp150 * tmp163 - tmp106 * tmp240)
-            + (tmp155 * tmp160
-                + ((tmp84 + z * (8.0 * (tmp154 * tmp162) - tmp253)) * tmp8
-                    + tmp91 * tmp182) - tmp10 * ((tmp251 - tmp112 * tmp238) * tmp14))
-            - 2.0 * (tmp113 * tmp249 + tmp87 * tmp250)
-            - 0.25
-                * ((tmp21
-                    * ((tmp90 * tmp242
-                        - 0.5
-                            * (tmp50
-                                * ((4.0 * (tmp7 * (tmp10 * tmp257 + tmp258) + tmp10 * tmp50)
-                                    * tmp14 - tmp254) * tmp23))) * tmp14 + x * tmp259)
-                    - tmp50 * (tmp260 * 12.0 - 3.0 * (tmp46 * tmp261))
-                    - 6.0 * (tmp56 * tmp262)) * tmp23),
-        0.5 * (tmp163 * tmp217 + tmp180 * tmp238)
-            + ((tmp62 + z * (8.0 * (tmp154 * tmp219) - tmp264)) * tmp8 + tmp182 * tmp218
-                - tmp155 * tmp206 - tmp42 * ((tmp251 - tmp139 * tmp240) * tmp14))
-            - 2.0 * (tmp140 * tmp249 + tmp122 * tmp250)
-            - 0.25
-                * ((tmp21
-                    * (y * tmp259
-                        - (tmp242 * tmp267
-                            + 0.5
-                                * (tmp50
-                                    * ((4.0 * (tmp7 * (tmp42 * tmp257 + tmp266) + tmp42 * tmp50)
-                                        * tmp14 - tmp265) * tmp23))) * tmp14)
-                    + tmp50 * (tmp268 * 24.0 + 3.0 * (tmp36 * tmp261))
-                    - 6.0 * (tmp56 * tmp195)) * tmp23),
-        2.0
-            * ((tmp10 * (1.5 * (tmp228 + tmp36 * (tmp202 + tmp223)) - 0.75 * tmp230)
-                + (tmp21
-                    * (tmp42 * (0.25 * tmp277)
-                        + (tmp17
-                            * ((tmp42
-                                * (tmp42 - y * (tmp168 + 2.0 * tmp43)
-                                    + 2.0
-                                        * (x
-                                            * (tmp174
-                                                + (0.75
-                                                    * (tmp7
-                                                        * (x * (tmp42 * tmp272) - 2.0 * (y * (tmp10 * tmp272))))
-                                                    + tmp274) * tmp23)))
-                                - tmp10
-                                    * (2.0
-                                        * (tmp275
-                                            + y
-                                                * (tmp223
-                                                    - 0.125
-                                                        * (tmp10
-                                                            * ((tmp213 + 6.0 * (y * (tmp7 * tmp272))) * tmp23))))
-                                        - tmp10)) * tmp14 * tmp23)
-                            + (tmp43 * tmp200 + tmp40 * (tmp26 - tmp40)))
-                        - tmp10 * (0.25 * tmp278) - tmp26 * tmp26)
-                    + tmp42
-                        * (tmp10
-                            * ((tmp138 + tmp229) * 0.1875
-                                - 3.0 * (tmp36 * tmp44 * tmp14))
+                        * (tmp3 - tmp11 * (tmp52 * tmp52)
                             + 1.5
-                                * (tmp179
-                                    - tmp46
-                                        * (2.0 * (tmp173 + tmp17 * (tmp279 * tmp14 * tmp23))))
-                            - tmp178 * 0.75))) * tmp16 - tmp210 * tmp282)
-            + (tmp129 * tmp284 + (tmp127 * tmp281 + tmp39 * tmp283)
-                - (tmp211 * tmp285 - tmp135 * tmp286))
-            - 0.5 * (tmp203 * tmp270 + tmp207 * tmp271),
-        (z
-            * ((1.5 * (tmp179 + tmp46 * tmp293 - tmp178)
-                + (tmp21 * (0.5 * tmp277) + 0.375 * (tmp10 * tmp229))) * tmp8)
-            + (tmp10 * (3.0 * (tmp294 - (tmp295 + tmp56 * tmp223)))
-                - 3.0 * (tmp56 * tmp296)) * tmp14
+                                * ((tmp14 * tmp246 + 0.3333333333333333 * (tmp7 * tmp251))
+                                    * tmp252))) + 0.5 * (tmp52 * tmp54)))
+        + 0.25 * (tmp136 * tmp246)) * (tmp7 * tmp12);
+    let tmp254 = 0.5 * (tmp58 * tmp68);
+    let tmp255 = tmp58 * (tmp13 - z * (tmp76 + tmp254));
+    let tmp256 = z * tmp242;
+    let tmp257 = (tmp13 - z * (tmp254 + 1.5 * tmp57)) * tmp256;
+    let tmp258 = 6.0 * tmp253;
+    let tmp259 = tmp12
+        * (0.25
+            * (tmp7
+                * (tmp11
+                    * (tmp52
+                        - tmp9
+                            * (2.6666666666666665 * (tmp7 * (tmp142 - tmp250 * 0.125))
+                                - tmp54 * 5.333333333333333)) - 0.25 * tmp250)) - tmp55);
+    let tmp260 = 6.0 * (tmp44 * tmp259);
+    let tmp261 = x * tmp249;
+    let tmp262 = tmp20 * tmp82;
+    let tmp263 = 4.0 * tmp262 - 0.5 * tmp249;
+    let tmp264 = 2.0 * tmp239;
+    let tmp265 = tmp22 * tmp51;
+    let tmp266 = 2.0 + 0.5 * (z * tmp250);
+    let tmp267 = tmp20 * tmp57;
+    let tmp268 = tmp25 * tmp259;
+    let tmp269 = 6.0 * tmp268;
+    let tmp270 = 2.0 * tmp198;
+    let tmp271 = tmp40 * tmp51;
+    let tmp272 = y * 0.5 - tmp194;
+    let tmp273 = tmp20 * (tmp22 * tmp103 - 0.5 * tmp166) + 0.5 * (tmp59 * tmp74)
+        - 2.0 * tmp99;
+    let tmp274 = 2.0 * (tmp101 * tmp273) - tmp103;
+    let tmp275 = 0.5 * tmp74 - 2.0 * (tmp75 * tmp273);
+    let tmp276 = 2.0 * tmp70;
+    let tmp277 = tmp172 - tmp223;
+    let tmp278 = 0.5 * tmp277;
+    let tmp279 = x * tmp203;
+    let tmp280 = tmp39 + tmp215;
+    let tmp281 = tmp252 * (y + tmp280 * (tmp0 * tmp14))
+        - (1.0 + tmp15 * (tmp21 + tmp106)) * (tmp8 * tmp27);
+    let tmp282 = tmp16 * (1.0 + tmp27 * tmp280)
+        - tmp252 * (x * (1.0 + tmp202) + tmp106 * (tmp1 * tmp14));
+    let tmp283 = tmp127 - tmp59 * tmp135 - tmp20 * (tmp22 * tmp37 - tmp40 * tmp129);
+    let tmp284 = tmp127 + 2.0 * (tmp13 * tmp283);
+    let tmp285 = 2.0 * (tmp13 * tmp273 - tmp99);
+    let tmp286 = tmp37 + 2.0 * (tmp101 * tmp283);
+    let tmp287 = tmp129 - 2.0 * (tmp62 * tmp283);
+    let tmp288 = 0.5 * tmp48 + 2.0 * (tmp62 * tmp273);
+    let tmp289 = tmp135 + 2.0 * (tmp75 * tmp283);
+    let tmp290 = 0.5 * tmp150;
+    let tmp291 = 4.0 * (tmp59 * tmp162) - tmp290
+        - tmp20 * (tmp40 * tmp160 - tmp22 * tmp69);
+    let tmp292 = 2.0 * (tmp13 * tmp291) - tmp290;
+    let tmp293 = tmp69 - 2.0 * (tmp101 * tmp291);
+    let tmp294 = tmp160 + 2.0 * (tmp62 * tmp291);
+    let tmp295 = 4.0 * tmp162 - 2.0 * (tmp75 * tmp291);
+    let tmp296 = tmp18 + 2.0 * tmp38;
+    let tmp297 = tmp40 * tmp148;
+    let tmp298 = tmp297 - tmp22 * tmp218;
+    let tmp299 = tmp40 * tmp43;
+    let tmp300 = tmp22 * tmp40;
+    let tmp301 = tmp7 * tmp87;
+    let tmp302 = 0.3333333333333333 * (tmp51 * tmp87);
+    let tmp303 = 0.3333333333333333 * tmp158;
+    let tmp304 = z * (2.0 * tmp277);
+    let tmp305 = 2.0 * tmp51;
+    let tmp306 = tmp8 * (tmp248 - tmp80 * 12.0) + tmp305;
+    let tmp307 = tmp20 * (tmp22 * tmp22);
+    let tmp308 = tmp7 * tmp57;
+    let tmp309 = tmp61 * tmp308;
+    let tmp310 = z * tmp32;
+    let tmp311 = tmp23 * tmp308;
+    let tmp312 = z * tmp46;
+    let tmp313 = tmp14 * tmp277;
+    let tmp314 = tmp13 * (tmp313 - tmp175);
+    let tmp315 = tmp13 * tmp43;
+    let tmp316 = tmp20 * (tmp40 * tmp40);
+    let tmp317 = tmp13 * tmp203;
+    let tmp318 = tmp7 * tmp249;
+    let tmp319 = tmp305 + 0.5 * tmp318;
+    let tmp320 = tmp51 * tmp243;
+    let tmp321 = 3.0 + tmp70 * 6.0;
+    let tmp322 = tmp20 * (tmp51 * tmp57);
+    let tmp323 = tmp7 * tmp247;
+    let tmp324 = 1.0 + 0.5 * (tmp20 * (tmp247 + tmp8 * 4.0));
+    let tmp325 = tmp22 * tmp249;
+    let tmp326 = tmp249 + 4.0 * (tmp7 * (z - 4.0 * tmp80));
+    let tmp327 = 16.0 * tmp262 - tmp249;
+    let tmp328 = tmp305 - tmp7 * (12.0 * tmp262 - tmp249);
+    let tmp329 = z * tmp106;
+    let tmp330 = 0.5 * tmp58;
+    let tmp331 = z * tmp51;
+    let tmp332 = tmp13 * tmp229;
+    let tmp333 = tmp51 * tmp124;
+    let tmp334 = tmp51 + tmp145;
+    let tmp335 = y - tmp209;
+    let tmp336 = 1.0 + tmp276;
+    let tmp337 = tmp20 * (tmp22 * tmp220 + tmp40 * tmp208) + 4.0 * (tmp59 * tmp221)
+        - 0.5 * tmp219;
+    let tmp338 = tmp20 * (tmp40 * tmp214 + 0.5 * (tmp22 * tmp206))
+        + 0.5 * (tmp59 * tmp210) - 2.0 * tmp213;
+    [
+        -(0.5 * (tmp48 * tmp64 + tmp74 * tmp77 - tmp84 * tmp96)
+            + 1.5 * (tmp46 * tmp114 - tmp112) - 4.0 * (tmp99 * tmp100)
+            - (tmp102 * tmp103 + tmp91 * tmp104)),
+        -(1.5 * (tmp46 * tmp139)
+            + (tmp77 * tmp135
+                + (tmp13 * (2.0 * (tmp92 * tmp120 - tmp60 * tmp127)) + tmp64 * tmp129
+                    - tmp37 * tmp102) + tmp140) - 0.5 * (tmp84 * tmp122)),
+        -(tmp165
+            + (tmp13 * (tmp60 * tmp150 + tmp84 * tmp152) + tmp69 * tmp102
+                - tmp64 * tmp160 - tmp91 * tmp153) - 4.0 * (tmp77 * tmp162)
+            - 1.5 * (tmp46 * tmp164)),
+        0.5 * (tmp74 * tmp122)
+            + (tmp103 * tmp181
+                - tmp20
+                    * (1.5 * tmp180
+                        + (3.0 * (tmp46 * tmp174)
+                            + (tmp13 * (tmp120 * tmp166 + 2.0 * (tmp37 * tmp167))
+                                + tmp88
+                                    * (tmp13
+                                        * (tmp40 - x * (tmp175 - tmp14 * (tmp172 + tmp173))
+                                            - tmp170) - x * tmp176 - tmp177)
+                                + 0.375 * (tmp22 * tmp137)))) - tmp96 * tmp135
+                - (tmp104 * tmp129 - tmp114 * tmp127)) - 2.0 * (tmp99 * tmp139),
+        -(2.0
+            * (tmp14
+                * (tmp20
+                    * (0.25 * (tmp51 * (tmp13 + x * tmp191))
+                        - tmp7
+                            * (2.0
+                                * (tmp20
+                                    * (tmp13
+                                        * (0.25
+                                            * (tmp22 * tmp185
+                                                + tmp51
+                                                    * (tmp43
+                                                        + tmp14 * (tmp22 * tmp106 + 0.5 * (tmp21 * tmp187)))))
+                                        - tmp22 * tmp188)) - 0.25 * (tmp21 * tmp21 * tmp189)))
+                    + 0.25 * (z * tmp192)) - tmp99 * tmp164)
+            + (0.5 * (tmp114 * tmp150 - tmp48 * tmp153)
+                + (tmp20
+                    * (tmp22 * (tmp165 - 2.0 * (tmp94 * (tmp13 * tmp69))) - 3.0 * tmp182)
+                    - tmp104 * tmp160
+                    + (tmp59 * (tmp151 * (tmp13 * tmp74) + 1.5 * tmp112)
+                        + tmp103 * tmp183))) - 4.0 * (tmp96 * tmp162)),
+        -(2.0
+            * (tmp14
+                * (tmp20
+                    * (0.25 * (tmp191 * tmp198)
+                        - tmp7
+                            * (2.0
+                                * (tmp20
+                                    * (tmp13
+                                        * (0.25
+                                            * (tmp40 * tmp185
+                                                + tmp51
+                                                    * (tmp14 * (tmp172 + 0.5 * (tmp21 * tmp195)) - tmp38)))
+                                        - tmp40 * tmp188)) - tmp197)) + 0.25 * (z * tmp200)))
+            + (0.5 * (tmp139 * tmp150)
+                + (tmp20
+                    * (tmp40 * (tmp165 + 2.0 * (tmp138 * tmp160))
+                        + 3.0 * (tmp38 * tmp57)) - tmp69 * tmp181
+                    - (tmp201 - tmp59 * (tmp193 - tmp140)))) - 4.0 * (tmp122 * tmp162)),
+        -(0.5 * (tmp77 * tmp210 - tmp102 * tmp206 - tmp119 * tmp122)
+            + 1.5 * (tmp32 * tmp139 - tmp217) - 4.0 * (tmp100 * tmp213)
+            - (tmp64 * tmp214 + tmp91 * tmp181)),
+        -(tmp222
+            + (tmp91 * tmp183
+                + (tmp64 * tmp208
+                    + (tmp13 * (tmp60 * tmp219 + tmp119 * tmp152) + tmp102 * tmp220)))
+            - 4.0 * (tmp77 * tmp221) - 1.5 * (tmp32 * tmp164)),
+        -(0.5 * (tmp96 * tmp210)
+            - (tmp104 * tmp214 + tmp122 * tmp135
+                + (tmp20
+                    * (1.5 * (tmp233 - tmp32 * tmp224)
+                        + (tmp88
+                            * (tmp13
+                                * (tmp22
+                                    - (y * (tmp14 * (tmp173 - tmp223) - tmp224) + tmp225))
+                                + y * tmp226 - tmp227)
+                            - tmp13
+                                * (tmp167 * tmp206 + 2.0 * (tmp129 * (tmp40 * tmp120)))
+                            + 0.375 * (tmp40 * tmp230))) + tmp37 * tmp181
+                    - tmp127 * tmp139)) - 2.0 * (tmp114 * tmp213)),
+        -(2.0
+            * (tmp14
+                * (tmp20
+                    * (0.25 * (tmp238 * tmp239)
+                        - tmp7
+                            * (2.0
+                                * (tmp20
+                                    * (tmp13
+                                        * (0.25
+                                            * (tmp24 * tmp234
+                                                + tmp51
+                                                    * (tmp18 + tmp14 * (tmp223 + 0.5 * (tmp39 * tmp187)))))
+                                        - tmp22 * tmp236)) - tmp197))
+                    + 0.25 * (z * (x * tmp238 + 1.5 * (y * tmp46)))))
+            + (0.5 * (tmp114 * tmp219)
+                + (tmp20
+                    * (tmp22 * (tmp222 - 2.0 * (tmp113 * tmp220))
+                        - 3.0 * (tmp18 * tmp57)) + tmp104 * tmp208
+                    - tmp59 * (0.375 * tmp230 - tmp193) - tmp201))
+            - 4.0 * (tmp96 * tmp221)),
+        -(2.0
+            * (tmp14
+                * (tmp20
+                    * (0.25 * (tmp51 * (tmp13 + y * tmp238))
+                        - tmp7
+                            * (2.0
+                                * (tmp20
+                                    * (tmp13
+                                        * (0.25
+                                            * (tmp40 * (z * tmp25)
+                                                + tmp51
+                                                    * (tmp203
+                                                        + tmp14 * (tmp40 * tmp215 + 0.5 * (tmp39 * tmp195)))))
+                                        - tmp40 * tmp236)) - 0.25 * (tmp189 * (tmp39 * tmp39))))
+                    + 0.25 * (z * tmp241)) - tmp164 * tmp213)
+            + (0.5 * (tmp139 * tmp219 + tmp183 * tmp206)
+                + (tmp20 * (tmp40 * (tmp222 - 2.0 * (tmp138 * tmp208)) - 3.0 * tmp240)
+                    - tmp181 * tmp220
+                    + (tmp59 * (tmp163 * tmp210 + 1.5 * tmp217) + tmp153 * tmp214)))
+            - 4.0 * (tmp122 * tmp221)),
+        -(2.0 * (tmp77 * tmp257) + (tmp258 + 3.0 * (tmp57 * tmp164))
+            - 0.5
+                * (tmp119 * tmp153
+                    + (tmp84 * tmp183 + (tmp102 * tmp244 + tmp64 * tmp245)))
+            - 4.0 * (tmp100 * tmp255)),
+        0.5 * (tmp104 * tmp245 - tmp150 * tmp164)
+            + (tmp58 * (tmp93 - z * (tmp260 - 8.0 * (tmp162 * tmp163))) + tmp69 * tmp183
+                - tmp153 * tmp160 - tmp23 * (tmp258 + tmp113 * tmp244))
+            - 2.0 * (tmp96 * tmp257 - tmp114 * tmp255)
+            - 0.25
+                * (tmp14
+                    * (tmp13
+                        * (x * tmp266
+                            - tmp20
+                                * (0.5
+                                    * (tmp54
+                                        * (tmp20
+                                            * (4.0 * (tmp7 * (tmp264 - tmp22 * tmp263) + tmp265))
+                                            - tmp261)) - tmp66 * tmp247))
+                        - tmp51 * (12.0 * (tmp66 * tmp267) - 3.0 * (tmp46 * tmp256))
+                        - 6.0 * (tmp57 * tmp184))),
+        tmp153 * tmp208
+            + (tmp58 * (tmp63 - z * (tmp269 - 8.0 * (tmp163 * tmp221)))
+                + tmp183 * tmp220) - tmp61 * (tmp258 + tmp138 * tmp245)
+            - 0.5 * (tmp164 * tmp219 + tmp181 * tmp244)
+            - 2.0 * (tmp122 * tmp257 - tmp139 * tmp255)
+            - 0.25
+                * (tmp14
+                    * (tmp13
+                        * (y * tmp266
+                            - tmp20
+                                * (0.5
+                                    * (tmp54
+                                        * (tmp20
+                                            * (4.0 * (tmp7 * (tmp270 - tmp40 * tmp263) + tmp271))
+                                            - y * tmp249)) - tmp207 * tmp247))
+                        + tmp51 * (3.0 * (tmp32 * tmp256) - tmp267 * tmp272 * 24.0)
+                        - 6.0 * (z * tmp235))),
+        -(0.5 * (tmp210 * tmp275 - tmp206 * tmp274)
             + 2.0
-                * (((tmp7
-                    * (tmp7
-                        * (tmp21
-                            * (0.25
-                                * ((x
-                                    * (tmp301 - tmp132
-                                        - 6.0
-                                            * (tmp7
-                                                * ((tmp7
-                                                    * (0.6666666666666666 * (z * (tmp297 - tmp298)) - tmp132)
-                                                    + tmp299) * tmp14 + tmp300))) + y * (tmp302 * tmp303))
-                                    * tmp23) - 0.5 * (z * (y * tmp43 + x * tmp293 - tmp42)))
-                            + 1.5 * (tmp192 * tmp308)
-                            - 0.5
-                                * (tmp10
-                                    * (x * (1.5 * tmp305 - 6.0 * tmp304)
-                                        + y * (6.0 * tmp306 + 1.5 * tmp307))))
-                        - tmp50
-                            * ((tmp21 * tmp296
-                                + tmp10 * (tmp81 + tmp21 * (tmp223 - tmp309))) * tmp14))
-                    + 0.25
-                        * (tmp50
-                            * (tmp177
-                                + (tmp21
-                                    * (x * (tmp223 - (2.0 * tmp221 - tmp171) * tmp23)
-                                        + (tmp42 + tmp169)) + x * tmp226)))) * tmp14
-                    + 0.25
-                        * (z
-                            * (tmp239
-                                - (x * (tmp38 - tmp21 * (tmp174 + tmp273 * tmp23) - tmp175)
-                                    + y * (tmp100 + tmp310))))) * tmp23)) * tmp14
-            + (tmp129 * tmp291 + (tmp127 * tmp289 + tmp39 * tmp290))
-            - (tmp218 * tmp270 - tmp206 * tmp285 - tmp135 * tmp292)
-            + 4.0 * (tmp219 * tmp271) - 0.5 * (tmp217 * tmp282),
-        tmp211 * tmp291
-            - (tmp218 * tmp283
-                + (2.0
-                    * (((tmp7
-                        * (tmp7
-                            * (tmp21
-                                * (0.5 * (z * (tmp10 + y * (tmp222 - tmp40) - tmp275))
+                * (tmp213 * tmp285
+                    - tmp35
+                        * (tmp22
+                            * (1.5 * (tmp231 + tmp32 * (tmp205 - tmp224))
+                                + 0.75 * tmp232)
+                            + (tmp13
+                                * (tmp40 * (0.25 * tmp281)
+                                    + (tmp43 * tmp203
+                                        + tmp88
+                                            * (tmp40
+                                                * (tmp40 - y * (tmp169 + 2.0 * tmp43)
+                                                    + 2.0
+                                                        * (x
+                                                            * (tmp14
+                                                                * (0.75
+                                                                    * (tmp7
+                                                                        * (tmp85 * (1.0 - tmp276) - tmp86 * (2.0 - 4.0 * tmp70)))
+                                                                    + tmp278) - tmp175)))
+                                                + tmp22
+                                                    * (tmp22
+                                                        - 2.0
+                                                            * (tmp279
+                                                                - y
+                                                                    * (tmp224
+                                                                        + 0.125
+                                                                            * (tmp168 * (tmp228 + tmp39 * (6.0 - tmp70 * 12.0))))))))
+                                    - tmp22 * (0.25 * tmp282)
+                                    - (tmp18 * tmp18 + tmp38 * tmp155))
+                                + tmp40
+                                    * (tmp178 * 0.75
+                                        + 1.5 * (tmp179 + tmp46 * (2.0 * (tmp89 + tmp174)))
+                                        - tmp22
+                                            * (3.0 * (tmp88 * tmp199) - (tmp137 + tmp230) * 0.1875)))))
+            - (tmp214 * tmp288 + tmp135 * tmp289
+                + (tmp37 * tmp286 + tmp129 * tmp287 - tmp127 * tmp284))),
+        -(tmp135 * tmp295 + (tmp220 * tmp274 + tmp208 * tmp288)
+            - (tmp20
+                * (tmp59
+                    * (1.5 * (tmp180 + tmp46 * tmp296)
+                        + (tmp13 * (0.5 * tmp281) + 0.375 * (tmp22 * tmp230)))
+                    + tmp20
+                        * (tmp22 * (3.0 * (tmp57 * tmp224 + tmp298))
+                            - 3.0 * (tmp57 * tmp299))
+                    + 2.0
+                        * (tmp14
+                            * (tmp20
+                                * (tmp7
+                                    * (tmp7
+                                        * (tmp13
+                                            * (0.5 * (z * (tmp40 - (y * tmp43 + x * tmp296)))
+                                                + 0.25
+                                                    * (tmp14
+                                                        * (tmp307 * (y * tmp306)
+                                                            - x
+                                                                * (tmp132
+                                                                    - 6.0
+                                                                        * (tmp7
+                                                                            * (tmp303
+                                                                                - tmp20
+                                                                                    * (tmp7
+                                                                                        * (z * (tmp300 + tmp301) * 0.6666666666666666 - tmp132)
+                                                                                        + tmp302))) - tmp304)))) + 1.5 * (tmp47 * tmp184)
+                                            - 0.5
+                                                * (tmp22
+                                                    * (y * (6.0 * tmp311 + 1.5 * tmp312)
+                                                        - x * (6.0 * tmp309 - 1.5 * tmp310))))
+                                        - tmp80
+                                            * (tmp13 * tmp299
+                                                + tmp22 * (tmp13 * (tmp313 - tmp224) - tmp90)))
                                     + 0.25
-                                        * ((x * (tmp303 * tmp311)
-                                            - y
-                                                * (tmp301
-                                                    + (tmp132
-                                                        + 6.0
-                                                            * (tmp7
-                                                                * ((tmp7
-                                                                    * (0.6666666666666666 * (z * (tmp297 + tmp298)) - tmp132)
-                                                                    - tmp299) * tmp14 - tmp300))))) * tmp23))
-                                - tmp42
-                                    * (x * (3.0 * tmp304 + 0.75 * tmp305)
-                                        + y * (0.75 * tmp307 - 3.0 * tmp306))
-                                + 1.5 * (tmp37 * tmp195))
-                            - tmp50
-                                * ((tmp21 * tmp201
-                                    - tmp42 * (tmp81 + tmp21 * (tmp174 - tmp309))) * tmp14))
-                        + 0.25
-                            * (tmp50
-                                * (tmp227
-                                    + (tmp21
-                                        * (tmp10 + tmp225
-                                            - y * (tmp174 - (tmp221 - 2.0 * tmp171) * tmp23))
-                                        - y * tmp176)))) * tmp14
-                        + 0.25
-                            * (z
-                                * (tmp236 - x * (tmp209 + tmp312)
-                                    + 2.0
-                                        * (y
-                                            * (tmp38 - tmp21 * (tmp274 * tmp23 + 0.5 * tmp223)
-                                                - tmp80 * 0.75))))) * tmp23)
-                    - (z
-                        * ((3.0 * (tmp36 * (tmp26 - 0.5 * tmp40))
-                            + (tmp21 * (0.5 * tmp278) + 1.5 * (tmp230 - tmp228))
-                            - 0.375 * (tmp42 * tmp138)) * tmp8)
-                        + (tmp42 * (3.0 * (tmp294 - tmp295) - 6.0 * (tmp56 * tmp173))
-                            + 3.0 * (tmp56 * tmp201)) * tmp14)) * tmp14
-                - tmp206 * tmp284)
-            + (0.5 * (tmp203 * tmp290 - tmp207 * tmp292 - tmp217 * tmp281)
-                + 2.0 * (tmp210 * tmp289)) - 4.0 * (tmp219 * tmp286),
-        4.0 * (tmp162 * tmp292)
-            + (0.5 * (tmp150 * tmp289 - (tmp238 * tmp270 + tmp240 * tmp285))
-                + (tmp91 * tmp290 + tmp160 * tmp291
-                    - ((6.0 * (tmp247 * tmp302 * tmp14)
-                        + ((tmp10
-                            * (z * (1.5 * (tmp46 * tmp316) - 3.0 * (x * tmp315))
-                                - 6.0 * (tmp50 * tmp260))
-                            - tmp21
-                                * (0.125
-                                    * ((x
-                                        * (2.0 * (tmp50 * ((tmp10 * tmp322 - tmp258) * tmp14))
-                                            - z
-                                                * (tmp320
-                                                    + 4.0
-                                                        * (tmp7
-                                                            * (tmp183
-                                                                - tmp7
-                                                                    * (tmp262 - (tmp258 + 0.5 * (tmp10 * tmp321)) * tmp14))
-                                                            + tmp50 * (x - (tmp10 + tmp108) * tmp8))))
-                                        + tmp10
-                                            * (tmp50
-                                                * ((4.0 * (tmp10 * tmp323) - 8.0 * tmp324) * tmp14
-                                                    - 4.0 * (tmp108 * tmp261)))) * tmp23)
-                                    + 0.5 * (z * (tmp50 * (tmp325 - 2.0 * (tmp43 * tmp237))))
-                                    - tmp10 * (x * tmp319 - tmp10 * tmp318))
-                            - 1.5 * (tmp308 * tmp317)) * tmp23
-                            - (tmp47 * 3.0
-                                + (z
-                                    * (tmp10 * (tmp164 - tmp253)
-                                        + 0.25 * (tmp21 * ((tmp146 + tmp0 * tmp314) * tmp23))
-                                        - 6.0 * tmp181) + 2.0 * tmp310)) * tmp8)) * tmp14
-                        + tmp2
-                            * ((1.5 * (tmp111 * tmp8) - tmp190 * tmp23) * tmp8
-                                + 0.5 * (tmp0 * tmp326)))))
-            - 2.0 * (tmp249 * tmp282 + tmp250 * tmp271),
-        4.0 * (tmp219 * tmp292)
-            + (0.5 * (tmp217 * tmp289 - (tmp238 * tmp283 + tmp240 * tmp284))
-                + (tmp218 * tmp290 - tmp206 * tmp291
-                    - ((6.0 * (tmp130 * tmp247)
-                        + 0.5
-                            * ((tmp21
-                                * ((0.25
+                                        * (tmp51
+                                            * (tmp177
+                                                + (tmp13
+                                                    * (tmp40 + tmp170
+                                                        - x * (tmp224 - tmp14 * (tmp172 - 2.0 * tmp223)))
+                                                    - x * tmp226))))
+                                + 0.25
                                     * (z
-                                        * (tmp10 * tmp265
+                                        * (tmp13 * tmp40
+                                            - (x * (tmp176 - tmp314) + y * (tmp98 + tmp315)))))))
+                - tmp127 * tmp292 - tmp37 * tmp293 - tmp129 * tmp294)
+            - 0.5 * (tmp219 * tmp285) - 4.0 * (tmp221 * tmp275)),
+        -(tmp208 * tmp287 - tmp220 * tmp286
+            - tmp20
+                * (tmp59
+                    * (tmp13 * (0.5 * tmp282) + 3.0 * (tmp32 * (tmp18 + 0.5 * tmp38))
+                        - 0.375 * (tmp40 * tmp137) - 1.5 * tmp233)
+                    + tmp20
+                        * (tmp40 * (6.0 * (tmp57 * tmp174) + 3.0 * tmp298)
+                            + 3.0 * (tmp57 * tmp204))
+                    - 2.0
+                        * (tmp14
+                            * (tmp20
+                                * (tmp7
+                                    * (tmp7
+                                        * (tmp13
+                                            * (0.5 * (z * (tmp22 - (tmp279 - y * tmp224)))
+                                                + 0.25
+                                                    * (tmp14
+                                                        * (tmp316 * (x * tmp306)
+                                                            - y
+                                                                * (6.0
+                                                                    * (tmp7
+                                                                        * (tmp303
+                                                                            + tmp20
+                                                                                * (tmp7
+                                                                                    * (0.6666666666666666 * (z * (tmp300 - tmp301)) - tmp132)
+                                                                                    - tmp302))) + (tmp132 + tmp304)))))
+                                            + tmp40
+                                                * (y * (3.0 * tmp311 - 0.75 * tmp312)
+                                                    - x * (3.0 * tmp309 + 0.75 * tmp310))
+                                            + 1.5 * (tmp32 * tmp234))
+                                        - tmp80 * (tmp13 * tmp204 - tmp40 * (tmp314 - tmp90)))
+                                    + 0.25
+                                        * (tmp51
+                                            * (tmp227
+                                                + (tmp13
+                                                    * (y * (tmp175 - tmp14 * (2.0 * tmp172 - tmp223))
+                                                        + (tmp22 + tmp225)) + y * tmp176))))
+                                + 0.25
+                                    * (z
+                                        * (tmp13 * tmp22 - x * (tmp212 + tmp317)
                                             + 2.0
-                                                * (tmp7
-                                                    * (tmp89 * tmp265
-                                                        + 2.0 * (x * (z * (tmp42 + tmp7 * tmp267)))))))
-                                    - tmp50
-                                        * (4.0
-                                            * ((tmp7
-                                                * ((tmp42
-                                                    * (x * tmp327 + tmp10 * (0.25 * tmp244 - 3.0 * tmp256))
-                                                    + y * (tmp10 * tmp327)) * tmp14
-                                                    - 0.25 * (z * (tmp77 - x * (tmp42 - 2.0 * tmp41))))
-                                                + tmp42 * (0.5 * (tmp50 * tmp28 - tmp324) - tmp254 * 0.0625)
-                                                - y * (tmp320 + 4.0 * tmp255) * 0.0625) * tmp14)
-                                            - z * (tmp328 - (tmp76 - tmp108 * tmp329) * tmp8))) * tmp23
-                                    + (tmp123 + z * (tmp50 * (tmp124 * tmp12)))
-                                    + 2.0
-                                        * ((tmp7 * (tmp131 - tmp130 * tmp242) + z * (tmp50 * tmp124)
-                                            + 0.25 * (tmp123 * tmp242)) * tmp14))
-                                - z
-                                    * (3.0
-                                        * (tmp56 * (x * (tmp42 * tmp94) + y * (tmp10 * tmp94)))
-                                        - tmp50
-                                            * (1.5 * (tmp46 * tmp329 + tmp36 * (tmp10 * tmp8 - x))
-                                                * tmp8 + 3.0 * tmp125 * tmp14))
-                                - 6.0
-                                    * (tmp50 * (tmp56 * ((tmp77 + tmp42 * tmp184) * tmp14))))
-                                * tmp23)
-                        - (tmp126
-                            + (z
-                                * (3.0 * (tmp294 - tmp56 * tmp124)
-                                    + 0.25 * (tmp21 * (x * (y * (tmp7 * (tmp313 * tmp137)))))
-                                    - 6.0 * (tmp10 * tmp263)) + tmp21 * tmp124)) * tmp8) * tmp14
+                                                * (y
+                                                    * (tmp34 - tmp13 * (tmp14 * tmp278 - 0.5 * tmp224)
+                                                        - tmp47 * 0.75))))))) - tmp214 * tmp294
+            + (0.5 * (tmp219 * tmp284 + (tmp206 * tmp293 + tmp210 * tmp295))
+                + 2.0 * (tmp213 * tmp292)) - 4.0 * (tmp221 * tmp289)),
+        4.0 * (tmp162 * tmp295)
+            + (0.5 * (tmp150 * tmp292 + (tmp244 * tmp274 + tmp245 * tmp288))
+                + (tmp69 * tmp293 + tmp160 * tmp294
+                    - (tmp20
+                        * (6.0 * (tmp253 * tmp307)
+                            + (tmp14
+                                * (tmp22
+                                    * (z * (1.5 * (tmp46 * tmp320) - tmp321 * (x * tmp57))
+                                        - 6.0 * (tmp66 * tmp322))
+                                    + tmp13
+                                        * (tmp22 * (x * tmp324 - tmp36 * tmp323)
+                                            - (tmp330 - tmp43 * tmp243) * tmp331
+                                            - 0.125
+                                                * (tmp14
+                                                    * (x
+                                                        * (2.0 * (tmp80 * (tmp22 * tmp327 - tmp264))
+                                                            - z
+                                                                * (tmp325
+                                                                    + 4.0
+                                                                        * (tmp7
+                                                                            * (z * tmp22
+                                                                                - tmp7
+                                                                                    * (tmp184 - tmp20 * (tmp264 + 0.5 * (tmp22 * tmp326))))
+                                                                            + tmp51 * (x - tmp58 * (tmp22 + tmp106)))))
+                                                        - tmp265
+                                                            * (tmp20 * (8.0 * tmp329 - 4.0 * (tmp23 * tmp328))
+                                                                + 4.0 * (tmp106 * tmp256))))) - 1.5 * (tmp78 * tmp239))
+                                - tmp58
+                                    * (tmp49 * 3.0
+                                        + (z
+                                            * (tmp22 * (tmp165 - tmp260)
+                                                + 0.25 * (tmp67 * (tmp305 + tmp42 * tmp319)) - 6.0 * tmp182)
+                                            + 2.0 * tmp315))))
                         + tmp2
-                            * ((0.375 * (tmp138 * tmp8) - tmp197 * tmp23) * tmp8
-                                + 0.5 * (tmp326 * tmp328)))))
-            - 2.0 * (tmp249 * tmp281 - tmp250 * tmp286),
-        tmp206 * (tmp206 + 2.0 * (tmp61 * tmp330))
-            + (tmp217 * (tmp21 * tmp330 - 0.25 * tmp217)
-                + tmp218 * (tmp218 - 2.0 * (tmp103 * tmp330)))
-            - (tmp250 * (tmp207 - 4.0 * (tmp86 * tmp331))
+                            * (0.5 * (tmp13 * (tmp15 * tmp15))
+                                - tmp58 * (tmp14 * tmp192 + 1.5 * (tmp58 * tmp112))))))
+            - 2.0 * (tmp255 * tmp285 + tmp257 * tmp275),
+        4.0 * (tmp221 * tmp295)
+            + (0.5 * (tmp219 * tmp292 - (tmp244 * tmp286 - tmp245 * tmp287))
+                + (tmp220 * tmp293 - tmp208 * tmp294
+                    - (tmp2
+                        * (0.5 * (y * tmp332)
+                            - tmp58 * (tmp14 * tmp200 - 0.375 * (tmp58 * tmp137)))
+                        - tmp20
+                            * (tmp58
+                                * (tmp126
+                                    + (z
+                                        * (tmp332 * (tmp39 * (0.5 * tmp51 + 0.125 * tmp318))
+                                            + 3.0 * (tmp297 - tmp57 * tmp124) - 6.0 * (tmp22 * tmp268))
+                                        + tmp13 * tmp124)) - 6.0 * (tmp130 * tmp253)
+                                - 0.5
+                                    * (tmp14
+                                        * (tmp13
+                                            * (tmp123 + tmp256 * tmp333
+                                                - tmp14
+                                                    * (tmp51
+                                                        * (4.0
+                                                            * (tmp20
+                                                                * (tmp7
+                                                                    * (tmp20
+                                                                        * (tmp40
+                                                                            * (x * tmp334 - tmp22 * (3.0 * tmp262 - 0.25 * tmp249))
+                                                                            + tmp86 * tmp334)
+                                                                        - 0.25 * (z * (tmp86 + x * (2.0 * tmp39 - tmp40))))
+                                                                    + tmp40 * (0.5 * (tmp23 * tmp51 - tmp329) - tmp261 * 0.0625)
+                                                                    - y * (tmp325 + 4.0 * tmp239) * 0.0625))
+                                                            - z * (x * y - tmp58 * (tmp85 + tmp106 * tmp335)))
+                                                        - 0.25
+                                                            * (z
+                                                                * (tmp86 * tmp249
+                                                                    + 2.0
+                                                                        * (tmp7
+                                                                            * (tmp249 * (tmp23 * tmp39)
+                                                                                + 2.0 * (tmp184 * (tmp40 - tmp7 * tmp207)))))))
+                                                + 2.0
+                                                    * (tmp20
+                                                        * (tmp7 * (tmp7 * tmp123 - tmp130 * tmp247) + z * tmp333
+                                                            + 0.25 * (tmp123 * tmp247))))
+                                            + z
+                                                * (tmp51
+                                                    * (tmp20 * (3.0 * tmp125)
+                                                        - tmp58 * (1.5 * (tmp46 * tmp335 + tmp32 * (x - tmp72))))
+                                                    - 3.0 * (tmp57 * (tmp85 * tmp336 + tmp86 * tmp336)))
+                                            - 6.0 * (tmp322 * (tmp86 + tmp40 * tmp186))))))))
+            - 2.0 * (tmp257 * tmp289 - tmp255 * tmp284),
+        tmp208 * (tmp208 - 2.0 * (tmp62 * tmp337))
+            + (tmp219 * (tmp13 * tmp337 - 0.25 * tmp219)
+                + tmp220 * (tmp220 - 2.0 * (tmp101 * tmp337)))
+            - (tmp257 * (tmp210 - 4.0 * (tmp75 * tmp338))
                 + (tmp2
-                    * ((1.5 * (tmp215 * tmp8) - tmp235 * tmp23) * tmp8
-                        + 0.5 * (tmp1 * tmp326))
-                    + ((6.0 * (tmp247 * tmp311 * tmp14)
-                        + ((tmp42
-                            * (z * (1.5 * (tmp36 * tmp316) - 3.0 * (y * tmp315))
-                                + 12.0 * (tmp50 * tmp268))
-                            - tmp21
-                                * (0.125
-                                    * ((y
-                                        * (2.0 * (tmp50 * ((tmp42 * tmp322 - tmp266) * tmp14))
-                                            - z
-                                                * (tmp42 * tmp244
-                                                    + 4.0
-                                                        * (tmp7
-                                                            * (tmp192
-                                                                - tmp7
-                                                                    * (tmp195 - (tmp266 + 0.5 * (tmp42 * tmp321)) * tmp14))
-                                                            + tmp50 * (y - (tmp42 + tmp212) * tmp8))))
-                                        + tmp42
-                                            * (tmp50
-                                                * ((4.0 * (tmp42 * tmp323) - 8.0 * (z * tmp212)) * tmp14
-                                                    - 4.0 * (tmp212 * tmp261)))) * tmp23)
-                                    + 0.5 * (z * (tmp50 * (tmp325 - 2.0 * (tmp200 * tmp237))))
-                                    - tmp42 * (y * tmp319 - tmp42 * tmp318))
-                            - 1.5 * (tmp317 * (y * tmp36))) * tmp23
-                            - (tmp49 * 3.0
-                                + (z
-                                    * (tmp42 * (tmp220 - tmp264)
-                                        + 0.25 * (tmp21 * ((tmp146 + tmp1 * tmp314) * tmp23))
-                                        - 6.0 * tmp234) + 2.0 * tmp312)) * tmp8)) * tmp14
-                        + (tmp238 * (0.25 * tmp203 - tmp103 * tmp331)
-                            + tmp240 * (0.5 * tmp211 - tmp61 * tmp331)))))
-            + 8.0 * (tmp219 * (tmp86 * tmp330 + 2.0 * tmp219))
-            - 4.0 * (tmp249 * (tmp21 * tmp331 - tmp210)),
+                    * (0.5 * (tmp13 * (tmp27 * tmp27))
+                        - tmp58 * (tmp14 * tmp241 + 1.5 * (tmp58 * tmp217)))
+                    + (tmp244 * (0.25 * tmp206 - tmp101 * tmp338)
+                        + tmp20
+                            * (6.0 * (tmp253 * tmp316)
+                                + (tmp14
+                                    * (tmp40
+                                        * (z * (1.5 * (tmp32 * tmp320) - tmp235 * tmp321)
+                                            - 12.0 * (tmp272 * tmp322))
+                                        + tmp13
+                                            * (tmp40 * (y * tmp324 - tmp117 * tmp323)
+                                                - tmp331 * (tmp330 - tmp203 * tmp243)
+                                                - 0.125
+                                                    * (tmp14
+                                                        * (y
+                                                            * (2.0 * (tmp80 * (tmp40 * tmp327 - tmp270))
+                                                                - z
+                                                                    * (tmp40 * tmp249
+                                                                        + 4.0
+                                                                            * (tmp7
+                                                                                * (z * tmp40
+                                                                                    - tmp7
+                                                                                        * (y * z - tmp20 * (tmp270 + 0.5 * (tmp40 * tmp326))))
+                                                                                + tmp51 * (y - tmp58 * (tmp40 + tmp215)))))
+                                                            - tmp271
+                                                                * (tmp20 * (8.0 * (z * tmp215) - 4.0 * (tmp61 * tmp328))
+                                                                    + 4.0 * (tmp215 * tmp256))))) - 1.5 * (tmp115 * tmp198))
+                                    - tmp58
+                                        * (tmp50 * 3.0
+                                            + (z
+                                                * (tmp40 * (tmp222 - tmp269)
+                                                    + 0.25 * (tmp67 * (tmp305 + tmp202 * tmp319))
+                                                    - 6.0 * tmp240) + 2.0 * tmp317))))))
+                - tmp245 * (tmp62 * tmp338 - 0.5 * tmp214))
+            + 8.0 * (tmp221 * (2.0 * tmp221 - tmp75 * tmp337))
+            - 4.0 * (tmp255 * (tmp13 * tmp338 - tmp213)),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2485 operations (plus 16 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2338 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -1552,845 +1600,885 @@ pub fn geodesic_deviation(
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = 1.0 / tmp7;
-    let tmp9 = x * tmp7;
-    let tmp10 = tmp9 + y * a;
-    let tmp11 = tmp7 * tmp7;
-    let tmp12 = 1.0 / tmp11;
-    let tmp13 = tmp3 + tmp11;
-    let tmp14 = 1.0 / tmp13;
-    let tmp15 = tmp13 * tmp13;
-    let tmp16 = 1.0 / tmp15;
-    let tmp17 = tmp11 * tmp11;
-    let tmp18 = 1.0 / (tmp5 + tmp17);
-    let tmp19 = z * tmp13;
-    let tmp20 = 1.0 / tmp19;
-    let tmp21 = tmp7 * tmp11;
-    let tmp22 = tmp7 * (tmp11 - tmp6);
-    let tmp23 = 1.0 / tmp22;
-    let tmp24 = tmp21 * tmp23;
-    let tmp25 = (z * tmp3 + tmp19 * tmp24) * 2.0;
-    let tmp26 = tmp25 * (tmp7 * tmp18);
-    let tmp27 = tmp19 * tmp23;
-    let tmp28 = 0.5 * tmp27;
-    let tmp29 = M * (tmp11 * ((tmp26 * 0.3333333333333333 - tmp28) * tmp18));
-    let tmp30 = tmp10 * tmp29;
-    let tmp31 = tmp21 * tmp18;
-    let tmp32 = M * tmp31;
-    let tmp33 = tmp13 / tmp10;
-    let tmp34 = 1.0 / tmp33;
-    let tmp35 = tmp7 * tmp34;
-    let tmp36 = x - 2.0 * tmp35;
-    let tmp37 = tmp10 * ((tmp32 * (tmp19 * (tmp36 * tmp23)) - tmp30 * 3.0) * tmp16);
-    let tmp38 = tmp7 * (0.5 * (tmp0 * tmp7 * tmp23) + 1.0);
-    let tmp39 = tmp11 * tmp14;
-    let tmp40 = 2.0 * tmp39;
-    let tmp41 = 1.0 + tmp40;
-    let tmp42 = tmp41 * tmp23;
-    let tmp43 = tmp17 * tmp18;
-    let tmp44 = tmp43 * 1.3333333333333333;
-    let tmp45 = tmp17 * ((1.0 - tmp44) * tmp23 * tmp18);
-    let tmp46 = M * (x * tmp45);
-    let tmp47 = tmp10 * tmp46;
-    let tmp48 = z
-        * ((tmp32 * (tmp38 * tmp8 - 0.5 * (x * (tmp10 * tmp42))) + tmp47 * tmp8 * 1.5)
-            * tmp14) * 4.0 - 2.0 * tmp37;
-    let tmp49 = tmp19 * tmp14;
-    let tmp50 = z + tmp49;
-    let tmp51 = y * tmp7;
-    let tmp52 = tmp51 - x * a;
-    let tmp53 = tmp7 * tmp19;
-    let tmp54 = 1.0 / tmp53;
-    let tmp55 = 1.0 / (tmp15 * tmp54);
-    let tmp56 = 2.0 * (tmp52 * tmp55);
-    let tmp57 = tmp32 * ((y * tmp50 - tmp56) * tmp23);
-    let tmp58 = tmp13 / tmp52;
-    let tmp59 = 1.0 / tmp58;
-    let tmp60 = tmp29 * tmp59;
-    let tmp61 = M * (y * tmp45);
-    let tmp62 = z * tmp8;
-    let tmp63 = tmp61 * tmp62;
-    let tmp64 = (tmp60 + 0.5 * tmp63) * 6.0;
-    let tmp65 = tmp64 - tmp57;
-    let tmp66 = x * tmp52;
-    let tmp67 = y * tmp10;
-    let tmp68 = tmp66 - tmp67;
-    let tmp69 = x * tmp11;
-    let tmp70 = 0.5 * (y * tmp69 * tmp23);
-    let tmp71 = tmp70 - a;
-    let tmp72 = a + tmp70;
-    let tmp73 = tmp71 - tmp72;
-    let tmp74 = tmp46 * tmp52;
-    let tmp75 = tmp10 * tmp61;
-    let tmp76 = 1.5 * (tmp74 - tmp75);
-    let tmp77 = (tmp32 * (tmp73 - tmp21 * (tmp68 * tmp14 * tmp23)) + tmp76) * tmp14;
-    let tmp78 = 1.5 * tmp61;
-    let tmp79 = 0.5 * (tmp62 * tmp65) - tmp77 * tmp34 - tmp78;
-    let tmp80 = tmp32 * tmp62;
-    let tmp81 = 0.5 * tmp65 - 2.0 * (tmp79 * tmp80);
-    let tmp82 = y * tmp24;
-    let tmp83 = 1.0 / tmp82;
-    let tmp84 = 1.0 / (tmp33 * tmp83);
-    let tmp85 = 1.5 * tmp75;
-    let tmp86 = tmp10 * ((2.0 * (tmp32 * (tmp72 - tmp84)) + tmp85) * tmp16);
-    let tmp87 = x * tmp24;
-    let tmp88 = 1.0 / (tmp33 / tmp87);
-    let tmp89 = 4.0
-        * ((tmp32 * (tmp10 * tmp71 + tmp52 * (tmp38 - 2.0 * tmp88))
-            + 1.5 * (tmp47 * tmp52)) * tmp16) - 2.0 * tmp86;
-    let tmp90 = tmp52 * tmp79;
-    let tmp91 = 2.0 * (tmp10 * tmp55);
-    let tmp92 = tmp32 * ((x * tmp50 - tmp91) * tmp23);
-    let tmp93 = tmp29 * tmp34;
-    let tmp94 = tmp46 * tmp62;
-    let tmp95 = 6.0 * (tmp93 + 0.5 * tmp94);
-    let tmp96 = tmp95 - tmp92;
-    let tmp97 = tmp77 * tmp59;
-    let tmp98 = tmp46 * 1.5;
-    let tmp99 = tmp97 + 0.5 * (tmp62 * tmp96) - tmp98;
-    let tmp100 = tmp10 * tmp86;
-    let tmp101 = tmp7
-        * (1.0 - 1.5 * (tmp7 * ((tmp11 - tmp4 * 0.16666666666666666) * tmp23)));
-    let tmp102 = x * tmp101;
-    let tmp103 = tmp10 * tmp102;
-    let tmp104 = 1.0 / (tmp22 / tmp103);
-    let tmp105 = y * (tmp38 + tmp104);
-    let tmp106 = 1.0 - tmp39 * 1.3333333333333333;
-    let tmp107 = tmp52 * tmp102;
-    let tmp108 = 1.5 * (tmp7 * (x * (tmp52 * tmp106) - y * (tmp10 * tmp106)));
-    let tmp109 = tmp71 - 0.5 * tmp72;
-    let tmp110 = 2.0 * tmp109;
-    let tmp111 = 3.0 * tmp74;
-    let tmp112 = tmp111 - tmp85;
-    let tmp113 = 1.5 * (y * tmp47);
-    let tmp114 = 6.0 + tmp17 * ((tmp43 - 1.375) * tmp18) * 16.0;
-    let tmp115 = 4.0 * tmp102
-        + 1.3333333333333333 * (tmp7 * (x * tmp114 - 4.0 * (tmp31 * tmp102)));
-    let tmp116 = M
-        * (tmp17 * ((1.0 + 0.25 * (x * (tmp115 * tmp23)) - tmp44) * tmp23 * tmp18));
-    let tmp117 = tmp52 * tmp116;
-    let tmp118 = tmp38 * tmp61;
-    let tmp119 = tmp22 * tmp22;
-    let tmp120 = 1.0 / tmp119;
-    let tmp121 = M * (y * (tmp17 * (tmp115 * tmp120 * tmp18)));
-    let tmp122 = tmp32 * tmp79;
-    let tmp123 = 2.0 * tmp122 - tmp78;
-    let tmp124 = tmp32 * (tmp38 - tmp88);
-    let tmp125 = tmp47 * 1.5;
-    let tmp126 = (tmp124 + tmp125) * tmp14;
-    let tmp127 = tmp32 * tmp99;
-    let tmp128 = 2.0 * tmp127 - tmp98;
-    let tmp129 = tmp66 + tmp67;
-    let tmp130 = tmp71 + tmp72;
-    let tmp131 = tmp74 + tmp75;
-    let tmp132 = 1.5 * tmp131;
-    let tmp133 = (tmp32 * (tmp130 - tmp21 * (tmp129 * tmp14 * tmp23)) + tmp132) * tmp14;
-    let tmp134 = tmp32 * tmp34;
-    let tmp135 = tmp77 + 2.0 * (tmp79 * tmp134);
-    let tmp136 = tmp10 * ((tmp125 + 2.0 * tmp124) * tmp16);
-    let tmp137 = tmp32 * tmp59;
-    let tmp138 = tmp77 - 2.0 * (tmp99 * tmp137);
-    let tmp139 = 1.5 * tmp74;
-    let tmp140 = tmp52 * ((tmp139 - tmp32 * (2.0 * (tmp87 * tmp59 - tmp71))) * tmp16);
-    let tmp141 = 0.5 * tmp96 - 2.0 * (tmp80 * tmp99);
-    let tmp142 = tmp52 * tmp34;
-    let tmp143 = tmp7 * tmp129;
-    let tmp144 = 2.0 * (tmp19 * tmp142);
-    let tmp145 = 0.5 * (tmp19 * tmp129);
-    let tmp146 = 3.0 * (tmp29 * tmp142);
-    let tmp147 = (tmp32
-        * (((tmp7 * (z * tmp143 - tmp144) + tmp145) * tmp14 + 0.5 * (z * tmp129)) * tmp23
-            - z * (tmp130 * tmp8)) - z * (tmp132 * tmp8) - tmp146) * tmp14;
-    let tmp148 = 2.0 * (tmp123 * tmp126)
-        + (0.5 * (tmp48 * tmp81)
-            + ((3.0 * (tmp46 * tmp109)
-                + (tmp32 * (2.0 * (tmp99 * tmp100) - tmp89 * tmp90)
-                    + tmp21
-                        * ((tmp113
-                            - (tmp32
-                                * (tmp52 + x * ((tmp107 + tmp108) * tmp23 + tmp110)
-                                    - tmp105) + x * tmp112)) * tmp14 * tmp23)
-                    + 1.5 * (tmp117 - tmp118)) - tmp10 * tmp121 * 0.375) * tmp14
-                + tmp141 * tmp147 - tmp135 * tmp136
-                - (tmp128 * tmp133 + tmp138 * tmp140)));
-    let tmp149 = j1 * tmp148;
-    let tmp150 = tmp29 * tmp52;
-    let tmp151 = tmp7 * tmp59;
-    let tmp152 = tmp151 - y * 0.5;
-    let tmp153 = tmp52
-        * ((3.0 * tmp150 + 2.0 * (tmp32 * (tmp19 * (tmp152 * tmp23)))) * tmp16);
-    let tmp154 = 1.0 / (tmp22 / (tmp1 * tmp7));
-    let tmp155 = tmp7 * (1.0 + 0.5 * tmp154);
-    let tmp156 = tmp52 * tmp61;
-    let tmp157 = 2.0 * tmp153
+    let tmp8 = x * tmp7;
+    let tmp9 = tmp8 + y * a;
+    let tmp10 = tmp7 * tmp7;
+    let tmp11 = tmp10 * tmp10;
+    let tmp12 = 1.0 / (tmp5 + tmp11);
+    let tmp13 = tmp3 + tmp10;
+    let tmp14 = z * tmp13;
+    let tmp15 = tmp7 * tmp10;
+    let tmp16 = 1.0 / -(tmp7 * (tmp6 - tmp10));
+    let tmp17 = tmp15 * tmp16;
+    let tmp18 = (z * tmp3 + tmp14 * tmp17) * 2.0;
+    let tmp19 = tmp18 * (tmp7 * tmp12);
+    let tmp20 = tmp14 * tmp16;
+    let tmp21 = 0.5 * tmp20;
+    let tmp22 = tmp12 * M;
+    let tmp23 = tmp10 * tmp22;
+    let tmp24 = (tmp19 * 0.3333333333333333 - tmp21) * tmp23;
+    let tmp25 = 1.0 / tmp13;
+    let tmp26 = tmp9 * tmp25;
+    let tmp27 = tmp7 * tmp26;
+    let tmp28 = x - 2.0 * tmp27;
+    let tmp29 = tmp15 * tmp22;
+    let tmp30 = tmp16 * tmp29;
+    let tmp31 = tmp14 * tmp30;
+    let tmp32 = tmp25 * tmp25;
+    let tmp33 = tmp9 * tmp32;
+    let tmp34 = (tmp9 * tmp24 * 3.0 - tmp28 * tmp31) * tmp33;
+    let tmp35 = 1.0 / tmp7;
+    let tmp36 = tmp7 * tmp16;
+    let tmp37 = tmp0 * tmp36;
+    let tmp38 = tmp7 * (1.0 + 0.5 * tmp37);
+    let tmp39 = tmp10 * tmp25;
+    let tmp40 = 0.5 + tmp39;
+    let tmp41 = x * tmp16;
+    let tmp42 = tmp11 * tmp12;
+    let tmp43 = tmp42 * 1.3333333333333333;
+    let tmp44 = tmp11 * tmp22;
+    let tmp45 = (1.0 - tmp43) * tmp44;
+    let tmp46 = tmp41 * tmp45;
+    let tmp47 = tmp9 * tmp35;
+    let tmp48 = z * tmp25;
+    let tmp49 = 2.0 * tmp34
+        + (tmp29 * (tmp35 * tmp38 - tmp41 * (tmp9 * tmp40)) + tmp46 * tmp47 * 1.5)
+            * tmp48 * 4.0;
+    let tmp50 = y * tmp16;
+    let tmp51 = tmp45 * tmp50;
+    let tmp52 = z * tmp35;
+    let tmp53 = tmp51 * tmp52;
+    let tmp54 = y * tmp7;
+    let tmp55 = tmp54 - x * a;
+    let tmp56 = tmp25 * tmp55;
+    let tmp57 = tmp24 * tmp56;
+    let tmp58 = tmp14 * tmp25;
+    let tmp59 = z + tmp58;
+    let tmp60 = tmp32 * tmp55;
+    let tmp61 = tmp7 * tmp14;
+    let tmp62 = 2.0 * (tmp60 * tmp61);
+    let tmp63 = 3.0
+        * (tmp53 + 2.0 * (tmp57 - tmp30 * (y * tmp59 - tmp62) * 0.16666666666666666));
+    let tmp64 = tmp10 * tmp41;
+    let tmp65 = 0.5 * (y * tmp64);
+    let tmp66 = a - tmp65;
+    let tmp67 = a + tmp65;
+    let tmp68 = x * tmp55;
+    let tmp69 = y * tmp9;
+    let tmp70 = tmp68 - tmp69;
+    let tmp71 = tmp17 * tmp25;
+    let tmp72 = tmp70 * tmp71;
+    let tmp73 = tmp46 * tmp55;
+    let tmp74 = tmp9 * tmp51;
+    let tmp75 = 1.5 * (tmp73 - tmp74);
+    let tmp76 = tmp25 * (tmp75 - tmp29 * (tmp66 + (tmp67 + tmp72)));
+    let tmp77 = 1.5 * tmp51;
+    let tmp78 = tmp26 * tmp76 + tmp77 - 0.5 * (tmp52 * tmp63);
+    let tmp79 = tmp29 * tmp52;
+    let tmp80 = 0.5 * tmp63;
+    let tmp81 = 2.0 * (tmp78 * tmp79) + tmp80;
+    let tmp82 = y * tmp17;
+    let tmp83 = tmp26 * tmp82;
+    let tmp84 = 1.5 * tmp74;
+    let tmp85 = tmp33 * (2.0 * (tmp29 * (tmp67 - tmp83)) + tmp84);
+    let tmp86 = x * tmp17;
+    let tmp87 = tmp26 * tmp86;
+    let tmp88 = 2.0 * tmp85
+        - 4.0
+            * (tmp32
+                * (tmp29 * (tmp55 * (tmp38 - 2.0 * tmp87) - tmp9 * tmp66)
+                    + 1.5 * (tmp9 * tmp73)));
+    let tmp89 = tmp55 * tmp78;
+    let tmp90 = tmp46 * tmp52;
+    let tmp91 = tmp24 * tmp26;
+    let tmp92 = 2.0 * (tmp33 * tmp61);
+    let tmp93 = 3.0
+        * (tmp90 + 2.0 * (tmp91 - 0.16666666666666666 * (tmp30 * (x * tmp59 - tmp92))));
+    let tmp94 = tmp56 * tmp76;
+    let tmp95 = tmp46 * 1.5;
+    let tmp96 = tmp95 - 0.5 * (tmp52 * tmp93) - tmp94;
+    let tmp97 = tmp9 * tmp85;
+    let tmp98 = 1.0 + 1.5 * (tmp36 * (tmp4 * 0.16666666666666666 - tmp10));
+    let tmp99 = tmp8 * tmp98;
+    let tmp100 = tmp9 * tmp16;
+    let tmp101 = tmp99 * tmp100;
+    let tmp102 = y * (tmp38 + tmp101);
+    let tmp103 = 1.0 - tmp39 * 1.3333333333333333;
+    let tmp104 = tmp55 * tmp99;
+    let tmp105 = 1.5 * (tmp7 * (tmp68 * tmp103 - tmp69 * tmp103));
+    let tmp106 = tmp66 + 0.5 * tmp67;
+    let tmp107 = 2.0 * tmp106;
+    let tmp108 = 3.0 * tmp73;
+    let tmp109 = tmp108 - tmp84;
+    let tmp110 = 1.5 * (tmp46 * tmp69);
+    let tmp111 = tmp16 * tmp16;
+    let tmp112 = tmp12 * tmp15;
+    let tmp113 = tmp42 * (tmp42 - 1.375) * 16.0 + 6.0;
+    let tmp114 = tmp7 * (4.0 * (tmp99 * tmp112) - x * tmp113);
+    let tmp115 = (4.0 * tmp99 - 1.3333333333333333 * tmp114) * (tmp111 * (y * tmp44));
+    let tmp116 = tmp43 - 1.0;
+    let tmp117 = tmp16 * tmp44;
+    let tmp118 = (tmp116 - tmp41 * (tmp99 - 0.3333333333333333 * tmp114)) * tmp117;
+    let tmp119 = tmp55 * tmp118;
+    let tmp120 = tmp38 * tmp51;
+    let tmp121 = tmp119 + tmp120;
+    let tmp122 = tmp29 * tmp78;
+    let tmp123 = tmp77 + 2.0 * tmp122;
+    let tmp124 = tmp29 * (tmp38 - tmp87);
+    let tmp125 = tmp9 * tmp46;
+    let tmp126 = 1.5 * tmp125;
+    let tmp127 = tmp25 * (tmp124 + tmp126);
+    let tmp128 = tmp29 * tmp96;
+    let tmp129 = tmp95 + 2.0 * tmp128;
+    let tmp130 = tmp68 + tmp69;
+    let tmp131 = tmp67 - tmp66;
+    let tmp132 = tmp73 + tmp74;
+    let tmp133 = 1.5 * tmp132;
+    let tmp134 = tmp25 * (tmp29 * (tmp131 - tmp71 * tmp130) + tmp133);
+    let tmp135 = tmp26 * tmp29;
+    let tmp136 = tmp76 - 2.0 * (tmp78 * tmp135);
+    let tmp137 = tmp33 * (tmp126 + 2.0 * tmp124);
+    let tmp138 = tmp29 * tmp56;
+    let tmp139 = tmp76 + 2.0 * (tmp96 * tmp138);
+    let tmp140 = 1.5 * tmp73;
+    let tmp141 = tmp60 * (tmp29 * (2.0 * (tmp66 + tmp56 * tmp86)) - tmp140);
+    let tmp142 = 0.5 * tmp93;
+    let tmp143 = 2.0 * (tmp79 * tmp96) + tmp142;
+    let tmp144 = tmp26 * tmp55;
+    let tmp145 = z * tmp7;
+    let tmp146 = 2.0 * (tmp14 * tmp144);
+    let tmp147 = 0.5 * (tmp14 * tmp130);
+    let tmp148 = 3.0 * (tmp24 * tmp144);
+    let tmp149 = tmp25
+        * (tmp52 * tmp133
+            + tmp29
+                * (tmp52 * tmp131
+                    - tmp16
+                        * (tmp25 * (tmp7 * (tmp130 * tmp145 - tmp146) + tmp147)
+                            + 0.5 * (z * tmp130))) + tmp148);
+    let tmp150 = 0.5 * (tmp49 * tmp81)
+        + (tmp129 * tmp134 + tmp139 * tmp141
+            - (tmp143 * tmp149
+                + (tmp25
+                    * (1.5 * tmp121
+                        + (3.0 * (tmp46 * tmp106)
+                            + (tmp29 * (tmp88 * tmp89 + 2.0 * (tmp96 * tmp97))
+                                + tmp71
+                                    * (tmp29
+                                        * (tmp55 - x * (tmp107 - tmp16 * (tmp104 + tmp105))
+                                            - tmp102) + x * tmp109 - tmp110) + tmp9 * tmp115 * 0.375)))
+                    + tmp136 * tmp137))) - 2.0 * (tmp123 * tmp127);
+    let tmp151 = j1 * tmp150;
+    let tmp152 = tmp7 * tmp56;
+    let tmp153 = y - 2.0 * tmp152;
+    let tmp154 = tmp60 * (3.0 * (tmp24 * tmp55) - tmp31 * tmp153);
+    let tmp155 = tmp1 * tmp36;
+    let tmp156 = tmp7 * (1.0 + 0.5 * tmp155);
+    let tmp157 = tmp35 * tmp55;
+    let tmp158 = 2.0 * tmp154
         + 4.0
-            * (z
-                * ((tmp32 * (tmp155 * tmp8 - 0.5 * (y * (tmp42 * tmp52)))
-                    + 1.5 * (tmp156 * tmp8)) * tmp14));
-    let tmp158 = tmp10 * tmp155;
-    let tmp159 = 2.0 * tmp84;
-    let tmp160 = 4.0
-        * ((tmp32 * (tmp158 + tmp52 * (tmp72 - tmp159)) + 1.5 * (tmp10 * tmp156))
-            * tmp16) - 2.0 * tmp140;
-    let tmp161 = y * tmp101;
-    let tmp162 = tmp10 * tmp161;
-    let tmp163 = 2.0 * tmp72;
-    let tmp164 = tmp71 - tmp163;
-    let tmp165 = tmp52 * tmp161;
-    let tmp166 = x * (tmp155 + 1.0 / (tmp22 / tmp165));
-    let tmp167 = tmp139 - 3.0 * tmp75;
-    let tmp168 = 1.5 * (x * tmp156);
-    let tmp169 = tmp46 * tmp155;
-    let tmp170 = 4.0 * tmp161;
-    let tmp171 = tmp170
-        + 1.3333333333333333 * (tmp7 * (y * tmp114 - 4.0 * (tmp31 * tmp161)));
-    let tmp172 = M * (x * (tmp17 * (tmp171 * tmp120 * tmp18)));
-    let tmp173 = M
-        * (tmp17 * ((1.0 + 0.25 * (y * (tmp171 * tmp23)) - tmp44) * tmp23 * tmp18));
-    let tmp174 = tmp10 * tmp173;
-    let tmp175 = 1.0 / (tmp58 * tmp83) - tmp155;
-    let tmp176 = 1.5 * tmp156;
-    let tmp177 = (tmp176 - tmp32 * tmp175) * tmp14;
-    let tmp178 = tmp52 * ((tmp176 - tmp32 * (2.0 * tmp175)) * tmp16);
-    let tmp179 = (0.375 * (tmp52 * tmp172)
-        + (tmp32 * (tmp160 * (tmp10 * tmp99) - 2.0 * (tmp90 * tmp140))
-            - tmp21
-                * ((y * tmp167
-                    - tmp32
-                        * (tmp10 - (y * ((tmp108 - tmp162) * tmp23 + tmp164) + tmp166))
-                    + tmp168) * tmp14 * tmp23)
-            + 1.5 * (tmp169 + tmp61 * tmp164 - tmp174))) * tmp14 + tmp123 * tmp133
-        - tmp86 * tmp135 - (tmp138 * tmp178 + tmp81 * tmp147) - 0.5 * (tmp141 * tmp157)
-        - 2.0 * (tmp128 * tmp177);
-    let tmp180 = j2 * tmp179;
-    let tmp181 = 3.0 * (tmp29 * tmp62) - 1.5 * (tmp47 + tmp156) * tmp14;
-    let tmp182 = tmp98 + 2.0 * (tmp134 * tmp181);
-    let tmp183 = tmp78 + 2.0 * (tmp137 * tmp181);
-    let tmp184 = tmp29 * 3.0;
-    let tmp185 = tmp184 - 2.0 * (tmp80 * tmp181);
-    let tmp186 = 1.5 * (tmp46 * tmp123)
-        + (0.5 * (tmp81 * tmp96)
-            + (tmp147 * tmp185
-                - (tmp32 * (2.0 * (tmp133 * tmp181 + tmp79 * tmp97)) - tmp86 * tmp182
-                    - tmp140 * tmp183))) - tmp121 * 0.375;
-    let tmp187 = j0 * tmp186;
-    let tmp188 = z * (tmp76 * tmp8);
-    let tmp189 = z * (tmp73 * tmp8);
-    let tmp190 = z * (tmp7 * tmp68);
-    let tmp191 = 0.5 * (z * tmp68);
-    let tmp192 = (tmp188
-        + tmp32
-            * (tmp189 + ((tmp145 - tmp7 * (tmp144 + tmp190)) * tmp14 - tmp191) * tmp23)
-        - tmp146) * tmp14;
-    let tmp193 = tmp79 * tmp192;
-    let tmp194 = tmp92 - tmp95;
-    let tmp195 = tmp57 - tmp64;
-    let tmp196 = tmp184 + 0.5 * ((tmp10 * tmp194 + tmp52 * tmp195) * tmp14);
-    let tmp197 = tmp62 * tmp196;
-    let tmp198 = tmp147 * tmp197;
-    let tmp199 = 1.0 / (tmp119 * tmp20);
-    let tmp200 = tmp25 * tmp18;
-    let tmp201 = 0.5
+            * (tmp48
+                * (tmp29 * (tmp35 * tmp156 - tmp55 * (tmp40 * tmp50))
+                    + 1.5 * (tmp51 * tmp157)));
+    let tmp159 = tmp9 * tmp156;
+    let tmp160 = 2.0 * tmp83;
+    let tmp161 = 2.0 * tmp141
+        + 4.0
+            * (tmp32
+                * (tmp29 * (tmp159 + tmp55 * (tmp67 - tmp160)) + 1.5 * (tmp55 * tmp74)));
+    let tmp162 = tmp54 * tmp98;
+    let tmp163 = tmp9 * tmp162;
+    let tmp164 = tmp66 + 2.0 * tmp67;
+    let tmp165 = x * (tmp156 + tmp162 * (tmp16 * tmp55));
+    let tmp166 = tmp140 - 3.0 * tmp74;
+    let tmp167 = x * tmp51;
+    let tmp168 = 1.5 * (tmp55 * tmp167);
+    let tmp169 = tmp7 * (4.0 * (tmp112 * tmp162) - y * tmp113);
+    let tmp170 = 4.0 * tmp162;
+    let tmp171 = x * tmp111;
+    let tmp172 = tmp171 * (tmp44 * (tmp170 - 1.3333333333333333 * tmp169));
+    let tmp173 = tmp46 * tmp156;
+    let tmp174 = tmp117 * (tmp116 - tmp50 * (tmp162 - 0.3333333333333333 * tmp169));
+    let tmp175 = tmp9 * tmp174;
+    let tmp176 = tmp173 + tmp175;
+    let tmp177 = tmp156 - tmp56 * tmp82;
+    let tmp178 = tmp51 * tmp55;
+    let tmp179 = 1.5 * tmp178;
+    let tmp180 = tmp25 * (tmp29 * tmp177 + tmp179);
+    let tmp181 = tmp60 * (tmp179 + tmp29 * (2.0 * tmp177));
+    let tmp182 = 0.5 * (tmp143 * tmp158)
+        + (tmp139 * tmp181 - tmp81 * tmp149
+            - (tmp25
+                * (1.5 * (tmp176 - tmp51 * tmp164)
+                    + (tmp71
+                        * (tmp29
+                            * (tmp9
+                                - (y * (tmp16 * (tmp105 - tmp163) - tmp164) + tmp165))
+                            - y * tmp166 - tmp168)
+                        - tmp29 * (tmp161 * (tmp9 * tmp96) + 2.0 * (tmp89 * tmp141))
+                        + 0.375 * (tmp55 * tmp172))) - tmp123 * tmp134 - tmp85 * tmp136))
+        - 2.0 * (tmp129 * tmp180);
+    let tmp183 = j2 * tmp182;
+    let tmp184 = tmp25 * (1.5 * (tmp125 + tmp178)) - 3.0 * (tmp24 * tmp52);
+    let tmp185 = tmp95 - 2.0 * (tmp135 * tmp184);
+    let tmp186 = tmp77 - 2.0 * (tmp138 * tmp184);
+    let tmp187 = tmp24 * 3.0;
+    let tmp188 = 2.0 * (tmp79 * tmp184) + tmp187;
+    let tmp189 = 1.5 * (tmp46 * tmp123)
+        + (tmp149 * tmp188
+            + (tmp141 * tmp186 - tmp29 * (2.0 * (tmp134 * tmp184 + tmp78 * tmp94))
+                - tmp85 * tmp185) + tmp115 * 0.375) - 0.5 * (tmp81 * tmp93);
+    let tmp190 = j0 * tmp189;
+    let tmp191 = tmp52 * tmp75;
+    let tmp192 = tmp66 + tmp67;
+    let tmp193 = tmp52 * tmp192;
+    let tmp194 = tmp70 * tmp145;
+    let tmp195 = z * tmp70;
+    let tmp196 = 0.5 * tmp195;
+    let tmp197 = tmp25
+        * (tmp191
+            + tmp29
+                * (tmp16 * (tmp25 * (tmp147 - tmp7 * (tmp146 + tmp194)) - tmp196)
+                    - tmp193) - tmp148);
+    let tmp198 = tmp78 * tmp197;
+    let tmp199 = tmp187 - 0.5 * (tmp25 * (tmp9 * tmp93 + tmp55 * tmp63));
+    let tmp200 = tmp52 * tmp199;
+    let tmp201 = tmp149 * tmp200;
+    let tmp202 = tmp80 + 2.0 * (tmp138 * tmp199);
+    let tmp203 = tmp29 * tmp199;
+    let tmp204 = tmp187 + 2.0 * tmp203;
+    let tmp205 = tmp142 + 2.0 * (tmp135 * tmp199);
+    let tmp206 = tmp141 * tmp202 + (tmp134 * tmp204 - tmp85 * tmp205);
+    let tmp207 = tmp14 * tmp111;
+    let tmp208 = tmp12 * tmp18;
+    let tmp209 = 0.5
         * (tmp7
-            * (tmp200
+            * (tmp208
                 - tmp7
-                    * (z * tmp23
-                        + 4.0
-                            * (tmp11 * ((tmp26 * 0.6666666666666666 - tmp28) * tmp18))))
-            - tmp27) * tmp23;
-    let tmp202 = z * tmp11;
-    let tmp203 = tmp19 * 2.0;
-    let tmp204 = tmp7 * (tmp203 + 1.3333333333333333 * tmp202);
-    let tmp205 = M
-        * (tmp11
-            * ((0.5 * (tmp102 * tmp199)
-                - tmp7
-                    * (x * tmp201
-                        + tmp21 * ((6.0 * (x * tmp204) + tmp19 * tmp102 * 8.0) * tmp120)
-                            * tmp18 * 0.08333333333333333)) * tmp18));
-    let tmp206 = tmp52 * tmp205;
-    let tmp207 = tmp32 * tmp23;
-    let tmp208 = tmp102 * tmp207;
-    let tmp209 = tmp98 + tmp208;
-    let tmp210 = y * tmp209 + 1.5 * (x * tmp61);
-    let tmp211 = z * tmp52;
-    let tmp212 = tmp7 * (tmp52 - tmp7 * (4.0 * tmp151 - y));
-    let tmp213 = 0.375 * (tmp19 * tmp46) - tmp29 * tmp69 * 0.75;
-    let tmp214 = y * z;
-    let tmp215 = tmp214 * (tmp69 * tmp207);
-    let tmp216 = z - tmp49;
-    let tmp217 = 3.0 * tmp94 - tmp32 * ((tmp91 + x * tmp216) * tmp23) - 6.0 * tmp93;
-    let tmp218 = tmp2 * ((0.25 * (x * tmp207) - 0.375 * (tmp46 * tmp8)) * tmp8);
-    let tmp219 = tmp62 * tmp121 * 0.75
-        - (6.0 * (tmp206 - tmp29 * tmp71) * tmp14
-            + (z * tmp210
-                + (y * (tmp19 * tmp209)
-                    + tmp7
-                        * (tmp215
-                            - 8.0
-                                * ((tmp32
+                    * (z * tmp16
+                        + (tmp19 * 2.6666666666666665 - 2.0 * tmp20) * (tmp10 * tmp12)))
+            - tmp20);
+    let tmp210 = z * tmp10;
+    let tmp211 = tmp14 * 12.0 + tmp210 * 8.0;
+    let tmp212 = tmp12 * (tmp15 * tmp111);
+    let tmp213 = tmp23
+        * (0.5 * (tmp99 * tmp207)
+            - tmp7
+                * (tmp41 * tmp209
+                    + (tmp8 * tmp211 + tmp14 * tmp99 * 8.0) * tmp212
+                        * 0.08333333333333333));
+    let tmp214 = tmp55 * tmp213;
+    let tmp215 = tmp30 * tmp99;
+    let tmp216 = tmp95 + tmp215;
+    let tmp217 = y * tmp216 + 1.5 * tmp167;
+    let tmp218 = y * tmp14;
+    let tmp219 = x * z;
+    let tmp220 = tmp17 * tmp219;
+    let tmp221 = tmp55 + tmp7 * (y - 4.0 * tmp152);
+    let tmp222 = tmp24 * (x * tmp10) * 0.75 - 0.375 * (tmp14 * tmp46);
+    let tmp223 = y * tmp30;
+    let tmp224 = tmp223 * (tmp10 * tmp219);
+    let tmp225 = z - tmp58;
+    let tmp226 = tmp30 * (tmp92 + x * tmp225) + tmp91 * 6.0 - 3.0 * tmp90;
+    let tmp227 = tmp2 * tmp35;
+    let tmp228 = (0.25 * (x * tmp30) - 0.375 * (tmp35 * tmp46)) * tmp227;
+    let tmp229 = tmp25 * (6.0 * (tmp24 * tmp66 + tmp214))
+        + tmp16
+            * (z * tmp217
+                + tmp25
+                    * (tmp216 * tmp218
+                        - tmp7
+                            * (8.0
+                                * (tmp25
+                                    * (tmp29
+                                        * (0.25
+                                            * (tmp55 * tmp220
+                                                + tmp14
+                                                    * (tmp16 * (tmp104 + 0.5 * (tmp8 * tmp221)) - tmp66)))
+                                        - tmp55 * tmp222)) - tmp224))) - tmp52 * tmp115 * 0.75
+        + tmp123 * tmp226 + 2.0 * (tmp34 * tmp136 - 4.0 * (tmp81 * tmp228));
+    let tmp230 = tmp206 - tmp29 * (2.0 * (tmp56 * tmp198 + tmp201)) - 0.5 * tmp229;
+    let tmp231 = tmp25
+        * (tmp148
+            + (tmp191
+                - tmp29
+                    * (tmp193
+                        + tmp16
+                            * (tmp196 + tmp25 * (tmp147 + tmp7 * (tmp194 - tmp146))))));
+    let tmp232 = tmp96 * tmp231;
+    let tmp233 = tmp23
+        * (0.5 * (tmp162 * tmp207)
+            - tmp7
+                * (tmp50 * tmp209
+                    + 0.08333333333333333
+                        * (tmp212 * (tmp54 * tmp211 + 8.0 * (tmp14 * tmp162)))));
+    let tmp234 = tmp9 * tmp233;
+    let tmp235 = tmp30 * tmp162;
+    let tmp236 = tmp77 + tmp235;
+    let tmp237 = x * tmp14;
+    let tmp238 = z * tmp69;
+    let tmp239 = x - tmp27 * 4.0;
+    let tmp240 = tmp9 + tmp7 * tmp239;
+    let tmp241 = y * tmp24;
+    let tmp242 = 0.75 * (tmp10 * tmp241) - 0.375 * (tmp14 * tmp51);
+    let tmp243 = tmp30 * (tmp62 + y * tmp225) + tmp57 * 6.0 - 3.0 * tmp53;
+    let tmp244 = tmp227 * (0.25 * tmp223 - 0.375 * (tmp35 * tmp51));
+    let tmp245 = 2.0 * (tmp139 * tmp154 + 4.0 * (tmp143 * tmp244))
+        - (tmp16
+            * (z * (x * tmp236 + 1.5 * (y * tmp46))
+                + tmp25
+                    * (tmp236 * tmp237
+                        - tmp7
+                            * (8.0
+                                * (tmp25
+                                    * (tmp29
+                                        * (0.25
+                                            * (tmp17 * tmp238
+                                                + tmp14
+                                                    * (tmp67 + tmp16 * (tmp163 + 0.5 * (tmp54 * tmp240)))))
+                                        - tmp9 * tmp242)) - tmp224)))
+            - tmp25 * (6.0 * (tmp24 * tmp67 - tmp234)) - 0.75 * (tmp52 * tmp172)
+            + tmp129 * tmp243);
+    let tmp246 = tmp206 + tmp29 * (2.0 * (tmp26 * tmp232 - tmp201)) + 0.5 * tmp245;
+    let tmp247 = tmp230 + tmp246;
+    let tmp248 = 3.0 * tmp213;
+    let tmp249 = tmp24 * tmp38;
+    let tmp250 = z * tmp30;
+    let tmp251 = tmp29 + x * (tmp215 + 3.0 * tmp46);
+    let tmp252 = 2.0
+        * (tmp16
+            * (tmp25
+                * (0.25 * (tmp14 * (tmp29 + x * tmp216))
+                    - tmp7
+                        * (2.0
+                            * (tmp25
+                                * (tmp29
                                     * (0.25
-                                        * (tmp87 * tmp211
-                                            + tmp19 * (tmp71 + (tmp107 + 0.5 * (x * tmp212)) * tmp23)))
-                                    + tmp52 * tmp213) * tmp14))) * tmp14) * tmp23)
-        - tmp123 * tmp217 + 2.0 * (tmp37 * tmp135 + 4.0 * (tmp81 * tmp218));
-    let tmp220 = 0.5 * tmp195 - 2.0 * (tmp137 * tmp196);
-    let tmp221 = tmp32 * tmp196;
-    let tmp222 = tmp184 + 2.0 * tmp221;
-    let tmp223 = 0.5 * tmp194 - 2.0 * (tmp134 * tmp196);
-    let tmp224 = tmp140 * tmp220 + (tmp133 * tmp222 + tmp86 * tmp223);
-    let tmp225 = tmp32 * (2.0 * (tmp193 * tmp59 + tmp198)) + tmp224 + 0.5 * tmp219;
-    let tmp226 = (tmp32
-        * ((tmp191 + (tmp145 + tmp7 * (tmp190 - tmp144)) * tmp14) * tmp23 - tmp189)
-        - tmp188 - tmp146) * tmp14;
-    let tmp227 = tmp99 * tmp226;
-    let tmp228 = M
-        * (tmp11
-            * ((0.5 * (tmp161 * tmp199)
-                - tmp7
-                    * (y * tmp201
-                        + 0.08333333333333333
-                            * (tmp21
-                                * ((6.0 * (y * tmp204) + 8.0 * (tmp19 * tmp161)) * tmp120)
-                                * tmp18))) * tmp18));
-    let tmp229 = tmp10 * tmp228;
-    let tmp230 = tmp161 * tmp207;
-    let tmp231 = tmp78 + tmp230;
-    let tmp232 = z * tmp10;
-    let tmp233 = x - tmp35 * 4.0;
-    let tmp234 = tmp7 * (tmp10 + tmp7 * tmp233);
-    let tmp235 = 0.375 * (tmp19 * tmp61) - 0.75 * (tmp29 * (y * tmp11));
-    let tmp236 = 3.0 * tmp63 - tmp32 * ((tmp56 + y * tmp216) * tmp23) - tmp60 * 6.0;
-    let tmp237 = tmp2 * ((0.25 * (y * tmp207) - 0.375 * (tmp61 * tmp8)) * tmp8);
-    let tmp238 = 0.75 * (tmp62 * tmp172)
-        - (6.0 * (tmp229 - tmp29 * tmp72) * tmp14
-            + (z * (x * tmp231 + 1.5 * (y * tmp46))
-                + (x * (tmp19 * tmp231)
-                    + tmp7
-                        * (tmp215
-                            - 8.0
-                                * ((tmp32
-                                    * (0.25
-                                        * (tmp82 * tmp232
-                                            + tmp19 * (tmp72 + (tmp162 + 0.5 * (y * tmp234)) * tmp23)))
-                                    + tmp10 * tmp235) * tmp14))) * tmp14) * tmp23)
-        - tmp128 * tmp236 + 2.0 * (tmp138 * tmp153 + 4.0 * (tmp141 * tmp237));
-    let tmp239 = tmp224 + tmp32 * (2.0 * (tmp198 + tmp227 * tmp34)) + 0.5 * tmp238;
-    let tmp240 = tmp225 + tmp239;
-    let tmp241 = 3.0 * tmp205;
-    let tmp242 = tmp29 * tmp38;
-    let tmp243 = tmp11 * (z * tmp207);
-    let tmp244 = tmp32 + x * (tmp208 + 3.0 * tmp46);
-    let tmp245 = 4.0 * (tmp141 * tmp218)
-        + (2.0
-            * (tmp126 * tmp222
-                - ((tmp7
-                    * (0.25 * (tmp0 * tmp243)
-                        - 2.0
-                            * ((tmp32
-                                * (0.25
-                                    * (tmp87 * tmp232
-                                        + tmp19 * (tmp38 + (tmp103 + 0.5 * (x * tmp234)) * tmp23)))
-                                + tmp10 * tmp213) * tmp14))
-                    + 0.25 * (tmp19 * (tmp32 + x * tmp209))) * tmp14
-                    + 0.25 * (z * tmp244)) * tmp23)
-            + (0.5 * (tmp89 * tmp220 - tmp128 * tmp217)
-                + (z * ((1.5 * tmp116 - tmp196 * (tmp32 * tmp48)) * tmp8)
-                    + tmp136 * tmp223
-                    - ((tmp10 * (tmp241 - 2.0 * (tmp99 * (tmp32 * tmp37)))
-                        - 3.0 * tmp242) * tmp14 + tmp138 * tmp192))));
-    let tmp246 = j1 * tmp245;
-    let tmp247 = tmp32 * tmp52;
-    let tmp248 = 1.0 * tmp12 + 2.0 * (1.0 * tmp14);
-    let tmp249 = 8.0 * tmp237
+                                        * (tmp9 * tmp220
+                                            + tmp14
+                                                * (tmp38 + tmp16 * (tmp9 * tmp99 + 0.5 * (tmp8 * tmp240)))))
+                                    - tmp9 * tmp222)) - 0.25 * (tmp8 * tmp8 * tmp250)))
+                + 0.25 * (z * tmp251)) - tmp127 * tmp204)
+        + (0.5 * (tmp129 * tmp226 - tmp88 * tmp202)
+            + (tmp25 * (tmp9 * (tmp248 - 2.0 * (tmp96 * (tmp29 * tmp34))) - 3.0 * tmp249)
+                + tmp139 * tmp197
+                + (tmp52 * (tmp199 * (tmp29 * tmp49) + 1.5 * tmp118) + tmp137 * tmp205)))
+        - 4.0 * (tmp143 * tmp228);
+    let tmp253 = j1 * tmp252;
+    let tmp254 = tmp35 * tmp35;
+    let tmp255 = tmp254 + 2.0 * tmp25;
+    let tmp256 = 8.0 * tmp244
         + 4.0
-            * ((tmp247 * tmp8
-                + z
-                    * (0.5 * (tmp32 * (tmp19 * ((y * tmp8 - tmp52 * tmp248) * tmp23)))
-                        - 3.0 * (tmp150 * tmp8))) * tmp14);
-    let tmp250 = z * 4.0;
-    let tmp251 = tmp4 * tmp19 * tmp23 + tmp7 * (tmp250 - 6.0 * (tmp53 * tmp23));
-    let tmp252 = tmp251 * tmp23;
-    let tmp253 = tmp21
-        * ((0.25
+            * (tmp25
+                * (tmp29 * tmp157
+                    - z
+                        * (3.0 * (tmp24 * tmp157)
+                            - 0.5 * (tmp31 * (y * tmp35 - tmp55 * tmp255)))));
+    let tmp257 = z * 4.0;
+    let tmp258 = tmp16 * (tmp4 * tmp14) + tmp7 * (tmp257 - 6.0 * (tmp14 * tmp36));
+    let tmp259 = tmp16 * tmp258;
+    let tmp260 = tmp22
+        * (0.25
             * (tmp7
-                * ((tmp25
-                    - tmp21
-                        * (tmp7 * (tmp200 - tmp252 * 0.125) * 2.6666666666666665
-                            - tmp27 * 5.333333333333333)) * tmp18 - 0.25 * tmp252))
-            - tmp28) * tmp23 * tmp18);
-    let tmp254 = 6.0 * (M * (x * tmp253));
-    let tmp255 = tmp19 * tmp19;
-    let tmp256 = 2.0 * (tmp3 + tmp7 * (tmp7 + z * tmp19 * tmp23));
-    let tmp257 = tmp256 + 0.5 * (tmp19 * tmp252);
-    let tmp258 = M
-        * (tmp7
-            * ((tmp7
-                * ((0.3333333333333333
+                * (tmp12
+                    * (tmp18
+                        - tmp15
+                            * (2.6666666666666665 * (tmp7 * (tmp208 - tmp259 * 0.125))
+                                - tmp20 * 5.333333333333333)) - 0.25 * tmp259)) - tmp21);
+    let tmp261 = 6.0 * (tmp86 * tmp260);
+    let tmp262 = tmp14 * tmp14;
+    let tmp263 = z * tmp14;
+    let tmp264 = 2.0 * (tmp3 + tmp7 * (tmp7 + tmp16 * tmp263));
+    let tmp265 = tmp264 + 0.5 * (tmp14 * tmp259);
+    let tmp266 = tmp10 * tmp16;
+    let tmp267 = (tmp7
+        * (0.125 * (tmp16 * tmp265)
+            - tmp12
+                * (0.3333333333333333
                     * (tmp7
-                        * (tmp25 * tmp25 * tmp18 - tmp3
-                            - 1.5
-                                * (tmp11
-                                    * ((tmp255 * tmp23 + 0.3333333333333333 * (tmp7 * tmp257))
-                                        * tmp23)))) - 0.5 * (tmp19 * tmp25 * tmp23)) * tmp18
-                    + 0.125 * (tmp257 * tmp23)) + 0.25 * (tmp255 * tmp120)) * tmp18));
-    let tmp259 = tmp10 * tmp32;
-    let tmp260 = 8.0 * tmp218
+                        * (tmp3 - tmp12 * (tmp18 * tmp18)
+                            + 1.5
+                                * ((tmp16 * tmp262 + 0.3333333333333333 * (tmp7 * tmp265))
+                                    * tmp266))) + 0.5 * (tmp18 * tmp20)))
+        + 0.25 * (tmp111 * tmp262)) * (tmp7 * tmp22);
+    let tmp268 = 8.0 * tmp228
         + 4.0
-            * ((tmp259 * tmp8
-                + z
-                    * (0.5 * (tmp32 * (tmp19 * ((x * tmp8 - tmp10 * tmp248) * tmp23)))
-                        - 3.0 * (tmp30 * tmp8))) * tmp14);
-    let tmp261 = 6.0 * tmp258;
-    let tmp262 = 0.5 * (tmp207 / (tmp7 * tmp20));
-    let tmp263 = (tmp32 - z * (tmp184 + tmp262)) * tmp8;
-    let tmp264 = z * ((tmp32 - z * (tmp262 + tmp29 * 1.5)) * tmp12);
-    let tmp265 = x * tmp251;
-    let tmp266 = x * tmp19;
-    let tmp267 = 1.0 / (tmp13 * tmp54);
-    let tmp268 = 0.5 * tmp251 - 4.0 * tmp267;
-    let tmp269 = 2.0 * tmp266;
-    let tmp270 = 2.0 + 0.5 * (z * tmp252);
-    let tmp271 = tmp29 * (tmp36 * tmp14);
-    let tmp272 = z * tmp12;
-    let tmp273 = x * z;
-    let tmp274 = 0.5 * (tmp217 * tmp222 - tmp138 * tmp249)
-        + (tmp192 * tmp220
-            + ((tmp98 + z * (8.0 * (tmp218 * tmp221) - tmp254)) * tmp8 + tmp37 * tmp223)
-            - tmp10 * ((tmp261 - tmp127 * tmp260) * tmp14))
-        - 2.0 * (tmp128 * tmp263 + tmp141 * tmp264)
+            * (tmp25
+                * (tmp29 * tmp47
+                    - z
+                        * (3.0 * (tmp24 * tmp47)
+                            - 0.5 * (tmp31 * (x * tmp35 - tmp9 * tmp255)))));
+    let tmp269 = 6.0 * tmp267;
+    let tmp270 = 0.5 * (tmp31 * tmp35);
+    let tmp271 = tmp35 * (tmp29 - z * (tmp187 + tmp270));
+    let tmp272 = z * tmp254;
+    let tmp273 = (tmp29 - z * (tmp270 + tmp24 * 1.5)) * tmp272;
+    let tmp274 = x * tmp258;
+    let tmp275 = tmp25 * tmp61;
+    let tmp276 = 4.0 * tmp275 - 0.5 * tmp258;
+    let tmp277 = 2.0 * tmp237;
+    let tmp278 = tmp9 * tmp14;
+    let tmp279 = 2.0 + 0.5 * (z * tmp259);
+    let tmp280 = tmp24 * tmp25;
+    let tmp281 = tmp35 * (tmp95 - z * (tmp261 - 8.0 * (tmp203 * tmp228)))
+        + tmp34 * tmp205 - tmp197 * tmp202 - tmp26 * (tmp128 * tmp268 + tmp269)
+        - 0.5 * (tmp204 * tmp226 + tmp139 * tmp256)
+        - 2.0 * (tmp143 * tmp273 - tmp129 * tmp271)
         - 0.25
-            * ((tmp32
-                * ((tmp36 * tmp256
-                    - 0.5
-                        * (tmp19
-                            * ((4.0 * (tmp7 * (tmp10 * tmp268 + tmp269) + tmp10 * tmp19)
-                                * tmp14 - tmp265) * tmp23))) * tmp14 + x * tmp270)
-                - tmp19 * (tmp271 * 12.0 - 3.0 * (tmp46 * tmp272))
-                - 6.0 * (tmp29 * tmp273)) * tmp23);
-    let tmp275 = j3 * tmp274;
-    let tmp276 = 1.5 * (tmp46 * tmp222)
-        + (tmp77 * tmp220
-            - (tmp32 * (tmp181 * tmp217 + tmp96 * tmp197) - tmp37 * tmp182
-                - tmp183 * tmp192) + 4.0 * (tmp185 * tmp218)) - tmp241;
-    let tmp277 = j0 * tmp276;
-    let tmp278 = tmp32 * (2.0 * (tmp52 * tmp193 - tmp10 * tmp227) * tmp14)
-        + 0.5 * (tmp219 - tmp238);
-    let tmp279 = tmp225 + tmp278;
-    let tmp280 = 1.5 * (tmp46 * tmp128 - tmp116)
-        + (0.5 * (tmp96 * tmp141 - (tmp48 * tmp185 - tmp89 * tmp183))
-            + (tmp136 * tmp182 + tmp77 * tmp138)) - 4.0 * (tmp181 * (tmp32 * tmp126));
-    let tmp281 = k1 * (j0 * tmp280 - (tmp148 * j2 + j3 * tmp245));
-    let tmp282 = k0 * (j3 * tmp276 + (j1 * tmp280 + j2 * tmp186));
-    let tmp283 = 3.0 * tmp228;
-    let tmp284 = tmp29 * tmp155;
-    let tmp285 = tmp32 + y * (tmp230 + 3.0 * tmp61);
-    let tmp286 = 4.0 * (tmp81 * tmp237)
-        + (2.0
-            * (tmp177 * tmp222
-                - ((tmp7
-                    * (0.25 * (tmp1 * tmp243)
-                        - 2.0
-                            * ((tmp32
-                                * (0.25
-                                    * (tmp82 * tmp211
-                                        + tmp19 * (tmp155 + (tmp165 + 0.5 * (y * tmp212)) * tmp23)))
-                                + tmp52 * tmp235) * tmp14))
-                    + 0.25 * (tmp19 * (tmp32 + y * tmp231))) * tmp14
-                    + 0.25 * (z * tmp285)) * tmp23)
-            + (0.5 * (tmp160 * tmp223 - tmp123 * tmp236)
-                + (z * ((1.5 * tmp173 - tmp196 * (tmp32 * tmp157)) * tmp8)
-                    + tmp178 * tmp220
-                    - ((tmp52 * (tmp283 + 2.0 * (tmp122 * tmp153)) - 3.0 * tmp284)
-                        * tmp14 - tmp135 * tmp226))));
-    let tmp287 = j2 * tmp286;
-    let tmp288 = M * (y * tmp253);
-    let tmp289 = 6.0 * tmp288;
-    let tmp290 = y * tmp251;
-    let tmp291 = 2.0 * (y * tmp19);
-    let tmp292 = 2.0 * tmp151 - y;
-    let tmp293 = tmp29 * (tmp152 * tmp14);
-    let tmp294 = 0.5 * (tmp222 * tmp236 + tmp135 * tmp260)
-        + ((tmp78 + z * (8.0 * (tmp221 * tmp237) - tmp289)) * tmp8 + tmp223 * tmp226
-            - tmp153 * tmp220 - tmp52 * ((tmp261 - tmp122 * tmp249) * tmp14))
-        - 2.0 * (tmp123 * tmp263 + tmp81 * tmp264)
+            * (tmp16
+                * (tmp29
+                    * (x * tmp279
+                        - tmp25
+                            * (0.5
+                                * (tmp20
+                                    * (tmp25
+                                        * (4.0 * (tmp7 * (tmp277 - tmp9 * tmp276) + tmp278))
+                                        - tmp274)) - tmp28 * tmp264))
+                    - tmp14 * (12.0 * (tmp28 * tmp280) - 3.0 * (tmp46 * tmp272))
+                    - 6.0 * (tmp24 * tmp219)));
+    let tmp282 = j3 * tmp281;
+    let tmp283 = tmp248
+        + (tmp76 * tmp202
+            + (tmp29 * (tmp184 * tmp226 + tmp93 * tmp200) + tmp34 * tmp185
+                - tmp186 * tmp197)) - 4.0 * (tmp188 * tmp228) - 1.5 * (tmp46 * tmp204);
+    let tmp284 = j0 * tmp283;
+    let tmp285 = 2.0 * (tmp55 * tmp198 + tmp9 * tmp232) * (tmp25 * tmp29)
+        + 0.5 * (tmp229 + tmp245);
+    let tmp286 = tmp230 - tmp285;
+    let tmp287 = 0.5 * (tmp88 * tmp186 + tmp49 * tmp188 - tmp93 * tmp143)
+        + 1.5 * (tmp46 * tmp129 - tmp118) - 4.0 * (tmp184 * (tmp29 * tmp127))
+        - (tmp137 * tmp185 + tmp76 * tmp139);
+    let tmp288 = k0 * (j3 * tmp283 + (j1 * tmp287 + j2 * tmp189))
+        - k1 * (j0 * tmp287 + (tmp150 * j2 - j3 * tmp252));
+    let tmp289 = 3.0 * tmp233;
+    let tmp290 = tmp24 * tmp156;
+    let tmp291 = z * tmp55;
+    let tmp292 = tmp29 + y * (tmp235 + 3.0 * tmp51);
+    let tmp293 = 2.0
+        * (tmp16
+            * (tmp25
+                * (0.25 * (tmp14 * (tmp29 + y * tmp236))
+                    - tmp7
+                        * (2.0
+                            * (tmp25
+                                * (tmp29
+                                    * (0.25
+                                        * (tmp82 * tmp291
+                                            + tmp14
+                                                * (tmp156
+                                                    + tmp16 * (tmp55 * tmp162 + 0.5 * (tmp54 * tmp221)))))
+                                    - tmp55 * tmp242)) - 0.25 * (tmp250 * (tmp54 * tmp54))))
+                + 0.25 * (z * tmp292)) - tmp180 * tmp204)
+        + (0.5 * (tmp123 * tmp243 + tmp161 * tmp205)
+            + (tmp25 * (tmp55 * (tmp289 - 2.0 * (tmp122 * tmp154)) - 3.0 * tmp290)
+                + tmp136 * tmp231
+                + (tmp52 * (tmp199 * (tmp29 * tmp158) + 1.5 * tmp174)
+                    + tmp181 * tmp202))) - 4.0 * (tmp81 * tmp244);
+    let tmp294 = j2 * tmp293;
+    let tmp295 = tmp82 * tmp260;
+    let tmp296 = 6.0 * tmp295;
+    let tmp297 = 2.0 * tmp218;
+    let tmp298 = tmp14 * tmp55;
+    let tmp299 = y * 0.5 - tmp152;
+    let tmp300 = 0.5 * (tmp136 * tmp268 - tmp204 * tmp243)
+        + (tmp154 * tmp202
+            + (tmp35 * (tmp77 - z * (tmp296 - 8.0 * (tmp203 * tmp244)))
+                + tmp205 * tmp231) - tmp56 * (tmp269 + tmp122 * tmp256))
+        - 2.0 * (tmp81 * tmp273 - tmp123 * tmp271)
         - 0.25
-            * ((tmp32
-                * (y * tmp270
-                    - (tmp256 * tmp292
-                        + 0.5
-                            * (tmp19
-                                * ((4.0 * (tmp7 * (tmp52 * tmp268 + tmp291) + tmp19 * tmp52)
-                                    * tmp14 - tmp290) * tmp23))) * tmp14)
-                + tmp19 * (tmp293 * 24.0 + 3.0 * (tmp61 * tmp272))
-                - 6.0 * (tmp29 * tmp214)) * tmp23);
-    let tmp295 = j3 * tmp294;
-    let tmp296 = 4.0 * (tmp185 * tmp237) + 1.5 * (tmp61 * tmp222) - tmp283
-        - (tmp153 * tmp183
-            + (tmp32 * (tmp181 * tmp236 + tmp65 * tmp197) + tmp77 * tmp223)
-            - tmp182 * tmp226);
-    let tmp297 = j0 * tmp296;
-    let tmp298 = tmp239 - tmp278;
-    let tmp299 = 1.5 * (tmp61 * tmp123 - tmp173)
-        + (0.5 * (tmp65 * tmp81 - (tmp157 * tmp185 - tmp160 * tmp182))
-            + (tmp77 * tmp135 + tmp178 * tmp183)) - 4.0 * (tmp181 * (tmp32 * tmp177));
-    let tmp300 = k0 * (j3 * tmp296 + (j1 * tmp186 + j2 * tmp299));
-    let tmp301 = k2 * (j0 * tmp299 + j1 * tmp179 - j3 * tmp286);
-    let tmp302 = 0.5
-        * (tmp194 * tmp223 + tmp195 * tmp220 + (tmp182 * tmp260 + tmp183 * tmp249))
-        - tmp261 - 3.0 * (tmp29 * tmp222) - 4.0 * (tmp263 * (tmp32 * tmp181))
-        - 2.0 * (tmp185 * tmp264);
-    let tmp303 = k0 * (j3 * tmp302 + (j1 * tmp276 + j2 * tmp296));
-    let tmp304 = k3 * (j2 * tmp294 + (j0 * tmp302 + j1 * tmp274));
-    let tmp305 = k1
-        * (tmp281
-            + (k2 * (tmp149 - (tmp180 + j3 * tmp240) + 2.0 * tmp187)
-                + k3 * (tmp246 + j2 * tmp279 - tmp275 + 2.0 * tmp277)) - tmp282)
-        + k2 * (k3 * (tmp287 + j1 * tmp298 - tmp295 + 2.0 * tmp297) + tmp301 - tmp300)
-        - k3 * (tmp303 - tmp304);
-    let tmp306 = (tmp10 * tmp136 + 0.5 * (tmp52 * tmp89)) * tmp14 + 0.5 * (tmp48 * tmp62)
-        - 2.0 * tmp126;
-    let tmp307 = 2.0 * (tmp32 * tmp306 - tmp126);
-    let tmp308 = 0.5 * tmp217;
-    let tmp309 = (tmp10 * tmp37 + tmp52 * tmp192) * tmp14 - tmp308
-        - 4.0 * (tmp62 * tmp218);
-    let tmp310 = 2.0 * (tmp32 * tmp309) - tmp308;
-    let tmp311 = tmp37 - 2.0 * (tmp134 * tmp309);
-    let tmp312 = tmp136 - 2.0 * (tmp134 * tmp306);
-    let tmp313 = tmp192 - 2.0 * (tmp137 * tmp309);
-    let tmp314 = 0.5 * tmp89 - 2.0 * (tmp137 * tmp306);
-    let tmp315 = 2.0 * (tmp80 * tmp309) + 4.0 * tmp218;
-    let tmp316 = 0.5 * tmp48 - 2.0 * (tmp80 * tmp306);
-    let tmp317 = (tmp51 + tmp161) * tmp23;
-    let tmp318 = tmp11 * ((y + tmp0 * tmp317) * tmp23)
-        - y * (tmp11 * ((1.0 + x * ((tmp9 + tmp102) * tmp23)) * tmp23));
-    let tmp319 = tmp72 - 2.0 * tmp71;
-    let tmp320 = tmp38 * tmp52;
-    let tmp321 = tmp10 * tmp52;
-    let tmp322 = tmp67 - tmp66;
-    let tmp323 = tmp7 * tmp322;
-    let tmp324 = 0.3333333333333333 * (tmp19 * tmp68);
-    let tmp325 = 0.3333333333333333 * (z * tmp322);
-    let tmp326 = tmp107 - tmp162;
-    let tmp327 = z * (2.0 * tmp326);
-    let tmp328 = tmp10 * tmp10;
-    let tmp329 = (tmp203 + tmp11 * (tmp250 - tmp49 * 12.0)) * tmp14;
-    let tmp330 = tmp29 * tmp151;
-    let tmp331 = z * tmp61;
-    let tmp332 = tmp29 * tmp35;
-    let tmp333 = z * tmp46;
-    let tmp334 = x * tmp46;
-    let tmp335 = (tmp162 - tmp107) * tmp23;
-    let tmp336 = tmp32 * tmp38;
-    let tmp337 = (z
-        * ((1.5 * (tmp118 + tmp46 * tmp319 - tmp117)
-            + (tmp32 * (0.5 * tmp318) + 0.375 * (tmp10 * tmp172))) * tmp8)
-        + (tmp10 * (3.0 * (tmp206 - (tmp229 + tmp29 * tmp164))) - 3.0 * (tmp29 * tmp320))
-            * tmp14
-        + 2.0
-            * (((tmp7
-                * (tmp7
-                    * (tmp32
-                        * (0.25
-                            * ((x
-                                * (tmp327 - tmp144
-                                    - 6.0
-                                        * (tmp7
-                                            * ((tmp7
-                                                * (0.6666666666666666 * (z * (tmp321 - tmp323)) - tmp144)
-                                                + tmp324) * tmp14 + tmp325))) + y * (tmp328 * tmp329))
-                                * tmp23) - 0.5 * (z * (y * tmp38 + x * tmp319 - tmp52)))
-                        + 1.5 * (tmp211 * tmp334)
-                        - 0.5
-                            * (tmp10
-                                * (x * (1.5 * tmp331 - 6.0 * tmp330)
-                                    + y * (6.0 * tmp332 + 1.5 * tmp333))))
-                    - tmp19
-                        * ((tmp32 * tmp320 + tmp10 * (tmp76 + tmp32 * (tmp164 - tmp335)))
-                            * tmp14))
-                + 0.25
-                    * (tmp19
-                        * (tmp113
-                            + (tmp32
-                                * (x * (tmp164 - (2.0 * tmp162 - tmp107) * tmp23)
-                                    + (tmp52 + tmp105)) + x * tmp167)))) * tmp14
-                + 0.25
-                    * (z
-                        * (tmp247
-                            - (x * (tmp85 - tmp32 * (tmp110 + tmp326 * tmp23) - tmp111)
-                                + y * (tmp125 + tmp336))))) * tmp23)) * tmp14
-        + (tmp140 * tmp313 + (tmp133 * tmp310 + tmp86 * tmp311))
-        - (tmp226 * tmp312 - tmp153 * tmp314 - tmp147 * tmp315) + 4.0 * (tmp237 * tmp316)
-        - 0.5 * (tmp236 * tmp307);
-    let tmp338 = (tmp100 + tmp52 * tmp140) * tmp14 - (tmp133 + tmp62 * tmp147);
-    let tmp339 = tmp86 - 2.0 * (tmp134 * tmp338);
-    let tmp340 = tmp140 - 2.0 * (tmp137 * tmp338);
-    let tmp341 = tmp203 + 0.5 * (tmp7 * tmp251);
-    let tmp342 = tmp19 + tmp202;
-    let tmp343 = tmp10 * tmp251;
-    let tmp344 = z * tmp102;
-    let tmp345 = x * y;
-    let tmp346 = tmp52 * tmp8 - y;
-    let tmp347 = 2.0 * (tmp32 * tmp338) - tmp133;
-    let tmp348 = tmp147 + 2.0 * (tmp80 * tmp338);
-    let tmp349 = tmp32 * tmp120;
-    let tmp350 = 4.0 * (tmp237 * tmp315)
-        + (0.5 * (tmp236 * tmp310 - (tmp260 * tmp339 + tmp249 * tmp340))
-            + (tmp226 * tmp311 - tmp153 * tmp313
-                - ((6.0 * (tmp142 * tmp258)
-                    + 0.5
-                        * ((tmp32
-                            * ((0.25
-                                * (z
-                                    * (tmp10 * tmp290
-                                        + 2.0
-                                            * (tmp7
-                                                * (tmp35 * tmp290
-                                                    + 2.0 * (x * (z * (tmp52 + tmp7 * tmp292)))))))
-                                - tmp19
-                                    * (4.0
-                                        * ((tmp7
-                                            * ((tmp52
-                                                * (x * tmp342 + tmp10 * (0.25 * tmp251 - 3.0 * tmp267))
-                                                + y * (tmp10 * tmp342)) * tmp14
-                                                - 0.25 * (z * (tmp67 - x * (tmp52 - 2.0 * tmp51))))
-                                            + tmp52 * (0.5 * (tmp19 * tmp34 - tmp344) - tmp265 * 0.0625)
-                                            - y * (tmp343 + 4.0 * tmp266) * 0.0625) * tmp14)
-                                        - z * (tmp345 - (tmp66 - tmp102 * tmp346) * tmp8))) * tmp23
-                                + (tmp129 + z * (tmp19 * (tmp130 * tmp12)))
-                                + 2.0
-                                    * ((tmp7 * (tmp143 - tmp142 * tmp256) + z * (tmp19 * tmp130)
-                                        + 0.25 * (tmp129 * tmp256)) * tmp14))
-                            - z
-                                * (3.0
-                                    * (tmp29 * (x * (tmp41 * tmp52) + y * (tmp10 * tmp41)))
-                                    - tmp19
-                                        * (1.5 * (tmp46 * tmp346 + tmp61 * (tmp10 * tmp8 - x))
-                                            * tmp8 + 3.0 * tmp131 * tmp14))
-                            - 6.0
-                                * (tmp19 * (tmp29 * ((tmp67 + tmp52 * tmp233) * tmp14))))
-                            * tmp23)
-                    - (tmp132
-                        + (z
-                            * (3.0 * (tmp206 - tmp29 * tmp130)
-                                + 0.25 * (tmp32 * (x * (y * (tmp7 * (tmp341 * tmp120)))))
-                                - 6.0 * (tmp10 * tmp288)) + tmp32 * tmp130)) * tmp8) * tmp14
-                    + tmp2
-                        * ((0.375 * (tmp121 * tmp8) - tmp210 * tmp23) * tmp8
-                            + 0.5 * (tmp345 * tmp349)))))
-        - 2.0 * (tmp263 * tmp347 - tmp264 * tmp348);
-    let tmp351 = x * (tmp11 * ((1.0 + y * tmp317) * tmp23))
-        - tmp11 * ((x * (1.0 + tmp154) + tmp1 * tmp102 * tmp23) * tmp23);
-    let tmp352 = x * tmp155;
-    let tmp353 = tmp52 * tmp52;
-    let tmp354 = 0.5 * tmp326;
-    let tmp355 = tmp32 * tmp155;
-    let tmp356 = tmp178 * tmp313
-        - (tmp226 * tmp339
-            + (2.0
-                * (((tmp7
-                    * (tmp7
-                        * (tmp32
-                            * (0.5 * (z * (tmp10 + y * (tmp163 - tmp71) - tmp352))
-                                + 0.25
-                                    * ((x * (tmp329 * tmp353)
-                                        - y
-                                            * (tmp327
-                                                + (tmp144
-                                                    + 6.0
-                                                        * (tmp7
-                                                            * ((tmp7
-                                                                * (0.6666666666666666 * (z * (tmp321 + tmp323)) - tmp144)
-                                                                - tmp324) * tmp14 - tmp325))))) * tmp23))
-                            - tmp52
-                                * (x * (3.0 * tmp330 + 0.75 * tmp331)
-                                    + y * (0.75 * tmp333 - 3.0 * tmp332))
-                            + 1.5 * (tmp75 * tmp214))
-                        - tmp19
-                            * ((tmp32 * tmp158
-                                - tmp52 * (tmp76 + tmp32 * (tmp110 - tmp335))) * tmp14))
-                    + 0.25
-                        * (tmp19
-                            * (tmp168
-                                + (tmp32
-                                    * (tmp10 + tmp166
-                                        - y * (tmp110 - (tmp162 - 2.0 * tmp107) * tmp23))
-                                    - y * tmp112)))) * tmp14
-                    + 0.25
-                        * (z
-                            * (tmp259 - x * (tmp176 + tmp355)
-                                + 2.0
-                                    * (y
-                                        * (tmp85 - tmp32 * (tmp354 * tmp23 + 0.5 * tmp164)
-                                            - tmp74 * 0.75))))) * tmp23)
-                - (z
-                    * ((3.0 * (tmp61 * (tmp72 - 0.5 * tmp71))
-                        + (tmp32 * (0.5 * tmp351) + 1.5 * (tmp174 - tmp169))
-                        - 0.375 * (tmp52 * tmp121)) * tmp8)
-                    + (tmp52 * (3.0 * (tmp206 - tmp229) - 6.0 * (tmp29 * tmp109))
-                        + 3.0 * (tmp29 * tmp158)) * tmp14)) * tmp14 - tmp153 * tmp340)
-        + (0.5 * (tmp160 * tmp311 - tmp157 * tmp315 - tmp236 * tmp347)
-            + 2.0 * (tmp177 * tmp310)) - 4.0 * (tmp237 * tmp348);
-    let tmp357 = k0 * tmp298 + (k1 * tmp337 + k2 * tmp356) - k3 * tmp350;
-    let tmp358 = tmp7 * (tmp341 * tmp23);
-    let tmp359 = tmp29 * tmp41;
-    let tmp360 = tmp19 * tmp248;
-    let tmp361 = tmp19 * tmp62;
-    let tmp362 = 1.0 / (tmp15 / (tmp7 * tmp256));
-    let tmp363 = 1.0 + 0.5 * ((tmp256 + tmp11 * 4.0) * tmp14);
-    let tmp364 = tmp251 + 4.0 * (tmp7 * (z - 4.0 * tmp49));
-    let tmp365 = 16.0 * tmp267 - tmp251;
-    let tmp366 = (tmp203 + tmp7 * (tmp251 - tmp267 * 12.0)) * tmp14;
-    let tmp367 = 1.0 * tmp8;
-    let tmp368 = 4.0 * (tmp218 * tmp315)
-        + (0.5 * (tmp217 * tmp310 - (tmp260 * tmp312 + tmp249 * tmp314))
-            + (tmp37 * tmp311 + tmp192 * tmp313
-                - ((6.0 * (tmp258 * tmp328 * tmp14)
-                    + ((tmp10
-                        * (z * (1.5 * (tmp46 * tmp360) - 3.0 * (x * tmp359))
-                            - 6.0 * (tmp19 * tmp271))
-                        - tmp32
-                            * (0.125
-                                * ((x
-                                    * (2.0 * (tmp19 * ((tmp10 * tmp365 - tmp269) * tmp14))
-                                        - z
-                                            * (tmp343
-                                                + 4.0
-                                                    * (tmp7
-                                                        * (tmp232
-                                                            - tmp7
-                                                                * (tmp273 - (tmp269 + 0.5 * (tmp10 * tmp364)) * tmp14))
-                                                        + tmp19 * (x - (tmp10 + tmp102) * tmp8))))
-                                    + tmp10
-                                        * (tmp19
-                                            * ((4.0 * (tmp10 * tmp366) - 8.0 * tmp344) * tmp14
-                                                - 4.0 * (tmp102 * tmp272)))) * tmp23)
-                                + 0.5 * (z * (tmp19 * (tmp367 - 2.0 * (tmp38 * tmp248))))
-                                - tmp10 * (x * tmp363 - tmp10 * tmp362))
-                        - 1.5 * (tmp334 * tmp361)) * tmp23
-                        - (3.0 * tmp47
-                            + (z
-                                * (tmp10 * (tmp241 - tmp254)
-                                    + 0.25 * (tmp32 * ((tmp203 + tmp0 * tmp358) * tmp23))
-                                    - 6.0 * tmp242) + 2.0 * tmp336)) * tmp8)) * tmp14
-                    + tmp2
-                        * ((1.5 * (tmp116 * tmp8) - tmp244 * tmp23) * tmp8
-                            + 0.5 * (tmp0 * tmp349)))))
-        - 2.0 * (tmp263 * tmp307 + tmp264 * tmp316);
-    let tmp369 = (tmp10 * tmp226 - tmp52 * tmp153) * tmp14 - 0.5 * tmp236
-        - 4.0 * (tmp62 * tmp237);
-    let tmp370 = (tmp52 * tmp178 + 0.5 * (tmp10 * tmp160)) * tmp14
-        + 0.5 * (tmp62 * tmp157) - 2.0 * tmp177;
-    let tmp371 = tmp153 * (tmp153 + 2.0 * (tmp137 * tmp369))
-        + (tmp236 * (tmp32 * tmp369 - 0.25 * tmp236)
-            + tmp226 * (tmp226 - 2.0 * (tmp134 * tmp369)))
-        - (tmp264 * (tmp157 - 4.0 * (tmp80 * tmp370))
-            + (tmp2
-                * ((1.5 * (tmp173 * tmp8) - tmp285 * tmp23) * tmp8
-                    + 0.5 * (tmp1 * tmp349))
-                + ((6.0 * (tmp258 * tmp353 * tmp14)
-                    + ((tmp52
-                        * (z * (1.5 * (tmp61 * tmp360) - 3.0 * (y * tmp359))
-                            + 12.0 * (tmp19 * tmp293))
-                        - tmp32
-                            * (0.125
-                                * ((y
-                                    * (2.0 * (tmp19 * ((tmp52 * tmp365 - tmp291) * tmp14))
-                                        - z
-                                            * (tmp52 * tmp251
-                                                + 4.0
-                                                    * (tmp7
-                                                        * (tmp211
-                                                            - tmp7
-                                                                * (tmp214 - (tmp291 + 0.5 * (tmp52 * tmp364)) * tmp14))
-                                                        + tmp19 * (y - (tmp52 + tmp161) * tmp8))))
-                                    + tmp52
-                                        * (tmp19
-                                            * ((4.0 * (tmp52 * tmp366) - 8.0 * (z * tmp161)) * tmp14
-                                                - 4.0 * (tmp161 * tmp272)))) * tmp23)
-                                + 0.5 * (z * (tmp19 * (tmp367 - 2.0 * (tmp155 * tmp248))))
-                                - tmp52 * (y * tmp363 - tmp52 * tmp362))
-                        - 1.5 * (tmp361 * (y * tmp61))) * tmp23
-                        - (3.0 * tmp156
-                            + (z
-                                * (tmp52 * (tmp283 - tmp289)
-                                    + 0.25 * (tmp32 * ((tmp203 + tmp1 * tmp358) * tmp23))
-                                    - 6.0 * tmp284) + 2.0 * tmp355)) * tmp8)) * tmp14
-                    + (tmp260 * (0.25 * tmp160 - tmp134 * tmp370)
-                        + tmp249 * (0.5 * tmp178 - tmp137 * tmp370)))))
-        + 8.0 * (tmp237 * (tmp80 * tmp369 + 2.0 * tmp237))
-        - 4.0 * (tmp263 * (tmp32 * tmp370 - tmp177));
-    let tmp372 = k2 * (j0 * tmp286 + j1 * tmp356 - j3 * tmp371)
-        + k3 * (j2 * tmp371 + (j0 * tmp294 + j1 * tmp350));
-    let tmp373 = k2 * tmp372
+            * (tmp16
+                * (tmp29
+                    * (y * tmp279
+                        - tmp25
+                            * (0.5
+                                * (tmp20
+                                    * (tmp25
+                                        * (4.0 * (tmp7 * (tmp297 - tmp55 * tmp276) + tmp298))
+                                        - y * tmp258)) - tmp153 * tmp264))
+                    + tmp14 * (3.0 * (tmp51 * tmp272) - tmp280 * tmp299 * 24.0)
+                    - 6.0 * (z * tmp241)));
+    let tmp301 = j3 * tmp300;
+    let tmp302 = tmp289
+        + (tmp154 * tmp186
+            + (tmp29 * (tmp184 * tmp243 + tmp63 * tmp200) + tmp185 * tmp231)
+            - tmp76 * tmp205) - 4.0 * (tmp188 * tmp244) - 1.5 * (tmp51 * tmp204);
+    let tmp303 = j0 * tmp302;
+    let tmp304 = tmp246 + tmp285;
+    let tmp305 = 0.5 * (tmp158 * tmp188 - tmp161 * tmp185 - tmp63 * tmp81)
+        + 1.5 * (tmp51 * tmp123 - tmp174) - 4.0 * (tmp184 * (tmp29 * tmp180))
+        - (tmp181 * tmp186 + tmp76 * tmp136);
+    let tmp306 = k0 * (j3 * tmp302 + (j1 * tmp189 + j2 * tmp305))
+        + k2 * (j3 * tmp293 - (j0 * tmp305 + j1 * tmp182));
+    let tmp307 = 2.0 * (tmp188 * tmp273) + (tmp269 + 3.0 * (tmp24 * tmp204))
+        - 0.5 * (tmp63 * tmp202 + (tmp93 * tmp205 + (tmp185 * tmp268 + tmp186 * tmp256)))
+        - 4.0 * (tmp271 * (tmp29 * tmp184));
+    let tmp308 = k0 * (j3 * tmp307 + (j1 * tmp283 + j2 * tmp302));
+    let tmp309 = k3 * (j1 * tmp281 + j2 * tmp300 - j0 * tmp307);
+    let tmp310 = k3 * (tmp308 + tmp309)
         + (k1
-            * (j0 * (k2 * tmp240 + (k3 * tmp274 + (tmp276 * k0 + k1 * tmp245)))
-                - (j3 * (k1 * tmp368 + 2.0 * (tmp274 * k0 + k2 * tmp350))
-                    + (j2 * tmp357 + j1 * (tmp245 * k0 - (k2 * tmp337 + k3 * tmp368)))))
-            + k0
-                * (tmp304 + k2 * (tmp297 - (tmp287 + j1 * tmp279) - 2.0 * tmp295)
-                    - tmp303));
-    let tmp374 = k0
-        * (k3 * (j2 * tmp240 + (tmp275 + tmp277) + 2.0 * tmp246)
-            + (tmp281 + k2 * (tmp180 + tmp187 - j3 * tmp279 + 2.0 * tmp149)) - tmp282);
-    let tmp375 = 1.0 - tmp40;
-    let tmp376 = 2.0
-        * ((tmp10 * (1.5 * (tmp169 + tmp61 * (tmp159 + tmp164)) - tmp174 * 0.75)
-            + (tmp32
-                * (tmp52 * (0.25 * tmp318)
-                    + (tmp21
-                        * ((tmp52
-                            * (tmp52 - y * (tmp104 + 2.0 * tmp38)
-                                + 2.0
-                                    * (x
+            * (tmp288
+                + (k2 * (tmp151 - (j3 * tmp247 - tmp183) - 2.0 * tmp190)
+                    + k3 * (j2 * tmp286 - tmp253 - tmp282 - 2.0 * tmp284)))
+            + k2 * (k3 * (j1 * tmp304 - tmp294 - tmp301 - 2.0 * tmp303) + tmp306));
+    let tmp311 = tmp134 - tmp52 * tmp149 - tmp25 * (tmp97 - tmp55 * tmp141);
+    let tmp312 = tmp134 + 2.0 * (tmp29 * tmp311);
+    let tmp313 = 0.5 * tmp226;
+    let tmp314 = 4.0 * (tmp52 * tmp228) - tmp313
+        - tmp25 * (tmp55 * tmp197 - tmp9 * tmp34);
+    let tmp315 = tmp34 - 2.0 * (tmp135 * tmp314);
+    let tmp316 = 4.0 * tmp228 - 2.0 * (tmp79 * tmp314);
+    let tmp317 = 2.0 * (tmp29 * tmp314) - tmp313;
+    let tmp318 = tmp85 + 2.0 * (tmp135 * tmp311);
+    let tmp319 = tmp197 + 2.0 * (tmp138 * tmp314);
+    let tmp320 = tmp141 - 2.0 * (tmp138 * tmp311);
+    let tmp321 = tmp149 + 2.0 * (tmp79 * tmp311);
+    let tmp322 = tmp54 + tmp162;
+    let tmp323 = tmp64 * (1.0 + tmp50 * tmp322)
+        - tmp266 * (x * (1.0 + tmp155) + tmp99 * (tmp1 * tmp16));
+    let tmp324 = tmp214 - tmp234;
+    let tmp325 = x * tmp156;
+    let tmp326 = tmp9 * tmp55;
+    let tmp327 = tmp7 * tmp70;
+    let tmp328 = 0.3333333333333333 * (tmp14 * tmp70);
+    let tmp329 = 0.3333333333333333 * tmp195;
+    let tmp330 = tmp104 - tmp163;
+    let tmp331 = z * (2.0 * tmp330);
+    let tmp332 = tmp14 * 2.0;
+    let tmp333 = tmp10 * (tmp257 - tmp58 * 12.0) + tmp332;
+    let tmp334 = tmp25 * (tmp55 * tmp55);
+    let tmp335 = tmp7 * tmp24;
+    let tmp336 = tmp56 * tmp335;
+    let tmp337 = z * tmp51;
+    let tmp338 = tmp26 * tmp335;
+    let tmp339 = z * tmp46;
+    let tmp340 = tmp16 * tmp330;
+    let tmp341 = tmp29 * (tmp340 - tmp107);
+    let tmp342 = 0.5 * tmp330;
+    let tmp343 = tmp29 * tmp156;
+    let tmp344 = tmp154 * tmp320 - tmp231 * tmp318
+        - tmp25
+            * (tmp52
+                * (tmp29 * (0.5 * tmp323) + 3.0 * (tmp51 * (tmp67 + 0.5 * tmp66))
+                    - 0.375 * (tmp55 * tmp115) - 1.5 * tmp176)
+                + tmp25
+                    * (tmp55 * (6.0 * (tmp24 * tmp106) + 3.0 * tmp324)
+                        + 3.0 * (tmp24 * tmp159))
+                - 2.0
+                    * (tmp16
+                        * (tmp25
+                            * (tmp7
+                                * (tmp7
+                                    * (tmp29
+                                        * (0.5 * (z * (tmp9 - (tmp325 - y * tmp164)))
+                                            + 0.25
+                                                * (tmp16
+                                                    * (tmp334 * (x * tmp333)
+                                                        - y
+                                                            * (6.0
+                                                                * (tmp7
+                                                                    * (tmp25
+                                                                        * (tmp7
+                                                                            * (z * (tmp326 - tmp327) * 0.6666666666666666 - tmp146)
+                                                                            - tmp328) + tmp329)) + (tmp146 + tmp331)))))
+                                        + tmp55
+                                            * (y * (3.0 * tmp338 - 0.75 * tmp339)
+                                                - x * (3.0 * tmp336 + 0.75 * tmp337))
+                                        + 1.5 * (tmp51 * tmp238))
+                                    - tmp58 * (tmp29 * tmp159 - tmp55 * (tmp75 + tmp341)))
+                                + 0.25
+                                    * (tmp14
+                                        * (tmp168
+                                            + (tmp29
+                                                * (y * (tmp107 - tmp16 * (2.0 * tmp104 - tmp163))
+                                                    + (tmp9 + tmp165)) - y * tmp109))))
+                            + 0.25
+                                * (z
+                                    * (tmp9 * tmp29 - x * (tmp179 + tmp343)
+                                        + 2.0
+                                            * (y
+                                                * (tmp84 - tmp29 * (tmp16 * tmp342 - 0.5 * tmp164)
+                                                    - tmp73 * 0.75))))))) - tmp181 * tmp319
+        + (0.5 * (tmp243 * tmp312 + (tmp161 * tmp315 + tmp158 * tmp316))
+            + 2.0 * (tmp180 * tmp317)) - 4.0 * (tmp244 * tmp321);
+    let tmp345 = tmp25 * (tmp9 * tmp231 + tmp55 * tmp154) + 4.0 * (tmp52 * tmp244)
+        - 0.5 * tmp243;
+    let tmp346 = tmp25 * (tmp55 * tmp181 + 0.5 * (tmp9 * tmp161))
+        + 0.5 * (tmp52 * tmp158) - 2.0 * tmp180;
+    let tmp347 = tmp7 * tmp258;
+    let tmp348 = tmp332 + 0.5 * tmp347;
+    let tmp349 = tmp14 * tmp255;
+    let tmp350 = 3.0 + tmp39 * 6.0;
+    let tmp351 = tmp25 * (tmp14 * tmp24);
+    let tmp352 = tmp7 * tmp264;
+    let tmp353 = 1.0 + 0.5 * (tmp25 * (tmp264 + tmp10 * 4.0));
+    let tmp354 = tmp258 + 4.0 * (tmp7 * (z - 4.0 * tmp58));
+    let tmp355 = 16.0 * tmp275 - tmp258;
+    let tmp356 = tmp332 - tmp7 * (12.0 * tmp275 - tmp258);
+    let tmp357 = 0.5 * tmp35;
+    let tmp358 = tmp154 * (tmp154 - 2.0 * (tmp138 * tmp345))
+        + (tmp243 * (tmp29 * tmp345 - 0.25 * tmp243)
+            + tmp231 * (tmp231 - 2.0 * (tmp135 * tmp345)))
+        - (tmp273 * (tmp158 - 4.0 * (tmp79 * tmp346))
+            + (tmp2
+                * (0.5 * (tmp29 * (tmp50 * tmp50))
+                    - tmp35 * (tmp16 * tmp292 + 1.5 * (tmp35 * tmp174)))
+                + (tmp268 * (0.25 * tmp161 - tmp135 * tmp346)
+                    + tmp25
+                        * (6.0 * (tmp267 * tmp334)
+                            + (tmp16
+                                * (tmp55
+                                    * (z * (1.5 * (tmp51 * tmp349) - tmp241 * tmp350)
+                                        - 12.0 * (tmp299 * tmp351))
+                                    + tmp29
+                                        * (tmp55 * (y * tmp353 - tmp60 * tmp352)
+                                            - tmp263 * (tmp357 - tmp156 * tmp255)
+                                            - 0.125
+                                                * (tmp16
+                                                    * (y
+                                                        * (2.0 * (tmp58 * (tmp55 * tmp355 - tmp297))
+                                                            - z
+                                                                * (tmp55 * tmp258
+                                                                    + 4.0
+                                                                        * (tmp7
+                                                                            * (tmp291
+                                                                                - tmp7
+                                                                                    * (y * z - tmp25 * (tmp297 + 0.5 * (tmp55 * tmp354))))
+                                                                            + tmp14 * (y - tmp35 * (tmp55 + tmp162)))))
+                                                        - tmp298
+                                                            * (tmp25 * (8.0 * (z * tmp162) - 4.0 * (tmp56 * tmp356))
+                                                                + 4.0 * (tmp162 * tmp272))))) - 1.5 * (tmp53 * tmp218))
+                                - tmp35
+                                    * (3.0 * tmp178
+                                        + (z
+                                            * (tmp55 * (tmp289 - tmp296)
+                                                + 0.25 * (tmp30 * (tmp332 + tmp155 * tmp348))
+                                                - 6.0 * tmp290) + 2.0 * tmp343))))))
+            - tmp256 * (tmp138 * tmp346 - 0.5 * tmp181))
+        + 8.0 * (tmp244 * (2.0 * tmp244 - tmp79 * tmp345))
+        - 4.0 * (tmp271 * (tmp29 * tmp346 - tmp180));
+    let tmp359 = tmp29 * tmp171;
+    let tmp360 = tmp14 * tmp131;
+    let tmp361 = tmp14 + tmp210;
+    let tmp362 = tmp9 * tmp258;
+    let tmp363 = z * tmp99;
+    let tmp364 = y - tmp157;
+    let tmp365 = 2.0 * tmp39;
+    let tmp366 = 1.0 + tmp365;
+    let tmp367 = 4.0 * (tmp244 * tmp316)
+        + (0.5 * (tmp243 * tmp317 - (tmp268 * tmp318 - tmp256 * tmp320))
+            + (tmp231 * tmp315 - tmp154 * tmp319
+                - (tmp2
+                    * (0.5 * (y * tmp359)
+                        - tmp35 * (tmp16 * tmp217 - 0.375 * (tmp35 * tmp115)))
+                    - tmp25
+                        * (tmp35
+                            * (tmp133
+                                + (z
+                                    * (tmp359 * (tmp54 * (0.5 * tmp14 + 0.125 * tmp347))
+                                        + 3.0 * (tmp214 - tmp24 * tmp131) - 6.0 * (tmp9 * tmp295))
+                                    + tmp29 * tmp131)) - 6.0 * (tmp144 * tmp267)
+                            - 0.5
+                                * (tmp16
+                                    * (tmp29
+                                        * (tmp130 + tmp272 * tmp360
+                                            - tmp16
+                                                * (tmp14
+                                                    * (4.0
+                                                        * (tmp25
+                                                            * (tmp7
+                                                                * (tmp25
+                                                                    * (tmp55
+                                                                        * (x * tmp361 - tmp9 * (3.0 * tmp275 - 0.25 * tmp258))
+                                                                        + tmp69 * tmp361)
+                                                                    - 0.25 * (z * (tmp69 + x * (2.0 * tmp54 - tmp55))))
+                                                                + tmp55 * (0.5 * (tmp14 * tmp26 - tmp363) - tmp274 * 0.0625)
+                                                                - y * (tmp362 + 4.0 * tmp237) * 0.0625))
+                                                        - z * (x * y - tmp35 * (tmp68 + tmp99 * tmp364)))
+                                                    - 0.25
+                                                        * (z
+                                                            * (tmp69 * tmp258
+                                                                + 2.0
+                                                                    * (tmp7
+                                                                        * (tmp258 * (tmp26 * tmp54)
+                                                                            + 2.0 * (tmp219 * (tmp55 - tmp7 * tmp153)))))))
+                                            + 2.0
+                                                * (tmp25
+                                                    * (tmp7 * (tmp7 * tmp130 - tmp144 * tmp264) + z * tmp360
+                                                        + 0.25 * (tmp130 * tmp264))))
+                                        + z
+                                            * (tmp14
+                                                * (tmp25 * (3.0 * tmp132)
+                                                    - tmp35 * (1.5 * (tmp46 * tmp364 + tmp51 * (x - tmp47))))
+                                                - 3.0 * (tmp24 * (tmp68 * tmp366 + tmp69 * tmp366)))
+                                        - 6.0 * (tmp351 * (tmp69 + tmp55 * tmp239))))))))
+        - 2.0 * (tmp273 * tmp321 - tmp271 * tmp312);
+    let tmp368 = k3 * (j2 * tmp358 + (j0 * tmp300 + j1 * tmp367))
+        - k2 * (j3 * tmp358 + (j0 * tmp293 + j1 * tmp344));
+    let tmp369 = tmp25 * (tmp9 * tmp137 - 0.5 * (tmp55 * tmp88)) + 0.5 * (tmp49 * tmp52)
+        - 2.0 * tmp127;
+    let tmp370 = 2.0 * (tmp29 * tmp369 - tmp127);
+    let tmp371 = 2.0 * (tmp135 * tmp369) - tmp137;
+    let tmp372 = 0.5 * tmp88 + 2.0 * (tmp138 * tmp369);
+    let tmp373 = 0.5 * tmp49 - 2.0 * (tmp79 * tmp369);
+    let tmp374 = tmp266 * (y + tmp322 * (tmp0 * tmp16))
+        - (1.0 + tmp41 * (tmp8 + tmp99)) * (tmp10 * tmp50);
+    let tmp375 = tmp67 + 2.0 * tmp66;
+    let tmp376 = tmp38 * tmp55;
+    let tmp377 = tmp25 * (tmp9 * tmp9);
+    let tmp378 = tmp29 * tmp38;
+    let tmp379 = tmp149 * tmp316 + (tmp231 * tmp371 + tmp154 * tmp372)
+        - (tmp25
+            * (tmp52
+                * (1.5 * (tmp121 + tmp46 * tmp375)
+                    + (tmp29 * (0.5 * tmp374) + 0.375 * (tmp9 * tmp172)))
+                + tmp25
+                    * (tmp9 * (3.0 * (tmp324 + tmp24 * tmp164)) - 3.0 * (tmp24 * tmp376))
+                + 2.0
+                    * (tmp16
+                        * (tmp25
+                            * (tmp7
+                                * (tmp7
+                                    * (tmp29
+                                        * (0.5 * (z * (tmp55 - (y * tmp38 + x * tmp375)))
+                                            + 0.25
+                                                * (tmp16
+                                                    * (tmp377 * (y * tmp333)
+                                                        - x
+                                                            * (tmp146
+                                                                - 6.0
+                                                                    * (tmp7
+                                                                        * (tmp329
+                                                                            - tmp25
+                                                                                * (tmp328
+                                                                                    + tmp7
+                                                                                        * (0.6666666666666666 * (z * (tmp326 + tmp327)) - tmp146))))
+                                                                - tmp331)))) + 1.5 * (tmp73 * tmp219)
+                                        - 0.5
+                                            * (tmp9
+                                                * (y * (6.0 * tmp338 + 1.5 * tmp339)
+                                                    - x * (6.0 * tmp336 - 1.5 * tmp337))))
+                                    - tmp58
+                                        * (tmp29 * tmp376
+                                            + tmp9 * (tmp75 + tmp29 * (tmp340 - tmp164))))
+                                + 0.25
+                                    * (tmp14
                                         * (tmp110
-                                            + (tmp354
-                                                + 0.75
-                                                    * (tmp7
-                                                        * (x * (tmp52 * tmp375) - 2.0 * (y * (tmp10 * tmp375)))))
-                                                * tmp23)))
-                            - tmp10
-                                * (2.0
-                                    * (tmp352
-                                        + y
-                                            * (tmp164
-                                                - 0.125
-                                                    * (tmp10
-                                                        * ((tmp170 + 6.0 * (y * (tmp7 * tmp375))) * tmp23))))
-                                    - tmp10)) * tmp14 * tmp23)
-                        + (tmp38 * tmp155 + tmp71 * (tmp72 - tmp71)))
-                    - tmp10 * (0.25 * tmp351) - tmp72 * tmp72)
-                + tmp52
-                    * (tmp10
-                        * ((tmp121 + tmp172) * 0.1875 - 3.0 * (tmp61 * tmp87 * tmp14))
-                        + 1.5
-                            * (tmp118
-                                - tmp46
-                                    * (2.0 * (tmp109 + tmp21 * (tmp322 * tmp14 * tmp23))))
-                        - tmp117 * 0.75))) * tmp16 - tmp177 * tmp307)
-        + (tmp140 * tmp340 + (tmp133 * tmp347 + tmp86 * tmp339)
-            - (tmp178 * tmp314 - tmp147 * tmp348))
-        - 0.5 * (tmp160 * tmp312 + tmp157 * tmp316);
-    let tmp377 = k2
-        * (k2 * (tmp179 * j0 + j1 * tmp376 - j3 * tmp356)
-            + (k3 * (j2 * tmp356 + j0 * tmp298 - j3 * tmp350 + 2.0 * (j1 * tmp337))
-                + k1 * (tmp148 * j0 - (j2 * tmp376 + j3 * tmp337))))
-        + k3
-            * (k1 * (j0 * tmp245 - (j2 * tmp337 + j3 * tmp368))
-                + k3 * (j2 * tmp350 + (j0 * tmp274 + j1 * tmp368)));
-    let tmp378 = k3 * tmp372;
-    let tmp379 = k1
-        * (j0 * (k2 * tmp179 + (tmp186 * k0 + k1 * tmp148) - k3 * tmp279)
-            - (j2 * (k1 * tmp376 + 2.0 * (tmp179 * k0 - k3 * tmp356))
-                + (j3 * tmp357 + j1 * (tmp148 * k0 - (k2 * tmp376 + k3 * tmp337)))))
-        + k0 * (tmp301 + k3 * (j1 * tmp240 + (tmp295 + tmp297) + 2.0 * tmp287) - tmp300);
-    let tmp380 = (tmp10 * (tmp377 - tmp374) + tmp52 * (tmp378 - tmp379)) * tmp14
-        - tmp62 * tmp373 - tmp305;
+                                            + (tmp29
+                                                * (tmp55 + tmp102
+                                                    - x * (tmp164 - tmp16 * (tmp104 - 2.0 * tmp163)))
+                                                + x * tmp166))))
+                            + 0.25
+                                * (z
+                                    * (tmp29 * tmp55
+                                        - (x * (tmp84 - tmp341 - tmp108)
+                                            + y * (tmp126 + tmp378))))))) - tmp134 * tmp317
+            - tmp85 * tmp315 - tmp141 * tmp319) - 0.5 * (tmp243 * tmp370)
+        - 4.0 * (tmp244 * tmp373);
+    let tmp380 = k0 * tmp304 - k1 * tmp379 - k2 * tmp344 - k3 * tmp367;
+    let tmp381 = 4.0 * (tmp228 * tmp316)
+        + (0.5 * (tmp226 * tmp317 + (tmp268 * tmp371 + tmp256 * tmp372))
+            + (tmp34 * tmp315 + tmp197 * tmp319
+                - (tmp25
+                    * (6.0 * (tmp267 * tmp377)
+                        + (tmp16
+                            * (tmp9
+                                * (z * (1.5 * (tmp46 * tmp349) - tmp350 * (x * tmp24))
+                                    - 6.0 * (tmp28 * tmp351))
+                                + tmp29
+                                    * (tmp9 * (x * tmp353 - tmp33 * tmp352)
+                                        - tmp263 * (tmp357 - tmp38 * tmp255)
+                                        - 0.125
+                                            * (tmp16
+                                                * (x
+                                                    * (2.0 * (tmp58 * (tmp9 * tmp355 - tmp277))
+                                                        - z
+                                                            * (tmp362
+                                                                + 4.0
+                                                                    * (tmp7
+                                                                        * (z * tmp9
+                                                                            - tmp7
+                                                                                * (tmp219 - tmp25 * (tmp277 + 0.5 * (tmp9 * tmp354))))
+                                                                        + tmp14 * (x - tmp35 * (tmp9 + tmp99)))))
+                                                    - tmp278
+                                                        * (tmp25 * (8.0 * tmp363 - 4.0 * (tmp26 * tmp356))
+                                                            + 4.0 * (tmp99 * tmp272))))) - 1.5 * (tmp90 * tmp237))
+                            - tmp35
+                                * (3.0 * tmp125
+                                    + (z
+                                        * (tmp9 * (tmp248 - tmp261)
+                                            + 0.25 * (tmp30 * (tmp332 + tmp37 * tmp348)) - 6.0 * tmp249)
+                                        + 2.0 * tmp378))))
+                    + tmp2
+                        * (0.5 * (tmp29 * (tmp41 * tmp41))
+                            - tmp35 * (tmp16 * tmp251 + 1.5 * (tmp35 * tmp118))))))
+        - 2.0 * (tmp271 * tmp370 + tmp273 * tmp373);
+    let tmp382 = k2 * tmp368
+        + (k1
+            * (j0 * (k3 * tmp281 + k2 * tmp247 - tmp283 * k0 - k1 * tmp252)
+                - (j2 * tmp380 + j3 * (k1 * tmp381 + 2.0 * (tmp281 * k0 + k2 * tmp367))
+                    - j1 * (tmp252 * k0 + (k3 * tmp381 - k2 * tmp379))))
+            + k0
+                * (tmp308
+                    + (tmp309 - k2 * (tmp303 + (j1 * tmp286 - tmp294) + 2.0 * tmp301))));
+    let tmp383 = 0.5 * (tmp158 * tmp373 - tmp161 * tmp371)
+        + 2.0
+            * (tmp180 * tmp370
+                - tmp32
+                    * (tmp9
+                        * (1.5 * (tmp173 + tmp51 * (tmp160 - tmp164)) + tmp175 * 0.75)
+                        + (tmp29
+                            * (tmp55 * (0.25 * tmp374)
+                                + (tmp38 * tmp156
+                                    + tmp71
+                                        * (tmp55
+                                            * (tmp55 - y * (tmp101 + 2.0 * tmp38)
+                                                + 2.0
+                                                    * (x
+                                                        * (tmp16
+                                                            * (tmp342
+                                                                + 0.75
+                                                                    * (tmp7
+                                                                        * (tmp68 * (1.0 - tmp365) - tmp69 * (2.0 - tmp39 * 4.0))))
+                                                            - tmp107)))
+                                            + tmp9
+                                                * (tmp9
+                                                    - 2.0
+                                                        * (tmp325
+                                                            - y
+                                                                * (tmp164
+                                                                    + 0.125
+                                                                        * (tmp100 * (tmp170 + tmp54 * (6.0 - tmp39 * 12.0))))))))
+                                - tmp9 * (0.25 * tmp323) - (tmp67 * tmp67 + tmp66 * tmp192))
+                            + tmp55
+                                * (tmp119 * 0.75
+                                    + 1.5 * (tmp120 + tmp46 * (2.0 * (tmp72 + tmp106)))
+                                    - tmp9
+                                        * (3.0 * (tmp71 * tmp167) - (tmp115 + tmp172) * 0.1875)))))
+        - (tmp181 * tmp372 + tmp149 * tmp321
+            + (tmp85 * tmp318 + tmp141 * tmp320 - tmp134 * tmp312));
+    let tmp384 = k3
+        * (k3 * (j2 * tmp367 + (j0 * tmp281 + j1 * tmp381))
+            - k1 * (j0 * tmp252 + (j3 * tmp381 - j2 * tmp379)))
+        - (k0
+            * (k3 * (tmp282 + j2 * tmp247 - tmp284 - 2.0 * tmp253)
+                + (tmp288 + k2 * (2.0 * tmp151 - (j3 * tmp286 + (tmp183 + tmp190)))))
+            - k2
+                * (k2 * (j3 * tmp344 - (tmp182 * j0 + j1 * tmp383))
+                    + (k3
+                        * (j0 * tmp304 - j2 * tmp344 - j3 * tmp367 - 2.0 * (j1 * tmp379))
+                        + k1 * (tmp150 * j0 + (j2 * tmp383 + j3 * tmp379)))));
+    let tmp385 = k3 * tmp368
+        - (k1
+            * (j0 * (k1 * tmp150 - tmp189 * k0 - k2 * tmp182 - k3 * tmp286)
+                - (j2 * (2.0 * (k3 * tmp344 - tmp182 * k0) - k1 * tmp383)
+                    + (j3 * tmp380 + j1 * (tmp150 * k0 + (k2 * tmp383 + k3 * tmp379)))))
+            + k0 * (tmp306 + k3 * (tmp301 + j1 * tmp247 - tmp303 - 2.0 * tmp294)));
+    let tmp386 = tmp310 - (tmp25 * (tmp9 * tmp384 + tmp55 * tmp385) - tmp52 * tmp382);
     [
-        tmp305 - 2.0 * (tmp32 * tmp380),
-        2.0 * (tmp134 * tmp380) + (tmp374 - tmp377),
-        2.0 * (tmp137 * tmp380) + (tmp379 - tmp378),
-        tmp373 + 2.0 * (tmp80 * tmp380),
+        tmp310 + 2.0 * (tmp29 * tmp386),
+        -(tmp384 + 2.0 * (tmp135 * tmp386)),
+        -(tmp385 + 2.0 * (tmp138 * tmp386)),
+        tmp382 - 2.0 * (tmp79 * tmp386),
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 4 operations (plus 15 in the prelude).
@@ -2403,7 +2491,7 @@ pub fn is_captured(x: &[f64; 4], params: &KerrParams) -> bool {
     let tmp1 = a * a;
     let tmp2 = tmp0 + (x * x + y * y) - tmp1;
     ((tmp0 * tmp1 + tmp2 * tmp2 * 0.25).sqrt() + tmp2 * 0.5).sqrt()
-        < M + (M * M - tmp1).sqrt()
+        < M + (-(tmp1 - M * M)).sqrt()
 }
 /// Index tuples `(a, b, c, d)` of the independent `R_abcd` returned by [`riemann`].
 pub const RIEMANN_INDICES: [[usize; 4]; 20] = [

@@ -31,7 +31,7 @@ pub fn metric(x: &[f64; 4], params: &KerrBlParams) -> [[f64; 4]; 4] {
         [tmp7, 0.0, 0.0, tmp6 * (tmp0 + r * (r + 2.0 * (tmp6 * (tmp0 * tmp3))))],
     ]
 }
-/// The inverse metric `g^ab`: `g_inv[a][b]` (Blocks). Computes 5 independent component(s) in 36 operations (plus 0 in the prelude).
+/// The inverse metric `g^ab`: `g_inv[a][b]` (Blocks). Computes 5 independent component(s) in 32 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn inverse_metric(x: &[f64; 4], params: &KerrBlParams) -> [[f64; 4]; 4] {
@@ -43,19 +43,19 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrBlParams) -> [[f64; 4]; 4] {
     let tmp3 = theta.cos();
     let tmp4 = 1.0 / (r * r + tmp0 * (tmp3 * tmp3));
     let tmp5 = M * tmp4;
-    let tmp6 = M * 2.0;
-    let tmp7 = 1.0 / (tmp2 * (tmp0 - r * (tmp6 - r)));
+    let tmp6 = tmp0 + r * (r - M * 2.0);
+    let tmp7 = 1.0 / (tmp2 * tmp6);
     let tmp8 = tmp2 * tmp7;
     let tmp9 = r * tmp5;
     let tmp10 = -(2.0 * (tmp9 * (a * tmp8)));
     [
         [-((tmp0 + r * (r + tmp5 * (tmp0 * tmp2) * 2.0)) * tmp8), 0.0, 0.0, tmp10],
-        [0.0, (tmp0 + r * (r - tmp6)) * tmp4, 0.0, 0.0],
-        [0.0, 0.0, 1.0 * tmp4, 0.0],
-        [tmp10, 0.0, 0.0, (1.0 - 2.0 * tmp9) * tmp7],
+        [0.0, tmp4 * tmp6, 0.0, 0.0],
+        [0.0, 0.0, tmp4, 0.0],
+        [tmp10, 0.0, 0.0, tmp7 * (1.0 - 2.0 * tmp9)],
     ]
 }
-/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 10 independent component(s) in 73 operations (plus 0 in the prelude).
+/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 10 independent component(s) in 63 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
@@ -66,17 +66,22 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]
     let tmp2 = theta.cos();
     let tmp3 = tmp0 + tmp1 * (tmp2 * tmp2);
     let tmp4 = 1.0 / tmp3;
-    let tmp5 = (1.0 - tmp0 * tmp4 * 2.0) * tmp4;
-    let tmp6 = theta.sin();
-    let tmp7 = tmp6 * tmp6;
-    let tmp8 = tmp5 * tmp7;
-    let tmp9 = -(2.0 * (M * (a * tmp8)));
-    let tmp10 = 1.0 / (tmp1 + r * (r - M * 2.0));
-    let tmp11 = tmp6 * (tmp1 * tmp2);
-    let tmp12 = a * tmp6;
-    let tmp13 = 1.0 / (tmp3 / (tmp12 * tmp12));
-    let tmp14 = tmp2 * (tmp6 * ((1.0 + 1.0 * tmp13) * tmp4));
-    let tmp15 = -(4.0 * (M * (r * (a * tmp14))));
+    let tmp5 = tmp0 * tmp4 * 4.0;
+    let tmp6 = 2.0 - tmp5;
+    let tmp7 = tmp4 * M;
+    let tmp8 = theta.sin();
+    let tmp9 = tmp8 * tmp8;
+    let tmp10 = (tmp5 - 2.0) * (tmp9 * (a * tmp7));
+    let tmp11 = 1.0 / (tmp1 - r * (2.0 * M - r));
+    let tmp12 = r * 2.0;
+    let tmp13 = a * tmp8;
+    let tmp14 = tmp13 * tmp13;
+    let tmp15 = tmp7 * tmp14;
+    let tmp16 = r * tmp2;
+    let tmp17 = tmp1 * tmp8;
+    let tmp18 = tmp16 * (1.0 + tmp4 * tmp14);
+    let tmp19 = -(4.0 * (tmp18 * (tmp7 * tmp13)));
+    let tmp20 = tmp2 * tmp17;
     [
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -85,23 +90,23 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [2.0 * (M * tmp5), 0.0, 0.0, tmp9],
-            [0.0, 2.0 * ((r - tmp3 * (r - M) * tmp10) * tmp10), 0.0, 0.0],
-            [0.0, 0.0, r * 2.0, 0.0],
-            [tmp9, 0.0, 0.0, tmp7 * (2.0 * (r + M * (tmp1 * tmp8)))],
+            [tmp6 * tmp7, 0.0, 0.0, tmp10],
+            [0.0, 2.0 * (tmp11 * (r + (M - r) * (tmp3 * tmp11))), 0.0, 0.0],
+            [0.0, 0.0, tmp12, 0.0],
+            [tmp10, 0.0, 0.0, tmp9 * (tmp12 + tmp6 * tmp15)],
         ],
         [
-            [tmp11 * (M * r) / (tmp3 * tmp3) * 4.0, 0.0, 0.0, tmp15],
-            [0.0, -(2.0 * (tmp11 * tmp10)), 0.0, 0.0],
-            [0.0, 0.0, -(2.0 * tmp11), 0.0],
+            [4.0 * (tmp17 * (tmp16 * (M * (tmp4 * tmp4)))), 0.0, 0.0, tmp19],
+            [0.0, -(2.0 * (tmp11 * tmp20)), 0.0, 0.0],
+            [0.0, 0.0, -(2.0 * tmp20), 0.0],
             [
-                tmp15,
+                tmp19,
                 0.0,
                 0.0,
                 2.0
-                    * (tmp6
-                        * (tmp2 * (tmp1 + r * (r + 2.0 * (M * tmp13)))
-                            + 2.0 * (tmp6 * (M * (r * (tmp1 * tmp14)))))),
+                    * (tmp8
+                        * (tmp2 * (tmp1 + r * (r + 2.0 * tmp15))
+                            + 2.0 * (tmp15 * tmp18))),
             ],
         ],
         [
@@ -112,91 +117,87 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 20 independent component(s) in 146 operations (plus 0 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 20 independent component(s) in 122 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
     let KerrBlParams { M, a } = *params;
     let [t, r, theta, phi] = *x;
-    let tmp0 = theta.sin();
-    let tmp1 = tmp0 * tmp0;
-    let tmp2 = a * a;
-    let tmp3 = M * 2.0;
-    let tmp4 = 1.0 / (tmp1 * (tmp2 - r * (tmp3 - r)));
-    let tmp5 = r * r;
-    let tmp6 = theta.cos();
-    let tmp7 = tmp5 + tmp2 * (tmp6 * tmp6);
-    let tmp8 = 1.0 / tmp7;
-    let tmp9 = tmp2 * tmp8;
-    let tmp10 = tmp1 * tmp9;
-    let tmp11 = tmp2 + r * (r + 2.0 * (M * tmp10));
-    let tmp12 = M * ((1.0 - 2.0 * (tmp5 * tmp8)) * tmp8);
-    let tmp13 = tmp1 * (a * tmp12);
-    let tmp14 = r * M;
-    let tmp15 = a * tmp8;
-    let tmp16 = tmp14 * tmp15;
-    let tmp17 = tmp13 * tmp16;
-    let tmp18 = tmp1 * ((tmp17 * 4.0 - 2.0 * (tmp11 * tmp12)) * tmp4) * 0.5;
-    let tmp19 = M * (tmp6 * ((tmp10 + 1.0) * tmp8));
-    let tmp20 = tmp0 * (r * (a * tmp19));
-    let tmp21 = tmp0 * tmp6;
-    let tmp22 = -(2.0
-        * (tmp1
-            * (r
-                * (a * (M * ((tmp21 * (tmp11 * tmp15) - 2.0 * tmp20) * tmp4 * tmp8))))));
-    let tmp23 = 2.0 * (r + tmp1 * (tmp2 * tmp12));
-    let tmp24 = tmp1 * tmp16;
-    let tmp25 = -(0.5 * (tmp1 * (2.0 * (tmp23 * tmp24 - tmp11 * tmp13) * tmp4)));
-    let tmp26 = tmp0 * (tmp6 * tmp11 + 2.0 * (tmp0 * (tmp0 * (r * (tmp2 * tmp19)))));
-    let tmp27 = -(0.5 * (tmp1 * (4.0 * (tmp16 * tmp26 - tmp11 * tmp20) * tmp4)));
-    let tmp28 = 1.0 / (tmp2 + r * (r - tmp3));
-    let tmp29 = tmp7 * tmp28;
-    let tmp30 = 1.0 / tmp29;
-    let tmp31 = tmp13 * tmp30;
-    let tmp32 = tmp9 * tmp21;
-    let tmp33 = -tmp32;
-    let tmp34 = 2.0 * (tmp20 * tmp8);
-    let tmp35 = r * tmp8;
-    let tmp36 = 1.0 - 2.0 * (tmp14 * tmp8);
-    let tmp37 = -((tmp13 * tmp36 + 2.0 * (tmp12 * tmp24)) * tmp4);
-    let tmp38 = -(4.0
-        * ((tmp15 * (tmp15 * tmp15) * (tmp14 * tmp14 * (tmp6 * (tmp0 * tmp1)))
-            + 0.5 * (tmp20 * tmp36)) * tmp4));
-    let tmp39 = tmp1 * ((0.5 * (tmp23 * tmp36) + 2.0 * tmp17) * tmp4);
-    let tmp40 = (tmp26 * tmp36 + 4.0 * (tmp20 * tmp24)) * tmp4;
+    let tmp0 = r * r;
+    let tmp1 = a * a;
+    let tmp2 = theta.cos();
+    let tmp3 = tmp0 + tmp1 * (tmp2 * tmp2);
+    let tmp4 = 1.0 / tmp3;
+    let tmp5 = M * tmp4;
+    let tmp6 = theta.sin();
+    let tmp7 = a * tmp6;
+    let tmp8 = tmp7 * tmp7;
+    let tmp9 = tmp5 * tmp8;
+    let tmp10 = tmp1 + r * (r + tmp9 * 2.0);
+    let tmp11 = tmp0 * tmp4;
+    let tmp12 = tmp5 * (1.0 - 2.0 * tmp11);
+    let tmp13 = tmp6 * tmp6;
+    let tmp14 = tmp13 * (a * tmp12);
+    let tmp15 = r * tmp5;
+    let tmp16 = a * tmp15;
+    let tmp17 = 2.0 * (tmp14 * tmp16);
+    let tmp18 = tmp1 + r * (r - M * 2.0);
+    let tmp19 = 1.0 / (tmp13 * tmp18);
+    let tmp20 = tmp13 * tmp19;
+    let tmp21 = -((tmp10 * tmp12 - tmp17) * tmp20);
+    let tmp22 = tmp15 * (tmp2 * (1.0 + tmp4 * tmp8));
+    let tmp23 = tmp7 * tmp22;
+    let tmp24 = tmp2 * tmp4;
+    let tmp25 = 2.0 * ((2.0 * tmp23 - tmp24 * (tmp7 * tmp10)) * (tmp16 * tmp20));
+    let tmp26 = tmp9 * (2.0 - tmp11 * 4.0) + r * 2.0;
+    let tmp27 = tmp13 * tmp16;
+    let tmp28 = -(tmp20 * (tmp26 * tmp27 - tmp10 * tmp14));
+    let tmp29 = tmp6 * (tmp2 * tmp10 + 2.0 * (tmp8 * tmp22));
+    let tmp30 = tmp20 * (2.0 * (tmp10 * tmp23 - tmp16 * tmp29));
+    let tmp31 = tmp4 * tmp18;
+    let tmp32 = tmp14 * tmp31;
+    let tmp33 = 1.0 / tmp18;
+    let tmp34 = tmp1 * tmp6;
+    let tmp35 = tmp24 * tmp34;
+    let tmp36 = -tmp35;
+    let tmp37 = r * M;
+    let tmp38 = tmp2 * (tmp4 * (tmp4 * tmp4));
+    let tmp39 = 2.0 * (tmp4 * tmp23);
+    let tmp40 = r * tmp4;
+    let tmp41 = 1.0 - 2.0 * tmp15;
+    let tmp42 = -(tmp19 * (tmp14 * tmp41 + 2.0 * (tmp12 * tmp27)));
+    let tmp43 = -(4.0
+        * (tmp19 * (tmp37 * tmp37 * (tmp38 * (tmp7 * tmp8)) + 0.5 * (tmp23 * tmp41))));
+    let tmp44 = tmp20 * (tmp17 + 0.5 * (tmp26 * tmp41));
+    let tmp45 = tmp19 * (tmp29 * tmp41 + 4.0 * (tmp23 * tmp27));
     [
         [
-            [0.0, tmp18, tmp22, 0.0],
-            [tmp18, 0.0, 0.0, tmp25],
-            [tmp22, 0.0, 0.0, tmp27],
-            [0.0, tmp25, tmp27, 0.0],
+            [0.0, tmp21, tmp25, 0.0],
+            [tmp21, 0.0, 0.0, tmp28],
+            [tmp25, 0.0, 0.0, tmp30],
+            [0.0, tmp28, tmp30, 0.0],
         ],
         [
-            [-(tmp12 * tmp30), 0.0, 0.0, tmp31],
-            [0.0, (r - tmp29 * (r - M)) * tmp28 * tmp30, tmp33, 0.0],
-            [0.0, tmp33, -(r * tmp30), 0.0],
-            [tmp31, 0.0, 0.0, -(0.5 * (tmp1 * tmp23 * tmp30))],
+            [-(tmp12 * tmp31), 0.0, 0.0, tmp32],
+            [0.0, tmp4 * (r - (r - M) * (tmp3 * tmp33)), tmp36, 0.0],
+            [0.0, tmp36, -(r * tmp31), 0.0],
+            [tmp32, 0.0, 0.0, -(tmp31 * (tmp13 * tmp26) * 0.5)],
         ],
         [
-            [
-                -(2.0 * (tmp21 * (tmp2 * tmp14) / (tmp7 * (tmp7 * tmp7)))),
-                0.0,
-                0.0,
-                tmp34,
-            ],
-            [0.0, tmp32 * tmp28, tmp35, 0.0],
-            [0.0, tmp35, tmp33, 0.0],
-            [tmp34, 0.0, 0.0, -(tmp26 * tmp8)],
+            [-(2.0 * (tmp38 * (tmp34 * tmp37))), 0.0, 0.0, tmp39],
+            [0.0, tmp33 * tmp35, tmp40, 0.0],
+            [0.0, tmp40, tmp36, 0.0],
+            [tmp39, 0.0, 0.0, -(tmp4 * tmp29)],
         ],
         [
-            [0.0, tmp37, tmp38, 0.0],
-            [tmp37, 0.0, 0.0, tmp39],
-            [tmp38, 0.0, 0.0, tmp40],
-            [0.0, tmp39, tmp40, 0.0],
+            [0.0, tmp42, tmp43, 0.0],
+            [tmp42, 0.0, 0.0, tmp44],
+            [tmp43, 0.0, 0.0, tmp45],
+            [0.0, tmp44, tmp45, 0.0],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 143 operations (plus 0 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 134 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -210,50 +211,52 @@ pub fn geodesic_acceleration(
     let tmp0 = theta.sin();
     let tmp1 = tmp0 * tmp0;
     let tmp2 = a * a;
-    let tmp3 = M * 2.0;
-    let tmp4 = 1.0 / (tmp1 * (tmp2 - r * (tmp3 - r)));
+    let tmp3 = tmp2 + r * (r - M * 2.0);
+    let tmp4 = 1.0 / (tmp1 * tmp3);
     let tmp5 = r * r;
     let tmp6 = theta.cos();
     let tmp7 = tmp5 + tmp2 * (tmp6 * tmp6);
     let tmp8 = 1.0 / tmp7;
-    let tmp9 = tmp1 * tmp8;
-    let tmp10 = tmp2 * tmp9;
-    let tmp11 = tmp2 + r * (r + 2.0 * (M * tmp10));
-    let tmp12 = tmp2 * tmp6;
-    let tmp13 = r * M;
-    let tmp14 = 1.0 / (tmp7 * tmp7 / tmp13);
-    let tmp15 = M * ((1.0 - 2.0 * (tmp5 * tmp8)) * tmp8);
-    let tmp16 = tmp1 * (a * tmp15);
-    let tmp17 = M * (tmp6 * ((tmp10 + 1.0) * tmp8));
-    let tmp18 = tmp0 * (r * (a * tmp17));
-    let tmp19 = 2.0 * (k1 * tmp16) + 4.0 * (k2 * tmp18);
-    let tmp20 = k0 * (tmp12 * (tmp0 * k2) * tmp14 * 4.0 + 2.0 * (k1 * tmp15))
-        - k3 * tmp19;
-    let tmp21 = 2.0 * (r + tmp1 * (tmp2 * tmp15));
-    let tmp22 = tmp0 * (tmp6 * tmp11 + 2.0 * (tmp0 * (tmp0 * (r * (tmp2 * tmp17)))));
-    let tmp23 = k3 * (tmp21 * (tmp1 * k1) + 2.0 * (k2 * tmp22)) - k0 * tmp19;
-    let tmp24 = a * tmp13;
-    let tmp25 = k2 * k2;
-    let tmp26 = k1 * k1;
-    let tmp27 = 1.0 / (tmp2 + r * (r - tmp3));
-    let tmp28 = tmp7 * tmp27;
-    let tmp29 = k2 * k1;
+    let tmp9 = M * tmp8;
+    let tmp10 = tmp0 * a;
+    let tmp11 = tmp10 * tmp10;
+    let tmp12 = tmp9 * tmp11;
+    let tmp13 = tmp2 + r * (r + 2.0 * tmp12);
+    let tmp14 = tmp0 * tmp2;
+    let tmp15 = tmp6 * k2;
+    let tmp16 = tmp8 * tmp8 * (r * M);
+    let tmp17 = tmp5 * tmp8;
+    let tmp18 = tmp9 * (1.0 - 2.0 * tmp17);
+    let tmp19 = tmp1 * a;
+    let tmp20 = tmp18 * tmp19;
+    let tmp21 = r * tmp9;
+    let tmp22 = tmp21 * (tmp6 * (1.0 + tmp8 * tmp11));
+    let tmp23 = tmp10 * tmp22;
+    let tmp24 = 2.0 * (k1 * tmp20) + 4.0 * (k2 * tmp23);
+    let tmp25 = k3 * tmp24 - k0 * (tmp16 * (tmp14 * tmp15) * 4.0 + 2.0 * (k1 * tmp18));
+    let tmp26 = tmp12 * (2.0 - tmp17 * 4.0) + r * 2.0;
+    let tmp27 = tmp0 * (tmp6 * tmp13 + 2.0 * (tmp11 * tmp22));
+    let tmp28 = k3 * (tmp26 * (tmp1 * k1) + 2.0 * (k2 * tmp27)) - k0 * tmp24;
+    let tmp29 = k2 * k2;
+    let tmp30 = 1.0 / tmp3;
+    let tmp31 = k1 * k1 * tmp30;
     [
-        tmp1 * ((tmp11 * tmp20 + 2.0 * (tmp23 * tmp24 * tmp8)) * tmp4),
-        (r * tmp25
-            - (tmp26 * ((r - (r - M) * tmp28) * tmp27)
-                + k0 * (2.0 * (k3 * tmp16) - k0 * tmp15))
-            + 2.0 * (tmp0 * (tmp12 * tmp29 * tmp27 + k3 * k3 * (tmp0 * tmp21) * 0.25)))
-            / tmp28,
-        (k3 * (k3 * tmp22 - 4.0 * (k0 * tmp18))
+        (2.0 * (tmp28 * (a * tmp21)) - tmp13 * tmp25) * (tmp1 * tmp4),
+        (r * tmp29
+            - ((r - (r - M) * (tmp7 * tmp30)) * tmp31
+                - k0 * (k0 * tmp18 - 2.0 * (k3 * tmp20)))
             + 2.0
                 * (tmp0
-                    * (tmp2 * (tmp6 * (k0 * k0 * tmp14 + (tmp25 - tmp26 * tmp27) * 0.5)))
-                    - r * tmp29)) * tmp8,
-        2.0 * ((tmp24 * (tmp9 * tmp20) - tmp23 * (0.5 - tmp13 * tmp8)) * tmp4),
+                    * (tmp30 * (k1 * (tmp2 * tmp15)) + k3 * k3 * (tmp0 * tmp26) * 0.25)))
+            * (tmp3 * tmp8),
+        -(tmp8
+            * (2.0 * (k1 * (r * k2))
+                - (k3 * (k3 * tmp27 - 4.0 * (k0 * tmp23))
+                    + (2.0 * (tmp16 * (k0 * k0)) + (tmp29 - tmp31)) * (tmp6 * tmp14)))),
+        -(2.0 * (tmp4 * (tmp25 * (tmp19 * tmp21) + tmp28 * (0.5 - tmp21)))),
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 143 operations (plus 0 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 125 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -267,74 +270,69 @@ pub fn hamiltonian_rhs(
     let tmp0 = theta.sin();
     let tmp1 = tmp0 * tmp0;
     let tmp2 = a * a;
-    let tmp3 = M * 2.0;
-    let tmp4 = tmp2 - r * (tmp3 - r);
-    let tmp5 = tmp1 * tmp4;
-    let tmp6 = 1.0 / tmp5;
-    let tmp7 = r * r;
-    let tmp8 = theta.cos();
-    let tmp9 = tmp7 + tmp2 * (tmp8 * tmp8);
-    let tmp10 = 1.0 / tmp9;
-    let tmp11 = tmp2 * tmp10;
-    let tmp12 = tmp1 * tmp11;
-    let tmp13 = tmp2 + r * (r + 2.0 * (M * tmp12));
-    let tmp14 = tmp13 * p0;
-    let tmp15 = r * M;
-    let tmp16 = a * tmp10;
-    let tmp17 = p3 * tmp16;
-    let tmp18 = tmp15 * tmp17;
-    let tmp19 = tmp2 + r * (r - tmp3);
-    let tmp20 = 1.0 - 2.0 * (tmp15 * tmp10);
-    let tmp21 = p1 * p1;
-    let tmp22 = tmp19 * tmp21 + p2 * p2;
-    let tmp23 = tmp1 * (M - r);
-    let tmp24 = M * ((1.0 - 2.0 * (tmp7 * tmp10)) * tmp10);
-    let tmp25 = tmp13 * tmp6;
-    let tmp26 = p3 * p3;
-    let tmp27 = tmp0 * (tmp4 * tmp8);
+    let tmp3 = tmp2 + r * (r - M * 2.0);
+    let tmp4 = 1.0 / (tmp1 * tmp3);
+    let tmp5 = r * r;
+    let tmp6 = theta.cos();
+    let tmp7 = 1.0 / (tmp5 + tmp2 * (tmp6 * tmp6));
+    let tmp8 = M * tmp7;
+    let tmp9 = tmp0 * a;
+    let tmp10 = tmp9 * tmp9;
+    let tmp11 = tmp2 + r * (r + 2.0 * (tmp8 * tmp10));
+    let tmp12 = tmp11 * p0;
+    let tmp13 = r * tmp8;
+    let tmp14 = a * p3;
+    let tmp15 = tmp13 * tmp14;
+    let tmp16 = 1.0 - 2.0 * tmp13;
+    let tmp17 = tmp1 * p0;
+    let tmp18 = p1 * p1;
+    let tmp19 = r - M;
+    let tmp20 = tmp3 * tmp18 + p2 * p2;
+    let tmp21 = r * tmp7;
+    let tmp22 = tmp1 * tmp19;
+    let tmp23 = tmp8 * (0.5 - tmp5 * tmp7);
+    let tmp24 = tmp4 * tmp11;
+    let tmp25 = p3 * p3;
+    let tmp26 = tmp0 * tmp6;
+    let tmp27 = tmp3 * tmp26;
+    let tmp28 = tmp6 * (tmp7 * tmp7);
+    let tmp29 = tmp2 * tmp26;
     (
         [
-            -(tmp1 * ((tmp14 + 2.0 * tmp18) * tmp6)),
-            tmp19 * p1 * tmp10,
-            p2 * tmp10,
-            (p3 * tmp20 - 2.0 * (tmp16 * (tmp15 * (tmp1 * p0)))) * tmp6,
+            -((tmp12 + 2.0 * tmp15) * (tmp1 * tmp4)),
+            p1 * (tmp3 * tmp7),
+            tmp7 * p2,
+            tmp4 * (p3 * tmp16 - 2.0 * (tmp17 * (a * tmp13))),
         ],
         [
             0.0,
-            2.0
-                * ((tmp1
-                    * (p0
-                        * (a
-                            * (M
-                                * (p3
-                                    * ((1.0 - 2.0 * (r * (r * tmp10 - tmp23 * tmp6))) * tmp10)))
-                            + p0
-                                * ((tmp23 * tmp25 + (r + tmp1 * (tmp2 * tmp24))) * 0.5)))
-                    + tmp26 * (0.5 * (tmp24 - tmp20 * tmp23 * tmp6))) * tmp6)
-                - (tmp21 * (r - M) - r * (tmp22 * tmp10)) * tmp10,
-            tmp27 * (tmp20 * tmp26) / (tmp5 * tmp5)
+            -(tmp7 * (tmp18 * tmp19 - tmp20 * tmp21)
+                - 2.0
+                    * (tmp4
+                        * (tmp17
+                            * ((1.0 - 2.0 * (r * (tmp21 + tmp4 * tmp22)))
+                                * (tmp8 * tmp14)
+                                + p0 * (tmp10 * tmp23 + 0.5 * (r - tmp22 * tmp24)))
+                            + tmp25 * (tmp23 + 0.5 * (tmp22 * (tmp4 * tmp16)))))),
+            tmp27 * (tmp4 * tmp4 * (tmp16 * tmp25))
                 - tmp0
-                    * (tmp2 * (tmp8 * (tmp22 / (tmp9 * tmp9)))
+                    * (tmp28 * (tmp2 * tmp20)
                         - 2.0
-                            * ((tmp17 * tmp17 * (tmp8 * tmp15)
-                                + 2.0
-                                    * (p0
-                                        * (tmp0
-                                            * (r
-                                                * (a
-                                                    * (M
-                                                        * (p3 * ((tmp11 * (tmp0 * tmp8) - tmp27 * tmp6) * tmp10))))
-                                                - p0
-                                                    * (tmp25 * tmp27 * 0.25
-                                                        - 0.5
-                                                            * (tmp0
-                                                                * (r * (tmp2 * (M * (tmp8 * ((tmp12 + 1.0) * tmp10))))))))
-                                            + tmp8 * (tmp18 + tmp14 * 0.25)))) * tmp6)),
+                            * (tmp4
+                                * (tmp14 * tmp14 * (tmp28 * (r * M))
+                                    + 2.0
+                                        * (p0
+                                            * (tmp0
+                                                * (tmp15 * (tmp7 * tmp29 - tmp4 * tmp27)
+                                                    + p0
+                                                        * (0.5 * ((1.0 + tmp7 * tmp10) * (tmp13 * tmp29))
+                                                            - tmp24 * tmp27 * 0.25))
+                                                + tmp6 * (tmp15 + tmp12 * 0.25)))))),
             0.0,
         ],
     )
 }
-/// The 12 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 354 operations (plus 0 in the prelude).
+/// The 12 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 311 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 12] {
@@ -349,124 +347,107 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 12] {
     let tmp6 = tmp2 + tmp3 * tmp5;
     let tmp7 = 1.0 / tmp6;
     let tmp8 = tmp2 * tmp7;
-    let tmp9 = (1.0 - tmp8 * 2.0) * tmp7;
-    let tmp10 = M * (a * (tmp1 * tmp9));
-    let tmp11 = M * 2.0;
-    let tmp12 = 1.0 / (tmp1 * (tmp3 - r * (tmp11 - r)));
-    let tmp13 = M * tmp9;
-    let tmp14 = M * r;
-    let tmp15 = a * tmp7;
-    let tmp16 = tmp14 * tmp15;
-    let tmp17 = tmp1 * tmp16;
-    let tmp18 = 1.0 - 2.0 * (tmp14 * tmp7);
-    let tmp19 = (tmp10 * tmp18 + 2.0 * (tmp13 * tmp17)) * tmp12;
-    let tmp20 = tmp3 * tmp7;
-    let tmp21 = tmp1 * tmp20;
-    let tmp22 = 2.0 * (M * tmp21);
+    let tmp9 = tmp7 * M;
+    let tmp10 = (1.0 - tmp8 * 2.0) * tmp9;
+    let tmp11 = tmp10 * (a * tmp1);
+    let tmp12 = tmp3 + r * (r - 2.0 * M);
+    let tmp13 = 1.0 / (tmp1 * tmp12);
+    let tmp14 = r * tmp9;
+    let tmp15 = a * tmp14;
+    let tmp16 = tmp1 * tmp15;
+    let tmp17 = 1.0 - 2.0 * tmp14;
+    let tmp18 = tmp13 * (tmp11 * tmp17 + 2.0 * (tmp10 * tmp16));
+    let tmp19 = a * tmp0;
+    let tmp20 = tmp19 * tmp19;
+    let tmp21 = tmp9 * tmp20;
+    let tmp22 = 2.0 * tmp21;
     let tmp23 = tmp3 + r * (r + tmp22);
-    let tmp24 = tmp10 * tmp16;
-    let tmp25 = tmp1 * ((tmp24 * 4.0 - 2.0 * (tmp13 * tmp23)) * tmp12);
-    let tmp26 = tmp3 + r * (r - tmp11);
-    let tmp27 = 1.0 / tmp26;
-    let tmp28 = tmp0 * tmp4;
-    let tmp29 = tmp3 * tmp28;
-    let tmp30 = tmp6 * tmp27;
-    let tmp31 = 1.0 / tmp30;
-    let tmp32 = (r - (r - M) * tmp30) * tmp27;
-    let tmp33 = tmp13 * tmp26;
-    let tmp34 = tmp0 * tmp15;
-    let tmp35 = tmp34 * tmp34;
-    let tmp36 = tmp4 * (tmp0 * ((1.0 + tmp21) * tmp7));
-    let tmp37 = r * (M * (a * tmp36));
-    let tmp38 = (tmp34 * tmp35 * (tmp4 * (tmp14 * tmp14)) + 0.5 * (tmp18 * tmp37))
-        * tmp12;
-    let tmp39 = r
-        * (M * (a * (tmp1 * ((tmp28 * (tmp15 * tmp23) - 2.0 * tmp37) * tmp12 * tmp7))));
-    let tmp40 = tmp4 * tmp27;
-    let tmp41 = tmp22 + r * (2.0 - 4.0 * (tmp14 * tmp35));
-    let tmp42 = tmp0 * tmp41;
-    let tmp43 = tmp32 * tmp31;
-    let tmp44 = tmp4
-        * (tmp0 * ((1.0 + (tmp1 * tmp3 - 4.0 * (tmp2 * (tmp21 + 0.5))) * tmp7) * tmp7));
-    let tmp45 = M * (a * tmp44);
-    let tmp46 = tmp10 * tmp20;
-    let tmp47 = r * (M * (tmp3 * tmp36));
-    let tmp48 = tmp0 * (tmp4 * tmp23 + 2.0 * (tmp0 * tmp47));
-    let tmp49 = r * tmp7;
-    let tmp50 = tmp5
-        - tmp1 * (1.0 + tmp3 * ((tmp1 - 4.0 * (tmp5 * (tmp21 + 1.25))) * tmp7));
-    let tmp51 = tmp1 * ((0.5 * (tmp18 * tmp41) + 2.0 * tmp24) * tmp12);
-    let tmp52 = tmp20 * tmp48;
-    let tmp53 = tmp1 * (2.0 * (tmp17 * tmp41 - tmp10 * tmp23) * tmp12);
+    let tmp24 = tmp11 * tmp15;
+    let tmp25 = tmp1 * tmp13;
+    let tmp26 = (2.0 * (tmp10 * tmp23) - tmp24 * 4.0) * tmp25;
+    let tmp27 = 1.0 / tmp12;
+    let tmp28 = tmp27 * (r - (r - M) * (tmp6 * tmp27));
+    let tmp29 = tmp10 * tmp12;
+    let tmp30 = tmp0 * tmp3;
+    let tmp31 = tmp4 * tmp30;
+    let tmp32 = tmp4 * tmp7;
+    let tmp33 = tmp7 * tmp20;
+    let tmp34 = tmp14 * (1.0 + tmp33);
+    let tmp35 = tmp34 * (tmp4 * tmp19);
+    let tmp36 = (2.0 * tmp35 - tmp32 * (tmp19 * tmp23)) * (tmp15 * tmp25);
+    let tmp37 = r * M;
+    let tmp38 = tmp7 * tmp19;
+    let tmp39 = tmp38 * tmp38;
+    let tmp40 = tmp13
+        * (tmp38 * tmp39 * (tmp4 * (tmp37 * tmp37)) + 0.5 * (tmp17 * tmp35));
+    let tmp41 = tmp37 * tmp39;
+    let tmp42 = tmp22 + r * (2.0 - 4.0 * tmp41);
+    let tmp43 = tmp0 * tmp42;
+    let tmp44 = tmp7 * tmp12;
+    let tmp45 = tmp28 * tmp44;
+    let tmp46 = tmp4 * (1.0 + tmp7 * (tmp1 * tmp3 - 4.0 * (tmp2 * (0.5 + tmp33))));
+    let tmp47 = tmp46 * (tmp9 * tmp19);
+    let tmp48 = r * tmp7;
+    let tmp49 = tmp11 * tmp32;
+    let tmp50 = tmp31 * tmp34;
+    let tmp51 = tmp0 * (tmp4 * tmp23 + 2.0 * (tmp0 * tmp50));
+    let tmp52 = tmp5
+        - tmp1 * (1.0 + (tmp1 - 4.0 * (tmp5 * (tmp33 + 1.25))) * (tmp3 * tmp7));
+    let tmp53 = tmp3 * tmp51;
+    let tmp54 = tmp25 * (0.5 * (tmp17 * tmp42) + 2.0 * tmp24);
+    let tmp55 = tmp25 * (2.0 * (tmp16 * tmp42 - tmp11 * tmp23));
     [
-        tmp10 * tmp19
-            + (tmp32 * tmp33
-                + r
-                    * (M
-                        * ((1.0
-                            - (tmp2 - tmp29 * tmp29 * tmp27 * 0.25) * tmp7
-                                * 1.3333333333333333) * tmp7)) * 6.0) * tmp7
-            + tmp13 * tmp25 * 0.5,
-        0.5
-            * (tmp3
-                * (tmp4
-                    * (tmp0
-                        * ((M * ((tmp8 - 0.2) * tmp7) * 20.0 - 2.0 * tmp13) * tmp7))))
-            + 4.0 * (tmp10 * tmp38) - 2.0 * (tmp13 * tmp39),
-        tmp10 * (tmp43 + tmp25 * 0.5)
-            - 0.5
-                * (tmp0
-                    * (a
-                        * ((r * (M * (tmp0 * ((tmp8 - 0.75) * tmp7))) * 16.0
-                            - 4.0 * (tmp40 * (a * tmp37))) * tmp7) - tmp19 * tmp42)),
-        tmp0 * (2.0 * (tmp38 * tmp42) - tmp4 * tmp46)
-            + 2.0 * (r * tmp37 * tmp7 - (tmp45 + tmp10 * tmp39)),
-        0.5
-            * (r
-                * ((4.0
-                    * (M
-                        * (tmp3
-                            * ((tmp1
-                                - tmp4
-                                    * (tmp4 * (tmp21 + 0.2) * 5.0 + 2.0 * (tmp0 * tmp39)))
-                                * tmp7))) - 2.0 * tmp33) * tmp7)) + tmp37 * tmp38 * 8.0,
-        tmp19 * tmp48 + tmp37 * (tmp25 + 2.0 * tmp49) - tmp28 * tmp46 - 2.0 * tmp45,
+        tmp11 * tmp18
+            + tmp7
+                * (tmp28 * tmp29
+                    + tmp14
+                        * (6.0 - tmp7 * (tmp2 - tmp27 * (tmp31 * tmp31) * 0.25) * 8.0))
+            - tmp10 * tmp26 * 0.5,
+        2.0 * (tmp10 * tmp36) + 4.0 * (tmp11 * tmp40)
+            - tmp32 * (tmp30 * (tmp10 - tmp9 * (tmp8 - 0.2) * 10.0)),
         -(0.5
-            * ((r * (4.0 * (M * (a * tmp50)) + 2.0 * (tmp10 * tmp26))
-                + 4.0 * (tmp29 * tmp37)) * tmp7)
-            + 4.0 * (tmp37 * tmp39 - tmp38 * tmp48)),
-        (tmp26 * (tmp10 * tmp10)
-            - tmp0
-                * (0.5 * (tmp33 * tmp42)
-                    + 2.0 * (tmp15 * tmp15 * (tmp48 * (tmp4 * tmp14))))
-            + 4.0 * (tmp37 * tmp37)) * tmp7,
-        0.5 * (r * (2.0 * (r + tmp26 * tmp32) * tmp7)) - 1.0
-            - tmp3 * ((tmp1 - tmp5 * (1.0 + 2.0 * tmp21)) * tmp27),
-        tmp0
-            * (tmp40 * tmp52
+            * (tmp0
+                * (((tmp8 - 0.75) * (tmp0 * tmp14) * 16.0
+                    - 4.0 * (tmp35 * (tmp27 * (a * tmp4)))) * (a * tmp7)
+                    - tmp18 * tmp43)) - tmp11 * (tmp45 - tmp26 * 0.5)),
+        -(tmp0 * (tmp3 * tmp49 - 2.0 * (tmp40 * tmp43))
+            + 2.0 * (tmp47 - tmp11 * tmp36 - tmp35 * tmp48)),
+        tmp48
+            * (2.0
+                * ((tmp1 - tmp4 * (tmp4 * (0.2 + tmp33) * 5.0 - 2.0 * (tmp0 * tmp36)))
+                    * (tmp3 * tmp9)) - tmp29) + 8.0 * (tmp35 * tmp40),
+        -(2.0 * tmp47
+            + (tmp30 * tmp49 - (tmp18 * tmp51 + tmp35 * (2.0 * tmp48 - tmp26)))),
+        4.0 * (tmp35 * tmp36 + tmp40 * tmp51)
+            - 0.5
+                * (tmp7
+                    * (r * (4.0 * (tmp52 * (a * M)) + 2.0 * (tmp11 * tmp12))
+                        + 4.0 * (tmp31 * tmp35))),
+        tmp7
+            * (tmp12 * (tmp11 * tmp11)
                 - tmp0
-                    * (1.0
-                        - 6.0
-                            * (r
-                                * (M
-                                    * (tmp3
-                                        * (tmp1
-                                            * ((1.0 - tmp8 * 1.3333333333333333) / (tmp6 * tmp6))))))
-                        - tmp41 * (0.5 * (tmp43 + tmp51)))) + 0.5 * (tmp10 * tmp53),
-        tmp48 * (tmp49 + tmp51) + tmp37 * tmp53
-            - tmp0
-                * (tmp4 * (tmp41 * (1.0 + tmp21 * 0.5))
-                    + 2.0 * (tmp0 * (M * (tmp3 * tmp44)))),
+                    * (0.5 * (tmp29 * tmp43)
+                        + 2.0 * (tmp53 * (tmp7 * tmp7 * (tmp4 * tmp37))))
+                + 4.0 * (tmp35 * tmp35)),
+        -(1.0
+            + ((tmp1 - tmp5 * (1.0 + 2.0 * tmp33)) * (tmp3 * tmp27)
+                - tmp48 * (r + tmp12 * tmp28))),
         tmp0
             * (tmp0
-                * (tmp23 - 0.5 * (r * tmp41 * tmp31)
-                    - 2.0 * (r * (M * (tmp3 * (tmp50 * tmp7)))))
-                - tmp4 * (tmp52 + 8.0 * tmp47))
-            + tmp37 * (tmp1 * (4.0 * (tmp16 * tmp48 - tmp23 * tmp37) * tmp12))
-            - (tmp5 * tmp23 - tmp48 * ((tmp18 * tmp48 + 4.0 * (tmp17 * tmp37)) * tmp12)),
+                * (tmp42 * (0.5 * (tmp45 + tmp54)) + tmp41 * (6.0 - tmp8 * 8.0) - 1.0)
+                + tmp53 * (tmp27 * tmp32)) + 0.5 * (tmp11 * tmp55),
+        -(tmp0 * ((1.0 + 0.5 * tmp33) * (tmp4 * tmp42) + 2.0 * (tmp21 * tmp46))
+            - (tmp51 * (tmp48 + tmp54) + tmp35 * tmp55)),
+        -(tmp5 * tmp23 - (tmp17 * tmp51 + 4.0 * (tmp16 * tmp35)) * (tmp13 * tmp51)
+            - (tmp0
+                * (tmp0
+                    * (tmp23 - 0.5 * (tmp44 * (r * tmp42))
+                        - 2.0 * (tmp52 * (tmp3 * tmp14)))
+                    - tmp4 * (tmp7 * tmp53 + 8.0 * tmp50))
+                - 4.0 * (tmp23 * tmp35 - tmp15 * tmp51) * (tmp25 * tmp35))),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 513 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 466 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -479,167 +460,154 @@ pub fn geodesic_deviation(
     let [k0, k1, k2, k3] = *k;
     let [j0, j1, j2, j3] = *j;
     let [t, r, theta, phi] = *x;
-    let tmp0 = theta.sin();
-    let tmp1 = tmp0 * tmp0;
-    let tmp2 = a * a;
-    let tmp3 = M * 2.0;
-    let tmp4 = 1.0 / (tmp1 * (tmp2 - r * (tmp3 - r)));
-    let tmp5 = r * r;
-    let tmp6 = theta.cos();
-    let tmp7 = tmp6 * tmp6;
-    let tmp8 = tmp5 + tmp2 * tmp7;
-    let tmp9 = 1.0 / tmp8;
-    let tmp10 = tmp2 * tmp9;
-    let tmp11 = tmp1 * tmp10;
-    let tmp12 = tmp2 + r * (r + 2.0 * (M * tmp11));
-    let tmp13 = 1.0 / (tmp8 * tmp8);
-    let tmp14 = tmp5 * tmp9;
-    let tmp15 = M * ((1.0 - 2.0 * tmp14) * tmp9);
-    let tmp16 = 2.0 * (r + tmp1 * (tmp2 * tmp15));
-    let tmp17 = r * M;
-    let tmp18 = a * tmp9;
-    let tmp19 = tmp17 * tmp18;
-    let tmp20 = tmp1 * tmp19;
-    let tmp21 = 1.0 - 2.0 * (tmp17 * tmp9);
-    let tmp22 = tmp1 * (a * tmp15);
-    let tmp23 = (tmp21 * tmp22 + 2.0 * (tmp15 * tmp20)) * tmp4;
-    let tmp24 = M * (tmp6 * ((tmp11 + 1.0) * tmp9));
-    let tmp25 = tmp0 * (r * (a * tmp24));
-    let tmp26 = tmp2 + r * (r - tmp3);
-    let tmp27 = 1.0 / tmp26;
-    let tmp28 = tmp6 * tmp10;
-    let tmp29 = 1.0 / (tmp26 / tmp28);
-    let tmp30 = tmp19 * tmp22;
-    let tmp31 = tmp1 * ((4.0 * tmp30 - 2.0 * (tmp12 * tmp15)) * tmp4);
-    let tmp32 = tmp8 * tmp27;
-    let tmp33 = 1.0 / tmp32;
-    let tmp34 = (r - (r - M) * tmp32) * tmp27;
-    let tmp35 = tmp34 * tmp33;
-    let tmp36 = tmp22 * (tmp35 + tmp31 * 0.5)
-        - tmp0
-            * (tmp0 * (r * (a * (M * ((tmp14 - 0.75) * tmp13))) * 16.0 - tmp16 * tmp23)
-                - tmp25 * tmp29 * 4.0) * 0.5;
-    let tmp37 = j1 * tmp36;
-    let tmp38 = M
-        * (tmp6
-            * ((1.0 - (2.0 * tmp5 - tmp1 * (tmp2 * (1.0 - tmp14 * 4.0))) * tmp9)
-                * tmp9));
-    let tmp39 = tmp0 * (a * tmp38);
-    let tmp40 = tmp18 * tmp18;
-    let tmp41 = (tmp18 * tmp40 * (tmp17 * tmp17 * (tmp6 * (tmp0 * tmp1)))
-        + 0.5 * (tmp21 * tmp25)) * tmp4;
-    let tmp42 = tmp0 * tmp16;
-    let tmp43 = tmp0 * tmp6;
-    let tmp44 = tmp1
-        * (r * (a * (M * ((tmp43 * (tmp12 * tmp18) - 2.0 * tmp25) * tmp4 * tmp9))));
-    let tmp45 = tmp22 * tmp44;
-    let tmp46 = tmp0 * (2.0 * (tmp41 * tmp42) - tmp22 * tmp28)
-        + 2.0 * (r * tmp25 * tmp9 - (tmp39 + tmp45));
-    let tmp47 = tmp0 * (r * (tmp2 * tmp24));
-    let tmp48 = tmp0 * (tmp6 * tmp12 + 2.0 * (tmp0 * tmp47));
-    let tmp49 = tmp23 * tmp48;
-    let tmp50 = 2.0
-        * (0.5 * tmp49 - tmp41 * (tmp1 * tmp16) + (tmp45 + 0.5 * (tmp25 * tmp31)));
-    let tmp51 = tmp46 - tmp50;
-    let tmp52 = k1 * tmp36;
-    let tmp53 = tmp10 * tmp43;
-    let tmp54 = r * tmp9;
-    let tmp55 = tmp49 + tmp25 * (tmp31 + 2.0 * tmp54) - tmp22 * tmp53 - 2.0 * tmp39;
-    let tmp56 = tmp46 + tmp55;
-    let tmp57 = tmp52 + k2 * tmp56;
-    let tmp58 = tmp2 * tmp43;
-    let tmp59 = tmp15 * tmp26;
-    let tmp60 = (tmp22 * tmp23
-        + (tmp34 * tmp59
-            + r
-                * (M
-                    * ((1.0
-                        - (tmp5 - tmp58 * tmp58 * tmp27 * 0.25) * tmp9
-                            * 1.3333333333333333) * tmp9)) * 6.0) * tmp9
-        + 0.5 * (tmp15 * tmp31)) * (k1 * j0 - j1 * k0);
-    let tmp61 = 0.5
-        * (tmp0
-            * (tmp2
-                * (tmp6 * ((M * ((tmp14 - 0.2) * tmp9) * 20.0 - 2.0 * tmp15) * tmp9))))
-        + 4.0 * (tmp22 * tmp41) - 2.0 * (tmp15 * tmp44);
-    let tmp62 = j2 * k0;
-    let tmp63 = k2 * j0;
-    let tmp64 = k0 * tmp61;
-    let tmp65 = tmp50 + tmp55;
-    let tmp66 = tmp7 * tmp10;
-    let tmp67 = tmp25 * tmp41 * 8.0
+    let tmp0 = r * r;
+    let tmp1 = a * a;
+    let tmp2 = theta.cos();
+    let tmp3 = tmp2 * tmp2;
+    let tmp4 = tmp1 * tmp3;
+    let tmp5 = tmp0 + tmp4;
+    let tmp6 = 1.0 / tmp5;
+    let tmp7 = M * tmp6;
+    let tmp8 = theta.sin();
+    let tmp9 = a * tmp8;
+    let tmp10 = tmp9 * tmp9;
+    let tmp11 = tmp7 * tmp10;
+    let tmp12 = tmp1 + r * (r + tmp11 * 2.0);
+    let tmp13 = tmp0 * tmp6;
+    let tmp14 = tmp6 * tmp6;
+    let tmp15 = r * M;
+    let tmp16 = tmp14 * tmp15;
+    let tmp17 = tmp11 * (2.0 - tmp13 * 4.0) + r * 2.0;
+    let tmp18 = tmp8 * tmp8;
+    let tmp19 = tmp1 + r * (r - M * 2.0);
+    let tmp20 = 1.0 / (tmp18 * tmp19);
+    let tmp21 = 2.0 * tmp13;
+    let tmp22 = tmp7 * (1.0 - tmp21);
+    let tmp23 = r * tmp7;
+    let tmp24 = a * tmp23;
+    let tmp25 = tmp18 * tmp24;
+    let tmp26 = 1.0 - 2.0 * tmp23;
+    let tmp27 = tmp22 * (a * tmp18);
+    let tmp28 = tmp20 * (tmp26 * tmp27 + 2.0 * (tmp22 * tmp25));
+    let tmp29 = tmp2 * tmp9;
+    let tmp30 = tmp23 * (1.0 + tmp6 * tmp10);
+    let tmp31 = tmp29 * tmp30;
+    let tmp32 = tmp1 * tmp2;
+    let tmp33 = 1.0 / (tmp19 * (tmp5 / tmp32));
+    let tmp34 = tmp24 * tmp27;
+    let tmp35 = tmp18 * tmp20;
+    let tmp36 = (2.0 * (tmp12 * tmp22) - 4.0 * tmp34) * tmp35;
+    let tmp37 = 1.0 / tmp19;
+    let tmp38 = tmp37 * (r - (r - M) * (tmp5 * tmp37));
+    let tmp39 = tmp6 * tmp19;
+    let tmp40 = tmp38 * tmp39;
+    let tmp41 = tmp8
+        * (tmp8 * (tmp16 * (a * (tmp13 - 0.75)) * 16.0 - tmp17 * tmp28)
+            - 4.0 * (tmp31 * tmp33)) * 0.5 - tmp27 * (tmp40 - tmp36 * 0.5);
+    let tmp42 = j1 * tmp41;
+    let tmp43 = tmp6 * (tmp0 - tmp10 * (0.5 - tmp21));
+    let tmp44 = (1.0 - 2.0 * tmp43) * (tmp7 * tmp29);
+    let tmp45 = r * tmp6;
+    let tmp46 = tmp20
+        * (tmp15 * tmp15 * (tmp9 * tmp10 * (tmp2 * (tmp6 * tmp14)))
+            + 0.5 * (tmp26 * tmp31));
+    let tmp47 = tmp8 * tmp17;
+    let tmp48 = (2.0 * tmp31 - tmp29 * (tmp6 * tmp12)) * (tmp24 * tmp35);
+    let tmp49 = tmp27 * tmp48;
+    let tmp50 = tmp8 * (tmp27 * (tmp6 * tmp32) - 2.0 * (tmp46 * tmp47))
+        + 2.0 * (tmp44 - tmp49 - tmp31 * tmp45);
+    let tmp51 = tmp8 * tmp32;
+    let tmp52 = tmp30 * tmp51;
+    let tmp53 = tmp8 * (tmp2 * tmp12 + 2.0 * (tmp8 * tmp52));
+    let tmp54 = tmp28 * tmp53;
+    let tmp55 = tmp54 - tmp31 * tmp36 - 2.0 * (tmp49 + tmp46 * (tmp17 * tmp18));
+    let tmp56 = tmp50 + tmp55;
+    let tmp57 = k1 * tmp41;
+    let tmp58 = tmp6 * tmp51;
+    let tmp59 = 2.0 * tmp44 + (tmp27 * tmp58 - (tmp54 + tmp31 * (2.0 * tmp45 - tmp36)));
+    let tmp60 = tmp50 + tmp59;
+    let tmp61 = tmp57 + k2 * tmp60;
+    let tmp62 = tmp19 * tmp22;
+    let tmp63 = (tmp27 * tmp28
+        + tmp6
+            * (tmp38 * tmp62
+                + tmp23 * (6.0 - tmp6 * (tmp0 - tmp37 * (tmp51 * tmp51) * 0.25) * 8.0))
+        - 0.5 * (tmp22 * tmp36)) * (k1 * j0 - j1 * k0);
+    let tmp64 = 2.0 * (tmp22 * tmp48) + 4.0 * (tmp27 * tmp46)
+        - tmp58 * (tmp22 - tmp7 * (tmp13 - 0.2) * 10.0);
+    let tmp65 = j2 * k0;
+    let tmp66 = k2 * j0;
+    let tmp67 = k0 * tmp64;
+    let tmp68 = tmp55 - tmp59;
+    let tmp69 = tmp4 * tmp6;
+    let tmp70 = 8.0 * (tmp31 * tmp46)
+        - tmp45
+            * (tmp62
+                + 2.0
+                    * ((tmp3
+                        + tmp8 * (tmp8 * (tmp69 - 0.2) * 5.0 - 2.0 * (tmp2 * tmp48)))
+                        * (tmp1 * tmp7)));
+    let tmp71 = k0 * tmp70;
+    let tmp72 = tmp1 * tmp6;
+    let tmp73 = tmp3
+        - tmp18 * (1.0 - 5.0 * ((tmp3 - tmp18 * (0.2 - tmp69 * 0.8)) * tmp72));
+    let tmp74 = 4.0 * (tmp31 * tmp48 + tmp46 * tmp53)
         - 0.5
-            * (r
-                * ((4.0
-                    * (tmp2
-                        * (M
-                            * ((tmp7
-                                + tmp0
-                                    * (tmp0 * (tmp66 - 0.2) * 5.0 + 2.0 * (tmp6 * tmp44)))
-                                * tmp9))) + 2.0 * tmp59) * tmp9));
-    let tmp68 = k0 * tmp67;
-    let tmp69 = tmp7
-        - tmp1 * (1.0 - 5.0 * (tmp2 * ((tmp7 - tmp1 * (0.2 - tmp66 * 0.8)) * tmp9)));
-    let tmp70 = 0.5
-        * ((r * (4.0 * (a * (M * tmp69)) + 2.0 * (tmp22 * tmp26))
-            + 4.0 * (tmp25 * tmp58)) * tmp9) + 4.0 * (tmp25 * tmp44 - tmp41 * tmp48);
-    let tmp71 = k3 * tmp70;
-    let tmp72 = k2 * (j0 * tmp67 + j3 * tmp70);
-    let tmp73 = (4.0 * (tmp26 * (tmp22 * tmp22)) + 16.0 * (tmp25 * tmp25)
-        - tmp0 * (2.0 * (tmp42 * tmp59) + 8.0 * (tmp48 * (tmp40 * (tmp6 * tmp17)))))
-        * tmp9 * (k3 * j0 - j3 * k0);
-    let tmp74 = k1
-        * (k3 * (tmp37 + j2 * tmp51) + tmp60
-            - (j3 * tmp57 + tmp61 * (tmp62 - 2.0 * tmp63)))
-        - k2 * (j1 * (tmp64 - k3 * tmp65) + j2 * (tmp68 + tmp71) - tmp72)
-        + 0.25 * (k3 * tmp73);
-    let tmp75 = tmp1 * ((0.5 * (tmp16 * tmp21) + 2.0 * tmp30) * tmp4);
-    let tmp76 = tmp1 * (2.0 * (tmp16 * tmp20 - tmp12 * tmp22) * tmp4);
-    let tmp77 = tmp0
-        * (tmp48 * tmp29
-            - tmp0
-                * (1.0
-                    - 6.0
-                        * (tmp1
-                            * (r
-                                * (tmp2
-                                    * (M * ((1.0 - tmp14 * 1.3333333333333333) * tmp13)))))
-                    - tmp16 * (0.5 * (tmp35 + tmp75)))) + 0.5 * (tmp22 * tmp76);
-    let tmp78 = tmp48 * (tmp54 + tmp75) + tmp25 * tmp76
-        - tmp0
-            * (tmp6 * tmp16
-                + 0.5 * (tmp0 * (tmp16 * tmp53 + 4.0 * (tmp0 * (tmp2 * tmp38)))));
-    let tmp79 = k3 * (j1 * tmp77 + j2 * tmp78);
-    let tmp80 = k1 * tmp77;
-    let tmp81 = k2 * tmp78;
-    let tmp82 = tmp0
-        * (tmp0
-            * (tmp12 - 0.5 * (r * tmp16 * tmp33)
-                - 2.0 * (r * (tmp2 * (M * (tmp69 * tmp9)))))
-            - tmp6 * (tmp10 * tmp48 + tmp47 * 8.0))
-        + tmp25 * (tmp1 * (4.0 * (tmp19 * tmp48 - tmp12 * tmp25) * tmp4))
-        - (tmp7 * tmp12 - tmp48 * ((tmp21 * tmp48 + 4.0 * (tmp20 * tmp25)) * tmp4));
-    let tmp83 = k3 * (j1 * tmp78 + j2 * tmp82) - k2 * (j0 * tmp70 + j3 * tmp82);
-    let tmp84 = k2 * (k0 * (j1 * tmp51 - j2 * tmp70) - tmp83)
-        - k1
-            * (tmp57 * j0 + tmp79
-                - (k0 * (tmp37 + j2 * tmp65) + j3 * (tmp80 + 2.0 * tmp81)))
-        - 0.25 * (k0 * tmp73);
-    let tmp85 = (tmp2 * ((tmp7 - tmp1 * (1.0 - 2.0 * tmp66)) * tmp27)
-        + 0.5 * (r * (2.0 * (r + tmp26 * tmp34) * tmp9)) - 1.0) * (j1 * k2 - k1 * j2);
+            * (tmp6
+                * (r * (4.0 * (tmp73 * (M * a)) + 2.0 * (tmp19 * tmp27))
+                    + 4.0 * (tmp31 * tmp51)));
+    let tmp75 = k3 * tmp74;
+    let tmp76 = k2 * (j0 * tmp70 - j3 * tmp74);
+    let tmp77 = tmp6
+        * (4.0 * (tmp19 * (tmp27 * tmp27)) + 16.0 * (tmp31 * tmp31)
+            - tmp8 * (2.0 * (tmp47 * tmp62) + 8.0 * (tmp53 * (tmp16 * tmp32))))
+        * (k3 * j0 - j3 * k0);
+    let tmp78 = k1
+        * (tmp63 - k3 * (tmp42 + j2 * tmp56)
+            - (tmp64 * (tmp65 - 2.0 * tmp66) - j3 * tmp61))
+        - k2 * (j1 * (tmp67 - k3 * tmp68) + j2 * (tmp71 - tmp75) - tmp76)
+        + 0.25 * (k3 * tmp77);
+    let tmp79 = tmp35 * (0.5 * (tmp17 * tmp26) + 2.0 * tmp34);
+    let tmp80 = tmp35 * (2.0 * (tmp17 * tmp25 - tmp12 * tmp27));
+    let tmp81 = tmp8
+        * (tmp8
+            * (tmp17 * (0.5 * (tmp40 + tmp79)) + (6.0 - tmp13 * 8.0) * (tmp10 * tmp16)
+                - 1.0) + tmp33 * tmp53) + 0.5 * (tmp27 * tmp80);
+    let tmp82 = tmp8
+        * (tmp2 * tmp17
+            + 0.5 * (tmp8 * (tmp17 * tmp58 + (4.0 - tmp43 * 8.0) * (tmp7 * tmp51))))
+        - (tmp53 * (tmp45 + tmp79) + tmp31 * tmp80);
+    let tmp83 = k3 * (j1 * tmp81 - j2 * tmp82);
+    let tmp84 = k1 * tmp81;
+    let tmp85 = k2 * tmp82;
+    let tmp86 = tmp3 * tmp12 - (tmp26 * tmp53 + 4.0 * (tmp25 * tmp31)) * (tmp20 * tmp53)
+        - (tmp8
+            * (tmp8
+                * (tmp12 - 0.5 * (tmp39 * (r * tmp17)) - 2.0 * (tmp73 * (tmp1 * tmp23)))
+                - tmp2 * (tmp53 * tmp72 + tmp52 * 8.0))
+            - 4.0 * (tmp12 * tmp31 - tmp24 * tmp53) * (tmp31 * tmp35));
+    let tmp87 = k2 * (j0 * tmp74 + j3 * tmp86) - k3 * (j1 * tmp82 + j2 * tmp86);
+    let tmp88 = k1
+        * (tmp83 - tmp61 * j0 - (k0 * (j2 * tmp68 - tmp42) + j3 * (tmp84 - 2.0 * tmp85)))
+        - k2 * (k0 * (j2 * tmp74 - j1 * tmp56) - tmp87) + 0.25 * (k0 * tmp77);
+    let tmp89 = ((tmp3 - tmp18 * (1.0 - 2.0 * tmp69)) * (tmp1 * tmp37)
+        + tmp45 * (r + tmp19 * tmp38) - 1.0) * (j1 * k2 - k1 * j2);
     [
-        tmp1 * ((tmp12 * tmp74 + 2.0 * (tmp19 * tmp84)) * tmp4),
-        (k0
-            * (k3 * (j2 * tmp56 + 2.0 * tmp37) + (tmp60 + tmp61 * (tmp63 - tmp62))
-                - j3 * (tmp52 + tmp51 * k2))
-            - (k3 * (tmp79 + j0 * (tmp52 + k2 * tmp65) - j3 * (tmp80 + tmp81))
-                + k2 * tmp85)) * tmp33,
-        (k1 * tmp85
-            + (k0
-                * (tmp72 + k1 * (j0 * tmp61 - j3 * tmp65)
-                    - (j1 * (tmp64 - k3 * tmp56) + j2 * (tmp68 + 2.0 * tmp71)))
-                + k3 * (k1 * (j3 * tmp78 - tmp51 * j0) - tmp83))) * tmp9,
-        (2.0 * (tmp20 * tmp74) - tmp21 * tmp84) * tmp4,
+        tmp35 * (tmp12 * tmp78 - 2.0 * (tmp24 * tmp88)),
+        -(tmp39
+            * (k3 * (tmp83 + j0 * (k2 * tmp68 - tmp57) - j3 * (tmp84 - tmp85))
+                + k2 * tmp89
+                - k0
+                    * (j3 * (tmp57 + tmp56 * k2)
+                        + (tmp63 - tmp64 * (tmp65 - tmp66)
+                            - k3 * (j2 * tmp60 + 2.0 * tmp42))))),
+        tmp6
+            * (k1 * tmp89
+                + (k0
+                    * (tmp76 + k1 * (j0 * tmp64 - j3 * tmp68)
+                        - (j1 * (tmp67 + k3 * tmp60) + j2 * (tmp71 - 2.0 * tmp75)))
+                    + k3 * (k1 * (tmp56 * j0 - j3 * tmp82) - tmp87))),
+        tmp20 * (tmp26 * tmp88 + 2.0 * (tmp25 * tmp78)),
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 5 operations (plus 0 in the prelude).

@@ -79,7 +79,7 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] 
         [tmp16, tmp19, tmp20, 1.0 - 2.0 * (tmp6 * (tmp15 * tmp15))],
     ]
 }
-/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 293 operations (plus 16 in the prelude).
+/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 256 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric_derivatives(
@@ -96,99 +96,95 @@ pub fn metric_derivatives(
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = 1.0 / tmp7;
-    let tmp9 = tmp7 * tmp7;
-    let tmp10 = 1.0 / tmp9;
-    let tmp11 = tmp7 * tmp9;
-    let tmp12 = 1.0 / (tmp5 + tmp9 * tmp9);
-    let tmp13 = 1.0 / (tmp7 * (tmp9 - tmp6));
-    let tmp14 = tmp7 * M * 2.0 - Q * Q;
-    let tmp15 = tmp14 * tmp12;
-    let tmp16 = tmp11 * ((tmp14 + tmp7 * (M - 2.0 * (tmp11 * tmp15))) * tmp13 * tmp12);
-    let tmp17 = x * tmp16;
-    let tmp18 = tmp3 + tmp9;
-    let tmp19 = 1.0 / tmp18;
-    let tmp20 = tmp9 * tmp15;
-    let tmp21 = tmp20 * (tmp7 * (0.5 * (tmp0 * tmp7 * tmp13) + 1.0));
-    let tmp22 = x * tmp7 + y * a;
-    let tmp23 = tmp11 * tmp19;
-    let tmp24 = tmp20 * tmp13;
-    let tmp25 = x * tmp24;
-    let tmp26 = tmp23 * tmp25;
-    let tmp27 = (tmp21 + tmp22 * (tmp17 - tmp26)) * tmp19;
-    let tmp28 = y * tmp7 - x * a;
-    let tmp29 = tmp17 * tmp28;
-    let tmp30 = 0.5 * (tmp9 * (x * y) * tmp13);
-    let tmp31 = tmp30 - a;
-    let tmp32 = tmp23 * (tmp28 * tmp13);
-    let tmp33 = x * tmp32;
-    let tmp34 = tmp20 * (tmp33 - tmp31);
-    let tmp35 = (tmp29 - tmp34) * tmp19;
-    let tmp36 = tmp17 * tmp8;
-    let tmp37 = z * (tmp36 - 0.5 * tmp25);
-    let tmp38 = 1.0 / (tmp18 * tmp18);
-    let tmp39 = (tmp21 * tmp28 + tmp22 * (tmp29 - tmp20 * (2.0 * tmp33 - tmp31)))
-        * tmp38;
-    let tmp40 = (1.0 + 2.0 * (tmp9 * tmp19)) * tmp13;
-    let tmp41 = tmp20 * tmp40;
-    let tmp42 = z * ((tmp21 * tmp8 + tmp22 * (tmp36 - 0.5 * (x * tmp41))) * tmp19);
-    let tmp43 = tmp28 * tmp40;
-    let tmp44 = 1.0 / (tmp7 / tmp28);
-    let tmp45 = 2.0
-        * (z
-            * (0.5 * (tmp20 * (tmp31 * tmp8 - 0.5 * (x * tmp43)) + tmp17 * tmp44)
-                * tmp19));
-    let tmp46 = y * tmp16;
-    let tmp47 = tmp20 * (a + tmp30);
-    let tmp48 = y * tmp24;
-    let tmp49 = tmp23 * tmp48;
-    let tmp50 = (tmp47 + tmp22 * (tmp46 - tmp49)) * tmp19;
-    let tmp51 = tmp28 * tmp46;
-    let tmp52 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp7 * tmp13));
-    let tmp53 = y * tmp32;
-    let tmp54 = tmp20 * (tmp53 - tmp52);
-    let tmp55 = (tmp51 - tmp54) * tmp19;
-    let tmp56 = tmp46 * tmp8;
-    let tmp57 = z * (tmp56 - 0.5 * tmp48);
-    let tmp58 = (tmp28 * tmp47 + tmp22 * (tmp51 - tmp20 * (2.0 * tmp53 - tmp52)))
-        * tmp38;
-    let tmp59 = z * ((tmp47 * tmp8 + tmp22 * (tmp56 - 0.5 * (y * tmp41))) * tmp19);
-    let tmp60 = 2.0
-        * (z
-            * (0.5 * (tmp20 * (tmp52 * tmp8 - 0.5 * (y * tmp43)) + tmp46 * tmp44)
-                * tmp19));
-    let tmp61 = z * tmp18;
-    let tmp62 = tmp7
-        * ((tmp7
-            * (tmp15 * (z * tmp3 + tmp11 * tmp61 * tmp13) - 0.5 * (M * tmp61 * tmp13))
-            - 0.5 * (tmp14 * tmp61 * tmp13)) * tmp12);
-    let tmp63 = 2.0 * tmp62;
-    let tmp64 = tmp25 * tmp61;
-    let tmp65 = tmp7 * tmp19;
-    let tmp66 = tmp24 * tmp61;
-    let tmp67 = tmp65 * tmp66;
-    let tmp68 = 0.5 * tmp64;
-    let tmp69 = (tmp68 - tmp22 * (tmp63 + tmp67)) * tmp19;
-    let tmp70 = tmp28 * tmp62;
-    let tmp71 = tmp28 * tmp65;
-    let tmp72 = tmp20 * (tmp61 * ((tmp71 - y * 0.5) * tmp13));
-    let tmp73 = -((tmp72 + 2.0 * tmp70) * tmp19);
-    let tmp74 = 1.0 / (tmp7 / tmp66);
-    let tmp75 = (tmp20 - 2.0 * (z * (tmp62 + 0.25 * tmp74))) * tmp8;
-    let tmp76 = (0.5 * (tmp28 * tmp64)
-        - 2.0 * (tmp22 * (tmp70 + tmp20 * (tmp61 * ((tmp71 - y * 0.25) * tmp13)))))
-        * tmp38;
-    let tmp77 = 1.0 * tmp10 + 2.0 * (1.0 * tmp19);
-    let tmp78 = (tmp20 * tmp22 * tmp8
-        - z
-            * (2.0
-                * (tmp22 * (tmp62 * tmp8 + 0.25 * (tmp20 * (tmp61 * (tmp77 * tmp13)))))
-                - 0.5 * (tmp64 * tmp8))) * tmp19;
-    let tmp79 = (tmp20 * tmp44
-        + 2.0
-            * (z
-                * (0.25 * (tmp20 * (tmp61 * ((y * tmp8 - tmp28 * tmp77) * tmp13)))
-                    - tmp62 * tmp44))) * tmp19;
+    let tmp8 = tmp7 * tmp7;
+    let tmp9 = 1.0 / -(tmp7 * (tmp6 - tmp8));
+    let tmp10 = x * tmp9;
+    let tmp11 = tmp7 * M * 2.0 - Q * Q;
+    let tmp12 = tmp7 * tmp8;
+    let tmp13 = 1.0 / (tmp5 + tmp8 * tmp8);
+    let tmp14 = tmp12 * tmp13;
+    let tmp15 = tmp14 * (tmp11 + tmp7 * (M - 2.0 * (tmp11 * tmp14)));
+    let tmp16 = tmp10 * tmp15;
+    let tmp17 = tmp3 + tmp8;
+    let tmp18 = 1.0 / tmp17;
+    let tmp19 = tmp13 * (tmp8 * tmp11);
+    let tmp20 = tmp19 * (tmp7 * (1.0 + 0.5 * (tmp9 * (tmp0 * tmp7))));
+    let tmp21 = x * tmp7 + y * a;
+    let tmp22 = tmp12 * tmp18;
+    let tmp23 = tmp9 * tmp19;
+    let tmp24 = x * tmp23;
+    let tmp25 = tmp22 * tmp24;
+    let tmp26 = tmp18 * (tmp20 + tmp21 * (tmp16 - tmp25));
+    let tmp27 = y * tmp7 - x * a;
+    let tmp28 = tmp16 * tmp27;
+    let tmp29 = 0.5 * (tmp10 * (y * tmp8));
+    let tmp30 = a - tmp29;
+    let tmp31 = tmp22 * tmp27;
+    let tmp32 = tmp10 * tmp31;
+    let tmp33 = tmp19 * (tmp30 + tmp32);
+    let tmp34 = tmp18 * (tmp28 - tmp33);
+    let tmp35 = 1.0 / tmp7;
+    let tmp36 = tmp16 * tmp35;
+    let tmp37 = -(z * (0.5 * tmp24 - tmp36));
+    let tmp38 = tmp18 * tmp18;
+    let tmp39 = tmp21 * tmp38;
+    let tmp40 = tmp38
+        * (tmp20 * tmp27 + tmp21 * (tmp28 - tmp19 * (tmp30 + 2.0 * tmp32)));
+    let tmp41 = 0.5 + tmp8 * tmp18;
+    let tmp42 = z * tmp18;
+    let tmp43 = (tmp20 * tmp35 + tmp21 * (tmp36 - tmp24 * tmp41)) * tmp42;
+    let tmp44 = tmp27 * tmp38;
+    let tmp45 = tmp27 * tmp41;
+    let tmp46 = tmp27 * tmp35;
+    let tmp47 = tmp42 * (tmp16 * tmp46 - tmp19 * (tmp30 * tmp35 + tmp10 * tmp45));
+    let tmp48 = tmp2 * tmp35;
+    let tmp49 = y * tmp9;
+    let tmp50 = tmp15 * tmp49;
+    let tmp51 = tmp19 * (a + tmp29);
+    let tmp52 = y * tmp23;
+    let tmp53 = tmp22 * tmp52;
+    let tmp54 = tmp18 * (tmp51 + tmp21 * (tmp50 - tmp53));
+    let tmp55 = tmp27 * tmp50;
+    let tmp56 = tmp7 * (1.0 + 0.5 * (tmp9 * (tmp1 * tmp7)));
+    let tmp57 = tmp31 * tmp49;
+    let tmp58 = tmp19 * (tmp56 - tmp57);
+    let tmp59 = tmp18 * (tmp55 + tmp58);
+    let tmp60 = tmp35 * tmp50;
+    let tmp61 = -(z * (0.5 * tmp52 - tmp60));
+    let tmp62 = tmp38
+        * (tmp27 * tmp51 + tmp21 * (tmp55 + tmp19 * (tmp56 - 2.0 * tmp57)));
+    let tmp63 = tmp42 * (tmp35 * tmp51 + tmp21 * (tmp60 - tmp41 * tmp52));
+    let tmp64 = tmp42 * (tmp19 * (tmp35 * tmp56 - tmp45 * tmp49) + tmp46 * tmp50);
+    let tmp65 = z * tmp17;
+    let tmp66 = (tmp7
+        * ((z * tmp3 + tmp65 * (tmp9 * tmp12)) * (tmp11 * tmp13)
+            - 0.5 * (tmp65 * (tmp9 * M))) - 0.5 * (tmp65 * (tmp9 * tmp11)))
+        * (tmp7 * tmp13);
+    let tmp67 = 2.0 * tmp66;
+    let tmp68 = tmp23 * tmp65;
+    let tmp69 = x * tmp68;
+    let tmp70 = tmp7 * tmp18;
+    let tmp71 = tmp68 * tmp70;
+    let tmp72 = tmp18 * (0.5 * tmp69 - tmp21 * (tmp67 + tmp71));
+    let tmp73 = tmp27 * tmp66;
+    let tmp74 = tmp27 * tmp70;
+    let tmp75 = tmp68 * (y * 0.5 - tmp74);
+    let tmp76 = -(tmp18 * (2.0 * tmp73 - tmp75));
+    let tmp77 = tmp35 * tmp68;
+    let tmp78 = tmp35 * (tmp19 - 2.0 * (z * (tmp66 + 0.25 * tmp77)));
+    let tmp79 = tmp38
+        * (0.5 * (tmp27 * tmp69) - 2.0 * (tmp21 * (tmp73 - tmp68 * (y * 0.25 - tmp74))));
+    let tmp80 = tmp35 * tmp35;
+    let tmp81 = tmp80 + 2.0 * tmp18;
+    let tmp82 = tmp18
+        * (tmp35 * (tmp19 * tmp21)
+            + z
+                * (0.5 * (tmp35 * tmp69)
+                    - 2.0 * (tmp21 * (tmp35 * tmp66 + 0.25 * (tmp68 * tmp81)))));
+    let tmp83 = tmp18
+        * (tmp19 * tmp46
+            - 2.0
+                * (z * (tmp46 * tmp66 - 0.25 * (tmp68 * (y * tmp35 - tmp27 * tmp81)))));
     [
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -197,46 +193,41 @@ pub fn metric_derivatives(
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [tmp17, tmp27, tmp35, tmp37],
+            [tmp16, tmp26, tmp34, tmp37],
             [
-                tmp27,
-                2.0 * (tmp22 * ((tmp21 + tmp22 * (0.5 * tmp17 - tmp26)) * tmp38)),
-                tmp39,
-                tmp42,
+                tmp26,
+                2.0 * ((tmp20 + tmp21 * (0.5 * tmp16 - tmp25)) * tmp39),
+                tmp40,
+                tmp43,
             ],
-            [tmp35, tmp39, 2.0 * (tmp28 * ((0.5 * tmp29 - tmp34) * tmp38)), tmp45],
-            [tmp37, tmp42, tmp45, 2.0 * (tmp2 * (0.5 * (tmp36 - tmp25) * tmp8))],
+            [tmp34, tmp40, (tmp28 - 2.0 * tmp33) * tmp44, tmp47],
+            [tmp37, tmp43, tmp47, -((tmp24 - tmp36) * tmp48)],
         ],
         [
-            [tmp46, tmp50, tmp55, tmp57],
+            [tmp50, tmp54, tmp59, tmp61],
             [
-                tmp50,
-                2.0 * (tmp22 * ((tmp47 + tmp22 * (0.5 * tmp46 - tmp49)) * tmp38)),
-                tmp58,
-                tmp59,
+                tmp54,
+                2.0 * (tmp39 * (tmp51 + tmp21 * (0.5 * tmp50 - tmp53))),
+                tmp62,
+                tmp63,
             ],
-            [tmp55, tmp58, 2.0 * (tmp28 * ((0.5 * tmp51 - tmp54) * tmp38)), tmp60],
-            [tmp57, tmp59, tmp60, 2.0 * (tmp2 * (0.5 * (tmp56 - tmp48) * tmp8))],
+            [tmp59, tmp62, tmp44 * (tmp55 + 2.0 * tmp58), tmp64],
+            [tmp61, tmp63, tmp64, -(tmp48 * (tmp52 - tmp60))],
         ],
         [
-            [-tmp63, tmp69, tmp73, tmp75],
+            [-tmp67, tmp72, tmp76, tmp78],
+            [tmp72, tmp39 * (tmp69 - 2.0 * (tmp21 * (tmp66 + tmp71))), tmp79, tmp82],
+            [tmp76, tmp79, -(2.0 * (tmp44 * (tmp73 - tmp75))), tmp83],
             [
-                tmp69,
-                -(2.0 * (tmp22 * ((tmp22 * (tmp62 + tmp67) - tmp68) * tmp38))),
-                tmp76,
                 tmp78,
-            ],
-            [tmp73, tmp76, -(2.0 * (tmp28 * ((tmp70 + tmp72) * tmp38))), tmp79],
-            [
-                tmp75,
-                tmp78,
-                tmp79,
-                2.0 * (z * ((tmp20 - z * (tmp62 + 0.5 * tmp74)) * tmp10)),
+                tmp82,
+                tmp83,
+                2.0 * ((tmp19 - z * (tmp66 + 0.5 * tmp77)) * (z * tmp80)),
             ],
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 557 operations (plus 16 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 507 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4] {
@@ -250,225 +241,228 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = 1.0 / tmp7;
-    let tmp9 = tmp7 * tmp7;
-    let tmp10 = 1.0 / tmp9;
-    let tmp11 = tmp7 * M * 2.0 - Q * Q;
-    let tmp12 = 1.0 / (tmp5 + tmp9 * tmp9);
-    let tmp13 = tmp11 * tmp12;
-    let tmp14 = tmp9 * tmp13;
-    let tmp15 = tmp3 + tmp9;
-    let tmp16 = 1.0 / tmp15;
-    let tmp17 = x * tmp7 + y * a;
-    let tmp18 = tmp7 * tmp9;
-    let tmp19 = 1.0 / (tmp7 * (tmp9 - tmp6));
-    let tmp20 = tmp18 * ((tmp11 + tmp7 * (M - 2.0 * (tmp13 * tmp18))) * tmp19 * tmp12);
-    let tmp21 = x * tmp20;
-    let tmp22 = tmp17 * tmp21;
+    let tmp8 = tmp7 * tmp7;
+    let tmp9 = tmp7 * M * 2.0 - Q * Q;
+    let tmp10 = 1.0 / (tmp5 + tmp8 * tmp8);
+    let tmp11 = tmp9 * tmp10;
+    let tmp12 = tmp8 * tmp11;
+    let tmp13 = tmp3 + tmp8;
+    let tmp14 = 1.0 / tmp13;
+    let tmp15 = x * tmp7 + y * a;
+    let tmp16 = tmp7 * tmp8;
+    let tmp17 = 1.0 / -(tmp7 * (tmp6 - tmp8));
+    let tmp18 = tmp16 * tmp17;
+    let tmp19 = x * tmp18;
+    let tmp20 = tmp10 * (tmp9 + tmp7 * (M - 2.0 * (tmp11 * tmp16)));
+    let tmp21 = tmp19 * tmp20;
+    let tmp22 = tmp15 * tmp21;
     let tmp23 = y * tmp7 - x * a;
-    let tmp24 = 1.0 / tmp23;
-    let tmp25 = y * tmp20;
+    let tmp24 = y * tmp18;
+    let tmp25 = tmp20 * tmp24;
     let tmp26 = tmp23 * tmp25;
-    let tmp27 = z * tmp15;
-    let tmp28 = tmp18 * tmp19;
-    let tmp29 = tmp7
-        * ((tmp7 * (tmp13 * (z * tmp3 + tmp27 * tmp28) - 0.5 * (M * tmp27 * tmp19))
-            - 0.5 * (tmp11 * tmp27 * tmp19)) * tmp12);
-    let tmp30 = z * tmp8;
-    let tmp31 = tmp29 * tmp30 - 0.5 * (tmp22 + tmp26) * tmp16;
-    let tmp32 = tmp27 * tmp16;
-    let tmp33 = z + tmp32;
-    let tmp34 = 1.0 / (tmp15 * tmp15);
-    let tmp35 = tmp7 * tmp34;
-    let tmp36 = tmp17 * tmp27;
-    let tmp37 = 2.0 * (tmp35 * tmp36);
-    let tmp38 = tmp17 * tmp16;
-    let tmp39 = tmp29 * tmp38;
-    let tmp40 = tmp21 * tmp30;
-    let tmp41 = 0.5 * (tmp14 * ((x * tmp33 - tmp37) * tmp19));
-    let tmp42 = 2.0 * (tmp39 + 0.5 * tmp40);
-    let tmp43 = tmp42 - tmp41;
-    let tmp44 = x * tmp23;
-    let tmp45 = y * tmp17;
-    let tmp46 = tmp44 - tmp45;
-    let tmp47 = 0.5 * (tmp9 * (x * y) * tmp19);
-    let tmp48 = tmp47 - a;
-    let tmp49 = a + tmp47;
-    let tmp50 = tmp48 - tmp49;
-    let tmp51 = tmp21 * tmp23;
-    let tmp52 = tmp17 * tmp25;
-    let tmp53 = 0.5 * (tmp14 * (tmp50 - tmp18 * (tmp46 * tmp19 * tmp16)) + tmp51 - tmp52)
-        * tmp16;
-    let tmp54 = tmp15 * tmp24;
-    let tmp55 = 1.0 / tmp54;
-    let tmp56 = tmp53 * tmp55 + 0.5 * (tmp30 * tmp43 - tmp21);
-    let tmp57 = 0.5 * tmp21;
-    let tmp58 = tmp14 * tmp56 - tmp57;
-    let tmp59 = 2.0 * (tmp35 * (tmp23 * tmp27));
-    let tmp60 = tmp29 * tmp55;
-    let tmp61 = tmp25 * tmp30;
-    let tmp62 = 0.5 * (tmp14 * ((y * tmp33 - tmp59) * tmp19));
-    let tmp63 = 2.0 * (tmp60 + 0.5 * tmp61);
-    let tmp64 = tmp63 - tmp62;
-    let tmp65 = 0.5 * (tmp30 * tmp64 - tmp25) - tmp38 * tmp53;
-    let tmp66 = 0.5 * tmp25;
-    let tmp67 = tmp14 * tmp65 - tmp66;
-    let tmp68 = tmp41 - tmp42;
-    let tmp69 = tmp62 - tmp63;
-    let tmp70 = tmp29 + 0.5 * ((tmp17 * tmp68 + tmp23 * tmp69) * tmp16);
-    let tmp71 = tmp29 + tmp14 * tmp70;
-    let tmp72 = tmp17 * tmp29;
-    let tmp73 = tmp17
-        * ((0.5 * (tmp14 * (tmp27 * ((x - 2.0 * (tmp7 * tmp38)) * tmp19))) - tmp72)
-            * tmp34);
-    let tmp74 = tmp7 * tmp19;
-    let tmp75 = tmp7 * (0.5 * (tmp0 * tmp74) + 1.0);
-    let tmp76 = (1.0 + 2.0 * (tmp9 * tmp16)) * tmp19;
-    let tmp77 = z
-        * (0.5 * (tmp14 * (tmp75 * tmp8 - 0.5 * (x * (tmp17 * tmp76))) + tmp22 * tmp8)
-            * tmp16) * 4.0 - 2.0 * tmp73;
-    let tmp78 = tmp28 * tmp38;
-    let tmp79 = tmp14 * (tmp75 - x * tmp78);
-    let tmp80 = tmp17 * ((tmp14 * (tmp49 - y * tmp78) + 0.5 * tmp52) * tmp34);
-    let tmp81 = 1.0 / (tmp54 / tmp28);
-    let tmp82 = x * tmp81;
-    let tmp83 = 2.0
-        * (tmp14 * (tmp23 * tmp75 - tmp17 * (2.0 * tmp82 - tmp48)) + tmp22 * tmp23)
-        * tmp34 - 2.0 * tmp80;
-    let tmp84 = tmp17 * ((tmp79 + 0.5 * tmp22) * tmp34);
-    let tmp85 = 2.0 * (0.5 * (tmp22 + tmp79) * tmp16);
-    let tmp86 = (tmp17 * tmp84 + 0.5 * (tmp23 * tmp83)) * tmp16 + 0.5 * (tmp30 * tmp77)
-        - tmp85;
-    let tmp87 = tmp44 + tmp45;
-    let tmp88 = tmp48 + tmp49;
-    let tmp89 = tmp51 + tmp52;
-    let tmp90 = 0.5 * (tmp14 * (tmp88 - tmp18 * (tmp87 * tmp19 * tmp16)) + tmp89)
-        * tmp16;
-    let tmp91 = tmp17 * tmp60;
-    let tmp92 = 2.0 * (1.0 / (tmp54 / tmp36));
-    let tmp93 = 0.5 * (tmp27 * tmp87);
-    let tmp94 = (tmp14
-        * (0.5
-            * (((tmp7 * (z * (tmp7 * tmp87) - tmp92) + tmp93) * tmp16
-                + 0.5 * (z * tmp87)) * tmp19 - z * (tmp88 * tmp8)))
-        - (z * (0.5 * tmp89 * tmp8) + tmp91)) * tmp16;
-    let tmp95 = tmp23 * ((0.5 * tmp51 - tmp14 * (tmp82 - tmp48)) * tmp34);
-    let tmp96 = (tmp17 * tmp80 + tmp23 * tmp95) * tmp16 - (tmp90 + tmp30 * tmp94);
-    let tmp97 = tmp14 * tmp96 - tmp90;
-    let tmp98 = z - tmp32;
-    let tmp99 = tmp14 * tmp19;
-    let tmp100 = tmp2 * (0.5 * (tmp21 * tmp8 - x * tmp99) * tmp8);
-    let tmp101 = z * (0.5 * (tmp51 - tmp52) * tmp8);
-    let tmp102 = z * (tmp50 * tmp8);
-    let tmp103 = z * (tmp7 * tmp46);
-    let tmp104 = 0.5 * (z * tmp46);
-    let tmp105 = (tmp101
-        + tmp14
+    let tmp27 = z * tmp13;
+    let tmp28 = (tmp7
+        * (tmp11 * (z * tmp3 + tmp18 * tmp27) - 0.5 * (tmp27 * (M * tmp17)))
+        - 0.5 * (tmp27 * (tmp9 * tmp17))) * (tmp7 * tmp10);
+    let tmp29 = 1.0 / tmp7;
+    let tmp30 = z * tmp29;
+    let tmp31 = tmp14 * (0.5 * (tmp22 + tmp26)) - tmp28 * tmp30;
+    let tmp32 = tmp14 * tmp15;
+    let tmp33 = tmp21 * tmp30;
+    let tmp34 = tmp14 * tmp27;
+    let tmp35 = z + tmp34;
+    let tmp36 = tmp14 * tmp14;
+    let tmp37 = tmp15 * tmp36;
+    let tmp38 = tmp7 * tmp27;
+    let tmp39 = tmp37 * tmp38;
+    let tmp40 = tmp12 * tmp17;
+    let tmp41 = 2.0 * (tmp28 * tmp32);
+    let tmp42 = tmp41 + (tmp33 - (0.5 * (x * tmp35) - tmp39) * tmp40);
+    let tmp43 = 0.5 * (tmp17 * (tmp8 * (x * y)));
+    let tmp44 = a - tmp43;
+    let tmp45 = a + tmp43;
+    let tmp46 = x * tmp23;
+    let tmp47 = y * tmp15;
+    let tmp48 = tmp46 - tmp47;
+    let tmp49 = tmp14 * tmp18;
+    let tmp50 = tmp21 * tmp23;
+    let tmp51 = tmp15 * tmp25;
+    let tmp52 = tmp14
+        * (0.5 * (tmp50 - tmp12 * (tmp44 + (tmp45 + tmp48 * tmp49)) - tmp51));
+    let tmp53 = tmp14 * tmp23;
+    let tmp54 = tmp52 * tmp53 + 0.5 * (tmp30 * tmp42 - tmp21);
+    let tmp55 = 0.5 * tmp21;
+    let tmp56 = tmp12 * tmp54 - tmp55;
+    let tmp57 = tmp25 * tmp30;
+    let tmp58 = tmp23 * tmp36;
+    let tmp59 = tmp38 * tmp58;
+    let tmp60 = 2.0 * (tmp28 * tmp53);
+    let tmp61 = tmp60 + (tmp57 - tmp40 * (0.5 * (y * tmp35) - tmp59));
+    let tmp62 = 0.5 * (tmp30 * tmp61 - tmp25) - tmp32 * tmp52;
+    let tmp63 = 0.5 * tmp25;
+    let tmp64 = tmp12 * tmp62 - tmp63;
+    let tmp65 = tmp28 - 0.5 * (tmp14 * (tmp15 * tmp42 + tmp23 * tmp61));
+    let tmp66 = tmp28 + tmp12 * tmp65;
+    let tmp67 = tmp27 * tmp40;
+    let tmp68 = tmp37 * (tmp15 * tmp28 - (x * 0.5 - tmp7 * tmp32) * tmp67);
+    let tmp69 = tmp7 * tmp17;
+    let tmp70 = tmp7 * (1.0 + 0.5 * (tmp0 * tmp69));
+    let tmp71 = tmp17 * (0.5 + tmp8 * tmp14);
+    let tmp72 = tmp15 * tmp29;
+    let tmp73 = z * tmp14;
+    let tmp74 = 2.0 * (tmp12 * (tmp29 * tmp70 - tmp71 * (x * tmp15)) + tmp21 * tmp72)
+        * tmp73 + 2.0 * tmp68;
+    let tmp75 = tmp12 * (tmp70 - tmp19 * tmp32);
+    let tmp76 = tmp37 * (tmp12 * (tmp45 - tmp24 * tmp32) + 0.5 * tmp51);
+    let tmp77 = tmp46 * tmp49;
+    let tmp78 = 2.0 * tmp76
+        - tmp36
+            * (2.0
+                * (tmp12 * (tmp23 * tmp70 - tmp15 * (tmp44 + 2.0 * tmp77))
+                    + tmp22 * tmp23));
+    let tmp79 = tmp37 * (tmp75 + 0.5 * tmp22);
+    let tmp80 = 2.0 * (tmp14 * (0.5 * (tmp22 + tmp75)));
+    let tmp81 = tmp14 * (tmp15 * tmp79 - 0.5 * (tmp23 * tmp78)) + 0.5 * (tmp30 * tmp74)
+        - tmp80;
+    let tmp82 = tmp46 + tmp47;
+    let tmp83 = tmp45 - tmp44;
+    let tmp84 = tmp50 + tmp51;
+    let tmp85 = tmp14 * (0.5 * (tmp12 * (tmp83 - tmp49 * tmp82) + tmp84));
+    let tmp86 = tmp23 * tmp32;
+    let tmp87 = tmp28 * tmp86;
+    let tmp88 = z * tmp7;
+    let tmp89 = 2.0 * (tmp27 * tmp86);
+    let tmp90 = 0.5 * (tmp27 * tmp82);
+    let tmp91 = tmp14
+        * (tmp12
             * (0.5
-                * (tmp102
-                    + ((tmp93 - tmp7 * (tmp92 + tmp103)) * tmp16 - tmp104) * tmp19))
-        - tmp91) * tmp16;
-    let tmp106 = 0.5
-        * (tmp40 - 2.0 * tmp39 - 0.5 * (tmp14 * ((tmp37 + x * tmp98) * tmp19)));
-    let tmp107 = tmp30 * tmp100 + (tmp17 * tmp73 + tmp23 * tmp105) * tmp16 - tmp106;
-    let tmp108 = tmp14 * tmp107 - tmp106;
-    let tmp109 = tmp23
-        * ((tmp23 * tmp29 + tmp14 * (tmp27 * ((tmp7 * tmp55 - y * 0.5) * tmp19)))
-            * tmp34);
-    let tmp110 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp74));
-    let tmp111 = 1.0 / (tmp7 * tmp24);
-    let tmp112 = 2.0 * tmp109
-        + 4.0
-            * (z
+                * (tmp30 * tmp83
+                    - tmp17
+                        * (tmp14 * (tmp7 * (tmp82 * tmp88 - tmp89) + tmp90)
+                            + 0.5 * (z * tmp82)))) + (tmp30 * (0.5 * tmp84) + tmp87));
+    let tmp92 = tmp58 * (tmp12 * (tmp44 + tmp77) - 0.5 * tmp50);
+    let tmp93 = tmp85 - tmp30 * tmp91 - tmp14 * (tmp15 * tmp76 - tmp23 * tmp92);
+    let tmp94 = -(tmp85 + tmp12 * tmp93);
+    let tmp95 = z - tmp34;
+    let tmp96 = tmp2 * tmp29;
+    let tmp97 = 0.5 * (x * tmp40 - tmp21 * tmp29) * tmp96;
+    let tmp98 = tmp30 * (0.5 * (tmp50 - tmp51));
+    let tmp99 = tmp30 * (tmp44 + tmp45);
+    let tmp100 = tmp48 * tmp88;
+    let tmp101 = 0.5 * (z * tmp48);
+    let tmp102 = tmp14
+        * (tmp98
+            + tmp12
                 * (0.5
-                    * (tmp14 * (tmp110 * tmp8 - 0.5 * (y * (tmp23 * tmp76)))
-                        + tmp25 * tmp111) * tmp16));
-    let tmp113 = y * tmp81;
-    let tmp114 = tmp113 - tmp110;
-    let tmp115 = 0.5 * tmp26;
-    let tmp116 = 2.0
-        * (tmp14 * (tmp23 * tmp49 - tmp17 * (2.0 * tmp113 - tmp110))
-            + tmp25 * (tmp17 * tmp23)) * tmp34 - 2.0 * tmp95;
-    let tmp117 = tmp23 * ((tmp115 - tmp14 * tmp114) * tmp34);
-    let tmp118 = 2.0 * ((tmp115 - tmp14 * (0.5 * tmp114)) * tmp16);
-    let tmp119 = (tmp23 * tmp117 + 0.5 * (tmp17 * tmp116)) * tmp16
-        + 0.5 * (tmp30 * tmp112) - tmp118;
-    let tmp120 = tmp2 * (0.5 * (tmp25 * tmp8 - y * tmp99) * tmp8);
-    let tmp121 = (tmp14
-        * (0.5 * ((tmp104 + (tmp93 + tmp7 * (tmp103 - tmp92)) * tmp16) * tmp19 - tmp102))
-        - (tmp91 + tmp101)) * tmp16;
-    let tmp122 = 0.5
-        * (tmp61 - 2.0 * tmp60 - 0.5 * (tmp14 * ((tmp59 + y * tmp98) * tmp19)));
-    let tmp123 = tmp30 * tmp120 + (tmp17 * tmp121 - tmp23 * tmp109) * tmp16 - tmp122;
-    let tmp124 = tmp14 * tmp123 - tmp122;
-    let tmp125 = tmp99 / (tmp7 / tmp27);
-    let tmp126 = (tmp14 - 2.0 * (z * (tmp29 + 0.25 * tmp125))) * tmp8;
-    let tmp127 = tmp14 * tmp17;
-    let tmp128 = 1.0 * tmp10 + 2.0 * (1.0 * tmp16);
-    let tmp129 = 2.0
-        * ((tmp127 * tmp8
-            + 2.0
-                * (z
-                    * (0.25 * (tmp14 * (tmp27 * ((x * tmp8 - tmp17 * tmp128) * tmp19)))
-                        - tmp72 * tmp8))) * tmp16 - tmp100);
-    let tmp130 = 2.0
-        * ((tmp14 * tmp111
-            + 2.0
-                * (z
-                    * (0.25 * (tmp14 * (tmp27 * ((y * tmp8 - tmp23 * tmp128) * tmp19)))
-                        - tmp29 * tmp111))) * tmp16 - tmp120);
-    let tmp131 = z * ((tmp14 - z * (tmp29 + 0.5 * tmp125)) * tmp10);
-    let tmp132 = tmp30 * tmp131 - tmp126
-        + 0.5 * ((tmp17 * tmp129 + tmp23 * tmp130) * tmp16);
-    let tmp133 = 1.0 / (tmp15 / tmp127);
-    let tmp134 = -(tmp56 * tmp133);
-    let tmp135 = -(tmp53 + tmp65 * tmp133);
-    let tmp136 = 0.5 * tmp68 - tmp70 * tmp133;
-    let tmp137 = tmp80 - tmp96 * tmp133;
-    let tmp138 = tmp73 - tmp107 * tmp133;
-    let tmp139 = tmp121 - tmp123 * tmp133;
-    let tmp140 = tmp14 * tmp55;
-    let tmp141 = tmp53 - tmp56 * tmp140;
-    let tmp142 = -(tmp65 * tmp140);
-    let tmp143 = 0.5 * tmp69 - tmp70 * tmp140;
-    let tmp144 = tmp95 - tmp96 * tmp140;
-    let tmp145 = tmp105 - tmp107 * tmp140;
-    let tmp146 = -(tmp109 + tmp123 * tmp140);
-    let tmp147 = tmp14 * tmp30;
-    let tmp148 = 0.5 * tmp43 - tmp56 * tmp147;
-    let tmp149 = 0.5 * tmp64 - tmp65 * tmp147;
-    let tmp150 = -(tmp70 * tmp147);
-    let tmp151 = -(tmp94 + tmp96 * tmp147);
-    let tmp152 = tmp100 - tmp107 * tmp147;
-    let tmp153 = tmp120 - tmp123 * tmp147;
+                    * (tmp17 * (tmp14 * (tmp90 - tmp7 * (tmp89 + tmp100)) - tmp101)
+                        - tmp99)) - tmp87);
+    let tmp103 = 0.5 * (tmp41 - (tmp33 - tmp40 * (tmp39 + 0.5 * (x * tmp95))));
+    let tmp104 = tmp103 + (tmp14 * (tmp23 * tmp102 - tmp15 * tmp68) - tmp30 * tmp97);
+    let tmp105 = tmp103 + tmp12 * tmp104;
+    let tmp106 = tmp58 * (tmp23 * tmp28 - tmp67 * (y * 0.5 - tmp23 * (tmp7 * tmp14)));
+    let tmp107 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp69));
+    let tmp108 = y * tmp23;
+    let tmp109 = tmp23 * tmp29;
+    let tmp110 = tmp73
+        * (2.0 * (tmp12 * (tmp29 * tmp107 - tmp71 * tmp108) + tmp25 * tmp109))
+        + 2.0 * tmp106;
+    let tmp111 = tmp49 * tmp108;
+    let tmp112 = tmp107 - tmp111;
+    let tmp113 = 0.5 * tmp26;
+    let tmp114 = tmp36
+        * (2.0
+            * (tmp12 * (tmp23 * tmp45 + tmp15 * (tmp107 - 2.0 * tmp111))
+                + tmp25 * (tmp15 * tmp23))) + 2.0 * tmp92;
+    let tmp115 = tmp58 * (tmp113 + tmp12 * tmp112);
+    let tmp116 = 2.0 * (tmp14 * (tmp12 * (0.5 * tmp112) + tmp113));
+    let tmp117 = tmp14 * (tmp23 * tmp115 + 0.5 * (tmp15 * tmp114))
+        + 0.5 * (tmp30 * tmp110) - tmp116;
+    let tmp118 = tmp96 * (0.5 * (y * tmp40 - tmp25 * tmp29));
+    let tmp119 = tmp14
+        * (tmp87 + tmp98
+            - tmp12
+                * (0.5
+                    * (tmp99
+                        + tmp17
+                            * (tmp101 + tmp14 * (tmp90 + tmp7 * (tmp100 - tmp89))))));
+    let tmp120 = 0.5 * (tmp60 - (tmp57 - tmp40 * (tmp59 + 0.5 * (y * tmp95))));
+    let tmp121 = tmp30 * tmp118 + tmp14 * (tmp15 * tmp119 + tmp23 * tmp106) - tmp120;
+    let tmp122 = -(tmp12 * tmp121 - tmp120);
+    let tmp123 = tmp29 * tmp67;
+    let tmp124 = tmp29 * (tmp12 - 2.0 * (z * (tmp28 + 0.25 * tmp123)));
+    let tmp125 = tmp29 * tmp29;
+    let tmp126 = tmp125 + 2.0 * tmp14;
+    let tmp127 = 2.0
+        * (tmp97
+            + tmp14
+                * (tmp12 * tmp72
+                    - 2.0
+                        * (z
+                            * (tmp28 * tmp72
+                                - 0.25 * (tmp67 * (x * tmp29 - tmp15 * tmp126))))));
+    let tmp128 = 2.0
+        * (tmp118
+            + tmp14
+                * (tmp12 * tmp109
+                    - 2.0
+                        * (z
+                            * (tmp28 * tmp109
+                                - 0.25 * (tmp67 * (y * tmp29 - tmp23 * tmp126))))));
+    let tmp129 = (tmp12 - z * (tmp28 + 0.5 * tmp123)) * (z * tmp125);
+    let tmp130 = tmp124 - tmp30 * tmp129
+        - 0.5 * (tmp14 * (tmp15 * tmp127 + tmp23 * tmp128));
+    let tmp131 = tmp12 * tmp14;
+    let tmp132 = tmp15 * tmp131;
+    let tmp133 = -(tmp54 * tmp132);
+    let tmp134 = -(tmp52 + tmp62 * tmp132);
+    let tmp135 = 0.5 * tmp42;
+    let tmp136 = -(tmp65 * tmp132 + tmp135);
+    let tmp137 = tmp76 + tmp93 * tmp132;
+    let tmp138 = -(tmp68 + tmp104 * tmp132);
+    let tmp139 = -(tmp119 - tmp121 * tmp132);
+    let tmp140 = tmp23 * tmp131;
+    let tmp141 = -(tmp54 * tmp140 - tmp52);
+    let tmp142 = -(tmp62 * tmp140);
+    let tmp143 = 0.5 * tmp61;
+    let tmp144 = -(tmp65 * tmp140 + tmp143);
+    let tmp145 = -(tmp92 - tmp93 * tmp140);
+    let tmp146 = -(tmp104 * tmp140 - tmp102);
+    let tmp147 = -(tmp106 - tmp121 * tmp140);
+    let tmp148 = tmp12 * tmp30;
+    let tmp149 = tmp135 - tmp54 * tmp148;
+    let tmp150 = tmp143 - tmp62 * tmp148;
+    let tmp151 = -(tmp65 * tmp148);
+    let tmp152 = tmp91 + tmp93 * tmp148;
+    let tmp153 = -(tmp97 + tmp104 * tmp148);
+    let tmp154 = -(tmp118 - tmp121 * tmp148);
     [
         [
-            [tmp14 * tmp31, tmp58, tmp67, tmp71],
-            [tmp58, tmp14 * tmp86 - tmp85, tmp97, tmp108],
-            [tmp67, tmp97, tmp14 * tmp119 - tmp118, tmp124],
-            [tmp71, tmp108, tmp124, tmp14 * tmp132 - tmp126],
+            [-(tmp12 * tmp31), tmp56, tmp64, tmp66],
+            [tmp56, tmp12 * tmp81 - tmp80, tmp94, tmp105],
+            [tmp64, tmp94, tmp12 * tmp117 - tmp116, tmp122],
+            [tmp66, tmp105, tmp122, -(tmp124 + tmp12 * tmp130)],
         ],
         [
-            [-(tmp57 + tmp31 * tmp133), tmp134, tmp135, tmp136],
-            [tmp134, tmp84 - tmp86 * tmp133, tmp137, tmp138],
-            [tmp135, tmp137, 0.5 * tmp116 - tmp119 * tmp133, tmp139],
-            [tmp136, tmp138, tmp139, 0.5 * tmp129 - tmp132 * tmp133],
+            [-(tmp55 - tmp31 * tmp132), tmp133, tmp134, tmp136],
+            [tmp133, -(tmp81 * tmp132 - tmp79), tmp137, tmp138],
+            [tmp134, tmp137, 0.5 * tmp114 - tmp117 * tmp132, tmp139],
+            [tmp136, tmp138, tmp139, tmp130 * tmp132 + 0.5 * tmp127],
         ],
         [
-            [-(tmp66 + tmp31 * tmp140), tmp141, tmp142, tmp143],
-            [tmp141, 0.5 * tmp83 - tmp86 * tmp140, tmp144, tmp145],
-            [tmp142, tmp144, tmp117 - tmp119 * tmp140, tmp146],
-            [tmp143, tmp145, tmp146, 0.5 * tmp130 - tmp132 * tmp140],
+            [-(tmp63 - tmp31 * tmp140), tmp141, tmp142, tmp144],
+            [tmp141, -(tmp81 * tmp140 + 0.5 * tmp78), tmp145, tmp146],
+            [tmp142, tmp145, -(tmp117 * tmp140 - tmp115), tmp147],
+            [tmp144, tmp146, tmp147, tmp130 * tmp140 + 0.5 * tmp128],
         ],
         [
-            [tmp29 - tmp31 * tmp147, tmp148, tmp149, tmp150],
-            [tmp148, 0.5 * tmp77 - tmp86 * tmp147, tmp151, tmp152],
-            [tmp149, tmp151, 0.5 * tmp112 - tmp119 * tmp147, tmp153],
-            [tmp150, tmp152, tmp153, tmp131 - tmp132 * tmp147],
+            [tmp28 + tmp31 * tmp148, tmp149, tmp150, tmp151],
+            [tmp149, 0.5 * tmp74 - tmp81 * tmp148, tmp152, tmp153],
+            [tmp150, tmp152, 0.5 * tmp110 - tmp117 * tmp148, tmp154],
+            [tmp151, tmp153, tmp154, tmp129 + tmp130 * tmp148],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 423 operations (plus 16 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 383 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -487,154 +481,160 @@ pub fn geodesic_acceleration(
     let tmp5 = tmp0 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = 1.0 / tmp7;
-    let tmp9 = tmp7 * tmp7;
+    let tmp8 = tmp7 * tmp7;
+    let tmp9 = tmp0 + tmp8;
     let tmp10 = 1.0 / tmp9;
-    let tmp11 = tmp0 + tmp9;
-    let tmp12 = 1.0 / tmp11;
-    let tmp13 = tmp7 * M * 2.0 - Q * Q;
-    let tmp14 = 1.0 / (tmp5 + tmp9 * tmp9);
-    let tmp15 = tmp13 * tmp14;
-    let tmp16 = tmp9 * tmp15;
-    let tmp17 = 1.0 / (tmp7 * (tmp9 - tmp6));
-    let tmp18 = tmp16 * (tmp7 * (0.5 * (tmp1 * tmp7 * tmp17) + 1.0));
-    let tmp19 = x * tmp7 + a * y;
-    let tmp20 = tmp7 * tmp9;
-    let tmp21 = tmp20 * ((tmp13 + tmp7 * (M - 2.0 * (tmp15 * tmp20))) * tmp17 * tmp14);
-    let tmp22 = x * tmp21;
-    let tmp23 = tmp20 * tmp12;
-    let tmp24 = tmp16 * tmp17;
-    let tmp25 = x * tmp24;
-    let tmp26 = tmp23 * tmp25;
-    let tmp27 = 0.5 * (tmp9 * (x * y) * tmp17);
-    let tmp28 = tmp16 * (a + tmp27);
-    let tmp29 = y * tmp21;
-    let tmp30 = y * tmp24;
-    let tmp31 = tmp23 * tmp30;
-    let tmp32 = (tmp28 + tmp19 * (tmp29 - tmp31)) * tmp12;
-    let tmp33 = tmp27 - a;
+    let tmp11 = tmp7 * M * 2.0 - Q * Q;
+    let tmp12 = 1.0 / (tmp5 + tmp8 * tmp8);
+    let tmp13 = tmp12 * (tmp8 * tmp11);
+    let tmp14 = 1.0 / -(tmp7 * (tmp6 - tmp8));
+    let tmp15 = tmp13 * (tmp7 * (1.0 + 0.5 * (tmp14 * (tmp1 * tmp7))));
+    let tmp16 = x * tmp7 + a * y;
+    let tmp17 = x * tmp14;
+    let tmp18 = tmp7 * tmp8;
+    let tmp19 = tmp12 * tmp18;
+    let tmp20 = tmp19 * (tmp11 + tmp7 * (M - 2.0 * (tmp11 * tmp19)));
+    let tmp21 = tmp17 * tmp20;
+    let tmp22 = tmp10 * tmp18;
+    let tmp23 = tmp13 * tmp14;
+    let tmp24 = x * tmp23;
+    let tmp25 = tmp22 * tmp24;
+    let tmp26 = 0.5 * (tmp17 * (y * tmp8));
+    let tmp27 = tmp13 * (a + tmp26);
+    let tmp28 = y * tmp14;
+    let tmp29 = tmp20 * tmp28;
+    let tmp30 = y * tmp23;
+    let tmp31 = tmp22 * tmp30;
+    let tmp32 = tmp10 * (tmp27 + tmp16 * (tmp29 - tmp31));
+    let tmp33 = a - tmp26;
     let tmp34 = y * tmp7 - a * x;
-    let tmp35 = tmp23 * (tmp34 * tmp17);
-    let tmp36 = x * tmp35;
-    let tmp37 = tmp36 - tmp33;
-    let tmp38 = tmp22 * tmp34;
+    let tmp35 = tmp22 * tmp34;
+    let tmp36 = tmp17 * tmp35;
+    let tmp37 = tmp33 + tmp36;
+    let tmp38 = tmp21 * tmp34;
     let tmp39 = 0.5 * tmp38;
-    let tmp40 = 2.0 * ((tmp39 - tmp16 * (0.5 * tmp37)) * tmp12);
-    let tmp41 = tmp22 * tmp8;
-    let tmp42 = z * tmp11;
-    let tmp43 = tmp25 * tmp42;
-    let tmp44 = tmp7
-        * ((tmp7
-            * (tmp15 * (tmp0 * z + tmp20 * tmp42 * tmp17) - 0.5 * (M * tmp42 * tmp17))
-            - 0.5 * (tmp13 * tmp42 * tmp17)) * tmp14);
-    let tmp45 = tmp7 * tmp12;
-    let tmp46 = tmp24 * tmp42;
-    let tmp47 = tmp45 * tmp46;
-    let tmp48 = 0.5 * tmp43;
-    let tmp49 = (tmp19 * (tmp47 + 2.0 * tmp44) - tmp48) * tmp12;
-    let tmp50 = 2.0 * (z * (0.5 * tmp41 - 0.25 * tmp25));
-    let tmp51 = tmp29 * tmp8;
-    let tmp52 = z * (0.5 * tmp51 - 0.25 * tmp30);
-    let tmp53 = tmp34 * tmp44;
-    let tmp54 = tmp34 * tmp45;
-    let tmp55 = tmp16 * (tmp42 * ((tmp54 - y * 0.5) * tmp17));
-    let tmp56 = (tmp53 + 0.5 * tmp55) * tmp12;
-    let tmp57 = tmp7 * (1.0 + 0.5 * (tmp2 * tmp7 * tmp17));
-    let tmp58 = y * tmp35;
-    let tmp59 = tmp58 - tmp57;
-    let tmp60 = tmp29 * tmp34;
-    let tmp61 = 0.5 * tmp60;
-    let tmp62 = 1.0 / (tmp7 / tmp46);
-    let tmp63 = k3
-        * (k3 * ((tmp16 - 2.0 * (z * (tmp44 + 0.25 * tmp62))) * tmp8)
-            - 2.0 * (tmp44 * k0))
+    let tmp40 = 2.0 * (tmp10 * (tmp13 * (0.5 * tmp37) - tmp39));
+    let tmp41 = 1.0 / tmp7;
+    let tmp42 = tmp21 * tmp41;
+    let tmp43 = z * tmp9;
+    let tmp44 = tmp23 * tmp43;
+    let tmp45 = x * tmp44;
+    let tmp46 = (tmp7
+        * ((tmp0 * z + tmp43 * (tmp14 * tmp18)) * (tmp11 * tmp12)
+            - 0.5 * (tmp43 * (M * tmp14))) - 0.5 * (tmp43 * (tmp11 * tmp14)))
+        * (tmp7 * tmp12);
+    let tmp47 = tmp7 * tmp10;
+    let tmp48 = tmp44 * tmp47;
+    let tmp49 = 0.5 * tmp45;
+    let tmp50 = tmp10 * (tmp49 - tmp16 * (tmp48 + 2.0 * tmp46));
+    let tmp51 = 2.0 * (z * (0.25 * tmp24 - 0.5 * tmp42));
+    let tmp52 = tmp29 * tmp41;
+    let tmp53 = z * (0.25 * tmp30 - 0.5 * tmp52);
+    let tmp54 = tmp34 * tmp46;
+    let tmp55 = tmp34 * tmp47;
+    let tmp56 = tmp44 * (y * 0.5 - tmp55);
+    let tmp57 = tmp10 * (tmp54 - 0.5 * tmp56);
+    let tmp58 = tmp29 * tmp34;
+    let tmp59 = tmp7 * (1.0 + 0.5 * (tmp14 * (tmp2 * tmp7)));
+    let tmp60 = tmp28 * tmp35;
+    let tmp61 = tmp13 * (tmp59 - tmp60);
+    let tmp62 = tmp41 * tmp44;
+    let tmp63 = k3 * tmp41;
+    let tmp64 = k3
+        * ((tmp13 - 2.0 * (z * (tmp46 + 0.25 * tmp62))) * tmp63 - 2.0 * (tmp46 * k0))
         + (k1
-            * (tmp22 * k0
-                + (k3 * (tmp50 - tmp49)
-                    + (k1 * ((tmp18 + tmp19 * (tmp22 - tmp26)) * tmp12)
-                        + k2 * (tmp32 + tmp40))))
+            * (tmp21 * k0
+                + (k3 * (tmp50 - tmp51)
+                    + ((tmp15 + tmp16 * (tmp21 - tmp25)) * (k1 * tmp10)
+                        + k2 * (tmp32 - tmp40))))
             + k2
-                * (k3 * (2.0 * (tmp52 - tmp56)) + tmp29 * k0
-                    + 2.0 * (k2 * ((tmp61 - tmp16 * (0.5 * tmp59)) * tmp12))));
-    let tmp64 = (1.0 + 2.0 * (tmp9 * tmp12)) * tmp17;
-    let tmp65 = tmp34 * tmp64;
-    let tmp66 = 1.0 / (tmp7 / tmp34);
-    let tmp67 = z
-        * (0.5 * (tmp16 * (tmp33 * tmp8 - 0.5 * (x * tmp65)) + tmp22 * tmp66) * tmp12);
-    let tmp68 = tmp16 * tmp64;
-    let tmp69 = z * ((tmp28 * tmp8 + tmp19 * (tmp51 - 0.5 * (y * tmp68))) * tmp12);
-    let tmp70 = 1.0 / (tmp11 * tmp11);
-    let tmp71 = (2.0 * (tmp19 * (tmp53 + tmp16 * (tmp42 * ((tmp54 - y * 0.25) * tmp17))))
-        - 0.5 * (tmp34 * tmp43)) * tmp70;
-    let tmp72 = 0.5 * (tmp69 + tmp71);
-    let tmp73 = k0 * (tmp49 + tmp50);
-    let tmp74 = tmp19 * ((tmp19 * (tmp44 + tmp47) - tmp48) * tmp70);
-    let tmp75 = tmp3 * (0.5 * (tmp41 - tmp25) * tmp8);
-    let tmp76 = k0 * (2.0 * (tmp52 + tmp56));
-    let tmp77 = tmp34 * ((tmp53 + tmp55) * tmp70);
-    let tmp78 = tmp3 * (0.5 * (tmp51 - tmp30) * tmp8);
-    let tmp79 = k0 * k0;
-    let tmp80 = tmp44 * tmp79
-        + k3 * k3 * (z * ((tmp16 - z * (tmp44 + 0.5 * tmp62)) * tmp10))
-        + (k1
-            * (k1
-                * (z * ((tmp18 * tmp8 + tmp19 * (tmp41 - 0.5 * (x * tmp68))) * tmp12)
-                    + tmp74) + (k2 * (2.0 * (tmp67 + tmp72)) + tmp73)
-                + 2.0 * (k3 * tmp75))
-            + k2
-                * (tmp76
-                    + k2
-                        * (tmp77
-                            + 2.0
-                                * (z
-                                    * (0.5
-                                        * (tmp16 * (tmp57 * tmp8 - 0.5 * (y * tmp65))
-                                            + tmp29 * tmp66) * tmp12))) + 2.0 * (k3 * tmp78)));
-    let tmp81 = z * tmp8;
-    let tmp82 = tmp34 * ((tmp39 - tmp16 * tmp37) * tmp70);
-    let tmp83 = tmp19 * ((tmp28 + tmp19 * (0.5 * tmp29 - tmp31)) * tmp70);
-    let tmp84 = 1.0 * tmp10 + 2.0 * (1.0 * tmp12);
-    let tmp85 = k1 * k1 * (tmp19 * ((tmp18 + tmp19 * (0.5 * tmp22 - tmp26)) * tmp70))
-        - 0.5 * (tmp22 * tmp79)
-        + (k2
-            * (k0 * (tmp32 - tmp40)
+                * (tmp29 * k0 + (tmp58 + tmp61) * (tmp10 * k2)
+                    - k3 * (2.0 * (tmp53 + tmp57))));
+    let tmp65 = 0.5 + tmp8 * tmp10;
+    let tmp66 = tmp34 * tmp65;
+    let tmp67 = tmp34 * tmp41;
+    let tmp68 = z * tmp10;
+    let tmp69 = tmp68 * (tmp27 * tmp41 + tmp16 * (tmp52 - tmp30 * tmp65));
+    let tmp70 = tmp10 * tmp10;
+    let tmp71 = tmp70
+        * (0.5 * (tmp34 * tmp45) - 2.0 * (tmp16 * (tmp54 - tmp44 * (y * 0.25 - tmp55))));
+    let tmp72 = tmp69 - tmp71;
+    let tmp73 = 2.0
+        * (0.5 * (tmp21 * tmp67 - tmp13 * (tmp33 * tmp41 + tmp17 * tmp66)) * tmp68);
+    let tmp74 = k0 * (tmp50 + tmp51);
+    let tmp75 = tmp16 * tmp70;
+    let tmp76 = (tmp49 - tmp16 * (tmp46 + tmp48)) * tmp75;
+    let tmp77 = tmp3 * tmp41;
+    let tmp78 = 0.5 * (tmp24 - tmp42) * tmp77;
+    let tmp79 = k0 * (2.0 * (tmp57 - tmp53));
+    let tmp80 = tmp34 * tmp70;
+    let tmp81 = (tmp54 - tmp56) * tmp80;
+    let tmp82 = tmp77 * (0.5 * (tmp30 - tmp52));
+    let tmp83 = k0 * k0;
+    let tmp84 = k1
+        * (k2 * (tmp72 + tmp73)
+            + k1 * (tmp68 * (tmp15 * tmp41 + tmp16 * (tmp42 - tmp24 * tmp65)) - tmp76)
+            - tmp74 - 2.0 * (k3 * tmp78))
+        + k2
+            * (tmp79
                 + k2
-                    * ((tmp28 * tmp34 + tmp19 * (tmp60 - tmp16 * (2.0 * tmp58 - tmp57)))
-                        * tmp70 - tmp82) - k3 * (2.0 * (tmp67 - 0.5 * (tmp69 - tmp71)))
-                + 2.0 * (k1 * tmp83))
-            + k3
-                * (k3
-                    * ((tmp16 * tmp19 * tmp8
-                        - z
-                            * (2.0
-                                * (tmp19
-                                    * (tmp44 * tmp8
-                                        + 0.25 * (tmp16 * (tmp42 * (tmp84 * tmp17)))))
-                                - 0.5 * (tmp43 * tmp8))) * tmp12 - tmp75) - tmp73
-                    - 2.0 * (k1 * tmp74)));
-    let tmp86 = k2 * k2 * (tmp34 * ((tmp61 - tmp16 * tmp59) * tmp70))
-        - 0.5 * (tmp29 * tmp79)
-        + (k1
-            * (k1
-                * ((tmp18 * tmp34 + tmp19 * (tmp38 - tmp16 * (2.0 * tmp36 - tmp33)))
-                    * tmp70 - tmp83)
-                + (k3 * (2.0 * (tmp67 - tmp72)) + k0 * (tmp40 - tmp32))
-                + 2.0 * (k2 * tmp82))
-            + k3
-                * (k3
-                    * ((tmp16 * tmp66
-                        + 2.0
+                    * (tmp81
+                        + tmp68
+                            * (tmp13 * (tmp41 * tmp59 - tmp28 * tmp66) + tmp29 * tmp67))
+                - 2.0 * (k3 * tmp82))
+        + (tmp46 * tmp83 + tmp63 * tmp63 * (z * (tmp13 - z * (tmp46 + 0.5 * tmp62))));
+    let tmp85 = z * tmp41;
+    let tmp86 = k0 * (tmp32 + tmp40);
+    let tmp87 = tmp80 * (tmp13 * tmp37 - tmp39);
+    let tmp88 = tmp75 * (tmp27 + tmp16 * (0.5 * tmp29 - tmp31));
+    let tmp89 = tmp41 * tmp41 + tmp10 * 2.0;
+    let tmp90 = k2
+        * (k2
+            * (tmp70 * (tmp27 * tmp34 + tmp16 * (tmp58 + tmp13 * (tmp59 - 2.0 * tmp60)))
+                + tmp87) + (k3 * (tmp69 + tmp71 - tmp73) + tmp86) + 2.0 * (k1 * tmp88))
+        + k3
+            * (tmp74
+                + k3
+                    * (tmp78
+                        + tmp10
+                            * (tmp41 * (tmp13 * tmp16)
+                                + z
+                                    * (0.5 * (tmp41 * tmp45)
+                                        - 2.0
+                                            * (tmp16 * (tmp41 * tmp46 + 0.25 * (tmp44 * tmp89))))))
+                + 2.0 * (k1 * tmp76))
+        + ((tmp15 + tmp16 * (0.5 * tmp21 - tmp25)) * (tmp75 * (k1 * k1))
+            - 0.5 * (tmp21 * tmp83));
+    let tmp91 = k3
+        * (k3
+            * (tmp82
+                + tmp10
+                    * (tmp13 * tmp67
+                        - 2.0
                             * (z
-                                * (0.25
-                                    * (tmp16 * (tmp42 * ((y * tmp8 - tmp34 * tmp84) * tmp17)))
-                                    - tmp44 * tmp66))) * tmp12 - tmp78) - tmp76
-                    - 2.0 * (k2 * tmp77)));
-    let tmp87 = tmp16
-        * (tmp80 * tmp81 + (tmp19 * tmp85 + tmp34 * tmp86) * tmp12 - tmp63);
-    let tmp88 = 1.0 / (tmp11 / tmp87);
-    [tmp63 - tmp87, tmp19 * tmp88 - tmp85, tmp34 * tmp88 - tmp86, tmp81 * tmp87 - tmp80]
+                                * (tmp46 * tmp67
+                                    - 0.25 * (tmp44 * (y * tmp41 - tmp34 * tmp89)))))) - tmp79
+            - 2.0 * (k2 * tmp81))
+        - k1
+            * (tmp86
+                - (k3 * (tmp73 - tmp72)
+                    + k1
+                        * (tmp70
+                            * (tmp15 * tmp34
+                                + tmp16 * (tmp38 - tmp13 * (tmp33 + 2.0 * tmp36))) - tmp88))
+                + 2.0 * (k2 * tmp87))
+        + ((tmp61 + 0.5 * tmp58) * (tmp80 * (k2 * k2)) - 0.5 * (tmp29 * tmp83));
+    let tmp92 = tmp13
+        * (tmp64 - (tmp84 * tmp85 + tmp10 * (tmp16 * tmp90 + tmp34 * tmp91)));
+    let tmp93 = tmp10 * tmp92;
+    [
+        tmp64 + tmp92,
+        -(tmp90 + tmp16 * tmp93),
+        -(tmp91 + tmp34 * tmp93),
+        -(tmp84 + tmp85 * tmp92),
+    ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 132 operations (plus 16 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 127 operations (plus 16 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -664,52 +664,53 @@ pub fn hamiltonian_rhs(
     let tmp16 = 1.0 / tmp15;
     let tmp17 = x * tmp7 + y * a;
     let tmp18 = y * tmp7 - x * a;
-    let tmp19 = tmp17 * p1 + tmp18 * p2;
-    let tmp20 = tmp19 * tmp16;
-    let tmp21 = tmp14 * tmp8 + tmp20 - p0;
-    let tmp22 = tmp13 * tmp21;
-    let tmp23 = 1.0 / (tmp15 / tmp22);
-    let tmp24 = tmp7 * (tmp9 - tmp6);
-    let tmp25 = 1.0 / tmp24;
-    let tmp26 = tmp7 * tmp25;
-    let tmp27 = x * tmp25;
-    let tmp28 = 0.5 * (tmp27 * (y * tmp9));
-    let tmp29 = tmp7 * tmp9;
-    let tmp30 = tmp29 * (tmp19 * tmp25 * tmp16);
-    let tmp31 = tmp29 * ((tmp10 + tmp7 * (M - 2.0 * (tmp12 * tmp29))) * tmp25 * tmp11);
-    let tmp32 = z * tmp15;
-    let tmp33 = 1.0 / (tmp24 / tmp32);
+    let tmp19 = (tmp17 * p1 + tmp18 * p2) * tmp16;
+    let tmp20 = p0 - (tmp14 * tmp8 + tmp19);
+    let tmp21 = tmp13 * tmp20;
+    let tmp22 = tmp21 * tmp16;
+    let tmp23 = 1.0 / (tmp7 * (tmp6 - tmp9));
+    let tmp24 = tmp7 * tmp23;
+    let tmp25 = x * tmp23;
+    let tmp26 = 0.5 * (tmp25 * (y * tmp9));
+    let tmp27 = tmp7 * tmp9;
+    let tmp28 = tmp27 * tmp23;
+    let tmp29 = x * tmp28;
+    let tmp30 = tmp20 * tmp11;
+    let tmp31 = (tmp10 + tmp7 * (M - 2.0 * (tmp12 * tmp27))) * tmp30;
+    let tmp32 = y * tmp28;
+    let tmp33 = z * tmp15;
     (
-        [tmp22 - p0, p1 - tmp17 * tmp23, p2 - tmp18 * tmp23, p3 - z * tmp22 * tmp8],
+        [-(p0 + tmp21), p1 + tmp17 * tmp22, p2 + tmp18 * tmp22, p3 + z * tmp21 * tmp8],
         [
             0.0,
-            tmp21
+            -(tmp20
                 * (tmp13
-                    * ((p1 * (tmp7 * (0.5 * (tmp0 * tmp26) + 1.0)) + p2 * (tmp28 - a)
-                        - x * tmp30) * tmp16 - 0.5 * (tmp14 * tmp27))
-                    + 0.5 * (tmp21 * (x * tmp31))),
-            tmp21
+                    * ((tmp19 * tmp29
+                        + ((1.0 - 0.5 * (tmp0 * tmp24)) * (tmp7 * p1)
+                            - p2 * (a + tmp26))) * tmp16 + 0.5 * (tmp14 * tmp25))
+                    + 0.5 * (tmp29 * tmp31))),
+            -(tmp20
                 * (tmp13
-                    * ((p1 * (a + tmp28) + p2 * (tmp7 * (1.0 + 0.5 * (tmp1 * tmp26)))
-                        - y * tmp30) * tmp16 - 0.5 * (y * tmp14 * tmp25))
-                    + 0.5 * (tmp21 * (y * tmp31))),
-            tmp21
+                    * ((tmp19 * tmp32
+                        + (p1 * (a - tmp26)
+                            + (1.0 - 0.5 * (tmp1 * tmp24)) * (tmp7 * p2))) * tmp16
+                        + 0.5 * (y * tmp14 * tmp23)) + 0.5 * (tmp31 * tmp32))),
+            -(tmp20
                 * (tmp13
                     * (p3 * tmp8
-                        - 0.5
-                            * (tmp32
-                                * ((tmp14 / tmp9
-                                    - (x * p1 + y * p2 - 2.0 * (tmp7 * tmp20)) * tmp16)
-                                    * tmp25)))
-                    - tmp21
-                        * (tmp7
-                            * ((tmp7
-                                * (tmp12 * (z * tmp3 + tmp29 * tmp33) - 0.5 * (M * tmp33))
-                                - 0.5 * (tmp10 * tmp33)) * tmp11))),
+                        + 0.5
+                            * (tmp33
+                                * (tmp14 / tmp9
+                                    - (x * p1 + y * p2 - 2.0 * (tmp7 * tmp19)) * tmp16)
+                                * tmp23))
+                    + (tmp7
+                        * (tmp12 * (z * tmp3 - tmp28 * tmp33)
+                            + 0.5 * (M * tmp33 * tmp23)) + 0.5 * (tmp10 * tmp33 * tmp23))
+                        * (tmp7 * tmp30))),
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2196 operations (plus 16 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2041 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
@@ -723,817 +724,853 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = 1.0 / tmp7;
-    let tmp9 = x * tmp7;
-    let tmp10 = tmp9 + y * a;
-    let tmp11 = tmp7 * tmp7;
-    let tmp12 = 1.0 / tmp11;
-    let tmp13 = tmp3 + tmp11;
-    let tmp14 = 1.0 / tmp13;
-    let tmp15 = 1.0 / (tmp13 * tmp13);
-    let tmp16 = tmp7 * M;
-    let tmp17 = tmp16 * 2.0 - Q * Q;
-    let tmp18 = 1.0 / (tmp5 + tmp11 * tmp11);
-    let tmp19 = tmp17 * tmp18;
-    let tmp20 = tmp11 * tmp19;
-    let tmp21 = tmp7 * (tmp11 - tmp6);
-    let tmp22 = 1.0 / tmp21;
-    let tmp23 = x * tmp22;
-    let tmp24 = y * tmp11;
-    let tmp25 = tmp23 * tmp24;
-    let tmp26 = 0.5 * tmp25;
-    let tmp27 = a + tmp26;
-    let tmp28 = tmp13 / tmp10;
-    let tmp29 = 1.0 / tmp28;
-    let tmp30 = tmp7 * tmp11;
-    let tmp31 = y * tmp22;
-    let tmp32 = tmp30 * tmp31;
-    let tmp33 = 1.0 / tmp32;
-    let tmp34 = 1.0 / (tmp28 * tmp33);
-    let tmp35 = tmp19 * tmp30;
-    let tmp36 = 2.0 * tmp35;
-    let tmp37 = M - tmp36;
-    let tmp38 = tmp30 * ((tmp17 + tmp7 * tmp37) * tmp22 * tmp18);
-    let tmp39 = y * tmp38;
-    let tmp40 = tmp10 * tmp39;
-    let tmp41 = 0.5 * tmp40;
-    let tmp42 = tmp10 * ((tmp20 * (tmp27 - tmp34) + tmp41) * tmp15);
-    let tmp43 = tmp26 - a;
-    let tmp44 = y * tmp7;
-    let tmp45 = tmp44 - x * a;
-    let tmp46 = tmp0 * tmp22;
-    let tmp47 = tmp7 * (1.0 + 0.5 * (tmp7 * tmp46));
-    let tmp48 = tmp23 * tmp30;
-    let tmp49 = 1.0 / (tmp28 / tmp48);
-    let tmp50 = x * tmp38;
-    let tmp51 = tmp10 * tmp50;
-    let tmp52 = 2.0
-        * (tmp20 * (tmp10 * tmp43 + tmp45 * (tmp47 - 2.0 * tmp49)) + tmp45 * tmp51)
-        * tmp15 - 2.0 * tmp42;
-    let tmp53 = tmp39 * tmp45;
-    let tmp54 = z * tmp13;
-    let tmp55 = 1.0 / tmp54;
-    let tmp56 = tmp21 * tmp55;
-    let tmp57 = 1.0 / tmp56;
-    let tmp58 = 2.0 * (z * tmp3 + tmp30 * tmp57);
-    let tmp59 = tmp19 * tmp58;
-    let tmp60 = M * tmp57;
-    let tmp61 = tmp17 * tmp57;
-    let tmp62 = 0.5 * tmp61;
-    let tmp63 = tmp7 * ((tmp7 * (0.5 * (tmp59 - tmp60)) - tmp62) * tmp18);
-    let tmp64 = z * tmp8;
-    let tmp65 = tmp63 * tmp64 - 0.5 * (tmp51 + tmp53) * tmp14;
-    let tmp66 = tmp13 / tmp45;
-    let tmp67 = 1.0 / tmp66;
-    let tmp68 = tmp20 * tmp67;
-    let tmp69 = 0.5 * tmp39;
-    let tmp70 = tmp65 * tmp68 + tmp69;
-    let tmp71 = tmp54 * tmp14;
-    let tmp72 = z + tmp71;
-    let tmp73 = tmp7 * tmp15;
-    let tmp74 = tmp54 * tmp73;
-    let tmp75 = 2.0 * (tmp10 * tmp74);
-    let tmp76 = tmp63 * tmp29;
-    let tmp77 = tmp50 * tmp64;
-    let tmp78 = 0.5 * (tmp20 * ((x * tmp72 - tmp75) * tmp22));
-    let tmp79 = 2.0 * (tmp76 + 0.5 * tmp77);
-    let tmp80 = tmp79 - tmp78;
-    let tmp81 = tmp64 * tmp80;
-    let tmp82 = x * tmp45;
-    let tmp83 = y * tmp10;
-    let tmp84 = tmp82 - tmp83;
-    let tmp85 = tmp43 - tmp27;
-    let tmp86 = tmp45 * tmp50;
-    let tmp87 = 0.5 * (tmp20 * (tmp85 - tmp30 * (tmp84 * tmp14 * tmp22)) + tmp86 - tmp40)
-        * tmp14;
-    let tmp88 = tmp87 * tmp67;
-    let tmp89 = tmp88 + 0.5 * (tmp81 - tmp50);
-    let tmp90 = tmp20 * tmp64;
-    let tmp91 = 0.5 * tmp80 - tmp89 * tmp90;
-    let tmp92 = tmp10 * tmp63;
-    let tmp93 = tmp7 * tmp29;
-    let tmp94 = x - 2.0 * tmp93;
-    let tmp95 = tmp10 * ((0.5 * (tmp20 * (tmp54 * (tmp94 * tmp22))) - tmp92) * tmp15);
-    let tmp96 = tmp11 * tmp14;
-    let tmp97 = 2.0 * tmp96;
-    let tmp98 = 1.0 + tmp97;
-    let tmp99 = tmp98 * tmp22;
-    let tmp100 = z
-        * (0.5 * (tmp20 * (tmp47 * tmp8 - 0.5 * (x * (tmp10 * tmp99))) + tmp51 * tmp8)
-            * tmp14) * 4.0 - 2.0 * tmp95;
-    let tmp101 = tmp63 - tmp65 * tmp90;
-    let tmp102 = tmp20 * tmp29;
-    let tmp103 = 0.5 * tmp50;
-    let tmp104 = tmp65 * tmp102 + tmp103;
-    let tmp105 = tmp20 * (tmp47 - tmp49);
-    let tmp106 = tmp10 * ((tmp105 + 0.5 * tmp51) * tmp15);
-    let tmp107 = tmp87 - tmp68 * tmp89;
-    let tmp108 = 0.5 * (tmp51 + tmp105) * tmp14;
-    let tmp109 = tmp20 * tmp65;
-    let tmp110 = tmp17
+    let tmp8 = tmp7 * tmp7;
+    let tmp9 = tmp7 * M;
+    let tmp10 = tmp9 * 2.0 - Q * Q;
+    let tmp11 = 1.0 / (tmp5 + tmp8 * tmp8);
+    let tmp12 = tmp10 * tmp11;
+    let tmp13 = tmp8 * tmp12;
+    let tmp14 = y * tmp8;
+    let tmp15 = 1.0 / -(tmp7 * (tmp6 - tmp8));
+    let tmp16 = x * tmp15;
+    let tmp17 = 0.5 * (tmp14 * tmp16);
+    let tmp18 = a + tmp17;
+    let tmp19 = tmp3 + tmp8;
+    let tmp20 = 1.0 / tmp19;
+    let tmp21 = x * tmp7;
+    let tmp22 = tmp21 + y * a;
+    let tmp23 = tmp20 * tmp22;
+    let tmp24 = tmp7 * tmp8;
+    let tmp25 = tmp15 * tmp24;
+    let tmp26 = y * tmp25;
+    let tmp27 = tmp23 * tmp26;
+    let tmp28 = tmp12 * tmp24;
+    let tmp29 = M - 2.0 * tmp28;
+    let tmp30 = tmp11 * (tmp10 + tmp7 * tmp29);
+    let tmp31 = tmp26 * tmp30;
+    let tmp32 = tmp22 * tmp31;
+    let tmp33 = 0.5 * tmp32;
+    let tmp34 = tmp20 * tmp20;
+    let tmp35 = tmp22 * tmp34;
+    let tmp36 = (tmp13 * (tmp18 - tmp27) + tmp33) * tmp35;
+    let tmp37 = a - tmp17;
+    let tmp38 = y * tmp7;
+    let tmp39 = tmp38 - x * a;
+    let tmp40 = tmp7 * tmp15;
+    let tmp41 = tmp0 * tmp40;
+    let tmp42 = tmp7 * (1.0 + 0.5 * tmp41);
+    let tmp43 = x * tmp25;
+    let tmp44 = tmp23 * tmp43;
+    let tmp45 = tmp30 * tmp43;
+    let tmp46 = tmp39 * tmp45;
+    let tmp47 = 2.0 * tmp36
+        - tmp34
+            * (2.0
+                * (tmp13 * (tmp39 * (tmp42 - 2.0 * tmp44) - tmp22 * tmp37)
+                    + tmp22 * tmp46));
+    let tmp48 = tmp22 * tmp45;
+    let tmp49 = tmp31 * tmp39;
+    let tmp50 = z * tmp19;
+    let tmp51 = 2.0 * (z * tmp3 + tmp25 * tmp50);
+    let tmp52 = tmp12 * tmp51;
+    let tmp53 = M * tmp15;
+    let tmp54 = tmp50 * tmp53;
+    let tmp55 = tmp10 * tmp50;
+    let tmp56 = tmp15 * tmp55;
+    let tmp57 = 0.5 * tmp56;
+    let tmp58 = tmp7 * tmp11;
+    let tmp59 = (tmp7 * (0.5 * (tmp52 - tmp54)) - tmp57) * tmp58;
+    let tmp60 = 1.0 / tmp7;
+    let tmp61 = z * tmp60;
+    let tmp62 = tmp20 * (0.5 * (tmp48 + tmp49)) - tmp59 * tmp61;
+    let tmp63 = tmp20 * tmp39;
+    let tmp64 = tmp13 * tmp63;
+    let tmp65 = 0.5 * tmp31;
+    let tmp66 = tmp65 - tmp62 * tmp64;
+    let tmp67 = tmp45 * tmp61;
+    let tmp68 = tmp20 * tmp50;
+    let tmp69 = z + tmp68;
+    let tmp70 = tmp7 * tmp50;
+    let tmp71 = tmp35 * tmp70;
+    let tmp72 = tmp13 * tmp15;
+    let tmp73 = 2.0 * (tmp23 * tmp59);
+    let tmp74 = tmp73 + (tmp67 - (0.5 * (x * tmp69) - tmp71) * tmp72);
+    let tmp75 = tmp61 * tmp74;
+    let tmp76 = x * tmp39;
+    let tmp77 = y * tmp22;
+    let tmp78 = tmp76 - tmp77;
+    let tmp79 = tmp20 * tmp25;
+    let tmp80 = tmp78 * tmp79;
+    let tmp81 = tmp32 - tmp46;
+    let tmp82 = tmp20 * (0.5 * (tmp13 * (tmp37 + (tmp18 + tmp80)) + tmp81));
+    let tmp83 = tmp63 * tmp82;
+    let tmp84 = 0.5 * (tmp75 - tmp45) - tmp83;
+    let tmp85 = tmp13 * tmp61;
+    let tmp86 = 0.5 * tmp74;
+    let tmp87 = tmp86 - tmp84 * tmp85;
+    let tmp88 = tmp7 * tmp23;
+    let tmp89 = tmp50 * tmp72;
+    let tmp90 = tmp35 * (tmp22 * tmp59 - (x * 0.5 - tmp88) * tmp89);
+    let tmp91 = tmp8 * tmp20;
+    let tmp92 = 0.5 + tmp91;
+    let tmp93 = tmp22 * tmp60;
+    let tmp94 = z * tmp20;
+    let tmp95 = 2.0 * (tmp13 * (tmp42 * tmp60 - tmp92 * (tmp16 * tmp22)) + tmp45 * tmp93)
+        * tmp94 + 2.0 * tmp90;
+    let tmp96 = tmp59 + tmp62 * tmp85;
+    let tmp97 = tmp13 * tmp23;
+    let tmp98 = 0.5 * tmp45;
+    let tmp99 = tmp98 - tmp62 * tmp97;
+    let tmp100 = tmp13 * (tmp42 - tmp44);
+    let tmp101 = tmp35 * (tmp100 + 0.5 * tmp48);
+    let tmp102 = tmp82 + tmp64 * tmp84;
+    let tmp103 = tmp20 * (0.5 * (tmp48 + tmp100));
+    let tmp104 = tmp13 * tmp62;
+    let tmp105 = tmp10
         + 2.0
             * (tmp7
                 * (M
-                    - tmp30
-                        * ((tmp17 - tmp7 * (tmp35 - 0.5 * M) * 0.8888888888888888)
-                            * tmp18) * 3.0));
-    let tmp111 = tmp7
-        * (1.0 - tmp7 * ((tmp11 - tmp4 * 0.16666666666666666) * tmp22) * 1.5);
-    let tmp112 = x * tmp111;
-    let tmp113 = x * tmp110 + tmp37 * tmp112 * 0.6666666666666666;
-    let tmp114 = tmp30
-        * ((tmp7 * (M + 1.5 * (x * (tmp113 * tmp22)) - tmp36)
-            + tmp17 * (1.0 + tmp23 * tmp112)) * tmp22 * tmp18);
-    let tmp115 = tmp20 * tmp89;
-    let tmp116 = tmp115 - tmp103;
-    let tmp117 = 2.0 * (tmp45 * tmp74);
-    let tmp118 = tmp63 * tmp67;
-    let tmp119 = tmp39 * tmp64;
-    let tmp120 = 0.5 * (tmp20 * ((y * tmp72 - tmp117) * tmp22));
-    let tmp121 = 2.0 * (tmp118 + 0.5 * tmp119);
-    let tmp122 = tmp121 - tmp120;
-    let tmp123 = tmp64 * tmp122;
-    let tmp124 = 0.5 * (tmp123 - tmp39) - tmp87 * tmp29;
-    let tmp125 = 0.5 * tmp122 - tmp90 * tmp124;
-    let tmp126 = 0.5 * tmp86;
-    let tmp127 = tmp45 * ((tmp126 - tmp20 * (tmp48 * tmp67 - tmp43)) * tmp15);
-    let tmp128 = tmp40 + tmp86;
-    let tmp129 = tmp45 * tmp29;
-    let tmp130 = tmp63 * tmp129;
-    let tmp131 = tmp27 + tmp43;
-    let tmp132 = tmp82 + tmp83;
-    let tmp133 = tmp7 * tmp132;
-    let tmp134 = 2.0 * (tmp54 * tmp129);
-    let tmp135 = 0.5 * (tmp54 * tmp132);
-    let tmp136 = (tmp20
-        * (0.5
-            * (((tmp7 * (z * tmp133 - tmp134) + tmp135) * tmp14 + 0.5 * (z * tmp132))
-                * tmp22 - z * (tmp131 * tmp8))) - (z * (0.5 * tmp128 * tmp8) + tmp130))
-        * tmp14;
-    let tmp137 = tmp21 * tmp21;
-    let tmp138 = 1.0 / tmp137;
-    let tmp139 = y
-        * (tmp30 * ((tmp7 * tmp113 * 6.0 + 4.0 * (tmp17 * tmp112)) * tmp138 * tmp18));
-    let tmp140 = 0.5 * (tmp128 + tmp20 * (tmp131 - tmp30 * (tmp132 * tmp14 * tmp22)))
-        * tmp14;
-    let tmp141 = tmp20 * tmp124;
-    let tmp142 = tmp141 - tmp69;
-    let tmp143 = tmp139 * 0.125;
-    let tmp144 = 0.5 * tmp60;
-    let tmp145 = 2.0
-        * (tmp7
-            * (tmp59
-                - tmp7
-                    * (1.0 / (tmp21 / (z * tmp17))
-                        + tmp7
-                            * (1.0 / (tmp21 / (z * M))
-                                + 4.0
-                                    * (tmp7 * ((tmp7 * (tmp59 - tmp144) - tmp62) * tmp18)))
-                        - tmp58 * (M * tmp18)) - 2.0 * tmp60)) - tmp61;
-    let tmp146 = z * tmp11;
-    let tmp147 = 2.0 * tmp54;
-    let tmp148 = tmp7 * (tmp147 + tmp146 * 1.3333333333333333);
-    let tmp149 = tmp17 / (tmp137 * tmp55);
-    let tmp150 = tmp7
-        * ((0.5 * (tmp112 * tmp149)
-            - tmp7
-                * (0.125
-                    * (tmp19
-                        * (tmp30
-                            * ((6.0 * (x * tmp148) + tmp54 * tmp112 * 8.0) * tmp138)))
-                    - 0.25 * ((2.0 * (tmp60 * tmp112) - x * tmp145) * tmp22))) * tmp18);
-    let tmp151 = z - tmp71;
-    let tmp152 = tmp77 - 2.0 * tmp76 - 0.5 * (tmp20 * ((tmp75 + x * tmp151) * tmp22));
-    let tmp153 = tmp78 - tmp79;
-    let tmp154 = tmp120 - tmp121;
-    let tmp155 = tmp63 + 0.5 * ((tmp10 * tmp153 + tmp45 * tmp154) * tmp14);
-    let tmp156 = tmp20 * tmp155;
-    let tmp157 = 0.5 * tmp154 - tmp156 * tmp67;
-    let tmp158 = z * (0.5 * (tmp86 - tmp40) * tmp8);
-    let tmp159 = z * (tmp85 * tmp8);
-    let tmp160 = z * (tmp7 * tmp84);
-    let tmp161 = 0.5 * (z * tmp84);
-    let tmp162 = (tmp158
-        + tmp20
+                    - (tmp10 + tmp7 * (0.5 * M - tmp28) * 0.8888888888888888)
+                        * (tmp11 * tmp24) * 3.0));
+    let tmp106 = x * tmp105;
+    let tmp107 = 1.0 + tmp40 * (tmp4 * 0.16666666666666666 - tmp8) * 1.5;
+    let tmp108 = tmp21 * tmp107;
+    let tmp109 = tmp29 * tmp108;
+    let tmp110 = tmp11 * tmp25;
+    let tmp111 = (tmp7 * (tmp29 + tmp16 * (tmp109 + tmp106 * 1.5))
+        + tmp10 * (1.0 + tmp16 * tmp108)) * tmp110;
+    let tmp112 = tmp13 * tmp84;
+    let tmp113 = tmp112 - tmp98;
+    let tmp114 = tmp31 * tmp61;
+    let tmp115 = tmp34 * tmp39;
+    let tmp116 = tmp70 * tmp115;
+    let tmp117 = 2.0 * (tmp59 * tmp63);
+    let tmp118 = tmp117 + (tmp114 - tmp72 * (0.5 * (y * tmp69) - tmp116));
+    let tmp119 = tmp61 * tmp118;
+    let tmp120 = tmp23 * tmp82 + 0.5 * (tmp119 - tmp31);
+    let tmp121 = 0.5 * tmp118;
+    let tmp122 = tmp121 - tmp85 * tmp120;
+    let tmp123 = 0.5 * tmp46;
+    let tmp124 = tmp115 * (tmp13 * (tmp37 + tmp43 * tmp63) - tmp123);
+    let tmp125 = tmp32 + tmp46;
+    let tmp126 = tmp23 * tmp39;
+    let tmp127 = tmp59 * tmp126;
+    let tmp128 = tmp18 - tmp37;
+    let tmp129 = tmp76 + tmp77;
+    let tmp130 = z * tmp7;
+    let tmp131 = 2.0 * (tmp50 * tmp126);
+    let tmp132 = 0.5 * (tmp50 * tmp129);
+    let tmp133 = tmp20
+        * (tmp13
             * (0.5
-                * (tmp159
-                    + ((tmp135 - tmp7 * (tmp134 + tmp160)) * tmp14 - tmp161) * tmp22))
-        - tmp130) * tmp14;
-    let tmp163 = tmp2 * (0.5 * (tmp50 * tmp8 - tmp20 * tmp23) * tmp8);
-    let tmp164 = tmp63 + tmp156;
-    let tmp165 = tmp10 * tmp112;
-    let tmp166 = 1.0 / (tmp21 / tmp165);
-    let tmp167 = y * (tmp47 + tmp166);
-    let tmp168 = 1.0 - tmp96 * 1.3333333333333333;
-    let tmp169 = tmp45 * tmp112;
-    let tmp170 = 1.5 * (tmp7 * (x * (tmp45 * tmp168) - y * (tmp10 * tmp168)));
-    let tmp171 = 0.5 * tmp27;
-    let tmp172 = tmp43 - tmp171;
-    let tmp173 = 2.0 * tmp172;
-    let tmp174 = y * tmp51;
-    let tmp175 = tmp45 * tmp52;
-    let tmp176 = tmp10 * tmp89;
-    let tmp177 = tmp45 * tmp114;
-    let tmp178 = tmp39 * tmp47;
-    let tmp179 = tmp87 + tmp102 * tmp124;
-    let tmp180 = tmp47 * tmp63;
-    let tmp181 = 0.5 * tmp153 - tmp156 * tmp29;
-    let tmp182 = 1.0 / (tmp21 / (tmp20 * tmp112));
-    let tmp183 = tmp20 + x * (tmp182 + 2.0 * tmp50);
-    let tmp184 = tmp50 + tmp182;
-    let tmp185 = z * tmp10;
-    let tmp186 = x - tmp93 * 4.0;
-    let tmp187 = tmp7 * (tmp10 + tmp7 * tmp186);
-    let tmp188 = x * tmp63;
-    let tmp189 = 0.25 * (tmp50 * tmp54) - 0.5 * (tmp11 * tmp188);
-    let tmp190 = z * tmp20;
-    let tmp191 = tmp11 * tmp190;
-    let tmp192 = tmp136 * tmp156;
-    let tmp193 = z * tmp45;
-    let tmp194 = tmp7 * tmp67;
-    let tmp195 = tmp7 * (tmp45 - tmp7 * (4.0 * tmp194 - y));
-    let tmp196 = 0.25 * (tmp25 * tmp190);
-    let tmp197 = 0.5 * tmp184;
-    let tmp198 = x * tmp39;
-    let tmp199 = tmp127 * tmp157 + (tmp140 * tmp164 + tmp42 * tmp181);
-    let tmp200 = tmp1 * tmp22;
-    let tmp201 = tmp7 * tmp200;
-    let tmp202 = tmp7 * (1.0 + 0.5 * tmp201);
-    let tmp203 = tmp10 * tmp202;
-    let tmp204 = 2.0 * tmp34;
-    let tmp205 = 2.0 * (tmp20 * (tmp203 + tmp45 * (tmp27 - tmp204)) + tmp10 * tmp53)
-        * tmp15 - 2.0 * tmp127;
-    let tmp206 = tmp45 * tmp63;
-    let tmp207 = tmp194 - y * 0.5;
-    let tmp208 = tmp45 * ((tmp206 + tmp20 * (tmp54 * (tmp207 * tmp22))) * tmp15);
-    let tmp209 = 2.0 * tmp208
-        + 4.0
-            * (z
-                * (0.5
-                    * (tmp20 * (tmp202 * tmp8 - 0.5 * (y * (tmp45 * tmp99)))
-                        + tmp53 * tmp8) * tmp14));
-    let tmp210 = 1.0 / (tmp66 * tmp33) - tmp202;
-    let tmp211 = 0.5 * tmp53;
-    let tmp212 = tmp45 * ((tmp211 - tmp20 * tmp210) * tmp15);
-    let tmp213 = (tmp211 - tmp20 * (0.5 * tmp210)) * tmp14;
-    let tmp214 = y * tmp111;
-    let tmp215 = y * tmp110 + 0.6666666666666666 * (tmp37 * tmp214);
-    let tmp216 = tmp30
-        * ((tmp7 * (M + 1.5 * (y * (tmp215 * tmp22)) - tmp36)
-            + tmp17 * (1.0 + tmp31 * tmp214)) * tmp22 * tmp18);
-    let tmp217 = tmp7
-        * ((0.5 * (tmp149 * tmp214)
-            - tmp7
-                * (0.125
-                    * (tmp19
-                        * (tmp30
-                            * ((6.0 * (y * tmp148) + 8.0 * (tmp54 * tmp214)) * tmp138)))
-                    - 0.25 * ((2.0 * (tmp60 * tmp214) - y * tmp145) * tmp22))) * tmp18);
-    let tmp218 = tmp119 - 2.0 * tmp118 - 0.5 * (tmp20 * ((tmp117 + y * tmp151) * tmp22));
-    let tmp219 = (tmp20
-        * (0.5
-            * ((tmp161 + (tmp135 + tmp7 * (tmp160 - tmp134)) * tmp14) * tmp22 - tmp159))
-        - (tmp130 + tmp158)) * tmp14;
-    let tmp220 = tmp2 * (0.5 * (tmp39 * tmp8 - tmp20 * tmp31) * tmp8);
-    let tmp221 = tmp10 * tmp214;
-    let tmp222 = 2.0 * tmp27;
-    let tmp223 = tmp43 - tmp222;
-    let tmp224 = tmp45 * tmp214;
-    let tmp225 = x * (tmp202 + 1.0 / (tmp21 / tmp224));
-    let tmp226 = tmp126 - tmp40;
-    let tmp227 = x * tmp53;
-    let tmp228 = tmp50 * tmp202;
-    let tmp229 = x
-        * (tmp30 * ((6.0 * (tmp7 * tmp215) + 4.0 * (tmp17 * tmp214)) * tmp138 * tmp18));
-    let tmp230 = tmp10 * tmp216;
-    let tmp231 = 0.5 * tmp43;
-    let tmp232 = 0.25 * (tmp39 * tmp54) - 0.5 * (tmp24 * tmp63);
-    let tmp233 = 1.0 / (tmp21 / (tmp20 * tmp214));
-    let tmp234 = tmp39 + tmp233;
-    let tmp235 = tmp63 * tmp202;
-    let tmp236 = tmp20 + y * (tmp233 + 2.0 * tmp39);
-    let tmp237 = 2.0 * (tmp3 + tmp7 * (tmp7 + z * tmp57));
-    let tmp238 = z * 4.0;
-    let tmp239 = tmp4 * tmp57 + tmp7 * (tmp238 - 6.0 * (tmp7 * tmp57));
-    let tmp240 = tmp58 * tmp18;
-    let tmp241 = tmp239 * tmp22;
-    let tmp242 = 0.5 * tmp240 - tmp241 * 0.0625;
-    let tmp243 = (tmp7
+                * (tmp61 * tmp128
+                    - tmp15
+                        * (tmp20 * (tmp7 * (tmp129 * tmp130 - tmp131) + tmp132)
+                            + 0.5 * (z * tmp129)))) + (tmp61 * (0.5 * tmp125) + tmp127));
+    let tmp134 = tmp15 * tmp15;
+    let tmp135 = tmp24 * tmp134;
+    let tmp136 = tmp11 * tmp135;
+    let tmp137 = tmp136
+        * (y
+            * (tmp7 * (tmp106 + tmp109 * 0.6666666666666666) * 6.0
+                + tmp10 * tmp108 * 4.0));
+    let tmp138 = tmp20 * (0.5 * (tmp125 + tmp13 * (tmp128 - tmp79 * tmp129)));
+    let tmp139 = tmp13 * tmp120;
+    let tmp140 = tmp139 - tmp65;
+    let tmp141 = tmp137 * 0.125;
+    let tmp142 = z - tmp68;
+    let tmp143 = tmp73 - (tmp67 - tmp72 * (tmp71 + 0.5 * (x * tmp142)));
+    let tmp144 = tmp59 - 0.5 * (tmp20 * (tmp22 * tmp74 + tmp39 * tmp118));
+    let tmp145 = tmp121 + tmp64 * tmp144;
+    let tmp146 = 0.5 * tmp81;
+    let tmp147 = tmp61 * tmp146;
+    let tmp148 = tmp18 + tmp37;
+    let tmp149 = tmp61 * tmp148;
+    let tmp150 = tmp78 * tmp130;
+    let tmp151 = z * tmp78;
+    let tmp152 = 0.5 * tmp151;
+    let tmp153 = tmp20
+        * (tmp13
+            * (0.5
+                * (tmp15 * (tmp20 * (tmp132 - tmp7 * (tmp131 + tmp150)) - tmp152)
+                    - tmp149)) - tmp147 - tmp127);
+    let tmp154 = tmp2 * tmp60;
+    let tmp155 = 0.5 * (x * tmp72 - tmp45 * tmp60) * tmp154;
+    let tmp156 = tmp13 * tmp144;
+    let tmp157 = tmp59 + tmp156;
+    let tmp158 = 0.5 * tmp54;
+    let tmp159 = 2.0
         * (tmp7
-            * (tmp17
-                * ((tmp58 * tmp58 * tmp18 - tmp3
-                    - 1.5
-                        * (tmp11
-                            * ((tmp54 * tmp54 * tmp22
-                                + tmp7 * (tmp237 + 0.5 * (tmp239 * tmp57))
-                                    * 0.3333333333333333) * tmp22))) * tmp18))
-            + (0.25 * (tmp237 * (tmp16 + tmp17))
-                - 2.0
-                    * (tmp54
-                        * (M * (tmp7 * tmp242 - 0.5 * (tmp54 * tmp22))
-                            + tmp17 * tmp242))) * tmp22)
-        + 0.25 * (tmp17 / (tmp56 * tmp56))) * tmp18;
-    let tmp244 = tmp10 * tmp20;
-    let tmp245 = 1.0 * tmp12 + 2.0 * (1.0 * tmp14);
-    let tmp246 = 2.0
-        * ((tmp244 * tmp8
-            + 2.0
-                * (z
-                    * (0.25 * (tmp20 * (tmp54 * ((x * tmp8 - tmp10 * tmp245) * tmp22)))
-                        - tmp92 * tmp8))) * tmp14 - tmp163);
-    let tmp247 = tmp20 * tmp45;
-    let tmp248 = 2.0
-        * ((tmp247 * tmp8
-            + 2.0
-                * (z
-                    * (0.25 * (tmp20 * (tmp54 * ((y * tmp8 - tmp45 * tmp245) * tmp22)))
-                        - tmp206 * tmp8))) * tmp14 - tmp220);
-    let tmp249 = tmp20 / (tmp7 * tmp56);
-    let tmp250 = z * ((tmp20 - z * (tmp63 + 0.5 * tmp249)) * tmp12);
-    let tmp251 = (tmp20 - 2.0 * (z * (tmp63 + 0.25 * tmp249))) * tmp8;
-    let tmp252 = tmp11
-        * ((tmp7
-            * (0.3333333333333333
-                * (tmp7
-                    * ((M * tmp58
-                        - tmp11
-                            * (4.0
-                                * (tmp7 * (tmp17 * (tmp240 - 0.125 * tmp241) - tmp144))
-                                - tmp61 * 7.0)) * tmp18
-                        - 0.25 * (1.0 / (tmp21 / (M * tmp239))))
-                    + tmp17 * (tmp240 - 0.25 * tmp241)) - tmp60) - tmp62) * tmp22
-            * tmp18);
-    let tmp253 = 1.5 * (x * tmp252);
-    let tmp254 = x * tmp239;
-    let tmp255 = x * tmp54;
-    let tmp256 = tmp7 * tmp54 * tmp14;
-    let tmp257 = 0.5 * tmp239 - 4.0 * tmp256;
-    let tmp258 = 2.0 * tmp255;
-    let tmp259 = 2.0 + 0.5 * (1.0 / (tmp21 / (z * tmp239)));
-    let tmp260 = tmp63 * (tmp94 * tmp14);
-    let tmp261 = z * tmp12;
-    let tmp262 = y * tmp252;
-    let tmp263 = 1.5 * tmp262;
-    let tmp264 = y * tmp239;
-    let tmp265 = 2.0 * (y * tmp54);
-    let tmp266 = 2.0 * tmp194 - y;
-    let tmp267 = tmp63 * (tmp207 * tmp14);
-    let tmp268 = y * z;
-    let tmp269 = 2.0 * tmp108;
-    let tmp270 = (tmp10 * tmp106 + 0.5 * tmp175) * tmp14 + 0.5 * (tmp64 * tmp100)
-        - tmp269;
-    let tmp271 = tmp106 - tmp102 * tmp270;
-    let tmp272 = 0.5 * tmp100 - tmp90 * tmp270;
-    let tmp273 = 1.0 - tmp97;
-    let tmp274 = tmp169 - tmp221;
-    let tmp275 = x * tmp202;
-    let tmp276 = (tmp44 + tmp214) * tmp22;
-    let tmp277 = 0.25
-        * (tmp11 * ((y + tmp0 * tmp276) * tmp22)
-            - y * (tmp11 * ((1.0 + x * ((tmp9 + tmp112) * tmp22)) * tmp22)));
-    let tmp278 = 0.25
-        * (x * (tmp11 * ((1.0 + y * tmp276) * tmp22))
-            - tmp11 * ((x * (1.0 + tmp201) + tmp112 * tmp200) * tmp22));
-    let tmp279 = tmp83 - tmp82;
-    let tmp280 = (tmp10 * tmp42 + tmp45 * tmp127) * tmp14 - (tmp140 + tmp64 * tmp136);
-    let tmp281 = tmp20 * tmp280 - tmp140;
-    let tmp282 = tmp20 * tmp270 - tmp269;
-    let tmp283 = tmp42 - tmp102 * tmp280;
-    let tmp284 = tmp127 - tmp68 * tmp280;
-    let tmp285 = 0.5 * tmp52 - tmp68 * tmp270;
-    let tmp286 = tmp136 + tmp90 * tmp280;
-    let tmp287 = 0.5 * tmp152;
-    let tmp288 = tmp64 * tmp163 + (tmp10 * tmp95 + tmp45 * tmp162) * tmp14 - tmp287;
-    let tmp289 = tmp20 * tmp288 - tmp287;
-    let tmp290 = tmp95 - tmp102 * tmp288;
-    let tmp291 = tmp162 - tmp68 * tmp288;
-    let tmp292 = tmp163 - tmp90 * tmp288;
-    let tmp293 = tmp45 * tmp150;
-    let tmp294 = tmp10 * tmp217;
-    let tmp295 = tmp45 * tmp47;
-    let tmp296 = tmp63 * tmp194;
-    let tmp297 = z * tmp39;
-    let tmp298 = tmp63 * tmp93;
-    let tmp299 = z * tmp50;
-    let tmp300 = 2.0 * tmp43;
-    let tmp301 = tmp10 * tmp45;
-    let tmp302 = tmp7 * tmp279;
-    let tmp303 = 0.3333333333333333 * (tmp54 * tmp84);
-    let tmp304 = 0.3333333333333333 * (z * tmp279);
-    let tmp305 = z * (2.0 * tmp274);
-    let tmp306 = tmp10 * tmp10;
-    let tmp307 = (tmp147 + tmp11 * (tmp238 - tmp71 * 12.0)) * tmp14;
-    let tmp308 = x * tmp50;
-    let tmp309 = (tmp221 - tmp169) * tmp22;
-    let tmp310 = tmp51 + tmp20 * tmp47;
-    let tmp311 = tmp274 * tmp22;
-    let tmp312 = tmp45 * tmp45;
-    let tmp313 = y * tmp39;
-    let tmp314 = tmp53 + tmp20 * tmp202;
-    let tmp315 = tmp147 + 0.5 * (tmp7 * tmp239);
-    let tmp316 = tmp7 * (tmp315 * tmp22);
-    let tmp317 = tmp63 * tmp98;
-    let tmp318 = tmp54 * tmp245;
-    let tmp319 = tmp73 * tmp237;
-    let tmp320 = 1.0 + 0.5 * ((tmp237 + tmp11 * 4.0) * tmp14);
-    let tmp321 = tmp10 * tmp239;
-    let tmp322 = tmp239 + 4.0 * (tmp7 * (z - tmp71 * 4.0));
-    let tmp323 = tmp256 * 16.0 - tmp239;
-    let tmp324 = (tmp147 + tmp7 * (tmp239 - tmp256 * 12.0)) * tmp14;
-    let tmp325 = z * tmp112;
-    let tmp326 = 1.0 * tmp8;
-    let tmp327 = tmp54 * tmp64;
-    let tmp328 = tmp54 + tmp146;
-    let tmp329 = x * y;
-    let tmp330 = tmp45 * tmp8 - y;
-    let tmp331 = 0.5 * tmp218;
-    let tmp332 = tmp64 * tmp220 + (tmp10 * tmp219 - tmp45 * tmp208) * tmp14 - tmp331;
-    let tmp333 = 2.0 * tmp213;
-    let tmp334 = (tmp45 * tmp212 + 0.5 * (tmp10 * tmp205)) * tmp14
-        + 0.5 * (tmp64 * tmp209) - tmp333;
-    [
-        0.5
-            * (tmp80 * tmp91 + tmp50 * tmp116
-                - (tmp100 * tmp101 + tmp114 - tmp52 * tmp70))
-            + (tmp104 * tmp106 + tmp87 * tmp107) - 2.0 * (tmp108 * tmp109),
-        0.5 * (tmp80 * tmp125 + tmp50 * tmp142)
-            + (tmp101 * tmp136
-                - (tmp20 * (tmp65 * tmp140 + tmp88 * tmp124) - tmp42 * tmp104
-                    - tmp70 * tmp127)) - tmp143,
-        tmp87 * tmp157 - (tmp150 + tmp101 * tmp163 - tmp95 * tmp104 - tmp70 * tmp162)
-            + 0.5 * (tmp50 * tmp164 - tmp20 * (tmp65 * tmp152 + tmp81 * tmp155)),
-        2.0 * (tmp108 * tmp142)
-            + (0.5 * (tmp100 * tmp125)
-                + ((tmp50 * tmp172
-                    + (tmp30
-                        * ((0.5
-                            * (tmp174
-                                - tmp20
-                                    * (tmp45 + x * ((tmp169 + tmp170) * tmp22 + tmp173)
-                                        - tmp167)) - x * (tmp86 - tmp41)) * tmp14 * tmp22)
-                        + tmp20 * (tmp42 * tmp176 - 0.5 * (tmp124 * tmp175)))
-                    + 0.5 * (tmp177 - tmp178) - 0.125 * (tmp10 * tmp139)) * tmp14
-                    + tmp91 * tmp136 - tmp106 * tmp179
-                    - (tmp116 * tmp140 + tmp107 * tmp127))),
-        2.0 * (tmp108 * tmp164)
-            + (0.5 * (tmp52 * tmp157 - tmp116 * tmp152)
-                + (z * (0.5 * (tmp114 - tmp100 * tmp156) * tmp8) + tmp106 * tmp181
-                    - (tmp91 * tmp163
-                        + ((tmp10 * (tmp150 - tmp95 * tmp115) - tmp180) * tmp14
-                            + tmp107 * tmp162))))
-            - 0.25
-                * ((z * tmp183
-                    + (tmp54 * (tmp20 + x * tmp184)
-                        + tmp7
-                            * (tmp46 * tmp191
-                                - 8.0
-                                    * ((tmp20
-                                        * (0.25
-                                            * (tmp48 * tmp185
-                                                + tmp54 * (tmp47 + (tmp165 + 0.5 * (x * tmp187)) * tmp22)))
-                                        + tmp10 * tmp189) * tmp14))) * tmp14) * tmp22),
-        z * ((tmp143 + tmp192) * tmp8) + tmp199
-            - (((tmp7
-                * (tmp196
+            * (tmp52
+                + tmp7
+                    * (tmp51 * (M * tmp11)
+                        - (tmp15 * (z * tmp10)
+                            + tmp7
+                                * (z * tmp53
+                                    + 4.0 * (tmp58 * (tmp7 * (tmp52 - tmp158) - tmp57)))))
+                - 2.0 * tmp54)) - tmp56;
+    let tmp160 = z * tmp8;
+    let tmp161 = tmp160 + tmp50 * 1.5;
+    let tmp162 = tmp12 * tmp135;
+    let tmp163 = tmp55 * tmp134;
+    let tmp164 = tmp58
+        * (tmp7
+            * (0.25 * (tmp15 * (2.0 * (tmp54 * tmp108) - x * tmp159))
+                - (tmp50 * tmp108 + tmp21 * tmp161) * tmp162) + 0.5 * (tmp108 * tmp163));
+    let tmp165 = tmp15 * tmp22;
+    let tmp166 = tmp108 * tmp165;
+    let tmp167 = y * (tmp42 + tmp166);
+    let tmp168 = 1.0 - tmp91 * 1.3333333333333333;
+    let tmp169 = tmp39 * tmp108;
+    let tmp170 = 1.5 * (tmp7 * (tmp76 * tmp168 - tmp77 * tmp168));
+    let tmp171 = tmp37 + 0.5 * tmp18;
+    let tmp172 = 2.0 * tmp171;
+    let tmp173 = tmp45 * tmp77;
+    let tmp174 = tmp39 * tmp47;
+    let tmp175 = tmp22 * tmp84;
+    let tmp176 = tmp45 * tmp171;
+    let tmp177 = tmp39 * tmp111;
+    let tmp178 = tmp31 * tmp42;
+    let tmp179 = 0.5 * (tmp177 - tmp178);
+    let tmp180 = tmp97 * tmp120 - tmp82;
+    let tmp181 = tmp42 * tmp59;
+    let tmp182 = tmp86 + tmp97 * tmp144;
+    let tmp183 = tmp72 * tmp108;
+    let tmp184 = tmp13 + x * (tmp183 + 2.0 * tmp45);
+    let tmp185 = tmp45 + tmp183;
+    let tmp186 = x * z;
+    let tmp187 = tmp25 * tmp186;
+    let tmp188 = x - tmp88 * 4.0;
+    let tmp189 = tmp22 + tmp7 * tmp188;
+    let tmp190 = 0.5 * (tmp59 * (x * tmp8)) - 0.25 * (tmp45 * tmp50);
+    let tmp191 = z * tmp72;
+    let tmp192 = tmp144 * (tmp13 * tmp133);
+    let tmp193 = tmp7 * tmp63;
+    let tmp194 = tmp39 + tmp7 * (y - 4.0 * tmp193);
+    let tmp195 = 0.25 * (tmp186 * (tmp14 * tmp72));
+    let tmp196 = 0.25 * tmp185;
+    let tmp197 = y * tmp50;
+    let tmp198 = x * tmp31;
+    let tmp199 = tmp124 * tmp145 + (tmp138 * tmp157 - tmp36 * tmp182);
+    let tmp200 = tmp1 * tmp40;
+    let tmp201 = tmp7 * (1.0 + 0.5 * tmp200);
+    let tmp202 = tmp22 * tmp201;
+    let tmp203 = 2.0 * tmp27;
+    let tmp204 = tmp34
+        * (2.0 * (tmp13 * (tmp202 + tmp39 * (tmp18 - tmp203)) + tmp32 * tmp39))
+        + 2.0 * tmp124;
+    let tmp205 = y * 0.5 - tmp193;
+    let tmp206 = tmp115 * (tmp39 * tmp59 - tmp89 * tmp205);
+    let tmp207 = y * tmp15;
+    let tmp208 = tmp39 * tmp60;
+    let tmp209 = tmp94
+        * (2.0 * (tmp13 * (tmp60 * tmp201 - tmp92 * (tmp39 * tmp207)) + tmp31 * tmp208))
+        + 2.0 * tmp206;
+    let tmp210 = tmp201 - tmp26 * tmp63;
+    let tmp211 = 0.5 * tmp49;
+    let tmp212 = tmp115 * (tmp13 * tmp210 + tmp211);
+    let tmp213 = tmp20 * (tmp211 + tmp13 * (0.5 * tmp210));
+    let tmp214 = y * tmp105;
+    let tmp215 = tmp38 * tmp107;
+    let tmp216 = tmp29 * tmp215;
+    let tmp217 = tmp110
+        * (tmp7 * (tmp29 + tmp207 * (tmp216 + 1.5 * tmp214))
+            + tmp10 * (1.0 + tmp207 * tmp215));
+    let tmp218 = tmp117 - (tmp114 - tmp72 * (tmp116 + 0.5 * (y * tmp142)));
+    let tmp219 = tmp20
+        * (tmp127 - tmp147
+            - tmp13
+                * (0.5
+                    * (tmp149
+                        + tmp15
+                            * (tmp152 + tmp20 * (tmp132 + tmp7 * (tmp150 - tmp131))))));
+    let tmp220 = tmp154 * (0.5 * (y * tmp72 - tmp31 * tmp60));
+    let tmp221 = tmp58
+        * (tmp7
+            * (0.25 * (tmp15 * (2.0 * (tmp54 * tmp215) - y * tmp159))
+                - tmp162 * (tmp50 * tmp215 + tmp38 * tmp161)) + 0.5 * (tmp163 * tmp215));
+    let tmp222 = tmp22 * tmp215;
+    let tmp223 = tmp37 + 2.0 * tmp18;
+    let tmp224 = x * (tmp201 + tmp215 * (tmp15 * tmp39));
+    let tmp225 = tmp32 - tmp123;
+    let tmp226 = tmp39 * tmp198;
+    let tmp227 = (6.0 * (tmp7 * (tmp214 + 0.6666666666666666 * tmp216))
+        + 4.0 * (tmp10 * tmp215)) * (x * tmp136);
+    let tmp228 = tmp31 * (tmp18 + 0.5 * tmp37);
+    let tmp229 = tmp45 * tmp201;
+    let tmp230 = tmp22 * tmp217;
+    let tmp231 = 0.5 * (tmp229 - tmp230);
+    let tmp232 = z * tmp77;
+    let tmp233 = 0.5 * (tmp14 * tmp59) - 0.25 * (tmp31 * tmp50);
+    let tmp234 = tmp72 * tmp215;
+    let tmp235 = tmp31 + tmp234;
+    let tmp236 = 0.25 * tmp235;
+    let tmp237 = x * tmp50;
+    let tmp238 = tmp59 * tmp201;
+    let tmp239 = tmp13 + y * (tmp234 + 2.0 * tmp31);
+    let tmp240 = tmp50 * tmp50;
+    let tmp241 = z * tmp15;
+    let tmp242 = 2.0 * (tmp3 + tmp7 * (tmp7 + tmp50 * tmp241));
+    let tmp243 = z * 4.0;
+    let tmp244 = tmp50 * (tmp4 * tmp15) + tmp7 * (tmp243 - 6.0 * (tmp40 * tmp50));
+    let tmp245 = tmp15 * tmp50;
+    let tmp246 = tmp8 * tmp15;
+    let tmp247 = tmp11 * tmp51;
+    let tmp248 = tmp15 * tmp244;
+    let tmp249 = 0.5 * tmp247 - tmp248 * 0.0625;
+    let tmp250 = tmp11
+        * (0.25 * (tmp240 * (tmp10 * tmp134))
+            - tmp7
+                * ((tmp3 - tmp11 * (tmp51 * tmp51)
+                    + 1.5
+                        * ((tmp15 * tmp240
+                            + tmp7 * (tmp242 + 0.5 * (tmp244 * tmp245))
+                                * 0.3333333333333333) * tmp246)) * (tmp7 * tmp12)
+                    + tmp15
+                        * (2.0
+                            * (tmp50
+                                * (tmp10 * tmp249 - M * (0.5 * tmp245 - tmp7 * tmp249)))
+                            - 0.25 * (tmp242 * (tmp9 + tmp10)))));
+    let tmp251 = tmp60 * tmp60;
+    let tmp252 = tmp251 + 2.0 * tmp20;
+    let tmp253 = 2.0
+        * (tmp155
+            + tmp20
+                * (tmp13 * tmp93
                     - 2.0
-                        * ((tmp20
-                            * (0.25
-                                * (tmp48 * tmp193
-                                    + tmp54 * (tmp43 + (tmp169 + 0.5 * (x * tmp195)) * tmp22)))
-                            + tmp45 * tmp189) * tmp14)) + 0.5 * (y * (tmp54 * tmp197)))
-                * tmp14 + z * (y * (0.25 * tmp184) + 0.25 * tmp198)) * tmp22
-                + ((tmp45 * (tmp150 - tmp141 * tmp162) - tmp43 * tmp63) * tmp14
-                    + tmp125 * tmp163) - tmp95 * tmp179) - 0.5 * (tmp142 * tmp152),
-        0.5
-            * (tmp122 * tmp125 + tmp39 * tmp142
-                - (tmp101 * tmp209 + tmp216 - tmp104 * tmp205))
-            + (tmp87 * tmp179 + tmp70 * tmp212) - 2.0 * (tmp109 * tmp213),
-        0.5 * (tmp39 * tmp164 - tmp20 * (tmp65 * tmp218 + tmp123 * tmp155))
-            - (tmp101 * tmp220 + (tmp70 * tmp208 + (tmp217 + tmp87 * tmp181))
-                - tmp104 * tmp219),
-        (0.125 * (tmp45 * tmp229)
-            + (tmp20 * (0.5 * (tmp176 * tmp205) - tmp127 * (tmp45 * tmp124))
-                + tmp39 * (tmp231 - tmp27)
-                - tmp30
-                    * ((y * tmp226
-                        + 0.5
-                            * (tmp227
-                                - tmp20
-                                    * (tmp10
-                                        - (y * ((tmp170 - tmp221) * tmp22 + tmp223) + tmp225))))
-                        * tmp14 * tmp22) + 0.5 * (tmp228 - tmp230))) * tmp14
-            + tmp140 * tmp142 - tmp42 * tmp179 - (tmp107 * tmp212 + tmp125 * tmp136)
-            - 0.5 * (tmp91 * tmp209) - 2.0 * (tmp116 * tmp213),
-        tmp199 + z * ((tmp192 + 0.125 * tmp229) * tmp8)
-            - (((tmp7
-                * (tmp196
-                    - 2.0
-                        * ((tmp20
-                            * (0.25
-                                * (tmp32 * tmp185
-                                    + tmp54 * (tmp27 + (tmp221 + 0.5 * (y * tmp187)) * tmp22)))
-                            + tmp10 * tmp232) * tmp14))
-                + 0.5 * (x * (tmp54 * (0.5 * tmp234)))) * tmp14
-                + z * (x * (0.25 * tmp234) + 0.25 * (y * tmp50))) * tmp22
-                + ((tmp10 * (tmp217 - tmp115 * tmp219) - tmp27 * tmp63) * tmp14
-                    + tmp91 * tmp220) - tmp107 * tmp208) - 0.5 * (tmp116 * tmp218),
-        2.0 * (tmp164 * tmp213)
-            + (0.5 * (tmp181 * tmp205 - tmp142 * tmp218)
-                + (z * (0.5 * (tmp216 - tmp156 * tmp209) * tmp8) + tmp157 * tmp212
-                    - ((tmp45 * (tmp217 + tmp141 * tmp208) - tmp235) * tmp14
-                        + tmp125 * tmp220 - tmp179 * tmp219)))
-            - 0.25
-                * ((z * tmp236
-                    + (tmp54 * (tmp20 + y * tmp234)
-                        + tmp7
-                            * (tmp191 * tmp200
-                                - 8.0
-                                    * ((tmp20
-                                        * (0.25
-                                            * (tmp32 * tmp193
-                                                + tmp54 * (tmp202 + (tmp224 + 0.5 * (y * tmp195)) * tmp22)))
-                                        + tmp45 * tmp232) * tmp14))) * tmp14) * tmp22),
-        0.5 * (tmp153 * tmp181 + tmp154 * tmp157 + (tmp104 * tmp246 + tmp70 * tmp248))
-            - (tmp109 * tmp251 + (tmp101 * tmp250 + (tmp243 + tmp63 * tmp164))),
-        0.5 * (tmp152 * tmp164 - tmp107 * tmp248)
-            + (tmp157 * tmp162
-                + ((tmp103 - z * (tmp156 * tmp163 + tmp253)) * tmp8 + tmp95 * tmp181)
-                - (tmp91 * tmp250
-                    + (tmp10 * ((tmp243 - 0.5 * (tmp115 * tmp246)) * tmp14)
-                        + tmp116 * tmp251)))
-            - 0.25
-                * ((0.5
-                    * (tmp20
-                        * ((tmp94 * tmp237
-                            - 0.5
-                                * (tmp54
-                                    * ((4.0 * (tmp7 * (tmp10 * tmp257 + tmp258) + tmp10 * tmp54)
-                                        * tmp14 - tmp254) * tmp22))) * tmp14 + x * tmp259))
-                    - tmp54 * (4.0 * tmp260 - tmp50 * tmp261) - 2.0 * (z * tmp188))
-                    * tmp22),
-        0.5 * (tmp164 * tmp218 + tmp179 * tmp246)
-            + ((tmp69 - z * (tmp156 * tmp220 + tmp263)) * tmp8 + tmp181 * tmp219
-                - tmp157 * tmp208
-                - (tmp125 * tmp250
-                    + (tmp45 * ((tmp243 - 0.5 * (tmp141 * tmp248)) * tmp14)
-                        + tmp142 * tmp251)))
-            - 0.25
-                * ((tmp54 * (tmp39 * tmp261 + 8.0 * tmp267)
-                    + 0.5
-                        * (tmp20
-                            * (y * tmp259
-                                - (tmp237 * tmp266
-                                    + 0.5
-                                        * (tmp54
-                                            * ((4.0 * (tmp7 * (tmp45 * tmp257 + tmp265) + tmp45 * tmp54)
-                                                * tmp14 - tmp264) * tmp22))) * tmp14))
-                    - 2.0 * (tmp63 * tmp268)) * tmp22),
-        tmp127 * tmp284
-            + (tmp42 * tmp283
-                + ((tmp10 * (tmp228 + tmp39 * (tmp204 + tmp223) - 0.5 * tmp230)
-                    + (tmp20
-                        * (tmp45 * tmp277
-                            + (tmp30
-                                * ((tmp45
-                                    * (tmp45 - y * (tmp166 + 2.0 * tmp47)
-                                        + 2.0
-                                            * (x
-                                                * (tmp173
-                                                    + (tmp7
-                                                        * (x * (tmp45 * tmp273) - 2.0 * (y * (tmp10 * tmp273)))
-                                                        * 0.75 + 0.5 * tmp274) * tmp22)))
-                                    - tmp10
-                                        * (2.0
-                                            * (tmp275
-                                                + y
-                                                    * (tmp223
-                                                        - 0.125
-                                                            * (tmp10
-                                                                * ((4.0 * tmp214 + 6.0 * (y * (tmp7 * tmp273))) * tmp22))))
-                                            - tmp10)) * tmp14 * tmp22)
-                                + (tmp47 * tmp202 + tmp43 * (tmp27 - tmp43)))
-                            - tmp10 * tmp278 - tmp27 * tmp27)
-                        + tmp45
-                            * (2.0
-                                * (tmp10
-                                    * (0.0625 * (tmp139 + tmp229) - tmp39 * tmp48 * tmp14))
-                                + (tmp178
-                                    - tmp50
-                                        * (2.0 * (tmp172 + tmp30 * (tmp279 * tmp14 * tmp22))))
-                                - 0.5 * tmp177))) * tmp15 + tmp140 * tmp281))
-            - (tmp212 * tmp285 - tmp136 * tmp286)
-            - 0.5 * (tmp205 * tmp271 + tmp209 * tmp272) - 2.0 * (tmp213 * tmp282),
-        (z
-            * ((0.5 * (tmp178 - tmp177)
-                + (tmp20 * tmp277 + tmp50 * (tmp171 - tmp43) + 0.125 * (tmp10 * tmp229)))
-                * tmp8)
-            + (tmp10 * (tmp293 - (tmp294 + tmp63 * tmp223)) - tmp63 * tmp295) * tmp14
-            + 2.0
-                * (((tmp7
-                    * (tmp7
-                        * (tmp20
-                            * (0.125
-                                * ((x
-                                    * (tmp305 - tmp134
-                                        - 6.0
-                                            * (tmp7
-                                                * ((tmp7
-                                                    * (0.6666666666666666 * (z * (tmp301 - tmp302)) - tmp134)
-                                                    + tmp303) * tmp14 + tmp304))) + y * (tmp306 * tmp307))
-                                    * tmp22)
-                                - 0.25 * (z * (y * tmp47 + x * (tmp27 - tmp300) - tmp45)))
-                            + 0.5
-                                * (tmp193 * tmp308
-                                    - tmp10
-                                        * (x * (0.5 * tmp297 - 2.0 * tmp296)
-                                            + y * (2.0 * tmp298 + 0.5 * tmp299))))
-                        - 0.5
-                            * (tmp54
-                                * ((tmp20 * tmp295
-                                    + tmp10 * (tmp86 + tmp20 * (tmp223 - tmp309) - tmp40))
-                                    * tmp14)))
-                    + 0.25
-                        * (tmp54
-                            * (x * tmp226
-                                + 0.5
-                                    * (tmp174
-                                        + tmp20
-                                            * (x * (tmp223 - (2.0 * tmp221 - tmp169) * tmp22)
-                                                + (tmp45 + tmp167)))))) * tmp14
-                    + 0.125
                         * (z
-                            * (tmp247
-                                - (y * tmp310
-                                    + x * (tmp40 - tmp20 * (tmp173 + tmp311) - 2.0 * tmp86)))))
-                    * tmp22)) * tmp14
-            + (tmp127 * tmp291 + (tmp140 * tmp289 + tmp42 * tmp290))
-            - (tmp220 * tmp272 + (tmp219 * tmp271 + tmp136 * tmp292) - tmp208 * tmp285)
-            - 0.5 * (tmp218 * tmp282),
-        tmp212 * tmp291
-            - (tmp219 * tmp283
-                + (2.0
-                    * (((tmp7
-                        * (tmp7
-                            * (tmp20
-                                * (0.25 * (z * (tmp10 + y * (tmp222 - tmp43) - tmp275))
-                                    + 0.125
-                                        * ((x * (tmp307 * tmp312)
-                                            - y
-                                                * (tmp305
-                                                    + (tmp134
-                                                        + 6.0
-                                                            * (tmp7
-                                                                * ((tmp7
-                                                                    * (0.6666666666666666 * (z * (tmp301 + tmp302)) - tmp134)
-                                                                    - tmp303) * tmp14 - tmp304))))) * tmp22))
-                                - tmp45
-                                    * (x * (tmp296 + 0.25 * tmp297)
-                                        + y * (0.25 * tmp299 - tmp298)) + 0.5 * (tmp185 * tmp313))
-                            - 0.5
-                                * (tmp54
-                                    * ((tmp20 * tmp203
-                                        - tmp45 * (tmp86 + tmp20 * (tmp173 - tmp309) - tmp40))
-                                        * tmp14)))
-                        + tmp54
-                            * (0.125
-                                * (tmp227
-                                    + tmp20
-                                        * (tmp10 + tmp225
-                                            - y * (tmp173 - (tmp221 - 2.0 * tmp169) * tmp22)))
-                                - y * (0.25 * tmp86 - tmp40 * 0.125))) * tmp14
-                        + 0.125
-                            * (z
-                                * (tmp244
-                                    + y * (2.0 * tmp40 - (tmp86 + tmp20 * (tmp223 + tmp311)))
-                                    - x * tmp314))) * tmp22)
-                    - (z
-                        * ((tmp20 * tmp278 + tmp39 * (tmp27 - tmp231)
-                            + 0.5 * (tmp230 - tmp228) - 0.125 * (tmp45 * tmp139)) * tmp8)
-                        + (tmp45 * (tmp293 - (tmp294 + tmp63 * (tmp300 - tmp27)))
-                            + tmp63 * tmp203) * tmp14)) * tmp14 - tmp208 * tmp284
-                - tmp220 * tmp286)
-            + (0.5 * (tmp205 * tmp290 + tmp209 * tmp292 - tmp218 * tmp281)
-                + 2.0 * (tmp213 * tmp289)),
-        0.5 * (tmp152 * tmp289 - (tmp246 * tmp271 + tmp248 * tmp285))
-            + (tmp163 * tmp292 + (tmp95 * tmp290 + tmp162 * tmp291)
-                - (tmp2
-                    * (0.5 * (tmp114 * tmp8 - tmp183 * tmp22) * tmp8
-                        + 0.25 * (tmp20 * (tmp23 * tmp23)))
-                    + (tmp250 * tmp272
-                        + ((tmp243 * tmp306 * tmp14
-                            + (tmp10
-                                * (z * (0.5 * (tmp50 * tmp318) - x * tmp317)
-                                    - 2.0 * (tmp54 * tmp260))
-                                - 0.5
+                            * (tmp59 * tmp93
+                                - 0.25 * (tmp89 * (x * tmp60 - tmp22 * tmp252))))));
+    let tmp254 = 2.0
+        * (tmp220
+            + tmp20
+                * (tmp13 * tmp208
+                    - 2.0
+                        * (z
+                            * (tmp59 * tmp208
+                                - 0.25 * (tmp89 * (y * tmp60 - tmp39 * tmp252))))));
+    let tmp255 = tmp60 * tmp89;
+    let tmp256 = z * tmp251;
+    let tmp257 = (tmp13 - z * (tmp59 + 0.5 * tmp255)) * tmp256;
+    let tmp258 = tmp60 * (tmp13 - 2.0 * (z * (tmp59 + 0.25 * tmp255)));
+    let tmp259 = tmp8 * tmp16;
+    let tmp260 = tmp11
+        * (tmp57
+            - tmp7
+                * (0.3333333333333333
+                    * (tmp7
+                        * (tmp11
+                            * (M * tmp51
+                                - tmp8
+                                    * (4.0
+                                        * (tmp7 * (tmp10 * (tmp247 - 0.125 * tmp248) - tmp158))
+                                        - tmp56 * 7.0)) - 0.25 * (tmp53 * tmp244))
+                        + tmp10 * (tmp247 - 0.25 * tmp248)) - tmp54));
+    let tmp261 = 1.5 * (tmp259 * tmp260);
+    let tmp262 = x - 2.0 * tmp88;
+    let tmp263 = x * tmp244;
+    let tmp264 = tmp20 * tmp70;
+    let tmp265 = 4.0 * tmp264 - 0.5 * tmp244;
+    let tmp266 = 2.0 * tmp237;
+    let tmp267 = tmp22 * tmp50;
+    let tmp268 = 2.0 + 0.5 * (tmp241 * tmp244);
+    let tmp269 = tmp20 * tmp59;
+    let tmp270 = tmp14 * tmp15;
+    let tmp271 = tmp260 * tmp270;
+    let tmp272 = 1.5 * tmp271;
+    let tmp273 = 2.0 * tmp197;
+    let tmp274 = tmp39 * tmp50;
+    let tmp275 = y - 2.0 * tmp193;
+    let tmp276 = y * z;
+    let tmp277 = 2.0 * tmp103;
+    let tmp278 = tmp20 * (tmp22 * tmp101 - 0.5 * tmp174) + 0.5 * (tmp61 * tmp95)
+        - tmp277;
+    let tmp279 = tmp97 * tmp278 - tmp101;
+    let tmp280 = 0.5 * tmp95 - tmp85 * tmp278;
+    let tmp281 = 2.0 * tmp91;
+    let tmp282 = tmp169 - tmp222;
+    let tmp283 = 0.5 * tmp282;
+    let tmp284 = x * tmp201;
+    let tmp285 = tmp15 * (tmp38 + tmp215);
+    let tmp286 = 0.25
+        * (tmp246 * (y + tmp0 * tmp285) - tmp270 * (1.0 + tmp16 * (tmp21 + tmp108)));
+    let tmp287 = 0.25
+        * (tmp259 * (1.0 + y * tmp285)
+            - tmp246 * (x * (1.0 + tmp200) + tmp108 * (tmp1 * tmp15)));
+    let tmp288 = tmp138 - tmp61 * tmp133 - tmp20 * (tmp22 * tmp36 - tmp39 * tmp124);
+    let tmp289 = tmp138 + tmp13 * tmp288;
+    let tmp290 = tmp13 * tmp278 - tmp277;
+    let tmp291 = tmp36 + tmp97 * tmp288;
+    let tmp292 = tmp124 - tmp64 * tmp288;
+    let tmp293 = tmp64 * tmp278 + 0.5 * tmp47;
+    let tmp294 = tmp133 + tmp85 * tmp288;
+    let tmp295 = 0.5 * tmp143;
+    let tmp296 = tmp295 + (tmp20 * (tmp39 * tmp153 - tmp22 * tmp90) - tmp61 * tmp155);
+    let tmp297 = tmp295 + tmp13 * tmp296;
+    let tmp298 = tmp90 + tmp97 * tmp296;
+    let tmp299 = tmp64 * tmp296 - tmp153;
+    let tmp300 = tmp155 + tmp85 * tmp296;
+    let tmp301 = tmp39 * tmp164;
+    let tmp302 = tmp22 * tmp221 - tmp301;
+    let tmp303 = tmp39 * tmp42;
+    let tmp304 = tmp7 * tmp59;
+    let tmp305 = tmp63 * tmp304;
+    let tmp306 = z * tmp31;
+    let tmp307 = tmp23 * tmp304;
+    let tmp308 = z * tmp45;
+    let tmp309 = tmp18 + 2.0 * tmp37;
+    let tmp310 = tmp22 * tmp39;
+    let tmp311 = tmp7 * tmp78;
+    let tmp312 = 0.3333333333333333 * (tmp50 * tmp78);
+    let tmp313 = tmp151 * 0.3333333333333333;
+    let tmp314 = z * (2.0 * tmp282);
+    let tmp315 = 2.0 * tmp50;
+    let tmp316 = tmp8 * (tmp243 - tmp68 * 12.0) + tmp315;
+    let tmp317 = tmp20 * (tmp22 * tmp22);
+    let tmp318 = tmp15 * tmp283;
+    let tmp319 = tmp48 + tmp13 * tmp42;
+    let tmp320 = tmp15 * tmp282;
+    let tmp321 = tmp20 * (tmp39 * tmp39);
+    let tmp322 = tmp49 + tmp13 * tmp201;
+    let tmp323 = tmp7 * tmp244;
+    let tmp324 = tmp315 + 0.5 * tmp323;
+    let tmp325 = 1.0 + tmp281;
+    let tmp326 = x * tmp325;
+    let tmp327 = tmp50 * (tmp20 + 0.5 * tmp251);
+    let tmp328 = tmp20 * (tmp50 * tmp59);
+    let tmp329 = tmp7 * tmp242;
+    let tmp330 = 1.0 + 0.5 * (tmp20 * (tmp242 + tmp8 * 4.0));
+    let tmp331 = tmp22 * tmp244;
+    let tmp332 = tmp244 + 4.0 * (tmp7 * (z - tmp68 * 4.0));
+    let tmp333 = tmp264 * 16.0 - tmp244;
+    let tmp334 = tmp315 - tmp7 * (tmp264 * 12.0 - tmp244);
+    let tmp335 = z * tmp108;
+    let tmp336 = 0.5 * tmp60;
+    let tmp337 = z * tmp50;
+    let tmp338 = tmp134 * (x * tmp13);
+    let tmp339 = tmp50 * tmp128;
+    let tmp340 = tmp50 + tmp160;
+    let tmp341 = y - tmp208;
+    let tmp342 = 0.5 * tmp218;
+    let tmp343 = tmp61 * tmp220 + tmp20 * (tmp22 * tmp219 + tmp39 * tmp206) - tmp342;
+    let tmp344 = 2.0 * tmp213;
+    let tmp345 = tmp20 * (tmp39 * tmp212 + 0.5 * (tmp22 * tmp204))
+        + 0.5 * (tmp61 * tmp209) - tmp344;
+    [
+        -(0.5
+            * (tmp111 + (tmp47 * tmp66 + tmp95 * tmp96)
+                - (tmp74 * tmp87 + tmp45 * tmp113)) - (tmp99 * tmp101 + tmp82 * tmp102)
+            - 2.0 * (tmp103 * tmp104)),
+        0.5 * (tmp74 * tmp122 + tmp45 * tmp140)
+            - (tmp96 * tmp133
+                + (tmp66 * tmp124 - tmp36 * tmp99
+                    - tmp13 * (tmp62 * tmp138 + tmp83 * tmp120))) - tmp141,
+        -(0.5 * (tmp13 * (tmp62 * tmp143 + tmp75 * tmp144) - tmp45 * tmp157)
+            + (tmp90 * tmp99 - tmp66 * tmp153 - tmp96 * tmp155
+                - (tmp82 * tmp145 - tmp164))),
+        2.0 * (tmp103 * tmp140)
+            + (0.5 * (tmp95 * tmp122)
+                + (tmp20
+                    * (tmp13 * (tmp36 * tmp175 + 0.5 * (tmp120 * tmp174))
+                        - tmp79
+                            * (0.5
+                                * (tmp13
+                                    * (tmp39 - x * (tmp172 - tmp15 * (tmp169 + tmp170))
+                                        - tmp167) - tmp173) - x * (tmp33 - tmp46)) - tmp176 + tmp179
+                        - 0.125 * (tmp22 * tmp137)) - tmp101 * tmp180 - tmp87 * tmp133
+                    - (tmp113 * tmp138 + tmp102 * tmp124))),
+        -(tmp20 * (tmp22 * (tmp164 + tmp90 * tmp112) - tmp181) - tmp102 * tmp153
+            - tmp87 * tmp155
+            + (tmp61 * (0.5 * (tmp144 * (tmp13 * tmp95) - tmp111)) + tmp101 * tmp182)
+            + 0.25
+                * (tmp15
+                    * (z * tmp184
+                        + tmp20
+                            * (tmp50 * (tmp13 + x * tmp185)
+                                - tmp7
                                     * (tmp20
-                                        * (0.125
-                                            * ((x
-                                                * (2.0 * (tmp54 * ((tmp10 * tmp323 - tmp258) * tmp14))
-                                                    - z
-                                                        * (tmp321
-                                                            + 4.0
-                                                                * (tmp7
-                                                                    * (tmp185
-                                                                        - tmp7
-                                                                            * (x * z - (tmp258 + 0.5 * (tmp10 * tmp322)) * tmp14))
-                                                                    + tmp54 * (x - (tmp10 + tmp112) * tmp8))))
-                                                + tmp10
-                                                    * (tmp54
-                                                        * ((4.0 * (tmp10 * tmp324) - 8.0 * tmp325) * tmp14
-                                                            - 4.0 * (tmp112 * tmp261)))) * tmp22)
-                                            + 0.5 * (z * (tmp54 * (tmp326 - 2.0 * (tmp47 * tmp245))))
-                                            - tmp10 * (x * tmp320 - tmp10 * tmp319)) + tmp308 * tmp327))
-                                * tmp22
-                            - (tmp310
-                                + z
-                                    * (tmp10 * (tmp150 - tmp253)
-                                        + 0.125 * (tmp20 * ((tmp147 + tmp0 * tmp316) * tmp22))
-                                        - 2.0 * tmp180)) * tmp8) * tmp14 + tmp251 * tmp282)))),
-        0.5 * (tmp218 * tmp289 - (tmp246 * tmp283 + tmp248 * tmp284))
-            + (tmp219 * tmp290 + tmp220 * tmp292 - tmp208 * tmp291
-                - (tmp2
-                    * ((0.125 * (tmp139 * tmp8) - (y * tmp197 + 0.5 * tmp198) * tmp22)
-                        * tmp8 + 0.25 * (tmp20 * tmp329 * tmp138))
-                    + ((tmp129 * tmp243
-                        + (0.25
+                                        * (tmp13
+                                            * (0.25
+                                                * (tmp22 * tmp187
+                                                    + tmp50
+                                                        * (tmp42
+                                                            + tmp15 * (tmp22 * tmp108 + 0.5 * (tmp21 * tmp189)))))
+                                            - tmp22 * tmp190) * 8.0 - tmp21 * tmp21 * tmp191))))
+            - 0.5 * (tmp113 * tmp143 + tmp47 * tmp145) - 2.0 * (tmp103 * tmp157)),
+        -(tmp15
+            * (tmp20
+                * (tmp196 * tmp197
+                    - tmp7
+                        * (2.0
                             * (tmp20
-                                * ((0.25
-                                    * (z
-                                        * (tmp10 * tmp264
-                                            + 2.0
-                                                * (tmp7
-                                                    * (tmp93 * tmp264
-                                                        + 2.0 * (x * (z * (tmp45 + tmp7 * tmp266)))))))
-                                    - tmp54
-                                        * (4.0
-                                            * ((tmp7
-                                                * ((tmp45
-                                                    * (x * tmp328 + tmp10 * (0.25 * tmp239 - 3.0 * tmp256))
-                                                    + y * (tmp10 * tmp328)) * tmp14
-                                                    - 0.25 * (z * (tmp83 - x * (tmp45 - 2.0 * tmp44))))
-                                                + tmp45 * (0.5 * (tmp54 * tmp29 - tmp325) - 0.0625 * tmp254)
-                                                - 0.0625 * (y * (tmp321 + 4.0 * tmp255))) * tmp14)
-                                            - z * (tmp329 - (tmp82 - tmp112 * tmp330) * tmp8))) * tmp22
-                                    + (tmp132 + z * (tmp54 * (tmp131 * tmp12)))
-                                    + 2.0
-                                        * ((tmp7 * (tmp133 - tmp129 * tmp237) + z * (tmp54 * tmp131)
-                                            + 0.25 * (tmp132 * tmp237)) * tmp14)))
-                            - (tmp54 * (tmp63 * ((tmp83 + tmp45 * tmp186) * tmp14))
-                                + z
+                                * (tmp13
+                                    * (0.25
+                                        * (tmp39 * tmp187
+                                            + tmp50
+                                                * (tmp15 * (tmp169 + 0.5 * (tmp21 * tmp194)) - tmp37)))
+                                    - tmp39 * tmp190)) - tmp195))
+                + z * (y * tmp196 + 0.25 * tmp198))
+            + (tmp20 * (tmp37 * tmp59 - tmp39 * (tmp139 * tmp153 - tmp164))
+                + tmp90 * tmp180) - tmp122 * tmp155
+            - (tmp199 - tmp61 * (tmp192 - tmp141)) - 0.5 * (tmp140 * tmp143)),
+        -(0.5
+            * (tmp96 * tmp209 + tmp217 - tmp99 * tmp204
+                - (tmp118 * tmp122 + tmp31 * tmp140)) + (tmp82 * tmp180 - tmp66 * tmp212)
+            - 2.0 * (tmp104 * tmp213)),
+        -(0.5 * (tmp13 * (tmp62 * tmp218 + tmp119 * tmp144) - tmp31 * tmp157)
+            + (tmp221
+                + (tmp82 * tmp182 + (tmp99 * tmp219 + tmp66 * tmp206)
+                    - tmp96 * tmp220))),
+        -(0.5 * (tmp87 * tmp209) + 2.0 * (tmp113 * tmp213)
+            - (tmp102 * tmp212 + tmp122 * tmp133
+                + (tmp20
+                    * (tmp231
+                        + (tmp79
+                            * (y * tmp225
+                                + 0.5
+                                    * (tmp13
+                                        * (tmp22
+                                            - (y * (tmp15 * (tmp170 - tmp222) - tmp223) + tmp224))
+                                        - tmp226))
+                            + (tmp13
+                                * (tmp124 * (tmp39 * tmp120) + 0.5 * (tmp175 * tmp204))
+                                - tmp228) + 0.125 * (tmp39 * tmp227))) + tmp138 * tmp140
+                    - tmp36 * tmp180))),
+        -(tmp15
+            * (tmp20
+                * (tmp236 * tmp237
+                    - tmp7
+                        * (2.0
+                            * (tmp20
+                                * (tmp13
+                                    * (0.25
+                                        * (tmp25 * tmp232
+                                            + tmp50
+                                                * (tmp18 + tmp15 * (tmp222 + 0.5 * (tmp38 * tmp189)))))
+                                    - tmp22 * tmp233)) - tmp195))
+                + z * (x * tmp236 + 0.25 * (y * tmp45)))
+            + (tmp20 * (tmp22 * (tmp221 + tmp112 * tmp219) - tmp18 * tmp59)
+                + tmp102 * tmp206) - tmp87 * tmp220
+            - (tmp199 + tmp61 * (0.125 * tmp227 - tmp192)) - 0.5 * (tmp113 * tmp218)),
+        -(0.25
+            * (tmp15
+                * (z * tmp239
+                    + tmp20
+                        * (tmp50 * (tmp13 + y * tmp235)
+                            - tmp7
+                                * (8.0
+                                    * (tmp20
+                                        * (tmp13
+                                            * (0.25
+                                                * (tmp39 * (z * tmp26)
+                                                    + tmp50
+                                                        * (tmp201
+                                                            + tmp15 * (tmp39 * tmp215 + 0.5 * (tmp38 * tmp194)))))
+                                            - tmp39 * tmp233)) - tmp191 * (tmp38 * tmp38)))))
+            + (0.5 * (tmp182 * tmp204 - tmp140 * tmp218)
+                + (tmp20 * (tmp39 * (tmp221 + tmp139 * tmp206) - tmp238)
+                    + tmp180 * tmp219 - tmp122 * tmp220
+                    + (tmp61 * (0.5 * (tmp156 * tmp209 - tmp217)) + tmp145 * tmp212)))
+            - 2.0 * (tmp157 * tmp213)),
+        -(tmp96 * tmp257 + (tmp250 + tmp59 * tmp157) - tmp104 * tmp258
+            - 0.5
+                * (tmp118 * tmp145
+                    + (tmp74 * tmp182 + (tmp99 * tmp253 + tmp66 * tmp254)))),
+        0.5 * (tmp102 * tmp254 - tmp143 * tmp157)
+            + (tmp60 * (tmp98 + z * (tmp155 * tmp156 + tmp261)) + tmp90 * tmp182
+                - tmp145 * tmp153
+                - (tmp87 * tmp257
+                    + (tmp23 * (tmp250 - 0.5 * (tmp112 * tmp253)) + tmp113 * tmp258)))
+            - 0.25
+                * (tmp15
+                    * (0.5
+                        * (tmp13
+                            * (x * tmp268
+                                - tmp20
                                     * (0.5
-                                        * (tmp63 * (x * (tmp45 * tmp98) + y * (tmp10 * tmp98))
-                                            - tmp54
-                                                * (0.5 * (tmp50 * tmp330 + tmp39 * (tmp10 * tmp8 - x))
-                                                    * tmp8 + tmp128 * tmp14))))) * tmp22
-                        - (z
-                            * (tmp293 - tmp63 * tmp131
-                                + 0.125 * (tmp20 * (x * (y * (tmp7 * (tmp315 * tmp138)))))
-                                - 1.5 * (tmp10 * tmp262)) + 0.5 * (tmp128 + tmp20 * tmp131))
-                            * tmp8) * tmp14 + tmp251 * tmp281) - tmp250 * tmp286)),
-        0.5
-            * (tmp218 * (tmp20 * tmp332 - tmp331)
-                - (tmp246 * (0.5 * tmp205 - tmp102 * tmp334)
-                    + tmp248 * (tmp212 - tmp68 * tmp334)))
-            + (tmp220 * (tmp220 - tmp90 * tmp332)
-                + (tmp219 * (tmp219 - tmp102 * tmp332)
-                    + tmp208 * (tmp208 + tmp68 * tmp332))
-                - (tmp2
-                    * (0.5 * (tmp216 * tmp8 - tmp236 * tmp22) * tmp8
-                        + 0.25 * (tmp20 * (tmp31 * tmp31)))
-                    + (tmp250 * (0.5 * tmp209 - tmp90 * tmp334)
-                        + ((tmp243 * tmp312 * tmp14
-                            + (tmp45
-                                * (z * (0.5 * (tmp39 * tmp318) - y * tmp317)
-                                    + 4.0 * (tmp54 * tmp267))
-                                - 0.5
-                                    * (tmp20
-                                        * (0.125
-                                            * ((y
-                                                * (2.0 * (tmp54 * ((tmp45 * tmp323 - tmp265) * tmp14))
-                                                    - z
-                                                        * (tmp45 * tmp239
-                                                            + 4.0
+                                        * (tmp245
+                                            * (tmp20
+                                                * (4.0 * (tmp7 * (tmp266 - tmp22 * tmp265) + tmp267))
+                                                - tmp263)) - tmp242 * tmp262)))
+                        - tmp50 * (4.0 * (tmp262 * tmp269) - tmp45 * tmp256)
+                        - 2.0 * (tmp59 * tmp186))),
+        0.5 * (tmp180 * tmp253 - tmp157 * tmp218)
+            + (tmp145 * tmp206
+                + (tmp60 * (tmp65 + z * (tmp156 * tmp220 + tmp272)) + tmp182 * tmp219)
+                - (tmp122 * tmp257
+                    + (tmp63 * (tmp250 - 0.5 * (tmp139 * tmp254)) + tmp140 * tmp258)))
+            - 0.25
+                * (tmp15
+                    * (tmp50 * (tmp31 * tmp256 - 8.0 * (tmp205 * tmp269))
+                        + 0.5
+                            * (tmp13
+                                * (y * tmp268
+                                    - tmp20
+                                        * (0.5
+                                            * (tmp245
+                                                * (tmp20
+                                                    * (4.0 * (tmp7 * (tmp273 - tmp39 * tmp265) + tmp274))
+                                                    - y * tmp244)) - tmp242 * tmp275)))
+                        - 2.0 * (tmp59 * tmp276))),
+        -(0.5 * (tmp209 * tmp280 - tmp204 * tmp279) + 2.0 * (tmp213 * tmp290)
+            - (tmp212 * tmp293 + tmp133 * tmp294
+                + (tmp124 * tmp292
+                    + (tmp34
+                        * (tmp22 * (tmp229 + tmp31 * (tmp203 - tmp223) - 0.5 * tmp230)
+                            + (tmp13
+                                * (tmp39 * tmp286
+                                    + (tmp42 * tmp201
+                                        + tmp79
+                                            * (tmp39
+                                                * (tmp39 - y * (tmp166 + 2.0 * tmp42)
+                                                    + 2.0
+                                                        * (x
+                                                            * (tmp15
                                                                 * (tmp7
-                                                                    * (tmp193
-                                                                        - tmp7
-                                                                            * (tmp268 - (tmp265 + 0.5 * (tmp45 * tmp322)) * tmp14))
-                                                                    + tmp54 * (y - (tmp45 + tmp214) * tmp8))))
-                                                + tmp45
-                                                    * (tmp54
-                                                        * ((4.0 * (tmp45 * tmp324) - 8.0 * (z * tmp214)) * tmp14
-                                                            - 4.0 * (tmp214 * tmp261)))) * tmp22)
-                                            + 0.5 * (z * (tmp54 * (tmp326 - 2.0 * (tmp202 * tmp245))))
-                                            - tmp45 * (y * tmp320 - tmp45 * tmp319)) + tmp313 * tmp327))
-                                * tmp22
-                            - (tmp314
-                                + z
-                                    * (tmp45 * (tmp217 - tmp263)
-                                        + 0.125 * (tmp20 * ((tmp147 + tmp1 * tmp316) * tmp22))
-                                        - 2.0 * tmp235)) * tmp8) * tmp14
-                            + tmp251 * (tmp20 * tmp334 - tmp333))))),
+                                                                    * (tmp76 * (1.0 - tmp281) - tmp77 * (2.0 - tmp91 * 4.0))
+                                                                    * 0.75 + tmp283) - tmp172)))
+                                                + tmp22
+                                                    * (tmp22
+                                                        - 2.0
+                                                            * (tmp284
+                                                                - y
+                                                                    * (tmp223
+                                                                        + 0.125
+                                                                            * (tmp165
+                                                                                * (tmp38 * (6.0 - tmp91 * 12.0) + 4.0 * tmp215)))))))
+                                    - (tmp22 * tmp287 + (tmp18 * tmp18 + tmp37 * tmp148)))
+                                + tmp39
+                                    * (tmp178 + tmp45 * (2.0 * (tmp80 + tmp171))
+                                        - 2.0
+                                            * (tmp22 * (tmp79 * tmp198 - 0.0625 * (tmp137 + tmp227)))
+                                        - 0.5 * tmp177))) + tmp36 * tmp291) - tmp138 * tmp289))),
+        -(tmp133 * tmp300 + (tmp219 * tmp279 + tmp206 * tmp293) - tmp220 * tmp280
+            - (tmp20
+                * (tmp61 * (tmp176 + tmp13 * tmp286 + 0.125 * (tmp22 * tmp227) - tmp179)
+                    - tmp20 * (tmp22 * (tmp302 - tmp59 * tmp223) + tmp59 * tmp303)
+                    + 2.0
+                        * (tmp15
+                            * (tmp20
+                                * (0.25
+                                    * (tmp50
+                                        * (0.5
+                                            * (tmp173
+                                                + tmp13
+                                                    * (tmp39 + tmp167
+                                                        - x * (tmp223 - tmp15 * (tmp169 - 2.0 * tmp222))))
+                                            - x * tmp225))
+                                    - tmp7
+                                        * (tmp7
+                                            * (0.5
+                                                * (tmp22
+                                                    * (y * (2.0 * tmp307 + 0.5 * tmp308)
+                                                        - x * (2.0 * tmp305 - 0.5 * tmp306)) - tmp46 * tmp186)
+                                                - tmp13
+                                                    * (0.25 * (z * (tmp39 - x * tmp309 - y * tmp42))
+                                                        + 0.125
+                                                            * (tmp15
+                                                                * (tmp317 * (y * tmp316)
+                                                                    - x
+                                                                        * (tmp131
+                                                                            - 6.0
+                                                                                * (tmp7
+                                                                                    * (tmp313
+                                                                                        - tmp20
+                                                                                            * (tmp7
+                                                                                                * (0.6666666666666666 * (z * (tmp310 + tmp311)) - tmp131)
+                                                                                                + tmp312))) - tmp314)))))
+                                            + tmp68
+                                                * (0.5 * (tmp13 * tmp303)
+                                                    - tmp22 * (tmp146 + tmp13 * (0.5 * tmp223 - tmp318)))))
+                                + 0.125
+                                    * (z
+                                        * (tmp13 * tmp39
+                                            - (y * tmp319
+                                                + x
+                                                    * (tmp32 - tmp13 * (tmp320 - tmp172) - 2.0 * tmp46)))))))
+                + (tmp138 * tmp297 + tmp124 * tmp299) - tmp36 * tmp298)
+            - 0.5 * (tmp218 * tmp290)),
+        -(0.5 * (tmp218 * tmp289 + (tmp204 * tmp298 + tmp209 * tmp300))
+            + (tmp212 * tmp299
+                + (tmp206 * tmp292 - tmp219 * tmp291 - tmp220 * tmp294
+                    - tmp20
+                        * (tmp61
+                            * (tmp228 + tmp13 * tmp287 - tmp231
+                                - 0.125 * (tmp39 * tmp137))
+                            + tmp20
+                                * (tmp59 * tmp202 - tmp39 * (tmp302 - tmp59 * tmp309))
+                            - 2.0
+                                * (tmp15
+                                    * (tmp20
+                                        * (tmp7
+                                            * (tmp7
+                                                * (tmp39
+                                                    * (y * (tmp307 - 0.25 * tmp308)
+                                                        - x * (tmp305 + 0.25 * tmp306))
+                                                    + tmp13
+                                                        * (0.25 * (z * (tmp22 - (tmp284 - y * tmp223)))
+                                                            + 0.125
+                                                                * (tmp15
+                                                                    * (tmp321 * (x * tmp316)
+                                                                        - y
+                                                                            * (6.0
+                                                                                * (tmp7
+                                                                                    * (tmp313
+                                                                                        + tmp20
+                                                                                            * (tmp7
+                                                                                                * (0.6666666666666666 * (z * (tmp310 - tmp311)) - tmp131)
+                                                                                                - tmp312))) + (tmp131 + tmp314)))))
+                                                    + 0.5 * (tmp31 * tmp232))
+                                                - tmp68
+                                                    * (tmp39 * (tmp146 + tmp13 * (tmp171 - tmp318))
+                                                        + 0.5 * (tmp13 * tmp202)))
+                                            + tmp50
+                                                * (y * (tmp32 * 0.125 - 0.25 * tmp46)
+                                                    + 0.125
+                                                        * (tmp226
+                                                            + tmp13
+                                                                * (y * (tmp172 - tmp15 * (2.0 * tmp169 - tmp222))
+                                                                    + (tmp22 + tmp224)))))
+                                        + 0.125
+                                            * (z
+                                                * (tmp13 * tmp22
+                                                    + y * (2.0 * tmp32 - (tmp46 + tmp13 * (tmp320 - tmp223)))
+                                                    - x * tmp322))))))) - 2.0 * (tmp213 * tmp297)),
+        0.5 * (tmp253 * tmp279 + tmp254 * tmp293 - tmp143 * tmp297)
+            + (tmp90 * tmp298 + tmp155 * tmp300 - tmp153 * tmp299
+                - (tmp2
+                    * (0.25 * (tmp13 * (tmp16 * tmp16))
+                        - tmp60 * (0.5 * (tmp15 * tmp184 - tmp60 * tmp111)))
+                    + (tmp257 * tmp280
+                        + (tmp20
+                            * (tmp250 * tmp317
+                                - tmp15
+                                    * (tmp22
+                                        * (z * (tmp59 * tmp326 - tmp45 * tmp327)
+                                            + 2.0 * (tmp262 * tmp328))
+                                        + 0.5
+                                            * (tmp67 * tmp237
+                                                - tmp13
+                                                    * (tmp22 * (x * tmp330 - tmp35 * tmp329)
+                                                        - (tmp336 - tmp42 * tmp252) * tmp337
+                                                        - 0.125
+                                                            * (tmp15
+                                                                * (x
+                                                                    * (2.0 * (tmp68 * (tmp22 * tmp333 - tmp266))
+                                                                        - z
+                                                                            * (tmp331
+                                                                                + 4.0
+                                                                                    * (tmp7
+                                                                                        * (z * tmp22
+                                                                                            - tmp7
+                                                                                                * (tmp186 - tmp20 * (tmp266 + 0.5 * (tmp22 * tmp332))))
+                                                                                        + tmp50 * (x - tmp60 * (tmp22 + tmp108)))))
+                                                                    - tmp267
+                                                                        * (tmp20 * (8.0 * tmp335 - 4.0 * (tmp23 * tmp334))
+                                                                            + 4.0 * (tmp108 * tmp256)))))))
+                                - tmp60
+                                    * (tmp319
+                                        + z
+                                            * (tmp22 * (tmp164 + tmp261)
+                                                + 0.125 * (tmp72 * (tmp315 + tmp41 * tmp324))
+                                                - 2.0 * tmp181))) + tmp258 * tmp290)))),
+        tmp220 * tmp300 + (tmp219 * tmp298 + tmp206 * tmp299)
+            - (tmp2
+                * (0.25 * (y * tmp338)
+                    - tmp60
+                        * (tmp15 * (y * (0.5 * tmp185) + 0.5 * tmp198)
+                            - 0.125 * (tmp60 * tmp137)))
+                + (tmp20
+                    * (tmp126 * tmp250
+                        + tmp15
+                            * (0.25
+                                * (tmp13
+                                    * (tmp129 + tmp256 * tmp339
+                                        - tmp15
+                                            * (tmp50
+                                                * (4.0
+                                                    * (tmp20
+                                                        * (tmp7
+                                                            * (tmp20
+                                                                * (tmp39
+                                                                    * (x * tmp340 - tmp22 * (3.0 * tmp264 - 0.25 * tmp244))
+                                                                    + tmp77 * tmp340)
+                                                                - 0.25 * (z * (tmp77 + x * (2.0 * tmp38 - tmp39))))
+                                                            + tmp39 * (0.5 * (tmp23 * tmp50 - tmp335) - 0.0625 * tmp263)
+                                                            - 0.0625 * (y * (tmp331 + 4.0 * tmp237))))
+                                                    - z * (x * y - tmp60 * (tmp76 + tmp108 * tmp341)))
+                                                - 0.25
+                                                    * (z
+                                                        * (tmp77 * tmp244
+                                                            + 2.0
+                                                                * (tmp7
+                                                                    * (tmp244 * (tmp23 * tmp38)
+                                                                        + 2.0 * (tmp186 * (tmp39 - tmp7 * tmp275)))))))
+                                        + 2.0
+                                            * (tmp20
+                                                * (tmp7 * (tmp7 * tmp129 - tmp126 * tmp242) + z * tmp339
+                                                    + 0.25 * (tmp129 * tmp242)))))
+                                - (tmp328 * (tmp77 + tmp39 * tmp188)
+                                    - z
+                                        * (0.5
+                                            * (tmp50
+                                                * (tmp20 * tmp125
+                                                    - tmp60 * (0.5 * (tmp45 * tmp341 + tmp31 * (x - tmp93))))
+                                                - tmp59 * (tmp39 * tmp326 + tmp77 * tmp325)))))
+                        - tmp60
+                            * (0.5 * (tmp125 + tmp13 * tmp128)
+                                - z
+                                    * (tmp59 * tmp128 - tmp301
+                                        - tmp338 * (tmp38 * (0.25 * tmp50 + 0.0625 * tmp323))
+                                        - 1.5 * (tmp22 * tmp271)))) + tmp257 * tmp294)
+                - tmp258 * tmp289)
+            - 0.5 * (tmp218 * tmp297 + (tmp253 * tmp291 - tmp254 * tmp292)),
+        0.5
+            * (tmp218 * (tmp13 * tmp343 - tmp342)
+                - (tmp253 * (0.5 * tmp204 - tmp97 * tmp345)
+                    - tmp254 * (tmp64 * tmp345 - tmp212)))
+            + (tmp220 * (tmp220 - tmp85 * tmp343)
+                + (tmp219 * (tmp219 - tmp97 * tmp343)
+                    + tmp206 * (tmp206 - tmp64 * tmp343))
+                - (tmp2
+                    * (0.25 * (tmp134 * (tmp1 * tmp13))
+                        - tmp60 * (0.5 * (tmp15 * tmp239 - tmp60 * tmp217)))
+                    + (tmp257 * (0.5 * tmp209 - tmp85 * tmp345)
+                        + (tmp20
+                            * (tmp250 * tmp321
+                                - tmp15
+                                    * (tmp39
+                                        * (z * (tmp325 * (y * tmp59) - tmp31 * tmp327)
+                                            + 4.0 * (tmp205 * tmp328))
+                                        + 0.5
+                                            * (tmp114 * tmp197
+                                                - tmp13
+                                                    * (tmp39 * (y * tmp330 - tmp115 * tmp329)
+                                                        - tmp337 * (tmp336 - tmp201 * tmp252)
+                                                        - 0.125
+                                                            * (tmp15
+                                                                * (y
+                                                                    * (2.0 * (tmp68 * (tmp39 * tmp333 - tmp273))
+                                                                        - z
+                                                                            * (tmp39 * tmp244
+                                                                                + 4.0
+                                                                                    * (tmp7
+                                                                                        * (z * tmp39
+                                                                                            - tmp7
+                                                                                                * (tmp276 - tmp20 * (tmp273 + 0.5 * (tmp39 * tmp332))))
+                                                                                        + tmp50 * (y - tmp60 * (tmp39 + tmp215)))))
+                                                                    - tmp274
+                                                                        * (tmp20 * (8.0 * (z * tmp215) - 4.0 * (tmp63 * tmp334))
+                                                                            + 4.0 * (tmp215 * tmp256)))))))
+                                - tmp60
+                                    * (tmp322
+                                        + z
+                                            * (tmp39 * (tmp221 + tmp272)
+                                                + 0.125 * (tmp72 * (tmp315 + tmp200 * tmp324))
+                                                - 2.0 * tmp238))) + tmp258 * (tmp13 * tmp345 - tmp344))))),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2464 operations (plus 16 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2299 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -1554,875 +1591,908 @@ pub fn geodesic_deviation(
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = 1.0 / tmp7;
-    let tmp9 = x * tmp7;
-    let tmp10 = tmp9 + y * a;
-    let tmp11 = tmp7 * tmp7;
-    let tmp12 = 1.0 / tmp11;
-    let tmp13 = tmp3 + tmp11;
-    let tmp14 = 1.0 / tmp13;
-    let tmp15 = 1.0 / (tmp13 * tmp13);
-    let tmp16 = 1.0 / (tmp5 + tmp11 * tmp11);
-    let tmp17 = tmp7 * tmp11;
-    let tmp18 = tmp7 * (tmp11 - tmp6);
-    let tmp19 = 1.0 / tmp18;
-    let tmp20 = z * tmp13;
-    let tmp21 = 1.0 / tmp20;
-    let tmp22 = tmp18 * tmp21;
-    let tmp23 = 1.0 / tmp22;
-    let tmp24 = (z * tmp3 + tmp17 * tmp23) * 2.0;
-    let tmp25 = tmp7 * M;
-    let tmp26 = 2.0 * tmp25 - Q * Q;
-    let tmp27 = tmp26 * tmp16;
-    let tmp28 = tmp24 * tmp27;
-    let tmp29 = M * tmp23;
-    let tmp30 = tmp26 * tmp23;
-    let tmp31 = 0.5 * tmp30;
-    let tmp32 = tmp7 * ((tmp7 * (0.5 * (tmp28 - tmp29)) - tmp31) * tmp16);
-    let tmp33 = tmp10 * tmp32;
-    let tmp34 = tmp11 * tmp27;
-    let tmp35 = tmp13 / tmp10;
-    let tmp36 = 1.0 / tmp35;
-    let tmp37 = tmp7 * tmp36;
-    let tmp38 = x - 2.0 * tmp37;
-    let tmp39 = tmp10 * ((0.5 * (tmp34 * (tmp20 * (tmp38 * tmp19))) - tmp33) * tmp15);
-    let tmp40 = tmp0 * tmp19;
-    let tmp41 = tmp7 * (0.5 * (tmp7 * tmp40) + 1.0);
-    let tmp42 = tmp11 * tmp14;
-    let tmp43 = 2.0 * tmp42;
-    let tmp44 = 1.0 + tmp43;
-    let tmp45 = tmp44 * tmp19;
-    let tmp46 = tmp17 * tmp27;
-    let tmp47 = 2.0 * tmp46;
-    let tmp48 = M - tmp47;
-    let tmp49 = tmp17 * ((tmp26 + tmp7 * tmp48) * tmp19 * tmp16);
-    let tmp50 = x * tmp49;
-    let tmp51 = tmp10 * tmp50;
-    let tmp52 = z
-        * (0.5 * (tmp34 * (tmp41 * tmp8 - 0.5 * (x * (tmp10 * tmp45))) + tmp51 * tmp8)
-            * tmp14) * 4.0 - 2.0 * tmp39;
-    let tmp53 = tmp20 * tmp14;
-    let tmp54 = z + tmp53;
-    let tmp55 = y * tmp7;
-    let tmp56 = tmp55 - x * a;
-    let tmp57 = tmp7 * tmp15;
-    let tmp58 = tmp20 * tmp57;
-    let tmp59 = 2.0 * (tmp56 * tmp58);
-    let tmp60 = tmp13 / tmp56;
-    let tmp61 = 1.0 / tmp60;
-    let tmp62 = tmp32 * tmp61;
-    let tmp63 = y * tmp49;
-    let tmp64 = z * tmp8;
-    let tmp65 = tmp63 * tmp64;
-    let tmp66 = 0.5 * (tmp34 * ((y * tmp54 - tmp59) * tmp19));
-    let tmp67 = 2.0 * (tmp62 + 0.5 * tmp65);
-    let tmp68 = tmp67 - tmp66;
-    let tmp69 = x * tmp56;
-    let tmp70 = y * tmp10;
-    let tmp71 = tmp69 - tmp70;
-    let tmp72 = x * tmp19;
-    let tmp73 = y * tmp11;
-    let tmp74 = tmp72 * tmp73;
-    let tmp75 = 0.5 * tmp74;
-    let tmp76 = tmp75 - a;
-    let tmp77 = a + tmp75;
+    let tmp8 = x * tmp7;
+    let tmp9 = tmp8 + y * a;
+    let tmp10 = tmp7 * tmp7;
+    let tmp11 = 1.0 / (tmp5 + tmp10 * tmp10);
+    let tmp12 = tmp3 + tmp10;
+    let tmp13 = z * tmp12;
+    let tmp14 = tmp7 * tmp10;
+    let tmp15 = 1.0 / -(tmp7 * (tmp6 - tmp10));
+    let tmp16 = tmp14 * tmp15;
+    let tmp17 = (z * tmp3 + tmp13 * tmp16) * 2.0;
+    let tmp18 = tmp7 * M;
+    let tmp19 = 2.0 * tmp18 - Q * Q;
+    let tmp20 = tmp11 * tmp19;
+    let tmp21 = tmp17 * tmp20;
+    let tmp22 = tmp15 * M;
+    let tmp23 = tmp13 * tmp22;
+    let tmp24 = tmp13 * tmp19;
+    let tmp25 = tmp15 * tmp24;
+    let tmp26 = 0.5 * tmp25;
+    let tmp27 = tmp7 * tmp11;
+    let tmp28 = (tmp7 * (0.5 * (tmp21 - tmp23)) - tmp26) * tmp27;
+    let tmp29 = 1.0 / tmp12;
+    let tmp30 = tmp9 * tmp29;
+    let tmp31 = tmp7 * tmp30;
+    let tmp32 = tmp10 * tmp20;
+    let tmp33 = tmp15 * tmp32;
+    let tmp34 = tmp13 * tmp33;
+    let tmp35 = tmp29 * tmp29;
+    let tmp36 = tmp9 * tmp35;
+    let tmp37 = (tmp9 * tmp28 - (x * 0.5 - tmp31) * tmp34) * tmp36;
+    let tmp38 = 1.0 / tmp7;
+    let tmp39 = tmp7 * tmp15;
+    let tmp40 = tmp0 * tmp39;
+    let tmp41 = tmp7 * (1.0 + 0.5 * tmp40);
+    let tmp42 = tmp10 * tmp29;
+    let tmp43 = 0.5 + tmp42;
+    let tmp44 = x * tmp15;
+    let tmp45 = x * tmp16;
+    let tmp46 = tmp14 * tmp20;
+    let tmp47 = M - 2.0 * tmp46;
+    let tmp48 = tmp11 * (tmp19 + tmp7 * tmp47);
+    let tmp49 = tmp45 * tmp48;
+    let tmp50 = tmp9 * tmp38;
+    let tmp51 = z * tmp29;
+    let tmp52 = 2.0 * (tmp32 * (tmp38 * tmp41 - tmp44 * (tmp9 * tmp43)) + tmp49 * tmp50)
+        * tmp51 + 2.0 * tmp37;
+    let tmp53 = y * tmp7;
+    let tmp54 = tmp53 - x * a;
+    let tmp55 = tmp29 * tmp54;
+    let tmp56 = y * tmp16;
+    let tmp57 = tmp48 * tmp56;
+    let tmp58 = z * tmp38;
+    let tmp59 = tmp57 * tmp58;
+    let tmp60 = tmp13 * tmp29;
+    let tmp61 = z + tmp60;
+    let tmp62 = tmp35 * tmp54;
+    let tmp63 = tmp7 * tmp13;
+    let tmp64 = tmp62 * tmp63;
+    let tmp65 = 2.0 * (tmp28 * tmp55);
+    let tmp66 = tmp65 + (tmp59 - tmp33 * (0.5 * (y * tmp61) - tmp64));
+    let tmp67 = y * tmp10;
+    let tmp68 = 0.5 * (tmp44 * tmp67);
+    let tmp69 = a - tmp68;
+    let tmp70 = a + tmp68;
+    let tmp71 = x * tmp54;
+    let tmp72 = y * tmp9;
+    let tmp73 = tmp71 - tmp72;
+    let tmp74 = tmp16 * tmp29;
+    let tmp75 = tmp73 * tmp74;
+    let tmp76 = tmp49 * tmp54;
+    let tmp77 = tmp9 * tmp57;
     let tmp78 = tmp76 - tmp77;
-    let tmp79 = tmp50 * tmp56;
-    let tmp80 = tmp10 * tmp63;
-    let tmp81 = 0.5 * (tmp34 * (tmp78 - tmp17 * (tmp71 * tmp14 * tmp19)) + tmp79 - tmp80)
-        * tmp14;
-    let tmp82 = 0.5 * (tmp64 * tmp68 - tmp63) - tmp81 * tmp36;
-    let tmp83 = tmp34 * tmp64;
-    let tmp84 = 0.5 * tmp68 - tmp82 * tmp83;
-    let tmp85 = tmp7
-        * (1.0 - tmp7 * ((tmp11 - tmp4 * 0.16666666666666666) * tmp19) * 1.5);
-    let tmp86 = x * tmp85;
-    let tmp87 = tmp10 * tmp86;
-    let tmp88 = 1.0 / (tmp18 / tmp87);
-    let tmp89 = y * (tmp41 + tmp88);
-    let tmp90 = 1.0 - tmp42 * 1.3333333333333333;
-    let tmp91 = tmp56 * tmp86;
-    let tmp92 = 1.5 * (tmp7 * (x * (tmp56 * tmp90) - y * (tmp10 * tmp90)));
-    let tmp93 = 0.5 * tmp77;
-    let tmp94 = tmp76 - tmp93;
-    let tmp95 = 2.0 * tmp94;
-    let tmp96 = y * tmp51;
-    let tmp97 = 0.5 * tmp80;
-    let tmp98 = y * tmp19;
-    let tmp99 = tmp17 * tmp98;
-    let tmp100 = 1.0 / tmp99;
-    let tmp101 = 1.0 / (tmp35 * tmp100);
-    let tmp102 = tmp10 * ((tmp97 + tmp34 * (tmp77 - tmp101)) * tmp15);
-    let tmp103 = tmp17 * tmp72;
-    let tmp104 = 1.0 / (tmp35 / tmp103);
-    let tmp105 = 2.0
-        * (tmp34 * (tmp10 * tmp76 + tmp56 * (tmp41 - 2.0 * tmp104)) + tmp51 * tmp56)
-        * tmp15 - 2.0 * tmp102;
-    let tmp106 = tmp56 * tmp82;
-    let tmp107 = 2.0 * (tmp10 * tmp58);
-    let tmp108 = tmp32 * tmp36;
-    let tmp109 = tmp50 * tmp64;
-    let tmp110 = 0.5 * (tmp34 * ((x * tmp54 - tmp107) * tmp19));
-    let tmp111 = 2.0 * (tmp108 + 0.5 * tmp109);
-    let tmp112 = tmp111 - tmp110;
-    let tmp113 = tmp81 * tmp61;
-    let tmp114 = tmp113 + 0.5 * (tmp64 * tmp112 - tmp50);
-    let tmp115 = tmp10 * tmp102;
-    let tmp116 = tmp26
+    let tmp79 = tmp29 * (0.5 * (tmp78 - tmp32 * (tmp69 + (tmp70 + tmp75))));
+    let tmp80 = 0.5 * (tmp58 * tmp66 - tmp57) - tmp30 * tmp79;
+    let tmp81 = tmp32 * tmp58;
+    let tmp82 = 0.5 * tmp66;
+    let tmp83 = tmp82 - tmp80 * tmp81;
+    let tmp84 = 1.0 + tmp39 * (tmp4 * 0.16666666666666666 - tmp10) * 1.5;
+    let tmp85 = tmp8 * tmp84;
+    let tmp86 = tmp9 * tmp15;
+    let tmp87 = tmp85 * tmp86;
+    let tmp88 = y * (tmp41 + tmp87);
+    let tmp89 = 1.0 - tmp42 * 1.3333333333333333;
+    let tmp90 = tmp54 * tmp85;
+    let tmp91 = 1.5 * (tmp7 * (tmp71 * tmp89 - tmp72 * tmp89));
+    let tmp92 = tmp69 + 0.5 * tmp70;
+    let tmp93 = 2.0 * tmp92;
+    let tmp94 = tmp49 * tmp72;
+    let tmp95 = 0.5 * tmp77;
+    let tmp96 = tmp30 * tmp56;
+    let tmp97 = tmp36 * (tmp95 + tmp32 * (tmp70 - tmp96));
+    let tmp98 = tmp30 * tmp45;
+    let tmp99 = 2.0 * tmp97
+        - tmp35
+            * (2.0
+                * (tmp32 * (tmp54 * (tmp41 - 2.0 * tmp98) - tmp9 * tmp69)
+                    + tmp9 * tmp76));
+    let tmp100 = tmp54 * tmp80;
+    let tmp101 = tmp49 * tmp58;
+    let tmp102 = tmp36 * tmp63;
+    let tmp103 = 2.0 * (tmp28 * tmp30);
+    let tmp104 = tmp103 + (tmp101 - tmp33 * (0.5 * (x * tmp61) - tmp102));
+    let tmp105 = tmp55 * tmp79;
+    let tmp106 = tmp105 + 0.5 * (tmp58 * tmp104 - tmp49);
+    let tmp107 = tmp9 * tmp97;
+    let tmp108 = tmp19
         + 2.0
             * (tmp7
                 * (M
-                    - tmp17
-                        * ((tmp26 - tmp7 * (tmp46 - 0.5 * M) * 0.8888888888888888)
-                            * tmp16) * 3.0));
-    let tmp117 = x * tmp116 + tmp48 * tmp86 * 0.6666666666666666;
-    let tmp118 = tmp17
-        * ((tmp7 * (M + 1.5 * (x * (tmp117 * tmp19)) - tmp47)
-            + tmp26 * (1.0 + tmp72 * tmp86)) * tmp19 * tmp16);
-    let tmp119 = tmp56 * tmp118;
-    let tmp120 = tmp41 * tmp63;
-    let tmp121 = tmp18 * tmp18;
-    let tmp122 = 1.0 / tmp121;
-    let tmp123 = y
-        * (tmp17 * ((tmp7 * tmp117 * 6.0 + 4.0 * (tmp26 * tmp86)) * tmp122 * tmp16));
-    let tmp124 = tmp34 * tmp82;
-    let tmp125 = 0.5 * tmp63;
-    let tmp126 = tmp124 - tmp125;
-    let tmp127 = tmp34 * (tmp41 - tmp104);
-    let tmp128 = 0.5 * (tmp51 + tmp127) * tmp14;
-    let tmp129 = tmp34 * tmp114;
-    let tmp130 = 0.5 * tmp50;
-    let tmp131 = tmp129 - tmp130;
-    let tmp132 = tmp69 + tmp70;
-    let tmp133 = tmp76 + tmp77;
-    let tmp134 = tmp79 + tmp80;
-    let tmp135 = 0.5 * (tmp34 * (tmp133 - tmp17 * (tmp132 * tmp14 * tmp19)) + tmp134)
-        * tmp14;
-    let tmp136 = tmp34 * tmp36;
-    let tmp137 = tmp81 + tmp82 * tmp136;
-    let tmp138 = tmp10 * ((tmp127 + 0.5 * tmp51) * tmp15);
-    let tmp139 = tmp34 * tmp61;
-    let tmp140 = tmp81 - tmp114 * tmp139;
-    let tmp141 = 0.5 * tmp79;
-    let tmp142 = tmp56 * ((tmp141 - tmp34 * (tmp103 * tmp61 - tmp76)) * tmp15);
-    let tmp143 = 0.5 * tmp112 - tmp83 * tmp114;
-    let tmp144 = tmp56 * tmp36;
-    let tmp145 = tmp32 * tmp144;
-    let tmp146 = tmp7 * tmp132;
-    let tmp147 = 2.0 * (tmp20 * tmp144);
-    let tmp148 = 0.5 * (tmp20 * tmp132);
-    let tmp149 = (tmp34
-        * (0.5
-            * (((tmp7 * (z * tmp146 - tmp147) + tmp148) * tmp14 + 0.5 * (z * tmp132))
-                * tmp19 - z * (tmp133 * tmp8))) - (z * (0.5 * tmp134 * tmp8) + tmp145))
-        * tmp14;
-    let tmp150 = 2.0 * (tmp126 * tmp128)
-        + (0.5 * (tmp52 * tmp84)
-            + ((tmp50 * tmp94
-                + (tmp17
-                    * ((0.5
-                        * (tmp96
-                            - tmp34
-                                * (tmp56 + x * ((tmp91 + tmp92) * tmp19 + tmp95) - tmp89))
-                        - x * (tmp79 - tmp97)) * tmp14 * tmp19)
-                    + tmp34 * (tmp114 * tmp115 - 0.5 * (tmp105 * tmp106)))
-                + 0.5 * (tmp119 - tmp120) - tmp10 * tmp123 * 0.125) * tmp14
-                + tmp143 * tmp149 - tmp137 * tmp138
-                - (tmp131 * tmp135 + tmp140 * tmp142)));
-    let tmp151 = j1 * tmp150;
-    let tmp152 = tmp32 * tmp56;
-    let tmp153 = tmp7 * tmp61;
-    let tmp154 = tmp153 - y * 0.5;
-    let tmp155 = tmp56 * ((tmp152 + tmp34 * (tmp20 * (tmp154 * tmp19))) * tmp15);
-    let tmp156 = tmp1 * tmp19;
-    let tmp157 = tmp7 * tmp156;
-    let tmp158 = tmp7 * (1.0 + 0.5 * tmp157);
-    let tmp159 = tmp56 * tmp63;
-    let tmp160 = 2.0 * tmp155
-        + 4.0
-            * (z
-                * (0.5
-                    * (tmp34 * (tmp158 * tmp8 - 0.5 * (y * (tmp45 * tmp56)))
-                        + tmp159 * tmp8) * tmp14));
-    let tmp161 = y * tmp85;
-    let tmp162 = tmp10 * tmp161;
-    let tmp163 = 2.0 * tmp77;
-    let tmp164 = tmp76 - tmp163;
-    let tmp165 = tmp56 * tmp161;
-    let tmp166 = x * (tmp158 + 1.0 / (tmp18 / tmp165));
-    let tmp167 = tmp141 - tmp80;
-    let tmp168 = x * tmp159;
-    let tmp169 = tmp10 * tmp158;
-    let tmp170 = 2.0 * tmp101;
-    let tmp171 = 2.0 * (tmp34 * (tmp169 + tmp56 * (tmp77 - tmp170)) + tmp10 * tmp159)
-        * tmp15 - 2.0 * tmp142;
-    let tmp172 = tmp50 * tmp158;
-    let tmp173 = y * tmp116 + 0.6666666666666666 * (tmp48 * tmp161);
-    let tmp174 = x
-        * (tmp17 * ((6.0 * (tmp7 * tmp173) + 4.0 * (tmp26 * tmp161)) * tmp122 * tmp16));
-    let tmp175 = tmp17
-        * ((tmp7 * (M + 1.5 * (y * (tmp173 * tmp19)) - tmp47)
-            + tmp26 * (1.0 + tmp98 * tmp161)) * tmp19 * tmp16);
-    let tmp176 = tmp10 * tmp175;
-    let tmp177 = 0.5 * tmp76;
-    let tmp178 = 1.0 / (tmp60 * tmp100) - tmp158;
-    let tmp179 = 0.5 * tmp159;
-    let tmp180 = (tmp179 - tmp34 * (0.5 * tmp178)) * tmp14;
-    let tmp181 = tmp56 * ((tmp179 - tmp34 * tmp178) * tmp15);
-    let tmp182 = (0.125 * (tmp56 * tmp174)
-        + (tmp34 * (0.5 * (tmp171 * (tmp10 * tmp114)) - tmp106 * tmp142)
-            + tmp63 * (tmp177 - tmp77)
-            - tmp17
-                * ((y * tmp167
-                    + 0.5
-                        * (tmp168
-                            - tmp34
-                                * (tmp10
-                                    - (y * ((tmp92 - tmp162) * tmp19 + tmp164) + tmp166))))
-                    * tmp14 * tmp19) + 0.5 * (tmp172 - tmp176))) * tmp14
-        + tmp126 * tmp135 - tmp102 * tmp137 - (tmp140 * tmp181 + tmp84 * tmp149)
-        - 0.5 * (tmp143 * tmp160) - 2.0 * (tmp131 * tmp180);
-    let tmp183 = j2 * tmp182;
-    let tmp184 = tmp32 * tmp64 - 0.5 * (tmp51 + tmp159) * tmp14;
-    let tmp185 = tmp130 + tmp136 * tmp184;
-    let tmp186 = tmp125 + tmp139 * tmp184;
-    let tmp187 = tmp32 - tmp83 * tmp184;
-    let tmp188 = 0.5 * (tmp84 * tmp112 + tmp50 * tmp126)
-        + (tmp149 * tmp187
-            - (tmp34 * (tmp135 * tmp184 + tmp82 * tmp113) - tmp102 * tmp185
-                - tmp142 * tmp186)) - tmp123 * 0.125;
-    let tmp189 = j0 * tmp188;
-    let tmp190 = z * (0.5 * (tmp79 - tmp80) * tmp8);
-    let tmp191 = z * (tmp78 * tmp8);
-    let tmp192 = z * (tmp7 * tmp71);
-    let tmp193 = 0.5 * (z * tmp71);
-    let tmp194 = (tmp190
-        + tmp34
+                    - (tmp19 + tmp7 * (0.5 * M - tmp46) * 0.8888888888888888)
+                        * (tmp11 * tmp14) * 3.0));
+    let tmp109 = x * tmp108;
+    let tmp110 = tmp47 * tmp85;
+    let tmp111 = tmp15 * tmp15;
+    let tmp112 = tmp14 * tmp111;
+    let tmp113 = tmp11 * tmp112;
+    let tmp114 = tmp113
+        * (y
+            * (tmp7 * (tmp109 + tmp110 * 0.6666666666666666) * 6.0
+                + tmp19 * tmp85 * 4.0));
+    let tmp115 = tmp49 * tmp92;
+    let tmp116 = tmp11 * tmp16;
+    let tmp117 = (tmp7 * (tmp47 + tmp44 * (tmp110 + 1.5 * tmp109))
+        + tmp19 * (1.0 + tmp44 * tmp85)) * tmp116;
+    let tmp118 = tmp54 * tmp117;
+    let tmp119 = tmp41 * tmp57;
+    let tmp120 = 0.5 * (tmp118 - tmp119);
+    let tmp121 = tmp32 * tmp80;
+    let tmp122 = 0.5 * tmp57;
+    let tmp123 = tmp121 - tmp122;
+    let tmp124 = tmp32 * (tmp41 - tmp98);
+    let tmp125 = tmp9 * tmp49;
+    let tmp126 = tmp29 * (0.5 * (tmp124 + tmp125));
+    let tmp127 = tmp32 * tmp106;
+    let tmp128 = 0.5 * tmp49;
+    let tmp129 = tmp127 - tmp128;
+    let tmp130 = tmp71 + tmp72;
+    let tmp131 = tmp70 - tmp69;
+    let tmp132 = tmp76 + tmp77;
+    let tmp133 = tmp29 * (0.5 * (tmp32 * (tmp131 - tmp74 * tmp130) + tmp132));
+    let tmp134 = tmp30 * tmp32;
+    let tmp135 = tmp79 + tmp80 * tmp134;
+    let tmp136 = tmp36 * (tmp124 + 0.5 * tmp125);
+    let tmp137 = tmp32 * tmp55;
+    let tmp138 = tmp106 * tmp137 - tmp79;
+    let tmp139 = 0.5 * tmp76;
+    let tmp140 = tmp62 * (tmp32 * (tmp69 + tmp45 * tmp55) - tmp139);
+    let tmp141 = 0.5 * tmp104;
+    let tmp142 = tmp141 - tmp81 * tmp106;
+    let tmp143 = tmp30 * tmp54;
+    let tmp144 = tmp28 * tmp143;
+    let tmp145 = z * tmp7;
+    let tmp146 = 2.0 * (tmp13 * tmp143);
+    let tmp147 = 0.5 * (tmp13 * tmp130);
+    let tmp148 = tmp29
+        * (tmp32
             * (0.5
-                * (tmp191
-                    + ((tmp148 - tmp7 * (tmp147 + tmp192)) * tmp14 - tmp193) * tmp19))
-        - tmp145) * tmp14;
-    let tmp195 = tmp82 * tmp194;
-    let tmp196 = tmp110 - tmp111;
-    let tmp197 = tmp66 - tmp67;
-    let tmp198 = tmp32 + 0.5 * ((tmp10 * tmp196 + tmp56 * tmp197) * tmp14);
-    let tmp199 = tmp64 * tmp198;
-    let tmp200 = tmp149 * tmp199;
-    let tmp201 = 0.5 * tmp29;
-    let tmp202 = 2.0
-        * (tmp7
-            * (tmp28
-                - tmp7
-                    * (1.0 / (tmp18 / (z * tmp26))
-                        + tmp7
-                            * (1.0 / (tmp18 / (z * M))
-                                + 4.0
-                                    * (tmp7 * ((tmp7 * (tmp28 - tmp201) - tmp31) * tmp16)))
-                        - tmp24 * (M * tmp16)) - 2.0 * tmp29)) - tmp30;
-    let tmp203 = z * tmp11;
-    let tmp204 = tmp20 * 2.0;
-    let tmp205 = tmp7 * (tmp204 + 1.3333333333333333 * tmp203);
-    let tmp206 = tmp26 / (tmp121 * tmp21);
-    let tmp207 = tmp7
-        * ((0.5 * (tmp86 * tmp206)
-            - tmp7
-                * (0.125
-                    * (tmp27
-                        * (tmp17
-                            * ((6.0 * (x * tmp205) + tmp20 * tmp86 * 8.0) * tmp122)))
-                    - 0.25 * ((2.0 * (tmp29 * tmp86) - x * tmp202) * tmp19))) * tmp16);
-    let tmp208 = tmp56 * tmp207;
-    let tmp209 = z * tmp56;
-    let tmp210 = tmp7 * (tmp56 - tmp7 * (4.0 * tmp153 - y));
-    let tmp211 = x * tmp32;
-    let tmp212 = 0.25 * (tmp20 * tmp50) - 0.5 * (tmp11 * tmp211);
-    let tmp213 = z * tmp34;
-    let tmp214 = 0.25 * (tmp74 * tmp213);
-    let tmp215 = 1.0 / (tmp18 / (tmp34 * tmp86));
-    let tmp216 = tmp50 + tmp215;
-    let tmp217 = 0.5 * tmp216;
-    let tmp218 = x * tmp63;
-    let tmp219 = z - tmp53;
-    let tmp220 = tmp109 - 2.0 * tmp108 - 0.5 * (tmp34 * ((tmp107 + x * tmp219) * tmp19));
-    let tmp221 = tmp2 * (0.5 * (tmp50 * tmp8 - tmp34 * tmp72) * tmp8);
-    let tmp222 = 0.25 * (tmp64 * tmp123)
-        - 2.0
-            * ((tmp208 - tmp32 * tmp76) * tmp14
-                + ((tmp7
-                    * (tmp214
-                        - 2.0
-                            * ((tmp34
-                                * (0.25
-                                    * (tmp103 * tmp209
-                                        + tmp20 * (tmp76 + (tmp91 + 0.5 * (x * tmp210)) * tmp19)))
-                                + tmp56 * tmp212) * tmp14)) + 0.5 * (y * (tmp20 * tmp217)))
-                    * tmp14 + z * (y * (0.25 * tmp216) + 0.25 * tmp218)) * tmp19)
-        - tmp126 * tmp220 - 2.0 * (tmp84 * tmp221 - tmp39 * tmp137);
-    let tmp223 = 0.5 * tmp197 - tmp139 * tmp198;
-    let tmp224 = tmp34 * tmp198;
-    let tmp225 = tmp32 + tmp224;
-    let tmp226 = 0.5 * tmp196 - tmp136 * tmp198;
-    let tmp227 = tmp142 * tmp223 + (tmp135 * tmp225 + tmp102 * tmp226);
-    let tmp228 = tmp34 * (tmp195 * tmp61 + tmp200) + tmp227 + 0.5 * tmp222;
-    let tmp229 = (tmp34
-        * (0.5
-            * ((tmp193 + (tmp148 + tmp7 * (tmp192 - tmp147)) * tmp14) * tmp19 - tmp191))
-        - (tmp145 + tmp190)) * tmp14;
-    let tmp230 = tmp114 * tmp229;
-    let tmp231 = tmp7
-        * ((0.5 * (tmp161 * tmp206)
-            - tmp7
-                * (0.125
-                    * (tmp27
-                        * (tmp17
-                            * ((6.0 * (y * tmp205) + 8.0 * (tmp20 * tmp161)) * tmp122)))
-                    - 0.25 * ((2.0 * (tmp29 * tmp161) - y * tmp202) * tmp19))) * tmp16);
-    let tmp232 = tmp10 * tmp231;
-    let tmp233 = z * tmp10;
-    let tmp234 = x - tmp37 * 4.0;
-    let tmp235 = tmp7 * (tmp10 + tmp7 * tmp234);
-    let tmp236 = 0.25 * (tmp20 * tmp63) - 0.5 * (tmp32 * tmp73);
-    let tmp237 = 1.0 / (tmp18 / (tmp34 * tmp161));
-    let tmp238 = tmp63 + tmp237;
-    let tmp239 = tmp65 - 2.0 * tmp62 - 0.5 * (tmp34 * ((tmp59 + y * tmp219) * tmp19));
-    let tmp240 = tmp2 * (0.5 * (tmp63 * tmp8 - tmp34 * tmp98) * tmp8);
-    let tmp241 = 0.25 * (tmp64 * tmp174)
-        - 2.0
-            * ((tmp232 - tmp32 * tmp77) * tmp14
-                + ((tmp7
-                    * (tmp214
-                        - 2.0
-                            * ((tmp34
-                                * (0.25
-                                    * (tmp99 * tmp233
-                                        + tmp20 * (tmp77 + (tmp162 + 0.5 * (y * tmp235)) * tmp19)))
-                                + tmp10 * tmp236) * tmp14))
-                    + 0.5 * (x * (tmp20 * (0.5 * tmp238)))) * tmp14
-                    + z * (x * (0.25 * tmp238) + 0.25 * (y * tmp50))) * tmp19)
-        - tmp131 * tmp239 - 2.0 * (tmp143 * tmp240 - tmp140 * tmp155);
-    let tmp242 = tmp227 + tmp34 * (tmp200 + tmp230 * tmp36) + 0.5 * tmp241;
-    let tmp243 = tmp228 + tmp242;
-    let tmp244 = tmp32 * tmp41;
-    let tmp245 = tmp34 + x * (tmp215 + 2.0 * tmp50);
-    let tmp246 = tmp11 * tmp213;
-    let tmp247 = 2.0 * (tmp128 * tmp225)
-        + (0.5 * (tmp105 * tmp223 - tmp131 * tmp220)
-            + (z * (0.5 * (tmp118 - tmp198 * (tmp34 * tmp52)) * tmp8) + tmp138 * tmp226
-                - (tmp143 * tmp221
-                    + ((tmp10 * (tmp207 - tmp114 * (tmp34 * tmp39)) - tmp244) * tmp14
-                        + tmp140 * tmp194))))
-        - 0.25
-            * ((z * tmp245
-                + (tmp20 * (tmp34 + x * tmp216)
-                    + tmp7
-                        * (tmp40 * tmp246
-                            - 8.0
-                                * ((tmp34
-                                    * (0.25
-                                        * (tmp103 * tmp233
-                                            + tmp20 * (tmp41 + (tmp87 + 0.5 * (x * tmp235)) * tmp19)))
-                                    + tmp10 * tmp212) * tmp14))) * tmp14) * tmp19);
-    let tmp248 = j1 * tmp247;
-    let tmp249 = tmp7 / tmp34;
-    let tmp250 = 1.0 / tmp249;
-    let tmp251 = 1.0 * tmp12 + 2.0 * (1.0 * tmp14);
-    let tmp252 = 2.0
-        * ((tmp56 * tmp250
-            + 2.0
-                * (z
-                    * (0.25 * (tmp34 * (tmp20 * ((y * tmp8 - tmp56 * tmp251) * tmp19)))
-                        - tmp152 * tmp8))) * tmp14 - tmp240);
-    let tmp253 = tmp24 * tmp16;
-    let tmp254 = z * 4.0;
-    let tmp255 = tmp4 * tmp23 + tmp7 * (tmp254 - 6.0 * (tmp7 * tmp23));
-    let tmp256 = tmp255 * tmp19;
-    let tmp257 = tmp11
-        * ((tmp7
-            * ((tmp7
-                * ((tmp24 * M
-                    - tmp11
-                        * (4.0 * (tmp7 * (tmp26 * (tmp253 - 0.125 * tmp256) - tmp201))
-                            - tmp30 * 7.0)) * tmp16
-                    - 0.25 * (1.0 / (tmp18 / (M * tmp255))))
-                + tmp26 * (tmp253 - 0.25 * tmp256)) * 0.3333333333333333 - tmp29)
-            - tmp31) * tmp19 * tmp16);
-    let tmp258 = 1.5 * (x * tmp257);
-    let tmp259 = 2.0 * (tmp3 + tmp7 * (tmp7 + z * tmp23));
-    let tmp260 = 0.5 * tmp253 - tmp256 * 0.0625;
-    let tmp261 = (tmp7
-        * (tmp7
-            * (tmp26
-                * ((tmp24 * tmp24 * tmp16 - tmp3
-                    - 1.5
-                        * (tmp11
-                            * ((tmp20 * tmp20 * tmp19
-                                + 0.3333333333333333
-                                    * (tmp7 * (tmp259 + 0.5 * (tmp255 * tmp23)))) * tmp19)))
-                    * tmp16))
-            + (0.25 * (tmp259 * (tmp25 + tmp26))
-                - 2.0
-                    * (tmp20
-                        * (M * (tmp7 * tmp260 - 0.5 * (tmp20 * tmp19))
-                            + tmp26 * tmp260))) * tmp19)
-        + 0.25 * (tmp26 / (tmp22 * tmp22))) * tmp16;
-    let tmp262 = 2.0
-        * ((tmp10 * tmp250
-            + 2.0
-                * (z
-                    * (0.25 * (tmp34 * (tmp20 * ((x * tmp8 - tmp10 * tmp251) * tmp19)))
-                        - tmp33 * tmp8))) * tmp14 - tmp221);
-    let tmp263 = 1.0 / (tmp22 * tmp249);
-    let tmp264 = (tmp34 - 2.0 * (z * (tmp32 + 0.25 * tmp263))) * tmp8;
-    let tmp265 = z * ((tmp34 - z * (tmp32 + 0.5 * tmp263)) * tmp12);
-    let tmp266 = x * tmp255;
-    let tmp267 = x * tmp20;
-    let tmp268 = tmp7 * tmp20 * tmp14;
-    let tmp269 = 0.5 * tmp255 - 4.0 * tmp268;
-    let tmp270 = 2.0 * tmp267;
-    let tmp271 = 2.0 + 0.5 * (1.0 / (tmp18 / (z * tmp255)));
-    let tmp272 = tmp32 * (tmp38 * tmp14);
-    let tmp273 = z * tmp12;
-    let tmp274 = 0.5 * (tmp220 * tmp225 - tmp140 * tmp252)
-        + (tmp194 * tmp223
-            + ((tmp130 - z * (tmp221 * tmp224 + tmp258)) * tmp8 + tmp39 * tmp226)
-            - (tmp143 * tmp265
-                + (tmp10 * ((tmp261 - 0.5 * (tmp129 * tmp262)) * tmp14)
-                    + tmp131 * tmp264)))
-        - 0.25
-            * ((0.5
-                * (tmp34
-                    * ((tmp38 * tmp259
-                        - 0.5
-                            * (tmp20
-                                * ((4.0 * (tmp7 * (tmp10 * tmp269 + tmp270) + tmp10 * tmp20)
-                                    * tmp14 - tmp266) * tmp19))) * tmp14 + x * tmp271))
-                - tmp20 * (4.0 * tmp272 - tmp50 * tmp273) - 2.0 * (z * tmp211)) * tmp19);
-    let tmp275 = j3 * tmp274;
-    let tmp276 = tmp81 * tmp223
-        - (tmp207 + tmp187 * tmp221 - tmp39 * tmp185 - tmp186 * tmp194)
-        + 0.5 * (tmp50 * tmp225 - tmp34 * (tmp184 * tmp220 + tmp112 * tmp199));
-    let tmp277 = j0 * tmp276;
-    let tmp278 = 0.5
-        * (tmp34 * (2.0 * (tmp56 * tmp195 - tmp10 * tmp230) * tmp14)
-            + (tmp222 - tmp241));
-    let tmp279 = tmp228 + tmp278;
-    let tmp280 = 0.5
-        * (tmp112 * tmp143 + tmp50 * tmp131
-            - (tmp118 + tmp52 * tmp187 - tmp105 * tmp186))
-        + (tmp138 * tmp185 + tmp81 * tmp140) - 2.0 * (tmp184 * (tmp34 * tmp128));
-    let tmp281 = k1 * (j0 * tmp280 - (tmp150 * j2 + j3 * tmp247));
-    let tmp282 = k0 * (j3 * tmp276 + (j1 * tmp280 + j2 * tmp188));
-    let tmp283 = tmp32 * tmp158;
-    let tmp284 = tmp34 + y * (tmp237 + 2.0 * tmp63);
-    let tmp285 = 2.0 * (tmp180 * tmp225)
-        + (0.5 * (tmp171 * tmp226 - tmp126 * tmp239)
-            + (z * (0.5 * (tmp175 - tmp198 * (tmp34 * tmp160)) * tmp8) + tmp181 * tmp223
-                - ((tmp56 * (tmp231 + tmp124 * tmp155) - tmp283) * tmp14 + tmp84 * tmp240
-                    - tmp137 * tmp229)))
-        - 0.25
-            * ((z * tmp284
-                + (tmp20 * (tmp34 + y * tmp238)
-                    + tmp7
-                        * (tmp156 * tmp246
-                            - 8.0
-                                * ((tmp34
-                                    * (0.25
-                                        * (tmp99 * tmp209
-                                            + tmp20 * (tmp158 + (tmp165 + 0.5 * (y * tmp210)) * tmp19)))
-                                    + tmp56 * tmp236) * tmp14))) * tmp14) * tmp19);
-    let tmp286 = j2 * tmp285;
-    let tmp287 = y * tmp257;
-    let tmp288 = 1.5 * tmp287;
-    let tmp289 = y * tmp255;
-    let tmp290 = 2.0 * (y * tmp20);
-    let tmp291 = 2.0 * tmp153 - y;
-    let tmp292 = tmp32 * (tmp154 * tmp14);
-    let tmp293 = y * z;
-    let tmp294 = 0.5 * (tmp225 * tmp239 + tmp137 * tmp262)
-        + ((tmp125 - z * (tmp224 * tmp240 + tmp288)) * tmp8 + tmp226 * tmp229
-            - tmp155 * tmp223
-            - (tmp84 * tmp265
-                + (tmp56 * ((tmp261 - 0.5 * (tmp124 * tmp252)) * tmp14)
-                    + tmp126 * tmp264)))
-        - 0.25
-            * ((tmp20 * (tmp63 * tmp273 + 8.0 * tmp292)
-                + 0.5
-                    * (tmp34
-                        * (y * tmp271
-                            - (tmp259 * tmp291
-                                + 0.5
-                                    * (tmp20
-                                        * ((4.0 * (tmp7 * (tmp56 * tmp269 + tmp290) + tmp20 * tmp56)
-                                            * tmp14 - tmp289) * tmp19))) * tmp14))
-                - 2.0 * (tmp32 * tmp293)) * tmp19);
-    let tmp295 = j3 * tmp294;
-    let tmp296 = 0.5 * (tmp63 * tmp225 - tmp34 * (tmp184 * tmp239 + tmp68 * tmp199))
-        - (tmp187 * tmp240 + (tmp155 * tmp186 + (tmp231 + tmp81 * tmp226))
-            - tmp185 * tmp229);
-    let tmp297 = j0 * tmp296;
-    let tmp298 = tmp242 - tmp278;
-    let tmp299 = 0.5
-        * (tmp68 * tmp84 + tmp63 * tmp126 - (tmp175 + tmp160 * tmp187 - tmp171 * tmp185))
-        + (tmp81 * tmp137 + tmp181 * tmp186) - 2.0 * (tmp184 * (tmp34 * tmp180));
-    let tmp300 = k0 * (j3 * tmp296 + (j1 * tmp188 + j2 * tmp299));
-    let tmp301 = k2 * (j0 * tmp299 + j1 * tmp182 - j3 * tmp285);
-    let tmp302 = 0.5
-        * (tmp196 * tmp226 + tmp197 * tmp223 + (tmp185 * tmp262 + tmp186 * tmp252))
-        - (tmp264 * (tmp34 * tmp184) + (tmp187 * tmp265 + (tmp261 + tmp32 * tmp225)));
-    let tmp303 = k0 * (j3 * tmp302 + (j1 * tmp276 + j2 * tmp296));
-    let tmp304 = k3 * (j2 * tmp294 + (j0 * tmp302 + j1 * tmp274));
-    let tmp305 = k1
-        * (tmp281
-            + (k2 * (tmp151 - (tmp183 + j3 * tmp243) + 2.0 * tmp189)
-                + k3 * (tmp248 + j2 * tmp279 - tmp275 + 2.0 * tmp277)) - tmp282)
-        + k2 * (k3 * (tmp286 + j1 * tmp298 - tmp295 + 2.0 * tmp297) + tmp301 - tmp300)
-        - k3 * (tmp303 - tmp304);
-    let tmp306 = 2.0 * tmp128;
-    let tmp307 = (tmp10 * tmp138 + 0.5 * (tmp56 * tmp105)) * tmp14
-        + 0.5 * (tmp52 * tmp64) - tmp306;
-    let tmp308 = tmp34 * tmp307 - tmp306;
-    let tmp309 = 0.5 * tmp220;
-    let tmp310 = tmp64 * tmp221 + (tmp10 * tmp39 + tmp56 * tmp194) * tmp14 - tmp309;
-    let tmp311 = tmp34 * tmp310 - tmp309;
-    let tmp312 = tmp39 - tmp136 * tmp310;
-    let tmp313 = tmp138 - tmp136 * tmp307;
-    let tmp314 = tmp194 - tmp139 * tmp310;
-    let tmp315 = 0.5 * tmp105 - tmp139 * tmp307;
-    let tmp316 = tmp221 - tmp83 * tmp310;
-    let tmp317 = 0.5 * tmp52 - tmp83 * tmp307;
-    let tmp318 = (tmp55 + tmp161) * tmp19;
-    let tmp319 = 0.25
-        * (tmp11 * ((y + tmp0 * tmp318) * tmp19)
-            - y * (tmp11 * ((1.0 + x * ((tmp9 + tmp86) * tmp19)) * tmp19)));
-    let tmp320 = tmp41 * tmp56;
-    let tmp321 = tmp32 * tmp153;
-    let tmp322 = z * tmp63;
-    let tmp323 = tmp32 * tmp37;
-    let tmp324 = z * tmp50;
-    let tmp325 = 2.0 * tmp76;
-    let tmp326 = tmp10 * tmp56;
-    let tmp327 = tmp70 - tmp69;
-    let tmp328 = tmp7 * tmp327;
-    let tmp329 = 0.3333333333333333 * (tmp20 * tmp71);
-    let tmp330 = 0.3333333333333333 * (z * tmp327);
-    let tmp331 = tmp91 - tmp162;
-    let tmp332 = z * (2.0 * tmp331);
-    let tmp333 = tmp10 * tmp10;
-    let tmp334 = (tmp204 + tmp11 * (tmp254 - tmp53 * 12.0)) * tmp14;
-    let tmp335 = x * tmp50;
-    let tmp336 = (tmp162 - tmp91) * tmp19;
-    let tmp337 = tmp51 + tmp34 * tmp41;
-    let tmp338 = tmp331 * tmp19;
-    let tmp339 = (z
-        * ((0.5 * (tmp120 - tmp119)
-            + (tmp34 * tmp319 + tmp50 * (tmp93 - tmp76) + 0.125 * (tmp10 * tmp174)))
-            * tmp8)
-        + (tmp10 * (tmp208 - (tmp232 + tmp32 * tmp164)) - tmp32 * tmp320) * tmp14
-        + 2.0
-            * (((tmp7
-                * (tmp7
-                    * (tmp34
-                        * (0.125
-                            * ((x
-                                * (tmp332 - tmp147
-                                    - 6.0
-                                        * (tmp7
-                                            * ((tmp7
-                                                * (0.6666666666666666 * (z * (tmp326 - tmp328)) - tmp147)
-                                                + tmp329) * tmp14 + tmp330))) + y * (tmp333 * tmp334))
-                                * tmp19)
-                            - 0.25 * (z * (y * tmp41 + x * (tmp77 - tmp325) - tmp56)))
-                        + 0.5
-                            * (tmp209 * tmp335
-                                - tmp10
-                                    * (x * (0.5 * tmp322 - 2.0 * tmp321)
-                                        + y * (2.0 * tmp323 + 0.5 * tmp324))))
-                    - 0.5
-                        * (tmp20
-                            * ((tmp34 * tmp320
-                                + tmp10 * (tmp79 + tmp34 * (tmp164 - tmp336) - tmp80))
-                                * tmp14)))
-                + 0.25
-                    * (tmp20
-                        * (x * tmp167
+                * (tmp58 * tmp131
+                    - tmp15
+                        * (tmp29 * (tmp7 * (tmp130 * tmp145 - tmp146) + tmp147)
+                            + 0.5 * (z * tmp130)))) + (tmp58 * (0.5 * tmp132) + tmp144));
+    let tmp149 = 2.0 * (tmp123 * tmp126)
+        + (0.5 * (tmp52 * tmp83)
+            + (tmp29
+                * (tmp32 * (tmp106 * tmp107 + 0.5 * (tmp99 * tmp100))
+                    - tmp74
+                        * (x * (tmp76 - tmp95)
                             + 0.5
-                                * (tmp96
-                                    + tmp34
-                                        * (x * (tmp164 - (2.0 * tmp162 - tmp91) * tmp19)
-                                            + (tmp56 + tmp89)))))) * tmp14
-                + 0.125
-                    * (z
-                        * (tmp34 * tmp56
-                            - (y * tmp337
-                                + x * (tmp80 - tmp34 * (tmp95 + tmp338) - 2.0 * tmp79)))))
-                * tmp19)) * tmp14
-        + (tmp142 * tmp314 + (tmp135 * tmp311 + tmp102 * tmp312))
-        - (tmp240 * tmp317 + (tmp229 * tmp313 + tmp149 * tmp316) - tmp155 * tmp315)
-        - 0.5 * (tmp239 * tmp308);
-    let tmp340 = (tmp115 + tmp56 * tmp142) * tmp14 - (tmp135 + tmp64 * tmp149);
-    let tmp341 = tmp102 - tmp136 * tmp340;
-    let tmp342 = tmp142 - tmp139 * tmp340;
-    let tmp343 = tmp204 + 0.5 * (tmp7 * tmp255);
-    let tmp344 = tmp20 + tmp203;
-    let tmp345 = tmp10 * tmp255;
-    let tmp346 = z * tmp86;
-    let tmp347 = x * y;
-    let tmp348 = tmp56 * tmp8 - y;
-    let tmp349 = tmp34 * tmp340 - tmp135;
-    let tmp350 = tmp149 + tmp83 * tmp340;
-    let tmp351 = 0.5 * (tmp239 * tmp311 - (tmp262 * tmp341 + tmp252 * tmp342))
-        + (tmp229 * tmp312 + tmp240 * tmp316 - tmp155 * tmp314
-            - (tmp2
-                * ((0.125 * (tmp123 * tmp8) - (y * tmp217 + 0.5 * tmp218) * tmp19) * tmp8
-                    + 0.25 * (tmp34 * tmp347 * tmp122))
-                + ((tmp144 * tmp261
-                    + (0.25
-                        * (tmp34
-                            * ((0.25
-                                * (z
-                                    * (tmp10 * tmp289
-                                        + 2.0
-                                            * (tmp7
-                                                * (tmp37 * tmp289
-                                                    + 2.0 * (x * (z * (tmp56 + tmp7 * tmp291)))))))
-                                - tmp20
-                                    * (4.0
-                                        * ((tmp7
-                                            * ((tmp56
-                                                * (x * tmp344 + tmp10 * (0.25 * tmp255 - 3.0 * tmp268))
-                                                + y * (tmp10 * tmp344)) * tmp14
-                                                - 0.25 * (z * (tmp70 - x * (tmp56 - 2.0 * tmp55))))
-                                            + tmp56 * (0.5 * (tmp20 * tmp36 - tmp346) - 0.0625 * tmp266)
-                                            - 0.0625 * (y * (tmp345 + 4.0 * tmp267))) * tmp14)
-                                        - z * (tmp347 - (tmp69 - tmp86 * tmp348) * tmp8))) * tmp19
-                                + (tmp132 + z * (tmp20 * (tmp133 * tmp12)))
-                                + 2.0
-                                    * ((tmp7 * (tmp146 - tmp144 * tmp259) + z * (tmp20 * tmp133)
-                                        + 0.25 * (tmp132 * tmp259)) * tmp14)))
-                        - (tmp20 * (tmp32 * ((tmp70 + tmp56 * tmp234) * tmp14))
-                            + z
-                                * (0.5
-                                    * (tmp32 * (x * (tmp44 * tmp56) + y * (tmp10 * tmp44))
-                                        - tmp20
-                                            * (0.5 * (tmp50 * tmp348 + tmp63 * (tmp10 * tmp8 - x))
-                                                * tmp8 + tmp134 * tmp14))))) * tmp19
-                    - (z
-                        * (tmp208 - tmp32 * tmp133
-                            + 0.125 * (tmp34 * (x * (y * (tmp7 * (tmp343 * tmp122)))))
-                            - 1.5 * (tmp10 * tmp287)) + 0.5 * (tmp134 + tmp34 * tmp133))
-                        * tmp8) * tmp14 + tmp264 * tmp349) - tmp265 * tmp350));
-    let tmp352 = 0.25
-        * (x * (tmp11 * ((1.0 + y * tmp318) * tmp19))
-            - tmp11 * ((x * (1.0 + tmp157) + tmp86 * tmp156) * tmp19));
-    let tmp353 = x * tmp158;
-    let tmp354 = tmp56 * tmp56;
-    let tmp355 = y * tmp63;
-    let tmp356 = tmp159 + tmp34 * tmp158;
-    let tmp357 = tmp181 * tmp314
-        - (tmp229 * tmp341
-            + (2.0
-                * (((tmp7
-                    * (tmp7
-                        * (tmp34
-                            * (0.25 * (z * (tmp10 + y * (tmp163 - tmp76) - tmp353))
-                                + 0.125
-                                    * ((x * (tmp334 * tmp354)
-                                        - y
-                                            * (tmp332
-                                                + (tmp147
-                                                    + 6.0
-                                                        * (tmp7
-                                                            * ((tmp7
-                                                                * (0.6666666666666666 * (z * (tmp326 + tmp328)) - tmp147)
-                                                                - tmp329) * tmp14 - tmp330))))) * tmp19))
-                            - tmp56
-                                * (x * (tmp321 + 0.25 * tmp322)
-                                    + y * (0.25 * tmp324 - tmp323)) + 0.5 * (tmp233 * tmp355))
-                        - 0.5
-                            * (tmp20
-                                * ((tmp34 * tmp169
-                                    - tmp56 * (tmp79 + tmp34 * (tmp95 - tmp336) - tmp80))
-                                    * tmp14)))
-                    + tmp20
-                        * (0.125
-                            * (tmp168
-                                + tmp34
-                                    * (tmp10 + tmp166
-                                        - y * (tmp95 - (tmp162 - 2.0 * tmp91) * tmp19)))
-                            - y * (0.25 * tmp79 - tmp80 * 0.125))) * tmp14
-                    + 0.125
+                                * (tmp32
+                                    * (tmp54 - x * (tmp93 - tmp15 * (tmp90 + tmp91)) - tmp88)
+                                    - tmp94)) - tmp115 + tmp120 - tmp9 * tmp114 * 0.125)
+                - tmp135 * tmp136 - tmp142 * tmp148
+                - (tmp129 * tmp133 + tmp138 * tmp140)));
+    let tmp150 = j1 * tmp149;
+    let tmp151 = tmp7 * tmp55;
+    let tmp152 = y * 0.5 - tmp151;
+    let tmp153 = tmp62 * (tmp28 * tmp54 - tmp34 * tmp152);
+    let tmp154 = tmp1 * tmp39;
+    let tmp155 = tmp7 * (1.0 + 0.5 * tmp154);
+    let tmp156 = y * tmp15;
+    let tmp157 = tmp38 * tmp54;
+    let tmp158 = tmp51
+        * (2.0 * (tmp32 * (tmp38 * tmp155 - tmp54 * (tmp43 * tmp156)) + tmp57 * tmp157))
+        + 2.0 * tmp153;
+    let tmp159 = tmp53 * tmp84;
+    let tmp160 = tmp9 * tmp159;
+    let tmp161 = tmp69 + 2.0 * tmp70;
+    let tmp162 = x * (tmp155 + tmp159 * (tmp15 * tmp54));
+    let tmp163 = tmp139 - tmp77;
+    let tmp164 = x * tmp57;
+    let tmp165 = tmp54 * tmp164;
+    let tmp166 = tmp9 * tmp155;
+    let tmp167 = 2.0 * tmp96;
+    let tmp168 = tmp9 * tmp54;
+    let tmp169 = tmp35
+        * (2.0 * (tmp32 * (tmp166 + tmp54 * (tmp70 - tmp167)) + tmp57 * tmp168))
+        + 2.0 * tmp140;
+    let tmp170 = y * tmp108;
+    let tmp171 = tmp47 * tmp159;
+    let tmp172 = (6.0 * (tmp7 * (tmp170 + 0.6666666666666666 * tmp171))
+        + 4.0 * (tmp19 * tmp159)) * (x * tmp113);
+    let tmp173 = tmp57 * (tmp70 + 0.5 * tmp69);
+    let tmp174 = tmp49 * tmp155;
+    let tmp175 = tmp116
+        * (tmp7 * (tmp47 + tmp156 * (tmp171 + 1.5 * tmp170))
+            + tmp19 * (1.0 + tmp156 * tmp159));
+    let tmp176 = tmp9 * tmp175;
+    let tmp177 = 0.5 * (tmp174 - tmp176);
+    let tmp178 = tmp155 - tmp55 * tmp56;
+    let tmp179 = tmp54 * tmp57;
+    let tmp180 = 0.5 * tmp179;
+    let tmp181 = tmp29 * (tmp32 * (0.5 * tmp178) + tmp180);
+    let tmp182 = tmp62 * (tmp180 + tmp32 * tmp178);
+    let tmp183 = 0.5 * (tmp142 * tmp158) + 2.0 * (tmp129 * tmp181)
+        - (tmp138 * tmp182 + tmp83 * tmp148
+            + (tmp29
+                * (tmp177
+                    + (tmp74
+                        * (0.5
+                            * (tmp32
+                                * (tmp9
+                                    - (y * (tmp15 * (tmp91 - tmp160) - tmp161) + tmp162))
+                                - tmp165) - y * tmp163)
+                        + (tmp32 * (tmp100 * tmp140 + 0.5 * (tmp169 * (tmp9 * tmp106)))
+                            - tmp173) + 0.125 * (tmp54 * tmp172))) + tmp123 * tmp133
+                - tmp97 * tmp135));
+    let tmp184 = j2 * tmp183;
+    let tmp185 = tmp29 * (0.5 * (tmp125 + tmp179)) - tmp28 * tmp58;
+    let tmp186 = tmp128 - tmp134 * tmp185;
+    let tmp187 = tmp122 - tmp137 * tmp185;
+    let tmp188 = tmp28 + tmp81 * tmp185;
+    let tmp189 = 0.5 * (tmp83 * tmp104 + tmp49 * tmp123)
+        - (tmp148 * tmp188
+            + (tmp140 * tmp187 + tmp32 * (tmp80 * tmp105 - tmp133 * tmp185)
+                - tmp97 * tmp186)) - tmp114 * 0.125;
+    let tmp190 = j0 * tmp189;
+    let tmp191 = 0.5 * tmp78;
+    let tmp192 = tmp58 * tmp191;
+    let tmp193 = tmp69 + tmp70;
+    let tmp194 = tmp58 * tmp193;
+    let tmp195 = tmp73 * tmp145;
+    let tmp196 = z * tmp73;
+    let tmp197 = 0.5 * tmp196;
+    let tmp198 = tmp29
+        * (tmp192
+            + tmp32
+                * (0.5
+                    * (tmp15 * (tmp29 * (tmp147 - tmp7 * (tmp146 + tmp195)) - tmp197)
+                        - tmp194)) - tmp144);
+    let tmp199 = tmp80 * tmp198;
+    let tmp200 = tmp28 - 0.5 * (tmp29 * (tmp9 * tmp104 + tmp54 * tmp66));
+    let tmp201 = tmp58 * tmp200;
+    let tmp202 = tmp148 * tmp201;
+    let tmp203 = tmp82 + tmp137 * tmp200;
+    let tmp204 = tmp32 * tmp200;
+    let tmp205 = tmp28 + tmp204;
+    let tmp206 = tmp141 + tmp134 * tmp200;
+    let tmp207 = tmp140 * tmp203 + (tmp133 * tmp205 - tmp97 * tmp206);
+    let tmp208 = tmp11 * tmp17;
+    let tmp209 = z * tmp15;
+    let tmp210 = 0.5 * tmp23;
+    let tmp211 = 2.0
+        * (tmp7
+            * (tmp21
+                + tmp7
+                    * (M * tmp208
+                        - (tmp19 * tmp209
+                            + tmp7
+                                * (z * tmp22
+                                    + 4.0 * (tmp27 * (tmp7 * (tmp21 - tmp210) - tmp26)))))
+                - 2.0 * tmp23)) - tmp25;
+    let tmp212 = z * tmp10;
+    let tmp213 = tmp212 + tmp13 * 1.5;
+    let tmp214 = tmp20 * tmp112;
+    let tmp215 = tmp24 * tmp111;
+    let tmp216 = tmp27
+        * (tmp7
+            * (0.25 * (tmp15 * (2.0 * (tmp23 * tmp85) - x * tmp211))
+                - (tmp13 * tmp85 + tmp8 * tmp213) * tmp214) + 0.5 * (tmp85 * tmp215));
+    let tmp217 = tmp54 * tmp216;
+    let tmp218 = x * z;
+    let tmp219 = tmp16 * tmp218;
+    let tmp220 = tmp54 + tmp7 * (y - 4.0 * tmp151);
+    let tmp221 = 0.5 * (tmp28 * (x * tmp10)) - 0.25 * (tmp13 * tmp49);
+    let tmp222 = 0.25 * (tmp218 * (tmp33 * tmp67));
+    let tmp223 = tmp33 * tmp85;
+    let tmp224 = tmp49 + tmp223;
+    let tmp225 = 0.25 * tmp224;
+    let tmp226 = y * tmp13;
+    let tmp227 = z - tmp60;
+    let tmp228 = tmp103 - (tmp101 - tmp33 * (tmp102 + 0.5 * (x * tmp227)));
+    let tmp229 = tmp2 * tmp38;
+    let tmp230 = 0.5 * (x * tmp33 - tmp38 * tmp49) * tmp229;
+    let tmp231 = tmp123 * tmp228
+        - (2.0
+            * (tmp29 * (tmp28 * tmp69 + tmp217)
+                + tmp15
+                    * (tmp29
+                        * (tmp225 * tmp226
+                            - tmp7
+                                * (2.0
+                                    * (tmp29
+                                        * (tmp32
+                                            * (0.25
+                                                * (tmp54 * tmp219
+                                                    + tmp13
+                                                        * (tmp15 * (tmp90 + 0.5 * (tmp8 * tmp220)) - tmp69)))
+                                            - tmp54 * tmp221)) - tmp222))
+                        + z * (y * tmp225 + 0.25 * tmp164))) - 0.25 * (tmp58 * tmp114))
+        - 2.0 * (tmp37 * tmp135 - tmp83 * tmp230);
+    let tmp232 = tmp32 * (tmp55 * tmp199 - tmp202) + tmp207 + 0.5 * tmp231;
+    let tmp233 = tmp29
+        * (tmp144 + tmp192
+            - tmp32
+                * (0.5
+                    * (tmp194
+                        + tmp15
+                            * (tmp197 + tmp29 * (tmp147 + tmp7 * (tmp195 - tmp146))))));
+    let tmp234 = tmp106 * tmp233;
+    let tmp235 = tmp27
+        * (tmp7
+            * (0.25 * (tmp15 * (2.0 * (tmp23 * tmp159) - y * tmp211))
+                - tmp214 * (tmp13 * tmp159 + tmp53 * tmp213)) + 0.5 * (tmp159 * tmp215));
+    let tmp236 = tmp9 * tmp235;
+    let tmp237 = z * tmp72;
+    let tmp238 = x - tmp31 * 4.0;
+    let tmp239 = tmp9 + tmp7 * tmp238;
+    let tmp240 = 0.5 * (tmp28 * tmp67) - 0.25 * (tmp13 * tmp57);
+    let tmp241 = tmp33 * tmp159;
+    let tmp242 = tmp57 + tmp241;
+    let tmp243 = 0.25 * tmp242;
+    let tmp244 = x * tmp13;
+    let tmp245 = tmp65 - (tmp59 - tmp33 * (tmp64 + 0.5 * (y * tmp227)));
+    let tmp246 = tmp229 * (0.5 * (y * tmp33 - tmp38 * tmp57));
+    let tmp247 = tmp129 * tmp245
+        - (2.0
+            * (tmp15
+                * (tmp29
+                    * (tmp243 * tmp244
+                        - tmp7
+                            * (2.0
+                                * (tmp29
+                                    * (tmp32
+                                        * (0.25
+                                            * (tmp16 * tmp237
+                                                + tmp13
+                                                    * (tmp70 + tmp15 * (tmp160 + 0.5 * (tmp53 * tmp239)))))
+                                        - tmp9 * tmp240)) - tmp222))
+                    + z * (x * tmp243 + 0.25 * (y * tmp49)))
+                - tmp29 * (tmp28 * tmp70 - tmp236)) - 0.25 * (tmp58 * tmp172))
+        - 2.0 * (tmp138 * tmp153 - tmp142 * tmp246);
+    let tmp248 = tmp32 * (tmp202 + tmp30 * tmp234) - tmp207 - 0.5 * tmp247;
+    let tmp249 = tmp232 - tmp248;
+    let tmp250 = tmp28 * tmp41;
+    let tmp251 = tmp32 + x * (tmp223 + 2.0 * tmp49);
+    let tmp252 = z * tmp33;
+    let tmp253 = tmp29 * (tmp9 * (tmp216 + tmp106 * (tmp32 * tmp37)) - tmp250)
+        - tmp138 * tmp198 - tmp142 * tmp230
+        + (tmp58 * (0.5 * (tmp200 * (tmp32 * tmp52) - tmp117)) + tmp136 * tmp206)
+        + 0.25
+            * (tmp15
+                * (z * tmp251
+                    + tmp29
+                        * (tmp13 * (tmp32 + x * tmp224)
+                            - tmp7
+                                * (tmp29
+                                    * (tmp32
+                                        * (0.25
+                                            * (tmp9 * tmp219
+                                                + tmp13
+                                                    * (tmp41 + tmp15 * (tmp9 * tmp85 + 0.5 * (tmp8 * tmp239)))))
+                                        - tmp9 * tmp221) * 8.0 - tmp8 * tmp8 * tmp252))))
+        - 0.5 * (tmp129 * tmp228 + tmp99 * tmp203) - 2.0 * (tmp126 * tmp205);
+    let tmp254 = j1 * tmp253;
+    let tmp255 = tmp38 * tmp38;
+    let tmp256 = tmp255 + 2.0 * tmp29;
+    let tmp257 = 2.0
+        * (tmp246
+            + tmp29
+                * (tmp32 * tmp157
+                    - 2.0
                         * (z
-                            * (tmp10 * tmp34
-                                + y * (2.0 * tmp80 - (tmp79 + tmp34 * (tmp164 + tmp338)))
-                                - x * tmp356))) * tmp19)
-                - (z
-                    * ((tmp34 * tmp352 + tmp63 * (tmp77 - tmp177)
-                        + 0.5 * (tmp176 - tmp172) - 0.125 * (tmp56 * tmp123)) * tmp8)
-                    + (tmp56 * (tmp208 - (tmp232 + tmp32 * (tmp325 - tmp77)))
-                        + tmp32 * tmp169) * tmp14)) * tmp14 - tmp155 * tmp342
-            - tmp240 * tmp350)
-        + (0.5 * (tmp171 * tmp312 + tmp160 * tmp316 - tmp239 * tmp349)
-            + 2.0 * (tmp180 * tmp311));
-    let tmp358 = k0 * tmp298 + (k1 * tmp339 + k2 * tmp357) - k3 * tmp351;
-    let tmp359 = tmp7 * (tmp343 * tmp19);
-    let tmp360 = tmp32 * tmp44;
-    let tmp361 = tmp20 * tmp251;
-    let tmp362 = tmp57 * tmp259;
-    let tmp363 = 1.0 + 0.5 * ((tmp259 + tmp11 * 4.0) * tmp14);
-    let tmp364 = tmp255 + 4.0 * (tmp7 * (z - 4.0 * tmp53));
-    let tmp365 = tmp268 * 16.0 - tmp255;
-    let tmp366 = (tmp204 + tmp7 * (tmp255 - tmp268 * 12.0)) * tmp14;
-    let tmp367 = 1.0 * tmp8;
-    let tmp368 = tmp20 * tmp64;
-    let tmp369 = 0.5 * (tmp220 * tmp311 - (tmp262 * tmp313 + tmp252 * tmp315))
-        + (tmp221 * tmp316 + (tmp39 * tmp312 + tmp194 * tmp314)
-            - (tmp2
-                * (0.5 * (tmp118 * tmp8 - tmp245 * tmp19) * tmp8
-                    + 0.25 * (tmp34 * (tmp72 * tmp72)))
-                + (tmp265 * tmp317
-                    + ((tmp261 * tmp333 * tmp14
-                        + (tmp10
-                            * (z * (0.5 * (tmp50 * tmp361) - x * tmp360)
-                                - 2.0 * (tmp20 * tmp272))
-                            - 0.5
-                                * (tmp34
-                                    * (0.125
-                                        * ((x
-                                            * (2.0 * (tmp20 * ((tmp10 * tmp365 - tmp270) * tmp14))
-                                                - z
-                                                    * (tmp345
-                                                        + 4.0
-                                                            * (tmp7
-                                                                * (tmp233
-                                                                    - tmp7
-                                                                        * (x * z - (tmp270 + 0.5 * (tmp10 * tmp364)) * tmp14))
-                                                                + tmp20 * (x - (tmp10 + tmp86) * tmp8))))
-                                            + tmp10
-                                                * (tmp20
-                                                    * ((4.0 * (tmp10 * tmp366) - 8.0 * tmp346) * tmp14
-                                                        - 4.0 * (tmp86 * tmp273)))) * tmp19)
-                                        + 0.5 * (z * (tmp20 * (tmp367 - 2.0 * (tmp41 * tmp251))))
-                                        - tmp10 * (x * tmp363 - tmp10 * tmp362)) + tmp335 * tmp368))
-                            * tmp19
-                        - (tmp337
-                            + z
-                                * (tmp10 * (tmp207 - tmp258)
-                                    + 0.125 * (tmp34 * ((tmp204 + tmp0 * tmp359) * tmp19))
-                                    - 2.0 * tmp244)) * tmp8) * tmp14 + tmp264 * tmp308))));
-    let tmp370 = 0.5 * tmp239;
-    let tmp371 = tmp64 * tmp240 + (tmp10 * tmp229 - tmp56 * tmp155) * tmp14 - tmp370;
-    let tmp372 = 2.0 * tmp180;
-    let tmp373 = (tmp56 * tmp181 + 0.5 * (tmp10 * tmp171)) * tmp14
-        + 0.5 * (tmp64 * tmp160) - tmp372;
-    let tmp374 = 0.5
-        * (tmp239 * (tmp34 * tmp371 - tmp370)
-            - (tmp262 * (0.5 * tmp171 - tmp136 * tmp373)
-                + tmp252 * (tmp181 - tmp139 * tmp373)))
-        + (tmp240 * (tmp240 - tmp83 * tmp371)
-            + (tmp229 * (tmp229 - tmp136 * tmp371) + tmp155 * (tmp155 + tmp139 * tmp371))
-            - (tmp2
-                * (0.5 * (tmp175 * tmp8 - tmp284 * tmp19) * tmp8
-                    + 0.25 * (tmp34 * (tmp98 * tmp98)))
-                + (tmp265 * (0.5 * tmp160 - tmp83 * tmp373)
-                    + ((tmp261 * tmp354 * tmp14
-                        + (tmp56
-                            * (z * (0.5 * (tmp63 * tmp361) - y * tmp360)
-                                + 4.0 * (tmp20 * tmp292))
-                            - 0.5
-                                * (tmp34
-                                    * (0.125
-                                        * ((y
-                                            * (2.0 * (tmp20 * ((tmp56 * tmp365 - tmp290) * tmp14))
-                                                - z
-                                                    * (tmp56 * tmp255
-                                                        + 4.0
-                                                            * (tmp7
-                                                                * (tmp209
-                                                                    - tmp7
-                                                                        * (tmp293 - (tmp290 + 0.5 * (tmp56 * tmp364)) * tmp14))
-                                                                + tmp20 * (y - (tmp56 + tmp161) * tmp8))))
-                                            + tmp56
-                                                * (tmp20
-                                                    * ((4.0 * (tmp56 * tmp366) - 8.0 * (z * tmp161)) * tmp14
-                                                        - 4.0 * (tmp161 * tmp273)))) * tmp19)
-                                        + 0.5 * (z * (tmp20 * (tmp367 - 2.0 * (tmp158 * tmp251))))
-                                        - tmp56 * (y * tmp363 - tmp56 * tmp362)) + tmp355 * tmp368))
-                            * tmp19
-                        - (tmp356
-                            + z
-                                * (tmp56 * (tmp231 - tmp288)
-                                    + 0.125 * (tmp34 * ((tmp204 + tmp1 * tmp359) * tmp19))
-                                    - 2.0 * tmp283)) * tmp8) * tmp14
-                        + tmp264 * (tmp34 * tmp373 - tmp372)))));
-    let tmp375 = k2 * (j0 * tmp285 + j1 * tmp357 - j3 * tmp374)
-        + k3 * (j2 * tmp374 + (j0 * tmp294 + j1 * tmp351));
-    let tmp376 = k2 * tmp375
-        + (k1
-            * (j0 * (k2 * tmp243 + (k3 * tmp274 + (tmp276 * k0 + k1 * tmp247)))
-                - (j3 * (k1 * tmp369 + 2.0 * (tmp274 * k0 + k2 * tmp351))
-                    + (j2 * tmp358 + j1 * (tmp247 * k0 - (k2 * tmp339 + k3 * tmp369)))))
-            + k0
-                * (tmp304 + k2 * (tmp297 - (tmp286 + j1 * tmp279) - 2.0 * tmp295)
-                    - tmp303));
-    let tmp377 = k0
-        * (k3 * (j2 * tmp243 + (tmp275 + tmp277) + 2.0 * tmp248)
-            + (tmp281 + k2 * (tmp183 + tmp189 - j3 * tmp279 + 2.0 * tmp151)) - tmp282);
-    let tmp378 = 1.0 - tmp43;
-    let tmp379 = tmp142 * tmp342
-        + (tmp102 * tmp341
-            + ((tmp10 * (tmp172 + tmp63 * (tmp164 + tmp170) - 0.5 * tmp176)
-                + (tmp34
-                    * (tmp56 * tmp319
-                        + (tmp17
-                            * ((tmp56
-                                * (tmp56 - y * (tmp88 + 2.0 * tmp41)
-                                    + 2.0
-                                        * (x
-                                            * (tmp95
-                                                + (tmp7
-                                                    * (x * (tmp56 * tmp378) - 2.0 * (y * (tmp10 * tmp378)))
-                                                    * 0.75 + 0.5 * tmp331) * tmp19)))
-                                - tmp10
-                                    * (2.0
-                                        * (tmp353
-                                            + y
-                                                * (tmp164
-                                                    - 0.125
-                                                        * (tmp10
-                                                            * ((4.0 * tmp161 + 6.0 * (y * (tmp7 * tmp378))) * tmp19))))
-                                        - tmp10)) * tmp14 * tmp19)
-                            + (tmp41 * tmp158 + tmp76 * (tmp77 - tmp76)))
-                        - tmp10 * tmp352 - tmp77 * tmp77)
-                    + tmp56
+                            * (tmp28 * tmp157
+                                - 0.25 * (tmp34 * (y * tmp38 - tmp54 * tmp256))))));
+    let tmp258 = tmp10 * tmp44;
+    let tmp259 = z * 4.0;
+    let tmp260 = tmp15 * (tmp4 * tmp13) + tmp7 * (tmp259 - 6.0 * (tmp13 * tmp39));
+    let tmp261 = tmp15 * tmp260;
+    let tmp262 = tmp11
+        * (tmp26
+            - tmp7
+                * ((tmp7
+                    * (tmp11
+                        * (tmp17 * M
+                            - tmp10
+                                * (4.0
+                                    * (tmp7 * (tmp19 * (tmp208 - 0.125 * tmp261) - tmp210))
+                                    - tmp25 * 7.0)) - 0.25 * (tmp22 * tmp260))
+                    + tmp19 * (tmp208 - 0.25 * tmp261)) * 0.3333333333333333 - tmp23));
+    let tmp263 = 1.5 * (tmp258 * tmp262);
+    let tmp264 = tmp13 * tmp13;
+    let tmp265 = z * tmp13;
+    let tmp266 = 2.0 * (tmp3 + tmp7 * (tmp7 + tmp15 * tmp265));
+    let tmp267 = tmp13 * tmp15;
+    let tmp268 = tmp10 * tmp15;
+    let tmp269 = 0.5 * tmp208 - tmp261 * 0.0625;
+    let tmp270 = tmp11
+        * (0.25 * (tmp264 * (tmp19 * tmp111))
+            - tmp7
+                * ((tmp3 - tmp11 * (tmp17 * tmp17)
+                    + 1.5
+                        * ((tmp15 * tmp264
+                            + 0.3333333333333333
+                                * (tmp7 * (tmp266 + 0.5 * (tmp260 * tmp267)))) * tmp268))
+                    * (tmp7 * tmp20)
+                    + tmp15
                         * (2.0
-                            * (tmp10
-                                * (0.0625 * (tmp123 + tmp174) - tmp63 * tmp103 * tmp14))
-                            + (tmp120
-                                - tmp50
-                                    * (2.0 * (tmp94 + tmp17 * (tmp327 * tmp14 * tmp19))))
-                            - 0.5 * tmp119))) * tmp15 + tmp135 * tmp349))
-        - (tmp181 * tmp315 - tmp149 * tmp350) - 0.5 * (tmp171 * tmp313 + tmp160 * tmp317)
-        - 2.0 * (tmp180 * tmp308);
-    let tmp380 = k2
-        * (k2 * (tmp182 * j0 + j1 * tmp379 - j3 * tmp357)
-            + (k3 * (j2 * tmp357 + j0 * tmp298 - j3 * tmp351 + 2.0 * (j1 * tmp339))
-                + k1 * (tmp150 * j0 - (j2 * tmp379 + j3 * tmp339))))
-        + k3
-            * (k1 * (j0 * tmp247 - (j2 * tmp339 + j3 * tmp369))
-                + k3 * (j2 * tmp351 + (j0 * tmp274 + j1 * tmp369)));
-    let tmp381 = k3 * tmp375;
-    let tmp382 = k1
-        * (j0 * (k2 * tmp182 + (tmp188 * k0 + k1 * tmp150) - k3 * tmp279)
-            - (j2 * (k1 * tmp379 + 2.0 * (tmp182 * k0 - k3 * tmp357))
-                + (j3 * tmp358 + j1 * (tmp150 * k0 - (k2 * tmp379 + k3 * tmp339)))))
-        + k0 * (tmp301 + k3 * (j1 * tmp243 + (tmp295 + tmp297) + 2.0 * tmp286) - tmp300);
-    let tmp383 = (tmp10 * (tmp380 - tmp377) + tmp56 * (tmp381 - tmp382)) * tmp14
-        - tmp64 * tmp376 - tmp305;
+                            * (tmp13
+                                * (tmp19 * tmp269 - M * (0.5 * tmp267 - tmp7 * tmp269)))
+                            - 0.25 * (tmp266 * (tmp18 + tmp19)))));
+    let tmp271 = 2.0
+        * (tmp230
+            + tmp29
+                * (tmp32 * tmp50
+                    - 2.0
+                        * (z
+                            * (tmp28 * tmp50
+                                - 0.25 * (tmp34 * (x * tmp38 - tmp9 * tmp256))))));
+    let tmp272 = tmp34 * tmp38;
+    let tmp273 = tmp38 * (tmp32 - 2.0 * (z * (tmp28 + 0.25 * tmp272)));
+    let tmp274 = z * tmp255;
+    let tmp275 = (tmp32 - z * (tmp28 + 0.5 * tmp272)) * tmp274;
+    let tmp276 = x - 2.0 * tmp31;
+    let tmp277 = x * tmp260;
+    let tmp278 = tmp29 * tmp63;
+    let tmp279 = 4.0 * tmp278 - 0.5 * tmp260;
+    let tmp280 = 2.0 * tmp244;
+    let tmp281 = tmp9 * tmp13;
+    let tmp282 = 2.0 + 0.5 * (tmp209 * tmp260);
+    let tmp283 = tmp28 * tmp29;
+    let tmp284 = 0.5 * (tmp138 * tmp257 - tmp205 * tmp228)
+        + (tmp38 * (tmp128 + z * (tmp204 * tmp230 + tmp263)) + tmp37 * tmp206
+            - tmp198 * tmp203
+            - (tmp142 * tmp275
+                + (tmp30 * (tmp270 - 0.5 * (tmp127 * tmp271)) + tmp129 * tmp273)))
+        - 0.25
+            * (tmp15
+                * (0.5
+                    * (tmp32
+                        * (x * tmp282
+                            - tmp29
+                                * (0.5
+                                    * (tmp267
+                                        * (tmp29
+                                            * (4.0 * (tmp7 * (tmp280 - tmp9 * tmp279) + tmp281))
+                                            - tmp277)) - tmp266 * tmp276)))
+                    - tmp13 * (4.0 * (tmp276 * tmp283) - tmp49 * tmp274)
+                    - 2.0 * (tmp28 * tmp218)));
+    let tmp285 = j3 * tmp284;
+    let tmp286 = 0.5 * (tmp32 * (tmp185 * tmp228 + tmp104 * tmp201) - tmp49 * tmp205)
+        + (tmp37 * tmp186 - tmp187 * tmp198 - tmp188 * tmp230
+            + (tmp216 + tmp79 * tmp203));
+    let tmp287 = j0 * tmp286;
+    let tmp288 = (tmp54 * tmp199 + tmp9 * tmp234) * (tmp29 * tmp32)
+        + 0.5 * (tmp231 - tmp247);
+    let tmp289 = tmp232 + tmp288;
+    let tmp290 = 0.5
+        * (tmp52 * tmp188 + (tmp117 + tmp99 * tmp187)
+            - (tmp104 * tmp142 + tmp49 * tmp129)) + (tmp79 * tmp138 - tmp136 * tmp186)
+        - 2.0 * (tmp185 * (tmp32 * tmp126));
+    let tmp291 = k1 * (j0 * tmp290 + (tmp149 * j2 - j3 * tmp253))
+        + k0 * (j2 * tmp189 - j1 * tmp290 - j3 * tmp286);
+    let tmp292 = tmp28 * tmp155;
+    let tmp293 = tmp32 + y * (tmp241 + 2.0 * tmp57);
+    let tmp294 = z * tmp54;
+    let tmp295 = 0.25
+        * (tmp15
+            * (z * tmp293
+                + tmp29
+                    * (tmp13 * (tmp32 + y * tmp242)
+                        - tmp7
+                            * (8.0
+                                * (tmp29
+                                    * (tmp32
+                                        * (0.25
+                                            * (tmp56 * tmp294
+                                                + tmp13
+                                                    * (tmp155
+                                                        + tmp15 * (tmp54 * tmp159 + 0.5 * (tmp53 * tmp220)))))
+                                        - tmp54 * tmp240)) - tmp252 * (tmp53 * tmp53)))))
+        + (0.5 * (tmp169 * tmp206 - tmp123 * tmp245)
+            + (tmp29 * (tmp54 * (tmp235 + tmp121 * tmp153) - tmp292) + tmp135 * tmp233
+                - tmp83 * tmp246
+                + (tmp58 * (0.5 * (tmp200 * (tmp32 * tmp158) - tmp175))
+                    + tmp182 * tmp203))) - 2.0 * (tmp181 * tmp205);
+    let tmp296 = j2 * tmp295;
+    let tmp297 = tmp15 * tmp67;
+    let tmp298 = tmp262 * tmp297;
+    let tmp299 = 1.5 * tmp298;
+    let tmp300 = 2.0 * tmp226;
+    let tmp301 = tmp13 * tmp54;
+    let tmp302 = y - 2.0 * tmp151;
+    let tmp303 = y * z;
+    let tmp304 = 0.5 * (tmp135 * tmp271 - tmp205 * tmp245)
+        + (tmp153 * tmp203
+            + (tmp38 * (tmp122 + z * (tmp204 * tmp246 + tmp299)) + tmp206 * tmp233)
+            - (tmp83 * tmp275
+                + (tmp55 * (tmp270 - 0.5 * (tmp121 * tmp257)) + tmp123 * tmp273)))
+        - 0.25
+            * (tmp15
+                * (tmp13 * (tmp57 * tmp274 - 8.0 * (tmp152 * tmp283))
+                    + 0.5
+                        * (tmp32
+                            * (y * tmp282
+                                - tmp29
+                                    * (0.5
+                                        * (tmp267
+                                            * (tmp29
+                                                * (4.0 * (tmp7 * (tmp300 - tmp54 * tmp279) + tmp301))
+                                                - y * tmp260)) - tmp266 * tmp302)))
+                    - 2.0 * (tmp28 * tmp303)));
+    let tmp305 = j3 * tmp304;
+    let tmp306 = 0.5 * (tmp32 * (tmp185 * tmp245 + tmp66 * tmp201) - tmp57 * tmp205)
+        + (tmp235
+            + (tmp186 * tmp233 + tmp153 * tmp187 - tmp188 * tmp246 - tmp79 * tmp206));
+    let tmp307 = j0 * tmp306;
+    let tmp308 = tmp248 + tmp288;
+    let tmp309 = 0.5
+        * (tmp175 + tmp158 * tmp188 - tmp169 * tmp186 - (tmp66 * tmp83 + tmp57 * tmp123))
+        - (tmp182 * tmp187 + tmp79 * tmp135) - 2.0 * (tmp185 * (tmp32 * tmp181));
+    let tmp310 = k0 * (j1 * tmp189 - j2 * tmp309 - j3 * tmp306)
+        - k2 * (j3 * tmp295 - (j0 * tmp309 + j1 * tmp183));
+    let tmp311 = tmp188 * tmp275 + (tmp270 + tmp28 * tmp205) - tmp273 * (tmp32 * tmp185)
+        - 0.5
+            * (tmp66 * tmp203 + (tmp104 * tmp206 + (tmp186 * tmp271 + tmp187 * tmp257)));
+    let tmp312 = k0 * (j3 * tmp311 + (j1 * tmp286 + j2 * tmp306));
+    let tmp313 = k3 * (j1 * tmp284 + j2 * tmp304 - j0 * tmp311);
+    let tmp314 = k3 * (tmp312 + tmp313)
+        + (k1
+            * (k2 * (tmp150 - (j3 * tmp249 - tmp184) + 2.0 * tmp190)
+                + k3 * (j2 * tmp289 - tmp254 - tmp285 - 2.0 * tmp287) - tmp291)
+            - k2 * (k3 * (tmp305 + (tmp296 + j1 * tmp308) + 2.0 * tmp307) + tmp310));
+    let tmp315 = tmp133 - tmp58 * tmp148 - tmp29 * (tmp107 - tmp54 * tmp140);
+    let tmp316 = tmp133 + tmp32 * tmp315;
+    let tmp317 = 0.5 * tmp228;
+    let tmp318 = tmp317 + (tmp29 * (tmp54 * tmp198 - tmp9 * tmp37) - tmp58 * tmp230);
+    let tmp319 = tmp37 + tmp134 * tmp318;
+    let tmp320 = tmp230 + tmp81 * tmp318;
+    let tmp321 = tmp317 + tmp32 * tmp318;
+    let tmp322 = tmp97 + tmp134 * tmp315;
+    let tmp323 = tmp137 * tmp318 - tmp198;
+    let tmp324 = tmp140 - tmp137 * tmp315;
+    let tmp325 = tmp148 + tmp81 * tmp315;
+    let tmp326 = tmp15 * (tmp53 + tmp159);
+    let tmp327 = 0.25
+        * (tmp258 * (1.0 + y * tmp326)
+            - tmp268 * (x * (1.0 + tmp154) + tmp85 * (tmp1 * tmp15)));
+    let tmp328 = tmp70 + 2.0 * tmp69;
+    let tmp329 = tmp236 - tmp217;
+    let tmp330 = tmp7 * tmp28;
+    let tmp331 = tmp55 * tmp330;
+    let tmp332 = z * tmp57;
+    let tmp333 = tmp30 * tmp330;
+    let tmp334 = z * tmp49;
+    let tmp335 = x * tmp155;
+    let tmp336 = tmp7 * tmp73;
+    let tmp337 = 0.3333333333333333 * (tmp13 * tmp73);
+    let tmp338 = tmp196 * 0.3333333333333333;
+    let tmp339 = tmp90 - tmp160;
+    let tmp340 = z * (2.0 * tmp339);
+    let tmp341 = tmp13 * 2.0;
+    let tmp342 = tmp10 * (tmp259 - tmp60 * 12.0) + tmp341;
+    let tmp343 = tmp29 * (tmp54 * tmp54);
+    let tmp344 = 0.5 * tmp339;
+    let tmp345 = tmp15 * tmp344;
+    let tmp346 = tmp179 + tmp32 * tmp155;
+    let tmp347 = tmp15 * tmp339;
+    let tmp348 = 0.5 * (tmp245 * tmp316 + (tmp169 * tmp319 + tmp158 * tmp320))
+        + (tmp182 * tmp323
+            + (tmp153 * tmp324 - tmp233 * tmp322 - tmp246 * tmp325
+                - tmp29
+                    * (tmp58
+                        * (tmp173 + tmp32 * tmp327 - tmp177 - 0.125 * (tmp54 * tmp114))
+                        + tmp29 * (tmp28 * tmp166 - tmp54 * (tmp329 - tmp28 * tmp328))
+                        - 2.0
+                            * (tmp15
+                                * (tmp29
+                                    * (tmp7
+                                        * (tmp7
+                                            * (tmp54
+                                                * (y * (tmp333 - 0.25 * tmp334)
+                                                    - x * (tmp331 + 0.25 * tmp332))
+                                                + tmp32
+                                                    * (0.25 * (z * (tmp9 - (tmp335 - y * tmp161)))
+                                                        + 0.125
+                                                            * (tmp15
+                                                                * (tmp343 * (x * tmp342)
+                                                                    - y
+                                                                        * (6.0
+                                                                            * (tmp7
+                                                                                * (tmp29
+                                                                                    * (tmp7
+                                                                                        * (0.6666666666666666 * (z * (tmp168 - tmp336)) - tmp146)
+                                                                                        - tmp337) + tmp338)) + (tmp146 + tmp340)))))
+                                                + 0.5 * (tmp57 * tmp237))
+                                            - tmp60
+                                                * (0.5 * (tmp32 * tmp166)
+                                                    - tmp54 * (tmp191 - tmp32 * (tmp92 - tmp345))))
+                                        + tmp13
+                                            * (0.125
+                                                * (tmp165
+                                                    + tmp32
+                                                        * (y * (tmp93 - tmp15 * (2.0 * tmp90 - tmp160))
+                                                            + (tmp9 + tmp162))) - y * (0.25 * tmp76 - tmp77 * 0.125)))
+                                    + 0.125
+                                        * (z
+                                            * (tmp9 * tmp32
+                                                - y * (tmp76 + tmp32 * (tmp347 - tmp161) - 2.0 * tmp77)
+                                                - x * tmp346))))))) - 2.0 * (tmp181 * tmp321);
+    let tmp349 = 0.5 * tmp245;
+    let tmp350 = tmp58 * tmp246 + tmp29 * (tmp9 * tmp233 + tmp54 * tmp153) - tmp349;
+    let tmp351 = 2.0 * tmp181;
+    let tmp352 = tmp29 * (tmp54 * tmp182 + 0.5 * (tmp9 * tmp169))
+        + 0.5 * (tmp58 * tmp158) - tmp351;
+    let tmp353 = tmp7 * tmp260;
+    let tmp354 = tmp341 + 0.5 * tmp353;
+    let tmp355 = 2.0 * tmp42;
+    let tmp356 = 1.0 + tmp355;
+    let tmp357 = tmp13 * (tmp29 + 0.5 * tmp255);
+    let tmp358 = tmp29 * (tmp13 * tmp28);
+    let tmp359 = tmp7 * tmp266;
+    let tmp360 = 1.0 + 0.5 * (tmp29 * (tmp266 + tmp10 * 4.0));
+    let tmp361 = tmp260 + 4.0 * (tmp7 * (z - tmp60 * 4.0));
+    let tmp362 = tmp278 * 16.0 - tmp260;
+    let tmp363 = tmp341 - tmp7 * (tmp278 * 12.0 - tmp260);
+    let tmp364 = 0.5 * tmp38;
+    let tmp365 = 0.5
+        * (tmp245 * (tmp32 * tmp350 - tmp349)
+            - (tmp271 * (0.5 * tmp169 - tmp134 * tmp352)
+                - tmp257 * (tmp137 * tmp352 - tmp182)))
+        + (tmp246 * (tmp246 - tmp81 * tmp350)
+            + (tmp233 * (tmp233 - tmp134 * tmp350) + tmp153 * (tmp153 - tmp137 * tmp350))
+            - (tmp2
+                * (0.25 * (tmp111 * (tmp1 * tmp32))
+                    - tmp38 * (0.5 * (tmp15 * tmp293 - tmp38 * tmp175)))
+                + (tmp275 * (0.5 * tmp158 - tmp81 * tmp352)
+                    + (tmp29
+                        * (tmp270 * tmp343
+                            - tmp15
+                                * (tmp54
+                                    * (z * (tmp356 * (y * tmp28) - tmp57 * tmp357)
+                                        + 4.0 * (tmp152 * tmp358))
+                                    + 0.5
+                                        * (tmp59 * tmp226
+                                            - tmp32
+                                                * (tmp54 * (y * tmp360 - tmp62 * tmp359)
+                                                    - tmp265 * (tmp364 - tmp155 * tmp256)
+                                                    - 0.125
+                                                        * (tmp15
+                                                            * (y
+                                                                * (2.0 * (tmp60 * (tmp54 * tmp362 - tmp300))
+                                                                    - z
+                                                                        * (tmp54 * tmp260
+                                                                            + 4.0
+                                                                                * (tmp7
+                                                                                    * (tmp294
+                                                                                        - tmp7
+                                                                                            * (tmp303 - tmp29 * (tmp300 + 0.5 * (tmp54 * tmp361))))
+                                                                                    + tmp13 * (y - tmp38 * (tmp54 + tmp159)))))
+                                                                - tmp301
+                                                                    * (tmp29 * (8.0 * (z * tmp159) - 4.0 * (tmp55 * tmp363))
+                                                                        + 4.0 * (tmp159 * tmp274)))))))
+                            - tmp38
+                                * (tmp346
+                                    + z
+                                        * (tmp54 * (tmp235 + tmp299)
+                                            + 0.125 * (tmp33 * (tmp341 + tmp154 * tmp354))
+                                            - 2.0 * tmp292))) + tmp273 * (tmp32 * tmp352 - tmp351)))));
+    let tmp366 = tmp111 * (x * tmp32);
+    let tmp367 = tmp13 * tmp131;
+    let tmp368 = tmp13 + tmp212;
+    let tmp369 = tmp9 * tmp260;
+    let tmp370 = z * tmp85;
+    let tmp371 = y - tmp157;
+    let tmp372 = x * tmp356;
+    let tmp373 = tmp246 * tmp320 + (tmp233 * tmp319 + tmp153 * tmp323)
+        - (tmp2
+            * (0.25 * (y * tmp366)
+                - tmp38
+                    * (tmp15 * (y * (0.5 * tmp224) + 0.5 * tmp164)
+                        - 0.125 * (tmp38 * tmp114)))
+            + (tmp29
+                * (tmp143 * tmp270
+                    + tmp15
+                        * (0.25
+                            * (tmp32
+                                * (tmp130 + tmp274 * tmp367
+                                    - tmp15
+                                        * (tmp13
+                                            * (4.0
+                                                * (tmp29
+                                                    * (tmp7
+                                                        * (tmp29
+                                                            * (tmp54
+                                                                * (x * tmp368 - tmp9 * (3.0 * tmp278 - 0.25 * tmp260))
+                                                                + tmp72 * tmp368)
+                                                            - 0.25 * (z * (tmp72 + x * (2.0 * tmp53 - tmp54))))
+                                                        + tmp54 * (0.5 * (tmp13 * tmp30 - tmp370) - 0.0625 * tmp277)
+                                                        - 0.0625 * (y * (tmp369 + 4.0 * tmp244))))
+                                                - z * (x * y - tmp38 * (tmp71 + tmp85 * tmp371)))
+                                            - 0.25
+                                                * (z
+                                                    * (tmp72 * tmp260
+                                                        + 2.0
+                                                            * (tmp7
+                                                                * (tmp260 * (tmp30 * tmp53)
+                                                                    + 2.0 * (tmp218 * (tmp54 - tmp7 * tmp302)))))))
+                                    + 2.0
+                                        * (tmp29
+                                            * (tmp7 * (tmp7 * tmp130 - tmp143 * tmp266) + z * tmp367
+                                                + 0.25 * (tmp130 * tmp266)))))
+                            - (tmp358 * (tmp72 + tmp54 * tmp238)
+                                - z
+                                    * (0.5
+                                        * (tmp13
+                                            * (tmp29 * tmp132
+                                                - tmp38 * (0.5 * (tmp49 * tmp371 + tmp57 * (x - tmp50))))
+                                            - tmp28 * (tmp54 * tmp372 + tmp72 * tmp356)))))
+                    - tmp38
+                        * (0.5 * (tmp132 + tmp32 * tmp131)
+                            - z
+                                * (tmp28 * tmp131 - tmp217
+                                    - tmp366 * (tmp53 * (0.25 * tmp13 + 0.0625 * tmp353))
+                                    - 1.5 * (tmp9 * tmp298)))) + tmp275 * tmp325)
+            - tmp273 * tmp316)
+        - 0.5 * (tmp245 * tmp321 + (tmp271 * tmp322 - tmp257 * tmp324));
+    let tmp374 = k3 * (j2 * tmp365 + (j0 * tmp304 + j1 * tmp373))
+        - k2 * (j3 * tmp365 + (j0 * tmp295 + j1 * tmp348));
+    let tmp375 = 2.0 * tmp126;
+    let tmp376 = tmp29 * (tmp9 * tmp136 - 0.5 * (tmp54 * tmp99)) + 0.5 * (tmp52 * tmp58)
+        - tmp375;
+    let tmp377 = tmp32 * tmp376 - tmp375;
+    let tmp378 = tmp134 * tmp376 - tmp136;
+    let tmp379 = tmp137 * tmp376 + 0.5 * tmp99;
+    let tmp380 = 0.5 * tmp52 - tmp81 * tmp376;
+    let tmp381 = 0.25
+        * (tmp268 * (y + tmp0 * tmp326) - tmp297 * (1.0 + tmp44 * (tmp8 + tmp85)));
+    let tmp382 = tmp41 * tmp54;
+    let tmp383 = tmp29 * (tmp9 * tmp9);
+    let tmp384 = tmp125 + tmp32 * tmp41;
+    let tmp385 = tmp148 * tmp320 + (tmp233 * tmp378 + tmp153 * tmp379) - tmp246 * tmp380
+        - (tmp29
+            * (tmp58 * (tmp115 + tmp32 * tmp381 + 0.125 * (tmp9 * tmp172) - tmp120)
+                - tmp29 * (tmp9 * (tmp329 - tmp28 * tmp161) + tmp28 * tmp382)
+                + 2.0
+                    * (tmp15
+                        * (tmp29
+                            * (0.25
+                                * (tmp13
+                                    * (x * tmp163
+                                        + 0.5
+                                            * (tmp94
+                                                + tmp32
+                                                    * (tmp54 + tmp88
+                                                        - x * (tmp161 - tmp15 * (tmp90 - 2.0 * tmp160))))))
+                                - tmp7
+                                    * (tmp7
+                                        * (0.5
+                                            * (tmp9
+                                                * (y * (2.0 * tmp333 + 0.5 * tmp334)
+                                                    - x * (2.0 * tmp331 - 0.5 * tmp332)) - tmp76 * tmp218)
+                                            - tmp32
+                                                * (0.25 * (z * (tmp54 - x * tmp328 - y * tmp41))
+                                                    + 0.125
+                                                        * (tmp15
+                                                            * (tmp383 * (y * tmp342)
+                                                                - x
+                                                                    * (tmp146
+                                                                        - 6.0
+                                                                            * (tmp7
+                                                                                * (tmp338
+                                                                                    - tmp29
+                                                                                        * (tmp337
+                                                                                            + tmp7
+                                                                                                * (0.6666666666666666 * (z * (tmp168 + tmp336)) - tmp146))))
+                                                                        - tmp340)))))
+                                        + tmp60
+                                            * (tmp9 * (tmp191 - tmp32 * (0.5 * tmp161 - tmp345))
+                                                + 0.5 * (tmp32 * tmp382))))
+                            + 0.125
+                                * (z
+                                    * (tmp32 * tmp54
+                                        - (y * tmp384
+                                            - x
+                                                * (2.0 * tmp76 - (tmp77 - tmp32 * (tmp347 - tmp93)))))))))
+            + (tmp133 * tmp321 + tmp140 * tmp323) - tmp97 * tmp319)
+        - 0.5 * (tmp245 * tmp377);
+    let tmp386 = k3 * tmp373 + (k0 * tmp308 + (k1 * tmp385 + k2 * tmp348));
+    let tmp387 = 0.5 * (tmp271 * tmp378 + tmp257 * tmp379 - tmp228 * tmp321)
+        + (tmp37 * tmp319 + tmp230 * tmp320 - tmp198 * tmp323
+            - (tmp2
+                * (0.25 * (tmp32 * (tmp44 * tmp44))
+                    - tmp38 * (0.5 * (tmp15 * tmp251 - tmp38 * tmp117)))
+                + (tmp275 * tmp380
+                    + (tmp29
+                        * (tmp270 * tmp383
+                            - tmp15
+                                * (tmp9
+                                    * (z * (tmp28 * tmp372 - tmp49 * tmp357)
+                                        + 2.0 * (tmp276 * tmp358))
+                                    + 0.5
+                                        * (tmp101 * tmp244
+                                            - tmp32
+                                                * (tmp9 * (x * tmp360 - tmp36 * tmp359)
+                                                    - tmp265 * (tmp364 - tmp41 * tmp256)
+                                                    - 0.125
+                                                        * (tmp15
+                                                            * (x
+                                                                * (2.0 * (tmp60 * (tmp9 * tmp362 - tmp280))
+                                                                    - z
+                                                                        * (tmp369
+                                                                            + 4.0
+                                                                                * (tmp7
+                                                                                    * (z * tmp9
+                                                                                        - tmp7
+                                                                                            * (tmp218 - tmp29 * (tmp280 + 0.5 * (tmp9 * tmp361))))
+                                                                                    + tmp13 * (x - tmp38 * (tmp9 + tmp85)))))
+                                                                - tmp281
+                                                                    * (tmp29 * (8.0 * tmp370 - 4.0 * (tmp30 * tmp363))
+                                                                        + 4.0 * (tmp85 * tmp274)))))))
+                            - tmp38
+                                * (tmp384
+                                    + z
+                                        * (tmp9 * (tmp216 + tmp263)
+                                            + 0.125 * (tmp33 * (tmp341 + tmp40 * tmp354))
+                                            - 2.0 * tmp250))) + tmp273 * tmp377))));
+    let tmp388 = k2 * tmp374
+        + (k1
+            * (j0 * (k3 * tmp284 + k2 * tmp249 - tmp286 * k0 - k1 * tmp253)
+                - (j3 * (k1 * tmp387 + 2.0 * (tmp284 * k0 + k2 * tmp373)) - j2 * tmp386
+                    - j1 * (tmp253 * k0 + (k3 * tmp387 - k2 * tmp385))))
+            + k0
+                * (tmp312
+                    + (tmp313 - k2 * (tmp307 + (j1 * tmp289 - tmp296) + 2.0 * tmp305))));
+    let tmp389 = 0.5 * (tmp158 * tmp380 - tmp169 * tmp378) + 2.0 * (tmp181 * tmp377)
+        - (tmp182 * tmp379 + tmp148 * tmp325
+            + (tmp140 * tmp324
+                + (tmp35
+                    * (tmp9 * (tmp174 + tmp57 * (tmp167 - tmp161) - 0.5 * tmp176)
+                        + (tmp32
+                            * (tmp54 * tmp381
+                                + (tmp41 * tmp155
+                                    + tmp74
+                                        * (tmp54
+                                            * (tmp54 - y * (tmp87 + 2.0 * tmp41)
+                                                + 2.0
+                                                    * (x
+                                                        * (tmp15
+                                                            * (tmp344
+                                                                + tmp7
+                                                                    * (tmp71 * (1.0 - tmp355) - tmp72 * (2.0 - tmp42 * 4.0))
+                                                                    * 0.75) - tmp93)))
+                                            + tmp9
+                                                * (tmp9
+                                                    - 2.0
+                                                        * (tmp335
+                                                            - y
+                                                                * (tmp161
+                                                                    + 0.125
+                                                                        * (tmp86
+                                                                            * (tmp53 * (6.0 - tmp42 * 12.0) + 4.0 * tmp159)))))))
+                                - (tmp9 * tmp327 + (tmp70 * tmp70 + tmp69 * tmp193)))
+                            + tmp54
+                                * (tmp119 + tmp49 * (2.0 * (tmp75 + tmp92))
+                                    - 2.0
+                                        * (tmp9 * (tmp74 * tmp164 - 0.0625 * (tmp114 + tmp172)))
+                                    - 0.5 * tmp118))) + tmp97 * tmp322) - tmp133 * tmp316));
+    let tmp390 = k3
+        * (k3 * (j2 * tmp373 + (j0 * tmp284 + j1 * tmp387))
+            - k1 * (j0 * tmp253 + (j3 * tmp387 - j2 * tmp385)))
+        - (k0
+            * (k2 * (2.0 * tmp150 + (tmp190 - tmp184 - j3 * tmp289))
+                + k3 * (tmp285 + j2 * tmp249 - tmp287 - 2.0 * tmp254) - tmp291)
+            - k2
+                * (k1 * (tmp149 * j0 + (j2 * tmp389 + j3 * tmp385))
+                    + k2 * (j3 * tmp348 - (tmp183 * j0 + j1 * tmp389))
+                    - k3
+                        * (j3 * tmp373 + (j2 * tmp348 + j0 * tmp308)
+                            + 2.0 * (j1 * tmp385))));
+    let tmp391 = k3 * tmp374
+        - (k1
+            * (j0 * (tmp189 * k0 + k1 * tmp149 - k2 * tmp183 - k3 * tmp289)
+                - (j1 * (tmp149 * k0 + (k2 * tmp389 + k3 * tmp385))
+                    + j2 * (2.0 * (k3 * tmp348 - tmp183 * k0) - k1 * tmp389)
+                    - j3 * tmp386))
+            + k0 * (k3 * (tmp305 + j1 * tmp249 - tmp307 - 2.0 * tmp296) - tmp310));
+    let tmp392 = tmp314 - (tmp29 * (tmp9 * tmp390 + tmp54 * tmp391) - tmp58 * tmp388);
     [
-        tmp305 - tmp34 * tmp383,
-        tmp377 + tmp136 * tmp383 - tmp380,
-        tmp382 + tmp139 * tmp383 - tmp381,
-        tmp376 + tmp83 * tmp383,
+        tmp314 + tmp32 * tmp392,
+        -(tmp390 + tmp134 * tmp392),
+        -(tmp391 + tmp137 * tmp392),
+        tmp388 - tmp81 * tmp392,
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 6 operations (plus 15 in the prelude).
@@ -2435,7 +2505,7 @@ pub fn is_captured(x: &[f64; 4], params: &KerrNewmanParams) -> bool {
     let tmp1 = a * a;
     let tmp2 = tmp0 + (x * x + y * y) - tmp1;
     ((tmp0 * tmp1 + tmp2 * tmp2 * 0.25).sqrt() + tmp2 * 0.5).sqrt()
-        < M + (M * M - (tmp1 + Q * Q)).sqrt()
+        < M + (-(tmp1 + Q * Q - M * M)).sqrt()
 }
 /// Index tuples `(a, b, c, d)` of the independent `R_abcd` returned by [`riemann`].
 pub const RIEMANN_INDICES: [[usize; 4]; 20] = [

@@ -27,21 +27,21 @@ pub fn metric(x: &[f64; 4], params: &ReissnerNordstromParams) -> [[f64; 4]; 4] {
         [0.0, 0.0, 0.0, tmp2 * (tmp3 * tmp3)],
     ]
 }
-/// The inverse metric `g^ab`: `g_inv[a][b]` (Blocks). Computes 4 independent component(s) in 14 operations (plus 0 in the prelude).
+/// The inverse metric `g^ab`: `g_inv[a][b]` (Blocks). Computes 4 independent component(s) in 12 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn inverse_metric(x: &[f64; 4], params: &ReissnerNordstromParams) -> [[f64; 4]; 4] {
     let ReissnerNordstromParams { M, Q } = *params;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
-    let tmp1 = 1.0 - (M * 2.0 - Q * Q * tmp0) * tmp0;
-    let tmp2 = r * r;
+    let tmp1 = 1.0 - tmp0 * (M * 2.0 - tmp0 * (Q * Q));
+    let tmp2 = tmp0 * tmp0;
     let tmp3 = theta.sin();
     [
         [-(1.0 / tmp1), 0.0, 0.0, 0.0],
         [0.0, tmp1, 0.0, 0.0],
-        [0.0, 0.0, 1.0 / tmp2, 0.0],
-        [0.0, 0.0, 0.0, 1.0 / (tmp2 * (tmp3 * tmp3))],
+        [0.0, 0.0, tmp2, 0.0],
+        [0.0, 0.0, 0.0, tmp2 / (tmp3 * tmp3)],
     ]
 }
 /// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 5 independent component(s) in 23 operations (plus 0 in the prelude).
@@ -86,7 +86,7 @@ pub fn metric_derivatives(
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 9 independent component(s) in 20 operations (plus 0 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 9 independent component(s) in 19 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(
@@ -96,15 +96,14 @@ pub fn christoffel(
     let ReissnerNordstromParams { M, Q } = *params;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
-    let tmp1 = Q * Q * tmp0;
-    let tmp2 = 1.0 - (M * 2.0 - tmp1) * tmp0;
-    let tmp3 = (M - tmp1) / (r * r);
+    let tmp1 = tmp0 * (Q * Q);
+    let tmp2 = 1.0 - tmp0 * (M * 2.0 - tmp1);
+    let tmp3 = tmp0 * tmp0 * (M - tmp1);
     let tmp4 = tmp3 / tmp2;
     let tmp5 = r * tmp2;
     let tmp6 = theta.sin();
-    let tmp7 = 1.0 * tmp0;
-    let tmp8 = theta.cos();
-    let tmp9 = tmp8 / tmp6;
+    let tmp7 = theta.cos();
+    let tmp8 = tmp7 / tmp6;
     [
         [
             [0.0, tmp4, 0.0, 0.0],
@@ -120,19 +119,19 @@ pub fn christoffel(
         ],
         [
             [0.0, 0.0, 0.0, 0.0],
-            [0.0, 0.0, tmp7, 0.0],
-            [0.0, tmp7, 0.0, 0.0],
-            [0.0, 0.0, 0.0, -(tmp6 * tmp8)],
+            [0.0, 0.0, tmp0, 0.0],
+            [0.0, tmp0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, -(tmp6 * tmp7)],
         ],
         [
             [0.0, 0.0, 0.0, 0.0],
-            [0.0, 0.0, 0.0, tmp7],
-            [0.0, 0.0, 0.0, tmp9],
-            [0.0, tmp7, tmp9, 0.0],
+            [0.0, 0.0, 0.0, tmp0],
+            [0.0, 0.0, 0.0, tmp8],
+            [0.0, tmp0, tmp8, 0.0],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 50 operations (plus 0 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 44 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -146,19 +145,18 @@ pub fn geodesic_acceleration(
     let tmp0 = 1.0 / r;
     let tmp1 = Q * Q * tmp0;
     let tmp2 = 1.0 - (M * 2.0 - tmp1) * tmp0;
-    let tmp3 = 1.0 / (r * r);
-    let tmp4 = (M - tmp1) * tmp3;
-    let tmp5 = theta.sin();
-    let tmp6 = k3 * k3;
-    let tmp7 = theta.cos();
-    let tmp8 = r * tmp5;
+    let tmp3 = (M - tmp1) / (r * r);
+    let tmp4 = theta.sin();
+    let tmp5 = k3 * k3;
+    let tmp6 = theta.cos();
+    let tmp7 = r * tmp4;
     [
-        -(2.0 * (tmp4 * (k0 * k1) / tmp2)),
+        -(2.0 * (tmp3 * (k0 * k1) / tmp2)),
         tmp2
-            * (r * (k2 * k2 + tmp5 * tmp5 * tmp6)
-                - tmp4 * (k0 * k0 - k1 * k1 / (tmp2 * tmp2))),
-        -(2.0 * (r * (k1 * k2 - tmp8 * (tmp6 * tmp7) * 0.5) * tmp3)),
-        -(2.0 * (r * (tmp5 * (k3 * (k1 * tmp5 + tmp7 * (r * k2)))) / (tmp8 * tmp8))),
+            * (r * (k2 * k2 + tmp4 * tmp4 * tmp5)
+                - tmp3 * (k0 * k0 - k1 * k1 / (tmp2 * tmp2))),
+        -((2.0 * (k1 * k2) - tmp7 * (tmp5 * tmp6)) * tmp0),
+        -(2.0 * (k3 * (k1 * tmp4 + tmp6 * (r * k2)) / tmp7)),
     ]
 }
 /// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 36 operations (plus 0 in the prelude).
@@ -185,13 +183,13 @@ pub fn hamiltonian_rhs(
         [
             0.0,
             (p2 * p2 + tmp7 / tmp6) / (r * tmp3)
-                - (M - tmp1) * tmp4 * (p0 * p0 / (tmp2 * tmp2) + p1 * p1),
+                - (M - tmp1) * (p0 * p0 / (tmp2 * tmp2) + p1 * p1) * tmp4,
             tmp7 * theta.cos() / (tmp3 * (tmp5 * tmp6)),
             0.0,
         ],
     )
 }
-/// The 6 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 27 operations (plus 0 in the prelude).
+/// The 6 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 25 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 6] {
@@ -205,17 +203,17 @@ pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 6] {
     let tmp5 = tmp3 * tmp4;
     let tmp6 = theta.sin();
     let tmp7 = tmp6 * tmp6;
-    let tmp8 = 1.0 / (tmp3 / tmp4);
+    let tmp8 = tmp4 / tmp3;
     [
         -((M - tmp2 * 1.5) / (r * tmp1) * 2.0),
         tmp5,
         tmp5 * tmp7,
-        -(1.0 * tmp8),
+        -tmp8,
         -(tmp7 * tmp8),
-        tmp1 * (tmp7 * (1.0 - tmp3)),
+        (1.0 - tmp3) * (tmp1 * tmp7),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 92 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 85 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -229,35 +227,30 @@ pub fn geodesic_deviation(
     let [j0, j1, j2, j3] = *j;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
-    let tmp1 = Q * Q * tmp0;
-    let tmp2 = 1.0 - (M * 2.0 - tmp1) * tmp0;
+    let tmp1 = tmp0 * (Q * Q);
+    let tmp2 = 1.0 - tmp0 * (M * 2.0 - tmp1);
     let tmp3 = 1.0 / tmp2;
-    let tmp4 = r * r;
-    let tmp5 = 1.0 / tmp4;
-    let tmp6 = (M - tmp1) * tmp5;
-    let tmp7 = theta.sin();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = k2 * k2 + tmp8 * (k3 * k3);
-    let tmp10 = k2 * j2 + j3 * (tmp8 * k3);
-    let tmp11 = (M - tmp1 * 1.5) / (r * tmp4);
-    let tmp12 = j0 * k1 - k0 * j1;
-    let tmp13 = tmp4 * (tmp8 * (1.0 - tmp2)) * (k3 * j2 - k2 * j3);
+    let tmp4 = theta.sin();
+    let tmp5 = tmp4 * tmp4;
+    let tmp6 = k2 * k2 + tmp5 * (k3 * k3);
+    let tmp7 = k2 * j2 + j3 * (tmp5 * k3);
+    let tmp8 = tmp0 * tmp0;
+    let tmp9 = r * (tmp8 * (M - tmp1));
+    let tmp10 = tmp0 * tmp8 * (M - tmp1 * 1.5) * (j0 * k1 - k0 * j1);
+    let tmp11 = r * tmp4;
+    let tmp12 = tmp11 * tmp11;
+    let tmp13 = (1.0 - tmp2) * tmp12 * (k3 * j2 - k2 * j3);
+    let tmp14 = tmp2 * k0;
+    let tmp15 = tmp3 * k1;
     [
-        (r * (tmp2 * (tmp6 * (j0 * tmp9 - k0 * tmp10))) - 2.0 * (tmp11 * (k1 * tmp12)))
-            * tmp3,
-        -(tmp2
-            * (r * (tmp6 * ((tmp10 * k1 - tmp9 * j1) * tmp3))
-                + 2.0 * (tmp11 * (k0 * tmp12)))),
-        (r
-            * (tmp6
-                * (tmp2 * (k0 * (j0 * k2 - k0 * j2))
-                    - k1 * ((k2 * j1 - j2 * k1) * tmp3))) - k3 * tmp13) * tmp5,
+        tmp3 * (tmp9 * (tmp2 * (j0 * tmp6 - k0 * tmp7)) - 2.0 * (k1 * tmp10)),
+        -(tmp2 * ((tmp7 * k1 - tmp6 * j1) * (tmp3 * tmp9) + 2.0 * (k0 * tmp10))),
+        -(tmp8
+            * (k3 * tmp13
+                - tmp9 * ((j0 * k2 - k0 * j2) * tmp14 - (k2 * j1 - j2 * k1) * tmp15))),
         (k2 * tmp13
-            + r
-                * (tmp6
-                    * (tmp8
-                        * (tmp2 * (k0 * (j0 * k3 - k0 * j3))
-                            - k1 * ((k3 * j1 - j3 * k1) * tmp3))))) / (tmp4 * tmp8),
+            + (tmp14 * (j0 * k3 - k0 * j3) - tmp15 * (k3 * j1 - j3 * k1))
+                * (tmp5 * tmp9)) / tmp12,
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 5 operations (plus 0 in the prelude).

@@ -25,20 +25,21 @@ pub fn metric(x: &[f64; 4], params: &SchwarzschildParams) -> [[f64; 4]; 4] {
         [0.0, 0.0, 0.0, tmp1 * (tmp2 * tmp2)],
     ]
 }
-/// The inverse metric `g^ab`: `g_inv[a][b]` (Blocks). Computes 4 independent component(s) in 10 operations (plus 0 in the prelude).
+/// The inverse metric `g^ab`: `g_inv[a][b]` (Blocks). Computes 4 independent component(s) in 9 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn inverse_metric(x: &[f64; 4], params: &SchwarzschildParams) -> [[f64; 4]; 4] {
     let SchwarzschildParams { M } = *params;
     let [t, r, theta, phi] = *x;
-    let tmp0 = 1.0 - M / r * 2.0;
-    let tmp1 = r * r;
-    let tmp2 = theta.sin();
+    let tmp0 = 1.0 / r;
+    let tmp1 = 1.0 - tmp0 * M * 2.0;
+    let tmp2 = tmp0 * tmp0;
+    let tmp3 = theta.sin();
     [
-        [-(1.0 / tmp0), 0.0, 0.0, 0.0],
-        [0.0, tmp0, 0.0, 0.0],
-        [0.0, 0.0, 1.0 / tmp1, 0.0],
-        [0.0, 0.0, 0.0, 1.0 / (tmp1 * (tmp2 * tmp2))],
+        [-(1.0 / tmp1), 0.0, 0.0, 0.0],
+        [0.0, tmp1, 0.0, 0.0],
+        [0.0, 0.0, tmp2, 0.0],
+        [0.0, 0.0, 0.0, tmp2 / (tmp3 * tmp3)],
     ]
 }
 /// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 5 independent component(s) in 19 operations (plus 0 in the prelude).
@@ -80,21 +81,20 @@ pub fn metric_derivatives(
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 9 independent component(s) in 17 operations (plus 0 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 9 independent component(s) in 15 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &SchwarzschildParams) -> [[[f64; 4]; 4]; 4] {
     let SchwarzschildParams { M } = *params;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
-    let tmp1 = 1.0 - M * tmp0 * 2.0;
-    let tmp2 = r * r / M;
-    let tmp3 = 1.0 / (tmp1 * tmp2);
+    let tmp1 = 1.0 - tmp0 * M * 2.0;
+    let tmp2 = M * (tmp0 * tmp0);
+    let tmp3 = tmp2 / tmp1;
     let tmp4 = r * tmp1;
     let tmp5 = theta.sin();
-    let tmp6 = 1.0 * tmp0;
-    let tmp7 = theta.cos();
-    let tmp8 = tmp7 / tmp5;
+    let tmp6 = theta.cos();
+    let tmp7 = tmp6 / tmp5;
     [
         [
             [0.0, tmp3, 0.0, 0.0],
@@ -103,26 +103,26 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildParams) -> [[[f64; 4]; 4]
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [tmp1 / tmp2, 0.0, 0.0, 0.0],
+            [tmp1 * tmp2, 0.0, 0.0, 0.0],
             [0.0, -tmp3, 0.0, 0.0],
             [0.0, 0.0, -tmp4, 0.0],
             [0.0, 0.0, 0.0, -(tmp4 * (tmp5 * tmp5))],
         ],
         [
             [0.0, 0.0, 0.0, 0.0],
-            [0.0, 0.0, tmp6, 0.0],
-            [0.0, tmp6, 0.0, 0.0],
-            [0.0, 0.0, 0.0, -(tmp5 * tmp7)],
+            [0.0, 0.0, tmp0, 0.0],
+            [0.0, tmp0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, -(tmp5 * tmp6)],
         ],
         [
             [0.0, 0.0, 0.0, 0.0],
-            [0.0, 0.0, 0.0, tmp6],
-            [0.0, 0.0, 0.0, tmp8],
-            [0.0, tmp6, tmp8, 0.0],
+            [0.0, 0.0, 0.0, tmp0],
+            [0.0, 0.0, 0.0, tmp7],
+            [0.0, tmp0, tmp7, 0.0],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 46 operations (plus 0 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 40 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -133,20 +133,20 @@ pub fn geodesic_acceleration(
     let SchwarzschildParams { M } = *params;
     let [k0, k1, k2, k3] = *k;
     let [t, r, theta, phi] = *x;
-    let tmp0 = r * r;
-    let tmp1 = 1.0 / tmp0;
-    let tmp2 = 1.0 - M / r * 2.0;
+    let tmp0 = 1.0 / r;
+    let tmp1 = 1.0 - M * tmp0 * 2.0;
+    let tmp2 = M / (r * r);
     let tmp3 = theta.sin();
     let tmp4 = k3 * k3;
     let tmp5 = theta.cos();
     let tmp6 = r * tmp3;
     [
-        -(2.0 * (k1 * (M * k0) / (tmp0 * tmp2))),
-        tmp2
+        -(2.0 * (tmp2 * (k0 * k1) / tmp1)),
+        tmp1
             * (r * (k2 * k2 + tmp3 * tmp3 * tmp4)
-                - M * ((k0 * k0 - k1 * k1 / (tmp2 * tmp2)) * tmp1)),
-        -(2.0 * (r * (k1 * k2 - tmp6 * (tmp4 * tmp5) * 0.5) * tmp1)),
-        -(2.0 * (r * (tmp3 * (k3 * (k1 * tmp3 + tmp5 * (r * k2)))) / (tmp6 * tmp6))),
+                - tmp2 * (k0 * k0 - k1 * k1 / (tmp1 * tmp1))),
+        -((2.0 * (k1 * k2) - tmp6 * (tmp4 * tmp5)) * tmp0),
+        -(2.0 * (k3 * (k1 * tmp3 + tmp5 * (r * k2)) / tmp6)),
     ]
 }
 /// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 31 operations (plus 0 in the prelude).
@@ -171,8 +171,8 @@ pub fn hamiltonian_rhs(
         [-(p0 / tmp1), tmp1 * p1, p2 * tmp3, p3 / (tmp2 * tmp5)],
         [
             0.0,
-            ((p2 * p2 + tmp6 / tmp5) * tmp0 - M * (p0 * p0 / (tmp1 * tmp1) + p1 * p1))
-                * tmp3,
+            -((M * (p0 * p0 / (tmp1 * tmp1) + p1 * p1) - (p2 * p2 + tmp6 / tmp5) * tmp0)
+                * tmp3),
             tmp6 * theta.cos() / (tmp2 * (tmp4 * tmp5)),
             0.0,
         ],
@@ -185,22 +185,22 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildParams) -> [f64; 6] {
     let SchwarzschildParams { M } = *params;
     let [t, r, theta, phi] = *x;
     let tmp0 = r * r;
-    let tmp1 = 1.0 - 2.0 * (M / r);
-    let tmp2 = r / M;
-    let tmp3 = tmp1 / tmp2;
+    let tmp1 = M / r;
+    let tmp2 = 1.0 - 2.0 * tmp1;
+    let tmp3 = tmp1 * tmp2;
     let tmp4 = theta.sin();
     let tmp5 = tmp4 * tmp4;
-    let tmp6 = 1.0 / (tmp1 * tmp2);
+    let tmp6 = 1.0 / (tmp2 * (r / M));
     [
         -(M / (r * tmp0) * 2.0),
         tmp3,
         tmp3 * tmp5,
         -(1.0 * tmp6),
         -(tmp5 * tmp6),
-        tmp0 * (tmp5 * (1.0 - tmp1)),
+        (1.0 - tmp2) * (tmp0 * tmp5),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 82 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 75 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -214,27 +214,28 @@ pub fn geodesic_deviation(
     let [j0, j1, j2, j3] = *j;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
-    let tmp1 = 1.0 - M * tmp0 * 2.0;
-    let tmp2 = 1.0 / tmp1;
-    let tmp3 = theta.sin();
-    let tmp4 = tmp3 * tmp3;
-    let tmp5 = k2 * k2 + tmp4 * (k3 * k3);
-    let tmp6 = k2 * j2 + j3 * (tmp4 * k3);
-    let tmp7 = r * r;
-    let tmp8 = 1.0 / tmp7;
-    let tmp9 = (j0 * k1 - k0 * j1) * tmp8;
-    let tmp10 = tmp7 * (tmp4 * (1.0 - tmp1)) * (k3 * j2 - k2 * j3);
+    let tmp1 = tmp0 * M;
+    let tmp2 = 1.0 - tmp1 * 2.0;
+    let tmp3 = 1.0 / tmp2;
+    let tmp4 = theta.sin();
+    let tmp5 = tmp4 * tmp4;
+    let tmp6 = k2 * k2 + tmp5 * (k3 * k3);
+    let tmp7 = k2 * j2 + j3 * (tmp5 * k3);
+    let tmp8 = tmp0 * tmp0;
+    let tmp9 = tmp8 * (j0 * k1 - k0 * j1);
+    let tmp10 = tmp2 * k0;
+    let tmp11 = tmp3 * k1;
+    let tmp12 = r * tmp4;
+    let tmp13 = tmp12 * tmp12;
+    let tmp14 = (1.0 - tmp2) * tmp13 * (k3 * j2 - k2 * j3);
     [
-        M * ((tmp1 * (j0 * tmp5 - k0 * tmp6) - 2.0 * (k1 * tmp9)) * tmp0) * tmp2,
-        -(tmp1 * (M * (((tmp6 * k1 - tmp5 * j1) * tmp2 + 2.0 * (k0 * tmp9)) * tmp0))),
-        (M
-            * ((tmp1 * (k0 * (j0 * k2 - k0 * j2)) - k1 * ((k2 * j1 - j2 * k1) * tmp2))
-                * tmp0) - k3 * tmp10) * tmp8,
-        (M
-            * (tmp4
-                * ((tmp1 * (k0 * (j0 * k3 - k0 * j3))
-                    - k1 * ((k3 * j1 - j3 * k1) * tmp2)) * tmp0)) + k2 * tmp10)
-            / (tmp4 * tmp7),
+        (tmp2 * (j0 * tmp6 - k0 * tmp7) - 2.0 * (k1 * tmp9)) * (tmp1 * tmp3),
+        -((tmp3 * (tmp7 * k1 - tmp6 * j1) + 2.0 * (k0 * tmp9)) * (tmp1 * tmp2)),
+        tmp8
+            * (tmp1 * ((j0 * k2 - k0 * j2) * tmp10 - (k2 * j1 - j2 * k1) * tmp11)
+                - k3 * tmp14),
+        ((tmp10 * (j0 * k3 - k0 * j3) - tmp11 * (k3 * j1 - j3 * k1)) * (tmp1 * tmp5)
+            + k2 * tmp14) / tmp13,
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 1 operations (plus 0 in the prelude).

@@ -9,7 +9,7 @@ pub struct SchwarzschildKsParams {
 pub const COORDINATES: [&str; 4] = ["t", "x", "y", "z"];
 /// Parameter names, in the order of the parameter struct's fields.
 pub const PARAMETERS: [&str; 1] = ["M"];
-/// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 38 operations (plus 0 in the prelude).
+/// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 36 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[f64; 4]; 4] {
@@ -19,25 +19,25 @@ pub fn metric(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[f64; 4]; 4] {
     let tmp1 = y * y;
     let tmp2 = z * z;
     let tmp3 = (tmp2 + (tmp0 + tmp1)).sqrt();
-    let tmp4 = M / tmp3;
-    let tmp5 = 1.0 / tmp4;
-    let tmp6 = 1.0 / (tmp3 * tmp5);
+    let tmp4 = 1.0 / tmp3;
+    let tmp5 = M * tmp4;
+    let tmp6 = tmp5 * tmp4;
     let tmp7 = 2.0 * (x * tmp6);
     let tmp8 = 2.0 * (y * tmp6);
     let tmp9 = 2.0 * (z * tmp6);
-    let tmp10 = 1.0 / (tmp3 * tmp3 * tmp5);
+    let tmp10 = tmp5 / (tmp3 * tmp3);
     let tmp11 = x * tmp10;
     let tmp12 = 2.0 * (y * tmp11);
     let tmp13 = 2.0 * (z * tmp11);
-    let tmp14 = 2.0 * (y * z * tmp10);
+    let tmp14 = 2.0 * (tmp10 * (y * z));
     [
-        [tmp4 * 2.0 - 1.0, tmp7, tmp8, tmp9],
+        [tmp5 * 2.0 - 1.0, tmp7, tmp8, tmp9],
         [tmp7, 1.0 + 2.0 * (tmp0 * tmp10), tmp12, tmp13],
         [tmp8, tmp12, 1.0 + 2.0 * (tmp1 * tmp10), tmp14],
         [tmp9, tmp13, tmp14, 1.0 + 2.0 * (tmp2 * tmp10)],
     ]
 }
-/// The inverse metric `g^ab`: `g_inv[a][b]` (ShermanMorrison). Computes 10 independent component(s) in 44 operations (plus 0 in the prelude).
+/// The inverse metric `g^ab`: `g_inv[a][b]` (ShermanMorrison). Computes 10 independent component(s) in 42 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn inverse_metric(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[f64; 4]; 4] {
@@ -47,28 +47,27 @@ pub fn inverse_metric(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[f64; 4]
     let tmp1 = y * y;
     let tmp2 = z * z;
     let tmp3 = tmp2 + (tmp0 + tmp1);
-    let tmp4 = tmp3.sqrt();
-    let tmp5 = M / tmp4;
+    let tmp4 = 1.0 / tmp3.sqrt();
+    let tmp5 = M * tmp4;
     let tmp6 = tmp4 * tmp4;
-    let tmp7 = tmp5 / (1.0 + tmp5 * (tmp3 / tmp6 - 1.0) * 2.0);
-    let tmp8 = 1.0 / tmp7;
-    let tmp9 = 1.0 / (tmp4 * tmp8);
-    let tmp10 = 2.0 * (x * tmp9);
-    let tmp11 = 2.0 * (y * tmp9);
-    let tmp12 = 2.0 * (z * tmp9);
-    let tmp13 = 1.0 / (tmp6 * tmp8);
-    let tmp14 = x * tmp13;
-    let tmp15 = -(2.0 * (y * tmp14));
-    let tmp16 = -(2.0 * (z * tmp14));
-    let tmp17 = -(2.0 * (y * z * tmp13));
+    let tmp7 = tmp5 / (1.0 + tmp5 * (tmp3 * tmp6 - 1.0) * 2.0);
+    let tmp8 = tmp4 * tmp7;
+    let tmp9 = 2.0 * (x * tmp8);
+    let tmp10 = 2.0 * (y * tmp8);
+    let tmp11 = 2.0 * (z * tmp8);
+    let tmp12 = tmp6 * tmp7;
+    let tmp13 = x * tmp12;
+    let tmp14 = -(2.0 * (y * tmp13));
+    let tmp15 = -(2.0 * (z * tmp13));
+    let tmp16 = -(2.0 * (tmp12 * (y * z)));
     [
-        [-(1.0 + 2.0 * tmp7), tmp10, tmp11, tmp12],
-        [tmp10, 1.0 - 2.0 * (tmp0 * tmp13), tmp15, tmp16],
-        [tmp11, tmp15, 1.0 - 2.0 * (tmp1 * tmp13), tmp17],
-        [tmp12, tmp16, tmp17, 1.0 - 2.0 * (tmp2 * tmp13)],
+        [-(1.0 + 2.0 * tmp7), tmp9, tmp10, tmp11],
+        [tmp9, 1.0 - 2.0 * (tmp0 * tmp12), tmp14, tmp15],
+        [tmp10, tmp14, 1.0 - 2.0 * (tmp1 * tmp12), tmp16],
+        [tmp11, tmp15, tmp16, 1.0 - 2.0 * (tmp2 * tmp12)],
     ]
 }
-/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 124 operations (plus 0 in the prelude).
+/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 106 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric_derivatives(
@@ -80,43 +79,47 @@ pub fn metric_derivatives(
     let tmp0 = x * x;
     let tmp1 = y * y;
     let tmp2 = z * z;
-    let tmp3 = (tmp2 + (tmp0 + tmp1)).sqrt();
-    let tmp4 = 1.0 / tmp3;
-    let tmp5 = tmp3 * tmp3;
-    let tmp6 = 1.0 / tmp5;
-    let tmp7 = 1.0 / (tmp3 * tmp5);
-    let tmp8 = M * tmp7;
-    let tmp9 = M * (2.0 * tmp4);
-    let tmp10 = 2.0 * ((M - tmp0 * (tmp9 * tmp4)) * tmp4 * tmp4);
-    let tmp11 = tmp9 * tmp7;
-    let tmp12 = -(2.0 * (x * (y * tmp11)));
-    let tmp13 = z * tmp11;
-    let tmp14 = -(2.0 * (x * tmp13));
-    let tmp15 = M * (1.5 * tmp4);
-    let tmp16 = tmp0 * (tmp15 * tmp4);
-    let tmp17 = (M - 2.0 * tmp16) * tmp4 * tmp6;
-    let tmp18 = 2.0 * (y * tmp17);
-    let tmp19 = 2.0 * (z * tmp17);
-    let tmp20 = tmp15 / (tmp5 * tmp5);
-    let tmp21 = z * tmp20;
-    let tmp22 = -(4.0 * (x * (y * tmp21)));
-    let tmp23 = tmp2 * tmp20;
-    let tmp24 = 1.0 / (tmp3 / (M * tmp4));
-    let tmp25 = tmp1 * tmp24;
-    let tmp26 = tmp1 * tmp6;
-    let tmp27 = M * (1.0 - tmp26);
-    let tmp28 = -(2.0 * ((tmp25 - tmp27) * tmp4 * tmp4));
-    let tmp29 = -(2.0 * (y * tmp13));
-    let tmp30 = (tmp25 - tmp27 * 0.5) * tmp4 * tmp6;
-    let tmp31 = -(4.0 * (x * tmp30));
-    let tmp32 = -(4.0 * (z * tmp30));
-    let tmp33 = tmp2 * tmp24;
-    let tmp34 = tmp2 * tmp6;
-    let tmp35 = M * (1.0 - tmp34);
-    let tmp36 = -(2.0 * ((tmp33 - tmp35) * tmp4 * tmp4));
-    let tmp37 = (tmp33 - 0.5 * tmp35) * tmp4 * tmp6;
-    let tmp38 = -(4.0 * (x * tmp37));
-    let tmp39 = -(4.0 * (y * tmp37));
+    let tmp3 = 1.0 / (tmp2 + (tmp0 + tmp1)).sqrt();
+    let tmp4 = tmp3 * tmp3;
+    let tmp5 = tmp3 * tmp4;
+    let tmp6 = x * tmp5;
+    let tmp7 = M * 2.0;
+    let tmp8 = x * tmp3;
+    let tmp9 = tmp8 * tmp8;
+    let tmp10 = 2.0 * (tmp4 * (M - tmp7 * tmp9));
+    let tmp11 = tmp4 * tmp4;
+    let tmp12 = tmp7 * tmp11;
+    let tmp13 = x * tmp12;
+    let tmp14 = -(2.0 * (y * tmp13));
+    let tmp15 = -(2.0 * (z * tmp13));
+    let tmp16 = M * 1.5;
+    let tmp17 = tmp9 * tmp16;
+    let tmp18 = M - 2.0 * tmp17;
+    let tmp19 = y * tmp5;
+    let tmp20 = 2.0 * (tmp18 * tmp19);
+    let tmp21 = z * tmp5;
+    let tmp22 = 2.0 * (tmp18 * tmp21);
+    let tmp23 = tmp16 * (tmp3 * tmp11);
+    let tmp24 = x * tmp23;
+    let tmp25 = y * z;
+    let tmp26 = -(4.0 * (tmp24 * tmp25));
+    let tmp27 = tmp3 * (M * tmp3);
+    let tmp28 = tmp1 * tmp27;
+    let tmp29 = tmp1 * tmp4;
+    let tmp30 = M * (1.0 - tmp29);
+    let tmp31 = -(2.0 * (tmp4 * (tmp28 - tmp30)));
+    let tmp32 = -(2.0 * (tmp12 * tmp25));
+    let tmp33 = tmp0 * tmp23;
+    let tmp34 = tmp28 - tmp30 * 0.5;
+    let tmp35 = -(4.0 * (tmp6 * tmp34));
+    let tmp36 = -(4.0 * (tmp21 * tmp34));
+    let tmp37 = tmp2 * tmp27;
+    let tmp38 = tmp2 * tmp4;
+    let tmp39 = M * (1.0 - tmp38);
+    let tmp40 = -(2.0 * (tmp4 * (tmp37 - tmp39)));
+    let tmp41 = tmp37 - 0.5 * tmp39;
+    let tmp42 = -(4.0 * (tmp6 * tmp41));
+    let tmp43 = -(4.0 * (tmp19 * tmp41));
     [
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -125,36 +128,26 @@ pub fn metric_derivatives(
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [-(x * tmp8 * 2.0), tmp10, tmp12, tmp14],
-            [tmp10, x * ((M - tmp16) * tmp4 * tmp6) * 4.0, tmp18, tmp19],
-            [tmp12, tmp18, -(4.0 * (x * (tmp1 * tmp20))), tmp22],
-            [tmp14, tmp19, tmp22, -(4.0 * (x * tmp23))],
+            [-(M * tmp6 * 2.0), tmp10, tmp14, tmp15],
+            [tmp10, tmp6 * (M - tmp17) * 4.0, tmp20, tmp22],
+            [tmp14, tmp20, -(4.0 * (tmp1 * tmp24)), tmp26],
+            [tmp15, tmp22, tmp26, -(4.0 * (tmp2 * tmp24))],
         ],
         [
-            [-(2.0 * (y * tmp8)), tmp12, tmp28, tmp29],
-            [tmp12, -(4.0 * (tmp0 * (y * tmp20))), tmp31, tmp22],
-            [
-                tmp28,
-                tmp31,
-                -(4.0 * (y * ((tmp25 - M * (1.0 - tmp26 * 0.5)) * tmp4 * tmp6))),
-                tmp32,
-            ],
-            [tmp29, tmp22, tmp32, -(4.0 * (y * tmp23))],
+            [-(2.0 * (M * tmp19)), tmp14, tmp31, tmp32],
+            [tmp14, -(4.0 * (y * tmp33)), tmp35, tmp26],
+            [tmp31, tmp35, -(4.0 * (tmp19 * (tmp28 - M * (1.0 - tmp29 * 0.5)))), tmp36],
+            [tmp32, tmp26, tmp36, -(4.0 * (tmp23 * (y * tmp2)))],
         ],
         [
-            [-(2.0 * (z * tmp8)), tmp14, tmp29, tmp36],
-            [tmp14, -(4.0 * (tmp0 * tmp21)), tmp22, tmp38],
-            [tmp29, tmp22, -(4.0 * (tmp1 * tmp21)), tmp39],
-            [
-                tmp36,
-                tmp38,
-                tmp39,
-                -(4.0 * (z * ((tmp33 - M * (1.0 - 0.5 * tmp34)) * tmp4 * tmp6))),
-            ],
+            [-(2.0 * (M * tmp21)), tmp15, tmp32, tmp40],
+            [tmp15, -(4.0 * (z * tmp33)), tmp26, tmp42],
+            [tmp32, tmp26, -(4.0 * (tmp23 * (tmp1 * z))), tmp43],
+            [tmp40, tmp42, tmp43, -(4.0 * (tmp21 * (tmp37 - M * (1.0 - 0.5 * tmp38))))],
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 426 operations (plus 0 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 337 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 4]; 4] {
@@ -165,22 +158,22 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp2 = z * z;
     let tmp3 = tmp0 + tmp1;
     let tmp4 = tmp2 + tmp3;
-    let tmp5 = tmp4.sqrt();
-    let tmp6 = 1.0 / tmp5;
-    let tmp7 = M * tmp6;
-    let tmp8 = tmp5 * tmp5;
-    let tmp9 = 1.0 / tmp8;
-    let tmp10 = 1.0 / (tmp8 * tmp8);
-    let tmp11 = 1.0 / (1.0 + tmp7 * (tmp4 * tmp9 - 1.0) * 2.0);
-    let tmp12 = tmp7 * tmp11;
-    let tmp13 = 1.0 + 2.0 * tmp12;
-    let tmp14 = 1.0 / (tmp5 * tmp8);
-    let tmp15 = tmp13 * (M * tmp14);
+    let tmp5 = 1.0 / tmp4.sqrt();
+    let tmp6 = M * tmp5;
+    let tmp7 = tmp5 * tmp5;
+    let tmp8 = tmp6 / (1.0 + tmp6 * (tmp4 * tmp7 - 1.0) * 2.0);
+    let tmp9 = tmp7 * tmp7;
+    let tmp10 = M * tmp9;
+    let tmp11 = tmp8 * tmp10;
+    let tmp12 = 1.0 + 2.0 * tmp8;
+    let tmp13 = tmp5 * tmp7;
+    let tmp14 = M * tmp13;
+    let tmp15 = tmp12 * tmp14;
     let tmp16 = x * tmp15;
     let tmp17 = y * tmp15;
     let tmp18 = z * tmp15;
-    let tmp19 = M * (1.5 * tmp6);
-    let tmp20 = (M - tmp0 * (tmp19 * tmp6)) * tmp6 * tmp9;
+    let tmp19 = M * 1.5;
+    let tmp20 = tmp13 * (M - tmp19 * (tmp0 * tmp7));
     let tmp21 = x * tmp20;
     let tmp22 = x * tmp21;
     let tmp23 = y * tmp20;
@@ -188,215 +181,188 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp25 = z * tmp20;
     let tmp26 = z * tmp25;
     let tmp27 = tmp22 + tmp24;
-    let tmp28 = M * (2.0 * tmp6);
-    let tmp29 = (M - tmp0 * (tmp28 * tmp6)) * tmp6 * tmp6;
-    let tmp30 = tmp19 * tmp10;
-    let tmp31 = tmp0 * (y * tmp30);
-    let tmp32 = x * tmp31;
-    let tmp33 = x * (tmp1 * tmp30);
-    let tmp34 = y * tmp33;
-    let tmp35 = z * tmp30;
-    let tmp36 = x * (y * tmp35);
-    let tmp37 = z * tmp36;
-    let tmp38 = tmp32 + tmp34;
-    let tmp39 = tmp28 * tmp14;
-    let tmp40 = x * (y * tmp39);
-    let tmp41 = 2.0 * (tmp13 * tmp40) - tmp7 * (4.0 * (tmp37 + tmp38) * tmp11 * tmp6);
-    let tmp42 = tmp0 * tmp35;
-    let tmp43 = x * tmp42;
-    let tmp44 = y * tmp36;
-    let tmp45 = tmp2 * tmp30;
+    let tmp28 = tmp5 * tmp8;
+    let tmp29 = tmp7 * (M - 2.0 * (tmp7 * (tmp0 * M)));
+    let tmp30 = tmp19 * (tmp5 * tmp9);
+    let tmp31 = y * tmp30;
+    let tmp32 = tmp0 * tmp31;
+    let tmp33 = x * tmp32;
+    let tmp34 = x * tmp30;
+    let tmp35 = tmp1 * tmp34;
+    let tmp36 = y * tmp35;
+    let tmp37 = x * y;
+    let tmp38 = z * tmp30;
+    let tmp39 = tmp37 * tmp38;
+    let tmp40 = z * tmp39;
+    let tmp41 = tmp33 + tmp36;
+    let tmp42 = 2.0 * tmp10;
+    let tmp43 = tmp37 * tmp42;
+    let tmp44 = 2.0 * (tmp12 * tmp43) - tmp28 * (4.0 * (tmp40 + tmp41));
+    let tmp45 = tmp0 * tmp38;
     let tmp46 = x * tmp45;
-    let tmp47 = z * tmp46;
-    let tmp48 = tmp43 + tmp44;
-    let tmp49 = z * tmp39;
-    let tmp50 = x * tmp49;
-    let tmp51 = 2.0 * (tmp13 * tmp50) - tmp7 * (4.0 * (tmp47 + tmp48) * tmp11 * tmp6);
-    let tmp52 = 1.0 / (tmp5 / tmp7);
-    let tmp53 = tmp1 * tmp52;
-    let tmp54 = tmp1 * tmp9;
-    let tmp55 = (tmp53 - M * (1.0 - tmp54 * 0.5)) * tmp6 * tmp9;
-    let tmp56 = x * tmp55;
+    let tmp47 = y * tmp39;
+    let tmp48 = tmp2 * tmp34;
+    let tmp49 = z * tmp48;
+    let tmp50 = tmp46 + tmp47;
+    let tmp51 = x * z;
+    let tmp52 = tmp42 * tmp51;
+    let tmp53 = 2.0 * (tmp12 * tmp52) - tmp28 * (4.0 * (tmp49 + tmp50));
+    let tmp54 = tmp6 * (tmp1 * tmp5);
+    let tmp55 = tmp1 * tmp7;
+    let tmp56 = tmp13 * (tmp54 - M * (1.0 - tmp55 * 0.5));
     let tmp57 = x * tmp56;
-    let tmp58 = y * tmp55;
-    let tmp59 = y * tmp58;
-    let tmp60 = z * tmp55;
-    let tmp61 = z * tmp60;
-    let tmp62 = tmp57 + tmp59;
-    let tmp63 = (tmp53 - M * (1.0 - tmp54)) * tmp6 * tmp6;
-    let tmp64 = x * tmp36;
-    let tmp65 = tmp1 * tmp35;
-    let tmp66 = y * tmp65;
-    let tmp67 = y * tmp45;
-    let tmp68 = z * tmp67;
-    let tmp69 = tmp64 + tmp66;
-    let tmp70 = y * tmp49;
-    let tmp71 = 2.0 * (tmp13 * tmp70) - tmp7 * (4.0 * (tmp68 + tmp69) * tmp11 * tmp6);
-    let tmp72 = tmp2 * tmp52;
-    let tmp73 = tmp2 * tmp9;
-    let tmp74 = (tmp72 - M * (1.0 - 0.5 * tmp73)) * tmp6 * tmp9;
-    let tmp75 = x * tmp74;
-    let tmp76 = x * tmp75;
-    let tmp77 = y * tmp74;
-    let tmp78 = y * tmp77;
-    let tmp79 = z * tmp74;
-    let tmp80 = z * tmp79;
-    let tmp81 = tmp76 + tmp78;
-    let tmp82 = (tmp72 - M * (1.0 - tmp73)) * tmp6 * tmp6;
-    let tmp83 = 1.0 / (tmp8 / tmp12);
-    let tmp84 = 1.0 - 2.0 * (tmp0 * tmp83);
-    let tmp85 = tmp12 * (M * tmp10);
-    let tmp86 = -(2.0 * (tmp0 * tmp85));
-    let tmp87 = x * tmp85;
-    let tmp88 = -(2.0 * (y * tmp87));
-    let tmp89 = -(2.0 * (z * tmp87));
+    let tmp58 = x * tmp57;
+    let tmp59 = y * tmp56;
+    let tmp60 = y * tmp59;
+    let tmp61 = z * tmp56;
+    let tmp62 = z * tmp61;
+    let tmp63 = tmp58 + tmp60;
+    let tmp64 = tmp7 * (M * (1.0 - tmp55) - tmp54);
+    let tmp65 = x * tmp39;
+    let tmp66 = tmp1 * tmp38;
+    let tmp67 = y * tmp66;
+    let tmp68 = tmp2 * tmp31;
+    let tmp69 = z * tmp68;
+    let tmp70 = tmp65 + tmp67;
+    let tmp71 = y * z;
+    let tmp72 = tmp42 * tmp71;
+    let tmp73 = 2.0 * (tmp12 * tmp72) - tmp28 * (4.0 * (tmp69 + tmp70));
+    let tmp74 = tmp6 * (tmp2 * tmp5);
+    let tmp75 = tmp2 * tmp7;
+    let tmp76 = tmp13 * (tmp74 - M * (1.0 - 0.5 * tmp75));
+    let tmp77 = x * tmp76;
+    let tmp78 = x * tmp77;
+    let tmp79 = y * tmp76;
+    let tmp80 = y * tmp79;
+    let tmp81 = z * tmp76;
+    let tmp82 = z * tmp81;
+    let tmp83 = tmp78 + tmp80;
+    let tmp84 = tmp7 * (M * (1.0 - tmp75) - tmp74);
+    let tmp85 = tmp7 * tmp8;
+    let tmp86 = 1.0 - 2.0 * (tmp0 * tmp85);
+    let tmp87 = -(2.0 * (tmp0 * tmp11));
+    let tmp88 = -(2.0 * (tmp11 * tmp37));
+    let tmp89 = -(2.0 * (tmp11 * tmp51));
     let tmp90 = 4.0 * tmp29;
-    let tmp91 = 4.0 * tmp40;
-    let tmp92 = x * (tmp7 * ((4.0 * (tmp34 + tmp37) * tmp6 - tmp91) * tmp11 * tmp6))
-        - 2.0 * (tmp31 * tmp84);
-    let tmp93 = 4.0 * tmp50;
-    let tmp94 = x * (tmp7 * ((4.0 * (tmp44 + tmp47) * tmp6 - tmp93) * tmp11 * tmp6))
-        - 2.0 * (tmp42 * tmp84);
-    let tmp95 = 4.0 * tmp63;
-    let tmp96 = 4.0 * tmp70;
-    let tmp97 = x * (tmp7 * ((4.0 * (tmp66 + tmp68) * tmp6 - tmp96) * tmp11 * tmp6))
-        - 2.0 * (tmp36 * tmp84);
-    let tmp98 = 4.0 * tmp82;
-    let tmp99 = 1.0 - 2.0 * (tmp1 * tmp83);
-    let tmp100 = -(2.0 * (tmp1 * tmp85));
-    let tmp101 = -(2.0 * (tmp85 * (y * z)));
-    let tmp102 = y * (tmp7 * ((4.0 * (tmp32 + tmp37) * tmp6 - tmp91) * tmp11 * tmp6))
-        - 2.0 * (tmp33 * tmp99);
-    let tmp103 = y * (tmp7 * ((4.0 * (tmp43 + tmp47) * tmp6 - tmp93) * tmp11 * tmp6))
-        - 2.0 * (tmp36 * tmp99);
-    let tmp104 = y * (tmp7 * ((4.0 * (tmp64 + tmp68) * tmp6 - tmp96) * tmp11 * tmp6))
-        - 2.0 * (tmp65 * tmp99);
-    let tmp105 = 1.0 - 2.0 * (tmp2 * tmp83);
-    let tmp106 = -(2.0 * (tmp2 * tmp85));
-    let tmp107 = z * (tmp7 * ((4.0 * tmp38 * tmp6 - tmp91) * tmp11 * tmp6))
-        - 2.0 * (tmp36 * tmp105);
-    let tmp108 = z * (tmp7 * ((4.0 * tmp48 * tmp6 - tmp93) * tmp11 * tmp6))
-        - 2.0 * (tmp46 * tmp105);
-    let tmp109 = z * (tmp7 * ((4.0 * tmp69 * tmp6 - tmp96) * tmp11 * tmp6))
-        - 2.0 * (tmp67 * tmp105);
+    let tmp91 = x * tmp28;
+    let tmp92 = 4.0 * tmp43;
+    let tmp93 = -(tmp91 * (tmp92 - tmp5 * (4.0 * (tmp36 + tmp40)))
+        + 2.0 * (tmp32 * tmp86));
+    let tmp94 = 4.0 * tmp52;
+    let tmp95 = -(tmp91 * (tmp94 - tmp5 * (4.0 * (tmp47 + tmp49)))
+        + 2.0 * (tmp45 * tmp86));
+    let tmp96 = 4.0 * tmp64;
+    let tmp97 = 4.0 * tmp72;
+    let tmp98 = -(tmp91 * (tmp97 - tmp5 * (4.0 * (tmp67 + tmp69)))
+        + 2.0 * (tmp39 * tmp86));
+    let tmp99 = 4.0 * tmp84;
+    let tmp100 = 1.0 - 2.0 * (tmp1 * tmp85);
+    let tmp101 = -(2.0 * (tmp1 * tmp11));
+    let tmp102 = -(2.0 * (tmp11 * tmp71));
+    let tmp103 = y * tmp28;
+    let tmp104 = -(tmp103 * (tmp92 - tmp5 * (4.0 * (tmp33 + tmp40)))
+        + 2.0 * (tmp35 * tmp100));
+    let tmp105 = -(tmp103 * (tmp94 - tmp5 * (4.0 * (tmp46 + tmp49)))
+        + 2.0 * (tmp39 * tmp100));
+    let tmp106 = -(tmp103 * (tmp97 - tmp5 * (4.0 * (tmp65 + tmp69)))
+        + 2.0 * (tmp66 * tmp100));
+    let tmp107 = 1.0 - 2.0 * (tmp2 * tmp85);
+    let tmp108 = -(2.0 * (tmp2 * tmp11));
+    let tmp109 = z * tmp28;
+    let tmp110 = -(tmp109 * (tmp92 - tmp5 * (4.0 * tmp41)) + 2.0 * (tmp39 * tmp107));
+    let tmp111 = -(tmp109 * (tmp94 - tmp5 * (4.0 * tmp50)) + 2.0 * (tmp48 * tmp107));
+    let tmp112 = -(tmp109 * (tmp97 - tmp5 * (4.0 * tmp70)) + 2.0 * (tmp68 * tmp107));
     [
         [
-            [2.0 * (M * (tmp7 * (tmp4 * tmp11 * tmp10))), tmp16, tmp17, tmp18],
-            [
-                tmp16,
-                tmp7 * ((tmp26 + tmp27) * 4.0 * tmp11 * tmp6) - 2.0 * (tmp13 * tmp29),
-                tmp41,
-                tmp51,
-            ],
+            [2.0 * (tmp4 * tmp11), tmp16, tmp17, tmp18],
+            [tmp16, (tmp26 + tmp27) * 4.0 * tmp28 - 2.0 * (tmp12 * tmp29), tmp44, tmp53],
             [
                 tmp17,
-                tmp41,
-                2.0 * (tmp13 * tmp63) - tmp7 * (4.0 * (tmp61 + tmp62) * tmp11 * tmp6),
-                tmp71,
+                tmp44,
+                -(tmp28 * (4.0 * (tmp62 + tmp63)) + 2.0 * (tmp12 * tmp64)),
+                tmp73,
             ],
             [
                 tmp18,
-                tmp51,
-                tmp71,
-                2.0 * (tmp13 * tmp82) - tmp7 * (4.0 * (tmp80 + tmp81) * tmp11 * tmp6),
+                tmp53,
+                tmp73,
+                -(tmp28 * (4.0 * (tmp82 + tmp83)) + 2.0 * (tmp12 * tmp84)),
+            ],
+        ],
+        [
+            [(tmp86 - 2.0 * (tmp85 * (tmp1 + tmp2))) * (x * tmp14), tmp87, tmp88, tmp89],
+            [
+                tmp87,
+                (tmp90 - tmp5 * (4.0 * (tmp24 + tmp26))) * tmp91 + 2.0 * (tmp21 * tmp86),
+                tmp93,
+                tmp95,
+            ],
+            [
+                tmp88,
+                tmp93,
+                tmp91 * (tmp5 * (4.0 * (tmp60 + tmp62)) + tmp96) - 2.0 * (tmp57 * tmp86),
+                tmp98,
+            ],
+            [
+                tmp89,
+                tmp95,
+                tmp98,
+                tmp91 * (tmp5 * (4.0 * (tmp80 + tmp82)) + tmp99) - 2.0 * (tmp77 * tmp86),
             ],
         ],
         [
             [
-                x
-                    * (M
-                        * ((tmp84 - 2.0 * (tmp7 * ((tmp1 + tmp2) * tmp11 * tmp9)))
-                            * tmp14)),
-                tmp86,
+                (tmp100 - 2.0 * (tmp85 * (tmp0 + tmp2))) * (y * tmp14),
                 tmp88,
-                tmp89,
-            ],
-            [
-                tmp86,
-                x * (tmp7 * ((tmp90 - 4.0 * (tmp24 + tmp26) * tmp6) * tmp11 * tmp6))
-                    + 2.0 * (tmp21 * tmp84),
-                tmp92,
-                tmp94,
-            ],
-            [
-                tmp88,
-                tmp92,
-                x * (tmp7 * ((4.0 * (tmp59 + tmp61) * tmp6 - tmp95) * tmp11 * tmp6))
-                    - 2.0 * (tmp56 * tmp84),
-                tmp97,
-            ],
-            [
-                tmp89,
-                tmp94,
-                tmp97,
-                x * (tmp7 * ((4.0 * (tmp78 + tmp80) * tmp6 - tmp98) * tmp11 * tmp6))
-                    - 2.0 * (tmp75 * tmp84),
-            ],
-        ],
-        [
-            [
-                M
-                    * (y
-                        * ((tmp99 - 2.0 * (tmp7 * ((tmp0 + tmp2) * tmp11 * tmp9)))
-                            * tmp14)),
-                tmp88,
-                tmp100,
                 tmp101,
-            ],
-            [
-                tmp88,
-                y * (tmp7 * ((tmp90 - 4.0 * (tmp22 + tmp26) * tmp6) * tmp11 * tmp6))
-                    + 2.0 * (tmp23 * tmp99),
                 tmp102,
-                tmp103,
             ],
             [
-                tmp100,
-                tmp102,
-                y * (tmp7 * ((4.0 * (tmp57 + tmp61) * tmp6 - tmp95) * tmp11 * tmp6))
-                    - 2.0 * (tmp58 * tmp99),
+                tmp88,
+                (tmp90 - tmp5 * (4.0 * (tmp22 + tmp26))) * tmp103
+                    + 2.0 * (tmp23 * tmp100),
                 tmp104,
+                tmp105,
             ],
             [
                 tmp101,
-                tmp103,
                 tmp104,
-                y * (tmp7 * ((4.0 * (tmp76 + tmp80) * tmp6 - tmp98) * tmp11 * tmp6))
-                    - 2.0 * (tmp77 * tmp99),
-            ],
-        ],
-        [
-            [
-                M * (z * ((tmp105 - 2.0 * (tmp7 * (tmp3 * tmp11 * tmp9))) * tmp14)),
-                tmp89,
-                tmp101,
+                tmp103 * (tmp96 + tmp5 * (4.0 * (tmp58 + tmp62)))
+                    - 2.0 * (tmp59 * tmp100),
                 tmp106,
             ],
             [
-                tmp89,
-                z * (tmp7 * ((tmp90 - tmp27 * 4.0 * tmp6) * tmp11 * tmp6))
-                    + 2.0 * (tmp25 * tmp105),
-                tmp107,
-                tmp108,
-            ],
-            [
-                tmp101,
-                tmp107,
-                z * (tmp7 * ((4.0 * tmp62 * tmp6 - tmp95) * tmp11 * tmp6))
-                    - 2.0 * (tmp60 * tmp105),
-                tmp109,
-            ],
-            [
+                tmp102,
+                tmp105,
                 tmp106,
+                tmp103 * (tmp99 + tmp5 * (4.0 * (tmp78 + tmp82)))
+                    - 2.0 * (tmp79 * tmp100),
+            ],
+        ],
+        [
+            [(tmp107 - 2.0 * (tmp3 * tmp85)) * (z * tmp14), tmp89, tmp102, tmp108],
+            [
+                tmp89,
+                (tmp90 - tmp5 * (tmp27 * 4.0)) * tmp109 + 2.0 * (tmp25 * tmp107),
+                tmp110,
+                tmp111,
+            ],
+            [
+                tmp102,
+                tmp110,
+                tmp109 * (tmp96 + tmp5 * (4.0 * tmp63)) - 2.0 * (tmp61 * tmp107),
+                tmp112,
+            ],
+            [
                 tmp108,
-                tmp109,
-                z * (tmp7 * ((4.0 * tmp81 * tmp6 - tmp98) * tmp11 * tmp6))
-                    - 2.0 * (tmp79 * tmp105),
+                tmp111,
+                tmp112,
+                tmp109 * (tmp99 + tmp5 * (4.0 * tmp83)) - 2.0 * (tmp81 * tmp107),
             ],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 267 operations (plus 0 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 246 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -414,77 +380,84 @@ pub fn geodesic_acceleration(
     let tmp4 = tmp3.sqrt();
     let tmp5 = 1.0 / tmp4;
     let tmp6 = M * tmp5;
-    let tmp7 = 1.0 / tmp6;
-    let tmp8 = tmp4 * tmp4;
-    let tmp9 = 1.0 / tmp8;
-    let tmp10 = 1.0 + tmp6 * (tmp3 * tmp9 - 1.0) * 2.0;
-    let tmp11 = 1.0 / tmp10;
-    let tmp12 = 1.0 / (tmp4 * tmp8);
-    let tmp13 = M * tmp12;
-    let tmp14 = k0 * tmp13;
-    let tmp15 = 1.0 / (tmp4 * tmp7);
-    let tmp16 = tmp0 * tmp15;
-    let tmp17 = tmp0 * tmp9;
-    let tmp18 = M * (2.0 * tmp5) * tmp12;
-    let tmp19 = z * tmp18;
-    let tmp20 = tmp1 * tmp15;
-    let tmp21 = tmp1 * tmp9;
-    let tmp22 = tmp2 * tmp15;
-    let tmp23 = tmp2 * tmp9;
-    let tmp24 = M * (1.0 - tmp23);
-    let tmp25 = k3 * (2.0 * (z * tmp14 + k3 * ((tmp22 - tmp24) * tmp5 * tmp5)))
+    let tmp7 = tmp5 * tmp5;
+    let tmp8 = 1.0 + tmp6 * (tmp3 * tmp7 - 1.0) * 2.0;
+    let tmp9 = tmp5 * tmp7;
+    let tmp10 = M * x;
+    let tmp11 = tmp9 * tmp10;
+    let tmp12 = tmp5 * tmp6;
+    let tmp13 = tmp0 * tmp12;
+    let tmp14 = tmp0 * tmp7;
+    let tmp15 = tmp7 * tmp7;
+    let tmp16 = 2.0 * tmp15;
+    let tmp17 = y * tmp10;
+    let tmp18 = tmp16 * (z * k3);
+    let tmp19 = M * y;
+    let tmp20 = tmp9 * tmp19;
+    let tmp21 = tmp1 * tmp12;
+    let tmp22 = tmp1 * tmp7;
+    let tmp23 = z * tmp9;
+    let tmp24 = M * tmp23;
+    let tmp25 = tmp2 * tmp12;
+    let tmp26 = tmp2 * tmp7;
+    let tmp27 = M * (1.0 - tmp26);
+    let tmp28 = k3 * (2.0 * (k0 * tmp24 + (tmp25 - tmp27) * (tmp7 * k3)))
         + (k1
-            * (2.0 * (x * tmp14 + k1 * ((tmp16 - M * (1.0 - tmp17)) * tmp5 * tmp5))
-                + (k2 * (x * (y * tmp18)) + k3 * (x * tmp19)) * 4.0)
+            * (2.0 * (k0 * tmp11 + (tmp13 - M * (1.0 - tmp14)) * (tmp7 * k1))
+                + (tmp17 * (k2 * tmp16) + tmp10 * tmp18) * 4.0)
             + k2
-                * (2.0 * (y * tmp14 + k2 * ((tmp20 - M * (1.0 - tmp21)) * tmp5 * tmp5))
-                    + 4.0 * (k3 * (y * tmp19))));
-    let tmp26 = tmp13 * (k0 * k0);
-    let tmp27 = (tmp20 + M * (tmp21 - 1.0) * 0.5) * tmp5 * tmp9;
-    let tmp28 = M * (1.5 * tmp5) / (tmp8 * tmp8);
-    let tmp29 = x * (tmp1 * tmp28);
-    let tmp30 = tmp0 * (y * tmp28);
-    let tmp31 = z * tmp28;
-    let tmp32 = x * (y * tmp31);
-    let tmp33 = k3 * tmp32;
-    let tmp34 = (tmp22 - tmp24 * 0.5) * tmp5 * tmp9;
-    let tmp35 = tmp2 * tmp28;
-    let tmp36 = x * tmp35;
-    let tmp37 = tmp0 * tmp31;
-    let tmp38 = k3 * (k3 * (2.0 * tmp36 - 4.0 * (x * tmp34)) - 4.0 * (k1 * tmp37))
-        + (x * tmp26
-            + k2 * (k2 * (2.0 * tmp29 - 4.0 * (x * tmp27)) - 4.0 * (k1 * tmp30 + tmp33)))
-        - 2.0 * (k1 * k1 * (x * ((tmp16 - M * (1.0 - tmp17 * 0.5)) * tmp5 * tmp9)));
-    let tmp39 = x * tmp38;
-    let tmp40 = (tmp16 + 0.5 * (M * (tmp17 - 1.0))) * tmp5 * tmp9;
-    let tmp41 = y * tmp35;
-    let tmp42 = tmp1 * tmp31;
-    let tmp43 = k3 * (k3 * (2.0 * tmp41 - 4.0 * (y * tmp34)) - 4.0 * (k2 * tmp42))
-        + (y * tmp26
-            + k1 * (k1 * (2.0 * tmp30 - 4.0 * (y * tmp40)) - 4.0 * (tmp33 + k2 * tmp29)))
-        - 2.0 * (k2 * k2 * (y * ((tmp20 - M * (1.0 - tmp21 * 0.5)) * tmp5 * tmp9)));
-    let tmp44 = y * tmp43;
-    let tmp45 = k2 * (k2 * (2.0 * tmp42 - 4.0 * (z * tmp27)) - 4.0 * (k3 * tmp41))
-        + (z * tmp26
+                * (2.0 * (k0 * tmp20 + (tmp21 - M * (1.0 - tmp22)) * (tmp7 * k2))
+                    + 4.0 * (tmp18 * tmp19)));
+    let tmp29 = k0 * k0;
+    let tmp30 = tmp21 + M * (tmp22 - 1.0) * 0.5;
+    let tmp31 = x * tmp9;
+    let tmp32 = tmp5 * tmp15 * 1.5;
+    let tmp33 = tmp32 * (tmp1 * tmp10);
+    let tmp34 = tmp32 * (tmp0 * tmp19);
+    let tmp35 = z * tmp32;
+    let tmp36 = tmp17 * tmp35;
+    let tmp37 = k3 * tmp36;
+    let tmp38 = tmp9 * (tmp25 - tmp27 * 0.5);
+    let tmp39 = tmp2 * tmp32;
+    let tmp40 = tmp10 * tmp39;
+    let tmp41 = M * tmp35;
+    let tmp42 = tmp0 * tmp41;
+    let tmp43 = tmp11 * tmp29
+        - k2 * (k2 * (4.0 * (tmp30 * tmp31) - 2.0 * tmp33) + 4.0 * (k1 * tmp34 + tmp37))
+        - k3 * (k3 * (4.0 * (x * tmp38) - 2.0 * tmp40) + 4.0 * (k1 * tmp42))
+        - 2.0 * ((tmp13 - M * (1.0 - tmp14 * 0.5)) * (tmp31 * (k1 * k1)));
+    let tmp44 = x * tmp43;
+    let tmp45 = tmp13 + 0.5 * (M * (tmp14 - 1.0));
+    let tmp46 = y * tmp9;
+    let tmp47 = tmp19 * tmp39;
+    let tmp48 = tmp1 * tmp41;
+    let tmp49 = tmp20 * tmp29
+        + k1 * (k1 * (2.0 * tmp34 - 4.0 * (tmp45 * tmp46)) - 4.0 * (tmp37 + k2 * tmp33))
+        - k3 * (k3 * (4.0 * (y * tmp38) - 2.0 * tmp47) + 4.0 * (k2 * tmp48))
+        - 2.0 * ((tmp21 - M * (1.0 - tmp22 * 0.5)) * (tmp46 * (k2 * k2)));
+    let tmp50 = y * tmp49;
+    let tmp51 = k2 * (k2 * (2.0 * tmp48 - 4.0 * (tmp23 * tmp30)) - 4.0 * (k3 * tmp47))
+        + (tmp24 * tmp29
             + k1
-                * (k1 * (2.0 * tmp37 - 4.0 * (z * tmp40))
-                    - 4.0 * (k2 * tmp32 + k3 * tmp36)))
-        - 2.0 * (k3 * k3 * (z * ((tmp22 - M * (1.0 - tmp23 * 0.5)) * tmp5 * tmp9)));
-    let tmp46 = z * tmp45;
-    let tmp47 = tmp39 + tmp44;
-    let tmp48 = 1.0 / (tmp10 * (tmp8 * tmp7));
+                * (k1 * (2.0 * tmp42 - 4.0 * (tmp23 * tmp45))
+                    - 4.0 * (k2 * tmp36 + k3 * tmp40)))
+        - 2.0 * ((tmp25 - M * (1.0 - tmp26 * 0.5)) * (tmp23 * (k3 * k3)));
+    let tmp52 = z * tmp51;
+    let tmp53 = tmp44 + tmp50;
+    let tmp54 = tmp4 / M;
+    let tmp55 = 1.0 / (tmp8 * (tmp4 * tmp54));
+    let tmp56 = 1.0 / (tmp8 * (tmp54 * (tmp4 * tmp4)));
     [
-        -((1.0 + 2.0 * (tmp6 * tmp11)) * tmp25
-            + 2.0 * (tmp6 * ((tmp46 + tmp47) * tmp11 * tmp5))),
-        2.0 * (x * (tmp6 * ((tmp25 + (tmp44 + tmp46) * tmp5) * tmp11 * tmp5)))
-            - tmp38 * (1.0 - 2.0 * (tmp0 * tmp48)),
-        2.0 * (y * (tmp6 * ((tmp25 + (tmp39 + tmp46) * tmp5) * tmp11 * tmp5)))
-            - tmp43 * (1.0 - 2.0 * (tmp1 * tmp48)),
-        2.0 * (z * (tmp6 * ((tmp25 + tmp47 * tmp5) * tmp11 * tmp5)))
-            - tmp45 * (1.0 - 2.0 * (tmp2 * tmp48)),
+        -((1.0 + 2.0 * (tmp6 / tmp8)) * tmp28 + 2.0 * ((tmp52 + tmp53) * tmp55)),
+        -(tmp43 * (1.0 - 2.0 * (tmp0 * tmp56))
+            - 2.0 * ((tmp28 + tmp5 * (tmp50 + tmp52)) * (x * tmp55))),
+        -(tmp49 * (1.0 - 2.0 * (tmp1 * tmp56))
+            - 2.0 * ((tmp28 + tmp5 * (tmp44 + tmp52)) * (y * tmp55))),
+        -(tmp51 * (1.0 - 2.0 * (tmp2 * tmp56))
+            - 2.0 * ((tmp28 + tmp5 * tmp53) * (z * tmp55))),
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 97 operations (plus 0 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 88 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -496,53 +469,49 @@ pub fn hamiltonian_rhs(
     let [p0, p1, p2, p3] = *p;
     let [t, x, y, z] = *x;
     let tmp0 = z * z + (x * x + y * y);
-    let tmp1 = tmp0.sqrt();
-    let tmp2 = 1.0 / tmp1;
-    let tmp3 = M * tmp2;
-    let tmp4 = tmp1 * tmp1;
-    let tmp5 = 1.0 / tmp4;
-    let tmp6 = tmp0 * tmp5;
-    let tmp7 = tmp6 - 1.0;
-    let tmp8 = 1.0 + tmp3 * tmp7 * 2.0;
-    let tmp9 = 1.0 / tmp8;
-    let tmp10 = z * p3 + (x * p1 + y * p2);
-    let tmp11 = tmp10 * tmp2 - p0;
-    let tmp12 = 1.0 / (tmp8 / tmp11);
-    let tmp13 = tmp3 * tmp12;
-    let tmp14 = 1.0 / (tmp1 / tmp13);
-    let tmp15 = M / (tmp1 * tmp4);
-    let tmp16 = tmp11 * tmp15;
-    let tmp17 = tmp10 * tmp5;
-    let tmp18 = tmp7 * tmp15;
-    let tmp19 = (1.0 - tmp6) * tmp5;
+    let tmp1 = 1.0 / tmp0.sqrt();
+    let tmp2 = M * tmp1;
+    let tmp3 = tmp1 * tmp1;
+    let tmp4 = tmp0 * tmp3;
+    let tmp5 = tmp4 - 1.0;
+    let tmp6 = z * p3 + (x * p1 + y * p2);
+    let tmp7 = p0 - tmp1 * tmp6;
+    let tmp8 = tmp7 / (1.0 + tmp2 * tmp5 * 2.0);
+    let tmp9 = tmp2 * tmp8;
+    let tmp10 = tmp1 * tmp9;
+    let tmp11 = M * (tmp1 * tmp3);
+    let tmp12 = tmp7 * tmp11;
+    let tmp13 = tmp3 * tmp6;
+    let tmp14 = tmp5 * tmp11;
+    let tmp15 = (1.0 - tmp4) * (tmp2 * tmp3);
     (
         [
-            2.0 * tmp13 - p0,
-            p1 - 2.0 * (x * tmp14),
-            p2 - 2.0 * (y * tmp14),
-            p3 - 2.0 * (z * tmp14),
+            -(p0 + 2.0 * tmp9),
+            p1 + 2.0 * (x * tmp10),
+            p2 + 2.0 * (y * tmp10),
+            p3 + 2.0 * (z * tmp10),
         ],
         [
             0.0,
-            -(tmp11
-                * ((x * tmp16
-                    + tmp3
-                        * ((tmp3 * (x * tmp19) * 4.0 - 2.0 * (x * tmp18)) * tmp12
-                            - 2.0 * ((p1 - x * tmp17) * tmp2))) * tmp9)),
-            -(tmp11
-                * ((y * tmp16
-                    + tmp3
-                        * ((4.0 * (tmp3 * (y * tmp19)) - 2.0 * (y * tmp18)) * tmp12
-                            - 2.0 * ((p2 - y * tmp17) * tmp2))) * tmp9)),
-            -(tmp11
-                * ((z * tmp16
-                    + tmp3
-                        * ((4.0 * (tmp3 * (z * tmp19)) - 2.0 * (z * tmp18)) * tmp12
-                            - 2.0 * ((p3 - z * tmp17) * tmp2))) * tmp9)),
+            -(tmp8
+                * (x * tmp12
+                    + tmp2
+                        * (2.0 * (tmp1 * (p1 - x * tmp13))
+                            - tmp8 * (2.0 * (x * tmp14) - x * tmp15 * 4.0)))),
+            -(tmp8
+                * (y * tmp12
+                    + tmp2
+                        * (2.0 * (tmp1 * (p2 - y * tmp13))
+                            - tmp8 * (2.0 * (y * tmp14) - 4.0 * (y * tmp15))))),
+            -(tmp8
+                * (z * tmp12
+                    + tmp2
+                        * (2.0 * (tmp1 * (p3 - z * tmp13))
+                            - tmp8 * (2.0 * (z * tmp14) - 4.0 * (z * tmp15))))),
         ],
     )
 }
-/// The 18 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 18 independent component(s) in 705 operations (plus 0 in the prelude).
+/// The 18 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 18 independent component(s) in 584 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
@@ -553,228 +522,190 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
     let tmp2 = z * z;
     let tmp3 = tmp0 + tmp1;
     let tmp4 = tmp2 + tmp3;
-    let tmp5 = 1.0 / tmp4;
-    let tmp6 = tmp4.sqrt();
-    let tmp7 = 1.0 / tmp6;
-    let tmp8 = tmp6 * tmp6;
-    let tmp9 = 1.0 / tmp8;
-    let tmp10 = 1.0 / (tmp6 * tmp8);
-    let tmp11 = M * tmp7;
-    let tmp12 = 1.0 / tmp11;
-    let tmp13 = 1.0 + tmp11 * (tmp4 * tmp9 - 1.0) * 2.0;
-    let tmp14 = 1.0 / tmp13;
-    let tmp15 = 1.0 + 2.0 * (tmp11 * tmp14);
-    let tmp16 = 1.0 + tmp11 * tmp15 * 0.3333333333333333;
-    let tmp17 = tmp16 * tmp5;
-    let tmp18 = 1.0 / (tmp6 * tmp12);
-    let tmp19 = tmp0 * tmp18;
-    let tmp20 = tmp0 * tmp9;
-    let tmp21 = (tmp19 - M * (1.0 - tmp20)) * tmp7 * tmp7;
-    let tmp22 = 1.0 / (tmp8 * tmp8);
-    let tmp23 = M * (tmp11 * (tmp4 * tmp14 * tmp22));
-    let tmp24 = 1.0 / (tmp13 * (tmp8 * tmp12));
-    let tmp25 = 1.0 - 2.0 * (tmp0 * tmp24);
-    let tmp26 = tmp1 + tmp2;
-    let tmp27 = M * (x * ((tmp25 - 2.0 * (tmp11 * (tmp26 * tmp14 * tmp9))) * tmp10));
-    let tmp28 = x * ((tmp19 - M * (1.0 - tmp20 * 0.5)) * tmp7 * tmp9);
-    let tmp29 = 1.0 - 2.0 * (tmp1 * tmp24);
-    let tmp30 = tmp0 + tmp2;
-    let tmp31 = M * (y * ((tmp29 - 2.0 * (tmp11 * (tmp30 * tmp14 * tmp9))) * tmp10));
-    let tmp32 = (tmp19 + 0.5 * (M * (tmp20 - 2.0))) * tmp7 * tmp9;
-    let tmp33 = y * tmp32;
-    let tmp34 = 1.0 - 2.0 * (tmp2 * tmp24);
-    let tmp35 = M * (z * ((tmp34 - 2.0 * (tmp11 * (tmp3 * tmp14 * tmp9))) * tmp10));
-    let tmp36 = z * tmp32;
-    let tmp37 = tmp16 * tmp10 * tmp5;
-    let tmp38 = M * (2.0 * tmp7) * tmp10;
-    let tmp39 = x * (y * tmp38);
-    let tmp40 = M * (1.5 * tmp7) * tmp22;
-    let tmp41 = y * tmp40;
-    let tmp42 = tmp0 * tmp41;
-    let tmp43 = x * (tmp1 * tmp40);
-    let tmp44 = z * tmp40;
-    let tmp45 = y * tmp44;
-    let tmp46 = x * tmp45;
-    let tmp47 = z * tmp37;
-    let tmp48 = z * tmp38;
-    let tmp49 = x * tmp48;
-    let tmp50 = tmp0 * tmp44;
-    let tmp51 = tmp2 * tmp40;
-    let tmp52 = x * tmp51;
-    let tmp53 = x * tmp42;
-    let tmp54 = z * tmp46;
-    let tmp55 = tmp53 + tmp54;
-    let tmp56 = 4.0 * tmp55;
-    let tmp57 = y * tmp33;
-    let tmp58 = z * tmp36;
-    let tmp59 = tmp57 + tmp58;
-    let tmp60 = 4.0 * tmp59;
-    let tmp61 = x * tmp50;
-    let tmp62 = y * tmp46;
-    let tmp63 = tmp61 + tmp62;
-    let tmp64 = 4.0 * tmp63;
-    let tmp65 = tmp1 * tmp18;
-    let tmp66 = tmp1 * tmp9;
-    let tmp67 = (tmp65 - M * (1.0 - tmp66)) * tmp7 * tmp7;
-    let tmp68 = (tmp65 - M * (1.0 - 0.5 * tmp66)) * tmp7 * tmp9;
-    let tmp69 = x * tmp68;
-    let tmp70 = y * tmp68;
-    let tmp71 = z * tmp68;
-    let tmp72 = y * tmp48;
-    let tmp73 = tmp1 * tmp44;
-    let tmp74 = y * tmp51;
-    let tmp75 = x * tmp69;
-    let tmp76 = z * tmp71;
-    let tmp77 = tmp75 + tmp76;
-    let tmp78 = 4.0 * tmp77;
-    let tmp79 = y * tmp43;
-    let tmp80 = 4.0 * (tmp54 + tmp79);
-    let tmp81 = x * tmp46;
-    let tmp82 = y * tmp73;
-    let tmp83 = tmp81 + tmp82;
-    let tmp84 = 4.0 * tmp83;
-    let tmp85 = tmp2 * tmp18;
-    let tmp86 = tmp2 * tmp9;
-    let tmp87 = (tmp85 - M * (1.0 - tmp86)) * tmp7 * tmp7;
-    let tmp88 = (tmp85 - M * (1.0 - 0.5 * tmp86)) * tmp7 * tmp9;
-    let tmp89 = x * tmp88;
-    let tmp90 = y * tmp88;
-    let tmp91 = z * tmp88;
-    let tmp92 = 4.0 * (x * tmp89 + y * tmp90);
-    let tmp93 = z * tmp52;
-    let tmp94 = 4.0 * (tmp62 + tmp93);
-    let tmp95 = z * tmp74;
-    let tmp96 = 4.0 * (tmp81 + tmp95);
-    let tmp97 = 2.0 * (tmp15 * tmp39) - tmp11 * (4.0 * (tmp55 + tmp79) * tmp14 * tmp7);
-    let tmp98 = x * tmp28;
-    let tmp99 = 2.0 * (tmp15 * tmp21) - tmp11 * (4.0 * (tmp59 + tmp98) * tmp14 * tmp7);
-    let tmp100 = 4.0 * tmp39;
-    let tmp101 = x * (tmp11 * ((tmp80 * tmp7 - tmp100) * tmp14 * tmp7))
-        - 2.0 * (tmp25 * tmp42);
-    let tmp102 = tmp21 * 4.0;
-    let tmp103 = x * (tmp11 * ((tmp60 * tmp7 - tmp102) * tmp14 * tmp7))
-        - 2.0 * (tmp25 * tmp28);
-    let tmp104 = y * (tmp11 * ((tmp56 * tmp7 - tmp100) * tmp14 * tmp7))
-        - 2.0 * (tmp29 * tmp43);
-    let tmp105 = y * (tmp11 * ((4.0 * (tmp58 + tmp98) * tmp7 - tmp102) * tmp14 * tmp7))
-        - 2.0 * (tmp29 * tmp33);
-    let tmp106 = z * (tmp11 * ((4.0 * (tmp53 + tmp79) * tmp7 - tmp100) * tmp14 * tmp7))
-        - 2.0 * (tmp34 * tmp46);
-    let tmp107 = z * (tmp11 * ((4.0 * (tmp57 + tmp98) * tmp7 - tmp102) * tmp14 * tmp7))
-        - 2.0 * (tmp34 * tmp36);
-    let tmp108 = 2.0 * (tmp15 * tmp49) - tmp11 * (4.0 * (tmp63 + tmp93) * tmp14 * tmp7);
-    let tmp109 = 4.0 * tmp49;
-    let tmp110 = x * (tmp11 * ((tmp94 * tmp7 - tmp109) * tmp14 * tmp7))
-        - 2.0 * (tmp25 * tmp50);
-    let tmp111 = y * (tmp11 * ((4.0 * (tmp61 + tmp93) * tmp7 - tmp109) * tmp14 * tmp7))
-        - 2.0 * (tmp29 * tmp46);
-    let tmp112 = z * (tmp11 * ((tmp64 * tmp7 - tmp109) * tmp14 * tmp7))
-        - 2.0 * (tmp34 * tmp52);
-    let tmp113 = y * tmp70;
-    let tmp114 = 4.0 * tmp72;
-    let tmp115 = 4.0 * tmp67;
+    let tmp5 = 1.0 / tmp4.sqrt();
+    let tmp6 = M * tmp5;
+    let tmp7 = tmp5 * tmp5;
+    let tmp8 = tmp6 / (1.0 + tmp6 * (tmp4 * tmp7 - 1.0) * 2.0);
+    let tmp9 = 1.0 + 2.0 * tmp8;
+    let tmp10 = (tmp6 * tmp9 + 3.0) / tmp4;
+    let tmp11 = tmp5 * tmp7;
+    let tmp12 = M * tmp11;
+    let tmp13 = tmp6 * (tmp0 * tmp5);
+    let tmp14 = tmp0 * tmp7;
+    let tmp15 = tmp7 * (tmp13 - M * (1.0 - tmp14));
+    let tmp16 = tmp7 * tmp7;
+    let tmp17 = M * tmp16;
+    let tmp18 = tmp17 * (tmp4 * tmp8);
+    let tmp19 = tmp7 * tmp8;
+    let tmp20 = 1.0 - 2.0 * (tmp0 * tmp19);
+    let tmp21 = tmp1 + tmp2;
+    let tmp22 = x * tmp12;
+    let tmp23 = (tmp20 - 2.0 * (tmp19 * tmp21)) * tmp22;
+    let tmp24 = (tmp13 - M * (1.0 - tmp14 * 0.5)) * (x * tmp11);
+    let tmp25 = 1.0 - 2.0 * (tmp1 * tmp19);
+    let tmp26 = tmp0 + tmp2;
+    let tmp27 = (tmp25 - 2.0 * (tmp19 * tmp26)) * (y * tmp12);
+    let tmp28 = tmp11 * (tmp13 + 0.5 * (M * (tmp14 - 2.0)));
+    let tmp29 = y * tmp28;
+    let tmp30 = 1.0 - 2.0 * (tmp2 * tmp19);
+    let tmp31 = (tmp30 - 2.0 * (tmp3 * tmp19)) * (z * tmp12);
+    let tmp32 = z * tmp28;
+    let tmp33 = 2.0 * tmp17;
+    let tmp34 = x * tmp33;
+    let tmp35 = y * tmp34;
+    let tmp36 = 1.5 * (M * (tmp5 * tmp16));
+    let tmp37 = tmp0 * tmp36;
+    let tmp38 = y * tmp37;
+    let tmp39 = x * tmp36;
+    let tmp40 = tmp1 * tmp39;
+    let tmp41 = y * z;
+    let tmp42 = tmp39 * tmp41;
+    let tmp43 = tmp10 * tmp22;
+    let tmp44 = z * tmp34;
+    let tmp45 = z * tmp37;
+    let tmp46 = tmp2 * tmp39;
+    let tmp47 = x * tmp38;
+    let tmp48 = z * tmp42;
+    let tmp49 = tmp47 + tmp48;
+    let tmp50 = 4.0 * tmp49;
+    let tmp51 = y * tmp29;
+    let tmp52 = z * tmp32;
+    let tmp53 = tmp51 + tmp52;
+    let tmp54 = 4.0 * tmp53;
+    let tmp55 = tmp5 * tmp8;
+    let tmp56 = x * tmp45;
+    let tmp57 = y * tmp42;
+    let tmp58 = tmp56 + tmp57;
+    let tmp59 = 4.0 * tmp58;
+    let tmp60 = tmp6 * (tmp1 * tmp5);
+    let tmp61 = tmp1 * tmp7;
+    let tmp62 = tmp7 * (tmp60 - M * (1.0 - tmp61));
+    let tmp63 = tmp11 * (tmp60 - M * (1.0 - 0.5 * tmp61));
+    let tmp64 = x * tmp63;
+    let tmp65 = y * tmp63;
+    let tmp66 = z * tmp63;
+    let tmp67 = tmp33 * tmp41;
+    let tmp68 = tmp36 * (tmp1 * z);
+    let tmp69 = tmp36 * (y * tmp2);
+    let tmp70 = x * tmp64;
+    let tmp71 = z * tmp66;
+    let tmp72 = tmp70 + tmp71;
+    let tmp73 = 4.0 * tmp72;
+    let tmp74 = y * tmp40;
+    let tmp75 = 4.0 * (tmp48 + tmp74);
+    let tmp76 = x * tmp42;
+    let tmp77 = y * tmp68;
+    let tmp78 = tmp76 + tmp77;
+    let tmp79 = 4.0 * tmp78;
+    let tmp80 = tmp6 * (tmp2 * tmp5);
+    let tmp81 = tmp2 * tmp7;
+    let tmp82 = tmp7 * (tmp80 - M * (1.0 - tmp81));
+    let tmp83 = tmp11 * (tmp80 - M * (1.0 - 0.5 * tmp81));
+    let tmp84 = x * tmp83;
+    let tmp85 = y * tmp83;
+    let tmp86 = z * tmp83;
+    let tmp87 = 4.0 * (x * tmp84 + y * tmp85);
+    let tmp88 = z * tmp46;
+    let tmp89 = 4.0 * (tmp57 + tmp88);
+    let tmp90 = z * tmp69;
+    let tmp91 = 4.0 * (tmp76 + tmp90);
+    let tmp92 = 2.0 * (tmp9 * tmp35) - tmp55 * (4.0 * (tmp49 + tmp74));
+    let tmp93 = x * tmp24;
+    let tmp94 = 2.0 * (tmp9 * tmp15) - tmp55 * (4.0 * (tmp53 + tmp93));
+    let tmp95 = 4.0 * tmp35;
+    let tmp96 = x * tmp55;
+    let tmp97 = (tmp95 - tmp5 * tmp75) * tmp96 + 2.0 * (tmp20 * tmp38);
+    let tmp98 = tmp15 * 4.0;
+    let tmp99 = tmp96 * (tmp98 - tmp5 * tmp54) + 2.0 * (tmp20 * tmp24);
+    let tmp100 = y * tmp55;
+    let tmp101 = (tmp95 - tmp5 * tmp50) * tmp100 + 2.0 * (tmp25 * tmp40);
+    let tmp102 = tmp100 * (tmp98 - tmp5 * (4.0 * (tmp52 + tmp93)))
+        + 2.0 * (tmp25 * tmp29);
+    let tmp103 = z * tmp55;
+    let tmp104 = (tmp95 - tmp5 * (4.0 * (tmp47 + tmp74))) * tmp103
+        + 2.0 * (tmp30 * tmp42);
+    let tmp105 = tmp103 * (tmp98 - tmp5 * (4.0 * (tmp51 + tmp93)))
+        + 2.0 * (tmp30 * tmp32);
+    let tmp106 = 2.0 * (tmp9 * tmp44) - tmp55 * (4.0 * (tmp58 + tmp88));
+    let tmp107 = 4.0 * tmp44;
+    let tmp108 = tmp96 * (tmp107 - tmp5 * tmp89) + 2.0 * (tmp20 * tmp45);
+    let tmp109 = tmp100 * (tmp107 - tmp5 * (4.0 * (tmp56 + tmp88)))
+        + 2.0 * (tmp25 * tmp42);
+    let tmp110 = tmp103 * (tmp107 - tmp5 * tmp59) + 2.0 * (tmp30 * tmp46);
+    let tmp111 = y * tmp65;
+    let tmp112 = 4.0 * tmp67;
+    let tmp113 = 4.0 * tmp62;
     [
-        2.0 * (tmp35 * tmp36 + (tmp27 * tmp28 + tmp31 * tmp33))
-            + (M * ((1.0 - tmp0 * tmp17 * 3.0) * tmp10) + tmp21 * tmp23 * 4.0),
-        4.0 * (tmp23 * tmp39) + 2.0 * (tmp35 * tmp46 + (tmp27 * tmp42 + tmp31 * tmp43))
-            - 3.0 * (M * (x * (y * tmp37))),
-        4.0 * (tmp23 * tmp49) + 2.0 * (tmp35 * tmp52 + (tmp27 * tmp50 + tmp31 * tmp46))
-            - 3.0 * (M * (x * tmp47)),
-        M
-            * ((tmp11
-                * ((y * tmp60 - x * (y * (4.0 * (tmp43 - tmp28)) + tmp56)) * tmp14
-                    * tmp7) + tmp15 * (2.0 * (x * tmp39 - y * tmp21))) * tmp10),
-        M
-            * ((tmp11
-                * ((z * tmp60 - x * (z * (4.0 * (tmp52 - tmp28)) + tmp64)) * tmp14
-                    * tmp7) + tmp15 * (2.0 * (x * tmp49 - z * tmp21))) * tmp10),
-        2.0 * (tmp35 * tmp71 + (tmp27 * tmp69 + tmp31 * tmp70))
-            + (M * ((1.0 - 3.0 * (tmp1 * tmp17)) * tmp10) + 4.0 * (tmp23 * tmp67)),
-        4.0 * (tmp23 * tmp72) + 2.0 * (tmp35 * tmp74 + (tmp27 * tmp46 + tmp31 * tmp73))
-            - 3.0 * (M * (y * tmp47)),
-        M
-            * ((tmp11
-                * ((y * tmp80 - x * (y * (4.0 * (tmp70 - tmp42)) + tmp78)) * tmp14
-                    * tmp7) + tmp15 * (2.0 * (x * tmp67 - y * tmp39))) * tmp10),
-        M
-            * ((tmp11
-                * ((z * tmp78 - y * (z * (4.0 * (tmp74 - tmp70)) + tmp84)) * tmp14
-                    * tmp7) + tmp15 * (2.0 * (y * tmp72 - z * tmp67))) * tmp10),
-        2.0 * (tmp35 * tmp91 + (tmp27 * tmp89 + tmp31 * tmp90))
-            + (M * ((1.0 - 3.0 * (tmp2 * tmp17)) * tmp10) + 4.0 * (tmp23 * tmp87)),
-        M
-            * ((tmp11
-                * ((z * tmp94 - x * (z * (4.0 * (tmp91 - tmp50)) + tmp92)) * tmp14
-                    * tmp7) + tmp15 * (2.0 * (x * tmp87 - z * tmp49))) * tmp10),
-        M
-            * ((tmp11
-                * ((z * tmp96 - y * (tmp92 + z * (4.0 * (tmp91 - tmp73)))) * tmp14
-                    * tmp7) + tmp15 * (2.0 * (y * tmp87 - z * tmp72))) * tmp10),
+        2.0 * (tmp31 * tmp32 + (tmp23 * tmp24 + tmp27 * tmp29))
+            + ((1.0 - tmp0 * tmp10) * tmp12 + tmp15 * tmp18 * 4.0),
+        4.0 * (tmp18 * tmp35) + 2.0 * (tmp31 * tmp42 + (tmp23 * tmp38 + tmp27 * tmp40))
+            - y * tmp43,
+        4.0 * (tmp18 * tmp44) + 2.0 * (tmp31 * tmp46 + (tmp23 * tmp45 + tmp27 * tmp42))
+            - z * tmp43,
+        tmp12
+            * ((y * tmp54 - x * (tmp50 - y * (4.0 * (tmp24 - tmp40)))) * tmp55
+                - tmp9 * (2.0 * (y * tmp15 - x * tmp35))),
+        tmp12
+            * (tmp55 * (z * tmp54 - x * (tmp59 - z * (4.0 * (tmp24 - tmp46))))
+                - tmp9 * (2.0 * (z * tmp15 - x * tmp44))),
+        2.0 * (tmp31 * tmp66 + (tmp23 * tmp64 + tmp27 * tmp65))
+            + (tmp12 * (1.0 - tmp1 * tmp10) + 4.0 * (tmp18 * tmp62)),
+        4.0 * (tmp18 * tmp67) + 2.0 * (tmp31 * tmp69 + (tmp23 * tmp42 + tmp27 * tmp68))
+            - tmp41 * (tmp10 * tmp12),
+        tmp12
+            * (tmp55 * (y * tmp75 - x * (tmp73 - y * (4.0 * (tmp38 - tmp65))))
+                - tmp9 * (2.0 * (y * tmp35 - x * tmp62))),
+        tmp12
+            * (tmp55 * (z * tmp73 - y * (tmp79 - z * (4.0 * (tmp65 - tmp69))))
+                - tmp9 * (2.0 * (z * tmp62 - y * tmp67))),
+        2.0 * (tmp31 * tmp86 + (tmp23 * tmp84 + tmp27 * tmp85))
+            + (tmp12 * (1.0 - tmp2 * tmp10) + 4.0 * (tmp18 * tmp82)),
+        tmp12
+            * (tmp55 * (z * tmp89 - x * (tmp87 - z * (4.0 * (tmp45 - tmp86))))
+                - tmp9 * (2.0 * (z * tmp44 - x * tmp82))),
+        tmp12
+            * (tmp55 * (z * tmp91 - y * (tmp87 - z * (4.0 * (tmp68 - tmp86))))
+                - tmp9 * (2.0 * (z * tmp67 - y * tmp82))),
         2.0
-            * (tmp71 * tmp107
-                + (tmp70 * tmp105
-                    + (tmp69 * tmp103
-                        + ((M - (tmp3 * tmp11 + 0.5 * (M * (tmp3 * tmp7))) * tmp7) * tmp7
-                            * tmp9 + tmp67 * tmp99)))
-                - (tmp46 * tmp106
-                    + (tmp43 * tmp104 + (tmp39 * tmp97 + tmp42 * tmp101)))),
+            * (tmp11 * (M - tmp5 * (1.5 * (tmp3 * tmp6))) + tmp62 * tmp94 - tmp64 * tmp99
+                - tmp65 * tmp102 - tmp66 * tmp105
+                - (tmp35 * tmp92 - tmp38 * tmp97 - tmp40 * tmp101 - tmp42 * tmp104)),
+        -(2.0
+            * (tmp36 * tmp41 + tmp35 * tmp106 - tmp38 * tmp108 - tmp40 * tmp109
+                - (tmp67 * tmp94 + tmp42 * (tmp110 - tmp99) - tmp68 * tmp102
+                    - tmp69 * tmp105))),
         2.0
-            * (tmp46 * (tmp103 - tmp112)
-                + (tmp74 * tmp107 + (tmp72 * tmp99 + tmp73 * tmp105))
-                - (tmp43 * tmp111 + (tmp42 * tmp110 + (tmp45 + tmp39 * tmp108)))),
+            * (z * tmp39 + tmp67 * tmp92 - tmp42 * tmp97 - tmp68 * tmp101
+                - tmp69 * tmp104
+                - (tmp62 * tmp106 - tmp64 * tmp108 - tmp65 * tmp109 - tmp66 * tmp110)),
         2.0
-            * (tmp74 * tmp106
-                + (tmp73 * tmp104 + (tmp46 * tmp101 + (x * tmp44 + tmp72 * tmp97)))
-                - (tmp71 * tmp112
-                    + (tmp70 * tmp111 + (tmp67 * tmp108 + tmp69 * tmp110)))),
+            * (tmp11 * (M - tmp5 * (1.5 * (tmp6 * tmp26))) + tmp82 * tmp94
+                - tmp84 * tmp99 - tmp85 * tmp102 - tmp86 * tmp105
+                - (tmp44 * tmp106 - tmp45 * tmp108 - tmp42 * tmp109 - tmp46 * tmp110)),
+        -(2.0
+            * (y * tmp39 + tmp67 * tmp106 - tmp42 * tmp108 - tmp68 * tmp109
+                - tmp69 * tmp110
+                - (tmp82 * tmp92 - tmp84 * tmp97 - tmp85 * tmp101 - tmp86 * tmp104))),
         2.0
-            * (tmp91 * tmp107
-                + (tmp90 * tmp105
-                    + (tmp89 * tmp103
-                        + ((M - (tmp11 * tmp30 + 0.5 * (M * (tmp30 * tmp7))) * tmp7)
-                            * tmp7 * tmp9 + tmp87 * tmp99)))
-                - (tmp52 * tmp112
-                    + (tmp46 * tmp111 + (tmp49 * tmp108 + tmp50 * tmp110)))),
-        2.0
-            * (tmp91 * tmp106 + (tmp90 * tmp104 + (tmp87 * tmp97 + tmp89 * tmp101))
-                - (tmp74 * tmp112
-                    + (tmp73 * tmp111
-                        + (tmp46 * tmp110 + (x * tmp41 + tmp72 * tmp108))))),
-        2.0
-            * (tmp91
-                * (z
-                    * (tmp11 * ((4.0 * (tmp75 + tmp113) * tmp7 - tmp115) * tmp14 * tmp7))
-                    - 2.0 * (tmp34 * tmp71))
-                + (tmp90
-                    * (y * (tmp11 * ((tmp78 * tmp7 - tmp115) * tmp14 * tmp7))
-                        - 2.0 * (tmp29 * tmp70))
-                    + (tmp89
-                        * (x
-                            * (tmp11
-                                * ((4.0 * (tmp76 + tmp113) * tmp7 - tmp115) * tmp14 * tmp7))
-                            - 2.0 * (tmp25 * tmp69))
-                        + ((M - (tmp11 * tmp26 + 0.5 * (M * (tmp26 * tmp7))) * tmp7)
-                            * tmp7 * tmp9
-                            + tmp87
-                                * (2.0 * (tmp15 * tmp67)
-                                    - tmp11 * (4.0 * (tmp77 + tmp113) * tmp14 * tmp7)))))
-                - (tmp74
-                    * (z * (tmp11 * ((tmp84 * tmp7 - tmp114) * tmp14 * tmp7))
-                        - 2.0 * (tmp34 * tmp74))
-                    + (tmp73
-                        * (y * (tmp11 * ((tmp96 * tmp7 - tmp114) * tmp14 * tmp7))
-                            - 2.0 * (tmp29 * tmp73))
-                        + (tmp72
-                            * (2.0 * (tmp15 * tmp72)
-                                - tmp11 * (4.0 * (tmp83 + tmp95) * tmp14 * tmp7))
-                            + tmp46
-                                * (x
-                                    * (tmp11
-                                        * ((4.0 * (tmp82 + tmp95) * tmp7 - tmp114) * tmp14 * tmp7))
-                                    - 2.0 * (tmp25 * tmp46)))))),
+            * (tmp11 * (M - tmp5 * (1.5 * (tmp6 * tmp21)))
+                + tmp82 * (2.0 * (tmp9 * tmp62) - tmp55 * (4.0 * (tmp72 + tmp111)))
+                - tmp84
+                    * (tmp96 * (tmp113 - tmp5 * (4.0 * (tmp71 + tmp111)))
+                        + 2.0 * (tmp20 * tmp64))
+                - tmp85 * (tmp100 * (tmp113 - tmp5 * tmp73) + 2.0 * (tmp25 * tmp65))
+                - tmp86
+                    * (tmp103 * (tmp113 - tmp5 * (4.0 * (tmp70 + tmp111)))
+                        + 2.0 * (tmp30 * tmp66))
+                - (tmp67 * (2.0 * (tmp9 * tmp67) - tmp55 * (4.0 * (tmp78 + tmp90)))
+                    - tmp42
+                        * (tmp96 * (tmp112 - tmp5 * (4.0 * (tmp77 + tmp90)))
+                            + 2.0 * (tmp20 * tmp42))
+                    - tmp68 * (tmp100 * (tmp112 - tmp5 * tmp91) + 2.0 * (tmp25 * tmp68))
+                    - tmp69
+                        * (tmp103 * (tmp112 - tmp5 * tmp79) + 2.0 * (tmp30 * tmp69)))),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 1025 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 882 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -792,301 +723,262 @@ pub fn geodesic_deviation(
     let tmp2 = z * z;
     let tmp3 = tmp0 + tmp1;
     let tmp4 = tmp2 + tmp3;
-    let tmp5 = 1.0 / tmp4;
-    let tmp6 = tmp4.sqrt();
-    let tmp7 = 1.0 / tmp6;
-    let tmp8 = M * tmp7;
-    let tmp9 = 1.0 / tmp8;
-    let tmp10 = tmp6 * tmp6;
-    let tmp11 = 1.0 / tmp10;
-    let tmp12 = 1.0 + tmp8 * (tmp4 * tmp11 - 1.0) * 2.0;
-    let tmp13 = 1.0 / tmp12;
-    let tmp14 = 1.0 + 2.0 * (tmp8 * tmp13);
-    let tmp15 = 1.0 / (tmp6 * tmp10);
-    let tmp16 = 1.0 / (tmp6 * tmp9);
-    let tmp17 = tmp0 * tmp16;
-    let tmp18 = tmp0 * tmp11;
-    let tmp19 = x * ((tmp17 - M * (1.0 - tmp18 * 0.5)) * tmp7 * tmp11);
-    let tmp20 = 1.0 / (tmp10 * tmp10);
-    let tmp21 = M * (1.5 * tmp7) * tmp20;
-    let tmp22 = x * (tmp1 * tmp21);
-    let tmp23 = y * tmp21;
-    let tmp24 = tmp0 * tmp23;
-    let tmp25 = x * tmp24;
-    let tmp26 = z * tmp21;
+    let tmp5 = 1.0 / tmp4.sqrt();
+    let tmp6 = M * tmp5;
+    let tmp7 = tmp5 * tmp5;
+    let tmp8 = tmp6 / (1.0 + tmp6 * (tmp4 * tmp7 - 1.0) * 2.0);
+    let tmp9 = 1.0 + 2.0 * tmp8;
+    let tmp10 = tmp5 * tmp7;
+    let tmp11 = tmp6 * (tmp0 * tmp5);
+    let tmp12 = tmp0 * tmp7;
+    let tmp13 = (tmp11 - M * (1.0 - tmp12 * 0.5)) * (x * tmp10);
+    let tmp14 = tmp7 * tmp7;
+    let tmp15 = 1.5 * (M * (tmp5 * tmp14));
+    let tmp16 = x * tmp15;
+    let tmp17 = tmp1 * tmp16;
+    let tmp18 = tmp0 * tmp15;
+    let tmp19 = y * tmp18;
+    let tmp20 = x * tmp19;
+    let tmp21 = y * z;
+    let tmp22 = tmp16 * tmp21;
+    let tmp23 = z * tmp22;
+    let tmp24 = tmp20 + tmp23;
+    let tmp25 = 4.0 * tmp24;
+    let tmp26 = tmp10 * (tmp11 + 0.5 * (M * (tmp12 - 2.0)));
     let tmp27 = y * tmp26;
-    let tmp28 = x * tmp27;
-    let tmp29 = z * tmp28;
-    let tmp30 = tmp25 + tmp29;
-    let tmp31 = 4.0 * tmp30;
-    let tmp32 = (tmp17 + 0.5 * (M * (tmp18 - 2.0))) * tmp7 * tmp11;
-    let tmp33 = y * tmp32;
-    let tmp34 = y * tmp33;
-    let tmp35 = z * tmp32;
-    let tmp36 = z * tmp35;
-    let tmp37 = tmp34 + tmp36;
-    let tmp38 = 4.0 * tmp37;
-    let tmp39 = (tmp17 - M * (1.0 - tmp18)) * tmp7 * tmp7;
-    let tmp40 = M * (2.0 * tmp7) * tmp15;
-    let tmp41 = x * (y * tmp40);
-    let tmp42 = M
-        * ((tmp8
-            * ((y * tmp38 - x * (y * ((tmp22 - tmp19) * 4.0) + tmp31)) * tmp13 * tmp7)
-            + tmp14 * (2.0 * (x * tmp41 - y * tmp39))) * tmp15);
-    let tmp43 = j1 * tmp42;
-    let tmp44 = tmp1 * tmp16;
-    let tmp45 = tmp1 * tmp11;
-    let tmp46 = (tmp44 - M * (1.0 - 0.5 * tmp45)) * tmp7 * tmp11;
-    let tmp47 = y * tmp46;
-    let tmp48 = x * tmp46;
-    let tmp49 = x * tmp48;
-    let tmp50 = z * tmp46;
-    let tmp51 = z * tmp50;
-    let tmp52 = tmp49 + tmp51;
-    let tmp53 = 4.0 * tmp52;
-    let tmp54 = y * tmp22;
-    let tmp55 = 4.0 * (tmp29 + tmp54);
-    let tmp56 = (tmp44 - M * (1.0 - tmp45)) * tmp7 * tmp7;
-    let tmp57 = M
-        * ((tmp8
-            * ((y * tmp55 - x * (y * (4.0 * (tmp47 - tmp24)) + tmp53)) * tmp13 * tmp7)
-            + tmp14 * (2.0 * (x * tmp56 - y * tmp41))) * tmp15);
-    let tmp58 = j2 * tmp57;
-    let tmp59 = 1.0 + tmp8 * tmp14 * 0.3333333333333333;
-    let tmp60 = tmp59 * tmp15 * tmp5;
-    let tmp61 = M * (tmp8 * (tmp4 * tmp13 * tmp20));
-    let tmp62 = 1.0 / (tmp12 * (tmp10 * tmp9));
-    let tmp63 = 1.0 - 2.0 * (tmp0 * tmp62);
-    let tmp64 = tmp1 + tmp2;
-    let tmp65 = M * (x * ((tmp63 - 2.0 * (tmp8 * (tmp64 * tmp13 * tmp11))) * tmp15));
-    let tmp66 = 1.0 - 2.0 * (tmp1 * tmp62);
-    let tmp67 = tmp0 + tmp2;
-    let tmp68 = M * (y * ((tmp66 - 2.0 * (tmp8 * (tmp67 * tmp13 * tmp11))) * tmp15));
-    let tmp69 = 1.0 - 2.0 * (tmp2 * tmp62);
-    let tmp70 = M * (z * ((tmp69 - 2.0 * (tmp8 * (tmp3 * tmp13 * tmp11))) * tmp15));
-    let tmp71 = 4.0 * (tmp41 * tmp61)
-        + 2.0 * (tmp28 * tmp70 + (tmp24 * tmp65 + tmp22 * tmp68))
-        - M * (x * (y * tmp60)) * 3.0;
-    let tmp72 = j0 * tmp71;
-    let tmp73 = tmp2 * tmp21;
+    let tmp28 = y * tmp27;
+    let tmp29 = z * tmp26;
+    let tmp30 = z * tmp29;
+    let tmp31 = tmp28 + tmp30;
+    let tmp32 = 4.0 * tmp31;
+    let tmp33 = tmp5 * tmp8;
+    let tmp34 = tmp7 * (M * (1.0 - tmp12) - tmp11);
+    let tmp35 = M * tmp14;
+    let tmp36 = 2.0 * tmp35;
+    let tmp37 = x * tmp36;
+    let tmp38 = y * tmp37;
+    let tmp39 = M * tmp10;
+    let tmp40 = ((y * tmp32 - x * (tmp25 - y * ((tmp13 - tmp17) * 4.0))) * tmp33
+        + tmp9 * (2.0 * (y * tmp34 + x * tmp38))) * tmp39;
+    let tmp41 = j1 * tmp40;
+    let tmp42 = tmp6 * (tmp1 * tmp5);
+    let tmp43 = tmp1 * tmp7;
+    let tmp44 = tmp10 * (tmp42 - M * (1.0 - 0.5 * tmp43));
+    let tmp45 = y * tmp44;
+    let tmp46 = x * tmp44;
+    let tmp47 = x * tmp46;
+    let tmp48 = z * tmp44;
+    let tmp49 = z * tmp48;
+    let tmp50 = tmp47 + tmp49;
+    let tmp51 = 4.0 * tmp50;
+    let tmp52 = y * tmp17;
+    let tmp53 = 4.0 * (tmp23 + tmp52);
+    let tmp54 = tmp7 * (M * (1.0 - tmp43) - tmp42);
+    let tmp55 = tmp39
+        * (tmp33 * (y * tmp53 - x * (tmp51 - y * (4.0 * (tmp19 - tmp45))))
+            - tmp9 * (2.0 * (y * tmp38 + x * tmp54)));
+    let tmp56 = j2 * tmp55;
+    let tmp57 = tmp35 * (tmp4 * tmp8);
+    let tmp58 = tmp7 * tmp8;
+    let tmp59 = 1.0 - 2.0 * (tmp0 * tmp58);
+    let tmp60 = tmp1 + tmp2;
+    let tmp61 = x * tmp39;
+    let tmp62 = (tmp59 - 2.0 * (tmp58 * tmp60)) * tmp61;
+    let tmp63 = 1.0 - 2.0 * (tmp1 * tmp58);
+    let tmp64 = tmp0 + tmp2;
+    let tmp65 = (tmp63 - 2.0 * (tmp58 * tmp64)) * (y * tmp39);
+    let tmp66 = 1.0 - 2.0 * (tmp2 * tmp58);
+    let tmp67 = (tmp66 - 2.0 * (tmp3 * tmp58)) * (z * tmp39);
+    let tmp68 = (tmp6 * tmp9 + 3.0) / tmp4;
+    let tmp69 = tmp61 * tmp68;
+    let tmp70 = 4.0 * (tmp38 * tmp57)
+        + 2.0 * (tmp22 * tmp67 + (tmp19 * tmp62 + tmp17 * tmp65)) - y * tmp69;
+    let tmp71 = j0 * tmp70;
+    let tmp72 = tmp2 * tmp16;
+    let tmp73 = z * tmp18;
     let tmp74 = x * tmp73;
-    let tmp75 = tmp0 * tmp26;
-    let tmp76 = x * tmp75;
-    let tmp77 = y * tmp28;
-    let tmp78 = tmp76 + tmp77;
-    let tmp79 = 4.0 * tmp78;
-    let tmp80 = z * tmp41;
-    let tmp81 = z * tmp40;
-    let tmp82 = x * tmp81;
-    let tmp83 = y * tmp82;
-    let tmp84 = M
-        * ((tmp8
-            * ((z * tmp31 - y * (z * (4.0 * (tmp74 - tmp22)) + tmp79)) * tmp13 * tmp7)
-            + tmp14 * (2.0 * (tmp83 - tmp80))) * tmp15);
-    let tmp85 = y * tmp73;
-    let tmp86 = x * tmp28;
-    let tmp87 = tmp1 * tmp26;
-    let tmp88 = y * tmp87;
-    let tmp89 = tmp86 + tmp88;
-    let tmp90 = 4.0 * tmp89;
-    let tmp91 = y * tmp81;
-    let tmp92 = x * tmp91;
-    let tmp93 = M
-        * ((tmp8
-            * ((z * tmp55 - x * (z * (4.0 * (tmp85 - tmp24)) + tmp90)) * tmp13 * tmp7)
-            + tmp14 * (2.0 * (tmp92 - tmp80))) * tmp15);
-    let tmp94 = tmp84 + tmp93;
-    let tmp95 = M
-        * ((tmp8
-            * ((z * tmp38 - x * (tmp79 + z * (4.0 * (tmp74 - tmp19)))) * tmp13 * tmp7)
-            + tmp14 * (2.0 * (x * tmp82 - z * tmp39))) * tmp15);
-    let tmp96 = j1 * tmp95;
-    let tmp97 = tmp2 * tmp16;
-    let tmp98 = tmp2 * tmp11;
-    let tmp99 = (tmp97 - M * (1.0 - 0.5 * tmp98)) * tmp7 * tmp11;
-    let tmp100 = z * tmp99;
-    let tmp101 = x * tmp99;
-    let tmp102 = y * tmp99;
-    let tmp103 = 4.0 * (x * tmp101 + y * tmp102);
-    let tmp104 = z * tmp74;
-    let tmp105 = 4.0 * (tmp77 + tmp104);
-    let tmp106 = (tmp97 - M * (1.0 - tmp98)) * tmp7 * tmp7;
-    let tmp107 = M
-        * ((tmp8
-            * ((z * tmp105 - x * (z * (4.0 * (tmp100 - tmp75)) + tmp103)) * tmp13 * tmp7)
-            + tmp14 * (2.0 * (x * tmp106 - z * tmp82))) * tmp15);
-    let tmp108 = j3 * tmp107;
-    let tmp109 = z * tmp60;
-    let tmp110 = 4.0 * (tmp61 * tmp82)
-        + 2.0 * (tmp70 * tmp74 + (tmp65 * tmp75 + tmp28 * tmp68))
-        - 3.0 * (M * (x * tmp109));
-    let tmp111 = j0 * tmp110;
-    let tmp112 = z * tmp85;
-    let tmp113 = 4.0 * (tmp86 + tmp112);
-    let tmp114 = M
-        * ((tmp8
-            * ((y * tmp105 - x * (y * (4.0 * (tmp87 - tmp75)) + tmp113)) * tmp13 * tmp7)
-            + tmp14 * (2.0 * (tmp92 - tmp83))) * tmp15);
-    let tmp115 = tmp84 - tmp114;
-    let tmp116 = tmp59 * tmp5;
-    let tmp117 = 2.0 * (tmp35 * tmp70 + (tmp19 * tmp65 + tmp33 * tmp68))
-        + (M * ((1.0 - 3.0 * (tmp0 * tmp116)) * tmp15) + 4.0 * (tmp39 * tmp61));
-    let tmp118 = k1 * (j0 * tmp117 - (tmp42 * j2 + j3 * tmp95));
-    let tmp119 = k0 * (j3 * tmp110 + (j1 * tmp117 + j2 * tmp71));
-    let tmp120 = M
-        * ((tmp8
-            * ((z * tmp53 - y * (tmp90 + z * (4.0 * (tmp85 - tmp47)))) * tmp13 * tmp7)
-            + tmp14 * (2.0 * (y * tmp91 - z * tmp56))) * tmp15);
-    let tmp121 = j2 * tmp120;
-    let tmp122 = M
-        * ((tmp8
-            * ((z * tmp113 - y * (tmp103 + z * (4.0 * (tmp100 - tmp87)))) * tmp13 * tmp7)
-            + tmp14 * (2.0 * (y * tmp106 - z * tmp91))) * tmp15);
-    let tmp123 = j3 * tmp122;
-    let tmp124 = 4.0 * (tmp61 * tmp91)
-        + 2.0 * (tmp70 * tmp85 + (tmp28 * tmp65 + tmp68 * tmp87))
-        - 3.0 * (M * (y * tmp109));
-    let tmp125 = j0 * tmp124;
-    let tmp126 = tmp93 + tmp114;
-    let tmp127 = 2.0 * (tmp50 * tmp70 + (tmp48 * tmp65 + tmp47 * tmp68))
-        + (M * ((1.0 - 3.0 * (tmp1 * tmp116)) * tmp15) + 4.0 * (tmp56 * tmp61));
-    let tmp128 = k0 * (j3 * tmp124 + (j1 * tmp71 + j2 * tmp127));
-    let tmp129 = k2 * (j0 * tmp127 + j1 * tmp57 - j3 * tmp120);
-    let tmp130 = 2.0 * (tmp70 * tmp100 + (tmp65 * tmp101 + tmp68 * tmp102))
-        + (M * ((1.0 - 3.0 * (tmp2 * tmp116)) * tmp15) + 4.0 * (tmp61 * tmp106));
-    let tmp131 = k0 * (j3 * tmp130 + (j1 * tmp110 + j2 * tmp124));
-    let tmp132 = k3 * (j2 * tmp122 + (j0 * tmp130 + j1 * tmp107));
-    let tmp133 = k1
-        * (tmp118
-            + (k2 * (tmp43 - (tmp58 + j3 * tmp94) + 2.0 * tmp72)
-                + k3 * (tmp96 + j2 * tmp115 - tmp108 + 2.0 * tmp111)) - tmp119)
-        + k2 * (k3 * (tmp121 + j1 * tmp126 - tmp123 + 2.0 * tmp125) + tmp129 - tmp128)
-        - k3 * (tmp131 - tmp132);
-    let tmp134 = 2.0 * (tmp14 * tmp82) - tmp8 * (4.0 * (tmp78 + tmp104) * tmp13 * tmp7);
-    let tmp135 = 2.0 * (tmp14 * tmp41) - tmp8 * (4.0 * (tmp30 + tmp54) * tmp13 * tmp7);
-    let tmp136 = 4.0 * tmp82;
-    let tmp137 = x * (tmp8 * ((tmp105 * tmp7 - tmp136) * tmp13 * tmp7))
-        - 2.0 * (tmp63 * tmp75);
-    let tmp138 = 4.0 * tmp41;
-    let tmp139 = x * (tmp8 * ((tmp55 * tmp7 - tmp138) * tmp13 * tmp7))
-        - 2.0 * (tmp24 * tmp63);
-    let tmp140 = y * (tmp8 * ((4.0 * (tmp76 + tmp104) * tmp7 - tmp136) * tmp13 * tmp7))
-        - 2.0 * (tmp28 * tmp66);
-    let tmp141 = y * (tmp8 * ((tmp31 * tmp7 - tmp138) * tmp13 * tmp7))
-        - 2.0 * (tmp22 * tmp66);
-    let tmp142 = z * (tmp8 * ((tmp79 * tmp7 - tmp136) * tmp13 * tmp7))
-        - 2.0 * (tmp69 * tmp74);
-    let tmp143 = z * (tmp8 * ((4.0 * (tmp25 + tmp54) * tmp7 - tmp138) * tmp13 * tmp7))
-        - 2.0 * (tmp28 * tmp69);
-    let tmp144 = 2.0
-        * (tmp85 * tmp143
-            + (tmp87 * tmp141 + (tmp28 * tmp139 + (x * tmp26 + tmp91 * tmp135)))
-            - (tmp50 * tmp142 + (tmp47 * tmp140 + (tmp56 * tmp134 + tmp48 * tmp137))));
-    let tmp145 = 2.0
-        * (tmp100 * tmp143 + (tmp102 * tmp141 + (tmp106 * tmp135 + tmp101 * tmp139))
-            - (tmp85 * tmp142
-                + (tmp87 * tmp140 + (tmp28 * tmp137 + (x * tmp23 + tmp91 * tmp134)))));
-    let tmp146 = x * tmp19;
-    let tmp147 = 2.0 * (tmp14 * tmp39) - tmp8 * (4.0 * (tmp37 + tmp146) * tmp13 * tmp7);
-    let tmp148 = 4.0 * tmp39;
-    let tmp149 = y * (tmp8 * ((4.0 * (tmp36 + tmp146) * tmp7 - tmp148) * tmp13 * tmp7))
-        - 2.0 * (tmp33 * tmp66);
-    let tmp150 = z * (tmp8 * ((4.0 * (tmp34 + tmp146) * tmp7 - tmp148) * tmp13 * tmp7))
-        - 2.0 * (tmp35 * tmp69);
-    let tmp151 = x * (tmp8 * ((tmp38 * tmp7 - tmp148) * tmp13 * tmp7))
-        - 2.0 * (tmp19 * tmp63);
-    let tmp152 = 2.0
-        * (tmp28 * (tmp151 - tmp142)
-            + (tmp85 * tmp150 + (tmp91 * tmp147 + tmp87 * tmp149))
-            - (tmp22 * tmp140 + (tmp24 * tmp137 + (tmp27 + tmp41 * tmp134))));
-    let tmp153 = 2.0
-        * (tmp50 * tmp150
-            + (tmp47 * tmp149
-                + (tmp48 * tmp151
-                    + ((M - (tmp3 * tmp8 + 0.5 * (M * (tmp3 * tmp7))) * tmp7) * tmp7
-                        * tmp11 + tmp56 * tmp147)))
-            - (tmp28 * tmp143 + (tmp22 * tmp141 + (tmp41 * tmp135 + tmp24 * tmp139))));
-    let tmp154 = 2.0
-        * (tmp100 * tmp150
-            + (tmp102 * tmp149
-                + (tmp101 * tmp151
-                    + ((M - (tmp8 * tmp67 + 0.5 * (M * (tmp67 * tmp7))) * tmp7) * tmp7
-                        * tmp11 + tmp106 * tmp147)))
-            - (tmp74 * tmp142 + (tmp28 * tmp140 + (tmp82 * tmp134 + tmp75 * tmp137))));
-    let tmp155 = k2
-        * (k2 * (tmp57 * j0 + j1 * tmp153 - j3 * tmp144)
-            + (k3 * (j2 * tmp144 + j0 * tmp126 - j3 * tmp145 + 2.0 * (j1 * tmp152))
-                + k1 * (tmp42 * j0 - (j2 * tmp153 + j3 * tmp152))))
-        + k3
-            * (k1 * (j0 * tmp95 - (j2 * tmp152 + j3 * tmp154))
-                + k3 * (j2 * tmp145 + (j0 * tmp107 + j1 * tmp154)))
-        - k0
-            * (k3 * (j2 * tmp94 + (tmp108 + tmp111) + 2.0 * tmp96)
-                + (tmp118 + k2 * (tmp58 + tmp72 - j3 * tmp115 + 2.0 * tmp43)) - tmp119);
-    let tmp156 = x * tmp155;
-    let tmp157 = k0 * tmp126 + (k1 * tmp152 + k2 * tmp144) - k3 * tmp145;
-    let tmp158 = y * tmp47;
-    let tmp159 = 4.0 * tmp91;
-    let tmp160 = 4.0 * tmp56;
-    let tmp161 = 2.0
-        * (tmp100
-            * (z * (tmp8 * ((4.0 * (tmp49 + tmp158) * tmp7 - tmp160) * tmp13 * tmp7))
-                - 2.0 * (tmp50 * tmp69))
-            + (tmp102
-                * (y * (tmp8 * ((tmp53 * tmp7 - tmp160) * tmp13 * tmp7))
-                    - 2.0 * (tmp47 * tmp66))
-                + (tmp101
-                    * (x
-                        * (tmp8
-                            * ((4.0 * (tmp51 + tmp158) * tmp7 - tmp160) * tmp13 * tmp7))
-                        - 2.0 * (tmp48 * tmp63))
-                    + ((M - (tmp8 * tmp64 + 0.5 * (M * (tmp64 * tmp7))) * tmp7) * tmp7
-                        * tmp11
-                        + tmp106
-                            * (2.0 * (tmp14 * tmp56)
-                                - tmp8 * (4.0 * (tmp52 + tmp158) * tmp13 * tmp7)))))
-            - (tmp85
-                * (z * (tmp8 * ((tmp90 * tmp7 - tmp159) * tmp13 * tmp7))
-                    - 2.0 * (tmp69 * tmp85))
-                + (tmp87
-                    * (y * (tmp8 * ((tmp113 * tmp7 - tmp159) * tmp13 * tmp7))
-                        - 2.0 * (tmp66 * tmp87))
-                    + (tmp91
-                        * (2.0 * (tmp14 * tmp91)
-                            - tmp8 * (4.0 * (tmp89 + tmp112) * tmp13 * tmp7))
-                        + tmp28
-                            * (x
-                                * (tmp8
-                                    * ((4.0 * (tmp88 + tmp112) * tmp7 - tmp159) * tmp13 * tmp7))
-                                - 2.0 * (tmp28 * tmp63))))));
-    let tmp162 = k2 * (j0 * tmp120 + j1 * tmp144 - j3 * tmp161)
-        + k3 * (j2 * tmp161 + (j0 * tmp122 + j1 * tmp145));
-    let tmp163 = k3 * tmp162
-        - (k1
-            * (j0 * (k2 * tmp57 + (tmp71 * k0 + k1 * tmp42) - k3 * tmp115)
-                - (j2 * (k1 * tmp153 + 2.0 * (tmp57 * k0 - k3 * tmp144))
-                    + (j3 * tmp157 + j1 * (tmp42 * k0 - (k2 * tmp153 + k3 * tmp152)))))
-            + k0
-                * (tmp129 + k3 * (j1 * tmp94 + (tmp123 + tmp125) + 2.0 * tmp121)
-                    - tmp128));
-    let tmp164 = y * tmp163;
-    let tmp165 = k2 * tmp162
-        + (k1
-            * (j0 * (k2 * tmp94 + (k3 * tmp107 + (tmp110 * k0 + k1 * tmp95)))
-                - (j3 * (k1 * tmp154 + 2.0 * (tmp107 * k0 + k2 * tmp145))
-                    + (j2 * tmp157 + j1 * (tmp95 * k0 - (k2 * tmp152 + k3 * tmp154)))))
-            + k0
-                * (tmp132 + k2 * (tmp125 - (tmp121 + j1 * tmp115) - 2.0 * tmp123)
-                    - tmp131));
-    let tmp166 = z * tmp165;
-    let tmp167 = tmp156 + tmp164;
+    let tmp75 = y * tmp22;
+    let tmp76 = tmp74 + tmp75;
+    let tmp77 = 4.0 * tmp76;
+    let tmp78 = z * tmp38;
+    let tmp79 = z * tmp37;
+    let tmp80 = y * tmp79;
+    let tmp81 = tmp39
+        * (tmp33 * (z * tmp25 - y * (tmp77 - z * (4.0 * (tmp17 - tmp72))))
+            - tmp9 * (2.0 * (tmp78 - tmp80)));
+    let tmp82 = tmp15 * (y * tmp2);
+    let tmp83 = x * tmp22;
+    let tmp84 = tmp15 * (tmp1 * z);
+    let tmp85 = y * tmp84;
+    let tmp86 = tmp83 + tmp85;
+    let tmp87 = 4.0 * tmp86;
+    let tmp88 = tmp21 * tmp36;
+    let tmp89 = x * tmp88;
+    let tmp90 = tmp39
+        * (tmp33 * (z * tmp53 - x * (tmp87 - z * (4.0 * (tmp19 - tmp82))))
+            - tmp9 * (2.0 * (tmp78 - tmp89)));
+    let tmp91 = tmp81 + tmp90;
+    let tmp92 = tmp39
+        * (tmp33 * (z * tmp32 - x * (tmp77 - z * (4.0 * (tmp13 - tmp72))))
+            + tmp9 * (2.0 * (z * tmp34 + x * tmp79)));
+    let tmp93 = j1 * tmp92;
+    let tmp94 = tmp6 * (tmp2 * tmp5);
+    let tmp95 = tmp2 * tmp7;
+    let tmp96 = tmp10 * (tmp94 - M * (1.0 - 0.5 * tmp95));
+    let tmp97 = z * tmp96;
+    let tmp98 = x * tmp96;
+    let tmp99 = y * tmp96;
+    let tmp100 = 4.0 * (x * tmp98 + y * tmp99);
+    let tmp101 = z * tmp72;
+    let tmp102 = 4.0 * (tmp75 + tmp101);
+    let tmp103 = tmp7 * (M * (1.0 - tmp95) - tmp94);
+    let tmp104 = tmp39
+        * (tmp33 * (z * tmp102 - x * (tmp100 - z * (4.0 * (tmp73 - tmp97))))
+            - tmp9 * (2.0 * (z * tmp79 + x * tmp103)));
+    let tmp105 = j3 * tmp104;
+    let tmp106 = 4.0 * (tmp57 * tmp79)
+        + 2.0 * (tmp67 * tmp72 + (tmp62 * tmp73 + tmp22 * tmp65)) - z * tmp69;
+    let tmp107 = j0 * tmp106;
+    let tmp108 = z * tmp82;
+    let tmp109 = 4.0 * (tmp83 + tmp108);
+    let tmp110 = tmp39
+        * (tmp33 * (y * tmp102 - x * (tmp109 - y * (4.0 * (tmp73 - tmp84))))
+            - tmp9 * (2.0 * (tmp80 - tmp89)));
+    let tmp111 = tmp81 - tmp110;
+    let tmp112 = tmp39 * (1.0 - tmp0 * tmp68)
+        + 2.0 * (tmp29 * tmp67 + (tmp13 * tmp62 + tmp27 * tmp65))
+        - 4.0 * (tmp34 * tmp57);
+    let tmp113 = k1 * (j0 * tmp112 - (tmp40 * j2 + j3 * tmp92))
+        - k0 * (j3 * tmp106 + (j1 * tmp112 + j2 * tmp70));
+    let tmp114 = tmp39
+        * (tmp33 * (z * tmp51 - y * (tmp87 - z * (4.0 * (tmp45 - tmp82))))
+            + tmp9 * (2.0 * (z * tmp54 + y * tmp88)));
+    let tmp115 = j2 * tmp114;
+    let tmp116 = tmp39
+        * (tmp33 * (z * tmp109 - y * (tmp100 - z * (4.0 * (tmp84 - tmp97))))
+            - tmp9 * (2.0 * (z * tmp88 + y * tmp103)));
+    let tmp117 = j3 * tmp116;
+    let tmp118 = 4.0 * (tmp57 * tmp88)
+        + 2.0 * (tmp67 * tmp82 + (tmp22 * tmp62 + tmp65 * tmp84))
+        - tmp68 * (tmp21 * tmp39);
+    let tmp119 = j0 * tmp118;
+    let tmp120 = tmp90 + tmp110;
+    let tmp121 = tmp39 * (1.0 - tmp1 * tmp68)
+        + 2.0 * (tmp48 * tmp67 + (tmp46 * tmp62 + tmp45 * tmp65))
+        - 4.0 * (tmp54 * tmp57);
+    let tmp122 = k0 * (j3 * tmp118 + (j1 * tmp70 + j2 * tmp121))
+        - k2 * (j0 * tmp121 + j1 * tmp55 - j3 * tmp114);
+    let tmp123 = tmp39 * (1.0 - tmp2 * tmp68)
+        + 2.0 * (tmp67 * tmp97 + (tmp62 * tmp98 + tmp65 * tmp99))
+        - 4.0 * (tmp57 * tmp103);
+    let tmp124 = k0 * (j3 * tmp123 + (j1 * tmp106 + j2 * tmp118));
+    let tmp125 = k3 * (j2 * tmp116 + (j0 * tmp123 + j1 * tmp104));
+    let tmp126 = k1
+        * (tmp113
+            + (k2 * (tmp41 - (tmp56 + j3 * tmp91) + 2.0 * tmp71)
+                + k3 * (tmp93 + j2 * tmp111 - tmp105 + 2.0 * tmp107)))
+        + k2 * (k3 * (tmp115 + j1 * tmp120 - tmp117 + 2.0 * tmp119) - tmp122)
+        - k3 * (tmp124 - tmp125);
+    let tmp127 = 2.0 * (tmp9 * tmp79) - tmp33 * (4.0 * (tmp76 + tmp101));
+    let tmp128 = 2.0 * (tmp9 * tmp38) - tmp33 * (4.0 * (tmp24 + tmp52));
+    let tmp129 = 4.0 * tmp79;
+    let tmp130 = x * tmp33;
+    let tmp131 = (tmp129 - tmp5 * tmp102) * tmp130 + 2.0 * (tmp59 * tmp73);
+    let tmp132 = 4.0 * tmp38;
+    let tmp133 = tmp130 * (tmp132 - tmp5 * tmp53) + 2.0 * (tmp19 * tmp59);
+    let tmp134 = y * tmp33;
+    let tmp135 = (tmp129 - tmp5 * (4.0 * (tmp74 + tmp101))) * tmp134
+        + 2.0 * (tmp22 * tmp63);
+    let tmp136 = tmp134 * (tmp132 - tmp5 * tmp25) + 2.0 * (tmp17 * tmp63);
+    let tmp137 = z * tmp33;
+    let tmp138 = (tmp129 - tmp5 * tmp77) * tmp137 + 2.0 * (tmp66 * tmp72);
+    let tmp139 = tmp137 * (tmp132 - tmp5 * (4.0 * (tmp20 + tmp52)))
+        + 2.0 * (tmp22 * tmp66);
+    let tmp140 = 2.0
+        * (z * tmp16 + tmp88 * tmp128 - tmp22 * tmp133 - tmp84 * tmp136 - tmp82 * tmp139
+            + (tmp48 * tmp138 + (tmp45 * tmp135 + (tmp54 * tmp127 + tmp46 * tmp131))));
+    let tmp141 = 2.0
+        * (y * tmp16 + tmp88 * tmp127 - tmp22 * tmp131 - tmp84 * tmp135 - tmp82 * tmp138
+            + (tmp97 * tmp139 + (tmp99 * tmp136 + (tmp103 * tmp128 + tmp98 * tmp133))));
+    let tmp142 = x * tmp13;
+    let tmp143 = tmp33 * (4.0 * (tmp31 + tmp142)) + 2.0 * (tmp9 * tmp34);
+    let tmp144 = 4.0 * tmp34;
+    let tmp145 = tmp134 * (tmp5 * (4.0 * (tmp30 + tmp142)) + tmp144)
+        - 2.0 * (tmp27 * tmp63);
+    let tmp146 = tmp137 * (tmp144 + tmp5 * (4.0 * (tmp28 + tmp142)))
+        - 2.0 * (tmp29 * tmp66);
+    let tmp147 = tmp130 * (tmp144 + tmp5 * tmp32) - 2.0 * (tmp13 * tmp59);
+    let tmp148 = 2.0
+        * (tmp15 * tmp21 + tmp38 * tmp127 - tmp19 * tmp131 - tmp17 * tmp135
+            - (tmp22 * (tmp138 + tmp147) + (tmp84 * tmp145 + tmp82 * tmp146)
+                - tmp88 * tmp143));
+    let tmp149 = 2.0
+        * (tmp48 * tmp146
+            + (tmp45 * tmp145
+                + (tmp46 * tmp147
+                    + (tmp10 * (M - tmp5 * (1.5 * (tmp3 * tmp6))) + tmp54 * tmp143)))
+            - (tmp38 * tmp128 - tmp19 * tmp133 - tmp17 * tmp136 - tmp22 * tmp139));
+    let tmp150 = 2.0
+        * (tmp97 * tmp146
+            + (tmp99 * tmp145
+                + (tmp98 * tmp147
+                    + (tmp10 * (M - tmp5 * (1.5 * (tmp6 * tmp64))) + tmp103 * tmp143)))
+            - (tmp79 * tmp127 - tmp73 * tmp131 - tmp22 * tmp135 - tmp72 * tmp138));
+    let tmp151 = k0
+        * (k3 * (2.0 * tmp93 + (j2 * tmp91 + (tmp105 + tmp107)))
+            + (tmp113 + k2 * (2.0 * tmp41 + (tmp56 + tmp71 - j3 * tmp111))))
+        - (k2
+            * (k2 * (tmp55 * j0 + j1 * tmp149 - j3 * tmp140)
+                + (k3 * (j3 * tmp141 + (j2 * tmp140 + j0 * tmp120) - 2.0 * (j1 * tmp148))
+                    + k1 * (tmp40 * j0 - (j2 * tmp149 - j3 * tmp148))))
+            + k3
+                * (k1 * (j0 * tmp92 - (j3 * tmp150 - j2 * tmp148))
+                    + k3 * (j0 * tmp104 + j1 * tmp150 - j2 * tmp141)));
+    let tmp152 = x * tmp151;
+    let tmp153 = k3 * tmp141 + (k2 * tmp140 + k0 * tmp120 - k1 * tmp148);
+    let tmp154 = y * tmp45;
+    let tmp155 = 4.0 * tmp88;
+    let tmp156 = 4.0 * tmp54;
+    let tmp157 = 2.0
+        * (tmp97
+            * (tmp137 * (tmp156 + tmp5 * (4.0 * (tmp47 + tmp154)))
+                - 2.0 * (tmp48 * tmp66))
+            + (tmp99 * (tmp134 * (tmp156 + tmp5 * tmp51) - 2.0 * (tmp45 * tmp63))
+                + (tmp98
+                    * (tmp130 * (tmp5 * (4.0 * (tmp49 + tmp154)) + tmp156)
+                        - 2.0 * (tmp46 * tmp59))
+                    + (tmp10 * (M - tmp5 * (1.5 * (tmp6 * tmp60)))
+                        + tmp103
+                            * (tmp33 * (4.0 * (tmp50 + tmp154))
+                                + 2.0 * (tmp9 * tmp54)))))
+            - (tmp88 * (2.0 * (tmp9 * tmp88) - tmp33 * (4.0 * (tmp86 + tmp108)))
+                - tmp22
+                    * (tmp130 * (tmp155 - tmp5 * (4.0 * (tmp85 + tmp108)))
+                        + 2.0 * (tmp22 * tmp59))
+                - tmp84 * (tmp134 * (tmp155 - tmp5 * tmp109) + 2.0 * (tmp63 * tmp84))
+                - tmp82 * (tmp137 * (tmp155 - tmp5 * tmp87) + 2.0 * (tmp66 * tmp82))));
+    let tmp158 = k2 * (j0 * tmp114 + j1 * tmp140 - j3 * tmp157)
+        + k3 * (j0 * tmp116 + j2 * tmp157 - j1 * tmp141);
+    let tmp159 = k1
+        * (j0 * (k2 * tmp55 + (tmp70 * k0 + k1 * tmp40) - k3 * tmp111)
+            - (j2 * (k1 * tmp149 + 2.0 * (tmp55 * k0 - k3 * tmp140))
+                + (j3 * tmp153 + j1 * (tmp40 * k0 - (k2 * tmp149 - k3 * tmp148)))))
+        + k0 * (k3 * (2.0 * tmp115 + (j1 * tmp91 + (tmp117 + tmp119))) - tmp122)
+        - k3 * tmp158;
+    let tmp160 = y * tmp159;
+    let tmp161 = k1
+        * (j0 * (k2 * tmp91 + (k3 * tmp104 + (tmp106 * k0 + k1 * tmp92)))
+            - (j3 * (k1 * tmp150 + 2.0 * (tmp104 * k0 - k2 * tmp141))
+                + (j2 * tmp153 + j1 * (tmp92 * k0 - (k3 * tmp150 - k2 * tmp148)))))
+        + k2 * tmp158
+        - k0 * (tmp124 - (tmp125 - k2 * (tmp115 + j1 * tmp111 - tmp119 + 2.0 * tmp117)));
+    let tmp162 = z * tmp161;
+    let tmp163 = tmp152 + tmp160;
     [
-        tmp14 * tmp133 - 2.0 * (tmp8 * ((tmp167 - tmp166) * tmp13 * tmp7)),
-        -(tmp63 * tmp155
-            + 2.0 * (x * (tmp8 * ((tmp133 - (tmp164 - tmp166) * tmp7) * tmp13 * tmp7)))),
-        -(tmp66 * tmp163
-            + 2.0 * (y * (tmp8 * ((tmp133 - (tmp156 - tmp166) * tmp7) * tmp13 * tmp7)))),
-        tmp69 * tmp165 - 2.0 * (z * (tmp8 * ((tmp133 - tmp167 * tmp7) * tmp13 * tmp7))),
+        tmp9 * tmp126 + 2.0 * (tmp33 * (tmp162 + tmp163)),
+        -(2.0 * (tmp130 * (tmp126 + tmp5 * (tmp160 + tmp162))) - tmp59 * tmp151),
+        -(2.0 * (tmp134 * (tmp126 + tmp5 * (tmp152 + tmp162))) - tmp63 * tmp159),
+        -(2.0 * (tmp137 * (tmp126 + tmp5 * tmp163)) - tmp66 * tmp161),
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 7 operations (plus 0 in the prelude).
