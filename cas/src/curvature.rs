@@ -24,8 +24,45 @@ pub struct Metric {
     pub kerr_schild: Option<KerrSchild>,
     /// When a ray counts as captured: `lhs < rhs` (or the other comparisons).
     pub capture: Option<Condition>,
-    /// When a ray counts as escaped.
-    pub escape: Option<Condition>,
+    /// When a ray counts as escaped, one condition per `escape` statement in source order
+    /// (the renderer's sky `i` for the `i`-th).
+    pub escape: Vec<Condition>,
+    /// How the coordinates map to the renderer's Cartesian scene.
+    pub chart: Chart,
+}
+
+/// How a metric's coordinates map to the renderer's Cartesian scene (`kernels::Chart` in the
+/// generated code). The time is always the first coordinate.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Chart {
+    /// `(t, x, y, z)`.
+    #[default]
+    Cartesian,
+    /// `(t, r, θ, φ)`, `θ` the polar angle from +z.
+    Spherical,
+}
+
+impl Chart {
+    /// The chart's name in a metric file's `chart` statement.
+    pub fn name(self) -> &'static str {
+        match self {
+            Chart::Cartesian => "cartesian",
+            Chart::Spherical => "spherical",
+        }
+    }
+
+    /// The chart a metric file without a `chart` statement is in, from its coordinate names:
+    /// [`Chart::Spherical`] for four coordinates whose last two are `theta` and `phi` (`t r
+    /// theta phi`, `t l theta phi`, `v r theta phi`: any names for the time and the radius),
+    /// [`Chart::Cartesian`] otherwise (`t x y z` and everything else).
+    pub fn default_for<S: AsRef<str>>(coordinates: &[S]) -> Chart {
+        match coordinates {
+            [_, _, theta, phi] if theta.as_ref() == "theta" && phi.as_ref() == "phi" => {
+                Chart::Spherical
+            }
+            _ => Chart::Cartesian,
+        }
+    }
 }
 
 /// A rank-one update of a constant metric: `g_ab = flat_ab + scale · l_a l_b`.

@@ -7,7 +7,7 @@
 //! the program, agrees with it to the last bit).
 
 use crate::cse::{compile, CompileError, CseOptions};
-use crate::curvature::{Cmp, Metric};
+use crate::curvature::{Chart, Cmp, Metric};
 use crate::expr::{Arena, Func};
 use crate::kernel::{Fill, KernelFn, Kernels, Shape};
 use crate::program::{Inst, Program, Reg};
@@ -246,6 +246,28 @@ fn function_body(prog: &Program, f: &KernelFn, input_names: &[Ident], raw: bool)
                 Cmp::Ge => quote!(#a >= #b),
             }
         }
+        Shape::FirstOf(ops) => {
+            let mut chain = quote!(::core::option::Option::None);
+            for (i, op) in ops.iter().enumerate().rev() {
+                let a = body.operand(prog.outputs[2 * i], Prec::Sum);
+                let b = body.operand(prog.outputs[2 * i + 1], Prec::Sum);
+                let cond = match op {
+                    Cmp::Lt => quote!(#a < #b),
+                    Cmp::Le => quote!(#a <= #b),
+                    Cmp::Gt => quote!(#a > #b),
+                    Cmp::Ge => quote!(#a >= #b),
+                };
+                let index = Literal::usize_unsuffixed(i);
+                chain = quote! {
+                    if #cond {
+                        ::core::option::Option::Some(#index)
+                    } else {
+                        #chain
+                    }
+                };
+            }
+            chain
+        }
         Shape::Pair(n) => {
             let first: Vec<TokenStream> = f.fill[..*n].iter().map(&fill_expr).collect();
             let second: Vec<TokenStream> = f.fill[*n..].iter().map(&fill_expr).collect();
@@ -348,12 +370,25 @@ pub fn emit_module(
     let names_lits: Vec<Literal> = coord_names.iter().map(|s| Literal::string(s)).collect();
     let pnames_lits: Vec<Literal> = param_names.iter().map(|s| Literal::string(s)).collect();
     let np = Literal::usize_unsuffixed(param_names.len());
+    let (chart, chart_doc) = match metric.chart {
+        Chart::Cartesian => (
+            quote!(::kernels::Chart::Cartesian),
+            " The chart: Cartesian `(t, x, y, z)`, the renderer's scene coordinates.",
+        ),
+        Chart::Spherical => (
+            quote!(::kernels::Chart::Spherical),
+            " The chart: spherical `(t, r, θ, φ)`, mapped to the renderer's Cartesian scene by \
+             `x = r sin θ cos φ`, `y = r sin θ sin φ`, `z = r cos θ`.",
+        ),
+    };
     if !opts.raw {
         items.push(quote! {
         #[doc = #coords_doc]
         pub const COORDINATES: [&str; #nl] = [#(#names_lits),*];
         /// Parameter names, in the order of the parameter struct's fields.
         pub const PARAMETERS: [&str; #np] = [#(#pnames_lits),*];
+        #[doc = #chart_doc]
+        pub const CHART: ::kernels::Chart = #chart;
         });
     }
 
@@ -402,6 +437,7 @@ pub fn emit_module(
                 quote!(([f64; #l], [f64; #l]))
             }
             Shape::Bool(_) => quote!(bool),
+            Shape::FirstOf(_) => quote!(::core::option::Option<usize>),
         };
         let (body_ops, prelude_ops) = prog.counts();
         let doc = format!(
@@ -452,6 +488,11 @@ pub fn emit_module(
         } else {
             quote!(false)
         };
+        let escaped = if kernels.get("escaped").is_some() {
+            quote!(escaped(x, &self.params))
+        } else {
+            quote!(::core::option::Option::None)
+        };
         items.push(quote! {
             #[doc = #struct_doc]
             #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -493,6 +534,14 @@ pub fn emit_module(
                 #[inline]
                 fn is_captured(&self, x: &[f64; #nl]) -> bool {
                     #captured
+                }
+                #[inline]
+                fn escaped(&self, x: &[f64; #nl]) -> ::core::option::Option<usize> {
+                    #escaped
+                }
+                #[inline]
+                fn chart(&self) -> ::kernels::Chart {
+                    CHART
                 }
             }
         });

@@ -19,6 +19,9 @@ pub enum Shape {
     Pair(usize),
     /// A comparison of the two values (the capture predicate).
     Bool(crate::curvature::Cmp),
+    /// The index of the first of these comparisons that holds, each of two consecutive
+    /// values (the escape conditions): `Option<usize>`.
+    FirstOf(Vec<crate::curvature::Cmp>),
 }
 
 /// Where one output position's value comes from.
@@ -54,6 +57,7 @@ impl KernelFn {
     pub fn components(&self, arena: &Arena) -> usize {
         match self.shape {
             Shape::Bool(_) => 1,
+            Shape::FirstOf(ref ops) => ops.len(),
             _ => self.roots.iter().filter(|&&r| !arena.is_zero(r)).count(),
         }
     }
@@ -350,6 +354,18 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
             shape: Shape::Bool(op),
             fill: vec![],
             roots: vec![lhs, rhs],
+        });
+    }
+    if !metric.escape.is_empty() {
+        functions.push(KernelFn {
+            name: "escaped",
+            doc: "Whether a ray at `x` has escaped, and into which sky: the index of the first of the metric file's \
+                  `escape` conditions that holds at `x` (`None` if none does)."
+                .into(),
+            extra: vec![],
+            shape: Shape::FirstOf(metric.escape.iter().map(|c| c.op).collect()),
+            fill: vec![],
+            roots: metric.escape.iter().flat_map(|c| [c.lhs, c.rhs]).collect(),
         });
     }
     Kernels {

@@ -123,6 +123,12 @@ fn bad_metric_gives_located_error_and_nonzero_exit() {
             "degenerate",
         ),
         (
+            "chart.metric",
+            "metric m\ncoordinates t r\nchart spherical\ng[t,t] = -1\ng[r,r] = 1\n",
+            "chart.metric:3:7",
+            "`chart spherical` needs 4 coordinates",
+        ),
+        (
             "index.metric",
             "metric m\ncoordinates t x\nlet l_a = [1, 1]\ng_ab = eta_ab + l_a l_a\n",
             "index.metric:4:",

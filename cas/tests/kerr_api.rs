@@ -98,7 +98,8 @@ fn kerr(a: &mut Arena) -> Metric {
         g,
         kerr_schild: Some(KerrSchild { flat, scale, l }),
         capture: None,
-        escape: None,
+        escape: vec![],
+        chart: cas::curvature::Chart::Cartesian,
     }
 }
 

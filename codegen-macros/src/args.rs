@@ -11,12 +11,12 @@ const SINGLE: [&str; 6] = [
     "file",
     "name",
     "coordinates",
+    "chart",
     "parameters",
     "capture",
-    "escape",
 ];
 /// Keys that may repeat (their statements are concatenated).
-const REPEATED: [&str; 3] = ["functions", "let", "g"];
+const REPEATED: [&str; 4] = ["functions", "let", "g", "escape"];
 
 /// One `key = "value"` argument.
 pub struct Arg {
@@ -62,7 +62,8 @@ pub fn parse(attr: TokenStream, errors: &mut Vec<syn::Error>) -> Option<Source> 
                 arg.key.span(),
                 format!(
                     "unknown key `{k}`; expected `file`, or the inline keys `name`, \
-                     `coordinates`, `parameters`, `functions`, `let`, `g`, `capture`, `escape`"
+                     `coordinates`, `chart`, `parameters`, `functions`, `let`, `g`, `capture`, \
+                     `escape`"
                 ),
             ));
             continue;
@@ -206,9 +207,10 @@ pub fn assemble(args: &[Arg], default_name: (&str, Span)) -> Assembled {
             default_name.0,
         );
     }
-    let order: [(&str, &str); 8] = [
+    let order: [(&str, &str); 9] = [
         ("name", "metric "),
         ("coordinates", "coordinates "),
+        ("chart", "chart "),
         ("parameters", "parameters "),
         ("functions", "function "),
         ("let", "let "),

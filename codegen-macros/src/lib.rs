@@ -40,7 +40,8 @@
 //!
 //! The module's items are the token stream of `cas::emit::emit_module`, the function that
 //! `metricgen` formats and prints: `NameParams`, `COORDINATES`, `PARAMETERS`, `metric`,
-//! `inverse_metric`, `christoffel`, …, `RIEMANN_INDICES`, and `pub struct Name { pub params:
+//! `inverse_metric`, `christoffel`, …, `escaped` (with `escape` conditions), `CHART`,
+//! `RIEMANN_INDICES`, and `pub struct Name { pub params:
 //! NameParams }` implementing `::kernels::Spacetime`. The unit struct is a placeholder: it is
 //! replaced by that generated struct (re-exported under the struct's name and visibility),
 //! so it gains a `params` field and the derives `Clone, Copy, Debug, Default, PartialEq`.
@@ -49,11 +50,14 @@
 //! # Keys
 //! - `file = "PATH"`: a metric file, relative to `CARGO_MANIFEST_DIR`. No other key with it.
 //! - Inline: `coordinates` (required), `g` (required; component statements `g[t,t] = ...` or
-//!   an index formula `g_ab = ...`), `name`, `parameters`, `functions` (`f(r); h(r, theta)`),
-//!   `let` (`R2 = x^2 + y^2; H = M / R2`, or repeated), `capture` (`r < 2 M`), `escape`.
+//!   an index formula `g_ab = ...`), `name`, `chart` (`cartesian` or `spherical`; by default
+//!   read off the coordinate names), `parameters`, `functions` (`f(r); h(r, theta)`), `let`
+//!   (`R2 = x^2 + y^2; H = M / R2`, or repeated), `capture` (`r < 2 M`), `escape` (`r > 400`;
+//!   several conditions, one per sky, separated by `;` or repeated).
 //!   Statements in one string are separated by newlines or `;`; an indented `such that ...`
 //!   line continues the `let` before it. The keys are assembled into metric-file text in the
-//!   order `metric`, `coordinates`, `parameters`, `function`, `let`, `g`, `capture`, `escape`.
+//!   order `metric`, `coordinates`, `chart`, `parameters`, `function`, `let`, `g`, `capture`,
+//!   `escape`.
 //!
 //! # Errors
 //! Every mistake is reported in one build: unknown or repeated keys, values that are not

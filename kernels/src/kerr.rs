@@ -10,6 +10,8 @@ pub struct KerrParams {
 pub const COORDINATES: [&str; 4] = ["t", "x", "y", "z"];
 /// Parameter names, in the order of the parameter struct's fields.
 pub const PARAMETERS: [&str; 2] = ["M", "a"];
+/// The chart: Cartesian `(t, x, y, z)`, the renderer's scene coordinates.
+pub const CHART: ::kernels::Chart = ::kernels::Chart::Cartesian;
 /// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 44 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -2467,5 +2469,13 @@ impl ::kernels::Spacetime for Kerr {
     #[inline]
     fn is_captured(&self, x: &[f64; 4]) -> bool {
         is_captured(x, &self.params)
+    }
+    #[inline]
+    fn escaped(&self, x: &[f64; 4]) -> ::core::option::Option<usize> {
+        ::core::option::Option::None
+    }
+    #[inline]
+    fn chart(&self) -> ::kernels::Chart {
+        CHART
     }
 }

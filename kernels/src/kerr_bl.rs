@@ -10,6 +10,8 @@ pub struct KerrBlParams {
 pub const COORDINATES: [&str; 4] = ["t", "r", "theta", "phi"];
 /// Parameter names, in the order of the parameter struct's fields.
 pub const PARAMETERS: [&str; 2] = ["M", "a"];
+/// The chart: spherical `(t, r, θ, φ)`, mapped to the renderer's Cartesian scene by `x = r sin θ cos φ`, `y = r sin θ sin φ`, `z = r cos θ`.
+pub const CHART: ::kernels::Chart = ::kernels::Chart::Spherical;
 /// The metric `g_ab`: `g[a][b]`. Computes 5 independent component(s) in 27 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -704,5 +706,13 @@ impl ::kernels::Spacetime for KerrBl {
     #[inline]
     fn is_captured(&self, x: &[f64; 4]) -> bool {
         is_captured(x, &self.params)
+    }
+    #[inline]
+    fn escaped(&self, x: &[f64; 4]) -> ::core::option::Option<usize> {
+        ::core::option::Option::None
+    }
+    #[inline]
+    fn chart(&self) -> ::kernels::Chart {
+        CHART
     }
 }

@@ -11,6 +11,8 @@ pub struct KerrNewmanParams {
 pub const COORDINATES: [&str; 4] = ["t", "x", "y", "z"];
 /// Parameter names, in the order of the parameter struct's fields.
 pub const PARAMETERS: [&str; 3] = ["M", "a", "Q"];
+/// The chart: Cartesian `(t, x, y, z)`, the renderer's scene coordinates.
+pub const CHART: ::kernels::Chart = ::kernels::Chart::Cartesian;
 /// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 47 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -2499,5 +2501,13 @@ impl ::kernels::Spacetime for KerrNewman {
     #[inline]
     fn is_captured(&self, x: &[f64; 4]) -> bool {
         is_captured(x, &self.params)
+    }
+    #[inline]
+    fn escaped(&self, x: &[f64; 4]) -> ::core::option::Option<usize> {
+        ::core::option::Option::None
+    }
+    #[inline]
+    fn chart(&self) -> ::kernels::Chart {
+        CHART
     }
 }

@@ -7,8 +7,9 @@
 //!
 //! Every module has `metric`, `inverse_metric`, `metric_derivatives`, `christoffel`,
 //! `geodesic_acceleration`, `hamiltonian_rhs`, `riemann`, `geodesic_deviation` and, where the
-//! metric file says when a ray is captured, `is_captured`, plus a struct implementing
-//! [`Spacetime`].
+//! metric file says when a ray is captured, `is_captured`, where it says when a ray has
+//! escaped, `escaped`, plus a struct implementing [`Spacetime`] and the constant `CHART`
+//! (the metric file's [`Chart`]).
 
 // Generated modules are formatted by metricgen (prettyplease) and must stay byte-identical
 // to its output, hence `rustfmt::skip`.
@@ -49,6 +50,20 @@ pub mod raw {
     pub mod schwarzschild_ks;
 }
 
+/// How a metric's four coordinates relate to the renderer's Cartesian scene: where the camera
+/// is, which way it looks, and which way an escaping ray points on the sky.
+///
+/// Every chart's first coordinate is the time; the renderer's camera sits at `t = 0`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Chart {
+    /// `(t, x, y, z)`: the scene's Cartesian coordinates themselves.
+    #[default]
+    Cartesian,
+    /// `(t, r, θ, φ)`: `x = r sin θ cos φ`, `y = r sin θ sin φ`, `z = r cos θ`, with `θ` the
+    /// polar angle from +z.
+    Spherical,
+}
+
 /// A spacetime as the ray tracer sees it, at a coordinate point `x = [x^0, x^1, x^2, x^3]`:
 /// the metric and its derivatives, the geodesic and geodesic-deviation right-hand sides, and
 /// the capture predicate. Generated modules implement it for their metric's struct.
@@ -75,4 +90,18 @@ pub trait Spacetime: Sync {
     /// Whether a ray at `x` counts as captured (the metric file's `capture` condition;
     /// `false` everywhere when the file states none).
     fn is_captured(&self, x: &[f64; 4]) -> bool;
+    /// Whether a ray at `x` has escaped, and into which sky: the index of the first of the
+    /// metric file's `escape` conditions that holds at `x`. `None` (the default, and what a
+    /// file without `escape` statements gives) leaves the ray to the renderer's escape sphere.
+    #[inline(always)]
+    fn escaped(&self, x: &[f64; 4]) -> Option<usize> {
+        let _ = x;
+        None
+    }
+    /// The chart the coordinates are in (the metric file's `chart`; the default is
+    /// [`Chart::Cartesian`]).
+    #[inline(always)]
+    fn chart(&self) -> Chart {
+        Chart::Cartesian
+    }
 }

@@ -7,6 +7,8 @@ pub struct MinkowskiParams {}
 pub const COORDINATES: [&str; 4] = ["t", "x", "y", "z"];
 /// Parameter names, in the order of the parameter struct's fields.
 pub const PARAMETERS: [&str; 0] = [];
+/// The chart: Cartesian `(t, x, y, z)`, the renderer's scene coordinates.
+pub const CHART: ::kernels::Chart = ::kernels::Chart::Cartesian;
 /// The metric `g_ab`: `g[a][b]`. Computes 4 independent component(s) in 0 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -189,5 +191,13 @@ impl ::kernels::Spacetime for Minkowski {
     #[inline]
     fn is_captured(&self, x: &[f64; 4]) -> bool {
         false
+    }
+    #[inline]
+    fn escaped(&self, x: &[f64; 4]) -> ::core::option::Option<usize> {
+        ::core::option::Option::None
+    }
+    #[inline]
+    fn chart(&self) -> ::kernels::Chart {
+        CHART
     }
 }

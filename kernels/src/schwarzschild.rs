@@ -9,6 +9,8 @@ pub struct SchwarzschildParams {
 pub const COORDINATES: [&str; 4] = ["t", "r", "theta", "phi"];
 /// Parameter names, in the order of the parameter struct's fields.
 pub const PARAMETERS: [&str; 1] = ["M"];
+/// The chart: spherical `(t, r, θ, φ)`, mapped to the renderer's Cartesian scene by `x = r sin θ cos φ`, `y = r sin θ sin φ`, `z = r cos θ`.
+pub const CHART: ::kernels::Chart = ::kernels::Chart::Spherical;
 /// The metric `g_ab`: `g[a][b]`. Computes 4 independent component(s) in 8 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -293,5 +295,13 @@ impl ::kernels::Spacetime for Schwarzschild {
     #[inline]
     fn is_captured(&self, x: &[f64; 4]) -> bool {
         is_captured(x, &self.params)
+    }
+    #[inline]
+    fn escaped(&self, x: &[f64; 4]) -> ::core::option::Option<usize> {
+        ::core::option::Option::None
+    }
+    #[inline]
+    fn chart(&self) -> ::kernels::Chart {
+        CHART
     }
 }

@@ -9,6 +9,8 @@ pub struct SchwarzschildKsParams {
 pub const COORDINATES: [&str; 4] = ["t", "x", "y", "z"];
 /// Parameter names, in the order of the parameter struct's fields.
 pub const PARAMETERS: [&str; 1] = ["M"];
+/// The chart: Cartesian `(t, x, y, z)`, the renderer's scene coordinates.
+pub const CHART: ::kernels::Chart = ::kernels::Chart::Cartesian;
 /// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 38 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -1157,5 +1159,13 @@ impl ::kernels::Spacetime for SchwarzschildKs {
     #[inline]
     fn is_captured(&self, x: &[f64; 4]) -> bool {
         is_captured(x, &self.params)
+    }
+    #[inline]
+    fn escaped(&self, x: &[f64; 4]) -> ::core::option::Option<usize> {
+        ::core::option::Option::None
+    }
+    #[inline]
+    fn chart(&self) -> ::kernels::Chart {
+        CHART
     }
 }

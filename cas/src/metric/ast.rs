@@ -114,7 +114,13 @@ pub enum StatementKind {
         /// Right side of the comparison.
         rhs: Expr,
     },
-    /// `escape LHS CMP RHS`: when a ray counts as escaped.
+    /// `chart NAME`: how the coordinates map to the renderer's scene (`cartesian` or
+    /// `spherical`; checked when lowering).
+    Chart {
+        /// The chart's name.
+        name: Ident,
+    },
+    /// `escape LHS CMP RHS`: when a ray counts as escaped (any number of them).
     Escape {
         /// Left side of the comparison.
         lhs: Expr,

@@ -11,7 +11,7 @@ use super::ast::{
     AddOp, CmpOp, ComponentIndex, Expr, Ident, Index, MetricFile, MulOp, Span, StatementKind,
 };
 use super::parse::ParseError;
-use crate::curvature::{block_inverse, determinant, Cmp, Condition, KerrSchild, Metric};
+use crate::curvature::{block_inverse, determinant, Chart, Cmp, Condition, KerrSchild, Metric};
 use crate::expr::{Arena, Func, NodeId, SymId, SymKind};
 use crate::rational::Q;
 use indexmap::IndexMap;
@@ -80,7 +80,8 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
     let mut g: Option<(Vec<Vec<NodeId>>, Option<KerrSchild>, Span)> = None;
     let mut components: IndexMap<(usize, usize), (NodeId, Span)> = IndexMap::new();
     let mut capture = None;
-    let mut escape = None;
+    let mut escape = Vec::new();
+    let mut chart: Option<(Chart, &Ident)> = None;
     let mut first_component: Option<Span> = None;
     for st in &file.statements {
         match &st.kind {
@@ -263,8 +264,28 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
             }
             StatementKind::Escape { lhs, op, rhs } => {
                 if let Some(c) = lw.condition(lhs, *op, rhs) {
-                    escape = Some(c);
+                    escape.push(c);
                 }
+            }
+            StatementKind::Chart { name: id } => {
+                let c = match id.text.as_str() {
+                    "cartesian" => Chart::Cartesian,
+                    "spherical" => Chart::Spherical,
+                    other => {
+                        lw.errors.push(err(
+                            id.span,
+                            format!("unknown chart `{other}`; expected `cartesian` or `spherical`"),
+                        ));
+                        continue;
+                    }
+                };
+                if chart.is_some() {
+                    lw.errors.push(err(
+                        id.span,
+                        "a second `chart` statement; a metric has one chart",
+                    ));
+                }
+                chart = Some((c, id));
             }
         }
     }
@@ -291,6 +312,32 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
             "missing `coordinates` statement",
         ));
     }
+    let coord_names: Vec<String> = lw
+        .coords
+        .iter()
+        .map(|&c| lw.arena.symbol(c).name.clone())
+        .collect();
+    let chart = match chart {
+        None => Chart::default_for(&coord_names),
+        Some((c, id)) => {
+            if !lw.coords.is_empty() && lw.coords.len() != 4 {
+                let want = match c {
+                    Chart::Cartesian => "t, x, y, z",
+                    Chart::Spherical => "t, r, theta, phi",
+                };
+                lw.errors.push(err(
+                    id.span,
+                    format!(
+                        "`chart {}` needs 4 coordinates (time first, as in `{want}`); the metric has {}: {}",
+                        c.name(),
+                        coord_names.len(),
+                        coord_names.join(", ")
+                    ),
+                ));
+            }
+            c
+        }
+    };
     let n = lw.n;
     let (g, kerr_schild, gspan) = match g {
         Some(x) => x,
@@ -348,6 +395,7 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
         kerr_schild,
         capture,
         escape,
+        chart,
     };
     Ok(Lowered {
         arena: lw.arena,

@@ -16,6 +16,7 @@
 //!            | NAME "[" (NAME | INTEGER) ("," ...)* "]" "=" expr      component
 //!            | LHS "=" expr                                          index formula (LHS has indices)
 //!            | ("capture" | "escape") expr ("<" | "<=" | ">" | ">=") expr
+//!            | "chart" NAME                                          cartesian or spherical
 //! expr      := product (("+" | "-") product)*
 //! product   := signed (("*" | "/") signed | factor)*      juxtaposition multiplies
 //! signed    := "-" signed | factor
@@ -513,7 +514,7 @@ fn prefix_ident(text: &str, span: Span, len: usize) -> Ident {
 }
 
 const STATEMENTS: &str = "metric, coordinates, parameters, function, let, capture, escape, \
-                          or an assignment like `g[t,t] = ...` or `g_ab = ...`";
+                          chart, or an assignment like `g[t,t] = ...` or `g_ab = ...`";
 
 impl<'s> Parser<'s> {
     // --- token access -------------------------------------------------------------------------
@@ -700,6 +701,15 @@ impl<'s> Parser<'s> {
                 } else {
                     StatementKind::Parameters { names }
                 }
+            }
+            Tok::Ident("chart") => {
+                self.advance();
+                let name =
+                    self.expect_name("the chart after `chart`: `cartesian` or `spherical`")?;
+                if !self.at_eol() {
+                    return Err(self.expected("end of line after the chart"));
+                }
+                StatementKind::Chart { name }
             }
             Tok::Ident("function") => self.function()?,
             Tok::Ident("let") => self.let_statement()?,
@@ -1697,9 +1707,17 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
     #[test]
     fn statements_and_layout() {
         let src = "metric m\r\n\tcoordinates\tt r  # c\r\nparameters\r\nfunction f(r, t)\r\nfunction c()\r\n\
-                   escape r >= 100\r\ncapture r <= 2 M\r\nlet x = 1 such that x = 1\r\n\r\n# only a comment\r\n";
+                   escape r >= 100\r\ncapture r <= 2 M\r\nlet x = 1 such that x = 1\r\n\r\n# only a comment\r\n\
+                   chart  spherical # why\r\nescape r < -100\r\n";
         let s = ok(src);
-        assert_eq!(s.len(), 8);
+        assert_eq!(s.len(), 10);
+        assert!(
+            matches!(&s[8].kind, StatementKind::Chart { name } if name.text == "spherical" && name.span.col == 8)
+        );
+        assert!(matches!(
+            &s[9].kind,
+            StatementKind::Escape { op: CmpOp::Lt, .. }
+        ));
         assert!(
             matches!(&s[1].kind, StatementKind::Coordinates { names } if names.len() == 2 && names[0].span.col == 14)
         );
@@ -1753,12 +1771,15 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
             ("metric m\nlet x = (1 + 2\n", "2:15: expected `)` to close `(` opened at 2:9, found end of line"),
             ("let x = (1 + 2  # why\n", "1:17: expected `)` to close `(` opened at 1:9, found end of line"),
             ("let H = 2M r", "1:9: a number must be separated from the name after it by a space or an operator: write `2 M`"),
-            ("metric m\ncoordinate t x\n", "2:1: unknown statement `coordinate`; expected one of metric, coordinates, parameters, function, let, capture, escape, or an assignment like `g[t,t] = ...` or `g_ab = ...`"),
+            ("metric m\ncoordinate t x\n", "2:1: unknown statement `coordinate`; expected one of metric, coordinates, parameters, function, let, capture, escape, chart, or an assignment like `g[t,t] = ...` or `g_ab = ...`"),
             ("coordinates t, x", "1:14: expected a coordinate name (names are separated by spaces), found `,`"),
             ("coordinates # none", "1:13: expected at least one coordinate name after `coordinates`, found end of file"),
             ("let = 3", "1:5: expected a name after `let`, found `=`"),
             ("let x 3", "1:7: expected `=` after `let x`, found `3`"),
             ("capture r M", "1:12: expected a comparison `<`, `<=`, `>` or `>=`, found end of file"),
+            ("chart", "1:6: expected the chart after `chart`: `cartesian` or `spherical`, found end of file"),
+            ("chart spherical r", "1:17: expected end of line after the chart, found `r`"),
+            ("chart (x)", "1:7: expected the chart after `chart`: `cartesian` or `spherical`, found `(`"),
             ("g[t,1.5] = 1", "1:5: expected a coordinate name or an integer, found `1.5`"),
             ("g[t,t = 1", "1:7: expected `,` or `]` to close `[` opened at 1:2, found `=`"),
             ("let x = 1 +\n", "1:12: expected an expression after `+`, found end of line"),
@@ -1780,7 +1801,7 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
             ("capture r < 2 such that r = 1", "1:15: found `such that` outside a `let` statement; only `let` takes a `such that` condition"),
             ("function f x", "1:12: expected `(` after the function name `f`, found `x`"),
             ("metric a b", "1:10: expected end of line after the metric name, found `b`"),
-            ("= 1", "1:1: expected a statement (metric, coordinates, parameters, function, let, capture, escape, or an assignment like `g[t,t] = ...` or `g_ab = ...`), found `=`"),
+            ("= 1", "1:1: expected a statement (metric, coordinates, parameters, function, let, capture, escape, chart, or an assignment like `g[t,t] = ...` or `g_ab = ...`), found `=`"),
             ("let x = []", "1:10: expected an expression after `[`, found `]`"),
             ("let x = 1\r\nlet y = (\r\n", "2:10: expected an expression after `(`, found end of line"),
             ("let x = \t🦀 + 1", "1:10: unexpected character `🦀`; expected a name, a number or an operator"),
@@ -1903,6 +1924,8 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
             "function ",
             "capture ",
             "escape ",
+            "chart ",
+            "spherical",
             "sqrt(",
             "sin(",
             "g[",

@@ -87,6 +87,58 @@ fn inline_form_expands_like_the_file() {
 }
 
 #[test]
+fn chart_and_escape_keys_expand_like_their_statements() {
+    // `escape` repeats (one condition per sky, in order); `chart` is one statement.
+    let out = try_metric(
+        quote!(
+            coordinates = "t l theta phi",
+            chart = "spherical",
+            parameters = "b0",
+            g = "g[t,t] = -1; g[l,l] = 1; g[theta,theta] = b0^2 + l^2
+                 g[phi,phi] = (b0^2 + l^2) sin(theta)^2",
+            escape = "l > 400 b0",
+            escape = "l < -400 b0",
+        ),
+        quote!(
+            struct Throat;
+        ),
+    )
+    .unwrap();
+    let src = "metric throat\ncoordinates t l theta phi\nchart spherical\nparameters b0\n\
+               g[t,t] = -1\ng[l,l] = 1\ng[theta,theta] = b0^2 + l^2\n\
+               g[phi,phi] = (b0^2 + l^2) sin(theta)^2\nescape l > 400 b0\nescape l < -400 b0\n";
+    let cas::metric::Lowered { mut arena, metric } = cas::metric::load(src).unwrap();
+    assert_eq!(metric.escape.len(), 2);
+    let ks = cas::kernel::kernels(&mut arena, &metric);
+    let opts = EmitOptions {
+        source_name: "#[metric] on `Throat`".into(),
+        ..Default::default()
+    };
+    let want = emit_module(&arena, &metric, &ks, &opts).unwrap().0;
+    let body = module_body(&out, "throat").to_string();
+    assert_eq!(body, want.to_string());
+    assert!(body.contains("Chart :: Spherical"), "{body}");
+    assert!(body.contains("fn escaped"), "{body}");
+    // A chart that does not fit the coordinates is located in its literal.
+    let m = messages(
+        quote!(
+            coordinates = "t r",
+            chart = "spherical",
+            g = "g[t,t] = -1; g[r,r] = 1"
+        ),
+        quote!(
+            struct Line;
+        ),
+    );
+    assert_eq!(m.len(), 1, "{m:?}");
+    assert!(
+        m[0].starts_with("in `chart` at 1:1: `chart spherical` needs 4 coordinates"),
+        "{}",
+        m[0]
+    );
+}
+
+#[test]
 fn a_differently_named_struct_is_the_generated_one_renamed() {
     let out = try_metric(
         quote!(
