@@ -11,21 +11,27 @@
 //! coordinate vector `velocity` made orthogonal to `u` and unit:
 //! `e' = e + g(e, d) ((gamma - 1) d + gamma s u)` for the spatial legs, `e0' = gamma (u + s d)`.
 //!
+//! Charts ([`kernels::Chart`]): the scene gives the position, `look_at`, `up` and `velocity`
+//! in Cartesian `x, y, z`. In a spherical chart the position becomes `(r, θ, φ)` and the three
+//! axis vectors and the velocity their spherical components there (`v^r = r̂·v`,
+//! `v^θ = θ̂·v / r`, `v^φ = φ̂·v / (r sin θ)`, [`crate::geometry::spherical_vector`]) before
+//! the Gram-Schmidt; the camera cannot sit on the axis `x = y = 0`.
+//!
 //! Rays: a pixel's unit direction `n` (components along forward, right, up) gives the
 //! past-directed null vector `k = -e0' + n_f forward' + n_r right' + n_u up'`, traced forward in
 //! the affine parameter, i.e. backwards in time: its spatial coordinate velocity starts along
 //! `n`, toward where the light came from. The arriving photon is `-k`, with energy
 //! `-g(-k, e0') = 1` in the camera frame.
 
-use crate::geometry::{axpy, dot, lower, scale};
+use crate::geometry::{axpy, dot, lower, scale, spherical_point, spherical_vector};
 use crate::scene::{CameraSettings, Frame, ImageSettings, Projection, SceneError};
-use kernels::Spacetime;
+use kernels::{Chart, Spacetime};
 use std::f64::consts::PI;
 
 /// The camera's event and orthonormal frame.
 #[derive(Clone, Debug)]
 pub struct Camera {
-    /// Event `[t, x, y, z]` with `t = 0`.
+    /// Event `[t, x, y, z]` with `t = 0` (`[t, r, θ, φ]` in a spherical chart).
     pub x: [f64; 4],
     /// The metric `g_ab` at the camera.
     pub g: [[f64; 4]; 4],
@@ -37,10 +43,6 @@ pub struct Camera {
     pub right: [f64; 4],
     /// Boosted up axis.
     pub up: [f64; 4],
-}
-
-fn spatial(v: &[f64; 3]) -> [f64; 4] {
-    [0.0, v[0], v[1], v[2]]
 }
 
 fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
@@ -69,24 +71,60 @@ fn gram_schmidt(
 
 impl Camera {
     /// The camera of `settings` in `spacetime` (which must already include the hole's
-    /// position). Errors: camera inside the capture region (`camera.position`), no static
-    /// observer there (`camera.frame`), and degenerate axes (`camera.look_at`, `camera.up`).
+    /// position; in a spherical chart, `settings` are relative to the hole). Errors: camera
+    /// inside the capture region or an escape region, or on a spherical chart's axis
+    /// (`camera.position`), no static observer there (`camera.frame`), and degenerate axes
+    /// (`camera.look_at`, `camera.up`).
     pub fn new<S: Spacetime>(
         spacetime: &S,
         settings: &CameraSettings,
     ) -> Result<Camera, SceneError> {
         let p = &settings.position;
-        let x = [0.0, p[0], p[1], p[2]];
         let bad = |field: &str, value: String, allowed: String| SceneError::Invalid {
             field: field.to_owned(),
             value,
             allowed,
+        };
+        let chart = spacetime.chart();
+        let x = match chart {
+            Chart::Cartesian => [0.0, p[0], p[1], p[2]],
+            Chart::Spherical => {
+                if p[0] == 0.0 && p[1] == 0.0 {
+                    return Err(bad(
+                        "camera.position",
+                        format!("{p:?}"),
+                        "expected a point off the z axis: the metric's chart is spherical,                          and its axis is a coordinate singularity"
+                            .to_owned(),
+                    ));
+                }
+                let s = spherical_point(p);
+                [0.0, s[0], s[1], s[2]]
+            }
+        };
+        // A Cartesian vector at the camera as chart components.
+        let spatial = |v: &[f64; 3]| -> [f64; 4] {
+            match chart {
+                Chart::Cartesian => [0.0, v[0], v[1], v[2]],
+                Chart::Spherical => {
+                    let c = spherical_vector(&[x[1], x[2], x[3]], v);
+                    [0.0, c[0], c[1], c[2]]
+                }
+            }
         };
         if spacetime.is_captured(&x) {
             return Err(bad(
                 "camera.position",
                 format!("{p:?}"),
                 "expected a point outside the black hole's capture region (horizon)".to_owned(),
+            ));
+        }
+        if let Some(i) = spacetime.escaped(&x) {
+            return Err(bad(
+                "camera.position",
+                format!("{p:?}"),
+                format!(
+                    "expected a point outside the metric's escape regions (it is in that of sky {i})"
+                ),
             ));
         }
         let g = spacetime.metric(&x);

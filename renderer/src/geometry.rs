@@ -1,11 +1,15 @@
-//! Generic helpers over [`Spacetime`]: a translated spacetime and the metric products the
-//! camera needs. Nothing here knows a metric's formula: the metrics themselves (flat space
-//! included, `kernels::minkowski::Minkowski`) all come from the generated kernels.
+//! Generic helpers over [`Spacetime`]: a translated spacetime, the metric products the
+//! camera needs, and the maps between the scene's Cartesian `(x, y, z)` and a spherical chart's
+//! `(r, θ, φ)` ([`kernels::Chart`]). Nothing here knows a metric's formula: the metrics
+//! themselves (flat space included, `kernels::minkowski::Minkowski`) all come from the
+//! generated kernels.
 
-use kernels::Spacetime;
+use kernels::{Chart, Spacetime};
 
 /// A spacetime moved in space: `Shifted { inner, offset }` at `x` is `inner` at `x - offset`
-/// (the scene's black-hole `position`). Time is not shifted.
+/// (the scene's black-hole `position`). Time is not shifted. Only Cartesian charts can be
+/// moved so; the renderer gives spherical ones a zero offset (which changes no bit) and moves
+/// their camera instead.
 #[derive(Debug)]
 pub struct Shifted<'a, S> {
     /// The spacetime with its hole at the origin.
@@ -60,6 +64,63 @@ impl<S: Spacetime> Spacetime for Shifted<'_, S> {
     #[inline]
     fn is_captured(&self, x: &[f64; 4]) -> bool {
         self.inner.is_captured(&self.local(x))
+    }
+    #[inline]
+    fn escaped(&self, x: &[f64; 4]) -> Option<usize> {
+        self.inner.escaped(&self.local(x))
+    }
+    #[inline]
+    fn chart(&self) -> Chart {
+        self.inner.chart()
+    }
+}
+
+/// `(r, θ, φ)` of the Cartesian point `q`: `θ` the polar angle from +z in `[0, π]`,
+/// `φ = atan2(y, x)` in `(-π, π]`.
+pub fn spherical_point(q: &[f64; 3]) -> [f64; 3] {
+    let r = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+    let theta = if r > 0.0 {
+        (q[2] / r).clamp(-1.0, 1.0).acos()
+    } else {
+        0.0
+    };
+    [r, theta, q[1].atan2(q[0])]
+}
+
+/// The spherical components `(v^r, v^θ, v^φ)` at the chart point `s = (r, θ, φ)` of the
+/// Cartesian vector `v`: `v^r = r̂·v`, `v^θ = θ̂·v / r`, `v^φ = φ̂·v / (r sin θ)` (the inverse
+/// Jacobian of [`cartesian_vector`]). Infinite on the axis, where `sin θ = 0`.
+pub fn spherical_vector(s: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
+    let [r, theta, phi] = *s;
+    let (st, ct) = theta.sin_cos();
+    let (sp, cp) = phi.sin_cos();
+    let radial = st * cp * v[0] + st * sp * v[1] + ct * v[2];
+    let polar = ct * cp * v[0] + ct * sp * v[1] - st * v[2];
+    let azimuthal = -sp * v[0] + cp * v[1];
+    [radial, polar / r, azimuthal / (r * st)]
+}
+
+/// The Cartesian vector of the spherical components `v = (v^r, v^θ, v^φ)` at the chart point
+/// `s = (r, θ, φ)`: `v^r r̂ + r v^θ θ̂ + r sin θ v^φ φ̂` (the Jacobian `∂(x, y, z)/∂(r, θ, φ)`).
+pub fn cartesian_vector(s: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
+    let [r, theta, phi] = *s;
+    let (st, ct) = theta.sin_cos();
+    let (sp, cp) = phi.sin_cos();
+    let (a, b, c) = (v[0], r * v[1], r * st * v[2]);
+    [
+        st * cp * a + ct * cp * b - sp * c,
+        st * sp * a + ct * sp * b + cp * c,
+        ct * a - st * b,
+    ]
+}
+
+/// The spatial part of a chart velocity `(v^1, v^2, v^3)` at the chart point `x` as a Cartesian
+/// vector: itself in a Cartesian chart, [`cartesian_vector`] in a spherical one.
+#[inline]
+pub fn chart_to_cartesian(chart: Chart, x: &[f64; 4], v: &[f64; 3]) -> [f64; 3] {
+    match chart {
+        Chart::Cartesian => *v,
+        Chart::Spherical => cartesian_vector(&[x[1], x[2], x[3]], v),
     }
 }
 

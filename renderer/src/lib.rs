@@ -6,6 +6,13 @@
 //! per pixel backwards in time from the camera and returns the image, a record per ray and a
 //! [`Summary`].
 //!
+//! Any type implementing the trait can be rendered, in either of its charts
+//! ([`kernels::Chart`]: the scene's camera and the sky directions are converted to and from a
+//! spherical chart's `(r, θ, φ)`), with as many skies as its metric file has `escape`
+//! statements ([`render_skies`]): a ray that reaches the escape sphere shows sky 0, one that
+//! enters the region of the `i`-th `escape` statement first shows sky `i`
+//! ([`trace`] for the rules and the sky direction).
+//!
 //! [`render_scene`] picks the generated kernel for the scene's hole once, before any ray is
 //! traced, and [`render`] is monomorphised for it: spin 0 is
 //! [`kernels::schwarzschild_ks::SchwarzschildKs`] (no Kerr terms paid for), spin > 0
@@ -42,7 +49,7 @@ pub mod study;
 pub mod trace;
 
 pub use camera::{pixel_direction, pixel_span, Camera};
-pub use kernels::Spacetime;
+pub use kernels::{Chart, Spacetime};
 pub use scene::{Scene, SceneError};
 pub use sky::Sky;
 pub use trace::{CaptureRule, Fate};
@@ -62,7 +69,8 @@ use trace::{trace_each, TraceSettings};
 pub const CAPTURED_COLOUR: [u8; 3] = [0, 0, 0];
 /// Colour of a ray still undecided after `max_steps`.
 pub const UNDECIDED_COLOUR: [u8; 3] = [0, 0, 255];
-/// Colour of a ray whose state went NaN or infinite.
+/// Colour of a ray whose state went NaN or infinite, and of a ray that escaped into a sky
+/// [`render_skies`] was not given.
 pub const NAN_COLOUR: [u8; 3] = [255, 0, 255];
 
 /// How [`render`] runs (not what it draws).
@@ -79,7 +87,10 @@ pub struct RayRecord {
     pub fate: Fate,
     /// For a captured ray, the rule that caught it.
     pub capture: Option<CaptureRule>,
-    /// Unit sky direction (coordinate components) when escaped.
+    /// The sky the ray shows when escaped: 0 for the escape sphere, `i` for the metric's
+    /// `i`-th `escape` statement.
+    pub sky: Option<usize>,
+    /// Unit sky direction (Cartesian components) when escaped.
     pub direction: Option<[f64; 3]>,
     /// Polar angle of the sky direction from +z (NaN unless escaped).
     pub theta: f64,
@@ -110,6 +121,7 @@ impl RayRecord {
     const PENDING: RayRecord = RayRecord {
         fate: Fate::Undecided,
         capture: None,
+        sky: None,
         direction: None,
         theta: f64::NAN,
         phi: f64::NAN,
@@ -138,6 +150,7 @@ impl RayRecord {
         let (theta, phi) = sky::angles(&direction);
         RayRecord {
             fate: Fate::Escaped,
+            sky: Some(0),
             direction: Some(direction),
             theta,
             phi,
@@ -164,6 +177,7 @@ impl RayRecord {
             let d = c.direction();
             (r.theta, r.phi) = sky::angles(&d);
             r.direction = Some(d);
+            r.sky = Some(c.sky);
             // nu_observed = 1 by construction; nu_emitted = -p_t of the future-directed photon
             // = +p_t of the traced (past-directed) one.
             if want_redshift {
@@ -180,8 +194,11 @@ impl RayRecord {
 pub struct Summary {
     /// Rays traced (pixels).
     pub rays: u64,
-    /// Rays that reached the escape sphere.
+    /// Rays that escaped (into any sky).
     pub escaped: u64,
+    /// Escaped rays by sky: `escaped_by_sky[i]` showed sky `i` (as many entries as skies were
+    /// given).
+    pub escaped_by_sky: Vec<u64>,
     /// Rays captured by the hole (by either rule).
     pub captured: u64,
     /// Of the captured rays, those caught by the freeze rule (the rest by the metric's
@@ -266,20 +283,48 @@ impl RenderOutput {
 /// Renders `scene` with `spacetime` as the metric of its black hole placed at the origin (the
 /// hole's `position` is applied here). Scenes without a black hole are flat space: `spacetime`
 /// is then unused and rays are straight lines. The scene is validated first; errors name the
-/// offending field.
+/// offending field. Every escaped ray shows `sky`: [`render_skies`] with one sky.
 pub fn render<S: Spacetime>(
     spacetime: &S,
     scene: &Scene,
     sky: &Sky,
     opts: &RenderOptions,
 ) -> Result<RenderOutput, SceneError> {
+    render_skies(spacetime, scene, std::slice::from_ref(sky), opts)
+}
+
+/// [`render`] with a sky per way out: a ray that reaches the escape sphere shows `skies[0]`;
+/// one that first enters the region of the metric's `i`-th `escape` statement
+/// ([`Spacetime::escaped`] gives `Some(i)`) shows `skies[i]` (a ray escaping into a sky not
+/// given is drawn [`NAN_COLOUR`]). Each in the direction of the ray's coordinate velocity where
+/// it escaped, as a Cartesian direction (converted from `(dr, dθ, dφ)` in a spherical chart;
+/// see [`trace`]).
+///
+/// The scene is Cartesian whatever the chart: in a spherical one ([`Spacetime::chart`]) the
+/// hole sits at the chart's origin, and the camera's position, `look_at`, `up` and velocity,
+/// taken relative to the hole's `position`, are converted to `(r, θ, φ)` and its components
+/// there ([`camera`]); the escape sphere is `r = escape_radius`. The intensity effect needs a
+/// Cartesian chart (an error naming `effects.intensity` otherwise).
+pub fn render_skies<S: Spacetime>(
+    spacetime: &S,
+    scene: &Scene,
+    skies: &[Sky],
+    opts: &RenderOptions,
+) -> Result<RenderOutput, SceneError> {
     scene.validate()?;
+    if skies.is_empty() {
+        return Err(SceneError::Invalid {
+            field: "skies".to_owned(),
+            value: "[]".to_owned(),
+            allowed: "expected at least one sky".to_owned(),
+        });
+    }
     let redshift = scene.effects.redshift;
     let intensity = scene.effects.intensity;
     match scene.black_holes.first() {
         None => {
             let camera = Camera::new(&Minkowski::default(), &scene.camera)?;
-            Ok(run(scene, sky, opts, |j, row| {
+            Ok(run(scene, skies, opts, |j, row| {
                 for (i, out) in row.iter_mut().enumerate() {
                     let (n, sides) = pixel_span(&scene.image, i as u32, j);
                     let k = camera.ray(&n);
@@ -301,21 +346,44 @@ pub fn render<S: Spacetime>(
             }))
         }
         Some(bh) => {
+            // A Cartesian chart is moved to the hole; a spherical one stays at the origin (a
+            // zero offset changes no bit) and the camera is moved instead.
+            let (offset, camera_settings) = match spacetime.chart() {
+                Chart::Cartesian => (bh.position, scene.camera.clone()),
+                Chart::Spherical => {
+                    if intensity {
+                        return Err(SceneError::Unsupported {
+                            field: "effects.intensity".to_owned(),
+                            reason: "the intensity effect needs a Cartesian chart; this \
+                                     metric's chart is spherical"
+                                .to_owned(),
+                        });
+                    }
+                    let c = &scene.camera;
+                    let rel = |p: &[f64; 3]| [0, 1, 2].map(|i| p[i] - bh.position[i]);
+                    let settings = scene::CameraSettings {
+                        position: rel(&c.position),
+                        look_at: rel(&c.look_at),
+                        ..c.clone()
+                    };
+                    ([0.0; 3], settings)
+                }
+            };
             let st = Shifted {
                 inner: spacetime,
-                offset: bh.position,
+                offset,
             };
-            let camera = Camera::new(&st, &scene.camera)?;
+            let camera = Camera::new(&st, &camera_settings)?;
             let ig = &scene.integrator;
             let settings = TraceSettings::new(
                 ig.tolerance,
                 ig.max_steps,
                 scene.escape_radius(),
-                bh.position,
+                offset,
                 bh.mass,
             );
             if intensity {
-                return Ok(run(scene, sky, opts, |j, row| {
+                return Ok(run(scene, skies, opts, |j, row| {
                     for (i, out) in row.iter_mut().enumerate() {
                         let (n, sides) = pixel_span(&scene.image, i as u32, j);
                         let b = bundle::trace_pixel(&st, &camera, &n, &sides, &settings);
@@ -328,7 +396,7 @@ pub fn render<S: Spacetime>(
                     }
                 }));
             }
-            Ok(run(scene, sky, opts, |j, row| {
+            Ok(run(scene, skies, opts, |j, row| {
                 let starts: Vec<([f64; 4], [f64; 4])> = (0..scene.image.width)
                     .map(|i| {
                         (
@@ -377,11 +445,14 @@ pub fn render_scene(
     }
 }
 
-/// The colour of a ray: the sky where it escaped (averaged over its footprint with the intensity
-/// effect, shifted by `g` with the redshift effect), or its fate's colour.
-fn colour(sky: &Sky, effects: &scene::Effects, r: &RayRecord) -> [u8; 3] {
+/// The colour of a ray: its sky where it escaped (averaged over its footprint with the
+/// intensity effect, shifted by `g` with the redshift effect), or its fate's colour.
+fn colour(skies: &[Sky], effects: &scene::Effects, r: &RayRecord) -> [u8; 3] {
     match (r.fate, r.direction) {
         (Fate::Escaped, Some(d)) => {
+            let Some(sky) = skies.get(r.sky.unwrap_or(0)) else {
+                return NAN_COLOUR;
+            };
             let g = if effects.redshift { r.redshift } else { 1.0 };
             match r.footprint {
                 Some(fp) if effects.intensity => {
@@ -402,7 +473,7 @@ fn colour(sky: &Sky, effects: &scene::Effects, r: &RayRecord) -> [u8; 3] {
 /// through the shadow do not hold the others up.
 fn run(
     scene: &Scene,
-    sky: &Sky,
+    skies: &[Sky],
     opts: &RenderOptions,
     shade_row: impl Fn(u32, &mut [RayRecord]) + Sync,
 ) -> RenderOutput {
@@ -428,7 +499,7 @@ fn run(
         .for_each(|(j, (row, px))| {
             shade_row(j as u32, row);
             for (p, r) in px.chunks_exact_mut(3).zip(row.iter()) {
-                p.copy_from_slice(&colour(sky, &scene.effects, r));
+                p.copy_from_slice(&colour(skies, &scene.effects, r));
             }
             if let Some(b) = &bar {
                 b.inc(1);
@@ -443,7 +514,11 @@ fn run(
     let (mut n, mut steps) = ([0u64; 4], [0u64; 4]);
     let (mut frozen, mut steps_max, mut rhs, mut riemann) = (0u64, 0u64, 0u64, 0u64);
     let (mut constraint_max, mut rate_max_escaped) = (0.0f64, 0.0f64);
+    let mut escaped_by_sky = vec![0u64; skies.len()];
     for r in &rays {
+        if let Some(n) = r.sky.and_then(|i| escaped_by_sky.get_mut(i)) {
+            *n += 1;
+        }
         let f = r.fate.code() as usize;
         n[f] += 1;
         steps[f] += r.steps;
@@ -462,6 +537,7 @@ fn run(
     let summary = Summary {
         rays: rays.len() as u64,
         escaped: n[0],
+        escaped_by_sky,
         captured: n[1],
         captured_frozen: frozen,
         undecided: n[2],

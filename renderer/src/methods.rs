@@ -657,6 +657,8 @@ impl<const N: usize> GenericTraced<N> {
             x: [self.y[0], self.y[1], self.y[2], self.y[3]],
             p: [self.y[4], self.y[5], self.y[6], self.y[7]],
             velocity: [self.f[0], self.f[1], self.f[2], self.f[3]],
+            chart: kernels::Chart::Cartesian,
+            sky: 0,
         })
     }
 
@@ -738,7 +740,8 @@ impl Monitor {
 /// with the right-hand side `f` and the integrator `method`, by the rules of
 /// [`crate::trace`] (module documentation of both): after every accepted step, NaN, escape,
 /// `st.is_captured`, the freeze rule, `max_steps`, step underflow, in that order. `N >= 8`
-/// (checked at compile time).
+/// (checked at compile time). For the accuracy study: Cartesian charts and the escape sphere
+/// only (a metric's `escape` statements are not tested).
 ///
 /// For [`Method::Rk4`], `settings.tolerance` is the relative step `c` of
 /// `h = c (rho + M) / |dx/dλ|`, not an error target.
@@ -755,6 +758,11 @@ pub fn trace_generic<S: Spacetime, const N: usize>(
             "the state holds the photon in its first 8 components"
         )
     };
+    debug_assert_eq!(
+        st.chart(),
+        kernels::Chart::Cartesian,
+        "trace_generic traces in Cartesian charts only"
+    );
     let calls = Cell::new(0u64);
     let mut g = |y: &[f64; N]| {
         calls.set(calls.get() + 1);

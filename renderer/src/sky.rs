@@ -1,4 +1,4 @@
-//! The celestial sphere: an equirectangular image or the built-in procedural sky.
+//! The celestial sphere: an equirectangular image, the built-in procedural sky, or a function.
 //!
 //! A sky direction `d` (unit, coordinate components) has polar angle `theta` from +z and
 //! `phi = atan2(y, x)`; in an image of `W x H` pixels it falls at column `(phi + pi) / (2 pi) W`
@@ -21,6 +21,9 @@ pub enum Sky {
     Procedural,
     /// An equirectangular image.
     Image(RgbImage),
+    /// Any colour function of the direction (unit, Cartesian components), such as another
+    /// side's sky.
+    Function(fn(&[f64; 3]) -> [u8; 3]),
 }
 
 /// `(theta, phi)` of a direction (need not be unit).
@@ -62,10 +65,16 @@ impl Sky {
 
     /// The colour in direction `d` (coordinate components; need not be unit).
     pub fn sample(&self, d: &[f64; 3]) -> [u8; 3] {
-        let (theta, phi) = angles(d);
         match self {
             Sky::Procedural => procedural(d),
-            Sky::Image(img) => bilinear(img, theta, phi),
+            Sky::Image(img) => {
+                let (theta, phi) = angles(d);
+                bilinear(img, theta, phi)
+            }
+            Sky::Function(f) => {
+                let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                f(&[d[0] / n, d[1] / n, d[2] / n])
+            }
         }
     }
 }

@@ -4,15 +4,28 @@
 //! spacetime's `hamiltonian_rhs`, integrated by [`crate::ode::Dopri5`] with the error norm
 //! [`PhotonNorm`]. After every accepted step the ray is tested, in this order:
 //! 1. NaN or infinity anywhere: fate [`Fate::Nan`] (never drawn as a colour).
-//! 2. It ended outside the escape sphere (radius `escape_radius` about `centre`): the crossing
+//! 2. It ended outside the escape sphere (radius `escape_radius` about `centre` in a Cartesian
+//!    chart, `r > escape_radius` in a spherical one, see [`kernels::Chart`]): the crossing
 //!    is located inside the step on the dense output (safeguarded Newton on
-//!    `|x - centre|^2 - R^2`), so where the ray meets the sphere does not depend on where the
-//!    steps happen to fall; fate [`Fate::Escaped`].
-//! 3. The spacetime's `is_captured` holds at the end of the step: [`Fate::Captured`] by
+//!    `|x - centre|^2 - R^2`, or `r - R`), so where the ray meets the sphere does not depend on
+//!    where the steps happen to fall; fate [`Fate::Escaped`] into sky 0.
+//! 3. The spacetime's `escaped` gives `Some(i)` at the end of the step (the metric file's
+//!    `escape` statements; `None` by default, and then this test compiles to nothing): the
+//!    first point of the step where it holds is located on the dense output by bisection (to
+//!    rounding of the step fraction), and the ray is [`Fate::Escaped`] into sky `i`, the one
+//!    `escaped` gives there. (When a step both leaves the escape sphere and enters an escape
+//!    region, the one it meets first wins; a region that a step enters and leaves again is
+//!    not seen: the regions are meant to be the far ends of the chart, like the sphere.)
+//!
+//!    Either way the sky direction is the direction of the coordinate velocity `dx^i/dλ`
+//!    where the ray escaped ([`Crossing::direction`]; DESIGN.md "Sky lookup"), converted to a
+//!    Cartesian direction in a spherical chart: `(dr, dθ, dφ)` at `(r, θ, φ)` is
+//!    `dr r̂ + r dθ θ̂ + r sin θ dφ φ̂`.
+//! 4. The spacetime's `is_captured` holds at the end of the step: [`Fate::Captured`] by
 //!    [`CaptureRule::Predicate`]. This is the rule whenever it fires (a ray that really
 //!    crosses the horizon: a camera falling inward, or a chart that continues through the
 //!    horizon).
-//! 4. The ray is frozen at the horizon: [`Fate::Captured`] by [`CaptureRule::Frozen`]. A ray
+//! 5. The ray is frozen at the horizon: [`Fate::Captured`] by [`CaptureRule::Frozen`]. A ray
 //!    traced backwards in time into the shadow of a hole in ingoing (Kerr-Schild) coordinates
 //!    never crosses the horizon, so the predicate `r < r_+` never fires for it (except by
 //!    rounding, after the momentum has grown by ~1e9): what it meets is the past horizon, which
@@ -41,7 +54,7 @@
 //!    [`FREEZE_FACTOR`] costs a captured ray ~60 steps at spin 0.9, 140 to 200 at 0.99, 180 to
 //!    390 at 0.998; 1000 is the smallest round factor with a margin over the spins the tests
 //!    use.
-//! 5. After `max_steps` accepted steps, or when the step size underflows: [`Fate::Undecided`].
+//! 6. After `max_steps` accepted steps, or when the step size underflows: [`Fate::Undecided`].
 //!
 //! The null constraint `H = 1/2 g^ab p_a p_b = 1/2 p_a dx^a/dλ` is monitored for free from the
 //! FSAL derivative; its maximum relative to `max(E^2, sum_a p_a^2)` is recorded, `E = |p_0|` at
@@ -56,8 +69,9 @@
 //! compiled twice, for the baseline instruction set and for AVX2, chosen at run time; both give
 //! the same bits.
 
+use crate::geometry::chart_to_cartesian;
 use crate::ode::{Dense, Dopri5, Norm, Outcome, StepFailure};
-use kernels::Spacetime;
+use kernels::{Chart, Spacetime};
 
 /// A ray whose `|dx^0/dλ|` exceeds this many times its reference rate is frozen at the horizon
 /// (see the module documentation for why this is safe and what it costs).
@@ -69,7 +83,7 @@ pub const LANES: usize = 4;
 /// What became of a ray.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Fate {
-    /// Reached the escape sphere: shows the sky.
+    /// Reached the escape sphere or one of the metric's escape regions: shows a sky.
     Escaped,
     /// Fell into the hole (or froze at its horizon).
     Captured,
@@ -107,9 +121,10 @@ pub struct TraceSettings {
     pub tolerance: f64,
     /// Accepted steps after which the ray is undecided.
     pub max_steps: u64,
-    /// Radius of the escape sphere.
+    /// Radius of the escape sphere (in a spherical chart, the `r` beyond which rays escape).
     pub escape_radius: f64,
-    /// Centre of the escape sphere (the hole's position).
+    /// Centre of the escape sphere (the hole's position; unused in a spherical chart, whose
+    /// origin is the hole).
     pub centre: [f64; 3],
     /// The length scale of the spacetime (the hole's mass): the absolute part of the position
     /// tolerance.
@@ -150,6 +165,12 @@ impl TraceSettings {
 /// distance far from the hole, where the rays straighten (Hairer's per-component
 /// `atol + rtol |y_i|` would hold a coordinate that happens to be near zero to `atol` while the
 /// ray is hundreds of masses away).
+///
+/// In a spherical chart `(t, r, θ, φ)` the same measure in lengths: `rho^2 = r^2` (the larger at
+/// the two ends), the angle errors counted as `sqrt(rho^2 + L^2)` times themselves (so an angle
+/// may err by about `tol` radians), and the angular momenta `p_θ`, `p_φ` divided by
+/// `sqrt(rho^2 + L^2)`, in the errors and in `|p|`, so they weigh as much as the linear
+/// momenta they are far from the hole.
 #[derive(Clone, Copy, Debug)]
 pub struct PhotonNorm {
     /// The hole's centre.
@@ -158,18 +179,32 @@ pub struct PhotonNorm {
     length2: f64,
     /// `1 / (8 tol^2)`.
     inv8tol2: f64,
+    /// The chart the state is in.
+    chart: Chart,
 }
 
 impl PhotonNorm {
     /// The norm for relative error target `tolerance` about a hole of mass `length_scale` at
-    /// `centre`.
+    /// `centre`, in a Cartesian chart.
     pub fn new(tolerance: f64, centre: [f64; 3], length_scale: f64) -> Self {
+        PhotonNorm::in_chart(Chart::Cartesian, tolerance, centre, length_scale)
+    }
+
+    /// [`PhotonNorm::new`] for a state in `chart` (`centre` is unused in a spherical chart).
+    pub fn in_chart(chart: Chart, tolerance: f64, centre: [f64; 3], length_scale: f64) -> Self {
         PhotonNorm {
             centre,
             length2: length_scale * length_scale,
             inv8tol2: 1.0 / (8.0 * tolerance * tolerance),
+            chart,
         }
     }
+}
+
+/// `|p|^2` of a spherical-chart state with the angular momenta divided by `rho2 = r^2 + L^2`.
+#[inline]
+fn p2_spherical<const N: usize>(y: &[f64; N], rho2: f64) -> f64 {
+    y[4] * y[4] + y[5] * y[5] + (y[6] * y[6] + y[7] * y[7]) / rho2
 }
 
 #[inline]
@@ -193,29 +228,67 @@ impl<const N: usize> Norm<N> for PhotonNorm {
 
     #[inline]
     fn scaled2(&self, v: &[f64; N], y0: &[f64; N], y1: &[f64; N]) -> f64 {
-        let rho2 = dist2(y0, &self.centre).max(dist2(y1, &self.centre)) + self.length2;
-        let pp2 = p2(y0).max(p2(y1));
-        let ex2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3];
-        // ex2 / rho2 + ep2 / pp2 with one division.
-        (ex2 * pp2 + p2(v) * rho2) / (rho2 * pp2) * self.inv8tol2
+        match self.chart {
+            Chart::Cartesian => {
+                let rho2 = dist2(y0, &self.centre).max(dist2(y1, &self.centre)) + self.length2;
+                let pp2 = p2(y0).max(p2(y1));
+                let ex2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3];
+                // ex2 / rho2 + ep2 / pp2 with one division.
+                (ex2 * pp2 + p2(v) * rho2) / (rho2 * pp2) * self.inv8tol2
+            }
+            Chart::Spherical => {
+                let rho2 = (y0[1] * y0[1]).max(y1[1] * y1[1]) + self.length2;
+                let pp2 = p2_spherical(y0, rho2).max(p2_spherical(y1, rho2));
+                let ex2 = v[0] * v[0] + v[1] * v[1] + rho2 * (v[2] * v[2] + v[3] * v[3]);
+                (ex2 * pp2 + p2_spherical(v, rho2) * rho2) / (rho2 * pp2) * self.inv8tol2
+            }
+        }
     }
 }
 
-/// Where a ray met the escape sphere.
+/// The distance from the hole: `|x - centre|` in a Cartesian chart, `|r|` in a spherical one.
+#[inline]
+fn distance<const N: usize>(chart: Chart, y: &[f64; N], centre: &[f64; 3]) -> f64 {
+    match chart {
+        Chart::Cartesian => dist2(y, centre).sqrt(),
+        Chart::Spherical => y[1].abs(),
+    }
+}
+
+/// Whether the state is outside the escape sphere.
+#[inline]
+fn outside<const N: usize>(chart: Chart, y: &[f64; N], settings: &TraceSettings) -> bool {
+    match chart {
+        Chart::Cartesian => {
+            dist2(y, &settings.centre) >= settings.escape_radius * settings.escape_radius
+        }
+        Chart::Spherical => y[1] >= settings.escape_radius,
+    }
+}
+
+/// Where a ray escaped: its crossing of the escape sphere, or the first point of one of the
+/// metric's escape regions.
 #[derive(Clone, Copy, Debug)]
 pub struct Crossing {
-    /// Position on the sphere.
+    /// Position there (chart coordinates).
     pub x: [f64; 4],
     /// Covariant momentum there.
     pub p: [f64; 4],
     /// Coordinate velocity `dx^a/dλ` there.
     pub velocity: [f64; 4],
+    /// The chart of `x` and `velocity`.
+    pub chart: Chart,
+    /// The sky the ray shows: 0 for the escape sphere, `i` for the spacetime's `escaped`
+    /// giving `Some(i)`.
+    pub sky: usize,
 }
 
 impl Crossing {
-    /// Unit (Euclidean) direction of the spatial coordinate velocity: the sky direction.
+    /// Unit (Euclidean) direction of the spatial coordinate velocity, as a Cartesian vector
+    /// (converted from `(dr, dθ, dφ)` in a spherical chart): the sky direction.
     pub fn direction(&self) -> [f64; 3] {
         let v = [self.velocity[1], self.velocity[2], self.velocity[3]];
+        let v = chart_to_cartesian(self.chart, &self.x, &v);
         let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         [v[0] / n, v[1] / n, v[2] / n]
     }
@@ -232,7 +305,7 @@ pub struct Traced {
     pub steps: u64,
     /// Calls of `hamiltonian_rhs`.
     pub rhs_evaluations: u64,
-    /// The escape-sphere crossing, when the ray escaped.
+    /// Where the ray escaped (and into which sky), when it did.
     pub crossing: Option<Crossing>,
     /// `max |H| / max(E^2, sum_a p_a^2)` over the accepted steps (`E = |p_0|` at the start).
     pub max_constraint: f64,
@@ -258,14 +331,24 @@ fn rhs<S: Spacetime>(st: &S, y: &[f64; 8]) -> [f64; 8] {
 /// it starts inside and ends outside.
 pub fn crossing_fraction<const N: usize>(dense: &Dense<N>, centre: &[f64; 3], radius: f64) -> f64 {
     let r2 = radius * radius;
-    let g = |th: f64| {
+    root_fraction(|th: f64| {
         let y = dense.eval(th);
         let d = dense.eval_dtheta(th);
         let v = dist2(&y, centre) - r2;
         let dv = 2.0
             * ((y[1] - centre[0]) * d[1] + (y[2] - centre[1]) * d[2] + (y[3] - centre[2]) * d[3]);
         (v, dv)
-    };
+    })
+}
+
+/// [`crossing_fraction`] in a spherical chart: where the dense output's `r` reaches `radius`.
+pub fn crossing_fraction_spherical<const N: usize>(dense: &Dense<N>, radius: f64) -> f64 {
+    root_fraction(|th: f64| (dense.eval(th)[1] - radius, dense.eval_dtheta(th)[1]))
+}
+
+/// The root in `[0, 1]` of `g(theta) = (value, derivative)`, negative at 0 and positive at 1:
+/// Newton's method safeguarded by bisection.
+fn root_fraction(g: impl Fn(f64) -> (f64, f64)) -> f64 {
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     let (g0, g1) = (g(0.0).0, g(1.0).0);
     let mut th = if g1 > g0 {
@@ -321,8 +404,13 @@ impl<const N: usize> Ray<N> {
         // initial coordinate speed (see `Dopri5::new`).
         let p0 = [y0[4], y0[5], y0[6], y0[7]];
         let k = f(&y0);
-        let speed = (k[1] * k[1] + k[2] * k[2] + k[3] * k[3]).sqrt();
-        let tau = (dist2(&y0, &norm.centre).sqrt() + norm.length2.sqrt()) / speed;
+        let v = chart_to_cartesian(
+            norm.chart,
+            &[y0[0], y0[1], y0[2], y0[3]],
+            &[k[1], k[2], k[3]],
+        );
+        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let tau = (distance(norm.chart, &y0, &norm.centre) + norm.length2.sqrt()) / speed;
         let tau = if tau.is_finite() && tau > 0.0 {
             tau
         } else {
@@ -387,10 +475,15 @@ impl<const N: usize> Ray<N> {
     ) -> Option<(Traced, Option<[f64; N]>)> {
         self.monitor();
         let y = &self.ig.y;
-        if dist2(y, &settings.centre) >= settings.escape_radius * settings.escape_radius {
-            return Some(self.escape(f, settings));
+        let chart = st.chart();
+        if outside(chart, y, settings) {
+            return Some(self.escape(st, f, settings));
         }
-        let decided = if st.is_captured(&[y[0], y[1], y[2], y[3]]) {
+        let x = [y[0], y[1], y[2], y[3]];
+        if st.escaped(&x).is_some() {
+            return Some(self.escape_region(st, f, 1.0));
+        }
+        let decided = if st.is_captured(&x) {
             self.done(Fate::Captured, Some(CaptureRule::Predicate), None, 0)
         } else if self.ig.f[0].abs() > settings.freeze_factor * self.rate0 {
             self.done(Fate::Captured, Some(CaptureRule::Frozen), None, 0)
@@ -404,16 +497,69 @@ impl<const N: usize> Ray<N> {
 
     /// The ray's last step left the escape sphere: where it crossed, and its velocity there
     /// (with the whole state's derivative there).
+    /// If the step entered one of the spacetime's escape regions before it crossed the sphere,
+    /// the ray escaped there instead (the earlier of the two in the step wins).
     #[cold]
     #[inline(never)]
-    fn escape(
+    fn escape<S: Spacetime>(
         &self,
+        st: &S,
         f: &mut impl FnMut(&[f64; N]) -> [f64; N],
         settings: &TraceSettings,
     ) -> (Traced, Option<[f64; N]>) {
+        let chart = st.chart();
         let dense = self.ig.dense();
-        let th = crossing_fraction(&dense, &settings.centre, settings.escape_radius);
+        let th = match chart {
+            Chart::Cartesian => crossing_fraction(&dense, &settings.centre, settings.escape_radius),
+            Chart::Spherical => crossing_fraction_spherical(&dense, settings.escape_radius),
+        };
         let y = dense.eval(th);
+        if st.escaped(&[y[0], y[1], y[2], y[3]]).is_some() {
+            return self.escape_region(st, f, th);
+        }
+        self.escaped_at(chart, f, y, 0)
+    }
+
+    /// The ray's last step is in one of the spacetime's escape regions at the fraction `end`:
+    /// the first point of the step in one (bisection on the dense output, from the step's
+    /// start, which was in none), and the sky of the region there.
+    #[cold]
+    #[inline(never)]
+    fn escape_region<S: Spacetime>(
+        &self,
+        st: &S,
+        f: &mut impl FnMut(&[f64; N]) -> [f64; N],
+        end: f64,
+    ) -> (Traced, Option<[f64; N]>) {
+        let dense = self.ig.dense();
+        let region = |th: f64| {
+            let y = dense.eval(th);
+            st.escaped(&[y[0], y[1], y[2], y[3]])
+        };
+        let (mut lo, mut hi) = (0.0f64, end);
+        let mut sky = region(hi);
+        while hi - lo > 4.0 * f64::EPSILON {
+            let mid = 0.5 * (lo + hi);
+            match region(mid) {
+                Some(i) => {
+                    hi = mid;
+                    sky = Some(i);
+                }
+                None => lo = mid,
+            }
+        }
+        // `sky` is `Some`: it held at `end` and is only replaced by `Some`.
+        self.escaped_at(st.chart(), f, dense.eval(hi), sky.unwrap_or(0))
+    }
+
+    /// The escaped ray's result at the state `y` where it escaped into `sky`.
+    fn escaped_at(
+        &self,
+        chart: Chart,
+        f: &mut impl FnMut(&[f64; N]) -> [f64; N],
+        y: [f64; N],
+        sky: usize,
+    ) -> (Traced, Option<[f64; N]>) {
         let k = f(&y);
         if y.iter().chain(&k).any(|v| !v.is_finite()) {
             return (self.done(Fate::Nan, None, None, 1), None);
@@ -421,7 +567,13 @@ impl<const N: usize> Ray<N> {
         let x = [y[0], y[1], y[2], y[3]];
         let p = [y[4], y[5], y[6], y[7]];
         let velocity = [k[0], k[1], k[2], k[3]];
-        let crossing = Crossing { x, p, velocity };
+        let crossing = Crossing {
+            x,
+            p,
+            velocity,
+            chart,
+            sky,
+        };
         (self.done(Fate::Escaped, None, Some(crossing), 1), Some(k))
     }
 }
@@ -436,7 +588,12 @@ pub fn trace_state<S: Spacetime, const N: usize>(
     y0: [f64; N],
     settings: &TraceSettings,
 ) -> (Traced, Option<[f64; N]>) {
-    let norm = PhotonNorm::new(settings.tolerance, settings.centre, settings.length_scale);
+    let norm = PhotonNorm::in_chart(
+        st.chart(),
+        settings.tolerance,
+        settings.centre,
+        settings.length_scale,
+    );
     let mut ray = Ray::start(&mut f, 0, y0, &norm);
     if ray.ig.y.iter().chain(&ray.ig.f).any(|v| !v.is_finite()) {
         return (ray.done(Fate::Nan, None, None, 0), None);
@@ -520,7 +677,12 @@ pub fn trace_lanes<S: Spacetime, const L: usize>(
     settings: &TraceSettings,
     mut sink: impl FnMut(usize, Traced),
 ) {
-    let norm = PhotonNorm::new(settings.tolerance, settings.centre, settings.length_scale);
+    let norm = PhotonNorm::in_chart(
+        st.chart(),
+        settings.tolerance,
+        settings.centre,
+        settings.length_scale,
+    );
     let mut lanes: [Option<Ray<8>>; L] = std::array::from_fn(|_| None);
     let mut next = 0;
     loop {
