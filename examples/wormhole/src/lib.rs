@@ -3,25 +3,27 @@
 //!
 //! Two charts of the same spacetime, each one attribute:
 //! - [`Wormhole`] (module [`wormhole`]): the textbook chart `(t, l, theta, phi)`,
-//!   `ds^2 = -dt^2 + dl^2 + (b0^2 + l^2) dOmega^2`;
+//!   `ds^2 = -dt^2 + dl^2 + (b0^2 + l^2) dOmega^2`, a spherical chart;
 //! - [`WormholeIso`] (module [`wormhole_iso`]): isotropic Cartesian `(t, x, y, z)`,
-//!   `ds^2 = -dt^2 + psi^2 |dx|^2`, `psi = 1 + b0^2 / (4 rho^2)`, which is what the renderer
-//!   can trace today (it assumes a Cartesian chart: camera position, escape sphere and sky
-//!   directions in `x, y, z`). Both sides of the throat fit in it: ours is `rho > b0/2`, the
-//!   far side the ball inside, the far side's infinity the point `rho = 0`.
+//!   `ds^2 = -dt^2 + psi^2 |dx|^2`, `psi = 1 + b0^2 / (4 rho^2)`. Both sides of the throat fit
+//!   in it: ours is `rho > b0/2`, the far side the ball inside, the far side's infinity the
+//!   point `rho = 0`.
 //!
-//! A ray that reaches the escape sphere shows the near sky, as in any render; a ray that
-//! crosses the throat ends in the metric file's `capture` region near `rho = 0` (`l < -400
-//! b0`), and shows the far sky in the direction of its position there (the inversion
-//! `rho -> b0^2 / (4 rho)` that swaps the sides keeps directions).
+//! Each metric file states where rays leave, one `escape` statement per side: sky 0 is this
+//! side's (the renderer's procedural sky, or an image), sky 1 the far side's ([`far_sky`]).
+//! [`render`] hands both to [`renderer::render_skies`] and traces in the isotropic chart,
+//! which has no coordinate axis to slow the rays down; [`render_spherical`] traces the same
+//! view in the spherical chart.
+//!
+//! The sky direction the renderer reports is that of the ray's coordinate velocity where it
+//! escaped. On the far side it points the other way from the far side's own sky direction,
+//! in both charts: in the isotropic chart a ray going out to the far side's infinity moves
+//! toward `rho = 0`; in the spherical chart, drawn as `l (sin θ cos φ, sin θ sin φ, cos θ)`,
+//! `l` is negative there. So [`far_sky`] looks up its pattern at `-d`.
 
 use codegen_macros::metric;
-use kernels::Spacetime;
-use renderer::camera::{pixel_direction, Camera};
-use renderer::scene::{CameraSettings, ImageSettings, Projection, SceneError};
-use renderer::trace::{trace, Fate, TraceSettings};
-use renderer::Sky;
-use std::sync::atomic::{AtomicU64, Ordering};
+use renderer::scene::{BlackHole, CameraSettings, ImageSettings, Projection, SceneError};
+use renderer::{RenderOptions, RenderOutput, Scene, Sky};
 
 /// The wormhole in its spherical chart `(t, l, theta, phi)`.
 #[metric(file = "metrics/wormhole.metric")]
@@ -30,6 +32,15 @@ pub struct Wormhole;
 /// The wormhole in isotropic Cartesian coordinates `(t, x, y, z)`.
 #[metric(file = "metrics/wormhole_iso.metric")]
 pub struct WormholeIso;
+
+/// The proper distance from the throat, in throat radii, at which the metric files' `escape`
+/// statements let rays go, on either side.
+pub const ESCAPE_L: f64 = 4000.0;
+
+/// The sky of the near side's `escape` statement.
+pub const NEAR: usize = 0;
+/// The sky of the far side's `escape` statement.
+pub const FAR: usize = 1;
 
 /// Where the camera is and what it sees.
 #[derive(Clone, Debug)]
@@ -63,132 +74,74 @@ impl Default for View {
     }
 }
 
-/// What became of one pixel's ray.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Side {
-    /// Reached the escape sphere on the camera's side: the near sky, in this direction.
-    Near([f64; 3]),
-    /// Went through the throat: the far sky, in this direction.
-    Far([f64; 3]),
-    /// Neither (it stayed near the throat's photon sphere, or went NaN).
-    Undecided,
-}
-
 /// `rho` of the isotropic chart at proper distance `l` (either side).
 pub fn rho(b0: f64, l: f64) -> f64 {
     (l + (l * l + b0 * b0).sqrt()) / 2.0
 }
 
-/// The escape sphere on the near side: `l = 400 b0`, the mirror image of the `capture`
-/// region of `wormhole_iso.metric`.
-pub fn escape_radius(b0: f64) -> f64 {
-    rho(b0, 400.0 * b0)
-}
-
-/// [`WormholeIso`], remembering where its capture predicate last looked: the end point of a
-/// ray that went through (the tracer reports only that it was captured).
-struct Probe<'a> {
-    st: &'a WormholeIso,
-    at: [AtomicU64; 4],
-}
-
-impl Spacetime for Probe<'_> {
-    fn metric(&self, x: &[f64; 4]) -> [[f64; 4]; 4] {
-        self.st.metric(x)
-    }
-    fn inverse_metric(&self, x: &[f64; 4]) -> [[f64; 4]; 4] {
-        self.st.inverse_metric(x)
-    }
-    fn metric_derivatives(&self, x: &[f64; 4]) -> [[[f64; 4]; 4]; 4] {
-        self.st.metric_derivatives(x)
-    }
-    fn christoffel(&self, x: &[f64; 4]) -> [[[f64; 4]; 4]; 4] {
-        self.st.christoffel(x)
-    }
-    fn geodesic_acceleration(&self, x: &[f64; 4], k: &[f64; 4]) -> [f64; 4] {
-        self.st.geodesic_acceleration(x, k)
-    }
-    fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
-        self.st.hamiltonian_rhs(x, p)
-    }
-    fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4] {
-        self.st.geodesic_deviation(x, k, j)
-    }
-    fn is_captured(&self, x: &[f64; 4]) -> bool {
-        for (a, v) in self.at.iter().zip(x) {
-            a.store(v.to_bits(), Ordering::Relaxed);
-        }
-        self.st.is_captured(x)
-    }
-}
-
-/// Traces every pixel of `view` (rows in parallel); `sides[j * width + i]`.
-pub fn trace_view(view: &View) -> Result<Vec<Side>, SceneError> {
-    let st = WormholeIso {
-        params: wormhole_iso::WormholeIsoParams { b0: view.b0 },
-    };
+/// The scene of `view` with the camera at radius `radius` (in the chart's own coordinates)
+/// and the tracer's length scale `length`. The `[[black_hole]]` entry only places the metric
+/// at the origin and gives that length scale (its `mass`); the escape sphere is a backstop
+/// at twice the `escape` statements' distance, which no ray reaches.
+fn scene(view: &View, radius: f64, length: f64) -> Scene {
     let inc = view.inclination_deg.to_radians();
-    let r = rho(view.b0, view.distance);
-    let settings = CameraSettings {
-        position: [r * inc.sin(), 0.0, r * inc.cos()],
-        ..CameraSettings::default()
+    let mut scene = Scene {
+        image: view.image.clone(),
+        camera: CameraSettings {
+            position: [radius * inc.sin(), 0.0, radius * inc.cos()],
+            ..CameraSettings::default()
+        },
+        black_holes: vec![BlackHole {
+            mass: length,
+            spin: 0.0,
+            position: [0.0; 3],
+        }],
+        ..Scene::default()
     };
-    let camera = Camera::new(&st, &settings)?;
-    // Positions are resolved relative to rho down to rho = b0 / 1600 (the far side's escape).
-    let ts = TraceSettings::new(
-        view.tolerance,
-        100_000,
-        escape_radius(view.b0),
-        [0.0; 3],
-        view.b0 / 1e4,
-    );
-    let (w, h) = (view.image.width, view.image.height);
-    use rayon::prelude::*;
-    let rows: Vec<Vec<Side>> = (0..h)
-        .into_par_iter()
-        .map(|j| {
-            (0..w)
-                .map(|i| {
-                    let probe = Probe {
-                        st: &st,
-                        at: Default::default(),
-                    };
-                    let k = camera.ray(&pixel_direction(&view.image, i, j));
-                    let t = trace(&probe, camera.x, camera.covariant(&k), &ts);
-                    match (t.fate, t.crossing) {
-                        (Fate::Escaped, Some(c)) => Side::Near(c.direction()),
-                        (Fate::Captured, _) => {
-                            let x = probe
-                                .at
-                                .each_ref()
-                                .map(|a| f64::from_bits(a.load(Ordering::Relaxed)));
-                            Side::Far([x[1], x[2], x[3]])
-                        }
-                        _ => Side::Undecided,
-                    }
-                })
-                .collect()
-        })
-        .collect();
-    Ok(rows.concat())
+    scene.integrator.tolerance = view.tolerance;
+    scene.integrator.escape_radius = Some(2.0 * ESCAPE_L * view.b0);
+    scene
+}
+
+/// The scene of `view` for [`WormholeIso`]: the camera at `rho(distance)`, positions resolved
+/// relative to `rho` down to `b0 / 1e5` (the far side's escape is at `rho = b0 / 16000`).
+pub fn iso_scene(view: &View) -> Scene {
+    scene(view, rho(view.b0, view.distance), view.b0 / 1e5)
+}
+
+/// The scene of `view` for [`Wormhole`]: the camera at `l = distance`, length scale `b0`.
+pub fn spherical_scene(view: &View) -> Scene {
+    scene(view, view.distance, view.b0)
 }
 
 /// The far side's sky: the procedural sky with its colour channels rotated (never pure black
-/// or pure blue either).
+/// or pure blue either), seen in the direction opposite to the coordinate velocity `d` the
+/// renderer reports (see the crate docs).
 pub fn far_sky(d: &[f64; 3]) -> [u8; 3] {
-    let [r, g, b] = renderer::sky::procedural(d);
+    let [r, g, b] = renderer::sky::procedural(&[-d[0], -d[1], -d[2]]);
     [b.max(40), r, g]
 }
 
-/// The image: near sky for [`Side::Near`], [`far_sky`] for [`Side::Far`], pure blue for
-/// undecided rays (as the renderer draws them).
-pub fn image(view: &View, sides: &[Side], near: &Sky) -> image::RgbImage {
-    image::RgbImage::from_fn(view.image.width, view.image.height, |i, j| {
-        let c = match sides[(j * view.image.width + i) as usize] {
-            Side::Near(d) => near.sample(&d),
-            Side::Far(d) => far_sky(&d),
-            Side::Undecided => renderer::UNDECIDED_COLOUR,
-        };
-        image::Rgb(c)
-    })
+/// The two skies, in the order of the metric files' `escape` statements.
+pub fn skies(near: Sky) -> [Sky; 2] {
+    [near, Sky::Function(far_sky)]
+}
+
+/// Renders `view` in the isotropic chart: the near sky around the throat, the far sky through
+/// it (`rays[k].sky` is [`NEAR`] or [`FAR`] for escaped rays).
+pub fn render(view: &View, near: Sky) -> Result<RenderOutput, SceneError> {
+    let st = WormholeIso {
+        params: wormhole_iso::WormholeIsoParams { b0: view.b0 },
+    };
+    let opts = RenderOptions { progress: true };
+    renderer::render_skies(&st, &iso_scene(view), &skies(near), &opts)
+}
+
+/// [`render`] in the spherical chart `(t, l, theta, phi)`.
+pub fn render_spherical(view: &View, near: Sky) -> Result<RenderOutput, SceneError> {
+    let st = Wormhole {
+        params: wormhole::WormholeParams { b0: view.b0 },
+    };
+    let opts = RenderOptions { progress: true };
+    renderer::render_skies(&st, &spherical_scene(view), &skies(near), &opts)
 }

@@ -1,10 +1,13 @@
 //! The wormhole's generated kernels, checked numerically: Christoffels against finite
-//! differences of the generated metric and against their closed forms, the throat, and the
-//! isotropic chart against the spherical one.
+//! differences of the generated metric and against their closed forms, the throat, the
+//! isotropic chart against the spherical one, the escape conditions; and renders in both
+//! charts with both skies.
 
-use kernels::Spacetime;
+use kernels::{Chart, Spacetime};
+use renderer::{Fate, Sky};
 use wormhole::{
-    rho, wormhole::WormholeParams, wormhole_iso::WormholeIsoParams, Wormhole, WormholeIso,
+    rho, wormhole::WormholeParams, wormhole_iso::WormholeIsoParams, View, Wormhole, WormholeIso,
+    ESCAPE_L, FAR, NEAR,
 };
 
 const B0: f64 = 1.3;
@@ -169,18 +172,37 @@ fn the_isotropic_chart_is_the_same_spacetime() {
                 assert_close(pulled, gs[a][b], 1e-8, &format!("g_{a}{b} at {x:?}"));
             }
         }
-        // The far side is the ball inside the throat sphere rho = b0/2; deep in it, captured.
+        // The far side is the ball inside the throat sphere rho = b0/2.
         assert_eq!(rho(B0, 0.0), B0 / 2.0);
         assert_eq!(l < 0.0, rho(B0, l) < B0 / 2.0);
     }
-    assert!(c.is_captured(&[0.0, 0.0, 0.0, rho(B0, -401.0 * B0)]));
-    assert!(!c.is_captured(&[0.0, 0.0, 0.0, rho(B0, -399.0 * B0)]));
 }
 
 #[test]
-fn a_tiny_render_shows_both_skies() {
-    // Looking straight at the throat: the centre goes through, the corners do not.
-    let view = wormhole::View {
+fn both_charts_let_rays_go_at_4000_throat_radii_on_either_side() {
+    let (s, c) = (sph(), iso());
+    assert_eq!((s.chart(), c.chart()), (Chart::Spherical, Chart::Cartesian));
+    assert_eq!(wormhole::wormhole::CHART, Chart::Spherical);
+    for (l, sky) in [
+        (1.001, Some(NEAR)),
+        (0.999, None),
+        (0.0, None),
+        (-0.999, None),
+        (-1.001, Some(FAR)),
+    ] {
+        let l = l * ESCAPE_L * B0;
+        assert_eq!(s.escaped(&[0.0, l, 1.0, 2.0]), sky, "l = {l}");
+        assert_eq!(c.escaped(&[0.0, 0.0, 0.0, rho(B0, l)]), sky, "l = {l}");
+        assert_eq!(c.escaped(&[0.0, rho(B0, l), 0.0, 0.0]), sky, "l = {l}");
+        assert!(
+            !s.is_captured(&[0.0, l, 1.0, 2.0]) && !c.is_captured(&[0.0, 0.0, 0.0, rho(B0, l)])
+        );
+    }
+}
+
+/// The 9 x 9 view straight at the throat.
+fn tiny() -> View {
+    View {
         image: renderer::scene::ImageSettings {
             width: 9,
             height: 9,
@@ -189,27 +211,83 @@ fn a_tiny_render_shows_both_skies() {
         },
         tolerance: 1e-7,
         ..Default::default()
-    };
-    let sides = wormhole::trace_view(&view).unwrap();
-    assert!(
-        matches!(sides[4 * 9 + 4], wormhole::Side::Far(_)),
-        "{:?}",
-        sides[40]
-    );
-    assert!(
-        matches!(sides[0], wormhole::Side::Near(_)),
-        "{:?}",
-        sides[0]
-    );
-    // The ray through the image centre is radial: it keeps its angles (theta, phi) through the
-    // throat, so it reaches the far side's infinity at the camera's own angular position.
-    if let wormhole::Side::Far(d) = sides[40] {
-        let inc = view.inclination_deg.to_radians();
-        let (n, toward) = (
-            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt(),
-            [inc.sin(), 0.0, inc.cos()],
-        );
-        let cos = (d[0] * toward[0] + d[1] * toward[1] + d[2] * toward[2]) / n;
-        assert!(cos > 0.999, "centre ray ends in direction {d:?}");
     }
+}
+
+fn angle(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    let n = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    let cos = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) / (n(a) * n(b));
+    cos.clamp(-1.0, 1.0).acos()
+}
+
+#[test]
+fn a_tiny_render_shows_both_skies() {
+    // Looking straight at the throat: the centre goes through, the corners do not.
+    let view = tiny();
+    let out = wormhole::render(&view, Sky::Procedural).unwrap();
+    let (centre, corner) = (out.ray(4, 4), out.ray(0, 0));
+    assert_eq!(
+        (centre.fate, centre.sky),
+        (Fate::Escaped, Some(FAR)),
+        "{centre:?}"
+    );
+    assert_eq!(
+        (corner.fate, corner.sky),
+        (Fate::Escaped, Some(NEAR)),
+        "{corner:?}"
+    );
+    assert_eq!(out.summary.escaped, 81, "{:?}", out.summary);
+    // The ray through the image centre is radial: it keeps its angles (theta, phi) through the
+    // throat, so it reaches the far side's infinity at the camera's own angular position. In
+    // the isotropic chart it moves toward rho = 0 there: its coordinate velocity points the
+    // other way, which is why the far sky is looked up at -d.
+    let inc = view.inclination_deg.to_radians();
+    let d = centre.direction.unwrap();
+    assert!(
+        angle(&d, &[-inc.sin(), 0.0, -inc.cos()]) < 1e-6,
+        "centre ray ends in direction {d:?}"
+    );
+    // The colours: the far sky through the throat, the near sky around it.
+    assert_eq!(out.image.get_pixel(4, 4).0, wormhole::far_sky(&d));
+    let d0 = corner.direction.unwrap();
+    assert_eq!(out.image.get_pixel(0, 0).0, renderer::sky::procedural(&d0));
+}
+
+#[test]
+fn the_spherical_chart_draws_the_same_view() {
+    let view = View {
+        image: renderer::scene::ImageSettings {
+            width: 16,
+            height: 10,
+            fov_deg: 70.0,
+            ..Default::default()
+        },
+        tolerance: 1e-9,
+        ..Default::default()
+    };
+    let iso = wormhole::render(&view, Sky::Procedural).unwrap();
+    let sph = wormhole::render_spherical(&view, Sky::Procedural).unwrap();
+    let (mut near, mut far) = (0f64, 0f64);
+    for (k, (a, b)) in iso.rays.iter().zip(&sph.rays).enumerate() {
+        assert_eq!((a.fate, a.sky), (b.fate, b.sky), "pixel {k}");
+        let d = angle(&a.direction.unwrap(), &b.direction.unwrap());
+        if a.sky == Some(NEAR) {
+            near = near.max(d);
+        } else {
+            far = far.max(d);
+        }
+    }
+    eprintln!("largest direction differences: near sky {near:e} rad, far sky {far:e} rad");
+    let s = &iso.summary;
+    assert!(
+        s.escaped_by_sky[NEAR] > 20 && s.escaped_by_sky[FAR] > 20,
+        "{s:?}"
+    );
+    // The near side: the same place to 1.6e-8 of 4000 b0 (rho and l differ by b0^2 / (4 rho)).
+    assert!(near < 1e-6, "{near:e}");
+    // The far side: in the isotropic chart the coordinate velocity where the ray escapes is
+    // the far side's direction reflected in the plane normal to the position, 2 asin(b / R)
+    // from its opposite at distance R = 4000 b0, b < b0 the ray's impact parameter (the
+    // spherical chart's is exact).
+    assert!(far < 2.0 * (1.0 / ESCAPE_L).asin() + 1e-7, "{far:e}");
 }
