@@ -204,10 +204,7 @@ const R_CAMERA: f64 = 50.0;
 
 /// Schwarzschild rays from a static camera at `R_CAMERA` in the x-y plane: the photon and the
 /// angle `psi` from the outward direction.
-fn schwarzschild_rays(
-    st: &SchwarzschildKs,
-    psis: &[f64],
-) -> Vec<([f64; 4], [f64; 4])> {
+fn schwarzschild_rays(st: &SchwarzschildKs, psis: &[f64]) -> Vec<([f64; 4], [f64; 4])> {
     let camera = Camera::new(
         st,
         &CameraSettings {
@@ -227,12 +224,7 @@ fn schwarzschild_rays(
 }
 
 /// Measures one configuration (the picture's reference given).
-fn measure(
-    integrator: Integrator,
-    tolerance: f64,
-    picture: &Picture,
-    reference: &[Traced],
-) -> Row {
+fn measure(integrator: Integrator, tolerance: f64, picture: &Picture, reference: &[Traced]) -> Row {
     let hole = Schwarzschild { mass: 1.0 };
     let st = SchwarzschildKs {
         params: SchwarzschildKsParams { M: 1.0 },
@@ -249,9 +241,11 @@ fn measure(
         .iter()
         .zip(&traced)
         .map(|(&psi, t)| {
-            let want = hole
-                .static_ray(R_CAMERA, psi)
-                .sky_direction(1000.0, &[1.0, 0.0, 0.0], &[0.0, 1.0, 0.0]);
+            let want = hole.static_ray(R_CAMERA, psi).sky_direction(
+                1000.0,
+                &[1.0, 0.0, 0.0],
+                &[0.0, 1.0, 0.0],
+            );
             match (t.crossing, want) {
                 (Some(c), Some(w)) => angle(&c.direction(), &w),
                 _ => std::f64::consts::PI,
@@ -304,8 +298,8 @@ fn measure(
         if let Some(c) = t.crossing {
             let (k0, k1) = (chart.constants(x0, p0), chart.constants(&c.x, &c.p));
             let scale = k0.energy.powi(2) + k0.angular_momentum.powi(2) + k0.carter.abs();
-            lz_error = lz_error
-                .max((k1.angular_momentum - k0.angular_momentum).abs() / scale.sqrt());
+            lz_error =
+                lz_error.max((k1.angular_momentum - k0.angular_momentum).abs() / scale.sqrt());
             carter_error = carter_error.max((k1.carter - k0.carter).abs() / scale);
         }
     }
@@ -389,7 +383,10 @@ impl StudyOptions {
 }
 
 /// The whole study: one row per configuration, then the effects' timings.
-pub fn accuracy(opts: &StudyOptions, mut progress: impl FnMut(&str)) -> (Vec<Row>, Vec<EffectsRow>) {
+pub fn accuracy(
+    opts: &StudyOptions,
+    mut progress: impl FnMut(&str),
+) -> (Vec<Row>, Vec<EffectsRow>) {
     let picture = Picture::new(opts.size);
     progress("reference picture (dop853, tolerance 1e-13)");
     let (reference, _) = picture.trace(Integrator::Generic(Method::Dop853), REFERENCE_TOLERANCE);
@@ -551,7 +548,9 @@ pub fn plot(rows: &[Row]) -> Result<Vec<u8>, String> {
         };
         let colours = [RED, BLUE, GREEN, MAGENTA, BLACK];
         let panels_spec: [(&str, fn(&Row) -> f64); 2] = [
-            ("picture: median sky-direction error (rad)", |r| r.sky_median),
+            ("picture: median sky-direction error (rad)", |r| {
+                r.sky_median
+            }),
             ("Schwarzschild: max deflection error (rad)", |r| {
                 r.deflection_max
             }),
@@ -561,12 +560,12 @@ pub fn plot(rows: &[Row]) -> Result<Vec<u8>, String> {
                 .iter()
                 .map(|r| (r.ray_micros, value(r).max(1e-17)))
                 .collect();
-            let (x0, x1) = pts
-                .iter()
-                .fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
-            let (y0, y1) = pts
-                .iter()
-                .fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
+            let (x0, x1) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+                (a.min(p.0), b.max(p.0))
+            });
+            let (y0, y1) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+                (a.min(p.1), b.max(p.1))
+            });
             let mut chart = ChartBuilder::on(panel)
                 .caption(title, ("sans-serif", 22))
                 .margin(15)

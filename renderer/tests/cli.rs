@@ -349,8 +349,15 @@ fn accuracy_study_writes_its_tables_and_plot() {
         .arg(&dir)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert_eq!(files_in(&dir), ["accuracy.csv", "accuracy.md", "accuracy.png"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        files_in(&dir),
+        ["accuracy.csv", "accuracy.md", "accuracy.png"]
+    );
     let csv = std::fs::read_to_string(dir.join("accuracy.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     // Header, then the renderer, dopri5 and dop853 at two tolerances each and RK4 at one step.

@@ -78,7 +78,10 @@ fn study(study: &Study) -> Result<String, String> {
             };
             let md = write_accuracy(out, &opts, |what| eprintln!("measuring {what}"))?;
             println!("{md}");
-            Ok(format!("wrote {}", out.join("accuracy.{md,csv,png}").display()))
+            Ok(format!(
+                "wrote {}",
+                out.join("accuracy.{md,csv,png}").display()
+            ))
         }
     }
 }
@@ -87,7 +90,10 @@ fn run(args: &Args) -> Result<String, String> {
     if let Some(Command::Study { study: s }) = &args.command {
         return study(s);
     }
-    let output_path = args.output.as_ref().ok_or("an output file (-o) is required")?;
+    let output_path = args
+        .output
+        .as_ref()
+        .ok_or("an output file (-o) is required")?;
     let mut scene = match &args.scene {
         Some(p) => Scene::from_file(p).map_err(|e| e.to_string())?,
         None => Scene::builtin(),
