@@ -65,8 +65,10 @@ pub enum Chart {
 }
 
 /// A spacetime as the ray tracer sees it, at a coordinate point `x = [x^0, x^1, x^2, x^3]`:
-/// the metric and its derivatives, the geodesic and geodesic-deviation right-hand sides, and
-/// the capture predicate. Generated modules implement it for their metric's struct.
+/// the metric and its derivatives, the geodesic and geodesic-deviation right-hand sides, the
+/// capture predicate, and (with defaults, so implementations written before them still
+/// compile) the escape regions and the chart. Generated modules implement it for their
+/// metric's struct.
 ///
 /// Index conventions: `g[a][b] = g_ab`, `g_inv[a][b] = g^ab`, `dg[c][a][b] = ∂_c g_ab`,
 /// `gamma[a][b][c] = Γ^a_bc`. Photons are traced with the Hamiltonian `H = 1/2 g^ab p_a p_b`
