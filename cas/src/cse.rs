@@ -314,11 +314,13 @@ pub fn compile(
         return Ok(plain);
     }
     // Also lower with the reciprocal of every base that two or more products divide by, and
-    // keep whichever program has fewer operations (then fewer divisions).
+    // keep whichever program is cheaper, a division weighing as four operations (a division
+    // takes several times the latency and throughput of a multiplication).
     let shared = lower(ir.shared_denominators(&outs));
     let cost = |p: &Program| {
         let (body, pre) = p.counts();
-        (body.total() + pre.total(), body.div + pre.div)
+        let (ops, div) = (body.total() + pre.total(), body.div + pre.div);
+        (ops + 3 * div, div)
     };
     Ok(if cost(&shared) < cost(&plain) {
         shared

@@ -12,7 +12,7 @@ pub const COORDINATES: [&str; 4] = ["t", "x", "y", "z"];
 pub const PARAMETERS: [&str; 2] = ["M", "a"];
 /// The chart: Cartesian `(t, x, y, z)`, the renderer's scene coordinates.
 pub const CHART: ::kernels::Chart = ::kernels::Chart::Cartesian;
-/// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 44 operations (plus 15 in the prelude).
+/// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 45 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
@@ -26,8 +26,8 @@ pub fn metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
     let tmp5 = tmp4 * tmp4;
     let tmp6 = M * (tmp4 * tmp5) / (tmp3 + tmp5 * tmp5);
     let tmp7 = x * tmp4 + y * a;
-    let tmp8 = tmp1 + tmp5;
-    let tmp9 = tmp6 / tmp8;
+    let tmp8 = 1.0 / (tmp1 + tmp5);
+    let tmp9 = tmp6 * tmp8;
     let tmp10 = tmp7 * tmp9;
     let tmp11 = 2.0 * tmp10;
     let tmp12 = y * tmp4 - x * a;
@@ -35,7 +35,7 @@ pub fn metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
     let tmp14 = 2.0 * tmp13;
     let tmp15 = z / tmp4;
     let tmp16 = 2.0 * (tmp6 * tmp15);
-    let tmp17 = tmp6 / (tmp8 * tmp8);
+    let tmp17 = tmp6 * (tmp8 * tmp8);
     let tmp18 = 2.0 * (tmp17 * (tmp7 * tmp12));
     let tmp19 = 2.0 * (tmp10 * tmp15);
     let tmp20 = 2.0 * (tmp13 * tmp15);
@@ -46,7 +46,7 @@ pub fn metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
         [tmp16, tmp19, tmp20, 1.0 + 2.0 * (tmp6 * (tmp15 * tmp15))],
     ]
 }
-/// The inverse metric `g^ab`: `g_inv[a][b]` (KerrSchildNull). Computes 10 independent component(s) in 44 operations (plus 15 in the prelude).
+/// The inverse metric `g^ab`: `g_inv[a][b]` (KerrSchildNull). Computes 10 independent component(s) in 45 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn inverse_metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
@@ -60,8 +60,8 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
     let tmp5 = tmp4 * tmp4;
     let tmp6 = M * (tmp4 * tmp5) / (tmp3 + tmp5 * tmp5);
     let tmp7 = x * tmp4 + y * a;
-    let tmp8 = tmp1 + tmp5;
-    let tmp9 = tmp6 / tmp8;
+    let tmp8 = 1.0 / (tmp1 + tmp5);
+    let tmp9 = tmp6 * tmp8;
     let tmp10 = tmp7 * tmp9;
     let tmp11 = 2.0 * tmp10;
     let tmp12 = y * tmp4 - x * a;
@@ -69,7 +69,7 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
     let tmp14 = 2.0 * tmp13;
     let tmp15 = z / tmp4;
     let tmp16 = 2.0 * (tmp6 * tmp15);
-    let tmp17 = tmp6 / (tmp8 * tmp8);
+    let tmp17 = tmp6 * (tmp8 * tmp8);
     let tmp18 = -(2.0 * (tmp17 * (tmp7 * tmp12)));
     let tmp19 = -(2.0 * (tmp10 * tmp15));
     let tmp20 = -(2.0 * (tmp13 * tmp15));
@@ -657,7 +657,7 @@ pub fn geodesic_acceleration(
         -(tmp86 + 2.0 * (tmp87 * tmp94)),
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 119 operations (plus 16 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 121 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -676,62 +676,64 @@ pub fn hamiltonian_rhs(
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = 1.0 / tmp7;
-    let tmp9 = tmp7 * tmp7;
-    let tmp10 = tmp7 * tmp9;
-    let tmp11 = tmp9 * tmp9;
-    let tmp12 = 1.0 / (tmp5 + tmp11);
-    let tmp13 = M * tmp12;
-    let tmp14 = tmp10 * tmp13;
+    let tmp8 = tmp7 * tmp7;
+    let tmp9 = tmp7 * tmp8;
+    let tmp10 = tmp8 * tmp8;
+    let tmp11 = 1.0 / (tmp5 + tmp10);
+    let tmp12 = M * tmp11;
+    let tmp13 = tmp9 * tmp12;
+    let tmp14 = 1.0 / tmp7;
     let tmp15 = z * p3;
-    let tmp16 = tmp3 + tmp9;
+    let tmp16 = tmp3 + tmp8;
     let tmp17 = 1.0 / tmp16;
     let tmp18 = x * tmp7 + y * a;
     let tmp19 = y * tmp7 - x * a;
-    let tmp20 = (tmp18 * p1 + tmp19 * p2) * tmp17;
-    let tmp21 = p0 - (tmp15 * tmp8 + tmp20);
-    let tmp22 = tmp14 * tmp21;
-    let tmp23 = tmp22 * tmp17;
-    let tmp24 = 1.0 / (tmp7 * (tmp6 - tmp9));
+    let tmp20 = tmp17 * (tmp18 * p1 + tmp19 * p2);
+    let tmp21 = p0 - (tmp14 * tmp15 + tmp20);
+    let tmp22 = tmp13 * tmp21;
+    let tmp23 = tmp17 * tmp22;
+    let tmp24 = 1.0 / -(tmp7 * (tmp6 - tmp8));
     let tmp25 = tmp7 * tmp24;
     let tmp26 = x * tmp24;
-    let tmp27 = 0.5 * (tmp26 * (y * tmp9));
-    let tmp28 = tmp10 * tmp20;
-    let tmp29 = tmp13 * tmp21;
-    let tmp30 = tmp29 * (tmp11 * (0.75 - tmp11 * tmp12));
+    let tmp27 = 0.5 * (tmp26 * (y * tmp8));
+    let tmp28 = tmp9 * tmp20;
+    let tmp29 = tmp12 * tmp21;
+    let tmp30 = tmp29 * (tmp10 * (0.75 - tmp10 * tmp11));
     let tmp31 = y * tmp24;
-    let tmp32 = z * tmp16 * tmp24;
+    let tmp32 = tmp24 * (z * tmp16);
     (
         [
             -(p0 + tmp22 * 2.0),
             p1 + 2.0 * (tmp18 * tmp23),
             p2 + 2.0 * (tmp19 * tmp23),
-            p3 + 2.0 * (z * tmp22 * tmp8),
+            p3 + 2.0 * (tmp22 * (z * tmp14)),
         ],
         [
             0.0,
             -(2.0
                 * (tmp21
-                    * (tmp14
-                        * ((tmp26 * tmp28
-                            + ((1.0 - 0.5 * (tmp0 * tmp25)) * (tmp7 * p1)
-                                - p2 * (a + tmp27))) * tmp17 + 0.5 * (tmp15 * tmp26))
-                        + tmp26 * tmp30))),
+                    * (tmp13
+                        * (tmp17
+                            * ((1.0 + 0.5 * (tmp0 * tmp25)) * (tmp7 * p1)
+                                - p2 * (a - tmp27) - tmp26 * tmp28) - 0.5 * (tmp15 * tmp26))
+                        - tmp26 * tmp30))),
             -(2.0
                 * (tmp21
-                    * (tmp14
-                        * ((tmp28 * tmp31
-                            + (p1 * (a - tmp27)
-                                + (1.0 - 0.5 * (tmp1 * tmp25)) * (tmp7 * p2))) * tmp17
-                            + 0.5 * (tmp15 * tmp31)) + tmp30 * tmp31))),
-            -(tmp21
-                * (tmp14
-                    * (tmp32
-                        * (tmp15 / tmp9
-                            - (x * p1 + y * p2 - 2.0 * (tmp7 * tmp20)) * tmp17)
-                        + 2.0 * (p3 * tmp8))
-                    + (tmp7 * ((z * tmp3 - tmp10 * tmp32) * 0.6666666666666666) * tmp12
-                        + 0.5 * tmp32) * (tmp9 * tmp29) * 3.0)),
+                    * (tmp13
+                        * (tmp17
+                            * (p1 * (a + tmp27)
+                                + (1.0 + 0.5 * (tmp1 * tmp25)) * (tmp7 * p2)
+                                - tmp28 * tmp31) - 0.5 * (tmp15 * tmp31))
+                        - tmp30 * tmp31))),
+            tmp21
+                * ((0.5 * tmp32
+                    - (z * tmp3 + tmp9 * tmp32) * 0.6666666666666666 * (tmp7 * tmp11))
+                    * (tmp8 * tmp29) * 3.0
+                    - tmp13
+                        * (2.0 * (tmp14 * p3)
+                            - tmp32
+                                * (tmp15 * (tmp14 * tmp14)
+                                    - tmp17 * (x * p1 + y * p2 - 2.0 * (tmp7 * tmp20))))),
         ],
     )
 }

@@ -13,7 +13,7 @@ pub const COORDINATES: [&str; 4] = ["t", "x", "y", "z"];
 pub const PARAMETERS: [&str; 3] = ["M", "a", "Q"];
 /// The chart: Cartesian `(t, x, y, z)`, the renderer's scene coordinates.
 pub const CHART: ::kernels::Chart = ::kernels::Chart::Cartesian;
-/// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 47 operations (plus 15 in the prelude).
+/// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 48 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] {
@@ -27,8 +27,8 @@ pub fn metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] {
     let tmp5 = tmp4 * tmp4;
     let tmp6 = tmp5 * (tmp4 * M - 0.5 * (Q * Q)) / (tmp3 + tmp5 * tmp5);
     let tmp7 = x * tmp4 + y * a;
-    let tmp8 = tmp1 + tmp5;
-    let tmp9 = tmp6 / tmp8;
+    let tmp8 = 1.0 / (tmp1 + tmp5);
+    let tmp9 = tmp6 * tmp8;
     let tmp10 = tmp7 * tmp9;
     let tmp11 = 2.0 * tmp10;
     let tmp12 = y * tmp4 - x * a;
@@ -36,7 +36,7 @@ pub fn metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] {
     let tmp14 = 2.0 * tmp13;
     let tmp15 = z / tmp4;
     let tmp16 = 2.0 * (tmp6 * tmp15);
-    let tmp17 = tmp6 / (tmp8 * tmp8);
+    let tmp17 = tmp6 * (tmp8 * tmp8);
     let tmp18 = 2.0 * (tmp17 * (tmp7 * tmp12));
     let tmp19 = 2.0 * (tmp10 * tmp15);
     let tmp20 = 2.0 * (tmp13 * tmp15);
@@ -47,7 +47,7 @@ pub fn metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] {
         [tmp16, tmp19, tmp20, 1.0 + 2.0 * (tmp6 * (tmp15 * tmp15))],
     ]
 }
-/// The inverse metric `g^ab`: `g_inv[a][b]` (KerrSchildNull). Computes 10 independent component(s) in 47 operations (plus 15 in the prelude).
+/// The inverse metric `g^ab`: `g_inv[a][b]` (KerrSchildNull). Computes 10 independent component(s) in 48 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn inverse_metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] {
@@ -61,8 +61,8 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] 
     let tmp5 = tmp4 * tmp4;
     let tmp6 = tmp5 * (tmp4 * M - 0.5 * (Q * Q)) / (tmp3 + tmp5 * tmp5);
     let tmp7 = x * tmp4 + y * a;
-    let tmp8 = tmp1 + tmp5;
-    let tmp9 = tmp6 / tmp8;
+    let tmp8 = 1.0 / (tmp1 + tmp5);
+    let tmp9 = tmp6 * tmp8;
     let tmp10 = tmp7 * tmp9;
     let tmp11 = 2.0 * tmp10;
     let tmp12 = y * tmp4 - x * a;
@@ -70,7 +70,7 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] 
     let tmp14 = 2.0 * tmp13;
     let tmp15 = z / tmp4;
     let tmp16 = 2.0 * (tmp6 * tmp15);
-    let tmp17 = tmp6 / (tmp8 * tmp8);
+    let tmp17 = tmp6 * (tmp8 * tmp8);
     let tmp18 = -(2.0 * (tmp17 * (tmp7 * tmp12)));
     let tmp19 = -(2.0 * (tmp10 * tmp15));
     let tmp20 = -(2.0 * (tmp13 * tmp15));
@@ -636,7 +636,7 @@ pub fn geodesic_acceleration(
         -(tmp84 + tmp85 * tmp92),
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 127 operations (plus 16 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 129 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -655,60 +655,64 @@ pub fn hamiltonian_rhs(
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = 1.0 / tmp7;
-    let tmp9 = tmp7 * tmp7;
-    let tmp10 = tmp7 * M * 2.0 - Q * Q;
-    let tmp11 = 1.0 / (tmp5 + tmp9 * tmp9);
-    let tmp12 = tmp10 * tmp11;
-    let tmp13 = tmp9 * tmp12;
+    let tmp8 = tmp7 * tmp7;
+    let tmp9 = tmp7 * M * 2.0 - Q * Q;
+    let tmp10 = 1.0 / (tmp5 + tmp8 * tmp8);
+    let tmp11 = tmp9 * tmp10;
+    let tmp12 = tmp8 * tmp11;
+    let tmp13 = 1.0 / tmp7;
     let tmp14 = z * p3;
-    let tmp15 = tmp3 + tmp9;
+    let tmp15 = tmp3 + tmp8;
     let tmp16 = 1.0 / tmp15;
     let tmp17 = x * tmp7 + y * a;
     let tmp18 = y * tmp7 - x * a;
-    let tmp19 = (tmp17 * p1 + tmp18 * p2) * tmp16;
-    let tmp20 = p0 - (tmp14 * tmp8 + tmp19);
-    let tmp21 = tmp13 * tmp20;
-    let tmp22 = tmp21 * tmp16;
-    let tmp23 = 1.0 / (tmp7 * (tmp6 - tmp9));
+    let tmp19 = tmp16 * (tmp17 * p1 + tmp18 * p2);
+    let tmp20 = p0 - (tmp13 * tmp14 + tmp19);
+    let tmp21 = tmp12 * tmp20;
+    let tmp22 = tmp16 * tmp21;
+    let tmp23 = 1.0 / -(tmp7 * (tmp6 - tmp8));
     let tmp24 = tmp7 * tmp23;
     let tmp25 = x * tmp23;
-    let tmp26 = 0.5 * (tmp25 * (y * tmp9));
-    let tmp27 = tmp7 * tmp9;
-    let tmp28 = tmp27 * tmp23;
+    let tmp26 = 0.5 * (tmp25 * (y * tmp8));
+    let tmp27 = tmp7 * tmp8;
+    let tmp28 = tmp23 * tmp27;
     let tmp29 = x * tmp28;
-    let tmp30 = tmp20 * tmp11;
-    let tmp31 = (tmp10 + tmp7 * (M - 2.0 * (tmp12 * tmp27))) * tmp30;
+    let tmp30 = tmp20 * tmp10;
+    let tmp31 = (tmp9 + tmp7 * (M - 2.0 * (tmp11 * tmp27))) * tmp30;
     let tmp32 = y * tmp28;
     let tmp33 = z * tmp15;
     (
-        [-(p0 + tmp21), p1 + tmp17 * tmp22, p2 + tmp18 * tmp22, p3 + z * tmp21 * tmp8],
+        [
+            -(p0 + tmp21),
+            p1 + tmp17 * tmp22,
+            p2 + tmp18 * tmp22,
+            p3 + tmp21 * (z * tmp13),
+        ],
         [
             0.0,
             -(tmp20
-                * (tmp13
-                    * ((tmp19 * tmp29
-                        + ((1.0 - 0.5 * (tmp0 * tmp24)) * (tmp7 * p1)
-                            - p2 * (a + tmp26))) * tmp16 + 0.5 * (tmp14 * tmp25))
-                    + 0.5 * (tmp29 * tmp31))),
+                * (tmp12
+                    * (tmp16
+                        * ((1.0 + 0.5 * (tmp0 * tmp24)) * (tmp7 * p1) - p2 * (a - tmp26)
+                            - tmp19 * tmp29) - 0.5 * (tmp14 * tmp25))
+                    - 0.5 * (tmp29 * tmp31))),
             -(tmp20
-                * (tmp13
-                    * ((tmp19 * tmp32
-                        + (p1 * (a - tmp26)
-                            + (1.0 - 0.5 * (tmp1 * tmp24)) * (tmp7 * p2))) * tmp16
-                        + 0.5 * (y * tmp14 * tmp23)) + 0.5 * (tmp31 * tmp32))),
+                * (tmp12
+                    * (tmp16
+                        * (p1 * (a + tmp26) + (1.0 + 0.5 * (tmp1 * tmp24)) * (tmp7 * p2)
+                            - tmp19 * tmp32) - 0.5 * (tmp23 * (y * tmp14)))
+                    - 0.5 * (tmp31 * tmp32))),
             -(tmp20
-                * (tmp13
-                    * (p3 * tmp8
-                        + 0.5
-                            * (tmp33
-                                * (tmp14 / tmp9
-                                    - (x * p1 + y * p2 - 2.0 * (tmp7 * tmp19)) * tmp16)
-                                * tmp23))
+                * (tmp12
+                    * (tmp13 * p3
+                        - 0.5
+                            * ((tmp14 * (tmp13 * tmp13)
+                                - tmp16 * (x * p1 + y * p2 - 2.0 * (tmp7 * tmp19)))
+                                * (tmp23 * tmp33)))
                     + (tmp7
-                        * (tmp12 * (z * tmp3 - tmp28 * tmp33)
-                            + 0.5 * (M * tmp33 * tmp23)) + 0.5 * (tmp10 * tmp33 * tmp23))
-                        * (tmp7 * tmp30))),
+                        * (tmp11 * (z * tmp3 + tmp28 * tmp33)
+                            - 0.5 * (tmp33 * (M * tmp23)))
+                        - 0.5 * (tmp33 * (tmp9 * tmp23))) * (tmp7 * tmp30))),
         ],
     )
 }

@@ -46,7 +46,7 @@ pub fn inverse_metric(x: &[f64; 4], params: &ReissnerNordstromParams) -> [[f64; 
         [0.0, 0.0, 0.0, tmp2 / (tmp3 * tmp3)],
     ]
 }
-/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 5 independent component(s) in 23 operations (plus 0 in the prelude).
+/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 5 independent component(s) in 24 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric_derivatives(
@@ -56,11 +56,10 @@ pub fn metric_derivatives(
     let ReissnerNordstromParams { M, Q } = *params;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
-    let tmp1 = r * r;
-    let tmp2 = Q * Q * tmp0;
-    let tmp3 = (M - tmp2) / tmp1;
-    let tmp4 = 1.0 - (M * 2.0 - tmp2) * tmp0;
-    let tmp5 = theta.sin();
+    let tmp1 = tmp0 * (Q * Q);
+    let tmp2 = tmp0 * tmp0 * (M - tmp1);
+    let tmp3 = 1.0 - tmp0 * (M * 2.0 - tmp1);
+    let tmp4 = theta.sin();
     [
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -69,16 +68,16 @@ pub fn metric_derivatives(
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [-(tmp3 * 2.0), 0.0, 0.0, 0.0],
-            [0.0, -(2.0 * (tmp3 / (tmp4 * tmp4))), 0.0, 0.0],
+            [-(tmp2 * 2.0), 0.0, 0.0, 0.0],
+            [0.0, -(2.0 * (tmp2 / (tmp3 * tmp3))), 0.0, 0.0],
             [0.0, 0.0, r * 2.0, 0.0],
-            [0.0, 0.0, 0.0, 2.0 * (r * (tmp5 * tmp5))],
+            [0.0, 0.0, 0.0, 2.0 * (r * (tmp4 * tmp4))],
         ],
         [
             [0.0, 0.0, 0.0, 0.0],
             [0.0, 0.0, 0.0, 0.0],
             [0.0, 0.0, 0.0, 0.0],
-            [0.0, 0.0, 0.0, 2.0 * (theta.cos() * (tmp1 * tmp5))],
+            [0.0, 0.0, 0.0, 2.0 * (theta.cos() * (tmp4 * (r * r)))],
         ],
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -133,7 +132,7 @@ pub fn christoffel(
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 44 operations (plus 0 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 45 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -145,23 +144,24 @@ pub fn geodesic_acceleration(
     let [k0, k1, k2, k3] = *k;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
-    let tmp1 = Q * Q * tmp0;
-    let tmp2 = 1.0 - (M * 2.0 - tmp1) * tmp0;
-    let tmp3 = (M - tmp1) / (r * r);
-    let tmp4 = theta.sin();
-    let tmp5 = k3 * k3;
-    let tmp6 = theta.cos();
-    let tmp7 = r * tmp4;
+    let tmp1 = tmp0 * (Q * Q);
+    let tmp2 = 1.0 - tmp0 * (M * 2.0 - tmp1);
+    let tmp3 = 1.0 / tmp2;
+    let tmp4 = tmp0 * tmp0 * (M - tmp1);
+    let tmp5 = theta.sin();
+    let tmp6 = k3 * k3;
+    let tmp7 = theta.cos();
+    let tmp8 = r * tmp5;
     [
-        -(2.0 * (tmp3 * (k0 * k1) / tmp2)),
+        -(2.0 * (tmp4 * (k1 * (tmp3 * k0)))),
         tmp2
-            * (r * (k2 * k2 + tmp4 * tmp4 * tmp5)
-                - tmp3 * (k0 * k0 - k1 * k1 / (tmp2 * tmp2))),
-        -((2.0 * (k1 * k2) - tmp7 * (tmp5 * tmp6)) * tmp0),
-        -(2.0 * (k3 * (k1 * tmp4 + tmp6 * (r * k2)) / tmp7)),
+            * (r * (k2 * k2 + tmp5 * tmp5 * tmp6)
+                - tmp4 * (k0 * k0 - tmp3 * tmp3 * (k1 * k1))),
+        -(tmp0 * (2.0 * (k1 * k2) - tmp8 * (tmp6 * tmp7))),
+        -(2.0 * (k3 * (k1 * tmp5 + tmp7 * (r * k2)) / tmp8)),
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 36 operations (plus 0 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 37 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -173,46 +173,46 @@ pub fn hamiltonian_rhs(
     let [p0, p1, p2, p3] = *p;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
-    let tmp1 = Q * Q * tmp0;
-    let tmp2 = 1.0 - (M * 2.0 - tmp1) * tmp0;
-    let tmp3 = r * r;
-    let tmp4 = 1.0 / tmp3;
-    let tmp5 = theta.sin();
+    let tmp1 = tmp0 * (Q * Q);
+    let tmp2 = 1.0 - tmp0 * (M * 2.0 - tmp1);
+    let tmp3 = 1.0 / tmp2;
+    let tmp4 = tmp0 * tmp0;
+    let tmp5 = 1.0 / theta.sin();
     let tmp6 = tmp5 * tmp5;
     let tmp7 = p3 * p3;
     (
-        [-(p0 / tmp2), tmp2 * p1, p2 * tmp4, p3 / (tmp3 * tmp6)],
+        [-(tmp3 * p0), tmp2 * p1, tmp4 * p2, p3 * (tmp4 * tmp6)],
         [
             0.0,
-            (p2 * p2 + tmp7 / tmp6) / (r * tmp3)
-                - (M - tmp1) * (p0 * p0 / (tmp2 * tmp2) + p1 * p1) * tmp4,
-            tmp7 * theta.cos() / (tmp3 * (tmp5 * tmp6)),
+            tmp0 * tmp4 * (p2 * p2 + tmp6 * tmp7)
+                - (tmp3 * tmp3 * (p0 * p0) + p1 * p1) * (tmp4 * (M - tmp1)),
+            theta.cos() * (tmp5 * tmp6 * (tmp4 * tmp7)),
             0.0,
         ],
     )
 }
-/// The 6 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 25 operations (plus 0 in the prelude).
+/// The 6 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 26 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 6] {
     let ReissnerNordstromParams { M, Q } = *params;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
-    let tmp1 = r * r;
-    let tmp2 = Q * Q * tmp0;
-    let tmp3 = 1.0 - (M * 2.0 - tmp2) * tmp0;
-    let tmp4 = r * ((M - tmp2) / tmp1);
+    let tmp1 = tmp0 * tmp0;
+    let tmp2 = tmp0 * (Q * Q);
+    let tmp3 = 1.0 - tmp0 * (M * 2.0 - tmp2);
+    let tmp4 = r * (tmp1 * (M - tmp2));
     let tmp5 = tmp3 * tmp4;
     let tmp6 = theta.sin();
     let tmp7 = tmp6 * tmp6;
     let tmp8 = tmp4 / tmp3;
     [
-        -((M - tmp2 * 1.5) / (r * tmp1) * 2.0),
+        -(tmp0 * tmp1 * (M - tmp2 * 1.5) * 2.0),
         tmp5,
         tmp5 * tmp7,
         -tmp8,
         -(tmp7 * tmp8),
-        (1.0 - tmp3) * (tmp1 * tmp7),
+        (1.0 - tmp3) * (tmp7 * (r * r)),
     ]
 }
 /// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 85 operations (plus 0 in the prelude).

@@ -44,7 +44,7 @@ pub fn inverse_metric(x: &[f64; 4], params: &SchwarzschildParams) -> [[f64; 4]; 
         [0.0, 0.0, 0.0, tmp2 / (tmp3 * tmp3)],
     ]
 }
-/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 5 independent component(s) in 19 operations (plus 0 in the prelude).
+/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 5 independent component(s) in 20 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric_derivatives(
@@ -53,9 +53,10 @@ pub fn metric_derivatives(
 ) -> [[[f64; 4]; 4]; 4] {
     let SchwarzschildParams { M } = *params;
     let [t, r, theta, phi] = *x;
-    let tmp0 = r * r;
-    let tmp1 = 1.0 - 2.0 * (M / r);
-    let tmp2 = theta.sin();
+    let tmp0 = 1.0 / r;
+    let tmp1 = tmp0 * tmp0 * M;
+    let tmp2 = 1.0 - 2.0 * (tmp0 * M);
+    let tmp3 = theta.sin();
     [
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -64,16 +65,16 @@ pub fn metric_derivatives(
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [-(M / tmp0 * 2.0), 0.0, 0.0, 0.0],
-            [0.0, -(2.0 * (M / (tmp0 * (tmp1 * tmp1)))), 0.0, 0.0],
+            [-(tmp1 * 2.0), 0.0, 0.0, 0.0],
+            [0.0, -(2.0 * (tmp1 / (tmp2 * tmp2))), 0.0, 0.0],
             [0.0, 0.0, r * 2.0, 0.0],
-            [0.0, 0.0, 0.0, 2.0 * (r * (tmp2 * tmp2))],
+            [0.0, 0.0, 0.0, 2.0 * (r * (tmp3 * tmp3))],
         ],
         [
             [0.0, 0.0, 0.0, 0.0],
             [0.0, 0.0, 0.0, 0.0],
             [0.0, 0.0, 0.0, 0.0],
-            [0.0, 0.0, 0.0, 2.0 * (theta.cos() * (tmp0 * tmp2))],
+            [0.0, 0.0, 0.0, 2.0 * (theta.cos() * (tmp3 * (r * r)))],
         ],
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -124,7 +125,7 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildParams) -> [[[f64; 4]; 4]
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 40 operations (plus 0 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 41 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -136,22 +137,23 @@ pub fn geodesic_acceleration(
     let [k0, k1, k2, k3] = *k;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
-    let tmp1 = 1.0 - M * tmp0 * 2.0;
-    let tmp2 = M / (r * r);
-    let tmp3 = theta.sin();
-    let tmp4 = k3 * k3;
-    let tmp5 = theta.cos();
-    let tmp6 = r * tmp3;
+    let tmp1 = 1.0 - tmp0 * M * 2.0;
+    let tmp2 = 1.0 / tmp1;
+    let tmp3 = M * (tmp0 * tmp0);
+    let tmp4 = theta.sin();
+    let tmp5 = k3 * k3;
+    let tmp6 = theta.cos();
+    let tmp7 = r * tmp4;
     [
-        -(2.0 * (tmp2 * (k0 * k1) / tmp1)),
+        -(2.0 * (tmp3 * (k1 * (tmp2 * k0)))),
         tmp1
-            * (r * (k2 * k2 + tmp3 * tmp3 * tmp4)
-                - tmp2 * (k0 * k0 - k1 * k1 / (tmp1 * tmp1))),
-        -((2.0 * (k1 * k2) - tmp6 * (tmp4 * tmp5)) * tmp0),
-        -(2.0 * (k3 * (k1 * tmp3 + tmp5 * (r * k2)) / tmp6)),
+            * (r * (k2 * k2 + tmp4 * tmp4 * tmp5)
+                - tmp3 * (k0 * k0 - tmp2 * tmp2 * (k1 * k1))),
+        -(tmp0 * (2.0 * (k1 * k2) - tmp7 * (tmp5 * tmp6))),
+        -(2.0 * (k3 * (k1 * tmp4 + tmp6 * (r * k2)) / tmp7)),
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 31 operations (plus 0 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 32 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -163,43 +165,44 @@ pub fn hamiltonian_rhs(
     let [p0, p1, p2, p3] = *p;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
-    let tmp1 = 1.0 - M * tmp0 * 2.0;
-    let tmp2 = r * r;
-    let tmp3 = 1.0 / tmp2;
-    let tmp4 = theta.sin();
+    let tmp1 = 1.0 - tmp0 * M * 2.0;
+    let tmp2 = 1.0 / tmp1;
+    let tmp3 = tmp0 * tmp0;
+    let tmp4 = 1.0 / theta.sin();
     let tmp5 = tmp4 * tmp4;
     let tmp6 = p3 * p3;
     (
-        [-(p0 / tmp1), tmp1 * p1, p2 * tmp3, p3 / (tmp2 * tmp5)],
+        [-(tmp2 * p0), tmp1 * p1, tmp3 * p2, p3 * (tmp3 * tmp5)],
         [
             0.0,
-            -((M * (p0 * p0 / (tmp1 * tmp1) + p1 * p1) - (p2 * p2 + tmp6 / tmp5) * tmp0)
-                * tmp3),
-            tmp6 * theta.cos() / (tmp2 * (tmp4 * tmp5)),
+            -(tmp3
+                * (M * (tmp2 * tmp2 * (p0 * p0) + p1 * p1)
+                    - tmp0 * (p2 * p2 + tmp5 * tmp6))),
+            theta.cos() * (tmp4 * tmp5 * (tmp3 * tmp6)),
             0.0,
         ],
     )
 }
-/// The 6 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 19 operations (plus 0 in the prelude).
+/// The 6 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 20 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &SchwarzschildParams) -> [f64; 6] {
     let SchwarzschildParams { M } = *params;
     let [t, r, theta, phi] = *x;
-    let tmp0 = r * r;
-    let tmp1 = M / r;
+    let tmp0 = 1.0 / r;
+    let tmp1 = tmp0 * M;
     let tmp2 = 1.0 - 2.0 * tmp1;
     let tmp3 = tmp1 * tmp2;
     let tmp4 = theta.sin();
     let tmp5 = tmp4 * tmp4;
     let tmp6 = 1.0 / (tmp2 * (r / M));
     [
-        -(M / (r * tmp0) * 2.0),
+        -(tmp0 * (tmp0 * tmp0) * M * 2.0),
         tmp3,
         tmp3 * tmp5,
-        -(1.0 * tmp6),
+        -tmp6,
         -(tmp5 * tmp6),
-        (1.0 - tmp2) * (tmp0 * tmp5),
+        (1.0 - tmp2) * (tmp5 * (r * r)),
     ]
 }
 /// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 75 operations (plus 0 in the prelude).
