@@ -15,6 +15,8 @@
 // Generated code names this crate by its absolute path, as downstream crates do.
 extern crate self as kernels;
 
+pub mod lanes;
+
 #[rustfmt::skip]
 pub mod kerr;
 #[rustfmt::skip]
@@ -70,6 +72,19 @@ pub trait Spacetime: Sync {
     /// Hamilton's equations for `H = 1/2 g^ab p_a p_b`:
     /// returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, -1/2 ∂_a g^bc p_b p_c)`.
     fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]);
+    /// [`Spacetime::hamiltonian_rhs`] at four independent points at once: lane `l` is the
+    /// point `x[l]` with momentum `p[l]`, and `out[l]` must be bit for bit what
+    /// `hamiltonian_rhs(&x[l], &p[l])` returns (the renderer traces four rays with it and
+    /// promises the results of tracing each alone). The default calls `hamiltonian_rhs` once
+    /// per lane; a spacetime with a four-lane kernel overrides it.
+    #[inline]
+    fn hamiltonian_rhs_x4(
+        &self,
+        x: &[[f64; 4]; 4],
+        p: &[[f64; 4]; 4],
+    ) -> [([f64; 4], [f64; 4]); 4] {
+        core::array::from_fn(|l| self.hamiltonian_rhs(&x[l], &p[l]))
+    }
     /// The geodesic deviation `D²J^a/dλ² = −R^a_bcd k^b J^c k^d`.
     fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4];
     /// Whether a ray at `x` counts as captured (the metric file's `capture` condition;
