@@ -5,6 +5,13 @@
 //! use, with parentheses exactly where the evaluation order needs them, so the compiled code
 //! performs the program's operations in the program's order (and `metricgen eval`, which runs
 //! the program, agrees with it to the last bit).
+//!
+//! A function marked for lanes ([`KernelFn::lanes`]) is emitted a second time as `NAME_x4`
+//! over `::kernels::lanes::F64x4`: the same body, token for token, evaluated at four points at
+//! once. The coordinates and extra vectors become lane values; the parameters stay scalars, so
+//! does every value computed from them alone (the lane type's operators accept mixed operands),
+//! and a returned scalar is splatted. Each lane therefore performs the scalar function's
+//! operations in the same order and gets the same bits.
 
 use crate::cse::{compile, CompileError, CseOptions};
 use crate::curvature::{Cmp, Metric};
@@ -179,8 +186,21 @@ impl Body<'_> {
     }
 }
 
-/// The body of one function: `let` statements and the returned expression.
-fn function_body(prog: &Program, f: &KernelFn, input_names: &[Ident], raw: bool) -> TokenStream {
+/// The four-lane value type of the `_x4` kernels.
+fn lane_type() -> TokenStream {
+    quote!(::kernels::lanes::F64x4)
+}
+
+/// The body of one function: `let` statements and the returned expression. With `lanes`
+/// (for every register, whether it differs between lanes), the body of the four-lane variant:
+/// returned values that are the same in every lane are splatted.
+fn function_body(
+    prog: &Program,
+    f: &KernelFn,
+    input_names: &[Ident],
+    raw: bool,
+    lanes: Option<&[bool]>,
+) -> TokenStream {
     let mut uses = prog.use_counts();
     // Outputs used at several positions of the result (symmetric fills) count each time.
     let mut fill_uses = vec![0u32; prog.outputs.len()];
@@ -225,18 +245,28 @@ fn function_body(prog: &Program, f: &KernelFn, input_names: &[Ident], raw: bool)
         let (e, _) = body.expr(prog.outputs[i]);
         e
     };
+    let lane = lane_type();
     let fill_expr = |fl: &Fill| -> TokenStream {
-        match fl {
+        let e = match fl {
             Fill::Zero => quote!(0.0),
             Fill::Value(i) => value(*i),
             Fill::Neg(i) => {
                 let e = body.operand(prog.outputs[*i], Prec::Unary);
                 quote!(-#e)
             }
+        };
+        let scalar = match fl {
+            Fill::Zero => true,
+            Fill::Value(i) | Fill::Neg(i) => lanes.is_some_and(|v| !v[prog.outputs[*i].index()]),
+        };
+        match lanes {
+            Some(_) if scalar => quote!(#lane::splat(#e)),
+            _ => e,
         }
     };
     let result = match &f.shape {
         Shape::Bool(op) => {
+            debug_assert!(lanes.is_none(), "no four-lane variant of a predicate");
             let a = body.operand(prog.outputs[0], Prec::Sum);
             let b = body.operand(prog.outputs[1], Prec::Sum);
             match op {
@@ -271,11 +301,12 @@ fn nested(dims: &[usize], flat: &[TokenStream]) -> TokenStream {
     quote!([#(#parts),*])
 }
 
-fn array_type(dims: &[usize]) -> TokenStream {
+/// The nested array type `[[elem; d0]; d1]...` for `dims = [d0, d1, ...]`.
+fn array_type(dims: &[usize], elem: &TokenStream) -> TokenStream {
     match dims.split_last() {
-        None => quote!(f64),
+        None => elem.clone(),
         Some((last, rest)) => {
-            let inner = array_type(rest);
+            let inner = array_type(rest, elem);
             let l = Literal::usize_unsuffixed(*last);
             quote!([#inner; #l])
         }
@@ -376,57 +407,91 @@ pub fn emit_module(
                 continue;
             }
         }
-        let mut input_names: Vec<Ident> = coord_idents.clone();
-        input_names.extend(param_idents.iter().cloned());
-        let mut extra_args = Vec::new();
-        let mut extra_binds = Vec::new();
-        for e in &f.extra {
-            let syms = &kernels
-                .extra_symbols
-                .iter()
-                .find(|(x, _)| x == e)
-                .expect("extra symbols")
-                .1;
-            let names: Vec<Ident> = syms.iter().map(|&s| ident(&arena.symbol(s).name)).collect();
-            let arg = ident(e);
-            extra_args.push(quote!(#arg: &[f64; #nl]));
-            extra_binds.push(quote!(let [#(#names),*] = *#arg;));
-            input_names.extend(names);
+        // The scalar function, then (for a function marked for lanes) its four-lane variant.
+        for lanes in [false, true] {
+            if lanes && (opts.raw || !f.lanes) {
+                continue;
+            }
+            let elem = if lanes { lane_type() } else { quote!(f64) };
+            let mut input_names: Vec<Ident> = coord_idents.clone();
+            input_names.extend(param_idents.iter().cloned());
+            let mut extra_args = Vec::new();
+            let mut extra_binds = Vec::new();
+            for e in &f.extra {
+                let syms = &kernels
+                    .extra_symbols
+                    .iter()
+                    .find(|(x, _)| x == e)
+                    .expect("extra symbols")
+                    .1;
+                let names: Vec<Ident> =
+                    syms.iter().map(|&s| ident(&arena.symbol(s).name)).collect();
+                let arg = ident(e);
+                extra_args.push(quote!(#arg: &[#elem; #nl]));
+                extra_binds.push(quote!(let [#(#names),*] = *#arg;));
+                input_names.extend(names);
+            }
+            // Inputs that differ between lanes: all but the parameters.
+            let varying: Vec<bool> = (0..input_names.len())
+                .map(|k| k < n || k >= n + param_idents.len())
+                .collect();
+            let lane_values = lanes.then(|| prog.depends_on(&varying));
+            let body = function_body(&prog, f, &input_names, opts.raw, lane_values.as_deref());
+            let ret = match &f.shape {
+                Shape::Array(d) => array_type(&d.iter().rev().copied().collect::<Vec<_>>(), &elem),
+                Shape::Pair(k) => {
+                    let l = Literal::usize_unsuffixed(*k);
+                    quote!(([#elem; #l], [#elem; #l]))
+                }
+                Shape::Bool(_) => quote!(bool),
+            };
+            let (body_ops, prelude_ops) = prog.counts();
+            let doc = if lanes {
+                format!(
+                    " [`{}`] at four independent points at once, one per lane of \
+                     `kernels::lanes::F64x4` (`x[a].0[l]` is coordinate `a` of point `l`): \
+                     lane by lane the same operations in the same order, so the same bits. \
+                     The coordinates and vectors are lane values, the parameters scalars.",
+                    f.name
+                )
+            } else {
+                format!(
+                    " {} Computes {} independent component(s) in {} operations (plus {} in the prelude).",
+                    f.doc,
+                    f.components(arena),
+                    body_ops.total(),
+                    prelude_ops.total()
+                )
+            };
+            let name = if lanes {
+                ident(&format!("{}_x4", f.name))
+            } else {
+                ident(f.name)
+            };
+            let p_bind = if param_idents.is_empty() {
+                quote!(let _ = params;)
+            } else {
+                quote!(let #params_ty { #(#param_idents),* } = *params;)
+            };
+            // A four-lane kernel is always inlined, so that it is compiled for its caller's
+            // instruction set (the renderer's AVX2 loop) and vectorised together with it.
+            let inline = if lanes {
+                quote!(#[inline(always)])
+            } else {
+                quote!(#[inline])
+            };
+            items.push(quote! {
+                #[doc = #doc]
+                #inline
+                #[allow(unused_variables, non_snake_case, clippy::all)]
+                pub fn #name(x: &[#elem; #nl], params: &#params_ty #(, #extra_args)*) -> #ret {
+                    #p_bind
+                    #(#extra_binds)*
+                    let [#(#coord_idents),*] = *x;
+                    #body
+                }
+            });
         }
-        let body = function_body(&prog, f, &input_names, opts.raw);
-        let name = ident(f.name);
-        let ret = match &f.shape {
-            Shape::Array(d) => array_type(&d.iter().rev().copied().collect::<Vec<_>>()),
-            Shape::Pair(k) => {
-                let l = Literal::usize_unsuffixed(*k);
-                quote!(([f64; #l], [f64; #l]))
-            }
-            Shape::Bool(_) => quote!(bool),
-        };
-        let (body_ops, prelude_ops) = prog.counts();
-        let doc = format!(
-            " {} Computes {} independent component(s) in {} operations (plus {} in the prelude).",
-            f.doc,
-            f.components(arena),
-            body_ops.total(),
-            prelude_ops.total()
-        );
-        let p_bind = if param_idents.is_empty() {
-            quote!(let _ = params;)
-        } else {
-            quote!(let #params_ty { #(#param_idents),* } = *params;)
-        };
-        items.push(quote! {
-            #[doc = #doc]
-            #[inline]
-            #[allow(unused_variables, non_snake_case, clippy::all)]
-            pub fn #name(x: &[f64; #nl], params: &#params_ty #(, #extra_args)*) -> #ret {
-                #p_bind
-                #(#extra_binds)*
-                let [#(#coord_idents),*] = *x;
-                #body
-            }
-        });
     }
 
     if !opts.raw {
@@ -451,6 +516,21 @@ pub fn emit_module(
             quote!(is_captured(x, &self.params))
         } else {
             quote!(false)
+        };
+        // The four-lane right-hand side overrides the trait's default (four scalar calls).
+        let rhs_x4 = if kernels.get("hamiltonian_rhs").is_some_and(|f| f.lanes) {
+            quote! {
+                #[inline(always)]
+                fn hamiltonian_rhs_x4(&self, x: &[[f64; #nl]; 4], p: &[[f64; #nl]; 4]) -> [([f64; #nl], [f64; #nl]); 4] {
+                    ::kernels::lanes::unzip_rhs(hamiltonian_rhs_x4(
+                        &::kernels::lanes::transpose(x),
+                        &self.params,
+                        &::kernels::lanes::transpose(p),
+                    ))
+                }
+            }
+        } else {
+            quote!()
         };
         items.push(quote! {
             #[doc = #struct_doc]
@@ -486,6 +566,7 @@ pub fn emit_module(
                 fn hamiltonian_rhs(&self, x: &[f64; #nl], p: &[f64; #nl]) -> ([f64; #nl], [f64; #nl]) {
                     hamiltonian_rhs(x, &self.params, p)
                 }
+                #rhs_x4
                 #[inline]
                 fn geodesic_deviation(&self, x: &[f64; #nl], k: &[f64; #nl], j: &[f64; #nl]) -> [f64; #nl] {
                     geodesic_deviation(x, &self.params, k, j)

@@ -47,6 +47,9 @@ pub struct KernelFn {
     pub fill: Vec<Fill>,
     /// The independent values, as arena nodes (only nonzero ones are computed).
     pub roots: Vec<NodeId>,
+    /// Whether a four-lane variant `NAME_x4` is emitted too (four independent points at once;
+    /// see `kernels::lanes`).
+    pub lanes: bool,
 }
 
 impl KernelFn {
@@ -144,6 +147,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         shape: Shape::Array(vec![n, n]),
         fill,
         roots,
+        lanes: false,
     });
     let (roots, fill) = symmetric2(&curv.g_inv);
     functions.push(KernelFn {
@@ -156,6 +160,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         shape: Shape::Array(vec![n, n]),
         fill,
         roots,
+        lanes: false,
     });
 
     // ∂_c g_ab: independent in a <= b.
@@ -167,6 +172,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         shape: Shape::Array(vec![n, n, n]),
         fill,
         roots,
+        lanes: false,
     });
 
     // Γ^a_bc and R_abcd come from their tensor formulas, stored in the independent-component
@@ -189,6 +195,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         shape: Shape::Array(vec![n, n, n]),
         fill,
         roots,
+        lanes: false,
     });
 
     // Geodesic acceleration −Γ^a_bc k^b k^c = −g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c).
@@ -220,6 +227,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         shape: Shape::Array(vec![n]),
         fill: (0..n).map(Fill::Value).collect(),
         roots,
+        lanes: false,
     });
 
     // Hamiltonian H = ½ g^ab p_a p_b, with the rank-one structure kept when there is one:
@@ -269,6 +277,8 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         shape: Shape::Pair(n),
         fill: (0..2 * n).map(Fill::Value).collect(),
         roots,
+        // The renderer's right-hand side: traced four rays at a time.
+        lanes: true,
     });
 
     // Riemann: the independent R_abcd.
@@ -307,6 +317,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         shape: Shape::Array(vec![count]),
         fill: (0..count).map(Fill::Value).collect(),
         roots,
+        lanes: false,
     });
 
     // Geodesic deviation −R^a_bcd k^b J^c k^d = −g^ae R_ebcd k^b J^c k^d.
@@ -339,6 +350,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         shape: Shape::Array(vec![n]),
         fill: (0..n).map(Fill::Value).collect(),
         roots,
+        lanes: false,
     });
 
     if let Some(Condition { lhs, op, rhs }) = metric.capture {
@@ -350,6 +362,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
             shape: Shape::Bool(op),
             fill: vec![],
             roots: vec![lhs, rhs],
+            lanes: false,
         });
     }
     Kernels {

@@ -161,6 +161,20 @@ impl Program {
         uses
     }
 
+    /// For every register, whether its value depends on one of the inputs marked in `varying`
+    /// (`varying[k]` for input `k`). In a four-lane kernel those are the values that differ from
+    /// lane to lane; the others (functions of the parameters and constants) are scalars.
+    pub fn depends_on(&self, varying: &[bool]) -> Vec<bool> {
+        let mut dep = vec![false; self.insts.len()];
+        for (i, inst) in self.insts.iter().enumerate() {
+            dep[i] = match inst {
+                Inst::Input(k) => varying.get(*k).copied().unwrap_or(false),
+                _ => inst.operands().iter().any(|r| dep[r.index()]),
+            };
+        }
+        dep
+    }
+
     /// Operation counts outside and inside the prelude.
     pub fn counts(&self) -> (OpCounts, OpCounts) {
         let mut body = OpCounts::default();

@@ -79,3 +79,28 @@ fn programs_match_expressions() {
         }
     }
 }
+
+/// In a four-lane kernel the values that differ between lanes are exactly those computed from
+/// a varying input: `x + a * a` varies with `x`, `a * a` and the constant do not.
+#[test]
+fn lane_values_are_those_computed_from_varying_inputs() {
+    use cas::program::{Inst, Program, Reg};
+    let p = Program {
+        insts: vec![
+            Inst::Input(0),
+            Inst::Input(1),
+            Inst::Const(cas::Q::from(2)),
+            Inst::Mul(Reg(1), Reg(1)),
+            Inst::Mul(Reg(2), Reg(3)),
+            Inst::Add(Reg(0), Reg(4)),
+            Inst::Sqrt(Reg(5)),
+        ],
+        outputs: vec![Reg(4), Reg(6)],
+        prelude: vec![false; 7],
+    };
+    assert_eq!(
+        p.depends_on(&[true, false]),
+        [true, false, false, false, false, true, true]
+    );
+    assert_eq!(p.depends_on(&[false, false]), [false; 7]);
+}

@@ -735,6 +735,85 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
+/// [`hamiltonian_rhs`] at four independent points at once, one per lane of `kernels::lanes::F64x4` (`x[a].0[l]` is coordinate `a` of point `l`): lane by lane the same operations in the same order, so the same bits. The coordinates and vectors are lane values, the parameters scalars.
+#[inline(always)]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn hamiltonian_rhs_x4(
+    x: &[::kernels::lanes::F64x4; 4],
+    params: &KerrParams,
+    p: &[::kernels::lanes::F64x4; 4],
+) -> ([::kernels::lanes::F64x4; 4], [::kernels::lanes::F64x4; 4]) {
+    let KerrParams { M, a } = *params;
+    let [p0, p1, p2, p3] = *p;
+    let [t, x, y, z] = *x;
+    let tmp0 = x * x;
+    let tmp1 = y * y;
+    let tmp2 = z * z;
+    let tmp3 = a * a;
+    let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
+    let tmp5 = tmp2 * tmp3;
+    let tmp6 = tmp4 * 0.5;
+    let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = tmp7 * tmp7;
+    let tmp10 = tmp7 * tmp9;
+    let tmp11 = tmp9 * tmp9;
+    let tmp12 = 1.0 / (tmp5 + tmp11);
+    let tmp13 = M * tmp10 * tmp12;
+    let tmp14 = z * p3;
+    let tmp15 = tmp3 + tmp9;
+    let tmp16 = 1.0 / tmp15;
+    let tmp17 = x * tmp7 + y * a;
+    let tmp18 = y * tmp7 - x * a;
+    let tmp19 = tmp17 * p1 + tmp18 * p2;
+    let tmp20 = tmp19 * tmp16;
+    let tmp21 = tmp14 * tmp8 + tmp20 - p0;
+    let tmp22 = tmp13 * tmp21;
+    let tmp23 = 1.0 / (tmp15 / tmp22);
+    let tmp24 = 1.0 / (tmp7 * (tmp9 - tmp6));
+    let tmp25 = tmp7 * tmp24;
+    let tmp26 = x * tmp24;
+    let tmp27 = 0.5 * (tmp26 * (y * tmp9));
+    let tmp28 = tmp10 * (tmp19 * tmp24 * tmp16);
+    let tmp29 = tmp11 * ((1.0 - tmp11 * tmp12 * 1.3333333333333333) * tmp24 * tmp12);
+    let tmp30 = z * tmp15;
+    (
+        [
+            tmp22 * 2.0 - p0,
+            p1 - 2.0 * (tmp17 * tmp23),
+            p2 - 2.0 * (tmp18 * tmp23),
+            p3 - 2.0 * (z * tmp22 * tmp8),
+        ],
+        [
+            ::kernels::lanes::F64x4::splat(0.0),
+            2.0
+                * (tmp21
+                    * (tmp13
+                        * ((p1 * (tmp7 * (0.5 * (tmp0 * tmp25) + 1.0)) + p2 * (tmp27 - a)
+                            - x * tmp28) * tmp16 - 0.5 * (tmp14 * tmp26))
+                        + tmp21 * (M * (x * tmp29)) * 0.75)),
+            2.0
+                * (tmp21
+                    * (tmp13
+                        * ((p1 * (a + tmp27) + p2 * (tmp7 * (1.0 + 0.5 * (tmp1 * tmp25)))
+                            - y * tmp28) * tmp16 - 0.5 * (y * tmp14 * tmp24))
+                        + 0.75 * (tmp21 * (M * (y * tmp29))))),
+            tmp21
+                * (tmp13
+                    * (2.0 * (p3 * tmp8)
+                        - tmp30
+                            * ((tmp14 / tmp9
+                                - (x * p1 + y * p2 - 2.0 * (tmp7 * tmp20)) * tmp16)
+                                * tmp24))
+                    - tmp21
+                        * (M
+                            * (tmp9
+                                * ((tmp7
+                                    * ((z * tmp3 + tmp10 * tmp30 * tmp24) * 0.6666666666666666)
+                                    * tmp12 - 0.5 * (tmp30 * tmp24)) * tmp12))) * 3.0),
+        ],
+    )
+}
 /// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2225 operations (plus 16 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -2459,6 +2538,20 @@ impl ::kernels::Spacetime for Kerr {
     #[inline]
     fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
         hamiltonian_rhs(x, &self.params, p)
+    }
+    #[inline(always)]
+    fn hamiltonian_rhs_x4(
+        &self,
+        x: &[[f64; 4]; 4],
+        p: &[[f64; 4]; 4],
+    ) -> [([f64; 4], [f64; 4]); 4] {
+        ::kernels::lanes::unzip_rhs(
+            hamiltonian_rhs_x4(
+                &::kernels::lanes::transpose(x),
+                &self.params,
+                &::kernels::lanes::transpose(p),
+            ),
+        )
     }
     #[inline]
     fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4] {

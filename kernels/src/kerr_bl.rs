@@ -334,6 +334,87 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
+/// [`hamiltonian_rhs`] at four independent points at once, one per lane of `kernels::lanes::F64x4` (`x[a].0[l]` is coordinate `a` of point `l`): lane by lane the same operations in the same order, so the same bits. The coordinates and vectors are lane values, the parameters scalars.
+#[inline(always)]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn hamiltonian_rhs_x4(
+    x: &[::kernels::lanes::F64x4; 4],
+    params: &KerrBlParams,
+    p: &[::kernels::lanes::F64x4; 4],
+) -> ([::kernels::lanes::F64x4; 4], [::kernels::lanes::F64x4; 4]) {
+    let KerrBlParams { M, a } = *params;
+    let [p0, p1, p2, p3] = *p;
+    let [t, r, theta, phi] = *x;
+    let tmp0 = theta.sin();
+    let tmp1 = tmp0 * tmp0;
+    let tmp2 = a * a;
+    let tmp3 = M * 2.0;
+    let tmp4 = tmp2 - r * (tmp3 - r);
+    let tmp5 = tmp1 * tmp4;
+    let tmp6 = 1.0 / tmp5;
+    let tmp7 = r * r;
+    let tmp8 = theta.cos();
+    let tmp9 = tmp7 + tmp2 * (tmp8 * tmp8);
+    let tmp10 = 1.0 / tmp9;
+    let tmp11 = tmp2 * tmp10;
+    let tmp12 = tmp1 * tmp11;
+    let tmp13 = tmp2 + r * (r + 2.0 * (M * tmp12));
+    let tmp14 = tmp13 * p0;
+    let tmp15 = r * M;
+    let tmp16 = a * tmp10;
+    let tmp17 = p3 * tmp16;
+    let tmp18 = tmp15 * tmp17;
+    let tmp19 = tmp2 + r * (r - tmp3);
+    let tmp20 = 1.0 - 2.0 * (tmp15 * tmp10);
+    let tmp21 = p1 * p1;
+    let tmp22 = tmp19 * tmp21 + p2 * p2;
+    let tmp23 = tmp1 * (M - r);
+    let tmp24 = M * ((1.0 - 2.0 * (tmp7 * tmp10)) * tmp10);
+    let tmp25 = tmp13 * tmp6;
+    let tmp26 = p3 * p3;
+    let tmp27 = tmp0 * (tmp4 * tmp8);
+    (
+        [
+            -(tmp1 * ((tmp14 + 2.0 * tmp18) * tmp6)),
+            tmp19 * p1 * tmp10,
+            p2 * tmp10,
+            (p3 * tmp20 - 2.0 * (tmp16 * (tmp15 * (tmp1 * p0)))) * tmp6,
+        ],
+        [
+            ::kernels::lanes::F64x4::splat(0.0),
+            2.0
+                * ((tmp1
+                    * (p0
+                        * (a
+                            * (M
+                                * (p3
+                                    * ((1.0 - 2.0 * (r * (r * tmp10 - tmp23 * tmp6))) * tmp10)))
+                            + p0
+                                * ((tmp23 * tmp25 + (r + tmp1 * (tmp2 * tmp24))) * 0.5)))
+                    + tmp26 * (0.5 * (tmp24 - tmp20 * tmp23 * tmp6))) * tmp6)
+                - (tmp21 * (r - M) - r * (tmp22 * tmp10)) * tmp10,
+            tmp27 * (tmp20 * tmp26) / (tmp5 * tmp5)
+                - tmp0
+                    * (tmp2 * (tmp8 * (tmp22 / (tmp9 * tmp9)))
+                        - 2.0
+                            * ((tmp17 * tmp17 * (tmp8 * tmp15)
+                                + 2.0
+                                    * (p0
+                                        * (tmp0
+                                            * (r
+                                                * (a
+                                                    * (M
+                                                        * (p3 * ((tmp11 * (tmp0 * tmp8) - tmp27 * tmp6) * tmp10))))
+                                                - p0
+                                                    * (tmp25 * tmp27 * 0.25
+                                                        - 0.5
+                                                            * (tmp0
+                                                                * (r * (tmp2 * (M * (tmp8 * ((tmp12 + 1.0) * tmp10))))))))
+                                            + tmp8 * (tmp18 + tmp14 * 0.25)))) * tmp6)),
+            ::kernels::lanes::F64x4::splat(0.0),
+        ],
+    )
+}
 /// The 12 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 354 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -696,6 +777,20 @@ impl ::kernels::Spacetime for KerrBl {
     #[inline]
     fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
         hamiltonian_rhs(x, &self.params, p)
+    }
+    #[inline(always)]
+    fn hamiltonian_rhs_x4(
+        &self,
+        x: &[[f64; 4]; 4],
+        p: &[[f64; 4]; 4],
+    ) -> [([f64; 4], [f64; 4]); 4] {
+        ::kernels::lanes::unzip_rhs(
+            hamiltonian_rhs_x4(
+                &::kernels::lanes::transpose(x),
+                &self.params,
+                &::kernels::lanes::transpose(p),
+            ),
+        )
     }
     #[inline]
     fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4] {

@@ -9,6 +9,14 @@
 //! `geodesic_acceleration`, `hamiltonian_rhs`, `riemann`, `geodesic_deviation` and, where the
 //! metric file says when a ray is captured, `is_captured`, plus a struct implementing
 //! [`Spacetime`].
+//!
+//! Every module also has `hamiltonian_rhs_x4`, the Hamiltonian right-hand side at four
+//! independent points at once: the same program over [`lanes::F64x4`] values, so each lane
+//! performs the scalar kernel's operations in the scalar kernel's order and gives its bits, while
+//! the compiler does the four lanes' arithmetic with packed instructions (SSE2, or AVX2 where the
+//! caller is compiled for it). One call costs much less than four scalar calls: a scalar call is
+//! a long chain of dependent operations, square roots and divisions among them, that leaves most
+//! of the core idle. The generated structs implement [`Spacetime::hamiltonian_rhs_x4`] with it.
 
 // Generated modules are formatted by metricgen (prettyplease) and must stay byte-identical
 // to its output, hence `rustfmt::skip`.

@@ -191,6 +191,36 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
+/// [`hamiltonian_rhs`] at four independent points at once, one per lane of `kernels::lanes::F64x4` (`x[a].0[l]` is coordinate `a` of point `l`): lane by lane the same operations in the same order, so the same bits. The coordinates and vectors are lane values, the parameters scalars.
+#[inline(always)]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn hamiltonian_rhs_x4(
+    x: &[::kernels::lanes::F64x4; 4],
+    params: &ReissnerNordstromParams,
+    p: &[::kernels::lanes::F64x4; 4],
+) -> ([::kernels::lanes::F64x4; 4], [::kernels::lanes::F64x4; 4]) {
+    let ReissnerNordstromParams { M, Q } = *params;
+    let [p0, p1, p2, p3] = *p;
+    let [t, r, theta, phi] = *x;
+    let tmp0 = 1.0 / r;
+    let tmp1 = Q * Q * tmp0;
+    let tmp2 = 1.0 - (M * 2.0 - tmp1) * tmp0;
+    let tmp3 = r * r;
+    let tmp4 = 1.0 / tmp3;
+    let tmp5 = theta.sin();
+    let tmp6 = tmp5 * tmp5;
+    let tmp7 = p3 * p3;
+    (
+        [-(p0 / tmp2), tmp2 * p1, p2 * tmp4, p3 / (tmp3 * tmp6)],
+        [
+            ::kernels::lanes::F64x4::splat(0.0),
+            (p2 * p2 + tmp7 / tmp6) / (r * tmp3)
+                - (M - tmp1) * tmp4 * (p0 * p0 / (tmp2 * tmp2) + p1 * p1),
+            tmp7 * theta.cos() / (tmp3 * (tmp5 * tmp6)),
+            ::kernels::lanes::F64x4::splat(0.0),
+        ],
+    )
+}
 /// The 6 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 6 independent component(s) in 27 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -308,6 +338,20 @@ impl ::kernels::Spacetime for ReissnerNordstrom {
     #[inline]
     fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
         hamiltonian_rhs(x, &self.params, p)
+    }
+    #[inline(always)]
+    fn hamiltonian_rhs_x4(
+        &self,
+        x: &[[f64; 4]; 4],
+        p: &[[f64; 4]; 4],
+    ) -> [([f64; 4], [f64; 4]); 4] {
+        ::kernels::lanes::unzip_rhs(
+            hamiltonian_rhs_x4(
+                &::kernels::lanes::transpose(x),
+                &self.params,
+                &::kernels::lanes::transpose(p),
+            ),
+        )
     }
     #[inline]
     fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4] {

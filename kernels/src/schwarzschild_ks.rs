@@ -542,6 +542,64 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
+/// [`hamiltonian_rhs`] at four independent points at once, one per lane of `kernels::lanes::F64x4` (`x[a].0[l]` is coordinate `a` of point `l`): lane by lane the same operations in the same order, so the same bits. The coordinates and vectors are lane values, the parameters scalars.
+#[inline(always)]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn hamiltonian_rhs_x4(
+    x: &[::kernels::lanes::F64x4; 4],
+    params: &SchwarzschildKsParams,
+    p: &[::kernels::lanes::F64x4; 4],
+) -> ([::kernels::lanes::F64x4; 4], [::kernels::lanes::F64x4; 4]) {
+    let SchwarzschildKsParams { M } = *params;
+    let [p0, p1, p2, p3] = *p;
+    let [t, x, y, z] = *x;
+    let tmp0 = z * z + (x * x + y * y);
+    let tmp1 = tmp0.sqrt();
+    let tmp2 = 1.0 / tmp1;
+    let tmp3 = M * tmp2;
+    let tmp4 = tmp1 * tmp1;
+    let tmp5 = 1.0 / tmp4;
+    let tmp6 = tmp0 * tmp5;
+    let tmp7 = tmp6 - 1.0;
+    let tmp8 = 1.0 + tmp3 * tmp7 * 2.0;
+    let tmp9 = 1.0 / tmp8;
+    let tmp10 = z * p3 + (x * p1 + y * p2);
+    let tmp11 = tmp10 * tmp2 - p0;
+    let tmp12 = 1.0 / (tmp8 / tmp11);
+    let tmp13 = tmp3 * tmp12;
+    let tmp14 = 1.0 / (tmp1 / tmp13);
+    let tmp15 = M / (tmp1 * tmp4);
+    let tmp16 = tmp11 * tmp15;
+    let tmp17 = tmp10 * tmp5;
+    let tmp18 = tmp7 * tmp15;
+    let tmp19 = (1.0 - tmp6) * tmp5;
+    (
+        [
+            2.0 * tmp13 - p0,
+            p1 - 2.0 * (x * tmp14),
+            p2 - 2.0 * (y * tmp14),
+            p3 - 2.0 * (z * tmp14),
+        ],
+        [
+            ::kernels::lanes::F64x4::splat(0.0),
+            -(tmp11
+                * ((x * tmp16
+                    + tmp3
+                        * ((tmp3 * (x * tmp19) * 4.0 - 2.0 * (x * tmp18)) * tmp12
+                            - 2.0 * ((p1 - x * tmp17) * tmp2))) * tmp9)),
+            -(tmp11
+                * ((y * tmp16
+                    + tmp3
+                        * ((4.0 * (tmp3 * (y * tmp19)) - 2.0 * (y * tmp18)) * tmp12
+                            - 2.0 * ((p2 - y * tmp17) * tmp2))) * tmp9)),
+            -(tmp11
+                * ((z * tmp16
+                    + tmp3
+                        * ((4.0 * (tmp3 * (z * tmp19)) - 2.0 * (z * tmp18)) * tmp12
+                            - 2.0 * ((p3 - z * tmp17) * tmp2))) * tmp9)),
+        ],
+    )
+}
 /// The 18 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 18 independent component(s) in 705 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -1149,6 +1207,20 @@ impl ::kernels::Spacetime for SchwarzschildKs {
     #[inline]
     fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
         hamiltonian_rhs(x, &self.params, p)
+    }
+    #[inline(always)]
+    fn hamiltonian_rhs_x4(
+        &self,
+        x: &[[f64; 4]; 4],
+        p: &[[f64; 4]; 4],
+    ) -> [([f64; 4], [f64; 4]); 4] {
+        ::kernels::lanes::unzip_rhs(
+            hamiltonian_rhs_x4(
+                &::kernels::lanes::transpose(x),
+                &self.params,
+                &::kernels::lanes::transpose(p),
+            ),
+        )
     }
     #[inline]
     fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4] {

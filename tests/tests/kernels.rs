@@ -221,3 +221,150 @@ check_kernels!(schwarzschild_ks_kernels, "schwarzschild_ks", schwarzschild_ks, |
 check_kernels!(schwarzschild_kernels, "schwarzschild", schwarzschild, |p: &[f64]| kernels::schwarzschild::SchwarzschildParams { M: p[0] }, schwarzschild_point, raw: [christoffel, riemann]);
 check_kernels!(kerr_newman_kernels, "kerr_newman", kerr_newman, |p: &[f64]| kernels::kerr_newman::KerrNewmanParams { M: p[0], a: p[1], Q: p[2] }, kerr_newman_point, raw: []);
 check_kernels!(reissner_nordstrom_kernels, "reissner_nordstrom", reissner_nordstrom, |p: &[f64]| kernels::reissner_nordstrom::ReissnerNordstromParams { M: p[0], Q: p[1] }, rn_point, raw: [christoffel, riemann]);
+
+/// The four-lane `hamiltonian_rhs_x4` of every generated module gives, lane by lane, exactly
+/// the bits of the scalar `hamiltonian_rhs` (the same operations in the same order), through
+/// the module function and through `Spacetime`, compiled for the baseline instruction set and
+/// for AVX2.
+macro_rules! check_lanes {
+    ($test:ident, $module:ident, $st:ident, $params:expr, $point:expr) => {
+        #[test]
+        fn $test() {
+            use kernels::lanes::{transpose, untranspose};
+            use kernels::$module as k;
+            use kernels::Spacetime;
+            #[inline(always)]
+            fn both(
+                st: &impl Spacetime,
+                x: &[[f64; 4]; 4],
+                p: &[[f64; 4]; 4],
+            ) -> [[([f64; 4], [f64; 4]); 4]; 2] {
+                [
+                    std::array::from_fn(|l| st.hamiltonian_rhs(&x[l], &p[l])),
+                    st.hamiltonian_rhs_x4(x, p),
+                ]
+            }
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2")]
+            unsafe fn both_avx2(
+                st: &impl Spacetime,
+                x: &[[f64; 4]; 4],
+                p: &[[f64; 4]; 4],
+            ) -> [[([f64; 4], [f64; 4]); 4]; 2] {
+                both(st, x, p)
+            }
+            let bits = |v: &([f64; 4], [f64; 4])| -> Vec<u64> {
+                v.0.iter().chain(&v.1).map(|f| f.to_bits()).collect()
+            };
+            let mut rng = Rng::new(23);
+            for _ in 0..50 {
+                // Four different points sharing the parameters (as the renderer's lanes do).
+                let (x0, pv) = $point(&mut rng);
+                let params = $params(&pv);
+                let mut x = [x0; 4];
+                for xl in &mut x[1..] {
+                    let (xi, _) = $point(&mut rng);
+                    *xl = xi;
+                }
+                let p: [[f64; 4]; 4] =
+                    std::array::from_fn(|_| std::array::from_fn(|_| rng.range(-2.0, 2.0)));
+                let (dx, dp) = k::hamiltonian_rhs_x4(&transpose(&x), &params, &transpose(&p));
+                let (dx, dp) = (untranspose(&dx), untranspose(&dp));
+                let st = k::$st { params };
+                let mut results = vec![(
+                    dx.iter()
+                        .zip(&dp)
+                        .map(|(a, b)| (*a, *b))
+                        .collect::<Vec<_>>(),
+                    "module fn",
+                )];
+                let [scalar, lanes] = both(&st, &x, &p);
+                results.push((lanes.to_vec(), "Spacetime::hamiltonian_rhs_x4"));
+                #[cfg(target_arch = "x86_64")]
+                if std::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the processor has AVX2, checked just above.
+                    let [s2, l2] = unsafe { both_avx2(&st, &x, &p) };
+                    results.push((s2.to_vec(), "scalar, AVX2"));
+                    results.push((l2.to_vec(), "Spacetime::hamiltonian_rhs_x4, AVX2"));
+                }
+                for (got, what) in &results {
+                    for l in 0..4 {
+                        assert_eq!(
+                            bits(&got[l]),
+                            bits(&scalar[l]),
+                            "{what}, lane {l} at {:?}, p {:?}: {:?} vs scalar {:?}",
+                            x[l],
+                            p[l],
+                            got[l],
+                            scalar[l]
+                        );
+                    }
+                }
+            }
+        }
+    };
+}
+
+fn minkowski_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
+    let x = [
+        rng.range(-5.0, 5.0),
+        rng.range(-30.0, 30.0),
+        rng.range(-30.0, 30.0),
+        rng.range(-30.0, 30.0),
+    ];
+    (x, vec![])
+}
+
+check_lanes!(
+    kerr_lanes,
+    kerr,
+    Kerr,
+    |p: &[f64]| kernels::kerr::KerrParams { M: p[0], a: p[1] },
+    kerr_point
+);
+check_lanes!(
+    kerr_bl_lanes,
+    kerr_bl,
+    KerrBl,
+    |p: &[f64]| kernels::kerr_bl::KerrBlParams { M: p[0], a: p[1] },
+    bl_point
+);
+check_lanes!(
+    kerr_newman_lanes,
+    kerr_newman,
+    KerrNewman,
+    |p: &[f64]| kernels::kerr_newman::KerrNewmanParams {
+        M: p[0],
+        a: p[1],
+        Q: p[2]
+    },
+    kerr_newman_point
+);
+check_lanes!(
+    schwarzschild_ks_lanes,
+    schwarzschild_ks,
+    SchwarzschildKs,
+    |p: &[f64]| kernels::schwarzschild_ks::SchwarzschildKsParams { M: p[0] },
+    schwarzschild_ks_point
+);
+check_lanes!(
+    schwarzschild_lanes,
+    schwarzschild,
+    Schwarzschild,
+    |p: &[f64]| kernels::schwarzschild::SchwarzschildParams { M: p[0] },
+    schwarzschild_point
+);
+check_lanes!(
+    reissner_nordstrom_lanes,
+    reissner_nordstrom,
+    ReissnerNordstrom,
+    |p: &[f64]| kernels::reissner_nordstrom::ReissnerNordstromParams { M: p[0], Q: p[1] },
+    rn_point
+);
+check_lanes!(
+    minkowski_lanes,
+    minkowski,
+    Minkowski,
+    |_: &[f64]| kernels::minkowski::MinkowskiParams {},
+    minkowski_point
+);
