@@ -1,6 +1,6 @@
 //! The speed benchmark of the issue: a 1024 x 1024 pinhole image (60 degree field of view) of a
 //! Kerr hole with spin 0.99 seen from (100, 0, 8), tolerance 1e-8, on all cores; then where the
-//! time goes: the bare right-hand side and the lockstep lanes.
+//! time goes: the bare right-hand side (scalar, and the four-lane kernel) and the lockstep lanes.
 //!
 //! `cargo bench -p renderer --bench render` (environment: `RENDER_BENCH_SIZE=256` for a
 //! smaller image, `RENDER_BENCH_REPEAT=3` for the best of three renders, `RENDER_BENCH_THREADS=2`
@@ -10,7 +10,7 @@
 use kernels::kerr::{Kerr, KerrParams};
 use kernels::Spacetime;
 use renderer::scene::{BlackHole, CameraSettings, ImageSettings, Projection};
-use renderer::trace::{trace_lanes, TraceSettings, Traced};
+use renderer::trace::{trace_lanes, trace_many, TraceSettings, Traced};
 use renderer::{pixel_direction, render, Camera, Fate, RenderOptions, Scene, Sky};
 use std::hint::black_box;
 use std::time::Instant;
@@ -96,6 +96,72 @@ fn rhs_ns(st: &Kerr) -> (f64, f64) {
     let throughput = (thread_seconds() - t) / (n / 1024 * 1024) as f64 * 1e9;
     black_box(acc);
     (latency, throughput)
+}
+
+/// Four points and their momenta, one per lane: the input of `hamiltonian_rhs_x4`.
+type FourStates = ([[f64; 4]; 4], [[f64; 4]; 4]);
+
+/// Nanoseconds per point of independent `hamiltonian_rhs_x4` calls (four points a call).
+#[inline(always)]
+fn rhs_x4_loop(st: &Kerr, states: &[FourStates], rounds: usize) -> f64 {
+    let t = thread_seconds();
+    let mut acc = 0.0;
+    for _ in 0..rounds {
+        for (x, p) in states {
+            let v = st.hamiltonian_rhs_x4(black_box(x), black_box(p));
+            for (dx, dp) in v {
+                acc += dx[1] + dp[2] + dx[0] + dp[1] + dx[2] + dx[3] + dp[3];
+            }
+        }
+    }
+    black_box(acc);
+    (thread_seconds() - t) / (rounds * states.len() * 4) as f64 * 1e9
+}
+
+/// [`rhs_x4_loop`] built for AVX2.
+///
+/// # Safety
+/// The processor must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn rhs_x4_loop_avx2(st: &Kerr, states: &[FourStates], rounds: usize) -> f64 {
+    rhs_x4_loop(st, states, rounds)
+}
+
+/// Nanoseconds per point of the four-lane kernel, baseline build and AVX2 build (where the
+/// processor has it), on the states of [`rhs_ns`].
+fn rhs_x4_ns(st: &Kerr) -> (f64, Option<f64>) {
+    let states: Vec<FourStates> = (0..256)
+        .map(|i| {
+            let lane = |l: usize| {
+                let s = (4 * i + l) as f64 * 0.01;
+                (
+                    [s, 3.0 + 7.0 * s, 5.0 - 2.0 * s, 8.0 - 3.0 * s],
+                    [1.0, 0.5 + 0.1 * s, -0.3 + 0.05 * s, 0.2 - 0.1 * s],
+                )
+            };
+            (
+                std::array::from_fn(|l| lane(l).0),
+                std::array::from_fn(|l| lane(l).1),
+            )
+        })
+        .collect();
+    let rounds = 4_000_000 / 1024;
+    let base = rhs_x4_loop(st, &states, rounds);
+    #[cfg(target_arch = "x86_64")]
+    if avx2() {
+        // SAFETY: the processor has AVX2, checked just above.
+        return (base, Some(unsafe { rhs_x4_loop_avx2(st, &states, rounds) }));
+    }
+    (base, None)
+}
+
+/// Whether `trace_many` runs its AVX2 build here.
+fn avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return std::is_x86_feature_detected!("avx2");
+    #[cfg(not(target_arch = "x86_64"))]
+    false
 }
 
 /// [`trace_lanes`] with `L` lanes, results in order.
@@ -190,6 +256,11 @@ fn main() {
     println!("| rhs evaluations per ray | {rhs_per_ray:.1} |");
     println!("| CPU ns per rhs evaluation in the render (integrator included) | {render_ns:.1} |");
     println!("| CPU ns per bare `hamiltonian_rhs`: dependent / independent calls | {lat:.1} / {thr:.1} |");
+    let (x4, x4_avx2) = rhs_x4_ns(&st);
+    println!(
+        "| CPU ns per point, bare `hamiltonian_rhs_x4` (independent calls): baseline / AVX2 | {x4:.1} / {} |",
+        x4_avx2.map_or("-".to_string(), |v| format!("{v:.1}"))
+    );
     println!(
         "| largest dx^0/dλ growth on an escaped ray | {:.2} |",
         s.rate_max_escaped
@@ -227,4 +298,10 @@ fn main() {
     let l4 = time(&|| lanes::<4>(&st, &rays, &settings));
     let l8 = time(&|| lanes::<8>(&st, &rays, &settings));
     println!("| CPU ns per rhs evaluation, one thread, 1 / 2 / 4 / 8 lanes ({} rays) | {l1:.1} / {l2:.1} / {l4:.1} / {l8:.1} |", rays.len());
+    // What the renderer runs: four lanes, built for AVX2 where the processor has it.
+    let many = time(&|| trace_many(&st, &rays, &settings));
+    println!(
+        "| CPU ns per rhs evaluation, one thread, `trace_many` (4 lanes, {}) | {many:.1} |",
+        if avx2() { "AVX2" } else { "baseline" }
+    );
 }

@@ -53,6 +53,15 @@ impl<S: Spacetime> Spacetime for Shifted<'_, S> {
     fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
         self.inner.hamiltonian_rhs(&self.local(x), p)
     }
+    #[inline(always)]
+    fn hamiltonian_rhs_x4(
+        &self,
+        x: &[[f64; 4]; 4],
+        p: &[[f64; 4]; 4],
+    ) -> [([f64; 4], [f64; 4]); 4] {
+        self.inner
+            .hamiltonian_rhs_x4(&std::array::from_fn(|l| self.local(&x[l])), p)
+    }
     #[inline]
     fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4] {
         self.inner.geodesic_deviation(&self.local(x), k, j)

@@ -49,12 +49,15 @@
 //! components diverge, it stays relative to their size (rounding alone makes `|H| / E^2` grow
 //! like `|p|^2` there).
 //!
-//! Speed: [`trace_many`] advances [`LANES`] rays in lockstep, stage by stage, so the
-//! processor's out-of-order engine overlaps their right-hand sides (one right-hand side is a
-//! long chain of dependent operations, square roots and divisions among them: alone it leaves
-//! much of the core idle). A lane whose ray is decided takes the next ray at once. The loop is
-//! compiled twice, for the baseline instruction set and for AVX2, chosen at run time; both give
-//! the same bits.
+//! Speed: [`trace_many`] advances [`LANES`] rays in lockstep, stage by stage, and evaluates
+//! the four rays' right-hand sides of a stage with one call of the spacetime's four-lane
+//! kernel ([`Spacetime::hamiltonian_rhs_x4`]), which does the four lanes' arithmetic in SIMD
+//! instructions (one right-hand side is a long chain of dependent operations, square roots and
+//! divisions among them: alone it leaves much of the core idle). A lane whose ray is decided
+//! takes the next ray at once; when the rays run out, idle lanes compute a copy of a busy
+//! lane's input, and a lone ray the scalar kernel. The loop is compiled twice, for the baseline
+//! instruction set and for AVX2 (four lanes in one register), chosen at run time; all give the
+//! same bits as tracing each ray alone with the scalar kernel.
 
 use crate::ode::{Dense, Dopri5, Norm, Outcome, StepFailure};
 use kernels::Spacetime;
@@ -257,6 +260,43 @@ fn rhs<S: Spacetime>(st: &S, y: &[f64; 8]) -> [f64; 8] {
     join(dx, dp)
 }
 
+/// Stage `STAGE` of the rays in a group of four lanes. With two or more busy lanes, one
+/// four-lane right-hand side ([`Spacetime::hamiltonian_rhs_x4`]) serves them all, an idle lane
+/// computing a copy of a busy lane's input whose result is dropped; a lone ray takes the scalar
+/// kernel. Either way each ray gets exactly the bits of the scalar kernel.
+#[inline(always)]
+fn stage_x4<S: Spacetime, const STAGE: usize>(st: &S, group: &mut [Option<Ray>]) {
+    let busy = group.iter().filter(|l| l.is_some()).count();
+    if busy < 2 {
+        for ray in group.iter_mut().flatten() {
+            let v = rhs(st, &ray.ig.stage_input::<STAGE>());
+            ray.ig.set_stage::<STAGE>(v);
+        }
+        return;
+    }
+    let mut x = [[0.0; 4]; 4];
+    let mut p = [[0.0; 4]; 4];
+    let mut first = None;
+    for (l, lane) in group.iter_mut().enumerate() {
+        if let Some(ray) = lane {
+            (x[l], p[l]) = split(&ray.ig.stage_input::<STAGE>());
+            first.get_or_insert(l);
+        }
+    }
+    let first = first.expect("a busy lane");
+    for (l, lane) in group.iter().enumerate() {
+        if lane.is_none() {
+            (x[l], p[l]) = (x[first], p[first]);
+        }
+    }
+    let v = st.hamiltonian_rhs_x4(&x, &p);
+    for (lane, (dx, dp)) in group.iter_mut().zip(v) {
+        if let Some(ray) = lane {
+            ray.ig.set_stage::<STAGE>(join(dx, dp));
+        }
+    }
+}
+
 /// The fraction `theta` of the step at which the dense output crosses the sphere, given that
 /// it starts inside and ends outside.
 pub fn crossing_fraction(dense: &Dense<8>, centre: &[f64; 3], radius: f64) -> f64 {
@@ -454,8 +494,9 @@ pub fn trace_each<S: Spacetime>(
     trace_lanes::<S, LANES>(st, rays, settings, sink)
 }
 
-/// [`trace_lanes`] compiled for AVX2 (the kernel inlined into it, too): three-operand
-/// instructions save register copies in the long chains of the right-hand side, about 5%.
+/// [`trace_lanes`] compiled for AVX2 (the kernel inlined into it, too): the four-lane kernel
+/// takes one 256-bit instruction per operation instead of two 128-bit ones, and three-operand
+/// instructions save register copies.
 /// Floating-point results are bit for bit those of the baseline build (Rust never contracts
 /// `a * b + c` into a fused multiply-add on its own).
 ///
@@ -473,7 +514,8 @@ unsafe fn trace_lanes_avx2<S: Spacetime, const L: usize>(
 }
 
 /// [`trace_many`] with `L` lanes (`L = 1` traces one ray after the other), for the baseline
-/// instruction set.
+/// instruction set. When `L` is a multiple of 4, each group of four lanes uses the four-lane
+/// kernel; otherwise every lane calls the scalar kernel.
 #[inline(always)]
 pub fn trace_lanes<S: Spacetime, const L: usize>(
     st: &S,
@@ -504,9 +546,15 @@ pub fn trace_lanes<S: Spacetime, const L: usize>(
         }
         macro_rules! stage {
             ($s:literal) => {
-                for ray in lanes.iter_mut().flatten() {
-                    let v = rhs(st, &ray.ig.stage_input::<$s>());
-                    ray.ig.set_stage::<$s>(v);
+                if L % 4 == 0 {
+                    for group in lanes.chunks_exact_mut(4) {
+                        stage_x4::<S, $s>(st, group);
+                    }
+                } else {
+                    for ray in lanes.iter_mut().flatten() {
+                        let v = rhs(st, &ray.ig.stage_input::<$s>());
+                        ray.ig.set_stage::<$s>(v);
+                    }
                 }
             };
         }

@@ -319,18 +319,32 @@ fn hole_position_translates_the_picture() {
     let _ = pixel_direction(&base.image, 0, 0);
 }
 
-/// Lanes share nothing, and the AVX2 build of the loop computes the same numbers: tracing rays
-/// four at a time (`trace_many`, AVX2 where available) gives bit for bit what tracing them one
-/// by one with the baseline build gives.
+/// Lanes share nothing, and the four-lane kernel and the AVX2 build of the loop compute the same
+/// numbers: tracing rays four at a time (`trace_many`: the four-lane kernel, AVX2 where
+/// available; `trace_lanes` with 4 and 8 lanes: the four-lane kernel, baseline build; 2 lanes:
+/// the scalar kernel) gives bit for bit what tracing them one by one with the scalar kernel and
+/// the baseline build gives. The fan's 120 rays of unequal lengths leave lanes idle towards the
+/// end, so the four-lane kernel also runs with idle lanes fed copies.
 #[test]
 fn lanes_and_instruction_sets_agree_bitwise() {
-    use renderer::trace::{trace_lanes, trace_many};
+    use renderer::trace::{trace_lanes, trace_many, Traced};
     let rays = fan(&KERR);
     let s = settings(1e-8, 1000.0);
-    let many = trace_many(&KERR, &rays, &s);
     let mut one = vec![None; rays.len()];
     trace_lanes::<_, 1>(&KERR, &rays, &s, |i, t| one[i] = Some(t));
-    for (a, b) in many.iter().zip(&one) {
+    type Sink<'a> = &'a mut dyn FnMut(usize, Traced);
+    let lanes = |run: &dyn Fn(Sink)| {
+        let mut out = vec![None; rays.len()];
+        run(&mut |i, t| out[i] = Some(t));
+        out.into_iter().map(Option::unwrap).collect::<Vec<_>>()
+    };
+    let runs = [
+        trace_many(&KERR, &rays, &s),
+        lanes(&|sink| trace_lanes::<_, 2>(&KERR, &rays, &s, sink)),
+        lanes(&|sink| trace_lanes::<_, 4>(&KERR, &rays, &s, sink)),
+        lanes(&|sink| trace_lanes::<_, 8>(&KERR, &rays, &s, sink)),
+    ];
+    for (a, b) in runs.iter().flatten().zip(one.iter().cycle()) {
         let b = b.unwrap();
         assert_eq!(
             (a.fate, a.steps, a.rhs_evaluations),
