@@ -111,6 +111,13 @@ impl Spacetime for Probe<'_> {
     fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
         self.st.hamiltonian_rhs(x, p)
     }
+    fn hamiltonian_rhs_x4(
+        &self,
+        x: &[[f64; 4]; 4],
+        p: &[[f64; 4]; 4],
+    ) -> [([f64; 4], [f64; 4]); 4] {
+        self.st.hamiltonian_rhs_x4(x, p)
+    }
     fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4] {
         self.st.geodesic_deviation(x, k, j)
     }
