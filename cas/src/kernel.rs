@@ -50,6 +50,9 @@ pub struct KernelFn {
     pub fill: Vec<Fill>,
     /// The independent values, as arena nodes (only nonzero ones are computed).
     pub roots: Vec<NodeId>,
+    /// Whether a four-lane variant `NAME_x4` is emitted too (four independent points at once;
+    /// see `kernels::lanes`).
+    pub lanes: bool,
 }
 
 impl KernelFn {
@@ -148,6 +151,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         shape: Shape::Array(vec![n, n]),
         fill,
         roots,
+        lanes: false,
     });
     let (roots, fill) = symmetric2(&curv.g_inv);
     functions.push(KernelFn {
@@ -160,6 +164,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         shape: Shape::Array(vec![n, n]),
         fill,
         roots,
+        lanes: false,
     });
 
     // ∂_c g_ab: independent in a <= b.
@@ -171,6 +176,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         shape: Shape::Array(vec![n, n, n]),
         fill,
         roots,
+        lanes: false,
     });
 
     // Γ^a_bc and R_abcd come from their tensor formulas, stored in the independent-component
@@ -193,6 +199,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         shape: Shape::Array(vec![n, n, n]),
         fill,
         roots,
+        lanes: false,
     });
 
     // Geodesic acceleration −Γ^a_bc k^b k^c = −g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c).
@@ -224,6 +231,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         shape: Shape::Array(vec![n]),
         fill: (0..n).map(Fill::Value).collect(),
         roots,
+        lanes: false,
     });
 
     // Hamiltonian H = ½ g^ab p_a p_b, with the rank-one structure kept when there is one:
@@ -273,6 +281,8 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         shape: Shape::Pair(n),
         fill: (0..2 * n).map(Fill::Value).collect(),
         roots,
+        // The renderer's right-hand side: traced four rays at a time.
+        lanes: true,
     });
 
     // Riemann: the independent R_abcd.
@@ -311,6 +321,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         shape: Shape::Array(vec![count]),
         fill: (0..count).map(Fill::Value).collect(),
         roots,
+        lanes: false,
     });
 
     // Geodesic deviation −R^a_bcd k^b J^c k^d = −g^ae R_ebcd k^b J^c k^d.
@@ -343,6 +354,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         shape: Shape::Array(vec![n]),
         fill: (0..n).map(Fill::Value).collect(),
         roots,
+        lanes: false,
     });
 
     if let Some(Condition { lhs, op, rhs }) = metric.capture {
@@ -354,6 +366,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
             shape: Shape::Bool(op),
             fill: vec![],
             roots: vec![lhs, rhs],
+            lanes: false,
         });
     }
     if !metric.escape.is_empty() {
@@ -366,6 +379,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
             shape: Shape::FirstOf(metric.escape.iter().map(|c| c.op).collect()),
             fill: vec![],
             roots: metric.escape.iter().flat_map(|c| [c.lhs, c.rhs]).collect(),
+            lanes: false,
         });
     }
     Kernels {

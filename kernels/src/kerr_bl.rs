@@ -334,6 +334,82 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
+/// [`hamiltonian_rhs`] at four independent points at once, one per lane of `kernels::lanes::F64x4` (`x[a].0[l]` is coordinate `a` of point `l`): lane by lane the same operations in the same order, so the same bits. The coordinates and vectors are lane values, the parameters scalars.
+#[inline(always)]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn hamiltonian_rhs_x4(
+    x: &[::kernels::lanes::F64x4; 4],
+    params: &KerrBlParams,
+    p: &[::kernels::lanes::F64x4; 4],
+) -> ([::kernels::lanes::F64x4; 4], [::kernels::lanes::F64x4; 4]) {
+    let KerrBlParams { M, a } = *params;
+    let [p0, p1, p2, p3] = *p;
+    let [t, r, theta, phi] = *x;
+    let tmp0 = theta.sin();
+    let tmp1 = tmp0 * tmp0;
+    let tmp2 = a * a;
+    let tmp3 = tmp2 + r * (r - M * 2.0);
+    let tmp4 = 1.0 / (tmp1 * tmp3);
+    let tmp5 = r * r;
+    let tmp6 = theta.cos();
+    let tmp7 = 1.0 / (tmp5 + tmp2 * (tmp6 * tmp6));
+    let tmp8 = M * tmp7;
+    let tmp9 = tmp0 * a;
+    let tmp10 = tmp9 * tmp9;
+    let tmp11 = tmp2 + r * (r + 2.0 * (tmp8 * tmp10));
+    let tmp12 = tmp11 * p0;
+    let tmp13 = r * tmp8;
+    let tmp14 = a * p3;
+    let tmp15 = tmp13 * tmp14;
+    let tmp16 = 1.0 - 2.0 * tmp13;
+    let tmp17 = tmp1 * p0;
+    let tmp18 = p1 * p1;
+    let tmp19 = r - M;
+    let tmp20 = tmp3 * tmp18 + p2 * p2;
+    let tmp21 = r * tmp7;
+    let tmp22 = tmp1 * tmp19;
+    let tmp23 = tmp8 * (0.5 - tmp5 * tmp7);
+    let tmp24 = tmp4 * tmp11;
+    let tmp25 = p3 * p3;
+    let tmp26 = tmp0 * tmp6;
+    let tmp27 = tmp3 * tmp26;
+    let tmp28 = tmp6 * (tmp7 * tmp7);
+    let tmp29 = tmp2 * tmp26;
+    (
+        [
+            -((tmp12 + 2.0 * tmp15) * (tmp1 * tmp4)),
+            p1 * (tmp3 * tmp7),
+            tmp7 * p2,
+            tmp4 * (p3 * tmp16 - 2.0 * (tmp17 * (a * tmp13))),
+        ],
+        [
+            ::kernels::lanes::F64x4::splat(0.0),
+            -(tmp7 * (tmp18 * tmp19 - tmp20 * tmp21)
+                - 2.0
+                    * (tmp4
+                        * (tmp17
+                            * ((1.0 - 2.0 * (r * (tmp21 + tmp4 * tmp22)))
+                                * (tmp8 * tmp14)
+                                + p0 * (tmp10 * tmp23 + 0.5 * (r - tmp22 * tmp24)))
+                            + tmp25 * (tmp23 + 0.5 * (tmp22 * (tmp4 * tmp16)))))),
+            tmp27 * (tmp4 * tmp4 * (tmp16 * tmp25))
+                - tmp0
+                    * (tmp28 * (tmp2 * tmp20)
+                        - 2.0
+                            * (tmp4
+                                * (tmp14 * tmp14 * (tmp28 * (r * M))
+                                    + 2.0
+                                        * (p0
+                                            * (tmp0
+                                                * (tmp15 * (tmp7 * tmp29 - tmp4 * tmp27)
+                                                    + p0
+                                                        * (0.5 * ((1.0 + tmp7 * tmp10) * (tmp13 * tmp29))
+                                                            - tmp24 * tmp27 * 0.25))
+                                                + tmp6 * (tmp15 + tmp12 * 0.25)))))),
+            ::kernels::lanes::F64x4::splat(0.0),
+        ],
+    )
+}
 /// The 12 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 311 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -666,6 +742,20 @@ impl ::kernels::Spacetime for KerrBl {
     #[inline]
     fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
         hamiltonian_rhs(x, &self.params, p)
+    }
+    #[inline(always)]
+    fn hamiltonian_rhs_x4(
+        &self,
+        x: &[[f64; 4]; 4],
+        p: &[[f64; 4]; 4],
+    ) -> [([f64; 4], [f64; 4]); 4] {
+        ::kernels::lanes::unzip_rhs(
+            hamiltonian_rhs_x4(
+                &::kernels::lanes::transpose(x),
+                &self.params,
+                &::kernels::lanes::transpose(p),
+            ),
+        )
     }
     #[inline]
     fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4] {

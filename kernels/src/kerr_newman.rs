@@ -716,6 +716,86 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
+/// [`hamiltonian_rhs`] at four independent points at once, one per lane of `kernels::lanes::F64x4` (`x[a].0[l]` is coordinate `a` of point `l`): lane by lane the same operations in the same order, so the same bits. The coordinates and vectors are lane values, the parameters scalars.
+#[inline(always)]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn hamiltonian_rhs_x4(
+    x: &[::kernels::lanes::F64x4; 4],
+    params: &KerrNewmanParams,
+    p: &[::kernels::lanes::F64x4; 4],
+) -> ([::kernels::lanes::F64x4; 4], [::kernels::lanes::F64x4; 4]) {
+    let KerrNewmanParams { M, a, Q } = *params;
+    let [p0, p1, p2, p3] = *p;
+    let [t, x, y, z] = *x;
+    let tmp0 = x * x;
+    let tmp1 = y * y;
+    let tmp2 = z * z;
+    let tmp3 = a * a;
+    let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
+    let tmp5 = tmp2 * tmp3;
+    let tmp6 = tmp4 * 0.5;
+    let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
+    let tmp8 = tmp7 * tmp7;
+    let tmp9 = tmp7 * M * 2.0 - Q * Q;
+    let tmp10 = 1.0 / (tmp5 + tmp8 * tmp8);
+    let tmp11 = tmp9 * tmp10;
+    let tmp12 = tmp8 * tmp11;
+    let tmp13 = 1.0 / tmp7;
+    let tmp14 = z * p3;
+    let tmp15 = tmp3 + tmp8;
+    let tmp16 = 1.0 / tmp15;
+    let tmp17 = x * tmp7 + y * a;
+    let tmp18 = y * tmp7 - x * a;
+    let tmp19 = tmp16 * (tmp17 * p1 + tmp18 * p2);
+    let tmp20 = p0 - (tmp13 * tmp14 + tmp19);
+    let tmp21 = tmp12 * tmp20;
+    let tmp22 = tmp16 * tmp21;
+    let tmp23 = 1.0 / -(tmp7 * (tmp6 - tmp8));
+    let tmp24 = tmp7 * tmp23;
+    let tmp25 = x * tmp23;
+    let tmp26 = 0.5 * (tmp25 * (y * tmp8));
+    let tmp27 = tmp7 * tmp8;
+    let tmp28 = tmp23 * tmp27;
+    let tmp29 = x * tmp28;
+    let tmp30 = tmp20 * tmp10;
+    let tmp31 = (tmp9 + tmp7 * (M - 2.0 * (tmp11 * tmp27))) * tmp30;
+    let tmp32 = y * tmp28;
+    let tmp33 = z * tmp15;
+    (
+        [
+            -(p0 + tmp21),
+            p1 + tmp17 * tmp22,
+            p2 + tmp18 * tmp22,
+            p3 + tmp21 * (z * tmp13),
+        ],
+        [
+            ::kernels::lanes::F64x4::splat(0.0),
+            -(tmp20
+                * (tmp12
+                    * (tmp16
+                        * ((1.0 + 0.5 * (tmp0 * tmp24)) * (tmp7 * p1) - p2 * (a - tmp26)
+                            - tmp19 * tmp29) - 0.5 * (tmp14 * tmp25))
+                    - 0.5 * (tmp29 * tmp31))),
+            -(tmp20
+                * (tmp12
+                    * (tmp16
+                        * (p1 * (a + tmp26) + (1.0 + 0.5 * (tmp1 * tmp24)) * (tmp7 * p2)
+                            - tmp19 * tmp32) - 0.5 * (tmp23 * (y * tmp14)))
+                    - 0.5 * (tmp31 * tmp32))),
+            -(tmp20
+                * (tmp12
+                    * (tmp13 * p3
+                        - 0.5
+                            * ((tmp14 * (tmp13 * tmp13)
+                                - tmp16 * (x * p1 + y * p2 - 2.0 * (tmp7 * tmp19)))
+                                * (tmp23 * tmp33)))
+                    + (tmp7
+                        * (tmp11 * (z * tmp3 + tmp28 * tmp33)
+                            - 0.5 * (tmp33 * (M * tmp23)))
+                        - 0.5 * (tmp33 * (tmp9 * tmp23))) * (tmp7 * tmp30))),
+        ],
+    )
+}
 /// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2041 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -2567,6 +2647,20 @@ impl ::kernels::Spacetime for KerrNewman {
     #[inline]
     fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
         hamiltonian_rhs(x, &self.params, p)
+    }
+    #[inline(always)]
+    fn hamiltonian_rhs_x4(
+        &self,
+        x: &[[f64; 4]; 4],
+        p: &[[f64; 4]; 4],
+    ) -> [([f64; 4], [f64; 4]); 4] {
+        ::kernels::lanes::unzip_rhs(
+            hamiltonian_rhs_x4(
+                &::kernels::lanes::transpose(x),
+                &self.params,
+                &::kernels::lanes::transpose(p),
+            ),
+        )
     }
     #[inline]
     fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4] {

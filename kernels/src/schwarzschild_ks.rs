@@ -513,6 +513,60 @@ pub fn hamiltonian_rhs(
         ],
     )
 }
+/// [`hamiltonian_rhs`] at four independent points at once, one per lane of `kernels::lanes::F64x4` (`x[a].0[l]` is coordinate `a` of point `l`): lane by lane the same operations in the same order, so the same bits. The coordinates and vectors are lane values, the parameters scalars.
+#[inline(always)]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn hamiltonian_rhs_x4(
+    x: &[::kernels::lanes::F64x4; 4],
+    params: &SchwarzschildKsParams,
+    p: &[::kernels::lanes::F64x4; 4],
+) -> ([::kernels::lanes::F64x4; 4], [::kernels::lanes::F64x4; 4]) {
+    let SchwarzschildKsParams { M } = *params;
+    let [p0, p1, p2, p3] = *p;
+    let [t, x, y, z] = *x;
+    let tmp0 = z * z + (x * x + y * y);
+    let tmp1 = 1.0 / tmp0.sqrt();
+    let tmp2 = M * tmp1;
+    let tmp3 = tmp1 * tmp1;
+    let tmp4 = tmp0 * tmp3;
+    let tmp5 = tmp4 - 1.0;
+    let tmp6 = z * p3 + (x * p1 + y * p2);
+    let tmp7 = p0 - tmp1 * tmp6;
+    let tmp8 = tmp7 / (1.0 + tmp2 * tmp5 * 2.0);
+    let tmp9 = tmp2 * tmp8;
+    let tmp10 = tmp1 * tmp9;
+    let tmp11 = M * (tmp1 * tmp3);
+    let tmp12 = tmp7 * tmp11;
+    let tmp13 = tmp3 * tmp6;
+    let tmp14 = tmp5 * tmp11;
+    let tmp15 = (1.0 - tmp4) * (tmp2 * tmp3);
+    (
+        [
+            -(p0 + 2.0 * tmp9),
+            p1 + 2.0 * (x * tmp10),
+            p2 + 2.0 * (y * tmp10),
+            p3 + 2.0 * (z * tmp10),
+        ],
+        [
+            ::kernels::lanes::F64x4::splat(0.0),
+            -(tmp8
+                * (x * tmp12
+                    + tmp2
+                        * (2.0 * (tmp1 * (p1 - x * tmp13))
+                            - tmp8 * (2.0 * (x * tmp14) - x * tmp15 * 4.0)))),
+            -(tmp8
+                * (y * tmp12
+                    + tmp2
+                        * (2.0 * (tmp1 * (p2 - y * tmp13))
+                            - tmp8 * (2.0 * (y * tmp14) - 4.0 * (y * tmp15))))),
+            -(tmp8
+                * (z * tmp12
+                    + tmp2
+                        * (2.0 * (tmp1 * (p3 - z * tmp13))
+                            - tmp8 * (2.0 * (z * tmp14) - 4.0 * (z * tmp15))))),
+        ],
+    )
+}
 /// The 18 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 18 independent component(s) in 584 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
@@ -1043,6 +1097,20 @@ impl ::kernels::Spacetime for SchwarzschildKs {
     #[inline]
     fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
         hamiltonian_rhs(x, &self.params, p)
+    }
+    #[inline(always)]
+    fn hamiltonian_rhs_x4(
+        &self,
+        x: &[[f64; 4]; 4],
+        p: &[[f64; 4]; 4],
+    ) -> [([f64; 4], [f64; 4]); 4] {
+        ::kernels::lanes::unzip_rhs(
+            hamiltonian_rhs_x4(
+                &::kernels::lanes::transpose(x),
+                &self.params,
+                &::kernels::lanes::transpose(p),
+            ),
+        )
     }
     #[inline]
     fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4] {
