@@ -326,28 +326,6 @@ impl<const N: usize> Norm<N> for AcceptAll {
     }
 }
 
-/// Drives the six stages of the step [`Dopri5`] has set up, then judges it.
-#[inline(always)]
-fn dopri5_attempt<const N: usize>(
-    ig: &mut Dopri5<N>,
-    f: &mut impl FnMut(&[f64; N]) -> [f64; N],
-    norm: &impl Norm<N>,
-) -> Outcome {
-    let v = f(&ig.stage_input::<0>());
-    ig.set_stage::<0>(v);
-    let v = f(&ig.stage_input::<1>());
-    ig.set_stage::<1>(v);
-    let v = f(&ig.stage_input::<2>());
-    ig.set_stage::<2>(v);
-    let v = f(&ig.stage_input::<3>());
-    ig.set_stage::<3>(v);
-    let v = f(&ig.stage_input::<4>());
-    ig.set_stage::<4>(v);
-    let v = f(&ig.stage_input::<5>());
-    ig.set_stage::<5>(v);
-    ig.conclude(norm)
-}
-
 /// One step of `method` of size `h` from `y` (`fy = f(y)`), not error-controlled: the end of
 /// the step and `f` there ([`Method::evaluations_per_step`] evaluations of `f`), or
 /// [`StepFailure::NonFinite`] when either is NaN or infinite.
@@ -369,7 +347,7 @@ pub fn fixed_step<const N: usize>(
     let (y1, f1) = match method {
         Method::Dopri5 => {
             let mut ig = Dopri5::with_step(*y, *fy, h);
-            match dopri5_attempt(&mut ig, f, &AcceptAll) {
+            match ig.attempt(f, &AcceptAll) {
                 Outcome::Accepted => (ig.y, ig.f),
                 Outcome::Failed(e) => return Err(e),
                 Outcome::Rejected => unreachable!("a norm of 0 accepts every step"),
@@ -531,7 +509,7 @@ impl<const N: usize> Stepper<N> {
                     return Err(StepFailure::Underflow);
                 }
                 let h = ig.h;
-                match dopri5_attempt(ig, func, norm) {
+                match ig.attempt(func, norm) {
                     Outcome::Accepted => return Ok(h),
                     Outcome::Rejected => {}
                     Outcome::Failed(e) => return Err(e),

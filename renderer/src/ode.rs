@@ -465,6 +465,28 @@ impl<const N: usize> Dopri5<N> {
         )
     }
 
+    /// Attempts one step of the current size: its six stages, then [`Dopri5::conclude`].
+    #[inline(always)]
+    pub fn attempt(
+        &mut self,
+        f: &mut impl FnMut(&[f64; N]) -> [f64; N],
+        norm: &impl Norm<N>,
+    ) -> Outcome {
+        let v = f(&self.stage_input::<0>());
+        self.set_stage::<0>(v);
+        let v = f(&self.stage_input::<1>());
+        self.set_stage::<1>(v);
+        let v = f(&self.stage_input::<2>());
+        self.set_stage::<2>(v);
+        let v = f(&self.stage_input::<3>());
+        self.set_stage::<3>(v);
+        let v = f(&self.stage_input::<4>());
+        self.set_stage::<4>(v);
+        let v = f(&self.stage_input::<5>());
+        self.set_stage::<5>(v);
+        self.conclude(norm)
+    }
+
     /// Attempts steps until one is accepted.
     pub fn advance(
         &mut self,
@@ -475,19 +497,7 @@ impl<const N: usize> Dopri5<N> {
             if self.underflow() {
                 return Err(StepFailure::Underflow);
             }
-            let v = f(&self.stage_input::<0>());
-            self.set_stage::<0>(v);
-            let v = f(&self.stage_input::<1>());
-            self.set_stage::<1>(v);
-            let v = f(&self.stage_input::<2>());
-            self.set_stage::<2>(v);
-            let v = f(&self.stage_input::<3>());
-            self.set_stage::<3>(v);
-            let v = f(&self.stage_input::<4>());
-            self.set_stage::<4>(v);
-            let v = f(&self.stage_input::<5>());
-            self.set_stage::<5>(v);
-            match self.conclude(norm) {
+            match self.attempt(f, norm) {
                 Outcome::Accepted => return Ok(()),
                 Outcome::Rejected => {}
                 Outcome::Failed(e) => return Err(e),
