@@ -9,7 +9,6 @@
 
 use kernels::kerr::{Kerr, KerrParams};
 use kernels::Spacetime;
-use renderer::scene::{BlackHole, CameraSettings, ImageSettings, Projection};
 use renderer::trace::{trace_lanes, trace_many, TraceSettings, Traced};
 use renderer::{pixel_direction, render, Camera, Fate, RenderOptions, Scene, Sky};
 use std::hint::black_box;
@@ -38,25 +37,9 @@ fn thread_seconds() -> f64 {
         })
 }
 
+/// The benchmark scene at `n` x `n` (the accuracy study's picture, at tolerance 1e-8).
 fn scene(n: u32) -> Scene {
-    Scene {
-        image: ImageSettings {
-            width: n,
-            height: n,
-            projection: Projection::Pinhole,
-            fov_deg: 60.0,
-        },
-        camera: CameraSettings {
-            position: [100.0, 0.0, 8.0],
-            ..CameraSettings::default()
-        },
-        black_holes: vec![BlackHole {
-            mass: 1.0,
-            spin: 0.99,
-            position: [0.0; 3],
-        }],
-        ..Scene::default()
-    }
+    renderer::study::picture_scene(n, 1e-8)
 }
 
 /// Nanoseconds per `hamiltonian_rhs` call: each call's input depending on the previous output

@@ -35,8 +35,8 @@
 //! bisection where Newton would leave the bracket) so that `|x - centre| = R` to
 //! [`CROSSING_TOLERANCE`] relative. The result holds the state there and `f` of it.
 
-use crate::ode::{Dopri5, Norm, Outcome, StepFailure};
-use crate::trace::{CaptureRule, Crossing, Fate, PhotonNorm, TraceSettings, Traced};
+use crate::ode::{starting_step, Dopri5, Norm, Outcome, StepFailure};
+use crate::trace::{dist2, p2, CaptureRule, Crossing, Fate, PhotonNorm, TraceSettings, Traced};
 use kernels::Spacetime;
 use std::cell::Cell;
 use std::fmt;
@@ -373,34 +373,6 @@ fn too_small(h: f64, lambda: f64) -> bool {
     h.is_nan() || h.abs() <= 1e-14 * lambda.abs().max(1e-3)
 }
 
-/// Hairer's starting step (*Solving ODEs I*, II.4, `HINIT`) for a method of order `order`, in
-/// the time unit `tau` (see [`Dopri5::new`]). One evaluation of `f`.
-fn starting_step<const N: usize>(
-    f: &mut impl FnMut(&[f64; N]) -> [f64; N],
-    y0: &[f64; N],
-    f0: &[f64; N],
-    norm: &impl Norm<N>,
-    tau: f64,
-    order: u32,
-) -> f64 {
-    let (d0, d1) = (norm.scaled(y0, y0, y0), tau * norm.scaled(f0, y0, y0));
-    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
-        1e-6
-    } else {
-        0.01 * d0 / d1
-    };
-    let y1 = std::array::from_fn(|i| y0[i] + tau * h0 * f0[i]);
-    let f1 = f(&y1);
-    let d2 = tau * norm.scaled(&std::array::from_fn(|i| f1[i] - f0[i]), y0, y0) / h0;
-    let dm = d1.max(d2);
-    let h1 = if dm <= 1e-15 {
-        (h0 * 1e-3).max(1e-6)
-    } else {
-        (0.01 / dm).powf(1.0 / order as f64)
-    };
-    tau * (100.0 * h0).min(h1)
-}
-
 /// DOP853 safety factor, step-ratio limits and error exponent (`dop853.f` with `beta = 0`).
 const DOP853_SAFETY: f64 = 0.9;
 const DOP853_FAC_MIN: f64 = 1.0 / 3.0;
@@ -428,17 +400,6 @@ enum Stepper<const N: usize> {
         centre: [f64; 3],
         length: f64,
     },
-}
-
-#[inline]
-fn dist2<const N: usize>(y: &[f64; N], c: &[f64; 3]) -> f64 {
-    let (a, b, d) = (y[1] - c[0], y[2] - c[1], y[3] - c[2]);
-    a * a + b * b + d * d
-}
-
-#[inline]
-fn p2<const N: usize>(y: &[f64; N]) -> f64 {
-    y[4] * y[4] + y[5] * y[5] + y[6] * y[6] + y[7] * y[7]
 }
 
 impl<const N: usize> Stepper<N> {

@@ -245,6 +245,40 @@ pub enum Outcome {
     Failed(StepFailure),
 }
 
+/// Hairer's starting step (*Solving ODEs I*, II.4, the `HINIT` of `dopri5`) for a method of
+/// order `order`, in the time unit `time_scale` (see [`Dopri5::new`]): one evaluation of `f`.
+///
+/// Hairer's algorithm guesses the local error from the norms of `f` and of its derivative as
+/// if the solution varied on a unit time scale; `time_scale` (`tau`) runs it on
+/// `dy/ds = tau f(y)` with `s = t / tau` instead.
+pub fn starting_step<const N: usize>(
+    f: &mut impl FnMut(&[f64; N]) -> [f64; N],
+    y0: &[f64; N],
+    f0: &[f64; N],
+    norm: &impl Norm<N>,
+    time_scale: f64,
+    order: u32,
+) -> f64 {
+    let tau = time_scale;
+    // In s = t / tau: f_s = tau f, so d1_s = tau d1 and d2_s = tau^2 d2; h = tau h_s.
+    let (d0, d1) = (norm.scaled(y0, y0, y0), tau * norm.scaled(f0, y0, y0));
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+        1e-6
+    } else {
+        0.01 * d0 / d1
+    };
+    let y1 = std::array::from_fn(|i| y0[i] + tau * h0 * f0[i]);
+    let f1 = f(&y1);
+    let d2 = tau * norm.scaled(&std::array::from_fn(|i| f1[i] - f0[i]), y0, y0) / h0;
+    let dm = d1.max(d2);
+    let h1 = if dm <= 1e-15 {
+        (h0 * 1e-3).max(1e-6)
+    } else {
+        pow_approx((0.01 / dm).clamp(1e-300, 1e300), 1.0 / order as f64)
+    };
+    tau * (100.0 * h0).min(h1)
+}
+
 /// An adaptive Dormand-Prince integrator holding the current state.
 #[derive(Clone, Debug)]
 pub struct Dopri5<const N: usize> {
@@ -328,24 +362,8 @@ impl<const N: usize> Dopri5<N> {
         norm: &impl Norm<N>,
         time_scale: f64,
     ) -> Self {
-        let tau = time_scale;
-        // In s = t / tau: f_s = tau f, so d1_s = tau d1 and d2_s = tau^2 d2; h = tau h_s.
-        let (d0, d1) = (norm.scaled(&y0, &y0, &y0), tau * norm.scaled(&f0, &y0, &y0));
-        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
-            1e-6
-        } else {
-            0.01 * d0 / d1
-        };
-        let y1 = std::array::from_fn(|i| y0[i] + tau * h0 * f0[i]);
-        let f1 = f(&y1);
-        let d2 = tau * norm.scaled(&std::array::from_fn(|i| f1[i] - f0[i]), &y0, &y0) / h0;
-        let dm = d1.max(d2);
-        let h1 = if dm <= 1e-15 {
-            (h0 * 1e-3).max(1e-6)
-        } else {
-            pow_approx((0.01 / dm).clamp(1e-300, 1e300), 0.2)
-        };
-        let mut ig = Self::with_step(y0, f0, tau * (100.0 * h0).min(h1));
+        let h = starting_step(f, &y0, &f0, norm, time_scale, 5);
+        let mut ig = Self::with_step(y0, f0, h);
         ig.evaluations = 2;
         ig
     }

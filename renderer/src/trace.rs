@@ -211,13 +211,13 @@ fn p2_spherical<const N: usize>(y: &[f64; N], rho2: f64) -> f64 {
 }
 
 #[inline]
-fn dist2<const N: usize>(y: &[f64; N], c: &[f64; 3]) -> f64 {
+pub(crate) fn dist2<const N: usize>(y: &[f64; N], c: &[f64; 3]) -> f64 {
     let (a, b, d) = (y[1] - c[0], y[2] - c[1], y[3] - c[2]);
     a * a + b * b + d * d
 }
 
 #[inline]
-fn p2<const N: usize>(y: &[f64; N]) -> f64 {
+pub(crate) fn p2<const N: usize>(y: &[f64; N]) -> f64 {
     y[4] * y[4] + y[5] * y[5] + y[6] * y[6] + y[7] * y[7]
 }
 
