@@ -529,15 +529,7 @@ impl IrGraph {
                             }
                         }
                         if any {
-                            nt.sort_by_key(|x| x.0);
-                            let mut merged: Vec<(IrId, Q)> = Vec::with_capacity(nt.len());
-                            for (t, q) in nt {
-                                match merged.last_mut() {
-                                    Some(last) if last.0 == t => last.1 += &q,
-                                    _ => merged.push((t, q)),
-                                }
-                            }
-                            merged.retain(|x| !x.1.is_zero());
+                            let mut merged = merge_terms(nt);
                             self.nodes[i] = match merged.len() {
                                 0 => Ir::Const(nk),
                                 1 if nk.is_zero() => {
@@ -647,17 +639,8 @@ impl IrGraph {
             let r = |c: IrId| rep[c as usize];
             let node = match &self.nodes[i] {
                 Ir::Sum(k, terms) => {
-                    let mut t: Vec<(IrId, Q)> =
-                        terms.iter().map(|(c, q)| (r(*c), q.clone())).collect();
-                    t.sort_by_key(|x| x.0);
-                    let mut merged: Vec<(IrId, Q)> = Vec::with_capacity(t.len());
-                    for (c, q) in t {
-                        match merged.last_mut() {
-                            Some(last) if last.0 == c => last.1 += &q,
-                            _ => merged.push((c, q)),
-                        }
-                    }
-                    merged.retain(|x| !x.1.is_zero());
+                    let merged =
+                        merge_terms(terms.iter().map(|(c, q)| (r(*c), q.clone())).collect());
                     if merged.len() >= 2 && merged[0].1.is_negative() {
                         let neg: Vec<(IrId, Q)> =
                             merged.into_iter().map(|(c, q)| (c, -q)).collect();
@@ -1017,6 +1000,20 @@ impl IrGraph {
 /// A node's use count; nodes created after the count was taken count as shared.
 fn use_of(uses: &[u32], id: IrId) -> u32 {
     uses.get(id as usize).copied().unwrap_or(u32::MAX)
+}
+
+/// Sorts terms and adds the coefficients of equal operands, dropping zero coefficients.
+fn merge_terms(mut ts: Vec<(IrId, Q)>) -> Vec<(IrId, Q)> {
+    ts.sort_by_key(|x| x.0);
+    let mut merged: Vec<(IrId, Q)> = Vec::with_capacity(ts.len());
+    for (t, q) in ts {
+        match merged.last_mut() {
+            Some(last) if last.0 == t => last.1 += &q,
+            _ => merged.push((t, q)),
+        }
+    }
+    merged.retain(|x| !x.1.is_zero());
+    merged
 }
 
 /// Sorts factors and merges equal bases, dropping zero exponents.
