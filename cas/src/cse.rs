@@ -305,6 +305,8 @@ pub fn compile(
         };
         if opts.enable_cse {
             p.share_reciprocals();
+            p.dead_code_elimination();
+            p.fold_scales();
         }
         p.dead_code_elimination();
         p

@@ -190,6 +190,9 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         Some(rf) => rf,
         None => symmetric_last_two(&curv.gamma),
     };
+    let mut base_inputs = metric.coords.clone();
+    base_inputs.extend(&metric.params);
+    let roots = simplified_roots(arena, roots, &base_inputs);
     functions.push(KernelFn {
         name: "christoffel",
         doc: "Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; \
@@ -392,6 +395,97 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
 
 /// Roots and fill of a rank-3 tensor symmetric in its last two indices (`t[a][b][c]`,
 /// independent for `b <= c`).
+/// Largest function (operations after CSE) whose roots [`simplified_roots`] tries to improve.
+const SIMPLIFY_BUDGET_OPS: u64 = 300;
+
+/// The roots, each replaced by one of its [rational simplifications](crate::poly::RationalSimplifier)
+/// (eliminating `cos²` or `sin²`) where that makes the whole set compile shorter: fewer
+/// operations with a division weighing four, then fewer operations. Greedy, one root at a
+/// time, until no single change helps.
+fn simplified_roots(arena: &mut Arena, roots: Vec<NodeId>, inputs: &[SymId]) -> Vec<NodeId> {
+    let cost = |arena: &Arena, roots: &[NodeId]| {
+        crate::cse::compile(arena, roots, inputs, &crate::cse::CseOptions::default())
+            .map(|p| {
+                let (b, pre) = p.counts();
+                let ops = b.total() + pre.total();
+                (ops + 3 * (b.div + pre.div), ops)
+            })
+            .unwrap_or((u64::MAX, u64::MAX))
+    };
+    // Every trial is a full compile: only worth it for small functions.
+    if cost(arena, &roots).1 > SIMPLIFY_BUDGET_OPS {
+        return roots;
+    }
+    let mut options: Vec<Vec<NodeId>> = roots.iter().map(|&r| vec![r]).collect();
+    for eliminate_cos in [true, false] {
+        let mut simplifier = crate::poly::RationalSimplifier::new(arena, eliminate_cos);
+        for (i, &r) in roots.iter().enumerate() {
+            if let Some(s) = simplifier.simplify(arena, r) {
+                if !options[i].contains(&s) {
+                    options[i].push(s);
+                }
+            }
+        }
+    }
+    if options.iter().all(|o| o.len() == 1) {
+        return roots;
+    }
+    // Start from the roots as derived, or from every root in one simplified form, and keep
+    // the best result of the descent.
+    let mut starts = vec![roots.clone()];
+    for k in 1..3 {
+        starts.push(
+            options
+                .iter()
+                .map(|o| o.get(k).copied().unwrap_or(o[0]))
+                .collect(),
+        );
+    }
+    let mut best: Option<((u64, u64), Vec<NodeId>)> = None;
+    for start in starts {
+        let (c, out) = descend_roots(arena, start, &options, &cost);
+        if best.as_ref().is_none_or(|b| c < b.0) {
+            best = Some((c, out));
+        }
+    }
+    best.map_or(roots, |b| b.1)
+}
+
+/// The cost of compiling a set of roots: operations with a division as four, operations.
+type RootsCost<'a> = dyn Fn(&Arena, &[NodeId]) -> (u64, u64) + 'a;
+
+/// Greedy descent over which option each root takes.
+fn descend_roots(
+    arena: &Arena,
+    mut out: Vec<NodeId>,
+    options: &[Vec<NodeId>],
+    cost: &RootsCost<'_>,
+) -> ((u64, u64), Vec<NodeId>) {
+    let mut current = cost(arena, &out);
+    for _ in 0..4 {
+        let mut improved = false;
+        for i in 0..out.len() {
+            for &candidate in &options[i] {
+                if candidate == out[i] {
+                    continue;
+                }
+                let old = std::mem::replace(&mut out[i], candidate);
+                let c = cost(arena, &out);
+                if c < current {
+                    current = c;
+                    improved = true;
+                } else {
+                    out[i] = old;
+                }
+            }
+        }
+        if !improved {
+            break;
+        }
+    }
+    (current, out)
+}
+
 fn symmetric_last_two(t: &[Vec<Vec<NodeId>>]) -> (Vec<NodeId>, Vec<Fill>) {
     let n = t.len();
     let mut roots = Vec::new();

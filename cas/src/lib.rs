@@ -17,6 +17,7 @@ pub mod metric;
 pub mod poly;
 pub mod program;
 pub mod rational;
+pub mod scales;
 pub mod symmetry;
 pub mod tensor;
 

@@ -213,6 +213,20 @@ impl RatFn {
                 den: self.den.clone(),
             };
         }
+        // When one denominator divides the other, the larger is a common denominator.
+        if self.den.len() <= o.den.len() {
+            if let Some(q) = o.den.exact_div(&self.den) {
+                return RatFn {
+                    num: self.num.mul(&q).add(&o.num),
+                    den: o.den.clone(),
+                };
+            }
+        } else if let Some(q) = self.den.exact_div(&o.den) {
+            return RatFn {
+                num: o.num.mul(&q).add(&self.num),
+                den: self.den.clone(),
+            };
+        }
         RatFn {
             num: self.num.mul(&o.den).add(&o.num.mul(&self.den)),
             den: self.den.mul(&o.den),
@@ -239,8 +253,8 @@ impl RatFn {
             })
         }
     }
-    fn too_big(&self) -> bool {
-        self.num.len() > TERM_LIMIT || self.den.len() > TERM_LIMIT
+    fn too_big(&self, limit: usize) -> bool {
+        self.num.len() > limit || self.den.len() > limit
     }
 }
 
@@ -249,7 +263,7 @@ impl RatFn {
 /// a non-definition, a function call) or grows beyond a fixed size.
 pub fn to_ratfn(arena: &Arena, id: NodeId) -> Option<RatFn> {
     let mut memo: BTreeMap<NodeId, RatFn> = BTreeMap::new();
-    convert(arena, id, &mut memo, false)
+    convert(arena, id, &mut memo, false, TERM_LIMIT)
 }
 
 /// Variable number of a function-call atom (`sin θ`), above every symbol's.
@@ -260,6 +274,7 @@ fn convert(
     id: NodeId,
     memo: &mut BTreeMap<NodeId, RatFn>,
     atoms: bool,
+    limit: usize,
 ) -> Option<RatFn> {
     if let Some(r) = memo.get(&id) {
         return Some(r.clone());
@@ -270,7 +285,7 @@ fn convert(
             SymKind::Def {
                 value,
                 relation: None,
-            } => convert(arena, *value, memo, atoms)?,
+            } => convert(arena, *value, memo, atoms, limit)?,
             _ => RatFn {
                 num: Poly::var(s.0),
                 den: Poly::constant(Q::one()),
@@ -279,8 +294,8 @@ fn convert(
         Node::Add(c, ts) => {
             let mut acc = RatFn::constant(c.clone());
             for &t in ts.iter() {
-                acc = acc.add(&convert(arena, t, memo, atoms)?);
-                if acc.too_big() {
+                acc = acc.add(&convert(arena, t, memo, atoms, limit)?);
+                if acc.too_big(limit) {
                     return None;
                 }
             }
@@ -293,8 +308,8 @@ fn convert(
                 if n.unsigned_abs() > 16 {
                     return None;
                 }
-                acc = acc.mul(&convert(arena, *b, memo, atoms)?.powi(n)?);
-                if acc.too_big() {
+                acc = acc.mul(&convert(arena, *b, memo, atoms, limit)?.powi(n)?);
+                if acc.too_big(limit) {
                     return None;
                 }
             }
@@ -406,6 +421,43 @@ impl Poly {
         Some(quo)
     }
 
+    /// Division with remainder by one polynomial in the lexicographic order:
+    /// `self = q · d + rem`, no term of `rem` divisible by the leading term of `d`.
+    pub fn div_rem(&self, d: &Poly) -> Option<(Poly, Poly)> {
+        let (dm, dc) = d.leading()?;
+        let (dm, dc) = (dm.clone(), dc.clone());
+        let inv = dc.pow(-1);
+        let mut p = self.clone();
+        let mut quo = Poly::zero();
+        let mut rem = Poly::zero();
+        let mut guard = 0;
+        while let Some((pm, pc)) = p.leading().map(|(m, c)| (m.clone(), c.clone())) {
+            guard += 1;
+            if guard > TERM_LIMIT {
+                return None;
+            }
+            let divisible = dm.iter().all(|&(v, e)| exp_of(&pm, v) >= e);
+            if !divisible {
+                rem.add_term(pm.clone(), pc.clone());
+                p.terms.remove(&pm);
+                continue;
+            }
+            let q: Monomial = pm
+                .iter()
+                .filter_map(|&(v, e)| {
+                    let e = e - exp_of(&dm, v);
+                    (e > 0).then_some((v, e))
+                })
+                .collect();
+            let t = Poly {
+                terms: [(q, &pc * &inv)].into_iter().collect(),
+            };
+            quo = quo.add(&t);
+            p = p.add(&t.mul(d).scale(&Q::from(-1)));
+        }
+        Some((quo, rem))
+    }
+
     /// Eliminates `c^2` by `c^2 = 1 - s^2` for variables `c`, `s`.
     fn reduce_pythagoras(&self, c: u32, s: u32) -> Poly {
         // c^2 + s^2 - 1 is monic in c, so the pseudo-remainder is the exact reduction.
@@ -443,7 +495,7 @@ fn to_expr(arena: &mut Arena, p: &Poly) -> NodeId {
 /// `−Δ sin² θ`). `None` when the expression is outside this or nothing divides.
 pub fn simplify_quotient(arena: &mut Arena, id: NodeId) -> Option<NodeId> {
     let mut memo = BTreeMap::new();
-    let f = convert(arena, id, &mut memo, true)?;
+    let f = convert(arena, id, &mut memo, true, TERM_LIMIT)?;
     let (mut num, mut den) = (f.num, f.den);
     // Pair sin u with cos u atoms.
     let atoms: Vec<(NodeId, crate::expr::Func, NodeId)> = (0..arena.len())
@@ -466,5 +518,430 @@ pub fn simplify_quotient(arena: &mut Arena, id: NodeId) -> Option<NodeId> {
         }
     }
     let q = num.exact_div(&den)?;
-    Some(to_expr(arena, &q))
+    Some(to_factored_expr(arena, &q))
+}
+
+/// Rebuilds a polynomial as `c · m · P`, with `m` the largest monomial dividing every term and
+/// `P` written as a definition's symbol when it equals one's expansion up to a constant
+/// (`−r² sin²θ + 2 M r sin²θ − a² sin²θ` becomes `−Δ sin²θ`), so that the result cancels
+/// against the factors of other expressions.
+fn to_factored_expr(arena: &mut Arena, p: &Poly) -> NodeId {
+    let Some((first_m, first_c)) = p.terms.iter().next() else {
+        return arena.int(0);
+    };
+    // The common monomial: the smallest exponent of each variable over all terms.
+    let mut common: Monomial = first_m.clone();
+    for m in p.terms.keys() {
+        common = common
+            .iter()
+            .filter_map(|&(v, e)| {
+                let f = exp_of(m, v);
+                (f > 0).then_some((v, e.min(f)))
+            })
+            .collect();
+    }
+    let lead = first_c.clone();
+    let inv = lead.pow(-1);
+    let mut rest = Poly::zero();
+    for (m, c) in &p.terms {
+        let reduced: Monomial = m
+            .iter()
+            .filter_map(|&(v, e)| {
+                let e = e - exp_of(&common, v);
+                (e > 0).then_some((v, e))
+            })
+            .collect();
+        rest.add_term(reduced, c * &inv);
+    }
+    let mut factors: Vec<(NodeId, Q)> = common
+        .iter()
+        .map(|&(v, e)| (atom_node(arena, v), Q::from(e as i64)))
+        .collect();
+    let rest_node = match definition_matching(arena, &rest) {
+        Some((sym, k)) => {
+            let node = arena.sym(sym);
+            factors.push((node, Q::one()));
+            return arena.mul_pow(&lead * &k, &factors);
+        }
+        None => to_expr(arena, &rest),
+    };
+    factors.push((rest_node, Q::one()));
+    arena.mul_pow(lead, &factors)
+}
+
+/// A definition without a relation whose expansion is `p / k` for a constant `k`.
+fn definition_matching(arena: &Arena, p: &Poly) -> Option<(SymId, Q)> {
+    if p.len() < 2 {
+        return None;
+    }
+    let (pm, pc) = p.terms.iter().next()?;
+    for (i, s) in arena.symbols().iter().enumerate() {
+        let SymKind::Def {
+            value,
+            relation: None,
+        } = s.kind
+        else {
+            continue;
+        };
+        let Some(f) = to_ratfn(arena, value) else {
+            continue;
+        };
+        if f.den.len() != 1 || !f.den.terms.keys().next().is_some_and(|m| m.is_empty()) {
+            continue;
+        }
+        let d = f.num.scale(&f.den.terms.values().next()?.pow(-1));
+        if d.len() != p.len() {
+            continue;
+        }
+        let Some(dc) = d.terms.get(pm) else {
+            continue;
+        };
+        let k = pc * &dc.pow(-1);
+        if d.scale(&k) == *p {
+            return Some((SymId(i as u32), k));
+        }
+    }
+    None
+}
+
+fn atom_node(arena: &Arena, v: u32) -> NodeId {
+    if v >= ATOM_BASE {
+        arena.node_id((v - ATOM_BASE) as usize)
+    } else {
+        arena.sym(SymId(v))
+    }
+}
+
+/// Largest polynomial (in terms) that [`simplify_rational`] works with; beyond it the
+/// expression is left as it is.
+const SIMPLIFY_LIMIT: usize = 400;
+
+/// Rewrites rational expressions as `c · Π fᵢ^eᵢ · N / D`: numerator and denominator are
+/// expanded as polynomials in the symbols and the `sin`/`cos` atoms, reduced with
+/// `cos² u = 1 − sin² u` (or the reverse: [`RationalSimplifier::new`]'s choice), and divided
+/// by every candidate factor that divides them, so that common factors cancel. Candidates
+/// are the definitions (`Σ`, `Δ`), the sums that occur in the expression itself, and the
+/// factors already found in earlier expressions, which keeps the factorisations of a set of
+/// components alike (so they share their factors). This finds what a derivation's structure
+/// hides: the Boyer-Lindquist `Γ^t_tr`, derived as a sum of products of inverse-metric and
+/// metric-derivative terms, is `M (r² + a²)(r² − a² cos²θ) / (Σ² Δ)`.
+pub struct RationalSimplifier {
+    pairs: Vec<(u32, u32)>,
+    eliminate_cos: bool,
+    /// Candidate factors, each with the definition it is a multiple of where it is one:
+    /// `(symbol, k)` with the factor equal to `symbol / k`.
+    pool: Vec<(Option<(SymId, Q)>, Poly)>,
+}
+
+impl RationalSimplifier {
+    /// A simplifier for expressions of `arena`, eliminating `cos²` (or `sin²`).
+    pub fn new(arena: &Arena, eliminate_cos: bool) -> RationalSimplifier {
+        let mut s = RationalSimplifier {
+            pairs: trig_pairs(arena),
+            eliminate_cos,
+            pool: Vec::new(),
+        };
+        let defs = definition_polys(arena);
+        for (sym, p) in &defs {
+            let p = s.reduce(p);
+            s.add_candidate(Some(*sym), p);
+        }
+        // Sums of a few of a small definition's terms, with either sign, are likely factors
+        // too (`r² + a²` and `r² − 2 M r` from `Δ`, `r² − a² cos²θ` from `Σ`).
+        for (_, p) in &defs {
+            let terms: Vec<(&Monomial, &Q)> = p.terms.iter().collect();
+            if terms.len() > 4 {
+                continue;
+            }
+            let n = terms.len();
+            for subset in 1u32..(1 << n) {
+                if subset.count_ones() < 2 {
+                    continue;
+                }
+                let members: Vec<usize> = (0..n).filter(|i| subset & (1 << i) != 0).collect();
+                // The first member keeps its sign; the others take every sign.
+                for signs in 0u32..(1 << (members.len() - 1)) {
+                    let mut q = Poly::zero();
+                    for (k, &i) in members.iter().enumerate() {
+                        let flip = k > 0 && signs & (1 << (k - 1)) != 0;
+                        let c = if flip {
+                            -terms[i].1.clone()
+                        } else {
+                            terms[i].1.clone()
+                        };
+                        q.add_term(terms[i].0.clone(), c);
+                    }
+                    let q = s.reduce(&q);
+                    s.add_candidate(None, q);
+                }
+            }
+        }
+        s
+    }
+
+    fn reduce(&self, p: &Poly) -> Poly {
+        self.pairs.iter().fold(p.clone(), |p, &(c, s)| {
+            if self.eliminate_cos {
+                p.reduce_pythagoras(c, s)
+            } else {
+                p.reduce_pythagoras(s, c)
+            }
+        })
+    }
+
+    /// `p` reduced with `cos² = 1 − sin²` or with `sin² = 1 − cos²`, whichever has fewer
+    /// terms (`r² − a² + a² sin²θ` is written `r² − a² cos²θ`).
+    fn shortest(&self, p: &Poly) -> Poly {
+        if self.pairs.is_empty() {
+            return p.clone();
+        }
+        let other = self.pairs.iter().fold(p.clone(), |p, &(c, s)| {
+            if self.eliminate_cos {
+                p.reduce_pythagoras(s, c)
+            } else {
+                p.reduce_pythagoras(c, s)
+            }
+        });
+        if other.len() < p.len() {
+            other
+        } else {
+            p.clone()
+        }
+    }
+
+    fn add_candidate(&mut self, sym: Option<SymId>, p: Poly) {
+        let (k, m, rest) = split_content(&p);
+        let sym = if m.is_empty() { sym } else { None };
+        if rest.len() >= 2 && !self.pool.iter().any(|(_, q)| *q == rest) {
+            self.pool.push((sym.map(|s| (s, k)), rest));
+        }
+    }
+
+    /// The pool's factor `i` as an expression.
+    fn factor_node(&self, arena: &mut Arena, i: usize) -> NodeId {
+        match &self.pool[i].0 {
+            Some((sym, k)) => {
+                let node = arena.sym(*sym);
+                arena.mul_pow(k.pow(-1), &[(node, Q::one())])
+            }
+            None => {
+                let p = self.shortest(&self.pool[i].1);
+                to_expr(arena, &p)
+            }
+        }
+    }
+
+    /// The simplified expression, or `None` when `id` is not rational in its symbols and
+    /// atoms or grows beyond a fixed size.
+    pub fn simplify(&mut self, arena: &mut Arena, id: NodeId) -> Option<NodeId> {
+        let mut memo = BTreeMap::new();
+        let f = convert(arena, id, &mut memo, true, SIMPLIFY_LIMIT)?;
+        let (num, den) = (self.reduce(&f.num), self.reduce(&f.den));
+        if num.is_zero() {
+            return Some(arena.int(0));
+        }
+        // The sums of the expression are candidate factors.
+        for node in arena.reachable(&[id]) {
+            if let Node::Add(..) = arena.node(node) {
+                let mut memo = BTreeMap::new();
+                if let Some(g) = convert(arena, node, &mut memo, true, 16) {
+                    if g.den.len() == 1 {
+                        let p = self.reduce(&g.num);
+                        self.add_candidate(None, p);
+                    }
+                }
+            }
+        }
+        // Smallest first, definitions before other sums of the same size.
+        self.pool.sort_by_key(|(sym, p)| (p.len(), sym.is_none()));
+        Some(self.rebuild(arena, num, den))
+    }
+
+    /// `p` written in powers of the definition that shortens it most,
+    /// `p = r₀ + D (r₁ + D (r₂ + …))` with remainders `rᵢ` free of `D`'s leading term
+    /// (`r⁵ + 2 r³ a² cos²θ + r a⁴ cos⁴θ` is `r Σ²`), or expanded if none does.
+    fn horner(&self, arena: &mut Arena, p: &Poly) -> NodeId {
+        let mut best: Option<(usize, usize, Vec<Poly>)> = None;
+        for (i, (sym, d)) in self.pool.iter().enumerate() {
+            if sym.is_none() {
+                continue;
+            }
+            let mut digits = Vec::new();
+            let mut rest = p.clone();
+            while !rest.is_zero() && digits.len() < 16 {
+                let Some((q, r)) = rest.div_rem(d) else {
+                    break;
+                };
+                digits.push(r);
+                rest = q;
+            }
+            if !rest.is_zero() || digits.len() < 2 {
+                continue;
+            }
+            let size: usize = digits.iter().map(Poly::len).sum::<usize>() + digits.len();
+            if size < p.len() && best.as_ref().is_none_or(|b| size < b.0) {
+                best = Some((size, i, digits));
+            }
+        }
+        let Some((_, i, digits)) = best else {
+            let p = self.shortest(p);
+            return to_expr(arena, &p);
+        };
+        let d = self.factor_node(arena, i);
+        let mut acc: Option<NodeId> = None;
+        for digit in digits.iter().rev() {
+            let digit = self.shortest(digit);
+            let r = to_factored_expr(arena, &digit);
+            acc = Some(match acc {
+                None => r,
+                Some(a) => {
+                    let t = arena.mul(&[d, a]);
+                    arena.add(&[r, t])
+                }
+            });
+        }
+        acc.expect("two or more digits")
+    }
+
+    fn rebuild(&mut self, arena: &mut Arena, num: Poly, den: Poly) -> NodeId {
+        let (mut num, mut den) = (num, den);
+        let mut exp: Vec<i64> = vec![0; self.pool.len()];
+        for (i, (_, d)) in self.pool.iter().enumerate() {
+            let k = divide_out(&mut den, d, 64);
+            let cancel = divide_out(&mut num, d, k);
+            exp[i] = i64::from(cancel) - i64::from(k);
+        }
+        for (i, (_, d)) in self.pool.iter().enumerate() {
+            exp[i] += i64::from(divide_out(&mut num, d, 64));
+        }
+        let (cn, mn, num) = split_content(&num);
+        let (cd, md, den) = split_content(&den);
+        let mut var_exp: BTreeMap<u32, i64> = BTreeMap::new();
+        for &(v, e) in &mn {
+            *var_exp.entry(v).or_default() += i64::from(e);
+        }
+        for &(v, e) in &md {
+            *var_exp.entry(v).or_default() -= i64::from(e);
+        }
+        let mut factors: Vec<(NodeId, Q)> = Vec::new();
+        let used: Vec<(usize, i64)> = exp
+            .iter()
+            .enumerate()
+            .filter(|(_, &e)| e != 0)
+            .map(|(i, &e)| (i, e))
+            .collect();
+        for (i, e) in used {
+            let node = self.factor_node(arena, i);
+            factors.push((node, Q::from(e)));
+        }
+        for (&v, &e) in &var_exp {
+            if e != 0 {
+                factors.push((atom_node(arena, v), Q::from(e)));
+            }
+        }
+        // What is left over joins the pool for the expressions that follow.
+        if num.len() >= 2 {
+            factors.push((self.horner(arena, &num), Q::one()));
+            self.add_candidate(None, num);
+        }
+        if den.len() >= 2 {
+            factors.push((self.horner(arena, &den), Q::from(-1)));
+            self.add_candidate(None, den);
+        }
+        arena.mul_pow(&cn * &cd.pow(-1), &factors)
+    }
+}
+
+/// `(cos u, sin u)` atom variable pairs of the arena.
+fn trig_pairs(arena: &Arena) -> Vec<(u32, u32)> {
+    let atoms: Vec<(NodeId, crate::expr::Func, NodeId)> = (0..arena.len())
+        .filter_map(|i| match arena.node(arena.node_id(i)) {
+            Node::Call(func, x) => Some((arena.node_id(i), *func, *x)),
+            _ => None,
+        })
+        .collect();
+    let mut pairs = Vec::new();
+    for &(c_id, func, x) in &atoms {
+        if func != crate::expr::Func::Cos {
+            continue;
+        }
+        if let Some(&(s_id, _, _)) = atoms
+            .iter()
+            .find(|a| a.1 == crate::expr::Func::Sin && a.2 == x)
+        {
+            pairs.push((ATOM_BASE + c_id.0, ATOM_BASE + s_id.0));
+        }
+    }
+    pairs
+}
+
+/// The polynomial expansion of every definition without a relation that is a polynomial.
+fn definition_polys(arena: &Arena) -> Vec<(SymId, Poly)> {
+    let mut v = Vec::new();
+    for (i, s) in arena.symbols().iter().enumerate() {
+        let SymKind::Def {
+            value,
+            relation: None,
+        } = s.kind
+        else {
+            continue;
+        };
+        let mut memo = BTreeMap::new();
+        let Some(f) = convert(arena, value, &mut memo, true, SIMPLIFY_LIMIT) else {
+            continue;
+        };
+        if f.den.len() != 1 || !f.den.terms.keys().next().is_some_and(|m| m.is_empty()) {
+            continue;
+        }
+        let k = f.den.terms.values().next().expect("one term").pow(-1);
+        v.push((SymId(i as u32), f.num.scale(&k)));
+    }
+    v
+}
+
+/// The monomial dividing every term, and the polynomial divided by it and by its first
+/// coefficient: `p = c · m · rest`.
+fn split_content(p: &Poly) -> (Q, Monomial, Poly) {
+    let Some((first_m, first_c)) = p.terms.iter().next() else {
+        return (Q::one(), Vec::new(), Poly::zero());
+    };
+    let mut common: Monomial = first_m.clone();
+    for m in p.terms.keys() {
+        common = common
+            .iter()
+            .filter_map(|&(v, e)| {
+                let f = exp_of(m, v);
+                (f > 0).then_some((v, e.min(f)))
+            })
+            .collect();
+    }
+    let lead = first_c.clone();
+    let inv = lead.pow(-1);
+    let mut rest = Poly::zero();
+    for (m, c) in &p.terms {
+        let reduced: Monomial = m
+            .iter()
+            .filter_map(|&(v, e)| {
+                let e = e - exp_of(&common, v);
+                (e > 0).then_some((v, e))
+            })
+            .collect();
+        rest.add_term(reduced, c * &inv);
+    }
+    (lead, common, rest)
+}
+
+/// Divides `p` by `d` as many times as it goes (at most `max`), returning the count.
+fn divide_out(p: &mut Poly, d: &Poly, max: u32) -> u32 {
+    let mut k = 0;
+    while k < max {
+        match p.exact_div(d) {
+            Some(q) => {
+                *p = q;
+                k += 1;
+            }
+            None => break,
+        }
+    }
+    k
 }

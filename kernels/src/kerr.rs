@@ -232,7 +232,7 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 551 operations (plus 15 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 539 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
@@ -257,7 +257,7 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let tmp16 = x * tmp7 + y * a;
     let tmp17 = 1.0 / -(tmp7 * (tmp6 - tmp8));
     let tmp18 = x * tmp17;
-    let tmp19 = tmp12 * (tmp10 * (1.0 - tmp10 * tmp11 * 1.3333333333333333));
+    let tmp19 = tmp12 * (tmp10 * (0.75 - tmp10 * tmp11)) * 1.3333333333333333;
     let tmp20 = tmp18 * tmp19;
     let tmp21 = tmp16 * tmp20;
     let tmp22 = y * tmp7 - x * a;
@@ -266,22 +266,22 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let tmp25 = z * tmp14;
     let tmp26 = tmp9 * tmp17;
     let tmp27 = (0.5 * (tmp17 * tmp25)
-        - (z * tmp3 + tmp25 * tmp26) * 0.6666666666666666 * (tmp7 * tmp11))
+        - (z * tmp3 + tmp25 * tmp26) * (tmp7 * tmp11) * 0.6666666666666666)
         * (tmp8 * tmp12);
     let tmp28 = 1.0 / tmp7;
     let tmp29 = z * tmp28;
-    let tmp30 = tmp15 * ((tmp21 + tmp24) * 1.5) + tmp27 * tmp29 * 3.0;
+    let tmp30 = tmp15 * (tmp21 + tmp24) * 1.5 + tmp27 * tmp29 * 3.0;
     let tmp31 = tmp15 * tmp16;
     let tmp32 = tmp15 * tmp25;
     let tmp33 = z + tmp32;
     let tmp34 = tmp15 * tmp15;
     let tmp35 = tmp16 * tmp34;
     let tmp36 = tmp7 * tmp25;
-    let tmp37 = 2.0 * (tmp35 * tmp36);
+    let tmp37 = tmp35 * tmp36 * 2.0;
     let tmp38 = tmp13 * tmp17;
-    let tmp39 = tmp27 * tmp31 * 6.0;
-    let tmp40 = 3.0 * (tmp20 * tmp29);
-    let tmp41 = tmp40 - tmp39 - (x * tmp33 - tmp37) * tmp38;
+    let tmp39 = 3.0 * (tmp20 * tmp29);
+    let tmp40 = tmp27 * tmp31 * 6.0;
+    let tmp41 = tmp39 - tmp40 - (x * tmp33 - tmp37) * tmp38;
     let tmp42 = 0.5 * (tmp18 * (y * tmp8));
     let tmp43 = a - tmp42;
     let tmp44 = a + tmp42;
@@ -299,9 +299,9 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let tmp56 = -(tmp54 + 2.0 * (tmp13 * tmp55));
     let tmp57 = tmp22 * tmp34;
     let tmp58 = 2.0 * (tmp36 * tmp57);
-    let tmp59 = 6.0 * (tmp27 * tmp53);
-    let tmp60 = 3.0 * (tmp23 * tmp29);
-    let tmp61 = tmp60 - tmp59 - tmp38 * (y * tmp33 - tmp58);
+    let tmp59 = 3.0 * (tmp23 * tmp29);
+    let tmp60 = 6.0 * (tmp27 * tmp53);
+    let tmp61 = tmp59 - tmp60 - tmp38 * (y * tmp33 - tmp58);
     let tmp62 = tmp23 * 1.5;
     let tmp63 = tmp31 * tmp52 + tmp62 - 0.5 * (tmp29 * tmp61);
     let tmp64 = -(tmp62 + 2.0 * (tmp13 * tmp63));
@@ -311,27 +311,27 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let tmp68 = tmp25 * tmp38;
     let tmp69 = tmp35 * ((x - 2.0 * (tmp7 * tmp31)) * tmp68 + 3.0 * (tmp16 * tmp27));
     let tmp70 = tmp7 * tmp17;
-    let tmp71 = tmp7 * (1.0 + 0.5 * (tmp0 * tmp70));
+    let tmp71 = 0.5 * (tmp7 * (2.0 + tmp0 * tmp70));
     let tmp72 = 0.5 + tmp8 * tmp15;
     let tmp73 = tmp16 * tmp28;
     let tmp74 = z * tmp15;
-    let tmp75 = 2.0 * tmp69
-        - (tmp13 * (tmp28 * tmp71 - tmp72 * (tmp16 * tmp18)) + 1.5 * (tmp20 * tmp73))
-            * tmp74 * 4.0;
+    let tmp75 = tmp69
+        - 2.0
+            * ((tmp13 * (tmp28 * tmp71 - tmp72 * (tmp16 * tmp18))
+                + 1.5 * (tmp20 * tmp73)) * tmp74);
     let tmp76 = tmp26 * tmp31;
     let tmp77 = tmp13 * (tmp71 - x * tmp76);
     let tmp78 = tmp21 * 1.5;
     let tmp79 = tmp15 * (tmp77 + tmp78);
     let tmp80 = tmp35 * (2.0 * (tmp13 * (tmp44 - y * tmp76)) + 1.5 * tmp50);
     let tmp81 = tmp45 * tmp48;
-    let tmp82 = 2.0 * tmp80
-        - 4.0
+    let tmp82 = tmp80
+        - 2.0
             * (tmp34
                 * (tmp13 * (tmp22 * tmp71 - tmp16 * (tmp43 + 2.0 * tmp81))
                     + 1.5 * (tmp21 * tmp22)));
     let tmp83 = tmp35 * (tmp78 + 2.0 * tmp77);
-    let tmp84 = tmp15 * (tmp16 * tmp83 - 0.5 * (tmp22 * tmp82)) - 0.5 * (tmp29 * tmp75)
-        - 2.0 * tmp79;
+    let tmp84 = tmp15 * (tmp16 * tmp83 - tmp22 * tmp82) - tmp29 * tmp75 - 2.0 * tmp79;
     let tmp85 = tmp45 + tmp46;
     let tmp86 = tmp44 - tmp43;
     let tmp87 = 1.5 * (tmp49 + tmp50);
@@ -348,7 +348,7 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
                     - tmp17
                         * (tmp15 * (tmp7 * (tmp85 * tmp90 - tmp91) + tmp92)
                             + 0.5 * (z * tmp85))) - tmp93);
-    let tmp95 = tmp57 * (tmp13 * (2.0 * (tmp43 + tmp81)) - 1.5 * tmp49);
+    let tmp95 = tmp57 * (2.0 * (tmp13 * (tmp43 + tmp81)) - 1.5 * tmp49);
     let tmp96 = tmp88 - tmp29 * tmp94 - tmp15 * (tmp16 * tmp80 - tmp22 * tmp95);
     let tmp97 = -(tmp88 + 2.0 * (tmp13 * tmp96));
     let tmp98 = z - tmp32;
@@ -364,17 +364,17 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
                 + tmp13
                     * (tmp17 * (tmp15 * (tmp92 - tmp7 * (tmp91 + tmp103)) - tmp104)
                         - tmp102)));
-    let tmp106 = 0.5 * (tmp38 * (tmp37 + x * tmp98) - tmp39 - tmp40);
-    let tmp107 = 4.0 * (tmp29 * tmp100) - tmp106
+    let tmp106 = 0.5 * (tmp38 * (tmp37 + x * tmp98) - tmp40 - tmp39);
+    let tmp107 = tmp29 * tmp100 * 4.0 - tmp106
         - tmp15 * (tmp16 * tmp69 + tmp22 * tmp105);
     let tmp108 = -(2.0 * (tmp13 * tmp107) - tmp106);
     let tmp109 = tmp57
         * (tmp68 * (y - 2.0 * (tmp22 * (tmp7 * tmp15))) + 3.0 * (tmp22 * tmp27));
-    let tmp110 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp70));
+    let tmp110 = 0.5 * (tmp7 * (2.0 + tmp1 * tmp70));
     let tmp111 = y * tmp22;
     let tmp112 = tmp22 * tmp28;
-    let tmp113 = 2.0 * tmp109
-        - 4.0
+    let tmp113 = tmp109
+        - 2.0
             * (tmp74
                 * (tmp13 * (tmp28 * tmp110 - tmp111 * (tmp17 * tmp72))
                     + 1.5 * (tmp23 * tmp112)));
@@ -382,21 +382,21 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let tmp115 = tmp110 - tmp114;
     let tmp116 = tmp24 * 1.5;
     let tmp117 = tmp15 * (tmp13 * tmp115 + tmp116);
-    let tmp118 = 2.0 * tmp95
-        + 4.0
+    let tmp118 = tmp95
+        + 2.0
             * (tmp34
                 * (tmp13 * (tmp22 * tmp44 + tmp16 * (tmp110 - 2.0 * tmp114))
                     + 1.5 * (tmp23 * (tmp16 * tmp22))));
     let tmp119 = tmp57 * (tmp116 + tmp13 * (2.0 * tmp115));
-    let tmp120 = tmp15 * (tmp22 * tmp119 + 0.5 * (tmp16 * tmp118))
-        - 0.5 * (tmp29 * tmp113) - 2.0 * tmp117;
+    let tmp120 = tmp15 * (tmp16 * tmp118 + tmp22 * tmp119) - tmp29 * tmp113
+        - 2.0 * tmp117;
     let tmp121 = tmp99 * (0.25 * (y * tmp38) - 0.375 * (tmp23 * tmp28));
     let tmp122 = tmp15
         * (tmp101
             - tmp13
                 * (tmp102 + tmp17 * (tmp104 + tmp15 * (tmp92 + tmp7 * (tmp103 - tmp91))))
             - tmp93);
-    let tmp123 = 0.5 * (tmp38 * (tmp58 + y * tmp98) - tmp59 - tmp60);
+    let tmp123 = 0.5 * (tmp38 * (tmp58 + y * tmp98) - tmp60 - tmp59);
     let tmp124 = 4.0 * (tmp29 * tmp121) - tmp123
         - tmp15 * (tmp22 * tmp109 - tmp16 * tmp122);
     let tmp125 = -(2.0 * (tmp13 * tmp124) - tmp123);
@@ -418,7 +418,7 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
                     + z
                         * (3.0 * (tmp27 * tmp112)
                             + 0.5 * (tmp68 * (y * tmp28 - tmp22 * tmp129)))));
-    let tmp132 = (tmp13 - z * (tmp126 - 1.5 * tmp27)) * (z * tmp128);
+    let tmp132 = (tmp13 - z * (tmp126 - tmp27 * 1.5)) * (z * tmp128);
     let tmp133 = 2.0 * (tmp127 - tmp29 * tmp132)
         - 0.5 * (tmp15 * (tmp16 * tmp130 + tmp22 * tmp131));
     let tmp134 = tmp13 * tmp15;
@@ -443,11 +443,11 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let tmp153 = tmp146 + 2.0 * (tmp63 * tmp151);
     let tmp154 = 2.0 * (tmp66 * tmp151);
     let tmp155 = tmp94 + 2.0 * (tmp96 * tmp151);
-    let tmp156 = -(4.0 * tmp100 - 2.0 * (tmp107 * tmp151));
+    let tmp156 = -(tmp100 * 4.0 - 2.0 * (tmp107 * tmp151));
     let tmp157 = -(4.0 * tmp121 - 2.0 * (tmp124 * tmp151));
     [
         [
-            [-(tmp13 * tmp30 * 2.0), tmp56, tmp64, tmp67],
+            [-(tmp13 * tmp30) * 2.0, tmp56, tmp64, tmp67],
             [tmp56, 2.0 * (tmp13 * tmp84 - tmp79), tmp97, tmp108],
             [tmp64, tmp97, 2.0 * (tmp13 * tmp120 - tmp117), tmp125],
             [tmp67, tmp108, tmp125, -(2.0 * (tmp127 + tmp13 * tmp133))],
@@ -455,24 +455,24 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
         [
             [-(tmp54 - 2.0 * (tmp30 * tmp135)), tmp136, tmp137, tmp139],
             [tmp136, -(2.0 * (tmp84 * tmp135) - tmp83), tmp140, tmp141],
-            [tmp137, tmp140, 0.5 * tmp118 - 2.0 * (tmp120 * tmp135), tmp142],
+            [tmp137, tmp140, tmp118 - 2.0 * (tmp120 * tmp135), tmp142],
             [tmp139, tmp141, tmp142, 0.5 * tmp130 + 2.0 * (tmp133 * tmp135)],
         ],
         [
             [-(tmp62 - 2.0 * (tmp30 * tmp143)), tmp144, tmp145, tmp147],
-            [tmp144, -(0.5 * tmp82 + 2.0 * (tmp84 * tmp143)), tmp148, tmp149],
+            [tmp144, -(tmp82 + 2.0 * (tmp84 * tmp143)), tmp148, tmp149],
             [tmp145, tmp148, -(2.0 * (tmp120 * tmp143) - tmp119), tmp150],
             [tmp147, tmp149, tmp150, 0.5 * tmp131 + 2.0 * (tmp133 * tmp143)],
         ],
         [
             [-(tmp65 - 2.0 * (tmp30 * tmp151)), tmp152, tmp153, tmp154],
-            [tmp152, -(0.5 * tmp75 + 2.0 * (tmp84 * tmp151)), tmp155, tmp156],
-            [tmp153, tmp155, -(0.5 * tmp113 + 2.0 * (tmp120 * tmp151)), tmp157],
+            [tmp152, -(tmp75 + 2.0 * (tmp84 * tmp151)), tmp155, tmp156],
+            [tmp153, tmp155, -(tmp113 + 2.0 * (tmp120 * tmp151)), tmp157],
             [tmp154, tmp156, tmp157, 2.0 * (tmp132 + tmp133 * tmp151)],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 406 operations (plus 15 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 402 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -507,11 +507,11 @@ pub fn geodesic_acceleration(
     let tmp21 = tmp10 * tmp11;
     let tmp22 = tmp20 * tmp21;
     let tmp23 = tmp17 * tmp22;
-    let tmp24 = tmp19 + tmp23;
-    let tmp25 = tmp14 * (tmp12 * (1.0 - tmp12 * tmp13 * 1.3333333333333333));
+    let tmp24 = tmp15 * (tmp19 + tmp23);
+    let tmp25 = tmp14 * (tmp12 * (0.75 - tmp12 * tmp13)) * 1.3333333333333333;
     let tmp26 = tmp17 * tmp25;
     let tmp27 = tmp20 * tmp26 * 1.5;
-    let tmp28 = tmp10 * (tmp15 * tmp24 - tmp27);
+    let tmp28 = tmp10 * (tmp24 - tmp27);
     let tmp29 = tmp15 * (a + tmp18);
     let tmp30 = x * tmp7 + a * y;
     let tmp31 = y * tmp16;
@@ -526,7 +526,7 @@ pub fn geodesic_acceleration(
     let tmp40 = 0.25 * tmp37;
     let tmp41 = z * tmp9;
     let tmp42 = (0.5 * (tmp16 * tmp41)
-        - (tmp0 * z + tmp41 * (tmp11 * tmp16)) * 0.6666666666666666 * (tmp7 * tmp13))
+        - (tmp0 * z + tmp41 * (tmp11 * tmp16)) * (tmp7 * tmp13) * 0.6666666666666666)
         * (tmp8 * tmp14);
     let tmp43 = tmp33 * tmp41;
     let tmp44 = tmp7 * tmp10;
@@ -534,9 +534,9 @@ pub fn geodesic_acceleration(
     let tmp46 = tmp42 * 3.0;
     let tmp47 = x * tmp43;
     let tmp48 = 0.5 * tmp47;
-    let tmp49 = z * (tmp40 - tmp39 * 0.75) * 4.0;
-    let tmp50 = 2.0 * (tmp10 * (tmp48 - tmp30 * (tmp45 - tmp46)));
-    let tmp51 = tmp15 * (tmp7 * (1.0 + 0.5 * (tmp16 * (tmp1 * tmp7))));
+    let tmp49 = z * (tmp40 - 0.75 * tmp39) * 4.0;
+    let tmp50 = tmp10 * (tmp48 - tmp30 * (tmp45 - tmp46)) * 2.0;
+    let tmp51 = 0.5 * (tmp15 * (tmp7 * (2.0 + tmp16 * (tmp1 * tmp7))));
     let tmp52 = tmp21 * tmp37;
     let tmp53 = tmp32 * tmp38;
     let tmp54 = 0.25 * tmp34;
@@ -544,7 +544,7 @@ pub fn geodesic_acceleration(
     let tmp56 = 3.0 * (tmp20 * tmp42);
     let tmp57 = 4.0 * (z * (tmp54 - 0.75 * tmp53));
     let tmp58 = 2.0 * (tmp10 * (tmp43 * (y * 0.5 - tmp55) + tmp56));
-    let tmp59 = tmp7 * (1.0 + 0.5 * (tmp16 * (tmp2 * tmp7)));
+    let tmp59 = 0.5 * (tmp7 * (2.0 + tmp16 * (tmp2 * tmp7)));
     let tmp60 = tmp22 * tmp31;
     let tmp61 = tmp59 - tmp60;
     let tmp62 = 1.5 * (tmp20 * tmp32);
@@ -552,9 +552,9 @@ pub fn geodesic_acceleration(
     let tmp64 = k3 * tmp38;
     let tmp65 = k3 * (tmp42 * k0 * 6.0 + 2.0 * ((tmp15 - z * (tmp63 - tmp46)) * tmp64))
         + (k1
-            * (3.0 * (tmp26 * k0)
-                + (k2 * ((tmp36 - tmp28) * 2.0) - k3 * (tmp49 - tmp50)
-                    + 2.0 * ((tmp51 + tmp30 * (tmp26 * 1.5 - tmp52)) * (k1 * tmp10))))
+            * (k2 * (tmp36 - tmp28) * 2.0 - k3 * (tmp49 - tmp50)
+                + 2.0 * ((tmp51 + tmp30 * (tmp26 * 1.5 - tmp52)) * (k1 * tmp10))
+                + 3.0 * (tmp26 * k0))
             + k2
                 * (2.0 * ((tmp15 * tmp61 + tmp62) * (k2 * tmp10)) + 3.0 * (tmp32 * k0)
                     - k3 * (tmp57 - tmp58)));
@@ -581,9 +581,9 @@ pub fn geodesic_acceleration(
     let tmp84 = k0 * (tmp57 + tmp58);
     let tmp85 = k0 * k0;
     let tmp86 = k1
-        * (k2 * (2.0 * (tmp70 + tmp74))
-            + k1
-                * (2.0
+        * (2.0
+            * (k2 * (tmp70 + tmp74)
+                + k1
                     * (tmp69 * (tmp38 * tmp51 + tmp30 * (1.5 * tmp39 - tmp37 * tmp66))
                         - tmp77)) - tmp80 - k3 * tmp79 * 8.0)
         - k2
@@ -597,20 +597,18 @@ pub fn geodesic_acceleration(
             * (0.6666666666666666 * (tmp64 * tmp64 * (z * (tmp15 - z * (tmp63 - tmp75))))
                 - tmp42 * tmp85);
     let tmp87 = z * tmp38;
-    let tmp88 = tmp81 * (tmp15 * (tmp24 * 2.0) - tmp27);
-    let tmp89 = tmp76 * (tmp29 + tmp30 * (tmp32 * 0.75 - tmp35));
-    let tmp90 = k0 * (2.0 * (tmp28 + tmp36));
+    let tmp88 = tmp81 * (tmp24 * 2.0 - tmp27);
+    let tmp89 = tmp76 * (tmp29 + tmp30 * (0.75 * tmp32 - tmp35));
+    let tmp90 = k0 * (tmp28 + tmp36);
     let tmp91 = tmp38 * tmp38;
     let tmp92 = k2
-        * (tmp90
-            + (k3 * (2.0 * (tmp71 - (tmp70 - tmp73)))
-                + k2
-                    * (tmp88
-                        + 2.0
-                            * (tmp72
-                                * (tmp20 * tmp29
-                                    + tmp30 * (tmp62 + tmp15 * (tmp59 - 2.0 * tmp60))))))
-            + 4.0 * (k1 * tmp89))
+        * (k2
+            * (tmp88
+                + 2.0
+                    * (tmp72
+                        * (tmp20 * tmp29
+                            + tmp30 * (tmp62 + tmp15 * (tmp59 - 2.0 * tmp60)))))
+            + 2.0 * (k3 * (tmp71 - (tmp70 - tmp73))) + 2.0 * tmp90 + 4.0 * (k1 * tmp89))
         + k3
             * (tmp80
                 + k3
@@ -623,17 +621,17 @@ pub fn geodesic_acceleration(
                                             * (tmp43 * (tmp10 + 0.5 * tmp91) - 3.0 * (tmp38 * tmp42)))))
                         + 4.0 * tmp79) + 4.0 * (k1 * tmp77))
         + 2.0
-            * ((tmp51 + tmp30 * (tmp26 * 0.75 - tmp52)) * (tmp76 * (k1 * k1))
+            * ((tmp51 + tmp30 * (0.75 * tmp26 - tmp52)) * (tmp76 * (k1 * k1))
                 - 0.75 * (tmp26 * tmp85));
     let tmp93 = k1
-        * (k3 * (2.0 * (tmp70 - tmp74)) - tmp90
-            - k1
-                * (2.0
+        * (2.0
+            * (k3 * (tmp70 - tmp74) - tmp90
+                - k1
                     * (tmp89
                         - tmp72
                             * (tmp20 * tmp51
-                                - tmp30 * (tmp15 * (tmp19 + tmp23 * 2.0) - tmp27))))
-            - 2.0 * (k2 * tmp88))
+                                - tmp30 * (tmp15 * (tmp19 + tmp23 * 2.0) - tmp27)))
+                - k2 * tmp88))
         + k3
             * (tmp84
                 + k3
@@ -817,7 +815,7 @@ pub fn hamiltonian_rhs_x4(
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2084 operations (plus 15 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2081 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
@@ -866,7 +864,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp40 = tmp39 - x * a;
     let tmp41 = tmp7 * tmp14;
     let tmp42 = tmp0 * tmp41;
-    let tmp43 = tmp7 * (1.0 + 0.5 * tmp42);
+    let tmp43 = 0.5 * (tmp7 * (2.0 + tmp42));
     let tmp44 = x * tmp24;
     let tmp45 = tmp23 * tmp44;
     let tmp46 = tmp15 * tmp31;
@@ -886,7 +884,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp57 = (tmp53 * 0.3333333333333333 - tmp55) * tmp56;
     let tmp58 = 1.0 / tmp7;
     let tmp59 = z * tmp58;
-    let tmp60 = tmp20 * (1.5 * (tmp49 + tmp50)) - tmp57 * tmp59 * 3.0;
+    let tmp60 = 1.5 * (tmp20 * (tmp49 + tmp50)) - tmp57 * tmp59 * 3.0;
     let tmp61 = tmp20 * tmp40;
     let tmp62 = tmp13 * tmp61;
     let tmp63 = tmp32 * 1.5;
@@ -961,7 +959,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp126 = 1.5 * tmp125;
     let tmp127 = tmp20 * (tmp13 * (tmp124 - tmp88 * tmp123) + tmp126);
     let tmp128 = 1.5 * tmp47;
-    let tmp129 = tmp117 * (tmp13 * (2.0 * (tmp38 + tmp44 * tmp61)) - tmp128);
+    let tmp129 = tmp117 * (2.0 * (tmp13 * (tmp38 + tmp44 * tmp61)) - tmp128);
     let tmp130 = tmp23 * tmp40;
     let tmp131 = z * tmp7;
     let tmp132 = 2.0 * (tmp51 * tmp130);
@@ -1055,7 +1053,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp200 = y * tmp191 + 1.5 * tmp199;
     let tmp201 = tmp129 * tmp153 + (tmp127 * tmp164 - tmp37 * tmp183);
     let tmp202 = tmp1 * tmp41;
-    let tmp203 = tmp7 * (1.0 + 0.5 * tmp202);
+    let tmp203 = 0.5 * (tmp7 * (2.0 + tmp202));
     let tmp204 = tmp22 * tmp203;
     let tmp205 = tmp26 * 2.0;
     let tmp206 = 2.0 * tmp129
@@ -1070,10 +1068,10 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
             * (tmp73
                 * (tmp13 * (tmp58 * tmp203 - tmp71 * (tmp27 * tmp40))
                     + 1.5 * (tmp32 * tmp209)));
-    let tmp211 = tmp203 - tmp25 * tmp61;
+    let tmp211 = tmp13 * (tmp203 - tmp25 * tmp61);
     let tmp212 = 1.5 * tmp50;
-    let tmp213 = tmp20 * (tmp13 * tmp211 + tmp212);
-    let tmp214 = tmp117 * (tmp212 + tmp13 * (2.0 * tmp211));
+    let tmp213 = tmp20 * (tmp211 + tmp212);
+    let tmp214 = tmp117 * (tmp212 + 2.0 * tmp211);
     let tmp215 = tmp39 * tmp105;
     let tmp216 = tmp7 * (4.0 * (tmp107 * tmp215) - y * tmp108);
     let tmp217 = tmp111 * (tmp110 - tmp27 * (tmp215 - 0.3333333333333333 * tmp216));
@@ -1176,205 +1174,195 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp274 = 2.0 * (tmp101 * tmp273) - tmp103;
     let tmp275 = 0.5 * tmp74 - 2.0 * (tmp75 * tmp273);
     let tmp276 = 2.0 * tmp70;
-    let tmp277 = tmp172 - tmp223;
-    let tmp278 = 0.5 * tmp277;
-    let tmp279 = x * tmp203;
-    let tmp280 = tmp39 + tmp215;
-    let tmp281 = tmp252 * (y + tmp280 * (tmp0 * tmp14))
+    let tmp277 = 0.5 - tmp70;
+    let tmp278 = tmp172 - tmp223;
+    let tmp279 = 0.5 * tmp278;
+    let tmp280 = x * tmp203;
+    let tmp281 = tmp39 + tmp215;
+    let tmp282 = tmp252 * (y + tmp281 * (tmp0 * tmp14))
         - (1.0 + tmp15 * (tmp21 + tmp106)) * (tmp8 * tmp27);
-    let tmp282 = tmp16 * (1.0 + tmp27 * tmp280)
+    let tmp283 = tmp16 * (1.0 + tmp27 * tmp281)
         - tmp252 * (x * (1.0 + tmp202) + tmp106 * (tmp1 * tmp14));
-    let tmp283 = tmp127 - tmp59 * tmp135 - tmp20 * (tmp22 * tmp37 - tmp40 * tmp129);
-    let tmp284 = tmp127 + 2.0 * (tmp13 * tmp283);
-    let tmp285 = 2.0 * (tmp13 * tmp273 - tmp99);
-    let tmp286 = tmp37 + 2.0 * (tmp101 * tmp283);
-    let tmp287 = tmp129 - 2.0 * (tmp62 * tmp283);
-    let tmp288 = 0.5 * tmp48 + 2.0 * (tmp62 * tmp273);
-    let tmp289 = tmp135 + 2.0 * (tmp75 * tmp283);
-    let tmp290 = 0.5 * tmp150;
-    let tmp291 = 4.0 * (tmp59 * tmp162) - tmp290
+    let tmp284 = tmp127 - tmp59 * tmp135 - tmp20 * (tmp22 * tmp37 - tmp40 * tmp129);
+    let tmp285 = tmp127 + 2.0 * (tmp13 * tmp284);
+    let tmp286 = 2.0 * (tmp13 * tmp273 - tmp99);
+    let tmp287 = tmp37 + 2.0 * (tmp101 * tmp284);
+    let tmp288 = tmp129 - 2.0 * (tmp62 * tmp284);
+    let tmp289 = 0.5 * tmp48 + 2.0 * (tmp62 * tmp273);
+    let tmp290 = tmp135 + 2.0 * (tmp75 * tmp284);
+    let tmp291 = 0.5 * tmp150;
+    let tmp292 = 4.0 * (tmp59 * tmp162) - tmp291
         - tmp20 * (tmp40 * tmp160 - tmp22 * tmp69);
-    let tmp292 = 2.0 * (tmp13 * tmp291) - tmp290;
-    let tmp293 = tmp69 - 2.0 * (tmp101 * tmp291);
-    let tmp294 = tmp160 + 2.0 * (tmp62 * tmp291);
-    let tmp295 = 4.0 * tmp162 - 2.0 * (tmp75 * tmp291);
-    let tmp296 = tmp18 + 2.0 * tmp38;
-    let tmp297 = tmp40 * tmp148;
-    let tmp298 = tmp297 - tmp22 * tmp218;
-    let tmp299 = tmp40 * tmp43;
-    let tmp300 = tmp22 * tmp40;
-    let tmp301 = tmp7 * tmp87;
-    let tmp302 = 0.3333333333333333 * (tmp51 * tmp87);
-    let tmp303 = 0.3333333333333333 * tmp158;
-    let tmp304 = z * (2.0 * tmp277);
-    let tmp305 = 2.0 * tmp51;
-    let tmp306 = tmp8 * (tmp248 - tmp80 * 12.0) + tmp305;
-    let tmp307 = tmp20 * (tmp22 * tmp22);
-    let tmp308 = tmp7 * tmp57;
-    let tmp309 = tmp61 * tmp308;
-    let tmp310 = z * tmp32;
-    let tmp311 = tmp23 * tmp308;
-    let tmp312 = z * tmp46;
-    let tmp313 = tmp14 * tmp277;
-    let tmp314 = tmp13 * (tmp313 - tmp175);
-    let tmp315 = tmp13 * tmp43;
-    let tmp316 = tmp20 * (tmp40 * tmp40);
-    let tmp317 = tmp13 * tmp203;
-    let tmp318 = tmp7 * tmp249;
-    let tmp319 = tmp305 + 0.5 * tmp318;
-    let tmp320 = tmp51 * tmp243;
-    let tmp321 = 3.0 + tmp70 * 6.0;
-    let tmp322 = tmp20 * (tmp51 * tmp57);
-    let tmp323 = tmp7 * tmp247;
-    let tmp324 = 1.0 + 0.5 * (tmp20 * (tmp247 + tmp8 * 4.0));
-    let tmp325 = tmp22 * tmp249;
-    let tmp326 = tmp249 + 4.0 * (tmp7 * (z - 4.0 * tmp80));
-    let tmp327 = 16.0 * tmp262 - tmp249;
-    let tmp328 = tmp305 - tmp7 * (12.0 * tmp262 - tmp249);
-    let tmp329 = z * tmp106;
-    let tmp330 = 0.5 * tmp58;
-    let tmp331 = z * tmp51;
-    let tmp332 = tmp13 * tmp229;
-    let tmp333 = tmp51 * tmp124;
-    let tmp334 = tmp51 + tmp145;
-    let tmp335 = y - tmp209;
-    let tmp336 = 1.0 + tmp276;
-    let tmp337 = tmp20 * (tmp22 * tmp220 + tmp40 * tmp208) + 4.0 * (tmp59 * tmp221)
+    let tmp293 = 2.0 * (tmp13 * tmp292) - tmp291;
+    let tmp294 = tmp69 - 2.0 * (tmp101 * tmp292);
+    let tmp295 = tmp160 + 2.0 * (tmp62 * tmp292);
+    let tmp296 = 4.0 * tmp162 - 2.0 * (tmp75 * tmp292);
+    let tmp297 = tmp18 + 2.0 * tmp38;
+    let tmp298 = tmp40 * tmp148;
+    let tmp299 = tmp298 - tmp22 * tmp218;
+    let tmp300 = tmp40 * tmp43;
+    let tmp301 = tmp22 * tmp40;
+    let tmp302 = tmp7 * tmp87;
+    let tmp303 = 0.3333333333333333 * (tmp51 * tmp87);
+    let tmp304 = 0.3333333333333333 * tmp158;
+    let tmp305 = z * (2.0 * tmp278);
+    let tmp306 = 2.0 * tmp51;
+    let tmp307 = tmp8 * (tmp248 - tmp80 * 12.0) + tmp306;
+    let tmp308 = tmp20 * (tmp22 * tmp22);
+    let tmp309 = tmp7 * tmp57;
+    let tmp310 = tmp61 * tmp309;
+    let tmp311 = z * tmp32;
+    let tmp312 = tmp23 * tmp309;
+    let tmp313 = z * tmp46;
+    let tmp314 = tmp14 * tmp278;
+    let tmp315 = tmp13 * (tmp314 - tmp175);
+    let tmp316 = tmp13 * tmp43;
+    let tmp317 = tmp20 * (tmp40 * tmp40);
+    let tmp318 = tmp13 * tmp203;
+    let tmp319 = tmp7 * tmp249;
+    let tmp320 = tmp306 + 0.5 * tmp319;
+    let tmp321 = tmp51 * tmp243;
+    let tmp322 = 3.0 + tmp70 * 6.0;
+    let tmp323 = tmp20 * (tmp51 * tmp57);
+    let tmp324 = tmp7 * tmp247;
+    let tmp325 = 1.0 + 0.5 * (tmp20 * (tmp247 + tmp8 * 4.0));
+    let tmp326 = tmp22 * tmp249;
+    let tmp327 = tmp249 + 4.0 * (tmp7 * (z - 4.0 * tmp80));
+    let tmp328 = 16.0 * tmp262 - tmp249;
+    let tmp329 = tmp306 - tmp7 * (12.0 * tmp262 - tmp249);
+    let tmp330 = z * tmp106;
+    let tmp331 = 0.5 * tmp58;
+    let tmp332 = z * tmp51;
+    let tmp333 = tmp13 * tmp229;
+    let tmp334 = tmp51 * tmp124;
+    let tmp335 = tmp51 + tmp145;
+    let tmp336 = y - tmp209;
+    let tmp337 = 1.0 + tmp276;
+    let tmp338 = tmp20 * (tmp22 * tmp220 + tmp40 * tmp208) + 4.0 * (tmp59 * tmp221)
         - 0.5 * tmp219;
-    let tmp338 = tmp20 * (tmp40 * tmp214 + 0.5 * (tmp22 * tmp206))
+    let tmp339 = tmp20 * (tmp40 * tmp214 + 0.5 * (tmp22 * tmp206))
         + 0.5 * (tmp59 * tmp210) - 2.0 * tmp213;
     [
         -(0.5 * (tmp48 * tmp64 + tmp74 * tmp77 - tmp84 * tmp96)
             + 1.5 * (tmp46 * tmp114 - tmp112) - 4.0 * (tmp99 * tmp100)
             - (tmp102 * tmp103 + tmp91 * tmp104)),
-        -(1.5 * (tmp46 * tmp139)
-            + (tmp77 * tmp135
-                + (tmp13 * (2.0 * (tmp92 * tmp120 - tmp60 * tmp127)) + tmp64 * tmp129
-                    - tmp37 * tmp102) + tmp140) - 0.5 * (tmp84 * tmp122)),
-        -(tmp165
-            + (tmp13 * (tmp60 * tmp150 + tmp84 * tmp152) + tmp69 * tmp102
-                - tmp64 * tmp160 - tmp91 * tmp153) - 4.0 * (tmp77 * tmp162)
-            - 1.5 * (tmp46 * tmp164)),
-        0.5 * (tmp74 * tmp122)
-            + (tmp103 * tmp181
-                - tmp20
-                    * (1.5 * tmp180
-                        + (3.0 * (tmp46 * tmp174)
-                            + (tmp13 * (tmp120 * tmp166 + 2.0 * (tmp37 * tmp167))
-                                + tmp88
-                                    * (tmp13
-                                        * (tmp40 - x * (tmp175 - tmp14 * (tmp172 + tmp173))
-                                            - tmp170) - x * tmp176 - tmp177)
-                                + 0.375 * (tmp22 * tmp137)))) - tmp96 * tmp135
-                - (tmp104 * tmp129 - tmp114 * tmp127)) - 2.0 * (tmp99 * tmp139),
-        -(2.0
-            * (tmp14
-                * (tmp20
-                    * (0.25 * (tmp51 * (tmp13 + x * tmp191))
-                        - tmp7
-                            * (2.0
-                                * (tmp20
-                                    * (tmp13
+        -(tmp77 * tmp135
+            + (tmp64 * tmp129 + 2.0 * (tmp13 * (tmp92 * tmp120 - tmp60 * tmp127))
+                - tmp37 * tmp102) + tmp140 + 1.5 * (tmp46 * tmp139)
+            - 0.5 * (tmp84 * tmp122)),
+        -(tmp13 * (tmp60 * tmp150 + tmp84 * tmp152) + tmp69 * tmp102 - tmp64 * tmp160
+            - tmp91 * tmp153 + tmp165 - 4.0 * (tmp77 * tmp162) - 1.5 * (tmp46 * tmp164)),
+        tmp103 * tmp181
+            - tmp20
+                * (tmp13 * (tmp120 * tmp166 + 2.0 * (tmp37 * tmp167))
+                    + tmp88
+                        * (tmp13
+                            * (tmp40 - x * (tmp175 - tmp14 * (tmp172 + tmp173)) - tmp170)
+                            - x * tmp176 - tmp177) + 0.375 * (tmp22 * tmp137)
+                    + 3.0 * (tmp46 * tmp174) + 1.5 * tmp180) - tmp96 * tmp135
+            - (tmp104 * tmp129 - tmp114 * tmp127) + 0.5 * (tmp74 * tmp122)
+            - 2.0 * (tmp99 * tmp139),
+        -(tmp20 * (tmp22 * (tmp165 - 2.0 * (tmp94 * (tmp13 * tmp69))) - 3.0 * tmp182)
+            - tmp104 * tmp160
+            + (tmp59 * (tmp151 * (tmp13 * tmp74) + 1.5 * tmp112) + tmp103 * tmp183)
+            + 0.5 * (tmp114 * tmp150 - tmp48 * tmp153)
+            + 2.0
+                * (tmp14
+                    * (tmp20
+                        * (0.25 * (tmp51 * (tmp13 + x * tmp191))
+                            - tmp7
+                                * (2.0
+                                    * (tmp20
                                         * (0.25
-                                            * (tmp22 * tmp185
-                                                + tmp51
-                                                    * (tmp43
-                                                        + tmp14 * (tmp22 * tmp106 + 0.5 * (tmp21 * tmp187)))))
-                                        - tmp22 * tmp188)) - 0.25 * (tmp21 * tmp21 * tmp189)))
-                    + 0.25 * (z * tmp192)) - tmp99 * tmp164)
-            + (0.5 * (tmp114 * tmp150 - tmp48 * tmp153)
-                + (tmp20
-                    * (tmp22 * (tmp165 - 2.0 * (tmp94 * (tmp13 * tmp69))) - 3.0 * tmp182)
-                    - tmp104 * tmp160
-                    + (tmp59 * (tmp151 * (tmp13 * tmp74) + 1.5 * tmp112)
-                        + tmp103 * tmp183))) - 4.0 * (tmp96 * tmp162)),
-        -(2.0
-            * (tmp14
-                * (tmp20
-                    * (0.25 * (tmp191 * tmp198)
-                        - tmp7
-                            * (2.0
-                                * (tmp20
-                                    * (tmp13
+                                            * (tmp13
+                                                * (tmp22 * tmp185
+                                                    + tmp51
+                                                        * (tmp43
+                                                            + tmp14 * (tmp22 * tmp106 + 0.5 * (tmp21 * tmp187)))))
+                                            - tmp22 * tmp188)) - 0.25 * (tmp21 * tmp21 * tmp189)))
+                        + 0.25 * (z * tmp192)) - tmp99 * tmp164)
+            - 4.0 * (tmp96 * tmp162)),
+        -(tmp20 * (tmp40 * (tmp165 + 2.0 * (tmp138 * tmp160)) + 3.0 * (tmp38 * tmp57))
+            - tmp69 * tmp181 - (tmp201 - tmp59 * (tmp193 - tmp140))
+            + 0.5 * (tmp139 * tmp150)
+            + 2.0
+                * (tmp14
+                    * (tmp20
+                        * (0.25 * (tmp191 * tmp198)
+                            - tmp7
+                                * (2.0
+                                    * (tmp20
                                         * (0.25
-                                            * (tmp40 * tmp185
-                                                + tmp51
-                                                    * (tmp14 * (tmp172 + 0.5 * (tmp21 * tmp195)) - tmp38)))
-                                        - tmp40 * tmp188)) - tmp197)) + 0.25 * (z * tmp200)))
-            + (0.5 * (tmp139 * tmp150)
-                + (tmp20
-                    * (tmp40 * (tmp165 + 2.0 * (tmp138 * tmp160))
-                        + 3.0 * (tmp38 * tmp57)) - tmp69 * tmp181
-                    - (tmp201 - tmp59 * (tmp193 - tmp140)))) - 4.0 * (tmp122 * tmp162)),
+                                            * (tmp13
+                                                * (tmp40 * tmp185
+                                                    + tmp51
+                                                        * (tmp14 * (tmp172 + 0.5 * (tmp21 * tmp195)) - tmp38)))
+                                            - tmp40 * tmp188)) - tmp197)) + 0.25 * (z * tmp200)))
+            - 4.0 * (tmp122 * tmp162)),
         -(0.5 * (tmp77 * tmp210 - tmp102 * tmp206 - tmp119 * tmp122)
             + 1.5 * (tmp32 * tmp139 - tmp217) - 4.0 * (tmp100 * tmp213)
             - (tmp64 * tmp214 + tmp91 * tmp181)),
-        -(tmp222
-            + (tmp91 * tmp183
-                + (tmp64 * tmp208
-                    + (tmp13 * (tmp60 * tmp219 + tmp119 * tmp152) + tmp102 * tmp220)))
-            - 4.0 * (tmp77 * tmp221) - 1.5 * (tmp32 * tmp164)),
+        -(tmp91 * tmp183
+            + (tmp64 * tmp208
+                + (tmp13 * (tmp60 * tmp219 + tmp119 * tmp152) + tmp102 * tmp220))
+            + tmp222 - 4.0 * (tmp77 * tmp221) - 1.5 * (tmp32 * tmp164)),
         -(0.5 * (tmp96 * tmp210)
             - (tmp104 * tmp214 + tmp122 * tmp135
                 + (tmp20
-                    * (1.5 * (tmp233 - tmp32 * tmp224)
-                        + (tmp88
-                            * (tmp13
-                                * (tmp22
-                                    - (y * (tmp14 * (tmp173 - tmp223) - tmp224) + tmp225))
-                                + y * tmp226 - tmp227)
-                            - tmp13
-                                * (tmp167 * tmp206 + 2.0 * (tmp129 * (tmp40 * tmp120)))
-                            + 0.375 * (tmp40 * tmp230))) + tmp37 * tmp181
-                    - tmp127 * tmp139)) - 2.0 * (tmp114 * tmp213)),
-        -(2.0
-            * (tmp14
-                * (tmp20
-                    * (0.25 * (tmp238 * tmp239)
-                        - tmp7
-                            * (2.0
-                                * (tmp20
-                                    * (tmp13
+                    * (tmp88
+                        * (tmp13
+                            * (tmp22
+                                - (y * (tmp14 * (tmp173 - tmp223) - tmp224) + tmp225))
+                            + y * tmp226 - tmp227)
+                        - tmp13 * (tmp167 * tmp206 + 2.0 * (tmp129 * (tmp40 * tmp120)))
+                        + 0.375 * (tmp40 * tmp230) + 1.5 * (tmp233 - tmp32 * tmp224))
+                    + tmp37 * tmp181 - tmp127 * tmp139)) - 2.0 * (tmp114 * tmp213)),
+        -(tmp20 * (tmp22 * (tmp222 - 2.0 * (tmp113 * tmp220)) - 3.0 * (tmp18 * tmp57))
+            + tmp104 * tmp208 - tmp59 * (0.375 * tmp230 - tmp193) - tmp201
+            + 0.5 * (tmp114 * tmp219)
+            + 2.0
+                * (tmp14
+                    * (tmp20
+                        * (0.25 * (tmp238 * tmp239)
+                            - tmp7
+                                * (2.0
+                                    * (tmp20
                                         * (0.25
-                                            * (tmp24 * tmp234
-                                                + tmp51
-                                                    * (tmp18 + tmp14 * (tmp223 + 0.5 * (tmp39 * tmp187)))))
-                                        - tmp22 * tmp236)) - tmp197))
-                    + 0.25 * (z * (x * tmp238 + 1.5 * (y * tmp46)))))
-            + (0.5 * (tmp114 * tmp219)
-                + (tmp20
-                    * (tmp22 * (tmp222 - 2.0 * (tmp113 * tmp220))
-                        - 3.0 * (tmp18 * tmp57)) + tmp104 * tmp208
-                    - tmp59 * (0.375 * tmp230 - tmp193) - tmp201))
+                                            * (tmp13
+                                                * (tmp24 * tmp234
+                                                    + tmp51
+                                                        * (tmp18 + tmp14 * (tmp223 + 0.5 * (tmp39 * tmp187)))))
+                                            - tmp22 * tmp236)) - tmp197))
+                        + 0.25 * (z * (x * tmp238 + 1.5 * (y * tmp46)))))
             - 4.0 * (tmp96 * tmp221)),
-        -(2.0
-            * (tmp14
-                * (tmp20
-                    * (0.25 * (tmp51 * (tmp13 + y * tmp238))
-                        - tmp7
-                            * (2.0
-                                * (tmp20
-                                    * (tmp13
+        -(tmp20 * (tmp40 * (tmp222 - 2.0 * (tmp138 * tmp208)) - 3.0 * tmp240)
+            - tmp181 * tmp220
+            + (tmp59 * (tmp163 * tmp210 + 1.5 * tmp217) + tmp153 * tmp214)
+            + 0.5 * (tmp139 * tmp219 + tmp183 * tmp206)
+            + 2.0
+                * (tmp14
+                    * (tmp20
+                        * (0.25 * (tmp51 * (tmp13 + y * tmp238))
+                            - tmp7
+                                * (2.0
+                                    * (tmp20
                                         * (0.25
-                                            * (tmp40 * (z * tmp25)
-                                                + tmp51
-                                                    * (tmp203
-                                                        + tmp14 * (tmp40 * tmp215 + 0.5 * (tmp39 * tmp195)))))
-                                        - tmp40 * tmp236)) - 0.25 * (tmp189 * (tmp39 * tmp39))))
-                    + 0.25 * (z * tmp241)) - tmp164 * tmp213)
-            + (0.5 * (tmp139 * tmp219 + tmp183 * tmp206)
-                + (tmp20 * (tmp40 * (tmp222 - 2.0 * (tmp138 * tmp208)) - 3.0 * tmp240)
-                    - tmp181 * tmp220
-                    + (tmp59 * (tmp163 * tmp210 + 1.5 * tmp217) + tmp153 * tmp214)))
+                                            * (tmp13
+                                                * (tmp40 * (z * tmp25)
+                                                    + tmp51
+                                                        * (tmp203
+                                                            + tmp14 * (tmp40 * tmp215 + 0.5 * (tmp39 * tmp195)))))
+                                            - tmp40 * tmp236)) - 0.25 * (tmp189 * (tmp39 * tmp39))))
+                        + 0.25 * (z * tmp241)) - tmp164 * tmp213)
             - 4.0 * (tmp122 * tmp221)),
-        -(2.0 * (tmp77 * tmp257) + (tmp258 + 3.0 * (tmp57 * tmp164))
+        -(tmp258 + 3.0 * (tmp57 * tmp164) + 2.0 * (tmp77 * tmp257)
             - 0.5
                 * (tmp119 * tmp153
                     + (tmp84 * tmp183 + (tmp102 * tmp244 + tmp64 * tmp245)))
             - 4.0 * (tmp100 * tmp255)),
-        0.5 * (tmp104 * tmp245 - tmp150 * tmp164)
-            + (tmp58 * (tmp93 - z * (tmp260 - 8.0 * (tmp162 * tmp163))) + tmp69 * tmp183
-                - tmp153 * tmp160 - tmp23 * (tmp258 + tmp113 * tmp244))
+        tmp58 * (tmp93 - z * (tmp260 - 8.0 * (tmp162 * tmp163))) + tmp69 * tmp183
+            - tmp153 * tmp160 - tmp23 * (tmp258 + tmp113 * tmp244)
+            + 0.5 * (tmp104 * tmp245 - tmp150 * tmp164)
             - 2.0 * (tmp96 * tmp257 - tmp114 * tmp255)
             - 0.25
                 * (tmp14
@@ -1383,8 +1371,8 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                             - tmp20
                                 * (0.5
                                     * (tmp54
-                                        * (tmp20
-                                            * (4.0 * (tmp7 * (tmp264 - tmp22 * tmp263) + tmp265))
+                                        * (4.0
+                                            * (tmp20 * (tmp7 * (tmp264 - tmp22 * tmp263) + tmp265))
                                             - tmp261)) - tmp66 * tmp247))
                         - tmp51 * (12.0 * (tmp66 * tmp267) - 3.0 * (tmp46 * tmp256))
                         - 6.0 * (tmp57 * tmp184))),
@@ -1400,82 +1388,80 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                             - tmp20
                                 * (0.5
                                     * (tmp54
-                                        * (tmp20
-                                            * (4.0 * (tmp7 * (tmp270 - tmp40 * tmp263) + tmp271))
+                                        * (4.0
+                                            * (tmp20 * (tmp7 * (tmp270 - tmp40 * tmp263) + tmp271))
                                             - y * tmp249)) - tmp207 * tmp247))
                         + tmp51 * (3.0 * (tmp32 * tmp256) - tmp267 * tmp272 * 24.0)
                         - 6.0 * (z * tmp235))),
         -(0.5 * (tmp210 * tmp275 - tmp206 * tmp274)
             + 2.0
-                * (tmp213 * tmp285
+                * (tmp213 * tmp286
                     - tmp35
                         * (tmp22
                             * (1.5 * (tmp231 + tmp32 * (tmp205 - tmp224))
                                 + 0.75 * tmp232)
                             + (tmp13
-                                * (tmp40 * (0.25 * tmp281)
-                                    + (tmp43 * tmp203
-                                        + tmp88
-                                            * (tmp40
-                                                * (tmp40 - y * (tmp169 + 2.0 * tmp43)
-                                                    + 2.0
-                                                        * (x
-                                                            * (tmp14
-                                                                * (0.75
-                                                                    * (tmp7
-                                                                        * (tmp85 * (1.0 - tmp276) - tmp86 * (2.0 - 4.0 * tmp70)))
-                                                                    + tmp278) - tmp175)))
-                                                + tmp22
-                                                    * (tmp22
-                                                        - 2.0
+                                * (tmp43 * tmp203
+                                    + tmp88
+                                        * (tmp40
+                                            * (tmp40 - y * (tmp169 + 2.0 * tmp43)
+                                                + 2.0
+                                                    * (x
+                                                        * (tmp14
                                                             * (tmp279
-                                                                - y
-                                                                    * (tmp224
-                                                                        + 0.125
-                                                                            * (tmp168 * (tmp228 + tmp39 * (6.0 - tmp70 * 12.0))))))))
-                                    - tmp22 * (0.25 * tmp282)
+                                                                + 0.75
+                                                                    * (tmp7
+                                                                        * (tmp85 * (1.0 - tmp276) - 4.0 * (tmp86 * tmp277))))
+                                                            - tmp175)))
+                                            + tmp22
+                                                * (tmp22
+                                                    - 2.0
+                                                        * (tmp280
+                                                            - y
+                                                                * (tmp224
+                                                                    + 0.125 * (tmp168 * (tmp228 + 12.0 * (tmp39 * tmp277)))))))
+                                    + 0.25 * (tmp40 * tmp282) - 0.25 * (tmp22 * tmp283)
                                     - (tmp18 * tmp18 + tmp38 * tmp155))
                                 + tmp40
                                     * (tmp178 * 0.75
-                                        + 1.5 * (tmp179 + tmp46 * (2.0 * (tmp89 + tmp174)))
+                                        + 1.5 * (tmp179 + 2.0 * (tmp46 * (tmp89 + tmp174)))
                                         - tmp22
                                             * (3.0 * (tmp88 * tmp199) - (tmp137 + tmp230) * 0.1875)))))
-            - (tmp214 * tmp288 + tmp135 * tmp289
-                + (tmp37 * tmp286 + tmp129 * tmp287 - tmp127 * tmp284))),
-        -(tmp135 * tmp295 + (tmp220 * tmp274 + tmp208 * tmp288)
+            - (tmp214 * tmp289 + tmp135 * tmp290
+                + (tmp37 * tmp287 + tmp129 * tmp288 - tmp127 * tmp285))),
+        -(tmp135 * tmp296 + (tmp220 * tmp274 + tmp208 * tmp289)
             - (tmp20
                 * (tmp59
-                    * (1.5 * (tmp180 + tmp46 * tmp296)
-                        + (tmp13 * (0.5 * tmp281) + 0.375 * (tmp22 * tmp230)))
+                    * (0.5 * (tmp13 * tmp282) + 0.375 * (tmp22 * tmp230)
+                        + 1.5 * (tmp180 + tmp46 * tmp297))
                     + tmp20
-                        * (tmp22 * (3.0 * (tmp57 * tmp224 + tmp298))
-                            - 3.0 * (tmp57 * tmp299))
+                        * (3.0 * (tmp22 * (tmp57 * tmp224 + tmp299) - tmp57 * tmp300))
                     + 2.0
                         * (tmp14
                             * (tmp20
                                 * (tmp7
                                     * (tmp7
                                         * (tmp13
-                                            * (0.5 * (z * (tmp40 - (y * tmp43 + x * tmp296)))
+                                            * (0.5 * (z * (tmp40 - (y * tmp43 + x * tmp297)))
                                                 + 0.25
                                                     * (tmp14
-                                                        * (tmp307 * (y * tmp306)
+                                                        * (tmp308 * (y * tmp307)
                                                             - x
                                                                 * (tmp132
                                                                     - 6.0
                                                                         * (tmp7
-                                                                            * (tmp303
+                                                                            * (tmp304
                                                                                 - tmp20
                                                                                     * (tmp7
-                                                                                        * (z * (tmp300 + tmp301) * 0.6666666666666666 - tmp132)
-                                                                                        + tmp302))) - tmp304)))) + 1.5 * (tmp47 * tmp184)
+                                                                                        * (z * (tmp301 + tmp302) * 0.6666666666666666 - tmp132)
+                                                                                        + tmp303))) - tmp305)))) + 1.5 * (tmp47 * tmp184)
                                             - 0.5
                                                 * (tmp22
-                                                    * (y * (6.0 * tmp311 + 1.5 * tmp312)
-                                                        - x * (6.0 * tmp309 - 1.5 * tmp310))))
+                                                    * (y * (6.0 * tmp312 + 1.5 * tmp313)
+                                                        - x * (6.0 * tmp310 - 1.5 * tmp311))))
                                         - tmp80
-                                            * (tmp13 * tmp299
-                                                + tmp22 * (tmp13 * (tmp313 - tmp224) - tmp90)))
+                                            * (tmp13 * tmp300
+                                                + tmp22 * (tmp13 * (tmp314 - tmp224) - tmp90)))
                                     + 0.25
                                         * (tmp51
                                             * (tmp177
@@ -1486,16 +1472,16 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                                 + 0.25
                                     * (z
                                         * (tmp13 * tmp40
-                                            - (x * (tmp176 - tmp314) + y * (tmp98 + tmp315)))))))
-                - tmp127 * tmp292 - tmp37 * tmp293 - tmp129 * tmp294)
-            - 0.5 * (tmp219 * tmp285) - 4.0 * (tmp221 * tmp275)),
-        -(tmp208 * tmp287 - tmp220 * tmp286
+                                            - (x * (tmp176 - tmp315) + y * (tmp98 + tmp316)))))))
+                - tmp127 * tmp293 - tmp37 * tmp294 - tmp129 * tmp295)
+            - 0.5 * (tmp219 * tmp286) - 4.0 * (tmp221 * tmp275)),
+        -(tmp208 * tmp288 - tmp220 * tmp287
             - tmp20
                 * (tmp59
-                    * (tmp13 * (0.5 * tmp282) + 3.0 * (tmp32 * (tmp18 + 0.5 * tmp38))
+                    * (tmp13 * (0.5 * tmp283) + 3.0 * (tmp32 * (tmp18 + 0.5 * tmp38))
                         - 0.375 * (tmp40 * tmp137) - 1.5 * tmp233)
                     + tmp20
-                        * (tmp40 * (6.0 * (tmp57 * tmp174) + 3.0 * tmp298)
+                        * (tmp40 * (6.0 * (tmp57 * tmp174) + 3.0 * tmp299)
                             + 3.0 * (tmp57 * tmp204))
                     - 2.0
                         * (tmp14
@@ -1503,23 +1489,23 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                                 * (tmp7
                                     * (tmp7
                                         * (tmp13
-                                            * (0.5 * (z * (tmp22 - (tmp279 - y * tmp224)))
+                                            * (0.5 * (z * (tmp22 - (tmp280 - y * tmp224)))
                                                 + 0.25
                                                     * (tmp14
-                                                        * (tmp316 * (x * tmp306)
+                                                        * (tmp317 * (x * tmp307)
                                                             - y
                                                                 * (6.0
                                                                     * (tmp7
-                                                                        * (tmp303
+                                                                        * (tmp304
                                                                             + tmp20
                                                                                 * (tmp7
-                                                                                    * (0.6666666666666666 * (z * (tmp300 - tmp301)) - tmp132)
-                                                                                    - tmp302))) + (tmp132 + tmp304)))))
+                                                                                    * (0.6666666666666666 * (z * (tmp301 - tmp302)) - tmp132)
+                                                                                    - tmp303))) + (tmp132 + tmp305)))))
                                             + tmp40
-                                                * (y * (3.0 * tmp311 - 0.75 * tmp312)
-                                                    - x * (3.0 * tmp309 + 0.75 * tmp310))
+                                                * (y * (3.0 * tmp312 - 0.75 * tmp313)
+                                                    - x * (3.0 * tmp310 + 0.75 * tmp311))
                                             + 1.5 * (tmp32 * tmp234))
-                                        - tmp80 * (tmp13 * tmp204 - tmp40 * (tmp314 - tmp90)))
+                                        - tmp80 * (tmp13 * tmp204 - tmp40 * (tmp315 - tmp90)))
                                     + 0.25
                                         * (tmp51
                                             * (tmp227
@@ -1528,67 +1514,67 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                                                         + (tmp22 + tmp225)) + y * tmp176))))
                                 + 0.25
                                     * (z
-                                        * (tmp13 * tmp22 - x * (tmp212 + tmp317)
+                                        * (tmp13 * tmp22 - x * (tmp212 + tmp318)
                                             + 2.0
                                                 * (y
-                                                    * (tmp34 - tmp13 * (tmp14 * tmp278 - 0.5 * tmp224)
-                                                        - tmp47 * 0.75))))))) - tmp214 * tmp294
-            + (0.5 * (tmp219 * tmp284 + (tmp206 * tmp293 + tmp210 * tmp295))
-                + 2.0 * (tmp213 * tmp292)) - 4.0 * (tmp221 * tmp289)),
-        4.0 * (tmp162 * tmp295)
-            + (0.5 * (tmp150 * tmp292 + (tmp244 * tmp274 + tmp245 * tmp288))
-                + (tmp69 * tmp293 + tmp160 * tmp294
+                                                    * (tmp34 - tmp13 * (tmp14 * tmp279 - 0.5 * tmp224)
+                                                        - tmp47 * 0.75))))))) - tmp214 * tmp295
+            + (0.5 * (tmp219 * tmp285 + (tmp206 * tmp294 + tmp210 * tmp296))
+                + 2.0 * (tmp213 * tmp293)) - 4.0 * (tmp221 * tmp290)),
+        4.0 * (tmp162 * tmp296)
+            + (0.5 * (tmp150 * tmp293 + (tmp244 * tmp274 + tmp245 * tmp289))
+                + (tmp69 * tmp294 + tmp160 * tmp295
                     - (tmp20
-                        * (6.0 * (tmp253 * tmp307)
+                        * (6.0 * (tmp253 * tmp308)
                             + (tmp14
                                 * (tmp22
-                                    * (z * (1.5 * (tmp46 * tmp320) - tmp321 * (x * tmp57))
-                                        - 6.0 * (tmp66 * tmp322))
+                                    * (z * (1.5 * (tmp46 * tmp321) - tmp322 * (x * tmp57))
+                                        - 6.0 * (tmp66 * tmp323))
                                     + tmp13
-                                        * (tmp22 * (x * tmp324 - tmp36 * tmp323)
-                                            - (tmp330 - tmp43 * tmp243) * tmp331
+                                        * (tmp22 * (x * tmp325 - tmp36 * tmp324)
+                                            - (tmp331 - tmp43 * tmp243) * tmp332
                                             - 0.125
                                                 * (tmp14
                                                     * (x
-                                                        * (2.0 * (tmp80 * (tmp22 * tmp327 - tmp264))
+                                                        * (2.0 * (tmp80 * (tmp22 * tmp328 - tmp264))
                                                             - z
-                                                                * (tmp325
+                                                                * (tmp326
                                                                     + 4.0
                                                                         * (tmp7
                                                                             * (z * tmp22
                                                                                 - tmp7
-                                                                                    * (tmp184 - tmp20 * (tmp264 + 0.5 * (tmp22 * tmp326))))
+                                                                                    * (tmp184 - tmp20 * (tmp264 + 0.5 * (tmp22 * tmp327))))
                                                                             + tmp51 * (x - tmp58 * (tmp22 + tmp106)))))
                                                         - tmp265
-                                                            * (tmp20 * (8.0 * tmp329 - 4.0 * (tmp23 * tmp328))
+                                                            * (tmp20 * (8.0 * tmp330 - 4.0 * (tmp23 * tmp329))
                                                                 + 4.0 * (tmp106 * tmp256))))) - 1.5 * (tmp78 * tmp239))
                                 - tmp58
                                     * (tmp49 * 3.0
                                         + (z
                                             * (tmp22 * (tmp165 - tmp260)
-                                                + 0.25 * (tmp67 * (tmp305 + tmp42 * tmp319)) - 6.0 * tmp182)
-                                            + 2.0 * tmp315))))
+                                                + 0.25 * (tmp67 * (tmp306 + tmp42 * tmp320)) - 6.0 * tmp182)
+                                            + 2.0 * tmp316))))
                         + tmp2
                             * (0.5 * (tmp13 * (tmp15 * tmp15))
                                 - tmp58 * (tmp14 * tmp192 + 1.5 * (tmp58 * tmp112))))))
-            - 2.0 * (tmp255 * tmp285 + tmp257 * tmp275),
-        4.0 * (tmp221 * tmp295)
-            + (0.5 * (tmp219 * tmp292 - (tmp244 * tmp286 - tmp245 * tmp287))
-                + (tmp220 * tmp293 - tmp208 * tmp294
+            - 2.0 * (tmp255 * tmp286 + tmp257 * tmp275),
+        4.0 * (tmp221 * tmp296)
+            + (0.5 * (tmp219 * tmp293 - (tmp244 * tmp287 - tmp245 * tmp288))
+                + (tmp220 * tmp294 - tmp208 * tmp295
                     - (tmp2
-                        * (0.5 * (y * tmp332)
+                        * (0.5 * (y * tmp333)
                             - tmp58 * (tmp14 * tmp200 - 0.375 * (tmp58 * tmp137)))
                         - tmp20
                             * (tmp58
                                 * (tmp126
                                     + (z
-                                        * (tmp332 * (tmp39 * (0.5 * tmp51 + 0.125 * tmp318))
-                                            + 3.0 * (tmp297 - tmp57 * tmp124) - 6.0 * (tmp22 * tmp268))
+                                        * (tmp333 * (tmp39 * (0.5 * tmp51 + 0.125 * tmp319))
+                                            + 3.0 * (tmp298 - tmp57 * tmp124) - 6.0 * (tmp22 * tmp268))
                                         + tmp13 * tmp124)) - 6.0 * (tmp130 * tmp253)
                                 - 0.5
                                     * (tmp14
                                         * (tmp13
-                                            * (tmp123 + tmp256 * tmp333
+                                            * (tmp123 + tmp256 * tmp334
                                                 - tmp14
                                                     * (tmp51
                                                         * (4.0
@@ -1596,12 +1582,12 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                                                                 * (tmp7
                                                                     * (tmp20
                                                                         * (tmp40
-                                                                            * (x * tmp334 - tmp22 * (3.0 * tmp262 - 0.25 * tmp249))
-                                                                            + tmp86 * tmp334)
+                                                                            * (x * tmp335 - tmp22 * (3.0 * tmp262 - 0.25 * tmp249))
+                                                                            + tmp86 * tmp335)
                                                                         - 0.25 * (z * (tmp86 + x * (2.0 * tmp39 - tmp40))))
-                                                                    + tmp40 * (0.5 * (tmp23 * tmp51 - tmp329) - tmp261 * 0.0625)
-                                                                    - y * (tmp325 + 4.0 * tmp239) * 0.0625))
-                                                            - z * (x * y - tmp58 * (tmp85 + tmp106 * tmp335)))
+                                                                    + tmp40 * (0.5 * (tmp23 * tmp51 - tmp330) - tmp261 * 0.0625)
+                                                                    - y * (tmp326 + 4.0 * tmp239) * 0.0625))
+                                                            - z * (x * y - tmp58 * (tmp85 + tmp106 * tmp336)))
                                                         - 0.25
                                                             * (z
                                                                 * (tmp86 * tmp249
@@ -1611,59 +1597,59 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                                                                                 + 2.0 * (tmp184 * (tmp40 - tmp7 * tmp207)))))))
                                                 + 2.0
                                                     * (tmp20
-                                                        * (tmp7 * (tmp7 * tmp123 - tmp130 * tmp247) + z * tmp333
+                                                        * (tmp7 * (tmp7 * tmp123 - tmp130 * tmp247) + z * tmp334
                                                             + 0.25 * (tmp123 * tmp247))))
                                             + z
                                                 * (tmp51
                                                     * (tmp20 * (3.0 * tmp125)
-                                                        - tmp58 * (1.5 * (tmp46 * tmp335 + tmp32 * (x - tmp72))))
-                                                    - 3.0 * (tmp57 * (tmp85 * tmp336 + tmp86 * tmp336)))
-                                            - 6.0 * (tmp322 * (tmp86 + tmp40 * tmp186))))))))
-            - 2.0 * (tmp257 * tmp289 - tmp255 * tmp284),
-        tmp208 * (tmp208 - 2.0 * (tmp62 * tmp337))
-            + (tmp219 * (tmp13 * tmp337 - 0.25 * tmp219)
-                + tmp220 * (tmp220 - 2.0 * (tmp101 * tmp337)))
-            - (tmp257 * (tmp210 - 4.0 * (tmp75 * tmp338))
+                                                        - tmp58 * (1.5 * (tmp46 * tmp336 + tmp32 * (x - tmp72))))
+                                                    - 3.0 * (tmp57 * (tmp85 * tmp337 + tmp86 * tmp337)))
+                                            - 6.0 * (tmp323 * (tmp86 + tmp40 * tmp186))))))))
+            - 2.0 * (tmp257 * tmp290 - tmp255 * tmp285),
+        tmp208 * (tmp208 - 2.0 * (tmp62 * tmp338))
+            + (tmp219 * (tmp13 * tmp338 - 0.25 * tmp219)
+                + tmp220 * (tmp220 - 2.0 * (tmp101 * tmp338)))
+            - (tmp257 * (tmp210 - 4.0 * (tmp75 * tmp339))
                 + (tmp2
                     * (0.5 * (tmp13 * (tmp27 * tmp27))
                         - tmp58 * (tmp14 * tmp241 + 1.5 * (tmp58 * tmp217)))
-                    + (tmp244 * (0.25 * tmp206 - tmp101 * tmp338)
+                    + (tmp244 * (0.25 * tmp206 - tmp101 * tmp339)
                         + tmp20
-                            * (6.0 * (tmp253 * tmp316)
+                            * (6.0 * (tmp253 * tmp317)
                                 + (tmp14
                                     * (tmp40
-                                        * (z * (1.5 * (tmp32 * tmp320) - tmp235 * tmp321)
-                                            - 12.0 * (tmp272 * tmp322))
+                                        * (z * (1.5 * (tmp32 * tmp321) - tmp235 * tmp322)
+                                            - 12.0 * (tmp272 * tmp323))
                                         + tmp13
-                                            * (tmp40 * (y * tmp324 - tmp117 * tmp323)
-                                                - tmp331 * (tmp330 - tmp203 * tmp243)
+                                            * (tmp40 * (y * tmp325 - tmp117 * tmp324)
+                                                - tmp332 * (tmp331 - tmp203 * tmp243)
                                                 - 0.125
                                                     * (tmp14
                                                         * (y
-                                                            * (2.0 * (tmp80 * (tmp40 * tmp327 - tmp270))
+                                                            * (2.0 * (tmp80 * (tmp40 * tmp328 - tmp270))
                                                                 - z
                                                                     * (tmp40 * tmp249
                                                                         + 4.0
                                                                             * (tmp7
                                                                                 * (z * tmp40
                                                                                     - tmp7
-                                                                                        * (y * z - tmp20 * (tmp270 + 0.5 * (tmp40 * tmp326))))
+                                                                                        * (y * z - tmp20 * (tmp270 + 0.5 * (tmp40 * tmp327))))
                                                                                 + tmp51 * (y - tmp58 * (tmp40 + tmp215)))))
                                                             - tmp271
-                                                                * (tmp20 * (8.0 * (z * tmp215) - 4.0 * (tmp61 * tmp328))
+                                                                * (tmp20 * (8.0 * (z * tmp215) - 4.0 * (tmp61 * tmp329))
                                                                     + 4.0 * (tmp215 * tmp256))))) - 1.5 * (tmp115 * tmp198))
                                     - tmp58
                                         * (tmp50 * 3.0
                                             + (z
                                                 * (tmp40 * (tmp222 - tmp269)
-                                                    + 0.25 * (tmp67 * (tmp305 + tmp202 * tmp319))
-                                                    - 6.0 * tmp240) + 2.0 * tmp317))))))
-                - tmp245 * (tmp62 * tmp338 - 0.5 * tmp214))
-            + 8.0 * (tmp221 * (2.0 * tmp221 - tmp75 * tmp337))
-            - 4.0 * (tmp255 * (tmp13 * tmp338 - tmp213)),
+                                                    + 0.25 * (tmp67 * (tmp306 + tmp202 * tmp320))
+                                                    - 6.0 * tmp240) + 2.0 * tmp318))))))
+                - tmp245 * (tmp62 * tmp339 - 0.5 * tmp214))
+            + 8.0 * (tmp221 * (2.0 * tmp221 - tmp75 * tmp338))
+            - 4.0 * (tmp255 * (tmp13 * tmp339 - tmp213)),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2338 operations (plus 15 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2336 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -1714,7 +1700,7 @@ pub fn geodesic_deviation(
     let tmp35 = 1.0 / tmp7;
     let tmp36 = tmp7 * tmp16;
     let tmp37 = tmp0 * tmp36;
-    let tmp38 = tmp7 * (1.0 + 0.5 * tmp37);
+    let tmp38 = 0.5 * (tmp7 * (2.0 + tmp37));
     let tmp39 = tmp10 * tmp25;
     let tmp40 = 0.5 + tmp39;
     let tmp41 = x * tmp16;
@@ -1825,7 +1811,7 @@ pub fn geodesic_deviation(
     let tmp138 = tmp29 * tmp56;
     let tmp139 = tmp76 + 2.0 * (tmp96 * tmp138);
     let tmp140 = 1.5 * tmp73;
-    let tmp141 = tmp60 * (tmp29 * (2.0 * (tmp66 + tmp56 * tmp86)) - tmp140);
+    let tmp141 = tmp60 * (2.0 * (tmp29 * (tmp66 + tmp56 * tmp86)) - tmp140);
     let tmp142 = 0.5 * tmp93;
     let tmp143 = 2.0 * (tmp79 * tmp96) + tmp142;
     let tmp144 = tmp26 * tmp55;
@@ -1840,24 +1826,22 @@ pub fn geodesic_deviation(
                     - tmp16
                         * (tmp25 * (tmp7 * (tmp130 * tmp145 - tmp146) + tmp147)
                             + 0.5 * (z * tmp130))) + tmp148);
-    let tmp150 = 0.5 * (tmp49 * tmp81)
-        + (tmp129 * tmp134 + tmp139 * tmp141
-            - (tmp143 * tmp149
-                + (tmp25
-                    * (1.5 * tmp121
-                        + (3.0 * (tmp46 * tmp106)
-                            + (tmp29 * (tmp88 * tmp89 + 2.0 * (tmp96 * tmp97))
-                                + tmp71
-                                    * (tmp29
-                                        * (tmp55 - x * (tmp107 - tmp16 * (tmp104 + tmp105))
-                                            - tmp102) + x * tmp109 - tmp110) + tmp9 * tmp115 * 0.375)))
-                    + tmp136 * tmp137))) - 2.0 * (tmp123 * tmp127);
+    let tmp150 = tmp129 * tmp134 + tmp139 * tmp141
+        - (tmp143 * tmp149
+            + (tmp25
+                * (tmp29 * (tmp88 * tmp89 + 2.0 * (tmp96 * tmp97))
+                    + tmp71
+                        * (tmp29
+                            * (tmp55 - x * (tmp107 - tmp16 * (tmp104 + tmp105)) - tmp102)
+                            + x * tmp109 - tmp110) + tmp9 * tmp115 * 0.375
+                    + 3.0 * (tmp46 * tmp106) + 1.5 * tmp121) + tmp136 * tmp137))
+        + 0.5 * (tmp49 * tmp81) - 2.0 * (tmp123 * tmp127);
     let tmp151 = j1 * tmp150;
     let tmp152 = tmp7 * tmp56;
     let tmp153 = y - 2.0 * tmp152;
     let tmp154 = tmp60 * (3.0 * (tmp24 * tmp55) - tmp31 * tmp153);
     let tmp155 = tmp1 * tmp36;
-    let tmp156 = tmp7 * (1.0 + 0.5 * tmp155);
+    let tmp156 = 0.5 * (tmp7 * (2.0 + tmp155));
     let tmp157 = tmp35 * tmp55;
     let tmp158 = 2.0 * tmp154
         + 4.0
@@ -1885,33 +1869,30 @@ pub fn geodesic_deviation(
     let tmp174 = tmp117 * (tmp116 - tmp50 * (tmp162 - 0.3333333333333333 * tmp169));
     let tmp175 = tmp9 * tmp174;
     let tmp176 = tmp173 + tmp175;
-    let tmp177 = tmp156 - tmp56 * tmp82;
+    let tmp177 = tmp29 * (tmp156 - tmp56 * tmp82);
     let tmp178 = tmp51 * tmp55;
     let tmp179 = 1.5 * tmp178;
-    let tmp180 = tmp25 * (tmp29 * tmp177 + tmp179);
-    let tmp181 = tmp60 * (tmp179 + tmp29 * (2.0 * tmp177));
-    let tmp182 = 0.5 * (tmp143 * tmp158)
-        + (tmp139 * tmp181 - tmp81 * tmp149
-            - (tmp25
-                * (1.5 * (tmp176 - tmp51 * tmp164)
-                    + (tmp71
-                        * (tmp29
-                            * (tmp9
-                                - (y * (tmp16 * (tmp105 - tmp163) - tmp164) + tmp165))
-                            - y * tmp166 - tmp168)
-                        - tmp29 * (tmp161 * (tmp9 * tmp96) + 2.0 * (tmp89 * tmp141))
-                        + 0.375 * (tmp55 * tmp172))) - tmp123 * tmp134 - tmp85 * tmp136))
+    let tmp180 = tmp25 * (tmp177 + tmp179);
+    let tmp181 = tmp60 * (tmp179 + 2.0 * tmp177);
+    let tmp182 = tmp139 * tmp181 - tmp81 * tmp149
+        - (tmp25
+            * (tmp71
+                * (tmp29 * (tmp9 - (y * (tmp16 * (tmp105 - tmp163) - tmp164) + tmp165))
+                    - y * tmp166 - tmp168)
+                - tmp29 * (tmp161 * (tmp9 * tmp96) + 2.0 * (tmp89 * tmp141))
+                + 0.375 * (tmp55 * tmp172) + 1.5 * (tmp176 - tmp51 * tmp164))
+            - tmp123 * tmp134 - tmp85 * tmp136) + 0.5 * (tmp143 * tmp158)
         - 2.0 * (tmp129 * tmp180);
     let tmp183 = j2 * tmp182;
-    let tmp184 = tmp25 * (1.5 * (tmp125 + tmp178)) - 3.0 * (tmp24 * tmp52);
+    let tmp184 = 1.5 * (tmp25 * (tmp125 + tmp178)) - 3.0 * (tmp24 * tmp52);
     let tmp185 = tmp95 - 2.0 * (tmp135 * tmp184);
     let tmp186 = tmp77 - 2.0 * (tmp138 * tmp184);
     let tmp187 = tmp24 * 3.0;
     let tmp188 = 2.0 * (tmp79 * tmp184) + tmp187;
-    let tmp189 = 1.5 * (tmp46 * tmp123)
-        + (tmp149 * tmp188
-            + (tmp141 * tmp186 - tmp29 * (2.0 * (tmp134 * tmp184 + tmp78 * tmp94))
-                - tmp85 * tmp185) + tmp115 * 0.375) - 0.5 * (tmp81 * tmp93);
+    let tmp189 = tmp149 * tmp188
+        + (tmp141 * tmp186 - 2.0 * (tmp29 * (tmp134 * tmp184 + tmp78 * tmp94))
+            - tmp85 * tmp185) + tmp115 * 0.375 + 1.5 * (tmp46 * tmp123)
+        - 0.5 * (tmp81 * tmp93);
     let tmp190 = j0 * tmp189;
     let tmp191 = tmp52 * tmp75;
     let tmp192 = tmp66 + tmp67;
@@ -1966,22 +1947,22 @@ pub fn geodesic_deviation(
     let tmp226 = tmp30 * (tmp92 + x * tmp225) + tmp91 * 6.0 - 3.0 * tmp90;
     let tmp227 = tmp2 * tmp35;
     let tmp228 = (0.25 * (x * tmp30) - 0.375 * (tmp35 * tmp46)) * tmp227;
-    let tmp229 = tmp25 * (6.0 * (tmp24 * tmp66 + tmp214))
-        + tmp16
-            * (z * tmp217
-                + tmp25
-                    * (tmp216 * tmp218
-                        - tmp7
-                            * (8.0
-                                * (tmp25
+    let tmp229 = tmp16
+        * (z * tmp217
+            + tmp25
+                * (tmp216 * tmp218
+                    - tmp7
+                        * (8.0
+                            * (tmp25
+                                * (0.25
                                     * (tmp29
-                                        * (0.25
-                                            * (tmp55 * tmp220
-                                                + tmp14
-                                                    * (tmp16 * (tmp104 + 0.5 * (tmp8 * tmp221)) - tmp66)))
-                                        - tmp55 * tmp222)) - tmp224))) - tmp52 * tmp115 * 0.75
+                                        * (tmp55 * tmp220
+                                            + tmp14
+                                                * (tmp16 * (tmp104 + 0.5 * (tmp8 * tmp221)) - tmp66)))
+                                    - tmp55 * tmp222)) - tmp224)))
+        + 6.0 * (tmp25 * (tmp24 * tmp66 + tmp214)) - tmp52 * tmp115 * 0.75
         + tmp123 * tmp226 + 2.0 * (tmp34 * tmp136 - 4.0 * (tmp81 * tmp228));
-    let tmp230 = tmp206 - tmp29 * (2.0 * (tmp56 * tmp198 + tmp201)) - 0.5 * tmp229;
+    let tmp230 = tmp206 - 2.0 * (tmp29 * (tmp56 * tmp198 + tmp201)) - 0.5 * tmp229;
     let tmp231 = tmp25
         * (tmp148
             + (tmp191
@@ -2015,39 +1996,39 @@ pub fn geodesic_deviation(
                         - tmp7
                             * (8.0
                                 * (tmp25
-                                    * (tmp29
-                                        * (0.25
+                                    * (0.25
+                                        * (tmp29
                                             * (tmp17 * tmp238
                                                 + tmp14
                                                     * (tmp67 + tmp16 * (tmp163 + 0.5 * (tmp54 * tmp240)))))
                                         - tmp9 * tmp242)) - tmp224)))
-            - tmp25 * (6.0 * (tmp24 * tmp67 - tmp234)) - 0.75 * (tmp52 * tmp172)
+            - 6.0 * (tmp25 * (tmp24 * tmp67 - tmp234)) - 0.75 * (tmp52 * tmp172)
             + tmp129 * tmp243);
-    let tmp246 = tmp206 + tmp29 * (2.0 * (tmp26 * tmp232 - tmp201)) + 0.5 * tmp245;
+    let tmp246 = tmp206 + 2.0 * (tmp29 * (tmp26 * tmp232 - tmp201)) + 0.5 * tmp245;
     let tmp247 = tmp230 + tmp246;
     let tmp248 = 3.0 * tmp213;
     let tmp249 = tmp24 * tmp38;
     let tmp250 = z * tmp30;
     let tmp251 = tmp29 + x * (tmp215 + 3.0 * tmp46);
-    let tmp252 = 2.0
-        * (tmp16
-            * (tmp25
-                * (0.25 * (tmp14 * (tmp29 + x * tmp216))
-                    - tmp7
-                        * (2.0
-                            * (tmp25
-                                * (tmp29
+    let tmp252 = tmp25
+        * (tmp9 * (tmp248 - 2.0 * (tmp96 * (tmp29 * tmp34))) - 3.0 * tmp249)
+        + tmp139 * tmp197
+        + (tmp52 * (tmp199 * (tmp29 * tmp49) + 1.5 * tmp118) + tmp137 * tmp205)
+        + 0.5 * (tmp129 * tmp226 - tmp88 * tmp202)
+        + 2.0
+            * (tmp16
+                * (tmp25
+                    * (0.25 * (tmp14 * (tmp29 + x * tmp216))
+                        - tmp7
+                            * (2.0
+                                * (tmp25
                                     * (0.25
-                                        * (tmp9 * tmp220
-                                            + tmp14
-                                                * (tmp38 + tmp16 * (tmp9 * tmp99 + 0.5 * (tmp8 * tmp240)))))
-                                    - tmp9 * tmp222)) - 0.25 * (tmp8 * tmp8 * tmp250)))
-                + 0.25 * (z * tmp251)) - tmp127 * tmp204)
-        + (0.5 * (tmp129 * tmp226 - tmp88 * tmp202)
-            + (tmp25 * (tmp9 * (tmp248 - 2.0 * (tmp96 * (tmp29 * tmp34))) - 3.0 * tmp249)
-                + tmp139 * tmp197
-                + (tmp52 * (tmp199 * (tmp29 * tmp49) + 1.5 * tmp118) + tmp137 * tmp205)))
-        - 4.0 * (tmp143 * tmp228);
+                                        * (tmp29
+                                            * (tmp9 * tmp220
+                                                + tmp14
+                                                    * (tmp38 + tmp16 * (tmp9 * tmp99 + 0.5 * (tmp8 * tmp240)))))
+                                        - tmp9 * tmp222)) - 0.25 * (tmp8 * tmp8 * tmp250)))
+                    + 0.25 * (z * tmp251)) - tmp127 * tmp204) - 4.0 * (tmp143 * tmp228);
     let tmp253 = j1 * tmp252;
     let tmp254 = tmp35 * tmp35;
     let tmp255 = tmp254 + 2.0 * tmp25;
@@ -2115,8 +2096,8 @@ pub fn geodesic_deviation(
                         - tmp25
                             * (0.5
                                 * (tmp20
-                                    * (tmp25
-                                        * (4.0 * (tmp7 * (tmp277 - tmp9 * tmp276) + tmp278))
+                                    * (4.0
+                                        * (tmp25 * (tmp7 * (tmp277 - tmp9 * tmp276) + tmp278))
                                         - tmp274)) - tmp28 * tmp264))
                     - tmp14 * (12.0 * (tmp28 * tmp280) - 3.0 * (tmp46 * tmp272))
                     - 6.0 * (tmp24 * tmp219)));
@@ -2126,7 +2107,7 @@ pub fn geodesic_deviation(
             + (tmp29 * (tmp184 * tmp226 + tmp93 * tmp200) + tmp34 * tmp185
                 - tmp186 * tmp197)) - 4.0 * (tmp188 * tmp228) - 1.5 * (tmp46 * tmp204);
     let tmp284 = j0 * tmp283;
-    let tmp285 = 2.0 * (tmp55 * tmp198 + tmp9 * tmp232) * (tmp25 * tmp29)
+    let tmp285 = 2.0 * ((tmp55 * tmp198 + tmp9 * tmp232) * (tmp25 * tmp29))
         + 0.5 * (tmp229 + tmp245);
     let tmp286 = tmp230 - tmp285;
     let tmp287 = 0.5 * (tmp88 * tmp186 + tmp49 * tmp188 - tmp93 * tmp143)
@@ -2138,36 +2119,34 @@ pub fn geodesic_deviation(
     let tmp290 = tmp24 * tmp156;
     let tmp291 = z * tmp55;
     let tmp292 = tmp29 + y * (tmp235 + 3.0 * tmp51);
-    let tmp293 = 2.0
-        * (tmp16
-            * (tmp25
-                * (0.25 * (tmp14 * (tmp29 + y * tmp236))
-                    - tmp7
-                        * (2.0
-                            * (tmp25
-                                * (tmp29
+    let tmp293 = tmp25 * (tmp55 * (tmp289 - 2.0 * (tmp122 * tmp154)) - 3.0 * tmp290)
+        + tmp136 * tmp231
+        + (tmp52 * (tmp199 * (tmp29 * tmp158) + 1.5 * tmp174) + tmp181 * tmp202)
+        + 0.5 * (tmp123 * tmp243 + tmp161 * tmp205)
+        + 2.0
+            * (tmp16
+                * (tmp25
+                    * (0.25 * (tmp14 * (tmp29 + y * tmp236))
+                        - tmp7
+                            * (2.0
+                                * (tmp25
                                     * (0.25
-                                        * (tmp82 * tmp291
-                                            + tmp14
-                                                * (tmp156
-                                                    + tmp16 * (tmp55 * tmp162 + 0.5 * (tmp54 * tmp221)))))
-                                    - tmp55 * tmp242)) - 0.25 * (tmp250 * (tmp54 * tmp54))))
-                + 0.25 * (z * tmp292)) - tmp180 * tmp204)
-        + (0.5 * (tmp123 * tmp243 + tmp161 * tmp205)
-            + (tmp25 * (tmp55 * (tmp289 - 2.0 * (tmp122 * tmp154)) - 3.0 * tmp290)
-                + tmp136 * tmp231
-                + (tmp52 * (tmp199 * (tmp29 * tmp158) + 1.5 * tmp174)
-                    + tmp181 * tmp202))) - 4.0 * (tmp81 * tmp244);
+                                        * (tmp29
+                                            * (tmp82 * tmp291
+                                                + tmp14
+                                                    * (tmp156
+                                                        + tmp16 * (tmp55 * tmp162 + 0.5 * (tmp54 * tmp221)))))
+                                        - tmp55 * tmp242)) - 0.25 * (tmp250 * (tmp54 * tmp54))))
+                    + 0.25 * (z * tmp292)) - tmp180 * tmp204) - 4.0 * (tmp81 * tmp244);
     let tmp294 = j2 * tmp293;
     let tmp295 = tmp82 * tmp260;
     let tmp296 = 6.0 * tmp295;
     let tmp297 = 2.0 * tmp218;
     let tmp298 = tmp14 * tmp55;
     let tmp299 = y * 0.5 - tmp152;
-    let tmp300 = 0.5 * (tmp136 * tmp268 - tmp204 * tmp243)
-        + (tmp154 * tmp202
-            + (tmp35 * (tmp77 - z * (tmp296 - 8.0 * (tmp203 * tmp244)))
-                + tmp205 * tmp231) - tmp56 * (tmp269 + tmp122 * tmp256))
+    let tmp300 = tmp154 * tmp202
+        + (tmp35 * (tmp77 - z * (tmp296 - 8.0 * (tmp203 * tmp244))) + tmp205 * tmp231)
+        - tmp56 * (tmp269 + tmp122 * tmp256) + 0.5 * (tmp136 * tmp268 - tmp204 * tmp243)
         - 2.0 * (tmp81 * tmp273 - tmp123 * tmp271)
         - 0.25
             * (tmp16
@@ -2176,8 +2155,8 @@ pub fn geodesic_deviation(
                         - tmp25
                             * (0.5
                                 * (tmp20
-                                    * (tmp25
-                                        * (4.0 * (tmp7 * (tmp297 - tmp55 * tmp276) + tmp298))
+                                    * (4.0
+                                        * (tmp25 * (tmp7 * (tmp297 - tmp55 * tmp276) + tmp298))
                                         - y * tmp258)) - tmp153 * tmp264))
                     + tmp14 * (3.0 * (tmp51 * tmp272) - tmp280 * tmp299 * 24.0)
                     - 6.0 * (z * tmp241)));
@@ -2193,7 +2172,7 @@ pub fn geodesic_deviation(
         - (tmp181 * tmp186 + tmp76 * tmp136);
     let tmp306 = k0 * (j3 * tmp302 + (j1 * tmp189 + j2 * tmp305))
         + k2 * (j3 * tmp293 - (j0 * tmp305 + j1 * tmp182));
-    let tmp307 = 2.0 * (tmp188 * tmp273) + (tmp269 + 3.0 * (tmp24 * tmp204))
+    let tmp307 = tmp269 + 3.0 * (tmp24 * tmp204) + 2.0 * (tmp188 * tmp273)
         - 0.5 * (tmp63 * tmp202 + (tmp93 * tmp205 + (tmp185 * tmp268 + tmp186 * tmp256)))
         - 4.0 * (tmp271 * (tmp29 * tmp184));
     let tmp308 = k0 * (j3 * tmp307 + (j1 * tmp283 + j2 * tmp302));
@@ -2226,7 +2205,7 @@ pub fn geodesic_deviation(
     let tmp328 = 0.3333333333333333 * (tmp14 * tmp70);
     let tmp329 = 0.3333333333333333 * tmp195;
     let tmp330 = tmp104 - tmp163;
-    let tmp331 = z * (2.0 * tmp330);
+    let tmp331 = 2.0 * (z * tmp330);
     let tmp332 = tmp14 * 2.0;
     let tmp333 = tmp10 * (tmp257 - tmp58 * 12.0) + tmp332;
     let tmp334 = tmp25 * (tmp55 * tmp55);
@@ -2242,7 +2221,7 @@ pub fn geodesic_deviation(
     let tmp344 = tmp154 * tmp320 - tmp231 * tmp318
         - tmp25
             * (tmp52
-                * (tmp29 * (0.5 * tmp323) + 3.0 * (tmp51 * (tmp67 + 0.5 * tmp66))
+                * (0.5 * (tmp29 * tmp323) + 3.0 * (tmp51 * (tmp67 + 0.5 * tmp66))
                     - 0.375 * (tmp55 * tmp115) - 1.5 * tmp176)
                 + tmp25
                     * (tmp55 * (6.0 * (tmp24 * tmp106) + 3.0 * tmp324)
@@ -2258,12 +2237,13 @@ pub fn geodesic_deviation(
                                                 * (tmp16
                                                     * (tmp334 * (x * tmp333)
                                                         - y
-                                                            * (6.0
-                                                                * (tmp7
-                                                                    * (tmp25
-                                                                        * (tmp7
-                                                                            * (z * (tmp326 - tmp327) * 0.6666666666666666 - tmp146)
-                                                                            - tmp328) + tmp329)) + (tmp146 + tmp331)))))
+                                                            * (tmp146 + tmp331
+                                                                + 6.0
+                                                                    * (tmp7
+                                                                        * (tmp25
+                                                                            * (tmp7
+                                                                                * (z * (tmp326 - tmp327) * 0.6666666666666666 - tmp146)
+                                                                                - tmp328) + tmp329))))))
                                         + tmp55
                                             * (y * (3.0 * tmp338 - 0.75 * tmp339)
                                                 - x * (3.0 * tmp336 + 0.75 * tmp337))
@@ -2308,35 +2288,34 @@ pub fn geodesic_deviation(
                     - tmp35 * (tmp16 * tmp292 + 1.5 * (tmp35 * tmp174)))
                 + (tmp268 * (0.25 * tmp161 - tmp135 * tmp346)
                     + tmp25
-                        * (6.0 * (tmp267 * tmp334)
-                            + (tmp16
-                                * (tmp55
-                                    * (z * (1.5 * (tmp51 * tmp349) - tmp241 * tmp350)
-                                        - 12.0 * (tmp299 * tmp351))
-                                    + tmp29
-                                        * (tmp55 * (y * tmp353 - tmp60 * tmp352)
-                                            - tmp263 * (tmp357 - tmp156 * tmp255)
-                                            - 0.125
-                                                * (tmp16
-                                                    * (y
-                                                        * (2.0 * (tmp58 * (tmp55 * tmp355 - tmp297))
-                                                            - z
-                                                                * (tmp55 * tmp258
-                                                                    + 4.0
-                                                                        * (tmp7
-                                                                            * (tmp291
-                                                                                - tmp7
-                                                                                    * (y * z - tmp25 * (tmp297 + 0.5 * (tmp55 * tmp354))))
-                                                                            + tmp14 * (y - tmp35 * (tmp55 + tmp162)))))
-                                                        - tmp298
-                                                            * (tmp25 * (8.0 * (z * tmp162) - 4.0 * (tmp56 * tmp356))
-                                                                + 4.0 * (tmp162 * tmp272))))) - 1.5 * (tmp53 * tmp218))
-                                - tmp35
-                                    * (3.0 * tmp178
-                                        + (z
-                                            * (tmp55 * (tmp289 - tmp296)
-                                                + 0.25 * (tmp30 * (tmp332 + tmp155 * tmp348))
-                                                - 6.0 * tmp290) + 2.0 * tmp343))))))
+                        * (tmp16
+                            * (tmp55
+                                * (z * (1.5 * (tmp51 * tmp349) - tmp241 * tmp350)
+                                    - 12.0 * (tmp299 * tmp351))
+                                + tmp29
+                                    * (tmp55 * (y * tmp353 - tmp60 * tmp352)
+                                        - tmp263 * (tmp357 - tmp156 * tmp255)
+                                        - 0.125
+                                            * (tmp16
+                                                * (y
+                                                    * (2.0 * (tmp58 * (tmp55 * tmp355 - tmp297))
+                                                        - z
+                                                            * (tmp55 * tmp258
+                                                                + 4.0
+                                                                    * (tmp7
+                                                                        * (tmp291
+                                                                            - tmp7
+                                                                                * (y * z - tmp25 * (tmp297 + 0.5 * (tmp55 * tmp354))))
+                                                                        + tmp14 * (y - tmp35 * (tmp55 + tmp162)))))
+                                                    - tmp298
+                                                        * (tmp25 * (8.0 * (z * tmp162) - 4.0 * (tmp56 * tmp356))
+                                                            + 4.0 * (tmp162 * tmp272))))) - 1.5 * (tmp53 * tmp218))
+                            - tmp35
+                                * (z
+                                    * (tmp55 * (tmp289 - tmp296)
+                                        + 0.25 * (tmp30 * (tmp332 + tmp155 * tmp348))
+                                        - 6.0 * tmp290) + 2.0 * tmp343 + 3.0 * tmp178)
+                            + 6.0 * (tmp267 * tmp334))))
             - tmp256 * (tmp138 * tmp346 - 0.5 * tmp181))
         + 8.0 * (tmp244 * (2.0 * tmp244 - tmp79 * tmp345))
         - 4.0 * (tmp271 * (tmp29 * tmp346 - tmp180));
@@ -2348,54 +2327,52 @@ pub fn geodesic_deviation(
     let tmp364 = y - tmp157;
     let tmp365 = 2.0 * tmp39;
     let tmp366 = 1.0 + tmp365;
-    let tmp367 = 4.0 * (tmp244 * tmp316)
-        + (0.5 * (tmp243 * tmp317 - (tmp268 * tmp318 - tmp256 * tmp320))
-            + (tmp231 * tmp315 - tmp154 * tmp319
-                - (tmp2
-                    * (0.5 * (y * tmp359)
-                        - tmp35 * (tmp16 * tmp217 - 0.375 * (tmp35 * tmp115)))
-                    - tmp25
-                        * (tmp35
-                            * (tmp133
-                                + (z
-                                    * (tmp359 * (tmp54 * (0.5 * tmp14 + 0.125 * tmp347))
-                                        + 3.0 * (tmp214 - tmp24 * tmp131) - 6.0 * (tmp9 * tmp295))
-                                    + tmp29 * tmp131)) - 6.0 * (tmp144 * tmp267)
-                            - 0.5
-                                * (tmp16
-                                    * (tmp29
-                                        * (tmp130 + tmp272 * tmp360
-                                            - tmp16
-                                                * (tmp14
-                                                    * (4.0
-                                                        * (tmp25
-                                                            * (tmp7
-                                                                * (tmp25
-                                                                    * (tmp55
-                                                                        * (x * tmp361 - tmp9 * (3.0 * tmp275 - 0.25 * tmp258))
-                                                                        + tmp69 * tmp361)
-                                                                    - 0.25 * (z * (tmp69 + x * (2.0 * tmp54 - tmp55))))
-                                                                + tmp55 * (0.5 * (tmp14 * tmp26 - tmp363) - tmp274 * 0.0625)
-                                                                - y * (tmp362 + 4.0 * tmp237) * 0.0625))
-                                                        - z * (x * y - tmp35 * (tmp68 + tmp99 * tmp364)))
-                                                    - 0.25
-                                                        * (z
-                                                            * (tmp69 * tmp258
-                                                                + 2.0
-                                                                    * (tmp7
-                                                                        * (tmp258 * (tmp26 * tmp54)
-                                                                            + 2.0 * (tmp219 * (tmp55 - tmp7 * tmp153)))))))
-                                            + 2.0
+    let tmp367 = tmp231 * tmp315 - tmp154 * tmp319
+        - (tmp2
+            * (0.5 * (y * tmp359) - tmp35 * (tmp16 * tmp217 - 0.375 * (tmp35 * tmp115)))
+            - tmp25
+                * (tmp35
+                    * (tmp133
+                        + (z
+                            * (tmp359 * (tmp54 * (0.5 * tmp14 + 0.125 * tmp347))
+                                + 3.0 * (tmp214 - tmp24 * tmp131) - 6.0 * (tmp9 * tmp295))
+                            + tmp29 * tmp131)) - 6.0 * (tmp144 * tmp267)
+                    - 0.5
+                        * (tmp16
+                            * (tmp29
+                                * (tmp130 + tmp272 * tmp360
+                                    - tmp16
+                                        * (tmp14
+                                            * (4.0
                                                 * (tmp25
-                                                    * (tmp7 * (tmp7 * tmp130 - tmp144 * tmp264) + z * tmp360
-                                                        + 0.25 * (tmp130 * tmp264))))
-                                        + z
-                                            * (tmp14
-                                                * (tmp25 * (3.0 * tmp132)
-                                                    - tmp35 * (1.5 * (tmp46 * tmp364 + tmp51 * (x - tmp47))))
-                                                - 3.0 * (tmp24 * (tmp68 * tmp366 + tmp69 * tmp366)))
-                                        - 6.0 * (tmp351 * (tmp69 + tmp55 * tmp239))))))))
-        - 2.0 * (tmp273 * tmp321 - tmp271 * tmp312);
+                                                    * (tmp7
+                                                        * (tmp25
+                                                            * (tmp55
+                                                                * (x * tmp361 - tmp9 * (3.0 * tmp275 - 0.25 * tmp258))
+                                                                + tmp69 * tmp361)
+                                                            - 0.25 * (z * (tmp69 + x * (2.0 * tmp54 - tmp55))))
+                                                        + tmp55 * (0.5 * (tmp14 * tmp26 - tmp363) - tmp274 * 0.0625)
+                                                        - y * (tmp362 + 4.0 * tmp237) * 0.0625))
+                                                - z * (x * y - tmp35 * (tmp68 + tmp99 * tmp364)))
+                                            - 0.25
+                                                * (z
+                                                    * (tmp69 * tmp258
+                                                        + 2.0
+                                                            * (tmp7
+                                                                * (tmp258 * (tmp26 * tmp54)
+                                                                    + 2.0 * (tmp219 * (tmp55 - tmp7 * tmp153)))))))
+                                    + 2.0
+                                        * (tmp25
+                                            * (tmp7 * (tmp7 * tmp130 - tmp144 * tmp264) + z * tmp360
+                                                + 0.25 * (tmp130 * tmp264))))
+                                + z
+                                    * (tmp14
+                                        * (3.0 * (tmp25 * tmp132)
+                                            - 1.5 * (tmp35 * (tmp46 * tmp364 + tmp51 * (x - tmp47))))
+                                        - 3.0 * (tmp24 * (tmp68 * tmp366 + tmp69 * tmp366)))
+                                - 6.0 * (tmp351 * (tmp69 + tmp55 * tmp239))))))
+        + 0.5 * (tmp243 * tmp317 - (tmp268 * tmp318 - tmp256 * tmp320))
+        + 4.0 * (tmp244 * tmp316) - 2.0 * (tmp273 * tmp321 - tmp271 * tmp312);
     let tmp368 = k3 * (j2 * tmp358 + (j0 * tmp300 + j1 * tmp367))
         - k2 * (j3 * tmp358 + (j0 * tmp293 + j1 * tmp344));
     let tmp369 = tmp25 * (tmp9 * tmp137 - 0.5 * (tmp55 * tmp88)) + 0.5 * (tmp49 * tmp52)
@@ -2413,10 +2390,9 @@ pub fn geodesic_deviation(
     let tmp379 = tmp149 * tmp316 + (tmp231 * tmp371 + tmp154 * tmp372)
         - (tmp25
             * (tmp52
-                * (1.5 * (tmp121 + tmp46 * tmp375)
-                    + (tmp29 * (0.5 * tmp374) + 0.375 * (tmp9 * tmp172)))
-                + tmp25
-                    * (tmp9 * (3.0 * (tmp324 + tmp24 * tmp164)) - 3.0 * (tmp24 * tmp376))
+                * (0.5 * (tmp29 * tmp374) + 0.375 * (tmp9 * tmp172)
+                    + 1.5 * (tmp121 + tmp46 * tmp375))
+                + tmp25 * (3.0 * (tmp9 * (tmp324 + tmp24 * tmp164) - tmp24 * tmp376))
                 + 2.0
                     * (tmp16
                         * (tmp25

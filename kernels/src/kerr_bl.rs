@@ -33,28 +33,27 @@ pub fn metric(x: &[f64; 4], params: &KerrBlParams) -> [[f64; 4]; 4] {
         [tmp7, 0.0, 0.0, tmp6 * (tmp0 + r * (r + 2.0 * (tmp6 * (tmp0 * tmp3))))],
     ]
 }
-/// The inverse metric `g^ab`: `g_inv[a][b]` (Blocks). Computes 5 independent component(s) in 32 operations (plus 0 in the prelude).
+/// The inverse metric `g^ab`: `g_inv[a][b]` (Blocks). Computes 5 independent component(s) in 31 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn inverse_metric(x: &[f64; 4], params: &KerrBlParams) -> [[f64; 4]; 4] {
     let KerrBlParams { M, a } = *params;
     let [t, r, theta, phi] = *x;
     let tmp0 = a * a;
-    let tmp1 = theta.sin();
-    let tmp2 = tmp1 * tmp1;
-    let tmp3 = theta.cos();
-    let tmp4 = 1.0 / (r * r + tmp0 * (tmp3 * tmp3));
-    let tmp5 = M * tmp4;
-    let tmp6 = tmp0 + r * (r - M * 2.0);
-    let tmp7 = 1.0 / (tmp2 * tmp6);
-    let tmp8 = tmp2 * tmp7;
-    let tmp9 = r * tmp5;
-    let tmp10 = -(2.0 * (tmp9 * (a * tmp8)));
+    let tmp1 = tmp0 + r * (r - M * 2.0);
+    let tmp2 = 1.0 / tmp1;
+    let tmp3 = theta.sin();
+    let tmp4 = tmp3 * tmp3;
+    let tmp5 = theta.cos();
+    let tmp6 = 1.0 / (r * r + tmp0 * (tmp5 * tmp5));
+    let tmp7 = M * tmp6;
+    let tmp8 = r * tmp7;
+    let tmp9 = -(2.0 * (tmp2 * (a * tmp8)));
     [
-        [-((tmp0 + r * (r + tmp5 * (tmp0 * tmp2) * 2.0)) * tmp8), 0.0, 0.0, tmp10],
-        [0.0, tmp4 * tmp6, 0.0, 0.0],
-        [0.0, 0.0, tmp4, 0.0],
-        [tmp10, 0.0, 0.0, tmp7 * (1.0 - 2.0 * tmp9)],
+        [-(tmp2 * (tmp0 + r * (r + 2.0 * (tmp7 * (tmp0 * tmp4))))), 0.0, 0.0, tmp9],
+        [0.0, tmp1 * tmp6, 0.0, 0.0],
+        [0.0, 0.0, tmp6, 0.0],
+        [tmp9, 0.0, 0.0, (1.0 - 2.0 * tmp8) / (tmp1 * tmp4)],
     ]
 }
 /// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 10 independent component(s) in 63 operations (plus 0 in the prelude).
@@ -119,7 +118,7 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 20 independent component(s) in 122 operations (plus 0 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 20 independent component(s) in 109 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
@@ -127,79 +126,82 @@ pub fn christoffel(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
     let [t, r, theta, phi] = *x;
     let tmp0 = r * r;
     let tmp1 = a * a;
-    let tmp2 = theta.cos();
-    let tmp3 = tmp0 + tmp1 * (tmp2 * tmp2);
-    let tmp4 = 1.0 / tmp3;
-    let tmp5 = M * tmp4;
-    let tmp6 = theta.sin();
-    let tmp7 = a * tmp6;
+    let tmp2 = tmp1 - r * (M * 2.0 - r);
+    let tmp3 = 1.0 / tmp2;
+    let tmp4 = theta.cos();
+    let tmp5 = tmp1 * (tmp4 * tmp4);
+    let tmp6 = tmp0 + tmp5;
+    let tmp7 = 1.0 / tmp6;
     let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp5 * tmp8;
-    let tmp10 = tmp1 + r * (r + tmp9 * 2.0);
-    let tmp11 = tmp0 * tmp4;
-    let tmp12 = tmp5 * (1.0 - 2.0 * tmp11);
-    let tmp13 = tmp6 * tmp6;
-    let tmp14 = tmp13 * (a * tmp12);
-    let tmp15 = r * tmp5;
-    let tmp16 = a * tmp15;
-    let tmp17 = 2.0 * (tmp14 * tmp16);
-    let tmp18 = tmp1 + r * (r - M * 2.0);
-    let tmp19 = 1.0 / (tmp13 * tmp18);
-    let tmp20 = tmp13 * tmp19;
-    let tmp21 = -((tmp10 * tmp12 - tmp17) * tmp20);
-    let tmp22 = tmp15 * (tmp2 * (1.0 + tmp4 * tmp8));
-    let tmp23 = tmp7 * tmp22;
-    let tmp24 = tmp2 * tmp4;
-    let tmp25 = 2.0 * ((2.0 * tmp23 - tmp24 * (tmp7 * tmp10)) * (tmp16 * tmp20));
-    let tmp26 = tmp9 * (2.0 - tmp11 * 4.0) + r * 2.0;
-    let tmp27 = tmp13 * tmp16;
-    let tmp28 = -(tmp20 * (tmp26 * tmp27 - tmp10 * tmp14));
-    let tmp29 = tmp6 * (tmp2 * tmp10 + 2.0 * (tmp8 * tmp22));
-    let tmp30 = tmp20 * (2.0 * (tmp10 * tmp23 - tmp16 * tmp29));
-    let tmp31 = tmp4 * tmp18;
-    let tmp32 = tmp14 * tmp31;
-    let tmp33 = 1.0 / tmp18;
-    let tmp34 = tmp1 * tmp6;
-    let tmp35 = tmp24 * tmp34;
+    let tmp9 = M * tmp3 * (tmp8 * (tmp0 - tmp5));
+    let tmp10 = (tmp0 + tmp1) * tmp9;
+    let tmp11 = a * tmp7;
+    let tmp12 = theta.sin();
+    let tmp13 = r * M;
+    let tmp14 = tmp4 * tmp13;
+    let tmp15 = tmp12 * tmp14;
+    let tmp16 = -(2.0 * (tmp11 * tmp11 * tmp15));
+    let tmp17 = tmp12 * tmp12;
+    let tmp18 = tmp0 * tmp7;
+    let tmp19 = a * tmp12;
+    let tmp20 = tmp19 * tmp19;
+    let tmp21 = tmp7 * tmp20;
+    let tmp22 = M * tmp21;
+    let tmp23 = (2.0 - tmp18 * 4.0) * tmp22 + r * 2.0;
+    let tmp24 = tmp17 * tmp23;
+    let tmp25 = tmp11 * tmp13;
+    let tmp26 = tmp1 + r * (r + 2.0 * tmp22);
+    let tmp27 = 2.0 * tmp18;
+    let tmp28 = (1.0 - tmp27) * (tmp17 * (M * tmp11));
+    let tmp29 = -(tmp3 * (tmp24 * tmp25 - tmp26 * tmp28));
+    let tmp30 = tmp8 * tmp14;
+    let tmp31 = 2.0 * (tmp19 * tmp20 * tmp30);
+    let tmp32 = tmp2 * tmp7;
+    let tmp33 = tmp28 * tmp32;
+    let tmp34 = tmp7 * tmp12;
+    let tmp35 = tmp34 * (tmp1 * tmp4);
     let tmp36 = -tmp35;
-    let tmp37 = r * M;
-    let tmp38 = tmp2 * (tmp4 * (tmp4 * tmp4));
-    let tmp39 = 2.0 * (tmp4 * tmp23);
-    let tmp40 = r * tmp4;
-    let tmp41 = 1.0 - 2.0 * tmp15;
-    let tmp42 = -(tmp19 * (tmp14 * tmp41 + 2.0 * (tmp12 * tmp27)));
-    let tmp43 = -(4.0
-        * (tmp19 * (tmp37 * tmp37 * (tmp38 * (tmp7 * tmp8)) + 0.5 * (tmp23 * tmp41))));
-    let tmp44 = tmp20 * (tmp17 + 0.5 * (tmp26 * tmp41));
-    let tmp45 = tmp19 * (tmp29 * tmp41 + 4.0 * (tmp23 * tmp27));
+    let tmp37 = 1.0 + tmp21;
+    let tmp38 = 2.0 * (tmp37 * (tmp19 * tmp30));
+    let tmp39 = r * tmp7;
+    let tmp40 = a * tmp9;
+    let tmp41 = 1.0 / tmp12;
+    let tmp42 = -(2.0 * (tmp41 * (a * tmp30)));
+    let tmp43 = tmp3 * (tmp23 * (0.5 - tmp7 * tmp13) + 2.0 * (tmp25 * tmp28));
+    let tmp44 = (tmp6 * tmp6 + 2.0 * (tmp13 * tmp20)) * (tmp41 * (tmp4 * tmp8));
     [
         [
-            [0.0, tmp21, tmp25, 0.0],
-            [tmp21, 0.0, 0.0, tmp28],
-            [tmp25, 0.0, 0.0, tmp30],
-            [0.0, tmp28, tmp30, 0.0],
+            [0.0, tmp10, tmp16, 0.0],
+            [tmp10, 0.0, 0.0, tmp29],
+            [tmp16, 0.0, 0.0, tmp31],
+            [0.0, tmp29, tmp31, 0.0],
         ],
         [
-            [-(tmp12 * tmp31), 0.0, 0.0, tmp32],
-            [0.0, tmp4 * (r - (r - M) * (tmp3 * tmp33)), tmp36, 0.0],
-            [0.0, tmp36, -(r * tmp31), 0.0],
-            [tmp32, 0.0, 0.0, -(tmp31 * (tmp13 * tmp26) * 0.5)],
+            [(tmp27 - 1.0) * (tmp8 * (M * tmp2)), 0.0, 0.0, tmp33],
+            [0.0, tmp7 * (r + (M - r) * (tmp3 * tmp6)), tmp36, 0.0],
+            [0.0, tmp36, -(r * tmp32), 0.0],
+            [tmp33, 0.0, 0.0, -(tmp24 * tmp32 * 0.5)],
         ],
         [
-            [-(2.0 * (tmp38 * (tmp34 * tmp37))), 0.0, 0.0, tmp39],
-            [0.0, tmp33 * tmp35, tmp40, 0.0],
-            [0.0, tmp40, tmp36, 0.0],
-            [tmp39, 0.0, 0.0, -(tmp4 * tmp29)],
+            [-(2.0 * (tmp7 * tmp8 * (tmp1 * tmp15))), 0.0, 0.0, tmp38],
+            [0.0, tmp3 * tmp35, tmp39, 0.0],
+            [0.0, tmp39, tmp36, 0.0],
+            [
+                tmp38,
+                0.0,
+                0.0,
+                -(tmp34 * (tmp4 * tmp26 + 2.0 * (tmp37 * (tmp14 * tmp21)))),
+            ],
         ],
         [
-            [0.0, tmp42, tmp43, 0.0],
+            [0.0, tmp40, tmp42, 0.0],
+            [tmp40, 0.0, 0.0, tmp43],
             [tmp42, 0.0, 0.0, tmp44],
-            [tmp43, 0.0, 0.0, tmp45],
-            [0.0, tmp44, tmp45, 0.0],
+            [0.0, tmp43, tmp44, 0.0],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 134 operations (plus 0 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 133 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -210,55 +212,54 @@ pub fn geodesic_acceleration(
     let KerrBlParams { M, a } = *params;
     let [k0, k1, k2, k3] = *k;
     let [t, r, theta, phi] = *x;
-    let tmp0 = theta.sin();
-    let tmp1 = tmp0 * tmp0;
-    let tmp2 = a * a;
-    let tmp3 = tmp2 + r * (r - M * 2.0);
-    let tmp4 = 1.0 / (tmp1 * tmp3);
+    let tmp0 = a * a;
+    let tmp1 = tmp0 + r * (r - M * 2.0);
+    let tmp2 = 1.0 / tmp1;
+    let tmp3 = theta.sin();
+    let tmp4 = tmp3 * tmp3;
     let tmp5 = r * r;
     let tmp6 = theta.cos();
-    let tmp7 = tmp5 + tmp2 * (tmp6 * tmp6);
+    let tmp7 = tmp5 + tmp0 * (tmp6 * tmp6);
     let tmp8 = 1.0 / tmp7;
-    let tmp9 = M * tmp8;
-    let tmp10 = tmp0 * a;
-    let tmp11 = tmp10 * tmp10;
-    let tmp12 = tmp9 * tmp11;
-    let tmp13 = tmp2 + r * (r + 2.0 * tmp12);
-    let tmp14 = tmp0 * tmp2;
-    let tmp15 = tmp6 * k2;
-    let tmp16 = tmp8 * tmp8 * (r * M);
-    let tmp17 = tmp5 * tmp8;
-    let tmp18 = tmp9 * (1.0 - 2.0 * tmp17);
-    let tmp19 = tmp1 * a;
-    let tmp20 = tmp18 * tmp19;
-    let tmp21 = r * tmp9;
-    let tmp22 = tmp21 * (tmp6 * (1.0 + tmp8 * tmp11));
-    let tmp23 = tmp10 * tmp22;
-    let tmp24 = 2.0 * (k1 * tmp20) + 4.0 * (k2 * tmp23);
-    let tmp25 = k3 * tmp24 - k0 * (tmp16 * (tmp14 * tmp15) * 4.0 + 2.0 * (k1 * tmp18));
-    let tmp26 = tmp12 * (2.0 - tmp17 * 4.0) + r * 2.0;
-    let tmp27 = tmp0 * (tmp6 * tmp13 + 2.0 * (tmp11 * tmp22));
-    let tmp28 = k3 * (tmp26 * (tmp1 * k1) + 2.0 * (k2 * tmp27)) - k0 * tmp24;
-    let tmp29 = k2 * k2;
-    let tmp30 = 1.0 / tmp3;
-    let tmp31 = k1 * k1 * tmp30;
+    let tmp9 = tmp4 * (tmp0 * tmp8);
+    let tmp10 = 2.0 * (M * tmp9);
+    let tmp11 = tmp0 + r * (r + tmp10);
+    let tmp12 = tmp3 * tmp6;
+    let tmp13 = r * M;
+    let tmp14 = a * tmp8;
+    let tmp15 = tmp13 * (tmp14 * tmp14);
+    let tmp16 = M * (1.0 - 2.0 * (tmp5 * tmp8));
+    let tmp17 = tmp8 * tmp16;
+    let tmp18 = tmp16 * (tmp4 * tmp14);
+    let tmp19 = 1.0 + tmp9;
+    let tmp20 = tmp13 * tmp14;
+    let tmp21 = tmp20 * (tmp12 * tmp19);
+    let tmp22 = 2.0 * (k1 * tmp18) + 4.0 * (k2 * tmp21);
+    let tmp23 = k3 * tmp22 - k0 * (tmp15 * (k2 * tmp12) * 4.0 + 2.0 * (k1 * tmp17));
+    let tmp24 = tmp10 + r * (2.0 - 4.0 * (tmp4 * tmp15));
+    let tmp25 = tmp3 * (tmp6 * tmp11 + 2.0 * (tmp19 * (tmp13 * (tmp6 * tmp9))));
+    let tmp26 = k3 * (tmp24 * (tmp4 * k1) + 2.0 * (k2 * tmp25)) - k0 * tmp22;
+    let tmp27 = k2 * k2;
+    let tmp28 = tmp2 * (k1 * k1);
+    let tmp29 = k2 * k1;
     [
-        (2.0 * (tmp28 * (a * tmp21)) - tmp13 * tmp25) * (tmp1 * tmp4),
-        (r * tmp29
-            - ((r - (r - M) * (tmp7 * tmp30)) * tmp31
-                - k0 * (k0 * tmp18 - 2.0 * (k3 * tmp20)))
+        tmp2 * (2.0 * (tmp20 * tmp26) - tmp11 * tmp23),
+        (r * tmp27
+            - ((r - (r - M) * (tmp2 * tmp7)) * tmp28
+                - k0 * (k0 * tmp17 - 2.0 * (k3 * tmp18)))
             + 2.0
-                * (tmp0
-                    * (tmp30 * (k1 * (tmp2 * tmp15)) + k3 * k3 * (tmp0 * tmp26) * 0.25)))
-            * (tmp3 * tmp8),
+                * (tmp3
+                    * (tmp29 * (tmp6 * (tmp0 * tmp2))
+                        + k3 * k3 * (tmp3 * tmp24) * 0.25))) * (tmp1 * tmp8),
         -(tmp8
-            * (2.0 * (k1 * (r * k2))
-                - (k3 * (k3 * tmp27 - 4.0 * (k0 * tmp23))
-                    + (2.0 * (tmp16 * (k0 * k0)) + (tmp29 - tmp31)) * (tmp6 * tmp14)))),
-        -(2.0 * (tmp4 * (tmp25 * (tmp19 * tmp21) + tmp28 * (0.5 - tmp21)))),
+            * (2.0 * (r * tmp29)
+                - (k3 * (k3 * tmp25 - 4.0 * (k0 * tmp21))
+                    + (2.0 * (k0 * k0 * (tmp13 * (tmp8 * tmp8))) + (tmp27 - tmp28))
+                        * (tmp0 * tmp12)))),
+        -(2.0 * (tmp2 * (tmp20 * tmp23 + tmp26 * (0.5 - tmp8 * tmp13) / tmp4))),
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 125 operations (plus 0 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 119 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -269,67 +270,59 @@ pub fn hamiltonian_rhs(
     let KerrBlParams { M, a } = *params;
     let [p0, p1, p2, p3] = *p;
     let [t, r, theta, phi] = *x;
-    let tmp0 = theta.sin();
-    let tmp1 = tmp0 * tmp0;
-    let tmp2 = a * a;
-    let tmp3 = tmp2 + r * (r - M * 2.0);
-    let tmp4 = 1.0 / (tmp1 * tmp3);
+    let tmp0 = a * a;
+    let tmp1 = tmp0 + r * (r - M * 2.0);
+    let tmp2 = 1.0 / tmp1;
+    let tmp3 = theta.sin();
+    let tmp4 = tmp3 * tmp3;
     let tmp5 = r * r;
     let tmp6 = theta.cos();
-    let tmp7 = 1.0 / (tmp5 + tmp2 * (tmp6 * tmp6));
-    let tmp8 = M * tmp7;
-    let tmp9 = tmp0 * a;
-    let tmp10 = tmp9 * tmp9;
-    let tmp11 = tmp2 + r * (r + 2.0 * (tmp8 * tmp10));
-    let tmp12 = tmp11 * p0;
-    let tmp13 = r * tmp8;
-    let tmp14 = a * p3;
-    let tmp15 = tmp13 * tmp14;
-    let tmp16 = 1.0 - 2.0 * tmp13;
-    let tmp17 = tmp1 * p0;
-    let tmp18 = p1 * p1;
-    let tmp19 = r - M;
-    let tmp20 = tmp3 * tmp18 + p2 * p2;
-    let tmp21 = r * tmp7;
-    let tmp22 = tmp1 * tmp19;
-    let tmp23 = tmp8 * (0.5 - tmp5 * tmp7);
-    let tmp24 = tmp4 * tmp11;
-    let tmp25 = p3 * p3;
-    let tmp26 = tmp0 * tmp6;
-    let tmp27 = tmp3 * tmp26;
-    let tmp28 = tmp6 * (tmp7 * tmp7);
-    let tmp29 = tmp2 * tmp26;
+    let tmp7 = 1.0 / (tmp5 + tmp0 * (tmp6 * tmp6));
+    let tmp8 = tmp0 * tmp7;
+    let tmp9 = tmp4 * tmp8;
+    let tmp10 = 2.0 * (M * tmp9);
+    let tmp11 = tmp0 + r * (r + tmp10);
+    let tmp12 = r * M;
+    let tmp13 = a * tmp7;
+    let tmp14 = p3 * tmp13;
+    let tmp15 = 1.0 / tmp3;
+    let tmp16 = tmp15 * tmp15;
+    let tmp17 = 1.0 - 2.0 * (tmp7 * tmp12);
+    let tmp18 = r * tmp7;
+    let tmp19 = 2.0 * (r - M);
+    let tmp20 = tmp13 * tmp13;
+    let tmp21 = p3 * p3;
+    let tmp22 = tmp2 * tmp17;
+    let tmp23 = p1 * p1;
+    let tmp24 = tmp1 * tmp23 + p2 * p2;
+    let tmp25 = tmp2 * tmp12;
     (
         [
-            -((tmp12 + 2.0 * tmp15) * (tmp1 * tmp4)),
-            p1 * (tmp3 * tmp7),
+            -(tmp2 * (tmp11 * p0 + 2.0 * (tmp12 * tmp14))),
+            p1 * (tmp1 * tmp7),
             tmp7 * p2,
-            tmp4 * (p3 * tmp16 - 2.0 * (tmp17 * (a * tmp13))),
+            tmp2 * (tmp17 * (p3 * tmp16) - 2.0 * (tmp13 * (p0 * tmp12))),
         ],
         [
             0.0,
-            -(tmp7 * (tmp18 * tmp19 - tmp20 * tmp21)
-                - 2.0
-                    * (tmp4
-                        * (tmp17
-                            * ((1.0 - 2.0 * (r * (tmp21 + tmp4 * tmp22)))
-                                * (tmp8 * tmp14)
-                                + p0 * (tmp10 * tmp23 + 0.5 * (r - tmp22 * tmp24)))
-                            + tmp25 * (tmp23 + 0.5 * (tmp22 * (tmp4 * tmp16)))))),
-            tmp27 * (tmp4 * tmp4 * (tmp16 * tmp25))
-                - tmp0
-                    * (tmp28 * (tmp2 * tmp20)
-                        - 2.0
-                            * (tmp4
-                                * (tmp14 * tmp14 * (tmp28 * (r * M))
-                                    + 2.0
-                                        * (p0
-                                            * (tmp0
-                                                * (tmp15 * (tmp7 * tmp29 - tmp4 * tmp27)
-                                                    + p0
-                                                        * (0.5 * ((1.0 + tmp7 * tmp10) * (tmp13 * tmp29))
-                                                            - tmp24 * tmp27 * 0.25))
-                                                + tmp6 * (tmp15 + tmp12 * 0.25)))))),
+            2.0
+                * (tmp2
+                    * (p0
+                        * ((1.0 - r * (tmp2 * tmp19 + 2.0 * tmp18)) * (M * tmp14)
+                            + p0
+                                * (tmp10
+                                    + (r * (2.0 - tmp20 * (tmp4 * tmp12) * 4.0)
+                                        - tmp19 * (tmp2 * tmp11))) * 0.25)
+                        + 0.25
+                            * ((tmp19 * tmp22 + (2.0 - 4.0 * (tmp5 * tmp7)) * (M * tmp7))
+                                * (tmp16 * tmp21))))
+                - tmp7 * (tmp19 * tmp23 * 0.5 - tmp18 * tmp24),
+            tmp6
+                * (tmp15 * tmp16 * (tmp21 * tmp22)
+                    + tmp20
+                        * (2.0 * (tmp25 * (tmp15 * tmp21))
+                            - tmp3 * (tmp24 - 4.0 * (tmp25 * (p3 * (a * p0))))))
+                + 2.0 * ((1.0 + tmp9) * (p0 * p0 * (tmp25 * (tmp8 * (tmp3 * tmp6))))),
             0.0,
         ],
     )
@@ -345,187 +338,178 @@ pub fn hamiltonian_rhs_x4(
     let KerrBlParams { M, a } = *params;
     let [p0, p1, p2, p3] = *p;
     let [t, r, theta, phi] = *x;
-    let tmp0 = theta.sin();
-    let tmp1 = tmp0 * tmp0;
-    let tmp2 = a * a;
-    let tmp3 = tmp2 + r * (r - M * 2.0);
-    let tmp4 = 1.0 / (tmp1 * tmp3);
+    let tmp0 = a * a;
+    let tmp1 = tmp0 + r * (r - M * 2.0);
+    let tmp2 = 1.0 / tmp1;
+    let tmp3 = theta.sin();
+    let tmp4 = tmp3 * tmp3;
     let tmp5 = r * r;
     let tmp6 = theta.cos();
-    let tmp7 = 1.0 / (tmp5 + tmp2 * (tmp6 * tmp6));
-    let tmp8 = M * tmp7;
-    let tmp9 = tmp0 * a;
-    let tmp10 = tmp9 * tmp9;
-    let tmp11 = tmp2 + r * (r + 2.0 * (tmp8 * tmp10));
-    let tmp12 = tmp11 * p0;
-    let tmp13 = r * tmp8;
-    let tmp14 = a * p3;
-    let tmp15 = tmp13 * tmp14;
-    let tmp16 = 1.0 - 2.0 * tmp13;
-    let tmp17 = tmp1 * p0;
-    let tmp18 = p1 * p1;
-    let tmp19 = r - M;
-    let tmp20 = tmp3 * tmp18 + p2 * p2;
-    let tmp21 = r * tmp7;
-    let tmp22 = tmp1 * tmp19;
-    let tmp23 = tmp8 * (0.5 - tmp5 * tmp7);
-    let tmp24 = tmp4 * tmp11;
-    let tmp25 = p3 * p3;
-    let tmp26 = tmp0 * tmp6;
-    let tmp27 = tmp3 * tmp26;
-    let tmp28 = tmp6 * (tmp7 * tmp7);
-    let tmp29 = tmp2 * tmp26;
+    let tmp7 = 1.0 / (tmp5 + tmp0 * (tmp6 * tmp6));
+    let tmp8 = tmp0 * tmp7;
+    let tmp9 = tmp4 * tmp8;
+    let tmp10 = 2.0 * (M * tmp9);
+    let tmp11 = tmp0 + r * (r + tmp10);
+    let tmp12 = r * M;
+    let tmp13 = a * tmp7;
+    let tmp14 = p3 * tmp13;
+    let tmp15 = 1.0 / tmp3;
+    let tmp16 = tmp15 * tmp15;
+    let tmp17 = 1.0 - 2.0 * (tmp7 * tmp12);
+    let tmp18 = r * tmp7;
+    let tmp19 = 2.0 * (r - M);
+    let tmp20 = tmp13 * tmp13;
+    let tmp21 = p3 * p3;
+    let tmp22 = tmp2 * tmp17;
+    let tmp23 = p1 * p1;
+    let tmp24 = tmp1 * tmp23 + p2 * p2;
+    let tmp25 = tmp2 * tmp12;
     (
         [
-            -((tmp12 + 2.0 * tmp15) * (tmp1 * tmp4)),
-            p1 * (tmp3 * tmp7),
+            -(tmp2 * (tmp11 * p0 + 2.0 * (tmp12 * tmp14))),
+            p1 * (tmp1 * tmp7),
             tmp7 * p2,
-            tmp4 * (p3 * tmp16 - 2.0 * (tmp17 * (a * tmp13))),
+            tmp2 * (tmp17 * (p3 * tmp16) - 2.0 * (tmp13 * (p0 * tmp12))),
         ],
         [
             ::kernels::lanes::F64x4::splat(0.0),
-            -(tmp7 * (tmp18 * tmp19 - tmp20 * tmp21)
-                - 2.0
-                    * (tmp4
-                        * (tmp17
-                            * ((1.0 - 2.0 * (r * (tmp21 + tmp4 * tmp22)))
-                                * (tmp8 * tmp14)
-                                + p0 * (tmp10 * tmp23 + 0.5 * (r - tmp22 * tmp24)))
-                            + tmp25 * (tmp23 + 0.5 * (tmp22 * (tmp4 * tmp16)))))),
-            tmp27 * (tmp4 * tmp4 * (tmp16 * tmp25))
-                - tmp0
-                    * (tmp28 * (tmp2 * tmp20)
-                        - 2.0
-                            * (tmp4
-                                * (tmp14 * tmp14 * (tmp28 * (r * M))
-                                    + 2.0
-                                        * (p0
-                                            * (tmp0
-                                                * (tmp15 * (tmp7 * tmp29 - tmp4 * tmp27)
-                                                    + p0
-                                                        * (0.5 * ((1.0 + tmp7 * tmp10) * (tmp13 * tmp29))
-                                                            - tmp24 * tmp27 * 0.25))
-                                                + tmp6 * (tmp15 + tmp12 * 0.25)))))),
+            2.0
+                * (tmp2
+                    * (p0
+                        * ((1.0 - r * (tmp2 * tmp19 + 2.0 * tmp18)) * (M * tmp14)
+                            + p0
+                                * (tmp10
+                                    + (r * (2.0 - tmp20 * (tmp4 * tmp12) * 4.0)
+                                        - tmp19 * (tmp2 * tmp11))) * 0.25)
+                        + 0.25
+                            * ((tmp19 * tmp22 + (2.0 - 4.0 * (tmp5 * tmp7)) * (M * tmp7))
+                                * (tmp16 * tmp21))))
+                - tmp7 * (tmp19 * tmp23 * 0.5 - tmp18 * tmp24),
+            tmp6
+                * (tmp15 * tmp16 * (tmp21 * tmp22)
+                    + tmp20
+                        * (2.0 * (tmp25 * (tmp15 * tmp21))
+                            - tmp3 * (tmp24 - 4.0 * (tmp25 * (p3 * (a * p0))))))
+                + 2.0 * ((1.0 + tmp9) * (p0 * p0 * (tmp25 * (tmp8 * (tmp3 * tmp6))))),
             ::kernels::lanes::F64x4::splat(0.0),
         ],
     )
 }
-/// The 12 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 311 operations (plus 0 in the prelude).
+/// The 12 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 12 independent component(s) in 304 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 12] {
     let KerrBlParams { M, a } = *params;
     let [t, r, theta, phi] = *x;
-    let tmp0 = theta.sin();
-    let tmp1 = tmp0 * tmp0;
-    let tmp2 = r * r;
-    let tmp3 = a * a;
-    let tmp4 = theta.cos();
-    let tmp5 = tmp4 * tmp4;
-    let tmp6 = tmp2 + tmp3 * tmp5;
-    let tmp7 = 1.0 / tmp6;
-    let tmp8 = tmp2 * tmp7;
-    let tmp9 = tmp7 * M;
-    let tmp10 = (1.0 - tmp8 * 2.0) * tmp9;
-    let tmp11 = tmp10 * (a * tmp1);
-    let tmp12 = tmp3 + r * (r - 2.0 * M);
-    let tmp13 = 1.0 / (tmp1 * tmp12);
-    let tmp14 = r * tmp9;
-    let tmp15 = a * tmp14;
-    let tmp16 = tmp1 * tmp15;
-    let tmp17 = 1.0 - 2.0 * tmp14;
-    let tmp18 = tmp13 * (tmp11 * tmp17 + 2.0 * (tmp10 * tmp16));
-    let tmp19 = a * tmp0;
-    let tmp20 = tmp19 * tmp19;
-    let tmp21 = tmp9 * tmp20;
-    let tmp22 = 2.0 * tmp21;
-    let tmp23 = tmp3 + r * (r + tmp22);
-    let tmp24 = tmp11 * tmp15;
-    let tmp25 = tmp1 * tmp13;
-    let tmp26 = (2.0 * (tmp10 * tmp23) - tmp24 * 4.0) * tmp25;
-    let tmp27 = 1.0 / tmp12;
-    let tmp28 = tmp27 * (r - (r - M) * (tmp6 * tmp27));
-    let tmp29 = tmp10 * tmp12;
-    let tmp30 = tmp0 * tmp3;
-    let tmp31 = tmp4 * tmp30;
-    let tmp32 = tmp4 * tmp7;
-    let tmp33 = tmp7 * tmp20;
-    let tmp34 = tmp14 * (1.0 + tmp33);
-    let tmp35 = tmp34 * (tmp4 * tmp19);
-    let tmp36 = (2.0 * tmp35 - tmp32 * (tmp19 * tmp23)) * (tmp15 * tmp25);
-    let tmp37 = r * M;
-    let tmp38 = tmp7 * tmp19;
-    let tmp39 = tmp38 * tmp38;
-    let tmp40 = tmp13
-        * (tmp38 * tmp39 * (tmp4 * (tmp37 * tmp37)) + 0.5 * (tmp17 * tmp35));
-    let tmp41 = tmp37 * tmp39;
-    let tmp42 = tmp22 + r * (2.0 - 4.0 * tmp41);
-    let tmp43 = tmp0 * tmp42;
-    let tmp44 = tmp7 * tmp12;
-    let tmp45 = tmp28 * tmp44;
-    let tmp46 = tmp4 * (1.0 + tmp7 * (tmp1 * tmp3 - 4.0 * (tmp2 * (0.5 + tmp33))));
-    let tmp47 = tmp46 * (tmp9 * tmp19);
-    let tmp48 = r * tmp7;
-    let tmp49 = tmp11 * tmp32;
-    let tmp50 = tmp31 * tmp34;
-    let tmp51 = tmp0 * (tmp4 * tmp23 + 2.0 * (tmp0 * tmp50));
-    let tmp52 = tmp5
-        - tmp1 * (1.0 + (tmp1 - 4.0 * (tmp5 * (tmp33 + 1.25))) * (tmp3 * tmp7));
-    let tmp53 = tmp3 * tmp51;
-    let tmp54 = tmp25 * (0.5 * (tmp17 * tmp42) + 2.0 * tmp24);
-    let tmp55 = tmp25 * (2.0 * (tmp16 * tmp42 - tmp11 * tmp23));
+    let tmp0 = r * r;
+    let tmp1 = a * a;
+    let tmp2 = theta.cos();
+    let tmp3 = tmp2 * tmp2;
+    let tmp4 = tmp0 + tmp1 * tmp3;
+    let tmp5 = 1.0 / tmp4;
+    let tmp6 = tmp0 * tmp5;
+    let tmp7 = 1.0 - tmp6 * 2.0;
+    let tmp8 = tmp5 * M;
+    let tmp9 = tmp7 * tmp8;
+    let tmp10 = tmp1 + r * (r - 2.0 * M);
+    let tmp11 = 1.0 / tmp10;
+    let tmp12 = theta.sin();
+    let tmp13 = tmp12 * tmp12;
+    let tmp14 = tmp1 * tmp8;
+    let tmp15 = tmp13 * tmp14;
+    let tmp16 = 2.0 * tmp15;
+    let tmp17 = tmp1 + r * (r + tmp16);
+    let tmp18 = a * tmp8;
+    let tmp19 = tmp18 * (tmp7 * tmp13);
+    let tmp20 = r * tmp8;
+    let tmp21 = a * tmp20;
+    let tmp22 = tmp19 * tmp21;
+    let tmp23 = tmp11 * (2.0 * (tmp9 * tmp17) - tmp22 * 4.0);
+    let tmp24 = tmp11 * (r - (r - M) * (tmp4 * tmp11));
+    let tmp25 = tmp9 * tmp10;
+    let tmp26 = tmp2 * tmp12;
+    let tmp27 = tmp1 * tmp26;
+    let tmp28 = 1.0 - 2.0 * tmp20;
+    let tmp29 = tmp28 / tmp13;
+    let tmp30 = tmp11 * (tmp19 * tmp29 + 2.0 * (tmp9 * tmp21));
+    let tmp31 = tmp1 * tmp5;
+    let tmp32 = tmp13 * tmp31;
+    let tmp33 = 1.0 + tmp32;
+    let tmp34 = tmp33 * (tmp21 * tmp26);
+    let tmp35 = a * tmp5;
+    let tmp36 = (2.0 * tmp34 - tmp35 * (tmp17 * tmp26)) * (tmp11 * tmp21);
+    let tmp37 = tmp35 * tmp35;
+    let tmp38 = r * M;
+    let tmp39 = tmp11
+        * (tmp38 * tmp38 * (tmp26 * (tmp35 * tmp37)) + 0.5 * (tmp29 * tmp34));
+    let tmp40 = tmp2 * tmp11;
+    let tmp41 = tmp37 * tmp38;
+    let tmp42 = tmp13 * tmp41;
+    let tmp43 = tmp16 + r * (2.0 - 4.0 * tmp42);
+    let tmp44 = tmp12 * tmp43;
+    let tmp45 = tmp5 * tmp10;
+    let tmp46 = tmp24 * tmp45;
+    let tmp47 = 1.0 + tmp5 * (tmp1 * tmp13 - 4.0 * (tmp0 * (0.5 + tmp32)));
+    let tmp48 = tmp47 * (tmp18 * tmp26);
+    let tmp49 = r * tmp5;
+    let tmp50 = tmp19 * tmp31;
+    let tmp51 = tmp33 * (tmp20 * tmp27);
+    let tmp52 = tmp12 * (tmp2 * tmp17 + 2.0 * (tmp12 * tmp51));
+    let tmp53 = tmp3 - tmp13 * (1.0 + tmp31 * (tmp13 - 4.0 * (tmp3 * (tmp32 + 1.25))));
+    let tmp54 = tmp13 * tmp43;
+    let tmp55 = tmp11 * (2.0 * (tmp21 * tmp54 - tmp17 * tmp19));
+    let tmp56 = tmp11 * (0.5 * (tmp28 * tmp43) + 2.0 * tmp22);
+    let tmp57 = tmp31 * tmp52;
     [
-        tmp11 * tmp18
-            + tmp7
-                * (tmp28 * tmp29
-                    + tmp14
-                        * (6.0 - tmp7 * (tmp2 - tmp27 * (tmp31 * tmp31) * 0.25) * 8.0))
-            - tmp10 * tmp26 * 0.5,
-        2.0 * (tmp10 * tmp36) + 4.0 * (tmp11 * tmp40)
-            - tmp32 * (tmp30 * (tmp10 - tmp9 * (tmp8 - 0.2) * 10.0)),
+        tmp5
+            * (tmp24 * tmp25
+                + tmp20 * (6.0 - tmp5 * (tmp0 - tmp11 * (tmp27 * tmp27) * 0.25) * 8.0))
+            + tmp19 * tmp30 - tmp9 * tmp23 * 0.5,
+        -((tmp9 - tmp8 * (tmp6 - 0.2) * 10.0) * (tmp26 * tmp31) - 2.0 * (tmp9 * tmp36)
+            - 4.0 * (tmp19 * tmp39)),
         -(0.5
-            * (tmp0
-                * (((tmp8 - 0.75) * (tmp0 * tmp14) * 16.0
-                    - 4.0 * (tmp35 * (tmp27 * (a * tmp4)))) * (a * tmp7)
-                    - tmp18 * tmp43)) - tmp11 * (tmp45 - tmp26 * 0.5)),
-        -(tmp0 * (tmp3 * tmp49 - 2.0 * (tmp40 * tmp43))
-            + 2.0 * (tmp47 - tmp11 * tmp36 - tmp35 * tmp48)),
-        tmp48
+            * (tmp12
+                * (tmp35
+                    * ((tmp6 - 0.75) * (tmp12 * tmp20) * 16.0
+                        - 4.0 * (tmp40 * (a * tmp34))) - tmp30 * tmp44))
+            - tmp19 * (tmp46 - tmp23 * 0.5)),
+        -(tmp12 * (tmp2 * tmp50 - 2.0 * (tmp39 * tmp44))
+            + 2.0 * (tmp48 - tmp19 * tmp36 - tmp34 * tmp49)),
+        tmp49
             * (2.0
-                * ((tmp1 - tmp4 * (tmp4 * (0.2 + tmp33) * 5.0 - 2.0 * (tmp0 * tmp36)))
-                    * (tmp3 * tmp9)) - tmp29) + 8.0 * (tmp35 * tmp40),
-        -(2.0 * tmp47
-            + (tmp30 * tmp49 - (tmp18 * tmp51 + tmp35 * (2.0 * tmp48 - tmp26)))),
-        4.0 * (tmp35 * tmp36 + tmp40 * tmp51)
+                * (tmp14
+                    * (tmp13
+                        - tmp2 * (tmp2 * (tmp32 + 0.2) * 5.0 - 2.0 * (tmp12 * tmp36))))
+                - tmp25) + 8.0 * (tmp34 * tmp39),
+        -(2.0 * tmp48
+            + (tmp26 * tmp50 - (tmp34 * (2.0 * tmp49 - tmp23) + tmp30 * tmp52))),
+        4.0 * (tmp34 * tmp36 + tmp39 * tmp52)
             - 0.5
-                * (tmp7
-                    * (r * (4.0 * (tmp52 * (a * M)) + 2.0 * (tmp11 * tmp12))
-                        + 4.0 * (tmp31 * tmp35))),
-        tmp7
-            * (tmp12 * (tmp11 * tmp11)
-                - tmp0
-                    * (0.5 * (tmp29 * tmp43)
-                        + 2.0 * (tmp53 * (tmp7 * tmp7 * (tmp4 * tmp37))))
-                + 4.0 * (tmp35 * tmp35)),
+                * (tmp5
+                    * (r * (4.0 * (tmp53 * (a * M)) + 2.0 * (tmp10 * tmp19))
+                        + 4.0 * (tmp27 * tmp34))),
+        0.25
+            * (tmp5
+                * (tmp10 * (4.0 * (tmp19 * tmp19) - 2.0 * (tmp9 * tmp54))
+                    + 16.0 * (tmp34 * tmp34) - 8.0 * (tmp52 * (tmp26 * tmp41)))),
         -(1.0
-            + ((tmp1 - tmp5 * (1.0 + 2.0 * tmp33)) * (tmp3 * tmp27)
-                - tmp48 * (r + tmp12 * tmp28))),
-        tmp0
-            * (tmp0
-                * (tmp42 * (0.5 * (tmp45 + tmp54)) + tmp41 * (6.0 - tmp8 * 8.0) - 1.0)
-                + tmp53 * (tmp27 * tmp32)) + 0.5 * (tmp11 * tmp55),
-        -(tmp0 * ((1.0 + 0.5 * tmp33) * (tmp4 * tmp42) + 2.0 * (tmp21 * tmp46))
-            - (tmp51 * (tmp48 + tmp54) + tmp35 * tmp55)),
-        -(tmp5 * tmp23 - (tmp17 * tmp51 + 4.0 * (tmp16 * tmp35)) * (tmp13 * tmp51)
-            - (tmp0
-                * (tmp0
-                    * (tmp23 - 0.5 * (tmp44 * (r * tmp42))
-                        - 2.0 * (tmp52 * (tmp3 * tmp14)))
-                    - tmp4 * (tmp7 * tmp53 + 8.0 * tmp50))
-                - 4.0 * (tmp23 * tmp35 - tmp15 * tmp51) * (tmp25 * tmp35))),
+            + ((tmp13 - tmp3 * (1.0 + 2.0 * tmp32)) * (tmp1 * tmp11)
+                - tmp49 * (r + tmp10 * tmp24))),
+        tmp12
+            * (tmp12
+                * (tmp43 * (0.5 * (tmp46 + tmp56)) + tmp42 * (6.0 - tmp6 * 8.0) - 1.0)
+                + tmp40 * tmp57) + 0.5 * (tmp19 * tmp55),
+        -(tmp12 * ((1.0 + 0.5 * tmp32) * (tmp2 * tmp43) + 2.0 * (tmp47 * (tmp2 * tmp15)))
+            - (tmp34 * tmp55 + tmp52 * (tmp49 + tmp56))),
+        -(tmp3 * tmp17 - (tmp29 * tmp52 + 4.0 * (tmp21 * tmp34)) * (tmp11 * tmp52)
+            - (tmp12
+                * (tmp12
+                    * (tmp17 - 0.5 * (tmp45 * (r * tmp43))
+                        - 2.0 * (tmp53 * (tmp1 * tmp20))) - tmp2 * (tmp57 + 8.0 * tmp51))
+                - 4.0 * (tmp17 * tmp34 - tmp21 * tmp52) * (tmp11 * tmp34))),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 466 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 455 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -538,154 +522,148 @@ pub fn geodesic_deviation(
     let [k0, k1, k2, k3] = *k;
     let [j0, j1, j2, j3] = *j;
     let [t, r, theta, phi] = *x;
-    let tmp0 = r * r;
-    let tmp1 = a * a;
-    let tmp2 = theta.cos();
-    let tmp3 = tmp2 * tmp2;
-    let tmp4 = tmp1 * tmp3;
-    let tmp5 = tmp0 + tmp4;
-    let tmp6 = 1.0 / tmp5;
-    let tmp7 = M * tmp6;
-    let tmp8 = theta.sin();
-    let tmp9 = a * tmp8;
-    let tmp10 = tmp9 * tmp9;
-    let tmp11 = tmp7 * tmp10;
-    let tmp12 = tmp1 + r * (r + tmp11 * 2.0);
-    let tmp13 = tmp0 * tmp6;
-    let tmp14 = tmp6 * tmp6;
-    let tmp15 = r * M;
-    let tmp16 = tmp14 * tmp15;
-    let tmp17 = tmp11 * (2.0 - tmp13 * 4.0) + r * 2.0;
-    let tmp18 = tmp8 * tmp8;
-    let tmp19 = tmp1 + r * (r - M * 2.0);
-    let tmp20 = 1.0 / (tmp18 * tmp19);
-    let tmp21 = 2.0 * tmp13;
-    let tmp22 = tmp7 * (1.0 - tmp21);
-    let tmp23 = r * tmp7;
-    let tmp24 = a * tmp23;
-    let tmp25 = tmp18 * tmp24;
-    let tmp26 = 1.0 - 2.0 * tmp23;
-    let tmp27 = tmp22 * (a * tmp18);
-    let tmp28 = tmp20 * (tmp26 * tmp27 + 2.0 * (tmp22 * tmp25));
-    let tmp29 = tmp2 * tmp9;
-    let tmp30 = tmp23 * (1.0 + tmp6 * tmp10);
-    let tmp31 = tmp29 * tmp30;
-    let tmp32 = tmp1 * tmp2;
-    let tmp33 = 1.0 / (tmp19 * (tmp5 / tmp32));
-    let tmp34 = tmp24 * tmp27;
-    let tmp35 = tmp18 * tmp20;
-    let tmp36 = (2.0 * (tmp12 * tmp22) - 4.0 * tmp34) * tmp35;
-    let tmp37 = 1.0 / tmp19;
-    let tmp38 = tmp37 * (r - (r - M) * (tmp5 * tmp37));
-    let tmp39 = tmp6 * tmp19;
-    let tmp40 = tmp38 * tmp39;
-    let tmp41 = tmp8
-        * (tmp8 * (tmp16 * (a * (tmp13 - 0.75)) * 16.0 - tmp17 * tmp28)
-            - 4.0 * (tmp31 * tmp33)) * 0.5 - tmp27 * (tmp40 - tmp36 * 0.5);
-    let tmp42 = j1 * tmp41;
-    let tmp43 = tmp6 * (tmp0 - tmp10 * (0.5 - tmp21));
-    let tmp44 = (1.0 - 2.0 * tmp43) * (tmp7 * tmp29);
-    let tmp45 = r * tmp6;
-    let tmp46 = tmp20
-        * (tmp15 * tmp15 * (tmp9 * tmp10 * (tmp2 * (tmp6 * tmp14)))
-            + 0.5 * (tmp26 * tmp31));
-    let tmp47 = tmp8 * tmp17;
-    let tmp48 = (2.0 * tmp31 - tmp29 * (tmp6 * tmp12)) * (tmp24 * tmp35);
-    let tmp49 = tmp27 * tmp48;
-    let tmp50 = tmp8 * (tmp27 * (tmp6 * tmp32) - 2.0 * (tmp46 * tmp47))
-        + 2.0 * (tmp44 - tmp49 - tmp31 * tmp45);
-    let tmp51 = tmp8 * tmp32;
-    let tmp52 = tmp30 * tmp51;
-    let tmp53 = tmp8 * (tmp2 * tmp12 + 2.0 * (tmp8 * tmp52));
-    let tmp54 = tmp28 * tmp53;
-    let tmp55 = tmp54 - tmp31 * tmp36 - 2.0 * (tmp49 + tmp46 * (tmp17 * tmp18));
-    let tmp56 = tmp50 + tmp55;
-    let tmp57 = k1 * tmp41;
-    let tmp58 = tmp6 * tmp51;
-    let tmp59 = 2.0 * tmp44 + (tmp27 * tmp58 - (tmp54 + tmp31 * (2.0 * tmp45 - tmp36)));
-    let tmp60 = tmp50 + tmp59;
-    let tmp61 = tmp57 + k2 * tmp60;
-    let tmp62 = tmp19 * tmp22;
-    let tmp63 = (tmp27 * tmp28
-        + tmp6
-            * (tmp38 * tmp62
-                + tmp23 * (6.0 - tmp6 * (tmp0 - tmp37 * (tmp51 * tmp51) * 0.25) * 8.0))
-        - 0.5 * (tmp22 * tmp36)) * (k1 * j0 - j1 * k0);
-    let tmp64 = 2.0 * (tmp22 * tmp48) + 4.0 * (tmp27 * tmp46)
-        - tmp58 * (tmp22 - tmp7 * (tmp13 - 0.2) * 10.0);
-    let tmp65 = j2 * k0;
-    let tmp66 = k2 * j0;
-    let tmp67 = k0 * tmp64;
-    let tmp68 = tmp55 - tmp59;
-    let tmp69 = tmp4 * tmp6;
-    let tmp70 = 8.0 * (tmp31 * tmp46)
-        - tmp45
-            * (tmp62
-                + 2.0
-                    * ((tmp3
-                        + tmp8 * (tmp8 * (tmp69 - 0.2) * 5.0 - 2.0 * (tmp2 * tmp48)))
-                        * (tmp1 * tmp7)));
-    let tmp71 = k0 * tmp70;
-    let tmp72 = tmp1 * tmp6;
-    let tmp73 = tmp3
-        - tmp18 * (1.0 - 5.0 * ((tmp3 - tmp18 * (0.2 - tmp69 * 0.8)) * tmp72));
-    let tmp74 = 4.0 * (tmp31 * tmp48 + tmp46 * tmp53)
+    let tmp0 = a * a;
+    let tmp1 = tmp0 + r * (r - M * 2.0);
+    let tmp2 = 1.0 / tmp1;
+    let tmp3 = theta.sin();
+    let tmp4 = tmp3 * tmp3;
+    let tmp5 = r * r;
+    let tmp6 = theta.cos();
+    let tmp7 = tmp6 * tmp6;
+    let tmp8 = tmp5 + tmp0 * tmp7;
+    let tmp9 = 1.0 / tmp8;
+    let tmp10 = M * tmp9;
+    let tmp11 = tmp0 * tmp10;
+    let tmp12 = tmp4 * tmp11;
+    let tmp13 = 2.0 * tmp12;
+    let tmp14 = tmp0 + r * (r + tmp13);
+    let tmp15 = tmp5 * tmp9;
+    let tmp16 = r * tmp10;
+    let tmp17 = tmp0 * tmp9;
+    let tmp18 = tmp4 * tmp17;
+    let tmp19 = 1.0 + tmp18;
+    let tmp20 = tmp3 * tmp6;
+    let tmp21 = a * tmp16;
+    let tmp22 = tmp21 * (tmp19 * tmp20);
+    let tmp23 = tmp2 * tmp6;
+    let tmp24 = a * tmp9;
+    let tmp25 = 1.0 - 2.0 * tmp15;
+    let tmp26 = tmp10 * tmp25;
+    let tmp27 = a * tmp10;
+    let tmp28 = tmp27 * (tmp4 * tmp25);
+    let tmp29 = 1.0 - 2.0 * tmp16;
+    let tmp30 = tmp29 / tmp4;
+    let tmp31 = tmp2 * (tmp28 * tmp30 + 2.0 * (tmp21 * tmp26));
+    let tmp32 = tmp24 * tmp24;
+    let tmp33 = r * M;
+    let tmp34 = tmp32 * tmp33;
+    let tmp35 = tmp4 * tmp34;
+    let tmp36 = tmp13 + r * (2.0 - 4.0 * tmp35);
+    let tmp37 = tmp3 * tmp36;
+    let tmp38 = tmp21 * tmp28;
+    let tmp39 = tmp2 * (2.0 * (tmp14 * tmp26) - 4.0 * tmp38);
+    let tmp40 = tmp2 * (r - (r - M) * (tmp2 * tmp8));
+    let tmp41 = tmp1 * tmp9;
+    let tmp42 = tmp40 * tmp41;
+    let tmp43 = tmp3
+        * ((tmp16 * (tmp3 * (tmp15 - 0.75)) * 16.0 - tmp23 * (a * tmp22) * 4.0) * tmp24
+            - tmp31 * tmp37) * 0.5 - tmp28 * (tmp42 - tmp39 * 0.5);
+    let tmp44 = j1 * tmp43;
+    let tmp45 = 1.0 + tmp9 * (tmp0 * tmp4 - 4.0 * (tmp5 * (tmp18 + 0.5)));
+    let tmp46 = tmp45 * (tmp20 * tmp27);
+    let tmp47 = (2.0 * tmp22 - tmp24 * (tmp14 * tmp20)) * (tmp2 * tmp21);
+    let tmp48 = tmp28 * tmp47;
+    let tmp49 = r * tmp9;
+    let tmp50 = tmp17 * tmp28;
+    let tmp51 = tmp2
+        * (tmp33 * tmp33 * (tmp20 * (tmp24 * tmp32)) + 0.5 * (tmp22 * tmp30));
+    let tmp52 = tmp3 * (tmp6 * tmp50 - 2.0 * (tmp37 * tmp51))
+        + 2.0 * (tmp46 - tmp48 - tmp22 * tmp49);
+    let tmp53 = tmp4 * tmp36;
+    let tmp54 = tmp0 * tmp20;
+    let tmp55 = tmp54 * (tmp16 * tmp19);
+    let tmp56 = tmp3 * (tmp6 * tmp14 + 2.0 * (tmp3 * tmp55));
+    let tmp57 = tmp31 * tmp56;
+    let tmp58 = tmp57 - tmp22 * tmp39 - 2.0 * (tmp48 + tmp51 * tmp53);
+    let tmp59 = tmp52 + tmp58;
+    let tmp60 = k1 * tmp43;
+    let tmp61 = 2.0 * tmp46 + (tmp20 * tmp50 - (tmp57 + tmp22 * (2.0 * tmp49 - tmp39)));
+    let tmp62 = tmp52 + tmp61;
+    let tmp63 = tmp60 + k2 * tmp62;
+    let tmp64 = tmp1 * tmp26;
+    let tmp65 = (tmp9
+        * (tmp40 * tmp64
+            + tmp16 * (6.0 - tmp9 * (tmp5 - tmp2 * (tmp54 * tmp54) * 0.25) * 8.0))
+        + tmp28 * tmp31 - 0.5 * (tmp26 * tmp39)) * (k1 * j0 - j1 * k0);
+    let tmp66 = (tmp26 - tmp10 * (tmp15 - 0.2) * 10.0) * (tmp17 * tmp20)
+        - 2.0 * (tmp26 * tmp47) - 4.0 * (tmp28 * tmp51);
+    let tmp67 = j2 * k0;
+    let tmp68 = k2 * j0;
+    let tmp69 = k0 * tmp66;
+    let tmp70 = tmp58 - tmp61;
+    let tmp71 = tmp49
+        * (2.0
+            * (tmp11
+                * (tmp4 - tmp6 * (tmp6 * (tmp18 + 0.2) * 5.0 - 2.0 * (tmp3 * tmp47))))
+            - tmp64) + 8.0 * (tmp22 * tmp51);
+    let tmp72 = k0 * tmp71;
+    let tmp73 = tmp7 - tmp4 * (1.0 + tmp17 * (tmp4 - 4.0 * (tmp7 * (tmp18 + 1.25))));
+    let tmp74 = 4.0 * (tmp22 * tmp47 + tmp51 * tmp56)
         - 0.5
-            * (tmp6
-                * (r * (4.0 * (tmp73 * (M * a)) + 2.0 * (tmp19 * tmp27))
-                    + 4.0 * (tmp31 * tmp51)));
+            * (tmp9
+                * (r * (4.0 * (tmp73 * (a * M)) + 2.0 * (tmp1 * tmp28))
+                    + 4.0 * (tmp22 * tmp54)));
     let tmp75 = k3 * tmp74;
-    let tmp76 = k2 * (j0 * tmp70 - j3 * tmp74);
-    let tmp77 = tmp6
-        * (4.0 * (tmp19 * (tmp27 * tmp27)) + 16.0 * (tmp31 * tmp31)
-            - tmp8 * (2.0 * (tmp47 * tmp62) + 8.0 * (tmp53 * (tmp16 * tmp32))))
+    let tmp76 = k2 * (j0 * tmp71 - j3 * tmp74);
+    let tmp77 = tmp9
+        * (tmp1 * (4.0 * (tmp28 * tmp28) - 2.0 * (tmp26 * tmp53))
+            + 16.0 * (tmp22 * tmp22) - 8.0 * (tmp56 * (tmp20 * tmp34)))
         * (k3 * j0 - j3 * k0);
     let tmp78 = k1
-        * (tmp63 - k3 * (tmp42 + j2 * tmp56)
-            - (tmp64 * (tmp65 - 2.0 * tmp66) - j3 * tmp61))
-        - k2 * (j1 * (tmp67 - k3 * tmp68) + j2 * (tmp71 - tmp75) - tmp76)
+        * (tmp65 - k3 * (tmp44 + j2 * tmp59)
+            + (j3 * tmp63 + tmp66 * (tmp67 - 2.0 * tmp68)))
+        - k2 * (j2 * (tmp72 - tmp75) - j1 * (tmp69 + k3 * tmp70) - tmp76)
         + 0.25 * (k3 * tmp77);
-    let tmp79 = tmp35 * (0.5 * (tmp17 * tmp26) + 2.0 * tmp34);
-    let tmp80 = tmp35 * (2.0 * (tmp17 * tmp25 - tmp12 * tmp27));
-    let tmp81 = tmp8
-        * (tmp8
-            * (tmp17 * (0.5 * (tmp40 + tmp79)) + (6.0 - tmp13 * 8.0) * (tmp10 * tmp16)
-                - 1.0) + tmp33 * tmp53) + 0.5 * (tmp27 * tmp80);
-    let tmp82 = tmp8
-        * (tmp2 * tmp17
-            + 0.5 * (tmp8 * (tmp17 * tmp58 + (4.0 - tmp43 * 8.0) * (tmp7 * tmp51))))
-        - (tmp53 * (tmp45 + tmp79) + tmp31 * tmp80);
-    let tmp83 = k3 * (j1 * tmp81 - j2 * tmp82);
-    let tmp84 = k1 * tmp81;
-    let tmp85 = k2 * tmp82;
-    let tmp86 = tmp3 * tmp12 - (tmp26 * tmp53 + 4.0 * (tmp25 * tmp31)) * (tmp20 * tmp53)
-        - (tmp8
-            * (tmp8
-                * (tmp12 - 0.5 * (tmp39 * (r * tmp17)) - 2.0 * (tmp73 * (tmp1 * tmp23)))
-                - tmp2 * (tmp53 * tmp72 + tmp52 * 8.0))
-            - 4.0 * (tmp12 * tmp31 - tmp24 * tmp53) * (tmp31 * tmp35));
-    let tmp87 = k2 * (j0 * tmp74 + j3 * tmp86) - k3 * (j1 * tmp82 + j2 * tmp86);
-    let tmp88 = k1
-        * (tmp83 - tmp61 * j0 - (k0 * (j2 * tmp68 - tmp42) + j3 * (tmp84 - 2.0 * tmp85)))
-        - k2 * (k0 * (j2 * tmp74 - j1 * tmp56) - tmp87) + 0.25 * (k0 * tmp77);
-    let tmp89 = ((tmp3 - tmp18 * (1.0 - 2.0 * tmp69)) * (tmp1 * tmp37)
-        + tmp45 * (r + tmp19 * tmp38) - 1.0) * (j1 * k2 - k1 * j2);
+    let tmp79 = tmp2 * (2.0 * (tmp21 * tmp53 - tmp14 * tmp28));
+    let tmp80 = tmp2 * (0.5 * (tmp29 * tmp36) + 2.0 * tmp38);
+    let tmp81 = tmp17 * tmp56;
+    let tmp82 = tmp3
+        * (tmp3 * (tmp36 * (0.5 * (tmp42 + tmp80)) + tmp35 * (6.0 - tmp15 * 8.0) - 1.0)
+            + tmp23 * tmp81) + 0.5 * (tmp28 * tmp79);
+    let tmp83 = tmp3
+        * ((1.0 + tmp18 * 0.5) * (tmp6 * tmp36) + 2.0 * (tmp45 * (tmp6 * tmp12)))
+        - (tmp22 * tmp79 + tmp56 * (tmp49 + tmp80));
+    let tmp84 = k3 * (j1 * tmp82 - j2 * tmp83);
+    let tmp85 = k1 * tmp82;
+    let tmp86 = k2 * tmp83;
+    let tmp87 = tmp7 * tmp14 - (tmp30 * tmp56 + 4.0 * (tmp21 * tmp22)) * (tmp2 * tmp56)
+        - (tmp3
+            * (tmp3
+                * (tmp14 - 0.5 * (tmp41 * (r * tmp36)) - 2.0 * (tmp73 * (tmp0 * tmp16)))
+                - tmp6 * (tmp81 + tmp55 * 8.0))
+            - 4.0 * (tmp14 * tmp22 - tmp21 * tmp56) * (tmp2 * tmp22));
+    let tmp88 = k2 * (j0 * tmp74 + j3 * tmp87) - k3 * (j1 * tmp83 + j2 * tmp87);
+    let tmp89 = k1
+        * (tmp84 - tmp63 * j0 - (k0 * (j2 * tmp70 - tmp44) + j3 * (tmp85 - 2.0 * tmp86)))
+        - k2 * (k0 * (j2 * tmp74 - j1 * tmp59) - tmp88) + 0.25 * (k0 * tmp77);
+    let tmp90 = (1.0
+        + ((tmp4 - tmp7 * (1.0 + 2.0 * tmp18)) * (tmp0 * tmp2)
+            - tmp49 * (r + tmp1 * tmp40))) * (j1 * k2 - k1 * j2);
     [
-        tmp35 * (tmp12 * tmp78 - 2.0 * (tmp24 * tmp88)),
-        -(tmp39
-            * (k3 * (tmp83 + j0 * (k2 * tmp68 - tmp57) - j3 * (tmp84 - tmp85))
-                + k2 * tmp89
+        tmp2 * (tmp14 * tmp78 - 2.0 * (tmp21 * tmp89)),
+        -(tmp41
+            * (k3 * (tmp84 + j0 * (k2 * tmp70 - tmp60) - j3 * (tmp85 - tmp86))
+                - k2 * tmp90
                 - k0
-                    * (j3 * (tmp57 + tmp56 * k2)
-                        + (tmp63 - tmp64 * (tmp65 - tmp66)
-                            - k3 * (j2 * tmp60 + 2.0 * tmp42))))),
-        tmp6
-            * (k1 * tmp89
-                + (k0
-                    * (tmp76 + k1 * (j0 * tmp64 - j3 * tmp68)
-                        - (j1 * (tmp67 + k3 * tmp60) + j2 * (tmp71 - 2.0 * tmp75)))
-                    + k3 * (k1 * (tmp56 * j0 - j3 * tmp82) - tmp87))),
-        tmp20 * (tmp26 * tmp88 + 2.0 * (tmp25 * tmp78)),
+                    * (j3 * (tmp60 + tmp59 * k2)
+                        + (tmp65 + tmp66 * (tmp67 - tmp68)
+                            - k3 * (j2 * tmp62 + 2.0 * tmp44))))),
+        tmp9
+            * (k0
+                * (tmp76 - k1 * (j0 * tmp66 + j3 * tmp70)
+                    - (j1 * (k3 * tmp62 - tmp69) + j2 * (tmp72 - 2.0 * tmp75)))
+                + k3 * (k1 * (tmp59 * j0 - j3 * tmp83) - tmp88) - k1 * tmp90),
+        tmp2 * (tmp30 * tmp89 + 2.0 * (tmp21 * tmp78)),
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 5 operations (plus 0 in the prelude).

@@ -229,7 +229,7 @@ pub fn metric_derivatives(
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 507 operations (plus 15 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 480 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4] {
@@ -268,7 +268,7 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
         - 0.5 * (tmp27 * (tmp9 * tmp17))) * (tmp7 * tmp10);
     let tmp29 = 1.0 / tmp7;
     let tmp30 = z * tmp29;
-    let tmp31 = tmp14 * (0.5 * (tmp22 + tmp26)) - tmp28 * tmp30;
+    let tmp31 = 0.5 * (tmp14 * (tmp22 + tmp26)) - tmp28 * tmp30;
     let tmp32 = tmp14 * tmp15;
     let tmp33 = tmp21 * tmp30;
     let tmp34 = tmp14 * tmp27;
@@ -279,7 +279,7 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp39 = tmp37 * tmp38;
     let tmp40 = tmp12 * tmp17;
     let tmp41 = 2.0 * (tmp28 * tmp32);
-    let tmp42 = tmp41 + (tmp33 - (0.5 * (x * tmp35) - tmp39) * tmp40);
+    let tmp42 = tmp33 - (0.5 * (x * tmp35) - tmp39) * tmp40 + tmp41;
     let tmp43 = 0.5 * (tmp17 * (tmp8 * (x * y)));
     let tmp44 = a - tmp43;
     let tmp45 = a + tmp43;
@@ -289,8 +289,8 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp49 = tmp14 * tmp18;
     let tmp50 = tmp21 * tmp23;
     let tmp51 = tmp15 * tmp25;
-    let tmp52 = tmp14
-        * (0.5 * (tmp50 - tmp12 * (tmp44 + (tmp45 + tmp48 * tmp49)) - tmp51));
+    let tmp52 = 0.5
+        * (tmp14 * (tmp50 - tmp12 * (tmp44 + (tmp45 + tmp48 * tmp49)) - tmp51));
     let tmp53 = tmp14 * tmp23;
     let tmp54 = tmp52 * tmp53 + 0.5 * (tmp30 * tmp42 - tmp21);
     let tmp55 = 0.5 * tmp21;
@@ -299,7 +299,7 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp58 = tmp23 * tmp36;
     let tmp59 = tmp38 * tmp58;
     let tmp60 = 2.0 * (tmp28 * tmp53);
-    let tmp61 = tmp60 + (tmp57 - tmp40 * (0.5 * (y * tmp35) - tmp59));
+    let tmp61 = tmp57 - tmp40 * (0.5 * (y * tmp35) - tmp59) + tmp60;
     let tmp62 = 0.5 * (tmp30 * tmp61 - tmp25) - tmp32 * tmp52;
     let tmp63 = 0.5 * tmp25;
     let tmp64 = tmp12 * tmp62 - tmp63;
@@ -308,163 +308,155 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp67 = tmp27 * tmp40;
     let tmp68 = tmp37 * (tmp15 * tmp28 - (x * 0.5 - tmp7 * tmp32) * tmp67);
     let tmp69 = tmp7 * tmp17;
-    let tmp70 = tmp7 * (1.0 + 0.5 * (tmp0 * tmp69));
+    let tmp70 = 0.5 * (tmp7 * (2.0 + tmp0 * tmp69));
     let tmp71 = tmp17 * (0.5 + tmp8 * tmp14);
     let tmp72 = tmp15 * tmp29;
     let tmp73 = z * tmp14;
-    let tmp74 = 2.0 * (tmp12 * (tmp29 * tmp70 - tmp71 * (x * tmp15)) + tmp21 * tmp72)
-        * tmp73 + 2.0 * tmp68;
+    let tmp74 = tmp68
+        + (tmp12 * (tmp29 * tmp70 - tmp71 * (x * tmp15)) + tmp21 * tmp72) * tmp73;
     let tmp75 = tmp12 * (tmp70 - tmp19 * tmp32);
-    let tmp76 = tmp37 * (tmp12 * (tmp45 - tmp24 * tmp32) + 0.5 * tmp51);
-    let tmp77 = tmp46 * tmp49;
-    let tmp78 = 2.0 * tmp76
+    let tmp76 = tmp14 * (tmp22 + tmp75);
+    let tmp77 = tmp37 * (tmp12 * (tmp45 - tmp24 * tmp32) + 0.5 * tmp51);
+    let tmp78 = tmp46 * tmp49;
+    let tmp79 = tmp77
         - tmp36
-            * (2.0
-                * (tmp12 * (tmp23 * tmp70 - tmp15 * (tmp44 + 2.0 * tmp77))
-                    + tmp22 * tmp23));
-    let tmp79 = tmp37 * (tmp75 + 0.5 * tmp22);
-    let tmp80 = 2.0 * (tmp14 * (0.5 * (tmp22 + tmp75)));
-    let tmp81 = tmp14 * (tmp15 * tmp79 - 0.5 * (tmp23 * tmp78)) + 0.5 * (tmp30 * tmp74)
-        - tmp80;
+            * (tmp12 * (tmp23 * tmp70 - tmp15 * (tmp44 + 2.0 * tmp78)) + tmp22 * tmp23);
+    let tmp80 = tmp37 * (tmp75 + 0.5 * tmp22);
+    let tmp81 = tmp30 * tmp74 + tmp14 * (tmp15 * tmp80 - tmp23 * tmp79) - tmp76;
     let tmp82 = tmp46 + tmp47;
     let tmp83 = tmp45 - tmp44;
     let tmp84 = tmp50 + tmp51;
-    let tmp85 = tmp14 * (0.5 * (tmp12 * (tmp83 - tmp49 * tmp82) + tmp84));
-    let tmp86 = tmp23 * tmp32;
-    let tmp87 = tmp28 * tmp86;
-    let tmp88 = z * tmp7;
-    let tmp89 = 2.0 * (tmp27 * tmp86);
-    let tmp90 = 0.5 * (tmp27 * tmp82);
-    let tmp91 = tmp14
-        * (tmp12
-            * (0.5
-                * (tmp30 * tmp83
-                    - tmp17
-                        * (tmp14 * (tmp7 * (tmp82 * tmp88 - tmp89) + tmp90)
-                            + 0.5 * (z * tmp82)))) + (tmp30 * (0.5 * tmp84) + tmp87));
-    let tmp92 = tmp58 * (tmp12 * (tmp44 + tmp77) - 0.5 * tmp50);
-    let tmp93 = tmp85 - tmp30 * tmp91 - tmp14 * (tmp15 * tmp76 - tmp23 * tmp92);
-    let tmp94 = -(tmp85 + tmp12 * tmp93);
+    let tmp85 = tmp23 * tmp32;
+    let tmp86 = tmp28 * tmp85;
+    let tmp87 = z * tmp7;
+    let tmp88 = 2.0 * (tmp27 * tmp85);
+    let tmp89 = 0.5 * (tmp27 * tmp82);
+    let tmp90 = tmp14
+        * (tmp86 + 0.5 * (tmp30 * tmp84)
+            + 0.5
+                * (tmp12
+                    * (tmp30 * tmp83
+                        - tmp17
+                            * (tmp14 * (tmp7 * (tmp82 * tmp87 - tmp88) + tmp89)
+                                + 0.5 * (z * tmp82)))));
+    let tmp91 = tmp58 * (tmp12 * (tmp44 + tmp78) - 0.5 * tmp50);
+    let tmp92 = 0.5 * (tmp14 * (tmp12 * (tmp83 - tmp49 * tmp82) + tmp84));
+    let tmp93 = tmp92 - tmp30 * tmp90 - tmp14 * (tmp15 * tmp77 - tmp23 * tmp91);
+    let tmp94 = -(tmp92 + tmp12 * tmp93);
     let tmp95 = z - tmp34;
-    let tmp96 = tmp2 * tmp29;
-    let tmp97 = 0.5 * (x * tmp40 - tmp21 * tmp29) * tmp96;
-    let tmp98 = tmp30 * (0.5 * (tmp50 - tmp51));
+    let tmp96 = 0.5 * (tmp2 * tmp29);
+    let tmp97 = (x * tmp40 - tmp21 * tmp29) * tmp96;
+    let tmp98 = tmp30 * (tmp50 - tmp51);
     let tmp99 = tmp30 * (tmp44 + tmp45);
-    let tmp100 = tmp48 * tmp88;
+    let tmp100 = tmp48 * tmp87;
     let tmp101 = 0.5 * (z * tmp48);
     let tmp102 = tmp14
-        * (tmp98
-            + tmp12
-                * (0.5
-                    * (tmp17 * (tmp14 * (tmp90 - tmp7 * (tmp89 + tmp100)) - tmp101)
-                        - tmp99)) - tmp87);
+        * (0.5
+            * (tmp98
+                + tmp12
+                    * (tmp17 * (tmp14 * (tmp89 - tmp7 * (tmp88 + tmp100)) - tmp101)
+                        - tmp99)) - tmp86);
     let tmp103 = 0.5 * (tmp41 - (tmp33 - tmp40 * (tmp39 + 0.5 * (x * tmp95))));
-    let tmp104 = tmp103 + (tmp14 * (tmp23 * tmp102 - tmp15 * tmp68) - tmp30 * tmp97);
+    let tmp104 = tmp14 * (tmp23 * tmp102 - tmp15 * tmp68) - tmp30 * tmp97 + tmp103;
     let tmp105 = tmp103 + tmp12 * tmp104;
     let tmp106 = tmp58 * (tmp23 * tmp28 - tmp67 * (y * 0.5 - tmp23 * (tmp7 * tmp14)));
-    let tmp107 = tmp7 * (1.0 + 0.5 * (tmp1 * tmp69));
+    let tmp107 = 0.5 * (tmp7 * (2.0 + tmp1 * tmp69));
     let tmp108 = y * tmp23;
     let tmp109 = tmp23 * tmp29;
-    let tmp110 = tmp73
-        * (2.0 * (tmp12 * (tmp29 * tmp107 - tmp71 * tmp108) + tmp25 * tmp109))
-        + 2.0 * tmp106;
+    let tmp110 = tmp106
+        + tmp73 * (tmp12 * (tmp29 * tmp107 - tmp71 * tmp108) + tmp25 * tmp109);
     let tmp111 = tmp49 * tmp108;
-    let tmp112 = tmp107 - tmp111;
-    let tmp113 = 0.5 * tmp26;
-    let tmp114 = tmp36
-        * (2.0
+    let tmp112 = tmp12 * (tmp107 - tmp111);
+    let tmp113 = tmp14 * (tmp26 + tmp112);
+    let tmp114 = tmp91
+        + tmp36
             * (tmp12 * (tmp23 * tmp45 + tmp15 * (tmp107 - 2.0 * tmp111))
-                + tmp25 * (tmp15 * tmp23))) + 2.0 * tmp92;
-    let tmp115 = tmp58 * (tmp113 + tmp12 * tmp112);
-    let tmp116 = 2.0 * (tmp14 * (tmp12 * (0.5 * tmp112) + tmp113));
-    let tmp117 = tmp14 * (tmp23 * tmp115 + 0.5 * (tmp15 * tmp114))
-        + 0.5 * (tmp30 * tmp110) - tmp116;
-    let tmp118 = tmp96 * (0.5 * (y * tmp40 - tmp25 * tmp29));
-    let tmp119 = tmp14
-        * (tmp87 + tmp98
-            - tmp12
-                * (0.5
+                + tmp25 * (tmp15 * tmp23));
+    let tmp115 = tmp58 * (tmp112 + 0.5 * tmp26);
+    let tmp116 = tmp30 * tmp110 + tmp14 * (tmp15 * tmp114 + tmp23 * tmp115) - tmp113;
+    let tmp117 = tmp96 * (y * tmp40 - tmp25 * tmp29);
+    let tmp118 = tmp14
+        * (tmp86 + 0.5 * tmp98
+            - 0.5
+                * (tmp12
                     * (tmp99
                         + tmp17
-                            * (tmp101 + tmp14 * (tmp90 + tmp7 * (tmp100 - tmp89))))));
-    let tmp120 = 0.5 * (tmp60 - (tmp57 - tmp40 * (tmp59 + 0.5 * (y * tmp95))));
-    let tmp121 = tmp30 * tmp118 + tmp14 * (tmp15 * tmp119 + tmp23 * tmp106) - tmp120;
-    let tmp122 = -(tmp12 * tmp121 - tmp120);
-    let tmp123 = tmp29 * tmp67;
-    let tmp124 = tmp29 * (tmp12 - 2.0 * (z * (tmp28 + 0.25 * tmp123)));
-    let tmp125 = tmp29 * tmp29;
-    let tmp126 = tmp125 + 2.0 * tmp14;
-    let tmp127 = 2.0
-        * (tmp97
-            + tmp14
-                * (tmp12 * tmp72
-                    - 2.0
-                        * (z
-                            * (tmp28 * tmp72
-                                - 0.25 * (tmp67 * (x * tmp29 - tmp15 * tmp126))))));
-    let tmp128 = 2.0
-        * (tmp118
-            + tmp14
-                * (tmp12 * tmp109
-                    - 2.0
-                        * (z
-                            * (tmp28 * tmp109
-                                - 0.25 * (tmp67 * (y * tmp29 - tmp23 * tmp126))))));
-    let tmp129 = (tmp12 - z * (tmp28 + 0.5 * tmp123)) * (z * tmp125);
-    let tmp130 = tmp124 - tmp30 * tmp129
-        - 0.5 * (tmp14 * (tmp15 * tmp127 + tmp23 * tmp128));
-    let tmp131 = tmp12 * tmp14;
-    let tmp132 = tmp15 * tmp131;
-    let tmp133 = -(tmp54 * tmp132);
-    let tmp134 = -(tmp52 + tmp62 * tmp132);
-    let tmp135 = 0.5 * tmp42;
-    let tmp136 = -(tmp65 * tmp132 + tmp135);
-    let tmp137 = tmp76 + tmp93 * tmp132;
-    let tmp138 = -(tmp68 + tmp104 * tmp132);
-    let tmp139 = -(tmp119 - tmp121 * tmp132);
-    let tmp140 = tmp23 * tmp131;
-    let tmp141 = -(tmp54 * tmp140 - tmp52);
-    let tmp142 = -(tmp62 * tmp140);
-    let tmp143 = 0.5 * tmp61;
-    let tmp144 = -(tmp65 * tmp140 + tmp143);
-    let tmp145 = -(tmp92 - tmp93 * tmp140);
-    let tmp146 = -(tmp104 * tmp140 - tmp102);
-    let tmp147 = -(tmp106 - tmp121 * tmp140);
-    let tmp148 = tmp12 * tmp30;
-    let tmp149 = tmp135 - tmp54 * tmp148;
-    let tmp150 = tmp143 - tmp62 * tmp148;
-    let tmp151 = -(tmp65 * tmp148);
-    let tmp152 = tmp91 + tmp93 * tmp148;
-    let tmp153 = -(tmp97 + tmp104 * tmp148);
-    let tmp154 = -(tmp118 - tmp121 * tmp148);
+                            * (tmp101 + tmp14 * (tmp89 + tmp7 * (tmp100 - tmp88))))));
+    let tmp119 = 0.5 * (tmp60 - (tmp57 - tmp40 * (tmp59 + 0.5 * (y * tmp95))));
+    let tmp120 = tmp30 * tmp117 + tmp14 * (tmp15 * tmp118 + tmp23 * tmp106) - tmp119;
+    let tmp121 = -(tmp12 * tmp120 - tmp119);
+    let tmp122 = tmp29 * tmp67;
+    let tmp123 = tmp29 * (tmp12 - 2.0 * (z * (tmp28 + 0.25 * tmp122)));
+    let tmp124 = tmp29 * tmp29;
+    let tmp125 = tmp124 + 2.0 * tmp14;
+    let tmp126 = tmp97
+        + tmp14
+            * (tmp12 * tmp72
+                - 2.0
+                    * (z
+                        * (tmp28 * tmp72
+                            - 0.25 * (tmp67 * (x * tmp29 - tmp15 * tmp125)))));
+    let tmp127 = tmp117
+        + tmp14
+            * (tmp12 * tmp109
+                - 2.0
+                    * (z
+                        * (tmp28 * tmp109
+                            - 0.25 * (tmp67 * (y * tmp29 - tmp23 * tmp125)))));
+    let tmp128 = (tmp12 - z * (tmp28 + 0.5 * tmp122)) * (z * tmp124);
+    let tmp129 = tmp123 - tmp30 * tmp128 - tmp14 * (tmp15 * tmp126 + tmp23 * tmp127);
+    let tmp130 = tmp12 * tmp14;
+    let tmp131 = tmp15 * tmp130;
+    let tmp132 = -(tmp54 * tmp131);
+    let tmp133 = -(tmp52 + tmp62 * tmp131);
+    let tmp134 = 0.5 * tmp42;
+    let tmp135 = -(tmp65 * tmp131 + tmp134);
+    let tmp136 = tmp77 + tmp93 * tmp131;
+    let tmp137 = -(tmp68 + tmp104 * tmp131);
+    let tmp138 = -(tmp118 - tmp120 * tmp131);
+    let tmp139 = tmp23 * tmp130;
+    let tmp140 = -(tmp54 * tmp139 - tmp52);
+    let tmp141 = -(tmp62 * tmp139);
+    let tmp142 = 0.5 * tmp61;
+    let tmp143 = -(tmp65 * tmp139 + tmp142);
+    let tmp144 = -(tmp91 - tmp93 * tmp139);
+    let tmp145 = -(tmp104 * tmp139 - tmp102);
+    let tmp146 = -(tmp106 - tmp120 * tmp139);
+    let tmp147 = tmp12 * tmp30;
+    let tmp148 = tmp134 - tmp54 * tmp147;
+    let tmp149 = tmp142 - tmp62 * tmp147;
+    let tmp150 = -(tmp65 * tmp147);
+    let tmp151 = tmp90 + tmp93 * tmp147;
+    let tmp152 = -(tmp97 + tmp104 * tmp147);
+    let tmp153 = -(tmp117 - tmp120 * tmp147);
     [
         [
             [-(tmp12 * tmp31), tmp56, tmp64, tmp66],
-            [tmp56, tmp12 * tmp81 - tmp80, tmp94, tmp105],
-            [tmp64, tmp94, tmp12 * tmp117 - tmp116, tmp122],
-            [tmp66, tmp105, tmp122, -(tmp124 + tmp12 * tmp130)],
+            [tmp56, tmp12 * tmp81 - tmp76, tmp94, tmp105],
+            [tmp64, tmp94, tmp12 * tmp116 - tmp113, tmp121],
+            [tmp66, tmp105, tmp121, -(tmp123 + tmp12 * tmp129)],
         ],
         [
-            [-(tmp55 - tmp31 * tmp132), tmp133, tmp134, tmp136],
-            [tmp133, -(tmp81 * tmp132 - tmp79), tmp137, tmp138],
-            [tmp134, tmp137, 0.5 * tmp114 - tmp117 * tmp132, tmp139],
-            [tmp136, tmp138, tmp139, tmp130 * tmp132 + 0.5 * tmp127],
+            [-(tmp55 - tmp31 * tmp131), tmp132, tmp133, tmp135],
+            [tmp132, -(tmp81 * tmp131 - tmp80), tmp136, tmp137],
+            [tmp133, tmp136, tmp114 - tmp116 * tmp131, tmp138],
+            [tmp135, tmp137, tmp138, tmp126 + tmp129 * tmp131],
         ],
         [
-            [-(tmp63 - tmp31 * tmp140), tmp141, tmp142, tmp144],
-            [tmp141, -(tmp81 * tmp140 + 0.5 * tmp78), tmp145, tmp146],
-            [tmp142, tmp145, -(tmp117 * tmp140 - tmp115), tmp147],
-            [tmp144, tmp146, tmp147, tmp130 * tmp140 + 0.5 * tmp128],
+            [-(tmp63 - tmp31 * tmp139), tmp140, tmp141, tmp143],
+            [tmp140, -(tmp79 + tmp81 * tmp139), tmp144, tmp145],
+            [tmp141, tmp144, -(tmp116 * tmp139 - tmp115), tmp146],
+            [tmp143, tmp145, tmp146, tmp127 + tmp129 * tmp139],
         ],
         [
-            [tmp28 + tmp31 * tmp148, tmp149, tmp150, tmp151],
-            [tmp149, 0.5 * tmp74 - tmp81 * tmp148, tmp152, tmp153],
-            [tmp150, tmp152, 0.5 * tmp110 - tmp117 * tmp148, tmp154],
-            [tmp151, tmp153, tmp154, tmp129 + tmp130 * tmp148],
+            [tmp28 + tmp31 * tmp147, tmp148, tmp149, tmp150],
+            [tmp148, tmp74 - tmp81 * tmp147, tmp151, tmp152],
+            [tmp149, tmp151, tmp110 - tmp116 * tmp147, tmp153],
+            [tmp150, tmp152, tmp153, tmp128 + tmp129 * tmp147],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 383 operations (plus 15 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 377 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -490,7 +482,7 @@ pub fn geodesic_acceleration(
     let tmp12 = 1.0 / (tmp5 + tmp8 * tmp8);
     let tmp13 = tmp12 * (tmp8 * tmp11);
     let tmp14 = 1.0 / -(tmp7 * (tmp6 - tmp8));
-    let tmp15 = tmp13 * (tmp7 * (1.0 + 0.5 * (tmp14 * (tmp1 * tmp7))));
+    let tmp15 = 0.5 * (tmp13 * (tmp7 * (2.0 + tmp14 * (tmp1 * tmp7))));
     let tmp16 = x * tmp7 + a * y;
     let tmp17 = x * tmp14;
     let tmp18 = tmp7 * tmp8;
@@ -512,128 +504,124 @@ pub fn geodesic_acceleration(
     let tmp34 = y * tmp7 - a * x;
     let tmp35 = tmp22 * tmp34;
     let tmp36 = tmp17 * tmp35;
-    let tmp37 = tmp33 + tmp36;
+    let tmp37 = tmp13 * (tmp33 + tmp36);
     let tmp38 = tmp21 * tmp34;
-    let tmp39 = 0.5 * tmp38;
-    let tmp40 = 2.0 * (tmp10 * (tmp13 * (0.5 * tmp37) - tmp39));
-    let tmp41 = 1.0 / tmp7;
-    let tmp42 = tmp21 * tmp41;
-    let tmp43 = z * tmp9;
-    let tmp44 = tmp23 * tmp43;
-    let tmp45 = x * tmp44;
-    let tmp46 = (tmp7
-        * ((tmp0 * z + tmp43 * (tmp14 * tmp18)) * (tmp11 * tmp12)
-            - 0.5 * (tmp43 * (M * tmp14))) - 0.5 * (tmp43 * (tmp11 * tmp14)))
+    let tmp39 = tmp10 * (tmp37 - tmp38);
+    let tmp40 = 1.0 / tmp7;
+    let tmp41 = tmp21 * tmp40;
+    let tmp42 = z * tmp9;
+    let tmp43 = tmp23 * tmp42;
+    let tmp44 = x * tmp43;
+    let tmp45 = (tmp7
+        * ((tmp0 * z + tmp42 * (tmp14 * tmp18)) * (tmp11 * tmp12)
+            - 0.5 * (tmp42 * (M * tmp14))) - 0.5 * (tmp42 * (tmp11 * tmp14)))
         * (tmp7 * tmp12);
-    let tmp47 = tmp7 * tmp10;
-    let tmp48 = tmp44 * tmp47;
-    let tmp49 = 0.5 * tmp45;
-    let tmp50 = tmp10 * (tmp49 - tmp16 * (tmp48 + 2.0 * tmp46));
-    let tmp51 = 2.0 * (z * (0.25 * tmp24 - 0.5 * tmp42));
-    let tmp52 = tmp29 * tmp41;
-    let tmp53 = z * (0.25 * tmp30 - 0.5 * tmp52);
+    let tmp46 = tmp7 * tmp10;
+    let tmp47 = tmp43 * tmp46;
+    let tmp48 = 0.5 * tmp44;
+    let tmp49 = tmp10 * (tmp48 - tmp16 * (tmp47 + 2.0 * tmp45));
+    let tmp50 = 2.0 * (z * (0.25 * tmp24 - 0.5 * tmp41));
+    let tmp51 = tmp29 * tmp40;
+    let tmp52 = z * (0.25 * tmp30 - 0.5 * tmp51);
+    let tmp53 = tmp34 * tmp45;
     let tmp54 = tmp34 * tmp46;
-    let tmp55 = tmp34 * tmp47;
-    let tmp56 = tmp44 * (y * 0.5 - tmp55);
-    let tmp57 = tmp10 * (tmp54 - 0.5 * tmp56);
-    let tmp58 = tmp29 * tmp34;
-    let tmp59 = tmp7 * (1.0 + 0.5 * (tmp14 * (tmp2 * tmp7)));
-    let tmp60 = tmp28 * tmp35;
-    let tmp61 = tmp13 * (tmp59 - tmp60);
-    let tmp62 = tmp41 * tmp44;
-    let tmp63 = k3 * tmp41;
-    let tmp64 = k3
-        * ((tmp13 - 2.0 * (z * (tmp46 + 0.25 * tmp62))) * tmp63 - 2.0 * (tmp46 * k0))
+    let tmp55 = tmp43 * (y * 0.5 - tmp54);
+    let tmp56 = tmp10 * (tmp53 - 0.5 * tmp55);
+    let tmp57 = tmp29 * tmp34;
+    let tmp58 = 0.5 * (tmp7 * (2.0 + tmp14 * (tmp2 * tmp7)));
+    let tmp59 = tmp28 * tmp35;
+    let tmp60 = tmp13 * (tmp58 - tmp59);
+    let tmp61 = tmp40 * tmp43;
+    let tmp62 = k3 * tmp40;
+    let tmp63 = k3
+        * ((tmp13 - 2.0 * (z * (tmp45 + 0.25 * tmp61))) * tmp62 - 2.0 * (tmp45 * k0))
         + (k1
             * (tmp21 * k0
-                + (k3 * (tmp50 - tmp51)
+                + (k3 * (tmp49 - tmp50)
                     + ((tmp15 + tmp16 * (tmp21 - tmp25)) * (k1 * tmp10)
-                        + k2 * (tmp32 - tmp40))))
+                        + k2 * (tmp32 - tmp39))))
             + k2
-                * (tmp29 * k0 + (tmp58 + tmp61) * (tmp10 * k2)
-                    - k3 * (2.0 * (tmp53 + tmp57))));
-    let tmp65 = 0.5 + tmp8 * tmp10;
-    let tmp66 = tmp34 * tmp65;
-    let tmp67 = tmp34 * tmp41;
-    let tmp68 = z * tmp10;
-    let tmp69 = tmp68 * (tmp27 * tmp41 + tmp16 * (tmp52 - tmp30 * tmp65));
+                * (tmp29 * k0 + (tmp57 + tmp60) * (tmp10 * k2)
+                    - 2.0 * (k3 * (tmp52 + tmp56))));
+    let tmp64 = 0.5 + tmp8 * tmp10;
+    let tmp65 = tmp34 * tmp64;
+    let tmp66 = tmp34 * tmp40;
+    let tmp67 = z * tmp10;
+    let tmp68 = (tmp21 * tmp66 - tmp13 * (tmp33 * tmp40 + tmp17 * tmp65)) * tmp67;
+    let tmp69 = tmp67 * (tmp27 * tmp40 + tmp16 * (tmp51 - tmp30 * tmp64));
     let tmp70 = tmp10 * tmp10;
     let tmp71 = tmp70
-        * (0.5 * (tmp34 * tmp45) - 2.0 * (tmp16 * (tmp54 - tmp44 * (y * 0.25 - tmp55))));
+        * (0.5 * (tmp34 * tmp44) - 2.0 * (tmp16 * (tmp53 - tmp43 * (y * 0.25 - tmp54))));
     let tmp72 = tmp69 - tmp71;
-    let tmp73 = 2.0
-        * (0.5 * (tmp21 * tmp67 - tmp13 * (tmp33 * tmp41 + tmp17 * tmp66)) * tmp68);
-    let tmp74 = k0 * (tmp50 + tmp51);
-    let tmp75 = tmp16 * tmp70;
-    let tmp76 = (tmp49 - tmp16 * (tmp46 + tmp48)) * tmp75;
-    let tmp77 = tmp3 * tmp41;
-    let tmp78 = 0.5 * (tmp24 - tmp42) * tmp77;
-    let tmp79 = k0 * (2.0 * (tmp57 - tmp53));
-    let tmp80 = tmp34 * tmp70;
-    let tmp81 = (tmp54 - tmp56) * tmp80;
-    let tmp82 = tmp77 * (0.5 * (tmp30 - tmp52));
-    let tmp83 = k0 * k0;
-    let tmp84 = k1
-        * (k2 * (tmp72 + tmp73)
-            + k1 * (tmp68 * (tmp15 * tmp41 + tmp16 * (tmp42 - tmp24 * tmp65)) - tmp76)
-            - tmp74 - 2.0 * (k3 * tmp78))
+    let tmp73 = k0 * (tmp49 + tmp50);
+    let tmp74 = tmp16 * tmp70;
+    let tmp75 = (tmp48 - tmp16 * (tmp45 + tmp47)) * tmp74;
+    let tmp76 = 0.5 * (tmp3 * tmp40);
+    let tmp77 = (tmp24 - tmp41) * tmp76;
+    let tmp78 = tmp34 * tmp70;
+    let tmp79 = (tmp53 - tmp55) * tmp78;
+    let tmp80 = tmp76 * (tmp30 - tmp51);
+    let tmp81 = 2.0 * (k0 * (tmp56 - tmp52));
+    let tmp82 = k0 * k0;
+    let tmp83 = k1
+        * (k2 * (tmp68 + tmp72)
+            + k1 * (tmp67 * (tmp15 * tmp40 + tmp16 * (tmp41 - tmp24 * tmp64)) - tmp75)
+            - tmp73 - 2.0 * (k3 * tmp77))
         + k2
-            * (tmp79
-                + k2
-                    * (tmp81
-                        + tmp68
-                            * (tmp13 * (tmp41 * tmp59 - tmp28 * tmp66) + tmp29 * tmp67))
-                - 2.0 * (k3 * tmp82))
-        + (tmp46 * tmp83 + tmp63 * tmp63 * (z * (tmp13 - z * (tmp46 + 0.5 * tmp62))));
-    let tmp85 = z * tmp41;
-    let tmp86 = k0 * (tmp32 + tmp40);
-    let tmp87 = tmp80 * (tmp13 * tmp37 - tmp39);
-    let tmp88 = tmp75 * (tmp27 + tmp16 * (0.5 * tmp29 - tmp31));
-    let tmp89 = tmp41 * tmp41 + tmp10 * 2.0;
-    let tmp90 = k2
+            * (k2
+                * (tmp79
+                    + tmp67 * (tmp13 * (tmp40 * tmp58 - tmp28 * tmp65) + tmp29 * tmp66))
+                + tmp81 - 2.0 * (k3 * tmp80))
+        + (tmp45 * tmp82 + tmp62 * tmp62 * (z * (tmp13 - z * (tmp45 + 0.5 * tmp61))));
+    let tmp84 = z * tmp40;
+    let tmp85 = k0 * (tmp32 + tmp39);
+    let tmp86 = tmp78 * (tmp37 - 0.5 * tmp38);
+    let tmp87 = tmp74 * (tmp27 + tmp16 * (0.5 * tmp29 - tmp31));
+    let tmp88 = tmp40 * tmp40 + tmp10 * 2.0;
+    let tmp89 = k2
         * (k2
-            * (tmp70 * (tmp27 * tmp34 + tmp16 * (tmp58 + tmp13 * (tmp59 - 2.0 * tmp60)))
-                + tmp87) + (k3 * (tmp69 + tmp71 - tmp73) + tmp86) + 2.0 * (k1 * tmp88))
+            * (tmp70 * (tmp27 * tmp34 + tmp16 * (tmp57 + tmp13 * (tmp58 - 2.0 * tmp59)))
+                + tmp86) + (k3 * (tmp69 + tmp71 - tmp68) + tmp85) + 2.0 * (k1 * tmp87))
         + k3
-            * (tmp74
+            * (tmp73
                 + k3
-                    * (tmp78
+                    * (tmp77
                         + tmp10
-                            * (tmp41 * (tmp13 * tmp16)
+                            * (tmp40 * (tmp13 * tmp16)
                                 + z
-                                    * (0.5 * (tmp41 * tmp45)
+                                    * (0.5 * (tmp40 * tmp44)
                                         - 2.0
-                                            * (tmp16 * (tmp41 * tmp46 + 0.25 * (tmp44 * tmp89))))))
-                + 2.0 * (k1 * tmp76))
-        + ((tmp15 + tmp16 * (0.5 * tmp21 - tmp25)) * (tmp75 * (k1 * k1))
-            - 0.5 * (tmp21 * tmp83));
-    let tmp91 = k3
+                                            * (tmp16 * (tmp40 * tmp45 + 0.25 * (tmp43 * tmp88))))))
+                + 2.0 * (k1 * tmp75))
+        + ((tmp15 + tmp16 * (0.5 * tmp21 - tmp25)) * (tmp74 * (k1 * k1))
+            - 0.5 * (tmp21 * tmp82));
+    let tmp90 = k3
         * (k3
-            * (tmp82
+            * (tmp80
                 + tmp10
-                    * (tmp13 * tmp67
+                    * (tmp13 * tmp66
                         - 2.0
                             * (z
-                                * (tmp46 * tmp67
-                                    - 0.25 * (tmp44 * (y * tmp41 - tmp34 * tmp89)))))) - tmp79
-            - 2.0 * (k2 * tmp81))
+                                * (tmp45 * tmp66
+                                    - 0.25 * (tmp43 * (y * tmp40 - tmp34 * tmp88)))))) - tmp81
+            - 2.0 * (k2 * tmp79))
         - k1
-            * (tmp86
-                - (k3 * (tmp73 - tmp72)
+            * (tmp85
+                - (k3 * (tmp68 - tmp72)
                     + k1
                         * (tmp70
                             * (tmp15 * tmp34
-                                + tmp16 * (tmp38 - tmp13 * (tmp33 + 2.0 * tmp36))) - tmp88))
-                + 2.0 * (k2 * tmp87))
-        + ((tmp61 + 0.5 * tmp58) * (tmp80 * (k2 * k2)) - 0.5 * (tmp29 * tmp83));
-    let tmp92 = tmp13
-        * (tmp64 - (tmp84 * tmp85 + tmp10 * (tmp16 * tmp90 + tmp34 * tmp91)));
-    let tmp93 = tmp10 * tmp92;
+                                + tmp16 * (tmp38 - tmp13 * (tmp33 + 2.0 * tmp36))) - tmp87))
+                + 2.0 * (k2 * tmp86))
+        + ((tmp60 + 0.5 * tmp57) * (tmp78 * (k2 * k2)) - 0.5 * (tmp29 * tmp82));
+    let tmp91 = tmp13
+        * (tmp63 - (tmp83 * tmp84 + tmp10 * (tmp16 * tmp89 + tmp34 * tmp90)));
+    let tmp92 = tmp10 * tmp91;
     [
-        tmp64 + tmp92,
-        -(tmp90 + tmp16 * tmp93),
-        -(tmp91 + tmp34 * tmp93),
-        -(tmp84 + tmp85 * tmp92),
+        tmp63 + tmp91,
+        -(tmp89 + tmp16 * tmp92),
+        -(tmp90 + tmp34 * tmp92),
+        -(tmp83 + tmp84 * tmp91),
     ]
 }
 /// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 129 operations (plus 15 in the prelude).
@@ -796,7 +784,7 @@ pub fn hamiltonian_rhs_x4(
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2041 operations (plus 15 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2033 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
@@ -844,14 +832,14 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp39 = tmp38 - x * a;
     let tmp40 = tmp7 * tmp15;
     let tmp41 = tmp0 * tmp40;
-    let tmp42 = tmp7 * (1.0 + 0.5 * tmp41);
+    let tmp42 = 0.5 * (tmp7 * (2.0 + tmp41));
     let tmp43 = x * tmp25;
     let tmp44 = tmp23 * tmp43;
     let tmp45 = tmp30 * tmp43;
     let tmp46 = tmp39 * tmp45;
-    let tmp47 = 2.0 * tmp36
-        - tmp34
-            * (2.0
+    let tmp47 = 2.0
+        * (tmp36
+            - tmp34
                 * (tmp13 * (tmp39 * (tmp42 - 2.0 * tmp44) - tmp22 * tmp37)
                     + tmp22 * tmp46));
     let tmp48 = tmp22 * tmp45;
@@ -863,128 +851,131 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp54 = tmp50 * tmp53;
     let tmp55 = tmp10 * tmp50;
     let tmp56 = tmp15 * tmp55;
-    let tmp57 = 0.5 * tmp56;
-    let tmp58 = tmp7 * tmp11;
-    let tmp59 = (tmp7 * (0.5 * (tmp52 - tmp54)) - tmp57) * tmp58;
-    let tmp60 = 1.0 / tmp7;
-    let tmp61 = z * tmp60;
-    let tmp62 = tmp20 * (0.5 * (tmp48 + tmp49)) - tmp59 * tmp61;
-    let tmp63 = tmp20 * tmp39;
-    let tmp64 = tmp13 * tmp63;
-    let tmp65 = 0.5 * tmp31;
-    let tmp66 = tmp65 - tmp62 * tmp64;
-    let tmp67 = tmp45 * tmp61;
-    let tmp68 = tmp20 * tmp50;
-    let tmp69 = z + tmp68;
-    let tmp70 = tmp7 * tmp50;
-    let tmp71 = tmp35 * tmp70;
-    let tmp72 = tmp13 * tmp15;
-    let tmp73 = 2.0 * (tmp23 * tmp59);
-    let tmp74 = tmp73 + (tmp67 - (0.5 * (x * tmp69) - tmp71) * tmp72);
-    let tmp75 = tmp61 * tmp74;
-    let tmp76 = x * tmp39;
-    let tmp77 = y * tmp22;
-    let tmp78 = tmp76 - tmp77;
-    let tmp79 = tmp20 * tmp25;
-    let tmp80 = tmp78 * tmp79;
-    let tmp81 = tmp32 - tmp46;
-    let tmp82 = tmp20 * (0.5 * (tmp13 * (tmp37 + (tmp18 + tmp80)) + tmp81));
-    let tmp83 = tmp63 * tmp82;
-    let tmp84 = 0.5 * (tmp75 - tmp45) - tmp83;
-    let tmp85 = tmp13 * tmp61;
-    let tmp86 = 0.5 * tmp74;
-    let tmp87 = tmp86 - tmp84 * tmp85;
-    let tmp88 = tmp7 * tmp23;
-    let tmp89 = tmp50 * tmp72;
-    let tmp90 = tmp35 * (tmp22 * tmp59 - (x * 0.5 - tmp88) * tmp89);
-    let tmp91 = tmp8 * tmp20;
-    let tmp92 = 0.5 + tmp91;
-    let tmp93 = tmp22 * tmp60;
-    let tmp94 = z * tmp20;
-    let tmp95 = 2.0 * (tmp13 * (tmp42 * tmp60 - tmp92 * (tmp16 * tmp22)) + tmp45 * tmp93)
-        * tmp94 + 2.0 * tmp90;
-    let tmp96 = tmp59 + tmp62 * tmp85;
-    let tmp97 = tmp13 * tmp23;
-    let tmp98 = 0.5 * tmp45;
-    let tmp99 = tmp98 - tmp62 * tmp97;
-    let tmp100 = tmp13 * (tmp42 - tmp44);
-    let tmp101 = tmp35 * (tmp100 + 0.5 * tmp48);
-    let tmp102 = tmp82 + tmp64 * tmp84;
-    let tmp103 = tmp20 * (0.5 * (tmp48 + tmp100));
-    let tmp104 = tmp13 * tmp62;
-    let tmp105 = tmp10
+    let tmp57 = tmp7 * tmp11;
+    let tmp58 = 0.5 * ((tmp7 * (tmp52 - tmp54) - tmp56) * tmp57);
+    let tmp59 = 1.0 / tmp7;
+    let tmp60 = z * tmp59;
+    let tmp61 = 0.5 * (tmp20 * (tmp48 + tmp49)) - tmp58 * tmp60;
+    let tmp62 = tmp20 * tmp39;
+    let tmp63 = tmp13 * tmp62;
+    let tmp64 = 0.5 * tmp31;
+    let tmp65 = tmp64 - tmp61 * tmp63;
+    let tmp66 = tmp45 * tmp60;
+    let tmp67 = tmp20 * tmp50;
+    let tmp68 = z + tmp67;
+    let tmp69 = tmp7 * tmp50;
+    let tmp70 = tmp35 * tmp69;
+    let tmp71 = tmp13 * tmp15;
+    let tmp72 = 2.0 * (tmp23 * tmp58);
+    let tmp73 = tmp66 - (0.5 * (x * tmp68) - tmp70) * tmp71 + tmp72;
+    let tmp74 = tmp60 * tmp73;
+    let tmp75 = x * tmp39;
+    let tmp76 = y * tmp22;
+    let tmp77 = tmp75 - tmp76;
+    let tmp78 = tmp20 * tmp25;
+    let tmp79 = tmp77 * tmp78;
+    let tmp80 = tmp32 - tmp46;
+    let tmp81 = 0.5 * (tmp20 * (tmp13 * (tmp37 + (tmp18 + tmp79)) + tmp80));
+    let tmp82 = tmp62 * tmp81;
+    let tmp83 = 0.5 * (tmp74 - tmp45) - tmp82;
+    let tmp84 = tmp13 * tmp60;
+    let tmp85 = 0.5 * tmp73;
+    let tmp86 = tmp85 - tmp83 * tmp84;
+    let tmp87 = tmp7 * tmp23;
+    let tmp88 = tmp50 * tmp71;
+    let tmp89 = tmp35 * (tmp22 * tmp58 - (x * 0.5 - tmp87) * tmp88);
+    let tmp90 = tmp8 * tmp20;
+    let tmp91 = 0.5 + tmp90;
+    let tmp92 = tmp22 * tmp59;
+    let tmp93 = z * tmp20;
+    let tmp94 = 2.0
+        * (tmp89
+            + (tmp13 * (tmp42 * tmp59 - tmp91 * (tmp16 * tmp22)) + tmp45 * tmp92)
+                * tmp93);
+    let tmp95 = tmp58 + tmp61 * tmp84;
+    let tmp96 = tmp13 * tmp23;
+    let tmp97 = 0.5 * tmp45;
+    let tmp98 = tmp97 - tmp61 * tmp96;
+    let tmp99 = tmp13 * (tmp42 - tmp44);
+    let tmp100 = tmp35 * (tmp99 + 0.5 * tmp48);
+    let tmp101 = tmp81 + tmp63 * tmp83;
+    let tmp102 = 0.5 * (tmp20 * (tmp48 + tmp99));
+    let tmp103 = tmp13 * tmp61;
+    let tmp104 = tmp10
         + 2.0
             * (tmp7
                 * (M
                     - (tmp10 + tmp7 * (0.5 * M - tmp28) * 0.8888888888888888)
                         * (tmp11 * tmp24) * 3.0));
-    let tmp106 = x * tmp105;
-    let tmp107 = 1.0 + tmp40 * (tmp4 * 0.16666666666666666 - tmp8) * 1.5;
-    let tmp108 = tmp21 * tmp107;
-    let tmp109 = tmp29 * tmp108;
-    let tmp110 = tmp11 * tmp25;
-    let tmp111 = (tmp7 * (tmp29 + tmp16 * (tmp109 + tmp106 * 1.5))
-        + tmp10 * (1.0 + tmp16 * tmp108)) * tmp110;
-    let tmp112 = tmp13 * tmp84;
-    let tmp113 = tmp112 - tmp98;
-    let tmp114 = tmp31 * tmp61;
-    let tmp115 = tmp34 * tmp39;
-    let tmp116 = tmp70 * tmp115;
-    let tmp117 = 2.0 * (tmp59 * tmp63);
-    let tmp118 = tmp117 + (tmp114 - tmp72 * (0.5 * (y * tmp69) - tmp116));
-    let tmp119 = tmp61 * tmp118;
-    let tmp120 = tmp23 * tmp82 + 0.5 * (tmp119 - tmp31);
-    let tmp121 = 0.5 * tmp118;
-    let tmp122 = tmp121 - tmp85 * tmp120;
-    let tmp123 = 0.5 * tmp46;
-    let tmp124 = tmp115 * (tmp13 * (tmp37 + tmp43 * tmp63) - tmp123);
-    let tmp125 = tmp32 + tmp46;
-    let tmp126 = tmp23 * tmp39;
-    let tmp127 = tmp59 * tmp126;
-    let tmp128 = tmp18 - tmp37;
-    let tmp129 = tmp76 + tmp77;
-    let tmp130 = z * tmp7;
-    let tmp131 = 2.0 * (tmp50 * tmp126);
-    let tmp132 = 0.5 * (tmp50 * tmp129);
-    let tmp133 = tmp20
-        * (tmp13
-            * (0.5
-                * (tmp61 * tmp128
-                    - tmp15
-                        * (tmp20 * (tmp7 * (tmp129 * tmp130 - tmp131) + tmp132)
-                            + 0.5 * (z * tmp129)))) + (tmp61 * (0.5 * tmp125) + tmp127));
-    let tmp134 = tmp15 * tmp15;
-    let tmp135 = tmp24 * tmp134;
-    let tmp136 = tmp11 * tmp135;
-    let tmp137 = tmp136
+    let tmp105 = x * tmp104;
+    let tmp106 = 1.0 + tmp40 * (tmp4 * 0.16666666666666666 - tmp8) * 1.5;
+    let tmp107 = tmp21 * tmp106;
+    let tmp108 = tmp29 * tmp107;
+    let tmp109 = tmp11 * tmp25;
+    let tmp110 = (tmp7 * (tmp29 + tmp16 * (tmp108 + tmp105 * 1.5))
+        + tmp10 * (1.0 + tmp16 * tmp107)) * tmp109;
+    let tmp111 = tmp13 * tmp83;
+    let tmp112 = tmp111 - tmp97;
+    let tmp113 = tmp31 * tmp60;
+    let tmp114 = tmp34 * tmp39;
+    let tmp115 = tmp69 * tmp114;
+    let tmp116 = 2.0 * (tmp58 * tmp62);
+    let tmp117 = tmp113 - tmp71 * (0.5 * (y * tmp68) - tmp115) + tmp116;
+    let tmp118 = tmp60 * tmp117;
+    let tmp119 = tmp23 * tmp81 + 0.5 * (tmp118 - tmp31);
+    let tmp120 = 0.5 * tmp117;
+    let tmp121 = tmp120 - tmp84 * tmp119;
+    let tmp122 = 0.5 * tmp46;
+    let tmp123 = tmp114 * (tmp13 * (tmp37 + tmp43 * tmp62) - tmp122);
+    let tmp124 = tmp32 + tmp46;
+    let tmp125 = tmp23 * tmp39;
+    let tmp126 = tmp58 * tmp125;
+    let tmp127 = tmp18 - tmp37;
+    let tmp128 = tmp75 + tmp76;
+    let tmp129 = z * tmp7;
+    let tmp130 = 2.0 * (tmp50 * tmp125);
+    let tmp131 = 0.5 * (tmp50 * tmp128);
+    let tmp132 = tmp20
+        * (tmp126 + 0.5 * (tmp60 * tmp124)
+            + 0.5
+                * (tmp13
+                    * (tmp60 * tmp127
+                        - tmp15
+                            * (tmp20 * (tmp7 * (tmp128 * tmp129 - tmp130) + tmp131)
+                                + 0.5 * (z * tmp128)))));
+    let tmp133 = tmp15 * tmp15;
+    let tmp134 = tmp24 * tmp133;
+    let tmp135 = tmp11 * tmp134;
+    let tmp136 = tmp135
         * (y
-            * (tmp7 * (tmp106 + tmp109 * 0.6666666666666666) * 6.0
-                + tmp10 * tmp108 * 4.0));
-    let tmp138 = tmp20 * (0.5 * (tmp125 + tmp13 * (tmp128 - tmp79 * tmp129)));
-    let tmp139 = tmp13 * tmp120;
-    let tmp140 = tmp139 - tmp65;
-    let tmp141 = tmp137 * 0.125;
-    let tmp142 = z - tmp68;
-    let tmp143 = tmp73 - (tmp67 - tmp72 * (tmp71 + 0.5 * (x * tmp142)));
-    let tmp144 = tmp59 - 0.5 * (tmp20 * (tmp22 * tmp74 + tmp39 * tmp118));
-    let tmp145 = tmp121 + tmp64 * tmp144;
-    let tmp146 = 0.5 * tmp81;
-    let tmp147 = tmp61 * tmp146;
-    let tmp148 = tmp18 + tmp37;
-    let tmp149 = tmp61 * tmp148;
-    let tmp150 = tmp78 * tmp130;
-    let tmp151 = z * tmp78;
-    let tmp152 = 0.5 * tmp151;
-    let tmp153 = tmp20
-        * (tmp13
-            * (0.5
-                * (tmp15 * (tmp20 * (tmp132 - tmp7 * (tmp131 + tmp150)) - tmp152)
-                    - tmp149)) - tmp147 - tmp127);
-    let tmp154 = tmp2 * tmp60;
-    let tmp155 = 0.5 * (x * tmp72 - tmp45 * tmp60) * tmp154;
-    let tmp156 = tmp13 * tmp144;
-    let tmp157 = tmp59 + tmp156;
-    let tmp158 = 0.5 * tmp54;
+            * (tmp7 * (tmp105 + tmp108 * 0.6666666666666666) * 6.0
+                + tmp10 * tmp107 * 4.0));
+    let tmp137 = 0.5 * (tmp20 * (tmp124 + tmp13 * (tmp127 - tmp78 * tmp128)));
+    let tmp138 = tmp13 * tmp119;
+    let tmp139 = tmp138 - tmp64;
+    let tmp140 = tmp136 * 0.125;
+    let tmp141 = z - tmp67;
+    let tmp142 = tmp72 - (tmp66 - tmp71 * (tmp70 + 0.5 * (x * tmp141)));
+    let tmp143 = tmp58 - 0.5 * (tmp20 * (tmp22 * tmp73 + tmp39 * tmp117));
+    let tmp144 = tmp120 + tmp63 * tmp143;
+    let tmp145 = 0.5 * tmp80;
+    let tmp146 = tmp60 * tmp145;
+    let tmp147 = tmp18 + tmp37;
+    let tmp148 = tmp60 * tmp147;
+    let tmp149 = tmp77 * tmp129;
+    let tmp150 = z * tmp77;
+    let tmp151 = 0.5 * tmp150;
+    let tmp152 = tmp20
+        * (0.5
+            * (tmp13
+                * (tmp15 * (tmp20 * (tmp131 - tmp7 * (tmp130 + tmp149)) - tmp151)
+                    - tmp148)) - tmp146 - tmp126);
+    let tmp153 = 0.5 * (tmp2 * tmp59);
+    let tmp154 = (x * tmp71 - tmp45 * tmp59) * tmp153;
+    let tmp155 = tmp13 * tmp143;
+    let tmp156 = tmp58 + tmp155;
+    let tmp157 = 0.5 * tmp54;
+    let tmp158 = 0.5 * tmp56;
     let tmp159 = 2.0
         * (tmp7
             * (tmp52
@@ -993,155 +984,156 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                         - (tmp15 * (z * tmp10)
                             + tmp7
                                 * (z * tmp53
-                                    + 4.0 * (tmp58 * (tmp7 * (tmp52 - tmp158) - tmp57)))))
+                                    + 4.0 * (tmp57 * (tmp7 * (tmp52 - tmp157) - tmp158)))))
                 - 2.0 * tmp54)) - tmp56;
     let tmp160 = z * tmp8;
     let tmp161 = tmp160 + tmp50 * 1.5;
-    let tmp162 = tmp12 * tmp135;
-    let tmp163 = tmp55 * tmp134;
-    let tmp164 = tmp58
+    let tmp162 = tmp12 * tmp134;
+    let tmp163 = tmp55 * tmp133;
+    let tmp164 = tmp57
         * (tmp7
-            * (0.25 * (tmp15 * (2.0 * (tmp54 * tmp108) - x * tmp159))
-                - (tmp50 * tmp108 + tmp21 * tmp161) * tmp162) + 0.5 * (tmp108 * tmp163));
+            * (0.25 * (tmp15 * (2.0 * (tmp54 * tmp107) - x * tmp159))
+                - (tmp50 * tmp107 + tmp21 * tmp161) * tmp162) + 0.5 * (tmp107 * tmp163));
     let tmp165 = tmp15 * tmp22;
-    let tmp166 = tmp108 * tmp165;
+    let tmp166 = tmp107 * tmp165;
     let tmp167 = y * (tmp42 + tmp166);
-    let tmp168 = 1.0 - tmp91 * 1.3333333333333333;
-    let tmp169 = tmp39 * tmp108;
-    let tmp170 = 1.5 * (tmp7 * (tmp76 * tmp168 - tmp77 * tmp168));
+    let tmp168 = 1.0 - tmp90 * 1.3333333333333333;
+    let tmp169 = tmp39 * tmp107;
+    let tmp170 = 1.5 * (tmp7 * (tmp75 * tmp168 - tmp76 * tmp168));
     let tmp171 = tmp37 + 0.5 * tmp18;
     let tmp172 = 2.0 * tmp171;
-    let tmp173 = tmp45 * tmp77;
+    let tmp173 = tmp45 * tmp76;
     let tmp174 = tmp39 * tmp47;
-    let tmp175 = tmp22 * tmp84;
+    let tmp175 = tmp22 * tmp83;
     let tmp176 = tmp45 * tmp171;
-    let tmp177 = tmp39 * tmp111;
+    let tmp177 = tmp39 * tmp110;
     let tmp178 = tmp31 * tmp42;
     let tmp179 = 0.5 * (tmp177 - tmp178);
-    let tmp180 = tmp97 * tmp120 - tmp82;
-    let tmp181 = tmp42 * tmp59;
-    let tmp182 = tmp86 + tmp97 * tmp144;
-    let tmp183 = tmp72 * tmp108;
+    let tmp180 = tmp96 * tmp119 - tmp81;
+    let tmp181 = tmp42 * tmp58;
+    let tmp182 = tmp85 + tmp96 * tmp143;
+    let tmp183 = tmp71 * tmp107;
     let tmp184 = tmp13 + x * (tmp183 + 2.0 * tmp45);
     let tmp185 = tmp45 + tmp183;
     let tmp186 = x * z;
     let tmp187 = tmp25 * tmp186;
-    let tmp188 = x - tmp88 * 4.0;
+    let tmp188 = x - tmp87 * 4.0;
     let tmp189 = tmp22 + tmp7 * tmp188;
-    let tmp190 = 0.5 * (tmp59 * (x * tmp8)) - 0.25 * (tmp45 * tmp50);
-    let tmp191 = z * tmp72;
-    let tmp192 = tmp144 * (tmp13 * tmp133);
-    let tmp193 = tmp7 * tmp63;
+    let tmp190 = 0.5 * (tmp58 * (x * tmp8)) - 0.25 * (tmp45 * tmp50);
+    let tmp191 = z * tmp71;
+    let tmp192 = tmp143 * (tmp13 * tmp132);
+    let tmp193 = tmp7 * tmp62;
     let tmp194 = tmp39 + tmp7 * (y - 4.0 * tmp193);
-    let tmp195 = 0.25 * (tmp186 * (tmp14 * tmp72));
+    let tmp195 = 0.25 * (tmp186 * (tmp14 * tmp71));
     let tmp196 = 0.25 * tmp185;
     let tmp197 = y * tmp50;
     let tmp198 = x * tmp31;
-    let tmp199 = tmp124 * tmp145 + (tmp138 * tmp157 - tmp36 * tmp182);
+    let tmp199 = tmp123 * tmp144 + (tmp137 * tmp156 - tmp36 * tmp182);
     let tmp200 = tmp1 * tmp40;
-    let tmp201 = tmp7 * (1.0 + 0.5 * tmp200);
+    let tmp201 = 0.5 * (tmp7 * (2.0 + tmp200));
     let tmp202 = tmp22 * tmp201;
     let tmp203 = 2.0 * tmp27;
-    let tmp204 = tmp34
-        * (2.0 * (tmp13 * (tmp202 + tmp39 * (tmp18 - tmp203)) + tmp32 * tmp39))
-        + 2.0 * tmp124;
+    let tmp204 = 2.0
+        * (tmp123
+            + tmp34 * (tmp13 * (tmp202 + tmp39 * (tmp18 - tmp203)) + tmp32 * tmp39));
     let tmp205 = y * 0.5 - tmp193;
-    let tmp206 = tmp115 * (tmp39 * tmp59 - tmp89 * tmp205);
+    let tmp206 = tmp114 * (tmp39 * tmp58 - tmp88 * tmp205);
     let tmp207 = y * tmp15;
-    let tmp208 = tmp39 * tmp60;
-    let tmp209 = tmp94
-        * (2.0 * (tmp13 * (tmp60 * tmp201 - tmp92 * (tmp39 * tmp207)) + tmp31 * tmp208))
-        + 2.0 * tmp206;
-    let tmp210 = tmp201 - tmp26 * tmp63;
-    let tmp211 = 0.5 * tmp49;
-    let tmp212 = tmp115 * (tmp13 * tmp210 + tmp211);
-    let tmp213 = tmp20 * (tmp211 + tmp13 * (0.5 * tmp210));
-    let tmp214 = y * tmp105;
-    let tmp215 = tmp38 * tmp107;
-    let tmp216 = tmp29 * tmp215;
-    let tmp217 = tmp110
-        * (tmp7 * (tmp29 + tmp207 * (tmp216 + 1.5 * tmp214))
-            + tmp10 * (1.0 + tmp207 * tmp215));
-    let tmp218 = tmp117 - (tmp114 - tmp72 * (tmp116 + 0.5 * (y * tmp142)));
-    let tmp219 = tmp20
-        * (tmp127 - tmp147
-            - tmp13
-                * (0.5
-                    * (tmp149
+    let tmp208 = tmp39 * tmp59;
+    let tmp209 = 2.0
+        * (tmp206
+            + tmp93
+                * (tmp13 * (tmp59 * tmp201 - tmp91 * (tmp39 * tmp207))
+                    + tmp31 * tmp208));
+    let tmp210 = tmp13 * (tmp201 - tmp26 * tmp62);
+    let tmp211 = tmp114 * (tmp210 + 0.5 * tmp49);
+    let tmp212 = 0.5 * (tmp20 * (tmp49 + tmp210));
+    let tmp213 = y * tmp104;
+    let tmp214 = tmp38 * tmp106;
+    let tmp215 = tmp29 * tmp214;
+    let tmp216 = tmp109
+        * (tmp7 * (tmp29 + tmp207 * (tmp215 + 1.5 * tmp213))
+            + tmp10 * (1.0 + tmp207 * tmp214));
+    let tmp217 = tmp116 - (tmp113 - tmp71 * (tmp115 + 0.5 * (y * tmp141)));
+    let tmp218 = tmp20
+        * (tmp126 - tmp146
+            - 0.5
+                * (tmp13
+                    * (tmp148
                         + tmp15
-                            * (tmp152 + tmp20 * (tmp132 + tmp7 * (tmp150 - tmp131))))));
-    let tmp220 = tmp154 * (0.5 * (y * tmp72 - tmp31 * tmp60));
-    let tmp221 = tmp58
+                            * (tmp151 + tmp20 * (tmp131 + tmp7 * (tmp149 - tmp130))))));
+    let tmp219 = tmp153 * (y * tmp71 - tmp31 * tmp59);
+    let tmp220 = tmp57
         * (tmp7
-            * (0.25 * (tmp15 * (2.0 * (tmp54 * tmp215) - y * tmp159))
-                - tmp162 * (tmp50 * tmp215 + tmp38 * tmp161)) + 0.5 * (tmp163 * tmp215));
-    let tmp222 = tmp22 * tmp215;
-    let tmp223 = tmp37 + 2.0 * tmp18;
-    let tmp224 = x * (tmp201 + tmp215 * (tmp15 * tmp39));
-    let tmp225 = tmp32 - tmp123;
-    let tmp226 = tmp39 * tmp198;
-    let tmp227 = (6.0 * (tmp7 * (tmp214 + 0.6666666666666666 * tmp216))
-        + 4.0 * (tmp10 * tmp215)) * (x * tmp136);
-    let tmp228 = tmp31 * (tmp18 + 0.5 * tmp37);
-    let tmp229 = tmp45 * tmp201;
-    let tmp230 = tmp22 * tmp217;
-    let tmp231 = 0.5 * (tmp229 - tmp230);
-    let tmp232 = z * tmp77;
-    let tmp233 = 0.5 * (tmp14 * tmp59) - 0.25 * (tmp31 * tmp50);
-    let tmp234 = tmp72 * tmp215;
-    let tmp235 = tmp31 + tmp234;
-    let tmp236 = 0.25 * tmp235;
-    let tmp237 = x * tmp50;
-    let tmp238 = tmp59 * tmp201;
-    let tmp239 = tmp13 + y * (tmp234 + 2.0 * tmp31);
-    let tmp240 = tmp50 * tmp50;
-    let tmp241 = z * tmp15;
-    let tmp242 = 2.0 * (tmp3 + tmp7 * (tmp7 + tmp50 * tmp241));
-    let tmp243 = z * 4.0;
-    let tmp244 = tmp50 * (tmp4 * tmp15) + tmp7 * (tmp243 - 6.0 * (tmp40 * tmp50));
-    let tmp245 = tmp15 * tmp50;
-    let tmp246 = tmp8 * tmp15;
-    let tmp247 = tmp11 * tmp51;
-    let tmp248 = tmp15 * tmp244;
-    let tmp249 = 0.5 * tmp247 - tmp248 * 0.0625;
-    let tmp250 = tmp11
-        * (0.25 * (tmp240 * (tmp10 * tmp134))
+            * (0.25 * (tmp15 * (2.0 * (tmp54 * tmp214) - y * tmp159))
+                - tmp162 * (tmp50 * tmp214 + tmp38 * tmp161)) + 0.5 * (tmp163 * tmp214));
+    let tmp221 = tmp22 * tmp214;
+    let tmp222 = tmp37 + 2.0 * tmp18;
+    let tmp223 = x * (tmp201 + tmp214 * (tmp15 * tmp39));
+    let tmp224 = tmp32 - tmp122;
+    let tmp225 = tmp39 * tmp198;
+    let tmp226 = (6.0 * (tmp7 * (tmp213 + 0.6666666666666666 * tmp215))
+        + 4.0 * (tmp10 * tmp214)) * (x * tmp135);
+    let tmp227 = tmp31 * (tmp18 + 0.5 * tmp37);
+    let tmp228 = tmp45 * tmp201;
+    let tmp229 = tmp22 * tmp216;
+    let tmp230 = 0.5 * (tmp228 - tmp229);
+    let tmp231 = z * tmp76;
+    let tmp232 = 0.5 * (tmp14 * tmp58) - 0.25 * (tmp31 * tmp50);
+    let tmp233 = tmp71 * tmp214;
+    let tmp234 = tmp31 + tmp233;
+    let tmp235 = 0.25 * tmp234;
+    let tmp236 = x * tmp50;
+    let tmp237 = tmp58 * tmp201;
+    let tmp238 = tmp13 + y * (tmp233 + 2.0 * tmp31);
+    let tmp239 = tmp50 * tmp50;
+    let tmp240 = z * tmp15;
+    let tmp241 = 2.0 * (tmp3 + tmp7 * (tmp7 + tmp50 * tmp240));
+    let tmp242 = z * 4.0;
+    let tmp243 = tmp50 * (tmp4 * tmp15) + tmp7 * (tmp242 - 6.0 * (tmp40 * tmp50));
+    let tmp244 = tmp15 * tmp50;
+    let tmp245 = tmp8 * tmp15;
+    let tmp246 = tmp11 * tmp51;
+    let tmp247 = tmp15 * tmp243;
+    let tmp248 = 0.5 * tmp246 - tmp247 * 0.0625;
+    let tmp249 = tmp11
+        * (0.25 * (tmp239 * (tmp10 * tmp133))
             - tmp7
                 * ((tmp3 - tmp11 * (tmp51 * tmp51)
                     + 1.5
-                        * ((tmp15 * tmp240
-                            + tmp7 * (tmp242 + 0.5 * (tmp244 * tmp245))
-                                * 0.3333333333333333) * tmp246)) * (tmp7 * tmp12)
+                        * ((tmp15 * tmp239
+                            + tmp7 * (tmp241 + 0.5 * (tmp243 * tmp244))
+                                * 0.3333333333333333) * tmp245)) * (tmp7 * tmp12)
                     + tmp15
                         * (2.0
                             * (tmp50
-                                * (tmp10 * tmp249 - M * (0.5 * tmp245 - tmp7 * tmp249)))
-                            - 0.25 * (tmp242 * (tmp9 + tmp10)))));
-    let tmp251 = tmp60 * tmp60;
-    let tmp252 = tmp251 + 2.0 * tmp20;
-    let tmp253 = 2.0
-        * (tmp155
+                                * (tmp10 * tmp248 - M * (0.5 * tmp244 - tmp7 * tmp248)))
+                            - 0.25 * (tmp241 * (tmp9 + tmp10)))));
+    let tmp250 = tmp59 * tmp59;
+    let tmp251 = tmp250 + 2.0 * tmp20;
+    let tmp252 = 2.0
+        * (tmp154
             + tmp20
-                * (tmp13 * tmp93
+                * (tmp13 * tmp92
                     - 2.0
                         * (z
-                            * (tmp59 * tmp93
-                                - 0.25 * (tmp89 * (x * tmp60 - tmp22 * tmp252))))));
-    let tmp254 = 2.0
-        * (tmp220
+                            * (tmp58 * tmp92
+                                - 0.25 * (tmp88 * (x * tmp59 - tmp22 * tmp251))))));
+    let tmp253 = 2.0
+        * (tmp219
             + tmp20
                 * (tmp13 * tmp208
                     - 2.0
                         * (z
-                            * (tmp59 * tmp208
-                                - 0.25 * (tmp89 * (y * tmp60 - tmp39 * tmp252))))));
-    let tmp255 = tmp60 * tmp89;
-    let tmp256 = z * tmp251;
-    let tmp257 = (tmp13 - z * (tmp59 + 0.5 * tmp255)) * tmp256;
-    let tmp258 = tmp60 * (tmp13 - 2.0 * (z * (tmp59 + 0.25 * tmp255)));
-    let tmp259 = tmp8 * tmp16;
-    let tmp260 = tmp11
-        * (tmp57
+                            * (tmp58 * tmp208
+                                - 0.25 * (tmp88 * (y * tmp59 - tmp39 * tmp251))))));
+    let tmp254 = tmp59 * tmp88;
+    let tmp255 = z * tmp250;
+    let tmp256 = (tmp13 - z * (tmp58 + 0.5 * tmp254)) * tmp255;
+    let tmp257 = tmp59 * (tmp13 - 2.0 * (z * (tmp58 + 0.25 * tmp254)));
+    let tmp258 = tmp8 * tmp16;
+    let tmp259 = tmp11
+        * (tmp158
             - tmp7
                 * (0.3333333333333333
                     * (tmp7
@@ -1149,125 +1141,124 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                             * (M * tmp51
                                 - tmp8
                                     * (4.0
-                                        * (tmp7 * (tmp10 * (tmp247 - 0.125 * tmp248) - tmp158))
-                                        - tmp56 * 7.0)) - 0.25 * (tmp53 * tmp244))
-                        + tmp10 * (tmp247 - 0.25 * tmp248)) - tmp54));
-    let tmp261 = 1.5 * (tmp259 * tmp260);
-    let tmp262 = x - 2.0 * tmp88;
-    let tmp263 = x * tmp244;
-    let tmp264 = tmp20 * tmp70;
-    let tmp265 = 4.0 * tmp264 - 0.5 * tmp244;
-    let tmp266 = 2.0 * tmp237;
-    let tmp267 = tmp22 * tmp50;
-    let tmp268 = 2.0 + 0.5 * (tmp241 * tmp244);
-    let tmp269 = tmp20 * tmp59;
-    let tmp270 = tmp14 * tmp15;
-    let tmp271 = tmp260 * tmp270;
-    let tmp272 = 1.5 * tmp271;
-    let tmp273 = 2.0 * tmp197;
-    let tmp274 = tmp39 * tmp50;
-    let tmp275 = y - 2.0 * tmp193;
-    let tmp276 = y * z;
-    let tmp277 = 2.0 * tmp103;
-    let tmp278 = tmp20 * (tmp22 * tmp101 - 0.5 * tmp174) + 0.5 * (tmp61 * tmp95)
-        - tmp277;
-    let tmp279 = tmp97 * tmp278 - tmp101;
-    let tmp280 = 0.5 * tmp95 - tmp85 * tmp278;
-    let tmp281 = 2.0 * tmp91;
-    let tmp282 = tmp169 - tmp222;
+                                        * (tmp7 * (tmp10 * (tmp246 - 0.125 * tmp247) - tmp157))
+                                        - tmp56 * 7.0)) - 0.25 * (tmp53 * tmp243))
+                        + tmp10 * (tmp246 - 0.25 * tmp247)) - tmp54));
+    let tmp260 = 1.5 * (tmp258 * tmp259);
+    let tmp261 = x - 2.0 * tmp87;
+    let tmp262 = x * tmp243;
+    let tmp263 = tmp20 * tmp69;
+    let tmp264 = 4.0 * tmp263 - 0.5 * tmp243;
+    let tmp265 = 2.0 * tmp236;
+    let tmp266 = tmp22 * tmp50;
+    let tmp267 = 2.0 + 0.5 * (tmp240 * tmp243);
+    let tmp268 = tmp20 * tmp58;
+    let tmp269 = tmp14 * tmp15;
+    let tmp270 = tmp259 * tmp269;
+    let tmp271 = 1.5 * tmp270;
+    let tmp272 = 2.0 * tmp197;
+    let tmp273 = tmp39 * tmp50;
+    let tmp274 = y - 2.0 * tmp193;
+    let tmp275 = y * z;
+    let tmp276 = 2.0 * tmp102;
+    let tmp277 = tmp20 * (tmp22 * tmp100 - 0.5 * tmp174) + 0.5 * (tmp60 * tmp94)
+        - tmp276;
+    let tmp278 = tmp96 * tmp277 - tmp100;
+    let tmp279 = 0.5 * tmp94 - tmp84 * tmp277;
+    let tmp280 = 2.0 * tmp90;
+    let tmp281 = 0.5 - tmp90;
+    let tmp282 = tmp169 - tmp221;
     let tmp283 = 0.5 * tmp282;
     let tmp284 = x * tmp201;
-    let tmp285 = tmp15 * (tmp38 + tmp215);
+    let tmp285 = tmp15 * (tmp38 + tmp214);
     let tmp286 = 0.25
-        * (tmp246 * (y + tmp0 * tmp285) - tmp270 * (1.0 + tmp16 * (tmp21 + tmp108)));
+        * (tmp245 * (y + tmp0 * tmp285) - tmp269 * (1.0 + tmp16 * (tmp21 + tmp107)));
     let tmp287 = 0.25
-        * (tmp259 * (1.0 + y * tmp285)
-            - tmp246 * (x * (1.0 + tmp200) + tmp108 * (tmp1 * tmp15)));
-    let tmp288 = tmp138 - tmp61 * tmp133 - tmp20 * (tmp22 * tmp36 - tmp39 * tmp124);
-    let tmp289 = tmp138 + tmp13 * tmp288;
-    let tmp290 = tmp13 * tmp278 - tmp277;
-    let tmp291 = tmp36 + tmp97 * tmp288;
-    let tmp292 = tmp124 - tmp64 * tmp288;
-    let tmp293 = tmp64 * tmp278 + 0.5 * tmp47;
-    let tmp294 = tmp133 + tmp85 * tmp288;
-    let tmp295 = 0.5 * tmp143;
-    let tmp296 = tmp295 + (tmp20 * (tmp39 * tmp153 - tmp22 * tmp90) - tmp61 * tmp155);
+        * (tmp258 * (1.0 + y * tmp285)
+            - tmp245 * (x * (1.0 + tmp200) + tmp107 * (tmp1 * tmp15)));
+    let tmp288 = tmp137 - tmp60 * tmp132 - tmp20 * (tmp22 * tmp36 - tmp39 * tmp123);
+    let tmp289 = tmp137 + tmp13 * tmp288;
+    let tmp290 = tmp13 * tmp277 - tmp276;
+    let tmp291 = tmp36 + tmp96 * tmp288;
+    let tmp292 = tmp123 - tmp63 * tmp288;
+    let tmp293 = tmp63 * tmp277 + 0.5 * tmp47;
+    let tmp294 = tmp132 + tmp84 * tmp288;
+    let tmp295 = 0.5 * tmp142;
+    let tmp296 = tmp20 * (tmp39 * tmp152 - tmp22 * tmp89) - tmp60 * tmp154 + tmp295;
     let tmp297 = tmp295 + tmp13 * tmp296;
-    let tmp298 = tmp90 + tmp97 * tmp296;
-    let tmp299 = tmp64 * tmp296 - tmp153;
-    let tmp300 = tmp155 + tmp85 * tmp296;
+    let tmp298 = tmp89 + tmp96 * tmp296;
+    let tmp299 = tmp63 * tmp296 - tmp152;
+    let tmp300 = tmp154 + tmp84 * tmp296;
     let tmp301 = tmp39 * tmp164;
-    let tmp302 = tmp22 * tmp221 - tmp301;
+    let tmp302 = tmp22 * tmp220 - tmp301;
     let tmp303 = tmp39 * tmp42;
-    let tmp304 = tmp7 * tmp59;
-    let tmp305 = tmp63 * tmp304;
+    let tmp304 = tmp7 * tmp58;
+    let tmp305 = tmp62 * tmp304;
     let tmp306 = z * tmp31;
     let tmp307 = tmp23 * tmp304;
     let tmp308 = z * tmp45;
     let tmp309 = tmp18 + 2.0 * tmp37;
     let tmp310 = tmp22 * tmp39;
-    let tmp311 = tmp7 * tmp78;
-    let tmp312 = 0.3333333333333333 * (tmp50 * tmp78);
-    let tmp313 = tmp151 * 0.3333333333333333;
-    let tmp314 = z * (2.0 * tmp282);
+    let tmp311 = tmp7 * tmp77;
+    let tmp312 = 0.3333333333333333 * (tmp50 * tmp77);
+    let tmp313 = tmp150 * 0.3333333333333333;
+    let tmp314 = 2.0 * (z * tmp282);
     let tmp315 = 2.0 * tmp50;
-    let tmp316 = tmp8 * (tmp243 - tmp68 * 12.0) + tmp315;
+    let tmp316 = tmp8 * (tmp242 - tmp67 * 12.0) + tmp315;
     let tmp317 = tmp20 * (tmp22 * tmp22);
     let tmp318 = tmp15 * tmp283;
     let tmp319 = tmp48 + tmp13 * tmp42;
     let tmp320 = tmp15 * tmp282;
     let tmp321 = tmp20 * (tmp39 * tmp39);
     let tmp322 = tmp49 + tmp13 * tmp201;
-    let tmp323 = tmp7 * tmp244;
+    let tmp323 = tmp7 * tmp243;
     let tmp324 = tmp315 + 0.5 * tmp323;
-    let tmp325 = 1.0 + tmp281;
+    let tmp325 = 1.0 + tmp280;
     let tmp326 = x * tmp325;
-    let tmp327 = tmp50 * (tmp20 + 0.5 * tmp251);
-    let tmp328 = tmp20 * (tmp50 * tmp59);
-    let tmp329 = tmp7 * tmp242;
-    let tmp330 = 1.0 + 0.5 * (tmp20 * (tmp242 + tmp8 * 4.0));
-    let tmp331 = tmp22 * tmp244;
-    let tmp332 = tmp244 + 4.0 * (tmp7 * (z - tmp68 * 4.0));
-    let tmp333 = tmp264 * 16.0 - tmp244;
-    let tmp334 = tmp315 - tmp7 * (tmp264 * 12.0 - tmp244);
-    let tmp335 = z * tmp108;
-    let tmp336 = 0.5 * tmp60;
+    let tmp327 = tmp50 * (tmp20 + 0.5 * tmp250);
+    let tmp328 = tmp20 * (tmp50 * tmp58);
+    let tmp329 = tmp7 * tmp241;
+    let tmp330 = 1.0 + 0.5 * (tmp20 * (tmp241 + tmp8 * 4.0));
+    let tmp331 = tmp22 * tmp243;
+    let tmp332 = tmp243 + 4.0 * (tmp7 * (z - tmp67 * 4.0));
+    let tmp333 = tmp263 * 16.0 - tmp243;
+    let tmp334 = tmp315 - tmp7 * (tmp263 * 12.0 - tmp243);
+    let tmp335 = z * tmp107;
+    let tmp336 = 0.5 * tmp59;
     let tmp337 = z * tmp50;
-    let tmp338 = tmp134 * (x * tmp13);
-    let tmp339 = tmp50 * tmp128;
+    let tmp338 = tmp133 * (x * tmp13);
+    let tmp339 = tmp50 * tmp127;
     let tmp340 = tmp50 + tmp160;
     let tmp341 = y - tmp208;
-    let tmp342 = 0.5 * tmp218;
-    let tmp343 = tmp61 * tmp220 + tmp20 * (tmp22 * tmp219 + tmp39 * tmp206) - tmp342;
-    let tmp344 = 2.0 * tmp213;
-    let tmp345 = tmp20 * (tmp39 * tmp212 + 0.5 * (tmp22 * tmp204))
-        + 0.5 * (tmp61 * tmp209) - tmp344;
+    let tmp342 = 0.5 * tmp217;
+    let tmp343 = tmp60 * tmp219 + tmp20 * (tmp22 * tmp218 + tmp39 * tmp206) - tmp342;
+    let tmp344 = 2.0 * tmp212;
+    let tmp345 = tmp20 * (tmp39 * tmp211 + 0.5 * (tmp22 * tmp204))
+        + 0.5 * (tmp60 * tmp209) - tmp344;
     [
         -(0.5
-            * (tmp111 + (tmp47 * tmp66 + tmp95 * tmp96)
-                - (tmp74 * tmp87 + tmp45 * tmp113)) - (tmp99 * tmp101 + tmp82 * tmp102)
-            - 2.0 * (tmp103 * tmp104)),
-        0.5 * (tmp74 * tmp122 + tmp45 * tmp140)
-            - (tmp96 * tmp133
-                + (tmp66 * tmp124 - tmp36 * tmp99
-                    - tmp13 * (tmp62 * tmp138 + tmp83 * tmp120))) - tmp141,
-        -(0.5 * (tmp13 * (tmp62 * tmp143 + tmp75 * tmp144) - tmp45 * tmp157)
-            + (tmp90 * tmp99 - tmp66 * tmp153 - tmp96 * tmp155
-                - (tmp82 * tmp145 - tmp164))),
-        2.0 * (tmp103 * tmp140)
-            + (0.5 * (tmp95 * tmp122)
-                + (tmp20
-                    * (tmp13 * (tmp36 * tmp175 + 0.5 * (tmp120 * tmp174))
-                        - tmp79
-                            * (0.5
-                                * (tmp13
-                                    * (tmp39 - x * (tmp172 - tmp15 * (tmp169 + tmp170))
-                                        - tmp167) - tmp173) - x * (tmp33 - tmp46)) - tmp176 + tmp179
-                        - 0.125 * (tmp22 * tmp137)) - tmp101 * tmp180 - tmp87 * tmp133
-                    - (tmp113 * tmp138 + tmp102 * tmp124))),
-        -(tmp20 * (tmp22 * (tmp164 + tmp90 * tmp112) - tmp181) - tmp102 * tmp153
-            - tmp87 * tmp155
-            + (tmp61 * (0.5 * (tmp144 * (tmp13 * tmp95) - tmp111)) + tmp101 * tmp182)
+            * (tmp110 + (tmp47 * tmp65 + tmp94 * tmp95)
+                - (tmp73 * tmp86 + tmp45 * tmp112)) - (tmp98 * tmp100 + tmp81 * tmp101)
+            - 2.0 * (tmp102 * tmp103)),
+        0.5 * (tmp73 * tmp121 + tmp45 * tmp139)
+            - (tmp95 * tmp132
+                + (tmp65 * tmp123 - tmp36 * tmp98
+                    - tmp13 * (tmp61 * tmp137 + tmp82 * tmp119))) - tmp140,
+        -(tmp89 * tmp98 - tmp65 * tmp152 - tmp95 * tmp154 - (tmp81 * tmp144 - tmp164)
+            + 0.5 * (tmp13 * (tmp61 * tmp142 + tmp74 * tmp143) - tmp45 * tmp156)),
+        tmp20
+            * (tmp13 * (tmp36 * tmp175 + 0.5 * (tmp119 * tmp174))
+                - tmp78
+                    * (0.5
+                        * (tmp13
+                            * (tmp39 - x * (tmp172 - tmp15 * (tmp169 + tmp170)) - tmp167)
+                            - tmp173) - x * (tmp33 - tmp46)) - tmp176 + tmp179
+                - 0.125 * (tmp22 * tmp136)) - tmp100 * tmp180 - tmp86 * tmp132
+            - (tmp112 * tmp137 + tmp101 * tmp123) + 0.5 * (tmp94 * tmp121)
+            + 2.0 * (tmp102 * tmp139),
+        -(tmp20 * (tmp22 * (tmp164 + tmp89 * tmp111) - tmp181) - tmp101 * tmp152
+            - tmp86 * tmp154
+            + (tmp100 * tmp182 + 0.5 * (tmp60 * (tmp143 * (tmp13 * tmp94) - tmp110)))
             + 0.25
                 * (tmp15
                     * (z * tmp184
@@ -1275,165 +1266,160 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                             * (tmp50 * (tmp13 + x * tmp185)
                                 - tmp7
                                     * (tmp20
-                                        * (tmp13
-                                            * (0.25
+                                        * (0.25
+                                            * (tmp13
                                                 * (tmp22 * tmp187
                                                     + tmp50
                                                         * (tmp42
-                                                            + tmp15 * (tmp22 * tmp108 + 0.5 * (tmp21 * tmp189)))))
+                                                            + tmp15 * (tmp22 * tmp107 + 0.5 * (tmp21 * tmp189)))))
                                             - tmp22 * tmp190) * 8.0 - tmp21 * tmp21 * tmp191))))
-            - 0.5 * (tmp113 * tmp143 + tmp47 * tmp145) - 2.0 * (tmp103 * tmp157)),
+            - 0.5 * (tmp112 * tmp142 + tmp47 * tmp144) - 2.0 * (tmp102 * tmp156)),
         -(tmp15
             * (tmp20
                 * (tmp196 * tmp197
                     - tmp7
                         * (2.0
                             * (tmp20
-                                * (tmp13
-                                    * (0.25
+                                * (0.25
+                                    * (tmp13
                                         * (tmp39 * tmp187
                                             + tmp50
                                                 * (tmp15 * (tmp169 + 0.5 * (tmp21 * tmp194)) - tmp37)))
                                     - tmp39 * tmp190)) - tmp195))
                 + z * (y * tmp196 + 0.25 * tmp198))
-            + (tmp20 * (tmp37 * tmp59 - tmp39 * (tmp139 * tmp153 - tmp164))
-                + tmp90 * tmp180) - tmp122 * tmp155
-            - (tmp199 - tmp61 * (tmp192 - tmp141)) - 0.5 * (tmp140 * tmp143)),
-        -(0.5
-            * (tmp96 * tmp209 + tmp217 - tmp99 * tmp204
-                - (tmp118 * tmp122 + tmp31 * tmp140)) + (tmp82 * tmp180 - tmp66 * tmp212)
-            - 2.0 * (tmp104 * tmp213)),
-        -(0.5 * (tmp13 * (tmp62 * tmp218 + tmp119 * tmp144) - tmp31 * tmp157)
-            + (tmp221
-                + (tmp82 * tmp182 + (tmp99 * tmp219 + tmp66 * tmp206)
-                    - tmp96 * tmp220))),
-        -(0.5 * (tmp87 * tmp209) + 2.0 * (tmp113 * tmp213)
-            - (tmp102 * tmp212 + tmp122 * tmp133
+            + (tmp20 * (tmp37 * tmp58 - tmp39 * (tmp138 * tmp152 - tmp164))
+                + tmp89 * tmp180) - tmp121 * tmp154
+            - (tmp199 - tmp60 * (tmp192 - tmp140)) - 0.5 * (tmp139 * tmp142)),
+        -(tmp81 * tmp180 - tmp65 * tmp211
+            + 0.5
+                * (tmp95 * tmp209 + tmp216 - tmp98 * tmp204
+                    - (tmp117 * tmp121 + tmp31 * tmp139)) - 2.0 * (tmp103 * tmp212)),
+        -(tmp220 + (tmp81 * tmp182 + (tmp98 * tmp218 + tmp65 * tmp206) - tmp95 * tmp219)
+            + 0.5 * (tmp13 * (tmp61 * tmp217 + tmp118 * tmp143) - tmp31 * tmp156)),
+        -(0.5 * (tmp86 * tmp209) + 2.0 * (tmp112 * tmp212)
+            - (tmp101 * tmp211 + tmp121 * tmp132
                 + (tmp20
-                    * (tmp231
-                        + (tmp79
-                            * (y * tmp225
-                                + 0.5
-                                    * (tmp13
-                                        * (tmp22
-                                            - (y * (tmp15 * (tmp170 - tmp222) - tmp223) + tmp224))
-                                        - tmp226))
-                            + (tmp13
-                                * (tmp124 * (tmp39 * tmp120) + 0.5 * (tmp175 * tmp204))
-                                - tmp228) + 0.125 * (tmp39 * tmp227))) + tmp138 * tmp140
-                    - tmp36 * tmp180))),
+                    * (tmp78
+                        * (y * tmp224
+                            + 0.5
+                                * (tmp13
+                                    * (tmp22
+                                        - (y * (tmp15 * (tmp170 - tmp221) - tmp222) + tmp223))
+                                    - tmp225))
+                        + (tmp13 * (tmp123 * (tmp39 * tmp119) + 0.5 * (tmp175 * tmp204))
+                            - tmp227) + 0.125 * (tmp39 * tmp226) + tmp230)
+                    + tmp137 * tmp139 - tmp36 * tmp180))),
         -(tmp15
             * (tmp20
-                * (tmp236 * tmp237
+                * (tmp235 * tmp236
                     - tmp7
                         * (2.0
                             * (tmp20
-                                * (tmp13
-                                    * (0.25
-                                        * (tmp25 * tmp232
+                                * (0.25
+                                    * (tmp13
+                                        * (tmp25 * tmp231
                                             + tmp50
-                                                * (tmp18 + tmp15 * (tmp222 + 0.5 * (tmp38 * tmp189)))))
-                                    - tmp22 * tmp233)) - tmp195))
-                + z * (x * tmp236 + 0.25 * (y * tmp45)))
-            + (tmp20 * (tmp22 * (tmp221 + tmp112 * tmp219) - tmp18 * tmp59)
-                + tmp102 * tmp206) - tmp87 * tmp220
-            - (tmp199 + tmp61 * (0.125 * tmp227 - tmp192)) - 0.5 * (tmp113 * tmp218)),
-        -(0.25
-            * (tmp15
-                * (z * tmp239
-                    + tmp20
-                        * (tmp50 * (tmp13 + y * tmp235)
-                            - tmp7
-                                * (8.0
-                                    * (tmp20
-                                        * (tmp13
+                                                * (tmp18 + tmp15 * (tmp221 + 0.5 * (tmp38 * tmp189)))))
+                                    - tmp22 * tmp232)) - tmp195))
+                + z * (x * tmp235 + 0.25 * (y * tmp45)))
+            + (tmp20 * (tmp22 * (tmp220 + tmp111 * tmp218) - tmp18 * tmp58)
+                + tmp101 * tmp206) - tmp86 * tmp219
+            - (tmp199 + tmp60 * (0.125 * tmp226 - tmp192)) - 0.5 * (tmp112 * tmp217)),
+        -(tmp20 * (tmp39 * (tmp220 + tmp138 * tmp206) - tmp237) + tmp180 * tmp218
+            - tmp121 * tmp219
+            + (tmp144 * tmp211 + 0.5 * (tmp60 * (tmp155 * tmp209 - tmp216)))
+            + 0.5 * (tmp182 * tmp204 - tmp139 * tmp217)
+            + 0.25
+                * (tmp15
+                    * (z * tmp238
+                        + tmp20
+                            * (tmp50 * (tmp13 + y * tmp234)
+                                - tmp7
+                                    * (8.0
+                                        * (tmp20
                                             * (0.25
-                                                * (tmp39 * (z * tmp26)
-                                                    + tmp50
-                                                        * (tmp201
-                                                            + tmp15 * (tmp39 * tmp215 + 0.5 * (tmp38 * tmp194)))))
-                                            - tmp39 * tmp233)) - tmp191 * (tmp38 * tmp38)))))
-            + (0.5 * (tmp182 * tmp204 - tmp140 * tmp218)
-                + (tmp20 * (tmp39 * (tmp221 + tmp139 * tmp206) - tmp238)
-                    + tmp180 * tmp219 - tmp122 * tmp220
-                    + (tmp61 * (0.5 * (tmp156 * tmp209 - tmp217)) + tmp145 * tmp212)))
-            - 2.0 * (tmp157 * tmp213)),
-        -(tmp96 * tmp257 + (tmp250 + tmp59 * tmp157) - tmp104 * tmp258
+                                                * (tmp13
+                                                    * (tmp39 * (z * tmp26)
+                                                        + tmp50
+                                                            * (tmp201
+                                                                + tmp15 * (tmp39 * tmp214 + 0.5 * (tmp38 * tmp194)))))
+                                                - tmp39 * tmp232)) - tmp191 * (tmp38 * tmp38)))))
+            - 2.0 * (tmp156 * tmp212)),
+        -(tmp95 * tmp256 + (tmp249 + tmp58 * tmp156) - tmp103 * tmp257
             - 0.5
-                * (tmp118 * tmp145
-                    + (tmp74 * tmp182 + (tmp99 * tmp253 + tmp66 * tmp254)))),
-        0.5 * (tmp102 * tmp254 - tmp143 * tmp157)
-            + (tmp60 * (tmp98 + z * (tmp155 * tmp156 + tmp261)) + tmp90 * tmp182
-                - tmp145 * tmp153
-                - (tmp87 * tmp257
-                    + (tmp23 * (tmp250 - 0.5 * (tmp112 * tmp253)) + tmp113 * tmp258)))
+                * (tmp117 * tmp144
+                    + (tmp73 * tmp182 + (tmp98 * tmp252 + tmp65 * tmp253)))),
+        tmp59 * (tmp97 + z * (tmp154 * tmp155 + tmp260)) + tmp89 * tmp182
+            - tmp144 * tmp152
+            - (tmp86 * tmp256
+                + (tmp23 * (tmp249 - 0.5 * (tmp111 * tmp252)) + tmp112 * tmp257))
+            + 0.5 * (tmp101 * tmp253 - tmp142 * tmp156)
             - 0.25
                 * (tmp15
                     * (0.5
                         * (tmp13
-                            * (x * tmp268
+                            * (x * tmp267
                                 - tmp20
                                     * (0.5
-                                        * (tmp245
-                                            * (tmp20
-                                                * (4.0 * (tmp7 * (tmp266 - tmp22 * tmp265) + tmp267))
-                                                - tmp263)) - tmp242 * tmp262)))
-                        - tmp50 * (4.0 * (tmp262 * tmp269) - tmp45 * tmp256)
-                        - 2.0 * (tmp59 * tmp186))),
-        0.5 * (tmp180 * tmp253 - tmp157 * tmp218)
-            + (tmp145 * tmp206
-                + (tmp60 * (tmp65 + z * (tmp156 * tmp220 + tmp272)) + tmp182 * tmp219)
-                - (tmp122 * tmp257
-                    + (tmp63 * (tmp250 - 0.5 * (tmp139 * tmp254)) + tmp140 * tmp258)))
+                                        * (tmp244
+                                            * (4.0
+                                                * (tmp20 * (tmp7 * (tmp265 - tmp22 * tmp264) + tmp266))
+                                                - tmp262)) - tmp241 * tmp261)))
+                        - tmp50 * (4.0 * (tmp261 * tmp268) - tmp45 * tmp255)
+                        - 2.0 * (tmp58 * tmp186))),
+        tmp144 * tmp206
+            + (tmp59 * (tmp64 + z * (tmp155 * tmp219 + tmp271)) + tmp182 * tmp218)
+            - (tmp121 * tmp256
+                + (tmp62 * (tmp249 - 0.5 * (tmp138 * tmp253)) + tmp139 * tmp257))
+            + 0.5 * (tmp180 * tmp252 - tmp156 * tmp217)
             - 0.25
                 * (tmp15
-                    * (tmp50 * (tmp31 * tmp256 - 8.0 * (tmp205 * tmp269))
+                    * (tmp50 * (tmp31 * tmp255 - 8.0 * (tmp205 * tmp268))
                         + 0.5
                             * (tmp13
-                                * (y * tmp268
+                                * (y * tmp267
                                     - tmp20
                                         * (0.5
-                                            * (tmp245
-                                                * (tmp20
-                                                    * (4.0 * (tmp7 * (tmp273 - tmp39 * tmp265) + tmp274))
-                                                    - y * tmp244)) - tmp242 * tmp275)))
-                        - 2.0 * (tmp59 * tmp276))),
-        -(0.5 * (tmp209 * tmp280 - tmp204 * tmp279) + 2.0 * (tmp213 * tmp290)
-            - (tmp212 * tmp293 + tmp133 * tmp294
-                + (tmp124 * tmp292
+                                            * (tmp244
+                                                * (4.0
+                                                    * (tmp20 * (tmp7 * (tmp272 - tmp39 * tmp264) + tmp273))
+                                                    - y * tmp243)) - tmp241 * tmp274)))
+                        - 2.0 * (tmp58 * tmp275))),
+        -(0.5 * (tmp209 * tmp279 - tmp204 * tmp278) + 2.0 * (tmp212 * tmp290)
+            - (tmp211 * tmp293 + tmp132 * tmp294
+                + (tmp123 * tmp292
                     + (tmp34
-                        * (tmp22 * (tmp229 + tmp31 * (tmp203 - tmp223) - 0.5 * tmp230)
+                        * (tmp22 * (tmp228 + tmp31 * (tmp203 - tmp222) - 0.5 * tmp229)
                             + (tmp13
                                 * (tmp39 * tmp286
                                     + (tmp42 * tmp201
-                                        + tmp79
+                                        + tmp78
                                             * (tmp39
                                                 * (tmp39 - y * (tmp166 + 2.0 * tmp42)
                                                     + 2.0
                                                         * (x
                                                             * (tmp15
-                                                                * (tmp7
-                                                                    * (tmp76 * (1.0 - tmp281) - tmp77 * (2.0 - tmp91 * 4.0))
-                                                                    * 0.75 + tmp283) - tmp172)))
+                                                                * (tmp283
+                                                                    + tmp7 * (tmp75 * (1.0 - tmp280) - 4.0 * (tmp76 * tmp281))
+                                                                        * 0.75) - tmp172)))
                                                 + tmp22
                                                     * (tmp22
                                                         - 2.0
                                                             * (tmp284
                                                                 - y
-                                                                    * (tmp223
+                                                                    * (tmp222
                                                                         + 0.125
-                                                                            * (tmp165
-                                                                                * (tmp38 * (6.0 - tmp91 * 12.0) + 4.0 * tmp215)))))))
-                                    - (tmp22 * tmp287 + (tmp18 * tmp18 + tmp37 * tmp148)))
+                                                                            * (tmp165 * (tmp38 * tmp281 * 12.0 + 4.0 * tmp214)))))))
+                                    - (tmp22 * tmp287 + (tmp18 * tmp18 + tmp37 * tmp147)))
                                 + tmp39
-                                    * (tmp178 + tmp45 * (2.0 * (tmp80 + tmp171))
+                                    * (tmp178 + 2.0 * (tmp45 * (tmp79 + tmp171))
                                         - 2.0
-                                            * (tmp22 * (tmp79 * tmp198 - 0.0625 * (tmp137 + tmp227)))
-                                        - 0.5 * tmp177))) + tmp36 * tmp291) - tmp138 * tmp289))),
-        -(tmp133 * tmp300 + (tmp219 * tmp279 + tmp206 * tmp293) - tmp220 * tmp280
+                                            * (tmp22 * (tmp78 * tmp198 - 0.0625 * (tmp136 + tmp226)))
+                                        - 0.5 * tmp177))) + tmp36 * tmp291) - tmp137 * tmp289))),
+        -(tmp132 * tmp300 + (tmp218 * tmp278 + tmp206 * tmp293) - tmp219 * tmp279
             - (tmp20
-                * (tmp61 * (tmp176 + tmp13 * tmp286 + 0.125 * (tmp22 * tmp227) - tmp179)
-                    - tmp20 * (tmp22 * (tmp302 - tmp59 * tmp223) + tmp59 * tmp303)
+                * (tmp60 * (tmp176 + tmp13 * tmp286 + 0.125 * (tmp22 * tmp226) - tmp179)
+                    - tmp20 * (tmp22 * (tmp302 - tmp58 * tmp222) + tmp58 * tmp303)
                     + 2.0
                         * (tmp15
                             * (tmp20
@@ -1443,8 +1429,8 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                                             * (tmp173
                                                 + tmp13
                                                     * (tmp39 + tmp167
-                                                        - x * (tmp223 - tmp15 * (tmp169 - 2.0 * tmp222))))
-                                            - x * tmp225))
+                                                        - x * (tmp222 - tmp15 * (tmp169 - 2.0 * tmp221))))
+                                            - x * tmp224))
                                     - tmp7
                                         * (tmp7
                                             * (0.5
@@ -1457,121 +1443,120 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                                                             * (tmp15
                                                                 * (tmp317 * (y * tmp316)
                                                                     - x
-                                                                        * (tmp131
+                                                                        * (tmp130
                                                                             - 6.0
                                                                                 * (tmp7
                                                                                     * (tmp313
                                                                                         - tmp20
                                                                                             * (tmp7
-                                                                                                * (0.6666666666666666 * (z * (tmp310 + tmp311)) - tmp131)
+                                                                                                * (0.6666666666666666 * (z * (tmp310 + tmp311)) - tmp130)
                                                                                                 + tmp312))) - tmp314)))))
-                                            + tmp68
+                                            + tmp67
                                                 * (0.5 * (tmp13 * tmp303)
-                                                    - tmp22 * (tmp146 + tmp13 * (0.5 * tmp223 - tmp318)))))
+                                                    - tmp22 * (tmp145 + tmp13 * (0.5 * tmp222 - tmp318)))))
                                 + 0.125
                                     * (z
                                         * (tmp13 * tmp39
                                             - (y * tmp319
                                                 + x
                                                     * (tmp32 - tmp13 * (tmp320 - tmp172) - 2.0 * tmp46)))))))
-                + (tmp138 * tmp297 + tmp124 * tmp299) - tmp36 * tmp298)
-            - 0.5 * (tmp218 * tmp290)),
-        -(0.5 * (tmp218 * tmp289 + (tmp204 * tmp298 + tmp209 * tmp300))
-            + (tmp212 * tmp299
-                + (tmp206 * tmp292 - tmp219 * tmp291 - tmp220 * tmp294
-                    - tmp20
-                        * (tmp61
-                            * (tmp228 + tmp13 * tmp287 - tmp231
-                                - 0.125 * (tmp39 * tmp137))
-                            + tmp20
-                                * (tmp59 * tmp202 - tmp39 * (tmp302 - tmp59 * tmp309))
-                            - 2.0
-                                * (tmp15
-                                    * (tmp20
+                + (tmp137 * tmp297 + tmp123 * tmp299) - tmp36 * tmp298)
+            - 0.5 * (tmp217 * tmp290)),
+        -(tmp211 * tmp299
+            + (tmp206 * tmp292 - tmp218 * tmp291 - tmp219 * tmp294
+                - tmp20
+                    * (tmp60
+                        * (tmp227 + tmp13 * tmp287 - tmp230 - 0.125 * (tmp39 * tmp136))
+                        + tmp20 * (tmp58 * tmp202 - tmp39 * (tmp302 - tmp58 * tmp309))
+                        - 2.0
+                            * (tmp15
+                                * (tmp20
+                                    * (tmp7
                                         * (tmp7
-                                            * (tmp7
-                                                * (tmp39
-                                                    * (y * (tmp307 - 0.25 * tmp308)
-                                                        - x * (tmp305 + 0.25 * tmp306))
-                                                    + tmp13
-                                                        * (0.25 * (z * (tmp22 - (tmp284 - y * tmp223)))
-                                                            + 0.125
-                                                                * (tmp15
-                                                                    * (tmp321 * (x * tmp316)
-                                                                        - y
-                                                                            * (6.0
+                                            * (tmp39
+                                                * (y * (tmp307 - 0.25 * tmp308)
+                                                    - x * (tmp305 + 0.25 * tmp306))
+                                                + tmp13
+                                                    * (0.25 * (z * (tmp22 - (tmp284 - y * tmp222)))
+                                                        + 0.125
+                                                            * (tmp15
+                                                                * (tmp321 * (x * tmp316)
+                                                                    - y
+                                                                        * (tmp130 + tmp314
+                                                                            + 6.0
                                                                                 * (tmp7
                                                                                     * (tmp313
                                                                                         + tmp20
                                                                                             * (tmp7
-                                                                                                * (0.6666666666666666 * (z * (tmp310 - tmp311)) - tmp131)
-                                                                                                - tmp312))) + (tmp131 + tmp314)))))
-                                                    + 0.5 * (tmp31 * tmp232))
-                                                - tmp68
-                                                    * (tmp39 * (tmp146 + tmp13 * (tmp171 - tmp318))
-                                                        + 0.5 * (tmp13 * tmp202)))
-                                            + tmp50
-                                                * (y * (tmp32 * 0.125 - 0.25 * tmp46)
-                                                    + 0.125
-                                                        * (tmp226
-                                                            + tmp13
-                                                                * (y * (tmp172 - tmp15 * (2.0 * tmp169 - tmp222))
-                                                                    + (tmp22 + tmp224)))))
-                                        + 0.125
-                                            * (z
-                                                * (tmp13 * tmp22
-                                                    + y * (2.0 * tmp32 - (tmp46 + tmp13 * (tmp320 - tmp223)))
-                                                    - x * tmp322))))))) - 2.0 * (tmp213 * tmp297)),
-        0.5 * (tmp253 * tmp279 + tmp254 * tmp293 - tmp143 * tmp297)
-            + (tmp90 * tmp298 + tmp155 * tmp300 - tmp153 * tmp299
-                - (tmp2
-                    * (0.25 * (tmp13 * (tmp16 * tmp16))
-                        - tmp60 * (0.5 * (tmp15 * tmp184 - tmp60 * tmp111)))
-                    + (tmp257 * tmp280
-                        + (tmp20
-                            * (tmp250 * tmp317
-                                - tmp15
-                                    * (tmp22
-                                        * (z * (tmp59 * tmp326 - tmp45 * tmp327)
-                                            + 2.0 * (tmp262 * tmp328))
-                                        + 0.5
-                                            * (tmp67 * tmp237
-                                                - tmp13
-                                                    * (tmp22 * (x * tmp330 - tmp35 * tmp329)
-                                                        - (tmp336 - tmp42 * tmp252) * tmp337
-                                                        - 0.125
-                                                            * (tmp15
-                                                                * (x
-                                                                    * (2.0 * (tmp68 * (tmp22 * tmp333 - tmp266))
-                                                                        - z
-                                                                            * (tmp331
-                                                                                + 4.0
-                                                                                    * (tmp7
-                                                                                        * (z * tmp22
-                                                                                            - tmp7
-                                                                                                * (tmp186 - tmp20 * (tmp266 + 0.5 * (tmp22 * tmp332))))
-                                                                                        + tmp50 * (x - tmp60 * (tmp22 + tmp108)))))
-                                                                    - tmp267
-                                                                        * (tmp20 * (8.0 * tmp335 - 4.0 * (tmp23 * tmp334))
-                                                                            + 4.0 * (tmp108 * tmp256)))))))
-                                - tmp60
-                                    * (tmp319
-                                        + z
-                                            * (tmp22 * (tmp164 + tmp261)
-                                                + 0.125 * (tmp72 * (tmp315 + tmp41 * tmp324))
-                                                - 2.0 * tmp181))) + tmp258 * tmp290)))),
-        tmp220 * tmp300 + (tmp219 * tmp298 + tmp206 * tmp299)
+                                                                                                * (0.6666666666666666 * (z * (tmp310 - tmp311)) - tmp130)
+                                                                                                - tmp312))))))) + 0.5 * (tmp31 * tmp231))
+                                            - tmp67
+                                                * (tmp39 * (tmp145 + tmp13 * (tmp171 - tmp318))
+                                                    + 0.5 * (tmp13 * tmp202)))
+                                        + tmp50
+                                            * (y * (tmp32 * 0.125 - 0.25 * tmp46)
+                                                + 0.125
+                                                    * (tmp225
+                                                        + tmp13
+                                                            * (y * (tmp172 - tmp15 * (2.0 * tmp169 - tmp221))
+                                                                + (tmp22 + tmp223)))))
+                                    + 0.125
+                                        * (z
+                                            * (tmp13 * tmp22
+                                                + y * (2.0 * tmp32 - (tmp46 + tmp13 * (tmp320 - tmp222)))
+                                                - x * tmp322))))))
+            + 0.5 * (tmp217 * tmp289 + (tmp204 * tmp298 + tmp209 * tmp300))
+            - 2.0 * (tmp212 * tmp297)),
+        tmp89 * tmp298 + tmp154 * tmp300 - tmp152 * tmp299
+            - (tmp2
+                * (0.25 * (tmp13 * (tmp16 * tmp16))
+                    - 0.5 * (tmp59 * (tmp15 * tmp184 - tmp59 * tmp110)))
+                + (tmp256 * tmp279
+                    + (tmp20
+                        * (tmp249 * tmp317
+                            - tmp15
+                                * (tmp22
+                                    * (z * (tmp58 * tmp326 - tmp45 * tmp327)
+                                        + 2.0 * (tmp261 * tmp328))
+                                    + 0.5
+                                        * (tmp66 * tmp236
+                                            - tmp13
+                                                * (tmp22 * (x * tmp330 - tmp35 * tmp329)
+                                                    - (tmp336 - tmp42 * tmp251) * tmp337
+                                                    - 0.125
+                                                        * (tmp15
+                                                            * (x
+                                                                * (2.0 * (tmp67 * (tmp22 * tmp333 - tmp265))
+                                                                    - z
+                                                                        * (tmp331
+                                                                            + 4.0
+                                                                                * (tmp7
+                                                                                    * (z * tmp22
+                                                                                        - tmp7
+                                                                                            * (tmp186 - tmp20 * (tmp265 + 0.5 * (tmp22 * tmp332))))
+                                                                                    + tmp50 * (x - tmp59 * (tmp22 + tmp107)))))
+                                                                - tmp266
+                                                                    * (tmp20 * (8.0 * tmp335 - 4.0 * (tmp23 * tmp334))
+                                                                        + 4.0 * (tmp107 * tmp255)))))))
+                            - tmp59
+                                * (tmp319
+                                    + z
+                                        * (tmp22 * (tmp164 + tmp260)
+                                            + 0.125 * (tmp71 * (tmp315 + tmp41 * tmp324))
+                                            - 2.0 * tmp181))) + tmp257 * tmp290)))
+            + 0.5 * (tmp252 * tmp278 + tmp253 * tmp293 - tmp142 * tmp297),
+        tmp219 * tmp300 + (tmp218 * tmp298 + tmp206 * tmp299)
             - (tmp2
                 * (0.25 * (y * tmp338)
-                    - tmp60
-                        * (tmp15 * (y * (0.5 * tmp185) + 0.5 * tmp198)
-                            - 0.125 * (tmp60 * tmp137)))
+                    - tmp59
+                        * (0.5 * (tmp15 * (tmp198 + y * tmp185))
+                            - 0.125 * (tmp59 * tmp136)))
                 + (tmp20
-                    * (tmp126 * tmp250
+                    * (tmp125 * tmp249
                         + tmp15
                             * (0.25
                                 * (tmp13
-                                    * (tmp129 + tmp256 * tmp339
+                                    * (tmp128 + tmp255 * tmp339
                                         - tmp15
                                             * (tmp50
                                                 * (4.0
@@ -1579,84 +1564,83 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                                                         * (tmp7
                                                             * (tmp20
                                                                 * (tmp39
-                                                                    * (x * tmp340 - tmp22 * (3.0 * tmp264 - 0.25 * tmp244))
-                                                                    + tmp77 * tmp340)
-                                                                - 0.25 * (z * (tmp77 + x * (2.0 * tmp38 - tmp39))))
-                                                            + tmp39 * (0.5 * (tmp23 * tmp50 - tmp335) - 0.0625 * tmp263)
-                                                            - 0.0625 * (y * (tmp331 + 4.0 * tmp237))))
-                                                    - z * (x * y - tmp60 * (tmp76 + tmp108 * tmp341)))
+                                                                    * (x * tmp340 - tmp22 * (3.0 * tmp263 - 0.25 * tmp243))
+                                                                    + tmp76 * tmp340)
+                                                                - 0.25 * (z * (tmp76 + x * (2.0 * tmp38 - tmp39))))
+                                                            + tmp39 * (0.5 * (tmp23 * tmp50 - tmp335) - 0.0625 * tmp262)
+                                                            - 0.0625 * (y * (tmp331 + 4.0 * tmp236))))
+                                                    - z * (x * y - tmp59 * (tmp75 + tmp107 * tmp341)))
                                                 - 0.25
                                                     * (z
-                                                        * (tmp77 * tmp244
+                                                        * (tmp76 * tmp243
                                                             + 2.0
                                                                 * (tmp7
-                                                                    * (tmp244 * (tmp23 * tmp38)
-                                                                        + 2.0 * (tmp186 * (tmp39 - tmp7 * tmp275)))))))
+                                                                    * (tmp243 * (tmp23 * tmp38)
+                                                                        + 2.0 * (tmp186 * (tmp39 - tmp7 * tmp274)))))))
                                         + 2.0
                                             * (tmp20
-                                                * (tmp7 * (tmp7 * tmp129 - tmp126 * tmp242) + z * tmp339
-                                                    + 0.25 * (tmp129 * tmp242)))))
-                                - (tmp328 * (tmp77 + tmp39 * tmp188)
-                                    - z
-                                        * (0.5
+                                                * (tmp7 * (tmp7 * tmp128 - tmp125 * tmp241) + z * tmp339
+                                                    + 0.25 * (tmp128 * tmp241)))))
+                                - (tmp328 * (tmp76 + tmp39 * tmp188)
+                                    - 0.5
+                                        * (z
                                             * (tmp50
-                                                * (tmp20 * tmp125
-                                                    - tmp60 * (0.5 * (tmp45 * tmp341 + tmp31 * (x - tmp93))))
-                                                - tmp59 * (tmp39 * tmp326 + tmp77 * tmp325)))))
-                        - tmp60
-                            * (0.5 * (tmp125 + tmp13 * tmp128)
+                                                * (tmp20 * tmp124
+                                                    - 0.5 * (tmp59 * (tmp45 * tmp341 + tmp31 * (x - tmp92))))
+                                                - tmp58 * (tmp39 * tmp326 + tmp76 * tmp325)))))
+                        - tmp59
+                            * (0.5 * (tmp124 + tmp13 * tmp127)
                                 - z
-                                    * (tmp59 * tmp128 - tmp301
+                                    * (tmp58 * tmp127 - tmp301
                                         - tmp338 * (tmp38 * (0.25 * tmp50 + 0.0625 * tmp323))
-                                        - 1.5 * (tmp22 * tmp271)))) + tmp257 * tmp294)
-                - tmp258 * tmp289)
-            - 0.5 * (tmp218 * tmp297 + (tmp253 * tmp291 - tmp254 * tmp292)),
-        0.5
-            * (tmp218 * (tmp13 * tmp343 - tmp342)
-                - (tmp253 * (0.5 * tmp204 - tmp97 * tmp345)
-                    - tmp254 * (tmp64 * tmp345 - tmp212)))
-            + (tmp220 * (tmp220 - tmp85 * tmp343)
-                + (tmp219 * (tmp219 - tmp97 * tmp343)
-                    + tmp206 * (tmp206 - tmp64 * tmp343))
-                - (tmp2
-                    * (0.25 * (tmp134 * (tmp1 * tmp13))
-                        - tmp60 * (0.5 * (tmp15 * tmp239 - tmp60 * tmp217)))
-                    + (tmp257 * (0.5 * tmp209 - tmp85 * tmp345)
-                        + (tmp20
-                            * (tmp250 * tmp321
-                                - tmp15
-                                    * (tmp39
-                                        * (z * (tmp325 * (y * tmp59) - tmp31 * tmp327)
-                                            + 4.0 * (tmp205 * tmp328))
-                                        + 0.5
-                                            * (tmp114 * tmp197
-                                                - tmp13
-                                                    * (tmp39 * (y * tmp330 - tmp115 * tmp329)
-                                                        - tmp337 * (tmp336 - tmp201 * tmp252)
-                                                        - 0.125
-                                                            * (tmp15
-                                                                * (y
-                                                                    * (2.0 * (tmp68 * (tmp39 * tmp333 - tmp273))
-                                                                        - z
-                                                                            * (tmp39 * tmp244
-                                                                                + 4.0
-                                                                                    * (tmp7
-                                                                                        * (z * tmp39
-                                                                                            - tmp7
-                                                                                                * (tmp276 - tmp20 * (tmp273 + 0.5 * (tmp39 * tmp332))))
-                                                                                        + tmp50 * (y - tmp60 * (tmp39 + tmp215)))))
-                                                                    - tmp274
-                                                                        * (tmp20 * (8.0 * (z * tmp215) - 4.0 * (tmp63 * tmp334))
-                                                                            + 4.0 * (tmp215 * tmp256)))))))
-                                - tmp60
-                                    * (tmp322
-                                        + z
-                                            * (tmp39 * (tmp221 + tmp272)
-                                                + 0.125 * (tmp72 * (tmp315 + tmp200 * tmp324))
-                                                - 2.0 * tmp238))) + tmp258 * (tmp13 * tmp345 - tmp344))))),
+                                        - 1.5 * (tmp22 * tmp270)))) + tmp256 * tmp294)
+                - tmp257 * tmp289)
+            - 0.5 * (tmp217 * tmp297 + (tmp252 * tmp291 - tmp253 * tmp292)),
+        tmp219 * (tmp219 - tmp84 * tmp343)
+            + (tmp218 * (tmp218 - tmp96 * tmp343) + tmp206 * (tmp206 - tmp63 * tmp343))
+            - (tmp2
+                * (0.25 * (tmp133 * (tmp1 * tmp13))
+                    - 0.5 * (tmp59 * (tmp15 * tmp238 - tmp59 * tmp216)))
+                + (tmp256 * (0.5 * tmp209 - tmp84 * tmp345)
+                    + (tmp20
+                        * (tmp249 * tmp321
+                            - tmp15
+                                * (tmp39
+                                    * (z * (tmp325 * (y * tmp58) - tmp31 * tmp327)
+                                        + 4.0 * (tmp205 * tmp328))
+                                    + 0.5
+                                        * (tmp113 * tmp197
+                                            - tmp13
+                                                * (tmp39 * (y * tmp330 - tmp114 * tmp329)
+                                                    - tmp337 * (tmp336 - tmp201 * tmp251)
+                                                    - 0.125
+                                                        * (tmp15
+                                                            * (y
+                                                                * (2.0 * (tmp67 * (tmp39 * tmp333 - tmp272))
+                                                                    - z
+                                                                        * (tmp39 * tmp243
+                                                                            + 4.0
+                                                                                * (tmp7
+                                                                                    * (z * tmp39
+                                                                                        - tmp7
+                                                                                            * (tmp275 - tmp20 * (tmp272 + 0.5 * (tmp39 * tmp332))))
+                                                                                    + tmp50 * (y - tmp59 * (tmp39 + tmp214)))))
+                                                                - tmp273
+                                                                    * (tmp20 * (8.0 * (z * tmp214) - 4.0 * (tmp62 * tmp334))
+                                                                        + 4.0 * (tmp214 * tmp255)))))))
+                            - tmp59
+                                * (tmp322
+                                    + z
+                                        * (tmp39 * (tmp220 + tmp271)
+                                            + 0.125 * (tmp71 * (tmp315 + tmp200 * tmp324))
+                                            - 2.0 * tmp237))) + tmp257 * (tmp13 * tmp345 - tmp344))))
+            + 0.5
+                * (tmp217 * (tmp13 * tmp343 - tmp342)
+                    - (tmp252 * (0.5 * tmp204 - tmp96 * tmp345)
+                        - tmp253 * (tmp63 * tmp345 - tmp211))),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2299 operations (plus 15 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2291 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -1695,890 +1679,889 @@ pub fn geodesic_deviation(
     let tmp23 = tmp13 * tmp22;
     let tmp24 = tmp13 * tmp19;
     let tmp25 = tmp15 * tmp24;
-    let tmp26 = 0.5 * tmp25;
-    let tmp27 = tmp7 * tmp11;
-    let tmp28 = (tmp7 * (0.5 * (tmp21 - tmp23)) - tmp26) * tmp27;
-    let tmp29 = 1.0 / tmp12;
-    let tmp30 = tmp9 * tmp29;
-    let tmp31 = tmp7 * tmp30;
-    let tmp32 = tmp10 * tmp20;
-    let tmp33 = tmp15 * tmp32;
-    let tmp34 = tmp13 * tmp33;
-    let tmp35 = tmp29 * tmp29;
-    let tmp36 = tmp9 * tmp35;
-    let tmp37 = (tmp9 * tmp28 - (x * 0.5 - tmp31) * tmp34) * tmp36;
-    let tmp38 = 1.0 / tmp7;
-    let tmp39 = tmp7 * tmp15;
-    let tmp40 = tmp0 * tmp39;
-    let tmp41 = tmp7 * (1.0 + 0.5 * tmp40);
-    let tmp42 = tmp10 * tmp29;
-    let tmp43 = 0.5 + tmp42;
-    let tmp44 = x * tmp15;
-    let tmp45 = x * tmp16;
-    let tmp46 = tmp14 * tmp20;
-    let tmp47 = M - 2.0 * tmp46;
-    let tmp48 = tmp11 * (tmp19 + tmp7 * tmp47);
-    let tmp49 = tmp45 * tmp48;
-    let tmp50 = tmp9 * tmp38;
-    let tmp51 = z * tmp29;
-    let tmp52 = 2.0 * (tmp32 * (tmp38 * tmp41 - tmp44 * (tmp9 * tmp43)) + tmp49 * tmp50)
-        * tmp51 + 2.0 * tmp37;
-    let tmp53 = y * tmp7;
-    let tmp54 = tmp53 - x * a;
-    let tmp55 = tmp29 * tmp54;
-    let tmp56 = y * tmp16;
-    let tmp57 = tmp48 * tmp56;
-    let tmp58 = z * tmp38;
-    let tmp59 = tmp57 * tmp58;
-    let tmp60 = tmp13 * tmp29;
-    let tmp61 = z + tmp60;
-    let tmp62 = tmp35 * tmp54;
-    let tmp63 = tmp7 * tmp13;
-    let tmp64 = tmp62 * tmp63;
-    let tmp65 = 2.0 * (tmp28 * tmp55);
-    let tmp66 = tmp65 + (tmp59 - tmp33 * (0.5 * (y * tmp61) - tmp64));
-    let tmp67 = y * tmp10;
-    let tmp68 = 0.5 * (tmp44 * tmp67);
-    let tmp69 = a - tmp68;
-    let tmp70 = a + tmp68;
-    let tmp71 = x * tmp54;
-    let tmp72 = y * tmp9;
-    let tmp73 = tmp71 - tmp72;
-    let tmp74 = tmp16 * tmp29;
-    let tmp75 = tmp73 * tmp74;
-    let tmp76 = tmp49 * tmp54;
-    let tmp77 = tmp9 * tmp57;
-    let tmp78 = tmp76 - tmp77;
-    let tmp79 = tmp29 * (0.5 * (tmp78 - tmp32 * (tmp69 + (tmp70 + tmp75))));
-    let tmp80 = 0.5 * (tmp58 * tmp66 - tmp57) - tmp30 * tmp79;
-    let tmp81 = tmp32 * tmp58;
-    let tmp82 = 0.5 * tmp66;
-    let tmp83 = tmp82 - tmp80 * tmp81;
-    let tmp84 = 1.0 + tmp39 * (tmp4 * 0.16666666666666666 - tmp10) * 1.5;
-    let tmp85 = tmp8 * tmp84;
-    let tmp86 = tmp9 * tmp15;
-    let tmp87 = tmp85 * tmp86;
-    let tmp88 = y * (tmp41 + tmp87);
-    let tmp89 = 1.0 - tmp42 * 1.3333333333333333;
-    let tmp90 = tmp54 * tmp85;
-    let tmp91 = 1.5 * (tmp7 * (tmp71 * tmp89 - tmp72 * tmp89));
-    let tmp92 = tmp69 + 0.5 * tmp70;
-    let tmp93 = 2.0 * tmp92;
-    let tmp94 = tmp49 * tmp72;
-    let tmp95 = 0.5 * tmp77;
-    let tmp96 = tmp30 * tmp56;
-    let tmp97 = tmp36 * (tmp95 + tmp32 * (tmp70 - tmp96));
-    let tmp98 = tmp30 * tmp45;
-    let tmp99 = 2.0 * tmp97
-        - tmp35
-            * (2.0
-                * (tmp32 * (tmp54 * (tmp41 - 2.0 * tmp98) - tmp9 * tmp69)
-                    + tmp9 * tmp76));
-    let tmp100 = tmp54 * tmp80;
-    let tmp101 = tmp49 * tmp58;
-    let tmp102 = tmp36 * tmp63;
-    let tmp103 = 2.0 * (tmp28 * tmp30);
-    let tmp104 = tmp103 + (tmp101 - tmp33 * (0.5 * (x * tmp61) - tmp102));
-    let tmp105 = tmp55 * tmp79;
-    let tmp106 = tmp105 + 0.5 * (tmp58 * tmp104 - tmp49);
-    let tmp107 = tmp9 * tmp97;
-    let tmp108 = tmp19
+    let tmp26 = tmp7 * tmp11;
+    let tmp27 = 0.5 * ((tmp7 * (tmp21 - tmp23) - tmp25) * tmp26);
+    let tmp28 = 1.0 / tmp12;
+    let tmp29 = tmp9 * tmp28;
+    let tmp30 = tmp7 * tmp29;
+    let tmp31 = tmp10 * tmp20;
+    let tmp32 = tmp15 * tmp31;
+    let tmp33 = tmp13 * tmp32;
+    let tmp34 = tmp28 * tmp28;
+    let tmp35 = tmp9 * tmp34;
+    let tmp36 = (tmp9 * tmp27 - (x * 0.5 - tmp30) * tmp33) * tmp35;
+    let tmp37 = 1.0 / tmp7;
+    let tmp38 = tmp7 * tmp15;
+    let tmp39 = tmp0 * tmp38;
+    let tmp40 = 0.5 * (tmp7 * (2.0 + tmp39));
+    let tmp41 = tmp10 * tmp28;
+    let tmp42 = 0.5 + tmp41;
+    let tmp43 = x * tmp15;
+    let tmp44 = x * tmp16;
+    let tmp45 = tmp14 * tmp20;
+    let tmp46 = M - 2.0 * tmp45;
+    let tmp47 = tmp11 * (tmp19 + tmp7 * tmp46);
+    let tmp48 = tmp44 * tmp47;
+    let tmp49 = tmp9 * tmp37;
+    let tmp50 = z * tmp28;
+    let tmp51 = 2.0
+        * (tmp36
+            + (tmp31 * (tmp37 * tmp40 - tmp43 * (tmp9 * tmp42)) + tmp48 * tmp49)
+                * tmp50);
+    let tmp52 = y * tmp7;
+    let tmp53 = tmp52 - x * a;
+    let tmp54 = tmp28 * tmp53;
+    let tmp55 = y * tmp16;
+    let tmp56 = tmp47 * tmp55;
+    let tmp57 = z * tmp37;
+    let tmp58 = tmp56 * tmp57;
+    let tmp59 = tmp13 * tmp28;
+    let tmp60 = z + tmp59;
+    let tmp61 = tmp34 * tmp53;
+    let tmp62 = tmp7 * tmp13;
+    let tmp63 = tmp61 * tmp62;
+    let tmp64 = 2.0 * (tmp27 * tmp54);
+    let tmp65 = tmp58 - tmp32 * (0.5 * (y * tmp60) - tmp63) + tmp64;
+    let tmp66 = y * tmp10;
+    let tmp67 = 0.5 * (tmp43 * tmp66);
+    let tmp68 = a - tmp67;
+    let tmp69 = a + tmp67;
+    let tmp70 = x * tmp53;
+    let tmp71 = y * tmp9;
+    let tmp72 = tmp70 - tmp71;
+    let tmp73 = tmp16 * tmp28;
+    let tmp74 = tmp72 * tmp73;
+    let tmp75 = tmp48 * tmp53;
+    let tmp76 = tmp9 * tmp56;
+    let tmp77 = tmp75 - tmp76;
+    let tmp78 = 0.5 * (tmp28 * (tmp77 - tmp31 * (tmp68 + (tmp69 + tmp74))));
+    let tmp79 = 0.5 * (tmp57 * tmp65 - tmp56) - tmp29 * tmp78;
+    let tmp80 = tmp31 * tmp57;
+    let tmp81 = 0.5 * tmp65;
+    let tmp82 = tmp81 - tmp79 * tmp80;
+    let tmp83 = 1.0 + tmp38 * (tmp4 * 0.16666666666666666 - tmp10) * 1.5;
+    let tmp84 = tmp8 * tmp83;
+    let tmp85 = tmp9 * tmp15;
+    let tmp86 = tmp84 * tmp85;
+    let tmp87 = y * (tmp40 + tmp86);
+    let tmp88 = 1.0 - tmp41 * 1.3333333333333333;
+    let tmp89 = tmp53 * tmp84;
+    let tmp90 = 1.5 * (tmp7 * (tmp70 * tmp88 - tmp71 * tmp88));
+    let tmp91 = tmp68 + 0.5 * tmp69;
+    let tmp92 = 2.0 * tmp91;
+    let tmp93 = tmp48 * tmp71;
+    let tmp94 = 0.5 * tmp76;
+    let tmp95 = tmp29 * tmp55;
+    let tmp96 = tmp35 * (tmp94 + tmp31 * (tmp69 - tmp95));
+    let tmp97 = tmp29 * tmp44;
+    let tmp98 = 2.0
+        * (tmp96
+            - tmp34
+                * (tmp31 * (tmp53 * (tmp40 - 2.0 * tmp97) - tmp9 * tmp68)
+                    + tmp9 * tmp75));
+    let tmp99 = tmp53 * tmp79;
+    let tmp100 = tmp48 * tmp57;
+    let tmp101 = tmp35 * tmp62;
+    let tmp102 = 2.0 * (tmp27 * tmp29);
+    let tmp103 = tmp100 - tmp32 * (0.5 * (x * tmp60) - tmp101) + tmp102;
+    let tmp104 = tmp54 * tmp78;
+    let tmp105 = tmp104 + 0.5 * (tmp57 * tmp103 - tmp48);
+    let tmp106 = tmp9 * tmp96;
+    let tmp107 = tmp19
         + 2.0
             * (tmp7
                 * (M
-                    - (tmp19 + tmp7 * (0.5 * M - tmp46) * 0.8888888888888888)
+                    - (tmp19 + tmp7 * (0.5 * M - tmp45) * 0.8888888888888888)
                         * (tmp11 * tmp14) * 3.0));
-    let tmp109 = x * tmp108;
-    let tmp110 = tmp47 * tmp85;
-    let tmp111 = tmp15 * tmp15;
-    let tmp112 = tmp14 * tmp111;
-    let tmp113 = tmp11 * tmp112;
-    let tmp114 = tmp113
+    let tmp108 = x * tmp107;
+    let tmp109 = tmp46 * tmp84;
+    let tmp110 = tmp15 * tmp15;
+    let tmp111 = tmp14 * tmp110;
+    let tmp112 = tmp11 * tmp111;
+    let tmp113 = tmp112
         * (y
-            * (tmp7 * (tmp109 + tmp110 * 0.6666666666666666) * 6.0
-                + tmp19 * tmp85 * 4.0));
-    let tmp115 = tmp49 * tmp92;
-    let tmp116 = tmp11 * tmp16;
-    let tmp117 = (tmp7 * (tmp47 + tmp44 * (tmp110 + 1.5 * tmp109))
-        + tmp19 * (1.0 + tmp44 * tmp85)) * tmp116;
-    let tmp118 = tmp54 * tmp117;
-    let tmp119 = tmp41 * tmp57;
-    let tmp120 = 0.5 * (tmp118 - tmp119);
-    let tmp121 = tmp32 * tmp80;
-    let tmp122 = 0.5 * tmp57;
-    let tmp123 = tmp121 - tmp122;
-    let tmp124 = tmp32 * (tmp41 - tmp98);
-    let tmp125 = tmp9 * tmp49;
-    let tmp126 = tmp29 * (0.5 * (tmp124 + tmp125));
-    let tmp127 = tmp32 * tmp106;
-    let tmp128 = 0.5 * tmp49;
-    let tmp129 = tmp127 - tmp128;
-    let tmp130 = tmp71 + tmp72;
-    let tmp131 = tmp70 - tmp69;
-    let tmp132 = tmp76 + tmp77;
-    let tmp133 = tmp29 * (0.5 * (tmp32 * (tmp131 - tmp74 * tmp130) + tmp132));
-    let tmp134 = tmp30 * tmp32;
-    let tmp135 = tmp79 + tmp80 * tmp134;
-    let tmp136 = tmp36 * (tmp124 + 0.5 * tmp125);
-    let tmp137 = tmp32 * tmp55;
-    let tmp138 = tmp106 * tmp137 - tmp79;
-    let tmp139 = 0.5 * tmp76;
-    let tmp140 = tmp62 * (tmp32 * (tmp69 + tmp45 * tmp55) - tmp139);
-    let tmp141 = 0.5 * tmp104;
-    let tmp142 = tmp141 - tmp81 * tmp106;
-    let tmp143 = tmp30 * tmp54;
-    let tmp144 = tmp28 * tmp143;
-    let tmp145 = z * tmp7;
-    let tmp146 = 2.0 * (tmp13 * tmp143);
-    let tmp147 = 0.5 * (tmp13 * tmp130);
-    let tmp148 = tmp29
-        * (tmp32
-            * (0.5
-                * (tmp58 * tmp131
-                    - tmp15
-                        * (tmp29 * (tmp7 * (tmp130 * tmp145 - tmp146) + tmp147)
-                            + 0.5 * (z * tmp130)))) + (tmp58 * (0.5 * tmp132) + tmp144));
-    let tmp149 = 2.0 * (tmp123 * tmp126)
-        + (0.5 * (tmp52 * tmp83)
-            + (tmp29
-                * (tmp32 * (tmp106 * tmp107 + 0.5 * (tmp99 * tmp100))
-                    - tmp74
-                        * (x * (tmp76 - tmp95)
-                            + 0.5
-                                * (tmp32
-                                    * (tmp54 - x * (tmp93 - tmp15 * (tmp90 + tmp91)) - tmp88)
-                                    - tmp94)) - tmp115 + tmp120 - tmp9 * tmp114 * 0.125)
-                - tmp135 * tmp136 - tmp142 * tmp148
-                - (tmp129 * tmp133 + tmp138 * tmp140)));
-    let tmp150 = j1 * tmp149;
-    let tmp151 = tmp7 * tmp55;
-    let tmp152 = y * 0.5 - tmp151;
-    let tmp153 = tmp62 * (tmp28 * tmp54 - tmp34 * tmp152);
-    let tmp154 = tmp1 * tmp39;
-    let tmp155 = tmp7 * (1.0 + 0.5 * tmp154);
-    let tmp156 = y * tmp15;
-    let tmp157 = tmp38 * tmp54;
-    let tmp158 = tmp51
-        * (2.0 * (tmp32 * (tmp38 * tmp155 - tmp54 * (tmp43 * tmp156)) + tmp57 * tmp157))
-        + 2.0 * tmp153;
-    let tmp159 = tmp53 * tmp84;
-    let tmp160 = tmp9 * tmp159;
-    let tmp161 = tmp69 + 2.0 * tmp70;
-    let tmp162 = x * (tmp155 + tmp159 * (tmp15 * tmp54));
-    let tmp163 = tmp139 - tmp77;
-    let tmp164 = x * tmp57;
-    let tmp165 = tmp54 * tmp164;
-    let tmp166 = tmp9 * tmp155;
-    let tmp167 = 2.0 * tmp96;
-    let tmp168 = tmp9 * tmp54;
-    let tmp169 = tmp35
-        * (2.0 * (tmp32 * (tmp166 + tmp54 * (tmp70 - tmp167)) + tmp57 * tmp168))
-        + 2.0 * tmp140;
-    let tmp170 = y * tmp108;
-    let tmp171 = tmp47 * tmp159;
-    let tmp172 = (6.0 * (tmp7 * (tmp170 + 0.6666666666666666 * tmp171))
-        + 4.0 * (tmp19 * tmp159)) * (x * tmp113);
-    let tmp173 = tmp57 * (tmp70 + 0.5 * tmp69);
-    let tmp174 = tmp49 * tmp155;
-    let tmp175 = tmp116
-        * (tmp7 * (tmp47 + tmp156 * (tmp171 + 1.5 * tmp170))
-            + tmp19 * (1.0 + tmp156 * tmp159));
-    let tmp176 = tmp9 * tmp175;
-    let tmp177 = 0.5 * (tmp174 - tmp176);
-    let tmp178 = tmp155 - tmp55 * tmp56;
-    let tmp179 = tmp54 * tmp57;
-    let tmp180 = 0.5 * tmp179;
-    let tmp181 = tmp29 * (tmp32 * (0.5 * tmp178) + tmp180);
-    let tmp182 = tmp62 * (tmp180 + tmp32 * tmp178);
-    let tmp183 = 0.5 * (tmp142 * tmp158) + 2.0 * (tmp129 * tmp181)
-        - (tmp138 * tmp182 + tmp83 * tmp148
-            + (tmp29
-                * (tmp177
-                    + (tmp74
-                        * (0.5
-                            * (tmp32
-                                * (tmp9
-                                    - (y * (tmp15 * (tmp91 - tmp160) - tmp161) + tmp162))
-                                - tmp165) - y * tmp163)
-                        + (tmp32 * (tmp100 * tmp140 + 0.5 * (tmp169 * (tmp9 * tmp106)))
-                            - tmp173) + 0.125 * (tmp54 * tmp172))) + tmp123 * tmp133
-                - tmp97 * tmp135));
-    let tmp184 = j2 * tmp183;
-    let tmp185 = tmp29 * (0.5 * (tmp125 + tmp179)) - tmp28 * tmp58;
-    let tmp186 = tmp128 - tmp134 * tmp185;
-    let tmp187 = tmp122 - tmp137 * tmp185;
-    let tmp188 = tmp28 + tmp81 * tmp185;
-    let tmp189 = 0.5 * (tmp83 * tmp104 + tmp49 * tmp123)
-        - (tmp148 * tmp188
-            + (tmp140 * tmp187 + tmp32 * (tmp80 * tmp105 - tmp133 * tmp185)
-                - tmp97 * tmp186)) - tmp114 * 0.125;
-    let tmp190 = j0 * tmp189;
-    let tmp191 = 0.5 * tmp78;
-    let tmp192 = tmp58 * tmp191;
-    let tmp193 = tmp69 + tmp70;
-    let tmp194 = tmp58 * tmp193;
-    let tmp195 = tmp73 * tmp145;
-    let tmp196 = z * tmp73;
-    let tmp197 = 0.5 * tmp196;
-    let tmp198 = tmp29
-        * (tmp192
-            + tmp32
-                * (0.5
-                    * (tmp15 * (tmp29 * (tmp147 - tmp7 * (tmp146 + tmp195)) - tmp197)
-                        - tmp194)) - tmp144);
-    let tmp199 = tmp80 * tmp198;
-    let tmp200 = tmp28 - 0.5 * (tmp29 * (tmp9 * tmp104 + tmp54 * tmp66));
-    let tmp201 = tmp58 * tmp200;
-    let tmp202 = tmp148 * tmp201;
-    let tmp203 = tmp82 + tmp137 * tmp200;
-    let tmp204 = tmp32 * tmp200;
-    let tmp205 = tmp28 + tmp204;
-    let tmp206 = tmp141 + tmp134 * tmp200;
-    let tmp207 = tmp140 * tmp203 + (tmp133 * tmp205 - tmp97 * tmp206);
-    let tmp208 = tmp11 * tmp17;
-    let tmp209 = z * tmp15;
-    let tmp210 = 0.5 * tmp23;
-    let tmp211 = 2.0
+            * (tmp7 * (tmp108 + tmp109 * 0.6666666666666666) * 6.0
+                + tmp19 * tmp84 * 4.0));
+    let tmp114 = tmp48 * tmp91;
+    let tmp115 = tmp11 * tmp16;
+    let tmp116 = (tmp7 * (tmp46 + tmp43 * (tmp109 + 1.5 * tmp108))
+        + tmp19 * (1.0 + tmp43 * tmp84)) * tmp115;
+    let tmp117 = tmp53 * tmp116;
+    let tmp118 = tmp40 * tmp56;
+    let tmp119 = 0.5 * (tmp117 - tmp118);
+    let tmp120 = tmp31 * tmp79;
+    let tmp121 = 0.5 * tmp56;
+    let tmp122 = tmp120 - tmp121;
+    let tmp123 = tmp31 * (tmp40 - tmp97);
+    let tmp124 = tmp9 * tmp48;
+    let tmp125 = 0.5 * (tmp28 * (tmp123 + tmp124));
+    let tmp126 = tmp31 * tmp105;
+    let tmp127 = 0.5 * tmp48;
+    let tmp128 = tmp126 - tmp127;
+    let tmp129 = tmp70 + tmp71;
+    let tmp130 = tmp69 - tmp68;
+    let tmp131 = tmp75 + tmp76;
+    let tmp132 = 0.5 * (tmp28 * (tmp31 * (tmp130 - tmp73 * tmp129) + tmp131));
+    let tmp133 = tmp29 * tmp31;
+    let tmp134 = tmp78 + tmp79 * tmp133;
+    let tmp135 = tmp35 * (tmp123 + 0.5 * tmp124);
+    let tmp136 = tmp31 * tmp54;
+    let tmp137 = tmp105 * tmp136 - tmp78;
+    let tmp138 = 0.5 * tmp75;
+    let tmp139 = tmp61 * (tmp31 * (tmp68 + tmp44 * tmp54) - tmp138);
+    let tmp140 = 0.5 * tmp103;
+    let tmp141 = tmp140 - tmp80 * tmp105;
+    let tmp142 = tmp29 * tmp53;
+    let tmp143 = tmp27 * tmp142;
+    let tmp144 = z * tmp7;
+    let tmp145 = 2.0 * (tmp13 * tmp142);
+    let tmp146 = 0.5 * (tmp13 * tmp129);
+    let tmp147 = tmp28
+        * (tmp143 + 0.5 * (tmp57 * tmp131)
+            + 0.5
+                * (tmp31
+                    * (tmp57 * tmp130
+                        - tmp15
+                            * (tmp28 * (tmp7 * (tmp129 * tmp144 - tmp145) + tmp146)
+                                + 0.5 * (z * tmp129)))));
+    let tmp148 = tmp28
+        * (tmp31 * (tmp105 * tmp106 + 0.5 * (tmp98 * tmp99))
+            - tmp73
+                * (x * (tmp75 - tmp94)
+                    + 0.5
+                        * (tmp31
+                            * (tmp53 - x * (tmp92 - tmp15 * (tmp89 + tmp90)) - tmp87)
+                            - tmp93)) - tmp114 + tmp119 - tmp9 * tmp113 * 0.125)
+        - tmp134 * tmp135 - tmp141 * tmp147 - (tmp128 * tmp132 + tmp137 * tmp139)
+        + 0.5 * (tmp51 * tmp82) + 2.0 * (tmp122 * tmp125);
+    let tmp149 = j1 * tmp148;
+    let tmp150 = tmp7 * tmp54;
+    let tmp151 = y * 0.5 - tmp150;
+    let tmp152 = tmp61 * (tmp27 * tmp53 - tmp33 * tmp151);
+    let tmp153 = tmp1 * tmp38;
+    let tmp154 = 0.5 * (tmp7 * (2.0 + tmp153));
+    let tmp155 = y * tmp15;
+    let tmp156 = tmp37 * tmp53;
+    let tmp157 = 2.0
+        * (tmp152
+            + tmp50
+                * (tmp31 * (tmp37 * tmp154 - tmp53 * (tmp42 * tmp155))
+                    + tmp56 * tmp156));
+    let tmp158 = tmp52 * tmp83;
+    let tmp159 = tmp9 * tmp158;
+    let tmp160 = tmp68 + 2.0 * tmp69;
+    let tmp161 = x * (tmp154 + tmp158 * (tmp15 * tmp53));
+    let tmp162 = tmp138 - tmp76;
+    let tmp163 = x * tmp56;
+    let tmp164 = tmp53 * tmp163;
+    let tmp165 = tmp9 * tmp154;
+    let tmp166 = 2.0 * tmp95;
+    let tmp167 = tmp9 * tmp53;
+    let tmp168 = 2.0
+        * (tmp139
+            + tmp34 * (tmp31 * (tmp165 + tmp53 * (tmp69 - tmp166)) + tmp56 * tmp167));
+    let tmp169 = y * tmp107;
+    let tmp170 = tmp46 * tmp158;
+    let tmp171 = (6.0 * (tmp7 * (tmp169 + 0.6666666666666666 * tmp170))
+        + 4.0 * (tmp19 * tmp158)) * (x * tmp112);
+    let tmp172 = tmp56 * (tmp69 + 0.5 * tmp68);
+    let tmp173 = tmp48 * tmp154;
+    let tmp174 = tmp115
+        * (tmp7 * (tmp46 + tmp155 * (tmp170 + 1.5 * tmp169))
+            + tmp19 * (1.0 + tmp155 * tmp158));
+    let tmp175 = tmp9 * tmp174;
+    let tmp176 = 0.5 * (tmp173 - tmp175);
+    let tmp177 = tmp31 * (tmp154 - tmp54 * tmp55);
+    let tmp178 = tmp53 * tmp56;
+    let tmp179 = 0.5 * (tmp28 * (tmp177 + tmp178));
+    let tmp180 = tmp61 * (tmp177 + 0.5 * tmp178);
+    let tmp181 = 0.5 * (tmp141 * tmp157) + 2.0 * (tmp128 * tmp179)
+        - (tmp137 * tmp180 + tmp82 * tmp147
+            + (tmp28
+                * (tmp73
+                    * (0.5
+                        * (tmp31
+                            * (tmp9 - (y * (tmp15 * (tmp90 - tmp159) - tmp160) + tmp161))
+                            - tmp164) - y * tmp162)
+                    + (tmp31 * (tmp99 * tmp139 + 0.5 * (tmp168 * (tmp9 * tmp105)))
+                        - tmp172) + 0.125 * (tmp53 * tmp171) + tmp176) + tmp122 * tmp132
+                - tmp96 * tmp134));
+    let tmp182 = j2 * tmp181;
+    let tmp183 = 0.5 * (tmp28 * (tmp124 + tmp178)) - tmp27 * tmp57;
+    let tmp184 = tmp127 - tmp133 * tmp183;
+    let tmp185 = tmp121 - tmp136 * tmp183;
+    let tmp186 = tmp27 + tmp80 * tmp183;
+    let tmp187 = 0.5 * (tmp82 * tmp103 + tmp48 * tmp122)
+        - (tmp147 * tmp186
+            + (tmp139 * tmp185 + tmp31 * (tmp79 * tmp104 - tmp132 * tmp183)
+                - tmp96 * tmp184)) - tmp113 * 0.125;
+    let tmp188 = j0 * tmp187;
+    let tmp189 = 0.5 * tmp77;
+    let tmp190 = tmp57 * tmp189;
+    let tmp191 = tmp68 + tmp69;
+    let tmp192 = tmp57 * tmp191;
+    let tmp193 = tmp72 * tmp144;
+    let tmp194 = z * tmp72;
+    let tmp195 = 0.5 * tmp194;
+    let tmp196 = tmp28
+        * (tmp190
+            + 0.5
+                * (tmp31
+                    * (tmp15 * (tmp28 * (tmp146 - tmp7 * (tmp145 + tmp193)) - tmp195)
+                        - tmp192)) - tmp143);
+    let tmp197 = tmp79 * tmp196;
+    let tmp198 = tmp27 - 0.5 * (tmp28 * (tmp9 * tmp103 + tmp53 * tmp65));
+    let tmp199 = tmp57 * tmp198;
+    let tmp200 = tmp147 * tmp199;
+    let tmp201 = tmp81 + tmp136 * tmp198;
+    let tmp202 = tmp31 * tmp198;
+    let tmp203 = tmp27 + tmp202;
+    let tmp204 = tmp140 + tmp133 * tmp198;
+    let tmp205 = tmp139 * tmp201 + (tmp132 * tmp203 - tmp96 * tmp204);
+    let tmp206 = tmp11 * tmp17;
+    let tmp207 = z * tmp15;
+    let tmp208 = 0.5 * tmp23;
+    let tmp209 = 0.5 * tmp25;
+    let tmp210 = 2.0
         * (tmp7
             * (tmp21
                 + tmp7
-                    * (M * tmp208
-                        - (tmp19 * tmp209
+                    * (M * tmp206
+                        - (tmp19 * tmp207
                             + tmp7
                                 * (z * tmp22
-                                    + 4.0 * (tmp27 * (tmp7 * (tmp21 - tmp210) - tmp26)))))
+                                    + 4.0 * (tmp26 * (tmp7 * (tmp21 - tmp208) - tmp209)))))
                 - 2.0 * tmp23)) - tmp25;
-    let tmp212 = z * tmp10;
-    let tmp213 = tmp212 + tmp13 * 1.5;
-    let tmp214 = tmp20 * tmp112;
-    let tmp215 = tmp24 * tmp111;
-    let tmp216 = tmp27
+    let tmp211 = z * tmp10;
+    let tmp212 = tmp211 + tmp13 * 1.5;
+    let tmp213 = tmp20 * tmp111;
+    let tmp214 = tmp24 * tmp110;
+    let tmp215 = tmp26
         * (tmp7
-            * (0.25 * (tmp15 * (2.0 * (tmp23 * tmp85) - x * tmp211))
-                - (tmp13 * tmp85 + tmp8 * tmp213) * tmp214) + 0.5 * (tmp85 * tmp215));
-    let tmp217 = tmp54 * tmp216;
-    let tmp218 = x * z;
-    let tmp219 = tmp16 * tmp218;
-    let tmp220 = tmp54 + tmp7 * (y - 4.0 * tmp151);
-    let tmp221 = 0.5 * (tmp28 * (x * tmp10)) - 0.25 * (tmp13 * tmp49);
-    let tmp222 = 0.25 * (tmp218 * (tmp33 * tmp67));
-    let tmp223 = tmp33 * tmp85;
-    let tmp224 = tmp49 + tmp223;
-    let tmp225 = 0.25 * tmp224;
-    let tmp226 = y * tmp13;
-    let tmp227 = z - tmp60;
-    let tmp228 = tmp103 - (tmp101 - tmp33 * (tmp102 + 0.5 * (x * tmp227)));
-    let tmp229 = tmp2 * tmp38;
-    let tmp230 = 0.5 * (x * tmp33 - tmp38 * tmp49) * tmp229;
-    let tmp231 = tmp123 * tmp228
+            * (0.25 * (tmp15 * (2.0 * (tmp23 * tmp84) - x * tmp210))
+                - (tmp13 * tmp84 + tmp8 * tmp212) * tmp213) + 0.5 * (tmp84 * tmp214));
+    let tmp216 = tmp53 * tmp215;
+    let tmp217 = x * z;
+    let tmp218 = tmp16 * tmp217;
+    let tmp219 = tmp53 + tmp7 * (y - 4.0 * tmp150);
+    let tmp220 = 0.5 * (tmp27 * (x * tmp10)) - 0.25 * (tmp13 * tmp48);
+    let tmp221 = 0.25 * (tmp217 * (tmp32 * tmp66));
+    let tmp222 = tmp32 * tmp84;
+    let tmp223 = tmp48 + tmp222;
+    let tmp224 = 0.25 * tmp223;
+    let tmp225 = y * tmp13;
+    let tmp226 = z - tmp59;
+    let tmp227 = tmp102 - (tmp100 - tmp32 * (tmp101 + 0.5 * (x * tmp226)));
+    let tmp228 = 0.5 * (tmp2 * tmp37);
+    let tmp229 = (x * tmp32 - tmp37 * tmp48) * tmp228;
+    let tmp230 = tmp122 * tmp227
         - (2.0
-            * (tmp29 * (tmp28 * tmp69 + tmp217)
+            * (tmp28 * (tmp27 * tmp68 + tmp216)
                 + tmp15
-                    * (tmp29
-                        * (tmp225 * tmp226
+                    * (tmp28
+                        * (tmp224 * tmp225
                             - tmp7
                                 * (2.0
-                                    * (tmp29
-                                        * (tmp32
-                                            * (0.25
-                                                * (tmp54 * tmp219
+                                    * (tmp28
+                                        * (0.25
+                                            * (tmp31
+                                                * (tmp53 * tmp218
                                                     + tmp13
-                                                        * (tmp15 * (tmp90 + 0.5 * (tmp8 * tmp220)) - tmp69)))
-                                            - tmp54 * tmp221)) - tmp222))
-                        + z * (y * tmp225 + 0.25 * tmp164))) - 0.25 * (tmp58 * tmp114))
-        - 2.0 * (tmp37 * tmp135 - tmp83 * tmp230);
-    let tmp232 = tmp32 * (tmp55 * tmp199 - tmp202) + tmp207 + 0.5 * tmp231;
-    let tmp233 = tmp29
-        * (tmp144 + tmp192
-            - tmp32
-                * (0.5
-                    * (tmp194
+                                                        * (tmp15 * (tmp89 + 0.5 * (tmp8 * tmp219)) - tmp68)))
+                                            - tmp53 * tmp220)) - tmp221))
+                        + z * (y * tmp224 + 0.25 * tmp163))) - 0.25 * (tmp57 * tmp113))
+        - 2.0 * (tmp36 * tmp134 - tmp82 * tmp229);
+    let tmp231 = tmp31 * (tmp54 * tmp197 - tmp200) + tmp205 + 0.5 * tmp230;
+    let tmp232 = tmp28
+        * (tmp143 + tmp190
+            - 0.5
+                * (tmp31
+                    * (tmp192
                         + tmp15
-                            * (tmp197 + tmp29 * (tmp147 + tmp7 * (tmp195 - tmp146))))));
-    let tmp234 = tmp106 * tmp233;
-    let tmp235 = tmp27
+                            * (tmp195 + tmp28 * (tmp146 + tmp7 * (tmp193 - tmp145))))));
+    let tmp233 = tmp105 * tmp232;
+    let tmp234 = tmp26
         * (tmp7
-            * (0.25 * (tmp15 * (2.0 * (tmp23 * tmp159) - y * tmp211))
-                - tmp214 * (tmp13 * tmp159 + tmp53 * tmp213)) + 0.5 * (tmp159 * tmp215));
-    let tmp236 = tmp9 * tmp235;
-    let tmp237 = z * tmp72;
-    let tmp238 = x - tmp31 * 4.0;
-    let tmp239 = tmp9 + tmp7 * tmp238;
-    let tmp240 = 0.5 * (tmp28 * tmp67) - 0.25 * (tmp13 * tmp57);
-    let tmp241 = tmp33 * tmp159;
-    let tmp242 = tmp57 + tmp241;
-    let tmp243 = 0.25 * tmp242;
-    let tmp244 = x * tmp13;
-    let tmp245 = tmp65 - (tmp59 - tmp33 * (tmp64 + 0.5 * (y * tmp227)));
-    let tmp246 = tmp229 * (0.5 * (y * tmp33 - tmp38 * tmp57));
-    let tmp247 = tmp129 * tmp245
+            * (0.25 * (tmp15 * (2.0 * (tmp23 * tmp158) - y * tmp210))
+                - tmp213 * (tmp13 * tmp158 + tmp52 * tmp212)) + 0.5 * (tmp158 * tmp214));
+    let tmp235 = tmp9 * tmp234;
+    let tmp236 = z * tmp71;
+    let tmp237 = x - tmp30 * 4.0;
+    let tmp238 = tmp9 + tmp7 * tmp237;
+    let tmp239 = 0.5 * (tmp27 * tmp66) - 0.25 * (tmp13 * tmp56);
+    let tmp240 = tmp32 * tmp158;
+    let tmp241 = tmp56 + tmp240;
+    let tmp242 = 0.25 * tmp241;
+    let tmp243 = x * tmp13;
+    let tmp244 = tmp64 - (tmp58 - tmp32 * (tmp63 + 0.5 * (y * tmp226)));
+    let tmp245 = tmp228 * (y * tmp32 - tmp37 * tmp56);
+    let tmp246 = tmp128 * tmp244
         - (2.0
             * (tmp15
-                * (tmp29
-                    * (tmp243 * tmp244
+                * (tmp28
+                    * (tmp242 * tmp243
                         - tmp7
                             * (2.0
-                                * (tmp29
-                                    * (tmp32
-                                        * (0.25
-                                            * (tmp16 * tmp237
+                                * (tmp28
+                                    * (0.25
+                                        * (tmp31
+                                            * (tmp16 * tmp236
                                                 + tmp13
-                                                    * (tmp70 + tmp15 * (tmp160 + 0.5 * (tmp53 * tmp239)))))
-                                        - tmp9 * tmp240)) - tmp222))
-                    + z * (x * tmp243 + 0.25 * (y * tmp49)))
-                - tmp29 * (tmp28 * tmp70 - tmp236)) - 0.25 * (tmp58 * tmp172))
-        - 2.0 * (tmp138 * tmp153 - tmp142 * tmp246);
-    let tmp248 = tmp32 * (tmp202 + tmp30 * tmp234) - tmp207 - 0.5 * tmp247;
-    let tmp249 = tmp232 - tmp248;
-    let tmp250 = tmp28 * tmp41;
-    let tmp251 = tmp32 + x * (tmp223 + 2.0 * tmp49);
-    let tmp252 = z * tmp33;
-    let tmp253 = tmp29 * (tmp9 * (tmp216 + tmp106 * (tmp32 * tmp37)) - tmp250)
-        - tmp138 * tmp198 - tmp142 * tmp230
-        + (tmp58 * (0.5 * (tmp200 * (tmp32 * tmp52) - tmp117)) + tmp136 * tmp206)
+                                                    * (tmp69 + tmp15 * (tmp159 + 0.5 * (tmp52 * tmp238)))))
+                                        - tmp9 * tmp239)) - tmp221))
+                    + z * (x * tmp242 + 0.25 * (y * tmp48)))
+                - tmp28 * (tmp27 * tmp69 - tmp235)) - 0.25 * (tmp57 * tmp171))
+        - 2.0 * (tmp137 * tmp152 - tmp141 * tmp245);
+    let tmp247 = tmp31 * (tmp200 + tmp29 * tmp233) - tmp205 - 0.5 * tmp246;
+    let tmp248 = tmp231 - tmp247;
+    let tmp249 = tmp27 * tmp40;
+    let tmp250 = tmp31 + x * (tmp222 + 2.0 * tmp48);
+    let tmp251 = z * tmp32;
+    let tmp252 = tmp28 * (tmp9 * (tmp215 + tmp105 * (tmp31 * tmp36)) - tmp249)
+        - tmp137 * tmp196 - tmp141 * tmp229
+        + (tmp135 * tmp204 + 0.5 * (tmp57 * (tmp198 * (tmp31 * tmp51) - tmp116)))
         + 0.25
             * (tmp15
-                * (z * tmp251
-                    + tmp29
-                        * (tmp13 * (tmp32 + x * tmp224)
+                * (z * tmp250
+                    + tmp28
+                        * (tmp13 * (tmp31 + x * tmp223)
                             - tmp7
-                                * (tmp29
-                                    * (tmp32
-                                        * (0.25
-                                            * (tmp9 * tmp219
+                                * (tmp28
+                                    * (0.25
+                                        * (tmp31
+                                            * (tmp9 * tmp218
                                                 + tmp13
-                                                    * (tmp41 + tmp15 * (tmp9 * tmp85 + 0.5 * (tmp8 * tmp239)))))
-                                        - tmp9 * tmp221) * 8.0 - tmp8 * tmp8 * tmp252))))
-        - 0.5 * (tmp129 * tmp228 + tmp99 * tmp203) - 2.0 * (tmp126 * tmp205);
-    let tmp254 = j1 * tmp253;
-    let tmp255 = tmp38 * tmp38;
-    let tmp256 = tmp255 + 2.0 * tmp29;
-    let tmp257 = 2.0
-        * (tmp246
-            + tmp29
-                * (tmp32 * tmp157
+                                                    * (tmp40 + tmp15 * (tmp9 * tmp84 + 0.5 * (tmp8 * tmp238)))))
+                                        - tmp9 * tmp220) * 8.0 - tmp8 * tmp8 * tmp251))))
+        - 0.5 * (tmp128 * tmp227 + tmp98 * tmp201) - 2.0 * (tmp125 * tmp203);
+    let tmp253 = j1 * tmp252;
+    let tmp254 = tmp37 * tmp37;
+    let tmp255 = tmp254 + 2.0 * tmp28;
+    let tmp256 = 2.0
+        * (tmp245
+            + tmp28
+                * (tmp31 * tmp156
                     - 2.0
                         * (z
-                            * (tmp28 * tmp157
-                                - 0.25 * (tmp34 * (y * tmp38 - tmp54 * tmp256))))));
-    let tmp258 = tmp10 * tmp44;
-    let tmp259 = z * 4.0;
-    let tmp260 = tmp15 * (tmp4 * tmp13) + tmp7 * (tmp259 - 6.0 * (tmp13 * tmp39));
-    let tmp261 = tmp15 * tmp260;
-    let tmp262 = tmp11
-        * (tmp26
+                            * (tmp27 * tmp156
+                                - 0.25 * (tmp33 * (y * tmp37 - tmp53 * tmp255))))));
+    let tmp257 = tmp10 * tmp43;
+    let tmp258 = z * 4.0;
+    let tmp259 = tmp15 * (tmp4 * tmp13) + tmp7 * (tmp258 - 6.0 * (tmp13 * tmp38));
+    let tmp260 = tmp15 * tmp259;
+    let tmp261 = tmp11
+        * (tmp209
             - tmp7
                 * ((tmp7
                     * (tmp11
                         * (tmp17 * M
                             - tmp10
                                 * (4.0
-                                    * (tmp7 * (tmp19 * (tmp208 - 0.125 * tmp261) - tmp210))
-                                    - tmp25 * 7.0)) - 0.25 * (tmp22 * tmp260))
-                    + tmp19 * (tmp208 - 0.25 * tmp261)) * 0.3333333333333333 - tmp23));
-    let tmp263 = 1.5 * (tmp258 * tmp262);
-    let tmp264 = tmp13 * tmp13;
-    let tmp265 = z * tmp13;
-    let tmp266 = 2.0 * (tmp3 + tmp7 * (tmp7 + tmp15 * tmp265));
-    let tmp267 = tmp13 * tmp15;
-    let tmp268 = tmp10 * tmp15;
-    let tmp269 = 0.5 * tmp208 - tmp261 * 0.0625;
-    let tmp270 = tmp11
-        * (0.25 * (tmp264 * (tmp19 * tmp111))
+                                    * (tmp7 * (tmp19 * (tmp206 - 0.125 * tmp260) - tmp208))
+                                    - tmp25 * 7.0)) - 0.25 * (tmp22 * tmp259))
+                    + tmp19 * (tmp206 - 0.25 * tmp260)) * 0.3333333333333333 - tmp23));
+    let tmp262 = 1.5 * (tmp257 * tmp261);
+    let tmp263 = tmp13 * tmp13;
+    let tmp264 = z * tmp13;
+    let tmp265 = 2.0 * (tmp3 + tmp7 * (tmp7 + tmp15 * tmp264));
+    let tmp266 = tmp13 * tmp15;
+    let tmp267 = tmp10 * tmp15;
+    let tmp268 = 0.5 * tmp206 - tmp260 * 0.0625;
+    let tmp269 = tmp11
+        * (0.25 * (tmp263 * (tmp19 * tmp110))
             - tmp7
                 * ((tmp3 - tmp11 * (tmp17 * tmp17)
                     + 1.5
-                        * ((tmp15 * tmp264
+                        * ((tmp15 * tmp263
                             + 0.3333333333333333
-                                * (tmp7 * (tmp266 + 0.5 * (tmp260 * tmp267)))) * tmp268))
+                                * (tmp7 * (tmp265 + 0.5 * (tmp259 * tmp266)))) * tmp267))
                     * (tmp7 * tmp20)
                     + tmp15
                         * (2.0
                             * (tmp13
-                                * (tmp19 * tmp269 - M * (0.5 * tmp267 - tmp7 * tmp269)))
-                            - 0.25 * (tmp266 * (tmp18 + tmp19)))));
-    let tmp271 = 2.0
-        * (tmp230
-            + tmp29
-                * (tmp32 * tmp50
+                                * (tmp19 * tmp268 - M * (0.5 * tmp266 - tmp7 * tmp268)))
+                            - 0.25 * (tmp265 * (tmp18 + tmp19)))));
+    let tmp270 = 2.0
+        * (tmp229
+            + tmp28
+                * (tmp31 * tmp49
                     - 2.0
                         * (z
-                            * (tmp28 * tmp50
-                                - 0.25 * (tmp34 * (x * tmp38 - tmp9 * tmp256))))));
-    let tmp272 = tmp34 * tmp38;
-    let tmp273 = tmp38 * (tmp32 - 2.0 * (z * (tmp28 + 0.25 * tmp272)));
-    let tmp274 = z * tmp255;
-    let tmp275 = (tmp32 - z * (tmp28 + 0.5 * tmp272)) * tmp274;
-    let tmp276 = x - 2.0 * tmp31;
-    let tmp277 = x * tmp260;
-    let tmp278 = tmp29 * tmp63;
-    let tmp279 = 4.0 * tmp278 - 0.5 * tmp260;
-    let tmp280 = 2.0 * tmp244;
-    let tmp281 = tmp9 * tmp13;
-    let tmp282 = 2.0 + 0.5 * (tmp209 * tmp260);
-    let tmp283 = tmp28 * tmp29;
-    let tmp284 = 0.5 * (tmp138 * tmp257 - tmp205 * tmp228)
-        + (tmp38 * (tmp128 + z * (tmp204 * tmp230 + tmp263)) + tmp37 * tmp206
-            - tmp198 * tmp203
-            - (tmp142 * tmp275
-                + (tmp30 * (tmp270 - 0.5 * (tmp127 * tmp271)) + tmp129 * tmp273)))
+                            * (tmp27 * tmp49
+                                - 0.25 * (tmp33 * (x * tmp37 - tmp9 * tmp255))))));
+    let tmp271 = tmp33 * tmp37;
+    let tmp272 = tmp37 * (tmp31 - 2.0 * (z * (tmp27 + 0.25 * tmp271)));
+    let tmp273 = z * tmp254;
+    let tmp274 = (tmp31 - z * (tmp27 + 0.5 * tmp271)) * tmp273;
+    let tmp275 = x - 2.0 * tmp30;
+    let tmp276 = x * tmp259;
+    let tmp277 = tmp28 * tmp62;
+    let tmp278 = 4.0 * tmp277 - 0.5 * tmp259;
+    let tmp279 = 2.0 * tmp243;
+    let tmp280 = tmp9 * tmp13;
+    let tmp281 = 2.0 + 0.5 * (tmp207 * tmp259);
+    let tmp282 = tmp27 * tmp28;
+    let tmp283 = tmp37 * (tmp127 + z * (tmp202 * tmp229 + tmp262)) + tmp36 * tmp204
+        - tmp196 * tmp201
+        - (tmp141 * tmp274
+            + (tmp29 * (tmp269 - 0.5 * (tmp126 * tmp270)) + tmp128 * tmp272))
+        + 0.5 * (tmp137 * tmp256 - tmp203 * tmp227)
         - 0.25
             * (tmp15
                 * (0.5
-                    * (tmp32
-                        * (x * tmp282
-                            - tmp29
+                    * (tmp31
+                        * (x * tmp281
+                            - tmp28
                                 * (0.5
-                                    * (tmp267
-                                        * (tmp29
-                                            * (4.0 * (tmp7 * (tmp280 - tmp9 * tmp279) + tmp281))
-                                            - tmp277)) - tmp266 * tmp276)))
-                    - tmp13 * (4.0 * (tmp276 * tmp283) - tmp49 * tmp274)
-                    - 2.0 * (tmp28 * tmp218)));
-    let tmp285 = j3 * tmp284;
-    let tmp286 = 0.5 * (tmp32 * (tmp185 * tmp228 + tmp104 * tmp201) - tmp49 * tmp205)
-        + (tmp37 * tmp186 - tmp187 * tmp198 - tmp188 * tmp230
-            + (tmp216 + tmp79 * tmp203));
-    let tmp287 = j0 * tmp286;
-    let tmp288 = (tmp54 * tmp199 + tmp9 * tmp234) * (tmp29 * tmp32)
-        + 0.5 * (tmp231 - tmp247);
-    let tmp289 = tmp232 + tmp288;
-    let tmp290 = 0.5
-        * (tmp52 * tmp188 + (tmp117 + tmp99 * tmp187)
-            - (tmp104 * tmp142 + tmp49 * tmp129)) + (tmp79 * tmp138 - tmp136 * tmp186)
-        - 2.0 * (tmp185 * (tmp32 * tmp126));
-    let tmp291 = k1 * (j0 * tmp290 + (tmp149 * j2 - j3 * tmp253))
-        + k0 * (j2 * tmp189 - j1 * tmp290 - j3 * tmp286);
-    let tmp292 = tmp28 * tmp155;
-    let tmp293 = tmp32 + y * (tmp241 + 2.0 * tmp57);
-    let tmp294 = z * tmp54;
-    let tmp295 = 0.25
-        * (tmp15
-            * (z * tmp293
-                + tmp29
-                    * (tmp13 * (tmp32 + y * tmp242)
-                        - tmp7
-                            * (8.0
-                                * (tmp29
-                                    * (tmp32
+                                    * (tmp266
+                                        * (4.0
+                                            * (tmp28 * (tmp7 * (tmp279 - tmp9 * tmp278) + tmp280))
+                                            - tmp276)) - tmp265 * tmp275)))
+                    - tmp13 * (4.0 * (tmp275 * tmp282) - tmp48 * tmp273)
+                    - 2.0 * (tmp27 * tmp217)));
+    let tmp284 = j3 * tmp283;
+    let tmp285 = tmp36 * tmp184 - tmp185 * tmp196 - tmp186 * tmp229
+        + (tmp215 + tmp78 * tmp201)
+        + 0.5 * (tmp31 * (tmp183 * tmp227 + tmp103 * tmp199) - tmp48 * tmp203);
+    let tmp286 = j0 * tmp285;
+    let tmp287 = (tmp53 * tmp197 + tmp9 * tmp233) * (tmp28 * tmp31)
+        + 0.5 * (tmp230 - tmp246);
+    let tmp288 = tmp231 + tmp287;
+    let tmp289 = tmp78 * tmp137 - tmp135 * tmp184
+        + 0.5
+            * (tmp51 * tmp186 + (tmp116 + tmp98 * tmp185)
+                - (tmp103 * tmp141 + tmp48 * tmp128))
+        - 2.0 * (tmp183 * (tmp31 * tmp125));
+    let tmp290 = k1 * (j0 * tmp289 + (tmp148 * j2 - j3 * tmp252))
+        + k0 * (j2 * tmp187 - j1 * tmp289 - j3 * tmp285);
+    let tmp291 = tmp27 * tmp154;
+    let tmp292 = tmp31 + y * (tmp240 + 2.0 * tmp56);
+    let tmp293 = z * tmp53;
+    let tmp294 = tmp28 * (tmp53 * (tmp234 + tmp120 * tmp152) - tmp291) + tmp134 * tmp232
+        - tmp82 * tmp245
+        + (tmp180 * tmp201 + 0.5 * (tmp57 * (tmp198 * (tmp31 * tmp157) - tmp174)))
+        + 0.5 * (tmp168 * tmp204 - tmp122 * tmp244)
+        + 0.25
+            * (tmp15
+                * (z * tmp292
+                    + tmp28
+                        * (tmp13 * (tmp31 + y * tmp241)
+                            - tmp7
+                                * (8.0
+                                    * (tmp28
                                         * (0.25
-                                            * (tmp56 * tmp294
-                                                + tmp13
-                                                    * (tmp155
-                                                        + tmp15 * (tmp54 * tmp159 + 0.5 * (tmp53 * tmp220)))))
-                                        - tmp54 * tmp240)) - tmp252 * (tmp53 * tmp53)))))
-        + (0.5 * (tmp169 * tmp206 - tmp123 * tmp245)
-            + (tmp29 * (tmp54 * (tmp235 + tmp121 * tmp153) - tmp292) + tmp135 * tmp233
-                - tmp83 * tmp246
-                + (tmp58 * (0.5 * (tmp200 * (tmp32 * tmp158) - tmp175))
-                    + tmp182 * tmp203))) - 2.0 * (tmp181 * tmp205);
-    let tmp296 = j2 * tmp295;
-    let tmp297 = tmp15 * tmp67;
-    let tmp298 = tmp262 * tmp297;
-    let tmp299 = 1.5 * tmp298;
-    let tmp300 = 2.0 * tmp226;
-    let tmp301 = tmp13 * tmp54;
-    let tmp302 = y - 2.0 * tmp151;
-    let tmp303 = y * z;
-    let tmp304 = 0.5 * (tmp135 * tmp271 - tmp205 * tmp245)
-        + (tmp153 * tmp203
-            + (tmp38 * (tmp122 + z * (tmp204 * tmp246 + tmp299)) + tmp206 * tmp233)
-            - (tmp83 * tmp275
-                + (tmp55 * (tmp270 - 0.5 * (tmp121 * tmp257)) + tmp123 * tmp273)))
+                                            * (tmp31
+                                                * (tmp55 * tmp293
+                                                    + tmp13
+                                                        * (tmp154
+                                                            + tmp15 * (tmp53 * tmp158 + 0.5 * (tmp52 * tmp219)))))
+                                            - tmp53 * tmp239)) - tmp251 * (tmp52 * tmp52)))))
+        - 2.0 * (tmp179 * tmp203);
+    let tmp295 = j2 * tmp294;
+    let tmp296 = tmp15 * tmp66;
+    let tmp297 = tmp261 * tmp296;
+    let tmp298 = 1.5 * tmp297;
+    let tmp299 = 2.0 * tmp225;
+    let tmp300 = tmp13 * tmp53;
+    let tmp301 = y - 2.0 * tmp150;
+    let tmp302 = y * z;
+    let tmp303 = tmp152 * tmp201
+        + (tmp37 * (tmp121 + z * (tmp202 * tmp245 + tmp298)) + tmp204 * tmp232)
+        - (tmp82 * tmp274
+            + (tmp54 * (tmp269 - 0.5 * (tmp120 * tmp256)) + tmp122 * tmp272))
+        + 0.5 * (tmp134 * tmp270 - tmp203 * tmp244)
         - 0.25
             * (tmp15
-                * (tmp13 * (tmp57 * tmp274 - 8.0 * (tmp152 * tmp283))
+                * (tmp13 * (tmp56 * tmp273 - 8.0 * (tmp151 * tmp282))
                     + 0.5
-                        * (tmp32
-                            * (y * tmp282
-                                - tmp29
+                        * (tmp31
+                            * (y * tmp281
+                                - tmp28
                                     * (0.5
-                                        * (tmp267
-                                            * (tmp29
-                                                * (4.0 * (tmp7 * (tmp300 - tmp54 * tmp279) + tmp301))
-                                                - y * tmp260)) - tmp266 * tmp302)))
-                    - 2.0 * (tmp28 * tmp303)));
-    let tmp305 = j3 * tmp304;
-    let tmp306 = 0.5 * (tmp32 * (tmp185 * tmp245 + tmp66 * tmp201) - tmp57 * tmp205)
-        + (tmp235
-            + (tmp186 * tmp233 + tmp153 * tmp187 - tmp188 * tmp246 - tmp79 * tmp206));
-    let tmp307 = j0 * tmp306;
-    let tmp308 = tmp248 + tmp288;
-    let tmp309 = 0.5
-        * (tmp175 + tmp158 * tmp188 - tmp169 * tmp186 - (tmp66 * tmp83 + tmp57 * tmp123))
-        - (tmp182 * tmp187 + tmp79 * tmp135) - 2.0 * (tmp185 * (tmp32 * tmp181));
-    let tmp310 = k0 * (j1 * tmp189 - j2 * tmp309 - j3 * tmp306)
-        - k2 * (j3 * tmp295 - (j0 * tmp309 + j1 * tmp183));
-    let tmp311 = tmp188 * tmp275 + (tmp270 + tmp28 * tmp205) - tmp273 * (tmp32 * tmp185)
+                                        * (tmp266
+                                            * (4.0
+                                                * (tmp28 * (tmp7 * (tmp299 - tmp53 * tmp278) + tmp300))
+                                                - y * tmp259)) - tmp265 * tmp301)))
+                    - 2.0 * (tmp27 * tmp302)));
+    let tmp304 = j3 * tmp303;
+    let tmp305 = tmp234
+        + (tmp184 * tmp232 + tmp152 * tmp185 - tmp186 * tmp245 - tmp78 * tmp204)
+        + 0.5 * (tmp31 * (tmp183 * tmp244 + tmp65 * tmp199) - tmp56 * tmp203);
+    let tmp306 = j0 * tmp305;
+    let tmp307 = tmp247 + tmp287;
+    let tmp308 = 0.5
+        * (tmp174 + tmp157 * tmp186 - tmp168 * tmp184 - (tmp65 * tmp82 + tmp56 * tmp122))
+        - (tmp180 * tmp185 + tmp78 * tmp134) - 2.0 * (tmp183 * (tmp31 * tmp179));
+    let tmp309 = k0 * (j1 * tmp187 - j2 * tmp308 - j3 * tmp305)
+        - k2 * (j3 * tmp294 - (j0 * tmp308 + j1 * tmp181));
+    let tmp310 = tmp186 * tmp274 + (tmp269 + tmp27 * tmp203) - tmp272 * (tmp31 * tmp183)
         - 0.5
-            * (tmp66 * tmp203 + (tmp104 * tmp206 + (tmp186 * tmp271 + tmp187 * tmp257)));
-    let tmp312 = k0 * (j3 * tmp311 + (j1 * tmp286 + j2 * tmp306));
-    let tmp313 = k3 * (j1 * tmp284 + j2 * tmp304 - j0 * tmp311);
-    let tmp314 = k3 * (tmp312 + tmp313)
+            * (tmp65 * tmp201 + (tmp103 * tmp204 + (tmp184 * tmp270 + tmp185 * tmp256)));
+    let tmp311 = k0 * (j3 * tmp310 + (j1 * tmp285 + j2 * tmp305));
+    let tmp312 = k3 * (j1 * tmp283 + j2 * tmp303 - j0 * tmp310);
+    let tmp313 = k3 * (tmp311 + tmp312)
         + (k1
-            * (k2 * (tmp150 - (j3 * tmp249 - tmp184) + 2.0 * tmp190)
-                + k3 * (j2 * tmp289 - tmp254 - tmp285 - 2.0 * tmp287) - tmp291)
-            - k2 * (k3 * (tmp305 + (tmp296 + j1 * tmp308) + 2.0 * tmp307) + tmp310));
-    let tmp315 = tmp133 - tmp58 * tmp148 - tmp29 * (tmp107 - tmp54 * tmp140);
-    let tmp316 = tmp133 + tmp32 * tmp315;
-    let tmp317 = 0.5 * tmp228;
-    let tmp318 = tmp317 + (tmp29 * (tmp54 * tmp198 - tmp9 * tmp37) - tmp58 * tmp230);
-    let tmp319 = tmp37 + tmp134 * tmp318;
-    let tmp320 = tmp230 + tmp81 * tmp318;
-    let tmp321 = tmp317 + tmp32 * tmp318;
-    let tmp322 = tmp97 + tmp134 * tmp315;
-    let tmp323 = tmp137 * tmp318 - tmp198;
-    let tmp324 = tmp140 - tmp137 * tmp315;
-    let tmp325 = tmp148 + tmp81 * tmp315;
-    let tmp326 = tmp15 * (tmp53 + tmp159);
-    let tmp327 = 0.25
-        * (tmp258 * (1.0 + y * tmp326)
-            - tmp268 * (x * (1.0 + tmp154) + tmp85 * (tmp1 * tmp15)));
-    let tmp328 = tmp70 + 2.0 * tmp69;
-    let tmp329 = tmp236 - tmp217;
-    let tmp330 = tmp7 * tmp28;
-    let tmp331 = tmp55 * tmp330;
-    let tmp332 = z * tmp57;
-    let tmp333 = tmp30 * tmp330;
-    let tmp334 = z * tmp49;
-    let tmp335 = x * tmp155;
-    let tmp336 = tmp7 * tmp73;
-    let tmp337 = 0.3333333333333333 * (tmp13 * tmp73);
-    let tmp338 = tmp196 * 0.3333333333333333;
-    let tmp339 = tmp90 - tmp160;
-    let tmp340 = z * (2.0 * tmp339);
-    let tmp341 = tmp13 * 2.0;
-    let tmp342 = tmp10 * (tmp259 - tmp60 * 12.0) + tmp341;
-    let tmp343 = tmp29 * (tmp54 * tmp54);
-    let tmp344 = 0.5 * tmp339;
-    let tmp345 = tmp15 * tmp344;
-    let tmp346 = tmp179 + tmp32 * tmp155;
-    let tmp347 = tmp15 * tmp339;
-    let tmp348 = 0.5 * (tmp245 * tmp316 + (tmp169 * tmp319 + tmp158 * tmp320))
-        + (tmp182 * tmp323
-            + (tmp153 * tmp324 - tmp233 * tmp322 - tmp246 * tmp325
-                - tmp29
-                    * (tmp58
-                        * (tmp173 + tmp32 * tmp327 - tmp177 - 0.125 * (tmp54 * tmp114))
-                        + tmp29 * (tmp28 * tmp166 - tmp54 * (tmp329 - tmp28 * tmp328))
-                        - 2.0
-                            * (tmp15
-                                * (tmp29
+            * (k2 * (tmp149 - (j3 * tmp248 - tmp182) + 2.0 * tmp188)
+                + k3 * (j2 * tmp288 - tmp253 - tmp284 - 2.0 * tmp286) - tmp290)
+            - k2 * (k3 * (tmp304 + (tmp295 + j1 * tmp307) + 2.0 * tmp306) + tmp309));
+    let tmp314 = tmp132 - tmp57 * tmp147 - tmp28 * (tmp106 - tmp53 * tmp139);
+    let tmp315 = tmp132 + tmp31 * tmp314;
+    let tmp316 = 0.5 * tmp227;
+    let tmp317 = tmp28 * (tmp53 * tmp196 - tmp9 * tmp36) - tmp57 * tmp229 + tmp316;
+    let tmp318 = tmp36 + tmp133 * tmp317;
+    let tmp319 = tmp229 + tmp80 * tmp317;
+    let tmp320 = tmp316 + tmp31 * tmp317;
+    let tmp321 = tmp96 + tmp133 * tmp314;
+    let tmp322 = tmp136 * tmp317 - tmp196;
+    let tmp323 = tmp139 - tmp136 * tmp314;
+    let tmp324 = tmp147 + tmp80 * tmp314;
+    let tmp325 = tmp15 * (tmp52 + tmp158);
+    let tmp326 = 0.25
+        * (tmp257 * (1.0 + y * tmp325)
+            - tmp267 * (x * (1.0 + tmp153) + tmp84 * (tmp1 * tmp15)));
+    let tmp327 = tmp69 + 2.0 * tmp68;
+    let tmp328 = tmp235 - tmp216;
+    let tmp329 = tmp7 * tmp27;
+    let tmp330 = tmp54 * tmp329;
+    let tmp331 = z * tmp56;
+    let tmp332 = tmp29 * tmp329;
+    let tmp333 = z * tmp48;
+    let tmp334 = x * tmp154;
+    let tmp335 = tmp7 * tmp72;
+    let tmp336 = 0.3333333333333333 * (tmp13 * tmp72);
+    let tmp337 = tmp194 * 0.3333333333333333;
+    let tmp338 = tmp89 - tmp159;
+    let tmp339 = 2.0 * (z * tmp338);
+    let tmp340 = tmp13 * 2.0;
+    let tmp341 = tmp10 * (tmp258 - tmp59 * 12.0) + tmp340;
+    let tmp342 = tmp28 * (tmp53 * tmp53);
+    let tmp343 = 0.5 * tmp338;
+    let tmp344 = tmp15 * tmp343;
+    let tmp345 = tmp178 + tmp31 * tmp154;
+    let tmp346 = tmp15 * tmp338;
+    let tmp347 = tmp180 * tmp322
+        + (tmp152 * tmp323 - tmp232 * tmp321 - tmp245 * tmp324
+            - tmp28
+                * (tmp57 * (tmp172 + tmp31 * tmp326 - tmp176 - 0.125 * (tmp53 * tmp113))
+                    + tmp28 * (tmp27 * tmp165 - tmp53 * (tmp328 - tmp27 * tmp327))
+                    - 2.0
+                        * (tmp15
+                            * (tmp28
+                                * (tmp7
                                     * (tmp7
-                                        * (tmp7
-                                            * (tmp54
-                                                * (y * (tmp333 - 0.25 * tmp334)
-                                                    - x * (tmp331 + 0.25 * tmp332))
-                                                + tmp32
-                                                    * (0.25 * (z * (tmp9 - (tmp335 - y * tmp161)))
-                                                        + 0.125
-                                                            * (tmp15
-                                                                * (tmp343 * (x * tmp342)
-                                                                    - y
-                                                                        * (6.0
-                                                                            * (tmp7
-                                                                                * (tmp29
-                                                                                    * (tmp7
-                                                                                        * (0.6666666666666666 * (z * (tmp168 - tmp336)) - tmp146)
-                                                                                        - tmp337) + tmp338)) + (tmp146 + tmp340)))))
-                                                + 0.5 * (tmp57 * tmp237))
-                                            - tmp60
-                                                * (0.5 * (tmp32 * tmp166)
-                                                    - tmp54 * (tmp191 - tmp32 * (tmp92 - tmp345))))
-                                        + tmp13
-                                            * (0.125
-                                                * (tmp165
-                                                    + tmp32
-                                                        * (y * (tmp93 - tmp15 * (2.0 * tmp90 - tmp160))
-                                                            + (tmp9 + tmp162))) - y * (0.25 * tmp76 - tmp77 * 0.125)))
-                                    + 0.125
-                                        * (z
-                                            * (tmp9 * tmp32
-                                                - y * (tmp76 + tmp32 * (tmp347 - tmp161) - 2.0 * tmp77)
-                                                - x * tmp346))))))) - 2.0 * (tmp181 * tmp321);
-    let tmp349 = 0.5 * tmp245;
-    let tmp350 = tmp58 * tmp246 + tmp29 * (tmp9 * tmp233 + tmp54 * tmp153) - tmp349;
-    let tmp351 = 2.0 * tmp181;
-    let tmp352 = tmp29 * (tmp54 * tmp182 + 0.5 * (tmp9 * tmp169))
-        + 0.5 * (tmp58 * tmp158) - tmp351;
-    let tmp353 = tmp7 * tmp260;
-    let tmp354 = tmp341 + 0.5 * tmp353;
-    let tmp355 = 2.0 * tmp42;
-    let tmp356 = 1.0 + tmp355;
-    let tmp357 = tmp13 * (tmp29 + 0.5 * tmp255);
-    let tmp358 = tmp29 * (tmp13 * tmp28);
-    let tmp359 = tmp7 * tmp266;
-    let tmp360 = 1.0 + 0.5 * (tmp29 * (tmp266 + tmp10 * 4.0));
-    let tmp361 = tmp260 + 4.0 * (tmp7 * (z - tmp60 * 4.0));
-    let tmp362 = tmp278 * 16.0 - tmp260;
-    let tmp363 = tmp341 - tmp7 * (tmp278 * 12.0 - tmp260);
-    let tmp364 = 0.5 * tmp38;
-    let tmp365 = 0.5
-        * (tmp245 * (tmp32 * tmp350 - tmp349)
-            - (tmp271 * (0.5 * tmp169 - tmp134 * tmp352)
-                - tmp257 * (tmp137 * tmp352 - tmp182)))
-        + (tmp246 * (tmp246 - tmp81 * tmp350)
-            + (tmp233 * (tmp233 - tmp134 * tmp350) + tmp153 * (tmp153 - tmp137 * tmp350))
-            - (tmp2
-                * (0.25 * (tmp111 * (tmp1 * tmp32))
-                    - tmp38 * (0.5 * (tmp15 * tmp293 - tmp38 * tmp175)))
-                + (tmp275 * (0.5 * tmp158 - tmp81 * tmp352)
-                    + (tmp29
-                        * (tmp270 * tmp343
-                            - tmp15
-                                * (tmp54
-                                    * (z * (tmp356 * (y * tmp28) - tmp57 * tmp357)
-                                        + 4.0 * (tmp152 * tmp358))
-                                    + 0.5
-                                        * (tmp59 * tmp226
-                                            - tmp32
-                                                * (tmp54 * (y * tmp360 - tmp62 * tmp359)
-                                                    - tmp265 * (tmp364 - tmp155 * tmp256)
-                                                    - 0.125
+                                        * (tmp53
+                                            * (y * (tmp332 - 0.25 * tmp333)
+                                                - x * (tmp330 + 0.25 * tmp331))
+                                            + tmp31
+                                                * (0.25 * (z * (tmp9 - (tmp334 - y * tmp160)))
+                                                    + 0.125
                                                         * (tmp15
-                                                            * (y
-                                                                * (2.0 * (tmp60 * (tmp54 * tmp362 - tmp300))
-                                                                    - z
-                                                                        * (tmp54 * tmp260
-                                                                            + 4.0
-                                                                                * (tmp7
-                                                                                    * (tmp294
-                                                                                        - tmp7
-                                                                                            * (tmp303 - tmp29 * (tmp300 + 0.5 * (tmp54 * tmp361))))
-                                                                                    + tmp13 * (y - tmp38 * (tmp54 + tmp159)))))
-                                                                - tmp301
-                                                                    * (tmp29 * (8.0 * (z * tmp159) - 4.0 * (tmp55 * tmp363))
-                                                                        + 4.0 * (tmp159 * tmp274)))))))
-                            - tmp38
-                                * (tmp346
-                                    + z
-                                        * (tmp54 * (tmp235 + tmp299)
-                                            + 0.125 * (tmp33 * (tmp341 + tmp154 * tmp354))
-                                            - 2.0 * tmp292))) + tmp273 * (tmp32 * tmp352 - tmp351)))));
-    let tmp366 = tmp111 * (x * tmp32);
-    let tmp367 = tmp13 * tmp131;
-    let tmp368 = tmp13 + tmp212;
-    let tmp369 = tmp9 * tmp260;
-    let tmp370 = z * tmp85;
-    let tmp371 = y - tmp157;
-    let tmp372 = x * tmp356;
-    let tmp373 = tmp246 * tmp320 + (tmp233 * tmp319 + tmp153 * tmp323)
+                                                            * (tmp342 * (x * tmp341)
+                                                                - y
+                                                                    * (tmp145 + tmp339
+                                                                        + 6.0
+                                                                            * (tmp7
+                                                                                * (tmp28
+                                                                                    * (tmp7
+                                                                                        * (0.6666666666666666 * (z * (tmp167 - tmp335)) - tmp145)
+                                                                                        - tmp336) + tmp337)))))) + 0.5 * (tmp56 * tmp236))
+                                        - tmp59
+                                            * (0.5 * (tmp31 * tmp165)
+                                                - tmp53 * (tmp189 - tmp31 * (tmp91 - tmp344))))
+                                    + tmp13
+                                        * (0.125
+                                            * (tmp164
+                                                + tmp31
+                                                    * (y * (tmp92 - tmp15 * (2.0 * tmp89 - tmp159))
+                                                        + (tmp9 + tmp161))) - y * (0.25 * tmp75 - tmp76 * 0.125)))
+                                + 0.125
+                                    * (z
+                                        * (tmp9 * tmp31
+                                            - y * (tmp75 + tmp31 * (tmp346 - tmp160) - 2.0 * tmp76)
+                                            - x * tmp345))))))
+        + 0.5 * (tmp244 * tmp315 + (tmp168 * tmp318 + tmp157 * tmp319))
+        - 2.0 * (tmp179 * tmp320);
+    let tmp348 = 0.5 * tmp244;
+    let tmp349 = tmp57 * tmp245 + tmp28 * (tmp9 * tmp232 + tmp53 * tmp152) - tmp348;
+    let tmp350 = 2.0 * tmp179;
+    let tmp351 = tmp28 * (tmp53 * tmp180 + 0.5 * (tmp9 * tmp168))
+        + 0.5 * (tmp57 * tmp157) - tmp350;
+    let tmp352 = tmp7 * tmp259;
+    let tmp353 = tmp340 + 0.5 * tmp352;
+    let tmp354 = 2.0 * tmp41;
+    let tmp355 = 1.0 + tmp354;
+    let tmp356 = tmp13 * (tmp28 + 0.5 * tmp254);
+    let tmp357 = tmp28 * (tmp13 * tmp27);
+    let tmp358 = tmp7 * tmp265;
+    let tmp359 = 1.0 + 0.5 * (tmp28 * (tmp265 + tmp10 * 4.0));
+    let tmp360 = tmp259 + 4.0 * (tmp7 * (z - tmp59 * 4.0));
+    let tmp361 = tmp277 * 16.0 - tmp259;
+    let tmp362 = tmp340 - tmp7 * (tmp277 * 12.0 - tmp259);
+    let tmp363 = 0.5 * tmp37;
+    let tmp364 = tmp245 * (tmp245 - tmp80 * tmp349)
+        + (tmp232 * (tmp232 - tmp133 * tmp349) + tmp152 * (tmp152 - tmp136 * tmp349))
         - (tmp2
-            * (0.25 * (y * tmp366)
-                - tmp38
-                    * (tmp15 * (y * (0.5 * tmp224) + 0.5 * tmp164)
-                        - 0.125 * (tmp38 * tmp114)))
-            + (tmp29
-                * (tmp143 * tmp270
+            * (0.25 * (tmp110 * (tmp1 * tmp31))
+                - 0.5 * (tmp37 * (tmp15 * tmp292 - tmp37 * tmp174)))
+            + (tmp274 * (0.5 * tmp157 - tmp80 * tmp351)
+                + (tmp28
+                    * (tmp269 * tmp342
+                        - tmp15
+                            * (tmp53
+                                * (z * (tmp355 * (y * tmp27) - tmp56 * tmp356)
+                                    + 4.0 * (tmp151 * tmp357))
+                                + 0.5
+                                    * (tmp58 * tmp225
+                                        - tmp31
+                                            * (tmp53 * (y * tmp359 - tmp61 * tmp358)
+                                                - tmp264 * (tmp363 - tmp154 * tmp255)
+                                                - 0.125
+                                                    * (tmp15
+                                                        * (y
+                                                            * (2.0 * (tmp59 * (tmp53 * tmp361 - tmp299))
+                                                                - z
+                                                                    * (tmp53 * tmp259
+                                                                        + 4.0
+                                                                            * (tmp7
+                                                                                * (tmp293
+                                                                                    - tmp7
+                                                                                        * (tmp302 - tmp28 * (tmp299 + 0.5 * (tmp53 * tmp360))))
+                                                                                + tmp13 * (y - tmp37 * (tmp53 + tmp158)))))
+                                                            - tmp300
+                                                                * (tmp28 * (8.0 * (z * tmp158) - 4.0 * (tmp54 * tmp362))
+                                                                    + 4.0 * (tmp158 * tmp273)))))))
+                        - tmp37
+                            * (tmp345
+                                + z
+                                    * (tmp53 * (tmp234 + tmp298)
+                                        + 0.125 * (tmp32 * (tmp340 + tmp153 * tmp353))
+                                        - 2.0 * tmp291))) + tmp272 * (tmp31 * tmp351 - tmp350))))
+        + 0.5
+            * (tmp244 * (tmp31 * tmp349 - tmp348)
+                - (tmp270 * (0.5 * tmp168 - tmp133 * tmp351)
+                    - tmp256 * (tmp136 * tmp351 - tmp180)));
+    let tmp365 = tmp110 * (x * tmp31);
+    let tmp366 = tmp13 * tmp130;
+    let tmp367 = tmp13 + tmp211;
+    let tmp368 = tmp9 * tmp259;
+    let tmp369 = z * tmp84;
+    let tmp370 = y - tmp156;
+    let tmp371 = x * tmp355;
+    let tmp372 = tmp245 * tmp319 + (tmp232 * tmp318 + tmp152 * tmp322)
+        - (tmp2
+            * (0.25 * (y * tmp365)
+                - tmp37
+                    * (0.5 * (tmp15 * (tmp163 + y * tmp223)) - 0.125 * (tmp37 * tmp113)))
+            + (tmp28
+                * (tmp142 * tmp269
                     + tmp15
                         * (0.25
-                            * (tmp32
-                                * (tmp130 + tmp274 * tmp367
+                            * (tmp31
+                                * (tmp129 + tmp273 * tmp366
                                     - tmp15
                                         * (tmp13
                                             * (4.0
-                                                * (tmp29
+                                                * (tmp28
                                                     * (tmp7
-                                                        * (tmp29
-                                                            * (tmp54
-                                                                * (x * tmp368 - tmp9 * (3.0 * tmp278 - 0.25 * tmp260))
-                                                                + tmp72 * tmp368)
-                                                            - 0.25 * (z * (tmp72 + x * (2.0 * tmp53 - tmp54))))
-                                                        + tmp54 * (0.5 * (tmp13 * tmp30 - tmp370) - 0.0625 * tmp277)
-                                                        - 0.0625 * (y * (tmp369 + 4.0 * tmp244))))
-                                                - z * (x * y - tmp38 * (tmp71 + tmp85 * tmp371)))
+                                                        * (tmp28
+                                                            * (tmp53
+                                                                * (x * tmp367 - tmp9 * (3.0 * tmp277 - 0.25 * tmp259))
+                                                                + tmp71 * tmp367)
+                                                            - 0.25 * (z * (tmp71 + x * (2.0 * tmp52 - tmp53))))
+                                                        + tmp53 * (0.5 * (tmp13 * tmp29 - tmp369) - 0.0625 * tmp276)
+                                                        - 0.0625 * (y * (tmp368 + 4.0 * tmp243))))
+                                                - z * (x * y - tmp37 * (tmp70 + tmp84 * tmp370)))
                                             - 0.25
                                                 * (z
-                                                    * (tmp72 * tmp260
+                                                    * (tmp71 * tmp259
                                                         + 2.0
                                                             * (tmp7
-                                                                * (tmp260 * (tmp30 * tmp53)
-                                                                    + 2.0 * (tmp218 * (tmp54 - tmp7 * tmp302)))))))
+                                                                * (tmp259 * (tmp29 * tmp52)
+                                                                    + 2.0 * (tmp217 * (tmp53 - tmp7 * tmp301)))))))
                                     + 2.0
-                                        * (tmp29
-                                            * (tmp7 * (tmp7 * tmp130 - tmp143 * tmp266) + z * tmp367
-                                                + 0.25 * (tmp130 * tmp266)))))
-                            - (tmp358 * (tmp72 + tmp54 * tmp238)
-                                - z
-                                    * (0.5
+                                        * (tmp28
+                                            * (tmp7 * (tmp7 * tmp129 - tmp142 * tmp265) + z * tmp366
+                                                + 0.25 * (tmp129 * tmp265)))))
+                            - (tmp357 * (tmp71 + tmp53 * tmp237)
+                                - 0.5
+                                    * (z
                                         * (tmp13
-                                            * (tmp29 * tmp132
-                                                - tmp38 * (0.5 * (tmp49 * tmp371 + tmp57 * (x - tmp50))))
-                                            - tmp28 * (tmp54 * tmp372 + tmp72 * tmp356)))))
-                    - tmp38
-                        * (0.5 * (tmp132 + tmp32 * tmp131)
+                                            * (tmp28 * tmp131
+                                                - 0.5 * (tmp37 * (tmp48 * tmp370 + tmp56 * (x - tmp49))))
+                                            - tmp27 * (tmp53 * tmp371 + tmp71 * tmp355)))))
+                    - tmp37
+                        * (0.5 * (tmp131 + tmp31 * tmp130)
                             - z
-                                * (tmp28 * tmp131 - tmp217
-                                    - tmp366 * (tmp53 * (0.25 * tmp13 + 0.0625 * tmp353))
-                                    - 1.5 * (tmp9 * tmp298)))) + tmp275 * tmp325)
-            - tmp273 * tmp316)
-        - 0.5 * (tmp245 * tmp321 + (tmp271 * tmp322 - tmp257 * tmp324));
-    let tmp374 = k3 * (j2 * tmp365 + (j0 * tmp304 + j1 * tmp373))
-        - k2 * (j3 * tmp365 + (j0 * tmp295 + j1 * tmp348));
-    let tmp375 = 2.0 * tmp126;
-    let tmp376 = tmp29 * (tmp9 * tmp136 - 0.5 * (tmp54 * tmp99)) + 0.5 * (tmp52 * tmp58)
-        - tmp375;
-    let tmp377 = tmp32 * tmp376 - tmp375;
-    let tmp378 = tmp134 * tmp376 - tmp136;
-    let tmp379 = tmp137 * tmp376 + 0.5 * tmp99;
-    let tmp380 = 0.5 * tmp52 - tmp81 * tmp376;
-    let tmp381 = 0.25
-        * (tmp268 * (y + tmp0 * tmp326) - tmp297 * (1.0 + tmp44 * (tmp8 + tmp85)));
-    let tmp382 = tmp41 * tmp54;
-    let tmp383 = tmp29 * (tmp9 * tmp9);
-    let tmp384 = tmp125 + tmp32 * tmp41;
-    let tmp385 = tmp148 * tmp320 + (tmp233 * tmp378 + tmp153 * tmp379) - tmp246 * tmp380
-        - (tmp29
-            * (tmp58 * (tmp115 + tmp32 * tmp381 + 0.125 * (tmp9 * tmp172) - tmp120)
-                - tmp29 * (tmp9 * (tmp329 - tmp28 * tmp161) + tmp28 * tmp382)
+                                * (tmp27 * tmp130 - tmp216
+                                    - tmp365 * (tmp52 * (0.25 * tmp13 + 0.0625 * tmp352))
+                                    - 1.5 * (tmp9 * tmp297)))) + tmp274 * tmp324)
+            - tmp272 * tmp315)
+        - 0.5 * (tmp244 * tmp320 + (tmp270 * tmp321 - tmp256 * tmp323));
+    let tmp373 = k3 * (j2 * tmp364 + (j0 * tmp303 + j1 * tmp372))
+        - k2 * (j3 * tmp364 + (j0 * tmp294 + j1 * tmp347));
+    let tmp374 = 2.0 * tmp125;
+    let tmp375 = tmp28 * (tmp9 * tmp135 - 0.5 * (tmp53 * tmp98)) + 0.5 * (tmp51 * tmp57)
+        - tmp374;
+    let tmp376 = tmp31 * tmp375 - tmp374;
+    let tmp377 = tmp133 * tmp375 - tmp135;
+    let tmp378 = tmp136 * tmp375 + 0.5 * tmp98;
+    let tmp379 = 0.5 * tmp51 - tmp80 * tmp375;
+    let tmp380 = 0.25
+        * (tmp267 * (y + tmp0 * tmp325) - tmp296 * (1.0 + tmp43 * (tmp8 + tmp84)));
+    let tmp381 = tmp40 * tmp53;
+    let tmp382 = tmp28 * (tmp9 * tmp9);
+    let tmp383 = tmp124 + tmp31 * tmp40;
+    let tmp384 = tmp147 * tmp319 + (tmp232 * tmp377 + tmp152 * tmp378) - tmp245 * tmp379
+        - (tmp28
+            * (tmp57 * (tmp114 + tmp31 * tmp380 + 0.125 * (tmp9 * tmp171) - tmp119)
+                - tmp28 * (tmp9 * (tmp328 - tmp27 * tmp160) + tmp27 * tmp381)
                 + 2.0
                     * (tmp15
-                        * (tmp29
+                        * (tmp28
                             * (0.25
                                 * (tmp13
-                                    * (x * tmp163
+                                    * (x * tmp162
                                         + 0.5
-                                            * (tmp94
-                                                + tmp32
-                                                    * (tmp54 + tmp88
-                                                        - x * (tmp161 - tmp15 * (tmp90 - 2.0 * tmp160))))))
+                                            * (tmp93
+                                                + tmp31
+                                                    * (tmp53 + tmp87
+                                                        - x * (tmp160 - tmp15 * (tmp89 - 2.0 * tmp159))))))
                                 - tmp7
                                     * (tmp7
                                         * (0.5
                                             * (tmp9
-                                                * (y * (2.0 * tmp333 + 0.5 * tmp334)
-                                                    - x * (2.0 * tmp331 - 0.5 * tmp332)) - tmp76 * tmp218)
-                                            - tmp32
-                                                * (0.25 * (z * (tmp54 - x * tmp328 - y * tmp41))
+                                                * (y * (2.0 * tmp332 + 0.5 * tmp333)
+                                                    - x * (2.0 * tmp330 - 0.5 * tmp331)) - tmp75 * tmp217)
+                                            - tmp31
+                                                * (0.25 * (z * (tmp53 - x * tmp327 - y * tmp40))
                                                     + 0.125
                                                         * (tmp15
-                                                            * (tmp383 * (y * tmp342)
+                                                            * (tmp382 * (y * tmp341)
                                                                 - x
-                                                                    * (tmp146
+                                                                    * (tmp145
                                                                         - 6.0
                                                                             * (tmp7
-                                                                                * (tmp338
-                                                                                    - tmp29
-                                                                                        * (tmp337
+                                                                                * (tmp337
+                                                                                    - tmp28
+                                                                                        * (tmp336
                                                                                             + tmp7
-                                                                                                * (0.6666666666666666 * (z * (tmp168 + tmp336)) - tmp146))))
-                                                                        - tmp340)))))
-                                        + tmp60
-                                            * (tmp9 * (tmp191 - tmp32 * (0.5 * tmp161 - tmp345))
-                                                + 0.5 * (tmp32 * tmp382))))
+                                                                                                * (0.6666666666666666 * (z * (tmp167 + tmp335)) - tmp145))))
+                                                                        - tmp339)))))
+                                        + tmp59
+                                            * (tmp9 * (tmp189 - tmp31 * (0.5 * tmp160 - tmp344))
+                                                + 0.5 * (tmp31 * tmp381))))
                             + 0.125
                                 * (z
-                                    * (tmp32 * tmp54
-                                        - (y * tmp384
+                                    * (tmp31 * tmp53
+                                        - (y * tmp383
                                             - x
-                                                * (2.0 * tmp76 - (tmp77 - tmp32 * (tmp347 - tmp93)))))))))
-            + (tmp133 * tmp321 + tmp140 * tmp323) - tmp97 * tmp319)
-        - 0.5 * (tmp245 * tmp377);
-    let tmp386 = k3 * tmp373 + (k0 * tmp308 + (k1 * tmp385 + k2 * tmp348));
-    let tmp387 = 0.5 * (tmp271 * tmp378 + tmp257 * tmp379 - tmp228 * tmp321)
-        + (tmp37 * tmp319 + tmp230 * tmp320 - tmp198 * tmp323
-            - (tmp2
-                * (0.25 * (tmp32 * (tmp44 * tmp44))
-                    - tmp38 * (0.5 * (tmp15 * tmp251 - tmp38 * tmp117)))
-                + (tmp275 * tmp380
-                    + (tmp29
-                        * (tmp270 * tmp383
-                            - tmp15
-                                * (tmp9
-                                    * (z * (tmp28 * tmp372 - tmp49 * tmp357)
-                                        + 2.0 * (tmp276 * tmp358))
-                                    + 0.5
-                                        * (tmp101 * tmp244
-                                            - tmp32
-                                                * (tmp9 * (x * tmp360 - tmp36 * tmp359)
-                                                    - tmp265 * (tmp364 - tmp41 * tmp256)
-                                                    - 0.125
-                                                        * (tmp15
-                                                            * (x
-                                                                * (2.0 * (tmp60 * (tmp9 * tmp362 - tmp280))
-                                                                    - z
-                                                                        * (tmp369
-                                                                            + 4.0
-                                                                                * (tmp7
-                                                                                    * (z * tmp9
-                                                                                        - tmp7
-                                                                                            * (tmp218 - tmp29 * (tmp280 + 0.5 * (tmp9 * tmp361))))
-                                                                                    + tmp13 * (x - tmp38 * (tmp9 + tmp85)))))
-                                                                - tmp281
-                                                                    * (tmp29 * (8.0 * tmp370 - 4.0 * (tmp30 * tmp363))
-                                                                        + 4.0 * (tmp85 * tmp274)))))))
-                            - tmp38
-                                * (tmp384
-                                    + z
-                                        * (tmp9 * (tmp216 + tmp263)
-                                            + 0.125 * (tmp33 * (tmp341 + tmp40 * tmp354))
-                                            - 2.0 * tmp250))) + tmp273 * tmp377))));
-    let tmp388 = k2 * tmp374
+                                                * (2.0 * tmp75 - (tmp76 - tmp31 * (tmp346 - tmp92)))))))))
+            + (tmp132 * tmp320 + tmp139 * tmp322) - tmp96 * tmp318)
+        - 0.5 * (tmp244 * tmp376);
+    let tmp385 = k3 * tmp372 + (k0 * tmp307 + (k1 * tmp384 + k2 * tmp347));
+    let tmp386 = tmp36 * tmp318 + tmp229 * tmp319 - tmp196 * tmp322
+        - (tmp2
+            * (0.25 * (tmp31 * (tmp43 * tmp43))
+                - 0.5 * (tmp37 * (tmp15 * tmp250 - tmp37 * tmp116)))
+            + (tmp274 * tmp379
+                + (tmp28
+                    * (tmp269 * tmp382
+                        - tmp15
+                            * (tmp9
+                                * (z * (tmp27 * tmp371 - tmp48 * tmp356)
+                                    + 2.0 * (tmp275 * tmp357))
+                                + 0.5
+                                    * (tmp100 * tmp243
+                                        - tmp31
+                                            * (tmp9 * (x * tmp359 - tmp35 * tmp358)
+                                                - tmp264 * (tmp363 - tmp40 * tmp255)
+                                                - 0.125
+                                                    * (tmp15
+                                                        * (x
+                                                            * (2.0 * (tmp59 * (tmp9 * tmp361 - tmp279))
+                                                                - z
+                                                                    * (tmp368
+                                                                        + 4.0
+                                                                            * (tmp7
+                                                                                * (z * tmp9
+                                                                                    - tmp7
+                                                                                        * (tmp217 - tmp28 * (tmp279 + 0.5 * (tmp9 * tmp360))))
+                                                                                + tmp13 * (x - tmp37 * (tmp9 + tmp84)))))
+                                                            - tmp280
+                                                                * (tmp28 * (8.0 * tmp369 - 4.0 * (tmp29 * tmp362))
+                                                                    + 4.0 * (tmp84 * tmp273)))))))
+                        - tmp37
+                            * (tmp383
+                                + z
+                                    * (tmp9 * (tmp215 + tmp262)
+                                        + 0.125 * (tmp32 * (tmp340 + tmp39 * tmp353))
+                                        - 2.0 * tmp249))) + tmp272 * tmp376)))
+        + 0.5 * (tmp270 * tmp377 + tmp256 * tmp378 - tmp227 * tmp320);
+    let tmp387 = k2 * tmp373
         + (k1
-            * (j0 * (k3 * tmp284 + k2 * tmp249 - tmp286 * k0 - k1 * tmp253)
-                - (j3 * (k1 * tmp387 + 2.0 * (tmp284 * k0 + k2 * tmp373)) - j2 * tmp386
-                    - j1 * (tmp253 * k0 + (k3 * tmp387 - k2 * tmp385))))
+            * (j0 * (k3 * tmp283 + k2 * tmp248 - tmp285 * k0 - k1 * tmp252)
+                - (j3 * (k1 * tmp386 + 2.0 * (tmp283 * k0 + k2 * tmp372)) - j2 * tmp385
+                    - j1 * (tmp252 * k0 + (k3 * tmp386 - k2 * tmp384))))
             + k0
-                * (tmp312
-                    + (tmp313 - k2 * (tmp307 + (j1 * tmp289 - tmp296) + 2.0 * tmp305))));
-    let tmp389 = 0.5 * (tmp158 * tmp380 - tmp169 * tmp378) + 2.0 * (tmp181 * tmp377)
-        - (tmp182 * tmp379 + tmp148 * tmp325
-            + (tmp140 * tmp324
-                + (tmp35
-                    * (tmp9 * (tmp174 + tmp57 * (tmp167 - tmp161) - 0.5 * tmp176)
-                        + (tmp32
-                            * (tmp54 * tmp381
-                                + (tmp41 * tmp155
-                                    + tmp74
-                                        * (tmp54
-                                            * (tmp54 - y * (tmp87 + 2.0 * tmp41)
+                * (tmp311
+                    + (tmp312 - k2 * (tmp306 + (j1 * tmp288 - tmp295) + 2.0 * tmp304))));
+    let tmp388 = 0.5 - tmp41;
+    let tmp389 = 0.5 * (tmp157 * tmp379 - tmp168 * tmp377) + 2.0 * (tmp179 * tmp376)
+        - (tmp180 * tmp378 + tmp147 * tmp324
+            + (tmp139 * tmp323
+                + (tmp34
+                    * (tmp9 * (tmp173 + tmp56 * (tmp166 - tmp160) - 0.5 * tmp175)
+                        + (tmp31
+                            * (tmp53 * tmp380
+                                + (tmp40 * tmp154
+                                    + tmp73
+                                        * (tmp53
+                                            * (tmp53 - y * (tmp86 + 2.0 * tmp40)
                                                 + 2.0
                                                     * (x
                                                         * (tmp15
-                                                            * (tmp344
-                                                                + tmp7
-                                                                    * (tmp71 * (1.0 - tmp355) - tmp72 * (2.0 - tmp42 * 4.0))
-                                                                    * 0.75) - tmp93)))
+                                                            * (tmp343
+                                                                + tmp7 * (tmp70 * (1.0 - tmp354) - 4.0 * (tmp71 * tmp388))
+                                                                    * 0.75) - tmp92)))
                                             + tmp9
                                                 * (tmp9
                                                     - 2.0
-                                                        * (tmp335
+                                                        * (tmp334
                                                             - y
-                                                                * (tmp161
+                                                                * (tmp160
                                                                     + 0.125
-                                                                        * (tmp86
-                                                                            * (tmp53 * (6.0 - tmp42 * 12.0) + 4.0 * tmp159)))))))
-                                - (tmp9 * tmp327 + (tmp70 * tmp70 + tmp69 * tmp193)))
-                            + tmp54
-                                * (tmp119 + tmp49 * (2.0 * (tmp75 + tmp92))
+                                                                        * (tmp85 * (12.0 * (tmp52 * tmp388) + 4.0 * tmp158)))))))
+                                - (tmp9 * tmp326 + (tmp69 * tmp69 + tmp68 * tmp191)))
+                            + tmp53
+                                * (tmp118 + 2.0 * (tmp48 * (tmp74 + tmp91))
                                     - 2.0
-                                        * (tmp9 * (tmp74 * tmp164 - 0.0625 * (tmp114 + tmp172)))
-                                    - 0.5 * tmp118))) + tmp97 * tmp322) - tmp133 * tmp316));
+                                        * (tmp9 * (tmp73 * tmp163 - 0.0625 * (tmp113 + tmp171)))
+                                    - 0.5 * tmp117))) + tmp96 * tmp321) - tmp132 * tmp315));
     let tmp390 = k3
-        * (k3 * (j2 * tmp373 + (j0 * tmp284 + j1 * tmp387))
-            - k1 * (j0 * tmp253 + (j3 * tmp387 - j2 * tmp385)))
+        * (k3 * (j2 * tmp372 + (j0 * tmp283 + j1 * tmp386))
+            - k1 * (j0 * tmp252 + (j3 * tmp386 - j2 * tmp384)))
         - (k0
-            * (k2 * (2.0 * tmp150 + (tmp190 - tmp184 - j3 * tmp289))
-                + k3 * (tmp285 + j2 * tmp249 - tmp287 - 2.0 * tmp254) - tmp291)
+            * (k2 * (tmp188 - tmp182 - j3 * tmp288 + 2.0 * tmp149)
+                + k3 * (tmp284 + j2 * tmp248 - tmp286 - 2.0 * tmp253) - tmp290)
             - k2
-                * (k1 * (tmp149 * j0 + (j2 * tmp389 + j3 * tmp385))
-                    + k2 * (j3 * tmp348 - (tmp183 * j0 + j1 * tmp389))
+                * (k1 * (tmp148 * j0 + (j2 * tmp389 + j3 * tmp384))
+                    + k2 * (j3 * tmp347 - (tmp181 * j0 + j1 * tmp389))
                     - k3
-                        * (j3 * tmp373 + (j2 * tmp348 + j0 * tmp308)
-                            + 2.0 * (j1 * tmp385))));
-    let tmp391 = k3 * tmp374
+                        * (j3 * tmp372 + (j2 * tmp347 + j0 * tmp307)
+                            + 2.0 * (j1 * tmp384))));
+    let tmp391 = k3 * tmp373
         - (k1
-            * (j0 * (tmp189 * k0 + k1 * tmp149 - k2 * tmp183 - k3 * tmp289)
-                - (j1 * (tmp149 * k0 + (k2 * tmp389 + k3 * tmp385))
-                    + j2 * (2.0 * (k3 * tmp348 - tmp183 * k0) - k1 * tmp389)
-                    - j3 * tmp386))
-            + k0 * (k3 * (tmp305 + j1 * tmp249 - tmp307 - 2.0 * tmp296) - tmp310));
-    let tmp392 = tmp314 - (tmp29 * (tmp9 * tmp390 + tmp54 * tmp391) - tmp58 * tmp388);
+            * (j0 * (tmp187 * k0 + k1 * tmp148 - k2 * tmp181 - k3 * tmp288)
+                - (j1 * (tmp148 * k0 + (k2 * tmp389 + k3 * tmp384))
+                    + j2 * (2.0 * (k3 * tmp347 - tmp181 * k0) - k1 * tmp389)
+                    - j3 * tmp385))
+            + k0 * (k3 * (tmp304 + j1 * tmp248 - tmp306 - 2.0 * tmp295) - tmp309));
+    let tmp392 = tmp313 - (tmp28 * (tmp9 * tmp390 + tmp53 * tmp391) - tmp57 * tmp387);
     [
-        tmp314 + tmp32 * tmp392,
-        -(tmp390 + tmp134 * tmp392),
-        -(tmp391 + tmp137 * tmp392),
-        tmp388 - tmp81 * tmp392,
+        tmp313 + tmp31 * tmp392,
+        -(tmp390 + tmp133 * tmp392),
+        -(tmp391 + tmp136 * tmp392),
+        tmp387 - tmp80 * tmp392,
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 6 operations (plus 15 in the prelude).

@@ -44,7 +44,7 @@ pub fn inverse_metric(x: &[f64; 4], params: &SchwarzschildParams) -> [[f64; 4]; 
         [0.0, 0.0, 0.0, tmp2 / (tmp3 * tmp3)],
     ]
 }
-/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 5 independent component(s) in 20 operations (plus 0 in the prelude).
+/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 5 independent component(s) in 19 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric_derivatives(
@@ -55,7 +55,7 @@ pub fn metric_derivatives(
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
     let tmp1 = tmp0 * tmp0 * M;
-    let tmp2 = 1.0 - 2.0 * (tmp0 * M);
+    let tmp2 = 0.5 - tmp0 * M;
     let tmp3 = theta.sin();
     [
         [
@@ -65,8 +65,8 @@ pub fn metric_derivatives(
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [-(tmp1 * 2.0), 0.0, 0.0, 0.0],
-            [0.0, -(2.0 * (tmp1 / (tmp2 * tmp2))), 0.0, 0.0],
+            [-tmp1 * 2.0, 0.0, 0.0, 0.0],
+            [0.0, -(0.5 * (tmp1 / (tmp2 * tmp2))), 0.0, 0.0],
             [0.0, 0.0, r * 2.0, 0.0],
             [0.0, 0.0, 0.0, 2.0 * (r * (tmp3 * tmp3))],
         ],

@@ -149,7 +149,7 @@ pub fn metric_derivatives(
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 337 operations (plus 0 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 331 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 4]; 4] {
@@ -163,11 +163,11 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp5 = 1.0 / tmp4.sqrt();
     let tmp6 = M * tmp5;
     let tmp7 = tmp5 * tmp5;
-    let tmp8 = tmp6 / (1.0 + tmp6 * (tmp4 * tmp7 - 1.0) * 2.0);
+    let tmp8 = 0.5 * (tmp6 / (tmp6 * (tmp4 * tmp7 - 1.0) + 0.5));
     let tmp9 = tmp7 * tmp7;
     let tmp10 = M * tmp9;
     let tmp11 = tmp8 * tmp10;
-    let tmp12 = 1.0 + 2.0 * tmp8;
+    let tmp12 = 1.0 + tmp8 * 2.0;
     let tmp13 = tmp5 * tmp7;
     let tmp14 = M * tmp13;
     let tmp15 = tmp12 * tmp14;
@@ -197,9 +197,9 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp39 = tmp37 * tmp38;
     let tmp40 = z * tmp39;
     let tmp41 = tmp33 + tmp36;
-    let tmp42 = 2.0 * tmp10;
+    let tmp42 = tmp10 * 2.0;
     let tmp43 = tmp37 * tmp42;
-    let tmp44 = 2.0 * (tmp12 * tmp43) - tmp28 * (4.0 * (tmp40 + tmp41));
+    let tmp44 = 2.0 * (tmp12 * tmp43) - 4.0 * (tmp28 * (tmp40 + tmp41));
     let tmp45 = tmp0 * tmp38;
     let tmp46 = x * tmp45;
     let tmp47 = y * tmp39;
@@ -208,10 +208,10 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp50 = tmp46 + tmp47;
     let tmp51 = x * z;
     let tmp52 = tmp42 * tmp51;
-    let tmp53 = 2.0 * (tmp12 * tmp52) - tmp28 * (4.0 * (tmp49 + tmp50));
+    let tmp53 = 2.0 * (tmp12 * tmp52) - 4.0 * (tmp28 * (tmp49 + tmp50));
     let tmp54 = tmp6 * (tmp1 * tmp5);
     let tmp55 = tmp1 * tmp7;
-    let tmp56 = tmp13 * (tmp54 - M * (1.0 - tmp55 * 0.5));
+    let tmp56 = tmp13 * (tmp54 - 0.5 * (M * (2.0 - tmp55)));
     let tmp57 = x * tmp56;
     let tmp58 = x * tmp57;
     let tmp59 = y * tmp56;
@@ -228,10 +228,10 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp70 = tmp65 + tmp67;
     let tmp71 = y * z;
     let tmp72 = tmp42 * tmp71;
-    let tmp73 = 2.0 * (tmp12 * tmp72) - tmp28 * (4.0 * (tmp69 + tmp70));
+    let tmp73 = 2.0 * (tmp12 * tmp72) - 4.0 * (tmp28 * (tmp69 + tmp70));
     let tmp74 = tmp6 * (tmp2 * tmp5);
     let tmp75 = tmp2 * tmp7;
-    let tmp76 = tmp13 * (tmp74 - M * (1.0 - 0.5 * tmp75));
+    let tmp76 = tmp13 * (tmp74 - 0.5 * (M * (2.0 - tmp75)));
     let tmp77 = x * tmp76;
     let tmp78 = x * tmp77;
     let tmp79 = y * tmp76;
@@ -242,129 +242,125 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp84 = tmp7 * (M * (1.0 - tmp75) - tmp74);
     let tmp85 = tmp7 * tmp8;
     let tmp86 = 1.0 - 2.0 * (tmp0 * tmp85);
-    let tmp87 = -(2.0 * (tmp0 * tmp11));
-    let tmp88 = -(2.0 * (tmp11 * tmp37));
-    let tmp89 = -(2.0 * (tmp11 * tmp51));
-    let tmp90 = 4.0 * tmp29;
-    let tmp91 = x * tmp28;
-    let tmp92 = 4.0 * tmp43;
-    let tmp93 = -(tmp91 * (tmp92 - tmp5 * (4.0 * (tmp36 + tmp40)))
+    let tmp87 = x * tmp28;
+    let tmp88 = -(4.0 * (tmp87 * (tmp43 - tmp5 * (tmp36 + tmp40)))
         + 2.0 * (tmp32 * tmp86));
-    let tmp94 = 4.0 * tmp52;
-    let tmp95 = -(tmp91 * (tmp94 - tmp5 * (4.0 * (tmp47 + tmp49)))
+    let tmp89 = -(4.0 * (tmp87 * (tmp52 - tmp5 * (tmp47 + tmp49)))
         + 2.0 * (tmp45 * tmp86));
-    let tmp96 = 4.0 * tmp64;
-    let tmp97 = 4.0 * tmp72;
-    let tmp98 = -(tmp91 * (tmp97 - tmp5 * (4.0 * (tmp67 + tmp69)))
+    let tmp90 = -(4.0 * (tmp87 * (tmp72 - tmp5 * (tmp67 + tmp69)))
         + 2.0 * (tmp39 * tmp86));
-    let tmp99 = 4.0 * tmp84;
-    let tmp100 = 1.0 - 2.0 * (tmp1 * tmp85);
-    let tmp101 = -(2.0 * (tmp1 * tmp11));
-    let tmp102 = -(2.0 * (tmp11 * tmp71));
-    let tmp103 = y * tmp28;
-    let tmp104 = -(tmp103 * (tmp92 - tmp5 * (4.0 * (tmp33 + tmp40)))
-        + 2.0 * (tmp35 * tmp100));
-    let tmp105 = -(tmp103 * (tmp94 - tmp5 * (4.0 * (tmp46 + tmp49)))
-        + 2.0 * (tmp39 * tmp100));
-    let tmp106 = -(tmp103 * (tmp97 - tmp5 * (4.0 * (tmp65 + tmp69)))
-        + 2.0 * (tmp66 * tmp100));
-    let tmp107 = 1.0 - 2.0 * (tmp2 * tmp85);
-    let tmp108 = -(2.0 * (tmp2 * tmp11));
-    let tmp109 = z * tmp28;
-    let tmp110 = -(tmp109 * (tmp92 - tmp5 * (4.0 * tmp41)) + 2.0 * (tmp39 * tmp107));
-    let tmp111 = -(tmp109 * (tmp94 - tmp5 * (4.0 * tmp50)) + 2.0 * (tmp48 * tmp107));
-    let tmp112 = -(tmp109 * (tmp97 - tmp5 * (4.0 * tmp70)) + 2.0 * (tmp68 * tmp107));
+    let tmp91 = 1.0 - 2.0 * (tmp1 * tmp85);
+    let tmp92 = y * tmp28;
+    let tmp93 = -(4.0 * (tmp92 * (tmp43 - tmp5 * (tmp33 + tmp40)))
+        + 2.0 * (tmp35 * tmp91));
+    let tmp94 = -(4.0 * (tmp92 * (tmp52 - tmp5 * (tmp46 + tmp49)))
+        + 2.0 * (tmp39 * tmp91));
+    let tmp95 = -(4.0 * (tmp92 * (tmp72 - tmp5 * (tmp65 + tmp69)))
+        + 2.0 * (tmp66 * tmp91));
+    let tmp96 = 1.0 - 2.0 * (tmp2 * tmp85);
+    let tmp97 = z * tmp28;
+    let tmp98 = -(4.0 * (tmp97 * (tmp43 - tmp5 * tmp41)) + 2.0 * (tmp39 * tmp96));
+    let tmp99 = -(4.0 * (tmp97 * (tmp52 - tmp5 * tmp50)) + 2.0 * (tmp48 * tmp96));
+    let tmp100 = -(4.0 * (tmp97 * (tmp72 - tmp5 * tmp70)) + 2.0 * (tmp68 * tmp96));
+    let tmp101 = 2.0 * -(tmp0 * tmp11);
+    let tmp102 = 2.0 * -(tmp11 * tmp37);
+    let tmp103 = 2.0 * -(tmp11 * tmp51);
+    let tmp104 = 2.0 * -(tmp1 * tmp11);
+    let tmp105 = 2.0 * -(tmp11 * tmp71);
+    let tmp106 = 2.0 * -(tmp2 * tmp11);
     [
         [
-            [2.0 * (tmp4 * tmp11), tmp16, tmp17, tmp18],
-            [tmp16, (tmp26 + tmp27) * 4.0 * tmp28 - 2.0 * (tmp12 * tmp29), tmp44, tmp53],
+            [tmp4 * tmp11 * 2.0, tmp16, tmp17, tmp18],
+            [tmp16, (tmp26 + tmp27) * tmp28 * 4.0 - 2.0 * (tmp12 * tmp29), tmp44, tmp53],
             [
                 tmp17,
                 tmp44,
-                -(tmp28 * (4.0 * (tmp62 + tmp63)) + 2.0 * (tmp12 * tmp64)),
+                -(4.0 * (tmp28 * (tmp62 + tmp63)) + 2.0 * (tmp12 * tmp64)),
                 tmp73,
             ],
             [
                 tmp18,
                 tmp53,
                 tmp73,
-                -(tmp28 * (4.0 * (tmp82 + tmp83)) + 2.0 * (tmp12 * tmp84)),
-            ],
-        ],
-        [
-            [(tmp86 - 2.0 * (tmp85 * (tmp1 + tmp2))) * (x * tmp14), tmp87, tmp88, tmp89],
-            [
-                tmp87,
-                (tmp90 - tmp5 * (4.0 * (tmp24 + tmp26))) * tmp91 + 2.0 * (tmp21 * tmp86),
-                tmp93,
-                tmp95,
-            ],
-            [
-                tmp88,
-                tmp93,
-                tmp91 * (tmp5 * (4.0 * (tmp60 + tmp62)) + tmp96) - 2.0 * (tmp57 * tmp86),
-                tmp98,
-            ],
-            [
-                tmp89,
-                tmp95,
-                tmp98,
-                tmp91 * (tmp5 * (4.0 * (tmp80 + tmp82)) + tmp99) - 2.0 * (tmp77 * tmp86),
+                -(4.0 * (tmp28 * (tmp82 + tmp83)) + 2.0 * (tmp12 * tmp84)),
             ],
         ],
         [
             [
-                (tmp100 - 2.0 * (tmp85 * (tmp0 + tmp2))) * (y * tmp14),
-                tmp88,
+                (tmp86 - 2.0 * (tmp85 * (tmp1 + tmp2))) * (x * tmp14),
                 tmp101,
                 tmp102,
+                tmp103,
             ],
             [
+                tmp101,
+                4.0 * ((tmp29 - tmp5 * (tmp24 + tmp26)) * tmp87) + 2.0 * (tmp21 * tmp86),
                 tmp88,
-                (tmp90 - tmp5 * (4.0 * (tmp22 + tmp26))) * tmp103
-                    + 2.0 * (tmp23 * tmp100),
+                tmp89,
+            ],
+            [
+                tmp102,
+                tmp88,
+                4.0 * (tmp87 * (tmp64 + tmp5 * (tmp60 + tmp62))) - 2.0 * (tmp57 * tmp86),
+                tmp90,
+            ],
+            [
+                tmp103,
+                tmp89,
+                tmp90,
+                4.0 * (tmp87 * (tmp84 + tmp5 * (tmp80 + tmp82))) - 2.0 * (tmp77 * tmp86),
+            ],
+        ],
+        [
+            [
+                (tmp91 - 2.0 * (tmp85 * (tmp0 + tmp2))) * (y * tmp14),
+                tmp102,
                 tmp104,
                 tmp105,
             ],
             [
-                tmp101,
-                tmp104,
-                tmp103 * (tmp96 + tmp5 * (4.0 * (tmp58 + tmp62)))
-                    - 2.0 * (tmp59 * tmp100),
-                tmp106,
+                tmp102,
+                4.0 * ((tmp29 - tmp5 * (tmp22 + tmp26)) * tmp92) + 2.0 * (tmp23 * tmp91),
+                tmp93,
+                tmp94,
             ],
             [
-                tmp102,
+                tmp104,
+                tmp93,
+                4.0 * (tmp92 * (tmp64 + tmp5 * (tmp58 + tmp62))) - 2.0 * (tmp59 * tmp91),
+                tmp95,
+            ],
+            [
                 tmp105,
-                tmp106,
-                tmp103 * (tmp99 + tmp5 * (4.0 * (tmp78 + tmp82)))
-                    - 2.0 * (tmp79 * tmp100),
+                tmp94,
+                tmp95,
+                4.0 * (tmp92 * (tmp84 + tmp5 * (tmp78 + tmp82))) - 2.0 * (tmp79 * tmp91),
             ],
         ],
         [
-            [(tmp107 - 2.0 * (tmp3 * tmp85)) * (z * tmp14), tmp89, tmp102, tmp108],
+            [(tmp96 - 2.0 * (tmp3 * tmp85)) * (z * tmp14), tmp103, tmp105, tmp106],
             [
-                tmp89,
-                (tmp90 - tmp5 * (tmp27 * 4.0)) * tmp109 + 2.0 * (tmp25 * tmp107),
-                tmp110,
-                tmp111,
+                tmp103,
+                4.0 * ((tmp29 - tmp5 * tmp27) * tmp97) + 2.0 * (tmp25 * tmp96),
+                tmp98,
+                tmp99,
             ],
             [
-                tmp102,
-                tmp110,
-                tmp109 * (tmp96 + tmp5 * (4.0 * tmp63)) - 2.0 * (tmp61 * tmp107),
-                tmp112,
+                tmp105,
+                tmp98,
+                4.0 * (tmp97 * (tmp64 + tmp5 * tmp63)) - 2.0 * (tmp61 * tmp96),
+                tmp100,
             ],
             [
-                tmp108,
-                tmp111,
-                tmp112,
-                tmp109 * (tmp99 + tmp5 * (4.0 * tmp83)) - 2.0 * (tmp81 * tmp107),
+                tmp106,
+                tmp99,
+                tmp100,
+                tmp97 * (4.0 * (tmp84 + tmp5 * tmp83)) - 2.0 * (tmp81 * tmp96),
             ],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 246 operations (plus 0 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 242 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -403,15 +399,15 @@ pub fn geodesic_acceleration(
     let tmp25 = tmp2 * tmp12;
     let tmp26 = tmp2 * tmp7;
     let tmp27 = M * (1.0 - tmp26);
-    let tmp28 = k3 * (2.0 * (k0 * tmp24 + (tmp25 - tmp27) * (tmp7 * k3)))
-        + (k1
-            * (2.0 * (k0 * tmp11 + (tmp13 - M * (1.0 - tmp14)) * (tmp7 * k1))
-                + (tmp17 * (k2 * tmp16) + tmp10 * tmp18) * 4.0)
-            + k2
-                * (2.0 * (k0 * tmp20 + (tmp21 - M * (1.0 - tmp22)) * (tmp7 * k2))
-                    + 4.0 * (tmp18 * tmp19)));
+    let tmp28 = k1
+        * (2.0 * (k0 * tmp11 + (tmp13 - M * (1.0 - tmp14)) * (tmp7 * k1))
+            + (tmp17 * (k2 * tmp16) + tmp10 * tmp18) * 4.0)
+        + k2
+            * (2.0 * (k0 * tmp20 + (tmp21 - M * (1.0 - tmp22)) * (tmp7 * k2))
+                + 4.0 * (tmp18 * tmp19))
+        + 2.0 * (k3 * (k0 * tmp24 + (tmp25 - tmp27) * (tmp7 * k3)));
     let tmp29 = k0 * k0;
-    let tmp30 = tmp21 + M * (tmp22 - 1.0) * 0.5;
+    let tmp30 = tmp21 + 0.5 * (M * (tmp22 - 1.0));
     let tmp31 = x * tmp9;
     let tmp32 = tmp5 * tmp15 * 1.5;
     let tmp33 = tmp32 * (tmp1 * tmp10);
@@ -419,7 +415,7 @@ pub fn geodesic_acceleration(
     let tmp35 = z * tmp32;
     let tmp36 = tmp17 * tmp35;
     let tmp37 = k3 * tmp36;
-    let tmp38 = tmp9 * (tmp25 - tmp27 * 0.5);
+    let tmp38 = tmp9 * (tmp25 - 0.5 * tmp27);
     let tmp39 = tmp2 * tmp32;
     let tmp40 = tmp10 * tmp39;
     let tmp41 = M * tmp35;
@@ -427,7 +423,7 @@ pub fn geodesic_acceleration(
     let tmp43 = tmp11 * tmp29
         - k2 * (k2 * (4.0 * (tmp30 * tmp31) - 2.0 * tmp33) + 4.0 * (k1 * tmp34 + tmp37))
         - k3 * (k3 * (4.0 * (x * tmp38) - 2.0 * tmp40) + 4.0 * (k1 * tmp42))
-        - 2.0 * ((tmp13 - M * (1.0 - tmp14 * 0.5)) * (tmp31 * (k1 * k1)));
+        - 2.0 * ((tmp13 - 0.5 * (M * (2.0 - tmp14))) * (tmp31 * (k1 * k1)));
     let tmp44 = x * tmp43;
     let tmp45 = tmp13 + 0.5 * (M * (tmp14 - 1.0));
     let tmp46 = y * tmp9;
@@ -436,27 +432,28 @@ pub fn geodesic_acceleration(
     let tmp49 = tmp20 * tmp29
         + k1 * (k1 * (2.0 * tmp34 - 4.0 * (tmp45 * tmp46)) - 4.0 * (tmp37 + k2 * tmp33))
         - k3 * (k3 * (4.0 * (y * tmp38) - 2.0 * tmp47) + 4.0 * (k2 * tmp48))
-        - 2.0 * ((tmp21 - M * (1.0 - tmp22 * 0.5)) * (tmp46 * (k2 * k2)));
+        - 2.0 * ((tmp21 - 0.5 * (M * (2.0 - tmp22))) * (tmp46 * (k2 * k2)));
     let tmp50 = y * tmp49;
     let tmp51 = k2 * (k2 * (2.0 * tmp48 - 4.0 * (tmp23 * tmp30)) - 4.0 * (k3 * tmp47))
         + (tmp24 * tmp29
             + k1
                 * (k1 * (2.0 * tmp42 - 4.0 * (tmp23 * tmp45))
                     - 4.0 * (k2 * tmp36 + k3 * tmp40)))
-        - 2.0 * ((tmp25 - M * (1.0 - tmp26 * 0.5)) * (tmp23 * (k3 * k3)));
+        - 2.0 * ((tmp25 - 0.5 * (M * (2.0 - tmp26))) * (tmp23 * (k3 * k3)));
     let tmp52 = z * tmp51;
     let tmp53 = tmp44 + tmp50;
     let tmp54 = tmp4 / M;
     let tmp55 = 1.0 / (tmp8 * (tmp4 * tmp54));
     let tmp56 = 1.0 / (tmp8 * (tmp54 * (tmp4 * tmp4)));
     [
-        -((1.0 + 2.0 * (tmp6 / tmp8)) * tmp28 + 2.0 * ((tmp52 + tmp53) * tmp55)),
-        -(tmp43 * (1.0 - 2.0 * (tmp0 * tmp56))
-            - 2.0 * ((tmp28 + tmp5 * (tmp50 + tmp52)) * (x * tmp55))),
-        -(tmp49 * (1.0 - 2.0 * (tmp1 * tmp56))
-            - 2.0 * ((tmp28 + tmp5 * (tmp44 + tmp52)) * (y * tmp55))),
-        -(tmp51 * (1.0 - 2.0 * (tmp2 * tmp56))
-            - 2.0 * ((tmp28 + tmp5 * tmp53) * (z * tmp55))),
+        2.0 * -((tmp6 / tmp8 + 0.5) * tmp28 + (tmp52 + tmp53) * tmp55),
+        2.0
+            * -(tmp43 * (0.5 - tmp0 * tmp56)
+                - (tmp28 + tmp5 * (tmp50 + tmp52)) * (x * tmp55)),
+        2.0
+            * -(tmp49 * (0.5 - tmp1 * tmp56)
+                - (tmp28 + tmp5 * (tmp44 + tmp52)) * (y * tmp55)),
+        -(2.0 * (tmp51 * (0.5 - tmp2 * tmp56) - (tmp28 + tmp5 * tmp53) * (z * tmp55))),
     ]
 }
 /// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 88 operations (plus 0 in the prelude).
@@ -567,7 +564,7 @@ pub fn hamiltonian_rhs_x4(
         ],
     )
 }
-/// The 18 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 18 independent component(s) in 584 operations (plus 0 in the prelude).
+/// The 18 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 18 independent component(s) in 583 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
@@ -581,8 +578,8 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
     let tmp5 = 1.0 / tmp4.sqrt();
     let tmp6 = M * tmp5;
     let tmp7 = tmp5 * tmp5;
-    let tmp8 = tmp6 / (1.0 + tmp6 * (tmp4 * tmp7 - 1.0) * 2.0);
-    let tmp9 = 1.0 + 2.0 * tmp8;
+    let tmp8 = 0.5 * (tmp6 / (tmp6 * (tmp4 * tmp7 - 1.0) + 0.5));
+    let tmp9 = 1.0 + tmp8 * 2.0;
     let tmp10 = (tmp6 * tmp9 + 3.0) / tmp4;
     let tmp11 = tmp5 * tmp7;
     let tmp12 = M * tmp11;
@@ -597,7 +594,7 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
     let tmp21 = tmp1 + tmp2;
     let tmp22 = x * tmp12;
     let tmp23 = (tmp20 - 2.0 * (tmp19 * tmp21)) * tmp22;
-    let tmp24 = (tmp13 - M * (1.0 - tmp14 * 0.5)) * (x * tmp11);
+    let tmp24 = (tmp13 - 0.5 * (M * (2.0 - tmp14))) * (x * tmp11);
     let tmp25 = 1.0 - 2.0 * (tmp1 * tmp19);
     let tmp26 = tmp0 + tmp2;
     let tmp27 = (tmp25 - 2.0 * (tmp19 * tmp26)) * (y * tmp12);
@@ -609,7 +606,7 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
     let tmp33 = 2.0 * tmp17;
     let tmp34 = x * tmp33;
     let tmp35 = y * tmp34;
-    let tmp36 = 1.5 * (M * (tmp5 * tmp16));
+    let tmp36 = M * (tmp5 * tmp16) * 1.5;
     let tmp37 = tmp0 * tmp36;
     let tmp38 = y * tmp37;
     let tmp39 = x * tmp36;
@@ -623,145 +620,141 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
     let tmp47 = x * tmp38;
     let tmp48 = z * tmp42;
     let tmp49 = tmp47 + tmp48;
-    let tmp50 = 4.0 * tmp49;
-    let tmp51 = y * tmp29;
-    let tmp52 = z * tmp32;
-    let tmp53 = tmp51 + tmp52;
-    let tmp54 = 4.0 * tmp53;
-    let tmp55 = tmp5 * tmp8;
-    let tmp56 = x * tmp45;
-    let tmp57 = y * tmp42;
-    let tmp58 = tmp56 + tmp57;
-    let tmp59 = 4.0 * tmp58;
-    let tmp60 = tmp6 * (tmp1 * tmp5);
-    let tmp61 = tmp1 * tmp7;
-    let tmp62 = tmp7 * (tmp60 - M * (1.0 - tmp61));
-    let tmp63 = tmp11 * (tmp60 - M * (1.0 - 0.5 * tmp61));
-    let tmp64 = x * tmp63;
-    let tmp65 = y * tmp63;
-    let tmp66 = z * tmp63;
-    let tmp67 = tmp33 * tmp41;
-    let tmp68 = tmp36 * (tmp1 * z);
-    let tmp69 = tmp36 * (y * tmp2);
-    let tmp70 = x * tmp64;
-    let tmp71 = z * tmp66;
-    let tmp72 = tmp70 + tmp71;
-    let tmp73 = 4.0 * tmp72;
-    let tmp74 = y * tmp40;
-    let tmp75 = 4.0 * (tmp48 + tmp74);
-    let tmp76 = x * tmp42;
-    let tmp77 = y * tmp68;
-    let tmp78 = tmp76 + tmp77;
-    let tmp79 = 4.0 * tmp78;
-    let tmp80 = tmp6 * (tmp2 * tmp5);
-    let tmp81 = tmp2 * tmp7;
-    let tmp82 = tmp7 * (tmp80 - M * (1.0 - tmp81));
-    let tmp83 = tmp11 * (tmp80 - M * (1.0 - 0.5 * tmp81));
-    let tmp84 = x * tmp83;
-    let tmp85 = y * tmp83;
-    let tmp86 = z * tmp83;
-    let tmp87 = 4.0 * (x * tmp84 + y * tmp85);
-    let tmp88 = z * tmp46;
-    let tmp89 = 4.0 * (tmp57 + tmp88);
-    let tmp90 = z * tmp69;
-    let tmp91 = 4.0 * (tmp76 + tmp90);
-    let tmp92 = 2.0 * (tmp9 * tmp35) - tmp55 * (4.0 * (tmp49 + tmp74));
-    let tmp93 = x * tmp24;
-    let tmp94 = 2.0 * (tmp9 * tmp15) - tmp55 * (4.0 * (tmp53 + tmp93));
-    let tmp95 = 4.0 * tmp35;
-    let tmp96 = x * tmp55;
-    let tmp97 = (tmp95 - tmp5 * tmp75) * tmp96 + 2.0 * (tmp20 * tmp38);
-    let tmp98 = tmp15 * 4.0;
-    let tmp99 = tmp96 * (tmp98 - tmp5 * tmp54) + 2.0 * (tmp20 * tmp24);
-    let tmp100 = y * tmp55;
-    let tmp101 = (tmp95 - tmp5 * tmp50) * tmp100 + 2.0 * (tmp25 * tmp40);
-    let tmp102 = tmp100 * (tmp98 - tmp5 * (4.0 * (tmp52 + tmp93)))
-        + 2.0 * (tmp25 * tmp29);
-    let tmp103 = z * tmp55;
-    let tmp104 = (tmp95 - tmp5 * (4.0 * (tmp47 + tmp74))) * tmp103
+    let tmp50 = y * tmp29;
+    let tmp51 = z * tmp32;
+    let tmp52 = tmp50 + tmp51;
+    let tmp53 = 4.0 * tmp52;
+    let tmp54 = tmp5 * tmp8;
+    let tmp55 = x * tmp45;
+    let tmp56 = y * tmp42;
+    let tmp57 = tmp55 + tmp56;
+    let tmp58 = tmp6 * (tmp1 * tmp5);
+    let tmp59 = tmp1 * tmp7;
+    let tmp60 = tmp7 * (tmp58 - M * (1.0 - tmp59));
+    let tmp61 = tmp11 * (tmp58 - 0.5 * (M * (2.0 - tmp59)));
+    let tmp62 = x * tmp61;
+    let tmp63 = y * tmp61;
+    let tmp64 = z * tmp61;
+    let tmp65 = tmp33 * tmp41;
+    let tmp66 = tmp36 * (tmp1 * z);
+    let tmp67 = tmp36 * (y * tmp2);
+    let tmp68 = x * tmp62;
+    let tmp69 = z * tmp64;
+    let tmp70 = tmp68 + tmp69;
+    let tmp71 = 4.0 * tmp70;
+    let tmp72 = y * tmp40;
+    let tmp73 = 4.0 * (tmp48 + tmp72);
+    let tmp74 = x * tmp42;
+    let tmp75 = y * tmp66;
+    let tmp76 = tmp74 + tmp75;
+    let tmp77 = tmp6 * (tmp2 * tmp5);
+    let tmp78 = tmp2 * tmp7;
+    let tmp79 = tmp7 * (tmp77 - M * (1.0 - tmp78));
+    let tmp80 = tmp11 * (tmp77 - 0.5 * (M * (2.0 - tmp78)));
+    let tmp81 = x * tmp80;
+    let tmp82 = y * tmp80;
+    let tmp83 = z * tmp80;
+    let tmp84 = x * tmp81 + y * tmp82;
+    let tmp85 = z * tmp46;
+    let tmp86 = 4.0 * (tmp56 + tmp85);
+    let tmp87 = z * tmp67;
+    let tmp88 = 4.0 * (tmp74 + tmp87);
+    let tmp89 = 2.0 * (tmp9 * tmp35) - tmp54 * (4.0 * (tmp49 + tmp72));
+    let tmp90 = x * tmp24;
+    let tmp91 = 2.0 * (tmp9 * tmp15) - tmp54 * (4.0 * (tmp52 + tmp90));
+    let tmp92 = 4.0 * tmp35;
+    let tmp93 = x * tmp54;
+    let tmp94 = (tmp92 - tmp5 * tmp73) * tmp93 + 2.0 * (tmp20 * tmp38);
+    let tmp95 = tmp15 * 4.0;
+    let tmp96 = tmp93 * (tmp95 - tmp5 * tmp53) + 2.0 * (tmp20 * tmp24);
+    let tmp97 = y * tmp54;
+    let tmp98 = (tmp92 - 4.0 * (tmp5 * tmp49)) * tmp97 + 2.0 * (tmp25 * tmp40);
+    let tmp99 = tmp97 * (tmp95 - tmp5 * (4.0 * (tmp51 + tmp90))) + 2.0 * (tmp25 * tmp29);
+    let tmp100 = z * tmp54;
+    let tmp101 = (tmp92 - tmp5 * (4.0 * (tmp47 + tmp72))) * tmp100
         + 2.0 * (tmp30 * tmp42);
-    let tmp105 = tmp103 * (tmp98 - tmp5 * (4.0 * (tmp51 + tmp93)))
+    let tmp102 = tmp100 * (tmp95 - tmp5 * (4.0 * (tmp50 + tmp90)))
         + 2.0 * (tmp30 * tmp32);
-    let tmp106 = 2.0 * (tmp9 * tmp44) - tmp55 * (4.0 * (tmp58 + tmp88));
-    let tmp107 = 4.0 * tmp44;
-    let tmp108 = tmp96 * (tmp107 - tmp5 * tmp89) + 2.0 * (tmp20 * tmp45);
-    let tmp109 = tmp100 * (tmp107 - tmp5 * (4.0 * (tmp56 + tmp88)))
+    let tmp103 = 2.0 * (tmp9 * tmp44) - tmp54 * (4.0 * (tmp57 + tmp85));
+    let tmp104 = 4.0 * tmp44;
+    let tmp105 = tmp93 * (tmp104 - tmp5 * tmp86) + 2.0 * (tmp20 * tmp45);
+    let tmp106 = tmp97 * (tmp104 - tmp5 * (4.0 * (tmp55 + tmp85)))
         + 2.0 * (tmp25 * tmp42);
-    let tmp110 = tmp103 * (tmp107 - tmp5 * tmp59) + 2.0 * (tmp30 * tmp46);
-    let tmp111 = y * tmp65;
-    let tmp112 = 4.0 * tmp67;
-    let tmp113 = 4.0 * tmp62;
+    let tmp107 = tmp100 * (tmp104 - 4.0 * (tmp5 * tmp57)) + 2.0 * (tmp30 * tmp46);
+    let tmp108 = y * tmp63;
+    let tmp109 = 4.0 * tmp65;
+    let tmp110 = 4.0 * tmp60;
     [
-        2.0 * (tmp31 * tmp32 + (tmp23 * tmp24 + tmp27 * tmp29))
-            + ((1.0 - tmp0 * tmp10) * tmp12 + tmp15 * tmp18 * 4.0),
+        (1.0 - tmp0 * tmp10) * tmp12 + tmp15 * tmp18 * 4.0
+            + 2.0 * (tmp31 * tmp32 + (tmp23 * tmp24 + tmp27 * tmp29)),
         4.0 * (tmp18 * tmp35) + 2.0 * (tmp31 * tmp42 + (tmp23 * tmp38 + tmp27 * tmp40))
             - y * tmp43,
         4.0 * (tmp18 * tmp44) + 2.0 * (tmp31 * tmp46 + (tmp23 * tmp45 + tmp27 * tmp42))
             - z * tmp43,
         tmp12
-            * ((y * tmp54 - x * (tmp50 - y * (4.0 * (tmp24 - tmp40)))) * tmp55
-                - tmp9 * (2.0 * (y * tmp15 - x * tmp35))),
+            * ((y * tmp53 - 4.0 * (x * (tmp49 - y * (tmp24 - tmp40)))) * tmp54
+                - 2.0 * (tmp9 * (y * tmp15 - x * tmp35))),
         tmp12
-            * (tmp55 * (z * tmp54 - x * (tmp59 - z * (4.0 * (tmp24 - tmp46))))
-                - tmp9 * (2.0 * (z * tmp15 - x * tmp44))),
-        2.0 * (tmp31 * tmp66 + (tmp23 * tmp64 + tmp27 * tmp65))
-            + (tmp12 * (1.0 - tmp1 * tmp10) + 4.0 * (tmp18 * tmp62)),
-        4.0 * (tmp18 * tmp67) + 2.0 * (tmp31 * tmp69 + (tmp23 * tmp42 + tmp27 * tmp68))
+            * (tmp54 * (z * tmp53 - 4.0 * (x * (tmp57 - z * (tmp24 - tmp46))))
+                - 2.0 * (tmp9 * (z * tmp15 - x * tmp44))),
+        tmp12 * (1.0 - tmp1 * tmp10) + 4.0 * (tmp18 * tmp60)
+            + 2.0 * (tmp31 * tmp64 + (tmp23 * tmp62 + tmp27 * tmp63)),
+        4.0 * (tmp18 * tmp65) + 2.0 * (tmp31 * tmp67 + (tmp23 * tmp42 + tmp27 * tmp66))
             - tmp41 * (tmp10 * tmp12),
         tmp12
-            * (tmp55 * (y * tmp75 - x * (tmp73 - y * (4.0 * (tmp38 - tmp65))))
-                - tmp9 * (2.0 * (y * tmp35 - x * tmp62))),
+            * (tmp54 * (y * tmp73 - x * (tmp71 - 4.0 * (y * (tmp38 - tmp63))))
+                - 2.0 * (tmp9 * (y * tmp35 - x * tmp60))),
         tmp12
-            * (tmp55 * (z * tmp73 - y * (tmp79 - z * (4.0 * (tmp65 - tmp69))))
-                - tmp9 * (2.0 * (z * tmp62 - y * tmp67))),
-        2.0 * (tmp31 * tmp86 + (tmp23 * tmp84 + tmp27 * tmp85))
-            + (tmp12 * (1.0 - tmp2 * tmp10) + 4.0 * (tmp18 * tmp82)),
+            * (tmp54 * (z * tmp71 - 4.0 * (y * (tmp76 - z * (tmp63 - tmp67))))
+                - 2.0 * (tmp9 * (z * tmp60 - y * tmp65))),
+        tmp12 * (1.0 - tmp2 * tmp10) + 4.0 * (tmp18 * tmp79)
+            + 2.0 * (tmp31 * tmp83 + (tmp23 * tmp81 + tmp27 * tmp82)),
         tmp12
-            * (tmp55 * (z * tmp89 - x * (tmp87 - z * (4.0 * (tmp45 - tmp86))))
-                - tmp9 * (2.0 * (z * tmp44 - x * tmp82))),
+            * (tmp54 * (z * tmp86 - 4.0 * (x * (tmp84 - z * (tmp45 - tmp83))))
+                - 2.0 * (tmp9 * (z * tmp44 - x * tmp79))),
         tmp12
-            * (tmp55 * (z * tmp91 - y * (tmp87 - z * (4.0 * (tmp68 - tmp86))))
-                - tmp9 * (2.0 * (z * tmp67 - y * tmp82))),
+            * (tmp54 * (z * tmp88 - y * (4.0 * (tmp84 - z * (tmp66 - tmp83))))
+                - tmp9 * (2.0 * (z * tmp65 - y * tmp79))),
         2.0
-            * (tmp11 * (M - tmp5 * (1.5 * (tmp3 * tmp6))) + tmp62 * tmp94 - tmp64 * tmp99
-                - tmp65 * tmp102 - tmp66 * tmp105
-                - (tmp35 * tmp92 - tmp38 * tmp97 - tmp40 * tmp101 - tmp42 * tmp104)),
+            * (tmp11 * (M - tmp5 * (1.5 * (tmp3 * tmp6))) + tmp60 * tmp91 - tmp62 * tmp96
+                - tmp63 * tmp99 - tmp64 * tmp102
+                - (tmp35 * tmp89 - tmp38 * tmp94 - tmp40 * tmp98 - tmp42 * tmp101)),
         -(2.0
-            * (tmp36 * tmp41 + tmp35 * tmp106 - tmp38 * tmp108 - tmp40 * tmp109
-                - (tmp67 * tmp94 + tmp42 * (tmp110 - tmp99) - tmp68 * tmp102
-                    - tmp69 * tmp105))),
+            * (tmp36 * tmp41 + tmp35 * tmp103 - tmp38 * tmp105 - tmp40 * tmp106
+                - (tmp65 * tmp91 + tmp42 * (tmp107 - tmp96) - tmp66 * tmp99
+                    - tmp67 * tmp102))),
         2.0
-            * (z * tmp39 + tmp67 * tmp92 - tmp42 * tmp97 - tmp68 * tmp101
-                - tmp69 * tmp104
-                - (tmp62 * tmp106 - tmp64 * tmp108 - tmp65 * tmp109 - tmp66 * tmp110)),
+            * (z * tmp39 + tmp65 * tmp89 - tmp42 * tmp94 - tmp66 * tmp98 - tmp67 * tmp101
+                - (tmp60 * tmp103 - tmp62 * tmp105 - tmp63 * tmp106 - tmp64 * tmp107)),
         2.0
-            * (tmp11 * (M - tmp5 * (1.5 * (tmp6 * tmp26))) + tmp82 * tmp94
-                - tmp84 * tmp99 - tmp85 * tmp102 - tmp86 * tmp105
-                - (tmp44 * tmp106 - tmp45 * tmp108 - tmp42 * tmp109 - tmp46 * tmp110)),
+            * (tmp11 * (M - tmp5 * (1.5 * (tmp6 * tmp26))) + tmp79 * tmp91
+                - tmp81 * tmp96 - tmp82 * tmp99 - tmp83 * tmp102
+                - (tmp44 * tmp103 - tmp45 * tmp105 - tmp42 * tmp106 - tmp46 * tmp107)),
         -(2.0
-            * (y * tmp39 + tmp67 * tmp106 - tmp42 * tmp108 - tmp68 * tmp109
-                - tmp69 * tmp110
-                - (tmp82 * tmp92 - tmp84 * tmp97 - tmp85 * tmp101 - tmp86 * tmp104))),
+            * (y * tmp39 + tmp65 * tmp103 - tmp42 * tmp105 - tmp66 * tmp106
+                - tmp67 * tmp107
+                - (tmp79 * tmp89 - tmp81 * tmp94 - tmp82 * tmp98 - tmp83 * tmp101))),
         2.0
             * (tmp11 * (M - tmp5 * (1.5 * (tmp6 * tmp21)))
-                + tmp82 * (2.0 * (tmp9 * tmp62) - tmp55 * (4.0 * (tmp72 + tmp111)))
-                - tmp84
-                    * (tmp96 * (tmp113 - tmp5 * (4.0 * (tmp71 + tmp111)))
-                        + 2.0 * (tmp20 * tmp64))
-                - tmp85 * (tmp100 * (tmp113 - tmp5 * tmp73) + 2.0 * (tmp25 * tmp65))
-                - tmp86
-                    * (tmp103 * (tmp113 - tmp5 * (4.0 * (tmp70 + tmp111)))
-                        + 2.0 * (tmp30 * tmp66))
-                - (tmp67 * (2.0 * (tmp9 * tmp67) - tmp55 * (4.0 * (tmp78 + tmp90)))
+                + tmp79 * (2.0 * (tmp9 * tmp60) - tmp54 * (4.0 * (tmp70 + tmp108)))
+                - tmp81
+                    * (tmp93 * (tmp110 - tmp5 * (4.0 * (tmp69 + tmp108)))
+                        + 2.0 * (tmp20 * tmp62))
+                - tmp82 * (tmp97 * (tmp110 - tmp5 * tmp71) + 2.0 * (tmp25 * tmp63))
+                - tmp83
+                    * (tmp100 * (tmp110 - tmp5 * (4.0 * (tmp68 + tmp108)))
+                        + 2.0 * (tmp30 * tmp64))
+                - (tmp65 * (2.0 * (tmp9 * tmp65) - tmp54 * (4.0 * (tmp76 + tmp87)))
                     - tmp42
-                        * (tmp96 * (tmp112 - tmp5 * (4.0 * (tmp77 + tmp90)))
+                        * (tmp93 * (tmp109 - tmp5 * (4.0 * (tmp75 + tmp87)))
                             + 2.0 * (tmp20 * tmp42))
-                    - tmp68 * (tmp100 * (tmp112 - tmp5 * tmp91) + 2.0 * (tmp25 * tmp68))
-                    - tmp69
-                        * (tmp103 * (tmp112 - tmp5 * tmp79) + 2.0 * (tmp30 * tmp69)))),
+                    - tmp66 * (tmp97 * (tmp109 - tmp5 * tmp88) + 2.0 * (tmp25 * tmp66))
+                    - tmp67
+                        * (tmp100 * (tmp109 - 4.0 * (tmp5 * tmp76))
+                            + 2.0 * (tmp30 * tmp67)))),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 882 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 881 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -782,14 +775,14 @@ pub fn geodesic_deviation(
     let tmp5 = 1.0 / tmp4.sqrt();
     let tmp6 = M * tmp5;
     let tmp7 = tmp5 * tmp5;
-    let tmp8 = tmp6 / (1.0 + tmp6 * (tmp4 * tmp7 - 1.0) * 2.0);
-    let tmp9 = 1.0 + 2.0 * tmp8;
+    let tmp8 = 0.5 * (tmp6 / (tmp6 * (tmp4 * tmp7 - 1.0) + 0.5));
+    let tmp9 = 1.0 + tmp8 * 2.0;
     let tmp10 = tmp5 * tmp7;
     let tmp11 = tmp6 * (tmp0 * tmp5);
     let tmp12 = tmp0 * tmp7;
-    let tmp13 = (tmp11 - M * (1.0 - tmp12 * 0.5)) * (x * tmp10);
+    let tmp13 = (tmp11 - 0.5 * (M * (2.0 - tmp12))) * (x * tmp10);
     let tmp14 = tmp7 * tmp7;
-    let tmp15 = 1.5 * (M * (tmp5 * tmp14));
+    let tmp15 = M * (tmp5 * tmp14) * 1.5;
     let tmp16 = x * tmp15;
     let tmp17 = tmp1 * tmp16;
     let tmp18 = tmp0 * tmp15;
@@ -799,7 +792,7 @@ pub fn geodesic_deviation(
     let tmp22 = tmp16 * tmp21;
     let tmp23 = z * tmp22;
     let tmp24 = tmp20 + tmp23;
-    let tmp25 = 4.0 * tmp24;
+    let tmp25 = tmp24 * 4.0;
     let tmp26 = tmp10 * (tmp11 + 0.5 * (M * (tmp12 - 2.0)));
     let tmp27 = y * tmp26;
     let tmp28 = y * tmp27;
@@ -814,12 +807,12 @@ pub fn geodesic_deviation(
     let tmp37 = x * tmp36;
     let tmp38 = y * tmp37;
     let tmp39 = M * tmp10;
-    let tmp40 = ((y * tmp32 - x * (tmp25 - y * ((tmp13 - tmp17) * 4.0))) * tmp33
-        + tmp9 * (2.0 * (y * tmp34 + x * tmp38))) * tmp39;
+    let tmp40 = ((y * tmp32 - x * (tmp25 - y * (tmp13 - tmp17) * 4.0)) * tmp33
+        + 2.0 * (tmp9 * (y * tmp34 + x * tmp38))) * tmp39;
     let tmp41 = j1 * tmp40;
     let tmp42 = tmp6 * (tmp1 * tmp5);
     let tmp43 = tmp1 * tmp7;
-    let tmp44 = tmp10 * (tmp42 - M * (1.0 - 0.5 * tmp43));
+    let tmp44 = tmp10 * (tmp42 - 0.5 * (M * (2.0 - tmp43)));
     let tmp45 = y * tmp44;
     let tmp46 = x * tmp44;
     let tmp47 = x * tmp46;
@@ -831,8 +824,8 @@ pub fn geodesic_deviation(
     let tmp53 = 4.0 * (tmp23 + tmp52);
     let tmp54 = tmp7 * (M * (1.0 - tmp43) - tmp42);
     let tmp55 = tmp39
-        * (tmp33 * (y * tmp53 - x * (tmp51 - y * (4.0 * (tmp19 - tmp45))))
-            - tmp9 * (2.0 * (y * tmp38 + x * tmp54)));
+        * (tmp33 * (y * tmp53 - x * (tmp51 - 4.0 * (y * (tmp19 - tmp45))))
+            - 2.0 * (tmp9 * (y * tmp38 + x * tmp54)));
     let tmp56 = j2 * tmp55;
     let tmp57 = tmp35 * (tmp4 * tmp8);
     let tmp58 = tmp7 * tmp8;
@@ -860,8 +853,8 @@ pub fn geodesic_deviation(
     let tmp79 = z * tmp37;
     let tmp80 = y * tmp79;
     let tmp81 = tmp39
-        * (tmp33 * (z * tmp25 - y * (tmp77 - z * (4.0 * (tmp17 - tmp72))))
-            - tmp9 * (2.0 * (tmp78 - tmp80)));
+        * (tmp33 * (z * tmp25 - y * (tmp77 - 4.0 * (z * (tmp17 - tmp72))))
+            - 2.0 * (tmp9 * (tmp78 - tmp80)));
     let tmp82 = tmp15 * (y * tmp2);
     let tmp83 = x * tmp22;
     let tmp84 = tmp15 * (tmp1 * z);
@@ -871,26 +864,26 @@ pub fn geodesic_deviation(
     let tmp88 = tmp21 * tmp36;
     let tmp89 = x * tmp88;
     let tmp90 = tmp39
-        * (tmp33 * (z * tmp53 - x * (tmp87 - z * (4.0 * (tmp19 - tmp82))))
-            - tmp9 * (2.0 * (tmp78 - tmp89)));
+        * (tmp33 * (z * tmp53 - x * (tmp87 - 4.0 * (z * (tmp19 - tmp82))))
+            - 2.0 * (tmp9 * (tmp78 - tmp89)));
     let tmp91 = tmp81 + tmp90;
     let tmp92 = tmp39
-        * (tmp33 * (z * tmp32 - x * (tmp77 - z * (4.0 * (tmp13 - tmp72))))
-            + tmp9 * (2.0 * (z * tmp34 + x * tmp79)));
+        * (tmp33 * (z * tmp32 - x * (tmp77 - 4.0 * (z * (tmp13 - tmp72))))
+            + 2.0 * (tmp9 * (z * tmp34 + x * tmp79)));
     let tmp93 = j1 * tmp92;
     let tmp94 = tmp6 * (tmp2 * tmp5);
     let tmp95 = tmp2 * tmp7;
-    let tmp96 = tmp10 * (tmp94 - M * (1.0 - 0.5 * tmp95));
+    let tmp96 = tmp10 * (tmp94 - 0.5 * (M * (2.0 - tmp95)));
     let tmp97 = z * tmp96;
     let tmp98 = x * tmp96;
     let tmp99 = y * tmp96;
-    let tmp100 = 4.0 * (x * tmp98 + y * tmp99);
+    let tmp100 = x * tmp98 + y * tmp99;
     let tmp101 = z * tmp72;
     let tmp102 = 4.0 * (tmp75 + tmp101);
     let tmp103 = tmp7 * (M * (1.0 - tmp95) - tmp94);
     let tmp104 = tmp39
-        * (tmp33 * (z * tmp102 - x * (tmp100 - z * (4.0 * (tmp73 - tmp97))))
-            - tmp9 * (2.0 * (z * tmp79 + x * tmp103)));
+        * (tmp33 * (z * tmp102 - 4.0 * (x * (tmp100 - z * (tmp73 - tmp97))))
+            - 2.0 * (tmp9 * (z * tmp79 + x * tmp103)));
     let tmp105 = j3 * tmp104;
     let tmp106 = 4.0 * (tmp57 * tmp79)
         + 2.0 * (tmp67 * tmp72 + (tmp62 * tmp73 + tmp22 * tmp65)) - z * tmp69;
@@ -898,8 +891,8 @@ pub fn geodesic_deviation(
     let tmp108 = z * tmp82;
     let tmp109 = 4.0 * (tmp83 + tmp108);
     let tmp110 = tmp39
-        * (tmp33 * (y * tmp102 - x * (tmp109 - y * (4.0 * (tmp73 - tmp84))))
-            - tmp9 * (2.0 * (tmp80 - tmp89)));
+        * (tmp33 * (y * tmp102 - x * (tmp109 - 4.0 * (y * (tmp73 - tmp84))))
+            - 2.0 * (tmp9 * (tmp80 - tmp89)));
     let tmp111 = tmp81 - tmp110;
     let tmp112 = tmp39 * (1.0 - tmp0 * tmp68)
         + 2.0 * (tmp29 * tmp67 + (tmp13 * tmp62 + tmp27 * tmp65))
@@ -907,11 +900,11 @@ pub fn geodesic_deviation(
     let tmp113 = k1 * (j0 * tmp112 - (tmp40 * j2 + j3 * tmp92))
         - k0 * (j3 * tmp106 + (j1 * tmp112 + j2 * tmp70));
     let tmp114 = tmp39
-        * (tmp33 * (z * tmp51 - y * (tmp87 - z * (4.0 * (tmp45 - tmp82))))
-            + tmp9 * (2.0 * (z * tmp54 + y * tmp88)));
+        * (tmp33 * (z * tmp51 - y * (tmp87 - 4.0 * (z * (tmp45 - tmp82))))
+            + 2.0 * (tmp9 * (z * tmp54 + y * tmp88)));
     let tmp115 = j2 * tmp114;
     let tmp116 = tmp39
-        * (tmp33 * (z * tmp109 - y * (tmp100 - z * (4.0 * (tmp84 - tmp97))))
+        * (tmp33 * (z * tmp109 - y * (4.0 * (tmp100 - z * (tmp84 - tmp97))))
             - tmp9 * (2.0 * (z * tmp88 + y * tmp103)));
     let tmp117 = j3 * tmp116;
     let tmp118 = 4.0 * (tmp57 * tmp88)

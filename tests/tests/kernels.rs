@@ -135,6 +135,18 @@ macro_rules! check_kernels {
                         }
                     }
                 }
+                // Γ^a_bc from its formula in the compiled inverse metric and metric derivatives
+                // (the Christoffel kernel's own expressions may have been simplified).
+                let gi = k::inverse_metric(&x, &params);
+                let mut gamma = [[[0.0f64; 4]; 4]; 4];
+                for a in 0..4 {
+                    for b in 0..4 {
+                        for c in 0..4 {
+                            gamma[a][b][c] = (0..4).map(|d| 0.5 * gi[a][d] * (dg[b][d][c] + dg[c][d][b] - dg[d][b][c])).sum();
+                        }
+                    }
+                }
+                close("christoffel from its formula", &flat3(k::christoffel(&x, &params)), &flat3(gamma), 1e-12);
                 // dp_a = −∂_a H with H = ½ g^bc p_b p_c.
                 let h = |y: &[f64; 4]| { let gi = k::inverse_metric(y, &params); let mut s = 0.0; for b in 0..4 { for c in 0..4 { s += 0.5 * gi[b][c] * jv[b] * jv[c]; } } [s] };
                 for a in 0..4 {
