@@ -227,8 +227,18 @@ impl<'a> Builder<'a> {
             let whole = e.trunc();
             let frac = e - &whole;
             if let Some(n) = whole.to_i32() {
-                if n != 0 {
-                    factors.push((base, n));
+                match &self.nodes[base as usize] {
+                    // `(√x)^n = x^(n/2) · √x^(n mod 2)`: the square of a root is its radicand,
+                    // already computed (and exact).
+                    Ir::Root(x, h) if *h == Q::new(1, 2) && n >= 2 => {
+                        let x = *x;
+                        factors.push((x, n / 2));
+                        if n % 2 != 0 {
+                            factors.push((base, 1));
+                        }
+                    }
+                    _ if n != 0 => factors.push((base, n)),
+                    _ => {}
                 }
             }
             if !frac.is_zero() {
@@ -282,6 +292,7 @@ pub fn compile(
     let mut ir = IrGraph {
         nodes: b.nodes,
         prelude: b.prelude,
+        root_of: FxHashMap::default(),
     };
     if opts.enable_cse {
         ir.normalize(&outs);
@@ -293,6 +304,7 @@ pub fn compile(
         ir.normalize(&outs);
         ir.extract_pairs(&outs);
         ir.dedup(&mut outs);
+        ir.divide_by_roots(&outs);
     }
     let lower = |recip: FxHashSet<IrId>| {
         let mut low = Lowerer::new(&ir);
@@ -372,6 +384,9 @@ pub fn raw_counts(
 struct IrGraph {
     nodes: Vec<Ir>,
     prelude: Vec<bool>,
+    /// Bases whose square root the program divides by: `b → √b`, so that dividing by `b` is
+    /// dividing by `(√b)²` ([`IrGraph::divide_by_roots`]).
+    root_of: FxHashMap<IrId, IrId>,
 }
 
 impl IrGraph {
@@ -687,6 +702,51 @@ impl IrGraph {
         }
         for o in outs.iter_mut() {
             *o = rep[*o as usize];
+        }
+    }
+
+    /// Where a program divides by `√b` anyway, divides by `b` as `(√b)²` too
+    /// (`b^-n = (1/√b)^(2n)`: multiplications by a reciprocal already computed instead of
+    /// another division).
+    fn divide_by_roots(&mut self, outs: &[IrId]) {
+        let live = self.live(outs);
+        let mut inverted_root: FxHashMap<IrId, IrId> = FxHashMap::default();
+        for (i, ir) in self.nodes.iter().enumerate() {
+            if let (true, Ir::Prod(fs)) = (live[i], ir) {
+                for &(b, e) in fs {
+                    if let (true, Ir::Root(base, f)) = (e < 0, &self.nodes[b as usize]) {
+                        if *f == Q::new(1, 2) {
+                            inverted_root.insert(*base, b);
+                        }
+                    }
+                }
+            }
+        }
+        if inverted_root.is_empty() {
+            return;
+        }
+        self.root_of = inverted_root.clone();
+        for i in 0..self.nodes.len() {
+            if !live[i] {
+                continue;
+            }
+            let Ir::Prod(fs) = &self.nodes[i] else {
+                continue;
+            };
+            if !fs
+                .iter()
+                .any(|(b, e)| *e < 0 && inverted_root.contains_key(b))
+            {
+                continue;
+            }
+            let nf = fs
+                .iter()
+                .map(|&(b, e)| match inverted_root.get(&b) {
+                    Some(&root) if e < 0 => (root, 2 * e),
+                    _ => (b, e),
+                })
+                .collect();
+            self.nodes[i] = Ir::Prod(merge_factors(nf));
         }
     }
 
@@ -1316,6 +1376,10 @@ impl<'g> Lowerer<'g> {
         let mut num: Vec<Reg> = Vec::new();
         let mut den: Vec<Reg> = Vec::new();
         for (b, e) in fs {
+            let (b, e) = match self.ir.root_of.get(&b) {
+                Some(&root) if e < 0 => (root, 2 * e),
+                _ => (b, e),
+            };
             // An inverted quotient `(u / v)^-n` is `(v / u)^n`: no reciprocal of a quotient.
             if let (true, Ir::Prod(q)) = (e < 0, &self.ir.nodes[b as usize]) {
                 if q.len() == 2 && q.iter().filter(|f| f.1 < 0).count() == 1 {

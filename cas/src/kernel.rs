@@ -385,12 +385,41 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
             lanes: false,
         });
     }
-    Kernels {
+    let kernels = Kernels {
         functions,
         extra_symbols: vec![("k", k), ("j", j), ("p", p)],
         curvature: curv,
         riemann_basis,
+    };
+    with_implicit_reductions(arena, metric, kernels)
+}
+
+/// Every function's roots [reduced modulo the implicit definitions](crate::poly::reduce_implicit)
+/// where that compiles to fewer operations (a division weighing four).
+fn with_implicit_reductions(arena: &mut Arena, metric: &Metric, mut ks: Kernels) -> Kernels {
+    for i in 0..ks.functions.len() {
+        let f = &ks.functions[i];
+        if matches!(f.shape, Shape::Bool(_) | Shape::FirstOf(_)) {
+            continue;
+        }
+        let reduced = crate::poly::reduce_implicit(arena, &f.roots);
+        if reduced == f.roots {
+            continue;
+        }
+        let inputs = ks.inputs(metric, f);
+        let cost = |roots: &[NodeId]| {
+            crate::cse::compile(arena, roots, &inputs, &crate::cse::CseOptions::default())
+                .map(|p| {
+                    let (b, pre) = p.counts();
+                    b.total() + pre.total() + 3 * (b.div + pre.div)
+                })
+                .unwrap_or(u64::MAX)
+        };
+        if cost(&reduced) < cost(&f.roots) {
+            ks.functions[i].roots = reduced;
+        }
     }
+    ks
 }
 
 /// Roots and fill of a rank-3 tensor symmetric in its last two indices (`t[a][b][c]`,

@@ -9,6 +9,7 @@
 
 use crate::expr::{Arena, Node, NodeId, SymId, SymKind};
 use crate::rational::Q;
+use rustc_hash::FxHashMap;
 use std::collections::BTreeMap;
 
 /// A monomial: `(variable, exponent)` pairs sorted by variable, exponents positive.
@@ -262,23 +263,36 @@ impl RatFn {
 /// definitions that have no implicit relation. `None` if it is not rational (a square root of
 /// a non-definition, a function call) or grows beyond a fixed size.
 pub fn to_ratfn(arena: &Arena, id: NodeId) -> Option<RatFn> {
-    let mut memo: BTreeMap<NodeId, RatFn> = BTreeMap::new();
+    let mut memo: Memo = BTreeMap::new();
     convert(arena, id, &mut memo, false, TERM_LIMIT)
 }
 
 /// Variable number of a function-call atom (`sin θ`), above every symbol's.
 const ATOM_BASE: u32 = 1 << 30;
 
-fn convert(
+/// Variable number of a square-root atom `√b` (`SQRT_BASE` + the id of `b`), between the
+/// symbols' and the function calls'.
+const SQRT_BASE: u32 = 1 << 29;
+
+/// Conversions already made, failures included (`None`).
+type Memo = BTreeMap<NodeId, Option<RatFn>>;
+
+fn convert(arena: &Arena, id: NodeId, memo: &mut Memo, atoms: bool, limit: usize) -> Option<RatFn> {
+    if let Some(r) = memo.get(&id) {
+        return r.clone();
+    }
+    let r = convert_node(arena, id, memo, atoms, limit);
+    memo.insert(id, r.clone());
+    r
+}
+
+fn convert_node(
     arena: &Arena,
     id: NodeId,
-    memo: &mut BTreeMap<NodeId, RatFn>,
+    memo: &mut Memo,
     atoms: bool,
     limit: usize,
 ) -> Option<RatFn> {
-    if let Some(r) = memo.get(&id) {
-        return Some(r.clone());
-    }
     let r = match arena.node(id) {
         Node::Num(q) => RatFn::constant(q.clone()),
         Node::Sym(s) => match &arena.symbol(*s).kind {
@@ -304,9 +318,28 @@ fn convert(
         Node::Mul(c, fs) => {
             let mut acc = RatFn::constant(c.clone());
             for (b, e) in fs.iter() {
+                // With atoms, `b^(n + ½)` is `b^n · √b`, the root a variable of its own.
+                let (e, root) = if atoms
+                    && e.to_i64_pair().is_some_and(|(_, d)| d == 2)
+                    && b.0 < ATOM_BASE - SQRT_BASE
+                {
+                    let half = Q::new(1, 2);
+                    let n = e - &half;
+                    acc = acc.mul(&RatFn {
+                        num: Poly::var(SQRT_BASE + b.0),
+                        den: Poly::constant(Q::one()),
+                    });
+                    (n, true)
+                } else {
+                    (e.clone(), false)
+                };
+                let _ = root;
                 let n = e.to_i32()?;
                 if n.unsigned_abs() > 16 {
                     return None;
+                }
+                if n == 0 {
+                    continue;
                 }
                 acc = acc.mul(&convert(arena, *b, memo, atoms, limit)?.powi(n)?);
                 if acc.too_big(limit) {
@@ -321,7 +354,6 @@ fn convert(
         },
         Node::Call(..) => return None,
     };
-    memo.insert(id, r.clone());
     Some(r)
 }
 
@@ -381,6 +413,16 @@ fn lex_cmp(a: &Monomial, b: &Monomial) -> std::cmp::Ordering {
 }
 
 impl Poly {
+    /// Whether this is a constant (or zero).
+    pub fn is_constant(&self) -> bool {
+        self.terms.keys().all(|m| m.is_empty())
+    }
+
+    /// The constant term.
+    pub fn constant_value(&self) -> Q {
+        self.terms.get(&Vec::new()).cloned().unwrap_or_else(Q::zero)
+    }
+
     fn leading(&self) -> Option<(&Monomial, &Q)> {
         self.terms.iter().max_by(|x, y| lex_cmp(x.0, y.0))
     }
@@ -475,14 +517,7 @@ fn to_expr(arena: &mut Arena, p: &Poly) -> NodeId {
     for (m, c) in &p.terms {
         let factors: Vec<(NodeId, Q)> = m
             .iter()
-            .map(|&(v, e)| {
-                let node = if v >= ATOM_BASE {
-                    arena.node_id((v - ATOM_BASE) as usize)
-                } else {
-                    arena.sym(SymId(v))
-                };
-                (node, Q::from(e as i64))
-            })
+            .map(|&(v, e)| var_factor(arena, v, i64::from(e)))
             .collect();
         terms.push(arena.mul_pow(c.clone(), &factors));
     }
@@ -555,7 +590,7 @@ fn to_factored_expr(arena: &mut Arena, p: &Poly) -> NodeId {
     }
     let mut factors: Vec<(NodeId, Q)> = common
         .iter()
-        .map(|&(v, e)| (atom_node(arena, v), Q::from(e as i64)))
+        .map(|&(v, e)| var_factor(arena, v, i64::from(e)))
         .collect();
     let rest_node = match definition_matching(arena, &rest) {
         Some((sym, k)) => {
@@ -604,11 +639,15 @@ fn definition_matching(arena: &Arena, p: &Poly) -> Option<(SymId, Q)> {
     None
 }
 
-fn atom_node(arena: &Arena, v: u32) -> NodeId {
+/// The base and exponent that variable `v` to the power `e` stands for: a symbol, a
+/// function-call atom, or a square-root atom (`√b` to the `e` is `b^(e/2)`).
+fn var_factor(arena: &Arena, v: u32, e: i64) -> (NodeId, Q) {
     if v >= ATOM_BASE {
-        arena.node_id((v - ATOM_BASE) as usize)
+        (arena.node_id((v - ATOM_BASE) as usize), Q::from(e))
+    } else if v >= SQRT_BASE {
+        (arena.node_id((v - SQRT_BASE) as usize), Q::new(e, 2))
     } else {
-        arena.sym(SymId(v))
+        (arena.sym(SymId(v)), Q::from(e))
     }
 }
 
@@ -836,7 +875,7 @@ impl RationalSimplifier {
         }
         for (&v, &e) in &var_exp {
             if e != 0 {
-                factors.push((atom_node(arena, v), Q::from(e)));
+                factors.push(var_factor(arena, v, e));
             }
         }
         // What is left over joins the pool for the expressions that follow.
@@ -944,4 +983,226 @@ fn divide_out(p: &mut Poly, d: &Poly, max: u32) -> u32 {
         }
     }
     k
+}
+
+/// Rewrites expressions modulo implicit definitions given by a square root: a definition
+/// `r = √V` (with a relation, like the Kerr-Schild `r`) means `r² = V`, and a root `w = √W`
+/// means `w² = W`. Every sum of the expressions is reduced with those (definitions without a
+/// relation inlined) and replaced where that makes it a monomial, or a monomial times `r²`
+/// (division by `V` done exactly in the field extension by `w`, with the conjugate
+/// `V̄ = V(−w)`). For Kerr-Schild Kerr, with `s = R² − a²` and `w = √(s²/4 + a² z²)`, this finds
+/// `r² − s/2 = w` and `r⁴ + a² z² = 2 r² w`, so `H = M r³/(r⁴ + a² z²) = M r / (2w)`: a
+/// division less, and one that no longer waits for `r`. Expressions without such definitions
+/// are returned as they are.
+pub fn reduce_implicit(arena: &mut Arena, roots: &[NodeId]) -> Vec<NodeId> {
+    let mut rels: BTreeMap<u32, Poly> = BTreeMap::new();
+    let mut defined: Vec<(SymId, Poly)> = Vec::new();
+    for (i, sym) in arena.symbols().iter().enumerate() {
+        let SymKind::Def {
+            value,
+            relation: Some(_),
+        } = sym.kind
+        else {
+            continue;
+        };
+        let Node::Mul(c, fs) = arena.node(value) else {
+            continue;
+        };
+        let [(radicand, e)] = &fs[..] else {
+            continue;
+        };
+        if !c.is_one() || *e != Q::new(1, 2) {
+            continue;
+        }
+        let mut memo = BTreeMap::new();
+        let Some(f) = convert(arena, *radicand, &mut memo, true, REDUCE_LIMIT) else {
+            continue;
+        };
+        if !f.den.is_constant() {
+            continue;
+        }
+        let v = f.num.scale(&f.den.constant_value().pow(-1));
+        rels.insert(i as u32, v.clone());
+        defined.push((SymId(i as u32), v));
+    }
+    if defined.is_empty() {
+        return roots.to_vec();
+    }
+    let mut ctx = Reducer {
+        rels,
+        defined,
+        memo: FxHashMap::default(),
+        conv: BTreeMap::new(),
+    };
+    roots.iter().map(|&r| ctx.rewrite(arena, r)).collect()
+}
+
+/// Largest polynomial [`reduce_implicit`] works with, in terms.
+const REDUCE_LIMIT: usize = 64;
+
+struct Reducer {
+    /// `var² = poly` for defined symbols and square-root atoms.
+    rels: BTreeMap<u32, Poly>,
+    /// Definitions `r = √V` with their `V`.
+    defined: Vec<(SymId, Poly)>,
+    memo: FxHashMap<NodeId, NodeId>,
+    /// Polynomial conversions, shared by all the sums.
+    conv: Memo,
+}
+
+impl Reducer {
+    fn rewrite(&mut self, arena: &mut Arena, id: NodeId) -> NodeId {
+        if let Some(&r) = self.memo.get(&id) {
+            return r;
+        }
+        let r = match arena.node(id).clone() {
+            Node::Num(_) => id,
+            Node::Sym(s) => match arena.symbol(s).kind {
+                SymKind::Def {
+                    value,
+                    relation: None,
+                } => self.rewrite(arena, value),
+                _ => id,
+            },
+            Node::Add(c, ts) => {
+                let mut terms: Vec<NodeId> = ts.iter().map(|&t| self.rewrite(arena, t)).collect();
+                terms.push(arena.num(c));
+                let e = arena.add(&terms);
+                self.simplify_sum(arena, e).unwrap_or(e)
+            }
+            Node::Mul(c, fs) => {
+                let fs: Vec<(NodeId, Q)> = fs
+                    .iter()
+                    .map(|(b, e)| (self.rewrite(arena, *b), e.clone()))
+                    .collect();
+                arena.mul_pow(c, &fs)
+            }
+            Node::Call(f, x) => {
+                let x = self.rewrite(arena, x);
+                arena.call(f, x)
+            }
+        };
+        self.memo.insert(id, r);
+        r
+    }
+
+    /// `p` with every `u^k`, `k ≥ 2`, of a related variable replaced by `u^(k mod 2) · U^(k/2)`.
+    fn reduce(&mut self, arena: &Arena, p: &Poly) -> Option<Poly> {
+        let mut p = p.clone();
+        for _ in 0..8 {
+            let mut changed = false;
+            let mut out = Poly::zero();
+            for (m, c) in &p.terms {
+                let mut term = Poly::constant(c.clone());
+                let mut rest: Monomial = Vec::new();
+                for &(v, e) in m {
+                    if e >= 2 && self.relation(arena, v).is_some() {
+                        let u = self.relation(arena, v)?.clone();
+                        term = term.mul(&u.pow(e / 2));
+                        if e % 2 == 1 {
+                            rest.push((v, 1));
+                        }
+                        changed = true;
+                    } else {
+                        rest.push((v, e));
+                    }
+                }
+                let mono = Poly {
+                    terms: [(rest, Q::one())].into_iter().collect(),
+                };
+                out = out.add(&term.mul(&mono));
+                if out.len() > REDUCE_LIMIT {
+                    return None;
+                }
+            }
+            p = out;
+            if !changed {
+                return Some(p);
+            }
+        }
+        Some(p)
+    }
+
+    /// The relation `v² = U` of a defined symbol or a square-root atom.
+    fn relation(&mut self, arena: &Arena, v: u32) -> Option<&Poly> {
+        if !self.rels.contains_key(&v) && (SQRT_BASE..ATOM_BASE).contains(&v) {
+            let base = arena.node_id((v - SQRT_BASE) as usize);
+            let f = convert(arena, base, &mut self.conv, true, REDUCE_LIMIT)?;
+            if !f.den.is_constant() {
+                return None;
+            }
+            let u = f.num.scale(&f.den.constant_value().pow(-1));
+            self.rels.insert(v, u);
+        }
+        self.rels.get(&v)
+    }
+
+    /// `n / d` exactly, in the extension by one square-root atom of `d` if it has one.
+    fn divide(&mut self, arena: &Arena, n: &Poly, d: &Poly) -> Option<Poly> {
+        let atom = d
+            .terms
+            .keys()
+            .flat_map(|m| m.iter().map(|&(v, _)| v))
+            .find(|v| (SQRT_BASE..ATOM_BASE).contains(v));
+        let Some(w) = atom else {
+            return n.exact_div(d);
+        };
+        let mut conj = Poly::zero();
+        for (m, c) in &d.terms {
+            let odd = exp_of(m, w) % 2 == 1;
+            conj.add_term(m.clone(), if odd { -c.clone() } else { c.clone() });
+        }
+        let num = self.reduce(arena, &n.mul(&conj))?;
+        let norm = self.reduce(arena, &d.mul(&conj))?;
+        if norm.degree(w) > 0 {
+            return None;
+        }
+        let q = num.exact_div(&norm)?;
+        self.reduce(arena, &q)
+    }
+
+    fn simplify_sum(&mut self, arena: &mut Arena, e: NodeId) -> Option<NodeId> {
+        let Node::Add(_, ts) = arena.node(e) else {
+            return None;
+        };
+        let terms =
+            ts.len() + usize::from(!matches!(arena.node(e), Node::Add(c, _) if c.is_zero()));
+        let f = convert(arena, e, &mut self.conv, true, REDUCE_LIMIT)?;
+        if !f.den.is_constant() {
+            return None;
+        }
+        let p = f.num.scale(&f.den.constant_value().pow(-1));
+        let n = self.reduce(arena, &p)?;
+        if n.len() <= 1 {
+            return Some(monomial_expr(arena, &n));
+        }
+        let defined = self.defined.clone();
+        for (sym, v) in &defined {
+            if let Some(q) = self.divide(arena, &n, v) {
+                if q.len() == 1 || q.len() + 1 < terms {
+                    let qe = if q.len() == 1 {
+                        monomial_expr(arena, &q)
+                    } else {
+                        to_expr(arena, &q)
+                    };
+                    let r = arena.sym(*sym);
+                    let r2 = arena.powi(r, 2);
+                    return Some(arena.mul(&[r2, qe]));
+                }
+            }
+        }
+        None
+    }
+}
+
+/// A polynomial of at most one term as an expression (square-root atoms as roots).
+fn monomial_expr(arena: &mut Arena, p: &Poly) -> NodeId {
+    let Some((m, c)) = p.terms.iter().next() else {
+        return arena.int(0);
+    };
+    let mut factors: Vec<(NodeId, Q)> = Vec::with_capacity(m.len());
+    for &(v, e) in m {
+        factors.push(var_factor(arena, v, i64::from(e)));
+    }
+    arena.mul_pow(c.clone(), &factors)
 }

@@ -120,3 +120,76 @@ fn folding_never_lengthens_a_shipped_kernel() {
         }
     }
 }
+
+/// The kernels' roots, rewritten modulo the Kerr-Schild `r² = s/2 + w` and `w² = s²/4 + a² z²`
+/// and simplified, still equal the metric as written and the Christoffel symbols as the
+/// curvature module derives them.
+#[test]
+fn reduced_kernels_equal_the_unreduced_expressions() {
+    use cas::eval::{Env, Evaluator};
+    use cas::kernel::Fill;
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../kernels/metrics");
+    for name in ["kerr.metric", "kerr_bl.metric"] {
+        let mut l = cas::metric::load_file(&std::path::Path::new(dir).join(name)).unwrap();
+        let ks = cas::kernel::kernels(&mut l.arena, &l.metric);
+        let bl = name == "kerr_bl.metric";
+        for (k, point) in [
+            [0.0, 3.1, -2.2, 1.7],
+            [0.5, -4.0, 0.3, 0.9],
+            [0.0, 1.2, 5.5, -3.3],
+        ]
+        .iter()
+        .enumerate()
+        {
+            let x: Vec<f64> = if bl {
+                vec![0.0, 3.0 + k as f64, 0.4 + 0.9 * k as f64, 1.0]
+            } else {
+                point.to_vec()
+            };
+            let mut env = Env::new();
+            for (s, v) in l.metric.coords.iter().zip(&x) {
+                env.set(*s, *v);
+            }
+            for (s, v) in l.metric.params.iter().zip([1.0, 0.9]) {
+                env.set(*s, v);
+            }
+            let mut ev = Evaluator::new(&l.arena, env);
+            ev.refine_steps = 0;
+            let value = |ev: &mut Evaluator, f: &str| -> Vec<f64> {
+                let f = ks.get(f).unwrap();
+                let vals: Vec<f64> = f.roots.iter().map(|&r| ev.eval(r)).collect();
+                f.fill
+                    .iter()
+                    .map(|fl| match fl {
+                        Fill::Zero => 0.0,
+                        Fill::Value(i) => vals[*i],
+                        Fill::Neg(i) => -vals[*i],
+                    })
+                    .collect()
+            };
+            let metric = value(&mut ev, "metric");
+            let gamma = value(&mut ev, "christoffel");
+            let want_g: Vec<f64> = l.metric.g.iter().flatten().map(|&e| ev.eval(e)).collect();
+            let want_gamma: Vec<f64> = ks
+                .curvature
+                .gamma
+                .iter()
+                .flatten()
+                .flatten()
+                .map(|&e| ev.eval(e))
+                .collect();
+            for (got, want, what) in [
+                (&metric, &want_g, "metric"),
+                (&gamma, &want_gamma, "christoffel"),
+            ] {
+                let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for (i, (a, b)) in got.iter().zip(want.iter()).enumerate() {
+                    assert!(
+                        (a - b).abs() <= 1e-12 * scale,
+                        "{name} {what}[{i}]: {a} vs {b}"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -12,7 +12,7 @@ pub const COORDINATES: [&str; 4] = ["t", "x", "y", "z"];
 pub const PARAMETERS: [&str; 2] = ["M", "a"];
 /// The chart: Cartesian `(t, x, y, z)`, the renderer's scene coordinates.
 pub const CHART: ::kernels::Chart = ::kernels::Chart::Cartesian;
-/// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 45 operations (plus 15 in the prelude).
+/// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 42 operations (plus 4 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
@@ -21,32 +21,30 @@ pub fn metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
     let tmp0 = z * z;
     let tmp1 = a * a;
     let tmp2 = tmp0 + (x * x + y * y) - tmp1;
-    let tmp3 = tmp0 * tmp1;
-    let tmp4 = ((tmp3 + tmp2 * tmp2 * 0.25).sqrt() + tmp2 * 0.5).sqrt();
-    let tmp5 = tmp4 * tmp4;
-    let tmp6 = M * (tmp4 * tmp5) / (tmp3 + tmp5 * tmp5);
-    let tmp7 = x * tmp4 + y * a;
-    let tmp8 = 1.0 / (tmp1 + tmp5);
-    let tmp9 = tmp6 * tmp8;
-    let tmp10 = tmp7 * tmp9;
-    let tmp11 = 2.0 * tmp10;
-    let tmp12 = y * tmp4 - x * a;
+    let tmp3 = (tmp0 * tmp1 + tmp2 * tmp2 * 0.25).sqrt();
+    let tmp4 = tmp3 + tmp2 * 0.5;
+    let tmp5 = tmp4.sqrt();
+    let tmp6 = M / tmp3;
+    let tmp7 = tmp5 * tmp6;
+    let tmp8 = x * tmp5 + y * a;
+    let tmp9 = 1.0 / (tmp1 + tmp4);
+    let tmp10 = tmp8 * tmp9;
+    let tmp11 = tmp7 * tmp10;
+    let tmp12 = y * tmp5 - x * a;
     let tmp13 = tmp9 * tmp12;
-    let tmp14 = 2.0 * tmp13;
-    let tmp15 = z / tmp4;
-    let tmp16 = 2.0 * (tmp6 * tmp15);
-    let tmp17 = tmp6 * (tmp8 * tmp8);
-    let tmp18 = 2.0 * (tmp17 * (tmp7 * tmp12));
-    let tmp19 = 2.0 * (tmp10 * tmp15);
-    let tmp20 = 2.0 * (tmp13 * tmp15);
+    let tmp14 = tmp7 * tmp13;
+    let tmp15 = z * tmp6;
+    let tmp16 = tmp9 * tmp9 * (tmp12 * (tmp7 * tmp8));
+    let tmp17 = tmp10 * tmp15;
+    let tmp18 = tmp13 * tmp15;
     [
-        [tmp6 * 2.0 - 1.0, tmp11, tmp14, tmp16],
-        [tmp11, 1.0 + 2.0 * (tmp7 * tmp7 * tmp17), tmp18, tmp19],
-        [tmp14, tmp18, 1.0 + 2.0 * (tmp17 * (tmp12 * tmp12)), tmp20],
-        [tmp16, tmp19, tmp20, 1.0 + 2.0 * (tmp6 * (tmp15 * tmp15))],
+        [tmp7 - 1.0, tmp11, tmp14, tmp15],
+        [tmp11, 1.0 + tmp7 * (tmp10 * tmp10), tmp16, tmp17],
+        [tmp14, tmp16, 1.0 + tmp7 * (tmp13 * tmp13), tmp18],
+        [tmp15, tmp17, tmp18, 1.0 + tmp0 * tmp6 / tmp5],
     ]
 }
-/// The inverse metric `g^ab`: `g_inv[a][b]` (KerrSchildNull). Computes 10 independent component(s) in 45 operations (plus 15 in the prelude).
+/// The inverse metric `g^ab`: `g_inv[a][b]` (KerrSchildNull). Computes 10 independent component(s) in 42 operations (plus 4 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn inverse_metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
@@ -55,32 +53,30 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
     let tmp0 = z * z;
     let tmp1 = a * a;
     let tmp2 = tmp0 + (x * x + y * y) - tmp1;
-    let tmp3 = tmp0 * tmp1;
-    let tmp4 = ((tmp3 + tmp2 * tmp2 * 0.25).sqrt() + tmp2 * 0.5).sqrt();
-    let tmp5 = tmp4 * tmp4;
-    let tmp6 = M * (tmp4 * tmp5) / (tmp3 + tmp5 * tmp5);
-    let tmp7 = x * tmp4 + y * a;
-    let tmp8 = 1.0 / (tmp1 + tmp5);
-    let tmp9 = tmp6 * tmp8;
-    let tmp10 = tmp7 * tmp9;
-    let tmp11 = 2.0 * tmp10;
-    let tmp12 = y * tmp4 - x * a;
+    let tmp3 = (tmp0 * tmp1 + tmp2 * tmp2 * 0.25).sqrt();
+    let tmp4 = tmp3 + tmp2 * 0.5;
+    let tmp5 = tmp4.sqrt();
+    let tmp6 = M / tmp3;
+    let tmp7 = tmp5 * tmp6;
+    let tmp8 = x * tmp5 + y * a;
+    let tmp9 = 1.0 / (tmp1 + tmp4);
+    let tmp10 = tmp8 * tmp9;
+    let tmp11 = tmp7 * tmp10;
+    let tmp12 = y * tmp5 - x * a;
     let tmp13 = tmp9 * tmp12;
-    let tmp14 = 2.0 * tmp13;
-    let tmp15 = z / tmp4;
-    let tmp16 = 2.0 * (tmp6 * tmp15);
-    let tmp17 = tmp6 * (tmp8 * tmp8);
-    let tmp18 = -(2.0 * (tmp17 * (tmp7 * tmp12)));
-    let tmp19 = -(2.0 * (tmp10 * tmp15));
-    let tmp20 = -(2.0 * (tmp13 * tmp15));
+    let tmp14 = tmp7 * tmp13;
+    let tmp15 = z * tmp6;
+    let tmp16 = -(tmp9 * tmp9 * (tmp12 * (tmp7 * tmp8)));
+    let tmp17 = -(tmp10 * tmp15);
+    let tmp18 = -(tmp13 * tmp15);
     [
-        [-(tmp6 * 2.0 + 1.0), tmp11, tmp14, tmp16],
-        [tmp11, 1.0 - 2.0 * (tmp7 * tmp7 * tmp17), tmp18, tmp19],
-        [tmp14, tmp18, 1.0 - 2.0 * (tmp17 * (tmp12 * tmp12)), tmp20],
-        [tmp16, tmp19, tmp20, 1.0 - 2.0 * (tmp6 * (tmp15 * tmp15))],
+        [-(tmp7 + 1.0), tmp11, tmp14, tmp15],
+        [tmp11, 1.0 - tmp7 * (tmp10 * tmp10), tmp16, tmp17],
+        [tmp14, tmp16, 1.0 - tmp7 * (tmp13 * tmp13), tmp18],
+        [tmp15, tmp17, tmp18, 1.0 - tmp0 * tmp6 / tmp5],
     ]
 }
-/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 276 operations (plus 15 in the prelude).
+/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 264 operations (plus 4 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
@@ -91,105 +87,102 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 
     let tmp2 = z * z;
     let tmp3 = a * a;
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
-    let tmp5 = tmp2 * tmp3;
-    let tmp6 = tmp4 * 0.5;
-    let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = 1.0 / -(tmp7 * (tmp6 - tmp8));
-    let tmp10 = x * tmp9;
-    let tmp11 = tmp8 * tmp8;
-    let tmp12 = 1.0 / (tmp5 + tmp11);
-    let tmp13 = M * tmp12;
-    let tmp14 = tmp13 * (tmp11 * (1.0 - tmp11 * tmp12 * 1.3333333333333333));
-    let tmp15 = tmp10 * tmp14;
+    let tmp5 = tmp2 * tmp3 + tmp4 * tmp4 * 0.25;
+    let tmp6 = tmp5.sqrt();
+    let tmp7 = 1.0 / tmp6;
+    let tmp8 = tmp6 + tmp4 * 0.5;
+    let tmp9 = tmp7 * tmp8;
+    let tmp10 = 1.0 - tmp9 * 0.6666666666666666;
+    let tmp11 = tmp7 * tmp7;
+    let tmp12 = M * tmp11;
+    let tmp13 = tmp8.sqrt();
+    let tmp14 = x * tmp13;
+    let tmp15 = tmp14 * (tmp10 * tmp12);
     let tmp16 = tmp3 + tmp8;
     let tmp17 = 1.0 / tmp16;
-    let tmp18 = tmp7 * tmp8;
-    let tmp19 = tmp13 * tmp18;
-    let tmp20 = tmp19 * (tmp7 * (1.0 + 0.5 * (tmp9 * (tmp0 * tmp7))));
-    let tmp21 = x * tmp7 + y * a;
-    let tmp22 = tmp17 * tmp18;
-    let tmp23 = tmp9 * tmp19;
+    let tmp18 = tmp13 * (1.0 + 0.5 * (tmp0 * tmp7));
+    let tmp19 = tmp7 * tmp18;
+    let tmp20 = 1.0 / tmp13;
+    let tmp21 = tmp20 * tmp20;
+    let tmp22 = 1.0 / (tmp16 * (tmp5 * tmp21));
+    let tmp23 = tmp14 + y * a;
     let tmp24 = x * tmp23;
-    let tmp25 = tmp22 * tmp24;
-    let tmp26 = tmp17 * (tmp20 + tmp21 * (tmp15 * 1.5 - tmp25)) * 2.0;
-    let tmp27 = 0.5 * (tmp10 * (y * tmp8));
-    let tmp28 = a - tmp27;
-    let tmp29 = y * tmp7 - x * a;
-    let tmp30 = tmp22 * tmp29;
-    let tmp31 = tmp10 * tmp30;
-    let tmp32 = tmp28 + tmp31;
-    let tmp33 = 1.5 * (tmp15 * tmp29);
-    let tmp34 = -(2.0 * (tmp17 * (tmp19 * tmp32 - tmp33)));
-    let tmp35 = 1.0 / tmp7;
-    let tmp36 = tmp15 * tmp35;
-    let tmp37 = 3.0 * tmp36;
-    let tmp38 = -(z * (tmp24 - tmp37));
-    let tmp39 = tmp17 * tmp17;
-    let tmp40 = tmp21 * tmp39;
-    let tmp41 = 2.0
-        * (tmp39 * (tmp20 * tmp29 - tmp21 * (tmp19 * (tmp28 + 2.0 * tmp31) - tmp33)));
-    let tmp42 = 0.5 + tmp8 * tmp17;
-    let tmp43 = z * tmp17;
-    let tmp44 = 2.0 * ((tmp20 * tmp35 + tmp21 * (1.5 * tmp36 - tmp24 * tmp42)) * tmp43);
-    let tmp45 = tmp29 * tmp39;
-    let tmp46 = tmp29 * tmp42;
-    let tmp47 = tmp29 * tmp35;
-    let tmp48 = 2.0
-        * (tmp43 * (1.5 * (tmp15 * tmp47) - tmp19 * (tmp28 * tmp35 + tmp10 * tmp46)));
-    let tmp49 = tmp2 * tmp35;
-    let tmp50 = y * tmp9;
-    let tmp51 = tmp14 * tmp50;
-    let tmp52 = tmp19 * (a + tmp27);
-    let tmp53 = y * tmp23;
-    let tmp54 = tmp22 * tmp53;
-    let tmp55 = 2.0 * (tmp17 * (tmp52 + tmp21 * (1.5 * tmp51 - tmp54)));
-    let tmp56 = tmp7 * (1.0 + 0.5 * (tmp9 * (tmp1 * tmp7)));
-    let tmp57 = tmp30 * tmp50;
-    let tmp58 = tmp56 - tmp57;
-    let tmp59 = 1.5 * (tmp29 * tmp51);
-    let tmp60 = 2.0 * (tmp17 * (tmp19 * tmp58 + tmp59));
-    let tmp61 = tmp35 * tmp51;
-    let tmp62 = 3.0 * tmp61;
-    let tmp63 = -(z * (tmp53 - tmp62));
-    let tmp64 = 2.0
-        * (tmp39 * (tmp29 * tmp52 + tmp21 * (tmp59 + tmp19 * (tmp56 - 2.0 * tmp57))));
-    let tmp65 = 2.0 * (tmp43 * (tmp35 * tmp52 + tmp21 * (1.5 * tmp61 - tmp42 * tmp53)));
-    let tmp66 = 2.0
-        * (tmp43 * (tmp19 * (tmp35 * tmp56 - tmp46 * tmp50) + 1.5 * (tmp47 * tmp51)));
-    let tmp67 = z * tmp16;
-    let tmp68 = (0.5 * (tmp9 * tmp67)
-        - (z * tmp3 + tmp67 * (tmp9 * tmp18)) * 0.6666666666666666 * (tmp7 * tmp12))
-        * (tmp8 * tmp13);
-    let tmp69 = tmp23 * tmp67;
-    let tmp70 = tmp7 * tmp17;
-    let tmp71 = tmp69 * tmp70;
-    let tmp72 = 3.0 * tmp68;
-    let tmp73 = x * tmp69;
-    let tmp74 = tmp17 * (tmp73 - 2.0 * (tmp21 * (tmp71 - tmp72)));
-    let tmp75 = tmp29 * tmp68;
-    let tmp76 = tmp29 * tmp70;
-    let tmp77 = tmp69 * (y * 0.5 - tmp76);
-    let tmp78 = 2.0 * (tmp17 * (tmp77 + 3.0 * tmp75));
-    let tmp79 = 0.5 * (tmp35 * tmp69);
-    let tmp80 = 2.0 * (tmp35 * (tmp19 - z * (tmp79 - tmp72)));
-    let tmp81 = 1.5 * tmp68;
-    let tmp82 = 6.0 * tmp75;
-    let tmp83 = tmp39 * (tmp29 * tmp73 + tmp21 * (tmp69 * (y - 4.0 * tmp76) + tmp82));
-    let tmp84 = tmp35 * tmp35;
-    let tmp85 = 2.0
-        * (tmp17
-            * (tmp35 * (tmp19 * tmp21)
-                + z
-                    * (0.5 * (tmp35 * tmp73)
-                        - tmp21
-                            * (tmp69 * (tmp17 + 0.5 * tmp84) - 3.0 * (tmp35 * tmp68)))));
-    let tmp86 = 2.0
-        * (tmp17
-            * (tmp19 * tmp47
-                + z
-                    * (3.0 * (tmp47 * tmp68)
-                        + 0.5 * (tmp69 * (y * tmp35 - tmp29 * (tmp84 + tmp17 * 2.0))))));
+    let tmp25 = M * tmp13;
+    let tmp26 = (tmp19 - tmp22 * tmp24) * tmp25;
+    let tmp27 = tmp15 * tmp23;
+    let tmp28 = tmp17 * (tmp26 + 1.5 * tmp27);
+    let tmp29 = y * tmp13 - x * a;
+    let tmp30 = x * tmp29;
+    let tmp31 = tmp22 * tmp30;
+    let tmp32 = 0.5 * (tmp14 * (y * tmp7));
+    let tmp33 = tmp7 * (a - tmp32);
+    let tmp34 = tmp25 * (tmp31 + tmp33);
+    let tmp35 = tmp15 * tmp29;
+    let tmp36 = -(tmp17 * (tmp34 - 1.5 * tmp35));
+    let tmp37 = x * tmp12;
+    let tmp38 = tmp15 * tmp20;
+    let tmp39 = -(0.5 * (z * (tmp37 - tmp38 * 3.0)));
+    let tmp40 = tmp17 * tmp17;
+    let tmp41 = tmp23 * tmp40;
+    let tmp42 = tmp7 * tmp29;
+    let tmp43 = tmp23 * tmp29;
+    let tmp44 = tmp40
+        * (tmp25 * (tmp18 * tmp42 - tmp23 * (tmp33 + tmp31 * 2.0))
+            + 1.5 * (tmp15 * tmp43));
+    let tmp45 = tmp11 * (0.5 + tmp8 * tmp17);
+    let tmp46 = z * tmp17;
+    let tmp47 = (M * (tmp19 - tmp24 * tmp45) + 1.5 * (tmp23 * tmp38)) * tmp46;
+    let tmp48 = tmp29 * tmp40;
+    let tmp49 = tmp46 * (1.5 * (tmp29 * tmp38) - M * (tmp33 + tmp30 * tmp45));
+    let tmp50 = tmp2 * tmp20;
+    let tmp51 = y * tmp12;
+    let tmp52 = tmp51 * (tmp10 * tmp13);
+    let tmp53 = a + tmp32;
+    let tmp54 = tmp7 * tmp53;
+    let tmp55 = y * tmp23;
+    let tmp56 = tmp25 * (tmp54 - tmp22 * tmp55);
+    let tmp57 = tmp23 * tmp52;
+    let tmp58 = tmp17 * (tmp56 + 1.5 * tmp57);
+    let tmp59 = y * tmp29;
+    let tmp60 = tmp22 * tmp59;
+    let tmp61 = (1.0 + 0.5 * (tmp1 * tmp7)) * (tmp7 * tmp13);
+    let tmp62 = tmp25 * (tmp60 - tmp61);
+    let tmp63 = tmp29 * tmp52;
+    let tmp64 = -(tmp17 * (tmp62 - 1.5 * tmp63));
+    let tmp65 = tmp20 * tmp52;
+    let tmp66 = -(0.5 * (z * (tmp51 - 3.0 * tmp65)));
+    let tmp67 = tmp40
+        * (tmp25 * (tmp42 * tmp53 - tmp23 * (2.0 * tmp60 - tmp61))
+            + 1.5 * (tmp43 * tmp52));
+    let tmp68 = tmp46 * (M * (tmp54 - tmp45 * tmp55) + 1.5 * (tmp23 * tmp65));
+    let tmp69 = tmp46 * (M * (tmp61 - tmp45 * tmp59) + 1.5 * (tmp29 * tmp65));
+    let tmp70 = z * tmp16;
+    let tmp71 = ((z * tmp3 + tmp9 * tmp70) * 1.3333333333333333 - 2.0 * tmp70)
+        * (tmp12 * tmp20);
+    let tmp72 = tmp13 * tmp17;
+    let tmp73 = tmp23 * tmp72;
+    let tmp74 = tmp12 * tmp70;
+    let tmp75 = 0.75 * (tmp23 * tmp71);
+    let tmp76 = -(tmp17 * (tmp75 - (x * 0.5 - tmp73) * tmp74));
+    let tmp77 = tmp29 * tmp71;
+    let tmp78 = tmp29 * tmp72;
+    let tmp79 = tmp74 * (y * 0.5 - tmp78);
+    let tmp80 = -(tmp17 * (0.75 * tmp77 - tmp79));
+    let tmp81 = tmp70 * (z * tmp11);
+    let tmp82 = M * (tmp7 - 0.5 * (tmp21 * tmp81));
+    let tmp83 = z * tmp20;
+    let tmp84 = tmp71 * tmp83;
+    let tmp85 = tmp82 - 0.75 * tmp84;
+    let tmp86 = -(tmp40
+        * (0.75 * (tmp43 * tmp71)
+            - 0.5 * (tmp74 * (tmp30 + tmp23 * (y - tmp78 * 4.0)))));
+    let tmp87 = tmp21 + tmp17 * 2.0;
+    let tmp88 = tmp17
+        * (M * (tmp7 * tmp23 + 0.5 * (tmp81 * (x * tmp20 - tmp23 * tmp87)))
+            - 0.75 * (tmp23 * tmp84));
+    let tmp89 = tmp17
+        * (M * (tmp42 + 0.5 * (tmp81 * (y * tmp20 - tmp29 * tmp87)))
+            - 0.75 * (tmp29 * tmp84));
     [
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -198,281 +191,259 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [tmp15 * 3.0, tmp26, tmp34, tmp38],
-            [
-                tmp26,
-                (tmp20 + tmp21 * (tmp15 * 0.75 - tmp25)) * tmp40 * 4.0,
-                tmp41,
-                tmp44,
-            ],
-            [tmp34, tmp41, -(2.0 * ((tmp19 * (2.0 * tmp32) - tmp33) * tmp45)), tmp48],
-            [tmp38, tmp44, tmp48, -((tmp24 * 2.0 - tmp37) * tmp49)],
+            [tmp15 * 1.5, tmp28, tmp36, tmp39],
+            [tmp28, (tmp26 + tmp27 * 0.75) * tmp41 * 2.0, tmp44, tmp47],
+            [tmp36, tmp44, -(2.0 * ((tmp34 - tmp35 * 0.75) * tmp48)), tmp49],
+            [tmp39, tmp47, tmp49, -((tmp37 - 1.5 * tmp38) * tmp50)],
         ],
         [
-            [3.0 * tmp51, tmp55, tmp60, tmp63],
-            [
-                tmp55,
-                4.0 * (tmp40 * (tmp52 + tmp21 * (0.75 * tmp51 - tmp54))),
-                tmp64,
-                tmp65,
-            ],
-            [tmp60, tmp64, 2.0 * (tmp45 * (tmp59 + tmp19 * (2.0 * tmp58))), tmp66],
-            [tmp63, tmp65, tmp66, -(tmp49 * (2.0 * tmp53 - tmp62))],
+            [1.5 * tmp52, tmp58, tmp64, tmp66],
+            [tmp58, 2.0 * (tmp41 * (tmp56 + 0.75 * tmp57)), tmp67, tmp68],
+            [tmp64, tmp67, -(2.0 * (tmp48 * (tmp62 - 0.75 * tmp63))), tmp69],
+            [tmp66, tmp68, tmp69, -(tmp50 * (tmp51 - 1.5 * tmp65))],
         ],
         [
-            [tmp68 * 6.0, tmp74, tmp78, tmp80],
-            [
-                tmp74,
-                4.0 * (tmp40 * (0.5 * tmp73 - tmp21 * (tmp71 - tmp81))),
-                tmp83,
-                tmp85,
-            ],
-            [tmp78, tmp83, tmp45 * (tmp82 + 4.0 * tmp77), tmp86],
-            [tmp80, tmp85, tmp86, 4.0 * ((tmp19 - z * (tmp79 - tmp81)) * (z * tmp84))],
+            [-(0.75 * tmp71), tmp76, tmp80, tmp85],
+            [tmp76, -(tmp41 * (tmp75 - tmp74 * (x - 2.0 * tmp73))), tmp86, tmp88],
+            [tmp80, tmp86, -(2.0 * (tmp48 * (tmp77 * 0.375 - tmp79))), tmp89],
+            [tmp85, tmp88, tmp89, 2.0 * (tmp83 * (tmp82 - tmp84 * 0.375))],
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 539 operations (plus 15 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 517 operations (plus 4 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let KerrParams { M, a } = *params;
     let [t, x, y, z] = *x;
-    let tmp0 = x * x;
-    let tmp1 = y * y;
-    let tmp2 = z * z;
-    let tmp3 = a * a;
-    let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
-    let tmp5 = tmp2 * tmp3;
-    let tmp6 = tmp4 * 0.5;
-    let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp7 * tmp8;
-    let tmp10 = tmp8 * tmp8;
-    let tmp11 = 1.0 / (tmp5 + tmp10);
-    let tmp12 = M * tmp11;
-    let tmp13 = tmp9 * tmp12;
-    let tmp14 = tmp3 + tmp8;
-    let tmp15 = 1.0 / tmp14;
-    let tmp16 = x * tmp7 + y * a;
-    let tmp17 = 1.0 / -(tmp7 * (tmp6 - tmp8));
-    let tmp18 = x * tmp17;
-    let tmp19 = tmp12 * (tmp10 * (0.75 - tmp10 * tmp11)) * 1.3333333333333333;
-    let tmp20 = tmp18 * tmp19;
-    let tmp21 = tmp16 * tmp20;
-    let tmp22 = y * tmp7 - x * a;
-    let tmp23 = tmp19 * (y * tmp17);
-    let tmp24 = tmp22 * tmp23;
-    let tmp25 = z * tmp14;
-    let tmp26 = tmp9 * tmp17;
-    let tmp27 = (0.5 * (tmp17 * tmp25)
-        - (z * tmp3 + tmp25 * tmp26) * (tmp7 * tmp11) * 0.6666666666666666)
-        * (tmp8 * tmp12);
-    let tmp28 = 1.0 / tmp7;
-    let tmp29 = z * tmp28;
-    let tmp30 = tmp15 * (tmp21 + tmp24) * 1.5 + tmp27 * tmp29 * 3.0;
-    let tmp31 = tmp15 * tmp16;
-    let tmp32 = tmp15 * tmp25;
-    let tmp33 = z + tmp32;
-    let tmp34 = tmp15 * tmp15;
-    let tmp35 = tmp16 * tmp34;
-    let tmp36 = tmp7 * tmp25;
-    let tmp37 = tmp35 * tmp36 * 2.0;
-    let tmp38 = tmp13 * tmp17;
-    let tmp39 = 3.0 * (tmp20 * tmp29);
-    let tmp40 = tmp27 * tmp31 * 6.0;
-    let tmp41 = tmp39 - tmp40 - (x * tmp33 - tmp37) * tmp38;
-    let tmp42 = 0.5 * (tmp18 * (y * tmp8));
-    let tmp43 = a - tmp42;
-    let tmp44 = a + tmp42;
-    let tmp45 = x * tmp22;
-    let tmp46 = y * tmp16;
-    let tmp47 = tmp45 - tmp46;
-    let tmp48 = tmp15 * tmp26;
-    let tmp49 = tmp20 * tmp22;
-    let tmp50 = tmp16 * tmp23;
-    let tmp51 = 1.5 * (tmp49 - tmp50);
-    let tmp52 = tmp15 * (tmp51 - tmp13 * (tmp43 + (tmp44 + tmp47 * tmp48)));
-    let tmp53 = tmp15 * tmp22;
-    let tmp54 = tmp20 * 1.5;
-    let tmp55 = tmp54 - 0.5 * (tmp29 * tmp41) - tmp52 * tmp53;
-    let tmp56 = -(tmp54 + 2.0 * (tmp13 * tmp55));
-    let tmp57 = tmp22 * tmp34;
-    let tmp58 = 2.0 * (tmp36 * tmp57);
-    let tmp59 = 3.0 * (tmp23 * tmp29);
-    let tmp60 = 6.0 * (tmp27 * tmp53);
-    let tmp61 = tmp59 - tmp60 - tmp38 * (y * tmp33 - tmp58);
-    let tmp62 = tmp23 * 1.5;
-    let tmp63 = tmp31 * tmp52 + tmp62 - 0.5 * (tmp29 * tmp61);
-    let tmp64 = -(tmp62 + 2.0 * (tmp13 * tmp63));
-    let tmp65 = tmp27 * 3.0;
-    let tmp66 = tmp65 + 0.5 * (tmp15 * (tmp16 * tmp41 + tmp22 * tmp61));
-    let tmp67 = -(tmp65 + 2.0 * (tmp13 * tmp66));
-    let tmp68 = tmp25 * tmp38;
-    let tmp69 = tmp35 * ((x - 2.0 * (tmp7 * tmp31)) * tmp68 + 3.0 * (tmp16 * tmp27));
-    let tmp70 = tmp7 * tmp17;
-    let tmp71 = 0.5 * (tmp7 * (2.0 + tmp0 * tmp70));
-    let tmp72 = 0.5 + tmp8 * tmp15;
-    let tmp73 = tmp16 * tmp28;
-    let tmp74 = z * tmp15;
-    let tmp75 = tmp69
-        - 2.0
-            * ((tmp13 * (tmp28 * tmp71 - tmp72 * (tmp16 * tmp18))
-                + 1.5 * (tmp20 * tmp73)) * tmp74);
-    let tmp76 = tmp26 * tmp31;
-    let tmp77 = tmp13 * (tmp71 - x * tmp76);
-    let tmp78 = tmp21 * 1.5;
-    let tmp79 = tmp15 * (tmp77 + tmp78);
-    let tmp80 = tmp35 * (2.0 * (tmp13 * (tmp44 - y * tmp76)) + 1.5 * tmp50);
-    let tmp81 = tmp45 * tmp48;
-    let tmp82 = tmp80
-        - 2.0
-            * (tmp34
-                * (tmp13 * (tmp22 * tmp71 - tmp16 * (tmp43 + 2.0 * tmp81))
-                    + 1.5 * (tmp21 * tmp22)));
-    let tmp83 = tmp35 * (tmp78 + 2.0 * tmp77);
-    let tmp84 = tmp15 * (tmp16 * tmp83 - tmp22 * tmp82) - tmp29 * tmp75 - 2.0 * tmp79;
-    let tmp85 = tmp45 + tmp46;
-    let tmp86 = tmp44 - tmp43;
-    let tmp87 = 1.5 * (tmp49 + tmp50);
-    let tmp88 = tmp15 * (tmp13 * (tmp86 - tmp48 * tmp85) + tmp87);
-    let tmp89 = tmp22 * tmp31;
-    let tmp90 = z * tmp7;
-    let tmp91 = 2.0 * (tmp25 * tmp89);
-    let tmp92 = 0.5 * (tmp25 * tmp85);
-    let tmp93 = 3.0 * (tmp27 * tmp89);
-    let tmp94 = tmp15
-        * (tmp29 * tmp87
-            + tmp13
-                * (tmp29 * tmp86
-                    - tmp17
-                        * (tmp15 * (tmp7 * (tmp85 * tmp90 - tmp91) + tmp92)
-                            + 0.5 * (z * tmp85))) - tmp93);
-    let tmp95 = tmp57 * (2.0 * (tmp13 * (tmp43 + tmp81)) - 1.5 * tmp49);
-    let tmp96 = tmp88 - tmp29 * tmp94 - tmp15 * (tmp16 * tmp80 - tmp22 * tmp95);
-    let tmp97 = -(tmp88 + 2.0 * (tmp13 * tmp96));
-    let tmp98 = z - tmp32;
-    let tmp99 = tmp2 * tmp28;
-    let tmp100 = (0.25 * (x * tmp38) - tmp20 * tmp28 * 0.375) * tmp99;
-    let tmp101 = tmp29 * tmp51;
-    let tmp102 = tmp29 * (tmp43 + tmp44);
-    let tmp103 = tmp47 * tmp90;
-    let tmp104 = 0.5 * (z * tmp47);
-    let tmp105 = tmp15
-        * (tmp93
-            + (tmp101
-                + tmp13
-                    * (tmp17 * (tmp15 * (tmp92 - tmp7 * (tmp91 + tmp103)) - tmp104)
-                        - tmp102)));
-    let tmp106 = 0.5 * (tmp38 * (tmp37 + x * tmp98) - tmp40 - tmp39);
-    let tmp107 = tmp29 * tmp100 * 4.0 - tmp106
-        - tmp15 * (tmp16 * tmp69 + tmp22 * tmp105);
-    let tmp108 = -(2.0 * (tmp13 * tmp107) - tmp106);
-    let tmp109 = tmp57
-        * (tmp68 * (y - 2.0 * (tmp22 * (tmp7 * tmp15))) + 3.0 * (tmp22 * tmp27));
-    let tmp110 = 0.5 * (tmp7 * (2.0 + tmp1 * tmp70));
-    let tmp111 = y * tmp22;
-    let tmp112 = tmp22 * tmp28;
-    let tmp113 = tmp109
-        - 2.0
-            * (tmp74
-                * (tmp13 * (tmp28 * tmp110 - tmp111 * (tmp17 * tmp72))
-                    + 1.5 * (tmp23 * tmp112)));
-    let tmp114 = tmp48 * tmp111;
-    let tmp115 = tmp110 - tmp114;
-    let tmp116 = tmp24 * 1.5;
-    let tmp117 = tmp15 * (tmp13 * tmp115 + tmp116);
-    let tmp118 = tmp95
-        + 2.0
-            * (tmp34
-                * (tmp13 * (tmp22 * tmp44 + tmp16 * (tmp110 - 2.0 * tmp114))
-                    + 1.5 * (tmp23 * (tmp16 * tmp22))));
-    let tmp119 = tmp57 * (tmp116 + tmp13 * (2.0 * tmp115));
-    let tmp120 = tmp15 * (tmp16 * tmp118 + tmp22 * tmp119) - tmp29 * tmp113
-        - 2.0 * tmp117;
-    let tmp121 = tmp99 * (0.25 * (y * tmp38) - 0.375 * (tmp23 * tmp28));
-    let tmp122 = tmp15
-        * (tmp101
-            - tmp13
-                * (tmp102 + tmp17 * (tmp104 + tmp15 * (tmp92 + tmp7 * (tmp103 - tmp91))))
-            - tmp93);
-    let tmp123 = 0.5 * (tmp38 * (tmp58 + y * tmp98) - tmp60 - tmp59);
-    let tmp124 = 4.0 * (tmp29 * tmp121) - tmp123
-        - tmp15 * (tmp22 * tmp109 - tmp16 * tmp122);
-    let tmp125 = -(2.0 * (tmp13 * tmp124) - tmp123);
-    let tmp126 = 0.5 * (tmp28 * tmp68);
-    let tmp127 = tmp28 * (tmp13 - z * (tmp126 - tmp65));
-    let tmp128 = tmp28 * tmp28;
-    let tmp129 = tmp128 + tmp15 * 2.0;
-    let tmp130 = tmp100 * 8.0
-        + 4.0
-            * (tmp15
-                * (tmp13 * tmp73
-                    + z
-                        * (3.0 * (tmp27 * tmp73)
-                            + 0.5 * (tmp68 * (x * tmp28 - tmp16 * tmp129)))));
-    let tmp131 = tmp121 * 8.0
-        + 4.0
-            * (tmp15
-                * (tmp13 * tmp112
-                    + z
-                        * (3.0 * (tmp27 * tmp112)
-                            + 0.5 * (tmp68 * (y * tmp28 - tmp22 * tmp129)))));
-    let tmp132 = (tmp13 - z * (tmp126 - tmp27 * 1.5)) * (z * tmp128);
-    let tmp133 = 2.0 * (tmp127 - tmp29 * tmp132)
-        - 0.5 * (tmp15 * (tmp16 * tmp130 + tmp22 * tmp131));
-    let tmp134 = tmp13 * tmp15;
-    let tmp135 = tmp16 * tmp134;
-    let tmp136 = 2.0 * (tmp55 * tmp135);
-    let tmp137 = -(tmp52 - 2.0 * (tmp63 * tmp135));
-    let tmp138 = 0.5 * tmp41;
-    let tmp139 = -(tmp138 - 2.0 * (tmp66 * tmp135));
-    let tmp140 = tmp80 + 2.0 * (tmp96 * tmp135);
-    let tmp141 = tmp69 + 2.0 * (tmp107 * tmp135);
-    let tmp142 = -(tmp122 - 2.0 * (tmp124 * tmp135));
-    let tmp143 = tmp22 * tmp134;
-    let tmp144 = tmp52 + 2.0 * (tmp55 * tmp143);
-    let tmp145 = 2.0 * (tmp63 * tmp143);
-    let tmp146 = 0.5 * tmp61;
-    let tmp147 = -(tmp146 - 2.0 * (tmp66 * tmp143));
-    let tmp148 = -(tmp95 - 2.0 * (tmp96 * tmp143));
-    let tmp149 = tmp105 + 2.0 * (tmp107 * tmp143);
-    let tmp150 = tmp109 + 2.0 * (tmp124 * tmp143);
-    let tmp151 = tmp13 * tmp29;
-    let tmp152 = tmp138 + 2.0 * (tmp55 * tmp151);
-    let tmp153 = tmp146 + 2.0 * (tmp63 * tmp151);
-    let tmp154 = 2.0 * (tmp66 * tmp151);
-    let tmp155 = tmp94 + 2.0 * (tmp96 * tmp151);
-    let tmp156 = -(tmp100 * 4.0 - 2.0 * (tmp107 * tmp151));
-    let tmp157 = -(4.0 * tmp121 - 2.0 * (tmp124 * tmp151));
+    let tmp0 = a * a;
+    let tmp1 = x * x;
+    let tmp2 = y * y;
+    let tmp3 = z * z;
+    let tmp4 = tmp3 + (tmp1 + tmp2) - tmp0;
+    let tmp5 = tmp0 * tmp3 + tmp4 * tmp4 * 0.25;
+    let tmp6 = tmp5.sqrt();
+    let tmp7 = tmp6 + tmp4 * 0.5;
+    let tmp8 = tmp0 + tmp7;
+    let tmp9 = 1.0 / tmp8;
+    let tmp10 = tmp7.sqrt();
+    let tmp11 = x * tmp10;
+    let tmp12 = tmp11 + a * y;
+    let tmp13 = 1.0 / tmp6;
+    let tmp14 = tmp7 * tmp13;
+    let tmp15 = 1.0 - tmp14 * 0.6666666666666666;
+    let tmp16 = tmp13 * tmp13;
+    let tmp17 = M * tmp16;
+    let tmp18 = tmp17 * (tmp11 * tmp15);
+    let tmp19 = tmp12 * tmp18;
+    let tmp20 = y * tmp10 - a * x;
+    let tmp21 = y * tmp17;
+    let tmp22 = tmp21 * (tmp10 * tmp15);
+    let tmp23 = tmp20 * tmp22;
+    let tmp24 = 1.0 / tmp10;
+    let tmp25 = z * tmp8;
+    let tmp26 = ((tmp0 * z + tmp14 * tmp25) * 1.3333333333333333 - tmp25 * 2.0)
+        * (tmp17 * tmp24);
+    let tmp27 = z * tmp24;
+    let tmp28 = tmp26 * tmp27;
+    let tmp29 = tmp28 * 0.375;
+    let tmp30 = tmp9 * ((tmp19 + tmp23) * 0.75) - tmp29;
+    let tmp31 = tmp13 * M;
+    let tmp32 = tmp10 * tmp31;
+    let tmp33 = tmp12 * tmp26;
+    let tmp34 = tmp9 * tmp25;
+    let tmp35 = z + tmp34;
+    let tmp36 = tmp9 * tmp9;
+    let tmp37 = tmp12 * tmp36;
+    let tmp38 = tmp10 * tmp25;
+    let tmp39 = tmp37 * tmp38;
+    let tmp40 = tmp18 * tmp27 * 1.5;
+    let tmp41 = 0.75 * (tmp9 * tmp33);
+    let tmp42 = tmp40 + tmp41 - tmp17 * (0.5 * (x * tmp35) - tmp39);
+    let tmp43 = x * tmp20;
+    let tmp44 = y * tmp12;
+    let tmp45 = tmp43 - tmp44;
+    let tmp46 = tmp24 * tmp24;
+    let tmp47 = tmp5 * tmp46;
+    let tmp48 = 1.0 / (tmp8 * tmp47);
+    let tmp49 = 0.5 * (tmp13 * (y * tmp11));
+    let tmp50 = a - tmp49;
+    let tmp51 = a + tmp49;
+    let tmp52 = tmp50 + tmp51;
+    let tmp53 = tmp10 * M;
+    let tmp54 = tmp18 * tmp20;
+    let tmp55 = tmp12 * tmp22;
+    let tmp56 = tmp9
+        * (0.5 * ((tmp45 * tmp48 + tmp13 * tmp52) * tmp53) + 0.75 * (tmp55 - tmp54));
+    let tmp57 = tmp9 * tmp20;
+    let tmp58 = tmp18 * 0.75;
+    let tmp59 = tmp56 * tmp57 + tmp58 - 0.5 * (tmp27 * tmp42);
+    let tmp60 = -(tmp58 + tmp32 * tmp59);
+    let tmp61 = tmp20 * tmp36;
+    let tmp62 = tmp38 * tmp61;
+    let tmp63 = 1.5 * (tmp22 * tmp27);
+    let tmp64 = 0.75 * (tmp26 * tmp57);
+    let tmp65 = tmp63 + tmp64 - tmp17 * (0.5 * (y * tmp35) - tmp62);
+    let tmp66 = tmp22 * 0.75;
+    let tmp67 = tmp66 - tmp56 * (tmp9 * tmp12) - 0.5 * (tmp27 * tmp65);
+    let tmp68 = -(tmp66 + tmp32 * tmp67);
+    let tmp69 = tmp26 * 0.375;
+    let tmp70 = tmp69 - 0.5 * (tmp9 * (tmp12 * tmp42 + tmp20 * tmp65));
+    let tmp71 = tmp69 + tmp32 * tmp70;
+    let tmp72 = tmp17 * tmp25;
+    let tmp73 = tmp37 * ((x * 0.5 - tmp12 * (tmp9 * tmp10)) * tmp72 - 0.375 * tmp33);
+    let tmp74 = tmp10 * (1.0 + 0.5 * (tmp1 * tmp13));
+    let tmp75 = tmp13 * tmp74;
+    let tmp76 = x * tmp12;
+    let tmp77 = tmp16 * (0.5 + tmp7 * tmp9);
+    let tmp78 = z * tmp9;
+    let tmp79 = 2.0 * tmp73
+        - (2.0 * (M * (tmp75 - tmp76 * tmp77)) + tmp19 * tmp24 * 3.0) * tmp78;
+    let tmp80 = tmp53 * (tmp48 * tmp76 - tmp75);
+    let tmp81 = tmp19 * 0.75;
+    let tmp82 = tmp37 * (tmp53 * (tmp13 * tmp51 - tmp44 * tmp48) + 0.75 * tmp55);
+    let tmp83 = tmp13 * tmp20;
+    let tmp84 = 1.0 / (tmp47 * (tmp8 * (1.0 / tmp20)));
+    let tmp85 = x * tmp84;
+    let tmp86 = tmp13 * tmp50;
+    let tmp87 = 2.0 * tmp82
+        - tmp36
+            * (2.0 * (tmp53 * (tmp74 * tmp83 - tmp12 * (tmp86 + 2.0 * tmp85)))
+                + 3.0 * (tmp19 * tmp20));
+    let tmp88 = tmp37 * (tmp81 - tmp80);
+    let tmp89 = 2.0 * (tmp9 * (tmp81 - 0.5 * tmp80));
+    let tmp90 = tmp9 * (tmp12 * tmp88 - 0.5 * (tmp20 * tmp87)) - 0.5 * (tmp27 * tmp79)
+        - tmp89;
+    let tmp91 = tmp43 + tmp44;
+    let tmp92 = tmp51 - tmp50;
+    let tmp93 = 0.75 * (tmp54 + tmp55);
+    let tmp94 = tmp9 * (0.5 * (tmp53 * (tmp48 * tmp91 - tmp13 * tmp92)) - tmp93);
+    let tmp95 = z * tmp7;
+    let tmp96 = 0.5 * tmp25;
+    let tmp97 = tmp95 + tmp96;
+    let tmp98 = 2.0 * (tmp38 * tmp57);
+    let tmp99 = tmp12 * (y * tmp97 - tmp98);
+    let tmp100 = tmp43 * tmp97;
+    let tmp101 = z * tmp13;
+    let tmp102 = 0.375 * (tmp33 * tmp57);
+    let tmp103 = tmp9
+        * (0.5
+            * (M
+                * (tmp16 * (tmp9 * (tmp99 + tmp100) + 0.5 * (z * tmp91))
+                    - tmp92 * tmp101)) - tmp27 * tmp93 - tmp102);
+    let tmp104 = tmp61 * (tmp53 * (tmp85 + tmp86) - 0.75 * tmp54);
+    let tmp105 = tmp27 * tmp103 - tmp94 - tmp9 * (tmp12 * tmp82 - tmp20 * tmp104);
+    let tmp106 = tmp94 - tmp32 * tmp105;
+    let tmp107 = z - tmp34;
+    let tmp108 = tmp40 - tmp17 * (tmp39 + 0.5 * (x * tmp107)) - tmp41;
+    let tmp109 = tmp3 * tmp24;
+    let tmp110 = (x * tmp17 - 1.5 * (tmp18 * tmp24)) * tmp109;
+    let tmp111 = tmp96 - tmp95;
+    let tmp112 = 0.5 * (z * tmp45);
+    let tmp113 = tmp52 * tmp101;
+    let tmp114 = tmp27 * (0.75 * (tmp54 - tmp55));
+    let tmp115 = tmp9
+        * (tmp114
+            + 0.5 * (M * (tmp16 * (tmp9 * (tmp99 + tmp43 * tmp111) - tmp112) - tmp113))
+            - tmp102);
+    let tmp116 = 0.5 * (tmp108 + tmp27 * tmp110)
+        - tmp9 * (tmp12 * tmp73 + tmp20 * tmp115);
+    let tmp117 = -(tmp32 * tmp116 + 0.5 * tmp108);
+    let tmp118 = tmp61 * (0.375 * (tmp20 * tmp26) - tmp72 * (y * 0.5 - tmp10 * tmp57));
+    let tmp119 = (1.0 + 0.5 * (tmp2 * tmp13)) * (tmp10 * tmp13);
+    let tmp120 = tmp78
+        * (2.0 * (M * (tmp119 - tmp77 * (y * tmp20))) + 3.0 * (tmp23 * tmp24))
+        + 2.0 * tmp118;
+    let tmp121 = y * tmp84;
+    let tmp122 = tmp53 * (tmp121 - tmp119);
+    let tmp123 = tmp23 * 0.75;
+    let tmp124 = tmp36
+        * (2.0 * (tmp53 * (tmp51 * tmp83 - tmp12 * (2.0 * tmp121 - tmp119)))
+            + 3.0 * (tmp12 * tmp23)) + 2.0 * tmp104;
+    let tmp125 = tmp61 * (tmp122 - tmp123);
+    let tmp126 = 2.0 * (tmp9 * (0.5 * tmp122 - tmp123));
+    let tmp127 = tmp126
+        + (tmp9 * (0.5 * (tmp12 * tmp124) - tmp20 * tmp125) + 0.5 * (tmp27 * tmp120));
+    let tmp128 = tmp63 - tmp17 * (tmp62 + 0.5 * (y * tmp107)) - tmp64;
+    let tmp129 = tmp109 * (tmp21 - 1.5 * (tmp22 * tmp24));
+    let tmp130 = tmp9
+        * (tmp102 + tmp114
+            - 0.5
+                * (M
+                    * (tmp113
+                        + tmp16
+                            * (tmp112
+                                + tmp9 * (tmp100 - tmp12 * (tmp98 - y * tmp111))))));
+    let tmp131 = tmp9 * (tmp12 * tmp130 + tmp20 * tmp118)
+        + 0.5 * (tmp128 + tmp27 * tmp129);
+    let tmp132 = -(tmp32 * tmp131 + 0.5 * tmp128);
+    let tmp133 = tmp25 * (z * tmp16);
+    let tmp134 = tmp46 * tmp133;
+    let tmp135 = tmp28 * 1.5 - M * (tmp13 * 2.0 - tmp134);
+    let tmp136 = tmp46 + tmp9 * 2.0;
+    let tmp137 = tmp110
+        - tmp9
+            * (1.5 * (tmp27 * tmp33)
+                - M * (tmp133 * (x * tmp24 - tmp12 * tmp136) + 2.0 * (tmp12 * tmp13)));
+    let tmp138 = tmp129
+        - tmp9
+            * (1.5 * (tmp20 * tmp28)
+                - M * (tmp133 * (y * tmp24 - tmp20 * tmp136) + 2.0 * tmp83));
+    let tmp139 = tmp27 * (M * (tmp13 - 0.5 * tmp134) - tmp29);
+    let tmp140 = tmp27 * tmp139
+        + 0.5 * (tmp135 + tmp9 * (tmp12 * tmp137 + tmp20 * tmp138));
+    let tmp141 = tmp9 * tmp32;
+    let tmp142 = tmp12 * tmp141;
+    let tmp143 = tmp59 * tmp142;
+    let tmp144 = tmp56 + tmp67 * tmp142;
+    let tmp145 = 0.5 * tmp42;
+    let tmp146 = -(tmp70 * tmp142 + tmp145);
+    let tmp147 = tmp82 + tmp105 * tmp142;
+    let tmp148 = tmp73 + tmp116 * tmp142;
+    let tmp149 = -(tmp130 - tmp131 * tmp142);
+    let tmp150 = tmp20 * tmp141;
+    let tmp151 = -(tmp56 - tmp59 * tmp150);
+    let tmp152 = tmp67 * tmp150;
+    let tmp153 = 0.5 * tmp65;
+    let tmp154 = -(tmp70 * tmp150 + tmp153);
+    let tmp155 = -(tmp104 - tmp105 * tmp150);
+    let tmp156 = tmp115 + tmp116 * tmp150;
+    let tmp157 = -(tmp118 - tmp131 * tmp150);
+    let tmp158 = z * tmp31;
+    let tmp159 = tmp145 + tmp59 * tmp158;
+    let tmp160 = tmp153 + tmp67 * tmp158;
+    let tmp161 = -(tmp70 * tmp158);
+    let tmp162 = -(tmp103 - tmp105 * tmp158);
+    let tmp163 = -(0.5 * tmp110 - tmp116 * tmp158);
+    let tmp164 = -(0.5 * tmp129 - tmp131 * tmp158);
     [
         [
-            [-(tmp13 * tmp30) * 2.0, tmp56, tmp64, tmp67],
-            [tmp56, 2.0 * (tmp13 * tmp84 - tmp79), tmp97, tmp108],
-            [tmp64, tmp97, 2.0 * (tmp13 * tmp120 - tmp117), tmp125],
-            [tmp67, tmp108, tmp125, -(2.0 * (tmp127 + tmp13 * tmp133))],
+            [-(tmp30 * tmp32), tmp60, tmp68, tmp71],
+            [tmp60, tmp32 * tmp90 - tmp89, tmp106, tmp117],
+            [tmp68, tmp106, tmp126 + tmp32 * tmp127, tmp132],
+            [tmp71, tmp117, tmp132, tmp32 * tmp140 + 0.5 * tmp135],
         ],
         [
-            [-(tmp54 - 2.0 * (tmp30 * tmp135)), tmp136, tmp137, tmp139],
-            [tmp136, -(2.0 * (tmp84 * tmp135) - tmp83), tmp140, tmp141],
-            [tmp137, tmp140, tmp118 - 2.0 * (tmp120 * tmp135), tmp142],
-            [tmp139, tmp141, tmp142, 0.5 * tmp130 + 2.0 * (tmp133 * tmp135)],
+            [-(tmp58 - tmp30 * tmp142), tmp143, tmp144, tmp146],
+            [tmp143, -(tmp90 * tmp142 - tmp88), tmp147, tmp148],
+            [tmp144, tmp147, 0.5 * tmp124 - tmp127 * tmp142, tmp149],
+            [tmp146, tmp148, tmp149, 0.5 * tmp137 - tmp140 * tmp142],
         ],
         [
-            [-(tmp62 - 2.0 * (tmp30 * tmp143)), tmp144, tmp145, tmp147],
-            [tmp144, -(tmp82 + 2.0 * (tmp84 * tmp143)), tmp148, tmp149],
-            [tmp145, tmp148, -(2.0 * (tmp120 * tmp143) - tmp119), tmp150],
-            [tmp147, tmp149, tmp150, 0.5 * tmp131 + 2.0 * (tmp133 * tmp143)],
+            [-(tmp66 - tmp30 * tmp150), tmp151, tmp152, tmp154],
+            [tmp151, -(tmp90 * tmp150 + 0.5 * tmp87), tmp155, tmp156],
+            [tmp152, tmp155, -(tmp125 + tmp127 * tmp150), tmp157],
+            [tmp154, tmp156, tmp157, 0.5 * tmp138 - tmp140 * tmp150],
         ],
         [
-            [-(tmp65 - 2.0 * (tmp30 * tmp151)), tmp152, tmp153, tmp154],
-            [tmp152, -(tmp75 + 2.0 * (tmp84 * tmp151)), tmp155, tmp156],
-            [tmp153, tmp155, -(tmp113 + 2.0 * (tmp120 * tmp151)), tmp157],
-            [tmp154, tmp156, tmp157, 2.0 * (tmp132 + tmp133 * tmp151)],
+            [tmp69 + tmp30 * tmp158, tmp159, tmp160, tmp161],
+            [tmp159, -(tmp90 * tmp158 + 0.5 * tmp79), tmp162, tmp163],
+            [tmp160, tmp162, 0.5 * tmp120 - tmp127 * tmp158, tmp164],
+            [tmp161, tmp163, tmp164, -(tmp140 * tmp158 - tmp139)],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 402 operations (plus 15 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 389 operations (plus 4 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -488,174 +459,155 @@ pub fn geodesic_acceleration(
     let tmp2 = y * y;
     let tmp3 = z * z;
     let tmp4 = tmp3 + (tmp1 + tmp2) - tmp0;
-    let tmp5 = tmp0 * tmp3;
-    let tmp6 = tmp4 * 0.5;
-    let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp0 + tmp8;
-    let tmp10 = 1.0 / tmp9;
-    let tmp11 = tmp7 * tmp8;
-    let tmp12 = tmp8 * tmp8;
-    let tmp13 = 1.0 / (tmp5 + tmp12);
-    let tmp14 = M * tmp13;
-    let tmp15 = tmp11 * tmp14;
-    let tmp16 = 1.0 / -(tmp7 * (tmp6 - tmp8));
-    let tmp17 = x * tmp16;
-    let tmp18 = 0.5 * (tmp17 * (y * tmp8));
-    let tmp19 = a - tmp18;
-    let tmp20 = y * tmp7 - a * x;
-    let tmp21 = tmp10 * tmp11;
-    let tmp22 = tmp20 * tmp21;
-    let tmp23 = tmp17 * tmp22;
-    let tmp24 = tmp15 * (tmp19 + tmp23);
-    let tmp25 = tmp14 * (tmp12 * (0.75 - tmp12 * tmp13)) * 1.3333333333333333;
-    let tmp26 = tmp17 * tmp25;
-    let tmp27 = tmp20 * tmp26 * 1.5;
-    let tmp28 = tmp10 * (tmp24 - tmp27);
-    let tmp29 = tmp15 * (a + tmp18);
-    let tmp30 = x * tmp7 + a * y;
-    let tmp31 = y * tmp16;
-    let tmp32 = tmp25 * tmp31;
-    let tmp33 = tmp15 * tmp16;
-    let tmp34 = y * tmp33;
-    let tmp35 = tmp21 * tmp34;
-    let tmp36 = tmp10 * (tmp29 + tmp30 * (1.5 * tmp32 - tmp35));
-    let tmp37 = x * tmp33;
-    let tmp38 = 1.0 / tmp7;
-    let tmp39 = tmp26 * tmp38;
-    let tmp40 = 0.25 * tmp37;
-    let tmp41 = z * tmp9;
-    let tmp42 = (0.5 * (tmp16 * tmp41)
-        - (tmp0 * z + tmp41 * (tmp11 * tmp16)) * (tmp7 * tmp13) * 0.6666666666666666)
-        * (tmp8 * tmp14);
-    let tmp43 = tmp33 * tmp41;
-    let tmp44 = tmp7 * tmp10;
-    let tmp45 = tmp43 * tmp44;
-    let tmp46 = tmp42 * 3.0;
-    let tmp47 = x * tmp43;
-    let tmp48 = 0.5 * tmp47;
-    let tmp49 = z * (tmp40 - 0.75 * tmp39) * 4.0;
-    let tmp50 = tmp10 * (tmp48 - tmp30 * (tmp45 - tmp46)) * 2.0;
-    let tmp51 = 0.5 * (tmp15 * (tmp7 * (2.0 + tmp16 * (tmp1 * tmp7))));
-    let tmp52 = tmp21 * tmp37;
-    let tmp53 = tmp32 * tmp38;
-    let tmp54 = 0.25 * tmp34;
-    let tmp55 = tmp20 * tmp44;
-    let tmp56 = 3.0 * (tmp20 * tmp42);
-    let tmp57 = 4.0 * (z * (tmp54 - 0.75 * tmp53));
-    let tmp58 = 2.0 * (tmp10 * (tmp43 * (y * 0.5 - tmp55) + tmp56));
-    let tmp59 = 0.5 * (tmp7 * (2.0 + tmp16 * (tmp2 * tmp7)));
-    let tmp60 = tmp22 * tmp31;
-    let tmp61 = tmp59 - tmp60;
-    let tmp62 = 1.5 * (tmp20 * tmp32);
-    let tmp63 = 0.5 * (tmp38 * tmp43);
-    let tmp64 = k3 * tmp38;
-    let tmp65 = k3 * (tmp42 * k0 * 6.0 + 2.0 * ((tmp15 - z * (tmp63 - tmp46)) * tmp64))
+    let tmp5 = (tmp0 * tmp3 + tmp4 * tmp4 * 0.25).sqrt();
+    let tmp6 = tmp5 + tmp4 * 0.5;
+    let tmp7 = tmp0 + tmp6;
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = 1.0 / tmp5;
+    let tmp10 = tmp9 * tmp9;
+    let tmp11 = x * tmp10;
+    let tmp12 = tmp6.sqrt();
+    let tmp13 = y * tmp12 - a * x;
+    let tmp14 = tmp6 * tmp8;
+    let tmp15 = tmp13 * tmp14;
+    let tmp16 = tmp11 * tmp15;
+    let tmp17 = 0.5 * (tmp12 * (tmp9 * (x * y)));
+    let tmp18 = tmp9 * (a - tmp17);
+    let tmp19 = tmp12 * M;
+    let tmp20 = (tmp16 + tmp18) * tmp19;
+    let tmp21 = tmp6 * tmp9;
+    let tmp22 = tmp19 * (1.5 - tmp21) * 0.6666666666666666;
+    let tmp23 = tmp11 * tmp22;
+    let tmp24 = tmp13 * tmp23 * 0.75;
+    let tmp25 = tmp8 * (0.5 * tmp20 - tmp24);
+    let tmp26 = a + tmp17;
+    let tmp27 = tmp9 * tmp26;
+    let tmp28 = y * tmp10;
+    let tmp29 = x * tmp12 + a * y;
+    let tmp30 = tmp14 * tmp29;
+    let tmp31 = tmp19 * (tmp27 - tmp28 * tmp30);
+    let tmp32 = tmp22 * tmp28;
+    let tmp33 = 0.75 * (tmp29 * tmp32);
+    let tmp34 = tmp8 * (0.5 * tmp31 + tmp33);
+    let tmp35 = tmp11 * M;
+    let tmp36 = 1.0 / tmp12;
+    let tmp37 = tmp23 * tmp36;
+    let tmp38 = z * tmp7;
+    let tmp39 = ((tmp0 * z + tmp21 * tmp38) * 1.3333333333333333 - tmp38 * 2.0)
+        * (tmp36 * (tmp10 * M));
+    let tmp40 = tmp8 * tmp29;
+    let tmp41 = tmp12 * tmp40;
+    let tmp42 = tmp10 * tmp38;
+    let tmp43 = M * tmp42;
+    let tmp44 = tmp29 * tmp39 * 0.375;
+    let tmp45 = 0.5 * (z * (tmp35 - tmp37 * 3.0));
+    let tmp46 = 2.0 * (tmp8 * (tmp44 - 0.25 * ((x - 2.0 * tmp41) * tmp43)));
+    let tmp47 = 0.5 * (tmp12 * (2.0 + tmp1 * tmp9));
+    let tmp48 = tmp9 * tmp47;
+    let tmp49 = tmp19 * (tmp48 - tmp11 * tmp30);
+    let tmp50 = tmp23 * tmp29;
+    let tmp51 = M * tmp28;
+    let tmp52 = tmp32 * tmp36;
+    let tmp53 = tmp8 * tmp13;
+    let tmp54 = tmp12 * tmp53;
+    let tmp55 = tmp43 * (y * 0.5 - tmp54);
+    let tmp56 = 0.375 * (tmp13 * tmp39);
+    let tmp57 = 0.5 * (z * (tmp51 - 3.0 * tmp52));
+    let tmp58 = 2.0 * (tmp8 * (tmp56 - 0.5 * tmp55));
+    let tmp59 = tmp15 * tmp28;
+    let tmp60 = 0.5 * ((2.0 + tmp2 * tmp9) * (tmp9 * tmp12));
+    let tmp61 = tmp19 * (tmp59 - tmp60);
+    let tmp62 = tmp13 * tmp32;
+    let tmp63 = tmp36 * tmp36;
+    let tmp64 = z * tmp42;
+    let tmp65 = M * (tmp9 - 0.5 * (tmp63 * tmp64));
+    let tmp66 = z * tmp36;
+    let tmp67 = tmp39 * tmp66;
+    let tmp68 = k3 * (k3 * (tmp65 - 0.75 * tmp67) - 0.75 * (tmp39 * k0))
         + (k1
-            * (k2 * (tmp36 - tmp28) * 2.0 - k3 * (tmp49 - tmp50)
-                + 2.0 * ((tmp51 + tmp30 * (tmp26 * 1.5 - tmp52)) * (k1 * tmp10))
-                + 3.0 * (tmp26 * k0))
+            * ((tmp49 + 1.5 * tmp50) * (k1 * tmp8) + k2 * (tmp34 - tmp25) * 2.0
+                - k3 * (tmp45 + tmp46) + 1.5 * (tmp23 * k0))
             + k2
-                * (2.0 * ((tmp15 * tmp61 + tmp62) * (k2 * tmp10)) + 3.0 * (tmp32 * k0)
-                    - k3 * (tmp57 - tmp58)));
-    let tmp66 = 0.5 + tmp8 * tmp10;
-    let tmp67 = tmp20 * tmp66;
-    let tmp68 = tmp20 * tmp38;
-    let tmp69 = z * tmp10;
-    let tmp70 = (1.5 * (tmp26 * tmp68) - tmp15 * (tmp19 * tmp38 + tmp17 * tmp67))
-        * tmp69;
-    let tmp71 = tmp69 * (tmp29 * tmp38 + tmp30 * (1.5 * tmp53 - tmp34 * tmp66));
-    let tmp72 = tmp10 * tmp10;
-    let tmp73 = tmp72
-        * (tmp30 * (tmp56 + 2.0 * (tmp43 * (y * 0.25 - tmp55))) + 0.5 * (tmp20 * tmp47));
-    let tmp74 = tmp71 - tmp73;
-    let tmp75 = 1.5 * tmp42;
-    let tmp76 = tmp30 * tmp72;
-    let tmp77 = (tmp48 - tmp30 * (tmp45 - tmp75)) * tmp76;
-    let tmp78 = tmp3 * tmp38;
-    let tmp79 = (tmp40 - tmp39 * 0.375) * tmp78;
-    let tmp80 = k0 * (tmp49 + tmp50);
-    let tmp81 = tmp20 * tmp72;
-    let tmp82 = (tmp56 + tmp43 * (y - 2.0 * tmp55)) * tmp81;
-    let tmp83 = tmp78 * (tmp54 - tmp53 * 0.375);
-    let tmp84 = k0 * (tmp57 + tmp58);
-    let tmp85 = k0 * k0;
-    let tmp86 = k1
-        * (2.0
-            * (k2 * (tmp70 + tmp74)
-                + k1
-                    * (tmp69 * (tmp38 * tmp51 + tmp30 * (1.5 * tmp39 - tmp37 * tmp66))
-                        - tmp77)) - tmp80 - k3 * tmp79 * 8.0)
-        - k2
+                * (1.5 * (tmp32 * k0)
+                    - (k3 * (tmp57 + tmp58) + (tmp61 - 1.5 * tmp62) * (k2 * tmp8))));
+    let tmp69 = 0.5 + tmp14;
+    let tmp70 = tmp13 * tmp69;
+    let tmp71 = z * tmp8;
+    let tmp72 = (0.75 * (tmp13 * tmp37) - 0.5 * (M * (tmp18 + tmp11 * tmp70))) * tmp71;
+    let tmp73 = tmp29 * tmp69;
+    let tmp74 = tmp71 * (0.5 * (M * (tmp27 - tmp28 * tmp73)) + 0.75 * (tmp29 * tmp52));
+    let tmp75 = tmp8 * tmp8;
+    let tmp76 = tmp13 * tmp29;
+    let tmp77 = tmp75
+        * (0.375 * (tmp39 * tmp76)
+            - 0.25 * (tmp43 * (x * tmp13 + tmp29 * (y - tmp54 * 4.0))));
+    let tmp78 = tmp74 + tmp77;
+    let tmp79 = tmp29 * tmp75;
+    let tmp80 = (tmp44 - tmp43 * (x * 0.5 - tmp41)) * tmp79;
+    let tmp81 = tmp3 * tmp36;
+    let tmp82 = (tmp35 - 1.5 * tmp37) * tmp81;
+    let tmp83 = k0 * (tmp45 - tmp46);
+    let tmp84 = tmp13 * tmp75;
+    let tmp85 = (tmp56 - tmp55) * tmp84;
+    let tmp86 = tmp81 * (tmp51 - 1.5 * tmp52);
+    let tmp87 = k0 * (tmp57 - tmp58);
+    let tmp88 = k0 * k0;
+    let tmp89 = k1
+        * (k1 * (tmp80 + tmp71 * (M * (tmp48 - tmp11 * tmp73) + 1.5 * (tmp29 * tmp37)))
+            + 2.0 * (k2 * (tmp72 + tmp78)) - (k3 * tmp82 + tmp83))
+        + k2
             * (k2
-                * (tmp82
-                    - 2.0
-                        * (tmp69
-                            * (tmp15 * (tmp38 * tmp59 - tmp31 * tmp67)
-                                + 1.5 * (tmp32 * tmp68)))) + tmp84 + 8.0 * (k3 * tmp83))
-        + 3.0
-            * (0.6666666666666666 * (tmp64 * tmp64 * (z * (tmp15 - z * (tmp63 - tmp75))))
-                - tmp42 * tmp85);
-    let tmp87 = z * tmp38;
-    let tmp88 = tmp81 * (tmp24 * 2.0 - tmp27);
-    let tmp89 = tmp76 * (tmp29 + tmp30 * (0.75 * tmp32 - tmp35));
-    let tmp90 = k0 * (tmp28 + tmp36);
-    let tmp91 = tmp38 * tmp38;
-    let tmp92 = k2
+                * (tmp85 + tmp71 * (M * (tmp60 - tmp28 * tmp70) + 1.5 * (tmp13 * tmp52)))
+                - (k3 * tmp86 + tmp87))
+        + ((tmp65 - 0.375 * tmp67) * (tmp66 * (k3 * k3)) + 0.375 * (tmp39 * tmp88));
+    let tmp90 = tmp84 * (tmp20 - tmp24);
+    let tmp91 = tmp9 * tmp13;
+    let tmp92 = tmp79 * (tmp31 + tmp33);
+    let tmp93 = k0 * (tmp25 + tmp34);
+    let tmp94 = tmp63 + tmp8 * 2.0;
+    let tmp95 = k2
         * (k2
-            * (tmp88
-                + 2.0
-                    * (tmp72
-                        * (tmp20 * tmp29
-                            + tmp30 * (tmp62 + tmp15 * (tmp59 - 2.0 * tmp60)))))
-            + 2.0 * (k3 * (tmp71 - (tmp70 - tmp73))) + 2.0 * tmp90 + 4.0 * (k1 * tmp89))
+            * (tmp90
+                + tmp75
+                    * (tmp19 * (tmp26 * tmp91 - tmp29 * (2.0 * tmp59 - tmp60))
+                        + 1.5 * (tmp32 * tmp76))) + 2.0 * (k3 * (tmp74 - tmp77 - tmp72))
+            + 2.0 * tmp93 + 2.0 * (k1 * tmp92))
         + k3
-            * (tmp80
+            * (tmp83
                 + k3
-                    * (2.0
-                        * (tmp10
-                            * (tmp38 * (tmp15 * tmp30)
-                                + z
-                                    * (0.5 * (tmp38 * tmp47)
-                                        - tmp30
-                                            * (tmp43 * (tmp10 + 0.5 * tmp91) - 3.0 * (tmp38 * tmp42)))))
-                        + 4.0 * tmp79) + 4.0 * (k1 * tmp77))
-        + 2.0
-            * ((tmp51 + tmp30 * (0.75 * tmp26 - tmp52)) * (tmp76 * (k1 * k1))
-                - 0.75 * (tmp26 * tmp85));
-    let tmp93 = k1
-        * (2.0
-            * (k3 * (tmp70 - tmp74) - tmp90
-                - k1
-                    * (tmp89
-                        - tmp72
-                            * (tmp20 * tmp51
-                                - tmp30 * (tmp15 * (tmp19 + tmp23 * 2.0) - tmp27)))
-                - k2 * tmp88))
+                    * (tmp8
+                        * (M
+                            * (tmp9 * tmp29
+                                + 0.5 * (tmp64 * (x * tmp36 - tmp29 * tmp94)))
+                            - 0.75 * (tmp29 * tmp67)) + 0.5 * tmp82)
+                - 2.0 * (k1 * tmp80))
+        - (0.75 * (tmp23 * tmp88) - (tmp49 + 0.75 * tmp50) * (tmp79 * (k1 * k1)));
+    let tmp96 = k1
+        * (2.0 * (k3 * (tmp72 - tmp78) - tmp93)
+            - k1
+                * (tmp92
+                    - tmp75
+                        * (tmp19 * (tmp47 * tmp91 - tmp29 * (tmp18 + tmp16 * 2.0))
+                            + 1.5 * (tmp23 * tmp76))) - 2.0 * (k2 * tmp90))
         + k3
-            * (tmp84
+            * (tmp87
                 + k3
-                    * (2.0
-                        * (tmp10
-                            * (tmp15 * tmp68
-                                + z
-                                    * (3.0 * (tmp42 * tmp68)
-                                        + 0.5
-                                            * (tmp43 * (y * tmp38 - tmp20 * (tmp91 + tmp10 * 2.0))))))
-                        + 4.0 * tmp83) + 2.0 * (k2 * tmp82))
-        + ((tmp62 + tmp15 * (2.0 * tmp61)) * (tmp81 * (k2 * k2))
-            - 1.5 * (tmp32 * tmp85));
-    let tmp94 = tmp15
-        * (tmp65 - (tmp86 * tmp87 + tmp10 * (tmp30 * tmp92 + tmp20 * tmp93)));
-    let tmp95 = tmp10 * tmp94;
+                    * (tmp8
+                        * (M * (tmp91 + 0.5 * (tmp64 * (y * tmp36 - tmp13 * tmp94)))
+                            - 0.75 * (tmp13 * tmp67)) + 0.5 * tmp86)
+                - 2.0 * (k2 * tmp85))
+        - ((tmp61 - 0.75 * tmp62) * (tmp84 * (k2 * k2)) + 0.75 * (tmp32 * tmp88));
+    let tmp97 = tmp9
+        * (tmp68 - (tmp66 * tmp89 + tmp8 * (tmp29 * tmp95 + tmp13 * tmp96)));
+    let tmp98 = tmp19 * tmp97;
     [
-        tmp65 + 2.0 * tmp94,
-        -(tmp92 + 2.0 * (tmp30 * tmp95)),
-        -(tmp93 + 2.0 * (tmp20 * tmp95)),
-        -(tmp86 + 2.0 * (tmp87 * tmp94)),
+        tmp68 + tmp98,
+        -(tmp95 + tmp40 * tmp98),
+        -(tmp96 + tmp53 * tmp98),
+        -(tmp89 + tmp97 * (z * M)),
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 121 operations (plus 15 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 126 operations (plus 4 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -671,67 +623,67 @@ pub fn hamiltonian_rhs(
     let tmp2 = z * z;
     let tmp3 = a * a;
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
-    let tmp5 = tmp2 * tmp3;
-    let tmp6 = tmp4 * 0.5;
-    let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp7 * tmp8;
-    let tmp10 = tmp8 * tmp8;
-    let tmp11 = 1.0 / (tmp5 + tmp10);
-    let tmp12 = M * tmp11;
-    let tmp13 = tmp9 * tmp12;
-    let tmp14 = 1.0 / tmp7;
-    let tmp15 = z * p3;
-    let tmp16 = tmp3 + tmp8;
-    let tmp17 = 1.0 / tmp16;
-    let tmp18 = x * tmp7 + y * a;
-    let tmp19 = y * tmp7 - x * a;
-    let tmp20 = tmp17 * (tmp18 * p1 + tmp19 * p2);
-    let tmp21 = p0 - (tmp14 * tmp15 + tmp20);
-    let tmp22 = tmp13 * tmp21;
-    let tmp23 = tmp17 * tmp22;
-    let tmp24 = 1.0 / -(tmp7 * (tmp6 - tmp8));
-    let tmp25 = tmp7 * tmp24;
-    let tmp26 = x * tmp24;
-    let tmp27 = 0.5 * (tmp26 * (y * tmp8));
-    let tmp28 = tmp9 * tmp20;
-    let tmp29 = tmp12 * tmp21;
-    let tmp30 = tmp29 * (tmp10 * (0.75 - tmp10 * tmp11));
-    let tmp31 = y * tmp24;
-    let tmp32 = tmp24 * (z * tmp16);
+    let tmp5 = (tmp2 * tmp3 + tmp4 * tmp4 * 0.25).sqrt();
+    let tmp6 = tmp5 + tmp4 * 0.5;
+    let tmp7 = tmp6.sqrt();
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = z * p3;
+    let tmp10 = tmp8 * tmp9;
+    let tmp11 = tmp3 + tmp6;
+    let tmp12 = 1.0 / tmp11;
+    let tmp13 = x * tmp7 + y * a;
+    let tmp14 = y * tmp7;
+    let tmp15 = tmp14 - x * a;
+    let tmp16 = tmp13 * p1 + tmp15 * p2;
+    let tmp17 = p0 - (tmp10 + tmp12 * tmp16);
+    let tmp18 = 1.0 / tmp5;
+    let tmp19 = tmp7 * M;
+    let tmp20 = tmp18 * tmp19;
+    let tmp21 = tmp17 * tmp20;
+    let tmp22 = tmp12 * tmp21;
+    let tmp23 = x * tmp18;
+    let tmp24 = 0.5 * (tmp14 * tmp23);
+    let tmp25 = tmp16 * (tmp6 * tmp12);
+    let tmp26 = tmp17 * (tmp18 * tmp18);
+    let tmp27 = tmp26 * (tmp19 * (1.5 - tmp6 * tmp18));
+    let tmp28 = y * tmp18;
+    let tmp29 = z * tmp11;
+    let tmp30 = tmp18 * tmp29;
     (
         [
-            -(p0 + tmp22 * 2.0),
-            p1 + 2.0 * (tmp18 * tmp23),
-            p2 + 2.0 * (tmp19 * tmp23),
-            p3 + 2.0 * (tmp22 * (z * tmp14)),
+            -(p0 + tmp21),
+            p1 + tmp13 * tmp22,
+            p2 + tmp15 * tmp22,
+            p3 + M * (tmp18 * (z * tmp17)),
         ],
         [
             0.0,
-            -(2.0
-                * (tmp21
-                    * (tmp13
-                        * (tmp17
-                            * ((1.0 + 0.5 * (tmp0 * tmp25)) * (tmp7 * p1)
-                                - p2 * (a - tmp27) - tmp26 * tmp28) - 0.5 * (tmp15 * tmp26))
-                        - tmp26 * tmp30))),
-            -(2.0
-                * (tmp21
-                    * (tmp13
-                        * (tmp17
-                            * (p1 * (a + tmp27)
-                                + (1.0 + 0.5 * (tmp1 * tmp25)) * (tmp7 * p2)
-                                - tmp28 * tmp31) - 0.5 * (tmp15 * tmp31))
-                        - tmp30 * tmp31))),
-            tmp21
-                * ((0.5 * tmp32
-                    - (z * tmp3 + tmp9 * tmp32) * 0.6666666666666666 * (tmp7 * tmp11))
-                    * (tmp8 * tmp29) * 3.0
-                    - tmp13
-                        * (2.0 * (tmp14 * p3)
-                            - tmp32
-                                * (tmp15 * (tmp14 * tmp14)
-                                    - tmp17 * (x * p1 + y * p2 - 2.0 * (tmp7 * tmp20))))),
+            0.5
+                * (tmp17
+                    * (tmp20
+                        * (tmp10 * tmp23
+                            - tmp12
+                                * ((1.0 + 0.5 * (tmp0 * tmp18)) * (tmp7 * p1)
+                                    - p2 * (a - tmp24) - tmp23 * tmp25) * 2.0) + x * tmp27)),
+            0.5
+                * (tmp17
+                    * (tmp20
+                        * (tmp10 * tmp28
+                            - 2.0
+                                * (tmp12
+                                    * (p1 * (a + tmp24)
+                                        + (1.0 + 0.5 * (tmp1 * tmp18)) * (tmp7 * p2)
+                                        - tmp25 * tmp28))) + y * tmp27)),
+            -(tmp17
+                * (tmp20
+                    * (tmp8 * p3
+                        - 0.5
+                            * ((tmp9 * (tmp8 * (tmp8 * tmp8))
+                                - tmp12
+                                    * (p1 * (x * tmp8 - 2.0 * (tmp12 * tmp13))
+                                        - p2 * (2.0 * (tmp12 * tmp15) - y * tmp8))) * tmp30))
+                    + (0.5 * (z * tmp3 + tmp6 * tmp30) - tmp29 * 0.75)
+                        * (tmp26 * (tmp8 * M)))),
         ],
     )
 }
@@ -751,71 +703,71 @@ pub fn hamiltonian_rhs_x4(
     let tmp2 = z * z;
     let tmp3 = a * a;
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
-    let tmp5 = tmp2 * tmp3;
-    let tmp6 = tmp4 * 0.5;
-    let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp7 * tmp8;
-    let tmp10 = tmp8 * tmp8;
-    let tmp11 = 1.0 / (tmp5 + tmp10);
-    let tmp12 = M * tmp11;
-    let tmp13 = tmp9 * tmp12;
-    let tmp14 = 1.0 / tmp7;
-    let tmp15 = z * p3;
-    let tmp16 = tmp3 + tmp8;
-    let tmp17 = 1.0 / tmp16;
-    let tmp18 = x * tmp7 + y * a;
-    let tmp19 = y * tmp7 - x * a;
-    let tmp20 = tmp17 * (tmp18 * p1 + tmp19 * p2);
-    let tmp21 = p0 - (tmp14 * tmp15 + tmp20);
-    let tmp22 = tmp13 * tmp21;
-    let tmp23 = tmp17 * tmp22;
-    let tmp24 = 1.0 / -(tmp7 * (tmp6 - tmp8));
-    let tmp25 = tmp7 * tmp24;
-    let tmp26 = x * tmp24;
-    let tmp27 = 0.5 * (tmp26 * (y * tmp8));
-    let tmp28 = tmp9 * tmp20;
-    let tmp29 = tmp12 * tmp21;
-    let tmp30 = tmp29 * (tmp10 * (0.75 - tmp10 * tmp11));
-    let tmp31 = y * tmp24;
-    let tmp32 = tmp24 * (z * tmp16);
+    let tmp5 = (tmp2 * tmp3 + tmp4 * tmp4 * 0.25).sqrt();
+    let tmp6 = tmp5 + tmp4 * 0.5;
+    let tmp7 = tmp6.sqrt();
+    let tmp8 = 1.0 / tmp7;
+    let tmp9 = z * p3;
+    let tmp10 = tmp8 * tmp9;
+    let tmp11 = tmp3 + tmp6;
+    let tmp12 = 1.0 / tmp11;
+    let tmp13 = x * tmp7 + y * a;
+    let tmp14 = y * tmp7;
+    let tmp15 = tmp14 - x * a;
+    let tmp16 = tmp13 * p1 + tmp15 * p2;
+    let tmp17 = p0 - (tmp10 + tmp12 * tmp16);
+    let tmp18 = 1.0 / tmp5;
+    let tmp19 = tmp7 * M;
+    let tmp20 = tmp18 * tmp19;
+    let tmp21 = tmp17 * tmp20;
+    let tmp22 = tmp12 * tmp21;
+    let tmp23 = x * tmp18;
+    let tmp24 = 0.5 * (tmp14 * tmp23);
+    let tmp25 = tmp16 * (tmp6 * tmp12);
+    let tmp26 = tmp17 * (tmp18 * tmp18);
+    let tmp27 = tmp26 * (tmp19 * (1.5 - tmp6 * tmp18));
+    let tmp28 = y * tmp18;
+    let tmp29 = z * tmp11;
+    let tmp30 = tmp18 * tmp29;
     (
         [
-            -(p0 + tmp22 * 2.0),
-            p1 + 2.0 * (tmp18 * tmp23),
-            p2 + 2.0 * (tmp19 * tmp23),
-            p3 + 2.0 * (tmp22 * (z * tmp14)),
+            -(p0 + tmp21),
+            p1 + tmp13 * tmp22,
+            p2 + tmp15 * tmp22,
+            p3 + M * (tmp18 * (z * tmp17)),
         ],
         [
             ::kernels::lanes::F64x4::splat(0.0),
-            -(2.0
-                * (tmp21
-                    * (tmp13
-                        * (tmp17
-                            * ((1.0 + 0.5 * (tmp0 * tmp25)) * (tmp7 * p1)
-                                - p2 * (a - tmp27) - tmp26 * tmp28) - 0.5 * (tmp15 * tmp26))
-                        - tmp26 * tmp30))),
-            -(2.0
-                * (tmp21
-                    * (tmp13
-                        * (tmp17
-                            * (p1 * (a + tmp27)
-                                + (1.0 + 0.5 * (tmp1 * tmp25)) * (tmp7 * p2)
-                                - tmp28 * tmp31) - 0.5 * (tmp15 * tmp31))
-                        - tmp30 * tmp31))),
-            tmp21
-                * ((0.5 * tmp32
-                    - (z * tmp3 + tmp9 * tmp32) * 0.6666666666666666 * (tmp7 * tmp11))
-                    * (tmp8 * tmp29) * 3.0
-                    - tmp13
-                        * (2.0 * (tmp14 * p3)
-                            - tmp32
-                                * (tmp15 * (tmp14 * tmp14)
-                                    - tmp17 * (x * p1 + y * p2 - 2.0 * (tmp7 * tmp20))))),
+            0.5
+                * (tmp17
+                    * (tmp20
+                        * (tmp10 * tmp23
+                            - tmp12
+                                * ((1.0 + 0.5 * (tmp0 * tmp18)) * (tmp7 * p1)
+                                    - p2 * (a - tmp24) - tmp23 * tmp25) * 2.0) + x * tmp27)),
+            0.5
+                * (tmp17
+                    * (tmp20
+                        * (tmp10 * tmp28
+                            - 2.0
+                                * (tmp12
+                                    * (p1 * (a + tmp24)
+                                        + (1.0 + 0.5 * (tmp1 * tmp18)) * (tmp7 * p2)
+                                        - tmp25 * tmp28))) + y * tmp27)),
+            -(tmp17
+                * (tmp20
+                    * (tmp8 * p3
+                        - 0.5
+                            * ((tmp9 * (tmp8 * (tmp8 * tmp8))
+                                - tmp12
+                                    * (p1 * (x * tmp8 - 2.0 * (tmp12 * tmp13))
+                                        - p2 * (2.0 * (tmp12 * tmp15) - y * tmp8))) * tmp30))
+                    + (0.5 * (z * tmp3 + tmp6 * tmp30) - tmp29 * 0.75)
+                        * (tmp26 * (tmp8 * M)))),
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2081 operations (plus 15 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2053 operations (plus 4 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
@@ -826,830 +778,782 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp2 = z * z;
     let tmp3 = a * a;
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
-    let tmp5 = tmp2 * tmp3;
-    let tmp6 = tmp4 * 0.5;
-    let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp7 * tmp8;
-    let tmp10 = tmp8 * tmp8;
-    let tmp11 = 1.0 / (tmp5 + tmp10);
-    let tmp12 = M * tmp11;
-    let tmp13 = tmp9 * tmp12;
-    let tmp14 = 1.0 / -(tmp7 * (tmp6 - tmp8));
-    let tmp15 = x * tmp14;
-    let tmp16 = tmp8 * tmp15;
-    let tmp17 = 0.5 * (y * tmp16);
-    let tmp18 = a + tmp17;
-    let tmp19 = tmp3 + tmp8;
-    let tmp20 = 1.0 / tmp19;
-    let tmp21 = x * tmp7;
-    let tmp22 = tmp21 + y * a;
-    let tmp23 = tmp20 * tmp22;
-    let tmp24 = tmp9 * tmp14;
-    let tmp25 = y * tmp24;
-    let tmp26 = tmp23 * tmp25;
-    let tmp27 = y * tmp14;
-    let tmp28 = tmp10 * tmp11;
-    let tmp29 = tmp28 * 1.3333333333333333;
-    let tmp30 = tmp10 * tmp12;
-    let tmp31 = (1.0 - tmp29) * tmp30;
-    let tmp32 = tmp27 * tmp31;
-    let tmp33 = tmp22 * tmp32;
-    let tmp34 = tmp33 * 1.5;
-    let tmp35 = tmp20 * tmp20;
-    let tmp36 = tmp22 * tmp35;
-    let tmp37 = (tmp13 * (tmp18 - tmp26) * 2.0 + tmp34) * tmp36;
-    let tmp38 = a - tmp17;
-    let tmp39 = y * tmp7;
-    let tmp40 = tmp39 - x * a;
-    let tmp41 = tmp7 * tmp14;
-    let tmp42 = tmp0 * tmp41;
-    let tmp43 = 0.5 * (tmp7 * (2.0 + tmp42));
-    let tmp44 = x * tmp24;
-    let tmp45 = tmp23 * tmp44;
-    let tmp46 = tmp15 * tmp31;
-    let tmp47 = tmp40 * tmp46;
-    let tmp48 = 2.0 * tmp37
-        - tmp35
-            * (tmp13 * (tmp40 * (tmp43 - 2.0 * tmp45) - tmp22 * tmp38)
-                + 1.5 * (tmp22 * tmp47)) * 4.0;
-    let tmp49 = tmp22 * tmp46;
-    let tmp50 = tmp32 * tmp40;
-    let tmp51 = z * tmp19;
-    let tmp52 = 2.0 * (z * tmp3 + tmp24 * tmp51);
-    let tmp53 = tmp52 * (tmp7 * tmp11);
-    let tmp54 = tmp14 * tmp51;
-    let tmp55 = 0.5 * tmp54;
-    let tmp56 = tmp8 * tmp12;
-    let tmp57 = (tmp53 * 0.3333333333333333 - tmp55) * tmp56;
-    let tmp58 = 1.0 / tmp7;
-    let tmp59 = z * tmp58;
-    let tmp60 = 1.5 * (tmp20 * (tmp49 + tmp50)) - tmp57 * tmp59 * 3.0;
-    let tmp61 = tmp20 * tmp40;
-    let tmp62 = tmp13 * tmp61;
-    let tmp63 = tmp32 * 1.5;
-    let tmp64 = tmp63 - 2.0 * (tmp60 * tmp62);
-    let tmp65 = tmp7 * tmp23;
-    let tmp66 = x - 2.0 * tmp65;
-    let tmp67 = tmp13 * tmp14;
-    let tmp68 = tmp51 * tmp67;
-    let tmp69 = tmp36 * (3.0 * (tmp22 * tmp57) - tmp66 * tmp68);
-    let tmp70 = tmp8 * tmp20;
-    let tmp71 = 0.5 + tmp70;
-    let tmp72 = tmp22 * tmp58;
-    let tmp73 = z * tmp20;
-    let tmp74 = 2.0 * tmp69
-        + 4.0
-            * ((tmp13 * (tmp43 * tmp58 - tmp71 * (tmp15 * tmp22))
-                + 1.5 * (tmp46 * tmp72)) * tmp73);
-    let tmp75 = tmp13 * tmp59;
-    let tmp76 = tmp57 * 3.0;
-    let tmp77 = 2.0 * (tmp60 * tmp75) + tmp76;
-    let tmp78 = tmp46 * tmp59;
-    let tmp79 = tmp23 * tmp57;
-    let tmp80 = tmp20 * tmp51;
-    let tmp81 = z + tmp80;
-    let tmp82 = tmp7 * tmp51;
-    let tmp83 = 2.0 * (tmp36 * tmp82);
-    let tmp84 = 3.0
-        * (tmp78 + 2.0 * (tmp79 - tmp67 * (x * tmp81 - tmp83) * 0.16666666666666666));
-    let tmp85 = x * tmp40;
-    let tmp86 = y * tmp22;
-    let tmp87 = tmp85 - tmp86;
-    let tmp88 = tmp20 * tmp24;
+    let tmp5 = (tmp2 * tmp3 + tmp4 * tmp4 * 0.25).sqrt();
+    let tmp6 = 1.0 / tmp5;
+    let tmp7 = tmp5 + tmp4 * 0.5;
+    let tmp8 = tmp7.sqrt();
+    let tmp9 = y * tmp8;
+    let tmp10 = x * tmp6;
+    let tmp11 = 0.5 * (tmp9 * tmp10);
+    let tmp12 = a + tmp11;
+    let tmp13 = tmp6 * tmp12;
+    let tmp14 = tmp6 * tmp6;
+    let tmp15 = y * tmp14;
+    let tmp16 = tmp3 + tmp7;
+    let tmp17 = 1.0 / tmp16;
+    let tmp18 = x * tmp8;
+    let tmp19 = tmp18 + y * a;
+    let tmp20 = tmp17 * tmp19;
+    let tmp21 = tmp7 * tmp20;
+    let tmp22 = tmp15 * tmp21;
+    let tmp23 = tmp8 * M;
+    let tmp24 = tmp6 * tmp7;
+    let tmp25 = 1.5 - tmp24;
+    let tmp26 = tmp23 * tmp25 * 0.6666666666666666;
+    let tmp27 = tmp15 * tmp26;
+    let tmp28 = tmp19 * tmp27;
+    let tmp29 = tmp28 * 0.75;
+    let tmp30 = tmp17 * tmp17;
+    let tmp31 = tmp19 * tmp30;
+    let tmp32 = ((tmp13 - tmp22) * tmp23 + tmp29) * tmp31;
+    let tmp33 = a - tmp11;
+    let tmp34 = tmp6 * tmp19;
+    let tmp35 = x * a - tmp9;
+    let tmp36 = 0.5 * (tmp8 * (tmp0 * tmp6 + 2.0));
+    let tmp37 = tmp6 * tmp36;
+    let tmp38 = x * tmp14;
+    let tmp39 = tmp21 * tmp38;
+    let tmp40 = tmp26 * tmp38;
+    let tmp41 = tmp30
+        * (2.0 * (tmp23 * (tmp33 * tmp34 + tmp35 * (tmp37 - 2.0 * tmp39)))
+            + tmp40 * (tmp19 * tmp35) * 3.0) + tmp32 * 2.0;
+    let tmp42 = tmp19 * tmp40;
+    let tmp43 = tmp27 * tmp35;
+    let tmp44 = z * tmp16;
+    let tmp45 = z * tmp3 + tmp24 * tmp44;
+    let tmp46 = tmp45 * 1.3333333333333333;
+    let tmp47 = 2.0 * tmp44;
+    let tmp48 = 1.0 / tmp8;
+    let tmp49 = tmp14 * (M * tmp48);
+    let tmp50 = (tmp46 - tmp47) * tmp49;
+    let tmp51 = z * tmp48;
+    let tmp52 = tmp50 * tmp51;
+    let tmp53 = tmp52 * 0.375;
+    let tmp54 = 0.75 * (tmp17 * (tmp42 - tmp43)) - tmp53;
+    let tmp55 = tmp5 / tmp23;
+    let tmp56 = 1.0 / (tmp55 * (tmp16 * (1.0 / -tmp35)));
+    let tmp57 = tmp27 * 0.75;
+    let tmp58 = tmp57 - tmp54 * tmp56;
+    let tmp59 = tmp8 * tmp20;
+    let tmp60 = x * 0.5;
+    let tmp61 = tmp14 * tmp44;
+    let tmp62 = M * tmp61;
+    let tmp63 = tmp31 * (0.375 * (tmp19 * tmp50) - (tmp60 - tmp59) * tmp62);
+    let tmp64 = tmp7 * tmp17;
+    let tmp65 = 0.5 + tmp64;
+    let tmp66 = z * tmp17;
+    let tmp67 = (2.0 * (M * (tmp37 - tmp65 * (tmp19 * tmp38))) + 3.0 * (tmp42 * tmp48))
+        * tmp66 + 2.0 * tmp63;
+    let tmp68 = z * tmp6;
+    let tmp69 = M * tmp68;
+    let tmp70 = tmp50 * 0.375;
+    let tmp71 = tmp54 * tmp69 + tmp70;
+    let tmp72 = tmp17 * tmp44;
+    let tmp73 = z + tmp72;
+    let tmp74 = tmp8 * tmp44;
+    let tmp75 = tmp31 * tmp74;
+    let tmp76 = tmp14 * M;
+    let tmp77 = tmp40 * tmp51;
+    let tmp78 = tmp20 * tmp50;
+    let tmp79 = (0.5 * (x * tmp73) - tmp75) * tmp76 - 1.5 * (tmp77 + 0.5 * tmp78);
+    let tmp80 = x * tmp35;
+    let tmp81 = y * tmp19;
+    let tmp82 = tmp80 + tmp81;
+    let tmp83 = tmp14 * tmp64;
+    let tmp84 = tmp12 + tmp33;
+    let tmp85 = tmp35 * tmp40;
+    let tmp86 = 0.75 * (tmp28 + tmp85);
+    let tmp87 = tmp17 * (tmp86 + 0.5 * (tmp23 * (tmp6 * tmp84 - tmp82 * tmp83)));
+    let tmp88 = tmp17 * tmp35;
     let tmp89 = tmp87 * tmp88;
-    let tmp90 = 1.5 * (tmp33 - tmp47);
-    let tmp91 = tmp20 * (tmp13 * (tmp38 + (tmp18 + tmp89)) + tmp90);
-    let tmp92 = tmp61 * tmp91;
-    let tmp93 = 1.5 * tmp46;
-    let tmp94 = tmp92 + tmp93 - 0.5 * (tmp59 * tmp84);
-    let tmp95 = 0.5 * tmp84;
-    let tmp96 = 2.0 * (tmp75 * tmp94) + tmp95;
-    let tmp97 = tmp13 * (tmp43 - tmp45);
-    let tmp98 = 1.5 * tmp49;
-    let tmp99 = tmp20 * (tmp97 + tmp98);
-    let tmp100 = tmp13 * tmp60;
-    let tmp101 = tmp13 * tmp23;
-    let tmp102 = tmp93 - 2.0 * (tmp60 * tmp101);
-    let tmp103 = tmp36 * (tmp98 + 2.0 * tmp97);
-    let tmp104 = tmp91 - 2.0 * (tmp62 * tmp94);
-    let tmp105 = 1.0 + 1.5 * (tmp41 * (tmp4 * 0.16666666666666666 - tmp8));
-    let tmp106 = tmp21 * tmp105;
-    let tmp107 = tmp9 * tmp11;
-    let tmp108 = tmp28 * (tmp28 - 1.375) * 16.0 + 6.0;
-    let tmp109 = tmp7 * (4.0 * (tmp106 * tmp107) - x * tmp108);
-    let tmp110 = tmp29 - 1.0;
-    let tmp111 = tmp14 * tmp30;
-    let tmp112 = (tmp110 - tmp15 * (tmp106 - 0.3333333333333333 * tmp109)) * tmp111;
-    let tmp113 = tmp13 * tmp94;
-    let tmp114 = tmp93 + 2.0 * tmp113;
-    let tmp115 = tmp32 * tmp59;
-    let tmp116 = tmp57 * tmp61;
-    let tmp117 = tmp35 * tmp40;
-    let tmp118 = 2.0 * (tmp82 * tmp117);
-    let tmp119 = 3.0
-        * (tmp115
-            + 2.0 * (tmp116 - 0.16666666666666666 * (tmp67 * (y * tmp81 - tmp118))));
-    let tmp120 = tmp63 - tmp23 * tmp91 - 0.5 * (tmp59 * tmp119);
-    let tmp121 = 0.5 * tmp119;
-    let tmp122 = 2.0 * (tmp75 * tmp120) + tmp121;
-    let tmp123 = tmp85 + tmp86;
-    let tmp124 = tmp18 - tmp38;
-    let tmp125 = tmp33 + tmp47;
-    let tmp126 = 1.5 * tmp125;
-    let tmp127 = tmp20 * (tmp13 * (tmp124 - tmp88 * tmp123) + tmp126);
-    let tmp128 = 1.5 * tmp47;
-    let tmp129 = tmp117 * (2.0 * (tmp13 * (tmp38 + tmp44 * tmp61)) - tmp128);
-    let tmp130 = tmp23 * tmp40;
-    let tmp131 = z * tmp7;
-    let tmp132 = 2.0 * (tmp51 * tmp130);
-    let tmp133 = 0.5 * (tmp51 * tmp123);
-    let tmp134 = 3.0 * (tmp57 * tmp130);
-    let tmp135 = tmp20
-        * (tmp59 * tmp126
-            + tmp13
-                * (tmp59 * tmp124
-                    - tmp14
-                        * (tmp20 * (tmp7 * (tmp123 * tmp131 - tmp132) + tmp133)
-                            + 0.5 * (z * tmp123))) + tmp134);
-    let tmp136 = tmp14 * tmp14;
-    let tmp137 = (4.0 * tmp106 - 1.3333333333333333 * tmp109) * (tmp136 * (y * tmp30));
-    let tmp138 = tmp13 * tmp120;
-    let tmp139 = tmp63 + 2.0 * tmp138;
-    let tmp140 = tmp137 * 0.375;
-    let tmp141 = tmp51 * tmp136;
-    let tmp142 = tmp11 * tmp52;
-    let tmp143 = z * tmp14;
-    let tmp144 = 0.5
-        * (tmp7
-            * (tmp142
-                - tmp7
-                    * (tmp143
-                        + (tmp53 * 2.6666666666666665 - 2.0 * tmp54) * (tmp8 * tmp11)))
-            - tmp54);
-    let tmp145 = z * tmp8;
-    let tmp146 = tmp51 * 12.0 + tmp145 * 8.0;
-    let tmp147 = tmp11 * (tmp9 * tmp136);
-    let tmp148 = tmp56
-        * (0.5 * (tmp106 * tmp141)
-            - tmp7
-                * (tmp15 * tmp144
-                    + (tmp21 * tmp146 + tmp51 * tmp106 * 8.0) * tmp147
-                        * 0.08333333333333333));
-    let tmp149 = z - tmp80;
-    let tmp150 = tmp67 * (tmp83 + x * tmp149) + tmp79 * 6.0 - 3.0 * tmp78;
-    let tmp151 = tmp76 - 0.5 * (tmp20 * (tmp22 * tmp84 + tmp40 * tmp119));
-    let tmp152 = tmp59 * tmp151;
-    let tmp153 = tmp121 + 2.0 * (tmp62 * tmp151);
-    let tmp154 = tmp59 * tmp90;
-    let tmp155 = tmp18 + tmp38;
-    let tmp156 = tmp59 * tmp155;
-    let tmp157 = tmp87 * tmp131;
-    let tmp158 = z * tmp87;
-    let tmp159 = 0.5 * tmp158;
-    let tmp160 = tmp20
-        * (tmp13
-            * (tmp14 * (tmp20 * (tmp133 - tmp7 * (tmp132 + tmp157)) - tmp159) - tmp156)
-            - tmp154 - tmp134);
-    let tmp161 = tmp2 * tmp58;
-    let tmp162 = (0.25 * (x * tmp67) - 0.375 * (tmp46 * tmp58)) * tmp161;
-    let tmp163 = tmp13 * tmp151;
-    let tmp164 = tmp76 + 2.0 * tmp163;
-    let tmp165 = 3.0 * tmp148;
-    let tmp166 = tmp40 * tmp48;
-    let tmp167 = tmp22 * tmp94;
-    let tmp168 = tmp14 * tmp22;
-    let tmp169 = tmp106 * tmp168;
-    let tmp170 = y * (tmp43 + tmp169);
-    let tmp171 = 1.0 - 1.3333333333333333 * tmp70;
-    let tmp172 = tmp40 * tmp106;
-    let tmp173 = 1.5 * (tmp7 * (tmp85 * tmp171 - tmp86 * tmp171));
-    let tmp174 = tmp38 + 0.5 * tmp18;
-    let tmp175 = 2.0 * tmp174;
-    let tmp176 = tmp34 - tmp47 * 3.0;
-    let tmp177 = 1.5 * (tmp46 * tmp86);
-    let tmp178 = tmp40 * tmp112;
-    let tmp179 = tmp32 * tmp43;
-    let tmp180 = tmp178 + tmp179;
-    let tmp181 = tmp91 + 2.0 * (tmp101 * tmp120);
-    let tmp182 = tmp43 * tmp57;
-    let tmp183 = tmp95 + 2.0 * (tmp101 * tmp151);
-    let tmp184 = x * z;
-    let tmp185 = tmp24 * tmp184;
-    let tmp186 = x - 4.0 * tmp65;
-    let tmp187 = tmp22 + tmp7 * tmp186;
-    let tmp188 = tmp57 * (x * tmp8) * 0.75 - 0.375 * (tmp46 * tmp51);
-    let tmp189 = z * tmp67;
-    let tmp190 = tmp67 * tmp106;
-    let tmp191 = tmp93 + tmp190;
-    let tmp192 = tmp13 + x * (tmp190 + tmp46 * 3.0);
-    let tmp193 = 2.0 * (tmp151 * (tmp13 * tmp135));
-    let tmp194 = tmp7 * tmp61;
-    let tmp195 = tmp40 + tmp7 * (y - 4.0 * tmp194);
-    let tmp196 = y * tmp67;
-    let tmp197 = 0.25 * (tmp196 * (tmp8 * tmp184));
-    let tmp198 = y * tmp51;
-    let tmp199 = x * tmp32;
-    let tmp200 = y * tmp191 + 1.5 * tmp199;
-    let tmp201 = tmp129 * tmp153 + (tmp127 * tmp164 - tmp37 * tmp183);
-    let tmp202 = tmp1 * tmp41;
-    let tmp203 = 0.5 * (tmp7 * (2.0 + tmp202));
-    let tmp204 = tmp22 * tmp203;
-    let tmp205 = tmp26 * 2.0;
-    let tmp206 = 2.0 * tmp129
-        + 4.0
-            * (tmp35
-                * (tmp13 * (tmp204 + tmp40 * (tmp18 - tmp205)) + 1.5 * (tmp33 * tmp40)));
-    let tmp207 = y - 2.0 * tmp194;
-    let tmp208 = tmp117 * (3.0 * (tmp40 * tmp57) - tmp68 * tmp207);
-    let tmp209 = tmp40 * tmp58;
-    let tmp210 = 2.0 * tmp208
-        + 4.0
-            * (tmp73
-                * (tmp13 * (tmp58 * tmp203 - tmp71 * (tmp27 * tmp40))
-                    + 1.5 * (tmp32 * tmp209)));
-    let tmp211 = tmp13 * (tmp203 - tmp25 * tmp61);
-    let tmp212 = 1.5 * tmp50;
-    let tmp213 = tmp20 * (tmp211 + tmp212);
-    let tmp214 = tmp117 * (tmp212 + 2.0 * tmp211);
-    let tmp215 = tmp39 * tmp105;
-    let tmp216 = tmp7 * (4.0 * (tmp107 * tmp215) - y * tmp108);
-    let tmp217 = tmp111 * (tmp110 - tmp27 * (tmp215 - 0.3333333333333333 * tmp216));
-    let tmp218 = tmp56
-        * (0.5 * (tmp141 * tmp215)
-            - tmp7
-                * (tmp27 * tmp144
-                    + 0.08333333333333333
-                        * (tmp147 * (tmp39 * tmp146 + 8.0 * (tmp51 * tmp215)))));
-    let tmp219 = tmp67 * (tmp118 + y * tmp149) + 6.0 * tmp116 - 3.0 * tmp115;
-    let tmp220 = tmp20
-        * (tmp134
-            - (tmp154
-                + tmp13
-                    * (tmp156
-                        + tmp14
-                            * (tmp159 + tmp20 * (tmp133 + tmp7 * (tmp157 - tmp132))))));
-    let tmp221 = tmp161 * (0.25 * tmp196 - 0.375 * (tmp32 * tmp58));
-    let tmp222 = 3.0 * tmp218;
-    let tmp223 = tmp22 * tmp215;
-    let tmp224 = tmp38 + tmp18 * 2.0;
-    let tmp225 = x * (tmp203 + tmp215 * (tmp14 * tmp40));
-    let tmp226 = tmp33 * 3.0 - tmp128;
-    let tmp227 = 1.5 * (tmp40 * tmp199);
-    let tmp228 = 4.0 * tmp215;
-    let tmp229 = x * tmp136;
-    let tmp230 = tmp229 * (tmp30 * (tmp228 - 1.3333333333333333 * tmp216));
-    let tmp231 = tmp46 * tmp203;
-    let tmp232 = tmp22 * tmp217;
-    let tmp233 = tmp231 + tmp232;
-    let tmp234 = z * tmp86;
-    let tmp235 = y * tmp57;
-    let tmp236 = 0.75 * (tmp8 * tmp235) - 0.375 * (tmp32 * tmp51);
-    let tmp237 = tmp67 * tmp215;
-    let tmp238 = tmp63 + tmp237;
-    let tmp239 = x * tmp51;
-    let tmp240 = tmp57 * tmp203;
-    let tmp241 = tmp13 + y * (tmp237 + tmp32 * 3.0);
-    let tmp242 = tmp58 * tmp58;
-    let tmp243 = tmp242 + tmp20 * 2.0;
-    let tmp244 = 8.0 * tmp162
-        + 4.0
-            * (tmp20
-                * (tmp13 * tmp72
-                    - z
-                        * (3.0 * (tmp57 * tmp72)
-                            - 0.5 * (tmp68 * (x * tmp58 - tmp22 * tmp243)))));
-    let tmp245 = 8.0 * tmp221
-        + 4.0
-            * (tmp20
-                * (tmp13 * tmp209
-                    - z
-                        * (3.0 * (tmp57 * tmp209)
-                            - 0.5 * (tmp68 * (y * tmp58 - tmp40 * tmp243)))));
-    let tmp246 = tmp51 * tmp51;
-    let tmp247 = 2.0 * (tmp3 + tmp7 * (tmp7 + tmp51 * tmp143));
-    let tmp248 = z * 4.0;
-    let tmp249 = tmp51 * (tmp4 * tmp14) + tmp7 * (tmp248 - 6.0 * (tmp41 * tmp51));
-    let tmp250 = tmp14 * tmp249;
-    let tmp251 = tmp247 + 0.5 * (tmp51 * tmp250);
-    let tmp252 = tmp8 * tmp14;
-    let tmp253 = (tmp7
-        * (tmp14 * tmp251 * 0.125
-            - tmp11
-                * (0.3333333333333333
-                    * (tmp7
-                        * (tmp3 - tmp11 * (tmp52 * tmp52)
-                            + 1.5
-                                * ((tmp14 * tmp246 + 0.3333333333333333 * (tmp7 * tmp251))
-                                    * tmp252))) + 0.5 * (tmp52 * tmp54)))
-        + 0.25 * (tmp136 * tmp246)) * (tmp7 * tmp12);
-    let tmp254 = 0.5 * (tmp58 * tmp68);
-    let tmp255 = tmp58 * (tmp13 - z * (tmp76 + tmp254));
-    let tmp256 = z * tmp242;
-    let tmp257 = (tmp13 - z * (tmp254 + 1.5 * tmp57)) * tmp256;
-    let tmp258 = 6.0 * tmp253;
-    let tmp259 = tmp12
-        * (0.25
-            * (tmp7
-                * (tmp11
-                    * (tmp52
-                        - tmp9
-                            * (2.6666666666666665 * (tmp7 * (tmp142 - tmp250 * 0.125))
-                                - tmp54 * 5.333333333333333)) - 0.25 * tmp250)) - tmp55);
-    let tmp260 = 6.0 * (tmp44 * tmp259);
-    let tmp261 = x * tmp249;
-    let tmp262 = tmp20 * tmp82;
-    let tmp263 = 4.0 * tmp262 - 0.5 * tmp249;
-    let tmp264 = 2.0 * tmp239;
-    let tmp265 = tmp22 * tmp51;
-    let tmp266 = 2.0 + 0.5 * (z * tmp250);
-    let tmp267 = tmp20 * tmp57;
-    let tmp268 = tmp25 * tmp259;
-    let tmp269 = 6.0 * tmp268;
-    let tmp270 = 2.0 * tmp198;
-    let tmp271 = tmp40 * tmp51;
-    let tmp272 = y * 0.5 - tmp194;
-    let tmp273 = tmp20 * (tmp22 * tmp103 - 0.5 * tmp166) + 0.5 * (tmp59 * tmp74)
-        - 2.0 * tmp99;
-    let tmp274 = 2.0 * (tmp101 * tmp273) - tmp103;
-    let tmp275 = 0.5 * tmp74 - 2.0 * (tmp75 * tmp273);
-    let tmp276 = 2.0 * tmp70;
-    let tmp277 = 0.5 - tmp70;
-    let tmp278 = tmp172 - tmp223;
-    let tmp279 = 0.5 * tmp278;
-    let tmp280 = x * tmp203;
-    let tmp281 = tmp39 + tmp215;
-    let tmp282 = tmp252 * (y + tmp281 * (tmp0 * tmp14))
-        - (1.0 + tmp15 * (tmp21 + tmp106)) * (tmp8 * tmp27);
-    let tmp283 = tmp16 * (1.0 + tmp27 * tmp281)
-        - tmp252 * (x * (1.0 + tmp202) + tmp106 * (tmp1 * tmp14));
-    let tmp284 = tmp127 - tmp59 * tmp135 - tmp20 * (tmp22 * tmp37 - tmp40 * tmp129);
-    let tmp285 = tmp127 + 2.0 * (tmp13 * tmp284);
-    let tmp286 = 2.0 * (tmp13 * tmp273 - tmp99);
-    let tmp287 = tmp37 + 2.0 * (tmp101 * tmp284);
-    let tmp288 = tmp129 - 2.0 * (tmp62 * tmp284);
-    let tmp289 = 0.5 * tmp48 + 2.0 * (tmp62 * tmp273);
-    let tmp290 = tmp135 + 2.0 * (tmp75 * tmp284);
-    let tmp291 = 0.5 * tmp150;
-    let tmp292 = 4.0 * (tmp59 * tmp162) - tmp291
-        - tmp20 * (tmp40 * tmp160 - tmp22 * tmp69);
-    let tmp293 = 2.0 * (tmp13 * tmp292) - tmp291;
-    let tmp294 = tmp69 - 2.0 * (tmp101 * tmp292);
-    let tmp295 = tmp160 + 2.0 * (tmp62 * tmp292);
-    let tmp296 = 4.0 * tmp162 - 2.0 * (tmp75 * tmp292);
-    let tmp297 = tmp18 + 2.0 * tmp38;
-    let tmp298 = tmp40 * tmp148;
-    let tmp299 = tmp298 - tmp22 * tmp218;
-    let tmp300 = tmp40 * tmp43;
-    let tmp301 = tmp22 * tmp40;
-    let tmp302 = tmp7 * tmp87;
-    let tmp303 = 0.3333333333333333 * (tmp51 * tmp87);
-    let tmp304 = 0.3333333333333333 * tmp158;
-    let tmp305 = z * (2.0 * tmp278);
-    let tmp306 = 2.0 * tmp51;
-    let tmp307 = tmp8 * (tmp248 - tmp80 * 12.0) + tmp306;
-    let tmp308 = tmp20 * (tmp22 * tmp22);
-    let tmp309 = tmp7 * tmp57;
-    let tmp310 = tmp61 * tmp309;
-    let tmp311 = z * tmp32;
-    let tmp312 = tmp23 * tmp309;
-    let tmp313 = z * tmp46;
-    let tmp314 = tmp14 * tmp278;
-    let tmp315 = tmp13 * (tmp314 - tmp175);
-    let tmp316 = tmp13 * tmp43;
-    let tmp317 = tmp20 * (tmp40 * tmp40);
-    let tmp318 = tmp13 * tmp203;
-    let tmp319 = tmp7 * tmp249;
-    let tmp320 = tmp306 + 0.5 * tmp319;
-    let tmp321 = tmp51 * tmp243;
-    let tmp322 = 3.0 + tmp70 * 6.0;
-    let tmp323 = tmp20 * (tmp51 * tmp57);
-    let tmp324 = tmp7 * tmp247;
-    let tmp325 = 1.0 + 0.5 * (tmp20 * (tmp247 + tmp8 * 4.0));
-    let tmp326 = tmp22 * tmp249;
-    let tmp327 = tmp249 + 4.0 * (tmp7 * (z - 4.0 * tmp80));
-    let tmp328 = 16.0 * tmp262 - tmp249;
-    let tmp329 = tmp306 - tmp7 * (12.0 * tmp262 - tmp249);
-    let tmp330 = z * tmp106;
-    let tmp331 = 0.5 * tmp58;
-    let tmp332 = z * tmp51;
-    let tmp333 = tmp13 * tmp229;
-    let tmp334 = tmp51 * tmp124;
-    let tmp335 = tmp51 + tmp145;
-    let tmp336 = y - tmp209;
-    let tmp337 = 1.0 + tmp276;
-    let tmp338 = tmp20 * (tmp22 * tmp220 + tmp40 * tmp208) + 4.0 * (tmp59 * tmp221)
-        - 0.5 * tmp219;
-    let tmp339 = tmp20 * (tmp40 * tmp214 + 0.5 * (tmp22 * tmp206))
-        + 0.5 * (tmp59 * tmp210) - 2.0 * tmp213;
+    let tmp90 = 0.75 * tmp40;
+    let tmp91 = 0.5 * (tmp51 * tmp79) + tmp90 - tmp89;
+    let tmp92 = 0.5 * tmp79;
+    let tmp93 = tmp92 - tmp69 * tmp91;
+    let tmp94 = tmp7 * tmp14;
+    let tmp95 = tmp6 + 0.6666666666666666 * ((tmp24 - 2.75) * tmp94);
+    let tmp96 = 1.0 + 1.5 * (tmp6 * (tmp4 * 0.16666666666666666 - tmp7));
+    let tmp97 = tmp18 * tmp96;
+    let tmp98 = tmp6 - 0.6666666666666666 * tmp94;
+    let tmp99 = tmp18 * tmp95 + 0.5 * (tmp97 * tmp98);
+    let tmp100 = tmp8 * tmp25 * 0.3333333333333333;
+    let tmp101 = tmp76 * (x * tmp99 + tmp100);
+    let tmp102 = tmp6 * tmp23;
+    let tmp103 = tmp90 + tmp91 * tmp102;
+    let tmp104 = tmp23 * (tmp37 - tmp39);
+    let tmp105 = 0.75 * tmp42;
+    let tmp106 = tmp17 * (0.5 * tmp104 + tmp105);
+    let tmp107 = tmp54 * tmp102;
+    let tmp108 = 1.0 / (tmp55 * (tmp16 * (1.0 / tmp19)));
+    let tmp109 = tmp90 - tmp54 * tmp108;
+    let tmp110 = tmp31 * (tmp104 + tmp105);
+    let tmp111 = tmp87 - tmp56 * tmp91;
+    let tmp112 = 1.5 * tmp101;
+    let tmp113 = tmp30 * tmp35;
+    let tmp114 = tmp74 * tmp113;
+    let tmp115 = tmp27 * tmp51;
+    let tmp116 = tmp50 * tmp88;
+    let tmp117 = tmp76 * (tmp114 + 0.5 * (y * tmp73)) - 1.5 * (tmp115 - 0.5 * tmp116);
+    let tmp118 = tmp57 + 0.5 * (tmp51 * tmp117) - tmp20 * tmp87;
+    let tmp119 = 0.5 * tmp117;
+    let tmp120 = tmp119 - tmp69 * tmp118;
+    let tmp121 = tmp15 * M;
+    let tmp122 = tmp99 * tmp121;
+    let tmp123 = tmp57 + tmp102 * tmp118;
+    let tmp124 = tmp7 * tmp88;
+    let tmp125 = 0.75 * tmp85;
+    let tmp126 = tmp113 * (tmp23 * (tmp6 * tmp33 - tmp38 * tmp124) + tmp125);
+    let tmp127 = z * tmp7;
+    let tmp128 = 0.5 * tmp44;
+    let tmp129 = tmp127 + tmp128;
+    let tmp130 = tmp20 * tmp74;
+    let tmp131 = 2.0 * tmp130;
+    let tmp132 = tmp35 * (x * tmp129 - tmp131);
+    let tmp133 = tmp81 * tmp129;
+    let tmp134 = tmp81 - tmp80;
+    let tmp135 = tmp12 - tmp33;
+    let tmp136 = 0.75 * (tmp28 - tmp85);
+    let tmp137 = tmp20 * tmp35;
+    let tmp138 = 0.375 * (tmp50 * tmp137);
+    let tmp139 = tmp17
+        * (0.5
+            * (M
+                * (tmp14 * (tmp17 * (tmp133 - tmp132) + 0.5 * (z * tmp134))
+                    - tmp68 * tmp135)) + tmp138 - tmp51 * tmp136);
+    let tmp140 = tmp17 * (0.5 * (tmp23 * (tmp83 * tmp134 - tmp6 * tmp135)) - tmp136);
+    let tmp141 = tmp6 * tmp48;
+    let tmp142 = tmp8 * (tmp68 + tmp14 * (tmp46 - tmp44)) - (tmp45 - tmp44) * tmp141;
+    let tmp143 = tmp7 * (tmp44 * 12.0 + tmp127 * 8.0);
+    let tmp144 = 1.0 / (tmp5 * (tmp8 * (1.0 / tmp44)));
+    let tmp145 = tmp76
+        * (x * tmp142
+            - tmp48
+                * (tmp14 * (x * tmp143 + tmp74 * tmp97 * 8.0) * 0.08333333333333333
+                    - tmp97 * tmp144));
+    let tmp146 = z - tmp72;
+    let tmp147 = 1.5 * tmp77 - tmp76 * (tmp75 + 0.5 * (x * tmp146)) - 0.75 * tmp78;
+    let tmp148 = tmp8 * tmp54;
+    let tmp149 = tmp70 + 0.5 * (tmp17 * (tmp19 * tmp79 - tmp35 * tmp117));
+    let tmp150 = z * tmp149;
+    let tmp151 = tmp6 * M;
+    let tmp152 = tmp70 + tmp102 * tmp149;
+    let tmp153 = tmp56 * tmp149 - tmp119;
+    let tmp154 = tmp128 - tmp127;
+    let tmp155 = 0.5 * (z * tmp82);
+    let tmp156 = tmp68 * tmp84;
+    let tmp157 = tmp51 * tmp86;
+    let tmp158 = tmp17
+        * (tmp138
+            + 0.5
+                * (M
+                    * (tmp14
+                        * (tmp17 * (tmp133 + tmp35 * (tmp131 - x * tmp154)) + tmp155)
+                        - tmp156)) - tmp157);
+    let tmp159 = M * tmp38;
+    let tmp160 = tmp40 * tmp48;
+    let tmp161 = tmp2 * tmp48;
+    let tmp162 = (tmp159 - 1.5 * tmp160) * tmp161;
+    let tmp163 = tmp33 + 0.5 * tmp12;
+    let tmp164 = 1.0 - 1.3333333333333333 * tmp64;
+    let tmp165 = 1.5 * (tmp6 * (tmp80 * tmp164 + tmp81 * tmp164));
+    let tmp166 = 2.0 * tmp163;
+    let tmp167 = y * tmp36;
+    let tmp168 = tmp35 + tmp167;
+    let tmp169 = tmp6 * tmp82;
+    let tmp170 = tmp29 + 1.5 * tmp85;
+    let tmp171 = 0.75 * (tmp40 * tmp81);
+    let tmp172 = tmp35 * tmp41;
+    let tmp173 = tmp19 * tmp32;
+    let tmp174 = tmp35 * tmp101;
+    let tmp175 = tmp27 * tmp36;
+    let tmp176 = tmp174 + 0.5 * tmp175;
+    let tmp177 = tmp87 + tmp108 * tmp118;
+    let tmp178 = tmp8 * tmp91;
+    let tmp179 = tmp19 * tmp178;
+    let tmp180 = tmp20 * tmp44;
+    let tmp181 = x * z;
+    let tmp182 = 2.0 * tmp72;
+    let tmp183 = tmp8 * (z - tmp182);
+    let tmp184 = x * tmp44;
+    let tmp185 = tmp7 * (tmp181 - tmp17 * (tmp184 + 2.0 * (tmp19 * tmp183)));
+    let tmp186 = tmp48 * tmp97;
+    let tmp187 = tmp7 * tmp50;
+    let tmp188 = tmp20 * tmp187;
+    let tmp189 = tmp44 * tmp48;
+    let tmp190 = tmp36 * tmp50;
+    let tmp191 = tmp8 * tmp17;
+    let tmp192 = tmp108 * tmp149 - tmp92;
+    let tmp193 = tmp10 * tmp40;
+    let tmp194 = tmp88 * tmp187;
+    let tmp195 = y * tmp48;
+    let tmp196 = tmp88 + 0.5 * tmp195;
+    let tmp197 = tmp44 * tmp196;
+    let tmp198 = tmp8 * tmp118;
+    let tmp199 = tmp35 * tmp198;
+    let tmp200 = y * tmp44;
+    let tmp201 = tmp7 * (y * z - tmp17 * (tmp200 - 2.0 * (tmp35 * tmp183)));
+    let tmp202 = x * tmp27;
+    let tmp203 = tmp149 * (M * tmp139);
+    let tmp204 = tmp70 + 0.5 * (tmp61 * (tmp17 * tmp23));
+    let tmp205 = tmp35 * tmp145;
+    let tmp206 = 0.75 * tmp205;
+    let tmp207 = tmp126 * tmp153 + (tmp140 * tmp152 + tmp32 * tmp192);
+    let tmp208 = 0.5 * (tmp8 * (2.0 + tmp1 * tmp6));
+    let tmp209 = 2.0 * tmp126
+        - tmp30
+            * (2.0 * (tmp23 * (tmp34 * tmp208 - tmp35 * (tmp13 - tmp22 * 2.0)))
+                - 3.0 * (tmp28 * tmp35));
+    let tmp210 = tmp8 * tmp88;
+    let tmp211 = y * 0.5;
+    let tmp212 = tmp113 * (tmp62 * (tmp210 + tmp211) + 0.375 * (tmp35 * tmp50));
+    let tmp213 = tmp6 * tmp208;
+    let tmp214 = tmp66
+        * (2.0 * (M * (tmp213 + tmp65 * (tmp15 * tmp35))) - 3.0 * (tmp43 * tmp48))
+        + 2.0 * tmp212;
+    let tmp215 = tmp9 * tmp96;
+    let tmp216 = tmp9 * tmp95 + 0.5 * (tmp98 * tmp215);
+    let tmp217 = tmp76 * (tmp100 + y * tmp216);
+    let tmp218 = tmp23 * (tmp213 + tmp15 * tmp124);
+    let tmp219 = 0.75 * tmp43;
+    let tmp220 = tmp17 * (tmp219 - 0.5 * tmp218);
+    let tmp221 = tmp113 * (tmp219 - tmp218);
+    let tmp222 = 1.5 * tmp217;
+    let tmp223 = tmp76
+        * (y * tmp142
+            - tmp48
+                * (0.08333333333333333 * (tmp14 * (y * tmp143 + 8.0 * (tmp74 * tmp215)))
+                    - tmp144 * tmp215));
+    let tmp224 = 1.5 * tmp115 + 0.75 * tmp116 - tmp76 * (0.5 * (y * tmp146) - tmp114);
+    let tmp225 = tmp17
+        * (tmp138
+            + (tmp157
+                + 0.5
+                    * (M
+                        * (tmp156
+                            + tmp14 * (tmp17 * (tmp81 * tmp154 - tmp132) - tmp155)))));
+    let tmp226 = tmp161 * (tmp121 - 1.5 * (tmp27 * tmp48));
+    let tmp227 = tmp159 * tmp216;
+    let tmp228 = tmp33 + tmp12 * 2.0;
+    let tmp229 = x * tmp208;
+    let tmp230 = tmp19 - tmp229;
+    let tmp231 = tmp35 * tmp202;
+    let tmp232 = tmp40 * tmp208;
+    let tmp233 = tmp19 * tmp217;
+    let tmp234 = tmp232 - 2.0 * tmp233;
+    let tmp235 = x * tmp189;
+    let tmp236 = x * tmp48;
+    let tmp237 = tmp236 - tmp20 * 2.0;
+    let tmp238 = tmp44 * tmp215;
+    let tmp239 = tmp27 * tmp44;
+    let tmp240 = tmp19 * tmp223;
+    let tmp241 = tmp48 * tmp215;
+    let tmp242 = tmp50 * tmp208;
+    let tmp243 = 0.375 * tmp242;
+    let tmp244 = y * tmp6;
+    let tmp245 = tmp27 * tmp244;
+    let tmp246 = tmp48 * tmp48;
+    let tmp247 = z * tmp61;
+    let tmp248 = tmp246 * tmp247;
+    let tmp249 = 1.5 * tmp52 - M * (tmp6 * 2.0 - tmp248);
+    let tmp250 = tmp246 + tmp17 * 2.0;
+    let tmp251 = tmp162
+        - tmp17
+            * (1.5 * (tmp19 * tmp52)
+                - M * (tmp247 * (tmp236 - tmp19 * tmp250) + tmp34 * 2.0));
+    let tmp252 = tmp226
+        + tmp17
+            * (M * (tmp247 * (tmp195 + tmp35 * tmp250) - 2.0 * (tmp6 * tmp35))
+                + 1.5 * (tmp35 * tmp52));
+    let tmp253 = 2.0 * (tmp16 + tmp44 * tmp68);
+    let tmp254 = tmp4 * tmp144 + 4.0 * (tmp8 * (z - 1.5 * (tmp6 * tmp44)));
+    let tmp255 = tmp8 * tmp254;
+    let tmp256 = tmp49
+        * (tmp61 * (tmp47 + 0.3333333333333333 * tmp255) - tmp253
+            + tmp3 * 1.3333333333333333
+            - 0.6666666666666666
+                * (tmp141
+                    * (4.0 * (tmp48 * (tmp45 * tmp45))
+                        - 0.75
+                            * (tmp44 * (4.0 * (tmp48 * (2.0 * tmp45 - tmp44)) - tmp254)))
+                    - tmp24 * tmp253));
+    let tmp257 = tmp51 * (M * (tmp6 - 0.5 * tmp248) - tmp53);
+    let tmp258 = x * tmp254;
+    let tmp259 = tmp44 * (tmp48 - tmp191 * 4.0) + 0.5 * tmp254;
+    let tmp260 = z * (tmp48 * tmp246);
+    let tmp261 = tmp17 * tmp50;
+    let tmp262 = tmp8 * tmp253;
+    let tmp263 = tmp31 * tmp262;
+    let tmp264 = 1.0 + 0.5 * (tmp17 * tmp253);
+    let tmp265 = tmp14 * (tmp8 * (tmp45 * 8.0 - tmp44 * 16.0) - tmp7 * tmp254)
+        - 1.5 * (tmp6 * (tmp48 * (tmp45 * 4.0 - tmp44 * 8.0) - tmp254));
+    let tmp266 = tmp159 * tmp265;
+    let tmp267 = y * tmp254;
+    let tmp268 = tmp113 * tmp262;
+    let tmp269 = tmp121 * tmp265;
+    let tmp270 = 2.0 * tmp106;
+    let tmp271 = tmp17 * (tmp19 * tmp110 + 0.5 * tmp172) + 0.5 * (tmp51 * tmp67)
+        - tmp270;
+    let tmp272 = tmp108 * tmp271 - tmp110;
+    let tmp273 = 0.5 * tmp67 - tmp69 * tmp271;
+    let tmp274 = 2.0 * tmp64;
+    let tmp275 = 2.0 - tmp64 * 4.0;
+    let tmp276 = tmp9 + tmp215;
+    let tmp277 = tmp0 * tmp14;
+    let tmp278 = tmp6 * tmp8;
+    let tmp279 = tmp6 * tmp9 + tmp276 * tmp277 - y * (tmp278 + tmp38 * (tmp18 + tmp97));
+    let tmp280 = tmp1 * tmp14;
+    let tmp281 = tmp18 * (tmp6 + tmp280) + tmp97 * tmp280
+        - x * (tmp278 + tmp15 * tmp276);
+    let tmp282 = tmp19 * tmp215;
+    let tmp283 = tmp35 * tmp97;
+    let tmp284 = tmp282 + tmp283;
+    let tmp285 = y * tmp97;
+    let tmp286 = tmp51 * tmp139 - tmp140 - tmp17 * (tmp173 - tmp35 * tmp126);
+    let tmp287 = tmp140 - tmp102 * tmp286;
+    let tmp288 = tmp102 * tmp271 - tmp270;
+    let tmp289 = tmp32 + tmp108 * tmp286;
+    let tmp290 = tmp126 + tmp56 * tmp286;
+    let tmp291 = tmp56 * tmp271 + 0.5 * tmp41;
+    let tmp292 = tmp139 - tmp69 * tmp286;
+    let tmp293 = tmp17 * (tmp19 * tmp63 + tmp35 * tmp158)
+        + 0.5 * (tmp147 + tmp51 * tmp162);
+    let tmp294 = tmp102 * tmp293 + 0.5 * tmp147;
+    let tmp295 = tmp63 - tmp108 * tmp293;
+    let tmp296 = tmp158 + tmp56 * tmp293;
+    let tmp297 = 0.5 * tmp162 - tmp69 * tmp293;
+    let tmp298 = tmp12 + tmp33 * 2.0;
+    let tmp299 = tmp168 + x * tmp298;
+    let tmp300 = tmp9 * tmp19;
+    let tmp301 = y * tmp7;
+    let tmp302 = tmp8 * tmp35;
+    let tmp303 = 1.0 - tmp64 * 6.0;
+    let tmp304 = 16.0 * (tmp7 * (x * y));
+    let tmp305 = (tmp283 + (tmp282 + 0.5 * (tmp8 * (tmp80 * tmp303 + tmp81 * tmp303))))
+        * 32.0;
+    let tmp306 = tmp7 * (z * tmp275 - tmp182);
+    let tmp307 = z * tmp8;
+    let tmp308 = tmp189 + 2.0 * tmp307;
+    let tmp309 = tmp27 * tmp307;
+    let tmp310 = tmp40 * tmp307;
+    let tmp311 = tmp205 + tmp240;
+    let tmp312 = tmp230 + y * tmp228;
+    let tmp313 = 0.25 * tmp189;
+    let tmp314 = tmp50 * tmp72;
+    let tmp315 = tmp50 * tmp68;
+    let tmp316 = tmp256 * 0.1875 - 0.75 * (tmp6 * tmp314);
+    let tmp317 = z - tmp48 * (tmp189 - 0.25 * tmp254)
+        + 0.5 * (tmp17 * (tmp255 + 4.0 * (tmp7 * (z - tmp72 * 4.0))));
+    let tmp318 = 8.0 * (tmp189 - tmp183);
+    let tmp319 = tmp48 * tmp254;
+    let tmp320 = tmp72 * 16.0 - tmp319;
+    let tmp321 = tmp254 + 2.0 * (tmp44 * (tmp48 - tmp191 * 6.0));
+    let tmp322 = tmp51 * tmp97;
+    let tmp323 = 1.0 + 0.5 * (tmp17 * (tmp253 + tmp7 * 4.0));
+    let tmp324 = z * tmp44;
+    let tmp325 = tmp313 + tmp254 * 0.0625;
+    let tmp326 = 0.25 * tmp144;
+    let tmp327 = tmp7 + 0.25 * tmp253;
+    let tmp328 = z * (tmp44 * tmp135);
+    let tmp329 = tmp48 + 2.0 * tmp191;
+    let tmp330 = tmp19 * tmp329;
+    let tmp331 = y + tmp35 * tmp48;
+    let tmp332 = 0.5 * (tmp224 + tmp51 * tmp226)
+        - tmp17 * (tmp19 * tmp225 + tmp35 * tmp212);
+    let tmp333 = 0.5 * (tmp51 * tmp214) + 2.0 * tmp220
+        - tmp17 * (tmp35 * tmp221 + 0.5 * (tmp19 * tmp209));
     [
-        -(0.5 * (tmp48 * tmp64 + tmp74 * tmp77 - tmp84 * tmp96)
-            + 1.5 * (tmp46 * tmp114 - tmp112) - 4.0 * (tmp99 * tmp100)
-            - (tmp102 * tmp103 + tmp91 * tmp104)),
-        -(tmp77 * tmp135
-            + (tmp64 * tmp129 + 2.0 * (tmp13 * (tmp92 * tmp120 - tmp60 * tmp127))
-                - tmp37 * tmp102) + tmp140 + 1.5 * (tmp46 * tmp139)
-            - 0.5 * (tmp84 * tmp122)),
-        -(tmp13 * (tmp60 * tmp150 + tmp84 * tmp152) + tmp69 * tmp102 - tmp64 * tmp160
-            - tmp91 * tmp153 + tmp165 - 4.0 * (tmp77 * tmp162) - 1.5 * (tmp46 * tmp164)),
-        tmp103 * tmp181
-            - tmp20
-                * (tmp13 * (tmp120 * tmp166 + 2.0 * (tmp37 * tmp167))
-                    + tmp88
-                        * (tmp13
-                            * (tmp40 - x * (tmp175 - tmp14 * (tmp172 + tmp173)) - tmp170)
-                            - x * tmp176 - tmp177) + 0.375 * (tmp22 * tmp137)
-                    + 3.0 * (tmp46 * tmp174) + 1.5 * tmp180) - tmp96 * tmp135
-            - (tmp104 * tmp129 - tmp114 * tmp127) + 0.5 * (tmp74 * tmp122)
-            - 2.0 * (tmp99 * tmp139),
-        -(tmp20 * (tmp22 * (tmp165 - 2.0 * (tmp94 * (tmp13 * tmp69))) - 3.0 * tmp182)
-            - tmp104 * tmp160
-            + (tmp59 * (tmp151 * (tmp13 * tmp74) + 1.5 * tmp112) + tmp103 * tmp183)
-            + 0.5 * (tmp114 * tmp150 - tmp48 * tmp153)
-            + 2.0
-                * (tmp14
-                    * (tmp20
-                        * (0.25 * (tmp51 * (tmp13 + x * tmp191))
-                            - tmp7
-                                * (2.0
-                                    * (tmp20
-                                        * (0.25
-                                            * (tmp13
-                                                * (tmp22 * tmp185
-                                                    + tmp51
-                                                        * (tmp43
-                                                            + tmp14 * (tmp22 * tmp106 + 0.5 * (tmp21 * tmp187)))))
-                                            - tmp22 * tmp188)) - 0.25 * (tmp21 * tmp21 * tmp189)))
-                        + 0.25 * (z * tmp192)) - tmp99 * tmp164)
-            - 4.0 * (tmp96 * tmp162)),
-        -(tmp20 * (tmp40 * (tmp165 + 2.0 * (tmp138 * tmp160)) + 3.0 * (tmp38 * tmp57))
-            - tmp69 * tmp181 - (tmp201 - tmp59 * (tmp193 - tmp140))
-            + 0.5 * (tmp139 * tmp150)
-            + 2.0
-                * (tmp14
-                    * (tmp20
-                        * (0.25 * (tmp191 * tmp198)
-                            - tmp7
-                                * (2.0
-                                    * (tmp20
-                                        * (0.25
-                                            * (tmp13
-                                                * (tmp40 * tmp185
-                                                    + tmp51
-                                                        * (tmp14 * (tmp172 + 0.5 * (tmp21 * tmp195)) - tmp38)))
-                                            - tmp40 * tmp188)) - tmp197)) + 0.25 * (z * tmp200)))
-            - 4.0 * (tmp122 * tmp162)),
-        -(0.5 * (tmp77 * tmp210 - tmp102 * tmp206 - tmp119 * tmp122)
-            + 1.5 * (tmp32 * tmp139 - tmp217) - 4.0 * (tmp100 * tmp213)
-            - (tmp64 * tmp214 + tmp91 * tmp181)),
-        -(tmp91 * tmp183
-            + (tmp64 * tmp208
-                + (tmp13 * (tmp60 * tmp219 + tmp119 * tmp152) + tmp102 * tmp220))
-            + tmp222 - 4.0 * (tmp77 * tmp221) - 1.5 * (tmp32 * tmp164)),
-        -(0.5 * (tmp96 * tmp210)
-            - (tmp104 * tmp214 + tmp122 * tmp135
-                + (tmp20
-                    * (tmp88
-                        * (tmp13
-                            * (tmp22
-                                - (y * (tmp14 * (tmp173 - tmp223) - tmp224) + tmp225))
-                            + y * tmp226 - tmp227)
-                        - tmp13 * (tmp167 * tmp206 + 2.0 * (tmp129 * (tmp40 * tmp120)))
-                        + 0.375 * (tmp40 * tmp230) + 1.5 * (tmp233 - tmp32 * tmp224))
-                    + tmp37 * tmp181 - tmp127 * tmp139)) - 2.0 * (tmp114 * tmp213)),
-        -(tmp20 * (tmp22 * (tmp222 - 2.0 * (tmp113 * tmp220)) - 3.0 * (tmp18 * tmp57))
-            + tmp104 * tmp208 - tmp59 * (0.375 * tmp230 - tmp193) - tmp201
-            + 0.5 * (tmp114 * tmp219)
-            + 2.0
-                * (tmp14
-                    * (tmp20
-                        * (0.25 * (tmp238 * tmp239)
-                            - tmp7
-                                * (2.0
-                                    * (tmp20
-                                        * (0.25
-                                            * (tmp13
-                                                * (tmp24 * tmp234
-                                                    + tmp51
-                                                        * (tmp18 + tmp14 * (tmp223 + 0.5 * (tmp39 * tmp187)))))
-                                            - tmp22 * tmp236)) - tmp197))
-                        + 0.25 * (z * (x * tmp238 + 1.5 * (y * tmp46)))))
-            - 4.0 * (tmp96 * tmp221)),
-        -(tmp20 * (tmp40 * (tmp222 - 2.0 * (tmp138 * tmp208)) - 3.0 * tmp240)
-            - tmp181 * tmp220
-            + (tmp59 * (tmp163 * tmp210 + 1.5 * tmp217) + tmp153 * tmp214)
-            + 0.5 * (tmp139 * tmp219 + tmp183 * tmp206)
-            + 2.0
-                * (tmp14
-                    * (tmp20
-                        * (0.25 * (tmp51 * (tmp13 + y * tmp238))
-                            - tmp7
-                                * (2.0
-                                    * (tmp20
-                                        * (0.25
-                                            * (tmp13
-                                                * (tmp40 * (z * tmp25)
-                                                    + tmp51
-                                                        * (tmp203
-                                                            + tmp14 * (tmp40 * tmp215 + 0.5 * (tmp39 * tmp195)))))
-                                            - tmp40 * tmp236)) - 0.25 * (tmp189 * (tmp39 * tmp39))))
-                        + 0.25 * (z * tmp241)) - tmp164 * tmp213)
-            - 4.0 * (tmp122 * tmp221)),
-        -(tmp258 + 3.0 * (tmp57 * tmp164) + 2.0 * (tmp77 * tmp257)
-            - 0.5
-                * (tmp119 * tmp153
-                    + (tmp84 * tmp183 + (tmp102 * tmp244 + tmp64 * tmp245)))
-            - 4.0 * (tmp100 * tmp255)),
-        tmp58 * (tmp93 - z * (tmp260 - 8.0 * (tmp162 * tmp163))) + tmp69 * tmp183
-            - tmp153 * tmp160 - tmp23 * (tmp258 + tmp113 * tmp244)
-            + 0.5 * (tmp104 * tmp245 - tmp150 * tmp164)
-            - 2.0 * (tmp96 * tmp257 - tmp114 * tmp255)
-            - 0.25
-                * (tmp14
-                    * (tmp13
-                        * (x * tmp266
-                            - tmp20
-                                * (0.5
-                                    * (tmp54
-                                        * (4.0
-                                            * (tmp20 * (tmp7 * (tmp264 - tmp22 * tmp263) + tmp265))
-                                            - tmp261)) - tmp66 * tmp247))
-                        - tmp51 * (12.0 * (tmp66 * tmp267) - 3.0 * (tmp46 * tmp256))
-                        - 6.0 * (tmp57 * tmp184))),
-        tmp153 * tmp208
-            + (tmp58 * (tmp63 - z * (tmp269 - 8.0 * (tmp163 * tmp221)))
-                + tmp183 * tmp220) - tmp61 * (tmp258 + tmp138 * tmp245)
-            - 0.5 * (tmp164 * tmp219 + tmp181 * tmp244)
-            - 2.0 * (tmp122 * tmp257 - tmp139 * tmp255)
-            - 0.25
-                * (tmp14
-                    * (tmp13
-                        * (y * tmp266
-                            - tmp20
-                                * (0.5
-                                    * (tmp54
-                                        * (4.0
-                                            * (tmp20 * (tmp7 * (tmp270 - tmp40 * tmp263) + tmp271))
-                                            - y * tmp249)) - tmp207 * tmp247))
-                        + tmp51 * (3.0 * (tmp32 * tmp256) - tmp267 * tmp272 * 24.0)
-                        - 6.0 * (z * tmp235))),
-        -(0.5 * (tmp210 * tmp275 - tmp206 * tmp274)
-            + 2.0
-                * (tmp213 * tmp286
-                    - tmp35
-                        * (tmp22
-                            * (1.5 * (tmp231 + tmp32 * (tmp205 - tmp224))
-                                + 0.75 * tmp232)
-                            + (tmp13
-                                * (tmp43 * tmp203
-                                    + tmp88
-                                        * (tmp40
-                                            * (tmp40 - y * (tmp169 + 2.0 * tmp43)
-                                                + 2.0
-                                                    * (x
-                                                        * (tmp14
-                                                            * (tmp279
-                                                                + 0.75
-                                                                    * (tmp7
-                                                                        * (tmp85 * (1.0 - tmp276) - 4.0 * (tmp86 * tmp277))))
-                                                            - tmp175)))
-                                            + tmp22
-                                                * (tmp22
-                                                    - 2.0
-                                                        * (tmp280
-                                                            - y
-                                                                * (tmp224
-                                                                    + 0.125 * (tmp168 * (tmp228 + 12.0 * (tmp39 * tmp277)))))))
-                                    + 0.25 * (tmp40 * tmp282) - 0.25 * (tmp22 * tmp283)
-                                    - (tmp18 * tmp18 + tmp38 * tmp155))
-                                + tmp40
-                                    * (tmp178 * 0.75
-                                        + 1.5 * (tmp179 + 2.0 * (tmp46 * (tmp89 + tmp174)))
-                                        - tmp22
-                                            * (3.0 * (tmp88 * tmp199) - (tmp137 + tmp230) * 0.1875)))))
-            - (tmp214 * tmp289 + tmp135 * tmp290
-                + (tmp37 * tmp287 + tmp129 * tmp288 - tmp127 * tmp285))),
-        -(tmp135 * tmp296 + (tmp220 * tmp274 + tmp208 * tmp289)
-            - (tmp20
-                * (tmp59
-                    * (0.5 * (tmp13 * tmp282) + 0.375 * (tmp22 * tmp230)
-                        + 1.5 * (tmp180 + tmp46 * tmp297))
-                    + tmp20
-                        * (3.0 * (tmp22 * (tmp57 * tmp224 + tmp299) - tmp57 * tmp300))
-                    + 2.0
-                        * (tmp14
-                            * (tmp20
-                                * (tmp7
-                                    * (tmp7
-                                        * (tmp13
-                                            * (0.5 * (z * (tmp40 - (y * tmp43 + x * tmp297)))
-                                                + 0.25
-                                                    * (tmp14
-                                                        * (tmp308 * (y * tmp307)
-                                                            - x
-                                                                * (tmp132
-                                                                    - 6.0
-                                                                        * (tmp7
-                                                                            * (tmp304
-                                                                                - tmp20
-                                                                                    * (tmp7
-                                                                                        * (z * (tmp301 + tmp302) * 0.6666666666666666 - tmp132)
-                                                                                        + tmp303))) - tmp305)))) + 1.5 * (tmp47 * tmp184)
-                                            - 0.5
-                                                * (tmp22
-                                                    * (y * (6.0 * tmp312 + 1.5 * tmp313)
-                                                        - x * (6.0 * tmp310 - 1.5 * tmp311))))
-                                        - tmp80
-                                            * (tmp13 * tmp300
-                                                + tmp22 * (tmp13 * (tmp314 - tmp224) - tmp90)))
-                                    + 0.25
-                                        * (tmp51
-                                            * (tmp177
-                                                + (tmp13
-                                                    * (tmp40 + tmp170
-                                                        - x * (tmp224 - tmp14 * (tmp172 - 2.0 * tmp223)))
-                                                    - x * tmp226))))
-                                + 0.25
-                                    * (z
-                                        * (tmp13 * tmp40
-                                            - (x * (tmp176 - tmp315) + y * (tmp98 + tmp316)))))))
-                - tmp127 * tmp293 - tmp37 * tmp294 - tmp129 * tmp295)
-            - 0.5 * (tmp219 * tmp286) - 4.0 * (tmp221 * tmp275)),
-        -(tmp208 * tmp288 - tmp220 * tmp287
-            - tmp20
-                * (tmp59
-                    * (tmp13 * (0.5 * tmp283) + 3.0 * (tmp32 * (tmp18 + 0.5 * tmp38))
-                        - 0.375 * (tmp40 * tmp137) - 1.5 * tmp233)
-                    + tmp20
-                        * (tmp40 * (6.0 * (tmp57 * tmp174) + 3.0 * tmp299)
-                            + 3.0 * (tmp57 * tmp204))
-                    - 2.0
-                        * (tmp14
-                            * (tmp20
-                                * (tmp7
-                                    * (tmp7
-                                        * (tmp13
-                                            * (0.5 * (z * (tmp22 - (tmp280 - y * tmp224)))
-                                                + 0.25
-                                                    * (tmp14
-                                                        * (tmp317 * (x * tmp307)
-                                                            - y
-                                                                * (6.0
-                                                                    * (tmp7
-                                                                        * (tmp304
-                                                                            + tmp20
-                                                                                * (tmp7
-                                                                                    * (0.6666666666666666 * (z * (tmp301 - tmp302)) - tmp132)
-                                                                                    - tmp303))) + (tmp132 + tmp305)))))
-                                            + tmp40
-                                                * (y * (3.0 * tmp312 - 0.75 * tmp313)
-                                                    - x * (3.0 * tmp310 + 0.75 * tmp311))
-                                            + 1.5 * (tmp32 * tmp234))
-                                        - tmp80 * (tmp13 * tmp204 - tmp40 * (tmp315 - tmp90)))
-                                    + 0.25
-                                        * (tmp51
-                                            * (tmp227
-                                                + (tmp13
-                                                    * (y * (tmp175 - tmp14 * (2.0 * tmp172 - tmp223))
-                                                        + (tmp22 + tmp225)) + y * tmp176))))
-                                + 0.25
-                                    * (z
-                                        * (tmp13 * tmp22 - x * (tmp212 + tmp318)
-                                            + 2.0
-                                                * (y
-                                                    * (tmp34 - tmp13 * (tmp14 * tmp279 - 0.5 * tmp224)
-                                                        - tmp47 * 0.75))))))) - tmp214 * tmp295
-            + (0.5 * (tmp219 * tmp285 + (tmp206 * tmp294 + tmp210 * tmp296))
-                + 2.0 * (tmp213 * tmp293)) - 4.0 * (tmp221 * tmp290)),
-        4.0 * (tmp162 * tmp296)
-            + (0.5 * (tmp150 * tmp293 + (tmp244 * tmp274 + tmp245 * tmp289))
-                + (tmp69 * tmp294 + tmp160 * tmp295
-                    - (tmp20
-                        * (6.0 * (tmp253 * tmp308)
-                            + (tmp14
-                                * (tmp22
-                                    * (z * (1.5 * (tmp46 * tmp321) - tmp322 * (x * tmp57))
-                                        - 6.0 * (tmp66 * tmp323))
-                                    + tmp13
-                                        * (tmp22 * (x * tmp325 - tmp36 * tmp324)
-                                            - (tmp331 - tmp43 * tmp243) * tmp332
-                                            - 0.125
-                                                * (tmp14
-                                                    * (x
-                                                        * (2.0 * (tmp80 * (tmp22 * tmp328 - tmp264))
-                                                            - z
-                                                                * (tmp326
-                                                                    + 4.0
-                                                                        * (tmp7
-                                                                            * (z * tmp22
-                                                                                - tmp7
-                                                                                    * (tmp184 - tmp20 * (tmp264 + 0.5 * (tmp22 * tmp327))))
-                                                                            + tmp51 * (x - tmp58 * (tmp22 + tmp106)))))
-                                                        - tmp265
-                                                            * (tmp20 * (8.0 * tmp330 - 4.0 * (tmp23 * tmp329))
-                                                                + 4.0 * (tmp106 * tmp256))))) - 1.5 * (tmp78 * tmp239))
-                                - tmp58
-                                    * (tmp49 * 3.0
-                                        + (z
-                                            * (tmp22 * (tmp165 - tmp260)
-                                                + 0.25 * (tmp67 * (tmp306 + tmp42 * tmp320)) - 6.0 * tmp182)
-                                            + 2.0 * tmp316))))
-                        + tmp2
-                            * (0.5 * (tmp13 * (tmp15 * tmp15))
-                                - tmp58 * (tmp14 * tmp192 + 1.5 * (tmp58 * tmp112))))))
-            - 2.0 * (tmp255 * tmp286 + tmp257 * tmp275),
-        4.0 * (tmp221 * tmp296)
-            + (0.5 * (tmp219 * tmp293 - (tmp244 * tmp287 - tmp245 * tmp288))
-                + (tmp220 * tmp294 - tmp208 * tmp295
-                    - (tmp2
-                        * (0.5 * (y * tmp333)
-                            - tmp58 * (tmp14 * tmp200 - 0.375 * (tmp58 * tmp137)))
-                        - tmp20
-                            * (tmp58
-                                * (tmp126
-                                    + (z
-                                        * (tmp333 * (tmp39 * (0.5 * tmp51 + 0.125 * tmp319))
-                                            + 3.0 * (tmp298 - tmp57 * tmp124) - 6.0 * (tmp22 * tmp268))
-                                        + tmp13 * tmp124)) - 6.0 * (tmp130 * tmp253)
+        -(0.5 * (tmp41 * tmp58 + tmp67 * tmp71 - tmp79 * tmp93) + tmp112
+            + 0.75 * (tmp40 * tmp103) - 2.0 * (tmp106 * tmp107)
+            - (tmp109 * tmp110 + tmp87 * tmp111)),
+        -(tmp102 * (tmp54 * tmp140 - tmp89 * tmp118) - tmp32 * tmp109 - tmp58 * tmp126
+            - tmp71 * tmp139 + (1.5 * tmp122 + 0.75 * (tmp40 * tmp123))
+            - 0.5 * (tmp79 * tmp120)),
+        -(tmp63 * tmp109 - tmp58 * tmp158 - tmp87 * tmp153
+            + 0.75 * (tmp145 - tmp40 * tmp152)
+            - 0.5 * ((tmp147 * tmp148 + tmp79 * tmp150) * tmp151 + tmp71 * tmp162)),
+        tmp110 * tmp177
+            - tmp17
+                * (tmp102 * (tmp91 * tmp173 - 0.5 * (tmp118 * tmp172))
+                    - tmp64
+                        * (tmp6 * (x * tmp170 + tmp171)
+                            + 0.5
+                                * (tmp76
+                                    * (tmp8 * (x * (tmp165 + tmp166) + tmp168)
+                                        + tmp97 * tmp169)))
+                    + 1.5 * (tmp19 * tmp122 + (tmp40 * tmp163 + tmp176)))
+            - tmp93 * tmp139 - (tmp103 * tmp140 - tmp111 * tmp126)
+            - 0.5 * (tmp67 * tmp120) - 2.0 * (tmp106 * tmp123),
+        -(tmp110 * tmp192
+            + (tmp17
+                * (0.5
+                    * (tmp62 * (0.5 - tmp36 * tmp191) + 1.5 * (tmp19 * tmp145)
+                        - tmp6
+                            * (M
+                                * (tmp14
+                                    * (tmp97 * tmp180
+                                        - 0.5 * (x * (tmp185 - tmp44 * (tmp59 - tmp186))))
+                                    + 2.0 * (tmp63 * tmp179))
+                                - 0.75 * (x * (tmp188 + tmp40 * tmp189))
+                                + 1.5 * (tmp40 * tmp180))) - 0.375 * tmp190)
+                + z
+                    * (0.5
+                        * (M
+                            * (tmp149 * (tmp6 * tmp67)
+                                + 0.5 * (tmp14 * (1.0 + tmp97 * (tmp10 * tmp48)))))
+                        - tmp48 * (tmp112 - 0.75 * tmp193)) - tmp111 * tmp158)
+            - 0.5 * (tmp103 * tmp147 + (tmp41 * tmp153 - tmp93 * tmp162))
+            - 2.0 * (tmp106 * tmp152)),
+        -(tmp17 * (tmp33 * tmp204 - tmp206) - tmp63 * tmp177
+            + (tmp6
+                * (tmp17
+                    * (0.75 * (tmp40 * tmp197) - 0.375 * (x * tmp194)
+                        - M
+                            * (tmp158 * tmp199
                                 - 0.5
                                     * (tmp14
-                                        * (tmp13
-                                            * (tmp123 + tmp256 * tmp334
-                                                - tmp14
-                                                    * (tmp51
-                                                        * (4.0
-                                                            * (tmp20
-                                                                * (tmp7
-                                                                    * (tmp20
-                                                                        * (tmp40
-                                                                            * (x * tmp335 - tmp22 * (3.0 * tmp262 - 0.25 * tmp249))
-                                                                            + tmp86 * tmp335)
-                                                                        - 0.25 * (z * (tmp86 + x * (2.0 * tmp39 - tmp40))))
-                                                                    + tmp40 * (0.5 * (tmp23 * tmp51 - tmp330) - tmp261 * 0.0625)
-                                                                    - y * (tmp326 + 4.0 * tmp239) * 0.0625))
-                                                            - z * (x * y - tmp58 * (tmp85 + tmp106 * tmp336)))
-                                                        - 0.25
-                                                            * (z
-                                                                * (tmp86 * tmp249
-                                                                    + 2.0
-                                                                        * (tmp7
-                                                                            * (tmp249 * (tmp23 * tmp39)
-                                                                                + 2.0 * (tmp184 * (tmp40 - tmp7 * tmp207)))))))
-                                                + 2.0
-                                                    * (tmp20
-                                                        * (tmp7 * (tmp7 * tmp123 - tmp130 * tmp247) + z * tmp334
-                                                            + 0.25 * (tmp123 * tmp247))))
-                                            + z
+                                        * (tmp97 * tmp197 + 0.5 * (x * (tmp201 + tmp74 * tmp88))))))
+                    + z
+                        * (0.5
+                            * (tmp48
+                                * (y * (tmp90 + 0.5 * (tmp76 * tmp97)) + 0.75 * tmp202))
+                            - tmp203)) + tmp207)
+            + 0.5 * (tmp120 * tmp162 - tmp123 * tmp147) - 1.5 * (tmp51 * tmp122)),
+        -(0.5 * (tmp109 * tmp209 + tmp71 * tmp214 - tmp117 * tmp120) + tmp222
+            + 0.75 * (tmp27 * tmp123) + 2.0 * (tmp107 * tmp220)
+            - (tmp58 * tmp221 + tmp87 * tmp177)),
+        -(tmp58 * tmp212 + tmp87 * tmp192 - tmp109 * tmp225
+            + 0.75 * (tmp223 - tmp27 * tmp152)
+            - 0.5 * (tmp151 * (tmp148 * tmp224 + tmp117 * tmp150) + tmp71 * tmp226)),
+        -(2.0 * (tmp103 * tmp220) - 0.5 * (tmp93 * tmp214)
+            - (tmp111 * tmp221 + tmp120 * tmp139
+                + (tmp32 * tmp177
+                    + (tmp17
+                        * (tmp64
+                            * (tmp6 * (y * (tmp125 + 1.5 * tmp28) + 0.75 * tmp231)
+                                + 0.5
+                                    * (tmp76
+                                        * (tmp8 * (y * (tmp165 + tmp228) + tmp230)
+                                            + tmp169 * tmp215)))
+                            + tmp102
+                                * (0.5 * (tmp209 * (tmp19 * tmp91))
+                                    - tmp126 * (tmp35 * tmp118))
+                            + 0.75 * (tmp234 - tmp27 * tmp228) - 1.5 * (tmp35 * tmp227))
+                        + tmp123 * tmp140)))),
+        -(tmp207 + (tmp17 * (0.75 * tmp240 - tmp12 * tmp204) + tmp111 * tmp212)
+            + (0.5 * (tmp93 * tmp226 - tmp103 * tmp224)
+                + 0.25
+                    * (tmp6
+                        * (tmp17
+                            * (M
+                                * (tmp14 * (tmp237 * tmp238 + y * (tmp185 - tmp130))
+                                    + tmp179 * tmp225 * 4.0)
+                                + tmp20 * (1.5 * (y * tmp187) - 3.0 * tmp239)
+                                + 1.5 * (tmp27 * tmp235))
+                            + 2.0
+                                * (z
+                                    * (tmp48
+                                        * (x * (tmp57 + 0.5 * (tmp76 * tmp215))
+                                            + 0.75 * (y * tmp40)) - 2.0 * tmp203)))))
+            - 1.5 * (tmp51 * tmp227)),
+        -(tmp153 * tmp221
+            + (z
+                * (0.5
+                    * (M
+                        * (tmp214 * (tmp6 * tmp149)
+                            + 0.5 * (tmp14 * (1.0 + tmp241 * tmp244))))
+                    - tmp48 * (tmp222 - 0.75 * tmp245))
+                + (tmp17
+                    * (0.5
+                        * (tmp6
+                            * (M
+                                * (tmp14
+                                    * (tmp215 * (tmp44 * tmp88)
+                                        + 0.5 * (y * (tmp201 + tmp44 * (tmp210 + tmp241))))
+                                    + 2.0 * (tmp199 * tmp212))
+                                + 0.75 * (y * (tmp27 * tmp189 - tmp194))
+                                + 1.5 * (tmp88 * tmp239)) + tmp62 * (0.5 - tmp191 * tmp208))
+                        - tmp243 - 0.75 * (tmp35 * tmp223)) + tmp177 * tmp225))
+            + 2.0 * (tmp152 * tmp220)
+            - 0.5 * (tmp123 * tmp224 + (tmp192 * tmp209 - tmp120 * tmp226))),
+        -(tmp71 * tmp257
+            + 0.5
+                * (tmp107 * tmp249 - tmp109 * tmp251 - tmp58 * tmp252
+                    + (tmp79 * tmp192 + tmp117 * tmp153))
+            + 0.375 * (tmp50 * tmp152 - tmp256)),
+        tmp93 * tmp257
+            + (tmp48 * (tmp90 + 0.125 * (z * tmp266)) + tmp63 * tmp192 - tmp153 * tmp158)
+            + 0.5
+                * (tmp147 * tmp152
+                    - (tmp103 * tmp249 - tmp111 * tmp252
+                        - tmp6
+                            * (M
+                                * (tmp150 * tmp162 - tmp251 * (tmp20 * tmp178)
+                                    + tmp14
+                                        * (tmp72
+                                            * (4.0 * (tmp17 * (tmp19 * tmp259 + 2.0 * tmp184))
+                                                - tmp48 * tmp258) - tmp51 * tmp258) * 0.125)
+                                - 0.75 * (tmp44 * (tmp40 * tmp260 - tmp237 * tmp261))
+                                + 0.375 * (x * tmp52)))) + 0.375 * (tmp20 * tmp256)
+            - 0.25 * (tmp76 * (x * tmp264 - tmp263)),
+        tmp120 * tmp257
+            + (tmp48 * (tmp57 + 0.125 * (z * tmp269)) + tmp153 * tmp212
+                - tmp192 * tmp225)
+            + 0.5
+                * (tmp152 * tmp224
+                    - (tmp123 * tmp249 + tmp177 * tmp251
+                        - tmp6
+                            * (M
+                                * (tmp252 * (tmp88 * tmp198) + tmp150 * tmp226
+                                    + 0.125
+                                        * (tmp14
+                                            * (tmp72
+                                                * (4.0 * (tmp17 * (2.0 * tmp200 - tmp35 * tmp259))
+                                                    - tmp48 * tmp267) - tmp51 * tmp267)))
+                                - tmp44
+                                    * (0.75 * (tmp27 * tmp260) - 1.5 * (tmp196 * tmp261))
+                                + 0.375 * (y * tmp52))))
+            - 0.25 * (tmp76 * (tmp268 + y * tmp264)) - 0.375 * (tmp88 * tmp256),
+        -(0.5 * (tmp209 * tmp272 + tmp214 * tmp273)
+            - 2.0
+                * (tmp30
+                    * (M
+                        * (tmp8
+                            * (tmp83
+                                * (tmp35
+                                    * (tmp167
+                                        + x
+                                            * (tmp166
+                                                + 0.75 * (tmp6 * (tmp80 * (1.0 - tmp274) + tmp81 * tmp275)))
+                                        + 0.5 * tmp35)
+                                    + tmp19
+                                        * (0.5 * tmp19
+                                            - (tmp229
+                                                - y * (tmp228 + 1.5 * ((0.5 - tmp64) * (tmp19 * tmp244))))))
+                                + 0.5
+                                    * (tmp6
+                                        * (tmp36 * tmp208 - (tmp12 * tmp12 + tmp33 * tmp84)
+                                            + 0.25 * (tmp19 * tmp281 - tmp35 * tmp279))))
+                            + 0.5
+                                * ((tmp35 * (x * tmp284 + tmp19 * tmp285)
+                                    + tmp19 * tmp19 * (y * tmp215)) * (tmp6 * tmp83)))
+                        + (0.75
+                            * (tmp19
+                                * (tmp232 + tmp27 * (2.0 * (tmp21 * tmp244) - tmp228)
+                                    - tmp233))
+                            - tmp35
+                                * (tmp19
+                                    * (0.75 * (tmp122 + tmp227)
+                                        - 1.5 * (tmp64 * (tmp10 * tmp27)))
+                                    + 0.75
+                                        * (tmp174
+                                            + (tmp175 - 2.0 * (tmp40 * (tmp64 * tmp169 - tmp163)))))))
+                    + tmp220 * tmp288)
+            - (tmp221 * tmp291 + tmp139 * tmp292
+                + (tmp32 * tmp289 + tmp126 * tmp290 - tmp140 * tmp287))),
+        -(0.5 * (tmp224 * tmp288 - tmp226 * tmp273)
+            + (tmp212 * tmp291 - tmp225 * tmp272 - tmp139 * tmp297
+                - (tmp17
+                    * (tmp17
+                        * (tmp19
+                            * (0.375 * (tmp50 * tmp228)
+                                - tmp6
+                                    * (tmp44
+                                        * (0.75 * (tmp27 * tmp237)
+                                            - 1.5 * (tmp40 * (tmp88 + 0.25 * tmp195)))
+                                        + 0.75 * (x * (tmp194 + tmp309) + y * (tmp188 + tmp310)))
+                                - 0.75 * tmp311)
+                            + (tmp76
+                                * (tmp6
+                                    * (tmp19
+                                        * (8.0 * (tmp189 * tmp285)
+                                            - (16.0
+                                                * (x * (z * (tmp301 + tmp8 * tmp215) + tmp189 * tmp215))
+                                                - tmp17
+                                                    * (tmp44 * (tmp304 + tmp305)
+                                                        + tmp127 * (tmp300 + x * (tmp301 + tmp302)) * 32.0)))
+                                        - 8.0 * (tmp80 * (x * tmp306 + tmp97 * tmp308)))
+                                    + 8.0
+                                        * (tmp44
+                                            * (tmp167 - tmp35 - x * tmp228
+                                                + 4.0 * (tmp191 * (tmp35 * tmp36 + tmp19 * tmp228))))
+                                    - 16.0 * (tmp127 * tmp299))
+                                + tmp35
+                                    * (12.0 * tmp190
+                                        - tmp193 * (tmp307 * 48.0 + 12.0 * tmp189))) * 0.03125)
+                        - z
+                            * (tmp48
+                                * (0.5
+                                    * (tmp6 * (tmp171 + x * (tmp170 + 0.5 * (tmp76 * tmp284))))
+                                    - 1.5 * (tmp176 + tmp19 * tmp227) - 0.75 * (tmp40 * tmp298))
+                                + 0.25 * (M * (tmp14 * tmp299 - tmp6 * tmp279))))
+                    + (tmp140 * tmp294 + tmp126 * tmp296) - tmp32 * tmp295))),
+        -(0.5 * (tmp224 * tmp287 - (tmp209 * tmp295 - tmp214 * tmp297 - tmp226 * tmp292))
+            + (tmp225 * tmp289
+                + tmp17
+                    * (z
+                        * (tmp48
+                            * (tmp6
+                                * (y * (0.375 * tmp85 + (tmp29 + tmp76 * (0.25 * tmp284)))
+                                    + 0.375 * tmp231) + 0.75 * tmp234
+                                - 1.5 * (tmp35 * tmp122 + tmp27 * (tmp12 + 0.5 * tmp33)))
+                            + 0.25 * (M * (tmp14 * tmp312 + tmp6 * tmp281)))
+                        + tmp17
+                            * (0.03125
+                                * (tmp76
+                                    * (8.0
+                                        * (tmp44
+                                            * (y * tmp298 + (tmp19 + tmp229)
+                                                - 4.0 * (tmp191 * (tmp19 * tmp208 - tmp35 * tmp298))))
+                                        + (tmp6
+                                            * (8.0 * (tmp81 * (y * tmp306 + tmp215 * tmp308))
+                                                - tmp35
+                                                    * (8.0 * (tmp215 * tmp235)
+                                                        - (tmp17
+                                                            * (32.0 * (tmp127 * (tmp300 - x * (tmp301 - tmp302)))
+                                                                - tmp44 * (tmp304 - tmp305))
+                                                            + y
+                                                                * (16.0
+                                                                    * (z * (x * tmp7 + tmp8 * tmp97) + tmp97 * tmp189)))))
+                                            + 16.0 * (tmp127 * tmp312))))
+                                + (tmp35
+                                    * (0.75 * (tmp50 * tmp163 - tmp311)
+                                        - tmp6
+                                            * (y * (0.75 * (tmp188 - tmp310))
+                                                + (tmp44
+                                                    * (0.375 * (tmp27 * (tmp236 - tmp20 * 4.0))
+                                                        - 1.5 * (tmp40 * tmp196))
+                                                    - x * (0.75 * (tmp309 - tmp194)))))
+                                    - tmp19 * (tmp243 - 1.5 * (tmp245 * (tmp307 + tmp313))))))
+                - tmp212 * tmp290 - tmp221 * tmp296) - 2.0 * (tmp220 * tmp294)),
+        0.5
+            * (tmp161
+                * (tmp76 * (1.0 - tmp10 * (tmp60 - tmp186))
+                    - tmp48 * (3.0 * (tmp101 - tmp193))) - tmp147 * tmp294
+                + (tmp162 * tmp297
+                    + (tmp252 * tmp291 + (tmp249 * tmp288 + tmp251 * tmp272))))
+            + (tmp17
+                * (tmp19
+                    * (tmp48
+                        * (0.75 * (tmp10 * tmp314)
+                            + (z
+                                * (0.125 * tmp266
+                                    + (tmp6
+                                        * (0.375 * (x * tmp50) - 0.75 * (tmp250 * (tmp40 * tmp44)))
+                                        + 0.75 * tmp145)) + 1.5 * tmp40))
+                        + 2.0 * (tmp17 * (tmp19 * tmp316 + 0.375 * (tmp18 * tmp315))))
+                    + M
+                        * (tmp6 * (tmp36 + z * (tmp277 * tmp325 + tmp326))
+                            + 0.03125
+                                * (tmp14
+                                    * (tmp6
+                                        * (x
+                                            * (4.0 * (tmp72 * (tmp19 * tmp320 - 2.0 * tmp235))
+                                                - z
+                                                    * (x * tmp318
+                                                        + 8.0 * (tmp19 * tmp317 - tmp246 * (tmp44 * tmp97))))
+                                            - 2.0
+                                                * ((tmp17 * (8.0 * tmp322 - 4.0 * (tmp20 * tmp321))
+                                                    + 4.0 * (tmp97 * tmp260)) * (tmp19 * tmp44)))
+                                        + 8.0 * ((tmp48 - 2.0 * (tmp36 * tmp250)) * tmp324)
+                                        - 16.0 * (tmp19 * (x * tmp323 - tmp263)))))
+                    - tmp51 * (0.75 * (tmp190 - tmp189 * tmp193)))
+                + (tmp63 * tmp295 + tmp158 * tmp296) - tmp257 * tmp273),
+        -(0.5
+            * (tmp224 * tmp294
+                + (tmp251 * tmp289 + tmp252 * tmp290 - tmp249 * tmp287
+                    - tmp226 * tmp297))
+            + (tmp225 * tmp295 + tmp212 * tmp296
+                + (tmp17
+                    * (0.25
+                        * (tmp76
+                            * (tmp81 + tmp246 * tmp328 - tmp80
+                                + 2.0
+                                    * (tmp17
+                                        * (tmp81 * tmp327 + tmp328
+                                            - tmp35 * (x * tmp327 - tmp20 * tmp262)))))
+                        + 0.375 * (tmp137 * tmp256)
+                        - (tmp48
+                            * (tmp136
+                                + z
+                                    * (0.125 * (tmp19 * tmp269) - tmp206
+                                        - 0.375 * (tmp50 * tmp135)))
+                            + tmp6
+                                * (4.0
+                                    * (tmp44
+                                        * (tmp17
+                                            * (tmp138
+                                                + 0.03125
+                                                    * (tmp76
+                                                        * (tmp35
+                                                            * (4.0 * tmp322
+                                                                - 2.0
+                                                                    * (tmp17 * (tmp19 * tmp321 + 4.0 * (x * (tmp44 + tmp127)))
+                                                                        + x * (z - 0.25 * tmp319)))
+                                                            + 0.5
+                                                                * (y
+                                                                    * (tmp19 * (16.0 * (tmp72 + z * (tmp64 - 0.25)) - tmp319)
+                                                                        - x * (8.0 * tmp307 + tmp189 * 4.0)))))
+                                                - 0.25 * (tmp48 * (z * tmp136 - 0.375 * (tmp50 * tmp134))))
+                                            - 0.0625
                                                 * (tmp51
-                                                    * (tmp20 * (3.0 * tmp125)
-                                                        - tmp58 * (1.5 * (tmp46 * tmp336 + tmp32 * (x - tmp72))))
-                                                    - 3.0 * (tmp57 * (tmp85 * tmp337 + tmp86 * tmp337)))
-                                            - 6.0 * (tmp323 * (tmp86 + tmp40 * tmp186))))))))
-            - 2.0 * (tmp257 * tmp290 - tmp255 * tmp285),
-        tmp208 * (tmp208 - 2.0 * (tmp62 * tmp338))
-            + (tmp219 * (tmp13 * tmp338 - 0.25 * tmp219)
-                + tmp220 * (tmp220 - 2.0 * (tmp101 * tmp338)))
-            - (tmp257 * (tmp210 - 4.0 * (tmp75 * tmp339))
-                + (tmp2
-                    * (0.5 * (tmp13 * (tmp27 * tmp27))
-                        - tmp58 * (tmp14 * tmp241 + 1.5 * (tmp58 * tmp217)))
-                    + (tmp244 * (0.25 * tmp206 - tmp101 * tmp339)
-                        + tmp20
-                            * (6.0 * (tmp253 * tmp317)
-                                + (tmp14
-                                    * (tmp40
-                                        * (z * (1.5 * (tmp32 * tmp321) - tmp235 * tmp322)
-                                            - 12.0 * (tmp272 * tmp323))
-                                        + tmp13
-                                            * (tmp40 * (y * tmp325 - tmp117 * tmp324)
-                                                - tmp332 * (tmp331 - tmp203 * tmp243)
-                                                - 0.125
+                                                    * (y * tmp159
+                                                        - tmp48
+                                                            * (tmp76 * (tmp97 * tmp331 - tmp80)
+                                                                + 1.5 * (tmp40 * tmp331 + tmp27 * (x - tmp19 * tmp48)))))))
+                                    + (z
+                                        * (M
+                                            * (tmp325 * (y * tmp38)
+                                                + 0.25
                                                     * (tmp14
-                                                        * (y
-                                                            * (2.0 * (tmp80 * (tmp40 * tmp328 - tmp270))
-                                                                - z
-                                                                    * (tmp40 * tmp249
-                                                                        + 4.0
-                                                                            * (tmp7
-                                                                                * (z * tmp40
-                                                                                    - tmp7
-                                                                                        * (y * z - tmp20 * (tmp270 + 0.5 * (tmp40 * tmp327))))
-                                                                                + tmp51 * (y - tmp58 * (tmp40 + tmp215)))))
-                                                            - tmp271
-                                                                * (tmp20 * (8.0 * (z * tmp215) - 4.0 * (tmp61 * tmp329))
-                                                                    + 4.0 * (tmp215 * tmp256))))) - 1.5 * (tmp115 * tmp198))
-                                    - tmp58
-                                        * (tmp50 * 3.0
-                                            + (z
-                                                * (tmp40 * (tmp222 - tmp269)
-                                                    + 0.25 * (tmp67 * (tmp306 + tmp202 * tmp320))
-                                                    - 6.0 * tmp240) + 2.0 * tmp318))))))
-                - tmp245 * (tmp62 * tmp339 - 0.5 * tmp214))
-            + 8.0 * (tmp221 * (2.0 * tmp221 - tmp75 * tmp338))
-            - 4.0 * (tmp255 * (tmp13 * tmp339 - tmp213)),
+                                                        * (tmp181 * (tmp9 + tmp35 * (1.0 + tmp274))
+                                                            - 0.25 * (tmp267 * tmp330))))
+                                            + 0.1875 * (tmp50 * (y * tmp330 - tmp80 * tmp329)))
+                                        + 0.5 * (M * tmp135)))))
+                    - tmp161
+                        * (tmp6
+                            * (0.75 * (tmp48 * tmp202)
+                                - y * (0.25 * (tmp76 * (x - 2.0 * tmp186)) - 0.75 * tmp160))
+                            - 1.5 * (tmp48 * tmp122)) - tmp257 * tmp292))),
+        0.5
+            * (tmp161
+                * (tmp76 * (1.0 - tmp244 * (tmp211 - tmp241))
+                    - tmp48 * (3.0 * (tmp217 - tmp245)))
+                - tmp224 * (tmp102 * tmp332 + 0.5 * tmp224)
+                + (tmp226 * (0.5 * tmp226 - tmp69 * tmp332)
+                    + (tmp251 * (tmp108 * tmp333 + 0.5 * tmp209)
+                        + tmp252 * (tmp56 * tmp333 - tmp221))))
+            + (tmp17
+                * (M
+                    * (tmp6 * (tmp208 + z * (tmp326 + tmp280 * tmp325))
+                        + 0.03125
+                            * (tmp14
+                                * (8.0 * (tmp324 * (tmp48 - 2.0 * (tmp208 * tmp250)))
+                                    + (tmp6
+                                        * (2.0
+                                            * ((tmp17
+                                                * (4.0 * (tmp88 * tmp321) + 8.0 * (tmp51 * tmp215))
+                                                + 4.0 * (tmp215 * tmp260)) * (tmp35 * tmp44))
+                                            - y
+                                                * (z
+                                                    * (y * tmp318 - 8.0 * (tmp35 * tmp317 + tmp238 * tmp246))
+                                                    + 4.0 * (tmp72 * (tmp35 * tmp320 + 2.0 * (y * tmp189)))))
+                                        + 16.0 * (tmp35 * (tmp268 + y * tmp323))))))
+                    - tmp35
+                        * (tmp48
+                            * (0.75 * (tmp244 * tmp314)
+                                + (z
+                                    * (0.125 * tmp269
+                                        + (tmp6 * (0.375 * (y * tmp50) - 0.75 * (tmp239 * tmp250))
+                                            + 0.75 * tmp223)) + 1.5 * tmp27))
+                            + 2.0 * (tmp17 * (0.375 * (tmp9 * tmp315) - tmp35 * tmp316)))
+                    - tmp51 * (0.75 * (tmp242 - tmp189 * tmp245)))
+                + (tmp225 * (tmp225 + tmp108 * tmp332)
+                    + tmp212 * (tmp212 - tmp56 * tmp332))
+                - (tmp257 * (0.5 * tmp214 - tmp69 * tmp333)
+                    - tmp249 * (tmp220 + 0.5 * (tmp102 * tmp333)))),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2336 operations (plus 15 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2296 operations (plus 4 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -1667,878 +1571,816 @@ pub fn geodesic_deviation(
     let tmp2 = z * z;
     let tmp3 = a * a;
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
-    let tmp5 = tmp2 * tmp3;
-    let tmp6 = tmp4 * 0.5;
-    let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = x * tmp7;
-    let tmp9 = tmp8 + y * a;
-    let tmp10 = tmp7 * tmp7;
-    let tmp11 = tmp10 * tmp10;
-    let tmp12 = 1.0 / (tmp5 + tmp11);
-    let tmp13 = tmp3 + tmp10;
-    let tmp14 = z * tmp13;
-    let tmp15 = tmp7 * tmp10;
-    let tmp16 = 1.0 / -(tmp7 * (tmp6 - tmp10));
-    let tmp17 = tmp15 * tmp16;
-    let tmp18 = (z * tmp3 + tmp14 * tmp17) * 2.0;
-    let tmp19 = tmp18 * (tmp7 * tmp12);
-    let tmp20 = tmp14 * tmp16;
-    let tmp21 = 0.5 * tmp20;
-    let tmp22 = tmp12 * M;
-    let tmp23 = tmp10 * tmp22;
-    let tmp24 = (tmp19 * 0.3333333333333333 - tmp21) * tmp23;
-    let tmp25 = 1.0 / tmp13;
-    let tmp26 = tmp9 * tmp25;
-    let tmp27 = tmp7 * tmp26;
-    let tmp28 = x - 2.0 * tmp27;
-    let tmp29 = tmp15 * tmp22;
-    let tmp30 = tmp16 * tmp29;
-    let tmp31 = tmp14 * tmp30;
-    let tmp32 = tmp25 * tmp25;
-    let tmp33 = tmp9 * tmp32;
-    let tmp34 = (tmp9 * tmp24 * 3.0 - tmp28 * tmp31) * tmp33;
-    let tmp35 = 1.0 / tmp7;
-    let tmp36 = tmp7 * tmp16;
-    let tmp37 = tmp0 * tmp36;
-    let tmp38 = 0.5 * (tmp7 * (2.0 + tmp37));
-    let tmp39 = tmp10 * tmp25;
-    let tmp40 = 0.5 + tmp39;
-    let tmp41 = x * tmp16;
-    let tmp42 = tmp11 * tmp12;
-    let tmp43 = tmp42 * 1.3333333333333333;
-    let tmp44 = tmp11 * tmp22;
-    let tmp45 = (1.0 - tmp43) * tmp44;
-    let tmp46 = tmp41 * tmp45;
-    let tmp47 = tmp9 * tmp35;
-    let tmp48 = z * tmp25;
-    let tmp49 = 2.0 * tmp34
-        + (tmp29 * (tmp35 * tmp38 - tmp41 * (tmp9 * tmp40)) + tmp46 * tmp47 * 1.5)
-            * tmp48 * 4.0;
-    let tmp50 = y * tmp16;
-    let tmp51 = tmp45 * tmp50;
-    let tmp52 = z * tmp35;
-    let tmp53 = tmp51 * tmp52;
-    let tmp54 = y * tmp7;
-    let tmp55 = tmp54 - x * a;
-    let tmp56 = tmp25 * tmp55;
-    let tmp57 = tmp24 * tmp56;
-    let tmp58 = tmp14 * tmp25;
-    let tmp59 = z + tmp58;
-    let tmp60 = tmp32 * tmp55;
-    let tmp61 = tmp7 * tmp14;
-    let tmp62 = 2.0 * (tmp60 * tmp61);
-    let tmp63 = 3.0
-        * (tmp53 + 2.0 * (tmp57 - tmp30 * (y * tmp59 - tmp62) * 0.16666666666666666));
-    let tmp64 = tmp10 * tmp41;
-    let tmp65 = 0.5 * (y * tmp64);
-    let tmp66 = a - tmp65;
-    let tmp67 = a + tmp65;
-    let tmp68 = x * tmp55;
-    let tmp69 = y * tmp9;
-    let tmp70 = tmp68 - tmp69;
-    let tmp71 = tmp17 * tmp25;
-    let tmp72 = tmp70 * tmp71;
-    let tmp73 = tmp46 * tmp55;
-    let tmp74 = tmp9 * tmp51;
-    let tmp75 = 1.5 * (tmp73 - tmp74);
-    let tmp76 = tmp25 * (tmp75 - tmp29 * (tmp66 + (tmp67 + tmp72)));
-    let tmp77 = 1.5 * tmp51;
-    let tmp78 = tmp26 * tmp76 + tmp77 - 0.5 * (tmp52 * tmp63);
-    let tmp79 = tmp29 * tmp52;
-    let tmp80 = 0.5 * tmp63;
-    let tmp81 = 2.0 * (tmp78 * tmp79) + tmp80;
-    let tmp82 = y * tmp17;
-    let tmp83 = tmp26 * tmp82;
-    let tmp84 = 1.5 * tmp74;
-    let tmp85 = tmp33 * (2.0 * (tmp29 * (tmp67 - tmp83)) + tmp84);
-    let tmp86 = x * tmp17;
-    let tmp87 = tmp26 * tmp86;
-    let tmp88 = 2.0 * tmp85
-        - 4.0
-            * (tmp32
-                * (tmp29 * (tmp55 * (tmp38 - 2.0 * tmp87) - tmp9 * tmp66)
-                    + 1.5 * (tmp9 * tmp73)));
-    let tmp89 = tmp55 * tmp78;
-    let tmp90 = tmp46 * tmp52;
-    let tmp91 = tmp24 * tmp26;
-    let tmp92 = 2.0 * (tmp33 * tmp61);
-    let tmp93 = 3.0
-        * (tmp90 + 2.0 * (tmp91 - 0.16666666666666666 * (tmp30 * (x * tmp59 - tmp92))));
-    let tmp94 = tmp56 * tmp76;
-    let tmp95 = tmp46 * 1.5;
-    let tmp96 = tmp95 - 0.5 * (tmp52 * tmp93) - tmp94;
-    let tmp97 = tmp9 * tmp85;
-    let tmp98 = 1.0 + 1.5 * (tmp36 * (tmp4 * 0.16666666666666666 - tmp10));
-    let tmp99 = tmp8 * tmp98;
-    let tmp100 = tmp9 * tmp16;
-    let tmp101 = tmp99 * tmp100;
-    let tmp102 = y * (tmp38 + tmp101);
-    let tmp103 = 1.0 - tmp39 * 1.3333333333333333;
-    let tmp104 = tmp55 * tmp99;
-    let tmp105 = 1.5 * (tmp7 * (tmp68 * tmp103 - tmp69 * tmp103));
-    let tmp106 = tmp66 + 0.5 * tmp67;
-    let tmp107 = 2.0 * tmp106;
-    let tmp108 = 3.0 * tmp73;
-    let tmp109 = tmp108 - tmp84;
-    let tmp110 = 1.5 * (tmp46 * tmp69);
-    let tmp111 = tmp16 * tmp16;
-    let tmp112 = tmp12 * tmp15;
-    let tmp113 = tmp42 * (tmp42 - 1.375) * 16.0 + 6.0;
-    let tmp114 = tmp7 * (4.0 * (tmp99 * tmp112) - x * tmp113);
-    let tmp115 = (4.0 * tmp99 - 1.3333333333333333 * tmp114) * (tmp111 * (y * tmp44));
-    let tmp116 = tmp43 - 1.0;
-    let tmp117 = tmp16 * tmp44;
-    let tmp118 = (tmp116 - tmp41 * (tmp99 - 0.3333333333333333 * tmp114)) * tmp117;
-    let tmp119 = tmp55 * tmp118;
-    let tmp120 = tmp38 * tmp51;
-    let tmp121 = tmp119 + tmp120;
-    let tmp122 = tmp29 * tmp78;
-    let tmp123 = tmp77 + 2.0 * tmp122;
-    let tmp124 = tmp29 * (tmp38 - tmp87);
-    let tmp125 = tmp9 * tmp46;
-    let tmp126 = 1.5 * tmp125;
-    let tmp127 = tmp25 * (tmp124 + tmp126);
-    let tmp128 = tmp29 * tmp96;
-    let tmp129 = tmp95 + 2.0 * tmp128;
-    let tmp130 = tmp68 + tmp69;
-    let tmp131 = tmp67 - tmp66;
-    let tmp132 = tmp73 + tmp74;
-    let tmp133 = 1.5 * tmp132;
-    let tmp134 = tmp25 * (tmp29 * (tmp131 - tmp71 * tmp130) + tmp133);
-    let tmp135 = tmp26 * tmp29;
-    let tmp136 = tmp76 - 2.0 * (tmp78 * tmp135);
-    let tmp137 = tmp33 * (tmp126 + 2.0 * tmp124);
-    let tmp138 = tmp29 * tmp56;
-    let tmp139 = tmp76 + 2.0 * (tmp96 * tmp138);
-    let tmp140 = 1.5 * tmp73;
-    let tmp141 = tmp60 * (2.0 * (tmp29 * (tmp66 + tmp56 * tmp86)) - tmp140);
-    let tmp142 = 0.5 * tmp93;
-    let tmp143 = 2.0 * (tmp79 * tmp96) + tmp142;
-    let tmp144 = tmp26 * tmp55;
-    let tmp145 = z * tmp7;
-    let tmp146 = 2.0 * (tmp14 * tmp144);
-    let tmp147 = 0.5 * (tmp14 * tmp130);
-    let tmp148 = 3.0 * (tmp24 * tmp144);
-    let tmp149 = tmp25
-        * (tmp52 * tmp133
-            + tmp29
-                * (tmp52 * tmp131
-                    - tmp16
-                        * (tmp25 * (tmp7 * (tmp130 * tmp145 - tmp146) + tmp147)
-                            + 0.5 * (z * tmp130))) + tmp148);
-    let tmp150 = tmp129 * tmp134 + tmp139 * tmp141
-        - (tmp143 * tmp149
-            + (tmp25
-                * (tmp29 * (tmp88 * tmp89 + 2.0 * (tmp96 * tmp97))
-                    + tmp71
-                        * (tmp29
-                            * (tmp55 - x * (tmp107 - tmp16 * (tmp104 + tmp105)) - tmp102)
-                            + x * tmp109 - tmp110) + tmp9 * tmp115 * 0.375
-                    + 3.0 * (tmp46 * tmp106) + 1.5 * tmp121) + tmp136 * tmp137))
-        + 0.5 * (tmp49 * tmp81) - 2.0 * (tmp123 * tmp127);
-    let tmp151 = j1 * tmp150;
-    let tmp152 = tmp7 * tmp56;
-    let tmp153 = y - 2.0 * tmp152;
-    let tmp154 = tmp60 * (3.0 * (tmp24 * tmp55) - tmp31 * tmp153);
-    let tmp155 = tmp1 * tmp36;
-    let tmp156 = 0.5 * (tmp7 * (2.0 + tmp155));
-    let tmp157 = tmp35 * tmp55;
-    let tmp158 = 2.0 * tmp154
-        + 4.0
-            * (tmp48
-                * (tmp29 * (tmp35 * tmp156 - tmp55 * (tmp40 * tmp50))
-                    + 1.5 * (tmp51 * tmp157)));
-    let tmp159 = tmp9 * tmp156;
-    let tmp160 = 2.0 * tmp83;
-    let tmp161 = 2.0 * tmp141
-        + 4.0
-            * (tmp32
-                * (tmp29 * (tmp159 + tmp55 * (tmp67 - tmp160)) + 1.5 * (tmp55 * tmp74)));
-    let tmp162 = tmp54 * tmp98;
-    let tmp163 = tmp9 * tmp162;
-    let tmp164 = tmp66 + 2.0 * tmp67;
-    let tmp165 = x * (tmp156 + tmp162 * (tmp16 * tmp55));
-    let tmp166 = tmp140 - 3.0 * tmp74;
-    let tmp167 = x * tmp51;
-    let tmp168 = 1.5 * (tmp55 * tmp167);
-    let tmp169 = tmp7 * (4.0 * (tmp112 * tmp162) - y * tmp113);
-    let tmp170 = 4.0 * tmp162;
-    let tmp171 = x * tmp111;
-    let tmp172 = tmp171 * (tmp44 * (tmp170 - 1.3333333333333333 * tmp169));
-    let tmp173 = tmp46 * tmp156;
-    let tmp174 = tmp117 * (tmp116 - tmp50 * (tmp162 - 0.3333333333333333 * tmp169));
-    let tmp175 = tmp9 * tmp174;
-    let tmp176 = tmp173 + tmp175;
-    let tmp177 = tmp29 * (tmp156 - tmp56 * tmp82);
-    let tmp178 = tmp51 * tmp55;
-    let tmp179 = 1.5 * tmp178;
-    let tmp180 = tmp25 * (tmp177 + tmp179);
-    let tmp181 = tmp60 * (tmp179 + 2.0 * tmp177);
-    let tmp182 = tmp139 * tmp181 - tmp81 * tmp149
-        - (tmp25
-            * (tmp71
-                * (tmp29 * (tmp9 - (y * (tmp16 * (tmp105 - tmp163) - tmp164) + tmp165))
-                    - y * tmp166 - tmp168)
-                - tmp29 * (tmp161 * (tmp9 * tmp96) + 2.0 * (tmp89 * tmp141))
-                + 0.375 * (tmp55 * tmp172) + 1.5 * (tmp176 - tmp51 * tmp164))
-            - tmp123 * tmp134 - tmp85 * tmp136) + 0.5 * (tmp143 * tmp158)
-        - 2.0 * (tmp129 * tmp180);
-    let tmp183 = j2 * tmp182;
-    let tmp184 = 1.5 * (tmp25 * (tmp125 + tmp178)) - 3.0 * (tmp24 * tmp52);
-    let tmp185 = tmp95 - 2.0 * (tmp135 * tmp184);
-    let tmp186 = tmp77 - 2.0 * (tmp138 * tmp184);
-    let tmp187 = tmp24 * 3.0;
-    let tmp188 = 2.0 * (tmp79 * tmp184) + tmp187;
-    let tmp189 = tmp149 * tmp188
-        + (tmp141 * tmp186 - 2.0 * (tmp29 * (tmp134 * tmp184 + tmp78 * tmp94))
-            - tmp85 * tmp185) + tmp115 * 0.375 + 1.5 * (tmp46 * tmp123)
-        - 0.5 * (tmp81 * tmp93);
-    let tmp190 = j0 * tmp189;
-    let tmp191 = tmp52 * tmp75;
-    let tmp192 = tmp66 + tmp67;
-    let tmp193 = tmp52 * tmp192;
-    let tmp194 = tmp70 * tmp145;
-    let tmp195 = z * tmp70;
-    let tmp196 = 0.5 * tmp195;
-    let tmp197 = tmp25
-        * (tmp191
-            + tmp29
-                * (tmp16 * (tmp25 * (tmp147 - tmp7 * (tmp146 + tmp194)) - tmp196)
-                    - tmp193) - tmp148);
-    let tmp198 = tmp78 * tmp197;
-    let tmp199 = tmp187 - 0.5 * (tmp25 * (tmp9 * tmp93 + tmp55 * tmp63));
-    let tmp200 = tmp52 * tmp199;
-    let tmp201 = tmp149 * tmp200;
-    let tmp202 = tmp80 + 2.0 * (tmp138 * tmp199);
-    let tmp203 = tmp29 * tmp199;
-    let tmp204 = tmp187 + 2.0 * tmp203;
-    let tmp205 = tmp142 + 2.0 * (tmp135 * tmp199);
-    let tmp206 = tmp141 * tmp202 + (tmp134 * tmp204 - tmp85 * tmp205);
-    let tmp207 = tmp14 * tmp111;
-    let tmp208 = tmp12 * tmp18;
-    let tmp209 = 0.5
-        * (tmp7
-            * (tmp208
-                - tmp7
-                    * (z * tmp16
-                        + (tmp19 * 2.6666666666666665 - 2.0 * tmp20) * (tmp10 * tmp12)))
-            - tmp20);
-    let tmp210 = z * tmp10;
-    let tmp211 = tmp14 * 12.0 + tmp210 * 8.0;
-    let tmp212 = tmp12 * (tmp15 * tmp111);
-    let tmp213 = tmp23
-        * (0.5 * (tmp99 * tmp207)
-            - tmp7
-                * (tmp41 * tmp209
-                    + (tmp8 * tmp211 + tmp14 * tmp99 * 8.0) * tmp212
-                        * 0.08333333333333333));
-    let tmp214 = tmp55 * tmp213;
-    let tmp215 = tmp30 * tmp99;
-    let tmp216 = tmp95 + tmp215;
-    let tmp217 = y * tmp216 + 1.5 * tmp167;
-    let tmp218 = y * tmp14;
-    let tmp219 = x * z;
-    let tmp220 = tmp17 * tmp219;
-    let tmp221 = tmp55 + tmp7 * (y - 4.0 * tmp152);
-    let tmp222 = tmp24 * (x * tmp10) * 0.75 - 0.375 * (tmp14 * tmp46);
-    let tmp223 = y * tmp30;
-    let tmp224 = tmp223 * (tmp10 * tmp219);
-    let tmp225 = z - tmp58;
-    let tmp226 = tmp30 * (tmp92 + x * tmp225) + tmp91 * 6.0 - 3.0 * tmp90;
-    let tmp227 = tmp2 * tmp35;
-    let tmp228 = (0.25 * (x * tmp30) - 0.375 * (tmp35 * tmp46)) * tmp227;
-    let tmp229 = tmp16
-        * (z * tmp217
-            + tmp25
-                * (tmp216 * tmp218
-                    - tmp7
-                        * (8.0
-                            * (tmp25
-                                * (0.25
-                                    * (tmp29
-                                        * (tmp55 * tmp220
-                                            + tmp14
-                                                * (tmp16 * (tmp104 + 0.5 * (tmp8 * tmp221)) - tmp66)))
-                                    - tmp55 * tmp222)) - tmp224)))
-        + 6.0 * (tmp25 * (tmp24 * tmp66 + tmp214)) - tmp52 * tmp115 * 0.75
-        + tmp123 * tmp226 + 2.0 * (tmp34 * tmp136 - 4.0 * (tmp81 * tmp228));
-    let tmp230 = tmp206 - 2.0 * (tmp29 * (tmp56 * tmp198 + tmp201)) - 0.5 * tmp229;
-    let tmp231 = tmp25
-        * (tmp148
-            + (tmp191
-                - tmp29
-                    * (tmp193
-                        + tmp16
-                            * (tmp196 + tmp25 * (tmp147 + tmp7 * (tmp194 - tmp146))))));
-    let tmp232 = tmp96 * tmp231;
-    let tmp233 = tmp23
-        * (0.5 * (tmp162 * tmp207)
-            - tmp7
-                * (tmp50 * tmp209
-                    + 0.08333333333333333
-                        * (tmp212 * (tmp54 * tmp211 + 8.0 * (tmp14 * tmp162)))));
-    let tmp234 = tmp9 * tmp233;
-    let tmp235 = tmp30 * tmp162;
-    let tmp236 = tmp77 + tmp235;
-    let tmp237 = x * tmp14;
-    let tmp238 = z * tmp69;
-    let tmp239 = x - tmp27 * 4.0;
-    let tmp240 = tmp9 + tmp7 * tmp239;
-    let tmp241 = y * tmp24;
-    let tmp242 = 0.75 * (tmp10 * tmp241) - 0.375 * (tmp14 * tmp51);
-    let tmp243 = tmp30 * (tmp62 + y * tmp225) + tmp57 * 6.0 - 3.0 * tmp53;
-    let tmp244 = tmp227 * (0.25 * tmp223 - 0.375 * (tmp35 * tmp51));
-    let tmp245 = 2.0 * (tmp139 * tmp154 + 4.0 * (tmp143 * tmp244))
-        - (tmp16
-            * (z * (x * tmp236 + 1.5 * (y * tmp46))
-                + tmp25
-                    * (tmp236 * tmp237
-                        - tmp7
-                            * (8.0
-                                * (tmp25
-                                    * (0.25
-                                        * (tmp29
-                                            * (tmp17 * tmp238
-                                                + tmp14
-                                                    * (tmp67 + tmp16 * (tmp163 + 0.5 * (tmp54 * tmp240)))))
-                                        - tmp9 * tmp242)) - tmp224)))
-            - 6.0 * (tmp25 * (tmp24 * tmp67 - tmp234)) - 0.75 * (tmp52 * tmp172)
-            + tmp129 * tmp243);
-    let tmp246 = tmp206 + 2.0 * (tmp29 * (tmp26 * tmp232 - tmp201)) + 0.5 * tmp245;
-    let tmp247 = tmp230 + tmp246;
-    let tmp248 = 3.0 * tmp213;
-    let tmp249 = tmp24 * tmp38;
-    let tmp250 = z * tmp30;
-    let tmp251 = tmp29 + x * (tmp215 + 3.0 * tmp46);
-    let tmp252 = tmp25
-        * (tmp9 * (tmp248 - 2.0 * (tmp96 * (tmp29 * tmp34))) - 3.0 * tmp249)
-        + tmp139 * tmp197
-        + (tmp52 * (tmp199 * (tmp29 * tmp49) + 1.5 * tmp118) + tmp137 * tmp205)
-        + 0.5 * (tmp129 * tmp226 - tmp88 * tmp202)
-        + 2.0
-            * (tmp16
-                * (tmp25
-                    * (0.25 * (tmp14 * (tmp29 + x * tmp216))
-                        - tmp7
-                            * (2.0
-                                * (tmp25
-                                    * (0.25
-                                        * (tmp29
-                                            * (tmp9 * tmp220
-                                                + tmp14
-                                                    * (tmp38 + tmp16 * (tmp9 * tmp99 + 0.5 * (tmp8 * tmp240)))))
-                                        - tmp9 * tmp222)) - 0.25 * (tmp8 * tmp8 * tmp250)))
-                    + 0.25 * (z * tmp251)) - tmp127 * tmp204) - 4.0 * (tmp143 * tmp228);
-    let tmp253 = j1 * tmp252;
-    let tmp254 = tmp35 * tmp35;
-    let tmp255 = tmp254 + 2.0 * tmp25;
-    let tmp256 = 8.0 * tmp244
-        + 4.0
-            * (tmp25
-                * (tmp29 * tmp157
-                    - z
-                        * (3.0 * (tmp24 * tmp157)
-                            - 0.5 * (tmp31 * (y * tmp35 - tmp55 * tmp255)))));
-    let tmp257 = z * 4.0;
-    let tmp258 = tmp16 * (tmp4 * tmp14) + tmp7 * (tmp257 - 6.0 * (tmp14 * tmp36));
-    let tmp259 = tmp16 * tmp258;
-    let tmp260 = tmp22
-        * (0.25
-            * (tmp7
-                * (tmp12
+    let tmp5 = tmp2 * tmp3 + tmp4 * tmp4 * 0.25;
+    let tmp6 = tmp5.sqrt();
+    let tmp7 = tmp6 + tmp4 * 0.5;
+    let tmp8 = tmp7.sqrt();
+    let tmp9 = x * tmp8;
+    let tmp10 = tmp9 + y * a;
+    let tmp11 = 1.0 / tmp6;
+    let tmp12 = tmp3 + tmp7;
+    let tmp13 = z * tmp12;
+    let tmp14 = tmp7 * tmp11;
+    let tmp15 = z * tmp3 + tmp13 * tmp14;
+    let tmp16 = tmp15 * 1.3333333333333333;
+    let tmp17 = tmp13 * 2.0;
+    let tmp18 = 1.0 / tmp8;
+    let tmp19 = tmp11 * tmp11;
+    let tmp20 = M * tmp19;
+    let tmp21 = tmp18 * tmp20;
+    let tmp22 = (tmp16 - tmp17) * tmp21;
+    let tmp23 = 1.0 / tmp12;
+    let tmp24 = tmp10 * tmp23;
+    let tmp25 = tmp8 * tmp24;
+    let tmp26 = x * 0.5;
+    let tmp27 = tmp13 * tmp20;
+    let tmp28 = tmp23 * tmp23;
+    let tmp29 = tmp10 * tmp28;
+    let tmp30 = (tmp10 * tmp22 * 0.375 - (tmp26 - tmp25) * tmp27) * tmp29;
+    let tmp31 = 0.5 * (tmp8 * (2.0 + tmp0 * tmp11));
+    let tmp32 = tmp11 * tmp31;
+    let tmp33 = tmp7 * tmp23;
+    let tmp34 = tmp19 * (0.5 + tmp33);
+    let tmp35 = x * tmp20;
+    let tmp36 = tmp8 * (1.5 - tmp14);
+    let tmp37 = tmp36 * 0.6666666666666666;
+    let tmp38 = tmp35 * tmp37;
+    let tmp39 = tmp10 * tmp18;
+    let tmp40 = z * tmp23;
+    let tmp41 = (2.0 * (M * (tmp32 - tmp34 * (x * tmp10))) + tmp38 * tmp39 * 3.0) * tmp40
+        + 2.0 * tmp30;
+    let tmp42 = tmp13 * tmp23;
+    let tmp43 = z + tmp42;
+    let tmp44 = y * tmp8;
+    let tmp45 = tmp44 - x * a;
+    let tmp46 = tmp28 * tmp45;
+    let tmp47 = tmp8 * tmp13;
+    let tmp48 = tmp46 * tmp47;
+    let tmp49 = y * tmp20;
+    let tmp50 = tmp37 * tmp49;
+    let tmp51 = z * tmp18;
+    let tmp52 = tmp50 * tmp51;
+    let tmp53 = tmp23 * tmp45;
+    let tmp54 = tmp22 * tmp53;
+    let tmp55 = tmp20 * (0.5 * (y * tmp43) - tmp48) - 1.5 * (tmp52 + 0.5 * tmp54);
+    let tmp56 = x * tmp45;
+    let tmp57 = y * tmp10;
+    let tmp58 = tmp56 - tmp57;
+    let tmp59 = tmp18 * tmp18;
+    let tmp60 = 1.0 / (tmp12 * (tmp5 * tmp59));
+    let tmp61 = y * tmp11;
+    let tmp62 = tmp8 * tmp61;
+    let tmp63 = 0.5 * (x * tmp62);
+    let tmp64 = a - tmp63;
+    let tmp65 = a + tmp63;
+    let tmp66 = tmp64 + tmp65;
+    let tmp67 = tmp8 * M;
+    let tmp68 = tmp38 * tmp45;
+    let tmp69 = tmp10 * tmp50;
+    let tmp70 = tmp23
+        * (0.5 * ((tmp58 * tmp60 + tmp11 * tmp66) * tmp67) + (tmp69 - tmp68) * 0.75);
+    let tmp71 = tmp50 * 0.75;
+    let tmp72 = 0.5 * (tmp51 * tmp55) + tmp71 - tmp24 * tmp70;
+    let tmp73 = tmp11 * M;
+    let tmp74 = z * tmp73;
+    let tmp75 = 0.5 * tmp55;
+    let tmp76 = tmp75 - tmp72 * tmp74;
+    let tmp77 = tmp19 * (tmp8 * tmp8);
+    let tmp78 = tmp8 * (tmp11 + 0.6666666666666666 * ((tmp14 - 2.75) * tmp77));
+    let tmp79 = 1.5
+        * (tmp8 * (0.6666666666666666 + tmp11 * (tmp4 * 0.16666666666666666 - tmp7)));
+    let tmp80 = x * tmp79;
+    let tmp81 = tmp11 - 0.6666666666666666 * (tmp7 * tmp19);
+    let tmp82 = x * tmp78 + 0.5 * (tmp80 * tmp81);
+    let tmp83 = tmp49 * tmp82;
+    let tmp84 = tmp64 + 0.5 * tmp65;
+    let tmp85 = 1.0 - 1.3333333333333333 * tmp33;
+    let tmp86 = 1.5 * (tmp11 * (tmp56 * tmp85 - tmp57 * tmp85));
+    let tmp87 = 2.0 * tmp84;
+    let tmp88 = y * tmp31;
+    let tmp89 = tmp45 - tmp88;
+    let tmp90 = tmp11 * tmp58;
+    let tmp91 = tmp69 * 0.75;
+    let tmp92 = 1.5 * tmp68 - tmp91;
+    let tmp93 = 0.75 * (tmp38 * tmp57);
+    let tmp94 = tmp11 * tmp65;
+    let tmp95 = y * tmp77;
+    let tmp96 = tmp24 * tmp95;
+    let tmp97 = tmp29 * (tmp91 + tmp67 * (tmp94 - tmp96));
+    let tmp98 = tmp10 * tmp11;
+    let tmp99 = x * tmp77;
+    let tmp100 = tmp24 * tmp99;
+    let tmp101 = tmp10 * tmp38;
+    let tmp102 = 2.0 * tmp97
+        - tmp28
+            * (3.0 * (tmp45 * tmp101)
+                - 2.0 * (tmp67 * (tmp64 * tmp98 + tmp45 * (2.0 * tmp100 - tmp32))));
+    let tmp103 = tmp45 * tmp72;
+    let tmp104 = tmp29 * tmp47;
+    let tmp105 = tmp38 * tmp51;
+    let tmp106 = tmp22 * tmp24;
+    let tmp107 = tmp20 * (0.5 * (x * tmp43) - tmp104) - 1.5 * (tmp105 + 0.5 * tmp106);
+    let tmp108 = tmp53 * tmp70;
+    let tmp109 = tmp38 * 0.75;
+    let tmp110 = tmp108 + 0.5 * (tmp51 * tmp107) + tmp109;
+    let tmp111 = tmp10 * tmp97;
+    let tmp112 = tmp8 * tmp73;
+    let tmp113 = tmp36 * 0.3333333333333333;
+    let tmp114 = tmp20 * (x * tmp82 + tmp113);
+    let tmp115 = tmp45 * tmp114;
+    let tmp116 = tmp31 * tmp50;
+    let tmp117 = tmp115 - 0.5 * tmp116;
+    let tmp118 = tmp71 + tmp72 * tmp112;
+    let tmp119 = tmp67 * (tmp100 - tmp32);
+    let tmp120 = 0.75 * tmp101;
+    let tmp121 = tmp23 * (tmp120 - 0.5 * tmp119);
+    let tmp122 = tmp109 + tmp110 * tmp112;
+    let tmp123 = tmp56 + tmp57;
+    let tmp124 = tmp65 - tmp64;
+    let tmp125 = 0.75 * (tmp68 + tmp69);
+    let tmp126 = tmp23 * (0.5 * (tmp67 * (tmp60 * tmp123 - tmp11 * tmp124)) - tmp125);
+    let tmp127 = tmp24 * tmp112;
+    let tmp128 = tmp70 + tmp72 * tmp127;
+    let tmp129 = tmp29 * (tmp120 - tmp119);
+    let tmp130 = tmp23 * tmp112;
+    let tmp131 = tmp45 * tmp130;
+    let tmp132 = tmp70 - tmp110 * tmp131;
+    let tmp133 = tmp68 * 0.75;
+    let tmp134 = tmp46 * (tmp67 * (tmp53 * tmp99 + tmp11 * tmp64) - tmp133);
+    let tmp135 = 0.5 * tmp107;
+    let tmp136 = tmp135 - tmp74 * tmp110;
+    let tmp137 = z * tmp7;
+    let tmp138 = 0.5 * tmp13;
+    let tmp139 = tmp137 + tmp138;
+    let tmp140 = tmp13 * tmp25;
+    let tmp141 = 2.0 * tmp140;
+    let tmp142 = tmp45 * (x * tmp139 - tmp141);
+    let tmp143 = tmp57 * tmp139;
+    let tmp144 = z * tmp11;
+    let tmp145 = tmp24 * tmp45;
+    let tmp146 = 0.375 * (tmp22 * tmp145);
+    let tmp147 = tmp23
+        * (0.5
+            * (M
+                * (tmp19 * (tmp23 * (tmp142 + tmp143) + 0.5 * (z * tmp123))
+                    - tmp124 * tmp144)) - tmp51 * tmp125 - tmp146);
+    let tmp148 = tmp128 * tmp129
+        - tmp23
+            * (tmp33
+                * (0.5 * (tmp20 * (tmp8 * (x * (tmp86 - tmp87) + tmp89) + tmp80 * tmp90))
+                    - tmp11 * (tmp93 - x * tmp92))
+                + (tmp110 * tmp111 + 0.5 * (tmp102 * tmp103)) * tmp112
+                + 1.5 * (tmp10 * tmp83 - (tmp117 - tmp38 * tmp84))) - tmp136 * tmp147
+        - (tmp122 * tmp126 + tmp132 * tmp134) - 0.5 * (tmp41 * tmp76)
+        - 2.0 * (tmp118 * tmp121);
+    let tmp149 = j1 * tmp148;
+    let tmp150 = tmp8 * tmp53;
+    let tmp151 = y * 0.5;
+    let tmp152 = tmp46 * (0.375 * (tmp22 * tmp45) - tmp27 * (tmp151 - tmp150));
+    let tmp153 = 0.5 * (tmp8 * (2.0 + tmp1 * tmp11));
+    let tmp154 = tmp11 * tmp153;
+    let tmp155 = tmp45 * tmp50;
+    let tmp156 = tmp40
+        * (2.0 * (M * (tmp154 - tmp45 * (y * tmp34))) + 3.0 * (tmp18 * tmp155))
+        + 2.0 * tmp152;
+    let tmp157 = y * tmp79;
+    let tmp158 = y * tmp78 + 0.5 * (tmp81 * tmp157);
+    let tmp159 = tmp35 * tmp158;
+    let tmp160 = tmp64 + 2.0 * tmp65;
+    let tmp161 = x * tmp153;
+    let tmp162 = tmp10 - tmp161;
+    let tmp163 = x * tmp155;
+    let tmp164 = tmp28
+        * (2.0 * (tmp67 * (tmp98 * tmp153 + tmp45 * (tmp94 - 2.0 * tmp96)))
+            + 3.0 * (tmp10 * tmp155)) + 2.0 * tmp134;
+    let tmp165 = tmp38 * tmp153;
+    let tmp166 = tmp20 * (tmp113 + y * tmp158);
+    let tmp167 = tmp10 * tmp166;
+    let tmp168 = tmp165 - 2.0 * tmp167;
+    let tmp169 = tmp67 * (tmp53 * tmp95 - tmp154);
+    let tmp170 = 0.75 * tmp155;
+    let tmp171 = tmp23 * (0.5 * tmp169 - tmp170);
+    let tmp172 = tmp46 * (tmp169 - tmp170);
+    let tmp173 = tmp132 * tmp172 - tmp76 * tmp147
+        - (tmp97 * tmp128
+            + (tmp23
+                * (1.5 * (tmp45 * tmp159) + 0.75 * (tmp168 - tmp50 * tmp160)
+                    - (tmp33
+                        * (tmp11 * (y * (tmp133 - 1.5 * tmp69) + 0.75 * tmp163)
+                            + 0.5
+                                * (tmp20
+                                    * (tmp8 * (y * (tmp86 - tmp160) - tmp162)
+                                        + tmp90 * tmp157)))
+                        + tmp112
+                            * (tmp103 * tmp134 + 0.5 * (tmp164 * (tmp10 * tmp110)))))
+                + tmp118 * tmp126)) + 2.0 * (tmp122 * tmp171) - 0.5 * (tmp136 * tmp156);
+    let tmp174 = j2 * tmp173;
+    let tmp175 = tmp22 * tmp51;
+    let tmp176 = 0.375 * tmp175;
+    let tmp177 = 0.75 * (tmp23 * (tmp101 + tmp155)) - tmp176;
+    let tmp178 = tmp109 - tmp127 * tmp177;
+    let tmp179 = tmp71 - tmp131 * tmp177;
+    let tmp180 = tmp22 * 0.375;
+    let tmp181 = tmp74 * tmp177 + tmp180;
+    let tmp182 = tmp134 * tmp179 + tmp112 * (tmp126 * tmp177 + tmp72 * tmp108)
+        - tmp97 * tmp178 - tmp147 * tmp181 + (1.5 * tmp83 + 0.75 * (tmp38 * tmp118))
+        - 0.5 * (tmp76 * tmp107);
+    let tmp183 = j0 * tmp182;
+    let tmp184 = tmp138 - tmp137;
+    let tmp185 = 0.5 * (z * tmp58);
+    let tmp186 = tmp66 * tmp144;
+    let tmp187 = 0.75 * (tmp51 * (tmp68 - tmp69));
+    let tmp188 = tmp23
+        * (tmp187
+            + 0.5
+                * (M
+                    * (tmp19
+                        * (tmp23 * (tmp143 - tmp45 * (tmp141 - x * tmp184)) - tmp185)
+                        - tmp186)) - tmp146);
+    let tmp189 = tmp8 * tmp72;
+    let tmp190 = tmp53 * tmp189;
+    let tmp191 = tmp180 + 0.5 * (tmp23 * (tmp10 * tmp107 + tmp45 * tmp55));
+    let tmp192 = z * tmp191;
+    let tmp193 = tmp147 * tmp192;
+    let tmp194 = tmp131 * tmp191 - tmp75;
+    let tmp195 = tmp180 + tmp112 * tmp191;
+    let tmp196 = tmp127 * tmp191 - tmp135;
+    let tmp197 = tmp134 * tmp194 - (tmp126 * tmp195 + tmp97 * tmp196);
+    let tmp198 = tmp8 * tmp42;
+    let tmp199 = tmp180 + 0.5 * (tmp20 * tmp198);
+    let tmp200 = tmp11 * tmp18;
+    let tmp201 = tmp8 * (tmp144 + tmp19 * (tmp16 - tmp13)) - (tmp15 - tmp13) * tmp200;
+    let tmp202 = tmp7 * (tmp13 * 12.0 + tmp137 * 8.0);
+    let tmp203 = 1.0 / (tmp6 * (tmp8 * (1.0 / tmp13)));
+    let tmp204 = tmp20
+        * (x * tmp201
+            - tmp18
+                * (tmp19 * (x * tmp202 + tmp47 * tmp80 * 8.0) * 0.08333333333333333
+                    - tmp80 * tmp203));
+    let tmp205 = tmp45 * tmp204;
+    let tmp206 = 0.75 * tmp205;
+    let tmp207 = tmp7 * tmp22;
+    let tmp208 = tmp53 * tmp207;
+    let tmp209 = y * tmp18;
+    let tmp210 = tmp53 - 0.5 * tmp209;
+    let tmp211 = tmp13 * tmp210;
+    let tmp212 = 2.0 * tmp42;
+    let tmp213 = tmp8 * (z - tmp212);
+    let tmp214 = y * tmp13;
+    let tmp215 = tmp7 * (y * z - tmp23 * (tmp214 + 2.0 * (tmp45 * tmp213)));
+    let tmp216 = z - tmp42;
+    let tmp217 = 1.5 * tmp105 - tmp20 * (tmp104 + 0.5 * (x * tmp216)) - 0.75 * tmp106;
+    let tmp218 = tmp18 * tmp38;
+    let tmp219 = tmp2 * tmp18;
+    let tmp220 = (tmp35 - 1.5 * tmp218) * tmp219;
+    let tmp221 = tmp118 * tmp217
+        - (tmp11
+            * (tmp51 * (y * (tmp109 + 0.5 * (tmp20 * tmp80)) + 0.75 * (x * tmp50))
+                + tmp23
+                    * (0.75 * (x * tmp208)
+                        - tmp20
+                            * (tmp80 * tmp211 - 0.5 * (x * (tmp215 - tmp45 * tmp198)))
+                        - 1.5 * (tmp38 * tmp211)))
+            + 2.0 * (tmp23 * (tmp64 * tmp199 + tmp206)) - 3.0 * (tmp51 * tmp83))
+        - (tmp76 * tmp220 - 2.0 * (tmp30 * tmp128));
+    let tmp222 = tmp73 * (tmp193 - tmp188 * tmp190) + tmp197 + 0.5 * tmp221;
+    let tmp223 = tmp23
+        * (tmp146 + tmp187
+            - 0.5
+                * (M * (tmp186 + tmp19 * (tmp185 + tmp23 * (tmp142 + tmp57 * tmp184)))));
+    let tmp224 = tmp110 * tmp223;
+    let tmp225 = tmp20
+        * (y * tmp201
+            - tmp18
+                * (0.08333333333333333 * (tmp19 * (y * tmp202 + 8.0 * (tmp47 * tmp157)))
+                    - tmp157 * tmp203));
+    let tmp226 = tmp10 * tmp225;
+    let tmp227 = tmp13 * tmp18;
+    let tmp228 = x * tmp227;
+    let tmp229 = x * tmp18;
+    let tmp230 = tmp229 - 2.0 * tmp24;
+    let tmp231 = x * z;
+    let tmp232 = x * tmp13;
+    let tmp233 = tmp7 * (tmp231 - tmp23 * (tmp232 + 2.0 * (tmp10 * tmp213)));
+    let tmp234 = 1.5 * tmp52 - tmp20 * (tmp48 + 0.5 * (y * tmp216)) - tmp54 * 0.75;
+    let tmp235 = tmp219 * (tmp49 - 1.5 * (tmp18 * tmp50));
+    let tmp236 = tmp122 * tmp234
+        - (tmp11
+            * (tmp51 * (x * (tmp71 + 0.5 * (tmp20 * tmp157)) + 0.75 * (y * tmp38))
+                + 0.5
+                    * (tmp23
+                        * (tmp20 * (tmp230 * (tmp13 * tmp157) + y * (tmp233 - tmp140))
+                            + tmp24 * (1.5 * (y * tmp207) - 3.0 * (tmp13 * tmp50))
+                            + 1.5 * (tmp50 * tmp228))))
+            + 2.0 * (tmp23 * (0.75 * tmp226 - tmp65 * tmp199)) - 3.0 * (tmp51 * tmp159))
+        - (tmp136 * tmp235 + 2.0 * (tmp132 * tmp152));
+    let tmp237 = tmp197 + tmp73 * (tmp193 + tmp25 * tmp224) + 0.5 * tmp236;
+    let tmp238 = tmp222 + tmp237;
+    let tmp239 = tmp13 * tmp24;
+    let tmp240 = tmp18 * tmp80;
+    let tmp241 = tmp24 * tmp207;
+    let tmp242 = tmp22 * tmp31;
+    let tmp243 = tmp8 * tmp23;
+    let tmp244 = x * tmp11;
+    let tmp245 = tmp38 * tmp244;
+    let tmp246 = 1.5 * tmp114;
+    let tmp247 = tmp129 * tmp196
+        + (tmp23
+            * (0.5
+                * (tmp27 * (0.5 - tmp31 * tmp243) + 1.5 * (tmp10 * tmp204)
+                    - tmp11
+                        * (M
+                            * (tmp19
+                                * (tmp80 * tmp239
+                                    - 0.5 * (x * (tmp233 - tmp13 * (tmp25 - tmp240))))
+                                + 2.0 * (tmp110 * (tmp30 * (tmp8 * tmp10))))
+                            - 0.75 * (x * (tmp241 + tmp38 * tmp227))
+                            + 1.5 * (tmp38 * tmp239))) - 0.375 * tmp242)
+            + z
+                * (0.5
+                    * (M
+                        * (tmp191 * (tmp11 * tmp41)
+                            + 0.5 * (tmp19 * (1.0 + tmp240 * tmp244))))
+                    - tmp18 * (tmp246 - 0.75 * tmp245)) - tmp132 * tmp188)
+        - 0.5 * (tmp122 * tmp217 + (tmp102 * tmp194 - tmp136 * tmp220))
+        - 2.0 * (tmp121 * tmp195);
+    let tmp248 = j1 * tmp247;
+    let tmp249 = z * tmp13;
+    let tmp250 = tmp19 * tmp249;
+    let tmp251 = tmp59 * tmp250;
+    let tmp252 = 1.5 * tmp175 - M * (tmp11 * 2.0 - tmp251);
+    let tmp253 = tmp59 + 2.0 * tmp23;
+    let tmp254 = tmp235
+        - tmp23
+            * (1.5 * (tmp45 * tmp175)
+                - M * (tmp250 * (tmp209 - tmp45 * tmp253) + 2.0 * (tmp11 * tmp45)));
+    let tmp255 = tmp220
+        - tmp23
+            * (1.5 * (tmp10 * tmp175)
+                - M * (tmp250 * (tmp229 - tmp10 * tmp253) + 2.0 * tmp98));
+    let tmp256 = tmp4 * tmp203 + tmp8 * (z - 1.5 * (tmp11 * tmp13)) * 4.0;
+    let tmp257 = x * tmp256;
+    let tmp258 = tmp13 * (tmp18 - tmp243 * 4.0) + 0.5 * tmp256;
+    let tmp259 = z * (tmp18 * tmp59);
+    let tmp260 = tmp22 * tmp23;
+    let tmp261 = 2.0 * (tmp12 + tmp11 * tmp249);
+    let tmp262 = tmp8 * tmp261;
+    let tmp263 = tmp29 * tmp262;
+    let tmp264 = 1.0 + 0.5 * (tmp23 * tmp261);
+    let tmp265 = tmp19 * (tmp8 * (tmp15 * 8.0 - tmp13 * 16.0) - tmp7 * tmp256)
+        - 1.5 * (tmp11 * (tmp18 * (tmp15 * 4.0 - tmp13 * 8.0) - tmp256));
+    let tmp266 = tmp35 * tmp265;
+    let tmp267 = tmp8 * tmp256;
+    let tmp268 = tmp21
+        * ((tmp17 + 0.3333333333333333 * tmp267) * (tmp13 * tmp19) - tmp261
+            + tmp3 * 1.3333333333333333
+            - 0.6666666666666666
+                * (tmp200
+                    * (4.0 * (tmp18 * (tmp15 * tmp15))
+                        - 0.75
+                            * (tmp13 * (4.0 * (tmp18 * (tmp15 * 2.0 - tmp13)) - tmp256)))
+                    - tmp14 * tmp261));
+    let tmp269 = tmp51 * (M * (tmp11 - 0.5 * tmp251) - tmp176);
+    let tmp270 = tmp136 * tmp269
+        + (tmp18 * (tmp109 + 0.125 * (z * tmp266)) + tmp30 * tmp196 - tmp188 * tmp194)
+        + 0.5
+            * (tmp195 * tmp217
+                - (tmp122 * tmp252 - tmp132 * tmp254
+                    - tmp11
+                        * (M
+                            * (tmp192 * tmp220 - tmp255 * (tmp25 * tmp110)
+                                + tmp19
+                                    * (tmp42
+                                        * (4.0 * (tmp23 * (tmp10 * tmp258 + 2.0 * tmp232))
+                                            - tmp18 * tmp257) - tmp51 * tmp257) * 0.125)
+                            - 0.75 * (tmp13 * (tmp38 * tmp259 - tmp230 * tmp260))
+                            + 0.375 * (x * tmp175)))) + 0.375 * (tmp24 * tmp268)
+        - 0.25 * (tmp20 * (x * tmp264 - tmp263));
+    let tmp271 = j3 * tmp270;
+    let tmp272 = tmp8 * tmp177;
+    let tmp273 = tmp30 * tmp178 - tmp179 * tmp188 - tmp70 * tmp194
+        + 0.75 * (tmp204 - tmp38 * tmp195)
+        - 0.5 * (tmp73 * (tmp217 * tmp272 + tmp107 * tmp192) + tmp181 * tmp220);
+    let tmp274 = j0 * tmp273;
+    let tmp275 = 0.5 * (tmp221 - tmp236) - tmp130 * (tmp103 * tmp188 + tmp10 * tmp224);
+    let tmp276 = tmp222 + tmp275;
+    let tmp277 = tmp112 * tmp177;
+    let tmp278 = tmp246 + 0.5 * (tmp102 * tmp179 + tmp41 * tmp181 - tmp107 * tmp136)
+        + 0.75 * (tmp38 * tmp122) - 2.0 * (tmp121 * tmp277)
+        - (tmp129 * tmp178 + tmp70 * tmp132);
+    let tmp279 = k0 * (j3 * tmp273 + (j1 * tmp278 + j2 * tmp182))
+        - k1 * (j0 * tmp278 + (tmp148 * j2 - j3 * tmp247));
+    let tmp280 = tmp45 * tmp152;
+    let tmp281 = tmp18 * tmp157;
+    let tmp282 = tmp22 * tmp153;
+    let tmp283 = 0.375 * tmp282;
+    let tmp284 = tmp50 * tmp61;
+    let tmp285 = 1.5 * tmp166;
+    let tmp286 = tmp23
+        * (0.5
+            * (tmp27 * (0.5 - tmp153 * tmp243) + 1.5 * (tmp45 * tmp225)
+                - tmp11
+                    * (M
+                        * (2.0 * (tmp189 * tmp280)
+                            - tmp19
+                                * (0.5 * (y * (tmp215 - tmp13 * (tmp150 - tmp281)))
+                                    - tmp157 * (tmp42 * tmp45)))
+                        - 0.75 * (y * (tmp208 + tmp50 * tmp227))
+                        + 1.5 * (tmp42 * tmp155))) - tmp283)
+        + z
+            * (0.5
+                * (M
+                    * (tmp191 * (tmp11 * tmp156)
+                        + 0.5 * (tmp19 * (1.0 + tmp157 * (tmp18 * tmp61)))))
+                - tmp18 * (tmp285 - 0.75 * tmp284)) - tmp128 * tmp223 - tmp172 * tmp194
+        + 0.5 * (tmp164 * tmp196 + tmp76 * tmp235 - tmp118 * tmp234)
+        + 2.0 * (tmp171 * tmp195);
+    let tmp287 = j2 * tmp286;
+    let tmp288 = y * tmp256;
+    let tmp289 = tmp46 * tmp262;
+    let tmp290 = tmp49 * tmp265;
+    let tmp291 = tmp76 * tmp269
+        + (tmp152 * tmp194 + (tmp18 * (tmp71 + 0.125 * (z * tmp290)) + tmp196 * tmp223))
+        + 0.5
+            * (tmp195 * tmp234
+                - (tmp118 * tmp252 + tmp128 * tmp255
+                    - tmp11
+                        * (M
+                            * (tmp192 * tmp235 - tmp190 * tmp254
+                                + 0.125
+                                    * (tmp19
+                                        * (tmp42
+                                            * (4.0 * (tmp23 * (tmp45 * tmp258 + 2.0 * tmp214))
+                                                - tmp18 * tmp288) - tmp51 * tmp288)))
+                            - tmp13 * (0.75 * (tmp50 * tmp259) + 1.5 * (tmp210 * tmp260))
+                            + 0.375 * (y * tmp175)))) + 0.375 * (tmp53 * tmp268)
+        - 0.25 * (tmp20 * (y * tmp264 - tmp289));
+    let tmp292 = j3 * tmp291;
+    let tmp293 = tmp70 * tmp196 + (tmp178 * tmp223 + tmp152 * tmp179)
+        + 0.75 * (tmp225 - tmp50 * tmp195)
+        - 0.5 * (tmp73 * (tmp234 * tmp272 + tmp55 * tmp192) + tmp181 * tmp235);
+    let tmp294 = j0 * tmp293;
+    let tmp295 = tmp237 - tmp275;
+    let tmp296 = tmp172 * tmp179 - tmp70 * tmp128
+        + (tmp285 + 0.5 * (tmp156 * tmp181 - tmp164 * tmp178 - tmp55 * tmp76)
+            + 0.75 * (tmp50 * tmp118) + 2.0 * (tmp171 * tmp277));
+    let tmp297 = k0 * (j3 * tmp293 + (j1 * tmp182 + j2 * tmp296))
+        + k2 * (j3 * tmp286 - (j0 * tmp296 + j1 * tmp173));
+    let tmp298 = tmp181 * tmp269
+        + 0.5
+            * (tmp252 * tmp277 - tmp178 * tmp255 - tmp179 * tmp254
+                + (tmp107 * tmp196 + tmp55 * tmp194))
+        + 0.375 * (tmp22 * tmp195 - tmp268);
+    let tmp299 = k0 * (j3 * tmp298 + (j1 * tmp273 + j2 * tmp293));
+    let tmp300 = k3 * (j1 * tmp270 + j2 * tmp291 - j0 * tmp298);
+    let tmp301 = k3 * (tmp299 + tmp300)
+        + (k1
+            * (tmp279
+                + (k2 * (tmp149 - (j3 * tmp238 - tmp174) - 2.0 * tmp183)
+                    + k3 * (j2 * tmp276 - tmp248 - tmp271 - 2.0 * tmp274)))
+            + k2 * (k3 * (j1 * tmp295 - tmp287 - tmp292 - 2.0 * tmp294) + tmp297));
+    let tmp302 = tmp51 * tmp147 - tmp126 - tmp23 * (tmp111 - tmp45 * tmp134);
+    let tmp303 = tmp126 - tmp112 * tmp302;
+    let tmp304 = 0.5 * (tmp217 + tmp51 * tmp220)
+        - tmp23 * (tmp45 * tmp188 - tmp10 * tmp30);
+    let tmp305 = tmp30 - tmp127 * tmp304;
+    let tmp306 = 0.5 * tmp220 - tmp74 * tmp304;
+    let tmp307 = tmp112 * tmp304 + 0.5 * tmp217;
+    let tmp308 = tmp97 + tmp127 * tmp302;
+    let tmp309 = tmp188 + tmp131 * tmp304;
+    let tmp310 = tmp134 - tmp131 * tmp302;
+    let tmp311 = tmp147 - tmp74 * tmp302;
+    let tmp312 = tmp10 * tmp157;
+    let tmp313 = tmp45 * tmp80;
+    let tmp314 = tmp312 - tmp313;
+    let tmp315 = tmp20 * tmp314;
+    let tmp316 = tmp162 + y * tmp160;
+    let tmp317 = tmp1 * tmp19;
+    let tmp318 = tmp19 * (tmp44 + tmp157);
+    let tmp319 = tmp8 * tmp11;
+    let tmp320 = tmp9 * (tmp11 + tmp317) + tmp80 * tmp317 - x * (y * tmp318 + tmp319);
+    let tmp321 = y * tmp7;
+    let tmp322 = tmp8 * tmp45;
+    let tmp323 = tmp10 * tmp44;
+    let tmp324 = x * y;
+    let tmp325 = 1.0 - tmp33 * 6.0;
+    let tmp326 = 16.0 * (tmp7 * tmp324);
+    let tmp327 = (tmp313 + (0.5 * (tmp8 * (tmp56 * tmp325 - tmp57 * tmp325)) - tmp312))
+        * 32.0;
+    let tmp328 = 2.0 - tmp33 * 4.0;
+    let tmp329 = tmp7 * (z * tmp328 - tmp212);
+    let tmp330 = z * tmp8;
+    let tmp331 = tmp227 + 2.0 * tmp330;
+    let tmp332 = tmp65 + 2.0 * tmp64;
+    let tmp333 = tmp38 * tmp330;
+    let tmp334 = tmp50 * tmp330;
+    let tmp335 = tmp205 - tmp226;
+    let tmp336 = 0.25 * tmp227;
+    let tmp337 = tmp172 * tmp309
+        + (tmp152 * tmp310
+            + tmp23
+                * (z
                     * (tmp18
-                        - tmp15
-                            * (2.6666666666666665 * (tmp7 * (tmp208 - tmp259 * 0.125))
-                                - tmp20 * 5.333333333333333)) - 0.25 * tmp259)) - tmp21);
-    let tmp261 = 6.0 * (tmp86 * tmp260);
-    let tmp262 = tmp14 * tmp14;
-    let tmp263 = z * tmp14;
-    let tmp264 = 2.0 * (tmp3 + tmp7 * (tmp7 + tmp16 * tmp263));
-    let tmp265 = tmp264 + 0.5 * (tmp14 * tmp259);
-    let tmp266 = tmp10 * tmp16;
-    let tmp267 = (tmp7
-        * (0.125 * (tmp16 * tmp265)
-            - tmp12
-                * (0.3333333333333333
-                    * (tmp7
-                        * (tmp3 - tmp12 * (tmp18 * tmp18)
-                            + 1.5
-                                * ((tmp16 * tmp262 + 0.3333333333333333 * (tmp7 * tmp265))
-                                    * tmp266))) + 0.5 * (tmp18 * tmp20)))
-        + 0.25 * (tmp111 * tmp262)) * (tmp7 * tmp22);
-    let tmp268 = 8.0 * tmp228
-        + 4.0
-            * (tmp25
-                * (tmp29 * tmp47
-                    - z
-                        * (3.0 * (tmp24 * tmp47)
-                            - 0.5 * (tmp31 * (x * tmp35 - tmp9 * tmp255)))));
-    let tmp269 = 6.0 * tmp267;
-    let tmp270 = 0.5 * (tmp31 * tmp35);
-    let tmp271 = tmp35 * (tmp29 - z * (tmp187 + tmp270));
-    let tmp272 = z * tmp254;
-    let tmp273 = (tmp29 - z * (tmp270 + tmp24 * 1.5)) * tmp272;
-    let tmp274 = x * tmp258;
-    let tmp275 = tmp25 * tmp61;
-    let tmp276 = 4.0 * tmp275 - 0.5 * tmp258;
-    let tmp277 = 2.0 * tmp237;
-    let tmp278 = tmp9 * tmp14;
-    let tmp279 = 2.0 + 0.5 * (z * tmp259);
-    let tmp280 = tmp24 * tmp25;
-    let tmp281 = tmp35 * (tmp95 - z * (tmp261 - 8.0 * (tmp203 * tmp228)))
-        + tmp34 * tmp205 - tmp197 * tmp202 - tmp26 * (tmp128 * tmp268 + tmp269)
-        - 0.5 * (tmp204 * tmp226 + tmp139 * tmp256)
-        - 2.0 * (tmp143 * tmp273 - tmp129 * tmp271)
-        - 0.25
-            * (tmp16
-                * (tmp29
-                    * (x * tmp279
-                        - tmp25
-                            * (0.5
+                        * (1.5 * (tmp45 * tmp83 - tmp50 * (tmp65 + 0.5 * tmp64))
+                            + 0.75 * tmp168
+                            - tmp11
+                                * (y * (0.375 * tmp68 - tmp91 - 0.25 * tmp315)
+                                    + 0.375 * tmp163))
+                        + 0.25 * (M * (tmp19 * tmp316 + tmp11 * tmp320)))
+                    + tmp23
+                        * (tmp20
+                            * (tmp11
+                                * (tmp45
+                                    * (tmp23
+                                        * (tmp13 * (tmp326 + tmp327)
+                                            + tmp137 * (x * (tmp321 + tmp322) - tmp323) * 32.0)
+                                        - 16.0
+                                            * (y * (z * (x * tmp7 + tmp8 * tmp80) + tmp80 * tmp227))
+                                        + 8.0 * (tmp157 * tmp228))
+                                    + 8.0 * (tmp57 * (y * tmp329 + tmp157 * tmp331)))
+                                + 16.0 * (tmp137 * tmp316)
+                                + 8.0
+                                    * (tmp13
+                                        * (y * tmp332 + (tmp10 + tmp161)
+                                            - 4.0 * (tmp243 * (tmp10 * tmp153 + tmp45 * tmp332)))))
+                            * 0.03125
+                            - (tmp45
+                                * (0.75 * (tmp22 * tmp84 + tmp335)
+                                    - tmp11
+                                        * (tmp13
+                                            * (1.5 * (tmp38 * tmp210)
+                                                + 0.375 * (tmp50 * (tmp229 - tmp24 * 4.0)))
+                                            - 0.75 * (x * (tmp208 + tmp334))
+                                            + 0.75 * (y * (tmp241 - tmp333))))
+                                + tmp10 * (tmp283 - 1.5 * (tmp284 * (tmp330 + tmp336))))))
+            - tmp223 * tmp308)
+        + 0.5
+            * (tmp234 * tmp303 + (tmp235 * tmp311 + (tmp164 * tmp305 + tmp156 * tmp306)))
+        - 2.0 * (tmp171 * tmp307);
+    let tmp338 = tmp23 * (tmp280 + tmp10 * tmp223) + 0.5 * (tmp234 + tmp51 * tmp235);
+    let tmp339 = tmp23 * (0.5 * (tmp10 * tmp164) - tmp45 * tmp172)
+        + 0.5 * (tmp51 * tmp156) + 2.0 * tmp171;
+    let tmp340 = tmp13 * tmp253;
+    let tmp341 = tmp22 * tmp42;
+    let tmp342 = tmp22 * tmp330;
+    let tmp343 = tmp268 * 0.1875 - 0.75 * (tmp11 * tmp341);
+    let tmp344 = z - tmp18 * (tmp227 - 0.25 * tmp256)
+        + 0.5 * (tmp23 * (tmp267 + 4.0 * (tmp7 * (z - tmp42 * 4.0))));
+    let tmp345 = tmp13 * tmp59;
+    let tmp346 = 8.0 * (tmp227 - tmp213);
+    let tmp347 = tmp18 * tmp256;
+    let tmp348 = tmp42 * 16.0 - tmp347;
+    let tmp349 = tmp256 + 2.0 * (tmp13 * (tmp18 - tmp243 * 6.0));
+    let tmp350 = 1.0 + 0.5 * (tmp23 * (tmp261 + tmp7 * 4.0));
+    let tmp351 = tmp19 * (tmp336 + tmp256 * 0.0625);
+    let tmp352 = 0.25 * tmp203;
+    let tmp353 = tmp23
+        * (tmp45
+            * (tmp18
+                * (z
+                    * (tmp11 * (0.375 * (y * tmp22) - 0.75 * (tmp50 * tmp340))
+                        + 0.75 * tmp225 + 0.125 * tmp290) + 1.5 * tmp50
+                    + 0.75 * (tmp61 * tmp341))
+                + 2.0 * (tmp23 * (tmp45 * tmp343 + 0.375 * (tmp61 * tmp342))))
+            + M
+                * (tmp11 * (tmp153 + z * (tmp1 * tmp351 + tmp352))
+                    + 0.03125
+                        * (tmp19
+                            * (tmp11
+                                * (y
+                                    * (4.0 * (tmp42 * (tmp45 * tmp348 - 2.0 * (y * tmp227)))
+                                        - z
+                                            * (y * tmp346 + 8.0 * (tmp45 * tmp344 - tmp157 * tmp345)))
+                                    - 2.0
+                                        * ((tmp23
+                                            * (8.0 * (tmp51 * tmp157) - 4.0 * (tmp53 * tmp349))
+                                            + 4.0 * (tmp157 * tmp259)) * (tmp13 * tmp45)))
+                                + 8.0 * (tmp249 * (tmp18 - 2.0 * (tmp153 * tmp253)))
+                                - 16.0 * (tmp45 * (y * tmp350 - tmp289)))))
+            - 0.75 * (tmp51 * (tmp282 - tmp227 * tmp284)))
+        + (tmp223 * (tmp223 - tmp127 * tmp338) + tmp152 * (tmp152 - tmp131 * tmp338))
+        - (tmp269 * (0.5 * tmp156 - tmp74 * tmp339)
+            - tmp252 * (tmp171 + 0.5 * (tmp112 * tmp339)))
+        + 0.5
+            * (tmp219
+                * (tmp20 * (1.0 - tmp61 * (tmp151 - tmp281))
+                    - 3.0 * (tmp18 * (tmp166 - tmp284)))
+                - tmp234 * (tmp112 * tmp338 + 0.5 * tmp234)
+                - (tmp255 * (0.5 * tmp164 - tmp127 * tmp339)
+                    - tmp254 * (tmp172 + tmp131 * tmp339)
+                    - tmp235 * (0.5 * tmp235 - tmp74 * tmp338)));
+    let tmp354 = tmp7 + 0.25 * tmp261;
+    let tmp355 = tmp124 * tmp249;
+    let tmp356 = 2.0 * tmp33;
+    let tmp357 = tmp18 + 2.0 * tmp243;
+    let tmp358 = tmp10 * tmp357;
+    let tmp359 = tmp51 * tmp80;
+    let tmp360 = y - tmp18 * tmp45;
+    let tmp361 = tmp223 * tmp305 - tmp152 * tmp309
+        - (tmp23
+            * (0.25
+                * (tmp20
+                    * (tmp123 + tmp59 * tmp355
+                        + 2.0
+                            * (tmp23
+                                * (tmp355
+                                    + (tmp45 * (x * tmp354 - tmp25 * tmp261)
+                                        + tmp57 * tmp354)))))
+                - (tmp18
+                    * (tmp125
+                        + z
+                            * (tmp206 + 0.125 * (tmp10 * tmp290)
+                                - 0.375 * (tmp22 * tmp124)))
+                    + tmp11
+                        * (z
+                            * (M
+                                * (tmp324 * tmp351
+                                    + 0.25
+                                        * (tmp19
+                                            * (tmp231 * (tmp44 - tmp45 * (1.0 + tmp356))
+                                                - 0.25 * (tmp288 * tmp358))))
+                                + 0.1875 * (tmp22 * (tmp56 * tmp357 + y * tmp358)))
+                            + 0.5 * (M * tmp124)
+                            + 4.0
+                                * (tmp13
+                                    * (tmp23
+                                        * (0.03125
+                                            * (tmp20
+                                                * (0.5
+                                                    * (y
+                                                        * (tmp10 * (16.0 * (tmp42 + z * (tmp33 - 0.25)) - tmp347)
+                                                            - x * (8.0 * tmp330 + tmp227 * 4.0)))
+                                                    - tmp45
+                                                        * (4.0 * tmp359
+                                                            - 2.0
+                                                                * (tmp23 * (tmp10 * tmp349 + 4.0 * (x * (tmp13 + tmp137)))
+                                                                    + x * (z - 0.25 * tmp347))))) - tmp146
+                                            - 0.25 * (tmp18 * (z * tmp125 - 0.375 * (tmp22 * tmp123))))
+                                        - 0.0625
+                                            * (tmp51
+                                                * (y * tmp35
+                                                    - tmp18
+                                                        * (tmp20 * (tmp56 + tmp80 * tmp360)
+                                                            + 1.5 * (tmp38 * tmp360 + tmp50 * (x - tmp39)))))))))
+                - 0.375 * (tmp145 * tmp268))
+            - tmp219
+                * (tmp11
+                    * (0.75 * (tmp50 * tmp229)
+                        - y * (0.25 * (tmp20 * (x - 2.0 * tmp240)) - 0.75 * tmp218))
+                    - 1.5 * (tmp18 * tmp83)) - tmp269 * tmp311)
+        - 0.5
+            * (tmp234 * tmp307
+                + (tmp255 * tmp308 - tmp252 * tmp303 - tmp254 * tmp310
+                    - tmp235 * tmp306));
+    let tmp362 = k3 * (j2 * tmp353 + (j0 * tmp291 + j1 * tmp361))
+        - k2 * (j3 * tmp353 + (j0 * tmp286 + j1 * tmp337));
+    let tmp363 = 2.0 * tmp121;
+    let tmp364 = tmp23 * (tmp10 * tmp129 - 0.5 * (tmp45 * tmp102))
+        + 0.5 * (tmp41 * tmp51) - tmp363;
+    let tmp365 = tmp112 * tmp364 - tmp363;
+    let tmp366 = tmp127 * tmp364 - tmp129;
+    let tmp367 = tmp131 * tmp364 + 0.5 * tmp102;
+    let tmp368 = 0.5 * tmp41 - tmp74 * tmp364;
+    let tmp369 = tmp89 - x * tmp332;
+    let tmp370 = tmp62 + tmp0 * tmp318 - y * (tmp319 + (tmp9 + tmp80) * (x * tmp19));
+    let tmp371 = y * tmp80;
+    let tmp372 = tmp223 * tmp366 + tmp152 * tmp367 - tmp147 * tmp306
+        - (tmp126 * tmp307
+            + tmp23
+                * (z
+                    * (0.25 * (M * (tmp19 * tmp369 + tmp11 * tmp370))
+                        - tmp18
+                            * (0.5 * (tmp11 * (tmp93 - x * (tmp92 - 0.5 * tmp315)))
+                                + 1.5 * (tmp117 - tmp10 * tmp159)
+                                - 0.75 * (tmp38 * tmp332)))
+                    + tmp23
+                        * (tmp10
+                            * (0.375 * (tmp22 * tmp160) + 0.75 * tmp335
+                                - tmp11
+                                    * (tmp13
+                                        * (1.5 * (tmp38 * (tmp53 - 0.25 * tmp209))
+                                            + 0.75 * (tmp50 * tmp230)) + 0.75 * (y * (tmp241 + tmp333))
+                                        - 0.75 * (x * (tmp208 - tmp334))))
+                            + 0.03125
                                 * (tmp20
-                                    * (4.0
-                                        * (tmp25 * (tmp7 * (tmp277 - tmp9 * tmp276) + tmp278))
-                                        - tmp274)) - tmp28 * tmp264))
-                    - tmp14 * (12.0 * (tmp28 * tmp280) - 3.0 * (tmp46 * tmp272))
-                    - 6.0 * (tmp24 * tmp219)));
-    let tmp282 = j3 * tmp281;
-    let tmp283 = tmp248
-        + (tmp76 * tmp202
-            + (tmp29 * (tmp184 * tmp226 + tmp93 * tmp200) + tmp34 * tmp185
-                - tmp186 * tmp197)) - 4.0 * (tmp188 * tmp228) - 1.5 * (tmp46 * tmp204);
-    let tmp284 = j0 * tmp283;
-    let tmp285 = 2.0 * ((tmp55 * tmp198 + tmp9 * tmp232) * (tmp25 * tmp29))
-        + 0.5 * (tmp229 + tmp245);
-    let tmp286 = tmp230 - tmp285;
-    let tmp287 = 0.5 * (tmp88 * tmp186 + tmp49 * tmp188 - tmp93 * tmp143)
-        + 1.5 * (tmp46 * tmp129 - tmp118) - 4.0 * (tmp184 * (tmp29 * tmp127))
-        - (tmp137 * tmp185 + tmp76 * tmp139);
-    let tmp288 = k0 * (j3 * tmp283 + (j1 * tmp287 + j2 * tmp189))
-        - k1 * (j0 * tmp287 + (tmp150 * j2 - j3 * tmp252));
-    let tmp289 = 3.0 * tmp233;
-    let tmp290 = tmp24 * tmp156;
-    let tmp291 = z * tmp55;
-    let tmp292 = tmp29 + y * (tmp235 + 3.0 * tmp51);
-    let tmp293 = tmp25 * (tmp55 * (tmp289 - 2.0 * (tmp122 * tmp154)) - 3.0 * tmp290)
-        + tmp136 * tmp231
-        + (tmp52 * (tmp199 * (tmp29 * tmp158) + 1.5 * tmp174) + tmp181 * tmp202)
-        + 0.5 * (tmp123 * tmp243 + tmp161 * tmp205)
-        + 2.0
-            * (tmp16
-                * (tmp25
-                    * (0.25 * (tmp14 * (tmp29 + y * tmp236))
-                        - tmp7
-                            * (2.0
-                                * (tmp25
-                                    * (0.25
-                                        * (tmp29
-                                            * (tmp82 * tmp291
-                                                + tmp14
-                                                    * (tmp156
-                                                        + tmp16 * (tmp55 * tmp162 + 0.5 * (tmp54 * tmp221)))))
-                                        - tmp55 * tmp242)) - 0.25 * (tmp250 * (tmp54 * tmp54))))
-                    + 0.25 * (z * tmp292)) - tmp180 * tmp204) - 4.0 * (tmp81 * tmp244);
-    let tmp294 = j2 * tmp293;
-    let tmp295 = tmp82 * tmp260;
-    let tmp296 = 6.0 * tmp295;
-    let tmp297 = 2.0 * tmp218;
-    let tmp298 = tmp14 * tmp55;
-    let tmp299 = y * 0.5 - tmp152;
-    let tmp300 = tmp154 * tmp202
-        + (tmp35 * (tmp77 - z * (tmp296 - 8.0 * (tmp203 * tmp244))) + tmp205 * tmp231)
-        - tmp56 * (tmp269 + tmp122 * tmp256) + 0.5 * (tmp136 * tmp268 - tmp204 * tmp243)
-        - 2.0 * (tmp81 * tmp273 - tmp123 * tmp271)
-        - 0.25
-            * (tmp16
-                * (tmp29
-                    * (y * tmp279
-                        - tmp25
-                            * (0.5
-                                * (tmp20
-                                    * (4.0
-                                        * (tmp25 * (tmp7 * (tmp297 - tmp55 * tmp276) + tmp298))
-                                        - y * tmp258)) - tmp153 * tmp264))
-                    + tmp14 * (3.0 * (tmp51 * tmp272) - tmp280 * tmp299 * 24.0)
-                    - 6.0 * (z * tmp241)));
-    let tmp301 = j3 * tmp300;
-    let tmp302 = tmp289
-        + (tmp154 * tmp186
-            + (tmp29 * (tmp184 * tmp243 + tmp63 * tmp200) + tmp185 * tmp231)
-            - tmp76 * tmp205) - 4.0 * (tmp188 * tmp244) - 1.5 * (tmp51 * tmp204);
-    let tmp303 = j0 * tmp302;
-    let tmp304 = tmp246 + tmp285;
-    let tmp305 = 0.5 * (tmp158 * tmp188 - tmp161 * tmp185 - tmp63 * tmp81)
-        + 1.5 * (tmp51 * tmp123 - tmp174) - 4.0 * (tmp184 * (tmp29 * tmp180))
-        - (tmp181 * tmp186 + tmp76 * tmp136);
-    let tmp306 = k0 * (j3 * tmp302 + (j1 * tmp189 + j2 * tmp305))
-        + k2 * (j3 * tmp293 - (j0 * tmp305 + j1 * tmp182));
-    let tmp307 = tmp269 + 3.0 * (tmp24 * tmp204) + 2.0 * (tmp188 * tmp273)
-        - 0.5 * (tmp63 * tmp202 + (tmp93 * tmp205 + (tmp185 * tmp268 + tmp186 * tmp256)))
-        - 4.0 * (tmp271 * (tmp29 * tmp184));
-    let tmp308 = k0 * (j3 * tmp307 + (j1 * tmp283 + j2 * tmp302));
-    let tmp309 = k3 * (j1 * tmp281 + j2 * tmp300 - j0 * tmp307);
-    let tmp310 = k3 * (tmp308 + tmp309)
+                                    * (tmp11
+                                        * (tmp10
+                                            * (8.0 * (tmp227 * tmp371)
+                                                - (16.0
+                                                    * (x * (z * (tmp321 + tmp8 * tmp157) + tmp157 * tmp227))
+                                                    - tmp23
+                                                        * (tmp13 * (tmp326 - tmp327)
+                                                            + 32.0 * (tmp137 * (tmp323 + x * (tmp321 - tmp322))))))
+                                            + 8.0 * (tmp56 * (x * tmp329 + tmp80 * tmp331)))
+                                        + 8.0
+                                            * (tmp13
+                                                * (tmp45 + tmp88 - x * tmp160
+                                                    - 4.0 * (tmp243 * (tmp31 * tmp45 - tmp10 * tmp160))))
+                                        + 16.0 * (tmp137 * tmp369))
+                                    - tmp45
+                                        * (12.0 * tmp242
+                                            - tmp245 * (tmp330 * 48.0 + 12.0 * tmp227)))))
+            - tmp97 * tmp305 - tmp134 * tmp309)
+        + 0.5 * (tmp234 * tmp365 - tmp235 * tmp368);
+    let tmp373 = k0 * tmp295 - k1 * tmp372 - k2 * tmp337 - k3 * tmp361;
+    let tmp374 = tmp23
+        * (tmp10
+            * (tmp18
+                * (z
+                    * (tmp11 * (0.375 * (x * tmp22) - 0.75 * (tmp38 * tmp340))
+                        + 0.75 * tmp204 + 0.125 * tmp266) + 1.5 * tmp38
+                    + 0.75 * (tmp244 * tmp341))
+                + 2.0 * (tmp23 * (tmp10 * tmp343 + 0.375 * (tmp244 * tmp342))))
+            + M
+                * (tmp11 * (tmp31 + z * (tmp352 + tmp0 * tmp351))
+                    + 0.03125
+                        * (tmp19
+                            * (tmp11
+                                * (x
+                                    * (4.0 * (tmp42 * (tmp10 * tmp348 - 2.0 * tmp228))
+                                        - z
+                                            * (x * tmp346 + 8.0 * (tmp10 * tmp344 - tmp80 * tmp345)))
+                                    - 2.0
+                                        * ((tmp23 * (8.0 * tmp359 - 4.0 * (tmp24 * tmp349))
+                                            + 4.0 * (tmp80 * tmp259)) * (tmp10 * tmp13)))
+                                + 8.0 * (tmp249 * (tmp18 - 2.0 * (tmp31 * tmp253)))
+                                - 16.0 * (tmp10 * (x * tmp350 - tmp263)))))
+            - 0.75 * (tmp51 * (tmp242 - tmp227 * tmp245)))
+        + (tmp30 * tmp305 + tmp188 * tmp309) - tmp269 * tmp368
+        + 0.5
+            * (tmp219
+                * (tmp20 * (1.0 - tmp244 * (tmp26 - tmp240))
+                    - 3.0 * (tmp18 * (tmp114 - tmp245))) - tmp217 * tmp307
+                + (tmp220 * tmp306
+                    + (tmp254 * tmp367 + (tmp252 * tmp365 + tmp255 * tmp366))));
+    let tmp375 = k2 * tmp362
         + (k1
-            * (tmp288
-                + (k2 * (tmp151 - (j3 * tmp247 - tmp183) - 2.0 * tmp190)
-                    + k3 * (j2 * tmp286 - tmp253 - tmp282 - 2.0 * tmp284)))
-            + k2 * (k3 * (j1 * tmp304 - tmp294 - tmp301 - 2.0 * tmp303) + tmp306));
-    let tmp311 = tmp134 - tmp52 * tmp149 - tmp25 * (tmp97 - tmp55 * tmp141);
-    let tmp312 = tmp134 + 2.0 * (tmp29 * tmp311);
-    let tmp313 = 0.5 * tmp226;
-    let tmp314 = 4.0 * (tmp52 * tmp228) - tmp313
-        - tmp25 * (tmp55 * tmp197 - tmp9 * tmp34);
-    let tmp315 = tmp34 - 2.0 * (tmp135 * tmp314);
-    let tmp316 = 4.0 * tmp228 - 2.0 * (tmp79 * tmp314);
-    let tmp317 = 2.0 * (tmp29 * tmp314) - tmp313;
-    let tmp318 = tmp85 + 2.0 * (tmp135 * tmp311);
-    let tmp319 = tmp197 + 2.0 * (tmp138 * tmp314);
-    let tmp320 = tmp141 - 2.0 * (tmp138 * tmp311);
-    let tmp321 = tmp149 + 2.0 * (tmp79 * tmp311);
-    let tmp322 = tmp54 + tmp162;
-    let tmp323 = tmp64 * (1.0 + tmp50 * tmp322)
-        - tmp266 * (x * (1.0 + tmp155) + tmp99 * (tmp1 * tmp16));
-    let tmp324 = tmp214 - tmp234;
-    let tmp325 = x * tmp156;
-    let tmp326 = tmp9 * tmp55;
-    let tmp327 = tmp7 * tmp70;
-    let tmp328 = 0.3333333333333333 * (tmp14 * tmp70);
-    let tmp329 = 0.3333333333333333 * tmp195;
-    let tmp330 = tmp104 - tmp163;
-    let tmp331 = 2.0 * (z * tmp330);
-    let tmp332 = tmp14 * 2.0;
-    let tmp333 = tmp10 * (tmp257 - tmp58 * 12.0) + tmp332;
-    let tmp334 = tmp25 * (tmp55 * tmp55);
-    let tmp335 = tmp7 * tmp24;
-    let tmp336 = tmp56 * tmp335;
-    let tmp337 = z * tmp51;
-    let tmp338 = tmp26 * tmp335;
-    let tmp339 = z * tmp46;
-    let tmp340 = tmp16 * tmp330;
-    let tmp341 = tmp29 * (tmp340 - tmp107);
-    let tmp342 = 0.5 * tmp330;
-    let tmp343 = tmp29 * tmp156;
-    let tmp344 = tmp154 * tmp320 - tmp231 * tmp318
-        - tmp25
-            * (tmp52
-                * (0.5 * (tmp29 * tmp323) + 3.0 * (tmp51 * (tmp67 + 0.5 * tmp66))
-                    - 0.375 * (tmp55 * tmp115) - 1.5 * tmp176)
-                + tmp25
-                    * (tmp55 * (6.0 * (tmp24 * tmp106) + 3.0 * tmp324)
-                        + 3.0 * (tmp24 * tmp159))
-                - 2.0
-                    * (tmp16
-                        * (tmp25
-                            * (tmp7
-                                * (tmp7
-                                    * (tmp29
-                                        * (0.5 * (z * (tmp9 - (tmp325 - y * tmp164)))
-                                            + 0.25
-                                                * (tmp16
-                                                    * (tmp334 * (x * tmp333)
-                                                        - y
-                                                            * (tmp146 + tmp331
-                                                                + 6.0
-                                                                    * (tmp7
-                                                                        * (tmp25
-                                                                            * (tmp7
-                                                                                * (z * (tmp326 - tmp327) * 0.6666666666666666 - tmp146)
-                                                                                - tmp328) + tmp329))))))
-                                        + tmp55
-                                            * (y * (3.0 * tmp338 - 0.75 * tmp339)
-                                                - x * (3.0 * tmp336 + 0.75 * tmp337))
-                                        + 1.5 * (tmp51 * tmp238))
-                                    - tmp58 * (tmp29 * tmp159 - tmp55 * (tmp75 + tmp341)))
-                                + 0.25
-                                    * (tmp14
-                                        * (tmp168
-                                            + (tmp29
-                                                * (y * (tmp107 - tmp16 * (2.0 * tmp104 - tmp163))
-                                                    + (tmp9 + tmp165)) - y * tmp109))))
-                            + 0.25
-                                * (z
-                                    * (tmp9 * tmp29 - x * (tmp179 + tmp343)
-                                        + 2.0
-                                            * (y
-                                                * (tmp84 - tmp29 * (tmp16 * tmp342 - 0.5 * tmp164)
-                                                    - tmp73 * 0.75))))))) - tmp181 * tmp319
-        + (0.5 * (tmp243 * tmp312 + (tmp161 * tmp315 + tmp158 * tmp316))
-            + 2.0 * (tmp180 * tmp317)) - 4.0 * (tmp244 * tmp321);
-    let tmp345 = tmp25 * (tmp9 * tmp231 + tmp55 * tmp154) + 4.0 * (tmp52 * tmp244)
-        - 0.5 * tmp243;
-    let tmp346 = tmp25 * (tmp55 * tmp181 + 0.5 * (tmp9 * tmp161))
-        + 0.5 * (tmp52 * tmp158) - 2.0 * tmp180;
-    let tmp347 = tmp7 * tmp258;
-    let tmp348 = tmp332 + 0.5 * tmp347;
-    let tmp349 = tmp14 * tmp255;
-    let tmp350 = 3.0 + tmp39 * 6.0;
-    let tmp351 = tmp25 * (tmp14 * tmp24);
-    let tmp352 = tmp7 * tmp264;
-    let tmp353 = 1.0 + 0.5 * (tmp25 * (tmp264 + tmp10 * 4.0));
-    let tmp354 = tmp258 + 4.0 * (tmp7 * (z - 4.0 * tmp58));
-    let tmp355 = 16.0 * tmp275 - tmp258;
-    let tmp356 = tmp332 - tmp7 * (12.0 * tmp275 - tmp258);
-    let tmp357 = 0.5 * tmp35;
-    let tmp358 = tmp154 * (tmp154 - 2.0 * (tmp138 * tmp345))
-        + (tmp243 * (tmp29 * tmp345 - 0.25 * tmp243)
-            + tmp231 * (tmp231 - 2.0 * (tmp135 * tmp345)))
-        - (tmp273 * (tmp158 - 4.0 * (tmp79 * tmp346))
-            + (tmp2
-                * (0.5 * (tmp29 * (tmp50 * tmp50))
-                    - tmp35 * (tmp16 * tmp292 + 1.5 * (tmp35 * tmp174)))
-                + (tmp268 * (0.25 * tmp161 - tmp135 * tmp346)
-                    + tmp25
-                        * (tmp16
-                            * (tmp55
-                                * (z * (1.5 * (tmp51 * tmp349) - tmp241 * tmp350)
-                                    - 12.0 * (tmp299 * tmp351))
-                                + tmp29
-                                    * (tmp55 * (y * tmp353 - tmp60 * tmp352)
-                                        - tmp263 * (tmp357 - tmp156 * tmp255)
-                                        - 0.125
-                                            * (tmp16
-                                                * (y
-                                                    * (2.0 * (tmp58 * (tmp55 * tmp355 - tmp297))
-                                                        - z
-                                                            * (tmp55 * tmp258
-                                                                + 4.0
-                                                                    * (tmp7
-                                                                        * (tmp291
-                                                                            - tmp7
-                                                                                * (y * z - tmp25 * (tmp297 + 0.5 * (tmp55 * tmp354))))
-                                                                        + tmp14 * (y - tmp35 * (tmp55 + tmp162)))))
-                                                    - tmp298
-                                                        * (tmp25 * (8.0 * (z * tmp162) - 4.0 * (tmp56 * tmp356))
-                                                            + 4.0 * (tmp162 * tmp272))))) - 1.5 * (tmp53 * tmp218))
-                            - tmp35
-                                * (z
-                                    * (tmp55 * (tmp289 - tmp296)
-                                        + 0.25 * (tmp30 * (tmp332 + tmp155 * tmp348))
-                                        - 6.0 * tmp290) + 2.0 * tmp343 + 3.0 * tmp178)
-                            + 6.0 * (tmp267 * tmp334))))
-            - tmp256 * (tmp138 * tmp346 - 0.5 * tmp181))
-        + 8.0 * (tmp244 * (2.0 * tmp244 - tmp79 * tmp345))
-        - 4.0 * (tmp271 * (tmp29 * tmp346 - tmp180));
-    let tmp359 = tmp29 * tmp171;
-    let tmp360 = tmp14 * tmp131;
-    let tmp361 = tmp14 + tmp210;
-    let tmp362 = tmp9 * tmp258;
-    let tmp363 = z * tmp99;
-    let tmp364 = y - tmp157;
-    let tmp365 = 2.0 * tmp39;
-    let tmp366 = 1.0 + tmp365;
-    let tmp367 = tmp231 * tmp315 - tmp154 * tmp319
-        - (tmp2
-            * (0.5 * (y * tmp359) - tmp35 * (tmp16 * tmp217 - 0.375 * (tmp35 * tmp115)))
-            - tmp25
-                * (tmp35
-                    * (tmp133
-                        + (z
-                            * (tmp359 * (tmp54 * (0.5 * tmp14 + 0.125 * tmp347))
-                                + 3.0 * (tmp214 - tmp24 * tmp131) - 6.0 * (tmp9 * tmp295))
-                            + tmp29 * tmp131)) - 6.0 * (tmp144 * tmp267)
-                    - 0.5
-                        * (tmp16
-                            * (tmp29
-                                * (tmp130 + tmp272 * tmp360
-                                    - tmp16
-                                        * (tmp14
-                                            * (4.0
-                                                * (tmp25
-                                                    * (tmp7
-                                                        * (tmp25
-                                                            * (tmp55
-                                                                * (x * tmp361 - tmp9 * (3.0 * tmp275 - 0.25 * tmp258))
-                                                                + tmp69 * tmp361)
-                                                            - 0.25 * (z * (tmp69 + x * (2.0 * tmp54 - tmp55))))
-                                                        + tmp55 * (0.5 * (tmp14 * tmp26 - tmp363) - tmp274 * 0.0625)
-                                                        - y * (tmp362 + 4.0 * tmp237) * 0.0625))
-                                                - z * (x * y - tmp35 * (tmp68 + tmp99 * tmp364)))
-                                            - 0.25
-                                                * (z
-                                                    * (tmp69 * tmp258
-                                                        + 2.0
-                                                            * (tmp7
-                                                                * (tmp258 * (tmp26 * tmp54)
-                                                                    + 2.0 * (tmp219 * (tmp55 - tmp7 * tmp153)))))))
-                                    + 2.0
-                                        * (tmp25
-                                            * (tmp7 * (tmp7 * tmp130 - tmp144 * tmp264) + z * tmp360
-                                                + 0.25 * (tmp130 * tmp264))))
-                                + z
-                                    * (tmp14
-                                        * (3.0 * (tmp25 * tmp132)
-                                            - 1.5 * (tmp35 * (tmp46 * tmp364 + tmp51 * (x - tmp47))))
-                                        - 3.0 * (tmp24 * (tmp68 * tmp366 + tmp69 * tmp366)))
-                                - 6.0 * (tmp351 * (tmp69 + tmp55 * tmp239))))))
-        + 0.5 * (tmp243 * tmp317 - (tmp268 * tmp318 - tmp256 * tmp320))
-        + 4.0 * (tmp244 * tmp316) - 2.0 * (tmp273 * tmp321 - tmp271 * tmp312);
-    let tmp368 = k3 * (j2 * tmp358 + (j0 * tmp300 + j1 * tmp367))
-        - k2 * (j3 * tmp358 + (j0 * tmp293 + j1 * tmp344));
-    let tmp369 = tmp25 * (tmp9 * tmp137 - 0.5 * (tmp55 * tmp88)) + 0.5 * (tmp49 * tmp52)
-        - 2.0 * tmp127;
-    let tmp370 = 2.0 * (tmp29 * tmp369 - tmp127);
-    let tmp371 = 2.0 * (tmp135 * tmp369) - tmp137;
-    let tmp372 = 0.5 * tmp88 + 2.0 * (tmp138 * tmp369);
-    let tmp373 = 0.5 * tmp49 - 2.0 * (tmp79 * tmp369);
-    let tmp374 = tmp266 * (y + tmp322 * (tmp0 * tmp16))
-        - (1.0 + tmp41 * (tmp8 + tmp99)) * (tmp10 * tmp50);
-    let tmp375 = tmp67 + 2.0 * tmp66;
-    let tmp376 = tmp38 * tmp55;
-    let tmp377 = tmp25 * (tmp9 * tmp9);
-    let tmp378 = tmp29 * tmp38;
-    let tmp379 = tmp149 * tmp316 + (tmp231 * tmp371 + tmp154 * tmp372)
-        - (tmp25
-            * (tmp52
-                * (0.5 * (tmp29 * tmp374) + 0.375 * (tmp9 * tmp172)
-                    + 1.5 * (tmp121 + tmp46 * tmp375))
-                + tmp25 * (3.0 * (tmp9 * (tmp324 + tmp24 * tmp164) - tmp24 * tmp376))
-                + 2.0
-                    * (tmp16
-                        * (tmp25
-                            * (tmp7
-                                * (tmp7
-                                    * (tmp29
-                                        * (0.5 * (z * (tmp55 - (y * tmp38 + x * tmp375)))
-                                            + 0.25
-                                                * (tmp16
-                                                    * (tmp377 * (y * tmp333)
-                                                        - x
-                                                            * (tmp146
-                                                                - 6.0
-                                                                    * (tmp7
-                                                                        * (tmp329
-                                                                            - tmp25
-                                                                                * (tmp328
-                                                                                    + tmp7
-                                                                                        * (0.6666666666666666 * (z * (tmp326 + tmp327)) - tmp146))))
-                                                                - tmp331)))) + 1.5 * (tmp73 * tmp219)
-                                        - 0.5
-                                            * (tmp9
-                                                * (y * (6.0 * tmp338 + 1.5 * tmp339)
-                                                    - x * (6.0 * tmp336 - 1.5 * tmp337))))
-                                    - tmp58
-                                        * (tmp29 * tmp376
-                                            + tmp9 * (tmp75 + tmp29 * (tmp340 - tmp164))))
-                                + 0.25
-                                    * (tmp14
-                                        * (tmp110
-                                            + (tmp29
-                                                * (tmp55 + tmp102
-                                                    - x * (tmp164 - tmp16 * (tmp104 - 2.0 * tmp163)))
-                                                + x * tmp166))))
-                            + 0.25
-                                * (z
-                                    * (tmp29 * tmp55
-                                        - (x * (tmp84 - tmp341 - tmp108)
-                                            + y * (tmp126 + tmp378))))))) - tmp134 * tmp317
-            - tmp85 * tmp315 - tmp141 * tmp319) - 0.5 * (tmp243 * tmp370)
-        - 4.0 * (tmp244 * tmp373);
-    let tmp380 = k0 * tmp304 - k1 * tmp379 - k2 * tmp344 - k3 * tmp367;
-    let tmp381 = 4.0 * (tmp228 * tmp316)
-        + (0.5 * (tmp226 * tmp317 + (tmp268 * tmp371 + tmp256 * tmp372))
-            + (tmp34 * tmp315 + tmp197 * tmp319
-                - (tmp25
-                    * (6.0 * (tmp267 * tmp377)
-                        + (tmp16
-                            * (tmp9
-                                * (z * (1.5 * (tmp46 * tmp349) - tmp350 * (x * tmp24))
-                                    - 6.0 * (tmp28 * tmp351))
-                                + tmp29
-                                    * (tmp9 * (x * tmp353 - tmp33 * tmp352)
-                                        - tmp263 * (tmp357 - tmp38 * tmp255)
-                                        - 0.125
-                                            * (tmp16
-                                                * (x
-                                                    * (2.0 * (tmp58 * (tmp9 * tmp355 - tmp277))
-                                                        - z
-                                                            * (tmp362
-                                                                + 4.0
-                                                                    * (tmp7
-                                                                        * (z * tmp9
-                                                                            - tmp7
-                                                                                * (tmp219 - tmp25 * (tmp277 + 0.5 * (tmp9 * tmp354))))
-                                                                        + tmp14 * (x - tmp35 * (tmp9 + tmp99)))))
-                                                    - tmp278
-                                                        * (tmp25 * (8.0 * tmp363 - 4.0 * (tmp26 * tmp356))
-                                                            + 4.0 * (tmp99 * tmp272))))) - 1.5 * (tmp90 * tmp237))
-                            - tmp35
-                                * (3.0 * tmp125
-                                    + (z
-                                        * (tmp9 * (tmp248 - tmp261)
-                                            + 0.25 * (tmp30 * (tmp332 + tmp37 * tmp348)) - 6.0 * tmp249)
-                                        + 2.0 * tmp378))))
-                    + tmp2
-                        * (0.5 * (tmp29 * (tmp41 * tmp41))
-                            - tmp35 * (tmp16 * tmp251 + 1.5 * (tmp35 * tmp118))))))
-        - 2.0 * (tmp271 * tmp370 + tmp273 * tmp373);
-    let tmp382 = k2 * tmp368
-        + (k1
-            * (j0 * (k3 * tmp281 + k2 * tmp247 - tmp283 * k0 - k1 * tmp252)
-                - (j2 * tmp380 + j3 * (k1 * tmp381 + 2.0 * (tmp281 * k0 + k2 * tmp367))
-                    - j1 * (tmp252 * k0 + (k3 * tmp381 - k2 * tmp379))))
+            * (j0 * (k3 * tmp270 + k2 * tmp238 - tmp273 * k0 - k1 * tmp247)
+                - (j2 * tmp373 + j3 * (k1 * tmp374 + 2.0 * (tmp270 * k0 + k2 * tmp361))
+                    - j1 * (tmp247 * k0 + (k3 * tmp374 - k2 * tmp372))))
             + k0
-                * (tmp308
-                    + (tmp309 - k2 * (tmp303 + (j1 * tmp286 - tmp294) + 2.0 * tmp301))));
-    let tmp383 = 0.5 * (tmp158 * tmp373 - tmp161 * tmp371)
-        + 2.0
-            * (tmp180 * tmp370
-                - tmp32
-                    * (tmp9
-                        * (1.5 * (tmp173 + tmp51 * (tmp160 - tmp164)) + tmp175 * 0.75)
-                        + (tmp29
-                            * (tmp55 * (0.25 * tmp374)
-                                + (tmp38 * tmp156
-                                    + tmp71
-                                        * (tmp55
-                                            * (tmp55 - y * (tmp101 + 2.0 * tmp38)
-                                                + 2.0
-                                                    * (x
-                                                        * (tmp16
-                                                            * (tmp342
-                                                                + 0.75
-                                                                    * (tmp7
-                                                                        * (tmp68 * (1.0 - tmp365) - tmp69 * (2.0 - tmp39 * 4.0))))
-                                                            - tmp107)))
-                                            + tmp9
-                                                * (tmp9
-                                                    - 2.0
-                                                        * (tmp325
-                                                            - y
-                                                                * (tmp164
-                                                                    + 0.125
-                                                                        * (tmp100 * (tmp170 + tmp54 * (6.0 - tmp39 * 12.0))))))))
-                                - tmp9 * (0.25 * tmp323) - (tmp67 * tmp67 + tmp66 * tmp192))
-                            + tmp55
-                                * (tmp119 * 0.75
-                                    + 1.5 * (tmp120 + tmp46 * (2.0 * (tmp72 + tmp106)))
-                                    - tmp9
-                                        * (3.0 * (tmp71 * tmp167) - (tmp115 + tmp172) * 0.1875)))))
-        - (tmp181 * tmp372 + tmp149 * tmp321
-            + (tmp85 * tmp318 + tmp141 * tmp320 - tmp134 * tmp312));
-    let tmp384 = k3
-        * (k3 * (j2 * tmp367 + (j0 * tmp281 + j1 * tmp381))
-            - k1 * (j0 * tmp252 + (j3 * tmp381 - j2 * tmp379)))
+                * (tmp299
+                    + (tmp300 - k2 * (tmp294 + (j1 * tmp276 - tmp287) + 2.0 * tmp292))));
+    let tmp376 = 0.5 * (tmp156 * tmp368 - tmp164 * tmp366)
+        + (tmp172 * tmp367 - tmp147 * tmp311
+            - (tmp97 * tmp308 + tmp134 * tmp310 - tmp126 * tmp303))
+        - 2.0
+            * (tmp28
+                * (M
+                    * (tmp8
+                        * (tmp60
+                            * (tmp45
+                                * (0.5 * tmp45
+                                    - (tmp88
+                                        - x
+                                            * (0.75
+                                                * (tmp11 * (tmp56 * (1.0 - tmp356) - tmp57 * tmp328))
+                                                - tmp87)))
+                                + tmp10
+                                    * (0.5 * tmp10
+                                        - (tmp161
+                                            - y * (tmp160 + 1.5 * ((0.5 - tmp33) * (tmp10 * tmp61))))))
+                            + 0.5
+                                * (tmp11
+                                    * (tmp31 * tmp153 - (tmp65 * tmp65 + tmp64 * tmp66)
+                                        + 0.25 * (tmp45 * tmp370 + tmp10 * tmp320))))
+                        + 0.5
+                            * ((tmp10 * tmp10 * (y * tmp157)
+                                - tmp45 * (x * tmp314 + tmp10 * tmp371)) * (tmp11 * tmp60)))
+                    + (tmp10
+                        * (0.75
+                            * (tmp165 + tmp50 * (2.0 * (tmp61 * (tmp7 * tmp24)) - tmp160)
+                                - tmp167))
+                        - tmp45
+                            * (0.75
+                                * (tmp115
+                                    - (tmp116 + tmp38 * (2.0 * (tmp84 + tmp33 * tmp90))))
+                                - tmp10
+                                    * (0.75 * (tmp83 + tmp159)
+                                        - 1.5 * (tmp244 * (tmp33 * tmp50)))))) + tmp171 * tmp365);
+    let tmp377 = k3
+        * (k3 * (j2 * tmp361 + (j0 * tmp270 + j1 * tmp374))
+            - k1 * (j0 * tmp247 + (j3 * tmp374 - j2 * tmp372)))
         - (k0
-            * (k3 * (tmp282 + j2 * tmp247 - tmp284 - 2.0 * tmp253)
-                + (tmp288 + k2 * (2.0 * tmp151 - (j3 * tmp286 + (tmp183 + tmp190)))))
+            * (k3 * (tmp271 + j2 * tmp238 - tmp274 - 2.0 * tmp248)
+                + (tmp279 + k2 * (2.0 * tmp149 - (j3 * tmp276 + (tmp174 + tmp183)))))
             - k2
-                * (k2 * (j3 * tmp344 - (tmp182 * j0 + j1 * tmp383))
+                * (k2 * (j3 * tmp337 - (tmp173 * j0 + j1 * tmp376))
                     + (k3
-                        * (j0 * tmp304 - j2 * tmp344 - j3 * tmp367 - 2.0 * (j1 * tmp379))
-                        + k1 * (tmp150 * j0 + (j2 * tmp383 + j3 * tmp379)))));
-    let tmp385 = k3 * tmp368
+                        * (j0 * tmp295 - j2 * tmp337 - j3 * tmp361 - 2.0 * (j1 * tmp372))
+                        + k1 * (tmp148 * j0 + (j2 * tmp376 + j3 * tmp372)))));
+    let tmp378 = k3 * tmp362
         - (k1
-            * (j0 * (k1 * tmp150 - tmp189 * k0 - k2 * tmp182 - k3 * tmp286)
-                - (j2 * (2.0 * (k3 * tmp344 - tmp182 * k0) - k1 * tmp383)
-                    + (j3 * tmp380 + j1 * (tmp150 * k0 + (k2 * tmp383 + k3 * tmp379)))))
-            + k0 * (tmp306 + k3 * (tmp301 + j1 * tmp247 - tmp303 - 2.0 * tmp294)));
-    let tmp386 = tmp310 - (tmp25 * (tmp9 * tmp384 + tmp55 * tmp385) - tmp52 * tmp382);
+            * (j0 * (k1 * tmp148 - tmp182 * k0 - k2 * tmp173 - k3 * tmp276)
+                - (j2 * (2.0 * (k3 * tmp337 - tmp173 * k0) - k1 * tmp376)
+                    + (j3 * tmp373 + j1 * (tmp148 * k0 + (k2 * tmp376 + k3 * tmp372)))))
+            + k0 * (tmp297 + k3 * (tmp292 + j1 * tmp238 - tmp294 - 2.0 * tmp287)));
+    let tmp379 = tmp301 - (tmp23 * (tmp10 * tmp377 + tmp45 * tmp378) - tmp51 * tmp375);
     [
-        tmp310 + 2.0 * (tmp29 * tmp386),
-        -(tmp384 + 2.0 * (tmp135 * tmp386)),
-        -(tmp385 + 2.0 * (tmp138 * tmp386)),
-        tmp382 - 2.0 * (tmp79 * tmp386),
+        tmp301 + tmp112 * tmp379,
+        -(tmp377 + tmp127 * tmp379),
+        -(tmp378 + tmp131 * tmp379),
+        tmp375 - tmp74 * tmp379,
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 4 operations (plus 15 in the prelude).

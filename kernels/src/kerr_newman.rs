@@ -13,7 +13,7 @@ pub const COORDINATES: [&str; 4] = ["t", "x", "y", "z"];
 pub const PARAMETERS: [&str; 3] = ["M", "a", "Q"];
 /// The chart: Cartesian `(t, x, y, z)`, the renderer's scene coordinates.
 pub const CHART: ::kernels::Chart = ::kernels::Chart::Cartesian;
-/// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 48 operations (plus 15 in the prelude).
+/// The metric `g_ab`: `g[a][b]`. Computes 10 independent component(s) in 47 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] {
@@ -23,18 +23,18 @@ pub fn metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] {
     let tmp1 = a * a;
     let tmp2 = tmp0 + (x * x + y * y) - tmp1;
     let tmp3 = tmp0 * tmp1;
-    let tmp4 = ((tmp3 + tmp2 * tmp2 * 0.25).sqrt() + tmp2 * 0.5).sqrt();
-    let tmp5 = tmp4 * tmp4;
-    let tmp6 = tmp5 * (tmp4 * M - 0.5 * (Q * Q)) / (tmp3 + tmp5 * tmp5);
-    let tmp7 = x * tmp4 + y * a;
-    let tmp8 = 1.0 / (tmp1 + tmp5);
+    let tmp4 = (tmp3 + tmp2 * tmp2 * 0.25).sqrt() + tmp2 * 0.5;
+    let tmp5 = tmp4.sqrt();
+    let tmp6 = tmp4 * (tmp5 * M - 0.5 * (Q * Q)) / (tmp3 + tmp4 * tmp4);
+    let tmp7 = x * tmp5 + y * a;
+    let tmp8 = 1.0 / (tmp1 + tmp4);
     let tmp9 = tmp6 * tmp8;
     let tmp10 = tmp7 * tmp9;
     let tmp11 = 2.0 * tmp10;
-    let tmp12 = y * tmp4 - x * a;
+    let tmp12 = y * tmp5 - x * a;
     let tmp13 = tmp9 * tmp12;
     let tmp14 = 2.0 * tmp13;
-    let tmp15 = z / tmp4;
+    let tmp15 = z / tmp5;
     let tmp16 = 2.0 * (tmp6 * tmp15);
     let tmp17 = tmp6 * (tmp8 * tmp8);
     let tmp18 = 2.0 * (tmp17 * (tmp7 * tmp12));
@@ -47,7 +47,7 @@ pub fn metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] {
         [tmp16, tmp19, tmp20, 1.0 + 2.0 * (tmp6 * (tmp15 * tmp15))],
     ]
 }
-/// The inverse metric `g^ab`: `g_inv[a][b]` (KerrSchildNull). Computes 10 independent component(s) in 48 operations (plus 15 in the prelude).
+/// The inverse metric `g^ab`: `g_inv[a][b]` (KerrSchildNull). Computes 10 independent component(s) in 47 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn inverse_metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] {
@@ -57,18 +57,18 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] 
     let tmp1 = a * a;
     let tmp2 = tmp0 + (x * x + y * y) - tmp1;
     let tmp3 = tmp0 * tmp1;
-    let tmp4 = ((tmp3 + tmp2 * tmp2 * 0.25).sqrt() + tmp2 * 0.5).sqrt();
-    let tmp5 = tmp4 * tmp4;
-    let tmp6 = tmp5 * (tmp4 * M - 0.5 * (Q * Q)) / (tmp3 + tmp5 * tmp5);
-    let tmp7 = x * tmp4 + y * a;
-    let tmp8 = 1.0 / (tmp1 + tmp5);
+    let tmp4 = (tmp3 + tmp2 * tmp2 * 0.25).sqrt() + tmp2 * 0.5;
+    let tmp5 = tmp4.sqrt();
+    let tmp6 = tmp4 * (tmp5 * M - 0.5 * (Q * Q)) / (tmp3 + tmp4 * tmp4);
+    let tmp7 = x * tmp5 + y * a;
+    let tmp8 = 1.0 / (tmp1 + tmp4);
     let tmp9 = tmp6 * tmp8;
     let tmp10 = tmp7 * tmp9;
     let tmp11 = 2.0 * tmp10;
-    let tmp12 = y * tmp4 - x * a;
+    let tmp12 = y * tmp5 - x * a;
     let tmp13 = tmp9 * tmp12;
     let tmp14 = 2.0 * tmp13;
-    let tmp15 = z / tmp4;
+    let tmp15 = z / tmp5;
     let tmp16 = 2.0 * (tmp6 * tmp15);
     let tmp17 = tmp6 * (tmp8 * tmp8);
     let tmp18 = -(2.0 * (tmp17 * (tmp7 * tmp12)));
@@ -81,7 +81,7 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] 
         [tmp16, tmp19, tmp20, 1.0 - 2.0 * (tmp6 * (tmp15 * tmp15))],
     ]
 }
-/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 256 operations (plus 15 in the prelude).
+/// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 250 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn metric_derivatives(
@@ -97,96 +97,98 @@ pub fn metric_derivatives(
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
-    let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = 1.0 / -(tmp7 * (tmp6 - tmp8));
+    let tmp7 = (tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6;
+    let tmp8 = tmp7.sqrt();
+    let tmp9 = 1.0 / -(tmp8 * (tmp6 - tmp7));
     let tmp10 = x * tmp9;
-    let tmp11 = tmp7 * M * 2.0 - Q * Q;
-    let tmp12 = tmp7 * tmp8;
-    let tmp13 = 1.0 / (tmp5 + tmp8 * tmp8);
-    let tmp14 = tmp12 * tmp13;
-    let tmp15 = tmp14 * (tmp11 + tmp7 * (M - 2.0 * (tmp11 * tmp14)));
-    let tmp16 = tmp10 * tmp15;
-    let tmp17 = tmp3 + tmp8;
-    let tmp18 = 1.0 / tmp17;
-    let tmp19 = tmp13 * (tmp8 * tmp11);
-    let tmp20 = tmp19 * (tmp7 * (1.0 + 0.5 * (tmp9 * (tmp0 * tmp7))));
-    let tmp21 = x * tmp7 + y * a;
-    let tmp22 = tmp12 * tmp18;
-    let tmp23 = tmp9 * tmp19;
-    let tmp24 = x * tmp23;
-    let tmp25 = tmp22 * tmp24;
-    let tmp26 = tmp18 * (tmp20 + tmp21 * (tmp16 - tmp25));
-    let tmp27 = y * tmp7 - x * a;
-    let tmp28 = tmp16 * tmp27;
-    let tmp29 = 0.5 * (tmp10 * (y * tmp8));
-    let tmp30 = a - tmp29;
-    let tmp31 = tmp22 * tmp27;
-    let tmp32 = tmp10 * tmp31;
-    let tmp33 = tmp19 * (tmp30 + tmp32);
-    let tmp34 = tmp18 * (tmp28 - tmp33);
-    let tmp35 = 1.0 / tmp7;
-    let tmp36 = tmp16 * tmp35;
-    let tmp37 = -(z * (0.5 * tmp24 - tmp36));
-    let tmp38 = tmp18 * tmp18;
-    let tmp39 = tmp21 * tmp38;
-    let tmp40 = tmp38
-        * (tmp20 * tmp27 + tmp21 * (tmp28 - tmp19 * (tmp30 + 2.0 * tmp32)));
-    let tmp41 = 0.5 + tmp8 * tmp18;
-    let tmp42 = z * tmp18;
-    let tmp43 = (tmp20 * tmp35 + tmp21 * (tmp36 - tmp24 * tmp41)) * tmp42;
-    let tmp44 = tmp27 * tmp38;
-    let tmp45 = tmp27 * tmp41;
-    let tmp46 = tmp27 * tmp35;
-    let tmp47 = tmp42 * (tmp16 * tmp46 - tmp19 * (tmp30 * tmp35 + tmp10 * tmp45));
-    let tmp48 = tmp2 * tmp35;
-    let tmp49 = y * tmp9;
-    let tmp50 = tmp15 * tmp49;
-    let tmp51 = tmp19 * (a + tmp29);
-    let tmp52 = y * tmp23;
-    let tmp53 = tmp22 * tmp52;
-    let tmp54 = tmp18 * (tmp51 + tmp21 * (tmp50 - tmp53));
-    let tmp55 = tmp27 * tmp50;
-    let tmp56 = tmp7 * (1.0 + 0.5 * (tmp9 * (tmp1 * tmp7)));
-    let tmp57 = tmp31 * tmp49;
-    let tmp58 = tmp19 * (tmp56 - tmp57);
-    let tmp59 = tmp18 * (tmp55 + tmp58);
-    let tmp60 = tmp35 * tmp50;
-    let tmp61 = -(z * (0.5 * tmp52 - tmp60));
-    let tmp62 = tmp38
-        * (tmp27 * tmp51 + tmp21 * (tmp55 + tmp19 * (tmp56 - 2.0 * tmp57)));
-    let tmp63 = tmp42 * (tmp35 * tmp51 + tmp21 * (tmp60 - tmp41 * tmp52));
-    let tmp64 = tmp42 * (tmp19 * (tmp35 * tmp56 - tmp45 * tmp49) + tmp46 * tmp50);
-    let tmp65 = z * tmp17;
-    let tmp66 = (tmp7
-        * ((z * tmp3 + tmp65 * (tmp9 * tmp12)) * (tmp11 * tmp13)
-            - 0.5 * (tmp65 * (tmp9 * M))) - 0.5 * (tmp65 * (tmp9 * tmp11)))
-        * (tmp7 * tmp13);
-    let tmp67 = 2.0 * tmp66;
-    let tmp68 = tmp23 * tmp65;
-    let tmp69 = x * tmp68;
-    let tmp70 = tmp7 * tmp18;
-    let tmp71 = tmp68 * tmp70;
-    let tmp72 = tmp18 * (0.5 * tmp69 - tmp21 * (tmp67 + tmp71));
-    let tmp73 = tmp27 * tmp66;
-    let tmp74 = tmp27 * tmp70;
-    let tmp75 = tmp68 * (y * 0.5 - tmp74);
-    let tmp76 = -(tmp18 * (2.0 * tmp73 - tmp75));
-    let tmp77 = tmp35 * tmp68;
-    let tmp78 = tmp35 * (tmp19 - 2.0 * (z * (tmp66 + 0.25 * tmp77)));
-    let tmp79 = tmp38
-        * (0.5 * (tmp27 * tmp69) - 2.0 * (tmp21 * (tmp73 - tmp68 * (y * 0.25 - tmp74))));
-    let tmp80 = tmp35 * tmp35;
-    let tmp81 = tmp80 + 2.0 * tmp18;
-    let tmp82 = tmp18
-        * (tmp35 * (tmp19 * tmp21)
+    let tmp11 = tmp8 * M * 2.0 - Q * Q;
+    let tmp12 = tmp8 * tmp11;
+    let tmp13 = 1.0 / (tmp5 + tmp7 * tmp7);
+    let tmp14 = tmp7 * tmp8;
+    let tmp15 = tmp11 * tmp13;
+    let tmp16 = tmp7 * tmp13;
+    let tmp17 = (tmp12 + tmp7 * (M - 2.0 * (tmp14 * tmp15))) * tmp16;
+    let tmp18 = tmp10 * tmp17;
+    let tmp19 = tmp3 + tmp7;
+    let tmp20 = 1.0 / tmp19;
+    let tmp21 = tmp11 * tmp16;
+    let tmp22 = tmp21 * (tmp8 + 0.5 * (tmp9 * (tmp0 * tmp7)));
+    let tmp23 = x * tmp8 + y * a;
+    let tmp24 = tmp14 * tmp20;
+    let tmp25 = tmp9 * tmp21;
+    let tmp26 = x * tmp25;
+    let tmp27 = tmp24 * tmp26;
+    let tmp28 = tmp20 * (tmp22 + tmp23 * (tmp18 - tmp27));
+    let tmp29 = y * tmp8 - x * a;
+    let tmp30 = tmp18 * tmp29;
+    let tmp31 = 0.5 * (tmp10 * (y * tmp7));
+    let tmp32 = a - tmp31;
+    let tmp33 = tmp24 * tmp29;
+    let tmp34 = tmp10 * tmp33;
+    let tmp35 = tmp21 * (tmp32 + tmp34);
+    let tmp36 = tmp20 * (tmp30 - tmp35);
+    let tmp37 = 1.0 / tmp8;
+    let tmp38 = tmp18 * tmp37;
+    let tmp39 = -(z * (0.5 * tmp26 - tmp38));
+    let tmp40 = tmp20 * tmp20;
+    let tmp41 = tmp23 * tmp40;
+    let tmp42 = tmp40
+        * (tmp22 * tmp29 + tmp23 * (tmp30 - tmp21 * (tmp32 + 2.0 * tmp34)));
+    let tmp43 = 0.5 + tmp7 * tmp20;
+    let tmp44 = z * tmp20;
+    let tmp45 = (tmp22 * tmp37 + tmp23 * (tmp38 - tmp26 * tmp43)) * tmp44;
+    let tmp46 = tmp29 * tmp40;
+    let tmp47 = tmp29 * tmp43;
+    let tmp48 = tmp29 * tmp37;
+    let tmp49 = tmp44 * (tmp18 * tmp48 - tmp21 * (tmp32 * tmp37 + tmp10 * tmp47));
+    let tmp50 = tmp2 * tmp37;
+    let tmp51 = y * tmp9;
+    let tmp52 = tmp17 * tmp51;
+    let tmp53 = tmp21 * (a + tmp31);
+    let tmp54 = y * tmp25;
+    let tmp55 = tmp24 * tmp54;
+    let tmp56 = tmp20 * (tmp53 + tmp23 * (tmp52 - tmp55));
+    let tmp57 = tmp29 * tmp52;
+    let tmp58 = tmp8 + 0.5 * (tmp9 * (tmp1 * tmp7));
+    let tmp59 = tmp33 * tmp51;
+    let tmp60 = tmp21 * (tmp58 - tmp59);
+    let tmp61 = tmp20 * (tmp57 + tmp60);
+    let tmp62 = tmp37 * tmp52;
+    let tmp63 = -(z * (0.5 * tmp54 - tmp62));
+    let tmp64 = tmp40
+        * (tmp29 * tmp53 + tmp23 * (tmp57 + tmp21 * (tmp58 - 2.0 * tmp59)));
+    let tmp65 = tmp44 * (tmp37 * tmp53 + tmp23 * (tmp62 - tmp43 * tmp54));
+    let tmp66 = tmp44 * (tmp21 * (tmp37 * tmp58 - tmp47 * tmp51) + tmp48 * tmp52);
+    let tmp67 = z * tmp19;
+    let tmp68 = tmp9 * tmp67;
+    let tmp69 = tmp13
+        * (tmp7 * (tmp15 * (z * tmp3 + tmp14 * tmp68) - 0.5 * (M * tmp68))
+            - 0.5 * (tmp12 * tmp68));
+    let tmp70 = 2.0 * tmp69;
+    let tmp71 = tmp25 * tmp67;
+    let tmp72 = x * tmp71;
+    let tmp73 = tmp8 * tmp20;
+    let tmp74 = tmp71 * tmp73;
+    let tmp75 = tmp20 * (0.5 * tmp72 - tmp23 * (tmp70 + tmp74));
+    let tmp76 = tmp29 * tmp69;
+    let tmp77 = tmp29 * tmp73;
+    let tmp78 = tmp71 * (y * 0.5 - tmp77);
+    let tmp79 = -(tmp20 * (2.0 * tmp76 - tmp78));
+    let tmp80 = tmp37 * tmp71;
+    let tmp81 = tmp37 * (tmp21 - 2.0 * (z * (tmp69 + 0.25 * tmp80)));
+    let tmp82 = tmp40
+        * (0.5 * (tmp29 * tmp72) - 2.0 * (tmp23 * (tmp76 - tmp71 * (y * 0.25 - tmp77))));
+    let tmp83 = tmp37 * tmp37;
+    let tmp84 = tmp83 + 2.0 * tmp20;
+    let tmp85 = tmp20
+        * (tmp37 * (tmp21 * tmp23)
             + z
-                * (0.5 * (tmp35 * tmp69)
-                    - 2.0 * (tmp21 * (tmp35 * tmp66 + 0.25 * (tmp68 * tmp81)))));
-    let tmp83 = tmp18
-        * (tmp19 * tmp46
+                * (0.5 * (tmp37 * tmp72)
+                    - 2.0 * (tmp23 * (tmp37 * tmp69 + 0.25 * (tmp71 * tmp84)))));
+    let tmp86 = tmp20
+        * (tmp21 * tmp48
             - 2.0
-                * (z * (tmp46 * tmp66 - 0.25 * (tmp68 * (y * tmp35 - tmp27 * tmp81)))));
+                * (z * (tmp48 * tmp69 - 0.25 * (tmp71 * (y * tmp37 - tmp29 * tmp84)))));
     [
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -195,41 +197,41 @@ pub fn metric_derivatives(
             [0.0, 0.0, 0.0, 0.0],
         ],
         [
-            [tmp16, tmp26, tmp34, tmp37],
+            [tmp18, tmp28, tmp36, tmp39],
             [
-                tmp26,
-                2.0 * ((tmp20 + tmp21 * (0.5 * tmp16 - tmp25)) * tmp39),
-                tmp40,
-                tmp43,
+                tmp28,
+                2.0 * ((tmp22 + tmp23 * (0.5 * tmp18 - tmp27)) * tmp41),
+                tmp42,
+                tmp45,
             ],
-            [tmp34, tmp40, (tmp28 - 2.0 * tmp33) * tmp44, tmp47],
-            [tmp37, tmp43, tmp47, -((tmp24 - tmp36) * tmp48)],
+            [tmp36, tmp42, (tmp30 - 2.0 * tmp35) * tmp46, tmp49],
+            [tmp39, tmp45, tmp49, -((tmp26 - tmp38) * tmp50)],
         ],
         [
-            [tmp50, tmp54, tmp59, tmp61],
+            [tmp52, tmp56, tmp61, tmp63],
             [
-                tmp54,
-                2.0 * (tmp39 * (tmp51 + tmp21 * (0.5 * tmp50 - tmp53))),
-                tmp62,
-                tmp63,
+                tmp56,
+                2.0 * (tmp41 * (tmp53 + tmp23 * (0.5 * tmp52 - tmp55))),
+                tmp64,
+                tmp65,
             ],
-            [tmp59, tmp62, tmp44 * (tmp55 + 2.0 * tmp58), tmp64],
-            [tmp61, tmp63, tmp64, -(tmp48 * (tmp52 - tmp60))],
+            [tmp61, tmp64, tmp46 * (tmp57 + 2.0 * tmp60), tmp66],
+            [tmp63, tmp65, tmp66, -(tmp50 * (tmp54 - tmp62))],
         ],
         [
-            [-tmp67, tmp72, tmp76, tmp78],
-            [tmp72, tmp39 * (tmp69 - 2.0 * (tmp21 * (tmp66 + tmp71))), tmp79, tmp82],
-            [tmp76, tmp79, -(2.0 * (tmp44 * (tmp73 - tmp75))), tmp83],
+            [-tmp70, tmp75, tmp79, tmp81],
+            [tmp75, tmp41 * (tmp72 - 2.0 * (tmp23 * (tmp69 + tmp74))), tmp82, tmp85],
+            [tmp79, tmp82, -(2.0 * (tmp46 * (tmp76 - tmp78))), tmp86],
             [
-                tmp78,
-                tmp82,
-                tmp83,
-                2.0 * ((tmp19 - z * (tmp66 + 0.5 * tmp77)) * (z * tmp80)),
+                tmp81,
+                tmp85,
+                tmp86,
+                2.0 * ((tmp21 - z * (tmp69 + 0.5 * tmp80)) * (z * tmp83)),
             ],
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 480 operations (plus 15 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 473 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4] {
@@ -242,221 +244,222 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
-    let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp7 * M * 2.0 - Q * Q;
-    let tmp10 = 1.0 / (tmp5 + tmp8 * tmp8);
+    let tmp7 = (tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6;
+    let tmp8 = tmp7.sqrt();
+    let tmp9 = tmp8 * M * 2.0 - Q * Q;
+    let tmp10 = 1.0 / (tmp5 + tmp7 * tmp7);
     let tmp11 = tmp9 * tmp10;
-    let tmp12 = tmp8 * tmp11;
-    let tmp13 = tmp3 + tmp8;
+    let tmp12 = tmp7 * tmp11;
+    let tmp13 = tmp3 + tmp7;
     let tmp14 = 1.0 / tmp13;
-    let tmp15 = x * tmp7 + y * a;
-    let tmp16 = tmp7 * tmp8;
-    let tmp17 = 1.0 / -(tmp7 * (tmp6 - tmp8));
-    let tmp18 = tmp16 * tmp17;
-    let tmp19 = x * tmp18;
-    let tmp20 = tmp10 * (tmp9 + tmp7 * (M - 2.0 * (tmp11 * tmp16)));
-    let tmp21 = tmp19 * tmp20;
-    let tmp22 = tmp15 * tmp21;
-    let tmp23 = y * tmp7 - x * a;
-    let tmp24 = y * tmp18;
-    let tmp25 = tmp20 * tmp24;
-    let tmp26 = tmp23 * tmp25;
-    let tmp27 = z * tmp13;
-    let tmp28 = (tmp7
-        * (tmp11 * (z * tmp3 + tmp18 * tmp27) - 0.5 * (tmp27 * (M * tmp17)))
-        - 0.5 * (tmp27 * (tmp9 * tmp17))) * (tmp7 * tmp10);
-    let tmp29 = 1.0 / tmp7;
-    let tmp30 = z * tmp29;
-    let tmp31 = 0.5 * (tmp14 * (tmp22 + tmp26)) - tmp28 * tmp30;
-    let tmp32 = tmp14 * tmp15;
-    let tmp33 = tmp21 * tmp30;
-    let tmp34 = tmp14 * tmp27;
-    let tmp35 = z + tmp34;
-    let tmp36 = tmp14 * tmp14;
-    let tmp37 = tmp15 * tmp36;
-    let tmp38 = tmp7 * tmp27;
-    let tmp39 = tmp37 * tmp38;
-    let tmp40 = tmp12 * tmp17;
-    let tmp41 = 2.0 * (tmp28 * tmp32);
-    let tmp42 = tmp33 - (0.5 * (x * tmp35) - tmp39) * tmp40 + tmp41;
-    let tmp43 = 0.5 * (tmp17 * (tmp8 * (x * y)));
-    let tmp44 = a - tmp43;
-    let tmp45 = a + tmp43;
-    let tmp46 = x * tmp23;
-    let tmp47 = y * tmp15;
-    let tmp48 = tmp46 - tmp47;
-    let tmp49 = tmp14 * tmp18;
-    let tmp50 = tmp21 * tmp23;
-    let tmp51 = tmp15 * tmp25;
-    let tmp52 = 0.5
-        * (tmp14 * (tmp50 - tmp12 * (tmp44 + (tmp45 + tmp48 * tmp49)) - tmp51));
-    let tmp53 = tmp14 * tmp23;
-    let tmp54 = tmp52 * tmp53 + 0.5 * (tmp30 * tmp42 - tmp21);
-    let tmp55 = 0.5 * tmp21;
-    let tmp56 = tmp12 * tmp54 - tmp55;
-    let tmp57 = tmp25 * tmp30;
-    let tmp58 = tmp23 * tmp36;
-    let tmp59 = tmp38 * tmp58;
-    let tmp60 = 2.0 * (tmp28 * tmp53);
-    let tmp61 = tmp57 - tmp40 * (0.5 * (y * tmp35) - tmp59) + tmp60;
-    let tmp62 = 0.5 * (tmp30 * tmp61 - tmp25) - tmp32 * tmp52;
-    let tmp63 = 0.5 * tmp25;
-    let tmp64 = tmp12 * tmp62 - tmp63;
-    let tmp65 = tmp28 - 0.5 * (tmp14 * (tmp15 * tmp42 + tmp23 * tmp61));
-    let tmp66 = tmp28 + tmp12 * tmp65;
-    let tmp67 = tmp27 * tmp40;
-    let tmp68 = tmp37 * (tmp15 * tmp28 - (x * 0.5 - tmp7 * tmp32) * tmp67);
-    let tmp69 = tmp7 * tmp17;
-    let tmp70 = 0.5 * (tmp7 * (2.0 + tmp0 * tmp69));
-    let tmp71 = tmp17 * (0.5 + tmp8 * tmp14);
-    let tmp72 = tmp15 * tmp29;
-    let tmp73 = z * tmp14;
-    let tmp74 = tmp68
-        + (tmp12 * (tmp29 * tmp70 - tmp71 * (x * tmp15)) + tmp21 * tmp72) * tmp73;
-    let tmp75 = tmp12 * (tmp70 - tmp19 * tmp32);
-    let tmp76 = tmp14 * (tmp22 + tmp75);
-    let tmp77 = tmp37 * (tmp12 * (tmp45 - tmp24 * tmp32) + 0.5 * tmp51);
-    let tmp78 = tmp46 * tmp49;
-    let tmp79 = tmp77
-        - tmp36
-            * (tmp12 * (tmp23 * tmp70 - tmp15 * (tmp44 + 2.0 * tmp78)) + tmp22 * tmp23);
-    let tmp80 = tmp37 * (tmp75 + 0.5 * tmp22);
-    let tmp81 = tmp30 * tmp74 + tmp14 * (tmp15 * tmp80 - tmp23 * tmp79) - tmp76;
-    let tmp82 = tmp46 + tmp47;
-    let tmp83 = tmp45 - tmp44;
-    let tmp84 = tmp50 + tmp51;
-    let tmp85 = tmp23 * tmp32;
-    let tmp86 = tmp28 * tmp85;
-    let tmp87 = z * tmp7;
-    let tmp88 = 2.0 * (tmp27 * tmp85);
-    let tmp89 = 0.5 * (tmp27 * tmp82);
-    let tmp90 = tmp14
-        * (tmp86 + 0.5 * (tmp30 * tmp84)
+    let tmp15 = x * tmp8 + y * a;
+    let tmp16 = 1.0 / -(tmp8 * (tmp6 - tmp7));
+    let tmp17 = tmp7 * tmp16;
+    let tmp18 = x * tmp17;
+    let tmp19 = tmp10 * (tmp8 * tmp9 + tmp7 * (M - 2.0 * (tmp8 * tmp12)));
+    let tmp20 = tmp18 * tmp19;
+    let tmp21 = tmp15 * tmp20;
+    let tmp22 = y * tmp8 - x * a;
+    let tmp23 = tmp19 * (y * tmp17);
+    let tmp24 = tmp22 * tmp23;
+    let tmp25 = z * tmp13;
+    let tmp26 = tmp8 * tmp25;
+    let tmp27 = tmp10
+        * (tmp7 * (tmp11 * (z * tmp3 + tmp17 * tmp26) - 0.5 * (tmp25 * (M * tmp16)))
+            - 0.5 * (tmp26 * (tmp9 * tmp16)));
+    let tmp28 = 1.0 / tmp8;
+    let tmp29 = z * tmp28;
+    let tmp30 = 0.5 * (tmp14 * (tmp21 + tmp24)) - tmp27 * tmp29;
+    let tmp31 = tmp14 * tmp27;
+    let tmp32 = tmp20 * tmp29;
+    let tmp33 = tmp14 * tmp25;
+    let tmp34 = z + tmp33;
+    let tmp35 = tmp14 * tmp14;
+    let tmp36 = tmp15 * tmp35;
+    let tmp37 = tmp26 * tmp36;
+    let tmp38 = tmp12 * tmp16;
+    let tmp39 = 2.0 * (tmp15 * tmp31);
+    let tmp40 = tmp32 - (0.5 * (x * tmp34) - tmp37) * tmp38 + tmp39;
+    let tmp41 = 0.5 * (y * tmp18);
+    let tmp42 = a - tmp41;
+    let tmp43 = a + tmp41;
+    let tmp44 = x * tmp22;
+    let tmp45 = y * tmp15;
+    let tmp46 = tmp44 - tmp45;
+    let tmp47 = tmp8 * tmp14;
+    let tmp48 = tmp17 * tmp47;
+    let tmp49 = tmp20 * tmp22;
+    let tmp50 = tmp15 * tmp23;
+    let tmp51 = 0.5
+        * (tmp14 * (tmp49 - tmp12 * (tmp42 + (tmp43 + tmp46 * tmp48)) - tmp50));
+    let tmp52 = tmp14 * tmp51;
+    let tmp53 = tmp22 * tmp52 + 0.5 * (tmp29 * tmp40 - tmp20);
+    let tmp54 = 0.5 * tmp20;
+    let tmp55 = tmp12 * tmp53 - tmp54;
+    let tmp56 = tmp23 * tmp29;
+    let tmp57 = tmp22 * tmp35;
+    let tmp58 = tmp26 * tmp57;
+    let tmp59 = 2.0 * (tmp22 * tmp31);
+    let tmp60 = tmp56 - tmp38 * (0.5 * (y * tmp34) - tmp58) + tmp59;
+    let tmp61 = 0.5 * (tmp29 * tmp60 - tmp23) - tmp15 * tmp52;
+    let tmp62 = 0.5 * tmp23;
+    let tmp63 = tmp12 * tmp61 - tmp62;
+    let tmp64 = tmp27 - 0.5 * (tmp14 * (tmp15 * tmp40 + tmp22 * tmp60));
+    let tmp65 = tmp27 + tmp12 * tmp64;
+    let tmp66 = tmp25 * tmp38;
+    let tmp67 = tmp36 * (tmp15 * tmp27 - (x * 0.5 - tmp15 * tmp47) * tmp66);
+    let tmp68 = tmp8 + 0.5 * (tmp0 * tmp17);
+    let tmp69 = x * tmp15;
+    let tmp70 = tmp16 * (0.5 + tmp7 * tmp14);
+    let tmp71 = tmp15 * tmp28;
+    let tmp72 = z * tmp14;
+    let tmp73 = tmp67
+        + (tmp12 * (tmp28 * tmp68 - tmp69 * tmp70) + tmp20 * tmp71) * tmp72;
+    let tmp74 = tmp12 * (tmp68 - tmp48 * tmp69);
+    let tmp75 = tmp14 * (tmp21 + tmp74);
+    let tmp76 = tmp36 * (tmp12 * (tmp43 - tmp45 * tmp48) + 0.5 * tmp50);
+    let tmp77 = tmp44 * tmp48;
+    let tmp78 = tmp15 * tmp22;
+    let tmp79 = tmp76
+        - tmp35
+            * (tmp12 * (tmp22 * tmp68 - tmp15 * (tmp42 + 2.0 * tmp77)) + tmp20 * tmp78);
+    let tmp80 = tmp36 * (tmp74 + 0.5 * tmp21);
+    let tmp81 = tmp29 * tmp73 + tmp14 * (tmp15 * tmp80 - tmp22 * tmp79) - tmp75;
+    let tmp82 = tmp44 + tmp45;
+    let tmp83 = tmp43 - tmp42;
+    let tmp84 = tmp49 + tmp50;
+    let tmp85 = tmp31 * tmp78;
+    let tmp86 = z * tmp7;
+    let tmp87 = 0.5 * tmp25;
+    let tmp88 = tmp86 + tmp87;
+    let tmp89 = tmp22 * tmp47;
+    let tmp90 = 2.0 * (tmp25 * tmp89);
+    let tmp91 = tmp15 * (y * tmp88 - tmp90);
+    let tmp92 = tmp44 * tmp88;
+    let tmp93 = tmp14
+        * (tmp85 + 0.5 * (tmp29 * tmp84)
             + 0.5
                 * (tmp12
-                    * (tmp30 * tmp83
-                        - tmp17
-                            * (tmp14 * (tmp7 * (tmp82 * tmp87 - tmp88) + tmp89)
-                                + 0.5 * (z * tmp82)))));
-    let tmp91 = tmp58 * (tmp12 * (tmp44 + tmp78) - 0.5 * tmp50);
-    let tmp92 = 0.5 * (tmp14 * (tmp12 * (tmp83 - tmp49 * tmp82) + tmp84));
-    let tmp93 = tmp92 - tmp30 * tmp90 - tmp14 * (tmp15 * tmp77 - tmp23 * tmp91);
-    let tmp94 = -(tmp92 + tmp12 * tmp93);
-    let tmp95 = z - tmp34;
-    let tmp96 = 0.5 * (tmp2 * tmp29);
-    let tmp97 = (x * tmp40 - tmp21 * tmp29) * tmp96;
-    let tmp98 = tmp30 * (tmp50 - tmp51);
-    let tmp99 = tmp30 * (tmp44 + tmp45);
-    let tmp100 = tmp48 * tmp87;
-    let tmp101 = 0.5 * (z * tmp48);
-    let tmp102 = tmp14
+                    * (tmp29 * tmp83
+                        - tmp16 * (tmp14 * (tmp91 + tmp92) + 0.5 * (z * tmp82)))));
+    let tmp94 = tmp57 * (tmp12 * (tmp42 + tmp77) - 0.5 * tmp49);
+    let tmp95 = 0.5 * (tmp14 * (tmp12 * (tmp83 - tmp48 * tmp82) + tmp84));
+    let tmp96 = tmp95 - tmp29 * tmp93 - tmp14 * (tmp15 * tmp76 - tmp22 * tmp94);
+    let tmp97 = -(tmp95 + tmp12 * tmp96);
+    let tmp98 = z - tmp33;
+    let tmp99 = 0.5 * (tmp2 * tmp28);
+    let tmp100 = (x * tmp38 - tmp20 * tmp28) * tmp99;
+    let tmp101 = tmp29 * (tmp49 - tmp50);
+    let tmp102 = tmp29 * (tmp42 + tmp43);
+    let tmp103 = tmp87 - tmp86;
+    let tmp104 = 0.5 * (z * tmp46);
+    let tmp105 = tmp14
         * (0.5
-            * (tmp98
-                + tmp12
-                    * (tmp17 * (tmp14 * (tmp89 - tmp7 * (tmp88 + tmp100)) - tmp101)
-                        - tmp99)) - tmp86);
-    let tmp103 = 0.5 * (tmp41 - (tmp33 - tmp40 * (tmp39 + 0.5 * (x * tmp95))));
-    let tmp104 = tmp14 * (tmp23 * tmp102 - tmp15 * tmp68) - tmp30 * tmp97 + tmp103;
-    let tmp105 = tmp103 + tmp12 * tmp104;
-    let tmp106 = tmp58 * (tmp23 * tmp28 - tmp67 * (y * 0.5 - tmp23 * (tmp7 * tmp14)));
-    let tmp107 = 0.5 * (tmp7 * (2.0 + tmp1 * tmp69));
-    let tmp108 = y * tmp23;
-    let tmp109 = tmp23 * tmp29;
-    let tmp110 = tmp106
-        + tmp73 * (tmp12 * (tmp29 * tmp107 - tmp71 * tmp108) + tmp25 * tmp109);
-    let tmp111 = tmp49 * tmp108;
-    let tmp112 = tmp12 * (tmp107 - tmp111);
-    let tmp113 = tmp14 * (tmp26 + tmp112);
-    let tmp114 = tmp91
-        + tmp36
-            * (tmp12 * (tmp23 * tmp45 + tmp15 * (tmp107 - 2.0 * tmp111))
-                + tmp25 * (tmp15 * tmp23));
-    let tmp115 = tmp58 * (tmp112 + 0.5 * tmp26);
-    let tmp116 = tmp30 * tmp110 + tmp14 * (tmp15 * tmp114 + tmp23 * tmp115) - tmp113;
-    let tmp117 = tmp96 * (y * tmp40 - tmp25 * tmp29);
-    let tmp118 = tmp14
-        * (tmp86 + 0.5 * tmp98
+            * (tmp101
+                + tmp12 * (tmp16 * (tmp14 * (tmp91 + tmp44 * tmp103) - tmp104) - tmp102))
+            - tmp85);
+    let tmp106 = 0.5 * (tmp39 - (tmp32 - tmp38 * (tmp37 + 0.5 * (x * tmp98))));
+    let tmp107 = tmp14 * (tmp22 * tmp105 - tmp15 * tmp67) - tmp29 * tmp100 + tmp106;
+    let tmp108 = tmp106 + tmp12 * tmp107;
+    let tmp109 = tmp57 * (tmp22 * tmp27 - tmp66 * (y * 0.5 - tmp89));
+    let tmp110 = tmp8 + 0.5 * (tmp1 * tmp17);
+    let tmp111 = y * tmp22;
+    let tmp112 = tmp22 * tmp28;
+    let tmp113 = tmp109
+        + tmp72 * (tmp12 * (tmp28 * tmp110 - tmp70 * tmp111) + tmp23 * tmp112);
+    let tmp114 = tmp48 * tmp111;
+    let tmp115 = tmp12 * (tmp110 - tmp114);
+    let tmp116 = tmp14 * (tmp24 + tmp115);
+    let tmp117 = tmp94
+        + tmp35
+            * (tmp12 * (tmp22 * tmp43 + tmp15 * (tmp110 - 2.0 * tmp114))
+                + tmp23 * tmp78);
+    let tmp118 = tmp57 * (tmp115 + 0.5 * tmp24);
+    let tmp119 = tmp29 * tmp113 + tmp14 * (tmp15 * tmp117 + tmp22 * tmp118) - tmp116;
+    let tmp120 = tmp99 * (y * tmp38 - tmp23 * tmp28);
+    let tmp121 = tmp14
+        * (tmp85 + 0.5 * tmp101
             - 0.5
                 * (tmp12
-                    * (tmp99
-                        + tmp17
-                            * (tmp101 + tmp14 * (tmp89 + tmp7 * (tmp100 - tmp88))))));
-    let tmp119 = 0.5 * (tmp60 - (tmp57 - tmp40 * (tmp59 + 0.5 * (y * tmp95))));
-    let tmp120 = tmp30 * tmp117 + tmp14 * (tmp15 * tmp118 + tmp23 * tmp106) - tmp119;
-    let tmp121 = -(tmp12 * tmp120 - tmp119);
-    let tmp122 = tmp29 * tmp67;
-    let tmp123 = tmp29 * (tmp12 - 2.0 * (z * (tmp28 + 0.25 * tmp122)));
-    let tmp124 = tmp29 * tmp29;
-    let tmp125 = tmp124 + 2.0 * tmp14;
-    let tmp126 = tmp97
+                    * (tmp102
+                        + tmp16
+                            * (tmp104
+                                + tmp14 * (tmp92 - tmp15 * (tmp90 - y * tmp103))))));
+    let tmp122 = 0.5 * (tmp59 - (tmp56 - tmp38 * (tmp58 + 0.5 * (y * tmp98))));
+    let tmp123 = tmp29 * tmp120 + tmp14 * (tmp15 * tmp121 + tmp22 * tmp109) - tmp122;
+    let tmp124 = -(tmp12 * tmp123 - tmp122);
+    let tmp125 = tmp28 * tmp66;
+    let tmp126 = tmp28 * (tmp12 - 2.0 * (z * (tmp27 + 0.25 * tmp125)));
+    let tmp127 = tmp28 * tmp28;
+    let tmp128 = tmp127 + 2.0 * tmp14;
+    let tmp129 = tmp100
         + tmp14
-            * (tmp12 * tmp72
+            * (tmp12 * tmp71
                 - 2.0
                     * (z
-                        * (tmp28 * tmp72
-                            - 0.25 * (tmp67 * (x * tmp29 - tmp15 * tmp125)))));
-    let tmp127 = tmp117
+                        * (tmp27 * tmp71
+                            - 0.25 * (tmp66 * (x * tmp28 - tmp15 * tmp128)))));
+    let tmp130 = tmp120
         + tmp14
-            * (tmp12 * tmp109
+            * (tmp12 * tmp112
                 - 2.0
                     * (z
-                        * (tmp28 * tmp109
-                            - 0.25 * (tmp67 * (y * tmp29 - tmp23 * tmp125)))));
-    let tmp128 = (tmp12 - z * (tmp28 + 0.5 * tmp122)) * (z * tmp124);
-    let tmp129 = tmp123 - tmp30 * tmp128 - tmp14 * (tmp15 * tmp126 + tmp23 * tmp127);
-    let tmp130 = tmp12 * tmp14;
-    let tmp131 = tmp15 * tmp130;
-    let tmp132 = -(tmp54 * tmp131);
-    let tmp133 = -(tmp52 + tmp62 * tmp131);
-    let tmp134 = 0.5 * tmp42;
-    let tmp135 = -(tmp65 * tmp131 + tmp134);
-    let tmp136 = tmp77 + tmp93 * tmp131;
-    let tmp137 = -(tmp68 + tmp104 * tmp131);
-    let tmp138 = -(tmp118 - tmp120 * tmp131);
-    let tmp139 = tmp23 * tmp130;
-    let tmp140 = -(tmp54 * tmp139 - tmp52);
-    let tmp141 = -(tmp62 * tmp139);
-    let tmp142 = 0.5 * tmp61;
-    let tmp143 = -(tmp65 * tmp139 + tmp142);
-    let tmp144 = -(tmp91 - tmp93 * tmp139);
-    let tmp145 = -(tmp104 * tmp139 - tmp102);
-    let tmp146 = -(tmp106 - tmp120 * tmp139);
-    let tmp147 = tmp12 * tmp30;
-    let tmp148 = tmp134 - tmp54 * tmp147;
-    let tmp149 = tmp142 - tmp62 * tmp147;
-    let tmp150 = -(tmp65 * tmp147);
-    let tmp151 = tmp90 + tmp93 * tmp147;
-    let tmp152 = -(tmp97 + tmp104 * tmp147);
-    let tmp153 = -(tmp117 - tmp120 * tmp147);
+                        * (tmp27 * tmp112
+                            - 0.25 * (tmp66 * (y * tmp28 - tmp22 * tmp128)))));
+    let tmp131 = (tmp12 - z * (tmp27 + 0.5 * tmp125)) * (z * tmp127);
+    let tmp132 = tmp126 - tmp29 * tmp131 - tmp14 * (tmp15 * tmp129 + tmp22 * tmp130);
+    let tmp133 = tmp12 * tmp14;
+    let tmp134 = tmp15 * tmp133;
+    let tmp135 = -(tmp53 * tmp134);
+    let tmp136 = -(tmp51 + tmp61 * tmp134);
+    let tmp137 = 0.5 * tmp40;
+    let tmp138 = -(tmp64 * tmp134 + tmp137);
+    let tmp139 = tmp76 + tmp96 * tmp134;
+    let tmp140 = -(tmp67 + tmp107 * tmp134);
+    let tmp141 = -(tmp121 - tmp123 * tmp134);
+    let tmp142 = tmp22 * tmp133;
+    let tmp143 = -(tmp53 * tmp142 - tmp51);
+    let tmp144 = -(tmp61 * tmp142);
+    let tmp145 = 0.5 * tmp60;
+    let tmp146 = -(tmp64 * tmp142 + tmp145);
+    let tmp147 = -(tmp94 - tmp96 * tmp142);
+    let tmp148 = -(tmp107 * tmp142 - tmp105);
+    let tmp149 = -(tmp109 - tmp123 * tmp142);
+    let tmp150 = tmp12 * tmp29;
+    let tmp151 = tmp137 - tmp53 * tmp150;
+    let tmp152 = tmp145 - tmp61 * tmp150;
+    let tmp153 = -(tmp64 * tmp150);
+    let tmp154 = tmp93 + tmp96 * tmp150;
+    let tmp155 = -(tmp100 + tmp107 * tmp150);
+    let tmp156 = -(tmp120 - tmp123 * tmp150);
     [
         [
-            [-(tmp12 * tmp31), tmp56, tmp64, tmp66],
-            [tmp56, tmp12 * tmp81 - tmp76, tmp94, tmp105],
-            [tmp64, tmp94, tmp12 * tmp116 - tmp113, tmp121],
-            [tmp66, tmp105, tmp121, -(tmp123 + tmp12 * tmp129)],
+            [-(tmp12 * tmp30), tmp55, tmp63, tmp65],
+            [tmp55, tmp12 * tmp81 - tmp75, tmp97, tmp108],
+            [tmp63, tmp97, tmp12 * tmp119 - tmp116, tmp124],
+            [tmp65, tmp108, tmp124, -(tmp126 + tmp12 * tmp132)],
         ],
         [
-            [-(tmp55 - tmp31 * tmp131), tmp132, tmp133, tmp135],
-            [tmp132, -(tmp81 * tmp131 - tmp80), tmp136, tmp137],
-            [tmp133, tmp136, tmp114 - tmp116 * tmp131, tmp138],
-            [tmp135, tmp137, tmp138, tmp126 + tmp129 * tmp131],
+            [-(tmp54 - tmp30 * tmp134), tmp135, tmp136, tmp138],
+            [tmp135, -(tmp81 * tmp134 - tmp80), tmp139, tmp140],
+            [tmp136, tmp139, tmp117 - tmp119 * tmp134, tmp141],
+            [tmp138, tmp140, tmp141, tmp129 + tmp132 * tmp134],
         ],
         [
-            [-(tmp63 - tmp31 * tmp139), tmp140, tmp141, tmp143],
-            [tmp140, -(tmp79 + tmp81 * tmp139), tmp144, tmp145],
-            [tmp141, tmp144, -(tmp116 * tmp139 - tmp115), tmp146],
-            [tmp143, tmp145, tmp146, tmp127 + tmp129 * tmp139],
+            [-(tmp62 - tmp30 * tmp142), tmp143, tmp144, tmp146],
+            [tmp143, -(tmp79 + tmp81 * tmp142), tmp147, tmp148],
+            [tmp144, tmp147, -(tmp119 * tmp142 - tmp118), tmp149],
+            [tmp146, tmp148, tmp149, tmp130 + tmp132 * tmp142],
         ],
         [
-            [tmp28 + tmp31 * tmp147, tmp148, tmp149, tmp150],
-            [tmp148, tmp74 - tmp81 * tmp147, tmp151, tmp152],
-            [tmp149, tmp151, tmp110 - tmp116 * tmp147, tmp153],
-            [tmp150, tmp152, tmp153, tmp128 + tmp129 * tmp147],
+            [tmp27 + tmp30 * tmp150, tmp151, tmp152, tmp153],
+            [tmp151, tmp73 - tmp81 * tmp150, tmp154, tmp155],
+            [tmp152, tmp154, tmp113 - tmp119 * tmp150, tmp156],
+            [tmp153, tmp155, tmp156, tmp131 + tmp132 * tmp150],
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 377 operations (plus 15 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 372 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -474,157 +477,158 @@ pub fn geodesic_acceleration(
     let tmp4 = tmp3 + (tmp1 + tmp2) - tmp0;
     let tmp5 = tmp0 * tmp3;
     let tmp6 = tmp4 * 0.5;
-    let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp0 + tmp8;
-    let tmp10 = 1.0 / tmp9;
-    let tmp11 = tmp7 * M * 2.0 - Q * Q;
-    let tmp12 = 1.0 / (tmp5 + tmp8 * tmp8);
-    let tmp13 = tmp12 * (tmp8 * tmp11);
-    let tmp14 = 1.0 / -(tmp7 * (tmp6 - tmp8));
-    let tmp15 = 0.5 * (tmp13 * (tmp7 * (2.0 + tmp14 * (tmp1 * tmp7))));
-    let tmp16 = x * tmp7 + a * y;
-    let tmp17 = x * tmp14;
-    let tmp18 = tmp7 * tmp8;
-    let tmp19 = tmp12 * tmp18;
-    let tmp20 = tmp19 * (tmp11 + tmp7 * (M - 2.0 * (tmp11 * tmp19)));
-    let tmp21 = tmp17 * tmp20;
-    let tmp22 = tmp10 * tmp18;
-    let tmp23 = tmp13 * tmp14;
-    let tmp24 = x * tmp23;
-    let tmp25 = tmp22 * tmp24;
-    let tmp26 = 0.5 * (tmp17 * (y * tmp8));
-    let tmp27 = tmp13 * (a + tmp26);
-    let tmp28 = y * tmp14;
-    let tmp29 = tmp20 * tmp28;
-    let tmp30 = y * tmp23;
+    let tmp7 = (tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6;
+    let tmp8 = tmp0 + tmp7;
+    let tmp9 = 1.0 / tmp8;
+    let tmp10 = tmp7.sqrt();
+    let tmp11 = tmp10 * M * 2.0 - Q * Q;
+    let tmp12 = 1.0 / (tmp5 + tmp7 * tmp7);
+    let tmp13 = tmp7 * tmp12;
+    let tmp14 = tmp11 * tmp13;
+    let tmp15 = 1.0 / -(tmp10 * (tmp6 - tmp7));
+    let tmp16 = tmp14 * (tmp10 + 0.5 * (tmp15 * (tmp1 * tmp7)));
+    let tmp17 = x * tmp10 + a * y;
+    let tmp18 = x * tmp15;
+    let tmp19 = tmp10 * tmp11;
+    let tmp20 = tmp7 * tmp10;
+    let tmp21 = tmp11 * tmp12;
+    let tmp22 = tmp13 * (tmp19 + tmp7 * (M - 2.0 * (tmp20 * tmp21)));
+    let tmp23 = tmp18 * tmp22;
+    let tmp24 = tmp14 * tmp15;
+    let tmp25 = x * tmp24;
+    let tmp26 = tmp9 * tmp20;
+    let tmp27 = tmp25 * tmp26;
+    let tmp28 = 0.5 * (tmp18 * (y * tmp7));
+    let tmp29 = tmp14 * (a + tmp28);
+    let tmp30 = y * tmp15;
     let tmp31 = tmp22 * tmp30;
-    let tmp32 = tmp10 * (tmp27 + tmp16 * (tmp29 - tmp31));
-    let tmp33 = a - tmp26;
-    let tmp34 = y * tmp7 - a * x;
-    let tmp35 = tmp22 * tmp34;
-    let tmp36 = tmp17 * tmp35;
-    let tmp37 = tmp13 * (tmp33 + tmp36);
-    let tmp38 = tmp21 * tmp34;
-    let tmp39 = tmp10 * (tmp37 - tmp38);
-    let tmp40 = 1.0 / tmp7;
-    let tmp41 = tmp21 * tmp40;
-    let tmp42 = z * tmp9;
-    let tmp43 = tmp23 * tmp42;
-    let tmp44 = x * tmp43;
-    let tmp45 = (tmp7
-        * ((tmp0 * z + tmp42 * (tmp14 * tmp18)) * (tmp11 * tmp12)
-            - 0.5 * (tmp42 * (M * tmp14))) - 0.5 * (tmp42 * (tmp11 * tmp14)))
-        * (tmp7 * tmp12);
-    let tmp46 = tmp7 * tmp10;
-    let tmp47 = tmp43 * tmp46;
-    let tmp48 = 0.5 * tmp44;
-    let tmp49 = tmp10 * (tmp48 - tmp16 * (tmp47 + 2.0 * tmp45));
-    let tmp50 = 2.0 * (z * (0.25 * tmp24 - 0.5 * tmp41));
-    let tmp51 = tmp29 * tmp40;
-    let tmp52 = z * (0.25 * tmp30 - 0.5 * tmp51);
-    let tmp53 = tmp34 * tmp45;
-    let tmp54 = tmp34 * tmp46;
-    let tmp55 = tmp43 * (y * 0.5 - tmp54);
-    let tmp56 = tmp10 * (tmp53 - 0.5 * tmp55);
-    let tmp57 = tmp29 * tmp34;
-    let tmp58 = 0.5 * (tmp7 * (2.0 + tmp14 * (tmp2 * tmp7)));
-    let tmp59 = tmp28 * tmp35;
-    let tmp60 = tmp13 * (tmp58 - tmp59);
-    let tmp61 = tmp40 * tmp43;
-    let tmp62 = k3 * tmp40;
-    let tmp63 = k3
-        * ((tmp13 - 2.0 * (z * (tmp45 + 0.25 * tmp61))) * tmp62 - 2.0 * (tmp45 * k0))
+    let tmp32 = y * tmp24;
+    let tmp33 = tmp26 * tmp32;
+    let tmp34 = tmp9 * (tmp29 + tmp17 * (tmp31 - tmp33));
+    let tmp35 = a - tmp28;
+    let tmp36 = y * tmp10 - a * x;
+    let tmp37 = tmp9 * tmp36;
+    let tmp38 = tmp20 * tmp37;
+    let tmp39 = tmp18 * tmp38;
+    let tmp40 = tmp14 * (tmp35 + tmp39);
+    let tmp41 = tmp23 * tmp36;
+    let tmp42 = tmp9 * (tmp40 - tmp41);
+    let tmp43 = 1.0 / tmp10;
+    let tmp44 = tmp23 * tmp43;
+    let tmp45 = z * tmp8;
+    let tmp46 = tmp24 * tmp45;
+    let tmp47 = x * tmp46;
+    let tmp48 = tmp15 * tmp45;
+    let tmp49 = tmp12
+        * (tmp7 * (tmp21 * (tmp0 * z + tmp20 * tmp48) - 0.5 * (M * tmp48))
+            - 0.5 * (tmp19 * tmp48));
+    let tmp50 = tmp46 * (tmp9 * tmp10);
+    let tmp51 = 0.5 * tmp47;
+    let tmp52 = tmp9 * (tmp51 - tmp17 * (tmp50 + 2.0 * tmp49));
+    let tmp53 = 2.0 * (z * (0.25 * tmp25 - 0.5 * tmp44));
+    let tmp54 = tmp31 * tmp43;
+    let tmp55 = z * (0.25 * tmp32 - 0.5 * tmp54);
+    let tmp56 = tmp36 * tmp49;
+    let tmp57 = tmp10 * tmp37;
+    let tmp58 = tmp46 * (y * 0.5 - tmp57);
+    let tmp59 = tmp9 * (tmp56 - 0.5 * tmp58);
+    let tmp60 = tmp31 * tmp36;
+    let tmp61 = tmp10 + 0.5 * (tmp15 * (tmp2 * tmp7));
+    let tmp62 = tmp30 * tmp38;
+    let tmp63 = tmp14 * (tmp61 - tmp62);
+    let tmp64 = tmp43 * tmp46;
+    let tmp65 = k3 * tmp43;
+    let tmp66 = k3
+        * ((tmp14 - 2.0 * (z * (tmp49 + 0.25 * tmp64))) * tmp65 - 2.0 * (tmp49 * k0))
         + (k1
-            * (tmp21 * k0
-                + (k3 * (tmp49 - tmp50)
-                    + ((tmp15 + tmp16 * (tmp21 - tmp25)) * (k1 * tmp10)
-                        + k2 * (tmp32 - tmp39))))
+            * (tmp23 * k0
+                + (k3 * (tmp52 - tmp53)
+                    + ((tmp16 + tmp17 * (tmp23 - tmp27)) * (k1 * tmp9)
+                        + k2 * (tmp34 - tmp42))))
             + k2
-                * (tmp29 * k0 + (tmp57 + tmp60) * (tmp10 * k2)
-                    - 2.0 * (k3 * (tmp52 + tmp56))));
-    let tmp64 = 0.5 + tmp8 * tmp10;
-    let tmp65 = tmp34 * tmp64;
-    let tmp66 = tmp34 * tmp40;
-    let tmp67 = z * tmp10;
-    let tmp68 = (tmp21 * tmp66 - tmp13 * (tmp33 * tmp40 + tmp17 * tmp65)) * tmp67;
-    let tmp69 = tmp67 * (tmp27 * tmp40 + tmp16 * (tmp51 - tmp30 * tmp64));
-    let tmp70 = tmp10 * tmp10;
-    let tmp71 = tmp70
-        * (0.5 * (tmp34 * tmp44) - 2.0 * (tmp16 * (tmp53 - tmp43 * (y * 0.25 - tmp54))));
-    let tmp72 = tmp69 - tmp71;
-    let tmp73 = k0 * (tmp49 + tmp50);
-    let tmp74 = tmp16 * tmp70;
-    let tmp75 = (tmp48 - tmp16 * (tmp45 + tmp47)) * tmp74;
-    let tmp76 = 0.5 * (tmp3 * tmp40);
-    let tmp77 = (tmp24 - tmp41) * tmp76;
-    let tmp78 = tmp34 * tmp70;
-    let tmp79 = (tmp53 - tmp55) * tmp78;
-    let tmp80 = tmp76 * (tmp30 - tmp51);
-    let tmp81 = 2.0 * (k0 * (tmp56 - tmp52));
-    let tmp82 = k0 * k0;
-    let tmp83 = k1
-        * (k2 * (tmp68 + tmp72)
-            + k1 * (tmp67 * (tmp15 * tmp40 + tmp16 * (tmp41 - tmp24 * tmp64)) - tmp75)
-            - tmp73 - 2.0 * (k3 * tmp77))
+                * (tmp31 * k0 + (tmp60 + tmp63) * (tmp9 * k2)
+                    - 2.0 * (k3 * (tmp55 + tmp59))));
+    let tmp67 = 0.5 + tmp7 * tmp9;
+    let tmp68 = tmp36 * tmp67;
+    let tmp69 = tmp36 * tmp43;
+    let tmp70 = z * tmp9;
+    let tmp71 = (tmp23 * tmp69 - tmp14 * (tmp35 * tmp43 + tmp18 * tmp68)) * tmp70;
+    let tmp72 = tmp70 * (tmp29 * tmp43 + tmp17 * (tmp54 - tmp32 * tmp67));
+    let tmp73 = tmp9 * tmp9;
+    let tmp74 = tmp73
+        * (0.5 * (tmp36 * tmp47) - 2.0 * (tmp17 * (tmp56 - tmp46 * (y * 0.25 - tmp57))));
+    let tmp75 = tmp72 - tmp74;
+    let tmp76 = k0 * (tmp52 + tmp53);
+    let tmp77 = tmp17 * tmp73;
+    let tmp78 = (tmp51 - tmp17 * (tmp49 + tmp50)) * tmp77;
+    let tmp79 = 0.5 * (tmp3 * tmp43);
+    let tmp80 = (tmp25 - tmp44) * tmp79;
+    let tmp81 = tmp36 * tmp73;
+    let tmp82 = (tmp56 - tmp58) * tmp81;
+    let tmp83 = tmp79 * (tmp32 - tmp54);
+    let tmp84 = 2.0 * (k0 * (tmp59 - tmp55));
+    let tmp85 = k0 * k0;
+    let tmp86 = k1
+        * (k2 * (tmp71 + tmp75)
+            + k1 * (tmp70 * (tmp16 * tmp43 + tmp17 * (tmp44 - tmp25 * tmp67)) - tmp78)
+            - tmp76 - 2.0 * (k3 * tmp80))
         + k2
             * (k2
-                * (tmp79
-                    + tmp67 * (tmp13 * (tmp40 * tmp58 - tmp28 * tmp65) + tmp29 * tmp66))
-                + tmp81 - 2.0 * (k3 * tmp80))
-        + (tmp45 * tmp82 + tmp62 * tmp62 * (z * (tmp13 - z * (tmp45 + 0.5 * tmp61))));
-    let tmp84 = z * tmp40;
-    let tmp85 = k0 * (tmp32 + tmp39);
-    let tmp86 = tmp78 * (tmp37 - 0.5 * tmp38);
-    let tmp87 = tmp74 * (tmp27 + tmp16 * (0.5 * tmp29 - tmp31));
-    let tmp88 = tmp40 * tmp40 + tmp10 * 2.0;
-    let tmp89 = k2
+                * (tmp82
+                    + tmp70 * (tmp14 * (tmp43 * tmp61 - tmp30 * tmp68) + tmp31 * tmp69))
+                + tmp84 - 2.0 * (k3 * tmp83))
+        + (tmp49 * tmp85 + tmp65 * tmp65 * (z * (tmp14 - z * (tmp49 + 0.5 * tmp64))));
+    let tmp87 = z * tmp43;
+    let tmp88 = k0 * (tmp34 + tmp42);
+    let tmp89 = tmp81 * (tmp40 - 0.5 * tmp41);
+    let tmp90 = tmp77 * (tmp29 + tmp17 * (0.5 * tmp31 - tmp33));
+    let tmp91 = tmp43 * tmp43 + tmp9 * 2.0;
+    let tmp92 = k2
         * (k2
-            * (tmp70 * (tmp27 * tmp34 + tmp16 * (tmp57 + tmp13 * (tmp58 - 2.0 * tmp59)))
-                + tmp86) + (k3 * (tmp69 + tmp71 - tmp68) + tmp85) + 2.0 * (k1 * tmp87))
+            * (tmp73 * (tmp29 * tmp36 + tmp17 * (tmp60 + tmp14 * (tmp61 - 2.0 * tmp62)))
+                + tmp89) + (k3 * (tmp72 + tmp74 - tmp71) + tmp88) + 2.0 * (k1 * tmp90))
         + k3
-            * (tmp73
+            * (tmp76
                 + k3
-                    * (tmp77
-                        + tmp10
-                            * (tmp40 * (tmp13 * tmp16)
+                    * (tmp80
+                        + tmp9
+                            * (tmp43 * (tmp14 * tmp17)
                                 + z
-                                    * (0.5 * (tmp40 * tmp44)
+                                    * (0.5 * (tmp43 * tmp47)
                                         - 2.0
-                                            * (tmp16 * (tmp40 * tmp45 + 0.25 * (tmp43 * tmp88))))))
-                + 2.0 * (k1 * tmp75))
-        + ((tmp15 + tmp16 * (0.5 * tmp21 - tmp25)) * (tmp74 * (k1 * k1))
-            - 0.5 * (tmp21 * tmp82));
-    let tmp90 = k3
+                                            * (tmp17 * (tmp43 * tmp49 + 0.25 * (tmp46 * tmp91))))))
+                + 2.0 * (k1 * tmp78))
+        + ((tmp16 + tmp17 * (0.5 * tmp23 - tmp27)) * (tmp77 * (k1 * k1))
+            - 0.5 * (tmp23 * tmp85));
+    let tmp93 = k3
         * (k3
-            * (tmp80
-                + tmp10
-                    * (tmp13 * tmp66
+            * (tmp83
+                + tmp9
+                    * (tmp14 * tmp69
                         - 2.0
                             * (z
-                                * (tmp45 * tmp66
-                                    - 0.25 * (tmp43 * (y * tmp40 - tmp34 * tmp88)))))) - tmp81
-            - 2.0 * (k2 * tmp79))
+                                * (tmp49 * tmp69
+                                    - 0.25 * (tmp46 * (y * tmp43 - tmp36 * tmp91)))))) - tmp84
+            - 2.0 * (k2 * tmp82))
         - k1
-            * (tmp85
-                - (k3 * (tmp68 - tmp72)
+            * (tmp88
+                - (k3 * (tmp71 - tmp75)
                     + k1
-                        * (tmp70
-                            * (tmp15 * tmp34
-                                + tmp16 * (tmp38 - tmp13 * (tmp33 + 2.0 * tmp36))) - tmp87))
-                + 2.0 * (k2 * tmp86))
-        + ((tmp60 + 0.5 * tmp57) * (tmp78 * (k2 * k2)) - 0.5 * (tmp29 * tmp82));
-    let tmp91 = tmp13
-        * (tmp63 - (tmp83 * tmp84 + tmp10 * (tmp16 * tmp89 + tmp34 * tmp90)));
-    let tmp92 = tmp10 * tmp91;
+                        * (tmp73
+                            * (tmp16 * tmp36
+                                + tmp17 * (tmp41 - tmp14 * (tmp35 + 2.0 * tmp39))) - tmp90))
+                + 2.0 * (k2 * tmp89))
+        + ((tmp63 + 0.5 * tmp60) * (tmp81 * (k2 * k2)) - 0.5 * (tmp31 * tmp85));
+    let tmp94 = tmp14
+        * (tmp66 - (tmp86 * tmp87 + tmp9 * (tmp17 * tmp92 + tmp36 * tmp93)));
     [
-        tmp63 + tmp91,
-        -(tmp89 + tmp16 * tmp92),
-        -(tmp90 + tmp34 * tmp92),
-        -(tmp83 + tmp84 * tmp91),
+        tmp66 + tmp94,
+        -(tmp92 + tmp94 * (tmp9 * tmp17)),
+        -(tmp93 + tmp37 * tmp94),
+        -(tmp86 + tmp87 * tmp94),
     ]
 }
-/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 129 operations (plus 15 in the prelude).
+/// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 124 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn hamiltonian_rhs(
@@ -642,33 +646,33 @@ pub fn hamiltonian_rhs(
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
-    let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp7 * M * 2.0 - Q * Q;
-    let tmp10 = 1.0 / (tmp5 + tmp8 * tmp8);
+    let tmp7 = (tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6;
+    let tmp8 = tmp7.sqrt();
+    let tmp9 = tmp8 * M * 2.0 - Q * Q;
+    let tmp10 = 1.0 / (tmp5 + tmp7 * tmp7);
     let tmp11 = tmp9 * tmp10;
-    let tmp12 = tmp8 * tmp11;
-    let tmp13 = 1.0 / tmp7;
+    let tmp12 = tmp7 * tmp11;
+    let tmp13 = 1.0 / tmp8;
     let tmp14 = z * p3;
-    let tmp15 = tmp3 + tmp8;
+    let tmp15 = tmp3 + tmp7;
     let tmp16 = 1.0 / tmp15;
-    let tmp17 = x * tmp7 + y * a;
-    let tmp18 = y * tmp7 - x * a;
-    let tmp19 = tmp16 * (tmp17 * p1 + tmp18 * p2);
-    let tmp20 = p0 - (tmp13 * tmp14 + tmp19);
+    let tmp17 = x * tmp8 + y * a;
+    let tmp18 = y * tmp8 - x * a;
+    let tmp19 = tmp17 * p1 + tmp18 * p2;
+    let tmp20 = p0 - (tmp13 * tmp14 + tmp16 * tmp19);
     let tmp21 = tmp12 * tmp20;
     let tmp22 = tmp16 * tmp21;
-    let tmp23 = 1.0 / -(tmp7 * (tmp6 - tmp8));
+    let tmp23 = 1.0 / -(tmp8 * (tmp6 - tmp7));
     let tmp24 = tmp7 * tmp23;
-    let tmp25 = x * tmp23;
-    let tmp26 = 0.5 * (tmp25 * (y * tmp8));
-    let tmp27 = tmp7 * tmp8;
-    let tmp28 = tmp23 * tmp27;
-    let tmp29 = x * tmp28;
-    let tmp30 = tmp20 * tmp10;
-    let tmp31 = (tmp9 + tmp7 * (M - 2.0 * (tmp11 * tmp27))) * tmp30;
-    let tmp32 = y * tmp28;
-    let tmp33 = z * tmp15;
+    let tmp25 = x * tmp24;
+    let tmp26 = 0.5 * (y * tmp25);
+    let tmp27 = tmp19 * (tmp8 * tmp16);
+    let tmp28 = tmp14 * tmp23;
+    let tmp29 = tmp20 * tmp10;
+    let tmp30 = (tmp8 * tmp9 + tmp7 * (M - 2.0 * (tmp8 * tmp12))) * tmp29;
+    let tmp31 = y * tmp24;
+    let tmp32 = z * tmp15;
+    let tmp33 = tmp8 * tmp32;
     (
         [
             -(p0 + tmp21),
@@ -681,26 +685,27 @@ pub fn hamiltonian_rhs(
             -(tmp20
                 * (tmp12
                     * (tmp16
-                        * ((1.0 + 0.5 * (tmp0 * tmp24)) * (tmp7 * p1) - p2 * (a - tmp26)
-                            - tmp19 * tmp29) - 0.5 * (tmp14 * tmp25))
-                    - 0.5 * (tmp29 * tmp31))),
+                        * (p1 * (tmp8 + 0.5 * (tmp0 * tmp24)) - p2 * (a - tmp26)
+                            - tmp25 * tmp27) - 0.5 * (x * tmp28))
+                    - 0.5 * (tmp25 * tmp30))),
             -(tmp20
                 * (tmp12
                     * (tmp16
-                        * (p1 * (a + tmp26) + (1.0 + 0.5 * (tmp1 * tmp24)) * (tmp7 * p2)
-                            - tmp19 * tmp32) - 0.5 * (tmp23 * (y * tmp14)))
-                    - 0.5 * (tmp31 * tmp32))),
+                        * (p1 * (a + tmp26) + p2 * (tmp8 + 0.5 * (tmp1 * tmp24))
+                            - tmp27 * tmp31) - 0.5 * (y * tmp28))
+                    - 0.5 * (tmp30 * tmp31))),
             -(tmp20
                 * (tmp12
                     * (tmp13 * p3
                         - 0.5
                             * ((tmp14 * (tmp13 * tmp13)
-                                - tmp16 * (x * p1 + y * p2 - 2.0 * (tmp7 * tmp19)))
-                                * (tmp23 * tmp33)))
-                    + (tmp7
-                        * (tmp11 * (z * tmp3 + tmp28 * tmp33)
-                            - 0.5 * (tmp33 * (M * tmp23)))
-                        - 0.5 * (tmp33 * (tmp9 * tmp23))) * (tmp7 * tmp30))),
+                                - tmp16 * (x * p1 + y * p2 - 2.0 * tmp27))
+                                * (tmp23 * tmp32)))
+                    + tmp29
+                        * (tmp7
+                            * (tmp11 * (z * tmp3 + tmp24 * tmp33)
+                                - 0.5 * (tmp32 * (M * tmp23)))
+                            - 0.5 * (tmp33 * (tmp9 * tmp23))))),
         ],
     )
 }
@@ -722,33 +727,33 @@ pub fn hamiltonian_rhs_x4(
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
-    let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp7 * M * 2.0 - Q * Q;
-    let tmp10 = 1.0 / (tmp5 + tmp8 * tmp8);
+    let tmp7 = (tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6;
+    let tmp8 = tmp7.sqrt();
+    let tmp9 = tmp8 * M * 2.0 - Q * Q;
+    let tmp10 = 1.0 / (tmp5 + tmp7 * tmp7);
     let tmp11 = tmp9 * tmp10;
-    let tmp12 = tmp8 * tmp11;
-    let tmp13 = 1.0 / tmp7;
+    let tmp12 = tmp7 * tmp11;
+    let tmp13 = 1.0 / tmp8;
     let tmp14 = z * p3;
-    let tmp15 = tmp3 + tmp8;
+    let tmp15 = tmp3 + tmp7;
     let tmp16 = 1.0 / tmp15;
-    let tmp17 = x * tmp7 + y * a;
-    let tmp18 = y * tmp7 - x * a;
-    let tmp19 = tmp16 * (tmp17 * p1 + tmp18 * p2);
-    let tmp20 = p0 - (tmp13 * tmp14 + tmp19);
+    let tmp17 = x * tmp8 + y * a;
+    let tmp18 = y * tmp8 - x * a;
+    let tmp19 = tmp17 * p1 + tmp18 * p2;
+    let tmp20 = p0 - (tmp13 * tmp14 + tmp16 * tmp19);
     let tmp21 = tmp12 * tmp20;
     let tmp22 = tmp16 * tmp21;
-    let tmp23 = 1.0 / -(tmp7 * (tmp6 - tmp8));
+    let tmp23 = 1.0 / -(tmp8 * (tmp6 - tmp7));
     let tmp24 = tmp7 * tmp23;
-    let tmp25 = x * tmp23;
-    let tmp26 = 0.5 * (tmp25 * (y * tmp8));
-    let tmp27 = tmp7 * tmp8;
-    let tmp28 = tmp23 * tmp27;
-    let tmp29 = x * tmp28;
-    let tmp30 = tmp20 * tmp10;
-    let tmp31 = (tmp9 + tmp7 * (M - 2.0 * (tmp11 * tmp27))) * tmp30;
-    let tmp32 = y * tmp28;
-    let tmp33 = z * tmp15;
+    let tmp25 = x * tmp24;
+    let tmp26 = 0.5 * (y * tmp25);
+    let tmp27 = tmp19 * (tmp8 * tmp16);
+    let tmp28 = tmp14 * tmp23;
+    let tmp29 = tmp20 * tmp10;
+    let tmp30 = (tmp8 * tmp9 + tmp7 * (M - 2.0 * (tmp8 * tmp12))) * tmp29;
+    let tmp31 = y * tmp24;
+    let tmp32 = z * tmp15;
+    let tmp33 = tmp8 * tmp32;
     (
         [
             -(p0 + tmp21),
@@ -761,30 +766,31 @@ pub fn hamiltonian_rhs_x4(
             -(tmp20
                 * (tmp12
                     * (tmp16
-                        * ((1.0 + 0.5 * (tmp0 * tmp24)) * (tmp7 * p1) - p2 * (a - tmp26)
-                            - tmp19 * tmp29) - 0.5 * (tmp14 * tmp25))
-                    - 0.5 * (tmp29 * tmp31))),
+                        * (p1 * (tmp8 + 0.5 * (tmp0 * tmp24)) - p2 * (a - tmp26)
+                            - tmp25 * tmp27) - 0.5 * (x * tmp28))
+                    - 0.5 * (tmp25 * tmp30))),
             -(tmp20
                 * (tmp12
                     * (tmp16
-                        * (p1 * (a + tmp26) + (1.0 + 0.5 * (tmp1 * tmp24)) * (tmp7 * p2)
-                            - tmp19 * tmp32) - 0.5 * (tmp23 * (y * tmp14)))
-                    - 0.5 * (tmp31 * tmp32))),
+                        * (p1 * (a + tmp26) + p2 * (tmp8 + 0.5 * (tmp1 * tmp24))
+                            - tmp27 * tmp31) - 0.5 * (y * tmp28))
+                    - 0.5 * (tmp30 * tmp31))),
             -(tmp20
                 * (tmp12
                     * (tmp13 * p3
                         - 0.5
                             * ((tmp14 * (tmp13 * tmp13)
-                                - tmp16 * (x * p1 + y * p2 - 2.0 * (tmp7 * tmp19)))
-                                * (tmp23 * tmp33)))
-                    + (tmp7
-                        * (tmp11 * (z * tmp3 + tmp28 * tmp33)
-                            - 0.5 * (tmp33 * (M * tmp23)))
-                        - 0.5 * (tmp33 * (tmp9 * tmp23))) * (tmp7 * tmp30))),
+                                - tmp16 * (x * p1 + y * p2 - 2.0 * tmp27))
+                                * (tmp23 * tmp32)))
+                    + tmp29
+                        * (tmp7
+                            * (tmp11 * (z * tmp3 + tmp24 * tmp33)
+                                - 0.5 * (tmp32 * (M * tmp23)))
+                            - 0.5 * (tmp33 * (tmp9 * tmp23))))),
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2033 operations (plus 15 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2046 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
@@ -797,850 +803,792 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
-    let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = tmp7 * tmp7;
-    let tmp9 = tmp7 * M;
-    let tmp10 = tmp9 * 2.0 - Q * Q;
-    let tmp11 = 1.0 / (tmp5 + tmp8 * tmp8);
-    let tmp12 = tmp10 * tmp11;
-    let tmp13 = tmp8 * tmp12;
-    let tmp14 = y * tmp8;
-    let tmp15 = 1.0 / -(tmp7 * (tmp6 - tmp8));
-    let tmp16 = x * tmp15;
-    let tmp17 = 0.5 * (tmp14 * tmp16);
-    let tmp18 = a + tmp17;
-    let tmp19 = tmp3 + tmp8;
-    let tmp20 = 1.0 / tmp19;
-    let tmp21 = x * tmp7;
+    let tmp7 = (tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6;
+    let tmp8 = tmp7.sqrt();
+    let tmp9 = tmp8 * M;
+    let tmp10 = tmp9 * 2.0;
+    let tmp11 = tmp10 - Q * Q;
+    let tmp12 = tmp7 * tmp7;
+    let tmp13 = 1.0 / (tmp5 + tmp12);
+    let tmp14 = tmp11 * tmp13;
+    let tmp15 = tmp7 * tmp14;
+    let tmp16 = 1.0 / -(tmp8 * (tmp6 - tmp7));
+    let tmp17 = tmp7 * tmp16;
+    let tmp18 = x * tmp17;
+    let tmp19 = 0.5 * (y * tmp18);
+    let tmp20 = a + tmp19;
+    let tmp21 = x * tmp8;
     let tmp22 = tmp21 + y * a;
-    let tmp23 = tmp20 * tmp22;
-    let tmp24 = tmp7 * tmp8;
-    let tmp25 = tmp15 * tmp24;
-    let tmp26 = y * tmp25;
-    let tmp27 = tmp23 * tmp26;
-    let tmp28 = tmp12 * tmp24;
-    let tmp29 = M - 2.0 * tmp28;
-    let tmp30 = tmp11 * (tmp10 + tmp7 * tmp29);
-    let tmp31 = tmp26 * tmp30;
-    let tmp32 = tmp22 * tmp31;
-    let tmp33 = 0.5 * tmp32;
-    let tmp34 = tmp20 * tmp20;
+    let tmp23 = y * tmp22;
+    let tmp24 = tmp3 + tmp7;
+    let tmp25 = 1.0 / tmp24;
+    let tmp26 = tmp8 * tmp25;
+    let tmp27 = tmp17 * tmp26;
+    let tmp28 = tmp23 * tmp27;
+    let tmp29 = y * tmp17;
+    let tmp30 = tmp8 * tmp11;
+    let tmp31 = tmp8 * tmp15;
+    let tmp32 = M - 2.0 * tmp31;
+    let tmp33 = tmp13 * (tmp30 + tmp7 * tmp32);
+    let tmp34 = tmp29 * tmp33;
     let tmp35 = tmp22 * tmp34;
-    let tmp36 = (tmp13 * (tmp18 - tmp27) + tmp33) * tmp35;
-    let tmp37 = a - tmp17;
-    let tmp38 = y * tmp7;
-    let tmp39 = tmp38 - x * a;
-    let tmp40 = tmp7 * tmp15;
-    let tmp41 = tmp0 * tmp40;
-    let tmp42 = 0.5 * (tmp7 * (2.0 + tmp41));
-    let tmp43 = x * tmp25;
-    let tmp44 = tmp23 * tmp43;
-    let tmp45 = tmp30 * tmp43;
-    let tmp46 = tmp39 * tmp45;
-    let tmp47 = 2.0
-        * (tmp36
-            - tmp34
-                * (tmp13 * (tmp39 * (tmp42 - 2.0 * tmp44) - tmp22 * tmp37)
-                    + tmp22 * tmp46));
-    let tmp48 = tmp22 * tmp45;
-    let tmp49 = tmp31 * tmp39;
-    let tmp50 = z * tmp19;
-    let tmp51 = 2.0 * (z * tmp3 + tmp25 * tmp50);
-    let tmp52 = tmp12 * tmp51;
-    let tmp53 = M * tmp15;
-    let tmp54 = tmp50 * tmp53;
-    let tmp55 = tmp10 * tmp50;
-    let tmp56 = tmp15 * tmp55;
-    let tmp57 = tmp7 * tmp11;
-    let tmp58 = 0.5 * ((tmp7 * (tmp52 - tmp54) - tmp56) * tmp57);
-    let tmp59 = 1.0 / tmp7;
+    let tmp36 = 0.5 * tmp35;
+    let tmp37 = tmp25 * tmp25;
+    let tmp38 = tmp22 * tmp37;
+    let tmp39 = (tmp15 * (tmp20 - tmp28) + tmp36) * tmp38;
+    let tmp40 = a - tmp19;
+    let tmp41 = y * tmp8;
+    let tmp42 = tmp41 - x * a;
+    let tmp43 = tmp8 + 0.5 * (tmp0 * tmp17);
+    let tmp44 = tmp22 * tmp26;
+    let tmp45 = tmp18 * tmp44;
+    let tmp46 = tmp18 * tmp33;
+    let tmp47 = tmp22 * tmp42;
+    let tmp48 = 2.0
+        * (tmp39
+            - tmp37
+                * (tmp15 * (tmp42 * (tmp43 - 2.0 * tmp45) - tmp22 * tmp40)
+                    + tmp46 * tmp47));
+    let tmp49 = tmp22 * tmp46;
+    let tmp50 = tmp34 * tmp42;
+    let tmp51 = z * tmp24;
+    let tmp52 = tmp8 * tmp51;
+    let tmp53 = 2.0 * (z * tmp3 + tmp17 * tmp52);
+    let tmp54 = tmp14 * tmp53;
+    let tmp55 = M * tmp16;
+    let tmp56 = tmp51 * tmp55;
+    let tmp57 = tmp11 * tmp52;
+    let tmp58 = 0.5 * (tmp13 * (tmp7 * (tmp54 - tmp56) - tmp16 * tmp57));
+    let tmp59 = 1.0 / tmp8;
     let tmp60 = z * tmp59;
-    let tmp61 = 0.5 * (tmp20 * (tmp48 + tmp49)) - tmp58 * tmp60;
-    let tmp62 = tmp20 * tmp39;
-    let tmp63 = tmp13 * tmp62;
-    let tmp64 = 0.5 * tmp31;
+    let tmp61 = 0.5 * (tmp25 * (tmp49 + tmp50)) - tmp58 * tmp60;
+    let tmp62 = tmp15 * tmp25;
+    let tmp63 = tmp42 * tmp62;
+    let tmp64 = 0.5 * tmp34;
     let tmp65 = tmp64 - tmp61 * tmp63;
-    let tmp66 = tmp45 * tmp60;
-    let tmp67 = tmp20 * tmp50;
-    let tmp68 = z + tmp67;
-    let tmp69 = tmp7 * tmp50;
-    let tmp70 = tmp35 * tmp69;
-    let tmp71 = tmp13 * tmp15;
-    let tmp72 = 2.0 * (tmp23 * tmp58);
-    let tmp73 = tmp66 - (0.5 * (x * tmp68) - tmp70) * tmp71 + tmp72;
+    let tmp66 = tmp25 * tmp58;
+    let tmp67 = tmp46 * tmp60;
+    let tmp68 = tmp25 * tmp51;
+    let tmp69 = z + tmp68;
+    let tmp70 = tmp38 * tmp52;
+    let tmp71 = tmp15 * tmp16;
+    let tmp72 = 2.0 * (tmp22 * tmp66);
+    let tmp73 = tmp67 - (0.5 * (x * tmp69) - tmp70) * tmp71 + tmp72;
     let tmp74 = tmp60 * tmp73;
-    let tmp75 = x * tmp39;
-    let tmp76 = y * tmp22;
-    let tmp77 = tmp75 - tmp76;
-    let tmp78 = tmp20 * tmp25;
-    let tmp79 = tmp77 * tmp78;
-    let tmp80 = tmp32 - tmp46;
-    let tmp81 = 0.5 * (tmp20 * (tmp13 * (tmp37 + (tmp18 + tmp79)) + tmp80));
-    let tmp82 = tmp62 * tmp81;
-    let tmp83 = 0.5 * (tmp74 - tmp45) - tmp82;
-    let tmp84 = tmp13 * tmp60;
-    let tmp85 = 0.5 * tmp73;
-    let tmp86 = tmp85 - tmp83 * tmp84;
-    let tmp87 = tmp7 * tmp23;
-    let tmp88 = tmp50 * tmp71;
-    let tmp89 = tmp35 * (tmp22 * tmp58 - (x * 0.5 - tmp87) * tmp88);
-    let tmp90 = tmp8 * tmp20;
-    let tmp91 = 0.5 + tmp90;
-    let tmp92 = tmp22 * tmp59;
-    let tmp93 = z * tmp20;
-    let tmp94 = 2.0
-        * (tmp89
-            + (tmp13 * (tmp42 * tmp59 - tmp91 * (tmp16 * tmp22)) + tmp45 * tmp92)
-                * tmp93);
-    let tmp95 = tmp58 + tmp61 * tmp84;
-    let tmp96 = tmp13 * tmp23;
-    let tmp97 = 0.5 * tmp45;
-    let tmp98 = tmp97 - tmp61 * tmp96;
-    let tmp99 = tmp13 * (tmp42 - tmp44);
-    let tmp100 = tmp35 * (tmp99 + 0.5 * tmp48);
-    let tmp101 = tmp81 + tmp63 * tmp83;
-    let tmp102 = 0.5 * (tmp20 * (tmp48 + tmp99));
-    let tmp103 = tmp13 * tmp61;
-    let tmp104 = tmp10
-        + 2.0
-            * (tmp7
-                * (M
-                    - (tmp10 + tmp7 * (0.5 * M - tmp28) * 0.8888888888888888)
-                        * (tmp11 * tmp24) * 3.0));
+    let tmp75 = x * tmp42;
+    let tmp76 = tmp75 - tmp23;
+    let tmp77 = tmp27 * tmp76;
+    let tmp78 = tmp42 * tmp46;
+    let tmp79 = 0.5 * (tmp25 * (tmp78 - tmp15 * (tmp40 + (tmp20 + tmp77)) - tmp35));
+    let tmp80 = tmp25 * tmp79;
+    let tmp81 = tmp42 * tmp80 + 0.5 * (tmp74 - tmp46);
+    let tmp82 = tmp15 * tmp60;
+    let tmp83 = 0.5 * tmp73;
+    let tmp84 = tmp83 - tmp81 * tmp82;
+    let tmp85 = tmp22 * tmp58;
+    let tmp86 = tmp51 * tmp71;
+    let tmp87 = tmp38 * (tmp85 - (x * 0.5 - tmp44) * tmp86);
+    let tmp88 = tmp7 * tmp25;
+    let tmp89 = 0.5 + tmp88;
+    let tmp90 = tmp16 * tmp89;
+    let tmp91 = tmp22 * tmp59;
+    let tmp92 = z * tmp25;
+    let tmp93 = 2.0
+        * (tmp87
+            + (tmp15 * (tmp43 * tmp59 - tmp90 * (x * tmp22)) + tmp46 * tmp91) * tmp92);
+    let tmp94 = tmp58 + tmp61 * tmp82;
+    let tmp95 = tmp22 * tmp62;
+    let tmp96 = 0.5 * tmp46;
+    let tmp97 = tmp96 - tmp61 * tmp95;
+    let tmp98 = tmp15 * (tmp43 - tmp45);
+    let tmp99 = tmp38 * (tmp98 + 0.5 * tmp49);
+    let tmp100 = tmp63 * tmp81 - tmp79;
+    let tmp101 = 0.5 * (tmp25 * (tmp49 + tmp98));
+    let tmp102 = tmp15 * tmp61;
+    let tmp103 = tmp12 * tmp13;
+    let tmp104 = tmp10 + tmp11
+        - tmp103 * (tmp9 - 2.0 * (tmp11 * (tmp103 - 1.125))) * 2.6666666666666665;
     let tmp105 = x * tmp104;
-    let tmp106 = 1.0 + tmp40 * (tmp4 * 0.16666666666666666 - tmp8) * 1.5;
-    let tmp107 = tmp21 * tmp106;
-    let tmp108 = tmp29 * tmp107;
-    let tmp109 = tmp11 * tmp25;
-    let tmp110 = (tmp7 * (tmp29 + tmp16 * (tmp108 + tmp105 * 1.5))
-        + tmp10 * (1.0 + tmp16 * tmp107)) * tmp109;
-    let tmp111 = tmp13 * tmp83;
-    let tmp112 = tmp111 - tmp97;
-    let tmp113 = tmp31 * tmp60;
-    let tmp114 = tmp34 * tmp39;
-    let tmp115 = tmp69 * tmp114;
-    let tmp116 = 2.0 * (tmp58 * tmp62);
-    let tmp117 = tmp113 - tmp71 * (0.5 * (y * tmp68) - tmp115) + tmp116;
-    let tmp118 = tmp60 * tmp117;
-    let tmp119 = tmp23 * tmp81 + 0.5 * (tmp118 - tmp31);
-    let tmp120 = 0.5 * tmp117;
-    let tmp121 = tmp120 - tmp84 * tmp119;
-    let tmp122 = 0.5 * tmp46;
-    let tmp123 = tmp114 * (tmp13 * (tmp37 + tmp43 * tmp62) - tmp122);
-    let tmp124 = tmp32 + tmp46;
-    let tmp125 = tmp23 * tmp39;
-    let tmp126 = tmp58 * tmp125;
-    let tmp127 = tmp18 - tmp37;
-    let tmp128 = tmp75 + tmp76;
-    let tmp129 = z * tmp7;
-    let tmp130 = 2.0 * (tmp50 * tmp125);
-    let tmp131 = 0.5 * (tmp50 * tmp128);
-    let tmp132 = tmp20
-        * (tmp126 + 0.5 * (tmp60 * tmp124)
+    let tmp106 = tmp8 + tmp17 * (tmp4 * 0.16666666666666666 - tmp7) * 1.5;
+    let tmp107 = x * tmp106;
+    let tmp108 = tmp32 * tmp107;
+    let tmp109 = x * tmp16;
+    let tmp110 = tmp13 * tmp17;
+    let tmp111 = (tmp7 * (tmp32 + (tmp108 + tmp105 * 1.5) * tmp109)
+        + tmp30 * (1.0 + tmp107 * tmp109)) * tmp110;
+    let tmp112 = tmp15 * tmp81;
+    let tmp113 = tmp112 - tmp96;
+    let tmp114 = tmp34 * tmp60;
+    let tmp115 = tmp37 * tmp42;
+    let tmp116 = tmp52 * tmp115;
+    let tmp117 = 2.0 * (tmp42 * tmp66);
+    let tmp118 = tmp114 - tmp71 * (0.5 * (y * tmp69) - tmp116) + tmp117;
+    let tmp119 = tmp60 * tmp118;
+    let tmp120 = 0.5 * (tmp119 - tmp34) - tmp22 * tmp80;
+    let tmp121 = 0.5 * tmp118;
+    let tmp122 = tmp121 - tmp82 * tmp120;
+    let tmp123 = tmp115 * (tmp15 * (tmp40 + tmp27 * tmp75) - 0.5 * tmp78);
+    let tmp124 = tmp35 + tmp78;
+    let tmp125 = tmp47 * tmp66;
+    let tmp126 = tmp20 - tmp40;
+    let tmp127 = z * tmp7;
+    let tmp128 = 0.5 * tmp51;
+    let tmp129 = tmp127 + tmp128;
+    let tmp130 = 2.0 * (tmp44 * tmp51);
+    let tmp131 = tmp42 * (x * tmp129 - tmp130);
+    let tmp132 = tmp23 * tmp129;
+    let tmp133 = tmp23 + tmp75;
+    let tmp134 = tmp25
+        * (tmp125 + 0.5 * (tmp60 * tmp124)
             + 0.5
-                * (tmp13
-                    * (tmp60 * tmp127
-                        - tmp15
-                            * (tmp20 * (tmp7 * (tmp128 * tmp129 - tmp130) + tmp131)
-                                + 0.5 * (z * tmp128)))));
-    let tmp133 = tmp15 * tmp15;
-    let tmp134 = tmp24 * tmp133;
-    let tmp135 = tmp11 * tmp134;
-    let tmp136 = tmp135
-        * (y
-            * (tmp7 * (tmp105 + tmp108 * 0.6666666666666666) * 6.0
-                + tmp10 * tmp107 * 4.0));
-    let tmp137 = 0.5 * (tmp20 * (tmp124 + tmp13 * (tmp127 - tmp78 * tmp128)));
-    let tmp138 = tmp13 * tmp119;
-    let tmp139 = tmp138 - tmp64;
-    let tmp140 = tmp136 * 0.125;
-    let tmp141 = z - tmp67;
-    let tmp142 = tmp72 - (tmp66 - tmp71 * (tmp70 + 0.5 * (x * tmp141)));
-    let tmp143 = tmp58 - 0.5 * (tmp20 * (tmp22 * tmp73 + tmp39 * tmp117));
-    let tmp144 = tmp120 + tmp63 * tmp143;
-    let tmp145 = 0.5 * tmp80;
-    let tmp146 = tmp60 * tmp145;
-    let tmp147 = tmp18 + tmp37;
+                * (tmp15
+                    * (tmp60 * tmp126
+                        - tmp16 * (tmp25 * (tmp131 + tmp132) + 0.5 * (z * tmp133)))));
+    let tmp135 = tmp16 * tmp16;
+    let tmp136 = y * tmp7;
+    let tmp137 = (tmp7 * (tmp105 + tmp108 * 0.6666666666666666) * 6.0
+        + tmp30 * tmp107 * 4.0) * (tmp135 * (tmp13 * tmp136));
+    let tmp138 = 0.5 * (tmp25 * (tmp124 + tmp15 * (tmp126 - tmp27 * tmp133)));
+    let tmp139 = tmp42 * tmp120;
+    let tmp140 = tmp15 * tmp120;
+    let tmp141 = tmp140 - tmp64;
+    let tmp142 = tmp137 * 0.125;
+    let tmp143 = z - tmp68;
+    let tmp144 = tmp72 - (tmp67 - tmp71 * (tmp70 + 0.5 * (x * tmp143)));
+    let tmp145 = tmp58 - 0.5 * (tmp25 * (tmp22 * tmp73 + tmp42 * tmp118));
+    let tmp146 = tmp121 + tmp63 * tmp145;
+    let tmp147 = tmp78 - tmp35;
     let tmp148 = tmp60 * tmp147;
-    let tmp149 = tmp77 * tmp129;
-    let tmp150 = z * tmp77;
-    let tmp151 = 0.5 * tmp150;
-    let tmp152 = tmp20
+    let tmp149 = tmp20 + tmp40;
+    let tmp150 = tmp60 * tmp149;
+    let tmp151 = tmp128 - tmp127;
+    let tmp152 = 0.5 * (z * tmp76);
+    let tmp153 = tmp25
         * (0.5
+            * (tmp148
+                + tmp15
+                    * (tmp16
+                        * (tmp25 * (tmp132 - tmp42 * (tmp130 - x * tmp151)) - tmp152)
+                        - tmp150)) - tmp125);
+    let tmp154 = 0.5 * (tmp2 * tmp59);
+    let tmp155 = (x * tmp71 - tmp46 * tmp59) * tmp154;
+    let tmp156 = tmp15 * tmp145;
+    let tmp157 = tmp58 + tmp156;
+    let tmp158 = tmp51 * tmp107;
+    let tmp159 = tmp51 * (tmp11 * tmp16);
+    let tmp160 = z * tmp16;
+    let tmp161 = 2.0
+        * (tmp7
             * (tmp13
-                * (tmp15 * (tmp20 * (tmp131 - tmp7 * (tmp130 + tmp149)) - tmp151)
-                    - tmp148)) - tmp146 - tmp126);
-    let tmp153 = 0.5 * (tmp2 * tmp59);
-    let tmp154 = (x * tmp71 - tmp45 * tmp59) * tmp153;
-    let tmp155 = tmp13 * tmp143;
-    let tmp156 = tmp58 + tmp155;
-    let tmp157 = 0.5 * tmp54;
-    let tmp158 = 0.5 * tmp56;
-    let tmp159 = 2.0
+                * (M * tmp53
+                    - 4.0 * (tmp7 * (tmp8 * (tmp54 - 0.5 * tmp56) - 0.5 * tmp159)))
+                - (tmp9 + tmp11) * tmp160) + tmp8 * (tmp54 - 2.0 * tmp56)) - tmp159;
+    let tmp162 = tmp7 * (tmp127 + tmp51 * 1.5);
+    let tmp163 = tmp15 * tmp135;
+    let tmp164 = tmp57 * tmp135;
+    let tmp165 = tmp13
         * (tmp7
-            * (tmp52
-                + tmp7
-                    * (tmp51 * (M * tmp11)
-                        - (tmp15 * (z * tmp10)
-                            + tmp7
-                                * (z * tmp53
-                                    + 4.0 * (tmp57 * (tmp7 * (tmp52 - tmp157) - tmp158)))))
-                - 2.0 * tmp54)) - tmp56;
-    let tmp160 = z * tmp8;
-    let tmp161 = tmp160 + tmp50 * 1.5;
-    let tmp162 = tmp12 * tmp134;
-    let tmp163 = tmp55 * tmp133;
-    let tmp164 = tmp57
-        * (tmp7
-            * (0.25 * (tmp15 * (2.0 * (tmp54 * tmp107) - x * tmp159))
-                - (tmp50 * tmp107 + tmp21 * tmp161) * tmp162) + 0.5 * (tmp107 * tmp163));
-    let tmp165 = tmp15 * tmp22;
-    let tmp166 = tmp107 * tmp165;
-    let tmp167 = y * (tmp42 + tmp166);
-    let tmp168 = 1.0 - tmp90 * 1.3333333333333333;
-    let tmp169 = tmp39 * tmp107;
-    let tmp170 = 1.5 * (tmp7 * (tmp75 * tmp168 - tmp76 * tmp168));
-    let tmp171 = tmp37 + 0.5 * tmp18;
-    let tmp172 = 2.0 * tmp171;
-    let tmp173 = tmp45 * tmp76;
-    let tmp174 = tmp39 * tmp47;
-    let tmp175 = tmp22 * tmp83;
-    let tmp176 = tmp45 * tmp171;
-    let tmp177 = tmp39 * tmp110;
-    let tmp178 = tmp31 * tmp42;
-    let tmp179 = 0.5 * (tmp177 - tmp178);
-    let tmp180 = tmp96 * tmp119 - tmp81;
-    let tmp181 = tmp42 * tmp58;
-    let tmp182 = tmp85 + tmp96 * tmp143;
-    let tmp183 = tmp71 * tmp107;
-    let tmp184 = tmp13 + x * (tmp183 + 2.0 * tmp45);
-    let tmp185 = tmp45 + tmp183;
-    let tmp186 = x * z;
-    let tmp187 = tmp25 * tmp186;
-    let tmp188 = x - tmp87 * 4.0;
-    let tmp189 = tmp22 + tmp7 * tmp188;
-    let tmp190 = 0.5 * (tmp58 * (x * tmp8)) - 0.25 * (tmp45 * tmp50);
-    let tmp191 = z * tmp71;
-    let tmp192 = tmp143 * (tmp13 * tmp132);
-    let tmp193 = tmp7 * tmp62;
-    let tmp194 = tmp39 + tmp7 * (y - 4.0 * tmp193);
-    let tmp195 = 0.25 * (tmp186 * (tmp14 * tmp71));
-    let tmp196 = 0.25 * tmp185;
-    let tmp197 = y * tmp50;
-    let tmp198 = x * tmp31;
-    let tmp199 = tmp123 * tmp144 + (tmp137 * tmp156 - tmp36 * tmp182);
-    let tmp200 = tmp1 * tmp40;
-    let tmp201 = 0.5 * (tmp7 * (2.0 + tmp200));
+            * (0.25 * (tmp16 * (2.0 * (tmp55 * tmp158) - x * tmp161))
+                - (tmp52 * tmp107 + x * tmp162) * tmp163) + 0.5 * (tmp107 * tmp164));
+    let tmp166 = tmp20 + 2.0 * tmp40;
+    let tmp167 = 1.0 - tmp88 * 1.3333333333333333;
+    let tmp168 = tmp8 * tmp42;
+    let tmp169 = 1.5 * (tmp7 * (tmp75 * tmp167 - tmp23 * tmp167));
+    let tmp170 = tmp16 * tmp22;
+    let tmp171 = tmp107 * tmp170;
+    let tmp172 = tmp17 * tmp25;
+    let tmp173 = tmp22 * tmp81;
+    let tmp174 = tmp40 + 0.5 * tmp20;
+    let tmp175 = tmp46 * tmp174;
+    let tmp176 = tmp42 * tmp111;
+    let tmp177 = tmp34 * tmp43;
+    let tmp178 = tmp176 - tmp177;
+    let tmp179 = tmp79 + tmp95 * tmp120;
+    let tmp180 = tmp43 * tmp58;
+    let tmp181 = tmp83 + tmp95 * tmp145;
+    let tmp182 = tmp7 * tmp58;
+    let tmp183 = tmp46 * tmp51;
+    let tmp184 = tmp88 * 4.0;
+    let tmp185 = 1.0 - tmp184;
+    let tmp186 = tmp25 * (tmp7 * tmp22);
+    let tmp187 = tmp71 * tmp107;
+    let tmp188 = tmp15 + x * (tmp187 + 2.0 * tmp46);
+    let tmp189 = tmp145 * (tmp15 * tmp134);
+    let tmp190 = tmp26 * tmp51;
+    let tmp191 = y * z;
+    let tmp192 = y * tmp52;
+    let tmp193 = tmp7 * (z - 2.0 * tmp68);
+    let tmp194 = tmp51 + 2.0 * tmp193;
+    let tmp195 = x * tmp7;
+    let tmp196 = tmp26 * tmp42;
+    let tmp197 = y - 2.0 * tmp196;
+    let tmp198 = x * tmp34;
+    let tmp199 = tmp198 + y * (tmp46 + tmp187);
+    let tmp200 = tmp123 * tmp146 + (tmp138 * tmp157 - tmp39 * tmp181);
+    let tmp201 = tmp8 + 0.5 * (tmp1 * tmp17);
     let tmp202 = tmp22 * tmp201;
-    let tmp203 = 2.0 * tmp27;
+    let tmp203 = 2.0 * tmp28;
     let tmp204 = 2.0
         * (tmp123
-            + tmp34 * (tmp13 * (tmp202 + tmp39 * (tmp18 - tmp203)) + tmp32 * tmp39));
-    let tmp205 = y * 0.5 - tmp193;
-    let tmp206 = tmp114 * (tmp39 * tmp58 - tmp88 * tmp205);
-    let tmp207 = y * tmp15;
-    let tmp208 = tmp39 * tmp59;
-    let tmp209 = 2.0
+            + tmp37 * (tmp15 * (tmp202 + tmp42 * (tmp20 - tmp203)) + tmp34 * tmp47));
+    let tmp205 = y * 0.5 - tmp196;
+    let tmp206 = tmp115 * (tmp42 * tmp58 - tmp86 * tmp205);
+    let tmp207 = tmp42 * tmp59;
+    let tmp208 = 2.0
         * (tmp206
-            + tmp93
-                * (tmp13 * (tmp59 * tmp201 - tmp91 * (tmp39 * tmp207))
-                    + tmp31 * tmp208));
-    let tmp210 = tmp13 * (tmp201 - tmp26 * tmp62);
-    let tmp211 = tmp114 * (tmp210 + 0.5 * tmp49);
-    let tmp212 = 0.5 * (tmp20 * (tmp49 + tmp210));
-    let tmp213 = y * tmp104;
-    let tmp214 = tmp38 * tmp106;
-    let tmp215 = tmp29 * tmp214;
-    let tmp216 = tmp109
-        * (tmp7 * (tmp29 + tmp207 * (tmp215 + 1.5 * tmp213))
-            + tmp10 * (1.0 + tmp207 * tmp214));
-    let tmp217 = tmp116 - (tmp113 - tmp71 * (tmp115 + 0.5 * (y * tmp141)));
-    let tmp218 = tmp20
-        * (tmp126 - tmp146
+            + tmp92 * (tmp15 * (tmp59 * tmp201 - tmp90 * (y * tmp42)) + tmp34 * tmp207));
+    let tmp209 = tmp15 * (tmp201 - tmp29 * tmp196);
+    let tmp210 = tmp115 * (tmp209 + 0.5 * tmp50);
+    let tmp211 = 0.5 * (tmp25 * (tmp50 + tmp209));
+    let tmp212 = y * tmp104;
+    let tmp213 = y * tmp106;
+    let tmp214 = tmp32 * tmp213;
+    let tmp215 = y * tmp16;
+    let tmp216 = tmp110
+        * (tmp7 * (tmp32 + (tmp214 + 1.5 * tmp212) * tmp215)
+            + tmp30 * (1.0 + tmp213 * tmp215));
+    let tmp217 = tmp117 - (tmp114 - tmp71 * (tmp116 + 0.5 * (y * tmp143)));
+    let tmp218 = tmp25
+        * (tmp125 + 0.5 * tmp148
             - 0.5
-                * (tmp13
-                    * (tmp148
-                        + tmp15
-                            * (tmp151 + tmp20 * (tmp131 + tmp7 * (tmp149 - tmp130))))));
-    let tmp219 = tmp153 * (y * tmp71 - tmp31 * tmp59);
-    let tmp220 = tmp57
+                * (tmp15
+                    * (tmp150 + tmp16 * (tmp152 + tmp25 * (tmp131 + tmp23 * tmp151)))));
+    let tmp219 = tmp154 * (y * tmp71 - tmp34 * tmp59);
+    let tmp220 = tmp51 * tmp213;
+    let tmp221 = tmp13
         * (tmp7
-            * (0.25 * (tmp15 * (2.0 * (tmp54 * tmp214) - y * tmp159))
-                - tmp162 * (tmp50 * tmp214 + tmp38 * tmp161)) + 0.5 * (tmp163 * tmp214));
-    let tmp221 = tmp22 * tmp214;
-    let tmp222 = tmp37 + 2.0 * tmp18;
-    let tmp223 = x * (tmp201 + tmp214 * (tmp15 * tmp39));
-    let tmp224 = tmp32 - tmp122;
-    let tmp225 = tmp39 * tmp198;
-    let tmp226 = (6.0 * (tmp7 * (tmp213 + 0.6666666666666666 * tmp215))
-        + 4.0 * (tmp10 * tmp214)) * (x * tmp135);
-    let tmp227 = tmp31 * (tmp18 + 0.5 * tmp37);
-    let tmp228 = tmp45 * tmp201;
-    let tmp229 = tmp22 * tmp216;
-    let tmp230 = 0.5 * (tmp228 - tmp229);
-    let tmp231 = z * tmp76;
-    let tmp232 = 0.5 * (tmp14 * tmp58) - 0.25 * (tmp31 * tmp50);
-    let tmp233 = tmp71 * tmp214;
-    let tmp234 = tmp31 + tmp233;
-    let tmp235 = 0.25 * tmp234;
-    let tmp236 = x * tmp50;
-    let tmp237 = tmp58 * tmp201;
-    let tmp238 = tmp13 + y * (tmp233 + 2.0 * tmp31);
-    let tmp239 = tmp50 * tmp50;
-    let tmp240 = z * tmp15;
-    let tmp241 = 2.0 * (tmp3 + tmp7 * (tmp7 + tmp50 * tmp240));
-    let tmp242 = z * 4.0;
-    let tmp243 = tmp50 * (tmp4 * tmp15) + tmp7 * (tmp242 - 6.0 * (tmp40 * tmp50));
-    let tmp244 = tmp15 * tmp50;
-    let tmp245 = tmp8 * tmp15;
+            * (0.25 * (tmp16 * (2.0 * (tmp55 * tmp220) - y * tmp161))
+                - tmp163 * (tmp52 * tmp213 + y * tmp162)) + 0.5 * (tmp164 * tmp213));
+    let tmp222 = tmp40 + 2.0 * tmp20;
+    let tmp223 = 2.0 * tmp35;
+    let tmp224 = (6.0 * (tmp7 * (tmp212 + 0.6666666666666666 * tmp214))
+        + 4.0 * (tmp30 * tmp213)) * (tmp135 * (tmp13 * tmp195));
+    let tmp225 = tmp34 * (tmp20 + 0.5 * tmp40);
+    let tmp226 = tmp46 * tmp201;
+    let tmp227 = tmp22 * tmp216;
+    let tmp228 = tmp226 - tmp227;
+    let tmp229 = x * z;
+    let tmp230 = x * tmp52;
+    let tmp231 = x - 2.0 * tmp44;
+    let tmp232 = tmp34 * tmp51;
+    let tmp233 = y * tmp46;
+    let tmp234 = tmp71 * tmp213;
+    let tmp235 = tmp58 * tmp201;
+    let tmp236 = tmp15 + y * (tmp234 + 2.0 * tmp34);
+    let tmp237 = 2.0 * (tmp24 + tmp52 * tmp160);
+    let tmp238 = z * tmp8;
+    let tmp239 = tmp16 * tmp51;
+    let tmp240 = (tmp4 - tmp7 * 6.0) * tmp239 + 4.0 * tmp238;
+    let tmp241 = tmp7 * M;
+    let tmp242 = tmp30 + tmp241;
+    let tmp243 = tmp13 * tmp53;
+    let tmp244 = tmp11 * tmp240;
+    let tmp245 = M * tmp51;
     let tmp246 = tmp11 * tmp51;
-    let tmp247 = tmp15 * tmp243;
-    let tmp248 = 0.5 * tmp246 - tmp247 * 0.0625;
-    let tmp249 = tmp11
-        * (0.25 * (tmp239 * (tmp10 * tmp133))
-            - tmp7
-                * ((tmp3 - tmp11 * (tmp51 * tmp51)
-                    + 1.5
-                        * ((tmp15 * tmp239
-                            + tmp7 * (tmp241 + 0.5 * (tmp243 * tmp244))
-                                * 0.3333333333333333) * tmp245)) * (tmp7 * tmp12)
-                    + tmp15
-                        * (2.0
-                            * (tmp50
-                                * (tmp10 * tmp248 - M * (0.5 * tmp244 - tmp7 * tmp248)))
-                            - 0.25 * (tmp241 * (tmp9 + tmp10)))));
-    let tmp250 = tmp59 * tmp59;
-    let tmp251 = tmp250 + 2.0 * tmp20;
-    let tmp252 = 2.0
-        * (tmp154
-            + tmp20
-                * (tmp13 * tmp92
+    let tmp247 = tmp13
+        * (tmp15
+            * (tmp3 - tmp13 * (tmp53 * tmp53)
+                + 1.5
+                    * (tmp17
+                        * (tmp16 * (tmp51 * tmp51)
+                            + tmp8 * (tmp237 + 0.5 * (tmp239 * tmp240))
+                                * 0.3333333333333333)))
+            + 0.25
+                * (tmp16
+                    * (tmp51
+                        * (4.0 * (tmp242 * tmp243)
+                            - tmp16
+                                * (tmp246
+                                    + 0.5 * (tmp240 * tmp241 + tmp8 * (tmp244 + tmp245 * 8.0))))
+                        - tmp237 * tmp242)));
+    let tmp248 = tmp59 * tmp59;
+    let tmp249 = tmp248 + 2.0 * tmp25;
+    let tmp250 = 2.0
+        * (tmp155
+            + tmp25
+                * (tmp15 * tmp91
                     - 2.0
                         * (z
-                            * (tmp58 * tmp92
-                                - 0.25 * (tmp88 * (x * tmp59 - tmp22 * tmp251))))));
-    let tmp253 = 2.0
+                            * (tmp58 * tmp91
+                                - 0.25 * (tmp86 * (x * tmp59 - tmp22 * tmp249))))));
+    let tmp251 = 2.0
         * (tmp219
-            + tmp20
-                * (tmp13 * tmp208
+            + tmp25
+                * (tmp15 * tmp207
                     - 2.0
                         * (z
-                            * (tmp58 * tmp208
-                                - 0.25 * (tmp88 * (y * tmp59 - tmp39 * tmp251))))));
-    let tmp254 = tmp59 * tmp88;
-    let tmp255 = z * tmp250;
-    let tmp256 = (tmp13 - z * (tmp58 + 0.5 * tmp254)) * tmp255;
-    let tmp257 = tmp59 * (tmp13 - 2.0 * (z * (tmp58 + 0.25 * tmp254)));
-    let tmp258 = tmp8 * tmp16;
-    let tmp259 = tmp11
-        * (tmp158
-            - tmp7
-                * (0.3333333333333333
-                    * (tmp7
-                        * (tmp11
-                            * (M * tmp51
-                                - tmp8
-                                    * (4.0
-                                        * (tmp7 * (tmp10 * (tmp246 - 0.125 * tmp247) - tmp157))
-                                        - tmp56 * 7.0)) - 0.25 * (tmp53 * tmp243))
-                        + tmp10 * (tmp246 - 0.25 * tmp247)) - tmp54));
-    let tmp260 = 1.5 * (tmp258 * tmp259);
-    let tmp261 = x - 2.0 * tmp87;
-    let tmp262 = x * tmp243;
-    let tmp263 = tmp20 * tmp69;
-    let tmp264 = 4.0 * tmp263 - 0.5 * tmp243;
-    let tmp265 = 2.0 * tmp236;
-    let tmp266 = tmp22 * tmp50;
-    let tmp267 = 2.0 + 0.5 * (tmp240 * tmp243);
-    let tmp268 = tmp20 * tmp58;
-    let tmp269 = tmp14 * tmp15;
-    let tmp270 = tmp259 * tmp269;
-    let tmp271 = 1.5 * tmp270;
-    let tmp272 = 2.0 * tmp197;
-    let tmp273 = tmp39 * tmp50;
-    let tmp274 = y - 2.0 * tmp193;
-    let tmp275 = y * z;
-    let tmp276 = 2.0 * tmp102;
-    let tmp277 = tmp20 * (tmp22 * tmp100 - 0.5 * tmp174) + 0.5 * (tmp60 * tmp94)
-        - tmp276;
-    let tmp278 = tmp96 * tmp277 - tmp100;
-    let tmp279 = 0.5 * tmp94 - tmp84 * tmp277;
-    let tmp280 = 2.0 * tmp90;
-    let tmp281 = 0.5 - tmp90;
-    let tmp282 = tmp169 - tmp221;
-    let tmp283 = 0.5 * tmp282;
-    let tmp284 = x * tmp201;
-    let tmp285 = tmp15 * (tmp38 + tmp214);
-    let tmp286 = 0.25
-        * (tmp245 * (y + tmp0 * tmp285) - tmp269 * (1.0 + tmp16 * (tmp21 + tmp107)));
-    let tmp287 = 0.25
-        * (tmp258 * (1.0 + y * tmp285)
-            - tmp245 * (x * (1.0 + tmp200) + tmp107 * (tmp1 * tmp15)));
-    let tmp288 = tmp137 - tmp60 * tmp132 - tmp20 * (tmp22 * tmp36 - tmp39 * tmp123);
-    let tmp289 = tmp137 + tmp13 * tmp288;
-    let tmp290 = tmp13 * tmp277 - tmp276;
-    let tmp291 = tmp36 + tmp96 * tmp288;
-    let tmp292 = tmp123 - tmp63 * tmp288;
-    let tmp293 = tmp63 * tmp277 + 0.5 * tmp47;
-    let tmp294 = tmp132 + tmp84 * tmp288;
-    let tmp295 = 0.5 * tmp142;
-    let tmp296 = tmp20 * (tmp39 * tmp152 - tmp22 * tmp89) - tmp60 * tmp154 + tmp295;
-    let tmp297 = tmp295 + tmp13 * tmp296;
-    let tmp298 = tmp89 + tmp96 * tmp296;
-    let tmp299 = tmp63 * tmp296 - tmp152;
-    let tmp300 = tmp154 + tmp84 * tmp296;
-    let tmp301 = tmp39 * tmp164;
-    let tmp302 = tmp22 * tmp220 - tmp301;
-    let tmp303 = tmp39 * tmp42;
-    let tmp304 = tmp7 * tmp58;
-    let tmp305 = tmp62 * tmp304;
-    let tmp306 = z * tmp31;
-    let tmp307 = tmp23 * tmp304;
-    let tmp308 = z * tmp45;
-    let tmp309 = tmp18 + 2.0 * tmp37;
-    let tmp310 = tmp22 * tmp39;
-    let tmp311 = tmp7 * tmp77;
-    let tmp312 = 0.3333333333333333 * (tmp50 * tmp77);
-    let tmp313 = tmp150 * 0.3333333333333333;
-    let tmp314 = 2.0 * (z * tmp282);
-    let tmp315 = 2.0 * tmp50;
-    let tmp316 = tmp8 * (tmp242 - tmp67 * 12.0) + tmp315;
-    let tmp317 = tmp20 * (tmp22 * tmp22);
-    let tmp318 = tmp15 * tmp283;
-    let tmp319 = tmp48 + tmp13 * tmp42;
-    let tmp320 = tmp15 * tmp282;
-    let tmp321 = tmp20 * (tmp39 * tmp39);
-    let tmp322 = tmp49 + tmp13 * tmp201;
-    let tmp323 = tmp7 * tmp243;
-    let tmp324 = tmp315 + 0.5 * tmp323;
-    let tmp325 = 1.0 + tmp280;
-    let tmp326 = x * tmp325;
-    let tmp327 = tmp50 * (tmp20 + 0.5 * tmp250);
-    let tmp328 = tmp20 * (tmp50 * tmp58);
-    let tmp329 = tmp7 * tmp241;
-    let tmp330 = 1.0 + 0.5 * (tmp20 * (tmp241 + tmp8 * 4.0));
-    let tmp331 = tmp22 * tmp243;
-    let tmp332 = tmp243 + 4.0 * (tmp7 * (z - tmp67 * 4.0));
-    let tmp333 = tmp263 * 16.0 - tmp243;
-    let tmp334 = tmp315 - tmp7 * (tmp263 * 12.0 - tmp243);
-    let tmp335 = z * tmp107;
-    let tmp336 = 0.5 * tmp59;
-    let tmp337 = z * tmp50;
-    let tmp338 = tmp133 * (x * tmp13);
-    let tmp339 = tmp50 * tmp127;
-    let tmp340 = tmp50 + tmp160;
-    let tmp341 = y - tmp208;
-    let tmp342 = 0.5 * tmp217;
-    let tmp343 = tmp60 * tmp219 + tmp20 * (tmp22 * tmp218 + tmp39 * tmp206) - tmp342;
-    let tmp344 = 2.0 * tmp212;
-    let tmp345 = tmp20 * (tmp39 * tmp211 + 0.5 * (tmp22 * tmp204))
-        + 0.5 * (tmp60 * tmp209) - tmp344;
+                            * (tmp58 * tmp207
+                                - 0.25 * (tmp86 * (y * tmp59 - tmp42 * tmp249))))));
+    let tmp252 = tmp59 * tmp86;
+    let tmp253 = z * tmp248;
+    let tmp254 = (tmp15 - z * (tmp58 + 0.5 * tmp252)) * tmp253;
+    let tmp255 = tmp59 * (tmp15 - 2.0 * (z * (tmp58 + 0.25 * tmp252)));
+    let tmp256 = 2.0 * tmp246;
+    let tmp257 = tmp13
+        * (0.3333333333333333 * (tmp243 * (tmp30 + tmp7 * (M - tmp31 * 4.0)))
+            + 0.25
+                * (tmp16
+                    * (0.3333333333333333
+                        * (tmp7
+                            * ((tmp8
+                                * (tmp244 * 0.14285714285714285
+                                    + tmp245 * 0.5714285714285714) + tmp256) * (tmp7 * tmp13)
+                                * 14.0 - M * tmp240))
+                        - tmp8 * (0.3333333333333333 * tmp244 + 4.0 * tmp245)
+                        - tmp256)));
+    let tmp258 = 1.5 * (tmp18 * tmp257);
+    let tmp259 = tmp8 * tmp240;
+    let tmp260 = tmp51 * tmp185 + 0.5 * tmp259;
+    let tmp261 = 2.0 + 0.5 * (tmp160 * tmp240);
+    let tmp262 = tmp29 * tmp257;
+    let tmp263 = 1.5 * tmp262;
+    let tmp264 = 2.0 * tmp101;
+    let tmp265 = tmp25 * (tmp22 * tmp99 - 0.5 * (tmp42 * tmp48)) + 0.5 * (tmp60 * tmp93)
+        - tmp264;
+    let tmp266 = tmp95 * tmp265 - tmp99;
+    let tmp267 = 0.5 * tmp93 - tmp82 * tmp265;
+    let tmp268 = tmp22 * tmp213;
+    let tmp269 = tmp268 - tmp42 * tmp107;
+    let tmp270 = tmp16 * tmp269;
+    let tmp271 = 0.5 * tmp270;
+    let tmp272 = x * tmp201;
+    let tmp273 = 2.0 * tmp88;
+    let tmp274 = 1.0 - tmp273;
+    let tmp275 = tmp75 * tmp274;
+    let tmp276 = tmp16 * (tmp41 + tmp213);
+    let tmp277 = 0.25
+        * (tmp17 * (y + tmp0 * tmp276) - tmp29 * (1.0 + tmp109 * (tmp21 + tmp107)));
+    let tmp278 = 0.25
+        * (tmp18 * (1.0 + y * tmp276)
+            - tmp17 * (x * (1.0 + tmp16 * (tmp1 * tmp8)) + tmp107 * (tmp1 * tmp16)));
+    let tmp279 = tmp138 - tmp60 * tmp134 - tmp25 * (tmp22 * tmp39 - tmp42 * tmp123);
+    let tmp280 = tmp138 + tmp15 * tmp279;
+    let tmp281 = tmp15 * tmp265 - tmp264;
+    let tmp282 = tmp39 + tmp95 * tmp279;
+    let tmp283 = tmp123 - tmp63 * tmp279;
+    let tmp284 = tmp63 * tmp265 + 0.5 * tmp48;
+    let tmp285 = tmp134 + tmp82 * tmp279;
+    let tmp286 = 0.5 * tmp144;
+    let tmp287 = tmp25 * (tmp42 * tmp153 - tmp22 * tmp87) - tmp60 * tmp155 + tmp286;
+    let tmp288 = tmp286 + tmp15 * tmp287;
+    let tmp289 = tmp87 + tmp95 * tmp287;
+    let tmp290 = tmp63 * tmp287 - tmp153;
+    let tmp291 = tmp155 + tmp82 * tmp287;
+    let tmp292 = tmp42 * tmp165;
+    let tmp293 = tmp22 * tmp221 - tmp292;
+    let tmp294 = tmp42 * tmp43;
+    let tmp295 = y * tmp43;
+    let tmp296 = 4.0 * (tmp8 * (tmp275 - tmp23 * tmp274) - tmp268);
+    let tmp297 = tmp8 * tmp23;
+    let tmp298 = 6.0 * (tmp22 * (0.16666666666666666 - tmp88));
+    let tmp299 = tmp22 * tmp22;
+    let tmp300 = 2.0 * tmp51;
+    let tmp301 = tmp25 * (tmp7 * (z * 4.0 - tmp68 * 12.0) + tmp300);
+    let tmp302 = x * tmp213;
+    let tmp303 = tmp26 * tmp269;
+    let tmp304 = 4.0 * (y * tmp107);
+    let tmp305 = tmp58 * tmp196;
+    let tmp306 = z * tmp34;
+    let tmp307 = tmp44 * tmp58;
+    let tmp308 = z * tmp46;
+    let tmp309 = tmp26 * tmp147;
+    let tmp310 = tmp49 + tmp15 * tmp43;
+    let tmp311 = tmp42 * tmp42;
+    let tmp312 = tmp50 + tmp15 * tmp201;
+    let tmp313 = tmp25 * tmp247;
+    let tmp314 = tmp7 * tmp240;
+    let tmp315 = tmp16 * (0.5 * tmp314 + 2.0 * tmp52);
+    let tmp316 = 1.0 + tmp273;
+    let tmp317 = tmp58 * tmp316;
+    let tmp318 = tmp25 + 0.5 * tmp248;
+    let tmp319 = tmp51 * tmp66;
+    let tmp320 = tmp8 * tmp237;
+    let tmp321 = 1.0 + 0.5 * (tmp25 * (tmp237 + tmp7 * 4.0));
+    let tmp322 = tmp240 + 4.0 * (tmp238 - tmp51 * tmp59)
+        + 2.0 * (tmp88 * (tmp240 + 4.0 * (tmp8 * (z - tmp68 * 4.0))));
+    let tmp323 = 8.0 * (tmp51 - tmp193);
+    let tmp324 = tmp190 * 16.0 - tmp240;
+    let tmp325 = 2.0 - tmp88 * 12.0;
+    let tmp326 = tmp25 * (tmp259 + tmp51 * tmp325);
+    let tmp327 = z * tmp107;
+    let tmp328 = tmp22 * tmp51;
+    let tmp329 = 0.5 * tmp59;
+    let tmp330 = z * tmp51;
+    let tmp331 = x * y;
+    let tmp332 = tmp163 * tmp331;
+    let tmp333 = tmp7 + 0.25 * tmp237;
+    let tmp334 = tmp51 * tmp126;
+    let tmp335 = y - tmp207;
+    let tmp336 = 0.5 * tmp217;
+    let tmp337 = tmp60 * tmp219 + tmp25 * (tmp22 * tmp218 + tmp42 * tmp206) - tmp336;
+    let tmp338 = 2.0 * tmp211;
+    let tmp339 = tmp25 * (tmp42 * tmp210 + 0.5 * (tmp22 * tmp204))
+        + 0.5 * (tmp60 * tmp208) - tmp338;
     [
-        -(0.5
-            * (tmp110 + (tmp47 * tmp65 + tmp94 * tmp95)
-                - (tmp73 * tmp86 + tmp45 * tmp112)) - (tmp98 * tmp100 + tmp81 * tmp101)
-            - 2.0 * (tmp102 * tmp103)),
-        0.5 * (tmp73 * tmp121 + tmp45 * tmp139)
-            - (tmp95 * tmp132
-                + (tmp65 * tmp123 - tmp36 * tmp98
-                    - tmp13 * (tmp61 * tmp137 + tmp82 * tmp119))) - tmp140,
-        -(tmp89 * tmp98 - tmp65 * tmp152 - tmp95 * tmp154 - (tmp81 * tmp144 - tmp164)
-            + 0.5 * (tmp13 * (tmp61 * tmp142 + tmp74 * tmp143) - tmp45 * tmp156)),
-        tmp20
-            * (tmp13 * (tmp36 * tmp175 + 0.5 * (tmp119 * tmp174))
-                - tmp78
-                    * (0.5
-                        * (tmp13
-                            * (tmp39 - x * (tmp172 - tmp15 * (tmp169 + tmp170)) - tmp167)
-                            - tmp173) - x * (tmp33 - tmp46)) - tmp176 + tmp179
-                - 0.125 * (tmp22 * tmp136)) - tmp100 * tmp180 - tmp86 * tmp132
-            - (tmp112 * tmp137 + tmp101 * tmp123) + 0.5 * (tmp94 * tmp121)
-            + 2.0 * (tmp102 * tmp139),
-        -(tmp20 * (tmp22 * (tmp164 + tmp89 * tmp111) - tmp181) - tmp101 * tmp152
-            - tmp86 * tmp154
-            + (tmp100 * tmp182 + 0.5 * (tmp60 * (tmp143 * (tmp13 * tmp94) - tmp110)))
-            + 0.25
-                * (tmp15
-                    * (z * tmp184
-                        + tmp20
-                            * (tmp50 * (tmp13 + x * tmp185)
-                                - tmp7
-                                    * (tmp20
-                                        * (0.25
-                                            * (tmp13
-                                                * (tmp22 * tmp187
-                                                    + tmp50
-                                                        * (tmp42
-                                                            + tmp15 * (tmp22 * tmp107 + 0.5 * (tmp21 * tmp189)))))
-                                            - tmp22 * tmp190) * 8.0 - tmp21 * tmp21 * tmp191))))
-            - 0.5 * (tmp112 * tmp142 + tmp47 * tmp144) - 2.0 * (tmp102 * tmp156)),
-        -(tmp15
-            * (tmp20
-                * (tmp196 * tmp197
-                    - tmp7
-                        * (2.0
-                            * (tmp20
-                                * (0.25
-                                    * (tmp13
-                                        * (tmp39 * tmp187
-                                            + tmp50
-                                                * (tmp15 * (tmp169 + 0.5 * (tmp21 * tmp194)) - tmp37)))
-                                    - tmp39 * tmp190)) - tmp195))
-                + z * (y * tmp196 + 0.25 * tmp198))
-            + (tmp20 * (tmp37 * tmp58 - tmp39 * (tmp138 * tmp152 - tmp164))
-                + tmp89 * tmp180) - tmp121 * tmp154
-            - (tmp199 - tmp60 * (tmp192 - tmp140)) - 0.5 * (tmp139 * tmp142)),
-        -(tmp81 * tmp180 - tmp65 * tmp211
+        -(tmp79 * tmp100 - tmp97 * tmp99
             + 0.5
-                * (tmp95 * tmp209 + tmp216 - tmp98 * tmp204
-                    - (tmp117 * tmp121 + tmp31 * tmp139)) - 2.0 * (tmp103 * tmp212)),
-        -(tmp220 + (tmp81 * tmp182 + (tmp98 * tmp218 + tmp65 * tmp206) - tmp95 * tmp219)
-            + 0.5 * (tmp13 * (tmp61 * tmp217 + tmp118 * tmp143) - tmp31 * tmp156)),
-        -(0.5 * (tmp86 * tmp209) + 2.0 * (tmp112 * tmp212)
-            - (tmp101 * tmp211 + tmp121 * tmp132
-                + (tmp20
-                    * (tmp78
-                        * (y * tmp224
-                            + 0.5
-                                * (tmp13
-                                    * (tmp22
-                                        - (y * (tmp15 * (tmp170 - tmp221) - tmp222) + tmp223))
-                                    - tmp225))
-                        + (tmp13 * (tmp123 * (tmp39 * tmp119) + 0.5 * (tmp175 * tmp204))
-                            - tmp227) + 0.125 * (tmp39 * tmp226) + tmp230)
-                    + tmp137 * tmp139 - tmp36 * tmp180))),
-        -(tmp15
-            * (tmp20
-                * (tmp235 * tmp236
-                    - tmp7
-                        * (2.0
-                            * (tmp20
-                                * (0.25
-                                    * (tmp13
-                                        * (tmp25 * tmp231
-                                            + tmp50
-                                                * (tmp18 + tmp15 * (tmp221 + 0.5 * (tmp38 * tmp189)))))
-                                    - tmp22 * tmp232)) - tmp195))
-                + z * (x * tmp235 + 0.25 * (y * tmp45)))
-            + (tmp20 * (tmp22 * (tmp220 + tmp111 * tmp218) - tmp18 * tmp58)
-                + tmp101 * tmp206) - tmp86 * tmp219
-            - (tmp199 + tmp60 * (0.125 * tmp226 - tmp192)) - 0.5 * (tmp112 * tmp217)),
-        -(tmp20 * (tmp39 * (tmp220 + tmp138 * tmp206) - tmp237) + tmp180 * tmp218
-            - tmp121 * tmp219
-            + (tmp144 * tmp211 + 0.5 * (tmp60 * (tmp155 * tmp209 - tmp216)))
-            + 0.5 * (tmp182 * tmp204 - tmp139 * tmp217)
+                * (tmp111 + (tmp48 * tmp65 + tmp93 * tmp94)
+                    - (tmp73 * tmp84 + tmp46 * tmp113)) - 2.0 * (tmp101 * tmp102)),
+        0.5 * (tmp73 * tmp122 + tmp46 * tmp141)
+            - (tmp94 * tmp134
+                + (tmp65 * tmp123 + tmp15 * (tmp80 * tmp139 - tmp61 * tmp138)
+                    - tmp39 * tmp97)) - tmp142,
+        -(tmp87 * tmp97 - tmp65 * tmp153 - tmp94 * tmp155 + (tmp79 * tmp146 + tmp165)
+            + 0.5 * (tmp15 * (tmp61 * tmp144 + tmp74 * tmp145) - tmp46 * tmp157)),
+        tmp25
+            * (tmp15 * (tmp39 * tmp173 + 0.5 * (tmp48 * tmp139)) - tmp175
+                + 0.5
+                    * ((tmp8 * (tmp23 * tmp46 - x * (2.0 * tmp78 - tmp35))
+                        - tmp15
+                            * (x * (tmp16 * (tmp107 * tmp168 + tmp169) - tmp8 * tmp166)
+                                + tmp8 * (tmp42 - y * (tmp43 + tmp171)))) * tmp172 + tmp178)
+                - 0.125 * (tmp22 * tmp137)) - tmp99 * tmp179 - tmp84 * tmp134
+            - (tmp113 * tmp138 + tmp100 * tmp123) + 0.5 * (tmp93 * tmp122)
+            + 2.0 * (tmp101 * tmp141),
+        -(tmp25 * (tmp22 * (tmp165 + tmp87 * tmp112) - tmp180) - tmp100 * tmp153
+            - tmp84 * tmp155
+            + (tmp99 * tmp181 + 0.5 * (tmp60 * (tmp145 * (tmp15 * tmp93) - tmp111)))
             + 0.25
-                * (tmp15
-                    * (z * tmp238
-                        + tmp20
-                            * (tmp50 * (tmp13 + y * tmp234)
-                                - tmp7
-                                    * (8.0
-                                        * (tmp20
-                                            * (0.25
-                                                * (tmp13
-                                                    * (tmp39 * (z * tmp26)
-                                                        + tmp50
-                                                            * (tmp201
-                                                                + tmp15 * (tmp39 * tmp214 + 0.5 * (tmp38 * tmp194)))))
-                                                - tmp39 * tmp232)) - tmp191 * (tmp38 * tmp38)))))
-            - 2.0 * (tmp156 * tmp212)),
-        -(tmp95 * tmp256 + (tmp249 + tmp58 * tmp156) - tmp103 * tmp257
-            - 0.5
-                * (tmp117 * tmp144
-                    + (tmp73 * tmp182 + (tmp98 * tmp252 + tmp65 * tmp253)))),
-        tmp59 * (tmp97 + z * (tmp154 * tmp155 + tmp260)) + tmp89 * tmp182
-            - tmp144 * tmp152
-            - (tmp86 * tmp256
-                + (tmp23 * (tmp249 - 0.5 * (tmp111 * tmp252)) + tmp112 * tmp257))
-            + 0.5 * (tmp101 * tmp253 - tmp142 * tmp156)
-            - 0.25
-                * (tmp15
-                    * (0.5
-                        * (tmp13
-                            * (x * tmp267
-                                - tmp20
-                                    * (0.5
-                                        * (tmp244
-                                            * (4.0
-                                                * (tmp20 * (tmp7 * (tmp265 - tmp22 * tmp264) + tmp266))
-                                                - tmp262)) - tmp241 * tmp261)))
-                        - tmp50 * (4.0 * (tmp261 * tmp268) - tmp45 * tmp255)
-                        - 2.0 * (tmp58 * tmp186))),
-        tmp144 * tmp206
-            + (tmp59 * (tmp64 + z * (tmp155 * tmp219 + tmp271)) + tmp182 * tmp218)
-            - (tmp121 * tmp256
-                + (tmp62 * (tmp249 - 0.5 * (tmp138 * tmp253)) + tmp139 * tmp257))
-            + 0.5 * (tmp180 * tmp252 - tmp156 * tmp217)
-            - 0.25
-                * (tmp15
-                    * (tmp50 * (tmp31 * tmp255 - 8.0 * (tmp205 * tmp268))
-                        + 0.5
-                            * (tmp13
-                                * (y * tmp267
-                                    - tmp20
-                                        * (0.5
-                                            * (tmp244
-                                                * (4.0
-                                                    * (tmp20 * (tmp7 * (tmp272 - tmp39 * tmp264) + tmp273))
-                                                    - y * tmp243)) - tmp241 * tmp274)))
-                        - 2.0 * (tmp58 * tmp275))),
-        -(0.5 * (tmp209 * tmp279 - tmp204 * tmp278) + 2.0 * (tmp212 * tmp290)
-            - (tmp211 * tmp293 + tmp132 * tmp294
-                + (tmp123 * tmp292
-                    + (tmp34
-                        * (tmp22 * (tmp228 + tmp31 * (tmp203 - tmp222) - 0.5 * tmp229)
-                            + (tmp13
-                                * (tmp39 * tmp286
-                                    + (tmp42 * tmp201
-                                        + tmp78
-                                            * (tmp39
-                                                * (tmp39 - y * (tmp166 + 2.0 * tmp42)
-                                                    + 2.0
-                                                        * (x
-                                                            * (tmp15
-                                                                * (tmp283
-                                                                    + tmp7 * (tmp75 * (1.0 - tmp280) - 4.0 * (tmp76 * tmp281))
-                                                                        * 0.75) - tmp172)))
-                                                + tmp22
-                                                    * (tmp22
-                                                        - 2.0
-                                                            * (tmp284
-                                                                - y
-                                                                    * (tmp222
-                                                                        + 0.125
-                                                                            * (tmp165 * (tmp38 * tmp281 * 12.0 + 4.0 * tmp214)))))))
-                                    - (tmp22 * tmp287 + (tmp18 * tmp18 + tmp37 * tmp147)))
-                                + tmp39
-                                    * (tmp178 + 2.0 * (tmp45 * (tmp79 + tmp171))
-                                        - 2.0
-                                            * (tmp22 * (tmp78 * tmp198 - 0.0625 * (tmp136 + tmp226)))
-                                        - 0.5 * tmp177))) + tmp36 * tmp291) - tmp137 * tmp289))),
-        -(tmp132 * tmp300 + (tmp218 * tmp278 + tmp206 * tmp293) - tmp219 * tmp279
-            - (tmp20
-                * (tmp60 * (tmp176 + tmp13 * tmp286 + 0.125 * (tmp22 * tmp226) - tmp179)
-                    - tmp20 * (tmp22 * (tmp302 - tmp58 * tmp222) + tmp58 * tmp303)
-                    + 2.0
-                        * (tmp15
-                            * (tmp20
-                                * (0.25
-                                    * (tmp50
-                                        * (0.5
-                                            * (tmp173
-                                                + tmp13
-                                                    * (tmp39 + tmp167
-                                                        - x * (tmp222 - tmp15 * (tmp169 - 2.0 * tmp221))))
-                                            - x * tmp224))
-                                    - tmp7
-                                        * (tmp7
-                                            * (0.5
-                                                * (tmp22
-                                                    * (y * (2.0 * tmp307 + 0.5 * tmp308)
-                                                        - x * (2.0 * tmp305 - 0.5 * tmp306)) - tmp46 * tmp186)
-                                                - tmp13
-                                                    * (0.25 * (z * (tmp39 - x * tmp309 - y * tmp42))
-                                                        + 0.125
-                                                            * (tmp15
-                                                                * (tmp317 * (y * tmp316)
-                                                                    - x
-                                                                        * (tmp130
-                                                                            - 6.0
-                                                                                * (tmp7
-                                                                                    * (tmp313
-                                                                                        - tmp20
-                                                                                            * (tmp7
-                                                                                                * (0.6666666666666666 * (z * (tmp310 + tmp311)) - tmp130)
-                                                                                                + tmp312))) - tmp314)))))
-                                            + tmp67
-                                                * (0.5 * (tmp13 * tmp303)
-                                                    - tmp22 * (tmp145 + tmp13 * (0.5 * tmp222 - tmp318)))))
-                                + 0.125
-                                    * (z
-                                        * (tmp13 * tmp39
-                                            - (y * tmp319
-                                                + x
-                                                    * (tmp32 - tmp13 * (tmp320 - tmp172) - 2.0 * tmp46)))))))
-                + (tmp137 * tmp297 + tmp123 * tmp299) - tmp36 * tmp298)
-            - 0.5 * (tmp217 * tmp290)),
-        -(tmp211 * tmp299
-            + (tmp206 * tmp292 - tmp218 * tmp291 - tmp219 * tmp294
-                - tmp20
-                    * (tmp60
-                        * (tmp227 + tmp13 * tmp287 - tmp230 - 0.125 * (tmp39 * tmp136))
-                        + tmp20 * (tmp58 * tmp202 - tmp39 * (tmp302 - tmp58 * tmp309))
+                * (tmp16
+                    * (z * tmp188
                         - 2.0
+                            * (tmp25
+                                * (tmp44 * tmp183
+                                    - tmp15
+                                        * ((0.5 * tmp21 - tmp186) * (z * tmp18)
+                                            - tmp51
+                                                * (tmp26 * tmp43
+                                                    + tmp16
+                                                        * (tmp44 * tmp107
+                                                            - 0.5 * (x * (tmp107 - tmp88 * (tmp21 + tmp22 * tmp185))))
+                                                    - 0.5)) - 2.0 * (x * (tmp44 * tmp182 + 0.25 * tmp183))))))
+            - 0.5 * (tmp113 * tmp144 + tmp48 * tmp146) - 2.0 * (tmp101 * tmp157)),
+        -(tmp25 * (tmp40 * tmp58 - tmp42 * (tmp140 * tmp153 - tmp165)) + tmp87 * tmp179
+            - tmp122 * tmp155 - (tmp200 - tmp60 * (tmp189 - tmp142))
+            + 0.25
+                * (tmp16
+                    * (tmp25
+                        * (tmp15
+                            * (tmp16
+                                * ((tmp8 * tmp191 - tmp25 * (tmp192 + tmp42 * tmp194))
+                                    * tmp195 + tmp158 * tmp197) + 2.0 * (tmp40 * tmp190))
+                            + y * tmp183 + 4.0 * (tmp196 * (x * tmp182 - 0.5 * tmp183)))
+                        + z * tmp199)) - 0.5 * (tmp141 * tmp144)),
+        -(0.5
+            * (tmp94 * tmp208 + tmp216 - tmp97 * tmp204
+                - (tmp118 * tmp122 + tmp34 * tmp141)) - (tmp65 * tmp210 + tmp79 * tmp179)
+            - 2.0 * (tmp102 * tmp211)),
+        -(tmp221 + (tmp97 * tmp218 + tmp65 * tmp206 - tmp94 * tmp219 - tmp79 * tmp181)
+            + 0.5 * (tmp15 * (tmp61 * tmp217 + tmp119 * tmp145) - tmp34 * tmp157)),
+        -(0.5 * (tmp84 * tmp208) + 2.0 * (tmp113 * tmp211)
+            - (tmp100 * tmp210 + tmp122 * tmp134
+                + (tmp138 * tmp141
+                    - tmp25
+                        * (0.5
+                            * (tmp172
+                                * (tmp15
+                                    * (y
+                                        * (tmp16 * (tmp169 - tmp213 * (tmp8 * tmp22))
+                                            - tmp8 * tmp222)
+                                        - tmp8 * (tmp22 - x * (tmp201 + tmp213 * (tmp16 * tmp42))))
+                                    + tmp8 * (tmp34 * tmp75 + y * (tmp78 - tmp223))) - tmp228)
+                            - (tmp15 * (tmp123 * tmp139 + 0.5 * (tmp173 * tmp204))
+                                - tmp225) - 0.125 * (tmp42 * tmp224)) - tmp39 * tmp179))),
+        -(tmp25 * (tmp22 * (tmp221 + tmp112 * tmp218) - tmp20 * tmp58) + tmp100 * tmp206
+            - tmp84 * tmp219 - (tmp200 + tmp60 * (0.125 * tmp224 - tmp189))
+            + 0.25
+                * (tmp16
+                    * (tmp25
+                        * (x * tmp232
+                            - tmp15
+                                * (2.0 * (tmp20 * tmp190)
+                                    - tmp16
+                                        * (tmp136
+                                            * (tmp8 * tmp229 - tmp25 * (tmp230 + tmp22 * tmp194))
+                                            + tmp220 * tmp231))
+                            + 4.0 * (tmp44 * (y * tmp182 - 0.5 * tmp232)))
+                        + z * (tmp233 + x * (tmp34 + tmp234))))
+            - 0.5 * (tmp113 * tmp217)),
+        -(tmp25 * (tmp42 * (tmp221 + tmp140 * tmp206) - tmp235) + tmp179 * tmp218
+            - tmp122 * tmp219
+            + (tmp146 * tmp210 + 0.5 * (tmp60 * (tmp156 * tmp208 - tmp216)))
+            + 0.5 * (tmp181 * tmp204 - tmp141 * tmp217)
+            + 0.25
+                * (tmp16
+                    * (z * tmp236
+                        - 2.0
+                            * (tmp25
+                                * (tmp15
+                                    * (tmp51
+                                        * (tmp26 * tmp201
+                                            + tmp16
+                                                * (tmp196 * tmp213
+                                                    - 0.5 * (y * (tmp213 - tmp88 * (tmp41 + tmp42 * tmp185))))
+                                            - 0.5) - (0.5 * tmp41 - tmp42 * tmp88) * (z * tmp29))
+                                    + tmp196 * tmp232
+                                    - 2.0 * (y * (tmp182 * tmp196 + 0.25 * tmp232))))))
+            - 2.0 * (tmp157 * tmp211)),
+        -(tmp58 * tmp157 + tmp94 * tmp254 - tmp247 - tmp102 * tmp255
+            - 0.5
+                * (tmp118 * tmp146
+                    + (tmp73 * tmp181 + (tmp97 * tmp250 + tmp65 * tmp251)))),
+        tmp59 * (tmp96 - z * (tmp258 - tmp155 * tmp156)) + tmp87 * tmp181
+            - tmp146 * tmp153
+            - (tmp113 * tmp255 + tmp84 * tmp254
+                - (tmp247 + 0.5 * (tmp112 * tmp250)) * (tmp22 * tmp25))
+            + 0.5 * (tmp100 * tmp251 - tmp144 * tmp157)
+            - 0.25
+                * (tmp16
+                    * (0.5
+                        * (tmp15
+                            * (x * tmp261
+                                - tmp25
+                                    * (0.5
+                                        * (tmp239
+                                            * (4.0 * (tmp25 * (tmp22 * tmp260 + 2.0 * tmp230))
+                                                - x * tmp240)) - tmp231 * tmp237)))
+                        - tmp51 * (4.0 * (tmp66 * tmp231) - tmp46 * tmp253)
+                        - 2.0 * (tmp58 * tmp229))),
+        tmp146 * tmp206
+            + (tmp59 * (tmp64 - z * (tmp263 - tmp156 * tmp219)) + tmp181 * tmp218)
+            - (tmp141 * tmp255 + tmp122 * tmp254
+                - (tmp247 + 0.5 * (tmp140 * tmp251)) * (tmp25 * tmp42))
+            + 0.5 * (tmp179 * tmp250 - tmp157 * tmp217)
+            - 0.25
+                * (tmp16
+                    * (tmp51 * (tmp34 * tmp253 - 8.0 * (tmp66 * tmp205))
+                        + 0.5
                             * (tmp15
-                                * (tmp20
-                                    * (tmp7
-                                        * (tmp7
-                                            * (tmp39
+                                * (y * tmp261
+                                    - tmp25
+                                        * (0.5
+                                            * (tmp239
+                                                * (4.0 * (tmp25 * (tmp42 * tmp260 + 2.0 * tmp192))
+                                                    - y * tmp240)) - tmp197 * tmp237)))
+                        - 2.0 * (tmp58 * tmp191))),
+        -(0.5 * (tmp208 * tmp267 - tmp204 * tmp266) + 2.0 * (tmp211 * tmp281)
+            - (tmp210 * tmp284 + tmp134 * tmp285
+                + (tmp123 * tmp283
+                    + (tmp37
+                        * (tmp22 * (tmp226 + tmp34 * (tmp203 - tmp222) - 0.5 * tmp227)
+                            + (tmp15
+                                * (tmp42 * tmp277
+                                    + (tmp43 * tmp201
+                                        + tmp172
+                                            * (tmp8
+                                                * (tmp42
+                                                    * (tmp42 - y * (tmp171 + 2.0 * tmp43)
+                                                        - 2.0 * (x * (tmp271 + 2.0 * tmp174)))
+                                                    + tmp22
+                                                        * (tmp22 + y * (tmp170 * tmp213 + 2.0 * tmp222)
+                                                            - 2.0 * tmp272))
+                                                + 1.5
+                                                    * (tmp17
+                                                        * (tmp75 * (tmp275 - tmp23 * (2.0 - tmp184))
+                                                            + tmp274 * (tmp23 * tmp23)))))
+                                    - (tmp22 * tmp278 + (tmp20 * tmp20 + tmp40 * tmp149)))
+                                + tmp42
+                                    * (tmp177 + 2.0 * (tmp46 * (tmp77 + tmp174))
+                                        - 2.0
+                                            * (tmp22
+                                                * (tmp34 * (tmp18 * tmp26) - (tmp137 + tmp224) * 0.0625))
+                                        - 0.5 * tmp176))) + tmp39 * tmp282) - tmp138 * tmp280))),
+        -(tmp134 * tmp291 + (tmp218 * tmp266 + tmp206 * tmp284) - tmp219 * tmp267
+            - (tmp25
+                * (tmp60
+                    * (tmp175 + tmp15 * tmp277 + 0.125 * (tmp22 * tmp224) - 0.5 * tmp178)
+                    - tmp25 * (tmp22 * (tmp293 - tmp58 * tmp222) + tmp58 * tmp294)
+                    + 0.5
+                        * (tmp16
+                            * (tmp25
+                                * (tmp15
+                                    * (tmp127 * (tmp42 - x * tmp166 - tmp295)
+                                        + 0.25
+                                            * (tmp16
+                                                * (tmp7
+                                                    * (x
+                                                        * (z * (8.0 * (tmp42 * (0.5 * tmp107 - tmp186)) + tmp296)
+                                                            + 4.0 * (tmp68 * (tmp297 - tmp42 * (tmp21 + tmp298))))
+                                                        + 2.0 * (tmp301 * (y * tmp299)))
+                                                    + 0.5
+                                                        * (tmp51
+                                                            * (tmp22 * (tmp303 * 16.0 + tmp304 - 8.0 * tmp302)
+                                                                + 4.0 * (tmp75 * tmp107)))))
+                                        + 0.5
+                                            * (tmp51
+                                                * (tmp42 + tmp295 - x * tmp222
+                                                    - 4.0 * (tmp26 * (tmp294 - tmp22 * tmp222)))))
+                                    - (tmp22
+                                        * (tmp51 * (tmp198 + 2.0 * tmp309 - 0.5 * tmp233)
+                                            + 2.0
+                                                * (tmp7
+                                                    * (y * (2.0 * tmp307 + 0.5 * tmp308)
+                                                        - x * (2.0 * tmp305 - 0.5 * tmp306))))
+                                        - (tmp128 + 2.0 * tmp127) * (tmp46 * tmp75)))
+                                + z
+                                    * (0.5 * (tmp15 * tmp42 - y * tmp310)
+                                        - x * (tmp36 + (tmp15 * (tmp174 + tmp271) - tmp78))))))
+                + (tmp138 * tmp288 + tmp123 * tmp290) - tmp39 * tmp289)
+            - 0.5 * (tmp217 * tmp281)),
+        -(tmp206 * tmp283 - tmp218 * tmp282 - tmp219 * tmp285
+            - (tmp25
+                * (tmp60
+                    * (tmp225 + tmp15 * tmp278 - 0.125 * (tmp42 * tmp137) - 0.5 * tmp228)
+                    + tmp25 * (tmp85 * tmp201 - tmp42 * (tmp293 - tmp58 * tmp166))
+                    - 0.5
+                        * (tmp16
+                            * (tmp25
+                                * (tmp15
+                                    * (tmp127 * (tmp22 - (tmp272 - y * tmp222))
+                                        + 0.5
+                                            * (tmp51
+                                                * (y * tmp166 + (tmp22 + tmp272)
+                                                    - 4.0 * (tmp26 * (tmp202 + tmp42 * tmp166))))
+                                        - 0.25
+                                            * (tmp16
+                                                * (tmp7
+                                                    * (y
+                                                        * (z * (tmp296 + tmp42 * (tmp107 * 4.0 + tmp186 * 8.0))
+                                                            + 4.0 * (tmp68 * (tmp297 - tmp42 * (tmp21 - tmp298))))
+                                                        - 2.0 * (tmp311 * (x * tmp301)))
+                                                    - tmp51
+                                                        * (2.0 * (tmp23 * tmp213)
+                                                            - tmp42 * (tmp304 + 8.0 * tmp303 - 2.0 * tmp302)))))
+                                    + 4.0
+                                        * (tmp42
+                                            * (tmp7
                                                 * (y * (tmp307 - 0.25 * tmp308)
                                                     - x * (tmp305 + 0.25 * tmp306))
-                                                + tmp13
-                                                    * (0.25 * (z * (tmp22 - (tmp284 - y * tmp222)))
-                                                        + 0.125
-                                                            * (tmp15
-                                                                * (tmp321 * (x * tmp316)
-                                                                    - y
-                                                                        * (tmp130 + tmp314
-                                                                            + 6.0
-                                                                                * (tmp7
-                                                                                    * (tmp313
-                                                                                        + tmp20
-                                                                                            * (tmp7
-                                                                                                * (0.6666666666666666 * (z * (tmp310 - tmp311)) - tmp130)
-                                                                                                - tmp312))))))) + 0.5 * (tmp31 * tmp231))
-                                            - tmp67
-                                                * (tmp39 * (tmp145 + tmp13 * (tmp171 - tmp318))
-                                                    + 0.5 * (tmp13 * tmp202)))
-                                        + tmp50
-                                            * (y * (tmp32 * 0.125 - 0.25 * tmp46)
-                                                + 0.125
-                                                    * (tmp225
-                                                        + tmp13
-                                                            * (y * (tmp172 - tmp15 * (2.0 * tmp169 - tmp221))
-                                                                + (tmp22 + tmp223)))))
-                                    + 0.125
-                                        * (z
-                                            * (tmp13 * tmp22
-                                                + y * (2.0 * tmp32 - (tmp46 + tmp13 * (tmp320 - tmp222)))
-                                                - x * tmp322))))))
-            + 0.5 * (tmp217 * tmp289 + (tmp204 * tmp298 + tmp209 * tmp300))
-            - 2.0 * (tmp212 * tmp297)),
-        tmp89 * tmp298 + tmp154 * tmp300 - tmp152 * tmp299
+                                                + tmp51 * (0.5 * tmp309 + 0.125 * tmp198 - 0.25 * tmp233)))
+                                    + 2.0 * ((tmp127 + 0.25 * tmp51) * (tmp23 * tmp34)))
+                                + 0.5
+                                    * (z
+                                        * (tmp15 * tmp22
+                                            - y * (tmp78 - tmp15 * (tmp222 + tmp270) - tmp223)
+                                            - x * tmp312))))) - tmp210 * tmp290)
+            + 0.5 * (tmp217 * tmp280 + (tmp204 * tmp289 + tmp208 * tmp291))
+            - 2.0 * (tmp211 * tmp288)),
+        tmp87 * tmp289 + tmp155 * tmp291 - tmp153 * tmp290
             - (tmp2
-                * (0.25 * (tmp13 * (tmp16 * tmp16))
-                    - 0.5 * (tmp59 * (tmp15 * tmp184 - tmp59 * tmp110)))
-                + (tmp256 * tmp279
-                    + (tmp20
-                        * (tmp249 * tmp317
-                            - tmp15
+                * (0.25 * (tmp0 * tmp163)
+                    - 0.5 * (tmp59 * (tmp16 * tmp188 - tmp59 * tmp111)))
+                + (tmp255 * tmp281 + tmp254 * tmp267)
+                - tmp25
+                    * (tmp59
+                        * (tmp310
+                            + z
+                                * (0.125 * (tmp71 * (tmp300 + tmp0 * tmp315))
+                                    - tmp22 * (tmp258 - tmp165) - 2.0 * tmp180))
+                        + (tmp299 * tmp313
+                            + tmp16
                                 * (tmp22
-                                    * (z * (tmp58 * tmp326 - tmp45 * tmp327)
-                                        + 2.0 * (tmp261 * tmp328))
+                                    * (z * (x * tmp317 - tmp183 * tmp318)
+                                        + 2.0 * (tmp231 * tmp319))
                                     + 0.5
-                                        * (tmp66 * tmp236
-                                            - tmp13
-                                                * (tmp22 * (x * tmp330 - tmp35 * tmp329)
-                                                    - (tmp336 - tmp42 * tmp251) * tmp337
-                                                    - 0.125
-                                                        * (tmp15
+                                        * (tmp183 * (x * tmp60)
+                                            - tmp15
+                                                * (tmp22 * (x * tmp321 - tmp38 * tmp320)
+                                                    - (tmp329 - tmp43 * tmp249) * tmp330
+                                                    - 0.0625
+                                                        * (tmp16
                                                             * (x
-                                                                * (2.0 * (tmp67 * (tmp22 * tmp333 - tmp265))
-                                                                    - z
-                                                                        * (tmp331
-                                                                            + 4.0
-                                                                                * (tmp7
-                                                                                    * (z * tmp22
-                                                                                        - tmp7
-                                                                                            * (tmp186 - tmp20 * (tmp265 + 0.5 * (tmp22 * tmp332))))
-                                                                                    + tmp50 * (x - tmp59 * (tmp22 + tmp107)))))
-                                                                - tmp266
-                                                                    * (tmp20 * (8.0 * tmp335 - 4.0 * (tmp23 * tmp334))
-                                                                        + 4.0 * (tmp107 * tmp255)))))))
-                            - tmp59
-                                * (tmp319
-                                    + z
-                                        * (tmp22 * (tmp164 + tmp260)
-                                            + 0.125 * (tmp71 * (tmp315 + tmp41 * tmp324))
-                                            - 2.0 * tmp181))) + tmp257 * tmp290)))
-            + 0.5 * (tmp252 * tmp278 + tmp253 * tmp293 - tmp142 * tmp297),
-        tmp219 * tmp300 + (tmp218 * tmp298 + tmp206 * tmp299)
+                                                                * (z
+                                                                    * (8.0 * (tmp59 * tmp158) - x * tmp323
+                                                                        - 2.0 * (tmp22 * tmp322))
+                                                                    + 4.0 * (tmp68 * (tmp22 * tmp324 - 2.0 * (x * tmp51))))
+                                                                - 2.0
+                                                                    * ((tmp25 * (8.0 * tmp327 - 4.0 * (tmp22 * tmp326))
+                                                                        + 4.0 * (tmp107 * tmp253)) * tmp328)))))))))
+            + 0.5 * (tmp250 * tmp266 + tmp251 * tmp284 - tmp144 * tmp288),
+        tmp219 * tmp291 + (tmp218 * tmp289 + tmp206 * tmp290)
             - (tmp2
-                * (0.25 * (y * tmp338)
-                    - tmp59
-                        * (0.5 * (tmp15 * (tmp198 + y * tmp185))
-                            - 0.125 * (tmp59 * tmp136)))
-                + (tmp20
-                    * (tmp125 * tmp249
-                        + tmp15
-                            * (0.25
-                                * (tmp13
-                                    * (tmp128 + tmp255 * tmp339
-                                        - tmp15
-                                            * (tmp50
-                                                * (4.0
-                                                    * (tmp20
-                                                        * (tmp7
-                                                            * (tmp20
-                                                                * (tmp39
-                                                                    * (x * tmp340 - tmp22 * (3.0 * tmp263 - 0.25 * tmp243))
-                                                                    + tmp76 * tmp340)
-                                                                - 0.25 * (z * (tmp76 + x * (2.0 * tmp38 - tmp39))))
-                                                            + tmp39 * (0.5 * (tmp23 * tmp50 - tmp335) - 0.0625 * tmp262)
-                                                            - 0.0625 * (y * (tmp331 + 4.0 * tmp236))))
-                                                    - z * (x * y - tmp59 * (tmp75 + tmp107 * tmp341)))
-                                                - 0.25
-                                                    * (z
-                                                        * (tmp76 * tmp243
-                                                            + 2.0
-                                                                * (tmp7
-                                                                    * (tmp243 * (tmp23 * tmp38)
-                                                                        + 2.0 * (tmp186 * (tmp39 - tmp7 * tmp274)))))))
-                                        + 2.0
-                                            * (tmp20
-                                                * (tmp7 * (tmp7 * tmp128 - tmp125 * tmp241) + z * tmp339
-                                                    + 0.25 * (tmp128 * tmp241)))))
-                                - (tmp328 * (tmp76 + tmp39 * tmp188)
-                                    - 0.5
-                                        * (z
-                                            * (tmp50
-                                                * (tmp20 * tmp124
-                                                    - 0.5 * (tmp59 * (tmp45 * tmp341 + tmp31 * (x - tmp92))))
-                                                - tmp58 * (tmp39 * tmp326 + tmp76 * tmp325)))))
-                        - tmp59
-                            * (0.5 * (tmp124 + tmp13 * tmp127)
-                                - z
-                                    * (tmp58 * tmp127 - tmp301
-                                        - tmp338 * (tmp38 * (0.25 * tmp50 + 0.0625 * tmp323))
-                                        - 1.5 * (tmp22 * tmp270)))) + tmp256 * tmp294)
-                - tmp257 * tmp289)
-            - 0.5 * (tmp217 * tmp297 + (tmp252 * tmp291 - tmp253 * tmp292)),
-        tmp219 * (tmp219 - tmp84 * tmp343)
-            + (tmp218 * (tmp218 - tmp96 * tmp343) + tmp206 * (tmp206 - tmp63 * tmp343))
-            - (tmp2
-                * (0.25 * (tmp133 * (tmp1 * tmp13))
-                    - 0.5 * (tmp59 * (tmp15 * tmp238 - tmp59 * tmp216)))
-                + (tmp256 * (0.5 * tmp209 - tmp84 * tmp345)
-                    + (tmp20
-                        * (tmp249 * tmp321
-                            - tmp15
-                                * (tmp39
-                                    * (z * (tmp325 * (y * tmp58) - tmp31 * tmp327)
-                                        + 4.0 * (tmp205 * tmp328))
-                                    + 0.5
-                                        * (tmp113 * tmp197
-                                            - tmp13
-                                                * (tmp39 * (y * tmp330 - tmp114 * tmp329)
-                                                    - tmp337 * (tmp336 - tmp201 * tmp251)
-                                                    - 0.125
-                                                        * (tmp15
+                * (0.25 * tmp332
+                    - tmp59 * (0.5 * (tmp16 * tmp199) - 0.125 * (tmp59 * tmp137)))
+                + (tmp25
+                    * (tmp16
+                        * (0.25
+                            * (tmp15
+                                * (tmp16
+                                    * (z
+                                        * (tmp229 * (tmp168 - tmp7 * tmp197)
+                                            + 0.5 * (tmp89 * (tmp23 * tmp240)))
+                                        - tmp51
+                                            * (z * (tmp59 * (tmp75 + tmp107 * tmp335) - tmp331)
+                                                + 0.5
+                                                    * (tmp25
+                                                        * (0.5
                                                             * (y
-                                                                * (2.0 * (tmp67 * (tmp39 * tmp333 - tmp272))
-                                                                    - z
-                                                                        * (tmp39 * tmp243
-                                                                            + 4.0
-                                                                                * (tmp7
-                                                                                    * (z * tmp39
-                                                                                        - tmp7
-                                                                                            * (tmp275 - tmp20 * (tmp272 + 0.5 * (tmp39 * tmp332))))
-                                                                                    + tmp50 * (y - tmp59 * (tmp39 + tmp214)))))
-                                                                - tmp273
-                                                                    * (tmp20 * (8.0 * (z * tmp214) - 4.0 * (tmp62 * tmp334))
-                                                                        + 4.0 * (tmp214 * tmp255)))))))
-                            - tmp59
-                                * (tmp322
-                                    + z
-                                        * (tmp39 * (tmp220 + tmp271)
-                                            + 0.125 * (tmp71 * (tmp315 + tmp200 * tmp324))
-                                            - 2.0 * tmp237))) + tmp257 * (tmp13 * tmp345 - tmp344))))
+                                                                * (tmp22
+                                                                    * (16.0 * (tmp8 * (tmp68 + z * (tmp88 - 0.25))) - tmp240)
+                                                                    - x * (tmp51 * 4.0 + tmp127 * 8.0)))
+                                                            - tmp42
+                                                                * (4.0 * tmp327
+                                                                    - 2.0
+                                                                        * (tmp25
+                                                                            * (tmp8 * (tmp22 * tmp240 + 4.0 * (x * (tmp51 + tmp127)))
+                                                                                + tmp325 * tmp328) + x * (tmp238 - 0.25 * tmp240)))))))
+                                    + (tmp133 + tmp253 * tmp334)
+                                    + 2.0
+                                        * (tmp25
+                                            * (z * tmp334
+                                                + (tmp42 * (x * tmp333 - tmp44 * tmp237)
+                                                    + tmp23 * tmp333)))))
+                            - (tmp319 * (tmp23 + tmp42 * (x - tmp44 * 4.0))
+                                - 0.5
+                                    * (z
+                                        * (tmp51
+                                            * (tmp25 * tmp124
+                                                - 0.5 * (tmp59 * (tmp46 * tmp335 + tmp34 * (x - tmp91))))
+                                            - tmp58 * (tmp75 * tmp316 + tmp23 * tmp316)))))
+                        - tmp47 * tmp313
+                        - tmp59
+                            * (0.5 * (tmp124 + tmp15 * tmp126)
+                                - z
+                                    * (tmp58 * tmp126 - tmp292
+                                        - (0.0625 * tmp314 + 0.25 * tmp52) * tmp332
+                                        + 1.5 * (tmp22 * tmp262)))) + tmp254 * tmp285)
+                - tmp255 * tmp280)
+            - 0.5 * (tmp217 * tmp288 + (tmp250 * tmp282 - tmp251 * tmp283)),
+        tmp219 * (tmp219 - tmp82 * tmp337)
+            + (tmp218 * (tmp218 - tmp95 * tmp337) + tmp206 * (tmp206 - tmp63 * tmp337))
+            - (tmp2
+                * (0.25 * (tmp1 * tmp163)
+                    - 0.5 * (tmp59 * (tmp16 * tmp236 - tmp59 * tmp216)))
+                + (tmp255 * (tmp15 * tmp339 - tmp338)
+                    + tmp254 * (0.5 * tmp208 - tmp82 * tmp339))
+                - tmp25
+                    * (tmp59
+                        * (tmp312
+                            + z
+                                * (0.125 * (tmp71 * (tmp300 + tmp1 * tmp315))
+                                    - tmp42 * (tmp263 - tmp221) - 2.0 * tmp235))
+                        + (tmp311 * tmp313
+                            + tmp16
+                                * (tmp42
+                                    * (z * (y * tmp317 - tmp232 * tmp318)
+                                        + 4.0 * (tmp205 * tmp319))
+                                    + 0.5
+                                        * (tmp232 * (y * tmp60)
+                                            - tmp15
+                                                * (tmp42 * (y * tmp321 - tmp115 * tmp320)
+                                                    - tmp330 * (tmp329 - tmp201 * tmp249)
+                                                    - 0.0625
+                                                        * (tmp16
+                                                            * (y
+                                                                * (z
+                                                                    * (8.0 * (tmp59 * tmp220) - y * tmp323
+                                                                        - 2.0 * (tmp42 * tmp322))
+                                                                    + 4.0 * (tmp68 * (tmp42 * tmp324 - 2.0 * (y * tmp51))))
+                                                                - 2.0
+                                                                    * ((tmp25 * (8.0 * (z * tmp213) - 4.0 * (tmp42 * tmp326))
+                                                                        + 4.0 * (tmp213 * tmp253)) * (tmp42 * tmp51))))))))))
             + 0.5
-                * (tmp217 * (tmp13 * tmp343 - tmp342)
-                    - (tmp252 * (0.5 * tmp204 - tmp96 * tmp345)
-                        - tmp253 * (tmp63 * tmp345 - tmp211))),
+                * (tmp217 * (tmp15 * tmp337 - tmp336)
+                    - (tmp250 * (0.5 * tmp204 - tmp95 * tmp339)
+                        - tmp251 * (tmp63 * tmp339 - tmp210))),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2291 operations (plus 15 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2304 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -1660,908 +1608,850 @@ pub fn geodesic_deviation(
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
-    let tmp7 = ((tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6).sqrt();
-    let tmp8 = x * tmp7;
-    let tmp9 = tmp8 + y * a;
-    let tmp10 = tmp7 * tmp7;
-    let tmp11 = 1.0 / (tmp5 + tmp10 * tmp10);
-    let tmp12 = tmp3 + tmp10;
-    let tmp13 = z * tmp12;
-    let tmp14 = tmp7 * tmp10;
-    let tmp15 = 1.0 / -(tmp7 * (tmp6 - tmp10));
-    let tmp16 = tmp14 * tmp15;
-    let tmp17 = (z * tmp3 + tmp13 * tmp16) * 2.0;
-    let tmp18 = tmp7 * M;
-    let tmp19 = 2.0 * tmp18 - Q * Q;
-    let tmp20 = tmp11 * tmp19;
-    let tmp21 = tmp17 * tmp20;
-    let tmp22 = tmp15 * M;
-    let tmp23 = tmp13 * tmp22;
-    let tmp24 = tmp13 * tmp19;
-    let tmp25 = tmp15 * tmp24;
-    let tmp26 = tmp7 * tmp11;
-    let tmp27 = 0.5 * ((tmp7 * (tmp21 - tmp23) - tmp25) * tmp26);
-    let tmp28 = 1.0 / tmp12;
-    let tmp29 = tmp9 * tmp28;
-    let tmp30 = tmp7 * tmp29;
-    let tmp31 = tmp10 * tmp20;
-    let tmp32 = tmp15 * tmp31;
+    let tmp7 = (tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6;
+    let tmp8 = tmp7.sqrt();
+    let tmp9 = x * tmp8;
+    let tmp10 = tmp9 + y * a;
+    let tmp11 = tmp7 * tmp7;
+    let tmp12 = 1.0 / (tmp5 + tmp11);
+    let tmp13 = 1.0 / -(tmp8 * (tmp6 - tmp7));
+    let tmp14 = tmp7 * tmp13;
+    let tmp15 = tmp3 + tmp7;
+    let tmp16 = z * tmp15;
+    let tmp17 = tmp8 * tmp16;
+    let tmp18 = (z * tmp3 + tmp14 * tmp17) * 2.0;
+    let tmp19 = tmp8 * M;
+    let tmp20 = 2.0 * tmp19;
+    let tmp21 = tmp20 - Q * Q;
+    let tmp22 = tmp12 * tmp21;
+    let tmp23 = tmp18 * tmp22;
+    let tmp24 = tmp13 * M;
+    let tmp25 = tmp16 * tmp24;
+    let tmp26 = tmp17 * tmp21;
+    let tmp27 = 0.5 * (tmp12 * (tmp7 * (tmp23 - tmp25) - tmp13 * tmp26));
+    let tmp28 = tmp10 * tmp27;
+    let tmp29 = 1.0 / tmp15;
+    let tmp30 = tmp8 * tmp29;
+    let tmp31 = tmp10 * tmp30;
+    let tmp32 = tmp7 * tmp22;
     let tmp33 = tmp13 * tmp32;
-    let tmp34 = tmp28 * tmp28;
-    let tmp35 = tmp9 * tmp34;
-    let tmp36 = (tmp9 * tmp27 - (x * 0.5 - tmp30) * tmp33) * tmp35;
-    let tmp37 = 1.0 / tmp7;
-    let tmp38 = tmp7 * tmp15;
-    let tmp39 = tmp0 * tmp38;
-    let tmp40 = 0.5 * (tmp7 * (2.0 + tmp39));
-    let tmp41 = tmp10 * tmp28;
-    let tmp42 = 0.5 + tmp41;
-    let tmp43 = x * tmp15;
-    let tmp44 = x * tmp16;
-    let tmp45 = tmp14 * tmp20;
+    let tmp34 = tmp16 * tmp33;
+    let tmp35 = tmp29 * tmp29;
+    let tmp36 = tmp10 * tmp35;
+    let tmp37 = (tmp28 - (x * 0.5 - tmp31) * tmp34) * tmp36;
+    let tmp38 = 1.0 / tmp8;
+    let tmp39 = tmp8 + 0.5 * (tmp0 * tmp14);
+    let tmp40 = tmp7 * tmp29;
+    let tmp41 = 0.5 + tmp40;
+    let tmp42 = tmp13 * tmp41;
+    let tmp43 = x * tmp14;
+    let tmp44 = tmp8 * tmp21;
+    let tmp45 = tmp8 * tmp32;
     let tmp46 = M - 2.0 * tmp45;
-    let tmp47 = tmp11 * (tmp19 + tmp7 * tmp46);
-    let tmp48 = tmp44 * tmp47;
-    let tmp49 = tmp9 * tmp37;
-    let tmp50 = z * tmp28;
+    let tmp47 = tmp12 * (tmp44 + tmp7 * tmp46);
+    let tmp48 = tmp43 * tmp47;
+    let tmp49 = tmp10 * tmp38;
+    let tmp50 = z * tmp29;
     let tmp51 = 2.0
-        * (tmp36
-            + (tmp31 * (tmp37 * tmp40 - tmp43 * (tmp9 * tmp42)) + tmp48 * tmp49)
-                * tmp50);
-    let tmp52 = y * tmp7;
+        * (tmp37
+            + (tmp32 * (tmp38 * tmp39 - tmp42 * (x * tmp10)) + tmp48 * tmp49) * tmp50);
+    let tmp52 = y * tmp8;
     let tmp53 = tmp52 - x * a;
-    let tmp54 = tmp28 * tmp53;
-    let tmp55 = y * tmp16;
+    let tmp54 = tmp27 * tmp29;
+    let tmp55 = y * tmp14;
     let tmp56 = tmp47 * tmp55;
-    let tmp57 = z * tmp37;
+    let tmp57 = z * tmp38;
     let tmp58 = tmp56 * tmp57;
-    let tmp59 = tmp13 * tmp28;
+    let tmp59 = tmp16 * tmp29;
     let tmp60 = z + tmp59;
-    let tmp61 = tmp34 * tmp53;
-    let tmp62 = tmp7 * tmp13;
-    let tmp63 = tmp61 * tmp62;
-    let tmp64 = 2.0 * (tmp27 * tmp54);
-    let tmp65 = tmp58 - tmp32 * (0.5 * (y * tmp60) - tmp63) + tmp64;
-    let tmp66 = y * tmp10;
-    let tmp67 = 0.5 * (tmp43 * tmp66);
-    let tmp68 = a - tmp67;
-    let tmp69 = a + tmp67;
-    let tmp70 = x * tmp53;
-    let tmp71 = y * tmp9;
-    let tmp72 = tmp70 - tmp71;
-    let tmp73 = tmp16 * tmp28;
-    let tmp74 = tmp72 * tmp73;
-    let tmp75 = tmp48 * tmp53;
-    let tmp76 = tmp9 * tmp56;
-    let tmp77 = tmp75 - tmp76;
-    let tmp78 = 0.5 * (tmp28 * (tmp77 - tmp31 * (tmp68 + (tmp69 + tmp74))));
-    let tmp79 = 0.5 * (tmp57 * tmp65 - tmp56) - tmp29 * tmp78;
-    let tmp80 = tmp31 * tmp57;
-    let tmp81 = 0.5 * tmp65;
-    let tmp82 = tmp81 - tmp79 * tmp80;
-    let tmp83 = 1.0 + tmp38 * (tmp4 * 0.16666666666666666 - tmp10) * 1.5;
-    let tmp84 = tmp8 * tmp83;
-    let tmp85 = tmp9 * tmp15;
-    let tmp86 = tmp84 * tmp85;
-    let tmp87 = y * (tmp40 + tmp86);
-    let tmp88 = 1.0 - tmp41 * 1.3333333333333333;
-    let tmp89 = tmp53 * tmp84;
-    let tmp90 = 1.5 * (tmp7 * (tmp70 * tmp88 - tmp71 * tmp88));
-    let tmp91 = tmp68 + 0.5 * tmp69;
-    let tmp92 = 2.0 * tmp91;
-    let tmp93 = tmp48 * tmp71;
-    let tmp94 = 0.5 * tmp76;
-    let tmp95 = tmp29 * tmp55;
-    let tmp96 = tmp35 * (tmp94 + tmp31 * (tmp69 - tmp95));
-    let tmp97 = tmp29 * tmp44;
-    let tmp98 = 2.0
-        * (tmp96
-            - tmp34
-                * (tmp31 * (tmp53 * (tmp40 - 2.0 * tmp97) - tmp9 * tmp68)
-                    + tmp9 * tmp75));
-    let tmp99 = tmp53 * tmp79;
-    let tmp100 = tmp48 * tmp57;
-    let tmp101 = tmp35 * tmp62;
-    let tmp102 = 2.0 * (tmp27 * tmp29);
-    let tmp103 = tmp100 - tmp32 * (0.5 * (x * tmp60) - tmp101) + tmp102;
-    let tmp104 = tmp54 * tmp78;
-    let tmp105 = tmp104 + 0.5 * (tmp57 * tmp103 - tmp48);
-    let tmp106 = tmp9 * tmp96;
-    let tmp107 = tmp19
-        + 2.0
-            * (tmp7
-                * (M
-                    - (tmp19 + tmp7 * (0.5 * M - tmp45) * 0.8888888888888888)
-                        * (tmp11 * tmp14) * 3.0));
-    let tmp108 = x * tmp107;
-    let tmp109 = tmp46 * tmp84;
-    let tmp110 = tmp15 * tmp15;
-    let tmp111 = tmp14 * tmp110;
-    let tmp112 = tmp11 * tmp111;
-    let tmp113 = tmp112
-        * (y
-            * (tmp7 * (tmp108 + tmp109 * 0.6666666666666666) * 6.0
-                + tmp19 * tmp84 * 4.0));
-    let tmp114 = tmp48 * tmp91;
-    let tmp115 = tmp11 * tmp16;
-    let tmp116 = (tmp7 * (tmp46 + tmp43 * (tmp109 + 1.5 * tmp108))
-        + tmp19 * (1.0 + tmp43 * tmp84)) * tmp115;
-    let tmp117 = tmp53 * tmp116;
-    let tmp118 = tmp40 * tmp56;
-    let tmp119 = 0.5 * (tmp117 - tmp118);
-    let tmp120 = tmp31 * tmp79;
-    let tmp121 = 0.5 * tmp56;
-    let tmp122 = tmp120 - tmp121;
-    let tmp123 = tmp31 * (tmp40 - tmp97);
-    let tmp124 = tmp9 * tmp48;
-    let tmp125 = 0.5 * (tmp28 * (tmp123 + tmp124));
-    let tmp126 = tmp31 * tmp105;
-    let tmp127 = 0.5 * tmp48;
-    let tmp128 = tmp126 - tmp127;
-    let tmp129 = tmp70 + tmp71;
-    let tmp130 = tmp69 - tmp68;
-    let tmp131 = tmp75 + tmp76;
-    let tmp132 = 0.5 * (tmp28 * (tmp31 * (tmp130 - tmp73 * tmp129) + tmp131));
-    let tmp133 = tmp29 * tmp31;
-    let tmp134 = tmp78 + tmp79 * tmp133;
-    let tmp135 = tmp35 * (tmp123 + 0.5 * tmp124);
-    let tmp136 = tmp31 * tmp54;
-    let tmp137 = tmp105 * tmp136 - tmp78;
-    let tmp138 = 0.5 * tmp75;
-    let tmp139 = tmp61 * (tmp31 * (tmp68 + tmp44 * tmp54) - tmp138);
-    let tmp140 = 0.5 * tmp103;
-    let tmp141 = tmp140 - tmp80 * tmp105;
-    let tmp142 = tmp29 * tmp53;
-    let tmp143 = tmp27 * tmp142;
-    let tmp144 = z * tmp7;
-    let tmp145 = 2.0 * (tmp13 * tmp142);
-    let tmp146 = 0.5 * (tmp13 * tmp129);
-    let tmp147 = tmp28
-        * (tmp143 + 0.5 * (tmp57 * tmp131)
+    let tmp61 = tmp35 * tmp53;
+    let tmp62 = tmp17 * tmp61;
+    let tmp63 = 2.0 * (tmp53 * tmp54);
+    let tmp64 = tmp58 - tmp33 * (0.5 * (y * tmp60) - tmp62) + tmp63;
+    let tmp65 = 0.5 * (y * tmp43);
+    let tmp66 = a - tmp65;
+    let tmp67 = a + tmp65;
+    let tmp68 = x * tmp53;
+    let tmp69 = y * tmp10;
+    let tmp70 = tmp68 - tmp69;
+    let tmp71 = tmp14 * tmp30;
+    let tmp72 = tmp70 * tmp71;
+    let tmp73 = tmp48 * tmp53;
+    let tmp74 = tmp10 * tmp56;
+    let tmp75 = 0.5 * (tmp29 * (tmp73 - tmp32 * (tmp66 + (tmp67 + tmp72)) - tmp74));
+    let tmp76 = tmp29 * tmp75;
+    let tmp77 = 0.5 * (tmp57 * tmp64 - tmp56) - tmp10 * tmp76;
+    let tmp78 = tmp32 * tmp57;
+    let tmp79 = 0.5 * tmp64;
+    let tmp80 = tmp79 - tmp77 * tmp78;
+    let tmp81 = tmp67 + 2.0 * tmp66;
+    let tmp82 = 1.0 - tmp40 * 1.3333333333333333;
+    let tmp83 = tmp8 + tmp14 * (tmp4 * 0.16666666666666666 - tmp7) * 1.5;
+    let tmp84 = x * tmp83;
+    let tmp85 = tmp8 * tmp53;
+    let tmp86 = tmp7 * (tmp68 * tmp82 - tmp69 * tmp82) * 1.5;
+    let tmp87 = tmp10 * tmp13;
+    let tmp88 = tmp84 * tmp87;
+    let tmp89 = tmp14 * tmp29;
+    let tmp90 = tmp69 * tmp71;
+    let tmp91 = 0.5 * tmp74;
+    let tmp92 = tmp36 * (tmp32 * (tmp67 - tmp90) + tmp91);
+    let tmp93 = tmp31 * tmp43;
+    let tmp94 = tmp10 * tmp53;
+    let tmp95 = 2.0
+        * (tmp92
+            - tmp35
+                * (tmp32 * (tmp53 * (tmp39 - 2.0 * tmp93) - tmp10 * tmp66)
+                    + tmp48 * tmp94));
+    let tmp96 = tmp53 * tmp77;
+    let tmp97 = tmp48 * tmp57;
+    let tmp98 = tmp17 * tmp36;
+    let tmp99 = 2.0 * (tmp10 * tmp54);
+    let tmp100 = tmp97 - tmp33 * (0.5 * (x * tmp60) - tmp98) + tmp99;
+    let tmp101 = tmp53 * tmp76 + 0.5 * (tmp57 * tmp100 - tmp48);
+    let tmp102 = tmp10 * tmp101;
+    let tmp103 = tmp13 * tmp13;
+    let tmp104 = tmp11 * tmp12;
+    let tmp105 = tmp20 + tmp21
+        - tmp104 * (tmp19 - 2.0 * (tmp21 * (tmp104 - 1.125))) * 2.6666666666666665;
+    let tmp106 = x * tmp105;
+    let tmp107 = tmp46 * tmp84;
+    let tmp108 = y * tmp7;
+    let tmp109 = (tmp7 * (tmp106 + tmp107 * 0.6666666666666666) * 6.0
+        + tmp44 * tmp84 * 4.0) * (tmp103 * (tmp12 * tmp108));
+    let tmp110 = tmp66 + 0.5 * tmp67;
+    let tmp111 = tmp48 * tmp110;
+    let tmp112 = x * tmp13;
+    let tmp113 = tmp12 * tmp14;
+    let tmp114 = (tmp7 * (tmp46 + (tmp107 + 1.5 * tmp106) * tmp112)
+        + tmp44 * (1.0 + tmp84 * tmp112)) * tmp113;
+    let tmp115 = tmp53 * tmp114;
+    let tmp116 = tmp39 * tmp56;
+    let tmp117 = tmp115 - tmp116;
+    let tmp118 = tmp32 * tmp77;
+    let tmp119 = 0.5 * tmp56;
+    let tmp120 = tmp118 - tmp119;
+    let tmp121 = tmp32 * (tmp39 - tmp93);
+    let tmp122 = tmp10 * tmp48;
+    let tmp123 = 0.5 * (tmp29 * (tmp121 + tmp122));
+    let tmp124 = tmp32 * tmp101;
+    let tmp125 = 0.5 * tmp48;
+    let tmp126 = tmp124 - tmp125;
+    let tmp127 = tmp68 + tmp69;
+    let tmp128 = tmp67 - tmp66;
+    let tmp129 = tmp73 + tmp74;
+    let tmp130 = 0.5 * (tmp29 * (tmp32 * (tmp128 - tmp71 * tmp127) + tmp129));
+    let tmp131 = tmp29 * tmp32;
+    let tmp132 = tmp10 * tmp131;
+    let tmp133 = tmp75 + tmp77 * tmp132;
+    let tmp134 = tmp36 * (tmp121 + 0.5 * tmp122);
+    let tmp135 = tmp53 * tmp131;
+    let tmp136 = tmp101 * tmp135 - tmp75;
+    let tmp137 = tmp61 * (tmp32 * (tmp66 + tmp68 * tmp71) - 0.5 * tmp73);
+    let tmp138 = 0.5 * tmp100;
+    let tmp139 = tmp138 - tmp78 * tmp101;
+    let tmp140 = tmp54 * tmp94;
+    let tmp141 = z * tmp7;
+    let tmp142 = 0.5 * tmp16;
+    let tmp143 = tmp141 + tmp142;
+    let tmp144 = 2.0 * (tmp16 * tmp31);
+    let tmp145 = tmp53 * (x * tmp143 - tmp144);
+    let tmp146 = tmp69 * tmp143;
+    let tmp147 = tmp29
+        * (tmp140 + 0.5 * (tmp57 * tmp129)
             + 0.5
-                * (tmp31
-                    * (tmp57 * tmp130
-                        - tmp15
-                            * (tmp28 * (tmp7 * (tmp129 * tmp144 - tmp145) + tmp146)
-                                + 0.5 * (z * tmp129)))));
-    let tmp148 = tmp28
-        * (tmp31 * (tmp105 * tmp106 + 0.5 * (tmp98 * tmp99))
-            - tmp73
-                * (x * (tmp75 - tmp94)
-                    + 0.5
-                        * (tmp31
-                            * (tmp53 - x * (tmp92 - tmp15 * (tmp89 + tmp90)) - tmp87)
-                            - tmp93)) - tmp114 + tmp119 - tmp9 * tmp113 * 0.125)
-        - tmp134 * tmp135 - tmp141 * tmp147 - (tmp128 * tmp132 + tmp137 * tmp139)
-        + 0.5 * (tmp51 * tmp82) + 2.0 * (tmp122 * tmp125);
+                * (tmp32
+                    * (tmp57 * tmp128
+                        - tmp13 * (tmp29 * (tmp145 + tmp146) + 0.5 * (z * tmp127)))));
+    let tmp148 = tmp29
+        * (tmp32 * (tmp92 * tmp102 + 0.5 * (tmp95 * tmp96)) - tmp111
+            + 0.5
+                * ((tmp8 * (tmp48 * tmp69 - x * (2.0 * tmp73 - tmp74))
+                    - tmp32
+                        * (x * (tmp13 * (tmp84 * tmp85 + tmp86) - tmp8 * tmp81)
+                            + tmp8 * (tmp53 - y * (tmp39 + tmp88)))) * tmp89 + tmp117)
+            - tmp10 * tmp109 * 0.125) - tmp133 * tmp134 - tmp139 * tmp147
+        - (tmp126 * tmp130 + tmp136 * tmp137) + 0.5 * (tmp51 * tmp80)
+        + 2.0 * (tmp120 * tmp123);
     let tmp149 = j1 * tmp148;
-    let tmp150 = tmp7 * tmp54;
+    let tmp150 = tmp30 * tmp53;
     let tmp151 = y * 0.5 - tmp150;
-    let tmp152 = tmp61 * (tmp27 * tmp53 - tmp33 * tmp151);
-    let tmp153 = tmp1 * tmp38;
-    let tmp154 = 0.5 * (tmp7 * (2.0 + tmp153));
-    let tmp155 = y * tmp15;
-    let tmp156 = tmp37 * tmp53;
-    let tmp157 = 2.0
+    let tmp152 = tmp61 * (tmp27 * tmp53 - tmp34 * tmp151);
+    let tmp153 = tmp8 + 0.5 * (tmp1 * tmp14);
+    let tmp154 = tmp38 * tmp53;
+    let tmp155 = 2.0
         * (tmp152
-            + tmp50
-                * (tmp31 * (tmp37 * tmp154 - tmp53 * (tmp42 * tmp155))
-                    + tmp56 * tmp156));
-    let tmp158 = tmp52 * tmp83;
-    let tmp159 = tmp9 * tmp158;
-    let tmp160 = tmp68 + 2.0 * tmp69;
-    let tmp161 = x * (tmp154 + tmp158 * (tmp15 * tmp53));
-    let tmp162 = tmp138 - tmp76;
-    let tmp163 = x * tmp56;
-    let tmp164 = tmp53 * tmp163;
-    let tmp165 = tmp9 * tmp154;
-    let tmp166 = 2.0 * tmp95;
-    let tmp167 = tmp9 * tmp53;
-    let tmp168 = 2.0
-        * (tmp139
-            + tmp34 * (tmp31 * (tmp165 + tmp53 * (tmp69 - tmp166)) + tmp56 * tmp167));
-    let tmp169 = y * tmp107;
-    let tmp170 = tmp46 * tmp158;
-    let tmp171 = (6.0 * (tmp7 * (tmp169 + 0.6666666666666666 * tmp170))
-        + 4.0 * (tmp19 * tmp158)) * (x * tmp112);
-    let tmp172 = tmp56 * (tmp69 + 0.5 * tmp68);
-    let tmp173 = tmp48 * tmp154;
-    let tmp174 = tmp115
-        * (tmp7 * (tmp46 + tmp155 * (tmp170 + 1.5 * tmp169))
-            + tmp19 * (1.0 + tmp155 * tmp158));
-    let tmp175 = tmp9 * tmp174;
-    let tmp176 = 0.5 * (tmp173 - tmp175);
-    let tmp177 = tmp31 * (tmp154 - tmp54 * tmp55);
-    let tmp178 = tmp53 * tmp56;
-    let tmp179 = 0.5 * (tmp28 * (tmp177 + tmp178));
-    let tmp180 = tmp61 * (tmp177 + 0.5 * tmp178);
-    let tmp181 = 0.5 * (tmp141 * tmp157) + 2.0 * (tmp128 * tmp179)
-        - (tmp137 * tmp180 + tmp82 * tmp147
-            + (tmp28
-                * (tmp73
+            + tmp50 * (tmp32 * (tmp38 * tmp153 - tmp53 * (y * tmp42)) + tmp56 * tmp154));
+    let tmp156 = tmp66 + 2.0 * tmp67;
+    let tmp157 = y * tmp83;
+    let tmp158 = 2.0 * tmp74;
+    let tmp159 = tmp10 * tmp153;
+    let tmp160 = 2.0 * tmp90;
+    let tmp161 = 2.0
+        * (tmp137
+            + tmp35 * (tmp32 * (tmp159 + tmp53 * (tmp67 - tmp160)) + tmp56 * tmp94));
+    let tmp162 = y * tmp105;
+    let tmp163 = tmp46 * tmp157;
+    let tmp164 = x * tmp7;
+    let tmp165 = (6.0 * (tmp7 * (tmp162 + 0.6666666666666666 * tmp163))
+        + 4.0 * (tmp44 * tmp157)) * (tmp103 * (tmp12 * tmp164));
+    let tmp166 = tmp56 * (tmp67 + 0.5 * tmp66);
+    let tmp167 = tmp48 * tmp153;
+    let tmp168 = y * tmp13;
+    let tmp169 = tmp113
+        * (tmp7 * (tmp46 + (tmp163 + 1.5 * tmp162) * tmp168)
+            + tmp44 * (1.0 + tmp157 * tmp168));
+    let tmp170 = tmp10 * tmp169;
+    let tmp171 = tmp167 - tmp170;
+    let tmp172 = tmp32 * (tmp153 - tmp55 * tmp150);
+    let tmp173 = tmp53 * tmp56;
+    let tmp174 = 0.5 * (tmp29 * (tmp172 + tmp173));
+    let tmp175 = tmp61 * (tmp172 + 0.5 * tmp173);
+    let tmp176 = 0.5 * (tmp139 * tmp155) + 2.0 * (tmp126 * tmp174)
+        - (tmp136 * tmp175 + tmp80 * tmp147
+            + (tmp120 * tmp130
+                - tmp29
                     * (0.5
-                        * (tmp31
-                            * (tmp9 - (y * (tmp15 * (tmp90 - tmp159) - tmp160) + tmp161))
-                            - tmp164) - y * tmp162)
-                    + (tmp31 * (tmp99 * tmp139 + 0.5 * (tmp168 * (tmp9 * tmp105)))
-                        - tmp172) + 0.125 * (tmp53 * tmp171) + tmp176) + tmp122 * tmp132
-                - tmp96 * tmp134));
-    let tmp182 = j2 * tmp181;
-    let tmp183 = 0.5 * (tmp28 * (tmp124 + tmp178)) - tmp27 * tmp57;
-    let tmp184 = tmp127 - tmp133 * tmp183;
-    let tmp185 = tmp121 - tmp136 * tmp183;
-    let tmp186 = tmp27 + tmp80 * tmp183;
-    let tmp187 = 0.5 * (tmp82 * tmp103 + tmp48 * tmp122)
-        - (tmp147 * tmp186
-            + (tmp139 * tmp185 + tmp31 * (tmp79 * tmp104 - tmp132 * tmp183)
-                - tmp96 * tmp184)) - tmp113 * 0.125;
-    let tmp188 = j0 * tmp187;
-    let tmp189 = 0.5 * tmp77;
-    let tmp190 = tmp57 * tmp189;
-    let tmp191 = tmp68 + tmp69;
-    let tmp192 = tmp57 * tmp191;
-    let tmp193 = tmp72 * tmp144;
-    let tmp194 = z * tmp72;
-    let tmp195 = 0.5 * tmp194;
-    let tmp196 = tmp28
-        * (tmp190
-            + 0.5
-                * (tmp31
-                    * (tmp15 * (tmp28 * (tmp146 - tmp7 * (tmp145 + tmp193)) - tmp195)
-                        - tmp192)) - tmp143);
-    let tmp197 = tmp79 * tmp196;
-    let tmp198 = tmp27 - 0.5 * (tmp28 * (tmp9 * tmp103 + tmp53 * tmp65));
-    let tmp199 = tmp57 * tmp198;
-    let tmp200 = tmp147 * tmp199;
-    let tmp201 = tmp81 + tmp136 * tmp198;
-    let tmp202 = tmp31 * tmp198;
-    let tmp203 = tmp27 + tmp202;
-    let tmp204 = tmp140 + tmp133 * tmp198;
-    let tmp205 = tmp139 * tmp201 + (tmp132 * tmp203 - tmp96 * tmp204);
-    let tmp206 = tmp11 * tmp17;
-    let tmp207 = z * tmp15;
-    let tmp208 = 0.5 * tmp23;
-    let tmp209 = 0.5 * tmp25;
-    let tmp210 = 2.0
+                        * (tmp89
+                            * (tmp32
+                                * (y
+                                    * (tmp13 * (tmp86 - tmp157 * (tmp8 * tmp10))
+                                        - tmp8 * tmp156)
+                                    - tmp8 * (tmp10 - x * (tmp153 + tmp157 * (tmp13 * tmp53))))
+                                + tmp8 * (tmp56 * tmp68 + y * (tmp73 - tmp158))) - tmp171)
+                        - (tmp32 * (tmp96 * tmp137 + 0.5 * (tmp102 * tmp161)) - tmp166)
+                        - 0.125 * (tmp53 * tmp165)) - tmp92 * tmp133));
+    let tmp177 = j2 * tmp176;
+    let tmp178 = 0.5 * (tmp29 * (tmp122 + tmp173)) - tmp27 * tmp57;
+    let tmp179 = tmp125 - tmp132 * tmp178;
+    let tmp180 = tmp119 - tmp135 * tmp178;
+    let tmp181 = tmp27 + tmp78 * tmp178;
+    let tmp182 = 0.5 * (tmp80 * tmp100 + tmp48 * tmp120)
+        - (tmp147 * tmp181
+            + (tmp137 * tmp180 + tmp32 * (tmp76 * tmp96 - tmp130 * tmp178)
+                - tmp92 * tmp179)) - tmp109 * 0.125;
+    let tmp183 = j0 * tmp182;
+    let tmp184 = tmp73 - tmp74;
+    let tmp185 = tmp57 * tmp184;
+    let tmp186 = tmp66 + tmp67;
+    let tmp187 = tmp57 * tmp186;
+    let tmp188 = tmp142 - tmp141;
+    let tmp189 = 0.5 * (z * tmp70);
+    let tmp190 = tmp29
+        * (0.5
+            * (tmp185
+                + tmp32
+                    * (tmp13
+                        * (tmp29 * (tmp146 - tmp53 * (tmp144 - x * tmp188)) - tmp189)
+                        - tmp187)) - tmp140);
+    let tmp191 = tmp96 * tmp190;
+    let tmp192 = tmp27 - 0.5 * (tmp29 * (tmp10 * tmp100 + tmp53 * tmp64));
+    let tmp193 = tmp57 * tmp192;
+    let tmp194 = tmp147 * tmp193;
+    let tmp195 = tmp79 + tmp135 * tmp192;
+    let tmp196 = tmp32 * tmp192;
+    let tmp197 = tmp27 + tmp196;
+    let tmp198 = tmp138 + tmp132 * tmp192;
+    let tmp199 = tmp137 * tmp195 + (tmp130 * tmp197 - tmp92 * tmp198);
+    let tmp200 = tmp16 * tmp84;
+    let tmp201 = tmp13 * tmp16;
+    let tmp202 = tmp21 * tmp201;
+    let tmp203 = z * tmp13;
+    let tmp204 = 2.0
         * (tmp7
-            * (tmp21
-                + tmp7
-                    * (M * tmp206
-                        - (tmp19 * tmp207
-                            + tmp7
-                                * (z * tmp22
-                                    + 4.0 * (tmp26 * (tmp7 * (tmp21 - tmp208) - tmp209)))))
-                - 2.0 * tmp23)) - tmp25;
-    let tmp211 = z * tmp10;
-    let tmp212 = tmp211 + tmp13 * 1.5;
-    let tmp213 = tmp20 * tmp111;
-    let tmp214 = tmp24 * tmp110;
-    let tmp215 = tmp26
+            * (tmp12
+                * (tmp18 * M
+                    - 4.0 * (tmp7 * (tmp8 * (tmp23 - 0.5 * tmp25) - 0.5 * tmp202)))
+                - (tmp19 + tmp21) * tmp203) + tmp8 * (tmp23 - 2.0 * tmp25)) - tmp202;
+    let tmp205 = tmp7 * (tmp141 + tmp16 * 1.5);
+    let tmp206 = tmp32 * tmp103;
+    let tmp207 = tmp26 * tmp103;
+    let tmp208 = tmp12
         * (tmp7
-            * (0.25 * (tmp15 * (2.0 * (tmp23 * tmp84) - x * tmp210))
-                - (tmp13 * tmp84 + tmp8 * tmp212) * tmp213) + 0.5 * (tmp84 * tmp214));
-    let tmp216 = tmp53 * tmp215;
-    let tmp217 = x * z;
-    let tmp218 = tmp16 * tmp217;
-    let tmp219 = tmp53 + tmp7 * (y - 4.0 * tmp150);
-    let tmp220 = 0.5 * (tmp27 * (x * tmp10)) - 0.25 * (tmp13 * tmp48);
-    let tmp221 = 0.25 * (tmp217 * (tmp32 * tmp66));
-    let tmp222 = tmp32 * tmp84;
-    let tmp223 = tmp48 + tmp222;
-    let tmp224 = 0.25 * tmp223;
-    let tmp225 = y * tmp13;
-    let tmp226 = z - tmp59;
-    let tmp227 = tmp102 - (tmp100 - tmp32 * (tmp101 + 0.5 * (x * tmp226)));
-    let tmp228 = 0.5 * (tmp2 * tmp37);
-    let tmp229 = (x * tmp32 - tmp37 * tmp48) * tmp228;
-    let tmp230 = tmp122 * tmp227
-        - (2.0
-            * (tmp28 * (tmp27 * tmp68 + tmp216)
-                + tmp15
-                    * (tmp28
-                        * (tmp224 * tmp225
-                            - tmp7
-                                * (2.0
-                                    * (tmp28
-                                        * (0.25
-                                            * (tmp31
-                                                * (tmp53 * tmp218
-                                                    + tmp13
-                                                        * (tmp15 * (tmp89 + 0.5 * (tmp8 * tmp219)) - tmp68)))
-                                            - tmp53 * tmp220)) - tmp221))
-                        + z * (y * tmp224 + 0.25 * tmp163))) - 0.25 * (tmp57 * tmp113))
-        - 2.0 * (tmp36 * tmp134 - tmp82 * tmp229);
-    let tmp231 = tmp31 * (tmp54 * tmp197 - tmp200) + tmp205 + 0.5 * tmp230;
-    let tmp232 = tmp28
-        * (tmp143 + tmp190
+            * (0.25 * (tmp13 * (2.0 * (tmp24 * tmp200) - x * tmp204))
+                - (tmp17 * tmp84 + x * tmp205) * tmp206) + 0.5 * (tmp84 * tmp207));
+    let tmp209 = tmp53 * tmp208;
+    let tmp210 = tmp16 * tmp30;
+    let tmp211 = y * z;
+    let tmp212 = y * tmp17;
+    let tmp213 = tmp7 * (z - 2.0 * tmp59);
+    let tmp214 = tmp16 + 2.0 * tmp213;
+    let tmp215 = y - 2.0 * tmp150;
+    let tmp216 = tmp7 * tmp27;
+    let tmp217 = tmp16 * tmp48;
+    let tmp218 = tmp33 * tmp84;
+    let tmp219 = x * tmp56;
+    let tmp220 = 0.5 * (y * (tmp48 + tmp218) + tmp219);
+    let tmp221 = z - tmp59;
+    let tmp222 = tmp99 - (tmp97 - tmp33 * (tmp98 + 0.5 * (x * tmp221)));
+    let tmp223 = 0.5 * (tmp2 * tmp38);
+    let tmp224 = (x * tmp33 - tmp38 * tmp48) * tmp223;
+    let tmp225 = tmp120 * tmp222
+        - (tmp13
+            * (z * tmp220
+                + 0.5
+                    * (tmp29
+                        * (tmp32
+                            * (tmp13
+                                * (tmp164
+                                    * (tmp8 * tmp211 - tmp29 * (tmp212 + tmp53 * tmp214))
+                                    + tmp200 * tmp215) + 2.0 * (tmp66 * tmp210)) + y * tmp217
+                            + 4.0 * (tmp150 * (x * tmp216 - 0.5 * tmp217)))))
+            + 2.0 * (tmp29 * (tmp27 * tmp66 + tmp209)) - 0.25 * (tmp57 * tmp109))
+        - 2.0 * (tmp37 * tmp133 - tmp80 * tmp224);
+    let tmp226 = tmp32 * (tmp29 * tmp191 - tmp194) + tmp199 + 0.5 * tmp225;
+    let tmp227 = tmp29
+        * (tmp140 + 0.5 * tmp185
             - 0.5
-                * (tmp31
-                    * (tmp192
-                        + tmp15
-                            * (tmp195 + tmp28 * (tmp146 + tmp7 * (tmp193 - tmp145))))));
-    let tmp233 = tmp105 * tmp232;
-    let tmp234 = tmp26
+                * (tmp32
+                    * (tmp187 + tmp13 * (tmp189 + tmp29 * (tmp145 + tmp69 * tmp188)))));
+    let tmp228 = tmp102 * tmp227;
+    let tmp229 = tmp16 * tmp157;
+    let tmp230 = tmp12
         * (tmp7
-            * (0.25 * (tmp15 * (2.0 * (tmp23 * tmp158) - y * tmp210))
-                - tmp213 * (tmp13 * tmp158 + tmp52 * tmp212)) + 0.5 * (tmp158 * tmp214));
-    let tmp235 = tmp9 * tmp234;
-    let tmp236 = z * tmp71;
-    let tmp237 = x - tmp30 * 4.0;
-    let tmp238 = tmp9 + tmp7 * tmp237;
-    let tmp239 = 0.5 * (tmp27 * tmp66) - 0.25 * (tmp13 * tmp56);
-    let tmp240 = tmp32 * tmp158;
-    let tmp241 = tmp56 + tmp240;
-    let tmp242 = 0.25 * tmp241;
-    let tmp243 = x * tmp13;
-    let tmp244 = tmp64 - (tmp58 - tmp32 * (tmp63 + 0.5 * (y * tmp226)));
-    let tmp245 = tmp228 * (y * tmp32 - tmp37 * tmp56);
-    let tmp246 = tmp128 * tmp244
-        - (2.0
-            * (tmp15
-                * (tmp28
-                    * (tmp242 * tmp243
-                        - tmp7
-                            * (2.0
-                                * (tmp28
-                                    * (0.25
-                                        * (tmp31
-                                            * (tmp16 * tmp236
-                                                + tmp13
-                                                    * (tmp69 + tmp15 * (tmp159 + 0.5 * (tmp52 * tmp238)))))
-                                        - tmp9 * tmp239)) - tmp221))
-                    + z * (x * tmp242 + 0.25 * (y * tmp48)))
-                - tmp28 * (tmp27 * tmp69 - tmp235)) - 0.25 * (tmp57 * tmp171))
-        - 2.0 * (tmp137 * tmp152 - tmp141 * tmp245);
-    let tmp247 = tmp31 * (tmp200 + tmp29 * tmp233) - tmp205 - 0.5 * tmp246;
-    let tmp248 = tmp231 - tmp247;
-    let tmp249 = tmp27 * tmp40;
-    let tmp250 = tmp31 + x * (tmp222 + 2.0 * tmp48);
-    let tmp251 = z * tmp32;
-    let tmp252 = tmp28 * (tmp9 * (tmp215 + tmp105 * (tmp31 * tmp36)) - tmp249)
-        - tmp137 * tmp196 - tmp141 * tmp229
-        + (tmp135 * tmp204 + 0.5 * (tmp57 * (tmp198 * (tmp31 * tmp51) - tmp116)))
+            * (0.25 * (tmp13 * (2.0 * (tmp24 * tmp229) - y * tmp204))
+                - tmp206 * (tmp17 * tmp157 + y * tmp205)) + 0.5 * (tmp157 * tmp207));
+    let tmp231 = tmp10 * tmp230;
+    let tmp232 = x * z;
+    let tmp233 = x * tmp17;
+    let tmp234 = x - 2.0 * tmp31;
+    let tmp235 = tmp16 * tmp56;
+    let tmp236 = tmp33 * tmp157;
+    let tmp237 = y * tmp48;
+    let tmp238 = tmp63 - (tmp58 - tmp33 * (tmp62 + 0.5 * (y * tmp221)));
+    let tmp239 = tmp223 * (y * tmp33 - tmp38 * tmp56);
+    let tmp240 = tmp126 * tmp238
+        - (0.5
+            * (tmp13
+                * (tmp29
+                    * (x * tmp235
+                        - tmp32
+                            * (2.0 * (tmp67 * tmp210)
+                                - tmp13
+                                    * (tmp108
+                                        * (tmp8 * tmp232 - tmp29 * (tmp233 + tmp10 * tmp214))
+                                        + tmp229 * tmp234))
+                        + 4.0 * (tmp31 * (y * tmp216 - 0.5 * tmp235)))
+                    + z * (x * (tmp56 + tmp236) + tmp237)))
+            - 2.0 * (tmp29 * (tmp27 * tmp67 - tmp231)) - 0.25 * (tmp57 * tmp165))
+        - 2.0 * (tmp136 * tmp152 - tmp139 * tmp239);
+    let tmp241 = tmp32 * (tmp194 + tmp29 * tmp228) - tmp199 - 0.5 * tmp240;
+    let tmp242 = tmp226 - tmp241;
+    let tmp243 = tmp27 * tmp39;
+    let tmp244 = tmp40 * 4.0;
+    let tmp245 = 1.0 - tmp244;
+    let tmp246 = tmp29 * (tmp7 * tmp10);
+    let tmp247 = tmp32 + x * (tmp218 + 2.0 * tmp48);
+    let tmp248 = tmp29 * (tmp10 * (tmp208 + tmp101 * (tmp32 * tmp37)) - tmp243)
+        - tmp136 * tmp190 - tmp139 * tmp224
+        + (tmp134 * tmp198 + 0.5 * (tmp57 * (tmp192 * (tmp32 * tmp51) - tmp114)))
         + 0.25
-            * (tmp15
-                * (z * tmp250
-                    + tmp28
-                        * (tmp13 * (tmp31 + x * tmp223)
-                            - tmp7
-                                * (tmp28
-                                    * (0.25
-                                        * (tmp31
-                                            * (tmp9 * tmp218
+            * (tmp13
+                * (z * tmp247
+                    - 2.0
+                        * (tmp29
+                            * (tmp31 * tmp217
+                                - tmp32
+                                    * ((0.5 * tmp9 - tmp246) * (z * tmp43)
+                                        - tmp16
+                                            * (tmp30 * tmp39
                                                 + tmp13
-                                                    * (tmp40 + tmp15 * (tmp9 * tmp84 + 0.5 * (tmp8 * tmp238)))))
-                                        - tmp9 * tmp220) * 8.0 - tmp8 * tmp8 * tmp251))))
-        - 0.5 * (tmp128 * tmp227 + tmp98 * tmp201) - 2.0 * (tmp125 * tmp203);
-    let tmp253 = j1 * tmp252;
-    let tmp254 = tmp37 * tmp37;
-    let tmp255 = tmp254 + 2.0 * tmp28;
-    let tmp256 = 2.0
-        * (tmp245
-            + tmp28
-                * (tmp31 * tmp156
+                                                    * (tmp31 * tmp84
+                                                        - 0.5 * (x * (tmp84 - tmp40 * (tmp9 + tmp10 * tmp245))))
+                                                - 0.5)) - 2.0 * (x * (tmp31 * tmp216 + 0.25 * tmp217))))))
+        - 0.5 * (tmp126 * tmp222 + tmp95 * tmp195) - 2.0 * (tmp123 * tmp197);
+    let tmp249 = j1 * tmp248;
+    let tmp250 = tmp38 * tmp38;
+    let tmp251 = tmp250 + 2.0 * tmp29;
+    let tmp252 = 2.0
+        * (tmp239
+            + tmp29
+                * (tmp32 * tmp154
                     - 2.0
                         * (z
-                            * (tmp27 * tmp156
-                                - 0.25 * (tmp33 * (y * tmp37 - tmp53 * tmp255))))));
-    let tmp257 = tmp10 * tmp43;
-    let tmp258 = z * 4.0;
-    let tmp259 = tmp15 * (tmp4 * tmp13) + tmp7 * (tmp258 - 6.0 * (tmp13 * tmp38));
-    let tmp260 = tmp15 * tmp259;
-    let tmp261 = tmp11
-        * (tmp209
-            - tmp7
-                * ((tmp7
-                    * (tmp11
-                        * (tmp17 * M
-                            - tmp10
-                                * (4.0
-                                    * (tmp7 * (tmp19 * (tmp206 - 0.125 * tmp260) - tmp208))
-                                    - tmp25 * 7.0)) - 0.25 * (tmp22 * tmp259))
-                    + tmp19 * (tmp206 - 0.25 * tmp260)) * 0.3333333333333333 - tmp23));
-    let tmp262 = 1.5 * (tmp257 * tmp261);
-    let tmp263 = tmp13 * tmp13;
-    let tmp264 = z * tmp13;
-    let tmp265 = 2.0 * (tmp3 + tmp7 * (tmp7 + tmp15 * tmp264));
-    let tmp266 = tmp13 * tmp15;
-    let tmp267 = tmp10 * tmp15;
-    let tmp268 = 0.5 * tmp206 - tmp260 * 0.0625;
-    let tmp269 = tmp11
-        * (0.25 * (tmp263 * (tmp19 * tmp110))
-            - tmp7
-                * ((tmp3 - tmp11 * (tmp17 * tmp17)
-                    + 1.5
-                        * ((tmp15 * tmp263
+                            * (tmp27 * tmp154
+                                - 0.25 * (tmp34 * (y * tmp38 - tmp53 * tmp251))))));
+    let tmp253 = tmp12 * tmp18;
+    let tmp254 = z * tmp8;
+    let tmp255 = tmp201 * (tmp4 - tmp7 * 6.0) + 4.0 * tmp254;
+    let tmp256 = tmp16 * tmp21;
+    let tmp257 = tmp21 * tmp255;
+    let tmp258 = tmp16 * M;
+    let tmp259 = 2.0 * tmp256;
+    let tmp260 = tmp12
+        * ((tmp44 + tmp7 * (M - tmp45 * 4.0)) * tmp253 * 0.3333333333333333
+            + 0.25
+                * (tmp13
+                    * (tmp7
+                        * ((tmp8
+                            * (tmp257 * 0.14285714285714285
+                                + tmp258 * 0.5714285714285714) + tmp259) * (tmp7 * tmp12)
+                            * 14.0 - M * tmp255) * 0.3333333333333333
+                        - tmp8 * (tmp257 * 0.3333333333333333 + 4.0 * tmp258)
+                        - tmp259)));
+    let tmp261 = 1.5 * (tmp43 * tmp260);
+    let tmp262 = 2.0 * (tmp15 + tmp17 * tmp203);
+    let tmp263 = tmp7 * M;
+    let tmp264 = tmp44 + tmp263;
+    let tmp265 = tmp12
+        * (tmp32
+            * (tmp3 - tmp12 * (tmp18 * tmp18)
+                + 1.5
+                    * (tmp14
+                        * (tmp13 * (tmp16 * tmp16)
                             + 0.3333333333333333
-                                * (tmp7 * (tmp265 + 0.5 * (tmp259 * tmp266)))) * tmp267))
-                    * (tmp7 * tmp20)
-                    + tmp15
-                        * (2.0
-                            * (tmp13
-                                * (tmp19 * tmp268 - M * (0.5 * tmp266 - tmp7 * tmp268)))
-                            - 0.25 * (tmp265 * (tmp18 + tmp19)))));
-    let tmp270 = 2.0
-        * (tmp229
-            + tmp28
-                * (tmp31 * tmp49
+                                * (tmp8 * (tmp262 + 0.5 * (tmp201 * tmp255))))))
+            + 0.25
+                * (tmp13
+                    * (tmp16
+                        * (4.0 * (tmp253 * tmp264)
+                            - tmp13
+                                * (tmp256
+                                    + 0.5 * (tmp255 * tmp263 + tmp8 * (tmp257 + tmp258 * 8.0))))
+                        - tmp262 * tmp264)));
+    let tmp266 = 2.0
+        * (tmp224
+            + tmp29
+                * (tmp32 * tmp49
                     - 2.0
                         * (z
                             * (tmp27 * tmp49
-                                - 0.25 * (tmp33 * (x * tmp37 - tmp9 * tmp255))))));
-    let tmp271 = tmp33 * tmp37;
-    let tmp272 = tmp37 * (tmp31 - 2.0 * (z * (tmp27 + 0.25 * tmp271)));
-    let tmp273 = z * tmp254;
-    let tmp274 = (tmp31 - z * (tmp27 + 0.5 * tmp271)) * tmp273;
-    let tmp275 = x - 2.0 * tmp30;
-    let tmp276 = x * tmp259;
-    let tmp277 = tmp28 * tmp62;
-    let tmp278 = 4.0 * tmp277 - 0.5 * tmp259;
-    let tmp279 = 2.0 * tmp243;
-    let tmp280 = tmp9 * tmp13;
-    let tmp281 = 2.0 + 0.5 * (tmp207 * tmp259);
-    let tmp282 = tmp27 * tmp28;
-    let tmp283 = tmp37 * (tmp127 + z * (tmp202 * tmp229 + tmp262)) + tmp36 * tmp204
-        - tmp196 * tmp201
-        - (tmp141 * tmp274
-            + (tmp29 * (tmp269 - 0.5 * (tmp126 * tmp270)) + tmp128 * tmp272))
-        + 0.5 * (tmp137 * tmp256 - tmp203 * tmp227)
+                                - 0.25 * (tmp34 * (x * tmp38 - tmp10 * tmp251))))));
+    let tmp267 = tmp34 * tmp38;
+    let tmp268 = tmp38 * (tmp32 - 2.0 * (z * (tmp27 + 0.25 * tmp267)));
+    let tmp269 = z * tmp250;
+    let tmp270 = (tmp32 - z * (tmp27 + 0.5 * tmp267)) * tmp269;
+    let tmp271 = tmp8 * tmp255;
+    let tmp272 = tmp16 * tmp245 + 0.5 * tmp271;
+    let tmp273 = 2.0 + 0.5 * (tmp203 * tmp255);
+    let tmp274 = tmp38 * (tmp125 - z * (tmp261 - tmp196 * tmp224)) + tmp37 * tmp198
+        - tmp190 * tmp195
+        - (tmp126 * tmp268 + tmp139 * tmp270
+            - (tmp265 + 0.5 * (tmp124 * tmp266)) * (tmp10 * tmp29))
+        + 0.5 * (tmp136 * tmp252 - tmp197 * tmp222)
         - 0.25
-            * (tmp15
+            * (tmp13
                 * (0.5
-                    * (tmp31
-                        * (x * tmp281
-                            - tmp28
+                    * (tmp32
+                        * (x * tmp273
+                            - tmp29
                                 * (0.5
-                                    * (tmp266
-                                        * (4.0
-                                            * (tmp28 * (tmp7 * (tmp279 - tmp9 * tmp278) + tmp280))
-                                            - tmp276)) - tmp265 * tmp275)))
-                    - tmp13 * (4.0 * (tmp275 * tmp282) - tmp48 * tmp273)
-                    - 2.0 * (tmp27 * tmp217)));
-    let tmp284 = j3 * tmp283;
-    let tmp285 = tmp36 * tmp184 - tmp185 * tmp196 - tmp186 * tmp229
-        + (tmp215 + tmp78 * tmp201)
-        + 0.5 * (tmp31 * (tmp183 * tmp227 + tmp103 * tmp199) - tmp48 * tmp203);
-    let tmp286 = j0 * tmp285;
-    let tmp287 = (tmp53 * tmp197 + tmp9 * tmp233) * (tmp28 * tmp31)
-        + 0.5 * (tmp230 - tmp246);
-    let tmp288 = tmp231 + tmp287;
-    let tmp289 = tmp78 * tmp137 - tmp135 * tmp184
+                                    * (tmp201
+                                        * (4.0 * (tmp29 * (tmp10 * tmp272 + 2.0 * tmp233))
+                                            - x * tmp255)) - tmp234 * tmp262)))
+                    - tmp16 * (4.0 * (tmp54 * tmp234) - tmp48 * tmp269)
+                    - 2.0 * (tmp27 * tmp232)));
+    let tmp275 = j3 * tmp274;
+    let tmp276 = tmp37 * tmp179 - tmp180 * tmp190 - tmp181 * tmp224
+        + (tmp208 + tmp75 * tmp195)
+        + 0.5 * (tmp32 * (tmp178 * tmp222 + tmp100 * tmp193) - tmp48 * tmp197);
+    let tmp277 = j0 * tmp276;
+    let tmp278 = tmp131 * (tmp191 + tmp228) + 0.5 * (tmp225 - tmp240);
+    let tmp279 = tmp226 + tmp278;
+    let tmp280 = tmp75 * tmp136 - tmp134 * tmp179
         + 0.5
-            * (tmp51 * tmp186 + (tmp116 + tmp98 * tmp185)
-                - (tmp103 * tmp141 + tmp48 * tmp128))
-        - 2.0 * (tmp183 * (tmp31 * tmp125));
-    let tmp290 = k1 * (j0 * tmp289 + (tmp148 * j2 - j3 * tmp252))
-        + k0 * (j2 * tmp187 - j1 * tmp289 - j3 * tmp285);
-    let tmp291 = tmp27 * tmp154;
-    let tmp292 = tmp31 + y * (tmp240 + 2.0 * tmp56);
-    let tmp293 = z * tmp53;
-    let tmp294 = tmp28 * (tmp53 * (tmp234 + tmp120 * tmp152) - tmp291) + tmp134 * tmp232
-        - tmp82 * tmp245
-        + (tmp180 * tmp201 + 0.5 * (tmp57 * (tmp198 * (tmp31 * tmp157) - tmp174)))
-        + 0.5 * (tmp168 * tmp204 - tmp122 * tmp244)
+            * (tmp51 * tmp181 + (tmp114 + tmp95 * tmp180)
+                - (tmp100 * tmp139 + tmp48 * tmp126))
+        - 2.0 * (tmp178 * (tmp32 * tmp123));
+    let tmp281 = k1 * (j0 * tmp280 + (tmp148 * j2 - j3 * tmp248))
+        + k0 * (j2 * tmp182 - j1 * tmp280 - j3 * tmp276);
+    let tmp282 = tmp27 * tmp153;
+    let tmp283 = tmp32 + y * (tmp236 + 2.0 * tmp56);
+    let tmp284 = tmp29 * (tmp53 * (tmp230 + tmp118 * tmp152) - tmp282) + tmp133 * tmp227
+        - tmp80 * tmp239
+        + (tmp175 * tmp195 + 0.5 * (tmp57 * (tmp192 * (tmp32 * tmp155) - tmp169)))
+        + 0.5 * (tmp161 * tmp198 - tmp120 * tmp238)
         + 0.25
-            * (tmp15
-                * (z * tmp292
-                    + tmp28
-                        * (tmp13 * (tmp31 + y * tmp241)
-                            - tmp7
-                                * (8.0
-                                    * (tmp28
-                                        * (0.25
-                                            * (tmp31
-                                                * (tmp55 * tmp293
-                                                    + tmp13
-                                                        * (tmp154
-                                                            + tmp15 * (tmp53 * tmp158 + 0.5 * (tmp52 * tmp219)))))
-                                            - tmp53 * tmp239)) - tmp251 * (tmp52 * tmp52)))))
-        - 2.0 * (tmp179 * tmp203);
-    let tmp295 = j2 * tmp294;
-    let tmp296 = tmp15 * tmp66;
-    let tmp297 = tmp261 * tmp296;
-    let tmp298 = 1.5 * tmp297;
-    let tmp299 = 2.0 * tmp225;
-    let tmp300 = tmp13 * tmp53;
-    let tmp301 = y - 2.0 * tmp150;
-    let tmp302 = y * z;
-    let tmp303 = tmp152 * tmp201
-        + (tmp37 * (tmp121 + z * (tmp202 * tmp245 + tmp298)) + tmp204 * tmp232)
-        - (tmp82 * tmp274
-            + (tmp54 * (tmp269 - 0.5 * (tmp120 * tmp256)) + tmp122 * tmp272))
-        + 0.5 * (tmp134 * tmp270 - tmp203 * tmp244)
-        - 0.25
-            * (tmp15
-                * (tmp13 * (tmp56 * tmp273 - 8.0 * (tmp151 * tmp282))
-                    + 0.5
-                        * (tmp31
-                            * (y * tmp281
-                                - tmp28
-                                    * (0.5
-                                        * (tmp266
-                                            * (4.0
-                                                * (tmp28 * (tmp7 * (tmp299 - tmp53 * tmp278) + tmp300))
-                                                - y * tmp259)) - tmp265 * tmp301)))
-                    - 2.0 * (tmp27 * tmp302)));
-    let tmp304 = j3 * tmp303;
-    let tmp305 = tmp234
-        + (tmp184 * tmp232 + tmp152 * tmp185 - tmp186 * tmp245 - tmp78 * tmp204)
-        + 0.5 * (tmp31 * (tmp183 * tmp244 + tmp65 * tmp199) - tmp56 * tmp203);
-    let tmp306 = j0 * tmp305;
-    let tmp307 = tmp247 + tmp287;
-    let tmp308 = 0.5
-        * (tmp174 + tmp157 * tmp186 - tmp168 * tmp184 - (tmp65 * tmp82 + tmp56 * tmp122))
-        - (tmp180 * tmp185 + tmp78 * tmp134) - 2.0 * (tmp183 * (tmp31 * tmp179));
-    let tmp309 = k0 * (j1 * tmp187 - j2 * tmp308 - j3 * tmp305)
-        - k2 * (j3 * tmp294 - (j0 * tmp308 + j1 * tmp181));
-    let tmp310 = tmp186 * tmp274 + (tmp269 + tmp27 * tmp203) - tmp272 * (tmp31 * tmp183)
-        - 0.5
-            * (tmp65 * tmp201 + (tmp103 * tmp204 + (tmp184 * tmp270 + tmp185 * tmp256)));
-    let tmp311 = k0 * (j3 * tmp310 + (j1 * tmp285 + j2 * tmp305));
-    let tmp312 = k3 * (j1 * tmp283 + j2 * tmp303 - j0 * tmp310);
-    let tmp313 = k3 * (tmp311 + tmp312)
-        + (k1
-            * (k2 * (tmp149 - (j3 * tmp248 - tmp182) + 2.0 * tmp188)
-                + k3 * (j2 * tmp288 - tmp253 - tmp284 - 2.0 * tmp286) - tmp290)
-            - k2 * (k3 * (tmp304 + (tmp295 + j1 * tmp307) + 2.0 * tmp306) + tmp309));
-    let tmp314 = tmp132 - tmp57 * tmp147 - tmp28 * (tmp106 - tmp53 * tmp139);
-    let tmp315 = tmp132 + tmp31 * tmp314;
-    let tmp316 = 0.5 * tmp227;
-    let tmp317 = tmp28 * (tmp53 * tmp196 - tmp9 * tmp36) - tmp57 * tmp229 + tmp316;
-    let tmp318 = tmp36 + tmp133 * tmp317;
-    let tmp319 = tmp229 + tmp80 * tmp317;
-    let tmp320 = tmp316 + tmp31 * tmp317;
-    let tmp321 = tmp96 + tmp133 * tmp314;
-    let tmp322 = tmp136 * tmp317 - tmp196;
-    let tmp323 = tmp139 - tmp136 * tmp314;
-    let tmp324 = tmp147 + tmp80 * tmp314;
-    let tmp325 = tmp15 * (tmp52 + tmp158);
-    let tmp326 = 0.25
-        * (tmp257 * (1.0 + y * tmp325)
-            - tmp267 * (x * (1.0 + tmp153) + tmp84 * (tmp1 * tmp15)));
-    let tmp327 = tmp69 + 2.0 * tmp68;
-    let tmp328 = tmp235 - tmp216;
-    let tmp329 = tmp7 * tmp27;
-    let tmp330 = tmp54 * tmp329;
-    let tmp331 = z * tmp56;
-    let tmp332 = tmp29 * tmp329;
-    let tmp333 = z * tmp48;
-    let tmp334 = x * tmp154;
-    let tmp335 = tmp7 * tmp72;
-    let tmp336 = 0.3333333333333333 * (tmp13 * tmp72);
-    let tmp337 = tmp194 * 0.3333333333333333;
-    let tmp338 = tmp89 - tmp159;
-    let tmp339 = 2.0 * (z * tmp338);
-    let tmp340 = tmp13 * 2.0;
-    let tmp341 = tmp10 * (tmp258 - tmp59 * 12.0) + tmp340;
-    let tmp342 = tmp28 * (tmp53 * tmp53);
-    let tmp343 = 0.5 * tmp338;
-    let tmp344 = tmp15 * tmp343;
-    let tmp345 = tmp178 + tmp31 * tmp154;
-    let tmp346 = tmp15 * tmp338;
-    let tmp347 = tmp180 * tmp322
-        + (tmp152 * tmp323 - tmp232 * tmp321 - tmp245 * tmp324
-            - tmp28
-                * (tmp57 * (tmp172 + tmp31 * tmp326 - tmp176 - 0.125 * (tmp53 * tmp113))
-                    + tmp28 * (tmp27 * tmp165 - tmp53 * (tmp328 - tmp27 * tmp327))
+            * (tmp13
+                * (z * tmp283
                     - 2.0
-                        * (tmp15
-                            * (tmp28
-                                * (tmp7
-                                    * (tmp7
-                                        * (tmp53
-                                            * (y * (tmp332 - 0.25 * tmp333)
-                                                - x * (tmp330 + 0.25 * tmp331))
-                                            + tmp31
-                                                * (0.25 * (z * (tmp9 - (tmp334 - y * tmp160)))
-                                                    + 0.125
-                                                        * (tmp15
-                                                            * (tmp342 * (x * tmp341)
-                                                                - y
-                                                                    * (tmp145 + tmp339
-                                                                        + 6.0
-                                                                            * (tmp7
-                                                                                * (tmp28
-                                                                                    * (tmp7
-                                                                                        * (0.6666666666666666 * (z * (tmp167 - tmp335)) - tmp145)
-                                                                                        - tmp336) + tmp337)))))) + 0.5 * (tmp56 * tmp236))
-                                        - tmp59
-                                            * (0.5 * (tmp31 * tmp165)
-                                                - tmp53 * (tmp189 - tmp31 * (tmp91 - tmp344))))
-                                    + tmp13
-                                        * (0.125
-                                            * (tmp164
-                                                + tmp31
-                                                    * (y * (tmp92 - tmp15 * (2.0 * tmp89 - tmp159))
-                                                        + (tmp9 + tmp161))) - y * (0.25 * tmp75 - tmp76 * 0.125)))
-                                + 0.125
-                                    * (z
-                                        * (tmp9 * tmp31
-                                            - y * (tmp75 + tmp31 * (tmp346 - tmp160) - 2.0 * tmp76)
-                                            - x * tmp345))))))
-        + 0.5 * (tmp244 * tmp315 + (tmp168 * tmp318 + tmp157 * tmp319))
-        - 2.0 * (tmp179 * tmp320);
-    let tmp348 = 0.5 * tmp244;
-    let tmp349 = tmp57 * tmp245 + tmp28 * (tmp9 * tmp232 + tmp53 * tmp152) - tmp348;
-    let tmp350 = 2.0 * tmp179;
-    let tmp351 = tmp28 * (tmp53 * tmp180 + 0.5 * (tmp9 * tmp168))
-        + 0.5 * (tmp57 * tmp157) - tmp350;
-    let tmp352 = tmp7 * tmp259;
-    let tmp353 = tmp340 + 0.5 * tmp352;
-    let tmp354 = 2.0 * tmp41;
-    let tmp355 = 1.0 + tmp354;
-    let tmp356 = tmp13 * (tmp28 + 0.5 * tmp254);
-    let tmp357 = tmp28 * (tmp13 * tmp27);
-    let tmp358 = tmp7 * tmp265;
-    let tmp359 = 1.0 + 0.5 * (tmp28 * (tmp265 + tmp10 * 4.0));
-    let tmp360 = tmp259 + 4.0 * (tmp7 * (z - tmp59 * 4.0));
-    let tmp361 = tmp277 * 16.0 - tmp259;
-    let tmp362 = tmp340 - tmp7 * (tmp277 * 12.0 - tmp259);
-    let tmp363 = 0.5 * tmp37;
-    let tmp364 = tmp245 * (tmp245 - tmp80 * tmp349)
-        + (tmp232 * (tmp232 - tmp133 * tmp349) + tmp152 * (tmp152 - tmp136 * tmp349))
-        - (tmp2
-            * (0.25 * (tmp110 * (tmp1 * tmp31))
-                - 0.5 * (tmp37 * (tmp15 * tmp292 - tmp37 * tmp174)))
-            + (tmp274 * (0.5 * tmp157 - tmp80 * tmp351)
-                + (tmp28
-                    * (tmp269 * tmp342
-                        - tmp15
-                            * (tmp53
-                                * (z * (tmp355 * (y * tmp27) - tmp56 * tmp356)
-                                    + 4.0 * (tmp151 * tmp357))
-                                + 0.5
-                                    * (tmp58 * tmp225
-                                        - tmp31
-                                            * (tmp53 * (y * tmp359 - tmp61 * tmp358)
-                                                - tmp264 * (tmp363 - tmp154 * tmp255)
-                                                - 0.125
-                                                    * (tmp15
-                                                        * (y
-                                                            * (2.0 * (tmp59 * (tmp53 * tmp361 - tmp299))
-                                                                - z
-                                                                    * (tmp53 * tmp259
-                                                                        + 4.0
-                                                                            * (tmp7
-                                                                                * (tmp293
-                                                                                    - tmp7
-                                                                                        * (tmp302 - tmp28 * (tmp299 + 0.5 * (tmp53 * tmp360))))
-                                                                                + tmp13 * (y - tmp37 * (tmp53 + tmp158)))))
-                                                            - tmp300
-                                                                * (tmp28 * (8.0 * (z * tmp158) - 4.0 * (tmp54 * tmp362))
-                                                                    + 4.0 * (tmp158 * tmp273)))))))
-                        - tmp37
-                            * (tmp345
-                                + z
-                                    * (tmp53 * (tmp234 + tmp298)
-                                        + 0.125 * (tmp32 * (tmp340 + tmp153 * tmp353))
-                                        - 2.0 * tmp291))) + tmp272 * (tmp31 * tmp351 - tmp350))))
-        + 0.5
-            * (tmp244 * (tmp31 * tmp349 - tmp348)
-                - (tmp270 * (0.5 * tmp168 - tmp133 * tmp351)
-                    - tmp256 * (tmp136 * tmp351 - tmp180)));
-    let tmp365 = tmp110 * (x * tmp31);
-    let tmp366 = tmp13 * tmp130;
-    let tmp367 = tmp13 + tmp211;
-    let tmp368 = tmp9 * tmp259;
-    let tmp369 = z * tmp84;
-    let tmp370 = y - tmp156;
-    let tmp371 = x * tmp355;
-    let tmp372 = tmp245 * tmp319 + (tmp232 * tmp318 + tmp152 * tmp322)
-        - (tmp2
-            * (0.25 * (y * tmp365)
-                - tmp37
-                    * (0.5 * (tmp15 * (tmp163 + y * tmp223)) - 0.125 * (tmp37 * tmp113)))
-            + (tmp28
-                * (tmp142 * tmp269
-                    + tmp15
-                        * (0.25
-                            * (tmp31
-                                * (tmp129 + tmp273 * tmp366
-                                    - tmp15
-                                        * (tmp13
-                                            * (4.0
-                                                * (tmp28
-                                                    * (tmp7
-                                                        * (tmp28
-                                                            * (tmp53
-                                                                * (x * tmp367 - tmp9 * (3.0 * tmp277 - 0.25 * tmp259))
-                                                                + tmp71 * tmp367)
-                                                            - 0.25 * (z * (tmp71 + x * (2.0 * tmp52 - tmp53))))
-                                                        + tmp53 * (0.5 * (tmp13 * tmp29 - tmp369) - 0.0625 * tmp276)
-                                                        - 0.0625 * (y * (tmp368 + 4.0 * tmp243))))
-                                                - z * (x * y - tmp37 * (tmp70 + tmp84 * tmp370)))
-                                            - 0.25
-                                                * (z
-                                                    * (tmp71 * tmp259
-                                                        + 2.0
-                                                            * (tmp7
-                                                                * (tmp259 * (tmp29 * tmp52)
-                                                                    + 2.0 * (tmp217 * (tmp53 - tmp7 * tmp301)))))))
-                                    + 2.0
-                                        * (tmp28
-                                            * (tmp7 * (tmp7 * tmp129 - tmp142 * tmp265) + z * tmp366
-                                                + 0.25 * (tmp129 * tmp265)))))
-                            - (tmp357 * (tmp71 + tmp53 * tmp237)
-                                - 0.5
-                                    * (z
-                                        * (tmp13
-                                            * (tmp28 * tmp131
-                                                - 0.5 * (tmp37 * (tmp48 * tmp370 + tmp56 * (x - tmp49))))
-                                            - tmp27 * (tmp53 * tmp371 + tmp71 * tmp355)))))
-                    - tmp37
-                        * (0.5 * (tmp131 + tmp31 * tmp130)
-                            - z
-                                * (tmp27 * tmp130 - tmp216
-                                    - tmp365 * (tmp52 * (0.25 * tmp13 + 0.0625 * tmp352))
-                                    - 1.5 * (tmp9 * tmp297)))) + tmp274 * tmp324)
-            - tmp272 * tmp315)
-        - 0.5 * (tmp244 * tmp320 + (tmp270 * tmp321 - tmp256 * tmp323));
-    let tmp373 = k3 * (j2 * tmp364 + (j0 * tmp303 + j1 * tmp372))
-        - k2 * (j3 * tmp364 + (j0 * tmp294 + j1 * tmp347));
-    let tmp374 = 2.0 * tmp125;
-    let tmp375 = tmp28 * (tmp9 * tmp135 - 0.5 * (tmp53 * tmp98)) + 0.5 * (tmp51 * tmp57)
-        - tmp374;
-    let tmp376 = tmp31 * tmp375 - tmp374;
-    let tmp377 = tmp133 * tmp375 - tmp135;
-    let tmp378 = tmp136 * tmp375 + 0.5 * tmp98;
-    let tmp379 = 0.5 * tmp51 - tmp80 * tmp375;
-    let tmp380 = 0.25
-        * (tmp267 * (y + tmp0 * tmp325) - tmp296 * (1.0 + tmp43 * (tmp8 + tmp84)));
-    let tmp381 = tmp40 * tmp53;
-    let tmp382 = tmp28 * (tmp9 * tmp9);
-    let tmp383 = tmp124 + tmp31 * tmp40;
-    let tmp384 = tmp147 * tmp319 + (tmp232 * tmp377 + tmp152 * tmp378) - tmp245 * tmp379
-        - (tmp28
-            * (tmp57 * (tmp114 + tmp31 * tmp380 + 0.125 * (tmp9 * tmp171) - tmp119)
-                - tmp28 * (tmp9 * (tmp328 - tmp27 * tmp160) + tmp27 * tmp381)
-                + 2.0
-                    * (tmp15
-                        * (tmp28
-                            * (0.25
-                                * (tmp13
-                                    * (x * tmp162
-                                        + 0.5
-                                            * (tmp93
-                                                + tmp31
-                                                    * (tmp53 + tmp87
-                                                        - x * (tmp160 - tmp15 * (tmp89 - 2.0 * tmp159))))))
-                                - tmp7
-                                    * (tmp7
-                                        * (0.5
-                                            * (tmp9
-                                                * (y * (2.0 * tmp332 + 0.5 * tmp333)
-                                                    - x * (2.0 * tmp330 - 0.5 * tmp331)) - tmp75 * tmp217)
-                                            - tmp31
-                                                * (0.25 * (z * (tmp53 - x * tmp327 - y * tmp40))
-                                                    + 0.125
-                                                        * (tmp15
-                                                            * (tmp382 * (y * tmp341)
-                                                                - x
-                                                                    * (tmp145
-                                                                        - 6.0
-                                                                            * (tmp7
-                                                                                * (tmp337
-                                                                                    - tmp28
-                                                                                        * (tmp336
-                                                                                            + tmp7
-                                                                                                * (0.6666666666666666 * (z * (tmp167 + tmp335)) - tmp145))))
-                                                                        - tmp339)))))
-                                        + tmp59
-                                            * (tmp9 * (tmp189 - tmp31 * (0.5 * tmp160 - tmp344))
-                                                + 0.5 * (tmp31 * tmp381))))
-                            + 0.125
-                                * (z
-                                    * (tmp31 * tmp53
-                                        - (y * tmp383
-                                            - x
-                                                * (2.0 * tmp75 - (tmp76 - tmp31 * (tmp346 - tmp92)))))))))
-            + (tmp132 * tmp320 + tmp139 * tmp322) - tmp96 * tmp318)
-        - 0.5 * (tmp244 * tmp376);
-    let tmp385 = k3 * tmp372 + (k0 * tmp307 + (k1 * tmp384 + k2 * tmp347));
-    let tmp386 = tmp36 * tmp318 + tmp229 * tmp319 - tmp196 * tmp322
-        - (tmp2
-            * (0.25 * (tmp31 * (tmp43 * tmp43))
-                - 0.5 * (tmp37 * (tmp15 * tmp250 - tmp37 * tmp116)))
-            + (tmp274 * tmp379
-                + (tmp28
-                    * (tmp269 * tmp382
-                        - tmp15
-                            * (tmp9
-                                * (z * (tmp27 * tmp371 - tmp48 * tmp356)
-                                    + 2.0 * (tmp275 * tmp357))
-                                + 0.5
-                                    * (tmp100 * tmp243
-                                        - tmp31
-                                            * (tmp9 * (x * tmp359 - tmp35 * tmp358)
-                                                - tmp264 * (tmp363 - tmp40 * tmp255)
-                                                - 0.125
-                                                    * (tmp15
-                                                        * (x
-                                                            * (2.0 * (tmp59 * (tmp9 * tmp361 - tmp279))
-                                                                - z
-                                                                    * (tmp368
-                                                                        + 4.0
-                                                                            * (tmp7
-                                                                                * (z * tmp9
-                                                                                    - tmp7
-                                                                                        * (tmp217 - tmp28 * (tmp279 + 0.5 * (tmp9 * tmp360))))
-                                                                                + tmp13 * (x - tmp37 * (tmp9 + tmp84)))))
-                                                            - tmp280
-                                                                * (tmp28 * (8.0 * tmp369 - 4.0 * (tmp29 * tmp362))
-                                                                    + 4.0 * (tmp84 * tmp273)))))))
-                        - tmp37
-                            * (tmp383
-                                + z
-                                    * (tmp9 * (tmp215 + tmp262)
-                                        + 0.125 * (tmp32 * (tmp340 + tmp39 * tmp353))
-                                        - 2.0 * tmp249))) + tmp272 * tmp376)))
-        + 0.5 * (tmp270 * tmp377 + tmp256 * tmp378 - tmp227 * tmp320);
-    let tmp387 = k2 * tmp373
+                        * (tmp29
+                            * (tmp32
+                                * (tmp16
+                                    * (tmp30 * tmp153
+                                        + tmp13
+                                            * (tmp150 * tmp157
+                                                - 0.5 * (y * (tmp157 - tmp40 * (tmp52 + tmp53 * tmp245))))
+                                        - 0.5) - (0.5 * tmp52 - tmp40 * tmp53) * (z * tmp55))
+                                + tmp150 * tmp235
+                                - 2.0 * (y * (tmp150 * tmp216 + 0.25 * tmp235))))))
+        - 2.0 * (tmp174 * tmp197);
+    let tmp285 = j2 * tmp284;
+    let tmp286 = tmp55 * tmp260;
+    let tmp287 = 1.5 * tmp286;
+    let tmp288 = tmp152 * tmp195
+        + (tmp38 * (tmp119 - z * (tmp287 - tmp196 * tmp239)) + tmp198 * tmp227)
+        - (tmp120 * tmp268 + tmp80 * tmp270
+            - (tmp265 + 0.5 * (tmp118 * tmp252)) * (tmp29 * tmp53))
+        + 0.5 * (tmp133 * tmp266 - tmp197 * tmp238)
+        - 0.25
+            * (tmp13
+                * (tmp16 * (tmp56 * tmp269 - 8.0 * (tmp54 * tmp151))
+                    + 0.5
+                        * (tmp32
+                            * (y * tmp273
+                                - tmp29
+                                    * (0.5
+                                        * (tmp201
+                                            * (4.0 * (tmp29 * (tmp53 * tmp272 + 2.0 * tmp212))
+                                                - y * tmp255)) - tmp215 * tmp262)))
+                    - 2.0 * (tmp27 * tmp211)));
+    let tmp289 = j3 * tmp288;
+    let tmp290 = tmp230
+        + (tmp179 * tmp227 + tmp152 * tmp180 - tmp181 * tmp239 - tmp75 * tmp198)
+        + 0.5 * (tmp32 * (tmp178 * tmp238 + tmp64 * tmp193) - tmp56 * tmp197);
+    let tmp291 = j0 * tmp290;
+    let tmp292 = tmp241 + tmp278;
+    let tmp293 = 0.5
+        * (tmp169 + tmp155 * tmp181 - tmp161 * tmp179 - (tmp64 * tmp80 + tmp56 * tmp120))
+        - (tmp175 * tmp180 + tmp75 * tmp133) - 2.0 * (tmp178 * (tmp32 * tmp174));
+    let tmp294 = k0 * (j1 * tmp182 - j2 * tmp293 - j3 * tmp290)
+        - k2 * (j3 * tmp284 - (j0 * tmp293 + j1 * tmp176));
+    let tmp295 = tmp27 * tmp197 + tmp181 * tmp270 - tmp265 - tmp268 * (tmp32 * tmp178)
+        - 0.5
+            * (tmp64 * tmp195 + (tmp100 * tmp198 + (tmp179 * tmp266 + tmp180 * tmp252)));
+    let tmp296 = k0 * (j3 * tmp295 + (j1 * tmp276 + j2 * tmp290));
+    let tmp297 = k3 * (j1 * tmp274 + j2 * tmp288 - j0 * tmp295);
+    let tmp298 = k3 * (tmp296 + tmp297)
         + (k1
-            * (j0 * (k3 * tmp283 + k2 * tmp248 - tmp285 * k0 - k1 * tmp252)
-                - (j3 * (k1 * tmp386 + 2.0 * (tmp283 * k0 + k2 * tmp372)) - j2 * tmp385
-                    - j1 * (tmp252 * k0 + (k3 * tmp386 - k2 * tmp384))))
+            * (k2 * (tmp149 - (j3 * tmp242 - tmp177) + 2.0 * tmp183)
+                + k3 * (j2 * tmp279 - tmp249 - tmp275 - 2.0 * tmp277) - tmp281)
+            - k2 * (k3 * (tmp289 + (tmp285 + j1 * tmp292) + 2.0 * tmp291) + tmp294));
+    let tmp299 = tmp130 - tmp57 * tmp147 - tmp29 * (tmp10 * tmp92 - tmp53 * tmp137);
+    let tmp300 = tmp130 + tmp32 * tmp299;
+    let tmp301 = 0.5 * tmp222;
+    let tmp302 = tmp29 * (tmp53 * tmp190 - tmp10 * tmp37) - tmp57 * tmp224 + tmp301;
+    let tmp303 = tmp37 + tmp132 * tmp302;
+    let tmp304 = tmp224 + tmp78 * tmp302;
+    let tmp305 = tmp301 + tmp32 * tmp302;
+    let tmp306 = tmp92 + tmp132 * tmp299;
+    let tmp307 = tmp135 * tmp302 - tmp190;
+    let tmp308 = tmp137 - tmp135 * tmp299;
+    let tmp309 = tmp147 + tmp78 * tmp299;
+    let tmp310 = tmp13 * (tmp52 + tmp157);
+    let tmp311 = 0.25
+        * (tmp43 * (1.0 + y * tmp310)
+            - tmp14 * (x * (1.0 + tmp13 * (tmp1 * tmp8)) + tmp84 * (tmp1 * tmp13)));
+    let tmp312 = tmp231 - tmp209;
+    let tmp313 = x * tmp153;
+    let tmp314 = 2.0 * tmp40;
+    let tmp315 = 1.0 - tmp314;
+    let tmp316 = tmp68 * tmp315;
+    let tmp317 = tmp10 * tmp157;
+    let tmp318 = 4.0 * (tmp8 * (tmp316 - tmp69 * tmp315) - tmp317);
+    let tmp319 = 6.0 * (tmp10 * (0.16666666666666666 - tmp40));
+    let tmp320 = tmp8 * tmp69;
+    let tmp321 = tmp53 * tmp53;
+    let tmp322 = tmp16 * 2.0;
+    let tmp323 = tmp7 * (z * 4.0 - tmp59 * 12.0) + tmp322;
+    let tmp324 = tmp317 - tmp53 * tmp84;
+    let tmp325 = tmp30 * tmp324;
+    let tmp326 = x * tmp157;
+    let tmp327 = 4.0 * (y * tmp84);
+    let tmp328 = tmp27 * tmp150;
+    let tmp329 = z * tmp56;
+    let tmp330 = tmp27 * tmp31;
+    let tmp331 = z * tmp48;
+    let tmp332 = tmp30 * tmp184;
+    let tmp333 = tmp173 + tmp32 * tmp153;
+    let tmp334 = tmp13 * tmp324;
+    let tmp335 = tmp152 * tmp308 - tmp227 * tmp306 - tmp239 * tmp309
+        - (tmp29
+            * (tmp57
+                * (tmp166 + tmp32 * tmp311 - 0.125 * (tmp53 * tmp109) - 0.5 * tmp171)
+                + tmp29 * (tmp28 * tmp153 - tmp53 * (tmp312 - tmp27 * tmp81))
+                - 0.5
+                    * (tmp13
+                        * (tmp29
+                            * (tmp32
+                                * (tmp141 * (tmp10 - (tmp313 - y * tmp156))
+                                    + 0.5
+                                        * (tmp16
+                                            * (y * tmp81 + (tmp10 + tmp313)
+                                                - 4.0 * (tmp30 * (tmp159 + tmp53 * tmp81))))
+                                    - 0.25
+                                        * (tmp13
+                                            * (tmp7
+                                                * (y
+                                                    * (z * (tmp53 * (tmp84 * 4.0 + tmp246 * 8.0) + tmp318)
+                                                        - 4.0 * (tmp59 * (tmp53 * (tmp9 - tmp319) - tmp320)))
+                                                    - 2.0 * (tmp323 * (tmp321 * (x * tmp29))))
+                                                - tmp16
+                                                    * (2.0 * (tmp69 * tmp157)
+                                                        - tmp53 * (8.0 * tmp325 + tmp327 - 2.0 * tmp326)))))
+                                + 4.0
+                                    * (tmp53
+                                        * (tmp7
+                                            * (y * (tmp330 - 0.25 * tmp331)
+                                                - x * (tmp328 + 0.25 * tmp329))
+                                            + tmp16 * (0.5 * tmp332 + 0.125 * tmp219 - 0.25 * tmp237)))
+                                + 2.0 * ((tmp141 + 0.25 * tmp16) * (tmp56 * tmp69)))
+                            + 0.5
+                                * (z
+                                    * (tmp10 * tmp32
+                                        - y * (tmp73 - tmp32 * (tmp156 + tmp334) - tmp158)
+                                        - x * tmp333))))) - tmp175 * tmp307)
+        + 0.5 * (tmp238 * tmp300 + (tmp161 * tmp303 + tmp155 * tmp304))
+        - 2.0 * (tmp174 * tmp305);
+    let tmp336 = 0.5 * tmp238;
+    let tmp337 = tmp57 * tmp239 + tmp29 * (tmp10 * tmp227 + tmp53 * tmp152) - tmp336;
+    let tmp338 = 2.0 * tmp174;
+    let tmp339 = tmp29 * (tmp53 * tmp175 + 0.5 * (tmp10 * tmp161))
+        + 0.5 * (tmp57 * tmp155) - tmp338;
+    let tmp340 = tmp29 * tmp265;
+    let tmp341 = tmp7 * tmp255;
+    let tmp342 = tmp13 * (0.5 * tmp341 + tmp17 * 2.0);
+    let tmp343 = 1.0 + tmp314;
+    let tmp344 = tmp27 * tmp343;
+    let tmp345 = tmp29 + 0.5 * tmp250;
+    let tmp346 = tmp16 * tmp54;
+    let tmp347 = tmp8 * tmp262;
+    let tmp348 = 1.0 + 0.5 * (tmp29 * (tmp262 + tmp7 * 4.0));
+    let tmp349 = tmp255 + 4.0 * (tmp254 - tmp16 * tmp38)
+        + 2.0 * (tmp40 * (tmp255 + 4.0 * (tmp8 * (z - tmp59 * 4.0))));
+    let tmp350 = 8.0 * (tmp16 - tmp213);
+    let tmp351 = tmp210 * 16.0 - tmp255;
+    let tmp352 = 2.0 - tmp40 * 12.0;
+    let tmp353 = tmp29 * (tmp271 + tmp16 * tmp352);
+    let tmp354 = 0.5 * tmp38;
+    let tmp355 = z * tmp16;
+    let tmp356 = tmp239 * (tmp239 - tmp78 * tmp337)
+        + (tmp227 * (tmp227 - tmp132 * tmp337) + tmp152 * (tmp152 - tmp135 * tmp337))
+        - (tmp2
+            * (0.25 * (tmp1 * tmp206)
+                - 0.5 * (tmp38 * (tmp13 * tmp283 - tmp38 * tmp169)))
+            + (tmp268 * (tmp32 * tmp339 - tmp338)
+                + tmp270 * (0.5 * tmp155 - tmp78 * tmp339))
+            - tmp29
+                * (tmp38
+                    * (tmp333
+                        + z
+                            * (0.125 * (tmp33 * (tmp322 + tmp1 * tmp342))
+                                - tmp53 * (tmp287 - tmp230) - 2.0 * tmp282))
+                    + (tmp321 * tmp340
+                        + tmp13
+                            * (tmp53
+                                * (z * (y * tmp344 - tmp235 * tmp345)
+                                    + 4.0 * (tmp151 * tmp346))
+                                + 0.5
+                                    * (tmp235 * (y * tmp57)
+                                        - tmp32
+                                            * (tmp53 * (y * tmp348 - tmp61 * tmp347)
+                                                - (tmp354 - tmp153 * tmp251) * tmp355
+                                                - tmp13
+                                                    * (y
+                                                        * (z
+                                                            * (8.0 * (tmp38 * tmp229) - y * tmp350
+                                                                - 2.0 * (tmp53 * tmp349))
+                                                            + 4.0 * (tmp59 * (tmp53 * tmp351 - 2.0 * (y * tmp16))))
+                                                        - 2.0
+                                                            * ((tmp29 * (8.0 * (z * tmp157) - 4.0 * (tmp53 * tmp353))
+                                                                + 4.0 * (tmp157 * tmp269)) * (tmp16 * tmp53)))
+                                                    * 0.0625))))))
+        + 0.5
+            * (tmp238 * (tmp32 * tmp337 - tmp336)
+                - (tmp266 * (0.5 * tmp161 - tmp132 * tmp339)
+                    - tmp252 * (tmp135 * tmp339 - tmp175)));
+    let tmp357 = x * y;
+    let tmp358 = tmp206 * tmp357;
+    let tmp359 = tmp7 + 0.25 * tmp262;
+    let tmp360 = tmp16 * tmp128;
+    let tmp361 = tmp10 * tmp16;
+    let tmp362 = z * tmp84;
+    let tmp363 = y - tmp154;
+    let tmp364 = tmp239 * tmp304 + (tmp227 * tmp303 + tmp152 * tmp307)
+        - (tmp2 * (0.25 * tmp358 - tmp38 * (tmp13 * tmp220 - 0.125 * (tmp38 * tmp109)))
+            + (tmp29
+                * (tmp13
+                    * (0.25
+                        * (tmp32
+                            * (tmp13
+                                * (z
+                                    * (tmp232 * (tmp85 - tmp7 * tmp215)
+                                        + 0.5 * (tmp41 * (tmp69 * tmp255)))
+                                    - tmp16
+                                        * (z * (tmp38 * (tmp68 + tmp84 * tmp363) - tmp357)
+                                            + 0.5
+                                                * (tmp29
+                                                    * (0.5
+                                                        * (y
+                                                            * (tmp10
+                                                                * (16.0 * (tmp8 * (tmp59 + z * (tmp40 - 0.25))) - tmp255)
+                                                                - x * (tmp16 * 4.0 + tmp141 * 8.0)))
+                                                        - tmp53
+                                                            * (4.0 * tmp362
+                                                                - 2.0
+                                                                    * (tmp29
+                                                                        * (tmp8 * (tmp10 * tmp255 + 4.0 * (x * (tmp16 + tmp141)))
+                                                                            + tmp352 * tmp361) + x * (tmp254 - 0.25 * tmp255)))))))
+                                + (tmp127 + tmp269 * tmp360)
+                                + 2.0
+                                    * (tmp29
+                                        * (z * tmp360
+                                            + (tmp53 * (x * tmp359 - tmp31 * tmp262)
+                                                + tmp69 * tmp359)))))
+                        - (tmp346 * (tmp69 + tmp53 * (x - tmp31 * 4.0))
+                            - 0.5
+                                * (z
+                                    * (tmp16
+                                        * (tmp29 * tmp129
+                                            - 0.5 * (tmp38 * (tmp48 * tmp363 + tmp56 * (x - tmp49))))
+                                        - tmp27 * (tmp68 * tmp343 + tmp69 * tmp343)))))
+                    - tmp94 * tmp340
+                    - tmp38
+                        * (0.5 * (tmp129 + tmp32 * tmp128)
+                            - z
+                                * (tmp27 * tmp128 - tmp209
+                                    - (tmp341 * 0.0625 + 0.25 * tmp17) * tmp358
+                                    + 1.5 * (tmp10 * tmp286)))) + tmp270 * tmp309)
+            - tmp268 * tmp300)
+        - 0.5 * (tmp238 * tmp305 + (tmp266 * tmp306 - tmp252 * tmp308));
+    let tmp365 = k3 * (j2 * tmp356 + (j0 * tmp288 + j1 * tmp364))
+        - k2 * (j3 * tmp356 + (j0 * tmp284 + j1 * tmp335));
+    let tmp366 = 2.0 * tmp123;
+    let tmp367 = tmp29 * (tmp10 * tmp134 - 0.5 * (tmp53 * tmp95)) + 0.5 * (tmp51 * tmp57)
+        - tmp366;
+    let tmp368 = tmp32 * tmp367 - tmp366;
+    let tmp369 = tmp132 * tmp367 - tmp134;
+    let tmp370 = tmp135 * tmp367 + 0.5 * tmp95;
+    let tmp371 = 0.5 * tmp51 - tmp78 * tmp367;
+    let tmp372 = 0.25
+        * (tmp14 * (y + tmp0 * tmp310) - tmp55 * (1.0 + tmp112 * (tmp9 + tmp84)));
+    let tmp373 = y * tmp39;
+    let tmp374 = tmp10 * tmp10;
+    let tmp375 = 0.5 * tmp334;
+    let tmp376 = tmp122 + tmp32 * tmp39;
+    let tmp377 = tmp147 * tmp304 + (tmp227 * tmp369 + tmp152 * tmp370) - tmp239 * tmp371
+        - (tmp29
+            * (tmp57
+                * (tmp111 + tmp32 * tmp372 + 0.125 * (tmp10 * tmp165) - 0.5 * tmp117)
+                - tmp29 * (tmp10 * (tmp312 - tmp27 * tmp156) + tmp53 * tmp243)
+                + 0.5
+                    * (tmp13
+                        * (tmp29
+                            * (tmp32
+                                * (tmp141 * (tmp53 - x * tmp81 - tmp373)
+                                    + 0.25
+                                        * (tmp13
+                                            * (tmp7
+                                                * (x
+                                                    * (z * (tmp318 + 8.0 * (tmp53 * (0.5 * tmp84 - tmp246)))
+                                                        + 4.0 * (tmp59 * (tmp320 - tmp53 * (tmp9 + tmp319))))
+                                                    + 2.0 * (tmp323 * (tmp374 * (y * tmp29))))
+                                                + 0.5
+                                                    * (tmp16
+                                                        * (tmp10 * (tmp327 + tmp325 * 16.0 - 8.0 * tmp326)
+                                                            + 4.0 * (tmp68 * tmp84)))))
+                                    + 0.5
+                                        * (tmp16
+                                            * (tmp53 + tmp373 - x * tmp156
+                                                - 4.0 * (tmp30 * (tmp39 * tmp53 - tmp10 * tmp156)))))
+                                - (tmp10
+                                    * (tmp16 * (tmp219 + 2.0 * tmp332 - 0.5 * tmp237)
+                                        + 2.0
+                                            * (tmp7
+                                                * (y * (2.0 * tmp330 + 0.5 * tmp331)
+                                                    - x * (2.0 * tmp328 - 0.5 * tmp329))))
+                                    - (tmp142 + 2.0 * tmp141) * (tmp48 * tmp68)))
+                            + z
+                                * (0.5 * (tmp32 * tmp53 - y * tmp376)
+                                    - x * (tmp91 + (tmp32 * (tmp110 + tmp375) - tmp73))))))
+            + (tmp130 * tmp305 + tmp137 * tmp307) - tmp92 * tmp303)
+        - 0.5 * (tmp238 * tmp368);
+    let tmp378 = k3 * tmp364 + (k0 * tmp292 + (k1 * tmp377 + k2 * tmp335));
+    let tmp379 = tmp37 * tmp303 + tmp224 * tmp304 - tmp190 * tmp307
+        - (tmp2
+            * (0.25 * (tmp0 * tmp206)
+                - 0.5 * (tmp38 * (tmp13 * tmp247 - tmp38 * tmp114)))
+            + (tmp268 * tmp368 + tmp270 * tmp371)
+            - tmp29
+                * (tmp38
+                    * (tmp376
+                        + z
+                            * (0.125 * (tmp33 * (tmp322 + tmp0 * tmp342))
+                                - tmp10 * (tmp261 - tmp208) - 2.0 * tmp243))
+                    + (tmp340 * tmp374
+                        + tmp13
+                            * (tmp10
+                                * (z * (x * tmp344 - tmp217 * tmp345)
+                                    + 2.0 * (tmp234 * tmp346))
+                                + 0.5
+                                    * (tmp217 * (x * tmp57)
+                                        - tmp32
+                                            * (tmp10 * (x * tmp348 - tmp36 * tmp347)
+                                                - tmp355 * (tmp354 - tmp39 * tmp251)
+                                                - 0.0625
+                                                    * (tmp13
+                                                        * (x
+                                                            * (z
+                                                                * (8.0 * (tmp38 * tmp200) - x * tmp350
+                                                                    - 2.0 * (tmp10 * tmp349))
+                                                                + 4.0 * (tmp59 * (tmp10 * tmp351 - 2.0 * (x * tmp16))))
+                                                            - 2.0
+                                                                * (tmp361
+                                                                    * (tmp29 * (8.0 * tmp362 - 4.0 * (tmp10 * tmp353))
+                                                                        + 4.0 * (tmp84 * tmp269)))))))))))
+        + 0.5 * (tmp266 * tmp369 + tmp252 * tmp370 - tmp222 * tmp305);
+    let tmp380 = k2 * tmp365
+        + (k1
+            * (j0 * (k3 * tmp274 + k2 * tmp242 - tmp276 * k0 - k1 * tmp248)
+                - (j3 * (k1 * tmp379 + 2.0 * (tmp274 * k0 + k2 * tmp364)) - j2 * tmp378
+                    - j1 * (tmp248 * k0 + (k3 * tmp379 - k2 * tmp377))))
             + k0
-                * (tmp311
-                    + (tmp312 - k2 * (tmp306 + (j1 * tmp288 - tmp295) + 2.0 * tmp304))));
-    let tmp388 = 0.5 - tmp41;
-    let tmp389 = 0.5 * (tmp157 * tmp379 - tmp168 * tmp377) + 2.0 * (tmp179 * tmp376)
-        - (tmp180 * tmp378 + tmp147 * tmp324
-            + (tmp139 * tmp323
-                + (tmp34
-                    * (tmp9 * (tmp173 + tmp56 * (tmp166 - tmp160) - 0.5 * tmp175)
-                        + (tmp31
-                            * (tmp53 * tmp380
-                                + (tmp40 * tmp154
-                                    + tmp73
-                                        * (tmp53
-                                            * (tmp53 - y * (tmp86 + 2.0 * tmp40)
-                                                + 2.0
-                                                    * (x
-                                                        * (tmp15
-                                                            * (tmp343
-                                                                + tmp7 * (tmp70 * (1.0 - tmp354) - 4.0 * (tmp71 * tmp388))
-                                                                    * 0.75) - tmp92)))
-                                            + tmp9
-                                                * (tmp9
-                                                    - 2.0
-                                                        * (tmp334
-                                                            - y
-                                                                * (tmp160
-                                                                    + 0.125
-                                                                        * (tmp85 * (12.0 * (tmp52 * tmp388) + 4.0 * tmp158)))))))
-                                - (tmp9 * tmp326 + (tmp69 * tmp69 + tmp68 * tmp191)))
+                * (tmp296
+                    + (tmp297 - k2 * (tmp291 + (j1 * tmp279 - tmp285) + 2.0 * tmp289))));
+    let tmp381 = 0.5 * (tmp155 * tmp371 - tmp161 * tmp369) + 2.0 * (tmp174 * tmp368)
+        - (tmp175 * tmp370 + tmp147 * tmp309
+            + (tmp137 * tmp308
+                + (tmp35
+                    * (tmp10 * (tmp167 + tmp56 * (tmp160 - tmp156) - 0.5 * tmp170)
+                        + (tmp32
+                            * (tmp53 * tmp372
+                                + (tmp39 * tmp153
+                                    + tmp89
+                                        * (tmp8
+                                            * (tmp53
+                                                * (tmp53 - y * (tmp88 + 2.0 * tmp39)
+                                                    - 2.0 * (x * (tmp375 + 2.0 * tmp110)))
+                                                + tmp10
+                                                    * (tmp10 + y * (tmp87 * tmp157 + 2.0 * tmp156)
+                                                        - 2.0 * tmp313))
+                                            + 1.5
+                                                * (tmp14
+                                                    * (tmp68 * (tmp316 - tmp69 * (2.0 - tmp244))
+                                                        + tmp315 * (tmp69 * tmp69)))))
+                                - (tmp10 * tmp311 + (tmp67 * tmp67 + tmp66 * tmp186)))
                             + tmp53
-                                * (tmp118 + 2.0 * (tmp48 * (tmp74 + tmp91))
+                                * (tmp116 + 2.0 * (tmp48 * (tmp72 + tmp110))
                                     - 2.0
-                                        * (tmp9 * (tmp73 * tmp163 - 0.0625 * (tmp113 + tmp171)))
-                                    - 0.5 * tmp117))) + tmp96 * tmp321) - tmp132 * tmp315));
-    let tmp390 = k3
-        * (k3 * (j2 * tmp372 + (j0 * tmp283 + j1 * tmp386))
-            - k1 * (j0 * tmp252 + (j3 * tmp386 - j2 * tmp384)))
+                                        * (tmp10
+                                            * (tmp56 * (tmp30 * tmp43) - 0.0625 * (tmp109 + tmp165)))
+                                    - 0.5 * tmp115))) + tmp92 * tmp306) - tmp130 * tmp300));
+    let tmp382 = k3
+        * (k3 * (j2 * tmp364 + (j0 * tmp274 + j1 * tmp379))
+            - k1 * (j0 * tmp248 + (j3 * tmp379 - j2 * tmp377)))
         - (k0
-            * (k2 * (tmp188 - tmp182 - j3 * tmp288 + 2.0 * tmp149)
-                + k3 * (tmp284 + j2 * tmp248 - tmp286 - 2.0 * tmp253) - tmp290)
+            * (k2 * (tmp183 - tmp177 - j3 * tmp279 + 2.0 * tmp149)
+                + k3 * (tmp275 + j2 * tmp242 - tmp277 - 2.0 * tmp249) - tmp281)
             - k2
-                * (k1 * (tmp148 * j0 + (j2 * tmp389 + j3 * tmp384))
-                    + k2 * (j3 * tmp347 - (tmp181 * j0 + j1 * tmp389))
+                * (k1 * (tmp148 * j0 + (j2 * tmp381 + j3 * tmp377))
+                    + k2 * (j3 * tmp335 - (tmp176 * j0 + j1 * tmp381))
                     - k3
-                        * (j3 * tmp372 + (j2 * tmp347 + j0 * tmp307)
-                            + 2.0 * (j1 * tmp384))));
-    let tmp391 = k3 * tmp373
+                        * (j3 * tmp364 + (j2 * tmp335 + j0 * tmp292)
+                            + 2.0 * (j1 * tmp377))));
+    let tmp383 = k3 * tmp365
         - (k1
-            * (j0 * (tmp187 * k0 + k1 * tmp148 - k2 * tmp181 - k3 * tmp288)
-                - (j1 * (tmp148 * k0 + (k2 * tmp389 + k3 * tmp384))
-                    + j2 * (2.0 * (k3 * tmp347 - tmp181 * k0) - k1 * tmp389)
-                    - j3 * tmp385))
-            + k0 * (k3 * (tmp304 + j1 * tmp248 - tmp306 - 2.0 * tmp295) - tmp309));
-    let tmp392 = tmp313 - (tmp28 * (tmp9 * tmp390 + tmp53 * tmp391) - tmp57 * tmp387);
+            * (j0 * (tmp182 * k0 + k1 * tmp148 - k2 * tmp176 - k3 * tmp279)
+                - (j1 * (tmp148 * k0 + (k2 * tmp381 + k3 * tmp377))
+                    + j2 * (2.0 * (k3 * tmp335 - tmp176 * k0) - k1 * tmp381)
+                    - j3 * tmp378))
+            + k0 * (k3 * (tmp289 + j1 * tmp242 - tmp291 - 2.0 * tmp285) - tmp294));
+    let tmp384 = tmp298 - (tmp29 * (tmp10 * tmp382 + tmp53 * tmp383) - tmp57 * tmp380);
     [
-        tmp313 + tmp31 * tmp392,
-        -(tmp390 + tmp133 * tmp392),
-        -(tmp391 + tmp136 * tmp392),
-        tmp387 - tmp80 * tmp392,
+        tmp298 + tmp32 * tmp384,
+        -(tmp382 + tmp132 * tmp384),
+        -(tmp383 + tmp135 * tmp384),
+        tmp380 - tmp78 * tmp384,
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 6 operations (plus 15 in the prelude).

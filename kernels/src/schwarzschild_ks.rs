@@ -576,20 +576,20 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
     let tmp3 = tmp0 + tmp1;
     let tmp4 = tmp2 + tmp3;
     let tmp5 = 1.0 / tmp4.sqrt();
-    let tmp6 = M * tmp5;
-    let tmp7 = tmp5 * tmp5;
-    let tmp8 = 0.5 * (tmp6 / (tmp6 * (tmp4 * tmp7 - 1.0) + 0.5));
+    let tmp6 = tmp5 * tmp5;
+    let tmp7 = tmp5 * M;
+    let tmp8 = 0.5 * (tmp7 / (tmp7 * (tmp4 * tmp6 - 1.0) + 0.5));
     let tmp9 = 1.0 + tmp8 * 2.0;
-    let tmp10 = (tmp6 * tmp9 + 3.0) / tmp4;
-    let tmp11 = tmp5 * tmp7;
+    let tmp10 = tmp6 * (tmp7 * tmp9 + 3.0);
+    let tmp11 = tmp5 * tmp6;
     let tmp12 = M * tmp11;
-    let tmp13 = tmp6 * (tmp0 * tmp5);
-    let tmp14 = tmp0 * tmp7;
-    let tmp15 = tmp7 * (tmp13 - M * (1.0 - tmp14));
-    let tmp16 = tmp7 * tmp7;
+    let tmp13 = tmp7 * (tmp0 * tmp5);
+    let tmp14 = tmp0 * tmp6;
+    let tmp15 = tmp6 * (tmp13 - M * (1.0 - tmp14));
+    let tmp16 = tmp6 * tmp6;
     let tmp17 = M * tmp16;
     let tmp18 = tmp17 * (tmp4 * tmp8);
-    let tmp19 = tmp7 * tmp8;
+    let tmp19 = tmp6 * tmp8;
     let tmp20 = 1.0 - 2.0 * (tmp0 * tmp19);
     let tmp21 = tmp1 + tmp2;
     let tmp22 = x * tmp12;
@@ -628,9 +628,9 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
     let tmp55 = x * tmp45;
     let tmp56 = y * tmp42;
     let tmp57 = tmp55 + tmp56;
-    let tmp58 = tmp6 * (tmp1 * tmp5);
-    let tmp59 = tmp1 * tmp7;
-    let tmp60 = tmp7 * (tmp58 - M * (1.0 - tmp59));
+    let tmp58 = tmp7 * (tmp1 * tmp5);
+    let tmp59 = tmp1 * tmp6;
+    let tmp60 = tmp6 * (tmp58 - M * (1.0 - tmp59));
     let tmp61 = tmp11 * (tmp58 - 0.5 * (M * (2.0 - tmp59)));
     let tmp62 = x * tmp61;
     let tmp63 = y * tmp61;
@@ -647,9 +647,9 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
     let tmp74 = x * tmp42;
     let tmp75 = y * tmp66;
     let tmp76 = tmp74 + tmp75;
-    let tmp77 = tmp6 * (tmp2 * tmp5);
-    let tmp78 = tmp2 * tmp7;
-    let tmp79 = tmp7 * (tmp77 - M * (1.0 - tmp78));
+    let tmp77 = tmp7 * (tmp2 * tmp5);
+    let tmp78 = tmp2 * tmp6;
+    let tmp79 = tmp6 * (tmp77 - M * (1.0 - tmp78));
     let tmp80 = tmp11 * (tmp77 - 0.5 * (M * (2.0 - tmp78)));
     let tmp81 = x * tmp80;
     let tmp82 = y * tmp80;
@@ -716,7 +716,7 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
             * (tmp54 * (z * tmp88 - y * (4.0 * (tmp84 - z * (tmp66 - tmp83))))
                 - tmp9 * (2.0 * (z * tmp65 - y * tmp79))),
         2.0
-            * (tmp11 * (M - tmp5 * (1.5 * (tmp3 * tmp6))) + tmp60 * tmp91 - tmp62 * tmp96
+            * (tmp11 * (M - tmp5 * (1.5 * (tmp3 * tmp7))) + tmp60 * tmp91 - tmp62 * tmp96
                 - tmp63 * tmp99 - tmp64 * tmp102
                 - (tmp35 * tmp89 - tmp38 * tmp94 - tmp40 * tmp98 - tmp42 * tmp101)),
         -(2.0
@@ -727,7 +727,7 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
             * (z * tmp39 + tmp65 * tmp89 - tmp42 * tmp94 - tmp66 * tmp98 - tmp67 * tmp101
                 - (tmp60 * tmp103 - tmp62 * tmp105 - tmp63 * tmp106 - tmp64 * tmp107)),
         2.0
-            * (tmp11 * (M - tmp5 * (1.5 * (tmp6 * tmp26))) + tmp79 * tmp91
+            * (tmp11 * (M - tmp5 * (1.5 * (tmp7 * tmp26))) + tmp79 * tmp91
                 - tmp81 * tmp96 - tmp82 * tmp99 - tmp83 * tmp102
                 - (tmp44 * tmp103 - tmp45 * tmp105 - tmp42 * tmp106 - tmp46 * tmp107)),
         -(2.0
@@ -735,7 +735,7 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
                 - tmp67 * tmp107
                 - (tmp79 * tmp89 - tmp81 * tmp94 - tmp82 * tmp98 - tmp83 * tmp101))),
         2.0
-            * (tmp11 * (M - tmp5 * (1.5 * (tmp6 * tmp21)))
+            * (tmp11 * (M - tmp5 * (1.5 * (tmp7 * tmp21)))
                 + tmp79 * (2.0 * (tmp9 * tmp60) - tmp54 * (4.0 * (tmp70 + tmp108)))
                 - tmp81
                     * (tmp93 * (tmp110 - tmp5 * (4.0 * (tmp69 + tmp108)))
@@ -838,7 +838,7 @@ pub fn geodesic_deviation(
     let tmp65 = (tmp63 - 2.0 * (tmp58 * tmp64)) * (y * tmp39);
     let tmp66 = 1.0 - 2.0 * (tmp2 * tmp58);
     let tmp67 = (tmp66 - 2.0 * (tmp3 * tmp58)) * (z * tmp39);
-    let tmp68 = (tmp6 * tmp9 + 3.0) / tmp4;
+    let tmp68 = tmp7 * (tmp6 * tmp9 + 3.0);
     let tmp69 = tmp61 * tmp68;
     let tmp70 = 4.0 * (tmp38 * tmp57)
         + 2.0 * (tmp22 * tmp67 + (tmp19 * tmp62 + tmp17 * tmp65)) - y * tmp69;
