@@ -317,8 +317,6 @@ pub fn compile(
         };
         if opts.enable_cse {
             p.share_reciprocals();
-            p.dead_code_elimination();
-            p.fold_scales();
         }
         p.dead_code_elimination();
         p
@@ -336,11 +334,15 @@ pub fn compile(
         let (ops, div) = (body.total() + pre.total(), body.div + pre.div);
         (ops + 3 * div, div)
     };
-    Ok(if cost(&shared) < cost(&plain) {
+    // Numeric factors are placed in the winner only (the placement is the slowest step).
+    let mut best = if cost(&shared) < cost(&plain) {
         shared
     } else {
         plain
-    })
+    };
+    best.fold_scales();
+    best.dead_code_elimination();
+    Ok(best)
 }
 
 /// The operation count of the roots as plain expression trees: every use of a subexpression

@@ -423,13 +423,29 @@ pub fn emit_module(
         });
     }
 
-    for f in &kernels.functions {
+    let opts_c = CseOptions {
+        enable_cse: !opts.raw,
+        refine_implicit: 0,
+    };
+    // The functions are compiled side by side (compilation only reads the arena).
+    let arena_ref: &Arena = arena;
+    let programs: Vec<Result<Program, CompileError>> = std::thread::scope(|scope| {
+        let jobs: Vec<_> = kernels
+            .functions
+            .iter()
+            .map(|f| {
+                let inputs = kernels.inputs(metric, f);
+                let opts_c = opts_c.clone();
+                scope.spawn(move || compile(arena_ref, &f.roots, &inputs, &opts_c))
+            })
+            .collect();
+        jobs.into_iter()
+            .map(|j| j.join().expect("a compile thread panicked"))
+            .collect()
+    });
+    for (f, prog) in kernels.functions.iter().zip(programs) {
         let inputs = kernels.inputs(metric, f);
-        let opts_c = CseOptions {
-            enable_cse: !opts.raw,
-            refine_implicit: 0,
-        };
-        let prog = compile(arena, &f.roots, &inputs, &opts_c)?;
+        let prog = prog?;
         if opts.raw {
             let raw = crate::cse::raw_counts(arena, &f.roots, &inputs)?.total();
             let limit = if opts.raw_limit == 0 {

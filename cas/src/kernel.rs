@@ -394,38 +394,54 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
     with_implicit_reductions(arena, metric, kernels)
 }
 
-/// Every function's roots [reduced modulo the implicit definitions](crate::poly::reduce_implicit)
-/// where that compiles to fewer operations (a division weighing four).
+/// Every function's roots [reduced modulo the implicit definitions](crate::poly::reduce_implicit),
+/// if that makes the two small functions `metric` and `hamiltonian_rhs` compile to fewer
+/// operations together (a division weighing four). The reduction helps or hurts a metric's
+/// functions alike (Kerr-Schild Kerr: all shorter; Kerr-Newman, whose `H` has a second
+/// term: all longer), so the small ones decide for all, at the price of four compiles.
 fn with_implicit_reductions(arena: &mut Arena, metric: &Metric, mut ks: Kernels) -> Kernels {
-    for i in 0..ks.functions.len() {
-        let f = &ks.functions[i];
-        if matches!(f.shape, Shape::Bool(_) | Shape::FirstOf(_)) {
+    let reduced: Vec<Option<Vec<NodeId>>> = ks
+        .functions
+        .iter()
+        .map(|f| {
+            if matches!(f.shape, Shape::Bool(_) | Shape::FirstOf(_)) {
+                return None;
+            }
+            let r = crate::poly::reduce_implicit(arena, &f.roots);
+            (r != f.roots).then_some(r)
+        })
+        .collect();
+    let mut gain: i64 = 0;
+    let mut probed = false;
+    for (f, r) in ks.functions.iter().zip(&reduced) {
+        let (Some(r), true) = (r, matches!(f.name, "metric" | "hamiltonian_rhs")) else {
             continue;
-        }
-        let reduced = crate::poly::reduce_implicit(arena, &f.roots);
-        if reduced == f.roots {
-            continue;
-        }
+        };
         let inputs = ks.inputs(metric, f);
         let cost = |roots: &[NodeId]| {
             crate::cse::compile(arena, roots, &inputs, &crate::cse::CseOptions::default())
                 .map(|p| {
                     let (b, pre) = p.counts();
-                    b.total() + pre.total() + 3 * (b.div + pre.div)
+                    (b.total() + pre.total() + 3 * (b.div + pre.div)) as i64
                 })
-                .unwrap_or(u64::MAX)
+                .unwrap_or(i64::MAX / 4)
         };
-        if cost(&reduced) < cost(&f.roots) {
-            ks.functions[i].roots = reduced;
+        gain += cost(&f.roots) - cost(r);
+        probed = true;
+    }
+    if probed && gain > 0 {
+        for (f, r) in ks.functions.iter_mut().zip(reduced) {
+            if let Some(r) = r {
+                f.roots = r;
+            }
         }
     }
     ks
 }
 
-/// Roots and fill of a rank-3 tensor symmetric in its last two indices (`t[a][b][c]`,
-/// independent for `b <= c`).
-/// Largest function (operations after CSE) whose roots [`simplified_roots`] tries to improve.
-const SIMPLIFY_BUDGET_OPS: u64 = 300;
+/// Largest function (expression nodes, definitions not expanded) whose roots
+/// [`simplified_roots`] tries to improve.
+const SIMPLIFY_BUDGET_NODES: usize = 150;
 
 /// The roots, each replaced by one of its [rational simplifications](crate::poly::RationalSimplifier)
 /// (eliminating `cos²` or `sin²`) where that makes the whole set compile shorter: fewer
@@ -442,7 +458,7 @@ fn simplified_roots(arena: &mut Arena, roots: Vec<NodeId>, inputs: &[SymId]) -> 
             .unwrap_or((u64::MAX, u64::MAX))
     };
     // Every trial is a full compile: only worth it for small functions.
-    if cost(arena, &roots).1 > SIMPLIFY_BUDGET_OPS {
+    if arena.reachable(&roots).len() > SIMPLIFY_BUDGET_NODES {
         return roots;
     }
     let mut options: Vec<Vec<NodeId>> = roots.iter().map(|&r| vec![r]).collect();

@@ -1038,7 +1038,7 @@ pub fn reduce_implicit(arena: &mut Arena, roots: &[NodeId]) -> Vec<NodeId> {
 }
 
 /// Largest polynomial [`reduce_implicit`] works with, in terms.
-const REDUCE_LIMIT: usize = 64;
+const REDUCE_LIMIT: usize = 24;
 
 struct Reducer {
     /// `var² = poly` for defined symbols and square-root atoms.
@@ -1165,6 +1165,20 @@ impl Reducer {
         let Node::Add(_, ts) = arena.node(e) else {
             return None;
         };
+        // Only sums with a term in a power of a defined symbol can reduce (a quick test that
+        // spares the polynomial conversion of every other sum).
+        let defined = |n: NodeId| {
+            arena
+                .as_sym(n)
+                .is_some_and(|s| self.defined.iter().any(|d| d.0 == s))
+        };
+        let direct = ts.iter().any(|&t| match arena.node(t) {
+            Node::Mul(_, fs) => fs.iter().any(|(b, e)| defined(*b) && e.is_integer()),
+            _ => defined(t),
+        });
+        if !direct {
+            return None;
+        }
         let terms =
             ts.len() + usize::from(!matches!(arena.node(e), Node::Add(c, _) if c.is_zero()));
         let f = convert(arena, e, &mut self.conv, true, REDUCE_LIMIT)?;

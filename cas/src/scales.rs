@@ -19,8 +19,8 @@ use crate::program::{Inst, Program, Reg};
 use crate::rational::Q;
 use rustc_hash::FxHashMap;
 
-/// Sweeps of the descent over all registers at most (it usually settles in two or three).
-const MAX_SWEEPS: usize = 8;
+/// Visits of the descent to one register at most.
+const MAX_VISITS: usize = 8;
 
 /// A rescaled register `(register, |ratio|)` that some instruction needs.
 type Need = (u32, Q);
@@ -268,45 +268,60 @@ impl<'p> Fold<'p> {
     /// Coordinate descent: each register in turn takes the scale that lowers the total most;
     /// a register may also take its natural scale at no change in cost, so that a factor can
     /// travel up a chain of products to where it is absorbed (the best state seen is kept).
+    /// Registers are revisited only when a neighbour changed, each at most
+    /// [`MAX_VISITS`] times.
     fn descend(&mut self) {
+        let n = self.p.insts.len();
         let mut total = 0i64;
         let mut best_total = 0i64;
         let mut best = self.sigma.clone();
-        for _ in 0..MAX_SWEEPS {
-            let mut changed = false;
-            for j in 0..self.p.insts.len() {
-                if self.fixed[j] {
+        let mut queue: std::collections::VecDeque<usize> =
+            (0..n).filter(|&j| !self.fixed[j]).collect();
+        let mut queued = vec![false; n];
+        for &j in &queue {
+            queued[j] = true;
+        }
+        let mut visits = vec![0usize; n];
+        while let Some(j) = queue.pop_front() {
+            queued[j] = false;
+            visits[j] += 1;
+            if visits[j] > MAX_VISITS {
+                continue;
+            }
+            let current = self.sigma[j].clone();
+            let natural = self.natural(j);
+            let mut pick: Option<(i64, Q)> = None;
+            for c in self.candidates(j) {
+                if c == current {
                     continue;
                 }
-                let current = self.sigma[j].clone();
-                let natural = self.natural(j);
-                let mut pick: Option<(i64, Q)> = None;
-                for c in self.candidates(j) {
-                    if c == current {
-                        continue;
-                    }
-                    let d = self.delta(j, &c, false);
-                    let sideways = d == 0 && natural.as_ref() == Some(&c);
-                    let better = match &pick {
-                        None => d < 0 || sideways,
-                        Some((bd, _)) => d < *bd,
-                    };
-                    if better {
-                        pick = Some((d, c));
-                    }
-                }
-                if let Some((d, c)) = pick {
-                    self.delta(j, &c, true);
-                    total += d;
-                    changed = true;
-                    if total < best_total {
-                        best_total = total;
-                        best.clone_from(&self.sigma);
-                    }
+                let d = self.delta(j, &c, false);
+                let sideways = d == 0 && natural.as_ref() == Some(&c);
+                let better = match &pick {
+                    None => d < 0 || sideways,
+                    Some((bd, _)) => d < *bd,
+                };
+                if better {
+                    pick = Some((d, c));
                 }
             }
-            if !changed {
-                break;
+            let Some((d, c)) = pick else { continue };
+            self.delta(j, &c, true);
+            total += d;
+            if total < best_total {
+                best_total = total;
+                best.clone_from(&self.sigma);
+            }
+            let operands = self.p.insts[j].operands();
+            for k in operands
+                .iter()
+                .map(|r| r.index())
+                .chain(self.users[j].iter().copied())
+            {
+                if !self.fixed[k] && !queued[k] {
+                    queued[k] = true;
+                    queue.push_back(k);
+                }
             }
         }
         self.sigma = best;

@@ -48,12 +48,12 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrBlParams) -> [[f64; 4]; 4] {
     let tmp6 = 1.0 / (r * r + tmp0 * (tmp5 * tmp5));
     let tmp7 = M * tmp6;
     let tmp8 = r * tmp7;
-    let tmp9 = -(2.0 * (tmp2 * (a * tmp8)));
+    let tmp9 = -(2.0 * (tmp8 * (a * tmp2)));
     [
         [-(tmp2 * (tmp0 + r * (r + 2.0 * (tmp7 * (tmp0 * tmp4))))), 0.0, 0.0, tmp9],
         [0.0, tmp1 * tmp6, 0.0, 0.0],
         [0.0, 0.0, tmp6, 0.0],
-        [tmp9, 0.0, 0.0, (1.0 - 2.0 * tmp8) / (tmp1 * tmp4)],
+        [tmp9, 0.0, 0.0, tmp2 * (1.0 - 2.0 * tmp8) / tmp4],
     ]
 }
 /// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 10 independent component(s) in 63 operations (plus 0 in the prelude).

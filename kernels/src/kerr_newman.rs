@@ -231,7 +231,7 @@ pub fn metric_derivatives(
         ],
     ]
 }
-/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 473 operations (plus 15 in the prelude).
+/// Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; only `b <= c` is computed, the rest is copied. Computes 40 independent component(s) in 474 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4] {
@@ -347,8 +347,8 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp96 = tmp95 - tmp29 * tmp93 - tmp14 * (tmp15 * tmp76 - tmp22 * tmp94);
     let tmp97 = -(tmp95 + tmp12 * tmp96);
     let tmp98 = z - tmp33;
-    let tmp99 = 0.5 * (tmp2 * tmp28);
-    let tmp100 = (x * tmp38 - tmp20 * tmp28) * tmp99;
+    let tmp99 = tmp2 * tmp28;
+    let tmp100 = 0.5 * ((x * tmp38 - tmp20 * tmp28) * tmp99);
     let tmp101 = tmp29 * (tmp49 - tmp50);
     let tmp102 = tmp29 * (tmp42 + tmp43);
     let tmp103 = tmp87 - tmp86;
@@ -376,7 +376,7 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
                 + tmp23 * tmp78);
     let tmp118 = tmp57 * (tmp115 + 0.5 * tmp24);
     let tmp119 = tmp29 * tmp113 + tmp14 * (tmp15 * tmp117 + tmp22 * tmp118) - tmp116;
-    let tmp120 = tmp99 * (y * tmp38 - tmp23 * tmp28);
+    let tmp120 = 0.5 * (tmp99 * (y * tmp38 - tmp23 * tmp28));
     let tmp121 = tmp14
         * (tmp85 + 0.5 * tmp101
             - 0.5
@@ -459,7 +459,7 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
         ],
     ]
 }
-/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 372 operations (plus 15 in the prelude).
+/// The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`. Computes 4 independent component(s) in 373 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_acceleration(
@@ -561,26 +561,28 @@ pub fn geodesic_acceleration(
     let tmp76 = k0 * (tmp52 + tmp53);
     let tmp77 = tmp17 * tmp73;
     let tmp78 = (tmp51 - tmp17 * (tmp49 + tmp50)) * tmp77;
-    let tmp79 = 0.5 * (tmp3 * tmp43);
-    let tmp80 = (tmp25 - tmp44) * tmp79;
-    let tmp81 = tmp36 * tmp73;
-    let tmp82 = (tmp56 - tmp58) * tmp81;
-    let tmp83 = tmp79 * (tmp32 - tmp54);
-    let tmp84 = 2.0 * (k0 * (tmp59 - tmp55));
+    let tmp79 = tmp3 * tmp43;
+    let tmp80 = 0.5 * (tmp25 - tmp44) * tmp79;
+    let tmp81 = k0 * (2.0 * (tmp59 - tmp55));
+    let tmp82 = tmp36 * tmp73;
+    let tmp83 = (tmp56 - tmp58) * tmp82;
+    let tmp84 = tmp79 * (0.5 * (tmp32 - tmp54));
     let tmp85 = k0 * k0;
     let tmp86 = k1
         * (k2 * (tmp71 + tmp75)
             + k1 * (tmp70 * (tmp16 * tmp43 + tmp17 * (tmp44 - tmp25 * tmp67)) - tmp78)
             - tmp76 - 2.0 * (k3 * tmp80))
         + k2
-            * (k2
-                * (tmp82
-                    + tmp70 * (tmp14 * (tmp43 * tmp61 - tmp30 * tmp68) + tmp31 * tmp69))
-                + tmp84 - 2.0 * (k3 * tmp83))
+            * (tmp81
+                + k2
+                    * (tmp83
+                        + tmp70
+                            * (tmp14 * (tmp43 * tmp61 - tmp30 * tmp68) + tmp31 * tmp69))
+                - 2.0 * (k3 * tmp84))
         + (tmp49 * tmp85 + tmp65 * tmp65 * (z * (tmp14 - z * (tmp49 + 0.5 * tmp64))));
     let tmp87 = z * tmp43;
     let tmp88 = k0 * (tmp34 + tmp42);
-    let tmp89 = tmp81 * (tmp40 - 0.5 * tmp41);
+    let tmp89 = tmp82 * (tmp40 - 0.5 * tmp41);
     let tmp90 = tmp77 * (tmp29 + tmp17 * (0.5 * tmp31 - tmp33));
     let tmp91 = tmp43 * tmp43 + tmp9 * 2.0;
     let tmp92 = k2
@@ -602,14 +604,14 @@ pub fn geodesic_acceleration(
             - 0.5 * (tmp23 * tmp85));
     let tmp93 = k3
         * (k3
-            * (tmp83
+            * (tmp84
                 + tmp9
                     * (tmp14 * tmp69
                         - 2.0
                             * (z
                                 * (tmp49 * tmp69
-                                    - 0.25 * (tmp46 * (y * tmp43 - tmp36 * tmp91)))))) - tmp84
-            - 2.0 * (k2 * tmp82))
+                                    - 0.25 * (tmp46 * (y * tmp43 - tmp36 * tmp91)))))) - tmp81
+            - 2.0 * (k2 * tmp83))
         - k1
             * (tmp88
                 - (k3 * (tmp71 - tmp75)
@@ -618,7 +620,7 @@ pub fn geodesic_acceleration(
                             * (tmp16 * tmp36
                                 + tmp17 * (tmp41 - tmp14 * (tmp35 + 2.0 * tmp39))) - tmp90))
                 + 2.0 * (k2 * tmp89))
-        + ((tmp63 + 0.5 * tmp60) * (tmp81 * (k2 * k2)) - 0.5 * (tmp31 * tmp85));
+        + ((tmp63 + 0.5 * tmp60) * (tmp82 * (k2 * k2)) - 0.5 * (tmp31 * tmp85));
     let tmp94 = tmp14
         * (tmp66 - (tmp86 * tmp87 + tmp9 * (tmp17 * tmp92 + tmp36 * tmp93)));
     [
@@ -790,7 +792,7 @@ pub fn hamiltonian_rhs_x4(
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2046 operations (plus 15 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2047 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
@@ -970,8 +972,8 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                     * (tmp16
                         * (tmp25 * (tmp132 - tmp42 * (tmp130 - x * tmp151)) - tmp152)
                         - tmp150)) - tmp125);
-    let tmp154 = 0.5 * (tmp2 * tmp59);
-    let tmp155 = (x * tmp71 - tmp46 * tmp59) * tmp154;
+    let tmp154 = tmp2 * tmp59;
+    let tmp155 = 0.5 * ((x * tmp71 - tmp46 * tmp59) * tmp154);
     let tmp156 = tmp15 * tmp145;
     let tmp157 = tmp58 + tmp156;
     let tmp158 = tmp51 * tmp107;
@@ -1053,7 +1055,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
             - 0.5
                 * (tmp15
                     * (tmp150 + tmp16 * (tmp152 + tmp25 * (tmp131 + tmp23 * tmp151)))));
-    let tmp219 = tmp154 * (y * tmp71 - tmp34 * tmp59);
+    let tmp219 = 0.5 * (tmp154 * (y * tmp71 - tmp34 * tmp59));
     let tmp220 = tmp51 * tmp213;
     let tmp221 = tmp13
         * (tmp7
@@ -1503,7 +1505,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
         tmp219 * tmp291 + (tmp218 * tmp289 + tmp206 * tmp290)
             - (tmp2
                 * (0.25 * tmp332
-                    - tmp59 * (0.5 * (tmp16 * tmp199) - 0.125 * (tmp59 * tmp137)))
+                    - tmp59 * (tmp16 * (0.5 * tmp199) - 0.125 * (tmp59 * tmp137)))
                 + (tmp25
                     * (tmp16
                         * (0.25
@@ -1549,46 +1551,47 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                                         + 1.5 * (tmp22 * tmp262)))) + tmp254 * tmp285)
                 - tmp255 * tmp280)
             - 0.5 * (tmp217 * tmp288 + (tmp250 * tmp282 - tmp251 * tmp283)),
-        tmp219 * (tmp219 - tmp82 * tmp337)
-            + (tmp218 * (tmp218 - tmp95 * tmp337) + tmp206 * (tmp206 - tmp63 * tmp337))
-            - (tmp2
-                * (0.25 * (tmp1 * tmp163)
-                    - 0.5 * (tmp59 * (tmp16 * tmp236 - tmp59 * tmp216)))
-                + (tmp255 * (tmp15 * tmp339 - tmp338)
-                    + tmp254 * (0.5 * tmp208 - tmp82 * tmp339))
-                - tmp25
-                    * (tmp59
-                        * (tmp312
-                            + z
-                                * (0.125 * (tmp71 * (tmp300 + tmp1 * tmp315))
-                                    - tmp42 * (tmp263 - tmp221) - 2.0 * tmp235))
-                        + (tmp311 * tmp313
-                            + tmp16
-                                * (tmp42
-                                    * (z * (y * tmp317 - tmp232 * tmp318)
-                                        + 4.0 * (tmp205 * tmp319))
-                                    + 0.5
-                                        * (tmp232 * (y * tmp60)
-                                            - tmp15
-                                                * (tmp42 * (y * tmp321 - tmp115 * tmp320)
-                                                    - tmp330 * (tmp329 - tmp201 * tmp249)
-                                                    - 0.0625
-                                                        * (tmp16
-                                                            * (y
-                                                                * (z
-                                                                    * (8.0 * (tmp59 * tmp220) - y * tmp323
-                                                                        - 2.0 * (tmp42 * tmp322))
-                                                                    + 4.0 * (tmp68 * (tmp42 * tmp324 - 2.0 * (y * tmp51))))
-                                                                - 2.0
-                                                                    * ((tmp25 * (8.0 * (z * tmp213) - 4.0 * (tmp42 * tmp326))
-                                                                        + 4.0 * (tmp213 * tmp253)) * (tmp42 * tmp51))))))))))
-            + 0.5
-                * (tmp217 * (tmp15 * tmp337 - tmp336)
-                    - (tmp250 * (0.5 * tmp204 - tmp95 * tmp339)
-                        - tmp251 * (tmp63 * tmp339 - tmp210))),
+        0.5
+            * (tmp217 * (tmp15 * tmp337 - tmp336)
+                - (tmp250 * (0.5 * tmp204 - tmp95 * tmp339)
+                    - tmp251 * (tmp63 * tmp339 - tmp210)))
+            + (tmp219 * (tmp219 - tmp82 * tmp337)
+                + (tmp218 * (tmp218 - tmp95 * tmp337)
+                    + tmp206 * (tmp206 - tmp63 * tmp337))
+                - (tmp2
+                    * (0.25 * (tmp1 * tmp163)
+                        - tmp59 * (0.5 * (tmp16 * tmp236 - tmp59 * tmp216)))
+                    + (tmp255 * (tmp15 * tmp339 - tmp338)
+                        + tmp254 * (0.5 * tmp208 - tmp82 * tmp339))
+                    - tmp25
+                        * (tmp59
+                            * (tmp312
+                                + z
+                                    * (0.125 * (tmp71 * (tmp300 + tmp1 * tmp315))
+                                        - tmp42 * (tmp263 - tmp221) - 2.0 * tmp235))
+                            + (tmp311 * tmp313
+                                + tmp16
+                                    * (tmp42
+                                        * (z * (y * tmp317 - tmp232 * tmp318)
+                                            + 4.0 * (tmp205 * tmp319))
+                                        + 0.5
+                                            * (tmp232 * (y * tmp60)
+                                                - tmp15
+                                                    * (tmp42 * (y * tmp321 - tmp115 * tmp320)
+                                                        - tmp330 * (tmp329 - tmp201 * tmp249)
+                                                        - 0.0625
+                                                            * (tmp16
+                                                                * (y
+                                                                    * (z
+                                                                        * (8.0 * (tmp59 * tmp220) - y * tmp323
+                                                                            - 2.0 * (tmp42 * tmp322))
+                                                                        + 4.0 * (tmp68 * (tmp42 * tmp324 - 2.0 * (y * tmp51))))
+                                                                    - 2.0
+                                                                        * ((tmp25 * (8.0 * (z * tmp213) - 4.0 * (tmp42 * tmp326))
+                                                                            + 4.0 * (tmp213 * tmp253)) * (tmp42 * tmp51))))))))))),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2304 operations (plus 15 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2309 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -1642,816 +1645,814 @@ pub fn geodesic_deviation(
     let tmp38 = 1.0 / tmp8;
     let tmp39 = tmp8 + 0.5 * (tmp0 * tmp14);
     let tmp40 = tmp7 * tmp29;
-    let tmp41 = 0.5 + tmp40;
-    let tmp42 = tmp13 * tmp41;
-    let tmp43 = x * tmp14;
-    let tmp44 = tmp8 * tmp21;
-    let tmp45 = tmp8 * tmp32;
-    let tmp46 = M - 2.0 * tmp45;
-    let tmp47 = tmp12 * (tmp44 + tmp7 * tmp46);
-    let tmp48 = tmp43 * tmp47;
-    let tmp49 = tmp10 * tmp38;
-    let tmp50 = z * tmp29;
-    let tmp51 = 2.0
+    let tmp41 = tmp13 * (0.5 + tmp40);
+    let tmp42 = x * tmp14;
+    let tmp43 = tmp8 * tmp21;
+    let tmp44 = tmp8 * tmp32;
+    let tmp45 = M - 2.0 * tmp44;
+    let tmp46 = tmp12 * (tmp43 + tmp7 * tmp45);
+    let tmp47 = tmp42 * tmp46;
+    let tmp48 = tmp10 * tmp38;
+    let tmp49 = z * tmp29;
+    let tmp50 = 2.0
         * (tmp37
-            + (tmp32 * (tmp38 * tmp39 - tmp42 * (x * tmp10)) + tmp48 * tmp49) * tmp50);
-    let tmp52 = y * tmp8;
-    let tmp53 = tmp52 - x * a;
-    let tmp54 = tmp27 * tmp29;
-    let tmp55 = y * tmp14;
-    let tmp56 = tmp47 * tmp55;
-    let tmp57 = z * tmp38;
-    let tmp58 = tmp56 * tmp57;
-    let tmp59 = tmp16 * tmp29;
-    let tmp60 = z + tmp59;
-    let tmp61 = tmp35 * tmp53;
-    let tmp62 = tmp17 * tmp61;
-    let tmp63 = 2.0 * (tmp53 * tmp54);
-    let tmp64 = tmp58 - tmp33 * (0.5 * (y * tmp60) - tmp62) + tmp63;
-    let tmp65 = 0.5 * (y * tmp43);
-    let tmp66 = a - tmp65;
-    let tmp67 = a + tmp65;
-    let tmp68 = x * tmp53;
-    let tmp69 = y * tmp10;
-    let tmp70 = tmp68 - tmp69;
-    let tmp71 = tmp14 * tmp30;
-    let tmp72 = tmp70 * tmp71;
-    let tmp73 = tmp48 * tmp53;
-    let tmp74 = tmp10 * tmp56;
-    let tmp75 = 0.5 * (tmp29 * (tmp73 - tmp32 * (tmp66 + (tmp67 + tmp72)) - tmp74));
-    let tmp76 = tmp29 * tmp75;
-    let tmp77 = 0.5 * (tmp57 * tmp64 - tmp56) - tmp10 * tmp76;
-    let tmp78 = tmp32 * tmp57;
-    let tmp79 = 0.5 * tmp64;
-    let tmp80 = tmp79 - tmp77 * tmp78;
-    let tmp81 = tmp67 + 2.0 * tmp66;
-    let tmp82 = 1.0 - tmp40 * 1.3333333333333333;
-    let tmp83 = tmp8 + tmp14 * (tmp4 * 0.16666666666666666 - tmp7) * 1.5;
-    let tmp84 = x * tmp83;
-    let tmp85 = tmp8 * tmp53;
-    let tmp86 = tmp7 * (tmp68 * tmp82 - tmp69 * tmp82) * 1.5;
-    let tmp87 = tmp10 * tmp13;
-    let tmp88 = tmp84 * tmp87;
-    let tmp89 = tmp14 * tmp29;
-    let tmp90 = tmp69 * tmp71;
-    let tmp91 = 0.5 * tmp74;
-    let tmp92 = tmp36 * (tmp32 * (tmp67 - tmp90) + tmp91);
-    let tmp93 = tmp31 * tmp43;
-    let tmp94 = tmp10 * tmp53;
-    let tmp95 = 2.0
-        * (tmp92
+            + (tmp32 * (tmp38 * tmp39 - tmp41 * (x * tmp10)) + tmp47 * tmp48) * tmp49);
+    let tmp51 = y * tmp8;
+    let tmp52 = tmp51 - x * a;
+    let tmp53 = tmp27 * tmp29;
+    let tmp54 = y * tmp14;
+    let tmp55 = tmp46 * tmp54;
+    let tmp56 = z * tmp38;
+    let tmp57 = tmp55 * tmp56;
+    let tmp58 = tmp16 * tmp29;
+    let tmp59 = z + tmp58;
+    let tmp60 = tmp35 * tmp52;
+    let tmp61 = tmp17 * tmp60;
+    let tmp62 = 2.0 * (tmp52 * tmp53);
+    let tmp63 = tmp57 - tmp33 * (0.5 * (y * tmp59) - tmp61) + tmp62;
+    let tmp64 = 0.5 * (y * tmp42);
+    let tmp65 = a - tmp64;
+    let tmp66 = a + tmp64;
+    let tmp67 = x * tmp52;
+    let tmp68 = y * tmp10;
+    let tmp69 = tmp67 - tmp68;
+    let tmp70 = tmp14 * tmp30;
+    let tmp71 = tmp69 * tmp70;
+    let tmp72 = tmp47 * tmp52;
+    let tmp73 = tmp10 * tmp55;
+    let tmp74 = 0.5 * (tmp29 * (tmp72 - tmp32 * (tmp65 + (tmp66 + tmp71)) - tmp73));
+    let tmp75 = tmp29 * tmp74;
+    let tmp76 = 0.5 * (tmp56 * tmp63 - tmp55) - tmp10 * tmp75;
+    let tmp77 = tmp32 * tmp56;
+    let tmp78 = 0.5 * tmp63;
+    let tmp79 = tmp78 - tmp76 * tmp77;
+    let tmp80 = tmp66 + 2.0 * tmp65;
+    let tmp81 = 1.0 - tmp40 * 1.3333333333333333;
+    let tmp82 = tmp8 + tmp14 * (tmp4 * 0.16666666666666666 - tmp7) * 1.5;
+    let tmp83 = x * tmp82;
+    let tmp84 = tmp8 * tmp52;
+    let tmp85 = tmp7 * (tmp67 * tmp81 - tmp68 * tmp81) * 1.5;
+    let tmp86 = tmp10 * tmp13;
+    let tmp87 = tmp83 * tmp86;
+    let tmp88 = tmp14 * tmp29;
+    let tmp89 = tmp68 * tmp70;
+    let tmp90 = 0.5 * tmp73;
+    let tmp91 = tmp36 * (tmp32 * (tmp66 - tmp89) + tmp90);
+    let tmp92 = tmp31 * tmp42;
+    let tmp93 = tmp10 * tmp52;
+    let tmp94 = 2.0
+        * (tmp91
             - tmp35
-                * (tmp32 * (tmp53 * (tmp39 - 2.0 * tmp93) - tmp10 * tmp66)
-                    + tmp48 * tmp94));
-    let tmp96 = tmp53 * tmp77;
-    let tmp97 = tmp48 * tmp57;
-    let tmp98 = tmp17 * tmp36;
-    let tmp99 = 2.0 * (tmp10 * tmp54);
-    let tmp100 = tmp97 - tmp33 * (0.5 * (x * tmp60) - tmp98) + tmp99;
-    let tmp101 = tmp53 * tmp76 + 0.5 * (tmp57 * tmp100 - tmp48);
-    let tmp102 = tmp10 * tmp101;
-    let tmp103 = tmp13 * tmp13;
-    let tmp104 = tmp11 * tmp12;
-    let tmp105 = tmp20 + tmp21
-        - tmp104 * (tmp19 - 2.0 * (tmp21 * (tmp104 - 1.125))) * 2.6666666666666665;
-    let tmp106 = x * tmp105;
-    let tmp107 = tmp46 * tmp84;
-    let tmp108 = y * tmp7;
-    let tmp109 = (tmp7 * (tmp106 + tmp107 * 0.6666666666666666) * 6.0
-        + tmp44 * tmp84 * 4.0) * (tmp103 * (tmp12 * tmp108));
-    let tmp110 = tmp66 + 0.5 * tmp67;
-    let tmp111 = tmp48 * tmp110;
-    let tmp112 = x * tmp13;
-    let tmp113 = tmp12 * tmp14;
-    let tmp114 = (tmp7 * (tmp46 + (tmp107 + 1.5 * tmp106) * tmp112)
-        + tmp44 * (1.0 + tmp84 * tmp112)) * tmp113;
-    let tmp115 = tmp53 * tmp114;
-    let tmp116 = tmp39 * tmp56;
-    let tmp117 = tmp115 - tmp116;
-    let tmp118 = tmp32 * tmp77;
-    let tmp119 = 0.5 * tmp56;
-    let tmp120 = tmp118 - tmp119;
-    let tmp121 = tmp32 * (tmp39 - tmp93);
-    let tmp122 = tmp10 * tmp48;
-    let tmp123 = 0.5 * (tmp29 * (tmp121 + tmp122));
-    let tmp124 = tmp32 * tmp101;
-    let tmp125 = 0.5 * tmp48;
-    let tmp126 = tmp124 - tmp125;
-    let tmp127 = tmp68 + tmp69;
-    let tmp128 = tmp67 - tmp66;
-    let tmp129 = tmp73 + tmp74;
-    let tmp130 = 0.5 * (tmp29 * (tmp32 * (tmp128 - tmp71 * tmp127) + tmp129));
-    let tmp131 = tmp29 * tmp32;
-    let tmp132 = tmp10 * tmp131;
-    let tmp133 = tmp75 + tmp77 * tmp132;
-    let tmp134 = tmp36 * (tmp121 + 0.5 * tmp122);
-    let tmp135 = tmp53 * tmp131;
-    let tmp136 = tmp101 * tmp135 - tmp75;
-    let tmp137 = tmp61 * (tmp32 * (tmp66 + tmp68 * tmp71) - 0.5 * tmp73);
-    let tmp138 = 0.5 * tmp100;
-    let tmp139 = tmp138 - tmp78 * tmp101;
-    let tmp140 = tmp54 * tmp94;
-    let tmp141 = z * tmp7;
-    let tmp142 = 0.5 * tmp16;
-    let tmp143 = tmp141 + tmp142;
-    let tmp144 = 2.0 * (tmp16 * tmp31);
-    let tmp145 = tmp53 * (x * tmp143 - tmp144);
-    let tmp146 = tmp69 * tmp143;
-    let tmp147 = tmp29
-        * (tmp140 + 0.5 * (tmp57 * tmp129)
+                * (tmp32 * (tmp52 * (tmp39 - 2.0 * tmp92) - tmp10 * tmp65)
+                    + tmp47 * tmp93));
+    let tmp95 = tmp52 * tmp76;
+    let tmp96 = tmp47 * tmp56;
+    let tmp97 = tmp17 * tmp36;
+    let tmp98 = 2.0 * (tmp10 * tmp53);
+    let tmp99 = tmp96 - tmp33 * (0.5 * (x * tmp59) - tmp97) + tmp98;
+    let tmp100 = tmp52 * tmp75 + 0.5 * (tmp56 * tmp99 - tmp47);
+    let tmp101 = tmp10 * tmp100;
+    let tmp102 = tmp13 * tmp13;
+    let tmp103 = tmp11 * tmp12;
+    let tmp104 = tmp20 + tmp21
+        - tmp103 * (tmp19 - 2.0 * (tmp21 * (tmp103 - 1.125))) * 2.6666666666666665;
+    let tmp105 = x * tmp104;
+    let tmp106 = tmp45 * tmp83;
+    let tmp107 = y * tmp7;
+    let tmp108 = (tmp7 * (tmp105 + tmp106 * 0.6666666666666666) * 6.0
+        + tmp43 * tmp83 * 4.0) * (tmp102 * (tmp12 * tmp107));
+    let tmp109 = tmp65 + 0.5 * tmp66;
+    let tmp110 = tmp47 * tmp109;
+    let tmp111 = x * tmp13;
+    let tmp112 = tmp12 * tmp14;
+    let tmp113 = (tmp7 * (tmp45 + (tmp106 + 1.5 * tmp105) * tmp111)
+        + tmp43 * (1.0 + tmp83 * tmp111)) * tmp112;
+    let tmp114 = tmp52 * tmp113;
+    let tmp115 = tmp39 * tmp55;
+    let tmp116 = tmp114 - tmp115;
+    let tmp117 = tmp32 * tmp76;
+    let tmp118 = 0.5 * tmp55;
+    let tmp119 = tmp117 - tmp118;
+    let tmp120 = tmp32 * (tmp39 - tmp92);
+    let tmp121 = tmp10 * tmp47;
+    let tmp122 = 0.5 * (tmp29 * (tmp120 + tmp121));
+    let tmp123 = tmp32 * tmp100;
+    let tmp124 = 0.5 * tmp47;
+    let tmp125 = tmp123 - tmp124;
+    let tmp126 = tmp67 + tmp68;
+    let tmp127 = tmp66 - tmp65;
+    let tmp128 = tmp72 + tmp73;
+    let tmp129 = 0.5 * (tmp29 * (tmp32 * (tmp127 - tmp70 * tmp126) + tmp128));
+    let tmp130 = tmp29 * tmp32;
+    let tmp131 = tmp10 * tmp130;
+    let tmp132 = tmp74 + tmp76 * tmp131;
+    let tmp133 = tmp36 * (tmp120 + 0.5 * tmp121);
+    let tmp134 = tmp52 * tmp130;
+    let tmp135 = tmp100 * tmp134 - tmp74;
+    let tmp136 = tmp60 * (tmp32 * (tmp65 + tmp67 * tmp70) - 0.5 * tmp72);
+    let tmp137 = 0.5 * tmp99;
+    let tmp138 = tmp137 - tmp77 * tmp100;
+    let tmp139 = tmp53 * tmp93;
+    let tmp140 = z * tmp7;
+    let tmp141 = 0.5 * tmp16;
+    let tmp142 = tmp140 + tmp141;
+    let tmp143 = 2.0 * (tmp16 * tmp31);
+    let tmp144 = tmp52 * (x * tmp142 - tmp143);
+    let tmp145 = tmp68 * tmp142;
+    let tmp146 = tmp29
+        * (tmp139 + 0.5 * (tmp56 * tmp128)
             + 0.5
                 * (tmp32
-                    * (tmp57 * tmp128
-                        - tmp13 * (tmp29 * (tmp145 + tmp146) + 0.5 * (z * tmp127)))));
-    let tmp148 = tmp29
-        * (tmp32 * (tmp92 * tmp102 + 0.5 * (tmp95 * tmp96)) - tmp111
+                    * (tmp56 * tmp127
+                        - tmp13 * (tmp29 * (tmp144 + tmp145) + 0.5 * (z * tmp126)))));
+    let tmp147 = tmp29
+        * (tmp32 * (tmp91 * tmp101 + 0.5 * (tmp94 * tmp95)) - tmp110
             + 0.5
-                * ((tmp8 * (tmp48 * tmp69 - x * (2.0 * tmp73 - tmp74))
+                * ((tmp8 * (tmp47 * tmp68 - x * (2.0 * tmp72 - tmp73))
                     - tmp32
-                        * (x * (tmp13 * (tmp84 * tmp85 + tmp86) - tmp8 * tmp81)
-                            + tmp8 * (tmp53 - y * (tmp39 + tmp88)))) * tmp89 + tmp117)
-            - tmp10 * tmp109 * 0.125) - tmp133 * tmp134 - tmp139 * tmp147
-        - (tmp126 * tmp130 + tmp136 * tmp137) + 0.5 * (tmp51 * tmp80)
-        + 2.0 * (tmp120 * tmp123);
-    let tmp149 = j1 * tmp148;
-    let tmp150 = tmp30 * tmp53;
-    let tmp151 = y * 0.5 - tmp150;
-    let tmp152 = tmp61 * (tmp27 * tmp53 - tmp34 * tmp151);
-    let tmp153 = tmp8 + 0.5 * (tmp1 * tmp14);
-    let tmp154 = tmp38 * tmp53;
-    let tmp155 = 2.0
-        * (tmp152
-            + tmp50 * (tmp32 * (tmp38 * tmp153 - tmp53 * (y * tmp42)) + tmp56 * tmp154));
-    let tmp156 = tmp66 + 2.0 * tmp67;
-    let tmp157 = y * tmp83;
-    let tmp158 = 2.0 * tmp74;
-    let tmp159 = tmp10 * tmp153;
-    let tmp160 = 2.0 * tmp90;
-    let tmp161 = 2.0
-        * (tmp137
-            + tmp35 * (tmp32 * (tmp159 + tmp53 * (tmp67 - tmp160)) + tmp56 * tmp94));
-    let tmp162 = y * tmp105;
-    let tmp163 = tmp46 * tmp157;
-    let tmp164 = x * tmp7;
-    let tmp165 = (6.0 * (tmp7 * (tmp162 + 0.6666666666666666 * tmp163))
-        + 4.0 * (tmp44 * tmp157)) * (tmp103 * (tmp12 * tmp164));
-    let tmp166 = tmp56 * (tmp67 + 0.5 * tmp66);
-    let tmp167 = tmp48 * tmp153;
-    let tmp168 = y * tmp13;
-    let tmp169 = tmp113
-        * (tmp7 * (tmp46 + (tmp163 + 1.5 * tmp162) * tmp168)
-            + tmp44 * (1.0 + tmp157 * tmp168));
-    let tmp170 = tmp10 * tmp169;
-    let tmp171 = tmp167 - tmp170;
-    let tmp172 = tmp32 * (tmp153 - tmp55 * tmp150);
-    let tmp173 = tmp53 * tmp56;
-    let tmp174 = 0.5 * (tmp29 * (tmp172 + tmp173));
-    let tmp175 = tmp61 * (tmp172 + 0.5 * tmp173);
-    let tmp176 = 0.5 * (tmp139 * tmp155) + 2.0 * (tmp126 * tmp174)
-        - (tmp136 * tmp175 + tmp80 * tmp147
-            + (tmp120 * tmp130
+                        * (x * (tmp13 * (tmp83 * tmp84 + tmp85) - tmp8 * tmp80)
+                            + tmp8 * (tmp52 - y * (tmp39 + tmp87)))) * tmp88 + tmp116)
+            - tmp10 * tmp108 * 0.125) - tmp132 * tmp133 - tmp138 * tmp146
+        - (tmp125 * tmp129 + tmp135 * tmp136) + 0.5 * (tmp50 * tmp79)
+        + 2.0 * (tmp119 * tmp122);
+    let tmp148 = j1 * tmp147;
+    let tmp149 = tmp30 * tmp52;
+    let tmp150 = y * 0.5 - tmp149;
+    let tmp151 = tmp60 * (tmp27 * tmp52 - tmp34 * tmp150);
+    let tmp152 = tmp8 + 0.5 * (tmp1 * tmp14);
+    let tmp153 = tmp38 * tmp52;
+    let tmp154 = 2.0
+        * (tmp151
+            + tmp49 * (tmp32 * (tmp38 * tmp152 - tmp52 * (y * tmp41)) + tmp55 * tmp153));
+    let tmp155 = tmp65 + 2.0 * tmp66;
+    let tmp156 = y * tmp82;
+    let tmp157 = 2.0 * tmp73;
+    let tmp158 = tmp10 * tmp152;
+    let tmp159 = 2.0 * tmp89;
+    let tmp160 = 2.0
+        * (tmp136
+            + tmp35 * (tmp32 * (tmp158 + tmp52 * (tmp66 - tmp159)) + tmp55 * tmp93));
+    let tmp161 = y * tmp104;
+    let tmp162 = tmp45 * tmp156;
+    let tmp163 = x * tmp7;
+    let tmp164 = (6.0 * (tmp7 * (tmp161 + 0.6666666666666666 * tmp162))
+        + 4.0 * (tmp43 * tmp156)) * (tmp102 * (tmp12 * tmp163));
+    let tmp165 = tmp55 * (tmp66 + 0.5 * tmp65);
+    let tmp166 = tmp47 * tmp152;
+    let tmp167 = y * tmp13;
+    let tmp168 = tmp112
+        * (tmp7 * (tmp45 + (tmp162 + 1.5 * tmp161) * tmp167)
+            + tmp43 * (1.0 + tmp156 * tmp167));
+    let tmp169 = tmp10 * tmp168;
+    let tmp170 = tmp166 - tmp169;
+    let tmp171 = tmp32 * (tmp152 - tmp54 * tmp149);
+    let tmp172 = tmp52 * tmp55;
+    let tmp173 = 0.5 * (tmp29 * (tmp171 + tmp172));
+    let tmp174 = tmp60 * (tmp171 + 0.5 * tmp172);
+    let tmp175 = 0.5 * (tmp138 * tmp154) + 2.0 * (tmp125 * tmp173)
+        - (tmp135 * tmp174 + tmp79 * tmp146
+            + (tmp119 * tmp129
                 - tmp29
                     * (0.5
-                        * (tmp89
+                        * (tmp88
                             * (tmp32
                                 * (y
-                                    * (tmp13 * (tmp86 - tmp157 * (tmp8 * tmp10))
-                                        - tmp8 * tmp156)
-                                    - tmp8 * (tmp10 - x * (tmp153 + tmp157 * (tmp13 * tmp53))))
-                                + tmp8 * (tmp56 * tmp68 + y * (tmp73 - tmp158))) - tmp171)
-                        - (tmp32 * (tmp96 * tmp137 + 0.5 * (tmp102 * tmp161)) - tmp166)
-                        - 0.125 * (tmp53 * tmp165)) - tmp92 * tmp133));
-    let tmp177 = j2 * tmp176;
-    let tmp178 = 0.5 * (tmp29 * (tmp122 + tmp173)) - tmp27 * tmp57;
-    let tmp179 = tmp125 - tmp132 * tmp178;
-    let tmp180 = tmp119 - tmp135 * tmp178;
-    let tmp181 = tmp27 + tmp78 * tmp178;
-    let tmp182 = 0.5 * (tmp80 * tmp100 + tmp48 * tmp120)
-        - (tmp147 * tmp181
-            + (tmp137 * tmp180 + tmp32 * (tmp76 * tmp96 - tmp130 * tmp178)
-                - tmp92 * tmp179)) - tmp109 * 0.125;
-    let tmp183 = j0 * tmp182;
-    let tmp184 = tmp73 - tmp74;
-    let tmp185 = tmp57 * tmp184;
-    let tmp186 = tmp66 + tmp67;
-    let tmp187 = tmp57 * tmp186;
-    let tmp188 = tmp142 - tmp141;
-    let tmp189 = 0.5 * (z * tmp70);
-    let tmp190 = tmp29
+                                    * (tmp13 * (tmp85 - tmp156 * (tmp8 * tmp10))
+                                        - tmp8 * tmp155)
+                                    - tmp8 * (tmp10 - x * (tmp152 + tmp156 * (tmp13 * tmp52))))
+                                + tmp8 * (tmp55 * tmp67 + y * (tmp72 - tmp157))) - tmp170)
+                        - (tmp32 * (tmp95 * tmp136 + 0.5 * (tmp101 * tmp160)) - tmp165)
+                        - 0.125 * (tmp52 * tmp164)) - tmp91 * tmp132));
+    let tmp176 = j2 * tmp175;
+    let tmp177 = 0.5 * (tmp29 * (tmp121 + tmp172)) - tmp27 * tmp56;
+    let tmp178 = tmp124 - tmp131 * tmp177;
+    let tmp179 = tmp118 - tmp134 * tmp177;
+    let tmp180 = tmp27 + tmp77 * tmp177;
+    let tmp181 = 0.5 * (tmp79 * tmp99 + tmp47 * tmp119)
+        - (tmp146 * tmp180
+            + (tmp136 * tmp179 + tmp32 * (tmp75 * tmp95 - tmp129 * tmp177)
+                - tmp91 * tmp178)) - tmp108 * 0.125;
+    let tmp182 = j0 * tmp181;
+    let tmp183 = tmp72 - tmp73;
+    let tmp184 = tmp56 * tmp183;
+    let tmp185 = tmp65 + tmp66;
+    let tmp186 = tmp56 * tmp185;
+    let tmp187 = tmp141 - tmp140;
+    let tmp188 = 0.5 * (z * tmp69);
+    let tmp189 = tmp29
         * (0.5
-            * (tmp185
+            * (tmp184
                 + tmp32
                     * (tmp13
-                        * (tmp29 * (tmp146 - tmp53 * (tmp144 - x * tmp188)) - tmp189)
-                        - tmp187)) - tmp140);
-    let tmp191 = tmp96 * tmp190;
-    let tmp192 = tmp27 - 0.5 * (tmp29 * (tmp10 * tmp100 + tmp53 * tmp64));
-    let tmp193 = tmp57 * tmp192;
-    let tmp194 = tmp147 * tmp193;
-    let tmp195 = tmp79 + tmp135 * tmp192;
-    let tmp196 = tmp32 * tmp192;
-    let tmp197 = tmp27 + tmp196;
-    let tmp198 = tmp138 + tmp132 * tmp192;
-    let tmp199 = tmp137 * tmp195 + (tmp130 * tmp197 - tmp92 * tmp198);
-    let tmp200 = tmp16 * tmp84;
-    let tmp201 = tmp13 * tmp16;
-    let tmp202 = tmp21 * tmp201;
-    let tmp203 = z * tmp13;
-    let tmp204 = 2.0
+                        * (tmp29 * (tmp145 - tmp52 * (tmp143 - x * tmp187)) - tmp188)
+                        - tmp186)) - tmp139);
+    let tmp190 = tmp95 * tmp189;
+    let tmp191 = tmp27 - 0.5 * (tmp29 * (tmp10 * tmp99 + tmp52 * tmp63));
+    let tmp192 = tmp56 * tmp191;
+    let tmp193 = tmp146 * tmp192;
+    let tmp194 = tmp78 + tmp134 * tmp191;
+    let tmp195 = tmp32 * tmp191;
+    let tmp196 = tmp27 + tmp195;
+    let tmp197 = tmp137 + tmp131 * tmp191;
+    let tmp198 = tmp136 * tmp194 + (tmp129 * tmp196 - tmp91 * tmp197);
+    let tmp199 = tmp16 * tmp83;
+    let tmp200 = tmp13 * tmp16;
+    let tmp201 = tmp21 * tmp200;
+    let tmp202 = z * tmp13;
+    let tmp203 = 2.0
         * (tmp7
             * (tmp12
                 * (tmp18 * M
-                    - 4.0 * (tmp7 * (tmp8 * (tmp23 - 0.5 * tmp25) - 0.5 * tmp202)))
-                - (tmp19 + tmp21) * tmp203) + tmp8 * (tmp23 - 2.0 * tmp25)) - tmp202;
-    let tmp205 = tmp7 * (tmp141 + tmp16 * 1.5);
-    let tmp206 = tmp32 * tmp103;
-    let tmp207 = tmp26 * tmp103;
-    let tmp208 = tmp12
+                    - 4.0 * (tmp7 * (tmp8 * (tmp23 - 0.5 * tmp25) - 0.5 * tmp201)))
+                - (tmp19 + tmp21) * tmp202) + tmp8 * (tmp23 - 2.0 * tmp25)) - tmp201;
+    let tmp204 = tmp7 * (tmp140 + tmp16 * 1.5);
+    let tmp205 = tmp32 * tmp102;
+    let tmp206 = tmp26 * tmp102;
+    let tmp207 = tmp12
         * (tmp7
-            * (0.25 * (tmp13 * (2.0 * (tmp24 * tmp200) - x * tmp204))
-                - (tmp17 * tmp84 + x * tmp205) * tmp206) + 0.5 * (tmp84 * tmp207));
-    let tmp209 = tmp53 * tmp208;
-    let tmp210 = tmp16 * tmp30;
-    let tmp211 = y * z;
-    let tmp212 = y * tmp17;
-    let tmp213 = tmp7 * (z - 2.0 * tmp59);
-    let tmp214 = tmp16 + 2.0 * tmp213;
-    let tmp215 = y - 2.0 * tmp150;
-    let tmp216 = tmp7 * tmp27;
-    let tmp217 = tmp16 * tmp48;
-    let tmp218 = tmp33 * tmp84;
-    let tmp219 = x * tmp56;
-    let tmp220 = 0.5 * (y * (tmp48 + tmp218) + tmp219);
-    let tmp221 = z - tmp59;
-    let tmp222 = tmp99 - (tmp97 - tmp33 * (tmp98 + 0.5 * (x * tmp221)));
-    let tmp223 = 0.5 * (tmp2 * tmp38);
-    let tmp224 = (x * tmp33 - tmp38 * tmp48) * tmp223;
-    let tmp225 = tmp120 * tmp222
+            * (0.25 * (tmp13 * (2.0 * (tmp24 * tmp199) - x * tmp203))
+                - (tmp17 * tmp83 + x * tmp204) * tmp205) + 0.5 * (tmp83 * tmp206));
+    let tmp208 = tmp52 * tmp207;
+    let tmp209 = tmp16 * tmp30;
+    let tmp210 = y * z;
+    let tmp211 = y * tmp17;
+    let tmp212 = tmp7 * (z - 2.0 * tmp58);
+    let tmp213 = tmp16 + 2.0 * tmp212;
+    let tmp214 = y - 2.0 * tmp149;
+    let tmp215 = tmp7 * tmp27;
+    let tmp216 = tmp16 * tmp47;
+    let tmp217 = tmp33 * tmp83;
+    let tmp218 = x * tmp55;
+    let tmp219 = 0.5 * (y * (tmp47 + tmp217) + tmp218);
+    let tmp220 = z - tmp58;
+    let tmp221 = tmp98 - (tmp96 - tmp33 * (tmp97 + 0.5 * (x * tmp220)));
+    let tmp222 = tmp2 * tmp38;
+    let tmp223 = 0.5 * ((x * tmp33 - tmp38 * tmp47) * tmp222);
+    let tmp224 = tmp119 * tmp221
         - (tmp13
-            * (z * tmp220
+            * (z * tmp219
                 + 0.5
                     * (tmp29
                         * (tmp32
                             * (tmp13
-                                * (tmp164
-                                    * (tmp8 * tmp211 - tmp29 * (tmp212 + tmp53 * tmp214))
-                                    + tmp200 * tmp215) + 2.0 * (tmp66 * tmp210)) + y * tmp217
-                            + 4.0 * (tmp150 * (x * tmp216 - 0.5 * tmp217)))))
-            + 2.0 * (tmp29 * (tmp27 * tmp66 + tmp209)) - 0.25 * (tmp57 * tmp109))
-        - 2.0 * (tmp37 * tmp133 - tmp80 * tmp224);
-    let tmp226 = tmp32 * (tmp29 * tmp191 - tmp194) + tmp199 + 0.5 * tmp225;
-    let tmp227 = tmp29
-        * (tmp140 + 0.5 * tmp185
+                                * (tmp163
+                                    * (tmp8 * tmp210 - tmp29 * (tmp211 + tmp52 * tmp213))
+                                    + tmp199 * tmp214) + 2.0 * (tmp65 * tmp209)) + y * tmp216
+                            + 4.0 * (tmp149 * (x * tmp215 - 0.5 * tmp216)))))
+            + 2.0 * (tmp29 * (tmp27 * tmp65 + tmp208)) - 0.25 * (tmp56 * tmp108))
+        - 2.0 * (tmp37 * tmp132 - tmp79 * tmp223);
+    let tmp225 = tmp32 * (tmp29 * tmp190 - tmp193) + tmp198 + 0.5 * tmp224;
+    let tmp226 = tmp29
+        * (tmp139 + 0.5 * tmp184
             - 0.5
                 * (tmp32
-                    * (tmp187 + tmp13 * (tmp189 + tmp29 * (tmp145 + tmp69 * tmp188)))));
-    let tmp228 = tmp102 * tmp227;
-    let tmp229 = tmp16 * tmp157;
-    let tmp230 = tmp12
+                    * (tmp186 + tmp13 * (tmp188 + tmp29 * (tmp144 + tmp68 * tmp187)))));
+    let tmp227 = tmp101 * tmp226;
+    let tmp228 = tmp16 * tmp156;
+    let tmp229 = tmp12
         * (tmp7
-            * (0.25 * (tmp13 * (2.0 * (tmp24 * tmp229) - y * tmp204))
-                - tmp206 * (tmp17 * tmp157 + y * tmp205)) + 0.5 * (tmp157 * tmp207));
-    let tmp231 = tmp10 * tmp230;
-    let tmp232 = x * z;
-    let tmp233 = x * tmp17;
-    let tmp234 = x - 2.0 * tmp31;
-    let tmp235 = tmp16 * tmp56;
-    let tmp236 = tmp33 * tmp157;
-    let tmp237 = y * tmp48;
-    let tmp238 = tmp63 - (tmp58 - tmp33 * (tmp62 + 0.5 * (y * tmp221)));
-    let tmp239 = tmp223 * (y * tmp33 - tmp38 * tmp56);
-    let tmp240 = tmp126 * tmp238
-        - (0.5
-            * (tmp13
+            * (0.25 * (tmp13 * (2.0 * (tmp24 * tmp228) - y * tmp203))
+                - tmp205 * (tmp17 * tmp156 + y * tmp204)) + 0.5 * (tmp156 * tmp206));
+    let tmp230 = tmp10 * tmp229;
+    let tmp231 = x * z;
+    let tmp232 = x * tmp17;
+    let tmp233 = x - 2.0 * tmp31;
+    let tmp234 = tmp16 * tmp55;
+    let tmp235 = tmp33 * tmp156;
+    let tmp236 = y * tmp47;
+    let tmp237 = tmp62 - (tmp57 - tmp33 * (tmp61 + 0.5 * (y * tmp220)));
+    let tmp238 = tmp222 * (0.5 * (y * tmp33 - tmp38 * tmp55));
+    let tmp239 = tmp125 * tmp237
+        - (tmp13
+            * (0.5
                 * (tmp29
-                    * (x * tmp235
+                    * (x * tmp234
                         - tmp32
-                            * (2.0 * (tmp67 * tmp210)
+                            * (2.0 * (tmp66 * tmp209)
                                 - tmp13
-                                    * (tmp108
-                                        * (tmp8 * tmp232 - tmp29 * (tmp233 + tmp10 * tmp214))
-                                        + tmp229 * tmp234))
-                        + 4.0 * (tmp31 * (y * tmp216 - 0.5 * tmp235)))
-                    + z * (x * (tmp56 + tmp236) + tmp237)))
-            - 2.0 * (tmp29 * (tmp27 * tmp67 - tmp231)) - 0.25 * (tmp57 * tmp165))
-        - 2.0 * (tmp136 * tmp152 - tmp139 * tmp239);
-    let tmp241 = tmp32 * (tmp194 + tmp29 * tmp228) - tmp199 - 0.5 * tmp240;
-    let tmp242 = tmp226 - tmp241;
-    let tmp243 = tmp27 * tmp39;
-    let tmp244 = tmp40 * 4.0;
-    let tmp245 = 1.0 - tmp244;
-    let tmp246 = tmp29 * (tmp7 * tmp10);
-    let tmp247 = tmp32 + x * (tmp218 + 2.0 * tmp48);
-    let tmp248 = tmp29 * (tmp10 * (tmp208 + tmp101 * (tmp32 * tmp37)) - tmp243)
-        - tmp136 * tmp190 - tmp139 * tmp224
-        + (tmp134 * tmp198 + 0.5 * (tmp57 * (tmp192 * (tmp32 * tmp51) - tmp114)))
+                                    * (tmp107
+                                        * (tmp8 * tmp231 - tmp29 * (tmp232 + tmp10 * tmp213))
+                                        + tmp228 * tmp233))
+                        + 4.0 * (tmp31 * (y * tmp215 - 0.5 * tmp234)))
+                    + z * (x * (tmp55 + tmp235) + tmp236)))
+            - 2.0 * (tmp29 * (tmp27 * tmp66 - tmp230)) - 0.25 * (tmp56 * tmp164))
+        - 2.0 * (tmp135 * tmp151 - tmp138 * tmp238);
+    let tmp240 = tmp32 * (tmp193 + tmp29 * tmp227) - tmp198 - 0.5 * tmp239;
+    let tmp241 = tmp225 - tmp240;
+    let tmp242 = tmp27 * tmp39;
+    let tmp243 = tmp40 * 4.0;
+    let tmp244 = 1.0 - tmp243;
+    let tmp245 = tmp29 * (tmp7 * tmp10);
+    let tmp246 = tmp32 + x * (tmp217 + 2.0 * tmp47);
+    let tmp247 = tmp29 * (tmp10 * (tmp207 + tmp100 * (tmp32 * tmp37)) - tmp242)
+        - tmp135 * tmp189 - tmp138 * tmp223
+        + (tmp56 * (0.5 * (tmp191 * (tmp32 * tmp50) - tmp113)) + tmp133 * tmp197)
         + 0.25
             * (tmp13
-                * (z * tmp247
+                * (z * tmp246
                     - 2.0
                         * (tmp29
-                            * (tmp31 * tmp217
+                            * (tmp31 * tmp216
                                 - tmp32
-                                    * ((0.5 * tmp9 - tmp246) * (z * tmp43)
+                                    * ((0.5 * tmp9 - tmp245) * (z * tmp42)
                                         - tmp16
                                             * (tmp30 * tmp39
                                                 + tmp13
-                                                    * (tmp31 * tmp84
-                                                        - 0.5 * (x * (tmp84 - tmp40 * (tmp9 + tmp10 * tmp245))))
-                                                - 0.5)) - 2.0 * (x * (tmp31 * tmp216 + 0.25 * tmp217))))))
-        - 0.5 * (tmp126 * tmp222 + tmp95 * tmp195) - 2.0 * (tmp123 * tmp197);
-    let tmp249 = j1 * tmp248;
-    let tmp250 = tmp38 * tmp38;
-    let tmp251 = tmp250 + 2.0 * tmp29;
-    let tmp252 = 2.0
-        * (tmp239
+                                                    * (tmp31 * tmp83
+                                                        - x * (0.5 * (tmp83 - tmp40 * (tmp9 + tmp10 * tmp244))))
+                                                - 0.5)) - 2.0 * (x * (tmp31 * tmp215 + 0.25 * tmp216))))))
+        - 0.5 * (tmp125 * tmp221 + tmp94 * tmp194) - 2.0 * (tmp122 * tmp196);
+    let tmp248 = j1 * tmp247;
+    let tmp249 = tmp38 * tmp38;
+    let tmp250 = tmp249 + 2.0 * tmp29;
+    let tmp251 = 2.0
+        * (tmp238
             + tmp29
-                * (tmp32 * tmp154
+                * (tmp32 * tmp153
                     - 2.0
                         * (z
-                            * (tmp27 * tmp154
-                                - 0.25 * (tmp34 * (y * tmp38 - tmp53 * tmp251))))));
-    let tmp253 = tmp12 * tmp18;
-    let tmp254 = z * tmp8;
-    let tmp255 = tmp201 * (tmp4 - tmp7 * 6.0) + 4.0 * tmp254;
-    let tmp256 = tmp16 * tmp21;
-    let tmp257 = tmp21 * tmp255;
-    let tmp258 = tmp16 * M;
-    let tmp259 = 2.0 * tmp256;
-    let tmp260 = tmp12
-        * ((tmp44 + tmp7 * (M - tmp45 * 4.0)) * tmp253 * 0.3333333333333333
+                            * (tmp27 * tmp153
+                                - 0.25 * (tmp34 * (y * tmp38 - tmp52 * tmp250))))));
+    let tmp252 = tmp12 * tmp18;
+    let tmp253 = z * tmp8;
+    let tmp254 = tmp200 * (tmp4 - tmp7 * 6.0) + 4.0 * tmp253;
+    let tmp255 = tmp16 * tmp21;
+    let tmp256 = tmp21 * tmp254;
+    let tmp257 = tmp16 * M;
+    let tmp258 = 2.0 * tmp255;
+    let tmp259 = tmp12
+        * ((tmp43 + tmp7 * (M - tmp44 * 4.0)) * tmp252 * 0.3333333333333333
             + 0.25
                 * (tmp13
                     * (tmp7
                         * ((tmp8
-                            * (tmp257 * 0.14285714285714285
-                                + tmp258 * 0.5714285714285714) + tmp259) * (tmp7 * tmp12)
-                            * 14.0 - M * tmp255) * 0.3333333333333333
-                        - tmp8 * (tmp257 * 0.3333333333333333 + 4.0 * tmp258)
-                        - tmp259)));
-    let tmp261 = 1.5 * (tmp43 * tmp260);
-    let tmp262 = 2.0 * (tmp15 + tmp17 * tmp203);
-    let tmp263 = tmp7 * M;
-    let tmp264 = tmp44 + tmp263;
-    let tmp265 = tmp12
+                            * (tmp256 * 0.14285714285714285
+                                + tmp257 * 0.5714285714285714) + tmp258) * (tmp7 * tmp12)
+                            * 14.0 - M * tmp254) * 0.3333333333333333
+                        - tmp8 * (tmp256 * 0.3333333333333333 + 4.0 * tmp257)
+                        - tmp258)));
+    let tmp260 = 1.5 * (tmp42 * tmp259);
+    let tmp261 = 2.0 * (tmp15 + tmp17 * tmp202);
+    let tmp262 = tmp7 * M;
+    let tmp263 = tmp43 + tmp262;
+    let tmp264 = tmp12
         * (tmp32
             * (tmp3 - tmp12 * (tmp18 * tmp18)
                 + 1.5
                     * (tmp14
                         * (tmp13 * (tmp16 * tmp16)
                             + 0.3333333333333333
-                                * (tmp8 * (tmp262 + 0.5 * (tmp201 * tmp255))))))
+                                * (tmp8 * (tmp261 + 0.5 * (tmp200 * tmp254))))))
             + 0.25
                 * (tmp13
                     * (tmp16
-                        * (4.0 * (tmp253 * tmp264)
+                        * (4.0 * (tmp252 * tmp263)
                             - tmp13
-                                * (tmp256
-                                    + 0.5 * (tmp255 * tmp263 + tmp8 * (tmp257 + tmp258 * 8.0))))
-                        - tmp262 * tmp264)));
-    let tmp266 = 2.0
-        * (tmp224
+                                * (tmp255
+                                    + 0.5 * (tmp254 * tmp262 + tmp8 * (tmp256 + tmp257 * 8.0))))
+                        - tmp261 * tmp263)));
+    let tmp265 = 2.0
+        * (tmp223
             + tmp29
-                * (tmp32 * tmp49
+                * (tmp32 * tmp48
                     - 2.0
                         * (z
-                            * (tmp27 * tmp49
-                                - 0.25 * (tmp34 * (x * tmp38 - tmp10 * tmp251))))));
-    let tmp267 = tmp34 * tmp38;
-    let tmp268 = tmp38 * (tmp32 - 2.0 * (z * (tmp27 + 0.25 * tmp267)));
-    let tmp269 = z * tmp250;
-    let tmp270 = (tmp32 - z * (tmp27 + 0.5 * tmp267)) * tmp269;
-    let tmp271 = tmp8 * tmp255;
-    let tmp272 = tmp16 * tmp245 + 0.5 * tmp271;
-    let tmp273 = 2.0 + 0.5 * (tmp203 * tmp255);
-    let tmp274 = tmp38 * (tmp125 - z * (tmp261 - tmp196 * tmp224)) + tmp37 * tmp198
-        - tmp190 * tmp195
-        - (tmp126 * tmp268 + tmp139 * tmp270
-            - (tmp265 + 0.5 * (tmp124 * tmp266)) * (tmp10 * tmp29))
-        + 0.5 * (tmp136 * tmp252 - tmp197 * tmp222)
+                            * (tmp27 * tmp48
+                                - 0.25 * (tmp34 * (x * tmp38 - tmp10 * tmp250))))));
+    let tmp266 = tmp34 * tmp38;
+    let tmp267 = tmp38 * (tmp32 - 2.0 * (z * (tmp27 + 0.25 * tmp266)));
+    let tmp268 = z * tmp249;
+    let tmp269 = (tmp32 - z * (tmp27 + 0.5 * tmp266)) * tmp268;
+    let tmp270 = tmp8 * tmp254;
+    let tmp271 = tmp16 * tmp244 + 0.5 * tmp270;
+    let tmp272 = 2.0 + 0.5 * (tmp202 * tmp254);
+    let tmp273 = 0.5 * (tmp135 * tmp251 - tmp196 * tmp221)
+        + (tmp38 * (tmp124 - z * (tmp260 - tmp195 * tmp223)) + tmp37 * tmp197
+            - tmp189 * tmp194
+            - (tmp125 * tmp267 + tmp138 * tmp269
+                - (tmp264 + 0.5 * (tmp123 * tmp265)) * (tmp10 * tmp29)))
         - 0.25
             * (tmp13
                 * (0.5
                     * (tmp32
-                        * (x * tmp273
+                        * (x * tmp272
                             - tmp29
                                 * (0.5
-                                    * (tmp201
-                                        * (4.0 * (tmp29 * (tmp10 * tmp272 + 2.0 * tmp233))
-                                            - x * tmp255)) - tmp234 * tmp262)))
-                    - tmp16 * (4.0 * (tmp54 * tmp234) - tmp48 * tmp269)
-                    - 2.0 * (tmp27 * tmp232)));
-    let tmp275 = j3 * tmp274;
-    let tmp276 = tmp37 * tmp179 - tmp180 * tmp190 - tmp181 * tmp224
-        + (tmp208 + tmp75 * tmp195)
-        + 0.5 * (tmp32 * (tmp178 * tmp222 + tmp100 * tmp193) - tmp48 * tmp197);
-    let tmp277 = j0 * tmp276;
-    let tmp278 = tmp131 * (tmp191 + tmp228) + 0.5 * (tmp225 - tmp240);
-    let tmp279 = tmp226 + tmp278;
-    let tmp280 = tmp75 * tmp136 - tmp134 * tmp179
-        + 0.5
-            * (tmp51 * tmp181 + (tmp114 + tmp95 * tmp180)
-                - (tmp100 * tmp139 + tmp48 * tmp126))
-        - 2.0 * (tmp178 * (tmp32 * tmp123));
-    let tmp281 = k1 * (j0 * tmp280 + (tmp148 * j2 - j3 * tmp248))
-        + k0 * (j2 * tmp182 - j1 * tmp280 - j3 * tmp276);
-    let tmp282 = tmp27 * tmp153;
-    let tmp283 = tmp32 + y * (tmp236 + 2.0 * tmp56);
-    let tmp284 = tmp29 * (tmp53 * (tmp230 + tmp118 * tmp152) - tmp282) + tmp133 * tmp227
-        - tmp80 * tmp239
-        + (tmp175 * tmp195 + 0.5 * (tmp57 * (tmp192 * (tmp32 * tmp155) - tmp169)))
-        + 0.5 * (tmp161 * tmp198 - tmp120 * tmp238)
-        + 0.25
-            * (tmp13
-                * (z * tmp283
-                    - 2.0
-                        * (tmp29
-                            * (tmp32
-                                * (tmp16
-                                    * (tmp30 * tmp153
-                                        + tmp13
-                                            * (tmp150 * tmp157
-                                                - 0.5 * (y * (tmp157 - tmp40 * (tmp52 + tmp53 * tmp245))))
-                                        - 0.5) - (0.5 * tmp52 - tmp40 * tmp53) * (z * tmp55))
-                                + tmp150 * tmp235
-                                - 2.0 * (y * (tmp150 * tmp216 + 0.25 * tmp235))))))
-        - 2.0 * (tmp174 * tmp197);
-    let tmp285 = j2 * tmp284;
-    let tmp286 = tmp55 * tmp260;
-    let tmp287 = 1.5 * tmp286;
-    let tmp288 = tmp152 * tmp195
-        + (tmp38 * (tmp119 - z * (tmp287 - tmp196 * tmp239)) + tmp198 * tmp227)
-        - (tmp120 * tmp268 + tmp80 * tmp270
-            - (tmp265 + 0.5 * (tmp118 * tmp252)) * (tmp29 * tmp53))
-        + 0.5 * (tmp133 * tmp266 - tmp197 * tmp238)
+                                    * (tmp200
+                                        * (4.0 * (tmp29 * (tmp10 * tmp271 + 2.0 * tmp232))
+                                            - x * tmp254)) - tmp233 * tmp261)))
+                    - tmp16 * (4.0 * (tmp53 * tmp233) - tmp47 * tmp268)
+                    - 2.0 * (tmp27 * tmp231)));
+    let tmp274 = j3 * tmp273;
+    let tmp275 = 0.5 * (tmp32 * (tmp177 * tmp221 + tmp99 * tmp192) - tmp47 * tmp196)
+        + (tmp37 * tmp178 - tmp179 * tmp189 - tmp180 * tmp223
+            + (tmp207 + tmp74 * tmp194));
+    let tmp276 = j0 * tmp275;
+    let tmp277 = tmp130 * (tmp190 + tmp227) + 0.5 * (tmp224 - tmp239);
+    let tmp278 = tmp225 + tmp277;
+    let tmp279 = 0.5
+        * (tmp50 * tmp180 + (tmp113 + tmp94 * tmp179)
+            - (tmp99 * tmp138 + tmp47 * tmp125)) + (tmp74 * tmp135 - tmp133 * tmp178)
+        - 2.0 * (tmp177 * (tmp32 * tmp122));
+    let tmp280 = k1 * (j0 * tmp279 + (tmp147 * j2 - j3 * tmp247))
+        + k0 * (j2 * tmp181 - j1 * tmp279 - j3 * tmp275);
+    let tmp281 = tmp27 * tmp152;
+    let tmp282 = tmp32 + y * (tmp235 + 2.0 * tmp55);
+    let tmp283 = 0.25
+        * (tmp13
+            * (z * tmp282
+                - 2.0
+                    * (tmp29
+                        * (tmp32
+                            * (tmp16
+                                * (tmp30 * tmp152
+                                    + tmp13
+                                        * (tmp149 * tmp156
+                                            - y * (0.5 * (tmp156 - tmp40 * (tmp51 + tmp52 * tmp244))))
+                                    - 0.5) - (0.5 * tmp51 - tmp40 * tmp52) * (z * tmp54))
+                            + tmp149 * tmp234
+                            - 2.0 * (y * (tmp149 * tmp215 + 0.25 * tmp234))))))
+        + (0.5 * (tmp160 * tmp197 - tmp119 * tmp237)
+            + (tmp29 * (tmp52 * (tmp229 + tmp117 * tmp151) - tmp281) + tmp132 * tmp226
+                - tmp79 * tmp238
+                + (tmp56 * (0.5 * (tmp191 * (tmp32 * tmp154) - tmp168))
+                    + tmp174 * tmp194))) - 2.0 * (tmp173 * tmp196);
+    let tmp284 = j2 * tmp283;
+    let tmp285 = tmp54 * tmp259;
+    let tmp286 = 1.5 * tmp285;
+    let tmp287 = 0.5 * (tmp132 * tmp265 - tmp196 * tmp237)
+        + (tmp151 * tmp194
+            + (tmp38 * (tmp118 - z * (tmp286 - tmp195 * tmp238)) + tmp197 * tmp226)
+            - (tmp119 * tmp267 + tmp79 * tmp269
+                - (tmp264 + 0.5 * (tmp117 * tmp251)) * (tmp29 * tmp52)))
         - 0.25
             * (tmp13
-                * (tmp16 * (tmp56 * tmp269 - 8.0 * (tmp54 * tmp151))
+                * (tmp16 * (tmp55 * tmp268 - 8.0 * (tmp53 * tmp150))
                     + 0.5
                         * (tmp32
-                            * (y * tmp273
+                            * (y * tmp272
                                 - tmp29
                                     * (0.5
-                                        * (tmp201
-                                            * (4.0 * (tmp29 * (tmp53 * tmp272 + 2.0 * tmp212))
-                                                - y * tmp255)) - tmp215 * tmp262)))
-                    - 2.0 * (tmp27 * tmp211)));
-    let tmp289 = j3 * tmp288;
-    let tmp290 = tmp230
-        + (tmp179 * tmp227 + tmp152 * tmp180 - tmp181 * tmp239 - tmp75 * tmp198)
-        + 0.5 * (tmp32 * (tmp178 * tmp238 + tmp64 * tmp193) - tmp56 * tmp197);
-    let tmp291 = j0 * tmp290;
-    let tmp292 = tmp241 + tmp278;
-    let tmp293 = 0.5
-        * (tmp169 + tmp155 * tmp181 - tmp161 * tmp179 - (tmp64 * tmp80 + tmp56 * tmp120))
-        - (tmp175 * tmp180 + tmp75 * tmp133) - 2.0 * (tmp178 * (tmp32 * tmp174));
-    let tmp294 = k0 * (j1 * tmp182 - j2 * tmp293 - j3 * tmp290)
-        - k2 * (j3 * tmp284 - (j0 * tmp293 + j1 * tmp176));
-    let tmp295 = tmp27 * tmp197 + tmp181 * tmp270 - tmp265 - tmp268 * (tmp32 * tmp178)
+                                        * (tmp200
+                                            * (4.0 * (tmp29 * (tmp52 * tmp271 + 2.0 * tmp211))
+                                                - y * tmp254)) - tmp214 * tmp261)))
+                    - 2.0 * (tmp27 * tmp210)));
+    let tmp288 = j3 * tmp287;
+    let tmp289 = 0.5 * (tmp32 * (tmp177 * tmp237 + tmp63 * tmp192) - tmp55 * tmp196)
+        + (tmp229
+            + (tmp178 * tmp226 + tmp151 * tmp179 - tmp180 * tmp238 - tmp74 * tmp197));
+    let tmp290 = j0 * tmp289;
+    let tmp291 = tmp240 + tmp277;
+    let tmp292 = 0.5
+        * (tmp168 + tmp154 * tmp180 - tmp160 * tmp178 - (tmp63 * tmp79 + tmp55 * tmp119))
+        - (tmp174 * tmp179 + tmp74 * tmp132) - 2.0 * (tmp177 * (tmp32 * tmp173));
+    let tmp293 = k0 * (j1 * tmp181 - j2 * tmp292 - j3 * tmp289)
+        - k2 * (j3 * tmp283 - (j0 * tmp292 + j1 * tmp175));
+    let tmp294 = tmp27 * tmp196 + tmp180 * tmp269 - tmp264 - tmp267 * (tmp32 * tmp177)
         - 0.5
-            * (tmp64 * tmp195 + (tmp100 * tmp198 + (tmp179 * tmp266 + tmp180 * tmp252)));
-    let tmp296 = k0 * (j3 * tmp295 + (j1 * tmp276 + j2 * tmp290));
-    let tmp297 = k3 * (j1 * tmp274 + j2 * tmp288 - j0 * tmp295);
-    let tmp298 = k3 * (tmp296 + tmp297)
+            * (tmp63 * tmp194 + (tmp99 * tmp197 + (tmp178 * tmp265 + tmp179 * tmp251)));
+    let tmp295 = k0 * (j3 * tmp294 + (j1 * tmp275 + j2 * tmp289));
+    let tmp296 = k3 * (j1 * tmp273 + j2 * tmp287 - j0 * tmp294);
+    let tmp297 = k3 * (tmp295 + tmp296)
         + (k1
-            * (k2 * (tmp149 - (j3 * tmp242 - tmp177) + 2.0 * tmp183)
-                + k3 * (j2 * tmp279 - tmp249 - tmp275 - 2.0 * tmp277) - tmp281)
-            - k2 * (k3 * (tmp289 + (tmp285 + j1 * tmp292) + 2.0 * tmp291) + tmp294));
-    let tmp299 = tmp130 - tmp57 * tmp147 - tmp29 * (tmp10 * tmp92 - tmp53 * tmp137);
-    let tmp300 = tmp130 + tmp32 * tmp299;
-    let tmp301 = 0.5 * tmp222;
-    let tmp302 = tmp29 * (tmp53 * tmp190 - tmp10 * tmp37) - tmp57 * tmp224 + tmp301;
-    let tmp303 = tmp37 + tmp132 * tmp302;
-    let tmp304 = tmp224 + tmp78 * tmp302;
-    let tmp305 = tmp301 + tmp32 * tmp302;
-    let tmp306 = tmp92 + tmp132 * tmp299;
-    let tmp307 = tmp135 * tmp302 - tmp190;
-    let tmp308 = tmp137 - tmp135 * tmp299;
-    let tmp309 = tmp147 + tmp78 * tmp299;
-    let tmp310 = tmp13 * (tmp52 + tmp157);
-    let tmp311 = 0.25
-        * (tmp43 * (1.0 + y * tmp310)
-            - tmp14 * (x * (1.0 + tmp13 * (tmp1 * tmp8)) + tmp84 * (tmp1 * tmp13)));
-    let tmp312 = tmp231 - tmp209;
-    let tmp313 = x * tmp153;
-    let tmp314 = 2.0 * tmp40;
-    let tmp315 = 1.0 - tmp314;
-    let tmp316 = tmp68 * tmp315;
-    let tmp317 = tmp10 * tmp157;
-    let tmp318 = 4.0 * (tmp8 * (tmp316 - tmp69 * tmp315) - tmp317);
-    let tmp319 = 6.0 * (tmp10 * (0.16666666666666666 - tmp40));
-    let tmp320 = tmp8 * tmp69;
-    let tmp321 = tmp53 * tmp53;
-    let tmp322 = tmp16 * 2.0;
-    let tmp323 = tmp7 * (z * 4.0 - tmp59 * 12.0) + tmp322;
-    let tmp324 = tmp317 - tmp53 * tmp84;
-    let tmp325 = tmp30 * tmp324;
-    let tmp326 = x * tmp157;
-    let tmp327 = 4.0 * (y * tmp84);
-    let tmp328 = tmp27 * tmp150;
-    let tmp329 = z * tmp56;
-    let tmp330 = tmp27 * tmp31;
-    let tmp331 = z * tmp48;
-    let tmp332 = tmp30 * tmp184;
-    let tmp333 = tmp173 + tmp32 * tmp153;
-    let tmp334 = tmp13 * tmp324;
-    let tmp335 = tmp152 * tmp308 - tmp227 * tmp306 - tmp239 * tmp309
-        - (tmp29
-            * (tmp57
-                * (tmp166 + tmp32 * tmp311 - 0.125 * (tmp53 * tmp109) - 0.5 * tmp171)
-                + tmp29 * (tmp28 * tmp153 - tmp53 * (tmp312 - tmp27 * tmp81))
-                - 0.5
-                    * (tmp13
-                        * (tmp29
-                            * (tmp32
-                                * (tmp141 * (tmp10 - (tmp313 - y * tmp156))
-                                    + 0.5
-                                        * (tmp16
-                                            * (y * tmp81 + (tmp10 + tmp313)
-                                                - 4.0 * (tmp30 * (tmp159 + tmp53 * tmp81))))
-                                    - 0.25
-                                        * (tmp13
-                                            * (tmp7
-                                                * (y
-                                                    * (z * (tmp53 * (tmp84 * 4.0 + tmp246 * 8.0) + tmp318)
-                                                        - 4.0 * (tmp59 * (tmp53 * (tmp9 - tmp319) - tmp320)))
-                                                    - 2.0 * (tmp323 * (tmp321 * (x * tmp29))))
-                                                - tmp16
-                                                    * (2.0 * (tmp69 * tmp157)
-                                                        - tmp53 * (8.0 * tmp325 + tmp327 - 2.0 * tmp326)))))
-                                + 4.0
-                                    * (tmp53
-                                        * (tmp7
-                                            * (y * (tmp330 - 0.25 * tmp331)
-                                                - x * (tmp328 + 0.25 * tmp329))
-                                            + tmp16 * (0.5 * tmp332 + 0.125 * tmp219 - 0.25 * tmp237)))
-                                + 2.0 * ((tmp141 + 0.25 * tmp16) * (tmp56 * tmp69)))
-                            + 0.5
-                                * (z
-                                    * (tmp10 * tmp32
-                                        - y * (tmp73 - tmp32 * (tmp156 + tmp334) - tmp158)
-                                        - x * tmp333))))) - tmp175 * tmp307)
-        + 0.5 * (tmp238 * tmp300 + (tmp161 * tmp303 + tmp155 * tmp304))
-        - 2.0 * (tmp174 * tmp305);
-    let tmp336 = 0.5 * tmp238;
-    let tmp337 = tmp57 * tmp239 + tmp29 * (tmp10 * tmp227 + tmp53 * tmp152) - tmp336;
-    let tmp338 = 2.0 * tmp174;
-    let tmp339 = tmp29 * (tmp53 * tmp175 + 0.5 * (tmp10 * tmp161))
-        + 0.5 * (tmp57 * tmp155) - tmp338;
-    let tmp340 = tmp29 * tmp265;
-    let tmp341 = tmp7 * tmp255;
-    let tmp342 = tmp13 * (0.5 * tmp341 + tmp17 * 2.0);
-    let tmp343 = 1.0 + tmp314;
-    let tmp344 = tmp27 * tmp343;
-    let tmp345 = tmp29 + 0.5 * tmp250;
-    let tmp346 = tmp16 * tmp54;
-    let tmp347 = tmp8 * tmp262;
-    let tmp348 = 1.0 + 0.5 * (tmp29 * (tmp262 + tmp7 * 4.0));
-    let tmp349 = tmp255 + 4.0 * (tmp254 - tmp16 * tmp38)
-        + 2.0 * (tmp40 * (tmp255 + 4.0 * (tmp8 * (z - tmp59 * 4.0))));
-    let tmp350 = 8.0 * (tmp16 - tmp213);
-    let tmp351 = tmp210 * 16.0 - tmp255;
-    let tmp352 = 2.0 - tmp40 * 12.0;
-    let tmp353 = tmp29 * (tmp271 + tmp16 * tmp352);
-    let tmp354 = 0.5 * tmp38;
-    let tmp355 = z * tmp16;
-    let tmp356 = tmp239 * (tmp239 - tmp78 * tmp337)
-        + (tmp227 * (tmp227 - tmp132 * tmp337) + tmp152 * (tmp152 - tmp135 * tmp337))
-        - (tmp2
-            * (0.25 * (tmp1 * tmp206)
-                - 0.5 * (tmp38 * (tmp13 * tmp283 - tmp38 * tmp169)))
-            + (tmp268 * (tmp32 * tmp339 - tmp338)
-                + tmp270 * (0.5 * tmp155 - tmp78 * tmp339))
-            - tmp29
-                * (tmp38
-                    * (tmp333
-                        + z
-                            * (0.125 * (tmp33 * (tmp322 + tmp1 * tmp342))
-                                - tmp53 * (tmp287 - tmp230) - 2.0 * tmp282))
-                    + (tmp321 * tmp340
-                        + tmp13
-                            * (tmp53
-                                * (z * (y * tmp344 - tmp235 * tmp345)
-                                    + 4.0 * (tmp151 * tmp346))
+            * (k2 * (tmp148 - (j3 * tmp241 - tmp176) + 2.0 * tmp182)
+                + k3 * (j2 * tmp278 - tmp248 - tmp274 - 2.0 * tmp276) - tmp280)
+            - k2 * (k3 * (tmp288 + (tmp284 + j1 * tmp291) + 2.0 * tmp290) + tmp293));
+    let tmp298 = tmp129 - tmp56 * tmp146 - tmp29 * (tmp10 * tmp91 - tmp52 * tmp136);
+    let tmp299 = tmp129 + tmp32 * tmp298;
+    let tmp300 = 0.5 * tmp221;
+    let tmp301 = tmp300 + (tmp29 * (tmp52 * tmp189 - tmp10 * tmp37) - tmp56 * tmp223);
+    let tmp302 = tmp37 + tmp131 * tmp301;
+    let tmp303 = tmp223 + tmp77 * tmp301;
+    let tmp304 = tmp300 + tmp32 * tmp301;
+    let tmp305 = tmp91 + tmp131 * tmp298;
+    let tmp306 = tmp134 * tmp301 - tmp189;
+    let tmp307 = tmp136 - tmp134 * tmp298;
+    let tmp308 = tmp146 + tmp77 * tmp298;
+    let tmp309 = tmp13 * (tmp51 + tmp156);
+    let tmp310 = 0.25
+        * (tmp42 * (1.0 + y * tmp309)
+            - tmp14 * (x * (1.0 + tmp13 * (tmp1 * tmp8)) + tmp83 * (tmp1 * tmp13)));
+    let tmp311 = tmp230 - tmp208;
+    let tmp312 = x * tmp152;
+    let tmp313 = 2.0 * tmp40;
+    let tmp314 = 1.0 - tmp313;
+    let tmp315 = tmp67 * tmp314;
+    let tmp316 = tmp10 * tmp156;
+    let tmp317 = 4.0 * (tmp8 * (tmp315 - tmp68 * tmp314) - tmp316);
+    let tmp318 = tmp10 * (1.0 - tmp40 * 6.0);
+    let tmp319 = tmp8 * tmp68;
+    let tmp320 = tmp52 * tmp52;
+    let tmp321 = tmp16 * 2.0;
+    let tmp322 = tmp7 * (z * 4.0 - tmp58 * 12.0) + tmp321;
+    let tmp323 = tmp316 - tmp52 * tmp83;
+    let tmp324 = x * tmp156;
+    let tmp325 = 4.0 * (y * tmp83);
+    let tmp326 = tmp27 * tmp149;
+    let tmp327 = z * tmp55;
+    let tmp328 = tmp27 * tmp31;
+    let tmp329 = z * tmp47;
+    let tmp330 = tmp172 + tmp32 * tmp152;
+    let tmp331 = 0.5 * (tmp237 * tmp299 + (tmp160 * tmp302 + tmp154 * tmp303))
+        + (tmp151 * tmp307 - tmp226 * tmp305 - tmp238 * tmp308
+            - (tmp29
+                * (tmp56
+                    * (tmp165 + tmp32 * tmp310 - 0.125 * (tmp52 * tmp108) - 0.5 * tmp170)
+                    + tmp29 * (tmp28 * tmp152 - tmp52 * (tmp311 - tmp27 * tmp80))
+                    - 0.5
+                        * (tmp13
+                            * (tmp29
+                                * (2.0 * ((tmp140 + 0.25 * tmp16) * (tmp55 * tmp68))
+                                    + (tmp32
+                                        * (tmp140 * (tmp10 - (tmp312 - y * tmp155))
+                                            + 0.5
+                                                * (tmp16
+                                                    * (y * tmp80 + (tmp10 + tmp312)
+                                                        - 4.0 * (tmp30 * (tmp158 + tmp52 * tmp80))))
+                                            - 0.25
+                                                * (tmp13
+                                                    * (tmp7
+                                                        * (y
+                                                            * (z * (tmp52 * (tmp83 * 4.0 + tmp245 * 8.0) + tmp317)
+                                                                - 4.0 * (tmp58 * (tmp52 * (tmp9 - tmp318) - tmp319)))
+                                                            - 2.0 * (tmp322 * (tmp320 * (x * tmp29))))
+                                                        - tmp16
+                                                            * (2.0 * (tmp68 * tmp156)
+                                                                - tmp52
+                                                                    * (tmp30 * (8.0 * tmp323) + tmp325 - 2.0 * tmp324)))))
+                                        + 4.0
+                                            * (tmp52
+                                                * (tmp7
+                                                    * (y * (tmp328 - 0.25 * tmp329)
+                                                        - x * (tmp326 + 0.25 * tmp327))
+                                                    + tmp16
+                                                        * (0.5 * (tmp30 * tmp183) + 0.125 * tmp218
+                                                            - 0.25 * tmp236)))))
                                 + 0.5
-                                    * (tmp235 * (y * tmp57)
-                                        - tmp32
-                                            * (tmp53 * (y * tmp348 - tmp61 * tmp347)
-                                                - (tmp354 - tmp153 * tmp251) * tmp355
-                                                - tmp13
-                                                    * (y
-                                                        * (z
-                                                            * (8.0 * (tmp38 * tmp229) - y * tmp350
-                                                                - 2.0 * (tmp53 * tmp349))
-                                                            + 4.0 * (tmp59 * (tmp53 * tmp351 - 2.0 * (y * tmp16))))
-                                                        - 2.0
-                                                            * ((tmp29 * (8.0 * (z * tmp157) - 4.0 * (tmp53 * tmp353))
-                                                                + 4.0 * (tmp157 * tmp269)) * (tmp16 * tmp53)))
-                                                    * 0.0625))))))
-        + 0.5
-            * (tmp238 * (tmp32 * tmp337 - tmp336)
-                - (tmp266 * (0.5 * tmp161 - tmp132 * tmp339)
-                    - tmp252 * (tmp135 * tmp339 - tmp175)));
-    let tmp357 = x * y;
-    let tmp358 = tmp206 * tmp357;
-    let tmp359 = tmp7 + 0.25 * tmp262;
-    let tmp360 = tmp16 * tmp128;
-    let tmp361 = tmp10 * tmp16;
-    let tmp362 = z * tmp84;
-    let tmp363 = y - tmp154;
-    let tmp364 = tmp239 * tmp304 + (tmp227 * tmp303 + tmp152 * tmp307)
-        - (tmp2 * (0.25 * tmp358 - tmp38 * (tmp13 * tmp220 - 0.125 * (tmp38 * tmp109)))
+                                    * (z
+                                        * (tmp10 * tmp32
+                                            - y * (tmp72 - tmp32 * (tmp155 + tmp13 * tmp323) - tmp157)
+                                            - x * tmp330))))) - tmp174 * tmp306))
+        - 2.0 * (tmp173 * tmp304);
+    let tmp332 = 0.5 * tmp237;
+    let tmp333 = tmp56 * tmp238 + tmp29 * (tmp10 * tmp226 + tmp52 * tmp151) - tmp332;
+    let tmp334 = 2.0 * tmp173;
+    let tmp335 = tmp29 * (tmp52 * tmp174 + 0.5 * (tmp10 * tmp160))
+        + 0.5 * (tmp56 * tmp154) - tmp334;
+    let tmp336 = tmp29 * tmp264;
+    let tmp337 = tmp7 * tmp254;
+    let tmp338 = tmp13 * (0.5 * tmp337 + tmp17 * 2.0);
+    let tmp339 = 1.0 + tmp313;
+    let tmp340 = tmp27 * tmp339;
+    let tmp341 = tmp29 + 0.5 * tmp249;
+    let tmp342 = tmp16 * tmp53;
+    let tmp343 = tmp8 * tmp261;
+    let tmp344 = 1.0 + 0.5 * (tmp29 * (tmp261 + tmp7 * 4.0));
+    let tmp345 = 2.0 * (tmp40 * (tmp254 + 4.0 * (tmp8 * (z - tmp58 * 4.0))))
+        + (tmp254 + 4.0 * (tmp253 - tmp16 * tmp38));
+    let tmp346 = 8.0 * (tmp16 - tmp212);
+    let tmp347 = tmp209 * 16.0 - tmp254;
+    let tmp348 = 2.0 - tmp40 * 12.0;
+    let tmp349 = tmp29 * (tmp270 + tmp16 * tmp348);
+    let tmp350 = 0.5 * tmp38;
+    let tmp351 = z * tmp16;
+    let tmp352 = 0.5
+        * (tmp237 * (tmp32 * tmp333 - tmp332)
+            - (tmp265 * (0.5 * tmp160 - tmp131 * tmp335)
+                - tmp251 * (tmp134 * tmp335 - tmp174)))
+        + (tmp238 * (tmp238 - tmp77 * tmp333)
+            + (tmp226 * (tmp226 - tmp131 * tmp333) + tmp151 * (tmp151 - tmp134 * tmp333))
+            - (tmp2
+                * (0.25 * (tmp1 * tmp205)
+                    - tmp38 * (0.5 * (tmp13 * tmp282 - tmp38 * tmp168)))
+                + (tmp267 * (tmp32 * tmp335 - tmp334)
+                    + tmp269 * (0.5 * tmp154 - tmp77 * tmp335))
+                - tmp29
+                    * (tmp38
+                        * (tmp330
+                            + z
+                                * (0.125 * (tmp33 * (tmp321 + tmp1 * tmp338))
+                                    - tmp52 * (tmp286 - tmp229) - 2.0 * tmp281))
+                        + (tmp320 * tmp336
+                            + tmp13
+                                * (tmp52
+                                    * (z * (y * tmp340 - tmp234 * tmp341)
+                                        + 4.0 * (tmp150 * tmp342))
+                                    + 0.5
+                                        * (tmp234 * (y * tmp56)
+                                            - tmp32
+                                                * (tmp52 * (y * tmp344 - tmp60 * tmp343)
+                                                    - (tmp350 - tmp152 * tmp250) * tmp351
+                                                    - tmp13
+                                                        * (y
+                                                            * (z
+                                                                * (8.0 * (tmp38 * tmp228) - y * tmp346
+                                                                    - 2.0 * (tmp52 * tmp345))
+                                                                + 4.0 * (tmp58 * (tmp52 * tmp347 - 2.0 * (y * tmp16))))
+                                                            - 2.0
+                                                                * ((tmp29 * (8.0 * (z * tmp156) - 4.0 * (tmp52 * tmp349))
+                                                                    + 4.0 * (tmp156 * tmp268)) * (tmp16 * tmp52)))
+                                                        * 0.0625)))))));
+    let tmp353 = x * y;
+    let tmp354 = tmp205 * tmp353;
+    let tmp355 = tmp7 + 0.25 * tmp261;
+    let tmp356 = tmp16 * tmp127;
+    let tmp357 = tmp10 * tmp16;
+    let tmp358 = z * tmp83;
+    let tmp359 = y - tmp153;
+    let tmp360 = tmp238 * tmp303 + (tmp226 * tmp302 + tmp151 * tmp306)
+        - (tmp2 * (0.25 * tmp354 - tmp38 * (tmp13 * tmp219 - 0.125 * (tmp38 * tmp108)))
             + (tmp29
                 * (tmp13
                     * (0.25
                         * (tmp32
                             * (tmp13
                                 * (z
-                                    * (tmp232 * (tmp85 - tmp7 * tmp215)
-                                        + 0.5 * (tmp41 * (tmp69 * tmp255)))
+                                    * (tmp231 * (tmp84 - tmp7 * tmp214)
+                                        + (0.25 + 0.5 * tmp40) * (tmp68 * tmp254))
                                     - tmp16
-                                        * (z * (tmp38 * (tmp68 + tmp84 * tmp363) - tmp357)
+                                        * (z * (tmp38 * (tmp67 + tmp83 * tmp359) - tmp353)
                                             + 0.5
                                                 * (tmp29
                                                     * (0.5
                                                         * (y
                                                             * (tmp10
-                                                                * (16.0 * (tmp8 * (tmp59 + z * (tmp40 - 0.25))) - tmp255)
-                                                                - x * (tmp16 * 4.0 + tmp141 * 8.0)))
-                                                        - tmp53
-                                                            * (4.0 * tmp362
+                                                                * (tmp8 * (16.0 * (tmp58 + z * (tmp40 - 0.25))) - tmp254)
+                                                                - x * (tmp16 * 4.0 + tmp140 * 8.0)))
+                                                        - tmp52
+                                                            * (4.0 * tmp358
                                                                 - 2.0
                                                                     * (tmp29
-                                                                        * (tmp8 * (tmp10 * tmp255 + 4.0 * (x * (tmp16 + tmp141)))
-                                                                            + tmp352 * tmp361) + x * (tmp254 - 0.25 * tmp255)))))))
-                                + (tmp127 + tmp269 * tmp360)
+                                                                        * (tmp8 * (tmp10 * tmp254 + 4.0 * (x * (tmp16 + tmp140)))
+                                                                            + tmp348 * tmp357) + x * (tmp253 - 0.25 * tmp254)))))))
+                                + (tmp126 + tmp268 * tmp356)
                                 + 2.0
                                     * (tmp29
-                                        * (z * tmp360
-                                            + (tmp53 * (x * tmp359 - tmp31 * tmp262)
-                                                + tmp69 * tmp359)))))
-                        - (tmp346 * (tmp69 + tmp53 * (x - tmp31 * 4.0))
-                            - 0.5
-                                * (z
-                                    * (tmp16
-                                        * (tmp29 * tmp129
-                                            - 0.5 * (tmp38 * (tmp48 * tmp363 + tmp56 * (x - tmp49))))
-                                        - tmp27 * (tmp68 * tmp343 + tmp69 * tmp343)))))
-                    - tmp94 * tmp340
-                    - tmp38
-                        * (0.5 * (tmp129 + tmp32 * tmp128)
+                                        * (z * tmp356
+                                            + (tmp52 * (x * tmp355 - tmp31 * tmp261)
+                                                + tmp68 * tmp355)))))
+                        - (tmp342 * (tmp68 + tmp52 * (x - tmp31 * 4.0))
                             - z
-                                * (tmp27 * tmp128 - tmp209
-                                    - (tmp341 * 0.0625 + 0.25 * tmp17) * tmp358
-                                    + 1.5 * (tmp10 * tmp286)))) + tmp270 * tmp309)
-            - tmp268 * tmp300)
-        - 0.5 * (tmp238 * tmp305 + (tmp266 * tmp306 - tmp252 * tmp308));
-    let tmp365 = k3 * (j2 * tmp356 + (j0 * tmp288 + j1 * tmp364))
-        - k2 * (j3 * tmp356 + (j0 * tmp284 + j1 * tmp335));
-    let tmp366 = 2.0 * tmp123;
-    let tmp367 = tmp29 * (tmp10 * tmp134 - 0.5 * (tmp53 * tmp95)) + 0.5 * (tmp51 * tmp57)
-        - tmp366;
-    let tmp368 = tmp32 * tmp367 - tmp366;
-    let tmp369 = tmp132 * tmp367 - tmp134;
-    let tmp370 = tmp135 * tmp367 + 0.5 * tmp95;
-    let tmp371 = 0.5 * tmp51 - tmp78 * tmp367;
-    let tmp372 = 0.25
-        * (tmp14 * (y + tmp0 * tmp310) - tmp55 * (1.0 + tmp112 * (tmp9 + tmp84)));
-    let tmp373 = y * tmp39;
-    let tmp374 = tmp10 * tmp10;
-    let tmp375 = 0.5 * tmp334;
-    let tmp376 = tmp122 + tmp32 * tmp39;
-    let tmp377 = tmp147 * tmp304 + (tmp227 * tmp369 + tmp152 * tmp370) - tmp239 * tmp371
+                                * (0.5
+                                    * (tmp16
+                                        * (tmp29 * tmp128
+                                            - tmp38 * (0.5 * (tmp47 * tmp359 + tmp55 * (x - tmp48))))
+                                        - tmp27 * (tmp67 * tmp339 + tmp68 * tmp339)))))
+                    - tmp93 * tmp336
+                    - tmp38
+                        * (0.5 * (tmp128 + tmp32 * tmp127)
+                            - z
+                                * (tmp27 * tmp127 - tmp208
+                                    - (tmp337 * 0.0625 + 0.25 * tmp17) * tmp354
+                                    + 1.5 * (tmp10 * tmp285)))) + tmp269 * tmp308)
+            - tmp267 * tmp299)
+        - 0.5 * (tmp237 * tmp304 + (tmp265 * tmp305 - tmp251 * tmp307));
+    let tmp361 = k3 * (j2 * tmp352 + (j0 * tmp287 + j1 * tmp360))
+        - k2 * (j3 * tmp352 + (j0 * tmp283 + j1 * tmp331));
+    let tmp362 = 2.0 * tmp122;
+    let tmp363 = tmp29 * (tmp10 * tmp133 - 0.5 * (tmp52 * tmp94)) + 0.5 * (tmp50 * tmp56)
+        - tmp362;
+    let tmp364 = tmp32 * tmp363 - tmp362;
+    let tmp365 = tmp131 * tmp363 - tmp133;
+    let tmp366 = tmp134 * tmp363 + 0.5 * tmp94;
+    let tmp367 = 0.5 * tmp50 - tmp77 * tmp363;
+    let tmp368 = 0.25
+        * (tmp14 * (y + tmp0 * tmp309) - tmp54 * (1.0 + tmp111 * (tmp9 + tmp83)));
+    let tmp369 = y * tmp39;
+    let tmp370 = tmp10 * tmp10;
+    let tmp371 = tmp13 * (0.5 * tmp323);
+    let tmp372 = tmp121 + tmp32 * tmp39;
+    let tmp373 = tmp146 * tmp303 + (tmp226 * tmp365 + tmp151 * tmp366) - tmp238 * tmp367
         - (tmp29
-            * (tmp57
-                * (tmp111 + tmp32 * tmp372 + 0.125 * (tmp10 * tmp165) - 0.5 * tmp117)
-                - tmp29 * (tmp10 * (tmp312 - tmp27 * tmp156) + tmp53 * tmp243)
+            * (tmp56
+                * (tmp110 + tmp32 * tmp368 + 0.125 * (tmp10 * tmp164) - 0.5 * tmp116)
+                - tmp29 * (tmp10 * (tmp311 - tmp27 * tmp155) + tmp52 * tmp242)
                 + 0.5
                     * (tmp13
                         * (tmp29
                             * (tmp32
-                                * (tmp141 * (tmp53 - x * tmp81 - tmp373)
-                                    + 0.25
-                                        * (tmp13
-                                            * (tmp7
-                                                * (x
-                                                    * (z * (tmp318 + 8.0 * (tmp53 * (0.5 * tmp84 - tmp246)))
-                                                        + 4.0 * (tmp59 * (tmp320 - tmp53 * (tmp9 + tmp319))))
-                                                    + 2.0 * (tmp323 * (tmp374 * (y * tmp29))))
-                                                + 0.5
-                                                    * (tmp16
-                                                        * (tmp10 * (tmp327 + tmp325 * 16.0 - 8.0 * tmp326)
-                                                            + 4.0 * (tmp68 * tmp84)))))
-                                    + 0.5
-                                        * (tmp16
-                                            * (tmp53 + tmp373 - x * tmp156
-                                                - 4.0 * (tmp30 * (tmp39 * tmp53 - tmp10 * tmp156)))))
+                                * (0.5
+                                    * (tmp16
+                                        * (tmp52 + tmp369 - x * tmp155
+                                            - 4.0 * (tmp30 * (tmp39 * tmp52 - tmp10 * tmp155))))
+                                    + (tmp140 * (tmp52 - x * tmp80 - tmp369)
+                                        + 0.25
+                                            * (tmp13
+                                                * (tmp7
+                                                    * (x
+                                                        * (z * (tmp317 + 8.0 * (tmp52 * (0.5 * tmp83 - tmp245)))
+                                                            + 4.0 * (tmp58 * (tmp319 - tmp52 * (tmp9 + tmp318))))
+                                                        + 2.0 * (tmp322 * (tmp370 * (y * tmp29))))
+                                                    + 0.5
+                                                        * (tmp16
+                                                            * (tmp10 * (tmp325 + tmp30 * (tmp323 * 16.0) - 8.0 * tmp324)
+                                                                + 4.0 * (tmp67 * tmp83)))))))
                                 - (tmp10
-                                    * (tmp16 * (tmp219 + 2.0 * tmp332 - 0.5 * tmp237)
+                                    * (tmp16 * (tmp218 + tmp30 * (2.0 * tmp183) - 0.5 * tmp236)
                                         + 2.0
                                             * (tmp7
-                                                * (y * (2.0 * tmp330 + 0.5 * tmp331)
-                                                    - x * (2.0 * tmp328 - 0.5 * tmp329))))
-                                    - (tmp142 + 2.0 * tmp141) * (tmp48 * tmp68)))
+                                                * (y * (2.0 * tmp328 + 0.5 * tmp329)
+                                                    - x * (2.0 * tmp326 - 0.5 * tmp327))))
+                                    - (tmp141 + 2.0 * tmp140) * (tmp47 * tmp67)))
                             + z
-                                * (0.5 * (tmp32 * tmp53 - y * tmp376)
-                                    - x * (tmp91 + (tmp32 * (tmp110 + tmp375) - tmp73))))))
-            + (tmp130 * tmp305 + tmp137 * tmp307) - tmp92 * tmp303)
-        - 0.5 * (tmp238 * tmp368);
-    let tmp378 = k3 * tmp364 + (k0 * tmp292 + (k1 * tmp377 + k2 * tmp335));
-    let tmp379 = tmp37 * tmp303 + tmp224 * tmp304 - tmp190 * tmp307
-        - (tmp2
-            * (0.25 * (tmp0 * tmp206)
-                - 0.5 * (tmp38 * (tmp13 * tmp247 - tmp38 * tmp114)))
-            + (tmp268 * tmp368 + tmp270 * tmp371)
-            - tmp29
-                * (tmp38
-                    * (tmp376
-                        + z
-                            * (0.125 * (tmp33 * (tmp322 + tmp0 * tmp342))
-                                - tmp10 * (tmp261 - tmp208) - 2.0 * tmp243))
-                    + (tmp340 * tmp374
-                        + tmp13
-                            * (tmp10
-                                * (z * (x * tmp344 - tmp217 * tmp345)
-                                    + 2.0 * (tmp234 * tmp346))
-                                + 0.5
-                                    * (tmp217 * (x * tmp57)
-                                        - tmp32
-                                            * (tmp10 * (x * tmp348 - tmp36 * tmp347)
-                                                - tmp355 * (tmp354 - tmp39 * tmp251)
-                                                - 0.0625
-                                                    * (tmp13
-                                                        * (x
-                                                            * (z
-                                                                * (8.0 * (tmp38 * tmp200) - x * tmp350
-                                                                    - 2.0 * (tmp10 * tmp349))
-                                                                + 4.0 * (tmp59 * (tmp10 * tmp351 - 2.0 * (x * tmp16))))
-                                                            - 2.0
-                                                                * (tmp361
-                                                                    * (tmp29 * (8.0 * tmp362 - 4.0 * (tmp10 * tmp353))
-                                                                        + 4.0 * (tmp84 * tmp269)))))))))))
-        + 0.5 * (tmp266 * tmp369 + tmp252 * tmp370 - tmp222 * tmp305);
-    let tmp380 = k2 * tmp365
+                                * (0.5 * (tmp32 * tmp52 - y * tmp372)
+                                    - x * (tmp90 + (tmp32 * (tmp109 + tmp371) - tmp72))))))
+            + (tmp129 * tmp304 + tmp136 * tmp306) - tmp91 * tmp302)
+        - 0.5 * (tmp237 * tmp364);
+    let tmp374 = k3 * tmp360 + (k0 * tmp291 + (k1 * tmp373 + k2 * tmp331));
+    let tmp375 = 0.5 * (tmp265 * tmp365 + tmp251 * tmp366 - tmp221 * tmp304)
+        + (tmp37 * tmp302 + tmp223 * tmp303 - tmp189 * tmp306
+            - (tmp2
+                * (0.25 * (tmp0 * tmp205)
+                    - tmp38 * (0.5 * (tmp13 * tmp246 - tmp38 * tmp113)))
+                + (tmp267 * tmp364 + tmp269 * tmp367)
+                - tmp29
+                    * (tmp38
+                        * (tmp372
+                            + z
+                                * (0.125 * (tmp33 * (tmp321 + tmp0 * tmp338))
+                                    - tmp10 * (tmp260 - tmp207) - 2.0 * tmp242))
+                        + (tmp336 * tmp370
+                            + tmp13
+                                * (tmp10
+                                    * (z * (x * tmp340 - tmp216 * tmp341)
+                                        + 2.0 * (tmp233 * tmp342))
+                                    + 0.5
+                                        * (tmp216 * (x * tmp56)
+                                            - tmp32
+                                                * (tmp10 * (x * tmp344 - tmp36 * tmp343)
+                                                    - tmp351 * (tmp350 - tmp39 * tmp250)
+                                                    - 0.0625
+                                                        * (tmp13
+                                                            * (x
+                                                                * (z
+                                                                    * (8.0 * (tmp38 * tmp199) - x * tmp346
+                                                                        - 2.0 * (tmp10 * tmp345))
+                                                                    + 4.0 * (tmp58 * (tmp10 * tmp347 - 2.0 * (x * tmp16))))
+                                                                - 2.0
+                                                                    * (tmp357
+                                                                        * (tmp29 * (8.0 * tmp358 - 4.0 * (tmp10 * tmp349))
+                                                                            + 4.0 * (tmp83 * tmp268))))))))))));
+    let tmp376 = k2 * tmp361
         + (k1
-            * (j0 * (k3 * tmp274 + k2 * tmp242 - tmp276 * k0 - k1 * tmp248)
-                - (j3 * (k1 * tmp379 + 2.0 * (tmp274 * k0 + k2 * tmp364)) - j2 * tmp378
-                    - j1 * (tmp248 * k0 + (k3 * tmp379 - k2 * tmp377))))
+            * (j0 * (k3 * tmp273 + k2 * tmp241 - tmp275 * k0 - k1 * tmp247)
+                - (j3 * (k1 * tmp375 + 2.0 * (tmp273 * k0 + k2 * tmp360)) - j2 * tmp374
+                    - j1 * (tmp247 * k0 + (k3 * tmp375 - k2 * tmp373))))
             + k0
-                * (tmp296
-                    + (tmp297 - k2 * (tmp291 + (j1 * tmp279 - tmp285) + 2.0 * tmp289))));
-    let tmp381 = 0.5 * (tmp155 * tmp371 - tmp161 * tmp369) + 2.0 * (tmp174 * tmp368)
-        - (tmp175 * tmp370 + tmp147 * tmp309
-            + (tmp137 * tmp308
+                * (tmp295
+                    + (tmp296 - k2 * (tmp290 + (j1 * tmp278 - tmp284) + 2.0 * tmp288))));
+    let tmp377 = 0.5 * (tmp154 * tmp367 - tmp160 * tmp365) + 2.0 * (tmp173 * tmp364)
+        - (tmp174 * tmp366 + tmp146 * tmp308
+            + (tmp136 * tmp307
                 + (tmp35
-                    * (tmp10 * (tmp167 + tmp56 * (tmp160 - tmp156) - 0.5 * tmp170)
+                    * (tmp10 * (tmp166 + tmp55 * (tmp159 - tmp155) - 0.5 * tmp169)
                         + (tmp32
-                            * (tmp53 * tmp372
-                                + (tmp39 * tmp153
-                                    + tmp89
+                            * (tmp52 * tmp368
+                                + (tmp39 * tmp152
+                                    + tmp88
                                         * (tmp8
-                                            * (tmp53
-                                                * (tmp53 - y * (tmp88 + 2.0 * tmp39)
-                                                    - 2.0 * (x * (tmp375 + 2.0 * tmp110)))
+                                            * (tmp52
+                                                * (tmp52 - y * (tmp87 + 2.0 * tmp39)
+                                                    - 2.0 * (x * (tmp371 + 2.0 * tmp109)))
                                                 + tmp10
-                                                    * (tmp10 + y * (tmp87 * tmp157 + 2.0 * tmp156)
-                                                        - 2.0 * tmp313))
+                                                    * (tmp10 + y * (tmp86 * tmp156 + 2.0 * tmp155)
+                                                        - 2.0 * tmp312))
                                             + 1.5
                                                 * (tmp14
-                                                    * (tmp68 * (tmp316 - tmp69 * (2.0 - tmp244))
-                                                        + tmp315 * (tmp69 * tmp69)))))
-                                - (tmp10 * tmp311 + (tmp67 * tmp67 + tmp66 * tmp186)))
-                            + tmp53
-                                * (tmp116 + 2.0 * (tmp48 * (tmp72 + tmp110))
+                                                    * (tmp67 * (tmp315 - tmp68 * (2.0 - tmp243))
+                                                        + tmp314 * (tmp68 * tmp68)))))
+                                - (tmp10 * tmp310 + (tmp66 * tmp66 + tmp65 * tmp185)))
+                            + tmp52
+                                * (tmp115 + tmp47 * (2.0 * (tmp71 + tmp109))
                                     - 2.0
                                         * (tmp10
-                                            * (tmp56 * (tmp30 * tmp43) - 0.0625 * (tmp109 + tmp165)))
-                                    - 0.5 * tmp115))) + tmp92 * tmp306) - tmp130 * tmp300));
-    let tmp382 = k3
-        * (k3 * (j2 * tmp364 + (j0 * tmp274 + j1 * tmp379))
-            - k1 * (j0 * tmp248 + (j3 * tmp379 - j2 * tmp377)))
+                                            * (tmp55 * (tmp30 * tmp42) - 0.0625 * (tmp108 + tmp164)))
+                                    - 0.5 * tmp114))) + tmp91 * tmp305) - tmp129 * tmp299));
+    let tmp378 = k3
+        * (k3 * (j2 * tmp360 + (j0 * tmp273 + j1 * tmp375))
+            - k1 * (j0 * tmp247 + (j3 * tmp375 - j2 * tmp373)))
         - (k0
-            * (k2 * (tmp183 - tmp177 - j3 * tmp279 + 2.0 * tmp149)
-                + k3 * (tmp275 + j2 * tmp242 - tmp277 - 2.0 * tmp249) - tmp281)
+            * (k2 * (2.0 * tmp148 + (tmp182 - tmp176 - j3 * tmp278))
+                + k3 * (tmp274 + j2 * tmp241 - tmp276 - 2.0 * tmp248) - tmp280)
             - k2
-                * (k1 * (tmp148 * j0 + (j2 * tmp381 + j3 * tmp377))
-                    + k2 * (j3 * tmp335 - (tmp176 * j0 + j1 * tmp381))
+                * (k1 * (tmp147 * j0 + (j2 * tmp377 + j3 * tmp373))
+                    + k2 * (j3 * tmp331 - (tmp175 * j0 + j1 * tmp377))
                     - k3
-                        * (j3 * tmp364 + (j2 * tmp335 + j0 * tmp292)
-                            + 2.0 * (j1 * tmp377))));
-    let tmp383 = k3 * tmp365
+                        * (j3 * tmp360 + (j2 * tmp331 + j0 * tmp291)
+                            + 2.0 * (j1 * tmp373))));
+    let tmp379 = k3 * tmp361
         - (k1
-            * (j0 * (tmp182 * k0 + k1 * tmp148 - k2 * tmp176 - k3 * tmp279)
-                - (j1 * (tmp148 * k0 + (k2 * tmp381 + k3 * tmp377))
-                    + j2 * (2.0 * (k3 * tmp335 - tmp176 * k0) - k1 * tmp381)
-                    - j3 * tmp378))
-            + k0 * (k3 * (tmp289 + j1 * tmp242 - tmp291 - 2.0 * tmp285) - tmp294));
-    let tmp384 = tmp298 - (tmp29 * (tmp10 * tmp382 + tmp53 * tmp383) - tmp57 * tmp380);
+            * (j0 * (tmp181 * k0 + k1 * tmp147 - k2 * tmp175 - k3 * tmp278)
+                - (j1 * (tmp147 * k0 + (k2 * tmp377 + k3 * tmp373))
+                    + j2 * (2.0 * (k3 * tmp331 - tmp175 * k0) - k1 * tmp377)
+                    - j3 * tmp374))
+            + k0 * (k3 * (tmp288 + j1 * tmp241 - tmp290 - 2.0 * tmp284) - tmp293));
+    let tmp380 = tmp297 - (tmp29 * (tmp10 * tmp378 + tmp52 * tmp379) - tmp56 * tmp376);
     [
-        tmp298 + tmp32 * tmp384,
-        -(tmp382 + tmp132 * tmp384),
-        -(tmp383 + tmp135 * tmp384),
-        tmp380 - tmp78 * tmp384,
+        tmp297 + tmp32 * tmp380,
+        -(tmp378 + tmp131 * tmp380),
+        -(tmp379 + tmp134 * tmp380),
+        tmp376 - tmp77 * tmp380,
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 6 operations (plus 15 in the prelude).
