@@ -436,7 +436,13 @@ pub fn emit_module(
             .map(|f| {
                 let inputs = kernels.inputs(metric, f);
                 let opts_c = opts_c.clone();
-                scope.spawn(move || compile(arena_ref, &f.roots, &inputs, &opts_c))
+                // The raw variant computes the expressions as derived.
+                let roots = if opts_c.enable_cse {
+                    &f.roots
+                } else {
+                    f.derived_roots()
+                };
+                scope.spawn(move || compile(arena_ref, roots, &inputs, &opts_c))
             })
             .collect();
         jobs.into_iter()
@@ -447,7 +453,7 @@ pub fn emit_module(
         let inputs = kernels.inputs(metric, f);
         let prog = prog?;
         if opts.raw {
-            let raw = crate::cse::raw_counts(arena, &f.roots, &inputs)?.total();
+            let raw = crate::cse::raw_counts(arena, f.derived_roots(), &inputs)?.total();
             let limit = if opts.raw_limit == 0 {
                 50_000
             } else {

@@ -50,12 +50,33 @@ pub struct KernelFn {
     pub fill: Vec<Fill>,
     /// The independent values, as arena nodes (only nonzero ones are computed).
     pub roots: Vec<NodeId>,
+    /// The same values as derived, before the simplifications that chose `roots`
+    /// (empty if none applied): what the raw, no-CSE variant computes.
+    pub derived: Vec<NodeId>,
     /// Whether a four-lane variant `NAME_x4` is emitted too (four independent points at once;
     /// see `kernels::lanes`).
     pub lanes: bool,
 }
 
 impl KernelFn {
+    /// The values as derived, before any simplification: the raw variant's expressions.
+    pub fn derived_roots(&self) -> &[NodeId] {
+        if self.derived.is_empty() {
+            &self.roots
+        } else {
+            &self.derived
+        }
+    }
+
+    /// Replaces the roots by equal, simpler ones, remembering the derived ones.
+    fn simplify_to(&mut self, roots: Vec<NodeId>) {
+        if self.derived.is_empty() {
+            self.derived = std::mem::replace(&mut self.roots, roots);
+        } else {
+            self.roots = roots;
+        }
+    }
+
     /// Number of independent components computed (nonzero roots).
     pub fn components(&self, arena: &Arena) -> usize {
         match self.shape {
@@ -152,6 +173,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         fill,
         roots,
         lanes: false,
+        derived: Vec::new(),
     });
     let (roots, fill) = symmetric2(&curv.g_inv);
     functions.push(KernelFn {
@@ -165,6 +187,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         fill,
         roots,
         lanes: false,
+        derived: Vec::new(),
     });
 
     // ∂_c g_ab: independent in a <= b.
@@ -177,6 +200,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         fill,
         roots,
         lanes: false,
+        derived: Vec::new(),
     });
 
     // Γ^a_bc and R_abcd come from their tensor formulas, stored in the independent-component
@@ -192,7 +216,13 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
     };
     let mut base_inputs = metric.coords.clone();
     base_inputs.extend(&metric.params);
-    let roots = simplified_roots(arena, roots, &base_inputs);
+    let simplified = simplified_roots(arena, roots.clone(), &base_inputs);
+    let derived = if simplified == roots {
+        Vec::new()
+    } else {
+        roots
+    };
+    let roots = simplified;
     functions.push(KernelFn {
         name: "christoffel",
         doc: "Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; \
@@ -203,6 +233,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         fill,
         roots,
         lanes: false,
+        derived,
     });
 
     // Geodesic acceleration −Γ^a_bc k^b k^c = −g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c).
@@ -235,6 +266,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         fill: (0..n).map(Fill::Value).collect(),
         roots,
         lanes: false,
+        derived: Vec::new(),
     });
 
     // Hamiltonian H = ½ g^ab p_a p_b, with the rank-one structure kept when there is one:
@@ -286,6 +318,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         roots,
         // The renderer's right-hand side: traced four rays at a time.
         lanes: true,
+        derived: Vec::new(),
     });
 
     // Riemann: the independent R_abcd.
@@ -325,6 +358,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         fill: (0..count).map(Fill::Value).collect(),
         roots,
         lanes: false,
+        derived: Vec::new(),
     });
 
     // Geodesic deviation −R^a_bcd k^b J^c k^d = −g^ae R_ebcd k^b J^c k^d.
@@ -358,6 +392,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         fill: (0..n).map(Fill::Value).collect(),
         roots,
         lanes: false,
+        derived: Vec::new(),
     });
 
     if let Some(Condition { lhs, op, rhs }) = metric.capture {
@@ -370,6 +405,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
             fill: vec![],
             roots: vec![lhs, rhs],
             lanes: false,
+            derived: Vec::new(),
         });
     }
     if !metric.escape.is_empty() {
@@ -383,6 +419,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
             fill: vec![],
             roots: metric.escape.iter().flat_map(|c| [c.lhs, c.rhs]).collect(),
             lanes: false,
+            derived: Vec::new(),
         });
     }
     let kernels = Kernels {
@@ -432,7 +469,7 @@ fn with_implicit_reductions(arena: &mut Arena, metric: &Metric, mut ks: Kernels)
     if probed && gain > 0 {
         for (f, r) in ks.functions.iter_mut().zip(reduced) {
             if let Some(r) = r {
-                f.roots = r;
+                f.simplify_to(r);
             }
         }
     }

@@ -184,7 +184,8 @@ fn stats(args: StatsArgs) -> Result<String, String> {
             .map_err(|e| format!("error: {e}"))?;
         let (cse, prelude) = prog.counts();
         prelude_total = prelude_total.max(prelude.total());
-        let raw = raw_counts(&arena, &f.roots, &inputs).map_err(|e| format!("error: {e}"))?;
+        let raw =
+            raw_counts(&arena, f.derived_roots(), &inputs).map_err(|e| format!("error: {e}"))?;
         rows.push((f.name, f.components(&arena), raw, cse));
     }
     if args.json {
