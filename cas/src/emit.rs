@@ -87,6 +87,9 @@ struct Body<'p> {
     names: Vec<Option<Ident>>,
     inputs: Vec<Ident>,
     inline_all: bool,
+    /// Additions emitted as one `fma`: `(product, addend, negate the product, negate the
+    /// addend)`, the product being a multiplication used only there.
+    fuse: Vec<Option<(Reg, Reg, bool, bool)>>,
 }
 
 impl Body<'_> {
@@ -135,6 +138,26 @@ impl Body<'_> {
                         Prec::Atom
                     },
                 )
+            }
+            Inst::Add(..) | Inst::Sub(..) if self.fuse[r.index()].is_some() => {
+                let (m, c, neg_m, neg_c) = self.fuse[r.index()].expect("fused");
+                let Inst::Mul(x, y) = self.prog.insts[m.index()] else {
+                    unreachable!("a fused product is a multiplication")
+                };
+                let x = if neg_m {
+                    let x = self.operand(x, Prec::Unary);
+                    quote!(-#x)
+                } else {
+                    self.expr(x).0
+                };
+                let (y, _) = self.expr(y);
+                let c = if neg_c {
+                    let c = self.operand(c, Prec::Unary);
+                    quote!(-#c)
+                } else {
+                    self.expr(c).0
+                };
+                (quote!(::kernels::lanes::fma(#x, #y, #c)), Prec::Atom)
             }
             Inst::Add(a, b) => {
                 let (a, b) = (self.operand(*a, Prec::Sum), self.operand(*b, Prec::Product));
@@ -186,6 +209,34 @@ impl Body<'_> {
     }
 }
 
+/// The additions to emit as fused multiply-adds ([`kernels::lanes::fma`]): `a ± x·y` and
+/// `x·y ± a` where the product is used only there. With `dep` (a function that also has a
+/// four-lane variant), only where the three operands all differ between lanes or all do not,
+/// so that the scalar and four-lane kernels fuse the same operations.
+fn fusions(
+    prog: &Program,
+    uses: &[u32],
+    dep: Option<&[bool]>,
+) -> Vec<Option<(Reg, Reg, bool, bool)>> {
+    let product = |m: Reg, other: Reg| -> bool {
+        let Inst::Mul(x, y) = prog.insts[m.index()] else {
+            return false;
+        };
+        uses[m.index()] == 1
+            && dep.is_none_or(|d| d[x.index()] == d[y.index()] && d[y.index()] == d[other.index()])
+    };
+    prog.insts
+        .iter()
+        .map(|inst| match *inst {
+            Inst::Add(a, b) if product(b, a) => Some((b, a, false, false)),
+            Inst::Add(a, b) if product(a, b) => Some((a, b, false, false)),
+            Inst::Sub(a, b) if product(b, a) => Some((b, a, true, false)),
+            Inst::Sub(a, b) if product(a, b) => Some((a, b, false, true)),
+            _ => None,
+        })
+        .collect()
+}
+
 /// The four-lane value type of the `_x4` kernels.
 fn lane_type() -> TokenStream {
     quote!(::kernels::lanes::F64x4)
@@ -200,6 +251,7 @@ fn function_body(
     input_names: &[Ident],
     raw: bool,
     lanes: Option<&[bool]>,
+    fuse_dep: Option<&[bool]>,
 ) -> TokenStream {
     let mut uses = prog.use_counts();
     // Outputs used at several positions of the result (symmetric fills) count each time.
@@ -220,11 +272,17 @@ fn function_body(
     let mut names: Vec<Option<Ident>> = vec![None; prog.insts.len()];
     let mut lets = Vec::new();
     let mut next = 0usize;
+    let fuse = if raw {
+        vec![None; prog.insts.len()]
+    } else {
+        fusions(prog, &uses, fuse_dep)
+    };
     let mut body = Body {
         prog,
         names: names.clone(),
         inputs: input_names.to_vec(),
         inline_all: raw,
+        fuse,
     };
     for (i, inst) in prog.insts.iter().enumerate() {
         let named = match inst {
@@ -492,8 +550,10 @@ pub fn emit_module(
             let varying: Vec<bool> = (0..input_names.len())
                 .map(|k| k < n || k >= n + param_idents.len())
                 .collect();
-            let lane_values = lanes.then(|| prog.depends_on(&varying));
-            let body = function_body(&prog, f, &input_names, opts.raw, lane_values.as_deref());
+            let dep = prog.depends_on(&varying);
+            let lane_values = lanes.then_some(&dep[..]);
+            let fuse_dep = f.lanes.then_some(&dep[..]);
+            let body = function_body(&prog, f, &input_names, opts.raw, lane_values, fuse_dep);
             let ret = match &f.shape {
                 Shape::Array(d) => array_type(&d.iter().rev().copied().collect::<Vec<_>>(), &elem),
                 Shape::Pair(k) => {

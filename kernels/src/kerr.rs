@@ -20,17 +20,17 @@ pub fn metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
     let [t, x, y, z] = *x;
     let tmp0 = z * z;
     let tmp1 = a * a;
-    let tmp2 = tmp0 + (x * x + y * y) - tmp1;
-    let tmp3 = (tmp0 * tmp1 + tmp2 * tmp2 * 0.25).sqrt();
-    let tmp4 = tmp3 + tmp2 * 0.5;
+    let tmp2 = tmp0 + ::kernels::lanes::fma(y, y, x * x) - tmp1;
+    let tmp3 = ::kernels::lanes::fma(tmp2 * tmp2, 0.25, tmp0 * tmp1).sqrt();
+    let tmp4 = ::kernels::lanes::fma(tmp2, 0.5, tmp3);
     let tmp5 = tmp4.sqrt();
     let tmp6 = M / tmp3;
     let tmp7 = tmp5 * tmp6;
-    let tmp8 = x * tmp5 + y * a;
+    let tmp8 = ::kernels::lanes::fma(y, a, x * tmp5);
     let tmp9 = 1.0 / (tmp1 + tmp4);
     let tmp10 = tmp8 * tmp9;
     let tmp11 = tmp7 * tmp10;
-    let tmp12 = y * tmp5 - x * a;
+    let tmp12 = ::kernels::lanes::fma(-x, a, y * tmp5);
     let tmp13 = tmp9 * tmp12;
     let tmp14 = tmp7 * tmp13;
     let tmp15 = z * tmp6;
@@ -39,8 +39,8 @@ pub fn metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
     let tmp18 = tmp13 * tmp15;
     [
         [tmp7 - 1.0, tmp11, tmp14, tmp15],
-        [tmp11, 1.0 + tmp7 * (tmp10 * tmp10), tmp16, tmp17],
-        [tmp14, tmp16, 1.0 + tmp7 * (tmp13 * tmp13), tmp18],
+        [tmp11, ::kernels::lanes::fma(tmp7, tmp10 * tmp10, 1.0), tmp16, tmp17],
+        [tmp14, tmp16, ::kernels::lanes::fma(tmp7, tmp13 * tmp13, 1.0), tmp18],
         [tmp15, tmp17, tmp18, 1.0 + tmp0 * tmp6 / tmp5],
     ]
 }
@@ -52,17 +52,17 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
     let [t, x, y, z] = *x;
     let tmp0 = z * z;
     let tmp1 = a * a;
-    let tmp2 = tmp0 + (x * x + y * y) - tmp1;
-    let tmp3 = (tmp0 * tmp1 + tmp2 * tmp2 * 0.25).sqrt();
-    let tmp4 = tmp3 + tmp2 * 0.5;
+    let tmp2 = tmp0 + ::kernels::lanes::fma(y, y, x * x) - tmp1;
+    let tmp3 = ::kernels::lanes::fma(tmp2 * tmp2, 0.25, tmp0 * tmp1).sqrt();
+    let tmp4 = ::kernels::lanes::fma(tmp2, 0.5, tmp3);
     let tmp5 = tmp4.sqrt();
     let tmp6 = M / tmp3;
     let tmp7 = tmp5 * tmp6;
-    let tmp8 = x * tmp5 + y * a;
+    let tmp8 = ::kernels::lanes::fma(y, a, x * tmp5);
     let tmp9 = 1.0 / (tmp1 + tmp4);
     let tmp10 = tmp8 * tmp9;
     let tmp11 = tmp7 * tmp10;
-    let tmp12 = y * tmp5 - x * a;
+    let tmp12 = ::kernels::lanes::fma(-x, a, y * tmp5);
     let tmp13 = tmp9 * tmp12;
     let tmp14 = tmp7 * tmp13;
     let tmp15 = z * tmp6;
@@ -71,8 +71,8 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrParams) -> [[f64; 4]; 4] {
     let tmp18 = -(tmp13 * tmp15);
     [
         [-(tmp7 + 1.0), tmp11, tmp14, tmp15],
-        [tmp11, 1.0 - tmp7 * (tmp10 * tmp10), tmp16, tmp17],
-        [tmp14, tmp16, 1.0 - tmp7 * (tmp13 * tmp13), tmp18],
+        [tmp11, ::kernels::lanes::fma(-tmp7, tmp10 * tmp10, 1.0), tmp16, tmp17],
+        [tmp14, tmp16, ::kernels::lanes::fma(-tmp7, tmp13 * tmp13, 1.0), tmp18],
         [tmp15, tmp17, tmp18, 1.0 - tmp0 * tmp6 / tmp5],
     ]
 }
@@ -87,12 +87,12 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 
     let tmp2 = z * z;
     let tmp3 = a * a;
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
-    let tmp5 = tmp2 * tmp3 + tmp4 * tmp4 * 0.25;
+    let tmp5 = ::kernels::lanes::fma(tmp4 * tmp4, 0.25, tmp2 * tmp3);
     let tmp6 = tmp5.sqrt();
     let tmp7 = 1.0 / tmp6;
-    let tmp8 = tmp6 + tmp4 * 0.5;
+    let tmp8 = ::kernels::lanes::fma(tmp4, 0.5, tmp6);
     let tmp9 = tmp7 * tmp8;
-    let tmp10 = 1.0 - tmp9 * 0.6666666666666666;
+    let tmp10 = ::kernels::lanes::fma(-tmp9, 0.6666666666666666, 1.0);
     let tmp11 = tmp7 * tmp7;
     let tmp12 = M * tmp11;
     let tmp13 = tmp8.sqrt();
@@ -100,89 +100,152 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 
     let tmp15 = tmp14 * (tmp10 * tmp12);
     let tmp16 = tmp3 + tmp8;
     let tmp17 = 1.0 / tmp16;
-    let tmp18 = tmp13 * (1.0 + 0.5 * (tmp0 * tmp7));
+    let tmp18 = tmp13 * ::kernels::lanes::fma(0.5, tmp0 * tmp7, 1.0);
     let tmp19 = tmp7 * tmp18;
     let tmp20 = 1.0 / tmp13;
     let tmp21 = tmp20 * tmp20;
     let tmp22 = 1.0 / (tmp16 * (tmp5 * tmp21));
-    let tmp23 = tmp14 + y * a;
+    let tmp23 = ::kernels::lanes::fma(y, a, tmp14);
     let tmp24 = x * tmp23;
     let tmp25 = M * tmp13;
-    let tmp26 = (tmp19 - tmp22 * tmp24) * tmp25;
+    let tmp26 = ::kernels::lanes::fma(-tmp22, tmp24, tmp19) * tmp25;
     let tmp27 = tmp15 * tmp23;
-    let tmp28 = tmp17 * (tmp26 + 1.5 * tmp27);
-    let tmp29 = y * tmp13 - x * a;
+    let tmp28 = tmp17 * ::kernels::lanes::fma(1.5, tmp27, tmp26);
+    let tmp29 = ::kernels::lanes::fma(-x, a, y * tmp13);
     let tmp30 = x * tmp29;
     let tmp31 = tmp22 * tmp30;
     let tmp32 = 0.5 * (tmp14 * (y * tmp7));
     let tmp33 = tmp7 * (a - tmp32);
     let tmp34 = tmp25 * (tmp31 + tmp33);
     let tmp35 = tmp15 * tmp29;
-    let tmp36 = -(tmp17 * (tmp34 - 1.5 * tmp35));
+    let tmp36 = -(tmp17 * ::kernels::lanes::fma(-1.5, tmp35, tmp34));
     let tmp37 = x * tmp12;
     let tmp38 = tmp15 * tmp20;
-    let tmp39 = -(0.5 * (z * (tmp37 - tmp38 * 3.0)));
+    let tmp39 = -(0.5 * (z * ::kernels::lanes::fma(-tmp38, 3.0, tmp37)));
     let tmp40 = tmp17 * tmp17;
     let tmp41 = tmp23 * tmp40;
     let tmp42 = tmp7 * tmp29;
     let tmp43 = tmp23 * tmp29;
     let tmp44 = tmp40
-        * (tmp25 * (tmp18 * tmp42 - tmp23 * (tmp33 + tmp31 * 2.0))
-            + 1.5 * (tmp15 * tmp43));
-    let tmp45 = tmp11 * (0.5 + tmp8 * tmp17);
+        * ::kernels::lanes::fma(
+            1.5,
+            tmp15 * tmp43,
+            tmp25
+                * ::kernels::lanes::fma(
+                    -tmp23,
+                    ::kernels::lanes::fma(tmp31, 2.0, tmp33),
+                    tmp18 * tmp42,
+                ),
+        );
+    let tmp45 = tmp11 * ::kernels::lanes::fma(tmp8, tmp17, 0.5);
     let tmp46 = z * tmp17;
-    let tmp47 = (M * (tmp19 - tmp24 * tmp45) + 1.5 * (tmp23 * tmp38)) * tmp46;
+    let tmp47 = ::kernels::lanes::fma(
+        1.5,
+        tmp23 * tmp38,
+        M * ::kernels::lanes::fma(-tmp24, tmp45, tmp19),
+    ) * tmp46;
     let tmp48 = tmp29 * tmp40;
-    let tmp49 = tmp46 * (1.5 * (tmp29 * tmp38) - M * (tmp33 + tmp30 * tmp45));
+    let tmp49 = tmp46
+        * ::kernels::lanes::fma(
+            -M,
+            ::kernels::lanes::fma(tmp30, tmp45, tmp33),
+            1.5 * (tmp29 * tmp38),
+        );
     let tmp50 = tmp2 * tmp20;
     let tmp51 = y * tmp12;
     let tmp52 = tmp51 * (tmp10 * tmp13);
     let tmp53 = a + tmp32;
     let tmp54 = tmp7 * tmp53;
     let tmp55 = y * tmp23;
-    let tmp56 = tmp25 * (tmp54 - tmp22 * tmp55);
+    let tmp56 = tmp25 * ::kernels::lanes::fma(-tmp22, tmp55, tmp54);
     let tmp57 = tmp23 * tmp52;
-    let tmp58 = tmp17 * (tmp56 + 1.5 * tmp57);
+    let tmp58 = tmp17 * ::kernels::lanes::fma(1.5, tmp57, tmp56);
     let tmp59 = y * tmp29;
     let tmp60 = tmp22 * tmp59;
-    let tmp61 = (1.0 + 0.5 * (tmp1 * tmp7)) * (tmp7 * tmp13);
+    let tmp61 = ::kernels::lanes::fma(0.5, tmp1 * tmp7, 1.0) * (tmp7 * tmp13);
     let tmp62 = tmp25 * (tmp60 - tmp61);
     let tmp63 = tmp29 * tmp52;
-    let tmp64 = -(tmp17 * (tmp62 - 1.5 * tmp63));
+    let tmp64 = -(tmp17 * ::kernels::lanes::fma(-1.5, tmp63, tmp62));
     let tmp65 = tmp20 * tmp52;
-    let tmp66 = -(0.5 * (z * (tmp51 - 3.0 * tmp65)));
+    let tmp66 = -(0.5 * (z * ::kernels::lanes::fma(-3.0, tmp65, tmp51)));
     let tmp67 = tmp40
-        * (tmp25 * (tmp42 * tmp53 - tmp23 * (2.0 * tmp60 - tmp61))
-            + 1.5 * (tmp43 * tmp52));
-    let tmp68 = tmp46 * (M * (tmp54 - tmp45 * tmp55) + 1.5 * (tmp23 * tmp65));
-    let tmp69 = tmp46 * (M * (tmp61 - tmp45 * tmp59) + 1.5 * (tmp29 * tmp65));
+        * ::kernels::lanes::fma(
+            1.5,
+            tmp43 * tmp52,
+            tmp25
+                * ::kernels::lanes::fma(
+                    -tmp23,
+                    ::kernels::lanes::fma(2.0, tmp60, -tmp61),
+                    tmp42 * tmp53,
+                ),
+        );
+    let tmp68 = tmp46
+        * ::kernels::lanes::fma(
+            1.5,
+            tmp23 * tmp65,
+            M * ::kernels::lanes::fma(-tmp45, tmp55, tmp54),
+        );
+    let tmp69 = tmp46
+        * ::kernels::lanes::fma(
+            1.5,
+            tmp29 * tmp65,
+            M * ::kernels::lanes::fma(-tmp45, tmp59, tmp61),
+        );
     let tmp70 = z * tmp16;
-    let tmp71 = ((z * tmp3 + tmp9 * tmp70) * 1.3333333333333333 - 2.0 * tmp70)
-        * (tmp12 * tmp20);
+    let tmp71 = ::kernels::lanes::fma(
+        -2.0,
+        tmp70,
+        ::kernels::lanes::fma(tmp9, tmp70, z * tmp3) * 1.3333333333333333,
+    ) * (tmp12 * tmp20);
     let tmp72 = tmp13 * tmp17;
     let tmp73 = tmp23 * tmp72;
     let tmp74 = tmp12 * tmp70;
     let tmp75 = 0.75 * (tmp23 * tmp71);
-    let tmp76 = -(tmp17 * (tmp75 - (x * 0.5 - tmp73) * tmp74));
+    let tmp76 = -(tmp17
+        * ::kernels::lanes::fma(-::kernels::lanes::fma(x, 0.5, -tmp73), tmp74, tmp75));
     let tmp77 = tmp29 * tmp71;
     let tmp78 = tmp29 * tmp72;
-    let tmp79 = tmp74 * (y * 0.5 - tmp78);
-    let tmp80 = -(tmp17 * (0.75 * tmp77 - tmp79));
+    let tmp79 = tmp74 * ::kernels::lanes::fma(y, 0.5, -tmp78);
+    let tmp80 = -(tmp17 * ::kernels::lanes::fma(0.75, tmp77, -tmp79));
     let tmp81 = tmp70 * (z * tmp11);
-    let tmp82 = M * (tmp7 - 0.5 * (tmp21 * tmp81));
+    let tmp82 = M * ::kernels::lanes::fma(-0.5, tmp21 * tmp81, tmp7);
     let tmp83 = z * tmp20;
     let tmp84 = tmp71 * tmp83;
-    let tmp85 = tmp82 - 0.75 * tmp84;
+    let tmp85 = ::kernels::lanes::fma(-0.75, tmp84, tmp82);
     let tmp86 = -(tmp40
-        * (0.75 * (tmp43 * tmp71)
-            - 0.5 * (tmp74 * (tmp30 + tmp23 * (y - tmp78 * 4.0)))));
-    let tmp87 = tmp21 + tmp17 * 2.0;
+        * ::kernels::lanes::fma(
+            -0.5,
+            tmp74
+                * ::kernels::lanes::fma(
+                    tmp23,
+                    ::kernels::lanes::fma(-tmp78, 4.0, y),
+                    tmp30,
+                ),
+            0.75 * (tmp43 * tmp71),
+        ));
+    let tmp87 = ::kernels::lanes::fma(tmp17, 2.0, tmp21);
     let tmp88 = tmp17
-        * (M * (tmp7 * tmp23 + 0.5 * (tmp81 * (x * tmp20 - tmp23 * tmp87)))
-            - 0.75 * (tmp23 * tmp84));
+        * ::kernels::lanes::fma(
+            -0.75,
+            tmp23 * tmp84,
+            M
+                * ::kernels::lanes::fma(
+                    0.5,
+                    tmp81 * ::kernels::lanes::fma(-tmp23, tmp87, x * tmp20),
+                    tmp7 * tmp23,
+                ),
+        );
     let tmp89 = tmp17
-        * (M * (tmp42 + 0.5 * (tmp81 * (y * tmp20 - tmp29 * tmp87)))
-            - 0.75 * (tmp29 * tmp84));
+        * ::kernels::lanes::fma(
+            -0.75,
+            tmp29 * tmp84,
+            M
+                * ::kernels::lanes::fma(
+                    0.5,
+                    tmp81 * ::kernels::lanes::fma(-tmp29, tmp87, y * tmp20),
+                    tmp42,
+                ),
+        );
     [
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -192,21 +255,61 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 
         ],
         [
             [tmp15 * 1.5, tmp28, tmp36, tmp39],
-            [tmp28, (tmp26 + tmp27 * 0.75) * tmp41 * 2.0, tmp44, tmp47],
-            [tmp36, tmp44, -(2.0 * ((tmp34 - tmp35 * 0.75) * tmp48)), tmp49],
-            [tmp39, tmp47, tmp49, -((tmp37 - 1.5 * tmp38) * tmp50)],
+            [
+                tmp28,
+                ::kernels::lanes::fma(tmp27, 0.75, tmp26) * tmp41 * 2.0,
+                tmp44,
+                tmp47,
+            ],
+            [
+                tmp36,
+                tmp44,
+                -(2.0 * (::kernels::lanes::fma(-tmp35, 0.75, tmp34) * tmp48)),
+                tmp49,
+            ],
+            [tmp39, tmp47, tmp49, -(::kernels::lanes::fma(-1.5, tmp38, tmp37) * tmp50)],
         ],
         [
             [1.5 * tmp52, tmp58, tmp64, tmp66],
-            [tmp58, 2.0 * (tmp41 * (tmp56 + 0.75 * tmp57)), tmp67, tmp68],
-            [tmp64, tmp67, -(2.0 * (tmp48 * (tmp62 - 0.75 * tmp63))), tmp69],
-            [tmp66, tmp68, tmp69, -(tmp50 * (tmp51 - 1.5 * tmp65))],
+            [
+                tmp58,
+                2.0 * (tmp41 * ::kernels::lanes::fma(0.75, tmp57, tmp56)),
+                tmp67,
+                tmp68,
+            ],
+            [
+                tmp64,
+                tmp67,
+                -(2.0 * (tmp48 * ::kernels::lanes::fma(-0.75, tmp63, tmp62))),
+                tmp69,
+            ],
+            [tmp66, tmp68, tmp69, -(tmp50 * ::kernels::lanes::fma(-1.5, tmp65, tmp51))],
         ],
         [
             [-(0.75 * tmp71), tmp76, tmp80, tmp85],
-            [tmp76, -(tmp41 * (tmp75 - tmp74 * (x - 2.0 * tmp73))), tmp86, tmp88],
-            [tmp80, tmp86, -(2.0 * (tmp48 * (tmp77 * 0.375 - tmp79))), tmp89],
-            [tmp85, tmp88, tmp89, 2.0 * (tmp83 * (tmp82 - tmp84 * 0.375))],
+            [
+                tmp76,
+                -(tmp41
+                    * ::kernels::lanes::fma(
+                        -tmp74,
+                        ::kernels::lanes::fma(-2.0, tmp73, x),
+                        tmp75,
+                    )),
+                tmp86,
+                tmp88,
+            ],
+            [
+                tmp80,
+                tmp86,
+                -(2.0 * (tmp48 * ::kernels::lanes::fma(tmp77, 0.375, -tmp79))),
+                tmp89,
+            ],
+            [
+                tmp85,
+                tmp88,
+                tmp89,
+                2.0 * (tmp83 * ::kernels::lanes::fma(-tmp84, 0.375, tmp82)),
+            ],
         ],
     ]
 }
@@ -221,33 +324,36 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let tmp2 = y * y;
     let tmp3 = z * z;
     let tmp4 = tmp3 + (tmp1 + tmp2) - tmp0;
-    let tmp5 = tmp0 * tmp3 + tmp4 * tmp4 * 0.25;
+    let tmp5 = ::kernels::lanes::fma(tmp4 * tmp4, 0.25, tmp0 * tmp3);
     let tmp6 = tmp5.sqrt();
-    let tmp7 = tmp6 + tmp4 * 0.5;
+    let tmp7 = ::kernels::lanes::fma(tmp4, 0.5, tmp6);
     let tmp8 = tmp0 + tmp7;
     let tmp9 = 1.0 / tmp8;
     let tmp10 = tmp7.sqrt();
     let tmp11 = x * tmp10;
-    let tmp12 = tmp11 + a * y;
+    let tmp12 = ::kernels::lanes::fma(a, y, tmp11);
     let tmp13 = 1.0 / tmp6;
     let tmp14 = tmp7 * tmp13;
-    let tmp15 = 1.0 - tmp14 * 0.6666666666666666;
+    let tmp15 = ::kernels::lanes::fma(-tmp14, 0.6666666666666666, 1.0);
     let tmp16 = tmp13 * tmp13;
     let tmp17 = M * tmp16;
     let tmp18 = tmp17 * (tmp11 * tmp15);
     let tmp19 = tmp12 * tmp18;
-    let tmp20 = y * tmp10 - a * x;
+    let tmp20 = ::kernels::lanes::fma(-a, x, y * tmp10);
     let tmp21 = y * tmp17;
     let tmp22 = tmp21 * (tmp10 * tmp15);
     let tmp23 = tmp20 * tmp22;
     let tmp24 = 1.0 / tmp10;
     let tmp25 = z * tmp8;
-    let tmp26 = ((tmp0 * z + tmp14 * tmp25) * 1.3333333333333333 - tmp25 * 2.0)
-        * (tmp17 * tmp24);
+    let tmp26 = ::kernels::lanes::fma(
+        -tmp25,
+        2.0,
+        ::kernels::lanes::fma(tmp14, tmp25, tmp0 * z) * 1.3333333333333333,
+    ) * (tmp17 * tmp24);
     let tmp27 = z * tmp24;
     let tmp28 = tmp26 * tmp27;
     let tmp29 = tmp28 * 0.375;
-    let tmp30 = tmp9 * ((tmp19 + tmp23) * 0.75) - tmp29;
+    let tmp30 = ::kernels::lanes::fma(tmp9, (tmp19 + tmp23) * 0.75, -tmp29);
     let tmp31 = tmp13 * M;
     let tmp32 = tmp10 * tmp31;
     let tmp33 = tmp12 * tmp26;
@@ -259,7 +365,11 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let tmp39 = tmp37 * tmp38;
     let tmp40 = tmp18 * tmp27 * 1.5;
     let tmp41 = 0.75 * (tmp9 * tmp33);
-    let tmp42 = tmp40 + tmp41 - tmp17 * (0.5 * (x * tmp35) - tmp39);
+    let tmp42 = ::kernels::lanes::fma(
+        -tmp17,
+        ::kernels::lanes::fma(0.5, x * tmp35, -tmp39),
+        tmp40 + tmp41,
+    );
     let tmp43 = x * tmp20;
     let tmp44 = y * tmp12;
     let tmp45 = tmp43 - tmp44;
@@ -274,172 +384,359 @@ pub fn christoffel(x: &[f64; 4], params: &KerrParams) -> [[[f64; 4]; 4]; 4] {
     let tmp54 = tmp18 * tmp20;
     let tmp55 = tmp12 * tmp22;
     let tmp56 = tmp9
-        * (0.5 * ((tmp45 * tmp48 + tmp13 * tmp52) * tmp53) + 0.75 * (tmp55 - tmp54));
+        * ::kernels::lanes::fma(
+            0.75,
+            tmp55 - tmp54,
+            0.5 * (::kernels::lanes::fma(tmp13, tmp52, tmp45 * tmp48) * tmp53),
+        );
     let tmp57 = tmp9 * tmp20;
     let tmp58 = tmp18 * 0.75;
-    let tmp59 = tmp56 * tmp57 + tmp58 - 0.5 * (tmp27 * tmp42);
-    let tmp60 = -(tmp58 + tmp32 * tmp59);
+    let tmp59 = ::kernels::lanes::fma(
+        -0.5,
+        tmp27 * tmp42,
+        ::kernels::lanes::fma(tmp56, tmp57, tmp58),
+    );
+    let tmp60 = -::kernels::lanes::fma(tmp32, tmp59, tmp58);
     let tmp61 = tmp20 * tmp36;
     let tmp62 = tmp38 * tmp61;
     let tmp63 = 1.5 * (tmp22 * tmp27);
     let tmp64 = 0.75 * (tmp26 * tmp57);
-    let tmp65 = tmp63 + tmp64 - tmp17 * (0.5 * (y * tmp35) - tmp62);
+    let tmp65 = ::kernels::lanes::fma(
+        -tmp17,
+        ::kernels::lanes::fma(0.5, y * tmp35, -tmp62),
+        tmp63 + tmp64,
+    );
     let tmp66 = tmp22 * 0.75;
-    let tmp67 = tmp66 - tmp56 * (tmp9 * tmp12) - 0.5 * (tmp27 * tmp65);
-    let tmp68 = -(tmp66 + tmp32 * tmp67);
+    let tmp67 = ::kernels::lanes::fma(
+        -0.5,
+        tmp27 * tmp65,
+        ::kernels::lanes::fma(-tmp56, tmp9 * tmp12, tmp66),
+    );
+    let tmp68 = -::kernels::lanes::fma(tmp32, tmp67, tmp66);
     let tmp69 = tmp26 * 0.375;
-    let tmp70 = tmp69 - 0.5 * (tmp9 * (tmp12 * tmp42 + tmp20 * tmp65));
-    let tmp71 = tmp69 + tmp32 * tmp70;
+    let tmp70 = ::kernels::lanes::fma(
+        -0.5,
+        tmp9 * ::kernels::lanes::fma(tmp20, tmp65, tmp12 * tmp42),
+        tmp69,
+    );
+    let tmp71 = ::kernels::lanes::fma(tmp32, tmp70, tmp69);
     let tmp72 = tmp17 * tmp25;
-    let tmp73 = tmp37 * ((x * 0.5 - tmp12 * (tmp9 * tmp10)) * tmp72 - 0.375 * tmp33);
-    let tmp74 = tmp10 * (1.0 + 0.5 * (tmp1 * tmp13));
+    let tmp73 = tmp37
+        * ::kernels::lanes::fma(
+            -0.375,
+            tmp33,
+            ::kernels::lanes::fma(-tmp12, tmp9 * tmp10, x * 0.5) * tmp72,
+        );
+    let tmp74 = tmp10 * ::kernels::lanes::fma(0.5, tmp1 * tmp13, 1.0);
     let tmp75 = tmp13 * tmp74;
     let tmp76 = x * tmp12;
-    let tmp77 = tmp16 * (0.5 + tmp7 * tmp9);
+    let tmp77 = tmp16 * ::kernels::lanes::fma(tmp7, tmp9, 0.5);
     let tmp78 = z * tmp9;
-    let tmp79 = 2.0 * tmp73
-        - (2.0 * (M * (tmp75 - tmp76 * tmp77)) + tmp19 * tmp24 * 3.0) * tmp78;
-    let tmp80 = tmp53 * (tmp48 * tmp76 - tmp75);
+    let tmp79 = ::kernels::lanes::fma(
+        -::kernels::lanes::fma(
+            tmp19 * tmp24,
+            3.0,
+            2.0 * (M * ::kernels::lanes::fma(-tmp76, tmp77, tmp75)),
+        ),
+        tmp78,
+        2.0 * tmp73,
+    );
+    let tmp80 = tmp53 * ::kernels::lanes::fma(tmp48, tmp76, -tmp75);
     let tmp81 = tmp19 * 0.75;
-    let tmp82 = tmp37 * (tmp53 * (tmp13 * tmp51 - tmp44 * tmp48) + 0.75 * tmp55);
+    let tmp82 = tmp37
+        * ::kernels::lanes::fma(
+            0.75,
+            tmp55,
+            tmp53 * ::kernels::lanes::fma(-tmp44, tmp48, tmp13 * tmp51),
+        );
     let tmp83 = tmp13 * tmp20;
     let tmp84 = 1.0 / (tmp47 * (tmp8 * (1.0 / tmp20)));
     let tmp85 = x * tmp84;
     let tmp86 = tmp13 * tmp50;
-    let tmp87 = 2.0 * tmp82
-        - tmp36
-            * (2.0 * (tmp53 * (tmp74 * tmp83 - tmp12 * (tmp86 + 2.0 * tmp85)))
-                + 3.0 * (tmp19 * tmp20));
+    let tmp87 = ::kernels::lanes::fma(
+        -tmp36,
+        ::kernels::lanes::fma(
+            3.0,
+            tmp19 * tmp20,
+            2.0
+                * (tmp53
+                    * ::kernels::lanes::fma(
+                        -tmp12,
+                        ::kernels::lanes::fma(2.0, tmp85, tmp86),
+                        tmp74 * tmp83,
+                    )),
+        ),
+        2.0 * tmp82,
+    );
     let tmp88 = tmp37 * (tmp81 - tmp80);
-    let tmp89 = 2.0 * (tmp9 * (tmp81 - 0.5 * tmp80));
-    let tmp90 = tmp9 * (tmp12 * tmp88 - 0.5 * (tmp20 * tmp87)) - 0.5 * (tmp27 * tmp79)
-        - tmp89;
+    let tmp89 = 2.0 * (tmp9 * ::kernels::lanes::fma(-0.5, tmp80, tmp81));
+    let tmp90 = ::kernels::lanes::fma(
+        -0.5,
+        tmp27 * tmp79,
+        tmp9 * ::kernels::lanes::fma(-0.5, tmp20 * tmp87, tmp12 * tmp88),
+    ) - tmp89;
     let tmp91 = tmp43 + tmp44;
     let tmp92 = tmp51 - tmp50;
     let tmp93 = 0.75 * (tmp54 + tmp55);
-    let tmp94 = tmp9 * (0.5 * (tmp53 * (tmp48 * tmp91 - tmp13 * tmp92)) - tmp93);
+    let tmp94 = tmp9
+        * ::kernels::lanes::fma(
+            0.5,
+            tmp53 * ::kernels::lanes::fma(-tmp13, tmp92, tmp48 * tmp91),
+            -tmp93,
+        );
     let tmp95 = z * tmp7;
     let tmp96 = 0.5 * tmp25;
     let tmp97 = tmp95 + tmp96;
     let tmp98 = 2.0 * (tmp38 * tmp57);
-    let tmp99 = tmp12 * (y * tmp97 - tmp98);
+    let tmp99 = tmp12 * ::kernels::lanes::fma(y, tmp97, -tmp98);
     let tmp100 = tmp43 * tmp97;
     let tmp101 = z * tmp13;
     let tmp102 = 0.375 * (tmp33 * tmp57);
     let tmp103 = tmp9
-        * (0.5
-            * (M
-                * (tmp16 * (tmp9 * (tmp99 + tmp100) + 0.5 * (z * tmp91))
-                    - tmp92 * tmp101)) - tmp27 * tmp93 - tmp102);
-    let tmp104 = tmp61 * (tmp53 * (tmp85 + tmp86) - 0.75 * tmp54);
-    let tmp105 = tmp27 * tmp103 - tmp94 - tmp9 * (tmp12 * tmp82 - tmp20 * tmp104);
-    let tmp106 = tmp94 - tmp32 * tmp105;
+        * (::kernels::lanes::fma(
+            -tmp27,
+            tmp93,
+            0.5
+                * (M
+                    * ::kernels::lanes::fma(
+                        -tmp92,
+                        tmp101,
+                        tmp16
+                            * ::kernels::lanes::fma(
+                                0.5,
+                                z * tmp91,
+                                tmp9 * (tmp99 + tmp100),
+                            ),
+                    )),
+        ) - tmp102);
+    let tmp104 = tmp61 * ::kernels::lanes::fma(-0.75, tmp54, tmp53 * (tmp85 + tmp86));
+    let tmp105 = ::kernels::lanes::fma(
+        -tmp9,
+        ::kernels::lanes::fma(-tmp20, tmp104, tmp12 * tmp82),
+        ::kernels::lanes::fma(tmp27, tmp103, -tmp94),
+    );
+    let tmp106 = ::kernels::lanes::fma(-tmp32, tmp105, tmp94);
     let tmp107 = z - tmp34;
-    let tmp108 = tmp40 - tmp17 * (tmp39 + 0.5 * (x * tmp107)) - tmp41;
+    let tmp108 = ::kernels::lanes::fma(
+        -tmp17,
+        ::kernels::lanes::fma(0.5, x * tmp107, tmp39),
+        tmp40,
+    ) - tmp41;
     let tmp109 = tmp3 * tmp24;
-    let tmp110 = (x * tmp17 - 1.5 * (tmp18 * tmp24)) * tmp109;
+    let tmp110 = ::kernels::lanes::fma(-1.5, tmp18 * tmp24, x * tmp17) * tmp109;
     let tmp111 = tmp96 - tmp95;
     let tmp112 = 0.5 * (z * tmp45);
     let tmp113 = tmp52 * tmp101;
     let tmp114 = tmp27 * (0.75 * (tmp54 - tmp55));
     let tmp115 = tmp9
-        * (tmp114
-            + 0.5 * (M * (tmp16 * (tmp9 * (tmp99 + tmp43 * tmp111) - tmp112) - tmp113))
-            - tmp102);
-    let tmp116 = 0.5 * (tmp108 + tmp27 * tmp110)
-        - tmp9 * (tmp12 * tmp73 + tmp20 * tmp115);
-    let tmp117 = -(tmp32 * tmp116 + 0.5 * tmp108);
-    let tmp118 = tmp61 * (0.375 * (tmp20 * tmp26) - tmp72 * (y * 0.5 - tmp10 * tmp57));
-    let tmp119 = (1.0 + 0.5 * (tmp2 * tmp13)) * (tmp10 * tmp13);
-    let tmp120 = tmp78
-        * (2.0 * (M * (tmp119 - tmp77 * (y * tmp20))) + 3.0 * (tmp23 * tmp24))
-        + 2.0 * tmp118;
+        * (::kernels::lanes::fma(
+            0.5,
+            M
+                * ::kernels::lanes::fma(
+                    tmp16,
+                    ::kernels::lanes::fma(
+                        tmp9,
+                        ::kernels::lanes::fma(tmp43, tmp111, tmp99),
+                        -tmp112,
+                    ),
+                    -tmp113,
+                ),
+            tmp114,
+        ) - tmp102);
+    let tmp116 = ::kernels::lanes::fma(
+        -tmp9,
+        ::kernels::lanes::fma(tmp20, tmp115, tmp12 * tmp73),
+        0.5 * ::kernels::lanes::fma(tmp27, tmp110, tmp108),
+    );
+    let tmp117 = -::kernels::lanes::fma(0.5, tmp108, tmp32 * tmp116);
+    let tmp118 = tmp61
+        * ::kernels::lanes::fma(
+            -tmp72,
+            ::kernels::lanes::fma(-tmp10, tmp57, y * 0.5),
+            0.375 * (tmp20 * tmp26),
+        );
+    let tmp119 = ::kernels::lanes::fma(0.5, tmp2 * tmp13, 1.0) * (tmp10 * tmp13);
+    let tmp120 = ::kernels::lanes::fma(
+        2.0,
+        tmp118,
+        tmp78
+            * ::kernels::lanes::fma(
+                3.0,
+                tmp23 * tmp24,
+                2.0 * (M * ::kernels::lanes::fma(-tmp77, y * tmp20, tmp119)),
+            ),
+    );
     let tmp121 = y * tmp84;
     let tmp122 = tmp53 * (tmp121 - tmp119);
     let tmp123 = tmp23 * 0.75;
-    let tmp124 = tmp36
-        * (2.0 * (tmp53 * (tmp51 * tmp83 - tmp12 * (2.0 * tmp121 - tmp119)))
-            + 3.0 * (tmp12 * tmp23)) + 2.0 * tmp104;
+    let tmp124 = ::kernels::lanes::fma(
+        2.0,
+        tmp104,
+        tmp36
+            * ::kernels::lanes::fma(
+                3.0,
+                tmp12 * tmp23,
+                2.0
+                    * (tmp53
+                        * ::kernels::lanes::fma(
+                            -tmp12,
+                            ::kernels::lanes::fma(2.0, tmp121, -tmp119),
+                            tmp51 * tmp83,
+                        )),
+            ),
+    );
     let tmp125 = tmp61 * (tmp122 - tmp123);
-    let tmp126 = 2.0 * (tmp9 * (0.5 * tmp122 - tmp123));
+    let tmp126 = 2.0 * (tmp9 * ::kernels::lanes::fma(0.5, tmp122, -tmp123));
     let tmp127 = tmp126
-        + (tmp9 * (0.5 * (tmp12 * tmp124) - tmp20 * tmp125) + 0.5 * (tmp27 * tmp120));
-    let tmp128 = tmp63 - tmp17 * (tmp62 + 0.5 * (y * tmp107)) - tmp64;
-    let tmp129 = tmp109 * (tmp21 - 1.5 * (tmp22 * tmp24));
+        + ::kernels::lanes::fma(
+            0.5,
+            tmp27 * tmp120,
+            tmp9 * ::kernels::lanes::fma(-tmp20, tmp125, 0.5 * (tmp12 * tmp124)),
+        );
+    let tmp128 = ::kernels::lanes::fma(
+        -tmp17,
+        ::kernels::lanes::fma(0.5, y * tmp107, tmp62),
+        tmp63,
+    ) - tmp64;
+    let tmp129 = tmp109 * ::kernels::lanes::fma(-1.5, tmp22 * tmp24, tmp21);
     let tmp130 = tmp9
-        * (tmp102 + tmp114
-            - 0.5
-                * (M
-                    * (tmp113
-                        + tmp16
-                            * (tmp112
-                                + tmp9 * (tmp100 - tmp12 * (tmp98 - y * tmp111))))));
-    let tmp131 = tmp9 * (tmp12 * tmp130 + tmp20 * tmp118)
-        + 0.5 * (tmp128 + tmp27 * tmp129);
-    let tmp132 = -(tmp32 * tmp131 + 0.5 * tmp128);
+        * ::kernels::lanes::fma(
+            -0.5,
+            M
+                * ::kernels::lanes::fma(
+                    tmp16,
+                    ::kernels::lanes::fma(
+                        tmp9,
+                        ::kernels::lanes::fma(
+                            -tmp12,
+                            ::kernels::lanes::fma(-y, tmp111, tmp98),
+                            tmp100,
+                        ),
+                        tmp112,
+                    ),
+                    tmp113,
+                ),
+            tmp102 + tmp114,
+        );
+    let tmp131 = ::kernels::lanes::fma(
+        0.5,
+        ::kernels::lanes::fma(tmp27, tmp129, tmp128),
+        tmp9 * ::kernels::lanes::fma(tmp20, tmp118, tmp12 * tmp130),
+    );
+    let tmp132 = -::kernels::lanes::fma(0.5, tmp128, tmp32 * tmp131);
     let tmp133 = tmp25 * (z * tmp16);
     let tmp134 = tmp46 * tmp133;
-    let tmp135 = tmp28 * 1.5 - M * (tmp13 * 2.0 - tmp134);
-    let tmp136 = tmp46 + tmp9 * 2.0;
-    let tmp137 = tmp110
-        - tmp9
-            * (1.5 * (tmp27 * tmp33)
-                - M * (tmp133 * (x * tmp24 - tmp12 * tmp136) + 2.0 * (tmp12 * tmp13)));
-    let tmp138 = tmp129
-        - tmp9
-            * (1.5 * (tmp20 * tmp28)
-                - M * (tmp133 * (y * tmp24 - tmp20 * tmp136) + 2.0 * tmp83));
-    let tmp139 = tmp27 * (M * (tmp13 - 0.5 * tmp134) - tmp29);
-    let tmp140 = tmp27 * tmp139
-        + 0.5 * (tmp135 + tmp9 * (tmp12 * tmp137 + tmp20 * tmp138));
+    let tmp135 = ::kernels::lanes::fma(
+        -M,
+        ::kernels::lanes::fma(tmp13, 2.0, -tmp134),
+        tmp28 * 1.5,
+    );
+    let tmp136 = ::kernels::lanes::fma(tmp9, 2.0, tmp46);
+    let tmp137 = ::kernels::lanes::fma(
+        -tmp9,
+        ::kernels::lanes::fma(
+            -M,
+            ::kernels::lanes::fma(
+                2.0,
+                tmp12 * tmp13,
+                tmp133 * ::kernels::lanes::fma(-tmp12, tmp136, x * tmp24),
+            ),
+            1.5 * (tmp27 * tmp33),
+        ),
+        tmp110,
+    );
+    let tmp138 = ::kernels::lanes::fma(
+        -tmp9,
+        ::kernels::lanes::fma(
+            -M,
+            ::kernels::lanes::fma(
+                2.0,
+                tmp83,
+                tmp133 * ::kernels::lanes::fma(-tmp20, tmp136, y * tmp24),
+            ),
+            1.5 * (tmp20 * tmp28),
+        ),
+        tmp129,
+    );
+    let tmp139 = tmp27
+        * ::kernels::lanes::fma(M, ::kernels::lanes::fma(-0.5, tmp134, tmp13), -tmp29);
+    let tmp140 = ::kernels::lanes::fma(
+        0.5,
+        ::kernels::lanes::fma(
+            tmp9,
+            ::kernels::lanes::fma(tmp20, tmp138, tmp12 * tmp137),
+            tmp135,
+        ),
+        tmp27 * tmp139,
+    );
     let tmp141 = tmp9 * tmp32;
     let tmp142 = tmp12 * tmp141;
     let tmp143 = tmp59 * tmp142;
-    let tmp144 = tmp56 + tmp67 * tmp142;
+    let tmp144 = ::kernels::lanes::fma(tmp67, tmp142, tmp56);
     let tmp145 = 0.5 * tmp42;
-    let tmp146 = -(tmp70 * tmp142 + tmp145);
-    let tmp147 = tmp82 + tmp105 * tmp142;
-    let tmp148 = tmp73 + tmp116 * tmp142;
-    let tmp149 = -(tmp130 - tmp131 * tmp142);
+    let tmp146 = -::kernels::lanes::fma(tmp70, tmp142, tmp145);
+    let tmp147 = ::kernels::lanes::fma(tmp105, tmp142, tmp82);
+    let tmp148 = ::kernels::lanes::fma(tmp116, tmp142, tmp73);
+    let tmp149 = -::kernels::lanes::fma(-tmp131, tmp142, tmp130);
     let tmp150 = tmp20 * tmp141;
-    let tmp151 = -(tmp56 - tmp59 * tmp150);
+    let tmp151 = -::kernels::lanes::fma(-tmp59, tmp150, tmp56);
     let tmp152 = tmp67 * tmp150;
     let tmp153 = 0.5 * tmp65;
-    let tmp154 = -(tmp70 * tmp150 + tmp153);
-    let tmp155 = -(tmp104 - tmp105 * tmp150);
-    let tmp156 = tmp115 + tmp116 * tmp150;
-    let tmp157 = -(tmp118 - tmp131 * tmp150);
+    let tmp154 = -::kernels::lanes::fma(tmp70, tmp150, tmp153);
+    let tmp155 = -::kernels::lanes::fma(-tmp105, tmp150, tmp104);
+    let tmp156 = ::kernels::lanes::fma(tmp116, tmp150, tmp115);
+    let tmp157 = -::kernels::lanes::fma(-tmp131, tmp150, tmp118);
     let tmp158 = z * tmp31;
-    let tmp159 = tmp145 + tmp59 * tmp158;
-    let tmp160 = tmp153 + tmp67 * tmp158;
+    let tmp159 = ::kernels::lanes::fma(tmp59, tmp158, tmp145);
+    let tmp160 = ::kernels::lanes::fma(tmp67, tmp158, tmp153);
     let tmp161 = -(tmp70 * tmp158);
-    let tmp162 = -(tmp103 - tmp105 * tmp158);
-    let tmp163 = -(0.5 * tmp110 - tmp116 * tmp158);
-    let tmp164 = -(0.5 * tmp129 - tmp131 * tmp158);
+    let tmp162 = -::kernels::lanes::fma(-tmp105, tmp158, tmp103);
+    let tmp163 = -::kernels::lanes::fma(-tmp116, tmp158, 0.5 * tmp110);
+    let tmp164 = -::kernels::lanes::fma(-tmp131, tmp158, 0.5 * tmp129);
     [
         [
             [-(tmp30 * tmp32), tmp60, tmp68, tmp71],
-            [tmp60, tmp32 * tmp90 - tmp89, tmp106, tmp117],
-            [tmp68, tmp106, tmp126 + tmp32 * tmp127, tmp132],
-            [tmp71, tmp117, tmp132, tmp32 * tmp140 + 0.5 * tmp135],
+            [tmp60, ::kernels::lanes::fma(tmp32, tmp90, -tmp89), tmp106, tmp117],
+            [tmp68, tmp106, ::kernels::lanes::fma(tmp32, tmp127, tmp126), tmp132],
+            [tmp71, tmp117, tmp132, ::kernels::lanes::fma(0.5, tmp135, tmp32 * tmp140)],
         ],
         [
-            [-(tmp58 - tmp30 * tmp142), tmp143, tmp144, tmp146],
-            [tmp143, -(tmp90 * tmp142 - tmp88), tmp147, tmp148],
-            [tmp144, tmp147, 0.5 * tmp124 - tmp127 * tmp142, tmp149],
-            [tmp146, tmp148, tmp149, 0.5 * tmp137 - tmp140 * tmp142],
+            [-::kernels::lanes::fma(-tmp30, tmp142, tmp58), tmp143, tmp144, tmp146],
+            [tmp143, -::kernels::lanes::fma(tmp90, tmp142, -tmp88), tmp147, tmp148],
+            [
+                tmp144,
+                tmp147,
+                ::kernels::lanes::fma(-tmp127, tmp142, 0.5 * tmp124),
+                tmp149,
+            ],
+            [
+                tmp146,
+                tmp148,
+                tmp149,
+                ::kernels::lanes::fma(-tmp140, tmp142, 0.5 * tmp137),
+            ],
         ],
         [
-            [-(tmp66 - tmp30 * tmp150), tmp151, tmp152, tmp154],
-            [tmp151, -(tmp90 * tmp150 + 0.5 * tmp87), tmp155, tmp156],
-            [tmp152, tmp155, -(tmp125 + tmp127 * tmp150), tmp157],
-            [tmp154, tmp156, tmp157, 0.5 * tmp138 - tmp140 * tmp150],
+            [-::kernels::lanes::fma(-tmp30, tmp150, tmp66), tmp151, tmp152, tmp154],
+            [tmp151, -::kernels::lanes::fma(0.5, tmp87, tmp90 * tmp150), tmp155, tmp156],
+            [tmp152, tmp155, -::kernels::lanes::fma(tmp127, tmp150, tmp125), tmp157],
+            [
+                tmp154,
+                tmp156,
+                tmp157,
+                ::kernels::lanes::fma(-tmp140, tmp150, 0.5 * tmp138),
+            ],
         ],
         [
-            [tmp69 + tmp30 * tmp158, tmp159, tmp160, tmp161],
-            [tmp159, -(tmp90 * tmp158 + 0.5 * tmp79), tmp162, tmp163],
-            [tmp160, tmp162, 0.5 * tmp120 - tmp127 * tmp158, tmp164],
-            [tmp161, tmp163, tmp164, -(tmp140 * tmp158 - tmp139)],
+            [::kernels::lanes::fma(tmp30, tmp158, tmp69), tmp159, tmp160, tmp161],
+            [tmp159, -::kernels::lanes::fma(0.5, tmp79, tmp90 * tmp158), tmp162, tmp163],
+            [
+                tmp160,
+                tmp162,
+                ::kernels::lanes::fma(-tmp127, tmp158, 0.5 * tmp120),
+                tmp164,
+            ],
+            [tmp161, tmp163, tmp164, -::kernels::lanes::fma(tmp140, tmp158, -tmp139)],
         ],
     ]
 }
@@ -459,15 +756,15 @@ pub fn geodesic_acceleration(
     let tmp2 = y * y;
     let tmp3 = z * z;
     let tmp4 = tmp3 + (tmp1 + tmp2) - tmp0;
-    let tmp5 = (tmp0 * tmp3 + tmp4 * tmp4 * 0.25).sqrt();
-    let tmp6 = tmp5 + tmp4 * 0.5;
+    let tmp5 = ::kernels::lanes::fma(tmp4 * tmp4, 0.25, tmp0 * tmp3).sqrt();
+    let tmp6 = ::kernels::lanes::fma(tmp4, 0.5, tmp5);
     let tmp7 = tmp0 + tmp6;
     let tmp8 = 1.0 / tmp7;
     let tmp9 = 1.0 / tmp5;
     let tmp10 = tmp9 * tmp9;
     let tmp11 = x * tmp10;
     let tmp12 = tmp6.sqrt();
-    let tmp13 = y * tmp12 - a * x;
+    let tmp13 = ::kernels::lanes::fma(-a, x, y * tmp12);
     let tmp14 = tmp6 * tmp8;
     let tmp15 = tmp13 * tmp14;
     let tmp16 = tmp11 * tmp15;
@@ -479,132 +776,303 @@ pub fn geodesic_acceleration(
     let tmp22 = tmp19 * (1.5 - tmp21) * 0.6666666666666666;
     let tmp23 = tmp11 * tmp22;
     let tmp24 = tmp13 * tmp23 * 0.75;
-    let tmp25 = tmp8 * (0.5 * tmp20 - tmp24);
+    let tmp25 = tmp8 * ::kernels::lanes::fma(0.5, tmp20, -tmp24);
     let tmp26 = a + tmp17;
     let tmp27 = tmp9 * tmp26;
     let tmp28 = y * tmp10;
-    let tmp29 = x * tmp12 + a * y;
+    let tmp29 = ::kernels::lanes::fma(a, y, x * tmp12);
     let tmp30 = tmp14 * tmp29;
-    let tmp31 = tmp19 * (tmp27 - tmp28 * tmp30);
+    let tmp31 = tmp19 * ::kernels::lanes::fma(-tmp28, tmp30, tmp27);
     let tmp32 = tmp22 * tmp28;
     let tmp33 = 0.75 * (tmp29 * tmp32);
-    let tmp34 = tmp8 * (0.5 * tmp31 + tmp33);
+    let tmp34 = tmp8 * ::kernels::lanes::fma(0.5, tmp31, tmp33);
     let tmp35 = tmp11 * M;
     let tmp36 = 1.0 / tmp12;
     let tmp37 = tmp23 * tmp36;
     let tmp38 = z * tmp7;
-    let tmp39 = ((tmp0 * z + tmp21 * tmp38) * 1.3333333333333333 - tmp38 * 2.0)
-        * (tmp36 * (tmp10 * M));
+    let tmp39 = ::kernels::lanes::fma(
+        -tmp38,
+        2.0,
+        ::kernels::lanes::fma(tmp21, tmp38, tmp0 * z) * 1.3333333333333333,
+    ) * (tmp36 * (tmp10 * M));
     let tmp40 = tmp8 * tmp29;
     let tmp41 = tmp12 * tmp40;
     let tmp42 = tmp10 * tmp38;
     let tmp43 = M * tmp42;
     let tmp44 = tmp29 * tmp39 * 0.375;
-    let tmp45 = 0.5 * (z * (tmp35 - tmp37 * 3.0));
-    let tmp46 = 2.0 * (tmp8 * (tmp44 - 0.25 * ((x - 2.0 * tmp41) * tmp43)));
-    let tmp47 = 0.5 * (tmp12 * (2.0 + tmp1 * tmp9));
+    let tmp45 = 0.5 * (z * ::kernels::lanes::fma(-tmp37, 3.0, tmp35));
+    let tmp46 = 2.0
+        * (tmp8
+            * ::kernels::lanes::fma(
+                -0.25,
+                ::kernels::lanes::fma(-2.0, tmp41, x) * tmp43,
+                tmp44,
+            ));
+    let tmp47 = 0.5 * (tmp12 * ::kernels::lanes::fma(tmp1, tmp9, 2.0));
     let tmp48 = tmp9 * tmp47;
-    let tmp49 = tmp19 * (tmp48 - tmp11 * tmp30);
+    let tmp49 = tmp19 * ::kernels::lanes::fma(-tmp11, tmp30, tmp48);
     let tmp50 = tmp23 * tmp29;
     let tmp51 = M * tmp28;
     let tmp52 = tmp32 * tmp36;
     let tmp53 = tmp8 * tmp13;
     let tmp54 = tmp12 * tmp53;
-    let tmp55 = tmp43 * (y * 0.5 - tmp54);
+    let tmp55 = tmp43 * ::kernels::lanes::fma(y, 0.5, -tmp54);
     let tmp56 = 0.375 * (tmp13 * tmp39);
-    let tmp57 = 0.5 * (z * (tmp51 - 3.0 * tmp52));
-    let tmp58 = 2.0 * (tmp8 * (tmp56 - 0.5 * tmp55));
+    let tmp57 = 0.5 * (z * ::kernels::lanes::fma(-3.0, tmp52, tmp51));
+    let tmp58 = 2.0 * (tmp8 * ::kernels::lanes::fma(-0.5, tmp55, tmp56));
     let tmp59 = tmp15 * tmp28;
-    let tmp60 = 0.5 * ((2.0 + tmp2 * tmp9) * (tmp9 * tmp12));
+    let tmp60 = 0.5 * (::kernels::lanes::fma(tmp2, tmp9, 2.0) * (tmp9 * tmp12));
     let tmp61 = tmp19 * (tmp59 - tmp60);
     let tmp62 = tmp13 * tmp32;
     let tmp63 = tmp36 * tmp36;
     let tmp64 = z * tmp42;
-    let tmp65 = M * (tmp9 - 0.5 * (tmp63 * tmp64));
+    let tmp65 = M * ::kernels::lanes::fma(-0.5, tmp63 * tmp64, tmp9);
     let tmp66 = z * tmp36;
     let tmp67 = tmp39 * tmp66;
-    let tmp68 = k3 * (k3 * (tmp65 - 0.75 * tmp67) - 0.75 * (tmp39 * k0))
-        + (k1
-            * ((tmp49 + 1.5 * tmp50) * (k1 * tmp8) + k2 * (tmp34 - tmp25) * 2.0
-                - k3 * (tmp45 + tmp46) + 1.5 * (tmp23 * k0))
-            + k2
-                * (1.5 * (tmp32 * k0)
-                    - (k3 * (tmp57 + tmp58) + (tmp61 - 1.5 * tmp62) * (k2 * tmp8))));
+    let tmp68 = ::kernels::lanes::fma(
+        k3,
+        ::kernels::lanes::fma(
+            -0.75,
+            tmp39 * k0,
+            k3 * ::kernels::lanes::fma(-0.75, tmp67, tmp65),
+        ),
+        ::kernels::lanes::fma(
+            k2,
+            ::kernels::lanes::fma(
+                1.5,
+                tmp32 * k0,
+                -::kernels::lanes::fma(
+                    ::kernels::lanes::fma(-1.5, tmp62, tmp61),
+                    k2 * tmp8,
+                    k3 * (tmp57 + tmp58),
+                ),
+            ),
+            k1
+                * ::kernels::lanes::fma(
+                    1.5,
+                    tmp23 * k0,
+                    ::kernels::lanes::fma(
+                        -k3,
+                        tmp45 + tmp46,
+                        ::kernels::lanes::fma(
+                            k2 * (tmp34 - tmp25),
+                            2.0,
+                            ::kernels::lanes::fma(1.5, tmp50, tmp49) * (k1 * tmp8),
+                        ),
+                    ),
+                ),
+        ),
+    );
     let tmp69 = 0.5 + tmp14;
     let tmp70 = tmp13 * tmp69;
     let tmp71 = z * tmp8;
-    let tmp72 = (0.75 * (tmp13 * tmp37) - 0.5 * (M * (tmp18 + tmp11 * tmp70))) * tmp71;
+    let tmp72 = ::kernels::lanes::fma(
+        -0.5,
+        M * ::kernels::lanes::fma(tmp11, tmp70, tmp18),
+        0.75 * (tmp13 * tmp37),
+    ) * tmp71;
     let tmp73 = tmp29 * tmp69;
-    let tmp74 = tmp71 * (0.5 * (M * (tmp27 - tmp28 * tmp73)) + 0.75 * (tmp29 * tmp52));
+    let tmp74 = tmp71
+        * ::kernels::lanes::fma(
+            0.75,
+            tmp29 * tmp52,
+            0.5 * (M * ::kernels::lanes::fma(-tmp28, tmp73, tmp27)),
+        );
     let tmp75 = tmp8 * tmp8;
     let tmp76 = tmp13 * tmp29;
     let tmp77 = tmp75
-        * (0.375 * (tmp39 * tmp76)
-            - 0.25 * (tmp43 * (x * tmp13 + tmp29 * (y - tmp54 * 4.0))));
+        * ::kernels::lanes::fma(
+            -0.25,
+            tmp43
+                * ::kernels::lanes::fma(
+                    tmp29,
+                    ::kernels::lanes::fma(-tmp54, 4.0, y),
+                    x * tmp13,
+                ),
+            0.375 * (tmp39 * tmp76),
+        );
     let tmp78 = tmp74 + tmp77;
     let tmp79 = tmp29 * tmp75;
-    let tmp80 = (tmp44 - tmp43 * (x * 0.5 - tmp41)) * tmp79;
+    let tmp80 = ::kernels::lanes::fma(
+        -tmp43,
+        ::kernels::lanes::fma(x, 0.5, -tmp41),
+        tmp44,
+    ) * tmp79;
     let tmp81 = tmp3 * tmp36;
-    let tmp82 = (tmp35 - 1.5 * tmp37) * tmp81;
+    let tmp82 = ::kernels::lanes::fma(-1.5, tmp37, tmp35) * tmp81;
     let tmp83 = k0 * (tmp45 - tmp46);
     let tmp84 = tmp13 * tmp75;
     let tmp85 = (tmp56 - tmp55) * tmp84;
-    let tmp86 = tmp81 * (tmp51 - 1.5 * tmp52);
+    let tmp86 = tmp81 * ::kernels::lanes::fma(-1.5, tmp52, tmp51);
     let tmp87 = k0 * (tmp57 - tmp58);
     let tmp88 = k0 * k0;
-    let tmp89 = k1
-        * (k1 * (tmp80 + tmp71 * (M * (tmp48 - tmp11 * tmp73) + 1.5 * (tmp29 * tmp37)))
-            + 2.0 * (k2 * (tmp72 + tmp78)) - (k3 * tmp82 + tmp83))
-        + k2
-            * (k2
-                * (tmp85 + tmp71 * (M * (tmp60 - tmp28 * tmp70) + 1.5 * (tmp13 * tmp52)))
-                - (k3 * tmp86 + tmp87))
-        + ((tmp65 - 0.375 * tmp67) * (tmp66 * (k3 * k3)) + 0.375 * (tmp39 * tmp88));
+    let tmp89 = ::kernels::lanes::fma(
+        k2,
+        ::kernels::lanes::fma(
+            k2,
+            ::kernels::lanes::fma(
+                tmp71,
+                ::kernels::lanes::fma(
+                    1.5,
+                    tmp13 * tmp52,
+                    M * ::kernels::lanes::fma(-tmp28, tmp70, tmp60),
+                ),
+                tmp85,
+            ),
+            -::kernels::lanes::fma(k3, tmp86, tmp87),
+        ),
+        k1
+            * (::kernels::lanes::fma(
+                2.0,
+                k2 * (tmp72 + tmp78),
+                k1
+                    * ::kernels::lanes::fma(
+                        tmp71,
+                        ::kernels::lanes::fma(
+                            1.5,
+                            tmp29 * tmp37,
+                            M * ::kernels::lanes::fma(-tmp11, tmp73, tmp48),
+                        ),
+                        tmp80,
+                    ),
+            ) - ::kernels::lanes::fma(k3, tmp82, tmp83)),
+    )
+        + ::kernels::lanes::fma(
+            0.375,
+            tmp39 * tmp88,
+            ::kernels::lanes::fma(-0.375, tmp67, tmp65) * (tmp66 * (k3 * k3)),
+        );
     let tmp90 = tmp84 * (tmp20 - tmp24);
     let tmp91 = tmp9 * tmp13;
     let tmp92 = tmp79 * (tmp31 + tmp33);
     let tmp93 = k0 * (tmp25 + tmp34);
-    let tmp94 = tmp63 + tmp8 * 2.0;
-    let tmp95 = k2
-        * (k2
-            * (tmp90
-                + tmp75
-                    * (tmp19 * (tmp26 * tmp91 - tmp29 * (2.0 * tmp59 - tmp60))
-                        + 1.5 * (tmp32 * tmp76))) + 2.0 * (k3 * (tmp74 - tmp77 - tmp72))
-            + 2.0 * tmp93 + 2.0 * (k1 * tmp92))
-        + k3
-            * (tmp83
-                + k3
-                    * (tmp8
-                        * (M
-                            * (tmp9 * tmp29
-                                + 0.5 * (tmp64 * (x * tmp36 - tmp29 * tmp94)))
-                            - 0.75 * (tmp29 * tmp67)) + 0.5 * tmp82)
-                - 2.0 * (k1 * tmp80))
-        - (0.75 * (tmp23 * tmp88) - (tmp49 + 0.75 * tmp50) * (tmp79 * (k1 * k1)));
-    let tmp96 = k1
-        * (2.0 * (k3 * (tmp72 - tmp78) - tmp93)
-            - k1
-                * (tmp92
-                    - tmp75
-                        * (tmp19 * (tmp47 * tmp91 - tmp29 * (tmp18 + tmp16 * 2.0))
-                            + 1.5 * (tmp23 * tmp76))) - 2.0 * (k2 * tmp90))
-        + k3
-            * (tmp87
-                + k3
-                    * (tmp8
-                        * (M * (tmp91 + 0.5 * (tmp64 * (y * tmp36 - tmp13 * tmp94)))
-                            - 0.75 * (tmp13 * tmp67)) + 0.5 * tmp86)
-                - 2.0 * (k2 * tmp85))
-        - ((tmp61 - 0.75 * tmp62) * (tmp84 * (k2 * k2)) + 0.75 * (tmp32 * tmp88));
+    let tmp94 = ::kernels::lanes::fma(tmp8, 2.0, tmp63);
+    let tmp95 = ::kernels::lanes::fma(
+        k3,
+        ::kernels::lanes::fma(
+            -2.0,
+            k1 * tmp80,
+            ::kernels::lanes::fma(
+                k3,
+                ::kernels::lanes::fma(
+                    0.5,
+                    tmp82,
+                    tmp8
+                        * ::kernels::lanes::fma(
+                            -0.75,
+                            tmp29 * tmp67,
+                            M
+                                * ::kernels::lanes::fma(
+                                    0.5,
+                                    tmp64 * ::kernels::lanes::fma(-tmp29, tmp94, x * tmp36),
+                                    tmp9 * tmp29,
+                                ),
+                        ),
+                ),
+                tmp83,
+            ),
+        ),
+        k2
+            * ::kernels::lanes::fma(
+                2.0,
+                k1 * tmp92,
+                ::kernels::lanes::fma(
+                    2.0,
+                    tmp93,
+                    ::kernels::lanes::fma(
+                        2.0,
+                        k3 * (tmp74 - tmp77 - tmp72),
+                        k2
+                            * ::kernels::lanes::fma(
+                                tmp75,
+                                ::kernels::lanes::fma(
+                                    1.5,
+                                    tmp32 * tmp76,
+                                    tmp19
+                                        * ::kernels::lanes::fma(
+                                            -tmp29,
+                                            ::kernels::lanes::fma(2.0, tmp59, -tmp60),
+                                            tmp26 * tmp91,
+                                        ),
+                                ),
+                                tmp90,
+                            ),
+                    ),
+                ),
+            ),
+    )
+        - ::kernels::lanes::fma(
+            -::kernels::lanes::fma(0.75, tmp50, tmp49),
+            tmp79 * (k1 * k1),
+            0.75 * (tmp23 * tmp88),
+        );
+    let tmp96 = ::kernels::lanes::fma(
+        k3,
+        ::kernels::lanes::fma(
+            -2.0,
+            k2 * tmp85,
+            ::kernels::lanes::fma(
+                k3,
+                ::kernels::lanes::fma(
+                    0.5,
+                    tmp86,
+                    tmp8
+                        * ::kernels::lanes::fma(
+                            -0.75,
+                            tmp13 * tmp67,
+                            M
+                                * ::kernels::lanes::fma(
+                                    0.5,
+                                    tmp64 * ::kernels::lanes::fma(-tmp13, tmp94, y * tmp36),
+                                    tmp91,
+                                ),
+                        ),
+                ),
+                tmp87,
+            ),
+        ),
+        k1
+            * ::kernels::lanes::fma(
+                -2.0,
+                k2 * tmp90,
+                ::kernels::lanes::fma(
+                    -k1,
+                    ::kernels::lanes::fma(
+                        -tmp75,
+                        ::kernels::lanes::fma(
+                            1.5,
+                            tmp23 * tmp76,
+                            tmp19
+                                * ::kernels::lanes::fma(
+                                    -tmp29,
+                                    ::kernels::lanes::fma(tmp16, 2.0, tmp18),
+                                    tmp47 * tmp91,
+                                ),
+                        ),
+                        tmp92,
+                    ),
+                    2.0 * ::kernels::lanes::fma(k3, tmp72 - tmp78, -tmp93),
+                ),
+            ),
+    )
+        - ::kernels::lanes::fma(
+            0.75,
+            tmp32 * tmp88,
+            ::kernels::lanes::fma(-0.75, tmp62, tmp61) * (tmp84 * (k2 * k2)),
+        );
     let tmp97 = tmp9
-        * (tmp68 - (tmp66 * tmp89 + tmp8 * (tmp29 * tmp95 + tmp13 * tmp96)));
+        * (tmp68
+            - ::kernels::lanes::fma(
+                tmp8,
+                ::kernels::lanes::fma(tmp13, tmp96, tmp29 * tmp95),
+                tmp66 * tmp89,
+            ));
     let tmp98 = tmp19 * tmp97;
     [
         tmp68 + tmp98,
-        -(tmp95 + tmp40 * tmp98),
-        -(tmp96 + tmp53 * tmp98),
-        -(tmp89 + tmp97 * (z * M)),
+        -::kernels::lanes::fma(tmp40, tmp98, tmp95),
+        -::kernels::lanes::fma(tmp53, tmp98, tmp96),
+        -::kernels::lanes::fma(tmp97, z * M, tmp89),
     ]
 }
 /// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 126 operations (plus 4 in the prelude).
@@ -631,11 +1099,11 @@ pub fn hamiltonian_rhs(
     let tmp10 = tmp8 * tmp9;
     let tmp11 = tmp3 + tmp6;
     let tmp12 = 1.0 / tmp11;
-    let tmp13 = x * tmp7 + y * a;
+    let tmp13 = ::kernels::lanes::fma(x, tmp7, y * a);
     let tmp14 = y * tmp7;
     let tmp15 = tmp14 - x * a;
-    let tmp16 = tmp13 * p1 + tmp15 * p2;
-    let tmp17 = p0 - (tmp10 + tmp12 * tmp16);
+    let tmp16 = ::kernels::lanes::fma(tmp15, p2, tmp13 * p1);
+    let tmp17 = p0 - ::kernels::lanes::fma(tmp12, tmp16, tmp10);
     let tmp18 = 1.0 / tmp5;
     let tmp19 = tmp7 * M;
     let tmp20 = tmp18 * tmp19;
@@ -652,38 +1120,76 @@ pub fn hamiltonian_rhs(
     (
         [
             -(p0 + tmp21),
-            p1 + tmp13 * tmp22,
-            p2 + tmp15 * tmp22,
+            ::kernels::lanes::fma(tmp13, tmp22, p1),
+            ::kernels::lanes::fma(tmp15, tmp22, p2),
             p3 + M * (tmp18 * (z * tmp17)),
         ],
         [
             0.0,
             0.5
                 * (tmp17
-                    * (tmp20
-                        * (tmp10 * tmp23
-                            - tmp12
-                                * ((1.0 + 0.5 * (tmp0 * tmp18)) * (tmp7 * p1)
-                                    - p2 * (a - tmp24) - tmp23 * tmp25) * 2.0) + x * tmp27)),
+                    * ::kernels::lanes::fma(
+                        x,
+                        tmp27,
+                        tmp20
+                            * ::kernels::lanes::fma(
+                                tmp10,
+                                tmp23,
+                                -(tmp12
+                                    * ::kernels::lanes::fma(
+                                        -tmp23,
+                                        tmp25,
+                                        ::kernels::lanes::fma(
+                                            -p2,
+                                            a - tmp24,
+                                            (1.0 + 0.5 * (tmp0 * tmp18)) * (tmp7 * p1),
+                                        ),
+                                    ) * 2.0),
+                            ),
+                    )),
             0.5
                 * (tmp17
-                    * (tmp20
-                        * (tmp10 * tmp28
-                            - 2.0
-                                * (tmp12
-                                    * (p1 * (a + tmp24)
-                                        + (1.0 + 0.5 * (tmp1 * tmp18)) * (tmp7 * p2)
-                                        - tmp25 * tmp28))) + y * tmp27)),
+                    * ::kernels::lanes::fma(
+                        y,
+                        tmp27,
+                        tmp20
+                            * ::kernels::lanes::fma(
+                                tmp10,
+                                tmp28,
+                                -(2.0
+                                    * (tmp12
+                                        * ::kernels::lanes::fma(
+                                            -tmp25,
+                                            tmp28,
+                                            ::kernels::lanes::fma(
+                                                1.0 + 0.5 * (tmp1 * tmp18),
+                                                tmp7 * p2,
+                                                p1 * (a + tmp24),
+                                            ),
+                                        ))),
+                            ),
+                    )),
             -(tmp17
-                * (tmp20
-                    * (tmp8 * p3
-                        - 0.5
-                            * ((tmp9 * (tmp8 * (tmp8 * tmp8))
-                                - tmp12
-                                    * (p1 * (x * tmp8 - 2.0 * (tmp12 * tmp13))
-                                        - p2 * (2.0 * (tmp12 * tmp15) - y * tmp8))) * tmp30))
-                    + (0.5 * (z * tmp3 + tmp6 * tmp30) - tmp29 * 0.75)
-                        * (tmp26 * (tmp8 * M)))),
+                * ::kernels::lanes::fma(
+                    0.5 * ::kernels::lanes::fma(tmp6, tmp30, z * tmp3) - tmp29 * 0.75,
+                    tmp26 * (tmp8 * M),
+                    tmp20
+                        * ::kernels::lanes::fma(
+                            tmp8,
+                            p3,
+                            -(0.5
+                                * (::kernels::lanes::fma(
+                                    -tmp12,
+                                    ::kernels::lanes::fma(
+                                        -p2,
+                                        ::kernels::lanes::fma(-y, tmp8, 2.0 * (tmp12 * tmp15)),
+                                        p1
+                                            * ::kernels::lanes::fma(x, tmp8, -(2.0 * (tmp12 * tmp13))),
+                                    ),
+                                    tmp9 * (tmp8 * (tmp8 * tmp8)),
+                                ) * tmp30)),
+                        ),
+                )),
         ],
     )
 }
@@ -711,11 +1217,11 @@ pub fn hamiltonian_rhs_x4(
     let tmp10 = tmp8 * tmp9;
     let tmp11 = tmp3 + tmp6;
     let tmp12 = 1.0 / tmp11;
-    let tmp13 = x * tmp7 + y * a;
+    let tmp13 = ::kernels::lanes::fma(x, tmp7, y * a);
     let tmp14 = y * tmp7;
     let tmp15 = tmp14 - x * a;
-    let tmp16 = tmp13 * p1 + tmp15 * p2;
-    let tmp17 = p0 - (tmp10 + tmp12 * tmp16);
+    let tmp16 = ::kernels::lanes::fma(tmp15, p2, tmp13 * p1);
+    let tmp17 = p0 - ::kernels::lanes::fma(tmp12, tmp16, tmp10);
     let tmp18 = 1.0 / tmp5;
     let tmp19 = tmp7 * M;
     let tmp20 = tmp18 * tmp19;
@@ -732,38 +1238,76 @@ pub fn hamiltonian_rhs_x4(
     (
         [
             -(p0 + tmp21),
-            p1 + tmp13 * tmp22,
-            p2 + tmp15 * tmp22,
+            ::kernels::lanes::fma(tmp13, tmp22, p1),
+            ::kernels::lanes::fma(tmp15, tmp22, p2),
             p3 + M * (tmp18 * (z * tmp17)),
         ],
         [
             ::kernels::lanes::F64x4::splat(0.0),
             0.5
                 * (tmp17
-                    * (tmp20
-                        * (tmp10 * tmp23
-                            - tmp12
-                                * ((1.0 + 0.5 * (tmp0 * tmp18)) * (tmp7 * p1)
-                                    - p2 * (a - tmp24) - tmp23 * tmp25) * 2.0) + x * tmp27)),
+                    * ::kernels::lanes::fma(
+                        x,
+                        tmp27,
+                        tmp20
+                            * ::kernels::lanes::fma(
+                                tmp10,
+                                tmp23,
+                                -(tmp12
+                                    * ::kernels::lanes::fma(
+                                        -tmp23,
+                                        tmp25,
+                                        ::kernels::lanes::fma(
+                                            -p2,
+                                            a - tmp24,
+                                            (1.0 + 0.5 * (tmp0 * tmp18)) * (tmp7 * p1),
+                                        ),
+                                    ) * 2.0),
+                            ),
+                    )),
             0.5
                 * (tmp17
-                    * (tmp20
-                        * (tmp10 * tmp28
-                            - 2.0
-                                * (tmp12
-                                    * (p1 * (a + tmp24)
-                                        + (1.0 + 0.5 * (tmp1 * tmp18)) * (tmp7 * p2)
-                                        - tmp25 * tmp28))) + y * tmp27)),
+                    * ::kernels::lanes::fma(
+                        y,
+                        tmp27,
+                        tmp20
+                            * ::kernels::lanes::fma(
+                                tmp10,
+                                tmp28,
+                                -(2.0
+                                    * (tmp12
+                                        * ::kernels::lanes::fma(
+                                            -tmp25,
+                                            tmp28,
+                                            ::kernels::lanes::fma(
+                                                1.0 + 0.5 * (tmp1 * tmp18),
+                                                tmp7 * p2,
+                                                p1 * (a + tmp24),
+                                            ),
+                                        ))),
+                            ),
+                    )),
             -(tmp17
-                * (tmp20
-                    * (tmp8 * p3
-                        - 0.5
-                            * ((tmp9 * (tmp8 * (tmp8 * tmp8))
-                                - tmp12
-                                    * (p1 * (x * tmp8 - 2.0 * (tmp12 * tmp13))
-                                        - p2 * (2.0 * (tmp12 * tmp15) - y * tmp8))) * tmp30))
-                    + (0.5 * (z * tmp3 + tmp6 * tmp30) - tmp29 * 0.75)
-                        * (tmp26 * (tmp8 * M)))),
+                * ::kernels::lanes::fma(
+                    0.5 * ::kernels::lanes::fma(tmp6, tmp30, z * tmp3) - tmp29 * 0.75,
+                    tmp26 * (tmp8 * M),
+                    tmp20
+                        * ::kernels::lanes::fma(
+                            tmp8,
+                            p3,
+                            -(0.5
+                                * (::kernels::lanes::fma(
+                                    -tmp12,
+                                    ::kernels::lanes::fma(
+                                        -p2,
+                                        ::kernels::lanes::fma(-y, tmp8, 2.0 * (tmp12 * tmp15)),
+                                        p1
+                                            * ::kernels::lanes::fma(x, tmp8, -(2.0 * (tmp12 * tmp13))),
+                                    ),
+                                    tmp9 * (tmp8 * (tmp8 * tmp8)),
+                                ) * tmp30)),
+                        ),
+                )),
         ],
     )
 }
@@ -778,9 +1322,9 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp2 = z * z;
     let tmp3 = a * a;
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
-    let tmp5 = (tmp2 * tmp3 + tmp4 * tmp4 * 0.25).sqrt();
+    let tmp5 = ::kernels::lanes::fma(tmp4 * tmp4, 0.25, tmp2 * tmp3).sqrt();
     let tmp6 = 1.0 / tmp5;
-    let tmp7 = tmp5 + tmp4 * 0.5;
+    let tmp7 = ::kernels::lanes::fma(tmp4, 0.5, tmp5);
     let tmp8 = tmp7.sqrt();
     let tmp9 = y * tmp8;
     let tmp10 = x * tmp6;
@@ -792,7 +1336,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp16 = tmp3 + tmp7;
     let tmp17 = 1.0 / tmp16;
     let tmp18 = x * tmp8;
-    let tmp19 = tmp18 + y * a;
+    let tmp19 = ::kernels::lanes::fma(y, a, tmp18);
     let tmp20 = tmp17 * tmp19;
     let tmp21 = tmp7 * tmp20;
     let tmp22 = tmp15 * tmp21;
@@ -805,22 +1349,35 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp29 = tmp28 * 0.75;
     let tmp30 = tmp17 * tmp17;
     let tmp31 = tmp19 * tmp30;
-    let tmp32 = ((tmp13 - tmp22) * tmp23 + tmp29) * tmp31;
+    let tmp32 = ::kernels::lanes::fma(tmp13 - tmp22, tmp23, tmp29) * tmp31;
     let tmp33 = a - tmp11;
     let tmp34 = tmp6 * tmp19;
-    let tmp35 = x * a - tmp9;
-    let tmp36 = 0.5 * (tmp8 * (tmp0 * tmp6 + 2.0));
+    let tmp35 = ::kernels::lanes::fma(x, a, -tmp9);
+    let tmp36 = 0.5 * (tmp8 * ::kernels::lanes::fma(tmp0, tmp6, 2.0));
     let tmp37 = tmp6 * tmp36;
     let tmp38 = x * tmp14;
     let tmp39 = tmp21 * tmp38;
     let tmp40 = tmp26 * tmp38;
-    let tmp41 = tmp30
-        * (2.0 * (tmp23 * (tmp33 * tmp34 + tmp35 * (tmp37 - 2.0 * tmp39)))
-            + tmp40 * (tmp19 * tmp35) * 3.0) + tmp32 * 2.0;
+    let tmp41 = ::kernels::lanes::fma(
+        tmp32,
+        2.0,
+        tmp30
+            * ::kernels::lanes::fma(
+                tmp40 * (tmp19 * tmp35),
+                3.0,
+                2.0
+                    * (tmp23
+                        * ::kernels::lanes::fma(
+                            tmp35,
+                            ::kernels::lanes::fma(-2.0, tmp39, tmp37),
+                            tmp33 * tmp34,
+                        )),
+            ),
+    );
     let tmp42 = tmp19 * tmp40;
     let tmp43 = tmp27 * tmp35;
     let tmp44 = z * tmp16;
-    let tmp45 = z * tmp3 + tmp24 * tmp44;
+    let tmp45 = ::kernels::lanes::fma(tmp24, tmp44, z * tmp3);
     let tmp46 = tmp45 * 1.3333333333333333;
     let tmp47 = 2.0 * tmp44;
     let tmp48 = 1.0 / tmp8;
@@ -829,25 +1386,33 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp51 = z * tmp48;
     let tmp52 = tmp50 * tmp51;
     let tmp53 = tmp52 * 0.375;
-    let tmp54 = 0.75 * (tmp17 * (tmp42 - tmp43)) - tmp53;
+    let tmp54 = ::kernels::lanes::fma(0.75, tmp17 * (tmp42 - tmp43), -tmp53);
     let tmp55 = tmp5 / tmp23;
     let tmp56 = 1.0 / (tmp55 * (tmp16 * (1.0 / -tmp35)));
     let tmp57 = tmp27 * 0.75;
-    let tmp58 = tmp57 - tmp54 * tmp56;
+    let tmp58 = ::kernels::lanes::fma(-tmp54, tmp56, tmp57);
     let tmp59 = tmp8 * tmp20;
     let tmp60 = x * 0.5;
     let tmp61 = tmp14 * tmp44;
     let tmp62 = M * tmp61;
-    let tmp63 = tmp31 * (0.375 * (tmp19 * tmp50) - (tmp60 - tmp59) * tmp62);
+    let tmp63 = tmp31
+        * ::kernels::lanes::fma(-(tmp60 - tmp59), tmp62, 0.375 * (tmp19 * tmp50));
     let tmp64 = tmp7 * tmp17;
     let tmp65 = 0.5 + tmp64;
     let tmp66 = z * tmp17;
-    let tmp67 = (2.0 * (M * (tmp37 - tmp65 * (tmp19 * tmp38))) + 3.0 * (tmp42 * tmp48))
-        * tmp66 + 2.0 * tmp63;
+    let tmp67 = ::kernels::lanes::fma(
+        2.0,
+        tmp63,
+        ::kernels::lanes::fma(
+            3.0,
+            tmp42 * tmp48,
+            2.0 * (M * ::kernels::lanes::fma(-tmp65, tmp19 * tmp38, tmp37)),
+        ) * tmp66,
+    );
     let tmp68 = z * tmp6;
     let tmp69 = M * tmp68;
     let tmp70 = tmp50 * 0.375;
-    let tmp71 = tmp54 * tmp69 + tmp70;
+    let tmp71 = ::kernels::lanes::fma(tmp54, tmp69, tmp70);
     let tmp72 = tmp17 * tmp44;
     let tmp73 = z + tmp72;
     let tmp74 = tmp8 * tmp44;
@@ -855,7 +1420,11 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp76 = tmp14 * M;
     let tmp77 = tmp40 * tmp51;
     let tmp78 = tmp20 * tmp50;
-    let tmp79 = (0.5 * (x * tmp73) - tmp75) * tmp76 - 1.5 * (tmp77 + 0.5 * tmp78);
+    let tmp79 = ::kernels::lanes::fma(
+        -1.5,
+        ::kernels::lanes::fma(0.5, tmp78, tmp77),
+        ::kernels::lanes::fma(0.5, x * tmp73, -tmp75) * tmp76,
+    );
     let tmp80 = x * tmp35;
     let tmp81 = y * tmp19;
     let tmp82 = tmp80 + tmp81;
@@ -863,52 +1432,74 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp84 = tmp12 + tmp33;
     let tmp85 = tmp35 * tmp40;
     let tmp86 = 0.75 * (tmp28 + tmp85);
-    let tmp87 = tmp17 * (tmp86 + 0.5 * (tmp23 * (tmp6 * tmp84 - tmp82 * tmp83)));
+    let tmp87 = tmp17
+        * ::kernels::lanes::fma(
+            0.5,
+            tmp23 * ::kernels::lanes::fma(-tmp82, tmp83, tmp6 * tmp84),
+            tmp86,
+        );
     let tmp88 = tmp17 * tmp35;
     let tmp89 = tmp87 * tmp88;
     let tmp90 = 0.75 * tmp40;
-    let tmp91 = 0.5 * (tmp51 * tmp79) + tmp90 - tmp89;
+    let tmp91 = ::kernels::lanes::fma(0.5, tmp51 * tmp79, tmp90) - tmp89;
     let tmp92 = 0.5 * tmp79;
-    let tmp93 = tmp92 - tmp69 * tmp91;
+    let tmp93 = ::kernels::lanes::fma(-tmp69, tmp91, tmp92);
     let tmp94 = tmp7 * tmp14;
-    let tmp95 = tmp6 + 0.6666666666666666 * ((tmp24 - 2.75) * tmp94);
-    let tmp96 = 1.0 + 1.5 * (tmp6 * (tmp4 * 0.16666666666666666 - tmp7));
+    let tmp95 = ::kernels::lanes::fma(0.6666666666666666, (tmp24 - 2.75) * tmp94, tmp6);
+    let tmp96 = ::kernels::lanes::fma(
+        1.5,
+        tmp6 * ::kernels::lanes::fma(tmp4, 0.16666666666666666, -tmp7),
+        1.0,
+    );
     let tmp97 = tmp18 * tmp96;
-    let tmp98 = tmp6 - 0.6666666666666666 * tmp94;
-    let tmp99 = tmp18 * tmp95 + 0.5 * (tmp97 * tmp98);
+    let tmp98 = ::kernels::lanes::fma(-0.6666666666666666, tmp94, tmp6);
+    let tmp99 = ::kernels::lanes::fma(0.5, tmp97 * tmp98, tmp18 * tmp95);
     let tmp100 = tmp8 * tmp25 * 0.3333333333333333;
-    let tmp101 = tmp76 * (x * tmp99 + tmp100);
+    let tmp101 = tmp76 * ::kernels::lanes::fma(x, tmp99, tmp100);
     let tmp102 = tmp6 * tmp23;
-    let tmp103 = tmp90 + tmp91 * tmp102;
+    let tmp103 = ::kernels::lanes::fma(tmp91, tmp102, tmp90);
     let tmp104 = tmp23 * (tmp37 - tmp39);
     let tmp105 = 0.75 * tmp42;
-    let tmp106 = tmp17 * (0.5 * tmp104 + tmp105);
+    let tmp106 = tmp17 * ::kernels::lanes::fma(0.5, tmp104, tmp105);
     let tmp107 = tmp54 * tmp102;
     let tmp108 = 1.0 / (tmp55 * (tmp16 * (1.0 / tmp19)));
-    let tmp109 = tmp90 - tmp54 * tmp108;
+    let tmp109 = ::kernels::lanes::fma(-tmp54, tmp108, tmp90);
     let tmp110 = tmp31 * (tmp104 + tmp105);
-    let tmp111 = tmp87 - tmp56 * tmp91;
+    let tmp111 = ::kernels::lanes::fma(-tmp56, tmp91, tmp87);
     let tmp112 = 1.5 * tmp101;
     let tmp113 = tmp30 * tmp35;
     let tmp114 = tmp74 * tmp113;
     let tmp115 = tmp27 * tmp51;
     let tmp116 = tmp50 * tmp88;
-    let tmp117 = tmp76 * (tmp114 + 0.5 * (y * tmp73)) - 1.5 * (tmp115 - 0.5 * tmp116);
-    let tmp118 = tmp57 + 0.5 * (tmp51 * tmp117) - tmp20 * tmp87;
+    let tmp117 = ::kernels::lanes::fma(
+        -1.5,
+        ::kernels::lanes::fma(-0.5, tmp116, tmp115),
+        tmp76 * ::kernels::lanes::fma(0.5, y * tmp73, tmp114),
+    );
+    let tmp118 = ::kernels::lanes::fma(
+        -tmp20,
+        tmp87,
+        ::kernels::lanes::fma(0.5, tmp51 * tmp117, tmp57),
+    );
     let tmp119 = 0.5 * tmp117;
-    let tmp120 = tmp119 - tmp69 * tmp118;
+    let tmp120 = ::kernels::lanes::fma(-tmp69, tmp118, tmp119);
     let tmp121 = tmp15 * M;
     let tmp122 = tmp99 * tmp121;
-    let tmp123 = tmp57 + tmp102 * tmp118;
+    let tmp123 = ::kernels::lanes::fma(tmp102, tmp118, tmp57);
     let tmp124 = tmp7 * tmp88;
     let tmp125 = 0.75 * tmp85;
-    let tmp126 = tmp113 * (tmp23 * (tmp6 * tmp33 - tmp38 * tmp124) + tmp125);
+    let tmp126 = tmp113
+        * ::kernels::lanes::fma(
+            tmp23,
+            ::kernels::lanes::fma(-tmp38, tmp124, tmp6 * tmp33),
+            tmp125,
+        );
     let tmp127 = z * tmp7;
     let tmp128 = 0.5 * tmp44;
     let tmp129 = tmp127 + tmp128;
     let tmp130 = tmp20 * tmp74;
     let tmp131 = 2.0 * tmp130;
-    let tmp132 = tmp35 * (x * tmp129 - tmp131);
+    let tmp132 = tmp35 * ::kernels::lanes::fma(x, tmp129, -tmp131);
     let tmp133 = tmp81 * tmp129;
     let tmp134 = tmp81 - tmp80;
     let tmp135 = tmp12 - tmp33;
@@ -916,58 +1507,112 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp137 = tmp20 * tmp35;
     let tmp138 = 0.375 * (tmp50 * tmp137);
     let tmp139 = tmp17
-        * (0.5
-            * (M
-                * (tmp14 * (tmp17 * (tmp133 - tmp132) + 0.5 * (z * tmp134))
-                    - tmp68 * tmp135)) + tmp138 - tmp51 * tmp136);
-    let tmp140 = tmp17 * (0.5 * (tmp23 * (tmp83 * tmp134 - tmp6 * tmp135)) - tmp136);
+        * ::kernels::lanes::fma(
+            -tmp51,
+            tmp136,
+            ::kernels::lanes::fma(
+                0.5,
+                M
+                    * ::kernels::lanes::fma(
+                        -tmp68,
+                        tmp135,
+                        tmp14
+                            * ::kernels::lanes::fma(
+                                0.5,
+                                z * tmp134,
+                                tmp17 * (tmp133 - tmp132),
+                            ),
+                    ),
+                tmp138,
+            ),
+        );
+    let tmp140 = tmp17
+        * ::kernels::lanes::fma(
+            0.5,
+            tmp23 * ::kernels::lanes::fma(-tmp6, tmp135, tmp83 * tmp134),
+            -tmp136,
+        );
     let tmp141 = tmp6 * tmp48;
-    let tmp142 = tmp8 * (tmp68 + tmp14 * (tmp46 - tmp44)) - (tmp45 - tmp44) * tmp141;
-    let tmp143 = tmp7 * (tmp44 * 12.0 + tmp127 * 8.0);
+    let tmp142 = ::kernels::lanes::fma(
+        -(tmp45 - tmp44),
+        tmp141,
+        tmp8 * ::kernels::lanes::fma(tmp14, tmp46 - tmp44, tmp68),
+    );
+    let tmp143 = tmp7 * ::kernels::lanes::fma(tmp127, 8.0, tmp44 * 12.0);
     let tmp144 = 1.0 / (tmp5 * (tmp8 * (1.0 / tmp44)));
     let tmp145 = tmp76
-        * (x * tmp142
-            - tmp48
-                * (tmp14 * (x * tmp143 + tmp74 * tmp97 * 8.0) * 0.08333333333333333
-                    - tmp97 * tmp144));
+        * ::kernels::lanes::fma(
+            -tmp48,
+            ::kernels::lanes::fma(
+                -tmp97,
+                tmp144,
+                tmp14 * ::kernels::lanes::fma(tmp74 * tmp97, 8.0, x * tmp143)
+                    * 0.08333333333333333,
+            ),
+            x * tmp142,
+        );
     let tmp146 = z - tmp72;
-    let tmp147 = 1.5 * tmp77 - tmp76 * (tmp75 + 0.5 * (x * tmp146)) - 0.75 * tmp78;
+    let tmp147 = ::kernels::lanes::fma(
+        -0.75,
+        tmp78,
+        ::kernels::lanes::fma(
+            -tmp76,
+            ::kernels::lanes::fma(0.5, x * tmp146, tmp75),
+            1.5 * tmp77,
+        ),
+    );
     let tmp148 = tmp8 * tmp54;
-    let tmp149 = tmp70 + 0.5 * (tmp17 * (tmp19 * tmp79 - tmp35 * tmp117));
+    let tmp149 = ::kernels::lanes::fma(
+        0.5,
+        tmp17 * ::kernels::lanes::fma(-tmp35, tmp117, tmp19 * tmp79),
+        tmp70,
+    );
     let tmp150 = z * tmp149;
     let tmp151 = tmp6 * M;
-    let tmp152 = tmp70 + tmp102 * tmp149;
-    let tmp153 = tmp56 * tmp149 - tmp119;
+    let tmp152 = ::kernels::lanes::fma(tmp102, tmp149, tmp70);
+    let tmp153 = ::kernels::lanes::fma(tmp56, tmp149, -tmp119);
     let tmp154 = tmp128 - tmp127;
     let tmp155 = 0.5 * (z * tmp82);
     let tmp156 = tmp68 * tmp84;
     let tmp157 = tmp51 * tmp86;
     let tmp158 = tmp17
-        * (tmp138
-            + 0.5
-                * (M
-                    * (tmp14
-                        * (tmp17 * (tmp133 + tmp35 * (tmp131 - x * tmp154)) + tmp155)
-                        - tmp156)) - tmp157);
+        * (::kernels::lanes::fma(
+            0.5,
+            M
+                * ::kernels::lanes::fma(
+                    tmp14,
+                    ::kernels::lanes::fma(
+                        tmp17,
+                        ::kernels::lanes::fma(
+                            tmp35,
+                            ::kernels::lanes::fma(-x, tmp154, tmp131),
+                            tmp133,
+                        ),
+                        tmp155,
+                    ),
+                    -tmp156,
+                ),
+            tmp138,
+        ) - tmp157);
     let tmp159 = M * tmp38;
     let tmp160 = tmp40 * tmp48;
     let tmp161 = tmp2 * tmp48;
-    let tmp162 = (tmp159 - 1.5 * tmp160) * tmp161;
-    let tmp163 = tmp33 + 0.5 * tmp12;
-    let tmp164 = 1.0 - 1.3333333333333333 * tmp64;
-    let tmp165 = 1.5 * (tmp6 * (tmp80 * tmp164 + tmp81 * tmp164));
+    let tmp162 = ::kernels::lanes::fma(-1.5, tmp160, tmp159) * tmp161;
+    let tmp163 = ::kernels::lanes::fma(0.5, tmp12, tmp33);
+    let tmp164 = ::kernels::lanes::fma(-1.3333333333333333, tmp64, 1.0);
+    let tmp165 = 1.5 * (tmp6 * ::kernels::lanes::fma(tmp81, tmp164, tmp80 * tmp164));
     let tmp166 = 2.0 * tmp163;
     let tmp167 = y * tmp36;
     let tmp168 = tmp35 + tmp167;
     let tmp169 = tmp6 * tmp82;
-    let tmp170 = tmp29 + 1.5 * tmp85;
+    let tmp170 = ::kernels::lanes::fma(1.5, tmp85, tmp29);
     let tmp171 = 0.75 * (tmp40 * tmp81);
     let tmp172 = tmp35 * tmp41;
     let tmp173 = tmp19 * tmp32;
     let tmp174 = tmp35 * tmp101;
     let tmp175 = tmp27 * tmp36;
-    let tmp176 = tmp174 + 0.5 * tmp175;
-    let tmp177 = tmp87 + tmp108 * tmp118;
+    let tmp176 = ::kernels::lanes::fma(0.5, tmp175, tmp174);
+    let tmp177 = ::kernels::lanes::fma(tmp108, tmp118, tmp87);
     let tmp178 = tmp8 * tmp91;
     let tmp179 = tmp19 * tmp178;
     let tmp180 = tmp20 * tmp44;
@@ -975,74 +1620,126 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp182 = 2.0 * tmp72;
     let tmp183 = tmp8 * (z - tmp182);
     let tmp184 = x * tmp44;
-    let tmp185 = tmp7 * (tmp181 - tmp17 * (tmp184 + 2.0 * (tmp19 * tmp183)));
+    let tmp185 = tmp7
+        * ::kernels::lanes::fma(
+            -tmp17,
+            ::kernels::lanes::fma(2.0, tmp19 * tmp183, tmp184),
+            tmp181,
+        );
     let tmp186 = tmp48 * tmp97;
     let tmp187 = tmp7 * tmp50;
     let tmp188 = tmp20 * tmp187;
     let tmp189 = tmp44 * tmp48;
     let tmp190 = tmp36 * tmp50;
     let tmp191 = tmp8 * tmp17;
-    let tmp192 = tmp108 * tmp149 - tmp92;
+    let tmp192 = ::kernels::lanes::fma(tmp108, tmp149, -tmp92);
     let tmp193 = tmp10 * tmp40;
     let tmp194 = tmp88 * tmp187;
     let tmp195 = y * tmp48;
-    let tmp196 = tmp88 + 0.5 * tmp195;
+    let tmp196 = ::kernels::lanes::fma(0.5, tmp195, tmp88);
     let tmp197 = tmp44 * tmp196;
     let tmp198 = tmp8 * tmp118;
     let tmp199 = tmp35 * tmp198;
     let tmp200 = y * tmp44;
-    let tmp201 = tmp7 * (y * z - tmp17 * (tmp200 - 2.0 * (tmp35 * tmp183)));
+    let tmp201 = tmp7
+        * ::kernels::lanes::fma(
+            -tmp17,
+            ::kernels::lanes::fma(-2.0, tmp35 * tmp183, tmp200),
+            y * z,
+        );
     let tmp202 = x * tmp27;
     let tmp203 = tmp149 * (M * tmp139);
-    let tmp204 = tmp70 + 0.5 * (tmp61 * (tmp17 * tmp23));
+    let tmp204 = ::kernels::lanes::fma(0.5, tmp61 * (tmp17 * tmp23), tmp70);
     let tmp205 = tmp35 * tmp145;
     let tmp206 = 0.75 * tmp205;
-    let tmp207 = tmp126 * tmp153 + (tmp140 * tmp152 + tmp32 * tmp192);
-    let tmp208 = 0.5 * (tmp8 * (2.0 + tmp1 * tmp6));
-    let tmp209 = 2.0 * tmp126
-        - tmp30
-            * (2.0 * (tmp23 * (tmp34 * tmp208 - tmp35 * (tmp13 - tmp22 * 2.0)))
-                - 3.0 * (tmp28 * tmp35));
+    let tmp207 = ::kernels::lanes::fma(
+        tmp126,
+        tmp153,
+        ::kernels::lanes::fma(tmp32, tmp192, tmp140 * tmp152),
+    );
+    let tmp208 = 0.5 * (tmp8 * ::kernels::lanes::fma(tmp1, tmp6, 2.0));
+    let tmp209 = ::kernels::lanes::fma(
+        -tmp30,
+        ::kernels::lanes::fma(
+            -3.0,
+            tmp28 * tmp35,
+            2.0
+                * (tmp23
+                    * ::kernels::lanes::fma(
+                        -tmp35,
+                        ::kernels::lanes::fma(-tmp22, 2.0, tmp13),
+                        tmp34 * tmp208,
+                    )),
+        ),
+        2.0 * tmp126,
+    );
     let tmp210 = tmp8 * tmp88;
     let tmp211 = y * 0.5;
-    let tmp212 = tmp113 * (tmp62 * (tmp210 + tmp211) + 0.375 * (tmp35 * tmp50));
+    let tmp212 = tmp113
+        * ::kernels::lanes::fma(0.375, tmp35 * tmp50, tmp62 * (tmp210 + tmp211));
     let tmp213 = tmp6 * tmp208;
-    let tmp214 = tmp66
-        * (2.0 * (M * (tmp213 + tmp65 * (tmp15 * tmp35))) - 3.0 * (tmp43 * tmp48))
-        + 2.0 * tmp212;
+    let tmp214 = ::kernels::lanes::fma(
+        2.0,
+        tmp212,
+        tmp66
+            * ::kernels::lanes::fma(
+                -3.0,
+                tmp43 * tmp48,
+                2.0 * (M * ::kernels::lanes::fma(tmp65, tmp15 * tmp35, tmp213)),
+            ),
+    );
     let tmp215 = tmp9 * tmp96;
-    let tmp216 = tmp9 * tmp95 + 0.5 * (tmp98 * tmp215);
-    let tmp217 = tmp76 * (tmp100 + y * tmp216);
-    let tmp218 = tmp23 * (tmp213 + tmp15 * tmp124);
+    let tmp216 = ::kernels::lanes::fma(0.5, tmp98 * tmp215, tmp9 * tmp95);
+    let tmp217 = tmp76 * ::kernels::lanes::fma(y, tmp216, tmp100);
+    let tmp218 = tmp23 * ::kernels::lanes::fma(tmp15, tmp124, tmp213);
     let tmp219 = 0.75 * tmp43;
-    let tmp220 = tmp17 * (tmp219 - 0.5 * tmp218);
+    let tmp220 = tmp17 * ::kernels::lanes::fma(-0.5, tmp218, tmp219);
     let tmp221 = tmp113 * (tmp219 - tmp218);
     let tmp222 = 1.5 * tmp217;
     let tmp223 = tmp76
-        * (y * tmp142
-            - tmp48
-                * (0.08333333333333333 * (tmp14 * (y * tmp143 + 8.0 * (tmp74 * tmp215)))
-                    - tmp144 * tmp215));
-    let tmp224 = 1.5 * tmp115 + 0.75 * tmp116 - tmp76 * (0.5 * (y * tmp146) - tmp114);
+        * ::kernels::lanes::fma(
+            -tmp48,
+            ::kernels::lanes::fma(
+                -tmp144,
+                tmp215,
+                0.08333333333333333
+                    * (tmp14 * ::kernels::lanes::fma(8.0, tmp74 * tmp215, y * tmp143)),
+            ),
+            y * tmp142,
+        );
+    let tmp224 = ::kernels::lanes::fma(
+        -tmp76,
+        ::kernels::lanes::fma(0.5, y * tmp146, -tmp114),
+        ::kernels::lanes::fma(0.75, tmp116, 1.5 * tmp115),
+    );
     let tmp225 = tmp17
         * (tmp138
-            + (tmp157
-                + 0.5
-                    * (M
-                        * (tmp156
-                            + tmp14 * (tmp17 * (tmp81 * tmp154 - tmp132) - tmp155)))));
-    let tmp226 = tmp161 * (tmp121 - 1.5 * (tmp27 * tmp48));
+            + ::kernels::lanes::fma(
+                0.5,
+                M
+                    * ::kernels::lanes::fma(
+                        tmp14,
+                        ::kernels::lanes::fma(
+                            tmp17,
+                            ::kernels::lanes::fma(tmp81, tmp154, -tmp132),
+                            -tmp155,
+                        ),
+                        tmp156,
+                    ),
+                tmp157,
+            ));
+    let tmp226 = tmp161 * ::kernels::lanes::fma(-1.5, tmp27 * tmp48, tmp121);
     let tmp227 = tmp159 * tmp216;
-    let tmp228 = tmp33 + tmp12 * 2.0;
+    let tmp228 = ::kernels::lanes::fma(tmp12, 2.0, tmp33);
     let tmp229 = x * tmp208;
     let tmp230 = tmp19 - tmp229;
     let tmp231 = tmp35 * tmp202;
     let tmp232 = tmp40 * tmp208;
     let tmp233 = tmp19 * tmp217;
-    let tmp234 = tmp232 - 2.0 * tmp233;
+    let tmp234 = ::kernels::lanes::fma(-2.0, tmp233, tmp232);
     let tmp235 = x * tmp189;
     let tmp236 = x * tmp48;
-    let tmp237 = tmp236 - tmp20 * 2.0;
+    let tmp237 = ::kernels::lanes::fma(-tmp20, 2.0, tmp236);
     let tmp238 = tmp44 * tmp215;
     let tmp239 = tmp27 * tmp44;
     let tmp240 = tmp19 * tmp223;
@@ -1054,503 +1751,1496 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp246 = tmp48 * tmp48;
     let tmp247 = z * tmp61;
     let tmp248 = tmp246 * tmp247;
-    let tmp249 = 1.5 * tmp52 - M * (tmp6 * 2.0 - tmp248);
-    let tmp250 = tmp246 + tmp17 * 2.0;
-    let tmp251 = tmp162
-        - tmp17
-            * (1.5 * (tmp19 * tmp52)
-                - M * (tmp247 * (tmp236 - tmp19 * tmp250) + tmp34 * 2.0));
-    let tmp252 = tmp226
-        + tmp17
-            * (M * (tmp247 * (tmp195 + tmp35 * tmp250) - 2.0 * (tmp6 * tmp35))
-                + 1.5 * (tmp35 * tmp52));
-    let tmp253 = 2.0 * (tmp16 + tmp44 * tmp68);
-    let tmp254 = tmp4 * tmp144 + 4.0 * (tmp8 * (z - 1.5 * (tmp6 * tmp44)));
+    let tmp249 = ::kernels::lanes::fma(
+        -M,
+        ::kernels::lanes::fma(tmp6, 2.0, -tmp248),
+        1.5 * tmp52,
+    );
+    let tmp250 = ::kernels::lanes::fma(tmp17, 2.0, tmp246);
+    let tmp251 = ::kernels::lanes::fma(
+        -tmp17,
+        ::kernels::lanes::fma(
+            -M,
+            ::kernels::lanes::fma(
+                tmp34,
+                2.0,
+                tmp247 * ::kernels::lanes::fma(-tmp19, tmp250, tmp236),
+            ),
+            1.5 * (tmp19 * tmp52),
+        ),
+        tmp162,
+    );
+    let tmp252 = ::kernels::lanes::fma(
+        tmp17,
+        ::kernels::lanes::fma(
+            1.5,
+            tmp35 * tmp52,
+            M
+                * ::kernels::lanes::fma(
+                    -2.0,
+                    tmp6 * tmp35,
+                    tmp247 * ::kernels::lanes::fma(tmp35, tmp250, tmp195),
+                ),
+        ),
+        tmp226,
+    );
+    let tmp253 = 2.0 * ::kernels::lanes::fma(tmp44, tmp68, tmp16);
+    let tmp254 = ::kernels::lanes::fma(
+        4.0,
+        tmp8 * ::kernels::lanes::fma(-1.5, tmp6 * tmp44, z),
+        tmp4 * tmp144,
+    );
     let tmp255 = tmp8 * tmp254;
     let tmp256 = tmp49
-        * (tmp61 * (tmp47 + 0.3333333333333333 * tmp255) - tmp253
-            + tmp3 * 1.3333333333333333
-            - 0.6666666666666666
-                * (tmp141
-                    * (4.0 * (tmp48 * (tmp45 * tmp45))
-                        - 0.75
-                            * (tmp44 * (4.0 * (tmp48 * (2.0 * tmp45 - tmp44)) - tmp254)))
-                    - tmp24 * tmp253));
-    let tmp257 = tmp51 * (M * (tmp6 - 0.5 * tmp248) - tmp53);
+        * ::kernels::lanes::fma(
+            -0.6666666666666666,
+            ::kernels::lanes::fma(
+                -tmp24,
+                tmp253,
+                tmp141
+                    * ::kernels::lanes::fma(
+                        -0.75,
+                        tmp44
+                            * ::kernels::lanes::fma(
+                                4.0,
+                                tmp48 * ::kernels::lanes::fma(2.0, tmp45, -tmp44),
+                                -tmp254,
+                            ),
+                        4.0 * (tmp48 * (tmp45 * tmp45)),
+                    ),
+            ),
+            ::kernels::lanes::fma(
+                tmp3,
+                1.3333333333333333,
+                ::kernels::lanes::fma(
+                    tmp61,
+                    ::kernels::lanes::fma(0.3333333333333333, tmp255, tmp47),
+                    -tmp253,
+                ),
+            ),
+        );
+    let tmp257 = tmp51
+        * ::kernels::lanes::fma(M, ::kernels::lanes::fma(-0.5, tmp248, tmp6), -tmp53);
     let tmp258 = x * tmp254;
-    let tmp259 = tmp44 * (tmp48 - tmp191 * 4.0) + 0.5 * tmp254;
+    let tmp259 = ::kernels::lanes::fma(
+        0.5,
+        tmp254,
+        tmp44 * ::kernels::lanes::fma(-tmp191, 4.0, tmp48),
+    );
     let tmp260 = z * (tmp48 * tmp246);
     let tmp261 = tmp17 * tmp50;
     let tmp262 = tmp8 * tmp253;
     let tmp263 = tmp31 * tmp262;
-    let tmp264 = 1.0 + 0.5 * (tmp17 * tmp253);
-    let tmp265 = tmp14 * (tmp8 * (tmp45 * 8.0 - tmp44 * 16.0) - tmp7 * tmp254)
-        - 1.5 * (tmp6 * (tmp48 * (tmp45 * 4.0 - tmp44 * 8.0) - tmp254));
+    let tmp264 = ::kernels::lanes::fma(0.5, tmp17 * tmp253, 1.0);
+    let tmp265 = ::kernels::lanes::fma(
+        -1.5,
+        tmp6
+            * ::kernels::lanes::fma(
+                tmp48,
+                ::kernels::lanes::fma(-tmp44, 8.0, tmp45 * 4.0),
+                -tmp254,
+            ),
+        tmp14
+            * ::kernels::lanes::fma(
+                -tmp7,
+                tmp254,
+                tmp8 * ::kernels::lanes::fma(-tmp44, 16.0, tmp45 * 8.0),
+            ),
+    );
     let tmp266 = tmp159 * tmp265;
     let tmp267 = y * tmp254;
     let tmp268 = tmp113 * tmp262;
     let tmp269 = tmp121 * tmp265;
     let tmp270 = 2.0 * tmp106;
-    let tmp271 = tmp17 * (tmp19 * tmp110 + 0.5 * tmp172) + 0.5 * (tmp51 * tmp67)
-        - tmp270;
-    let tmp272 = tmp108 * tmp271 - tmp110;
-    let tmp273 = 0.5 * tmp67 - tmp69 * tmp271;
+    let tmp271 = ::kernels::lanes::fma(
+        0.5,
+        tmp51 * tmp67,
+        tmp17 * ::kernels::lanes::fma(0.5, tmp172, tmp19 * tmp110),
+    ) - tmp270;
+    let tmp272 = ::kernels::lanes::fma(tmp108, tmp271, -tmp110);
+    let tmp273 = ::kernels::lanes::fma(-tmp69, tmp271, 0.5 * tmp67);
     let tmp274 = 2.0 * tmp64;
-    let tmp275 = 2.0 - tmp64 * 4.0;
+    let tmp275 = ::kernels::lanes::fma(-tmp64, 4.0, 2.0);
     let tmp276 = tmp9 + tmp215;
     let tmp277 = tmp0 * tmp14;
     let tmp278 = tmp6 * tmp8;
-    let tmp279 = tmp6 * tmp9 + tmp276 * tmp277 - y * (tmp278 + tmp38 * (tmp18 + tmp97));
+    let tmp279 = ::kernels::lanes::fma(
+        -y,
+        ::kernels::lanes::fma(tmp38, tmp18 + tmp97, tmp278),
+        ::kernels::lanes::fma(tmp276, tmp277, tmp6 * tmp9),
+    );
     let tmp280 = tmp1 * tmp14;
-    let tmp281 = tmp18 * (tmp6 + tmp280) + tmp97 * tmp280
-        - x * (tmp278 + tmp15 * tmp276);
+    let tmp281 = ::kernels::lanes::fma(
+        -x,
+        ::kernels::lanes::fma(tmp15, tmp276, tmp278),
+        ::kernels::lanes::fma(tmp97, tmp280, tmp18 * (tmp6 + tmp280)),
+    );
     let tmp282 = tmp19 * tmp215;
     let tmp283 = tmp35 * tmp97;
     let tmp284 = tmp282 + tmp283;
     let tmp285 = y * tmp97;
-    let tmp286 = tmp51 * tmp139 - tmp140 - tmp17 * (tmp173 - tmp35 * tmp126);
-    let tmp287 = tmp140 - tmp102 * tmp286;
-    let tmp288 = tmp102 * tmp271 - tmp270;
-    let tmp289 = tmp32 + tmp108 * tmp286;
-    let tmp290 = tmp126 + tmp56 * tmp286;
-    let tmp291 = tmp56 * tmp271 + 0.5 * tmp41;
-    let tmp292 = tmp139 - tmp69 * tmp286;
-    let tmp293 = tmp17 * (tmp19 * tmp63 + tmp35 * tmp158)
-        + 0.5 * (tmp147 + tmp51 * tmp162);
-    let tmp294 = tmp102 * tmp293 + 0.5 * tmp147;
-    let tmp295 = tmp63 - tmp108 * tmp293;
-    let tmp296 = tmp158 + tmp56 * tmp293;
-    let tmp297 = 0.5 * tmp162 - tmp69 * tmp293;
-    let tmp298 = tmp12 + tmp33 * 2.0;
-    let tmp299 = tmp168 + x * tmp298;
+    let tmp286 = ::kernels::lanes::fma(
+        -tmp17,
+        ::kernels::lanes::fma(-tmp35, tmp126, tmp173),
+        ::kernels::lanes::fma(tmp51, tmp139, -tmp140),
+    );
+    let tmp287 = ::kernels::lanes::fma(-tmp102, tmp286, tmp140);
+    let tmp288 = ::kernels::lanes::fma(tmp102, tmp271, -tmp270);
+    let tmp289 = ::kernels::lanes::fma(tmp108, tmp286, tmp32);
+    let tmp290 = ::kernels::lanes::fma(tmp56, tmp286, tmp126);
+    let tmp291 = ::kernels::lanes::fma(0.5, tmp41, tmp56 * tmp271);
+    let tmp292 = ::kernels::lanes::fma(-tmp69, tmp286, tmp139);
+    let tmp293 = ::kernels::lanes::fma(
+        0.5,
+        ::kernels::lanes::fma(tmp51, tmp162, tmp147),
+        tmp17 * ::kernels::lanes::fma(tmp35, tmp158, tmp19 * tmp63),
+    );
+    let tmp294 = ::kernels::lanes::fma(0.5, tmp147, tmp102 * tmp293);
+    let tmp295 = ::kernels::lanes::fma(-tmp108, tmp293, tmp63);
+    let tmp296 = ::kernels::lanes::fma(tmp56, tmp293, tmp158);
+    let tmp297 = ::kernels::lanes::fma(-tmp69, tmp293, 0.5 * tmp162);
+    let tmp298 = ::kernels::lanes::fma(tmp33, 2.0, tmp12);
+    let tmp299 = ::kernels::lanes::fma(x, tmp298, tmp168);
     let tmp300 = tmp9 * tmp19;
     let tmp301 = y * tmp7;
     let tmp302 = tmp8 * tmp35;
-    let tmp303 = 1.0 - tmp64 * 6.0;
+    let tmp303 = ::kernels::lanes::fma(-tmp64, 6.0, 1.0);
     let tmp304 = 16.0 * (tmp7 * (x * y));
-    let tmp305 = (tmp283 + (tmp282 + 0.5 * (tmp8 * (tmp80 * tmp303 + tmp81 * tmp303))))
-        * 32.0;
-    let tmp306 = tmp7 * (z * tmp275 - tmp182);
+    let tmp305 = (tmp283
+        + ::kernels::lanes::fma(
+            0.5,
+            tmp8 * ::kernels::lanes::fma(tmp81, tmp303, tmp80 * tmp303),
+            tmp282,
+        )) * 32.0;
+    let tmp306 = tmp7 * ::kernels::lanes::fma(z, tmp275, -tmp182);
     let tmp307 = z * tmp8;
-    let tmp308 = tmp189 + 2.0 * tmp307;
+    let tmp308 = ::kernels::lanes::fma(2.0, tmp307, tmp189);
     let tmp309 = tmp27 * tmp307;
     let tmp310 = tmp40 * tmp307;
     let tmp311 = tmp205 + tmp240;
-    let tmp312 = tmp230 + y * tmp228;
+    let tmp312 = ::kernels::lanes::fma(y, tmp228, tmp230);
     let tmp313 = 0.25 * tmp189;
     let tmp314 = tmp50 * tmp72;
     let tmp315 = tmp50 * tmp68;
-    let tmp316 = tmp256 * 0.1875 - 0.75 * (tmp6 * tmp314);
-    let tmp317 = z - tmp48 * (tmp189 - 0.25 * tmp254)
-        + 0.5 * (tmp17 * (tmp255 + 4.0 * (tmp7 * (z - tmp72 * 4.0))));
+    let tmp316 = ::kernels::lanes::fma(-0.75, tmp6 * tmp314, tmp256 * 0.1875);
+    let tmp317 = ::kernels::lanes::fma(
+        0.5,
+        tmp17
+            * ::kernels::lanes::fma(
+                4.0,
+                tmp7 * ::kernels::lanes::fma(-tmp72, 4.0, z),
+                tmp255,
+            ),
+        ::kernels::lanes::fma(-tmp48, ::kernels::lanes::fma(-0.25, tmp254, tmp189), z),
+    );
     let tmp318 = 8.0 * (tmp189 - tmp183);
     let tmp319 = tmp48 * tmp254;
-    let tmp320 = tmp72 * 16.0 - tmp319;
-    let tmp321 = tmp254 + 2.0 * (tmp44 * (tmp48 - tmp191 * 6.0));
+    let tmp320 = ::kernels::lanes::fma(tmp72, 16.0, -tmp319);
+    let tmp321 = ::kernels::lanes::fma(
+        2.0,
+        tmp44 * ::kernels::lanes::fma(-tmp191, 6.0, tmp48),
+        tmp254,
+    );
     let tmp322 = tmp51 * tmp97;
-    let tmp323 = 1.0 + 0.5 * (tmp17 * (tmp253 + tmp7 * 4.0));
+    let tmp323 = ::kernels::lanes::fma(
+        0.5,
+        tmp17 * ::kernels::lanes::fma(tmp7, 4.0, tmp253),
+        1.0,
+    );
     let tmp324 = z * tmp44;
-    let tmp325 = tmp313 + tmp254 * 0.0625;
+    let tmp325 = ::kernels::lanes::fma(tmp254, 0.0625, tmp313);
     let tmp326 = 0.25 * tmp144;
-    let tmp327 = tmp7 + 0.25 * tmp253;
+    let tmp327 = ::kernels::lanes::fma(0.25, tmp253, tmp7);
     let tmp328 = z * (tmp44 * tmp135);
-    let tmp329 = tmp48 + 2.0 * tmp191;
+    let tmp329 = ::kernels::lanes::fma(2.0, tmp191, tmp48);
     let tmp330 = tmp19 * tmp329;
-    let tmp331 = y + tmp35 * tmp48;
-    let tmp332 = 0.5 * (tmp224 + tmp51 * tmp226)
-        - tmp17 * (tmp19 * tmp225 + tmp35 * tmp212);
-    let tmp333 = 0.5 * (tmp51 * tmp214) + 2.0 * tmp220
-        - tmp17 * (tmp35 * tmp221 + 0.5 * (tmp19 * tmp209));
+    let tmp331 = ::kernels::lanes::fma(tmp35, tmp48, y);
+    let tmp332 = ::kernels::lanes::fma(
+        -tmp17,
+        ::kernels::lanes::fma(tmp35, tmp212, tmp19 * tmp225),
+        0.5 * ::kernels::lanes::fma(tmp51, tmp226, tmp224),
+    );
+    let tmp333 = ::kernels::lanes::fma(
+        -tmp17,
+        ::kernels::lanes::fma(0.5, tmp19 * tmp209, tmp35 * tmp221),
+        ::kernels::lanes::fma(2.0, tmp220, 0.5 * (tmp51 * tmp214)),
+    );
     [
-        -(0.5 * (tmp41 * tmp58 + tmp67 * tmp71 - tmp79 * tmp93) + tmp112
-            + 0.75 * (tmp40 * tmp103) - 2.0 * (tmp106 * tmp107)
-            - (tmp109 * tmp110 + tmp87 * tmp111)),
-        -(tmp102 * (tmp54 * tmp140 - tmp89 * tmp118) - tmp32 * tmp109 - tmp58 * tmp126
-            - tmp71 * tmp139 + (1.5 * tmp122 + 0.75 * (tmp40 * tmp123))
-            - 0.5 * (tmp79 * tmp120)),
-        -(tmp63 * tmp109 - tmp58 * tmp158 - tmp87 * tmp153
-            + 0.75 * (tmp145 - tmp40 * tmp152)
-            - 0.5 * ((tmp147 * tmp148 + tmp79 * tmp150) * tmp151 + tmp71 * tmp162)),
-        tmp110 * tmp177
-            - tmp17
-                * (tmp102 * (tmp91 * tmp173 - 0.5 * (tmp118 * tmp172))
-                    - tmp64
-                        * (tmp6 * (x * tmp170 + tmp171)
-                            + 0.5
-                                * (tmp76
-                                    * (tmp8 * (x * (tmp165 + tmp166) + tmp168)
-                                        + tmp97 * tmp169)))
-                    + 1.5 * (tmp19 * tmp122 + (tmp40 * tmp163 + tmp176)))
-            - tmp93 * tmp139 - (tmp103 * tmp140 - tmp111 * tmp126)
-            - 0.5 * (tmp67 * tmp120) - 2.0 * (tmp106 * tmp123),
-        -(tmp110 * tmp192
-            + (tmp17
-                * (0.5
-                    * (tmp62 * (0.5 - tmp36 * tmp191) + 1.5 * (tmp19 * tmp145)
-                        - tmp6
-                            * (M
-                                * (tmp14
-                                    * (tmp97 * tmp180
-                                        - 0.5 * (x * (tmp185 - tmp44 * (tmp59 - tmp186))))
-                                    + 2.0 * (tmp63 * tmp179))
-                                - 0.75 * (x * (tmp188 + tmp40 * tmp189))
-                                + 1.5 * (tmp40 * tmp180))) - 0.375 * tmp190)
-                + z
-                    * (0.5
-                        * (M
-                            * (tmp149 * (tmp6 * tmp67)
-                                + 0.5 * (tmp14 * (1.0 + tmp97 * (tmp10 * tmp48)))))
-                        - tmp48 * (tmp112 - 0.75 * tmp193)) - tmp111 * tmp158)
-            - 0.5 * (tmp103 * tmp147 + (tmp41 * tmp153 - tmp93 * tmp162))
-            - 2.0 * (tmp106 * tmp152)),
-        -(tmp17 * (tmp33 * tmp204 - tmp206) - tmp63 * tmp177
-            + (tmp6
-                * (tmp17
-                    * (0.75 * (tmp40 * tmp197) - 0.375 * (x * tmp194)
-                        - M
-                            * (tmp158 * tmp199
-                                - 0.5
-                                    * (tmp14
-                                        * (tmp97 * tmp197 + 0.5 * (x * (tmp201 + tmp74 * tmp88))))))
-                    + z
-                        * (0.5
-                            * (tmp48
-                                * (y * (tmp90 + 0.5 * (tmp76 * tmp97)) + 0.75 * tmp202))
-                            - tmp203)) + tmp207)
-            + 0.5 * (tmp120 * tmp162 - tmp123 * tmp147) - 1.5 * (tmp51 * tmp122)),
-        -(0.5 * (tmp109 * tmp209 + tmp71 * tmp214 - tmp117 * tmp120) + tmp222
-            + 0.75 * (tmp27 * tmp123) + 2.0 * (tmp107 * tmp220)
-            - (tmp58 * tmp221 + tmp87 * tmp177)),
-        -(tmp58 * tmp212 + tmp87 * tmp192 - tmp109 * tmp225
-            + 0.75 * (tmp223 - tmp27 * tmp152)
-            - 0.5 * (tmp151 * (tmp148 * tmp224 + tmp117 * tmp150) + tmp71 * tmp226)),
-        -(2.0 * (tmp103 * tmp220) - 0.5 * (tmp93 * tmp214)
-            - (tmp111 * tmp221 + tmp120 * tmp139
-                + (tmp32 * tmp177
-                    + (tmp17
-                        * (tmp64
-                            * (tmp6 * (y * (tmp125 + 1.5 * tmp28) + 0.75 * tmp231)
-                                + 0.5
-                                    * (tmp76
-                                        * (tmp8 * (y * (tmp165 + tmp228) + tmp230)
-                                            + tmp169 * tmp215)))
-                            + tmp102
-                                * (0.5 * (tmp209 * (tmp19 * tmp91))
-                                    - tmp126 * (tmp35 * tmp118))
-                            + 0.75 * (tmp234 - tmp27 * tmp228) - 1.5 * (tmp35 * tmp227))
-                        + tmp123 * tmp140)))),
-        -(tmp207 + (tmp17 * (0.75 * tmp240 - tmp12 * tmp204) + tmp111 * tmp212)
-            + (0.5 * (tmp93 * tmp226 - tmp103 * tmp224)
-                + 0.25
-                    * (tmp6
-                        * (tmp17
-                            * (M
-                                * (tmp14 * (tmp237 * tmp238 + y * (tmp185 - tmp130))
-                                    + tmp179 * tmp225 * 4.0)
-                                + tmp20 * (1.5 * (y * tmp187) - 3.0 * tmp239)
-                                + 1.5 * (tmp27 * tmp235))
-                            + 2.0
-                                * (z
-                                    * (tmp48
-                                        * (x * (tmp57 + 0.5 * (tmp76 * tmp215))
-                                            + 0.75 * (y * tmp40)) - 2.0 * tmp203)))))
-            - 1.5 * (tmp51 * tmp227)),
-        -(tmp153 * tmp221
-            + (z
-                * (0.5
-                    * (M
-                        * (tmp214 * (tmp6 * tmp149)
-                            + 0.5 * (tmp14 * (1.0 + tmp241 * tmp244))))
-                    - tmp48 * (tmp222 - 0.75 * tmp245))
-                + (tmp17
-                    * (0.5
-                        * (tmp6
-                            * (M
-                                * (tmp14
-                                    * (tmp215 * (tmp44 * tmp88)
-                                        + 0.5 * (y * (tmp201 + tmp44 * (tmp210 + tmp241))))
-                                    + 2.0 * (tmp199 * tmp212))
-                                + 0.75 * (y * (tmp27 * tmp189 - tmp194))
-                                + 1.5 * (tmp88 * tmp239)) + tmp62 * (0.5 - tmp191 * tmp208))
-                        - tmp243 - 0.75 * (tmp35 * tmp223)) + tmp177 * tmp225))
-            + 2.0 * (tmp152 * tmp220)
-            - 0.5 * (tmp123 * tmp224 + (tmp192 * tmp209 - tmp120 * tmp226))),
-        -(tmp71 * tmp257
-            + 0.5
-                * (tmp107 * tmp249 - tmp109 * tmp251 - tmp58 * tmp252
-                    + (tmp79 * tmp192 + tmp117 * tmp153))
-            + 0.375 * (tmp50 * tmp152 - tmp256)),
-        tmp93 * tmp257
-            + (tmp48 * (tmp90 + 0.125 * (z * tmp266)) + tmp63 * tmp192 - tmp153 * tmp158)
-            + 0.5
-                * (tmp147 * tmp152
-                    - (tmp103 * tmp249 - tmp111 * tmp252
-                        - tmp6
-                            * (M
-                                * (tmp150 * tmp162 - tmp251 * (tmp20 * tmp178)
-                                    + tmp14
-                                        * (tmp72
-                                            * (4.0 * (tmp17 * (tmp19 * tmp259 + 2.0 * tmp184))
-                                                - tmp48 * tmp258) - tmp51 * tmp258) * 0.125)
-                                - 0.75 * (tmp44 * (tmp40 * tmp260 - tmp237 * tmp261))
-                                + 0.375 * (x * tmp52)))) + 0.375 * (tmp20 * tmp256)
-            - 0.25 * (tmp76 * (x * tmp264 - tmp263)),
-        tmp120 * tmp257
-            + (tmp48 * (tmp57 + 0.125 * (z * tmp269)) + tmp153 * tmp212
-                - tmp192 * tmp225)
-            + 0.5
-                * (tmp152 * tmp224
-                    - (tmp123 * tmp249 + tmp177 * tmp251
-                        - tmp6
-                            * (M
-                                * (tmp252 * (tmp88 * tmp198) + tmp150 * tmp226
-                                    + 0.125
-                                        * (tmp14
-                                            * (tmp72
-                                                * (4.0 * (tmp17 * (2.0 * tmp200 - tmp35 * tmp259))
-                                                    - tmp48 * tmp267) - tmp51 * tmp267)))
-                                - tmp44
-                                    * (0.75 * (tmp27 * tmp260) - 1.5 * (tmp196 * tmp261))
-                                + 0.375 * (y * tmp52))))
-            - 0.25 * (tmp76 * (tmp268 + y * tmp264)) - 0.375 * (tmp88 * tmp256),
-        -(0.5 * (tmp209 * tmp272 + tmp214 * tmp273)
-            - 2.0
-                * (tmp30
-                    * (M
-                        * (tmp8
-                            * (tmp83
-                                * (tmp35
-                                    * (tmp167
-                                        + x
-                                            * (tmp166
-                                                + 0.75 * (tmp6 * (tmp80 * (1.0 - tmp274) + tmp81 * tmp275)))
-                                        + 0.5 * tmp35)
-                                    + tmp19
-                                        * (0.5 * tmp19
-                                            - (tmp229
-                                                - y * (tmp228 + 1.5 * ((0.5 - tmp64) * (tmp19 * tmp244))))))
-                                + 0.5
-                                    * (tmp6
-                                        * (tmp36 * tmp208 - (tmp12 * tmp12 + tmp33 * tmp84)
-                                            + 0.25 * (tmp19 * tmp281 - tmp35 * tmp279))))
-                            + 0.5
-                                * ((tmp35 * (x * tmp284 + tmp19 * tmp285)
-                                    + tmp19 * tmp19 * (y * tmp215)) * (tmp6 * tmp83)))
-                        + (0.75
-                            * (tmp19
-                                * (tmp232 + tmp27 * (2.0 * (tmp21 * tmp244) - tmp228)
-                                    - tmp233))
-                            - tmp35
+        -(::kernels::lanes::fma(
+            -2.0,
+            tmp106 * tmp107,
+            ::kernels::lanes::fma(
+                0.75,
+                tmp40 * tmp103,
+                ::kernels::lanes::fma(
+                    0.5,
+                    ::kernels::lanes::fma(
+                        -tmp79,
+                        tmp93,
+                        ::kernels::lanes::fma(tmp67, tmp71, tmp41 * tmp58),
+                    ),
+                    tmp112,
+                ),
+            ),
+        ) - ::kernels::lanes::fma(tmp87, tmp111, tmp109 * tmp110)),
+        -::kernels::lanes::fma(
+            -0.5,
+            tmp79 * tmp120,
+            ::kernels::lanes::fma(
+                -tmp71,
+                tmp139,
+                ::kernels::lanes::fma(
+                    -tmp58,
+                    tmp126,
+                    ::kernels::lanes::fma(
+                        -tmp32,
+                        tmp109,
+                        tmp102 * ::kernels::lanes::fma(-tmp89, tmp118, tmp54 * tmp140),
+                    ),
+                ),
+            ) + ::kernels::lanes::fma(0.75, tmp40 * tmp123, 1.5 * tmp122),
+        ),
+        -::kernels::lanes::fma(
+            -0.5,
+            ::kernels::lanes::fma(
+                tmp71,
+                tmp162,
+                ::kernels::lanes::fma(tmp79, tmp150, tmp147 * tmp148) * tmp151,
+            ),
+            ::kernels::lanes::fma(
+                0.75,
+                ::kernels::lanes::fma(-tmp40, tmp152, tmp145),
+                ::kernels::lanes::fma(
+                    -tmp87,
+                    tmp153,
+                    ::kernels::lanes::fma(-tmp58, tmp158, tmp63 * tmp109),
+                ),
+            ),
+        ),
+        ::kernels::lanes::fma(
+            -2.0,
+            tmp106 * tmp123,
+            ::kernels::lanes::fma(
+                -0.5,
+                tmp67 * tmp120,
+                ::kernels::lanes::fma(
+                    -tmp93,
+                    tmp139,
+                    ::kernels::lanes::fma(
+                        -tmp17,
+                        ::kernels::lanes::fma(
+                            1.5,
+                            ::kernels::lanes::fma(
+                                tmp19,
+                                tmp122,
+                                ::kernels::lanes::fma(tmp40, tmp163, tmp176),
+                            ),
+                            ::kernels::lanes::fma(
+                                -tmp64,
+                                ::kernels::lanes::fma(
+                                    0.5,
+                                    tmp76
+                                        * ::kernels::lanes::fma(
+                                            tmp97,
+                                            tmp169,
+                                            tmp8 * ::kernels::lanes::fma(x, tmp165 + tmp166, tmp168),
+                                        ),
+                                    tmp6 * ::kernels::lanes::fma(x, tmp170, tmp171),
+                                ),
+                                tmp102
+                                    * ::kernels::lanes::fma(
+                                        -0.5,
+                                        tmp118 * tmp172,
+                                        tmp91 * tmp173,
+                                    ),
+                            ),
+                        ),
+                        tmp110 * tmp177,
+                    ),
+                ) - ::kernels::lanes::fma(-tmp111, tmp126, tmp103 * tmp140),
+            ),
+        ),
+        -::kernels::lanes::fma(
+            -2.0,
+            tmp106 * tmp152,
+            ::kernels::lanes::fma(
+                -0.5,
+                ::kernels::lanes::fma(
+                    tmp103,
+                    tmp147,
+                    ::kernels::lanes::fma(-tmp93, tmp162, tmp41 * tmp153),
+                ),
+                ::kernels::lanes::fma(
+                    tmp110,
+                    tmp192,
+                    ::kernels::lanes::fma(
+                        -tmp111,
+                        tmp158,
+                        ::kernels::lanes::fma(
+                            z,
+                            ::kernels::lanes::fma(
+                                -tmp48,
+                                ::kernels::lanes::fma(-0.75, tmp193, tmp112),
+                                0.5
+                                    * (M
+                                        * ::kernels::lanes::fma(
+                                            0.5,
+                                            tmp14 * ::kernels::lanes::fma(tmp97, tmp10 * tmp48, 1.0),
+                                            tmp149 * (tmp6 * tmp67),
+                                        )),
+                            ),
+                            tmp17
+                                * ::kernels::lanes::fma(
+                                    -0.375,
+                                    tmp190,
+                                    0.5
+                                        * ::kernels::lanes::fma(
+                                            -tmp6,
+                                            ::kernels::lanes::fma(
+                                                1.5,
+                                                tmp40 * tmp180,
+                                                ::kernels::lanes::fma(
+                                                    -0.75,
+                                                    x * ::kernels::lanes::fma(tmp40, tmp189, tmp188),
+                                                    M
+                                                        * ::kernels::lanes::fma(
+                                                            2.0,
+                                                            tmp63 * tmp179,
+                                                            tmp14
+                                                                * ::kernels::lanes::fma(
+                                                                    -0.5,
+                                                                    x * ::kernels::lanes::fma(-tmp44, tmp59 - tmp186, tmp185),
+                                                                    tmp97 * tmp180,
+                                                                ),
+                                                        ),
+                                                ),
+                                            ),
+                                            ::kernels::lanes::fma(
+                                                1.5,
+                                                tmp19 * tmp145,
+                                                tmp62 * ::kernels::lanes::fma(-tmp36, tmp191, 0.5),
+                                            ),
+                                        ),
+                                ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+        -::kernels::lanes::fma(
+            -1.5,
+            tmp51 * tmp122,
+            ::kernels::lanes::fma(
+                0.5,
+                ::kernels::lanes::fma(-tmp123, tmp147, tmp120 * tmp162),
+                ::kernels::lanes::fma(
+                    -tmp63,
+                    tmp177,
+                    tmp17 * ::kernels::lanes::fma(tmp33, tmp204, -tmp206),
+                )
+                    + ::kernels::lanes::fma(
+                        tmp6,
+                        ::kernels::lanes::fma(
+                            z,
+                            ::kernels::lanes::fma(
+                                0.5,
+                                tmp48
+                                    * ::kernels::lanes::fma(
+                                        0.75,
+                                        tmp202,
+                                        y * ::kernels::lanes::fma(0.5, tmp76 * tmp97, tmp90),
+                                    ),
+                                -tmp203,
+                            ),
+                            tmp17
+                                * ::kernels::lanes::fma(
+                                    -M,
+                                    ::kernels::lanes::fma(
+                                        -0.5,
+                                        tmp14
+                                            * ::kernels::lanes::fma(
+                                                0.5,
+                                                x * ::kernels::lanes::fma(tmp74, tmp88, tmp201),
+                                                tmp97 * tmp197,
+                                            ),
+                                        tmp158 * tmp199,
+                                    ),
+                                    ::kernels::lanes::fma(
+                                        -0.375,
+                                        x * tmp194,
+                                        0.75 * (tmp40 * tmp197),
+                                    ),
+                                ),
+                        ),
+                        tmp207,
+                    ),
+            ),
+        ),
+        -(::kernels::lanes::fma(
+            2.0,
+            tmp107 * tmp220,
+            ::kernels::lanes::fma(
+                0.75,
+                tmp27 * tmp123,
+                ::kernels::lanes::fma(
+                    0.5,
+                    ::kernels::lanes::fma(
+                        -tmp117,
+                        tmp120,
+                        ::kernels::lanes::fma(tmp71, tmp214, tmp109 * tmp209),
+                    ),
+                    tmp222,
+                ),
+            ),
+        ) - ::kernels::lanes::fma(tmp87, tmp177, tmp58 * tmp221)),
+        -::kernels::lanes::fma(
+            -0.5,
+            ::kernels::lanes::fma(
+                tmp71,
+                tmp226,
+                tmp151 * ::kernels::lanes::fma(tmp117, tmp150, tmp148 * tmp224),
+            ),
+            ::kernels::lanes::fma(
+                0.75,
+                ::kernels::lanes::fma(-tmp27, tmp152, tmp223),
+                ::kernels::lanes::fma(
+                    -tmp109,
+                    tmp225,
+                    ::kernels::lanes::fma(tmp87, tmp192, tmp58 * tmp212),
+                ),
+            ),
+        ),
+        -(::kernels::lanes::fma(-0.5, tmp93 * tmp214, 2.0 * (tmp103 * tmp220))
+            - (::kernels::lanes::fma(tmp120, tmp139, tmp111 * tmp221)
+                + ::kernels::lanes::fma(
+                    tmp32,
+                    tmp177,
+                    ::kernels::lanes::fma(
+                        tmp123,
+                        tmp140,
+                        tmp17
+                            * ::kernels::lanes::fma(
+                                -1.5,
+                                tmp35 * tmp227,
+                                ::kernels::lanes::fma(
+                                    0.75,
+                                    ::kernels::lanes::fma(-tmp27, tmp228, tmp234),
+                                    ::kernels::lanes::fma(
+                                        tmp102,
+                                        ::kernels::lanes::fma(
+                                            -tmp126,
+                                            tmp35 * tmp118,
+                                            0.5 * (tmp209 * (tmp19 * tmp91)),
+                                        ),
+                                        tmp64
+                                            * ::kernels::lanes::fma(
+                                                0.5,
+                                                tmp76
+                                                    * ::kernels::lanes::fma(
+                                                        tmp169,
+                                                        tmp215,
+                                                        tmp8 * ::kernels::lanes::fma(y, tmp165 + tmp228, tmp230),
+                                                    ),
+                                                tmp6
+                                                    * ::kernels::lanes::fma(
+                                                        0.75,
+                                                        tmp231,
+                                                        y * ::kernels::lanes::fma(1.5, tmp28, tmp125),
+                                                    ),
+                                            ),
+                                    ),
+                                ),
+                            ),
+                    ),
+                ))),
+        -::kernels::lanes::fma(
+            -1.5,
+            tmp51 * tmp227,
+            tmp207
+                + ::kernels::lanes::fma(
+                    tmp111,
+                    tmp212,
+                    tmp17 * ::kernels::lanes::fma(-tmp12, tmp204, 0.75 * tmp240),
+                )
+                + ::kernels::lanes::fma(
+                    0.25,
+                    tmp6
+                        * ::kernels::lanes::fma(
+                            2.0,
+                            z
+                                * ::kernels::lanes::fma(
+                                    -2.0,
+                                    tmp203,
+                                    tmp48
+                                        * ::kernels::lanes::fma(
+                                            0.75,
+                                            y * tmp40,
+                                            x * ::kernels::lanes::fma(0.5, tmp76 * tmp215, tmp57),
+                                        ),
+                                ),
+                            tmp17
+                                * ::kernels::lanes::fma(
+                                    1.5,
+                                    tmp27 * tmp235,
+                                    ::kernels::lanes::fma(
+                                        tmp20,
+                                        ::kernels::lanes::fma(-3.0, tmp239, 1.5 * (y * tmp187)),
+                                        M
+                                            * ::kernels::lanes::fma(
+                                                tmp179 * tmp225,
+                                                4.0,
+                                                tmp14
+                                                    * ::kernels::lanes::fma(y, tmp185 - tmp130, tmp237 * tmp238),
+                                            ),
+                                    ),
+                                ),
+                        ),
+                    0.5 * ::kernels::lanes::fma(-tmp103, tmp224, tmp93 * tmp226),
+                ),
+        ),
+        -::kernels::lanes::fma(
+            -0.5,
+            ::kernels::lanes::fma(
+                tmp123,
+                tmp224,
+                ::kernels::lanes::fma(-tmp120, tmp226, tmp192 * tmp209),
+            ),
+            ::kernels::lanes::fma(
+                2.0,
+                tmp152 * tmp220,
+                ::kernels::lanes::fma(
+                    tmp153,
+                    tmp221,
+                    ::kernels::lanes::fma(
+                        z,
+                        ::kernels::lanes::fma(
+                            -tmp48,
+                            ::kernels::lanes::fma(-0.75, tmp245, tmp222),
+                            0.5
+                                * (M
+                                    * ::kernels::lanes::fma(
+                                        0.5,
+                                        tmp14 * ::kernels::lanes::fma(tmp241, tmp244, 1.0),
+                                        tmp214 * (tmp6 * tmp149),
+                                    )),
+                        ),
+                        ::kernels::lanes::fma(
+                            tmp177,
+                            tmp225,
+                            tmp17
+                                * ::kernels::lanes::fma(
+                                    -0.75,
+                                    tmp35 * tmp223,
+                                    ::kernels::lanes::fma(
+                                        0.5,
+                                        ::kernels::lanes::fma(
+                                            tmp62,
+                                            ::kernels::lanes::fma(-tmp191, tmp208, 0.5),
+                                            tmp6
+                                                * ::kernels::lanes::fma(
+                                                    1.5,
+                                                    tmp88 * tmp239,
+                                                    ::kernels::lanes::fma(
+                                                        0.75,
+                                                        y * ::kernels::lanes::fma(tmp27, tmp189, -tmp194),
+                                                        M
+                                                            * ::kernels::lanes::fma(
+                                                                2.0,
+                                                                tmp199 * tmp212,
+                                                                tmp14
+                                                                    * ::kernels::lanes::fma(
+                                                                        0.5,
+                                                                        y * ::kernels::lanes::fma(tmp44, tmp210 + tmp241, tmp201),
+                                                                        tmp215 * (tmp44 * tmp88),
+                                                                    ),
+                                                            ),
+                                                    ),
+                                                ),
+                                        ),
+                                        -tmp243,
+                                    ),
+                                ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+        -::kernels::lanes::fma(
+            0.375,
+            ::kernels::lanes::fma(tmp50, tmp152, -tmp256),
+            ::kernels::lanes::fma(
+                0.5,
+                ::kernels::lanes::fma(
+                    -tmp58,
+                    tmp252,
+                    ::kernels::lanes::fma(-tmp109, tmp251, tmp107 * tmp249),
+                ) + ::kernels::lanes::fma(tmp117, tmp153, tmp79 * tmp192),
+                tmp71 * tmp257,
+            ),
+        ),
+        ::kernels::lanes::fma(
+            -0.25,
+            tmp76 * ::kernels::lanes::fma(x, tmp264, -tmp263),
+            ::kernels::lanes::fma(
+                0.375,
+                tmp20 * tmp256,
+                ::kernels::lanes::fma(
+                    0.5,
+                    ::kernels::lanes::fma(
+                        tmp147,
+                        tmp152,
+                        -::kernels::lanes::fma(
+                            -tmp6,
+                            ::kernels::lanes::fma(
+                                0.375,
+                                x * tmp52,
+                                ::kernels::lanes::fma(
+                                    -0.75,
+                                    tmp44
+                                        * ::kernels::lanes::fma(-tmp237, tmp261, tmp40 * tmp260),
+                                    M
+                                        * ::kernels::lanes::fma(
+                                            tmp14
+                                                * ::kernels::lanes::fma(
+                                                    -tmp51,
+                                                    tmp258,
+                                                    tmp72
+                                                        * ::kernels::lanes::fma(
+                                                            -tmp48,
+                                                            tmp258,
+                                                            4.0
+                                                                * (tmp17
+                                                                    * ::kernels::lanes::fma(2.0, tmp184, tmp19 * tmp259)),
+                                                        ),
+                                                ),
+                                            0.125,
+                                            ::kernels::lanes::fma(
+                                                -tmp251,
+                                                tmp20 * tmp178,
+                                                tmp150 * tmp162,
+                                            ),
+                                        ),
+                                ),
+                            ),
+                            ::kernels::lanes::fma(-tmp111, tmp252, tmp103 * tmp249),
+                        ),
+                    ),
+                    ::kernels::lanes::fma(
+                        tmp93,
+                        tmp257,
+                        ::kernels::lanes::fma(
+                            -tmp153,
+                            tmp158,
+                            ::kernels::lanes::fma(
+                                tmp63,
+                                tmp192,
+                                tmp48 * ::kernels::lanes::fma(0.125, z * tmp266, tmp90),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+        ::kernels::lanes::fma(
+            -0.375,
+            tmp88 * tmp256,
+            ::kernels::lanes::fma(
+                -0.25,
+                tmp76 * ::kernels::lanes::fma(y, tmp264, tmp268),
+                ::kernels::lanes::fma(
+                    0.5,
+                    ::kernels::lanes::fma(
+                        tmp152,
+                        tmp224,
+                        -::kernels::lanes::fma(
+                            -tmp6,
+                            ::kernels::lanes::fma(
+                                0.375,
+                                y * tmp52,
+                                ::kernels::lanes::fma(
+                                    -tmp44,
+                                    ::kernels::lanes::fma(
+                                        -1.5,
+                                        tmp196 * tmp261,
+                                        0.75 * (tmp27 * tmp260),
+                                    ),
+                                    M
+                                        * ::kernels::lanes::fma(
+                                            0.125,
+                                            tmp14
+                                                * ::kernels::lanes::fma(
+                                                    -tmp51,
+                                                    tmp267,
+                                                    tmp72
+                                                        * ::kernels::lanes::fma(
+                                                            -tmp48,
+                                                            tmp267,
+                                                            4.0
+                                                                * (tmp17
+                                                                    * ::kernels::lanes::fma(-tmp35, tmp259, 2.0 * tmp200)),
+                                                        ),
+                                                ),
+                                            ::kernels::lanes::fma(
+                                                tmp150,
+                                                tmp226,
+                                                tmp252 * (tmp88 * tmp198),
+                                            ),
+                                        ),
+                                ),
+                            ),
+                            ::kernels::lanes::fma(tmp177, tmp251, tmp123 * tmp249),
+                        ),
+                    ),
+                    ::kernels::lanes::fma(
+                        tmp120,
+                        tmp257,
+                        ::kernels::lanes::fma(
+                            -tmp192,
+                            tmp225,
+                            ::kernels::lanes::fma(
+                                tmp153,
+                                tmp212,
+                                tmp48 * ::kernels::lanes::fma(0.125, z * tmp269, tmp57),
+                            ),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+        -(::kernels::lanes::fma(
+            -2.0,
+            ::kernels::lanes::fma(
+                tmp220,
+                tmp288,
+                tmp30
+                    * ::kernels::lanes::fma(
+                        M,
+                        ::kernels::lanes::fma(
+                            0.5,
+                            ::kernels::lanes::fma(
+                                tmp19 * tmp19,
+                                y * tmp215,
+                                tmp35 * ::kernels::lanes::fma(tmp19, tmp285, x * tmp284),
+                            ) * (tmp6 * tmp83),
+                            tmp8
+                                * ::kernels::lanes::fma(
+                                    0.5,
+                                    tmp6
+                                        * ::kernels::lanes::fma(
+                                            0.25,
+                                            ::kernels::lanes::fma(-tmp35, tmp279, tmp19 * tmp281),
+                                            ::kernels::lanes::fma(
+                                                tmp36,
+                                                tmp208,
+                                                -::kernels::lanes::fma(tmp33, tmp84, tmp12 * tmp12),
+                                            ),
+                                        ),
+                                    tmp83
+                                        * ::kernels::lanes::fma(
+                                            tmp19,
+                                            ::kernels::lanes::fma(
+                                                0.5,
+                                                tmp19,
+                                                -::kernels::lanes::fma(
+                                                    -y,
+                                                    ::kernels::lanes::fma(
+                                                        1.5,
+                                                        (0.5 - tmp64) * (tmp19 * tmp244),
+                                                        tmp228,
+                                                    ),
+                                                    tmp229,
+                                                ),
+                                            ),
+                                            tmp35
+                                                * ::kernels::lanes::fma(
+                                                    0.5,
+                                                    tmp35,
+                                                    ::kernels::lanes::fma(
+                                                        x,
+                                                        ::kernels::lanes::fma(
+                                                            0.75,
+                                                            tmp6
+                                                                * ::kernels::lanes::fma(
+                                                                    tmp81,
+                                                                    tmp275,
+                                                                    tmp80 * (1.0 - tmp274),
+                                                                ),
+                                                            tmp166,
+                                                        ),
+                                                        tmp167,
+                                                    ),
+                                                ),
+                                        ),
+                                ),
+                        ),
+                        ::kernels::lanes::fma(
+                            -tmp35,
+                            ::kernels::lanes::fma(
+                                0.75,
+                                tmp174
+                                    + ::kernels::lanes::fma(
+                                        -2.0,
+                                        tmp40 * ::kernels::lanes::fma(tmp64, tmp169, -tmp163),
+                                        tmp175,
+                                    ),
+                                tmp19
+                                    * ::kernels::lanes::fma(
+                                        -1.5,
+                                        tmp64 * (tmp10 * tmp27),
+                                        0.75 * (tmp122 + tmp227),
+                                    ),
+                            ),
+                            0.75
                                 * (tmp19
-                                    * (0.75 * (tmp122 + tmp227)
-                                        - 1.5 * (tmp64 * (tmp10 * tmp27)))
-                                    + 0.75
-                                        * (tmp174
-                                            + (tmp175 - 2.0 * (tmp40 * (tmp64 * tmp169 - tmp163)))))))
-                    + tmp220 * tmp288)
-            - (tmp221 * tmp291 + tmp139 * tmp292
-                + (tmp32 * tmp289 + tmp126 * tmp290 - tmp140 * tmp287))),
-        -(0.5 * (tmp224 * tmp288 - tmp226 * tmp273)
-            + (tmp212 * tmp291 - tmp225 * tmp272 - tmp139 * tmp297
-                - (tmp17
-                    * (tmp17
-                        * (tmp19
-                            * (0.375 * (tmp50 * tmp228)
-                                - tmp6
-                                    * (tmp44
-                                        * (0.75 * (tmp27 * tmp237)
-                                            - 1.5 * (tmp40 * (tmp88 + 0.25 * tmp195)))
-                                        + 0.75 * (x * (tmp194 + tmp309) + y * (tmp188 + tmp310)))
-                                - 0.75 * tmp311)
-                            + (tmp76
-                                * (tmp6
-                                    * (tmp19
-                                        * (8.0 * (tmp189 * tmp285)
-                                            - (16.0
-                                                * (x * (z * (tmp301 + tmp8 * tmp215) + tmp189 * tmp215))
-                                                - tmp17
-                                                    * (tmp44 * (tmp304 + tmp305)
-                                                        + tmp127 * (tmp300 + x * (tmp301 + tmp302)) * 32.0)))
-                                        - 8.0 * (tmp80 * (x * tmp306 + tmp97 * tmp308)))
-                                    + 8.0
-                                        * (tmp44
-                                            * (tmp167 - tmp35 - x * tmp228
-                                                + 4.0 * (tmp191 * (tmp35 * tmp36 + tmp19 * tmp228))))
-                                    - 16.0 * (tmp127 * tmp299))
-                                + tmp35
-                                    * (12.0 * tmp190
-                                        - tmp193 * (tmp307 * 48.0 + 12.0 * tmp189))) * 0.03125)
-                        - z
-                            * (tmp48
-                                * (0.5
-                                    * (tmp6 * (tmp171 + x * (tmp170 + 0.5 * (tmp76 * tmp284))))
-                                    - 1.5 * (tmp176 + tmp19 * tmp227) - 0.75 * (tmp40 * tmp298))
-                                + 0.25 * (M * (tmp14 * tmp299 - tmp6 * tmp279))))
-                    + (tmp140 * tmp294 + tmp126 * tmp296) - tmp32 * tmp295))),
-        -(0.5 * (tmp224 * tmp287 - (tmp209 * tmp295 - tmp214 * tmp297 - tmp226 * tmp292))
-            + (tmp225 * tmp289
-                + tmp17
-                    * (z
-                        * (tmp48
-                            * (tmp6
-                                * (y * (0.375 * tmp85 + (tmp29 + tmp76 * (0.25 * tmp284)))
-                                    + 0.375 * tmp231) + 0.75 * tmp234
-                                - 1.5 * (tmp35 * tmp122 + tmp27 * (tmp12 + 0.5 * tmp33)))
-                            + 0.25 * (M * (tmp14 * tmp312 + tmp6 * tmp281)))
-                        + tmp17
-                            * (0.03125
-                                * (tmp76
-                                    * (8.0
-                                        * (tmp44
-                                            * (y * tmp298 + (tmp19 + tmp229)
-                                                - 4.0 * (tmp191 * (tmp19 * tmp208 - tmp35 * tmp298))))
-                                        + (tmp6
-                                            * (8.0 * (tmp81 * (y * tmp306 + tmp215 * tmp308))
-                                                - tmp35
-                                                    * (8.0 * (tmp215 * tmp235)
-                                                        - (tmp17
-                                                            * (32.0 * (tmp127 * (tmp300 - x * (tmp301 - tmp302)))
-                                                                - tmp44 * (tmp304 - tmp305))
-                                                            + y
-                                                                * (16.0
-                                                                    * (z * (x * tmp7 + tmp8 * tmp97) + tmp97 * tmp189)))))
-                                            + 16.0 * (tmp127 * tmp312))))
-                                + (tmp35
-                                    * (0.75 * (tmp50 * tmp163 - tmp311)
-                                        - tmp6
-                                            * (y * (0.75 * (tmp188 - tmp310))
-                                                + (tmp44
-                                                    * (0.375 * (tmp27 * (tmp236 - tmp20 * 4.0))
-                                                        - 1.5 * (tmp40 * tmp196))
-                                                    - x * (0.75 * (tmp309 - tmp194)))))
-                                    - tmp19 * (tmp243 - 1.5 * (tmp245 * (tmp307 + tmp313))))))
-                - tmp212 * tmp290 - tmp221 * tmp296) - 2.0 * (tmp220 * tmp294)),
-        0.5
-            * (tmp161
-                * (tmp76 * (1.0 - tmp10 * (tmp60 - tmp186))
-                    - tmp48 * (3.0 * (tmp101 - tmp193))) - tmp147 * tmp294
-                + (tmp162 * tmp297
-                    + (tmp252 * tmp291 + (tmp249 * tmp288 + tmp251 * tmp272))))
-            + (tmp17
-                * (tmp19
-                    * (tmp48
-                        * (0.75 * (tmp10 * tmp314)
-                            + (z
-                                * (0.125 * tmp266
-                                    + (tmp6
-                                        * (0.375 * (x * tmp50) - 0.75 * (tmp250 * (tmp40 * tmp44)))
-                                        + 0.75 * tmp145)) + 1.5 * tmp40))
-                        + 2.0 * (tmp17 * (tmp19 * tmp316 + 0.375 * (tmp18 * tmp315))))
-                    + M
-                        * (tmp6 * (tmp36 + z * (tmp277 * tmp325 + tmp326))
-                            + 0.03125
-                                * (tmp14
-                                    * (tmp6
-                                        * (x
-                                            * (4.0 * (tmp72 * (tmp19 * tmp320 - 2.0 * tmp235))
-                                                - z
-                                                    * (x * tmp318
-                                                        + 8.0 * (tmp19 * tmp317 - tmp246 * (tmp44 * tmp97))))
-                                            - 2.0
-                                                * ((tmp17 * (8.0 * tmp322 - 4.0 * (tmp20 * tmp321))
-                                                    + 4.0 * (tmp97 * tmp260)) * (tmp19 * tmp44)))
-                                        + 8.0 * ((tmp48 - 2.0 * (tmp36 * tmp250)) * tmp324)
-                                        - 16.0 * (tmp19 * (x * tmp323 - tmp263)))))
-                    - tmp51 * (0.75 * (tmp190 - tmp189 * tmp193)))
-                + (tmp63 * tmp295 + tmp158 * tmp296) - tmp257 * tmp273),
-        -(0.5
-            * (tmp224 * tmp294
-                + (tmp251 * tmp289 + tmp252 * tmp290 - tmp249 * tmp287
-                    - tmp226 * tmp297))
-            + (tmp225 * tmp295 + tmp212 * tmp296
-                + (tmp17
-                    * (0.25
-                        * (tmp76
-                            * (tmp81 + tmp246 * tmp328 - tmp80
-                                + 2.0
-                                    * (tmp17
-                                        * (tmp81 * tmp327 + tmp328
-                                            - tmp35 * (x * tmp327 - tmp20 * tmp262)))))
-                        + 0.375 * (tmp137 * tmp256)
-                        - (tmp48
-                            * (tmp136
-                                + z
-                                    * (0.125 * (tmp19 * tmp269) - tmp206
-                                        - 0.375 * (tmp50 * tmp135)))
-                            + tmp6
-                                * (4.0
-                                    * (tmp44
-                                        * (tmp17
-                                            * (tmp138
-                                                + 0.03125
-                                                    * (tmp76
-                                                        * (tmp35
-                                                            * (4.0 * tmp322
-                                                                - 2.0
-                                                                    * (tmp17 * (tmp19 * tmp321 + 4.0 * (x * (tmp44 + tmp127)))
-                                                                        + x * (z - 0.25 * tmp319)))
-                                                            + 0.5
-                                                                * (y
-                                                                    * (tmp19 * (16.0 * (tmp72 + z * (tmp64 - 0.25)) - tmp319)
-                                                                        - x * (8.0 * tmp307 + tmp189 * 4.0)))))
-                                                - 0.25 * (tmp48 * (z * tmp136 - 0.375 * (tmp50 * tmp134))))
-                                            - 0.0625
-                                                * (tmp51
-                                                    * (y * tmp159
-                                                        - tmp48
-                                                            * (tmp76 * (tmp97 * tmp331 - tmp80)
-                                                                + 1.5 * (tmp40 * tmp331 + tmp27 * (x - tmp19 * tmp48)))))))
-                                    + (z
-                                        * (M
-                                            * (tmp325 * (y * tmp38)
-                                                + 0.25
-                                                    * (tmp14
-                                                        * (tmp181 * (tmp9 + tmp35 * (1.0 + tmp274))
-                                                            - 0.25 * (tmp267 * tmp330))))
-                                            + 0.1875 * (tmp50 * (y * tmp330 - tmp80 * tmp329)))
-                                        + 0.5 * (M * tmp135)))))
-                    - tmp161
-                        * (tmp6
-                            * (0.75 * (tmp48 * tmp202)
-                                - y * (0.25 * (tmp76 * (x - 2.0 * tmp186)) - 0.75 * tmp160))
-                            - 1.5 * (tmp48 * tmp122)) - tmp257 * tmp292))),
-        0.5
-            * (tmp161
-                * (tmp76 * (1.0 - tmp244 * (tmp211 - tmp241))
-                    - tmp48 * (3.0 * (tmp217 - tmp245)))
-                - tmp224 * (tmp102 * tmp332 + 0.5 * tmp224)
-                + (tmp226 * (0.5 * tmp226 - tmp69 * tmp332)
-                    + (tmp251 * (tmp108 * tmp333 + 0.5 * tmp209)
-                        + tmp252 * (tmp56 * tmp333 - tmp221))))
-            + (tmp17
-                * (M
-                    * (tmp6 * (tmp208 + z * (tmp326 + tmp280 * tmp325))
-                        + 0.03125
-                            * (tmp14
-                                * (8.0 * (tmp324 * (tmp48 - 2.0 * (tmp208 * tmp250)))
-                                    + (tmp6
-                                        * (2.0
-                                            * ((tmp17
-                                                * (4.0 * (tmp88 * tmp321) + 8.0 * (tmp51 * tmp215))
-                                                + 4.0 * (tmp215 * tmp260)) * (tmp35 * tmp44))
-                                            - y
-                                                * (z
-                                                    * (y * tmp318 - 8.0 * (tmp35 * tmp317 + tmp238 * tmp246))
-                                                    + 4.0 * (tmp72 * (tmp35 * tmp320 + 2.0 * (y * tmp189)))))
-                                        + 16.0 * (tmp35 * (tmp268 + y * tmp323))))))
-                    - tmp35
-                        * (tmp48
-                            * (0.75 * (tmp244 * tmp314)
-                                + (z
-                                    * (0.125 * tmp269
-                                        + (tmp6 * (0.375 * (y * tmp50) - 0.75 * (tmp239 * tmp250))
-                                            + 0.75 * tmp223)) + 1.5 * tmp27))
-                            + 2.0 * (tmp17 * (0.375 * (tmp9 * tmp315) - tmp35 * tmp316)))
-                    - tmp51 * (0.75 * (tmp242 - tmp189 * tmp245)))
-                + (tmp225 * (tmp225 + tmp108 * tmp332)
-                    + tmp212 * (tmp212 - tmp56 * tmp332))
-                - (tmp257 * (0.5 * tmp214 - tmp69 * tmp333)
-                    - tmp249 * (tmp220 + 0.5 * (tmp102 * tmp333)))),
+                                    * (::kernels::lanes::fma(
+                                        tmp27,
+                                        ::kernels::lanes::fma(2.0, tmp21 * tmp244, -tmp228),
+                                        tmp232,
+                                    ) - tmp233)),
+                        ),
+                    ),
+            ),
+            0.5 * ::kernels::lanes::fma(tmp214, tmp273, tmp209 * tmp272),
+        )
+            - (::kernels::lanes::fma(tmp139, tmp292, tmp221 * tmp291)
+                + ::kernels::lanes::fma(
+                    -tmp140,
+                    tmp287,
+                    ::kernels::lanes::fma(tmp126, tmp290, tmp32 * tmp289),
+                ))),
+        -::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(-tmp226, tmp273, tmp224 * tmp288),
+            ::kernels::lanes::fma(
+                -tmp139,
+                tmp297,
+                ::kernels::lanes::fma(-tmp225, tmp272, tmp212 * tmp291),
+            )
+                - ::kernels::lanes::fma(
+                    -tmp32,
+                    tmp295,
+                    ::kernels::lanes::fma(
+                        tmp17,
+                        ::kernels::lanes::fma(
+                            -z,
+                            ::kernels::lanes::fma(
+                                0.25,
+                                M * ::kernels::lanes::fma(-tmp6, tmp279, tmp14 * tmp299),
+                                tmp48
+                                    * ::kernels::lanes::fma(
+                                        -0.75,
+                                        tmp40 * tmp298,
+                                        ::kernels::lanes::fma(
+                                            -1.5,
+                                            ::kernels::lanes::fma(tmp19, tmp227, tmp176),
+                                            0.5
+                                                * (tmp6
+                                                    * ::kernels::lanes::fma(
+                                                        x,
+                                                        ::kernels::lanes::fma(0.5, tmp76 * tmp284, tmp170),
+                                                        tmp171,
+                                                    )),
+                                        ),
+                                    ),
+                            ),
+                            tmp17
+                                * ::kernels::lanes::fma(
+                                    ::kernels::lanes::fma(
+                                        tmp35,
+                                        ::kernels::lanes::fma(
+                                            -tmp193,
+                                            ::kernels::lanes::fma(12.0, tmp189, tmp307 * 48.0),
+                                            12.0 * tmp190,
+                                        ),
+                                        tmp76
+                                            * ::kernels::lanes::fma(
+                                                -16.0,
+                                                tmp127 * tmp299,
+                                                ::kernels::lanes::fma(
+                                                    8.0,
+                                                    tmp44
+                                                        * ::kernels::lanes::fma(
+                                                            4.0,
+                                                            tmp191
+                                                                * ::kernels::lanes::fma(tmp19, tmp228, tmp35 * tmp36),
+                                                            ::kernels::lanes::fma(-x, tmp228, tmp167 - tmp35),
+                                                        ),
+                                                    tmp6
+                                                        * ::kernels::lanes::fma(
+                                                            -8.0,
+                                                            tmp80 * ::kernels::lanes::fma(tmp97, tmp308, x * tmp306),
+                                                            tmp19
+                                                                * ::kernels::lanes::fma(
+                                                                    8.0,
+                                                                    tmp189 * tmp285,
+                                                                    -::kernels::lanes::fma(
+                                                                        -tmp17,
+                                                                        ::kernels::lanes::fma(
+                                                                            tmp127 * ::kernels::lanes::fma(x, tmp301 + tmp302, tmp300),
+                                                                            32.0,
+                                                                            tmp44 * (tmp304 + tmp305),
+                                                                        ),
+                                                                        16.0
+                                                                            * (x
+                                                                                * ::kernels::lanes::fma(
+                                                                                    tmp189,
+                                                                                    tmp215,
+                                                                                    z * ::kernels::lanes::fma(tmp8, tmp215, tmp301),
+                                                                                )),
+                                                                    ),
+                                                                ),
+                                                        ),
+                                                ),
+                                            ),
+                                    ),
+                                    0.03125,
+                                    tmp19
+                                        * ::kernels::lanes::fma(
+                                            -0.75,
+                                            tmp311,
+                                            ::kernels::lanes::fma(
+                                                -tmp6,
+                                                ::kernels::lanes::fma(
+                                                    0.75,
+                                                    ::kernels::lanes::fma(
+                                                        y,
+                                                        tmp188 + tmp310,
+                                                        x * (tmp194 + tmp309),
+                                                    ),
+                                                    tmp44
+                                                        * ::kernels::lanes::fma(
+                                                            -1.5,
+                                                            tmp40 * ::kernels::lanes::fma(0.25, tmp195, tmp88),
+                                                            0.75 * (tmp27 * tmp237),
+                                                        ),
+                                                ),
+                                                0.375 * (tmp50 * tmp228),
+                                            ),
+                                        ),
+                                ),
+                        ),
+                        ::kernels::lanes::fma(tmp126, tmp296, tmp140 * tmp294),
+                    ),
+                ),
+        ),
+        -::kernels::lanes::fma(
+            -2.0,
+            tmp220 * tmp294,
+            ::kernels::lanes::fma(
+                0.5,
+                ::kernels::lanes::fma(
+                    tmp224,
+                    tmp287,
+                    -::kernels::lanes::fma(
+                        -tmp226,
+                        tmp292,
+                        ::kernels::lanes::fma(-tmp214, tmp297, tmp209 * tmp295),
+                    ),
+                ),
+                ::kernels::lanes::fma(
+                    -tmp221,
+                    tmp296,
+                    ::kernels::lanes::fma(
+                        -tmp212,
+                        tmp290,
+                        ::kernels::lanes::fma(
+                            tmp17,
+                            ::kernels::lanes::fma(
+                                tmp17,
+                                ::kernels::lanes::fma(
+                                    0.03125,
+                                    tmp76
+                                        * ::kernels::lanes::fma(
+                                            8.0,
+                                            tmp44
+                                                * ::kernels::lanes::fma(
+                                                    -4.0,
+                                                    tmp191
+                                                        * ::kernels::lanes::fma(-tmp35, tmp298, tmp19 * tmp208),
+                                                    ::kernels::lanes::fma(y, tmp298, tmp19 + tmp229),
+                                                ),
+                                            ::kernels::lanes::fma(
+                                                16.0,
+                                                tmp127 * tmp312,
+                                                tmp6
+                                                    * ::kernels::lanes::fma(
+                                                        -tmp35,
+                                                        ::kernels::lanes::fma(
+                                                            8.0,
+                                                            tmp215 * tmp235,
+                                                            -::kernels::lanes::fma(
+                                                                y,
+                                                                16.0
+                                                                    * ::kernels::lanes::fma(
+                                                                        tmp97,
+                                                                        tmp189,
+                                                                        z * ::kernels::lanes::fma(tmp8, tmp97, x * tmp7),
+                                                                    ),
+                                                                tmp17
+                                                                    * ::kernels::lanes::fma(
+                                                                        -tmp44,
+                                                                        tmp304 - tmp305,
+                                                                        32.0
+                                                                            * (tmp127
+                                                                                * ::kernels::lanes::fma(-x, tmp301 - tmp302, tmp300)),
+                                                                    ),
+                                                            ),
+                                                        ),
+                                                        8.0
+                                                            * (tmp81
+                                                                * ::kernels::lanes::fma(tmp215, tmp308, y * tmp306)),
+                                                    ),
+                                            ),
+                                        ),
+                                    ::kernels::lanes::fma(
+                                        -tmp19,
+                                        ::kernels::lanes::fma(
+                                            -1.5,
+                                            tmp245 * (tmp307 + tmp313),
+                                            tmp243,
+                                        ),
+                                        tmp35
+                                            * ::kernels::lanes::fma(
+                                                -tmp6,
+                                                ::kernels::lanes::fma(
+                                                    y,
+                                                    0.75 * (tmp188 - tmp310),
+                                                    ::kernels::lanes::fma(
+                                                        -x,
+                                                        0.75 * (tmp309 - tmp194),
+                                                        tmp44
+                                                            * ::kernels::lanes::fma(
+                                                                -1.5,
+                                                                tmp40 * tmp196,
+                                                                0.375 * (tmp27 * ::kernels::lanes::fma(-tmp20, 4.0, tmp236)),
+                                                            ),
+                                                    ),
+                                                ),
+                                                0.75 * ::kernels::lanes::fma(tmp50, tmp163, -tmp311),
+                                            ),
+                                    ),
+                                ),
+                                z
+                                    * ::kernels::lanes::fma(
+                                        0.25,
+                                        M * ::kernels::lanes::fma(tmp6, tmp281, tmp14 * tmp312),
+                                        tmp48
+                                            * ::kernels::lanes::fma(
+                                                -1.5,
+                                                ::kernels::lanes::fma(
+                                                    tmp27,
+                                                    ::kernels::lanes::fma(0.5, tmp33, tmp12),
+                                                    tmp35 * tmp122,
+                                                ),
+                                                ::kernels::lanes::fma(
+                                                    0.75,
+                                                    tmp234,
+                                                    tmp6
+                                                        * ::kernels::lanes::fma(
+                                                            0.375,
+                                                            tmp231,
+                                                            y
+                                                                * ::kernels::lanes::fma(
+                                                                    0.375,
+                                                                    tmp85,
+                                                                    ::kernels::lanes::fma(tmp76, 0.25 * tmp284, tmp29),
+                                                                ),
+                                                        ),
+                                                ),
+                                            ),
+                                    ),
+                            ),
+                            tmp225 * tmp289,
+                        ),
+                    ),
+                ),
+            ),
+        ),
+        ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(
+                -tmp147,
+                tmp294,
+                tmp161
+                    * ::kernels::lanes::fma(
+                        -tmp48,
+                        3.0 * (tmp101 - tmp193),
+                        tmp76 * ::kernels::lanes::fma(-tmp10, tmp60 - tmp186, 1.0),
+                    ),
+            )
+                + ::kernels::lanes::fma(
+                    tmp162,
+                    tmp297,
+                    ::kernels::lanes::fma(
+                        tmp252,
+                        tmp291,
+                        ::kernels::lanes::fma(tmp251, tmp272, tmp249 * tmp288),
+                    ),
+                ),
+            ::kernels::lanes::fma(
+                -tmp257,
+                tmp273,
+                ::kernels::lanes::fma(
+                    tmp17,
+                    ::kernels::lanes::fma(
+                        -tmp51,
+                        0.75 * ::kernels::lanes::fma(-tmp189, tmp193, tmp190),
+                        ::kernels::lanes::fma(
+                            M,
+                            ::kernels::lanes::fma(
+                                0.03125,
+                                tmp14
+                                    * ::kernels::lanes::fma(
+                                        -16.0,
+                                        tmp19 * ::kernels::lanes::fma(x, tmp323, -tmp263),
+                                        ::kernels::lanes::fma(
+                                            8.0,
+                                            ::kernels::lanes::fma(-2.0, tmp36 * tmp250, tmp48) * tmp324,
+                                            tmp6
+                                                * ::kernels::lanes::fma(
+                                                    -2.0,
+                                                    ::kernels::lanes::fma(
+                                                        4.0,
+                                                        tmp97 * tmp260,
+                                                        tmp17
+                                                            * ::kernels::lanes::fma(-4.0, tmp20 * tmp321, 8.0 * tmp322),
+                                                    ) * (tmp19 * tmp44),
+                                                    x
+                                                        * ::kernels::lanes::fma(
+                                                            -z,
+                                                            ::kernels::lanes::fma(
+                                                                8.0,
+                                                                ::kernels::lanes::fma(
+                                                                    -tmp246,
+                                                                    tmp44 * tmp97,
+                                                                    tmp19 * tmp317,
+                                                                ),
+                                                                x * tmp318,
+                                                            ),
+                                                            4.0
+                                                                * (tmp72
+                                                                    * ::kernels::lanes::fma(-2.0, tmp235, tmp19 * tmp320)),
+                                                        ),
+                                                ),
+                                        ),
+                                    ),
+                                tmp6
+                                    * ::kernels::lanes::fma(
+                                        z,
+                                        ::kernels::lanes::fma(tmp277, tmp325, tmp326),
+                                        tmp36,
+                                    ),
+                            ),
+                            tmp19
+                                * ::kernels::lanes::fma(
+                                    2.0,
+                                    tmp17
+                                        * ::kernels::lanes::fma(
+                                            0.375,
+                                            tmp18 * tmp315,
+                                            tmp19 * tmp316,
+                                        ),
+                                    tmp48
+                                        * ::kernels::lanes::fma(
+                                            0.75,
+                                            tmp10 * tmp314,
+                                            ::kernels::lanes::fma(
+                                                1.5,
+                                                tmp40,
+                                                z
+                                                    * ::kernels::lanes::fma(
+                                                        0.125,
+                                                        tmp266,
+                                                        ::kernels::lanes::fma(
+                                                            0.75,
+                                                            tmp145,
+                                                            tmp6
+                                                                * ::kernels::lanes::fma(
+                                                                    -0.75,
+                                                                    tmp250 * (tmp40 * tmp44),
+                                                                    0.375 * (x * tmp50),
+                                                                ),
+                                                        ),
+                                                    ),
+                                            ),
+                                        ),
+                                ),
+                        ),
+                    ),
+                    ::kernels::lanes::fma(tmp158, tmp296, tmp63 * tmp295),
+                ),
+            ),
+        ),
+        -::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(
+                tmp224,
+                tmp294,
+                ::kernels::lanes::fma(
+                    -tmp226,
+                    tmp297,
+                    ::kernels::lanes::fma(
+                        -tmp249,
+                        tmp287,
+                        ::kernels::lanes::fma(tmp252, tmp290, tmp251 * tmp289),
+                    ),
+                ),
+            ),
+            ::kernels::lanes::fma(tmp212, tmp296, tmp225 * tmp295)
+                + ::kernels::lanes::fma(
+                    -tmp257,
+                    tmp292,
+                    ::kernels::lanes::fma(
+                        -tmp161,
+                        ::kernels::lanes::fma(
+                            -1.5,
+                            tmp48 * tmp122,
+                            tmp6
+                                * ::kernels::lanes::fma(
+                                    -y,
+                                    ::kernels::lanes::fma(
+                                        -0.75,
+                                        tmp160,
+                                        0.25 * (tmp76 * ::kernels::lanes::fma(-2.0, tmp186, x)),
+                                    ),
+                                    0.75 * (tmp48 * tmp202),
+                                ),
+                        ),
+                        tmp17
+                            * (::kernels::lanes::fma(
+                                0.375,
+                                tmp137 * tmp256,
+                                0.25
+                                    * (tmp76
+                                        * ::kernels::lanes::fma(
+                                            2.0,
+                                            tmp17
+                                                * ::kernels::lanes::fma(
+                                                    -tmp35,
+                                                    ::kernels::lanes::fma(-tmp20, tmp262, x * tmp327),
+                                                    ::kernels::lanes::fma(tmp81, tmp327, tmp328),
+                                                ),
+                                            ::kernels::lanes::fma(tmp246, tmp328, tmp81) - tmp80,
+                                        )),
+                            )
+                                - ::kernels::lanes::fma(
+                                    tmp6,
+                                    ::kernels::lanes::fma(
+                                        4.0,
+                                        tmp44
+                                            * ::kernels::lanes::fma(
+                                                -0.0625,
+                                                tmp51
+                                                    * ::kernels::lanes::fma(
+                                                        -tmp48,
+                                                        ::kernels::lanes::fma(
+                                                            1.5,
+                                                            ::kernels::lanes::fma(
+                                                                tmp27,
+                                                                ::kernels::lanes::fma(-tmp19, tmp48, x),
+                                                                tmp40 * tmp331,
+                                                            ),
+                                                            tmp76 * ::kernels::lanes::fma(tmp97, tmp331, -tmp80),
+                                                        ),
+                                                        y * tmp159,
+                                                    ),
+                                                tmp17
+                                                    * ::kernels::lanes::fma(
+                                                        -0.25,
+                                                        tmp48
+                                                            * ::kernels::lanes::fma(-0.375, tmp50 * tmp134, z * tmp136),
+                                                        ::kernels::lanes::fma(
+                                                            0.03125,
+                                                            tmp76
+                                                                * ::kernels::lanes::fma(
+                                                                    0.5,
+                                                                    y
+                                                                        * ::kernels::lanes::fma(
+                                                                            -x,
+                                                                            ::kernels::lanes::fma(tmp189, 4.0, 8.0 * tmp307),
+                                                                            tmp19
+                                                                                * ::kernels::lanes::fma(
+                                                                                    16.0,
+                                                                                    ::kernels::lanes::fma(z, tmp64 - 0.25, tmp72),
+                                                                                    -tmp319,
+                                                                                ),
+                                                                        ),
+                                                                    tmp35
+                                                                        * ::kernels::lanes::fma(
+                                                                            -2.0,
+                                                                            ::kernels::lanes::fma(
+                                                                                x,
+                                                                                ::kernels::lanes::fma(-0.25, tmp319, z),
+                                                                                tmp17
+                                                                                    * ::kernels::lanes::fma(
+                                                                                        4.0,
+                                                                                        x * (tmp44 + tmp127),
+                                                                                        tmp19 * tmp321,
+                                                                                    ),
+                                                                            ),
+                                                                            4.0 * tmp322,
+                                                                        ),
+                                                                ),
+                                                            tmp138,
+                                                        ),
+                                                    ),
+                                            ),
+                                        ::kernels::lanes::fma(
+                                            0.5,
+                                            M * tmp135,
+                                            z
+                                                * ::kernels::lanes::fma(
+                                                    0.1875,
+                                                    tmp50 * ::kernels::lanes::fma(-tmp80, tmp329, y * tmp330),
+                                                    M
+                                                        * ::kernels::lanes::fma(
+                                                            0.25,
+                                                            tmp14
+                                                                * ::kernels::lanes::fma(
+                                                                    -0.25,
+                                                                    tmp267 * tmp330,
+                                                                    tmp181 * ::kernels::lanes::fma(tmp35, 1.0 + tmp274, tmp9),
+                                                                ),
+                                                            tmp325 * (y * tmp38),
+                                                        ),
+                                                ),
+                                        ),
+                                    ),
+                                    tmp48
+                                        * ::kernels::lanes::fma(
+                                            z,
+                                            ::kernels::lanes::fma(
+                                                -0.375,
+                                                tmp50 * tmp135,
+                                                ::kernels::lanes::fma(0.125, tmp19 * tmp269, -tmp206),
+                                            ),
+                                            tmp136,
+                                        ),
+                                )),
+                    ),
+                ),
+        ),
+        ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(
+                -tmp224,
+                ::kernels::lanes::fma(0.5, tmp224, tmp102 * tmp332),
+                tmp161
+                    * ::kernels::lanes::fma(
+                        -tmp48,
+                        3.0 * (tmp217 - tmp245),
+                        tmp76 * ::kernels::lanes::fma(-tmp244, tmp211 - tmp241, 1.0),
+                    ),
+            )
+                + ::kernels::lanes::fma(
+                    tmp226,
+                    ::kernels::lanes::fma(-tmp69, tmp332, 0.5 * tmp226),
+                    ::kernels::lanes::fma(
+                        tmp252,
+                        ::kernels::lanes::fma(tmp56, tmp333, -tmp221),
+                        tmp251 * ::kernels::lanes::fma(0.5, tmp209, tmp108 * tmp333),
+                    ),
+                ),
+            ::kernels::lanes::fma(
+                tmp17,
+                ::kernels::lanes::fma(
+                    -tmp51,
+                    0.75 * ::kernels::lanes::fma(-tmp189, tmp245, tmp242),
+                    ::kernels::lanes::fma(
+                        -tmp35,
+                        ::kernels::lanes::fma(
+                            2.0,
+                            tmp17
+                                * ::kernels::lanes::fma(
+                                    -tmp35,
+                                    tmp316,
+                                    0.375 * (tmp9 * tmp315),
+                                ),
+                            tmp48
+                                * ::kernels::lanes::fma(
+                                    0.75,
+                                    tmp244 * tmp314,
+                                    ::kernels::lanes::fma(
+                                        1.5,
+                                        tmp27,
+                                        z
+                                            * ::kernels::lanes::fma(
+                                                0.125,
+                                                tmp269,
+                                                ::kernels::lanes::fma(
+                                                    0.75,
+                                                    tmp223,
+                                                    tmp6
+                                                        * ::kernels::lanes::fma(
+                                                            -0.75,
+                                                            tmp239 * tmp250,
+                                                            0.375 * (y * tmp50),
+                                                        ),
+                                                ),
+                                            ),
+                                    ),
+                                ),
+                        ),
+                        M
+                            * ::kernels::lanes::fma(
+                                0.03125,
+                                tmp14
+                                    * ::kernels::lanes::fma(
+                                        8.0,
+                                        tmp324
+                                            * ::kernels::lanes::fma(-2.0, tmp208 * tmp250, tmp48),
+                                        ::kernels::lanes::fma(
+                                            16.0,
+                                            tmp35 * ::kernels::lanes::fma(y, tmp323, tmp268),
+                                            tmp6
+                                                * ::kernels::lanes::fma(
+                                                    -y,
+                                                    ::kernels::lanes::fma(
+                                                        4.0,
+                                                        tmp72
+                                                            * ::kernels::lanes::fma(2.0, y * tmp189, tmp35 * tmp320),
+                                                        z
+                                                            * ::kernels::lanes::fma(
+                                                                -8.0,
+                                                                ::kernels::lanes::fma(tmp238, tmp246, tmp35 * tmp317),
+                                                                y * tmp318,
+                                                            ),
+                                                    ),
+                                                    2.0
+                                                        * (::kernels::lanes::fma(
+                                                            4.0,
+                                                            tmp215 * tmp260,
+                                                            tmp17
+                                                                * ::kernels::lanes::fma(
+                                                                    8.0,
+                                                                    tmp51 * tmp215,
+                                                                    4.0 * (tmp88 * tmp321),
+                                                                ),
+                                                        ) * (tmp35 * tmp44)),
+                                                ),
+                                        ),
+                                    ),
+                                tmp6
+                                    * ::kernels::lanes::fma(
+                                        z,
+                                        ::kernels::lanes::fma(tmp280, tmp325, tmp326),
+                                        tmp208,
+                                    ),
+                            ),
+                    ),
+                ),
+                ::kernels::lanes::fma(
+                    tmp212,
+                    ::kernels::lanes::fma(-tmp56, tmp332, tmp212),
+                    tmp225 * ::kernels::lanes::fma(tmp108, tmp332, tmp225),
+                ),
+            )
+                - ::kernels::lanes::fma(
+                    -tmp249,
+                    ::kernels::lanes::fma(0.5, tmp102 * tmp333, tmp220),
+                    tmp257 * ::kernels::lanes::fma(-tmp69, tmp333, 0.5 * tmp214),
+                ),
+        ),
     ]
 }
 /// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2296 operations (plus 4 in the prelude).
@@ -1571,17 +3261,17 @@ pub fn geodesic_deviation(
     let tmp2 = z * z;
     let tmp3 = a * a;
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
-    let tmp5 = tmp2 * tmp3 + tmp4 * tmp4 * 0.25;
+    let tmp5 = ::kernels::lanes::fma(tmp4 * tmp4, 0.25, tmp2 * tmp3);
     let tmp6 = tmp5.sqrt();
-    let tmp7 = tmp6 + tmp4 * 0.5;
+    let tmp7 = ::kernels::lanes::fma(tmp4, 0.5, tmp6);
     let tmp8 = tmp7.sqrt();
     let tmp9 = x * tmp8;
-    let tmp10 = tmp9 + y * a;
+    let tmp10 = ::kernels::lanes::fma(y, a, tmp9);
     let tmp11 = 1.0 / tmp6;
     let tmp12 = tmp3 + tmp7;
     let tmp13 = z * tmp12;
     let tmp14 = tmp7 * tmp11;
-    let tmp15 = z * tmp3 + tmp13 * tmp14;
+    let tmp15 = ::kernels::lanes::fma(tmp13, tmp14, z * tmp3);
     let tmp16 = tmp15 * 1.3333333333333333;
     let tmp17 = tmp13 * 2.0;
     let tmp18 = 1.0 / tmp8;
@@ -1596,8 +3286,9 @@ pub fn geodesic_deviation(
     let tmp27 = tmp13 * tmp20;
     let tmp28 = tmp23 * tmp23;
     let tmp29 = tmp10 * tmp28;
-    let tmp30 = (tmp10 * tmp22 * 0.375 - (tmp26 - tmp25) * tmp27) * tmp29;
-    let tmp31 = 0.5 * (tmp8 * (2.0 + tmp0 * tmp11));
+    let tmp30 = ::kernels::lanes::fma(-(tmp26 - tmp25), tmp27, tmp10 * tmp22 * 0.375)
+        * tmp29;
+    let tmp31 = 0.5 * (tmp8 * ::kernels::lanes::fma(tmp0, tmp11, 2.0));
     let tmp32 = tmp11 * tmp31;
     let tmp33 = tmp7 * tmp23;
     let tmp34 = tmp19 * (0.5 + tmp33);
@@ -1607,12 +3298,19 @@ pub fn geodesic_deviation(
     let tmp38 = tmp35 * tmp37;
     let tmp39 = tmp10 * tmp18;
     let tmp40 = z * tmp23;
-    let tmp41 = (2.0 * (M * (tmp32 - tmp34 * (x * tmp10))) + tmp38 * tmp39 * 3.0) * tmp40
-        + 2.0 * tmp30;
+    let tmp41 = ::kernels::lanes::fma(
+        2.0,
+        tmp30,
+        ::kernels::lanes::fma(
+            tmp38 * tmp39,
+            3.0,
+            2.0 * (M * ::kernels::lanes::fma(-tmp34, x * tmp10, tmp32)),
+        ) * tmp40,
+    );
     let tmp42 = tmp13 * tmp23;
     let tmp43 = z + tmp42;
     let tmp44 = y * tmp8;
-    let tmp45 = tmp44 - x * a;
+    let tmp45 = ::kernels::lanes::fma(-x, a, tmp44);
     let tmp46 = tmp28 * tmp45;
     let tmp47 = tmp8 * tmp13;
     let tmp48 = tmp46 * tmp47;
@@ -1622,7 +3320,11 @@ pub fn geodesic_deviation(
     let tmp52 = tmp50 * tmp51;
     let tmp53 = tmp23 * tmp45;
     let tmp54 = tmp22 * tmp53;
-    let tmp55 = tmp20 * (0.5 * (y * tmp43) - tmp48) - 1.5 * (tmp52 + 0.5 * tmp54);
+    let tmp55 = ::kernels::lanes::fma(
+        -1.5,
+        ::kernels::lanes::fma(0.5, tmp54, tmp52),
+        tmp20 * ::kernels::lanes::fma(0.5, y * tmp43, -tmp48),
+    );
     let tmp56 = x * tmp45;
     let tmp57 = y * tmp10;
     let tmp58 = tmp56 - tmp57;
@@ -1638,243 +3340,538 @@ pub fn geodesic_deviation(
     let tmp68 = tmp38 * tmp45;
     let tmp69 = tmp10 * tmp50;
     let tmp70 = tmp23
-        * (0.5 * ((tmp58 * tmp60 + tmp11 * tmp66) * tmp67) + (tmp69 - tmp68) * 0.75);
+        * ::kernels::lanes::fma(
+            tmp69 - tmp68,
+            0.75,
+            0.5 * (::kernels::lanes::fma(tmp11, tmp66, tmp58 * tmp60) * tmp67),
+        );
     let tmp71 = tmp50 * 0.75;
-    let tmp72 = 0.5 * (tmp51 * tmp55) + tmp71 - tmp24 * tmp70;
+    let tmp72 = ::kernels::lanes::fma(
+        -tmp24,
+        tmp70,
+        ::kernels::lanes::fma(0.5, tmp51 * tmp55, tmp71),
+    );
     let tmp73 = tmp11 * M;
     let tmp74 = z * tmp73;
     let tmp75 = 0.5 * tmp55;
-    let tmp76 = tmp75 - tmp72 * tmp74;
+    let tmp76 = ::kernels::lanes::fma(-tmp72, tmp74, tmp75);
     let tmp77 = tmp19 * (tmp8 * tmp8);
-    let tmp78 = tmp8 * (tmp11 + 0.6666666666666666 * ((tmp14 - 2.75) * tmp77));
+    let tmp78 = tmp8
+        * ::kernels::lanes::fma(0.6666666666666666, (tmp14 - 2.75) * tmp77, tmp11);
     let tmp79 = 1.5
-        * (tmp8 * (0.6666666666666666 + tmp11 * (tmp4 * 0.16666666666666666 - tmp7)));
+        * (tmp8
+            * ::kernels::lanes::fma(
+                tmp11,
+                ::kernels::lanes::fma(tmp4, 0.16666666666666666, -tmp7),
+                0.6666666666666666,
+            ));
     let tmp80 = x * tmp79;
-    let tmp81 = tmp11 - 0.6666666666666666 * (tmp7 * tmp19);
-    let tmp82 = x * tmp78 + 0.5 * (tmp80 * tmp81);
+    let tmp81 = ::kernels::lanes::fma(-0.6666666666666666, tmp7 * tmp19, tmp11);
+    let tmp82 = ::kernels::lanes::fma(0.5, tmp80 * tmp81, x * tmp78);
     let tmp83 = tmp49 * tmp82;
-    let tmp84 = tmp64 + 0.5 * tmp65;
-    let tmp85 = 1.0 - 1.3333333333333333 * tmp33;
-    let tmp86 = 1.5 * (tmp11 * (tmp56 * tmp85 - tmp57 * tmp85));
+    let tmp84 = ::kernels::lanes::fma(0.5, tmp65, tmp64);
+    let tmp85 = ::kernels::lanes::fma(-1.3333333333333333, tmp33, 1.0);
+    let tmp86 = 1.5 * (tmp11 * ::kernels::lanes::fma(-tmp57, tmp85, tmp56 * tmp85));
     let tmp87 = 2.0 * tmp84;
     let tmp88 = y * tmp31;
     let tmp89 = tmp45 - tmp88;
     let tmp90 = tmp11 * tmp58;
     let tmp91 = tmp69 * 0.75;
-    let tmp92 = 1.5 * tmp68 - tmp91;
+    let tmp92 = ::kernels::lanes::fma(1.5, tmp68, -tmp91);
     let tmp93 = 0.75 * (tmp38 * tmp57);
     let tmp94 = tmp11 * tmp65;
     let tmp95 = y * tmp77;
     let tmp96 = tmp24 * tmp95;
-    let tmp97 = tmp29 * (tmp91 + tmp67 * (tmp94 - tmp96));
+    let tmp97 = tmp29 * ::kernels::lanes::fma(tmp67, tmp94 - tmp96, tmp91);
     let tmp98 = tmp10 * tmp11;
     let tmp99 = x * tmp77;
     let tmp100 = tmp24 * tmp99;
     let tmp101 = tmp10 * tmp38;
-    let tmp102 = 2.0 * tmp97
-        - tmp28
-            * (3.0 * (tmp45 * tmp101)
-                - 2.0 * (tmp67 * (tmp64 * tmp98 + tmp45 * (2.0 * tmp100 - tmp32))));
+    let tmp102 = ::kernels::lanes::fma(
+        -tmp28,
+        ::kernels::lanes::fma(
+            -2.0,
+            tmp67
+                * ::kernels::lanes::fma(
+                    tmp45,
+                    ::kernels::lanes::fma(2.0, tmp100, -tmp32),
+                    tmp64 * tmp98,
+                ),
+            3.0 * (tmp45 * tmp101),
+        ),
+        2.0 * tmp97,
+    );
     let tmp103 = tmp45 * tmp72;
     let tmp104 = tmp29 * tmp47;
     let tmp105 = tmp38 * tmp51;
     let tmp106 = tmp22 * tmp24;
-    let tmp107 = tmp20 * (0.5 * (x * tmp43) - tmp104) - 1.5 * (tmp105 + 0.5 * tmp106);
+    let tmp107 = ::kernels::lanes::fma(
+        -1.5,
+        ::kernels::lanes::fma(0.5, tmp106, tmp105),
+        tmp20 * ::kernels::lanes::fma(0.5, x * tmp43, -tmp104),
+    );
     let tmp108 = tmp53 * tmp70;
     let tmp109 = tmp38 * 0.75;
-    let tmp110 = tmp108 + 0.5 * (tmp51 * tmp107) + tmp109;
+    let tmp110 = ::kernels::lanes::fma(0.5, tmp51 * tmp107, tmp108) + tmp109;
     let tmp111 = tmp10 * tmp97;
     let tmp112 = tmp8 * tmp73;
     let tmp113 = tmp36 * 0.3333333333333333;
-    let tmp114 = tmp20 * (x * tmp82 + tmp113);
+    let tmp114 = tmp20 * ::kernels::lanes::fma(x, tmp82, tmp113);
     let tmp115 = tmp45 * tmp114;
     let tmp116 = tmp31 * tmp50;
-    let tmp117 = tmp115 - 0.5 * tmp116;
-    let tmp118 = tmp71 + tmp72 * tmp112;
+    let tmp117 = ::kernels::lanes::fma(-0.5, tmp116, tmp115);
+    let tmp118 = ::kernels::lanes::fma(tmp72, tmp112, tmp71);
     let tmp119 = tmp67 * (tmp100 - tmp32);
     let tmp120 = 0.75 * tmp101;
-    let tmp121 = tmp23 * (tmp120 - 0.5 * tmp119);
-    let tmp122 = tmp109 + tmp110 * tmp112;
+    let tmp121 = tmp23 * ::kernels::lanes::fma(-0.5, tmp119, tmp120);
+    let tmp122 = ::kernels::lanes::fma(tmp110, tmp112, tmp109);
     let tmp123 = tmp56 + tmp57;
     let tmp124 = tmp65 - tmp64;
     let tmp125 = 0.75 * (tmp68 + tmp69);
-    let tmp126 = tmp23 * (0.5 * (tmp67 * (tmp60 * tmp123 - tmp11 * tmp124)) - tmp125);
+    let tmp126 = tmp23
+        * ::kernels::lanes::fma(
+            0.5,
+            tmp67 * ::kernels::lanes::fma(-tmp11, tmp124, tmp60 * tmp123),
+            -tmp125,
+        );
     let tmp127 = tmp24 * tmp112;
-    let tmp128 = tmp70 + tmp72 * tmp127;
+    let tmp128 = ::kernels::lanes::fma(tmp72, tmp127, tmp70);
     let tmp129 = tmp29 * (tmp120 - tmp119);
     let tmp130 = tmp23 * tmp112;
     let tmp131 = tmp45 * tmp130;
-    let tmp132 = tmp70 - tmp110 * tmp131;
+    let tmp132 = ::kernels::lanes::fma(-tmp110, tmp131, tmp70);
     let tmp133 = tmp68 * 0.75;
-    let tmp134 = tmp46 * (tmp67 * (tmp53 * tmp99 + tmp11 * tmp64) - tmp133);
+    let tmp134 = tmp46
+        * ::kernels::lanes::fma(
+            tmp67,
+            ::kernels::lanes::fma(tmp11, tmp64, tmp53 * tmp99),
+            -tmp133,
+        );
     let tmp135 = 0.5 * tmp107;
-    let tmp136 = tmp135 - tmp74 * tmp110;
+    let tmp136 = ::kernels::lanes::fma(-tmp74, tmp110, tmp135);
     let tmp137 = z * tmp7;
     let tmp138 = 0.5 * tmp13;
     let tmp139 = tmp137 + tmp138;
     let tmp140 = tmp13 * tmp25;
     let tmp141 = 2.0 * tmp140;
-    let tmp142 = tmp45 * (x * tmp139 - tmp141);
+    let tmp142 = tmp45 * ::kernels::lanes::fma(x, tmp139, -tmp141);
     let tmp143 = tmp57 * tmp139;
     let tmp144 = z * tmp11;
     let tmp145 = tmp24 * tmp45;
     let tmp146 = 0.375 * (tmp22 * tmp145);
     let tmp147 = tmp23
-        * (0.5
-            * (M
-                * (tmp19 * (tmp23 * (tmp142 + tmp143) + 0.5 * (z * tmp123))
-                    - tmp124 * tmp144)) - tmp51 * tmp125 - tmp146);
-    let tmp148 = tmp128 * tmp129
-        - tmp23
-            * (tmp33
-                * (0.5 * (tmp20 * (tmp8 * (x * (tmp86 - tmp87) + tmp89) + tmp80 * tmp90))
-                    - tmp11 * (tmp93 - x * tmp92))
-                + (tmp110 * tmp111 + 0.5 * (tmp102 * tmp103)) * tmp112
-                + 1.5 * (tmp10 * tmp83 - (tmp117 - tmp38 * tmp84))) - tmp136 * tmp147
-        - (tmp122 * tmp126 + tmp132 * tmp134) - 0.5 * (tmp41 * tmp76)
-        - 2.0 * (tmp118 * tmp121);
+        * (::kernels::lanes::fma(
+            -tmp51,
+            tmp125,
+            0.5
+                * (M
+                    * ::kernels::lanes::fma(
+                        -tmp124,
+                        tmp144,
+                        tmp19
+                            * ::kernels::lanes::fma(
+                                0.5,
+                                z * tmp123,
+                                tmp23 * (tmp142 + tmp143),
+                            ),
+                    )),
+        ) - tmp146);
+    let tmp148 = ::kernels::lanes::fma(
+        -2.0,
+        tmp118 * tmp121,
+        ::kernels::lanes::fma(
+            -0.5,
+            tmp41 * tmp76,
+            ::kernels::lanes::fma(
+                -tmp136,
+                tmp147,
+                ::kernels::lanes::fma(
+                    -tmp23,
+                    ::kernels::lanes::fma(
+                        1.5,
+                        ::kernels::lanes::fma(
+                            tmp10,
+                            tmp83,
+                            -::kernels::lanes::fma(-tmp38, tmp84, tmp117),
+                        ),
+                        ::kernels::lanes::fma(
+                            ::kernels::lanes::fma(0.5, tmp102 * tmp103, tmp110 * tmp111),
+                            tmp112,
+                            tmp33
+                                * ::kernels::lanes::fma(
+                                    -tmp11,
+                                    ::kernels::lanes::fma(-x, tmp92, tmp93),
+                                    0.5
+                                        * (tmp20
+                                            * ::kernels::lanes::fma(
+                                                tmp80,
+                                                tmp90,
+                                                tmp8 * ::kernels::lanes::fma(x, tmp86 - tmp87, tmp89),
+                                            )),
+                                ),
+                        ),
+                    ),
+                    tmp128 * tmp129,
+                ),
+            ) - ::kernels::lanes::fma(tmp132, tmp134, tmp122 * tmp126),
+        ),
+    );
     let tmp149 = j1 * tmp148;
     let tmp150 = tmp8 * tmp53;
     let tmp151 = y * 0.5;
-    let tmp152 = tmp46 * (0.375 * (tmp22 * tmp45) - tmp27 * (tmp151 - tmp150));
-    let tmp153 = 0.5 * (tmp8 * (2.0 + tmp1 * tmp11));
+    let tmp152 = tmp46
+        * ::kernels::lanes::fma(-tmp27, tmp151 - tmp150, 0.375 * (tmp22 * tmp45));
+    let tmp153 = 0.5 * (tmp8 * ::kernels::lanes::fma(tmp1, tmp11, 2.0));
     let tmp154 = tmp11 * tmp153;
     let tmp155 = tmp45 * tmp50;
-    let tmp156 = tmp40
-        * (2.0 * (M * (tmp154 - tmp45 * (y * tmp34))) + 3.0 * (tmp18 * tmp155))
-        + 2.0 * tmp152;
+    let tmp156 = ::kernels::lanes::fma(
+        2.0,
+        tmp152,
+        tmp40
+            * ::kernels::lanes::fma(
+                3.0,
+                tmp18 * tmp155,
+                2.0 * (M * ::kernels::lanes::fma(-tmp45, y * tmp34, tmp154)),
+            ),
+    );
     let tmp157 = y * tmp79;
-    let tmp158 = y * tmp78 + 0.5 * (tmp81 * tmp157);
+    let tmp158 = ::kernels::lanes::fma(0.5, tmp81 * tmp157, y * tmp78);
     let tmp159 = tmp35 * tmp158;
-    let tmp160 = tmp64 + 2.0 * tmp65;
+    let tmp160 = ::kernels::lanes::fma(2.0, tmp65, tmp64);
     let tmp161 = x * tmp153;
     let tmp162 = tmp10 - tmp161;
     let tmp163 = x * tmp155;
-    let tmp164 = tmp28
-        * (2.0 * (tmp67 * (tmp98 * tmp153 + tmp45 * (tmp94 - 2.0 * tmp96)))
-            + 3.0 * (tmp10 * tmp155)) + 2.0 * tmp134;
+    let tmp164 = ::kernels::lanes::fma(
+        2.0,
+        tmp134,
+        tmp28
+            * ::kernels::lanes::fma(
+                3.0,
+                tmp10 * tmp155,
+                2.0
+                    * (tmp67
+                        * ::kernels::lanes::fma(
+                            tmp45,
+                            ::kernels::lanes::fma(-2.0, tmp96, tmp94),
+                            tmp98 * tmp153,
+                        )),
+            ),
+    );
     let tmp165 = tmp38 * tmp153;
-    let tmp166 = tmp20 * (tmp113 + y * tmp158);
+    let tmp166 = tmp20 * ::kernels::lanes::fma(y, tmp158, tmp113);
     let tmp167 = tmp10 * tmp166;
-    let tmp168 = tmp165 - 2.0 * tmp167;
-    let tmp169 = tmp67 * (tmp53 * tmp95 - tmp154);
+    let tmp168 = ::kernels::lanes::fma(-2.0, tmp167, tmp165);
+    let tmp169 = tmp67 * ::kernels::lanes::fma(tmp53, tmp95, -tmp154);
     let tmp170 = 0.75 * tmp155;
-    let tmp171 = tmp23 * (0.5 * tmp169 - tmp170);
+    let tmp171 = tmp23 * ::kernels::lanes::fma(0.5, tmp169, -tmp170);
     let tmp172 = tmp46 * (tmp169 - tmp170);
-    let tmp173 = tmp132 * tmp172 - tmp76 * tmp147
-        - (tmp97 * tmp128
-            + (tmp23
-                * (1.5 * (tmp45 * tmp159) + 0.75 * (tmp168 - tmp50 * tmp160)
-                    - (tmp33
-                        * (tmp11 * (y * (tmp133 - 1.5 * tmp69) + 0.75 * tmp163)
-                            + 0.5
-                                * (tmp20
-                                    * (tmp8 * (y * (tmp86 - tmp160) - tmp162)
-                                        + tmp90 * tmp157)))
-                        + tmp112
-                            * (tmp103 * tmp134 + 0.5 * (tmp164 * (tmp10 * tmp110)))))
-                + tmp118 * tmp126)) + 2.0 * (tmp122 * tmp171) - 0.5 * (tmp136 * tmp156);
+    let tmp173 = ::kernels::lanes::fma(
+        -0.5,
+        tmp136 * tmp156,
+        ::kernels::lanes::fma(
+            2.0,
+            tmp122 * tmp171,
+            ::kernels::lanes::fma(-tmp76, tmp147, tmp132 * tmp172)
+                - ::kernels::lanes::fma(
+                    tmp97,
+                    tmp128,
+                    ::kernels::lanes::fma(
+                        tmp118,
+                        tmp126,
+                        tmp23
+                            * (::kernels::lanes::fma(
+                                0.75,
+                                ::kernels::lanes::fma(-tmp50, tmp160, tmp168),
+                                1.5 * (tmp45 * tmp159),
+                            )
+                                - ::kernels::lanes::fma(
+                                    tmp112,
+                                    ::kernels::lanes::fma(
+                                        0.5,
+                                        tmp164 * (tmp10 * tmp110),
+                                        tmp103 * tmp134,
+                                    ),
+                                    tmp33
+                                        * ::kernels::lanes::fma(
+                                            0.5,
+                                            tmp20
+                                                * ::kernels::lanes::fma(
+                                                    tmp90,
+                                                    tmp157,
+                                                    tmp8 * ::kernels::lanes::fma(y, tmp86 - tmp160, -tmp162),
+                                                ),
+                                            tmp11
+                                                * ::kernels::lanes::fma(
+                                                    0.75,
+                                                    tmp163,
+                                                    y * ::kernels::lanes::fma(-1.5, tmp69, tmp133),
+                                                ),
+                                        ),
+                                )),
+                    ),
+                ),
+        ),
+    );
     let tmp174 = j2 * tmp173;
     let tmp175 = tmp22 * tmp51;
     let tmp176 = 0.375 * tmp175;
-    let tmp177 = 0.75 * (tmp23 * (tmp101 + tmp155)) - tmp176;
-    let tmp178 = tmp109 - tmp127 * tmp177;
-    let tmp179 = tmp71 - tmp131 * tmp177;
+    let tmp177 = ::kernels::lanes::fma(0.75, tmp23 * (tmp101 + tmp155), -tmp176);
+    let tmp178 = ::kernels::lanes::fma(-tmp127, tmp177, tmp109);
+    let tmp179 = ::kernels::lanes::fma(-tmp131, tmp177, tmp71);
     let tmp180 = tmp22 * 0.375;
-    let tmp181 = tmp74 * tmp177 + tmp180;
-    let tmp182 = tmp134 * tmp179 + tmp112 * (tmp126 * tmp177 + tmp72 * tmp108)
-        - tmp97 * tmp178 - tmp147 * tmp181 + (1.5 * tmp83 + 0.75 * (tmp38 * tmp118))
-        - 0.5 * (tmp76 * tmp107);
+    let tmp181 = ::kernels::lanes::fma(tmp74, tmp177, tmp180);
+    let tmp182 = ::kernels::lanes::fma(
+        -0.5,
+        tmp76 * tmp107,
+        ::kernels::lanes::fma(
+            -tmp147,
+            tmp181,
+            ::kernels::lanes::fma(
+                -tmp97,
+                tmp178,
+                ::kernels::lanes::fma(
+                    tmp112,
+                    ::kernels::lanes::fma(tmp72, tmp108, tmp126 * tmp177),
+                    tmp134 * tmp179,
+                ),
+            ),
+        ) + ::kernels::lanes::fma(0.75, tmp38 * tmp118, 1.5 * tmp83),
+    );
     let tmp183 = j0 * tmp182;
     let tmp184 = tmp138 - tmp137;
     let tmp185 = 0.5 * (z * tmp58);
     let tmp186 = tmp66 * tmp144;
     let tmp187 = 0.75 * (tmp51 * (tmp68 - tmp69));
     let tmp188 = tmp23
-        * (tmp187
-            + 0.5
-                * (M
-                    * (tmp19
-                        * (tmp23 * (tmp143 - tmp45 * (tmp141 - x * tmp184)) - tmp185)
-                        - tmp186)) - tmp146);
+        * (::kernels::lanes::fma(
+            0.5,
+            M
+                * ::kernels::lanes::fma(
+                    tmp19,
+                    ::kernels::lanes::fma(
+                        tmp23,
+                        ::kernels::lanes::fma(
+                            -tmp45,
+                            ::kernels::lanes::fma(-x, tmp184, tmp141),
+                            tmp143,
+                        ),
+                        -tmp185,
+                    ),
+                    -tmp186,
+                ),
+            tmp187,
+        ) - tmp146);
     let tmp189 = tmp8 * tmp72;
     let tmp190 = tmp53 * tmp189;
-    let tmp191 = tmp180 + 0.5 * (tmp23 * (tmp10 * tmp107 + tmp45 * tmp55));
+    let tmp191 = ::kernels::lanes::fma(
+        0.5,
+        tmp23 * ::kernels::lanes::fma(tmp45, tmp55, tmp10 * tmp107),
+        tmp180,
+    );
     let tmp192 = z * tmp191;
     let tmp193 = tmp147 * tmp192;
-    let tmp194 = tmp131 * tmp191 - tmp75;
-    let tmp195 = tmp180 + tmp112 * tmp191;
-    let tmp196 = tmp127 * tmp191 - tmp135;
-    let tmp197 = tmp134 * tmp194 - (tmp126 * tmp195 + tmp97 * tmp196);
+    let tmp194 = ::kernels::lanes::fma(tmp131, tmp191, -tmp75);
+    let tmp195 = ::kernels::lanes::fma(tmp112, tmp191, tmp180);
+    let tmp196 = ::kernels::lanes::fma(tmp127, tmp191, -tmp135);
+    let tmp197 = ::kernels::lanes::fma(
+        tmp134,
+        tmp194,
+        -::kernels::lanes::fma(tmp97, tmp196, tmp126 * tmp195),
+    );
     let tmp198 = tmp8 * tmp42;
-    let tmp199 = tmp180 + 0.5 * (tmp20 * tmp198);
+    let tmp199 = ::kernels::lanes::fma(0.5, tmp20 * tmp198, tmp180);
     let tmp200 = tmp11 * tmp18;
-    let tmp201 = tmp8 * (tmp144 + tmp19 * (tmp16 - tmp13)) - (tmp15 - tmp13) * tmp200;
-    let tmp202 = tmp7 * (tmp13 * 12.0 + tmp137 * 8.0);
+    let tmp201 = ::kernels::lanes::fma(
+        -(tmp15 - tmp13),
+        tmp200,
+        tmp8 * ::kernels::lanes::fma(tmp19, tmp16 - tmp13, tmp144),
+    );
+    let tmp202 = tmp7 * ::kernels::lanes::fma(tmp137, 8.0, tmp13 * 12.0);
     let tmp203 = 1.0 / (tmp6 * (tmp8 * (1.0 / tmp13)));
     let tmp204 = tmp20
-        * (x * tmp201
-            - tmp18
-                * (tmp19 * (x * tmp202 + tmp47 * tmp80 * 8.0) * 0.08333333333333333
-                    - tmp80 * tmp203));
+        * ::kernels::lanes::fma(
+            -tmp18,
+            ::kernels::lanes::fma(
+                -tmp80,
+                tmp203,
+                tmp19 * ::kernels::lanes::fma(tmp47 * tmp80, 8.0, x * tmp202)
+                    * 0.08333333333333333,
+            ),
+            x * tmp201,
+        );
     let tmp205 = tmp45 * tmp204;
     let tmp206 = 0.75 * tmp205;
     let tmp207 = tmp7 * tmp22;
     let tmp208 = tmp53 * tmp207;
     let tmp209 = y * tmp18;
-    let tmp210 = tmp53 - 0.5 * tmp209;
+    let tmp210 = ::kernels::lanes::fma(-0.5, tmp209, tmp53);
     let tmp211 = tmp13 * tmp210;
     let tmp212 = 2.0 * tmp42;
     let tmp213 = tmp8 * (z - tmp212);
     let tmp214 = y * tmp13;
-    let tmp215 = tmp7 * (y * z - tmp23 * (tmp214 + 2.0 * (tmp45 * tmp213)));
+    let tmp215 = tmp7
+        * ::kernels::lanes::fma(
+            -tmp23,
+            ::kernels::lanes::fma(2.0, tmp45 * tmp213, tmp214),
+            y * z,
+        );
     let tmp216 = z - tmp42;
-    let tmp217 = 1.5 * tmp105 - tmp20 * (tmp104 + 0.5 * (x * tmp216)) - 0.75 * tmp106;
+    let tmp217 = ::kernels::lanes::fma(
+        -0.75,
+        tmp106,
+        ::kernels::lanes::fma(
+            -tmp20,
+            ::kernels::lanes::fma(0.5, x * tmp216, tmp104),
+            1.5 * tmp105,
+        ),
+    );
     let tmp218 = tmp18 * tmp38;
     let tmp219 = tmp2 * tmp18;
-    let tmp220 = (tmp35 - 1.5 * tmp218) * tmp219;
-    let tmp221 = tmp118 * tmp217
-        - (tmp11
-            * (tmp51 * (y * (tmp109 + 0.5 * (tmp20 * tmp80)) + 0.75 * (x * tmp50))
-                + tmp23
-                    * (0.75 * (x * tmp208)
-                        - tmp20
-                            * (tmp80 * tmp211 - 0.5 * (x * (tmp215 - tmp45 * tmp198)))
-                        - 1.5 * (tmp38 * tmp211)))
-            + 2.0 * (tmp23 * (tmp64 * tmp199 + tmp206)) - 3.0 * (tmp51 * tmp83))
-        - (tmp76 * tmp220 - 2.0 * (tmp30 * tmp128));
-    let tmp222 = tmp73 * (tmp193 - tmp188 * tmp190) + tmp197 + 0.5 * tmp221;
+    let tmp220 = ::kernels::lanes::fma(-1.5, tmp218, tmp35) * tmp219;
+    let tmp221 = ::kernels::lanes::fma(
+        tmp118,
+        tmp217,
+        -::kernels::lanes::fma(
+            -3.0,
+            tmp51 * tmp83,
+            ::kernels::lanes::fma(
+                2.0,
+                tmp23 * ::kernels::lanes::fma(tmp64, tmp199, tmp206),
+                tmp11
+                    * ::kernels::lanes::fma(
+                        tmp23,
+                        ::kernels::lanes::fma(
+                            -1.5,
+                            tmp38 * tmp211,
+                            ::kernels::lanes::fma(
+                                -tmp20,
+                                ::kernels::lanes::fma(
+                                    -0.5,
+                                    x * ::kernels::lanes::fma(-tmp45, tmp198, tmp215),
+                                    tmp80 * tmp211,
+                                ),
+                                0.75 * (x * tmp208),
+                            ),
+                        ),
+                        tmp51
+                            * ::kernels::lanes::fma(
+                                0.75,
+                                x * tmp50,
+                                y * ::kernels::lanes::fma(0.5, tmp20 * tmp80, tmp109),
+                            ),
+                    ),
+            ),
+        ),
+    ) - ::kernels::lanes::fma(-2.0, tmp30 * tmp128, tmp76 * tmp220);
+    let tmp222 = ::kernels::lanes::fma(
+        0.5,
+        tmp221,
+        ::kernels::lanes::fma(
+            tmp73,
+            ::kernels::lanes::fma(-tmp188, tmp190, tmp193),
+            tmp197,
+        ),
+    );
     let tmp223 = tmp23
-        * (tmp146 + tmp187
-            - 0.5
-                * (M * (tmp186 + tmp19 * (tmp185 + tmp23 * (tmp142 + tmp57 * tmp184)))));
+        * ::kernels::lanes::fma(
+            -0.5,
+            M
+                * ::kernels::lanes::fma(
+                    tmp19,
+                    ::kernels::lanes::fma(
+                        tmp23,
+                        ::kernels::lanes::fma(tmp57, tmp184, tmp142),
+                        tmp185,
+                    ),
+                    tmp186,
+                ),
+            tmp146 + tmp187,
+        );
     let tmp224 = tmp110 * tmp223;
     let tmp225 = tmp20
-        * (y * tmp201
-            - tmp18
-                * (0.08333333333333333 * (tmp19 * (y * tmp202 + 8.0 * (tmp47 * tmp157)))
-                    - tmp157 * tmp203));
+        * ::kernels::lanes::fma(
+            -tmp18,
+            ::kernels::lanes::fma(
+                -tmp157,
+                tmp203,
+                0.08333333333333333
+                    * (tmp19 * ::kernels::lanes::fma(8.0, tmp47 * tmp157, y * tmp202)),
+            ),
+            y * tmp201,
+        );
     let tmp226 = tmp10 * tmp225;
     let tmp227 = tmp13 * tmp18;
     let tmp228 = x * tmp227;
     let tmp229 = x * tmp18;
-    let tmp230 = tmp229 - 2.0 * tmp24;
+    let tmp230 = ::kernels::lanes::fma(-2.0, tmp24, tmp229);
     let tmp231 = x * z;
     let tmp232 = x * tmp13;
-    let tmp233 = tmp7 * (tmp231 - tmp23 * (tmp232 + 2.0 * (tmp10 * tmp213)));
-    let tmp234 = 1.5 * tmp52 - tmp20 * (tmp48 + 0.5 * (y * tmp216)) - tmp54 * 0.75;
-    let tmp235 = tmp219 * (tmp49 - 1.5 * (tmp18 * tmp50));
-    let tmp236 = tmp122 * tmp234
-        - (tmp11
-            * (tmp51 * (x * (tmp71 + 0.5 * (tmp20 * tmp157)) + 0.75 * (y * tmp38))
-                + 0.5
-                    * (tmp23
-                        * (tmp20 * (tmp230 * (tmp13 * tmp157) + y * (tmp233 - tmp140))
-                            + tmp24 * (1.5 * (y * tmp207) - 3.0 * (tmp13 * tmp50))
-                            + 1.5 * (tmp50 * tmp228))))
-            + 2.0 * (tmp23 * (0.75 * tmp226 - tmp65 * tmp199)) - 3.0 * (tmp51 * tmp159))
-        - (tmp136 * tmp235 + 2.0 * (tmp132 * tmp152));
-    let tmp237 = tmp197 + tmp73 * (tmp193 + tmp25 * tmp224) + 0.5 * tmp236;
+    let tmp233 = tmp7
+        * ::kernels::lanes::fma(
+            -tmp23,
+            ::kernels::lanes::fma(2.0, tmp10 * tmp213, tmp232),
+            tmp231,
+        );
+    let tmp234 = ::kernels::lanes::fma(
+        -tmp54,
+        0.75,
+        ::kernels::lanes::fma(
+            -tmp20,
+            ::kernels::lanes::fma(0.5, y * tmp216, tmp48),
+            1.5 * tmp52,
+        ),
+    );
+    let tmp235 = tmp219 * ::kernels::lanes::fma(-1.5, tmp18 * tmp50, tmp49);
+    let tmp236 = ::kernels::lanes::fma(
+        tmp122,
+        tmp234,
+        -::kernels::lanes::fma(
+            -3.0,
+            tmp51 * tmp159,
+            ::kernels::lanes::fma(
+                2.0,
+                tmp23 * ::kernels::lanes::fma(-tmp65, tmp199, 0.75 * tmp226),
+                tmp11
+                    * ::kernels::lanes::fma(
+                        0.5,
+                        tmp23
+                            * ::kernels::lanes::fma(
+                                1.5,
+                                tmp50 * tmp228,
+                                ::kernels::lanes::fma(
+                                    tmp24,
+                                    ::kernels::lanes::fma(
+                                        -3.0,
+                                        tmp13 * tmp50,
+                                        1.5 * (y * tmp207),
+                                    ),
+                                    tmp20
+                                        * ::kernels::lanes::fma(
+                                            y,
+                                            tmp233 - tmp140,
+                                            tmp230 * (tmp13 * tmp157),
+                                        ),
+                                ),
+                            ),
+                        tmp51
+                            * ::kernels::lanes::fma(
+                                0.75,
+                                y * tmp38,
+                                x * ::kernels::lanes::fma(0.5, tmp20 * tmp157, tmp71),
+                            ),
+                    ),
+            ),
+        ),
+    ) - ::kernels::lanes::fma(2.0, tmp132 * tmp152, tmp136 * tmp235);
+    let tmp237 = ::kernels::lanes::fma(
+        0.5,
+        tmp236,
+        ::kernels::lanes::fma(
+            tmp73,
+            ::kernels::lanes::fma(tmp25, tmp224, tmp193),
+            tmp197,
+        ),
+    );
     let tmp238 = tmp222 + tmp237;
     let tmp239 = tmp13 * tmp24;
     let tmp240 = tmp18 * tmp80;
@@ -1884,503 +3881,1586 @@ pub fn geodesic_deviation(
     let tmp244 = x * tmp11;
     let tmp245 = tmp38 * tmp244;
     let tmp246 = 1.5 * tmp114;
-    let tmp247 = tmp129 * tmp196
-        + (tmp23
-            * (0.5
-                * (tmp27 * (0.5 - tmp31 * tmp243) + 1.5 * (tmp10 * tmp204)
-                    - tmp11
-                        * (M
-                            * (tmp19
-                                * (tmp80 * tmp239
-                                    - 0.5 * (x * (tmp233 - tmp13 * (tmp25 - tmp240))))
-                                + 2.0 * (tmp110 * (tmp30 * (tmp8 * tmp10))))
-                            - 0.75 * (x * (tmp241 + tmp38 * tmp227))
-                            + 1.5 * (tmp38 * tmp239))) - 0.375 * tmp242)
-            + z
-                * (0.5
-                    * (M
-                        * (tmp191 * (tmp11 * tmp41)
-                            + 0.5 * (tmp19 * (1.0 + tmp240 * tmp244))))
-                    - tmp18 * (tmp246 - 0.75 * tmp245)) - tmp132 * tmp188)
-        - 0.5 * (tmp122 * tmp217 + (tmp102 * tmp194 - tmp136 * tmp220))
-        - 2.0 * (tmp121 * tmp195);
+    let tmp247 = ::kernels::lanes::fma(
+        -2.0,
+        tmp121 * tmp195,
+        ::kernels::lanes::fma(
+            -0.5,
+            ::kernels::lanes::fma(
+                tmp122,
+                tmp217,
+                ::kernels::lanes::fma(-tmp136, tmp220, tmp102 * tmp194),
+            ),
+            ::kernels::lanes::fma(
+                tmp129,
+                tmp196,
+                ::kernels::lanes::fma(
+                    -tmp132,
+                    tmp188,
+                    ::kernels::lanes::fma(
+                        z,
+                        ::kernels::lanes::fma(
+                            -tmp18,
+                            ::kernels::lanes::fma(-0.75, tmp245, tmp246),
+                            0.5
+                                * (M
+                                    * ::kernels::lanes::fma(
+                                        0.5,
+                                        tmp19 * ::kernels::lanes::fma(tmp240, tmp244, 1.0),
+                                        tmp191 * (tmp11 * tmp41),
+                                    )),
+                        ),
+                        tmp23
+                            * ::kernels::lanes::fma(
+                                -0.375,
+                                tmp242,
+                                0.5
+                                    * ::kernels::lanes::fma(
+                                        -tmp11,
+                                        ::kernels::lanes::fma(
+                                            1.5,
+                                            tmp38 * tmp239,
+                                            ::kernels::lanes::fma(
+                                                -0.75,
+                                                x * ::kernels::lanes::fma(tmp38, tmp227, tmp241),
+                                                M
+                                                    * ::kernels::lanes::fma(
+                                                        2.0,
+                                                        tmp110 * (tmp30 * (tmp8 * tmp10)),
+                                                        tmp19
+                                                            * ::kernels::lanes::fma(
+                                                                -0.5,
+                                                                x * ::kernels::lanes::fma(-tmp13, tmp25 - tmp240, tmp233),
+                                                                tmp80 * tmp239,
+                                                            ),
+                                                    ),
+                                            ),
+                                        ),
+                                        ::kernels::lanes::fma(
+                                            1.5,
+                                            tmp10 * tmp204,
+                                            tmp27 * ::kernels::lanes::fma(-tmp31, tmp243, 0.5),
+                                        ),
+                                    ),
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
     let tmp248 = j1 * tmp247;
     let tmp249 = z * tmp13;
     let tmp250 = tmp19 * tmp249;
     let tmp251 = tmp59 * tmp250;
-    let tmp252 = 1.5 * tmp175 - M * (tmp11 * 2.0 - tmp251);
-    let tmp253 = tmp59 + 2.0 * tmp23;
-    let tmp254 = tmp235
-        - tmp23
-            * (1.5 * (tmp45 * tmp175)
-                - M * (tmp250 * (tmp209 - tmp45 * tmp253) + 2.0 * (tmp11 * tmp45)));
-    let tmp255 = tmp220
-        - tmp23
-            * (1.5 * (tmp10 * tmp175)
-                - M * (tmp250 * (tmp229 - tmp10 * tmp253) + 2.0 * tmp98));
-    let tmp256 = tmp4 * tmp203 + tmp8 * (z - 1.5 * (tmp11 * tmp13)) * 4.0;
+    let tmp252 = ::kernels::lanes::fma(
+        -M,
+        ::kernels::lanes::fma(tmp11, 2.0, -tmp251),
+        1.5 * tmp175,
+    );
+    let tmp253 = ::kernels::lanes::fma(2.0, tmp23, tmp59);
+    let tmp254 = ::kernels::lanes::fma(
+        -tmp23,
+        ::kernels::lanes::fma(
+            -M,
+            ::kernels::lanes::fma(
+                2.0,
+                tmp11 * tmp45,
+                tmp250 * ::kernels::lanes::fma(-tmp45, tmp253, tmp209),
+            ),
+            1.5 * (tmp45 * tmp175),
+        ),
+        tmp235,
+    );
+    let tmp255 = ::kernels::lanes::fma(
+        -tmp23,
+        ::kernels::lanes::fma(
+            -M,
+            ::kernels::lanes::fma(
+                2.0,
+                tmp98,
+                tmp250 * ::kernels::lanes::fma(-tmp10, tmp253, tmp229),
+            ),
+            1.5 * (tmp10 * tmp175),
+        ),
+        tmp220,
+    );
+    let tmp256 = ::kernels::lanes::fma(
+        tmp8 * ::kernels::lanes::fma(-1.5, tmp11 * tmp13, z),
+        4.0,
+        tmp4 * tmp203,
+    );
     let tmp257 = x * tmp256;
-    let tmp258 = tmp13 * (tmp18 - tmp243 * 4.0) + 0.5 * tmp256;
+    let tmp258 = ::kernels::lanes::fma(
+        0.5,
+        tmp256,
+        tmp13 * ::kernels::lanes::fma(-tmp243, 4.0, tmp18),
+    );
     let tmp259 = z * (tmp18 * tmp59);
     let tmp260 = tmp22 * tmp23;
-    let tmp261 = 2.0 * (tmp12 + tmp11 * tmp249);
+    let tmp261 = 2.0 * ::kernels::lanes::fma(tmp11, tmp249, tmp12);
     let tmp262 = tmp8 * tmp261;
     let tmp263 = tmp29 * tmp262;
-    let tmp264 = 1.0 + 0.5 * (tmp23 * tmp261);
-    let tmp265 = tmp19 * (tmp8 * (tmp15 * 8.0 - tmp13 * 16.0) - tmp7 * tmp256)
-        - 1.5 * (tmp11 * (tmp18 * (tmp15 * 4.0 - tmp13 * 8.0) - tmp256));
+    let tmp264 = ::kernels::lanes::fma(0.5, tmp23 * tmp261, 1.0);
+    let tmp265 = ::kernels::lanes::fma(
+        -1.5,
+        tmp11
+            * ::kernels::lanes::fma(
+                tmp18,
+                ::kernels::lanes::fma(-tmp13, 8.0, tmp15 * 4.0),
+                -tmp256,
+            ),
+        tmp19
+            * ::kernels::lanes::fma(
+                -tmp7,
+                tmp256,
+                tmp8 * ::kernels::lanes::fma(-tmp13, 16.0, tmp15 * 8.0),
+            ),
+    );
     let tmp266 = tmp35 * tmp265;
     let tmp267 = tmp8 * tmp256;
     let tmp268 = tmp21
-        * ((tmp17 + 0.3333333333333333 * tmp267) * (tmp13 * tmp19) - tmp261
-            + tmp3 * 1.3333333333333333
-            - 0.6666666666666666
-                * (tmp200
-                    * (4.0 * (tmp18 * (tmp15 * tmp15))
-                        - 0.75
-                            * (tmp13 * (4.0 * (tmp18 * (tmp15 * 2.0 - tmp13)) - tmp256)))
-                    - tmp14 * tmp261));
-    let tmp269 = tmp51 * (M * (tmp11 - 0.5 * tmp251) - tmp176);
-    let tmp270 = tmp136 * tmp269
-        + (tmp18 * (tmp109 + 0.125 * (z * tmp266)) + tmp30 * tmp196 - tmp188 * tmp194)
-        + 0.5
-            * (tmp195 * tmp217
-                - (tmp122 * tmp252 - tmp132 * tmp254
-                    - tmp11
-                        * (M
-                            * (tmp192 * tmp220 - tmp255 * (tmp25 * tmp110)
-                                + tmp19
-                                    * (tmp42
-                                        * (4.0 * (tmp23 * (tmp10 * tmp258 + 2.0 * tmp232))
-                                            - tmp18 * tmp257) - tmp51 * tmp257) * 0.125)
-                            - 0.75 * (tmp13 * (tmp38 * tmp259 - tmp230 * tmp260))
-                            + 0.375 * (x * tmp175)))) + 0.375 * (tmp24 * tmp268)
-        - 0.25 * (tmp20 * (x * tmp264 - tmp263));
+        * ::kernels::lanes::fma(
+            -0.6666666666666666,
+            ::kernels::lanes::fma(
+                -tmp14,
+                tmp261,
+                tmp200
+                    * ::kernels::lanes::fma(
+                        -0.75,
+                        tmp13
+                            * ::kernels::lanes::fma(
+                                4.0,
+                                tmp18 * ::kernels::lanes::fma(tmp15, 2.0, -tmp13),
+                                -tmp256,
+                            ),
+                        4.0 * (tmp18 * (tmp15 * tmp15)),
+                    ),
+            ),
+            ::kernels::lanes::fma(
+                tmp3,
+                1.3333333333333333,
+                ::kernels::lanes::fma(
+                    ::kernels::lanes::fma(0.3333333333333333, tmp267, tmp17),
+                    tmp13 * tmp19,
+                    -tmp261,
+                ),
+            ),
+        );
+    let tmp269 = tmp51
+        * ::kernels::lanes::fma(M, ::kernels::lanes::fma(-0.5, tmp251, tmp11), -tmp176);
+    let tmp270 = ::kernels::lanes::fma(
+        -0.25,
+        tmp20 * ::kernels::lanes::fma(x, tmp264, -tmp263),
+        ::kernels::lanes::fma(
+            0.375,
+            tmp24 * tmp268,
+            ::kernels::lanes::fma(
+                0.5,
+                ::kernels::lanes::fma(
+                    tmp195,
+                    tmp217,
+                    -::kernels::lanes::fma(
+                        -tmp11,
+                        ::kernels::lanes::fma(
+                            0.375,
+                            x * tmp175,
+                            ::kernels::lanes::fma(
+                                -0.75,
+                                tmp13
+                                    * ::kernels::lanes::fma(-tmp230, tmp260, tmp38 * tmp259),
+                                M
+                                    * ::kernels::lanes::fma(
+                                        tmp19
+                                            * ::kernels::lanes::fma(
+                                                -tmp51,
+                                                tmp257,
+                                                tmp42
+                                                    * ::kernels::lanes::fma(
+                                                        -tmp18,
+                                                        tmp257,
+                                                        4.0
+                                                            * (tmp23
+                                                                * ::kernels::lanes::fma(2.0, tmp232, tmp10 * tmp258)),
+                                                    ),
+                                            ),
+                                        0.125,
+                                        ::kernels::lanes::fma(
+                                            -tmp255,
+                                            tmp25 * tmp110,
+                                            tmp192 * tmp220,
+                                        ),
+                                    ),
+                            ),
+                        ),
+                        ::kernels::lanes::fma(-tmp132, tmp254, tmp122 * tmp252),
+                    ),
+                ),
+                ::kernels::lanes::fma(
+                    tmp136,
+                    tmp269,
+                    ::kernels::lanes::fma(
+                        -tmp188,
+                        tmp194,
+                        ::kernels::lanes::fma(
+                            tmp30,
+                            tmp196,
+                            tmp18 * ::kernels::lanes::fma(0.125, z * tmp266, tmp109),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
     let tmp271 = j3 * tmp270;
     let tmp272 = tmp8 * tmp177;
-    let tmp273 = tmp30 * tmp178 - tmp179 * tmp188 - tmp70 * tmp194
-        + 0.75 * (tmp204 - tmp38 * tmp195)
-        - 0.5 * (tmp73 * (tmp217 * tmp272 + tmp107 * tmp192) + tmp181 * tmp220);
+    let tmp273 = ::kernels::lanes::fma(
+        -0.5,
+        ::kernels::lanes::fma(
+            tmp181,
+            tmp220,
+            tmp73 * ::kernels::lanes::fma(tmp107, tmp192, tmp217 * tmp272),
+        ),
+        ::kernels::lanes::fma(
+            0.75,
+            ::kernels::lanes::fma(-tmp38, tmp195, tmp204),
+            ::kernels::lanes::fma(
+                -tmp70,
+                tmp194,
+                ::kernels::lanes::fma(-tmp179, tmp188, tmp30 * tmp178),
+            ),
+        ),
+    );
     let tmp274 = j0 * tmp273;
-    let tmp275 = 0.5 * (tmp221 - tmp236) - tmp130 * (tmp103 * tmp188 + tmp10 * tmp224);
+    let tmp275 = ::kernels::lanes::fma(
+        -tmp130,
+        ::kernels::lanes::fma(tmp10, tmp224, tmp103 * tmp188),
+        0.5 * (tmp221 - tmp236),
+    );
     let tmp276 = tmp222 + tmp275;
     let tmp277 = tmp112 * tmp177;
-    let tmp278 = tmp246 + 0.5 * (tmp102 * tmp179 + tmp41 * tmp181 - tmp107 * tmp136)
-        + 0.75 * (tmp38 * tmp122) - 2.0 * (tmp121 * tmp277)
-        - (tmp129 * tmp178 + tmp70 * tmp132);
-    let tmp279 = k0 * (j3 * tmp273 + (j1 * tmp278 + j2 * tmp182))
-        - k1 * (j0 * tmp278 + (tmp148 * j2 - j3 * tmp247));
+    let tmp278 = ::kernels::lanes::fma(
+        -2.0,
+        tmp121 * tmp277,
+        ::kernels::lanes::fma(
+            0.75,
+            tmp38 * tmp122,
+            ::kernels::lanes::fma(
+                0.5,
+                ::kernels::lanes::fma(
+                    -tmp107,
+                    tmp136,
+                    ::kernels::lanes::fma(tmp41, tmp181, tmp102 * tmp179),
+                ),
+                tmp246,
+            ),
+        ),
+    ) - ::kernels::lanes::fma(tmp70, tmp132, tmp129 * tmp178);
+    let tmp279 = ::kernels::lanes::fma(
+        -k1,
+        ::kernels::lanes::fma(
+            j0,
+            tmp278,
+            ::kernels::lanes::fma(-j3, tmp247, tmp148 * j2),
+        ),
+        k0
+            * ::kernels::lanes::fma(
+                j3,
+                tmp273,
+                ::kernels::lanes::fma(j2, tmp182, j1 * tmp278),
+            ),
+    );
     let tmp280 = tmp45 * tmp152;
     let tmp281 = tmp18 * tmp157;
     let tmp282 = tmp22 * tmp153;
     let tmp283 = 0.375 * tmp282;
     let tmp284 = tmp50 * tmp61;
     let tmp285 = 1.5 * tmp166;
-    let tmp286 = tmp23
-        * (0.5
-            * (tmp27 * (0.5 - tmp153 * tmp243) + 1.5 * (tmp45 * tmp225)
-                - tmp11
-                    * (M
-                        * (2.0 * (tmp189 * tmp280)
-                            - tmp19
-                                * (0.5 * (y * (tmp215 - tmp13 * (tmp150 - tmp281)))
-                                    - tmp157 * (tmp42 * tmp45)))
-                        - 0.75 * (y * (tmp208 + tmp50 * tmp227))
-                        + 1.5 * (tmp42 * tmp155))) - tmp283)
-        + z
-            * (0.5
-                * (M
-                    * (tmp191 * (tmp11 * tmp156)
-                        + 0.5 * (tmp19 * (1.0 + tmp157 * (tmp18 * tmp61)))))
-                - tmp18 * (tmp285 - 0.75 * tmp284)) - tmp128 * tmp223 - tmp172 * tmp194
-        + 0.5 * (tmp164 * tmp196 + tmp76 * tmp235 - tmp118 * tmp234)
-        + 2.0 * (tmp171 * tmp195);
+    let tmp286 = ::kernels::lanes::fma(
+        2.0,
+        tmp171 * tmp195,
+        ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(
+                -tmp118,
+                tmp234,
+                ::kernels::lanes::fma(tmp76, tmp235, tmp164 * tmp196),
+            ),
+            ::kernels::lanes::fma(
+                -tmp172,
+                tmp194,
+                ::kernels::lanes::fma(
+                    -tmp128,
+                    tmp223,
+                    ::kernels::lanes::fma(
+                        z,
+                        ::kernels::lanes::fma(
+                            -tmp18,
+                            ::kernels::lanes::fma(-0.75, tmp284, tmp285),
+                            0.5
+                                * (M
+                                    * ::kernels::lanes::fma(
+                                        0.5,
+                                        tmp19 * ::kernels::lanes::fma(tmp157, tmp18 * tmp61, 1.0),
+                                        tmp191 * (tmp11 * tmp156),
+                                    )),
+                        ),
+                        tmp23
+                            * ::kernels::lanes::fma(
+                                0.5,
+                                ::kernels::lanes::fma(
+                                    -tmp11,
+                                    ::kernels::lanes::fma(
+                                        1.5,
+                                        tmp42 * tmp155,
+                                        ::kernels::lanes::fma(
+                                            -0.75,
+                                            y * ::kernels::lanes::fma(tmp50, tmp227, tmp208),
+                                            M
+                                                * ::kernels::lanes::fma(
+                                                    -tmp19,
+                                                    ::kernels::lanes::fma(
+                                                        -tmp157,
+                                                        tmp42 * tmp45,
+                                                        0.5
+                                                            * (y
+                                                                * ::kernels::lanes::fma(-tmp13, tmp150 - tmp281, tmp215)),
+                                                    ),
+                                                    2.0 * (tmp189 * tmp280),
+                                                ),
+                                        ),
+                                    ),
+                                    ::kernels::lanes::fma(
+                                        1.5,
+                                        tmp45 * tmp225,
+                                        tmp27 * ::kernels::lanes::fma(-tmp153, tmp243, 0.5),
+                                    ),
+                                ),
+                                -tmp283,
+                            ),
+                    ),
+                ),
+            ),
+        ),
+    );
     let tmp287 = j2 * tmp286;
     let tmp288 = y * tmp256;
     let tmp289 = tmp46 * tmp262;
     let tmp290 = tmp49 * tmp265;
-    let tmp291 = tmp76 * tmp269
-        + (tmp152 * tmp194 + (tmp18 * (tmp71 + 0.125 * (z * tmp290)) + tmp196 * tmp223))
-        + 0.5
-            * (tmp195 * tmp234
-                - (tmp118 * tmp252 + tmp128 * tmp255
-                    - tmp11
-                        * (M
-                            * (tmp192 * tmp235 - tmp190 * tmp254
-                                + 0.125
-                                    * (tmp19
-                                        * (tmp42
-                                            * (4.0 * (tmp23 * (tmp45 * tmp258 + 2.0 * tmp214))
-                                                - tmp18 * tmp288) - tmp51 * tmp288)))
-                            - tmp13 * (0.75 * (tmp50 * tmp259) + 1.5 * (tmp210 * tmp260))
-                            + 0.375 * (y * tmp175)))) + 0.375 * (tmp53 * tmp268)
-        - 0.25 * (tmp20 * (y * tmp264 - tmp289));
+    let tmp291 = ::kernels::lanes::fma(
+        -0.25,
+        tmp20 * ::kernels::lanes::fma(y, tmp264, -tmp289),
+        ::kernels::lanes::fma(
+            0.375,
+            tmp53 * tmp268,
+            ::kernels::lanes::fma(
+                0.5,
+                ::kernels::lanes::fma(
+                    tmp195,
+                    tmp234,
+                    -::kernels::lanes::fma(
+                        -tmp11,
+                        ::kernels::lanes::fma(
+                            0.375,
+                            y * tmp175,
+                            ::kernels::lanes::fma(
+                                -tmp13,
+                                ::kernels::lanes::fma(
+                                    1.5,
+                                    tmp210 * tmp260,
+                                    0.75 * (tmp50 * tmp259),
+                                ),
+                                M
+                                    * ::kernels::lanes::fma(
+                                        0.125,
+                                        tmp19
+                                            * ::kernels::lanes::fma(
+                                                -tmp51,
+                                                tmp288,
+                                                tmp42
+                                                    * ::kernels::lanes::fma(
+                                                        -tmp18,
+                                                        tmp288,
+                                                        4.0
+                                                            * (tmp23
+                                                                * ::kernels::lanes::fma(2.0, tmp214, tmp45 * tmp258)),
+                                                    ),
+                                            ),
+                                        ::kernels::lanes::fma(-tmp190, tmp254, tmp192 * tmp235),
+                                    ),
+                            ),
+                        ),
+                        ::kernels::lanes::fma(tmp128, tmp255, tmp118 * tmp252),
+                    ),
+                ),
+                ::kernels::lanes::fma(
+                    tmp76,
+                    tmp269,
+                    ::kernels::lanes::fma(
+                        tmp152,
+                        tmp194,
+                        ::kernels::lanes::fma(
+                            tmp196,
+                            tmp223,
+                            tmp18 * ::kernels::lanes::fma(0.125, z * tmp290, tmp71),
+                        ),
+                    ),
+                ),
+            ),
+        ),
+    );
     let tmp292 = j3 * tmp291;
-    let tmp293 = tmp70 * tmp196 + (tmp178 * tmp223 + tmp152 * tmp179)
-        + 0.75 * (tmp225 - tmp50 * tmp195)
-        - 0.5 * (tmp73 * (tmp234 * tmp272 + tmp55 * tmp192) + tmp181 * tmp235);
+    let tmp293 = ::kernels::lanes::fma(
+        -0.5,
+        ::kernels::lanes::fma(
+            tmp181,
+            tmp235,
+            tmp73 * ::kernels::lanes::fma(tmp55, tmp192, tmp234 * tmp272),
+        ),
+        ::kernels::lanes::fma(
+            0.75,
+            ::kernels::lanes::fma(-tmp50, tmp195, tmp225),
+            ::kernels::lanes::fma(
+                tmp70,
+                tmp196,
+                ::kernels::lanes::fma(tmp152, tmp179, tmp178 * tmp223),
+            ),
+        ),
+    );
     let tmp294 = j0 * tmp293;
     let tmp295 = tmp237 - tmp275;
-    let tmp296 = tmp172 * tmp179 - tmp70 * tmp128
-        + (tmp285 + 0.5 * (tmp156 * tmp181 - tmp164 * tmp178 - tmp55 * tmp76)
-            + 0.75 * (tmp50 * tmp118) + 2.0 * (tmp171 * tmp277));
-    let tmp297 = k0 * (j3 * tmp293 + (j1 * tmp182 + j2 * tmp296))
-        + k2 * (j3 * tmp286 - (j0 * tmp296 + j1 * tmp173));
-    let tmp298 = tmp181 * tmp269
-        + 0.5
-            * (tmp252 * tmp277 - tmp178 * tmp255 - tmp179 * tmp254
-                + (tmp107 * tmp196 + tmp55 * tmp194))
-        + 0.375 * (tmp22 * tmp195 - tmp268);
-    let tmp299 = k0 * (j3 * tmp298 + (j1 * tmp273 + j2 * tmp293));
-    let tmp300 = k3 * (j1 * tmp270 + j2 * tmp291 - j0 * tmp298);
-    let tmp301 = k3 * (tmp299 + tmp300)
-        + (k1
-            * (tmp279
-                + (k2 * (tmp149 - (j3 * tmp238 - tmp174) - 2.0 * tmp183)
-                    + k3 * (j2 * tmp276 - tmp248 - tmp271 - 2.0 * tmp274)))
-            + k2 * (k3 * (j1 * tmp295 - tmp287 - tmp292 - 2.0 * tmp294) + tmp297));
-    let tmp302 = tmp51 * tmp147 - tmp126 - tmp23 * (tmp111 - tmp45 * tmp134);
-    let tmp303 = tmp126 - tmp112 * tmp302;
-    let tmp304 = 0.5 * (tmp217 + tmp51 * tmp220)
-        - tmp23 * (tmp45 * tmp188 - tmp10 * tmp30);
-    let tmp305 = tmp30 - tmp127 * tmp304;
-    let tmp306 = 0.5 * tmp220 - tmp74 * tmp304;
-    let tmp307 = tmp112 * tmp304 + 0.5 * tmp217;
-    let tmp308 = tmp97 + tmp127 * tmp302;
-    let tmp309 = tmp188 + tmp131 * tmp304;
-    let tmp310 = tmp134 - tmp131 * tmp302;
-    let tmp311 = tmp147 - tmp74 * tmp302;
+    let tmp296 = ::kernels::lanes::fma(-tmp70, tmp128, tmp172 * tmp179)
+        + ::kernels::lanes::fma(
+            2.0,
+            tmp171 * tmp277,
+            ::kernels::lanes::fma(
+                0.75,
+                tmp50 * tmp118,
+                ::kernels::lanes::fma(
+                    0.5,
+                    ::kernels::lanes::fma(
+                        -tmp55,
+                        tmp76,
+                        ::kernels::lanes::fma(-tmp164, tmp178, tmp156 * tmp181),
+                    ),
+                    tmp285,
+                ),
+            ),
+        );
+    let tmp297 = ::kernels::lanes::fma(
+        k2,
+        ::kernels::lanes::fma(
+            j3,
+            tmp286,
+            -::kernels::lanes::fma(j1, tmp173, j0 * tmp296),
+        ),
+        k0
+            * ::kernels::lanes::fma(
+                j3,
+                tmp293,
+                ::kernels::lanes::fma(j2, tmp296, j1 * tmp182),
+            ),
+    );
+    let tmp298 = ::kernels::lanes::fma(
+        0.375,
+        ::kernels::lanes::fma(tmp22, tmp195, -tmp268),
+        ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(
+                -tmp179,
+                tmp254,
+                ::kernels::lanes::fma(-tmp178, tmp255, tmp252 * tmp277),
+            ) + ::kernels::lanes::fma(tmp55, tmp194, tmp107 * tmp196),
+            tmp181 * tmp269,
+        ),
+    );
+    let tmp299 = k0
+        * ::kernels::lanes::fma(
+            j3,
+            tmp298,
+            ::kernels::lanes::fma(j2, tmp293, j1 * tmp273),
+        );
+    let tmp300 = k3
+        * ::kernels::lanes::fma(
+            -j0,
+            tmp298,
+            ::kernels::lanes::fma(j2, tmp291, j1 * tmp270),
+        );
+    let tmp301 = ::kernels::lanes::fma(
+        k3,
+        tmp299 + tmp300,
+        ::kernels::lanes::fma(
+            k2,
+            ::kernels::lanes::fma(
+                k3,
+                ::kernels::lanes::fma(
+                    -2.0,
+                    tmp294,
+                    ::kernels::lanes::fma(j1, tmp295, -tmp287) - tmp292,
+                ),
+                tmp297,
+            ),
+            k1
+                * (tmp279
+                    + ::kernels::lanes::fma(
+                        k3,
+                        ::kernels::lanes::fma(
+                            -2.0,
+                            tmp274,
+                            ::kernels::lanes::fma(j2, tmp276, -tmp248) - tmp271,
+                        ),
+                        k2
+                            * ::kernels::lanes::fma(
+                                -2.0,
+                                tmp183,
+                                tmp149 - ::kernels::lanes::fma(j3, tmp238, -tmp174),
+                            ),
+                    )),
+        ),
+    );
+    let tmp302 = ::kernels::lanes::fma(
+        -tmp23,
+        ::kernels::lanes::fma(-tmp45, tmp134, tmp111),
+        ::kernels::lanes::fma(tmp51, tmp147, -tmp126),
+    );
+    let tmp303 = ::kernels::lanes::fma(-tmp112, tmp302, tmp126);
+    let tmp304 = ::kernels::lanes::fma(
+        -tmp23,
+        ::kernels::lanes::fma(-tmp10, tmp30, tmp45 * tmp188),
+        0.5 * ::kernels::lanes::fma(tmp51, tmp220, tmp217),
+    );
+    let tmp305 = ::kernels::lanes::fma(-tmp127, tmp304, tmp30);
+    let tmp306 = ::kernels::lanes::fma(-tmp74, tmp304, 0.5 * tmp220);
+    let tmp307 = ::kernels::lanes::fma(0.5, tmp217, tmp112 * tmp304);
+    let tmp308 = ::kernels::lanes::fma(tmp127, tmp302, tmp97);
+    let tmp309 = ::kernels::lanes::fma(tmp131, tmp304, tmp188);
+    let tmp310 = ::kernels::lanes::fma(-tmp131, tmp302, tmp134);
+    let tmp311 = ::kernels::lanes::fma(-tmp74, tmp302, tmp147);
     let tmp312 = tmp10 * tmp157;
     let tmp313 = tmp45 * tmp80;
     let tmp314 = tmp312 - tmp313;
     let tmp315 = tmp20 * tmp314;
-    let tmp316 = tmp162 + y * tmp160;
+    let tmp316 = ::kernels::lanes::fma(y, tmp160, tmp162);
     let tmp317 = tmp1 * tmp19;
     let tmp318 = tmp19 * (tmp44 + tmp157);
     let tmp319 = tmp8 * tmp11;
-    let tmp320 = tmp9 * (tmp11 + tmp317) + tmp80 * tmp317 - x * (y * tmp318 + tmp319);
+    let tmp320 = ::kernels::lanes::fma(
+        -x,
+        ::kernels::lanes::fma(y, tmp318, tmp319),
+        ::kernels::lanes::fma(tmp80, tmp317, tmp9 * (tmp11 + tmp317)),
+    );
     let tmp321 = y * tmp7;
     let tmp322 = tmp8 * tmp45;
     let tmp323 = tmp10 * tmp44;
     let tmp324 = x * y;
-    let tmp325 = 1.0 - tmp33 * 6.0;
+    let tmp325 = ::kernels::lanes::fma(-tmp33, 6.0, 1.0);
     let tmp326 = 16.0 * (tmp7 * tmp324);
-    let tmp327 = (tmp313 + (0.5 * (tmp8 * (tmp56 * tmp325 - tmp57 * tmp325)) - tmp312))
-        * 32.0;
-    let tmp328 = 2.0 - tmp33 * 4.0;
-    let tmp329 = tmp7 * (z * tmp328 - tmp212);
+    let tmp327 = (tmp313
+        + ::kernels::lanes::fma(
+            0.5,
+            tmp8 * ::kernels::lanes::fma(-tmp57, tmp325, tmp56 * tmp325),
+            -tmp312,
+        )) * 32.0;
+    let tmp328 = ::kernels::lanes::fma(-tmp33, 4.0, 2.0);
+    let tmp329 = tmp7 * ::kernels::lanes::fma(z, tmp328, -tmp212);
     let tmp330 = z * tmp8;
-    let tmp331 = tmp227 + 2.0 * tmp330;
-    let tmp332 = tmp65 + 2.0 * tmp64;
+    let tmp331 = ::kernels::lanes::fma(2.0, tmp330, tmp227);
+    let tmp332 = ::kernels::lanes::fma(2.0, tmp64, tmp65);
     let tmp333 = tmp38 * tmp330;
     let tmp334 = tmp50 * tmp330;
     let tmp335 = tmp205 - tmp226;
     let tmp336 = 0.25 * tmp227;
-    let tmp337 = tmp172 * tmp309
-        + (tmp152 * tmp310
-            + tmp23
-                * (z
-                    * (tmp18
-                        * (1.5 * (tmp45 * tmp83 - tmp50 * (tmp65 + 0.5 * tmp64))
-                            + 0.75 * tmp168
-                            - tmp11
-                                * (y * (0.375 * tmp68 - tmp91 - 0.25 * tmp315)
-                                    + 0.375 * tmp163))
-                        + 0.25 * (M * (tmp19 * tmp316 + tmp11 * tmp320)))
-                    + tmp23
-                        * (tmp20
-                            * (tmp11
-                                * (tmp45
-                                    * (tmp23
-                                        * (tmp13 * (tmp326 + tmp327)
-                                            + tmp137 * (x * (tmp321 + tmp322) - tmp323) * 32.0)
-                                        - 16.0
-                                            * (y * (z * (x * tmp7 + tmp8 * tmp80) + tmp80 * tmp227))
-                                        + 8.0 * (tmp157 * tmp228))
-                                    + 8.0 * (tmp57 * (y * tmp329 + tmp157 * tmp331)))
-                                + 16.0 * (tmp137 * tmp316)
-                                + 8.0
-                                    * (tmp13
-                                        * (y * tmp332 + (tmp10 + tmp161)
-                                            - 4.0 * (tmp243 * (tmp10 * tmp153 + tmp45 * tmp332)))))
-                            * 0.03125
-                            - (tmp45
-                                * (0.75 * (tmp22 * tmp84 + tmp335)
-                                    - tmp11
-                                        * (tmp13
-                                            * (1.5 * (tmp38 * tmp210)
-                                                + 0.375 * (tmp50 * (tmp229 - tmp24 * 4.0)))
-                                            - 0.75 * (x * (tmp208 + tmp334))
-                                            + 0.75 * (y * (tmp241 - tmp333))))
-                                + tmp10 * (tmp283 - 1.5 * (tmp284 * (tmp330 + tmp336))))))
-            - tmp223 * tmp308)
-        + 0.5
-            * (tmp234 * tmp303 + (tmp235 * tmp311 + (tmp164 * tmp305 + tmp156 * tmp306)))
-        - 2.0 * (tmp171 * tmp307);
-    let tmp338 = tmp23 * (tmp280 + tmp10 * tmp223) + 0.5 * (tmp234 + tmp51 * tmp235);
-    let tmp339 = tmp23 * (0.5 * (tmp10 * tmp164) - tmp45 * tmp172)
-        + 0.5 * (tmp51 * tmp156) + 2.0 * tmp171;
+    let tmp337 = ::kernels::lanes::fma(
+        -2.0,
+        tmp171 * tmp307,
+        ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(
+                tmp234,
+                tmp303,
+                ::kernels::lanes::fma(
+                    tmp235,
+                    tmp311,
+                    ::kernels::lanes::fma(tmp156, tmp306, tmp164 * tmp305),
+                ),
+            ),
+            ::kernels::lanes::fma(
+                tmp172,
+                tmp309,
+                ::kernels::lanes::fma(
+                    -tmp223,
+                    tmp308,
+                    ::kernels::lanes::fma(
+                        tmp23,
+                        ::kernels::lanes::fma(
+                            tmp23,
+                            ::kernels::lanes::fma(
+                                tmp20
+                                    * ::kernels::lanes::fma(
+                                        8.0,
+                                        tmp13
+                                            * ::kernels::lanes::fma(
+                                                -4.0,
+                                                tmp243
+                                                    * ::kernels::lanes::fma(tmp45, tmp332, tmp10 * tmp153),
+                                                ::kernels::lanes::fma(y, tmp332, tmp10 + tmp161),
+                                            ),
+                                        ::kernels::lanes::fma(
+                                            16.0,
+                                            tmp137 * tmp316,
+                                            tmp11
+                                                * ::kernels::lanes::fma(
+                                                    8.0,
+                                                    tmp57 * ::kernels::lanes::fma(tmp157, tmp331, y * tmp329),
+                                                    tmp45
+                                                        * ::kernels::lanes::fma(
+                                                            8.0,
+                                                            tmp157 * tmp228,
+                                                            ::kernels::lanes::fma(
+                                                                -16.0,
+                                                                y
+                                                                    * ::kernels::lanes::fma(
+                                                                        tmp80,
+                                                                        tmp227,
+                                                                        z * ::kernels::lanes::fma(tmp8, tmp80, x * tmp7),
+                                                                    ),
+                                                                tmp23
+                                                                    * ::kernels::lanes::fma(
+                                                                        tmp137 * ::kernels::lanes::fma(x, tmp321 + tmp322, -tmp323),
+                                                                        32.0,
+                                                                        tmp13 * (tmp326 + tmp327),
+                                                                    ),
+                                                            ),
+                                                        ),
+                                                ),
+                                        ),
+                                    ),
+                                0.03125,
+                                -::kernels::lanes::fma(
+                                    tmp10,
+                                    ::kernels::lanes::fma(
+                                        -1.5,
+                                        tmp284 * (tmp330 + tmp336),
+                                        tmp283,
+                                    ),
+                                    tmp45
+                                        * ::kernels::lanes::fma(
+                                            -tmp11,
+                                            ::kernels::lanes::fma(
+                                                0.75,
+                                                y * (tmp241 - tmp333),
+                                                ::kernels::lanes::fma(
+                                                    -0.75,
+                                                    x * (tmp208 + tmp334),
+                                                    tmp13
+                                                        * ::kernels::lanes::fma(
+                                                            0.375,
+                                                            tmp50 * ::kernels::lanes::fma(-tmp24, 4.0, tmp229),
+                                                            1.5 * (tmp38 * tmp210),
+                                                        ),
+                                                ),
+                                            ),
+                                            0.75 * ::kernels::lanes::fma(tmp22, tmp84, tmp335),
+                                        ),
+                                ),
+                            ),
+                            z
+                                * ::kernels::lanes::fma(
+                                    0.25,
+                                    M * ::kernels::lanes::fma(tmp11, tmp320, tmp19 * tmp316),
+                                    tmp18
+                                        * ::kernels::lanes::fma(
+                                            -tmp11,
+                                            ::kernels::lanes::fma(
+                                                0.375,
+                                                tmp163,
+                                                y
+                                                    * ::kernels::lanes::fma(
+                                                        -0.25,
+                                                        tmp315,
+                                                        ::kernels::lanes::fma(0.375, tmp68, -tmp91),
+                                                    ),
+                                            ),
+                                            ::kernels::lanes::fma(
+                                                0.75,
+                                                tmp168,
+                                                1.5
+                                                    * ::kernels::lanes::fma(
+                                                        -tmp50,
+                                                        ::kernels::lanes::fma(0.5, tmp64, tmp65),
+                                                        tmp45 * tmp83,
+                                                    ),
+                                            ),
+                                        ),
+                                ),
+                        ),
+                        tmp152 * tmp310,
+                    ),
+                ),
+            ),
+        ),
+    );
+    let tmp338 = ::kernels::lanes::fma(
+        0.5,
+        ::kernels::lanes::fma(tmp51, tmp235, tmp234),
+        tmp23 * ::kernels::lanes::fma(tmp10, tmp223, tmp280),
+    );
+    let tmp339 = ::kernels::lanes::fma(
+        2.0,
+        tmp171,
+        ::kernels::lanes::fma(
+            0.5,
+            tmp51 * tmp156,
+            tmp23 * ::kernels::lanes::fma(-tmp45, tmp172, 0.5 * (tmp10 * tmp164)),
+        ),
+    );
     let tmp340 = tmp13 * tmp253;
     let tmp341 = tmp22 * tmp42;
     let tmp342 = tmp22 * tmp330;
-    let tmp343 = tmp268 * 0.1875 - 0.75 * (tmp11 * tmp341);
-    let tmp344 = z - tmp18 * (tmp227 - 0.25 * tmp256)
-        + 0.5 * (tmp23 * (tmp267 + 4.0 * (tmp7 * (z - tmp42 * 4.0))));
+    let tmp343 = ::kernels::lanes::fma(-0.75, tmp11 * tmp341, tmp268 * 0.1875);
+    let tmp344 = ::kernels::lanes::fma(
+        0.5,
+        tmp23
+            * ::kernels::lanes::fma(
+                4.0,
+                tmp7 * ::kernels::lanes::fma(-tmp42, 4.0, z),
+                tmp267,
+            ),
+        ::kernels::lanes::fma(-tmp18, ::kernels::lanes::fma(-0.25, tmp256, tmp227), z),
+    );
     let tmp345 = tmp13 * tmp59;
     let tmp346 = 8.0 * (tmp227 - tmp213);
     let tmp347 = tmp18 * tmp256;
-    let tmp348 = tmp42 * 16.0 - tmp347;
-    let tmp349 = tmp256 + 2.0 * (tmp13 * (tmp18 - tmp243 * 6.0));
-    let tmp350 = 1.0 + 0.5 * (tmp23 * (tmp261 + tmp7 * 4.0));
-    let tmp351 = tmp19 * (tmp336 + tmp256 * 0.0625);
+    let tmp348 = ::kernels::lanes::fma(tmp42, 16.0, -tmp347);
+    let tmp349 = ::kernels::lanes::fma(
+        2.0,
+        tmp13 * ::kernels::lanes::fma(-tmp243, 6.0, tmp18),
+        tmp256,
+    );
+    let tmp350 = ::kernels::lanes::fma(
+        0.5,
+        tmp23 * ::kernels::lanes::fma(tmp7, 4.0, tmp261),
+        1.0,
+    );
+    let tmp351 = tmp19 * ::kernels::lanes::fma(tmp256, 0.0625, tmp336);
     let tmp352 = 0.25 * tmp203;
-    let tmp353 = tmp23
-        * (tmp45
-            * (tmp18
-                * (z
-                    * (tmp11 * (0.375 * (y * tmp22) - 0.75 * (tmp50 * tmp340))
-                        + 0.75 * tmp225 + 0.125 * tmp290) + 1.5 * tmp50
-                    + 0.75 * (tmp61 * tmp341))
-                + 2.0 * (tmp23 * (tmp45 * tmp343 + 0.375 * (tmp61 * tmp342))))
-            + M
-                * (tmp11 * (tmp153 + z * (tmp1 * tmp351 + tmp352))
-                    + 0.03125
-                        * (tmp19
-                            * (tmp11
-                                * (y
-                                    * (4.0 * (tmp42 * (tmp45 * tmp348 - 2.0 * (y * tmp227)))
-                                        - z
-                                            * (y * tmp346 + 8.0 * (tmp45 * tmp344 - tmp157 * tmp345)))
-                                    - 2.0
-                                        * ((tmp23
-                                            * (8.0 * (tmp51 * tmp157) - 4.0 * (tmp53 * tmp349))
-                                            + 4.0 * (tmp157 * tmp259)) * (tmp13 * tmp45)))
-                                + 8.0 * (tmp249 * (tmp18 - 2.0 * (tmp153 * tmp253)))
-                                - 16.0 * (tmp45 * (y * tmp350 - tmp289)))))
-            - 0.75 * (tmp51 * (tmp282 - tmp227 * tmp284)))
-        + (tmp223 * (tmp223 - tmp127 * tmp338) + tmp152 * (tmp152 - tmp131 * tmp338))
-        - (tmp269 * (0.5 * tmp156 - tmp74 * tmp339)
-            - tmp252 * (tmp171 + 0.5 * (tmp112 * tmp339)))
-        + 0.5
-            * (tmp219
-                * (tmp20 * (1.0 - tmp61 * (tmp151 - tmp281))
-                    - 3.0 * (tmp18 * (tmp166 - tmp284)))
-                - tmp234 * (tmp112 * tmp338 + 0.5 * tmp234)
-                - (tmp255 * (0.5 * tmp164 - tmp127 * tmp339)
-                    - tmp254 * (tmp172 + tmp131 * tmp339)
-                    - tmp235 * (0.5 * tmp235 - tmp74 * tmp338)));
-    let tmp354 = tmp7 + 0.25 * tmp261;
+    let tmp353 = ::kernels::lanes::fma(
+        0.5,
+        ::kernels::lanes::fma(
+            -tmp234,
+            ::kernels::lanes::fma(0.5, tmp234, tmp112 * tmp338),
+            tmp219
+                * ::kernels::lanes::fma(
+                    -3.0,
+                    tmp18 * (tmp166 - tmp284),
+                    tmp20 * ::kernels::lanes::fma(-tmp61, tmp151 - tmp281, 1.0),
+                ),
+        )
+            - ::kernels::lanes::fma(
+                -tmp235,
+                ::kernels::lanes::fma(-tmp74, tmp338, 0.5 * tmp235),
+                ::kernels::lanes::fma(
+                    -tmp254,
+                    ::kernels::lanes::fma(tmp131, tmp339, tmp172),
+                    tmp255 * ::kernels::lanes::fma(-tmp127, tmp339, 0.5 * tmp164),
+                ),
+            ),
+        ::kernels::lanes::fma(
+            tmp23,
+            ::kernels::lanes::fma(
+                -0.75,
+                tmp51 * ::kernels::lanes::fma(-tmp227, tmp284, tmp282),
+                ::kernels::lanes::fma(
+                    M,
+                    ::kernels::lanes::fma(
+                        0.03125,
+                        tmp19
+                            * ::kernels::lanes::fma(
+                                -16.0,
+                                tmp45 * ::kernels::lanes::fma(y, tmp350, -tmp289),
+                                ::kernels::lanes::fma(
+                                    8.0,
+                                    tmp249
+                                        * ::kernels::lanes::fma(-2.0, tmp153 * tmp253, tmp18),
+                                    tmp11
+                                        * ::kernels::lanes::fma(
+                                            -2.0,
+                                            ::kernels::lanes::fma(
+                                                4.0,
+                                                tmp157 * tmp259,
+                                                tmp23
+                                                    * ::kernels::lanes::fma(
+                                                        -4.0,
+                                                        tmp53 * tmp349,
+                                                        8.0 * (tmp51 * tmp157),
+                                                    ),
+                                            ) * (tmp13 * tmp45),
+                                            y
+                                                * ::kernels::lanes::fma(
+                                                    -z,
+                                                    ::kernels::lanes::fma(
+                                                        8.0,
+                                                        ::kernels::lanes::fma(-tmp157, tmp345, tmp45 * tmp344),
+                                                        y * tmp346,
+                                                    ),
+                                                    4.0
+                                                        * (tmp42
+                                                            * ::kernels::lanes::fma(-2.0, y * tmp227, tmp45 * tmp348)),
+                                                ),
+                                        ),
+                                ),
+                            ),
+                        tmp11
+                            * ::kernels::lanes::fma(
+                                z,
+                                ::kernels::lanes::fma(tmp1, tmp351, tmp352),
+                                tmp153,
+                            ),
+                    ),
+                    tmp45
+                        * ::kernels::lanes::fma(
+                            2.0,
+                            tmp23
+                                * ::kernels::lanes::fma(
+                                    0.375,
+                                    tmp61 * tmp342,
+                                    tmp45 * tmp343,
+                                ),
+                            tmp18
+                                * ::kernels::lanes::fma(
+                                    0.75,
+                                    tmp61 * tmp341,
+                                    ::kernels::lanes::fma(
+                                        1.5,
+                                        tmp50,
+                                        z
+                                            * ::kernels::lanes::fma(
+                                                0.125,
+                                                tmp290,
+                                                ::kernels::lanes::fma(
+                                                    0.75,
+                                                    tmp225,
+                                                    tmp11
+                                                        * ::kernels::lanes::fma(
+                                                            -0.75,
+                                                            tmp50 * tmp340,
+                                                            0.375 * (y * tmp22),
+                                                        ),
+                                                ),
+                                            ),
+                                    ),
+                                ),
+                        ),
+                ),
+            ),
+            ::kernels::lanes::fma(
+                tmp152,
+                ::kernels::lanes::fma(-tmp131, tmp338, tmp152),
+                tmp223 * ::kernels::lanes::fma(-tmp127, tmp338, tmp223),
+            ),
+        )
+            - ::kernels::lanes::fma(
+                -tmp252,
+                ::kernels::lanes::fma(0.5, tmp112 * tmp339, tmp171),
+                tmp269 * ::kernels::lanes::fma(-tmp74, tmp339, 0.5 * tmp156),
+            ),
+    );
+    let tmp354 = ::kernels::lanes::fma(0.25, tmp261, tmp7);
     let tmp355 = tmp124 * tmp249;
     let tmp356 = 2.0 * tmp33;
-    let tmp357 = tmp18 + 2.0 * tmp243;
+    let tmp357 = ::kernels::lanes::fma(2.0, tmp243, tmp18);
     let tmp358 = tmp10 * tmp357;
     let tmp359 = tmp51 * tmp80;
-    let tmp360 = y - tmp18 * tmp45;
-    let tmp361 = tmp223 * tmp305 - tmp152 * tmp309
-        - (tmp23
-            * (0.25
-                * (tmp20
-                    * (tmp123 + tmp59 * tmp355
-                        + 2.0
-                            * (tmp23
-                                * (tmp355
-                                    + (tmp45 * (x * tmp354 - tmp25 * tmp261)
-                                        + tmp57 * tmp354)))))
-                - (tmp18
-                    * (tmp125
-                        + z
-                            * (tmp206 + 0.125 * (tmp10 * tmp290)
-                                - 0.375 * (tmp22 * tmp124)))
-                    + tmp11
-                        * (z
-                            * (M
-                                * (tmp324 * tmp351
-                                    + 0.25
-                                        * (tmp19
-                                            * (tmp231 * (tmp44 - tmp45 * (1.0 + tmp356))
-                                                - 0.25 * (tmp288 * tmp358))))
-                                + 0.1875 * (tmp22 * (tmp56 * tmp357 + y * tmp358)))
-                            + 0.5 * (M * tmp124)
-                            + 4.0
-                                * (tmp13
-                                    * (tmp23
-                                        * (0.03125
-                                            * (tmp20
-                                                * (0.5
-                                                    * (y
-                                                        * (tmp10 * (16.0 * (tmp42 + z * (tmp33 - 0.25)) - tmp347)
-                                                            - x * (8.0 * tmp330 + tmp227 * 4.0)))
-                                                    - tmp45
-                                                        * (4.0 * tmp359
-                                                            - 2.0
-                                                                * (tmp23 * (tmp10 * tmp349 + 4.0 * (x * (tmp13 + tmp137)))
-                                                                    + x * (z - 0.25 * tmp347))))) - tmp146
-                                            - 0.25 * (tmp18 * (z * tmp125 - 0.375 * (tmp22 * tmp123))))
-                                        - 0.0625
-                                            * (tmp51
-                                                * (y * tmp35
-                                                    - tmp18
-                                                        * (tmp20 * (tmp56 + tmp80 * tmp360)
-                                                            + 1.5 * (tmp38 * tmp360 + tmp50 * (x - tmp39)))))))))
-                - 0.375 * (tmp145 * tmp268))
-            - tmp219
-                * (tmp11
-                    * (0.75 * (tmp50 * tmp229)
-                        - y * (0.25 * (tmp20 * (x - 2.0 * tmp240)) - 0.75 * tmp218))
-                    - 1.5 * (tmp18 * tmp83)) - tmp269 * tmp311)
-        - 0.5
-            * (tmp234 * tmp307
-                + (tmp255 * tmp308 - tmp252 * tmp303 - tmp254 * tmp310
-                    - tmp235 * tmp306));
-    let tmp362 = k3 * (j2 * tmp353 + (j0 * tmp291 + j1 * tmp361))
-        - k2 * (j3 * tmp353 + (j0 * tmp286 + j1 * tmp337));
+    let tmp360 = ::kernels::lanes::fma(-tmp18, tmp45, y);
+    let tmp361 = ::kernels::lanes::fma(
+        -0.5,
+        ::kernels::lanes::fma(
+            tmp234,
+            tmp307,
+            ::kernels::lanes::fma(
+                -tmp235,
+                tmp306,
+                ::kernels::lanes::fma(
+                    -tmp254,
+                    tmp310,
+                    ::kernels::lanes::fma(-tmp252, tmp303, tmp255 * tmp308),
+                ),
+            ),
+        ),
+        ::kernels::lanes::fma(-tmp152, tmp309, tmp223 * tmp305)
+            - ::kernels::lanes::fma(
+                -tmp269,
+                tmp311,
+                ::kernels::lanes::fma(
+                    -tmp219,
+                    ::kernels::lanes::fma(
+                        -1.5,
+                        tmp18 * tmp83,
+                        tmp11
+                            * ::kernels::lanes::fma(
+                                -y,
+                                ::kernels::lanes::fma(
+                                    -0.75,
+                                    tmp218,
+                                    0.25 * (tmp20 * ::kernels::lanes::fma(-2.0, tmp240, x)),
+                                ),
+                                0.75 * (tmp50 * tmp229),
+                            ),
+                    ),
+                    tmp23
+                        * ::kernels::lanes::fma(
+                            -0.375,
+                            tmp145 * tmp268,
+                            ::kernels::lanes::fma(
+                                0.25,
+                                tmp20
+                                    * ::kernels::lanes::fma(
+                                        2.0,
+                                        tmp23
+                                            * (tmp355
+                                                + ::kernels::lanes::fma(
+                                                    tmp57,
+                                                    tmp354,
+                                                    tmp45 * ::kernels::lanes::fma(-tmp25, tmp261, x * tmp354),
+                                                )),
+                                        ::kernels::lanes::fma(tmp59, tmp355, tmp123),
+                                    ),
+                                -::kernels::lanes::fma(
+                                    tmp11,
+                                    ::kernels::lanes::fma(
+                                        4.0,
+                                        tmp13
+                                            * ::kernels::lanes::fma(
+                                                -0.0625,
+                                                tmp51
+                                                    * ::kernels::lanes::fma(
+                                                        -tmp18,
+                                                        ::kernels::lanes::fma(
+                                                            1.5,
+                                                            ::kernels::lanes::fma(tmp50, x - tmp39, tmp38 * tmp360),
+                                                            tmp20 * ::kernels::lanes::fma(tmp80, tmp360, tmp56),
+                                                        ),
+                                                        y * tmp35,
+                                                    ),
+                                                tmp23
+                                                    * ::kernels::lanes::fma(
+                                                        -0.25,
+                                                        tmp18
+                                                            * ::kernels::lanes::fma(-0.375, tmp22 * tmp123, z * tmp125),
+                                                        ::kernels::lanes::fma(
+                                                            0.03125,
+                                                            tmp20
+                                                                * ::kernels::lanes::fma(
+                                                                    -tmp45,
+                                                                    ::kernels::lanes::fma(
+                                                                        -2.0,
+                                                                        ::kernels::lanes::fma(
+                                                                            x,
+                                                                            ::kernels::lanes::fma(-0.25, tmp347, z),
+                                                                            tmp23
+                                                                                * ::kernels::lanes::fma(
+                                                                                    4.0,
+                                                                                    x * (tmp13 + tmp137),
+                                                                                    tmp10 * tmp349,
+                                                                                ),
+                                                                        ),
+                                                                        4.0 * tmp359,
+                                                                    ),
+                                                                    0.5
+                                                                        * (y
+                                                                            * ::kernels::lanes::fma(
+                                                                                -x,
+                                                                                ::kernels::lanes::fma(tmp227, 4.0, 8.0 * tmp330),
+                                                                                tmp10
+                                                                                    * ::kernels::lanes::fma(
+                                                                                        16.0,
+                                                                                        ::kernels::lanes::fma(z, tmp33 - 0.25, tmp42),
+                                                                                        -tmp347,
+                                                                                    ),
+                                                                            )),
+                                                                ),
+                                                            -tmp146,
+                                                        ),
+                                                    ),
+                                            ),
+                                        ::kernels::lanes::fma(
+                                            0.5,
+                                            M * tmp124,
+                                            z
+                                                * ::kernels::lanes::fma(
+                                                    0.1875,
+                                                    tmp22 * ::kernels::lanes::fma(y, tmp358, tmp56 * tmp357),
+                                                    M
+                                                        * ::kernels::lanes::fma(
+                                                            0.25,
+                                                            tmp19
+                                                                * ::kernels::lanes::fma(
+                                                                    -0.25,
+                                                                    tmp288 * tmp358,
+                                                                    tmp231 * ::kernels::lanes::fma(-tmp45, 1.0 + tmp356, tmp44),
+                                                                ),
+                                                            tmp324 * tmp351,
+                                                        ),
+                                                ),
+                                        ),
+                                    ),
+                                    tmp18
+                                        * ::kernels::lanes::fma(
+                                            z,
+                                            ::kernels::lanes::fma(
+                                                -0.375,
+                                                tmp22 * tmp124,
+                                                ::kernels::lanes::fma(0.125, tmp10 * tmp290, tmp206),
+                                            ),
+                                            tmp125,
+                                        ),
+                                ),
+                            ),
+                        ),
+                ),
+            ),
+    );
+    let tmp362 = ::kernels::lanes::fma(
+        -k2,
+        ::kernels::lanes::fma(
+            j3,
+            tmp353,
+            ::kernels::lanes::fma(j1, tmp337, j0 * tmp286),
+        ),
+        k3
+            * ::kernels::lanes::fma(
+                j2,
+                tmp353,
+                ::kernels::lanes::fma(j1, tmp361, j0 * tmp291),
+            ),
+    );
     let tmp363 = 2.0 * tmp121;
-    let tmp364 = tmp23 * (tmp10 * tmp129 - 0.5 * (tmp45 * tmp102))
-        + 0.5 * (tmp41 * tmp51) - tmp363;
-    let tmp365 = tmp112 * tmp364 - tmp363;
-    let tmp366 = tmp127 * tmp364 - tmp129;
-    let tmp367 = tmp131 * tmp364 + 0.5 * tmp102;
-    let tmp368 = 0.5 * tmp41 - tmp74 * tmp364;
-    let tmp369 = tmp89 - x * tmp332;
-    let tmp370 = tmp62 + tmp0 * tmp318 - y * (tmp319 + (tmp9 + tmp80) * (x * tmp19));
+    let tmp364 = ::kernels::lanes::fma(
+        0.5,
+        tmp41 * tmp51,
+        tmp23 * ::kernels::lanes::fma(-0.5, tmp45 * tmp102, tmp10 * tmp129),
+    ) - tmp363;
+    let tmp365 = ::kernels::lanes::fma(tmp112, tmp364, -tmp363);
+    let tmp366 = ::kernels::lanes::fma(tmp127, tmp364, -tmp129);
+    let tmp367 = ::kernels::lanes::fma(0.5, tmp102, tmp131 * tmp364);
+    let tmp368 = ::kernels::lanes::fma(-tmp74, tmp364, 0.5 * tmp41);
+    let tmp369 = ::kernels::lanes::fma(-x, tmp332, tmp89);
+    let tmp370 = ::kernels::lanes::fma(
+        -y,
+        ::kernels::lanes::fma(tmp9 + tmp80, x * tmp19, tmp319),
+        ::kernels::lanes::fma(tmp0, tmp318, tmp62),
+    );
     let tmp371 = y * tmp80;
-    let tmp372 = tmp223 * tmp366 + tmp152 * tmp367 - tmp147 * tmp306
-        - (tmp126 * tmp307
-            + tmp23
-                * (z
-                    * (0.25 * (M * (tmp19 * tmp369 + tmp11 * tmp370))
-                        - tmp18
-                            * (0.5 * (tmp11 * (tmp93 - x * (tmp92 - 0.5 * tmp315)))
-                                + 1.5 * (tmp117 - tmp10 * tmp159)
-                                - 0.75 * (tmp38 * tmp332)))
-                    + tmp23
-                        * (tmp10
-                            * (0.375 * (tmp22 * tmp160) + 0.75 * tmp335
-                                - tmp11
-                                    * (tmp13
-                                        * (1.5 * (tmp38 * (tmp53 - 0.25 * tmp209))
-                                            + 0.75 * (tmp50 * tmp230)) + 0.75 * (y * (tmp241 + tmp333))
-                                        - 0.75 * (x * (tmp208 - tmp334))))
-                            + 0.03125
-                                * (tmp20
-                                    * (tmp11
-                                        * (tmp10
-                                            * (8.0 * (tmp227 * tmp371)
-                                                - (16.0
-                                                    * (x * (z * (tmp321 + tmp8 * tmp157) + tmp157 * tmp227))
-                                                    - tmp23
-                                                        * (tmp13 * (tmp326 - tmp327)
-                                                            + 32.0 * (tmp137 * (tmp323 + x * (tmp321 - tmp322))))))
-                                            + 8.0 * (tmp56 * (x * tmp329 + tmp80 * tmp331)))
-                                        + 8.0
-                                            * (tmp13
-                                                * (tmp45 + tmp88 - x * tmp160
-                                                    - 4.0 * (tmp243 * (tmp31 * tmp45 - tmp10 * tmp160))))
-                                        + 16.0 * (tmp137 * tmp369))
-                                    - tmp45
-                                        * (12.0 * tmp242
-                                            - tmp245 * (tmp330 * 48.0 + 12.0 * tmp227)))))
-            - tmp97 * tmp305 - tmp134 * tmp309)
-        + 0.5 * (tmp234 * tmp365 - tmp235 * tmp368);
-    let tmp373 = k0 * tmp295 - k1 * tmp372 - k2 * tmp337 - k3 * tmp361;
-    let tmp374 = tmp23
-        * (tmp10
-            * (tmp18
-                * (z
-                    * (tmp11 * (0.375 * (x * tmp22) - 0.75 * (tmp38 * tmp340))
-                        + 0.75 * tmp204 + 0.125 * tmp266) + 1.5 * tmp38
-                    + 0.75 * (tmp244 * tmp341))
-                + 2.0 * (tmp23 * (tmp10 * tmp343 + 0.375 * (tmp244 * tmp342))))
-            + M
-                * (tmp11 * (tmp31 + z * (tmp352 + tmp0 * tmp351))
-                    + 0.03125
-                        * (tmp19
-                            * (tmp11
-                                * (x
-                                    * (4.0 * (tmp42 * (tmp10 * tmp348 - 2.0 * tmp228))
-                                        - z
-                                            * (x * tmp346 + 8.0 * (tmp10 * tmp344 - tmp80 * tmp345)))
-                                    - 2.0
-                                        * ((tmp23 * (8.0 * tmp359 - 4.0 * (tmp24 * tmp349))
-                                            + 4.0 * (tmp80 * tmp259)) * (tmp10 * tmp13)))
-                                + 8.0 * (tmp249 * (tmp18 - 2.0 * (tmp31 * tmp253)))
-                                - 16.0 * (tmp10 * (x * tmp350 - tmp263)))))
-            - 0.75 * (tmp51 * (tmp242 - tmp227 * tmp245)))
-        + (tmp30 * tmp305 + tmp188 * tmp309) - tmp269 * tmp368
-        + 0.5
-            * (tmp219
-                * (tmp20 * (1.0 - tmp244 * (tmp26 - tmp240))
-                    - 3.0 * (tmp18 * (tmp114 - tmp245))) - tmp217 * tmp307
-                + (tmp220 * tmp306
-                    + (tmp254 * tmp367 + (tmp252 * tmp365 + tmp255 * tmp366))));
-    let tmp375 = k2 * tmp362
-        + (k1
-            * (j0 * (k3 * tmp270 + k2 * tmp238 - tmp273 * k0 - k1 * tmp247)
-                - (j2 * tmp373 + j3 * (k1 * tmp374 + 2.0 * (tmp270 * k0 + k2 * tmp361))
-                    - j1 * (tmp247 * k0 + (k3 * tmp374 - k2 * tmp372))))
-            + k0
-                * (tmp299
-                    + (tmp300 - k2 * (tmp294 + (j1 * tmp276 - tmp287) + 2.0 * tmp292))));
-    let tmp376 = 0.5 * (tmp156 * tmp368 - tmp164 * tmp366)
-        + (tmp172 * tmp367 - tmp147 * tmp311
-            - (tmp97 * tmp308 + tmp134 * tmp310 - tmp126 * tmp303))
-        - 2.0
-            * (tmp28
-                * (M
-                    * (tmp8
-                        * (tmp60
-                            * (tmp45
-                                * (0.5 * tmp45
-                                    - (tmp88
-                                        - x
-                                            * (0.75
-                                                * (tmp11 * (tmp56 * (1.0 - tmp356) - tmp57 * tmp328))
-                                                - tmp87)))
-                                + tmp10
-                                    * (0.5 * tmp10
-                                        - (tmp161
-                                            - y * (tmp160 + 1.5 * ((0.5 - tmp33) * (tmp10 * tmp61))))))
-                            + 0.5
-                                * (tmp11
-                                    * (tmp31 * tmp153 - (tmp65 * tmp65 + tmp64 * tmp66)
-                                        + 0.25 * (tmp45 * tmp370 + tmp10 * tmp320))))
-                        + 0.5
-                            * ((tmp10 * tmp10 * (y * tmp157)
-                                - tmp45 * (x * tmp314 + tmp10 * tmp371)) * (tmp11 * tmp60)))
-                    + (tmp10
-                        * (0.75
-                            * (tmp165 + tmp50 * (2.0 * (tmp61 * (tmp7 * tmp24)) - tmp160)
-                                - tmp167))
-                        - tmp45
-                            * (0.75
+    let tmp372 = ::kernels::lanes::fma(
+        0.5,
+        ::kernels::lanes::fma(-tmp235, tmp368, tmp234 * tmp365),
+        ::kernels::lanes::fma(
+            -tmp147,
+            tmp306,
+            ::kernels::lanes::fma(tmp152, tmp367, tmp223 * tmp366),
+        )
+            - ::kernels::lanes::fma(
+                -tmp134,
+                tmp309,
+                ::kernels::lanes::fma(
+                    -tmp97,
+                    tmp305,
+                    ::kernels::lanes::fma(
+                        tmp23,
+                        ::kernels::lanes::fma(
+                            tmp23,
+                            ::kernels::lanes::fma(
+                                0.03125,
+                                ::kernels::lanes::fma(
+                                    -tmp45,
+                                    ::kernels::lanes::fma(
+                                        -tmp245,
+                                        ::kernels::lanes::fma(12.0, tmp227, tmp330 * 48.0),
+                                        12.0 * tmp242,
+                                    ),
+                                    tmp20
+                                        * ::kernels::lanes::fma(
+                                            16.0,
+                                            tmp137 * tmp369,
+                                            ::kernels::lanes::fma(
+                                                8.0,
+                                                tmp13
+                                                    * ::kernels::lanes::fma(
+                                                        -4.0,
+                                                        tmp243
+                                                            * ::kernels::lanes::fma(-tmp10, tmp160, tmp31 * tmp45),
+                                                        ::kernels::lanes::fma(-x, tmp160, tmp45 + tmp88),
+                                                    ),
+                                                tmp11
+                                                    * ::kernels::lanes::fma(
+                                                        8.0,
+                                                        tmp56 * ::kernels::lanes::fma(tmp80, tmp331, x * tmp329),
+                                                        tmp10
+                                                            * ::kernels::lanes::fma(
+                                                                8.0,
+                                                                tmp227 * tmp371,
+                                                                -::kernels::lanes::fma(
+                                                                    -tmp23,
+                                                                    ::kernels::lanes::fma(
+                                                                        32.0,
+                                                                        tmp137 * ::kernels::lanes::fma(x, tmp321 - tmp322, tmp323),
+                                                                        tmp13 * (tmp326 - tmp327),
+                                                                    ),
+                                                                    16.0
+                                                                        * (x
+                                                                            * ::kernels::lanes::fma(
+                                                                                tmp157,
+                                                                                tmp227,
+                                                                                z * ::kernels::lanes::fma(tmp8, tmp157, tmp321),
+                                                                            )),
+                                                                ),
+                                                            ),
+                                                    ),
+                                            ),
+                                        ),
+                                ),
+                                tmp10
+                                    * ::kernels::lanes::fma(
+                                        -tmp11,
+                                        ::kernels::lanes::fma(
+                                            -0.75,
+                                            x * (tmp208 - tmp334),
+                                            ::kernels::lanes::fma(
+                                                0.75,
+                                                y * (tmp241 + tmp333),
+                                                tmp13
+                                                    * ::kernels::lanes::fma(
+                                                        0.75,
+                                                        tmp50 * tmp230,
+                                                        1.5 * (tmp38 * ::kernels::lanes::fma(-0.25, tmp209, tmp53)),
+                                                    ),
+                                            ),
+                                        ),
+                                        ::kernels::lanes::fma(
+                                            0.75,
+                                            tmp335,
+                                            0.375 * (tmp22 * tmp160),
+                                        ),
+                                    ),
+                            ),
+                            z
+                                * ::kernels::lanes::fma(
+                                    -tmp18,
+                                    ::kernels::lanes::fma(
+                                        -0.75,
+                                        tmp38 * tmp332,
+                                        ::kernels::lanes::fma(
+                                            1.5,
+                                            ::kernels::lanes::fma(-tmp10, tmp159, tmp117),
+                                            0.5
+                                                * (tmp11
+                                                    * ::kernels::lanes::fma(
+                                                        -x,
+                                                        ::kernels::lanes::fma(-0.5, tmp315, tmp92),
+                                                        tmp93,
+                                                    )),
+                                        ),
+                                    ),
+                                    0.25
+                                        * (M * ::kernels::lanes::fma(tmp11, tmp370, tmp19 * tmp369)),
+                                ),
+                        ),
+                        tmp126 * tmp307,
+                    ),
+                ),
+            ),
+    );
+    let tmp373 = ::kernels::lanes::fma(
+        -k3,
+        tmp361,
+        ::kernels::lanes::fma(
+            -k2,
+            tmp337,
+            ::kernels::lanes::fma(-k1, tmp372, k0 * tmp295),
+        ),
+    );
+    let tmp374 = ::kernels::lanes::fma(
+        0.5,
+        ::kernels::lanes::fma(
+            -tmp217,
+            tmp307,
+            tmp219
+                * ::kernels::lanes::fma(
+                    -3.0,
+                    tmp18 * (tmp114 - tmp245),
+                    tmp20 * ::kernels::lanes::fma(-tmp244, tmp26 - tmp240, 1.0),
+                ),
+        )
+            + ::kernels::lanes::fma(
+                tmp220,
+                tmp306,
+                ::kernels::lanes::fma(
+                    tmp254,
+                    tmp367,
+                    ::kernels::lanes::fma(tmp255, tmp366, tmp252 * tmp365),
+                ),
+            ),
+        ::kernels::lanes::fma(
+            -tmp269,
+            tmp368,
+            ::kernels::lanes::fma(
+                tmp23,
+                ::kernels::lanes::fma(
+                    -0.75,
+                    tmp51 * ::kernels::lanes::fma(-tmp227, tmp245, tmp242),
+                    ::kernels::lanes::fma(
+                        M,
+                        ::kernels::lanes::fma(
+                            0.03125,
+                            tmp19
+                                * ::kernels::lanes::fma(
+                                    -16.0,
+                                    tmp10 * ::kernels::lanes::fma(x, tmp350, -tmp263),
+                                    ::kernels::lanes::fma(
+                                        8.0,
+                                        tmp249 * ::kernels::lanes::fma(-2.0, tmp31 * tmp253, tmp18),
+                                        tmp11
+                                            * ::kernels::lanes::fma(
+                                                -2.0,
+                                                ::kernels::lanes::fma(
+                                                    4.0,
+                                                    tmp80 * tmp259,
+                                                    tmp23
+                                                        * ::kernels::lanes::fma(-4.0, tmp24 * tmp349, 8.0 * tmp359),
+                                                ) * (tmp10 * tmp13),
+                                                x
+                                                    * ::kernels::lanes::fma(
+                                                        -z,
+                                                        ::kernels::lanes::fma(
+                                                            8.0,
+                                                            ::kernels::lanes::fma(-tmp80, tmp345, tmp10 * tmp344),
+                                                            x * tmp346,
+                                                        ),
+                                                        4.0
+                                                            * (tmp42
+                                                                * ::kernels::lanes::fma(-2.0, tmp228, tmp10 * tmp348)),
+                                                    ),
+                                            ),
+                                    ),
+                                ),
+                            tmp11
+                                * ::kernels::lanes::fma(
+                                    z,
+                                    ::kernels::lanes::fma(tmp0, tmp351, tmp352),
+                                    tmp31,
+                                ),
+                        ),
+                        tmp10
+                            * ::kernels::lanes::fma(
+                                2.0,
+                                tmp23
+                                    * ::kernels::lanes::fma(
+                                        0.375,
+                                        tmp244 * tmp342,
+                                        tmp10 * tmp343,
+                                    ),
+                                tmp18
+                                    * ::kernels::lanes::fma(
+                                        0.75,
+                                        tmp244 * tmp341,
+                                        ::kernels::lanes::fma(
+                                            1.5,
+                                            tmp38,
+                                            z
+                                                * ::kernels::lanes::fma(
+                                                    0.125,
+                                                    tmp266,
+                                                    ::kernels::lanes::fma(
+                                                        0.75,
+                                                        tmp204,
+                                                        tmp11
+                                                            * ::kernels::lanes::fma(
+                                                                -0.75,
+                                                                tmp38 * tmp340,
+                                                                0.375 * (x * tmp22),
+                                                            ),
+                                                    ),
+                                                ),
+                                        ),
+                                    ),
+                            ),
+                    ),
+                ),
+                ::kernels::lanes::fma(tmp188, tmp309, tmp30 * tmp305),
+            ),
+        ),
+    );
+    let tmp375 = ::kernels::lanes::fma(
+        k2,
+        tmp362,
+        ::kernels::lanes::fma(
+            k0,
+            tmp299
+                + ::kernels::lanes::fma(
+                    -k2,
+                    ::kernels::lanes::fma(
+                        2.0,
+                        tmp292,
+                        tmp294 + ::kernels::lanes::fma(j1, tmp276, -tmp287),
+                    ),
+                    tmp300,
+                ),
+            k1
+                * ::kernels::lanes::fma(
+                    j0,
+                    ::kernels::lanes::fma(
+                        -k1,
+                        tmp247,
+                        ::kernels::lanes::fma(
+                            -tmp273,
+                            k0,
+                            ::kernels::lanes::fma(k2, tmp238, k3 * tmp270),
+                        ),
+                    ),
+                    -::kernels::lanes::fma(
+                        -j1,
+                        ::kernels::lanes::fma(
+                            tmp247,
+                            k0,
+                            ::kernels::lanes::fma(-k2, tmp372, k3 * tmp374),
+                        ),
+                        ::kernels::lanes::fma(
+                            j3,
+                            ::kernels::lanes::fma(
+                                2.0,
+                                ::kernels::lanes::fma(k2, tmp361, tmp270 * k0),
+                                k1 * tmp374,
+                            ),
+                            j2 * tmp373,
+                        ),
+                    ),
+                ),
+        ),
+    );
+    let tmp376 = ::kernels::lanes::fma(
+        -2.0,
+        ::kernels::lanes::fma(
+            tmp171,
+            tmp365,
+            tmp28
+                * ::kernels::lanes::fma(
+                    M,
+                    ::kernels::lanes::fma(
+                        0.5,
+                        ::kernels::lanes::fma(
+                            -tmp45,
+                            ::kernels::lanes::fma(tmp10, tmp371, x * tmp314),
+                            tmp10 * tmp10 * (y * tmp157),
+                        ) * (tmp11 * tmp60),
+                        tmp8
+                            * ::kernels::lanes::fma(
+                                0.5,
+                                tmp11
+                                    * ::kernels::lanes::fma(
+                                        0.25,
+                                        ::kernels::lanes::fma(tmp10, tmp320, tmp45 * tmp370),
+                                        ::kernels::lanes::fma(
+                                            tmp31,
+                                            tmp153,
+                                            -::kernels::lanes::fma(tmp64, tmp66, tmp65 * tmp65),
+                                        ),
+                                    ),
+                                tmp60
+                                    * ::kernels::lanes::fma(
+                                        tmp10,
+                                        ::kernels::lanes::fma(
+                                            0.5,
+                                            tmp10,
+                                            -::kernels::lanes::fma(
+                                                -y,
+                                                ::kernels::lanes::fma(
+                                                    1.5,
+                                                    (0.5 - tmp33) * (tmp10 * tmp61),
+                                                    tmp160,
+                                                ),
+                                                tmp161,
+                                            ),
+                                        ),
+                                        tmp45
+                                            * ::kernels::lanes::fma(
+                                                0.5,
+                                                tmp45,
+                                                -::kernels::lanes::fma(
+                                                    -x,
+                                                    ::kernels::lanes::fma(
+                                                        0.75,
+                                                        tmp11
+                                                            * ::kernels::lanes::fma(
+                                                                -tmp57,
+                                                                tmp328,
+                                                                tmp56 * (1.0 - tmp356),
+                                                            ),
+                                                        -tmp87,
+                                                    ),
+                                                    tmp88,
+                                                ),
+                                            ),
+                                    ),
+                            ),
+                    ),
+                    ::kernels::lanes::fma(
+                        -tmp45,
+                        ::kernels::lanes::fma(
+                            -tmp10,
+                            ::kernels::lanes::fma(
+                                -1.5,
+                                tmp244 * (tmp33 * tmp50),
+                                0.75 * (tmp83 + tmp159),
+                            ),
+                            0.75
                                 * (tmp115
-                                    - (tmp116 + tmp38 * (2.0 * (tmp84 + tmp33 * tmp90))))
-                                - tmp10
-                                    * (0.75 * (tmp83 + tmp159)
-                                        - 1.5 * (tmp244 * (tmp33 * tmp50)))))) + tmp171 * tmp365);
-    let tmp377 = k3
-        * (k3 * (j2 * tmp361 + (j0 * tmp270 + j1 * tmp374))
-            - k1 * (j0 * tmp247 + (j3 * tmp374 - j2 * tmp372)))
-        - (k0
-            * (k3 * (tmp271 + j2 * tmp238 - tmp274 - 2.0 * tmp248)
-                + (tmp279 + k2 * (2.0 * tmp149 - (j3 * tmp276 + (tmp174 + tmp183)))))
-            - k2
-                * (k2 * (j3 * tmp337 - (tmp173 * j0 + j1 * tmp376))
-                    + (k3
-                        * (j0 * tmp295 - j2 * tmp337 - j3 * tmp361 - 2.0 * (j1 * tmp372))
-                        + k1 * (tmp148 * j0 + (j2 * tmp376 + j3 * tmp372)))));
-    let tmp378 = k3 * tmp362
-        - (k1
-            * (j0 * (k1 * tmp148 - tmp182 * k0 - k2 * tmp173 - k3 * tmp276)
-                - (j2 * (2.0 * (k3 * tmp337 - tmp173 * k0) - k1 * tmp376)
-                    + (j3 * tmp373 + j1 * (tmp148 * k0 + (k2 * tmp376 + k3 * tmp372)))))
-            + k0 * (tmp297 + k3 * (tmp292 + j1 * tmp238 - tmp294 - 2.0 * tmp287)));
-    let tmp379 = tmp301 - (tmp23 * (tmp10 * tmp377 + tmp45 * tmp378) - tmp51 * tmp375);
+                                    - ::kernels::lanes::fma(
+                                        tmp38,
+                                        2.0 * ::kernels::lanes::fma(tmp33, tmp90, tmp84),
+                                        tmp116,
+                                    )),
+                        ),
+                        tmp10
+                            * (0.75
+                                * (::kernels::lanes::fma(
+                                    tmp50,
+                                    ::kernels::lanes::fma(2.0, tmp61 * (tmp7 * tmp24), -tmp160),
+                                    tmp165,
+                                ) - tmp167)),
+                    ),
+                ),
+        ),
+        ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(-tmp164, tmp366, tmp156 * tmp368),
+            ::kernels::lanes::fma(-tmp147, tmp311, tmp172 * tmp367)
+                - ::kernels::lanes::fma(
+                    -tmp126,
+                    tmp303,
+                    ::kernels::lanes::fma(tmp134, tmp310, tmp97 * tmp308),
+                ),
+        ),
+    );
+    let tmp377 = ::kernels::lanes::fma(
+        k3,
+        ::kernels::lanes::fma(
+            -k1,
+            ::kernels::lanes::fma(
+                j0,
+                tmp247,
+                ::kernels::lanes::fma(-j2, tmp372, j3 * tmp374),
+            ),
+            k3
+                * ::kernels::lanes::fma(
+                    j2,
+                    tmp361,
+                    ::kernels::lanes::fma(j1, tmp374, j0 * tmp270),
+                ),
+        ),
+        -::kernels::lanes::fma(
+            -k2,
+            ::kernels::lanes::fma(
+                k2,
+                ::kernels::lanes::fma(
+                    j3,
+                    tmp337,
+                    -::kernels::lanes::fma(j1, tmp376, tmp173 * j0),
+                ),
+                ::kernels::lanes::fma(
+                    k1,
+                    ::kernels::lanes::fma(
+                        tmp148,
+                        j0,
+                        ::kernels::lanes::fma(j3, tmp372, j2 * tmp376),
+                    ),
+                    k3
+                        * ::kernels::lanes::fma(
+                            -2.0,
+                            j1 * tmp372,
+                            ::kernels::lanes::fma(
+                                -j3,
+                                tmp361,
+                                ::kernels::lanes::fma(-j2, tmp337, j0 * tmp295),
+                            ),
+                        ),
+                ),
+            ),
+            k0
+                * ::kernels::lanes::fma(
+                    k3,
+                    ::kernels::lanes::fma(
+                        -2.0,
+                        tmp248,
+                        ::kernels::lanes::fma(j2, tmp238, tmp271) - tmp274,
+                    ),
+                    ::kernels::lanes::fma(
+                        k2,
+                        ::kernels::lanes::fma(
+                            2.0,
+                            tmp149,
+                            -::kernels::lanes::fma(j3, tmp276, tmp174 + tmp183),
+                        ),
+                        tmp279,
+                    ),
+                ),
+        ),
+    );
+    let tmp378 = ::kernels::lanes::fma(
+        k3,
+        tmp362,
+        -::kernels::lanes::fma(
+            k0,
+            ::kernels::lanes::fma(
+                k3,
+                ::kernels::lanes::fma(
+                    -2.0,
+                    tmp287,
+                    ::kernels::lanes::fma(j1, tmp238, tmp292) - tmp294,
+                ),
+                tmp297,
+            ),
+            k1
+                * ::kernels::lanes::fma(
+                    j0,
+                    ::kernels::lanes::fma(
+                        -k3,
+                        tmp276,
+                        ::kernels::lanes::fma(
+                            -k2,
+                            tmp173,
+                            ::kernels::lanes::fma(-tmp182, k0, k1 * tmp148),
+                        ),
+                    ),
+                    -::kernels::lanes::fma(
+                        j2,
+                        ::kernels::lanes::fma(
+                            -k1,
+                            tmp376,
+                            2.0 * ::kernels::lanes::fma(-tmp173, k0, k3 * tmp337),
+                        ),
+                        ::kernels::lanes::fma(
+                            j1,
+                            ::kernels::lanes::fma(
+                                tmp148,
+                                k0,
+                                ::kernels::lanes::fma(k3, tmp372, k2 * tmp376),
+                            ),
+                            j3 * tmp373,
+                        ),
+                    ),
+                ),
+        ),
+    );
+    let tmp379 = tmp301
+        - ::kernels::lanes::fma(
+            -tmp51,
+            tmp375,
+            tmp23 * ::kernels::lanes::fma(tmp45, tmp378, tmp10 * tmp377),
+        );
     [
-        tmp301 + tmp112 * tmp379,
-        -(tmp377 + tmp127 * tmp379),
-        -(tmp378 + tmp131 * tmp379),
-        tmp375 - tmp74 * tmp379,
+        ::kernels::lanes::fma(tmp112, tmp379, tmp301),
+        -::kernels::lanes::fma(tmp127, tmp379, tmp377),
+        -::kernels::lanes::fma(tmp131, tmp379, tmp378),
+        ::kernels::lanes::fma(-tmp74, tmp379, tmp375),
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 4 operations (plus 15 in the prelude).
@@ -2391,9 +5471,13 @@ pub fn is_captured(x: &[f64; 4], params: &KerrParams) -> bool {
     let [t, x, y, z] = *x;
     let tmp0 = z * z;
     let tmp1 = a * a;
-    let tmp2 = tmp0 + (x * x + y * y) - tmp1;
-    ((tmp0 * tmp1 + tmp2 * tmp2 * 0.25).sqrt() + tmp2 * 0.5).sqrt()
-        < M + (-(tmp1 - M * M)).sqrt()
+    let tmp2 = tmp0 + ::kernels::lanes::fma(y, y, x * x) - tmp1;
+    ::kernels::lanes::fma(
+            tmp2,
+            0.5,
+            ::kernels::lanes::fma(tmp2 * tmp2, 0.25, tmp0 * tmp1).sqrt(),
+        )
+        .sqrt() < M + (-::kernels::lanes::fma(-M, M, tmp1)).sqrt()
 }
 /// Index tuples `(a, b, c, d)` of the independent `R_abcd` returned by [`riemann`].
 pub const RIEMANN_INDICES: [[usize; 4]; 20] = [

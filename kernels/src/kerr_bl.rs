@@ -20,17 +20,32 @@ pub fn metric(x: &[f64; 4], params: &KerrBlParams) -> [[f64; 4]; 4] {
     let [t, r, theta, phi] = *x;
     let tmp0 = a * a;
     let tmp1 = theta.cos();
-    let tmp2 = r * r + tmp0 * (tmp1 * tmp1);
+    let tmp2 = ::kernels::lanes::fma(tmp0, tmp1 * tmp1, r * r);
     let tmp3 = M / tmp2;
     let tmp4 = r * tmp3;
     let tmp5 = theta.sin();
     let tmp6 = tmp5 * tmp5;
     let tmp7 = -(2.0 * (tmp6 * (a * tmp4)));
     [
-        [tmp4 * 2.0 - 1.0, 0.0, 0.0, tmp7],
-        [0.0, tmp2 / (tmp0 + r * (r - M * 2.0)), 0.0, 0.0],
+        [::kernels::lanes::fma(tmp4, 2.0, -1.0), 0.0, 0.0, tmp7],
+        [
+            0.0,
+            tmp2 / ::kernels::lanes::fma(r, ::kernels::lanes::fma(-M, 2.0, r), tmp0),
+            0.0,
+            0.0,
+        ],
         [0.0, 0.0, tmp2, 0.0],
-        [tmp7, 0.0, 0.0, tmp6 * (tmp0 + r * (r + 2.0 * (tmp6 * (tmp0 * tmp3))))],
+        [
+            tmp7,
+            0.0,
+            0.0,
+            tmp6
+                * ::kernels::lanes::fma(
+                    r,
+                    ::kernels::lanes::fma(2.0, tmp6 * (tmp0 * tmp3), r),
+                    tmp0,
+                ),
+        ],
     ]
 }
 /// The inverse metric `g^ab`: `g_inv[a][b]` (Blocks). Computes 5 independent component(s) in 31 operations (plus 0 in the prelude).
@@ -40,20 +55,30 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrBlParams) -> [[f64; 4]; 4] {
     let KerrBlParams { M, a } = *params;
     let [t, r, theta, phi] = *x;
     let tmp0 = a * a;
-    let tmp1 = tmp0 + r * (r - M * 2.0);
+    let tmp1 = ::kernels::lanes::fma(r, ::kernels::lanes::fma(-M, 2.0, r), tmp0);
     let tmp2 = 1.0 / tmp1;
     let tmp3 = theta.sin();
     let tmp4 = tmp3 * tmp3;
     let tmp5 = theta.cos();
-    let tmp6 = 1.0 / (r * r + tmp0 * (tmp5 * tmp5));
+    let tmp6 = 1.0 / ::kernels::lanes::fma(tmp0, tmp5 * tmp5, r * r);
     let tmp7 = M * tmp6;
     let tmp8 = r * tmp7;
     let tmp9 = -(2.0 * (tmp8 * (a * tmp2)));
     [
-        [-(tmp2 * (tmp0 + r * (r + 2.0 * (tmp7 * (tmp0 * tmp4))))), 0.0, 0.0, tmp9],
+        [
+            -(tmp2
+                * ::kernels::lanes::fma(
+                    r,
+                    ::kernels::lanes::fma(2.0, tmp7 * (tmp0 * tmp4), r),
+                    tmp0,
+                )),
+            0.0,
+            0.0,
+            tmp9,
+        ],
         [0.0, tmp1 * tmp6, 0.0, 0.0],
         [0.0, 0.0, tmp6, 0.0],
-        [tmp9, 0.0, 0.0, tmp2 * (1.0 - 2.0 * tmp8) / tmp4],
+        [tmp9, 0.0, 0.0, tmp2 * ::kernels::lanes::fma(-2.0, tmp8, 1.0) / tmp4],
     ]
 }
 /// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 10 independent component(s) in 63 operations (plus 0 in the prelude).
@@ -65,7 +90,7 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]
     let tmp0 = r * r;
     let tmp1 = a * a;
     let tmp2 = theta.cos();
-    let tmp3 = tmp0 + tmp1 * (tmp2 * tmp2);
+    let tmp3 = ::kernels::lanes::fma(tmp1, tmp2 * tmp2, tmp0);
     let tmp4 = 1.0 / tmp3;
     let tmp5 = tmp0 * tmp4 * 4.0;
     let tmp6 = 2.0 - tmp5;
@@ -73,14 +98,14 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]
     let tmp8 = theta.sin();
     let tmp9 = tmp8 * tmp8;
     let tmp10 = (tmp5 - 2.0) * (tmp9 * (a * tmp7));
-    let tmp11 = 1.0 / (tmp1 - r * (2.0 * M - r));
+    let tmp11 = 1.0 / ::kernels::lanes::fma(-r, ::kernels::lanes::fma(2.0, M, -r), tmp1);
     let tmp12 = r * 2.0;
     let tmp13 = a * tmp8;
     let tmp14 = tmp13 * tmp13;
     let tmp15 = tmp7 * tmp14;
     let tmp16 = r * tmp2;
     let tmp17 = tmp1 * tmp8;
-    let tmp18 = tmp16 * (1.0 + tmp4 * tmp14);
+    let tmp18 = tmp16 * ::kernels::lanes::fma(tmp4, tmp14, 1.0);
     let tmp19 = -(4.0 * (tmp18 * (tmp7 * tmp13)));
     let tmp20 = tmp2 * tmp17;
     [
@@ -92,9 +117,14 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]
         ],
         [
             [tmp6 * tmp7, 0.0, 0.0, tmp10],
-            [0.0, 2.0 * (tmp11 * (r + (M - r) * (tmp3 * tmp11))), 0.0, 0.0],
+            [
+                0.0,
+                2.0 * (tmp11 * ::kernels::lanes::fma(M - r, tmp3 * tmp11, r)),
+                0.0,
+                0.0,
+            ],
             [0.0, 0.0, tmp12, 0.0],
-            [tmp10, 0.0, 0.0, tmp9 * (tmp12 + tmp6 * tmp15)],
+            [tmp10, 0.0, 0.0, tmp9 * ::kernels::lanes::fma(tmp6, tmp15, tmp12)],
         ],
         [
             [4.0 * (tmp17 * (tmp16 * (M * (tmp4 * tmp4)))), 0.0, 0.0, tmp19],
@@ -106,8 +136,16 @@ pub fn metric_derivatives(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]
                 0.0,
                 2.0
                     * (tmp8
-                        * (tmp2 * (tmp1 + r * (r + 2.0 * tmp15))
-                            + 2.0 * (tmp15 * tmp18))),
+                        * ::kernels::lanes::fma(
+                            2.0,
+                            tmp15 * tmp18,
+                            tmp2
+                                * ::kernels::lanes::fma(
+                                    r,
+                                    ::kernels::lanes::fma(2.0, tmp15, r),
+                                    tmp1,
+                                ),
+                        )),
             ],
         ],
         [
@@ -126,7 +164,7 @@ pub fn christoffel(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
     let [t, r, theta, phi] = *x;
     let tmp0 = r * r;
     let tmp1 = a * a;
-    let tmp2 = tmp1 - r * (M * 2.0 - r);
+    let tmp2 = ::kernels::lanes::fma(-r, ::kernels::lanes::fma(M, 2.0, -r), tmp1);
     let tmp3 = 1.0 / tmp2;
     let tmp4 = theta.cos();
     let tmp5 = tmp1 * (tmp4 * tmp4);
@@ -147,13 +185,17 @@ pub fn christoffel(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
     let tmp20 = tmp19 * tmp19;
     let tmp21 = tmp7 * tmp20;
     let tmp22 = M * tmp21;
-    let tmp23 = (2.0 - tmp18 * 4.0) * tmp22 + r * 2.0;
+    let tmp23 = ::kernels::lanes::fma(
+        r,
+        2.0,
+        ::kernels::lanes::fma(-tmp18, 4.0, 2.0) * tmp22,
+    );
     let tmp24 = tmp17 * tmp23;
     let tmp25 = tmp11 * tmp13;
-    let tmp26 = tmp1 + r * (r + 2.0 * tmp22);
+    let tmp26 = ::kernels::lanes::fma(r, ::kernels::lanes::fma(2.0, tmp22, r), tmp1);
     let tmp27 = 2.0 * tmp18;
     let tmp28 = (1.0 - tmp27) * (tmp17 * (M * tmp11));
-    let tmp29 = -(tmp3 * (tmp24 * tmp25 - tmp26 * tmp28));
+    let tmp29 = -(tmp3 * ::kernels::lanes::fma(-tmp26, tmp28, tmp24 * tmp25));
     let tmp30 = tmp8 * tmp14;
     let tmp31 = 2.0 * (tmp19 * tmp20 * tmp30);
     let tmp32 = tmp2 * tmp7;
@@ -167,8 +209,14 @@ pub fn christoffel(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
     let tmp40 = a * tmp9;
     let tmp41 = 1.0 / tmp12;
     let tmp42 = -(2.0 * (tmp41 * (a * tmp30)));
-    let tmp43 = tmp3 * (tmp23 * (0.5 - tmp7 * tmp13) + 2.0 * (tmp25 * tmp28));
-    let tmp44 = (tmp6 * tmp6 + 2.0 * (tmp13 * tmp20)) * (tmp41 * (tmp4 * tmp8));
+    let tmp43 = tmp3
+        * ::kernels::lanes::fma(
+            2.0,
+            tmp25 * tmp28,
+            tmp23 * ::kernels::lanes::fma(-tmp7, tmp13, 0.5),
+        );
+    let tmp44 = ::kernels::lanes::fma(2.0, tmp13 * tmp20, tmp6 * tmp6)
+        * (tmp41 * (tmp4 * tmp8));
     [
         [
             [0.0, tmp10, tmp16, 0.0],
@@ -178,7 +226,7 @@ pub fn christoffel(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
         ],
         [
             [(tmp27 - 1.0) * (tmp8 * (M * tmp2)), 0.0, 0.0, tmp33],
-            [0.0, tmp7 * (r + (M - r) * (tmp3 * tmp6)), tmp36, 0.0],
+            [0.0, tmp7 * ::kernels::lanes::fma(M - r, tmp3 * tmp6, r), tmp36, 0.0],
             [0.0, tmp36, -(r * tmp32), 0.0],
             [tmp33, 0.0, 0.0, -(tmp24 * tmp32 * 0.5)],
         ],
@@ -190,7 +238,8 @@ pub fn christoffel(x: &[f64; 4], params: &KerrBlParams) -> [[[f64; 4]; 4]; 4] {
                 tmp38,
                 0.0,
                 0.0,
-                -(tmp34 * (tmp4 * tmp26 + 2.0 * (tmp37 * (tmp14 * tmp21)))),
+                -(tmp34
+                    * ::kernels::lanes::fma(2.0, tmp37 * (tmp14 * tmp21), tmp4 * tmp26)),
             ],
         ],
         [
@@ -213,50 +262,89 @@ pub fn geodesic_acceleration(
     let [k0, k1, k2, k3] = *k;
     let [t, r, theta, phi] = *x;
     let tmp0 = a * a;
-    let tmp1 = tmp0 + r * (r - M * 2.0);
+    let tmp1 = ::kernels::lanes::fma(r, ::kernels::lanes::fma(-M, 2.0, r), tmp0);
     let tmp2 = 1.0 / tmp1;
     let tmp3 = theta.sin();
     let tmp4 = tmp3 * tmp3;
     let tmp5 = r * r;
     let tmp6 = theta.cos();
-    let tmp7 = tmp5 + tmp0 * (tmp6 * tmp6);
+    let tmp7 = ::kernels::lanes::fma(tmp0, tmp6 * tmp6, tmp5);
     let tmp8 = 1.0 / tmp7;
     let tmp9 = tmp4 * (tmp0 * tmp8);
     let tmp10 = 2.0 * (M * tmp9);
-    let tmp11 = tmp0 + r * (r + tmp10);
+    let tmp11 = ::kernels::lanes::fma(r, r + tmp10, tmp0);
     let tmp12 = tmp3 * tmp6;
     let tmp13 = r * M;
     let tmp14 = a * tmp8;
     let tmp15 = tmp13 * (tmp14 * tmp14);
-    let tmp16 = M * (1.0 - 2.0 * (tmp5 * tmp8));
+    let tmp16 = M * ::kernels::lanes::fma(-2.0, tmp5 * tmp8, 1.0);
     let tmp17 = tmp8 * tmp16;
     let tmp18 = tmp16 * (tmp4 * tmp14);
     let tmp19 = 1.0 + tmp9;
     let tmp20 = tmp13 * tmp14;
     let tmp21 = tmp20 * (tmp12 * tmp19);
-    let tmp22 = 2.0 * (k1 * tmp18) + 4.0 * (k2 * tmp21);
-    let tmp23 = k3 * tmp22 - k0 * (tmp15 * (k2 * tmp12) * 4.0 + 2.0 * (k1 * tmp17));
-    let tmp24 = tmp10 + r * (2.0 - 4.0 * (tmp4 * tmp15));
-    let tmp25 = tmp3 * (tmp6 * tmp11 + 2.0 * (tmp19 * (tmp13 * (tmp6 * tmp9))));
-    let tmp26 = k3 * (tmp24 * (tmp4 * k1) + 2.0 * (k2 * tmp25)) - k0 * tmp22;
+    let tmp22 = ::kernels::lanes::fma(4.0, k2 * tmp21, 2.0 * (k1 * tmp18));
+    let tmp23 = ::kernels::lanes::fma(
+        -k0,
+        ::kernels::lanes::fma(2.0, k1 * tmp17, tmp15 * (k2 * tmp12) * 4.0),
+        k3 * tmp22,
+    );
+    let tmp24 = ::kernels::lanes::fma(
+        r,
+        ::kernels::lanes::fma(-4.0, tmp4 * tmp15, 2.0),
+        tmp10,
+    );
+    let tmp25 = tmp3
+        * ::kernels::lanes::fma(2.0, tmp19 * (tmp13 * (tmp6 * tmp9)), tmp6 * tmp11);
+    let tmp26 = ::kernels::lanes::fma(
+        -k0,
+        tmp22,
+        k3 * ::kernels::lanes::fma(2.0, k2 * tmp25, tmp24 * (tmp4 * k1)),
+    );
     let tmp27 = k2 * k2;
     let tmp28 = tmp2 * (k1 * k1);
     let tmp29 = k2 * k1;
     [
-        tmp2 * (2.0 * (tmp20 * tmp26) - tmp11 * tmp23),
-        (r * tmp27
-            - ((r - (r - M) * (tmp2 * tmp7)) * tmp28
-                - k0 * (k0 * tmp17 - 2.0 * (k3 * tmp18)))
-            + 2.0
-                * (tmp3
-                    * (tmp29 * (tmp6 * (tmp0 * tmp2))
-                        + k3 * k3 * (tmp3 * tmp24) * 0.25))) * (tmp1 * tmp8),
+        tmp2 * ::kernels::lanes::fma(-tmp11, tmp23, 2.0 * (tmp20 * tmp26)),
+        ::kernels::lanes::fma(
+            2.0,
+            tmp3
+                * ::kernels::lanes::fma(
+                    k3 * k3 * (tmp3 * tmp24),
+                    0.25,
+                    tmp29 * (tmp6 * (tmp0 * tmp2)),
+                ),
+            ::kernels::lanes::fma(
+                r,
+                tmp27,
+                -::kernels::lanes::fma(
+                    -k0,
+                    ::kernels::lanes::fma(-2.0, k3 * tmp18, k0 * tmp17),
+                    ::kernels::lanes::fma(-(r - M), tmp2 * tmp7, r) * tmp28,
+                ),
+            ),
+        ) * (tmp1 * tmp8),
         -(tmp8
-            * (2.0 * (r * tmp29)
-                - (k3 * (k3 * tmp25 - 4.0 * (k0 * tmp21))
-                    + (2.0 * (k0 * k0 * (tmp13 * (tmp8 * tmp8))) + (tmp27 - tmp28))
-                        * (tmp0 * tmp12)))),
-        -(2.0 * (tmp2 * (tmp20 * tmp23 + tmp26 * (0.5 - tmp8 * tmp13) / tmp4))),
+            * ::kernels::lanes::fma(
+                2.0,
+                r * tmp29,
+                -::kernels::lanes::fma(
+                    ::kernels::lanes::fma(
+                        2.0,
+                        k0 * k0 * (tmp13 * (tmp8 * tmp8)),
+                        tmp27 - tmp28,
+                    ),
+                    tmp0 * tmp12,
+                    k3 * ::kernels::lanes::fma(-4.0, k0 * tmp21, k3 * tmp25),
+                ),
+            )),
+        -(2.0
+            * (tmp2
+                * ::kernels::lanes::fma(
+                    tmp20,
+                    tmp23,
+                    tmp26 * ::kernels::lanes::fma(-tmp8, tmp13, 0.5) / tmp4,
+                ))),
     ]
 }
 /// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 119 operations (plus 0 in the prelude).
@@ -294,35 +382,61 @@ pub fn hamiltonian_rhs(
     let tmp21 = p3 * p3;
     let tmp22 = tmp2 * tmp17;
     let tmp23 = p1 * p1;
-    let tmp24 = tmp1 * tmp23 + p2 * p2;
+    let tmp24 = ::kernels::lanes::fma(p2, p2, tmp1 * tmp23);
     let tmp25 = tmp2 * tmp12;
     (
         [
-            -(tmp2 * (tmp11 * p0 + 2.0 * (tmp12 * tmp14))),
+            -(tmp2 * ::kernels::lanes::fma(tmp11, p0, 2.0 * (tmp12 * tmp14))),
             p1 * (tmp1 * tmp7),
             tmp7 * p2,
-            tmp2 * (tmp17 * (p3 * tmp16) - 2.0 * (tmp13 * (p0 * tmp12))),
+            tmp2
+                * ::kernels::lanes::fma(
+                    tmp17,
+                    p3 * tmp16,
+                    -(2.0 * (tmp13 * (p0 * tmp12))),
+                ),
         ],
         [
             0.0,
-            2.0
-                * (tmp2
-                    * (p0
-                        * ((1.0 - r * (tmp2 * tmp19 + 2.0 * tmp18)) * (M * tmp14)
-                            + p0
-                                * (tmp10
-                                    + (r * (2.0 - tmp20 * (tmp4 * tmp12) * 4.0)
-                                        - tmp19 * (tmp2 * tmp11))) * 0.25)
-                        + 0.25
-                            * ((tmp19 * tmp22 + (2.0 - 4.0 * (tmp5 * tmp7)) * (M * tmp7))
-                                * (tmp16 * tmp21))))
-                - tmp7 * (tmp19 * tmp23 * 0.5 - tmp18 * tmp24),
-            tmp6
-                * (tmp15 * tmp16 * (tmp21 * tmp22)
-                    + tmp20
-                        * (2.0 * (tmp25 * (tmp15 * tmp21))
-                            - tmp3 * (tmp24 - 4.0 * (tmp25 * (p3 * (a * p0))))))
-                + 2.0 * ((1.0 + tmp9) * (p0 * p0 * (tmp25 * (tmp8 * (tmp3 * tmp6))))),
+            ::kernels::lanes::fma(
+                -tmp7,
+                ::kernels::lanes::fma(-tmp18, tmp24, tmp19 * tmp23 * 0.5),
+                2.0
+                    * (tmp2
+                        * ::kernels::lanes::fma(
+                            p0,
+                            ::kernels::lanes::fma(
+                                1.0 - r * ::kernels::lanes::fma(tmp2, tmp19, 2.0 * tmp18),
+                                M * tmp14,
+                                p0
+                                    * (tmp10
+                                        + ::kernels::lanes::fma(
+                                            -tmp19,
+                                            tmp2 * tmp11,
+                                            r * (2.0 - tmp20 * (tmp4 * tmp12) * 4.0),
+                                        )) * 0.25,
+                            ),
+                            0.25
+                                * (::kernels::lanes::fma(
+                                    2.0 - 4.0 * (tmp5 * tmp7),
+                                    M * tmp7,
+                                    tmp19 * tmp22,
+                                ) * (tmp16 * tmp21)),
+                        )),
+            ),
+            ::kernels::lanes::fma(
+                tmp6,
+                ::kernels::lanes::fma(
+                    tmp20,
+                    ::kernels::lanes::fma(
+                        -tmp3,
+                        tmp24 - 4.0 * (tmp25 * (p3 * (a * p0))),
+                        2.0 * (tmp25 * (tmp15 * tmp21)),
+                    ),
+                    tmp15 * tmp16 * (tmp21 * tmp22),
+                ),
+                2.0 * ((1.0 + tmp9) * (p0 * p0 * (tmp25 * (tmp8 * (tmp3 * tmp6))))),
+            ),
             0.0,
         ],
     )
@@ -362,35 +476,61 @@ pub fn hamiltonian_rhs_x4(
     let tmp21 = p3 * p3;
     let tmp22 = tmp2 * tmp17;
     let tmp23 = p1 * p1;
-    let tmp24 = tmp1 * tmp23 + p2 * p2;
+    let tmp24 = ::kernels::lanes::fma(p2, p2, tmp1 * tmp23);
     let tmp25 = tmp2 * tmp12;
     (
         [
-            -(tmp2 * (tmp11 * p0 + 2.0 * (tmp12 * tmp14))),
+            -(tmp2 * ::kernels::lanes::fma(tmp11, p0, 2.0 * (tmp12 * tmp14))),
             p1 * (tmp1 * tmp7),
             tmp7 * p2,
-            tmp2 * (tmp17 * (p3 * tmp16) - 2.0 * (tmp13 * (p0 * tmp12))),
+            tmp2
+                * ::kernels::lanes::fma(
+                    tmp17,
+                    p3 * tmp16,
+                    -(2.0 * (tmp13 * (p0 * tmp12))),
+                ),
         ],
         [
             ::kernels::lanes::F64x4::splat(0.0),
-            2.0
-                * (tmp2
-                    * (p0
-                        * ((1.0 - r * (tmp2 * tmp19 + 2.0 * tmp18)) * (M * tmp14)
-                            + p0
-                                * (tmp10
-                                    + (r * (2.0 - tmp20 * (tmp4 * tmp12) * 4.0)
-                                        - tmp19 * (tmp2 * tmp11))) * 0.25)
-                        + 0.25
-                            * ((tmp19 * tmp22 + (2.0 - 4.0 * (tmp5 * tmp7)) * (M * tmp7))
-                                * (tmp16 * tmp21))))
-                - tmp7 * (tmp19 * tmp23 * 0.5 - tmp18 * tmp24),
-            tmp6
-                * (tmp15 * tmp16 * (tmp21 * tmp22)
-                    + tmp20
-                        * (2.0 * (tmp25 * (tmp15 * tmp21))
-                            - tmp3 * (tmp24 - 4.0 * (tmp25 * (p3 * (a * p0))))))
-                + 2.0 * ((1.0 + tmp9) * (p0 * p0 * (tmp25 * (tmp8 * (tmp3 * tmp6))))),
+            ::kernels::lanes::fma(
+                -tmp7,
+                ::kernels::lanes::fma(-tmp18, tmp24, tmp19 * tmp23 * 0.5),
+                2.0
+                    * (tmp2
+                        * ::kernels::lanes::fma(
+                            p0,
+                            ::kernels::lanes::fma(
+                                1.0 - r * ::kernels::lanes::fma(tmp2, tmp19, 2.0 * tmp18),
+                                M * tmp14,
+                                p0
+                                    * (tmp10
+                                        + ::kernels::lanes::fma(
+                                            -tmp19,
+                                            tmp2 * tmp11,
+                                            r * (2.0 - tmp20 * (tmp4 * tmp12) * 4.0),
+                                        )) * 0.25,
+                            ),
+                            0.25
+                                * (::kernels::lanes::fma(
+                                    2.0 - 4.0 * (tmp5 * tmp7),
+                                    M * tmp7,
+                                    tmp19 * tmp22,
+                                ) * (tmp16 * tmp21)),
+                        )),
+            ),
+            ::kernels::lanes::fma(
+                tmp6,
+                ::kernels::lanes::fma(
+                    tmp20,
+                    ::kernels::lanes::fma(
+                        -tmp3,
+                        tmp24 - 4.0 * (tmp25 * (p3 * (a * p0))),
+                        2.0 * (tmp25 * (tmp15 * tmp21)),
+                    ),
+                    tmp15 * tmp16 * (tmp21 * tmp22),
+                ),
+                2.0 * ((1.0 + tmp9) * (p0 * p0 * (tmp25 * (tmp8 * (tmp3 * tmp6))))),
+            ),
             ::kernels::lanes::F64x4::splat(0.0),
         ],
     )
@@ -405,108 +545,254 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 12] {
     let tmp1 = a * a;
     let tmp2 = theta.cos();
     let tmp3 = tmp2 * tmp2;
-    let tmp4 = tmp0 + tmp1 * tmp3;
+    let tmp4 = ::kernels::lanes::fma(tmp1, tmp3, tmp0);
     let tmp5 = 1.0 / tmp4;
     let tmp6 = tmp0 * tmp5;
-    let tmp7 = 1.0 - tmp6 * 2.0;
+    let tmp7 = ::kernels::lanes::fma(-tmp6, 2.0, 1.0);
     let tmp8 = tmp5 * M;
     let tmp9 = tmp7 * tmp8;
-    let tmp10 = tmp1 + r * (r - 2.0 * M);
+    let tmp10 = ::kernels::lanes::fma(r, ::kernels::lanes::fma(-2.0, M, r), tmp1);
     let tmp11 = 1.0 / tmp10;
     let tmp12 = theta.sin();
     let tmp13 = tmp12 * tmp12;
     let tmp14 = tmp1 * tmp8;
     let tmp15 = tmp13 * tmp14;
     let tmp16 = 2.0 * tmp15;
-    let tmp17 = tmp1 + r * (r + tmp16);
+    let tmp17 = ::kernels::lanes::fma(r, r + tmp16, tmp1);
     let tmp18 = a * tmp8;
     let tmp19 = tmp18 * (tmp7 * tmp13);
     let tmp20 = r * tmp8;
     let tmp21 = a * tmp20;
     let tmp22 = tmp19 * tmp21;
-    let tmp23 = tmp11 * (2.0 * (tmp9 * tmp17) - tmp22 * 4.0);
-    let tmp24 = tmp11 * (r - (r - M) * (tmp4 * tmp11));
+    let tmp23 = tmp11 * ::kernels::lanes::fma(-tmp22, 4.0, 2.0 * (tmp9 * tmp17));
+    let tmp24 = tmp11 * ::kernels::lanes::fma(-(r - M), tmp4 * tmp11, r);
     let tmp25 = tmp9 * tmp10;
     let tmp26 = tmp2 * tmp12;
     let tmp27 = tmp1 * tmp26;
-    let tmp28 = 1.0 - 2.0 * tmp20;
+    let tmp28 = ::kernels::lanes::fma(-2.0, tmp20, 1.0);
     let tmp29 = tmp28 / tmp13;
-    let tmp30 = tmp11 * (tmp19 * tmp29 + 2.0 * (tmp9 * tmp21));
+    let tmp30 = tmp11 * ::kernels::lanes::fma(2.0, tmp9 * tmp21, tmp19 * tmp29);
     let tmp31 = tmp1 * tmp5;
     let tmp32 = tmp13 * tmp31;
     let tmp33 = 1.0 + tmp32;
     let tmp34 = tmp33 * (tmp21 * tmp26);
     let tmp35 = a * tmp5;
-    let tmp36 = (2.0 * tmp34 - tmp35 * (tmp17 * tmp26)) * (tmp11 * tmp21);
+    let tmp36 = ::kernels::lanes::fma(-tmp35, tmp17 * tmp26, 2.0 * tmp34)
+        * (tmp11 * tmp21);
     let tmp37 = tmp35 * tmp35;
     let tmp38 = r * M;
     let tmp39 = tmp11
-        * (tmp38 * tmp38 * (tmp26 * (tmp35 * tmp37)) + 0.5 * (tmp29 * tmp34));
+        * ::kernels::lanes::fma(
+            0.5,
+            tmp29 * tmp34,
+            tmp38 * tmp38 * (tmp26 * (tmp35 * tmp37)),
+        );
     let tmp40 = tmp2 * tmp11;
     let tmp41 = tmp37 * tmp38;
     let tmp42 = tmp13 * tmp41;
-    let tmp43 = tmp16 + r * (2.0 - 4.0 * tmp42);
+    let tmp43 = ::kernels::lanes::fma(r, ::kernels::lanes::fma(-4.0, tmp42, 2.0), tmp16);
     let tmp44 = tmp12 * tmp43;
     let tmp45 = tmp5 * tmp10;
     let tmp46 = tmp24 * tmp45;
-    let tmp47 = 1.0 + tmp5 * (tmp1 * tmp13 - 4.0 * (tmp0 * (0.5 + tmp32)));
+    let tmp47 = ::kernels::lanes::fma(
+        tmp5,
+        ::kernels::lanes::fma(-4.0, tmp0 * (0.5 + tmp32), tmp1 * tmp13),
+        1.0,
+    );
     let tmp48 = tmp47 * (tmp18 * tmp26);
     let tmp49 = r * tmp5;
     let tmp50 = tmp19 * tmp31;
     let tmp51 = tmp33 * (tmp20 * tmp27);
-    let tmp52 = tmp12 * (tmp2 * tmp17 + 2.0 * (tmp12 * tmp51));
-    let tmp53 = tmp3 - tmp13 * (1.0 + tmp31 * (tmp13 - 4.0 * (tmp3 * (tmp32 + 1.25))));
+    let tmp52 = tmp12 * ::kernels::lanes::fma(2.0, tmp12 * tmp51, tmp2 * tmp17);
+    let tmp53 = ::kernels::lanes::fma(
+        -tmp13,
+        ::kernels::lanes::fma(
+            tmp31,
+            ::kernels::lanes::fma(-4.0, tmp3 * (tmp32 + 1.25), tmp13),
+            1.0,
+        ),
+        tmp3,
+    );
     let tmp54 = tmp13 * tmp43;
-    let tmp55 = tmp11 * (2.0 * (tmp21 * tmp54 - tmp17 * tmp19));
-    let tmp56 = tmp11 * (0.5 * (tmp28 * tmp43) + 2.0 * tmp22);
+    let tmp55 = tmp11 * (2.0 * ::kernels::lanes::fma(-tmp17, tmp19, tmp21 * tmp54));
+    let tmp56 = tmp11 * ::kernels::lanes::fma(2.0, tmp22, 0.5 * (tmp28 * tmp43));
     let tmp57 = tmp31 * tmp52;
     [
-        tmp5
-            * (tmp24 * tmp25
-                + tmp20 * (6.0 - tmp5 * (tmp0 - tmp11 * (tmp27 * tmp27) * 0.25) * 8.0))
-            + tmp19 * tmp30 - tmp9 * tmp23 * 0.5,
-        -((tmp9 - tmp8 * (tmp6 - 0.2) * 10.0) * (tmp26 * tmp31) - 2.0 * (tmp9 * tmp36)
-            - 4.0 * (tmp19 * tmp39)),
-        -(0.5
-            * (tmp12
-                * (tmp35
-                    * ((tmp6 - 0.75) * (tmp12 * tmp20) * 16.0
-                        - 4.0 * (tmp40 * (a * tmp34))) - tmp30 * tmp44))
-            - tmp19 * (tmp46 - tmp23 * 0.5)),
-        -(tmp12 * (tmp2 * tmp50 - 2.0 * (tmp39 * tmp44))
-            + 2.0 * (tmp48 - tmp19 * tmp36 - tmp34 * tmp49)),
-        tmp49
-            * (2.0
-                * (tmp14
-                    * (tmp13
-                        - tmp2 * (tmp2 * (tmp32 + 0.2) * 5.0 - 2.0 * (tmp12 * tmp36))))
-                - tmp25) + 8.0 * (tmp34 * tmp39),
-        -(2.0 * tmp48
-            + (tmp26 * tmp50 - (tmp34 * (2.0 * tmp49 - tmp23) + tmp30 * tmp52))),
-        4.0 * (tmp34 * tmp36 + tmp39 * tmp52)
-            - 0.5
-                * (tmp5
-                    * (r * (4.0 * (tmp53 * (a * M)) + 2.0 * (tmp10 * tmp19))
-                        + 4.0 * (tmp27 * tmp34))),
+        ::kernels::lanes::fma(
+            -(tmp9 * tmp23),
+            0.5,
+            ::kernels::lanes::fma(
+                tmp19,
+                tmp30,
+                tmp5
+                    * ::kernels::lanes::fma(
+                        tmp20,
+                        ::kernels::lanes::fma(
+                            -(tmp5
+                                * ::kernels::lanes::fma(
+                                    -(tmp11 * (tmp27 * tmp27)),
+                                    0.25,
+                                    tmp0,
+                                )),
+                            8.0,
+                            6.0,
+                        ),
+                        tmp24 * tmp25,
+                    ),
+            ),
+        ),
+        -::kernels::lanes::fma(
+            -4.0,
+            tmp19 * tmp39,
+            ::kernels::lanes::fma(
+                -2.0,
+                tmp9 * tmp36,
+                ::kernels::lanes::fma(-(tmp8 * (tmp6 - 0.2)), 10.0, tmp9)
+                    * (tmp26 * tmp31),
+            ),
+        ),
+        -::kernels::lanes::fma(
+            -tmp19,
+            ::kernels::lanes::fma(-tmp23, 0.5, tmp46),
+            0.5
+                * (tmp12
+                    * ::kernels::lanes::fma(
+                        -tmp30,
+                        tmp44,
+                        tmp35
+                            * ::kernels::lanes::fma(
+                                -4.0,
+                                tmp40 * (a * tmp34),
+                                (tmp6 - 0.75) * (tmp12 * tmp20) * 16.0,
+                            ),
+                    )),
+        ),
+        -::kernels::lanes::fma(
+            2.0,
+            ::kernels::lanes::fma(
+                -tmp34,
+                tmp49,
+                ::kernels::lanes::fma(-tmp19, tmp36, tmp48),
+            ),
+            tmp12 * ::kernels::lanes::fma(-2.0, tmp39 * tmp44, tmp2 * tmp50),
+        ),
+        ::kernels::lanes::fma(
+            8.0,
+            tmp34 * tmp39,
+            tmp49
+                * ::kernels::lanes::fma(
+                    2.0,
+                    tmp14
+                        * ::kernels::lanes::fma(
+                            -tmp2,
+                            ::kernels::lanes::fma(
+                                -2.0,
+                                tmp12 * tmp36,
+                                tmp2 * (tmp32 + 0.2) * 5.0,
+                            ),
+                            tmp13,
+                        ),
+                    -tmp25,
+                ),
+        ),
+        -::kernels::lanes::fma(
+            2.0,
+            tmp48,
+            ::kernels::lanes::fma(
+                tmp26,
+                tmp50,
+                -::kernels::lanes::fma(
+                    tmp30,
+                    tmp52,
+                    tmp34 * ::kernels::lanes::fma(2.0, tmp49, -tmp23),
+                ),
+            ),
+        ),
+        ::kernels::lanes::fma(
+            -0.5,
+            tmp5
+                * ::kernels::lanes::fma(
+                    4.0,
+                    tmp27 * tmp34,
+                    r
+                        * ::kernels::lanes::fma(
+                            2.0,
+                            tmp10 * tmp19,
+                            4.0 * (tmp53 * (a * M)),
+                        ),
+                ),
+            4.0 * ::kernels::lanes::fma(tmp39, tmp52, tmp34 * tmp36),
+        ),
         0.25
             * (tmp5
-                * (tmp10 * (4.0 * (tmp19 * tmp19) - 2.0 * (tmp9 * tmp54))
-                    + 16.0 * (tmp34 * tmp34) - 8.0 * (tmp52 * (tmp26 * tmp41)))),
+                * ::kernels::lanes::fma(
+                    -8.0,
+                    tmp52 * (tmp26 * tmp41),
+                    ::kernels::lanes::fma(
+                        16.0,
+                        tmp34 * tmp34,
+                        tmp10
+                            * ::kernels::lanes::fma(
+                                -2.0,
+                                tmp9 * tmp54,
+                                4.0 * (tmp19 * tmp19),
+                            ),
+                    ),
+                )),
         -(1.0
-            + ((tmp13 - tmp3 * (1.0 + 2.0 * tmp32)) * (tmp1 * tmp11)
-                - tmp49 * (r + tmp10 * tmp24))),
-        tmp12
-            * (tmp12
-                * (tmp43 * (0.5 * (tmp46 + tmp56)) + tmp42 * (6.0 - tmp6 * 8.0) - 1.0)
-                + tmp40 * tmp57) + 0.5 * (tmp19 * tmp55),
-        -(tmp12 * ((1.0 + 0.5 * tmp32) * (tmp2 * tmp43) + 2.0 * (tmp47 * (tmp2 * tmp15)))
-            - (tmp34 * tmp55 + tmp52 * (tmp49 + tmp56))),
-        -(tmp3 * tmp17 - (tmp29 * tmp52 + 4.0 * (tmp21 * tmp34)) * (tmp11 * tmp52)
-            - (tmp12
-                * (tmp12
-                    * (tmp17 - 0.5 * (tmp45 * (r * tmp43))
-                        - 2.0 * (tmp53 * (tmp1 * tmp20))) - tmp2 * (tmp57 + 8.0 * tmp51))
-                - 4.0 * (tmp17 * tmp34 - tmp21 * tmp52) * (tmp11 * tmp34))),
+            + ::kernels::lanes::fma(
+                -tmp49,
+                ::kernels::lanes::fma(tmp10, tmp24, r),
+                ::kernels::lanes::fma(
+                    -tmp3,
+                    ::kernels::lanes::fma(2.0, tmp32, 1.0),
+                    tmp13,
+                ) * (tmp1 * tmp11),
+            )),
+        ::kernels::lanes::fma(
+            0.5,
+            tmp19 * tmp55,
+            tmp12
+                * ::kernels::lanes::fma(
+                    tmp40,
+                    tmp57,
+                    tmp12
+                        * (::kernels::lanes::fma(
+                            tmp42,
+                            ::kernels::lanes::fma(-tmp6, 8.0, 6.0),
+                            tmp43 * (0.5 * (tmp46 + tmp56)),
+                        ) - 1.0),
+                ),
+        ),
+        -::kernels::lanes::fma(
+            tmp12,
+            ::kernels::lanes::fma(
+                2.0,
+                tmp47 * (tmp2 * tmp15),
+                ::kernels::lanes::fma(0.5, tmp32, 1.0) * (tmp2 * tmp43),
+            ),
+            -::kernels::lanes::fma(tmp52, tmp49 + tmp56, tmp34 * tmp55),
+        ),
+        -(::kernels::lanes::fma(
+            -::kernels::lanes::fma(4.0, tmp21 * tmp34, tmp29 * tmp52),
+            tmp11 * tmp52,
+            tmp3 * tmp17,
+        )
+            - ::kernels::lanes::fma(
+                -(4.0 * ::kernels::lanes::fma(-tmp21, tmp52, tmp17 * tmp34)),
+                tmp11 * tmp34,
+                tmp12
+                    * ::kernels::lanes::fma(
+                        -tmp2,
+                        ::kernels::lanes::fma(8.0, tmp51, tmp57),
+                        tmp12
+                            * ::kernels::lanes::fma(
+                                -2.0,
+                                tmp53 * (tmp1 * tmp20),
+                                ::kernels::lanes::fma(-0.5, tmp45 * (r * tmp43), tmp17),
+                            ),
+                    ),
+            )),
     ]
 }
 /// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 455 operations (plus 0 in the prelude).
@@ -523,20 +809,20 @@ pub fn geodesic_deviation(
     let [j0, j1, j2, j3] = *j;
     let [t, r, theta, phi] = *x;
     let tmp0 = a * a;
-    let tmp1 = tmp0 + r * (r - M * 2.0);
+    let tmp1 = ::kernels::lanes::fma(r, ::kernels::lanes::fma(-M, 2.0, r), tmp0);
     let tmp2 = 1.0 / tmp1;
     let tmp3 = theta.sin();
     let tmp4 = tmp3 * tmp3;
     let tmp5 = r * r;
     let tmp6 = theta.cos();
     let tmp7 = tmp6 * tmp6;
-    let tmp8 = tmp5 + tmp0 * tmp7;
+    let tmp8 = ::kernels::lanes::fma(tmp0, tmp7, tmp5);
     let tmp9 = 1.0 / tmp8;
     let tmp10 = M * tmp9;
     let tmp11 = tmp0 * tmp10;
     let tmp12 = tmp4 * tmp11;
     let tmp13 = 2.0 * tmp12;
-    let tmp14 = tmp0 + r * (r + tmp13);
+    let tmp14 = ::kernels::lanes::fma(r, r + tmp13, tmp0);
     let tmp15 = tmp5 * tmp9;
     let tmp16 = r * tmp10;
     let tmp17 = tmp0 * tmp9;
@@ -547,123 +833,335 @@ pub fn geodesic_deviation(
     let tmp22 = tmp21 * (tmp19 * tmp20);
     let tmp23 = tmp2 * tmp6;
     let tmp24 = a * tmp9;
-    let tmp25 = 1.0 - 2.0 * tmp15;
+    let tmp25 = ::kernels::lanes::fma(-2.0, tmp15, 1.0);
     let tmp26 = tmp10 * tmp25;
     let tmp27 = a * tmp10;
     let tmp28 = tmp27 * (tmp4 * tmp25);
-    let tmp29 = 1.0 - 2.0 * tmp16;
+    let tmp29 = ::kernels::lanes::fma(-2.0, tmp16, 1.0);
     let tmp30 = tmp29 / tmp4;
-    let tmp31 = tmp2 * (tmp28 * tmp30 + 2.0 * (tmp21 * tmp26));
+    let tmp31 = tmp2 * ::kernels::lanes::fma(2.0, tmp21 * tmp26, tmp28 * tmp30);
     let tmp32 = tmp24 * tmp24;
     let tmp33 = r * M;
     let tmp34 = tmp32 * tmp33;
     let tmp35 = tmp4 * tmp34;
-    let tmp36 = tmp13 + r * (2.0 - 4.0 * tmp35);
+    let tmp36 = ::kernels::lanes::fma(r, ::kernels::lanes::fma(-4.0, tmp35, 2.0), tmp13);
     let tmp37 = tmp3 * tmp36;
     let tmp38 = tmp21 * tmp28;
-    let tmp39 = tmp2 * (2.0 * (tmp14 * tmp26) - 4.0 * tmp38);
-    let tmp40 = tmp2 * (r - (r - M) * (tmp2 * tmp8));
+    let tmp39 = tmp2 * ::kernels::lanes::fma(-4.0, tmp38, 2.0 * (tmp14 * tmp26));
+    let tmp40 = tmp2 * ::kernels::lanes::fma(-(r - M), tmp2 * tmp8, r);
     let tmp41 = tmp1 * tmp9;
     let tmp42 = tmp40 * tmp41;
-    let tmp43 = tmp3
-        * ((tmp16 * (tmp3 * (tmp15 - 0.75)) * 16.0 - tmp23 * (a * tmp22) * 4.0) * tmp24
-            - tmp31 * tmp37) * 0.5 - tmp28 * (tmp42 - tmp39 * 0.5);
+    let tmp43 = ::kernels::lanes::fma(
+        -tmp28,
+        ::kernels::lanes::fma(-tmp39, 0.5, tmp42),
+        tmp3
+            * ::kernels::lanes::fma(
+                -tmp31,
+                tmp37,
+                ::kernels::lanes::fma(
+                    -(tmp23 * (a * tmp22)),
+                    4.0,
+                    tmp16 * (tmp3 * (tmp15 - 0.75)) * 16.0,
+                ) * tmp24,
+            ) * 0.5,
+    );
     let tmp44 = j1 * tmp43;
-    let tmp45 = 1.0 + tmp9 * (tmp0 * tmp4 - 4.0 * (tmp5 * (tmp18 + 0.5)));
+    let tmp45 = ::kernels::lanes::fma(
+        tmp9,
+        ::kernels::lanes::fma(-4.0, tmp5 * (tmp18 + 0.5), tmp0 * tmp4),
+        1.0,
+    );
     let tmp46 = tmp45 * (tmp20 * tmp27);
-    let tmp47 = (2.0 * tmp22 - tmp24 * (tmp14 * tmp20)) * (tmp2 * tmp21);
+    let tmp47 = ::kernels::lanes::fma(-tmp24, tmp14 * tmp20, 2.0 * tmp22)
+        * (tmp2 * tmp21);
     let tmp48 = tmp28 * tmp47;
     let tmp49 = r * tmp9;
     let tmp50 = tmp17 * tmp28;
     let tmp51 = tmp2
-        * (tmp33 * tmp33 * (tmp20 * (tmp24 * tmp32)) + 0.5 * (tmp22 * tmp30));
-    let tmp52 = tmp3 * (tmp6 * tmp50 - 2.0 * (tmp37 * tmp51))
-        + 2.0 * (tmp46 - tmp48 - tmp22 * tmp49);
+        * ::kernels::lanes::fma(
+            0.5,
+            tmp22 * tmp30,
+            tmp33 * tmp33 * (tmp20 * (tmp24 * tmp32)),
+        );
+    let tmp52 = ::kernels::lanes::fma(
+        2.0,
+        ::kernels::lanes::fma(-tmp22, tmp49, tmp46 - tmp48),
+        tmp3 * ::kernels::lanes::fma(-2.0, tmp37 * tmp51, tmp6 * tmp50),
+    );
     let tmp53 = tmp4 * tmp36;
     let tmp54 = tmp0 * tmp20;
     let tmp55 = tmp54 * (tmp16 * tmp19);
-    let tmp56 = tmp3 * (tmp6 * tmp14 + 2.0 * (tmp3 * tmp55));
+    let tmp56 = tmp3 * ::kernels::lanes::fma(2.0, tmp3 * tmp55, tmp6 * tmp14);
     let tmp57 = tmp31 * tmp56;
-    let tmp58 = tmp57 - tmp22 * tmp39 - 2.0 * (tmp48 + tmp51 * tmp53);
+    let tmp58 = ::kernels::lanes::fma(
+        -2.0,
+        ::kernels::lanes::fma(tmp51, tmp53, tmp48),
+        ::kernels::lanes::fma(-tmp22, tmp39, tmp57),
+    );
     let tmp59 = tmp52 + tmp58;
     let tmp60 = k1 * tmp43;
-    let tmp61 = 2.0 * tmp46 + (tmp20 * tmp50 - (tmp57 + tmp22 * (2.0 * tmp49 - tmp39)));
+    let tmp61 = ::kernels::lanes::fma(
+        2.0,
+        tmp46,
+        ::kernels::lanes::fma(
+            tmp20,
+            tmp50,
+            -::kernels::lanes::fma(
+                tmp22,
+                ::kernels::lanes::fma(2.0, tmp49, -tmp39),
+                tmp57,
+            ),
+        ),
+    );
     let tmp62 = tmp52 + tmp61;
-    let tmp63 = tmp60 + k2 * tmp62;
+    let tmp63 = ::kernels::lanes::fma(k2, tmp62, tmp60);
     let tmp64 = tmp1 * tmp26;
-    let tmp65 = (tmp9
-        * (tmp40 * tmp64
-            + tmp16 * (6.0 - tmp9 * (tmp5 - tmp2 * (tmp54 * tmp54) * 0.25) * 8.0))
-        + tmp28 * tmp31 - 0.5 * (tmp26 * tmp39)) * (k1 * j0 - j1 * k0);
-    let tmp66 = (tmp26 - tmp10 * (tmp15 - 0.2) * 10.0) * (tmp17 * tmp20)
-        - 2.0 * (tmp26 * tmp47) - 4.0 * (tmp28 * tmp51);
+    let tmp65 = ::kernels::lanes::fma(
+        -0.5,
+        tmp26 * tmp39,
+        ::kernels::lanes::fma(
+            tmp28,
+            tmp31,
+            tmp9
+                * ::kernels::lanes::fma(
+                    tmp16,
+                    ::kernels::lanes::fma(
+                        -(tmp9
+                            * ::kernels::lanes::fma(
+                                -(tmp2 * (tmp54 * tmp54)),
+                                0.25,
+                                tmp5,
+                            )),
+                        8.0,
+                        6.0,
+                    ),
+                    tmp40 * tmp64,
+                ),
+        ),
+    ) * ::kernels::lanes::fma(-j1, k0, k1 * j0);
+    let tmp66 = ::kernels::lanes::fma(
+        -4.0,
+        tmp28 * tmp51,
+        ::kernels::lanes::fma(
+            -2.0,
+            tmp26 * tmp47,
+            ::kernels::lanes::fma(-(tmp10 * (tmp15 - 0.2)), 10.0, tmp26)
+                * (tmp17 * tmp20),
+        ),
+    );
     let tmp67 = j2 * k0;
     let tmp68 = k2 * j0;
     let tmp69 = k0 * tmp66;
     let tmp70 = tmp58 - tmp61;
-    let tmp71 = tmp49
-        * (2.0
-            * (tmp11
-                * (tmp4 - tmp6 * (tmp6 * (tmp18 + 0.2) * 5.0 - 2.0 * (tmp3 * tmp47))))
-            - tmp64) + 8.0 * (tmp22 * tmp51);
+    let tmp71 = ::kernels::lanes::fma(
+        8.0,
+        tmp22 * tmp51,
+        tmp49
+            * ::kernels::lanes::fma(
+                2.0,
+                tmp11
+                    * ::kernels::lanes::fma(
+                        -tmp6,
+                        ::kernels::lanes::fma(
+                            -2.0,
+                            tmp3 * tmp47,
+                            tmp6 * (tmp18 + 0.2) * 5.0,
+                        ),
+                        tmp4,
+                    ),
+                -tmp64,
+            ),
+    );
     let tmp72 = k0 * tmp71;
-    let tmp73 = tmp7 - tmp4 * (1.0 + tmp17 * (tmp4 - 4.0 * (tmp7 * (tmp18 + 1.25))));
-    let tmp74 = 4.0 * (tmp22 * tmp47 + tmp51 * tmp56)
-        - 0.5
-            * (tmp9
-                * (r * (4.0 * (tmp73 * (a * M)) + 2.0 * (tmp1 * tmp28))
-                    + 4.0 * (tmp22 * tmp54)));
+    let tmp73 = ::kernels::lanes::fma(
+        -tmp4,
+        ::kernels::lanes::fma(
+            tmp17,
+            ::kernels::lanes::fma(-4.0, tmp7 * (tmp18 + 1.25), tmp4),
+            1.0,
+        ),
+        tmp7,
+    );
+    let tmp74 = ::kernels::lanes::fma(
+        -0.5,
+        tmp9
+            * ::kernels::lanes::fma(
+                4.0,
+                tmp22 * tmp54,
+                r * ::kernels::lanes::fma(2.0, tmp1 * tmp28, 4.0 * (tmp73 * (a * M))),
+            ),
+        4.0 * ::kernels::lanes::fma(tmp51, tmp56, tmp22 * tmp47),
+    );
     let tmp75 = k3 * tmp74;
-    let tmp76 = k2 * (j0 * tmp71 - j3 * tmp74);
+    let tmp76 = k2 * ::kernels::lanes::fma(-j3, tmp74, j0 * tmp71);
     let tmp77 = tmp9
-        * (tmp1 * (4.0 * (tmp28 * tmp28) - 2.0 * (tmp26 * tmp53))
-            + 16.0 * (tmp22 * tmp22) - 8.0 * (tmp56 * (tmp20 * tmp34)))
-        * (k3 * j0 - j3 * k0);
-    let tmp78 = k1
-        * (tmp65 - k3 * (tmp44 + j2 * tmp59)
-            + (j3 * tmp63 + tmp66 * (tmp67 - 2.0 * tmp68)))
-        - k2 * (j2 * (tmp72 - tmp75) - j1 * (tmp69 + k3 * tmp70) - tmp76)
-        + 0.25 * (k3 * tmp77);
-    let tmp79 = tmp2 * (2.0 * (tmp21 * tmp53 - tmp14 * tmp28));
-    let tmp80 = tmp2 * (0.5 * (tmp29 * tmp36) + 2.0 * tmp38);
+        * ::kernels::lanes::fma(
+            -8.0,
+            tmp56 * (tmp20 * tmp34),
+            ::kernels::lanes::fma(
+                16.0,
+                tmp22 * tmp22,
+                tmp1 * ::kernels::lanes::fma(-2.0, tmp26 * tmp53, 4.0 * (tmp28 * tmp28)),
+            ),
+        ) * ::kernels::lanes::fma(-j3, k0, k3 * j0);
+    let tmp78 = ::kernels::lanes::fma(
+        0.25,
+        k3 * tmp77,
+        ::kernels::lanes::fma(
+            -k2,
+            ::kernels::lanes::fma(
+                -j1,
+                ::kernels::lanes::fma(k3, tmp70, tmp69),
+                j2 * (tmp72 - tmp75),
+            ) - tmp76,
+            k1
+                * (::kernels::lanes::fma(
+                    -k3,
+                    ::kernels::lanes::fma(j2, tmp59, tmp44),
+                    tmp65,
+                )
+                    + ::kernels::lanes::fma(
+                        tmp66,
+                        ::kernels::lanes::fma(-2.0, tmp68, tmp67),
+                        j3 * tmp63,
+                    )),
+        ),
+    );
+    let tmp79 = tmp2 * (2.0 * ::kernels::lanes::fma(-tmp14, tmp28, tmp21 * tmp53));
+    let tmp80 = tmp2 * ::kernels::lanes::fma(2.0, tmp38, 0.5 * (tmp29 * tmp36));
     let tmp81 = tmp17 * tmp56;
-    let tmp82 = tmp3
-        * (tmp3 * (tmp36 * (0.5 * (tmp42 + tmp80)) + tmp35 * (6.0 - tmp15 * 8.0) - 1.0)
-            + tmp23 * tmp81) + 0.5 * (tmp28 * tmp79);
-    let tmp83 = tmp3
-        * ((1.0 + tmp18 * 0.5) * (tmp6 * tmp36) + 2.0 * (tmp45 * (tmp6 * tmp12)))
-        - (tmp22 * tmp79 + tmp56 * (tmp49 + tmp80));
-    let tmp84 = k3 * (j1 * tmp82 - j2 * tmp83);
+    let tmp82 = ::kernels::lanes::fma(
+        0.5,
+        tmp28 * tmp79,
+        tmp3
+            * ::kernels::lanes::fma(
+                tmp23,
+                tmp81,
+                tmp3
+                    * (::kernels::lanes::fma(
+                        tmp35,
+                        ::kernels::lanes::fma(-tmp15, 8.0, 6.0),
+                        tmp36 * (0.5 * (tmp42 + tmp80)),
+                    ) - 1.0),
+            ),
+    );
+    let tmp83 = ::kernels::lanes::fma(
+        tmp3,
+        ::kernels::lanes::fma(
+            2.0,
+            tmp45 * (tmp6 * tmp12),
+            ::kernels::lanes::fma(tmp18, 0.5, 1.0) * (tmp6 * tmp36),
+        ),
+        -::kernels::lanes::fma(tmp56, tmp49 + tmp80, tmp22 * tmp79),
+    );
+    let tmp84 = k3 * ::kernels::lanes::fma(-j2, tmp83, j1 * tmp82);
     let tmp85 = k1 * tmp82;
     let tmp86 = k2 * tmp83;
-    let tmp87 = tmp7 * tmp14 - (tmp30 * tmp56 + 4.0 * (tmp21 * tmp22)) * (tmp2 * tmp56)
-        - (tmp3
-            * (tmp3
-                * (tmp14 - 0.5 * (tmp41 * (r * tmp36)) - 2.0 * (tmp73 * (tmp0 * tmp16)))
-                - tmp6 * (tmp81 + tmp55 * 8.0))
-            - 4.0 * (tmp14 * tmp22 - tmp21 * tmp56) * (tmp2 * tmp22));
-    let tmp88 = k2 * (j0 * tmp74 + j3 * tmp87) - k3 * (j1 * tmp83 + j2 * tmp87);
-    let tmp89 = k1
-        * (tmp84 - tmp63 * j0 - (k0 * (j2 * tmp70 - tmp44) + j3 * (tmp85 - 2.0 * tmp86)))
-        - k2 * (k0 * (j2 * tmp74 - j1 * tmp59) - tmp88) + 0.25 * (k0 * tmp77);
+    let tmp87 = ::kernels::lanes::fma(
+        -::kernels::lanes::fma(4.0, tmp21 * tmp22, tmp30 * tmp56),
+        tmp2 * tmp56,
+        tmp7 * tmp14,
+    )
+        - ::kernels::lanes::fma(
+            -(4.0 * ::kernels::lanes::fma(-tmp21, tmp56, tmp14 * tmp22)),
+            tmp2 * tmp22,
+            tmp3
+                * ::kernels::lanes::fma(
+                    -tmp6,
+                    ::kernels::lanes::fma(tmp55, 8.0, tmp81),
+                    tmp3
+                        * ::kernels::lanes::fma(
+                            -2.0,
+                            tmp73 * (tmp0 * tmp16),
+                            ::kernels::lanes::fma(-0.5, tmp41 * (r * tmp36), tmp14),
+                        ),
+                ),
+        );
+    let tmp88 = ::kernels::lanes::fma(
+        -k3,
+        ::kernels::lanes::fma(j2, tmp87, j1 * tmp83),
+        k2 * ::kernels::lanes::fma(j3, tmp87, j0 * tmp74),
+    );
+    let tmp89 = ::kernels::lanes::fma(
+        0.25,
+        k0 * tmp77,
+        ::kernels::lanes::fma(
+            -k2,
+            ::kernels::lanes::fma(
+                k0,
+                ::kernels::lanes::fma(-j1, tmp59, j2 * tmp74),
+                -tmp88,
+            ),
+            k1
+                * (::kernels::lanes::fma(-tmp63, j0, tmp84)
+                    - ::kernels::lanes::fma(
+                        j3,
+                        ::kernels::lanes::fma(-2.0, tmp86, tmp85),
+                        k0 * ::kernels::lanes::fma(j2, tmp70, -tmp44),
+                    )),
+        ),
+    );
     let tmp90 = (1.0
-        + ((tmp4 - tmp7 * (1.0 + 2.0 * tmp18)) * (tmp0 * tmp2)
-            - tmp49 * (r + tmp1 * tmp40))) * (j1 * k2 - k1 * j2);
+        + ::kernels::lanes::fma(
+            -tmp49,
+            ::kernels::lanes::fma(tmp1, tmp40, r),
+            ::kernels::lanes::fma(-tmp7, ::kernels::lanes::fma(2.0, tmp18, 1.0), tmp4)
+                * (tmp0 * tmp2),
+        )) * ::kernels::lanes::fma(-k1, j2, j1 * k2);
     [
-        tmp2 * (tmp14 * tmp78 - 2.0 * (tmp21 * tmp89)),
+        tmp2 * ::kernels::lanes::fma(-2.0, tmp21 * tmp89, tmp14 * tmp78),
         -(tmp41
-            * (k3 * (tmp84 + j0 * (k2 * tmp70 - tmp60) - j3 * (tmp85 - tmp86))
-                - k2 * tmp90
-                - k0
-                    * (j3 * (tmp60 + tmp59 * k2)
-                        + (tmp65 + tmp66 * (tmp67 - tmp68)
-                            - k3 * (j2 * tmp62 + 2.0 * tmp44))))),
+            * ::kernels::lanes::fma(
+                -k0,
+                ::kernels::lanes::fma(
+                    j3,
+                    ::kernels::lanes::fma(tmp59, k2, tmp60),
+                    ::kernels::lanes::fma(
+                        -k3,
+                        ::kernels::lanes::fma(2.0, tmp44, j2 * tmp62),
+                        ::kernels::lanes::fma(tmp66, tmp67 - tmp68, tmp65),
+                    ),
+                ),
+                ::kernels::lanes::fma(
+                    -k2,
+                    tmp90,
+                    k3
+                        * ::kernels::lanes::fma(
+                            -j3,
+                            tmp85 - tmp86,
+                            ::kernels::lanes::fma(
+                                j0,
+                                ::kernels::lanes::fma(k2, tmp70, -tmp60),
+                                tmp84,
+                            ),
+                        ),
+                ),
+            )),
         tmp9
-            * (k0
-                * (tmp76 - k1 * (j0 * tmp66 + j3 * tmp70)
-                    - (j1 * (k3 * tmp62 - tmp69) + j2 * (tmp72 - 2.0 * tmp75)))
-                + k3 * (k1 * (tmp59 * j0 - j3 * tmp83) - tmp88) - k1 * tmp90),
-        tmp2 * (tmp30 * tmp89 + 2.0 * (tmp21 * tmp78)),
+            * ::kernels::lanes::fma(
+                -k1,
+                tmp90,
+                ::kernels::lanes::fma(
+                    k3,
+                    ::kernels::lanes::fma(
+                        k1,
+                        ::kernels::lanes::fma(-j3, tmp83, tmp59 * j0),
+                        -tmp88,
+                    ),
+                    k0
+                        * (::kernels::lanes::fma(
+                            -k1,
+                            ::kernels::lanes::fma(j3, tmp70, j0 * tmp66),
+                            tmp76,
+                        )
+                            - ::kernels::lanes::fma(
+                                j2,
+                                ::kernels::lanes::fma(-2.0, tmp75, tmp72),
+                                j1 * ::kernels::lanes::fma(k3, tmp62, -tmp69),
+                            )),
+                ),
+            ),
+        tmp2 * ::kernels::lanes::fma(2.0, tmp21 * tmp78, tmp30 * tmp89),
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 5 operations (plus 0 in the prelude).
@@ -672,7 +1170,7 @@ pub fn geodesic_deviation(
 pub fn is_captured(x: &[f64; 4], params: &KerrBlParams) -> bool {
     let KerrBlParams { M, a } = *params;
     let [t, r, theta, phi] = *x;
-    r < M + (M * M - a * a).sqrt()
+    r < M + ::kernels::lanes::fma(-a, a, M * M).sqrt()
 }
 /// Index tuples `(a, b, c, d)` of the independent `R_abcd` returned by [`riemann`].
 pub const RIEMANN_INDICES: [[usize; 4]; 12] = [

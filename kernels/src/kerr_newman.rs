@@ -21,17 +21,22 @@ pub fn metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] {
     let [t, x, y, z] = *x;
     let tmp0 = z * z;
     let tmp1 = a * a;
-    let tmp2 = tmp0 + (x * x + y * y) - tmp1;
+    let tmp2 = tmp0 + ::kernels::lanes::fma(y, y, x * x) - tmp1;
     let tmp3 = tmp0 * tmp1;
-    let tmp4 = (tmp3 + tmp2 * tmp2 * 0.25).sqrt() + tmp2 * 0.5;
+    let tmp4 = ::kernels::lanes::fma(
+        tmp2,
+        0.5,
+        ::kernels::lanes::fma(tmp2 * tmp2, 0.25, tmp3).sqrt(),
+    );
     let tmp5 = tmp4.sqrt();
-    let tmp6 = tmp4 * (tmp5 * M - 0.5 * (Q * Q)) / (tmp3 + tmp4 * tmp4);
-    let tmp7 = x * tmp5 + y * a;
+    let tmp6 = tmp4 * ::kernels::lanes::fma(-0.5, Q * Q, tmp5 * M)
+        / ::kernels::lanes::fma(tmp4, tmp4, tmp3);
+    let tmp7 = ::kernels::lanes::fma(y, a, x * tmp5);
     let tmp8 = 1.0 / (tmp1 + tmp4);
     let tmp9 = tmp6 * tmp8;
     let tmp10 = tmp7 * tmp9;
     let tmp11 = 2.0 * tmp10;
-    let tmp12 = y * tmp5 - x * a;
+    let tmp12 = ::kernels::lanes::fma(-x, a, y * tmp5);
     let tmp13 = tmp9 * tmp12;
     let tmp14 = 2.0 * tmp13;
     let tmp15 = z / tmp5;
@@ -41,10 +46,10 @@ pub fn metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] {
     let tmp19 = 2.0 * (tmp10 * tmp15);
     let tmp20 = 2.0 * (tmp13 * tmp15);
     [
-        [tmp6 * 2.0 - 1.0, tmp11, tmp14, tmp16],
-        [tmp11, 1.0 + 2.0 * (tmp7 * tmp7 * tmp17), tmp18, tmp19],
-        [tmp14, tmp18, 1.0 + 2.0 * (tmp17 * (tmp12 * tmp12)), tmp20],
-        [tmp16, tmp19, tmp20, 1.0 + 2.0 * (tmp6 * (tmp15 * tmp15))],
+        [::kernels::lanes::fma(tmp6, 2.0, -1.0), tmp11, tmp14, tmp16],
+        [tmp11, ::kernels::lanes::fma(2.0, tmp7 * tmp7 * tmp17, 1.0), tmp18, tmp19],
+        [tmp14, tmp18, ::kernels::lanes::fma(2.0, tmp17 * (tmp12 * tmp12), 1.0), tmp20],
+        [tmp16, tmp19, tmp20, ::kernels::lanes::fma(2.0, tmp6 * (tmp15 * tmp15), 1.0)],
     ]
 }
 /// The inverse metric `g^ab`: `g_inv[a][b]` (KerrSchildNull). Computes 10 independent component(s) in 47 operations (plus 15 in the prelude).
@@ -55,17 +60,22 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] 
     let [t, x, y, z] = *x;
     let tmp0 = z * z;
     let tmp1 = a * a;
-    let tmp2 = tmp0 + (x * x + y * y) - tmp1;
+    let tmp2 = tmp0 + ::kernels::lanes::fma(y, y, x * x) - tmp1;
     let tmp3 = tmp0 * tmp1;
-    let tmp4 = (tmp3 + tmp2 * tmp2 * 0.25).sqrt() + tmp2 * 0.5;
+    let tmp4 = ::kernels::lanes::fma(
+        tmp2,
+        0.5,
+        ::kernels::lanes::fma(tmp2 * tmp2, 0.25, tmp3).sqrt(),
+    );
     let tmp5 = tmp4.sqrt();
-    let tmp6 = tmp4 * (tmp5 * M - 0.5 * (Q * Q)) / (tmp3 + tmp4 * tmp4);
-    let tmp7 = x * tmp5 + y * a;
+    let tmp6 = tmp4 * ::kernels::lanes::fma(-0.5, Q * Q, tmp5 * M)
+        / ::kernels::lanes::fma(tmp4, tmp4, tmp3);
+    let tmp7 = ::kernels::lanes::fma(y, a, x * tmp5);
     let tmp8 = 1.0 / (tmp1 + tmp4);
     let tmp9 = tmp6 * tmp8;
     let tmp10 = tmp7 * tmp9;
     let tmp11 = 2.0 * tmp10;
-    let tmp12 = y * tmp5 - x * a;
+    let tmp12 = ::kernels::lanes::fma(-x, a, y * tmp5);
     let tmp13 = tmp9 * tmp12;
     let tmp14 = 2.0 * tmp13;
     let tmp15 = z / tmp5;
@@ -75,10 +85,10 @@ pub fn inverse_metric(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 4]; 4] 
     let tmp19 = -(2.0 * (tmp10 * tmp15));
     let tmp20 = -(2.0 * (tmp13 * tmp15));
     [
-        [-(tmp6 * 2.0 + 1.0), tmp11, tmp14, tmp16],
-        [tmp11, 1.0 - 2.0 * (tmp7 * tmp7 * tmp17), tmp18, tmp19],
-        [tmp14, tmp18, 1.0 - 2.0 * (tmp17 * (tmp12 * tmp12)), tmp20],
-        [tmp16, tmp19, tmp20, 1.0 - 2.0 * (tmp6 * (tmp15 * tmp15))],
+        [-::kernels::lanes::fma(tmp6, 2.0, 1.0), tmp11, tmp14, tmp16],
+        [tmp11, ::kernels::lanes::fma(-2.0, tmp7 * tmp7 * tmp17, 1.0), tmp18, tmp19],
+        [tmp14, tmp18, ::kernels::lanes::fma(-2.0, tmp17 * (tmp12 * tmp12), 1.0), tmp20],
+        [tmp16, tmp19, tmp20, ::kernels::lanes::fma(-2.0, tmp6 * (tmp15 * tmp15), 1.0)],
     ]
 }
 /// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 250 operations (plus 15 in the prelude).
@@ -97,29 +107,33 @@ pub fn metric_derivatives(
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
-    let tmp7 = (tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6;
+    let tmp7 = ::kernels::lanes::fma(tmp4 * tmp4, 0.25, tmp5).sqrt() + tmp6;
     let tmp8 = tmp7.sqrt();
     let tmp9 = 1.0 / -(tmp8 * (tmp6 - tmp7));
     let tmp10 = x * tmp9;
-    let tmp11 = tmp8 * M * 2.0 - Q * Q;
+    let tmp11 = ::kernels::lanes::fma(-Q, Q, tmp8 * M * 2.0);
     let tmp12 = tmp8 * tmp11;
-    let tmp13 = 1.0 / (tmp5 + tmp7 * tmp7);
+    let tmp13 = 1.0 / ::kernels::lanes::fma(tmp7, tmp7, tmp5);
     let tmp14 = tmp7 * tmp8;
     let tmp15 = tmp11 * tmp13;
     let tmp16 = tmp7 * tmp13;
-    let tmp17 = (tmp12 + tmp7 * (M - 2.0 * (tmp14 * tmp15))) * tmp16;
+    let tmp17 = ::kernels::lanes::fma(
+        tmp7,
+        ::kernels::lanes::fma(-2.0, tmp14 * tmp15, M),
+        tmp12,
+    ) * tmp16;
     let tmp18 = tmp10 * tmp17;
     let tmp19 = tmp3 + tmp7;
     let tmp20 = 1.0 / tmp19;
     let tmp21 = tmp11 * tmp16;
-    let tmp22 = tmp21 * (tmp8 + 0.5 * (tmp9 * (tmp0 * tmp7)));
-    let tmp23 = x * tmp8 + y * a;
+    let tmp22 = tmp21 * ::kernels::lanes::fma(0.5, tmp9 * (tmp0 * tmp7), tmp8);
+    let tmp23 = ::kernels::lanes::fma(y, a, x * tmp8);
     let tmp24 = tmp14 * tmp20;
     let tmp25 = tmp9 * tmp21;
     let tmp26 = x * tmp25;
     let tmp27 = tmp24 * tmp26;
-    let tmp28 = tmp20 * (tmp22 + tmp23 * (tmp18 - tmp27));
-    let tmp29 = y * tmp8 - x * a;
+    let tmp28 = tmp20 * ::kernels::lanes::fma(tmp23, tmp18 - tmp27, tmp22);
+    let tmp29 = ::kernels::lanes::fma(-x, a, y * tmp8);
     let tmp30 = tmp18 * tmp29;
     let tmp31 = 0.5 * (tmp10 * (y * tmp7));
     let tmp32 = a - tmp31;
@@ -129,66 +143,135 @@ pub fn metric_derivatives(
     let tmp36 = tmp20 * (tmp30 - tmp35);
     let tmp37 = 1.0 / tmp8;
     let tmp38 = tmp18 * tmp37;
-    let tmp39 = -(z * (0.5 * tmp26 - tmp38));
+    let tmp39 = -(z * ::kernels::lanes::fma(0.5, tmp26, -tmp38));
     let tmp40 = tmp20 * tmp20;
     let tmp41 = tmp23 * tmp40;
     let tmp42 = tmp40
-        * (tmp22 * tmp29 + tmp23 * (tmp30 - tmp21 * (tmp32 + 2.0 * tmp34)));
-    let tmp43 = 0.5 + tmp7 * tmp20;
+        * ::kernels::lanes::fma(
+            tmp23,
+            ::kernels::lanes::fma(
+                -tmp21,
+                ::kernels::lanes::fma(2.0, tmp34, tmp32),
+                tmp30,
+            ),
+            tmp22 * tmp29,
+        );
+    let tmp43 = ::kernels::lanes::fma(tmp7, tmp20, 0.5);
     let tmp44 = z * tmp20;
-    let tmp45 = (tmp22 * tmp37 + tmp23 * (tmp38 - tmp26 * tmp43)) * tmp44;
+    let tmp45 = ::kernels::lanes::fma(
+        tmp23,
+        ::kernels::lanes::fma(-tmp26, tmp43, tmp38),
+        tmp22 * tmp37,
+    ) * tmp44;
     let tmp46 = tmp29 * tmp40;
     let tmp47 = tmp29 * tmp43;
     let tmp48 = tmp29 * tmp37;
-    let tmp49 = tmp44 * (tmp18 * tmp48 - tmp21 * (tmp32 * tmp37 + tmp10 * tmp47));
+    let tmp49 = tmp44
+        * ::kernels::lanes::fma(
+            -tmp21,
+            ::kernels::lanes::fma(tmp10, tmp47, tmp32 * tmp37),
+            tmp18 * tmp48,
+        );
     let tmp50 = tmp2 * tmp37;
     let tmp51 = y * tmp9;
     let tmp52 = tmp17 * tmp51;
     let tmp53 = tmp21 * (a + tmp31);
     let tmp54 = y * tmp25;
     let tmp55 = tmp24 * tmp54;
-    let tmp56 = tmp20 * (tmp53 + tmp23 * (tmp52 - tmp55));
+    let tmp56 = tmp20 * ::kernels::lanes::fma(tmp23, tmp52 - tmp55, tmp53);
     let tmp57 = tmp29 * tmp52;
-    let tmp58 = tmp8 + 0.5 * (tmp9 * (tmp1 * tmp7));
+    let tmp58 = ::kernels::lanes::fma(0.5, tmp9 * (tmp1 * tmp7), tmp8);
     let tmp59 = tmp33 * tmp51;
     let tmp60 = tmp21 * (tmp58 - tmp59);
     let tmp61 = tmp20 * (tmp57 + tmp60);
     let tmp62 = tmp37 * tmp52;
-    let tmp63 = -(z * (0.5 * tmp54 - tmp62));
+    let tmp63 = -(z * ::kernels::lanes::fma(0.5, tmp54, -tmp62));
     let tmp64 = tmp40
-        * (tmp29 * tmp53 + tmp23 * (tmp57 + tmp21 * (tmp58 - 2.0 * tmp59)));
-    let tmp65 = tmp44 * (tmp37 * tmp53 + tmp23 * (tmp62 - tmp43 * tmp54));
-    let tmp66 = tmp44 * (tmp21 * (tmp37 * tmp58 - tmp47 * tmp51) + tmp48 * tmp52);
+        * ::kernels::lanes::fma(
+            tmp23,
+            ::kernels::lanes::fma(
+                tmp21,
+                ::kernels::lanes::fma(-2.0, tmp59, tmp58),
+                tmp57,
+            ),
+            tmp29 * tmp53,
+        );
+    let tmp65 = tmp44
+        * ::kernels::lanes::fma(
+            tmp23,
+            ::kernels::lanes::fma(-tmp43, tmp54, tmp62),
+            tmp37 * tmp53,
+        );
+    let tmp66 = tmp44
+        * ::kernels::lanes::fma(
+            tmp48,
+            tmp52,
+            tmp21 * ::kernels::lanes::fma(-tmp47, tmp51, tmp37 * tmp58),
+        );
     let tmp67 = z * tmp19;
     let tmp68 = tmp9 * tmp67;
     let tmp69 = tmp13
-        * (tmp7 * (tmp15 * (z * tmp3 + tmp14 * tmp68) - 0.5 * (M * tmp68))
-            - 0.5 * (tmp12 * tmp68));
+        * ::kernels::lanes::fma(
+            -0.5,
+            tmp12 * tmp68,
+            tmp7
+                * ::kernels::lanes::fma(
+                    -0.5,
+                    M * tmp68,
+                    tmp15 * ::kernels::lanes::fma(tmp14, tmp68, z * tmp3),
+                ),
+        );
     let tmp70 = 2.0 * tmp69;
     let tmp71 = tmp25 * tmp67;
     let tmp72 = x * tmp71;
     let tmp73 = tmp8 * tmp20;
     let tmp74 = tmp71 * tmp73;
-    let tmp75 = tmp20 * (0.5 * tmp72 - tmp23 * (tmp70 + tmp74));
+    let tmp75 = tmp20 * ::kernels::lanes::fma(-tmp23, tmp70 + tmp74, 0.5 * tmp72);
     let tmp76 = tmp29 * tmp69;
     let tmp77 = tmp29 * tmp73;
-    let tmp78 = tmp71 * (y * 0.5 - tmp77);
-    let tmp79 = -(tmp20 * (2.0 * tmp76 - tmp78));
+    let tmp78 = tmp71 * ::kernels::lanes::fma(y, 0.5, -tmp77);
+    let tmp79 = -(tmp20 * ::kernels::lanes::fma(2.0, tmp76, -tmp78));
     let tmp80 = tmp37 * tmp71;
-    let tmp81 = tmp37 * (tmp21 - 2.0 * (z * (tmp69 + 0.25 * tmp80)));
+    let tmp81 = tmp37
+        * ::kernels::lanes::fma(
+            -2.0,
+            z * ::kernels::lanes::fma(0.25, tmp80, tmp69),
+            tmp21,
+        );
     let tmp82 = tmp40
-        * (0.5 * (tmp29 * tmp72) - 2.0 * (tmp23 * (tmp76 - tmp71 * (y * 0.25 - tmp77))));
+        * ::kernels::lanes::fma(
+            -2.0,
+            tmp23
+                * ::kernels::lanes::fma(
+                    -tmp71,
+                    ::kernels::lanes::fma(y, 0.25, -tmp77),
+                    tmp76,
+                ),
+            0.5 * (tmp29 * tmp72),
+        );
     let tmp83 = tmp37 * tmp37;
-    let tmp84 = tmp83 + 2.0 * tmp20;
+    let tmp84 = ::kernels::lanes::fma(2.0, tmp20, tmp83);
     let tmp85 = tmp20
-        * (tmp37 * (tmp21 * tmp23)
-            + z
-                * (0.5 * (tmp37 * tmp72)
-                    - 2.0 * (tmp23 * (tmp37 * tmp69 + 0.25 * (tmp71 * tmp84)))));
+        * ::kernels::lanes::fma(
+            z,
+            ::kernels::lanes::fma(
+                -2.0,
+                tmp23 * ::kernels::lanes::fma(0.25, tmp71 * tmp84, tmp37 * tmp69),
+                0.5 * (tmp37 * tmp72),
+            ),
+            tmp37 * (tmp21 * tmp23),
+        );
     let tmp86 = tmp20
-        * (tmp21 * tmp48
-            - 2.0
-                * (z * (tmp48 * tmp69 - 0.25 * (tmp71 * (y * tmp37 - tmp29 * tmp84)))));
+        * ::kernels::lanes::fma(
+            -2.0,
+            z
+                * ::kernels::lanes::fma(
+                    -0.25,
+                    tmp71 * ::kernels::lanes::fma(-tmp29, tmp84, y * tmp37),
+                    tmp48 * tmp69,
+                ),
+            tmp21 * tmp48,
+        );
     [
         [
             [0.0, 0.0, 0.0, 0.0],
@@ -200,33 +283,54 @@ pub fn metric_derivatives(
             [tmp18, tmp28, tmp36, tmp39],
             [
                 tmp28,
-                2.0 * ((tmp22 + tmp23 * (0.5 * tmp18 - tmp27)) * tmp41),
+                2.0
+                    * (::kernels::lanes::fma(
+                        tmp23,
+                        ::kernels::lanes::fma(0.5, tmp18, -tmp27),
+                        tmp22,
+                    ) * tmp41),
                 tmp42,
                 tmp45,
             ],
-            [tmp36, tmp42, (tmp30 - 2.0 * tmp35) * tmp46, tmp49],
+            [tmp36, tmp42, ::kernels::lanes::fma(-2.0, tmp35, tmp30) * tmp46, tmp49],
             [tmp39, tmp45, tmp49, -((tmp26 - tmp38) * tmp50)],
         ],
         [
             [tmp52, tmp56, tmp61, tmp63],
             [
                 tmp56,
-                2.0 * (tmp41 * (tmp53 + tmp23 * (0.5 * tmp52 - tmp55))),
+                2.0
+                    * (tmp41
+                        * ::kernels::lanes::fma(
+                            tmp23,
+                            ::kernels::lanes::fma(0.5, tmp52, -tmp55),
+                            tmp53,
+                        )),
                 tmp64,
                 tmp65,
             ],
-            [tmp61, tmp64, tmp46 * (tmp57 + 2.0 * tmp60), tmp66],
+            [tmp61, tmp64, tmp46 * ::kernels::lanes::fma(2.0, tmp60, tmp57), tmp66],
             [tmp63, tmp65, tmp66, -(tmp50 * (tmp54 - tmp62))],
         ],
         [
             [-tmp70, tmp75, tmp79, tmp81],
-            [tmp75, tmp41 * (tmp72 - 2.0 * (tmp23 * (tmp69 + tmp74))), tmp82, tmp85],
+            [
+                tmp75,
+                tmp41 * ::kernels::lanes::fma(-2.0, tmp23 * (tmp69 + tmp74), tmp72),
+                tmp82,
+                tmp85,
+            ],
             [tmp79, tmp82, -(2.0 * (tmp46 * (tmp76 - tmp78))), tmp86],
             [
                 tmp81,
                 tmp85,
                 tmp86,
-                2.0 * ((tmp21 - z * (tmp69 + 0.5 * tmp80)) * (z * tmp83)),
+                2.0
+                    * (::kernels::lanes::fma(
+                        -z,
+                        ::kernels::lanes::fma(0.5, tmp80, tmp69),
+                        tmp21,
+                    ) * (z * tmp83)),
             ],
         ],
     ]
@@ -244,32 +348,45 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
-    let tmp7 = (tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6;
+    let tmp7 = ::kernels::lanes::fma(tmp4 * tmp4, 0.25, tmp5).sqrt() + tmp6;
     let tmp8 = tmp7.sqrt();
-    let tmp9 = tmp8 * M * 2.0 - Q * Q;
-    let tmp10 = 1.0 / (tmp5 + tmp7 * tmp7);
+    let tmp9 = ::kernels::lanes::fma(-Q, Q, tmp8 * M * 2.0);
+    let tmp10 = 1.0 / ::kernels::lanes::fma(tmp7, tmp7, tmp5);
     let tmp11 = tmp9 * tmp10;
     let tmp12 = tmp7 * tmp11;
     let tmp13 = tmp3 + tmp7;
     let tmp14 = 1.0 / tmp13;
-    let tmp15 = x * tmp8 + y * a;
+    let tmp15 = ::kernels::lanes::fma(y, a, x * tmp8);
     let tmp16 = 1.0 / -(tmp8 * (tmp6 - tmp7));
     let tmp17 = tmp7 * tmp16;
     let tmp18 = x * tmp17;
-    let tmp19 = tmp10 * (tmp8 * tmp9 + tmp7 * (M - 2.0 * (tmp8 * tmp12)));
+    let tmp19 = tmp10
+        * ::kernels::lanes::fma(
+            tmp7,
+            ::kernels::lanes::fma(-2.0, tmp8 * tmp12, M),
+            tmp8 * tmp9,
+        );
     let tmp20 = tmp18 * tmp19;
     let tmp21 = tmp15 * tmp20;
-    let tmp22 = y * tmp8 - x * a;
+    let tmp22 = ::kernels::lanes::fma(-x, a, y * tmp8);
     let tmp23 = tmp19 * (y * tmp17);
     let tmp24 = tmp22 * tmp23;
     let tmp25 = z * tmp13;
     let tmp26 = tmp8 * tmp25;
     let tmp27 = tmp10
-        * (tmp7 * (tmp11 * (z * tmp3 + tmp17 * tmp26) - 0.5 * (tmp25 * (M * tmp16)))
-            - 0.5 * (tmp26 * (tmp9 * tmp16)));
+        * ::kernels::lanes::fma(
+            -0.5,
+            tmp26 * (tmp9 * tmp16),
+            tmp7
+                * ::kernels::lanes::fma(
+                    -0.5,
+                    tmp25 * (M * tmp16),
+                    tmp11 * ::kernels::lanes::fma(tmp17, tmp26, z * tmp3),
+                ),
+        );
     let tmp28 = 1.0 / tmp8;
     let tmp29 = z * tmp28;
-    let tmp30 = 0.5 * (tmp14 * (tmp21 + tmp24)) - tmp27 * tmp29;
+    let tmp30 = ::kernels::lanes::fma(-tmp27, tmp29, 0.5 * (tmp14 * (tmp21 + tmp24)));
     let tmp31 = tmp14 * tmp27;
     let tmp32 = tmp20 * tmp29;
     let tmp33 = tmp14 * tmp25;
@@ -279,7 +396,11 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp37 = tmp26 * tmp36;
     let tmp38 = tmp12 * tmp16;
     let tmp39 = 2.0 * (tmp15 * tmp31);
-    let tmp40 = tmp32 - (0.5 * (x * tmp34) - tmp37) * tmp38 + tmp39;
+    let tmp40 = ::kernels::lanes::fma(
+        -::kernels::lanes::fma(0.5, x * tmp34, -tmp37),
+        tmp38,
+        tmp32,
+    ) + tmp39;
     let tmp41 = 0.5 * (y * tmp18);
     let tmp42 = a - tmp41;
     let tmp43 = a + tmp41;
@@ -291,40 +412,93 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp49 = tmp20 * tmp22;
     let tmp50 = tmp15 * tmp23;
     let tmp51 = 0.5
-        * (tmp14 * (tmp49 - tmp12 * (tmp42 + (tmp43 + tmp46 * tmp48)) - tmp50));
+        * (tmp14
+            * (::kernels::lanes::fma(
+                -tmp12,
+                tmp42 + ::kernels::lanes::fma(tmp46, tmp48, tmp43),
+                tmp49,
+            ) - tmp50));
     let tmp52 = tmp14 * tmp51;
-    let tmp53 = tmp22 * tmp52 + 0.5 * (tmp29 * tmp40 - tmp20);
+    let tmp53 = ::kernels::lanes::fma(
+        0.5,
+        ::kernels::lanes::fma(tmp29, tmp40, -tmp20),
+        tmp22 * tmp52,
+    );
     let tmp54 = 0.5 * tmp20;
-    let tmp55 = tmp12 * tmp53 - tmp54;
+    let tmp55 = ::kernels::lanes::fma(tmp12, tmp53, -tmp54);
     let tmp56 = tmp23 * tmp29;
     let tmp57 = tmp22 * tmp35;
     let tmp58 = tmp26 * tmp57;
     let tmp59 = 2.0 * (tmp22 * tmp31);
-    let tmp60 = tmp56 - tmp38 * (0.5 * (y * tmp34) - tmp58) + tmp59;
-    let tmp61 = 0.5 * (tmp29 * tmp60 - tmp23) - tmp15 * tmp52;
+    let tmp60 = ::kernels::lanes::fma(
+        -tmp38,
+        ::kernels::lanes::fma(0.5, y * tmp34, -tmp58),
+        tmp56,
+    ) + tmp59;
+    let tmp61 = ::kernels::lanes::fma(
+        -tmp15,
+        tmp52,
+        0.5 * ::kernels::lanes::fma(tmp29, tmp60, -tmp23),
+    );
     let tmp62 = 0.5 * tmp23;
-    let tmp63 = tmp12 * tmp61 - tmp62;
-    let tmp64 = tmp27 - 0.5 * (tmp14 * (tmp15 * tmp40 + tmp22 * tmp60));
-    let tmp65 = tmp27 + tmp12 * tmp64;
+    let tmp63 = ::kernels::lanes::fma(tmp12, tmp61, -tmp62);
+    let tmp64 = ::kernels::lanes::fma(
+        -0.5,
+        tmp14 * ::kernels::lanes::fma(tmp22, tmp60, tmp15 * tmp40),
+        tmp27,
+    );
+    let tmp65 = ::kernels::lanes::fma(tmp12, tmp64, tmp27);
     let tmp66 = tmp25 * tmp38;
-    let tmp67 = tmp36 * (tmp15 * tmp27 - (x * 0.5 - tmp15 * tmp47) * tmp66);
-    let tmp68 = tmp8 + 0.5 * (tmp0 * tmp17);
+    let tmp67 = tmp36
+        * ::kernels::lanes::fma(
+            -::kernels::lanes::fma(-tmp15, tmp47, x * 0.5),
+            tmp66,
+            tmp15 * tmp27,
+        );
+    let tmp68 = ::kernels::lanes::fma(0.5, tmp0 * tmp17, tmp8);
     let tmp69 = x * tmp15;
-    let tmp70 = tmp16 * (0.5 + tmp7 * tmp14);
+    let tmp70 = tmp16 * ::kernels::lanes::fma(tmp7, tmp14, 0.5);
     let tmp71 = tmp15 * tmp28;
     let tmp72 = z * tmp14;
-    let tmp73 = tmp67
-        + (tmp12 * (tmp28 * tmp68 - tmp69 * tmp70) + tmp20 * tmp71) * tmp72;
-    let tmp74 = tmp12 * (tmp68 - tmp48 * tmp69);
+    let tmp73 = ::kernels::lanes::fma(
+        ::kernels::lanes::fma(
+            tmp20,
+            tmp71,
+            tmp12 * ::kernels::lanes::fma(-tmp69, tmp70, tmp28 * tmp68),
+        ),
+        tmp72,
+        tmp67,
+    );
+    let tmp74 = tmp12 * ::kernels::lanes::fma(-tmp48, tmp69, tmp68);
     let tmp75 = tmp14 * (tmp21 + tmp74);
-    let tmp76 = tmp36 * (tmp12 * (tmp43 - tmp45 * tmp48) + 0.5 * tmp50);
+    let tmp76 = tmp36
+        * ::kernels::lanes::fma(
+            0.5,
+            tmp50,
+            tmp12 * ::kernels::lanes::fma(-tmp45, tmp48, tmp43),
+        );
     let tmp77 = tmp44 * tmp48;
     let tmp78 = tmp15 * tmp22;
-    let tmp79 = tmp76
-        - tmp35
-            * (tmp12 * (tmp22 * tmp68 - tmp15 * (tmp42 + 2.0 * tmp77)) + tmp20 * tmp78);
-    let tmp80 = tmp36 * (tmp74 + 0.5 * tmp21);
-    let tmp81 = tmp29 * tmp73 + tmp14 * (tmp15 * tmp80 - tmp22 * tmp79) - tmp75;
+    let tmp79 = ::kernels::lanes::fma(
+        -tmp35,
+        ::kernels::lanes::fma(
+            tmp20,
+            tmp78,
+            tmp12
+                * ::kernels::lanes::fma(
+                    -tmp15,
+                    ::kernels::lanes::fma(2.0, tmp77, tmp42),
+                    tmp22 * tmp68,
+                ),
+        ),
+        tmp76,
+    );
+    let tmp80 = tmp36 * ::kernels::lanes::fma(0.5, tmp21, tmp74);
+    let tmp81 = ::kernels::lanes::fma(
+        tmp14,
+        ::kernels::lanes::fma(-tmp22, tmp79, tmp15 * tmp80),
+        tmp29 * tmp73,
+    ) - tmp75;
     let tmp82 = tmp44 + tmp45;
     let tmp83 = tmp43 - tmp42;
     let tmp84 = tmp49 + tmp50;
@@ -334,128 +508,240 @@ pub fn christoffel(x: &[f64; 4], params: &KerrNewmanParams) -> [[[f64; 4]; 4]; 4
     let tmp88 = tmp86 + tmp87;
     let tmp89 = tmp22 * tmp47;
     let tmp90 = 2.0 * (tmp25 * tmp89);
-    let tmp91 = tmp15 * (y * tmp88 - tmp90);
+    let tmp91 = tmp15 * ::kernels::lanes::fma(y, tmp88, -tmp90);
     let tmp92 = tmp44 * tmp88;
     let tmp93 = tmp14
-        * (tmp85 + 0.5 * (tmp29 * tmp84)
-            + 0.5
-                * (tmp12
-                    * (tmp29 * tmp83
-                        - tmp16 * (tmp14 * (tmp91 + tmp92) + 0.5 * (z * tmp82)))));
-    let tmp94 = tmp57 * (tmp12 * (tmp42 + tmp77) - 0.5 * tmp49);
-    let tmp95 = 0.5 * (tmp14 * (tmp12 * (tmp83 - tmp48 * tmp82) + tmp84));
-    let tmp96 = tmp95 - tmp29 * tmp93 - tmp14 * (tmp15 * tmp76 - tmp22 * tmp94);
-    let tmp97 = -(tmp95 + tmp12 * tmp96);
+        * ::kernels::lanes::fma(
+            0.5,
+            tmp12
+                * ::kernels::lanes::fma(
+                    -tmp16,
+                    ::kernels::lanes::fma(0.5, z * tmp82, tmp14 * (tmp91 + tmp92)),
+                    tmp29 * tmp83,
+                ),
+            ::kernels::lanes::fma(0.5, tmp29 * tmp84, tmp85),
+        );
+    let tmp94 = tmp57 * ::kernels::lanes::fma(-0.5, tmp49, tmp12 * (tmp42 + tmp77));
+    let tmp95 = 0.5
+        * (tmp14
+            * ::kernels::lanes::fma(
+                tmp12,
+                ::kernels::lanes::fma(-tmp48, tmp82, tmp83),
+                tmp84,
+            ));
+    let tmp96 = ::kernels::lanes::fma(
+        -tmp14,
+        ::kernels::lanes::fma(-tmp22, tmp94, tmp15 * tmp76),
+        ::kernels::lanes::fma(-tmp29, tmp93, tmp95),
+    );
+    let tmp97 = -::kernels::lanes::fma(tmp12, tmp96, tmp95);
     let tmp98 = z - tmp33;
     let tmp99 = tmp2 * tmp28;
-    let tmp100 = 0.5 * ((x * tmp38 - tmp20 * tmp28) * tmp99);
+    let tmp100 = 0.5 * (::kernels::lanes::fma(-tmp20, tmp28, x * tmp38) * tmp99);
     let tmp101 = tmp29 * (tmp49 - tmp50);
     let tmp102 = tmp29 * (tmp42 + tmp43);
     let tmp103 = tmp87 - tmp86;
     let tmp104 = 0.5 * (z * tmp46);
     let tmp105 = tmp14
-        * (0.5
-            * (tmp101
-                + tmp12 * (tmp16 * (tmp14 * (tmp91 + tmp44 * tmp103) - tmp104) - tmp102))
-            - tmp85);
-    let tmp106 = 0.5 * (tmp39 - (tmp32 - tmp38 * (tmp37 + 0.5 * (x * tmp98))));
-    let tmp107 = tmp14 * (tmp22 * tmp105 - tmp15 * tmp67) - tmp29 * tmp100 + tmp106;
-    let tmp108 = tmp106 + tmp12 * tmp107;
-    let tmp109 = tmp57 * (tmp22 * tmp27 - tmp66 * (y * 0.5 - tmp89));
-    let tmp110 = tmp8 + 0.5 * (tmp1 * tmp17);
+        * ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(
+                tmp12,
+                ::kernels::lanes::fma(
+                    tmp16,
+                    ::kernels::lanes::fma(
+                        tmp14,
+                        ::kernels::lanes::fma(tmp44, tmp103, tmp91),
+                        -tmp104,
+                    ),
+                    -tmp102,
+                ),
+                tmp101,
+            ),
+            -tmp85,
+        );
+    let tmp106 = 0.5
+        * (tmp39
+            - ::kernels::lanes::fma(
+                -tmp38,
+                ::kernels::lanes::fma(0.5, x * tmp98, tmp37),
+                tmp32,
+            ));
+    let tmp107 = ::kernels::lanes::fma(
+        -tmp29,
+        tmp100,
+        tmp14 * ::kernels::lanes::fma(-tmp15, tmp67, tmp22 * tmp105),
+    ) + tmp106;
+    let tmp108 = ::kernels::lanes::fma(tmp12, tmp107, tmp106);
+    let tmp109 = tmp57
+        * ::kernels::lanes::fma(
+            -tmp66,
+            ::kernels::lanes::fma(y, 0.5, -tmp89),
+            tmp22 * tmp27,
+        );
+    let tmp110 = ::kernels::lanes::fma(0.5, tmp1 * tmp17, tmp8);
     let tmp111 = y * tmp22;
     let tmp112 = tmp22 * tmp28;
-    let tmp113 = tmp109
-        + tmp72 * (tmp12 * (tmp28 * tmp110 - tmp70 * tmp111) + tmp23 * tmp112);
+    let tmp113 = ::kernels::lanes::fma(
+        tmp72,
+        ::kernels::lanes::fma(
+            tmp23,
+            tmp112,
+            tmp12 * ::kernels::lanes::fma(-tmp70, tmp111, tmp28 * tmp110),
+        ),
+        tmp109,
+    );
     let tmp114 = tmp48 * tmp111;
     let tmp115 = tmp12 * (tmp110 - tmp114);
     let tmp116 = tmp14 * (tmp24 + tmp115);
-    let tmp117 = tmp94
-        + tmp35
-            * (tmp12 * (tmp22 * tmp43 + tmp15 * (tmp110 - 2.0 * tmp114))
-                + tmp23 * tmp78);
-    let tmp118 = tmp57 * (tmp115 + 0.5 * tmp24);
-    let tmp119 = tmp29 * tmp113 + tmp14 * (tmp15 * tmp117 + tmp22 * tmp118) - tmp116;
-    let tmp120 = 0.5 * (tmp99 * (y * tmp38 - tmp23 * tmp28));
+    let tmp117 = ::kernels::lanes::fma(
+        tmp35,
+        ::kernels::lanes::fma(
+            tmp23,
+            tmp78,
+            tmp12
+                * ::kernels::lanes::fma(
+                    tmp15,
+                    ::kernels::lanes::fma(-2.0, tmp114, tmp110),
+                    tmp22 * tmp43,
+                ),
+        ),
+        tmp94,
+    );
+    let tmp118 = tmp57 * ::kernels::lanes::fma(0.5, tmp24, tmp115);
+    let tmp119 = ::kernels::lanes::fma(
+        tmp14,
+        ::kernels::lanes::fma(tmp22, tmp118, tmp15 * tmp117),
+        tmp29 * tmp113,
+    ) - tmp116;
+    let tmp120 = 0.5 * (tmp99 * ::kernels::lanes::fma(-tmp23, tmp28, y * tmp38));
     let tmp121 = tmp14
-        * (tmp85 + 0.5 * tmp101
-            - 0.5
-                * (tmp12
-                    * (tmp102
-                        + tmp16
-                            * (tmp104
-                                + tmp14 * (tmp92 - tmp15 * (tmp90 - y * tmp103))))));
-    let tmp122 = 0.5 * (tmp59 - (tmp56 - tmp38 * (tmp58 + 0.5 * (y * tmp98))));
-    let tmp123 = tmp29 * tmp120 + tmp14 * (tmp15 * tmp121 + tmp22 * tmp109) - tmp122;
-    let tmp124 = -(tmp12 * tmp123 - tmp122);
+        * ::kernels::lanes::fma(
+            -0.5,
+            tmp12
+                * ::kernels::lanes::fma(
+                    tmp16,
+                    ::kernels::lanes::fma(
+                        tmp14,
+                        ::kernels::lanes::fma(
+                            -tmp15,
+                            ::kernels::lanes::fma(-y, tmp103, tmp90),
+                            tmp92,
+                        ),
+                        tmp104,
+                    ),
+                    tmp102,
+                ),
+            ::kernels::lanes::fma(0.5, tmp101, tmp85),
+        );
+    let tmp122 = 0.5
+        * (tmp59
+            - ::kernels::lanes::fma(
+                -tmp38,
+                ::kernels::lanes::fma(0.5, y * tmp98, tmp58),
+                tmp56,
+            ));
+    let tmp123 = ::kernels::lanes::fma(
+        tmp14,
+        ::kernels::lanes::fma(tmp22, tmp109, tmp15 * tmp121),
+        tmp29 * tmp120,
+    ) - tmp122;
+    let tmp124 = -::kernels::lanes::fma(tmp12, tmp123, -tmp122);
     let tmp125 = tmp28 * tmp66;
-    let tmp126 = tmp28 * (tmp12 - 2.0 * (z * (tmp27 + 0.25 * tmp125)));
+    let tmp126 = tmp28
+        * ::kernels::lanes::fma(
+            -2.0,
+            z * ::kernels::lanes::fma(0.25, tmp125, tmp27),
+            tmp12,
+        );
     let tmp127 = tmp28 * tmp28;
-    let tmp128 = tmp127 + 2.0 * tmp14;
-    let tmp129 = tmp100
-        + tmp14
-            * (tmp12 * tmp71
-                - 2.0
-                    * (z
-                        * (tmp27 * tmp71
-                            - 0.25 * (tmp66 * (x * tmp28 - tmp15 * tmp128)))));
-    let tmp130 = tmp120
-        + tmp14
-            * (tmp12 * tmp112
-                - 2.0
-                    * (z
-                        * (tmp27 * tmp112
-                            - 0.25 * (tmp66 * (y * tmp28 - tmp22 * tmp128)))));
-    let tmp131 = (tmp12 - z * (tmp27 + 0.5 * tmp125)) * (z * tmp127);
-    let tmp132 = tmp126 - tmp29 * tmp131 - tmp14 * (tmp15 * tmp129 + tmp22 * tmp130);
+    let tmp128 = ::kernels::lanes::fma(2.0, tmp14, tmp127);
+    let tmp129 = ::kernels::lanes::fma(
+        tmp14,
+        ::kernels::lanes::fma(
+            -2.0,
+            z
+                * ::kernels::lanes::fma(
+                    -0.25,
+                    tmp66 * ::kernels::lanes::fma(-tmp15, tmp128, x * tmp28),
+                    tmp27 * tmp71,
+                ),
+            tmp12 * tmp71,
+        ),
+        tmp100,
+    );
+    let tmp130 = ::kernels::lanes::fma(
+        tmp14,
+        ::kernels::lanes::fma(
+            -2.0,
+            z
+                * ::kernels::lanes::fma(
+                    -0.25,
+                    tmp66 * ::kernels::lanes::fma(-tmp22, tmp128, y * tmp28),
+                    tmp27 * tmp112,
+                ),
+            tmp12 * tmp112,
+        ),
+        tmp120,
+    );
+    let tmp131 = ::kernels::lanes::fma(
+        -z,
+        ::kernels::lanes::fma(0.5, tmp125, tmp27),
+        tmp12,
+    ) * (z * tmp127);
+    let tmp132 = ::kernels::lanes::fma(
+        -tmp14,
+        ::kernels::lanes::fma(tmp22, tmp130, tmp15 * tmp129),
+        ::kernels::lanes::fma(-tmp29, tmp131, tmp126),
+    );
     let tmp133 = tmp12 * tmp14;
     let tmp134 = tmp15 * tmp133;
     let tmp135 = -(tmp53 * tmp134);
-    let tmp136 = -(tmp51 + tmp61 * tmp134);
+    let tmp136 = -::kernels::lanes::fma(tmp61, tmp134, tmp51);
     let tmp137 = 0.5 * tmp40;
-    let tmp138 = -(tmp64 * tmp134 + tmp137);
-    let tmp139 = tmp76 + tmp96 * tmp134;
-    let tmp140 = -(tmp67 + tmp107 * tmp134);
-    let tmp141 = -(tmp121 - tmp123 * tmp134);
+    let tmp138 = -::kernels::lanes::fma(tmp64, tmp134, tmp137);
+    let tmp139 = ::kernels::lanes::fma(tmp96, tmp134, tmp76);
+    let tmp140 = -::kernels::lanes::fma(tmp107, tmp134, tmp67);
+    let tmp141 = -::kernels::lanes::fma(-tmp123, tmp134, tmp121);
     let tmp142 = tmp22 * tmp133;
-    let tmp143 = -(tmp53 * tmp142 - tmp51);
+    let tmp143 = -::kernels::lanes::fma(tmp53, tmp142, -tmp51);
     let tmp144 = -(tmp61 * tmp142);
     let tmp145 = 0.5 * tmp60;
-    let tmp146 = -(tmp64 * tmp142 + tmp145);
-    let tmp147 = -(tmp94 - tmp96 * tmp142);
-    let tmp148 = -(tmp107 * tmp142 - tmp105);
-    let tmp149 = -(tmp109 - tmp123 * tmp142);
+    let tmp146 = -::kernels::lanes::fma(tmp64, tmp142, tmp145);
+    let tmp147 = -::kernels::lanes::fma(-tmp96, tmp142, tmp94);
+    let tmp148 = -::kernels::lanes::fma(tmp107, tmp142, -tmp105);
+    let tmp149 = -::kernels::lanes::fma(-tmp123, tmp142, tmp109);
     let tmp150 = tmp12 * tmp29;
-    let tmp151 = tmp137 - tmp53 * tmp150;
-    let tmp152 = tmp145 - tmp61 * tmp150;
+    let tmp151 = ::kernels::lanes::fma(-tmp53, tmp150, tmp137);
+    let tmp152 = ::kernels::lanes::fma(-tmp61, tmp150, tmp145);
     let tmp153 = -(tmp64 * tmp150);
-    let tmp154 = tmp93 + tmp96 * tmp150;
-    let tmp155 = -(tmp100 + tmp107 * tmp150);
-    let tmp156 = -(tmp120 - tmp123 * tmp150);
+    let tmp154 = ::kernels::lanes::fma(tmp96, tmp150, tmp93);
+    let tmp155 = -::kernels::lanes::fma(tmp107, tmp150, tmp100);
+    let tmp156 = -::kernels::lanes::fma(-tmp123, tmp150, tmp120);
     [
         [
             [-(tmp12 * tmp30), tmp55, tmp63, tmp65],
-            [tmp55, tmp12 * tmp81 - tmp75, tmp97, tmp108],
-            [tmp63, tmp97, tmp12 * tmp119 - tmp116, tmp124],
-            [tmp65, tmp108, tmp124, -(tmp126 + tmp12 * tmp132)],
+            [tmp55, ::kernels::lanes::fma(tmp12, tmp81, -tmp75), tmp97, tmp108],
+            [tmp63, tmp97, ::kernels::lanes::fma(tmp12, tmp119, -tmp116), tmp124],
+            [tmp65, tmp108, tmp124, -::kernels::lanes::fma(tmp12, tmp132, tmp126)],
         ],
         [
-            [-(tmp54 - tmp30 * tmp134), tmp135, tmp136, tmp138],
-            [tmp135, -(tmp81 * tmp134 - tmp80), tmp139, tmp140],
-            [tmp136, tmp139, tmp117 - tmp119 * tmp134, tmp141],
-            [tmp138, tmp140, tmp141, tmp129 + tmp132 * tmp134],
+            [-::kernels::lanes::fma(-tmp30, tmp134, tmp54), tmp135, tmp136, tmp138],
+            [tmp135, -::kernels::lanes::fma(tmp81, tmp134, -tmp80), tmp139, tmp140],
+            [tmp136, tmp139, ::kernels::lanes::fma(-tmp119, tmp134, tmp117), tmp141],
+            [tmp138, tmp140, tmp141, ::kernels::lanes::fma(tmp132, tmp134, tmp129)],
         ],
         [
-            [-(tmp62 - tmp30 * tmp142), tmp143, tmp144, tmp146],
-            [tmp143, -(tmp79 + tmp81 * tmp142), tmp147, tmp148],
-            [tmp144, tmp147, -(tmp119 * tmp142 - tmp118), tmp149],
-            [tmp146, tmp148, tmp149, tmp130 + tmp132 * tmp142],
+            [-::kernels::lanes::fma(-tmp30, tmp142, tmp62), tmp143, tmp144, tmp146],
+            [tmp143, -::kernels::lanes::fma(tmp81, tmp142, tmp79), tmp147, tmp148],
+            [tmp144, tmp147, -::kernels::lanes::fma(tmp119, tmp142, -tmp118), tmp149],
+            [tmp146, tmp148, tmp149, ::kernels::lanes::fma(tmp132, tmp142, tmp130)],
         ],
         [
-            [tmp27 + tmp30 * tmp150, tmp151, tmp152, tmp153],
-            [tmp151, tmp73 - tmp81 * tmp150, tmp154, tmp155],
-            [tmp152, tmp154, tmp113 - tmp119 * tmp150, tmp156],
-            [tmp153, tmp155, tmp156, tmp131 + tmp132 * tmp150],
+            [::kernels::lanes::fma(tmp30, tmp150, tmp27), tmp151, tmp152, tmp153],
+            [tmp151, ::kernels::lanes::fma(-tmp81, tmp150, tmp73), tmp154, tmp155],
+            [tmp152, tmp154, ::kernels::lanes::fma(-tmp119, tmp150, tmp113), tmp156],
+            [tmp153, tmp155, tmp156, ::kernels::lanes::fma(tmp132, tmp150, tmp131)],
         ],
     ]
 }
@@ -477,22 +763,27 @@ pub fn geodesic_acceleration(
     let tmp4 = tmp3 + (tmp1 + tmp2) - tmp0;
     let tmp5 = tmp0 * tmp3;
     let tmp6 = tmp4 * 0.5;
-    let tmp7 = (tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6;
+    let tmp7 = ::kernels::lanes::fma(tmp4 * tmp4, 0.25, tmp5).sqrt() + tmp6;
     let tmp8 = tmp0 + tmp7;
     let tmp9 = 1.0 / tmp8;
     let tmp10 = tmp7.sqrt();
-    let tmp11 = tmp10 * M * 2.0 - Q * Q;
-    let tmp12 = 1.0 / (tmp5 + tmp7 * tmp7);
+    let tmp11 = ::kernels::lanes::fma(-Q, Q, tmp10 * M * 2.0);
+    let tmp12 = 1.0 / ::kernels::lanes::fma(tmp7, tmp7, tmp5);
     let tmp13 = tmp7 * tmp12;
     let tmp14 = tmp11 * tmp13;
     let tmp15 = 1.0 / -(tmp10 * (tmp6 - tmp7));
-    let tmp16 = tmp14 * (tmp10 + 0.5 * (tmp15 * (tmp1 * tmp7)));
-    let tmp17 = x * tmp10 + a * y;
+    let tmp16 = tmp14 * ::kernels::lanes::fma(0.5, tmp15 * (tmp1 * tmp7), tmp10);
+    let tmp17 = ::kernels::lanes::fma(a, y, x * tmp10);
     let tmp18 = x * tmp15;
     let tmp19 = tmp10 * tmp11;
     let tmp20 = tmp7 * tmp10;
     let tmp21 = tmp11 * tmp12;
-    let tmp22 = tmp13 * (tmp19 + tmp7 * (M - 2.0 * (tmp20 * tmp21)));
+    let tmp22 = tmp13
+        * ::kernels::lanes::fma(
+            tmp7,
+            ::kernels::lanes::fma(-2.0, tmp20 * tmp21, M),
+            tmp19,
+        );
     let tmp23 = tmp18 * tmp22;
     let tmp24 = tmp14 * tmp15;
     let tmp25 = x * tmp24;
@@ -504,9 +795,9 @@ pub fn geodesic_acceleration(
     let tmp31 = tmp22 * tmp30;
     let tmp32 = y * tmp24;
     let tmp33 = tmp26 * tmp32;
-    let tmp34 = tmp9 * (tmp29 + tmp17 * (tmp31 - tmp33));
+    let tmp34 = tmp9 * ::kernels::lanes::fma(tmp17, tmp31 - tmp33, tmp29);
     let tmp35 = a - tmp28;
-    let tmp36 = y * tmp10 - a * x;
+    let tmp36 = ::kernels::lanes::fma(-a, x, y * tmp10);
     let tmp37 = tmp9 * tmp36;
     let tmp38 = tmp20 * tmp37;
     let tmp39 = tmp18 * tmp38;
@@ -520,47 +811,99 @@ pub fn geodesic_acceleration(
     let tmp47 = x * tmp46;
     let tmp48 = tmp15 * tmp45;
     let tmp49 = tmp12
-        * (tmp7 * (tmp21 * (tmp0 * z + tmp20 * tmp48) - 0.5 * (M * tmp48))
-            - 0.5 * (tmp19 * tmp48));
+        * ::kernels::lanes::fma(
+            -0.5,
+            tmp19 * tmp48,
+            tmp7
+                * ::kernels::lanes::fma(
+                    -0.5,
+                    M * tmp48,
+                    tmp21 * ::kernels::lanes::fma(tmp20, tmp48, tmp0 * z),
+                ),
+        );
     let tmp50 = tmp46 * (tmp9 * tmp10);
     let tmp51 = 0.5 * tmp47;
-    let tmp52 = tmp9 * (tmp51 - tmp17 * (tmp50 + 2.0 * tmp49));
-    let tmp53 = 2.0 * (z * (0.25 * tmp25 - 0.5 * tmp44));
+    let tmp52 = tmp9
+        * ::kernels::lanes::fma(-tmp17, ::kernels::lanes::fma(2.0, tmp49, tmp50), tmp51);
+    let tmp53 = 2.0 * (z * ::kernels::lanes::fma(-0.5, tmp44, 0.25 * tmp25));
     let tmp54 = tmp31 * tmp43;
-    let tmp55 = z * (0.25 * tmp32 - 0.5 * tmp54);
+    let tmp55 = z * ::kernels::lanes::fma(-0.5, tmp54, 0.25 * tmp32);
     let tmp56 = tmp36 * tmp49;
     let tmp57 = tmp10 * tmp37;
-    let tmp58 = tmp46 * (y * 0.5 - tmp57);
-    let tmp59 = tmp9 * (tmp56 - 0.5 * tmp58);
+    let tmp58 = tmp46 * ::kernels::lanes::fma(y, 0.5, -tmp57);
+    let tmp59 = tmp9 * ::kernels::lanes::fma(-0.5, tmp58, tmp56);
     let tmp60 = tmp31 * tmp36;
-    let tmp61 = tmp10 + 0.5 * (tmp15 * (tmp2 * tmp7));
+    let tmp61 = ::kernels::lanes::fma(0.5, tmp15 * (tmp2 * tmp7), tmp10);
     let tmp62 = tmp30 * tmp38;
     let tmp63 = tmp14 * (tmp61 - tmp62);
     let tmp64 = tmp43 * tmp46;
     let tmp65 = k3 * tmp43;
-    let tmp66 = k3
-        * ((tmp14 - 2.0 * (z * (tmp49 + 0.25 * tmp64))) * tmp65 - 2.0 * (tmp49 * k0))
-        + (k1
-            * (tmp23 * k0
-                + (k3 * (tmp52 - tmp53)
-                    + ((tmp16 + tmp17 * (tmp23 - tmp27)) * (k1 * tmp9)
-                        + k2 * (tmp34 - tmp42))))
-            + k2
-                * (tmp31 * k0 + (tmp60 + tmp63) * (tmp9 * k2)
-                    - 2.0 * (k3 * (tmp55 + tmp59))));
-    let tmp67 = 0.5 + tmp7 * tmp9;
+    let tmp66 = ::kernels::lanes::fma(
+        k3,
+        ::kernels::lanes::fma(
+            -2.0,
+            tmp49 * k0,
+            ::kernels::lanes::fma(
+                -2.0,
+                z * ::kernels::lanes::fma(0.25, tmp64, tmp49),
+                tmp14,
+            ) * tmp65,
+        ),
+        ::kernels::lanes::fma(
+            k2,
+            ::kernels::lanes::fma(
+                -2.0,
+                k3 * (tmp55 + tmp59),
+                ::kernels::lanes::fma(tmp60 + tmp63, tmp9 * k2, tmp31 * k0),
+            ),
+            k1
+                * ::kernels::lanes::fma(
+                    tmp23,
+                    k0,
+                    ::kernels::lanes::fma(
+                        k3,
+                        tmp52 - tmp53,
+                        ::kernels::lanes::fma(
+                            k2,
+                            tmp34 - tmp42,
+                            ::kernels::lanes::fma(tmp17, tmp23 - tmp27, tmp16)
+                                * (k1 * tmp9),
+                        ),
+                    ),
+                ),
+        ),
+    );
+    let tmp67 = ::kernels::lanes::fma(tmp7, tmp9, 0.5);
     let tmp68 = tmp36 * tmp67;
     let tmp69 = tmp36 * tmp43;
     let tmp70 = z * tmp9;
-    let tmp71 = (tmp23 * tmp69 - tmp14 * (tmp35 * tmp43 + tmp18 * tmp68)) * tmp70;
-    let tmp72 = tmp70 * (tmp29 * tmp43 + tmp17 * (tmp54 - tmp32 * tmp67));
+    let tmp71 = ::kernels::lanes::fma(
+        -tmp14,
+        ::kernels::lanes::fma(tmp18, tmp68, tmp35 * tmp43),
+        tmp23 * tmp69,
+    ) * tmp70;
+    let tmp72 = tmp70
+        * ::kernels::lanes::fma(
+            tmp17,
+            ::kernels::lanes::fma(-tmp32, tmp67, tmp54),
+            tmp29 * tmp43,
+        );
     let tmp73 = tmp9 * tmp9;
     let tmp74 = tmp73
-        * (0.5 * (tmp36 * tmp47) - 2.0 * (tmp17 * (tmp56 - tmp46 * (y * 0.25 - tmp57))));
+        * ::kernels::lanes::fma(
+            -2.0,
+            tmp17
+                * ::kernels::lanes::fma(
+                    -tmp46,
+                    ::kernels::lanes::fma(y, 0.25, -tmp57),
+                    tmp56,
+                ),
+            0.5 * (tmp36 * tmp47),
+        );
     let tmp75 = tmp72 - tmp74;
     let tmp76 = k0 * (tmp52 + tmp53);
     let tmp77 = tmp17 * tmp73;
-    let tmp78 = (tmp51 - tmp17 * (tmp49 + tmp50)) * tmp77;
+    let tmp78 = ::kernels::lanes::fma(-tmp17, tmp49 + tmp50, tmp51) * tmp77;
     let tmp79 = tmp3 * tmp43;
     let tmp80 = 0.5 * (tmp25 - tmp44) * tmp79;
     let tmp81 = k0 * (2.0 * (tmp59 - tmp55));
@@ -568,66 +911,181 @@ pub fn geodesic_acceleration(
     let tmp83 = (tmp56 - tmp58) * tmp82;
     let tmp84 = tmp79 * (0.5 * (tmp32 - tmp54));
     let tmp85 = k0 * k0;
-    let tmp86 = k1
-        * (k2 * (tmp71 + tmp75)
-            + k1 * (tmp70 * (tmp16 * tmp43 + tmp17 * (tmp44 - tmp25 * tmp67)) - tmp78)
-            - tmp76 - 2.0 * (k3 * tmp80))
-        + k2
-            * (tmp81
-                + k2
-                    * (tmp83
-                        + tmp70
-                            * (tmp14 * (tmp43 * tmp61 - tmp30 * tmp68) + tmp31 * tmp69))
-                - 2.0 * (k3 * tmp84))
-        + (tmp49 * tmp85 + tmp65 * tmp65 * (z * (tmp14 - z * (tmp49 + 0.5 * tmp64))));
+    let tmp86 = ::kernels::lanes::fma(
+        k2,
+        ::kernels::lanes::fma(
+            -2.0,
+            k3 * tmp84,
+            ::kernels::lanes::fma(
+                k2,
+                ::kernels::lanes::fma(
+                    tmp70,
+                    ::kernels::lanes::fma(
+                        tmp31,
+                        tmp69,
+                        tmp14 * ::kernels::lanes::fma(-tmp30, tmp68, tmp43 * tmp61),
+                    ),
+                    tmp83,
+                ),
+                tmp81,
+            ),
+        ),
+        k1
+            * ::kernels::lanes::fma(
+                -2.0,
+                k3 * tmp80,
+                ::kernels::lanes::fma(
+                    k1,
+                    ::kernels::lanes::fma(
+                        tmp70,
+                        ::kernels::lanes::fma(
+                            tmp17,
+                            ::kernels::lanes::fma(-tmp25, tmp67, tmp44),
+                            tmp16 * tmp43,
+                        ),
+                        -tmp78,
+                    ),
+                    k2 * (tmp71 + tmp75),
+                ) - tmp76,
+            ),
+    )
+        + ::kernels::lanes::fma(
+            tmp65 * tmp65,
+            z
+                * ::kernels::lanes::fma(
+                    -z,
+                    ::kernels::lanes::fma(0.5, tmp64, tmp49),
+                    tmp14,
+                ),
+            tmp49 * tmp85,
+        );
     let tmp87 = z * tmp43;
     let tmp88 = k0 * (tmp34 + tmp42);
-    let tmp89 = tmp82 * (tmp40 - 0.5 * tmp41);
-    let tmp90 = tmp77 * (tmp29 + tmp17 * (0.5 * tmp31 - tmp33));
-    let tmp91 = tmp43 * tmp43 + tmp9 * 2.0;
-    let tmp92 = k2
-        * (k2
-            * (tmp73 * (tmp29 * tmp36 + tmp17 * (tmp60 + tmp14 * (tmp61 - 2.0 * tmp62)))
-                + tmp89) + (k3 * (tmp72 + tmp74 - tmp71) + tmp88) + 2.0 * (k1 * tmp90))
-        + k3
-            * (tmp76
-                + k3
-                    * (tmp80
-                        + tmp9
-                            * (tmp43 * (tmp14 * tmp17)
-                                + z
-                                    * (0.5 * (tmp43 * tmp47)
-                                        - 2.0
-                                            * (tmp17 * (tmp43 * tmp49 + 0.25 * (tmp46 * tmp91))))))
-                + 2.0 * (k1 * tmp78))
-        + ((tmp16 + tmp17 * (0.5 * tmp23 - tmp27)) * (tmp77 * (k1 * k1))
-            - 0.5 * (tmp23 * tmp85));
-    let tmp93 = k3
-        * (k3
-            * (tmp84
-                + tmp9
-                    * (tmp14 * tmp69
-                        - 2.0
-                            * (z
-                                * (tmp49 * tmp69
-                                    - 0.25 * (tmp46 * (y * tmp43 - tmp36 * tmp91)))))) - tmp81
-            - 2.0 * (k2 * tmp83))
-        - k1
-            * (tmp88
-                - (k3 * (tmp71 - tmp75)
-                    + k1
-                        * (tmp73
-                            * (tmp16 * tmp36
-                                + tmp17 * (tmp41 - tmp14 * (tmp35 + 2.0 * tmp39))) - tmp90))
-                + 2.0 * (k2 * tmp89))
-        + ((tmp63 + 0.5 * tmp60) * (tmp82 * (k2 * k2)) - 0.5 * (tmp31 * tmp85));
+    let tmp89 = tmp82 * ::kernels::lanes::fma(-0.5, tmp41, tmp40);
+    let tmp90 = tmp77
+        * ::kernels::lanes::fma(tmp17, ::kernels::lanes::fma(0.5, tmp31, -tmp33), tmp29);
+    let tmp91 = ::kernels::lanes::fma(tmp9, 2.0, tmp43 * tmp43);
+    let tmp92 = ::kernels::lanes::fma(
+        k3,
+        ::kernels::lanes::fma(
+            2.0,
+            k1 * tmp78,
+            ::kernels::lanes::fma(
+                k3,
+                ::kernels::lanes::fma(
+                    tmp9,
+                    ::kernels::lanes::fma(
+                        z,
+                        ::kernels::lanes::fma(
+                            -2.0,
+                            tmp17
+                                * ::kernels::lanes::fma(0.25, tmp46 * tmp91, tmp43 * tmp49),
+                            0.5 * (tmp43 * tmp47),
+                        ),
+                        tmp43 * (tmp14 * tmp17),
+                    ),
+                    tmp80,
+                ),
+                tmp76,
+            ),
+        ),
+        k2
+            * ::kernels::lanes::fma(
+                2.0,
+                k1 * tmp90,
+                ::kernels::lanes::fma(
+                    k2,
+                    ::kernels::lanes::fma(
+                        tmp73,
+                        ::kernels::lanes::fma(
+                            tmp17,
+                            ::kernels::lanes::fma(
+                                tmp14,
+                                ::kernels::lanes::fma(-2.0, tmp62, tmp61),
+                                tmp60,
+                            ),
+                            tmp29 * tmp36,
+                        ),
+                        tmp89,
+                    ),
+                    ::kernels::lanes::fma(k3, tmp72 + tmp74 - tmp71, tmp88),
+                ),
+            ),
+    )
+        + ::kernels::lanes::fma(
+            -0.5,
+            tmp23 * tmp85,
+            ::kernels::lanes::fma(
+                tmp17,
+                ::kernels::lanes::fma(0.5, tmp23, -tmp27),
+                tmp16,
+            ) * (tmp77 * (k1 * k1)),
+        );
+    let tmp93 = ::kernels::lanes::fma(
+        -k1,
+        ::kernels::lanes::fma(
+            2.0,
+            k2 * tmp89,
+            tmp88
+                - ::kernels::lanes::fma(
+                    k1,
+                    ::kernels::lanes::fma(
+                        tmp73,
+                        ::kernels::lanes::fma(
+                            tmp17,
+                            ::kernels::lanes::fma(
+                                -tmp14,
+                                ::kernels::lanes::fma(2.0, tmp39, tmp35),
+                                tmp41,
+                            ),
+                            tmp16 * tmp36,
+                        ),
+                        -tmp90,
+                    ),
+                    k3 * (tmp71 - tmp75),
+                ),
+        ),
+        k3
+            * ::kernels::lanes::fma(
+                -2.0,
+                k2 * tmp83,
+                ::kernels::lanes::fma(
+                    k3,
+                    ::kernels::lanes::fma(
+                        tmp9,
+                        ::kernels::lanes::fma(
+                            -2.0,
+                            z
+                                * ::kernels::lanes::fma(
+                                    -0.25,
+                                    tmp46 * ::kernels::lanes::fma(-tmp36, tmp91, y * tmp43),
+                                    tmp49 * tmp69,
+                                ),
+                            tmp14 * tmp69,
+                        ),
+                        tmp84,
+                    ),
+                    -tmp81,
+                ),
+            ),
+    )
+        + ::kernels::lanes::fma(
+            -0.5,
+            tmp31 * tmp85,
+            ::kernels::lanes::fma(0.5, tmp60, tmp63) * (tmp82 * (k2 * k2)),
+        );
     let tmp94 = tmp14
-        * (tmp66 - (tmp86 * tmp87 + tmp9 * (tmp17 * tmp92 + tmp36 * tmp93)));
+        * (tmp66
+            - ::kernels::lanes::fma(
+                tmp9,
+                ::kernels::lanes::fma(tmp36, tmp93, tmp17 * tmp92),
+                tmp86 * tmp87,
+            ));
     [
         tmp66 + tmp94,
-        -(tmp92 + tmp94 * (tmp9 * tmp17)),
-        -(tmp93 + tmp37 * tmp94),
-        -(tmp86 + tmp87 * tmp94),
+        -::kernels::lanes::fma(tmp94, tmp9 * tmp17, tmp92),
+        -::kernels::lanes::fma(tmp37, tmp94, tmp93),
+        -::kernels::lanes::fma(tmp87, tmp94, tmp86),
     ]
 }
 /// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 124 operations (plus 15 in the prelude).
@@ -651,17 +1109,17 @@ pub fn hamiltonian_rhs(
     let tmp7 = (tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6;
     let tmp8 = tmp7.sqrt();
     let tmp9 = tmp8 * M * 2.0 - Q * Q;
-    let tmp10 = 1.0 / (tmp5 + tmp7 * tmp7);
+    let tmp10 = 1.0 / ::kernels::lanes::fma(tmp7, tmp7, tmp5);
     let tmp11 = tmp9 * tmp10;
     let tmp12 = tmp7 * tmp11;
     let tmp13 = 1.0 / tmp8;
     let tmp14 = z * p3;
     let tmp15 = tmp3 + tmp7;
     let tmp16 = 1.0 / tmp15;
-    let tmp17 = x * tmp8 + y * a;
-    let tmp18 = y * tmp8 - x * a;
-    let tmp19 = tmp17 * p1 + tmp18 * p2;
-    let tmp20 = p0 - (tmp13 * tmp14 + tmp16 * tmp19);
+    let tmp17 = ::kernels::lanes::fma(x, tmp8, y * a);
+    let tmp18 = ::kernels::lanes::fma(y, tmp8, -(x * a));
+    let tmp19 = ::kernels::lanes::fma(tmp18, p2, tmp17 * p1);
+    let tmp20 = p0 - ::kernels::lanes::fma(tmp16, tmp19, tmp13 * tmp14);
     let tmp21 = tmp12 * tmp20;
     let tmp22 = tmp16 * tmp21;
     let tmp23 = 1.0 / -(tmp8 * (tmp6 - tmp7));
@@ -671,43 +1129,80 @@ pub fn hamiltonian_rhs(
     let tmp27 = tmp19 * (tmp8 * tmp16);
     let tmp28 = tmp14 * tmp23;
     let tmp29 = tmp20 * tmp10;
-    let tmp30 = (tmp8 * tmp9 + tmp7 * (M - 2.0 * (tmp8 * tmp12))) * tmp29;
+    let tmp30 = ::kernels::lanes::fma(tmp7, M - 2.0 * (tmp8 * tmp12), tmp8 * tmp9)
+        * tmp29;
     let tmp31 = y * tmp24;
     let tmp32 = z * tmp15;
     let tmp33 = tmp8 * tmp32;
     (
         [
             -(p0 + tmp21),
-            p1 + tmp17 * tmp22,
-            p2 + tmp18 * tmp22,
-            p3 + tmp21 * (z * tmp13),
+            ::kernels::lanes::fma(tmp17, tmp22, p1),
+            ::kernels::lanes::fma(tmp18, tmp22, p2),
+            ::kernels::lanes::fma(tmp21, z * tmp13, p3),
         ],
         [
             0.0,
             -(tmp20
-                * (tmp12
-                    * (tmp16
-                        * (p1 * (tmp8 + 0.5 * (tmp0 * tmp24)) - p2 * (a - tmp26)
-                            - tmp25 * tmp27) - 0.5 * (x * tmp28))
-                    - 0.5 * (tmp25 * tmp30))),
+                * ::kernels::lanes::fma(
+                    tmp12,
+                    ::kernels::lanes::fma(
+                        tmp16,
+                        ::kernels::lanes::fma(
+                            -tmp25,
+                            tmp27,
+                            ::kernels::lanes::fma(
+                                -p2,
+                                a - tmp26,
+                                p1 * (tmp8 + 0.5 * (tmp0 * tmp24)),
+                            ),
+                        ),
+                        -(0.5 * (x * tmp28)),
+                    ),
+                    -(0.5 * (tmp25 * tmp30)),
+                )),
             -(tmp20
-                * (tmp12
-                    * (tmp16
-                        * (p1 * (a + tmp26) + p2 * (tmp8 + 0.5 * (tmp1 * tmp24))
-                            - tmp27 * tmp31) - 0.5 * (y * tmp28))
-                    - 0.5 * (tmp30 * tmp31))),
+                * ::kernels::lanes::fma(
+                    tmp12,
+                    ::kernels::lanes::fma(
+                        tmp16,
+                        ::kernels::lanes::fma(
+                            -tmp27,
+                            tmp31,
+                            ::kernels::lanes::fma(
+                                p2,
+                                tmp8 + 0.5 * (tmp1 * tmp24),
+                                p1 * (a + tmp26),
+                            ),
+                        ),
+                        -(0.5 * (y * tmp28)),
+                    ),
+                    -(0.5 * (tmp30 * tmp31)),
+                )),
             -(tmp20
-                * (tmp12
-                    * (tmp13 * p3
-                        - 0.5
-                            * ((tmp14 * (tmp13 * tmp13)
-                                - tmp16 * (x * p1 + y * p2 - 2.0 * tmp27))
-                                * (tmp23 * tmp32)))
-                    + tmp29
-                        * (tmp7
-                            * (tmp11 * (z * tmp3 + tmp24 * tmp33)
-                                - 0.5 * (tmp32 * (M * tmp23)))
-                            - 0.5 * (tmp33 * (tmp9 * tmp23))))),
+                * ::kernels::lanes::fma(
+                    tmp29,
+                    ::kernels::lanes::fma(
+                        tmp7,
+                        ::kernels::lanes::fma(
+                            tmp11,
+                            ::kernels::lanes::fma(tmp24, tmp33, z * tmp3),
+                            -(0.5 * (tmp32 * (M * tmp23))),
+                        ),
+                        -(0.5 * (tmp33 * (tmp9 * tmp23))),
+                    ),
+                    tmp12
+                        * ::kernels::lanes::fma(
+                            tmp13,
+                            p3,
+                            -(0.5
+                                * (::kernels::lanes::fma(
+                                    -tmp16,
+                                    ::kernels::lanes::fma(y, p2, x * p1) - 2.0 * tmp27,
+                                    tmp14 * (tmp13 * tmp13),
+                                ) * (tmp23 * tmp32))),
+                        ),
+                )),
         ],
     )
 }
@@ -732,17 +1227,17 @@ pub fn hamiltonian_rhs_x4(
     let tmp7 = (tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6;
     let tmp8 = tmp7.sqrt();
     let tmp9 = tmp8 * M * 2.0 - Q * Q;
-    let tmp10 = 1.0 / (tmp5 + tmp7 * tmp7);
+    let tmp10 = 1.0 / ::kernels::lanes::fma(tmp7, tmp7, tmp5);
     let tmp11 = tmp9 * tmp10;
     let tmp12 = tmp7 * tmp11;
     let tmp13 = 1.0 / tmp8;
     let tmp14 = z * p3;
     let tmp15 = tmp3 + tmp7;
     let tmp16 = 1.0 / tmp15;
-    let tmp17 = x * tmp8 + y * a;
-    let tmp18 = y * tmp8 - x * a;
-    let tmp19 = tmp17 * p1 + tmp18 * p2;
-    let tmp20 = p0 - (tmp13 * tmp14 + tmp16 * tmp19);
+    let tmp17 = ::kernels::lanes::fma(x, tmp8, y * a);
+    let tmp18 = ::kernels::lanes::fma(y, tmp8, -(x * a));
+    let tmp19 = ::kernels::lanes::fma(tmp18, p2, tmp17 * p1);
+    let tmp20 = p0 - ::kernels::lanes::fma(tmp16, tmp19, tmp13 * tmp14);
     let tmp21 = tmp12 * tmp20;
     let tmp22 = tmp16 * tmp21;
     let tmp23 = 1.0 / -(tmp8 * (tmp6 - tmp7));
@@ -752,43 +1247,80 @@ pub fn hamiltonian_rhs_x4(
     let tmp27 = tmp19 * (tmp8 * tmp16);
     let tmp28 = tmp14 * tmp23;
     let tmp29 = tmp20 * tmp10;
-    let tmp30 = (tmp8 * tmp9 + tmp7 * (M - 2.0 * (tmp8 * tmp12))) * tmp29;
+    let tmp30 = ::kernels::lanes::fma(tmp7, M - 2.0 * (tmp8 * tmp12), tmp8 * tmp9)
+        * tmp29;
     let tmp31 = y * tmp24;
     let tmp32 = z * tmp15;
     let tmp33 = tmp8 * tmp32;
     (
         [
             -(p0 + tmp21),
-            p1 + tmp17 * tmp22,
-            p2 + tmp18 * tmp22,
-            p3 + tmp21 * (z * tmp13),
+            ::kernels::lanes::fma(tmp17, tmp22, p1),
+            ::kernels::lanes::fma(tmp18, tmp22, p2),
+            ::kernels::lanes::fma(tmp21, z * tmp13, p3),
         ],
         [
             ::kernels::lanes::F64x4::splat(0.0),
             -(tmp20
-                * (tmp12
-                    * (tmp16
-                        * (p1 * (tmp8 + 0.5 * (tmp0 * tmp24)) - p2 * (a - tmp26)
-                            - tmp25 * tmp27) - 0.5 * (x * tmp28))
-                    - 0.5 * (tmp25 * tmp30))),
+                * ::kernels::lanes::fma(
+                    tmp12,
+                    ::kernels::lanes::fma(
+                        tmp16,
+                        ::kernels::lanes::fma(
+                            -tmp25,
+                            tmp27,
+                            ::kernels::lanes::fma(
+                                -p2,
+                                a - tmp26,
+                                p1 * (tmp8 + 0.5 * (tmp0 * tmp24)),
+                            ),
+                        ),
+                        -(0.5 * (x * tmp28)),
+                    ),
+                    -(0.5 * (tmp25 * tmp30)),
+                )),
             -(tmp20
-                * (tmp12
-                    * (tmp16
-                        * (p1 * (a + tmp26) + p2 * (tmp8 + 0.5 * (tmp1 * tmp24))
-                            - tmp27 * tmp31) - 0.5 * (y * tmp28))
-                    - 0.5 * (tmp30 * tmp31))),
+                * ::kernels::lanes::fma(
+                    tmp12,
+                    ::kernels::lanes::fma(
+                        tmp16,
+                        ::kernels::lanes::fma(
+                            -tmp27,
+                            tmp31,
+                            ::kernels::lanes::fma(
+                                p2,
+                                tmp8 + 0.5 * (tmp1 * tmp24),
+                                p1 * (a + tmp26),
+                            ),
+                        ),
+                        -(0.5 * (y * tmp28)),
+                    ),
+                    -(0.5 * (tmp30 * tmp31)),
+                )),
             -(tmp20
-                * (tmp12
-                    * (tmp13 * p3
-                        - 0.5
-                            * ((tmp14 * (tmp13 * tmp13)
-                                - tmp16 * (x * p1 + y * p2 - 2.0 * tmp27))
-                                * (tmp23 * tmp32)))
-                    + tmp29
-                        * (tmp7
-                            * (tmp11 * (z * tmp3 + tmp24 * tmp33)
-                                - 0.5 * (tmp32 * (M * tmp23)))
-                            - 0.5 * (tmp33 * (tmp9 * tmp23))))),
+                * ::kernels::lanes::fma(
+                    tmp29,
+                    ::kernels::lanes::fma(
+                        tmp7,
+                        ::kernels::lanes::fma(
+                            tmp11,
+                            ::kernels::lanes::fma(tmp24, tmp33, z * tmp3),
+                            -(0.5 * (tmp32 * (M * tmp23))),
+                        ),
+                        -(0.5 * (tmp33 * (tmp9 * tmp23))),
+                    ),
+                    tmp12
+                        * ::kernels::lanes::fma(
+                            tmp13,
+                            p3,
+                            -(0.5
+                                * (::kernels::lanes::fma(
+                                    -tmp16,
+                                    ::kernels::lanes::fma(y, p2, x * p1) - 2.0 * tmp27,
+                                    tmp14 * (tmp13 * tmp13),
+                                ) * (tmp23 * tmp32))),
+                        ),
+                )),
         ],
     )
 }
@@ -805,11 +1337,11 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
-    let tmp7 = (tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6;
+    let tmp7 = ::kernels::lanes::fma(tmp4 * tmp4, 0.25, tmp5).sqrt() + tmp6;
     let tmp8 = tmp7.sqrt();
     let tmp9 = tmp8 * M;
     let tmp10 = tmp9 * 2.0;
-    let tmp11 = tmp10 - Q * Q;
+    let tmp11 = ::kernels::lanes::fma(-Q, Q, tmp10);
     let tmp12 = tmp7 * tmp7;
     let tmp13 = 1.0 / (tmp5 + tmp12);
     let tmp14 = tmp11 * tmp13;
@@ -820,7 +1352,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp19 = 0.5 * (y * tmp18);
     let tmp20 = a + tmp19;
     let tmp21 = x * tmp8;
-    let tmp22 = tmp21 + y * a;
+    let tmp22 = ::kernels::lanes::fma(y, a, tmp21);
     let tmp23 = y * tmp22;
     let tmp24 = tmp3 + tmp7;
     let tmp25 = 1.0 / tmp24;
@@ -830,44 +1362,55 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp29 = y * tmp17;
     let tmp30 = tmp8 * tmp11;
     let tmp31 = tmp8 * tmp15;
-    let tmp32 = M - 2.0 * tmp31;
-    let tmp33 = tmp13 * (tmp30 + tmp7 * tmp32);
+    let tmp32 = ::kernels::lanes::fma(-2.0, tmp31, M);
+    let tmp33 = tmp13 * ::kernels::lanes::fma(tmp7, tmp32, tmp30);
     let tmp34 = tmp29 * tmp33;
     let tmp35 = tmp22 * tmp34;
     let tmp36 = 0.5 * tmp35;
     let tmp37 = tmp25 * tmp25;
     let tmp38 = tmp22 * tmp37;
-    let tmp39 = (tmp15 * (tmp20 - tmp28) + tmp36) * tmp38;
+    let tmp39 = ::kernels::lanes::fma(tmp15, tmp20 - tmp28, tmp36) * tmp38;
     let tmp40 = a - tmp19;
     let tmp41 = y * tmp8;
-    let tmp42 = tmp41 - x * a;
-    let tmp43 = tmp8 + 0.5 * (tmp0 * tmp17);
+    let tmp42 = ::kernels::lanes::fma(-x, a, tmp41);
+    let tmp43 = ::kernels::lanes::fma(0.5, tmp0 * tmp17, tmp8);
     let tmp44 = tmp22 * tmp26;
     let tmp45 = tmp18 * tmp44;
     let tmp46 = tmp18 * tmp33;
     let tmp47 = tmp22 * tmp42;
     let tmp48 = 2.0
-        * (tmp39
-            - tmp37
-                * (tmp15 * (tmp42 * (tmp43 - 2.0 * tmp45) - tmp22 * tmp40)
-                    + tmp46 * tmp47));
+        * ::kernels::lanes::fma(
+            -tmp37,
+            ::kernels::lanes::fma(
+                tmp46,
+                tmp47,
+                tmp15
+                    * ::kernels::lanes::fma(
+                        -tmp22,
+                        tmp40,
+                        tmp42 * ::kernels::lanes::fma(-2.0, tmp45, tmp43),
+                    ),
+            ),
+            tmp39,
+        );
     let tmp49 = tmp22 * tmp46;
     let tmp50 = tmp34 * tmp42;
     let tmp51 = z * tmp24;
     let tmp52 = tmp8 * tmp51;
-    let tmp53 = 2.0 * (z * tmp3 + tmp17 * tmp52);
+    let tmp53 = 2.0 * ::kernels::lanes::fma(tmp17, tmp52, z * tmp3);
     let tmp54 = tmp14 * tmp53;
     let tmp55 = M * tmp16;
     let tmp56 = tmp51 * tmp55;
     let tmp57 = tmp11 * tmp52;
-    let tmp58 = 0.5 * (tmp13 * (tmp7 * (tmp54 - tmp56) - tmp16 * tmp57));
+    let tmp58 = 0.5
+        * (tmp13 * ::kernels::lanes::fma(-tmp16, tmp57, tmp7 * (tmp54 - tmp56)));
     let tmp59 = 1.0 / tmp8;
     let tmp60 = z * tmp59;
-    let tmp61 = 0.5 * (tmp25 * (tmp49 + tmp50)) - tmp58 * tmp60;
+    let tmp61 = ::kernels::lanes::fma(-tmp58, tmp60, 0.5 * (tmp25 * (tmp49 + tmp50)));
     let tmp62 = tmp15 * tmp25;
     let tmp63 = tmp42 * tmp62;
     let tmp64 = 0.5 * tmp34;
-    let tmp65 = tmp64 - tmp61 * tmp63;
+    let tmp65 = ::kernels::lanes::fma(-tmp61, tmp63, tmp64);
     let tmp66 = tmp25 * tmp58;
     let tmp67 = tmp46 * tmp60;
     let tmp68 = tmp25 * tmp51;
@@ -875,61 +1418,99 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp70 = tmp38 * tmp52;
     let tmp71 = tmp15 * tmp16;
     let tmp72 = 2.0 * (tmp22 * tmp66);
-    let tmp73 = tmp67 - (0.5 * (x * tmp69) - tmp70) * tmp71 + tmp72;
+    let tmp73 = ::kernels::lanes::fma(
+        -::kernels::lanes::fma(0.5, x * tmp69, -tmp70),
+        tmp71,
+        tmp67,
+    ) + tmp72;
     let tmp74 = tmp60 * tmp73;
     let tmp75 = x * tmp42;
     let tmp76 = tmp75 - tmp23;
     let tmp77 = tmp27 * tmp76;
     let tmp78 = tmp42 * tmp46;
-    let tmp79 = 0.5 * (tmp25 * (tmp78 - tmp15 * (tmp40 + (tmp20 + tmp77)) - tmp35));
+    let tmp79 = 0.5
+        * (tmp25
+            * (::kernels::lanes::fma(-tmp15, tmp40 + (tmp20 + tmp77), tmp78) - tmp35));
     let tmp80 = tmp25 * tmp79;
-    let tmp81 = tmp42 * tmp80 + 0.5 * (tmp74 - tmp46);
+    let tmp81 = ::kernels::lanes::fma(0.5, tmp74 - tmp46, tmp42 * tmp80);
     let tmp82 = tmp15 * tmp60;
     let tmp83 = 0.5 * tmp73;
-    let tmp84 = tmp83 - tmp81 * tmp82;
+    let tmp84 = ::kernels::lanes::fma(-tmp81, tmp82, tmp83);
     let tmp85 = tmp22 * tmp58;
     let tmp86 = tmp51 * tmp71;
-    let tmp87 = tmp38 * (tmp85 - (x * 0.5 - tmp44) * tmp86);
+    let tmp87 = tmp38
+        * ::kernels::lanes::fma(-::kernels::lanes::fma(x, 0.5, -tmp44), tmp86, tmp85);
     let tmp88 = tmp7 * tmp25;
     let tmp89 = 0.5 + tmp88;
     let tmp90 = tmp16 * tmp89;
     let tmp91 = tmp22 * tmp59;
     let tmp92 = z * tmp25;
     let tmp93 = 2.0
-        * (tmp87
-            + (tmp15 * (tmp43 * tmp59 - tmp90 * (x * tmp22)) + tmp46 * tmp91) * tmp92);
-    let tmp94 = tmp58 + tmp61 * tmp82;
+        * ::kernels::lanes::fma(
+            ::kernels::lanes::fma(
+                tmp46,
+                tmp91,
+                tmp15 * ::kernels::lanes::fma(-tmp90, x * tmp22, tmp43 * tmp59),
+            ),
+            tmp92,
+            tmp87,
+        );
+    let tmp94 = ::kernels::lanes::fma(tmp61, tmp82, tmp58);
     let tmp95 = tmp22 * tmp62;
     let tmp96 = 0.5 * tmp46;
-    let tmp97 = tmp96 - tmp61 * tmp95;
+    let tmp97 = ::kernels::lanes::fma(-tmp61, tmp95, tmp96);
     let tmp98 = tmp15 * (tmp43 - tmp45);
-    let tmp99 = tmp38 * (tmp98 + 0.5 * tmp49);
-    let tmp100 = tmp63 * tmp81 - tmp79;
+    let tmp99 = tmp38 * ::kernels::lanes::fma(0.5, tmp49, tmp98);
+    let tmp100 = ::kernels::lanes::fma(tmp63, tmp81, -tmp79);
     let tmp101 = 0.5 * (tmp25 * (tmp49 + tmp98));
     let tmp102 = tmp15 * tmp61;
     let tmp103 = tmp12 * tmp13;
-    let tmp104 = tmp10 + tmp11
-        - tmp103 * (tmp9 - 2.0 * (tmp11 * (tmp103 - 1.125))) * 2.6666666666666665;
+    let tmp104 = ::kernels::lanes::fma(
+        -(tmp103 * ::kernels::lanes::fma(-2.0, tmp11 * (tmp103 - 1.125), tmp9)),
+        2.6666666666666665,
+        tmp10 + tmp11,
+    );
     let tmp105 = x * tmp104;
-    let tmp106 = tmp8 + tmp17 * (tmp4 * 0.16666666666666666 - tmp7) * 1.5;
+    let tmp106 = ::kernels::lanes::fma(
+        tmp17 * ::kernels::lanes::fma(tmp4, 0.16666666666666666, -tmp7),
+        1.5,
+        tmp8,
+    );
     let tmp107 = x * tmp106;
     let tmp108 = tmp32 * tmp107;
     let tmp109 = x * tmp16;
     let tmp110 = tmp13 * tmp17;
-    let tmp111 = (tmp7 * (tmp32 + (tmp108 + tmp105 * 1.5) * tmp109)
-        + tmp30 * (1.0 + tmp107 * tmp109)) * tmp110;
+    let tmp111 = ::kernels::lanes::fma(
+        tmp30,
+        ::kernels::lanes::fma(tmp107, tmp109, 1.0),
+        tmp7
+            * ::kernels::lanes::fma(
+                ::kernels::lanes::fma(tmp105, 1.5, tmp108),
+                tmp109,
+                tmp32,
+            ),
+    ) * tmp110;
     let tmp112 = tmp15 * tmp81;
     let tmp113 = tmp112 - tmp96;
     let tmp114 = tmp34 * tmp60;
     let tmp115 = tmp37 * tmp42;
     let tmp116 = tmp52 * tmp115;
     let tmp117 = 2.0 * (tmp42 * tmp66);
-    let tmp118 = tmp114 - tmp71 * (0.5 * (y * tmp69) - tmp116) + tmp117;
+    let tmp118 = ::kernels::lanes::fma(
+        -tmp71,
+        ::kernels::lanes::fma(0.5, y * tmp69, -tmp116),
+        tmp114,
+    ) + tmp117;
     let tmp119 = tmp60 * tmp118;
-    let tmp120 = 0.5 * (tmp119 - tmp34) - tmp22 * tmp80;
+    let tmp120 = ::kernels::lanes::fma(-tmp22, tmp80, 0.5 * (tmp119 - tmp34));
     let tmp121 = 0.5 * tmp118;
-    let tmp122 = tmp121 - tmp82 * tmp120;
-    let tmp123 = tmp115 * (tmp15 * (tmp40 + tmp27 * tmp75) - 0.5 * tmp78);
+    let tmp122 = ::kernels::lanes::fma(-tmp82, tmp120, tmp121);
+    let tmp123 = tmp115
+        * ::kernels::lanes::fma(
+            -0.5,
+            tmp78,
+            tmp15 * ::kernels::lanes::fma(tmp27, tmp75, tmp40),
+        );
     let tmp124 = tmp35 + tmp78;
     let tmp125 = tmp47 * tmp66;
     let tmp126 = tmp20 - tmp40;
@@ -937,28 +1518,51 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp128 = 0.5 * tmp51;
     let tmp129 = tmp127 + tmp128;
     let tmp130 = 2.0 * (tmp44 * tmp51);
-    let tmp131 = tmp42 * (x * tmp129 - tmp130);
+    let tmp131 = tmp42 * ::kernels::lanes::fma(x, tmp129, -tmp130);
     let tmp132 = tmp23 * tmp129;
     let tmp133 = tmp23 + tmp75;
     let tmp134 = tmp25
-        * (tmp125 + 0.5 * (tmp60 * tmp124)
-            + 0.5
-                * (tmp15
-                    * (tmp60 * tmp126
-                        - tmp16 * (tmp25 * (tmp131 + tmp132) + 0.5 * (z * tmp133)))));
+        * ::kernels::lanes::fma(
+            0.5,
+            tmp15
+                * ::kernels::lanes::fma(
+                    -tmp16,
+                    ::kernels::lanes::fma(0.5, z * tmp133, tmp25 * (tmp131 + tmp132)),
+                    tmp60 * tmp126,
+                ),
+            ::kernels::lanes::fma(0.5, tmp60 * tmp124, tmp125),
+        );
     let tmp135 = tmp16 * tmp16;
     let tmp136 = y * tmp7;
-    let tmp137 = (tmp7 * (tmp105 + tmp108 * 0.6666666666666666) * 6.0
-        + tmp30 * tmp107 * 4.0) * (tmp135 * (tmp13 * tmp136));
-    let tmp138 = 0.5 * (tmp25 * (tmp124 + tmp15 * (tmp126 - tmp27 * tmp133)));
+    let tmp137 = ::kernels::lanes::fma(
+        tmp30 * tmp107,
+        4.0,
+        tmp7 * ::kernels::lanes::fma(tmp108, 0.6666666666666666, tmp105) * 6.0,
+    ) * (tmp135 * (tmp13 * tmp136));
+    let tmp138 = 0.5
+        * (tmp25
+            * ::kernels::lanes::fma(
+                tmp15,
+                ::kernels::lanes::fma(-tmp27, tmp133, tmp126),
+                tmp124,
+            ));
     let tmp139 = tmp42 * tmp120;
     let tmp140 = tmp15 * tmp120;
     let tmp141 = tmp140 - tmp64;
     let tmp142 = tmp137 * 0.125;
     let tmp143 = z - tmp68;
-    let tmp144 = tmp72 - (tmp67 - tmp71 * (tmp70 + 0.5 * (x * tmp143)));
-    let tmp145 = tmp58 - 0.5 * (tmp25 * (tmp22 * tmp73 + tmp42 * tmp118));
-    let tmp146 = tmp121 + tmp63 * tmp145;
+    let tmp144 = tmp72
+        - ::kernels::lanes::fma(
+            -tmp71,
+            ::kernels::lanes::fma(0.5, x * tmp143, tmp70),
+            tmp67,
+        );
+    let tmp145 = ::kernels::lanes::fma(
+        -0.5,
+        tmp25 * ::kernels::lanes::fma(tmp42, tmp118, tmp22 * tmp73),
+        tmp58,
+    );
+    let tmp146 = ::kernels::lanes::fma(tmp63, tmp145, tmp121);
     let tmp147 = tmp78 - tmp35;
     let tmp148 = tmp60 * tmp147;
     let tmp149 = tmp20 + tmp40;
@@ -966,121 +1570,228 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp151 = tmp128 - tmp127;
     let tmp152 = 0.5 * (z * tmp76);
     let tmp153 = tmp25
-        * (0.5
-            * (tmp148
-                + tmp15
-                    * (tmp16
-                        * (tmp25 * (tmp132 - tmp42 * (tmp130 - x * tmp151)) - tmp152)
-                        - tmp150)) - tmp125);
+        * ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(
+                tmp15,
+                ::kernels::lanes::fma(
+                    tmp16,
+                    ::kernels::lanes::fma(
+                        tmp25,
+                        ::kernels::lanes::fma(
+                            -tmp42,
+                            ::kernels::lanes::fma(-x, tmp151, tmp130),
+                            tmp132,
+                        ),
+                        -tmp152,
+                    ),
+                    -tmp150,
+                ),
+                tmp148,
+            ),
+            -tmp125,
+        );
     let tmp154 = tmp2 * tmp59;
-    let tmp155 = 0.5 * ((x * tmp71 - tmp46 * tmp59) * tmp154);
+    let tmp155 = 0.5 * (::kernels::lanes::fma(-tmp46, tmp59, x * tmp71) * tmp154);
     let tmp156 = tmp15 * tmp145;
     let tmp157 = tmp58 + tmp156;
     let tmp158 = tmp51 * tmp107;
     let tmp159 = tmp51 * (tmp11 * tmp16);
     let tmp160 = z * tmp16;
-    let tmp161 = 2.0
-        * (tmp7
-            * (tmp13
-                * (M * tmp53
-                    - 4.0 * (tmp7 * (tmp8 * (tmp54 - 0.5 * tmp56) - 0.5 * tmp159)))
-                - (tmp9 + tmp11) * tmp160) + tmp8 * (tmp54 - 2.0 * tmp56)) - tmp159;
-    let tmp162 = tmp7 * (tmp127 + tmp51 * 1.5);
+    let tmp161 = ::kernels::lanes::fma(
+        2.0,
+        ::kernels::lanes::fma(
+            tmp8,
+            ::kernels::lanes::fma(-2.0, tmp56, tmp54),
+            tmp7
+                * ::kernels::lanes::fma(
+                    -(tmp9 + tmp11),
+                    tmp160,
+                    tmp13
+                        * ::kernels::lanes::fma(
+                            -4.0,
+                            tmp7
+                                * ::kernels::lanes::fma(
+                                    -0.5,
+                                    tmp159,
+                                    tmp8 * ::kernels::lanes::fma(-0.5, tmp56, tmp54),
+                                ),
+                            M * tmp53,
+                        ),
+                ),
+        ),
+        -tmp159,
+    );
+    let tmp162 = tmp7 * ::kernels::lanes::fma(tmp51, 1.5, tmp127);
     let tmp163 = tmp15 * tmp135;
     let tmp164 = tmp57 * tmp135;
     let tmp165 = tmp13
-        * (tmp7
-            * (0.25 * (tmp16 * (2.0 * (tmp55 * tmp158) - x * tmp161))
-                - (tmp52 * tmp107 + x * tmp162) * tmp163) + 0.5 * (tmp107 * tmp164));
-    let tmp166 = tmp20 + 2.0 * tmp40;
-    let tmp167 = 1.0 - tmp88 * 1.3333333333333333;
+        * ::kernels::lanes::fma(
+            0.5,
+            tmp107 * tmp164,
+            tmp7
+                * ::kernels::lanes::fma(
+                    -::kernels::lanes::fma(x, tmp162, tmp52 * tmp107),
+                    tmp163,
+                    0.25
+                        * (tmp16
+                            * ::kernels::lanes::fma(-x, tmp161, 2.0 * (tmp55 * tmp158))),
+                ),
+        );
+    let tmp166 = ::kernels::lanes::fma(2.0, tmp40, tmp20);
+    let tmp167 = ::kernels::lanes::fma(-tmp88, 1.3333333333333333, 1.0);
     let tmp168 = tmp8 * tmp42;
-    let tmp169 = 1.5 * (tmp7 * (tmp75 * tmp167 - tmp23 * tmp167));
+    let tmp169 = 1.5 * (tmp7 * ::kernels::lanes::fma(-tmp23, tmp167, tmp75 * tmp167));
     let tmp170 = tmp16 * tmp22;
     let tmp171 = tmp107 * tmp170;
     let tmp172 = tmp17 * tmp25;
     let tmp173 = tmp22 * tmp81;
-    let tmp174 = tmp40 + 0.5 * tmp20;
+    let tmp174 = ::kernels::lanes::fma(0.5, tmp20, tmp40);
     let tmp175 = tmp46 * tmp174;
     let tmp176 = tmp42 * tmp111;
     let tmp177 = tmp34 * tmp43;
     let tmp178 = tmp176 - tmp177;
-    let tmp179 = tmp79 + tmp95 * tmp120;
+    let tmp179 = ::kernels::lanes::fma(tmp95, tmp120, tmp79);
     let tmp180 = tmp43 * tmp58;
-    let tmp181 = tmp83 + tmp95 * tmp145;
+    let tmp181 = ::kernels::lanes::fma(tmp95, tmp145, tmp83);
     let tmp182 = tmp7 * tmp58;
     let tmp183 = tmp46 * tmp51;
     let tmp184 = tmp88 * 4.0;
     let tmp185 = 1.0 - tmp184;
     let tmp186 = tmp25 * (tmp7 * tmp22);
     let tmp187 = tmp71 * tmp107;
-    let tmp188 = tmp15 + x * (tmp187 + 2.0 * tmp46);
+    let tmp188 = ::kernels::lanes::fma(
+        x,
+        ::kernels::lanes::fma(2.0, tmp46, tmp187),
+        tmp15,
+    );
     let tmp189 = tmp145 * (tmp15 * tmp134);
     let tmp190 = tmp26 * tmp51;
     let tmp191 = y * z;
     let tmp192 = y * tmp52;
-    let tmp193 = tmp7 * (z - 2.0 * tmp68);
-    let tmp194 = tmp51 + 2.0 * tmp193;
+    let tmp193 = tmp7 * ::kernels::lanes::fma(-2.0, tmp68, z);
+    let tmp194 = ::kernels::lanes::fma(2.0, tmp193, tmp51);
     let tmp195 = x * tmp7;
     let tmp196 = tmp26 * tmp42;
-    let tmp197 = y - 2.0 * tmp196;
+    let tmp197 = ::kernels::lanes::fma(-2.0, tmp196, y);
     let tmp198 = x * tmp34;
-    let tmp199 = tmp198 + y * (tmp46 + tmp187);
-    let tmp200 = tmp123 * tmp146 + (tmp138 * tmp157 - tmp39 * tmp181);
-    let tmp201 = tmp8 + 0.5 * (tmp1 * tmp17);
+    let tmp199 = ::kernels::lanes::fma(y, tmp46 + tmp187, tmp198);
+    let tmp200 = ::kernels::lanes::fma(
+        tmp123,
+        tmp146,
+        ::kernels::lanes::fma(-tmp39, tmp181, tmp138 * tmp157),
+    );
+    let tmp201 = ::kernels::lanes::fma(0.5, tmp1 * tmp17, tmp8);
     let tmp202 = tmp22 * tmp201;
     let tmp203 = 2.0 * tmp28;
     let tmp204 = 2.0
-        * (tmp123
-            + tmp37 * (tmp15 * (tmp202 + tmp42 * (tmp20 - tmp203)) + tmp34 * tmp47));
-    let tmp205 = y * 0.5 - tmp196;
-    let tmp206 = tmp115 * (tmp42 * tmp58 - tmp86 * tmp205);
+        * ::kernels::lanes::fma(
+            tmp37,
+            ::kernels::lanes::fma(
+                tmp34,
+                tmp47,
+                tmp15 * ::kernels::lanes::fma(tmp42, tmp20 - tmp203, tmp202),
+            ),
+            tmp123,
+        );
+    let tmp205 = ::kernels::lanes::fma(y, 0.5, -tmp196);
+    let tmp206 = tmp115 * ::kernels::lanes::fma(-tmp86, tmp205, tmp42 * tmp58);
     let tmp207 = tmp42 * tmp59;
     let tmp208 = 2.0
-        * (tmp206
-            + tmp92 * (tmp15 * (tmp59 * tmp201 - tmp90 * (y * tmp42)) + tmp34 * tmp207));
-    let tmp209 = tmp15 * (tmp201 - tmp29 * tmp196);
-    let tmp210 = tmp115 * (tmp209 + 0.5 * tmp50);
+        * ::kernels::lanes::fma(
+            tmp92,
+            ::kernels::lanes::fma(
+                tmp34,
+                tmp207,
+                tmp15 * ::kernels::lanes::fma(-tmp90, y * tmp42, tmp59 * tmp201),
+            ),
+            tmp206,
+        );
+    let tmp209 = tmp15 * ::kernels::lanes::fma(-tmp29, tmp196, tmp201);
+    let tmp210 = tmp115 * ::kernels::lanes::fma(0.5, tmp50, tmp209);
     let tmp211 = 0.5 * (tmp25 * (tmp50 + tmp209));
     let tmp212 = y * tmp104;
     let tmp213 = y * tmp106;
     let tmp214 = tmp32 * tmp213;
     let tmp215 = y * tmp16;
     let tmp216 = tmp110
-        * (tmp7 * (tmp32 + (tmp214 + 1.5 * tmp212) * tmp215)
-            + tmp30 * (1.0 + tmp213 * tmp215));
-    let tmp217 = tmp117 - (tmp114 - tmp71 * (tmp116 + 0.5 * (y * tmp143)));
+        * ::kernels::lanes::fma(
+            tmp30,
+            ::kernels::lanes::fma(tmp213, tmp215, 1.0),
+            tmp7
+                * ::kernels::lanes::fma(
+                    ::kernels::lanes::fma(1.5, tmp212, tmp214),
+                    tmp215,
+                    tmp32,
+                ),
+        );
+    let tmp217 = tmp117
+        - ::kernels::lanes::fma(
+            -tmp71,
+            ::kernels::lanes::fma(0.5, y * tmp143, tmp116),
+            tmp114,
+        );
     let tmp218 = tmp25
-        * (tmp125 + 0.5 * tmp148
-            - 0.5
-                * (tmp15
-                    * (tmp150 + tmp16 * (tmp152 + tmp25 * (tmp131 + tmp23 * tmp151)))));
-    let tmp219 = 0.5 * (tmp154 * (y * tmp71 - tmp34 * tmp59));
+        * ::kernels::lanes::fma(
+            -0.5,
+            tmp15
+                * ::kernels::lanes::fma(
+                    tmp16,
+                    ::kernels::lanes::fma(
+                        tmp25,
+                        ::kernels::lanes::fma(tmp23, tmp151, tmp131),
+                        tmp152,
+                    ),
+                    tmp150,
+                ),
+            ::kernels::lanes::fma(0.5, tmp148, tmp125),
+        );
+    let tmp219 = 0.5 * (tmp154 * ::kernels::lanes::fma(-tmp34, tmp59, y * tmp71));
     let tmp220 = tmp51 * tmp213;
     let tmp221 = tmp13
-        * (tmp7
-            * (0.25 * (tmp16 * (2.0 * (tmp55 * tmp220) - y * tmp161))
-                - tmp163 * (tmp52 * tmp213 + y * tmp162)) + 0.5 * (tmp164 * tmp213));
-    let tmp222 = tmp40 + 2.0 * tmp20;
+        * ::kernels::lanes::fma(
+            0.5,
+            tmp164 * tmp213,
+            tmp7
+                * ::kernels::lanes::fma(
+                    -tmp163,
+                    ::kernels::lanes::fma(y, tmp162, tmp52 * tmp213),
+                    0.25
+                        * (tmp16
+                            * ::kernels::lanes::fma(-y, tmp161, 2.0 * (tmp55 * tmp220))),
+                ),
+        );
+    let tmp222 = ::kernels::lanes::fma(2.0, tmp20, tmp40);
     let tmp223 = 2.0 * tmp35;
-    let tmp224 = (6.0 * (tmp7 * (tmp212 + 0.6666666666666666 * tmp214))
-        + 4.0 * (tmp30 * tmp213)) * (tmp135 * (tmp13 * tmp195));
-    let tmp225 = tmp34 * (tmp20 + 0.5 * tmp40);
+    let tmp224 = ::kernels::lanes::fma(
+        4.0,
+        tmp30 * tmp213,
+        6.0 * (tmp7 * ::kernels::lanes::fma(0.6666666666666666, tmp214, tmp212)),
+    ) * (tmp135 * (tmp13 * tmp195));
+    let tmp225 = tmp34 * ::kernels::lanes::fma(0.5, tmp40, tmp20);
     let tmp226 = tmp46 * tmp201;
     let tmp227 = tmp22 * tmp216;
     let tmp228 = tmp226 - tmp227;
     let tmp229 = x * z;
     let tmp230 = x * tmp52;
-    let tmp231 = x - 2.0 * tmp44;
+    let tmp231 = ::kernels::lanes::fma(-2.0, tmp44, x);
     let tmp232 = tmp34 * tmp51;
     let tmp233 = y * tmp46;
     let tmp234 = tmp71 * tmp213;
     let tmp235 = tmp58 * tmp201;
-    let tmp236 = tmp15 + y * (tmp234 + 2.0 * tmp34);
-    let tmp237 = 2.0 * (tmp24 + tmp52 * tmp160);
+    let tmp236 = ::kernels::lanes::fma(
+        y,
+        ::kernels::lanes::fma(2.0, tmp34, tmp234),
+        tmp15,
+    );
+    let tmp237 = 2.0 * ::kernels::lanes::fma(tmp52, tmp160, tmp24);
     let tmp238 = z * tmp8;
     let tmp239 = tmp16 * tmp51;
-    let tmp240 = (tmp4 - tmp7 * 6.0) * tmp239 + 4.0 * tmp238;
+    let tmp240 = ::kernels::lanes::fma(
+        4.0,
+        tmp238,
+        ::kernels::lanes::fma(-tmp7, 6.0, tmp4) * tmp239,
+    );
     let tmp241 = tmp7 * M;
     let tmp242 = tmp30 + tmp241;
     let tmp243 = tmp13 * tmp53;
@@ -1088,69 +1799,132 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp245 = M * tmp51;
     let tmp246 = tmp11 * tmp51;
     let tmp247 = tmp13
-        * (tmp15
-            * (tmp3 - tmp13 * (tmp53 * tmp53)
-                + 1.5
-                    * (tmp17
-                        * (tmp16 * (tmp51 * tmp51)
-                            + tmp8 * (tmp237 + 0.5 * (tmp239 * tmp240))
-                                * 0.3333333333333333)))
-            + 0.25
-                * (tmp16
-                    * (tmp51
-                        * (4.0 * (tmp242 * tmp243)
-                            - tmp16
-                                * (tmp246
-                                    + 0.5 * (tmp240 * tmp241 + tmp8 * (tmp244 + tmp245 * 8.0))))
-                        - tmp237 * tmp242)));
+        * ::kernels::lanes::fma(
+            0.25,
+            tmp16
+                * ::kernels::lanes::fma(
+                    -tmp237,
+                    tmp242,
+                    tmp51
+                        * ::kernels::lanes::fma(
+                            -tmp16,
+                            ::kernels::lanes::fma(
+                                0.5,
+                                ::kernels::lanes::fma(
+                                    tmp8,
+                                    ::kernels::lanes::fma(tmp245, 8.0, tmp244),
+                                    tmp240 * tmp241,
+                                ),
+                                tmp246,
+                            ),
+                            4.0 * (tmp242 * tmp243),
+                        ),
+                ),
+            tmp15
+                * ::kernels::lanes::fma(
+                    1.5,
+                    tmp17
+                        * ::kernels::lanes::fma(
+                            tmp8 * ::kernels::lanes::fma(0.5, tmp239 * tmp240, tmp237),
+                            0.3333333333333333,
+                            tmp16 * (tmp51 * tmp51),
+                        ),
+                    ::kernels::lanes::fma(-tmp13, tmp53 * tmp53, tmp3),
+                ),
+        );
     let tmp248 = tmp59 * tmp59;
-    let tmp249 = tmp248 + 2.0 * tmp25;
+    let tmp249 = ::kernels::lanes::fma(2.0, tmp25, tmp248);
     let tmp250 = 2.0
-        * (tmp155
-            + tmp25
-                * (tmp15 * tmp91
-                    - 2.0
-                        * (z
-                            * (tmp58 * tmp91
-                                - 0.25 * (tmp86 * (x * tmp59 - tmp22 * tmp249))))));
+        * ::kernels::lanes::fma(
+            tmp25,
+            ::kernels::lanes::fma(
+                -2.0,
+                z
+                    * ::kernels::lanes::fma(
+                        -0.25,
+                        tmp86 * ::kernels::lanes::fma(-tmp22, tmp249, x * tmp59),
+                        tmp58 * tmp91,
+                    ),
+                tmp15 * tmp91,
+            ),
+            tmp155,
+        );
     let tmp251 = 2.0
-        * (tmp219
-            + tmp25
-                * (tmp15 * tmp207
-                    - 2.0
-                        * (z
-                            * (tmp58 * tmp207
-                                - 0.25 * (tmp86 * (y * tmp59 - tmp42 * tmp249))))));
+        * ::kernels::lanes::fma(
+            tmp25,
+            ::kernels::lanes::fma(
+                -2.0,
+                z
+                    * ::kernels::lanes::fma(
+                        -0.25,
+                        tmp86 * ::kernels::lanes::fma(-tmp42, tmp249, y * tmp59),
+                        tmp58 * tmp207,
+                    ),
+                tmp15 * tmp207,
+            ),
+            tmp219,
+        );
     let tmp252 = tmp59 * tmp86;
     let tmp253 = z * tmp248;
-    let tmp254 = (tmp15 - z * (tmp58 + 0.5 * tmp252)) * tmp253;
-    let tmp255 = tmp59 * (tmp15 - 2.0 * (z * (tmp58 + 0.25 * tmp252)));
+    let tmp254 = ::kernels::lanes::fma(
+        -z,
+        ::kernels::lanes::fma(0.5, tmp252, tmp58),
+        tmp15,
+    ) * tmp253;
+    let tmp255 = tmp59
+        * ::kernels::lanes::fma(
+            -2.0,
+            z * ::kernels::lanes::fma(0.25, tmp252, tmp58),
+            tmp15,
+        );
     let tmp256 = 2.0 * tmp246;
     let tmp257 = tmp13
-        * (0.3333333333333333 * (tmp243 * (tmp30 + tmp7 * (M - tmp31 * 4.0)))
-            + 0.25
-                * (tmp16
-                    * (0.3333333333333333
+        * ::kernels::lanes::fma(
+            0.25,
+            tmp16
+                * (::kernels::lanes::fma(
+                    -tmp8,
+                    ::kernels::lanes::fma(4.0, tmp245, 0.3333333333333333 * tmp244),
+                    0.3333333333333333
                         * (tmp7
-                            * ((tmp8
-                                * (tmp244 * 0.14285714285714285
-                                    + tmp245 * 0.5714285714285714) + tmp256) * (tmp7 * tmp13)
-                                * 14.0 - M * tmp240))
-                        - tmp8 * (0.3333333333333333 * tmp244 + 4.0 * tmp245)
-                        - tmp256)));
+                            * ::kernels::lanes::fma(
+                                -M,
+                                tmp240,
+                                ::kernels::lanes::fma(
+                                    tmp8,
+                                    ::kernels::lanes::fma(
+                                        tmp245,
+                                        0.5714285714285714,
+                                        tmp244 * 0.14285714285714285,
+                                    ),
+                                    tmp256,
+                                ) * (tmp7 * tmp13) * 14.0,
+                            )),
+                ) - tmp256),
+            0.3333333333333333
+                * (tmp243
+                    * ::kernels::lanes::fma(
+                        tmp7,
+                        ::kernels::lanes::fma(-tmp31, 4.0, M),
+                        tmp30,
+                    )),
+        );
     let tmp258 = 1.5 * (tmp18 * tmp257);
     let tmp259 = tmp8 * tmp240;
-    let tmp260 = tmp51 * tmp185 + 0.5 * tmp259;
-    let tmp261 = 2.0 + 0.5 * (tmp160 * tmp240);
+    let tmp260 = ::kernels::lanes::fma(0.5, tmp259, tmp51 * tmp185);
+    let tmp261 = ::kernels::lanes::fma(0.5, tmp160 * tmp240, 2.0);
     let tmp262 = tmp29 * tmp257;
     let tmp263 = 1.5 * tmp262;
     let tmp264 = 2.0 * tmp101;
-    let tmp265 = tmp25 * (tmp22 * tmp99 - 0.5 * (tmp42 * tmp48)) + 0.5 * (tmp60 * tmp93)
-        - tmp264;
-    let tmp266 = tmp95 * tmp265 - tmp99;
-    let tmp267 = 0.5 * tmp93 - tmp82 * tmp265;
+    let tmp265 = ::kernels::lanes::fma(
+        0.5,
+        tmp60 * tmp93,
+        tmp25 * ::kernels::lanes::fma(-0.5, tmp42 * tmp48, tmp22 * tmp99),
+    ) - tmp264;
+    let tmp266 = ::kernels::lanes::fma(tmp95, tmp265, -tmp99);
+    let tmp267 = ::kernels::lanes::fma(-tmp82, tmp265, 0.5 * tmp93);
     let tmp268 = tmp22 * tmp213;
-    let tmp269 = tmp268 - tmp42 * tmp107;
+    let tmp269 = ::kernels::lanes::fma(-tmp42, tmp107, tmp268);
     let tmp270 = tmp16 * tmp269;
     let tmp271 = 0.5 * tmp270;
     let tmp272 = x * tmp201;
@@ -1159,33 +1933,62 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp275 = tmp75 * tmp274;
     let tmp276 = tmp16 * (tmp41 + tmp213);
     let tmp277 = 0.25
-        * (tmp17 * (y + tmp0 * tmp276) - tmp29 * (1.0 + tmp109 * (tmp21 + tmp107)));
+        * ::kernels::lanes::fma(
+            -tmp29,
+            ::kernels::lanes::fma(tmp109, tmp21 + tmp107, 1.0),
+            tmp17 * ::kernels::lanes::fma(tmp0, tmp276, y),
+        );
     let tmp278 = 0.25
-        * (tmp18 * (1.0 + y * tmp276)
-            - tmp17 * (x * (1.0 + tmp16 * (tmp1 * tmp8)) + tmp107 * (tmp1 * tmp16)));
-    let tmp279 = tmp138 - tmp60 * tmp134 - tmp25 * (tmp22 * tmp39 - tmp42 * tmp123);
-    let tmp280 = tmp138 + tmp15 * tmp279;
-    let tmp281 = tmp15 * tmp265 - tmp264;
-    let tmp282 = tmp39 + tmp95 * tmp279;
-    let tmp283 = tmp123 - tmp63 * tmp279;
-    let tmp284 = tmp63 * tmp265 + 0.5 * tmp48;
-    let tmp285 = tmp134 + tmp82 * tmp279;
+        * ::kernels::lanes::fma(
+            -tmp17,
+            ::kernels::lanes::fma(
+                tmp107,
+                tmp1 * tmp16,
+                x * ::kernels::lanes::fma(tmp16, tmp1 * tmp8, 1.0),
+            ),
+            tmp18 * ::kernels::lanes::fma(y, tmp276, 1.0),
+        );
+    let tmp279 = ::kernels::lanes::fma(
+        -tmp25,
+        ::kernels::lanes::fma(-tmp42, tmp123, tmp22 * tmp39),
+        ::kernels::lanes::fma(-tmp60, tmp134, tmp138),
+    );
+    let tmp280 = ::kernels::lanes::fma(tmp15, tmp279, tmp138);
+    let tmp281 = ::kernels::lanes::fma(tmp15, tmp265, -tmp264);
+    let tmp282 = ::kernels::lanes::fma(tmp95, tmp279, tmp39);
+    let tmp283 = ::kernels::lanes::fma(-tmp63, tmp279, tmp123);
+    let tmp284 = ::kernels::lanes::fma(0.5, tmp48, tmp63 * tmp265);
+    let tmp285 = ::kernels::lanes::fma(tmp82, tmp279, tmp134);
     let tmp286 = 0.5 * tmp144;
-    let tmp287 = tmp25 * (tmp42 * tmp153 - tmp22 * tmp87) - tmp60 * tmp155 + tmp286;
-    let tmp288 = tmp286 + tmp15 * tmp287;
-    let tmp289 = tmp87 + tmp95 * tmp287;
-    let tmp290 = tmp63 * tmp287 - tmp153;
-    let tmp291 = tmp155 + tmp82 * tmp287;
+    let tmp287 = ::kernels::lanes::fma(
+        -tmp60,
+        tmp155,
+        tmp25 * ::kernels::lanes::fma(-tmp22, tmp87, tmp42 * tmp153),
+    ) + tmp286;
+    let tmp288 = ::kernels::lanes::fma(tmp15, tmp287, tmp286);
+    let tmp289 = ::kernels::lanes::fma(tmp95, tmp287, tmp87);
+    let tmp290 = ::kernels::lanes::fma(tmp63, tmp287, -tmp153);
+    let tmp291 = ::kernels::lanes::fma(tmp82, tmp287, tmp155);
     let tmp292 = tmp42 * tmp165;
-    let tmp293 = tmp22 * tmp221 - tmp292;
+    let tmp293 = ::kernels::lanes::fma(tmp22, tmp221, -tmp292);
     let tmp294 = tmp42 * tmp43;
     let tmp295 = y * tmp43;
-    let tmp296 = 4.0 * (tmp8 * (tmp275 - tmp23 * tmp274) - tmp268);
+    let tmp296 = 4.0
+        * ::kernels::lanes::fma(
+            tmp8,
+            ::kernels::lanes::fma(-tmp23, tmp274, tmp275),
+            -tmp268,
+        );
     let tmp297 = tmp8 * tmp23;
     let tmp298 = 6.0 * (tmp22 * (0.16666666666666666 - tmp88));
     let tmp299 = tmp22 * tmp22;
     let tmp300 = 2.0 * tmp51;
-    let tmp301 = tmp25 * (tmp7 * (z * 4.0 - tmp68 * 12.0) + tmp300);
+    let tmp301 = tmp25
+        * ::kernels::lanes::fma(
+            tmp7,
+            ::kernels::lanes::fma(-tmp68, 12.0, z * 4.0),
+            tmp300,
+        );
     let tmp302 = x * tmp213;
     let tmp303 = tmp26 * tmp269;
     let tmp304 = 4.0 * (y * tmp107);
@@ -1194,401 +1997,1268 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp307 = tmp44 * tmp58;
     let tmp308 = z * tmp46;
     let tmp309 = tmp26 * tmp147;
-    let tmp310 = tmp49 + tmp15 * tmp43;
+    let tmp310 = ::kernels::lanes::fma(tmp15, tmp43, tmp49);
     let tmp311 = tmp42 * tmp42;
-    let tmp312 = tmp50 + tmp15 * tmp201;
+    let tmp312 = ::kernels::lanes::fma(tmp15, tmp201, tmp50);
     let tmp313 = tmp25 * tmp247;
     let tmp314 = tmp7 * tmp240;
-    let tmp315 = tmp16 * (0.5 * tmp314 + 2.0 * tmp52);
+    let tmp315 = tmp16 * ::kernels::lanes::fma(2.0, tmp52, 0.5 * tmp314);
     let tmp316 = 1.0 + tmp273;
     let tmp317 = tmp58 * tmp316;
-    let tmp318 = tmp25 + 0.5 * tmp248;
+    let tmp318 = ::kernels::lanes::fma(0.5, tmp248, tmp25);
     let tmp319 = tmp51 * tmp66;
     let tmp320 = tmp8 * tmp237;
-    let tmp321 = 1.0 + 0.5 * (tmp25 * (tmp237 + tmp7 * 4.0));
-    let tmp322 = tmp240 + 4.0 * (tmp238 - tmp51 * tmp59)
-        + 2.0 * (tmp88 * (tmp240 + 4.0 * (tmp8 * (z - tmp68 * 4.0))));
+    let tmp321 = ::kernels::lanes::fma(
+        0.5,
+        tmp25 * ::kernels::lanes::fma(tmp7, 4.0, tmp237),
+        1.0,
+    );
+    let tmp322 = ::kernels::lanes::fma(
+        2.0,
+        tmp88
+            * ::kernels::lanes::fma(
+                4.0,
+                tmp8 * ::kernels::lanes::fma(-tmp68, 4.0, z),
+                tmp240,
+            ),
+        ::kernels::lanes::fma(4.0, ::kernels::lanes::fma(-tmp51, tmp59, tmp238), tmp240),
+    );
     let tmp323 = 8.0 * (tmp51 - tmp193);
-    let tmp324 = tmp190 * 16.0 - tmp240;
-    let tmp325 = 2.0 - tmp88 * 12.0;
-    let tmp326 = tmp25 * (tmp259 + tmp51 * tmp325);
+    let tmp324 = ::kernels::lanes::fma(tmp190, 16.0, -tmp240);
+    let tmp325 = ::kernels::lanes::fma(-tmp88, 12.0, 2.0);
+    let tmp326 = tmp25 * ::kernels::lanes::fma(tmp51, tmp325, tmp259);
     let tmp327 = z * tmp107;
     let tmp328 = tmp22 * tmp51;
     let tmp329 = 0.5 * tmp59;
     let tmp330 = z * tmp51;
     let tmp331 = x * y;
     let tmp332 = tmp163 * tmp331;
-    let tmp333 = tmp7 + 0.25 * tmp237;
+    let tmp333 = ::kernels::lanes::fma(0.25, tmp237, tmp7);
     let tmp334 = tmp51 * tmp126;
     let tmp335 = y - tmp207;
     let tmp336 = 0.5 * tmp217;
-    let tmp337 = tmp60 * tmp219 + tmp25 * (tmp22 * tmp218 + tmp42 * tmp206) - tmp336;
+    let tmp337 = ::kernels::lanes::fma(
+        tmp25,
+        ::kernels::lanes::fma(tmp42, tmp206, tmp22 * tmp218),
+        tmp60 * tmp219,
+    ) - tmp336;
     let tmp338 = 2.0 * tmp211;
-    let tmp339 = tmp25 * (tmp42 * tmp210 + 0.5 * (tmp22 * tmp204))
-        + 0.5 * (tmp60 * tmp208) - tmp338;
+    let tmp339 = ::kernels::lanes::fma(
+        0.5,
+        tmp60 * tmp208,
+        tmp25 * ::kernels::lanes::fma(0.5, tmp22 * tmp204, tmp42 * tmp210),
+    ) - tmp338;
     [
-        -(tmp79 * tmp100 - tmp97 * tmp99
-            + 0.5
-                * (tmp111 + (tmp48 * tmp65 + tmp93 * tmp94)
-                    - (tmp73 * tmp84 + tmp46 * tmp113)) - 2.0 * (tmp101 * tmp102)),
-        0.5 * (tmp73 * tmp122 + tmp46 * tmp141)
-            - (tmp94 * tmp134
-                + (tmp65 * tmp123 + tmp15 * (tmp80 * tmp139 - tmp61 * tmp138)
-                    - tmp39 * tmp97)) - tmp142,
-        -(tmp87 * tmp97 - tmp65 * tmp153 - tmp94 * tmp155 + (tmp79 * tmp146 + tmp165)
-            + 0.5 * (tmp15 * (tmp61 * tmp144 + tmp74 * tmp145) - tmp46 * tmp157)),
-        tmp25
-            * (tmp15 * (tmp39 * tmp173 + 0.5 * (tmp48 * tmp139)) - tmp175
-                + 0.5
-                    * ((tmp8 * (tmp23 * tmp46 - x * (2.0 * tmp78 - tmp35))
-                        - tmp15
-                            * (x * (tmp16 * (tmp107 * tmp168 + tmp169) - tmp8 * tmp166)
-                                + tmp8 * (tmp42 - y * (tmp43 + tmp171)))) * tmp172 + tmp178)
-                - 0.125 * (tmp22 * tmp137)) - tmp99 * tmp179 - tmp84 * tmp134
-            - (tmp113 * tmp138 + tmp100 * tmp123) + 0.5 * (tmp93 * tmp122)
-            + 2.0 * (tmp101 * tmp141),
-        -(tmp25 * (tmp22 * (tmp165 + tmp87 * tmp112) - tmp180) - tmp100 * tmp153
-            - tmp84 * tmp155
-            + (tmp99 * tmp181 + 0.5 * (tmp60 * (tmp145 * (tmp15 * tmp93) - tmp111)))
-            + 0.25
-                * (tmp16
-                    * (z * tmp188
-                        - 2.0
-                            * (tmp25
-                                * (tmp44 * tmp183
-                                    - tmp15
-                                        * ((0.5 * tmp21 - tmp186) * (z * tmp18)
-                                            - tmp51
-                                                * (tmp26 * tmp43
-                                                    + tmp16
-                                                        * (tmp44 * tmp107
-                                                            - 0.5 * (x * (tmp107 - tmp88 * (tmp21 + tmp22 * tmp185))))
-                                                    - 0.5)) - 2.0 * (x * (tmp44 * tmp182 + 0.25 * tmp183))))))
-            - 0.5 * (tmp113 * tmp144 + tmp48 * tmp146) - 2.0 * (tmp101 * tmp157)),
-        -(tmp25 * (tmp40 * tmp58 - tmp42 * (tmp140 * tmp153 - tmp165)) + tmp87 * tmp179
-            - tmp122 * tmp155 - (tmp200 - tmp60 * (tmp189 - tmp142))
-            + 0.25
-                * (tmp16
-                    * (tmp25
-                        * (tmp15
-                            * (tmp16
-                                * ((tmp8 * tmp191 - tmp25 * (tmp192 + tmp42 * tmp194))
-                                    * tmp195 + tmp158 * tmp197) + 2.0 * (tmp40 * tmp190))
-                            + y * tmp183 + 4.0 * (tmp196 * (x * tmp182 - 0.5 * tmp183)))
-                        + z * tmp199)) - 0.5 * (tmp141 * tmp144)),
-        -(0.5
-            * (tmp94 * tmp208 + tmp216 - tmp97 * tmp204
-                - (tmp118 * tmp122 + tmp34 * tmp141)) - (tmp65 * tmp210 + tmp79 * tmp179)
-            - 2.0 * (tmp102 * tmp211)),
-        -(tmp221 + (tmp97 * tmp218 + tmp65 * tmp206 - tmp94 * tmp219 - tmp79 * tmp181)
-            + 0.5 * (tmp15 * (tmp61 * tmp217 + tmp119 * tmp145) - tmp34 * tmp157)),
-        -(0.5 * (tmp84 * tmp208) + 2.0 * (tmp113 * tmp211)
-            - (tmp100 * tmp210 + tmp122 * tmp134
-                + (tmp138 * tmp141
-                    - tmp25
-                        * (0.5
-                            * (tmp172
-                                * (tmp15
-                                    * (y
-                                        * (tmp16 * (tmp169 - tmp213 * (tmp8 * tmp22))
-                                            - tmp8 * tmp222)
-                                        - tmp8 * (tmp22 - x * (tmp201 + tmp213 * (tmp16 * tmp42))))
-                                    + tmp8 * (tmp34 * tmp75 + y * (tmp78 - tmp223))) - tmp228)
-                            - (tmp15 * (tmp123 * tmp139 + 0.5 * (tmp173 * tmp204))
-                                - tmp225) - 0.125 * (tmp42 * tmp224)) - tmp39 * tmp179))),
-        -(tmp25 * (tmp22 * (tmp221 + tmp112 * tmp218) - tmp20 * tmp58) + tmp100 * tmp206
-            - tmp84 * tmp219 - (tmp200 + tmp60 * (0.125 * tmp224 - tmp189))
-            + 0.25
-                * (tmp16
-                    * (tmp25
-                        * (x * tmp232
-                            - tmp15
-                                * (2.0 * (tmp20 * tmp190)
-                                    - tmp16
-                                        * (tmp136
-                                            * (tmp8 * tmp229 - tmp25 * (tmp230 + tmp22 * tmp194))
-                                            + tmp220 * tmp231))
-                            + 4.0 * (tmp44 * (y * tmp182 - 0.5 * tmp232)))
-                        + z * (tmp233 + x * (tmp34 + tmp234))))
-            - 0.5 * (tmp113 * tmp217)),
-        -(tmp25 * (tmp42 * (tmp221 + tmp140 * tmp206) - tmp235) + tmp179 * tmp218
-            - tmp122 * tmp219
-            + (tmp146 * tmp210 + 0.5 * (tmp60 * (tmp156 * tmp208 - tmp216)))
-            + 0.5 * (tmp181 * tmp204 - tmp141 * tmp217)
-            + 0.25
-                * (tmp16
-                    * (z * tmp236
-                        - 2.0
-                            * (tmp25
-                                * (tmp15
-                                    * (tmp51
-                                        * (tmp26 * tmp201
-                                            + tmp16
-                                                * (tmp196 * tmp213
-                                                    - 0.5 * (y * (tmp213 - tmp88 * (tmp41 + tmp42 * tmp185))))
-                                            - 0.5) - (0.5 * tmp41 - tmp42 * tmp88) * (z * tmp29))
-                                    + tmp196 * tmp232
-                                    - 2.0 * (y * (tmp182 * tmp196 + 0.25 * tmp232))))))
-            - 2.0 * (tmp157 * tmp211)),
-        -(tmp58 * tmp157 + tmp94 * tmp254 - tmp247 - tmp102 * tmp255
-            - 0.5
-                * (tmp118 * tmp146
-                    + (tmp73 * tmp181 + (tmp97 * tmp250 + tmp65 * tmp251)))),
-        tmp59 * (tmp96 - z * (tmp258 - tmp155 * tmp156)) + tmp87 * tmp181
-            - tmp146 * tmp153
-            - (tmp113 * tmp255 + tmp84 * tmp254
-                - (tmp247 + 0.5 * (tmp112 * tmp250)) * (tmp22 * tmp25))
-            + 0.5 * (tmp100 * tmp251 - tmp144 * tmp157)
-            - 0.25
-                * (tmp16
-                    * (0.5
-                        * (tmp15
-                            * (x * tmp261
-                                - tmp25
-                                    * (0.5
-                                        * (tmp239
-                                            * (4.0 * (tmp25 * (tmp22 * tmp260 + 2.0 * tmp230))
-                                                - x * tmp240)) - tmp231 * tmp237)))
-                        - tmp51 * (4.0 * (tmp66 * tmp231) - tmp46 * tmp253)
-                        - 2.0 * (tmp58 * tmp229))),
-        tmp146 * tmp206
-            + (tmp59 * (tmp64 - z * (tmp263 - tmp156 * tmp219)) + tmp181 * tmp218)
-            - (tmp141 * tmp255 + tmp122 * tmp254
-                - (tmp247 + 0.5 * (tmp140 * tmp251)) * (tmp25 * tmp42))
-            + 0.5 * (tmp179 * tmp250 - tmp157 * tmp217)
-            - 0.25
-                * (tmp16
-                    * (tmp51 * (tmp34 * tmp253 - 8.0 * (tmp66 * tmp205))
-                        + 0.5
+        -::kernels::lanes::fma(
+            -2.0,
+            tmp101 * tmp102,
+            ::kernels::lanes::fma(
+                0.5,
+                tmp111 + ::kernels::lanes::fma(tmp93, tmp94, tmp48 * tmp65)
+                    - ::kernels::lanes::fma(tmp46, tmp113, tmp73 * tmp84),
+                ::kernels::lanes::fma(-tmp97, tmp99, tmp79 * tmp100),
+            ),
+        ),
+        ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(tmp46, tmp141, tmp73 * tmp122),
+            -::kernels::lanes::fma(
+                tmp94,
+                tmp134,
+                ::kernels::lanes::fma(
+                    -tmp39,
+                    tmp97,
+                    ::kernels::lanes::fma(
+                        tmp15,
+                        ::kernels::lanes::fma(-tmp61, tmp138, tmp80 * tmp139),
+                        tmp65 * tmp123,
+                    ),
+                ),
+            ),
+        ) - tmp142,
+        -::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(
+                -tmp46,
+                tmp157,
+                tmp15 * ::kernels::lanes::fma(tmp74, tmp145, tmp61 * tmp144),
+            ),
+            ::kernels::lanes::fma(
+                -tmp94,
+                tmp155,
+                ::kernels::lanes::fma(-tmp65, tmp153, tmp87 * tmp97),
+            ) + ::kernels::lanes::fma(tmp79, tmp146, tmp165),
+        ),
+        ::kernels::lanes::fma(
+            2.0,
+            tmp101 * tmp141,
+            ::kernels::lanes::fma(
+                0.5,
+                tmp93 * tmp122,
+                ::kernels::lanes::fma(
+                    -tmp84,
+                    tmp134,
+                    ::kernels::lanes::fma(
+                        -tmp99,
+                        tmp179,
+                        tmp25
+                            * ::kernels::lanes::fma(
+                                -0.125,
+                                tmp22 * tmp137,
+                                ::kernels::lanes::fma(
+                                    0.5,
+                                    ::kernels::lanes::fma(
+                                        ::kernels::lanes::fma(
+                                            -tmp15,
+                                            ::kernels::lanes::fma(
+                                                tmp8,
+                                                ::kernels::lanes::fma(-y, tmp43 + tmp171, tmp42),
+                                                x
+                                                    * ::kernels::lanes::fma(
+                                                        -tmp8,
+                                                        tmp166,
+                                                        tmp16 * ::kernels::lanes::fma(tmp107, tmp168, tmp169),
+                                                    ),
+                                            ),
+                                            tmp8
+                                                * ::kernels::lanes::fma(
+                                                    -x,
+                                                    ::kernels::lanes::fma(2.0, tmp78, -tmp35),
+                                                    tmp23 * tmp46,
+                                                ),
+                                        ),
+                                        tmp172,
+                                        tmp178,
+                                    ),
+                                    ::kernels::lanes::fma(
+                                        tmp15,
+                                        ::kernels::lanes::fma(0.5, tmp48 * tmp139, tmp39 * tmp173),
+                                        -tmp175,
+                                    ),
+                                ),
+                            ),
+                    ),
+                ) - ::kernels::lanes::fma(tmp100, tmp123, tmp113 * tmp138),
+            ),
+        ),
+        -::kernels::lanes::fma(
+            -2.0,
+            tmp101 * tmp157,
+            ::kernels::lanes::fma(
+                -0.5,
+                ::kernels::lanes::fma(tmp48, tmp146, tmp113 * tmp144),
+                ::kernels::lanes::fma(
+                    0.25,
+                    tmp16
+                        * ::kernels::lanes::fma(
+                            -2.0,
+                            tmp25
+                                * ::kernels::lanes::fma(
+                                    -2.0,
+                                    x * ::kernels::lanes::fma(0.25, tmp183, tmp44 * tmp182),
+                                    ::kernels::lanes::fma(
+                                        -tmp15,
+                                        ::kernels::lanes::fma(
+                                            -tmp51,
+                                            ::kernels::lanes::fma(
+                                                tmp16,
+                                                ::kernels::lanes::fma(
+                                                    -0.5,
+                                                    x
+                                                        * ::kernels::lanes::fma(
+                                                            -tmp88,
+                                                            ::kernels::lanes::fma(tmp22, tmp185, tmp21),
+                                                            tmp107,
+                                                        ),
+                                                    tmp44 * tmp107,
+                                                ),
+                                                tmp26 * tmp43,
+                                            ) - 0.5,
+                                            ::kernels::lanes::fma(0.5, tmp21, -tmp186) * (z * tmp18),
+                                        ),
+                                        tmp44 * tmp183,
+                                    ),
+                                ),
+                            z * tmp188,
+                        ),
+                    ::kernels::lanes::fma(
+                        -tmp84,
+                        tmp155,
+                        ::kernels::lanes::fma(
+                            -tmp100,
+                            tmp153,
+                            tmp25
+                                * ::kernels::lanes::fma(
+                                    tmp22,
+                                    ::kernels::lanes::fma(tmp87, tmp112, tmp165),
+                                    -tmp180,
+                                ),
+                        ),
+                    )
+                        + ::kernels::lanes::fma(
+                            0.5,
+                            tmp60
+                                * ::kernels::lanes::fma(tmp145, tmp15 * tmp93, -tmp111),
+                            tmp99 * tmp181,
+                        ),
+                ),
+            ),
+        ),
+        -::kernels::lanes::fma(
+            -0.5,
+            tmp141 * tmp144,
+            ::kernels::lanes::fma(
+                0.25,
+                tmp16
+                    * ::kernels::lanes::fma(
+                        z,
+                        tmp199,
+                        tmp25
+                            * ::kernels::lanes::fma(
+                                4.0,
+                                tmp196 * ::kernels::lanes::fma(-0.5, tmp183, x * tmp182),
+                                ::kernels::lanes::fma(
+                                    y,
+                                    tmp183,
+                                    tmp15
+                                        * ::kernels::lanes::fma(
+                                            2.0,
+                                            tmp40 * tmp190,
+                                            tmp16
+                                                * ::kernels::lanes::fma(
+                                                    tmp158,
+                                                    tmp197,
+                                                    ::kernels::lanes::fma(
+                                                        -tmp25,
+                                                        ::kernels::lanes::fma(tmp42, tmp194, tmp192),
+                                                        tmp8 * tmp191,
+                                                    ) * tmp195,
+                                                ),
+                                        ),
+                                ),
+                            ),
+                    ),
+                ::kernels::lanes::fma(
+                    -tmp122,
+                    tmp155,
+                    ::kernels::lanes::fma(
+                        tmp87,
+                        tmp179,
+                        tmp25
+                            * ::kernels::lanes::fma(
+                                -tmp42,
+                                ::kernels::lanes::fma(tmp140, tmp153, -tmp165),
+                                tmp40 * tmp58,
+                            ),
+                    ),
+                ) - ::kernels::lanes::fma(-tmp60, tmp189 - tmp142, tmp200),
+            ),
+        ),
+        -::kernels::lanes::fma(
+            -2.0,
+            tmp102 * tmp211,
+            ::kernels::lanes::fma(
+                0.5,
+                ::kernels::lanes::fma(
+                    -tmp97,
+                    tmp204,
+                    ::kernels::lanes::fma(tmp94, tmp208, tmp216),
+                ) - ::kernels::lanes::fma(tmp34, tmp141, tmp118 * tmp122),
+                -::kernels::lanes::fma(tmp79, tmp179, tmp65 * tmp210),
+            ),
+        ),
+        -::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(
+                -tmp34,
+                tmp157,
+                tmp15 * ::kernels::lanes::fma(tmp119, tmp145, tmp61 * tmp217),
+            ),
+            tmp221
+                + ::kernels::lanes::fma(
+                    -tmp79,
+                    tmp181,
+                    ::kernels::lanes::fma(
+                        -tmp94,
+                        tmp219,
+                        ::kernels::lanes::fma(tmp65, tmp206, tmp97 * tmp218),
+                    ),
+                ),
+        ),
+        -(::kernels::lanes::fma(2.0, tmp113 * tmp211, 0.5 * (tmp84 * tmp208))
+            - (::kernels::lanes::fma(tmp122, tmp134, tmp100 * tmp210)
+                + ::kernels::lanes::fma(
+                    -tmp39,
+                    tmp179,
+                    ::kernels::lanes::fma(
+                        -tmp25,
+                        ::kernels::lanes::fma(
+                            -0.125,
+                            tmp42 * tmp224,
+                            ::kernels::lanes::fma(
+                                0.5,
+                                ::kernels::lanes::fma(
+                                    tmp172,
+                                    ::kernels::lanes::fma(
+                                        tmp8,
+                                        ::kernels::lanes::fma(y, tmp78 - tmp223, tmp34 * tmp75),
+                                        tmp15
+                                            * ::kernels::lanes::fma(
+                                                -tmp8,
+                                                ::kernels::lanes::fma(
+                                                    -x,
+                                                    ::kernels::lanes::fma(tmp213, tmp16 * tmp42, tmp201),
+                                                    tmp22,
+                                                ),
+                                                y
+                                                    * ::kernels::lanes::fma(
+                                                        -tmp8,
+                                                        tmp222,
+                                                        tmp16 * ::kernels::lanes::fma(-tmp213, tmp8 * tmp22, tmp169),
+                                                    ),
+                                            ),
+                                    ),
+                                    -tmp228,
+                                ),
+                                -::kernels::lanes::fma(
+                                    tmp15,
+                                    ::kernels::lanes::fma(
+                                        0.5,
+                                        tmp173 * tmp204,
+                                        tmp123 * tmp139,
+                                    ),
+                                    -tmp225,
+                                ),
+                            ),
+                        ),
+                        tmp138 * tmp141,
+                    ),
+                ))),
+        -::kernels::lanes::fma(
+            -0.5,
+            tmp113 * tmp217,
+            ::kernels::lanes::fma(
+                0.25,
+                tmp16
+                    * ::kernels::lanes::fma(
+                        z,
+                        ::kernels::lanes::fma(x, tmp34 + tmp234, tmp233),
+                        tmp25
+                            * ::kernels::lanes::fma(
+                                4.0,
+                                tmp44 * ::kernels::lanes::fma(-0.5, tmp232, y * tmp182),
+                                ::kernels::lanes::fma(
+                                    -tmp15,
+                                    ::kernels::lanes::fma(
+                                        -tmp16,
+                                        ::kernels::lanes::fma(
+                                            tmp220,
+                                            tmp231,
+                                            tmp136
+                                                * ::kernels::lanes::fma(
+                                                    -tmp25,
+                                                    ::kernels::lanes::fma(tmp22, tmp194, tmp230),
+                                                    tmp8 * tmp229,
+                                                ),
+                                        ),
+                                        2.0 * (tmp20 * tmp190),
+                                    ),
+                                    x * tmp232,
+                                ),
+                            ),
+                    ),
+                ::kernels::lanes::fma(
+                    -tmp84,
+                    tmp219,
+                    ::kernels::lanes::fma(
+                        tmp100,
+                        tmp206,
+                        tmp25
+                            * ::kernels::lanes::fma(
+                                -tmp20,
+                                tmp58,
+                                tmp22 * ::kernels::lanes::fma(tmp112, tmp218, tmp221),
+                            ),
+                    ),
+                )
+                    - ::kernels::lanes::fma(
+                        tmp60,
+                        ::kernels::lanes::fma(0.125, tmp224, -tmp189),
+                        tmp200,
+                    ),
+            ),
+        ),
+        -::kernels::lanes::fma(
+            -2.0,
+            tmp157 * tmp211,
+            ::kernels::lanes::fma(
+                0.25,
+                tmp16
+                    * ::kernels::lanes::fma(
+                        -2.0,
+                        tmp25
+                            * ::kernels::lanes::fma(
+                                -2.0,
+                                y * ::kernels::lanes::fma(0.25, tmp232, tmp182 * tmp196),
+                                ::kernels::lanes::fma(
+                                    tmp196,
+                                    tmp232,
+                                    tmp15
+                                        * ::kernels::lanes::fma(
+                                            -::kernels::lanes::fma(-tmp42, tmp88, 0.5 * tmp41),
+                                            z * tmp29,
+                                            tmp51
+                                                * (::kernels::lanes::fma(
+                                                    tmp16,
+                                                    ::kernels::lanes::fma(
+                                                        -0.5,
+                                                        y
+                                                            * ::kernels::lanes::fma(
+                                                                -tmp88,
+                                                                ::kernels::lanes::fma(tmp42, tmp185, tmp41),
+                                                                tmp213,
+                                                            ),
+                                                        tmp196 * tmp213,
+                                                    ),
+                                                    tmp26 * tmp201,
+                                                ) - 0.5),
+                                        ),
+                                ),
+                            ),
+                        z * tmp236,
+                    ),
+                ::kernels::lanes::fma(
+                    0.5,
+                    ::kernels::lanes::fma(-tmp141, tmp217, tmp181 * tmp204),
+                    ::kernels::lanes::fma(
+                        -tmp122,
+                        tmp219,
+                        ::kernels::lanes::fma(
+                            tmp179,
+                            tmp218,
+                            tmp25
+                                * ::kernels::lanes::fma(
+                                    tmp42,
+                                    ::kernels::lanes::fma(tmp140, tmp206, tmp221),
+                                    -tmp235,
+                                ),
+                        ),
+                    )
+                        + ::kernels::lanes::fma(
+                            0.5,
+                            tmp60 * ::kernels::lanes::fma(tmp156, tmp208, -tmp216),
+                            tmp146 * tmp210,
+                        ),
+                ),
+            ),
+        ),
+        -::kernels::lanes::fma(
+            -0.5,
+            ::kernels::lanes::fma(
+                tmp118,
+                tmp146,
+                ::kernels::lanes::fma(
+                    tmp73,
+                    tmp181,
+                    ::kernels::lanes::fma(tmp65, tmp251, tmp97 * tmp250),
+                ),
+            ),
+            ::kernels::lanes::fma(
+                -tmp102,
+                tmp255,
+                ::kernels::lanes::fma(tmp94, tmp254, tmp58 * tmp157) - tmp247,
+            ),
+        ),
+        ::kernels::lanes::fma(
+            -0.25,
+            tmp16
+                * ::kernels::lanes::fma(
+                    -2.0,
+                    tmp58 * tmp229,
+                    ::kernels::lanes::fma(
+                        -tmp51,
+                        ::kernels::lanes::fma(-tmp46, tmp253, 4.0 * (tmp66 * tmp231)),
+                        0.5
                             * (tmp15
-                                * (y * tmp261
-                                    - tmp25
-                                        * (0.5
+                                * ::kernels::lanes::fma(
+                                    -tmp25,
+                                    ::kernels::lanes::fma(
+                                        -tmp231,
+                                        tmp237,
+                                        0.5
                                             * (tmp239
-                                                * (4.0 * (tmp25 * (tmp42 * tmp260 + 2.0 * tmp192))
-                                                    - y * tmp240)) - tmp197 * tmp237)))
-                        - 2.0 * (tmp58 * tmp191))),
-        -(0.5 * (tmp208 * tmp267 - tmp204 * tmp266) + 2.0 * (tmp211 * tmp281)
-            - (tmp210 * tmp284 + tmp134 * tmp285
-                + (tmp123 * tmp283
-                    + (tmp37
-                        * (tmp22 * (tmp226 + tmp34 * (tmp203 - tmp222) - 0.5 * tmp227)
-                            + (tmp15
-                                * (tmp42 * tmp277
-                                    + (tmp43 * tmp201
-                                        + tmp172
-                                            * (tmp8
-                                                * (tmp42
-                                                    * (tmp42 - y * (tmp171 + 2.0 * tmp43)
-                                                        - 2.0 * (x * (tmp271 + 2.0 * tmp174)))
-                                                    + tmp22
-                                                        * (tmp22 + y * (tmp170 * tmp213 + 2.0 * tmp222)
-                                                            - 2.0 * tmp272))
-                                                + 1.5
-                                                    * (tmp17
-                                                        * (tmp75 * (tmp275 - tmp23 * (2.0 - tmp184))
-                                                            + tmp274 * (tmp23 * tmp23)))))
-                                    - (tmp22 * tmp278 + (tmp20 * tmp20 + tmp40 * tmp149)))
-                                + tmp42
-                                    * (tmp177 + 2.0 * (tmp46 * (tmp77 + tmp174))
-                                        - 2.0
-                                            * (tmp22
-                                                * (tmp34 * (tmp18 * tmp26) - (tmp137 + tmp224) * 0.0625))
-                                        - 0.5 * tmp176))) + tmp39 * tmp282) - tmp138 * tmp280))),
-        -(tmp134 * tmp291 + (tmp218 * tmp266 + tmp206 * tmp284) - tmp219 * tmp267
-            - (tmp25
-                * (tmp60
-                    * (tmp175 + tmp15 * tmp277 + 0.125 * (tmp22 * tmp224) - 0.5 * tmp178)
-                    - tmp25 * (tmp22 * (tmp293 - tmp58 * tmp222) + tmp58 * tmp294)
-                    + 0.5
-                        * (tmp16
-                            * (tmp25
-                                * (tmp15
-                                    * (tmp127 * (tmp42 - x * tmp166 - tmp295)
-                                        + 0.25
-                                            * (tmp16
-                                                * (tmp7
-                                                    * (x
-                                                        * (z * (8.0 * (tmp42 * (0.5 * tmp107 - tmp186)) + tmp296)
-                                                            + 4.0 * (tmp68 * (tmp297 - tmp42 * (tmp21 + tmp298))))
-                                                        + 2.0 * (tmp301 * (y * tmp299)))
-                                                    + 0.5
-                                                        * (tmp51
-                                                            * (tmp22 * (tmp303 * 16.0 + tmp304 - 8.0 * tmp302)
-                                                                + 4.0 * (tmp75 * tmp107)))))
-                                        + 0.5
-                                            * (tmp51
-                                                * (tmp42 + tmp295 - x * tmp222
-                                                    - 4.0 * (tmp26 * (tmp294 - tmp22 * tmp222)))))
-                                    - (tmp22
-                                        * (tmp51 * (tmp198 + 2.0 * tmp309 - 0.5 * tmp233)
-                                            + 2.0
-                                                * (tmp7
-                                                    * (y * (2.0 * tmp307 + 0.5 * tmp308)
-                                                        - x * (2.0 * tmp305 - 0.5 * tmp306))))
-                                        - (tmp128 + 2.0 * tmp127) * (tmp46 * tmp75)))
-                                + z
-                                    * (0.5 * (tmp15 * tmp42 - y * tmp310)
-                                        - x * (tmp36 + (tmp15 * (tmp174 + tmp271) - tmp78))))))
-                + (tmp138 * tmp288 + tmp123 * tmp290) - tmp39 * tmp289)
-            - 0.5 * (tmp217 * tmp281)),
-        -(tmp206 * tmp283 - tmp218 * tmp282 - tmp219 * tmp285
-            - (tmp25
-                * (tmp60
-                    * (tmp225 + tmp15 * tmp278 - 0.125 * (tmp42 * tmp137) - 0.5 * tmp228)
-                    + tmp25 * (tmp85 * tmp201 - tmp42 * (tmp293 - tmp58 * tmp166))
-                    - 0.5
-                        * (tmp16
-                            * (tmp25
-                                * (tmp15
-                                    * (tmp127 * (tmp22 - (tmp272 - y * tmp222))
-                                        + 0.5
-                                            * (tmp51
-                                                * (y * tmp166 + (tmp22 + tmp272)
-                                                    - 4.0 * (tmp26 * (tmp202 + tmp42 * tmp166))))
-                                        - 0.25
-                                            * (tmp16
-                                                * (tmp7
-                                                    * (y
-                                                        * (z * (tmp296 + tmp42 * (tmp107 * 4.0 + tmp186 * 8.0))
-                                                            + 4.0 * (tmp68 * (tmp297 - tmp42 * (tmp21 - tmp298))))
-                                                        - 2.0 * (tmp311 * (x * tmp301)))
-                                                    - tmp51
-                                                        * (2.0 * (tmp23 * tmp213)
-                                                            - tmp42 * (tmp304 + 8.0 * tmp303 - 2.0 * tmp302)))))
-                                    + 4.0
-                                        * (tmp42
-                                            * (tmp7
-                                                * (y * (tmp307 - 0.25 * tmp308)
-                                                    - x * (tmp305 + 0.25 * tmp306))
-                                                + tmp51 * (0.5 * tmp309 + 0.125 * tmp198 - 0.25 * tmp233)))
-                                    + 2.0 * ((tmp127 + 0.25 * tmp51) * (tmp23 * tmp34)))
-                                + 0.5
-                                    * (z
-                                        * (tmp15 * tmp22
-                                            - y * (tmp78 - tmp15 * (tmp222 + tmp270) - tmp223)
-                                            - x * tmp312))))) - tmp210 * tmp290)
-            + 0.5 * (tmp217 * tmp280 + (tmp204 * tmp289 + tmp208 * tmp291))
-            - 2.0 * (tmp211 * tmp288)),
-        tmp87 * tmp289 + tmp155 * tmp291 - tmp153 * tmp290
-            - (tmp2
-                * (0.25 * (tmp0 * tmp163)
-                    - 0.5 * (tmp59 * (tmp16 * tmp188 - tmp59 * tmp111)))
-                + (tmp255 * tmp281 + tmp254 * tmp267)
-                - tmp25
-                    * (tmp59
-                        * (tmp310
-                            + z
-                                * (0.125 * (tmp71 * (tmp300 + tmp0 * tmp315))
-                                    - tmp22 * (tmp258 - tmp165) - 2.0 * tmp180))
-                        + (tmp299 * tmp313
-                            + tmp16
-                                * (tmp22
-                                    * (z * (x * tmp317 - tmp183 * tmp318)
-                                        + 2.0 * (tmp231 * tmp319))
-                                    + 0.5
-                                        * (tmp183 * (x * tmp60)
-                                            - tmp15
-                                                * (tmp22 * (x * tmp321 - tmp38 * tmp320)
-                                                    - (tmp329 - tmp43 * tmp249) * tmp330
-                                                    - 0.0625
-                                                        * (tmp16
-                                                            * (x
-                                                                * (z
-                                                                    * (8.0 * (tmp59 * tmp158) - x * tmp323
-                                                                        - 2.0 * (tmp22 * tmp322))
-                                                                    + 4.0 * (tmp68 * (tmp22 * tmp324 - 2.0 * (x * tmp51))))
-                                                                - 2.0
-                                                                    * ((tmp25 * (8.0 * tmp327 - 4.0 * (tmp22 * tmp326))
-                                                                        + 4.0 * (tmp107 * tmp253)) * tmp328)))))))))
-            + 0.5 * (tmp250 * tmp266 + tmp251 * tmp284 - tmp144 * tmp288),
-        tmp219 * tmp291 + (tmp218 * tmp289 + tmp206 * tmp290)
-            - (tmp2
-                * (0.25 * tmp332
-                    - tmp59 * (tmp16 * (0.5 * tmp199) - 0.125 * (tmp59 * tmp137)))
-                + (tmp25
-                    * (tmp16
-                        * (0.25
-                            * (tmp15
-                                * (tmp16
-                                    * (z
-                                        * (tmp229 * (tmp168 - tmp7 * tmp197)
-                                            + 0.5 * (tmp89 * (tmp23 * tmp240)))
-                                        - tmp51
-                                            * (z * (tmp59 * (tmp75 + tmp107 * tmp335) - tmp331)
-                                                + 0.5
+                                                * ::kernels::lanes::fma(
+                                                    -x,
+                                                    tmp240,
+                                                    4.0
+                                                        * (tmp25
+                                                            * ::kernels::lanes::fma(2.0, tmp230, tmp22 * tmp260)),
+                                                )),
+                                    ),
+                                    x * tmp261,
+                                )),
+                    ),
+                ),
+            ::kernels::lanes::fma(
+                0.5,
+                ::kernels::lanes::fma(-tmp144, tmp157, tmp100 * tmp251),
+                ::kernels::lanes::fma(
+                    -tmp146,
+                    tmp153,
+                    ::kernels::lanes::fma(
+                        tmp87,
+                        tmp181,
+                        tmp59
+                            * ::kernels::lanes::fma(
+                                -z,
+                                ::kernels::lanes::fma(-tmp155, tmp156, tmp258),
+                                tmp96,
+                            ),
+                    ),
+                )
+                    - ::kernels::lanes::fma(
+                        -::kernels::lanes::fma(0.5, tmp112 * tmp250, tmp247),
+                        tmp22 * tmp25,
+                        ::kernels::lanes::fma(tmp84, tmp254, tmp113 * tmp255),
+                    ),
+            ),
+        ),
+        ::kernels::lanes::fma(
+            -0.25,
+            tmp16
+                * ::kernels::lanes::fma(
+                    -2.0,
+                    tmp58 * tmp191,
+                    ::kernels::lanes::fma(
+                        0.5,
+                        tmp15
+                            * ::kernels::lanes::fma(
+                                -tmp25,
+                                ::kernels::lanes::fma(
+                                    -tmp197,
+                                    tmp237,
+                                    0.5
+                                        * (tmp239
+                                            * ::kernels::lanes::fma(
+                                                -y,
+                                                tmp240,
+                                                4.0
                                                     * (tmp25
-                                                        * (0.5
-                                                            * (y
-                                                                * (tmp22
-                                                                    * (16.0 * (tmp8 * (tmp68 + z * (tmp88 - 0.25))) - tmp240)
-                                                                    - x * (tmp51 * 4.0 + tmp127 * 8.0)))
-                                                            - tmp42
-                                                                * (4.0 * tmp327
-                                                                    - 2.0
-                                                                        * (tmp25
-                                                                            * (tmp8 * (tmp22 * tmp240 + 4.0 * (x * (tmp51 + tmp127)))
-                                                                                + tmp325 * tmp328) + x * (tmp238 - 0.25 * tmp240)))))))
-                                    + (tmp133 + tmp253 * tmp334)
-                                    + 2.0
-                                        * (tmp25
-                                            * (z * tmp334
-                                                + (tmp42 * (x * tmp333 - tmp44 * tmp237)
-                                                    + tmp23 * tmp333)))))
-                            - (tmp319 * (tmp23 + tmp42 * (x - tmp44 * 4.0))
-                                - 0.5
-                                    * (z
-                                        * (tmp51
-                                            * (tmp25 * tmp124
-                                                - 0.5 * (tmp59 * (tmp46 * tmp335 + tmp34 * (x - tmp91))))
-                                            - tmp58 * (tmp75 * tmp316 + tmp23 * tmp316)))))
-                        - tmp47 * tmp313
-                        - tmp59
-                            * (0.5 * (tmp124 + tmp15 * tmp126)
-                                - z
-                                    * (tmp58 * tmp126 - tmp292
-                                        - (0.0625 * tmp314 + 0.25 * tmp52) * tmp332
-                                        + 1.5 * (tmp22 * tmp262)))) + tmp254 * tmp285)
-                - tmp255 * tmp280)
-            - 0.5 * (tmp217 * tmp288 + (tmp250 * tmp282 - tmp251 * tmp283)),
-        0.5
-            * (tmp217 * (tmp15 * tmp337 - tmp336)
-                - (tmp250 * (0.5 * tmp204 - tmp95 * tmp339)
-                    - tmp251 * (tmp63 * tmp339 - tmp210)))
-            + (tmp219 * (tmp219 - tmp82 * tmp337)
-                + (tmp218 * (tmp218 - tmp95 * tmp337)
-                    + tmp206 * (tmp206 - tmp63 * tmp337))
-                - (tmp2
-                    * (0.25 * (tmp1 * tmp163)
-                        - tmp59 * (0.5 * (tmp16 * tmp236 - tmp59 * tmp216)))
-                    + (tmp255 * (tmp15 * tmp339 - tmp338)
-                        + tmp254 * (0.5 * tmp208 - tmp82 * tmp339))
-                    - tmp25
-                        * (tmp59
-                            * (tmp312
-                                + z
-                                    * (0.125 * (tmp71 * (tmp300 + tmp1 * tmp315))
-                                        - tmp42 * (tmp263 - tmp221) - 2.0 * tmp235))
-                            + (tmp311 * tmp313
-                                + tmp16
-                                    * (tmp42
-                                        * (z * (y * tmp317 - tmp232 * tmp318)
-                                            + 4.0 * (tmp205 * tmp319))
-                                        + 0.5
-                                            * (tmp232 * (y * tmp60)
-                                                - tmp15
-                                                    * (tmp42 * (y * tmp321 - tmp115 * tmp320)
-                                                        - tmp330 * (tmp329 - tmp201 * tmp249)
-                                                        - 0.0625
-                                                            * (tmp16
-                                                                * (y
-                                                                    * (z
-                                                                        * (8.0 * (tmp59 * tmp220) - y * tmp323
-                                                                            - 2.0 * (tmp42 * tmp322))
-                                                                        + 4.0 * (tmp68 * (tmp42 * tmp324 - 2.0 * (y * tmp51))))
-                                                                    - 2.0
-                                                                        * ((tmp25 * (8.0 * (z * tmp213) - 4.0 * (tmp42 * tmp326))
-                                                                            + 4.0 * (tmp213 * tmp253)) * (tmp42 * tmp51))))))))))),
+                                                        * ::kernels::lanes::fma(2.0, tmp192, tmp42 * tmp260)),
+                                            )),
+                                ),
+                                y * tmp261,
+                            ),
+                        tmp51
+                            * ::kernels::lanes::fma(-8.0, tmp66 * tmp205, tmp34 * tmp253),
+                    ),
+                ),
+            ::kernels::lanes::fma(
+                0.5,
+                ::kernels::lanes::fma(-tmp157, tmp217, tmp179 * tmp250),
+                ::kernels::lanes::fma(
+                    tmp146,
+                    tmp206,
+                    ::kernels::lanes::fma(
+                        tmp181,
+                        tmp218,
+                        tmp59
+                            * ::kernels::lanes::fma(
+                                -z,
+                                ::kernels::lanes::fma(-tmp156, tmp219, tmp263),
+                                tmp64,
+                            ),
+                    ),
+                )
+                    - ::kernels::lanes::fma(
+                        -::kernels::lanes::fma(0.5, tmp140 * tmp251, tmp247),
+                        tmp25 * tmp42,
+                        ::kernels::lanes::fma(tmp122, tmp254, tmp141 * tmp255),
+                    ),
+            ),
+        ),
+        -(::kernels::lanes::fma(
+            2.0,
+            tmp211 * tmp281,
+            0.5 * ::kernels::lanes::fma(-tmp204, tmp266, tmp208 * tmp267),
+        )
+            - (::kernels::lanes::fma(tmp134, tmp285, tmp210 * tmp284)
+                + ::kernels::lanes::fma(
+                    -tmp138,
+                    tmp280,
+                    ::kernels::lanes::fma(
+                        tmp123,
+                        tmp283,
+                        ::kernels::lanes::fma(
+                            tmp39,
+                            tmp282,
+                            tmp37
+                                * ::kernels::lanes::fma(
+                                    tmp22,
+                                    ::kernels::lanes::fma(
+                                        -0.5,
+                                        tmp227,
+                                        ::kernels::lanes::fma(tmp34, tmp203 - tmp222, tmp226),
+                                    ),
+                                    ::kernels::lanes::fma(
+                                        tmp42,
+                                        ::kernels::lanes::fma(
+                                            -0.5,
+                                            tmp176,
+                                            ::kernels::lanes::fma(
+                                                -2.0,
+                                                tmp22
+                                                    * ::kernels::lanes::fma(
+                                                        -(tmp137 + tmp224),
+                                                        0.0625,
+                                                        tmp34 * (tmp18 * tmp26),
+                                                    ),
+                                                ::kernels::lanes::fma(2.0, tmp46 * (tmp77 + tmp174), tmp177),
+                                            ),
+                                        ),
+                                        tmp15
+                                            * (::kernels::lanes::fma(
+                                                tmp42,
+                                                tmp277,
+                                                ::kernels::lanes::fma(
+                                                    tmp172,
+                                                    ::kernels::lanes::fma(
+                                                        1.5,
+                                                        tmp17
+                                                            * ::kernels::lanes::fma(
+                                                                tmp274,
+                                                                tmp23 * tmp23,
+                                                                tmp75 * ::kernels::lanes::fma(-tmp23, 2.0 - tmp184, tmp275),
+                                                            ),
+                                                        tmp8
+                                                            * ::kernels::lanes::fma(
+                                                                tmp22,
+                                                                ::kernels::lanes::fma(
+                                                                    -2.0,
+                                                                    tmp272,
+                                                                    ::kernels::lanes::fma(
+                                                                        y,
+                                                                        ::kernels::lanes::fma(2.0, tmp222, tmp170 * tmp213),
+                                                                        tmp22,
+                                                                    ),
+                                                                ),
+                                                                tmp42
+                                                                    * ::kernels::lanes::fma(
+                                                                        -2.0,
+                                                                        x * ::kernels::lanes::fma(2.0, tmp174, tmp271),
+                                                                        ::kernels::lanes::fma(
+                                                                            -y,
+                                                                            ::kernels::lanes::fma(2.0, tmp43, tmp171),
+                                                                            tmp42,
+                                                                        ),
+                                                                    ),
+                                                            ),
+                                                    ),
+                                                    tmp43 * tmp201,
+                                                ),
+                                            )
+                                                - ::kernels::lanes::fma(
+                                                    tmp22,
+                                                    tmp278,
+                                                    ::kernels::lanes::fma(tmp40, tmp149, tmp20 * tmp20),
+                                                )),
+                                    ),
+                                ),
+                        ),
+                    ),
+                ))),
+        -::kernels::lanes::fma(
+            -0.5,
+            tmp217 * tmp281,
+            ::kernels::lanes::fma(
+                -tmp219,
+                tmp267,
+                ::kernels::lanes::fma(
+                    tmp134,
+                    tmp291,
+                    ::kernels::lanes::fma(tmp206, tmp284, tmp218 * tmp266),
+                ),
+            )
+                - ::kernels::lanes::fma(
+                    -tmp39,
+                    tmp289,
+                    ::kernels::lanes::fma(
+                        tmp25,
+                        ::kernels::lanes::fma(
+                            0.5,
+                            tmp16
+                                * ::kernels::lanes::fma(
+                                    z,
+                                    ::kernels::lanes::fma(
+                                        -x,
+                                        tmp36
+                                            + ::kernels::lanes::fma(tmp15, tmp174 + tmp271, -tmp78),
+                                        0.5 * ::kernels::lanes::fma(-y, tmp310, tmp15 * tmp42),
+                                    ),
+                                    tmp25
+                                        * ::kernels::lanes::fma(
+                                            tmp15,
+                                            ::kernels::lanes::fma(
+                                                0.5,
+                                                tmp51
+                                                    * ::kernels::lanes::fma(
+                                                        -4.0,
+                                                        tmp26 * ::kernels::lanes::fma(-tmp22, tmp222, tmp294),
+                                                        ::kernels::lanes::fma(-x, tmp222, tmp42 + tmp295),
+                                                    ),
+                                                ::kernels::lanes::fma(
+                                                    0.25,
+                                                    tmp16
+                                                        * ::kernels::lanes::fma(
+                                                            0.5,
+                                                            tmp51
+                                                                * ::kernels::lanes::fma(
+                                                                    4.0,
+                                                                    tmp75 * tmp107,
+                                                                    tmp22
+                                                                        * ::kernels::lanes::fma(
+                                                                            -8.0,
+                                                                            tmp302,
+                                                                            ::kernels::lanes::fma(tmp303, 16.0, tmp304),
+                                                                        ),
+                                                                ),
+                                                            tmp7
+                                                                * ::kernels::lanes::fma(
+                                                                    2.0,
+                                                                    tmp301 * (y * tmp299),
+                                                                    x
+                                                                        * ::kernels::lanes::fma(
+                                                                            4.0,
+                                                                            tmp68
+                                                                                * ::kernels::lanes::fma(-tmp42, tmp21 + tmp298, tmp297),
+                                                                            z
+                                                                                * ::kernels::lanes::fma(
+                                                                                    8.0,
+                                                                                    tmp42 * ::kernels::lanes::fma(0.5, tmp107, -tmp186),
+                                                                                    tmp296,
+                                                                                ),
+                                                                        ),
+                                                                ),
+                                                        ),
+                                                    tmp127 * (::kernels::lanes::fma(-x, tmp166, tmp42) - tmp295),
+                                                ),
+                                            ),
+                                            -::kernels::lanes::fma(
+                                                -::kernels::lanes::fma(2.0, tmp127, tmp128),
+                                                tmp46 * tmp75,
+                                                tmp22
+                                                    * ::kernels::lanes::fma(
+                                                        2.0,
+                                                        tmp7
+                                                            * ::kernels::lanes::fma(
+                                                                -x,
+                                                                ::kernels::lanes::fma(-0.5, tmp306, 2.0 * tmp305),
+                                                                y * ::kernels::lanes::fma(0.5, tmp308, 2.0 * tmp307),
+                                                            ),
+                                                        tmp51
+                                                            * ::kernels::lanes::fma(
+                                                                -0.5,
+                                                                tmp233,
+                                                                ::kernels::lanes::fma(2.0, tmp309, tmp198),
+                                                            ),
+                                                    ),
+                                            ),
+                                        ),
+                                ),
+                            ::kernels::lanes::fma(
+                                -tmp25,
+                                ::kernels::lanes::fma(
+                                    tmp58,
+                                    tmp294,
+                                    tmp22 * ::kernels::lanes::fma(-tmp58, tmp222, tmp293),
+                                ),
+                                tmp60
+                                    * ::kernels::lanes::fma(
+                                        -0.5,
+                                        tmp178,
+                                        ::kernels::lanes::fma(
+                                            0.125,
+                                            tmp22 * tmp224,
+                                            ::kernels::lanes::fma(tmp15, tmp277, tmp175),
+                                        ),
+                                    ),
+                            ),
+                        ),
+                        ::kernels::lanes::fma(tmp123, tmp290, tmp138 * tmp288),
+                    ),
+                ),
+        ),
+        -::kernels::lanes::fma(
+            -2.0,
+            tmp211 * tmp288,
+            ::kernels::lanes::fma(
+                0.5,
+                ::kernels::lanes::fma(
+                    tmp217,
+                    tmp280,
+                    ::kernels::lanes::fma(tmp208, tmp291, tmp204 * tmp289),
+                ),
+                ::kernels::lanes::fma(
+                    -tmp219,
+                    tmp285,
+                    ::kernels::lanes::fma(-tmp218, tmp282, tmp206 * tmp283),
+                )
+                    - ::kernels::lanes::fma(
+                        -tmp210,
+                        tmp290,
+                        tmp25
+                            * ::kernels::lanes::fma(
+                                -0.5,
+                                tmp16
+                                    * ::kernels::lanes::fma(
+                                        0.5,
+                                        z
+                                            * ::kernels::lanes::fma(
+                                                -x,
+                                                tmp312,
+                                                ::kernels::lanes::fma(
+                                                    -y,
+                                                    ::kernels::lanes::fma(-tmp15, tmp222 + tmp270, tmp78)
+                                                        - tmp223,
+                                                    tmp15 * tmp22,
+                                                ),
+                                            ),
+                                        tmp25
+                                            * ::kernels::lanes::fma(
+                                                2.0,
+                                                ::kernels::lanes::fma(0.25, tmp51, tmp127)
+                                                    * (tmp23 * tmp34),
+                                                ::kernels::lanes::fma(
+                                                    4.0,
+                                                    tmp42
+                                                        * ::kernels::lanes::fma(
+                                                            tmp51,
+                                                            ::kernels::lanes::fma(
+                                                                -0.25,
+                                                                tmp233,
+                                                                ::kernels::lanes::fma(0.125, tmp198, 0.5 * tmp309),
+                                                            ),
+                                                            tmp7
+                                                                * ::kernels::lanes::fma(
+                                                                    -x,
+                                                                    ::kernels::lanes::fma(0.25, tmp306, tmp305),
+                                                                    y * ::kernels::lanes::fma(-0.25, tmp308, tmp307),
+                                                                ),
+                                                        ),
+                                                    tmp15
+                                                        * ::kernels::lanes::fma(
+                                                            -0.25,
+                                                            tmp16
+                                                                * ::kernels::lanes::fma(
+                                                                    -tmp51,
+                                                                    ::kernels::lanes::fma(
+                                                                        -tmp42,
+                                                                        ::kernels::lanes::fma(
+                                                                            -2.0,
+                                                                            tmp302,
+                                                                            ::kernels::lanes::fma(8.0, tmp303, tmp304),
+                                                                        ),
+                                                                        2.0 * (tmp23 * tmp213),
+                                                                    ),
+                                                                    tmp7
+                                                                        * ::kernels::lanes::fma(
+                                                                            -2.0,
+                                                                            tmp311 * (x * tmp301),
+                                                                            y
+                                                                                * ::kernels::lanes::fma(
+                                                                                    4.0,
+                                                                                    tmp68
+                                                                                        * ::kernels::lanes::fma(-tmp42, tmp21 - tmp298, tmp297),
+                                                                                    z
+                                                                                        * ::kernels::lanes::fma(
+                                                                                            tmp42,
+                                                                                            ::kernels::lanes::fma(tmp186, 8.0, tmp107 * 4.0),
+                                                                                            tmp296,
+                                                                                        ),
+                                                                                ),
+                                                                        ),
+                                                                ),
+                                                            ::kernels::lanes::fma(
+                                                                0.5,
+                                                                tmp51
+                                                                    * ::kernels::lanes::fma(
+                                                                        -4.0,
+                                                                        tmp26 * ::kernels::lanes::fma(tmp42, tmp166, tmp202),
+                                                                        ::kernels::lanes::fma(y, tmp166, tmp22 + tmp272),
+                                                                    ),
+                                                                tmp127 * (tmp22 - ::kernels::lanes::fma(-y, tmp222, tmp272)),
+                                                            ),
+                                                        ),
+                                                ),
+                                            ),
+                                    ),
+                                ::kernels::lanes::fma(
+                                    tmp25,
+                                    ::kernels::lanes::fma(
+                                        -tmp42,
+                                        ::kernels::lanes::fma(-tmp58, tmp166, tmp293),
+                                        tmp85 * tmp201,
+                                    ),
+                                    tmp60
+                                        * ::kernels::lanes::fma(
+                                            -0.5,
+                                            tmp228,
+                                            ::kernels::lanes::fma(
+                                                -0.125,
+                                                tmp42 * tmp137,
+                                                ::kernels::lanes::fma(tmp15, tmp278, tmp225),
+                                            ),
+                                        ),
+                                ),
+                            ),
+                    ),
+            ),
+        ),
+        ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(
+                -tmp144,
+                tmp288,
+                ::kernels::lanes::fma(tmp251, tmp284, tmp250 * tmp266),
+            ),
+            ::kernels::lanes::fma(
+                -tmp153,
+                tmp290,
+                ::kernels::lanes::fma(tmp155, tmp291, tmp87 * tmp289),
+            )
+                - ::kernels::lanes::fma(
+                    -tmp25,
+                    ::kernels::lanes::fma(
+                        tmp59,
+                        ::kernels::lanes::fma(
+                            z,
+                            ::kernels::lanes::fma(
+                                -2.0,
+                                tmp180,
+                                ::kernels::lanes::fma(
+                                    -tmp22,
+                                    tmp258 - tmp165,
+                                    0.125
+                                        * (tmp71 * ::kernels::lanes::fma(tmp0, tmp315, tmp300)),
+                                ),
+                            ),
+                            tmp310,
+                        ),
+                        ::kernels::lanes::fma(
+                            tmp16,
+                            ::kernels::lanes::fma(
+                                0.5,
+                                ::kernels::lanes::fma(
+                                    -tmp15,
+                                    ::kernels::lanes::fma(
+                                        -0.0625,
+                                        tmp16
+                                            * ::kernels::lanes::fma(
+                                                -2.0,
+                                                ::kernels::lanes::fma(
+                                                    4.0,
+                                                    tmp107 * tmp253,
+                                                    tmp25
+                                                        * ::kernels::lanes::fma(-4.0, tmp22 * tmp326, 8.0 * tmp327),
+                                                ) * tmp328,
+                                                x
+                                                    * ::kernels::lanes::fma(
+                                                        4.0,
+                                                        tmp68
+                                                            * ::kernels::lanes::fma(-2.0, x * tmp51, tmp22 * tmp324),
+                                                        z
+                                                            * ::kernels::lanes::fma(
+                                                                -2.0,
+                                                                tmp22 * tmp322,
+                                                                ::kernels::lanes::fma(-x, tmp323, 8.0 * (tmp59 * tmp158)),
+                                                            ),
+                                                    ),
+                                            ),
+                                        ::kernels::lanes::fma(
+                                            -::kernels::lanes::fma(-tmp43, tmp249, tmp329),
+                                            tmp330,
+                                            tmp22 * ::kernels::lanes::fma(-tmp38, tmp320, x * tmp321),
+                                        ),
+                                    ),
+                                    tmp183 * (x * tmp60),
+                                ),
+                                tmp22
+                                    * ::kernels::lanes::fma(
+                                        2.0,
+                                        tmp231 * tmp319,
+                                        z * ::kernels::lanes::fma(-tmp183, tmp318, x * tmp317),
+                                    ),
+                            ),
+                            tmp299 * tmp313,
+                        ),
+                    ),
+                    ::kernels::lanes::fma(
+                        tmp2,
+                        ::kernels::lanes::fma(
+                            -0.5,
+                            tmp59
+                                * ::kernels::lanes::fma(-tmp59, tmp111, tmp16 * tmp188),
+                            0.25 * (tmp0 * tmp163),
+                        ),
+                        ::kernels::lanes::fma(tmp254, tmp267, tmp255 * tmp281),
+                    ),
+                ),
+        ),
+        ::kernels::lanes::fma(
+            -0.5,
+            ::kernels::lanes::fma(
+                tmp217,
+                tmp288,
+                ::kernels::lanes::fma(-tmp251, tmp283, tmp250 * tmp282),
+            ),
+            ::kernels::lanes::fma(
+                tmp219,
+                tmp291,
+                ::kernels::lanes::fma(tmp206, tmp290, tmp218 * tmp289),
+            )
+                - ::kernels::lanes::fma(
+                    -tmp255,
+                    tmp280,
+                    ::kernels::lanes::fma(
+                        tmp2,
+                        ::kernels::lanes::fma(
+                            -tmp59,
+                            ::kernels::lanes::fma(
+                                -0.125,
+                                tmp59 * tmp137,
+                                tmp16 * (0.5 * tmp199),
+                            ),
+                            0.25 * tmp332,
+                        ),
+                        ::kernels::lanes::fma(
+                            tmp254,
+                            tmp285,
+                            tmp25
+                                * ::kernels::lanes::fma(
+                                    -tmp59,
+                                    ::kernels::lanes::fma(
+                                        -z,
+                                        ::kernels::lanes::fma(
+                                            1.5,
+                                            tmp22 * tmp262,
+                                            ::kernels::lanes::fma(
+                                                -::kernels::lanes::fma(0.25, tmp52, 0.0625 * tmp314),
+                                                tmp332,
+                                                ::kernels::lanes::fma(tmp58, tmp126, -tmp292),
+                                            ),
+                                        ),
+                                        0.5 * ::kernels::lanes::fma(tmp15, tmp126, tmp124),
+                                    ),
+                                    ::kernels::lanes::fma(
+                                        -tmp47,
+                                        tmp313,
+                                        tmp16
+                                            * ::kernels::lanes::fma(
+                                                0.25,
+                                                tmp15
+                                                    * ::kernels::lanes::fma(
+                                                        2.0,
+                                                        tmp25
+                                                            * ::kernels::lanes::fma(
+                                                                z,
+                                                                tmp334,
+                                                                ::kernels::lanes::fma(
+                                                                    tmp23,
+                                                                    tmp333,
+                                                                    tmp42 * ::kernels::lanes::fma(-tmp44, tmp237, x * tmp333),
+                                                                ),
+                                                            ),
+                                                        ::kernels::lanes::fma(
+                                                            tmp16,
+                                                            ::kernels::lanes::fma(
+                                                                -tmp51,
+                                                                ::kernels::lanes::fma(
+                                                                    0.5,
+                                                                    tmp25
+                                                                        * ::kernels::lanes::fma(
+                                                                            -tmp42,
+                                                                            ::kernels::lanes::fma(
+                                                                                -2.0,
+                                                                                ::kernels::lanes::fma(
+                                                                                    x,
+                                                                                    ::kernels::lanes::fma(-0.25, tmp240, tmp238),
+                                                                                    tmp25
+                                                                                        * ::kernels::lanes::fma(
+                                                                                            tmp325,
+                                                                                            tmp328,
+                                                                                            tmp8
+                                                                                                * ::kernels::lanes::fma(
+                                                                                                    4.0,
+                                                                                                    x * (tmp51 + tmp127),
+                                                                                                    tmp22 * tmp240,
+                                                                                                ),
+                                                                                        ),
+                                                                                ),
+                                                                                4.0 * tmp327,
+                                                                            ),
+                                                                            0.5
+                                                                                * (y
+                                                                                    * ::kernels::lanes::fma(
+                                                                                        -x,
+                                                                                        ::kernels::lanes::fma(tmp127, 8.0, tmp51 * 4.0),
+                                                                                        tmp22
+                                                                                            * ::kernels::lanes::fma(
+                                                                                                16.0,
+                                                                                                tmp8 * ::kernels::lanes::fma(z, tmp88 - 0.25, tmp68),
+                                                                                                -tmp240,
+                                                                                            ),
+                                                                                    )),
+                                                                        ),
+                                                                    z
+                                                                        * ::kernels::lanes::fma(
+                                                                            tmp59,
+                                                                            ::kernels::lanes::fma(tmp107, tmp335, tmp75),
+                                                                            -tmp331,
+                                                                        ),
+                                                                ),
+                                                                z
+                                                                    * ::kernels::lanes::fma(
+                                                                        0.5,
+                                                                        tmp89 * (tmp23 * tmp240),
+                                                                        tmp229 * ::kernels::lanes::fma(-tmp7, tmp197, tmp168),
+                                                                    ),
+                                                            ),
+                                                            ::kernels::lanes::fma(tmp253, tmp334, tmp133),
+                                                        ),
+                                                    ),
+                                                -::kernels::lanes::fma(
+                                                    -0.5,
+                                                    z
+                                                        * ::kernels::lanes::fma(
+                                                            -tmp58,
+                                                            ::kernels::lanes::fma(tmp23, tmp316, tmp75 * tmp316),
+                                                            tmp51
+                                                                * ::kernels::lanes::fma(
+                                                                    -0.5,
+                                                                    tmp59
+                                                                        * ::kernels::lanes::fma(tmp34, x - tmp91, tmp46 * tmp335),
+                                                                    tmp25 * tmp124,
+                                                                ),
+                                                        ),
+                                                    tmp319
+                                                        * ::kernels::lanes::fma(
+                                                            tmp42,
+                                                            ::kernels::lanes::fma(-tmp44, 4.0, x),
+                                                            tmp23,
+                                                        ),
+                                                ),
+                                            ),
+                                    ),
+                                ),
+                        ),
+                    ),
+                ),
+        ),
+        ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(
+                tmp217,
+                ::kernels::lanes::fma(tmp15, tmp337, -tmp336),
+                -::kernels::lanes::fma(
+                    -tmp251,
+                    ::kernels::lanes::fma(tmp63, tmp339, -tmp210),
+                    tmp250 * ::kernels::lanes::fma(-tmp95, tmp339, 0.5 * tmp204),
+                ),
+            ),
+            ::kernels::lanes::fma(
+                tmp219,
+                ::kernels::lanes::fma(-tmp82, tmp337, tmp219),
+                ::kernels::lanes::fma(
+                    tmp206,
+                    ::kernels::lanes::fma(-tmp63, tmp337, tmp206),
+                    tmp218 * ::kernels::lanes::fma(-tmp95, tmp337, tmp218),
+                ),
+            )
+                - ::kernels::lanes::fma(
+                    -tmp25,
+                    ::kernels::lanes::fma(
+                        tmp59,
+                        ::kernels::lanes::fma(
+                            z,
+                            ::kernels::lanes::fma(
+                                -2.0,
+                                tmp235,
+                                ::kernels::lanes::fma(
+                                    -tmp42,
+                                    tmp263 - tmp221,
+                                    0.125
+                                        * (tmp71 * ::kernels::lanes::fma(tmp1, tmp315, tmp300)),
+                                ),
+                            ),
+                            tmp312,
+                        ),
+                        ::kernels::lanes::fma(
+                            tmp16,
+                            ::kernels::lanes::fma(
+                                0.5,
+                                ::kernels::lanes::fma(
+                                    -tmp15,
+                                    ::kernels::lanes::fma(
+                                        -0.0625,
+                                        tmp16
+                                            * ::kernels::lanes::fma(
+                                                -2.0,
+                                                ::kernels::lanes::fma(
+                                                    4.0,
+                                                    tmp213 * tmp253,
+                                                    tmp25
+                                                        * ::kernels::lanes::fma(
+                                                            -4.0,
+                                                            tmp42 * tmp326,
+                                                            8.0 * (z * tmp213),
+                                                        ),
+                                                ) * (tmp42 * tmp51),
+                                                y
+                                                    * ::kernels::lanes::fma(
+                                                        4.0,
+                                                        tmp68
+                                                            * ::kernels::lanes::fma(-2.0, y * tmp51, tmp42 * tmp324),
+                                                        z
+                                                            * ::kernels::lanes::fma(
+                                                                -2.0,
+                                                                tmp42 * tmp322,
+                                                                ::kernels::lanes::fma(-y, tmp323, 8.0 * (tmp59 * tmp220)),
+                                                            ),
+                                                    ),
+                                            ),
+                                        ::kernels::lanes::fma(
+                                            -tmp330,
+                                            ::kernels::lanes::fma(-tmp201, tmp249, tmp329),
+                                            tmp42 * ::kernels::lanes::fma(-tmp115, tmp320, y * tmp321),
+                                        ),
+                                    ),
+                                    tmp232 * (y * tmp60),
+                                ),
+                                tmp42
+                                    * ::kernels::lanes::fma(
+                                        4.0,
+                                        tmp205 * tmp319,
+                                        z * ::kernels::lanes::fma(-tmp232, tmp318, y * tmp317),
+                                    ),
+                            ),
+                            tmp311 * tmp313,
+                        ),
+                    ),
+                    ::kernels::lanes::fma(
+                        tmp2,
+                        ::kernels::lanes::fma(
+                            -tmp59,
+                            0.5 * ::kernels::lanes::fma(-tmp59, tmp216, tmp16 * tmp236),
+                            0.25 * (tmp1 * tmp163),
+                        ),
+                        ::kernels::lanes::fma(
+                            tmp254,
+                            ::kernels::lanes::fma(-tmp82, tmp339, 0.5 * tmp208),
+                            tmp255 * ::kernels::lanes::fma(tmp15, tmp339, -tmp338),
+                        ),
+                    ),
+                ),
+        ),
     ]
 }
 /// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 2309 operations (plus 15 in the prelude).
@@ -1611,10 +3281,10 @@ pub fn geodesic_deviation(
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
-    let tmp7 = (tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6;
+    let tmp7 = ::kernels::lanes::fma(tmp4 * tmp4, 0.25, tmp5).sqrt() + tmp6;
     let tmp8 = tmp7.sqrt();
     let tmp9 = x * tmp8;
-    let tmp10 = tmp9 + y * a;
+    let tmp10 = ::kernels::lanes::fma(y, a, tmp9);
     let tmp11 = tmp7 * tmp7;
     let tmp12 = 1.0 / (tmp5 + tmp11);
     let tmp13 = 1.0 / -(tmp8 * (tmp6 - tmp7));
@@ -1622,16 +3292,17 @@ pub fn geodesic_deviation(
     let tmp15 = tmp3 + tmp7;
     let tmp16 = z * tmp15;
     let tmp17 = tmp8 * tmp16;
-    let tmp18 = (z * tmp3 + tmp14 * tmp17) * 2.0;
+    let tmp18 = ::kernels::lanes::fma(tmp14, tmp17, z * tmp3) * 2.0;
     let tmp19 = tmp8 * M;
     let tmp20 = 2.0 * tmp19;
-    let tmp21 = tmp20 - Q * Q;
+    let tmp21 = ::kernels::lanes::fma(-Q, Q, tmp20);
     let tmp22 = tmp12 * tmp21;
     let tmp23 = tmp18 * tmp22;
     let tmp24 = tmp13 * M;
     let tmp25 = tmp16 * tmp24;
     let tmp26 = tmp17 * tmp21;
-    let tmp27 = 0.5 * (tmp12 * (tmp7 * (tmp23 - tmp25) - tmp13 * tmp26));
+    let tmp27 = 0.5
+        * (tmp12 * ::kernels::lanes::fma(-tmp13, tmp26, tmp7 * (tmp23 - tmp25)));
     let tmp28 = tmp10 * tmp27;
     let tmp29 = 1.0 / tmp15;
     let tmp30 = tmp8 * tmp29;
@@ -1641,24 +3312,35 @@ pub fn geodesic_deviation(
     let tmp34 = tmp16 * tmp33;
     let tmp35 = tmp29 * tmp29;
     let tmp36 = tmp10 * tmp35;
-    let tmp37 = (tmp28 - (x * 0.5 - tmp31) * tmp34) * tmp36;
+    let tmp37 = ::kernels::lanes::fma(
+        -::kernels::lanes::fma(x, 0.5, -tmp31),
+        tmp34,
+        tmp28,
+    ) * tmp36;
     let tmp38 = 1.0 / tmp8;
-    let tmp39 = tmp8 + 0.5 * (tmp0 * tmp14);
+    let tmp39 = ::kernels::lanes::fma(0.5, tmp0 * tmp14, tmp8);
     let tmp40 = tmp7 * tmp29;
     let tmp41 = tmp13 * (0.5 + tmp40);
     let tmp42 = x * tmp14;
     let tmp43 = tmp8 * tmp21;
     let tmp44 = tmp8 * tmp32;
-    let tmp45 = M - 2.0 * tmp44;
-    let tmp46 = tmp12 * (tmp43 + tmp7 * tmp45);
+    let tmp45 = ::kernels::lanes::fma(-2.0, tmp44, M);
+    let tmp46 = tmp12 * ::kernels::lanes::fma(tmp7, tmp45, tmp43);
     let tmp47 = tmp42 * tmp46;
     let tmp48 = tmp10 * tmp38;
     let tmp49 = z * tmp29;
     let tmp50 = 2.0
-        * (tmp37
-            + (tmp32 * (tmp38 * tmp39 - tmp41 * (x * tmp10)) + tmp47 * tmp48) * tmp49);
+        * ::kernels::lanes::fma(
+            ::kernels::lanes::fma(
+                tmp47,
+                tmp48,
+                tmp32 * ::kernels::lanes::fma(-tmp41, x * tmp10, tmp38 * tmp39),
+            ),
+            tmp49,
+            tmp37,
+        );
     let tmp51 = y * tmp8;
-    let tmp52 = tmp51 - x * a;
+    let tmp52 = ::kernels::lanes::fma(-x, a, tmp51);
     let tmp53 = tmp27 * tmp29;
     let tmp54 = y * tmp14;
     let tmp55 = tmp46 * tmp54;
@@ -1669,7 +3351,11 @@ pub fn geodesic_deviation(
     let tmp60 = tmp35 * tmp52;
     let tmp61 = tmp17 * tmp60;
     let tmp62 = 2.0 * (tmp52 * tmp53);
-    let tmp63 = tmp57 - tmp33 * (0.5 * (y * tmp59) - tmp61) + tmp62;
+    let tmp63 = ::kernels::lanes::fma(
+        -tmp33,
+        ::kernels::lanes::fma(0.5, y * tmp59, -tmp61),
+        tmp57,
+    ) + tmp62;
     let tmp64 = 0.5 * (y * tmp42);
     let tmp65 = a - tmp64;
     let tmp66 = a + tmp64;
@@ -1680,53 +3366,95 @@ pub fn geodesic_deviation(
     let tmp71 = tmp69 * tmp70;
     let tmp72 = tmp47 * tmp52;
     let tmp73 = tmp10 * tmp55;
-    let tmp74 = 0.5 * (tmp29 * (tmp72 - tmp32 * (tmp65 + (tmp66 + tmp71)) - tmp73));
+    let tmp74 = 0.5
+        * (tmp29
+            * (::kernels::lanes::fma(-tmp32, tmp65 + (tmp66 + tmp71), tmp72) - tmp73));
     let tmp75 = tmp29 * tmp74;
-    let tmp76 = 0.5 * (tmp56 * tmp63 - tmp55) - tmp10 * tmp75;
+    let tmp76 = ::kernels::lanes::fma(
+        -tmp10,
+        tmp75,
+        0.5 * ::kernels::lanes::fma(tmp56, tmp63, -tmp55),
+    );
     let tmp77 = tmp32 * tmp56;
     let tmp78 = 0.5 * tmp63;
-    let tmp79 = tmp78 - tmp76 * tmp77;
-    let tmp80 = tmp66 + 2.0 * tmp65;
-    let tmp81 = 1.0 - tmp40 * 1.3333333333333333;
-    let tmp82 = tmp8 + tmp14 * (tmp4 * 0.16666666666666666 - tmp7) * 1.5;
+    let tmp79 = ::kernels::lanes::fma(-tmp76, tmp77, tmp78);
+    let tmp80 = ::kernels::lanes::fma(2.0, tmp65, tmp66);
+    let tmp81 = ::kernels::lanes::fma(-tmp40, 1.3333333333333333, 1.0);
+    let tmp82 = ::kernels::lanes::fma(
+        tmp14 * ::kernels::lanes::fma(tmp4, 0.16666666666666666, -tmp7),
+        1.5,
+        tmp8,
+    );
     let tmp83 = x * tmp82;
     let tmp84 = tmp8 * tmp52;
-    let tmp85 = tmp7 * (tmp67 * tmp81 - tmp68 * tmp81) * 1.5;
+    let tmp85 = tmp7 * ::kernels::lanes::fma(-tmp68, tmp81, tmp67 * tmp81) * 1.5;
     let tmp86 = tmp10 * tmp13;
     let tmp87 = tmp83 * tmp86;
     let tmp88 = tmp14 * tmp29;
     let tmp89 = tmp68 * tmp70;
     let tmp90 = 0.5 * tmp73;
-    let tmp91 = tmp36 * (tmp32 * (tmp66 - tmp89) + tmp90);
+    let tmp91 = tmp36 * ::kernels::lanes::fma(tmp32, tmp66 - tmp89, tmp90);
     let tmp92 = tmp31 * tmp42;
     let tmp93 = tmp10 * tmp52;
     let tmp94 = 2.0
-        * (tmp91
-            - tmp35
-                * (tmp32 * (tmp52 * (tmp39 - 2.0 * tmp92) - tmp10 * tmp65)
-                    + tmp47 * tmp93));
+        * ::kernels::lanes::fma(
+            -tmp35,
+            ::kernels::lanes::fma(
+                tmp47,
+                tmp93,
+                tmp32
+                    * ::kernels::lanes::fma(
+                        -tmp10,
+                        tmp65,
+                        tmp52 * ::kernels::lanes::fma(-2.0, tmp92, tmp39),
+                    ),
+            ),
+            tmp91,
+        );
     let tmp95 = tmp52 * tmp76;
     let tmp96 = tmp47 * tmp56;
     let tmp97 = tmp17 * tmp36;
     let tmp98 = 2.0 * (tmp10 * tmp53);
-    let tmp99 = tmp96 - tmp33 * (0.5 * (x * tmp59) - tmp97) + tmp98;
-    let tmp100 = tmp52 * tmp75 + 0.5 * (tmp56 * tmp99 - tmp47);
+    let tmp99 = ::kernels::lanes::fma(
+        -tmp33,
+        ::kernels::lanes::fma(0.5, x * tmp59, -tmp97),
+        tmp96,
+    ) + tmp98;
+    let tmp100 = ::kernels::lanes::fma(
+        0.5,
+        ::kernels::lanes::fma(tmp56, tmp99, -tmp47),
+        tmp52 * tmp75,
+    );
     let tmp101 = tmp10 * tmp100;
     let tmp102 = tmp13 * tmp13;
     let tmp103 = tmp11 * tmp12;
-    let tmp104 = tmp20 + tmp21
-        - tmp103 * (tmp19 - 2.0 * (tmp21 * (tmp103 - 1.125))) * 2.6666666666666665;
+    let tmp104 = ::kernels::lanes::fma(
+        -(tmp103 * ::kernels::lanes::fma(-2.0, tmp21 * (tmp103 - 1.125), tmp19)),
+        2.6666666666666665,
+        tmp20 + tmp21,
+    );
     let tmp105 = x * tmp104;
     let tmp106 = tmp45 * tmp83;
     let tmp107 = y * tmp7;
-    let tmp108 = (tmp7 * (tmp105 + tmp106 * 0.6666666666666666) * 6.0
-        + tmp43 * tmp83 * 4.0) * (tmp102 * (tmp12 * tmp107));
-    let tmp109 = tmp65 + 0.5 * tmp66;
+    let tmp108 = ::kernels::lanes::fma(
+        tmp43 * tmp83,
+        4.0,
+        tmp7 * ::kernels::lanes::fma(tmp106, 0.6666666666666666, tmp105) * 6.0,
+    ) * (tmp102 * (tmp12 * tmp107));
+    let tmp109 = ::kernels::lanes::fma(0.5, tmp66, tmp65);
     let tmp110 = tmp47 * tmp109;
     let tmp111 = x * tmp13;
     let tmp112 = tmp12 * tmp14;
-    let tmp113 = (tmp7 * (tmp45 + (tmp106 + 1.5 * tmp105) * tmp111)
-        + tmp43 * (1.0 + tmp83 * tmp111)) * tmp112;
+    let tmp113 = ::kernels::lanes::fma(
+        tmp43,
+        ::kernels::lanes::fma(tmp83, tmp111, 1.0),
+        tmp7
+            * ::kernels::lanes::fma(
+                ::kernels::lanes::fma(1.5, tmp105, tmp106),
+                tmp111,
+                tmp45,
+            ),
+    ) * tmp112;
     let tmp114 = tmp52 * tmp113;
     let tmp115 = tmp39 * tmp55;
     let tmp116 = tmp114 - tmp115;
@@ -1742,96 +3470,227 @@ pub fn geodesic_deviation(
     let tmp126 = tmp67 + tmp68;
     let tmp127 = tmp66 - tmp65;
     let tmp128 = tmp72 + tmp73;
-    let tmp129 = 0.5 * (tmp29 * (tmp32 * (tmp127 - tmp70 * tmp126) + tmp128));
+    let tmp129 = 0.5
+        * (tmp29
+            * ::kernels::lanes::fma(
+                tmp32,
+                ::kernels::lanes::fma(-tmp70, tmp126, tmp127),
+                tmp128,
+            ));
     let tmp130 = tmp29 * tmp32;
     let tmp131 = tmp10 * tmp130;
-    let tmp132 = tmp74 + tmp76 * tmp131;
-    let tmp133 = tmp36 * (tmp120 + 0.5 * tmp121);
+    let tmp132 = ::kernels::lanes::fma(tmp76, tmp131, tmp74);
+    let tmp133 = tmp36 * ::kernels::lanes::fma(0.5, tmp121, tmp120);
     let tmp134 = tmp52 * tmp130;
-    let tmp135 = tmp100 * tmp134 - tmp74;
-    let tmp136 = tmp60 * (tmp32 * (tmp65 + tmp67 * tmp70) - 0.5 * tmp72);
+    let tmp135 = ::kernels::lanes::fma(tmp100, tmp134, -tmp74);
+    let tmp136 = tmp60
+        * ::kernels::lanes::fma(
+            -0.5,
+            tmp72,
+            tmp32 * ::kernels::lanes::fma(tmp67, tmp70, tmp65),
+        );
     let tmp137 = 0.5 * tmp99;
-    let tmp138 = tmp137 - tmp77 * tmp100;
+    let tmp138 = ::kernels::lanes::fma(-tmp77, tmp100, tmp137);
     let tmp139 = tmp53 * tmp93;
     let tmp140 = z * tmp7;
     let tmp141 = 0.5 * tmp16;
     let tmp142 = tmp140 + tmp141;
     let tmp143 = 2.0 * (tmp16 * tmp31);
-    let tmp144 = tmp52 * (x * tmp142 - tmp143);
+    let tmp144 = tmp52 * ::kernels::lanes::fma(x, tmp142, -tmp143);
     let tmp145 = tmp68 * tmp142;
     let tmp146 = tmp29
-        * (tmp139 + 0.5 * (tmp56 * tmp128)
-            + 0.5
-                * (tmp32
-                    * (tmp56 * tmp127
-                        - tmp13 * (tmp29 * (tmp144 + tmp145) + 0.5 * (z * tmp126)))));
-    let tmp147 = tmp29
-        * (tmp32 * (tmp91 * tmp101 + 0.5 * (tmp94 * tmp95)) - tmp110
-            + 0.5
-                * ((tmp8 * (tmp47 * tmp68 - x * (2.0 * tmp72 - tmp73))
-                    - tmp32
-                        * (x * (tmp13 * (tmp83 * tmp84 + tmp85) - tmp8 * tmp80)
-                            + tmp8 * (tmp52 - y * (tmp39 + tmp87)))) * tmp88 + tmp116)
-            - tmp10 * tmp108 * 0.125) - tmp132 * tmp133 - tmp138 * tmp146
-        - (tmp125 * tmp129 + tmp135 * tmp136) + 0.5 * (tmp50 * tmp79)
-        + 2.0 * (tmp119 * tmp122);
+        * ::kernels::lanes::fma(
+            0.5,
+            tmp32
+                * ::kernels::lanes::fma(
+                    -tmp13,
+                    ::kernels::lanes::fma(0.5, z * tmp126, tmp29 * (tmp144 + tmp145)),
+                    tmp56 * tmp127,
+                ),
+            ::kernels::lanes::fma(0.5, tmp56 * tmp128, tmp139),
+        );
+    let tmp147 = ::kernels::lanes::fma(
+        2.0,
+        tmp119 * tmp122,
+        ::kernels::lanes::fma(
+            0.5,
+            tmp50 * tmp79,
+            ::kernels::lanes::fma(
+                -tmp138,
+                tmp146,
+                ::kernels::lanes::fma(
+                    -tmp132,
+                    tmp133,
+                    tmp29
+                        * ::kernels::lanes::fma(
+                            -(tmp10 * tmp108),
+                            0.125,
+                            ::kernels::lanes::fma(
+                                0.5,
+                                ::kernels::lanes::fma(
+                                    ::kernels::lanes::fma(
+                                        -tmp32,
+                                        ::kernels::lanes::fma(
+                                            tmp8,
+                                            ::kernels::lanes::fma(-y, tmp39 + tmp87, tmp52),
+                                            x
+                                                * ::kernels::lanes::fma(
+                                                    -tmp8,
+                                                    tmp80,
+                                                    tmp13 * ::kernels::lanes::fma(tmp83, tmp84, tmp85),
+                                                ),
+                                        ),
+                                        tmp8
+                                            * ::kernels::lanes::fma(
+                                                -x,
+                                                ::kernels::lanes::fma(2.0, tmp72, -tmp73),
+                                                tmp47 * tmp68,
+                                            ),
+                                    ),
+                                    tmp88,
+                                    tmp116,
+                                ),
+                                ::kernels::lanes::fma(
+                                    tmp32,
+                                    ::kernels::lanes::fma(0.5, tmp94 * tmp95, tmp91 * tmp101),
+                                    -tmp110,
+                                ),
+                            ),
+                        ),
+                ),
+            ) - ::kernels::lanes::fma(tmp135, tmp136, tmp125 * tmp129),
+        ),
+    );
     let tmp148 = j1 * tmp147;
     let tmp149 = tmp30 * tmp52;
-    let tmp150 = y * 0.5 - tmp149;
-    let tmp151 = tmp60 * (tmp27 * tmp52 - tmp34 * tmp150);
-    let tmp152 = tmp8 + 0.5 * (tmp1 * tmp14);
+    let tmp150 = ::kernels::lanes::fma(y, 0.5, -tmp149);
+    let tmp151 = tmp60 * ::kernels::lanes::fma(-tmp34, tmp150, tmp27 * tmp52);
+    let tmp152 = ::kernels::lanes::fma(0.5, tmp1 * tmp14, tmp8);
     let tmp153 = tmp38 * tmp52;
     let tmp154 = 2.0
-        * (tmp151
-            + tmp49 * (tmp32 * (tmp38 * tmp152 - tmp52 * (y * tmp41)) + tmp55 * tmp153));
-    let tmp155 = tmp65 + 2.0 * tmp66;
+        * ::kernels::lanes::fma(
+            tmp49,
+            ::kernels::lanes::fma(
+                tmp55,
+                tmp153,
+                tmp32 * ::kernels::lanes::fma(-tmp52, y * tmp41, tmp38 * tmp152),
+            ),
+            tmp151,
+        );
+    let tmp155 = ::kernels::lanes::fma(2.0, tmp66, tmp65);
     let tmp156 = y * tmp82;
     let tmp157 = 2.0 * tmp73;
     let tmp158 = tmp10 * tmp152;
     let tmp159 = 2.0 * tmp89;
     let tmp160 = 2.0
-        * (tmp136
-            + tmp35 * (tmp32 * (tmp158 + tmp52 * (tmp66 - tmp159)) + tmp55 * tmp93));
+        * ::kernels::lanes::fma(
+            tmp35,
+            ::kernels::lanes::fma(
+                tmp55,
+                tmp93,
+                tmp32 * ::kernels::lanes::fma(tmp52, tmp66 - tmp159, tmp158),
+            ),
+            tmp136,
+        );
     let tmp161 = y * tmp104;
     let tmp162 = tmp45 * tmp156;
     let tmp163 = x * tmp7;
-    let tmp164 = (6.0 * (tmp7 * (tmp161 + 0.6666666666666666 * tmp162))
-        + 4.0 * (tmp43 * tmp156)) * (tmp102 * (tmp12 * tmp163));
-    let tmp165 = tmp55 * (tmp66 + 0.5 * tmp65);
+    let tmp164 = ::kernels::lanes::fma(
+        4.0,
+        tmp43 * tmp156,
+        6.0 * (tmp7 * ::kernels::lanes::fma(0.6666666666666666, tmp162, tmp161)),
+    ) * (tmp102 * (tmp12 * tmp163));
+    let tmp165 = tmp55 * ::kernels::lanes::fma(0.5, tmp65, tmp66);
     let tmp166 = tmp47 * tmp152;
     let tmp167 = y * tmp13;
     let tmp168 = tmp112
-        * (tmp7 * (tmp45 + (tmp162 + 1.5 * tmp161) * tmp167)
-            + tmp43 * (1.0 + tmp156 * tmp167));
+        * ::kernels::lanes::fma(
+            tmp43,
+            ::kernels::lanes::fma(tmp156, tmp167, 1.0),
+            tmp7
+                * ::kernels::lanes::fma(
+                    ::kernels::lanes::fma(1.5, tmp161, tmp162),
+                    tmp167,
+                    tmp45,
+                ),
+        );
     let tmp169 = tmp10 * tmp168;
     let tmp170 = tmp166 - tmp169;
-    let tmp171 = tmp32 * (tmp152 - tmp54 * tmp149);
+    let tmp171 = tmp32 * ::kernels::lanes::fma(-tmp54, tmp149, tmp152);
     let tmp172 = tmp52 * tmp55;
     let tmp173 = 0.5 * (tmp29 * (tmp171 + tmp172));
-    let tmp174 = tmp60 * (tmp171 + 0.5 * tmp172);
-    let tmp175 = 0.5 * (tmp138 * tmp154) + 2.0 * (tmp125 * tmp173)
-        - (tmp135 * tmp174 + tmp79 * tmp146
-            + (tmp119 * tmp129
-                - tmp29
-                    * (0.5
-                        * (tmp88
-                            * (tmp32
-                                * (y
-                                    * (tmp13 * (tmp85 - tmp156 * (tmp8 * tmp10))
-                                        - tmp8 * tmp155)
-                                    - tmp8 * (tmp10 - x * (tmp152 + tmp156 * (tmp13 * tmp52))))
-                                + tmp8 * (tmp55 * tmp67 + y * (tmp72 - tmp157))) - tmp170)
-                        - (tmp32 * (tmp95 * tmp136 + 0.5 * (tmp101 * tmp160)) - tmp165)
-                        - 0.125 * (tmp52 * tmp164)) - tmp91 * tmp132));
+    let tmp174 = tmp60 * ::kernels::lanes::fma(0.5, tmp172, tmp171);
+    let tmp175 = ::kernels::lanes::fma(2.0, tmp125 * tmp173, 0.5 * (tmp138 * tmp154))
+        - (::kernels::lanes::fma(tmp79, tmp146, tmp135 * tmp174)
+            + ::kernels::lanes::fma(
+                -tmp91,
+                tmp132,
+                ::kernels::lanes::fma(
+                    -tmp29,
+                    ::kernels::lanes::fma(
+                        -0.125,
+                        tmp52 * tmp164,
+                        ::kernels::lanes::fma(
+                            0.5,
+                            ::kernels::lanes::fma(
+                                tmp88,
+                                ::kernels::lanes::fma(
+                                    tmp8,
+                                    ::kernels::lanes::fma(y, tmp72 - tmp157, tmp55 * tmp67),
+                                    tmp32
+                                        * ::kernels::lanes::fma(
+                                            -tmp8,
+                                            ::kernels::lanes::fma(
+                                                -x,
+                                                ::kernels::lanes::fma(tmp156, tmp13 * tmp52, tmp152),
+                                                tmp10,
+                                            ),
+                                            y
+                                                * ::kernels::lanes::fma(
+                                                    -tmp8,
+                                                    tmp155,
+                                                    tmp13 * ::kernels::lanes::fma(-tmp156, tmp8 * tmp10, tmp85),
+                                                ),
+                                        ),
+                                ),
+                                -tmp170,
+                            ),
+                            -::kernels::lanes::fma(
+                                tmp32,
+                                ::kernels::lanes::fma(0.5, tmp101 * tmp160, tmp95 * tmp136),
+                                -tmp165,
+                            ),
+                        ),
+                    ),
+                    tmp119 * tmp129,
+                ),
+            ));
     let tmp176 = j2 * tmp175;
-    let tmp177 = 0.5 * (tmp29 * (tmp121 + tmp172)) - tmp27 * tmp56;
-    let tmp178 = tmp124 - tmp131 * tmp177;
-    let tmp179 = tmp118 - tmp134 * tmp177;
-    let tmp180 = tmp27 + tmp77 * tmp177;
-    let tmp181 = 0.5 * (tmp79 * tmp99 + tmp47 * tmp119)
-        - (tmp146 * tmp180
-            + (tmp136 * tmp179 + tmp32 * (tmp75 * tmp95 - tmp129 * tmp177)
-                - tmp91 * tmp178)) - tmp108 * 0.125;
+    let tmp177 = ::kernels::lanes::fma(-tmp27, tmp56, 0.5 * (tmp29 * (tmp121 + tmp172)));
+    let tmp178 = ::kernels::lanes::fma(-tmp131, tmp177, tmp124);
+    let tmp179 = ::kernels::lanes::fma(-tmp134, tmp177, tmp118);
+    let tmp180 = ::kernels::lanes::fma(tmp77, tmp177, tmp27);
+    let tmp181 = ::kernels::lanes::fma(
+        -tmp108,
+        0.125,
+        ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(tmp47, tmp119, tmp79 * tmp99),
+            -::kernels::lanes::fma(
+                tmp146,
+                tmp180,
+                ::kernels::lanes::fma(
+                    -tmp91,
+                    tmp178,
+                    ::kernels::lanes::fma(
+                        tmp32,
+                        ::kernels::lanes::fma(-tmp129, tmp177, tmp75 * tmp95),
+                        tmp136 * tmp179,
+                    ),
+                ),
+            ),
+        ),
+    );
     let tmp182 = j0 * tmp181;
     let tmp183 = tmp72 - tmp73;
     let tmp184 = tmp56 * tmp183;
@@ -1840,619 +3699,1789 @@ pub fn geodesic_deviation(
     let tmp187 = tmp141 - tmp140;
     let tmp188 = 0.5 * (z * tmp69);
     let tmp189 = tmp29
-        * (0.5
-            * (tmp184
-                + tmp32
-                    * (tmp13
-                        * (tmp29 * (tmp145 - tmp52 * (tmp143 - x * tmp187)) - tmp188)
-                        - tmp186)) - tmp139);
+        * ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(
+                tmp32,
+                ::kernels::lanes::fma(
+                    tmp13,
+                    ::kernels::lanes::fma(
+                        tmp29,
+                        ::kernels::lanes::fma(
+                            -tmp52,
+                            ::kernels::lanes::fma(-x, tmp187, tmp143),
+                            tmp145,
+                        ),
+                        -tmp188,
+                    ),
+                    -tmp186,
+                ),
+                tmp184,
+            ),
+            -tmp139,
+        );
     let tmp190 = tmp95 * tmp189;
-    let tmp191 = tmp27 - 0.5 * (tmp29 * (tmp10 * tmp99 + tmp52 * tmp63));
+    let tmp191 = ::kernels::lanes::fma(
+        -0.5,
+        tmp29 * ::kernels::lanes::fma(tmp52, tmp63, tmp10 * tmp99),
+        tmp27,
+    );
     let tmp192 = tmp56 * tmp191;
     let tmp193 = tmp146 * tmp192;
-    let tmp194 = tmp78 + tmp134 * tmp191;
+    let tmp194 = ::kernels::lanes::fma(tmp134, tmp191, tmp78);
     let tmp195 = tmp32 * tmp191;
     let tmp196 = tmp27 + tmp195;
-    let tmp197 = tmp137 + tmp131 * tmp191;
-    let tmp198 = tmp136 * tmp194 + (tmp129 * tmp196 - tmp91 * tmp197);
+    let tmp197 = ::kernels::lanes::fma(tmp131, tmp191, tmp137);
+    let tmp198 = ::kernels::lanes::fma(
+        tmp136,
+        tmp194,
+        ::kernels::lanes::fma(-tmp91, tmp197, tmp129 * tmp196),
+    );
     let tmp199 = tmp16 * tmp83;
     let tmp200 = tmp13 * tmp16;
     let tmp201 = tmp21 * tmp200;
     let tmp202 = z * tmp13;
-    let tmp203 = 2.0
-        * (tmp7
-            * (tmp12
-                * (tmp18 * M
-                    - 4.0 * (tmp7 * (tmp8 * (tmp23 - 0.5 * tmp25) - 0.5 * tmp201)))
-                - (tmp19 + tmp21) * tmp202) + tmp8 * (tmp23 - 2.0 * tmp25)) - tmp201;
-    let tmp204 = tmp7 * (tmp140 + tmp16 * 1.5);
+    let tmp203 = ::kernels::lanes::fma(
+        2.0,
+        ::kernels::lanes::fma(
+            tmp8,
+            ::kernels::lanes::fma(-2.0, tmp25, tmp23),
+            tmp7
+                * ::kernels::lanes::fma(
+                    -(tmp19 + tmp21),
+                    tmp202,
+                    tmp12
+                        * ::kernels::lanes::fma(
+                            -4.0,
+                            tmp7
+                                * ::kernels::lanes::fma(
+                                    -0.5,
+                                    tmp201,
+                                    tmp8 * ::kernels::lanes::fma(-0.5, tmp25, tmp23),
+                                ),
+                            tmp18 * M,
+                        ),
+                ),
+        ),
+        -tmp201,
+    );
+    let tmp204 = tmp7 * ::kernels::lanes::fma(tmp16, 1.5, tmp140);
     let tmp205 = tmp32 * tmp102;
     let tmp206 = tmp26 * tmp102;
     let tmp207 = tmp12
-        * (tmp7
-            * (0.25 * (tmp13 * (2.0 * (tmp24 * tmp199) - x * tmp203))
-                - (tmp17 * tmp83 + x * tmp204) * tmp205) + 0.5 * (tmp83 * tmp206));
+        * ::kernels::lanes::fma(
+            0.5,
+            tmp83 * tmp206,
+            tmp7
+                * ::kernels::lanes::fma(
+                    -::kernels::lanes::fma(x, tmp204, tmp17 * tmp83),
+                    tmp205,
+                    0.25
+                        * (tmp13
+                            * ::kernels::lanes::fma(-x, tmp203, 2.0 * (tmp24 * tmp199))),
+                ),
+        );
     let tmp208 = tmp52 * tmp207;
     let tmp209 = tmp16 * tmp30;
     let tmp210 = y * z;
     let tmp211 = y * tmp17;
-    let tmp212 = tmp7 * (z - 2.0 * tmp58);
-    let tmp213 = tmp16 + 2.0 * tmp212;
-    let tmp214 = y - 2.0 * tmp149;
+    let tmp212 = tmp7 * ::kernels::lanes::fma(-2.0, tmp58, z);
+    let tmp213 = ::kernels::lanes::fma(2.0, tmp212, tmp16);
+    let tmp214 = ::kernels::lanes::fma(-2.0, tmp149, y);
     let tmp215 = tmp7 * tmp27;
     let tmp216 = tmp16 * tmp47;
     let tmp217 = tmp33 * tmp83;
     let tmp218 = x * tmp55;
-    let tmp219 = 0.5 * (y * (tmp47 + tmp217) + tmp218);
+    let tmp219 = 0.5 * ::kernels::lanes::fma(y, tmp47 + tmp217, tmp218);
     let tmp220 = z - tmp58;
-    let tmp221 = tmp98 - (tmp96 - tmp33 * (tmp97 + 0.5 * (x * tmp220)));
+    let tmp221 = tmp98
+        - ::kernels::lanes::fma(
+            -tmp33,
+            ::kernels::lanes::fma(0.5, x * tmp220, tmp97),
+            tmp96,
+        );
     let tmp222 = tmp2 * tmp38;
-    let tmp223 = 0.5 * ((x * tmp33 - tmp38 * tmp47) * tmp222);
-    let tmp224 = tmp119 * tmp221
-        - (tmp13
-            * (z * tmp219
-                + 0.5
-                    * (tmp29
-                        * (tmp32
-                            * (tmp13
-                                * (tmp163
-                                    * (tmp8 * tmp210 - tmp29 * (tmp211 + tmp52 * tmp213))
-                                    + tmp199 * tmp214) + 2.0 * (tmp65 * tmp209)) + y * tmp216
-                            + 4.0 * (tmp149 * (x * tmp215 - 0.5 * tmp216)))))
-            + 2.0 * (tmp29 * (tmp27 * tmp65 + tmp208)) - 0.25 * (tmp56 * tmp108))
-        - 2.0 * (tmp37 * tmp132 - tmp79 * tmp223);
-    let tmp225 = tmp32 * (tmp29 * tmp190 - tmp193) + tmp198 + 0.5 * tmp224;
+    let tmp223 = 0.5 * (::kernels::lanes::fma(-tmp38, tmp47, x * tmp33) * tmp222);
+    let tmp224 = ::kernels::lanes::fma(
+        -2.0,
+        ::kernels::lanes::fma(-tmp79, tmp223, tmp37 * tmp132),
+        ::kernels::lanes::fma(
+            tmp119,
+            tmp221,
+            -::kernels::lanes::fma(
+                -0.25,
+                tmp56 * tmp108,
+                ::kernels::lanes::fma(
+                    2.0,
+                    tmp29 * ::kernels::lanes::fma(tmp27, tmp65, tmp208),
+                    tmp13
+                        * ::kernels::lanes::fma(
+                            0.5,
+                            tmp29
+                                * ::kernels::lanes::fma(
+                                    4.0,
+                                    tmp149 * ::kernels::lanes::fma(-0.5, tmp216, x * tmp215),
+                                    ::kernels::lanes::fma(
+                                        y,
+                                        tmp216,
+                                        tmp32
+                                            * ::kernels::lanes::fma(
+                                                2.0,
+                                                tmp65 * tmp209,
+                                                tmp13
+                                                    * ::kernels::lanes::fma(
+                                                        tmp199,
+                                                        tmp214,
+                                                        tmp163
+                                                            * ::kernels::lanes::fma(
+                                                                -tmp29,
+                                                                ::kernels::lanes::fma(tmp52, tmp213, tmp211),
+                                                                tmp8 * tmp210,
+                                                            ),
+                                                    ),
+                                            ),
+                                    ),
+                                ),
+                            z * tmp219,
+                        ),
+                ),
+            ),
+        ),
+    );
+    let tmp225 = ::kernels::lanes::fma(
+        0.5,
+        tmp224,
+        ::kernels::lanes::fma(
+            tmp32,
+            ::kernels::lanes::fma(tmp29, tmp190, -tmp193),
+            tmp198,
+        ),
+    );
     let tmp226 = tmp29
-        * (tmp139 + 0.5 * tmp184
-            - 0.5
-                * (tmp32
-                    * (tmp186 + tmp13 * (tmp188 + tmp29 * (tmp144 + tmp68 * tmp187)))));
+        * ::kernels::lanes::fma(
+            -0.5,
+            tmp32
+                * ::kernels::lanes::fma(
+                    tmp13,
+                    ::kernels::lanes::fma(
+                        tmp29,
+                        ::kernels::lanes::fma(tmp68, tmp187, tmp144),
+                        tmp188,
+                    ),
+                    tmp186,
+                ),
+            ::kernels::lanes::fma(0.5, tmp184, tmp139),
+        );
     let tmp227 = tmp101 * tmp226;
     let tmp228 = tmp16 * tmp156;
     let tmp229 = tmp12
-        * (tmp7
-            * (0.25 * (tmp13 * (2.0 * (tmp24 * tmp228) - y * tmp203))
-                - tmp205 * (tmp17 * tmp156 + y * tmp204)) + 0.5 * (tmp156 * tmp206));
+        * ::kernels::lanes::fma(
+            0.5,
+            tmp156 * tmp206,
+            tmp7
+                * ::kernels::lanes::fma(
+                    -tmp205,
+                    ::kernels::lanes::fma(y, tmp204, tmp17 * tmp156),
+                    0.25
+                        * (tmp13
+                            * ::kernels::lanes::fma(-y, tmp203, 2.0 * (tmp24 * tmp228))),
+                ),
+        );
     let tmp230 = tmp10 * tmp229;
     let tmp231 = x * z;
     let tmp232 = x * tmp17;
-    let tmp233 = x - 2.0 * tmp31;
+    let tmp233 = ::kernels::lanes::fma(-2.0, tmp31, x);
     let tmp234 = tmp16 * tmp55;
     let tmp235 = tmp33 * tmp156;
     let tmp236 = y * tmp47;
-    let tmp237 = tmp62 - (tmp57 - tmp33 * (tmp61 + 0.5 * (y * tmp220)));
-    let tmp238 = tmp222 * (0.5 * (y * tmp33 - tmp38 * tmp55));
-    let tmp239 = tmp125 * tmp237
-        - (tmp13
-            * (0.5
-                * (tmp29
-                    * (x * tmp234
-                        - tmp32
-                            * (2.0 * (tmp66 * tmp209)
-                                - tmp13
-                                    * (tmp107
-                                        * (tmp8 * tmp231 - tmp29 * (tmp232 + tmp10 * tmp213))
-                                        + tmp228 * tmp233))
-                        + 4.0 * (tmp31 * (y * tmp215 - 0.5 * tmp234)))
-                    + z * (x * (tmp55 + tmp235) + tmp236)))
-            - 2.0 * (tmp29 * (tmp27 * tmp66 - tmp230)) - 0.25 * (tmp56 * tmp164))
-        - 2.0 * (tmp135 * tmp151 - tmp138 * tmp238);
-    let tmp240 = tmp32 * (tmp193 + tmp29 * tmp227) - tmp198 - 0.5 * tmp239;
+    let tmp237 = tmp62
+        - ::kernels::lanes::fma(
+            -tmp33,
+            ::kernels::lanes::fma(0.5, y * tmp220, tmp61),
+            tmp57,
+        );
+    let tmp238 = tmp222 * (0.5 * ::kernels::lanes::fma(-tmp38, tmp55, y * tmp33));
+    let tmp239 = ::kernels::lanes::fma(
+        -2.0,
+        ::kernels::lanes::fma(-tmp138, tmp238, tmp135 * tmp151),
+        ::kernels::lanes::fma(
+            tmp125,
+            tmp237,
+            -::kernels::lanes::fma(
+                -0.25,
+                tmp56 * tmp164,
+                ::kernels::lanes::fma(
+                    -2.0,
+                    tmp29 * ::kernels::lanes::fma(tmp27, tmp66, -tmp230),
+                    tmp13
+                        * (0.5
+                            * ::kernels::lanes::fma(
+                                z,
+                                ::kernels::lanes::fma(x, tmp55 + tmp235, tmp236),
+                                tmp29
+                                    * ::kernels::lanes::fma(
+                                        4.0,
+                                        tmp31 * ::kernels::lanes::fma(-0.5, tmp234, y * tmp215),
+                                        ::kernels::lanes::fma(
+                                            -tmp32,
+                                            ::kernels::lanes::fma(
+                                                -tmp13,
+                                                ::kernels::lanes::fma(
+                                                    tmp228,
+                                                    tmp233,
+                                                    tmp107
+                                                        * ::kernels::lanes::fma(
+                                                            -tmp29,
+                                                            ::kernels::lanes::fma(tmp10, tmp213, tmp232),
+                                                            tmp8 * tmp231,
+                                                        ),
+                                                ),
+                                                2.0 * (tmp66 * tmp209),
+                                            ),
+                                            x * tmp234,
+                                        ),
+                                    ),
+                            )),
+                ),
+            ),
+        ),
+    );
+    let tmp240 = ::kernels::lanes::fma(
+        -0.5,
+        tmp239,
+        ::kernels::lanes::fma(
+            tmp32,
+            ::kernels::lanes::fma(tmp29, tmp227, tmp193),
+            -tmp198,
+        ),
+    );
     let tmp241 = tmp225 - tmp240;
     let tmp242 = tmp27 * tmp39;
     let tmp243 = tmp40 * 4.0;
     let tmp244 = 1.0 - tmp243;
     let tmp245 = tmp29 * (tmp7 * tmp10);
-    let tmp246 = tmp32 + x * (tmp217 + 2.0 * tmp47);
-    let tmp247 = tmp29 * (tmp10 * (tmp207 + tmp100 * (tmp32 * tmp37)) - tmp242)
-        - tmp135 * tmp189 - tmp138 * tmp223
-        + (tmp56 * (0.5 * (tmp191 * (tmp32 * tmp50) - tmp113)) + tmp133 * tmp197)
-        + 0.25
-            * (tmp13
-                * (z * tmp246
-                    - 2.0
-                        * (tmp29
-                            * (tmp31 * tmp216
-                                - tmp32
-                                    * ((0.5 * tmp9 - tmp245) * (z * tmp42)
-                                        - tmp16
-                                            * (tmp30 * tmp39
-                                                + tmp13
-                                                    * (tmp31 * tmp83
-                                                        - x * (0.5 * (tmp83 - tmp40 * (tmp9 + tmp10 * tmp244))))
-                                                - 0.5)) - 2.0 * (x * (tmp31 * tmp215 + 0.25 * tmp216))))))
-        - 0.5 * (tmp125 * tmp221 + tmp94 * tmp194) - 2.0 * (tmp122 * tmp196);
+    let tmp246 = ::kernels::lanes::fma(
+        x,
+        ::kernels::lanes::fma(2.0, tmp47, tmp217),
+        tmp32,
+    );
+    let tmp247 = ::kernels::lanes::fma(
+        -2.0,
+        tmp122 * tmp196,
+        ::kernels::lanes::fma(
+            -0.5,
+            ::kernels::lanes::fma(tmp94, tmp194, tmp125 * tmp221),
+            ::kernels::lanes::fma(
+                0.25,
+                tmp13
+                    * ::kernels::lanes::fma(
+                        -2.0,
+                        tmp29
+                            * ::kernels::lanes::fma(
+                                -2.0,
+                                x * ::kernels::lanes::fma(0.25, tmp216, tmp31 * tmp215),
+                                ::kernels::lanes::fma(
+                                    -tmp32,
+                                    ::kernels::lanes::fma(
+                                        -tmp16,
+                                        ::kernels::lanes::fma(
+                                            tmp13,
+                                            ::kernels::lanes::fma(
+                                                -x,
+                                                0.5
+                                                    * ::kernels::lanes::fma(
+                                                        -tmp40,
+                                                        ::kernels::lanes::fma(tmp10, tmp244, tmp9),
+                                                        tmp83,
+                                                    ),
+                                                tmp31 * tmp83,
+                                            ),
+                                            tmp30 * tmp39,
+                                        ) - 0.5,
+                                        ::kernels::lanes::fma(0.5, tmp9, -tmp245) * (z * tmp42),
+                                    ),
+                                    tmp31 * tmp216,
+                                ),
+                            ),
+                        z * tmp246,
+                    ),
+                ::kernels::lanes::fma(
+                    -tmp138,
+                    tmp223,
+                    ::kernels::lanes::fma(
+                        -tmp135,
+                        tmp189,
+                        tmp29
+                            * ::kernels::lanes::fma(
+                                tmp10,
+                                ::kernels::lanes::fma(tmp100, tmp32 * tmp37, tmp207),
+                                -tmp242,
+                            ),
+                    ),
+                )
+                    + ::kernels::lanes::fma(
+                        tmp133,
+                        tmp197,
+                        tmp56
+                            * (0.5
+                                * ::kernels::lanes::fma(tmp191, tmp32 * tmp50, -tmp113)),
+                    ),
+            ),
+        ),
+    );
     let tmp248 = j1 * tmp247;
     let tmp249 = tmp38 * tmp38;
-    let tmp250 = tmp249 + 2.0 * tmp29;
+    let tmp250 = ::kernels::lanes::fma(2.0, tmp29, tmp249);
     let tmp251 = 2.0
-        * (tmp238
-            + tmp29
-                * (tmp32 * tmp153
-                    - 2.0
-                        * (z
-                            * (tmp27 * tmp153
-                                - 0.25 * (tmp34 * (y * tmp38 - tmp52 * tmp250))))));
+        * ::kernels::lanes::fma(
+            tmp29,
+            ::kernels::lanes::fma(
+                -2.0,
+                z
+                    * ::kernels::lanes::fma(
+                        -0.25,
+                        tmp34 * ::kernels::lanes::fma(-tmp52, tmp250, y * tmp38),
+                        tmp27 * tmp153,
+                    ),
+                tmp32 * tmp153,
+            ),
+            tmp238,
+        );
     let tmp252 = tmp12 * tmp18;
     let tmp253 = z * tmp8;
-    let tmp254 = tmp200 * (tmp4 - tmp7 * 6.0) + 4.0 * tmp253;
+    let tmp254 = ::kernels::lanes::fma(
+        4.0,
+        tmp253,
+        tmp200 * ::kernels::lanes::fma(-tmp7, 6.0, tmp4),
+    );
     let tmp255 = tmp16 * tmp21;
     let tmp256 = tmp21 * tmp254;
     let tmp257 = tmp16 * M;
     let tmp258 = 2.0 * tmp255;
     let tmp259 = tmp12
-        * ((tmp43 + tmp7 * (M - tmp44 * 4.0)) * tmp252 * 0.3333333333333333
-            + 0.25
-                * (tmp13
-                    * (tmp7
-                        * ((tmp8
-                            * (tmp256 * 0.14285714285714285
-                                + tmp257 * 0.5714285714285714) + tmp258) * (tmp7 * tmp12)
-                            * 14.0 - M * tmp254) * 0.3333333333333333
-                        - tmp8 * (tmp256 * 0.3333333333333333 + 4.0 * tmp257)
-                        - tmp258)));
+        * ::kernels::lanes::fma(
+            0.25,
+            tmp13
+                * (::kernels::lanes::fma(
+                    -tmp8,
+                    ::kernels::lanes::fma(4.0, tmp257, tmp256 * 0.3333333333333333),
+                    tmp7
+                        * ::kernels::lanes::fma(
+                            -M,
+                            tmp254,
+                            ::kernels::lanes::fma(
+                                tmp8,
+                                ::kernels::lanes::fma(
+                                    tmp257,
+                                    0.5714285714285714,
+                                    tmp256 * 0.14285714285714285,
+                                ),
+                                tmp258,
+                            ) * (tmp7 * tmp12) * 14.0,
+                        ) * 0.3333333333333333,
+                ) - tmp258),
+            ::kernels::lanes::fma(tmp7, ::kernels::lanes::fma(-tmp44, 4.0, M), tmp43)
+                * tmp252 * 0.3333333333333333,
+        );
     let tmp260 = 1.5 * (tmp42 * tmp259);
-    let tmp261 = 2.0 * (tmp15 + tmp17 * tmp202);
+    let tmp261 = 2.0 * ::kernels::lanes::fma(tmp17, tmp202, tmp15);
     let tmp262 = tmp7 * M;
     let tmp263 = tmp43 + tmp262;
     let tmp264 = tmp12
-        * (tmp32
-            * (tmp3 - tmp12 * (tmp18 * tmp18)
-                + 1.5
-                    * (tmp14
-                        * (tmp13 * (tmp16 * tmp16)
-                            + 0.3333333333333333
-                                * (tmp8 * (tmp261 + 0.5 * (tmp200 * tmp254))))))
-            + 0.25
-                * (tmp13
-                    * (tmp16
-                        * (4.0 * (tmp252 * tmp263)
-                            - tmp13
-                                * (tmp255
-                                    + 0.5 * (tmp254 * tmp262 + tmp8 * (tmp256 + tmp257 * 8.0))))
-                        - tmp261 * tmp263)));
+        * ::kernels::lanes::fma(
+            0.25,
+            tmp13
+                * ::kernels::lanes::fma(
+                    -tmp261,
+                    tmp263,
+                    tmp16
+                        * ::kernels::lanes::fma(
+                            -tmp13,
+                            ::kernels::lanes::fma(
+                                0.5,
+                                ::kernels::lanes::fma(
+                                    tmp8,
+                                    ::kernels::lanes::fma(tmp257, 8.0, tmp256),
+                                    tmp254 * tmp262,
+                                ),
+                                tmp255,
+                            ),
+                            4.0 * (tmp252 * tmp263),
+                        ),
+                ),
+            tmp32
+                * ::kernels::lanes::fma(
+                    1.5,
+                    tmp14
+                        * ::kernels::lanes::fma(
+                            0.3333333333333333,
+                            tmp8 * ::kernels::lanes::fma(0.5, tmp200 * tmp254, tmp261),
+                            tmp13 * (tmp16 * tmp16),
+                        ),
+                    ::kernels::lanes::fma(-tmp12, tmp18 * tmp18, tmp3),
+                ),
+        );
     let tmp265 = 2.0
-        * (tmp223
-            + tmp29
-                * (tmp32 * tmp48
-                    - 2.0
-                        * (z
-                            * (tmp27 * tmp48
-                                - 0.25 * (tmp34 * (x * tmp38 - tmp10 * tmp250))))));
+        * ::kernels::lanes::fma(
+            tmp29,
+            ::kernels::lanes::fma(
+                -2.0,
+                z
+                    * ::kernels::lanes::fma(
+                        -0.25,
+                        tmp34 * ::kernels::lanes::fma(-tmp10, tmp250, x * tmp38),
+                        tmp27 * tmp48,
+                    ),
+                tmp32 * tmp48,
+            ),
+            tmp223,
+        );
     let tmp266 = tmp34 * tmp38;
-    let tmp267 = tmp38 * (tmp32 - 2.0 * (z * (tmp27 + 0.25 * tmp266)));
+    let tmp267 = tmp38
+        * ::kernels::lanes::fma(
+            -2.0,
+            z * ::kernels::lanes::fma(0.25, tmp266, tmp27),
+            tmp32,
+        );
     let tmp268 = z * tmp249;
-    let tmp269 = (tmp32 - z * (tmp27 + 0.5 * tmp266)) * tmp268;
+    let tmp269 = ::kernels::lanes::fma(
+        -z,
+        ::kernels::lanes::fma(0.5, tmp266, tmp27),
+        tmp32,
+    ) * tmp268;
     let tmp270 = tmp8 * tmp254;
-    let tmp271 = tmp16 * tmp244 + 0.5 * tmp270;
-    let tmp272 = 2.0 + 0.5 * (tmp202 * tmp254);
-    let tmp273 = 0.5 * (tmp135 * tmp251 - tmp196 * tmp221)
-        + (tmp38 * (tmp124 - z * (tmp260 - tmp195 * tmp223)) + tmp37 * tmp197
-            - tmp189 * tmp194
-            - (tmp125 * tmp267 + tmp138 * tmp269
-                - (tmp264 + 0.5 * (tmp123 * tmp265)) * (tmp10 * tmp29)))
-        - 0.25
-            * (tmp13
-                * (0.5
-                    * (tmp32
-                        * (x * tmp272
-                            - tmp29
-                                * (0.5
-                                    * (tmp200
-                                        * (4.0 * (tmp29 * (tmp10 * tmp271 + 2.0 * tmp232))
-                                            - x * tmp254)) - tmp233 * tmp261)))
-                    - tmp16 * (4.0 * (tmp53 * tmp233) - tmp47 * tmp268)
-                    - 2.0 * (tmp27 * tmp231)));
-    let tmp274 = j3 * tmp273;
-    let tmp275 = 0.5 * (tmp32 * (tmp177 * tmp221 + tmp99 * tmp192) - tmp47 * tmp196)
-        + (tmp37 * tmp178 - tmp179 * tmp189 - tmp180 * tmp223
-            + (tmp207 + tmp74 * tmp194));
-    let tmp276 = j0 * tmp275;
-    let tmp277 = tmp130 * (tmp190 + tmp227) + 0.5 * (tmp224 - tmp239);
-    let tmp278 = tmp225 + tmp277;
-    let tmp279 = 0.5
-        * (tmp50 * tmp180 + (tmp113 + tmp94 * tmp179)
-            - (tmp99 * tmp138 + tmp47 * tmp125)) + (tmp74 * tmp135 - tmp133 * tmp178)
-        - 2.0 * (tmp177 * (tmp32 * tmp122));
-    let tmp280 = k1 * (j0 * tmp279 + (tmp147 * j2 - j3 * tmp247))
-        + k0 * (j2 * tmp181 - j1 * tmp279 - j3 * tmp275);
-    let tmp281 = tmp27 * tmp152;
-    let tmp282 = tmp32 + y * (tmp235 + 2.0 * tmp55);
-    let tmp283 = 0.25
-        * (tmp13
-            * (z * tmp282
-                - 2.0
-                    * (tmp29
+    let tmp271 = ::kernels::lanes::fma(0.5, tmp270, tmp16 * tmp244);
+    let tmp272 = ::kernels::lanes::fma(0.5, tmp202 * tmp254, 2.0);
+    let tmp273 = ::kernels::lanes::fma(
+        -0.25,
+        tmp13
+            * ::kernels::lanes::fma(
+                -2.0,
+                tmp27 * tmp231,
+                ::kernels::lanes::fma(
+                    -tmp16,
+                    ::kernels::lanes::fma(-tmp47, tmp268, 4.0 * (tmp53 * tmp233)),
+                    0.5
                         * (tmp32
-                            * (tmp16
-                                * (tmp30 * tmp152
-                                    + tmp13
-                                        * (tmp149 * tmp156
-                                            - y * (0.5 * (tmp156 - tmp40 * (tmp51 + tmp52 * tmp244))))
-                                    - 0.5) - (0.5 * tmp51 - tmp40 * tmp52) * (z * tmp54))
-                            + tmp149 * tmp234
-                            - 2.0 * (y * (tmp149 * tmp215 + 0.25 * tmp234))))))
-        + (0.5 * (tmp160 * tmp197 - tmp119 * tmp237)
-            + (tmp29 * (tmp52 * (tmp229 + tmp117 * tmp151) - tmp281) + tmp132 * tmp226
-                - tmp79 * tmp238
-                + (tmp56 * (0.5 * (tmp191 * (tmp32 * tmp154) - tmp168))
-                    + tmp174 * tmp194))) - 2.0 * (tmp173 * tmp196);
+                            * ::kernels::lanes::fma(
+                                -tmp29,
+                                ::kernels::lanes::fma(
+                                    -tmp233,
+                                    tmp261,
+                                    0.5
+                                        * (tmp200
+                                            * ::kernels::lanes::fma(
+                                                -x,
+                                                tmp254,
+                                                4.0
+                                                    * (tmp29
+                                                        * ::kernels::lanes::fma(2.0, tmp232, tmp10 * tmp271)),
+                                            )),
+                                ),
+                                x * tmp272,
+                            )),
+                ),
+            ),
+        ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(-tmp196, tmp221, tmp135 * tmp251),
+            ::kernels::lanes::fma(
+                -tmp189,
+                tmp194,
+                ::kernels::lanes::fma(
+                    tmp37,
+                    tmp197,
+                    tmp38
+                        * ::kernels::lanes::fma(
+                            -z,
+                            ::kernels::lanes::fma(-tmp195, tmp223, tmp260),
+                            tmp124,
+                        ),
+                ),
+            )
+                - ::kernels::lanes::fma(
+                    -::kernels::lanes::fma(0.5, tmp123 * tmp265, tmp264),
+                    tmp10 * tmp29,
+                    ::kernels::lanes::fma(tmp138, tmp269, tmp125 * tmp267),
+                ),
+        ),
+    );
+    let tmp274 = j3 * tmp273;
+    let tmp275 = ::kernels::lanes::fma(
+        0.5,
+        ::kernels::lanes::fma(
+            -tmp47,
+            tmp196,
+            tmp32 * ::kernels::lanes::fma(tmp99, tmp192, tmp177 * tmp221),
+        ),
+        ::kernels::lanes::fma(
+            -tmp180,
+            tmp223,
+            ::kernels::lanes::fma(-tmp179, tmp189, tmp37 * tmp178),
+        ) + ::kernels::lanes::fma(tmp74, tmp194, tmp207),
+    );
+    let tmp276 = j0 * tmp275;
+    let tmp277 = ::kernels::lanes::fma(0.5, tmp224 - tmp239, tmp130 * (tmp190 + tmp227));
+    let tmp278 = tmp225 + tmp277;
+    let tmp279 = ::kernels::lanes::fma(
+        -2.0,
+        tmp177 * (tmp32 * tmp122),
+        ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(
+                tmp50,
+                tmp180,
+                ::kernels::lanes::fma(tmp94, tmp179, tmp113),
+            ) - ::kernels::lanes::fma(tmp47, tmp125, tmp99 * tmp138),
+            ::kernels::lanes::fma(-tmp133, tmp178, tmp74 * tmp135),
+        ),
+    );
+    let tmp280 = ::kernels::lanes::fma(
+        k0,
+        ::kernels::lanes::fma(
+            -j3,
+            tmp275,
+            ::kernels::lanes::fma(-j1, tmp279, j2 * tmp181),
+        ),
+        k1
+            * ::kernels::lanes::fma(
+                j0,
+                tmp279,
+                ::kernels::lanes::fma(-j3, tmp247, tmp147 * j2),
+            ),
+    );
+    let tmp281 = tmp27 * tmp152;
+    let tmp282 = ::kernels::lanes::fma(
+        y,
+        ::kernels::lanes::fma(2.0, tmp55, tmp235),
+        tmp32,
+    );
+    let tmp283 = ::kernels::lanes::fma(
+        -2.0,
+        tmp173 * tmp196,
+        ::kernels::lanes::fma(
+            0.25,
+            tmp13
+                * ::kernels::lanes::fma(
+                    -2.0,
+                    tmp29
+                        * ::kernels::lanes::fma(
+                            -2.0,
+                            y * ::kernels::lanes::fma(0.25, tmp234, tmp149 * tmp215),
+                            ::kernels::lanes::fma(
+                                tmp149,
+                                tmp234,
+                                tmp32
+                                    * ::kernels::lanes::fma(
+                                        -::kernels::lanes::fma(-tmp40, tmp52, 0.5 * tmp51),
+                                        z * tmp54,
+                                        tmp16
+                                            * (::kernels::lanes::fma(
+                                                tmp13,
+                                                ::kernels::lanes::fma(
+                                                    -y,
+                                                    0.5
+                                                        * ::kernels::lanes::fma(
+                                                            -tmp40,
+                                                            ::kernels::lanes::fma(tmp52, tmp244, tmp51),
+                                                            tmp156,
+                                                        ),
+                                                    tmp149 * tmp156,
+                                                ),
+                                                tmp30 * tmp152,
+                                            ) - 0.5),
+                                    ),
+                            ),
+                        ),
+                    z * tmp282,
+                ),
+            ::kernels::lanes::fma(
+                0.5,
+                ::kernels::lanes::fma(-tmp119, tmp237, tmp160 * tmp197),
+                ::kernels::lanes::fma(
+                    -tmp79,
+                    tmp238,
+                    ::kernels::lanes::fma(
+                        tmp132,
+                        tmp226,
+                        tmp29
+                            * ::kernels::lanes::fma(
+                                tmp52,
+                                ::kernels::lanes::fma(tmp117, tmp151, tmp229),
+                                -tmp281,
+                            ),
+                    ),
+                )
+                    + ::kernels::lanes::fma(
+                        tmp174,
+                        tmp194,
+                        tmp56
+                            * (0.5
+                                * ::kernels::lanes::fma(tmp191, tmp32 * tmp154, -tmp168)),
+                    ),
+            ),
+        ),
+    );
     let tmp284 = j2 * tmp283;
     let tmp285 = tmp54 * tmp259;
     let tmp286 = 1.5 * tmp285;
-    let tmp287 = 0.5 * (tmp132 * tmp265 - tmp196 * tmp237)
-        + (tmp151 * tmp194
-            + (tmp38 * (tmp118 - z * (tmp286 - tmp195 * tmp238)) + tmp197 * tmp226)
-            - (tmp119 * tmp267 + tmp79 * tmp269
-                - (tmp264 + 0.5 * (tmp117 * tmp251)) * (tmp29 * tmp52)))
-        - 0.25
-            * (tmp13
-                * (tmp16 * (tmp55 * tmp268 - 8.0 * (tmp53 * tmp150))
-                    + 0.5
-                        * (tmp32
-                            * (y * tmp272
-                                - tmp29
-                                    * (0.5
-                                        * (tmp200
-                                            * (4.0 * (tmp29 * (tmp52 * tmp271 + 2.0 * tmp211))
-                                                - y * tmp254)) - tmp214 * tmp261)))
-                    - 2.0 * (tmp27 * tmp210)));
+    let tmp287 = ::kernels::lanes::fma(
+        -0.25,
+        tmp13
+            * ::kernels::lanes::fma(
+                -2.0,
+                tmp27 * tmp210,
+                ::kernels::lanes::fma(
+                    0.5,
+                    tmp32
+                        * ::kernels::lanes::fma(
+                            -tmp29,
+                            ::kernels::lanes::fma(
+                                -tmp214,
+                                tmp261,
+                                0.5
+                                    * (tmp200
+                                        * ::kernels::lanes::fma(
+                                            -y,
+                                            tmp254,
+                                            4.0
+                                                * (tmp29
+                                                    * ::kernels::lanes::fma(2.0, tmp211, tmp52 * tmp271)),
+                                        )),
+                            ),
+                            y * tmp272,
+                        ),
+                    tmp16 * ::kernels::lanes::fma(-8.0, tmp53 * tmp150, tmp55 * tmp268),
+                ),
+            ),
+        ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(-tmp196, tmp237, tmp132 * tmp265),
+            ::kernels::lanes::fma(
+                tmp151,
+                tmp194,
+                ::kernels::lanes::fma(
+                    tmp197,
+                    tmp226,
+                    tmp38
+                        * ::kernels::lanes::fma(
+                            -z,
+                            ::kernels::lanes::fma(-tmp195, tmp238, tmp286),
+                            tmp118,
+                        ),
+                ),
+            )
+                - ::kernels::lanes::fma(
+                    -::kernels::lanes::fma(0.5, tmp117 * tmp251, tmp264),
+                    tmp29 * tmp52,
+                    ::kernels::lanes::fma(tmp79, tmp269, tmp119 * tmp267),
+                ),
+        ),
+    );
     let tmp288 = j3 * tmp287;
-    let tmp289 = 0.5 * (tmp32 * (tmp177 * tmp237 + tmp63 * tmp192) - tmp55 * tmp196)
-        + (tmp229
-            + (tmp178 * tmp226 + tmp151 * tmp179 - tmp180 * tmp238 - tmp74 * tmp197));
+    let tmp289 = ::kernels::lanes::fma(
+        0.5,
+        ::kernels::lanes::fma(
+            -tmp55,
+            tmp196,
+            tmp32 * ::kernels::lanes::fma(tmp63, tmp192, tmp177 * tmp237),
+        ),
+        tmp229
+            + ::kernels::lanes::fma(
+                -tmp74,
+                tmp197,
+                ::kernels::lanes::fma(
+                    -tmp180,
+                    tmp238,
+                    ::kernels::lanes::fma(tmp151, tmp179, tmp178 * tmp226),
+                ),
+            ),
+    );
     let tmp290 = j0 * tmp289;
     let tmp291 = tmp240 + tmp277;
-    let tmp292 = 0.5
-        * (tmp168 + tmp154 * tmp180 - tmp160 * tmp178 - (tmp63 * tmp79 + tmp55 * tmp119))
-        - (tmp174 * tmp179 + tmp74 * tmp132) - 2.0 * (tmp177 * (tmp32 * tmp173));
-    let tmp293 = k0 * (j1 * tmp181 - j2 * tmp292 - j3 * tmp289)
-        - k2 * (j3 * tmp283 - (j0 * tmp292 + j1 * tmp175));
-    let tmp294 = tmp27 * tmp196 + tmp180 * tmp269 - tmp264 - tmp267 * (tmp32 * tmp177)
-        - 0.5
-            * (tmp63 * tmp194 + (tmp99 * tmp197 + (tmp178 * tmp265 + tmp179 * tmp251)));
-    let tmp295 = k0 * (j3 * tmp294 + (j1 * tmp275 + j2 * tmp289));
-    let tmp296 = k3 * (j1 * tmp273 + j2 * tmp287 - j0 * tmp294);
-    let tmp297 = k3 * (tmp295 + tmp296)
-        + (k1
-            * (k2 * (tmp148 - (j3 * tmp241 - tmp176) + 2.0 * tmp182)
-                + k3 * (j2 * tmp278 - tmp248 - tmp274 - 2.0 * tmp276) - tmp280)
-            - k2 * (k3 * (tmp288 + (tmp284 + j1 * tmp291) + 2.0 * tmp290) + tmp293));
-    let tmp298 = tmp129 - tmp56 * tmp146 - tmp29 * (tmp10 * tmp91 - tmp52 * tmp136);
-    let tmp299 = tmp129 + tmp32 * tmp298;
+    let tmp292 = ::kernels::lanes::fma(
+        -2.0,
+        tmp177 * (tmp32 * tmp173),
+        ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(
+                -tmp160,
+                tmp178,
+                ::kernels::lanes::fma(tmp154, tmp180, tmp168),
+            ) - ::kernels::lanes::fma(tmp55, tmp119, tmp63 * tmp79),
+            -::kernels::lanes::fma(tmp74, tmp132, tmp174 * tmp179),
+        ),
+    );
+    let tmp293 = ::kernels::lanes::fma(
+        -k2,
+        ::kernels::lanes::fma(
+            j3,
+            tmp283,
+            -::kernels::lanes::fma(j1, tmp175, j0 * tmp292),
+        ),
+        k0
+            * ::kernels::lanes::fma(
+                -j3,
+                tmp289,
+                ::kernels::lanes::fma(-j2, tmp292, j1 * tmp181),
+            ),
+    );
+    let tmp294 = ::kernels::lanes::fma(
+        -0.5,
+        ::kernels::lanes::fma(
+            tmp63,
+            tmp194,
+            ::kernels::lanes::fma(
+                tmp99,
+                tmp197,
+                ::kernels::lanes::fma(tmp179, tmp251, tmp178 * tmp265),
+            ),
+        ),
+        ::kernels::lanes::fma(
+            -tmp267,
+            tmp32 * tmp177,
+            ::kernels::lanes::fma(tmp180, tmp269, tmp27 * tmp196) - tmp264,
+        ),
+    );
+    let tmp295 = k0
+        * ::kernels::lanes::fma(
+            j3,
+            tmp294,
+            ::kernels::lanes::fma(j2, tmp289, j1 * tmp275),
+        );
+    let tmp296 = k3
+        * ::kernels::lanes::fma(
+            -j0,
+            tmp294,
+            ::kernels::lanes::fma(j2, tmp287, j1 * tmp273),
+        );
+    let tmp297 = ::kernels::lanes::fma(
+        k3,
+        tmp295 + tmp296,
+        ::kernels::lanes::fma(
+            -k2,
+            ::kernels::lanes::fma(
+                k3,
+                ::kernels::lanes::fma(
+                    2.0,
+                    tmp290,
+                    tmp288 + ::kernels::lanes::fma(j1, tmp291, tmp284),
+                ),
+                tmp293,
+            ),
+            k1
+                * (::kernels::lanes::fma(
+                    k3,
+                    ::kernels::lanes::fma(
+                        -2.0,
+                        tmp276,
+                        ::kernels::lanes::fma(j2, tmp278, -tmp248) - tmp274,
+                    ),
+                    k2
+                        * ::kernels::lanes::fma(
+                            2.0,
+                            tmp182,
+                            tmp148 - ::kernels::lanes::fma(j3, tmp241, -tmp176),
+                        ),
+                ) - tmp280),
+        ),
+    );
+    let tmp298 = ::kernels::lanes::fma(
+        -tmp29,
+        ::kernels::lanes::fma(-tmp52, tmp136, tmp10 * tmp91),
+        ::kernels::lanes::fma(-tmp56, tmp146, tmp129),
+    );
+    let tmp299 = ::kernels::lanes::fma(tmp32, tmp298, tmp129);
     let tmp300 = 0.5 * tmp221;
-    let tmp301 = tmp300 + (tmp29 * (tmp52 * tmp189 - tmp10 * tmp37) - tmp56 * tmp223);
-    let tmp302 = tmp37 + tmp131 * tmp301;
-    let tmp303 = tmp223 + tmp77 * tmp301;
-    let tmp304 = tmp300 + tmp32 * tmp301;
-    let tmp305 = tmp91 + tmp131 * tmp298;
-    let tmp306 = tmp134 * tmp301 - tmp189;
-    let tmp307 = tmp136 - tmp134 * tmp298;
-    let tmp308 = tmp146 + tmp77 * tmp298;
+    let tmp301 = tmp300
+        + ::kernels::lanes::fma(
+            -tmp56,
+            tmp223,
+            tmp29 * ::kernels::lanes::fma(-tmp10, tmp37, tmp52 * tmp189),
+        );
+    let tmp302 = ::kernels::lanes::fma(tmp131, tmp301, tmp37);
+    let tmp303 = ::kernels::lanes::fma(tmp77, tmp301, tmp223);
+    let tmp304 = ::kernels::lanes::fma(tmp32, tmp301, tmp300);
+    let tmp305 = ::kernels::lanes::fma(tmp131, tmp298, tmp91);
+    let tmp306 = ::kernels::lanes::fma(tmp134, tmp301, -tmp189);
+    let tmp307 = ::kernels::lanes::fma(-tmp134, tmp298, tmp136);
+    let tmp308 = ::kernels::lanes::fma(tmp77, tmp298, tmp146);
     let tmp309 = tmp13 * (tmp51 + tmp156);
     let tmp310 = 0.25
-        * (tmp42 * (1.0 + y * tmp309)
-            - tmp14 * (x * (1.0 + tmp13 * (tmp1 * tmp8)) + tmp83 * (tmp1 * tmp13)));
+        * ::kernels::lanes::fma(
+            -tmp14,
+            ::kernels::lanes::fma(
+                tmp83,
+                tmp1 * tmp13,
+                x * ::kernels::lanes::fma(tmp13, tmp1 * tmp8, 1.0),
+            ),
+            tmp42 * ::kernels::lanes::fma(y, tmp309, 1.0),
+        );
     let tmp311 = tmp230 - tmp208;
     let tmp312 = x * tmp152;
     let tmp313 = 2.0 * tmp40;
     let tmp314 = 1.0 - tmp313;
     let tmp315 = tmp67 * tmp314;
     let tmp316 = tmp10 * tmp156;
-    let tmp317 = 4.0 * (tmp8 * (tmp315 - tmp68 * tmp314) - tmp316);
-    let tmp318 = tmp10 * (1.0 - tmp40 * 6.0);
+    let tmp317 = 4.0
+        * ::kernels::lanes::fma(
+            tmp8,
+            ::kernels::lanes::fma(-tmp68, tmp314, tmp315),
+            -tmp316,
+        );
+    let tmp318 = tmp10 * ::kernels::lanes::fma(-tmp40, 6.0, 1.0);
     let tmp319 = tmp8 * tmp68;
     let tmp320 = tmp52 * tmp52;
     let tmp321 = tmp16 * 2.0;
-    let tmp322 = tmp7 * (z * 4.0 - tmp58 * 12.0) + tmp321;
-    let tmp323 = tmp316 - tmp52 * tmp83;
+    let tmp322 = ::kernels::lanes::fma(
+        tmp7,
+        ::kernels::lanes::fma(-tmp58, 12.0, z * 4.0),
+        tmp321,
+    );
+    let tmp323 = ::kernels::lanes::fma(-tmp52, tmp83, tmp316);
     let tmp324 = x * tmp156;
     let tmp325 = 4.0 * (y * tmp83);
     let tmp326 = tmp27 * tmp149;
     let tmp327 = z * tmp55;
     let tmp328 = tmp27 * tmp31;
     let tmp329 = z * tmp47;
-    let tmp330 = tmp172 + tmp32 * tmp152;
-    let tmp331 = 0.5 * (tmp237 * tmp299 + (tmp160 * tmp302 + tmp154 * tmp303))
-        + (tmp151 * tmp307 - tmp226 * tmp305 - tmp238 * tmp308
-            - (tmp29
-                * (tmp56
-                    * (tmp165 + tmp32 * tmp310 - 0.125 * (tmp52 * tmp108) - 0.5 * tmp170)
-                    + tmp29 * (tmp28 * tmp152 - tmp52 * (tmp311 - tmp27 * tmp80))
-                    - 0.5
-                        * (tmp13
-                            * (tmp29
-                                * (2.0 * ((tmp140 + 0.25 * tmp16) * (tmp55 * tmp68))
-                                    + (tmp32
-                                        * (tmp140 * (tmp10 - (tmp312 - y * tmp155))
-                                            + 0.5
-                                                * (tmp16
-                                                    * (y * tmp80 + (tmp10 + tmp312)
-                                                        - 4.0 * (tmp30 * (tmp158 + tmp52 * tmp80))))
-                                            - 0.25
-                                                * (tmp13
-                                                    * (tmp7
-                                                        * (y
-                                                            * (z * (tmp52 * (tmp83 * 4.0 + tmp245 * 8.0) + tmp317)
-                                                                - 4.0 * (tmp58 * (tmp52 * (tmp9 - tmp318) - tmp319)))
-                                                            - 2.0 * (tmp322 * (tmp320 * (x * tmp29))))
-                                                        - tmp16
-                                                            * (2.0 * (tmp68 * tmp156)
-                                                                - tmp52
-                                                                    * (tmp30 * (8.0 * tmp323) + tmp325 - 2.0 * tmp324)))))
-                                        + 4.0
-                                            * (tmp52
-                                                * (tmp7
-                                                    * (y * (tmp328 - 0.25 * tmp329)
-                                                        - x * (tmp326 + 0.25 * tmp327))
-                                                    + tmp16
-                                                        * (0.5 * (tmp30 * tmp183) + 0.125 * tmp218
-                                                            - 0.25 * tmp236)))))
-                                + 0.5
-                                    * (z
-                                        * (tmp10 * tmp32
-                                            - y * (tmp72 - tmp32 * (tmp155 + tmp13 * tmp323) - tmp157)
-                                            - x * tmp330))))) - tmp174 * tmp306))
-        - 2.0 * (tmp173 * tmp304);
+    let tmp330 = ::kernels::lanes::fma(tmp32, tmp152, tmp172);
+    let tmp331 = ::kernels::lanes::fma(
+        -2.0,
+        tmp173 * tmp304,
+        ::kernels::lanes::fma(
+            0.5,
+            ::kernels::lanes::fma(
+                tmp237,
+                tmp299,
+                ::kernels::lanes::fma(tmp154, tmp303, tmp160 * tmp302),
+            ),
+            ::kernels::lanes::fma(
+                -tmp238,
+                tmp308,
+                ::kernels::lanes::fma(-tmp226, tmp305, tmp151 * tmp307),
+            )
+                - ::kernels::lanes::fma(
+                    -tmp174,
+                    tmp306,
+                    tmp29
+                        * ::kernels::lanes::fma(
+                            -0.5,
+                            tmp13
+                                * ::kernels::lanes::fma(
+                                    0.5,
+                                    z
+                                        * ::kernels::lanes::fma(
+                                            -x,
+                                            tmp330,
+                                            ::kernels::lanes::fma(
+                                                -y,
+                                                ::kernels::lanes::fma(
+                                                    -tmp32,
+                                                    ::kernels::lanes::fma(tmp13, tmp323, tmp155),
+                                                    tmp72,
+                                                ) - tmp157,
+                                                tmp10 * tmp32,
+                                            ),
+                                        ),
+                                    tmp29
+                                        * ::kernels::lanes::fma(
+                                            2.0,
+                                            ::kernels::lanes::fma(0.25, tmp16, tmp140)
+                                                * (tmp55 * tmp68),
+                                            ::kernels::lanes::fma(
+                                                4.0,
+                                                tmp52
+                                                    * ::kernels::lanes::fma(
+                                                        tmp16,
+                                                        ::kernels::lanes::fma(
+                                                            -0.25,
+                                                            tmp236,
+                                                            ::kernels::lanes::fma(0.125, tmp218, 0.5 * (tmp30 * tmp183)),
+                                                        ),
+                                                        tmp7
+                                                            * ::kernels::lanes::fma(
+                                                                -x,
+                                                                ::kernels::lanes::fma(0.25, tmp327, tmp326),
+                                                                y * ::kernels::lanes::fma(-0.25, tmp329, tmp328),
+                                                            ),
+                                                    ),
+                                                tmp32
+                                                    * ::kernels::lanes::fma(
+                                                        -0.25,
+                                                        tmp13
+                                                            * ::kernels::lanes::fma(
+                                                                -tmp16,
+                                                                ::kernels::lanes::fma(
+                                                                    -tmp52,
+                                                                    ::kernels::lanes::fma(
+                                                                        -2.0,
+                                                                        tmp324,
+                                                                        ::kernels::lanes::fma(tmp30, 8.0 * tmp323, tmp325),
+                                                                    ),
+                                                                    2.0 * (tmp68 * tmp156),
+                                                                ),
+                                                                tmp7
+                                                                    * ::kernels::lanes::fma(
+                                                                        -2.0,
+                                                                        tmp322 * (tmp320 * (x * tmp29)),
+                                                                        y
+                                                                            * ::kernels::lanes::fma(
+                                                                                -4.0,
+                                                                                tmp58
+                                                                                    * ::kernels::lanes::fma(tmp52, tmp9 - tmp318, -tmp319),
+                                                                                z
+                                                                                    * ::kernels::lanes::fma(
+                                                                                        tmp52,
+                                                                                        ::kernels::lanes::fma(tmp245, 8.0, tmp83 * 4.0),
+                                                                                        tmp317,
+                                                                                    ),
+                                                                            ),
+                                                                    ),
+                                                            ),
+                                                        ::kernels::lanes::fma(
+                                                            0.5,
+                                                            tmp16
+                                                                * ::kernels::lanes::fma(
+                                                                    -4.0,
+                                                                    tmp30 * ::kernels::lanes::fma(tmp52, tmp80, tmp158),
+                                                                    ::kernels::lanes::fma(y, tmp80, tmp10 + tmp312),
+                                                                ),
+                                                            tmp140 * (tmp10 - ::kernels::lanes::fma(-y, tmp155, tmp312)),
+                                                        ),
+                                                    ),
+                                            ),
+                                        ),
+                                ),
+                            ::kernels::lanes::fma(
+                                tmp29,
+                                ::kernels::lanes::fma(
+                                    -tmp52,
+                                    ::kernels::lanes::fma(-tmp27, tmp80, tmp311),
+                                    tmp28 * tmp152,
+                                ),
+                                tmp56
+                                    * ::kernels::lanes::fma(
+                                        -0.5,
+                                        tmp170,
+                                        ::kernels::lanes::fma(
+                                            -0.125,
+                                            tmp52 * tmp108,
+                                            ::kernels::lanes::fma(tmp32, tmp310, tmp165),
+                                        ),
+                                    ),
+                            ),
+                        ),
+                ),
+        ),
+    );
     let tmp332 = 0.5 * tmp237;
-    let tmp333 = tmp56 * tmp238 + tmp29 * (tmp10 * tmp226 + tmp52 * tmp151) - tmp332;
+    let tmp333 = ::kernels::lanes::fma(
+        tmp29,
+        ::kernels::lanes::fma(tmp52, tmp151, tmp10 * tmp226),
+        tmp56 * tmp238,
+    ) - tmp332;
     let tmp334 = 2.0 * tmp173;
-    let tmp335 = tmp29 * (tmp52 * tmp174 + 0.5 * (tmp10 * tmp160))
-        + 0.5 * (tmp56 * tmp154) - tmp334;
+    let tmp335 = ::kernels::lanes::fma(
+        0.5,
+        tmp56 * tmp154,
+        tmp29 * ::kernels::lanes::fma(0.5, tmp10 * tmp160, tmp52 * tmp174),
+    ) - tmp334;
     let tmp336 = tmp29 * tmp264;
     let tmp337 = tmp7 * tmp254;
-    let tmp338 = tmp13 * (0.5 * tmp337 + tmp17 * 2.0);
+    let tmp338 = tmp13 * ::kernels::lanes::fma(tmp17, 2.0, 0.5 * tmp337);
     let tmp339 = 1.0 + tmp313;
     let tmp340 = tmp27 * tmp339;
-    let tmp341 = tmp29 + 0.5 * tmp249;
+    let tmp341 = ::kernels::lanes::fma(0.5, tmp249, tmp29);
     let tmp342 = tmp16 * tmp53;
     let tmp343 = tmp8 * tmp261;
-    let tmp344 = 1.0 + 0.5 * (tmp29 * (tmp261 + tmp7 * 4.0));
-    let tmp345 = 2.0 * (tmp40 * (tmp254 + 4.0 * (tmp8 * (z - tmp58 * 4.0))))
-        + (tmp254 + 4.0 * (tmp253 - tmp16 * tmp38));
+    let tmp344 = ::kernels::lanes::fma(
+        0.5,
+        tmp29 * ::kernels::lanes::fma(tmp7, 4.0, tmp261),
+        1.0,
+    );
+    let tmp345 = ::kernels::lanes::fma(
+        2.0,
+        tmp40
+            * ::kernels::lanes::fma(
+                4.0,
+                tmp8 * ::kernels::lanes::fma(-tmp58, 4.0, z),
+                tmp254,
+            ),
+        ::kernels::lanes::fma(4.0, ::kernels::lanes::fma(-tmp16, tmp38, tmp253), tmp254),
+    );
     let tmp346 = 8.0 * (tmp16 - tmp212);
-    let tmp347 = tmp209 * 16.0 - tmp254;
-    let tmp348 = 2.0 - tmp40 * 12.0;
-    let tmp349 = tmp29 * (tmp270 + tmp16 * tmp348);
+    let tmp347 = ::kernels::lanes::fma(tmp209, 16.0, -tmp254);
+    let tmp348 = ::kernels::lanes::fma(-tmp40, 12.0, 2.0);
+    let tmp349 = tmp29 * ::kernels::lanes::fma(tmp16, tmp348, tmp270);
     let tmp350 = 0.5 * tmp38;
     let tmp351 = z * tmp16;
-    let tmp352 = 0.5
-        * (tmp237 * (tmp32 * tmp333 - tmp332)
-            - (tmp265 * (0.5 * tmp160 - tmp131 * tmp335)
-                - tmp251 * (tmp134 * tmp335 - tmp174)))
-        + (tmp238 * (tmp238 - tmp77 * tmp333)
-            + (tmp226 * (tmp226 - tmp131 * tmp333) + tmp151 * (tmp151 - tmp134 * tmp333))
-            - (tmp2
-                * (0.25 * (tmp1 * tmp205)
-                    - tmp38 * (0.5 * (tmp13 * tmp282 - tmp38 * tmp168)))
-                + (tmp267 * (tmp32 * tmp335 - tmp334)
-                    + tmp269 * (0.5 * tmp154 - tmp77 * tmp335))
-                - tmp29
-                    * (tmp38
-                        * (tmp330
-                            + z
-                                * (0.125 * (tmp33 * (tmp321 + tmp1 * tmp338))
-                                    - tmp52 * (tmp286 - tmp229) - 2.0 * tmp281))
-                        + (tmp320 * tmp336
-                            + tmp13
-                                * (tmp52
-                                    * (z * (y * tmp340 - tmp234 * tmp341)
-                                        + 4.0 * (tmp150 * tmp342))
-                                    + 0.5
-                                        * (tmp234 * (y * tmp56)
-                                            - tmp32
-                                                * (tmp52 * (y * tmp344 - tmp60 * tmp343)
-                                                    - (tmp350 - tmp152 * tmp250) * tmp351
-                                                    - tmp13
-                                                        * (y
-                                                            * (z
-                                                                * (8.0 * (tmp38 * tmp228) - y * tmp346
-                                                                    - 2.0 * (tmp52 * tmp345))
-                                                                + 4.0 * (tmp58 * (tmp52 * tmp347 - 2.0 * (y * tmp16))))
-                                                            - 2.0
-                                                                * ((tmp29 * (8.0 * (z * tmp156) - 4.0 * (tmp52 * tmp349))
-                                                                    + 4.0 * (tmp156 * tmp268)) * (tmp16 * tmp52)))
-                                                        * 0.0625)))))));
+    let tmp352 = ::kernels::lanes::fma(
+        0.5,
+        ::kernels::lanes::fma(
+            tmp237,
+            ::kernels::lanes::fma(tmp32, tmp333, -tmp332),
+            -::kernels::lanes::fma(
+                -tmp251,
+                ::kernels::lanes::fma(tmp134, tmp335, -tmp174),
+                tmp265 * ::kernels::lanes::fma(-tmp131, tmp335, 0.5 * tmp160),
+            ),
+        ),
+        ::kernels::lanes::fma(
+            tmp238,
+            ::kernels::lanes::fma(-tmp77, tmp333, tmp238),
+            ::kernels::lanes::fma(
+                tmp151,
+                ::kernels::lanes::fma(-tmp134, tmp333, tmp151),
+                tmp226 * ::kernels::lanes::fma(-tmp131, tmp333, tmp226),
+            ),
+        )
+            - ::kernels::lanes::fma(
+                -tmp29,
+                ::kernels::lanes::fma(
+                    tmp38,
+                    ::kernels::lanes::fma(
+                        z,
+                        ::kernels::lanes::fma(
+                            -2.0,
+                            tmp281,
+                            ::kernels::lanes::fma(
+                                -tmp52,
+                                tmp286 - tmp229,
+                                0.125
+                                    * (tmp33 * ::kernels::lanes::fma(tmp1, tmp338, tmp321)),
+                            ),
+                        ),
+                        tmp330,
+                    ),
+                    ::kernels::lanes::fma(
+                        tmp13,
+                        ::kernels::lanes::fma(
+                            0.5,
+                            ::kernels::lanes::fma(
+                                -tmp32,
+                                ::kernels::lanes::fma(
+                                    -(tmp13
+                                        * ::kernels::lanes::fma(
+                                            -2.0,
+                                            ::kernels::lanes::fma(
+                                                4.0,
+                                                tmp156 * tmp268,
+                                                tmp29
+                                                    * ::kernels::lanes::fma(
+                                                        -4.0,
+                                                        tmp52 * tmp349,
+                                                        8.0 * (z * tmp156),
+                                                    ),
+                                            ) * (tmp16 * tmp52),
+                                            y
+                                                * ::kernels::lanes::fma(
+                                                    4.0,
+                                                    tmp58
+                                                        * ::kernels::lanes::fma(-2.0, y * tmp16, tmp52 * tmp347),
+                                                    z
+                                                        * ::kernels::lanes::fma(
+                                                            -2.0,
+                                                            tmp52 * tmp345,
+                                                            ::kernels::lanes::fma(-y, tmp346, 8.0 * (tmp38 * tmp228)),
+                                                        ),
+                                                ),
+                                        )),
+                                    0.0625,
+                                    ::kernels::lanes::fma(
+                                        -::kernels::lanes::fma(-tmp152, tmp250, tmp350),
+                                        tmp351,
+                                        tmp52 * ::kernels::lanes::fma(-tmp60, tmp343, y * tmp344),
+                                    ),
+                                ),
+                                tmp234 * (y * tmp56),
+                            ),
+                            tmp52
+                                * ::kernels::lanes::fma(
+                                    4.0,
+                                    tmp150 * tmp342,
+                                    z * ::kernels::lanes::fma(-tmp234, tmp341, y * tmp340),
+                                ),
+                        ),
+                        tmp320 * tmp336,
+                    ),
+                ),
+                ::kernels::lanes::fma(
+                    tmp2,
+                    ::kernels::lanes::fma(
+                        -tmp38,
+                        0.5 * ::kernels::lanes::fma(-tmp38, tmp168, tmp13 * tmp282),
+                        0.25 * (tmp1 * tmp205),
+                    ),
+                    ::kernels::lanes::fma(
+                        tmp269,
+                        ::kernels::lanes::fma(-tmp77, tmp335, 0.5 * tmp154),
+                        tmp267 * ::kernels::lanes::fma(tmp32, tmp335, -tmp334),
+                    ),
+                ),
+            ),
+    );
     let tmp353 = x * y;
     let tmp354 = tmp205 * tmp353;
-    let tmp355 = tmp7 + 0.25 * tmp261;
+    let tmp355 = ::kernels::lanes::fma(0.25, tmp261, tmp7);
     let tmp356 = tmp16 * tmp127;
     let tmp357 = tmp10 * tmp16;
     let tmp358 = z * tmp83;
     let tmp359 = y - tmp153;
-    let tmp360 = tmp238 * tmp303 + (tmp226 * tmp302 + tmp151 * tmp306)
-        - (tmp2 * (0.25 * tmp354 - tmp38 * (tmp13 * tmp219 - 0.125 * (tmp38 * tmp108)))
-            + (tmp29
-                * (tmp13
-                    * (0.25
-                        * (tmp32
-                            * (tmp13
-                                * (z
-                                    * (tmp231 * (tmp84 - tmp7 * tmp214)
-                                        + (0.25 + 0.5 * tmp40) * (tmp68 * tmp254))
-                                    - tmp16
-                                        * (z * (tmp38 * (tmp67 + tmp83 * tmp359) - tmp353)
-                                            + 0.5
-                                                * (tmp29
-                                                    * (0.5
-                                                        * (y
-                                                            * (tmp10
-                                                                * (tmp8 * (16.0 * (tmp58 + z * (tmp40 - 0.25))) - tmp254)
-                                                                - x * (tmp16 * 4.0 + tmp140 * 8.0)))
-                                                        - tmp52
-                                                            * (4.0 * tmp358
-                                                                - 2.0
-                                                                    * (tmp29
-                                                                        * (tmp8 * (tmp10 * tmp254 + 4.0 * (x * (tmp16 + tmp140)))
-                                                                            + tmp348 * tmp357) + x * (tmp253 - 0.25 * tmp254)))))))
-                                + (tmp126 + tmp268 * tmp356)
-                                + 2.0
-                                    * (tmp29
-                                        * (z * tmp356
-                                            + (tmp52 * (x * tmp355 - tmp31 * tmp261)
-                                                + tmp68 * tmp355)))))
-                        - (tmp342 * (tmp68 + tmp52 * (x - tmp31 * 4.0))
-                            - z
-                                * (0.5
-                                    * (tmp16
-                                        * (tmp29 * tmp128
-                                            - tmp38 * (0.5 * (tmp47 * tmp359 + tmp55 * (x - tmp48))))
-                                        - tmp27 * (tmp67 * tmp339 + tmp68 * tmp339)))))
-                    - tmp93 * tmp336
-                    - tmp38
-                        * (0.5 * (tmp128 + tmp32 * tmp127)
-                            - z
-                                * (tmp27 * tmp127 - tmp208
-                                    - (tmp337 * 0.0625 + 0.25 * tmp17) * tmp354
-                                    + 1.5 * (tmp10 * tmp285)))) + tmp269 * tmp308)
-            - tmp267 * tmp299)
-        - 0.5 * (tmp237 * tmp304 + (tmp265 * tmp305 - tmp251 * tmp307));
-    let tmp361 = k3 * (j2 * tmp352 + (j0 * tmp287 + j1 * tmp360))
-        - k2 * (j3 * tmp352 + (j0 * tmp283 + j1 * tmp331));
+    let tmp360 = ::kernels::lanes::fma(
+        -0.5,
+        ::kernels::lanes::fma(
+            tmp237,
+            tmp304,
+            ::kernels::lanes::fma(-tmp251, tmp307, tmp265 * tmp305),
+        ),
+        ::kernels::lanes::fma(
+            tmp238,
+            tmp303,
+            ::kernels::lanes::fma(tmp151, tmp306, tmp226 * tmp302),
+        )
+            - ::kernels::lanes::fma(
+                -tmp267,
+                tmp299,
+                ::kernels::lanes::fma(
+                    tmp2,
+                    ::kernels::lanes::fma(
+                        -tmp38,
+                        ::kernels::lanes::fma(-0.125, tmp38 * tmp108, tmp13 * tmp219),
+                        0.25 * tmp354,
+                    ),
+                    ::kernels::lanes::fma(
+                        tmp269,
+                        tmp308,
+                        tmp29
+                            * ::kernels::lanes::fma(
+                                -tmp38,
+                                ::kernels::lanes::fma(
+                                    -z,
+                                    ::kernels::lanes::fma(
+                                        1.5,
+                                        tmp10 * tmp285,
+                                        ::kernels::lanes::fma(
+                                            -::kernels::lanes::fma(0.25, tmp17, tmp337 * 0.0625),
+                                            tmp354,
+                                            ::kernels::lanes::fma(tmp27, tmp127, -tmp208),
+                                        ),
+                                    ),
+                                    0.5 * ::kernels::lanes::fma(tmp32, tmp127, tmp128),
+                                ),
+                                ::kernels::lanes::fma(
+                                    -tmp93,
+                                    tmp336,
+                                    tmp13
+                                        * ::kernels::lanes::fma(
+                                            0.25,
+                                            tmp32
+                                                * ::kernels::lanes::fma(
+                                                    2.0,
+                                                    tmp29
+                                                        * ::kernels::lanes::fma(
+                                                            z,
+                                                            tmp356,
+                                                            ::kernels::lanes::fma(
+                                                                tmp68,
+                                                                tmp355,
+                                                                tmp52 * ::kernels::lanes::fma(-tmp31, tmp261, x * tmp355),
+                                                            ),
+                                                        ),
+                                                    ::kernels::lanes::fma(
+                                                        tmp13,
+                                                        ::kernels::lanes::fma(
+                                                            -tmp16,
+                                                            ::kernels::lanes::fma(
+                                                                0.5,
+                                                                tmp29
+                                                                    * ::kernels::lanes::fma(
+                                                                        -tmp52,
+                                                                        ::kernels::lanes::fma(
+                                                                            -2.0,
+                                                                            ::kernels::lanes::fma(
+                                                                                x,
+                                                                                ::kernels::lanes::fma(-0.25, tmp254, tmp253),
+                                                                                tmp29
+                                                                                    * ::kernels::lanes::fma(
+                                                                                        tmp348,
+                                                                                        tmp357,
+                                                                                        tmp8
+                                                                                            * ::kernels::lanes::fma(
+                                                                                                4.0,
+                                                                                                x * (tmp16 + tmp140),
+                                                                                                tmp10 * tmp254,
+                                                                                            ),
+                                                                                    ),
+                                                                            ),
+                                                                            4.0 * tmp358,
+                                                                        ),
+                                                                        0.5
+                                                                            * (y
+                                                                                * ::kernels::lanes::fma(
+                                                                                    -x,
+                                                                                    ::kernels::lanes::fma(tmp140, 8.0, tmp16 * 4.0),
+                                                                                    tmp10
+                                                                                        * ::kernels::lanes::fma(
+                                                                                            tmp8,
+                                                                                            16.0 * ::kernels::lanes::fma(z, tmp40 - 0.25, tmp58),
+                                                                                            -tmp254,
+                                                                                        ),
+                                                                                )),
+                                                                    ),
+                                                                z
+                                                                    * ::kernels::lanes::fma(
+                                                                        tmp38,
+                                                                        ::kernels::lanes::fma(tmp83, tmp359, tmp67),
+                                                                        -tmp353,
+                                                                    ),
+                                                            ),
+                                                            z
+                                                                * ::kernels::lanes::fma(
+                                                                    ::kernels::lanes::fma(0.5, tmp40, 0.25),
+                                                                    tmp68 * tmp254,
+                                                                    tmp231 * ::kernels::lanes::fma(-tmp7, tmp214, tmp84),
+                                                                ),
+                                                        ),
+                                                        ::kernels::lanes::fma(tmp268, tmp356, tmp126),
+                                                    ),
+                                                ),
+                                            -::kernels::lanes::fma(
+                                                -z,
+                                                0.5
+                                                    * ::kernels::lanes::fma(
+                                                        -tmp27,
+                                                        ::kernels::lanes::fma(tmp68, tmp339, tmp67 * tmp339),
+                                                        tmp16
+                                                            * ::kernels::lanes::fma(
+                                                                -tmp38,
+                                                                0.5
+                                                                    * ::kernels::lanes::fma(tmp55, x - tmp48, tmp47 * tmp359),
+                                                                tmp29 * tmp128,
+                                                            ),
+                                                    ),
+                                                tmp342
+                                                    * ::kernels::lanes::fma(
+                                                        tmp52,
+                                                        ::kernels::lanes::fma(-tmp31, 4.0, x),
+                                                        tmp68,
+                                                    ),
+                                            ),
+                                        ),
+                                ),
+                            ),
+                    ),
+                ),
+            ),
+    );
+    let tmp361 = ::kernels::lanes::fma(
+        -k2,
+        ::kernels::lanes::fma(
+            j3,
+            tmp352,
+            ::kernels::lanes::fma(j1, tmp331, j0 * tmp283),
+        ),
+        k3
+            * ::kernels::lanes::fma(
+                j2,
+                tmp352,
+                ::kernels::lanes::fma(j1, tmp360, j0 * tmp287),
+            ),
+    );
     let tmp362 = 2.0 * tmp122;
-    let tmp363 = tmp29 * (tmp10 * tmp133 - 0.5 * (tmp52 * tmp94)) + 0.5 * (tmp50 * tmp56)
-        - tmp362;
-    let tmp364 = tmp32 * tmp363 - tmp362;
-    let tmp365 = tmp131 * tmp363 - tmp133;
-    let tmp366 = tmp134 * tmp363 + 0.5 * tmp94;
-    let tmp367 = 0.5 * tmp50 - tmp77 * tmp363;
+    let tmp363 = ::kernels::lanes::fma(
+        0.5,
+        tmp50 * tmp56,
+        tmp29 * ::kernels::lanes::fma(-0.5, tmp52 * tmp94, tmp10 * tmp133),
+    ) - tmp362;
+    let tmp364 = ::kernels::lanes::fma(tmp32, tmp363, -tmp362);
+    let tmp365 = ::kernels::lanes::fma(tmp131, tmp363, -tmp133);
+    let tmp366 = ::kernels::lanes::fma(0.5, tmp94, tmp134 * tmp363);
+    let tmp367 = ::kernels::lanes::fma(-tmp77, tmp363, 0.5 * tmp50);
     let tmp368 = 0.25
-        * (tmp14 * (y + tmp0 * tmp309) - tmp54 * (1.0 + tmp111 * (tmp9 + tmp83)));
+        * ::kernels::lanes::fma(
+            -tmp54,
+            ::kernels::lanes::fma(tmp111, tmp9 + tmp83, 1.0),
+            tmp14 * ::kernels::lanes::fma(tmp0, tmp309, y),
+        );
     let tmp369 = y * tmp39;
     let tmp370 = tmp10 * tmp10;
     let tmp371 = tmp13 * (0.5 * tmp323);
-    let tmp372 = tmp121 + tmp32 * tmp39;
-    let tmp373 = tmp146 * tmp303 + (tmp226 * tmp365 + tmp151 * tmp366) - tmp238 * tmp367
-        - (tmp29
-            * (tmp56
-                * (tmp110 + tmp32 * tmp368 + 0.125 * (tmp10 * tmp164) - 0.5 * tmp116)
-                - tmp29 * (tmp10 * (tmp311 - tmp27 * tmp155) + tmp52 * tmp242)
-                + 0.5
-                    * (tmp13
-                        * (tmp29
-                            * (tmp32
-                                * (0.5
-                                    * (tmp16
-                                        * (tmp52 + tmp369 - x * tmp155
-                                            - 4.0 * (tmp30 * (tmp39 * tmp52 - tmp10 * tmp155))))
-                                    + (tmp140 * (tmp52 - x * tmp80 - tmp369)
-                                        + 0.25
-                                            * (tmp13
-                                                * (tmp7
-                                                    * (x
-                                                        * (z * (tmp317 + 8.0 * (tmp52 * (0.5 * tmp83 - tmp245)))
-                                                            + 4.0 * (tmp58 * (tmp319 - tmp52 * (tmp9 + tmp318))))
-                                                        + 2.0 * (tmp322 * (tmp370 * (y * tmp29))))
-                                                    + 0.5
-                                                        * (tmp16
-                                                            * (tmp10 * (tmp325 + tmp30 * (tmp323 * 16.0) - 8.0 * tmp324)
-                                                                + 4.0 * (tmp67 * tmp83)))))))
-                                - (tmp10
-                                    * (tmp16 * (tmp218 + tmp30 * (2.0 * tmp183) - 0.5 * tmp236)
-                                        + 2.0
-                                            * (tmp7
-                                                * (y * (2.0 * tmp328 + 0.5 * tmp329)
-                                                    - x * (2.0 * tmp326 - 0.5 * tmp327))))
-                                    - (tmp141 + 2.0 * tmp140) * (tmp47 * tmp67)))
-                            + z
-                                * (0.5 * (tmp32 * tmp52 - y * tmp372)
-                                    - x * (tmp90 + (tmp32 * (tmp109 + tmp371) - tmp72))))))
-            + (tmp129 * tmp304 + tmp136 * tmp306) - tmp91 * tmp302)
-        - 0.5 * (tmp237 * tmp364);
-    let tmp374 = k3 * tmp360 + (k0 * tmp291 + (k1 * tmp373 + k2 * tmp331));
-    let tmp375 = 0.5 * (tmp265 * tmp365 + tmp251 * tmp366 - tmp221 * tmp304)
-        + (tmp37 * tmp302 + tmp223 * tmp303 - tmp189 * tmp306
-            - (tmp2
-                * (0.25 * (tmp0 * tmp205)
-                    - tmp38 * (0.5 * (tmp13 * tmp246 - tmp38 * tmp113)))
-                + (tmp267 * tmp364 + tmp269 * tmp367)
-                - tmp29
-                    * (tmp38
-                        * (tmp372
-                            + z
-                                * (0.125 * (tmp33 * (tmp321 + tmp0 * tmp338))
-                                    - tmp10 * (tmp260 - tmp207) - 2.0 * tmp242))
-                        + (tmp336 * tmp370
-                            + tmp13
-                                * (tmp10
-                                    * (z * (x * tmp340 - tmp216 * tmp341)
-                                        + 2.0 * (tmp233 * tmp342))
-                                    + 0.5
-                                        * (tmp216 * (x * tmp56)
-                                            - tmp32
-                                                * (tmp10 * (x * tmp344 - tmp36 * tmp343)
-                                                    - tmp351 * (tmp350 - tmp39 * tmp250)
-                                                    - 0.0625
-                                                        * (tmp13
-                                                            * (x
-                                                                * (z
-                                                                    * (8.0 * (tmp38 * tmp199) - x * tmp346
-                                                                        - 2.0 * (tmp10 * tmp345))
-                                                                    + 4.0 * (tmp58 * (tmp10 * tmp347 - 2.0 * (x * tmp16))))
-                                                                - 2.0
-                                                                    * (tmp357
-                                                                        * (tmp29 * (8.0 * tmp358 - 4.0 * (tmp10 * tmp349))
-                                                                            + 4.0 * (tmp83 * tmp268))))))))))));
-    let tmp376 = k2 * tmp361
-        + (k1
-            * (j0 * (k3 * tmp273 + k2 * tmp241 - tmp275 * k0 - k1 * tmp247)
-                - (j3 * (k1 * tmp375 + 2.0 * (tmp273 * k0 + k2 * tmp360)) - j2 * tmp374
-                    - j1 * (tmp247 * k0 + (k3 * tmp375 - k2 * tmp373))))
-            + k0
-                * (tmp295
-                    + (tmp296 - k2 * (tmp290 + (j1 * tmp278 - tmp284) + 2.0 * tmp288))));
-    let tmp377 = 0.5 * (tmp154 * tmp367 - tmp160 * tmp365) + 2.0 * (tmp173 * tmp364)
-        - (tmp174 * tmp366 + tmp146 * tmp308
-            + (tmp136 * tmp307
-                + (tmp35
-                    * (tmp10 * (tmp166 + tmp55 * (tmp159 - tmp155) - 0.5 * tmp169)
-                        + (tmp32
-                            * (tmp52 * tmp368
-                                + (tmp39 * tmp152
-                                    + tmp88
-                                        * (tmp8
-                                            * (tmp52
-                                                * (tmp52 - y * (tmp87 + 2.0 * tmp39)
-                                                    - 2.0 * (x * (tmp371 + 2.0 * tmp109)))
-                                                + tmp10
-                                                    * (tmp10 + y * (tmp86 * tmp156 + 2.0 * tmp155)
-                                                        - 2.0 * tmp312))
-                                            + 1.5
-                                                * (tmp14
-                                                    * (tmp67 * (tmp315 - tmp68 * (2.0 - tmp243))
-                                                        + tmp314 * (tmp68 * tmp68)))))
-                                - (tmp10 * tmp310 + (tmp66 * tmp66 + tmp65 * tmp185)))
-                            + tmp52
-                                * (tmp115 + tmp47 * (2.0 * (tmp71 + tmp109))
-                                    - 2.0
-                                        * (tmp10
-                                            * (tmp55 * (tmp30 * tmp42) - 0.0625 * (tmp108 + tmp164)))
-                                    - 0.5 * tmp114))) + tmp91 * tmp305) - tmp129 * tmp299));
-    let tmp378 = k3
-        * (k3 * (j2 * tmp360 + (j0 * tmp273 + j1 * tmp375))
-            - k1 * (j0 * tmp247 + (j3 * tmp375 - j2 * tmp373)))
-        - (k0
-            * (k2 * (2.0 * tmp148 + (tmp182 - tmp176 - j3 * tmp278))
-                + k3 * (tmp274 + j2 * tmp241 - tmp276 - 2.0 * tmp248) - tmp280)
-            - k2
-                * (k1 * (tmp147 * j0 + (j2 * tmp377 + j3 * tmp373))
-                    + k2 * (j3 * tmp331 - (tmp175 * j0 + j1 * tmp377))
-                    - k3
-                        * (j3 * tmp360 + (j2 * tmp331 + j0 * tmp291)
-                            + 2.0 * (j1 * tmp373))));
-    let tmp379 = k3 * tmp361
-        - (k1
-            * (j0 * (tmp181 * k0 + k1 * tmp147 - k2 * tmp175 - k3 * tmp278)
-                - (j1 * (tmp147 * k0 + (k2 * tmp377 + k3 * tmp373))
-                    + j2 * (2.0 * (k3 * tmp331 - tmp175 * k0) - k1 * tmp377)
-                    - j3 * tmp374))
-            + k0 * (k3 * (tmp288 + j1 * tmp241 - tmp290 - 2.0 * tmp284) - tmp293));
-    let tmp380 = tmp297 - (tmp29 * (tmp10 * tmp378 + tmp52 * tmp379) - tmp56 * tmp376);
+    let tmp372 = ::kernels::lanes::fma(tmp32, tmp39, tmp121);
+    let tmp373 = ::kernels::lanes::fma(
+        -0.5,
+        tmp237 * tmp364,
+        ::kernels::lanes::fma(
+            -tmp238,
+            tmp367,
+            ::kernels::lanes::fma(
+                tmp146,
+                tmp303,
+                ::kernels::lanes::fma(tmp151, tmp366, tmp226 * tmp365),
+            ),
+        )
+            - ::kernels::lanes::fma(
+                -tmp91,
+                tmp302,
+                ::kernels::lanes::fma(
+                    tmp29,
+                    ::kernels::lanes::fma(
+                        0.5,
+                        tmp13
+                            * ::kernels::lanes::fma(
+                                z,
+                                ::kernels::lanes::fma(
+                                    -x,
+                                    tmp90
+                                        + ::kernels::lanes::fma(tmp32, tmp109 + tmp371, -tmp72),
+                                    0.5 * ::kernels::lanes::fma(-y, tmp372, tmp32 * tmp52),
+                                ),
+                                tmp29
+                                    * ::kernels::lanes::fma(
+                                        tmp32,
+                                        ::kernels::lanes::fma(
+                                            0.5,
+                                            tmp16
+                                                * ::kernels::lanes::fma(
+                                                    -4.0,
+                                                    tmp30
+                                                        * ::kernels::lanes::fma(-tmp10, tmp155, tmp39 * tmp52),
+                                                    ::kernels::lanes::fma(-x, tmp155, tmp52 + tmp369),
+                                                ),
+                                            ::kernels::lanes::fma(
+                                                0.25,
+                                                tmp13
+                                                    * ::kernels::lanes::fma(
+                                                        0.5,
+                                                        tmp16
+                                                            * ::kernels::lanes::fma(
+                                                                4.0,
+                                                                tmp67 * tmp83,
+                                                                tmp10
+                                                                    * ::kernels::lanes::fma(
+                                                                        -8.0,
+                                                                        tmp324,
+                                                                        ::kernels::lanes::fma(tmp30, tmp323 * 16.0, tmp325),
+                                                                    ),
+                                                            ),
+                                                        tmp7
+                                                            * ::kernels::lanes::fma(
+                                                                2.0,
+                                                                tmp322 * (tmp370 * (y * tmp29)),
+                                                                x
+                                                                    * ::kernels::lanes::fma(
+                                                                        4.0,
+                                                                        tmp58
+                                                                            * ::kernels::lanes::fma(-tmp52, tmp9 + tmp318, tmp319),
+                                                                        z
+                                                                            * ::kernels::lanes::fma(
+                                                                                8.0,
+                                                                                tmp52 * ::kernels::lanes::fma(0.5, tmp83, -tmp245),
+                                                                                tmp317,
+                                                                            ),
+                                                                    ),
+                                                            ),
+                                                    ),
+                                                tmp140 * (::kernels::lanes::fma(-x, tmp80, tmp52) - tmp369),
+                                            ),
+                                        ),
+                                        -::kernels::lanes::fma(
+                                            -::kernels::lanes::fma(2.0, tmp140, tmp141),
+                                            tmp47 * tmp67,
+                                            tmp10
+                                                * ::kernels::lanes::fma(
+                                                    2.0,
+                                                    tmp7
+                                                        * ::kernels::lanes::fma(
+                                                            -x,
+                                                            ::kernels::lanes::fma(-0.5, tmp327, 2.0 * tmp326),
+                                                            y * ::kernels::lanes::fma(0.5, tmp329, 2.0 * tmp328),
+                                                        ),
+                                                    tmp16
+                                                        * ::kernels::lanes::fma(
+                                                            -0.5,
+                                                            tmp236,
+                                                            ::kernels::lanes::fma(tmp30, 2.0 * tmp183, tmp218),
+                                                        ),
+                                                ),
+                                        ),
+                                    ),
+                            ),
+                        ::kernels::lanes::fma(
+                            -tmp29,
+                            ::kernels::lanes::fma(
+                                tmp52,
+                                tmp242,
+                                tmp10 * ::kernels::lanes::fma(-tmp27, tmp155, tmp311),
+                            ),
+                            tmp56
+                                * ::kernels::lanes::fma(
+                                    -0.5,
+                                    tmp116,
+                                    ::kernels::lanes::fma(
+                                        0.125,
+                                        tmp10 * tmp164,
+                                        ::kernels::lanes::fma(tmp32, tmp368, tmp110),
+                                    ),
+                                ),
+                        ),
+                    ),
+                    ::kernels::lanes::fma(tmp136, tmp306, tmp129 * tmp304),
+                ),
+            ),
+    );
+    let tmp374 = ::kernels::lanes::fma(
+        k3,
+        tmp360,
+        ::kernels::lanes::fma(k0, tmp291, ::kernels::lanes::fma(k2, tmp331, k1 * tmp373)),
+    );
+    let tmp375 = ::kernels::lanes::fma(
+        0.5,
+        ::kernels::lanes::fma(
+            -tmp221,
+            tmp304,
+            ::kernels::lanes::fma(tmp251, tmp366, tmp265 * tmp365),
+        ),
+        ::kernels::lanes::fma(
+            -tmp189,
+            tmp306,
+            ::kernels::lanes::fma(tmp223, tmp303, tmp37 * tmp302),
+        )
+            - ::kernels::lanes::fma(
+                -tmp29,
+                ::kernels::lanes::fma(
+                    tmp38,
+                    ::kernels::lanes::fma(
+                        z,
+                        ::kernels::lanes::fma(
+                            -2.0,
+                            tmp242,
+                            ::kernels::lanes::fma(
+                                -tmp10,
+                                tmp260 - tmp207,
+                                0.125
+                                    * (tmp33 * ::kernels::lanes::fma(tmp0, tmp338, tmp321)),
+                            ),
+                        ),
+                        tmp372,
+                    ),
+                    ::kernels::lanes::fma(
+                        tmp13,
+                        ::kernels::lanes::fma(
+                            0.5,
+                            ::kernels::lanes::fma(
+                                -tmp32,
+                                ::kernels::lanes::fma(
+                                    -0.0625,
+                                    tmp13
+                                        * ::kernels::lanes::fma(
+                                            -2.0,
+                                            tmp357
+                                                * ::kernels::lanes::fma(
+                                                    4.0,
+                                                    tmp83 * tmp268,
+                                                    tmp29
+                                                        * ::kernels::lanes::fma(-4.0, tmp10 * tmp349, 8.0 * tmp358),
+                                                ),
+                                            x
+                                                * ::kernels::lanes::fma(
+                                                    4.0,
+                                                    tmp58
+                                                        * ::kernels::lanes::fma(-2.0, x * tmp16, tmp10 * tmp347),
+                                                    z
+                                                        * ::kernels::lanes::fma(
+                                                            -2.0,
+                                                            tmp10 * tmp345,
+                                                            ::kernels::lanes::fma(-x, tmp346, 8.0 * (tmp38 * tmp199)),
+                                                        ),
+                                                ),
+                                        ),
+                                    ::kernels::lanes::fma(
+                                        -tmp351,
+                                        ::kernels::lanes::fma(-tmp39, tmp250, tmp350),
+                                        tmp10 * ::kernels::lanes::fma(-tmp36, tmp343, x * tmp344),
+                                    ),
+                                ),
+                                tmp216 * (x * tmp56),
+                            ),
+                            tmp10
+                                * ::kernels::lanes::fma(
+                                    2.0,
+                                    tmp233 * tmp342,
+                                    z * ::kernels::lanes::fma(-tmp216, tmp341, x * tmp340),
+                                ),
+                        ),
+                        tmp336 * tmp370,
+                    ),
+                ),
+                ::kernels::lanes::fma(
+                    tmp2,
+                    ::kernels::lanes::fma(
+                        -tmp38,
+                        0.5 * ::kernels::lanes::fma(-tmp38, tmp113, tmp13 * tmp246),
+                        0.25 * (tmp0 * tmp205),
+                    ),
+                    ::kernels::lanes::fma(tmp269, tmp367, tmp267 * tmp364),
+                ),
+            ),
+    );
+    let tmp376 = ::kernels::lanes::fma(
+        k2,
+        tmp361,
+        ::kernels::lanes::fma(
+            k0,
+            tmp295
+                + ::kernels::lanes::fma(
+                    -k2,
+                    ::kernels::lanes::fma(
+                        2.0,
+                        tmp288,
+                        tmp290 + ::kernels::lanes::fma(j1, tmp278, -tmp284),
+                    ),
+                    tmp296,
+                ),
+            k1
+                * ::kernels::lanes::fma(
+                    j0,
+                    ::kernels::lanes::fma(
+                        -k1,
+                        tmp247,
+                        ::kernels::lanes::fma(
+                            -tmp275,
+                            k0,
+                            ::kernels::lanes::fma(k2, tmp241, k3 * tmp273),
+                        ),
+                    ),
+                    -::kernels::lanes::fma(
+                        -j1,
+                        ::kernels::lanes::fma(
+                            tmp247,
+                            k0,
+                            ::kernels::lanes::fma(-k2, tmp373, k3 * tmp375),
+                        ),
+                        ::kernels::lanes::fma(
+                            -j2,
+                            tmp374,
+                            j3
+                                * ::kernels::lanes::fma(
+                                    2.0,
+                                    ::kernels::lanes::fma(k2, tmp360, tmp273 * k0),
+                                    k1 * tmp375,
+                                ),
+                        ),
+                    ),
+                ),
+        ),
+    );
+    let tmp377 = ::kernels::lanes::fma(
+        2.0,
+        tmp173 * tmp364,
+        0.5 * ::kernels::lanes::fma(-tmp160, tmp365, tmp154 * tmp367),
+    )
+        - (::kernels::lanes::fma(tmp146, tmp308, tmp174 * tmp366)
+            + ::kernels::lanes::fma(
+                -tmp129,
+                tmp299,
+                ::kernels::lanes::fma(
+                    tmp136,
+                    tmp307,
+                    ::kernels::lanes::fma(
+                        tmp91,
+                        tmp305,
+                        tmp35
+                            * ::kernels::lanes::fma(
+                                tmp10,
+                                ::kernels::lanes::fma(
+                                    -0.5,
+                                    tmp169,
+                                    ::kernels::lanes::fma(tmp55, tmp159 - tmp155, tmp166),
+                                ),
+                                ::kernels::lanes::fma(
+                                    tmp52,
+                                    ::kernels::lanes::fma(
+                                        -0.5,
+                                        tmp114,
+                                        ::kernels::lanes::fma(
+                                            -2.0,
+                                            tmp10
+                                                * ::kernels::lanes::fma(
+                                                    -0.0625,
+                                                    tmp108 + tmp164,
+                                                    tmp55 * (tmp30 * tmp42),
+                                                ),
+                                            ::kernels::lanes::fma(tmp47, 2.0 * (tmp71 + tmp109), tmp115),
+                                        ),
+                                    ),
+                                    tmp32
+                                        * (::kernels::lanes::fma(
+                                            tmp52,
+                                            tmp368,
+                                            ::kernels::lanes::fma(
+                                                tmp88,
+                                                ::kernels::lanes::fma(
+                                                    1.5,
+                                                    tmp14
+                                                        * ::kernels::lanes::fma(
+                                                            tmp314,
+                                                            tmp68 * tmp68,
+                                                            tmp67 * ::kernels::lanes::fma(-tmp68, 2.0 - tmp243, tmp315),
+                                                        ),
+                                                    tmp8
+                                                        * ::kernels::lanes::fma(
+                                                            tmp10,
+                                                            ::kernels::lanes::fma(
+                                                                -2.0,
+                                                                tmp312,
+                                                                ::kernels::lanes::fma(
+                                                                    y,
+                                                                    ::kernels::lanes::fma(2.0, tmp155, tmp86 * tmp156),
+                                                                    tmp10,
+                                                                ),
+                                                            ),
+                                                            tmp52
+                                                                * ::kernels::lanes::fma(
+                                                                    -2.0,
+                                                                    x * ::kernels::lanes::fma(2.0, tmp109, tmp371),
+                                                                    ::kernels::lanes::fma(
+                                                                        -y,
+                                                                        ::kernels::lanes::fma(2.0, tmp39, tmp87),
+                                                                        tmp52,
+                                                                    ),
+                                                                ),
+                                                        ),
+                                                ),
+                                                tmp39 * tmp152,
+                                            ),
+                                        )
+                                            - ::kernels::lanes::fma(
+                                                tmp10,
+                                                tmp310,
+                                                ::kernels::lanes::fma(tmp65, tmp185, tmp66 * tmp66),
+                                            )),
+                                ),
+                            ),
+                    ),
+                ),
+            ));
+    let tmp378 = ::kernels::lanes::fma(
+        k3,
+        ::kernels::lanes::fma(
+            -k1,
+            ::kernels::lanes::fma(
+                j0,
+                tmp247,
+                ::kernels::lanes::fma(-j2, tmp373, j3 * tmp375),
+            ),
+            k3
+                * ::kernels::lanes::fma(
+                    j2,
+                    tmp360,
+                    ::kernels::lanes::fma(j1, tmp375, j0 * tmp273),
+                ),
+        ),
+        -::kernels::lanes::fma(
+            -k2,
+            ::kernels::lanes::fma(
+                -k3,
+                ::kernels::lanes::fma(
+                    2.0,
+                    j1 * tmp373,
+                    ::kernels::lanes::fma(
+                        j3,
+                        tmp360,
+                        ::kernels::lanes::fma(j0, tmp291, j2 * tmp331),
+                    ),
+                ),
+                ::kernels::lanes::fma(
+                    k2,
+                    ::kernels::lanes::fma(
+                        j3,
+                        tmp331,
+                        -::kernels::lanes::fma(j1, tmp377, tmp175 * j0),
+                    ),
+                    k1
+                        * ::kernels::lanes::fma(
+                            tmp147,
+                            j0,
+                            ::kernels::lanes::fma(j3, tmp373, j2 * tmp377),
+                        ),
+                ),
+            ),
+            k0
+                * (::kernels::lanes::fma(
+                    k3,
+                    ::kernels::lanes::fma(
+                        -2.0,
+                        tmp248,
+                        ::kernels::lanes::fma(j2, tmp241, tmp274) - tmp276,
+                    ),
+                    k2
+                        * ::kernels::lanes::fma(
+                            2.0,
+                            tmp148,
+                            ::kernels::lanes::fma(-j3, tmp278, tmp182 - tmp176),
+                        ),
+                ) - tmp280),
+        ),
+    );
+    let tmp379 = ::kernels::lanes::fma(
+        k3,
+        tmp361,
+        -::kernels::lanes::fma(
+            k0,
+            ::kernels::lanes::fma(
+                k3,
+                ::kernels::lanes::fma(
+                    -2.0,
+                    tmp284,
+                    ::kernels::lanes::fma(j1, tmp241, tmp288) - tmp290,
+                ),
+                -tmp293,
+            ),
+            k1
+                * ::kernels::lanes::fma(
+                    j0,
+                    ::kernels::lanes::fma(
+                        -k3,
+                        tmp278,
+                        ::kernels::lanes::fma(
+                            -k2,
+                            tmp175,
+                            ::kernels::lanes::fma(k1, tmp147, tmp181 * k0),
+                        ),
+                    ),
+                    -::kernels::lanes::fma(
+                        -j3,
+                        tmp374,
+                        ::kernels::lanes::fma(
+                            j2,
+                            ::kernels::lanes::fma(
+                                -k1,
+                                tmp377,
+                                2.0 * ::kernels::lanes::fma(-tmp175, k0, k3 * tmp331),
+                            ),
+                            j1
+                                * ::kernels::lanes::fma(
+                                    tmp147,
+                                    k0,
+                                    ::kernels::lanes::fma(k3, tmp373, k2 * tmp377),
+                                ),
+                        ),
+                    ),
+                ),
+        ),
+    );
+    let tmp380 = tmp297
+        - ::kernels::lanes::fma(
+            -tmp56,
+            tmp376,
+            tmp29 * ::kernels::lanes::fma(tmp52, tmp379, tmp10 * tmp378),
+        );
     [
-        tmp297 + tmp32 * tmp380,
-        -(tmp378 + tmp131 * tmp380),
-        -(tmp379 + tmp134 * tmp380),
-        tmp376 - tmp77 * tmp380,
+        ::kernels::lanes::fma(tmp32, tmp380, tmp297),
+        -::kernels::lanes::fma(tmp131, tmp380, tmp378),
+        -::kernels::lanes::fma(tmp134, tmp380, tmp379),
+        ::kernels::lanes::fma(-tmp77, tmp380, tmp376),
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 6 operations (plus 15 in the prelude).
@@ -2463,9 +5492,14 @@ pub fn is_captured(x: &[f64; 4], params: &KerrNewmanParams) -> bool {
     let [t, x, y, z] = *x;
     let tmp0 = z * z;
     let tmp1 = a * a;
-    let tmp2 = tmp0 + (x * x + y * y) - tmp1;
-    ((tmp0 * tmp1 + tmp2 * tmp2 * 0.25).sqrt() + tmp2 * 0.5).sqrt()
-        < M + (-(tmp1 + Q * Q - M * M)).sqrt()
+    let tmp2 = tmp0 + ::kernels::lanes::fma(y, y, x * x) - tmp1;
+    ::kernels::lanes::fma(
+            tmp2,
+            0.5,
+            ::kernels::lanes::fma(tmp2 * tmp2, 0.25, tmp0 * tmp1).sqrt(),
+        )
+        .sqrt()
+        < M + (-::kernels::lanes::fma(-M, M, ::kernels::lanes::fma(Q, Q, tmp1))).sqrt()
 }
 /// Index tuples `(a, b, c, d)` of the independent `R_abcd` returned by [`riemann`].
 pub const RIEMANN_INDICES: [[usize; 4]; 20] = [

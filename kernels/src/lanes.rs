@@ -10,6 +10,11 @@
 //! the caller is compiled for AVX2. Transcendental functions (`sin`, `exp`, `powf`, ...) call
 //! the scalar function once per lane.
 //!
+//! Multiply-adds in the generated kernels go through [`fma`]: one fused, singly rounded
+//! instruction where the build targets FMA (`-C target-cpu=native` on any recent x86-64 or
+//! ARM core), `a * b + c` otherwise; a four-lane kernel fuses exactly where its scalar kernel
+//! does, so the lanes keep the scalar bits in either build.
+//!
 //! Mixed operands are allowed (`F64x4 * f64`, `f64 / F64x4`, ...): the scalar is used in every
 //! lane, so values that depend only on the metric's parameters stay scalar in a four-lane kernel
 //! and are computed once.
@@ -83,6 +88,47 @@ impl F64x4 {
     #[inline(always)]
     pub fn ln(self) -> F64x4 {
         self.map(f64::ln)
+    }
+}
+
+/// `a · b + c`, as one fused multiply-add rounded once where the build targets FMA, as a
+/// multiplication and an addition otherwise (so a build decides once for every kernel, and a
+/// four-lane kernel's lanes match its scalar kernel bit for bit).
+#[inline(always)]
+pub fn fma<T: MulAdd>(a: T, b: T, c: T) -> T {
+    a.mul_add_(b, c)
+}
+
+/// The values [`fma`] works on: `f64` and [`F64x4`].
+pub trait MulAdd: Copy {
+    /// `self · b + c` (see [`fma`]).
+    fn mul_add_(self, b: Self, c: Self) -> Self;
+}
+
+impl MulAdd for f64 {
+    #[inline(always)]
+    fn mul_add_(self, b: f64, c: f64) -> f64 {
+        #[cfg(target_feature = "fma")]
+        {
+            self.mul_add(b, c)
+        }
+        #[cfg(not(target_feature = "fma"))]
+        {
+            self * b + c
+        }
+    }
+}
+
+impl MulAdd for F64x4 {
+    #[inline(always)]
+    fn mul_add_(self, b: F64x4, c: F64x4) -> F64x4 {
+        let (x, y, z) = (self.0, b.0, c.0);
+        F64x4([
+            x[0].mul_add_(y[0], z[0]),
+            x[1].mul_add_(y[1], z[1]),
+            x[2].mul_add_(y[2], z[2]),
+            x[3].mul_add_(y[3], z[3]),
+        ])
     }
 }
 

@@ -19,7 +19,11 @@ pub fn metric(x: &[f64; 4], params: &ReissnerNordstromParams) -> [[f64; 4]; 4] {
     let ReissnerNordstromParams { M, Q } = *params;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
-    let tmp1 = 1.0 - (M * 2.0 - Q * Q * tmp0) * tmp0;
+    let tmp1 = ::kernels::lanes::fma(
+        -::kernels::lanes::fma(-(Q * Q), tmp0, M * 2.0),
+        tmp0,
+        1.0,
+    );
     let tmp2 = r * r;
     let tmp3 = theta.sin();
     [
@@ -36,7 +40,11 @@ pub fn inverse_metric(x: &[f64; 4], params: &ReissnerNordstromParams) -> [[f64; 
     let ReissnerNordstromParams { M, Q } = *params;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
-    let tmp1 = 1.0 - tmp0 * (M * 2.0 - tmp0 * (Q * Q));
+    let tmp1 = ::kernels::lanes::fma(
+        -tmp0,
+        ::kernels::lanes::fma(-tmp0, Q * Q, M * 2.0),
+        1.0,
+    );
     let tmp2 = tmp0 * tmp0;
     let tmp3 = theta.sin();
     [
@@ -58,7 +66,7 @@ pub fn metric_derivatives(
     let tmp0 = 1.0 / r;
     let tmp1 = tmp0 * (Q * Q);
     let tmp2 = tmp0 * tmp0 * (M - tmp1);
-    let tmp3 = 1.0 - tmp0 * (M * 2.0 - tmp1);
+    let tmp3 = ::kernels::lanes::fma(-tmp0, ::kernels::lanes::fma(M, 2.0, -tmp1), 1.0);
     let tmp4 = theta.sin();
     [
         [
@@ -98,7 +106,7 @@ pub fn christoffel(
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
     let tmp1 = tmp0 * (Q * Q);
-    let tmp2 = 1.0 - tmp0 * (M * 2.0 - tmp1);
+    let tmp2 = ::kernels::lanes::fma(-tmp0, ::kernels::lanes::fma(M, 2.0, -tmp1), 1.0);
     let tmp3 = tmp0 * tmp0 * (M - tmp1);
     let tmp4 = tmp3 / tmp2;
     let tmp5 = r * tmp2;
@@ -145,7 +153,7 @@ pub fn geodesic_acceleration(
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
     let tmp1 = tmp0 * (Q * Q);
-    let tmp2 = 1.0 - tmp0 * (M * 2.0 - tmp1);
+    let tmp2 = ::kernels::lanes::fma(-tmp0, ::kernels::lanes::fma(M, 2.0, -tmp1), 1.0);
     let tmp3 = 1.0 / tmp2;
     let tmp4 = tmp0 * tmp0 * (M - tmp1);
     let tmp5 = theta.sin();
@@ -155,10 +163,13 @@ pub fn geodesic_acceleration(
     [
         -(2.0 * (tmp4 * (k1 * (tmp3 * k0)))),
         tmp2
-            * (r * (k2 * k2 + tmp5 * tmp5 * tmp6)
-                - tmp4 * (k0 * k0 - tmp3 * tmp3 * (k1 * k1))),
-        -(tmp0 * (2.0 * (k1 * k2) - tmp8 * (tmp6 * tmp7))),
-        -(2.0 * (k3 * (k1 * tmp5 + tmp7 * (r * k2)) / tmp8)),
+            * ::kernels::lanes::fma(
+                -tmp4,
+                ::kernels::lanes::fma(-(tmp3 * tmp3), k1 * k1, k0 * k0),
+                r * ::kernels::lanes::fma(tmp5 * tmp5, tmp6, k2 * k2),
+            ),
+        -(tmp0 * ::kernels::lanes::fma(-tmp8, tmp6 * tmp7, 2.0 * (k1 * k2))),
+        -(2.0 * (k3 * ::kernels::lanes::fma(tmp7, r * k2, k1 * tmp5) / tmp8)),
     ]
 }
 /// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 37 operations (plus 0 in the prelude).
@@ -184,8 +195,11 @@ pub fn hamiltonian_rhs(
         [-(tmp3 * p0), tmp2 * p1, tmp4 * p2, p3 * (tmp4 * tmp6)],
         [
             0.0,
-            tmp0 * tmp4 * (p2 * p2 + tmp6 * tmp7)
-                - (tmp3 * tmp3 * (p0 * p0) + p1 * p1) * (tmp4 * (M - tmp1)),
+            ::kernels::lanes::fma(
+                -::kernels::lanes::fma(p1, p1, tmp3 * tmp3 * (p0 * p0)),
+                tmp4 * (M - tmp1),
+                tmp0 * tmp4 * ::kernels::lanes::fma(tmp6, tmp7, p2 * p2),
+            ),
             theta.cos() * (tmp5 * tmp6 * (tmp4 * tmp7)),
             0.0,
         ],
@@ -214,8 +228,11 @@ pub fn hamiltonian_rhs_x4(
         [-(tmp3 * p0), tmp2 * p1, tmp4 * p2, p3 * (tmp4 * tmp6)],
         [
             ::kernels::lanes::F64x4::splat(0.0),
-            tmp0 * tmp4 * (p2 * p2 + tmp6 * tmp7)
-                - (tmp3 * tmp3 * (p0 * p0) + p1 * p1) * (tmp4 * (M - tmp1)),
+            ::kernels::lanes::fma(
+                -::kernels::lanes::fma(p1, p1, tmp3 * tmp3 * (p0 * p0)),
+                tmp4 * (M - tmp1),
+                tmp0 * tmp4 * ::kernels::lanes::fma(tmp6, tmp7, p2 * p2),
+            ),
             theta.cos() * (tmp5 * tmp6 * (tmp4 * tmp7)),
             ::kernels::lanes::F64x4::splat(0.0),
         ],
@@ -230,14 +247,14 @@ pub fn riemann(x: &[f64; 4], params: &ReissnerNordstromParams) -> [f64; 6] {
     let tmp0 = 1.0 / r;
     let tmp1 = tmp0 * tmp0;
     let tmp2 = tmp0 * (Q * Q);
-    let tmp3 = 1.0 - tmp0 * (M * 2.0 - tmp2);
+    let tmp3 = ::kernels::lanes::fma(-tmp0, ::kernels::lanes::fma(M, 2.0, -tmp2), 1.0);
     let tmp4 = r * (tmp1 * (M - tmp2));
     let tmp5 = tmp3 * tmp4;
     let tmp6 = theta.sin();
     let tmp7 = tmp6 * tmp6;
     let tmp8 = tmp4 / tmp3;
     [
-        -(tmp0 * tmp1 * (M - tmp2 * 1.5) * 2.0),
+        -(tmp0 * tmp1 * ::kernels::lanes::fma(-tmp2, 1.5, M) * 2.0),
         tmp5,
         tmp5 * tmp7,
         -tmp8,
@@ -260,29 +277,53 @@ pub fn geodesic_deviation(
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
     let tmp1 = tmp0 * (Q * Q);
-    let tmp2 = 1.0 - tmp0 * (M * 2.0 - tmp1);
+    let tmp2 = ::kernels::lanes::fma(-tmp0, ::kernels::lanes::fma(M, 2.0, -tmp1), 1.0);
     let tmp3 = 1.0 / tmp2;
     let tmp4 = theta.sin();
     let tmp5 = tmp4 * tmp4;
-    let tmp6 = k2 * k2 + tmp5 * (k3 * k3);
-    let tmp7 = k2 * j2 + j3 * (tmp5 * k3);
+    let tmp6 = ::kernels::lanes::fma(tmp5, k3 * k3, k2 * k2);
+    let tmp7 = ::kernels::lanes::fma(j3, tmp5 * k3, k2 * j2);
     let tmp8 = tmp0 * tmp0;
     let tmp9 = r * (tmp8 * (M - tmp1));
-    let tmp10 = tmp0 * tmp8 * (M - tmp1 * 1.5) * (j0 * k1 - k0 * j1);
+    let tmp10 = tmp0 * tmp8 * ::kernels::lanes::fma(-tmp1, 1.5, M)
+        * ::kernels::lanes::fma(-k0, j1, j0 * k1);
     let tmp11 = r * tmp4;
     let tmp12 = tmp11 * tmp11;
-    let tmp13 = (1.0 - tmp2) * tmp12 * (k3 * j2 - k2 * j3);
+    let tmp13 = (1.0 - tmp2) * tmp12 * ::kernels::lanes::fma(-k2, j3, k3 * j2);
     let tmp14 = tmp2 * k0;
     let tmp15 = tmp3 * k1;
     [
-        tmp3 * (tmp9 * (tmp2 * (j0 * tmp6 - k0 * tmp7)) - 2.0 * (k1 * tmp10)),
-        -(tmp2 * ((tmp7 * k1 - tmp6 * j1) * (tmp3 * tmp9) + 2.0 * (k0 * tmp10))),
+        tmp3
+            * ::kernels::lanes::fma(
+                -2.0,
+                k1 * tmp10,
+                tmp9 * (tmp2 * ::kernels::lanes::fma(-k0, tmp7, j0 * tmp6)),
+            ),
+        -(tmp2
+            * ::kernels::lanes::fma(
+                2.0,
+                k0 * tmp10,
+                ::kernels::lanes::fma(-tmp6, j1, tmp7 * k1) * (tmp3 * tmp9),
+            )),
         -(tmp8
-            * (k3 * tmp13
-                - tmp9 * ((j0 * k2 - k0 * j2) * tmp14 - (k2 * j1 - j2 * k1) * tmp15))),
-        (k2 * tmp13
-            + (tmp14 * (j0 * k3 - k0 * j3) - tmp15 * (k3 * j1 - j3 * k1))
-                * (tmp5 * tmp9)) / tmp12,
+            * ::kernels::lanes::fma(
+                -tmp9,
+                ::kernels::lanes::fma(
+                    -::kernels::lanes::fma(-j2, k1, k2 * j1),
+                    tmp15,
+                    ::kernels::lanes::fma(-k0, j2, j0 * k2) * tmp14,
+                ),
+                k3 * tmp13,
+            )),
+        ::kernels::lanes::fma(
+            ::kernels::lanes::fma(
+                -tmp15,
+                ::kernels::lanes::fma(-j3, k1, k3 * j1),
+                tmp14 * ::kernels::lanes::fma(-k0, j3, j0 * k3),
+            ),
+            tmp5 * tmp9,
+            k2 * tmp13,
+        ) / tmp12,
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 5 operations (plus 0 in the prelude).
@@ -291,7 +332,7 @@ pub fn geodesic_deviation(
 pub fn is_captured(x: &[f64; 4], params: &ReissnerNordstromParams) -> bool {
     let ReissnerNordstromParams { M, Q } = *params;
     let [t, r, theta, phi] = *x;
-    r < M + (M * M - Q * Q).sqrt()
+    r < M + ::kernels::lanes::fma(-Q, Q, M * M).sqrt()
 }
 /// Index tuples `(a, b, c, d)` of the independent `R_abcd` returned by [`riemann`].
 pub const RIEMANN_INDICES: [[usize; 4]; 6] = [

@@ -17,7 +17,7 @@ pub const CHART: ::kernels::Chart = ::kernels::Chart::Spherical;
 pub fn metric(x: &[f64; 4], params: &SchwarzschildParams) -> [[f64; 4]; 4] {
     let SchwarzschildParams { M } = *params;
     let [t, r, theta, phi] = *x;
-    let tmp0 = 1.0 - M / r * 2.0;
+    let tmp0 = ::kernels::lanes::fma(-(M / r), 2.0, 1.0);
     let tmp1 = r * r;
     let tmp2 = theta.sin();
     [
@@ -34,7 +34,7 @@ pub fn inverse_metric(x: &[f64; 4], params: &SchwarzschildParams) -> [[f64; 4]; 
     let SchwarzschildParams { M } = *params;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
-    let tmp1 = 1.0 - tmp0 * M * 2.0;
+    let tmp1 = ::kernels::lanes::fma(-(tmp0 * M), 2.0, 1.0);
     let tmp2 = tmp0 * tmp0;
     let tmp3 = theta.sin();
     [
@@ -55,7 +55,7 @@ pub fn metric_derivatives(
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
     let tmp1 = tmp0 * tmp0 * M;
-    let tmp2 = 0.5 - tmp0 * M;
+    let tmp2 = ::kernels::lanes::fma(-tmp0, M, 0.5);
     let tmp3 = theta.sin();
     [
         [
@@ -91,7 +91,7 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildParams) -> [[[f64; 4]; 4]
     let SchwarzschildParams { M } = *params;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
-    let tmp1 = 1.0 - tmp0 * M * 2.0;
+    let tmp1 = ::kernels::lanes::fma(-(tmp0 * M), 2.0, 1.0);
     let tmp2 = M * (tmp0 * tmp0);
     let tmp3 = tmp2 / tmp1;
     let tmp4 = r * tmp1;
@@ -137,7 +137,7 @@ pub fn geodesic_acceleration(
     let [k0, k1, k2, k3] = *k;
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
-    let tmp1 = 1.0 - tmp0 * M * 2.0;
+    let tmp1 = ::kernels::lanes::fma(-(tmp0 * M), 2.0, 1.0);
     let tmp2 = 1.0 / tmp1;
     let tmp3 = M * (tmp0 * tmp0);
     let tmp4 = theta.sin();
@@ -147,10 +147,13 @@ pub fn geodesic_acceleration(
     [
         -(2.0 * (tmp3 * (k1 * (tmp2 * k0)))),
         tmp1
-            * (r * (k2 * k2 + tmp4 * tmp4 * tmp5)
-                - tmp3 * (k0 * k0 - tmp2 * tmp2 * (k1 * k1))),
-        -(tmp0 * (2.0 * (k1 * k2) - tmp7 * (tmp5 * tmp6))),
-        -(2.0 * (k3 * (k1 * tmp4 + tmp6 * (r * k2)) / tmp7)),
+            * ::kernels::lanes::fma(
+                -tmp3,
+                ::kernels::lanes::fma(-(tmp2 * tmp2), k1 * k1, k0 * k0),
+                r * ::kernels::lanes::fma(tmp4 * tmp4, tmp5, k2 * k2),
+            ),
+        -(tmp0 * ::kernels::lanes::fma(-tmp7, tmp5 * tmp6, 2.0 * (k1 * k2))),
+        -(2.0 * (k3 * ::kernels::lanes::fma(tmp6, r * k2, k1 * tmp4) / tmp7)),
     ]
 }
 /// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 6 independent component(s) in 32 operations (plus 0 in the prelude).
@@ -176,8 +179,11 @@ pub fn hamiltonian_rhs(
         [
             0.0,
             -(tmp3
-                * (M * (tmp2 * tmp2 * (p0 * p0) + p1 * p1)
-                    - tmp0 * (p2 * p2 + tmp5 * tmp6))),
+                * ::kernels::lanes::fma(
+                    -tmp0,
+                    ::kernels::lanes::fma(tmp5, tmp6, p2 * p2),
+                    M * ::kernels::lanes::fma(p1, p1, tmp2 * tmp2 * (p0 * p0)),
+                )),
             theta.cos() * (tmp4 * tmp5 * (tmp3 * tmp6)),
             0.0,
         ],
@@ -206,8 +212,11 @@ pub fn hamiltonian_rhs_x4(
         [
             ::kernels::lanes::F64x4::splat(0.0),
             -(tmp3
-                * (M * (tmp2 * tmp2 * (p0 * p0) + p1 * p1)
-                    - tmp0 * (p2 * p2 + tmp5 * tmp6))),
+                * ::kernels::lanes::fma(
+                    -tmp0,
+                    ::kernels::lanes::fma(tmp5, tmp6, p2 * p2),
+                    M * ::kernels::lanes::fma(p1, p1, tmp2 * tmp2 * (p0 * p0)),
+                )),
             theta.cos() * (tmp4 * tmp5 * (tmp3 * tmp6)),
             ::kernels::lanes::F64x4::splat(0.0),
         ],
@@ -221,7 +230,7 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildParams) -> [f64; 6] {
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
     let tmp1 = tmp0 * M;
-    let tmp2 = 1.0 - 2.0 * tmp1;
+    let tmp2 = ::kernels::lanes::fma(-2.0, tmp1, 1.0);
     let tmp3 = tmp1 * tmp2;
     let tmp4 = theta.sin();
     let tmp5 = tmp4 * tmp4;
@@ -250,27 +259,50 @@ pub fn geodesic_deviation(
     let [t, r, theta, phi] = *x;
     let tmp0 = 1.0 / r;
     let tmp1 = tmp0 * M;
-    let tmp2 = 1.0 - tmp1 * 2.0;
+    let tmp2 = ::kernels::lanes::fma(-tmp1, 2.0, 1.0);
     let tmp3 = 1.0 / tmp2;
     let tmp4 = theta.sin();
     let tmp5 = tmp4 * tmp4;
-    let tmp6 = k2 * k2 + tmp5 * (k3 * k3);
-    let tmp7 = k2 * j2 + j3 * (tmp5 * k3);
+    let tmp6 = ::kernels::lanes::fma(tmp5, k3 * k3, k2 * k2);
+    let tmp7 = ::kernels::lanes::fma(j3, tmp5 * k3, k2 * j2);
     let tmp8 = tmp0 * tmp0;
-    let tmp9 = tmp8 * (j0 * k1 - k0 * j1);
+    let tmp9 = tmp8 * ::kernels::lanes::fma(-k0, j1, j0 * k1);
     let tmp10 = tmp2 * k0;
     let tmp11 = tmp3 * k1;
     let tmp12 = r * tmp4;
     let tmp13 = tmp12 * tmp12;
-    let tmp14 = (1.0 - tmp2) * tmp13 * (k3 * j2 - k2 * j3);
+    let tmp14 = (1.0 - tmp2) * tmp13 * ::kernels::lanes::fma(-k2, j3, k3 * j2);
     [
-        (tmp2 * (j0 * tmp6 - k0 * tmp7) - 2.0 * (k1 * tmp9)) * (tmp1 * tmp3),
-        -((tmp3 * (tmp7 * k1 - tmp6 * j1) + 2.0 * (k0 * tmp9)) * (tmp1 * tmp2)),
+        ::kernels::lanes::fma(
+            -2.0,
+            k1 * tmp9,
+            tmp2 * ::kernels::lanes::fma(-k0, tmp7, j0 * tmp6),
+        ) * (tmp1 * tmp3),
+        -(::kernels::lanes::fma(
+            2.0,
+            k0 * tmp9,
+            tmp3 * ::kernels::lanes::fma(-tmp6, j1, tmp7 * k1),
+        ) * (tmp1 * tmp2)),
         tmp8
-            * (tmp1 * ((j0 * k2 - k0 * j2) * tmp10 - (k2 * j1 - j2 * k1) * tmp11)
-                - k3 * tmp14),
-        ((tmp10 * (j0 * k3 - k0 * j3) - tmp11 * (k3 * j1 - j3 * k1)) * (tmp1 * tmp5)
-            + k2 * tmp14) / tmp13,
+            * ::kernels::lanes::fma(
+                -k3,
+                tmp14,
+                tmp1
+                    * ::kernels::lanes::fma(
+                        -::kernels::lanes::fma(-j2, k1, k2 * j1),
+                        tmp11,
+                        ::kernels::lanes::fma(-k0, j2, j0 * k2) * tmp10,
+                    ),
+            ),
+        ::kernels::lanes::fma(
+            k2,
+            tmp14,
+            ::kernels::lanes::fma(
+                -tmp11,
+                ::kernels::lanes::fma(-j3, k1, k3 * j1),
+                tmp10 * ::kernels::lanes::fma(-k0, j3, j0 * k3),
+            ) * (tmp1 * tmp5),
+        ) / tmp13,
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 1 operations (plus 0 in the prelude).

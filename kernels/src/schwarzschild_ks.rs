@@ -33,10 +33,10 @@ pub fn metric(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[f64; 4]; 4] {
     let tmp13 = 2.0 * (z * tmp11);
     let tmp14 = 2.0 * (tmp10 * (y * z));
     [
-        [tmp5 * 2.0 - 1.0, tmp7, tmp8, tmp9],
-        [tmp7, 1.0 + 2.0 * (tmp0 * tmp10), tmp12, tmp13],
-        [tmp8, tmp12, 1.0 + 2.0 * (tmp1 * tmp10), tmp14],
-        [tmp9, tmp13, tmp14, 1.0 + 2.0 * (tmp2 * tmp10)],
+        [::kernels::lanes::fma(tmp5, 2.0, -1.0), tmp7, tmp8, tmp9],
+        [tmp7, ::kernels::lanes::fma(2.0, tmp0 * tmp10, 1.0), tmp12, tmp13],
+        [tmp8, tmp12, ::kernels::lanes::fma(2.0, tmp1 * tmp10, 1.0), tmp14],
+        [tmp9, tmp13, tmp14, ::kernels::lanes::fma(2.0, tmp2 * tmp10, 1.0)],
     ]
 }
 /// The inverse metric `g^ab`: `g_inv[a][b]` (ShermanMorrison). Computes 10 independent component(s) in 42 operations (plus 0 in the prelude).
@@ -52,7 +52,12 @@ pub fn inverse_metric(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[f64; 4]
     let tmp4 = 1.0 / tmp3.sqrt();
     let tmp5 = M * tmp4;
     let tmp6 = tmp4 * tmp4;
-    let tmp7 = tmp5 / (1.0 + tmp5 * (tmp3 * tmp6 - 1.0) * 2.0);
+    let tmp7 = tmp5
+        / ::kernels::lanes::fma(
+            tmp5 * ::kernels::lanes::fma(tmp3, tmp6, -1.0),
+            2.0,
+            1.0,
+        );
     let tmp8 = tmp4 * tmp7;
     let tmp9 = 2.0 * (x * tmp8);
     let tmp10 = 2.0 * (y * tmp8);
@@ -63,10 +68,10 @@ pub fn inverse_metric(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[f64; 4]
     let tmp15 = -(2.0 * (z * tmp13));
     let tmp16 = -(2.0 * (tmp12 * (y * z)));
     [
-        [-(1.0 + 2.0 * tmp7), tmp9, tmp10, tmp11],
-        [tmp9, 1.0 - 2.0 * (tmp0 * tmp12), tmp14, tmp15],
-        [tmp10, tmp14, 1.0 - 2.0 * (tmp1 * tmp12), tmp16],
-        [tmp11, tmp15, tmp16, 1.0 - 2.0 * (tmp2 * tmp12)],
+        [-::kernels::lanes::fma(2.0, tmp7, 1.0), tmp9, tmp10, tmp11],
+        [tmp9, ::kernels::lanes::fma(-2.0, tmp0 * tmp12, 1.0), tmp14, tmp15],
+        [tmp10, tmp14, ::kernels::lanes::fma(-2.0, tmp1 * tmp12, 1.0), tmp16],
+        [tmp11, tmp15, tmp16, ::kernels::lanes::fma(-2.0, tmp2 * tmp12, 1.0)],
     ]
 }
 /// Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`. Computes 30 independent component(s) in 106 operations (plus 0 in the prelude).
@@ -88,7 +93,7 @@ pub fn metric_derivatives(
     let tmp7 = M * 2.0;
     let tmp8 = x * tmp3;
     let tmp9 = tmp8 * tmp8;
-    let tmp10 = 2.0 * (tmp4 * (M - tmp7 * tmp9));
+    let tmp10 = 2.0 * (tmp4 * ::kernels::lanes::fma(-tmp7, tmp9, M));
     let tmp11 = tmp4 * tmp4;
     let tmp12 = tmp7 * tmp11;
     let tmp13 = x * tmp12;
@@ -96,7 +101,7 @@ pub fn metric_derivatives(
     let tmp15 = -(2.0 * (z * tmp13));
     let tmp16 = M * 1.5;
     let tmp17 = tmp9 * tmp16;
-    let tmp18 = M - 2.0 * tmp17;
+    let tmp18 = ::kernels::lanes::fma(-2.0, tmp17, M);
     let tmp19 = y * tmp5;
     let tmp20 = 2.0 * (tmp18 * tmp19);
     let tmp21 = z * tmp5;
@@ -112,14 +117,14 @@ pub fn metric_derivatives(
     let tmp31 = -(2.0 * (tmp4 * (tmp28 - tmp30)));
     let tmp32 = -(2.0 * (tmp12 * tmp25));
     let tmp33 = tmp0 * tmp23;
-    let tmp34 = tmp28 - tmp30 * 0.5;
+    let tmp34 = ::kernels::lanes::fma(-tmp30, 0.5, tmp28);
     let tmp35 = -(4.0 * (tmp6 * tmp34));
     let tmp36 = -(4.0 * (tmp21 * tmp34));
     let tmp37 = tmp2 * tmp27;
     let tmp38 = tmp2 * tmp4;
     let tmp39 = M * (1.0 - tmp38);
     let tmp40 = -(2.0 * (tmp4 * (tmp37 - tmp39)));
-    let tmp41 = tmp37 - 0.5 * tmp39;
+    let tmp41 = ::kernels::lanes::fma(-0.5, tmp39, tmp37);
     let tmp42 = -(4.0 * (tmp6 * tmp41));
     let tmp43 = -(4.0 * (tmp19 * tmp41));
     [
@@ -138,14 +143,36 @@ pub fn metric_derivatives(
         [
             [-(2.0 * (M * tmp19)), tmp14, tmp31, tmp32],
             [tmp14, -(4.0 * (y * tmp33)), tmp35, tmp26],
-            [tmp31, tmp35, -(4.0 * (tmp19 * (tmp28 - M * (1.0 - tmp29 * 0.5)))), tmp36],
+            [
+                tmp31,
+                tmp35,
+                -(4.0
+                    * (tmp19
+                        * ::kernels::lanes::fma(
+                            -M,
+                            ::kernels::lanes::fma(-tmp29, 0.5, 1.0),
+                            tmp28,
+                        ))),
+                tmp36,
+            ],
             [tmp32, tmp26, tmp36, -(4.0 * (tmp23 * (y * tmp2)))],
         ],
         [
             [-(2.0 * (M * tmp21)), tmp15, tmp32, tmp40],
             [tmp15, -(4.0 * (z * tmp33)), tmp26, tmp42],
             [tmp32, tmp26, -(4.0 * (tmp23 * (tmp1 * z))), tmp43],
-            [tmp40, tmp42, tmp43, -(4.0 * (tmp21 * (tmp37 - M * (1.0 - 0.5 * tmp38))))],
+            [
+                tmp40,
+                tmp42,
+                tmp43,
+                -(4.0
+                    * (tmp21
+                        * ::kernels::lanes::fma(
+                            -M,
+                            ::kernels::lanes::fma(-0.5, tmp38, 1.0),
+                            tmp37,
+                        ))),
+            ],
         ],
     ]
 }
@@ -163,11 +190,13 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp5 = 1.0 / tmp4.sqrt();
     let tmp6 = M * tmp5;
     let tmp7 = tmp5 * tmp5;
-    let tmp8 = 0.5 * (tmp6 / (tmp6 * (tmp4 * tmp7 - 1.0) + 0.5));
+    let tmp8 = 0.5
+        * (tmp6
+            / ::kernels::lanes::fma(tmp6, ::kernels::lanes::fma(tmp4, tmp7, -1.0), 0.5));
     let tmp9 = tmp7 * tmp7;
     let tmp10 = M * tmp9;
     let tmp11 = tmp8 * tmp10;
-    let tmp12 = 1.0 + tmp8 * 2.0;
+    let tmp12 = ::kernels::lanes::fma(tmp8, 2.0, 1.0);
     let tmp13 = tmp5 * tmp7;
     let tmp14 = M * tmp13;
     let tmp15 = tmp12 * tmp14;
@@ -175,7 +204,7 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp17 = y * tmp15;
     let tmp18 = z * tmp15;
     let tmp19 = M * 1.5;
-    let tmp20 = tmp13 * (M - tmp19 * (tmp0 * tmp7));
+    let tmp20 = tmp13 * ::kernels::lanes::fma(-tmp19, tmp0 * tmp7, M);
     let tmp21 = x * tmp20;
     let tmp22 = x * tmp21;
     let tmp23 = y * tmp20;
@@ -184,7 +213,7 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp26 = z * tmp25;
     let tmp27 = tmp22 + tmp24;
     let tmp28 = tmp5 * tmp8;
-    let tmp29 = tmp7 * (M - 2.0 * (tmp7 * (tmp0 * M)));
+    let tmp29 = tmp7 * ::kernels::lanes::fma(-2.0, tmp7 * (tmp0 * M), M);
     let tmp30 = tmp19 * (tmp5 * tmp9);
     let tmp31 = y * tmp30;
     let tmp32 = tmp0 * tmp31;
@@ -199,7 +228,11 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp41 = tmp33 + tmp36;
     let tmp42 = tmp10 * 2.0;
     let tmp43 = tmp37 * tmp42;
-    let tmp44 = 2.0 * (tmp12 * tmp43) - 4.0 * (tmp28 * (tmp40 + tmp41));
+    let tmp44 = ::kernels::lanes::fma(
+        -4.0,
+        tmp28 * (tmp40 + tmp41),
+        2.0 * (tmp12 * tmp43),
+    );
     let tmp45 = tmp0 * tmp38;
     let tmp46 = x * tmp45;
     let tmp47 = y * tmp39;
@@ -208,10 +241,14 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp50 = tmp46 + tmp47;
     let tmp51 = x * z;
     let tmp52 = tmp42 * tmp51;
-    let tmp53 = 2.0 * (tmp12 * tmp52) - 4.0 * (tmp28 * (tmp49 + tmp50));
+    let tmp53 = ::kernels::lanes::fma(
+        -4.0,
+        tmp28 * (tmp49 + tmp50),
+        2.0 * (tmp12 * tmp52),
+    );
     let tmp54 = tmp6 * (tmp1 * tmp5);
     let tmp55 = tmp1 * tmp7;
-    let tmp56 = tmp13 * (tmp54 - 0.5 * (M * (2.0 - tmp55)));
+    let tmp56 = tmp13 * ::kernels::lanes::fma(-0.5, M * (2.0 - tmp55), tmp54);
     let tmp57 = x * tmp56;
     let tmp58 = x * tmp57;
     let tmp59 = y * tmp56;
@@ -219,7 +256,7 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp61 = z * tmp56;
     let tmp62 = z * tmp61;
     let tmp63 = tmp58 + tmp60;
-    let tmp64 = tmp7 * (M * (1.0 - tmp55) - tmp54);
+    let tmp64 = tmp7 * ::kernels::lanes::fma(M, 1.0 - tmp55, -tmp54);
     let tmp65 = x * tmp39;
     let tmp66 = tmp1 * tmp38;
     let tmp67 = y * tmp66;
@@ -228,10 +265,14 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp70 = tmp65 + tmp67;
     let tmp71 = y * z;
     let tmp72 = tmp42 * tmp71;
-    let tmp73 = 2.0 * (tmp12 * tmp72) - 4.0 * (tmp28 * (tmp69 + tmp70));
+    let tmp73 = ::kernels::lanes::fma(
+        -4.0,
+        tmp28 * (tmp69 + tmp70),
+        2.0 * (tmp12 * tmp72),
+    );
     let tmp74 = tmp6 * (tmp2 * tmp5);
     let tmp75 = tmp2 * tmp7;
-    let tmp76 = tmp13 * (tmp74 - 0.5 * (M * (2.0 - tmp75)));
+    let tmp76 = tmp13 * ::kernels::lanes::fma(-0.5, M * (2.0 - tmp75), tmp74);
     let tmp77 = x * tmp76;
     let tmp78 = x * tmp77;
     let tmp79 = y * tmp76;
@@ -239,29 +280,59 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     let tmp81 = z * tmp76;
     let tmp82 = z * tmp81;
     let tmp83 = tmp78 + tmp80;
-    let tmp84 = tmp7 * (M * (1.0 - tmp75) - tmp74);
+    let tmp84 = tmp7 * ::kernels::lanes::fma(M, 1.0 - tmp75, -tmp74);
     let tmp85 = tmp7 * tmp8;
-    let tmp86 = 1.0 - 2.0 * (tmp0 * tmp85);
+    let tmp86 = ::kernels::lanes::fma(-2.0, tmp0 * tmp85, 1.0);
     let tmp87 = x * tmp28;
-    let tmp88 = -(4.0 * (tmp87 * (tmp43 - tmp5 * (tmp36 + tmp40)))
-        + 2.0 * (tmp32 * tmp86));
-    let tmp89 = -(4.0 * (tmp87 * (tmp52 - tmp5 * (tmp47 + tmp49)))
-        + 2.0 * (tmp45 * tmp86));
-    let tmp90 = -(4.0 * (tmp87 * (tmp72 - tmp5 * (tmp67 + tmp69)))
-        + 2.0 * (tmp39 * tmp86));
-    let tmp91 = 1.0 - 2.0 * (tmp1 * tmp85);
+    let tmp88 = -::kernels::lanes::fma(
+        2.0,
+        tmp32 * tmp86,
+        4.0 * (tmp87 * ::kernels::lanes::fma(-tmp5, tmp36 + tmp40, tmp43)),
+    );
+    let tmp89 = -::kernels::lanes::fma(
+        2.0,
+        tmp45 * tmp86,
+        4.0 * (tmp87 * ::kernels::lanes::fma(-tmp5, tmp47 + tmp49, tmp52)),
+    );
+    let tmp90 = -::kernels::lanes::fma(
+        2.0,
+        tmp39 * tmp86,
+        4.0 * (tmp87 * ::kernels::lanes::fma(-tmp5, tmp67 + tmp69, tmp72)),
+    );
+    let tmp91 = ::kernels::lanes::fma(-2.0, tmp1 * tmp85, 1.0);
     let tmp92 = y * tmp28;
-    let tmp93 = -(4.0 * (tmp92 * (tmp43 - tmp5 * (tmp33 + tmp40)))
-        + 2.0 * (tmp35 * tmp91));
-    let tmp94 = -(4.0 * (tmp92 * (tmp52 - tmp5 * (tmp46 + tmp49)))
-        + 2.0 * (tmp39 * tmp91));
-    let tmp95 = -(4.0 * (tmp92 * (tmp72 - tmp5 * (tmp65 + tmp69)))
-        + 2.0 * (tmp66 * tmp91));
-    let tmp96 = 1.0 - 2.0 * (tmp2 * tmp85);
+    let tmp93 = -::kernels::lanes::fma(
+        2.0,
+        tmp35 * tmp91,
+        4.0 * (tmp92 * ::kernels::lanes::fma(-tmp5, tmp33 + tmp40, tmp43)),
+    );
+    let tmp94 = -::kernels::lanes::fma(
+        2.0,
+        tmp39 * tmp91,
+        4.0 * (tmp92 * ::kernels::lanes::fma(-tmp5, tmp46 + tmp49, tmp52)),
+    );
+    let tmp95 = -::kernels::lanes::fma(
+        2.0,
+        tmp66 * tmp91,
+        4.0 * (tmp92 * ::kernels::lanes::fma(-tmp5, tmp65 + tmp69, tmp72)),
+    );
+    let tmp96 = ::kernels::lanes::fma(-2.0, tmp2 * tmp85, 1.0);
     let tmp97 = z * tmp28;
-    let tmp98 = -(4.0 * (tmp97 * (tmp43 - tmp5 * tmp41)) + 2.0 * (tmp39 * tmp96));
-    let tmp99 = -(4.0 * (tmp97 * (tmp52 - tmp5 * tmp50)) + 2.0 * (tmp48 * tmp96));
-    let tmp100 = -(4.0 * (tmp97 * (tmp72 - tmp5 * tmp70)) + 2.0 * (tmp68 * tmp96));
+    let tmp98 = -::kernels::lanes::fma(
+        2.0,
+        tmp39 * tmp96,
+        4.0 * (tmp97 * ::kernels::lanes::fma(-tmp5, tmp41, tmp43)),
+    );
+    let tmp99 = -::kernels::lanes::fma(
+        2.0,
+        tmp48 * tmp96,
+        4.0 * (tmp97 * ::kernels::lanes::fma(-tmp5, tmp50, tmp52)),
+    );
+    let tmp100 = -::kernels::lanes::fma(
+        2.0,
+        tmp68 * tmp96,
+        4.0 * (tmp97 * ::kernels::lanes::fma(-tmp5, tmp70, tmp72)),
+    );
     let tmp101 = 2.0 * -(tmp0 * tmp11);
     let tmp102 = 2.0 * -(tmp11 * tmp37);
     let tmp103 = 2.0 * -(tmp11 * tmp51);
@@ -271,91 +342,149 @@ pub fn christoffel(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[[f64; 4]; 
     [
         [
             [tmp4 * tmp11 * 2.0, tmp16, tmp17, tmp18],
-            [tmp16, (tmp26 + tmp27) * tmp28 * 4.0 - 2.0 * (tmp12 * tmp29), tmp44, tmp53],
+            [
+                tmp16,
+                ::kernels::lanes::fma(
+                    -2.0,
+                    tmp12 * tmp29,
+                    (tmp26 + tmp27) * tmp28 * 4.0,
+                ),
+                tmp44,
+                tmp53,
+            ],
             [
                 tmp17,
                 tmp44,
-                -(4.0 * (tmp28 * (tmp62 + tmp63)) + 2.0 * (tmp12 * tmp64)),
+                -::kernels::lanes::fma(
+                    2.0,
+                    tmp12 * tmp64,
+                    4.0 * (tmp28 * (tmp62 + tmp63)),
+                ),
                 tmp73,
             ],
             [
                 tmp18,
                 tmp53,
                 tmp73,
-                -(4.0 * (tmp28 * (tmp82 + tmp83)) + 2.0 * (tmp12 * tmp84)),
+                -::kernels::lanes::fma(
+                    2.0,
+                    tmp12 * tmp84,
+                    4.0 * (tmp28 * (tmp82 + tmp83)),
+                ),
             ],
         ],
         [
             [
-                (tmp86 - 2.0 * (tmp85 * (tmp1 + tmp2))) * (x * tmp14),
+                ::kernels::lanes::fma(-2.0, tmp85 * (tmp1 + tmp2), tmp86) * (x * tmp14),
                 tmp101,
                 tmp102,
                 tmp103,
             ],
             [
                 tmp101,
-                4.0 * ((tmp29 - tmp5 * (tmp24 + tmp26)) * tmp87) + 2.0 * (tmp21 * tmp86),
+                ::kernels::lanes::fma(
+                    2.0,
+                    tmp21 * tmp86,
+                    4.0 * (::kernels::lanes::fma(-tmp5, tmp24 + tmp26, tmp29) * tmp87),
+                ),
                 tmp88,
                 tmp89,
             ],
             [
                 tmp102,
                 tmp88,
-                4.0 * (tmp87 * (tmp64 + tmp5 * (tmp60 + tmp62))) - 2.0 * (tmp57 * tmp86),
+                ::kernels::lanes::fma(
+                    -2.0,
+                    tmp57 * tmp86,
+                    4.0 * (tmp87 * ::kernels::lanes::fma(tmp5, tmp60 + tmp62, tmp64)),
+                ),
                 tmp90,
             ],
             [
                 tmp103,
                 tmp89,
                 tmp90,
-                4.0 * (tmp87 * (tmp84 + tmp5 * (tmp80 + tmp82))) - 2.0 * (tmp77 * tmp86),
+                ::kernels::lanes::fma(
+                    -2.0,
+                    tmp77 * tmp86,
+                    4.0 * (tmp87 * ::kernels::lanes::fma(tmp5, tmp80 + tmp82, tmp84)),
+                ),
             ],
         ],
         [
             [
-                (tmp91 - 2.0 * (tmp85 * (tmp0 + tmp2))) * (y * tmp14),
+                ::kernels::lanes::fma(-2.0, tmp85 * (tmp0 + tmp2), tmp91) * (y * tmp14),
                 tmp102,
                 tmp104,
                 tmp105,
             ],
             [
                 tmp102,
-                4.0 * ((tmp29 - tmp5 * (tmp22 + tmp26)) * tmp92) + 2.0 * (tmp23 * tmp91),
+                ::kernels::lanes::fma(
+                    2.0,
+                    tmp23 * tmp91,
+                    4.0 * (::kernels::lanes::fma(-tmp5, tmp22 + tmp26, tmp29) * tmp92),
+                ),
                 tmp93,
                 tmp94,
             ],
             [
                 tmp104,
                 tmp93,
-                4.0 * (tmp92 * (tmp64 + tmp5 * (tmp58 + tmp62))) - 2.0 * (tmp59 * tmp91),
+                ::kernels::lanes::fma(
+                    -2.0,
+                    tmp59 * tmp91,
+                    4.0 * (tmp92 * ::kernels::lanes::fma(tmp5, tmp58 + tmp62, tmp64)),
+                ),
                 tmp95,
             ],
             [
                 tmp105,
                 tmp94,
                 tmp95,
-                4.0 * (tmp92 * (tmp84 + tmp5 * (tmp78 + tmp82))) - 2.0 * (tmp79 * tmp91),
+                ::kernels::lanes::fma(
+                    -2.0,
+                    tmp79 * tmp91,
+                    4.0 * (tmp92 * ::kernels::lanes::fma(tmp5, tmp78 + tmp82, tmp84)),
+                ),
             ],
         ],
         [
-            [(tmp96 - 2.0 * (tmp3 * tmp85)) * (z * tmp14), tmp103, tmp105, tmp106],
+            [
+                ::kernels::lanes::fma(-2.0, tmp3 * tmp85, tmp96) * (z * tmp14),
+                tmp103,
+                tmp105,
+                tmp106,
+            ],
             [
                 tmp103,
-                4.0 * ((tmp29 - tmp5 * tmp27) * tmp97) + 2.0 * (tmp25 * tmp96),
+                ::kernels::lanes::fma(
+                    2.0,
+                    tmp25 * tmp96,
+                    4.0 * (::kernels::lanes::fma(-tmp5, tmp27, tmp29) * tmp97),
+                ),
                 tmp98,
                 tmp99,
             ],
             [
                 tmp105,
                 tmp98,
-                4.0 * (tmp97 * (tmp64 + tmp5 * tmp63)) - 2.0 * (tmp61 * tmp96),
+                ::kernels::lanes::fma(
+                    -2.0,
+                    tmp61 * tmp96,
+                    4.0 * (tmp97 * ::kernels::lanes::fma(tmp5, tmp63, tmp64)),
+                ),
                 tmp100,
             ],
             [
                 tmp106,
                 tmp99,
                 tmp100,
-                tmp97 * (4.0 * (tmp84 + tmp5 * tmp83)) - 2.0 * (tmp81 * tmp96),
+                ::kernels::lanes::fma(
+                    -2.0,
+                    tmp81 * tmp96,
+                    tmp97 * (4.0 * ::kernels::lanes::fma(tmp5, tmp83, tmp84)),
+                ),
             ],
         ],
     ]
@@ -379,7 +508,11 @@ pub fn geodesic_acceleration(
     let tmp5 = 1.0 / tmp4;
     let tmp6 = M * tmp5;
     let tmp7 = tmp5 * tmp5;
-    let tmp8 = 1.0 + tmp6 * (tmp3 * tmp7 - 1.0) * 2.0;
+    let tmp8 = ::kernels::lanes::fma(
+        tmp6 * ::kernels::lanes::fma(tmp3, tmp7, -1.0),
+        2.0,
+        1.0,
+    );
     let tmp9 = tmp5 * tmp7;
     let tmp10 = M * x;
     let tmp11 = tmp9 * tmp10;
@@ -399,15 +532,36 @@ pub fn geodesic_acceleration(
     let tmp25 = tmp2 * tmp12;
     let tmp26 = tmp2 * tmp7;
     let tmp27 = M * (1.0 - tmp26);
-    let tmp28 = k1
-        * (2.0 * (k0 * tmp11 + (tmp13 - M * (1.0 - tmp14)) * (tmp7 * k1))
-            + (tmp17 * (k2 * tmp16) + tmp10 * tmp18) * 4.0)
-        + k2
-            * (2.0 * (k0 * tmp20 + (tmp21 - M * (1.0 - tmp22)) * (tmp7 * k2))
-                + 4.0 * (tmp18 * tmp19))
-        + 2.0 * (k3 * (k0 * tmp24 + (tmp25 - tmp27) * (tmp7 * k3)));
+    let tmp28 = ::kernels::lanes::fma(
+        2.0,
+        k3 * ::kernels::lanes::fma(tmp25 - tmp27, tmp7 * k3, k0 * tmp24),
+        ::kernels::lanes::fma(
+            k2,
+            ::kernels::lanes::fma(
+                4.0,
+                tmp18 * tmp19,
+                2.0
+                    * ::kernels::lanes::fma(
+                        ::kernels::lanes::fma(-M, 1.0 - tmp22, tmp21),
+                        tmp7 * k2,
+                        k0 * tmp20,
+                    ),
+            ),
+            k1
+                * ::kernels::lanes::fma(
+                    ::kernels::lanes::fma(tmp10, tmp18, tmp17 * (k2 * tmp16)),
+                    4.0,
+                    2.0
+                        * ::kernels::lanes::fma(
+                            ::kernels::lanes::fma(-M, 1.0 - tmp14, tmp13),
+                            tmp7 * k1,
+                            k0 * tmp11,
+                        ),
+                ),
+        ),
+    );
     let tmp29 = k0 * k0;
-    let tmp30 = tmp21 + 0.5 * (M * (tmp22 - 1.0));
+    let tmp30 = ::kernels::lanes::fma(0.5, M * (tmp22 - 1.0), tmp21);
     let tmp31 = x * tmp9;
     let tmp32 = tmp5 * tmp15 * 1.5;
     let tmp33 = tmp32 * (tmp1 * tmp10);
@@ -415,45 +569,105 @@ pub fn geodesic_acceleration(
     let tmp35 = z * tmp32;
     let tmp36 = tmp17 * tmp35;
     let tmp37 = k3 * tmp36;
-    let tmp38 = tmp9 * (tmp25 - 0.5 * tmp27);
+    let tmp38 = tmp9 * ::kernels::lanes::fma(-0.5, tmp27, tmp25);
     let tmp39 = tmp2 * tmp32;
     let tmp40 = tmp10 * tmp39;
     let tmp41 = M * tmp35;
     let tmp42 = tmp0 * tmp41;
-    let tmp43 = tmp11 * tmp29
-        - k2 * (k2 * (4.0 * (tmp30 * tmp31) - 2.0 * tmp33) + 4.0 * (k1 * tmp34 + tmp37))
-        - k3 * (k3 * (4.0 * (x * tmp38) - 2.0 * tmp40) + 4.0 * (k1 * tmp42))
-        - 2.0 * ((tmp13 - 0.5 * (M * (2.0 - tmp14))) * (tmp31 * (k1 * k1)));
+    let tmp43 = ::kernels::lanes::fma(
+        -2.0,
+        ::kernels::lanes::fma(-0.5, M * (2.0 - tmp14), tmp13) * (tmp31 * (k1 * k1)),
+        ::kernels::lanes::fma(
+            -k3,
+            ::kernels::lanes::fma(
+                4.0,
+                k1 * tmp42,
+                k3 * ::kernels::lanes::fma(-2.0, tmp40, 4.0 * (x * tmp38)),
+            ),
+            ::kernels::lanes::fma(
+                -k2,
+                ::kernels::lanes::fma(
+                    4.0,
+                    ::kernels::lanes::fma(k1, tmp34, tmp37),
+                    k2 * ::kernels::lanes::fma(-2.0, tmp33, 4.0 * (tmp30 * tmp31)),
+                ),
+                tmp11 * tmp29,
+            ),
+        ),
+    );
     let tmp44 = x * tmp43;
-    let tmp45 = tmp13 + 0.5 * (M * (tmp14 - 1.0));
+    let tmp45 = ::kernels::lanes::fma(0.5, M * (tmp14 - 1.0), tmp13);
     let tmp46 = y * tmp9;
     let tmp47 = tmp19 * tmp39;
     let tmp48 = tmp1 * tmp41;
-    let tmp49 = tmp20 * tmp29
-        + k1 * (k1 * (2.0 * tmp34 - 4.0 * (tmp45 * tmp46)) - 4.0 * (tmp37 + k2 * tmp33))
-        - k3 * (k3 * (4.0 * (y * tmp38) - 2.0 * tmp47) + 4.0 * (k2 * tmp48))
-        - 2.0 * ((tmp21 - 0.5 * (M * (2.0 - tmp22))) * (tmp46 * (k2 * k2)));
+    let tmp49 = ::kernels::lanes::fma(
+        -2.0,
+        ::kernels::lanes::fma(-0.5, M * (2.0 - tmp22), tmp21) * (tmp46 * (k2 * k2)),
+        ::kernels::lanes::fma(
+            -k3,
+            ::kernels::lanes::fma(
+                4.0,
+                k2 * tmp48,
+                k3 * ::kernels::lanes::fma(-2.0, tmp47, 4.0 * (y * tmp38)),
+            ),
+            ::kernels::lanes::fma(
+                k1,
+                ::kernels::lanes::fma(
+                    -4.0,
+                    ::kernels::lanes::fma(k2, tmp33, tmp37),
+                    k1 * ::kernels::lanes::fma(-4.0, tmp45 * tmp46, 2.0 * tmp34),
+                ),
+                tmp20 * tmp29,
+            ),
+        ),
+    );
     let tmp50 = y * tmp49;
-    let tmp51 = k2 * (k2 * (2.0 * tmp48 - 4.0 * (tmp23 * tmp30)) - 4.0 * (k3 * tmp47))
-        + (tmp24 * tmp29
-            + k1
-                * (k1 * (2.0 * tmp42 - 4.0 * (tmp23 * tmp45))
-                    - 4.0 * (k2 * tmp36 + k3 * tmp40)))
-        - 2.0 * ((tmp25 - 0.5 * (M * (2.0 - tmp26))) * (tmp23 * (k3 * k3)));
+    let tmp51 = ::kernels::lanes::fma(
+        -2.0,
+        ::kernels::lanes::fma(-0.5, M * (2.0 - tmp26), tmp25) * (tmp23 * (k3 * k3)),
+        ::kernels::lanes::fma(
+            k2,
+            ::kernels::lanes::fma(
+                -4.0,
+                k3 * tmp47,
+                k2 * ::kernels::lanes::fma(-4.0, tmp23 * tmp30, 2.0 * tmp48),
+            ),
+            ::kernels::lanes::fma(
+                k1,
+                ::kernels::lanes::fma(
+                    -4.0,
+                    ::kernels::lanes::fma(k3, tmp40, k2 * tmp36),
+                    k1 * ::kernels::lanes::fma(-4.0, tmp23 * tmp45, 2.0 * tmp42),
+                ),
+                tmp24 * tmp29,
+            ),
+        ),
+    );
     let tmp52 = z * tmp51;
     let tmp53 = tmp44 + tmp50;
     let tmp54 = tmp4 / M;
     let tmp55 = 1.0 / (tmp8 * (tmp4 * tmp54));
     let tmp56 = 1.0 / (tmp8 * (tmp54 * (tmp4 * tmp4)));
     [
-        2.0 * -((tmp6 / tmp8 + 0.5) * tmp28 + (tmp52 + tmp53) * tmp55),
+        2.0 * -::kernels::lanes::fma(tmp52 + tmp53, tmp55, (tmp6 / tmp8 + 0.5) * tmp28),
         2.0
-            * -(tmp43 * (0.5 - tmp0 * tmp56)
-                - (tmp28 + tmp5 * (tmp50 + tmp52)) * (x * tmp55)),
+            * -::kernels::lanes::fma(
+                -::kernels::lanes::fma(tmp5, tmp50 + tmp52, tmp28),
+                x * tmp55,
+                tmp43 * ::kernels::lanes::fma(-tmp0, tmp56, 0.5),
+            ),
         2.0
-            * -(tmp49 * (0.5 - tmp1 * tmp56)
-                - (tmp28 + tmp5 * (tmp44 + tmp52)) * (y * tmp55)),
-        -(2.0 * (tmp51 * (0.5 - tmp2 * tmp56) - (tmp28 + tmp5 * tmp53) * (z * tmp55))),
+            * -::kernels::lanes::fma(
+                -::kernels::lanes::fma(tmp5, tmp44 + tmp52, tmp28),
+                y * tmp55,
+                tmp49 * ::kernels::lanes::fma(-tmp1, tmp56, 0.5),
+            ),
+        -(2.0
+            * ::kernels::lanes::fma(
+                -::kernels::lanes::fma(tmp5, tmp53, tmp28),
+                z * tmp55,
+                tmp51 * ::kernels::lanes::fma(-tmp2, tmp56, 0.5),
+            )),
     ]
 }
 /// Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`. Computes 7 independent component(s) in 88 operations (plus 0 in the prelude).
@@ -467,14 +681,14 @@ pub fn hamiltonian_rhs(
     let SchwarzschildKsParams { M } = *params;
     let [p0, p1, p2, p3] = *p;
     let [t, x, y, z] = *x;
-    let tmp0 = z * z + (x * x + y * y);
+    let tmp0 = ::kernels::lanes::fma(z, z, ::kernels::lanes::fma(y, y, x * x));
     let tmp1 = 1.0 / tmp0.sqrt();
     let tmp2 = M * tmp1;
     let tmp3 = tmp1 * tmp1;
     let tmp4 = tmp0 * tmp3;
     let tmp5 = tmp4 - 1.0;
-    let tmp6 = z * p3 + (x * p1 + y * p2);
-    let tmp7 = p0 - tmp1 * tmp6;
+    let tmp6 = ::kernels::lanes::fma(z, p3, ::kernels::lanes::fma(y, p2, x * p1));
+    let tmp7 = ::kernels::lanes::fma(-tmp1, tmp6, p0);
     let tmp8 = tmp7 / (1.0 + tmp2 * tmp5 * 2.0);
     let tmp9 = tmp2 * tmp8;
     let tmp10 = tmp1 * tmp9;
@@ -493,20 +707,35 @@ pub fn hamiltonian_rhs(
         [
             0.0,
             -(tmp8
-                * (x * tmp12
-                    + tmp2
-                        * (2.0 * (tmp1 * (p1 - x * tmp13))
-                            - tmp8 * (2.0 * (x * tmp14) - x * tmp15 * 4.0)))),
+                * ::kernels::lanes::fma(
+                    tmp2,
+                    ::kernels::lanes::fma(
+                        -tmp8,
+                        2.0 * (x * tmp14) - x * tmp15 * 4.0,
+                        2.0 * (tmp1 * ::kernels::lanes::fma(-x, tmp13, p1)),
+                    ),
+                    x * tmp12,
+                )),
             -(tmp8
-                * (y * tmp12
-                    + tmp2
-                        * (2.0 * (tmp1 * (p2 - y * tmp13))
-                            - tmp8 * (2.0 * (y * tmp14) - 4.0 * (y * tmp15))))),
+                * ::kernels::lanes::fma(
+                    tmp2,
+                    ::kernels::lanes::fma(
+                        -tmp8,
+                        2.0 * (y * tmp14) - 4.0 * (y * tmp15),
+                        2.0 * (tmp1 * ::kernels::lanes::fma(-y, tmp13, p2)),
+                    ),
+                    y * tmp12,
+                )),
             -(tmp8
-                * (z * tmp12
-                    + tmp2
-                        * (2.0 * (tmp1 * (p3 - z * tmp13))
-                            - tmp8 * (2.0 * (z * tmp14) - 4.0 * (z * tmp15))))),
+                * ::kernels::lanes::fma(
+                    tmp2,
+                    ::kernels::lanes::fma(
+                        -tmp8,
+                        2.0 * (z * tmp14) - 4.0 * (z * tmp15),
+                        2.0 * (tmp1 * ::kernels::lanes::fma(-z, tmp13, p3)),
+                    ),
+                    z * tmp12,
+                )),
         ],
     )
 }
@@ -521,14 +750,14 @@ pub fn hamiltonian_rhs_x4(
     let SchwarzschildKsParams { M } = *params;
     let [p0, p1, p2, p3] = *p;
     let [t, x, y, z] = *x;
-    let tmp0 = z * z + (x * x + y * y);
+    let tmp0 = ::kernels::lanes::fma(z, z, ::kernels::lanes::fma(y, y, x * x));
     let tmp1 = 1.0 / tmp0.sqrt();
     let tmp2 = M * tmp1;
     let tmp3 = tmp1 * tmp1;
     let tmp4 = tmp0 * tmp3;
     let tmp5 = tmp4 - 1.0;
-    let tmp6 = z * p3 + (x * p1 + y * p2);
-    let tmp7 = p0 - tmp1 * tmp6;
+    let tmp6 = ::kernels::lanes::fma(z, p3, ::kernels::lanes::fma(y, p2, x * p1));
+    let tmp7 = ::kernels::lanes::fma(-tmp1, tmp6, p0);
     let tmp8 = tmp7 / (1.0 + tmp2 * tmp5 * 2.0);
     let tmp9 = tmp2 * tmp8;
     let tmp10 = tmp1 * tmp9;
@@ -547,20 +776,35 @@ pub fn hamiltonian_rhs_x4(
         [
             ::kernels::lanes::F64x4::splat(0.0),
             -(tmp8
-                * (x * tmp12
-                    + tmp2
-                        * (2.0 * (tmp1 * (p1 - x * tmp13))
-                            - tmp8 * (2.0 * (x * tmp14) - x * tmp15 * 4.0)))),
+                * ::kernels::lanes::fma(
+                    tmp2,
+                    ::kernels::lanes::fma(
+                        -tmp8,
+                        2.0 * (x * tmp14) - x * tmp15 * 4.0,
+                        2.0 * (tmp1 * ::kernels::lanes::fma(-x, tmp13, p1)),
+                    ),
+                    x * tmp12,
+                )),
             -(tmp8
-                * (y * tmp12
-                    + tmp2
-                        * (2.0 * (tmp1 * (p2 - y * tmp13))
-                            - tmp8 * (2.0 * (y * tmp14) - 4.0 * (y * tmp15))))),
+                * ::kernels::lanes::fma(
+                    tmp2,
+                    ::kernels::lanes::fma(
+                        -tmp8,
+                        2.0 * (y * tmp14) - 4.0 * (y * tmp15),
+                        2.0 * (tmp1 * ::kernels::lanes::fma(-y, tmp13, p2)),
+                    ),
+                    y * tmp12,
+                )),
             -(tmp8
-                * (z * tmp12
-                    + tmp2
-                        * (2.0 * (tmp1 * (p3 - z * tmp13))
-                            - tmp8 * (2.0 * (z * tmp14) - 4.0 * (z * tmp15))))),
+                * ::kernels::lanes::fma(
+                    tmp2,
+                    ::kernels::lanes::fma(
+                        -tmp8,
+                        2.0 * (z * tmp14) - 4.0 * (z * tmp15),
+                        2.0 * (tmp1 * ::kernels::lanes::fma(-z, tmp13, p3)),
+                    ),
+                    z * tmp12,
+                )),
         ],
     )
 }
@@ -578,30 +822,32 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
     let tmp5 = 1.0 / tmp4.sqrt();
     let tmp6 = tmp5 * tmp5;
     let tmp7 = tmp5 * M;
-    let tmp8 = 0.5 * (tmp7 / (tmp7 * (tmp4 * tmp6 - 1.0) + 0.5));
-    let tmp9 = 1.0 + tmp8 * 2.0;
-    let tmp10 = tmp6 * (tmp7 * tmp9 + 3.0);
+    let tmp8 = 0.5
+        * (tmp7
+            / ::kernels::lanes::fma(tmp7, ::kernels::lanes::fma(tmp4, tmp6, -1.0), 0.5));
+    let tmp9 = ::kernels::lanes::fma(tmp8, 2.0, 1.0);
+    let tmp10 = tmp6 * ::kernels::lanes::fma(tmp7, tmp9, 3.0);
     let tmp11 = tmp5 * tmp6;
     let tmp12 = M * tmp11;
     let tmp13 = tmp7 * (tmp0 * tmp5);
     let tmp14 = tmp0 * tmp6;
-    let tmp15 = tmp6 * (tmp13 - M * (1.0 - tmp14));
+    let tmp15 = tmp6 * ::kernels::lanes::fma(-M, 1.0 - tmp14, tmp13);
     let tmp16 = tmp6 * tmp6;
     let tmp17 = M * tmp16;
     let tmp18 = tmp17 * (tmp4 * tmp8);
     let tmp19 = tmp6 * tmp8;
-    let tmp20 = 1.0 - 2.0 * (tmp0 * tmp19);
+    let tmp20 = ::kernels::lanes::fma(-2.0, tmp0 * tmp19, 1.0);
     let tmp21 = tmp1 + tmp2;
     let tmp22 = x * tmp12;
-    let tmp23 = (tmp20 - 2.0 * (tmp19 * tmp21)) * tmp22;
-    let tmp24 = (tmp13 - 0.5 * (M * (2.0 - tmp14))) * (x * tmp11);
-    let tmp25 = 1.0 - 2.0 * (tmp1 * tmp19);
+    let tmp23 = ::kernels::lanes::fma(-2.0, tmp19 * tmp21, tmp20) * tmp22;
+    let tmp24 = ::kernels::lanes::fma(-0.5, M * (2.0 - tmp14), tmp13) * (x * tmp11);
+    let tmp25 = ::kernels::lanes::fma(-2.0, tmp1 * tmp19, 1.0);
     let tmp26 = tmp0 + tmp2;
-    let tmp27 = (tmp25 - 2.0 * (tmp19 * tmp26)) * (y * tmp12);
-    let tmp28 = tmp11 * (tmp13 + 0.5 * (M * (tmp14 - 2.0)));
+    let tmp27 = ::kernels::lanes::fma(-2.0, tmp19 * tmp26, tmp25) * (y * tmp12);
+    let tmp28 = tmp11 * ::kernels::lanes::fma(0.5, M * (tmp14 - 2.0), tmp13);
     let tmp29 = y * tmp28;
-    let tmp30 = 1.0 - 2.0 * (tmp2 * tmp19);
-    let tmp31 = (tmp30 - 2.0 * (tmp3 * tmp19)) * (z * tmp12);
+    let tmp30 = ::kernels::lanes::fma(-2.0, tmp2 * tmp19, 1.0);
+    let tmp31 = ::kernels::lanes::fma(-2.0, tmp3 * tmp19, tmp30) * (z * tmp12);
     let tmp32 = z * tmp28;
     let tmp33 = 2.0 * tmp17;
     let tmp34 = x * tmp33;
@@ -630,8 +876,8 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
     let tmp57 = tmp55 + tmp56;
     let tmp58 = tmp7 * (tmp1 * tmp5);
     let tmp59 = tmp1 * tmp6;
-    let tmp60 = tmp6 * (tmp58 - M * (1.0 - tmp59));
-    let tmp61 = tmp11 * (tmp58 - 0.5 * (M * (2.0 - tmp59)));
+    let tmp60 = tmp6 * ::kernels::lanes::fma(-M, 1.0 - tmp59, tmp58);
+    let tmp61 = tmp11 * ::kernels::lanes::fma(-0.5, M * (2.0 - tmp59), tmp58);
     let tmp62 = x * tmp61;
     let tmp63 = y * tmp61;
     let tmp64 = z * tmp61;
@@ -649,109 +895,423 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
     let tmp76 = tmp74 + tmp75;
     let tmp77 = tmp7 * (tmp2 * tmp5);
     let tmp78 = tmp2 * tmp6;
-    let tmp79 = tmp6 * (tmp77 - M * (1.0 - tmp78));
-    let tmp80 = tmp11 * (tmp77 - 0.5 * (M * (2.0 - tmp78)));
+    let tmp79 = tmp6 * ::kernels::lanes::fma(-M, 1.0 - tmp78, tmp77);
+    let tmp80 = tmp11 * ::kernels::lanes::fma(-0.5, M * (2.0 - tmp78), tmp77);
     let tmp81 = x * tmp80;
     let tmp82 = y * tmp80;
     let tmp83 = z * tmp80;
-    let tmp84 = x * tmp81 + y * tmp82;
+    let tmp84 = ::kernels::lanes::fma(y, tmp82, x * tmp81);
     let tmp85 = z * tmp46;
     let tmp86 = 4.0 * (tmp56 + tmp85);
     let tmp87 = z * tmp67;
     let tmp88 = 4.0 * (tmp74 + tmp87);
-    let tmp89 = 2.0 * (tmp9 * tmp35) - tmp54 * (4.0 * (tmp49 + tmp72));
+    let tmp89 = ::kernels::lanes::fma(
+        -tmp54,
+        4.0 * (tmp49 + tmp72),
+        2.0 * (tmp9 * tmp35),
+    );
     let tmp90 = x * tmp24;
-    let tmp91 = 2.0 * (tmp9 * tmp15) - tmp54 * (4.0 * (tmp52 + tmp90));
+    let tmp91 = ::kernels::lanes::fma(
+        -tmp54,
+        4.0 * (tmp52 + tmp90),
+        2.0 * (tmp9 * tmp15),
+    );
     let tmp92 = 4.0 * tmp35;
     let tmp93 = x * tmp54;
-    let tmp94 = (tmp92 - tmp5 * tmp73) * tmp93 + 2.0 * (tmp20 * tmp38);
+    let tmp94 = ::kernels::lanes::fma(
+        2.0,
+        tmp20 * tmp38,
+        ::kernels::lanes::fma(-tmp5, tmp73, tmp92) * tmp93,
+    );
     let tmp95 = tmp15 * 4.0;
-    let tmp96 = tmp93 * (tmp95 - tmp5 * tmp53) + 2.0 * (tmp20 * tmp24);
+    let tmp96 = ::kernels::lanes::fma(
+        2.0,
+        tmp20 * tmp24,
+        tmp93 * ::kernels::lanes::fma(-tmp5, tmp53, tmp95),
+    );
     let tmp97 = y * tmp54;
-    let tmp98 = (tmp92 - 4.0 * (tmp5 * tmp49)) * tmp97 + 2.0 * (tmp25 * tmp40);
-    let tmp99 = tmp97 * (tmp95 - tmp5 * (4.0 * (tmp51 + tmp90))) + 2.0 * (tmp25 * tmp29);
+    let tmp98 = ::kernels::lanes::fma(
+        2.0,
+        tmp25 * tmp40,
+        ::kernels::lanes::fma(-4.0, tmp5 * tmp49, tmp92) * tmp97,
+    );
+    let tmp99 = ::kernels::lanes::fma(
+        2.0,
+        tmp25 * tmp29,
+        tmp97 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp51 + tmp90), tmp95),
+    );
     let tmp100 = z * tmp54;
-    let tmp101 = (tmp92 - tmp5 * (4.0 * (tmp47 + tmp72))) * tmp100
-        + 2.0 * (tmp30 * tmp42);
-    let tmp102 = tmp100 * (tmp95 - tmp5 * (4.0 * (tmp50 + tmp90)))
-        + 2.0 * (tmp30 * tmp32);
-    let tmp103 = 2.0 * (tmp9 * tmp44) - tmp54 * (4.0 * (tmp57 + tmp85));
+    let tmp101 = ::kernels::lanes::fma(
+        2.0,
+        tmp30 * tmp42,
+        ::kernels::lanes::fma(-tmp5, 4.0 * (tmp47 + tmp72), tmp92) * tmp100,
+    );
+    let tmp102 = ::kernels::lanes::fma(
+        2.0,
+        tmp30 * tmp32,
+        tmp100 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp50 + tmp90), tmp95),
+    );
+    let tmp103 = ::kernels::lanes::fma(
+        -tmp54,
+        4.0 * (tmp57 + tmp85),
+        2.0 * (tmp9 * tmp44),
+    );
     let tmp104 = 4.0 * tmp44;
-    let tmp105 = tmp93 * (tmp104 - tmp5 * tmp86) + 2.0 * (tmp20 * tmp45);
-    let tmp106 = tmp97 * (tmp104 - tmp5 * (4.0 * (tmp55 + tmp85)))
-        + 2.0 * (tmp25 * tmp42);
-    let tmp107 = tmp100 * (tmp104 - 4.0 * (tmp5 * tmp57)) + 2.0 * (tmp30 * tmp46);
+    let tmp105 = ::kernels::lanes::fma(
+        2.0,
+        tmp20 * tmp45,
+        tmp93 * ::kernels::lanes::fma(-tmp5, tmp86, tmp104),
+    );
+    let tmp106 = ::kernels::lanes::fma(
+        2.0,
+        tmp25 * tmp42,
+        tmp97 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp55 + tmp85), tmp104),
+    );
+    let tmp107 = ::kernels::lanes::fma(
+        2.0,
+        tmp30 * tmp46,
+        tmp100 * ::kernels::lanes::fma(-4.0, tmp5 * tmp57, tmp104),
+    );
     let tmp108 = y * tmp63;
     let tmp109 = 4.0 * tmp65;
     let tmp110 = 4.0 * tmp60;
     [
-        (1.0 - tmp0 * tmp10) * tmp12 + tmp15 * tmp18 * 4.0
-            + 2.0 * (tmp31 * tmp32 + (tmp23 * tmp24 + tmp27 * tmp29)),
-        4.0 * (tmp18 * tmp35) + 2.0 * (tmp31 * tmp42 + (tmp23 * tmp38 + tmp27 * tmp40))
-            - y * tmp43,
-        4.0 * (tmp18 * tmp44) + 2.0 * (tmp31 * tmp46 + (tmp23 * tmp45 + tmp27 * tmp42))
-            - z * tmp43,
+        ::kernels::lanes::fma(
+            2.0,
+            ::kernels::lanes::fma(
+                tmp31,
+                tmp32,
+                ::kernels::lanes::fma(tmp27, tmp29, tmp23 * tmp24),
+            ),
+            ::kernels::lanes::fma(
+                tmp15 * tmp18,
+                4.0,
+                ::kernels::lanes::fma(-tmp0, tmp10, 1.0) * tmp12,
+            ),
+        ),
+        ::kernels::lanes::fma(
+            -y,
+            tmp43,
+            ::kernels::lanes::fma(
+                2.0,
+                ::kernels::lanes::fma(
+                    tmp31,
+                    tmp42,
+                    ::kernels::lanes::fma(tmp27, tmp40, tmp23 * tmp38),
+                ),
+                4.0 * (tmp18 * tmp35),
+            ),
+        ),
+        ::kernels::lanes::fma(
+            -z,
+            tmp43,
+            ::kernels::lanes::fma(
+                2.0,
+                ::kernels::lanes::fma(
+                    tmp31,
+                    tmp46,
+                    ::kernels::lanes::fma(tmp27, tmp42, tmp23 * tmp45),
+                ),
+                4.0 * (tmp18 * tmp44),
+            ),
+        ),
         tmp12
-            * ((y * tmp53 - 4.0 * (x * (tmp49 - y * (tmp24 - tmp40)))) * tmp54
-                - 2.0 * (tmp9 * (y * tmp15 - x * tmp35))),
+            * ::kernels::lanes::fma(
+                -2.0,
+                tmp9 * ::kernels::lanes::fma(-x, tmp35, y * tmp15),
+                ::kernels::lanes::fma(
+                    -4.0,
+                    x * ::kernels::lanes::fma(-y, tmp24 - tmp40, tmp49),
+                    y * tmp53,
+                ) * tmp54,
+            ),
         tmp12
-            * (tmp54 * (z * tmp53 - 4.0 * (x * (tmp57 - z * (tmp24 - tmp46))))
-                - 2.0 * (tmp9 * (z * tmp15 - x * tmp44))),
-        tmp12 * (1.0 - tmp1 * tmp10) + 4.0 * (tmp18 * tmp60)
-            + 2.0 * (tmp31 * tmp64 + (tmp23 * tmp62 + tmp27 * tmp63)),
-        4.0 * (tmp18 * tmp65) + 2.0 * (tmp31 * tmp67 + (tmp23 * tmp42 + tmp27 * tmp66))
-            - tmp41 * (tmp10 * tmp12),
+            * ::kernels::lanes::fma(
+                -2.0,
+                tmp9 * ::kernels::lanes::fma(-x, tmp44, z * tmp15),
+                tmp54
+                    * ::kernels::lanes::fma(
+                        -4.0,
+                        x * ::kernels::lanes::fma(-z, tmp24 - tmp46, tmp57),
+                        z * tmp53,
+                    ),
+            ),
+        ::kernels::lanes::fma(
+            2.0,
+            ::kernels::lanes::fma(
+                tmp31,
+                tmp64,
+                ::kernels::lanes::fma(tmp27, tmp63, tmp23 * tmp62),
+            ),
+            ::kernels::lanes::fma(
+                4.0,
+                tmp18 * tmp60,
+                tmp12 * ::kernels::lanes::fma(-tmp1, tmp10, 1.0),
+            ),
+        ),
+        ::kernels::lanes::fma(
+            -tmp41,
+            tmp10 * tmp12,
+            ::kernels::lanes::fma(
+                2.0,
+                ::kernels::lanes::fma(
+                    tmp31,
+                    tmp67,
+                    ::kernels::lanes::fma(tmp27, tmp66, tmp23 * tmp42),
+                ),
+                4.0 * (tmp18 * tmp65),
+            ),
+        ),
         tmp12
-            * (tmp54 * (y * tmp73 - x * (tmp71 - 4.0 * (y * (tmp38 - tmp63))))
-                - 2.0 * (tmp9 * (y * tmp35 - x * tmp60))),
+            * ::kernels::lanes::fma(
+                -2.0,
+                tmp9 * ::kernels::lanes::fma(-x, tmp60, y * tmp35),
+                tmp54
+                    * ::kernels::lanes::fma(
+                        -x,
+                        ::kernels::lanes::fma(-4.0, y * (tmp38 - tmp63), tmp71),
+                        y * tmp73,
+                    ),
+            ),
         tmp12
-            * (tmp54 * (z * tmp71 - 4.0 * (y * (tmp76 - z * (tmp63 - tmp67))))
-                - 2.0 * (tmp9 * (z * tmp60 - y * tmp65))),
-        tmp12 * (1.0 - tmp2 * tmp10) + 4.0 * (tmp18 * tmp79)
-            + 2.0 * (tmp31 * tmp83 + (tmp23 * tmp81 + tmp27 * tmp82)),
+            * ::kernels::lanes::fma(
+                -2.0,
+                tmp9 * ::kernels::lanes::fma(-y, tmp65, z * tmp60),
+                tmp54
+                    * ::kernels::lanes::fma(
+                        -4.0,
+                        y * ::kernels::lanes::fma(-z, tmp63 - tmp67, tmp76),
+                        z * tmp71,
+                    ),
+            ),
+        ::kernels::lanes::fma(
+            2.0,
+            ::kernels::lanes::fma(
+                tmp31,
+                tmp83,
+                ::kernels::lanes::fma(tmp27, tmp82, tmp23 * tmp81),
+            ),
+            ::kernels::lanes::fma(
+                4.0,
+                tmp18 * tmp79,
+                tmp12 * ::kernels::lanes::fma(-tmp2, tmp10, 1.0),
+            ),
+        ),
         tmp12
-            * (tmp54 * (z * tmp86 - 4.0 * (x * (tmp84 - z * (tmp45 - tmp83))))
-                - 2.0 * (tmp9 * (z * tmp44 - x * tmp79))),
+            * ::kernels::lanes::fma(
+                -2.0,
+                tmp9 * ::kernels::lanes::fma(-x, tmp79, z * tmp44),
+                tmp54
+                    * ::kernels::lanes::fma(
+                        -4.0,
+                        x * ::kernels::lanes::fma(-z, tmp45 - tmp83, tmp84),
+                        z * tmp86,
+                    ),
+            ),
         tmp12
-            * (tmp54 * (z * tmp88 - y * (4.0 * (tmp84 - z * (tmp66 - tmp83))))
-                - tmp9 * (2.0 * (z * tmp65 - y * tmp79))),
+            * ::kernels::lanes::fma(
+                -tmp9,
+                2.0 * ::kernels::lanes::fma(-y, tmp79, z * tmp65),
+                tmp54
+                    * ::kernels::lanes::fma(
+                        -y,
+                        4.0 * ::kernels::lanes::fma(-z, tmp66 - tmp83, tmp84),
+                        z * tmp88,
+                    ),
+            ),
         2.0
-            * (tmp11 * (M - tmp5 * (1.5 * (tmp3 * tmp7))) + tmp60 * tmp91 - tmp62 * tmp96
-                - tmp63 * tmp99 - tmp64 * tmp102
-                - (tmp35 * tmp89 - tmp38 * tmp94 - tmp40 * tmp98 - tmp42 * tmp101)),
+            * (::kernels::lanes::fma(
+                -tmp64,
+                tmp102,
+                ::kernels::lanes::fma(
+                    -tmp63,
+                    tmp99,
+                    ::kernels::lanes::fma(
+                        -tmp62,
+                        tmp96,
+                        ::kernels::lanes::fma(
+                            tmp60,
+                            tmp91,
+                            tmp11 * ::kernels::lanes::fma(-tmp5, 1.5 * (tmp3 * tmp7), M),
+                        ),
+                    ),
+                ),
+            )
+                - ::kernels::lanes::fma(
+                    -tmp42,
+                    tmp101,
+                    ::kernels::lanes::fma(
+                        -tmp40,
+                        tmp98,
+                        ::kernels::lanes::fma(-tmp38, tmp94, tmp35 * tmp89),
+                    ),
+                )),
         -(2.0
-            * (tmp36 * tmp41 + tmp35 * tmp103 - tmp38 * tmp105 - tmp40 * tmp106
-                - (tmp65 * tmp91 + tmp42 * (tmp107 - tmp96) - tmp66 * tmp99
-                    - tmp67 * tmp102))),
+            * (::kernels::lanes::fma(
+                -tmp40,
+                tmp106,
+                ::kernels::lanes::fma(
+                    -tmp38,
+                    tmp105,
+                    ::kernels::lanes::fma(tmp35, tmp103, tmp36 * tmp41),
+                ),
+            )
+                - ::kernels::lanes::fma(
+                    -tmp67,
+                    tmp102,
+                    ::kernels::lanes::fma(
+                        -tmp66,
+                        tmp99,
+                        ::kernels::lanes::fma(tmp42, tmp107 - tmp96, tmp65 * tmp91),
+                    ),
+                ))),
         2.0
-            * (z * tmp39 + tmp65 * tmp89 - tmp42 * tmp94 - tmp66 * tmp98 - tmp67 * tmp101
-                - (tmp60 * tmp103 - tmp62 * tmp105 - tmp63 * tmp106 - tmp64 * tmp107)),
+            * (::kernels::lanes::fma(
+                -tmp67,
+                tmp101,
+                ::kernels::lanes::fma(
+                    -tmp66,
+                    tmp98,
+                    ::kernels::lanes::fma(
+                        -tmp42,
+                        tmp94,
+                        ::kernels::lanes::fma(tmp65, tmp89, z * tmp39),
+                    ),
+                ),
+            )
+                - ::kernels::lanes::fma(
+                    -tmp64,
+                    tmp107,
+                    ::kernels::lanes::fma(
+                        -tmp63,
+                        tmp106,
+                        ::kernels::lanes::fma(-tmp62, tmp105, tmp60 * tmp103),
+                    ),
+                )),
         2.0
-            * (tmp11 * (M - tmp5 * (1.5 * (tmp7 * tmp26))) + tmp79 * tmp91
-                - tmp81 * tmp96 - tmp82 * tmp99 - tmp83 * tmp102
-                - (tmp44 * tmp103 - tmp45 * tmp105 - tmp42 * tmp106 - tmp46 * tmp107)),
+            * (::kernels::lanes::fma(
+                -tmp83,
+                tmp102,
+                ::kernels::lanes::fma(
+                    -tmp82,
+                    tmp99,
+                    ::kernels::lanes::fma(
+                        -tmp81,
+                        tmp96,
+                        ::kernels::lanes::fma(
+                            tmp79,
+                            tmp91,
+                            tmp11 * ::kernels::lanes::fma(-tmp5, 1.5 * (tmp7 * tmp26), M),
+                        ),
+                    ),
+                ),
+            )
+                - ::kernels::lanes::fma(
+                    -tmp46,
+                    tmp107,
+                    ::kernels::lanes::fma(
+                        -tmp42,
+                        tmp106,
+                        ::kernels::lanes::fma(-tmp45, tmp105, tmp44 * tmp103),
+                    ),
+                )),
         -(2.0
-            * (y * tmp39 + tmp65 * tmp103 - tmp42 * tmp105 - tmp66 * tmp106
-                - tmp67 * tmp107
-                - (tmp79 * tmp89 - tmp81 * tmp94 - tmp82 * tmp98 - tmp83 * tmp101))),
+            * (::kernels::lanes::fma(
+                -tmp67,
+                tmp107,
+                ::kernels::lanes::fma(
+                    -tmp66,
+                    tmp106,
+                    ::kernels::lanes::fma(
+                        -tmp42,
+                        tmp105,
+                        ::kernels::lanes::fma(tmp65, tmp103, y * tmp39),
+                    ),
+                ),
+            )
+                - ::kernels::lanes::fma(
+                    -tmp83,
+                    tmp101,
+                    ::kernels::lanes::fma(
+                        -tmp82,
+                        tmp98,
+                        ::kernels::lanes::fma(-tmp81, tmp94, tmp79 * tmp89),
+                    ),
+                ))),
         2.0
-            * (tmp11 * (M - tmp5 * (1.5 * (tmp7 * tmp21)))
-                + tmp79 * (2.0 * (tmp9 * tmp60) - tmp54 * (4.0 * (tmp70 + tmp108)))
-                - tmp81
-                    * (tmp93 * (tmp110 - tmp5 * (4.0 * (tmp69 + tmp108)))
-                        + 2.0 * (tmp20 * tmp62))
-                - tmp82 * (tmp97 * (tmp110 - tmp5 * tmp71) + 2.0 * (tmp25 * tmp63))
-                - tmp83
-                    * (tmp100 * (tmp110 - tmp5 * (4.0 * (tmp68 + tmp108)))
-                        + 2.0 * (tmp30 * tmp64))
-                - (tmp65 * (2.0 * (tmp9 * tmp65) - tmp54 * (4.0 * (tmp76 + tmp87)))
-                    - tmp42
-                        * (tmp93 * (tmp109 - tmp5 * (4.0 * (tmp75 + tmp87)))
-                            + 2.0 * (tmp20 * tmp42))
-                    - tmp66 * (tmp97 * (tmp109 - tmp5 * tmp88) + 2.0 * (tmp25 * tmp66))
-                    - tmp67
-                        * (tmp100 * (tmp109 - 4.0 * (tmp5 * tmp76))
-                            + 2.0 * (tmp30 * tmp67)))),
+            * (::kernels::lanes::fma(
+                -tmp83,
+                ::kernels::lanes::fma(
+                    2.0,
+                    tmp30 * tmp64,
+                    tmp100 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp68 + tmp108), tmp110),
+                ),
+                ::kernels::lanes::fma(
+                    -tmp82,
+                    ::kernels::lanes::fma(
+                        2.0,
+                        tmp25 * tmp63,
+                        tmp97 * ::kernels::lanes::fma(-tmp5, tmp71, tmp110),
+                    ),
+                    ::kernels::lanes::fma(
+                        -tmp81,
+                        ::kernels::lanes::fma(
+                            2.0,
+                            tmp20 * tmp62,
+                            tmp93
+                                * ::kernels::lanes::fma(
+                                    -tmp5,
+                                    4.0 * (tmp69 + tmp108),
+                                    tmp110,
+                                ),
+                        ),
+                        ::kernels::lanes::fma(
+                            tmp79,
+                            ::kernels::lanes::fma(
+                                -tmp54,
+                                4.0 * (tmp70 + tmp108),
+                                2.0 * (tmp9 * tmp60),
+                            ),
+                            tmp11 * ::kernels::lanes::fma(-tmp5, 1.5 * (tmp7 * tmp21), M),
+                        ),
+                    ),
+                ),
+            )
+                - ::kernels::lanes::fma(
+                    -tmp67,
+                    ::kernels::lanes::fma(
+                        2.0,
+                        tmp30 * tmp67,
+                        tmp100 * ::kernels::lanes::fma(-4.0, tmp5 * tmp76, tmp109),
+                    ),
+                    ::kernels::lanes::fma(
+                        -tmp66,
+                        ::kernels::lanes::fma(
+                            2.0,
+                            tmp25 * tmp66,
+                            tmp97 * ::kernels::lanes::fma(-tmp5, tmp88, tmp109),
+                        ),
+                        ::kernels::lanes::fma(
+                            -tmp42,
+                            ::kernels::lanes::fma(
+                                2.0,
+                                tmp20 * tmp42,
+                                tmp93
+                                    * ::kernels::lanes::fma(
+                                        -tmp5,
+                                        4.0 * (tmp75 + tmp87),
+                                        tmp109,
+                                    ),
+                            ),
+                            tmp65
+                                * ::kernels::lanes::fma(
+                                    -tmp54,
+                                    4.0 * (tmp76 + tmp87),
+                                    2.0 * (tmp9 * tmp65),
+                                ),
+                        ),
+                    ),
+                )),
     ]
 }
 /// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 881 operations (plus 0 in the prelude).
@@ -775,12 +1335,14 @@ pub fn geodesic_deviation(
     let tmp5 = 1.0 / tmp4.sqrt();
     let tmp6 = M * tmp5;
     let tmp7 = tmp5 * tmp5;
-    let tmp8 = 0.5 * (tmp6 / (tmp6 * (tmp4 * tmp7 - 1.0) + 0.5));
-    let tmp9 = 1.0 + tmp8 * 2.0;
+    let tmp8 = 0.5
+        * (tmp6
+            / ::kernels::lanes::fma(tmp6, ::kernels::lanes::fma(tmp4, tmp7, -1.0), 0.5));
+    let tmp9 = ::kernels::lanes::fma(tmp8, 2.0, 1.0);
     let tmp10 = tmp5 * tmp7;
     let tmp11 = tmp6 * (tmp0 * tmp5);
     let tmp12 = tmp0 * tmp7;
-    let tmp13 = (tmp11 - 0.5 * (M * (2.0 - tmp12))) * (x * tmp10);
+    let tmp13 = ::kernels::lanes::fma(-0.5, M * (2.0 - tmp12), tmp11) * (x * tmp10);
     let tmp14 = tmp7 * tmp7;
     let tmp15 = M * (tmp5 * tmp14) * 1.5;
     let tmp16 = x * tmp15;
@@ -793,7 +1355,7 @@ pub fn geodesic_deviation(
     let tmp23 = z * tmp22;
     let tmp24 = tmp20 + tmp23;
     let tmp25 = tmp24 * 4.0;
-    let tmp26 = tmp10 * (tmp11 + 0.5 * (M * (tmp12 - 2.0)));
+    let tmp26 = tmp10 * ::kernels::lanes::fma(0.5, M * (tmp12 - 2.0), tmp11);
     let tmp27 = y * tmp26;
     let tmp28 = y * tmp27;
     let tmp29 = z * tmp26;
@@ -801,18 +1363,25 @@ pub fn geodesic_deviation(
     let tmp31 = tmp28 + tmp30;
     let tmp32 = 4.0 * tmp31;
     let tmp33 = tmp5 * tmp8;
-    let tmp34 = tmp7 * (M * (1.0 - tmp12) - tmp11);
+    let tmp34 = tmp7 * ::kernels::lanes::fma(M, 1.0 - tmp12, -tmp11);
     let tmp35 = M * tmp14;
     let tmp36 = 2.0 * tmp35;
     let tmp37 = x * tmp36;
     let tmp38 = y * tmp37;
     let tmp39 = M * tmp10;
-    let tmp40 = ((y * tmp32 - x * (tmp25 - y * (tmp13 - tmp17) * 4.0)) * tmp33
-        + 2.0 * (tmp9 * (y * tmp34 + x * tmp38))) * tmp39;
+    let tmp40 = ::kernels::lanes::fma(
+        2.0,
+        tmp9 * ::kernels::lanes::fma(x, tmp38, y * tmp34),
+        ::kernels::lanes::fma(
+            -x,
+            ::kernels::lanes::fma(-(y * (tmp13 - tmp17)), 4.0, tmp25),
+            y * tmp32,
+        ) * tmp33,
+    ) * tmp39;
     let tmp41 = j1 * tmp40;
     let tmp42 = tmp6 * (tmp1 * tmp5);
     let tmp43 = tmp1 * tmp7;
-    let tmp44 = tmp10 * (tmp42 - 0.5 * (M * (2.0 - tmp43)));
+    let tmp44 = tmp10 * ::kernels::lanes::fma(-0.5, M * (2.0 - tmp43), tmp42);
     let tmp45 = y * tmp44;
     let tmp46 = x * tmp44;
     let tmp47 = x * tmp46;
@@ -822,26 +1391,45 @@ pub fn geodesic_deviation(
     let tmp51 = 4.0 * tmp50;
     let tmp52 = y * tmp17;
     let tmp53 = 4.0 * (tmp23 + tmp52);
-    let tmp54 = tmp7 * (M * (1.0 - tmp43) - tmp42);
+    let tmp54 = tmp7 * ::kernels::lanes::fma(M, 1.0 - tmp43, -tmp42);
     let tmp55 = tmp39
-        * (tmp33 * (y * tmp53 - x * (tmp51 - 4.0 * (y * (tmp19 - tmp45))))
-            - 2.0 * (tmp9 * (y * tmp38 + x * tmp54)));
+        * ::kernels::lanes::fma(
+            -2.0,
+            tmp9 * ::kernels::lanes::fma(x, tmp54, y * tmp38),
+            tmp33
+                * ::kernels::lanes::fma(
+                    -x,
+                    ::kernels::lanes::fma(-4.0, y * (tmp19 - tmp45), tmp51),
+                    y * tmp53,
+                ),
+        );
     let tmp56 = j2 * tmp55;
     let tmp57 = tmp35 * (tmp4 * tmp8);
     let tmp58 = tmp7 * tmp8;
-    let tmp59 = 1.0 - 2.0 * (tmp0 * tmp58);
+    let tmp59 = ::kernels::lanes::fma(-2.0, tmp0 * tmp58, 1.0);
     let tmp60 = tmp1 + tmp2;
     let tmp61 = x * tmp39;
-    let tmp62 = (tmp59 - 2.0 * (tmp58 * tmp60)) * tmp61;
-    let tmp63 = 1.0 - 2.0 * (tmp1 * tmp58);
+    let tmp62 = ::kernels::lanes::fma(-2.0, tmp58 * tmp60, tmp59) * tmp61;
+    let tmp63 = ::kernels::lanes::fma(-2.0, tmp1 * tmp58, 1.0);
     let tmp64 = tmp0 + tmp2;
-    let tmp65 = (tmp63 - 2.0 * (tmp58 * tmp64)) * (y * tmp39);
-    let tmp66 = 1.0 - 2.0 * (tmp2 * tmp58);
-    let tmp67 = (tmp66 - 2.0 * (tmp3 * tmp58)) * (z * tmp39);
-    let tmp68 = tmp7 * (tmp6 * tmp9 + 3.0);
+    let tmp65 = ::kernels::lanes::fma(-2.0, tmp58 * tmp64, tmp63) * (y * tmp39);
+    let tmp66 = ::kernels::lanes::fma(-2.0, tmp2 * tmp58, 1.0);
+    let tmp67 = ::kernels::lanes::fma(-2.0, tmp3 * tmp58, tmp66) * (z * tmp39);
+    let tmp68 = tmp7 * ::kernels::lanes::fma(tmp6, tmp9, 3.0);
     let tmp69 = tmp61 * tmp68;
-    let tmp70 = 4.0 * (tmp38 * tmp57)
-        + 2.0 * (tmp22 * tmp67 + (tmp19 * tmp62 + tmp17 * tmp65)) - y * tmp69;
+    let tmp70 = ::kernels::lanes::fma(
+        -y,
+        tmp69,
+        ::kernels::lanes::fma(
+            2.0,
+            ::kernels::lanes::fma(
+                tmp22,
+                tmp67,
+                ::kernels::lanes::fma(tmp17, tmp65, tmp19 * tmp62),
+            ),
+            4.0 * (tmp38 * tmp57),
+        ),
+    );
     let tmp71 = j0 * tmp70;
     let tmp72 = tmp2 * tmp16;
     let tmp73 = z * tmp18;
@@ -853,8 +1441,16 @@ pub fn geodesic_deviation(
     let tmp79 = z * tmp37;
     let tmp80 = y * tmp79;
     let tmp81 = tmp39
-        * (tmp33 * (z * tmp25 - y * (tmp77 - 4.0 * (z * (tmp17 - tmp72))))
-            - 2.0 * (tmp9 * (tmp78 - tmp80)));
+        * ::kernels::lanes::fma(
+            -2.0,
+            tmp9 * (tmp78 - tmp80),
+            tmp33
+                * ::kernels::lanes::fma(
+                    -y,
+                    ::kernels::lanes::fma(-4.0, z * (tmp17 - tmp72), tmp77),
+                    z * tmp25,
+                ),
+        );
     let tmp82 = tmp15 * (y * tmp2);
     let tmp83 = x * tmp22;
     let tmp84 = tmp15 * (tmp1 * z);
@@ -864,170 +1460,685 @@ pub fn geodesic_deviation(
     let tmp88 = tmp21 * tmp36;
     let tmp89 = x * tmp88;
     let tmp90 = tmp39
-        * (tmp33 * (z * tmp53 - x * (tmp87 - 4.0 * (z * (tmp19 - tmp82))))
-            - 2.0 * (tmp9 * (tmp78 - tmp89)));
+        * ::kernels::lanes::fma(
+            -2.0,
+            tmp9 * (tmp78 - tmp89),
+            tmp33
+                * ::kernels::lanes::fma(
+                    -x,
+                    ::kernels::lanes::fma(-4.0, z * (tmp19 - tmp82), tmp87),
+                    z * tmp53,
+                ),
+        );
     let tmp91 = tmp81 + tmp90;
     let tmp92 = tmp39
-        * (tmp33 * (z * tmp32 - x * (tmp77 - 4.0 * (z * (tmp13 - tmp72))))
-            + 2.0 * (tmp9 * (z * tmp34 + x * tmp79)));
+        * ::kernels::lanes::fma(
+            2.0,
+            tmp9 * ::kernels::lanes::fma(x, tmp79, z * tmp34),
+            tmp33
+                * ::kernels::lanes::fma(
+                    -x,
+                    ::kernels::lanes::fma(-4.0, z * (tmp13 - tmp72), tmp77),
+                    z * tmp32,
+                ),
+        );
     let tmp93 = j1 * tmp92;
     let tmp94 = tmp6 * (tmp2 * tmp5);
     let tmp95 = tmp2 * tmp7;
-    let tmp96 = tmp10 * (tmp94 - 0.5 * (M * (2.0 - tmp95)));
+    let tmp96 = tmp10 * ::kernels::lanes::fma(-0.5, M * (2.0 - tmp95), tmp94);
     let tmp97 = z * tmp96;
     let tmp98 = x * tmp96;
     let tmp99 = y * tmp96;
-    let tmp100 = x * tmp98 + y * tmp99;
+    let tmp100 = ::kernels::lanes::fma(y, tmp99, x * tmp98);
     let tmp101 = z * tmp72;
     let tmp102 = 4.0 * (tmp75 + tmp101);
-    let tmp103 = tmp7 * (M * (1.0 - tmp95) - tmp94);
+    let tmp103 = tmp7 * ::kernels::lanes::fma(M, 1.0 - tmp95, -tmp94);
     let tmp104 = tmp39
-        * (tmp33 * (z * tmp102 - 4.0 * (x * (tmp100 - z * (tmp73 - tmp97))))
-            - 2.0 * (tmp9 * (z * tmp79 + x * tmp103)));
+        * ::kernels::lanes::fma(
+            -2.0,
+            tmp9 * ::kernels::lanes::fma(x, tmp103, z * tmp79),
+            tmp33
+                * ::kernels::lanes::fma(
+                    -4.0,
+                    x * ::kernels::lanes::fma(-z, tmp73 - tmp97, tmp100),
+                    z * tmp102,
+                ),
+        );
     let tmp105 = j3 * tmp104;
-    let tmp106 = 4.0 * (tmp57 * tmp79)
-        + 2.0 * (tmp67 * tmp72 + (tmp62 * tmp73 + tmp22 * tmp65)) - z * tmp69;
+    let tmp106 = ::kernels::lanes::fma(
+        -z,
+        tmp69,
+        ::kernels::lanes::fma(
+            2.0,
+            ::kernels::lanes::fma(
+                tmp67,
+                tmp72,
+                ::kernels::lanes::fma(tmp22, tmp65, tmp62 * tmp73),
+            ),
+            4.0 * (tmp57 * tmp79),
+        ),
+    );
     let tmp107 = j0 * tmp106;
     let tmp108 = z * tmp82;
     let tmp109 = 4.0 * (tmp83 + tmp108);
     let tmp110 = tmp39
-        * (tmp33 * (y * tmp102 - x * (tmp109 - 4.0 * (y * (tmp73 - tmp84))))
-            - 2.0 * (tmp9 * (tmp80 - tmp89)));
+        * ::kernels::lanes::fma(
+            -2.0,
+            tmp9 * (tmp80 - tmp89),
+            tmp33
+                * ::kernels::lanes::fma(
+                    -x,
+                    ::kernels::lanes::fma(-4.0, y * (tmp73 - tmp84), tmp109),
+                    y * tmp102,
+                ),
+        );
     let tmp111 = tmp81 - tmp110;
-    let tmp112 = tmp39 * (1.0 - tmp0 * tmp68)
-        + 2.0 * (tmp29 * tmp67 + (tmp13 * tmp62 + tmp27 * tmp65))
-        - 4.0 * (tmp34 * tmp57);
-    let tmp113 = k1 * (j0 * tmp112 - (tmp40 * j2 + j3 * tmp92))
-        - k0 * (j3 * tmp106 + (j1 * tmp112 + j2 * tmp70));
+    let tmp112 = ::kernels::lanes::fma(
+        -4.0,
+        tmp34 * tmp57,
+        ::kernels::lanes::fma(
+            2.0,
+            ::kernels::lanes::fma(
+                tmp29,
+                tmp67,
+                ::kernels::lanes::fma(tmp27, tmp65, tmp13 * tmp62),
+            ),
+            tmp39 * ::kernels::lanes::fma(-tmp0, tmp68, 1.0),
+        ),
+    );
+    let tmp113 = ::kernels::lanes::fma(
+        -k0,
+        ::kernels::lanes::fma(j3, tmp106, ::kernels::lanes::fma(j2, tmp70, j1 * tmp112)),
+        k1
+            * ::kernels::lanes::fma(
+                j0,
+                tmp112,
+                -::kernels::lanes::fma(j3, tmp92, tmp40 * j2),
+            ),
+    );
     let tmp114 = tmp39
-        * (tmp33 * (z * tmp51 - y * (tmp87 - 4.0 * (z * (tmp45 - tmp82))))
-            + 2.0 * (tmp9 * (z * tmp54 + y * tmp88)));
+        * ::kernels::lanes::fma(
+            2.0,
+            tmp9 * ::kernels::lanes::fma(y, tmp88, z * tmp54),
+            tmp33
+                * ::kernels::lanes::fma(
+                    -y,
+                    ::kernels::lanes::fma(-4.0, z * (tmp45 - tmp82), tmp87),
+                    z * tmp51,
+                ),
+        );
     let tmp115 = j2 * tmp114;
     let tmp116 = tmp39
-        * (tmp33 * (z * tmp109 - y * (4.0 * (tmp100 - z * (tmp84 - tmp97))))
-            - tmp9 * (2.0 * (z * tmp88 + y * tmp103)));
+        * ::kernels::lanes::fma(
+            -tmp9,
+            2.0 * ::kernels::lanes::fma(y, tmp103, z * tmp88),
+            tmp33
+                * ::kernels::lanes::fma(
+                    -y,
+                    4.0 * ::kernels::lanes::fma(-z, tmp84 - tmp97, tmp100),
+                    z * tmp109,
+                ),
+        );
     let tmp117 = j3 * tmp116;
-    let tmp118 = 4.0 * (tmp57 * tmp88)
-        + 2.0 * (tmp67 * tmp82 + (tmp22 * tmp62 + tmp65 * tmp84))
-        - tmp68 * (tmp21 * tmp39);
+    let tmp118 = ::kernels::lanes::fma(
+        -tmp68,
+        tmp21 * tmp39,
+        ::kernels::lanes::fma(
+            2.0,
+            ::kernels::lanes::fma(
+                tmp67,
+                tmp82,
+                ::kernels::lanes::fma(tmp65, tmp84, tmp22 * tmp62),
+            ),
+            4.0 * (tmp57 * tmp88),
+        ),
+    );
     let tmp119 = j0 * tmp118;
     let tmp120 = tmp90 + tmp110;
-    let tmp121 = tmp39 * (1.0 - tmp1 * tmp68)
-        + 2.0 * (tmp48 * tmp67 + (tmp46 * tmp62 + tmp45 * tmp65))
-        - 4.0 * (tmp54 * tmp57);
-    let tmp122 = k0 * (j3 * tmp118 + (j1 * tmp70 + j2 * tmp121))
-        - k2 * (j0 * tmp121 + j1 * tmp55 - j3 * tmp114);
-    let tmp123 = tmp39 * (1.0 - tmp2 * tmp68)
-        + 2.0 * (tmp67 * tmp97 + (tmp62 * tmp98 + tmp65 * tmp99))
-        - 4.0 * (tmp57 * tmp103);
-    let tmp124 = k0 * (j3 * tmp123 + (j1 * tmp106 + j2 * tmp118));
-    let tmp125 = k3 * (j2 * tmp116 + (j0 * tmp123 + j1 * tmp104));
-    let tmp126 = k1
-        * (tmp113
-            + (k2 * (tmp41 - (tmp56 + j3 * tmp91) + 2.0 * tmp71)
-                + k3 * (tmp93 + j2 * tmp111 - tmp105 + 2.0 * tmp107)))
-        + k2 * (k3 * (tmp115 + j1 * tmp120 - tmp117 + 2.0 * tmp119) - tmp122)
-        - k3 * (tmp124 - tmp125);
-    let tmp127 = 2.0 * (tmp9 * tmp79) - tmp33 * (4.0 * (tmp76 + tmp101));
-    let tmp128 = 2.0 * (tmp9 * tmp38) - tmp33 * (4.0 * (tmp24 + tmp52));
+    let tmp121 = ::kernels::lanes::fma(
+        -4.0,
+        tmp54 * tmp57,
+        ::kernels::lanes::fma(
+            2.0,
+            ::kernels::lanes::fma(
+                tmp48,
+                tmp67,
+                ::kernels::lanes::fma(tmp45, tmp65, tmp46 * tmp62),
+            ),
+            tmp39 * ::kernels::lanes::fma(-tmp1, tmp68, 1.0),
+        ),
+    );
+    let tmp122 = ::kernels::lanes::fma(
+        -k2,
+        ::kernels::lanes::fma(
+            -j3,
+            tmp114,
+            ::kernels::lanes::fma(j1, tmp55, j0 * tmp121),
+        ),
+        k0
+            * ::kernels::lanes::fma(
+                j3,
+                tmp118,
+                ::kernels::lanes::fma(j2, tmp121, j1 * tmp70),
+            ),
+    );
+    let tmp123 = ::kernels::lanes::fma(
+        -4.0,
+        tmp57 * tmp103,
+        ::kernels::lanes::fma(
+            2.0,
+            ::kernels::lanes::fma(
+                tmp67,
+                tmp97,
+                ::kernels::lanes::fma(tmp65, tmp99, tmp62 * tmp98),
+            ),
+            tmp39 * ::kernels::lanes::fma(-tmp2, tmp68, 1.0),
+        ),
+    );
+    let tmp124 = k0
+        * ::kernels::lanes::fma(
+            j3,
+            tmp123,
+            ::kernels::lanes::fma(j2, tmp118, j1 * tmp106),
+        );
+    let tmp125 = k3
+        * ::kernels::lanes::fma(
+            j2,
+            tmp116,
+            ::kernels::lanes::fma(j1, tmp104, j0 * tmp123),
+        );
+    let tmp126 = ::kernels::lanes::fma(
+        -k3,
+        tmp124 - tmp125,
+        ::kernels::lanes::fma(
+            k2,
+            ::kernels::lanes::fma(
+                k3,
+                ::kernels::lanes::fma(
+                    2.0,
+                    tmp119,
+                    ::kernels::lanes::fma(j1, tmp120, tmp115) - tmp117,
+                ),
+                -tmp122,
+            ),
+            k1
+                * (tmp113
+                    + ::kernels::lanes::fma(
+                        k3,
+                        ::kernels::lanes::fma(
+                            2.0,
+                            tmp107,
+                            ::kernels::lanes::fma(j2, tmp111, tmp93) - tmp105,
+                        ),
+                        k2
+                            * ::kernels::lanes::fma(
+                                2.0,
+                                tmp71,
+                                tmp41 - ::kernels::lanes::fma(j3, tmp91, tmp56),
+                            ),
+                    )),
+        ),
+    );
+    let tmp127 = ::kernels::lanes::fma(
+        -tmp33,
+        4.0 * (tmp76 + tmp101),
+        2.0 * (tmp9 * tmp79),
+    );
+    let tmp128 = ::kernels::lanes::fma(
+        -tmp33,
+        4.0 * (tmp24 + tmp52),
+        2.0 * (tmp9 * tmp38),
+    );
     let tmp129 = 4.0 * tmp79;
     let tmp130 = x * tmp33;
-    let tmp131 = (tmp129 - tmp5 * tmp102) * tmp130 + 2.0 * (tmp59 * tmp73);
+    let tmp131 = ::kernels::lanes::fma(
+        2.0,
+        tmp59 * tmp73,
+        ::kernels::lanes::fma(-tmp5, tmp102, tmp129) * tmp130,
+    );
     let tmp132 = 4.0 * tmp38;
-    let tmp133 = tmp130 * (tmp132 - tmp5 * tmp53) + 2.0 * (tmp19 * tmp59);
+    let tmp133 = ::kernels::lanes::fma(
+        2.0,
+        tmp19 * tmp59,
+        tmp130 * ::kernels::lanes::fma(-tmp5, tmp53, tmp132),
+    );
     let tmp134 = y * tmp33;
-    let tmp135 = (tmp129 - tmp5 * (4.0 * (tmp74 + tmp101))) * tmp134
-        + 2.0 * (tmp22 * tmp63);
-    let tmp136 = tmp134 * (tmp132 - tmp5 * tmp25) + 2.0 * (tmp17 * tmp63);
+    let tmp135 = ::kernels::lanes::fma(
+        2.0,
+        tmp22 * tmp63,
+        ::kernels::lanes::fma(-tmp5, 4.0 * (tmp74 + tmp101), tmp129) * tmp134,
+    );
+    let tmp136 = ::kernels::lanes::fma(
+        2.0,
+        tmp17 * tmp63,
+        tmp134 * ::kernels::lanes::fma(-tmp5, tmp25, tmp132),
+    );
     let tmp137 = z * tmp33;
-    let tmp138 = (tmp129 - tmp5 * tmp77) * tmp137 + 2.0 * (tmp66 * tmp72);
-    let tmp139 = tmp137 * (tmp132 - tmp5 * (4.0 * (tmp20 + tmp52)))
-        + 2.0 * (tmp22 * tmp66);
+    let tmp138 = ::kernels::lanes::fma(
+        2.0,
+        tmp66 * tmp72,
+        ::kernels::lanes::fma(-tmp5, tmp77, tmp129) * tmp137,
+    );
+    let tmp139 = ::kernels::lanes::fma(
+        2.0,
+        tmp22 * tmp66,
+        tmp137 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp20 + tmp52), tmp132),
+    );
     let tmp140 = 2.0
-        * (z * tmp16 + tmp88 * tmp128 - tmp22 * tmp133 - tmp84 * tmp136 - tmp82 * tmp139
-            + (tmp48 * tmp138 + (tmp45 * tmp135 + (tmp54 * tmp127 + tmp46 * tmp131))));
+        * (::kernels::lanes::fma(
+            -tmp82,
+            tmp139,
+            ::kernels::lanes::fma(
+                -tmp84,
+                tmp136,
+                ::kernels::lanes::fma(
+                    -tmp22,
+                    tmp133,
+                    ::kernels::lanes::fma(tmp88, tmp128, z * tmp16),
+                ),
+            ),
+        )
+            + ::kernels::lanes::fma(
+                tmp48,
+                tmp138,
+                ::kernels::lanes::fma(
+                    tmp45,
+                    tmp135,
+                    ::kernels::lanes::fma(tmp46, tmp131, tmp54 * tmp127),
+                ),
+            ));
     let tmp141 = 2.0
-        * (y * tmp16 + tmp88 * tmp127 - tmp22 * tmp131 - tmp84 * tmp135 - tmp82 * tmp138
-            + (tmp97 * tmp139 + (tmp99 * tmp136 + (tmp103 * tmp128 + tmp98 * tmp133))));
+        * (::kernels::lanes::fma(
+            -tmp82,
+            tmp138,
+            ::kernels::lanes::fma(
+                -tmp84,
+                tmp135,
+                ::kernels::lanes::fma(
+                    -tmp22,
+                    tmp131,
+                    ::kernels::lanes::fma(tmp88, tmp127, y * tmp16),
+                ),
+            ),
+        )
+            + ::kernels::lanes::fma(
+                tmp97,
+                tmp139,
+                ::kernels::lanes::fma(
+                    tmp99,
+                    tmp136,
+                    ::kernels::lanes::fma(tmp98, tmp133, tmp103 * tmp128),
+                ),
+            ));
     let tmp142 = x * tmp13;
-    let tmp143 = tmp33 * (4.0 * (tmp31 + tmp142)) + 2.0 * (tmp9 * tmp34);
+    let tmp143 = ::kernels::lanes::fma(
+        2.0,
+        tmp9 * tmp34,
+        tmp33 * (4.0 * (tmp31 + tmp142)),
+    );
     let tmp144 = 4.0 * tmp34;
-    let tmp145 = tmp134 * (tmp5 * (4.0 * (tmp30 + tmp142)) + tmp144)
-        - 2.0 * (tmp27 * tmp63);
-    let tmp146 = tmp137 * (tmp144 + tmp5 * (4.0 * (tmp28 + tmp142)))
-        - 2.0 * (tmp29 * tmp66);
-    let tmp147 = tmp130 * (tmp144 + tmp5 * tmp32) - 2.0 * (tmp13 * tmp59);
+    let tmp145 = ::kernels::lanes::fma(
+        -2.0,
+        tmp27 * tmp63,
+        tmp134 * ::kernels::lanes::fma(tmp5, 4.0 * (tmp30 + tmp142), tmp144),
+    );
+    let tmp146 = ::kernels::lanes::fma(
+        -2.0,
+        tmp29 * tmp66,
+        tmp137 * ::kernels::lanes::fma(tmp5, 4.0 * (tmp28 + tmp142), tmp144),
+    );
+    let tmp147 = ::kernels::lanes::fma(
+        -2.0,
+        tmp13 * tmp59,
+        tmp130 * ::kernels::lanes::fma(tmp5, tmp32, tmp144),
+    );
     let tmp148 = 2.0
-        * (tmp15 * tmp21 + tmp38 * tmp127 - tmp19 * tmp131 - tmp17 * tmp135
-            - (tmp22 * (tmp138 + tmp147) + (tmp84 * tmp145 + tmp82 * tmp146)
-                - tmp88 * tmp143));
+        * (::kernels::lanes::fma(
+            -tmp17,
+            tmp135,
+            ::kernels::lanes::fma(
+                -tmp19,
+                tmp131,
+                ::kernels::lanes::fma(tmp38, tmp127, tmp15 * tmp21),
+            ),
+        )
+            - ::kernels::lanes::fma(
+                -tmp88,
+                tmp143,
+                ::kernels::lanes::fma(
+                    tmp22,
+                    tmp138 + tmp147,
+                    ::kernels::lanes::fma(tmp82, tmp146, tmp84 * tmp145),
+                ),
+            ));
     let tmp149 = 2.0
-        * (tmp48 * tmp146
-            + (tmp45 * tmp145
-                + (tmp46 * tmp147
-                    + (tmp10 * (M - tmp5 * (1.5 * (tmp3 * tmp6))) + tmp54 * tmp143)))
-            - (tmp38 * tmp128 - tmp19 * tmp133 - tmp17 * tmp136 - tmp22 * tmp139));
+        * (::kernels::lanes::fma(
+            tmp48,
+            tmp146,
+            ::kernels::lanes::fma(
+                tmp45,
+                tmp145,
+                ::kernels::lanes::fma(
+                    tmp46,
+                    tmp147,
+                    ::kernels::lanes::fma(
+                        tmp54,
+                        tmp143,
+                        tmp10 * ::kernels::lanes::fma(-tmp5, 1.5 * (tmp3 * tmp6), M),
+                    ),
+                ),
+            ),
+        )
+            - ::kernels::lanes::fma(
+                -tmp22,
+                tmp139,
+                ::kernels::lanes::fma(
+                    -tmp17,
+                    tmp136,
+                    ::kernels::lanes::fma(-tmp19, tmp133, tmp38 * tmp128),
+                ),
+            ));
     let tmp150 = 2.0
-        * (tmp97 * tmp146
-            + (tmp99 * tmp145
-                + (tmp98 * tmp147
-                    + (tmp10 * (M - tmp5 * (1.5 * (tmp6 * tmp64))) + tmp103 * tmp143)))
-            - (tmp79 * tmp127 - tmp73 * tmp131 - tmp22 * tmp135 - tmp72 * tmp138));
-    let tmp151 = k0
-        * (k3 * (2.0 * tmp93 + (j2 * tmp91 + (tmp105 + tmp107)))
-            + (tmp113 + k2 * (2.0 * tmp41 + (tmp56 + tmp71 - j3 * tmp111))))
-        - (k2
-            * (k2 * (tmp55 * j0 + j1 * tmp149 - j3 * tmp140)
-                + (k3 * (j3 * tmp141 + (j2 * tmp140 + j0 * tmp120) - 2.0 * (j1 * tmp148))
-                    + k1 * (tmp40 * j0 - (j2 * tmp149 - j3 * tmp148))))
-            + k3
-                * (k1 * (j0 * tmp92 - (j3 * tmp150 - j2 * tmp148))
-                    + k3 * (j0 * tmp104 + j1 * tmp150 - j2 * tmp141)));
+        * (::kernels::lanes::fma(
+            tmp97,
+            tmp146,
+            ::kernels::lanes::fma(
+                tmp99,
+                tmp145,
+                ::kernels::lanes::fma(
+                    tmp98,
+                    tmp147,
+                    ::kernels::lanes::fma(
+                        tmp103,
+                        tmp143,
+                        tmp10 * ::kernels::lanes::fma(-tmp5, 1.5 * (tmp6 * tmp64), M),
+                    ),
+                ),
+            ),
+        )
+            - ::kernels::lanes::fma(
+                -tmp72,
+                tmp138,
+                ::kernels::lanes::fma(
+                    -tmp22,
+                    tmp135,
+                    ::kernels::lanes::fma(-tmp73, tmp131, tmp79 * tmp127),
+                ),
+            ));
+    let tmp151 = ::kernels::lanes::fma(
+        k0,
+        ::kernels::lanes::fma(
+            k3,
+            ::kernels::lanes::fma(
+                2.0,
+                tmp93,
+                ::kernels::lanes::fma(j2, tmp91, tmp105 + tmp107),
+            ),
+            ::kernels::lanes::fma(
+                k2,
+                ::kernels::lanes::fma(
+                    2.0,
+                    tmp41,
+                    ::kernels::lanes::fma(-j3, tmp111, tmp56 + tmp71),
+                ),
+                tmp113,
+            ),
+        ),
+        -::kernels::lanes::fma(
+            k3,
+            ::kernels::lanes::fma(
+                k3,
+                ::kernels::lanes::fma(
+                    -j2,
+                    tmp141,
+                    ::kernels::lanes::fma(j1, tmp150, j0 * tmp104),
+                ),
+                k1
+                    * ::kernels::lanes::fma(
+                        j0,
+                        tmp92,
+                        -::kernels::lanes::fma(-j2, tmp148, j3 * tmp150),
+                    ),
+            ),
+            k2
+                * ::kernels::lanes::fma(
+                    k2,
+                    ::kernels::lanes::fma(
+                        -j3,
+                        tmp140,
+                        ::kernels::lanes::fma(j1, tmp149, tmp55 * j0),
+                    ),
+                    ::kernels::lanes::fma(
+                        k1,
+                        ::kernels::lanes::fma(
+                            tmp40,
+                            j0,
+                            -::kernels::lanes::fma(-j3, tmp148, j2 * tmp149),
+                        ),
+                        k3
+                            * ::kernels::lanes::fma(
+                                -2.0,
+                                j1 * tmp148,
+                                ::kernels::lanes::fma(
+                                    j3,
+                                    tmp141,
+                                    ::kernels::lanes::fma(j0, tmp120, j2 * tmp140),
+                                ),
+                            ),
+                    ),
+                ),
+        ),
+    );
     let tmp152 = x * tmp151;
-    let tmp153 = k3 * tmp141 + (k2 * tmp140 + k0 * tmp120 - k1 * tmp148);
+    let tmp153 = ::kernels::lanes::fma(
+        k3,
+        tmp141,
+        ::kernels::lanes::fma(
+            -k1,
+            tmp148,
+            ::kernels::lanes::fma(k0, tmp120, k2 * tmp140),
+        ),
+    );
     let tmp154 = y * tmp45;
     let tmp155 = 4.0 * tmp88;
     let tmp156 = 4.0 * tmp54;
     let tmp157 = 2.0
-        * (tmp97
-            * (tmp137 * (tmp156 + tmp5 * (4.0 * (tmp47 + tmp154)))
-                - 2.0 * (tmp48 * tmp66))
-            + (tmp99 * (tmp134 * (tmp156 + tmp5 * tmp51) - 2.0 * (tmp45 * tmp63))
-                + (tmp98
-                    * (tmp130 * (tmp5 * (4.0 * (tmp49 + tmp154)) + tmp156)
-                        - 2.0 * (tmp46 * tmp59))
-                    + (tmp10 * (M - tmp5 * (1.5 * (tmp6 * tmp60)))
-                        + tmp103
-                            * (tmp33 * (4.0 * (tmp50 + tmp154))
-                                + 2.0 * (tmp9 * tmp54)))))
-            - (tmp88 * (2.0 * (tmp9 * tmp88) - tmp33 * (4.0 * (tmp86 + tmp108)))
-                - tmp22
-                    * (tmp130 * (tmp155 - tmp5 * (4.0 * (tmp85 + tmp108)))
-                        + 2.0 * (tmp22 * tmp59))
-                - tmp84 * (tmp134 * (tmp155 - tmp5 * tmp109) + 2.0 * (tmp63 * tmp84))
-                - tmp82 * (tmp137 * (tmp155 - tmp5 * tmp87) + 2.0 * (tmp66 * tmp82))));
-    let tmp158 = k2 * (j0 * tmp114 + j1 * tmp140 - j3 * tmp157)
-        + k3 * (j0 * tmp116 + j2 * tmp157 - j1 * tmp141);
-    let tmp159 = k1
-        * (j0 * (k2 * tmp55 + (tmp70 * k0 + k1 * tmp40) - k3 * tmp111)
-            - (j2 * (k1 * tmp149 + 2.0 * (tmp55 * k0 - k3 * tmp140))
-                + (j3 * tmp153 + j1 * (tmp40 * k0 - (k2 * tmp149 - k3 * tmp148)))))
-        + k0 * (k3 * (2.0 * tmp115 + (j1 * tmp91 + (tmp117 + tmp119))) - tmp122)
-        - k3 * tmp158;
+        * (::kernels::lanes::fma(
+            tmp97,
+            ::kernels::lanes::fma(
+                -2.0,
+                tmp48 * tmp66,
+                tmp137 * ::kernels::lanes::fma(tmp5, 4.0 * (tmp47 + tmp154), tmp156),
+            ),
+            ::kernels::lanes::fma(
+                tmp99,
+                ::kernels::lanes::fma(
+                    -2.0,
+                    tmp45 * tmp63,
+                    tmp134 * ::kernels::lanes::fma(tmp5, tmp51, tmp156),
+                ),
+                ::kernels::lanes::fma(
+                    tmp98,
+                    ::kernels::lanes::fma(
+                        -2.0,
+                        tmp46 * tmp59,
+                        tmp130
+                            * ::kernels::lanes::fma(tmp5, 4.0 * (tmp49 + tmp154), tmp156),
+                    ),
+                    ::kernels::lanes::fma(
+                        tmp103,
+                        ::kernels::lanes::fma(
+                            2.0,
+                            tmp9 * tmp54,
+                            tmp33 * (4.0 * (tmp50 + tmp154)),
+                        ),
+                        tmp10 * ::kernels::lanes::fma(-tmp5, 1.5 * (tmp6 * tmp60), M),
+                    ),
+                ),
+            ),
+        )
+            - ::kernels::lanes::fma(
+                -tmp82,
+                ::kernels::lanes::fma(
+                    2.0,
+                    tmp66 * tmp82,
+                    tmp137 * ::kernels::lanes::fma(-tmp5, tmp87, tmp155),
+                ),
+                ::kernels::lanes::fma(
+                    -tmp84,
+                    ::kernels::lanes::fma(
+                        2.0,
+                        tmp63 * tmp84,
+                        tmp134 * ::kernels::lanes::fma(-tmp5, tmp109, tmp155),
+                    ),
+                    ::kernels::lanes::fma(
+                        -tmp22,
+                        ::kernels::lanes::fma(
+                            2.0,
+                            tmp22 * tmp59,
+                            tmp130
+                                * ::kernels::lanes::fma(
+                                    -tmp5,
+                                    4.0 * (tmp85 + tmp108),
+                                    tmp155,
+                                ),
+                        ),
+                        tmp88
+                            * ::kernels::lanes::fma(
+                                -tmp33,
+                                4.0 * (tmp86 + tmp108),
+                                2.0 * (tmp9 * tmp88),
+                            ),
+                    ),
+                ),
+            ));
+    let tmp158 = ::kernels::lanes::fma(
+        k3,
+        ::kernels::lanes::fma(
+            -j1,
+            tmp141,
+            ::kernels::lanes::fma(j2, tmp157, j0 * tmp116),
+        ),
+        k2
+            * ::kernels::lanes::fma(
+                -j3,
+                tmp157,
+                ::kernels::lanes::fma(j1, tmp140, j0 * tmp114),
+            ),
+    );
+    let tmp159 = ::kernels::lanes::fma(
+        -k3,
+        tmp158,
+        ::kernels::lanes::fma(
+            k0,
+            ::kernels::lanes::fma(
+                k3,
+                ::kernels::lanes::fma(
+                    2.0,
+                    tmp115,
+                    ::kernels::lanes::fma(j1, tmp91, tmp117 + tmp119),
+                ),
+                -tmp122,
+            ),
+            k1
+                * ::kernels::lanes::fma(
+                    j0,
+                    ::kernels::lanes::fma(
+                        -k3,
+                        tmp111,
+                        ::kernels::lanes::fma(
+                            k2,
+                            tmp55,
+                            ::kernels::lanes::fma(k1, tmp40, tmp70 * k0),
+                        ),
+                    ),
+                    -::kernels::lanes::fma(
+                        j2,
+                        ::kernels::lanes::fma(
+                            2.0,
+                            ::kernels::lanes::fma(-k3, tmp140, tmp55 * k0),
+                            k1 * tmp149,
+                        ),
+                        ::kernels::lanes::fma(
+                            j1,
+                            ::kernels::lanes::fma(
+                                tmp40,
+                                k0,
+                                -::kernels::lanes::fma(-k3, tmp148, k2 * tmp149),
+                            ),
+                            j3 * tmp153,
+                        ),
+                    ),
+                ),
+        ),
+    );
     let tmp160 = y * tmp159;
-    let tmp161 = k1
-        * (j0 * (k2 * tmp91 + (k3 * tmp104 + (tmp106 * k0 + k1 * tmp92)))
-            - (j3 * (k1 * tmp150 + 2.0 * (tmp104 * k0 - k2 * tmp141))
-                + (j2 * tmp153 + j1 * (tmp92 * k0 - (k3 * tmp150 - k2 * tmp148)))))
-        + k2 * tmp158
-        - k0 * (tmp124 - (tmp125 - k2 * (tmp115 + j1 * tmp111 - tmp119 + 2.0 * tmp117)));
+    let tmp161 = ::kernels::lanes::fma(
+        -k0,
+        tmp124
+            - ::kernels::lanes::fma(
+                -k2,
+                ::kernels::lanes::fma(
+                    2.0,
+                    tmp117,
+                    ::kernels::lanes::fma(j1, tmp111, tmp115) - tmp119,
+                ),
+                tmp125,
+            ),
+        ::kernels::lanes::fma(
+            k2,
+            tmp158,
+            k1
+                * ::kernels::lanes::fma(
+                    j0,
+                    ::kernels::lanes::fma(
+                        k2,
+                        tmp91,
+                        ::kernels::lanes::fma(
+                            k3,
+                            tmp104,
+                            ::kernels::lanes::fma(k1, tmp92, tmp106 * k0),
+                        ),
+                    ),
+                    -::kernels::lanes::fma(
+                        j3,
+                        ::kernels::lanes::fma(
+                            2.0,
+                            ::kernels::lanes::fma(-k2, tmp141, tmp104 * k0),
+                            k1 * tmp150,
+                        ),
+                        ::kernels::lanes::fma(
+                            j1,
+                            ::kernels::lanes::fma(
+                                tmp92,
+                                k0,
+                                -::kernels::lanes::fma(-k2, tmp148, k3 * tmp150),
+                            ),
+                            j2 * tmp153,
+                        ),
+                    ),
+                ),
+        ),
+    );
     let tmp162 = z * tmp161;
     let tmp163 = tmp152 + tmp160;
     [
-        tmp9 * tmp126 + 2.0 * (tmp33 * (tmp162 + tmp163)),
-        -(2.0 * (tmp130 * (tmp126 + tmp5 * (tmp160 + tmp162))) - tmp59 * tmp151),
-        -(2.0 * (tmp134 * (tmp126 + tmp5 * (tmp152 + tmp162))) - tmp63 * tmp159),
-        -(2.0 * (tmp137 * (tmp126 + tmp5 * tmp163)) - tmp66 * tmp161),
+        ::kernels::lanes::fma(2.0, tmp33 * (tmp162 + tmp163), tmp9 * tmp126),
+        -::kernels::lanes::fma(
+            -tmp59,
+            tmp151,
+            2.0 * (tmp130 * ::kernels::lanes::fma(tmp5, tmp160 + tmp162, tmp126)),
+        ),
+        -::kernels::lanes::fma(
+            -tmp63,
+            tmp159,
+            2.0 * (tmp134 * ::kernels::lanes::fma(tmp5, tmp152 + tmp162, tmp126)),
+        ),
+        -::kernels::lanes::fma(
+            -tmp66,
+            tmp161,
+            2.0 * (tmp137 * ::kernels::lanes::fma(tmp5, tmp163, tmp126)),
+        ),
     ]
 }
 /// Whether a ray at `x` counts as captured (the metric file's `capture` condition). Computes 1 independent component(s) in 7 operations (plus 0 in the prelude).
@@ -1036,7 +2147,7 @@ pub fn geodesic_deviation(
 pub fn is_captured(x: &[f64; 4], params: &SchwarzschildKsParams) -> bool {
     let SchwarzschildKsParams { M } = *params;
     let [t, x, y, z] = *x;
-    (z * z + (x * x + y * y)).sqrt() < M * 2.0
+    ::kernels::lanes::fma(z, z, ::kernels::lanes::fma(y, y, x * x)).sqrt() < M * 2.0
 }
 /// Index tuples `(a, b, c, d)` of the independent `R_abcd` returned by [`riemann`].
 pub const RIEMANN_INDICES: [[usize; 4]; 18] = [
