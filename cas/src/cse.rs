@@ -1157,11 +1157,7 @@ impl<'g> Lowerer<'g> {
     }
 
     fn emit(&mut self, inst: Inst) -> Reg {
-        let inst = match inst {
-            Inst::Add(a, b) if a > b => Inst::Add(b, a),
-            Inst::Mul(a, b) if a > b => Inst::Mul(b, a),
-            other => other,
-        };
+        let inst = inst.canonical();
         if let Some(&r) = self.dedup.get(&inst) {
             return r;
         }

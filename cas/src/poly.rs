@@ -561,33 +561,10 @@ pub fn simplify_quotient(arena: &mut Arena, id: NodeId) -> Option<NodeId> {
 /// (`−r² sin²θ + 2 M r sin²θ − a² sin²θ` becomes `−Δ sin²θ`), so that the result cancels
 /// against the factors of other expressions.
 fn to_factored_expr(arena: &mut Arena, p: &Poly) -> NodeId {
-    let Some((first_m, first_c)) = p.terms.iter().next() else {
+    if p.is_zero() {
         return arena.int(0);
-    };
-    // The common monomial: the smallest exponent of each variable over all terms.
-    let mut common: Monomial = first_m.clone();
-    for m in p.terms.keys() {
-        common = common
-            .iter()
-            .filter_map(|&(v, e)| {
-                let f = exp_of(m, v);
-                (f > 0).then_some((v, e.min(f)))
-            })
-            .collect();
     }
-    let lead = first_c.clone();
-    let inv = lead.pow(-1);
-    let mut rest = Poly::zero();
-    for (m, c) in &p.terms {
-        let reduced: Monomial = m
-            .iter()
-            .filter_map(|&(v, e)| {
-                let e = e - exp_of(&common, v);
-                (e > 0).then_some((v, e))
-            })
-            .collect();
-        rest.add_term(reduced, c * &inv);
-    }
+    let (lead, common, rest) = split_content(p);
     let mut factors: Vec<(NodeId, Q)> = common
         .iter()
         .map(|&(v, e)| var_factor(arena, v, i64::from(e)))

@@ -45,6 +45,16 @@ pub enum Inst {
 }
 
 impl Inst {
+    /// The instruction with the operands of a commutative operation in register order, so
+    /// that `a + b` and `b + a` hash-cons to one register.
+    pub fn canonical(self) -> Inst {
+        match self {
+            Inst::Add(a, b) if a > b => Inst::Add(b, a),
+            Inst::Mul(a, b) if a > b => Inst::Mul(b, a),
+            other => other,
+        }
+    }
+
     /// Operands.
     pub fn operands(&self) -> Vec<Reg> {
         match self {
