@@ -319,21 +319,18 @@ fn convert_node(
             let mut acc = RatFn::constant(c.clone());
             for (b, e) in fs.iter() {
                 // With atoms, `b^(n + ½)` is `b^n · √b`, the root a variable of its own.
-                let (e, root) = if atoms
+                let e = if atoms
                     && e.to_i64_pair().is_some_and(|(_, d)| d == 2)
                     && b.0 < ATOM_BASE - SQRT_BASE
                 {
-                    let half = Q::new(1, 2);
-                    let n = e - &half;
                     acc = acc.mul(&RatFn {
                         num: Poly::var(SQRT_BASE + b.0),
                         den: Poly::constant(Q::one()),
                     });
-                    (n, true)
+                    e - &Q::new(1, 2)
                 } else {
-                    (e.clone(), false)
+                    e.clone()
                 };
-                let _ = root;
                 let n = e.to_i32()?;
                 if n.unsigned_abs() > 16 {
                     return None;

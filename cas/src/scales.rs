@@ -387,7 +387,7 @@ impl<'p> Fold<'p> {
                         let both = held[x.index()].is_some() && held[y.index()].is_some();
                         if both && rx.abs() == ry.abs() && !unit(&rx) {
                             let (hx, hy) = (h(x, &held, &mut b), h(y, &held, &mut b));
-                            let same = (rx == ry) as u8 == 1;
+                            let same = rx == ry;
                             let base = if same {
                                 b.add(hx, hy)
                             } else {
