@@ -269,7 +269,7 @@ fn function_body(
         .into_iter()
         .find(|p| !used_names.iter().any(|n| n.starts_with(p)))
         .unwrap_or("tmp_");
-    let mut names: Vec<Option<Ident>> = vec![None; prog.insts.len()];
+    let names: Vec<Option<Ident>> = vec![None; prog.insts.len()];
     let mut lets = Vec::new();
     let mut next = 0usize;
     let fuse = if raw {
@@ -279,7 +279,7 @@ fn function_body(
     };
     let mut body = Body {
         prog,
-        names: names.clone(),
+        names,
         inputs: input_names.to_vec(),
         inline_all: raw,
         fuse,
@@ -295,8 +295,7 @@ fn function_body(
             let n = format_ident!("{}{}", prefix, next);
             next += 1;
             lets.push(quote!(let #n = #e;));
-            names[i] = Some(n);
-            body.names = names.clone();
+            body.names[i] = Some(n);
         }
     }
     let value = |i: usize| -> TokenStream {
