@@ -168,6 +168,16 @@ impl Poly {
     }
 }
 
+/// `m / d` for a monomial `d` that divides `m`.
+fn mono_quotient(m: &Monomial, d: &Monomial) -> Monomial {
+    m.iter()
+        .filter_map(|&(v, e)| {
+            let e = e - exp_of(d, v);
+            (e > 0).then_some((v, e))
+        })
+        .collect()
+}
+
 fn exp_of(m: &Monomial, v: u32) -> u32 {
     m.iter().find(|p| p.0 == v).map_or(0, |p| p.1)
 }
@@ -481,13 +491,7 @@ impl Poly {
                 p.terms.remove(&pm);
                 continue;
             }
-            let q: Monomial = pm
-                .iter()
-                .filter_map(|&(v, e)| {
-                    let e = e - exp_of(&dm, v);
-                    (e > 0).then_some((v, e))
-                })
-                .collect();
+            let q = mono_quotient(&pm, &dm);
             let t = Poly {
                 terms: [(q, &pc * &inv)].into_iter().collect(),
             };
@@ -932,14 +936,7 @@ fn split_content(p: &Poly) -> (Q, Monomial, Poly) {
     let inv = lead.pow(-1);
     let mut rest = Poly::zero();
     for (m, c) in &p.terms {
-        let reduced: Monomial = m
-            .iter()
-            .filter_map(|&(v, e)| {
-                let e = e - exp_of(&common, v);
-                (e > 0).then_some((v, e))
-            })
-            .collect();
-        rest.add_term(reduced, c * &inv);
+        rest.add_term(mono_quotient(m, &common), c * &inv);
     }
     (lead, common, rest)
 }
