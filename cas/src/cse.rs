@@ -331,8 +331,7 @@ pub fn compile(
     let shared = lower(ir.shared_denominators(&outs));
     let cost = |p: &Program| {
         let (body, pre) = p.counts();
-        let (ops, div) = (body.total() + pre.total(), body.div + pre.div);
-        (ops + 3 * div, div)
+        (p.weighted_cost(), body.div + pre.div)
     };
     // Numeric factors are placed in the winner only (the placement is the slowest step).
     let mut best = if cost(&shared) < cost(&plain) {

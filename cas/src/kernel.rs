@@ -457,10 +457,7 @@ fn with_implicit_reductions(arena: &mut Arena, metric: &Metric, mut ks: Kernels)
         let inputs = ks.inputs(metric, f);
         let cost = |roots: &[NodeId]| {
             crate::cse::compile(arena, roots, &inputs, &crate::cse::CseOptions::default())
-                .map(|p| {
-                    let (b, pre) = p.counts();
-                    (b.total() + pre.total() + 3 * (b.div + pre.div)) as i64
-                })
+                .map(|p| p.weighted_cost() as i64)
                 .unwrap_or(i64::MAX / 4)
         };
         gain += cost(&f.roots) - cost(r);
@@ -489,8 +486,7 @@ fn simplified_roots(arena: &mut Arena, roots: Vec<NodeId>, inputs: &[SymId]) -> 
         crate::cse::compile(arena, roots, inputs, &crate::cse::CseOptions::default())
             .map(|p| {
                 let (b, pre) = p.counts();
-                let ops = b.total() + pre.total();
-                (ops + 3 * (b.div + pre.div), ops)
+                (p.weighted_cost(), b.total() + pre.total())
             })
             .unwrap_or((u64::MAX, u64::MAX))
     };

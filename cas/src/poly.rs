@@ -533,25 +533,9 @@ pub fn simplify_quotient(arena: &mut Arena, id: NodeId) -> Option<NodeId> {
     let mut memo = BTreeMap::new();
     let f = convert(arena, id, &mut memo, true, TERM_LIMIT)?;
     let (mut num, mut den) = (f.num, f.den);
-    // Pair sin u with cos u atoms.
-    let atoms: Vec<(NodeId, crate::expr::Func, NodeId)> = (0..arena.len())
-        .filter_map(|i| match arena.node(arena.node_id(i)) {
-            Node::Call(func, x) => Some((arena.node_id(i), *func, *x)),
-            _ => None,
-        })
-        .collect();
-    for &(c_id, func, x) in &atoms {
-        if func != crate::expr::Func::Cos {
-            continue;
-        }
-        if let Some(&(s_id, _, _)) = atoms
-            .iter()
-            .find(|a| a.1 == crate::expr::Func::Sin && a.2 == x)
-        {
-            let (c, s) = (ATOM_BASE + c_id.0, ATOM_BASE + s_id.0);
-            num = num.reduce_pythagoras(c, s);
-            den = den.reduce_pythagoras(c, s);
-        }
+    for (c, s) in trig_pairs(arena) {
+        num = num.reduce_pythagoras(c, s);
+        den = den.reduce_pythagoras(c, s);
     }
     let q = num.exact_div(&den)?;
     Some(to_factored_expr(arena, &q))
@@ -588,21 +572,7 @@ fn definition_matching(arena: &Arena, p: &Poly) -> Option<(SymId, Q)> {
         return None;
     }
     let (pm, pc) = p.terms.iter().next()?;
-    for (i, s) in arena.symbols().iter().enumerate() {
-        let SymKind::Def {
-            value,
-            relation: None,
-        } = s.kind
-        else {
-            continue;
-        };
-        let Some(f) = to_ratfn(arena, value) else {
-            continue;
-        };
-        if f.den.len() != 1 || !f.den.terms.keys().next().is_some_and(|m| m.is_empty()) {
-            continue;
-        }
-        let d = f.num.scale(&f.den.terms.values().next()?.pow(-1));
+    for (sym, d) in definition_polys(arena, false, TERM_LIMIT) {
         if d.len() != p.len() {
             continue;
         }
@@ -611,7 +581,7 @@ fn definition_matching(arena: &Arena, p: &Poly) -> Option<(SymId, Q)> {
         };
         let k = pc * &dc.pow(-1);
         if d.scale(&k) == *p {
-            return Some((SymId(i as u32), k));
+            return Some((sym, k));
         }
     }
     None
@@ -658,7 +628,7 @@ impl RationalSimplifier {
             eliminate_cos,
             pool: Vec::new(),
         };
-        let defs = definition_polys(arena);
+        let defs = definition_polys(arena, true, SIMPLIFY_LIMIT);
         for (sym, p) in &defs {
             let p = s.reduce(p);
             s.add_candidate(Some(*sym), p);
@@ -892,8 +862,9 @@ fn trig_pairs(arena: &Arena) -> Vec<(u32, u32)> {
     pairs
 }
 
-/// The polynomial expansion of every definition without a relation that is a polynomial.
-fn definition_polys(arena: &Arena) -> Vec<(SymId, Poly)> {
+/// The polynomial expansion of every definition without a relation that is a polynomial (in
+/// its symbols, and in function-call and root atoms with `atoms`), up to `limit` terms.
+fn definition_polys(arena: &Arena, atoms: bool, limit: usize) -> Vec<(SymId, Poly)> {
     let mut v = Vec::new();
     for (i, s) in arena.symbols().iter().enumerate() {
         let SymKind::Def {
@@ -904,14 +875,15 @@ fn definition_polys(arena: &Arena) -> Vec<(SymId, Poly)> {
             continue;
         };
         let mut memo = BTreeMap::new();
-        let Some(f) = convert(arena, value, &mut memo, true, SIMPLIFY_LIMIT) else {
+        let Some(f) = convert(arena, value, &mut memo, atoms, limit) else {
             continue;
         };
-        if f.den.len() != 1 || !f.den.terms.keys().next().is_some_and(|m| m.is_empty()) {
-            continue;
+        if f.den.is_constant() {
+            v.push((
+                SymId(i as u32),
+                f.num.scale(&f.den.constant_value().pow(-1)),
+            ));
         }
-        let k = f.den.terms.values().next().expect("one term").pow(-1);
-        v.push((SymId(i as u32), f.num.scale(&k)));
     }
     v
 }

@@ -185,6 +185,14 @@ impl Program {
         dep
     }
 
+    /// All operations, prelude included, with a division weighing four (a division takes
+    /// several times the latency and throughput of a multiplication): what the optimiser
+    /// minimises when it chooses between equal programs.
+    pub fn weighted_cost(&self) -> u64 {
+        let (b, pre) = self.counts();
+        b.total() + pre.total() + 3 * (b.div + pre.div)
+    }
+
     /// Operation counts outside and inside the prelude.
     pub fn counts(&self) -> (OpCounts, OpCounts) {
         let mut body = OpCounts::default();

@@ -548,11 +548,7 @@ impl Program {
         let mut fold = Fold::new(self);
         fold.descend();
         let folded = fold.emit();
-        let cost = |p: &Program| {
-            let (b, pre) = p.counts();
-            b.total() + pre.total() + 3 * (b.div + pre.div)
-        };
-        if cost(&folded) < cost(self) {
+        if folded.weighted_cost() < self.weighted_cost() {
             *self = folded;
         }
     }
