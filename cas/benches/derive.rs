@@ -1,6 +1,6 @@
 //! Time to derive the Christoffel symbols and the Riemann tensor from a metric file
 //! (parse, lower, Γ, R), release build.
-use cas::curvature::Curvature;
+use cas::derive::Derivation;
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn source(name: &str) -> String {
@@ -17,9 +17,9 @@ fn derive(c: &mut Criterion) {
         let src = source(name);
         group.bench_function(name, |b| {
             b.iter(|| {
-                let mut l = cas::metric::load(&src).expect("metric");
-                let curv = Curvature::derive(&mut l.arena, &l.metric);
-                (curv.riemann_low.len(), l.arena.len())
+                let mut l = cas::load(&src).expect("metric");
+                let d = Derivation::new(&mut l.arena, &l.metric).expect("derivation");
+                (d.riemann().len(), l.arena.len())
             })
         });
     }

@@ -4,21 +4,22 @@
 
 use cas::derive::{Derivation, CHRISTOFFEL, FIRST_KIND, RIEMANN};
 use cas::symmetry::{detect, Basis, DetectOptions};
-use cas::tensor::{expand, Chart, Components, Context, Formula, HeadKind, HeadSymmetry};
+use cas::tensor::{expand, Bindings, Components, Context, Formula, HeadKind, HeadSymmetry};
 use cas::Arena;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 
-fn kerr() -> cas::metric::Lowered {
+fn kerr() -> cas::Lowered {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../kernels/metrics/kerr.metric"
     );
-    cas::metric::load(&std::fs::read_to_string(path).unwrap()).unwrap()
+    cas::load(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
-fn full_riemann(arena: &mut Arena, metric: &cas::curvature::Metric) -> Components {
+fn full_riemann(arena: &mut Arena, metric: &cas::Metric) -> Components {
     let mut ctx = Context::spacetime(4);
-    let mut chart = Chart::from_metric(arena, &mut ctx, metric).unwrap();
+    let g_inv = cas::derive::inverse::inverse_metric(arena, metric).matrix;
+    let mut chart = Bindings::from_metric(arena, &mut ctx, metric, &g_inv).unwrap();
     for f in [CHRISTOFFEL, FIRST_KIND] {
         let f = Formula::parse(f, &ctx).unwrap();
         let h = ctx
@@ -37,7 +38,7 @@ fn full_riemann(arena: &mut Arena, metric: &cas::curvature::Metric) -> Component
 }
 
 fn bench(c: &mut Criterion) {
-    let cas::metric::Lowered { mut arena, metric } = kerr();
+    let cas::Lowered { mut arena, metric } = kerr();
     let r = full_riemann(&mut arena, &metric);
     let opts = DetectOptions::default();
     let s = detect(&arena, &r, &opts);

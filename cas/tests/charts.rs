@@ -1,8 +1,8 @@
 //! `chart` and `escape` statements: the chart a metric file is in (stated, or read off its
 //! coordinate names), every escape condition in order, and located errors for misuse.
 
-use cas::curvature::{Chart, Cmp};
-use cas::metric::{load, render_errors};
+use cas::lower::{load, render_errors};
+use cas::model::{Chart, Cmp};
 
 fn chart_of(src: &str) -> Chart {
     load(src).unwrap_or_else(|e| panic!("{e:?}")).metric.chart

@@ -37,7 +37,7 @@ fn mutate(src: &str, ops: &[(u8, usize, usize)]) -> String {
 }
 
 fn check(src: &str) {
-    match cas::metric::load(src) {
+    match cas::load(src) {
         Ok(_) => {}
         Err(errs) => {
             assert!(!errs.is_empty());

@@ -1,6 +1,7 @@
 //! Kerr-Schild Kerr built through the library API: curvature against analytic truth.
-use cas::curvature::{Curvature, InverseMethod, KerrSchild, Metric};
-use cas::eval::{eval_all, Env};
+use cas::derive::{Derivation, InverseMethod};
+use cas::expr::eval::{eval_all, Env};
+use cas::model::{KerrSchild, Metric};
 use cas::{Arena, NodeId, SymKind, Q};
 
 fn kerr(a: &mut Arena) -> Metric {
@@ -99,7 +100,7 @@ fn kerr(a: &mut Arena) -> Metric {
         kerr_schild: Some(KerrSchild { flat, scale, l }),
         capture: None,
         escape: vec![],
-        chart: cas::curvature::Chart::Cartesian,
+        chart: cas::model::Chart::Cartesian,
     }
 }
 
@@ -108,18 +109,17 @@ fn kerr_is_vacuum_and_matches_kretschmann() {
     let mut a = Arena::new();
     let metric = kerr(&mut a);
     let t0 = std::time::Instant::now();
-    let c = Curvature::derive(&mut a, &metric);
+    let mut c = Derivation::new(&mut a, &metric).unwrap();
     eprintln!("derive: {:?}, {} nodes", t0.elapsed(), a.len());
-    assert_eq!(c.inverse_method, InverseMethod::KerrSchildNull);
-    let ric = c.ricci(&mut a);
-    let k = c.kretschmann(&mut a);
+    assert_eq!(c.inverse_method(), InverseMethod::KerrSchildNull);
+    let ric = c.ricci(&mut a).unwrap().components(&mut a).data;
+    let k = c.kretschmann(&mut a).unwrap();
     eprintln!("ricci+K: {:?}, {} nodes", t0.elapsed(), a.len());
     let roots: Vec<NodeId> = ric
         .iter()
-        .flatten()
         .copied()
         .chain([k])
-        .chain(c.riemann_low.iter().map(|p| p.1))
+        .chain(c.riemann().values.iter().copied())
         .collect();
     for &(m, spin, x, y, z) in &[
         (1.0, 0.9, 3.0, 4.0, 5.0),

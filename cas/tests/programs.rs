@@ -1,7 +1,7 @@
 //! Compiled programs (CSE'd and raw) compute what the expressions say: every kernel of every
 //! shipped metric against the arena's own evaluator at seeded points.
-use cas::cse::{compile, CseOptions};
-use cas::eval::{Env, Evaluator};
+use cas::expr::eval::{Env, Evaluator};
+use cas::optimize::cse::{compile, CseOptions};
 
 fn seeded(seed: u64, n: usize) -> Vec<f64> {
     let mut s = seed.wrapping_mul(0x9E3779B97F4A7C15).wrapping_add(1);
@@ -24,8 +24,8 @@ fn programs_match_expressions() {
         .collect();
     names.sort();
     for path in names {
-        let mut l = cas::metric::load_file(&path).unwrap();
-        let ks = cas::kernel::kernels(&mut l.arena, &l.metric);
+        let mut l = cas::load_file(&path).unwrap();
+        let ks = cas::derive::kernels::kernels(&mut l.arena, &l.metric).unwrap();
         let spherical = l.arena.symbol(l.metric.coords[1]).name == "r";
         for f in &ks.functions {
             let inputs = ks.inputs(&l.metric, f);
@@ -84,7 +84,7 @@ fn programs_match_expressions() {
 /// a varying input: `x + a * a` varies with `x`, `a * a` and the constant do not.
 #[test]
 fn lane_values_are_those_computed_from_varying_inputs() {
-    use cas::program::{Inst, Program, Reg};
+    use cas::optimize::program::{Inst, Program, Reg};
     let p = Program {
         insts: vec![
             Inst::Input(0),

@@ -1,7 +1,7 @@
 //! Property tests: canonical construction preserves value, and derivatives match finite
 //! differences, on random expressions.
 
-use cas::eval::{Env, Evaluator};
+use cas::expr::eval::{Env, Evaluator};
 use cas::{Arena, Func, NodeId, SymKind, Q};
 use proptest::prelude::*;
 

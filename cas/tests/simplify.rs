@@ -1,10 +1,10 @@
 //! Rational simplification and the placement of numeric factors: they keep values exactly
 //! and shorten what they are meant to shorten.
-use cas::cse::{compile, CseOptions};
+use cas::expr::poly::RationalSimplifier;
+use cas::expr::rational::Q;
 use cas::expr::{Arena, Func, SymKind};
-use cas::poly::RationalSimplifier;
-use cas::program::{Inst, Program, Reg};
-use cas::rational::Q;
+use cas::optimize::cse::{compile, CseOptions};
+use cas::optimize::program::{Inst, Program, Reg};
 
 #[test]
 fn common_factors_cancel_with_the_pythagorean_identity() {
@@ -105,8 +105,8 @@ fn numeric_factors_move_to_where_they_are_free() {
 fn folding_never_lengthens_a_shipped_kernel() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../kernels/metrics");
     for name in ["kerr.metric", "kerr_bl.metric", "reissner_nordstrom.metric"] {
-        let mut l = cas::metric::load_file(&std::path::Path::new(dir).join(name)).unwrap();
-        let ks = cas::kernel::kernels(&mut l.arena, &l.metric);
+        let mut l = cas::load_file(&std::path::Path::new(dir).join(name)).unwrap();
+        let ks = cas::derive::kernels::kernels(&mut l.arena, &l.metric).unwrap();
         for f in &ks.functions {
             let inputs = ks.inputs(&l.metric, f);
             let p = compile(&l.arena, &f.roots, &inputs, &CseOptions::default()).unwrap();
@@ -126,12 +126,13 @@ fn folding_never_lengthens_a_shipped_kernel() {
 /// curvature module derives them.
 #[test]
 fn reduced_kernels_equal_the_unreduced_expressions() {
-    use cas::eval::{Env, Evaluator};
-    use cas::kernel::Fill;
+    use cas::derive::kernels::Fill;
+    use cas::expr::eval::{Env, Evaluator};
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../kernels/metrics");
     for name in ["kerr.metric", "kerr_bl.metric"] {
-        let mut l = cas::metric::load_file(&std::path::Path::new(dir).join(name)).unwrap();
-        let ks = cas::kernel::kernels(&mut l.arena, &l.metric);
+        let mut l = cas::load_file(&std::path::Path::new(dir).join(name)).unwrap();
+        let ks = cas::derive::kernels::kernels(&mut l.arena, &l.metric).unwrap();
+        let derived_gamma = ks.derivation.christoffel().components(&mut l.arena).data;
         let bl = name == "kerr_bl.metric";
         for (k, point) in [
             [0.0, 3.1, -2.2, 1.7],
@@ -170,14 +171,7 @@ fn reduced_kernels_equal_the_unreduced_expressions() {
             let metric = value(&mut ev, "metric");
             let gamma = value(&mut ev, "christoffel");
             let want_g: Vec<f64> = l.metric.g.iter().flatten().map(|&e| ev.eval(e)).collect();
-            let want_gamma: Vec<f64> = ks
-                .curvature
-                .gamma
-                .iter()
-                .flatten()
-                .flatten()
-                .map(|&e| ev.eval(e))
-                .collect();
+            let want_gamma: Vec<f64> = derived_gamma.iter().map(|&e| ev.eval(e)).collect();
             for (got, want, what) in [
                 (&metric, &want_g, "metric"),
                 (&gamma, &want_gamma, "christoffel"),

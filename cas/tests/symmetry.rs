@@ -1,19 +1,19 @@
 //! Symmetry detection and independent-component bases: the counts a physicist expects, the
-//! Riemann convention of `curvature.rs`, random tensors, and the tensor-formula derivations.
+//! storage layout of `derive::layout`, random tensors, and the tensor-formula derivations.
 
-use cas::curvature::{riemann_independent, riemann_lookup, Curvature};
+use cas::derive::layout::{riemann_independent, riemann_lookup};
 use cas::derive::Derivation;
-use cas::eval::{eval_all, Env};
+use cas::expr::eval::{eval_all, Env};
 use cas::symmetry::{
     analyse, detect, detect_symbolic, symbolic_basis, Basis, DetectOptions, Evidence, Symmetry,
 };
-use cas::tensor::{expand, Chart, Components, Context, Formula, HeadSymmetry, TensorExpr};
+use cas::tensor::{expand, Bindings, Components, Context, Formula, HeadSymmetry, TensorExpr};
 use cas::{Arena, NodeId, SymId, SymKind};
 
-fn load(name: &str) -> cas::metric::Lowered {
+fn load(name: &str) -> cas::Lowered {
     let path = format!("{}/../kernels/metrics/{name}", env!("CARGO_MANIFEST_DIR"));
     let src = std::fs::read_to_string(path).unwrap();
-    cas::metric::load(&src).unwrap()
+    cas::load(&src).unwrap()
 }
 
 /// A metric with no symmetry and a non-vanishing Ricci tensor.
@@ -32,8 +32,8 @@ g[y,z] = t x y/23
 g[z,z] = 4 + x^2/7 + t^3/29
 ";
 
-fn generic() -> cas::metric::Lowered {
-    cas::metric::load(GENERIC).unwrap()
+fn generic() -> cas::Lowered {
+    cas::load(GENERIC).unwrap()
 }
 
 fn count(arena: &Arena, c: &Components, opts: &DetectOptions) -> (Symmetry, usize) {
@@ -43,12 +43,10 @@ fn count(arena: &Arena, c: &Components, opts: &DetectOptions) -> (Symmetry, usiz
 }
 
 /// Full components of Γ^a_bc and R_abcd straight from the formulas (no symmetry used).
-fn full(
-    arena: &mut Arena,
-    metric: &cas::curvature::Metric,
-) -> (Context, Chart, Components, Components) {
+fn full(arena: &mut Arena, metric: &cas::Metric) -> (Context, Bindings, Components, Components) {
     let mut ctx = Context::spacetime(4);
-    let mut chart = Chart::from_metric(arena, &mut ctx, metric).unwrap();
+    let g_inv = cas::derive::inverse::inverse_metric(arena, metric).matrix;
+    let mut chart = Bindings::from_metric(arena, &mut ctx, metric, &g_inv).unwrap();
     for f in [cas::derive::CHRISTOFFEL, cas::derive::FIRST_KIND] {
         let f = Formula::parse(f, &ctx).unwrap();
         let h = ctx
@@ -70,7 +68,7 @@ fn full(
 
 #[test]
 fn kerr_schild_christoffel_40_riemann_20_or_21() {
-    let cas::metric::Lowered { mut arena, metric } = load("kerr.metric");
+    let cas::Lowered { mut arena, metric } = load("kerr.metric");
     let (_, _, gamma, r) = full(&mut arena, &metric);
     let (s, n) = count(&arena, &gamma, &DetectOptions::default());
     assert_eq!(n, 40);
@@ -100,7 +98,7 @@ fn kerr_schild_christoffel_40_riemann_20_or_21() {
         },
     );
     assert_eq!(n, 21);
-    // The convention of curvature.rs: same stored keys, same order, same rebuild terms.
+    // The layout of `derive::layout`: same stored keys, same order, same rebuild terms.
     let b = Basis::new(&r.shape, &s);
     let keys: Vec<[usize; 4]> = b
         .independent
@@ -123,7 +121,7 @@ fn kerr_schild_christoffel_40_riemann_20_or_21() {
 
 #[test]
 fn generic_metric_gives_the_textbook_counts() {
-    let cas::metric::Lowered { mut arena, metric } = generic();
+    let cas::Lowered { mut arena, metric } = generic();
     let mut d = Derivation::new(&mut arena, &metric).unwrap();
     assert_eq!(d.christoffel().len(), 40);
     assert_eq!(d.riemann().len(), 20);
@@ -284,7 +282,7 @@ fn antisymmetric_field_strength_has_six_components() {
         .collect();
     let mut ctx = Context::spacetime(4);
     let a_head = ctx.declare("A_a", HeadSymmetry::none()).unwrap();
-    let mut chart = Chart::new(coords.clone());
+    let mut chart = Bindings::new(coords.clone());
     // A_a with opaque component functions of all coordinates.
     let comps: Vec<NodeId> = (0..4)
         .map(|i| {
@@ -363,7 +361,7 @@ fn symbolic_detection_on_index_expressions() {
     assert_eq!(s.antisymmetric, vec![vec![2, 3]]);
 }
 
-fn point(metric: &cas::curvature::Metric, coords: [f64; 4], params: &[f64]) -> Env {
+fn point(metric: &cas::Metric, coords: [f64; 4], params: &[f64]) -> Env {
     let mut env = Env::new();
     for (s, v) in metric.coords.iter().zip(coords) {
         env.set(*s, v);
@@ -379,87 +377,9 @@ fn close(a: f64, b: f64, scale: f64) -> bool {
 }
 
 #[test]
-fn derivations_agree_with_curvature_rs() {
-    for (file, pts) in [
-        ("kerr.metric", [[0.0, 3.0, 4.0, 5.0], [0.4, 1.2, -0.3, 0.4]]),
-        (
-            "kerr_bl.metric",
-            [[0.0, 6.0, 1.1, 0.3], [1.0, 3.5, 0.4, 2.0]],
-        ),
-    ] {
-        let cas::metric::Lowered { mut arena, metric } = load(file);
-        let t0 = std::time::Instant::now();
-        let mut d = Derivation::new(&mut arena, &metric).unwrap();
-        let took = t0.elapsed();
-        assert!(took.as_millis() < 500, "{file}: {took:?}");
-        let c = Curvature::derive(&mut arena, &metric);
-        let gamma = d.christoffel().components(&mut arena);
-        let riem = d.riemann().components(&mut arena);
-        let rup = d.riemann_up(&mut arena).unwrap().components(&mut arena);
-        let ric = d.ricci(&mut arena).unwrap().components(&mut arena);
-        let rs = d.ricci_scalar(&mut arena).unwrap();
-        let k = d.kretschmann(&mut arena).unwrap();
-        // Same stored Riemann components, in the same order, as curvature.rs (Kerr-Schild Kerr
-        // has no vanishing one). Values are compared below: the formulas build Γ and R from
-        // Γ_abc with its numerically vanishing components set to zero, so their nodes are
-        // simpler than the loops'.
-        if file == "kerr.metric" {
-            let keys: Vec<[usize; 4]> = d
-                .riemann()
-                .basis
-                .independent
-                .iter()
-                .map(|v| [v[0], v[1], v[2], v[3]])
-                .collect();
-            assert_eq!(keys, riemann_independent(4, true));
-        }
-        let c_low = c.riemann_low_full(&mut arena);
-        let c_up = c.riemann_up(&mut arena);
-        let c_ric = c.ricci(&mut arena);
-        let c_rs = c.ricci_scalar(&mut arena);
-        let c_k = c.kretschmann(&mut arena);
-        let mut mine: Vec<NodeId> = gamma.data.clone();
-        mine.extend(&riem.data);
-        mine.extend(&rup.data);
-        mine.extend(&ric.data);
-        mine.extend([rs, k]);
-        let mut theirs: Vec<NodeId> = c.gamma.iter().flatten().flatten().copied().collect();
-        theirs.extend(c_low.iter().flatten().flatten().flatten());
-        theirs.extend(c_up.iter().flatten().flatten().flatten());
-        theirs.extend(c_ric.iter().flatten());
-        theirs.extend([c_rs, c_k]);
-        for p in pts {
-            let env = point(&metric, p, &[1.0, 0.9]);
-            let a = eval_all(&arena, &env, &mine);
-            let b = eval_all(&arena, &env, &theirs);
-            let scale = |r: std::ops::Range<usize>| b[r].iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            let ranges = [
-                (0..64, "gamma"),
-                (64..320, "riemann"),
-                (320..576, "riemann_up"),
-                (576..592, "ricci"),
-                (592..593, "R"),
-                (593..594, "K"),
-            ];
-            for (r, what) in ranges {
-                let s = scale(r.clone()).max(scale(64..320));
-                for i in r {
-                    assert!(
-                        close(a[i], b[i], s),
-                        "{file} {what} {i}: {} vs {}",
-                        a[i],
-                        b[i]
-                    );
-                }
-            }
-        }
-    }
-}
-
-#[test]
 fn riemann_up_matches_the_design_formula_through_gamma_derivatives() {
     // R^a_bcd = d_c Gamma^a_db - d_d Gamma^a_cb + Gamma^a_ce Gamma^e_db - Gamma^a_de Gamma^e_cb.
-    let cas::metric::Lowered { mut arena, metric } = load("kerr_bl.metric");
+    let cas::Lowered { mut arena, metric } = load("kerr_bl.metric");
     let mut d = Derivation::new(&mut arena, &metric).unwrap();
     let rup = d.riemann_up(&mut arena).unwrap().components(&mut arena);
     let f = TensorExpr::parse(
@@ -469,7 +389,7 @@ fn riemann_up_matches_the_design_formula_through_gamma_derivatives() {
     .unwrap();
     let order = d.riemann_up(&mut arena).unwrap().formula.indices.clone();
     let f = f.with_free_order(&order).unwrap();
-    let design = expand(&mut arena, &d.ctx, &d.chart, &f).unwrap();
+    let design = expand(&mut arena, &d.ctx, &d.bindings, &f).unwrap();
     let env = point(&metric, [0.0, 5.0, 0.8, 0.2], &[1.0, 0.7]);
     let a = eval_all(&arena, &env, &rup.data);
     let b = eval_all(&arena, &env, &design.data);
@@ -487,11 +407,11 @@ fn riemann_up_matches_the_design_formula_through_gamma_derivatives() {
 
 #[test]
 fn vacuum_and_flat_space_vanish() {
-    let cas::metric::Lowered { mut arena, metric } = load("kerr.metric");
+    let cas::Lowered { mut arena, metric } = load("kerr.metric");
     let mut d = Derivation::new(&mut arena, &metric).unwrap();
     // Kerr is a vacuum solution: the Ricci tensor is recognised as zero.
     assert!(d.ricci(&mut arena).unwrap().is_empty());
-    let cas::metric::Lowered { mut arena, metric } = load("minkowski.metric");
+    let cas::Lowered { mut arena, metric } = load("minkowski.metric");
     let d = Derivation::new(&mut arena, &metric).unwrap();
     assert!(d.christoffel().is_empty());
     assert!(d.riemann().is_empty());
@@ -500,9 +420,8 @@ fn vacuum_and_flat_space_vanish() {
 
 #[test]
 fn eval_quantities_come_with_every_component() {
-    let cas::metric::Lowered { mut arena, metric } = load("schwarzschild.metric");
+    let cas::Lowered { mut arena, metric } = load("schwarzschild.metric");
     let mut d = Derivation::new(&mut arena, &metric).unwrap();
-    let c = Curvature::derive(&mut arena, &metric);
     let env = point(&metric, [0.0, 7.0, 1.0, 0.5], &[1.0]);
     let gamma = d.quantity(&mut arena, "christoffel").unwrap().unwrap();
     let rup = d.quantity(&mut arena, "riemann").unwrap().unwrap();
@@ -512,11 +431,21 @@ fn eval_quantities_come_with_every_component() {
         (vec![4; 3], vec![4; 4], vec![])
     );
     assert!(d.quantity(&mut arena, "torsion").unwrap().is_none());
-    let theirs: Vec<NodeId> = c.gamma.iter().flatten().flatten().copied().collect();
+    // Schwarzschild at r = 7, θ = 1, M = 1: Γ^t_tr = Γ^t_rt = M / (r (r − 2M)),
+    // Γ^r_θθ = −(r − 2M), Γ^θ_rθ = 1/r, Γ^φ_θφ = cot θ; every other listed one zero.
     let a = eval_all(&arena, &env, &gamma.data);
-    let b = eval_all(&arena, &env, &theirs);
-    for (x, y) in a.iter().zip(&b) {
-        assert!(close(*x, *y, 1.0), "{x} vs {y}");
+    let at = |i: usize, j: usize, k: usize| a[(i * 4 + j) * 4 + k];
+    let r = 7.0f64;
+    for (got, want) in [
+        (at(0, 0, 1), 1.0 / (r * (r - 2.0))),
+        (at(0, 1, 0), 1.0 / (r * (r - 2.0))),
+        (at(1, 2, 2), -(r - 2.0)),
+        (at(2, 1, 2), 1.0 / r),
+        (at(3, 2, 3), 1.0f64.cos() / 1.0f64.sin()),
+        (at(0, 0, 0), 0.0),
+        (at(1, 0, 2), 0.0),
+    ] {
+        assert!(close(got, want, 1.0), "{got} vs {want}");
     }
     // Schwarzschild: K = 48 M^2 / r^6.
     let kv = eval_all(&arena, &env, &k.data)[0];

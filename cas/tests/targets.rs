@@ -3,14 +3,14 @@
 //! what it had won. For comparison, SymPy's `cse` needs 698 operations for the Kerr-Schild
 //! Christoffels, 193 for its Hamiltonian right-hand side, 9,531 for its Riemann components,
 //! and 146 for the Boyer-Lindquist Christoffels.
-use cas::cse::{compile, CseOptions};
+use cas::optimize::cse::{compile, CseOptions};
 
 fn counts(metric: &str) -> Vec<(&'static str, u64)> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../kernels/metrics")
         .join(metric);
-    let mut l = cas::metric::load_file(&path).unwrap();
-    let ks = cas::kernel::kernels(&mut l.arena, &l.metric);
+    let mut l = cas::load_file(&path).unwrap();
+    let ks = cas::derive::kernels::kernels(&mut l.arena, &l.metric).unwrap();
     ks.functions
         .iter()
         .map(|f| {

@@ -1,11 +1,10 @@
 //! The abstract-index layer: parsing, index checks with located errors, canonical forms,
 //! symbolic derivatives, index kinds, and expansion into explicit components.
 
-use cas::curvature::Curvature;
-use cas::eval::{eval_all, Env};
-use cas::metric::ParseError;
+use cas::expr::eval::{eval_all, Env};
+use cas::parse::ParseError;
 use cas::tensor::{
-    expand, expand_at, Chart, Components, Context, Formula, HeadKind, HeadSymmetry, Role, Slot,
+    expand, expand_at, Bindings, Components, Context, Formula, HeadKind, HeadSymmetry, Role, Slot,
     TensorExpr,
 };
 use cas::{Arena, SymKind};
@@ -331,7 +330,7 @@ fn index_kinds_have_their_own_alphabets_and_derivatives() {
         .enumerate()
         .map(|(i, n)| arena.new_symbol(*n, SymKind::Coord(i)))
         .collect();
-    let chart = Chart::new(coords.clone());
+    let chart = Bindings::new(coords.clone());
     let dx = expand(&mut arena, &c, &chart, &parse("d_j X^i", &c)).unwrap();
     assert_eq!(dx.shape, vec![3, 3]);
     let (one, zero) = (arena.int(1), arena.int(0));
@@ -349,34 +348,87 @@ fn index_kinds_have_their_own_alphabets_and_derivatives() {
     );
 }
 
-fn kerr() -> cas::metric::Lowered {
+fn kerr() -> cas::Lowered {
     let src = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../kernels/metrics/kerr.metric"
     ))
     .unwrap();
-    cas::metric::load(&src).unwrap()
+    cas::load(&src).unwrap()
 }
 
-fn load(name: &str) -> cas::metric::Lowered {
+fn load(name: &str) -> cas::Lowered {
     let path = format!("{}/../kernels/metrics/{name}", env!("CARGO_MANIFEST_DIR"));
-    cas::metric::load(&std::fs::read_to_string(path).unwrap()).unwrap()
+    cas::load(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
-fn gamma_nodes(c: &Curvature) -> Vec<cas::NodeId> {
-    c.gamma.iter().flatten().flatten().copied().collect()
+/// `Γ^a_bc` as a hand-written loop builds it: `Γ_dbc = ½(∂_b g_dc + ∂_c g_db − ∂_d g_bc)`,
+/// raised with `g^ad` row by row, or, with a null Kerr-Schild inverse `F^ab − f u^a u^b`, as
+/// `F^ad Γ_dbc − u^a (f (u·Γ_bc))`.
+fn gamma_nodes(
+    arena: &mut cas::Arena,
+    metric: &cas::Metric,
+    rank_one: Option<&cas::derive::RankOneInverse>,
+) -> Vec<cas::NodeId> {
+    let n = metric.coords.len();
+    let g_inv = cas::derive::inverse::inverse_metric(arena, metric).matrix;
+    let dg = |arena: &mut cas::Arena, c: usize, a: usize, b: usize| {
+        arena.diff(metric.g[a][b], metric.coords[c])
+    };
+    let mut out = vec![arena.int(0); n * n * n];
+    for b in 0..n {
+        for c in 0..n {
+            let low: Vec<cas::NodeId> = (0..n)
+                .map(|d| {
+                    let m = dg(arena, d, b, c);
+                    let m = arena.neg(m);
+                    let p = dg(arena, b, d, c);
+                    let q = dg(arena, c, d, b);
+                    let s = arena.add(&[p, q, m]);
+                    arena.scale(cas::Q::new(1, 2), s)
+                })
+                .collect();
+            let up: Vec<cas::NodeId> = match rank_one {
+                Some(ro) => {
+                    let dot: Vec<_> = (0..n).map(|d| arena.mul(&[ro.up[d], low[d]])).collect();
+                    let dot = arena.add(&dot);
+                    let fd = arena.mul(&[ro.factor, dot]);
+                    (0..n)
+                        .map(|a| {
+                            let mut t: Vec<_> = (0..n)
+                                .map(|d| arena.mul(&[ro.flat_inv[a][d], low[d]]))
+                                .collect();
+                            let r = arena.mul(&[ro.up[a], fd]);
+                            t.push(arena.neg(r));
+                            arena.add(&t)
+                        })
+                        .collect()
+                }
+                None => (0..n)
+                    .map(|a| {
+                        let t: Vec<_> = (0..n).map(|d| arena.mul(&[g_inv[a][d], low[d]])).collect();
+                        arena.add(&t)
+                    })
+                    .collect(),
+            };
+            for a in 0..n {
+                out[(a * n + b) * n + c] = up[a];
+            }
+        }
+    }
+    out
 }
 
 #[test]
 fn components_are_the_nodes_of_the_hand_written_loops() {
-    // Boyer-Lindquist: Γ^a_bc = ½ g^ad (...) as in curvature.rs.
-    let cas::metric::Lowered { mut arena, metric } = load("kerr_bl.metric");
+    // Boyer-Lindquist: Γ^a_bc = ½ g^ad (...) as a hand-written loop builds it.
+    let cas::Lowered { mut arena, metric } = load("kerr_bl.metric");
     let mut c = Context::spacetime(4);
-    let chart = Chart::from_metric(&mut arena, &mut c, &metric).unwrap();
+    let g_inv = cas::derive::inverse::inverse_metric(&mut arena, &metric).matrix;
+    let chart = Bindings::from_metric(&mut arena, &mut c, &metric, &g_inv).unwrap();
     let f = Formula::parse(cas::derive::CHRISTOFFEL, &c).unwrap();
     let gamma = expand(&mut arena, &c, &chart, &f.rhs).unwrap();
-    let curv = Curvature::derive(&mut arena, &metric);
-    assert_eq!(gamma.data, gamma_nodes(&curv));
+    assert_eq!(gamma.data, gamma_nodes(&mut arena, &metric, None));
     // expand_at builds the same nodes as the full expansion.
     let some = expand_at(
         &mut arena,
@@ -391,12 +443,13 @@ fn components_are_the_nodes_of_the_hand_written_loops() {
     assert!(expand_at(&mut arena, &c, &chart, &f.rhs, &[vec![1, 2, 4]]).is_err());
 
     // Kerr-Schild with a null vector: raising with the rank-one inverse, written as a formula
-    // whose parentheses fix the contraction order, gives curvature.rs's nodes too.
-    let cas::metric::Lowered { mut arena, metric } = kerr();
+    // whose parentheses fix the contraction order, gives the hand-written loop's nodes too.
+    let cas::Lowered { mut arena, metric } = kerr();
     let mut c = Context::spacetime(4);
-    let mut chart = Chart::from_metric(&mut arena, &mut c, &metric).unwrap();
+    let g_inv = cas::derive::inverse::inverse_metric(&mut arena, &metric).matrix;
+    let mut chart = Bindings::from_metric(&mut arena, &mut c, &metric, &g_inv).unwrap();
     let ks = metric.kerr_schild.as_ref().unwrap();
-    let ro = cas::curvature::RankOneInverse::new(&mut arena, ks);
+    let ro = cas::derive::RankOneInverse::new(&mut arena, ks);
     let up = Slot {
         kind: cas::tensor::KindId(0),
         upper: true,
@@ -426,8 +479,7 @@ fn components_are_the_nodes_of_the_hand_written_loops() {
     chart.set(ch, cc);
     let f = Formula::parse(cas::derive::CHRISTOFFEL_RANK_ONE, &c).unwrap();
     let gamma = expand(&mut arena, &c, &chart, &f.rhs).unwrap();
-    let curv = Curvature::derive(&mut arena, &metric);
-    assert_eq!(gamma.data, gamma_nodes(&curv));
+    assert_eq!(gamma.data, gamma_nodes(&mut arena, &metric, Some(&ro)));
     // d_b x^a is the identity; g_ab g^bc too, numerically.
     let id = expand(&mut arena, &c, &chart, &parse("g_ab g^bc", &c)).unwrap();
     let mut env = Env::new();
@@ -457,9 +509,10 @@ fn components_are_the_nodes_of_the_hand_written_loops() {
 #[test]
 fn explicit_derivatives_match_symbolic_ones() {
     // d_c (g_ab x^b) expanded, against the symbolic result g_ac + x^b d_c g_ab expanded.
-    let cas::metric::Lowered { mut arena, metric } = kerr();
+    let cas::Lowered { mut arena, metric } = kerr();
     let mut c = Context::spacetime(4);
-    let chart = Chart::from_metric(&mut arena, &mut c, &metric).unwrap();
+    let g_inv = cas::derive::inverse::inverse_metric(&mut arena, &metric).matrix;
+    let chart = Bindings::from_metric(&mut arena, &mut c, &metric, &g_inv).unwrap();
     let e = parse("d_c (g_ab x^b)", &c);
     let s = e.simplify(&c).unwrap();
     let a = expand(&mut arena, &c, &chart, &e).unwrap();

@@ -3,7 +3,8 @@
 
 use crate::args::{self, Assembled, Source};
 use cas::emit::{camel_case, emit_module, EmitOptions};
-use cas::metric::{Lowered, ParseError};
+use cas::parse::ParseError;
+use cas::Lowered;
 use proc_macro2::{Span, TokenStream};
 use quote::{format_ident, quote};
 use std::path::PathBuf;
@@ -103,7 +104,7 @@ fn generate(
                     return None;
                 }
             };
-            let lowered = match cas::metric::load(&text) {
+            let lowered = match cas::load(&text) {
                 Ok(l) => l,
                 Err(errs) => {
                     errors.extend(errs.iter().map(|e| file_error(e, lit, &rel, &text)));
@@ -124,7 +125,7 @@ fn generate(
             let ident = item.ident.to_string();
             let name = snake_case(ident.trim_start_matches("r#"));
             let assembled = args::assemble(args, (&name, item.ident.span()));
-            let lowered = match cas::metric::load(&assembled.text) {
+            let lowered = match cas::load(&assembled.text) {
                 Ok(l) => l,
                 Err(errs) => {
                     errors.extend(errs.iter().map(|e| inline_error(e, &assembled)));
@@ -135,7 +136,16 @@ fn generate(
         }
     };
     let Lowered { mut arena, metric } = lowered;
-    let kernels = cas::kernel::kernels(&mut arena, &metric);
+    let kernels = match cas::derive::kernels::kernels(&mut arena, &metric) {
+        Ok(k) => k,
+        Err(e) => {
+            errors.push(syn::Error::new(
+                Span::call_site(),
+                format!("cannot derive the curvature: {e}"),
+            ));
+            return None;
+        }
+    };
     let opts = EmitOptions {
         source_name: source_name.clone(),
         ..EmitOptions::default()
@@ -232,7 +242,7 @@ fn inline_error(e: &ParseError, assembled: &Assembled) -> syn::Error {
         Some(line_col(value, in_value(byte)))
     });
     let moved = ParseError {
-        span: cas::metric::ast::Span {
+        span: cas::parse::ast::Span {
             start,
             end,
             line,

@@ -1458,14 +1458,14 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp101 = tmp76 * ::kernels::lanes::fma(x, tmp99, tmp100);
     let tmp102 = tmp6 * tmp23;
     let tmp103 = ::kernels::lanes::fma(tmp91, tmp102, tmp90);
-    let tmp104 = tmp23 * (tmp37 - tmp39);
-    let tmp105 = 0.75 * tmp42;
-    let tmp106 = tmp17 * ::kernels::lanes::fma(0.5, tmp104, tmp105);
-    let tmp107 = tmp54 * tmp102;
-    let tmp108 = 1.0 / (tmp55 * (tmp16 * (1.0 / tmp19)));
-    let tmp109 = ::kernels::lanes::fma(-tmp54, tmp108, tmp90);
-    let tmp110 = tmp31 * (tmp104 + tmp105);
-    let tmp111 = ::kernels::lanes::fma(-tmp56, tmp91, tmp87);
+    let tmp104 = ::kernels::lanes::fma(-tmp56, tmp91, tmp87);
+    let tmp105 = tmp23 * (tmp37 - tmp39);
+    let tmp106 = 0.75 * tmp42;
+    let tmp107 = tmp17 * ::kernels::lanes::fma(0.5, tmp105, tmp106);
+    let tmp108 = tmp54 * tmp102;
+    let tmp109 = 1.0 / (tmp55 * (tmp16 * (1.0 / tmp19)));
+    let tmp110 = ::kernels::lanes::fma(-tmp54, tmp109, tmp90);
+    let tmp111 = tmp31 * (tmp105 + tmp106);
     let tmp112 = 1.5 * tmp101;
     let tmp113 = tmp30 * tmp35;
     let tmp114 = tmp74 * tmp113;
@@ -1612,7 +1612,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp174 = tmp35 * tmp101;
     let tmp175 = tmp27 * tmp36;
     let tmp176 = ::kernels::lanes::fma(0.5, tmp175, tmp174);
-    let tmp177 = ::kernels::lanes::fma(tmp108, tmp118, tmp87);
+    let tmp177 = ::kernels::lanes::fma(tmp109, tmp118, tmp87);
     let tmp178 = tmp8 * tmp91;
     let tmp179 = tmp19 * tmp178;
     let tmp180 = tmp20 * tmp44;
@@ -1632,7 +1632,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp189 = tmp44 * tmp48;
     let tmp190 = tmp36 * tmp50;
     let tmp191 = tmp8 * tmp17;
-    let tmp192 = ::kernels::lanes::fma(tmp108, tmp149, -tmp92);
+    let tmp192 = ::kernels::lanes::fma(tmp109, tmp149, -tmp92);
     let tmp193 = tmp10 * tmp40;
     let tmp194 = tmp88 * tmp187;
     let tmp195 = y * tmp48;
@@ -1851,13 +1851,13 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
     let tmp267 = y * tmp254;
     let tmp268 = tmp113 * tmp262;
     let tmp269 = tmp121 * tmp265;
-    let tmp270 = 2.0 * tmp106;
+    let tmp270 = 2.0 * tmp107;
     let tmp271 = ::kernels::lanes::fma(
         0.5,
         tmp51 * tmp67,
-        tmp17 * ::kernels::lanes::fma(0.5, tmp172, tmp19 * tmp110),
+        tmp17 * ::kernels::lanes::fma(0.5, tmp172, tmp19 * tmp111),
     ) - tmp270;
-    let tmp272 = ::kernels::lanes::fma(tmp108, tmp271, -tmp110);
+    let tmp272 = ::kernels::lanes::fma(tmp109, tmp271, -tmp111);
     let tmp273 = ::kernels::lanes::fma(-tmp69, tmp271, 0.5 * tmp67);
     let tmp274 = 2.0 * tmp64;
     let tmp275 = ::kernels::lanes::fma(-tmp64, 4.0, 2.0);
@@ -1885,18 +1885,18 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
         ::kernels::lanes::fma(tmp51, tmp139, -tmp140),
     );
     let tmp287 = ::kernels::lanes::fma(-tmp102, tmp286, tmp140);
-    let tmp288 = ::kernels::lanes::fma(tmp102, tmp271, -tmp270);
-    let tmp289 = ::kernels::lanes::fma(tmp108, tmp286, tmp32);
-    let tmp290 = ::kernels::lanes::fma(tmp56, tmp286, tmp126);
-    let tmp291 = ::kernels::lanes::fma(0.5, tmp41, tmp56 * tmp271);
-    let tmp292 = ::kernels::lanes::fma(-tmp69, tmp286, tmp139);
+    let tmp288 = ::kernels::lanes::fma(tmp109, tmp286, tmp32);
+    let tmp289 = ::kernels::lanes::fma(tmp56, tmp286, tmp126);
+    let tmp290 = ::kernels::lanes::fma(-tmp69, tmp286, tmp139);
+    let tmp291 = ::kernels::lanes::fma(tmp102, tmp271, -tmp270);
+    let tmp292 = ::kernels::lanes::fma(0.5, tmp41, tmp56 * tmp271);
     let tmp293 = ::kernels::lanes::fma(
         0.5,
         ::kernels::lanes::fma(tmp51, tmp162, tmp147),
         tmp17 * ::kernels::lanes::fma(tmp35, tmp158, tmp19 * tmp63),
     );
     let tmp294 = ::kernels::lanes::fma(0.5, tmp147, tmp102 * tmp293);
-    let tmp295 = ::kernels::lanes::fma(-tmp108, tmp293, tmp63);
+    let tmp295 = ::kernels::lanes::fma(-tmp109, tmp293, tmp63);
     let tmp296 = ::kernels::lanes::fma(tmp56, tmp293, tmp158);
     let tmp297 = ::kernels::lanes::fma(-tmp69, tmp293, 0.5 * tmp162);
     let tmp298 = ::kernels::lanes::fma(tmp33, 2.0, tmp12);
@@ -1966,9 +1966,9 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
         ::kernels::lanes::fma(2.0, tmp220, 0.5 * (tmp51 * tmp214)),
     );
     [
-        -(::kernels::lanes::fma(
+        -::kernels::lanes::fma(
             -2.0,
-            tmp106 * tmp107,
+            tmp107 * tmp108,
             ::kernels::lanes::fma(
                 0.75,
                 tmp40 * tmp103,
@@ -1981,8 +1981,8 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                     ),
                     tmp112,
                 ),
-            ),
-        ) - ::kernels::lanes::fma(tmp87, tmp111, tmp109 * tmp110)),
+            ) - ::kernels::lanes::fma(tmp110, tmp111, tmp87 * tmp104),
+        ),
         -::kernels::lanes::fma(
             -0.5,
             tmp79 * tmp120,
@@ -1994,7 +1994,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                     tmp126,
                     ::kernels::lanes::fma(
                         -tmp32,
-                        tmp109,
+                        tmp110,
                         tmp102 * ::kernels::lanes::fma(-tmp89, tmp118, tmp54 * tmp140),
                     ),
                 ),
@@ -2013,13 +2013,13 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                 ::kernels::lanes::fma(
                     -tmp87,
                     tmp153,
-                    ::kernels::lanes::fma(-tmp58, tmp158, tmp63 * tmp109),
+                    ::kernels::lanes::fma(-tmp58, tmp158, tmp63 * tmp110),
                 ),
             ),
         ),
         ::kernels::lanes::fma(
             -2.0,
-            tmp106 * tmp123,
+            tmp107 * tmp123,
             ::kernels::lanes::fma(
                 -0.5,
                 tmp67 * tmp120,
@@ -2055,78 +2055,76 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                                     ),
                             ),
                         ),
-                        tmp110 * tmp177,
+                        tmp111 * tmp177,
                     ),
-                ) - ::kernels::lanes::fma(-tmp111, tmp126, tmp103 * tmp140),
+                ) - ::kernels::lanes::fma(-tmp104, tmp126, tmp103 * tmp140),
             ),
         ),
-        -::kernels::lanes::fma(
-            -2.0,
-            tmp106 * tmp152,
-            ::kernels::lanes::fma(
-                -0.5,
-                ::kernels::lanes::fma(
+        ::kernels::lanes::fma(
+            2.0,
+            tmp107 * tmp152,
+            0.5
+                * ::kernels::lanes::fma(
                     tmp103,
                     tmp147,
                     ::kernels::lanes::fma(-tmp93, tmp162, tmp41 * tmp153),
                 ),
+        )
+            - ::kernels::lanes::fma(
+                tmp111,
+                tmp192,
                 ::kernels::lanes::fma(
-                    tmp110,
-                    tmp192,
+                    -tmp104,
+                    tmp158,
                     ::kernels::lanes::fma(
-                        -tmp111,
-                        tmp158,
+                        z,
                         ::kernels::lanes::fma(
-                            z,
-                            ::kernels::lanes::fma(
-                                -tmp48,
-                                ::kernels::lanes::fma(-0.75, tmp193, tmp112),
+                            -tmp48,
+                            ::kernels::lanes::fma(-0.75, tmp193, tmp112),
+                            0.5
+                                * (M
+                                    * ::kernels::lanes::fma(
+                                        0.5,
+                                        tmp14 * ::kernels::lanes::fma(tmp97, tmp10 * tmp48, 1.0),
+                                        tmp149 * (tmp6 * tmp67),
+                                    )),
+                        ),
+                        tmp17
+                            * ::kernels::lanes::fma(
+                                -0.375,
+                                tmp190,
                                 0.5
-                                    * (M
-                                        * ::kernels::lanes::fma(
-                                            0.5,
-                                            tmp14 * ::kernels::lanes::fma(tmp97, tmp10 * tmp48, 1.0),
-                                            tmp149 * (tmp6 * tmp67),
-                                        )),
-                            ),
-                            tmp17
-                                * ::kernels::lanes::fma(
-                                    -0.375,
-                                    tmp190,
-                                    0.5
-                                        * ::kernels::lanes::fma(
-                                            -tmp6,
+                                    * ::kernels::lanes::fma(
+                                        -tmp6,
+                                        ::kernels::lanes::fma(
+                                            1.5,
+                                            tmp40 * tmp180,
                                             ::kernels::lanes::fma(
-                                                1.5,
-                                                tmp40 * tmp180,
-                                                ::kernels::lanes::fma(
-                                                    -0.75,
-                                                    x * ::kernels::lanes::fma(tmp40, tmp189, tmp188),
-                                                    M
-                                                        * ::kernels::lanes::fma(
-                                                            2.0,
-                                                            tmp63 * tmp179,
-                                                            tmp14
-                                                                * ::kernels::lanes::fma(
-                                                                    -0.5,
-                                                                    x * ::kernels::lanes::fma(-tmp44, tmp59 - tmp186, tmp185),
-                                                                    tmp97 * tmp180,
-                                                                ),
-                                                        ),
-                                                ),
-                                            ),
-                                            ::kernels::lanes::fma(
-                                                1.5,
-                                                tmp19 * tmp145,
-                                                tmp62 * ::kernels::lanes::fma(-tmp36, tmp191, 0.5),
+                                                -0.75,
+                                                x * ::kernels::lanes::fma(tmp40, tmp189, tmp188),
+                                                M
+                                                    * ::kernels::lanes::fma(
+                                                        2.0,
+                                                        tmp63 * tmp179,
+                                                        tmp14
+                                                            * ::kernels::lanes::fma(
+                                                                -0.5,
+                                                                x * ::kernels::lanes::fma(-tmp44, tmp59 - tmp186, tmp185),
+                                                                tmp97 * tmp180,
+                                                            ),
+                                                    ),
                                             ),
                                         ),
-                                ),
-                        ),
+                                        ::kernels::lanes::fma(
+                                            1.5,
+                                            tmp19 * tmp145,
+                                            tmp62 * ::kernels::lanes::fma(-tmp36, tmp191, 0.5),
+                                        ),
+                                    ),
+                            ),
                     ),
                 ),
             ),
-        ),
         -::kernels::lanes::fma(
             -1.5,
             tmp51 * tmp122,
@@ -2178,7 +2176,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
         ),
         -(::kernels::lanes::fma(
             2.0,
-            tmp107 * tmp220,
+            tmp108 * tmp220,
             ::kernels::lanes::fma(
                 0.75,
                 tmp27 * tmp123,
@@ -2187,7 +2185,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                     ::kernels::lanes::fma(
                         -tmp117,
                         tmp120,
-                        ::kernels::lanes::fma(tmp71, tmp214, tmp109 * tmp209),
+                        ::kernels::lanes::fma(tmp71, tmp214, tmp110 * tmp209),
                     ),
                     tmp222,
                 ),
@@ -2204,14 +2202,14 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                 0.75,
                 ::kernels::lanes::fma(-tmp27, tmp152, tmp223),
                 ::kernels::lanes::fma(
-                    -tmp109,
+                    -tmp110,
                     tmp225,
                     ::kernels::lanes::fma(tmp87, tmp192, tmp58 * tmp212),
                 ),
             ),
         ),
         -(::kernels::lanes::fma(-0.5, tmp93 * tmp214, 2.0 * (tmp103 * tmp220))
-            - (::kernels::lanes::fma(tmp120, tmp139, tmp111 * tmp221)
+            - (::kernels::lanes::fma(tmp104, tmp221, tmp120 * tmp139)
                 + ::kernels::lanes::fma(
                     tmp32,
                     tmp177,
@@ -2258,7 +2256,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
             tmp51 * tmp227,
             tmp207
                 + ::kernels::lanes::fma(
-                    tmp111,
+                    tmp104,
                     tmp212,
                     tmp17 * ::kernels::lanes::fma(-tmp12, tmp204, 0.75 * tmp240),
                 )
@@ -2298,17 +2296,17 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                     0.5 * ::kernels::lanes::fma(-tmp103, tmp224, tmp93 * tmp226),
                 ),
         ),
-        -::kernels::lanes::fma(
-            -0.5,
+        ::kernels::lanes::fma(
+            -2.0,
+            tmp152 * tmp220,
             ::kernels::lanes::fma(
-                tmp123,
-                tmp224,
-                ::kernels::lanes::fma(-tmp120, tmp226, tmp192 * tmp209),
-            ),
-            ::kernels::lanes::fma(
-                2.0,
-                tmp152 * tmp220,
+                0.5,
                 ::kernels::lanes::fma(
+                    tmp123,
+                    tmp224,
+                    ::kernels::lanes::fma(-tmp120, tmp226, tmp192 * tmp209),
+                ),
+                -::kernels::lanes::fma(
                     tmp153,
                     tmp221,
                     ::kernels::lanes::fma(
@@ -2373,8 +2371,16 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                 ::kernels::lanes::fma(
                     -tmp58,
                     tmp252,
-                    ::kernels::lanes::fma(-tmp109, tmp251, tmp107 * tmp249),
-                ) + ::kernels::lanes::fma(tmp117, tmp153, tmp79 * tmp192),
+                    ::kernels::lanes::fma(
+                        -tmp110,
+                        tmp251,
+                        ::kernels::lanes::fma(
+                            tmp117,
+                            tmp153,
+                            ::kernels::lanes::fma(tmp79, tmp192, tmp108 * tmp249),
+                        ),
+                    ),
+                ),
                 tmp71 * tmp257,
             ),
         ),
@@ -2390,16 +2396,16 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                         tmp147,
                         tmp152,
                         -::kernels::lanes::fma(
-                            -tmp6,
+                            -tmp104,
+                            tmp252,
                             ::kernels::lanes::fma(
-                                0.375,
-                                x * tmp52,
+                                tmp6,
                                 ::kernels::lanes::fma(
-                                    -0.75,
-                                    tmp44
-                                        * ::kernels::lanes::fma(-tmp237, tmp261, tmp40 * tmp260),
-                                    M
-                                        * ::kernels::lanes::fma(
+                                    -0.375,
+                                    x * tmp52,
+                                    ::kernels::lanes::fma(
+                                        -M,
+                                        ::kernels::lanes::fma(
                                             tmp14
                                                 * ::kernels::lanes::fma(
                                                     -tmp51,
@@ -2420,9 +2426,13 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                                                 tmp150 * tmp162,
                                             ),
                                         ),
+                                        0.75
+                                            * (tmp44
+                                                * ::kernels::lanes::fma(-tmp237, tmp261, tmp40 * tmp260)),
+                                    ),
                                 ),
+                                tmp103 * tmp249,
                             ),
-                            ::kernels::lanes::fma(-tmp111, tmp252, tmp103 * tmp249),
                         ),
                     ),
                     ::kernels::lanes::fma(
@@ -2453,38 +2463,38 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                         tmp152,
                         tmp224,
                         -::kernels::lanes::fma(
-                            -tmp6,
+                            tmp6,
                             ::kernels::lanes::fma(
-                                0.375,
+                                -0.375,
                                 y * tmp52,
                                 ::kernels::lanes::fma(
-                                    -tmp44,
+                                    -M,
                                     ::kernels::lanes::fma(
-                                        -1.5,
-                                        tmp196 * tmp261,
-                                        0.75 * (tmp27 * tmp260),
-                                    ),
-                                    M
-                                        * ::kernels::lanes::fma(
-                                            0.125,
-                                            tmp14
-                                                * ::kernels::lanes::fma(
-                                                    -tmp51,
-                                                    tmp267,
-                                                    tmp72
-                                                        * ::kernels::lanes::fma(
-                                                            -tmp48,
-                                                            tmp267,
-                                                            4.0
-                                                                * (tmp17
-                                                                    * ::kernels::lanes::fma(-tmp35, tmp259, 2.0 * tmp200)),
-                                                        ),
-                                                ),
-                                            ::kernels::lanes::fma(
-                                                tmp150,
-                                                tmp226,
-                                                tmp252 * (tmp88 * tmp198),
+                                        0.125,
+                                        tmp14
+                                            * ::kernels::lanes::fma(
+                                                -tmp51,
+                                                tmp267,
+                                                tmp72
+                                                    * ::kernels::lanes::fma(
+                                                        -tmp48,
+                                                        tmp267,
+                                                        4.0
+                                                            * (tmp17
+                                                                * ::kernels::lanes::fma(-tmp35, tmp259, 2.0 * tmp200)),
+                                                    ),
                                             ),
+                                        ::kernels::lanes::fma(
+                                            tmp150,
+                                            tmp226,
+                                            tmp252 * (tmp88 * tmp198),
+                                        ),
+                                    ),
+                                    tmp44
+                                        * ::kernels::lanes::fma(
+                                            -1.5,
+                                            tmp196 * tmp261,
+                                            0.75 * (tmp27 * tmp260),
                                         ),
                                 ),
                             ),
@@ -2511,7 +2521,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
             -2.0,
             ::kernels::lanes::fma(
                 tmp220,
-                tmp288,
+                tmp291,
                 tmp30
                     * ::kernels::lanes::fma(
                         M,
@@ -2602,19 +2612,19 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
             ),
             0.5 * ::kernels::lanes::fma(tmp214, tmp273, tmp209 * tmp272),
         )
-            - (::kernels::lanes::fma(tmp139, tmp292, tmp221 * tmp291)
+            - (::kernels::lanes::fma(tmp221, tmp292, tmp139 * tmp290)
                 + ::kernels::lanes::fma(
                     -tmp140,
                     tmp287,
-                    ::kernels::lanes::fma(tmp126, tmp290, tmp32 * tmp289),
+                    ::kernels::lanes::fma(tmp126, tmp289, tmp32 * tmp288),
                 ))),
         -::kernels::lanes::fma(
             0.5,
-            ::kernels::lanes::fma(-tmp226, tmp273, tmp224 * tmp288),
+            ::kernels::lanes::fma(-tmp226, tmp273, tmp224 * tmp291),
             ::kernels::lanes::fma(
-                -tmp139,
-                tmp297,
-                ::kernels::lanes::fma(-tmp225, tmp272, tmp212 * tmp291),
+                -tmp225,
+                tmp272,
+                ::kernels::lanes::fma(-tmp139, tmp297, tmp212 * tmp292),
             )
                 - ::kernels::lanes::fma(
                     -tmp32,
@@ -2723,139 +2733,137 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                     ),
                 ),
         ),
-        -::kernels::lanes::fma(
-            -2.0,
-            tmp220 * tmp294,
-            ::kernels::lanes::fma(
-                0.5,
+        ::kernels::lanes::fma(
+            tmp221,
+            tmp296,
+            -::kernels::lanes::fma(
+                -tmp212,
+                tmp289,
                 ::kernels::lanes::fma(
-                    tmp224,
-                    tmp287,
-                    -::kernels::lanes::fma(
-                        -tmp226,
-                        tmp292,
-                        ::kernels::lanes::fma(-tmp214, tmp297, tmp209 * tmp295),
-                    ),
-                ),
-                ::kernels::lanes::fma(
-                    -tmp221,
-                    tmp296,
+                    tmp17,
                     ::kernels::lanes::fma(
-                        -tmp212,
-                        tmp290,
+                        tmp17,
                         ::kernels::lanes::fma(
-                            tmp17,
-                            ::kernels::lanes::fma(
-                                tmp17,
-                                ::kernels::lanes::fma(
-                                    0.03125,
-                                    tmp76
+                            0.03125,
+                            tmp76
+                                * ::kernels::lanes::fma(
+                                    8.0,
+                                    tmp44
                                         * ::kernels::lanes::fma(
-                                            8.0,
-                                            tmp44
-                                                * ::kernels::lanes::fma(
-                                                    -4.0,
-                                                    tmp191
-                                                        * ::kernels::lanes::fma(-tmp35, tmp298, tmp19 * tmp208),
-                                                    ::kernels::lanes::fma(y, tmp298, tmp19 + tmp229),
-                                                ),
-                                            ::kernels::lanes::fma(
-                                                16.0,
-                                                tmp127 * tmp312,
-                                                tmp6
-                                                    * ::kernels::lanes::fma(
-                                                        -tmp35,
-                                                        ::kernels::lanes::fma(
-                                                            8.0,
-                                                            tmp215 * tmp235,
-                                                            -::kernels::lanes::fma(
-                                                                y,
-                                                                16.0
-                                                                    * ::kernels::lanes::fma(
-                                                                        tmp97,
-                                                                        tmp189,
-                                                                        z * ::kernels::lanes::fma(tmp8, tmp97, x * tmp7),
-                                                                    ),
-                                                                tmp17
-                                                                    * ::kernels::lanes::fma(
-                                                                        -tmp44,
-                                                                        tmp304 - tmp305,
-                                                                        32.0
-                                                                            * (tmp127
-                                                                                * ::kernels::lanes::fma(-x, tmp301 - tmp302, tmp300)),
-                                                                    ),
-                                                            ),
-                                                        ),
-                                                        8.0
-                                                            * (tmp81
-                                                                * ::kernels::lanes::fma(tmp215, tmp308, y * tmp306)),
-                                                    ),
-                                            ),
+                                            -4.0,
+                                            tmp191
+                                                * ::kernels::lanes::fma(-tmp35, tmp298, tmp19 * tmp208),
+                                            ::kernels::lanes::fma(y, tmp298, tmp19 + tmp229),
                                         ),
                                     ::kernels::lanes::fma(
-                                        -tmp19,
-                                        ::kernels::lanes::fma(
-                                            -1.5,
-                                            tmp245 * (tmp307 + tmp313),
-                                            tmp243,
-                                        ),
-                                        tmp35
+                                        16.0,
+                                        tmp127 * tmp312,
+                                        tmp6
                                             * ::kernels::lanes::fma(
-                                                -tmp6,
+                                                -tmp35,
                                                 ::kernels::lanes::fma(
-                                                    y,
-                                                    0.75 * (tmp188 - tmp310),
-                                                    ::kernels::lanes::fma(
-                                                        -x,
-                                                        0.75 * (tmp309 - tmp194),
-                                                        tmp44
+                                                    8.0,
+                                                    tmp215 * tmp235,
+                                                    -::kernels::lanes::fma(
+                                                        y,
+                                                        16.0
                                                             * ::kernels::lanes::fma(
-                                                                -1.5,
-                                                                tmp40 * tmp196,
-                                                                0.375 * (tmp27 * ::kernels::lanes::fma(-tmp20, 4.0, tmp236)),
+                                                                tmp97,
+                                                                tmp189,
+                                                                z * ::kernels::lanes::fma(tmp8, tmp97, x * tmp7),
+                                                            ),
+                                                        tmp17
+                                                            * ::kernels::lanes::fma(
+                                                                -tmp44,
+                                                                tmp304 - tmp305,
+                                                                32.0
+                                                                    * (tmp127
+                                                                        * ::kernels::lanes::fma(-x, tmp301 - tmp302, tmp300)),
                                                             ),
                                                     ),
                                                 ),
-                                                0.75 * ::kernels::lanes::fma(tmp50, tmp163, -tmp311),
+                                                8.0
+                                                    * (tmp81
+                                                        * ::kernels::lanes::fma(tmp215, tmp308, y * tmp306)),
                                             ),
                                     ),
                                 ),
-                                z
+                            ::kernels::lanes::fma(
+                                -tmp19,
+                                ::kernels::lanes::fma(
+                                    -1.5,
+                                    tmp245 * (tmp307 + tmp313),
+                                    tmp243,
+                                ),
+                                tmp35
                                     * ::kernels::lanes::fma(
-                                        0.25,
-                                        M * ::kernels::lanes::fma(tmp6, tmp281, tmp14 * tmp312),
-                                        tmp48
-                                            * ::kernels::lanes::fma(
-                                                -1.5,
-                                                ::kernels::lanes::fma(
-                                                    tmp27,
-                                                    ::kernels::lanes::fma(0.5, tmp33, tmp12),
-                                                    tmp35 * tmp122,
-                                                ),
-                                                ::kernels::lanes::fma(
-                                                    0.75,
-                                                    tmp234,
-                                                    tmp6
-                                                        * ::kernels::lanes::fma(
-                                                            0.375,
-                                                            tmp231,
-                                                            y
-                                                                * ::kernels::lanes::fma(
-                                                                    0.375,
-                                                                    tmp85,
-                                                                    ::kernels::lanes::fma(tmp76, 0.25 * tmp284, tmp29),
-                                                                ),
-                                                        ),
-                                                ),
+                                        -tmp6,
+                                        ::kernels::lanes::fma(
+                                            y,
+                                            0.75 * (tmp188 - tmp310),
+                                            ::kernels::lanes::fma(
+                                                -x,
+                                                0.75 * (tmp309 - tmp194),
+                                                tmp44
+                                                    * ::kernels::lanes::fma(
+                                                        -1.5,
+                                                        tmp40 * tmp196,
+                                                        0.375 * (tmp27 * ::kernels::lanes::fma(-tmp20, 4.0, tmp236)),
+                                                    ),
                                             ),
+                                        ),
+                                        0.75 * ::kernels::lanes::fma(tmp50, tmp163, -tmp311),
                                     ),
                             ),
-                            tmp225 * tmp289,
                         ),
+                        z
+                            * ::kernels::lanes::fma(
+                                0.25,
+                                M * ::kernels::lanes::fma(tmp6, tmp281, tmp14 * tmp312),
+                                tmp48
+                                    * ::kernels::lanes::fma(
+                                        -1.5,
+                                        ::kernels::lanes::fma(
+                                            tmp27,
+                                            ::kernels::lanes::fma(0.5, tmp33, tmp12),
+                                            tmp35 * tmp122,
+                                        ),
+                                        ::kernels::lanes::fma(
+                                            0.75,
+                                            tmp234,
+                                            tmp6
+                                                * ::kernels::lanes::fma(
+                                                    0.375,
+                                                    tmp231,
+                                                    y
+                                                        * ::kernels::lanes::fma(
+                                                            0.375,
+                                                            tmp85,
+                                                            ::kernels::lanes::fma(tmp76, 0.25 * tmp284, tmp29),
+                                                        ),
+                                                ),
+                                        ),
+                                    ),
+                            ),
                     ),
+                    tmp225 * tmp288,
                 ),
             ),
-        ),
+        )
+            + ::kernels::lanes::fma(
+                2.0,
+                tmp220 * tmp294,
+                0.5
+                    * ::kernels::lanes::fma(
+                        -tmp224,
+                        tmp287,
+                        ::kernels::lanes::fma(
+                            -tmp226,
+                            tmp290,
+                            ::kernels::lanes::fma(-tmp214, tmp297, tmp209 * tmp295),
+                        ),
+                    ),
+            ),
         ::kernels::lanes::fma(
             0.5,
             ::kernels::lanes::fma(
@@ -2873,8 +2881,8 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                     tmp297,
                     ::kernels::lanes::fma(
                         tmp252,
-                        tmp291,
-                        ::kernels::lanes::fma(tmp251, tmp272, tmp249 * tmp288),
+                        tmp292,
+                        ::kernels::lanes::fma(tmp251, tmp272, tmp249 * tmp291),
                     ),
                 ),
             ::kernels::lanes::fma(
@@ -2982,14 +2990,14 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                     ::kernels::lanes::fma(
                         -tmp249,
                         tmp287,
-                        ::kernels::lanes::fma(tmp252, tmp290, tmp251 * tmp289),
+                        ::kernels::lanes::fma(tmp252, tmp289, tmp251 * tmp288),
                     ),
                 ),
             ),
             ::kernels::lanes::fma(tmp212, tmp296, tmp225 * tmp295)
                 + ::kernels::lanes::fma(
                     -tmp257,
-                    tmp292,
+                    tmp290,
                     ::kernels::lanes::fma(
                         -tmp161,
                         ::kernels::lanes::fma(
@@ -3138,7 +3146,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                     ::kernels::lanes::fma(
                         tmp252,
                         ::kernels::lanes::fma(tmp56, tmp333, -tmp221),
-                        tmp251 * ::kernels::lanes::fma(0.5, tmp209, tmp108 * tmp333),
+                        tmp251 * ::kernels::lanes::fma(0.5, tmp209, tmp109 * tmp333),
                     ),
                 ),
             ::kernels::lanes::fma(
@@ -3232,7 +3240,7 @@ pub fn riemann(x: &[f64; 4], params: &KerrParams) -> [f64; 20] {
                 ::kernels::lanes::fma(
                     tmp212,
                     ::kernels::lanes::fma(-tmp56, tmp332, tmp212),
-                    tmp225 * ::kernels::lanes::fma(tmp108, tmp332, tmp225),
+                    tmp225 * ::kernels::lanes::fma(tmp109, tmp332, tmp225),
                 ),
             )
                 - ::kernels::lanes::fma(
@@ -3424,19 +3432,19 @@ pub fn geodesic_deviation(
     let tmp119 = tmp67 * (tmp100 - tmp32);
     let tmp120 = 0.75 * tmp101;
     let tmp121 = tmp23 * ::kernels::lanes::fma(-0.5, tmp119, tmp120);
-    let tmp122 = ::kernels::lanes::fma(tmp110, tmp112, tmp109);
-    let tmp123 = tmp56 + tmp57;
-    let tmp124 = tmp65 - tmp64;
-    let tmp125 = 0.75 * (tmp68 + tmp69);
-    let tmp126 = tmp23
+    let tmp122 = tmp24 * tmp112;
+    let tmp123 = ::kernels::lanes::fma(tmp72, tmp122, tmp70);
+    let tmp124 = tmp29 * (tmp120 - tmp119);
+    let tmp125 = ::kernels::lanes::fma(tmp110, tmp112, tmp109);
+    let tmp126 = tmp56 + tmp57;
+    let tmp127 = tmp65 - tmp64;
+    let tmp128 = 0.75 * (tmp68 + tmp69);
+    let tmp129 = tmp23
         * ::kernels::lanes::fma(
             0.5,
-            tmp67 * ::kernels::lanes::fma(-tmp11, tmp124, tmp60 * tmp123),
-            -tmp125,
+            tmp67 * ::kernels::lanes::fma(-tmp11, tmp127, tmp60 * tmp126),
+            -tmp128,
         );
-    let tmp127 = tmp24 * tmp112;
-    let tmp128 = ::kernels::lanes::fma(tmp72, tmp127, tmp70);
-    let tmp129 = tmp29 * (tmp120 - tmp119);
     let tmp130 = tmp23 * tmp112;
     let tmp131 = tmp45 * tmp130;
     let tmp132 = ::kernels::lanes::fma(-tmp110, tmp131, tmp70);
@@ -3462,16 +3470,16 @@ pub fn geodesic_deviation(
     let tmp147 = tmp23
         * (::kernels::lanes::fma(
             -tmp51,
-            tmp125,
+            tmp128,
             0.5
                 * (M
                     * ::kernels::lanes::fma(
-                        -tmp124,
+                        -tmp127,
                         tmp144,
                         tmp19
                             * ::kernels::lanes::fma(
                                 0.5,
-                                z * tmp123,
+                                z * tmp126,
                                 tmp23 * (tmp142 + tmp143),
                             ),
                     )),
@@ -3511,9 +3519,9 @@ pub fn geodesic_deviation(
                                 ),
                         ),
                     ),
-                    tmp128 * tmp129,
+                    tmp123 * tmp124,
                 ),
-            ) - ::kernels::lanes::fma(tmp132, tmp134, tmp122 * tmp126),
+            ) - ::kernels::lanes::fma(tmp132, tmp134, tmp125 * tmp129),
         ),
     );
     let tmp149 = j1 * tmp148;
@@ -3570,14 +3578,14 @@ pub fn geodesic_deviation(
         tmp136 * tmp156,
         ::kernels::lanes::fma(
             2.0,
-            tmp122 * tmp171,
+            tmp125 * tmp171,
             ::kernels::lanes::fma(-tmp76, tmp147, tmp132 * tmp172)
                 - ::kernels::lanes::fma(
                     tmp97,
-                    tmp128,
+                    tmp123,
                     ::kernels::lanes::fma(
                         tmp118,
-                        tmp126,
+                        tmp129,
                         tmp23
                             * (::kernels::lanes::fma(
                                 0.75,
@@ -3616,7 +3624,7 @@ pub fn geodesic_deviation(
     let tmp175 = tmp22 * tmp51;
     let tmp176 = 0.375 * tmp175;
     let tmp177 = ::kernels::lanes::fma(0.75, tmp23 * (tmp101 + tmp155), -tmp176);
-    let tmp178 = ::kernels::lanes::fma(-tmp127, tmp177, tmp109);
+    let tmp178 = ::kernels::lanes::fma(-tmp122, tmp177, tmp109);
     let tmp179 = ::kernels::lanes::fma(-tmp131, tmp177, tmp71);
     let tmp180 = tmp22 * 0.375;
     let tmp181 = ::kernels::lanes::fma(tmp74, tmp177, tmp180);
@@ -3631,18 +3639,25 @@ pub fn geodesic_deviation(
                 tmp178,
                 ::kernels::lanes::fma(
                     tmp112,
-                    ::kernels::lanes::fma(tmp72, tmp108, tmp126 * tmp177),
+                    ::kernels::lanes::fma(tmp129, tmp177, tmp72 * tmp108),
                     tmp134 * tmp179,
                 ),
             ),
         ) + ::kernels::lanes::fma(0.75, tmp38 * tmp118, 1.5 * tmp83),
     );
     let tmp183 = j0 * tmp182;
-    let tmp184 = tmp138 - tmp137;
-    let tmp185 = 0.5 * (z * tmp58);
-    let tmp186 = tmp66 * tmp144;
-    let tmp187 = 0.75 * (tmp51 * (tmp68 - tmp69));
-    let tmp188 = tmp23
+    let tmp184 = ::kernels::lanes::fma(
+        0.5,
+        tmp23 * ::kernels::lanes::fma(tmp45, tmp55, tmp10 * tmp107),
+        tmp180,
+    );
+    let tmp185 = z * tmp184;
+    let tmp186 = tmp147 * tmp185;
+    let tmp187 = tmp138 - tmp137;
+    let tmp188 = 0.5 * (z * tmp58);
+    let tmp189 = tmp66 * tmp144;
+    let tmp190 = 0.75 * (tmp51 * (tmp68 - tmp69));
+    let tmp191 = tmp23
         * (::kernels::lanes::fma(
             0.5,
             M
@@ -3652,31 +3667,24 @@ pub fn geodesic_deviation(
                         tmp23,
                         ::kernels::lanes::fma(
                             -tmp45,
-                            ::kernels::lanes::fma(-x, tmp184, tmp141),
+                            ::kernels::lanes::fma(-x, tmp187, tmp141),
                             tmp143,
                         ),
-                        -tmp185,
+                        -tmp188,
                     ),
-                    -tmp186,
+                    -tmp189,
                 ),
-            tmp187,
+            tmp190,
         ) - tmp146);
-    let tmp189 = tmp8 * tmp72;
-    let tmp190 = tmp53 * tmp189;
-    let tmp191 = ::kernels::lanes::fma(
-        0.5,
-        tmp23 * ::kernels::lanes::fma(tmp45, tmp55, tmp10 * tmp107),
-        tmp180,
-    );
-    let tmp192 = z * tmp191;
-    let tmp193 = tmp147 * tmp192;
-    let tmp194 = ::kernels::lanes::fma(tmp131, tmp191, -tmp75);
-    let tmp195 = ::kernels::lanes::fma(tmp112, tmp191, tmp180);
-    let tmp196 = ::kernels::lanes::fma(tmp127, tmp191, -tmp135);
+    let tmp192 = tmp8 * tmp72;
+    let tmp193 = tmp53 * tmp192;
+    let tmp194 = ::kernels::lanes::fma(tmp131, tmp184, -tmp75);
+    let tmp195 = ::kernels::lanes::fma(tmp112, tmp184, tmp180);
+    let tmp196 = ::kernels::lanes::fma(tmp122, tmp184, -tmp135);
     let tmp197 = ::kernels::lanes::fma(
         tmp134,
         tmp194,
-        -::kernels::lanes::fma(tmp97, tmp196, tmp126 * tmp195),
+        -::kernels::lanes::fma(tmp97, tmp196, tmp129 * tmp195),
     );
     let tmp198 = tmp8 * tmp42;
     let tmp199 = ::kernels::lanes::fma(0.5, tmp20 * tmp198, tmp180);
@@ -3762,13 +3770,13 @@ pub fn geodesic_deviation(
                     ),
             ),
         ),
-    ) - ::kernels::lanes::fma(-2.0, tmp30 * tmp128, tmp76 * tmp220);
+    ) - ::kernels::lanes::fma(-2.0, tmp30 * tmp123, tmp76 * tmp220);
     let tmp222 = ::kernels::lanes::fma(
         0.5,
         tmp221,
         ::kernels::lanes::fma(
             tmp73,
-            ::kernels::lanes::fma(-tmp188, tmp190, tmp193),
+            ::kernels::lanes::fma(-tmp191, tmp193, tmp186),
             tmp197,
         ),
     );
@@ -3780,12 +3788,12 @@ pub fn geodesic_deviation(
                     tmp19,
                     ::kernels::lanes::fma(
                         tmp23,
-                        ::kernels::lanes::fma(tmp57, tmp184, tmp142),
-                        tmp185,
+                        ::kernels::lanes::fma(tmp57, tmp187, tmp142),
+                        tmp188,
                     ),
-                    tmp186,
+                    tmp189,
                 ),
-            tmp146 + tmp187,
+            tmp146 + tmp190,
         );
     let tmp224 = tmp110 * tmp223;
     let tmp225 = tmp20
@@ -3823,7 +3831,7 @@ pub fn geodesic_deviation(
     );
     let tmp235 = tmp219 * ::kernels::lanes::fma(-1.5, tmp18 * tmp50, tmp49);
     let tmp236 = ::kernels::lanes::fma(
-        tmp122,
+        tmp125,
         tmp234,
         -::kernels::lanes::fma(
             -3.0,
@@ -3868,7 +3876,7 @@ pub fn geodesic_deviation(
         tmp236,
         ::kernels::lanes::fma(
             tmp73,
-            ::kernels::lanes::fma(tmp25, tmp224, tmp193),
+            ::kernels::lanes::fma(tmp25, tmp224, tmp186),
             tmp197,
         ),
     );
@@ -3882,72 +3890,70 @@ pub fn geodesic_deviation(
     let tmp245 = tmp38 * tmp244;
     let tmp246 = 1.5 * tmp114;
     let tmp247 = ::kernels::lanes::fma(
-        -2.0,
+        2.0,
         tmp121 * tmp195,
-        ::kernels::lanes::fma(
-            -0.5,
-            ::kernels::lanes::fma(
-                tmp122,
+        0.5
+            * ::kernels::lanes::fma(
+                tmp125,
                 tmp217,
                 ::kernels::lanes::fma(-tmp136, tmp220, tmp102 * tmp194),
             ),
+    )
+        - ::kernels::lanes::fma(
+            tmp124,
+            tmp196,
             ::kernels::lanes::fma(
-                tmp129,
-                tmp196,
+                -tmp132,
+                tmp191,
                 ::kernels::lanes::fma(
-                    -tmp132,
-                    tmp188,
+                    z,
                     ::kernels::lanes::fma(
-                        z,
-                        ::kernels::lanes::fma(
-                            -tmp18,
-                            ::kernels::lanes::fma(-0.75, tmp245, tmp246),
+                        -tmp18,
+                        ::kernels::lanes::fma(-0.75, tmp245, tmp246),
+                        0.5
+                            * (M
+                                * ::kernels::lanes::fma(
+                                    0.5,
+                                    tmp19 * ::kernels::lanes::fma(tmp240, tmp244, 1.0),
+                                    tmp184 * (tmp11 * tmp41),
+                                )),
+                    ),
+                    tmp23
+                        * ::kernels::lanes::fma(
+                            -0.375,
+                            tmp242,
                             0.5
-                                * (M
-                                    * ::kernels::lanes::fma(
-                                        0.5,
-                                        tmp19 * ::kernels::lanes::fma(tmp240, tmp244, 1.0),
-                                        tmp191 * (tmp11 * tmp41),
-                                    )),
-                        ),
-                        tmp23
-                            * ::kernels::lanes::fma(
-                                -0.375,
-                                tmp242,
-                                0.5
-                                    * ::kernels::lanes::fma(
-                                        -tmp11,
+                                * ::kernels::lanes::fma(
+                                    -tmp11,
+                                    ::kernels::lanes::fma(
+                                        1.5,
+                                        tmp38 * tmp239,
                                         ::kernels::lanes::fma(
-                                            1.5,
-                                            tmp38 * tmp239,
-                                            ::kernels::lanes::fma(
-                                                -0.75,
-                                                x * ::kernels::lanes::fma(tmp38, tmp227, tmp241),
-                                                M
-                                                    * ::kernels::lanes::fma(
-                                                        2.0,
-                                                        tmp110 * (tmp30 * (tmp8 * tmp10)),
-                                                        tmp19
-                                                            * ::kernels::lanes::fma(
-                                                                -0.5,
-                                                                x * ::kernels::lanes::fma(-tmp13, tmp25 - tmp240, tmp233),
-                                                                tmp80 * tmp239,
-                                                            ),
-                                                    ),
-                                            ),
-                                        ),
-                                        ::kernels::lanes::fma(
-                                            1.5,
-                                            tmp10 * tmp204,
-                                            tmp27 * ::kernels::lanes::fma(-tmp31, tmp243, 0.5),
+                                            -0.75,
+                                            x * ::kernels::lanes::fma(tmp38, tmp227, tmp241),
+                                            M
+                                                * ::kernels::lanes::fma(
+                                                    2.0,
+                                                    tmp110 * (tmp30 * (tmp8 * tmp10)),
+                                                    tmp19
+                                                        * ::kernels::lanes::fma(
+                                                            -0.5,
+                                                            x * ::kernels::lanes::fma(-tmp13, tmp25 - tmp240, tmp233),
+                                                            tmp80 * tmp239,
+                                                        ),
+                                                ),
                                         ),
                                     ),
-                            ),
-                    ),
+                                    ::kernels::lanes::fma(
+                                        1.5,
+                                        tmp10 * tmp204,
+                                        tmp27 * ::kernels::lanes::fma(-tmp31, tmp243, 0.5),
+                                    ),
+                                ),
+                        ),
                 ),
             ),
-        ),
-    );
+        );
     let tmp248 = j1 * tmp247;
     let tmp249 = z * tmp13;
     let tmp250 = tmp19 * tmp249;
@@ -4060,16 +4066,16 @@ pub fn geodesic_deviation(
                     tmp195,
                     tmp217,
                     -::kernels::lanes::fma(
-                        -tmp11,
+                        -tmp132,
+                        tmp254,
                         ::kernels::lanes::fma(
-                            0.375,
-                            x * tmp175,
+                            tmp11,
                             ::kernels::lanes::fma(
-                                -0.75,
-                                tmp13
-                                    * ::kernels::lanes::fma(-tmp230, tmp260, tmp38 * tmp259),
-                                M
-                                    * ::kernels::lanes::fma(
+                                -0.375,
+                                x * tmp175,
+                                ::kernels::lanes::fma(
+                                    -M,
+                                    ::kernels::lanes::fma(
                                         tmp19
                                             * ::kernels::lanes::fma(
                                                 -tmp51,
@@ -4087,19 +4093,23 @@ pub fn geodesic_deviation(
                                         ::kernels::lanes::fma(
                                             -tmp255,
                                             tmp25 * tmp110,
-                                            tmp192 * tmp220,
+                                            tmp185 * tmp220,
                                         ),
                                     ),
+                                    0.75
+                                        * (tmp13
+                                            * ::kernels::lanes::fma(-tmp230, tmp260, tmp38 * tmp259)),
+                                ),
                             ),
+                            tmp125 * tmp252,
                         ),
-                        ::kernels::lanes::fma(-tmp132, tmp254, tmp122 * tmp252),
                     ),
                 ),
                 ::kernels::lanes::fma(
                     tmp136,
                     tmp269,
                     ::kernels::lanes::fma(
-                        -tmp188,
+                        -tmp191,
                         tmp194,
                         ::kernels::lanes::fma(
                             tmp30,
@@ -4118,7 +4128,7 @@ pub fn geodesic_deviation(
         ::kernels::lanes::fma(
             tmp181,
             tmp220,
-            tmp73 * ::kernels::lanes::fma(tmp107, tmp192, tmp217 * tmp272),
+            tmp73 * ::kernels::lanes::fma(tmp107, tmp185, tmp217 * tmp272),
         ),
         ::kernels::lanes::fma(
             0.75,
@@ -4126,14 +4136,14 @@ pub fn geodesic_deviation(
             ::kernels::lanes::fma(
                 -tmp70,
                 tmp194,
-                ::kernels::lanes::fma(-tmp179, tmp188, tmp30 * tmp178),
+                ::kernels::lanes::fma(-tmp179, tmp191, tmp30 * tmp178),
             ),
         ),
     );
     let tmp274 = j0 * tmp273;
     let tmp275 = ::kernels::lanes::fma(
         -tmp130,
-        ::kernels::lanes::fma(tmp10, tmp224, tmp103 * tmp188),
+        ::kernels::lanes::fma(tmp10, tmp224, tmp103 * tmp191),
         0.5 * (tmp221 - tmp236),
     );
     let tmp276 = tmp222 + tmp275;
@@ -4143,7 +4153,7 @@ pub fn geodesic_deviation(
         tmp121 * tmp277,
         ::kernels::lanes::fma(
             0.75,
-            tmp38 * tmp122,
+            tmp38 * tmp125,
             ::kernels::lanes::fma(
                 0.5,
                 ::kernels::lanes::fma(
@@ -4153,14 +4163,14 @@ pub fn geodesic_deviation(
                 ),
                 tmp246,
             ),
-        ),
-    ) - ::kernels::lanes::fma(tmp70, tmp132, tmp129 * tmp178);
+        ) - ::kernels::lanes::fma(tmp124, tmp178, tmp70 * tmp132),
+    );
     let tmp279 = ::kernels::lanes::fma(
         -k1,
         ::kernels::lanes::fma(
             j0,
             tmp278,
-            ::kernels::lanes::fma(-j3, tmp247, tmp148 * j2),
+            ::kernels::lanes::fma(j3, tmp247, tmp148 * j2),
         ),
         k0
             * ::kernels::lanes::fma(
@@ -4176,20 +4186,20 @@ pub fn geodesic_deviation(
     let tmp284 = tmp50 * tmp61;
     let tmp285 = 1.5 * tmp166;
     let tmp286 = ::kernels::lanes::fma(
-        2.0,
+        -2.0,
         tmp171 * tmp195,
         ::kernels::lanes::fma(
             0.5,
             ::kernels::lanes::fma(
-                -tmp118,
+                tmp118,
                 tmp234,
-                ::kernels::lanes::fma(tmp76, tmp235, tmp164 * tmp196),
+                -::kernels::lanes::fma(tmp76, tmp235, tmp164 * tmp196),
             ),
             ::kernels::lanes::fma(
-                -tmp172,
+                tmp172,
                 tmp194,
-                ::kernels::lanes::fma(
-                    -tmp128,
+                -::kernels::lanes::fma(
+                    -tmp123,
                     tmp223,
                     ::kernels::lanes::fma(
                         z,
@@ -4201,7 +4211,7 @@ pub fn geodesic_deviation(
                                     * ::kernels::lanes::fma(
                                         0.5,
                                         tmp19 * ::kernels::lanes::fma(tmp157, tmp18 * tmp61, 1.0),
-                                        tmp191 * (tmp11 * tmp156),
+                                        tmp184 * (tmp11 * tmp156),
                                     )),
                         ),
                         tmp23
@@ -4225,7 +4235,7 @@ pub fn geodesic_deviation(
                                                             * (y
                                                                 * ::kernels::lanes::fma(-tmp13, tmp150 - tmp281, tmp215)),
                                                     ),
-                                                    2.0 * (tmp189 * tmp280),
+                                                    2.0 * (tmp192 * tmp280),
                                                 ),
                                         ),
                                     ),
@@ -4258,38 +4268,38 @@ pub fn geodesic_deviation(
                     tmp195,
                     tmp234,
                     -::kernels::lanes::fma(
-                        -tmp11,
+                        tmp11,
                         ::kernels::lanes::fma(
-                            0.375,
+                            -0.375,
                             y * tmp175,
                             ::kernels::lanes::fma(
-                                -tmp13,
+                                -M,
                                 ::kernels::lanes::fma(
-                                    1.5,
-                                    tmp210 * tmp260,
-                                    0.75 * (tmp50 * tmp259),
+                                    0.125,
+                                    tmp19
+                                        * ::kernels::lanes::fma(
+                                            -tmp51,
+                                            tmp288,
+                                            tmp42
+                                                * ::kernels::lanes::fma(
+                                                    -tmp18,
+                                                    tmp288,
+                                                    4.0
+                                                        * (tmp23
+                                                            * ::kernels::lanes::fma(2.0, tmp214, tmp45 * tmp258)),
+                                                ),
+                                        ),
+                                    ::kernels::lanes::fma(-tmp193, tmp254, tmp185 * tmp235),
                                 ),
-                                M
+                                tmp13
                                     * ::kernels::lanes::fma(
-                                        0.125,
-                                        tmp19
-                                            * ::kernels::lanes::fma(
-                                                -tmp51,
-                                                tmp288,
-                                                tmp42
-                                                    * ::kernels::lanes::fma(
-                                                        -tmp18,
-                                                        tmp288,
-                                                        4.0
-                                                            * (tmp23
-                                                                * ::kernels::lanes::fma(2.0, tmp214, tmp45 * tmp258)),
-                                                    ),
-                                            ),
-                                        ::kernels::lanes::fma(-tmp190, tmp254, tmp192 * tmp235),
+                                        1.5,
+                                        tmp210 * tmp260,
+                                        0.75 * (tmp50 * tmp259),
                                     ),
                             ),
                         ),
-                        ::kernels::lanes::fma(tmp128, tmp255, tmp118 * tmp252),
+                        ::kernels::lanes::fma(tmp123, tmp255, tmp118 * tmp252),
                     ),
                 ),
                 ::kernels::lanes::fma(
@@ -4314,7 +4324,7 @@ pub fn geodesic_deviation(
         ::kernels::lanes::fma(
             tmp181,
             tmp235,
-            tmp73 * ::kernels::lanes::fma(tmp55, tmp192, tmp234 * tmp272),
+            tmp73 * ::kernels::lanes::fma(tmp55, tmp185, tmp234 * tmp272),
         ),
         ::kernels::lanes::fma(
             0.75,
@@ -4328,7 +4338,7 @@ pub fn geodesic_deviation(
     );
     let tmp294 = j0 * tmp293;
     let tmp295 = tmp237 - tmp275;
-    let tmp296 = ::kernels::lanes::fma(-tmp70, tmp128, tmp172 * tmp179)
+    let tmp296 = ::kernels::lanes::fma(-tmp70, tmp123, tmp172 * tmp179)
         + ::kernels::lanes::fma(
             2.0,
             tmp171 * tmp277,
@@ -4347,17 +4357,17 @@ pub fn geodesic_deviation(
             ),
         );
     let tmp297 = ::kernels::lanes::fma(
-        k2,
+        -k0,
         ::kernels::lanes::fma(
             j3,
-            tmp286,
-            -::kernels::lanes::fma(j1, tmp173, j0 * tmp296),
+            tmp293,
+            ::kernels::lanes::fma(j2, tmp296, j1 * tmp182),
         ),
-        k0
+        k2
             * ::kernels::lanes::fma(
                 j3,
-                tmp293,
-                ::kernels::lanes::fma(j2, tmp296, j1 * tmp182),
+                tmp286,
+                ::kernels::lanes::fma(j1, tmp173, j0 * tmp296),
             ),
     );
     let tmp298 = ::kernels::lanes::fma(
@@ -4368,8 +4378,16 @@ pub fn geodesic_deviation(
             ::kernels::lanes::fma(
                 -tmp179,
                 tmp254,
-                ::kernels::lanes::fma(-tmp178, tmp255, tmp252 * tmp277),
-            ) + ::kernels::lanes::fma(tmp55, tmp194, tmp107 * tmp196),
+                ::kernels::lanes::fma(
+                    -tmp178,
+                    tmp255,
+                    ::kernels::lanes::fma(
+                        tmp55,
+                        tmp194,
+                        ::kernels::lanes::fma(tmp107, tmp196, tmp252 * tmp277),
+                    ),
+                ),
+            ),
             tmp181 * tmp269,
         ),
     );
@@ -4395,9 +4413,9 @@ pub fn geodesic_deviation(
                 ::kernels::lanes::fma(
                     -2.0,
                     tmp294,
-                    ::kernels::lanes::fma(j1, tmp295, -tmp287) - tmp292,
+                    ::kernels::lanes::fma(j1, tmp295, tmp287) - tmp292,
                 ),
-                tmp297,
+                -tmp297,
             ),
             k1
                 * (tmp279
@@ -4406,7 +4424,7 @@ pub fn geodesic_deviation(
                         ::kernels::lanes::fma(
                             -2.0,
                             tmp274,
-                            ::kernels::lanes::fma(j2, tmp276, -tmp248) - tmp271,
+                            ::kernels::lanes::fma(j2, tmp276, tmp248) - tmp271,
                         ),
                         k2
                             * ::kernels::lanes::fma(
@@ -4419,22 +4437,22 @@ pub fn geodesic_deviation(
     );
     let tmp302 = ::kernels::lanes::fma(
         -tmp23,
-        ::kernels::lanes::fma(-tmp45, tmp134, tmp111),
-        ::kernels::lanes::fma(tmp51, tmp147, -tmp126),
-    );
-    let tmp303 = ::kernels::lanes::fma(-tmp112, tmp302, tmp126);
-    let tmp304 = ::kernels::lanes::fma(
-        -tmp23,
-        ::kernels::lanes::fma(-tmp10, tmp30, tmp45 * tmp188),
+        ::kernels::lanes::fma(-tmp10, tmp30, tmp45 * tmp191),
         0.5 * ::kernels::lanes::fma(tmp51, tmp220, tmp217),
     );
-    let tmp305 = ::kernels::lanes::fma(-tmp127, tmp304, tmp30);
-    let tmp306 = ::kernels::lanes::fma(-tmp74, tmp304, 0.5 * tmp220);
-    let tmp307 = ::kernels::lanes::fma(0.5, tmp217, tmp112 * tmp304);
-    let tmp308 = ::kernels::lanes::fma(tmp127, tmp302, tmp97);
-    let tmp309 = ::kernels::lanes::fma(tmp131, tmp304, tmp188);
-    let tmp310 = ::kernels::lanes::fma(-tmp131, tmp302, tmp134);
-    let tmp311 = ::kernels::lanes::fma(-tmp74, tmp302, tmp147);
+    let tmp303 = ::kernels::lanes::fma(-tmp122, tmp302, tmp30);
+    let tmp304 = ::kernels::lanes::fma(-tmp74, tmp302, 0.5 * tmp220);
+    let tmp305 = ::kernels::lanes::fma(
+        -tmp23,
+        ::kernels::lanes::fma(-tmp45, tmp134, tmp111),
+        ::kernels::lanes::fma(tmp51, tmp147, -tmp129),
+    );
+    let tmp306 = ::kernels::lanes::fma(-tmp112, tmp305, tmp129);
+    let tmp307 = ::kernels::lanes::fma(0.5, tmp217, tmp112 * tmp302);
+    let tmp308 = ::kernels::lanes::fma(tmp131, tmp302, tmp191);
+    let tmp309 = ::kernels::lanes::fma(tmp122, tmp305, tmp97);
+    let tmp310 = ::kernels::lanes::fma(-tmp131, tmp305, tmp134);
+    let tmp311 = ::kernels::lanes::fma(-tmp74, tmp305, tmp147);
     let tmp312 = tmp10 * tmp157;
     let tmp313 = tmp45 * tmp80;
     let tmp314 = tmp312 - tmp313;
@@ -4470,135 +4488,132 @@ pub fn geodesic_deviation(
     let tmp335 = tmp205 - tmp226;
     let tmp336 = 0.25 * tmp227;
     let tmp337 = ::kernels::lanes::fma(
-        -2.0,
-        tmp171 * tmp307,
+        -0.5,
         ::kernels::lanes::fma(
-            0.5,
+            tmp234,
+            tmp306,
             ::kernels::lanes::fma(
-                tmp234,
-                tmp303,
-                ::kernels::lanes::fma(
-                    tmp235,
-                    tmp311,
-                    ::kernels::lanes::fma(tmp156, tmp306, tmp164 * tmp305),
-                ),
+                tmp235,
+                tmp311,
+                ::kernels::lanes::fma(tmp156, tmp304, tmp164 * tmp303),
             ),
+        ),
+        2.0 * (tmp171 * tmp307),
+    )
+        - ::kernels::lanes::fma(
+            tmp172,
+            tmp308,
             ::kernels::lanes::fma(
-                tmp172,
+                -tmp223,
                 tmp309,
                 ::kernels::lanes::fma(
-                    -tmp223,
-                    tmp308,
+                    tmp23,
                     ::kernels::lanes::fma(
                         tmp23,
                         ::kernels::lanes::fma(
-                            tmp23,
-                            ::kernels::lanes::fma(
-                                tmp20
-                                    * ::kernels::lanes::fma(
-                                        8.0,
-                                        tmp13
-                                            * ::kernels::lanes::fma(
-                                                -4.0,
-                                                tmp243
-                                                    * ::kernels::lanes::fma(tmp45, tmp332, tmp10 * tmp153),
-                                                ::kernels::lanes::fma(y, tmp332, tmp10 + tmp161),
-                                            ),
-                                        ::kernels::lanes::fma(
-                                            16.0,
-                                            tmp137 * tmp316,
-                                            tmp11
-                                                * ::kernels::lanes::fma(
-                                                    8.0,
-                                                    tmp57 * ::kernels::lanes::fma(tmp157, tmp331, y * tmp329),
-                                                    tmp45
-                                                        * ::kernels::lanes::fma(
-                                                            8.0,
-                                                            tmp157 * tmp228,
-                                                            ::kernels::lanes::fma(
-                                                                -16.0,
-                                                                y
-                                                                    * ::kernels::lanes::fma(
-                                                                        tmp80,
-                                                                        tmp227,
-                                                                        z * ::kernels::lanes::fma(tmp8, tmp80, x * tmp7),
-                                                                    ),
-                                                                tmp23
-                                                                    * ::kernels::lanes::fma(
-                                                                        tmp137 * ::kernels::lanes::fma(x, tmp321 + tmp322, -tmp323),
-                                                                        32.0,
-                                                                        tmp13 * (tmp326 + tmp327),
-                                                                    ),
-                                                            ),
-                                                        ),
-                                                ),
-                                        ),
-                                    ),
-                                0.03125,
-                                -::kernels::lanes::fma(
-                                    tmp10,
-                                    ::kernels::lanes::fma(
-                                        -1.5,
-                                        tmp284 * (tmp330 + tmp336),
-                                        tmp283,
-                                    ),
-                                    tmp45
-                                        * ::kernels::lanes::fma(
-                                            -tmp11,
-                                            ::kernels::lanes::fma(
-                                                0.75,
-                                                y * (tmp241 - tmp333),
-                                                ::kernels::lanes::fma(
-                                                    -0.75,
-                                                    x * (tmp208 + tmp334),
-                                                    tmp13
-                                                        * ::kernels::lanes::fma(
-                                                            0.375,
-                                                            tmp50 * ::kernels::lanes::fma(-tmp24, 4.0, tmp229),
-                                                            1.5 * (tmp38 * tmp210),
-                                                        ),
-                                                ),
-                                            ),
-                                            0.75 * ::kernels::lanes::fma(tmp22, tmp84, tmp335),
-                                        ),
-                                ),
-                            ),
-                            z
+                            tmp20
                                 * ::kernels::lanes::fma(
-                                    0.25,
-                                    M * ::kernels::lanes::fma(tmp11, tmp320, tmp19 * tmp316),
-                                    tmp18
+                                    8.0,
+                                    tmp13
                                         * ::kernels::lanes::fma(
-                                            -tmp11,
-                                            ::kernels::lanes::fma(
-                                                0.375,
-                                                tmp163,
-                                                y
+                                            -4.0,
+                                            tmp243
+                                                * ::kernels::lanes::fma(tmp45, tmp332, tmp10 * tmp153),
+                                            ::kernels::lanes::fma(y, tmp332, tmp10 + tmp161),
+                                        ),
+                                    ::kernels::lanes::fma(
+                                        16.0,
+                                        tmp137 * tmp316,
+                                        tmp11
+                                            * ::kernels::lanes::fma(
+                                                8.0,
+                                                tmp57 * ::kernels::lanes::fma(tmp157, tmp331, y * tmp329),
+                                                tmp45
                                                     * ::kernels::lanes::fma(
-                                                        -0.25,
-                                                        tmp315,
-                                                        ::kernels::lanes::fma(0.375, tmp68, -tmp91),
+                                                        8.0,
+                                                        tmp157 * tmp228,
+                                                        ::kernels::lanes::fma(
+                                                            -16.0,
+                                                            y
+                                                                * ::kernels::lanes::fma(
+                                                                    tmp80,
+                                                                    tmp227,
+                                                                    z * ::kernels::lanes::fma(tmp8, tmp80, x * tmp7),
+                                                                ),
+                                                            tmp23
+                                                                * ::kernels::lanes::fma(
+                                                                    tmp137 * ::kernels::lanes::fma(x, tmp321 + tmp322, -tmp323),
+                                                                    32.0,
+                                                                    tmp13 * (tmp326 + tmp327),
+                                                                ),
+                                                        ),
                                                     ),
                                             ),
+                                    ),
+                                ),
+                            0.03125,
+                            -::kernels::lanes::fma(
+                                tmp10,
+                                ::kernels::lanes::fma(
+                                    -1.5,
+                                    tmp284 * (tmp330 + tmp336),
+                                    tmp283,
+                                ),
+                                tmp45
+                                    * ::kernels::lanes::fma(
+                                        -tmp11,
+                                        ::kernels::lanes::fma(
+                                            0.75,
+                                            y * (tmp241 - tmp333),
                                             ::kernels::lanes::fma(
-                                                0.75,
-                                                tmp168,
-                                                1.5
+                                                -0.75,
+                                                x * (tmp208 + tmp334),
+                                                tmp13
                                                     * ::kernels::lanes::fma(
-                                                        -tmp50,
-                                                        ::kernels::lanes::fma(0.5, tmp64, tmp65),
-                                                        tmp45 * tmp83,
+                                                        0.375,
+                                                        tmp50 * ::kernels::lanes::fma(-tmp24, 4.0, tmp229),
+                                                        1.5 * (tmp38 * tmp210),
                                                     ),
                                             ),
                                         ),
-                                ),
+                                        0.75 * ::kernels::lanes::fma(tmp22, tmp84, tmp335),
+                                    ),
+                            ),
                         ),
-                        tmp152 * tmp310,
+                        z
+                            * ::kernels::lanes::fma(
+                                0.25,
+                                M * ::kernels::lanes::fma(tmp11, tmp320, tmp19 * tmp316),
+                                tmp18
+                                    * ::kernels::lanes::fma(
+                                        -tmp11,
+                                        ::kernels::lanes::fma(
+                                            0.375,
+                                            tmp163,
+                                            y
+                                                * ::kernels::lanes::fma(
+                                                    -0.25,
+                                                    tmp315,
+                                                    ::kernels::lanes::fma(0.375, tmp68, -tmp91),
+                                                ),
+                                        ),
+                                        ::kernels::lanes::fma(
+                                            0.75,
+                                            tmp168,
+                                            1.5
+                                                * ::kernels::lanes::fma(
+                                                    -tmp50,
+                                                    ::kernels::lanes::fma(0.5, tmp64, tmp65),
+                                                    tmp45 * tmp83,
+                                                ),
+                                        ),
+                                    ),
+                            ),
                     ),
+                    tmp152 * tmp310,
                 ),
             ),
-        ),
-    );
+        );
     let tmp338 = ::kernels::lanes::fma(
         0.5,
         ::kernels::lanes::fma(tmp51, tmp235, tmp234),
@@ -4661,7 +4676,7 @@ pub fn geodesic_deviation(
                 ::kernels::lanes::fma(
                     -tmp254,
                     ::kernels::lanes::fma(tmp131, tmp339, tmp172),
-                    tmp255 * ::kernels::lanes::fma(-tmp127, tmp339, 0.5 * tmp164),
+                    tmp255 * ::kernels::lanes::fma(-tmp122, tmp339, 0.5 * tmp164),
                 ),
             ),
         ::kernels::lanes::fma(
@@ -4755,7 +4770,7 @@ pub fn geodesic_deviation(
             ::kernels::lanes::fma(
                 tmp152,
                 ::kernels::lanes::fma(-tmp131, tmp338, tmp152),
-                tmp223 * ::kernels::lanes::fma(-tmp127, tmp338, tmp223),
+                tmp223 * ::kernels::lanes::fma(-tmp122, tmp338, tmp223),
             ),
         )
             - ::kernels::lanes::fma(
@@ -4765,7 +4780,7 @@ pub fn geodesic_deviation(
             ),
     );
     let tmp354 = ::kernels::lanes::fma(0.25, tmp261, tmp7);
-    let tmp355 = tmp124 * tmp249;
+    let tmp355 = tmp127 * tmp249;
     let tmp356 = 2.0 * tmp33;
     let tmp357 = ::kernels::lanes::fma(2.0, tmp243, tmp18);
     let tmp358 = tmp10 * tmp357;
@@ -4778,15 +4793,15 @@ pub fn geodesic_deviation(
             tmp307,
             ::kernels::lanes::fma(
                 -tmp235,
-                tmp306,
+                tmp304,
                 ::kernels::lanes::fma(
                     -tmp254,
                     tmp310,
-                    ::kernels::lanes::fma(-tmp252, tmp303, tmp255 * tmp308),
+                    ::kernels::lanes::fma(-tmp252, tmp306, tmp255 * tmp309),
                 ),
             ),
         ),
-        ::kernels::lanes::fma(-tmp152, tmp309, tmp223 * tmp305)
+        ::kernels::lanes::fma(-tmp152, tmp308, tmp223 * tmp303)
             - ::kernels::lanes::fma(
                 -tmp269,
                 tmp311,
@@ -4822,7 +4837,7 @@ pub fn geodesic_deviation(
                                                     tmp354,
                                                     tmp45 * ::kernels::lanes::fma(-tmp25, tmp261, x * tmp354),
                                                 )),
-                                        ::kernels::lanes::fma(tmp59, tmp355, tmp123),
+                                        ::kernels::lanes::fma(tmp59, tmp355, tmp126),
                                     ),
                                 -::kernels::lanes::fma(
                                     tmp11,
@@ -4845,7 +4860,7 @@ pub fn geodesic_deviation(
                                                     * ::kernels::lanes::fma(
                                                         -0.25,
                                                         tmp18
-                                                            * ::kernels::lanes::fma(-0.375, tmp22 * tmp123, z * tmp125),
+                                                            * ::kernels::lanes::fma(-0.375, tmp22 * tmp126, z * tmp128),
                                                         ::kernels::lanes::fma(
                                                             0.03125,
                                                             tmp20
@@ -4884,7 +4899,7 @@ pub fn geodesic_deviation(
                                             ),
                                         ::kernels::lanes::fma(
                                             0.5,
-                                            M * tmp124,
+                                            M * tmp127,
                                             z
                                                 * ::kernels::lanes::fma(
                                                     0.1875,
@@ -4908,10 +4923,10 @@ pub fn geodesic_deviation(
                                             z,
                                             ::kernels::lanes::fma(
                                                 -0.375,
-                                                tmp22 * tmp124,
+                                                tmp22 * tmp127,
                                                 ::kernels::lanes::fma(0.125, tmp10 * tmp290, tmp206),
                                             ),
-                                            tmp125,
+                                            tmp128,
                                         ),
                                 ),
                             ),
@@ -4920,27 +4935,27 @@ pub fn geodesic_deviation(
             ),
     );
     let tmp362 = ::kernels::lanes::fma(
-        -k2,
+        k3,
         ::kernels::lanes::fma(
-            j3,
+            j2,
             tmp353,
-            ::kernels::lanes::fma(j1, tmp337, j0 * tmp286),
+            ::kernels::lanes::fma(j1, tmp361, j0 * tmp291),
         ),
-        k3
+        k2
             * ::kernels::lanes::fma(
-                j2,
+                -j3,
                 tmp353,
-                ::kernels::lanes::fma(j1, tmp361, j0 * tmp291),
+                ::kernels::lanes::fma(j1, tmp337, j0 * tmp286),
             ),
     );
     let tmp363 = 2.0 * tmp121;
     let tmp364 = ::kernels::lanes::fma(
         0.5,
         tmp41 * tmp51,
-        tmp23 * ::kernels::lanes::fma(-0.5, tmp45 * tmp102, tmp10 * tmp129),
+        tmp23 * ::kernels::lanes::fma(-0.5, tmp45 * tmp102, tmp10 * tmp124),
     ) - tmp363;
     let tmp365 = ::kernels::lanes::fma(tmp112, tmp364, -tmp363);
-    let tmp366 = ::kernels::lanes::fma(tmp127, tmp364, -tmp129);
+    let tmp366 = ::kernels::lanes::fma(tmp122, tmp364, -tmp124);
     let tmp367 = ::kernels::lanes::fma(0.5, tmp102, tmp131 * tmp364);
     let tmp368 = ::kernels::lanes::fma(-tmp74, tmp364, 0.5 * tmp41);
     let tmp369 = ::kernels::lanes::fma(-x, tmp332, tmp89);
@@ -4955,15 +4970,15 @@ pub fn geodesic_deviation(
         ::kernels::lanes::fma(-tmp235, tmp368, tmp234 * tmp365),
         ::kernels::lanes::fma(
             -tmp147,
-            tmp306,
+            tmp304,
             ::kernels::lanes::fma(tmp152, tmp367, tmp223 * tmp366),
         )
             - ::kernels::lanes::fma(
                 -tmp134,
-                tmp309,
+                tmp308,
                 ::kernels::lanes::fma(
                     -tmp97,
-                    tmp305,
+                    tmp303,
                     ::kernels::lanes::fma(
                         tmp23,
                         ::kernels::lanes::fma(
@@ -5064,7 +5079,7 @@ pub fn geodesic_deviation(
                                         * (M * ::kernels::lanes::fma(tmp11, tmp370, tmp19 * tmp369)),
                                 ),
                         ),
-                        tmp126 * tmp307,
+                        tmp129 * tmp307,
                     ),
                 ),
             ),
@@ -5073,9 +5088,9 @@ pub fn geodesic_deviation(
         -k3,
         tmp361,
         ::kernels::lanes::fma(
-            -k2,
-            tmp337,
-            ::kernels::lanes::fma(-k1, tmp372, k0 * tmp295),
+            -k1,
+            tmp372,
+            ::kernels::lanes::fma(k0, tmp295, k2 * tmp337),
         ),
     );
     let tmp374 = ::kernels::lanes::fma(
@@ -5092,7 +5107,7 @@ pub fn geodesic_deviation(
         )
             + ::kernels::lanes::fma(
                 tmp220,
-                tmp306,
+                tmp304,
                 ::kernels::lanes::fma(
                     tmp254,
                     tmp367,
@@ -5185,7 +5200,7 @@ pub fn geodesic_deviation(
                             ),
                     ),
                 ),
-                ::kernels::lanes::fma(tmp188, tmp309, tmp30 * tmp305),
+                ::kernels::lanes::fma(tmp191, tmp308, tmp30 * tmp303),
             ),
         ),
     );
@@ -5200,7 +5215,7 @@ pub fn geodesic_deviation(
                     ::kernels::lanes::fma(
                         2.0,
                         tmp292,
-                        tmp294 + ::kernels::lanes::fma(j1, tmp276, -tmp287),
+                        tmp294 + ::kernels::lanes::fma(j1, tmp276, tmp287),
                     ),
                     tmp300,
                 ),
@@ -5208,27 +5223,27 @@ pub fn geodesic_deviation(
                 * ::kernels::lanes::fma(
                     j0,
                     ::kernels::lanes::fma(
-                        -k1,
-                        tmp247,
+                        -tmp273,
+                        k0,
                         ::kernels::lanes::fma(
-                            -tmp273,
-                            k0,
-                            ::kernels::lanes::fma(k2, tmp238, k3 * tmp270),
+                            k2,
+                            tmp238,
+                            ::kernels::lanes::fma(k3, tmp270, k1 * tmp247),
                         ),
                     ),
                     -::kernels::lanes::fma(
-                        -j1,
+                        j3,
                         ::kernels::lanes::fma(
-                            tmp247,
-                            k0,
-                            ::kernels::lanes::fma(-k2, tmp372, k3 * tmp374),
+                            2.0,
+                            ::kernels::lanes::fma(k2, tmp361, tmp270 * k0),
+                            k1 * tmp374,
                         ),
                         ::kernels::lanes::fma(
-                            j3,
+                            j1,
                             ::kernels::lanes::fma(
-                                2.0,
-                                ::kernels::lanes::fma(k2, tmp361, tmp270 * k0),
-                                k1 * tmp374,
+                                tmp247,
+                                k0,
+                                -::kernels::lanes::fma(-k2, tmp372, k3 * tmp374),
                             ),
                             j2 * tmp373,
                         ),
@@ -5334,36 +5349,36 @@ pub fn geodesic_deviation(
             ::kernels::lanes::fma(-tmp164, tmp366, tmp156 * tmp368),
             ::kernels::lanes::fma(-tmp147, tmp311, tmp172 * tmp367)
                 - ::kernels::lanes::fma(
-                    -tmp126,
-                    tmp303,
-                    ::kernels::lanes::fma(tmp134, tmp310, tmp97 * tmp308),
+                    -tmp129,
+                    tmp306,
+                    ::kernels::lanes::fma(tmp134, tmp310, tmp97 * tmp309),
                 ),
         ),
     );
     let tmp377 = ::kernels::lanes::fma(
         k3,
         ::kernels::lanes::fma(
-            -k1,
+            k3,
             ::kernels::lanes::fma(
-                j0,
-                tmp247,
-                ::kernels::lanes::fma(-j2, tmp372, j3 * tmp374),
+                j2,
+                tmp361,
+                ::kernels::lanes::fma(j1, tmp374, j0 * tmp270),
             ),
-            k3
+            k1
                 * ::kernels::lanes::fma(
-                    j2,
-                    tmp361,
-                    ::kernels::lanes::fma(j1, tmp374, j0 * tmp270),
+                    j0,
+                    tmp247,
+                    -::kernels::lanes::fma(-j2, tmp372, j3 * tmp374),
                 ),
         ),
         -::kernels::lanes::fma(
             -k2,
             ::kernels::lanes::fma(
-                k2,
+                -k2,
                 ::kernels::lanes::fma(
                     j3,
                     tmp337,
-                    -::kernels::lanes::fma(j1, tmp376, tmp173 * j0),
+                    ::kernels::lanes::fma(j1, tmp376, tmp173 * j0),
                 ),
                 ::kernels::lanes::fma(
                     k1,
@@ -5379,7 +5394,7 @@ pub fn geodesic_deviation(
                             ::kernels::lanes::fma(
                                 -j3,
                                 tmp361,
-                                ::kernels::lanes::fma(-j2, tmp337, j0 * tmp295),
+                                ::kernels::lanes::fma(j0, tmp295, j2 * tmp337),
                             ),
                         ),
                 ),
@@ -5388,7 +5403,7 @@ pub fn geodesic_deviation(
                 * ::kernels::lanes::fma(
                     k3,
                     ::kernels::lanes::fma(
-                        -2.0,
+                        2.0,
                         tmp248,
                         ::kernels::lanes::fma(j2, tmp238, tmp271) - tmp274,
                     ),
@@ -5412,11 +5427,11 @@ pub fn geodesic_deviation(
             ::kernels::lanes::fma(
                 k3,
                 ::kernels::lanes::fma(
-                    -2.0,
+                    2.0,
                     tmp287,
                     ::kernels::lanes::fma(j1, tmp238, tmp292) - tmp294,
                 ),
-                tmp297,
+                -tmp297,
             ),
             k1
                 * ::kernels::lanes::fma(
@@ -5431,11 +5446,11 @@ pub fn geodesic_deviation(
                         ),
                     ),
                     -::kernels::lanes::fma(
-                        j2,
+                        -j2,
                         ::kernels::lanes::fma(
-                            -k1,
-                            tmp376,
-                            2.0 * ::kernels::lanes::fma(-tmp173, k0, k3 * tmp337),
+                            2.0,
+                            ::kernels::lanes::fma(k3, tmp337, tmp173 * k0),
+                            k1 * tmp376,
                         ),
                         ::kernels::lanes::fma(
                             j1,
@@ -5458,7 +5473,7 @@ pub fn geodesic_deviation(
         );
     [
         ::kernels::lanes::fma(tmp112, tmp379, tmp301),
-        -::kernels::lanes::fma(tmp127, tmp379, tmp377),
+        -::kernels::lanes::fma(tmp122, tmp379, tmp377),
         -::kernels::lanes::fma(tmp131, tmp379, tmp378),
         ::kernels::lanes::fma(-tmp74, tmp379, tmp375),
     ]

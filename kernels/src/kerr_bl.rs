@@ -758,9 +758,9 @@ pub fn riemann(x: &[f64; 4], params: &KerrBlParams) -> [f64; 12] {
                     tmp57,
                     tmp12
                         * (::kernels::lanes::fma(
-                            tmp42,
-                            ::kernels::lanes::fma(-tmp6, 8.0, 6.0),
-                            tmp43 * (0.5 * (tmp46 + tmp56)),
+                            0.5,
+                            tmp43 * (tmp46 + tmp56),
+                            tmp42 * ::kernels::lanes::fma(-tmp6, 8.0, 6.0),
                         ) - 1.0),
                 ),
         ),
@@ -872,10 +872,10 @@ pub fn geodesic_deviation(
         1.0,
     );
     let tmp46 = tmp45 * (tmp20 * tmp27);
-    let tmp47 = ::kernels::lanes::fma(-tmp24, tmp14 * tmp20, 2.0 * tmp22)
+    let tmp47 = r * tmp9;
+    let tmp48 = ::kernels::lanes::fma(-tmp24, tmp14 * tmp20, 2.0 * tmp22)
         * (tmp2 * tmp21);
-    let tmp48 = tmp28 * tmp47;
-    let tmp49 = r * tmp9;
+    let tmp49 = tmp28 * tmp48;
     let tmp50 = tmp17 * tmp28;
     let tmp51 = tmp2
         * ::kernels::lanes::fma(
@@ -885,7 +885,7 @@ pub fn geodesic_deviation(
         );
     let tmp52 = ::kernels::lanes::fma(
         2.0,
-        ::kernels::lanes::fma(-tmp22, tmp49, tmp46 - tmp48),
+        ::kernels::lanes::fma(-tmp22, tmp47, tmp46 - tmp49),
         tmp3 * ::kernels::lanes::fma(-2.0, tmp37 * tmp51, tmp6 * tmp50),
     );
     let tmp53 = tmp4 * tmp36;
@@ -895,7 +895,7 @@ pub fn geodesic_deviation(
     let tmp57 = tmp31 * tmp56;
     let tmp58 = ::kernels::lanes::fma(
         -2.0,
-        ::kernels::lanes::fma(tmp51, tmp53, tmp48),
+        ::kernels::lanes::fma(tmp51, tmp53, tmp49),
         ::kernels::lanes::fma(-tmp22, tmp39, tmp57),
     );
     let tmp59 = tmp52 + tmp58;
@@ -908,7 +908,7 @@ pub fn geodesic_deviation(
             tmp50,
             -::kernels::lanes::fma(
                 tmp22,
-                ::kernels::lanes::fma(2.0, tmp49, -tmp39),
+                ::kernels::lanes::fma(2.0, tmp47, -tmp39),
                 tmp57,
             ),
         ),
@@ -944,7 +944,7 @@ pub fn geodesic_deviation(
         tmp28 * tmp51,
         ::kernels::lanes::fma(
             -2.0,
-            tmp26 * tmp47,
+            tmp26 * tmp48,
             ::kernels::lanes::fma(-(tmp10 * (tmp15 - 0.2)), 10.0, tmp26)
                 * (tmp17 * tmp20),
         ),
@@ -956,7 +956,7 @@ pub fn geodesic_deviation(
     let tmp71 = ::kernels::lanes::fma(
         8.0,
         tmp22 * tmp51,
-        tmp49
+        tmp47
             * ::kernels::lanes::fma(
                 2.0,
                 tmp11
@@ -964,7 +964,7 @@ pub fn geodesic_deviation(
                         -tmp6,
                         ::kernels::lanes::fma(
                             -2.0,
-                            tmp3 * tmp47,
+                            tmp3 * tmp48,
                             tmp6 * (tmp18 + 0.2) * 5.0,
                         ),
                         tmp4,
@@ -990,7 +990,7 @@ pub fn geodesic_deviation(
                 tmp22 * tmp54,
                 r * ::kernels::lanes::fma(2.0, tmp1 * tmp28, 4.0 * (tmp73 * (a * M))),
             ),
-        4.0 * ::kernels::lanes::fma(tmp51, tmp56, tmp22 * tmp47),
+        4.0 * ::kernels::lanes::fma(tmp51, tmp56, tmp22 * tmp48),
     );
     let tmp75 = k3 * tmp74;
     let tmp76 = k2 * ::kernels::lanes::fma(-j3, tmp74, j0 * tmp71);
@@ -1039,9 +1039,9 @@ pub fn geodesic_deviation(
                 tmp81,
                 tmp3
                     * (::kernels::lanes::fma(
-                        tmp35,
-                        ::kernels::lanes::fma(-tmp15, 8.0, 6.0),
-                        tmp36 * (0.5 * (tmp42 + tmp80)),
+                        0.5,
+                        tmp36 * (tmp42 + tmp80),
+                        tmp35 * ::kernels::lanes::fma(-tmp15, 8.0, 6.0),
                     ) - 1.0),
             ),
     );
@@ -1052,7 +1052,7 @@ pub fn geodesic_deviation(
             tmp45 * (tmp6 * tmp12),
             ::kernels::lanes::fma(tmp18, 0.5, 1.0) * (tmp6 * tmp36),
         ),
-        -::kernels::lanes::fma(tmp56, tmp49 + tmp80, tmp22 * tmp79),
+        -::kernels::lanes::fma(tmp56, tmp47 + tmp80, tmp22 * tmp79),
     );
     let tmp84 = k3 * ::kernels::lanes::fma(-j2, tmp83, j1 * tmp82);
     let tmp85 = k1 * tmp82;
@@ -1103,7 +1103,7 @@ pub fn geodesic_deviation(
     );
     let tmp90 = (1.0
         + ::kernels::lanes::fma(
-            -tmp49,
+            -tmp47,
             ::kernels::lanes::fma(tmp1, tmp40, r),
             ::kernels::lanes::fma(-tmp7, ::kernels::lanes::fma(2.0, tmp18, 1.0), tmp4)
                 * (tmp0 * tmp2),

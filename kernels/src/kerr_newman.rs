@@ -1324,7 +1324,7 @@ pub fn hamiltonian_rhs_x4(
         ],
     )
 }
-/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2047 operations (plus 15 in the prelude).
+/// The 20 independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; `R^a_bcd = ∂_c Γ^a_db − ∂_d Γ^a_cb + Γ^a_ce Γ^e_db − Γ^a_de Γ^e_cb` lowered with `g`. The others follow from `R_abcd = −R_bacd = −R_abdc = R_cdab` and, in four dimensions, `R_a[bcd] = 0`. Computes 20 independent component(s) in 2046 operations (plus 15 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
@@ -1339,247 +1339,247 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
     let tmp6 = tmp4 * 0.5;
     let tmp7 = ::kernels::lanes::fma(tmp4 * tmp4, 0.25, tmp5).sqrt() + tmp6;
     let tmp8 = tmp7.sqrt();
-    let tmp9 = tmp8 * M;
-    let tmp10 = tmp9 * 2.0;
-    let tmp11 = ::kernels::lanes::fma(-Q, Q, tmp10);
-    let tmp12 = tmp7 * tmp7;
-    let tmp13 = 1.0 / (tmp5 + tmp12);
-    let tmp14 = tmp11 * tmp13;
-    let tmp15 = tmp7 * tmp14;
-    let tmp16 = 1.0 / -(tmp8 * (tmp6 - tmp7));
-    let tmp17 = tmp7 * tmp16;
-    let tmp18 = x * tmp17;
-    let tmp19 = 0.5 * (y * tmp18);
-    let tmp20 = a + tmp19;
-    let tmp21 = x * tmp8;
-    let tmp22 = ::kernels::lanes::fma(y, a, tmp21);
-    let tmp23 = y * tmp22;
-    let tmp24 = tmp3 + tmp7;
-    let tmp25 = 1.0 / tmp24;
-    let tmp26 = tmp8 * tmp25;
-    let tmp27 = tmp17 * tmp26;
-    let tmp28 = tmp23 * tmp27;
-    let tmp29 = y * tmp17;
-    let tmp30 = tmp8 * tmp11;
-    let tmp31 = tmp8 * tmp15;
-    let tmp32 = ::kernels::lanes::fma(-2.0, tmp31, M);
-    let tmp33 = tmp13 * ::kernels::lanes::fma(tmp7, tmp32, tmp30);
-    let tmp34 = tmp29 * tmp33;
-    let tmp35 = tmp22 * tmp34;
-    let tmp36 = 0.5 * tmp35;
-    let tmp37 = tmp25 * tmp25;
-    let tmp38 = tmp22 * tmp37;
-    let tmp39 = ::kernels::lanes::fma(tmp15, tmp20 - tmp28, tmp36) * tmp38;
-    let tmp40 = a - tmp19;
-    let tmp41 = y * tmp8;
-    let tmp42 = ::kernels::lanes::fma(-x, a, tmp41);
-    let tmp43 = ::kernels::lanes::fma(0.5, tmp0 * tmp17, tmp8);
-    let tmp44 = tmp22 * tmp26;
-    let tmp45 = tmp18 * tmp44;
-    let tmp46 = tmp18 * tmp33;
-    let tmp47 = tmp22 * tmp42;
-    let tmp48 = 2.0
+    let tmp9 = x * tmp8;
+    let tmp10 = ::kernels::lanes::fma(y, a, tmp9);
+    let tmp11 = tmp3 + tmp7;
+    let tmp12 = 1.0 / tmp11;
+    let tmp13 = tmp7 * tmp7;
+    let tmp14 = 1.0 / (tmp5 + tmp13);
+    let tmp15 = 1.0 / -(tmp8 * (tmp6 - tmp7));
+    let tmp16 = tmp7 * tmp15;
+    let tmp17 = z * tmp11;
+    let tmp18 = tmp8 * tmp17;
+    let tmp19 = ::kernels::lanes::fma(tmp16, tmp18, z * tmp3) * 2.0;
+    let tmp20 = tmp8 * M;
+    let tmp21 = 2.0 * tmp20;
+    let tmp22 = ::kernels::lanes::fma(-Q, Q, tmp21);
+    let tmp23 = tmp14 * tmp22;
+    let tmp24 = tmp19 * tmp23;
+    let tmp25 = tmp15 * M;
+    let tmp26 = tmp17 * tmp25;
+    let tmp27 = tmp18 * tmp22;
+    let tmp28 = 0.5
+        * (tmp14 * ::kernels::lanes::fma(-tmp15, tmp27, tmp7 * (tmp24 - tmp26)));
+    let tmp29 = tmp12 * tmp28;
+    let tmp30 = x * tmp16;
+    let tmp31 = tmp8 * tmp22;
+    let tmp32 = tmp7 * tmp23;
+    let tmp33 = tmp8 * tmp32;
+    let tmp34 = ::kernels::lanes::fma(-2.0, tmp33, M);
+    let tmp35 = tmp14 * ::kernels::lanes::fma(tmp7, tmp34, tmp31);
+    let tmp36 = tmp30 * tmp35;
+    let tmp37 = 1.0 / tmp8;
+    let tmp38 = z * tmp37;
+    let tmp39 = tmp36 * tmp38;
+    let tmp40 = tmp12 * tmp17;
+    let tmp41 = z + tmp40;
+    let tmp42 = tmp12 * tmp12;
+    let tmp43 = tmp10 * tmp42;
+    let tmp44 = tmp18 * tmp43;
+    let tmp45 = tmp15 * tmp32;
+    let tmp46 = 2.0 * (tmp10 * tmp29);
+    let tmp47 = ::kernels::lanes::fma(
+        -::kernels::lanes::fma(0.5, x * tmp41, -tmp44),
+        tmp45,
+        tmp39,
+    ) + tmp46;
+    let tmp48 = tmp38 * tmp47;
+    let tmp49 = y * tmp8;
+    let tmp50 = ::kernels::lanes::fma(-x, a, tmp49);
+    let tmp51 = 0.5 * (y * tmp30);
+    let tmp52 = a - tmp51;
+    let tmp53 = a + tmp51;
+    let tmp54 = x * tmp50;
+    let tmp55 = y * tmp10;
+    let tmp56 = tmp54 - tmp55;
+    let tmp57 = tmp8 * tmp12;
+    let tmp58 = tmp16 * tmp57;
+    let tmp59 = tmp56 * tmp58;
+    let tmp60 = tmp36 * tmp50;
+    let tmp61 = y * tmp16;
+    let tmp62 = tmp35 * tmp61;
+    let tmp63 = tmp10 * tmp62;
+    let tmp64 = 0.5
+        * (tmp12
+            * (::kernels::lanes::fma(-tmp32, tmp52 + (tmp53 + tmp59), tmp60) - tmp63));
+    let tmp65 = tmp12 * tmp64;
+    let tmp66 = ::kernels::lanes::fma(0.5, tmp48 - tmp36, tmp50 * tmp65);
+    let tmp67 = tmp32 * tmp38;
+    let tmp68 = 0.5 * tmp47;
+    let tmp69 = ::kernels::lanes::fma(-tmp66, tmp67, tmp68);
+    let tmp70 = tmp55 * tmp58;
+    let tmp71 = 0.5 * tmp63;
+    let tmp72 = tmp43 * ::kernels::lanes::fma(tmp32, tmp53 - tmp70, tmp71);
+    let tmp73 = ::kernels::lanes::fma(0.5, tmp0 * tmp16, tmp8);
+    let tmp74 = tmp10 * tmp57;
+    let tmp75 = tmp30 * tmp74;
+    let tmp76 = tmp10 * tmp50;
+    let tmp77 = 2.0
         * ::kernels::lanes::fma(
-            -tmp37,
+            -tmp42,
             ::kernels::lanes::fma(
-                tmp46,
-                tmp47,
-                tmp15
+                tmp36,
+                tmp76,
+                tmp32
                     * ::kernels::lanes::fma(
-                        -tmp22,
-                        tmp40,
-                        tmp42 * ::kernels::lanes::fma(-2.0, tmp45, tmp43),
+                        -tmp10,
+                        tmp52,
+                        tmp50 * ::kernels::lanes::fma(-2.0, tmp75, tmp73),
                     ),
             ),
-            tmp39,
+            tmp72,
         );
-    let tmp49 = tmp22 * tmp46;
-    let tmp50 = tmp34 * tmp42;
-    let tmp51 = z * tmp24;
-    let tmp52 = tmp8 * tmp51;
-    let tmp53 = 2.0 * ::kernels::lanes::fma(tmp17, tmp52, z * tmp3);
-    let tmp54 = tmp14 * tmp53;
-    let tmp55 = M * tmp16;
-    let tmp56 = tmp51 * tmp55;
-    let tmp57 = tmp11 * tmp52;
-    let tmp58 = 0.5
-        * (tmp13 * ::kernels::lanes::fma(-tmp16, tmp57, tmp7 * (tmp54 - tmp56)));
-    let tmp59 = 1.0 / tmp8;
-    let tmp60 = z * tmp59;
-    let tmp61 = ::kernels::lanes::fma(-tmp58, tmp60, 0.5 * (tmp25 * (tmp49 + tmp50)));
-    let tmp62 = tmp15 * tmp25;
-    let tmp63 = tmp42 * tmp62;
-    let tmp64 = 0.5 * tmp34;
-    let tmp65 = ::kernels::lanes::fma(-tmp61, tmp63, tmp64);
-    let tmp66 = tmp25 * tmp58;
-    let tmp67 = tmp46 * tmp60;
-    let tmp68 = tmp25 * tmp51;
-    let tmp69 = z + tmp68;
-    let tmp70 = tmp38 * tmp52;
-    let tmp71 = tmp15 * tmp16;
-    let tmp72 = 2.0 * (tmp22 * tmp66);
-    let tmp73 = ::kernels::lanes::fma(
-        -::kernels::lanes::fma(0.5, x * tmp69, -tmp70),
-        tmp71,
-        tmp67,
-    ) + tmp72;
-    let tmp74 = tmp60 * tmp73;
-    let tmp75 = x * tmp42;
-    let tmp76 = tmp75 - tmp23;
-    let tmp77 = tmp27 * tmp76;
-    let tmp78 = tmp42 * tmp46;
-    let tmp79 = 0.5
-        * (tmp25
-            * (::kernels::lanes::fma(-tmp15, tmp40 + (tmp20 + tmp77), tmp78) - tmp35));
-    let tmp80 = tmp25 * tmp79;
-    let tmp81 = ::kernels::lanes::fma(0.5, tmp74 - tmp46, tmp42 * tmp80);
-    let tmp82 = tmp15 * tmp60;
-    let tmp83 = 0.5 * tmp73;
-    let tmp84 = ::kernels::lanes::fma(-tmp81, tmp82, tmp83);
-    let tmp85 = tmp22 * tmp58;
-    let tmp86 = tmp51 * tmp71;
-    let tmp87 = tmp38
-        * ::kernels::lanes::fma(-::kernels::lanes::fma(x, 0.5, -tmp44), tmp86, tmp85);
-    let tmp88 = tmp7 * tmp25;
+    let tmp78 = tmp10 * tmp36;
+    let tmp79 = tmp50 * tmp62;
+    let tmp80 = ::kernels::lanes::fma(-tmp28, tmp38, 0.5 * (tmp12 * (tmp78 + tmp79)));
+    let tmp81 = tmp12 * tmp32;
+    let tmp82 = tmp50 * tmp81;
+    let tmp83 = 0.5 * tmp62;
+    let tmp84 = ::kernels::lanes::fma(-tmp80, tmp82, tmp83);
+    let tmp85 = tmp10 * tmp28;
+    let tmp86 = tmp17 * tmp45;
+    let tmp87 = tmp43
+        * ::kernels::lanes::fma(-::kernels::lanes::fma(x, 0.5, -tmp74), tmp86, tmp85);
+    let tmp88 = tmp7 * tmp12;
     let tmp89 = 0.5 + tmp88;
-    let tmp90 = tmp16 * tmp89;
-    let tmp91 = tmp22 * tmp59;
-    let tmp92 = z * tmp25;
+    let tmp90 = tmp15 * tmp89;
+    let tmp91 = tmp10 * tmp37;
+    let tmp92 = z * tmp12;
     let tmp93 = 2.0
         * ::kernels::lanes::fma(
             ::kernels::lanes::fma(
-                tmp46,
+                tmp36,
                 tmp91,
-                tmp15 * ::kernels::lanes::fma(-tmp90, x * tmp22, tmp43 * tmp59),
+                tmp32 * ::kernels::lanes::fma(-tmp90, x * tmp10, tmp37 * tmp73),
             ),
             tmp92,
             tmp87,
         );
-    let tmp94 = ::kernels::lanes::fma(tmp61, tmp82, tmp58);
-    let tmp95 = tmp22 * tmp62;
-    let tmp96 = 0.5 * tmp46;
-    let tmp97 = ::kernels::lanes::fma(-tmp61, tmp95, tmp96);
-    let tmp98 = tmp15 * (tmp43 - tmp45);
-    let tmp99 = tmp38 * ::kernels::lanes::fma(0.5, tmp49, tmp98);
-    let tmp100 = ::kernels::lanes::fma(tmp63, tmp81, -tmp79);
-    let tmp101 = 0.5 * (tmp25 * (tmp49 + tmp98));
-    let tmp102 = tmp15 * tmp61;
-    let tmp103 = tmp12 * tmp13;
+    let tmp94 = ::kernels::lanes::fma(tmp67, tmp80, tmp28);
+    let tmp95 = ::kernels::lanes::fma(tmp66, tmp82, -tmp64);
+    let tmp96 = tmp10 * tmp81;
+    let tmp97 = 0.5 * tmp36;
+    let tmp98 = ::kernels::lanes::fma(-tmp80, tmp96, tmp97);
+    let tmp99 = tmp32 * (tmp73 - tmp75);
+    let tmp100 = tmp43 * ::kernels::lanes::fma(0.5, tmp78, tmp99);
+    let tmp101 = 0.5 * (tmp12 * (tmp78 + tmp99));
+    let tmp102 = tmp32 * tmp80;
+    let tmp103 = tmp13 * tmp14;
     let tmp104 = ::kernels::lanes::fma(
-        -(tmp103 * ::kernels::lanes::fma(-2.0, tmp11 * (tmp103 - 1.125), tmp9)),
+        -(tmp103 * ::kernels::lanes::fma(-2.0, tmp22 * (tmp103 - 1.125), tmp20)),
         2.6666666666666665,
-        tmp10 + tmp11,
+        tmp21 + tmp22,
     );
     let tmp105 = x * tmp104;
     let tmp106 = ::kernels::lanes::fma(
-        tmp17 * ::kernels::lanes::fma(tmp4, 0.16666666666666666, -tmp7),
+        tmp16 * ::kernels::lanes::fma(tmp4, 0.16666666666666666, -tmp7),
         1.5,
         tmp8,
     );
     let tmp107 = x * tmp106;
-    let tmp108 = tmp32 * tmp107;
-    let tmp109 = x * tmp16;
-    let tmp110 = tmp13 * tmp17;
+    let tmp108 = tmp34 * tmp107;
+    let tmp109 = x * tmp15;
+    let tmp110 = tmp14 * tmp16;
     let tmp111 = ::kernels::lanes::fma(
-        tmp30,
+        tmp31,
         ::kernels::lanes::fma(tmp107, tmp109, 1.0),
         tmp7
             * ::kernels::lanes::fma(
                 ::kernels::lanes::fma(tmp105, 1.5, tmp108),
                 tmp109,
-                tmp32,
+                tmp34,
             ),
     ) * tmp110;
-    let tmp112 = tmp15 * tmp81;
-    let tmp113 = tmp112 - tmp96;
-    let tmp114 = tmp34 * tmp60;
-    let tmp115 = tmp37 * tmp42;
-    let tmp116 = tmp52 * tmp115;
-    let tmp117 = 2.0 * (tmp42 * tmp66);
+    let tmp112 = tmp32 * tmp66;
+    let tmp113 = tmp112 - tmp97;
+    let tmp114 = tmp38 * tmp62;
+    let tmp115 = tmp42 * tmp50;
+    let tmp116 = tmp18 * tmp115;
+    let tmp117 = 2.0 * (tmp29 * tmp50);
     let tmp118 = ::kernels::lanes::fma(
-        -tmp71,
-        ::kernels::lanes::fma(0.5, y * tmp69, -tmp116),
+        -tmp45,
+        ::kernels::lanes::fma(0.5, y * tmp41, -tmp116),
         tmp114,
     ) + tmp117;
-    let tmp119 = tmp60 * tmp118;
-    let tmp120 = ::kernels::lanes::fma(-tmp22, tmp80, 0.5 * (tmp119 - tmp34));
+    let tmp119 = tmp38 * tmp118;
+    let tmp120 = ::kernels::lanes::fma(-tmp10, tmp65, 0.5 * (tmp119 - tmp62));
     let tmp121 = 0.5 * tmp118;
-    let tmp122 = ::kernels::lanes::fma(-tmp82, tmp120, tmp121);
+    let tmp122 = ::kernels::lanes::fma(-tmp67, tmp120, tmp121);
     let tmp123 = tmp115
         * ::kernels::lanes::fma(
             -0.5,
-            tmp78,
-            tmp15 * ::kernels::lanes::fma(tmp27, tmp75, tmp40),
+            tmp60,
+            tmp32 * ::kernels::lanes::fma(tmp54, tmp58, tmp52),
         );
-    let tmp124 = tmp35 + tmp78;
-    let tmp125 = tmp47 * tmp66;
-    let tmp126 = tmp20 - tmp40;
+    let tmp124 = tmp60 + tmp63;
+    let tmp125 = tmp29 * tmp76;
+    let tmp126 = tmp53 - tmp52;
     let tmp127 = z * tmp7;
-    let tmp128 = 0.5 * tmp51;
+    let tmp128 = 0.5 * tmp17;
     let tmp129 = tmp127 + tmp128;
-    let tmp130 = 2.0 * (tmp44 * tmp51);
-    let tmp131 = tmp42 * ::kernels::lanes::fma(x, tmp129, -tmp130);
-    let tmp132 = tmp23 * tmp129;
-    let tmp133 = tmp23 + tmp75;
-    let tmp134 = tmp25
+    let tmp130 = 2.0 * (tmp17 * tmp74);
+    let tmp131 = tmp50 * ::kernels::lanes::fma(x, tmp129, -tmp130);
+    let tmp132 = tmp55 * tmp129;
+    let tmp133 = tmp54 + tmp55;
+    let tmp134 = tmp12
         * ::kernels::lanes::fma(
             0.5,
-            tmp15
+            tmp32
                 * ::kernels::lanes::fma(
-                    -tmp16,
-                    ::kernels::lanes::fma(0.5, z * tmp133, tmp25 * (tmp131 + tmp132)),
-                    tmp60 * tmp126,
+                    -tmp15,
+                    ::kernels::lanes::fma(0.5, z * tmp133, tmp12 * (tmp131 + tmp132)),
+                    tmp38 * tmp126,
                 ),
-            ::kernels::lanes::fma(0.5, tmp60 * tmp124, tmp125),
+            ::kernels::lanes::fma(0.5, tmp38 * tmp124, tmp125),
         );
-    let tmp135 = tmp16 * tmp16;
+    let tmp135 = tmp15 * tmp15;
     let tmp136 = y * tmp7;
     let tmp137 = ::kernels::lanes::fma(
-        tmp30 * tmp107,
+        tmp31 * tmp107,
         4.0,
         tmp7 * ::kernels::lanes::fma(tmp108, 0.6666666666666666, tmp105) * 6.0,
-    ) * (tmp135 * (tmp13 * tmp136));
-    let tmp138 = 0.5
-        * (tmp25
+    ) * (tmp135 * (tmp14 * tmp136));
+    let tmp138 = tmp50 * tmp120;
+    let tmp139 = 0.5
+        * (tmp12
             * ::kernels::lanes::fma(
-                tmp15,
-                ::kernels::lanes::fma(-tmp27, tmp133, tmp126),
+                tmp32,
+                ::kernels::lanes::fma(-tmp58, tmp133, tmp126),
                 tmp124,
             ));
-    let tmp139 = tmp42 * tmp120;
-    let tmp140 = tmp15 * tmp120;
-    let tmp141 = tmp140 - tmp64;
+    let tmp140 = tmp32 * tmp120;
+    let tmp141 = tmp140 - tmp83;
     let tmp142 = tmp137 * 0.125;
-    let tmp143 = z - tmp68;
-    let tmp144 = tmp72
-        - ::kernels::lanes::fma(
-            -tmp71,
-            ::kernels::lanes::fma(0.5, x * tmp143, tmp70),
-            tmp67,
-        );
-    let tmp145 = ::kernels::lanes::fma(
+    let tmp143 = ::kernels::lanes::fma(
         -0.5,
-        tmp25 * ::kernels::lanes::fma(tmp42, tmp118, tmp22 * tmp73),
-        tmp58,
+        tmp12 * ::kernels::lanes::fma(tmp50, tmp118, tmp10 * tmp47),
+        tmp28,
     );
-    let tmp146 = ::kernels::lanes::fma(tmp63, tmp145, tmp121);
-    let tmp147 = tmp78 - tmp35;
-    let tmp148 = tmp60 * tmp147;
-    let tmp149 = tmp20 + tmp40;
-    let tmp150 = tmp60 * tmp149;
+    let tmp144 = z - tmp40;
+    let tmp145 = tmp46
+        - ::kernels::lanes::fma(
+            -tmp45,
+            ::kernels::lanes::fma(0.5, x * tmp144, tmp44),
+            tmp39,
+        );
+    let tmp146 = ::kernels::lanes::fma(tmp82, tmp143, tmp121);
+    let tmp147 = tmp60 - tmp63;
+    let tmp148 = tmp38 * tmp147;
+    let tmp149 = tmp52 + tmp53;
+    let tmp150 = tmp38 * tmp149;
     let tmp151 = tmp128 - tmp127;
-    let tmp152 = 0.5 * (z * tmp76);
-    let tmp153 = tmp25
+    let tmp152 = 0.5 * (z * tmp56);
+    let tmp153 = tmp12
         * ::kernels::lanes::fma(
             0.5,
             ::kernels::lanes::fma(
-                tmp15,
+                tmp32,
                 ::kernels::lanes::fma(
-                    tmp16,
+                    tmp15,
                     ::kernels::lanes::fma(
-                        tmp25,
+                        tmp12,
                         ::kernels::lanes::fma(
-                            -tmp42,
+                            -tmp50,
                             ::kernels::lanes::fma(-x, tmp151, tmp130),
                             tmp132,
                         ),
@@ -1591,426 +1591,426 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
             ),
             -tmp125,
         );
-    let tmp154 = tmp2 * tmp59;
-    let tmp155 = 0.5 * (::kernels::lanes::fma(-tmp46, tmp59, x * tmp71) * tmp154);
-    let tmp156 = tmp15 * tmp145;
-    let tmp157 = tmp58 + tmp156;
-    let tmp158 = tmp51 * tmp107;
-    let tmp159 = tmp51 * (tmp11 * tmp16);
-    let tmp160 = z * tmp16;
-    let tmp161 = ::kernels::lanes::fma(
+    let tmp154 = tmp2 * tmp37;
+    let tmp155 = 0.5 * (::kernels::lanes::fma(-tmp36, tmp37, x * tmp45) * tmp154);
+    let tmp156 = tmp32 * tmp143;
+    let tmp157 = tmp28 + tmp156;
+    let tmp158 = tmp17 * tmp107;
+    let tmp159 = tmp15 * tmp17;
+    let tmp160 = tmp22 * tmp159;
+    let tmp161 = z * tmp15;
+    let tmp162 = ::kernels::lanes::fma(
         2.0,
         ::kernels::lanes::fma(
             tmp8,
-            ::kernels::lanes::fma(-2.0, tmp56, tmp54),
+            ::kernels::lanes::fma(-2.0, tmp26, tmp24),
             tmp7
                 * ::kernels::lanes::fma(
-                    -(tmp9 + tmp11),
-                    tmp160,
-                    tmp13
+                    -(tmp20 + tmp22),
+                    tmp161,
+                    tmp14
                         * ::kernels::lanes::fma(
                             -4.0,
                             tmp7
                                 * ::kernels::lanes::fma(
                                     -0.5,
-                                    tmp159,
-                                    tmp8 * ::kernels::lanes::fma(-0.5, tmp56, tmp54),
+                                    tmp160,
+                                    tmp8 * ::kernels::lanes::fma(-0.5, tmp26, tmp24),
                                 ),
-                            M * tmp53,
+                            tmp19 * M,
                         ),
                 ),
         ),
-        -tmp159,
+        -tmp160,
     );
-    let tmp162 = tmp7 * ::kernels::lanes::fma(tmp51, 1.5, tmp127);
-    let tmp163 = tmp15 * tmp135;
-    let tmp164 = tmp57 * tmp135;
-    let tmp165 = tmp13
+    let tmp163 = tmp7 * ::kernels::lanes::fma(tmp17, 1.5, tmp127);
+    let tmp164 = tmp32 * tmp135;
+    let tmp165 = tmp27 * tmp135;
+    let tmp166 = tmp14
         * ::kernels::lanes::fma(
             0.5,
-            tmp107 * tmp164,
+            tmp107 * tmp165,
             tmp7
                 * ::kernels::lanes::fma(
-                    -::kernels::lanes::fma(x, tmp162, tmp52 * tmp107),
-                    tmp163,
+                    -::kernels::lanes::fma(x, tmp163, tmp18 * tmp107),
+                    tmp164,
                     0.25
-                        * (tmp16
-                            * ::kernels::lanes::fma(-x, tmp161, 2.0 * (tmp55 * tmp158))),
+                        * (tmp15
+                            * ::kernels::lanes::fma(-x, tmp162, 2.0 * (tmp25 * tmp158))),
                 ),
         );
-    let tmp166 = ::kernels::lanes::fma(2.0, tmp40, tmp20);
-    let tmp167 = ::kernels::lanes::fma(-tmp88, 1.3333333333333333, 1.0);
-    let tmp168 = tmp8 * tmp42;
-    let tmp169 = 1.5 * (tmp7 * ::kernels::lanes::fma(-tmp23, tmp167, tmp75 * tmp167));
-    let tmp170 = tmp16 * tmp22;
-    let tmp171 = tmp107 * tmp170;
-    let tmp172 = tmp17 * tmp25;
-    let tmp173 = tmp22 * tmp81;
-    let tmp174 = ::kernels::lanes::fma(0.5, tmp20, tmp40);
-    let tmp175 = tmp46 * tmp174;
-    let tmp176 = tmp42 * tmp111;
-    let tmp177 = tmp34 * tmp43;
-    let tmp178 = tmp176 - tmp177;
-    let tmp179 = ::kernels::lanes::fma(tmp95, tmp120, tmp79);
-    let tmp180 = tmp43 * tmp58;
-    let tmp181 = ::kernels::lanes::fma(tmp95, tmp145, tmp83);
-    let tmp182 = tmp7 * tmp58;
-    let tmp183 = tmp46 * tmp51;
-    let tmp184 = tmp88 * 4.0;
-    let tmp185 = 1.0 - tmp184;
-    let tmp186 = tmp25 * (tmp7 * tmp22);
-    let tmp187 = tmp71 * tmp107;
-    let tmp188 = ::kernels::lanes::fma(
+    let tmp167 = ::kernels::lanes::fma(2.0, tmp52, tmp53);
+    let tmp168 = ::kernels::lanes::fma(-tmp88, 1.3333333333333333, 1.0);
+    let tmp169 = tmp8 * tmp50;
+    let tmp170 = 1.5 * (tmp7 * ::kernels::lanes::fma(-tmp55, tmp168, tmp54 * tmp168));
+    let tmp171 = tmp10 * tmp15;
+    let tmp172 = tmp107 * tmp171;
+    let tmp173 = tmp12 * tmp16;
+    let tmp174 = tmp10 * tmp66;
+    let tmp175 = ::kernels::lanes::fma(0.5, tmp53, tmp52);
+    let tmp176 = tmp36 * tmp175;
+    let tmp177 = tmp50 * tmp111;
+    let tmp178 = tmp62 * tmp73;
+    let tmp179 = tmp177 - tmp178;
+    let tmp180 = ::kernels::lanes::fma(tmp96, tmp120, tmp64);
+    let tmp181 = tmp28 * tmp73;
+    let tmp182 = ::kernels::lanes::fma(tmp96, tmp143, tmp68);
+    let tmp183 = tmp7 * tmp28;
+    let tmp184 = tmp17 * tmp36;
+    let tmp185 = tmp88 * 4.0;
+    let tmp186 = 1.0 - tmp185;
+    let tmp187 = tmp12 * (tmp7 * tmp10);
+    let tmp188 = tmp45 * tmp107;
+    let tmp189 = ::kernels::lanes::fma(
         x,
-        ::kernels::lanes::fma(2.0, tmp46, tmp187),
-        tmp15,
+        ::kernels::lanes::fma(2.0, tmp36, tmp188),
+        tmp32,
     );
-    let tmp189 = tmp145 * (tmp15 * tmp134);
-    let tmp190 = tmp26 * tmp51;
-    let tmp191 = y * z;
-    let tmp192 = y * tmp52;
-    let tmp193 = tmp7 * ::kernels::lanes::fma(-2.0, tmp68, z);
-    let tmp194 = ::kernels::lanes::fma(2.0, tmp193, tmp51);
-    let tmp195 = x * tmp7;
-    let tmp196 = tmp26 * tmp42;
-    let tmp197 = ::kernels::lanes::fma(-2.0, tmp196, y);
-    let tmp198 = x * tmp34;
-    let tmp199 = ::kernels::lanes::fma(y, tmp46 + tmp187, tmp198);
-    let tmp200 = ::kernels::lanes::fma(
+    let tmp190 = tmp143 * (tmp32 * tmp134);
+    let tmp191 = tmp17 * tmp57;
+    let tmp192 = y * z;
+    let tmp193 = y * tmp18;
+    let tmp194 = tmp7 * ::kernels::lanes::fma(-2.0, tmp40, z);
+    let tmp195 = ::kernels::lanes::fma(2.0, tmp194, tmp17);
+    let tmp196 = x * tmp7;
+    let tmp197 = tmp50 * tmp57;
+    let tmp198 = ::kernels::lanes::fma(-2.0, tmp197, y);
+    let tmp199 = x * tmp62;
+    let tmp200 = ::kernels::lanes::fma(y, tmp36 + tmp188, tmp199);
+    let tmp201 = ::kernels::lanes::fma(
         tmp123,
         tmp146,
-        ::kernels::lanes::fma(-tmp39, tmp181, tmp138 * tmp157),
+        ::kernels::lanes::fma(-tmp72, tmp182, tmp139 * tmp157),
     );
-    let tmp201 = ::kernels::lanes::fma(0.5, tmp1 * tmp17, tmp8);
-    let tmp202 = tmp22 * tmp201;
-    let tmp203 = 2.0 * tmp28;
-    let tmp204 = 2.0
+    let tmp202 = ::kernels::lanes::fma(0.5, tmp1 * tmp16, tmp8);
+    let tmp203 = tmp10 * tmp202;
+    let tmp204 = 2.0 * tmp70;
+    let tmp205 = 2.0
         * ::kernels::lanes::fma(
-            tmp37,
+            tmp42,
             ::kernels::lanes::fma(
-                tmp34,
-                tmp47,
-                tmp15 * ::kernels::lanes::fma(tmp42, tmp20 - tmp203, tmp202),
+                tmp62,
+                tmp76,
+                tmp32 * ::kernels::lanes::fma(tmp50, tmp53 - tmp204, tmp203),
             ),
             tmp123,
         );
-    let tmp205 = ::kernels::lanes::fma(y, 0.5, -tmp196);
-    let tmp206 = tmp115 * ::kernels::lanes::fma(-tmp86, tmp205, tmp42 * tmp58);
-    let tmp207 = tmp42 * tmp59;
-    let tmp208 = 2.0
+    let tmp206 = tmp28 * tmp50;
+    let tmp207 = ::kernels::lanes::fma(y, 0.5, -tmp197);
+    let tmp208 = tmp115 * ::kernels::lanes::fma(-tmp86, tmp207, tmp206);
+    let tmp209 = tmp37 * tmp50;
+    let tmp210 = 2.0
         * ::kernels::lanes::fma(
             tmp92,
             ::kernels::lanes::fma(
-                tmp34,
-                tmp207,
-                tmp15 * ::kernels::lanes::fma(-tmp90, y * tmp42, tmp59 * tmp201),
+                tmp62,
+                tmp209,
+                tmp32 * ::kernels::lanes::fma(-tmp90, y * tmp50, tmp37 * tmp202),
             ),
-            tmp206,
+            tmp208,
         );
-    let tmp209 = tmp15 * ::kernels::lanes::fma(-tmp29, tmp196, tmp201);
-    let tmp210 = tmp115 * ::kernels::lanes::fma(0.5, tmp50, tmp209);
-    let tmp211 = 0.5 * (tmp25 * (tmp50 + tmp209));
-    let tmp212 = y * tmp104;
-    let tmp213 = y * tmp106;
-    let tmp214 = tmp32 * tmp213;
-    let tmp215 = y * tmp16;
-    let tmp216 = tmp110
+    let tmp211 = tmp32 * ::kernels::lanes::fma(-tmp61, tmp197, tmp202);
+    let tmp212 = tmp115 * ::kernels::lanes::fma(0.5, tmp79, tmp211);
+    let tmp213 = 0.5 * (tmp12 * (tmp79 + tmp211));
+    let tmp214 = y * tmp104;
+    let tmp215 = y * tmp106;
+    let tmp216 = tmp34 * tmp215;
+    let tmp217 = y * tmp15;
+    let tmp218 = tmp110
         * ::kernels::lanes::fma(
-            tmp30,
-            ::kernels::lanes::fma(tmp213, tmp215, 1.0),
+            tmp31,
+            ::kernels::lanes::fma(tmp215, tmp217, 1.0),
             tmp7
                 * ::kernels::lanes::fma(
-                    ::kernels::lanes::fma(1.5, tmp212, tmp214),
-                    tmp215,
-                    tmp32,
+                    ::kernels::lanes::fma(1.5, tmp214, tmp216),
+                    tmp217,
+                    tmp34,
                 ),
         );
-    let tmp217 = tmp117
+    let tmp219 = tmp117
         - ::kernels::lanes::fma(
-            -tmp71,
-            ::kernels::lanes::fma(0.5, y * tmp143, tmp116),
+            -tmp45,
+            ::kernels::lanes::fma(0.5, y * tmp144, tmp116),
             tmp114,
         );
-    let tmp218 = tmp25
+    let tmp220 = tmp12
         * ::kernels::lanes::fma(
             -0.5,
-            tmp15
+            tmp32
                 * ::kernels::lanes::fma(
-                    tmp16,
+                    tmp15,
                     ::kernels::lanes::fma(
-                        tmp25,
-                        ::kernels::lanes::fma(tmp23, tmp151, tmp131),
+                        tmp12,
+                        ::kernels::lanes::fma(tmp55, tmp151, tmp131),
                         tmp152,
                     ),
                     tmp150,
                 ),
             ::kernels::lanes::fma(0.5, tmp148, tmp125),
         );
-    let tmp219 = 0.5 * (tmp154 * ::kernels::lanes::fma(-tmp34, tmp59, y * tmp71));
-    let tmp220 = tmp51 * tmp213;
-    let tmp221 = tmp13
+    let tmp221 = 0.5 * (tmp154 * ::kernels::lanes::fma(-tmp37, tmp62, y * tmp45));
+    let tmp222 = tmp17 * tmp215;
+    let tmp223 = tmp14
         * ::kernels::lanes::fma(
             0.5,
-            tmp164 * tmp213,
+            tmp165 * tmp215,
             tmp7
                 * ::kernels::lanes::fma(
-                    -tmp163,
-                    ::kernels::lanes::fma(y, tmp162, tmp52 * tmp213),
+                    -tmp164,
+                    ::kernels::lanes::fma(y, tmp163, tmp18 * tmp215),
                     0.25
-                        * (tmp16
-                            * ::kernels::lanes::fma(-y, tmp161, 2.0 * (tmp55 * tmp220))),
+                        * (tmp15
+                            * ::kernels::lanes::fma(-y, tmp162, 2.0 * (tmp25 * tmp222))),
                 ),
         );
-    let tmp222 = ::kernels::lanes::fma(2.0, tmp20, tmp40);
-    let tmp223 = 2.0 * tmp35;
-    let tmp224 = ::kernels::lanes::fma(
+    let tmp224 = ::kernels::lanes::fma(2.0, tmp53, tmp52);
+    let tmp225 = 2.0 * tmp63;
+    let tmp226 = ::kernels::lanes::fma(
         4.0,
-        tmp30 * tmp213,
-        6.0 * (tmp7 * ::kernels::lanes::fma(0.6666666666666666, tmp214, tmp212)),
-    ) * (tmp135 * (tmp13 * tmp195));
-    let tmp225 = tmp34 * ::kernels::lanes::fma(0.5, tmp40, tmp20);
-    let tmp226 = tmp46 * tmp201;
-    let tmp227 = tmp22 * tmp216;
-    let tmp228 = tmp226 - tmp227;
-    let tmp229 = x * z;
-    let tmp230 = x * tmp52;
-    let tmp231 = ::kernels::lanes::fma(-2.0, tmp44, x);
-    let tmp232 = tmp34 * tmp51;
-    let tmp233 = y * tmp46;
-    let tmp234 = tmp71 * tmp213;
-    let tmp235 = tmp58 * tmp201;
-    let tmp236 = ::kernels::lanes::fma(
+        tmp31 * tmp215,
+        6.0 * (tmp7 * ::kernels::lanes::fma(0.6666666666666666, tmp216, tmp214)),
+    ) * (tmp135 * (tmp14 * tmp196));
+    let tmp227 = tmp62 * ::kernels::lanes::fma(0.5, tmp52, tmp53);
+    let tmp228 = tmp36 * tmp202;
+    let tmp229 = tmp10 * tmp218;
+    let tmp230 = tmp228 - tmp229;
+    let tmp231 = x * z;
+    let tmp232 = x * tmp18;
+    let tmp233 = ::kernels::lanes::fma(-2.0, tmp74, x);
+    let tmp234 = tmp17 * tmp62;
+    let tmp235 = y * tmp36;
+    let tmp236 = tmp45 * tmp215;
+    let tmp237 = tmp28 * tmp202;
+    let tmp238 = ::kernels::lanes::fma(
         y,
-        ::kernels::lanes::fma(2.0, tmp34, tmp234),
-        tmp15,
+        ::kernels::lanes::fma(2.0, tmp62, tmp236),
+        tmp32,
     );
-    let tmp237 = 2.0 * ::kernels::lanes::fma(tmp52, tmp160, tmp24);
-    let tmp238 = z * tmp8;
-    let tmp239 = tmp16 * tmp51;
-    let tmp240 = ::kernels::lanes::fma(
+    let tmp239 = 2.0 * ::kernels::lanes::fma(tmp18, tmp161, tmp11);
+    let tmp240 = z * tmp8;
+    let tmp241 = ::kernels::lanes::fma(
         4.0,
-        tmp238,
-        ::kernels::lanes::fma(-tmp7, 6.0, tmp4) * tmp239,
+        tmp240,
+        tmp159 * ::kernels::lanes::fma(-tmp7, 6.0, tmp4),
     );
-    let tmp241 = tmp7 * M;
-    let tmp242 = tmp30 + tmp241;
-    let tmp243 = tmp13 * tmp53;
-    let tmp244 = tmp11 * tmp240;
-    let tmp245 = M * tmp51;
-    let tmp246 = tmp11 * tmp51;
-    let tmp247 = tmp13
+    let tmp242 = tmp7 * M;
+    let tmp243 = tmp31 + tmp242;
+    let tmp244 = tmp14 * tmp19;
+    let tmp245 = tmp22 * tmp241;
+    let tmp246 = tmp17 * M;
+    let tmp247 = tmp17 * tmp22;
+    let tmp248 = tmp14
         * ::kernels::lanes::fma(
             0.25,
-            tmp16
+            tmp15
                 * ::kernels::lanes::fma(
-                    -tmp237,
-                    tmp242,
-                    tmp51
+                    -tmp239,
+                    tmp243,
+                    tmp17
                         * ::kernels::lanes::fma(
-                            -tmp16,
+                            -tmp15,
                             ::kernels::lanes::fma(
                                 0.5,
                                 ::kernels::lanes::fma(
                                     tmp8,
-                                    ::kernels::lanes::fma(tmp245, 8.0, tmp244),
-                                    tmp240 * tmp241,
+                                    ::kernels::lanes::fma(tmp246, 8.0, tmp245),
+                                    tmp241 * tmp242,
                                 ),
-                                tmp246,
+                                tmp247,
                             ),
-                            4.0 * (tmp242 * tmp243),
+                            4.0 * (tmp243 * tmp244),
                         ),
                 ),
-            tmp15
+            tmp32
                 * ::kernels::lanes::fma(
                     1.5,
-                    tmp17
+                    tmp16
                         * ::kernels::lanes::fma(
-                            tmp8 * ::kernels::lanes::fma(0.5, tmp239 * tmp240, tmp237),
+                            tmp8 * ::kernels::lanes::fma(0.5, tmp159 * tmp241, tmp239),
                             0.3333333333333333,
-                            tmp16 * (tmp51 * tmp51),
+                            tmp15 * (tmp17 * tmp17),
                         ),
-                    ::kernels::lanes::fma(-tmp13, tmp53 * tmp53, tmp3),
+                    ::kernels::lanes::fma(-tmp14, tmp19 * tmp19, tmp3),
                 ),
         );
-    let tmp248 = tmp59 * tmp59;
-    let tmp249 = ::kernels::lanes::fma(2.0, tmp25, tmp248);
-    let tmp250 = 2.0
+    let tmp249 = tmp37 * tmp37;
+    let tmp250 = ::kernels::lanes::fma(tmp12, 2.0, tmp249);
+    let tmp251 = 2.0
         * ::kernels::lanes::fma(
-            tmp25,
+            tmp12,
             ::kernels::lanes::fma(
                 -2.0,
                 z
                     * ::kernels::lanes::fma(
                         -0.25,
-                        tmp86 * ::kernels::lanes::fma(-tmp22, tmp249, x * tmp59),
-                        tmp58 * tmp91,
+                        tmp86 * ::kernels::lanes::fma(-tmp10, tmp250, x * tmp37),
+                        tmp28 * tmp91,
                     ),
-                tmp15 * tmp91,
+                tmp32 * tmp91,
             ),
             tmp155,
         );
-    let tmp251 = 2.0
+    let tmp252 = 2.0
         * ::kernels::lanes::fma(
-            tmp25,
+            tmp12,
             ::kernels::lanes::fma(
                 -2.0,
                 z
                     * ::kernels::lanes::fma(
                         -0.25,
-                        tmp86 * ::kernels::lanes::fma(-tmp42, tmp249, y * tmp59),
-                        tmp58 * tmp207,
+                        tmp86 * ::kernels::lanes::fma(-tmp50, tmp250, y * tmp37),
+                        tmp28 * tmp209,
                     ),
-                tmp15 * tmp207,
+                tmp32 * tmp209,
             ),
-            tmp219,
+            tmp221,
         );
-    let tmp252 = tmp59 * tmp86;
-    let tmp253 = z * tmp248;
-    let tmp254 = ::kernels::lanes::fma(
+    let tmp253 = tmp37 * tmp86;
+    let tmp254 = z * tmp249;
+    let tmp255 = ::kernels::lanes::fma(
         -z,
-        ::kernels::lanes::fma(0.5, tmp252, tmp58),
-        tmp15,
-    ) * tmp253;
-    let tmp255 = tmp59
+        ::kernels::lanes::fma(0.5, tmp253, tmp28),
+        tmp32,
+    ) * tmp254;
+    let tmp256 = tmp37
         * ::kernels::lanes::fma(
             -2.0,
-            z * ::kernels::lanes::fma(0.25, tmp252, tmp58),
-            tmp15,
+            z * ::kernels::lanes::fma(0.25, tmp253, tmp28),
+            tmp32,
         );
-    let tmp256 = 2.0 * tmp246;
-    let tmp257 = tmp13
+    let tmp257 = 2.0 * tmp247;
+    let tmp258 = tmp14
         * ::kernels::lanes::fma(
             0.25,
-            tmp16
+            tmp15
                 * (::kernels::lanes::fma(
                     -tmp8,
-                    ::kernels::lanes::fma(4.0, tmp245, 0.3333333333333333 * tmp244),
+                    ::kernels::lanes::fma(4.0, tmp246, 0.3333333333333333 * tmp245),
                     0.3333333333333333
                         * (tmp7
                             * ::kernels::lanes::fma(
                                 -M,
-                                tmp240,
+                                tmp241,
                                 ::kernels::lanes::fma(
                                     tmp8,
                                     ::kernels::lanes::fma(
-                                        tmp245,
+                                        tmp246,
                                         0.5714285714285714,
-                                        tmp244 * 0.14285714285714285,
+                                        tmp245 * 0.14285714285714285,
                                     ),
-                                    tmp256,
-                                ) * (tmp7 * tmp13) * 14.0,
+                                    tmp257,
+                                ) * (tmp7 * tmp14) * 14.0,
                             )),
-                ) - tmp256),
+                ) - tmp257),
             0.3333333333333333
-                * (tmp243
+                * (tmp244
                     * ::kernels::lanes::fma(
                         tmp7,
-                        ::kernels::lanes::fma(-tmp31, 4.0, M),
-                        tmp30,
+                        ::kernels::lanes::fma(-tmp33, 4.0, M),
+                        tmp31,
                     )),
         );
-    let tmp258 = 1.5 * (tmp18 * tmp257);
-    let tmp259 = tmp8 * tmp240;
-    let tmp260 = ::kernels::lanes::fma(0.5, tmp259, tmp51 * tmp185);
-    let tmp261 = ::kernels::lanes::fma(0.5, tmp160 * tmp240, 2.0);
-    let tmp262 = tmp29 * tmp257;
-    let tmp263 = 1.5 * tmp262;
-    let tmp264 = 2.0 * tmp101;
-    let tmp265 = ::kernels::lanes::fma(
+    let tmp259 = 1.5 * (tmp30 * tmp258);
+    let tmp260 = tmp8 * tmp241;
+    let tmp261 = ::kernels::lanes::fma(0.5, tmp260, tmp17 * tmp186);
+    let tmp262 = ::kernels::lanes::fma(0.5, tmp161 * tmp241, 2.0);
+    let tmp263 = tmp61 * tmp258;
+    let tmp264 = 1.5 * tmp263;
+    let tmp265 = 2.0 * tmp101;
+    let tmp266 = ::kernels::lanes::fma(
         0.5,
-        tmp60 * tmp93,
-        tmp25 * ::kernels::lanes::fma(-0.5, tmp42 * tmp48, tmp22 * tmp99),
-    ) - tmp264;
-    let tmp266 = ::kernels::lanes::fma(tmp95, tmp265, -tmp99);
-    let tmp267 = ::kernels::lanes::fma(-tmp82, tmp265, 0.5 * tmp93);
-    let tmp268 = tmp22 * tmp213;
-    let tmp269 = ::kernels::lanes::fma(-tmp42, tmp107, tmp268);
-    let tmp270 = tmp16 * tmp269;
-    let tmp271 = 0.5 * tmp270;
-    let tmp272 = x * tmp201;
-    let tmp273 = 2.0 * tmp88;
-    let tmp274 = 1.0 - tmp273;
-    let tmp275 = tmp75 * tmp274;
-    let tmp276 = tmp16 * (tmp41 + tmp213);
-    let tmp277 = 0.25
-        * ::kernels::lanes::fma(
-            -tmp29,
-            ::kernels::lanes::fma(tmp109, tmp21 + tmp107, 1.0),
-            tmp17 * ::kernels::lanes::fma(tmp0, tmp276, y),
-        );
+        tmp38 * tmp93,
+        tmp12 * ::kernels::lanes::fma(-0.5, tmp50 * tmp77, tmp10 * tmp100),
+    ) - tmp265;
+    let tmp267 = ::kernels::lanes::fma(tmp96, tmp266, -tmp100);
+    let tmp268 = ::kernels::lanes::fma(-tmp67, tmp266, 0.5 * tmp93);
+    let tmp269 = tmp10 * tmp215;
+    let tmp270 = ::kernels::lanes::fma(-tmp50, tmp107, tmp269);
+    let tmp271 = tmp15 * tmp270;
+    let tmp272 = 0.5 * tmp271;
+    let tmp273 = x * tmp202;
+    let tmp274 = 2.0 * tmp88;
+    let tmp275 = 1.0 - tmp274;
+    let tmp276 = tmp54 * tmp275;
+    let tmp277 = tmp15 * (tmp49 + tmp215);
     let tmp278 = 0.25
         * ::kernels::lanes::fma(
-            -tmp17,
+            -tmp61,
+            ::kernels::lanes::fma(tmp109, tmp9 + tmp107, 1.0),
+            tmp16 * ::kernels::lanes::fma(tmp0, tmp277, y),
+        );
+    let tmp279 = 0.25
+        * ::kernels::lanes::fma(
+            -tmp16,
             ::kernels::lanes::fma(
                 tmp107,
-                tmp1 * tmp16,
-                x * ::kernels::lanes::fma(tmp16, tmp1 * tmp8, 1.0),
+                tmp1 * tmp15,
+                x * ::kernels::lanes::fma(tmp15, tmp1 * tmp8, 1.0),
             ),
-            tmp18 * ::kernels::lanes::fma(y, tmp276, 1.0),
+            tmp30 * ::kernels::lanes::fma(y, tmp277, 1.0),
         );
-    let tmp279 = ::kernels::lanes::fma(
-        -tmp25,
-        ::kernels::lanes::fma(-tmp42, tmp123, tmp22 * tmp39),
-        ::kernels::lanes::fma(-tmp60, tmp134, tmp138),
+    let tmp280 = ::kernels::lanes::fma(
+        -tmp12,
+        ::kernels::lanes::fma(-tmp50, tmp123, tmp10 * tmp72),
+        ::kernels::lanes::fma(-tmp38, tmp134, tmp139),
     );
-    let tmp280 = ::kernels::lanes::fma(tmp15, tmp279, tmp138);
-    let tmp281 = ::kernels::lanes::fma(tmp15, tmp265, -tmp264);
-    let tmp282 = ::kernels::lanes::fma(tmp95, tmp279, tmp39);
-    let tmp283 = ::kernels::lanes::fma(-tmp63, tmp279, tmp123);
-    let tmp284 = ::kernels::lanes::fma(0.5, tmp48, tmp63 * tmp265);
-    let tmp285 = ::kernels::lanes::fma(tmp82, tmp279, tmp134);
-    let tmp286 = 0.5 * tmp144;
-    let tmp287 = ::kernels::lanes::fma(
-        -tmp60,
+    let tmp281 = ::kernels::lanes::fma(tmp32, tmp280, tmp139);
+    let tmp282 = ::kernels::lanes::fma(tmp96, tmp280, tmp72);
+    let tmp283 = ::kernels::lanes::fma(-tmp82, tmp280, tmp123);
+    let tmp284 = ::kernels::lanes::fma(tmp67, tmp280, tmp134);
+    let tmp285 = ::kernels::lanes::fma(tmp32, tmp266, -tmp265);
+    let tmp286 = ::kernels::lanes::fma(0.5, tmp77, tmp82 * tmp266);
+    let tmp287 = 0.5 * tmp145;
+    let tmp288 = ::kernels::lanes::fma(
+        -tmp38,
         tmp155,
-        tmp25 * ::kernels::lanes::fma(-tmp22, tmp87, tmp42 * tmp153),
-    ) + tmp286;
-    let tmp288 = ::kernels::lanes::fma(tmp15, tmp287, tmp286);
-    let tmp289 = ::kernels::lanes::fma(tmp95, tmp287, tmp87);
-    let tmp290 = ::kernels::lanes::fma(tmp63, tmp287, -tmp153);
-    let tmp291 = ::kernels::lanes::fma(tmp82, tmp287, tmp155);
-    let tmp292 = tmp42 * tmp165;
-    let tmp293 = ::kernels::lanes::fma(tmp22, tmp221, -tmp292);
-    let tmp294 = tmp42 * tmp43;
-    let tmp295 = y * tmp43;
+        tmp12 * ::kernels::lanes::fma(-tmp10, tmp87, tmp50 * tmp153),
+    ) + tmp287;
+    let tmp289 = ::kernels::lanes::fma(tmp32, tmp288, tmp287);
+    let tmp290 = ::kernels::lanes::fma(tmp96, tmp288, tmp87);
+    let tmp291 = ::kernels::lanes::fma(tmp82, tmp288, -tmp153);
+    let tmp292 = ::kernels::lanes::fma(tmp67, tmp288, tmp155);
+    let tmp293 = tmp50 * tmp166;
+    let tmp294 = ::kernels::lanes::fma(tmp10, tmp223, -tmp293);
+    let tmp295 = y * tmp73;
     let tmp296 = 4.0
         * ::kernels::lanes::fma(
             tmp8,
-            ::kernels::lanes::fma(-tmp23, tmp274, tmp275),
-            -tmp268,
+            ::kernels::lanes::fma(-tmp55, tmp275, tmp276),
+            -tmp269,
         );
-    let tmp297 = tmp8 * tmp23;
-    let tmp298 = 6.0 * (tmp22 * (0.16666666666666666 - tmp88));
-    let tmp299 = tmp22 * tmp22;
-    let tmp300 = 2.0 * tmp51;
-    let tmp301 = tmp25
+    let tmp297 = tmp8 * tmp55;
+    let tmp298 = 6.0 * (tmp10 * (0.16666666666666666 - tmp88));
+    let tmp299 = tmp10 * tmp10;
+    let tmp300 = tmp17 * 2.0;
+    let tmp301 = tmp12
         * ::kernels::lanes::fma(
             tmp7,
-            ::kernels::lanes::fma(-tmp68, 12.0, z * 4.0),
+            ::kernels::lanes::fma(-tmp40, 12.0, z * 4.0),
             tmp300,
         );
-    let tmp302 = x * tmp213;
-    let tmp303 = tmp26 * tmp269;
+    let tmp302 = x * tmp215;
+    let tmp303 = tmp57 * tmp270;
     let tmp304 = 4.0 * (y * tmp107);
-    let tmp305 = tmp58 * tmp196;
-    let tmp306 = z * tmp34;
-    let tmp307 = tmp44 * tmp58;
-    let tmp308 = z * tmp46;
-    let tmp309 = tmp26 * tmp147;
-    let tmp310 = ::kernels::lanes::fma(tmp15, tmp43, tmp49);
-    let tmp311 = tmp42 * tmp42;
-    let tmp312 = ::kernels::lanes::fma(tmp15, tmp201, tmp50);
-    let tmp313 = tmp25 * tmp247;
-    let tmp314 = tmp7 * tmp240;
-    let tmp315 = tmp16 * ::kernels::lanes::fma(2.0, tmp52, 0.5 * tmp314);
-    let tmp316 = 1.0 + tmp273;
-    let tmp317 = tmp58 * tmp316;
-    let tmp318 = ::kernels::lanes::fma(0.5, tmp248, tmp25);
-    let tmp319 = tmp51 * tmp66;
-    let tmp320 = tmp8 * tmp237;
+    let tmp305 = tmp28 * tmp197;
+    let tmp306 = z * tmp62;
+    let tmp307 = tmp28 * tmp74;
+    let tmp308 = z * tmp36;
+    let tmp309 = tmp57 * tmp147;
+    let tmp310 = ::kernels::lanes::fma(tmp32, tmp73, tmp78);
+    let tmp311 = tmp50 * tmp50;
+    let tmp312 = ::kernels::lanes::fma(tmp32, tmp202, tmp79);
+    let tmp313 = tmp12 * tmp248;
+    let tmp314 = tmp7 * tmp241;
+    let tmp315 = tmp15 * ::kernels::lanes::fma(tmp18, 2.0, 0.5 * tmp314);
+    let tmp316 = 1.0 + tmp274;
+    let tmp317 = tmp28 * tmp316;
+    let tmp318 = ::kernels::lanes::fma(0.5, tmp249, tmp12);
+    let tmp319 = tmp17 * tmp29;
+    let tmp320 = tmp8 * tmp239;
     let tmp321 = ::kernels::lanes::fma(
         0.5,
-        tmp25 * ::kernels::lanes::fma(tmp7, 4.0, tmp237),
+        tmp12 * ::kernels::lanes::fma(tmp7, 4.0, tmp239),
         1.0,
     );
     let tmp322 = ::kernels::lanes::fma(
@@ -2018,60 +2018,60 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
         tmp88
             * ::kernels::lanes::fma(
                 4.0,
-                tmp8 * ::kernels::lanes::fma(-tmp68, 4.0, z),
-                tmp240,
+                tmp8 * ::kernels::lanes::fma(-tmp40, 4.0, z),
+                tmp241,
             ),
-        ::kernels::lanes::fma(4.0, ::kernels::lanes::fma(-tmp51, tmp59, tmp238), tmp240),
+        ::kernels::lanes::fma(4.0, ::kernels::lanes::fma(-tmp17, tmp37, tmp240), tmp241),
     );
-    let tmp323 = 8.0 * (tmp51 - tmp193);
-    let tmp324 = ::kernels::lanes::fma(tmp190, 16.0, -tmp240);
+    let tmp323 = 8.0 * (tmp17 - tmp194);
+    let tmp324 = ::kernels::lanes::fma(tmp191, 16.0, -tmp241);
     let tmp325 = ::kernels::lanes::fma(-tmp88, 12.0, 2.0);
-    let tmp326 = tmp25 * ::kernels::lanes::fma(tmp51, tmp325, tmp259);
+    let tmp326 = tmp12 * ::kernels::lanes::fma(tmp17, tmp325, tmp260);
     let tmp327 = z * tmp107;
-    let tmp328 = tmp22 * tmp51;
-    let tmp329 = 0.5 * tmp59;
-    let tmp330 = z * tmp51;
+    let tmp328 = tmp10 * tmp17;
+    let tmp329 = 0.5 * tmp37;
+    let tmp330 = z * tmp17;
     let tmp331 = x * y;
-    let tmp332 = tmp163 * tmp331;
-    let tmp333 = ::kernels::lanes::fma(0.25, tmp237, tmp7);
-    let tmp334 = tmp51 * tmp126;
-    let tmp335 = y - tmp207;
-    let tmp336 = 0.5 * tmp217;
+    let tmp332 = tmp164 * tmp331;
+    let tmp333 = ::kernels::lanes::fma(0.25, tmp239, tmp7);
+    let tmp334 = tmp17 * tmp126;
+    let tmp335 = y - tmp209;
+    let tmp336 = 0.5 * tmp219;
     let tmp337 = ::kernels::lanes::fma(
-        tmp25,
-        ::kernels::lanes::fma(tmp42, tmp206, tmp22 * tmp218),
-        tmp60 * tmp219,
+        tmp12,
+        ::kernels::lanes::fma(tmp50, tmp208, tmp10 * tmp220),
+        tmp38 * tmp221,
     ) - tmp336;
-    let tmp338 = 2.0 * tmp211;
+    let tmp338 = 2.0 * tmp213;
     let tmp339 = ::kernels::lanes::fma(
         0.5,
-        tmp60 * tmp208,
-        tmp25 * ::kernels::lanes::fma(0.5, tmp22 * tmp204, tmp42 * tmp210),
+        tmp38 * tmp210,
+        tmp12 * ::kernels::lanes::fma(0.5, tmp10 * tmp205, tmp50 * tmp212),
     ) - tmp338;
     [
-        -::kernels::lanes::fma(
-            -2.0,
+        ::kernels::lanes::fma(
+            2.0,
             tmp101 * tmp102,
             ::kernels::lanes::fma(
                 0.5,
-                tmp111 + ::kernels::lanes::fma(tmp93, tmp94, tmp48 * tmp65)
-                    - ::kernels::lanes::fma(tmp46, tmp113, tmp73 * tmp84),
-                ::kernels::lanes::fma(-tmp97, tmp99, tmp79 * tmp100),
+                ::kernels::lanes::fma(tmp36, tmp113, tmp47 * tmp69)
+                    - (tmp111 + ::kernels::lanes::fma(tmp93, tmp94, tmp77 * tmp84)),
+                ::kernels::lanes::fma(-tmp64, tmp95, tmp98 * tmp100),
             ),
         ),
         ::kernels::lanes::fma(
             0.5,
-            ::kernels::lanes::fma(tmp46, tmp141, tmp73 * tmp122),
+            ::kernels::lanes::fma(tmp36, tmp141, tmp47 * tmp122),
             -::kernels::lanes::fma(
                 tmp94,
                 tmp134,
                 ::kernels::lanes::fma(
-                    -tmp39,
-                    tmp97,
+                    -tmp72,
+                    tmp98,
                     ::kernels::lanes::fma(
-                        tmp15,
-                        ::kernels::lanes::fma(-tmp61, tmp138, tmp80 * tmp139),
-                        tmp65 * tmp123,
+                        tmp32,
+                        ::kernels::lanes::fma(-tmp80, tmp139, tmp65 * tmp138),
+                        tmp84 * tmp123,
                     ),
                 ),
             ),
@@ -2079,15 +2079,15 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
         -::kernels::lanes::fma(
             0.5,
             ::kernels::lanes::fma(
-                -tmp46,
+                -tmp36,
                 tmp157,
-                tmp15 * ::kernels::lanes::fma(tmp74, tmp145, tmp61 * tmp144),
+                tmp32 * ::kernels::lanes::fma(tmp80, tmp145, tmp48 * tmp143),
             ),
             ::kernels::lanes::fma(
                 -tmp94,
                 tmp155,
-                ::kernels::lanes::fma(-tmp65, tmp153, tmp87 * tmp97),
-            ) + ::kernels::lanes::fma(tmp79, tmp146, tmp165),
+                ::kernels::lanes::fma(-tmp84, tmp153, tmp87 * tmp98),
+            ) + ::kernels::lanes::fma(tmp64, tmp146, tmp166),
         ),
         ::kernels::lanes::fma(
             2.0,
@@ -2096,143 +2096,139 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                 0.5,
                 tmp93 * tmp122,
                 ::kernels::lanes::fma(
-                    -tmp84,
+                    -tmp69,
                     tmp134,
                     ::kernels::lanes::fma(
-                        -tmp99,
-                        tmp179,
-                        tmp25
+                        -tmp100,
+                        tmp180,
+                        tmp12
                             * ::kernels::lanes::fma(
                                 -0.125,
-                                tmp22 * tmp137,
+                                tmp10 * tmp137,
                                 ::kernels::lanes::fma(
                                     0.5,
                                     ::kernels::lanes::fma(
                                         ::kernels::lanes::fma(
-                                            -tmp15,
+                                            -tmp32,
                                             ::kernels::lanes::fma(
                                                 tmp8,
-                                                ::kernels::lanes::fma(-y, tmp43 + tmp171, tmp42),
+                                                ::kernels::lanes::fma(-y, tmp73 + tmp172, tmp50),
                                                 x
                                                     * ::kernels::lanes::fma(
                                                         -tmp8,
-                                                        tmp166,
-                                                        tmp16 * ::kernels::lanes::fma(tmp107, tmp168, tmp169),
+                                                        tmp167,
+                                                        tmp15 * ::kernels::lanes::fma(tmp107, tmp169, tmp170),
                                                     ),
                                             ),
                                             tmp8
                                                 * ::kernels::lanes::fma(
                                                     -x,
-                                                    ::kernels::lanes::fma(2.0, tmp78, -tmp35),
-                                                    tmp23 * tmp46,
+                                                    ::kernels::lanes::fma(2.0, tmp60, -tmp63),
+                                                    tmp36 * tmp55,
                                                 ),
                                         ),
-                                        tmp172,
-                                        tmp178,
+                                        tmp173,
+                                        tmp179,
                                     ),
                                     ::kernels::lanes::fma(
-                                        tmp15,
-                                        ::kernels::lanes::fma(0.5, tmp48 * tmp139, tmp39 * tmp173),
-                                        -tmp175,
+                                        tmp32,
+                                        ::kernels::lanes::fma(0.5, tmp77 * tmp138, tmp72 * tmp174),
+                                        -tmp176,
                                     ),
                                 ),
                             ),
                     ),
-                ) - ::kernels::lanes::fma(tmp100, tmp123, tmp113 * tmp138),
+                ) - ::kernels::lanes::fma(tmp95, tmp123, tmp113 * tmp139),
             ),
         ),
-        -::kernels::lanes::fma(
-            -2.0,
-            tmp101 * tmp157,
-            ::kernels::lanes::fma(
-                -0.5,
-                ::kernels::lanes::fma(tmp48, tmp146, tmp113 * tmp144),
-                ::kernels::lanes::fma(
-                    0.25,
-                    tmp16
+        ::kernels::lanes::fma(
+            -0.25,
+            tmp15
+                * ::kernels::lanes::fma(
+                    -2.0,
+                    tmp12
                         * ::kernels::lanes::fma(
                             -2.0,
-                            tmp25
-                                * ::kernels::lanes::fma(
-                                    -2.0,
-                                    x * ::kernels::lanes::fma(0.25, tmp183, tmp44 * tmp182),
+                            x * ::kernels::lanes::fma(0.25, tmp184, tmp74 * tmp183),
+                            ::kernels::lanes::fma(
+                                -tmp32,
+                                ::kernels::lanes::fma(
+                                    -tmp17,
                                     ::kernels::lanes::fma(
-                                        -tmp15,
+                                        tmp15,
                                         ::kernels::lanes::fma(
-                                            -tmp51,
-                                            ::kernels::lanes::fma(
-                                                tmp16,
-                                                ::kernels::lanes::fma(
-                                                    -0.5,
-                                                    x
-                                                        * ::kernels::lanes::fma(
-                                                            -tmp88,
-                                                            ::kernels::lanes::fma(tmp22, tmp185, tmp21),
-                                                            tmp107,
-                                                        ),
-                                                    tmp44 * tmp107,
+                                            -0.5,
+                                            x
+                                                * ::kernels::lanes::fma(
+                                                    -tmp88,
+                                                    ::kernels::lanes::fma(tmp10, tmp186, tmp9),
+                                                    tmp107,
                                                 ),
-                                                tmp26 * tmp43,
-                                            ) - 0.5,
-                                            ::kernels::lanes::fma(0.5, tmp21, -tmp186) * (z * tmp18),
+                                            tmp74 * tmp107,
                                         ),
-                                        tmp44 * tmp183,
-                                    ),
+                                        tmp57 * tmp73,
+                                    ) - 0.5,
+                                    ::kernels::lanes::fma(0.5, tmp9, -tmp187) * (z * tmp30),
                                 ),
-                            z * tmp188,
+                                tmp74 * tmp184,
+                            ),
                         ),
-                    ::kernels::lanes::fma(
-                        -tmp84,
+                    z * tmp189,
+                ),
+            ::kernels::lanes::fma(
+                2.0,
+                tmp101 * tmp157,
+                0.5 * ::kernels::lanes::fma(tmp113, tmp145, tmp77 * tmp146),
+            )
+                - (::kernels::lanes::fma(
+                    0.5,
+                    tmp38 * ::kernels::lanes::fma(tmp143, tmp32 * tmp93, -tmp111),
+                    tmp100 * tmp182,
+                )
+                    + ::kernels::lanes::fma(
+                        -tmp69,
                         tmp155,
                         ::kernels::lanes::fma(
-                            -tmp100,
+                            -tmp95,
                             tmp153,
-                            tmp25
+                            tmp12
                                 * ::kernels::lanes::fma(
-                                    tmp22,
-                                    ::kernels::lanes::fma(tmp87, tmp112, tmp165),
-                                    -tmp180,
+                                    tmp10,
+                                    ::kernels::lanes::fma(tmp87, tmp112, tmp166),
+                                    -tmp181,
                                 ),
                         ),
-                    )
-                        + ::kernels::lanes::fma(
-                            0.5,
-                            tmp60
-                                * ::kernels::lanes::fma(tmp145, tmp15 * tmp93, -tmp111),
-                            tmp99 * tmp181,
-                        ),
-                ),
-            ),
+                    )),
         ),
         -::kernels::lanes::fma(
             -0.5,
-            tmp141 * tmp144,
+            tmp141 * tmp145,
             ::kernels::lanes::fma(
                 0.25,
-                tmp16
+                tmp15
                     * ::kernels::lanes::fma(
                         z,
-                        tmp199,
-                        tmp25
+                        tmp200,
+                        tmp12
                             * ::kernels::lanes::fma(
                                 4.0,
-                                tmp196 * ::kernels::lanes::fma(-0.5, tmp183, x * tmp182),
+                                tmp197 * ::kernels::lanes::fma(-0.5, tmp184, x * tmp183),
                                 ::kernels::lanes::fma(
                                     y,
-                                    tmp183,
-                                    tmp15
+                                    tmp184,
+                                    tmp32
                                         * ::kernels::lanes::fma(
                                             2.0,
-                                            tmp40 * tmp190,
-                                            tmp16
+                                            tmp52 * tmp191,
+                                            tmp15
                                                 * ::kernels::lanes::fma(
                                                     tmp158,
-                                                    tmp197,
+                                                    tmp198,
                                                     ::kernels::lanes::fma(
-                                                        -tmp25,
-                                                        ::kernels::lanes::fma(tmp42, tmp194, tmp192),
-                                                        tmp8 * tmp191,
-                                                    ) * tmp195,
+                                                        -tmp12,
+                                                        ::kernels::lanes::fma(tmp50, tmp195, tmp193),
+                                                        tmp8 * tmp192,
+                                                    ) * tmp196,
                                                 ),
                                         ),
                                 ),
@@ -2243,214 +2239,212 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                     tmp155,
                     ::kernels::lanes::fma(
                         tmp87,
-                        tmp179,
-                        tmp25
+                        tmp180,
+                        tmp12
                             * ::kernels::lanes::fma(
-                                -tmp42,
-                                ::kernels::lanes::fma(tmp140, tmp153, -tmp165),
-                                tmp40 * tmp58,
+                                -tmp50,
+                                ::kernels::lanes::fma(tmp140, tmp153, -tmp166),
+                                tmp28 * tmp52,
                             ),
                     ),
-                ) - ::kernels::lanes::fma(-tmp60, tmp189 - tmp142, tmp200),
+                ) - ::kernels::lanes::fma(-tmp38, tmp190 - tmp142, tmp201),
             ),
         ),
-        -::kernels::lanes::fma(
-            -2.0,
-            tmp102 * tmp211,
+        ::kernels::lanes::fma(
+            2.0,
+            tmp102 * tmp213,
             ::kernels::lanes::fma(
                 0.5,
-                ::kernels::lanes::fma(
-                    -tmp97,
-                    tmp204,
-                    ::kernels::lanes::fma(tmp94, tmp208, tmp216),
-                ) - ::kernels::lanes::fma(tmp34, tmp141, tmp118 * tmp122),
-                -::kernels::lanes::fma(tmp79, tmp179, tmp65 * tmp210),
+                ::kernels::lanes::fma(tmp62, tmp141, tmp118 * tmp122)
+                    - ::kernels::lanes::fma(
+                        -tmp98,
+                        tmp205,
+                        ::kernels::lanes::fma(tmp94, tmp210, tmp218),
+                    ),
+                ::kernels::lanes::fma(tmp64, tmp180, tmp84 * tmp212),
             ),
         ),
         -::kernels::lanes::fma(
             0.5,
             ::kernels::lanes::fma(
-                -tmp34,
+                -tmp62,
                 tmp157,
-                tmp15 * ::kernels::lanes::fma(tmp119, tmp145, tmp61 * tmp217),
+                tmp32 * ::kernels::lanes::fma(tmp80, tmp219, tmp119 * tmp143),
             ),
-            tmp221
+            tmp223
                 + ::kernels::lanes::fma(
-                    -tmp79,
-                    tmp181,
+                    -tmp64,
+                    tmp182,
                     ::kernels::lanes::fma(
                         -tmp94,
-                        tmp219,
-                        ::kernels::lanes::fma(tmp65, tmp206, tmp97 * tmp218),
+                        tmp221,
+                        ::kernels::lanes::fma(tmp84, tmp208, tmp98 * tmp220),
                     ),
                 ),
         ),
-        -(::kernels::lanes::fma(2.0, tmp113 * tmp211, 0.5 * (tmp84 * tmp208))
-            - (::kernels::lanes::fma(tmp122, tmp134, tmp100 * tmp210)
+        -(::kernels::lanes::fma(2.0, tmp113 * tmp213, 0.5 * (tmp69 * tmp210))
+            - (::kernels::lanes::fma(tmp95, tmp212, tmp122 * tmp134)
                 + ::kernels::lanes::fma(
-                    -tmp39,
-                    tmp179,
+                    -tmp72,
+                    tmp180,
                     ::kernels::lanes::fma(
-                        -tmp25,
+                        -tmp12,
                         ::kernels::lanes::fma(
                             -0.125,
-                            tmp42 * tmp224,
+                            tmp50 * tmp226,
                             ::kernels::lanes::fma(
                                 0.5,
                                 ::kernels::lanes::fma(
-                                    tmp172,
+                                    tmp173,
                                     ::kernels::lanes::fma(
                                         tmp8,
-                                        ::kernels::lanes::fma(y, tmp78 - tmp223, tmp34 * tmp75),
-                                        tmp15
+                                        ::kernels::lanes::fma(y, tmp60 - tmp225, tmp54 * tmp62),
+                                        tmp32
                                             * ::kernels::lanes::fma(
                                                 -tmp8,
                                                 ::kernels::lanes::fma(
                                                     -x,
-                                                    ::kernels::lanes::fma(tmp213, tmp16 * tmp42, tmp201),
-                                                    tmp22,
+                                                    ::kernels::lanes::fma(tmp215, tmp15 * tmp50, tmp202),
+                                                    tmp10,
                                                 ),
                                                 y
                                                     * ::kernels::lanes::fma(
                                                         -tmp8,
-                                                        tmp222,
-                                                        tmp16 * ::kernels::lanes::fma(-tmp213, tmp8 * tmp22, tmp169),
+                                                        tmp224,
+                                                        tmp15 * ::kernels::lanes::fma(-tmp215, tmp8 * tmp10, tmp170),
                                                     ),
                                             ),
                                     ),
-                                    -tmp228,
+                                    -tmp230,
                                 ),
-                                -::kernels::lanes::fma(
-                                    tmp15,
+                                ::kernels::lanes::fma(
+                                    -tmp32,
                                     ::kernels::lanes::fma(
                                         0.5,
-                                        tmp173 * tmp204,
-                                        tmp123 * tmp139,
+                                        tmp174 * tmp205,
+                                        tmp123 * tmp138,
                                     ),
-                                    -tmp225,
+                                    tmp227,
                                 ),
                             ),
                         ),
-                        tmp138 * tmp141,
+                        tmp139 * tmp141,
                     ),
                 ))),
         -::kernels::lanes::fma(
             -0.5,
-            tmp113 * tmp217,
+            tmp113 * tmp219,
             ::kernels::lanes::fma(
                 0.25,
-                tmp16
+                tmp15
                     * ::kernels::lanes::fma(
                         z,
-                        ::kernels::lanes::fma(x, tmp34 + tmp234, tmp233),
-                        tmp25
+                        ::kernels::lanes::fma(x, tmp62 + tmp236, tmp235),
+                        tmp12
                             * ::kernels::lanes::fma(
                                 4.0,
-                                tmp44 * ::kernels::lanes::fma(-0.5, tmp232, y * tmp182),
+                                tmp74 * ::kernels::lanes::fma(-0.5, tmp234, y * tmp183),
                                 ::kernels::lanes::fma(
-                                    -tmp15,
+                                    -tmp32,
                                     ::kernels::lanes::fma(
-                                        -tmp16,
+                                        -tmp15,
                                         ::kernels::lanes::fma(
-                                            tmp220,
-                                            tmp231,
+                                            tmp222,
+                                            tmp233,
                                             tmp136
                                                 * ::kernels::lanes::fma(
-                                                    -tmp25,
-                                                    ::kernels::lanes::fma(tmp22, tmp194, tmp230),
-                                                    tmp8 * tmp229,
+                                                    -tmp12,
+                                                    ::kernels::lanes::fma(tmp10, tmp195, tmp232),
+                                                    tmp8 * tmp231,
                                                 ),
                                         ),
-                                        2.0 * (tmp20 * tmp190),
+                                        2.0 * (tmp53 * tmp191),
                                     ),
-                                    x * tmp232,
+                                    x * tmp234,
                                 ),
                             ),
                     ),
                 ::kernels::lanes::fma(
-                    -tmp84,
-                    tmp219,
+                    -tmp69,
+                    tmp221,
                     ::kernels::lanes::fma(
-                        tmp100,
-                        tmp206,
-                        tmp25
+                        tmp95,
+                        tmp208,
+                        tmp12
                             * ::kernels::lanes::fma(
-                                -tmp20,
-                                tmp58,
-                                tmp22 * ::kernels::lanes::fma(tmp112, tmp218, tmp221),
+                                -tmp28,
+                                tmp53,
+                                tmp10 * ::kernels::lanes::fma(tmp112, tmp220, tmp223),
                             ),
                     ),
                 )
                     - ::kernels::lanes::fma(
-                        tmp60,
-                        ::kernels::lanes::fma(0.125, tmp224, -tmp189),
-                        tmp200,
+                        tmp38,
+                        ::kernels::lanes::fma(0.125, tmp226, -tmp190),
+                        tmp201,
                     ),
             ),
         ),
-        -::kernels::lanes::fma(
-            -2.0,
-            tmp157 * tmp211,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp16
-                    * ::kernels::lanes::fma(
-                        -2.0,
-                        tmp25
-                            * ::kernels::lanes::fma(
-                                -2.0,
-                                y * ::kernels::lanes::fma(0.25, tmp232, tmp182 * tmp196),
-                                ::kernels::lanes::fma(
-                                    tmp196,
-                                    tmp232,
-                                    tmp15
-                                        * ::kernels::lanes::fma(
-                                            -::kernels::lanes::fma(-tmp42, tmp88, 0.5 * tmp41),
-                                            z * tmp29,
-                                            tmp51
-                                                * (::kernels::lanes::fma(
-                                                    tmp16,
-                                                    ::kernels::lanes::fma(
-                                                        -0.5,
-                                                        y
-                                                            * ::kernels::lanes::fma(
-                                                                -tmp88,
-                                                                ::kernels::lanes::fma(tmp42, tmp185, tmp41),
-                                                                tmp213,
-                                                            ),
-                                                        tmp196 * tmp213,
-                                                    ),
-                                                    tmp26 * tmp201,
-                                                ) - 0.5),
-                                        ),
-                                ),
+        ::kernels::lanes::fma(
+            -0.25,
+            tmp15
+                * ::kernels::lanes::fma(
+                    -2.0,
+                    tmp12
+                        * ::kernels::lanes::fma(
+                            -2.0,
+                            y * ::kernels::lanes::fma(0.25, tmp234, tmp183 * tmp197),
+                            ::kernels::lanes::fma(
+                                tmp197,
+                                tmp234,
+                                tmp32
+                                    * ::kernels::lanes::fma(
+                                        -::kernels::lanes::fma(-tmp50, tmp88, 0.5 * tmp49),
+                                        z * tmp61,
+                                        tmp17
+                                            * (::kernels::lanes::fma(
+                                                tmp15,
+                                                ::kernels::lanes::fma(
+                                                    -0.5,
+                                                    y
+                                                        * ::kernels::lanes::fma(
+                                                            -tmp88,
+                                                            ::kernels::lanes::fma(tmp50, tmp186, tmp49),
+                                                            tmp215,
+                                                        ),
+                                                    tmp197 * tmp215,
+                                                ),
+                                                tmp57 * tmp202,
+                                            ) - 0.5),
+                                    ),
                             ),
-                        z * tmp236,
-                    ),
-                ::kernels::lanes::fma(
+                        ),
+                    z * tmp238,
+                ),
+            ::kernels::lanes::fma(
+                2.0,
+                tmp157 * tmp213,
+                0.5 * ::kernels::lanes::fma(-tmp182, tmp205, tmp141 * tmp219),
+            )
+                - (::kernels::lanes::fma(
                     0.5,
-                    ::kernels::lanes::fma(-tmp141, tmp217, tmp181 * tmp204),
-                    ::kernels::lanes::fma(
+                    tmp38 * ::kernels::lanes::fma(tmp156, tmp210, -tmp218),
+                    tmp146 * tmp212,
+                )
+                    + ::kernels::lanes::fma(
                         -tmp122,
-                        tmp219,
+                        tmp221,
                         ::kernels::lanes::fma(
-                            tmp179,
-                            tmp218,
-                            tmp25
+                            tmp180,
+                            tmp220,
+                            tmp12
                                 * ::kernels::lanes::fma(
-                                    tmp42,
-                                    ::kernels::lanes::fma(tmp140, tmp206, tmp221),
-                                    -tmp235,
+                                    tmp50,
+                                    ::kernels::lanes::fma(tmp140, tmp208, tmp223),
+                                    -tmp237,
                                 ),
                         ),
-                    )
-                        + ::kernels::lanes::fma(
-                            0.5,
-                            tmp60 * ::kernels::lanes::fma(tmp156, tmp208, -tmp216),
-                            tmp146 * tmp210,
-                        ),
-                ),
-            ),
+                    )),
         ),
         -::kernels::lanes::fma(
             -0.5,
@@ -2458,209 +2452,209 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                 tmp118,
                 tmp146,
                 ::kernels::lanes::fma(
-                    tmp73,
-                    tmp181,
-                    ::kernels::lanes::fma(tmp65, tmp251, tmp97 * tmp250),
+                    tmp47,
+                    tmp182,
+                    ::kernels::lanes::fma(tmp84, tmp252, tmp98 * tmp251),
                 ),
             ),
             ::kernels::lanes::fma(
                 -tmp102,
-                tmp255,
-                ::kernels::lanes::fma(tmp94, tmp254, tmp58 * tmp157) - tmp247,
+                tmp256,
+                ::kernels::lanes::fma(tmp94, tmp255, tmp28 * tmp157) - tmp248,
             ),
         ),
         ::kernels::lanes::fma(
             -0.25,
-            tmp16
+            tmp15
                 * ::kernels::lanes::fma(
                     -2.0,
-                    tmp58 * tmp229,
+                    tmp28 * tmp231,
                     ::kernels::lanes::fma(
-                        -tmp51,
-                        ::kernels::lanes::fma(-tmp46, tmp253, 4.0 * (tmp66 * tmp231)),
+                        -tmp17,
+                        ::kernels::lanes::fma(-tmp36, tmp254, 4.0 * (tmp29 * tmp233)),
                         0.5
-                            * (tmp15
+                            * (tmp32
                                 * ::kernels::lanes::fma(
-                                    -tmp25,
+                                    -tmp12,
                                     ::kernels::lanes::fma(
-                                        -tmp231,
-                                        tmp237,
+                                        -tmp233,
+                                        tmp239,
                                         0.5
-                                            * (tmp239
+                                            * (tmp159
                                                 * ::kernels::lanes::fma(
                                                     -x,
-                                                    tmp240,
+                                                    tmp241,
                                                     4.0
-                                                        * (tmp25
-                                                            * ::kernels::lanes::fma(2.0, tmp230, tmp22 * tmp260)),
+                                                        * (tmp12
+                                                            * ::kernels::lanes::fma(2.0, tmp232, tmp10 * tmp261)),
                                                 )),
                                     ),
-                                    x * tmp261,
+                                    x * tmp262,
                                 )),
                     ),
                 ),
             ::kernels::lanes::fma(
                 0.5,
-                ::kernels::lanes::fma(-tmp144, tmp157, tmp100 * tmp251),
+                ::kernels::lanes::fma(-tmp145, tmp157, tmp95 * tmp252),
                 ::kernels::lanes::fma(
                     -tmp146,
                     tmp153,
                     ::kernels::lanes::fma(
                         tmp87,
-                        tmp181,
-                        tmp59
+                        tmp182,
+                        tmp37
                             * ::kernels::lanes::fma(
                                 -z,
-                                ::kernels::lanes::fma(-tmp155, tmp156, tmp258),
-                                tmp96,
+                                ::kernels::lanes::fma(-tmp155, tmp156, tmp259),
+                                tmp97,
                             ),
                     ),
                 )
                     - ::kernels::lanes::fma(
-                        -::kernels::lanes::fma(0.5, tmp112 * tmp250, tmp247),
-                        tmp22 * tmp25,
-                        ::kernels::lanes::fma(tmp84, tmp254, tmp113 * tmp255),
+                        -::kernels::lanes::fma(0.5, tmp112 * tmp251, tmp248),
+                        tmp10 * tmp12,
+                        ::kernels::lanes::fma(tmp69, tmp255, tmp113 * tmp256),
                     ),
             ),
         ),
         ::kernels::lanes::fma(
             -0.25,
-            tmp16
+            tmp15
                 * ::kernels::lanes::fma(
                     -2.0,
-                    tmp58 * tmp191,
+                    tmp28 * tmp192,
                     ::kernels::lanes::fma(
                         0.5,
-                        tmp15
+                        tmp32
                             * ::kernels::lanes::fma(
-                                -tmp25,
+                                -tmp12,
                                 ::kernels::lanes::fma(
-                                    -tmp197,
-                                    tmp237,
+                                    -tmp198,
+                                    tmp239,
                                     0.5
-                                        * (tmp239
+                                        * (tmp159
                                             * ::kernels::lanes::fma(
                                                 -y,
-                                                tmp240,
+                                                tmp241,
                                                 4.0
-                                                    * (tmp25
-                                                        * ::kernels::lanes::fma(2.0, tmp192, tmp42 * tmp260)),
+                                                    * (tmp12
+                                                        * ::kernels::lanes::fma(2.0, tmp193, tmp50 * tmp261)),
                                             )),
                                 ),
-                                y * tmp261,
+                                y * tmp262,
                             ),
-                        tmp51
-                            * ::kernels::lanes::fma(-8.0, tmp66 * tmp205, tmp34 * tmp253),
+                        tmp17
+                            * ::kernels::lanes::fma(-8.0, tmp29 * tmp207, tmp62 * tmp254),
                     ),
                 ),
             ::kernels::lanes::fma(
                 0.5,
-                ::kernels::lanes::fma(-tmp157, tmp217, tmp179 * tmp250),
+                ::kernels::lanes::fma(-tmp157, tmp219, tmp180 * tmp251),
                 ::kernels::lanes::fma(
                     tmp146,
-                    tmp206,
+                    tmp208,
                     ::kernels::lanes::fma(
-                        tmp181,
-                        tmp218,
-                        tmp59
+                        tmp182,
+                        tmp220,
+                        tmp37
                             * ::kernels::lanes::fma(
                                 -z,
-                                ::kernels::lanes::fma(-tmp156, tmp219, tmp263),
-                                tmp64,
+                                ::kernels::lanes::fma(-tmp156, tmp221, tmp264),
+                                tmp83,
                             ),
                     ),
                 )
                     - ::kernels::lanes::fma(
-                        -::kernels::lanes::fma(0.5, tmp140 * tmp251, tmp247),
-                        tmp25 * tmp42,
-                        ::kernels::lanes::fma(tmp122, tmp254, tmp141 * tmp255),
+                        -::kernels::lanes::fma(0.5, tmp140 * tmp252, tmp248),
+                        tmp12 * tmp50,
+                        ::kernels::lanes::fma(tmp122, tmp255, tmp141 * tmp256),
                     ),
             ),
         ),
         -(::kernels::lanes::fma(
             2.0,
-            tmp211 * tmp281,
-            0.5 * ::kernels::lanes::fma(-tmp204, tmp266, tmp208 * tmp267),
+            tmp213 * tmp285,
+            0.5 * ::kernels::lanes::fma(-tmp205, tmp267, tmp210 * tmp268),
         )
-            - (::kernels::lanes::fma(tmp134, tmp285, tmp210 * tmp284)
+            - (::kernels::lanes::fma(tmp212, tmp286, tmp134 * tmp284)
                 + ::kernels::lanes::fma(
-                    -tmp138,
-                    tmp280,
+                    -tmp139,
+                    tmp281,
                     ::kernels::lanes::fma(
                         tmp123,
                         tmp283,
                         ::kernels::lanes::fma(
-                            tmp39,
+                            tmp72,
                             tmp282,
-                            tmp37
+                            tmp42
                                 * ::kernels::lanes::fma(
-                                    tmp22,
+                                    tmp10,
                                     ::kernels::lanes::fma(
                                         -0.5,
-                                        tmp227,
-                                        ::kernels::lanes::fma(tmp34, tmp203 - tmp222, tmp226),
+                                        tmp229,
+                                        ::kernels::lanes::fma(tmp62, tmp204 - tmp224, tmp228),
                                     ),
                                     ::kernels::lanes::fma(
-                                        tmp42,
+                                        tmp50,
                                         ::kernels::lanes::fma(
                                             -0.5,
-                                            tmp176,
+                                            tmp177,
                                             ::kernels::lanes::fma(
                                                 -2.0,
-                                                tmp22
+                                                tmp10
                                                     * ::kernels::lanes::fma(
-                                                        -(tmp137 + tmp224),
+                                                        -(tmp137 + tmp226),
                                                         0.0625,
-                                                        tmp34 * (tmp18 * tmp26),
+                                                        tmp62 * (tmp30 * tmp57),
                                                     ),
-                                                ::kernels::lanes::fma(2.0, tmp46 * (tmp77 + tmp174), tmp177),
+                                                ::kernels::lanes::fma(2.0, tmp36 * (tmp59 + tmp175), tmp178),
                                             ),
                                         ),
-                                        tmp15
+                                        tmp32
                                             * (::kernels::lanes::fma(
-                                                tmp42,
-                                                tmp277,
+                                                tmp50,
+                                                tmp278,
                                                 ::kernels::lanes::fma(
-                                                    tmp172,
+                                                    tmp173,
                                                     ::kernels::lanes::fma(
                                                         1.5,
-                                                        tmp17
+                                                        tmp16
                                                             * ::kernels::lanes::fma(
-                                                                tmp274,
-                                                                tmp23 * tmp23,
-                                                                tmp75 * ::kernels::lanes::fma(-tmp23, 2.0 - tmp184, tmp275),
+                                                                tmp275,
+                                                                tmp55 * tmp55,
+                                                                tmp54 * ::kernels::lanes::fma(-tmp55, 2.0 - tmp185, tmp276),
                                                             ),
                                                         tmp8
                                                             * ::kernels::lanes::fma(
-                                                                tmp22,
+                                                                tmp10,
                                                                 ::kernels::lanes::fma(
                                                                     -2.0,
-                                                                    tmp272,
+                                                                    tmp273,
                                                                     ::kernels::lanes::fma(
                                                                         y,
-                                                                        ::kernels::lanes::fma(2.0, tmp222, tmp170 * tmp213),
-                                                                        tmp22,
+                                                                        ::kernels::lanes::fma(2.0, tmp224, tmp171 * tmp215),
+                                                                        tmp10,
                                                                     ),
                                                                 ),
-                                                                tmp42
+                                                                tmp50
                                                                     * ::kernels::lanes::fma(
                                                                         -2.0,
-                                                                        x * ::kernels::lanes::fma(2.0, tmp174, tmp271),
+                                                                        x * ::kernels::lanes::fma(2.0, tmp175, tmp272),
                                                                         ::kernels::lanes::fma(
                                                                             -y,
-                                                                            ::kernels::lanes::fma(2.0, tmp43, tmp171),
-                                                                            tmp42,
+                                                                            ::kernels::lanes::fma(2.0, tmp73, tmp172),
+                                                                            tmp50,
                                                                         ),
                                                                     ),
                                                             ),
                                                     ),
-                                                    tmp43 * tmp201,
+                                                    tmp73 * tmp202,
                                                 ),
                                             )
                                                 - ::kernels::lanes::fma(
-                                                    tmp22,
-                                                    tmp278,
-                                                    ::kernels::lanes::fma(tmp40, tmp149, tmp20 * tmp20),
+                                                    tmp10,
+                                                    tmp279,
+                                                    ::kernels::lanes::fma(tmp52, tmp149, tmp53 * tmp53),
                                                 )),
                                     ),
                                 ),
@@ -2669,53 +2663,54 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                 ))),
         -::kernels::lanes::fma(
             -0.5,
-            tmp217 * tmp281,
+            tmp219 * tmp285,
             ::kernels::lanes::fma(
-                -tmp219,
-                tmp267,
+                -tmp221,
+                tmp268,
                 ::kernels::lanes::fma(
-                    tmp134,
-                    tmp291,
-                    ::kernels::lanes::fma(tmp206, tmp284, tmp218 * tmp266),
+                    tmp208,
+                    tmp286,
+                    ::kernels::lanes::fma(tmp220, tmp267, tmp134 * tmp292),
                 ),
             )
                 - ::kernels::lanes::fma(
-                    -tmp39,
-                    tmp289,
+                    -tmp72,
+                    tmp290,
                     ::kernels::lanes::fma(
-                        tmp25,
+                        tmp12,
                         ::kernels::lanes::fma(
                             0.5,
-                            tmp16
+                            tmp15
                                 * ::kernels::lanes::fma(
                                     z,
                                     ::kernels::lanes::fma(
                                         -x,
-                                        tmp36
-                                            + ::kernels::lanes::fma(tmp15, tmp174 + tmp271, -tmp78),
-                                        0.5 * ::kernels::lanes::fma(-y, tmp310, tmp15 * tmp42),
+                                        tmp71
+                                            + ::kernels::lanes::fma(tmp32, tmp175 + tmp272, -tmp60),
+                                        0.5 * ::kernels::lanes::fma(-y, tmp310, tmp32 * tmp50),
                                     ),
-                                    tmp25
+                                    tmp12
                                         * ::kernels::lanes::fma(
-                                            tmp15,
+                                            tmp32,
                                             ::kernels::lanes::fma(
                                                 0.5,
-                                                tmp51
+                                                tmp17
                                                     * ::kernels::lanes::fma(
                                                         -4.0,
-                                                        tmp26 * ::kernels::lanes::fma(-tmp22, tmp222, tmp294),
-                                                        ::kernels::lanes::fma(-x, tmp222, tmp42 + tmp295),
+                                                        tmp57
+                                                            * ::kernels::lanes::fma(-tmp10, tmp224, tmp50 * tmp73),
+                                                        ::kernels::lanes::fma(-x, tmp224, tmp50 + tmp295),
                                                     ),
                                                 ::kernels::lanes::fma(
                                                     0.25,
-                                                    tmp16
+                                                    tmp15
                                                         * ::kernels::lanes::fma(
                                                             0.5,
-                                                            tmp51
+                                                            tmp17
                                                                 * ::kernels::lanes::fma(
                                                                     4.0,
-                                                                    tmp75 * tmp107,
-                                                                    tmp22
+                                                                    tmp54 * tmp107,
+                                                                    tmp10
                                                                         * ::kernels::lanes::fma(
                                                                             -8.0,
                                                                             tmp302,
@@ -2729,24 +2724,24 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                                                                     x
                                                                         * ::kernels::lanes::fma(
                                                                             4.0,
-                                                                            tmp68
-                                                                                * ::kernels::lanes::fma(-tmp42, tmp21 + tmp298, tmp297),
+                                                                            tmp40
+                                                                                * ::kernels::lanes::fma(-tmp50, tmp9 + tmp298, tmp297),
                                                                             z
                                                                                 * ::kernels::lanes::fma(
                                                                                     8.0,
-                                                                                    tmp42 * ::kernels::lanes::fma(0.5, tmp107, -tmp186),
+                                                                                    tmp50 * ::kernels::lanes::fma(0.5, tmp107, -tmp187),
                                                                                     tmp296,
                                                                                 ),
                                                                         ),
                                                                 ),
                                                         ),
-                                                    tmp127 * (::kernels::lanes::fma(-x, tmp166, tmp42) - tmp295),
+                                                    tmp127 * (::kernels::lanes::fma(-x, tmp167, tmp50) - tmp295),
                                                 ),
                                             ),
                                             -::kernels::lanes::fma(
                                                 -::kernels::lanes::fma(2.0, tmp127, tmp128),
-                                                tmp46 * tmp75,
-                                                tmp22
+                                                tmp36 * tmp54,
+                                                tmp10
                                                     * ::kernels::lanes::fma(
                                                         2.0,
                                                         tmp7
@@ -2755,238 +2750,238 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                                                                 ::kernels::lanes::fma(-0.5, tmp306, 2.0 * tmp305),
                                                                 y * ::kernels::lanes::fma(0.5, tmp308, 2.0 * tmp307),
                                                             ),
-                                                        tmp51
+                                                        tmp17
                                                             * ::kernels::lanes::fma(
                                                                 -0.5,
-                                                                tmp233,
-                                                                ::kernels::lanes::fma(2.0, tmp309, tmp198),
+                                                                tmp235,
+                                                                ::kernels::lanes::fma(2.0, tmp309, tmp199),
                                                             ),
                                                     ),
                                             ),
                                         ),
                                 ),
                             ::kernels::lanes::fma(
-                                -tmp25,
+                                -tmp12,
                                 ::kernels::lanes::fma(
-                                    tmp58,
-                                    tmp294,
-                                    tmp22 * ::kernels::lanes::fma(-tmp58, tmp222, tmp293),
+                                    tmp73,
+                                    tmp206,
+                                    tmp10 * ::kernels::lanes::fma(-tmp28, tmp224, tmp294),
                                 ),
-                                tmp60
+                                tmp38
                                     * ::kernels::lanes::fma(
                                         -0.5,
-                                        tmp178,
+                                        tmp179,
                                         ::kernels::lanes::fma(
                                             0.125,
-                                            tmp22 * tmp224,
-                                            ::kernels::lanes::fma(tmp15, tmp277, tmp175),
+                                            tmp10 * tmp226,
+                                            ::kernels::lanes::fma(tmp32, tmp278, tmp176),
                                         ),
                                     ),
                             ),
                         ),
-                        ::kernels::lanes::fma(tmp123, tmp290, tmp138 * tmp288),
+                        ::kernels::lanes::fma(tmp123, tmp291, tmp139 * tmp289),
                     ),
                 ),
         ),
-        -::kernels::lanes::fma(
-            -2.0,
-            tmp211 * tmp288,
+        ::kernels::lanes::fma(
+            -0.5,
             ::kernels::lanes::fma(
-                0.5,
+                tmp219,
+                tmp281,
+                ::kernels::lanes::fma(tmp210, tmp292, tmp205 * tmp290),
+            ),
+            ::kernels::lanes::fma(
+                2.0,
+                tmp213 * tmp289,
                 ::kernels::lanes::fma(
-                    tmp217,
-                    tmp280,
-                    ::kernels::lanes::fma(tmp208, tmp291, tmp204 * tmp289),
-                ),
-                ::kernels::lanes::fma(
-                    -tmp219,
-                    tmp285,
-                    ::kernels::lanes::fma(-tmp218, tmp282, tmp206 * tmp283),
-                )
-                    - ::kernels::lanes::fma(
-                        -tmp210,
-                        tmp290,
-                        tmp25
-                            * ::kernels::lanes::fma(
-                                -0.5,
-                                tmp16
-                                    * ::kernels::lanes::fma(
-                                        0.5,
-                                        z
-                                            * ::kernels::lanes::fma(
-                                                -x,
-                                                tmp312,
-                                                ::kernels::lanes::fma(
-                                                    -y,
-                                                    ::kernels::lanes::fma(-tmp15, tmp222 + tmp270, tmp78)
-                                                        - tmp223,
-                                                    tmp15 * tmp22,
-                                                ),
-                                            ),
-                                        tmp25
-                                            * ::kernels::lanes::fma(
-                                                2.0,
-                                                ::kernels::lanes::fma(0.25, tmp51, tmp127)
-                                                    * (tmp23 * tmp34),
-                                                ::kernels::lanes::fma(
-                                                    4.0,
-                                                    tmp42
-                                                        * ::kernels::lanes::fma(
-                                                            tmp51,
-                                                            ::kernels::lanes::fma(
-                                                                -0.25,
-                                                                tmp233,
-                                                                ::kernels::lanes::fma(0.125, tmp198, 0.5 * tmp309),
-                                                            ),
-                                                            tmp7
-                                                                * ::kernels::lanes::fma(
-                                                                    -x,
-                                                                    ::kernels::lanes::fma(0.25, tmp306, tmp305),
-                                                                    y * ::kernels::lanes::fma(-0.25, tmp308, tmp307),
-                                                                ),
-                                                        ),
-                                                    tmp15
-                                                        * ::kernels::lanes::fma(
-                                                            -0.25,
-                                                            tmp16
-                                                                * ::kernels::lanes::fma(
-                                                                    -tmp51,
-                                                                    ::kernels::lanes::fma(
-                                                                        -tmp42,
-                                                                        ::kernels::lanes::fma(
-                                                                            -2.0,
-                                                                            tmp302,
-                                                                            ::kernels::lanes::fma(8.0, tmp303, tmp304),
-                                                                        ),
-                                                                        2.0 * (tmp23 * tmp213),
-                                                                    ),
-                                                                    tmp7
-                                                                        * ::kernels::lanes::fma(
-                                                                            -2.0,
-                                                                            tmp311 * (x * tmp301),
-                                                                            y
-                                                                                * ::kernels::lanes::fma(
-                                                                                    4.0,
-                                                                                    tmp68
-                                                                                        * ::kernels::lanes::fma(-tmp42, tmp21 - tmp298, tmp297),
-                                                                                    z
-                                                                                        * ::kernels::lanes::fma(
-                                                                                            tmp42,
-                                                                                            ::kernels::lanes::fma(tmp186, 8.0, tmp107 * 4.0),
-                                                                                            tmp296,
-                                                                                        ),
-                                                                                ),
-                                                                        ),
-                                                                ),
-                                                            ::kernels::lanes::fma(
-                                                                0.5,
-                                                                tmp51
-                                                                    * ::kernels::lanes::fma(
-                                                                        -4.0,
-                                                                        tmp26 * ::kernels::lanes::fma(tmp42, tmp166, tmp202),
-                                                                        ::kernels::lanes::fma(y, tmp166, tmp22 + tmp272),
-                                                                    ),
-                                                                tmp127 * (tmp22 - ::kernels::lanes::fma(-y, tmp222, tmp272)),
-                                                            ),
-                                                        ),
-                                                ),
-                                            ),
-                                    ),
-                                ::kernels::lanes::fma(
-                                    tmp25,
-                                    ::kernels::lanes::fma(
-                                        -tmp42,
-                                        ::kernels::lanes::fma(-tmp58, tmp166, tmp293),
-                                        tmp85 * tmp201,
-                                    ),
-                                    tmp60
+                    -tmp212,
+                    tmp291,
+                    tmp12
+                        * ::kernels::lanes::fma(
+                            -0.5,
+                            tmp15
+                                * ::kernels::lanes::fma(
+                                    0.5,
+                                    z
                                         * ::kernels::lanes::fma(
-                                            -0.5,
-                                            tmp228,
+                                            -x,
+                                            tmp312,
                                             ::kernels::lanes::fma(
-                                                -0.125,
-                                                tmp42 * tmp137,
-                                                ::kernels::lanes::fma(tmp15, tmp278, tmp225),
+                                                -y,
+                                                ::kernels::lanes::fma(-tmp32, tmp224 + tmp271, tmp60)
+                                                    - tmp225,
+                                                tmp10 * tmp32,
+                                            ),
+                                        ),
+                                    tmp12
+                                        * ::kernels::lanes::fma(
+                                            2.0,
+                                            ::kernels::lanes::fma(0.25, tmp17, tmp127)
+                                                * (tmp55 * tmp62),
+                                            ::kernels::lanes::fma(
+                                                4.0,
+                                                tmp50
+                                                    * ::kernels::lanes::fma(
+                                                        tmp17,
+                                                        ::kernels::lanes::fma(
+                                                            -0.25,
+                                                            tmp235,
+                                                            ::kernels::lanes::fma(0.125, tmp199, 0.5 * tmp309),
+                                                        ),
+                                                        tmp7
+                                                            * ::kernels::lanes::fma(
+                                                                -x,
+                                                                ::kernels::lanes::fma(0.25, tmp306, tmp305),
+                                                                y * ::kernels::lanes::fma(-0.25, tmp308, tmp307),
+                                                            ),
+                                                    ),
+                                                tmp32
+                                                    * ::kernels::lanes::fma(
+                                                        -0.25,
+                                                        tmp15
+                                                            * ::kernels::lanes::fma(
+                                                                -tmp17,
+                                                                ::kernels::lanes::fma(
+                                                                    -tmp50,
+                                                                    ::kernels::lanes::fma(
+                                                                        -2.0,
+                                                                        tmp302,
+                                                                        ::kernels::lanes::fma(8.0, tmp303, tmp304),
+                                                                    ),
+                                                                    2.0 * (tmp55 * tmp215),
+                                                                ),
+                                                                tmp7
+                                                                    * ::kernels::lanes::fma(
+                                                                        -2.0,
+                                                                        tmp311 * (x * tmp301),
+                                                                        y
+                                                                            * ::kernels::lanes::fma(
+                                                                                4.0,
+                                                                                tmp40
+                                                                                    * ::kernels::lanes::fma(-tmp50, tmp9 - tmp298, tmp297),
+                                                                                z
+                                                                                    * ::kernels::lanes::fma(
+                                                                                        tmp50,
+                                                                                        ::kernels::lanes::fma(tmp187, 8.0, tmp107 * 4.0),
+                                                                                        tmp296,
+                                                                                    ),
+                                                                            ),
+                                                                    ),
+                                                            ),
+                                                        ::kernels::lanes::fma(
+                                                            0.5,
+                                                            tmp17
+                                                                * ::kernels::lanes::fma(
+                                                                    -4.0,
+                                                                    tmp57 * ::kernels::lanes::fma(tmp50, tmp167, tmp203),
+                                                                    ::kernels::lanes::fma(y, tmp167, tmp10 + tmp273),
+                                                                ),
+                                                            tmp127 * (tmp10 - ::kernels::lanes::fma(-y, tmp224, tmp273)),
+                                                        ),
+                                                    ),
                                             ),
                                         ),
                                 ),
+                            ::kernels::lanes::fma(
+                                tmp12,
+                                ::kernels::lanes::fma(
+                                    -tmp50,
+                                    ::kernels::lanes::fma(-tmp28, tmp167, tmp294),
+                                    tmp85 * tmp202,
+                                ),
+                                tmp38
+                                    * ::kernels::lanes::fma(
+                                        -0.5,
+                                        tmp230,
+                                        ::kernels::lanes::fma(
+                                            -0.125,
+                                            tmp50 * tmp137,
+                                            ::kernels::lanes::fma(tmp32, tmp279, tmp227),
+                                        ),
+                                    ),
                             ),
+                        ),
+                )
+                    - ::kernels::lanes::fma(
+                        -tmp221,
+                        tmp284,
+                        ::kernels::lanes::fma(-tmp220, tmp282, tmp208 * tmp283),
                     ),
             ),
         ),
         ::kernels::lanes::fma(
             0.5,
             ::kernels::lanes::fma(
-                -tmp144,
-                tmp288,
-                ::kernels::lanes::fma(tmp251, tmp284, tmp250 * tmp266),
+                -tmp145,
+                tmp289,
+                ::kernels::lanes::fma(tmp252, tmp286, tmp251 * tmp267),
             ),
             ::kernels::lanes::fma(
                 -tmp153,
-                tmp290,
-                ::kernels::lanes::fma(tmp155, tmp291, tmp87 * tmp289),
+                tmp291,
+                ::kernels::lanes::fma(tmp155, tmp292, tmp87 * tmp290),
             )
                 - ::kernels::lanes::fma(
-                    -tmp25,
+                    -tmp12,
                     ::kernels::lanes::fma(
-                        tmp59,
+                        tmp37,
                         ::kernels::lanes::fma(
                             z,
                             ::kernels::lanes::fma(
                                 -2.0,
-                                tmp180,
+                                tmp181,
                                 ::kernels::lanes::fma(
-                                    -tmp22,
-                                    tmp258 - tmp165,
+                                    -tmp10,
+                                    tmp259 - tmp166,
                                     0.125
-                                        * (tmp71 * ::kernels::lanes::fma(tmp0, tmp315, tmp300)),
+                                        * (tmp45 * ::kernels::lanes::fma(tmp0, tmp315, tmp300)),
                                 ),
                             ),
                             tmp310,
                         ),
                         ::kernels::lanes::fma(
-                            tmp16,
+                            tmp15,
                             ::kernels::lanes::fma(
                                 0.5,
                                 ::kernels::lanes::fma(
-                                    -tmp15,
+                                    -tmp32,
                                     ::kernels::lanes::fma(
                                         -0.0625,
-                                        tmp16
+                                        tmp15
                                             * ::kernels::lanes::fma(
                                                 -2.0,
                                                 ::kernels::lanes::fma(
                                                     4.0,
-                                                    tmp107 * tmp253,
-                                                    tmp25
-                                                        * ::kernels::lanes::fma(-4.0, tmp22 * tmp326, 8.0 * tmp327),
+                                                    tmp107 * tmp254,
+                                                    tmp12
+                                                        * ::kernels::lanes::fma(-4.0, tmp10 * tmp326, 8.0 * tmp327),
                                                 ) * tmp328,
                                                 x
                                                     * ::kernels::lanes::fma(
                                                         4.0,
-                                                        tmp68
-                                                            * ::kernels::lanes::fma(-2.0, x * tmp51, tmp22 * tmp324),
+                                                        tmp40
+                                                            * ::kernels::lanes::fma(-2.0, x * tmp17, tmp10 * tmp324),
                                                         z
                                                             * ::kernels::lanes::fma(
                                                                 -2.0,
-                                                                tmp22 * tmp322,
-                                                                ::kernels::lanes::fma(-x, tmp323, 8.0 * (tmp59 * tmp158)),
+                                                                tmp10 * tmp322,
+                                                                ::kernels::lanes::fma(-x, tmp323, 8.0 * (tmp37 * tmp158)),
                                                             ),
                                                     ),
                                             ),
                                         ::kernels::lanes::fma(
-                                            -::kernels::lanes::fma(-tmp43, tmp249, tmp329),
+                                            -::kernels::lanes::fma(-tmp73, tmp250, tmp329),
                                             tmp330,
-                                            tmp22 * ::kernels::lanes::fma(-tmp38, tmp320, x * tmp321),
+                                            tmp10 * ::kernels::lanes::fma(-tmp43, tmp320, x * tmp321),
                                         ),
                                     ),
-                                    tmp183 * (x * tmp60),
+                                    tmp184 * (x * tmp38),
                                 ),
-                                tmp22
+                                tmp10
                                     * ::kernels::lanes::fma(
                                         2.0,
-                                        tmp231 * tmp319,
-                                        z * ::kernels::lanes::fma(-tmp183, tmp318, x * tmp317),
+                                        tmp233 * tmp319,
+                                        z * ::kernels::lanes::fma(-tmp184, tmp318, x * tmp317),
                                     ),
                             ),
                             tmp299 * tmp313,
@@ -2996,101 +2991,101 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                         tmp2,
                         ::kernels::lanes::fma(
                             -0.5,
-                            tmp59
-                                * ::kernels::lanes::fma(-tmp59, tmp111, tmp16 * tmp188),
-                            0.25 * (tmp0 * tmp163),
+                            tmp37
+                                * ::kernels::lanes::fma(-tmp37, tmp111, tmp15 * tmp189),
+                            0.25 * (tmp0 * tmp164),
                         ),
-                        ::kernels::lanes::fma(tmp254, tmp267, tmp255 * tmp281),
+                        ::kernels::lanes::fma(tmp255, tmp268, tmp256 * tmp285),
                     ),
                 ),
         ),
         ::kernels::lanes::fma(
             -0.5,
             ::kernels::lanes::fma(
-                tmp217,
-                tmp288,
-                ::kernels::lanes::fma(-tmp251, tmp283, tmp250 * tmp282),
+                tmp219,
+                tmp289,
+                ::kernels::lanes::fma(-tmp252, tmp283, tmp251 * tmp282),
             ),
             ::kernels::lanes::fma(
-                tmp219,
-                tmp291,
-                ::kernels::lanes::fma(tmp206, tmp290, tmp218 * tmp289),
+                tmp221,
+                tmp292,
+                ::kernels::lanes::fma(tmp208, tmp291, tmp220 * tmp290),
             )
                 - ::kernels::lanes::fma(
-                    -tmp255,
-                    tmp280,
+                    -tmp256,
+                    tmp281,
                     ::kernels::lanes::fma(
                         tmp2,
                         ::kernels::lanes::fma(
-                            -tmp59,
+                            -tmp37,
                             ::kernels::lanes::fma(
                                 -0.125,
-                                tmp59 * tmp137,
-                                tmp16 * (0.5 * tmp199),
+                                tmp37 * tmp137,
+                                tmp15 * (0.5 * tmp200),
                             ),
                             0.25 * tmp332,
                         ),
                         ::kernels::lanes::fma(
-                            tmp254,
-                            tmp285,
-                            tmp25
+                            tmp255,
+                            tmp284,
+                            tmp12
                                 * ::kernels::lanes::fma(
-                                    -tmp59,
+                                    -tmp37,
                                     ::kernels::lanes::fma(
                                         -z,
                                         ::kernels::lanes::fma(
                                             1.5,
-                                            tmp22 * tmp262,
+                                            tmp10 * tmp263,
                                             ::kernels::lanes::fma(
-                                                -::kernels::lanes::fma(0.25, tmp52, 0.0625 * tmp314),
+                                                -::kernels::lanes::fma(0.25, tmp18, 0.0625 * tmp314),
                                                 tmp332,
-                                                ::kernels::lanes::fma(tmp58, tmp126, -tmp292),
+                                                ::kernels::lanes::fma(tmp28, tmp126, -tmp293),
                                             ),
                                         ),
-                                        0.5 * ::kernels::lanes::fma(tmp15, tmp126, tmp124),
+                                        0.5 * ::kernels::lanes::fma(tmp32, tmp126, tmp124),
                                     ),
                                     ::kernels::lanes::fma(
-                                        -tmp47,
+                                        -tmp76,
                                         tmp313,
-                                        tmp16
+                                        tmp15
                                             * ::kernels::lanes::fma(
                                                 0.25,
-                                                tmp15
+                                                tmp32
                                                     * ::kernels::lanes::fma(
                                                         2.0,
-                                                        tmp25
+                                                        tmp12
                                                             * ::kernels::lanes::fma(
                                                                 z,
                                                                 tmp334,
                                                                 ::kernels::lanes::fma(
-                                                                    tmp23,
+                                                                    tmp55,
                                                                     tmp333,
-                                                                    tmp42 * ::kernels::lanes::fma(-tmp44, tmp237, x * tmp333),
+                                                                    tmp50 * ::kernels::lanes::fma(-tmp74, tmp239, x * tmp333),
                                                                 ),
                                                             ),
                                                         ::kernels::lanes::fma(
-                                                            tmp16,
+                                                            tmp15,
                                                             ::kernels::lanes::fma(
-                                                                -tmp51,
+                                                                -tmp17,
                                                                 ::kernels::lanes::fma(
                                                                     0.5,
-                                                                    tmp25
+                                                                    tmp12
                                                                         * ::kernels::lanes::fma(
-                                                                            -tmp42,
+                                                                            -tmp50,
                                                                             ::kernels::lanes::fma(
                                                                                 -2.0,
                                                                                 ::kernels::lanes::fma(
                                                                                     x,
-                                                                                    ::kernels::lanes::fma(-0.25, tmp240, tmp238),
-                                                                                    tmp25
+                                                                                    ::kernels::lanes::fma(-0.25, tmp241, tmp240),
+                                                                                    tmp12
                                                                                         * ::kernels::lanes::fma(
                                                                                             tmp325,
                                                                                             tmp328,
                                                                                             tmp8
                                                                                                 * ::kernels::lanes::fma(
                                                                                                     4.0,
-                                                                                                    x * (tmp51 + tmp127),
-                                                                                                    tmp22 * tmp240,
+                                                                                                    x * (tmp17 + tmp127),
+                                                                                                    tmp10 * tmp241,
                                                                                                 ),
                                                                                         ),
                                                                                 ),
@@ -3100,51 +3095,51 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                                                                                 * (y
                                                                                     * ::kernels::lanes::fma(
                                                                                         -x,
-                                                                                        ::kernels::lanes::fma(tmp127, 8.0, tmp51 * 4.0),
-                                                                                        tmp22
+                                                                                        ::kernels::lanes::fma(tmp127, 8.0, tmp17 * 4.0),
+                                                                                        tmp10
                                                                                             * ::kernels::lanes::fma(
                                                                                                 16.0,
-                                                                                                tmp8 * ::kernels::lanes::fma(z, tmp88 - 0.25, tmp68),
-                                                                                                -tmp240,
+                                                                                                tmp8 * ::kernels::lanes::fma(z, tmp88 - 0.25, tmp40),
+                                                                                                -tmp241,
                                                                                             ),
                                                                                     )),
                                                                         ),
                                                                     z
                                                                         * ::kernels::lanes::fma(
-                                                                            tmp59,
-                                                                            ::kernels::lanes::fma(tmp107, tmp335, tmp75),
+                                                                            tmp37,
+                                                                            ::kernels::lanes::fma(tmp107, tmp335, tmp54),
                                                                             -tmp331,
                                                                         ),
                                                                 ),
                                                                 z
                                                                     * ::kernels::lanes::fma(
                                                                         0.5,
-                                                                        tmp89 * (tmp23 * tmp240),
-                                                                        tmp229 * ::kernels::lanes::fma(-tmp7, tmp197, tmp168),
+                                                                        tmp89 * (tmp55 * tmp241),
+                                                                        tmp231 * ::kernels::lanes::fma(-tmp7, tmp198, tmp169),
                                                                     ),
                                                             ),
-                                                            ::kernels::lanes::fma(tmp253, tmp334, tmp133),
+                                                            ::kernels::lanes::fma(tmp254, tmp334, tmp133),
                                                         ),
                                                     ),
                                                 -::kernels::lanes::fma(
                                                     -0.5,
                                                     z
                                                         * ::kernels::lanes::fma(
-                                                            -tmp58,
-                                                            ::kernels::lanes::fma(tmp23, tmp316, tmp75 * tmp316),
-                                                            tmp51
+                                                            -tmp28,
+                                                            ::kernels::lanes::fma(tmp55, tmp316, tmp54 * tmp316),
+                                                            tmp17
                                                                 * ::kernels::lanes::fma(
                                                                     -0.5,
-                                                                    tmp59
-                                                                        * ::kernels::lanes::fma(tmp34, x - tmp91, tmp46 * tmp335),
-                                                                    tmp25 * tmp124,
+                                                                    tmp37
+                                                                        * ::kernels::lanes::fma(tmp62, x - tmp91, tmp36 * tmp335),
+                                                                    tmp12 * tmp124,
                                                                 ),
                                                         ),
                                                     tmp319
                                                         * ::kernels::lanes::fma(
-                                                            tmp42,
-                                                            ::kernels::lanes::fma(-tmp44, 4.0, x),
-                                                            tmp23,
+                                                            tmp50,
+                                                            ::kernels::lanes::fma(-tmp74, 4.0, x),
+                                                            tmp55,
                                                         ),
                                                 ),
                                             ),
@@ -3157,88 +3152,88 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
         ::kernels::lanes::fma(
             0.5,
             ::kernels::lanes::fma(
-                tmp217,
-                ::kernels::lanes::fma(tmp15, tmp337, -tmp336),
+                tmp219,
+                ::kernels::lanes::fma(tmp32, tmp337, -tmp336),
                 -::kernels::lanes::fma(
-                    -tmp251,
-                    ::kernels::lanes::fma(tmp63, tmp339, -tmp210),
-                    tmp250 * ::kernels::lanes::fma(-tmp95, tmp339, 0.5 * tmp204),
+                    -tmp252,
+                    ::kernels::lanes::fma(tmp82, tmp339, -tmp212),
+                    tmp251 * ::kernels::lanes::fma(-tmp96, tmp339, 0.5 * tmp205),
                 ),
             ),
             ::kernels::lanes::fma(
-                tmp219,
-                ::kernels::lanes::fma(-tmp82, tmp337, tmp219),
+                tmp221,
+                ::kernels::lanes::fma(-tmp67, tmp337, tmp221),
                 ::kernels::lanes::fma(
-                    tmp206,
-                    ::kernels::lanes::fma(-tmp63, tmp337, tmp206),
-                    tmp218 * ::kernels::lanes::fma(-tmp95, tmp337, tmp218),
+                    tmp208,
+                    ::kernels::lanes::fma(-tmp82, tmp337, tmp208),
+                    tmp220 * ::kernels::lanes::fma(-tmp96, tmp337, tmp220),
                 ),
             )
                 - ::kernels::lanes::fma(
-                    -tmp25,
+                    -tmp12,
                     ::kernels::lanes::fma(
-                        tmp59,
+                        tmp37,
                         ::kernels::lanes::fma(
                             z,
                             ::kernels::lanes::fma(
                                 -2.0,
-                                tmp235,
+                                tmp237,
                                 ::kernels::lanes::fma(
-                                    -tmp42,
-                                    tmp263 - tmp221,
+                                    -tmp50,
+                                    tmp264 - tmp223,
                                     0.125
-                                        * (tmp71 * ::kernels::lanes::fma(tmp1, tmp315, tmp300)),
+                                        * (tmp45 * ::kernels::lanes::fma(tmp1, tmp315, tmp300)),
                                 ),
                             ),
                             tmp312,
                         ),
                         ::kernels::lanes::fma(
-                            tmp16,
+                            tmp15,
                             ::kernels::lanes::fma(
                                 0.5,
                                 ::kernels::lanes::fma(
-                                    -tmp15,
+                                    -tmp32,
                                     ::kernels::lanes::fma(
                                         -0.0625,
-                                        tmp16
+                                        tmp15
                                             * ::kernels::lanes::fma(
                                                 -2.0,
                                                 ::kernels::lanes::fma(
                                                     4.0,
-                                                    tmp213 * tmp253,
-                                                    tmp25
+                                                    tmp215 * tmp254,
+                                                    tmp12
                                                         * ::kernels::lanes::fma(
                                                             -4.0,
-                                                            tmp42 * tmp326,
-                                                            8.0 * (z * tmp213),
+                                                            tmp50 * tmp326,
+                                                            8.0 * (z * tmp215),
                                                         ),
-                                                ) * (tmp42 * tmp51),
+                                                ) * (tmp17 * tmp50),
                                                 y
                                                     * ::kernels::lanes::fma(
                                                         4.0,
-                                                        tmp68
-                                                            * ::kernels::lanes::fma(-2.0, y * tmp51, tmp42 * tmp324),
+                                                        tmp40
+                                                            * ::kernels::lanes::fma(-2.0, y * tmp17, tmp50 * tmp324),
                                                         z
                                                             * ::kernels::lanes::fma(
                                                                 -2.0,
-                                                                tmp42 * tmp322,
-                                                                ::kernels::lanes::fma(-y, tmp323, 8.0 * (tmp59 * tmp220)),
+                                                                tmp50 * tmp322,
+                                                                ::kernels::lanes::fma(-y, tmp323, 8.0 * (tmp37 * tmp222)),
                                                             ),
                                                     ),
                                             ),
                                         ::kernels::lanes::fma(
                                             -tmp330,
-                                            ::kernels::lanes::fma(-tmp201, tmp249, tmp329),
-                                            tmp42 * ::kernels::lanes::fma(-tmp115, tmp320, y * tmp321),
+                                            ::kernels::lanes::fma(-tmp202, tmp250, tmp329),
+                                            tmp50 * ::kernels::lanes::fma(-tmp115, tmp320, y * tmp321),
                                         ),
                                     ),
-                                    tmp232 * (y * tmp60),
+                                    tmp234 * (y * tmp38),
                                 ),
-                                tmp42
+                                tmp50
                                     * ::kernels::lanes::fma(
                                         4.0,
-                                        tmp205 * tmp319,
-                                        z * ::kernels::lanes::fma(-tmp232, tmp318, y * tmp317),
+                                        tmp207 * tmp319,
+                                        z * ::kernels::lanes::fma(-tmp234, tmp318, y * tmp317),
                                     ),
                             ),
                             tmp311 * tmp313,
@@ -3247,14 +3242,14 @@ pub fn riemann(x: &[f64; 4], params: &KerrNewmanParams) -> [f64; 20] {
                     ::kernels::lanes::fma(
                         tmp2,
                         ::kernels::lanes::fma(
-                            -tmp59,
-                            0.5 * ::kernels::lanes::fma(-tmp59, tmp216, tmp16 * tmp236),
-                            0.25 * (tmp1 * tmp163),
+                            -tmp37,
+                            0.5 * ::kernels::lanes::fma(-tmp37, tmp218, tmp15 * tmp238),
+                            0.25 * (tmp1 * tmp164),
                         ),
                         ::kernels::lanes::fma(
-                            tmp254,
-                            ::kernels::lanes::fma(-tmp82, tmp339, 0.5 * tmp208),
-                            tmp255 * ::kernels::lanes::fma(tmp15, tmp339, -tmp338),
+                            tmp255,
+                            ::kernels::lanes::fma(-tmp67, tmp339, 0.5 * tmp210),
+                            tmp256 * ::kernels::lanes::fma(tmp32, tmp339, -tmp338),
                         ),
                     ),
                 ),
@@ -3464,24 +3459,24 @@ pub fn geodesic_deviation(
     let tmp120 = tmp32 * (tmp39 - tmp92);
     let tmp121 = tmp10 * tmp47;
     let tmp122 = 0.5 * (tmp29 * (tmp120 + tmp121));
-    let tmp123 = tmp32 * tmp100;
-    let tmp124 = 0.5 * tmp47;
-    let tmp125 = tmp123 - tmp124;
-    let tmp126 = tmp67 + tmp68;
-    let tmp127 = tmp66 - tmp65;
-    let tmp128 = tmp72 + tmp73;
-    let tmp129 = 0.5
+    let tmp123 = tmp29 * tmp32;
+    let tmp124 = tmp10 * tmp123;
+    let tmp125 = ::kernels::lanes::fma(tmp76, tmp124, tmp74);
+    let tmp126 = tmp36 * ::kernels::lanes::fma(0.5, tmp121, tmp120);
+    let tmp127 = tmp32 * tmp100;
+    let tmp128 = 0.5 * tmp47;
+    let tmp129 = tmp127 - tmp128;
+    let tmp130 = tmp67 + tmp68;
+    let tmp131 = tmp66 - tmp65;
+    let tmp132 = tmp72 + tmp73;
+    let tmp133 = 0.5
         * (tmp29
             * ::kernels::lanes::fma(
                 tmp32,
-                ::kernels::lanes::fma(-tmp70, tmp126, tmp127),
-                tmp128,
+                ::kernels::lanes::fma(-tmp70, tmp130, tmp131),
+                tmp132,
             ));
-    let tmp130 = tmp29 * tmp32;
-    let tmp131 = tmp10 * tmp130;
-    let tmp132 = ::kernels::lanes::fma(tmp76, tmp131, tmp74);
-    let tmp133 = tmp36 * ::kernels::lanes::fma(0.5, tmp121, tmp120);
-    let tmp134 = tmp52 * tmp130;
+    let tmp134 = tmp52 * tmp123;
     let tmp135 = ::kernels::lanes::fma(tmp100, tmp134, -tmp74);
     let tmp136 = tmp60
         * ::kernels::lanes::fma(
@@ -3504,10 +3499,10 @@ pub fn geodesic_deviation(
             tmp32
                 * ::kernels::lanes::fma(
                     -tmp13,
-                    ::kernels::lanes::fma(0.5, z * tmp126, tmp29 * (tmp144 + tmp145)),
-                    tmp56 * tmp127,
+                    ::kernels::lanes::fma(0.5, z * tmp130, tmp29 * (tmp144 + tmp145)),
+                    tmp56 * tmp131,
                 ),
-            ::kernels::lanes::fma(0.5, tmp56 * tmp128, tmp139),
+            ::kernels::lanes::fma(0.5, tmp56 * tmp132, tmp139),
         );
     let tmp147 = ::kernels::lanes::fma(
         2.0,
@@ -3519,8 +3514,8 @@ pub fn geodesic_deviation(
                 -tmp138,
                 tmp146,
                 ::kernels::lanes::fma(
-                    -tmp132,
-                    tmp133,
+                    -tmp125,
+                    tmp126,
                     tmp29
                         * ::kernels::lanes::fma(
                             -(tmp10 * tmp108),
@@ -3558,7 +3553,7 @@ pub fn geodesic_deviation(
                             ),
                         ),
                 ),
-            ) - ::kernels::lanes::fma(tmp135, tmp136, tmp125 * tmp129),
+            ) - ::kernels::lanes::fma(tmp135, tmp136, tmp129 * tmp133),
         ),
     );
     let tmp148 = j1 * tmp147;
@@ -3620,11 +3615,11 @@ pub fn geodesic_deviation(
     let tmp172 = tmp52 * tmp55;
     let tmp173 = 0.5 * (tmp29 * (tmp171 + tmp172));
     let tmp174 = tmp60 * ::kernels::lanes::fma(0.5, tmp172, tmp171);
-    let tmp175 = ::kernels::lanes::fma(2.0, tmp125 * tmp173, 0.5 * (tmp138 * tmp154))
-        - (::kernels::lanes::fma(tmp79, tmp146, tmp135 * tmp174)
+    let tmp175 = ::kernels::lanes::fma(2.0, tmp129 * tmp173, 0.5 * (tmp138 * tmp154))
+        - (::kernels::lanes::fma(tmp135, tmp174, tmp79 * tmp146)
             + ::kernels::lanes::fma(
                 -tmp91,
-                tmp132,
+                tmp125,
                 ::kernels::lanes::fma(
                     -tmp29,
                     ::kernels::lanes::fma(
@@ -3655,19 +3650,19 @@ pub fn geodesic_deviation(
                                 ),
                                 -tmp170,
                             ),
-                            -::kernels::lanes::fma(
-                                tmp32,
+                            ::kernels::lanes::fma(
+                                -tmp32,
                                 ::kernels::lanes::fma(0.5, tmp101 * tmp160, tmp95 * tmp136),
-                                -tmp165,
+                                tmp165,
                             ),
                         ),
                     ),
-                    tmp119 * tmp129,
+                    tmp119 * tmp133,
                 ),
             ));
     let tmp176 = j2 * tmp175;
     let tmp177 = ::kernels::lanes::fma(-tmp27, tmp56, 0.5 * (tmp29 * (tmp121 + tmp172)));
-    let tmp178 = ::kernels::lanes::fma(-tmp131, tmp177, tmp124);
+    let tmp178 = ::kernels::lanes::fma(-tmp124, tmp177, tmp128);
     let tmp179 = ::kernels::lanes::fma(-tmp134, tmp177, tmp118);
     let tmp180 = ::kernels::lanes::fma(tmp77, tmp177, tmp27);
     let tmp181 = ::kernels::lanes::fma(
@@ -3684,7 +3679,7 @@ pub fn geodesic_deviation(
                     tmp178,
                     ::kernels::lanes::fma(
                         tmp32,
-                        ::kernels::lanes::fma(-tmp129, tmp177, tmp75 * tmp95),
+                        ::kernels::lanes::fma(-tmp133, tmp177, tmp75 * tmp95),
                         tmp136 * tmp179,
                     ),
                 ),
@@ -3692,13 +3687,20 @@ pub fn geodesic_deviation(
         ),
     );
     let tmp182 = j0 * tmp181;
-    let tmp183 = tmp72 - tmp73;
+    let tmp183 = ::kernels::lanes::fma(
+        -0.5,
+        tmp29 * ::kernels::lanes::fma(tmp52, tmp63, tmp10 * tmp99),
+        tmp27,
+    );
     let tmp184 = tmp56 * tmp183;
-    let tmp185 = tmp65 + tmp66;
-    let tmp186 = tmp56 * tmp185;
-    let tmp187 = tmp141 - tmp140;
-    let tmp188 = 0.5 * (z * tmp69);
-    let tmp189 = tmp29
+    let tmp185 = tmp146 * tmp184;
+    let tmp186 = tmp72 - tmp73;
+    let tmp187 = tmp56 * tmp186;
+    let tmp188 = tmp65 + tmp66;
+    let tmp189 = tmp56 * tmp188;
+    let tmp190 = tmp141 - tmp140;
+    let tmp191 = 0.5 * (z * tmp69);
+    let tmp192 = tmp29
         * ::kernels::lanes::fma(
             0.5,
             ::kernels::lanes::fma(
@@ -3709,33 +3711,26 @@ pub fn geodesic_deviation(
                         tmp29,
                         ::kernels::lanes::fma(
                             -tmp52,
-                            ::kernels::lanes::fma(-x, tmp187, tmp143),
+                            ::kernels::lanes::fma(-x, tmp190, tmp143),
                             tmp145,
                         ),
-                        -tmp188,
+                        -tmp191,
                     ),
-                    -tmp186,
+                    -tmp189,
                 ),
-                tmp184,
+                tmp187,
             ),
             -tmp139,
         );
-    let tmp190 = tmp95 * tmp189;
-    let tmp191 = ::kernels::lanes::fma(
-        -0.5,
-        tmp29 * ::kernels::lanes::fma(tmp52, tmp63, tmp10 * tmp99),
-        tmp27,
-    );
-    let tmp192 = tmp56 * tmp191;
-    let tmp193 = tmp146 * tmp192;
-    let tmp194 = ::kernels::lanes::fma(tmp134, tmp191, tmp78);
-    let tmp195 = tmp32 * tmp191;
+    let tmp193 = tmp95 * tmp192;
+    let tmp194 = ::kernels::lanes::fma(tmp134, tmp183, tmp78);
+    let tmp195 = tmp32 * tmp183;
     let tmp196 = tmp27 + tmp195;
-    let tmp197 = ::kernels::lanes::fma(tmp131, tmp191, tmp137);
+    let tmp197 = ::kernels::lanes::fma(tmp124, tmp183, tmp137);
     let tmp198 = ::kernels::lanes::fma(
         tmp136,
         tmp194,
-        ::kernels::lanes::fma(-tmp91, tmp197, tmp129 * tmp196),
+        ::kernels::lanes::fma(-tmp91, tmp197, tmp133 * tmp196),
     );
     let tmp199 = tmp16 * tmp83;
     let tmp200 = tmp13 * tmp16;
@@ -3804,7 +3799,7 @@ pub fn geodesic_deviation(
     let tmp223 = 0.5 * (::kernels::lanes::fma(-tmp38, tmp47, x * tmp33) * tmp222);
     let tmp224 = ::kernels::lanes::fma(
         -2.0,
-        ::kernels::lanes::fma(-tmp79, tmp223, tmp37 * tmp132),
+        ::kernels::lanes::fma(-tmp79, tmp223, tmp37 * tmp125),
         ::kernels::lanes::fma(
             tmp119,
             tmp221,
@@ -3853,7 +3848,7 @@ pub fn geodesic_deviation(
         tmp224,
         ::kernels::lanes::fma(
             tmp32,
-            ::kernels::lanes::fma(tmp29, tmp190, -tmp193),
+            ::kernels::lanes::fma(tmp29, tmp193, -tmp185),
             tmp198,
         ),
     );
@@ -3865,12 +3860,12 @@ pub fn geodesic_deviation(
                     tmp13,
                     ::kernels::lanes::fma(
                         tmp29,
-                        ::kernels::lanes::fma(tmp68, tmp187, tmp144),
-                        tmp188,
+                        ::kernels::lanes::fma(tmp68, tmp190, tmp144),
+                        tmp191,
                     ),
-                    tmp186,
+                    tmp189,
                 ),
-            ::kernels::lanes::fma(0.5, tmp184, tmp139),
+            ::kernels::lanes::fma(0.5, tmp187, tmp139),
         );
     let tmp227 = tmp101 * tmp226;
     let tmp228 = tmp16 * tmp156;
@@ -3905,7 +3900,7 @@ pub fn geodesic_deviation(
         -2.0,
         ::kernels::lanes::fma(-tmp138, tmp238, tmp135 * tmp151),
         ::kernels::lanes::fma(
-            tmp125,
+            tmp129,
             tmp237,
             -::kernels::lanes::fma(
                 -0.25,
@@ -3951,7 +3946,7 @@ pub fn geodesic_deviation(
         tmp239,
         ::kernels::lanes::fma(
             tmp32,
-            ::kernels::lanes::fma(tmp29, tmp227, tmp193),
+            ::kernels::lanes::fma(tmp29, tmp227, tmp185),
             -tmp198,
         ),
     );
@@ -3966,51 +3961,55 @@ pub fn geodesic_deviation(
         tmp32,
     );
     let tmp247 = ::kernels::lanes::fma(
-        -2.0,
-        tmp122 * tmp196,
-        ::kernels::lanes::fma(
-            -0.5,
-            ::kernels::lanes::fma(tmp94, tmp194, tmp125 * tmp221),
-            ::kernels::lanes::fma(
-                0.25,
-                tmp13
+        -0.25,
+        tmp13
+            * ::kernels::lanes::fma(
+                -2.0,
+                tmp29
                     * ::kernels::lanes::fma(
                         -2.0,
-                        tmp29
-                            * ::kernels::lanes::fma(
-                                -2.0,
-                                x * ::kernels::lanes::fma(0.25, tmp216, tmp31 * tmp215),
+                        x * ::kernels::lanes::fma(0.25, tmp216, tmp31 * tmp215),
+                        ::kernels::lanes::fma(
+                            -tmp32,
+                            ::kernels::lanes::fma(
+                                -tmp16,
                                 ::kernels::lanes::fma(
-                                    -tmp32,
+                                    tmp13,
                                     ::kernels::lanes::fma(
-                                        -tmp16,
-                                        ::kernels::lanes::fma(
-                                            tmp13,
-                                            ::kernels::lanes::fma(
-                                                -x,
-                                                0.5
-                                                    * ::kernels::lanes::fma(
-                                                        -tmp40,
-                                                        ::kernels::lanes::fma(tmp10, tmp244, tmp9),
-                                                        tmp83,
-                                                    ),
-                                                tmp31 * tmp83,
+                                        -x,
+                                        0.5
+                                            * ::kernels::lanes::fma(
+                                                -tmp40,
+                                                ::kernels::lanes::fma(tmp10, tmp244, tmp9),
+                                                tmp83,
                                             ),
-                                            tmp30 * tmp39,
-                                        ) - 0.5,
-                                        ::kernels::lanes::fma(0.5, tmp9, -tmp245) * (z * tmp42),
+                                        tmp31 * tmp83,
                                     ),
-                                    tmp31 * tmp216,
-                                ),
+                                    tmp30 * tmp39,
+                                ) - 0.5,
+                                ::kernels::lanes::fma(0.5, tmp9, -tmp245) * (z * tmp42),
                             ),
-                        z * tmp246,
+                            tmp31 * tmp216,
+                        ),
                     ),
-                ::kernels::lanes::fma(
+                z * tmp246,
+            ),
+        ::kernels::lanes::fma(
+            2.0,
+            tmp122 * tmp196,
+            0.5 * ::kernels::lanes::fma(tmp129, tmp221, tmp94 * tmp194),
+        )
+            - (::kernels::lanes::fma(
+                tmp126,
+                tmp197,
+                tmp56 * (0.5 * ::kernels::lanes::fma(tmp183, tmp32 * tmp50, -tmp113)),
+            )
+                + ::kernels::lanes::fma(
                     -tmp138,
                     tmp223,
                     ::kernels::lanes::fma(
                         -tmp135,
-                        tmp189,
+                        tmp192,
                         tmp29
                             * ::kernels::lanes::fma(
                                 tmp10,
@@ -4018,16 +4017,7 @@ pub fn geodesic_deviation(
                                 -tmp242,
                             ),
                     ),
-                )
-                    + ::kernels::lanes::fma(
-                        tmp133,
-                        tmp197,
-                        tmp56
-                            * (0.5
-                                * ::kernels::lanes::fma(tmp191, tmp32 * tmp50, -tmp113)),
-                    ),
-            ),
-        ),
+                )),
     );
     let tmp248 = j1 * tmp247;
     let tmp249 = tmp38 * tmp38;
@@ -4186,7 +4176,7 @@ pub fn geodesic_deviation(
             0.5,
             ::kernels::lanes::fma(-tmp196, tmp221, tmp135 * tmp251),
             ::kernels::lanes::fma(
-                -tmp189,
+                -tmp192,
                 tmp194,
                 ::kernels::lanes::fma(
                     tmp37,
@@ -4195,14 +4185,14 @@ pub fn geodesic_deviation(
                         * ::kernels::lanes::fma(
                             -z,
                             ::kernels::lanes::fma(-tmp195, tmp223, tmp260),
-                            tmp124,
+                            tmp128,
                         ),
                 ),
             )
                 - ::kernels::lanes::fma(
-                    -::kernels::lanes::fma(0.5, tmp123 * tmp265, tmp264),
+                    -::kernels::lanes::fma(0.5, tmp127 * tmp265, tmp264),
                     tmp10 * tmp29,
-                    ::kernels::lanes::fma(tmp138, tmp269, tmp125 * tmp267),
+                    ::kernels::lanes::fma(tmp138, tmp269, tmp129 * tmp267),
                 ),
         ),
     );
@@ -4212,42 +4202,43 @@ pub fn geodesic_deviation(
         ::kernels::lanes::fma(
             -tmp47,
             tmp196,
-            tmp32 * ::kernels::lanes::fma(tmp99, tmp192, tmp177 * tmp221),
+            tmp32 * ::kernels::lanes::fma(tmp177, tmp221, tmp99 * tmp184),
         ),
         ::kernels::lanes::fma(
             -tmp180,
             tmp223,
-            ::kernels::lanes::fma(-tmp179, tmp189, tmp37 * tmp178),
+            ::kernels::lanes::fma(-tmp179, tmp192, tmp37 * tmp178),
         ) + ::kernels::lanes::fma(tmp74, tmp194, tmp207),
     );
     let tmp276 = j0 * tmp275;
-    let tmp277 = ::kernels::lanes::fma(0.5, tmp224 - tmp239, tmp130 * (tmp190 + tmp227));
+    let tmp277 = ::kernels::lanes::fma(0.5, tmp224 - tmp239, tmp123 * (tmp193 + tmp227));
     let tmp278 = tmp225 + tmp277;
     let tmp279 = ::kernels::lanes::fma(
-        -2.0,
+        2.0,
         tmp177 * (tmp32 * tmp122),
         ::kernels::lanes::fma(
             0.5,
-            ::kernels::lanes::fma(
-                tmp50,
-                tmp180,
-                ::kernels::lanes::fma(tmp94, tmp179, tmp113),
-            ) - ::kernels::lanes::fma(tmp47, tmp125, tmp99 * tmp138),
-            ::kernels::lanes::fma(-tmp133, tmp178, tmp74 * tmp135),
+            ::kernels::lanes::fma(tmp47, tmp129, tmp99 * tmp138)
+                - ::kernels::lanes::fma(
+                    tmp50,
+                    tmp180,
+                    ::kernels::lanes::fma(tmp94, tmp179, tmp113),
+                ),
+            ::kernels::lanes::fma(-tmp74, tmp135, tmp126 * tmp178),
         ),
     );
     let tmp280 = ::kernels::lanes::fma(
-        k0,
+        -k0,
         ::kernels::lanes::fma(
             -j3,
             tmp275,
-            ::kernels::lanes::fma(-j1, tmp279, j2 * tmp181),
+            ::kernels::lanes::fma(j2, tmp181, j1 * tmp279),
         ),
         k1
             * ::kernels::lanes::fma(
                 j0,
                 tmp279,
-                ::kernels::lanes::fma(-j3, tmp247, tmp147 * j2),
+                -::kernels::lanes::fma(j3, tmp247, tmp147 * j2),
             ),
     );
     let tmp281 = tmp27 * tmp152;
@@ -4257,52 +4248,56 @@ pub fn geodesic_deviation(
         tmp32,
     );
     let tmp283 = ::kernels::lanes::fma(
-        -2.0,
-        tmp173 * tmp196,
-        ::kernels::lanes::fma(
-            0.25,
-            tmp13
-                * ::kernels::lanes::fma(
-                    -2.0,
-                    tmp29
-                        * ::kernels::lanes::fma(
-                            -2.0,
-                            y * ::kernels::lanes::fma(0.25, tmp234, tmp149 * tmp215),
-                            ::kernels::lanes::fma(
-                                tmp149,
-                                tmp234,
-                                tmp32
-                                    * ::kernels::lanes::fma(
-                                        -::kernels::lanes::fma(-tmp40, tmp52, 0.5 * tmp51),
-                                        z * tmp54,
-                                        tmp16
-                                            * (::kernels::lanes::fma(
-                                                tmp13,
-                                                ::kernels::lanes::fma(
-                                                    -y,
-                                                    0.5
-                                                        * ::kernels::lanes::fma(
-                                                            -tmp40,
-                                                            ::kernels::lanes::fma(tmp52, tmp244, tmp51),
-                                                            tmp156,
-                                                        ),
-                                                    tmp149 * tmp156,
-                                                ),
-                                                tmp30 * tmp152,
-                                            ) - 0.5),
-                                    ),
-                            ),
+        -0.25,
+        tmp13
+            * ::kernels::lanes::fma(
+                -2.0,
+                tmp29
+                    * ::kernels::lanes::fma(
+                        -2.0,
+                        y * ::kernels::lanes::fma(0.25, tmp234, tmp149 * tmp215),
+                        ::kernels::lanes::fma(
+                            tmp149,
+                            tmp234,
+                            tmp32
+                                * ::kernels::lanes::fma(
+                                    -::kernels::lanes::fma(-tmp40, tmp52, 0.5 * tmp51),
+                                    z * tmp54,
+                                    tmp16
+                                        * (::kernels::lanes::fma(
+                                            tmp13,
+                                            ::kernels::lanes::fma(
+                                                -y,
+                                                0.5
+                                                    * ::kernels::lanes::fma(
+                                                        -tmp40,
+                                                        ::kernels::lanes::fma(tmp52, tmp244, tmp51),
+                                                        tmp156,
+                                                    ),
+                                                tmp149 * tmp156,
+                                            ),
+                                            tmp30 * tmp152,
+                                        ) - 0.5),
+                                ),
                         ),
-                    z * tmp282,
-                ),
-            ::kernels::lanes::fma(
-                0.5,
-                ::kernels::lanes::fma(-tmp119, tmp237, tmp160 * tmp197),
-                ::kernels::lanes::fma(
+                    ),
+                z * tmp282,
+            ),
+        ::kernels::lanes::fma(
+            2.0,
+            tmp173 * tmp196,
+            0.5 * ::kernels::lanes::fma(-tmp160, tmp197, tmp119 * tmp237),
+        )
+            - (::kernels::lanes::fma(
+                tmp174,
+                tmp194,
+                tmp56 * (0.5 * ::kernels::lanes::fma(tmp183, tmp32 * tmp154, -tmp168)),
+            )
+                + ::kernels::lanes::fma(
                     -tmp79,
                     tmp238,
                     ::kernels::lanes::fma(
-                        tmp132,
+                        tmp125,
                         tmp226,
                         tmp29
                             * ::kernels::lanes::fma(
@@ -4311,16 +4306,7 @@ pub fn geodesic_deviation(
                                 -tmp281,
                             ),
                     ),
-                )
-                    + ::kernels::lanes::fma(
-                        tmp174,
-                        tmp194,
-                        tmp56
-                            * (0.5
-                                * ::kernels::lanes::fma(tmp191, tmp32 * tmp154, -tmp168)),
-                    ),
-            ),
-        ),
+                )),
     );
     let tmp284 = j2 * tmp283;
     let tmp285 = tmp54 * tmp259;
@@ -4356,7 +4342,7 @@ pub fn geodesic_deviation(
             ),
         ::kernels::lanes::fma(
             0.5,
-            ::kernels::lanes::fma(-tmp196, tmp237, tmp132 * tmp265),
+            ::kernels::lanes::fma(-tmp196, tmp237, tmp125 * tmp265),
             ::kernels::lanes::fma(
                 tmp151,
                 tmp194,
@@ -4384,7 +4370,7 @@ pub fn geodesic_deviation(
         ::kernels::lanes::fma(
             -tmp55,
             tmp196,
-            tmp32 * ::kernels::lanes::fma(tmp63, tmp192, tmp177 * tmp237),
+            tmp32 * ::kernels::lanes::fma(tmp177, tmp237, tmp63 * tmp184),
         ),
         tmp229
             + ::kernels::lanes::fma(
@@ -4400,30 +4386,31 @@ pub fn geodesic_deviation(
     let tmp290 = j0 * tmp289;
     let tmp291 = tmp240 + tmp277;
     let tmp292 = ::kernels::lanes::fma(
-        -2.0,
+        2.0,
         tmp177 * (tmp32 * tmp173),
         ::kernels::lanes::fma(
             0.5,
-            ::kernels::lanes::fma(
-                -tmp160,
-                tmp178,
-                ::kernels::lanes::fma(tmp154, tmp180, tmp168),
-            ) - ::kernels::lanes::fma(tmp55, tmp119, tmp63 * tmp79),
-            -::kernels::lanes::fma(tmp74, tmp132, tmp174 * tmp179),
+            ::kernels::lanes::fma(tmp55, tmp119, tmp63 * tmp79)
+                - ::kernels::lanes::fma(
+                    -tmp160,
+                    tmp178,
+                    ::kernels::lanes::fma(tmp154, tmp180, tmp168),
+                ),
+            ::kernels::lanes::fma(tmp74, tmp125, tmp174 * tmp179),
         ),
     );
     let tmp293 = ::kernels::lanes::fma(
         -k2,
         ::kernels::lanes::fma(
-            j3,
+            -j3,
             tmp283,
-            -::kernels::lanes::fma(j1, tmp175, j0 * tmp292),
+            ::kernels::lanes::fma(-j1, tmp175, j0 * tmp292),
         ),
         k0
             * ::kernels::lanes::fma(
                 -j3,
                 tmp289,
-                ::kernels::lanes::fma(-j2, tmp292, j1 * tmp181),
+                ::kernels::lanes::fma(j2, tmp292, j1 * tmp181),
             ),
     );
     let tmp294 = ::kernels::lanes::fma(
@@ -4459,53 +4446,54 @@ pub fn geodesic_deviation(
         k3,
         tmp295 + tmp296,
         ::kernels::lanes::fma(
-            -k2,
+            k2,
             ::kernels::lanes::fma(
                 k3,
                 ::kernels::lanes::fma(
-                    2.0,
+                    -2.0,
                     tmp290,
-                    tmp288 + ::kernels::lanes::fma(j1, tmp291, tmp284),
+                    ::kernels::lanes::fma(-j1, tmp291, tmp284) - tmp288,
                 ),
-                tmp293,
+                -tmp293,
             ),
             k1
-                * (::kernels::lanes::fma(
-                    k3,
-                    ::kernels::lanes::fma(
-                        -2.0,
-                        tmp276,
-                        ::kernels::lanes::fma(j2, tmp278, -tmp248) - tmp274,
-                    ),
-                    k2
-                        * ::kernels::lanes::fma(
-                            2.0,
-                            tmp182,
-                            tmp148 - ::kernels::lanes::fma(j3, tmp241, -tmp176),
+                * (tmp280
+                    + ::kernels::lanes::fma(
+                        k3,
+                        ::kernels::lanes::fma(
+                            -2.0,
+                            tmp276,
+                            ::kernels::lanes::fma(j2, tmp278, tmp248) - tmp274,
                         ),
-                ) - tmp280),
+                        k2
+                            * ::kernels::lanes::fma(
+                                2.0,
+                                tmp182,
+                                tmp148 - ::kernels::lanes::fma(j3, tmp241, -tmp176),
+                            ),
+                    )),
         ),
     );
-    let tmp298 = ::kernels::lanes::fma(
-        -tmp29,
-        ::kernels::lanes::fma(-tmp52, tmp136, tmp10 * tmp91),
-        ::kernels::lanes::fma(-tmp56, tmp146, tmp129),
-    );
-    let tmp299 = ::kernels::lanes::fma(tmp32, tmp298, tmp129);
-    let tmp300 = 0.5 * tmp221;
-    let tmp301 = tmp300
+    let tmp298 = 0.5 * tmp221;
+    let tmp299 = tmp298
         + ::kernels::lanes::fma(
             -tmp56,
             tmp223,
-            tmp29 * ::kernels::lanes::fma(-tmp10, tmp37, tmp52 * tmp189),
+            tmp29 * ::kernels::lanes::fma(-tmp10, tmp37, tmp52 * tmp192),
         );
-    let tmp302 = ::kernels::lanes::fma(tmp131, tmp301, tmp37);
-    let tmp303 = ::kernels::lanes::fma(tmp77, tmp301, tmp223);
-    let tmp304 = ::kernels::lanes::fma(tmp32, tmp301, tmp300);
-    let tmp305 = ::kernels::lanes::fma(tmp131, tmp298, tmp91);
-    let tmp306 = ::kernels::lanes::fma(tmp134, tmp301, -tmp189);
-    let tmp307 = ::kernels::lanes::fma(-tmp134, tmp298, tmp136);
-    let tmp308 = ::kernels::lanes::fma(tmp77, tmp298, tmp146);
+    let tmp300 = ::kernels::lanes::fma(tmp124, tmp299, tmp37);
+    let tmp301 = ::kernels::lanes::fma(tmp77, tmp299, tmp223);
+    let tmp302 = ::kernels::lanes::fma(
+        -tmp29,
+        ::kernels::lanes::fma(-tmp52, tmp136, tmp10 * tmp91),
+        ::kernels::lanes::fma(-tmp56, tmp146, tmp133),
+    );
+    let tmp303 = ::kernels::lanes::fma(tmp32, tmp302, tmp133);
+    let tmp304 = ::kernels::lanes::fma(tmp32, tmp299, tmp298);
+    let tmp305 = ::kernels::lanes::fma(tmp134, tmp299, -tmp192);
+    let tmp306 = ::kernels::lanes::fma(tmp124, tmp302, tmp91);
+    let tmp307 = ::kernels::lanes::fma(-tmp134, tmp302, tmp136);
+    let tmp308 = ::kernels::lanes::fma(tmp77, tmp302, tmp146);
     let tmp309 = tmp13 * (tmp51 + tmp156);
     let tmp310 = 0.25
         * ::kernels::lanes::fma(
@@ -4547,131 +4535,131 @@ pub fn geodesic_deviation(
     let tmp329 = z * tmp47;
     let tmp330 = ::kernels::lanes::fma(tmp32, tmp152, tmp172);
     let tmp331 = ::kernels::lanes::fma(
-        -2.0,
-        tmp173 * tmp304,
+        -0.5,
         ::kernels::lanes::fma(
-            0.5,
+            tmp237,
+            tmp303,
+            ::kernels::lanes::fma(tmp154, tmp301, tmp160 * tmp300),
+        ),
+        ::kernels::lanes::fma(
+            2.0,
+            tmp173 * tmp304,
             ::kernels::lanes::fma(
-                tmp237,
-                tmp299,
-                ::kernels::lanes::fma(tmp154, tmp303, tmp160 * tmp302),
-            ),
-            ::kernels::lanes::fma(
-                -tmp238,
-                tmp308,
-                ::kernels::lanes::fma(-tmp226, tmp305, tmp151 * tmp307),
-            )
-                - ::kernels::lanes::fma(
-                    -tmp174,
-                    tmp306,
-                    tmp29
-                        * ::kernels::lanes::fma(
-                            -0.5,
-                            tmp13
-                                * ::kernels::lanes::fma(
-                                    0.5,
-                                    z
-                                        * ::kernels::lanes::fma(
-                                            -x,
-                                            tmp330,
-                                            ::kernels::lanes::fma(
-                                                -y,
-                                                ::kernels::lanes::fma(
-                                                    -tmp32,
-                                                    ::kernels::lanes::fma(tmp13, tmp323, tmp155),
-                                                    tmp72,
-                                                ) - tmp157,
-                                                tmp10 * tmp32,
-                                            ),
-                                        ),
-                                    tmp29
-                                        * ::kernels::lanes::fma(
-                                            2.0,
-                                            ::kernels::lanes::fma(0.25, tmp16, tmp140)
-                                                * (tmp55 * tmp68),
-                                            ::kernels::lanes::fma(
-                                                4.0,
-                                                tmp52
-                                                    * ::kernels::lanes::fma(
-                                                        tmp16,
-                                                        ::kernels::lanes::fma(
-                                                            -0.25,
-                                                            tmp236,
-                                                            ::kernels::lanes::fma(0.125, tmp218, 0.5 * (tmp30 * tmp183)),
-                                                        ),
-                                                        tmp7
-                                                            * ::kernels::lanes::fma(
-                                                                -x,
-                                                                ::kernels::lanes::fma(0.25, tmp327, tmp326),
-                                                                y * ::kernels::lanes::fma(-0.25, tmp329, tmp328),
-                                                            ),
-                                                    ),
-                                                tmp32
-                                                    * ::kernels::lanes::fma(
-                                                        -0.25,
-                                                        tmp13
-                                                            * ::kernels::lanes::fma(
-                                                                -tmp16,
-                                                                ::kernels::lanes::fma(
-                                                                    -tmp52,
-                                                                    ::kernels::lanes::fma(
-                                                                        -2.0,
-                                                                        tmp324,
-                                                                        ::kernels::lanes::fma(tmp30, 8.0 * tmp323, tmp325),
-                                                                    ),
-                                                                    2.0 * (tmp68 * tmp156),
-                                                                ),
-                                                                tmp7
-                                                                    * ::kernels::lanes::fma(
-                                                                        -2.0,
-                                                                        tmp322 * (tmp320 * (x * tmp29)),
-                                                                        y
-                                                                            * ::kernels::lanes::fma(
-                                                                                -4.0,
-                                                                                tmp58
-                                                                                    * ::kernels::lanes::fma(tmp52, tmp9 - tmp318, -tmp319),
-                                                                                z
-                                                                                    * ::kernels::lanes::fma(
-                                                                                        tmp52,
-                                                                                        ::kernels::lanes::fma(tmp245, 8.0, tmp83 * 4.0),
-                                                                                        tmp317,
-                                                                                    ),
-                                                                            ),
-                                                                    ),
-                                                            ),
-                                                        ::kernels::lanes::fma(
-                                                            0.5,
-                                                            tmp16
-                                                                * ::kernels::lanes::fma(
-                                                                    -4.0,
-                                                                    tmp30 * ::kernels::lanes::fma(tmp52, tmp80, tmp158),
-                                                                    ::kernels::lanes::fma(y, tmp80, tmp10 + tmp312),
-                                                                ),
-                                                            tmp140 * (tmp10 - ::kernels::lanes::fma(-y, tmp155, tmp312)),
-                                                        ),
-                                                    ),
-                                            ),
-                                        ),
-                                ),
-                            ::kernels::lanes::fma(
-                                tmp29,
-                                ::kernels::lanes::fma(
-                                    -tmp52,
-                                    ::kernels::lanes::fma(-tmp27, tmp80, tmp311),
-                                    tmp28 * tmp152,
-                                ),
-                                tmp56
+                -tmp174,
+                tmp305,
+                tmp29
+                    * ::kernels::lanes::fma(
+                        -0.5,
+                        tmp13
+                            * ::kernels::lanes::fma(
+                                0.5,
+                                z
                                     * ::kernels::lanes::fma(
-                                        -0.5,
-                                        tmp170,
+                                        -x,
+                                        tmp330,
                                         ::kernels::lanes::fma(
-                                            -0.125,
-                                            tmp52 * tmp108,
-                                            ::kernels::lanes::fma(tmp32, tmp310, tmp165),
+                                            -y,
+                                            ::kernels::lanes::fma(
+                                                -tmp32,
+                                                ::kernels::lanes::fma(tmp13, tmp323, tmp155),
+                                                tmp72,
+                                            ) - tmp157,
+                                            tmp10 * tmp32,
+                                        ),
+                                    ),
+                                tmp29
+                                    * ::kernels::lanes::fma(
+                                        2.0,
+                                        ::kernels::lanes::fma(0.25, tmp16, tmp140)
+                                            * (tmp55 * tmp68),
+                                        ::kernels::lanes::fma(
+                                            4.0,
+                                            tmp52
+                                                * ::kernels::lanes::fma(
+                                                    tmp16,
+                                                    ::kernels::lanes::fma(
+                                                        -0.25,
+                                                        tmp236,
+                                                        ::kernels::lanes::fma(0.125, tmp218, 0.5 * (tmp30 * tmp186)),
+                                                    ),
+                                                    tmp7
+                                                        * ::kernels::lanes::fma(
+                                                            -x,
+                                                            ::kernels::lanes::fma(0.25, tmp327, tmp326),
+                                                            y * ::kernels::lanes::fma(-0.25, tmp329, tmp328),
+                                                        ),
+                                                ),
+                                            tmp32
+                                                * ::kernels::lanes::fma(
+                                                    -0.25,
+                                                    tmp13
+                                                        * ::kernels::lanes::fma(
+                                                            -tmp16,
+                                                            ::kernels::lanes::fma(
+                                                                -tmp52,
+                                                                ::kernels::lanes::fma(
+                                                                    -2.0,
+                                                                    tmp324,
+                                                                    ::kernels::lanes::fma(tmp30, 8.0 * tmp323, tmp325),
+                                                                ),
+                                                                2.0 * (tmp68 * tmp156),
+                                                            ),
+                                                            tmp7
+                                                                * ::kernels::lanes::fma(
+                                                                    -2.0,
+                                                                    tmp322 * (tmp320 * (x * tmp29)),
+                                                                    y
+                                                                        * ::kernels::lanes::fma(
+                                                                            -4.0,
+                                                                            tmp58
+                                                                                * ::kernels::lanes::fma(tmp52, tmp9 - tmp318, -tmp319),
+                                                                            z
+                                                                                * ::kernels::lanes::fma(
+                                                                                    tmp52,
+                                                                                    ::kernels::lanes::fma(tmp245, 8.0, tmp83 * 4.0),
+                                                                                    tmp317,
+                                                                                ),
+                                                                        ),
+                                                                ),
+                                                        ),
+                                                    ::kernels::lanes::fma(
+                                                        0.5,
+                                                        tmp16
+                                                            * ::kernels::lanes::fma(
+                                                                -4.0,
+                                                                tmp30 * ::kernels::lanes::fma(tmp52, tmp80, tmp158),
+                                                                ::kernels::lanes::fma(y, tmp80, tmp10 + tmp312),
+                                                            ),
+                                                        tmp140 * (tmp10 - ::kernels::lanes::fma(-y, tmp155, tmp312)),
+                                                    ),
+                                                ),
                                         ),
                                     ),
                             ),
+                        ::kernels::lanes::fma(
+                            tmp29,
+                            ::kernels::lanes::fma(
+                                -tmp52,
+                                ::kernels::lanes::fma(-tmp27, tmp80, tmp311),
+                                tmp28 * tmp152,
+                            ),
+                            tmp56
+                                * ::kernels::lanes::fma(
+                                    -0.5,
+                                    tmp170,
+                                    ::kernels::lanes::fma(
+                                        -0.125,
+                                        tmp52 * tmp108,
+                                        ::kernels::lanes::fma(tmp32, tmp310, tmp165),
+                                    ),
+                                ),
                         ),
+                    ),
+            )
+                - ::kernels::lanes::fma(
+                    -tmp238,
+                    tmp308,
+                    ::kernels::lanes::fma(-tmp226, tmp306, tmp151 * tmp307),
                 ),
         ),
     );
@@ -4724,7 +4712,7 @@ pub fn geodesic_deviation(
             -::kernels::lanes::fma(
                 -tmp251,
                 ::kernels::lanes::fma(tmp134, tmp335, -tmp174),
-                tmp265 * ::kernels::lanes::fma(-tmp131, tmp335, 0.5 * tmp160),
+                tmp265 * ::kernels::lanes::fma(-tmp124, tmp335, 0.5 * tmp160),
             ),
         ),
         ::kernels::lanes::fma(
@@ -4733,7 +4721,7 @@ pub fn geodesic_deviation(
             ::kernels::lanes::fma(
                 tmp151,
                 ::kernels::lanes::fma(-tmp134, tmp333, tmp151),
-                tmp226 * ::kernels::lanes::fma(-tmp131, tmp333, tmp226),
+                tmp226 * ::kernels::lanes::fma(-tmp124, tmp333, tmp226),
             ),
         )
             - ::kernels::lanes::fma(
@@ -4824,7 +4812,7 @@ pub fn geodesic_deviation(
     let tmp353 = x * y;
     let tmp354 = tmp205 * tmp353;
     let tmp355 = ::kernels::lanes::fma(0.25, tmp261, tmp7);
-    let tmp356 = tmp16 * tmp127;
+    let tmp356 = tmp16 * tmp131;
     let tmp357 = tmp10 * tmp16;
     let tmp358 = z * tmp83;
     let tmp359 = y - tmp153;
@@ -4833,16 +4821,16 @@ pub fn geodesic_deviation(
         ::kernels::lanes::fma(
             tmp237,
             tmp304,
-            ::kernels::lanes::fma(-tmp251, tmp307, tmp265 * tmp305),
+            ::kernels::lanes::fma(-tmp251, tmp307, tmp265 * tmp306),
         ),
         ::kernels::lanes::fma(
             tmp238,
-            tmp303,
-            ::kernels::lanes::fma(tmp151, tmp306, tmp226 * tmp302),
+            tmp301,
+            ::kernels::lanes::fma(tmp151, tmp305, tmp226 * tmp300),
         )
             - ::kernels::lanes::fma(
                 -tmp267,
-                tmp299,
+                tmp303,
                 ::kernels::lanes::fma(
                     tmp2,
                     ::kernels::lanes::fma(
@@ -4864,10 +4852,10 @@ pub fn geodesic_deviation(
                                         ::kernels::lanes::fma(
                                             -::kernels::lanes::fma(0.25, tmp17, tmp337 * 0.0625),
                                             tmp354,
-                                            ::kernels::lanes::fma(tmp27, tmp127, -tmp208),
+                                            ::kernels::lanes::fma(tmp27, tmp131, -tmp208),
                                         ),
                                     ),
-                                    0.5 * ::kernels::lanes::fma(tmp32, tmp127, tmp128),
+                                    0.5 * ::kernels::lanes::fma(tmp32, tmp131, tmp132),
                                 ),
                                 ::kernels::lanes::fma(
                                     -tmp93,
@@ -4943,7 +4931,7 @@ pub fn geodesic_deviation(
                                                                     tmp231 * ::kernels::lanes::fma(-tmp7, tmp214, tmp84),
                                                                 ),
                                                         ),
-                                                        ::kernels::lanes::fma(tmp268, tmp356, tmp126),
+                                                        ::kernels::lanes::fma(tmp268, tmp356, tmp130),
                                                     ),
                                                 ),
                                             -::kernels::lanes::fma(
@@ -4957,7 +4945,7 @@ pub fn geodesic_deviation(
                                                                 -tmp38,
                                                                 0.5
                                                                     * ::kernels::lanes::fma(tmp55, x - tmp48, tmp47 * tmp359),
-                                                                tmp29 * tmp128,
+                                                                tmp29 * tmp132,
                                                             ),
                                                     ),
                                                 tmp342
@@ -4975,27 +4963,27 @@ pub fn geodesic_deviation(
             ),
     );
     let tmp361 = ::kernels::lanes::fma(
-        -k2,
+        k3,
         ::kernels::lanes::fma(
-            j3,
+            j2,
             tmp352,
-            ::kernels::lanes::fma(j1, tmp331, j0 * tmp283),
+            ::kernels::lanes::fma(j1, tmp360, j0 * tmp287),
         ),
-        k3
+        k2
             * ::kernels::lanes::fma(
-                j2,
+                -j3,
                 tmp352,
-                ::kernels::lanes::fma(j1, tmp360, j0 * tmp287),
+                ::kernels::lanes::fma(j1, tmp331, j0 * tmp283),
             ),
     );
     let tmp362 = 2.0 * tmp122;
     let tmp363 = ::kernels::lanes::fma(
         0.5,
         tmp50 * tmp56,
-        tmp29 * ::kernels::lanes::fma(-0.5, tmp52 * tmp94, tmp10 * tmp133),
+        tmp29 * ::kernels::lanes::fma(-0.5, tmp52 * tmp94, tmp10 * tmp126),
     ) - tmp362;
     let tmp364 = ::kernels::lanes::fma(tmp32, tmp363, -tmp362);
-    let tmp365 = ::kernels::lanes::fma(tmp131, tmp363, -tmp133);
+    let tmp365 = ::kernels::lanes::fma(tmp124, tmp363, -tmp126);
     let tmp366 = ::kernels::lanes::fma(0.5, tmp94, tmp134 * tmp363);
     let tmp367 = ::kernels::lanes::fma(-tmp77, tmp363, 0.5 * tmp50);
     let tmp368 = 0.25
@@ -5015,14 +5003,14 @@ pub fn geodesic_deviation(
             -tmp238,
             tmp367,
             ::kernels::lanes::fma(
-                tmp146,
-                tmp303,
-                ::kernels::lanes::fma(tmp151, tmp366, tmp226 * tmp365),
+                tmp151,
+                tmp366,
+                ::kernels::lanes::fma(tmp226, tmp365, tmp146 * tmp301),
             ),
         )
             - ::kernels::lanes::fma(
                 -tmp91,
-                tmp302,
+                tmp300,
                 ::kernels::lanes::fma(
                     tmp29,
                     ::kernels::lanes::fma(
@@ -5101,7 +5089,7 @@ pub fn geodesic_deviation(
                                                         * ::kernels::lanes::fma(
                                                             -0.5,
                                                             tmp236,
-                                                            ::kernels::lanes::fma(tmp30, 2.0 * tmp183, tmp218),
+                                                            ::kernels::lanes::fma(tmp30, 2.0 * tmp186, tmp218),
                                                         ),
                                                 ),
                                         ),
@@ -5126,14 +5114,18 @@ pub fn geodesic_deviation(
                                 ),
                         ),
                     ),
-                    ::kernels::lanes::fma(tmp136, tmp306, tmp129 * tmp304),
+                    ::kernels::lanes::fma(tmp136, tmp305, tmp133 * tmp304),
                 ),
             ),
     );
     let tmp374 = ::kernels::lanes::fma(
-        k3,
+        -k3,
         tmp360,
-        ::kernels::lanes::fma(k0, tmp291, ::kernels::lanes::fma(k2, tmp331, k1 * tmp373)),
+        ::kernels::lanes::fma(
+            -k0,
+            tmp291,
+            ::kernels::lanes::fma(-k1, tmp373, k2 * tmp331),
+        ),
     );
     let tmp375 = ::kernels::lanes::fma(
         0.5,
@@ -5143,9 +5135,9 @@ pub fn geodesic_deviation(
             ::kernels::lanes::fma(tmp251, tmp366, tmp265 * tmp365),
         ),
         ::kernels::lanes::fma(
-            -tmp189,
-            tmp306,
-            ::kernels::lanes::fma(tmp223, tmp303, tmp37 * tmp302),
+            -tmp192,
+            tmp305,
+            ::kernels::lanes::fma(tmp223, tmp301, tmp37 * tmp300),
         )
             - ::kernels::lanes::fma(
                 -tmp29,
@@ -5236,7 +5228,7 @@ pub fn geodesic_deviation(
                     ::kernels::lanes::fma(
                         2.0,
                         tmp288,
-                        tmp290 + ::kernels::lanes::fma(j1, tmp278, -tmp284),
+                        tmp290 + ::kernels::lanes::fma(j1, tmp278, tmp284),
                     ),
                     tmp296,
                 ),
@@ -5244,30 +5236,29 @@ pub fn geodesic_deviation(
                 * ::kernels::lanes::fma(
                     j0,
                     ::kernels::lanes::fma(
-                        -k1,
-                        tmp247,
+                        -tmp275,
+                        k0,
                         ::kernels::lanes::fma(
-                            -tmp275,
-                            k0,
-                            ::kernels::lanes::fma(k2, tmp241, k3 * tmp273),
+                            k2,
+                            tmp241,
+                            ::kernels::lanes::fma(k3, tmp273, k1 * tmp247),
                         ),
                     ),
                     -::kernels::lanes::fma(
-                        -j1,
+                        j3,
                         ::kernels::lanes::fma(
-                            tmp247,
-                            k0,
-                            ::kernels::lanes::fma(-k2, tmp373, k3 * tmp375),
+                            2.0,
+                            ::kernels::lanes::fma(k2, tmp360, tmp273 * k0),
+                            k1 * tmp375,
                         ),
                         ::kernels::lanes::fma(
-                            -j2,
-                            tmp374,
-                            j3
-                                * ::kernels::lanes::fma(
-                                    2.0,
-                                    ::kernels::lanes::fma(k2, tmp360, tmp273 * k0),
-                                    k1 * tmp375,
-                                ),
+                            j1,
+                            ::kernels::lanes::fma(
+                                tmp247,
+                                k0,
+                                -::kernels::lanes::fma(-k2, tmp373, k3 * tmp375),
+                            ),
+                            j2 * tmp374,
                         ),
                     ),
                 ),
@@ -5278,16 +5269,16 @@ pub fn geodesic_deviation(
         tmp173 * tmp364,
         0.5 * ::kernels::lanes::fma(-tmp160, tmp365, tmp154 * tmp367),
     )
-        - (::kernels::lanes::fma(tmp146, tmp308, tmp174 * tmp366)
+        - (::kernels::lanes::fma(tmp174, tmp366, tmp146 * tmp308)
             + ::kernels::lanes::fma(
-                -tmp129,
-                tmp299,
+                -tmp133,
+                tmp303,
                 ::kernels::lanes::fma(
                     tmp136,
                     tmp307,
                     ::kernels::lanes::fma(
                         tmp91,
-                        tmp305,
+                        tmp306,
                         tmp35
                             * ::kernels::lanes::fma(
                                 tmp10,
@@ -5356,7 +5347,7 @@ pub fn geodesic_deviation(
                                             - ::kernels::lanes::fma(
                                                 tmp10,
                                                 tmp310,
-                                                ::kernels::lanes::fma(tmp65, tmp185, tmp66 * tmp66),
+                                                ::kernels::lanes::fma(tmp65, tmp188, tmp66 * tmp66),
                                             )),
                                 ),
                             ),
@@ -5366,62 +5357,65 @@ pub fn geodesic_deviation(
     let tmp378 = ::kernels::lanes::fma(
         k3,
         ::kernels::lanes::fma(
-            -k1,
+            k3,
             ::kernels::lanes::fma(
-                j0,
-                tmp247,
-                ::kernels::lanes::fma(-j2, tmp373, j3 * tmp375),
+                j2,
+                tmp360,
+                ::kernels::lanes::fma(j1, tmp375, j0 * tmp273),
             ),
-            k3
+            k1
                 * ::kernels::lanes::fma(
-                    j2,
-                    tmp360,
-                    ::kernels::lanes::fma(j1, tmp375, j0 * tmp273),
+                    j0,
+                    tmp247,
+                    -::kernels::lanes::fma(-j2, tmp373, j3 * tmp375),
                 ),
         ),
         -::kernels::lanes::fma(
             -k2,
             ::kernels::lanes::fma(
-                -k3,
+                -k2,
                 ::kernels::lanes::fma(
-                    2.0,
-                    j1 * tmp373,
-                    ::kernels::lanes::fma(
-                        j3,
-                        tmp360,
-                        ::kernels::lanes::fma(j0, tmp291, j2 * tmp331),
-                    ),
+                    j3,
+                    tmp331,
+                    ::kernels::lanes::fma(j1, tmp377, tmp175 * j0),
                 ),
                 ::kernels::lanes::fma(
-                    k2,
+                    k1,
                     ::kernels::lanes::fma(
-                        j3,
-                        tmp331,
-                        -::kernels::lanes::fma(j1, tmp377, tmp175 * j0),
+                        tmp147,
+                        j0,
+                        ::kernels::lanes::fma(j3, tmp373, j2 * tmp377),
                     ),
-                    k1
+                    k3
                         * ::kernels::lanes::fma(
-                            tmp147,
-                            j0,
-                            ::kernels::lanes::fma(j3, tmp373, j2 * tmp377),
+                            -2.0,
+                            j1 * tmp373,
+                            ::kernels::lanes::fma(
+                                -j3,
+                                tmp360,
+                                ::kernels::lanes::fma(-j0, tmp291, j2 * tmp331),
+                            ),
                         ),
                 ),
             ),
             k0
-                * (::kernels::lanes::fma(
+                * ::kernels::lanes::fma(
                     k3,
                     ::kernels::lanes::fma(
-                        -2.0,
+                        2.0,
                         tmp248,
                         ::kernels::lanes::fma(j2, tmp241, tmp274) - tmp276,
                     ),
-                    k2
-                        * ::kernels::lanes::fma(
+                    ::kernels::lanes::fma(
+                        k2,
+                        ::kernels::lanes::fma(
                             2.0,
                             tmp148,
                             ::kernels::lanes::fma(-j3, tmp278, tmp182 - tmp176),
                         ),
-                ) - tmp280),
+                        tmp280,
+                    ),
+                ),
         ),
     );
     let tmp379 = ::kernels::lanes::fma(
@@ -5432,7 +5426,7 @@ pub fn geodesic_deviation(
             ::kernels::lanes::fma(
                 k3,
                 ::kernels::lanes::fma(
-                    -2.0,
+                    2.0,
                     tmp284,
                     ::kernels::lanes::fma(j1, tmp241, tmp288) - tmp290,
                 ),
@@ -5451,21 +5445,20 @@ pub fn geodesic_deviation(
                         ),
                     ),
                     -::kernels::lanes::fma(
-                        -j3,
-                        tmp374,
+                        -j2,
                         ::kernels::lanes::fma(
-                            j2,
+                            2.0,
+                            ::kernels::lanes::fma(k3, tmp331, tmp175 * k0),
+                            k1 * tmp377,
+                        ),
+                        ::kernels::lanes::fma(
+                            j1,
                             ::kernels::lanes::fma(
-                                -k1,
-                                tmp377,
-                                2.0 * ::kernels::lanes::fma(-tmp175, k0, k3 * tmp331),
+                                tmp147,
+                                k0,
+                                ::kernels::lanes::fma(k3, tmp373, k2 * tmp377),
                             ),
-                            j1
-                                * ::kernels::lanes::fma(
-                                    tmp147,
-                                    k0,
-                                    ::kernels::lanes::fma(k3, tmp373, k2 * tmp377),
-                                ),
+                            j3 * tmp374,
                         ),
                     ),
                 ),
@@ -5479,7 +5472,7 @@ pub fn geodesic_deviation(
         );
     [
         ::kernels::lanes::fma(tmp32, tmp380, tmp297),
-        -::kernels::lanes::fma(tmp131, tmp380, tmp378),
+        -::kernels::lanes::fma(tmp124, tmp380, tmp378),
         -::kernels::lanes::fma(tmp134, tmp380, tmp379),
         ::kernels::lanes::fma(-tmp77, tmp380, tmp376),
     ]

@@ -60,19 +60,9 @@ pub mod raw {
     pub mod schwarzschild_ks;
 }
 
-/// How a metric's four coordinates relate to the renderer's Cartesian scene: where the camera
-/// is, which way it looks, and which way an escaping ray points on the sky.
-///
-/// Every chart's first coordinate is the time; the renderer's camera sits at `t = 0`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum Chart {
-    /// `(t, x, y, z)`: the scene's Cartesian coordinates themselves.
-    #[default]
-    Cartesian,
-    /// `(t, r, θ, φ)`: `x = r sin θ cos φ`, `y = r sin θ sin φ`, `z = r cos θ`, with `θ` the
-    /// polar angle from +z.
-    Spherical,
-}
+/// How a metric's four coordinates relate to the renderer's Cartesian scene (the same type
+/// the CAS reads from a metric file's `chart` statement).
+pub use metric_chart::Chart;
 
 /// A spacetime as the ray tracer sees it, at a coordinate point `x = [x^0, x^1, x^2, x^3]`:
 /// the metric and its derivatives, the geodesic and geodesic-deviation right-hand sides, the

@@ -910,46 +910,46 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
         4.0 * (tmp49 + tmp72),
         2.0 * (tmp9 * tmp35),
     );
-    let tmp90 = x * tmp24;
-    let tmp91 = ::kernels::lanes::fma(
-        -tmp54,
-        4.0 * (tmp52 + tmp90),
-        2.0 * (tmp9 * tmp15),
-    );
-    let tmp92 = 4.0 * tmp35;
-    let tmp93 = x * tmp54;
-    let tmp94 = ::kernels::lanes::fma(
+    let tmp90 = 4.0 * tmp35;
+    let tmp91 = x * tmp54;
+    let tmp92 = ::kernels::lanes::fma(
         2.0,
         tmp20 * tmp38,
-        ::kernels::lanes::fma(-tmp5, tmp73, tmp92) * tmp93,
+        ::kernels::lanes::fma(-tmp5, tmp73, tmp90) * tmp91,
     );
-    let tmp95 = tmp15 * 4.0;
-    let tmp96 = ::kernels::lanes::fma(
-        2.0,
-        tmp20 * tmp24,
-        tmp93 * ::kernels::lanes::fma(-tmp5, tmp53, tmp95),
-    );
-    let tmp97 = y * tmp54;
-    let tmp98 = ::kernels::lanes::fma(
+    let tmp93 = y * tmp54;
+    let tmp94 = ::kernels::lanes::fma(
         2.0,
         tmp25 * tmp40,
-        ::kernels::lanes::fma(-4.0, tmp5 * tmp49, tmp92) * tmp97,
+        ::kernels::lanes::fma(-4.0, tmp5 * tmp49, tmp90) * tmp93,
     );
-    let tmp99 = ::kernels::lanes::fma(
-        2.0,
-        tmp25 * tmp29,
-        tmp97 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp51 + tmp90), tmp95),
-    );
-    let tmp100 = z * tmp54;
-    let tmp101 = ::kernels::lanes::fma(
+    let tmp95 = z * tmp54;
+    let tmp96 = ::kernels::lanes::fma(
         2.0,
         tmp30 * tmp42,
-        ::kernels::lanes::fma(-tmp5, 4.0 * (tmp47 + tmp72), tmp92) * tmp100,
+        ::kernels::lanes::fma(-tmp5, 4.0 * (tmp47 + tmp72), tmp90) * tmp95,
+    );
+    let tmp97 = x * tmp24;
+    let tmp98 = ::kernels::lanes::fma(
+        -tmp54,
+        4.0 * (tmp52 + tmp97),
+        2.0 * (tmp9 * tmp15),
+    );
+    let tmp99 = tmp15 * 4.0;
+    let tmp100 = ::kernels::lanes::fma(
+        2.0,
+        tmp20 * tmp24,
+        tmp91 * ::kernels::lanes::fma(-tmp5, tmp53, tmp99),
+    );
+    let tmp101 = ::kernels::lanes::fma(
+        2.0,
+        tmp25 * tmp29,
+        tmp93 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp51 + tmp97), tmp99),
     );
     let tmp102 = ::kernels::lanes::fma(
         2.0,
         tmp30 * tmp32,
-        tmp100 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp50 + tmp90), tmp95),
+        tmp95 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp50 + tmp97), tmp99),
     );
     let tmp103 = ::kernels::lanes::fma(
         -tmp54,
@@ -960,20 +960,20 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
     let tmp105 = ::kernels::lanes::fma(
         2.0,
         tmp20 * tmp45,
-        tmp93 * ::kernels::lanes::fma(-tmp5, tmp86, tmp104),
+        tmp91 * ::kernels::lanes::fma(-tmp5, tmp86, tmp104),
     );
     let tmp106 = ::kernels::lanes::fma(
         2.0,
         tmp25 * tmp42,
-        tmp97 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp55 + tmp85), tmp104),
+        tmp93 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp55 + tmp85), tmp104),
     );
     let tmp107 = ::kernels::lanes::fma(
         2.0,
         tmp30 * tmp46,
-        tmp100 * ::kernels::lanes::fma(-4.0, tmp5 * tmp57, tmp104),
+        tmp95 * ::kernels::lanes::fma(-4.0, tmp5 * tmp57, tmp104),
     );
-    let tmp108 = y * tmp63;
-    let tmp109 = 4.0 * tmp65;
+    let tmp108 = 4.0 * tmp65;
+    let tmp109 = y * tmp63;
     let tmp110 = 4.0 * tmp60;
     [
         ::kernels::lanes::fma(
@@ -1125,13 +1125,13 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
                 tmp102,
                 ::kernels::lanes::fma(
                     -tmp63,
-                    tmp99,
+                    tmp101,
                     ::kernels::lanes::fma(
                         -tmp62,
-                        tmp96,
+                        tmp100,
                         ::kernels::lanes::fma(
                             tmp60,
-                            tmp91,
+                            tmp98,
                             tmp11 * ::kernels::lanes::fma(-tmp5, 1.5 * (tmp3 * tmp7), M),
                         ),
                     ),
@@ -1139,42 +1139,42 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
             )
                 - ::kernels::lanes::fma(
                     -tmp42,
-                    tmp101,
+                    tmp96,
                     ::kernels::lanes::fma(
                         -tmp40,
-                        tmp98,
-                        ::kernels::lanes::fma(-tmp38, tmp94, tmp35 * tmp89),
+                        tmp94,
+                        ::kernels::lanes::fma(-tmp38, tmp92, tmp35 * tmp89),
                     ),
                 )),
         -(2.0
             * (::kernels::lanes::fma(
-                -tmp40,
-                tmp106,
+                -tmp42,
+                tmp107 - tmp100,
                 ::kernels::lanes::fma(
-                    -tmp38,
-                    tmp105,
-                    ::kernels::lanes::fma(tmp35, tmp103, tmp36 * tmp41),
+                    -tmp40,
+                    tmp106,
+                    ::kernels::lanes::fma(
+                        -tmp38,
+                        tmp105,
+                        ::kernels::lanes::fma(tmp35, tmp103, tmp36 * tmp41),
+                    ),
                 ),
             )
                 - ::kernels::lanes::fma(
                     -tmp67,
                     tmp102,
-                    ::kernels::lanes::fma(
-                        -tmp66,
-                        tmp99,
-                        ::kernels::lanes::fma(tmp42, tmp107 - tmp96, tmp65 * tmp91),
-                    ),
+                    ::kernels::lanes::fma(-tmp66, tmp101, tmp65 * tmp98),
                 ))),
         2.0
             * (::kernels::lanes::fma(
                 -tmp67,
-                tmp101,
+                tmp96,
                 ::kernels::lanes::fma(
                     -tmp66,
-                    tmp98,
+                    tmp94,
                     ::kernels::lanes::fma(
                         -tmp42,
-                        tmp94,
+                        tmp92,
                         ::kernels::lanes::fma(tmp65, tmp89, z * tmp39),
                     ),
                 ),
@@ -1194,13 +1194,13 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
                 tmp102,
                 ::kernels::lanes::fma(
                     -tmp82,
-                    tmp99,
+                    tmp101,
                     ::kernels::lanes::fma(
                         -tmp81,
-                        tmp96,
+                        tmp100,
                         ::kernels::lanes::fma(
                             tmp79,
-                            tmp91,
+                            tmp98,
                             tmp11 * ::kernels::lanes::fma(-tmp5, 1.5 * (tmp7 * tmp26), M),
                         ),
                     ),
@@ -1231,11 +1231,11 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
             )
                 - ::kernels::lanes::fma(
                     -tmp83,
-                    tmp101,
+                    tmp96,
                     ::kernels::lanes::fma(
                         -tmp82,
-                        tmp98,
-                        ::kernels::lanes::fma(-tmp81, tmp94, tmp79 * tmp89),
+                        tmp94,
+                        ::kernels::lanes::fma(-tmp81, tmp92, tmp79 * tmp89),
                     ),
                 ))),
         2.0
@@ -1244,24 +1244,24 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
                 ::kernels::lanes::fma(
                     2.0,
                     tmp30 * tmp64,
-                    tmp100 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp68 + tmp108), tmp110),
+                    tmp95 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp68 + tmp109), tmp110),
                 ),
                 ::kernels::lanes::fma(
                     -tmp82,
                     ::kernels::lanes::fma(
                         2.0,
                         tmp25 * tmp63,
-                        tmp97 * ::kernels::lanes::fma(-tmp5, tmp71, tmp110),
+                        tmp93 * ::kernels::lanes::fma(-tmp5, tmp71, tmp110),
                     ),
                     ::kernels::lanes::fma(
                         -tmp81,
                         ::kernels::lanes::fma(
                             2.0,
                             tmp20 * tmp62,
-                            tmp93
+                            tmp91
                                 * ::kernels::lanes::fma(
                                     -tmp5,
-                                    4.0 * (tmp69 + tmp108),
+                                    4.0 * (tmp69 + tmp109),
                                     tmp110,
                                 ),
                         ),
@@ -1269,7 +1269,7 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
                             tmp79,
                             ::kernels::lanes::fma(
                                 -tmp54,
-                                4.0 * (tmp70 + tmp108),
+                                4.0 * (tmp70 + tmp109),
                                 2.0 * (tmp9 * tmp60),
                             ),
                             tmp11 * ::kernels::lanes::fma(-tmp5, 1.5 * (tmp7 * tmp21), M),
@@ -1282,25 +1282,25 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
                     ::kernels::lanes::fma(
                         2.0,
                         tmp30 * tmp67,
-                        tmp100 * ::kernels::lanes::fma(-4.0, tmp5 * tmp76, tmp109),
+                        tmp95 * ::kernels::lanes::fma(-4.0, tmp5 * tmp76, tmp108),
                     ),
                     ::kernels::lanes::fma(
                         -tmp66,
                         ::kernels::lanes::fma(
                             2.0,
                             tmp25 * tmp66,
-                            tmp97 * ::kernels::lanes::fma(-tmp5, tmp88, tmp109),
+                            tmp93 * ::kernels::lanes::fma(-tmp5, tmp88, tmp108),
                         ),
                         ::kernels::lanes::fma(
                             -tmp42,
                             ::kernels::lanes::fma(
                                 2.0,
                                 tmp20 * tmp42,
-                                tmp93
+                                tmp91
                                     * ::kernels::lanes::fma(
                                         -tmp5,
                                         4.0 * (tmp75 + tmp87),
-                                        tmp109,
+                                        tmp108,
                                     ),
                             ),
                             tmp65
@@ -1314,7 +1314,7 @@ pub fn riemann(x: &[f64; 4], params: &SchwarzschildKsParams) -> [f64; 18] {
                 )),
     ]
 }
-/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 881 operations (plus 0 in the prelude).
+/// The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` and the deviation vector `J`, contracted inside the kernel. Computes 4 independent component(s) in 783 operations (plus 0 in the prelude).
 #[inline]
 #[allow(unused_variables, non_snake_case, clippy::all)]
 pub fn geodesic_deviation(
@@ -1354,476 +1354,423 @@ pub fn geodesic_deviation(
     let tmp22 = tmp16 * tmp21;
     let tmp23 = z * tmp22;
     let tmp24 = tmp20 + tmp23;
-    let tmp25 = tmp24 * 4.0;
-    let tmp26 = tmp10 * ::kernels::lanes::fma(0.5, M * (tmp12 - 2.0), tmp11);
+    let tmp25 = tmp10 * ::kernels::lanes::fma(0.5, M * (tmp12 - 2.0), tmp11);
+    let tmp26 = y * tmp25;
     let tmp27 = y * tmp26;
-    let tmp28 = y * tmp27;
-    let tmp29 = z * tmp26;
-    let tmp30 = z * tmp29;
-    let tmp31 = tmp28 + tmp30;
-    let tmp32 = 4.0 * tmp31;
-    let tmp33 = tmp5 * tmp8;
-    let tmp34 = tmp7 * ::kernels::lanes::fma(M, 1.0 - tmp12, -tmp11);
-    let tmp35 = M * tmp14;
-    let tmp36 = 2.0 * tmp35;
-    let tmp37 = x * tmp36;
-    let tmp38 = y * tmp37;
-    let tmp39 = M * tmp10;
-    let tmp40 = ::kernels::lanes::fma(
-        2.0,
-        tmp9 * ::kernels::lanes::fma(x, tmp38, y * tmp34),
+    let tmp28 = z * tmp25;
+    let tmp29 = z * tmp28;
+    let tmp30 = tmp27 + tmp29;
+    let tmp31 = tmp30 * 4.0;
+    let tmp32 = tmp5 * tmp8;
+    let tmp33 = tmp7 * ::kernels::lanes::fma(-M, 1.0 - tmp12, tmp11);
+    let tmp34 = M * tmp14;
+    let tmp35 = 2.0 * tmp34;
+    let tmp36 = x * tmp35;
+    let tmp37 = y * tmp36;
+    let tmp38 = M * tmp10;
+    let tmp39 = ::kernels::lanes::fma(
+        -2.0,
+        tmp9 * ::kernels::lanes::fma(-x, tmp37, y * tmp33),
         ::kernels::lanes::fma(
-            -x,
-            ::kernels::lanes::fma(-(y * (tmp13 - tmp17)), 4.0, tmp25),
-            y * tmp32,
-        ) * tmp33,
-    ) * tmp39;
-    let tmp41 = j1 * tmp40;
-    let tmp42 = tmp6 * (tmp1 * tmp5);
-    let tmp43 = tmp1 * tmp7;
-    let tmp44 = tmp10 * ::kernels::lanes::fma(-0.5, M * (2.0 - tmp43), tmp42);
-    let tmp45 = y * tmp44;
-    let tmp46 = x * tmp44;
-    let tmp47 = x * tmp46;
-    let tmp48 = z * tmp44;
-    let tmp49 = z * tmp48;
-    let tmp50 = tmp47 + tmp49;
-    let tmp51 = 4.0 * tmp50;
-    let tmp52 = y * tmp17;
-    let tmp53 = 4.0 * (tmp23 + tmp52);
-    let tmp54 = tmp7 * ::kernels::lanes::fma(M, 1.0 - tmp43, -tmp42);
-    let tmp55 = tmp39
+            -(x * ::kernels::lanes::fma(-y, tmp13 - tmp17, tmp24)),
+            4.0,
+            y * tmp31,
+        ) * tmp32,
+    ) * tmp38;
+    let tmp40 = j1 * tmp39;
+    let tmp41 = tmp6 * (tmp1 * tmp5);
+    let tmp42 = tmp1 * tmp7;
+    let tmp43 = tmp10 * ::kernels::lanes::fma(-0.5, M * (2.0 - tmp42), tmp41);
+    let tmp44 = y * tmp43;
+    let tmp45 = x * tmp43;
+    let tmp46 = x * tmp45;
+    let tmp47 = z * tmp43;
+    let tmp48 = z * tmp47;
+    let tmp49 = tmp46 + tmp48;
+    let tmp50 = 4.0 * tmp49;
+    let tmp51 = y * tmp17;
+    let tmp52 = 4.0 * (tmp23 + tmp51);
+    let tmp53 = tmp7 * ::kernels::lanes::fma(M, 1.0 - tmp42, -tmp41);
+    let tmp54 = tmp38
         * ::kernels::lanes::fma(
             -2.0,
-            tmp9 * ::kernels::lanes::fma(x, tmp54, y * tmp38),
-            tmp33
+            tmp9 * ::kernels::lanes::fma(x, tmp53, y * tmp37),
+            tmp32
                 * ::kernels::lanes::fma(
                     -x,
-                    ::kernels::lanes::fma(-4.0, y * (tmp19 - tmp45), tmp51),
-                    y * tmp53,
+                    ::kernels::lanes::fma(-4.0, y * (tmp19 - tmp44), tmp50),
+                    y * tmp52,
                 ),
         );
-    let tmp56 = j2 * tmp55;
-    let tmp57 = tmp35 * (tmp4 * tmp8);
-    let tmp58 = tmp7 * tmp8;
-    let tmp59 = ::kernels::lanes::fma(-2.0, tmp0 * tmp58, 1.0);
-    let tmp60 = tmp1 + tmp2;
-    let tmp61 = x * tmp39;
-    let tmp62 = ::kernels::lanes::fma(-2.0, tmp58 * tmp60, tmp59) * tmp61;
-    let tmp63 = ::kernels::lanes::fma(-2.0, tmp1 * tmp58, 1.0);
-    let tmp64 = tmp0 + tmp2;
-    let tmp65 = ::kernels::lanes::fma(-2.0, tmp58 * tmp64, tmp63) * (y * tmp39);
-    let tmp66 = ::kernels::lanes::fma(-2.0, tmp2 * tmp58, 1.0);
-    let tmp67 = ::kernels::lanes::fma(-2.0, tmp3 * tmp58, tmp66) * (z * tmp39);
-    let tmp68 = tmp7 * ::kernels::lanes::fma(tmp6, tmp9, 3.0);
-    let tmp69 = tmp61 * tmp68;
-    let tmp70 = ::kernels::lanes::fma(
+    let tmp55 = j2 * tmp54;
+    let tmp56 = tmp34 * (tmp4 * tmp8);
+    let tmp57 = tmp7 * tmp8;
+    let tmp58 = ::kernels::lanes::fma(-2.0, tmp0 * tmp57, 1.0);
+    let tmp59 = tmp1 + tmp2;
+    let tmp60 = x * tmp38;
+    let tmp61 = ::kernels::lanes::fma(-2.0, tmp57 * tmp59, tmp58) * tmp60;
+    let tmp62 = ::kernels::lanes::fma(-2.0, tmp1 * tmp57, 1.0);
+    let tmp63 = tmp0 + tmp2;
+    let tmp64 = ::kernels::lanes::fma(-2.0, tmp57 * tmp63, tmp62) * (y * tmp38);
+    let tmp65 = ::kernels::lanes::fma(-2.0, tmp2 * tmp57, 1.0);
+    let tmp66 = ::kernels::lanes::fma(-2.0, tmp3 * tmp57, tmp65) * (z * tmp38);
+    let tmp67 = tmp7 * ::kernels::lanes::fma(tmp6, tmp9, 3.0);
+    let tmp68 = tmp60 * tmp67;
+    let tmp69 = ::kernels::lanes::fma(
         -y,
-        tmp69,
+        tmp68,
         ::kernels::lanes::fma(
             2.0,
             ::kernels::lanes::fma(
                 tmp22,
-                tmp67,
-                ::kernels::lanes::fma(tmp17, tmp65, tmp19 * tmp62),
+                tmp66,
+                ::kernels::lanes::fma(tmp17, tmp64, tmp19 * tmp61),
             ),
-            4.0 * (tmp38 * tmp57),
+            4.0 * (tmp37 * tmp56),
         ),
     );
-    let tmp71 = j0 * tmp70;
-    let tmp72 = tmp2 * tmp16;
-    let tmp73 = z * tmp18;
-    let tmp74 = x * tmp73;
-    let tmp75 = y * tmp22;
-    let tmp76 = tmp74 + tmp75;
-    let tmp77 = 4.0 * tmp76;
-    let tmp78 = z * tmp38;
-    let tmp79 = z * tmp37;
-    let tmp80 = y * tmp79;
-    let tmp81 = tmp39
+    let tmp70 = j0 * tmp69;
+    let tmp71 = tmp2 * tmp16;
+    let tmp72 = z * tmp18;
+    let tmp73 = x * tmp72;
+    let tmp74 = y * tmp22;
+    let tmp75 = tmp73 + tmp74;
+    let tmp76 = z * tmp36;
+    let tmp77 = tmp38
         * ::kernels::lanes::fma(
             -2.0,
-            tmp9 * (tmp78 - tmp80),
-            tmp33
-                * ::kernels::lanes::fma(
-                    -y,
-                    ::kernels::lanes::fma(-4.0, z * (tmp17 - tmp72), tmp77),
-                    z * tmp25,
-                ),
-        );
-    let tmp82 = tmp15 * (y * tmp2);
-    let tmp83 = x * tmp22;
-    let tmp84 = tmp15 * (tmp1 * z);
-    let tmp85 = y * tmp84;
-    let tmp86 = tmp83 + tmp85;
-    let tmp87 = 4.0 * tmp86;
-    let tmp88 = tmp21 * tmp36;
-    let tmp89 = x * tmp88;
-    let tmp90 = tmp39
-        * ::kernels::lanes::fma(
-            -2.0,
-            tmp9 * (tmp78 - tmp89),
-            tmp33
-                * ::kernels::lanes::fma(
-                    -x,
-                    ::kernels::lanes::fma(-4.0, z * (tmp19 - tmp82), tmp87),
-                    z * tmp53,
-                ),
-        );
-    let tmp91 = tmp81 + tmp90;
-    let tmp92 = tmp39
-        * ::kernels::lanes::fma(
-            2.0,
-            tmp9 * ::kernels::lanes::fma(x, tmp79, z * tmp34),
-            tmp33
-                * ::kernels::lanes::fma(
-                    -x,
-                    ::kernels::lanes::fma(-4.0, z * (tmp13 - tmp72), tmp77),
-                    z * tmp32,
-                ),
-        );
-    let tmp93 = j1 * tmp92;
-    let tmp94 = tmp6 * (tmp2 * tmp5);
-    let tmp95 = tmp2 * tmp7;
-    let tmp96 = tmp10 * ::kernels::lanes::fma(-0.5, M * (2.0 - tmp95), tmp94);
-    let tmp97 = z * tmp96;
-    let tmp98 = x * tmp96;
-    let tmp99 = y * tmp96;
-    let tmp100 = ::kernels::lanes::fma(y, tmp99, x * tmp98);
-    let tmp101 = z * tmp72;
-    let tmp102 = 4.0 * (tmp75 + tmp101);
-    let tmp103 = tmp7 * ::kernels::lanes::fma(M, 1.0 - tmp95, -tmp94);
-    let tmp104 = tmp39
-        * ::kernels::lanes::fma(
-            -2.0,
-            tmp9 * ::kernels::lanes::fma(x, tmp103, z * tmp79),
-            tmp33
+            tmp9 * ::kernels::lanes::fma(-x, tmp76, z * tmp33),
+            tmp32
                 * ::kernels::lanes::fma(
                     -4.0,
-                    x * ::kernels::lanes::fma(-z, tmp73 - tmp97, tmp100),
-                    z * tmp102,
+                    x * ::kernels::lanes::fma(-z, tmp13 - tmp71, tmp75),
+                    z * tmp31,
                 ),
         );
-    let tmp105 = j3 * tmp104;
-    let tmp106 = ::kernels::lanes::fma(
-        -z,
-        tmp69,
-        ::kernels::lanes::fma(
-            2.0,
-            ::kernels::lanes::fma(
-                tmp67,
-                tmp72,
-                ::kernels::lanes::fma(tmp22, tmp65, tmp62 * tmp73),
-            ),
-            4.0 * (tmp57 * tmp79),
-        ),
-    );
-    let tmp107 = j0 * tmp106;
-    let tmp108 = z * tmp82;
-    let tmp109 = 4.0 * (tmp83 + tmp108);
-    let tmp110 = tmp39
+    let tmp78 = j1 * tmp77;
+    let tmp79 = tmp6 * (tmp2 * tmp5);
+    let tmp80 = tmp2 * tmp7;
+    let tmp81 = tmp10 * ::kernels::lanes::fma(-0.5, M * (2.0 - tmp80), tmp79);
+    let tmp82 = z * tmp81;
+    let tmp83 = x * tmp81;
+    let tmp84 = y * tmp81;
+    let tmp85 = ::kernels::lanes::fma(y, tmp84, x * tmp83);
+    let tmp86 = z * tmp71;
+    let tmp87 = 4.0 * (tmp74 + tmp86);
+    let tmp88 = tmp7 * ::kernels::lanes::fma(M, 1.0 - tmp80, -tmp79);
+    let tmp89 = tmp38
         * ::kernels::lanes::fma(
             -2.0,
-            tmp9 * (tmp80 - tmp89),
-            tmp33
+            tmp9 * ::kernels::lanes::fma(x, tmp88, z * tmp76),
+            tmp32
                 * ::kernels::lanes::fma(
-                    -x,
-                    ::kernels::lanes::fma(-4.0, y * (tmp73 - tmp84), tmp109),
-                    y * tmp102,
+                    -4.0,
+                    x * ::kernels::lanes::fma(-z, tmp72 - tmp82, tmp85),
+                    z * tmp87,
                 ),
         );
-    let tmp111 = tmp81 - tmp110;
-    let tmp112 = ::kernels::lanes::fma(
-        -4.0,
-        tmp34 * tmp57,
+    let tmp90 = j3 * tmp89;
+    let tmp91 = ::kernels::lanes::fma(
+        -z,
+        tmp68,
         ::kernels::lanes::fma(
             2.0,
             ::kernels::lanes::fma(
-                tmp29,
-                tmp67,
-                ::kernels::lanes::fma(tmp27, tmp65, tmp13 * tmp62),
+                tmp66,
+                tmp71,
+                ::kernels::lanes::fma(tmp22, tmp64, tmp61 * tmp72),
             ),
-            tmp39 * ::kernels::lanes::fma(-tmp0, tmp68, 1.0),
+            4.0 * (tmp56 * tmp76),
         ),
     );
-    let tmp113 = ::kernels::lanes::fma(
+    let tmp92 = j0 * tmp91;
+    let tmp93 = ::kernels::lanes::fma(
+        2.0,
+        ::kernels::lanes::fma(
+            tmp28,
+            tmp66,
+            ::kernels::lanes::fma(tmp26, tmp64, tmp13 * tmp61),
+        ),
+        ::kernels::lanes::fma(
+            4.0,
+            tmp33 * tmp56,
+            tmp38 * ::kernels::lanes::fma(-tmp0, tmp67, 1.0),
+        ),
+    );
+    let tmp94 = ::kernels::lanes::fma(
         -k0,
-        ::kernels::lanes::fma(j3, tmp106, ::kernels::lanes::fma(j2, tmp70, j1 * tmp112)),
+        ::kernels::lanes::fma(j3, tmp91, ::kernels::lanes::fma(j2, tmp69, j1 * tmp93)),
         k1
             * ::kernels::lanes::fma(
                 j0,
-                tmp112,
-                -::kernels::lanes::fma(j3, tmp92, tmp40 * j2),
+                tmp93,
+                -::kernels::lanes::fma(tmp77, j3, tmp39 * j2),
             ),
     );
-    let tmp114 = tmp39
+    let tmp95 = tmp15 * (y * tmp2);
+    let tmp96 = x * tmp22;
+    let tmp97 = tmp15 * (tmp1 * z);
+    let tmp98 = y * tmp97;
+    let tmp99 = tmp96 + tmp98;
+    let tmp100 = tmp21 * tmp35;
+    let tmp101 = tmp38
         * ::kernels::lanes::fma(
             2.0,
-            tmp9 * ::kernels::lanes::fma(y, tmp88, z * tmp54),
-            tmp33
+            tmp9 * ::kernels::lanes::fma(y, tmp100, z * tmp53),
+            tmp32
                 * ::kernels::lanes::fma(
-                    -y,
-                    ::kernels::lanes::fma(-4.0, z * (tmp45 - tmp82), tmp87),
-                    z * tmp51,
+                    -4.0,
+                    y * ::kernels::lanes::fma(-z, tmp44 - tmp95, tmp99),
+                    z * tmp50,
                 ),
         );
-    let tmp115 = j2 * tmp114;
-    let tmp116 = tmp39
+    let tmp102 = j2 * tmp101;
+    let tmp103 = z * tmp95;
+    let tmp104 = 4.0 * (tmp96 + tmp103);
+    let tmp105 = tmp38
         * ::kernels::lanes::fma(
             -tmp9,
-            2.0 * ::kernels::lanes::fma(y, tmp103, z * tmp88),
-            tmp33
+            2.0 * ::kernels::lanes::fma(y, tmp88, z * tmp100),
+            tmp32
                 * ::kernels::lanes::fma(
                     -y,
-                    4.0 * ::kernels::lanes::fma(-z, tmp84 - tmp97, tmp100),
-                    z * tmp109,
+                    4.0 * ::kernels::lanes::fma(-z, tmp97 - tmp82, tmp85),
+                    z * tmp104,
                 ),
         );
-    let tmp117 = j3 * tmp116;
-    let tmp118 = ::kernels::lanes::fma(
-        -tmp68,
-        tmp21 * tmp39,
+    let tmp106 = j3 * tmp105;
+    let tmp107 = ::kernels::lanes::fma(
+        -tmp67,
+        tmp21 * tmp38,
         ::kernels::lanes::fma(
             2.0,
             ::kernels::lanes::fma(
-                tmp67,
-                tmp82,
-                ::kernels::lanes::fma(tmp65, tmp84, tmp22 * tmp62),
+                tmp66,
+                tmp95,
+                ::kernels::lanes::fma(tmp64, tmp97, tmp22 * tmp61),
             ),
-            4.0 * (tmp57 * tmp88),
+            4.0 * (tmp56 * tmp100),
         ),
     );
-    let tmp119 = j0 * tmp118;
-    let tmp120 = tmp90 + tmp110;
-    let tmp121 = ::kernels::lanes::fma(
+    let tmp108 = j0 * tmp107;
+    let tmp109 = ::kernels::lanes::fma(
         -4.0,
-        tmp54 * tmp57,
+        tmp53 * tmp56,
         ::kernels::lanes::fma(
             2.0,
             ::kernels::lanes::fma(
-                tmp48,
-                tmp67,
-                ::kernels::lanes::fma(tmp45, tmp65, tmp46 * tmp62),
+                tmp47,
+                tmp66,
+                ::kernels::lanes::fma(tmp44, tmp64, tmp45 * tmp61),
             ),
-            tmp39 * ::kernels::lanes::fma(-tmp1, tmp68, 1.0),
+            tmp38 * ::kernels::lanes::fma(-tmp1, tmp67, 1.0),
         ),
     );
-    let tmp122 = ::kernels::lanes::fma(
+    let tmp110 = ::kernels::lanes::fma(
         -k2,
         ::kernels::lanes::fma(
             -j3,
-            tmp114,
-            ::kernels::lanes::fma(j1, tmp55, j0 * tmp121),
+            tmp101,
+            ::kernels::lanes::fma(j1, tmp54, j0 * tmp109),
         ),
         k0
             * ::kernels::lanes::fma(
                 j3,
-                tmp118,
-                ::kernels::lanes::fma(j2, tmp121, j1 * tmp70),
+                tmp107,
+                ::kernels::lanes::fma(j2, tmp109, j1 * tmp69),
             ),
     );
-    let tmp123 = ::kernels::lanes::fma(
+    let tmp111 = ::kernels::lanes::fma(
         -4.0,
-        tmp57 * tmp103,
+        tmp56 * tmp88,
         ::kernels::lanes::fma(
             2.0,
             ::kernels::lanes::fma(
-                tmp67,
-                tmp97,
-                ::kernels::lanes::fma(tmp65, tmp99, tmp62 * tmp98),
+                tmp66,
+                tmp82,
+                ::kernels::lanes::fma(tmp64, tmp84, tmp61 * tmp83),
             ),
-            tmp39 * ::kernels::lanes::fma(-tmp2, tmp68, 1.0),
+            tmp38 * ::kernels::lanes::fma(-tmp2, tmp67, 1.0),
         ),
     );
-    let tmp124 = k0
+    let tmp112 = k0
         * ::kernels::lanes::fma(
             j3,
-            tmp123,
-            ::kernels::lanes::fma(j2, tmp118, j1 * tmp106),
+            tmp111,
+            ::kernels::lanes::fma(j2, tmp107, j1 * tmp91),
         );
-    let tmp125 = k3
+    let tmp113 = k3
         * ::kernels::lanes::fma(
             j2,
-            tmp116,
-            ::kernels::lanes::fma(j1, tmp104, j0 * tmp123),
+            tmp105,
+            ::kernels::lanes::fma(j1, tmp89, j0 * tmp111),
         );
-    let tmp126 = ::kernels::lanes::fma(
-        -k3,
-        tmp124 - tmp125,
-        ::kernels::lanes::fma(
-            k2,
+    let tmp114 = ::kernels::lanes::fma(
+        k1,
+        tmp94
+            + ::kernels::lanes::fma(
+                k3,
+                ::kernels::lanes::fma(2.0, tmp92, tmp78 - tmp90),
+                k2 * ::kernels::lanes::fma(2.0, tmp70, tmp40 - tmp55),
+            ),
+        -::kernels::lanes::fma(
+            -k2,
             ::kernels::lanes::fma(
                 k3,
-                ::kernels::lanes::fma(
-                    2.0,
-                    tmp119,
-                    ::kernels::lanes::fma(j1, tmp120, tmp115) - tmp117,
-                ),
-                -tmp122,
+                ::kernels::lanes::fma(2.0, tmp108, tmp102 - tmp106),
+                -tmp110,
             ),
-            k1
-                * (tmp113
-                    + ::kernels::lanes::fma(
-                        k3,
-                        ::kernels::lanes::fma(
-                            2.0,
-                            tmp107,
-                            ::kernels::lanes::fma(j2, tmp111, tmp93) - tmp105,
-                        ),
-                        k2
-                            * ::kernels::lanes::fma(
-                                2.0,
-                                tmp71,
-                                tmp41 - ::kernels::lanes::fma(j3, tmp91, tmp56),
-                            ),
-                    )),
+            k3 * (tmp112 - tmp113),
         ),
     );
+    let tmp115 = ::kernels::lanes::fma(
+        -tmp32,
+        4.0 * (tmp75 + tmp86),
+        2.0 * (tmp9 * tmp76),
+    );
+    let tmp116 = 4.0 * tmp76;
+    let tmp117 = x * tmp32;
+    let tmp118 = ::kernels::lanes::fma(
+        2.0,
+        tmp58 * tmp72,
+        ::kernels::lanes::fma(-tmp5, tmp87, tmp116) * tmp117,
+    );
+    let tmp119 = y * tmp32;
+    let tmp120 = ::kernels::lanes::fma(
+        2.0,
+        tmp22 * tmp62,
+        ::kernels::lanes::fma(-tmp5, 4.0 * (tmp73 + tmp86), tmp116) * tmp119,
+    );
+    let tmp121 = z * tmp32;
+    let tmp122 = ::kernels::lanes::fma(
+        2.0,
+        tmp65 * tmp71,
+        ::kernels::lanes::fma(-4.0, tmp5 * tmp75, tmp116) * tmp121,
+    );
+    let tmp123 = ::kernels::lanes::fma(
+        -tmp32,
+        4.0 * (tmp24 + tmp51),
+        2.0 * (tmp9 * tmp37),
+    );
+    let tmp124 = 4.0 * tmp37;
+    let tmp125 = ::kernels::lanes::fma(
+        2.0,
+        tmp19 * tmp58,
+        tmp117 * ::kernels::lanes::fma(-tmp5, tmp52, tmp124),
+    );
+    let tmp126 = ::kernels::lanes::fma(
+        2.0,
+        tmp17 * tmp62,
+        tmp119 * ::kernels::lanes::fma(-4.0, tmp5 * tmp24, tmp124),
+    );
     let tmp127 = ::kernels::lanes::fma(
-        -tmp33,
-        4.0 * (tmp76 + tmp101),
-        2.0 * (tmp9 * tmp79),
-    );
-    let tmp128 = ::kernels::lanes::fma(
-        -tmp33,
-        4.0 * (tmp24 + tmp52),
-        2.0 * (tmp9 * tmp38),
-    );
-    let tmp129 = 4.0 * tmp79;
-    let tmp130 = x * tmp33;
-    let tmp131 = ::kernels::lanes::fma(
         2.0,
-        tmp59 * tmp73,
-        ::kernels::lanes::fma(-tmp5, tmp102, tmp129) * tmp130,
+        tmp22 * tmp65,
+        tmp121 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp20 + tmp51), tmp124),
     );
-    let tmp132 = 4.0 * tmp38;
+    let tmp128 = 2.0
+        * (::kernels::lanes::fma(
+            -tmp95,
+            tmp127,
+            ::kernels::lanes::fma(
+                -tmp97,
+                tmp126,
+                ::kernels::lanes::fma(
+                    -tmp22,
+                    tmp125,
+                    ::kernels::lanes::fma(tmp100, tmp123, z * tmp16),
+                ),
+            ),
+        )
+            + ::kernels::lanes::fma(
+                tmp47,
+                tmp122,
+                ::kernels::lanes::fma(
+                    tmp44,
+                    tmp120,
+                    ::kernels::lanes::fma(tmp45, tmp118, tmp53 * tmp115),
+                ),
+            ));
+    let tmp129 = j2 * tmp128;
+    let tmp130 = 2.0
+        * (::kernels::lanes::fma(
+            -tmp95,
+            tmp122,
+            ::kernels::lanes::fma(
+                -tmp97,
+                tmp120,
+                ::kernels::lanes::fma(
+                    -tmp22,
+                    tmp118,
+                    ::kernels::lanes::fma(tmp100, tmp115, y * tmp16),
+                ),
+            ),
+        )
+            + ::kernels::lanes::fma(
+                tmp82,
+                tmp127,
+                ::kernels::lanes::fma(
+                    tmp84,
+                    tmp126,
+                    ::kernels::lanes::fma(tmp83, tmp125, tmp88 * tmp123),
+                ),
+            ));
+    let tmp131 = j3 * tmp130;
+    let tmp132 = x * tmp13;
     let tmp133 = ::kernels::lanes::fma(
-        2.0,
-        tmp19 * tmp59,
-        tmp130 * ::kernels::lanes::fma(-tmp5, tmp53, tmp132),
+        -tmp32,
+        4.0 * (tmp30 + tmp132),
+        2.0 * (tmp9 * tmp33),
     );
-    let tmp134 = y * tmp33;
+    let tmp134 = 4.0 * tmp33;
     let tmp135 = ::kernels::lanes::fma(
         2.0,
-        tmp22 * tmp63,
-        ::kernels::lanes::fma(-tmp5, 4.0 * (tmp74 + tmp101), tmp129) * tmp134,
+        tmp26 * tmp62,
+        tmp119 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp29 + tmp132), tmp134),
     );
     let tmp136 = ::kernels::lanes::fma(
         2.0,
-        tmp17 * tmp63,
-        tmp134 * ::kernels::lanes::fma(-tmp5, tmp25, tmp132),
+        tmp28 * tmp65,
+        tmp121 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp27 + tmp132), tmp134),
     );
-    let tmp137 = z * tmp33;
-    let tmp138 = ::kernels::lanes::fma(
+    let tmp137 = ::kernels::lanes::fma(
         2.0,
-        tmp66 * tmp72,
-        ::kernels::lanes::fma(-tmp5, tmp77, tmp129) * tmp137,
+        tmp13 * tmp58,
+        tmp117 * ::kernels::lanes::fma(-tmp5, tmp31, tmp134),
     );
-    let tmp139 = ::kernels::lanes::fma(
-        2.0,
-        tmp22 * tmp66,
-        tmp137 * ::kernels::lanes::fma(-tmp5, 4.0 * (tmp20 + tmp52), tmp132),
-    );
-    let tmp140 = 2.0
+    let tmp138 = 2.0
         * (::kernels::lanes::fma(
-            -tmp82,
-            tmp139,
+            -tmp22,
+            tmp122 - tmp137,
             ::kernels::lanes::fma(
-                -tmp84,
-                tmp136,
+                -tmp17,
+                tmp120,
                 ::kernels::lanes::fma(
-                    -tmp22,
-                    tmp133,
-                    ::kernels::lanes::fma(tmp88, tmp128, z * tmp16),
+                    -tmp19,
+                    tmp118,
+                    ::kernels::lanes::fma(tmp37, tmp115, tmp15 * tmp21),
                 ),
-            ),
-        )
-            + ::kernels::lanes::fma(
-                tmp48,
-                tmp138,
-                ::kernels::lanes::fma(
-                    tmp45,
-                    tmp135,
-                    ::kernels::lanes::fma(tmp46, tmp131, tmp54 * tmp127),
-                ),
-            ));
-    let tmp141 = 2.0
-        * (::kernels::lanes::fma(
-            -tmp82,
-            tmp138,
-            ::kernels::lanes::fma(
-                -tmp84,
-                tmp135,
-                ::kernels::lanes::fma(
-                    -tmp22,
-                    tmp131,
-                    ::kernels::lanes::fma(tmp88, tmp127, y * tmp16),
-                ),
-            ),
-        )
-            + ::kernels::lanes::fma(
-                tmp97,
-                tmp139,
-                ::kernels::lanes::fma(
-                    tmp99,
-                    tmp136,
-                    ::kernels::lanes::fma(tmp98, tmp133, tmp103 * tmp128),
-                ),
-            ));
-    let tmp142 = x * tmp13;
-    let tmp143 = ::kernels::lanes::fma(
-        2.0,
-        tmp9 * tmp34,
-        tmp33 * (4.0 * (tmp31 + tmp142)),
-    );
-    let tmp144 = 4.0 * tmp34;
-    let tmp145 = ::kernels::lanes::fma(
-        -2.0,
-        tmp27 * tmp63,
-        tmp134 * ::kernels::lanes::fma(tmp5, 4.0 * (tmp30 + tmp142), tmp144),
-    );
-    let tmp146 = ::kernels::lanes::fma(
-        -2.0,
-        tmp29 * tmp66,
-        tmp137 * ::kernels::lanes::fma(tmp5, 4.0 * (tmp28 + tmp142), tmp144),
-    );
-    let tmp147 = ::kernels::lanes::fma(
-        -2.0,
-        tmp13 * tmp59,
-        tmp130 * ::kernels::lanes::fma(tmp5, tmp32, tmp144),
-    );
-    let tmp148 = 2.0
-        * (::kernels::lanes::fma(
-            -tmp17,
-            tmp135,
-            ::kernels::lanes::fma(
-                -tmp19,
-                tmp131,
-                ::kernels::lanes::fma(tmp38, tmp127, tmp15 * tmp21),
             ),
         )
             - ::kernels::lanes::fma(
-                -tmp88,
-                tmp143,
-                ::kernels::lanes::fma(
-                    tmp22,
-                    tmp138 + tmp147,
-                    ::kernels::lanes::fma(tmp82, tmp146, tmp84 * tmp145),
-                ),
+                -tmp95,
+                tmp136,
+                ::kernels::lanes::fma(-tmp97, tmp135, tmp100 * tmp133),
             ));
-    let tmp149 = 2.0
+    let tmp139 = j1 * tmp138;
+    let tmp140 = 2.0
         * (::kernels::lanes::fma(
-            tmp48,
-            tmp146,
+            -tmp47,
+            tmp136,
             ::kernels::lanes::fma(
-                tmp45,
-                tmp145,
+                -tmp44,
+                tmp135,
                 ::kernels::lanes::fma(
-                    tmp46,
-                    tmp147,
+                    -tmp45,
+                    tmp137,
                     ::kernels::lanes::fma(
-                        tmp54,
-                        tmp143,
+                        -tmp53,
+                        tmp133,
                         tmp10 * ::kernels::lanes::fma(-tmp5, 1.5 * (tmp3 * tmp6), M),
                     ),
                 ),
@@ -1831,313 +1778,241 @@ pub fn geodesic_deviation(
         )
             - ::kernels::lanes::fma(
                 -tmp22,
-                tmp139,
+                tmp127,
                 ::kernels::lanes::fma(
                     -tmp17,
-                    tmp136,
-                    ::kernels::lanes::fma(-tmp19, tmp133, tmp38 * tmp128),
+                    tmp126,
+                    ::kernels::lanes::fma(-tmp19, tmp125, tmp37 * tmp123),
                 ),
             ));
-    let tmp150 = 2.0
+    let tmp141 = ::kernels::lanes::fma(
+        k2,
+        ::kernels::lanes::fma(
+            -j3,
+            tmp128,
+            ::kernels::lanes::fma(j1, tmp140, tmp54 * j0),
+        ),
+        k1
+            * ::kernels::lanes::fma(
+                tmp39,
+                j0,
+                -::kernels::lanes::fma(-j3, tmp138, j2 * tmp140),
+            ),
+    );
+    let tmp142 = 2.0
         * (::kernels::lanes::fma(
-            tmp97,
-            tmp146,
+            -tmp82,
+            tmp136,
             ::kernels::lanes::fma(
-                tmp99,
-                tmp145,
+                -tmp84,
+                tmp135,
                 ::kernels::lanes::fma(
-                    tmp98,
-                    tmp147,
+                    -tmp83,
+                    tmp137,
                     ::kernels::lanes::fma(
-                        tmp103,
-                        tmp143,
-                        tmp10 * ::kernels::lanes::fma(-tmp5, 1.5 * (tmp6 * tmp64), M),
+                        -tmp88,
+                        tmp133,
+                        tmp10 * ::kernels::lanes::fma(-tmp5, 1.5 * (tmp6 * tmp63), M),
                     ),
                 ),
             ),
         )
             - ::kernels::lanes::fma(
-                -tmp72,
-                tmp138,
+                -tmp71,
+                tmp122,
                 ::kernels::lanes::fma(
                     -tmp22,
-                    tmp135,
-                    ::kernels::lanes::fma(-tmp73, tmp131, tmp79 * tmp127),
+                    tmp120,
+                    ::kernels::lanes::fma(-tmp72, tmp118, tmp76 * tmp115),
                 ),
             ));
-    let tmp151 = ::kernels::lanes::fma(
+    let tmp143 = ::kernels::lanes::fma(
+        k3,
+        ::kernels::lanes::fma(
+            -j2,
+            tmp130,
+            ::kernels::lanes::fma(j1, tmp142, j0 * tmp89),
+        ),
+        k1
+            * ::kernels::lanes::fma(
+                j0,
+                tmp77,
+                -::kernels::lanes::fma(-j2, tmp138, j3 * tmp142),
+            ),
+    );
+    let tmp144 = ::kernels::lanes::fma(
         k0,
         ::kernels::lanes::fma(
             k3,
-            ::kernels::lanes::fma(
-                2.0,
-                tmp93,
-                ::kernels::lanes::fma(j2, tmp91, tmp105 + tmp107),
-            ),
+            ::kernels::lanes::fma(2.0, tmp78, tmp90 + tmp92),
             ::kernels::lanes::fma(
                 k2,
-                ::kernels::lanes::fma(
-                    2.0,
-                    tmp41,
-                    ::kernels::lanes::fma(-j3, tmp111, tmp56 + tmp71),
-                ),
-                tmp113,
+                ::kernels::lanes::fma(2.0, tmp40, tmp55 + tmp70),
+                tmp94,
             ),
         ),
         -::kernels::lanes::fma(
             k3,
-            ::kernels::lanes::fma(
-                k3,
-                ::kernels::lanes::fma(
-                    -j2,
-                    tmp141,
-                    ::kernels::lanes::fma(j1, tmp150, j0 * tmp104),
-                ),
-                k1
-                    * ::kernels::lanes::fma(
-                        j0,
-                        tmp92,
-                        -::kernels::lanes::fma(-j2, tmp148, j3 * tmp150),
-                    ),
-            ),
+            tmp143,
             k2
                 * ::kernels::lanes::fma(
-                    k2,
-                    ::kernels::lanes::fma(
-                        -j3,
-                        tmp140,
-                        ::kernels::lanes::fma(j1, tmp149, tmp55 * j0),
-                    ),
-                    ::kernels::lanes::fma(
-                        k1,
-                        ::kernels::lanes::fma(
-                            tmp40,
-                            j0,
-                            -::kernels::lanes::fma(-j3, tmp148, j2 * tmp149),
-                        ),
-                        k3
-                            * ::kernels::lanes::fma(
-                                -2.0,
-                                j1 * tmp148,
-                                ::kernels::lanes::fma(
-                                    j3,
-                                    tmp141,
-                                    ::kernels::lanes::fma(j0, tmp120, j2 * tmp140),
-                                ),
-                            ),
-                    ),
+                    k3,
+                    ::kernels::lanes::fma(-2.0, tmp139, tmp129 + tmp131),
+                    tmp141,
                 ),
         ),
     );
-    let tmp152 = x * tmp151;
-    let tmp153 = ::kernels::lanes::fma(
-        k3,
-        tmp141,
-        ::kernels::lanes::fma(
-            -k1,
-            tmp148,
-            ::kernels::lanes::fma(k0, tmp120, k2 * tmp140),
-        ),
-    );
-    let tmp154 = y * tmp45;
-    let tmp155 = 4.0 * tmp88;
-    let tmp156 = 4.0 * tmp54;
-    let tmp157 = 2.0
+    let tmp145 = x * tmp144;
+    let tmp146 = 4.0 * tmp100;
+    let tmp147 = y * tmp44;
+    let tmp148 = 4.0 * tmp53;
+    let tmp149 = 2.0
         * (::kernels::lanes::fma(
-            tmp97,
+            tmp82,
             ::kernels::lanes::fma(
                 -2.0,
-                tmp48 * tmp66,
-                tmp137 * ::kernels::lanes::fma(tmp5, 4.0 * (tmp47 + tmp154), tmp156),
+                tmp47 * tmp65,
+                tmp121 * ::kernels::lanes::fma(tmp5, 4.0 * (tmp46 + tmp147), tmp148),
             ),
             ::kernels::lanes::fma(
-                tmp99,
+                tmp84,
                 ::kernels::lanes::fma(
                     -2.0,
-                    tmp45 * tmp63,
-                    tmp134 * ::kernels::lanes::fma(tmp5, tmp51, tmp156),
+                    tmp44 * tmp62,
+                    tmp119 * ::kernels::lanes::fma(tmp5, tmp50, tmp148),
                 ),
                 ::kernels::lanes::fma(
-                    tmp98,
+                    tmp83,
                     ::kernels::lanes::fma(
                         -2.0,
-                        tmp46 * tmp59,
-                        tmp130
-                            * ::kernels::lanes::fma(tmp5, 4.0 * (tmp49 + tmp154), tmp156),
+                        tmp45 * tmp58,
+                        tmp117
+                            * ::kernels::lanes::fma(tmp5, 4.0 * (tmp48 + tmp147), tmp148),
                     ),
                     ::kernels::lanes::fma(
-                        tmp103,
+                        tmp88,
                         ::kernels::lanes::fma(
                             2.0,
-                            tmp9 * tmp54,
-                            tmp33 * (4.0 * (tmp50 + tmp154)),
+                            tmp9 * tmp53,
+                            tmp32 * (4.0 * (tmp49 + tmp147)),
                         ),
-                        tmp10 * ::kernels::lanes::fma(-tmp5, 1.5 * (tmp6 * tmp60), M),
+                        tmp10 * ::kernels::lanes::fma(-tmp5, 1.5 * (tmp6 * tmp59), M),
                     ),
                 ),
             ),
         )
             - ::kernels::lanes::fma(
-                -tmp82,
+                -tmp95,
                 ::kernels::lanes::fma(
                     2.0,
-                    tmp66 * tmp82,
-                    tmp137 * ::kernels::lanes::fma(-tmp5, tmp87, tmp155),
+                    tmp65 * tmp95,
+                    tmp121 * ::kernels::lanes::fma(-4.0, tmp5 * tmp99, tmp146),
                 ),
                 ::kernels::lanes::fma(
-                    -tmp84,
+                    -tmp97,
                     ::kernels::lanes::fma(
                         2.0,
-                        tmp63 * tmp84,
-                        tmp134 * ::kernels::lanes::fma(-tmp5, tmp109, tmp155),
+                        tmp62 * tmp97,
+                        tmp119 * ::kernels::lanes::fma(-tmp5, tmp104, tmp146),
                     ),
                     ::kernels::lanes::fma(
                         -tmp22,
                         ::kernels::lanes::fma(
                             2.0,
-                            tmp22 * tmp59,
-                            tmp130
+                            tmp22 * tmp58,
+                            tmp117
                                 * ::kernels::lanes::fma(
                                     -tmp5,
-                                    4.0 * (tmp85 + tmp108),
-                                    tmp155,
+                                    4.0 * (tmp98 + tmp103),
+                                    tmp146,
                                 ),
                         ),
-                        tmp88
+                        tmp100
                             * ::kernels::lanes::fma(
-                                -tmp33,
-                                4.0 * (tmp86 + tmp108),
-                                2.0 * (tmp9 * tmp88),
+                                -tmp32,
+                                4.0 * (tmp99 + tmp103),
+                                2.0 * (tmp9 * tmp100),
                             ),
                     ),
                 ),
             ));
-    let tmp158 = ::kernels::lanes::fma(
+    let tmp150 = ::kernels::lanes::fma(
         k3,
         ::kernels::lanes::fma(
             -j1,
-            tmp141,
-            ::kernels::lanes::fma(j2, tmp157, j0 * tmp116),
+            tmp130,
+            ::kernels::lanes::fma(j2, tmp149, j0 * tmp105),
         ),
         k2
             * ::kernels::lanes::fma(
                 -j3,
-                tmp157,
-                ::kernels::lanes::fma(j1, tmp140, j0 * tmp114),
+                tmp149,
+                ::kernels::lanes::fma(j1, tmp128, j0 * tmp101),
             ),
     );
-    let tmp159 = ::kernels::lanes::fma(
-        -k3,
-        tmp158,
+    let tmp151 = ::kernels::lanes::fma(
+        k1,
         ::kernels::lanes::fma(
-            k0,
+            -k0,
+            ::kernels::lanes::fma(2.0, tmp55, tmp40 - tmp70),
             ::kernels::lanes::fma(
                 k3,
-                ::kernels::lanes::fma(
-                    2.0,
-                    tmp115,
-                    ::kernels::lanes::fma(j1, tmp91, tmp117 + tmp119),
-                ),
-                -tmp122,
+                ::kernels::lanes::fma(2.0, tmp129, -(tmp131 + tmp139)),
+                tmp141,
             ),
-            k1
-                * ::kernels::lanes::fma(
-                    j0,
-                    ::kernels::lanes::fma(
-                        -k3,
-                        tmp111,
-                        ::kernels::lanes::fma(
-                            k2,
-                            tmp55,
-                            ::kernels::lanes::fma(k1, tmp40, tmp70 * k0),
-                        ),
-                    ),
-                    -::kernels::lanes::fma(
-                        j2,
-                        ::kernels::lanes::fma(
-                            2.0,
-                            ::kernels::lanes::fma(-k3, tmp140, tmp55 * k0),
-                            k1 * tmp149,
-                        ),
-                        ::kernels::lanes::fma(
-                            j1,
-                            ::kernels::lanes::fma(
-                                tmp40,
-                                k0,
-                                -::kernels::lanes::fma(-k3, tmp148, k2 * tmp149),
-                            ),
-                            j3 * tmp153,
-                        ),
-                    ),
-                ),
+        ),
+        -::kernels::lanes::fma(
+            -k0,
+            ::kernels::lanes::fma(
+                k3,
+                ::kernels::lanes::fma(2.0, tmp102, tmp106 + tmp108),
+                -tmp110,
+            ),
+            k3 * tmp150,
         ),
     );
-    let tmp160 = y * tmp159;
-    let tmp161 = ::kernels::lanes::fma(
+    let tmp152 = y * tmp151;
+    let tmp153 = ::kernels::lanes::fma(
         -k0,
-        tmp124
+        tmp112
             - ::kernels::lanes::fma(
                 -k2,
-                ::kernels::lanes::fma(
-                    2.0,
-                    tmp117,
-                    ::kernels::lanes::fma(j1, tmp111, tmp115) - tmp119,
-                ),
-                tmp125,
+                ::kernels::lanes::fma(2.0, tmp106, tmp102 - tmp108),
+                tmp113,
             ),
         ::kernels::lanes::fma(
             k2,
-            tmp158,
+            tmp150,
             k1
                 * ::kernels::lanes::fma(
-                    j0,
+                    -k2,
+                    ::kernels::lanes::fma(-2.0, tmp131, tmp129 + tmp139),
                     ::kernels::lanes::fma(
-                        k2,
-                        tmp91,
-                        ::kernels::lanes::fma(
-                            k3,
-                            tmp104,
-                            ::kernels::lanes::fma(k1, tmp92, tmp106 * k0),
-                        ),
-                    ),
-                    -::kernels::lanes::fma(
-                        j3,
-                        ::kernels::lanes::fma(
-                            2.0,
-                            ::kernels::lanes::fma(-k2, tmp141, tmp104 * k0),
-                            k1 * tmp150,
-                        ),
-                        ::kernels::lanes::fma(
-                            j1,
-                            ::kernels::lanes::fma(
-                                tmp92,
-                                k0,
-                                -::kernels::lanes::fma(-k2, tmp148, k3 * tmp150),
-                            ),
-                            j2 * tmp153,
-                        ),
+                        -k0,
+                        ::kernels::lanes::fma(2.0, tmp90, tmp78 - tmp92),
+                        tmp143,
                     ),
                 ),
         ),
     );
-    let tmp162 = z * tmp161;
-    let tmp163 = tmp152 + tmp160;
+    let tmp154 = z * tmp153;
+    let tmp155 = tmp145 + tmp152;
     [
-        ::kernels::lanes::fma(2.0, tmp33 * (tmp162 + tmp163), tmp9 * tmp126),
+        ::kernels::lanes::fma(2.0, tmp32 * (tmp154 + tmp155), tmp9 * tmp114),
         -::kernels::lanes::fma(
-            -tmp59,
+            -tmp58,
+            tmp144,
+            2.0 * (tmp117 * ::kernels::lanes::fma(tmp5, tmp152 + tmp154, tmp114)),
+        ),
+        -::kernels::lanes::fma(
+            -tmp62,
             tmp151,
-            2.0 * (tmp130 * ::kernels::lanes::fma(tmp5, tmp160 + tmp162, tmp126)),
+            2.0 * (tmp119 * ::kernels::lanes::fma(tmp5, tmp145 + tmp154, tmp114)),
         ),
         -::kernels::lanes::fma(
-            -tmp63,
-            tmp159,
-            2.0 * (tmp134 * ::kernels::lanes::fma(tmp5, tmp152 + tmp162, tmp126)),
-        ),
-        -::kernels::lanes::fma(
-            -tmp66,
-            tmp161,
-            2.0 * (tmp137 * ::kernels::lanes::fma(tmp5, tmp163, tmp126)),
+            -tmp65,
+            tmp153,
+            2.0 * (tmp121 * ::kernels::lanes::fma(tmp5, tmp155, tmp114)),
         ),
     ]
 }

@@ -1,9 +1,9 @@
 //! Shared helpers for the cross-crate tests: loading the shipped metrics, deriving their
 //! curvature, and evaluating it at points.
 
-use cas::curvature::Curvature;
-use cas::eval::{Env, Evaluator};
-use cas::metric::{load_file, Lowered};
+use cas::derive::Derivation;
+use cas::expr::eval::{Env, Evaluator};
+use cas::{load_file, Lowered};
 use cas::{Arena, NodeId};
 use std::path::PathBuf;
 
@@ -19,9 +19,11 @@ pub struct Derived {
     /// The arena.
     pub arena: Arena,
     /// The lowered metric.
-    pub lowered_metric: cas::curvature::Metric,
-    /// The derivations.
-    pub curv: Curvature,
+    pub lowered_metric: cas::Metric,
+    /// The derivation (the one the kernels are built from).
+    pub derivation: Derivation,
+    /// `Γ^a_bc`, all components.
+    pub gamma: Vec<Vec<Vec<NodeId>>>,
     /// `R^a_bcd`, all components.
     pub riemann_up: Vec<Vec<Vec<Vec<NodeId>>>>,
     /// `R_ab`.
@@ -34,18 +36,42 @@ pub struct Derived {
 pub fn derive(name: &str) -> Derived {
     let Lowered { mut arena, metric } =
         load_file(&metric_path(name)).unwrap_or_else(|e| panic!("{e}"));
-    let curv = Curvature::derive(&mut arena, &metric);
-    let riemann_up = curv.riemann_up(&mut arena);
-    let ricci = curv.ricci(&mut arena);
-    let kretschmann = curv.kretschmann(&mut arena);
+    let mut derivation = Derivation::new(&mut arena, &metric).unwrap_or_else(|e| panic!("{e}"));
+    let full = |c: &cas::tensor::Components| -> Vec<NodeId> { c.data.clone() };
+    let gamma = full(&derivation.christoffel().components(&mut arena));
+    let gamma = nest3(&gamma);
+    let riemann_up = derivation
+        .riemann_up(&mut arena)
+        .unwrap()
+        .components(&mut arena)
+        .data;
+    let riemann_up = nest4(&riemann_up);
+    let ricci = derivation
+        .ricci(&mut arena)
+        .unwrap()
+        .components(&mut arena)
+        .data;
+    let ricci = ricci.chunks(4).map(|r| r.to_vec()).collect();
+    let kretschmann = derivation.kretschmann(&mut arena).unwrap();
     Derived {
         arena,
         lowered_metric: metric,
-        curv,
+        derivation,
+        gamma,
         riemann_up,
         ricci,
         kretschmann,
     }
+}
+
+fn nest3(flat: &[NodeId]) -> Vec<Vec<Vec<NodeId>>> {
+    flat.chunks(16)
+        .map(|m| m.chunks(4).map(|r| r.to_vec()).collect())
+        .collect()
+}
+
+fn nest4(flat: &[NodeId]) -> Vec<Vec<Vec<Vec<NodeId>>>> {
+    flat.chunks(64).map(nest3).collect()
 }
 
 /// Numeric values of a derived metric's quantities at one point.
@@ -91,10 +117,10 @@ impl Derived {
         for a in 0..4 {
             for b in 0..4 {
                 v.g[a][b] = ev.eval(self.lowered_metric.g[a][b]);
-                v.g_inv[a][b] = ev.eval(self.curv.g_inv[a][b]);
+                v.g_inv[a][b] = ev.eval(self.derivation.inverse.matrix[a][b]);
                 v.ricci[a][b] = ev.eval(self.ricci[a][b]);
                 for c in 0..4 {
-                    v.gamma[a][b][c] = ev.eval(self.curv.gamma[a][b][c]);
+                    v.gamma[a][b][c] = ev.eval(self.gamma[a][b][c]);
                     for d in 0..4 {
                         v.riemann[a][b][c][d] = ev.eval(self.riemann_up[a][b][c][d]);
                     }
@@ -200,7 +226,7 @@ pub struct ExactPoint {
 
 impl Derived {
     /// An exact evaluator at an [`ExactPoint`]; `None` values mean "not rational".
-    pub fn exact(&self, p: &ExactPoint) -> cas::eval::ExactEvaluator<'_> {
+    pub fn exact(&self, p: &ExactPoint) -> cas::expr::eval::ExactEvaluator<'_> {
         use cas::{Func, Node, Q};
         let one = Q::one();
         let t2 = &p.half_tan * &p.half_tan;
@@ -234,6 +260,6 @@ impl Derived {
         for (s, v) in self.lowered_metric.params.iter().zip(&p.params) {
             syms.insert(*s, v.clone());
         }
-        cas::eval::ExactEvaluator::new(&self.arena, syms, calls)
+        cas::expr::eval::ExactEvaluator::new(&self.arena, syms, calls)
     }
 }

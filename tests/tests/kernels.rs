@@ -1,13 +1,13 @@
 //! The compiled kernels, CSE'd and raw, agree with the exact derivation evaluated by the CAS
 //! at seeded points (to 1e-12 relative), and with finite differences of the compiled metric.
-use cas::eval::{Env, Evaluator};
-use cas::kernel::Fill;
+use cas::derive::kernels::Fill;
+use cas::expr::eval::{Env, Evaluator};
 use metricgen_tests::{ks_point, max_abs, metric_path, Rng};
 
 /// The CAS's value of a kernel's full output at a point (the exact expressions, evaluated).
 fn truth(name: &str, func: &str, inputs: &[f64]) -> Vec<f64> {
-    let mut l = cas::metric::load_file(&metric_path(name)).unwrap();
-    let ks = cas::kernel::kernels(&mut l.arena, &l.metric);
+    let mut l = cas::load_file(&metric_path(name)).unwrap();
+    let ks = cas::derive::kernels::kernels(&mut l.arena, &l.metric).unwrap();
     let f = ks.get(func).unwrap();
     let syms = ks.inputs(&l.metric, f);
     let mut env = Env::new();

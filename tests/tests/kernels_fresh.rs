@@ -22,8 +22,8 @@ fn committed_kernels_are_fresh() {
     for path in &metrics {
         let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
         for raw in [false, true] {
-            let mut l = cas::metric::load_file(path).unwrap();
-            let ks = cas::kernel::kernels(&mut l.arena, &l.metric);
+            let mut l = cas::load_file(path).unwrap();
+            let ks = cas::derive::kernels::kernels(&mut l.arena, &l.metric).unwrap();
             let opts = EmitOptions {
                 raw,
                 raw_limit: 0,
@@ -55,8 +55,8 @@ fn committed_kernels_are_fresh() {
 fn generation_is_deterministic() {
     let path = root().join("kernels/metrics/kerr.metric");
     let gen = || {
-        let mut l = cas::metric::load_file(&path).unwrap();
-        let ks = cas::kernel::kernels(&mut l.arena, &l.metric);
+        let mut l = cas::load_file(&path).unwrap();
+        let ks = cas::derive::kernels::kernels(&mut l.arena, &l.metric).unwrap();
         emit_file(
             &l.arena,
             &l.metric,

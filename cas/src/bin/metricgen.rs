@@ -6,10 +6,10 @@
 //! - `metricgen eval kerr.metric --at 0,3,4,5 --set M=1 --set a=0.9 --quantity riemann --json`
 //!   evaluates a quantity by running the same optimised programs that are emitted.
 
-use cas::cse::{compile, raw_counts, CseOptions};
+use cas::derive::kernels::{kernels, Fill, Kernels};
 use cas::emit::{emit_file, EmitOptions};
-use cas::kernel::{kernels, Fill, Kernels};
-use cas::metric::{load_file, Lowered};
+use cas::optimize::cse::{compile, raw_counts, CseOptions};
+use cas::{load_file, Lowered};
 use clap::{Parser, Subcommand, ValueEnum};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -127,6 +127,20 @@ fn main() -> ExitCode {
     }
 }
 
+/// Derives every kernel of a loaded metric.
+fn derive_kernels(
+    arena: &mut cas::Arena,
+    metric: &cas::Metric,
+    file: &Path,
+) -> Result<Kernels, String> {
+    kernels(arena, metric).map_err(|e| {
+        format!(
+            "error: {}: cannot derive the curvature: {e}",
+            file.display()
+        )
+    })
+}
+
 fn file_name(path: &Path) -> String {
     path.file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -136,7 +150,7 @@ fn file_name(path: &Path) -> String {
 /// Generates the kernel module; returns it for stdout, or writes it atomically to `output`.
 fn generate(file: &Path, no_cse: bool, output: Option<&Path>) -> Result<String, String> {
     let Lowered { mut arena, metric } = load_file(file)?;
-    let ks = kernels(&mut arena, &metric);
+    let ks = derive_kernels(&mut arena, &metric, file)?;
     let opts = EmitOptions {
         raw: no_cse,
         raw_limit: 0,
@@ -175,7 +189,7 @@ fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 
 fn stats(args: StatsArgs) -> Result<String, String> {
     let Lowered { mut arena, metric } = load_file(&args.file)?;
-    let ks = kernels(&mut arena, &metric);
+    let ks = derive_kernels(&mut arena, &metric, &args.file)?;
     let mut rows = Vec::new();
     let mut prelude_total = 0;
     for f in &ks.functions {
@@ -189,7 +203,7 @@ fn stats(args: StatsArgs) -> Result<String, String> {
         rows.push((f.name, f.components(&arena), raw, cse));
     }
     if args.json {
-        let counts = |c: &cas::program::OpCounts| serde_json::json!({"add": c.add, "mul": c.mul, "div": c.div, "call": c.call, "total": c.total()});
+        let counts = |c: &cas::optimize::program::OpCounts| serde_json::json!({"add": c.add, "mul": c.mul, "div": c.div, "call": c.call, "total": c.total()});
         let functions: Vec<serde_json::Value> = rows
             .iter()
             .map(|(name, n, raw, cse)| {
@@ -224,7 +238,7 @@ fn stats(args: StatsArgs) -> Result<String, String> {
 /// Runs a kernel's optimised program and returns its full (filled) output.
 fn run(
     arena: &cas::Arena,
-    metric: &cas::curvature::Metric,
+    metric: &cas::Metric,
     ks: &Kernels,
     name: &str,
     inputs: &[f64],
@@ -301,7 +315,7 @@ fn eval(args: EvalArgs) -> Result<String, String> {
     }
     let mut inputs = point.clone();
     inputs.extend(params.iter().map(|p| p.unwrap_or(f64::NAN)));
-    let ks = kernels(&mut arena, &metric);
+    let ks = derive_kernels(&mut arena, &metric, &args.file)?;
     let nested = |flat: &[f64], dims: &[usize]| -> serde_json::Value { nest(flat, dims) };
     let value = match args.quantity {
         Quantity::Metric => nested(&run(&arena, &metric, &ks, "metric", &inputs)?, &[n, n]),

@@ -6,8 +6,8 @@
 
 use super::sample::sample;
 use super::{DetectOptions, Symmetry};
+use crate::expr::rational::Q;
 use crate::expr::{Arena, NodeId};
-use crate::rational::Q;
 use crate::tensor::explicit::{flatten, unflatten, Components};
 use crate::tensor::perm::SignedPerm;
 use rustc_hash::{FxHashMap, FxHashSet};

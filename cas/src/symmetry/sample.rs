@@ -6,9 +6,9 @@
 //! rounding bound of each value.
 
 use super::{DetectOptions, Evidence};
-use crate::eval::{Env, Evaluator, ExactEvaluator};
+use crate::expr::eval::{Env, Evaluator, ExactEvaluator};
+use crate::expr::rational::Q;
 use crate::expr::{Arena, Node, NodeId, SymId, SymKind};
-use crate::rational::Q;
 use rustc_hash::FxHashMap;
 
 /// Numeric samples of the components (and of the metric, for traces).

@@ -12,9 +12,9 @@
 
 use super::context::{Context, HeadId, HeadKind, KindId};
 use super::expr::{err, Idx, TensorExpr, Tree};
+use crate::expr::rational::Q;
 use crate::expr::Func;
-use crate::metric::parse::ParseError;
-use crate::rational::Q;
+use crate::parse::ParseError;
 use rustc_hash::FxHashMap;
 use std::fmt;
 

@@ -6,8 +6,8 @@
 
 use super::expr::TensorExpr;
 use super::perm::{Group, SignedPerm};
-use crate::metric::ast::Span;
-use crate::metric::parse::ParseError;
+use crate::parse::ParseError;
+use crate::source::Span;
 
 /// Index of an [`IndexKind`] in a [`Context`].
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]

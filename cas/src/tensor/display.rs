@@ -6,7 +6,7 @@
 
 use super::context::{Context, Slot};
 use super::expr::{Idx, Tree};
-use crate::rational::Q;
+use crate::expr::rational::Q;
 use std::fmt;
 
 /// Writes a head's slots as a pattern with the kinds' first letters: `T^a_bc`.

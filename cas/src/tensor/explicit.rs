@@ -10,13 +10,13 @@
 
 use super::context::{Context, HeadId, HeadKind, Role, Slot};
 use super::expr::{err, free_indices, Idx, TensorExpr, Tree};
-use crate::curvature::{inverse_metric, InverseMethod, Metric};
 use crate::expr::{Arena, NodeId, SymId, SymKind};
-use crate::metric::ast::Span;
-use crate::metric::parse::ParseError;
+use crate::model::Metric;
+use crate::parse::ParseError;
+use crate::source::Span;
 use rustc_hash::FxHashMap;
 
-/// The components of a tensor in a chart: row-major over `shape`, one node each.
+/// The components of a tensor in a bindings: row-major over `shape`, one node each.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Components {
     /// Number of values per slot.
@@ -121,22 +121,20 @@ pub fn unflatten(shape: &[usize], mut flat: usize, ix: &mut [usize]) {
     }
 }
 
-/// A chart: the coordinates, and explicit components for heads.
+/// What formulas are expanded with: the coordinates, and explicit components for heads.
 #[derive(Clone, Debug, Default)]
-pub struct Chart {
+pub struct Bindings {
     /// Coordinate symbols in chart order.
     pub coords: Vec<SymId>,
     values: FxHashMap<HeadId, Components>,
-    /// How the inverse metric was found, when [`Chart::from_metric`] built it.
-    pub inverse_method: Option<InverseMethod>,
 }
 
-impl Chart {
-    /// A chart with these coordinates and no components.
-    pub fn new(coords: Vec<SymId>) -> Chart {
-        Chart {
+impl Bindings {
+    /// Bindings with these coordinates and no components.
+    pub fn new(coords: Vec<SymId>) -> Bindings {
+        Bindings {
             coords,
-            ..Chart::default()
+            ..Bindings::default()
         }
     }
 
@@ -150,7 +148,7 @@ impl Chart {
         self.values.get(&head)
     }
 
-    /// The chart of a metric: `g_ab`, `g^ab` (by [`inverse_metric`]), and scalar heads for
+    /// The bindings of a metric: `g_ab`, `g^ab` (given: `g_inv`), and scalar heads for
     /// the coordinates, parameters (constant) and named definitions (`H`, `r`) declared in
     /// `ctx` where not yet declared. `ctx` must have a spacetime kind of the metric's
     /// dimension as its first kind (see [`Context::spacetime`]).
@@ -158,7 +156,8 @@ impl Chart {
         arena: &mut Arena,
         ctx: &mut Context,
         metric: &Metric,
-    ) -> Result<Chart, ParseError> {
+        g_inv: &[Vec<NodeId>],
+    ) -> Result<Bindings, ParseError> {
         let n = metric.coords.len();
         let Some(kind) = ctx.kinds().first().map(|_| super::context::KindId(0)) else {
             return Err(err(Span::default(), "the context declares no index kind"));
@@ -173,18 +172,16 @@ impl Chart {
                 ),
             ));
         }
-        let mut chart = Chart::new(metric.coords.clone());
+        let mut bindings = Bindings::new(metric.coords.clone());
         let lo = Slot { kind, upper: false };
         let up = Slot { kind, upper: true };
         let g = ctx
             .find_kind(HeadKind::Metric, &[lo, lo])
             .ok_or_else(|| err(Span::default(), "the context declares no metric `g_ab`"))?;
-        chart.set(g, Components::matrix(&metric.g, [false, false]));
-        let (inv, method) = inverse_metric(arena, metric);
+        bindings.set(g, Components::matrix(&metric.g, [false, false]));
         if let Some(gi) = ctx.find_kind(HeadKind::InverseMetric, &[up, up]) {
-            chart.set(gi, Components::matrix(&inv, [true, true]));
+            bindings.set(gi, Components::matrix(g_inv, [true, true]));
         }
-        chart.inverse_method = Some(method);
         let syms: Vec<(String, bool, NodeId)> = arena
             .symbols()
             .iter()
@@ -204,10 +201,10 @@ impl Chart {
                 continue;
             }
             if let Ok(h) = ctx.scalar(&name, constant) {
-                chart.set(h, Components::scalar(node));
+                bindings.set(h, Components::scalar(node));
             }
         }
-        Ok(chart)
+        Ok(bindings)
     }
 }
 
@@ -215,24 +212,24 @@ impl Chart {
 ///
 /// # Example
 /// ```
-/// use cas::tensor::{expand, Chart, Components, Context, TensorExpr};
+/// use cas::tensor::{expand, Bindings, Components, Context, TensorExpr};
 /// use cas::{Arena, SymKind};
 /// let mut arena = Arena::new();
 /// let coords: Vec<_> = (0..2).map(|i| arena.new_symbol(format!("x{i}"), SymKind::Coord(i))).collect();
 /// let ctx = Context::spacetime(2);
-/// let chart = Chart::new(coords);
+/// let bindings = Bindings::new(coords);
 /// let e = TensorExpr::parse("d_b x^a", &ctx).unwrap();
-/// let c = expand(&mut arena, &ctx, &chart, &e).unwrap();
+/// let c = expand(&mut arena, &ctx, &bindings, &e).unwrap();
 /// let one = arena.int(1);
 /// assert_eq!(c.get(&[1, 1]), one); // ∂_1 x^1 = 1, with slots (a, b)
 /// ```
 pub fn expand(
     arena: &mut Arena,
     ctx: &Context,
-    chart: &Chart,
+    bindings: &Bindings,
     e: &TensorExpr,
 ) -> Result<Components, ParseError> {
-    let mut ex = Expander::new(arena, ctx, chart);
+    let mut ex = Expander::new(arena, ctx, bindings);
     let mut asg = Asg::default();
     let t = ex.value(e.tree(), &mut asg, false)?;
     let order: Vec<char> = e.free().iter().map(|i| i.letter).collect();
@@ -247,11 +244,11 @@ pub fn expand(
 pub fn expand_at(
     arena: &mut Arena,
     ctx: &Context,
-    chart: &Chart,
+    bindings: &Bindings,
     e: &TensorExpr,
     tuples: &[Vec<usize>],
 ) -> Result<Vec<NodeId>, ParseError> {
-    let mut ex = Expander::new(arena, ctx, chart);
+    let mut ex = Expander::new(arena, ctx, bindings);
     let mut out = Vec::with_capacity(tuples.len());
     for t in tuples {
         let fits = t.len() == e.rank()
@@ -347,16 +344,16 @@ impl Table {
 struct Expander<'a> {
     arena: &'a mut Arena,
     ctx: &'a Context,
-    chart: &'a Chart,
+    bindings: &'a Bindings,
     free_memo: FxHashMap<*const Tree, Vec<Idx>>,
 }
 
 impl<'a> Expander<'a> {
-    fn new(arena: &'a mut Arena, ctx: &'a Context, chart: &'a Chart) -> Expander<'a> {
+    fn new(arena: &'a mut Arena, ctx: &'a Context, bindings: &'a Bindings) -> Expander<'a> {
         Expander {
             arena,
             ctx,
-            chart,
+            bindings,
             free_memo: FxHashMap::default(),
         }
     }
@@ -389,7 +386,7 @@ impl<'a> Expander<'a> {
         k.coords
             .as_ref()
             .and_then(|c| c.get(v))
-            .and_then(|&i| self.chart.coords.get(i))
+            .and_then(|&i| self.bindings.coords.get(i))
             .copied()
             .ok_or_else(|| {
                 err(
@@ -418,11 +415,11 @@ impl<'a> Expander<'a> {
                 };
                 self.arena.int(v)
             }
-            HeadKind::Coordinates if self.chart.get(head).is_none() => {
+            HeadKind::Coordinates if self.bindings.get(head).is_none() => {
                 let s = self.coordinate(h.slots[0].kind, ix[0], span)?;
                 self.arena.sym(s)
             }
-            _ => match self.chart.get(head) {
+            _ => match self.bindings.get(head) {
                 Some(c) => {
                     if c.shape.len() != ix.len() || ix.iter().zip(&c.shape).any(|(i, d)| i >= d) {
                         return Err(err(

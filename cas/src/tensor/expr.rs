@@ -9,10 +9,10 @@
 
 use super::context::{Context, HeadId, HeadKind, KindId, Slot};
 use super::display::pattern_of;
+use crate::expr::rational::Q;
 use crate::expr::Func;
-use crate::metric::ast::{self, AddOp, MulOp, Span};
-use crate::metric::parse::{self, ParseError};
-use crate::rational::Q;
+use crate::parse::ast::{self, AddOp, MulOp, Span};
+use crate::parse::{self, ParseError};
 use std::fmt;
 
 /// One index as written: a letter, its position and its kind.
@@ -107,7 +107,7 @@ impl TensorExpr {
     /// Parses one line of abstract index notation, such as `T^a_bc + T^a_cb` or
     /// `1/2 g^ad (d_b g_dc + d_c g_db - d_d g_bc)`.
     ///
-    /// The text is read by the metric-file parser (see [`crate::metric::parse`]): indices are
+    /// The text is read by the metric-file parser (see [`crate::parse`]): indices are
     /// single letters, `d_b X` is the coordinate derivative, juxtaposition multiplies. Errors
     /// are located in `src` (line 1).
     ///

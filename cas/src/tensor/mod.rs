@@ -31,6 +31,6 @@ pub use canon::{Canon, Label};
 pub use context::{
     Context, HeadId, HeadKind, HeadSymmetry, IndexKind, KindId, Position, Role, Slot, TensorHead,
 };
-pub use explicit::{expand, expand_at, Chart, Components};
+pub use explicit::{expand, expand_at, Bindings, Components};
 pub use expr::{Formula, Idx, TensorExpr, Tree};
 pub use perm::{Group, SignedPerm};

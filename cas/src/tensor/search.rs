@@ -9,7 +9,7 @@
 
 use super::canon::{Base, CSlot, Label, Mono};
 use super::context::{Context, HeadId, HeadKind, KindId};
-use crate::rational::Q;
+use crate::expr::rational::Q;
 use rustc_hash::{FxHashMap, FxHashSet};
 
 /// Most candidate states kept per step of the canonical search.

@@ -9,8 +9,8 @@ use quote::quote;
 fn metricgen(path: &str) -> TokenStream {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let src = std::fs::read_to_string(dir.join(path)).unwrap();
-    let cas::metric::Lowered { mut arena, metric } = cas::metric::load(&src).unwrap();
-    let ks = cas::kernel::kernels(&mut arena, &metric);
+    let cas::Lowered { mut arena, metric } = cas::load(&src).unwrap();
+    let ks = cas::derive::kernels::kernels(&mut arena, &metric).unwrap();
     let opts = EmitOptions {
         source_name: path.rsplit('/').next().unwrap().into(),
         ..Default::default()
@@ -107,9 +107,9 @@ fn chart_and_escape_keys_expand_like_their_statements() {
     let src = "metric throat\ncoordinates t l theta phi\nchart spherical\nparameters b0\n\
                g[t,t] = -1\ng[l,l] = 1\ng[theta,theta] = b0^2 + l^2\n\
                g[phi,phi] = (b0^2 + l^2) sin(theta)^2\nescape l > 400 b0\nescape l < -400 b0\n";
-    let cas::metric::Lowered { mut arena, metric } = cas::metric::load(src).unwrap();
+    let cas::Lowered { mut arena, metric } = cas::load(src).unwrap();
     assert_eq!(metric.escape.len(), 2);
-    let ks = cas::kernel::kernels(&mut arena, &metric);
+    let ks = cas::derive::kernels::kernels(&mut arena, &metric).unwrap();
     let opts = EmitOptions {
         source_name: "#[metric] on `Throat`".into(),
         ..Default::default()

@@ -4,8 +4,8 @@
 //! Invariant: an instruction's operands are earlier registers; registers are numbered in
 //! instruction order.
 
+use crate::expr::rational::Q;
 use crate::expr::Func;
-use crate::rational::Q;
 use std::fmt;
 
 /// A register: the value of one instruction.

@@ -15,8 +15,8 @@
 //! input). A multiplication that rescales a value for an addition is one register, shared by
 //! every addition that needs the value at that scale.
 
-use crate::program::{Inst, Program, Reg};
-use crate::rational::Q;
+use crate::expr::rational::Q;
+use crate::optimize::program::{Inst, Program, Reg};
 use rustc_hash::FxHashMap;
 
 /// Visits of the descent to one register at most.

@@ -7,13 +7,14 @@
 //! A formula of the shape `g_ab = F_ab + S l_a l_b` with `F` constant is recorded as a
 //! Kerr-Schild structure, so the inverse metric can use it.
 
-use super::ast::{
+use crate::expr::matrix::{block_inverse, determinant};
+use crate::expr::rational::Q;
+use crate::expr::{Arena, Func, NodeId, SymId, SymKind};
+use crate::model::{Chart, Cmp, Condition, KerrSchild, Metric};
+use crate::parse::ast::{
     AddOp, CmpOp, ComponentIndex, Expr, Ident, Index, MetricFile, MulOp, Span, StatementKind,
 };
-use super::parse::ParseError;
-use crate::curvature::{block_inverse, determinant, Chart, Cmp, Condition, KerrSchild, Metric};
-use crate::expr::{Arena, Func, NodeId, SymId, SymKind};
-use crate::rational::Q;
+use crate::parse::ParseError;
 use indexmap::IndexMap;
 
 /// A located error (the same shape as a syntax error).
@@ -1109,4 +1110,27 @@ fn dummy_letters(groups: &[Vec<Index>], asg: &IndexMap<char, usize>) -> Vec<char
         .filter(|&(c, k)| k >= 2 && !asg.contains_key(&c))
         .map(|(c, _)| c)
         .collect()
+}
+
+/// Parses and lowers a metric file's text.
+pub fn load(src: &str) -> Result<Lowered, Vec<ParseError>> {
+    let file = crate::parse::parse(src)?;
+    lower(&file)
+}
+
+/// Formats errors as `file:line:col: error: message`, the source line, and a caret.
+pub fn render_errors(errors: &[ParseError], file_name: &str, src: &str) -> String {
+    let parts: Vec<String> = errors.iter().map(|e| e.render(file_name, src)).collect();
+    parts.join("\n")
+}
+
+/// Reads, parses and lowers a metric file; errors come back rendered.
+pub fn load_file(path: &std::path::Path) -> Result<Lowered, String> {
+    let src = std::fs::read_to_string(path)
+        .map_err(|e| format!("error: cannot read `{}`: {e}", path.display()))?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    load(&src).map_err(|errs| render_errors(&errs, &name, &src))
 }

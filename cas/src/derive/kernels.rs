@@ -1,13 +1,16 @@
 //! The numeric kernels of a metric: which functions are generated, their inputs, their
 //! independent components as arena nodes, and how the full outputs are rebuilt from them.
 //!
-//! Every function is a set of roots in the metric's arena; [`crate::cse::compile`] turns
+//! Every function is a set of roots in the metric's arena; [`crate::optimize::cse::compile`] turns
 //! them into one straight-line program each, which `metricgen eval` runs and
 //! [`crate::emit`] writes as Rust.
 
-use crate::curvature::{Condition, Curvature, Metric, RankOneInverse};
+use super::layout::{riemann_independent, riemann_lookup};
+use super::{Derivation, Stored};
+use crate::expr::rational::Q;
 use crate::expr::{Arena, NodeId, SymId, SymKind};
-use crate::rational::Q;
+use crate::model::{Cmp, Condition, Metric};
+use crate::parse::ParseError;
 use crate::symmetry::Basis;
 
 /// How a function's independent values fill its return value.
@@ -18,10 +21,10 @@ pub enum Shape {
     /// A pair of arrays of this length: `([f64; n], [f64; n])`.
     Pair(usize),
     /// A comparison of the two values (the capture predicate).
-    Bool(crate::curvature::Cmp),
+    Bool(Cmp),
     /// The index of the first of these comparisons that holds, each of two consecutive
     /// values (the escape conditions): `Option<usize>`.
-    FirstOf(Vec<crate::curvature::Cmp>),
+    FirstOf(Vec<Cmp>),
 }
 
 /// Where one output position's value comes from.
@@ -94,8 +97,8 @@ pub struct Kernels {
     pub functions: Vec<KernelFn>,
     /// Extra input symbols by name (`k` → 4 symbols), in the order the functions take them.
     pub extra_symbols: Vec<(&'static str, Vec<SymId>)>,
-    /// The derived curvature (shared by the functions).
-    pub curvature: Curvature,
+    /// The derivation the functions were built from.
+    pub derivation: Derivation,
     /// The independent `R_abcd` returned by `riemann` and how every component is rebuilt.
     pub riemann_basis: Basis,
 }
@@ -153,9 +156,9 @@ fn symmetric2(m: &[Vec<NodeId>]) -> (Vec<NodeId>, Vec<Fill>) {
 }
 
 /// Derives every kernel of `metric`.
-pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
+pub fn kernels(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseError> {
     let n = metric.coords.len();
-    let curv = Curvature::derive(arena, metric);
+    let derivation = Derivation::new(arena, metric)?;
     let k = vector_symbols(arena, "k", n);
     let j = vector_symbols(arena, "j", n);
     let p = vector_symbols(arena, "p", n);
@@ -175,12 +178,12 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         lanes: false,
         derived: Vec::new(),
     });
-    let (roots, fill) = symmetric2(&curv.g_inv);
+    let (roots, fill) = symmetric2(&derivation.inverse.matrix);
     functions.push(KernelFn {
         name: "inverse_metric",
         doc: format!(
             "The inverse metric `g^ab`: `g_inv[a][b]` ({:?}).",
-            curv.inverse_method
+            derivation.inverse_method()
         ),
         extra: vec![],
         shape: Shape::Array(vec![n, n]),
@@ -191,7 +194,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
     });
 
     // ∂_c g_ab: independent in a <= b.
-    let (roots, fill) = symmetric_last_two(&curv.dg);
+    let (roots, fill) = symmetric_last_two(&derivation.dg);
     functions.push(KernelFn {
         name: "metric_derivatives",
         doc: "Coordinate derivatives of the metric: `dg[c][a][b] = ∂_c g_ab`.".into(),
@@ -206,13 +209,19 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
     // Γ^a_bc and R_abcd come from their tensor formulas, stored in the independent-component
     // basis that symmetry detection found (Γ symmetric in b c; Riemann's antisymmetries, pair
     // exchange and cyclic identity); every other component is rebuilt from that basis.
-    let derivation = crate::derive::Derivation::new(arena, metric).ok();
-    let (roots, fill) = match derivation
-        .as_ref()
-        .and_then(|d| from_basis(d.christoffel()))
-    {
+    let (roots, fill) = match from_basis(derivation.christoffel()) {
         Some(rf) => rf,
-        None => symmetric_last_two(&curv.gamma),
+        None => {
+            let full = derivation.christoffel().components(arena);
+            let gamma: Vec<Vec<Vec<NodeId>>> = (0..n)
+                .map(|a| {
+                    (0..n)
+                        .map(|b| (0..n).map(|c| full.get(&[a, b, c])).collect())
+                        .collect()
+                })
+                .collect();
+            symmetric_last_two(&gamma)
+        }
     };
     let mut base_inputs = metric.coords.clone();
     base_inputs.extend(&metric.params);
@@ -242,8 +251,8 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         let mut terms = Vec::new();
         for b in 0..n {
             for c in 0..n {
-                let t1 = arena.mul(&[curv.dg[b][d][c], kn[b], kn[c]]);
-                let t2 = arena.mul(&[curv.dg[d][b][c], kn[b], kn[c]]);
+                let t1 = arena.mul(&[derivation.dg[b][d][c], kn[b], kn[c]]);
+                let t2 = arena.mul(&[derivation.dg[d][b][c], kn[b], kn[c]]);
                 let t2 = arena.scale(Q::new(-1, 2), t2);
                 terms.push(t1);
                 terms.push(t2);
@@ -251,7 +260,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
         }
         lowered.push(arena.add(&terms));
     }
-    let roots: Vec<NodeId> = curv
+    let roots: Vec<NodeId> = derivation
         .raise(arena, &lowered)
         .into_iter()
         .map(|v| arena.neg(v))
@@ -271,9 +280,8 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
 
     // Hamiltonian H = ½ g^ab p_a p_b, with the rank-one structure kept when there is one:
     // H = ½ p·F^-1·p − ½ factor (u·p)².
-    let ham = match &metric.kerr_schild {
-        Some(ks) => {
-            let ro = RankOneInverse::new(arena, ks);
+    let ham = match derivation.inverse.rank_one.clone() {
+        Some(ro) => {
             let mut flat_terms = Vec::new();
             for a in 0..n {
                 for b in 0..n {
@@ -292,7 +300,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
             let mut terms = Vec::new();
             for a in 0..n {
                 for b in 0..n {
-                    terms.push(arena.mul(&[curv.g_inv[a][b], pn[a], pn[b]]));
+                    terms.push(arena.mul(&[derivation.inverse.matrix[a][b], pn[a], pn[b]]));
                 }
             }
             let s = arena.add(&terms);
@@ -322,29 +330,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
     });
 
     // Riemann: the independent R_abcd.
-    let (roots, riemann_basis) = match derivation.as_ref().map(|d| d.riemann()) {
-        Some(st) if st.basis.weighted.is_empty() => (st.values.clone(), st.basis.clone()),
-        _ => {
-            let stored = curv.riemann_indices();
-            let mut rebuild = Vec::with_capacity(n.pow(4));
-            for flat in 0..n.pow(4) {
-                let ix = [
-                    flat / (n * n * n),
-                    (flat / (n * n)) % n,
-                    (flat / n) % n,
-                    flat % n,
-                ];
-                rebuild.push(crate::curvature::riemann_lookup(&stored, ix));
-            }
-            let basis = Basis {
-                shape: vec![n; 4],
-                independent: stored.iter().map(|ix| ix.to_vec()).collect(),
-                rebuild,
-                weighted: vec![],
-            };
-            (curv.riemann_low.iter().map(|p| p.1).collect(), basis)
-        }
-    };
+    let (roots, riemann_basis) = riemann_roots(arena, derivation.riemann(), n);
     let count = roots.len();
     functions.push(KernelFn {
         name: "riemann",
@@ -362,22 +348,23 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
     });
 
     // Geodesic deviation −R^a_bcd k^b J^c k^d = −g^ae R_ebcd k^b J^c k^d.
-    let low = curv.riemann_low_full(arena);
+    let riemann_full = derivation.riemann().components(arena);
+    let low = |e: usize, b: usize, c: usize, d: usize| riemann_full.get(&[e, b, c, d]);
     let mut lowered = Vec::new();
     for e in 0..n {
         let mut terms = Vec::new();
         for b in 0..n {
             for c in 0..n {
                 for d in 0..n {
-                    if !arena.is_zero(low[e][b][c][d]) {
-                        terms.push(arena.mul(&[low[e][b][c][d], kn[b], jn[c], kn[d]]));
+                    if !arena.is_zero(low(e, b, c, d)) {
+                        terms.push(arena.mul(&[low(e, b, c, d), kn[b], jn[c], kn[d]]));
                     }
                 }
             }
         }
         lowered.push(arena.add(&terms));
     }
-    let roots: Vec<NodeId> = curv
+    let roots: Vec<NodeId> = derivation
         .raise(arena, &lowered)
         .into_iter()
         .map(|v| arena.neg(v))
@@ -425,13 +412,38 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Kernels {
     let kernels = Kernels {
         functions,
         extra_symbols: vec![("k", k), ("j", j), ("p", p)],
-        curvature: curv,
+        derivation,
         riemann_basis,
     };
-    with_implicit_reductions(arena, metric, kernels)
+    Ok(with_implicit_reductions(arena, metric, kernels))
 }
 
-/// Every function's roots [reduced modulo the implicit definitions](crate::poly::reduce_implicit),
+/// The independent `R_abcd` and how every component is rebuilt: the detected basis when
+/// each component is zero or ± one stored value, otherwise the layout of
+/// [`riemann_independent`] over the same derived components.
+fn riemann_roots(arena: &mut Arena, riemann: &Stored, n: usize) -> (Vec<NodeId>, Basis) {
+    if riemann.basis.weighted.is_empty() {
+        return (riemann.values.clone(), riemann.basis.clone());
+    }
+    let full = riemann.components(arena);
+    let stored = riemann_independent(n, n == 4);
+    let rebuild = (0..n.pow(4))
+        .map(|flat| {
+            let ix = full.index(flat);
+            riemann_lookup(&stored, [ix[0], ix[1], ix[2], ix[3]])
+        })
+        .collect();
+    let basis = Basis {
+        shape: vec![n; 4],
+        independent: stored.iter().map(|ix| ix.to_vec()).collect(),
+        rebuild,
+        weighted: vec![],
+    };
+    let values = stored.iter().map(|ix| full.get(ix)).collect();
+    (values, basis)
+}
+
+/// Every function's roots [reduced modulo the implicit definitions](crate::expr::poly::reduce_implicit),
 /// if that makes the two small functions `metric` and `hamiltonian_rhs` compile to fewer
 /// operations together (a division weighing four). The reduction helps or hurts a metric's
 /// functions alike (Kerr-Schild Kerr: all shorter; Kerr-Newman, whose `H` has a second
@@ -444,7 +456,7 @@ fn with_implicit_reductions(arena: &mut Arena, metric: &Metric, mut ks: Kernels)
             if matches!(f.shape, Shape::Bool(_) | Shape::FirstOf(_)) {
                 return None;
             }
-            let r = crate::poly::reduce_implicit(arena, &f.roots);
+            let r = crate::expr::poly::reduce_implicit(arena, &f.roots);
             (r != f.roots).then_some(r)
         })
         .collect();
@@ -456,9 +468,14 @@ fn with_implicit_reductions(arena: &mut Arena, metric: &Metric, mut ks: Kernels)
         };
         let inputs = ks.inputs(metric, f);
         let cost = |roots: &[NodeId]| {
-            crate::cse::compile(arena, roots, &inputs, &crate::cse::CseOptions::default())
-                .map(|p| p.weighted_cost() as i64)
-                .unwrap_or(i64::MAX / 4)
+            crate::optimize::cse::compile(
+                arena,
+                roots,
+                &inputs,
+                &crate::optimize::cse::CseOptions::default(),
+            )
+            .map(|p| p.weighted_cost() as i64)
+            .unwrap_or(i64::MAX / 4)
         };
         gain += cost(&f.roots) - cost(r);
         probed = true;
@@ -477,18 +494,23 @@ fn with_implicit_reductions(arena: &mut Arena, metric: &Metric, mut ks: Kernels)
 /// [`simplified_roots`] tries to improve.
 const SIMPLIFY_BUDGET_NODES: usize = 150;
 
-/// The roots, each replaced by one of its [rational simplifications](crate::poly::RationalSimplifier)
+/// The roots, each replaced by one of its [rational simplifications](crate::expr::poly::RationalSimplifier)
 /// (eliminating `cos²` or `sin²`) where that makes the whole set compile shorter: fewer
 /// operations with a division weighing four, then fewer operations. Greedy, one root at a
 /// time, until no single change helps.
 fn simplified_roots(arena: &mut Arena, roots: Vec<NodeId>, inputs: &[SymId]) -> Vec<NodeId> {
     let cost = |arena: &Arena, roots: &[NodeId]| {
-        crate::cse::compile(arena, roots, inputs, &crate::cse::CseOptions::default())
-            .map(|p| {
-                let (b, pre) = p.counts();
-                (p.weighted_cost(), b.total() + pre.total())
-            })
-            .unwrap_or((u64::MAX, u64::MAX))
+        crate::optimize::cse::compile(
+            arena,
+            roots,
+            inputs,
+            &crate::optimize::cse::CseOptions::default(),
+        )
+        .map(|p| {
+            let (b, pre) = p.counts();
+            (p.weighted_cost(), b.total() + pre.total())
+        })
+        .unwrap_or((u64::MAX, u64::MAX))
     };
     // Every trial is a full compile: only worth it for small functions.
     if arena.reachable(&roots).len() > SIMPLIFY_BUDGET_NODES {
@@ -496,7 +518,7 @@ fn simplified_roots(arena: &mut Arena, roots: Vec<NodeId>, inputs: &[SymId]) -> 
     }
     let mut options: Vec<Vec<NodeId>> = roots.iter().map(|&r| vec![r]).collect();
     for eliminate_cos in [true, false] {
-        let mut simplifier = crate::poly::RationalSimplifier::new(arena, eliminate_cos);
+        let mut simplifier = crate::expr::poly::RationalSimplifier::new(arena, eliminate_cos);
         for (i, &r) in roots.iter().enumerate() {
             if let Some(s) = simplifier.simplify(arena, r) {
                 if !options[i].contains(&s) {
@@ -588,7 +610,7 @@ fn symmetric_last_two(t: &[Vec<Vec<NodeId>>]) -> (Vec<NodeId>, Vec<Fill>) {
 
 /// Roots and fill of a stored tensor whose components are each zero or ± one independent
 /// value (`None` if a component needs a longer combination).
-fn from_basis(st: &crate::derive::Stored) -> Option<(Vec<NodeId>, Vec<Fill>)> {
+fn from_basis(st: &Stored) -> Option<(Vec<NodeId>, Vec<Fill>)> {
     if !st.basis.weighted.is_empty() {
         return None;
     }

@@ -11,7 +11,7 @@
 //! non-numeric, non-sum node (a scaled term `c·m` is a product with coefficient `c`); a
 //! product is `coeff · Π base_i^exp_i` with rational exponents.
 
-use crate::rational::Q;
+use crate::expr::rational::Q;
 use indexmap::IndexSet;
 use rustc_hash::FxBuildHasher;
 use std::fmt;
@@ -158,7 +158,7 @@ pub struct Arena {
     symbols: Vec<Symbol>,
     pub(crate) diff_memo: rustc_hash::FxHashMap<(NodeId, SymId), NodeId>,
     pub(crate) sym_diff: rustc_hash::FxHashMap<(SymId, SymId), NodeId>,
-    pub(crate) implicits: rustc_hash::FxHashMap<SymId, crate::diff::Implicit>,
+    pub(crate) implicits: rustc_hash::FxHashMap<SymId, crate::expr::diff::Implicit>,
 }
 
 impl Arena {

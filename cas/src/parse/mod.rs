@@ -1,5 +1,5 @@
 //! Parser for `.metric` files: a hand-written lexer and a recursive-descent parser from source
-//! text to the syntax tree of [`super::ast`].
+//! text to the syntax tree of [`ast`].
 //!
 //! Invariants: [`parse`] never panics and never recurses without bound (expressions nested more
 //! than [`MAX_DEPTH`] levels are an error); every [`ParseError`] has a span inside the source,
@@ -46,10 +46,13 @@
 //! is split when `^` groups follow or the right-hand side contains a vector literal, a tensor or
 //! a derivative (`let l_a = [1, x, y, z]`); otherwise it is a scalar (`let r_s = 2 M`).
 
+/// The syntax tree of a metric file.
+pub mod ast;
+
 use std::collections::HashSet;
 use std::fmt;
 
-use super::ast::{
+use ast::{
     AddOp, CmpOp, ComponentIndex, Expr, Ident, Index, MetricFile, MulOp, Number, Span, Statement,
     StatementKind,
 };
@@ -83,7 +86,7 @@ impl ParseError {
     ///
     /// # Example
     /// ```
-    /// use cas::metric::parse::parse;
+    /// use cas::parse::parse;
     /// let src = "metric m\nlet x = (1 + 2\n";
     /// let errors = parse(src).unwrap_err();
     /// assert_eq!(
@@ -139,8 +142,8 @@ impl std::error::Error for ParseError {}
 ///
 /// # Example
 /// ```
-/// use cas::metric::ast::StatementKind;
-/// use cas::metric::parse::parse;
+/// use cas::parse::ast::StatementKind;
+/// use cas::parse::parse;
 /// let file = parse("metric flat\ncoordinates t x\ng_ab = eta_ab\n").unwrap();
 /// assert_eq!(file.statements.len(), 3);
 /// assert!(matches!(file.statements[2].kind, StatementKind::IndexFormula { .. }));
@@ -1867,8 +1870,8 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
     }
 
     mod fuzz {
-        use super::super::parse;
         use super::KERR;
+        use crate::parse::parse;
         use proptest::prelude::*;
         use proptest::sample::Index as Pos;
 

@@ -22,9 +22,9 @@
 //!    (`r⁴ = (r²)²`, `r³ = r² r`, one division per product), hash-consed again, and temporaries
 //!    used once are inlined back by the emitter.
 
+use crate::expr::rational::Q;
 use crate::expr::{Arena, Func, Node, NodeId, SymId, SymKind};
-use crate::program::{Inst, OpCounts, Program, Reg};
-use crate::rational::Q;
+use crate::optimize::program::{Inst, OpCounts, Program, Reg};
 use indexmap::IndexMap;
 use rustc_hash::{FxBuildHasher, FxHashMap, FxHashSet};
 use std::collections::BinaryHeap;

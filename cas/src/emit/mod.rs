@@ -13,12 +13,12 @@
 //! and a returned scalar is splatted. Each lane therefore performs the scalar function's
 //! operations in the same order and gets the same bits.
 
-use crate::cse::{compile, CompileError, CseOptions};
-use crate::curvature::{Chart, Cmp, Metric};
+use crate::derive::kernels::{Fill, KernelFn, Kernels, Shape};
+use crate::expr::rational::Q;
 use crate::expr::{Arena, Func};
-use crate::kernel::{Fill, KernelFn, Kernels, Shape};
-use crate::program::{Inst, Program, Reg};
-use crate::rational::Q;
+use crate::model::{Chart, Cmp, Metric};
+use crate::optimize::cse::{compile, CompileError, CseOptions};
+use crate::optimize::program::{Inst, Program, Reg};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
@@ -510,7 +510,7 @@ pub fn emit_module(
         let inputs = kernels.inputs(metric, f);
         let prog = prog?;
         if opts.raw {
-            let raw = crate::cse::raw_counts(arena, f.derived_roots(), &inputs)?.total();
+            let raw = crate::optimize::cse::raw_counts(arena, f.derived_roots(), &inputs)?.total();
             let limit = if opts.raw_limit == 0 {
                 50_000
             } else {

@@ -13,15 +13,23 @@
 //! that order, as nodes of the caller's arena; the detected monoterm symmetry of each stored
 //! tensor is declared on its head, so later formulas inherit it. Expansion follows the
 //! formulas as written (a Kerr-Schild metric with a null vector raises with its rank-one
-//! inverse, [`CHRISTOFFEL_RANK_ONE`]); the independent `R_abcd` come in the order of
-//! [`crate::curvature::riemann_independent`].
+//! inverse, [`CHRISTOFFEL_RANK_ONE`]).
+//!
+//! This is the only place curvature is derived: the kernels ([`kernels`]), `metricgen eval`
+//! and the tests all read it from a [`Derivation`].
 
-use crate::curvature::{InverseMethod, Metric, RankOneInverse};
+pub mod inverse;
+pub mod kernels;
+pub mod layout;
+
+pub use inverse::{Inverse, InverseMethod, RankOneInverse};
+
 use crate::expr::{Arena, NodeId};
-use crate::metric::parse::ParseError;
+use crate::model::Metric;
+use crate::parse::ParseError;
 use crate::symmetry::{detect, detect_symbolic, symbolic_basis, Basis, DetectOptions, Symmetry};
 use crate::tensor::{
-    expand_at, Chart, Components, Context, Formula, HeadId, HeadKind, HeadSymmetry, Slot,
+    expand_at, Bindings, Components, Context, Formula, HeadId, HeadKind, HeadSymmetry, Slot,
 };
 use indexmap::IndexMap;
 
@@ -29,7 +37,7 @@ use indexmap::IndexMap;
 pub const CHRISTOFFEL: &str = "Gamma^a_bc = 1/2 g^ad (d_b g_dc + d_c g_db - d_d g_bc)";
 /// `Γ^a_bc` for a Kerr-Schild metric with a null vector, `g^ab = F^ab − f u^a u^b`:
 /// `F^ad Γ_dbc − u^a (f (u^d Γ_dbc))`, so that `u·Γ_bc` is formed once (as
-/// [`crate::curvature::raise_with`] does).
+/// [`Derivation::raise`] does).
 pub const CHRISTOFFEL_RANK_ONE: &str = "Gamma^a_bc = KSFinv^ad C_dbc - KSu^a (KSf (KSu^d C_dbc))";
 /// `Γ_abc = ½ (∂_b g_ac + ∂_c g_ab − ∂_a g_bc)`, the Christoffel symbols of the first kind.
 pub const FIRST_KIND: &str = "C_abc = 1/2 (d_b g_ac + d_c g_ab - d_a g_bc)";
@@ -105,12 +113,14 @@ impl Stored {
 pub struct Derivation {
     /// Index kinds and heads (the metric's scalars, `g`, and every stored tensor).
     pub ctx: Context,
-    /// The chart, with the full components of every stored tensor.
-    pub chart: Chart,
-    /// `g^ab`.
+    /// The components of every head formulas are expanded with.
+    pub bindings: Bindings,
+    /// The inverse metric `g^ab`, how it was found, and its rank-one pieces.
+    pub inverse: Inverse,
+    /// `g^ab` as components.
     pub g_inv: Components,
-    /// How `g^ab` was found.
-    pub inverse_method: InverseMethod,
+    /// `dg[c][a][b] = ∂_c g_ab`.
+    pub dg: Vec<Vec<Vec<NodeId>>>,
     /// Stored tensors by name (`Gamma`, `C`, `R`, …).
     pub stored: IndexMap<String, Stored>,
     /// Options of the explicit check after expansion.
@@ -118,39 +128,38 @@ pub struct Derivation {
 }
 
 impl Derivation {
-    /// Builds the chart of `metric` and derives the Christoffel symbols and `R_abcd`.
+    /// Derives the inverse metric, `∂g`, the Christoffel symbols and `R_abcd` of `metric`.
     ///
     /// # Example
     /// ```
     /// use cas::derive::Derivation;
     /// let src = "metric flat\ncoordinates t r\ng[t,t] = -1\ng[r,r] = 1\n";
-    /// let cas::metric::Lowered { mut arena, metric } = cas::metric::load(src).unwrap();
+    /// let cas::Lowered { mut arena, metric } = cas::load(src).unwrap();
     /// let d = Derivation::new(&mut arena, &metric).unwrap();
     /// assert!(d.riemann().is_empty());
     /// ```
     pub fn new(arena: &mut Arena, metric: &Metric) -> Result<Derivation, ParseError> {
         let n = metric.coords.len();
+        let inverse = inverse::inverse_metric(arena, metric);
+        let mut dg = vec![vec![vec![arena.int(0); n]; n]; n];
+        for c in 0..n {
+            for a in 0..n {
+                for b in a..n {
+                    let d = arena.diff(metric.g[a][b], metric.coords[c]);
+                    dg[c][a][b] = d;
+                    dg[c][b][a] = d;
+                }
+            }
+        }
         let mut ctx = Context::spacetime(n);
-        let chart = Chart::from_metric(arena, &mut ctx, metric)?;
-        let up = ctx
-            .find_kind(
-                HeadKind::InverseMetric,
-                &[crate::tensor::Slot {
-                    kind: crate::tensor::KindId(0),
-                    upper: true,
-                }; 2],
-            )
-            .and_then(|h| chart.get(h))
-            .cloned()
-            .unwrap_or_else(|| {
-                Components::new(vec![n, n], vec![true, true], vec![arena.int(0); n * n])
-            });
-        let inverse_method = chart.inverse_method.unwrap_or(InverseMethod::Blocks);
+        let bindings = Bindings::from_metric(arena, &mut ctx, metric, &inverse.matrix)?;
+        let g_inv = Components::matrix(&inverse.matrix, [true, true]);
         let mut d = Derivation {
             ctx,
-            chart,
-            g_inv: up,
-            inverse_method,
+            bindings,
+            inverse,
+            g_inv,
+            dg,
             stored: IndexMap::new(),
             detect: DetectOptions {
                 exact: false,
@@ -158,12 +167,7 @@ impl Derivation {
             },
         };
         d.store(arena, FIRST_KIND, &[])?;
-        let rank_one = metric
-            .kerr_schild
-            .as_ref()
-            .map(|ks| RankOneInverse::new(arena, ks))
-            .filter(|ro| ro.null);
-        match rank_one {
+        match d.inverse.null_rank_one().cloned() {
             Some(ro) => {
                 let k = crate::tensor::KindId(0);
                 let up = Slot {
@@ -180,11 +184,11 @@ impl Derivation {
                 let f = d
                     .ctx
                     .add_head("KSf", vec![], HeadSymmetry::none(), HeadKind::Field)?;
-                d.chart
+                d.bindings
                     .set(finv, Components::matrix(&ro.flat_inv, [true, true]));
-                d.chart
+                d.bindings
                     .set(u, Components::new(vec![n], vec![true], ro.up.clone()));
-                d.chart.set(f, Components::scalar(ro.factor));
+                d.bindings.set(f, Components::scalar(ro.factor));
                 d.store(arena, CHRISTOFFEL_RANK_ONE, &[])?;
             }
             None => {
@@ -196,6 +200,45 @@ impl Derivation {
         d.ctx.define(gamma, def.rhs)?;
         d.store(arena, RIEMANN, &["Gamma"])?;
         Ok(d)
+    }
+
+    /// How `g^ab` was found.
+    pub fn inverse_method(&self) -> InverseMethod {
+        self.inverse.method
+    }
+
+    /// Raises an index: `T^a = g^ab T_b`. With a Kerr-Schild inverse `g^ab = F^ab − f u^a u^b`
+    /// (null vector) this is `F^ab T_b − f u^a (u·T)`, so the scalar `u·T` is formed once
+    /// instead of contracting a dense `g^ab` row by row.
+    pub fn raise(&self, arena: &mut Arena, low: &[NodeId]) -> Vec<NodeId> {
+        let n = low.len();
+        match self.inverse.null_rank_one() {
+            Some(ro) => {
+                let dot: Vec<NodeId> = (0..n).map(|b| arena.mul(&[ro.up[b], low[b]])).collect();
+                let dot = arena.add(&dot);
+                let fd = arena.mul(&[ro.factor, dot]);
+                (0..n)
+                    .map(|a| {
+                        let mut t: Vec<NodeId> = (0..n)
+                            .map(|b| arena.mul(&[ro.flat_inv[a][b], low[b]]))
+                            .collect();
+                        let r = arena.mul(&[ro.up[a], fd]);
+                        t.push(arena.neg(r));
+                        arena.add(&t)
+                    })
+                    .collect()
+            }
+            None => {
+                let g_inv = &self.inverse.matrix;
+                (0..n)
+                    .map(|a| {
+                        let t: Vec<NodeId> =
+                            (0..n).map(|b| arena.mul(&[g_inv[a][b], low[b]])).collect();
+                        arena.add(&t)
+                    })
+                    .collect()
+            }
+        }
     }
 
     fn head(&self, name: &str) -> Result<HeadId, ParseError> {
@@ -283,7 +326,7 @@ impl Derivation {
                 };
                 self.ctx
                     .find_kind(HeadKind::Metric, &[lo, lo])
-                    .and_then(|h| self.chart.get(h))
+                    .and_then(|h| self.bindings.get(h))
                     .cloned()
             }
             "inverse-metric" => Some(self.g_inv.clone()),
@@ -319,7 +362,13 @@ impl Derivation {
             .collect();
         let sym = detect_symbolic(&f.rhs, &self.ctx, &inline, true)?;
         let basis0 = symbolic_basis(&f.rhs, &self.ctx, &sym);
-        let values0 = expand_at(arena, &self.ctx, &self.chart, &f.rhs, &basis0.independent)?;
+        let values0 = expand_at(
+            arena,
+            &self.ctx,
+            &self.bindings,
+            &f.rhs,
+            &basis0.independent,
+        )?;
         let upper: Vec<bool> = f.indices.iter().map(|i| i.upper).collect();
         let full0 = Components::new(
             basis0.shape.clone(),
@@ -362,7 +411,7 @@ impl Derivation {
             upper,
         };
         let full = stored.components(arena);
-        self.chart.set(head, full);
+        self.bindings.set(head, full);
         self.stored.insert(name.clone(), stored);
         Ok(&self.stored[&name])
     }

@@ -77,8 +77,8 @@ impl<'a> Evaluator<'a> {
                     let x = self.eval(*b);
                     acc *= match e.to_i32() {
                         Some(i) => x.powi(i),
-                        None if *e == crate::rational::Q::new(1, 2) => x.sqrt(),
-                        None if *e == crate::rational::Q::new(-1, 2) => 1.0 / x.sqrt(),
+                        None if *e == crate::expr::rational::Q::new(1, 2) => x.sqrt(),
+                        None if *e == crate::expr::rational::Q::new(-1, 2) => 1.0 / x.sqrt(),
                         None => x.powf(e.to_f64()),
                     };
                 }
@@ -152,17 +152,17 @@ pub fn eval_all(arena: &Arena, env: &Env, roots: &[NodeId]) -> Vec<f64> {
 /// division by zero).
 pub struct ExactEvaluator<'a> {
     arena: &'a Arena,
-    syms: rustc_hash::FxHashMap<SymId, crate::rational::Q>,
-    calls: rustc_hash::FxHashMap<NodeId, crate::rational::Q>,
-    memo: rustc_hash::FxHashMap<NodeId, Option<crate::rational::Q>>,
+    syms: rustc_hash::FxHashMap<SymId, crate::expr::rational::Q>,
+    calls: rustc_hash::FxHashMap<NodeId, crate::expr::rational::Q>,
+    memo: rustc_hash::FxHashMap<NodeId, Option<crate::expr::rational::Q>>,
 }
 
 impl<'a> ExactEvaluator<'a> {
     /// An exact evaluator with the given symbol and call values.
     pub fn new(
         arena: &'a Arena,
-        syms: rustc_hash::FxHashMap<SymId, crate::rational::Q>,
-        calls: rustc_hash::FxHashMap<NodeId, crate::rational::Q>,
+        syms: rustc_hash::FxHashMap<SymId, crate::expr::rational::Q>,
+        calls: rustc_hash::FxHashMap<NodeId, crate::expr::rational::Q>,
     ) -> ExactEvaluator<'a> {
         ExactEvaluator {
             arena,
@@ -173,8 +173,8 @@ impl<'a> ExactEvaluator<'a> {
     }
 
     /// The exact value of `id`, if rational.
-    pub fn eval(&mut self, id: NodeId) -> Option<crate::rational::Q> {
-        use crate::rational::Q;
+    pub fn eval(&mut self, id: NodeId) -> Option<crate::expr::rational::Q> {
+        use crate::expr::rational::Q;
         if let Some(v) = self.memo.get(&id) {
             return v.clone();
         }

@@ -5,8 +5,8 @@
 //! symbols: `∂_x H` is built from `∂_x r`, which for an implicitly defined `r` (a `such that`
 //! relation `F(r, …) = 0`) is `-F_x / F_r` with `r` held fixed in `F_x`.
 
+use crate::expr::rational::Q;
 use crate::expr::{Arena, Func, Node, NodeId, SymId, SymKind};
-use crate::rational::Q;
 use rustc_hash::FxHashMap;
 
 /// The pieces of an implicit definition `F(s, …) = 0`, with `s` replaced by a placeholder

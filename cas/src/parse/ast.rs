@@ -1,39 +1,17 @@
-//! Syntax tree of a `.metric` file, as written by [`super::parse::parse`].
+//! Syntax tree of a `.metric` file, as written by [`super::parse`].
 //!
 //! Invariant: the tree mirrors the source, nothing is resolved. Names are not checked against
 //! declarations, numbers keep their literal text, and every node a later stage may complain
 //! about carries the [`Span`] of the text it came from. The only decision the parser takes is
 //! how to split identifiers such as `l_a` into a tensor name and index letters (see
-//! [`super::parse`]).
+//! [`super`]).
 //!
 //! Sums and products are n-ary and keep their operators in source order: `a / b c` is
 //! `Product [(Mul, a), (Div, b), (Mul, c)]`, read left to right as `(a / b) * c`.
 
 use std::fmt;
 
-/// A piece of source text: byte offsets `start..end` into the source, and the 1-based line and
-/// column (counted in characters) of `start`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub struct Span {
-    /// Byte offset of the first byte.
-    pub start: usize,
-    /// Byte offset one past the last byte.
-    pub end: usize,
-    /// Line of `start`, from 1.
-    pub line: usize,
-    /// Column of `start` in characters, from 1.
-    pub col: usize,
-}
-
-impl Span {
-    /// The span from the start of `self` to the end of `other` (line and column of `self`).
-    pub fn to(self, other: Span) -> Span {
-        Span {
-            end: other.end.max(self.start),
-            ..self
-        }
-    }
-}
+pub use crate::source::Span;
 
 /// A whole `.metric` file: its statements in source order.
 #[derive(Clone, Debug, PartialEq)]

@@ -14,12 +14,12 @@
 //! `rebuild` list (empty: the component vanishes), or, for the components listed in
 //! `weighted`, `Σ weight · independent[index]`. The independent components are orbit
 //! representatives in lexicographic order (for Riemann: `a<b`, `c<d`, `(ab) <= (cd)`, as in
-//! [`crate::curvature::riemann_independent`]); a linear identity eliminates the
+//! [`crate::derive::layout::riemann_independent`]); a linear identity eliminates the
 //! lexicographically largest components it involves.
 
+use crate::expr::rational::Q;
 use crate::expr::{Arena, Node, NodeId};
-use crate::metric::parse::ParseError;
-use crate::rational::Q;
+use crate::parse::ParseError;
 use crate::tensor::canon::{Canon, Label};
 use crate::tensor::explicit::Components;
 use crate::tensor::perm::{Group, SignedPerm};

@@ -7,8 +7,8 @@
 //! reduced by pseudo-division by each relation in its defined variable. A zero remainder proves
 //! the identity wherever the denominators and leading coefficients do not vanish.
 
+use crate::expr::rational::Q;
 use crate::expr::{Arena, Node, NodeId, SymId, SymKind};
-use crate::rational::Q;
 use rustc_hash::FxHashMap;
 use std::collections::BTreeMap;
 
