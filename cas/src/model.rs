@@ -7,6 +7,8 @@
 //! use).
 
 use crate::expr::{NodeId, SymId};
+use crate::source::Span;
+use indexmap::IndexMap;
 
 /// A metric in a chart: the components `g_ab` as expressions over the arena's coordinates.
 #[derive(Clone, Debug)]
@@ -28,6 +30,9 @@ pub struct Metric {
     pub escape: Vec<Condition>,
     /// How the coordinates map to the renderer's Cartesian scene.
     pub chart: Chart,
+    /// Where each name the file declared (coordinate, parameter, definition, function,
+    /// tensor) was declared, so later layers can point at it.
+    pub declared: IndexMap<String, Span>,
 }
 
 pub use metric_chart::Chart;

@@ -101,6 +101,7 @@ fn kerr(a: &mut Arena) -> Metric {
         capture: None,
         escape: vec![],
         chart: cas::model::Chart::Cartesian,
+        declared: Default::default(),
     }
 }
 

@@ -52,6 +52,7 @@ struct Lowerer {
     coords: Vec<SymId>,
     params: Vec<SymId>,
     names: IndexMap<String, Name>,
+    declared: IndexMap<String, Span>,
     tensors: IndexMap<String, TensorDef>,
     g_inv: Option<Vec<NodeId>>,
     errors: Vec<Error>,
@@ -73,6 +74,7 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
         coords: vec![],
         params: vec![],
         names: IndexMap::new(),
+        declared: IndexMap::new(),
         tensors: IndexMap::new(),
         g_inv: None,
         errors: vec![],
@@ -397,6 +399,7 @@ pub fn lower(file: &MetricFile) -> Result<Lowered, Vec<Error>> {
         capture,
         escape,
         chart,
+        declared: lw.declared,
     };
     Ok(Lowered {
         arena: lw.arena,
@@ -434,6 +437,7 @@ impl Lowerer {
                 .push(err(id.span, format!("`{}` is already declared", id.text)));
             return false;
         }
+        self.declared.insert(id.text.clone(), id.span);
         true
     }
 
