@@ -166,3 +166,81 @@ fn bad_metric_gives_located_error_and_nonzero_exit() {
     ]);
     assert!(!ok && err.contains("cannot read"), "{err}");
 }
+
+fn schwarzschild() -> String {
+    format!(
+        "{}/../kernels/metrics/schwarzschild.metric",
+        env!("CARGO_MANIFEST_DIR")
+    )
+}
+
+fn eval_schwarzschild(extra: &[&str]) -> (bool, String, String) {
+    let file = schwarzschild();
+    let mut args = vec!["eval", file.as_str()];
+    args.extend_from_slice(extra);
+    metricgen(&args)
+}
+
+#[test]
+fn eval_refuses_components_that_are_not_finite_and_names_them() {
+    // On the axis θ = 0 of the spherical chart Γ^θ_φφ is finite but Γ^φ_θφ = cot θ is not.
+    let at = [
+        "--at",
+        "0,3,0,0",
+        "--set",
+        "M=1",
+        "--quantity",
+        "christoffel",
+        "--json",
+    ];
+    let (ok, out, err) = eval_schwarzschild(&at);
+    assert!(!ok, "{out}");
+    assert!(out.is_empty(), "{out}");
+    assert!(
+        err.contains("not finite") && err.contains("christoffel[3][2][3] = inf"),
+        "{err}"
+    );
+    assert!(err.contains("--allow-nonfinite"), "{err}");
+    // With the flag they are printed as documented strings, the rest as numbers.
+    let mut flagged = at.to_vec();
+    flagged.push("--allow-nonfinite");
+    let (ok, out, err) = eval_schwarzschild(&flagged);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["value"][3][2][3], serde_json::json!("inf"));
+    assert_eq!(v["value"][2][1][2].as_f64(), Some(1.0 / 3.0));
+    // At the centre the Kretschmann scalar is not finite.
+    let (ok, _, err) = eval_schwarzschild(&[
+        "--at",
+        "0,0,1,0",
+        "--set",
+        "M=1",
+        "--quantity",
+        "kretschmann",
+    ]);
+    assert!(!ok && err.contains("kretschmann = "), "{err}");
+}
+
+#[test]
+fn eval_refuses_repeated_unknown_and_non_finite_inputs() {
+    let run = |extra: &[&str]| {
+        let mut args = vec!["--quantity", "metric", "--json"];
+        args.extend_from_slice(extra);
+        eval_schwarzschild(&args)
+    };
+    let (ok, _, err) = run(&["--at", "0,3,1,0", "--set", "M=1", "--set", "M=2"]);
+    assert!(!ok && err.contains("`M` is already set to 1"), "{err}");
+    let (ok, _, err) = run(&["--at", "0,3,1,0", "--set", "Q=1"]);
+    assert!(
+        !ok && err.contains("no parameter `Q`") && err.contains("its parameters are M"),
+        "{err}"
+    );
+    let (ok, _, err) = run(&["--at", "nan,3,1,0", "--set", "M=1"]);
+    assert!(!ok && err.contains("`nan` is not a finite number"), "{err}");
+    let (ok, _, err) = run(&["--at", "0,3,1,0", "--set", "M=inf"]);
+    assert!(!ok && err.contains("`inf` is not a finite number"), "{err}");
+    let (ok, out, err) = run(&["--at", "0,3,1,0", "--set", "M=1"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["value"][0][0].as_f64(), Some(-(1.0 - 2.0 / 3.0)));
+}

@@ -69,6 +69,10 @@ struct EvalArgs {
     /// Print JSON `{"quantity": Q, "value": V}` (the only format).
     #[arg(long)]
     json: bool,
+    /// Print components that are not finite at the point as the strings "NaN", "inf" and
+    /// "-inf" instead of failing.
+    #[arg(long)]
+    allow_nonfinite: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -266,10 +270,10 @@ fn eval(args: EvalArgs) -> Result<String, String> {
     let point: Vec<f64> = args
         .at
         .split(',')
-        .map(|s| {
-            s.trim()
-                .parse::<f64>()
-                .map_err(|_| format!("error: `--at`: `{s}` is not a number"))
+        .map(|s| match s.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            Ok(_) => Err(format!("error: `--at`: `{s}` is not a finite number")),
+            Err(_) => Err(format!("error: `--at`: `{s}` is not a number")),
         })
         .collect::<Result<_, _>>()?;
     if point.len() != n {
@@ -289,15 +293,36 @@ fn eval(args: EvalArgs) -> Result<String, String> {
         let (name, value) = s
             .split_once('=')
             .ok_or_else(|| format!("error: `--set {s}`: expected NAME=VALUE"))?;
-        let value: f64 = value
-            .trim()
-            .parse()
-            .map_err(|_| format!("error: `--set {s}`: `{value}` is not a number"))?;
+        let value: f64 = match value.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() => v,
+            Ok(_) => {
+                return Err(format!(
+                    "error: `--set {s}`: `{value}` is not a finite number"
+                ))
+            }
+            Err(_) => return Err(format!("error: `--set {s}`: `{value}` is not a number")),
+        };
         let k = metric
             .params
             .iter()
             .position(|&p| arena.symbol(p).name == name.trim())
-            .ok_or_else(|| format!("error: `--set {s}`: the metric has no parameter `{name}`"))?;
+            .ok_or_else(|| {
+                let names: Vec<&str> = metric
+                    .params
+                    .iter()
+                    .map(|&p| arena.symbol(p).name.as_str())
+                    .collect();
+                format!(
+                    "error: `--set {s}`: the metric has no parameter `{name}`; its parameters are {}",
+                    if names.is_empty() { "none".to_string() } else { names.join(", ") }
+                )
+            })?;
+        if let Some(earlier) = params[k] {
+            return Err(format!(
+                "error: `--set {s}`: `{}` is already set to {earlier} by an earlier `--set`",
+                name.trim()
+            ));
+        }
         params[k] = Some(value);
     }
     let missing: Vec<String> = metric
@@ -366,14 +391,58 @@ fn eval(args: EvalArgs) -> Result<String, String> {
                         up = raise_index(&up, &g_inv, n, slot);
                     }
                     let k: f64 = r_low.iter().zip(&up).map(|(a, b)| a * b).sum();
-                    serde_json::json!(k)
+                    json_number(k)
                 }
             }
         }
     };
     let _ = args.json;
+    let bad = nonfinite(&value, args.quantity.name());
+    if !bad.is_empty() && !args.allow_nonfinite {
+        const SHOWN: usize = 8;
+        let more = if bad.len() > SHOWN {
+            format!(" and {} more", bad.len() - SHOWN)
+        } else {
+            String::new()
+        };
+        return Err(format!(
+            "error: {} component(s) are not finite at --at {}: {}{more}; \
+             pass --allow-nonfinite to print them as \"NaN\", \"inf\" or \"-inf\"",
+            bad.len(),
+            args.at,
+            bad[..bad.len().min(SHOWN)].join(", ")
+        ));
+    }
     let out = serde_json::json!({ "quantity": args.quantity.name(), "value": value });
     Ok(format!("{out}\n"))
+}
+
+/// The components of an evaluated quantity that are not finite, as `name[i][j]...` with
+/// their value (`NaN`, `inf`, `-inf`).
+fn nonfinite(value: &serde_json::Value, name: &str) -> Vec<String> {
+    match value {
+        serde_json::Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .flat_map(|(i, v)| nonfinite(v, &format!("{name}[{i}]")))
+            .collect(),
+        serde_json::Value::String(s) => vec![format!("{name} = {s}")],
+        _ => vec![],
+    }
+}
+
+/// A number as JSON: finite values as numbers, the others as the strings `"NaN"`, `"inf"`
+/// and `"-inf"` (JSON has no such numbers).
+fn json_number(x: f64) -> serde_json::Value {
+    if x.is_finite() {
+        serde_json::json!(x)
+    } else if x.is_nan() {
+        serde_json::json!("NaN")
+    } else if x > 0.0 {
+        serde_json::json!("inf")
+    } else {
+        serde_json::json!("-inf")
+    }
 }
 
 /// Raises index `slot` of a rank-4 array `t` (row-major, dimension `n`) with `g_inv`.
@@ -392,7 +461,7 @@ fn raise_index(t: &[f64], g_inv: &[f64], n: usize, slot: usize) -> Vec<f64> {
 
 fn nest(flat: &[f64], dims: &[usize]) -> serde_json::Value {
     if dims.len() == 1 {
-        return serde_json::Value::Array(flat.iter().map(|&x| serde_json::json!(x)).collect());
+        return serde_json::Value::Array(flat.iter().map(|&x| json_number(x)).collect());
     }
     let stride: usize = dims[1..].iter().product();
     serde_json::Value::Array(flat.chunks(stride).map(|c| nest(c, &dims[1..])).collect())
