@@ -1,5 +1,6 @@
 //! Shared helpers for the cross-crate tests: loading the shipped metrics, deriving their
-//! curvature, and evaluating it at points.
+//! curvature, and evaluating it at points; finite differences, and the full Riemann tensor
+//! from a generated module's independent components.
 
 use cas::curvature::Curvature;
 use cas::eval::{Env, Evaluator};
@@ -236,4 +237,84 @@ impl Derived {
         }
         cas::eval::ExactEvaluator::new(&self.arena, syms, calls)
     }
+}
+
+/// Eighth-order central difference of `f` along coordinate `c` with step `h`: truncation
+/// `O(h⁸ f⁽⁹⁾)`, rounding about `2 ε |f| / h`.
+pub fn fd8<const N: usize>(
+    f: impl Fn(&[f64; 4]) -> [f64; N],
+    x: &[f64; 4],
+    c: usize,
+    h: f64,
+) -> [f64; N] {
+    let w = [4.0 / 5.0, -1.0 / 5.0, 4.0 / 105.0, -1.0 / 280.0];
+    let mut out = [0.0; N];
+    for (k, wk) in w.iter().enumerate() {
+        let s = (k + 1) as f64 * h;
+        let (mut xp, mut xm) = (*x, *x);
+        xp[c] += s;
+        xm[c] -= s;
+        let (fp, fm) = (f(&xp), f(&xm));
+        for i in 0..N {
+            out[i] += wk * (fp[i] - fm[i]) / h;
+        }
+    }
+    out
+}
+
+/// The full `R_abcd` from a generated module's `riemann` (its independent components, in the
+/// order of the module's `RIEMANN_INDICES`), as the generated documentation defines it: each
+/// listed component with its images under `R_abcd = −R_bacd = −R_abdc = R_cdab`; of the three
+/// components with four different indices (`R_0123`, `R_0231`, `R_0312`), one missing from the
+/// list follows from the other two by `R_a[bcd] = 0`; every other component not listed is zero.
+///
+/// Panics where the list leaves the rebuild ambiguous (two of those three missing and one
+/// listed), or lists a component that the symmetries make zero.
+pub fn riemann_full(indices: &[[usize; 4]], values: &[f64]) -> [[[[f64; 4]; 4]; 4]; 4] {
+    assert_eq!(indices.len(), values.len(), "one value per listed index");
+    type Full<T> = [[[[T; 4]; 4]; 4]; 4];
+    fn put(r: &mut Full<f64>, listed: &mut Full<bool>, [a, b, c, d]: [usize; 4], v: f64) {
+        assert!(
+            a != b && c != d,
+            "R_{a}{b}{c}{d} listed, zero by antisymmetry"
+        );
+        for ([p, q, s, t], sign) in [
+            ([a, b, c, d], 1.0),
+            ([b, a, c, d], -1.0),
+            ([a, b, d, c], -1.0),
+            ([b, a, d, c], 1.0),
+        ] {
+            for [i, j, k, l] in [[p, q, s, t], [s, t, p, q]] {
+                assert!(
+                    !listed[i][j][k][l] || r[i][j][k][l] == sign * v,
+                    "R_{a}{b}{c}{d} listed twice"
+                );
+                listed[i][j][k][l] = true;
+                r[i][j][k][l] = sign * v;
+            }
+        }
+    }
+    let mut r = [[[[0.0; 4]; 4]; 4]; 4];
+    let mut listed = [[[[false; 4]; 4]; 4]; 4];
+    for (&ix, &v) in indices.iter().zip(values) {
+        put(&mut r, &mut listed, ix, v);
+    }
+    let cyclic = [[0, 1, 2, 3], [0, 2, 3, 1], [0, 3, 1, 2]];
+    let missing: Vec<usize> = (0..3)
+        .filter(|&k| {
+            let [a, b, c, d] = cyclic[k];
+            !listed[a][b][c][d]
+        })
+        .collect();
+    match missing.len() {
+        0 | 3 => {}
+        1 => {
+            let k = missing[0];
+            let value = |[a, b, c, d]: [usize; 4]| r[a][b][c][d];
+            let v = -(value(cyclic[(k + 1) % 3]) + value(cyclic[(k + 2) % 3]));
+            put(&mut r, &mut listed, cyclic[k], v);
+        }
+        _ => panic!("RIEMANN_INDICES lists one of R_0123, R_0231, R_0312 without a second"),
+    }
+    r
 }

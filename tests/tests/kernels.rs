@@ -1,5 +1,8 @@
 //! The compiled kernels, CSE'd and raw, agree with the exact derivation evaluated by the CAS
-//! at seeded points (to 1e-12 relative), and with finite differences of the compiled metric.
+//! at seeded points (to 1e-12 relative), and the four-lane Hamiltonian kernels with the scalar
+//! ones bit for bit. Checks of the compiled kernels against numeric truth built from the
+//! compiled kernels themselves (finite differences, contractions, curvature identities) are
+//! in `shipped_kernels.rs`.
 use cas::eval::{Env, Evaluator};
 use cas::kernel::Fill;
 use metricgen_tests::{ks_point, max_abs, metric_path, Rng};
@@ -59,28 +62,6 @@ fn flat3(m: [[[f64; 4]; 4]; 4]) -> Vec<f64> {
     m.iter().flatten().flatten().copied().collect()
 }
 
-/// Eighth-order central difference of `f` along coordinate `c`.
-fn fd<const N: usize>(
-    f: impl Fn(&[f64; 4]) -> [f64; N],
-    x: &[f64; 4],
-    c: usize,
-    h: f64,
-) -> [f64; N] {
-    let w = [4.0 / 5.0, -1.0 / 5.0, 4.0 / 105.0, -1.0 / 280.0];
-    let mut out = [0.0; N];
-    for (k, wk) in w.iter().enumerate() {
-        let s = (k + 1) as f64 * h;
-        let (mut xp, mut xm) = (*x, *x);
-        xp[c] += s;
-        xm[c] -= s;
-        let (fp, fm) = (f(&xp), f(&xm));
-        for i in 0..N {
-            out[i] += wk * (fp[i] - fm[i]) / h;
-        }
-    }
-    out
-}
-
 macro_rules! check_kernels {
     ($test:ident, $name:literal, $module:ident, $params:expr, $point:expr, raw: [$($rawfn:ident),*]) => {
         #[test]
@@ -122,37 +103,6 @@ macro_rules! check_kernels {
                     let raw_ham: Vec<f64> = rx.iter().chain(&rp).copied().collect();
                     close("raw hamiltonian_rhs", &raw_ham, &ham, 1e-12);
                     $( close(concat!("raw ", stringify!($rawfn)), &Flat::flat(raw::$rawfn(&x, &params)), &Flat::flat(k::$rawfn(&x, &params)), 1e-12); )*
-                }
-                // Independent truth: finite differences of the compiled metric.
-                let g = |y: &[f64; 4]| { let m = k::metric(y, &params); let mut o = [0.0; 16]; for a in 0..4 { for b in 0..4 { o[4 * a + b] = m[a][b]; } } o };
-                let dg = k::metric_derivatives(&x, &params);
-                let scale = max_abs(flat3(dg));
-                for c in 0..4 {
-                    let num = fd(g, &x, c, 1e-3);
-                    for a in 0..4 {
-                        for b in 0..4 {
-                            assert!((num[4 * a + b] - dg[c][a][b]).abs() <= 1e-9 * scale.max(1e-12), "∂_{c} g_{a}{b}: {} vs finite difference {}", dg[c][a][b], num[4 * a + b]);
-                        }
-                    }
-                }
-                // Γ^a_bc from its formula in the compiled inverse metric and metric derivatives
-                // (the Christoffel kernel's own expressions may have been simplified).
-                let gi = k::inverse_metric(&x, &params);
-                let mut gamma = [[[0.0f64; 4]; 4]; 4];
-                for a in 0..4 {
-                    for b in 0..4 {
-                        for c in 0..4 {
-                            gamma[a][b][c] = (0..4).map(|d| 0.5 * gi[a][d] * (dg[b][d][c] + dg[c][d][b] - dg[d][b][c])).sum();
-                        }
-                    }
-                }
-                close("christoffel from its formula", &flat3(k::christoffel(&x, &params)), &flat3(gamma), 1e-12);
-                // dp_a = −∂_a H with H = ½ g^bc p_b p_c.
-                let h = |y: &[f64; 4]| { let gi = k::inverse_metric(y, &params); let mut s = 0.0; for b in 0..4 { for c in 0..4 { s += 0.5 * gi[b][c] * jv[b] * jv[c]; } } [s] };
-                for a in 0..4 {
-                    let num = -fd(h, &x, a, 1e-3)[0];
-                    // Rounding in the difference quotient is ~1e-16 |H| / h.
-                    assert!((num - dp[a]).abs() <= 1e-8 * max_abs(dp) + 1e-11, "dp_{a}: {} vs finite difference {num}", dp[a]);
                 }
             }
         }
