@@ -1,9 +1,9 @@
 //! Shared helpers for the cross-crate tests: loading the shipped metrics, deriving their
-//! curvature, and evaluating it at points; finite differences, and the full Riemann tensor
-//! from a generated module's independent components.
+//! curvature and evaluating it exactly at rational points, seeded points, Kerr formulas,
+//! finite differences, and the full Riemann tensor from a generated module's independent
+//! components.
 
 use cas::curvature::Curvature;
-use cas::eval::{Env, Evaluator};
 use cas::metric::{load_file, Lowered};
 use cas::{Arena, NodeId};
 use std::path::PathBuf;
@@ -23,8 +23,6 @@ pub struct Derived {
     pub lowered_metric: cas::curvature::Metric,
     /// The derivations.
     pub curv: Curvature,
-    /// `R^a_bcd`, all components.
-    pub riemann_up: Vec<Vec<Vec<Vec<NodeId>>>>,
     /// `R_ab`.
     pub ricci: Vec<Vec<NodeId>>,
     /// `K`.
@@ -36,86 +34,14 @@ pub fn derive(name: &str) -> Derived {
     let Lowered { mut arena, metric } =
         load_file(&metric_path(name)).unwrap_or_else(|e| panic!("{e}"));
     let curv = Curvature::derive(&mut arena, &metric);
-    let riemann_up = curv.riemann_up(&mut arena);
     let ricci = curv.ricci(&mut arena);
     let kretschmann = curv.kretschmann(&mut arena);
     Derived {
         arena,
         lowered_metric: metric,
         curv,
-        riemann_up,
         ricci,
         kretschmann,
-    }
-}
-
-/// Numeric values of a derived metric's quantities at one point.
-pub struct Values {
-    /// `g_ab`.
-    pub g: [[f64; 4]; 4],
-    /// `g^ab`.
-    pub g_inv: [[f64; 4]; 4],
-    /// `Γ^a_bc`.
-    pub gamma: [[[f64; 4]; 4]; 4],
-    /// `R^a_bcd`.
-    pub riemann: [[[[f64; 4]; 4]; 4]; 4],
-    /// `R_ab`.
-    pub ricci: [[f64; 4]; 4],
-    /// `K`.
-    pub kretschmann: f64,
-}
-
-impl Derived {
-    /// An evaluator at coordinates `x` and parameters `params` (in declaration order).
-    pub fn evaluator(&self, x: [f64; 4], params: &[f64]) -> Evaluator<'_> {
-        let mut env = Env::new();
-        for (c, v) in self.lowered_metric.coords.iter().zip(x) {
-            env.set(*c, v);
-        }
-        for (p, v) in self.lowered_metric.params.iter().zip(params) {
-            env.set(*p, *v);
-        }
-        Evaluator::new(&self.arena, env)
-    }
-
-    /// Every quantity at a point.
-    pub fn values(&self, x: [f64; 4], params: &[f64]) -> Values {
-        let mut ev = self.evaluator(x, params);
-        let mut v = Values {
-            g: [[0.0; 4]; 4],
-            g_inv: [[0.0; 4]; 4],
-            gamma: [[[0.0; 4]; 4]; 4],
-            riemann: [[[[0.0; 4]; 4]; 4]; 4],
-            ricci: [[0.0; 4]; 4],
-            kretschmann: 0.0,
-        };
-        for a in 0..4 {
-            for b in 0..4 {
-                v.g[a][b] = ev.eval(self.lowered_metric.g[a][b]);
-                v.g_inv[a][b] = ev.eval(self.curv.g_inv[a][b]);
-                v.ricci[a][b] = ev.eval(self.ricci[a][b]);
-                for c in 0..4 {
-                    v.gamma[a][b][c] = ev.eval(self.curv.gamma[a][b][c]);
-                    for d in 0..4 {
-                        v.riemann[a][b][c][d] = ev.eval(self.riemann_up[a][b][c][d]);
-                    }
-                }
-            }
-        }
-        v.kretschmann = ev.eval(self.kretschmann);
-        v
-    }
-
-    /// Only the metric at a point.
-    pub fn metric_at(&self, x: [f64; 4], params: &[f64]) -> [[f64; 4]; 4] {
-        let mut ev = self.evaluator(x, params);
-        let mut g = [[0.0; 4]; 4];
-        for a in 0..4 {
-            for b in 0..4 {
-                g[a][b] = ev.eval(self.lowered_metric.g[a][b]);
-            }
-        }
-        g
     }
 }
 
