@@ -1,54 +1,252 @@
-//! The operation counts the generated kernels are held to (prelude excluded, counted as
-//! `metricgen stats` counts them), so that a change to the optimiser cannot quietly give back
-//! what it had won. For comparison, SymPy's `cse` needs 698 operations for the Kerr-Schild
-//! Christoffels, 193 for its Hamiltonian right-hand side, 9,531 for its Riemann components,
-//! and 146 for the Boyer-Lindquist Christoffels.
-use cas::cse::{compile, CseOptions};
+//! The operation counts of the generated kernels, pinned: for every metric shipped in
+//! `kernels/metrics/` and `examples/wormhole/metrics/`, every function `metricgen stats --json`
+//! reports, its CSE'd `total` (prelude excluded) and its divisions, exactly. A count that goes
+//! up fails (the optimiser gave back what it had won); one that goes down fails too, asking
+//! for its pin to be lowered, so that the pins stay exact and the next regression shows. A
+//! function or metric that appears without a pin, or a pin whose function or metric is gone,
+//! fails. The message lists the table as it should read.
+//!
+//! For comparison, SymPy's `cse` needs 698 operations for the Kerr-Schild Christoffels, 193
+//! for its Hamiltonian right-hand side, 9,531 for its Riemann components, and 146 for the
+//! Boyer-Lindquist Christoffels.
+use std::path::{Path, PathBuf};
+use std::process::Command;
 
-fn counts(metric: &str) -> Vec<(&'static str, u64)> {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../kernels/metrics")
-        .join(metric);
-    let mut l = cas::metric::load_file(&path).unwrap();
-    let ks = cas::kernel::kernels(&mut l.arena, &l.metric);
-    ks.functions
+/// `(metric file relative to the workspace root, [(function, CSE'd total, divisions)])`, in
+/// the order `metricgen stats` lists them.
+const PINS: &[(&str, &[(&str, u64, u64)])] = &[
+    (
+        "kernels/metrics/kerr.metric",
+        &[
+            ("metric", 42, 3),
+            ("inverse_metric", 42, 3),
+            ("metric_derivatives", 264, 4),
+            ("christoffel", 517, 6),
+            ("geodesic_acceleration", 389, 3),
+            ("hamiltonian_rhs", 126, 3),
+            ("riemann", 2053, 10),
+            ("geodesic_deviation", 2296, 6),
+            ("is_captured", 4, 0),
+        ],
+    ),
+    (
+        "kernels/metrics/kerr_bl.metric",
+        &[
+            ("metric", 27, 2),
+            ("inverse_metric", 31, 3),
+            ("metric_derivatives", 63, 2),
+            ("christoffel", 109, 3),
+            ("geodesic_acceleration", 133, 3),
+            ("hamiltonian_rhs", 119, 3),
+            ("riemann", 304, 3),
+            ("geodesic_deviation", 455, 3),
+            ("is_captured", 5, 0),
+        ],
+    ),
+    (
+        "kernels/metrics/kerr_newman.metric",
+        &[
+            ("metric", 47, 3),
+            ("inverse_metric", 47, 3),
+            ("metric_derivatives", 250, 4),
+            ("christoffel", 474, 4),
+            ("geodesic_acceleration", 373, 4),
+            ("hamiltonian_rhs", 124, 4),
+            ("riemann", 2047, 4),
+            ("geodesic_deviation", 2309, 4),
+            ("is_captured", 6, 0),
+        ],
+    ),
+    (
+        "kernels/metrics/minkowski.metric",
+        &[
+            ("metric", 0, 0),
+            ("inverse_metric", 0, 0),
+            ("metric_derivatives", 0, 0),
+            ("christoffel", 0, 0),
+            ("geodesic_acceleration", 0, 0),
+            ("hamiltonian_rhs", 0, 0),
+            ("riemann", 0, 0),
+            ("geodesic_deviation", 0, 0),
+        ],
+    ),
+    (
+        "kernels/metrics/reissner_nordstrom.metric",
+        &[
+            ("metric", 12, 2),
+            ("inverse_metric", 12, 3),
+            ("metric_derivatives", 24, 2),
+            ("christoffel", 19, 3),
+            ("geodesic_acceleration", 45, 3),
+            ("hamiltonian_rhs", 37, 3),
+            ("riemann", 26, 2),
+            ("geodesic_deviation", 85, 3),
+            ("is_captured", 5, 0),
+        ],
+    ),
+    (
+        "kernels/metrics/schwarzschild.metric",
+        &[
+            ("metric", 8, 2),
+            ("inverse_metric", 9, 3),
+            ("metric_derivatives", 19, 2),
+            ("christoffel", 15, 3),
+            ("geodesic_acceleration", 41, 3),
+            ("hamiltonian_rhs", 32, 3),
+            ("riemann", 20, 3),
+            ("geodesic_deviation", 75, 3),
+            ("is_captured", 1, 0),
+        ],
+    ),
+    (
+        "kernels/metrics/schwarzschild_ks.metric",
+        &[
+            ("metric", 36, 2),
+            ("inverse_metric", 42, 2),
+            ("metric_derivatives", 106, 1),
+            ("christoffel", 331, 2),
+            ("geodesic_acceleration", 242, 5),
+            ("hamiltonian_rhs", 88, 2),
+            ("riemann", 583, 2),
+            ("geodesic_deviation", 881, 2),
+            ("is_captured", 7, 0),
+        ],
+    ),
+    (
+        "examples/wormhole/metrics/wormhole.metric",
+        &[
+            ("metric", 6, 0),
+            ("inverse_metric", 7, 2),
+            ("metric_derivatives", 12, 0),
+            ("christoffel", 10, 2),
+            ("geodesic_acceleration", 26, 2),
+            ("hamiltonian_rhs", 22, 2),
+            ("riemann", 10, 1),
+            ("geodesic_deviation", 36, 2),
+            ("escaped", 1, 0),
+        ],
+    ),
+    (
+        "examples/wormhole/metrics/wormhole_iso.metric",
+        &[
+            ("metric", 10, 1),
+            ("inverse_metric", 11, 2),
+            ("metric_derivatives", 16, 1),
+            ("christoffel", 16, 2),
+            ("geodesic_acceleration", 42, 2),
+            ("hamiltonian_rhs", 31, 2),
+            ("riemann", 62, 1),
+            ("geodesic_deviation", 132, 2),
+            ("escaped", 8, 0),
+        ],
+    ),
+];
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The shipped metric files, relative to the workspace root.
+fn metric_files() -> Vec<String> {
+    let mut files = Vec::new();
+    for dir in ["kernels/metrics", "examples/wormhole/metrics"] {
+        let mut here: Vec<String> = std::fs::read_dir(root().join(dir))
+            .unwrap_or_else(|e| panic!("{dir}: {e}"))
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.ends_with(".metric"))
+            .map(|n| format!("{dir}/{n}"))
+            .collect();
+        here.sort();
+        files.extend(here);
+    }
+    files
+}
+
+/// `(function, CSE'd total, divisions)` for every function `metricgen stats FILE --json`
+/// reports.
+fn stats(file: &str) -> Vec<(String, u64, u64)> {
+    let out = Command::new(env!("CARGO_BIN_EXE_metricgen"))
+        .arg("stats")
+        .arg(root().join(file))
+        .arg("--json")
+        .output()
+        .expect("run metricgen");
+    assert!(
+        out.status.success(),
+        "metricgen stats {file} --json: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("metricgen stats {file} --json: {e}"));
+    let count = |f: &serde_json::Value, key: &str| {
+        f["cse"][key]
+            .as_u64()
+            .unwrap_or_else(|| panic!("{file}: no cse.{key} in {f}"))
+    };
+    v["functions"]
+        .as_array()
+        .unwrap_or_else(|| panic!("{file}: no functions in {v}"))
         .iter()
         .map(|f| {
-            let inputs = ks.inputs(&l.metric, f);
-            let p = compile(&l.arena, &f.roots, &inputs, &CseOptions::default()).unwrap();
-            (f.name, p.counts().0.total())
+            let name = f["name"].as_str().expect("function name").to_string();
+            (name, count(f, "total"), count(f, "div"))
         })
         .collect()
 }
 
-fn check(metric: &str, limits: &[(&str, u64)]) {
-    let got = counts(metric);
-    for (name, limit) in limits {
-        let (_, n) = got
-            .iter()
-            .find(|(f, _)| f == name)
-            .unwrap_or_else(|| panic!("{metric} has no {name}"));
-        assert!(
-            n <= limit,
-            "{metric} {name}: {n} operations, more than {limit}"
-        );
+#[test]
+fn operation_counts_match_their_pins() {
+    let files = metric_files();
+    assert!(files.len() >= 9, "metric files: {files:?}");
+    let mut problems = Vec::new();
+    let mut table = String::new();
+    for file in &files {
+        let got = stats(file);
+        let pins = PINS.iter().find(|(f, _)| f == file).map(|(_, p)| *p);
+        if pins.is_none() {
+            problems.push(format!("{file}: no pins; add its table below"));
+        }
+        let pins = pins.unwrap_or(&[]);
+        table += &format!("    (\n        \"{file}\",\n        &[\n");
+        for (name, total, div) in &got {
+            table += &format!("            (\"{name}\", {total}, {div}),\n");
+            let Some(&(_, pin_total, pin_div)) = pins.iter().find(|(n, _, _)| n == name) else {
+                problems.push(format!(
+                    "{file} {name}: no pin; add (\"{name}\", {total}, {div})"
+                ));
+                continue;
+            };
+            for (what, n, pin) in [("total", *total, pin_total), ("div", *div, pin_div)] {
+                if n > pin {
+                    problems.push(format!(
+                        "{file} {name}: {what} {n}, more than its pin {pin}"
+                    ));
+                } else if n < pin {
+                    problems.push(format!(
+                        "{file} {name}: {what} {n}, below its pin {pin}: lower the pin for {file} {name} {what} to {n}"
+                    ));
+                }
+            }
+        }
+        table += "        ],\n    ),\n";
+        for (name, _, _) in pins {
+            if !got.iter().any(|(n, _, _)| n == name) {
+                problems.push(format!(
+                    "{file} {name}: pinned, but metricgen emits no such function; remove its pin"
+                ));
+            }
+        }
     }
-}
-
-#[test]
-fn kerr_schild_kerr_meets_its_operation_counts() {
-    check(
-        "kerr.metric",
-        &[
-            ("christoffel", 600),
-            ("geodesic_acceleration", 600),
-            ("hamiltonian_rhs", 150),
-            ("riemann", 3000),
-        ],
+    for (file, _) in PINS {
+        if !files.iter().any(|f| f == file) {
+            problems.push(format!(
+                "{file}: pinned, but no such metric file; remove its pins"
+            ));
+        }
+    }
+    assert!(
+        problems.is_empty(),
+        "{}\n\nPINS as it should read:\n{table}",
+        problems.join("\n")
     );
-}
-
-#[test]
-fn boyer_lindquist_kerr_meets_its_operation_counts() {
-    check("kerr_bl.metric", &[("christoffel", 110), ("riemann", 700)]);
 }
