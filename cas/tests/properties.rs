@@ -135,7 +135,8 @@ proptest! {
         prop_assert!(close(v, direct, 1e-9), "{} = {v}, tree gives {direct}", a.display(id));
     }
 
-    /// The symbolic derivative matches a 6th-order central difference.
+    /// The symbolic derivative matches a 6th-order central difference, wherever the
+    /// difference can be trusted.
     #[test]
     fn derivative_matches_finite_difference(t in tree(), x in 0.3f64..2.0, y in 0.3f64..2.0) {
         let h = 1e-3;
@@ -143,9 +144,12 @@ proptest! {
         let samples: Vec<f64> = [-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0].iter().map(|k| f(x + k * h)).collect();
         prop_assume!(samples.iter().all(|v| v.is_finite() && v.abs() < 1e6));
         let fd = (-samples[0] + 9.0 * samples[1] - 45.0 * samples[2] + 45.0 * samples[4] - 9.0 * samples[5] + samples[6]) / (60.0 * h);
-        // Skip points where the function varies too fast for the stencil to be trusted.
-        let fd_coarse = (-samples[1] + 8.0 * samples[2] - 8.0 * samples[4] + samples[5]) / (-12.0 * h);
-        prop_assume!(close(fd, -fd_coarse, 1e-4));
+        // Rounding in the difference quotients is about ε |f| / h.
+        let noise = 1e-12 * samples.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        // Skip points where the function varies too fast for the stencil to be trusted: there
+        // the 4th-order difference disagrees with the 6th-order one.
+        let fd4 = (samples[1] - 8.0 * samples[2] + 8.0 * samples[4] - samples[5]) / (12.0 * h);
+        prop_assume!((fd - fd4).abs() <= 1e-8 * (1.0 + fd.abs()) + noise);
         let mut a = Arena::new();
         let xs = a.new_symbol("x", SymKind::Coord(0));
         let ys = a.new_symbol("y", SymKind::Coord(1));
@@ -155,6 +159,9 @@ proptest! {
         let mut env = Env::new();
         env.set(xs, x).set(ys, y);
         let v = Evaluator::new(&a, env).eval(d);
-        prop_assert!(close(v, fd, 1e-6), "d/dx {} = {} gives {v}, finite difference {fd}", a.display(id), a.display(d));
+        prop_assert!(
+            (v - fd).abs() <= 1e-6 * (1.0 + fd.abs()) + noise,
+            "d/dx {} = {} gives {v}, finite difference {fd}", a.display(id), a.display(d)
+        );
     }
 }
