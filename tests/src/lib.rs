@@ -1,8 +1,9 @@
 //! Shared helpers for the cross-crate tests: loading the shipped metrics, deriving their
-//! curvature, and evaluating it at points.
+//! curvature and evaluating it exactly at rational points, seeded points, Kerr formulas,
+//! finite differences, and the full Riemann tensor from a generated module's independent
+//! components.
 
 use cas::derive::Derivation;
-use cas::expr::eval::{Env, Evaluator};
 use cas::{load_file, Lowered};
 use cas::{Arena, NodeId};
 use std::path::PathBuf;
@@ -22,10 +23,6 @@ pub struct Derived {
     pub lowered_metric: cas::Metric,
     /// The derivation (the one the kernels are built from).
     pub derivation: Derivation,
-    /// `Γ^a_bc`, all components.
-    pub gamma: Vec<Vec<Vec<NodeId>>>,
-    /// `R^a_bcd`, all components.
-    pub riemann_up: Vec<Vec<Vec<Vec<NodeId>>>>,
     /// `R_ab`.
     pub ricci: Vec<Vec<NodeId>>,
     /// `K`.
@@ -37,110 +34,21 @@ pub fn derive(name: &str) -> Derived {
     let Lowered { mut arena, metric } =
         load_file(&metric_path(name)).unwrap_or_else(|e| panic!("{e}"));
     let mut derivation = Derivation::new(&mut arena, &metric).unwrap_or_else(|e| panic!("{e}"));
-    let full = |c: &cas::tensor::Components| -> Vec<NodeId> { c.data.clone() };
-    let gamma = full(&derivation.christoffel().components(&mut arena));
-    let gamma = nest3(&gamma);
-    let riemann_up = derivation
-        .riemann_up(&mut arena)
-        .unwrap()
-        .components(&mut arena)
-        .data;
-    let riemann_up = nest4(&riemann_up);
     let ricci = derivation
         .ricci(&mut arena)
-        .unwrap()
+        .unwrap_or_else(|e| panic!("{e}"))
         .components(&mut arena)
         .data;
     let ricci = ricci.chunks(4).map(|r| r.to_vec()).collect();
-    let kretschmann = derivation.kretschmann(&mut arena).unwrap();
+    let kretschmann = derivation
+        .kretschmann(&mut arena)
+        .unwrap_or_else(|e| panic!("{e}"));
     Derived {
         arena,
         lowered_metric: metric,
         derivation,
-        gamma,
-        riemann_up,
         ricci,
         kretschmann,
-    }
-}
-
-fn nest3(flat: &[NodeId]) -> Vec<Vec<Vec<NodeId>>> {
-    flat.chunks(16)
-        .map(|m| m.chunks(4).map(|r| r.to_vec()).collect())
-        .collect()
-}
-
-fn nest4(flat: &[NodeId]) -> Vec<Vec<Vec<Vec<NodeId>>>> {
-    flat.chunks(64).map(nest3).collect()
-}
-
-/// Numeric values of a derived metric's quantities at one point.
-pub struct Values {
-    /// `g_ab`.
-    pub g: [[f64; 4]; 4],
-    /// `g^ab`.
-    pub g_inv: [[f64; 4]; 4],
-    /// `Γ^a_bc`.
-    pub gamma: [[[f64; 4]; 4]; 4],
-    /// `R^a_bcd`.
-    pub riemann: [[[[f64; 4]; 4]; 4]; 4],
-    /// `R_ab`.
-    pub ricci: [[f64; 4]; 4],
-    /// `K`.
-    pub kretschmann: f64,
-}
-
-impl Derived {
-    /// An evaluator at coordinates `x` and parameters `params` (in declaration order).
-    pub fn evaluator(&self, x: [f64; 4], params: &[f64]) -> Evaluator<'_> {
-        let mut env = Env::new();
-        for (c, v) in self.lowered_metric.coords.iter().zip(x) {
-            env.set(*c, v);
-        }
-        for (p, v) in self.lowered_metric.params.iter().zip(params) {
-            env.set(*p, *v);
-        }
-        Evaluator::new(&self.arena, env)
-    }
-
-    /// Every quantity at a point.
-    pub fn values(&self, x: [f64; 4], params: &[f64]) -> Values {
-        let mut ev = self.evaluator(x, params);
-        let mut v = Values {
-            g: [[0.0; 4]; 4],
-            g_inv: [[0.0; 4]; 4],
-            gamma: [[[0.0; 4]; 4]; 4],
-            riemann: [[[[0.0; 4]; 4]; 4]; 4],
-            ricci: [[0.0; 4]; 4],
-            kretschmann: 0.0,
-        };
-        for a in 0..4 {
-            for b in 0..4 {
-                v.g[a][b] = ev.eval(self.lowered_metric.g[a][b]);
-                v.g_inv[a][b] = ev.eval(self.derivation.inverse.matrix[a][b]);
-                v.ricci[a][b] = ev.eval(self.ricci[a][b]);
-                for c in 0..4 {
-                    v.gamma[a][b][c] = ev.eval(self.gamma[a][b][c]);
-                    for d in 0..4 {
-                        v.riemann[a][b][c][d] = ev.eval(self.riemann_up[a][b][c][d]);
-                    }
-                }
-            }
-        }
-        v.kretschmann = ev.eval(self.kretschmann);
-        v
-    }
-
-    /// Only the metric at a point.
-    pub fn metric_at(&self, x: [f64; 4], params: &[f64]) -> [[f64; 4]; 4] {
-        let mut ev = self.evaluator(x, params);
-        let mut g = [[0.0; 4]; 4];
-        for a in 0..4 {
-            for b in 0..4 {
-                g[a][b] = ev.eval(self.lowered_metric.g[a][b]);
-            }
-        }
-        g
     }
 }
 
@@ -262,4 +170,84 @@ impl Derived {
         }
         cas::expr::eval::ExactEvaluator::new(&self.arena, syms, calls)
     }
+}
+
+/// Eighth-order central difference of `f` along coordinate `c` with step `h`: truncation
+/// `O(h⁸ f⁽⁹⁾)`, rounding about `2 ε |f| / h`.
+pub fn fd8<const N: usize>(
+    f: impl Fn(&[f64; 4]) -> [f64; N],
+    x: &[f64; 4],
+    c: usize,
+    h: f64,
+) -> [f64; N] {
+    let w = [4.0 / 5.0, -1.0 / 5.0, 4.0 / 105.0, -1.0 / 280.0];
+    let mut out = [0.0; N];
+    for (k, wk) in w.iter().enumerate() {
+        let s = (k + 1) as f64 * h;
+        let (mut xp, mut xm) = (*x, *x);
+        xp[c] += s;
+        xm[c] -= s;
+        let (fp, fm) = (f(&xp), f(&xm));
+        for i in 0..N {
+            out[i] += wk * (fp[i] - fm[i]) / h;
+        }
+    }
+    out
+}
+
+/// The full `R_abcd` from a generated module's `riemann` (its independent components, in the
+/// order of the module's `RIEMANN_INDICES`), as the generated documentation defines it: each
+/// listed component with its images under `R_abcd = −R_bacd = −R_abdc = R_cdab`; of the three
+/// components with four different indices (`R_0123`, `R_0231`, `R_0312`), one missing from the
+/// list follows from the other two by `R_a[bcd] = 0`; every other component not listed is zero.
+///
+/// Panics where the list leaves the rebuild ambiguous (two of those three missing and one
+/// listed), or lists a component that the symmetries make zero.
+pub fn riemann_full(indices: &[[usize; 4]], values: &[f64]) -> [[[[f64; 4]; 4]; 4]; 4] {
+    assert_eq!(indices.len(), values.len(), "one value per listed index");
+    type Full<T> = [[[[T; 4]; 4]; 4]; 4];
+    fn put(r: &mut Full<f64>, listed: &mut Full<bool>, [a, b, c, d]: [usize; 4], v: f64) {
+        assert!(
+            a != b && c != d,
+            "R_{a}{b}{c}{d} listed, zero by antisymmetry"
+        );
+        for ([p, q, s, t], sign) in [
+            ([a, b, c, d], 1.0),
+            ([b, a, c, d], -1.0),
+            ([a, b, d, c], -1.0),
+            ([b, a, d, c], 1.0),
+        ] {
+            for [i, j, k, l] in [[p, q, s, t], [s, t, p, q]] {
+                assert!(
+                    !listed[i][j][k][l] || r[i][j][k][l] == sign * v,
+                    "R_{a}{b}{c}{d} listed twice"
+                );
+                listed[i][j][k][l] = true;
+                r[i][j][k][l] = sign * v;
+            }
+        }
+    }
+    let mut r = [[[[0.0; 4]; 4]; 4]; 4];
+    let mut listed = [[[[false; 4]; 4]; 4]; 4];
+    for (&ix, &v) in indices.iter().zip(values) {
+        put(&mut r, &mut listed, ix, v);
+    }
+    let cyclic = [[0, 1, 2, 3], [0, 2, 3, 1], [0, 3, 1, 2]];
+    let missing: Vec<usize> = (0..3)
+        .filter(|&k| {
+            let [a, b, c, d] = cyclic[k];
+            !listed[a][b][c][d]
+        })
+        .collect();
+    match missing.len() {
+        0 | 3 => {}
+        1 => {
+            let k = missing[0];
+            let value = |[a, b, c, d]: [usize; 4]| r[a][b][c][d];
+            let v = -(value(cyclic[(k + 1) % 3]) + value(cyclic[(k + 2) % 3]));
+            put(&mut r, &mut listed, cyclic[k], v);
+        }
+        _ => panic!("RIEMANN_INDICES lists one of R_0123, R_0231, R_0312 without a second"),
+    }
+    r
 }
