@@ -118,7 +118,6 @@ impl Basis {
 /// Orbits under the monoterm group, then linear (cyclic) identities eliminated.
 pub(super) fn monoterm_and_linear(shape: &[usize], sym: &Symmetry) -> Basis {
     let n: usize = shape.iter().product();
-    let rank = shape.len();
     if sym.zero {
         return Basis {
             shape: shape.to_vec(),
@@ -127,6 +126,21 @@ pub(super) fn monoterm_and_linear(shape: &[usize], sym: &Symmetry) -> Basis {
             weighted: vec![],
         };
     }
+    let (comp, reps) = orbits(shape, sym);
+    let rows = cyclic_rows(shape, sym, &comp);
+    let pivots = reduce(rows);
+    assemble(shape, &comp, &reps, &pivots)
+}
+
+/// For every component, `Some((sign, representative))` or `None` where it vanishes (by a
+/// sign conflict in its orbit or a detected zero), and the representatives (the least flat
+/// position of each orbit) in order.
+type Orbits = (Vec<Option<(i64, usize)>>, Vec<usize>);
+
+/// The orbits of the components under the monoterm symmetry group.
+fn orbits(shape: &[usize], sym: &Symmetry) -> Orbits {
+    let n: usize = shape.iter().product();
+    let rank = shape.len();
     let group = sym.group();
     let zero: FxHashSet<usize> = sym.zeros.iter().copied().collect();
     // comp[f] = Some((sign, rep flat)) or None (vanishes).
@@ -168,7 +182,19 @@ pub(super) fn monoterm_and_linear(shape: &[usize], sym: &Symmetry) -> Basis {
             reps.push(f);
         }
     }
-    // Linear identities among representatives.
+    (comp, reps)
+}
+
+/// The cyclic identities as linear rows over the representatives, deduplicated.
+fn cyclic_rows(
+    shape: &[usize],
+    sym: &Symmetry,
+    comp: &[Option<(i64, usize)>],
+) -> Vec<BTreeMap<usize, Q>> {
+    let n: usize = shape.iter().product();
+    let rank = shape.len();
+    let mut t = vec![0; rank];
+    let mut img = vec![0; rank];
     let mut rows: Vec<BTreeMap<usize, Q>> = Vec::new();
     let mut seen: FxHashSet<Vec<(usize, i64)>> = FxHashSet::default();
     for tri in &sym.cyclic {
@@ -204,10 +230,21 @@ pub(super) fn monoterm_and_linear(shape: &[usize], sym: &Symmetry) -> Basis {
             }
         }
     }
-    let pivots = reduce(rows);
+    rows
+}
+
+/// The basis: independent representatives, dependent ones expressed through them with
+/// integer coefficients, and every component's rebuild terms.
+fn assemble(
+    shape: &[usize],
+    comp: &[Option<(i64, usize)>],
+    reps: &[usize],
+    pivots: &BTreeMap<usize, BTreeMap<usize, Q>>,
+) -> Basis {
+    let rank = shape.len();
     // Independent representatives and the expression of dependent ones.
     let mut dependent: FxHashMap<usize, Vec<(i64, usize)>> = FxHashMap::default();
-    for (p, row) in &pivots {
+    for (p, row) in pivots {
         let mut terms = Vec::new();
         let mut ok = true;
         for (c, v) in row {
@@ -304,13 +341,51 @@ pub(super) fn solve_traces(
     gi: &Components,
     opts: &DetectOptions,
 ) {
-    let n = g.shape.first().copied().unwrap_or(0);
     let m = basis.len();
     if m == 0 {
         return;
     }
-    // Relations: rows of weight nodes over independent components.
-    let rank = c.rank();
+    let rows = trace_rows(arena, c, sym, basis, g, gi);
+    if rows.is_empty() {
+        return;
+    }
+    // Numeric values of the weights at a random point, for pivoting.
+    let roots: Vec<NodeId> = rows.iter().flatten().copied().collect();
+    let s = sample(
+        arena,
+        &roots,
+        &DetectOptions {
+            points: 1,
+            exact: false,
+            ..opts.clone()
+        },
+    );
+    let Some(vals) = s.vals.first() else { return };
+    let cols = m;
+    let num: Vec<Vec<f64>> = rows
+        .iter()
+        .enumerate()
+        .map(|(r, _)| (0..cols).map(|k| vals[r * cols + k]).collect())
+        .collect();
+    let (sym_rows, pivot_cols) = eliminate(arena, rows, num, cols);
+    if pivot_cols.is_empty() {
+        return;
+    }
+    let (free_cols, new_pos, solved) = solve_pivots(arena, &sym_rows, &pivot_cols, cols);
+    rewrite_basis(arena, basis, &solved, &free_cols, &new_pos);
+}
+
+/// The trace identities as rows of weight nodes over the independent components.
+fn trace_rows(
+    arena: &mut Arena,
+    c: &Components,
+    sym: &Symmetry,
+    basis: &Basis,
+    g: &Components,
+    gi: &Components,
+) -> Vec<Vec<NodeId>> {
+    let n = g.shape.first().copied().unwrap_or(0);
+    let m = basis.len();
     let mut rows: Vec<Vec<NodeId>> = Vec::new();
     let zero = arena.int(0);
     let mut seen: FxHashSet<Vec<NodeId>> = FxHashSet::default();
@@ -350,28 +425,18 @@ pub(super) fn solve_traces(
             }
         }
     }
-    let _ = rank;
-    if rows.is_empty() {
-        return;
-    }
-    // Numeric values of the weights at a random point, for pivoting.
-    let roots: Vec<NodeId> = rows.iter().flatten().copied().collect();
-    let s = sample(
-        arena,
-        &roots,
-        &DetectOptions {
-            points: 1,
-            exact: false,
-            ..opts.clone()
-        },
-    );
-    let Some(vals) = s.vals.first() else { return };
-    let cols = m;
-    let mut num: Vec<Vec<f64>> = rows
-        .iter()
-        .enumerate()
-        .map(|(r, _)| (0..cols).map(|k| vals[r * cols + k]).collect())
-        .collect();
+    rows
+}
+
+/// Gaussian elimination of the weight rows, pivoted on their numeric values `num` and
+/// carried out symbolically: the reduced rows and the `(row, column)` pivots.
+fn eliminate(
+    arena: &mut Arena,
+    rows: Vec<Vec<NodeId>>,
+    mut num: Vec<Vec<f64>>,
+    cols: usize,
+) -> (Vec<Vec<NodeId>>, Vec<(usize, usize)>) {
+    let zero = arena.int(0);
     let mut sym_rows: Vec<Vec<NodeId>> = rows;
     // Gaussian elimination, numerically pivoted, symbolically carried out.
     let mut pivot_cols: Vec<(usize, usize)> = Vec::new(); // (row, col)
@@ -416,9 +481,24 @@ pub(super) fn solve_traces(
             break;
         }
     }
-    if pivot_cols.is_empty() {
-        return;
-    }
+    (sym_rows, pivot_cols)
+}
+
+/// Solved pivots: `x_c = Σ_k w_ck x_k` over the free columns; returns the free columns,
+/// each old column's new position, and the solution of each pivot column.
+type Solution = (
+    Vec<usize>,
+    Vec<usize>,
+    FxHashMap<usize, Vec<(NodeId, usize)>>,
+);
+
+fn solve_pivots(
+    arena: &mut Arena,
+    sym_rows: &[Vec<NodeId>],
+    pivot_cols: &[(usize, usize)],
+    cols: usize,
+) -> Solution {
+    let zero = arena.int(0);
     // Each pivot row now reads a_pc x_c + Σ_free a_pk x_k = 0 with no other pivot column.
     let pivot_set: FxHashSet<usize> = pivot_cols.iter().map(|p| p.1).collect();
     let free_cols: Vec<usize> = (0..cols).filter(|k| !pivot_set.contains(k)).collect();
@@ -428,7 +508,7 @@ pub(super) fn solve_traces(
     }
     // x_c = Σ_k w_ck x_k over free columns.
     let mut solved: FxHashMap<usize, Vec<(NodeId, usize)>> = FxHashMap::default();
-    for &(r, col) in &pivot_cols {
+    for &(r, col) in pivot_cols {
         let inv = arena.powi(sym_rows[r][col], -1);
         let mut terms = Vec::new();
         for &k in &free_cols {
@@ -442,6 +522,17 @@ pub(super) fn solve_traces(
         }
         solved.insert(col, terms);
     }
+    (free_cols, new_pos, solved)
+}
+
+/// Rewrites the basis: components that used a solved column get weighted rebuilds.
+fn rewrite_basis(
+    arena: &mut Arena,
+    basis: &mut Basis,
+    solved: &FxHashMap<usize, Vec<(NodeId, usize)>>,
+    free_cols: &[usize],
+    new_pos: &[usize],
+) {
     // Rewrite the basis.
     let old = std::mem::take(&mut basis.rebuild);
     let mut rebuild = Vec::with_capacity(old.len());

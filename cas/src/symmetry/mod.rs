@@ -169,7 +169,6 @@ impl Default for DetectOptions {
 /// assert_eq!(s.antisymmetric, vec![vec![0, 1]]);
 /// ```
 pub fn detect(arena: &Arena, c: &Components, opts: &DetectOptions) -> Symmetry {
-    let rank = c.rank();
     let mut roots: Vec<NodeId> = c.data.clone();
     let metric_base = roots.len();
     if let Some((g, gi)) = &opts.metric {
@@ -177,19 +176,18 @@ pub fn detect(arena: &Arena, c: &Components, opts: &DetectOptions) -> Symmetry {
         roots.extend(gi.data.iter().copied());
     }
     let samples = sample(arena, &roots, opts);
-    let mut sym = Symmetry::empty(rank);
-    let mut evidence = Evidence::Proved;
     // Zeros, and how each is known.
-    let zero_at = |f: usize| -> Option<Evidence> {
-        if arena.is_zero(c.data[f]) {
-            return Some(Evidence::Proved);
-        }
-        relation_sum(&samples, &[(f, 1)])
-    };
-    let zero_ev: Vec<Option<Evidence>> = (0..c.len()).map(zero_at).collect();
-    let zeros: Vec<bool> = zero_ev.iter().map(Option::is_some).collect();
-    sym.zeros = (0..c.len()).filter(|&f| zeros[f]).collect();
-    if zeros.iter().all(|&z| z) {
+    let zero_ev: Vec<Option<Evidence>> = (0..c.len())
+        .map(|f| {
+            if arena.is_zero(c.data[f]) {
+                return Some(Evidence::Proved);
+            }
+            relation_sum(&samples, &[(f, 1)])
+        })
+        .collect();
+    let mut sym = Symmetry::empty(c.rank());
+    sym.zeros = (0..c.len()).filter(|&f| zero_ev[f].is_some()).collect();
+    if zero_ev.iter().all(Option::is_some) {
         sym.zero = true;
         sym.evidence = zero_ev
             .iter()
@@ -199,158 +197,220 @@ pub fn detect(arena: &Arena, c: &Components, opts: &DetectOptions) -> Symmetry {
             .unwrap_or(Evidence::Proved);
         return sym;
     }
-    let tuples: Vec<Vec<usize>> = (0..c.len()).map(|f| c.index(f)).collect();
-    let same_slot = |i: usize, j: usize| c.shape[i] == c.shape[j] && c.upper[i] == c.upper[j];
-    let test_perm = |p: &SignedPerm, ev: &mut Evidence| -> bool {
-        let mut img = vec![0; rank];
+    let mut d = Detector {
+        arena,
+        c,
+        samples: &samples,
+        zero_ev: &zero_ev,
+        tuples: (0..c.len()).map(|f| c.index(f)).collect(),
+        evidence: Evidence::Proved,
+    };
+    d.transpositions(&mut sym);
+    let group = d.exchanges(&mut sym);
+    if group.conflict {
+        sym.zero = true;
+    }
+    if opts.cyclic && c.rank() >= 3 {
+        d.cyclic(&mut sym);
+    }
+    if let Some((g, _)) = &opts.metric {
+        d.traces(&mut sym, &group, g, metric_base);
+    }
+    sym.evidence = d.evidence;
+    sym
+}
+
+/// The state of one detection: the components, their samples and known zeros, and the
+/// weakest evidence any accepted identity rests on so far.
+struct Detector<'a> {
+    arena: &'a Arena,
+    c: &'a Components,
+    samples: &'a Samples,
+    zero_ev: &'a [Option<Evidence>],
+    tuples: Vec<Vec<usize>>,
+    evidence: Evidence,
+}
+
+impl Detector<'_> {
+    fn rank(&self) -> usize {
+        self.c.rank()
+    }
+
+    /// Whether slots `i` and `j` have the same dimension and position.
+    fn same_slot(&self, i: usize, j: usize) -> bool {
+        self.c.shape[i] == self.c.shape[j] && self.c.upper[i] == self.c.upper[j]
+    }
+
+    /// Whether every component equals its image under `p` (with `p`'s sign); on success the
+    /// evidence is weakened to what the comparisons needed.
+    fn test_perm(&mut self, p: &SignedPerm) -> bool {
+        let mut img = vec![0; self.rank()];
         let mut worst = Evidence::Proved;
-        for (f, t) in tuples.iter().enumerate() {
+        for (f, t) in self.tuples.iter().enumerate() {
             p.apply_into(t, &mut img);
-            let g = c.flat(&img);
+            let g = self.c.flat(&img);
             if g < f {
                 continue;
             }
-            match relation2(arena, c, &samples, &zero_ev, f, g, p.sign) {
+            match relation2(self.arena, self.c, self.samples, self.zero_ev, f, g, p.sign) {
                 Some(e) => worst = worst.max(e),
                 None => return false,
             }
         }
-        *ev = (*ev).max(worst);
+        self.evidence = self.evidence.max(worst);
         true
-    };
-    // Transpositions.
-    let mut sym_pairs = Vec::new();
-    let mut anti_pairs = Vec::new();
-    for i in 0..rank {
-        for j in i + 1..rank {
-            if !same_slot(i, j) {
+    }
+
+    /// Symmetric and antisymmetric slot pairs.
+    fn transpositions(&mut self, sym: &mut Symmetry) {
+        let rank = self.rank();
+        let mut sym_pairs = Vec::new();
+        let mut anti_pairs = Vec::new();
+        for i in 0..rank {
+            for j in i + 1..rank {
+                if !self.same_slot(i, j) {
+                    continue;
+                }
+                for sign in [1i8, -1] {
+                    let p = SignedPerm::transposition(rank, i, j, sign);
+                    if self.test_perm(&p) {
+                        if sign == 1 {
+                            sym_pairs.push((i, j));
+                        } else {
+                            anti_pairs.push((i, j));
+                        }
+                        sym.generators.push(p);
+                        break;
+                    }
+                }
+            }
+        }
+        sym.symmetric = groups_of(rank, &sym_pairs);
+        sym.antisymmetric = groups_of(rank, &anti_pairs);
+    }
+
+    /// Block exchanges not implied by the group found so far; returns the whole group.
+    fn exchanges(&mut self, sym: &mut Symmetry) -> Group {
+        let rank = self.rank();
+        let mut group = Group::generate(rank, &sym.generators);
+        for (a, b) in block_candidates(rank, &|i, j| self.same_slot(i, j)) {
+            let p0 = SignedPerm::block_exchange(rank, &a, &b, 1);
+            if group.sign_of(&p0.perm).is_some() {
                 continue;
             }
             for sign in [1i8, -1] {
-                let p = SignedPerm::transposition(rank, i, j, sign);
-                if test_perm(&p, &mut evidence) {
-                    if sign == 1 {
-                        sym_pairs.push((i, j));
-                    } else {
-                        anti_pairs.push((i, j));
-                    }
+                let p = SignedPerm { sign, ..p0.clone() };
+                if self.test_perm(&p) {
+                    sym.exchanges.push(Exchange {
+                        first: a.clone(),
+                        second: b.clone(),
+                        sign,
+                    });
                     sym.generators.push(p);
+                    group = Group::generate(rank, &sym.generators);
                     break;
                 }
             }
         }
+        group
     }
-    sym.symmetric = groups_of(rank, &sym_pairs);
-    sym.antisymmetric = groups_of(rank, &anti_pairs);
-    // Block exchanges not implied by the group so far.
-    let mut group = Group::generate(rank, &sym.generators);
-    for (a, b) in block_candidates(rank, &same_slot) {
-        let p0 = SignedPerm::block_exchange(rank, &a, &b, 1);
-        if group.sign_of(&p0.perm).is_some() {
-            continue;
-        }
-        for sign in [1i8, -1] {
-            let p = SignedPerm { sign, ..p0.clone() };
-            if test_perm(&p, &mut evidence) {
-                sym.exchanges.push(Exchange {
-                    first: a.clone(),
-                    second: b.clone(),
-                    sign,
-                });
-                sym.generators.push(p);
-                group = Group::generate(rank, &sym.generators);
-                break;
-            }
-        }
-    }
-    if group.conflict {
-        sym.zero = true;
-    }
-    // Cyclic identities.
-    if opts.cyclic && rank >= 3 {
+
+    /// Cyclic identities `T_{..i..j..k..} + (cycled) + (cycled twice) = 0` over three slots.
+    fn cyclic(&mut self, sym: &mut Symmetry) {
+        let rank = self.rank();
         for i in 0..rank {
             for j in i + 1..rank {
                 for k in j + 1..rank {
-                    if !(same_slot(i, j) && same_slot(j, k)) {
+                    if !(self.same_slot(i, j) && self.same_slot(j, k)) {
                         continue;
                     }
-                    let c1 = SignedPerm::cycle3(rank, [i, j, k]);
-                    let c2 = c1.then(&c1);
-                    let mut ok = true;
-                    let mut worst = Evidence::Proved;
-                    for (f, t) in tuples.iter().enumerate() {
-                        let f1 = c.flat(&c1.apply(t));
-                        let f2 = c.flat(&c2.apply(t));
-                        match relation_sum_z(&samples, &zero_ev, &[(f, 1), (f1, 1), (f2, 1)]) {
-                            Some(e) => worst = worst.max(e),
-                            None => {
-                                ok = false;
-                                break;
-                            }
-                        }
-                    }
-                    if ok {
+                    if let Some(worst) = self.cyclic_holds([i, j, k]) {
                         sym.cyclic.push([i, j, k]);
-                        evidence = evidence.max(worst);
+                        self.evidence = self.evidence.max(worst);
                     }
                 }
             }
         }
     }
-    // Traces.
-    if let Some((g, _)) = &opts.metric {
+
+    /// The evidence for the cyclic identity over `slots`, if it holds.
+    fn cyclic_holds(&self, slots: [usize; 3]) -> Option<Evidence> {
+        let c1 = SignedPerm::cycle3(self.rank(), slots);
+        let c2 = c1.then(&c1);
+        let mut worst = Evidence::Proved;
+        for (f, t) in self.tuples.iter().enumerate() {
+            let f1 = self.c.flat(&c1.apply(t));
+            let f2 = self.c.flat(&c2.apply(t));
+            let e = relation_sum_z(self.samples, self.zero_ev, &[(f, 1), (f1, 1), (f2, 1)])?;
+            worst = worst.max(e);
+        }
+        Some(worst)
+    }
+
+    /// Vanishing traces over slot pairs, contracted with the metric `g` (or its inverse)
+    /// whose samples follow the components' at `metric_base`.
+    fn traces(&mut self, sym: &mut Symmetry, group: &Group, g: &Components, metric_base: usize) {
+        let rank = self.rank();
         let n = g.shape.first().copied().unwrap_or(0);
         let gi_base = metric_base + g.len();
         for i in 0..rank {
             for j in i + 1..rank {
-                if c.shape[i] != n || c.shape[j] != n {
+                if self.c.shape[i] != n || self.c.shape[j] != n {
                     continue;
                 }
                 // A trace over an antisymmetric pair vanishes trivially.
                 let swap = SignedPerm::transposition(rank, i, j, 1);
-                if c.upper[i] == c.upper[j] && group.sign_of(&swap.perm) == Some(-1) {
+                if self.c.upper[i] == self.c.upper[j] && group.sign_of(&swap.perm) == Some(-1) {
                     continue;
                 }
-                let w_at = |k: usize, l: usize| -> Option<usize> {
-                    match (c.upper[i], c.upper[j]) {
-                        (false, false) => Some(gi_base + k * n + l),
-                        (true, true) => Some(metric_base + k * n + l),
-                        _ => None,
-                    }
-                };
-                let mut ok = true;
-                for (f, t) in tuples.iter().enumerate() {
-                    if t[i] != 0 || t[j] != 0 {
-                        continue;
-                    }
-                    let _ = f;
-                    let mut terms: Vec<(usize, Option<usize>)> = Vec::new();
-                    for k in 0..n {
-                        for l in 0..n {
-                            let mut u = t.clone();
-                            u[i] = k;
-                            u[j] = l;
-                            match w_at(k, l) {
-                                Some(w) => terms.push((c.flat(&u), Some(w))),
-                                None if k == l => terms.push((c.flat(&u), None)),
-                                None => {}
-                            }
-                        }
-                    }
-                    if !trace_vanishes(&samples, &terms) {
-                        ok = false;
-                        break;
-                    }
-                }
-                if ok {
+                if self.trace_vanishes_over(i, j, n, metric_base, gi_base) {
                     sym.traces.push((i, j));
-                    evidence = Evidence::Numeric.max(evidence);
+                    self.evidence = Evidence::Numeric.max(self.evidence);
                 }
             }
         }
     }
-    sym.evidence = evidence;
-    sym
+
+    /// Whether the trace over slots `i` and `j` vanishes at every sample.
+    fn trace_vanishes_over(
+        &self,
+        i: usize,
+        j: usize,
+        n: usize,
+        metric_base: usize,
+        gi_base: usize,
+    ) -> bool {
+        let c = self.c;
+        let w_at = |k: usize, l: usize| -> Option<usize> {
+            match (c.upper[i], c.upper[j]) {
+                (false, false) => Some(gi_base + k * n + l),
+                (true, true) => Some(metric_base + k * n + l),
+                _ => None,
+            }
+        };
+        for t in &self.tuples {
+            if t[i] != 0 || t[j] != 0 {
+                continue;
+            }
+            let mut terms: Vec<(usize, Option<usize>)> = Vec::new();
+            for k in 0..n {
+                for l in 0..n {
+                    let mut u = t.clone();
+                    u[i] = k;
+                    u[j] = l;
+                    match w_at(k, l) {
+                        Some(w) => terms.push((c.flat(&u), Some(w))),
+                        None if k == l => terms.push((c.flat(&u), None)),
+                        None => {}
+                    }
+                }
+            }
+            if !trace_vanishes(self.samples, &terms) {
+                return false;
+            }
+        }
+        true
+    }
 }
 
 /// Detects the symmetries of explicit components and builds their basis (with trace
