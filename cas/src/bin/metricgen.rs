@@ -264,11 +264,10 @@ fn run(
         .collect())
 }
 
-fn eval(args: EvalArgs) -> Result<String, String> {
-    let Lowered { mut arena, metric } = load_file(&args.file)?;
+/// The `--at` point: one finite number per coordinate.
+fn parse_point(at: &str, arena: &cas::Arena, metric: &cas::Metric) -> Result<Vec<f64>, String> {
     let n = metric.coords.len();
-    let point: Vec<f64> = args
-        .at
+    let point: Vec<f64> = at
         .split(',')
         .map(|s| match s.trim().parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(v),
@@ -288,8 +287,18 @@ fn eval(args: EvalArgs) -> Result<String, String> {
                 .join(", ")
         ));
     }
+    Ok(point)
+}
+
+/// The `--set NAME=VALUE` parameters, in the metric's order: each parameter exactly once,
+/// finite.
+fn parse_params(
+    set: &[String],
+    arena: &cas::Arena,
+    metric: &cas::Metric,
+) -> Result<Vec<f64>, String> {
     let mut params = vec![None; metric.params.len()];
-    for s in &args.set {
+    for s in set {
         let (name, value) = s
             .split_once('=')
             .ok_or_else(|| format!("error: `--set {s}`: expected NAME=VALUE"))?;
@@ -338,8 +347,16 @@ fn eval(args: EvalArgs) -> Result<String, String> {
             missing.join(", ")
         ));
     }
+    Ok(params.into_iter().flatten().collect())
+}
+
+fn eval(args: EvalArgs) -> Result<String, String> {
+    let Lowered { mut arena, metric } = load_file(&args.file)?;
+    let n = metric.coords.len();
+    let point = parse_point(&args.at, &arena, &metric)?;
+    let params = parse_params(&args.set, &arena, &metric)?;
     let mut inputs = point.clone();
-    inputs.extend(params.iter().map(|p| p.unwrap_or(f64::NAN)));
+    inputs.extend(params);
     let ks = derive_kernels(&mut arena, &metric, &args.file)?;
     let nested = |flat: &[f64], dims: &[usize]| -> serde_json::Value { nest(flat, dims) };
     let value = match args.quantity {
