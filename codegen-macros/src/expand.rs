@@ -2,11 +2,11 @@
 //! every error found, located at the attribute argument it comes from.
 
 use crate::args::{self, Assembled, Source};
-use cas::emit::{camel_case, emit_module, EmitOptions};
+use cas::emit::{emit_module, EmitOptions};
 use cas::parse::ParseError;
 use cas::Lowered;
 use proc_macro2::{Span, TokenStream};
-use quote::{format_ident, quote};
+use quote::quote;
 use std::path::PathBuf;
 
 /// Expands `#[metric(attr)] item`. On any error returns the errors and `item` unchanged.
@@ -160,8 +160,8 @@ fn generate(
             return None;
         }
     };
-    let module = format_ident!("{}", metric.name);
-    let generated = format_ident!("{}", camel_case(&metric.name));
+    let module = cas::emit::names::module_ident(&metric.name);
+    let generated = cas::emit::names::struct_ident(&metric.name);
     let user = &item.ident;
     let rename = (generated != *user).then(|| quote!(as #user));
     let vis = &item.vis;

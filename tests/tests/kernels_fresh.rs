@@ -28,6 +28,7 @@ fn committed_kernels_are_fresh() {
                 raw,
                 raw_limit: 0,
                 source_name: format!("{stem}.metric"),
+                ..EmitOptions::default()
             };
             let (text, _) = emit_file(&l.arena, &l.metric, &ks, &opts).unwrap();
             let out = root()

@@ -145,6 +145,12 @@ fn derive_kernels(
     })
 }
 
+/// A located error, rendered against the file it points into.
+fn located(e: &impl cas::source::Located, file: &Path) -> String {
+    let src = std::fs::read_to_string(file).unwrap_or_default();
+    e.render(&file_name(file), &src)
+}
+
 fn file_name(path: &Path) -> String {
     path.file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -159,9 +165,9 @@ fn generate(file: &Path, no_cse: bool, output: Option<&Path>) -> Result<String, 
         raw: no_cse,
         raw_limit: 0,
         source_name: file_name(file),
+        ..EmitOptions::default()
     };
-    let (text, report) =
-        emit_file(&arena, &metric, &ks, &opts).map_err(|e| format!("error: {e}"))?;
+    let (text, report) = emit_file(&arena, &metric, &ks, &opts).map_err(|e| located(&e, file))?;
     for (name, ops) in &report.skipped {
         eprintln!("note: raw `{name}` not emitted: {ops} operations, over the 50,000 limit");
     }

@@ -117,21 +117,43 @@ impl Kernels {
         v
     }
 
+    /// [`Kernels::inputs`] followed by the opaque symbols the function's roots (simplified or
+    /// as derived) use: the inputs of its program when the opaque functions' values are
+    /// supplied (by numeric forms in the emitted code).
+    pub fn inputs_with_opaque(&self, arena: &Arena, metric: &Metric, f: &KernelFn) -> Vec<SymId> {
+        let mut v = self.inputs(metric, f);
+        let mut roots = f.roots.clone();
+        roots.extend(&f.derived);
+        v.extend(opaque_symbols(arena, &roots));
+        v
+    }
+
     /// A function by name.
     pub fn get(&self, name: &str) -> Option<&KernelFn> {
         self.functions.iter().find(|f| f.name == name)
     }
 }
 
+/// Fresh symbols for the components of an extra vector (`k0`, `k1`, ...): never the metric's
+/// own symbols, whatever the metric names them.
 fn vector_symbols(arena: &mut Arena, name: &str, n: usize) -> Vec<SymId> {
     (0..n)
-        .map(|i| {
-            let s = format!("{name}{i}");
-            arena
-                .symbol_by_name(&s)
-                .unwrap_or_else(|| arena.new_symbol(s, SymKind::Temp))
-        })
+        .map(|i| arena.new_symbol(format!("{name}{i}"), SymKind::Temp))
         .collect()
+}
+
+/// The opaque symbols (functions without explicit form and their derivatives) that `roots`
+/// use, definitions followed, in symbol order.
+pub fn opaque_symbols(arena: &Arena, roots: &[NodeId]) -> Vec<SymId> {
+    let mut out: Vec<SymId> = arena
+        .reachable(roots)
+        .into_iter()
+        .filter_map(|id| arena.as_sym(id))
+        .filter(|&s| matches!(arena.symbol(s).kind, SymKind::Opaque { .. }))
+        .collect();
+    out.sort();
+    out.dedup();
+    out
 }
 
 /// Symmetric-matrix roots (`a <= b`) and their fill.

@@ -6,5 +6,42 @@
 //! itself, which `metricgen eval` runs and the emitter prints.
 
 pub mod cse;
+pub mod fma;
 pub mod program;
 pub mod scales;
+
+use crate::derive::kernels::Kernels;
+use crate::expr::Arena;
+use crate::model::Metric;
+use cse::{compile, CompileError, CseOptions};
+use program::Program;
+
+/// Every kernel function's program, compiled side by side (compilation only reads the arena):
+/// with `cse` the optimised program of its roots, otherwise the plain program of its roots as
+/// derived (the raw variant). The inputs are [`Kernels::inputs_with_opaque`].
+pub fn compile_kernels(
+    arena: &Arena,
+    metric: &Metric,
+    kernels: &Kernels,
+    cse: bool,
+) -> Vec<Result<Program, CompileError>> {
+    let opts = CseOptions {
+        enable_cse: cse,
+        refine_implicit: 0,
+    };
+    std::thread::scope(|scope| {
+        let jobs: Vec<_> = kernels
+            .functions
+            .iter()
+            .map(|f| {
+                let inputs = kernels.inputs_with_opaque(arena, metric, f);
+                let opts = opts.clone();
+                let roots = if cse { &f.roots } else { f.derived_roots() };
+                scope.spawn(move || compile(arena, roots, &inputs, &opts))
+            })
+            .collect();
+        jobs.into_iter()
+            .map(|j| j.join().expect("a compile thread panicked"))
+            .collect()
+    })
+}

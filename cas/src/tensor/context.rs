@@ -96,6 +96,9 @@ pub enum HeadKind {
     Metric,
     /// The inverse metric `g^ab`.
     InverseMetric,
+    /// A scalar field with no explicit form, an opaque function of the coordinates; it may be
+    /// written as a call, `f(t, r)`, whose arguments name what it depends on.
+    Function,
 }
 
 impl HeadKind {
@@ -331,8 +334,16 @@ impl Context {
         symmetry: HeadSymmetry,
         kind: HeadKind,
     ) -> Result<HeadId, ParseError> {
-        let ok_name = name.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
-            && name.chars().all(|c| c.is_ascii_alphanumeric());
+        // A name with indices is letters and digits (the parser splits `l_a` at `_`); a scalar
+        // is any identifier (`r_s`).
+        let scalar = slots.is_empty();
+        let ok_name = name
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || (scalar && c == '_'))
+            && name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || (scalar && c == '_'));
         if !ok_name || name == "d" {
             return Err(decl_error(format!(
                 "a tensor name is letters and digits, starts with a letter and is not `d`; found `{name}`"
@@ -379,6 +390,12 @@ impl Context {
             HeadKind::Field
         };
         self.add_head(name, vec![], HeadSymmetry::none(), kind)
+    }
+
+    /// Declares an opaque function of the coordinates: a scalar field that expressions may also
+    /// write as a call, `f(t, r)` (see [`HeadKind::Function`]).
+    pub fn function(&mut self, name: &str) -> Result<HeadId, ParseError> {
+        self.add_head(name, vec![], HeadSymmetry::none(), HeadKind::Function)
     }
 
     /// The name and slots of a pattern `T^a_bc`.

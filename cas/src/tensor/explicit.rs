@@ -3,10 +3,11 @@
 //! Invariant: the components are ordinary nodes of the caller's [`Arena`], the same ones the
 //! code generator and the evaluator use. Expansion follows the tree as written: a product is a
 //! left-to-right contraction in which a summed index is summed as soon as its second factor
-//! arrives; a negation is pushed into the summands of products. So
-//! `1/2 g^ad (d_b g_dc + d_c g_db - d_d g_bc)` builds, node for node, what a hand-written loop
-//! `Σ_d g^ad · ½(∂_b g_dc + ∂_c g_db − ∂_d g_bc)` builds. Derivatives are [`Arena::diff`]'s,
-//! memoised per node, so ∂g is shared by every formula that uses it.
+//! arrives, and a negation of it is the sign of its coefficient; a negated sum is the sum,
+//! negated. So `1/2 g^ad (d_b g_dc + d_c g_db - d_d g_bc)` builds, node for node, what a
+//! hand-written loop `Σ_d g^ad · ½(∂_b g_dc + ∂_c g_db − ∂_d g_bc)` builds, and `-(1 - 2 M / r)`
+//! is `−1 · (1 − 2M/r)`, sharing the sum with `1 / (1 - 2 M / r)`. Derivatives are
+//! [`Arena::diff`]'s, memoised per node, so ∂g is shared by every formula that uses it.
 
 use super::context::{Context, HeadId, HeadKind, Role, Slot};
 use super::expr::{err, free_indices, Idx, TensorExpr, Tree};
@@ -459,9 +460,11 @@ impl<'a> Expander<'a> {
             } => self.atom(*head, indices, *span, asg, neg),
             Tree::Neg(a) => self.value(a, asg, !neg),
             Tree::Sum(terms) => {
+                // A negated sum is the sum, negated: the arena keeps `-S` one term, so `S` stays
+                // shared with every other use of it.
                 let mut tables = Vec::with_capacity(terms.len());
                 for (sub, term) in terms {
-                    tables.push(self.value(term, asg, neg != *sub)?);
+                    tables.push(self.value(term, asg, *sub)?);
                 }
                 let Some(first) = tables.first() else {
                     return Ok(Table::scalar(self.arena.int(0)));
@@ -476,7 +479,8 @@ impl<'a> Expander<'a> {
                 for k in 0..n {
                     parts.clear();
                     parts.extend(aligned.iter().map(|a| a[k]));
-                    data.push(self.arena.add(&parts));
+                    let s = self.arena.add(&parts);
+                    data.push(self.signed(s, neg));
                 }
                 Ok(Table {
                     letters,

@@ -123,12 +123,15 @@ impl TensorExpr {
     /// ```
     pub fn parse(src: &str, ctx: &Context) -> Result<TensorExpr, ParseError> {
         let e = parse_expr(src, ctx, &[], (0, 0))?;
-        TensorExpr::from_ast(&e, ctx)
+        let tree = resolve(&e, ctx, Reading::Text)?;
+        TensorExpr::from_tree(tree, ctx)
     }
 
-    /// Builds a checked expression from the metric parser's syntax tree.
+    /// Builds a checked expression from the metric parser's syntax tree, as a metric file means
+    /// it: the parser already told tensors (`l_a`) from plain names (`r_s`), so a plain name is
+    /// a scalar head, and a call `f(t, r)` of a declared [`HeadKind::Function`] is that head.
     pub fn from_ast(e: &ast::Expr, ctx: &Context) -> Result<TensorExpr, ParseError> {
-        let tree = resolve(e, ctx)?;
+        let tree = resolve(e, ctx, Reading::Ast)?;
         TensorExpr::from_tree(tree, ctx)
     }
 
@@ -281,7 +284,7 @@ impl Formula {
         let rhs_src = &src[eq + 1..];
         let at = (eq + 1, src[..eq + 1].chars().count());
         let rhs = parse_expr(rhs_src, ctx, &[], at)?;
-        let rhs = TensorExpr::from_ast(&rhs, ctx)?;
+        let rhs = TensorExpr::from_tree(resolve(&rhs, ctx, Reading::Text)?, ctx)?;
         let span = rhs.span();
         let rhs = rhs.with_free_order(&indices).map_err(|e| {
             err(
@@ -521,7 +524,19 @@ fn constant(e: &ast::Expr) -> Option<Q> {
     }
 }
 
-fn resolve(e: &ast::Expr, ctx: &Context) -> Result<Tree, ParseError> {
+/// How a syntax tree is read.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Reading {
+    /// From one line of text parsed with the declared heads made known as tensors: an unknown
+    /// `Q_ab` comes back as a plain name and `Q^ab` as a power, and are reported as unknown
+    /// tensors.
+    Text,
+    /// From a metric file: the parser knew the file's tensors, so a plain name is a scalar.
+    Ast,
+}
+
+fn resolve(e: &ast::Expr, ctx: &Context, how: Reading) -> Result<Tree, ParseError> {
+    let rec = |e: &ast::Expr| resolve(e, ctx, how);
     Ok(match e {
         ast::Expr::Number(n) => match Q::parse_decimal(&n.text) {
             Some(q) => Tree::Num(q),
@@ -547,7 +562,7 @@ fn resolve(e: &ast::Expr, ctx: &Context) -> Result<Tree, ParseError> {
                     ));
                 }
                 None => {
-                    if let Some((base, rest)) = id.text.split_once('_') {
+                    if let (Reading::Text, Some((base, rest))) = (how, id.text.split_once('_')) {
                         if !base.is_empty() && !rest.is_empty() && rest.bytes().all(|b| b.is_ascii_alphabetic()) {
                             let span = Span { end: id.span.start + base.len(), ..id.span };
                             return Err(unknown_tensor(base, span, ctx));
@@ -574,10 +589,27 @@ fn resolve(e: &ast::Expr, ctx: &Context) -> Result<Tree, ParseError> {
         }
         ast::Expr::Tensor { name, indices, span } => resolve_tensor(name, indices, *span, ctx)?,
         ast::Expr::Call { func, func_span, args, span } => {
+            let function = ctx
+                .named(func)
+                .into_iter()
+                .find(|&h| ctx.head(h).kind == HeadKind::Function);
+            if let Some(head) = function {
+                // The arguments say what the function depends on; they must be scalars.
+                for a in args {
+                    let t = rec(a)?;
+                    if let Some(i) = free_indices(&t, ctx)?.first() {
+                        return Err(err(
+                            i.span,
+                            format!("`{func}` takes scalar arguments; index `{}` is free", i.letter),
+                        ));
+                    }
+                }
+                return Ok(Tree::Atom { head, indices: vec![], span: *func_span });
+            }
             if args.len() != 1 {
                 return Err(err(*span, format!("`{func}` takes one argument, found {}", args.len())));
             }
-            let arg = Box::new(resolve(&args[0], ctx)?);
+            let arg = Box::new(rec(&args[0])?);
             if func == "sqrt" {
                 Tree::Pow(arg, Q::new(1, 2))
             } else {
@@ -595,22 +627,22 @@ fn resolve(e: &ast::Expr, ctx: &Context) -> Result<Tree, ParseError> {
         ast::Expr::Vector { span, .. } => {
             return Err(err(*span, "a vector literal is not a tensor expression; declare the tensor and give its components in the chart"))
         }
-        ast::Expr::Neg { arg, .. } => Tree::Neg(Box::new(resolve(arg, ctx)?)),
+        ast::Expr::Neg { arg, .. } => Tree::Neg(Box::new(rec(arg)?)),
         ast::Expr::Sum { terms, .. } => Tree::Sum(
             terms
                 .iter()
-                .map(|(op, t)| Ok((*op == AddOp::Sub, resolve(t, ctx)?)))
+                .map(|(op, t)| Ok((*op == AddOp::Sub, rec(t)?)))
                 .collect::<Result<_, ParseError>>()?,
         ),
         ast::Expr::Product { factors, .. } => Tree::Product(
             factors
                 .iter()
-                .map(|(op, f)| Ok((*op == MulOp::Div, resolve(f, ctx)?)))
+                .map(|(op, f)| Ok((*op == MulOp::Div, rec(f)?)))
                 .collect::<Result<_, ParseError>>()?,
         ),
         ast::Expr::Pow { base, exp, .. } => {
             // `Q^ab` with `Q` unknown reads as a power; say what was meant.
-            if let (ast::Expr::Name(id), ast::Expr::Name(ix)) = (&**base, &**exp) {
+            if let (Reading::Text, ast::Expr::Name(id), ast::Expr::Name(ix)) = (how, &**base, &**exp) {
                 let letters = ix.text.split('_').all(|g| !g.is_empty() && g.bytes().all(|b| b.is_ascii_alphabetic()));
                 if letters && ctx.named(&id.text).is_empty() {
                     return Err(unknown_tensor(&id.text, id.span, ctx));
@@ -619,7 +651,7 @@ fn resolve(e: &ast::Expr, ctx: &Context) -> Result<Tree, ParseError> {
             let Some(q) = constant(exp) else {
                 return Err(err(exp.span(), "an exponent must be a rational number such as `2` or `(3/2)`"));
             };
-            Tree::Pow(Box::new(resolve(base, ctx)?), q)
+            Tree::Pow(Box::new(rec(base)?), q)
         }
         ast::Expr::Deriv { index, arg, .. } => {
             let Some(kind) = ctx.kind_of(index.letter) else {
@@ -650,7 +682,7 @@ fn resolve(e: &ast::Expr, ctx: &Context) -> Result<Tree, ParseError> {
                     kind,
                     span: index.span,
                 },
-                arg: Box::new(resolve(arg, ctx)?),
+                arg: Box::new(rec(arg)?),
             }
         }
     })

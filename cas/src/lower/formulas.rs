@@ -1,0 +1,250 @@
+//! Expressions of the file, read and expanded by the tensor layer: scalars, tensor
+//! definitions, the metric's index formula and its Kerr-Schild structure.
+//!
+//! Invariant: every expression is checked by [`TensorExpr::from_ast`] against the heads
+//! declared so far and expanded with their bound components; nothing here interprets indices.
+
+use super::{err, Lowerer, MAX_COMPONENTS};
+use crate::expr::matrix::block_inverse;
+use crate::expr::NodeId;
+use crate::model::KerrSchild;
+use crate::parse::ast::{Expr, Ident, Index};
+use crate::tensor::{expand, Components, HeadSymmetry, Idx, Slot, TensorExpr, Tree};
+
+/// `^a _b`, or `none`.
+fn show_indices(v: &[(char, bool)]) -> String {
+    if v.is_empty() {
+        return "none".to_string();
+    }
+    v.iter()
+        .map(|(c, u)| format!("{}{c}", if *u { '^' } else { '_' }))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+impl Lowerer<'_> {
+    /// An expression checked against the heads declared so far.
+    fn checked(&mut self, e: &Expr) -> Option<TensorExpr> {
+        match TensorExpr::from_ast(e, &self.ctx) {
+            Ok(t) => Some(t),
+            Err(e) => {
+                self.errors.push(e);
+                None
+            }
+        }
+    }
+
+    /// The components of a checked expression, slots in the order of its free indices.
+    fn expanded(&mut self, t: &TensorExpr) -> Option<Components> {
+        match expand(&mut self.arena, &self.ctx, &self.bindings, t) {
+            Ok(c) => Some(c),
+            Err(e) => {
+                self.errors.push(e);
+                None
+            }
+        }
+    }
+
+    /// A scalar expression (no free indices).
+    pub(super) fn scalar(&mut self, e: &Expr) -> Option<NodeId> {
+        let t = self.checked(e)?;
+        if let Some(i) = t.free().first() {
+            self.errors.push(err(
+                i.span,
+                format!("free index `{}` in a scalar expression", i.letter),
+            ));
+            return None;
+        }
+        Some(self.expanded(&t)?.data[0])
+    }
+
+    /// The left-hand side's indices with their kind.
+    fn lhs_indices(&mut self, lhs: &[Index]) -> Option<Vec<Idx>> {
+        let mut out = Vec::with_capacity(lhs.len());
+        for i in lhs {
+            let Some(kind) = self.ctx.kind_of(i.letter) else {
+                self.errors.push(err(
+                    i.span,
+                    format!(
+                        "index `{}` before the `coordinates` statement; declare the coordinates first",
+                        i.letter
+                    ),
+                ));
+                return None;
+            };
+            out.push(Idx {
+                letter: i.letter,
+                upper: i.upper,
+                kind,
+                span: i.span,
+            });
+        }
+        Some(out)
+    }
+
+    /// Explicit components (row-major in the order of `lhs`) of a value whose free indices
+    /// must be `lhs`, and the checked expression (none for a vector literal).
+    fn components(
+        &mut self,
+        lhs: &[Index],
+        e: &Expr,
+    ) -> Option<(Option<TensorExpr>, Vec<NodeId>)> {
+        if let Expr::Vector { elements, span } = e {
+            if lhs.len() != 1 {
+                self.errors.push(err(
+                    *span,
+                    "a vector literal defines a tensor with one index",
+                ));
+                return None;
+            }
+            if elements.len() != self.n {
+                self.errors.push(err(
+                    *span,
+                    format!(
+                        "expected {} components (one per coordinate), found {}",
+                        self.n,
+                        elements.len()
+                    ),
+                ));
+                return None;
+            }
+            let comps: Option<Vec<NodeId>> = elements.iter().map(|x| self.scalar(x)).collect();
+            return Some((None, comps?));
+        }
+        let t = self.checked(e)?;
+        let mut want: Vec<(char, bool)> = lhs.iter().map(|i| (i.letter, i.upper)).collect();
+        let mut got: Vec<(char, bool)> = t.free().iter().map(Idx::key).collect();
+        want.sort_unstable();
+        got.sort_unstable();
+        if want != got {
+            self.errors.push(err(
+                e.span(),
+                format!(
+                    "free indices {} on the right do not match {} on the left",
+                    show_indices(&got),
+                    show_indices(&want)
+                ),
+            ));
+            return None;
+        }
+        if !matches!(self.n.checked_pow(lhs.len() as u32), Some(t) if t <= MAX_COMPONENTS) {
+            self.errors.push(err(
+                e.span(),
+                format!("this tensor has more than {MAX_COMPONENTS} components"),
+            ));
+            return None;
+        }
+        let order = self.lhs_indices(lhs)?;
+        let t = t.with_free_order(&order).ok()?;
+        let c = self.expanded(&t)?;
+        Some((Some(t), c.data))
+    }
+
+    /// `let NAME_ab = ...`: a tensor head with these slots and components.
+    pub(super) fn tensor_let(&mut self, id: &Ident, indices: &[Index], value: &Expr) {
+        let Some((_, comps)) = self.components(indices, value) else {
+            return;
+        };
+        let Some(order) = self.lhs_indices(indices) else {
+            return;
+        };
+        if !self.check_fresh(id) {
+            return;
+        }
+        let slots: Vec<Slot> = order
+            .iter()
+            .map(|i| Slot {
+                kind: i.kind,
+                upper: i.upper,
+            })
+            .collect();
+        let shape = vec![self.n; slots.len()];
+        let upper = slots.iter().map(|s| s.upper).collect();
+        let kind = crate::tensor::HeadKind::Field;
+        match self
+            .ctx
+            .add_head(&id.text, slots, HeadSymmetry::none(), kind)
+        {
+            Ok(h) => self
+                .bindings
+                .set(h, Components::new(shape, upper, comps)),
+            Err(e) => self.errors.push(err(id.span, e.message)),
+        }
+    }
+
+    /// The metric's index formula: its components as a matrix, and the Kerr-Schild structure
+    /// if it has one.
+    pub(super) fn metric_formula(
+        &mut self,
+        lhs: &[Index],
+        e: &Expr,
+    ) -> Option<(Vec<Vec<NodeId>>, Option<KerrSchild>)> {
+        let (t, comps) = self.components(lhs, e)?;
+        let n = self.n;
+        let m: Vec<Vec<NodeId>> = (0..n).map(|i| comps[i * n..(i + 1) * n].to_vec()).collect();
+        let ks = t.and_then(|t| self.kerr_schild(&t));
+        Some((m, ks))
+    }
+
+    /// Recognises `g_ab = F_ab + S l_a l_b` (either term first, the factors of the second in
+    /// any order) with `F` a constant tensor with a constant inverse.
+    fn kerr_schild(&mut self, e: &TensorExpr) -> Option<KerrSchild> {
+        let Tree::Sum(terms) = e.tree() else {
+            return None;
+        };
+        if terms.len() != 2 || terms.iter().any(|(sub, _)| *sub) {
+            return None;
+        }
+        let n = self.n;
+        for (flat_i, prod_i) in [(0, 1), (1, 0)] {
+            let Tree::Product(factors) = &terms[prod_i].1 else {
+                continue;
+            };
+            // Exactly two factors carrying indices: one vector, with the formula's two letters.
+            let mut vecs = vec![];
+            let mut scalars = vec![];
+            for (div, f) in factors {
+                match f {
+                    Tree::Atom { head, indices, .. } if indices.len() == 1 && !*div => {
+                        vecs.push((*head, indices[0]))
+                    }
+                    _ => scalars.push((*div, f.clone())),
+                }
+            }
+            if vecs.len() != 2 || vecs[0].0 != vecs[1].0 {
+                continue;
+            }
+            let letters = [vecs[0].1.key(), vecs[1].1.key()];
+            let free = [e.free()[0].key(), e.free()[1].key()];
+            if letters != free && letters != [free[1], free[0]] {
+                continue;
+            }
+            let flat = TensorExpr::from_tree(terms[flat_i].1.clone(), &self.ctx).ok()?;
+            let flat = flat.with_free_order(e.free()).ok()?;
+            let flat_c = self.expanded(&flat)?.data;
+            if flat_c.iter().any(|&c| self.arena.as_num(c).is_none()) {
+                continue;
+            }
+            let scale = TensorExpr::from_tree(Tree::Product(scalars), &self.ctx).ok()?;
+            if scale.rank() != 0 {
+                return None;
+            }
+            let scale = self.expanded(&scale)?.data[0];
+            let l = self.bindings.get(vecs[0].0)?.data.clone();
+            let flat: Vec<Vec<NodeId>> = (0..n)
+                .map(|i| flat_c[i * n..(i + 1) * n].to_vec())
+                .collect();
+            // The flat part must be invertible for the shortcut to apply.
+            let inv = block_inverse(&mut self.arena, &flat);
+            if inv
+                .iter()
+                .flatten()
+                .any(|&c| self.arena.as_num(c).is_none())
+            {
+                return None;
+            }
+            return Some(KerrSchild { flat, scale, l });
+        }
+        None
+    }
+}
