@@ -3,7 +3,7 @@ fn main() {
     let path = std::env::args().nth(1).unwrap();
     let mut l = cas::load_file(std::path::Path::new(&path)).unwrap();
     let t0 = std::time::Instant::now();
-    let ks = cas::derive::kernels::kernels(&mut l.arena, &l.metric).unwrap();
+    let ks = cas::kernels(&mut l.arena, &l.metric).unwrap();
     let t1 = t0.elapsed();
     for f in &ks.functions {
         let inputs = ks.inputs(&l.metric, f);

@@ -41,3 +41,4 @@ pub mod emit;
 pub use expr::{Arena, Func, Node, NodeId, SymId, SymKind, Q};
 pub use lower::{load, load_file, Lowered};
 pub use model::Metric;
+pub use optimize::kernels;

@@ -43,7 +43,7 @@ fn mutate(src: &str, ops: &[(u8, usize, usize)]) -> String {
 /// A loaded file's kernels derived and emitted; the tokens parse as a Rust file.
 fn derive_and_emit(lowered: cas::Lowered) {
     let cas::Lowered { mut arena, metric } = lowered;
-    let kernels = match cas::derive::kernels::kernels(&mut arena, &metric) {
+    let kernels = match cas::kernels(&mut arena, &metric) {
         Ok(k) => k,
         // A located error is a fine outcome; a panic is not.
         Err(_) => return,

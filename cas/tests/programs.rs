@@ -25,7 +25,7 @@ fn programs_match_expressions() {
     names.sort();
     for path in names {
         let mut l = cas::load_file(&path).unwrap();
-        let ks = cas::derive::kernels::kernels(&mut l.arena, &l.metric).unwrap();
+        let ks = cas::kernels(&mut l.arena, &l.metric).unwrap();
         let spherical = l.arena.symbol(l.metric.coords[1]).name == "r";
         for f in &ks.functions {
             let inputs = ks.inputs(&l.metric, f);

@@ -1,6 +1,6 @@
 //! Rational simplification and the placement of numeric factors: they keep values exactly
 //! and shorten what they are meant to shorten.
-use cas::expr::poly::RationalSimplifier;
+use cas::optimize::simplify::RationalSimplifier;
 use cas::expr::rational::Q;
 use cas::expr::{Arena, Func, SymKind};
 use cas::optimize::cse::{compile, CseOptions};
@@ -106,7 +106,7 @@ fn folding_never_lengthens_a_shipped_kernel() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../kernels/metrics");
     for name in ["kerr.metric", "kerr_bl.metric", "reissner_nordstrom.metric"] {
         let mut l = cas::load_file(&std::path::Path::new(dir).join(name)).unwrap();
-        let ks = cas::derive::kernels::kernels(&mut l.arena, &l.metric).unwrap();
+        let ks = cas::kernels(&mut l.arena, &l.metric).unwrap();
         for f in &ks.functions {
             let inputs = ks.inputs(&l.metric, f);
             let p = compile(&l.arena, &f.roots, &inputs, &CseOptions::default()).unwrap();
@@ -131,7 +131,7 @@ fn reduced_kernels_equal_the_unreduced_expressions() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../kernels/metrics");
     for name in ["kerr.metric", "kerr_bl.metric"] {
         let mut l = cas::load_file(&std::path::Path::new(dir).join(name)).unwrap();
-        let ks = cas::derive::kernels::kernels(&mut l.arena, &l.metric).unwrap();
+        let ks = cas::kernels(&mut l.arena, &l.metric).unwrap();
         let derived_gamma = ks.derivation.christoffel().components(&mut l.arena).data;
         let bl = name == "kerr_bl.metric";
         for (k, point) in [

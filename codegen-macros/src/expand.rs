@@ -136,7 +136,7 @@ fn generate(
         }
     };
     let Lowered { mut arena, metric } = lowered;
-    let kernels = match cas::derive::kernels::kernels(&mut arena, &metric) {
+    let kernels = match cas::kernels(&mut arena, &metric) {
         Ok(k) => k,
         Err(e) => {
             errors.push(syn::Error::new(

@@ -10,7 +10,7 @@ use metricgen_tests::{ks_point, max_abs, metric_path, Rng};
 /// The CAS's value of a kernel's full output at a point (the exact expressions, evaluated).
 fn truth(name: &str, func: &str, inputs: &[f64]) -> Vec<f64> {
     let mut l = cas::load_file(&metric_path(name)).unwrap();
-    let ks = cas::derive::kernels::kernels(&mut l.arena, &l.metric).unwrap();
+    let ks = cas::kernels(&mut l.arena, &l.metric).unwrap();
     let f = ks.get(func).unwrap();
     let syms = ks.inputs(&l.metric, f);
     let mut env = Env::new();

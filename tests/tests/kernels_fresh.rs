@@ -23,7 +23,7 @@ fn committed_kernels_are_fresh() {
         let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
         for raw in [false, true] {
             let mut l = cas::load_file(path).unwrap();
-            let ks = cas::derive::kernels::kernels(&mut l.arena, &l.metric).unwrap();
+            let ks = cas::kernels(&mut l.arena, &l.metric).unwrap();
             let opts = EmitOptions {
                 raw,
                 raw_limit: 0,
@@ -57,7 +57,7 @@ fn generation_is_deterministic() {
     let path = root().join("kernels/metrics/kerr.metric");
     let gen = || {
         let mut l = cas::load_file(&path).unwrap();
-        let ks = cas::derive::kernels::kernels(&mut l.arena, &l.metric).unwrap();
+        let ks = cas::kernels(&mut l.arena, &l.metric).unwrap();
         emit_file(
             &l.arena,
             &l.metric,

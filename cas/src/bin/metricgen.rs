@@ -6,7 +6,8 @@
 //! - `metricgen eval kerr.metric --at 0,3,4,5 --set M=1 --set a=0.9 --quantity riemann --json`
 //!   evaluates a quantity by running the same optimised programs that are emitted.
 
-use cas::derive::kernels::{kernels, Fill, Kernels};
+use cas::derive::kernels::{Fill, Kernels};
+use cas::kernels;
 use cas::emit::{emit_file, EmitOptions};
 use cas::optimize::cse::{compile, raw_counts, CseOptions};
 use cas::{load_file, Lowered};

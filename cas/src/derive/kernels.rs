@@ -1,9 +1,9 @@
 //! The numeric kernels of a metric: which functions are generated, their inputs, their
 //! independent components as arena nodes, and how the full outputs are rebuilt from them.
 //!
-//! Every function is a set of roots in the metric's arena; [`crate::optimize::cse::compile`] turns
-//! them into one straight-line program each, which `metricgen eval` runs and
-//! [`crate::emit`] writes as Rust.
+//! Every function is a set of roots in the metric's arena, as derived. The optimiser (a layer
+//! above) chooses equal, cheaper roots and compiles each function into one straight-line
+//! program, which `metricgen eval` runs and the emitter writes as Rust.
 
 use super::layout::{riemann_independent, riemann_lookup};
 use super::{Derivation, Stored};
@@ -72,7 +72,7 @@ impl KernelFn {
     }
 
     /// Replaces the roots by equal, simpler ones, remembering the derived ones.
-    fn simplify_to(&mut self, roots: Vec<NodeId>) {
+    pub fn simplify_to(&mut self, roots: Vec<NodeId>) {
         if self.derived.is_empty() {
             self.derived = std::mem::replace(&mut self.roots, roots);
         } else {
@@ -177,8 +177,9 @@ fn symmetric2(m: &[Vec<NodeId>]) -> (Vec<NodeId>, Vec<Fill>) {
     (roots, fill)
 }
 
-/// Derives every kernel of `metric`.
-pub fn kernels(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseError> {
+/// Derives every kernel function of `metric`, each with its roots as derived.
+/// [`crate::optimize::kernels`] then chooses the forms that are compiled.
+pub fn assemble(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseError> {
     let n = metric.coords.len();
     let derivation = Derivation::new(arena, metric)?;
     let k = vector_symbols(arena, "k", n);
@@ -245,15 +246,6 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseError
             symmetric_last_two(&gamma)
         }
     };
-    let mut base_inputs = metric.coords.clone();
-    base_inputs.extend(&metric.params);
-    let simplified = simplified_roots(arena, roots.clone(), &base_inputs);
-    let derived = if simplified == roots {
-        Vec::new()
-    } else {
-        roots
-    };
-    let roots = simplified;
     functions.push(KernelFn {
         name: "christoffel",
         doc: "Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; \
@@ -264,7 +256,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseError
         fill,
         roots,
         lanes: false,
-        derived,
+        derived: Vec::new(),
     });
 
     // Geodesic acceleration −Γ^a_bc k^b k^c = −g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c).
@@ -437,7 +429,7 @@ pub fn kernels(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseError
         derivation,
         riemann_basis,
     };
-    Ok(with_implicit_reductions(arena, metric, kernels))
+    Ok(kernels)
 }
 
 /// The independent `R_abcd` and how every component is rebuilt: the detected basis when
@@ -463,149 +455,6 @@ fn riemann_roots(arena: &mut Arena, riemann: &Stored, n: usize) -> (Vec<NodeId>,
     };
     let values = stored.iter().map(|ix| full.get(ix)).collect();
     (values, basis)
-}
-
-/// Every function's roots [reduced modulo the implicit definitions](crate::expr::poly::reduce_implicit),
-/// if that makes the two small functions `metric` and `hamiltonian_rhs` compile to fewer
-/// operations together (a division weighing four). The reduction helps or hurts a metric's
-/// functions alike (Kerr-Schild Kerr: all shorter; Kerr-Newman, whose `H` has a second
-/// term: all longer), so the small ones decide for all, at the price of four compiles.
-fn with_implicit_reductions(arena: &mut Arena, metric: &Metric, mut ks: Kernels) -> Kernels {
-    let reduced: Vec<Option<Vec<NodeId>>> = ks
-        .functions
-        .iter()
-        .map(|f| {
-            if matches!(f.shape, Shape::Bool(_) | Shape::FirstOf(_)) {
-                return None;
-            }
-            let r = crate::expr::poly::reduce_implicit(arena, &f.roots);
-            (r != f.roots).then_some(r)
-        })
-        .collect();
-    let mut gain: i64 = 0;
-    let mut probed = false;
-    for (f, r) in ks.functions.iter().zip(&reduced) {
-        let (Some(r), true) = (r, matches!(f.name, "metric" | "hamiltonian_rhs")) else {
-            continue;
-        };
-        let inputs = ks.inputs(metric, f);
-        let cost = |roots: &[NodeId]| {
-            crate::optimize::cse::compile(
-                arena,
-                roots,
-                &inputs,
-                &crate::optimize::cse::CseOptions::default(),
-            )
-            .map(|p| p.weighted_cost() as i64)
-            .unwrap_or(i64::MAX / 4)
-        };
-        gain += cost(&f.roots) - cost(r);
-        probed = true;
-    }
-    if probed && gain > 0 {
-        for (f, r) in ks.functions.iter_mut().zip(reduced) {
-            if let Some(r) = r {
-                f.simplify_to(r);
-            }
-        }
-    }
-    ks
-}
-
-/// Largest function (expression nodes, definitions not expanded) whose roots
-/// [`simplified_roots`] tries to improve.
-const SIMPLIFY_BUDGET_NODES: usize = 150;
-
-/// The roots, each replaced by one of its [rational simplifications](crate::expr::poly::RationalSimplifier)
-/// (eliminating `cos²` or `sin²`) where that makes the whole set compile shorter: fewer
-/// operations with a division weighing four, then fewer operations. Greedy, one root at a
-/// time, until no single change helps.
-fn simplified_roots(arena: &mut Arena, roots: Vec<NodeId>, inputs: &[SymId]) -> Vec<NodeId> {
-    let cost = |arena: &Arena, roots: &[NodeId]| {
-        crate::optimize::cse::compile(
-            arena,
-            roots,
-            inputs,
-            &crate::optimize::cse::CseOptions::default(),
-        )
-        .map(|p| {
-            let (b, pre) = p.counts();
-            (p.weighted_cost(), b.total() + pre.total())
-        })
-        .unwrap_or((u64::MAX, u64::MAX))
-    };
-    // Every trial is a full compile: only worth it for small functions.
-    if arena.reachable(&roots).len() > SIMPLIFY_BUDGET_NODES {
-        return roots;
-    }
-    let mut options: Vec<Vec<NodeId>> = roots.iter().map(|&r| vec![r]).collect();
-    for eliminate_cos in [true, false] {
-        let mut simplifier = crate::expr::poly::RationalSimplifier::new(arena, eliminate_cos);
-        for (i, &r) in roots.iter().enumerate() {
-            if let Some(s) = simplifier.simplify(arena, r) {
-                if !options[i].contains(&s) {
-                    options[i].push(s);
-                }
-            }
-        }
-    }
-    if options.iter().all(|o| o.len() == 1) {
-        return roots;
-    }
-    // Start from the roots as derived, or from every root in one simplified form, and keep
-    // the best result of the descent.
-    let mut starts = vec![roots.clone()];
-    for k in 1..3 {
-        starts.push(
-            options
-                .iter()
-                .map(|o| o.get(k).copied().unwrap_or(o[0]))
-                .collect(),
-        );
-    }
-    let mut best: Option<((u64, u64), Vec<NodeId>)> = None;
-    for start in starts {
-        let (c, out) = descend_roots(arena, start, &options, &cost);
-        if best.as_ref().is_none_or(|b| c < b.0) {
-            best = Some((c, out));
-        }
-    }
-    best.map_or(roots, |b| b.1)
-}
-
-/// The cost of compiling a set of roots: operations with a division as four, operations.
-type RootsCost<'a> = dyn Fn(&Arena, &[NodeId]) -> (u64, u64) + 'a;
-
-/// Greedy descent over which option each root takes.
-fn descend_roots(
-    arena: &Arena,
-    mut out: Vec<NodeId>,
-    options: &[Vec<NodeId>],
-    cost: &RootsCost<'_>,
-) -> ((u64, u64), Vec<NodeId>) {
-    let mut current = cost(arena, &out);
-    for _ in 0..4 {
-        let mut improved = false;
-        for i in 0..out.len() {
-            for &candidate in &options[i] {
-                if candidate == out[i] {
-                    continue;
-                }
-                let old = std::mem::replace(&mut out[i], candidate);
-                let c = cost(arena, &out);
-                if c < current {
-                    current = c;
-                    improved = true;
-                } else {
-                    out[i] = old;
-                }
-            }
-        }
-        if !improved {
-            break;
-        }
-    }
-    (current, out)
 }
 
 fn symmetric_last_two(t: &[Vec<Vec<NodeId>>]) -> (Vec<NodeId>, Vec<Fill>) {

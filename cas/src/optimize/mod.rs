@@ -8,13 +8,24 @@
 pub mod cse;
 pub mod fma;
 pub mod program;
+pub mod roots;
 pub mod scales;
+pub mod simplify;
 
-use crate::derive::kernels::Kernels;
+use crate::derive::kernels::{assemble, Kernels};
+use crate::parse::ParseError;
 use crate::expr::Arena;
 use crate::model::Metric;
 use cse::{compile, CompileError, CseOptions};
 use program::Program;
+
+/// Every kernel function of `metric`: derived ([`assemble`]), then with the roots that
+/// compile shortest ([`roots::choose_roots`]). This is what the emitter, `metricgen` and the
+/// macro compile.
+pub fn kernels(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseError> {
+    let derived = assemble(arena, metric)?;
+    Ok(roots::choose_roots(arena, metric, derived))
+}
 
 /// Every kernel function's program, compiled side by side (compilation only reads the arena):
 /// with `cse` the optimised program of its roots, otherwise the plain program of its roots as

@@ -10,7 +10,7 @@ fn metricgen(path: &str) -> TokenStream {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let src = std::fs::read_to_string(dir.join(path)).unwrap();
     let cas::Lowered { mut arena, metric } = cas::load(&src).unwrap();
-    let ks = cas::derive::kernels::kernels(&mut arena, &metric).unwrap();
+    let ks = cas::kernels(&mut arena, &metric).unwrap();
     let opts = EmitOptions {
         source_name: path.rsplit('/').next().unwrap().into(),
         ..Default::default()
@@ -109,7 +109,7 @@ fn chart_and_escape_keys_expand_like_their_statements() {
                g[phi,phi] = (b0^2 + l^2) sin(theta)^2\nescape l > 400 b0\nescape l < -400 b0\n";
     let cas::Lowered { mut arena, metric } = cas::load(src).unwrap();
     assert_eq!(metric.escape.len(), 2);
-    let ks = cas::derive::kernels::kernels(&mut arena, &metric).unwrap();
+    let ks = cas::kernels(&mut arena, &metric).unwrap();
     let opts = EmitOptions {
         source_name: "#[metric] on `Throat`".into(),
         ..Default::default()
