@@ -33,6 +33,8 @@ pub struct Metric {
     /// Where each name the file declared (coordinate, parameter, definition, function,
     /// tensor) was declared, so later layers can point at it.
     pub declared: IndexMap<String, Span>,
+    /// Where the metric's components were given (the `g` statement or statements).
+    pub g_span: Span,
 }
 
 pub use metric_chart::Chart;

@@ -63,7 +63,7 @@ fn check(src: &str) {
         Err(errs) => {
             assert!(!errs.is_empty());
             for e in &errs {
-                assert!(e.span.start <= src.len() && e.span.end <= src.len());
+                assert!(e.span().start <= src.len() && e.span().end <= src.len());
                 let shown = e.render("f.metric", src);
                 assert!(shown.contains('^'));
             }
@@ -97,20 +97,55 @@ proptest! {
     }
 }
 
-/// Files that once panicked or emitted wrong Rust, kept as fixed cases.
+/// Names that clash with Rust or with the generated code's own names load, and their
+/// kernels emit as Rust.
 #[test]
-#[ignore = "TEMPORARY: until identifier escaping and zero-division errors land"]
-fn known_troublemakers_load_or_fail_cleanly() {
+fn clashing_names_load_and_emit() {
     let cases = [
         "metric m\ncoordinates t self y z\ng[t,t] = -1\ng[self,self] = 1\ng[y,y] = 1\ng[z,z] = 1\n",
         "metric m\ncoordinates t crate y z\ng[t,t] = -1\ng[crate,crate] = 1\ng[y,y] = 1\ng[z,z] = 1\n",
         "metric m\ncoordinates t x y z\nparameters k0 x2 p params tmp1\ng[t,t] = -1 + k0 x2 p params tmp1 / (1 + x^2)\ng[x,x] = 1\ng[y,y] = 1\ng[z,z] = 1\n",
-        "metric m\ncoordinates t x y z\ng[t,t] = -1/0\ng[x,x] = 1\ng[y,y] = 1\ng[z,z] = 1\n",
-        "metric m\ncoordinates t x y z\ng[t,t] = -(x-x)^-1\ng[x,x] = 1\ng[y,y] = 1\ng[z,z] = 1\n",
-        "metric m\ncoordinates t x y z\nlet q = 1/(2-2)\ng[t,t] = -1 + q x\ng[x,x] = 1\ng[y,y] = 1\ng[z,z] = 1\n",
-        "metric m\ncoordinates t x y z\ng[t,t] = -exp(0^-1 x)\ng[x,x] = 1\ng[y,y] = 1\ng[z,z] = 1\n",
     ];
     for src in cases {
-        check(src);
+        let lowered = cas::load(src).unwrap_or_else(|e| panic!("{src}: {e:?}"));
+        let cas::Lowered { mut arena, metric } = lowered;
+        let kernels = cas::kernels(&mut arena, &metric).expect("derivable");
+        let opts = cas::emit::EmitOptions::default();
+        let (tokens, _) = cas::emit::emit_module(&arena, &metric, &kernels, &opts).expect("emits");
+        syn::parse_file(&tokens.to_string()).expect("the emitted tokens are Rust");
+    }
+}
+
+/// A division by an expression that is exactly zero, however it is written, is an error at
+/// the divisor, never a kernel computing `1.0 / 0.0`.
+#[test]
+fn division_by_exact_zero_is_an_error_at_the_divisor() {
+    let cases = [
+        ("g[t,t] = -1/0", 3, 13),
+        ("g[t,t] = -(x-x)^-1", 3, 12),
+        ("let q = 1/(2-2)\ng[t,t] = -1 + q x", 3, 12),
+        ("g[t,t] = -exp(0^-1 x)", 3, 15),
+        ("g[t,t] = -1 + x^2/(y - y)", 3, 20),
+        ("let l_a = [1, 0, 0, 0]\ng_ab = eta_ab + (1/(x - x)) l_a l_b", 4, 21),
+    ];
+    for (body, line, col) in cases {
+        let src = format!(
+            "metric m\ncoordinates t x y z\n{body}\ng[x,x] = 1\ng[y,y] = 1\ng[z,z] = 1\n"
+        );
+        let src = if body.contains("g_ab") {
+            format!("metric m\ncoordinates t x y z\n{body}\n")
+        } else {
+            src
+        };
+        let errors = match cas::load(&src) {
+            Ok(_) => panic!("`{body}` loaded"),
+            Err(errors) => errors,
+        };
+        let e = &errors[0];
+        assert!(
+            matches!(e, cas::lower::LowerError::ZeroDivision { .. }),
+            "`{body}`: {e:?}"
+        );
+        assert_eq!((e.span().line, e.span().col), (line, col), "`{body}`");
     }
 }

@@ -102,6 +102,7 @@ fn kerr(a: &mut Arena) -> Metric {
         escape: vec![],
         chart: cas::model::Chart::Cartesian,
         declared: Default::default(),
+        g_span: Default::default(),
     }
 }
 

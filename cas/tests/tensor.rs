@@ -2,7 +2,7 @@
 //! symbolic derivatives, index kinds, and expansion into explicit components.
 
 use cas::expr::eval::{eval_all, Env};
-use cas::parse::ParseError;
+use cas::tensor::TensorError;
 use cas::tensor::{
     expand, expand_at, Bindings, Components, Context, Formula, HeadKind, HeadSymmetry, Role, Slot,
     TensorExpr,
@@ -32,7 +32,7 @@ fn simplified(src: &str, ctx: &Context) -> String {
     e.simplify(ctx).unwrap().display(ctx).to_string()
 }
 
-fn error(src: &str, ctx: &Context) -> ParseError {
+fn error(src: &str, ctx: &Context) -> TensorError {
     match TensorExpr::parse(src, ctx) {
         Ok(e) => panic!("{src} was accepted: {}", e.display(ctx)),
         Err(e) => e,
@@ -78,44 +78,44 @@ impl TapDeclare for Context {
 fn inconsistent_expressions_give_located_errors() {
     let c = ctx();
     let e = error("T^abc + T^abd", &c);
-    assert_eq!((e.span.line, e.span.col), (1, 9));
-    assert!(e.message.contains("same free indices"), "{}", e.message);
+    assert_eq!((e.span().line, e.span().col), (1, 9));
+    assert!(e.message().contains("same free indices"), "{}", e.message());
     let e = error("S_ab V^a V^a", &c);
-    assert_eq!(e.span.col, 12);
-    assert!(e.message.contains("appears 3 times"), "{}", e.message);
+    assert_eq!(e.span().col, 12);
+    assert!(e.message().contains("appears 3 times"), "{}", e.message());
     let e = error("S_ab S_ab", &c);
-    assert_eq!(e.span.col, 8);
-    assert!(e.message.contains("two lower indices"), "{}", e.message);
+    assert_eq!(e.span().col, 8);
+    assert!(e.message().contains("two lower indices"), "{}", e.message());
     let e = error("T^aac", &c);
-    assert!(e.message.contains("two upper indices"), "{}", e.message);
+    assert!(e.message().contains("two upper indices"), "{}", e.message());
     let e = error("Q_ab + S_ab", &c);
-    assert_eq!(e.span.col, 1);
-    assert!(e.message.starts_with("unknown tensor `Q`"), "{}", e.message);
+    assert_eq!(e.span().col, 1);
+    assert!(e.message().starts_with("unknown tensor `Q`"), "{}", e.message());
     let e = error("Q^ab", &c);
-    assert!(e.message.starts_with("unknown tensor `Q`"), "{}", e.message);
+    assert!(e.message().starts_with("unknown tensor `Q`"), "{}", e.message());
     let e = error("S^ab", &c);
-    assert!(e.message.contains("declared as `S_ab`"), "{}", e.message);
+    assert!(e.message().contains("declared as `S_ab`"), "{}", e.message());
     let e = error("S_a", &c);
-    assert!(e.message.contains("with 1 indices"), "{}", e.message);
+    assert!(e.message().contains("with 1 indices"), "{}", e.message());
     let e = error("f / V^a", &c);
-    assert!(e.message.contains("cannot divide"), "{}", e.message);
+    assert!(e.message().contains("cannot divide"), "{}", e.message());
     let e = error("sin(V^a)", &c);
-    assert!(e.message.contains("scalar argument"), "{}", e.message);
+    assert!(e.message().contains("scalar argument"), "{}", e.message());
     let e = error("V^a^2", &c);
-    assert_eq!(e.span.col, 3);
-    assert!(e.message.contains("scalar base"), "{}", e.message);
+    assert_eq!(e.span().col, 3);
+    assert!(e.message().contains("scalar base"), "{}", e.message());
     let e = error("d^a f", &c);
-    assert!(e.message.contains("lower index"), "{}", e.message);
+    assert!(e.message().contains("lower index"), "{}", e.message());
     let e = error("zz + f", &c);
-    assert!(e.message.contains("unknown name `zz`"), "{}", e.message);
+    assert!(e.message().contains("unknown name `zz`"), "{}", e.message());
     let e = error("f +", &c);
-    assert_eq!(e.span.col, 4, "{}", e.message);
+    assert_eq!(e.span().col, 4, "{}", e.message());
     let e = error("f # comment", &c);
-    assert_eq!(e.span.col, 3);
+    assert_eq!(e.span().col, 3);
     // A formula's sides must agree.
     let e = Formula::parse("X_ab = S_ac", &c).unwrap_err();
-    assert_eq!(e.span.col, 8);
-    assert!(e.message.contains("do not match"), "{}", e.message);
+    assert_eq!(e.span().col, 8);
+    assert!(e.message().contains("do not match"), "{}", e.message());
     // The caret rendering of the metric parser applies unchanged.
     let src = "T^abc + T^abd";
     let shown = error(src, &c).render("expr", src);
@@ -313,12 +313,12 @@ fn index_kinds_have_their_own_alphabets_and_derivatives() {
     assert_eq!(c.kind_of('a'), Some(st));
     assert_eq!(c.kind_of('A'), Some(sn));
     let e = error("T_ia", &c);
-    assert_eq!(e.span.col, 3);
-    assert!(e.message.contains("spatial index"), "{}", e.message);
+    assert_eq!(e.span().col, 3);
+    assert!(e.message().contains("spatial index"), "{}", e.message());
     let e = error("d_A P_B", &c);
-    assert!(e.message.contains("spinor index"), "{}", e.message);
+    assert!(e.message().contains("spinor index"), "{}", e.message());
     let e = error("T_aj delta^j_a", &c);
-    assert!(e.message.contains("slot 1 of `delta`"), "{}", e.message);
+    assert!(e.message().contains("slot 1 of `delta`"), "{}", e.message());
     // δ and η per kind; contraction only within a kind.
     assert_eq!(simplified("T_aj delta^j_i", &c), "T_ai");
     assert_eq!(simplified("delta^i_i + delta^a_a + delta^A_A", &c), "9");
@@ -502,8 +502,8 @@ fn components_are_the_nodes_of_the_hand_written_loops() {
     c.declare("Q_ab", HeadSymmetry::none()).unwrap();
     let q = parse("g^ab Q_bc", &c);
     let e = expand(&mut arena, &c, &chart, &q).unwrap_err();
-    assert_eq!(e.span.col, 6);
-    assert!(e.message.contains("no components"), "{}", e.message);
+    assert_eq!(e.span().col, 6);
+    assert!(e.message().contains("no components"), "{}", e.message());
 }
 
 #[test]

@@ -3,7 +3,7 @@
 
 use crate::args::{self, Assembled, Source};
 use cas::emit::{emit_module, EmitOptions};
-use cas::parse::ParseError;
+use cas::source::Located;
 use cas::Lowered;
 use proc_macro2::{Span, TokenStream};
 use quote::quote;
@@ -88,6 +88,8 @@ fn generate(
     item: &syn::ItemStruct,
     errors: &mut Vec<syn::Error>,
 ) -> Option<TokenStream> {
+    // Where later errors (derivation, emission) are shown: the file or the inline arguments.
+    let origin: Option<Origin>;
     let (lowered, source_name, include) = match &source {
         Source::File(lit) => {
             let rel = lit.value();
@@ -114,6 +116,11 @@ fn generate(
             let name = path
                 .file_name()
                 .map_or(rel.clone(), |n| n.to_string_lossy().into_owned());
+            origin = Some(Origin::File {
+                lit: lit.clone(),
+                rel: rel.clone(),
+                text: text.clone(),
+            });
             let include = path.to_str().map(|abs| {
                 quote!(
                     const _: &[u8] = ::core::include_bytes!(#abs);
@@ -132,17 +139,20 @@ fn generate(
                     return None;
                 }
             };
+            origin = Some(Origin::Inline(assembled));
             (lowered, format!("#[metric] on `{ident}`"), None)
         }
     };
     let Lowered { mut arena, metric } = lowered;
+    let locate = |e: &dyn Located| match &origin {
+        Some(Origin::File { lit, rel, text }) => file_error(e, lit, rel, text),
+        Some(Origin::Inline(assembled)) => inline_error(e, assembled),
+        None => syn::Error::new(Span::call_site(), e.message()),
+    };
     let kernels = match cas::kernels(&mut arena, &metric) {
         Ok(k) => k,
         Err(e) => {
-            errors.push(syn::Error::new(
-                Span::call_site(),
-                format!("cannot derive the curvature: {e}"),
-            ));
+            errors.push(locate(&e));
             return None;
         }
     };
@@ -153,10 +163,7 @@ fn generate(
     let body = match emit_module(&arena, &metric, &kernels, &opts) {
         Ok((body, _report)) => body,
         Err(e) => {
-            errors.push(syn::Error::new(
-                Span::call_site(),
-                format!("cannot emit the kernels: {e}"),
-            ));
+            errors.push(locate(&e));
             return None;
         }
     };
@@ -189,22 +196,41 @@ fn generate(
     })
 }
 
-/// `file:line:col: message`, the line and a caret, at the `file = "..."` literal.
-fn file_error(e: &ParseError, lit: &syn::LitStr, file: &str, text: &str) -> syn::Error {
+/// The text a metric came from, for placing errors.
+enum Origin {
+    /// A metric file, named by the `file = "..."` literal.
+    File {
+        /// The literal.
+        lit: syn::LitStr,
+        /// The path as written.
+        rel: String,
+        /// The file's text.
+        text: String,
+    },
+    /// The attribute's own arguments, assembled into one text.
+    Inline(Assembled),
+}
+
+/// `file:line:col: message`, the line and a caret, at the `file = "..."` literal (the
+/// message alone for an error that points at no text).
+fn file_error(e: &dyn Located, lit: &syn::LitStr, file: &str, text: &str) -> syn::Error {
+    let span = e.span();
+    if span.line == 0 {
+        return syn::Error::new(lit.span(), format!("{file}: {}", e.message()));
+    }
     let rendered = e.render(file, text);
     let snippet = rendered.split_once('\n').map_or("", |(_, s)| s);
     syn::Error::new(
         lit.span(),
-        format!(
-            "{file}:{}:{}: {}\n{snippet}",
-            e.span.line, e.span.col, e.message
-        ),
+        format!("{file}:{}:{}: {}\n{snippet}", span.line, span.col, e.message()),
     )
 }
 
 /// An error in the assembled inline text, moved back into the literal it came from: ``in `g`
 /// at line:col: message``, the literal's line and a caret, at that literal.
-fn inline_error(e: &ParseError, assembled: &Assembled) -> syn::Error {
+fn inline_error(e: &dyn Located, assembled: &Assembled) -> syn::Error {
+    let span = e.span();
+    let message = e.message();
     let line_start = |line: usize| -> usize {
         assembled
             .text
@@ -213,26 +239,25 @@ fn inline_error(e: &ParseError, assembled: &Assembled) -> syn::Error {
             .map(str::len)
             .sum()
     };
-    let Some(origin) = e
-        .span
+    let Some(origin) = span
         .line
         .checked_sub(1)
         .and_then(|l| assembled.lines.get(l))
     else {
-        return syn::Error::new(Span::call_site(), e.message.clone());
+        return syn::Error::new(Span::call_site(), message);
     };
     let value = &*origin.value;
     // A byte offset into the assembled line → a byte offset into the literal's value.
     let in_value = |byte_in_line: usize| -> usize {
         (origin.offset + byte_in_line.saturating_sub(origin.prefix)).min(value.len())
     };
-    let start = in_value(e.span.start.saturating_sub(line_start(e.span.line)));
-    let end = (start + e.span.end.saturating_sub(e.span.start)).min(value.len());
+    let start = in_value(span.start.saturating_sub(line_start(span.line)));
+    let end = (start + span.end.saturating_sub(span.start)).min(value.len());
     let (line, col) = line_col(value, start);
     // `opened at L:C` and the like name assembled positions: rename them, on the same line.
-    let message = rewrite_positions(&e.message, |l, c| {
+    let message = rewrite_positions(&message, |l, c| {
         let text = assembled.text.split('\n').nth(l.checked_sub(1)?)?;
-        if l != e.span.line {
+        if l != span.line {
             return None;
         }
         let byte = text
@@ -241,16 +266,13 @@ fn inline_error(e: &ParseError, assembled: &Assembled) -> syn::Error {
             .map_or(text.len(), |(b, _)| b);
         Some(line_col(value, in_value(byte)))
     });
-    let moved = ParseError {
-        span: cas::parse::ast::Span {
-            start,
-            end,
-            line,
-            col,
-        },
-        message: message.clone(),
+    let moved = cas::source::Span {
+        start,
+        end,
+        line,
+        col,
     };
-    let rendered = moved.render(&origin.key, value);
+    let rendered = cas::source::render(moved, &message, &origin.key, value);
     let snippet = rendered.split_once('\n').map_or("", |(_, s)| s);
     syn::Error::new(
         origin.span,

@@ -138,12 +138,7 @@ fn derive_kernels(
     metric: &cas::Metric,
     file: &Path,
 ) -> Result<Kernels, String> {
-    kernels(arena, metric).map_err(|e| {
-        format!(
-            "error: {}: cannot derive the curvature: {e}",
-            file.display()
-        )
-    })
+    kernels(arena, metric).map_err(|e| located(&e, file))
 }
 
 /// A located error, rendered against the file it points into.
@@ -160,7 +155,7 @@ fn file_name(path: &Path) -> String {
 
 /// Generates the kernel module; returns it for stdout, or writes it atomically to `output`.
 fn generate(file: &Path, no_cse: bool, output: Option<&Path>) -> Result<String, String> {
-    let Lowered { mut arena, metric } = load_file(file)?;
+    let Lowered { mut arena, metric } = load_file(file).map_err(|e| e.to_string())?;
     let ks = derive_kernels(&mut arena, &metric, file)?;
     let opts = EmitOptions {
         raw: no_cse,
@@ -199,7 +194,7 @@ fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 }
 
 fn stats(args: StatsArgs) -> Result<String, String> {
-    let Lowered { mut arena, metric } = load_file(&args.file)?;
+    let Lowered { mut arena, metric } = load_file(&args.file).map_err(|e| e.to_string())?;
     let ks = derive_kernels(&mut arena, &metric, &args.file)?;
     let mut rows = Vec::new();
     let mut prelude_total = 0;
@@ -358,7 +353,7 @@ fn parse_params(
 }
 
 fn eval(args: EvalArgs) -> Result<String, String> {
-    let Lowered { mut arena, metric } = load_file(&args.file)?;
+    let Lowered { mut arena, metric } = load_file(&args.file).map_err(|e| e.to_string())?;
     let n = metric.coords.len();
     let point = parse_point(&args.at, &arena, &metric)?;
     let params = parse_params(&args.set, &arena, &metric)?;

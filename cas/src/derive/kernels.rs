@@ -10,7 +10,7 @@ use super::{Derivation, Stored};
 use crate::expr::rational::Q;
 use crate::expr::{Arena, NodeId, SymId, SymKind};
 use crate::model::{Cmp, Condition, Metric};
-use crate::parse::ParseError;
+use super::error::DeriveError;
 use crate::symmetry::Basis;
 
 /// How a function's independent values fill its return value.
@@ -179,7 +179,11 @@ fn symmetric2(m: &[Vec<NodeId>]) -> (Vec<NodeId>, Vec<Fill>) {
 
 /// Derives every kernel function of `metric`, each with its roots as derived.
 /// [`crate::optimize::kernels`] then chooses the forms that are compiled.
-pub fn assemble(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseError> {
+pub fn assemble(arena: &mut Arena, metric: &Metric) -> Result<Kernels, DeriveError> {
+    assemble_unplaced(arena, metric).map_err(|e| e.at(metric.g_span))
+}
+
+fn assemble_unplaced(arena: &mut Arena, metric: &Metric) -> Result<Kernels, DeriveError> {
     let n = metric.coords.len();
     let derivation = Derivation::new(arena, metric)?;
     let k = vector_symbols(arena, "k", n);

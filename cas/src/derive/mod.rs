@@ -18,15 +18,16 @@
 //! This is the only place curvature is derived: the kernels ([`kernels`]), `metricgen eval`
 //! and the tests all read it from a [`Derivation`].
 
+pub mod error;
 pub mod inverse;
 pub mod kernels;
 pub mod layout;
 
+pub use error::DeriveError;
 pub use inverse::{Inverse, InverseMethod, RankOneInverse};
 
 use crate::expr::{Arena, NodeId};
 use crate::model::Metric;
-use crate::parse::ParseError;
 use crate::symmetry::{detect, detect_symbolic, symbolic_basis, Basis, DetectOptions, Symmetry};
 use crate::tensor::{
     expand_at, Bindings, Components, Context, Formula, HeadId, HeadKind, HeadSymmetry, Slot,
@@ -138,7 +139,7 @@ impl Derivation {
     /// let d = Derivation::new(&mut arena, &metric).unwrap();
     /// assert!(d.riemann().is_empty());
     /// ```
-    pub fn new(arena: &mut Arena, metric: &Metric) -> Result<Derivation, ParseError> {
+    pub fn new(arena: &mut Arena, metric: &Metric) -> Result<Derivation, DeriveError> {
         let n = metric.coords.len();
         let inverse = inverse::inverse_metric(arena, metric);
         let mut dg = vec![vec![vec![arena.int(0); n]; n]; n];
@@ -241,13 +242,13 @@ impl Derivation {
         }
     }
 
-    fn head(&self, name: &str) -> Result<HeadId, ParseError> {
+    fn head(&self, name: &str) -> Result<HeadId, DeriveError> {
         self.ctx
             .named(name)
             .into_iter()
             .find(|&h| self.ctx.head(h).kind == HeadKind::Field)
-            .ok_or_else(|| {
-                crate::tensor::expr::err(Default::default(), format!("`{name}` is not derived"))
+            .ok_or_else(|| DeriveError::NotDerived {
+                name: name.to_string(),
             })
     }
 
@@ -271,7 +272,7 @@ impl Derivation {
         arena: &mut Arena,
         name: &str,
         formula: &str,
-    ) -> Result<&Stored, ParseError> {
+    ) -> Result<&Stored, DeriveError> {
         if !self.stored.contains_key(name) {
             self.store(arena, formula, &[])?;
         }
@@ -279,31 +280,31 @@ impl Derivation {
     }
 
     /// `R^a_bcd` (the convention of `metricgen eval --quantity riemann`).
-    pub fn riemann_up(&mut self, arena: &mut Arena) -> Result<&Stored, ParseError> {
+    pub fn riemann_up(&mut self, arena: &mut Arena) -> Result<&Stored, DeriveError> {
         self.ensure(arena, "Rm", RIEMANN_UP)
     }
 
     /// `R_bd`.
-    pub fn ricci(&mut self, arena: &mut Arena) -> Result<&Stored, ParseError> {
+    pub fn ricci(&mut self, arena: &mut Arena) -> Result<&Stored, DeriveError> {
         self.ensure(arena, "Ric", RICCI)
     }
 
     /// The Ricci scalar.
-    pub fn ricci_scalar(&mut self, arena: &mut Arena) -> Result<NodeId, ParseError> {
+    pub fn ricci_scalar(&mut self, arena: &mut Arena) -> Result<NodeId, DeriveError> {
         self.ricci(arena)?;
         let s = self.ensure(arena, "RicciScalar", RICCI_SCALAR)?.clone();
         Ok(s.scalar(arena))
     }
 
     /// The Kretschmann scalar `R_abcd R^abcd`.
-    pub fn kretschmann(&mut self, arena: &mut Arena) -> Result<NodeId, ParseError> {
+    pub fn kretschmann(&mut self, arena: &mut Arena) -> Result<NodeId, DeriveError> {
         self.ensure(arena, "Rb", RIEMANN_BIVECTOR)?;
         let s = self.ensure(arena, "Kretschmann", KRETSCHMANN)?.clone();
         Ok(s.scalar(arena))
     }
 
     /// The Weyl tensor `C_abcd` (head `W`).
-    pub fn weyl(&mut self, arena: &mut Arena) -> Result<&Stored, ParseError> {
+    pub fn weyl(&mut self, arena: &mut Arena) -> Result<&Stored, DeriveError> {
         self.ricci_scalar(arena)?;
         let n = self.ctx.kind(crate::tensor::KindId(0)).dim;
         let f = weyl_formula(n);
@@ -317,7 +318,7 @@ impl Derivation {
         &mut self,
         arena: &mut Arena,
         name: &str,
-    ) -> Result<Option<Components>, ParseError> {
+    ) -> Result<Option<Components>, DeriveError> {
         let c = match name {
             "metric" => {
                 let lo = crate::tensor::Slot {
@@ -353,7 +354,7 @@ impl Derivation {
         arena: &mut Arena,
         formula: &str,
         inline: &[&str],
-    ) -> Result<&Stored, ParseError> {
+    ) -> Result<&Stored, DeriveError> {
         let f = Formula::parse(formula, &self.ctx)?;
         let inline: Vec<HeadId> = inline
             .iter()

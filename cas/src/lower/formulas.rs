@@ -4,11 +4,12 @@
 //! Invariant: every expression is checked by [`TensorExpr::from_ast`] against the heads
 //! declared so far and expanded with their bound components; nothing here interprets indices.
 
-use super::{err, Lowerer, MAX_COMPONENTS};
+use super::{err, LowerError, Lowerer, MAX_COMPONENTS};
 use crate::expr::matrix::block_inverse;
 use crate::expr::NodeId;
 use crate::model::KerrSchild;
-use crate::parse::ast::{Expr, Ident, Index};
+use crate::expr::rational::Q;
+use crate::parse::ast::{Expr, Ident, Index, MulOp, Span};
 use crate::tensor::{expand, Components, HeadSymmetry, Idx, Slot, TensorExpr, Tree};
 
 /// `^a _b`, or `none`.
@@ -28,7 +29,7 @@ impl Lowerer<'_> {
         match TensorExpr::from_ast(e, &self.ctx) {
             Ok(t) => Some(t),
             Err(e) => {
-                self.errors.push(e);
+                self.errors.push(e.into());
                 None
             }
         }
@@ -39,7 +40,7 @@ impl Lowerer<'_> {
         match expand(&mut self.arena, &self.ctx, &self.bindings, t) {
             Ok(c) => Some(c),
             Err(e) => {
-                self.errors.push(e);
+                self.errors.push(e.into());
                 None
             }
         }
@@ -55,7 +56,63 @@ impl Lowerer<'_> {
             ));
             return None;
         }
-        Some(self.expanded(&t)?.data[0])
+        let value = self.expanded(&t)?.data[0];
+        self.no_zero_divisor(e, &[value]).then_some(value)
+    }
+
+    /// Whether `values`, lowered from `e`, divide by nothing that is exactly zero; if they do,
+    /// records a located error at the innermost divisor (or base of a negative power) of `e`
+    /// that is exactly zero.
+    fn no_zero_divisor(&mut self, e: &Expr, values: &[NodeId]) -> bool {
+        if !self.arena.divides_by_zero(values) {
+            return true;
+        }
+        let span = self.zero_divisor(e).unwrap_or_else(|| e.span());
+        self.errors.push(LowerError::ZeroDivision { span });
+        false
+    }
+
+    /// The innermost divisor of `e` (a `/` operand, or the base of a negative power) whose
+    /// value is exactly zero. Only called for expressions that divide by zero, so the extra
+    /// nodes it makes do not touch the common case.
+    fn zero_divisor(&mut self, e: &Expr) -> Option<Span> {
+        let children: Vec<&Expr> = match e {
+            Expr::Number(_) | Expr::Name(_) | Expr::Tensor { .. } => vec![],
+            Expr::Call { args, .. } => args.iter().collect(),
+            Expr::Vector { elements, .. } => elements.iter().collect(),
+            Expr::Neg { arg, .. } | Expr::Deriv { arg, .. } => vec![&**arg],
+            Expr::Sum { terms, .. } => terms.iter().map(|(_, t)| t).collect(),
+            Expr::Product { factors, .. } => factors.iter().map(|(_, f)| f).collect(),
+            Expr::Pow { base, exp, .. } => vec![&**base, &**exp],
+        };
+        if let Some(span) = children.into_iter().find_map(|c| self.zero_divisor(c)) {
+            return Some(span);
+        }
+        let divisors: Vec<&Expr> = match e {
+            Expr::Product { factors, .. } => factors
+                .iter()
+                .filter(|(op, _)| *op == MulOp::Div)
+                .map(|(_, f)| f)
+                .collect(),
+            Expr::Pow { base, exp, .. } if self.exact_value(exp).is_some_and(|q| q.is_negative()) => {
+                vec![&**base]
+            }
+            _ => vec![],
+        };
+        divisors
+            .into_iter()
+            .find(|d| self.exact_value(d).is_some_and(|q| q.is_zero()))
+            .map(Expr::span)
+    }
+
+    /// The exact number a scalar expression is, if it is one (errors are not recorded).
+    fn exact_value(&mut self, e: &Expr) -> Option<Q> {
+        let t = TensorExpr::from_ast(e, &self.ctx).ok()?;
+        if !t.free().is_empty() {
+            return None;
+        }
+        let c = expand(&mut self.arena, &self.ctx, &self.bindings, &t).ok()?;
+        self.arena.as_num(c.data[0]).cloned()
     }
 
     /// The left-hand side's indices with their kind.
@@ -137,7 +194,7 @@ impl Lowerer<'_> {
         let order = self.lhs_indices(lhs)?;
         let t = t.with_free_order(&order).ok()?;
         let c = self.expanded(&t)?;
-        Some((Some(t), c.data))
+        self.no_zero_divisor(e, &c.data).then_some((Some(t), c.data))
     }
 
     /// `let NAME_ab = ...`: a tensor head with these slots and components.
@@ -168,7 +225,7 @@ impl Lowerer<'_> {
             Ok(h) => self
                 .bindings
                 .set(h, Components::new(shape, upper, comps)),
-            Err(e) => self.errors.push(err(id.span, e.message)),
+            Err(e) => self.errors.push(err(id.span, e.message())),
         }
     }
 

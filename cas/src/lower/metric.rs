@@ -4,7 +4,7 @@
 //! Invariant: a lowered [`Metric`] has a name, coordinates, a symmetric `g` with a determinant
 //! that is not identically zero, and a chart with the number of coordinates it needs.
 
-use super::{err, Error, Lowered, Lowerer};
+use super::{err, LowerError, Error, Lowered, Lowerer};
 use crate::expr::matrix::determinant;
 use crate::expr::NodeId;
 use crate::model::{Chart, Cmp, Condition, KerrSchild, Metric};
@@ -146,7 +146,10 @@ impl<'f> Lowerer<'f> {
             return;
         }
         if self.parts.formula.is_some() || self.parts.first_component.is_some() {
-            self.errors.push(err(span, "the metric is given twice"));
+            self.errors.push(LowerError::Duplicate {
+                span,
+                message: "the metric is given twice".into(),
+            });
             return;
         }
         if indices.len() != 2
@@ -226,6 +229,7 @@ impl<'f> Lowerer<'f> {
             escape: self.parts.escape,
             chart,
             declared: self.declared,
+            g_span: gspan,
         };
         Ok(Lowered {
             arena: self.arena,
@@ -237,11 +241,17 @@ impl<'f> Lowerer<'f> {
     fn check_required(&mut self) {
         if self.parts.name.is_none() {
             self.errors
-                .push(err(FILE_START, "missing `metric NAME` statement"));
+                .push(LowerError::Missing {
+                    span: FILE_START,
+                    message: "missing `metric NAME` statement".into(),
+                });
         }
         if self.coords.is_empty() {
             self.errors
-                .push(err(FILE_START, "missing `coordinates` statement"));
+                .push(LowerError::Missing {
+                    span: FILE_START,
+                    message: "missing `coordinates` statement".into(),
+                });
         }
     }
 

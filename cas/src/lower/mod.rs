@@ -17,6 +17,7 @@
 //! and scalar definitions, [`formulas`] reads expressions and tensors, [`metric`] collects the
 //! metric's components, chart and conditions and checks the metric at the end.
 
+pub mod error;
 mod formulas;
 mod metric;
 mod names;
@@ -24,12 +25,12 @@ mod names;
 use crate::expr::{Arena, SymId};
 use crate::model::Metric;
 use crate::parse::ast::{MetricFile, Span, Statement, StatementKind};
-use crate::parse::ParseError;
+pub use error::{LoadError, LowerError};
 use crate::tensor::{Bindings, Context};
 use indexmap::IndexMap;
 
-/// A located error (the same shape as a syntax error).
-pub type Error = ParseError;
+/// A located error of this layer.
+pub type Error = LowerError;
 
 /// Most coordinates a chart may have (the metric's determinant is checked by cofactors).
 pub const MAX_COORDINATES: usize = 6;
@@ -38,7 +39,7 @@ pub const MAX_COORDINATES: usize = 6;
 pub const MAX_COMPONENTS: usize = 4096;
 
 fn err(span: Span, message: impl Into<String>) -> Error {
-    ParseError {
+    LowerError::Invalid {
         span,
         message: message.into(),
     }
@@ -142,24 +143,30 @@ impl<'f> Lowerer<'f> {
 }
 
 /// Parses and lowers a metric file's text.
-pub fn load(src: &str) -> Result<Lowered, Vec<ParseError>> {
-    let file = crate::parse::parse(src)?;
+pub fn load(src: &str) -> Result<Lowered, Vec<LowerError>> {
+    let file = crate::parse::parse(src)
+        .map_err(|errs| errs.into_iter().map(LowerError::from).collect::<Vec<_>>())?;
     lower(&file)
 }
 
 /// Formats errors as `file:line:col: error: message`, the source line, and a caret.
-pub fn render_errors(errors: &[ParseError], file_name: &str, src: &str) -> String {
-    let parts: Vec<String> = errors.iter().map(|e| e.render(file_name, src)).collect();
-    parts.join("\n")
+pub fn render_errors(errors: &[LowerError], file_name: &str, src: &str) -> String {
+    crate::source::render_all(errors, file_name, src)
 }
 
-/// Reads, parses and lowers a metric file; errors come back rendered.
-pub fn load_file(path: &std::path::Path) -> Result<Lowered, String> {
-    let src = std::fs::read_to_string(path)
-        .map_err(|e| format!("error: cannot read `{}`: {e}", path.display()))?;
-    let name = path
+/// Reads, parses and lowers a metric file.
+pub fn load_file(path: &std::path::Path) -> Result<Lowered, LoadError> {
+    let src = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let file_name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    load(&src).map_err(|errs| render_errors(&errs, &name, &src))
+    load(&src).map_err(|errors| LoadError::Invalid {
+        file_name,
+        src,
+        errors,
+    })
 }

@@ -4,7 +4,7 @@
 //! both an arena symbol (for scalars) and a head of the lowering's context with its
 //! components bound, so that expressions after it can use it.
 
-use super::{err, Flow, Lowerer, MAX_COORDINATES};
+use super::{err, LowerError, Flow, Lowerer, MAX_COORDINATES};
 use crate::expr::{SymId, SymKind};
 use crate::parse::ast::{Expr, Ident, Index, Span};
 use crate::tensor::{Components, HeadKind, HeadSymmetry, Role};
@@ -43,7 +43,10 @@ impl Lowerer<'_> {
         }
         if self.declared.contains_key(&id.text) {
             self.errors
-                .push(err(id.span, format!("`{}` is already declared", id.text)));
+                .push(LowerError::Duplicate {
+                    span: id.span,
+                    message: format!("`{}` is already declared", id.text),
+                });
             return false;
         }
         self.declared.insert(id.text.clone(), id.span);
@@ -62,7 +65,7 @@ impl Lowerer<'_> {
             Ok(h) => self
                 .bindings
                 .set(h, Components::scalar(self.arena.sym(s))),
-            Err(e) => self.errors.push(err(id.span, e.message)),
+            Err(e) => self.errors.push(err(id.span, e.message())),
         }
         s
     }
@@ -80,7 +83,10 @@ impl Lowerer<'_> {
     /// `coordinates ...`: the coordinate symbols, and the index kind whose values they are.
     pub(super) fn coordinates(&mut self, span: Span, names: &[Ident]) -> Flow {
         if !self.coords.is_empty() {
-            self.errors.push(err(span, "coordinates declared twice"));
+            self.errors.push(LowerError::Duplicate {
+                span,
+                message: "coordinates declared twice".into(),
+            });
             return Flow::Continue;
         }
         for (i, id) in names.iter().enumerate() {
@@ -110,7 +116,7 @@ impl Lowerer<'_> {
                 Some((0..self.n).collect()),
             );
             if let Err(e) = kind {
-                self.errors.push(err(span, e.message));
+                self.errors.push(err(span, e.message()));
             }
         }
         Flow::Continue

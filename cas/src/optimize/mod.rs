@@ -13,7 +13,7 @@ pub mod scales;
 pub mod simplify;
 
 use crate::derive::kernels::{assemble, Kernels};
-use crate::parse::ParseError;
+use crate::derive::DeriveError;
 use crate::expr::Arena;
 use crate::model::Metric;
 use cse::{compile, CompileError, CseOptions};
@@ -22,7 +22,7 @@ use program::Program;
 /// Every kernel function of `metric`: derived ([`assemble`]), then with the roots that
 /// compile shortest ([`roots::choose_roots`]). This is what the emitter, `metricgen` and the
 /// macro compile.
-pub fn kernels(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseError> {
+pub fn kernels(arena: &mut Arena, metric: &Metric) -> Result<Kernels, DeriveError> {
     let derived = assemble(arena, metric)?;
     Ok(roots::choose_roots(arena, metric, derived))
 }

@@ -50,7 +50,6 @@
 pub mod ast;
 
 use std::collections::HashSet;
-use std::fmt;
 
 use ast::{
     AddOp, CmpOp, ComponentIndex, Expr, Ident, Index, MetricFile, MulOp, Number, Span, Statement,
@@ -63,21 +62,94 @@ pub const MAX_DEPTH: usize = 256;
 /// Tensor names known before any statement: flat metric, identity, metric, derivative.
 const BUILTIN_TENSORS: [&str; 4] = ["eta", "delta", "g", "d"];
 
-/// A syntax error: where, and what was found instead of what was expected.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct ParseError {
-    /// The offending token (zero-width at the end of a line or file).
-    pub span: Span,
-    /// Lower-case message naming what was found and what was expected.
-    pub message: String,
+/// A syntax error in a metric file, with the text it is about.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum ParseError {
+    /// A character or literal the lexer cannot read.
+    #[error("{message}")]
+    Lex {
+        /// The unreadable text.
+        span: Span,
+        /// What is wrong with it (`unexpected character ...`).
+        message: String,
+    },
+    /// Something other than what the grammar allows at this point.
+    #[error("expected {expected}, found {found}")]
+    Expected {
+        /// The token found.
+        span: Span,
+        /// What the grammar allows here (`a name after `let``).
+        expected: String,
+        /// The token found, described (`end of line`, `` `=` ``).
+        found: String,
+    },
+    /// A closing bracket with no opening one.
+    #[error("found `{closing}` without a matching `{opening}`; expected end of line")]
+    Unmatched {
+        /// The closing bracket.
+        span: Span,
+        /// `)` or `]`.
+        closing: char,
+        /// `(` or `[`.
+        opening: char,
+    },
+    /// Brackets, signs, powers or derivatives nested deeper than [`MAX_DEPTH`].
+    #[error(
+        "expression nested too deeply (more than {MAX_DEPTH} levels of brackets, signs, powers or derivatives)"
+    )]
+    TooDeep {
+        /// The token at which the limit was passed.
+        span: Span,
+    },
+    /// A derivative `d_a`, `d^a` with other than one index.
+    #[error("the derivative `{written}` must have exactly one index, found {count}")]
+    DerivativeIndices {
+        /// The derivative as written.
+        span: Span,
+        /// Its text.
+        written: String,
+        /// How many indices it has.
+        count: usize,
+    },
+    /// A statement or a construct that is not valid where it stands (`such that` outside a
+    /// `let`, a component read in an expression, an unknown statement keyword).
+    #[error("{message}")]
+    Misplaced {
+        /// The construct.
+        span: Span,
+        /// What it is and what would be valid instead.
+        message: String,
+    },
 }
 
 impl ParseError {
-    fn new(span: Span, message: impl Into<String>) -> Self {
-        ParseError {
-            span,
-            message: message.into(),
+    /// The text the error is about.
+    pub fn span(&self) -> Span {
+        match self {
+            ParseError::Lex { span, .. }
+            | ParseError::Expected { span, .. }
+            | ParseError::Unmatched { span, .. }
+            | ParseError::TooDeep { span }
+            | ParseError::DerivativeIndices { span, .. }
+            | ParseError::Misplaced { span, .. } => *span,
         }
+    }
+
+    /// The span, to be moved into another text.
+    pub fn span_mut(&mut self) -> &mut Span {
+        match self {
+            ParseError::Lex { span, .. }
+            | ParseError::Expected { span, .. }
+            | ParseError::Unmatched { span, .. }
+            | ParseError::TooDeep { span }
+            | ParseError::DerivativeIndices { span, .. }
+            | ParseError::Misplaced { span, .. } => span,
+        }
+    }
+
+    /// The message without the location.
+    pub fn message(&self) -> String {
+        self.to_string()
     }
 
     /// Formats the error like a compiler: `file:line:col: error: message`, then the source
@@ -96,44 +168,15 @@ impl ParseError {
     /// );
     /// ```
     pub fn render(&self, file_name: &str, src: &str) -> String {
-        let Span {
-            start,
-            end,
-            line,
-            col,
-        } = self.span;
-        let text = src.split('\n').nth(line.saturating_sub(1)).unwrap_or("");
-        let text = text.strip_suffix('\r').unwrap_or(text);
-        // Keep tabs so that the caret lines up however the terminal expands them.
-        let mut pad: String = text
-            .chars()
-            .take(col.saturating_sub(1))
-            .map(|c| if c == '\t' { '\t' } else { ' ' })
-            .collect();
-        while pad.chars().count() < col.saturating_sub(1) {
-            pad.push(' ');
-        }
-        let width = src
-            .get(start..end.max(start))
-            .and_then(|s| s.split(['\n', '\r']).next())
-            .map_or(0, |s| s.chars().count())
-            .max(1);
-        format!(
-            "{file_name}:{line}:{col}: error: {}\n{text}\n{pad}{}",
-            self.message,
-            "^".repeat(width)
-        )
+        crate::source::render(self.span(), &self.to_string(), file_name, src)
     }
 }
 
-/// `line:col: message`.
-impl fmt::Display for ParseError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}: {}", self.span.line, self.span.col, self.message)
+impl crate::source::Located for ParseError {
+    fn span(&self) -> Span {
+        ParseError::span(self)
     }
 }
-
-impl std::error::Error for ParseError {}
 
 /// Parses a whole `.metric` file.
 ///
@@ -437,8 +480,11 @@ fn lex(src: &str) -> Vec<Token<'_>> {
 /// stay small (see `nested`).
 type PResult<T> = Result<T, Box<ParseError>>;
 
-fn error(span: Span, message: impl Into<String>) -> Box<ParseError> {
-    Box::new(ParseError::new(span, message))
+fn misplaced(span: Span, message: impl Into<String>) -> Box<ParseError> {
+    Box::new(ParseError::Misplaced {
+        span,
+        message: message.into(),
+    })
 }
 
 struct Parser<'s> {
@@ -622,11 +668,15 @@ impl<'s> Parser<'s> {
     fn expected(&self, what: &str) -> Box<ParseError> {
         let t = self.peek();
         match &t.tok {
-            Tok::Error(msg) => error(t.span, msg.clone()),
-            _ => error(
-                t.span,
-                format!("expected {what}, found {}", Self::describe(t)),
-            ),
+            Tok::Error(msg) => Box::new(ParseError::Lex {
+                span: t.span,
+                message: msg.clone(),
+            }),
+            _ => Box::new(ParseError::Expected {
+                span: t.span,
+                expected: what.to_string(),
+                found: Self::describe(t),
+            }),
         }
     }
 
@@ -654,9 +704,17 @@ impl<'s> Parser<'s> {
         }
         let t = self.peek();
         Err(match t.tok {
-            Tok::RParen => error(t.span, "found `)` without a matching `(`; expected end of line"),
-            Tok::RBracket => error(t.span, "found `]` without a matching `[`; expected end of line"),
-            _ if self.such_that_at(0) => error(
+            Tok::RParen => Box::new(ParseError::Unmatched {
+                span: t.span,
+                closing: ')',
+                opening: '(',
+            }),
+            Tok::RBracket => Box::new(ParseError::Unmatched {
+                span: t.span,
+                closing: ']',
+                opening: '[',
+            }),
+            _ if self.such_that_at(0) => misplaced(
                 t.span.to(self.peek_at(1).span),
                 "found `such that` outside a `let` statement; only `let` takes a `such that` condition",
             ),
@@ -742,7 +800,7 @@ impl<'s> Parser<'s> {
                     }
                     _ => "`such that` must continue a `let` statement: put it on the `let` line or on an indented line right after it",
                 };
-                return Err(error(span, message));
+                return Err(misplaced(span, message));
             }
             Tok::Ident(text) => self.assignment(text, first.span)?,
             _ => return Err(self.expected(&format!("a statement ({STATEMENTS})"))),
@@ -802,7 +860,7 @@ impl<'s> Parser<'s> {
             let mut offset = 0;
             for (k, group) in text.split('_').enumerate() {
                 if group.is_empty() || !group.bytes().all(|b| b.is_ascii_alphabetic()) {
-                    return Err(error(
+                    return Err(misplaced(
                         span,
                         format!("expected index letters after `^`, found `{text}`; indices are single letters, like `^ab` or `^a_b`"),
                     ));
@@ -930,12 +988,12 @@ impl<'s> Parser<'s> {
             });
         }
         if next == Tok::Eq {
-            return Err(error(
+            return Err(misplaced(
                 span,
                 format!("`{text} = ...` defines nothing: write `let {text} = ...` for a definition, or give indices (`{text}_ab = ...`) or components (`{text}[t,t] = ...`)"),
             ));
         }
-        Err(error(
+        Err(misplaced(
             span,
             format!("unknown statement `{text}`; expected one of {STATEMENTS}"),
         ))
@@ -961,10 +1019,9 @@ impl<'s> Parser<'s> {
     #[cold]
     #[inline(never)]
     fn too_deep(&self) -> Box<ParseError> {
-        error(
-            self.peek().span,
-            format!("expression nested too deeply (more than {MAX_DEPTH} levels of brackets, signs, powers or derivatives)"),
-        )
+        Box::new(ParseError::TooDeep {
+            span: self.peek().span,
+        })
     }
 
     /// Can the current token start a factor (and so be multiplied by juxtaposition)?
@@ -1135,10 +1192,11 @@ impl<'s> Parser<'s> {
         if count == 1 {
             self.expected(&format!("the expression that `{written}` differentiates"))
         } else {
-            error(
+            Box::new(ParseError::DerivativeIndices {
                 span,
-                format!("the derivative `{written}` must have exactly one index, found {count}"),
-            )
+                written: written.to_string(),
+                count,
+            })
         }
     }
 
@@ -1226,7 +1284,7 @@ impl<'s> Parser<'s> {
     #[cold]
     #[inline(never)]
     fn component_in_expression(&self, text: &str, span: Span) -> Box<ParseError> {
-        error(
+        misplaced(
             span.to(self.peek().span),
             format!("found `{text}[` in an expression; components like `{text}[t,t]` can only be assigned, and a vector after a name needs a space: `{text} [...]`"),
         )
@@ -1412,7 +1470,8 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
 
     /// The first error as `line:col: message`.
     fn error(src: &str) -> String {
-        errors(src)[0].to_string()
+        let e = &errors(src)[0];
+        format!("{}:{}: {e}", e.span().line, e.span().col)
     }
 
     fn letters(indices: &[Index]) -> String {
@@ -1836,7 +1895,7 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
         let src = "metric m\nlet x = (1\n    such that x = (\nlet y = 2\nfoo bar\nlet z = 3 3 )\n";
         let found: Vec<_> = errors(src)
             .iter()
-            .map(|e| (e.span.line, e.span.col))
+            .map(|e| (e.span().line, e.span().col))
             .collect();
         assert_eq!(found, [(2, 11), (5, 1), (6, 13)]);
     }
@@ -2006,14 +2065,14 @@ g[phi,phi] = (r^2 + a^2 + 2 M a^2 r sin(theta)^2 / Sigma) sin(theta)^2
                         let r = e.render("f.metric", src);
                         prop_assert!(
                             r.starts_with("f.metric:")
-                                && r.contains(&e.message)
+                                && r.contains(&e.message())
                                 && r.ends_with('^'),
                             "{}",
                             r
                         );
-                        prop_assert!(!e.message.is_empty());
+                        prop_assert!(!e.message().is_empty());
                     }
-                    errors.iter().map(|e| e.span).collect()
+                    errors.iter().map(|e| e.span()).collect()
                 }
             };
             for s in spans {

@@ -19,7 +19,7 @@
 
 use crate::expr::rational::Q;
 use crate::expr::{Arena, Node, NodeId};
-use crate::parse::ParseError;
+use crate::tensor::TensorError;
 use crate::tensor::canon::{Canon, Label};
 use crate::tensor::explicit::Components;
 use crate::tensor::perm::{Group, SignedPerm};
@@ -605,7 +605,7 @@ pub fn detect_symbolic(
     ctx: &Context,
     inline: &[HeadId],
     cyclic: bool,
-) -> Result<Symmetry, ParseError> {
+) -> Result<Symmetry, TensorError> {
     let rank = e.rank();
     let base = e.positional(ctx, inline)?;
     let mut sym = Symmetry::empty(rank);

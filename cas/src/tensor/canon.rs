@@ -14,7 +14,7 @@ use super::context::{Context, HeadId, HeadKind, KindId};
 use super::expr::{err, Idx, TensorExpr, Tree};
 use crate::expr::rational::Q;
 use crate::expr::Func;
-use crate::parse::ParseError;
+use super::error::TensorError as ParseError;
 use rustc_hash::FxHashMap;
 use std::fmt;
 

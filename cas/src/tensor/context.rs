@@ -6,8 +6,7 @@
 
 use super::expr::TensorExpr;
 use super::perm::{Group, SignedPerm};
-use crate::parse::ParseError;
-use crate::source::Span;
+use super::error::{declaration, TensorError};
 
 /// Index of an [`IndexKind`] in a [`Context`].
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
@@ -205,12 +204,6 @@ impl Default for Context {
     }
 }
 
-fn decl_error(message: impl Into<String>) -> ParseError {
-    ParseError {
-        span: Span::default(),
-        message: message.into(),
-    }
-}
 
 impl Context {
     /// A context with no kinds and no heads.
@@ -271,21 +264,21 @@ impl Context {
         letters: &str,
         role: Role,
         coords: Option<Vec<usize>>,
-    ) -> Result<KindId, ParseError> {
+    ) -> Result<KindId, TensorError> {
         if dim == 0 {
-            return Err(decl_error(format!(
+            return Err(declaration(format!(
                 "index kind `{name}` must have dimension at least 1"
             )));
         }
         let letters: Vec<char> = letters.chars().collect();
         for &c in &letters {
             if !c.is_ascii_alphabetic() {
-                return Err(decl_error(format!(
+                return Err(declaration(format!(
                     "index letters must be ASCII letters, found `{c}` in kind `{name}`"
                 )));
             }
             if let Some(k) = self.letter_kind[c as usize] {
-                return Err(decl_error(format!(
+                return Err(declaration(format!(
                     "letter `{c}` already belongs to the index kind `{}`",
                     self.kinds[k.0 as usize].name
                 )));
@@ -293,7 +286,7 @@ impl Context {
         }
         if let Some(cs) = &coords {
             if cs.len() != dim {
-                return Err(decl_error(format!(
+                return Err(declaration(format!(
                     "kind `{name}` has dimension {dim} but {} coordinates",
                     cs.len()
                 )));
@@ -333,7 +326,7 @@ impl Context {
         slots: Vec<Slot>,
         symmetry: HeadSymmetry,
         kind: HeadKind,
-    ) -> Result<HeadId, ParseError> {
+    ) -> Result<HeadId, TensorError> {
         // A name with indices is letters and digits (the parser splits `l_a` at `_`); a scalar
         // is any identifier (`r_s`).
         let scalar = slots.is_empty();
@@ -345,12 +338,12 @@ impl Context {
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || (scalar && c == '_'));
         if !ok_name || name == "d" {
-            return Err(decl_error(format!(
+            return Err(declaration(format!(
                 "a tensor name is letters and digits, starts with a letter and is not `d`; found `{name}`"
             )));
         }
         if self.find(name, &slots).is_some() {
-            return Err(decl_error(format!(
+            return Err(declaration(format!(
                 "`{name}` is already declared with these index positions"
             )));
         }
@@ -377,13 +370,13 @@ impl Context {
     /// let f = ctx.declare("F_ab", HeadSymmetry::antisymmetric(2, &[0, 1])).unwrap();
     /// assert_eq!(ctx.head(f).rank(), 2);
     /// ```
-    pub fn declare(&mut self, pattern: &str, symmetry: HeadSymmetry) -> Result<HeadId, ParseError> {
+    pub fn declare(&mut self, pattern: &str, symmetry: HeadSymmetry) -> Result<HeadId, TensorError> {
         let (name, slots) = self.pattern(pattern)?;
         self.add_head(&name, slots, symmetry, HeadKind::Field)
     }
 
     /// Declares a scalar: a field of position, or a constant (parameter).
-    pub fn scalar(&mut self, name: &str, constant: bool) -> Result<HeadId, ParseError> {
+    pub fn scalar(&mut self, name: &str, constant: bool) -> Result<HeadId, TensorError> {
         let kind = if constant {
             HeadKind::Constant
         } else {
@@ -394,12 +387,12 @@ impl Context {
 
     /// Declares an opaque function of the coordinates: a scalar field that expressions may also
     /// write as a call, `f(t, r)` (see [`HeadKind::Function`]).
-    pub fn function(&mut self, name: &str) -> Result<HeadId, ParseError> {
+    pub fn function(&mut self, name: &str) -> Result<HeadId, TensorError> {
         self.add_head(name, vec![], HeadSymmetry::none(), HeadKind::Function)
     }
 
     /// The name and slots of a pattern `T^a_bc`.
-    pub fn pattern(&self, pattern: &str) -> Result<(String, Vec<Slot>), ParseError> {
+    pub fn pattern(&self, pattern: &str) -> Result<(String, Vec<Slot>), TensorError> {
         let end = pattern.find(['^', '_']).unwrap_or(pattern.len());
         let name = &pattern[..end];
         let mut slots = Vec::new();
@@ -410,7 +403,7 @@ impl Context {
                 '_' => upper = Some(false),
                 c => {
                     let Some(kind) = self.kind_of(c) else {
-                        return Err(decl_error(format!(
+                        return Err(declaration(format!(
                             "`{c}` in `{pattern}` is not an index letter of any declared kind"
                         )));
                     };
@@ -425,7 +418,7 @@ impl Context {
     }
 
     /// Replaces a head's declared symmetry.
-    pub fn set_symmetry(&mut self, head: HeadId, symmetry: HeadSymmetry) -> Result<(), ParseError> {
+    pub fn set_symmetry(&mut self, head: HeadId, symmetry: HeadSymmetry) -> Result<(), TensorError> {
         let h = &self.heads[head.0 as usize];
         check_symmetry(&h.name, &h.slots, &symmetry)?;
         let group = Group::generate(h.slots.len(), &symmetry.generators);
@@ -436,7 +429,7 @@ impl Context {
     }
 
     /// Attaches a formula to a head (its free indices must match the head's slots in order).
-    pub fn define(&mut self, head: HeadId, expr: TensorExpr) -> Result<(), ParseError> {
+    pub fn define(&mut self, head: HeadId, expr: TensorExpr) -> Result<(), TensorError> {
         let h = &self.heads[head.0 as usize];
         let got: Vec<Slot> = expr
             .free()
@@ -447,7 +440,7 @@ impl Context {
             })
             .collect();
         if got != h.slots {
-            return Err(decl_error(format!(
+            return Err(declaration(format!(
                 "the formula for `{}` has free indices that do not match its slots",
                 h.name
             )));
@@ -514,7 +507,7 @@ impl Context {
     }
 }
 
-fn check_symmetry(name: &str, slots: &[Slot], sym: &HeadSymmetry) -> Result<(), ParseError> {
+fn check_symmetry(name: &str, slots: &[Slot], sym: &HeadSymmetry) -> Result<(), TensorError> {
     for g in &sym.generators {
         let mut seen = vec![false; slots.len()];
         let valid = g.perm.len() == slots.len()
@@ -523,7 +516,7 @@ fn check_symmetry(name: &str, slots: &[Slot], sym: &HeadSymmetry) -> Result<(), 
                 .all(|&p| p < slots.len() && !std::mem::replace(&mut seen[p], true))
             && (g.sign == 1 || g.sign == -1);
         if !valid {
-            return Err(decl_error(format!(
+            return Err(declaration(format!(
                 "a symmetry of `{name}` is not a signed permutation of its {} slots",
                 slots.len()
             )));
@@ -533,7 +526,7 @@ fn check_symmetry(name: &str, slots: &[Slot], sym: &HeadSymmetry) -> Result<(), 
             .enumerate()
             .any(|(k, &p)| slots[k] != slots[p])
         {
-            return Err(decl_error(format!(
+            return Err(declaration(format!(
                 "a symmetry of `{name}` exchanges slots of different kinds or positions"
             )));
         }

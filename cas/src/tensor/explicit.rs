@@ -10,10 +10,10 @@
 //! [`Arena::diff`]'s, memoised per node, so ∂g is shared by every formula that uses it.
 
 use super::context::{Context, HeadId, HeadKind, Role, Slot};
-use super::expr::{err, free_indices, Idx, TensorExpr, Tree};
+use super::expr::{free_indices, Idx, TensorExpr, Tree};
 use crate::expr::{Arena, NodeId, SymId, SymKind};
 use crate::model::Metric;
-use crate::parse::ParseError;
+use super::error::{components, TensorError};
 use crate::source::Span;
 use rustc_hash::FxHashMap;
 
@@ -158,13 +158,13 @@ impl Bindings {
         ctx: &mut Context,
         metric: &Metric,
         g_inv: &[Vec<NodeId>],
-    ) -> Result<Bindings, ParseError> {
+    ) -> Result<Bindings, TensorError> {
         let n = metric.coords.len();
         let Some(kind) = ctx.kinds().first().map(|_| super::context::KindId(0)) else {
-            return Err(err(Span::default(), "the context declares no index kind"));
+            return Err(components(Span::default(), "the context declares no index kind"));
         };
         if ctx.kind(kind).dim != n {
-            return Err(err(
+            return Err(components(
                 Span::default(),
                 format!(
                     "the index kind `{}` has dimension {}, the metric {n}",
@@ -178,7 +178,7 @@ impl Bindings {
         let up = Slot { kind, upper: true };
         let g = ctx
             .find_kind(HeadKind::Metric, &[lo, lo])
-            .ok_or_else(|| err(Span::default(), "the context declares no metric `g_ab`"))?;
+            .ok_or_else(|| components(Span::default(), "the context declares no metric `g_ab`"))?;
         bindings.set(g, Components::matrix(&metric.g, [false, false]));
         if let Some(gi) = ctx.find_kind(HeadKind::InverseMetric, &[up, up]) {
             bindings.set(gi, Components::matrix(g_inv, [true, true]));
@@ -229,7 +229,7 @@ pub fn expand(
     ctx: &Context,
     bindings: &Bindings,
     e: &TensorExpr,
-) -> Result<Components, ParseError> {
+) -> Result<Components, TensorError> {
     let mut ex = Expander::new(arena, ctx, bindings);
     let mut asg = Asg::default();
     let t = ex.value(e.tree(), &mut asg, false)?;
@@ -248,7 +248,7 @@ pub fn expand_at(
     bindings: &Bindings,
     e: &TensorExpr,
     tuples: &[Vec<usize>],
-) -> Result<Vec<NodeId>, ParseError> {
+) -> Result<Vec<NodeId>, TensorError> {
     let mut ex = Expander::new(arena, ctx, bindings);
     let mut out = Vec::with_capacity(tuples.len());
     for t in tuples {
@@ -258,7 +258,7 @@ pub fn expand_at(
                 .zip(t)
                 .all(|(i, &v)| v < ctx.kind(i.kind).dim);
         if !fits {
-            return Err(err(
+            return Err(components(
                 e.span(),
                 format!(
                     "index tuple {t:?} does not fit the {} free indices of the expression",
@@ -359,7 +359,7 @@ impl<'a> Expander<'a> {
         }
     }
 
-    fn free(&mut self, t: &Tree) -> Result<Vec<Idx>, ParseError> {
+    fn free(&mut self, t: &Tree) -> Result<Vec<Idx>, TensorError> {
         let key = t as *const Tree;
         if let Some(f) = self.free_memo.get(&key) {
             return Ok(f.clone());
@@ -382,7 +382,7 @@ impl<'a> Expander<'a> {
         kind: super::context::KindId,
         v: usize,
         span: Span,
-    ) -> Result<SymId, ParseError> {
+    ) -> Result<SymId, TensorError> {
         let k = self.ctx.kind(kind);
         k.coords
             .as_ref()
@@ -390,7 +390,7 @@ impl<'a> Expander<'a> {
             .and_then(|&i| self.bindings.coords.get(i))
             .copied()
             .ok_or_else(|| {
-                err(
+                components(
                     span,
                     format!(
                         "the chart has no coordinate for value {v} of the index kind `{}`",
@@ -401,7 +401,7 @@ impl<'a> Expander<'a> {
     }
 
     /// One component of a head.
-    fn component(&mut self, head: HeadId, ix: &[usize], span: Span) -> Result<NodeId, ParseError> {
+    fn component(&mut self, head: HeadId, ix: &[usize], span: Span) -> Result<NodeId, TensorError> {
         let h = self.ctx.head(head);
         Ok(match h.kind {
             HeadKind::Delta => self.arena.int(i64::from(ix[0] == ix[1])),
@@ -423,7 +423,7 @@ impl<'a> Expander<'a> {
             _ => match self.bindings.get(head) {
                 Some(c) => {
                     if c.shape.len() != ix.len() || ix.iter().zip(&c.shape).any(|(i, d)| i >= d) {
-                        return Err(err(
+                        return Err(components(
                             span,
                             format!(
                                 "the components of `{}` do not have the shape of its slots",
@@ -434,7 +434,7 @@ impl<'a> Expander<'a> {
                     c.get(ix)
                 }
                 None => {
-                    return Err(err(
+                    return Err(components(
                         span,
                         format!("tensor `{}` has no components in this chart", h.name),
                     ))
@@ -447,7 +447,7 @@ impl<'a> Expander<'a> {
         self.ctx.kind(i.kind).dim
     }
 
-    fn value(&mut self, t: &Tree, asg: &mut Asg, neg: bool) -> Result<Table, ParseError> {
+    fn value(&mut self, t: &Tree, asg: &mut Asg, neg: bool) -> Result<Table, TensorError> {
         match t {
             Tree::Num(q) => {
                 let q = if neg { -q.clone() } else { q.clone() };
@@ -640,7 +640,7 @@ impl<'a> Expander<'a> {
         span: Span,
         asg: &mut Asg,
         neg: bool,
-    ) -> Result<Table, ParseError> {
+    ) -> Result<Table, TensorError> {
         // Letters repeated inside the atom are traced over, whatever the outer assignment.
         let mut out_letters: Vec<char> = Vec::new();
         let mut out_dims: Vec<usize> = Vec::new();

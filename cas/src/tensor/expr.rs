@@ -12,6 +12,7 @@ use super::display::pattern_of;
 use crate::expr::rational::Q;
 use crate::expr::Func;
 use crate::parse::ast::{self, AddOp, MulOp, Span};
+use super::error::{index_error, unknown, unsupported, TensorError};
 use crate::parse::{self, ParseError};
 use std::fmt;
 
@@ -86,11 +87,9 @@ pub struct Formula {
     pub rhs: TensorExpr,
 }
 
-pub(crate) fn err(span: Span, message: impl Into<String>) -> ParseError {
-    ParseError {
-        span,
-        message: message.into(),
-    }
+/// A generic error of the engine, for the layers that build on it.
+pub(crate) fn err(span: Span, message: impl Into<String>) -> TensorError {
+    unsupported(span, message)
 }
 
 fn show_indices(v: &[(char, bool)]) -> String {
@@ -119,9 +118,9 @@ impl TensorExpr {
     /// let e = TensorExpr::parse("T^abc + T^acb", &ctx).unwrap();
     /// assert_eq!(e.rank(), 3);
     /// let bad = TensorExpr::parse("T^abc + T^abd", &ctx).unwrap_err();
-    /// assert_eq!(bad.span.col, 9);
+    /// assert_eq!(bad.span().col, 9);
     /// ```
-    pub fn parse(src: &str, ctx: &Context) -> Result<TensorExpr, ParseError> {
+    pub fn parse(src: &str, ctx: &Context) -> Result<TensorExpr, TensorError> {
         let e = parse_expr(src, ctx, &[], (0, 0))?;
         let tree = resolve(&e, ctx, Reading::Text)?;
         TensorExpr::from_tree(tree, ctx)
@@ -130,13 +129,13 @@ impl TensorExpr {
     /// Builds a checked expression from the metric parser's syntax tree, as a metric file means
     /// it: the parser already told tensors (`l_a`) from plain names (`r_s`), so a plain name is
     /// a scalar head, and a call `f(t, r)` of a declared [`HeadKind::Function`] is that head.
-    pub fn from_ast(e: &ast::Expr, ctx: &Context) -> Result<TensorExpr, ParseError> {
+    pub fn from_ast(e: &ast::Expr, ctx: &Context) -> Result<TensorExpr, TensorError> {
         let tree = resolve(e, ctx, Reading::Ast)?;
         TensorExpr::from_tree(tree, ctx)
     }
 
     /// Checks a tree built in code; the free indices come in order of first appearance.
-    pub fn from_tree(tree: Tree, ctx: &Context) -> Result<TensorExpr, ParseError> {
+    pub fn from_tree(tree: Tree, ctx: &Context) -> Result<TensorExpr, TensorError> {
         let free = free_indices(&tree, ctx)?;
         Ok(TensorExpr { tree, free })
     }
@@ -148,13 +147,13 @@ impl TensorExpr {
 
     /// The same expression with its free indices put in the order of `order` (same letters
     /// and positions).
-    pub fn with_free_order(mut self, order: &[Idx]) -> Result<TensorExpr, ParseError> {
+    pub fn with_free_order(mut self, order: &[Idx]) -> Result<TensorExpr, TensorError> {
         let mut a: Vec<(char, bool)> = self.free.iter().map(Idx::key).collect();
         let mut b: Vec<(char, bool)> = order.iter().map(Idx::key).collect();
         a.sort_unstable();
         b.sort_unstable();
         if a != b {
-            return Err(err(
+            return Err(index_error(
                 self.span(),
                 format!(
                     "free indices {} do not match {}",
@@ -209,7 +208,7 @@ impl TensorExpr {
     }
 
     /// `∂_index self`, unexpanded (see [`TensorExpr::simplify`] for the product rule).
-    pub fn deriv(&self, index: Idx, ctx: &Context) -> Result<TensorExpr, ParseError> {
+    pub fn deriv(&self, index: Idx, ctx: &Context) -> Result<TensorExpr, TensorError> {
         let tree = Tree::Deriv {
             index,
             arg: Box::new(self.tree.clone()),
@@ -236,9 +235,9 @@ impl TensorExpr {
 impl Formula {
     /// Parses `NAME_indices = expression`, e.g. `Gamma^a_bc = 1/2 g^ad (d_b g_dc + ...)`, or a
     /// scalar `K = R_abcd R^abcd`. The defined name need not be declared.
-    pub fn parse(src: &str, ctx: &Context) -> Result<Formula, ParseError> {
+    pub fn parse(src: &str, ctx: &Context) -> Result<Formula, TensorError> {
         let Some(eq) = src.find('=') else {
-            return Err(err(
+            return Err(unsupported(
                 Span {
                     start: 0,
                     end: src.len(),
@@ -257,10 +256,10 @@ impl Formula {
             ast::Expr::Tensor { indices: ix, .. } => {
                 for i in ix {
                     let Some(kind) = ctx.kind_of(i.letter) else {
-                        return Err(err(i.span, unknown_letter(i.letter)));
+                        return Err(unknown(i.span, unknown_letter(i.letter)));
                     };
                     if indices.iter().any(|j: &Idx| j.letter == i.letter) {
-                        return Err(err(
+                        return Err(index_error(
                             i.span,
                             format!("index `{}` appears twice on the left", i.letter),
                         ));
@@ -275,7 +274,7 @@ impl Formula {
             }
             ast::Expr::Name(_) => {}
             other => {
-                return Err(err(
+                return Err(unsupported(
                     other.span(),
                     "expected a tensor name with indices on the left of `=`",
                 ));
@@ -287,11 +286,11 @@ impl Formula {
         let rhs = TensorExpr::from_tree(resolve(&rhs, ctx, Reading::Text)?, ctx)?;
         let span = rhs.span();
         let rhs = rhs.with_free_order(&indices).map_err(|e| {
-            err(
+            unsupported(
                 span,
                 format!(
                     "{} on the left of `=`",
-                    e.message
+                    e.message()
                         .replace("do not match", "on the right do not match")
                 ),
             )
@@ -300,7 +299,7 @@ impl Formula {
     }
 }
 
-fn unknown_tensor(name: &str, span: Span, ctx: &Context) -> ParseError {
+fn unknown_tensor(name: &str, span: Span, ctx: &Context) -> TensorError {
     let mut known: Vec<String> = ctx
         .heads()
         .iter()
@@ -313,7 +312,7 @@ fn unknown_tensor(name: &str, span: Span, ctx: &Context) -> ParseError {
     } else {
         format!("; declared tensors are {}", known.join(", "))
     };
-    err(span, format!("unknown tensor `{name}`{list}"))
+    unknown(span, format!("unknown tensor `{name}`{list}"))
 }
 
 fn unknown_letter(c: char) -> String {
@@ -327,14 +326,14 @@ fn parse_expr(
     ctx: &Context,
     extra: &[&str],
     at: (usize, usize),
-) -> Result<ast::Expr, ParseError> {
+) -> Result<ast::Expr, TensorError> {
     if let Some(p) = src.find(['\n', '\r', '#']) {
         let what = if src[p..].starts_with('#') {
             "unexpected `#` in a tensor expression"
         } else {
             "a tensor expression is one line"
         };
-        return Err(err(
+        return Err(unsupported(
             Span {
                 start: at.0 + p,
                 end: at.0 + p + 1,
@@ -365,32 +364,31 @@ fn parse_expr(
     let offset = pre.len() + head.len();
     let full = format!("{pre}{head}{src}\n");
     let fix = |mut e: ParseError| {
-        if e.span.line == lines + 1 && e.span.start >= offset {
-            e.span.line = 1;
-            e.span.col = e.span.col.saturating_sub(head.len()).max(1) + at.1;
-            e.span.start = e.span.start - offset + at.0;
-            e.span.end = e.span.end.saturating_sub(offset).max(e.span.start - at.0) + at.0;
+        let span = e.span_mut();
+        if span.line == lines + 1 && span.start >= offset {
+            span.line = 1;
+            span.col = span.col.saturating_sub(head.len()).max(1) + at.1;
+            span.start = span.start - offset + at.0;
+            span.end = span.end.saturating_sub(offset).max(span.start - at.0) + at.0;
         } else {
-            e.span = Span {
+            *span = Span {
                 start: at.0,
                 end: at.0 + src.len(),
                 line: 1,
                 col: at.1 + 1,
             };
         }
-        e
+        TensorError::Syntax(e)
     };
-    let file = parse::parse(&full).map_err(|errs| {
-        fix(errs
-            .into_iter()
-            .next()
-            .unwrap_or_else(|| err(Span::default(), "syntax error")))
+    let file = parse::parse(&full).map_err(|errs| match errs.into_iter().next() {
+        Some(e) => fix(e),
+        None => unsupported(Span::default(), "syntax error"),
     })?;
     match file.statements.last().map(|s| &s.kind) {
         Some(ast::StatementKind::Let { value, .. }) => {
             Ok(shift_expr(value.clone(), lines, offset, head.len(), at))
         }
-        _ => Err(err(Span::default(), "expected an expression")),
+        _ => Err(unsupported(Span::default(), "expected an expression")),
     }
 }
 
@@ -535,12 +533,12 @@ enum Reading {
     Ast,
 }
 
-fn resolve(e: &ast::Expr, ctx: &Context, how: Reading) -> Result<Tree, ParseError> {
+fn resolve(e: &ast::Expr, ctx: &Context, how: Reading) -> Result<Tree, TensorError> {
     let rec = |e: &ast::Expr| resolve(e, ctx, how);
     Ok(match e {
         ast::Expr::Number(n) => match Q::parse_decimal(&n.text) {
             Some(q) => Tree::Num(q),
-            None => return Err(err(n.span, format!("malformed number `{}`", n.text))),
+            None => return Err(unsupported(n.span, format!("malformed number `{}`", n.text))),
         },
         ast::Expr::Name(id) => {
             let heads = ctx.named(&id.text);
@@ -552,7 +550,7 @@ fn resolve(e: &ast::Expr, ctx: &Context, how: Reading) -> Result<Tree, ParseErro
                 },
                 None if !heads.is_empty() => {
                     let h = ctx.head(heads[0]);
-                    return Err(err(
+                    return Err(unknown(
                         id.span,
                         format!(
                             "`{}` is a tensor with indices (`{}`), written without indices",
@@ -580,7 +578,7 @@ fn resolve(e: &ast::Expr, ctx: &Context, how: Reading) -> Result<Tree, ParseErro
                     } else {
                         scalars.join(", ")
                     };
-                    return Err(err(
+                    return Err(unknown(
                         id.span,
                         format!("unknown name `{}`; declared scalars are {list}", id.text),
                     ));
@@ -598,7 +596,7 @@ fn resolve(e: &ast::Expr, ctx: &Context, how: Reading) -> Result<Tree, ParseErro
                 for a in args {
                     let t = rec(a)?;
                     if let Some(i) = free_indices(&t, ctx)?.first() {
-                        return Err(err(
+                        return Err(unsupported(
                             i.span,
                             format!("`{func}` takes scalar arguments; index `{}` is free", i.letter),
                         ));
@@ -607,7 +605,7 @@ fn resolve(e: &ast::Expr, ctx: &Context, how: Reading) -> Result<Tree, ParseErro
                 return Ok(Tree::Atom { head, indices: vec![], span: *func_span });
             }
             if args.len() != 1 {
-                return Err(err(*span, format!("`{func}` takes one argument, found {}", args.len())));
+                return Err(unsupported(*span, format!("`{func}` takes one argument, found {}", args.len())));
             }
             let arg = Box::new(rec(&args[0])?);
             if func == "sqrt" {
@@ -616,7 +614,7 @@ fn resolve(e: &ast::Expr, ctx: &Context, how: Reading) -> Result<Tree, ParseErro
                 match Func::from_name(func) {
                     Some(f) => Tree::Call(f, arg),
                     None => {
-                        return Err(err(
+                        return Err(unknown(
                             *func_span,
                             format!("unknown function `{func}`; expected one of sqrt, sin, cos, tan, exp, log"),
                         ))
@@ -625,20 +623,20 @@ fn resolve(e: &ast::Expr, ctx: &Context, how: Reading) -> Result<Tree, ParseErro
             }
         }
         ast::Expr::Vector { span, .. } => {
-            return Err(err(*span, "a vector literal is not a tensor expression; declare the tensor and give its components in the chart"))
+            return Err(unsupported(*span, "a vector literal is not a tensor expression; declare the tensor and give its components in the chart"))
         }
         ast::Expr::Neg { arg, .. } => Tree::Neg(Box::new(rec(arg)?)),
         ast::Expr::Sum { terms, .. } => Tree::Sum(
             terms
                 .iter()
                 .map(|(op, t)| Ok((*op == AddOp::Sub, rec(t)?)))
-                .collect::<Result<_, ParseError>>()?,
+                .collect::<Result<_, TensorError>>()?,
         ),
         ast::Expr::Product { factors, .. } => Tree::Product(
             factors
                 .iter()
                 .map(|(op, f)| Ok((*op == MulOp::Div, rec(f)?)))
-                .collect::<Result<_, ParseError>>()?,
+                .collect::<Result<_, TensorError>>()?,
         ),
         ast::Expr::Pow { base, exp, .. } => {
             // `Q^ab` with `Q` unknown reads as a power; say what was meant.
@@ -649,23 +647,23 @@ fn resolve(e: &ast::Expr, ctx: &Context, how: Reading) -> Result<Tree, ParseErro
                 }
             }
             let Some(q) = constant(exp) else {
-                return Err(err(exp.span(), "an exponent must be a rational number such as `2` or `(3/2)`"));
+                return Err(unsupported(exp.span(), "an exponent must be a rational number such as `2` or `(3/2)`"));
             };
             Tree::Pow(Box::new(rec(base)?), q)
         }
         ast::Expr::Deriv { index, arg, .. } => {
             let Some(kind) = ctx.kind_of(index.letter) else {
-                return Err(err(index.span, unknown_letter(index.letter)));
+                return Err(unknown(index.span, unknown_letter(index.letter)));
             };
             let k = ctx.kind(kind);
             if index.upper {
-                return Err(err(
+                return Err(unsupported(
                     index.span,
                     format!("a coordinate derivative takes a lower index: write `d_{0}`, or `g^{0}c d_c` to raise it", index.letter),
                 ));
             }
             if k.coords.is_none() {
-                return Err(err(
+                return Err(unsupported(
                     index.span,
                     format!(
                         "the derivative index `{}` is a {} index (kind `{}`), which has no coordinates to differentiate by",
@@ -693,11 +691,11 @@ fn resolve_tensor(
     indices: &[ast::Index],
     span: Span,
     ctx: &Context,
-) -> Result<Tree, ParseError> {
+) -> Result<Tree, TensorError> {
     let mut ix = Vec::with_capacity(indices.len());
     for i in indices {
         let Some(kind) = ctx.kind_of(i.letter) else {
-            return Err(err(i.span, unknown_letter(i.letter)));
+            return Err(unknown(i.span, unknown_letter(i.letter)));
         };
         ix.push(Idx {
             letter: i.letter,
@@ -747,7 +745,7 @@ fn resolve_tensor(
             if let Some(k) = (0..hs.len()).find(|&k| hs[k].kind != slots[k].kind) {
                 let want = ctx.kind(hs[k].kind);
                 let got = ctx.kind(slots[k].kind);
-                return Err(err(
+                return Err(index_error(
                     ix[k].span,
                     format!(
                         "index `{}` is a {} index (kind `{}`), but slot {} of `{}` takes a {} index (kind `{}`)",
@@ -778,7 +776,7 @@ fn resolve_tensor(
     } else {
         format!("with {} indices", slots.len())
     };
-    Err(err(
+    Err(index_error(
         span,
         format!(
             "`{}` is declared as {}, but written {what}",
@@ -792,7 +790,7 @@ fn resolve_tensor(
 type IndexKeys = Vec<(char, bool)>;
 
 /// Free indices of a tree, checking consistency (the rules of the module docs).
-pub(crate) fn free_indices(t: &Tree, ctx: &Context) -> Result<Vec<Idx>, ParseError> {
+pub(crate) fn free_indices(t: &Tree, ctx: &Context) -> Result<Vec<Idx>, TensorError> {
     match t {
         Tree::Num(_) => Ok(vec![]),
         Tree::Atom {
@@ -802,7 +800,7 @@ pub(crate) fn free_indices(t: &Tree, ctx: &Context) -> Result<Vec<Idx>, ParseErr
         } => {
             let h = ctx.head(*head);
             if h.rank() != indices.len() {
-                return Err(err(
+                return Err(index_error(
                     *span,
                     format!(
                         "`{}` has {} indices, written with {}",
@@ -814,7 +812,7 @@ pub(crate) fn free_indices(t: &Tree, ctx: &Context) -> Result<Vec<Idx>, ParseErr
             }
             for (k, (i, s)) in indices.iter().zip(&h.slots).enumerate() {
                 if i.kind != s.kind || i.upper != s.upper {
-                    return Err(err(
+                    return Err(index_error(
                         i.span,
                         format!(
                             "index `{}` does not fit slot {} of `{}`",
@@ -839,7 +837,7 @@ pub(crate) fn free_indices(t: &Tree, ctx: &Context) -> Result<Vec<Idx>, ParseErr
                     Some((_, k0)) => {
                         if *k0 != key {
                             let span = first_span(term).unwrap_or_default();
-                            return Err(err(
+                            return Err(index_error(
                                 span,
                                 format!(
                                     "the terms of a sum must have the same free indices: this term has {}, the first has {}",
@@ -859,7 +857,7 @@ pub(crate) fn free_indices(t: &Tree, ctx: &Context) -> Result<Vec<Idx>, ParseErr
                 let fi = free_indices(f, ctx)?;
                 if *div {
                     if let Some(i) = fi.first() {
-                        return Err(err(
+                        return Err(index_error(
                             i.span,
                             format!(
                                 "cannot divide by an expression with free indices (`{}` is free)",
@@ -875,7 +873,7 @@ pub(crate) fn free_indices(t: &Tree, ctx: &Context) -> Result<Vec<Idx>, ParseErr
         Tree::Pow(base, _) => {
             let f = free_indices(base, ctx)?;
             if let Some(i) = f.first() {
-                return Err(err(
+                return Err(unsupported(
                     i.span,
                     format!("a power takes a scalar base; index `{}` is free", i.letter),
                 ));
@@ -885,7 +883,7 @@ pub(crate) fn free_indices(t: &Tree, ctx: &Context) -> Result<Vec<Idx>, ParseErr
         Tree::Call(func, arg) => {
             let f = free_indices(arg, ctx)?;
             if let Some(i) = f.first() {
-                return Err(err(
+                return Err(index_error(
                     i.span,
                     format!(
                         "`{}` takes a scalar argument; index `{}` is free",
@@ -904,7 +902,7 @@ pub(crate) fn free_indices(t: &Tree, ctx: &Context) -> Result<Vec<Idx>, ParseErr
 }
 
 /// Free indices left when the index groups of one product are contracted.
-fn contract(groups: Vec<Vec<Idx>>) -> Result<Vec<Idx>, ParseError> {
+fn contract(groups: Vec<Vec<Idx>>) -> Result<Vec<Idx>, TensorError> {
     let all: Vec<Idx> = groups.into_iter().flatten().collect();
     let mut free = Vec::new();
     for (k, i) in all.iter().enumerate() {
@@ -915,7 +913,7 @@ fn contract(groups: Vec<Vec<Idx>>) -> Result<Vec<Idx>, ParseError> {
                 let first = all.iter().position(|j| j.letter == i.letter) == Some(k);
                 if first && same[0].upper == same[1].upper {
                     let pos = if i.upper { "upper" } else { "lower" };
-                    return Err(err(
+                    return Err(index_error(
                         same[1].span,
                         format!(
                             "index `{}` is contracted between two {pos} indices; a sum needs one upper and one lower",
@@ -925,7 +923,7 @@ fn contract(groups: Vec<Vec<Idx>>) -> Result<Vec<Idx>, ParseError> {
                 }
             }
             n => {
-                return Err(err(
+                return Err(index_error(
                     same[2].span,
                     format!(
                         "index `{}` appears {n} times in one product; at most twice (once up, once down)",

@@ -7,6 +7,7 @@
 //!   parser's syntax tree, with located errors for inconsistent indices.
 //! - [`canon`]: the canonical form under the heads' symmetries and renaming of indices.
 //! - [`explicit`]: expansion into [`Components`], arrays of nodes of the caller's arena.
+//! - [`error`]: what can be wrong with an expression, a formula or a declaration.
 //! - [`perm`]: signed slot permutations and the groups they generate.
 //!
 //! # Example
@@ -22,6 +23,7 @@
 pub mod canon;
 pub mod context;
 mod display;
+pub mod error;
 pub mod explicit;
 pub mod expr;
 pub mod perm;
@@ -32,5 +34,6 @@ pub use context::{
     Context, HeadId, HeadKind, HeadSymmetry, IndexKind, KindId, Position, Role, Slot, TensorHead,
 };
 pub use explicit::{expand, expand_at, Bindings, Components};
+pub use error::TensorError;
 pub use expr::{Formula, Idx, TensorExpr, Tree};
 pub use perm::{Group, SignedPerm};
