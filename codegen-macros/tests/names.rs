@@ -167,3 +167,61 @@ fn keyword_and_reserved_names_compute_the_plain_kernels() {
     assert_eq!(keywords::COORDINATES, ["t", "crate", "theta", "phi"]);
     assert_eq!(keywords::PARAMETERS, ["tmp3", "CHART", "None", "type"]);
 }
+
+/// The `Clashing` metric as a metric file, evaluated the way `metricgen eval` evaluates it
+/// (the CAS's own optimised programs, no generated Rust involved): the kernels the macro
+/// compiled, whose names had to give way, compute the same numbers. (A parameter merged with
+/// a vector component inside the CAS would corrupt both sides alike; the comparison with
+/// harmless names above is what catches that.)
+#[test]
+fn clashing_kernels_agree_with_the_evaluation_of_metricgen_eval() {
+    let src = "metric clashing
+coordinates t self y z
+parameters k0 x p params
+g[t,t] = -(1 - k0 / (1 + self^2 + y^2 + z^2))
+g[t,self] = x y / 10
+g[self,self] = 1 + p z^2
+g[y,y] = 1 + params self^2
+g[z,z] = 1 + x y^2 + k0 z^2 / 7
+";
+    let cas::Lowered { mut arena, metric } = cas::load(src).expect("loads");
+    let kernels = cas::kernels(&mut arena, &metric).expect("derives");
+    let eval = |name: &str, inputs: &[f64]| {
+        cas::optimize::evaluate(&arena, &metric, &kernels, name, inputs)
+            .expect("a kernel of that name")
+            .expect("compiles")
+    };
+    let mut rng = Lcg(23);
+    for _ in 0..20 {
+        let [a, b, c, d] = rng.vec4(0.1, 0.9);
+        let params = clashing::ClashingParams {
+            k0: a,
+            x: b,
+            p: c,
+            params: d,
+        };
+        let x = rng.vec4(-2.0, 2.0);
+        let k = rng.vec4(-1.0, 1.0);
+        let mut inputs = x.to_vec();
+        inputs.extend([a, b, c, d]);
+        let g = eval("metric", &inputs);
+        let gamma = eval("christoffel", &inputs);
+        let compiled_g = clashing::metric(&x, &params);
+        let compiled_gamma = clashing::christoffel(&x, &params);
+        for i in 0..4 {
+            for j in 0..4 {
+                assert!(close(compiled_g[i][j], g[i * 4 + j]), "g[{i}][{j}]");
+                for l in 0..4 {
+                    let v = gamma[(i * 4 + j) * 4 + l];
+                    assert!(close(compiled_gamma[i][j][l], v), "christoffel[{i}][{j}][{l}]");
+                }
+            }
+        }
+        inputs.extend(k);
+        let acc = eval("geodesic_acceleration", &inputs);
+        let compiled = clashing::geodesic_acceleration(&x, &params, &k);
+        for i in 0..4 {
+            assert!(close(compiled[i], acc[i]), "geodesic_acceleration[{i}]");
+        }
+    }
+}

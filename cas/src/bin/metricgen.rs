@@ -6,7 +6,7 @@
 //! - `metricgen eval kerr.metric --at 0,3,4,5 --set M=1 --set a=0.9 --quantity riemann --json`
 //!   evaluates a quantity by running the same optimised programs that are emitted.
 
-use cas::derive::kernels::{Fill, Kernels};
+use cas::derive::kernels::Kernels;
 use cas::kernels;
 use cas::emit::{emit_file, EmitOptions};
 use cas::optimize::cse::{compile, raw_counts, CseOptions};
@@ -249,21 +249,9 @@ fn run(
     name: &str,
     inputs: &[f64],
 ) -> Result<Vec<f64>, String> {
-    let f = ks
-        .get(name)
-        .ok_or_else(|| format!("error: no `{name}` kernel"))?;
-    let syms = ks.inputs(metric, f);
-    let prog = compile(arena, &f.roots, &syms, &CseOptions::default())
-        .map_err(|e| format!("error: {e}"))?;
-    let v = prog.eval(inputs);
-    Ok(f.fill
-        .iter()
-        .map(|fl| match fl {
-            Fill::Zero => 0.0,
-            Fill::Value(i) => v[*i],
-            Fill::Neg(i) => -v[*i],
-        })
-        .collect())
+    cas::optimize::evaluate(arena, metric, ks, name, inputs)
+        .ok_or_else(|| format!("error: no `{name}` kernel"))?
+        .map_err(|e| format!("error: {e}"))
 }
 
 /// The `--at` point: one finite number per coordinate.

@@ -12,7 +12,7 @@ pub mod roots;
 pub mod scales;
 pub mod simplify;
 
-use crate::derive::kernels::{assemble, Kernels};
+use crate::derive::kernels::{assemble, Fill, Kernels};
 use crate::derive::DeriveError;
 use crate::expr::Arena;
 use crate::model::Metric;
@@ -25,6 +25,35 @@ use program::Program;
 pub fn kernels(arena: &mut Arena, metric: &Metric) -> Result<Kernels, DeriveError> {
     let derived = assemble(arena, metric)?;
     Ok(roots::choose_roots(arena, metric, derived))
+}
+
+/// Runs the optimised program of the kernel function `name` at `inputs` (coordinates, then
+/// parameters, then the function's extra vectors) and returns its full output, row-major,
+/// filled by symmetry: what `metricgen eval` prints and what the emitted function returns.
+/// `None` if `metric` has no such function.
+pub fn evaluate(
+    arena: &Arena,
+    metric: &Metric,
+    kernels: &Kernels,
+    name: &str,
+    inputs: &[f64],
+) -> Option<Result<Vec<f64>, CompileError>> {
+    let f = kernels.get(name)?;
+    let symbols = kernels.inputs(metric, f);
+    let program = match compile(arena, &f.roots, &symbols, &CseOptions::default()) {
+        Ok(p) => p,
+        Err(e) => return Some(Err(e)),
+    };
+    let v = program.eval(inputs);
+    Some(Ok(f
+        .fill
+        .iter()
+        .map(|fill| match fill {
+            Fill::Zero => 0.0,
+            Fill::Value(i) => v[*i],
+            Fill::Neg(i) => -v[*i],
+        })
+        .collect()))
 }
 
 /// Every kernel function's program, compiled side by side (compilation only reads the arena):
