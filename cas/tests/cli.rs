@@ -244,3 +244,26 @@ fn eval_refuses_repeated_unknown_and_non_finite_inputs() {
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["value"][0][0].as_f64(), Some(-(1.0 - 2.0 / 3.0)));
 }
+
+/// A function with no explicit form: kernels and `eval` are errors at its declaration,
+/// `stats` counts its values as inputs.
+#[test]
+fn opaque_functions_are_located_errors_where_a_number_is_needed() {
+    let path = write_temp(
+        "opaque.metric",
+        "metric m\ncoordinates t r theta phi\nfunction f(r)\ng[t,t] = -f\ng[r,r] = 1/f\n\
+         g[theta,theta] = r^2\ng[phi,phi] = r^2 sin(theta)^2\n",
+    );
+    let file = path.to_str().unwrap();
+    let (ok, _, err) = metricgen(&[file]);
+    assert!(!ok);
+    assert!(err.starts_with("opaque.metric:3:10: error: `f` is a function with no explicit form"), "{err}");
+    assert!(err.contains("`f_drr` (needed by `riemann`, `geodesic_deviation`)"), "{err}");
+    let (ok, _, err) = metricgen(&["eval", file, "--quantity", "christoffel", "--at", "0,3,1,0"]);
+    assert!(!ok);
+    assert!(err.starts_with("opaque.metric:3:10: error: `f"), "{err}");
+    assert!(err.contains("function f(r)\n         ^"), "{err}");
+    let (ok, out, err) = metricgen(&["stats", file]);
+    assert!(ok, "{err}");
+    assert!(out.contains("christoffel"), "{out}");
+}

@@ -7,8 +7,9 @@ use proc_macro2::{Delimiter, Span, TokenStream, TokenTree};
 use syn::LitStr;
 
 /// Keys that may appear once.
-const SINGLE: [&str; 6] = [
+const SINGLE: [&str; 7] = [
     "file",
+    "numeric",
     "name",
     "coordinates",
     "chart",
@@ -24,6 +25,14 @@ pub struct Arg {
     pub value: LitStr,
 }
 
+/// Where the metric comes from, and the numeric forms of its opaque functions.
+pub struct Parsed {
+    /// The metric.
+    pub source: Source,
+    /// `numeric = "A = crate::a, A_dr = crate::da"`, if given.
+    pub numeric: Option<LitStr>,
+}
+
 /// Where the metric comes from.
 pub enum Source {
     /// `file = "..."`.
@@ -33,7 +42,17 @@ pub enum Source {
 }
 
 /// Parses and checks the arguments. `None` when there is nothing to hand to `cas`.
-pub fn parse(attr: TokenStream, errors: &mut Vec<syn::Error>) -> Option<Source> {
+pub fn parse(attr: TokenStream, errors: &mut Vec<syn::Error>) -> Option<Parsed> {
+    let mut numeric = None;
+    let source = parse_source(attr, errors, &mut numeric)?;
+    Some(Parsed { source, numeric })
+}
+
+fn parse_source(
+    attr: TokenStream,
+    errors: &mut Vec<syn::Error>,
+    numeric: &mut Option<LitStr>,
+) -> Option<Source> {
     // Split at top-level commas; a literal's commas are inside its token.
     let mut entries: Vec<Vec<TokenTree>> = vec![Vec::new()];
     for tt in attr {
@@ -63,7 +82,7 @@ pub fn parse(attr: TokenStream, errors: &mut Vec<syn::Error>) -> Option<Source> 
                 format!(
                     "unknown key `{k}`; expected `file`, or the inline keys `name`, \
                      `coordinates`, `chart`, `parameters`, `functions`, `let`, `g`, `capture`, \
-                     `escape`"
+                     `escape`; and `numeric` for the Rust functions computing opaque functions"
                 ),
             ));
             continue;
@@ -79,10 +98,14 @@ pub fn parse(attr: TokenStream, errors: &mut Vec<syn::Error>) -> Option<Source> 
         if k == "file" {
             file = Some(arg.value.clone());
         }
+        if k == "numeric" {
+            *numeric = Some(arg.value.clone());
+        }
     }
+    // The metric's own keys (`numeric` is about the generated code, and goes with either form).
     let known = |a: &&Arg| {
         let k = a.key.to_string();
-        SINGLE.contains(&k.as_str()) || REPEATED.contains(&k.as_str())
+        k != "numeric" && (SINGLE.contains(&k.as_str()) || REPEATED.contains(&k.as_str()))
     };
     if let Some(file) = file {
         for arg in args.iter().filter(known).filter(|a| a.key != "file") {

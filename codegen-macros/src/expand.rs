@@ -2,6 +2,7 @@
 //! every error found, located at the attribute argument it comes from.
 
 use crate::args::{self, Assembled, Source};
+use cas::emit::numeric::NumericForms;
 use cas::emit::{emit_module, EmitOptions};
 use cas::source::Located;
 use cas::Lowered;
@@ -24,9 +25,9 @@ pub fn metric(attr: TokenStream, item: TokenStream) -> TokenStream {
 pub fn try_metric(attr: TokenStream, item: TokenStream) -> syn::Result<TokenStream> {
     let mut errors = Vec::new();
     let strukt = check_item(item, &mut errors);
-    let source = args::parse(attr, &mut errors);
-    let generated = match (source, &strukt) {
-        (Some(source), Some(s)) => generate(source, s, &mut errors),
+    let parsed = args::parse(attr, &mut errors);
+    let generated = match (parsed, &strukt) {
+        (Some(parsed), Some(s)) => generate(parsed, s, &mut errors),
         _ => None,
     };
     match (generated, combine(errors)) {
@@ -84,10 +85,19 @@ fn check_item(item: TokenStream, errors: &mut Vec<syn::Error>) -> Option<syn::It
 
 /// Loads the metric, derives its kernels and emits the module, or records why not.
 fn generate(
-    source: Source,
+    parsed: args::Parsed,
     item: &syn::ItemStruct,
     errors: &mut Vec<syn::Error>,
 ) -> Option<TokenStream> {
+    let args::Parsed { source, numeric } = parsed;
+    let numeric = match numeric.map(|lit| (NumericForms::parse(&lit.value()), lit)) {
+        None => NumericForms::default(),
+        Some((Ok(forms), _)) => forms,
+        Some((Err(e), lit)) => {
+            errors.push(syn::Error::new(lit.span(), e.to_string()));
+            return None;
+        }
+    };
     // Where later errors (derivation, emission) are shown: the file or the inline arguments.
     let origin: Option<Origin>;
     let (lowered, source_name, include) = match &source {
@@ -158,6 +168,7 @@ fn generate(
     };
     let opts = EmitOptions {
         source_name: source_name.clone(),
+        numeric,
         ..EmitOptions::default()
     };
     let body = match emit_module(&arena, &metric, &kernels, &opts) {

@@ -16,6 +16,7 @@ fn ui() {
         "syntax-error",
         "missing-file",
         "degenerate-metric",
+        "opaque-without-numeric",
     ] {
         t.compile_fail(format!("tests/ui/{mistake}.rs"));
     }

@@ -9,7 +9,7 @@
 use cas::derive::kernels::Kernels;
 use cas::kernels;
 use cas::emit::{emit_file, EmitOptions};
-use cas::optimize::cse::{compile, raw_counts, CseOptions};
+use cas::optimize::cse::{compile, raw_counts, CompileError, CseOptions};
 use cas::{load_file, Lowered};
 use clap::{Parser, Subcommand, ValueEnum};
 use std::io::Write;
@@ -199,7 +199,8 @@ fn stats(args: StatsArgs) -> Result<String, String> {
     let mut rows = Vec::new();
     let mut prelude_total = 0;
     for f in &ks.functions {
-        let inputs = ks.inputs(&metric, f);
+        // Opaque functions' values count as inputs, as in the emitted code.
+        let inputs = ks.inputs_with_opaque(&arena, &metric, f);
         let prog = compile(&arena, &f.roots, &inputs, &CseOptions::default())
             .map_err(|e| format!("error: {e}"))?;
         let (cse, prelude) = prog.counts();
@@ -248,10 +249,36 @@ fn run(
     ks: &Kernels,
     name: &str,
     inputs: &[f64],
+    file: &Path,
 ) -> Result<Vec<f64>, String> {
     cas::optimize::evaluate(arena, metric, ks, name, inputs)
         .ok_or_else(|| format!("error: no `{name}` kernel"))?
-        .map_err(|e| format!("error: {e}"))
+        .map_err(|e| match e {
+            CompileError::NoValue(symbol) => no_value(metric, &symbol, file),
+        })
+}
+
+/// A symbol with no value (an opaque function or one of its derivatives), located at the
+/// function's declaration.
+fn no_value(metric: &cas::Metric, symbol: &str, file: &Path) -> String {
+    let declared = metric.declared.iter().find(|(name, _)| {
+        symbol == name.as_str()
+            || symbol
+                .strip_prefix(name.as_str())
+                .is_some_and(|rest| rest.starts_with("_d"))
+    });
+    let message = format!(
+        "`{symbol}` belongs to a function with no explicit form, which `metricgen eval` cannot \
+         compute; write the function out in the file, or use the kernels from `#[metric(..., \
+         numeric = \"...\")]` with a Rust function for it"
+    );
+    match declared {
+        Some((_, span)) => {
+            let src = std::fs::read_to_string(file).unwrap_or_default();
+            cas::source::render(*span, &message, &file_name(file), &src)
+        }
+        None => format!("error: {}: {message}", file.display()),
+    }
 }
 
 /// The `--at` point: one finite number per coordinate.
@@ -350,18 +377,18 @@ fn eval(args: EvalArgs) -> Result<String, String> {
     let ks = derive_kernels(&mut arena, &metric, &args.file)?;
     let nested = |flat: &[f64], dims: &[usize]| -> serde_json::Value { nest(flat, dims) };
     let value = match args.quantity {
-        Quantity::Metric => nested(&run(&arena, &metric, &ks, "metric", &inputs)?, &[n, n]),
+        Quantity::Metric => nested(&run(&arena, &metric, &ks, "metric", &inputs, &args.file)?, &[n, n]),
         Quantity::InverseMetric => nested(
-            &run(&arena, &metric, &ks, "inverse_metric", &inputs)?,
+            &run(&arena, &metric, &ks, "inverse_metric", &inputs, &args.file)?,
             &[n, n],
         ),
         Quantity::Christoffel => nested(
-            &run(&arena, &metric, &ks, "christoffel", &inputs)?,
+            &run(&arena, &metric, &ks, "christoffel", &inputs, &args.file)?,
             &[n, n, n],
         ),
         q => {
-            let g_inv = run(&arena, &metric, &ks, "inverse_metric", &inputs)?;
-            let stored = run(&arena, &metric, &ks, "riemann", &inputs)?;
+            let g_inv = run(&arena, &metric, &ks, "inverse_metric", &inputs, &args.file)?;
+            let stored = run(&arena, &metric, &ks, "riemann", &inputs, &args.file)?;
             // The generated `riemann` returns the independent components of the detected
             // basis; every other component is rebuilt from it with its sign.
             let basis = &ks.riemann_basis;
