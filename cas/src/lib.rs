@@ -3,7 +3,8 @@
 //! The crate is a stack of layers; each uses only the layers above it in this list (a test,
 //! `cas/tests/layers.rs`, keeps it so):
 //!
-//! 1. [`source`]: spans into source text and how located errors are printed;
+//! 1. [`source`]: spans into source text and how located errors are printed (every layer's
+//!    error enum carries a span and implements [`source::Located`]);
 //! 2. [`expr`]: the hash-consed expression arena, exact rationals, derivatives, evaluation,
 //!    polynomial arithmetic;
 //! 3. [`model`]: the metric model ([`Metric`], its chart and conditions);
@@ -13,7 +14,10 @@
 //! 6. [`lower`]: a syntax tree to a [`Metric`] (index formulas read by [`tensor`]);
 //! 7. [`derive`]: the inverse metric, Christoffel symbols, curvature and every kernel's
 //!    expressions, from one derivation;
-//! 8. [`optimize`]: common-subexpression elimination into straight-line programs;
+//! 8. [`optimize`]: which form of each kernel's expressions is compiled (rational
+//!    simplification, reduction modulo implicit definitions), common-subexpression
+//!    elimination into straight-line programs, constant placement, FMA selection; the
+//!    pipeline entry [`kernels`] (derive, then choose roots) and [`optimize::evaluate`];
 //! 9. [`emit`]: programs to Rust tokens;
 //!
 //! and the `metricgen` binary on top.
