@@ -22,6 +22,7 @@
 pub mod canon;
 pub mod context;
 mod display;
+mod expansion;
 pub mod explicit;
 pub mod expr;
 pub mod perm;
