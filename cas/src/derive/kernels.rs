@@ -179,6 +179,9 @@ fn symmetric2(m: &[Vec<NodeId>]) -> (Vec<NodeId>, Vec<Fill>) {
 
 /// Derives every kernel function of `metric`, each with its roots as derived.
 /// [`crate::optimize::kernels`] then chooses the forms that are compiled.
+///
+/// The builders run in emission order, and their order is part of the output: arena nodes
+/// are numbered as they are created, and that numbering orders the emitted operands.
 pub fn assemble(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseError> {
     let n = metric.coords.len();
     let derivation = Derivation::new(arena, metric)?;
@@ -188,8 +191,28 @@ pub fn assemble(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseErro
     let kn: Vec<NodeId> = k.iter().map(|&s| arena.sym(s)).collect();
     let jn: Vec<NodeId> = j.iter().map(|&s| arena.sym(s)).collect();
     let pn: Vec<NodeId> = p.iter().map(|&s| arena.sym(s)).collect();
-    let mut functions = Vec::new();
+    let mut functions = metric_functions(metric, &derivation);
+    functions.push(christoffel_function(arena, &derivation, n));
+    functions.push(geodesic_acceleration_function(arena, &derivation, &kn));
+    functions.push(hamiltonian_function(arena, metric, &derivation, &p, &pn));
+    let (riemann, riemann_basis) = riemann_function(arena, &derivation, n);
+    functions.push(riemann);
+    functions.push(geodesic_deviation_function(arena, &derivation, &kn, &jn));
+    functions.extend(condition_functions(metric));
+    let kernels = Kernels {
+        functions,
+        extra_symbols: vec![("k", k), ("j", j), ("p", p)],
+        derivation,
+        riemann_basis,
+    };
+    Ok(kernels)
+}
 
+/// `metric`, `inverse_metric` and `metric_derivatives`: `g_ab`, `g^ab` (symmetric, `a <= b`
+/// computed) and `∂_c g_ab` (`a <= b` computed).
+fn metric_functions(metric: &Metric, derivation: &Derivation) -> Vec<KernelFn> {
+    let n = metric.coords.len();
+    let mut functions = Vec::new();
     let (roots, fill) = symmetric2(&metric.g);
     functions.push(KernelFn {
         name: "metric",
@@ -228,7 +251,11 @@ pub fn assemble(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseErro
         lanes: false,
         derived: Vec::new(),
     });
+    functions
+}
 
+/// `christoffel`: `Γ^a_bc` in its detected basis, or with `b <= c` computed.
+fn christoffel_function(arena: &mut Arena, derivation: &Derivation, n: usize) -> KernelFn {
     // Γ^a_bc and R_abcd come from their tensor formulas, stored in the independent-component
     // basis that symmetry detection found (Γ symmetric in b c; Riemann's antisymmetries, pair
     // exchange and cyclic identity); every other component is rebuilt from that basis.
@@ -246,7 +273,7 @@ pub fn assemble(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseErro
             symmetric_last_two(&gamma)
         }
     };
-    functions.push(KernelFn {
+    KernelFn {
         name: "christoffel",
         doc: "Christoffel symbols of the second kind, `gamma[a][b][c] = Γ^a_bc = ½ g^ad (∂_b g_dc + ∂_c g_db − ∂_d g_bc)`; \
               only `b <= c` is computed, the rest is copied."
@@ -257,8 +284,16 @@ pub fn assemble(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseErro
         roots,
         lanes: false,
         derived: Vec::new(),
-    });
+    }
+}
 
+/// `geodesic_acceleration`: `−Γ^a_bc k^b k^c` contracted in the kernel.
+fn geodesic_acceleration_function(
+    arena: &mut Arena,
+    derivation: &Derivation,
+    kn: &[NodeId],
+) -> KernelFn {
+    let n = kn.len();
     // Geodesic acceleration −Γ^a_bc k^b k^c = −g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c).
     let mut lowered = Vec::new();
     for d in 0..n {
@@ -279,7 +314,7 @@ pub fn assemble(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseErro
         .into_iter()
         .map(|v| arena.neg(v))
         .collect();
-    functions.push(KernelFn {
+    KernelFn {
         name: "geodesic_acceleration",
         doc: "The geodesic equation's acceleration `d²x^a/dλ² = −Γ^a_bc k^b k^c` for the tangent `k^a = dx^a/dλ`, \
               contracted inside the kernel as `−g^ad (k^b ∂_b g_dc k^c − ½ ∂_d g_bc k^b k^c)`."
@@ -290,11 +325,48 @@ pub fn assemble(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseErro
         roots,
         lanes: false,
         derived: Vec::new(),
-    });
+    }
+}
 
-    // Hamiltonian H = ½ g^ab p_a p_b, with the rank-one structure kept when there is one:
-    // H = ½ p·F^-1·p − ½ factor (u·p)².
-    let ham = match derivation.inverse.rank_one.clone() {
+/// `hamiltonian_rhs`: Hamilton's equations `(∂H/∂p_a, −∂H/∂x^a)` of the null geodesic
+/// Hamiltonian ([`hamiltonian`]).
+fn hamiltonian_function(
+    arena: &mut Arena,
+    metric: &Metric,
+    derivation: &Derivation,
+    p: &[SymId],
+    pn: &[NodeId],
+) -> KernelFn {
+    let n = p.len();
+    let ham = hamiltonian(arena, derivation, pn);
+    let mut roots = Vec::new();
+    for &ps in p {
+        roots.push(arena.diff(ham, ps));
+    }
+    for &c in &metric.coords {
+        let d = arena.diff(ham, c);
+        roots.push(arena.neg(d));
+    }
+    KernelFn {
+        name: "hamiltonian_rhs",
+        doc: "Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: \
+              returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`."
+            .into(),
+        extra: vec!["p"],
+        shape: Shape::Pair(n),
+        fill: (0..2 * n).map(Fill::Value).collect(),
+        roots,
+        // The renderer's right-hand side: traced four rays at a time.
+        lanes: true,
+        derived: Vec::new(),
+    }
+}
+
+/// The Hamiltonian `H = ½ g^ab p_a p_b` in the momenta `pn`, with the rank-one structure of
+/// the inverse metric kept when there is one: `H = ½ p·F^-1·p − ½ factor (u·p)²`.
+fn hamiltonian(arena: &mut Arena, derivation: &Derivation, pn: &[NodeId]) -> NodeId {
+    let n = pn.len();
+    match derivation.inverse.rank_one.clone() {
         Some(ro) => {
             let mut flat_terms = Vec::new();
             for a in 0..n {
@@ -320,33 +392,14 @@ pub fn assemble(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseErro
             let s = arena.add(&terms);
             arena.scale(Q::new(1, 2), s)
         }
-    };
-    let mut roots = Vec::new();
-    for &ps in &p {
-        roots.push(arena.diff(ham, ps));
     }
-    for &c in &metric.coords {
-        let d = arena.diff(ham, c);
-        roots.push(arena.neg(d));
-    }
-    functions.push(KernelFn {
-        name: "hamiltonian_rhs",
-        doc: "Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: \
-              returns `(dx^a/dλ, dp_a/dλ) = (g^ab p_b, −½ ∂_a g^bc p_b p_c)`."
-            .into(),
-        extra: vec!["p"],
-        shape: Shape::Pair(n),
-        fill: (0..2 * n).map(Fill::Value).collect(),
-        roots,
-        // The renderer's right-hand side: traced four rays at a time.
-        lanes: true,
-        derived: Vec::new(),
-    });
+}
 
-    // Riemann: the independent R_abcd.
+/// `riemann`: the independent `R_abcd`, and the basis that rebuilds every component.
+fn riemann_function(arena: &mut Arena, derivation: &Derivation, n: usize) -> (KernelFn, Basis) {
     let (roots, riemann_basis) = riemann_roots(arena, derivation.riemann(), n);
     let count = roots.len();
-    functions.push(KernelFn {
+    let function = KernelFn {
         name: "riemann",
         doc: format!(
             "The {count} independent components of the Riemann tensor `R_abcd` (all indices down), in the order of `RIEMANN_INDICES`; \
@@ -359,8 +412,18 @@ pub fn assemble(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseErro
         roots,
         lanes: false,
         derived: Vec::new(),
-    });
+    };
+    (function, riemann_basis)
+}
 
+/// `geodesic_deviation`: `−R^a_bcd k^b J^c k^d` contracted in the kernel.
+fn geodesic_deviation_function(
+    arena: &mut Arena,
+    derivation: &Derivation,
+    kn: &[NodeId],
+    jn: &[NodeId],
+) -> KernelFn {
+    let n = kn.len();
     // Geodesic deviation −R^a_bcd k^b J^c k^d = −g^ae R_ebcd k^b J^c k^d.
     let riemann_full = derivation.riemann().components(arena);
     let low = |e: usize, b: usize, c: usize, d: usize| riemann_full.get(&[e, b, c, d]);
@@ -383,7 +446,7 @@ pub fn assemble(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseErro
         .into_iter()
         .map(|v| arena.neg(v))
         .collect();
-    functions.push(KernelFn {
+    KernelFn {
         name: "geodesic_deviation",
         doc: "The geodesic deviation equation's right-hand side `D²J^a/dλ² = −R^a_bcd k^b J^c k^d` for the tangent `k` \
               and the deviation vector `J`, contracted inside the kernel."
@@ -394,8 +457,13 @@ pub fn assemble(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseErro
         roots,
         lanes: false,
         derived: Vec::new(),
-    });
+    }
+}
 
+/// `is_captured` and `escaped`, for the metric file's `capture` and `escape` conditions
+/// (each only if the file has them).
+fn condition_functions(metric: &Metric) -> Vec<KernelFn> {
+    let mut functions = Vec::new();
     if let Some(Condition { lhs, op, rhs }) = metric.capture {
         functions.push(KernelFn {
             name: "is_captured",
@@ -423,13 +491,7 @@ pub fn assemble(arena: &mut Arena, metric: &Metric) -> Result<Kernels, ParseErro
             derived: Vec::new(),
         });
     }
-    let kernels = Kernels {
-        functions,
-        extra_symbols: vec![("k", k), ("j", j), ("p", p)],
-        derivation,
-        riemann_basis,
-    };
-    Ok(kernels)
+    functions
 }
 
 /// The independent `R_abcd` and how every component is rebuilt: the detected basis when
