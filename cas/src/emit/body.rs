@@ -181,17 +181,7 @@ pub(super) fn function_body(
     lanes: Option<&[bool]>,
     fuse_dep: Option<&[bool]>,
 ) -> TokenStream {
-    let mut uses = prog.use_counts();
-    // Outputs used at several positions of the result (symmetric fills) count each time.
-    let mut fill_uses = vec![0u32; prog.outputs.len()];
-    for fl in &f.fill {
-        if let Fill::Value(i) | Fill::Neg(i) = fl {
-            fill_uses[*i] += 1;
-        }
-    }
-    for (i, r) in prog.outputs.iter().enumerate() {
-        uses[r.index()] += fill_uses[i].saturating_sub(1);
-    }
+    let uses = uses_with_fill(prog, f);
     let prefix = temporary_prefix(input_names);
     let names: Vec<Option<Ident>> = vec![None; prog.insts.len()];
     let mut lets = Vec::new();
@@ -250,24 +240,14 @@ pub(super) fn function_body(
             debug_assert!(lanes.is_none(), "no four-lane variant of a predicate");
             let a = body.operand(prog.outputs[0], Prec::Sum);
             let b = body.operand(prog.outputs[1], Prec::Sum);
-            match op {
-                Cmp::Lt => quote!(#a < #b),
-                Cmp::Le => quote!(#a <= #b),
-                Cmp::Gt => quote!(#a > #b),
-                Cmp::Ge => quote!(#a >= #b),
-            }
+            comparison(*op, &a, &b)
         }
         Shape::FirstOf(ops) => {
             let mut chain = quote!(::core::option::Option::None);
             for (i, op) in ops.iter().enumerate().rev() {
                 let a = body.operand(prog.outputs[2 * i], Prec::Sum);
                 let b = body.operand(prog.outputs[2 * i + 1], Prec::Sum);
-                let cond = match op {
-                    Cmp::Lt => quote!(#a < #b),
-                    Cmp::Le => quote!(#a <= #b),
-                    Cmp::Gt => quote!(#a > #b),
-                    Cmp::Ge => quote!(#a >= #b),
-                };
+                let cond = comparison(*op, &a, &b);
                 let index = Literal::usize_unsuffixed(i);
                 chain = quote! {
                     if #cond {
@@ -295,6 +275,33 @@ pub(super) fn function_body(
     }
 }
 
+/// How many times each register is used, counting an output once per position of the
+/// result it fills (symmetric fills use one value at several positions).
+fn uses_with_fill(prog: &Program, f: &KernelFn) -> Vec<u32> {
+    let mut uses = prog.use_counts();
+    let mut fill_uses = vec![0u32; prog.outputs.len()];
+    for fl in &f.fill {
+        if let Fill::Value(i) | Fill::Neg(i) = fl {
+            fill_uses[*i] += 1;
+        }
+    }
+    for (i, r) in prog.outputs.iter().enumerate() {
+        uses[r.index()] += fill_uses[i].saturating_sub(1);
+    }
+    uses
+}
+
+/// `a op b` as a Rust comparison.
+fn comparison(op: Cmp, a: &TokenStream, b: &TokenStream) -> TokenStream {
+    match op {
+        Cmp::Lt => quote!(#a < #b),
+        Cmp::Le => quote!(#a <= #b),
+        Cmp::Gt => quote!(#a > #b),
+        Cmp::Ge => quote!(#a >= #b),
+    }
+}
+
+/// A nested array literal of `flat` (row-major) with dimensions `dims`.
 fn nested(dims: &[usize], flat: &[TokenStream]) -> TokenStream {
     if dims.len() <= 1 {
         return quote!([#(#flat),*]);
