@@ -45,6 +45,14 @@ pub enum TensorError {
         /// What it is and what would be valid instead.
         message: String,
     },
+    /// An expression past the engine's size limits (terms of an expansion).
+    #[error("{message}")]
+    Limit {
+        /// The expression.
+        span: Span,
+        /// Which limit.
+        message: String,
+    },
     /// Explicit components that cannot be computed: a tensor without components in the chart,
     /// an index out of range, a context without a metric or an index kind.
     #[error("{message}")]
@@ -65,6 +73,7 @@ impl TensorError {
             TensorError::Unknown { span, .. }
             | TensorError::Indices { span, .. }
             | TensorError::Unsupported { span, .. }
+            | TensorError::Limit { span, .. }
             | TensorError::Components { span, .. } => *span,
         }
     }
@@ -109,6 +118,13 @@ pub(crate) fn unknown(span: Span, message: impl Into<String>) -> TensorError {
 
 pub(crate) fn components(span: Span, message: impl Into<String>) -> TensorError {
     TensorError::Components {
+        span,
+        message: message.into(),
+    }
+}
+
+pub(crate) fn limit(span: Span, message: impl Into<String>) -> TensorError {
+    TensorError::Limit {
         span,
         message: message.into(),
     }

@@ -87,10 +87,6 @@ pub struct Formula {
     pub rhs: TensorExpr,
 }
 
-/// A generic error of the engine, for the layers that build on it.
-pub(crate) fn err(span: Span, message: impl Into<String>) -> TensorError {
-    unsupported(span, message)
-}
 
 fn show_indices(v: &[(char, bool)]) -> String {
     if v.is_empty() {

@@ -24,6 +24,7 @@ pub mod canon;
 pub mod context;
 mod display;
 pub mod error;
+mod expansion;
 pub mod explicit;
 pub mod expr;
 pub mod perm;
