@@ -15,6 +15,63 @@ fn seeded(seed: u64, n: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Every kernel of a loaded metric, compiled with and without CSE, against the arena's
+/// evaluator at five seeded points outside the horizon.
+fn check_programs(mut l: cas::Lowered) {
+    let ks = cas::kernels(&mut l.arena, &l.metric).unwrap();
+    let spherical = l.arena.symbol(l.metric.coords[1]).name == "r";
+    for f in &ks.functions {
+        let inputs = ks.inputs(&l.metric, f);
+        for enable_cse in [true, false] {
+            let p = compile(
+                &l.arena,
+                &f.roots,
+                &inputs,
+                &CseOptions {
+                    enable_cse,
+                    refine_implicit: 0,
+                },
+            )
+            .unwrap();
+            for seed in 0..5 {
+                let u = seeded(seed, inputs.len());
+                let mut vals: Vec<f64> = u.iter().map(|x| 2.0 * x - 1.0).collect();
+                // A point well outside the horizon: r (or x) in [3, 8], parameters small.
+                vals[0] = 0.0;
+                if spherical {
+                    vals[1] = 3.0 + 5.0 * u[1];
+                    vals[2] = 0.3 + 2.5 * u[2];
+                } else {
+                    for v in &mut vals[1..4] {
+                        *v *= 6.0;
+                    }
+                    vals[3] += 4.0;
+                }
+                for (k, _) in l.metric.params.iter().enumerate() {
+                    vals[4 + k] = 0.2 + 0.5 * u[4 + k];
+                }
+                let mut env = Env::new();
+                for (s, v) in inputs.iter().zip(&vals) {
+                    env.set(*s, *v);
+                }
+                let mut ev = Evaluator::new(&l.arena, env);
+                ev.refine_steps = 0;
+                let want: Vec<f64> = f.roots.iter().map(|&r| ev.eval(r)).collect();
+                let got = p.eval(&vals);
+                let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+                for (i, (a, b)) in got.iter().zip(&want).enumerate() {
+                    assert!(
+                        (a - b).abs() <= 1e-12 * scale || (a.is_nan() && b.is_nan()),
+                        "{} {} (cse {enable_cse}) output {i}: program {a} vs expression {b}",
+                        l.metric.name,
+                        f.name
+                    );
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn programs_match_expressions() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../kernels/metrics");
@@ -24,60 +81,19 @@ fn programs_match_expressions() {
         .collect();
     names.sort();
     for path in names {
-        let mut l = cas::load_file(&path).unwrap();
-        let ks = cas::kernels(&mut l.arena, &l.metric).unwrap();
-        let spherical = l.arena.symbol(l.metric.coords[1]).name == "r";
-        for f in &ks.functions {
-            let inputs = ks.inputs(&l.metric, f);
-            for enable_cse in [true, false] {
-                let p = compile(
-                    &l.arena,
-                    &f.roots,
-                    &inputs,
-                    &CseOptions {
-                        enable_cse,
-                        refine_implicit: 0,
-                    },
-                )
-                .unwrap();
-                for seed in 0..5 {
-                    let u = seeded(seed, inputs.len());
-                    let mut vals: Vec<f64> = u.iter().map(|x| 2.0 * x - 1.0).collect();
-                    // A point well outside the horizon: r (or x) in [3, 8], parameters small.
-                    vals[0] = 0.0;
-                    if spherical {
-                        vals[1] = 3.0 + 5.0 * u[1];
-                        vals[2] = 0.3 + 2.5 * u[2];
-                    } else {
-                        for v in &mut vals[1..4] {
-                            *v *= 6.0;
-                        }
-                        vals[3] += 4.0;
-                    }
-                    for (k, _) in l.metric.params.iter().enumerate() {
-                        vals[4 + k] = 0.2 + 0.5 * u[4 + k];
-                    }
-                    let mut env = Env::new();
-                    for (s, v) in inputs.iter().zip(&vals) {
-                        env.set(*s, *v);
-                    }
-                    let mut ev = Evaluator::new(&l.arena, env);
-                    ev.refine_steps = 0;
-                    let want: Vec<f64> = f.roots.iter().map(|&r| ev.eval(r)).collect();
-                    let got = p.eval(&vals);
-                    let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
-                    for (i, (a, b)) in got.iter().zip(&want).enumerate() {
-                        assert!(
-                            (a - b).abs() <= 1e-12 * scale || (a.is_nan() && b.is_nan()),
-                            "{} {} (cse {enable_cse}) output {i}: program {a} vs expression {b}",
-                            l.metric.name,
-                            f.name
-                        );
-                    }
-                }
-            }
-        }
+        check_programs(cas::load_file(&path).unwrap());
     }
+}
+
+/// Metrics whose programs once stopped the constant placement: a Kerr-Schild `H` that is a
+/// single product of negative powers (the zero constants of the Christoffel symbols then
+/// meet scaled registers).
+#[test]
+fn programs_match_expressions_on_unusual_metrics() {
+    let kerr = include_str!("../../kernels/metrics/kerr.metric");
+    let mutated = kerr.replace("let H = M r^3 / (r^4 + a^2 z^2)", "let H = M r^3 / (r^4  a^2 z^2)");
+    assert_ne!(mutated, kerr);
+    check_programs(cas::load(&mutated).unwrap());
 }
 
 /// In a four-lane kernel the values that differ between lanes are exactly those computed from

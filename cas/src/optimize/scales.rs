@@ -29,7 +29,12 @@ fn unit(q: &Q) -> bool {
     q.abs().is_one()
 }
 
+/// `a / b`, or zero when `b` is: only a zero constant has scale zero, and no register may
+/// take a scale that is zero (the candidates and natural scales leave zero out).
 fn ratio(a: &Q, b: &Q) -> Q {
+    if b.is_zero() {
+        return Q::zero();
+    }
     a * &b.pow(-1)
 }
 
@@ -262,7 +267,7 @@ impl<'p> Fold<'p> {
             Inst::Sqrt(a) => exact_sqrt(&s(a))?,
             _ => return None,
         };
-        Some(q.abs())
+        (!q.is_zero()).then(|| q.abs())
     }
 
     /// Coordinate descent: each register in turn takes the scale that lowers the total most;
