@@ -65,7 +65,7 @@ impl Inst {
     }
 }
 
-/// Operation counts by DESIGN.md's rules: a subtraction counts as an add, a negation as
+/// Operation counts, by the project's rules: a subtraction counts as an add, a negation as
 /// nothing, integer powers as the multiplications they are emitted with, roots, non-integer
 /// powers and elementary functions as calls.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
