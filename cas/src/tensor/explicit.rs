@@ -10,7 +10,8 @@
 //! [`Arena::diff`]'s, memoised per node, so ∂g is shared by every formula that uses it.
 
 use super::context::{Context, HeadId, HeadKind, Role, Slot};
-use super::expr::{free_indices, Idx, TensorExpr, Tree};
+use super::expr::{Idx, TensorExpr, Tree};
+use super::indices::free_indices;
 use crate::expr::{Arena, NodeId, SymId, SymKind};
 use crate::model::Metric;
 use super::error::{components, TensorError};

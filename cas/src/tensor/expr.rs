@@ -9,11 +9,12 @@
 
 use super::context::{Context, HeadId, HeadKind, KindId, Slot};
 use super::display::pattern_of;
+use super::error::{index_error, unknown, unsupported, TensorError};
+use super::indices::free_indices;
+use super::text::parse_expr;
 use crate::expr::rational::Q;
 use crate::expr::Func;
 use crate::parse::ast::{self, AddOp, MulOp, Span};
-use super::error::{index_error, unknown, unsupported, TensorError};
-use crate::parse::{self, ParseError};
 use std::fmt;
 
 /// One index as written: a letter, its position and its kind.
@@ -87,8 +88,7 @@ pub struct Formula {
     pub rhs: TensorExpr,
 }
 
-
-fn show_indices(v: &[(char, bool)]) -> String {
+pub(super) fn show_indices(v: &[(char, bool)]) -> String {
     if v.is_empty() {
         return "none".into();
     }
@@ -315,158 +315,7 @@ fn unknown_letter(c: char) -> String {
     format!("`{c}` is not an index letter of any declared kind")
 }
 
-/// Parses one line with the metric parser; `extra` names are made known as tensors. Spans come
-/// back relative to a line of which `src` starts at byte `at.0`, column `at.1 + 1`.
-fn parse_expr(
-    src: &str,
-    ctx: &Context,
-    extra: &[&str],
-    at: (usize, usize),
-) -> Result<ast::Expr, TensorError> {
-    if let Some(p) = src.find(['\n', '\r', '#']) {
-        let what = if src[p..].starts_with('#') {
-            "unexpected `#` in a tensor expression"
-        } else {
-            "a tensor expression is one line"
-        };
-        return Err(unsupported(
-            Span {
-                start: at.0 + p,
-                end: at.0 + p + 1,
-                line: 1,
-                col: at.1 + src[..p].chars().count() + 1,
-            },
-            what,
-        ));
-    }
-    let mut pre = String::new();
-    let mut names: Vec<&str> = ctx
-        .heads()
-        .iter()
-        .filter(|h| h.rank() > 0)
-        .map(|h| h.name.as_str())
-        .collect();
-    names.extend(extra.iter().filter(|n| !n.is_empty()));
-    names.sort_unstable();
-    names.dedup();
-    for n in names {
-        if n.chars().all(|c| c.is_ascii_alphanumeric()) && n != "d" {
-            pre.push_str(n);
-            pre.push_str("_q = 0\n");
-        }
-    }
-    let lines = pre.matches('\n').count();
-    let head = "let e = ";
-    let offset = pre.len() + head.len();
-    let full = format!("{pre}{head}{src}\n");
-    let fix = |mut e: ParseError| {
-        let span = e.span_mut();
-        if span.line == lines + 1 && span.start >= offset {
-            span.line = 1;
-            span.col = span.col.saturating_sub(head.len()).max(1) + at.1;
-            span.start = span.start - offset + at.0;
-            span.end = span.end.saturating_sub(offset).max(span.start - at.0) + at.0;
-        } else {
-            *span = Span {
-                start: at.0,
-                end: at.0 + src.len(),
-                line: 1,
-                col: at.1 + 1,
-            };
-        }
-        TensorError::Syntax(e)
-    };
-    let file = parse::parse(&full).map_err(|errs| match errs.into_iter().next() {
-        Some(e) => fix(e),
-        None => unsupported(Span::default(), "syntax error"),
-    })?;
-    match file.statements.last().map(|s| &s.kind) {
-        Some(ast::StatementKind::Let { value, .. }) => {
-            Ok(shift_expr(value.clone(), lines, offset, head.len(), at))
-        }
-        _ => Err(unsupported(Span::default(), "expected an expression")),
-    }
-}
-
-/// Moves every span of `e` from the synthetic source back into the caller's text.
-fn shift_expr(
-    e: ast::Expr,
-    lines: usize,
-    offset: usize,
-    cols: usize,
-    at: (usize, usize),
-) -> ast::Expr {
-    let fix = |s: Span| Span {
-        start: s.start.saturating_sub(offset) + at.0,
-        end: s.end.saturating_sub(offset) + at.0,
-        line: s.line.saturating_sub(lines).max(1),
-        col: s.col.saturating_sub(cols).max(1) + at.1,
-    };
-    let fix_id = |i: ast::Ident| ast::Ident {
-        text: i.text,
-        span: fix(i.span),
-    };
-    let fix_ix = |i: &ast::Index| ast::Index {
-        span: fix(i.span),
-        ..*i
-    };
-    let rec = |x: ast::Expr| shift_expr(x, lines, offset, cols, at);
-    match e {
-        ast::Expr::Number(n) => ast::Expr::Number(ast::Number {
-            text: n.text,
-            span: fix(n.span),
-        }),
-        ast::Expr::Name(i) => ast::Expr::Name(fix_id(i)),
-        ast::Expr::Tensor {
-            name,
-            indices,
-            span,
-        } => ast::Expr::Tensor {
-            name: fix_id(name),
-            indices: indices.iter().map(fix_ix).collect(),
-            span: fix(span),
-        },
-        ast::Expr::Call {
-            func,
-            func_span,
-            args,
-            span,
-        } => ast::Expr::Call {
-            func,
-            func_span: fix(func_span),
-            args: args.into_iter().map(rec).collect(),
-            span: fix(span),
-        },
-        ast::Expr::Vector { elements, span } => ast::Expr::Vector {
-            elements: elements.into_iter().map(rec).collect(),
-            span: fix(span),
-        },
-        ast::Expr::Neg { arg, span } => ast::Expr::Neg {
-            arg: Box::new(rec(*arg)),
-            span: fix(span),
-        },
-        ast::Expr::Sum { terms, span } => ast::Expr::Sum {
-            terms: terms.into_iter().map(|(o, t)| (o, rec(t))).collect(),
-            span: fix(span),
-        },
-        ast::Expr::Product { factors, span } => ast::Expr::Product {
-            factors: factors.into_iter().map(|(o, t)| (o, rec(t))).collect(),
-            span: fix(span),
-        },
-        ast::Expr::Pow { base, exp, span } => ast::Expr::Pow {
-            base: Box::new(rec(*base)),
-            exp: Box::new(rec(*exp)),
-            span: fix(span),
-        },
-        ast::Expr::Deriv { index, arg, span } => ast::Expr::Deriv {
-            index: fix_ix(&index),
-            arg: Box::new(rec(*arg)),
-            span: fix(span),
-        },
-    }
-}
-
-fn first_span(t: &Tree) -> Option<Span> {
+pub(super) fn first_span(t: &Tree) -> Option<Span> {
     match t {
         Tree::Num(_) => None,
         Tree::Atom { span, .. } => Some(*span),
@@ -529,6 +378,8 @@ enum Reading {
     Ast,
 }
 
+/// The tree an expression of the syntax tree means, with names resolved against the declared
+/// heads.
 fn resolve(e: &ast::Expr, ctx: &Context, how: Reading) -> Result<Tree, TensorError> {
     let rec = |e: &ast::Expr| resolve(e, ctx, how);
     Ok(match e {
@@ -536,87 +387,10 @@ fn resolve(e: &ast::Expr, ctx: &Context, how: Reading) -> Result<Tree, TensorErr
             Some(q) => Tree::Num(q),
             None => return Err(unsupported(n.span, format!("malformed number `{}`", n.text))),
         },
-        ast::Expr::Name(id) => {
-            let heads = ctx.named(&id.text);
-            match heads.iter().find(|&&h| ctx.head(h).rank() == 0) {
-                Some(&head) => Tree::Atom {
-                    head,
-                    indices: vec![],
-                    span: id.span,
-                },
-                None if !heads.is_empty() => {
-                    let h = ctx.head(heads[0]);
-                    return Err(unknown(
-                        id.span,
-                        format!(
-                            "`{}` is a tensor with indices (`{}`), written without indices",
-                            id.text,
-                            pattern_of(ctx, &h.name, &h.slots)
-                        ),
-                    ));
-                }
-                None => {
-                    if let (Reading::Text, Some((base, rest))) = (how, id.text.split_once('_')) {
-                        if !base.is_empty() && !rest.is_empty() && rest.bytes().all(|b| b.is_ascii_alphabetic()) {
-                            let span = Span { end: id.span.start + base.len(), ..id.span };
-                            return Err(unknown_tensor(base, span, ctx));
-                        }
-                    }
-                    let mut scalars: Vec<&str> = ctx
-                        .heads()
-                        .iter()
-                        .filter(|h| h.rank() == 0)
-                        .map(|h| h.name.as_str())
-                        .collect();
-                    scalars.truncate(12);
-                    let list = if scalars.is_empty() {
-                        "none".to_string()
-                    } else {
-                        scalars.join(", ")
-                    };
-                    return Err(unknown(
-                        id.span,
-                        format!("unknown name `{}`; declared scalars are {list}", id.text),
-                    ));
-                }
-            }
-        }
+        ast::Expr::Name(id) => resolve_name(id, ctx, how)?,
         ast::Expr::Tensor { name, indices, span } => resolve_tensor(name, indices, *span, ctx)?,
         ast::Expr::Call { func, func_span, args, span } => {
-            let function = ctx
-                .named(func)
-                .into_iter()
-                .find(|&h| ctx.head(h).kind == HeadKind::Function);
-            if let Some(head) = function {
-                // The arguments say what the function depends on; they must be scalars.
-                for a in args {
-                    let t = rec(a)?;
-                    if let Some(i) = free_indices(&t, ctx)?.first() {
-                        return Err(unsupported(
-                            i.span,
-                            format!("`{func}` takes scalar arguments; index `{}` is free", i.letter),
-                        ));
-                    }
-                }
-                return Ok(Tree::Atom { head, indices: vec![], span: *func_span });
-            }
-            if args.len() != 1 {
-                return Err(unsupported(*span, format!("`{func}` takes one argument, found {}", args.len())));
-            }
-            let arg = Box::new(rec(&args[0])?);
-            if func == "sqrt" {
-                Tree::Pow(arg, Q::new(1, 2))
-            } else {
-                match Func::from_name(func) {
-                    Some(f) => Tree::Call(f, arg),
-                    None => {
-                        return Err(unknown(
-                            *func_span,
-                            format!("unknown function `{func}`; expected one of sqrt, sin, cos, tan, exp, log"),
-                        ))
-                    }
-                }
-            }
+            resolve_call(func, *func_span, args, *span, ctx, how)?
         }
         ast::Expr::Vector { span, .. } => {
             return Err(unsupported(*span, "a vector literal is not a tensor expression; declare the tensor and give its components in the chart"))
@@ -634,51 +408,180 @@ fn resolve(e: &ast::Expr, ctx: &Context, how: Reading) -> Result<Tree, TensorErr
                 .map(|(op, f)| Ok((*op == MulOp::Div, rec(f)?)))
                 .collect::<Result<_, TensorError>>()?,
         ),
-        ast::Expr::Pow { base, exp, .. } => {
-            // `Q^ab` with `Q` unknown reads as a power; say what was meant.
-            if let (Reading::Text, ast::Expr::Name(id), ast::Expr::Name(ix)) = (how, &**base, &**exp) {
-                let letters = ix.text.split('_').all(|g| !g.is_empty() && g.bytes().all(|b| b.is_ascii_alphabetic()));
-                if letters && ctx.named(&id.text).is_empty() {
-                    return Err(unknown_tensor(&id.text, id.span, ctx));
-                }
-            }
-            let Some(q) = constant(exp) else {
-                return Err(unsupported(exp.span(), "an exponent must be a rational number such as `2` or `(3/2)`"));
-            };
-            Tree::Pow(Box::new(rec(base)?), q)
+        ast::Expr::Pow { base, exp, .. } => resolve_pow(base, exp, ctx, how)?,
+        ast::Expr::Deriv { index, arg, .. } => resolve_deriv(index, arg, ctx, how)?,
+    })
+}
+
+/// A plain name: a declared scalar head, or an error naming what was meant.
+fn resolve_name(id: &ast::Ident, ctx: &Context, how: Reading) -> Result<Tree, TensorError> {
+    let heads = ctx.named(&id.text);
+    match heads.iter().find(|&&h| ctx.head(h).rank() == 0) {
+        Some(&head) => Ok(Tree::Atom {
+            head,
+            indices: vec![],
+            span: id.span,
+        }),
+        None if !heads.is_empty() => {
+            let h = ctx.head(heads[0]);
+            Err(unknown(
+                id.span,
+                format!(
+                    "`{}` is a tensor with indices (`{}`), written without indices",
+                    id.text,
+                    pattern_of(ctx, &h.name, &h.slots)
+                ),
+            ))
         }
-        ast::Expr::Deriv { index, arg, .. } => {
-            let Some(kind) = ctx.kind_of(index.letter) else {
-                return Err(unknown(index.span, unknown_letter(index.letter)));
+        None => Err(unknown_name(id, ctx, how)),
+    }
+}
+
+/// The error for a name that is no declared head: an unknown tensor if it reads as one
+/// (`Q_ab` from text), else an unknown scalar with the declared scalars listed.
+fn unknown_name(id: &ast::Ident, ctx: &Context, how: Reading) -> TensorError {
+    if let (Reading::Text, Some((base, rest))) = (how, id.text.split_once('_')) {
+        if !base.is_empty() && !rest.is_empty() && rest.bytes().all(|b| b.is_ascii_alphabetic()) {
+            let span = Span {
+                end: id.span.start + base.len(),
+                ..id.span
             };
-            let k = ctx.kind(kind);
-            if index.upper {
+            return unknown_tensor(base, span, ctx);
+        }
+    }
+    let mut scalars: Vec<&str> = ctx
+        .heads()
+        .iter()
+        .filter(|h| h.rank() == 0)
+        .map(|h| h.name.as_str())
+        .collect();
+    scalars.truncate(12);
+    let list = if scalars.is_empty() {
+        "none".to_string()
+    } else {
+        scalars.join(", ")
+    };
+    unknown(
+        id.span,
+        format!("unknown name `{}`; declared scalars are {list}", id.text),
+    )
+}
+
+/// A call: a declared function head (its scalar arguments say what it depends on), `sqrt` as
+/// a power, or a built-in function.
+fn resolve_call(
+    func: &str,
+    func_span: Span,
+    args: &[ast::Expr],
+    span: Span,
+    ctx: &Context,
+    how: Reading,
+) -> Result<Tree, TensorError> {
+    let function = ctx
+        .named(func)
+        .into_iter()
+        .find(|&h| ctx.head(h).kind == HeadKind::Function);
+    if let Some(head) = function {
+        // The arguments say what the function depends on; they must be scalars.
+        for a in args {
+            let t = resolve(a, ctx, how)?;
+            if let Some(i) = free_indices(&t, ctx)?.first() {
                 return Err(unsupported(
-                    index.span,
-                    format!("a coordinate derivative takes a lower index: write `d_{0}`, or `g^{0}c d_c` to raise it", index.letter),
-                ));
-            }
-            if k.coords.is_none() {
-                return Err(unsupported(
-                    index.span,
+                    i.span,
                     format!(
-                        "the derivative index `{}` is a {} index (kind `{}`), which has no coordinates to differentiate by",
-                        index.letter,
-                        k.role.name(),
-                        k.name
+                        "`{func}` takes scalar arguments; index `{}` is free",
+                        i.letter
                     ),
                 ));
             }
-            Tree::Deriv {
-                index: Idx {
-                    letter: index.letter,
-                    upper: index.upper,
-                    kind,
-                    span: index.span,
-                },
-                arg: Box::new(rec(arg)?),
-            }
         }
+        return Ok(Tree::Atom {
+            head,
+            indices: vec![],
+            span: func_span,
+        });
+    }
+    if args.len() != 1 {
+        return Err(unsupported(
+            span,
+            format!("`{func}` takes one argument, found {}", args.len()),
+        ));
+    }
+    let arg = Box::new(resolve(&args[0], ctx, how)?);
+    if func == "sqrt" {
+        return Ok(Tree::Pow(arg, Q::new(1, 2)));
+    }
+    match Func::from_name(func) {
+        Some(f) => Ok(Tree::Call(f, arg)),
+        None => Err(unknown(
+            func_span,
+            format!("unknown function `{func}`; expected one of sqrt, sin, cos, tan, exp, log"),
+        )),
+    }
+}
+
+/// A power with a constant rational exponent.
+fn resolve_pow(
+    base: &ast::Expr,
+    exp: &ast::Expr,
+    ctx: &Context,
+    how: Reading,
+) -> Result<Tree, TensorError> {
+    // `Q^ab` with `Q` unknown reads as a power; say what was meant.
+    if let (Reading::Text, ast::Expr::Name(id), ast::Expr::Name(ix)) = (how, base, exp) {
+        let letters = ix
+            .text
+            .split('_')
+            .all(|g| !g.is_empty() && g.bytes().all(|b| b.is_ascii_alphabetic()));
+        if letters && ctx.named(&id.text).is_empty() {
+            return Err(unknown_tensor(&id.text, id.span, ctx));
+        }
+    }
+    let Some(q) = constant(exp) else {
+        return Err(unsupported(
+            exp.span(),
+            "an exponent must be a rational number such as `2` or `(3/2)`",
+        ));
+    };
+    Ok(Tree::Pow(Box::new(resolve(base, ctx, how)?), q))
+}
+
+/// A coordinate derivative `d_a X`: its index is lower and of a kind with coordinates.
+fn resolve_deriv(
+    index: &ast::Index,
+    arg: &ast::Expr,
+    ctx: &Context,
+    how: Reading,
+) -> Result<Tree, TensorError> {
+    let Some(kind) = ctx.kind_of(index.letter) else {
+        return Err(unknown(index.span, unknown_letter(index.letter)));
+    };
+    let k = ctx.kind(kind);
+    if index.upper {
+        return Err(unsupported(
+            index.span,
+            format!("a coordinate derivative takes a lower index: write `d_{0}`, or `g^{0}c d_c` to raise it", index.letter),
+        ));
+    }
+    if k.coords.is_none() {
+        return Err(unsupported(
+            index.span,
+            format!(
+                "the derivative index `{}` is a {} index (kind `{}`), which has no coordinates to differentiate by",
+                index.letter,
+                k.role.name(),
+                k.name
+            ),
+        ));
+    }
+    Ok(Tree::Deriv {
+        index: Idx {
+            letter: index.letter,
+            upper: index.upper,
+            kind,
+            span: index.span,
+        },
+        arg: Box::new(resolve(arg, ctx, how)?),
     })
 }
 
@@ -780,154 +683,4 @@ fn resolve_tensor(
             forms.join(" and ")
         ),
     ))
-}
-
-/// Sorted `(letter, upper)` keys of a set of indices.
-type IndexKeys = Vec<(char, bool)>;
-
-/// Free indices of a tree, checking consistency (the rules of the module docs).
-pub(crate) fn free_indices(t: &Tree, ctx: &Context) -> Result<Vec<Idx>, TensorError> {
-    match t {
-        Tree::Num(_) => Ok(vec![]),
-        Tree::Atom {
-            head,
-            indices,
-            span,
-        } => {
-            let h = ctx.head(*head);
-            if h.rank() != indices.len() {
-                return Err(index_error(
-                    *span,
-                    format!(
-                        "`{}` has {} indices, written with {}",
-                        h.name,
-                        h.rank(),
-                        indices.len()
-                    ),
-                ));
-            }
-            for (k, (i, s)) in indices.iter().zip(&h.slots).enumerate() {
-                if i.kind != s.kind || i.upper != s.upper {
-                    return Err(index_error(
-                        i.span,
-                        format!(
-                            "index `{}` does not fit slot {} of `{}`",
-                            i.letter,
-                            k + 1,
-                            h.name
-                        ),
-                    ));
-                }
-            }
-            contract(vec![indices.clone()])
-        }
-        Tree::Neg(a) => free_indices(a, ctx),
-        Tree::Sum(terms) => {
-            let mut first: Option<(Vec<Idx>, IndexKeys)> = None;
-            for (_, term) in terms {
-                let f = free_indices(term, ctx)?;
-                let mut key: Vec<(char, bool)> = f.iter().map(Idx::key).collect();
-                key.sort_unstable();
-                match &first {
-                    None => first = Some((f, key)),
-                    Some((_, k0)) => {
-                        if *k0 != key {
-                            let span = first_span(term).unwrap_or_default();
-                            return Err(index_error(
-                                span,
-                                format!(
-                                    "the terms of a sum must have the same free indices: this term has {}, the first has {}",
-                                    show_indices(&key),
-                                    show_indices(k0)
-                                ),
-                            ));
-                        }
-                    }
-                }
-            }
-            Ok(first.map(|f| f.0).unwrap_or_default())
-        }
-        Tree::Product(factors) => {
-            let mut groups = Vec::with_capacity(factors.len());
-            for (div, f) in factors {
-                let fi = free_indices(f, ctx)?;
-                if *div {
-                    if let Some(i) = fi.first() {
-                        return Err(index_error(
-                            i.span,
-                            format!(
-                                "cannot divide by an expression with free indices (`{}` is free)",
-                                i.letter
-                            ),
-                        ));
-                    }
-                }
-                groups.push(fi);
-            }
-            contract(groups)
-        }
-        Tree::Pow(base, _) => {
-            let f = free_indices(base, ctx)?;
-            if let Some(i) = f.first() {
-                return Err(unsupported(
-                    i.span,
-                    format!("a power takes a scalar base; index `{}` is free", i.letter),
-                ));
-            }
-            Ok(vec![])
-        }
-        Tree::Call(func, arg) => {
-            let f = free_indices(arg, ctx)?;
-            if let Some(i) = f.first() {
-                return Err(index_error(
-                    i.span,
-                    format!(
-                        "`{}` takes a scalar argument; index `{}` is free",
-                        func.name(),
-                        i.letter
-                    ),
-                ));
-            }
-            Ok(vec![])
-        }
-        Tree::Deriv { index, arg } => {
-            let fa = free_indices(arg, ctx)?;
-            contract(vec![vec![*index], fa])
-        }
-    }
-}
-
-/// Free indices left when the index groups of one product are contracted.
-fn contract(groups: Vec<Vec<Idx>>) -> Result<Vec<Idx>, TensorError> {
-    let all: Vec<Idx> = groups.into_iter().flatten().collect();
-    let mut free = Vec::new();
-    for (k, i) in all.iter().enumerate() {
-        let same: Vec<&Idx> = all.iter().filter(|j| j.letter == i.letter).collect();
-        match same.len() {
-            1 => free.push(*i),
-            2 => {
-                let first = all.iter().position(|j| j.letter == i.letter) == Some(k);
-                if first && same[0].upper == same[1].upper {
-                    let pos = if i.upper { "upper" } else { "lower" };
-                    return Err(index_error(
-                        same[1].span,
-                        format!(
-                            "index `{}` is contracted between two {pos} indices; a sum needs one upper and one lower",
-                            i.letter
-                        ),
-                    ));
-                }
-            }
-            n => {
-                return Err(index_error(
-                    same[2].span,
-                    format!(
-                        "index `{}` appears {n} times in one product; at most twice (once up, once down)",
-                        i.letter
-                    ),
-                ))
-            }
-        }
-    }
-    Ok(free)
 }

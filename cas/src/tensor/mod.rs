@@ -27,8 +27,10 @@ pub mod error;
 mod expansion;
 pub mod explicit;
 pub mod expr;
+mod indices;
 pub mod perm;
 mod search;
+mod text;
 
 pub use canon::{Canon, Label};
 pub use context::{
