@@ -300,6 +300,13 @@ impl Asg {
     fn unset(&mut self, c: char) {
         self.v[(c as usize) & 127] = u16::MAX;
     }
+    /// Puts back an assignment read with `get`.
+    fn restore(&mut self, c: char, v: Option<usize>) {
+        match v {
+            Some(v) => self.set(c, v),
+            None => self.unset(c),
+        }
+    }
 }
 
 /// Components over some letters, row-major in `letters` order.
@@ -448,6 +455,7 @@ impl<'a> Expander<'a> {
         self.ctx.kind(i.kind).dim
     }
 
+    /// The components of `t` under the assignment `asg`, negated if `neg`.
     fn value(&mut self, t: &Tree, asg: &mut Asg, neg: bool) -> Result<Table, TensorError> {
         match t {
             Tree::Num(q) => {
@@ -460,74 +468,8 @@ impl<'a> Expander<'a> {
                 span,
             } => self.atom(*head, indices, *span, asg, neg),
             Tree::Neg(a) => self.value(a, asg, !neg),
-            Tree::Sum(terms) => {
-                // A negated sum is the sum, negated: the arena keeps `-S` one term, so `S` stays
-                // shared with every other use of it.
-                let mut tables = Vec::with_capacity(terms.len());
-                for (sub, term) in terms {
-                    tables.push(self.value(term, asg, *sub)?);
-                }
-                let Some(first) = tables.first() else {
-                    return Ok(Table::scalar(self.arena.int(0)));
-                };
-                let letters = first.letters.clone();
-                let dims = first.dims.clone();
-                let aligned: Vec<Vec<NodeId>> =
-                    tables.iter().map(|t| t.reorder(&letters)).collect();
-                let n = aligned[0].len();
-                let mut data = Vec::with_capacity(n);
-                let mut parts = Vec::with_capacity(aligned.len());
-                for k in 0..n {
-                    parts.clear();
-                    parts.extend(aligned.iter().map(|a| a[k]));
-                    let s = self.arena.add(&parts);
-                    data.push(self.signed(s, neg));
-                }
-                Ok(Table {
-                    letters,
-                    dims,
-                    data,
-                })
-            }
-            Tree::Product(factors) => {
-                // Letters summed by this product shadow any outer assignment.
-                let mut groups = Vec::with_capacity(factors.len());
-                for (_, f) in factors {
-                    groups.push(self.free(f)?);
-                }
-                let dummies = repeated(&groups);
-                let saved: Vec<(char, Option<usize>)> =
-                    dummies.iter().map(|&c| (c, asg.get(c))).collect();
-                for &c in &dummies {
-                    asg.unset(c);
-                }
-                let sign = self.arena.int(if neg { -1 } else { 1 });
-                let mut acc = Table::scalar(sign);
-                let mut result = Ok(());
-                for (div, f) in factors {
-                    let t = match self.value(f, asg, false) {
-                        Ok(t) => t,
-                        Err(e) => {
-                            result = Err(e);
-                            break;
-                        }
-                    };
-                    let t = if *div {
-                        let x = t.data[0];
-                        Table::scalar(self.arena.powi(x, -1))
-                    } else {
-                        t
-                    };
-                    acc = self.contract(&acc, &t);
-                }
-                for (c, v) in saved {
-                    match v {
-                        Some(v) => asg.set(c, v),
-                        None => asg.unset(c),
-                    }
-                }
-                result.map(|_| acc)
-            }
+            Tree::Sum(terms) => self.sum(terms, asg, neg),
+            Tree::Product(factors) => self.product(factors, asg, neg),
             Tree::Pow(b, q) => {
                 let mut fresh = Asg::default();
                 let x = self.value(b, &mut fresh, false)?.data[0];
@@ -540,97 +482,194 @@ impl<'a> Expander<'a> {
                 let c = self.arena.call(*f, x);
                 Ok(Table::scalar(self.signed(c, neg)))
             }
-            Tree::Deriv { index, arg } => {
-                let fa = self.free(arg)?;
-                let contracted = fa.iter().any(|i| i.letter == index.letter);
-                let saved = asg.get(index.letter);
-                let result = if !contracted && saved.is_some() {
-                    let v = saved.unwrap_or(0);
-                    let x = self.coordinate(index.kind, v, index.span)?;
-                    let t = self.value(arg, asg, false)?;
-                    let data = t
-                        .data
-                        .iter()
-                        .map(|&c| {
-                            let d = self.arena.diff(c, x);
-                            self.signed(d, neg)
-                        })
-                        .collect();
-                    Ok(Table {
-                        letters: t.letters,
-                        dims: t.dims,
-                        data,
-                    })
-                } else {
-                    let n = self.dim(index);
-                    let mut parts: Vec<Table> = Vec::with_capacity(n);
-                    let mut res = Ok(());
-                    for v in 0..n {
-                        asg.set(index.letter, v);
-                        let x = match self.coordinate(index.kind, v, index.span) {
-                            Ok(x) => x,
-                            Err(e) => {
-                                res = Err(e);
-                                break;
-                            }
-                        };
-                        match self.value(arg, asg, false) {
-                            Ok(t) => {
-                                let data = t.data.iter().map(|&c| self.arena.diff(c, x)).collect();
-                                parts.push(Table {
-                                    letters: t.letters,
-                                    dims: t.dims,
-                                    data,
-                                });
-                            }
-                            Err(e) => {
-                                res = Err(e);
-                                break;
-                            }
-                        }
-                    }
-                    match saved {
-                        Some(v) => asg.set(index.letter, v),
-                        None => asg.unset(index.letter),
-                    }
-                    res?;
-                    let letters = parts[0].letters.clone();
-                    let dims = parts[0].dims.clone();
-                    let aligned: Vec<Vec<NodeId>> =
-                        parts.iter().map(|t| t.reorder(&letters)).collect();
-                    if contracted {
-                        let m = aligned[0].len();
-                        let mut data = Vec::with_capacity(m);
-                        for k in 0..m {
-                            let terms: Vec<NodeId> = aligned.iter().map(|a| a[k]).collect();
-                            let s = self.arena.add(&terms);
-                            data.push(self.signed(s, neg));
-                        }
-                        Ok(Table {
-                            letters,
-                            dims,
-                            data,
-                        })
-                    } else {
-                        let mut out_letters = vec![index.letter];
-                        out_letters.extend(letters.iter().copied());
-                        let mut out_dims = vec![n];
-                        out_dims.extend(dims.iter().copied());
-                        let mut data = Vec::with_capacity(n * aligned[0].len());
-                        for a in &aligned {
-                            for &c in a {
-                                data.push(self.signed(c, neg));
-                            }
-                        }
-                        Ok(Table {
-                            letters: out_letters,
-                            dims: out_dims,
-                            data,
-                        })
-                    }
-                };
-                result
+            Tree::Deriv { index, arg } => self.derivative(index, arg, asg, neg),
+        }
+    }
+
+    /// A sum: the terms' components added component by component.
+    fn sum(
+        &mut self,
+        terms: &[(bool, Tree)],
+        asg: &mut Asg,
+        neg: bool,
+    ) -> Result<Table, TensorError> {
+        // A negated sum is the sum, negated: the arena keeps `-S` one term, so `S` stays
+        // shared with every other use of it.
+        let mut tables = Vec::with_capacity(terms.len());
+        for (sub, term) in terms {
+            tables.push(self.value(term, asg, *sub)?);
+        }
+        if tables.is_empty() {
+            return Ok(Table::scalar(self.arena.int(0)));
+        }
+        Ok(self.add_tables(&tables, neg))
+    }
+
+    /// Tables over the same letters added component by component, in the letter order of the
+    /// first, each sum negated if `neg`.
+    fn add_tables(&mut self, tables: &[Table], neg: bool) -> Table {
+        let letters = tables[0].letters.clone();
+        let dims = tables[0].dims.clone();
+        let aligned: Vec<Vec<NodeId>> = tables.iter().map(|t| t.reorder(&letters)).collect();
+        let n = aligned[0].len();
+        let mut data = Vec::with_capacity(n);
+        let mut parts = Vec::with_capacity(aligned.len());
+        for k in 0..n {
+            parts.clear();
+            parts.extend(aligned.iter().map(|a| a[k]));
+            let s = self.arena.add(&parts);
+            data.push(self.signed(s, neg));
+        }
+        Table {
+            letters,
+            dims,
+            data,
+        }
+    }
+
+    /// A product, with the letters it sums unassigned while its factors are expanded.
+    fn product(
+        &mut self,
+        factors: &[(bool, Tree)],
+        asg: &mut Asg,
+        neg: bool,
+    ) -> Result<Table, TensorError> {
+        // Letters summed by this product shadow any outer assignment.
+        let mut groups = Vec::with_capacity(factors.len());
+        for (_, f) in factors {
+            groups.push(self.free(f)?);
+        }
+        let dummies = repeated(&groups);
+        let saved: Vec<(char, Option<usize>)> =
+            dummies.iter().map(|&c| (c, asg.get(c))).collect();
+        for &c in &dummies {
+            asg.unset(c);
+        }
+        let result = self.multiply(factors, asg, neg);
+        for (c, v) in saved {
+            asg.restore(c, v);
+        }
+        result
+    }
+
+    /// The factors' tables contracted left to right, starting from the sign.
+    fn multiply(
+        &mut self,
+        factors: &[(bool, Tree)],
+        asg: &mut Asg,
+        neg: bool,
+    ) -> Result<Table, TensorError> {
+        let sign = self.arena.int(if neg { -1 } else { 1 });
+        let mut acc = Table::scalar(sign);
+        for (div, f) in factors {
+            let t = self.value(f, asg, false)?;
+            let t = if *div {
+                let x = t.data[0];
+                Table::scalar(self.arena.powi(x, -1))
+            } else {
+                t
+            };
+            acc = self.contract(&acc, &t);
+        }
+        Ok(acc)
+    }
+
+    /// `∂_index arg`: at the value assigned to the index letter, or over all its values,
+    /// summed when `arg` contracts the letter and as a new first letter otherwise.
+    fn derivative(
+        &mut self,
+        index: &Idx,
+        arg: &Tree,
+        asg: &mut Asg,
+        neg: bool,
+    ) -> Result<Table, TensorError> {
+        let fa = self.free(arg)?;
+        let contracted = fa.iter().any(|i| i.letter == index.letter);
+        let saved = asg.get(index.letter);
+        if let (false, Some(v)) = (contracted, saved) {
+            return self.derivative_at(index, v, arg, asg, neg);
+        }
+        let parts = self.derivatives_by_value(index, arg, asg);
+        asg.restore(index.letter, saved);
+        let parts = parts?;
+        if contracted {
+            Ok(self.add_tables(&parts, neg))
+        } else {
+            Ok(self.stack_tables(index, &parts, neg))
+        }
+    }
+
+    /// `∂_v arg` for the assigned value `v` of the index letter.
+    fn derivative_at(
+        &mut self,
+        index: &Idx,
+        v: usize,
+        arg: &Tree,
+        asg: &mut Asg,
+        neg: bool,
+    ) -> Result<Table, TensorError> {
+        let x = self.coordinate(index.kind, v, index.span)?;
+        let t = self.value(arg, asg, false)?;
+        let data = t
+            .data
+            .iter()
+            .map(|&c| {
+                let d = self.arena.diff(c, x);
+                self.signed(d, neg)
+            })
+            .collect();
+        Ok(Table {
+            letters: t.letters,
+            dims: t.dims,
+            data,
+        })
+    }
+
+    /// `∂_v arg` for every value `v` of the index, with the index letter set to `v` while `arg`
+    /// is expanded (the caller restores the letter).
+    fn derivatives_by_value(
+        &mut self,
+        index: &Idx,
+        arg: &Tree,
+        asg: &mut Asg,
+    ) -> Result<Vec<Table>, TensorError> {
+        let n = self.dim(index);
+        let mut parts: Vec<Table> = Vec::with_capacity(n);
+        for v in 0..n {
+            asg.set(index.letter, v);
+            let x = self.coordinate(index.kind, v, index.span)?;
+            let t = self.value(arg, asg, false)?;
+            let data = t.data.iter().map(|&c| self.arena.diff(c, x)).collect();
+            parts.push(Table {
+                letters: t.letters,
+                dims: t.dims,
+                data,
+            });
+        }
+        Ok(parts)
+    }
+
+    /// One table per value of `index`, stacked along `index` as the new first letter, each
+    /// component negated if `neg`.
+    fn stack_tables(&mut self, index: &Idx, parts: &[Table], neg: bool) -> Table {
+        let n = self.dim(index);
+        let letters = parts[0].letters.clone();
+        let dims = parts[0].dims.clone();
+        let aligned: Vec<Vec<NodeId>> = parts.iter().map(|t| t.reorder(&letters)).collect();
+        let mut out_letters = vec![index.letter];
+        out_letters.extend(letters.iter().copied());
+        let mut out_dims = vec![n];
+        out_dims.extend(dims.iter().copied());
+        let mut data = Vec::with_capacity(n * aligned[0].len());
+        for a in &aligned {
+            for &c in a {
+                data.push(self.signed(c, neg));
             }
+        }
+        Table {
+            letters: out_letters,
+            dims: out_dims,
+            data,
         }
     }
 
