@@ -21,6 +21,7 @@
 //! ```
 
 pub mod canon;
+mod components;
 pub mod context;
 mod display;
 pub mod error;
