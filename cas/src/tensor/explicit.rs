@@ -9,205 +9,14 @@
 //! is `−1 · (1 − 2M/r)`, sharing the sum with `1 / (1 - 2 M / r)`. Derivatives are
 //! [`Arena::diff`]'s, memoised per node, so ∂g is shared by every formula that uses it.
 
-use super::context::{Context, HeadId, HeadKind, Role, Slot};
-use super::expr::{free_indices, Idx, TensorExpr, Tree};
-use crate::expr::{Arena, NodeId, SymId, SymKind};
-use crate::model::Metric;
+pub use super::components::{flatten, unflatten, Bindings, Components};
+use super::context::{Context, HeadId, HeadKind, Role};
 use super::error::{components, TensorError};
+use super::expr::{Idx, TensorExpr, Tree};
+use super::indices::free_indices;
+use crate::expr::{Arena, NodeId, SymId};
 use crate::source::Span;
 use rustc_hash::FxHashMap;
-
-/// The components of a tensor in a bindings: row-major over `shape`, one node each.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Components {
-    /// Number of values per slot.
-    pub shape: Vec<usize>,
-    /// Position per slot.
-    pub upper: Vec<bool>,
-    /// Components, row-major (the last slot varies fastest).
-    pub data: Vec<NodeId>,
-}
-
-impl Components {
-    /// Components from their parts (`data.len()` must be the product of `shape`).
-    pub fn new(shape: Vec<usize>, upper: Vec<bool>, data: Vec<NodeId>) -> Components {
-        debug_assert_eq!(
-            data.len(),
-            shape.iter().product::<usize>(),
-            "components do not fill the shape"
-        );
-        debug_assert_eq!(shape.len(), upper.len(), "one position per slot");
-        Components { shape, upper, data }
-    }
-
-    /// A scalar.
-    pub fn scalar(id: NodeId) -> Components {
-        Components::new(vec![], vec![], vec![id])
-    }
-
-    /// Components computed per index tuple.
-    pub fn from_fn(
-        shape: Vec<usize>,
-        upper: Vec<bool>,
-        mut f: impl FnMut(&[usize]) -> NodeId,
-    ) -> Components {
-        let n: usize = shape.iter().product();
-        let mut data = Vec::with_capacity(n);
-        let mut ix = vec![0; shape.len()];
-        for flat in 0..n {
-            unflatten(&shape, flat, &mut ix);
-            data.push(f(&ix));
-        }
-        Components::new(shape, upper, data)
-    }
-
-    /// A matrix `m[i][j]`.
-    pub fn matrix(m: &[Vec<NodeId>], upper: [bool; 2]) -> Components {
-        let n = m.len();
-        Components::from_fn(
-            vec![n, m.first().map_or(0, |r| r.len())],
-            upper.to_vec(),
-            |ix| m[ix[0]][ix[1]],
-        )
-    }
-
-    /// Number of slots.
-    pub fn rank(&self) -> usize {
-        self.shape.len()
-    }
-
-    /// Number of components.
-    pub fn len(&self) -> usize {
-        self.data.len()
-    }
-
-    /// Whether there is no component (a zero-size shape).
-    pub fn is_empty(&self) -> bool {
-        self.data.is_empty()
-    }
-
-    /// Row-major position of an index tuple.
-    pub fn flat(&self, ix: &[usize]) -> usize {
-        flatten(&self.shape, ix)
-    }
-
-    /// The index tuple at a row-major position.
-    pub fn index(&self, flat: usize) -> Vec<usize> {
-        let mut ix = vec![0; self.shape.len()];
-        unflatten(&self.shape, flat, &mut ix);
-        ix
-    }
-
-    /// One component.
-    pub fn get(&self, ix: &[usize]) -> NodeId {
-        self.data[self.flat(ix)]
-    }
-}
-
-/// Row-major position of `ix` in `shape`.
-pub fn flatten(shape: &[usize], ix: &[usize]) -> usize {
-    let mut f = 0;
-    for (d, i) in shape.iter().zip(ix) {
-        f = f * d + i;
-    }
-    f
-}
-
-/// The tuple at row-major position `flat`, written into `ix`.
-pub fn unflatten(shape: &[usize], mut flat: usize, ix: &mut [usize]) {
-    for k in (0..shape.len()).rev() {
-        let d = shape[k].max(1);
-        ix[k] = flat % d;
-        flat /= d;
-    }
-}
-
-/// What formulas are expanded with: the coordinates, and explicit components for heads.
-#[derive(Clone, Debug, Default)]
-pub struct Bindings {
-    /// Coordinate symbols in chart order.
-    pub coords: Vec<SymId>,
-    values: FxHashMap<HeadId, Components>,
-}
-
-impl Bindings {
-    /// Bindings with these coordinates and no components.
-    pub fn new(coords: Vec<SymId>) -> Bindings {
-        Bindings {
-            coords,
-            ..Bindings::default()
-        }
-    }
-
-    /// Gives a head its components.
-    pub fn set(&mut self, head: HeadId, c: Components) {
-        self.values.insert(head, c);
-    }
-
-    /// A head's components, if given.
-    pub fn get(&self, head: HeadId) -> Option<&Components> {
-        self.values.get(&head)
-    }
-
-    /// The bindings of a metric: `g_ab`, `g^ab` (given: `g_inv`), and scalar heads for
-    /// the coordinates, parameters (constant) and named definitions (`H`, `r`) declared in
-    /// `ctx` where not yet declared. `ctx` must have a spacetime kind of the metric's
-    /// dimension as its first kind (see [`Context::spacetime`]).
-    pub fn from_metric(
-        arena: &mut Arena,
-        ctx: &mut Context,
-        metric: &Metric,
-        g_inv: &[Vec<NodeId>],
-    ) -> Result<Bindings, TensorError> {
-        let n = metric.coords.len();
-        let Some(kind) = ctx.kinds().first().map(|_| super::context::KindId(0)) else {
-            return Err(components(Span::default(), "the context declares no index kind"));
-        };
-        if ctx.kind(kind).dim != n {
-            return Err(components(
-                Span::default(),
-                format!(
-                    "the index kind `{}` has dimension {}, the metric {n}",
-                    ctx.kind(kind).name,
-                    ctx.kind(kind).dim
-                ),
-            ));
-        }
-        let mut bindings = Bindings::new(metric.coords.clone());
-        let lo = Slot { kind, upper: false };
-        let up = Slot { kind, upper: true };
-        let g = ctx
-            .find_kind(HeadKind::Metric, &[lo, lo])
-            .ok_or_else(|| components(Span::default(), "the context declares no metric `g_ab`"))?;
-        bindings.set(g, Components::matrix(&metric.g, [false, false]));
-        if let Some(gi) = ctx.find_kind(HeadKind::InverseMetric, &[up, up]) {
-            bindings.set(gi, Components::matrix(g_inv, [true, true]));
-        }
-        let syms: Vec<(String, bool, NodeId)> = arena
-            .symbols()
-            .iter()
-            .filter_map(|s| match s.kind {
-                SymKind::Coord(_) => Some((s.name.clone(), false, s.node)),
-                SymKind::Param => Some((s.name.clone(), true, s.node)),
-                SymKind::Def { .. } | SymKind::Opaque { .. } => {
-                    Some((s.name.clone(), false, s.node))
-                }
-                SymKind::Temp => None,
-            })
-            .collect();
-        for (name, constant, node) in syms {
-            let valid = name.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
-                && name.chars().all(|c| c.is_ascii_alphanumeric());
-            if !valid || name == "d" || ctx.find(&name, &[]).is_some() {
-                continue;
-            }
-            if let Ok(h) = ctx.scalar(&name, constant) {
-                bindings.set(h, Components::scalar(node));
-            }
-        }
-        Ok(bindings)
-    }
-}
 
 /// Expands an expression into all its components (slots in the order of [`TensorExpr::free`]).
 ///
@@ -298,6 +107,13 @@ impl Asg {
     }
     fn unset(&mut self, c: char) {
         self.v[(c as usize) & 127] = u16::MAX;
+    }
+    /// Puts back an assignment read with `get`.
+    fn restore(&mut self, c: char, v: Option<usize>) {
+        match v {
+            Some(v) => self.set(c, v),
+            None => self.unset(c),
+        }
     }
 }
 
@@ -447,6 +263,7 @@ impl<'a> Expander<'a> {
         self.ctx.kind(i.kind).dim
     }
 
+    /// The components of `t` under the assignment `asg`, negated if `neg`.
     fn value(&mut self, t: &Tree, asg: &mut Asg, neg: bool) -> Result<Table, TensorError> {
         match t {
             Tree::Num(q) => {
@@ -459,74 +276,8 @@ impl<'a> Expander<'a> {
                 span,
             } => self.atom(*head, indices, *span, asg, neg),
             Tree::Neg(a) => self.value(a, asg, !neg),
-            Tree::Sum(terms) => {
-                // A negated sum is the sum, negated: the arena keeps `-S` one term, so `S` stays
-                // shared with every other use of it.
-                let mut tables = Vec::with_capacity(terms.len());
-                for (sub, term) in terms {
-                    tables.push(self.value(term, asg, *sub)?);
-                }
-                let Some(first) = tables.first() else {
-                    return Ok(Table::scalar(self.arena.int(0)));
-                };
-                let letters = first.letters.clone();
-                let dims = first.dims.clone();
-                let aligned: Vec<Vec<NodeId>> =
-                    tables.iter().map(|t| t.reorder(&letters)).collect();
-                let n = aligned[0].len();
-                let mut data = Vec::with_capacity(n);
-                let mut parts = Vec::with_capacity(aligned.len());
-                for k in 0..n {
-                    parts.clear();
-                    parts.extend(aligned.iter().map(|a| a[k]));
-                    let s = self.arena.add(&parts);
-                    data.push(self.signed(s, neg));
-                }
-                Ok(Table {
-                    letters,
-                    dims,
-                    data,
-                })
-            }
-            Tree::Product(factors) => {
-                // Letters summed by this product shadow any outer assignment.
-                let mut groups = Vec::with_capacity(factors.len());
-                for (_, f) in factors {
-                    groups.push(self.free(f)?);
-                }
-                let dummies = repeated(&groups);
-                let saved: Vec<(char, Option<usize>)> =
-                    dummies.iter().map(|&c| (c, asg.get(c))).collect();
-                for &c in &dummies {
-                    asg.unset(c);
-                }
-                let sign = self.arena.int(if neg { -1 } else { 1 });
-                let mut acc = Table::scalar(sign);
-                let mut result = Ok(());
-                for (div, f) in factors {
-                    let t = match self.value(f, asg, false) {
-                        Ok(t) => t,
-                        Err(e) => {
-                            result = Err(e);
-                            break;
-                        }
-                    };
-                    let t = if *div {
-                        let x = t.data[0];
-                        Table::scalar(self.arena.powi(x, -1))
-                    } else {
-                        t
-                    };
-                    acc = self.contract(&acc, &t);
-                }
-                for (c, v) in saved {
-                    match v {
-                        Some(v) => asg.set(c, v),
-                        None => asg.unset(c),
-                    }
-                }
-                result.map(|_| acc)
-            }
+            Tree::Sum(terms) => self.sum(terms, asg, neg),
+            Tree::Product(factors) => self.product(factors, asg, neg),
             Tree::Pow(b, q) => {
                 let mut fresh = Asg::default();
                 let x = self.value(b, &mut fresh, false)?.data[0];
@@ -539,97 +290,193 @@ impl<'a> Expander<'a> {
                 let c = self.arena.call(*f, x);
                 Ok(Table::scalar(self.signed(c, neg)))
             }
-            Tree::Deriv { index, arg } => {
-                let fa = self.free(arg)?;
-                let contracted = fa.iter().any(|i| i.letter == index.letter);
-                let saved = asg.get(index.letter);
-                let result = if !contracted && saved.is_some() {
-                    let v = saved.unwrap_or(0);
-                    let x = self.coordinate(index.kind, v, index.span)?;
-                    let t = self.value(arg, asg, false)?;
-                    let data = t
-                        .data
-                        .iter()
-                        .map(|&c| {
-                            let d = self.arena.diff(c, x);
-                            self.signed(d, neg)
-                        })
-                        .collect();
-                    Ok(Table {
-                        letters: t.letters,
-                        dims: t.dims,
-                        data,
-                    })
-                } else {
-                    let n = self.dim(index);
-                    let mut parts: Vec<Table> = Vec::with_capacity(n);
-                    let mut res = Ok(());
-                    for v in 0..n {
-                        asg.set(index.letter, v);
-                        let x = match self.coordinate(index.kind, v, index.span) {
-                            Ok(x) => x,
-                            Err(e) => {
-                                res = Err(e);
-                                break;
-                            }
-                        };
-                        match self.value(arg, asg, false) {
-                            Ok(t) => {
-                                let data = t.data.iter().map(|&c| self.arena.diff(c, x)).collect();
-                                parts.push(Table {
-                                    letters: t.letters,
-                                    dims: t.dims,
-                                    data,
-                                });
-                            }
-                            Err(e) => {
-                                res = Err(e);
-                                break;
-                            }
-                        }
-                    }
-                    match saved {
-                        Some(v) => asg.set(index.letter, v),
-                        None => asg.unset(index.letter),
-                    }
-                    res?;
-                    let letters = parts[0].letters.clone();
-                    let dims = parts[0].dims.clone();
-                    let aligned: Vec<Vec<NodeId>> =
-                        parts.iter().map(|t| t.reorder(&letters)).collect();
-                    if contracted {
-                        let m = aligned[0].len();
-                        let mut data = Vec::with_capacity(m);
-                        for k in 0..m {
-                            let terms: Vec<NodeId> = aligned.iter().map(|a| a[k]).collect();
-                            let s = self.arena.add(&terms);
-                            data.push(self.signed(s, neg));
-                        }
-                        Ok(Table {
-                            letters,
-                            dims,
-                            data,
-                        })
-                    } else {
-                        let mut out_letters = vec![index.letter];
-                        out_letters.extend(letters.iter().copied());
-                        let mut out_dims = vec![n];
-                        out_dims.extend(dims.iter().copied());
-                        let mut data = Vec::with_capacity(n * aligned[0].len());
-                        for a in &aligned {
-                            for &c in a {
-                                data.push(self.signed(c, neg));
-                            }
-                        }
-                        Ok(Table {
-                            letters: out_letters,
-                            dims: out_dims,
-                            data,
-                        })
-                    }
-                };
-                result
+            Tree::Deriv { index, arg } => self.derivative(index, arg, asg, neg),
+        }
+    }
+
+    /// A sum: the terms' components added component by component.
+    fn sum(
+        &mut self,
+        terms: &[(bool, Tree)],
+        asg: &mut Asg,
+        neg: bool,
+    ) -> Result<Table, TensorError> {
+        // A negated sum is the sum, negated: the arena keeps `-S` one term, so `S` stays
+        // shared with every other use of it.
+        let mut tables = Vec::with_capacity(terms.len());
+        for (sub, term) in terms {
+            tables.push(self.value(term, asg, *sub)?);
+        }
+        if tables.is_empty() {
+            return Ok(Table::scalar(self.arena.int(0)));
+        }
+        Ok(self.add_tables(&tables, neg))
+    }
+
+    /// Tables over the same letters added component by component, in the letter order of the
+    /// first, each sum negated if `neg`.
+    fn add_tables(&mut self, tables: &[Table], neg: bool) -> Table {
+        let letters = tables[0].letters.clone();
+        let dims = tables[0].dims.clone();
+        let aligned: Vec<Vec<NodeId>> = tables.iter().map(|t| t.reorder(&letters)).collect();
+        let n = aligned[0].len();
+        let mut data = Vec::with_capacity(n);
+        let mut parts = Vec::with_capacity(aligned.len());
+        for k in 0..n {
+            parts.clear();
+            parts.extend(aligned.iter().map(|a| a[k]));
+            let s = self.arena.add(&parts);
+            data.push(self.signed(s, neg));
+        }
+        Table {
+            letters,
+            dims,
+            data,
+        }
+    }
+
+    /// A product, with the letters it sums unassigned while its factors are expanded.
+    fn product(
+        &mut self,
+        factors: &[(bool, Tree)],
+        asg: &mut Asg,
+        neg: bool,
+    ) -> Result<Table, TensorError> {
+        // Letters summed by this product shadow any outer assignment.
+        let mut groups = Vec::with_capacity(factors.len());
+        for (_, f) in factors {
+            groups.push(self.free(f)?);
+        }
+        let dummies = repeated(&groups);
+        let saved: Vec<(char, Option<usize>)> = dummies.iter().map(|&c| (c, asg.get(c))).collect();
+        for &c in &dummies {
+            asg.unset(c);
+        }
+        let result = self.multiply(factors, asg, neg);
+        for (c, v) in saved {
+            asg.restore(c, v);
+        }
+        result
+    }
+
+    /// The factors' tables contracted left to right, starting from the sign.
+    fn multiply(
+        &mut self,
+        factors: &[(bool, Tree)],
+        asg: &mut Asg,
+        neg: bool,
+    ) -> Result<Table, TensorError> {
+        let sign = self.arena.int(if neg { -1 } else { 1 });
+        let mut acc = Table::scalar(sign);
+        for (div, f) in factors {
+            let t = self.value(f, asg, false)?;
+            let t = if *div {
+                let x = t.data[0];
+                Table::scalar(self.arena.powi(x, -1))
+            } else {
+                t
+            };
+            acc = self.contract(&acc, &t);
+        }
+        Ok(acc)
+    }
+
+    /// `∂_index arg`: at the value assigned to the index letter, or over all its values,
+    /// summed when `arg` contracts the letter and as a new first letter otherwise.
+    fn derivative(
+        &mut self,
+        index: &Idx,
+        arg: &Tree,
+        asg: &mut Asg,
+        neg: bool,
+    ) -> Result<Table, TensorError> {
+        let fa = self.free(arg)?;
+        let contracted = fa.iter().any(|i| i.letter == index.letter);
+        let saved = asg.get(index.letter);
+        if let (false, Some(v)) = (contracted, saved) {
+            return self.derivative_at(index, v, arg, asg, neg);
+        }
+        let parts = self.derivatives_by_value(index, arg, asg);
+        asg.restore(index.letter, saved);
+        let parts = parts?;
+        if contracted {
+            Ok(self.add_tables(&parts, neg))
+        } else {
+            Ok(self.stack_tables(index, &parts, neg))
+        }
+    }
+
+    /// `∂_v arg` for the assigned value `v` of the index letter.
+    fn derivative_at(
+        &mut self,
+        index: &Idx,
+        v: usize,
+        arg: &Tree,
+        asg: &mut Asg,
+        neg: bool,
+    ) -> Result<Table, TensorError> {
+        let x = self.coordinate(index.kind, v, index.span)?;
+        let t = self.value(arg, asg, false)?;
+        let data = t
+            .data
+            .iter()
+            .map(|&c| {
+                let d = self.arena.diff(c, x);
+                self.signed(d, neg)
+            })
+            .collect();
+        Ok(Table {
+            letters: t.letters,
+            dims: t.dims,
+            data,
+        })
+    }
+
+    /// `∂_v arg` for every value `v` of the index, with the index letter set to `v` while `arg`
+    /// is expanded (the caller restores the letter).
+    fn derivatives_by_value(
+        &mut self,
+        index: &Idx,
+        arg: &Tree,
+        asg: &mut Asg,
+    ) -> Result<Vec<Table>, TensorError> {
+        let n = self.dim(index);
+        let mut parts: Vec<Table> = Vec::with_capacity(n);
+        for v in 0..n {
+            asg.set(index.letter, v);
+            let x = self.coordinate(index.kind, v, index.span)?;
+            let t = self.value(arg, asg, false)?;
+            let data = t.data.iter().map(|&c| self.arena.diff(c, x)).collect();
+            parts.push(Table {
+                letters: t.letters,
+                dims: t.dims,
+                data,
+            });
+        }
+        Ok(parts)
+    }
+
+    /// One table per value of `index`, stacked along `index` as the new first letter, each
+    /// component negated if `neg`.
+    fn stack_tables(&mut self, index: &Idx, parts: &[Table], neg: bool) -> Table {
+        let n = self.dim(index);
+        let letters = parts[0].letters.clone();
+        let dims = parts[0].dims.clone();
+        let aligned: Vec<Vec<NodeId>> = parts.iter().map(|t| t.reorder(&letters)).collect();
+        let mut out_letters = vec![index.letter];
+        out_letters.extend(letters.iter().copied());
+        let mut out_dims = vec![n];
+        out_dims.extend(dims.iter().copied());
+        let mut data = Vec::with_capacity(n * aligned[0].len());
+        for a in &aligned {
+            for &c in a {
+                data.push(self.signed(c, neg));
             }
+        }
+        Table {
+            letters: out_letters,
+            dims: out_dims,
+            data,
         }
     }
 

@@ -21,14 +21,17 @@
 //! ```
 
 pub mod canon;
+mod components;
 pub mod context;
 mod display;
 pub mod error;
 mod expansion;
 pub mod explicit;
 pub mod expr;
+mod indices;
 pub mod perm;
 mod search;
+mod text;
 
 pub use canon::{Canon, Label};
 pub use context::{
