@@ -98,66 +98,16 @@ fn generate(
             return None;
         }
     };
-    // Where later errors (derivation, emission) are shown: the file or the inline arguments.
-    let origin: Option<Origin>;
-    let (lowered, source_name, include) = match &source {
-        Source::File(lit) => {
-            let rel = lit.value();
-            let dir =
-                std::env::var_os("CARGO_MANIFEST_DIR").map_or_else(PathBuf::new, PathBuf::from);
-            let path = dir.join(&rel);
-            let text = match std::fs::read_to_string(&path) {
-                Ok(t) => t,
-                Err(e) => {
-                    errors.push(syn::Error::new(
-                        lit.span(),
-                        format!("cannot read `{rel}` (relative to CARGO_MANIFEST_DIR): {e}"),
-                    ));
-                    return None;
-                }
-            };
-            let lowered = match cas::load(&text) {
-                Ok(l) => l,
-                Err(errs) => {
-                    errors.extend(errs.iter().map(|e| file_error(e, lit, &rel, &text)));
-                    return None;
-                }
-            };
-            let name = path
-                .file_name()
-                .map_or(rel.clone(), |n| n.to_string_lossy().into_owned());
-            origin = Some(Origin::File {
-                lit: lit.clone(),
-                rel: rel.clone(),
-                text: text.clone(),
-            });
-            let include = path.to_str().map(|abs| {
-                quote!(
-                    const _: &[u8] = ::core::include_bytes!(#abs);
-                )
-            });
-            (lowered, name, include)
-        }
-        Source::Inline(args) => {
-            let ident = item.ident.to_string();
-            let name = snake_case(ident.trim_start_matches("r#"));
-            let assembled = args::assemble(args, (&name, item.ident.span()));
-            let lowered = match cas::load(&assembled.text) {
-                Ok(l) => l,
-                Err(errs) => {
-                    errors.extend(errs.iter().map(|e| inline_error(e, &assembled)));
-                    return None;
-                }
-            };
-            origin = Some(Origin::Inline(assembled));
-            (lowered, format!("#[metric] on `{ident}`"), None)
-        }
-    };
+    let Loaded {
+        lowered,
+        source_name,
+        include,
+        origin,
+    } = load(&source, item, errors)?;
     let Lowered { mut arena, metric } = lowered;
     let locate = |e: &dyn Located| match &origin {
-        Some(Origin::File { lit, rel, text }) => file_error(e, lit, rel, text),
-        Some(Origin::Inline(assembled)) => inline_error(e, assembled),
-        None => syn::Error::new(Span::call_site(), e.message()),
+        Origin::File { lit, rel, text } => file_error(e, lit, rel, text),
+        Origin::Inline(assembled) => inline_error(e, assembled),
     };
     let kernels = match cas::kernels(&mut arena, &metric) {
         Ok(k) => k,
@@ -205,6 +155,78 @@ fn generate(
         #vis use #module::#generated #rename;
         #include
     })
+}
+
+/// A loaded metric with what the expansion needs to know about where it came from.
+struct Loaded {
+    lowered: Lowered,
+    /// How the generated docs name the source.
+    source_name: String,
+    /// For the file form: the `include_bytes!` that rebuilds the crate when the file changes.
+    include: Option<TokenStream>,
+    /// Where later errors (derivation, emission) are shown.
+    origin: Origin,
+}
+
+/// Reads and lowers the metric from a file or from the inline arguments, or records why not.
+fn load(source: &Source, item: &syn::ItemStruct, errors: &mut Vec<syn::Error>) -> Option<Loaded> {
+    match source {
+        Source::File(lit) => {
+            let rel = lit.value();
+            let dir =
+                std::env::var_os("CARGO_MANIFEST_DIR").map_or_else(PathBuf::new, PathBuf::from);
+            let path = dir.join(&rel);
+            let text = match std::fs::read_to_string(&path) {
+                Ok(t) => t,
+                Err(e) => {
+                    errors.push(syn::Error::new(
+                        lit.span(),
+                        format!("cannot read `{rel}` (relative to CARGO_MANIFEST_DIR): {e}"),
+                    ));
+                    return None;
+                }
+            };
+            let lowered = match cas::load(&text) {
+                Ok(l) => l,
+                Err(errs) => {
+                    errors.extend(errs.iter().map(|e| file_error(e, lit, &rel, &text)));
+                    return None;
+                }
+            };
+            let name = path
+                .file_name()
+                .map_or(rel.clone(), |n| n.to_string_lossy().into_owned());
+            let include = path.to_str().map(|abs| {
+                quote!(
+                    const _: &[u8] = ::core::include_bytes!(#abs);
+                )
+            });
+            let origin = Origin::File {
+                lit: lit.clone(),
+                rel,
+                text,
+            };
+            Some(Loaded { lowered, source_name: name, include, origin })
+        }
+        Source::Inline(args) => {
+            let ident = item.ident.to_string();
+            let name = snake_case(ident.trim_start_matches("r#"));
+            let assembled = args::assemble(args, (&name, item.ident.span()));
+            let lowered = match cas::load(&assembled.text) {
+                Ok(l) => l,
+                Err(errs) => {
+                    errors.extend(errs.iter().map(|e| inline_error(e, &assembled)));
+                    return None;
+                }
+            };
+            Some(Loaded {
+                lowered,
+                source_name: format!("#[metric] on `{ident}`"),
+                include: None,
+                origin: Origin::Inline(assembled),
+            })
+        }
+    }
 }
 
 /// The text a metric came from, for placing errors.
