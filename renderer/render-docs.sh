@@ -1,19 +1,25 @@
 #!/bin/sh
 # Regenerates docs/renders/ from scenes/: run from the repository root,
 #   sh renderer/render-docs.sh
-# Pinhole scenes at 256 x 256, panoramas at 512 x 256 (the scenes' own sizes are 512 x 512 and
-# 1024 x 512; `--width` / `--height` override them). The summaries go to docs/renders/*.json.
+# Each scene is rendered at half its own `width` and `height` (so a 512 x 512 pinhole scene
+# gives a 256 x 256 picture and a 1024 x 512 panorama a 512 x 256 one). The summaries go to
+# docs/renders/*.json.
 set -e
 cargo build -q --release -p renderer --bin render
 out=docs/renders
 mkdir -p "$out"
+# The first `KEY = N` line of a scene file.
+value() {
+    awk -F= -v key="$1" '$1 ~ "^[ \t]*" key "[ \t]*$" { gsub(/[ \t]/, "", $2); print $2; exit }' "$2"
+}
 for scene in scenes/*.toml; do
     name=$(basename "$scene" .toml)
-    case "$name" in
-        panorama*) size="--width 512 --height 256" ;;
-        *) size="--width 256 --height 256" ;;
-    esac
-    # shellcheck disable=SC2086
+    width=$(value width "$scene")
+    height=$(value height "$scene")
+    if [ -z "$width" ] || [ -z "$height" ]; then
+        echo "$scene: no width and height" >&2
+        exit 1
+    fi
     cargo run -q --release -p renderer --bin render -- "$scene" -o "$out/$name.png" \
-        --summary "$out/$name.json" $size --quiet
+        --summary "$out/$name.json" --width $((width / 2)) --height $((height / 2)) --quiet
 done
