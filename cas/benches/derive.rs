@@ -1,5 +1,11 @@
-//! Time to derive the Christoffel symbols and the Riemann tensor from a metric file
-//! (parse, lower, Γ, R), release build.
+//! Time to derive from a metric file, release build, along the path the kernels use
+//! (`cargo bench -p cas --bench derive`):
+//!
+//! - `derive_gamma_riemann`: parse, lower, and the one derivation's Γ and Riemann tensor
+//!   (`Derivation::new`, which `cas::kernels` also starts with);
+//! - `kernels`: parse, lower, and every kernel function as `metricgen` compiles it
+//!   (`cas::kernels`: the derivation, the kernels' expressions and the choice of their
+//!   compiled forms), without the compilation into programs.
 use cas::derive::Derivation;
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -26,5 +32,21 @@ fn derive(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, derive);
+fn kernels(c: &mut Criterion) {
+    let mut group = c.benchmark_group("kernels");
+    group.sample_size(10);
+    for name in ["kerr", "kerr_bl", "schwarzschild", "kerr_newman"] {
+        let src = source(name);
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let mut l = cas::load(&src).expect("metric");
+                let ks = cas::kernels(&mut l.arena, &l.metric).expect("kernels");
+                (ks.functions.len(), l.arena.len())
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, derive, kernels);
 criterion_main!(benches);

@@ -1,5 +1,13 @@
 //! Nanoseconds per call of the generated kernels, CSE'd against the raw expression trees,
-//! at the same seeded points: `cargo bench -p kernels --features raw --bench kernels`.
+//! at the same seeded points, both called the same way: the point, the parameters and the
+//! momentum pass through `black_box` on every call, so neither side can fold them.
+//!
+//! - `cargo bench -p kernels --features raw --bench kernels`: the raw trees as the compiler
+//!   sees them (groups `kerr/raw-as-compiled`, ...): LLVM's value numbering may rediscover
+//!   the sharing of identical subtrees by itself.
+//! - `cargo bench -p kernels --features opaque-leaves --bench kernels`: every variable of the
+//!   raw trees read through a volatile load (groups `kerr/raw-opaque-leaves`, ...), so each
+//!   tree is evaluated as written.
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use kernels::{kerr, kerr_bl, raw};
 
@@ -29,14 +37,25 @@ fn points(cartesian: bool) -> Vec<[f64; 4]> {
         .collect()
 }
 
+/// How the raw variants read their variables in this build (part of every group's name).
+const RAW_MODE: &str = if cfg!(feature = "opaque-leaves") {
+    "raw-opaque-leaves"
+} else {
+    "raw-as-compiled"
+};
+
+/// Benchmarks `cse` and `raw` (when given) at the same points, with every input behind
+/// `black_box`.
 macro_rules! bench_pair {
-    ($group:expr, $name:literal, $pts:expr, |$x:ident| $cse:expr, $raw:expr) => {{
+    ($group:expr, $name:literal, $pts:expr, $p:expr, $k:expr, |$x:ident, $pp:ident, $kk:ident| $cse:expr, $raw:expr) => {{
         let pts = &$pts;
+        let (p, k) = (&$p, &$k);
         let mut i = 0;
         $group.bench_function(concat!($name, "/cse"), |b| {
             b.iter(|| {
                 i = (i + 1) & 63;
-                let $x = black_box(&pts[i]);
+                let ($x, $pp, $kk) = (black_box(&pts[i]), black_box(p), black_box(k));
+                let _ = $kk;
                 black_box($cse)
             })
         });
@@ -45,8 +64,8 @@ macro_rules! bench_pair {
             $group.bench_function(concat!($name, "/raw"), |b| {
                 b.iter(|| {
                     i = (i + 1) & 63;
-                    let $x = black_box(&pts[i]);
-                    black_box(f($x))
+                    let ($x, $pp, $kk) = (black_box(&pts[i]), black_box(p), black_box(k));
+                    black_box(f($x, $pp, $kk))
                 })
             });
         }
@@ -57,34 +76,51 @@ fn kerr_schild(c: &mut Criterion) {
     let p = kerr::KerrParams { M: 1.0, a: 0.9 };
     let k = [1.0, 0.3, -0.2, 0.1];
     let pts = points(true);
-    let mut g = c.benchmark_group("kerr");
+    let mut g = c.benchmark_group(format!("kerr/{RAW_MODE}"));
     bench_pair!(
         g,
         "christoffel",
         pts,
-        |x| kerr::christoffel(x, &p),
-        Some(|x: &[f64; 4]| raw::kerr::christoffel(x, &p))
+        p,
+        k,
+        |x, p, k| kerr::christoffel(x, p),
+        Some(|x: &[f64; 4], p: &_, k: &[f64; 4]| {
+            let _ = k;
+            raw::kerr::christoffel(x, p)
+        })
     );
     bench_pair!(
         g,
         "geodesic_acceleration",
         pts,
-        |x| kerr::geodesic_acceleration(x, &p, &k),
-        Some(|x: &[f64; 4]| raw::kerr::geodesic_acceleration(x, &p, &k))
+        p,
+        k,
+        |x, p, k| kerr::geodesic_acceleration(x, p, k),
+        Some(|x: &[f64; 4], p: &_, k: &[f64; 4]| {
+            let _ = k;
+            raw::kerr::geodesic_acceleration(x, p, k)
+        })
     );
     bench_pair!(
         g,
         "hamiltonian_rhs",
         pts,
-        |x| kerr::hamiltonian_rhs(x, &p, &k),
-        Some(|x: &[f64; 4]| raw::kerr::hamiltonian_rhs(x, &p, &k))
+        p,
+        k,
+        |x, p, k| kerr::hamiltonian_rhs(x, p, k),
+        Some(|x: &[f64; 4], p: &_, k: &[f64; 4]| {
+            let _ = k;
+            raw::kerr::hamiltonian_rhs(x, p, k)
+        })
     );
     bench_pair!(
         g,
         "riemann",
         pts,
-        |x| kerr::riemann(x, &p),
-        None::<fn(&[f64; 4]) -> [f64; 20]>
+        p,
+        k,
+        |x, p, k| kerr::riemann(x, p),
+        None::<fn(&[f64; 4], &kerr::KerrParams, &[f64; 4]) -> [f64; 20]>
     );
     g.finish();
 }
@@ -93,34 +129,54 @@ fn boyer_lindquist(c: &mut Criterion) {
     let p = kerr_bl::KerrBlParams { M: 1.0, a: 0.9 };
     let k = [1.0, 0.3, -0.02, 0.01];
     let pts = points(false);
-    let mut g = c.benchmark_group("kerr_bl");
+    let mut g = c.benchmark_group(format!("kerr_bl/{RAW_MODE}"));
     bench_pair!(
         g,
         "christoffel",
         pts,
-        |x| kerr_bl::christoffel(x, &p),
-        Some(|x: &[f64; 4]| raw::kerr_bl::christoffel(x, &p))
+        p,
+        k,
+        |x, p, k| kerr_bl::christoffel(x, p),
+        Some(|x: &[f64; 4], p: &_, k: &[f64; 4]| {
+            let _ = k;
+            raw::kerr_bl::christoffel(x, p)
+        })
     );
     bench_pair!(
         g,
         "geodesic_acceleration",
         pts,
-        |x| kerr_bl::geodesic_acceleration(x, &p, &k),
-        Some(|x: &[f64; 4]| raw::kerr_bl::geodesic_acceleration(x, &p, &k))
+        p,
+        k,
+        |x, p, k| kerr_bl::geodesic_acceleration(x, p, k),
+        Some(|x: &[f64; 4], p: &_, k: &[f64; 4]| {
+            let _ = k;
+            raw::kerr_bl::geodesic_acceleration(x, p, k)
+        })
     );
     bench_pair!(
         g,
         "hamiltonian_rhs",
         pts,
-        |x| kerr_bl::hamiltonian_rhs(x, &p, &k),
-        Some(|x: &[f64; 4]| raw::kerr_bl::hamiltonian_rhs(x, &p, &k))
+        p,
+        k,
+        |x, p, k| kerr_bl::hamiltonian_rhs(x, p, k),
+        Some(|x: &[f64; 4], p: &_, k: &[f64; 4]| {
+            let _ = k;
+            raw::kerr_bl::hamiltonian_rhs(x, p, k)
+        })
     );
     bench_pair!(
         g,
         "riemann",
         pts,
-        |x| kerr_bl::riemann(x, &p),
-        Some(|x: &[f64; 4]| raw::kerr_bl::riemann(x, &p))
+        p,
+        k,
+        |x, p, k| kerr_bl::riemann(x, p),
+        Some(|x: &[f64; 4], p: &_, k: &[f64; 4]| {
+            let _ = k;
+            raw::kerr_bl::riemann(x, p)
+        })
     );
     g.finish();
 }

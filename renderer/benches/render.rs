@@ -3,9 +3,14 @@
 //! time goes: the bare right-hand side (scalar, and the four-lane kernel) and the lockstep lanes.
 //!
 //! `cargo bench -p renderer --bench render` (environment: `RENDER_BENCH_SIZE=256` for a
-//! smaller image, `RENDER_BENCH_REPEAT=3` for the best of three renders, `RENDER_BENCH_THREADS=2`
-//! to pin the thread count, `RENDER_BENCH_OUT=x.png` to keep the picture). Prints a Markdown
-//! table.
+//! smaller image, `RENDER_BENCH_REPEAT=9` for nine renders instead of five,
+//! `RENDER_BENCH_THREADS=2` to pin the thread count, `RENDER_BENCH_OUT=x.png` to keep the
+//! picture). Prints a Markdown table: the render's median time over the repeats with the
+//! fastest and slowest beside it, and the kernels' nanoseconds as medians of five timed loops
+//! with their spread.
+//!
+//! Under `cargo test` (no `--bench` argument) it runs once on a 32 x 32 image with short
+//! loops, to check that it builds and runs; its figures then mean nothing.
 
 use kernels::kerr::{Kerr, KerrParams};
 use kernels::Spacetime;
@@ -42,10 +47,53 @@ fn scene(n: u32) -> Scene {
     renderer::study::picture_scene(n, 1e-8)
 }
 
+/// Whether this is a benchmark run (`cargo bench` passes `--bench`), not a quick test run.
+fn benchmarking() -> bool {
+    std::env::args().any(|a| a == "--bench")
+}
+
+/// Calls per timed kernel loop.
+fn loop_calls() -> usize {
+    if benchmarking() {
+        4_000_000
+    } else {
+        40_960
+    }
+}
+
+/// The median of `f()` over five runs, with the smallest and largest.
+fn median_of_five(mut f: impl FnMut() -> f64) -> Spread {
+    Spread::of((0..5).map(|_| f()).collect())
+}
+
+/// A median with the smallest and largest value beside it.
+struct Spread {
+    median: f64,
+    min: f64,
+    max: f64,
+}
+
+impl Spread {
+    fn of(mut v: Vec<f64>) -> Spread {
+        v.sort_by(f64::total_cmp);
+        Spread {
+            median: v[v.len() / 2],
+            min: v[0],
+            max: v[v.len() - 1],
+        }
+    }
+}
+
+impl std::fmt::Display for Spread {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:.1} ({:.1}-{:.1})", self.median, self.min, self.max)
+    }
+}
+
 /// Nanoseconds per `hamiltonian_rhs` call: each call's input depending on the previous output
 /// (latency, as inside one Dormand-Prince step), and independent calls (throughput).
 fn rhs_ns(st: &Kerr) -> (f64, f64) {
-    let n = 4_000_000;
+    let n = loop_calls();
     let mut x = [0.0, 30.0, 5.0, 8.0];
     let mut p = [1.0, 0.5, -0.3, 0.2];
     let t = thread_seconds();
@@ -129,7 +177,7 @@ fn rhs_x4_ns(st: &Kerr) -> (f64, Option<f64>) {
             )
         })
         .collect();
-    let rounds = 4_000_000 / 1024;
+    let rounds = loop_calls() / 1024;
     let base = rhs_x4_loop(st, &states, rounds);
     #[cfg(target_arch = "x86_64")]
     if avx2() {
@@ -162,7 +210,7 @@ fn main() {
     let n: u32 = std::env::var("RENDER_BENCH_SIZE")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(1024);
+        .unwrap_or(if benchmarking() { 1024 } else { 32 });
     if let Some(t) = std::env::var("RENDER_BENCH_THREADS")
         .ok()
         .and_then(|s| s.parse::<usize>().ok())
@@ -178,36 +226,45 @@ fn main() {
     };
     let sc = scene(n);
 
-    // The render, timed by the wall clock and by the CPU time the process used; the best of
-    // `RENDER_BENCH_REPEAT` runs (other processes on the machine only ever slow a run down).
+    // The render, timed by the wall clock and by the CPU time the process used, over
+    // `RENDER_BENCH_REPEAT` runs (five by default; one under `cargo test`).
     let repeat: usize = std::env::var("RENDER_BENCH_REPEAT")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(1);
-    let mut best: Option<(f64, Option<f64>, renderer::RenderOutput)> = None;
-    for _ in 0..repeat.max(1) {
+        .unwrap_or(if benchmarking() { 5 } else { 1 })
+        .max(1);
+    let mut walls = Vec::with_capacity(repeat);
+    let mut cpus = Vec::with_capacity(repeat);
+    let mut last = None;
+    for _ in 0..repeat {
         let cpu0 = cpu_seconds();
         let t0 = Instant::now();
         let out =
             render(&st, &sc, &Sky::Procedural, &RenderOptions::default()).expect("valid scene");
-        let wall = t0.elapsed().as_secs_f64();
-        let cpu = cpu_seconds().zip(cpu0).map(|(a, b)| a - b);
-        let better = match &best {
-            None => true,
-            Some(b) => wall < b.0,
-        };
-        if better {
-            best = Some((wall, cpu, out));
+        walls.push(t0.elapsed().as_secs_f64());
+        if let Some(c) = cpu_seconds().zip(cpu0).map(|(a, b)| a - b) {
+            cpus.push(c);
         }
+        last = Some(out);
     }
-    let (wall, cpu, out) = best.expect("at least one run");
+    let out = last.expect("at least one run");
+    let wall_spread = Spread::of(walls);
+    let wall = wall_spread.median;
+    let cpu = (cpus.len() == repeat).then(|| Spread::of(cpus).median);
     if let Ok(path) = std::env::var("RENDER_BENCH_OUT") {
         out.image.save(&path).expect("write the picture");
     }
     let s = &out.summary;
     let pixels = s.rays as f64;
     let rhs_per_ray = s.rhs_evaluations as f64 / pixels;
-    let (lat, thr) = rhs_ns(&st);
+    let mut lat = Vec::new();
+    let mut thr = Vec::new();
+    for _ in 0..5 {
+        let (l, t) = rhs_ns(&st);
+        lat.push(l);
+        thr.push(t);
+    }
+    let (lat, thr) = (Spread::of(lat), Spread::of(thr));
     // CPU time per rhs evaluation inside the render (integrator overhead included).
     let cpu_for_ns = cpu.unwrap_or(wall * threads as f64);
     let render_ns = cpu_for_ns / s.rhs_evaluations as f64 * 1e9;
@@ -216,7 +273,10 @@ fn main() {
     println!("| --- | --- |");
     println!("| image | {n} x {n}, Kerr spin 0.99, camera (100, 0, 8), fov 60, tolerance 1e-8 |");
     println!("| threads | {threads} |");
-    println!("| wall time | {wall:.3} s |");
+    println!(
+        "| wall time, median of {repeat} (fastest-slowest) | {wall:.3} s ({:.3}-{:.3}) |",
+        wall_spread.min, wall_spread.max
+    );
     println!("| pixels per second | {:.0} |", pixels / wall);
     println!(
         "| pixels per CPU-second (wall x {threads} threads) | {:.0} |",
@@ -224,7 +284,7 @@ fn main() {
     );
     if let Some(c) = cpu {
         println!(
-            "| pixels per CPU-second (process CPU time {c:.2} s) | {:.0} |",
+            "| pixels per CPU-second (median process CPU time {c:.2} s) | {:.0} |",
             pixels / c
         );
     }
@@ -238,11 +298,12 @@ fn main() {
     );
     println!("| rhs evaluations per ray | {rhs_per_ray:.1} |");
     println!("| CPU ns per rhs evaluation in the render (integrator included) | {render_ns:.1} |");
-    println!("| CPU ns per bare `hamiltonian_rhs`: dependent / independent calls | {lat:.1} / {thr:.1} |");
-    let (x4, x4_avx2) = rhs_x4_ns(&st);
+    println!("| CPU ns per bare `hamiltonian_rhs`, median (spread) of 5: dependent / independent calls | {lat} / {thr} |");
+    let x4 = median_of_five(|| rhs_x4_ns(&st).0);
+    let x4_avx2 = avx2().then(|| median_of_five(|| rhs_x4_ns(&st).1.unwrap_or(f64::NAN)));
     println!(
-        "| CPU ns per point, bare `hamiltonian_rhs_x4` (independent calls): baseline / AVX2 | {x4:.1} / {} |",
-        x4_avx2.map_or("-".to_string(), |v| format!("{v:.1}"))
+        "| CPU ns per point, bare `hamiltonian_rhs_x4` (independent calls), median (spread) of 5: baseline / AVX2 | {x4} / {} |",
+        x4_avx2.map_or("-".to_string(), |v| v.to_string())
     );
     println!(
         "| largest dx^0/dλ growth on an escaped ray | {:.2} |",

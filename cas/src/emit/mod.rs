@@ -315,12 +315,22 @@ fn params_item(arena: &Arena, metric: &Metric, names: &Names, opts: &EmitOptions
         return quote! {
             pub use ::kernels::#module::#params_ty;
 
-            /// A variable read the optimiser cannot merge with another read of it (a volatile
-            /// load), so each expression tree is evaluated as written.
+            /// A variable read. With the kernels crate's `opaque-leaves` feature it is a
+            /// volatile load, which the optimiser cannot merge with another read of the same
+            /// variable, so each expression tree is evaluated as written; without it, a plain
+            /// read, and the compiler shares what it can find.
+            #[cfg(feature = "opaque-leaves")]
             #[inline(always)]
             fn opaque(v: &f64) -> f64 {
                 // SAFETY: `v` is a valid, aligned reference to an initialised f64.
                 unsafe { ::core::ptr::read_volatile(v) }
+            }
+
+            /// A variable read (see the `opaque-leaves` feature).
+            #[cfg(not(feature = "opaque-leaves"))]
+            #[inline(always)]
+            fn opaque(v: &f64) -> f64 {
+                *v
             }
         };
     }
