@@ -145,7 +145,8 @@ fn schwarzschild_in_both_charts_gives_the_same_picture() {
                 assert_eq!((a.sky, b.sky), (Some(0), Some(0)));
                 let d = angle(&a.direction.unwrap(), &b.direction.unwrap());
                 worst = worst.max(d);
-                assert!(d < 1e-6, "pixel ({i}, {j}): directions {d:e} rad apart");
+                // Measured: 3.0e-9 rad at tolerance 1e-8; a chart or camera error is far larger.
+                assert!(d < 1e-8, "pixel ({i}, {j}): directions {d:e} rad apart");
                 assert!((a.redshift - b.redshift).abs() < 1e-9, "pixel ({i}, {j})");
             }
         }
@@ -155,7 +156,8 @@ fn schwarzschild_in_both_charts_gives_the_same_picture() {
         );
         assert!(compared > 300 && captured > 10, "{compared} {captured}");
         // Here the rays near the axis agree as well (none comes within rounding of it).
-        assert!(worst_near_axis < 1e-6, "{worst_near_axis:e}");
+        // Measured: 8.7e-9 rad.
+        assert!(worst_near_axis < 2e-8, "{worst_near_axis:e}");
         assert_eq!(s.summary.undecided + s.summary.nan, 0, "{:?}", s.summary);
     }
 }
