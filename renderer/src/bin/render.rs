@@ -9,7 +9,7 @@
 use clap::{Parser, Subcommand};
 use renderer::study::{write_accuracy, StudyOptions};
 use renderer::{output, render_scene, RenderOptions, Scene, Sky};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Ray-trace a scene through a curved spacetime.
@@ -104,6 +104,17 @@ fn run(args: &Args) -> Result<String, String> {
     if let Some(h) = args.height {
         scene.image.height = h;
     }
+    scene.validate().map_err(|e| e.to_string())?;
+
+    // Every output is checked before any ray is traced.
+    output::image_format(output_path).map_err(|e| e.to_string())?;
+    let mut dests = vec![output_path.as_path()];
+    dests.extend(args.raymap.as_deref());
+    dests.extend(args.summary.as_deref());
+    let mut inputs: Vec<&Path> = args.scene.as_deref().into_iter().collect();
+    inputs.extend(scene.sky.image.as_deref());
+    output::check(&dests, &inputs).map_err(|e| e.to_string())?;
+
     let sky = Sky::for_scene(&scene).map_err(|e| e.to_string())?;
     let out = render_scene(
         &scene,
@@ -114,9 +125,8 @@ fn run(args: &Args) -> Result<String, String> {
     )
     .map_err(|e| e.to_string())?;
 
-    let png = output::encode_image(&out.image, output_path)
-        .map_err(|e| format!("cannot encode `{}`: {e}", output_path.display()))?;
-    let mut files = vec![(output_path.as_path(), png)];
+    let image = output::encode_image(&out.image, output_path).map_err(|e| e.to_string())?;
+    let mut files = vec![(output_path.as_path(), image)];
     if let Some(p) = &args.raymap {
         files.push((p.as_path(), out.raymap_npy()));
     }
