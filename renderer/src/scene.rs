@@ -1,9 +1,11 @@
 //! Scenes: the TOML format of DESIGN.md ("Scenes (TOML) and the `render` command"), its
 //! defaults and its validation.
 //!
-//! Invariant: a [`Scene`] that passed [`Scene::validate`] has a non-empty image, a finite
-//! camera with `|velocity| < 1`, at most one black hole with `mass > 0` and `0 <= spin < 1`, and
-//! integrator settings that make sense. Checks that need the metric (camera inside the capture
+//! Invariant: a [`Scene`] that passed [`Scene::validate`] has an image of 1 to 32768 pixels
+//! each way and at most [`MAX_PIXELS`] in all, a pinhole field of view strictly between 0 and
+//! 180 degrees, a finite camera with `|velocity| < 1`, at most one black hole with `mass > 0`
+//! and `0 <= spin < 1`, `0 < tolerance <= 1e-2`, `1 <= max_steps <= 1e7` and an escape radius
+//! beyond the horizon and the camera. Checks that need the metric (camera inside the capture
 //! region, a static observer inside an ergoregion) are made by [`crate::camera::Camera::new`].
 //! Every field is optional; unknown fields are errors, so typos are reported.
 
@@ -248,6 +250,16 @@ impl fmt::Display for SceneError {
 
 impl std::error::Error for SceneError {}
 
+/// The largest `integrator.tolerance`: above it the adaptive steps are so long that rays skip
+/// past the photon sphere and the shadow falls apart.
+pub const MAX_TOLERANCE: f64 = 1e-2;
+
+/// The largest `integrator.max_steps` (100 times the default).
+pub const MAX_STEPS: u64 = 10_000_000;
+
+/// The most pixels an image may have in all (`image.width` x `image.height`).
+pub const MAX_PIXELS: u64 = 1 << 26;
+
 fn invalid(
     field: impl Into<String>,
     value: impl fmt::Debug,
@@ -368,6 +380,14 @@ impl Scene {
                 return Err(invalid(field, v, "expected a pixel count from 1 to 32768"));
             }
         }
+        let pixels = u64::from(im.width) * u64::from(im.height);
+        if pixels > MAX_PIXELS {
+            return Err(invalid(
+                "image",
+                format!("{} x {}", im.width, im.height),
+                format!("expected at most {MAX_PIXELS} pixels in all (8192 x 8192); this is {pixels}"),
+            ));
+        }
         if !(im.fov_deg > 0.0 && im.fov_deg < 180.0) {
             return Err(invalid(
                 "image.fov_deg",
@@ -441,18 +461,18 @@ impl Scene {
         }
 
         let ig = &self.integrator;
-        if !(ig.tolerance > 0.0 && ig.tolerance < 1.0) {
+        if !(ig.tolerance > 0.0 && ig.tolerance <= MAX_TOLERANCE) {
             return Err(invalid(
                 "integrator.tolerance",
                 ig.tolerance,
-                "expected 0 < tolerance < 1",
+                "expected 0 < tolerance <= 0.01 (larger steps lose the shadow)",
             ));
         }
-        if ig.max_steps == 0 {
+        if ig.max_steps == 0 || ig.max_steps > MAX_STEPS {
             return Err(invalid(
                 "integrator.max_steps",
                 ig.max_steps,
-                "expected at least 1 step",
+                format!("expected 1 to {MAX_STEPS} steps"),
             ));
         }
         if let Some(r) = ig.escape_radius {
@@ -464,6 +484,14 @@ impl Scene {
                 ));
             }
             if let Some(bh) = self.black_holes.first() {
+                let horizon = bh.mass * (1.0 + (1.0 - bh.spin * bh.spin).sqrt());
+                if r <= horizon {
+                    return Err(invalid(
+                        "integrator.escape_radius",
+                        r,
+                        format!("expected more than the horizon radius ({horizon})"),
+                    ));
+                }
                 let d = self.camera_distance(bh);
                 if r <= d {
                     return Err(invalid(

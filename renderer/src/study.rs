@@ -620,21 +620,30 @@ pub fn plot(rows: &[Row]) -> Result<Vec<u8>, String> {
 }
 
 /// Runs the study and writes `accuracy.md`, `accuracy.csv` and `accuracy.png` into `dir`
-/// (atomically: all or nothing). Returns the Markdown.
+/// (atomically: all or nothing). `dir` is created if need be and the three files are checked
+/// ([`crate::output::check`]) before anything is measured; if they cannot be written, a `dir`
+/// created here is removed again. Returns the Markdown.
 pub fn write_accuracy(
     dir: &Path,
     opts: &StudyOptions,
     progress: impl FnMut(&str),
 ) -> Result<String, String> {
-    let (rows, effects) = accuracy(opts, progress);
-    let md = markdown(&rows, &effects, opts.size);
-    let png = plot(&rows)?;
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
     let (md_path, csv_path, png_path) = (
         dir.join("accuracy.md"),
         dir.join("accuracy.csv"),
         dir.join("accuracy.png"),
     );
+    let created = !dir.exists();
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
+    if let Err(e) = crate::output::check(&[&md_path, &csv_path, &png_path], &[]) {
+        if created {
+            let _ = std::fs::remove_dir(dir);
+        }
+        return Err(e.to_string());
+    }
+    let (rows, effects) = accuracy(opts, progress);
+    let md = markdown(&rows, &effects, opts.size);
+    let png = plot(&rows)?;
     crate::output::write_all(&[
         (md_path.as_path(), md.clone().into_bytes()),
         (csv_path.as_path(), csv(&rows).into_bytes()),

@@ -1,5 +1,5 @@
-//! The `render` binary: outputs on success, and on every invalid scene an error naming the
-//! field, exit status 1 and no file written.
+//! The `render` binary: outputs on success, and on every invalid scene or unusable output path
+//! an error naming the field or the path, exit status 1 and no file written.
 
 use renderer::npy;
 use std::path::{Path, PathBuf};
@@ -374,4 +374,337 @@ fn accuracy_study_writes_its_tables_and_plot() {
     assert!(md.contains("| intensity |") && md.contains("| dop853 |"));
     let png = image::open(dir.join("accuracy.png")).unwrap();
     assert!(png.width() > 500 && png.height() > 300);
+}
+
+#[test]
+fn rejects_scene_values_out_of_range() {
+    let hole = "[[black_hole]]\nmass = 1.0\n";
+    rejects(
+        "tolerance-half",
+        Some(&format!("[integrator]\ntolerance = 0.5\n{hole}")),
+        &["integrator.tolerance", "0.5", "tolerance <= 0.01"],
+    );
+    rejects(
+        "tolerance-above",
+        Some("[integrator]\ntolerance = 0.011\n"),
+        &["integrator.tolerance", "0.011"],
+    );
+    rejects(
+        "tolerance-nan",
+        Some("[integrator]\ntolerance = nan\n"),
+        &["integrator.tolerance", "NaN"],
+    );
+    rejects(
+        "max-steps-zero",
+        Some("[integrator]\nmax_steps = 0\n"),
+        &["integrator.max_steps", "0", "1 to 10000000"],
+    );
+    rejects(
+        "max-steps-huge",
+        Some("[integrator]\nmax_steps = 10000001\n"),
+        &["integrator.max_steps", "10000001", "1 to 10000000"],
+    );
+    rejects(
+        "escape-inside-horizon",
+        Some(&format!("[integrator]\nescape_radius = 1.5\n{hole}")),
+        &["integrator.escape_radius", "1.5", "horizon"],
+    );
+    rejects(
+        "escape-inside-camera",
+        Some(&format!("[integrator]\nescape_radius = 50.0\n{hole}")),
+        &["integrator.escape_radius", "50.0", "camera's distance"],
+    );
+    rejects(
+        "escape-negative",
+        Some("[integrator]\nescape_radius = -5.0\n"),
+        &["integrator.escape_radius", "-5.0", "> 0"],
+    );
+    rejects(
+        "fov-negative",
+        Some("[image]\nfov_deg = -30.0\n"),
+        &["image.fov_deg", "-30.0", "0 < fov_deg < 180"],
+    );
+    rejects(
+        "width-huge",
+        Some("[image]\nwidth = 40000\nheight = 4\n"),
+        &["image.width", "40000", "1 to 32768"],
+    );
+    rejects(
+        "too-many-pixels",
+        Some("[image]\nwidth = 10000\nheight = 10000\n"),
+        &["`image`", "10000 x 10000", "8192 x 8192"],
+    );
+    rejects(
+        "spin-above-one",
+        Some(&with_hole("spin = 1.5")),
+        &["black_hole[0].spin", "1.5", "spin < 1"],
+    );
+}
+
+/// Values at the edges of the ranges render: tolerance 1e-2, max_steps 10^7, a 179-degree
+/// field of view, spin 0.99, an escape radius just beyond the camera.
+#[test]
+fn scene_values_at_the_edges_render() {
+    let dir = tempdir("edges");
+    let scene = "[image]\nwidth = 3\nheight = 2\nfov_deg = 179.0\n[camera]\nposition = [20.0, 0.0, 0.0]\n\
+                 [[black_hole]]\nmass = 1.0\nspin = 0.99\n\
+                 [integrator]\ntolerance = 1e-2\nmax_steps = 10000000\nescape_radius = 20.5\n";
+    std::fs::write(dir.join("scene.toml"), scene).unwrap();
+    let out = Command::new(BIN)
+        .arg(dir.join("scene.toml"))
+        .arg("-o")
+        .arg(dir.join("out.png"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(files_in(&dir), ["out.png", "scene.toml"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Runs the binary on the small scene in a fresh directory with the arguments `args(dir)` and
+/// checks that it fails with an error naming every string of `expect`, that it leaves the
+/// directory's listing as `setup(dir)` made it, and that no file there changed.
+fn rejects_outputs(
+    name: &str,
+    setup: impl FnOnce(&Path),
+    args: impl FnOnce(&Path) -> Vec<PathBuf>,
+    expect: &[&str],
+) {
+    let dir = tempdir(name);
+    std::fs::write(dir.join("scene.toml"), SMALL).unwrap();
+    setup(&dir);
+    let snapshot = |dir: &Path| -> Vec<(String, Option<Vec<u8>>)> {
+        files_in(dir)
+            .into_iter()
+            .map(|f| {
+                let bytes = std::fs::read(dir.join(&f)).ok();
+                (f, bytes)
+            })
+            .collect()
+    };
+    let before = snapshot(&dir);
+    let out = Command::new(BIN)
+        .arg(dir.join("scene.toml"))
+        .args(args(&dir))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{name}: should fail: {stderr}");
+    assert!(stderr.starts_with("error: cannot write `"), "{name}: {stderr}");
+    for e in expect {
+        assert!(stderr.contains(e), "{name}: message lacks {e:?}: {stderr}");
+    }
+    assert_eq!(snapshot(&dir), before, "{name}: no file may be written or changed");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn args(list: &[&std::ffi::OsStr]) -> Vec<PathBuf> {
+    list.iter().map(PathBuf::from).collect()
+}
+
+#[test]
+fn rejects_an_output_that_is_a_directory() {
+    // A raymap path that is a directory: nothing else (the image, the summary) may land.
+    rejects_outputs(
+        "out-dir",
+        |d| std::fs::create_dir(d.join("sub")).unwrap(),
+        |d| {
+            args(&[
+                "-o".as_ref(),
+                d.join("s2.png").as_os_str(),
+                "--raymap".as_ref(),
+                d.join("sub").as_os_str(),
+                "--summary".as_ref(),
+                d.join("s2.json").as_os_str(),
+            ])
+        },
+        &["sub`: it is a directory"],
+    );
+    rejects_outputs(
+        "out-trailing-slash",
+        |_| {},
+        |d| {
+            args(&[
+                "-o".as_ref(),
+                d.join("out.png").as_os_str(),
+                "--summary".as_ref(),
+                format!("{}/new/", d.display()).as_ref(),
+            ])
+        },
+        &["new/`", "not a file name"],
+    );
+}
+
+#[test]
+fn rejects_an_output_in_a_missing_directory() {
+    // An existing image stays as it was when another output cannot be written.
+    rejects_outputs(
+        "out-missing-dir",
+        |d| std::fs::write(d.join("out.png"), b"the old image").unwrap(),
+        |d| {
+            args(&[
+                "-o".as_ref(),
+                d.join("out.png").as_os_str(),
+                "--summary".as_ref(),
+                d.join("nowhere").join("s.json").as_os_str(),
+            ])
+        },
+        &["nowhere", "does not exist"],
+    );
+}
+
+#[test]
+fn rejects_an_output_in_an_unwritable_directory() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempdir("probe-ro");
+    let ro = dir.join("ro");
+    std::fs::create_dir(&ro).unwrap();
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+    let writable_anyway = std::fs::write(ro.join("x"), b"").is_ok();
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    if writable_anyway {
+        eprintln!("skipped: this user (root?) can write into a read-only directory");
+        return;
+    }
+    rejects_outputs(
+        "out-ro-dir",
+        |d| {
+            std::fs::create_dir(d.join("ro")).unwrap();
+            std::fs::set_permissions(d.join("ro"), std::fs::Permissions::from_mode(0o555)).unwrap();
+        },
+        |d| args(&["-o".as_ref(), d.join("ro").join("out.png").as_os_str()]),
+        &["ro/out.png", "cannot create a file"],
+    );
+}
+
+#[test]
+fn rejects_two_outputs_that_are_the_same_file() {
+    rejects_outputs(
+        "out-same",
+        |_| {},
+        |d| {
+            args(&[
+                "-o".as_ref(),
+                d.join("same.png").as_os_str(),
+                "--summary".as_ref(),
+                d.join("same.png").as_os_str(),
+            ])
+        },
+        &["same.png", "same file as the output"],
+    );
+    // The same file spelled two ways: through `sub/..`.
+    rejects_outputs(
+        "out-same-spelled",
+        |d| std::fs::create_dir(d.join("sub")).unwrap(),
+        |d| {
+            args(&[
+                "-o".as_ref(),
+                d.join("a.png").as_os_str(),
+                "--raymap".as_ref(),
+                d.join("sub").join("..").join("a.png").as_os_str(),
+            ])
+        },
+        &["sub/../a.png", "same file as the output"],
+    );
+}
+
+#[test]
+fn rejects_an_output_that_is_an_input() {
+    rejects_outputs(
+        "out-is-scene",
+        |_| {},
+        |d| {
+            args(&[
+                "-o".as_ref(),
+                d.join("out.png").as_os_str(),
+                "--summary".as_ref(),
+                d.join("scene.toml").as_os_str(),
+            ])
+        },
+        &["scene.toml", "is the input"],
+    );
+}
+
+#[test]
+fn rejects_image_extensions_it_cannot_write() {
+    for (name, file) in [("out-gif", "out.gif"), ("out-noext", "out"), ("out-npy", "out.npy")] {
+        rejects_outputs(
+            name,
+            |_| {},
+            |d| args(&["-o".as_ref(), d.join(file).as_os_str()]),
+            &[file, ".png", ".jpg"],
+        );
+    }
+}
+
+#[test]
+fn writes_jpeg_by_extension_and_replaces_old_outputs() {
+    let dir = tempdir("jpeg");
+    std::fs::write(dir.join("scene.toml"), SMALL).unwrap();
+    std::fs::write(dir.join("out.JPG"), b"an old file").unwrap();
+    for _ in 0..2 {
+        let out = Command::new(BIN)
+            .arg(dir.join("scene.toml"))
+            .args(["-o".as_ref(), dir.join("out.JPG").as_os_str()])
+            .args(["--summary".as_ref(), dir.join("s.json").as_os_str()])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let bytes = std::fs::read(dir.join("out.JPG")).unwrap();
+    assert_eq!(&bytes[..3], &[0xFF, 0xD8, 0xFF], "JPEG bytes");
+    let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Jpeg).unwrap();
+    assert_eq!((img.width(), img.height()), (6, 4));
+    assert_eq!(files_in(&dir), ["out.JPG", "s.json", "scene.toml"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Without `--out` the study writes into `target/study` of the current directory (never over
+/// the committed `docs/study`); an `--out` that cannot hold the files fails before measuring.
+#[test]
+fn accuracy_study_writes_into_target_study_by_default() {
+    let dir = tempdir("study-default");
+    let out = Command::new(BIN)
+        .args(["study", "accuracy", "--quick"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(files_in(&dir), ["target"]);
+    assert_eq!(
+        files_in(&dir.join("target").join("study")),
+        ["accuracy.csv", "accuracy.md", "accuracy.png"]
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    let dir = tempdir("study-bad-out");
+    std::fs::write(dir.join("file"), b"x").unwrap();
+    std::fs::create_dir_all(dir.join("d").join("accuracy.md")).unwrap();
+    for bad in ["file", "d"] {
+        let out = Command::new(BIN)
+            .args(["study", "accuracy", "--quick", "--out"])
+            .arg(dir.join(bad))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        assert!(stderr.contains(bad), "{stderr}");
+        assert!(!stderr.contains("measuring"), "fails before measuring: {stderr}");
+    }
+    assert_eq!(files_in(&dir), ["d", "file"]);
+    assert_eq!(files_in(&dir.join("d")), ["accuracy.md"]);
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,10 +1,12 @@
 //! `render [SCENE.toml] -o out.png [--raymap out.npy] [--summary out.json] [--width W] [--height H]`
 //! `render study accuracy [--out DIR] [--quick]`
 //!
-//! Parses and validates the scene (or takes the built-in one), renders it on all cores and
-//! writes every requested output atomically: on any error nothing is written and the exit
-//! status is 1. `render study accuracy` measures what accuracy costs in time
-//! (`renderer::study`) and writes its tables and plot into DIR (default `docs/study`).
+//! Parses and validates the scene (or takes the built-in one), checks every output path
+//! (`renderer::output::check`, and the image's extension), renders it on all cores and writes
+//! every requested output atomically: on any error nothing is written and the exit status is
+//! 1. `render study accuracy` measures what accuracy costs in time (`renderer::study`) and
+//! writes its tables and plot into DIR (default `target/study`, untracked; the committed
+//! tables are regenerated with `--out docs/study`).
 
 use clap::{Parser, Subcommand};
 use renderer::study::{write_accuracy, StudyOptions};
@@ -25,7 +27,7 @@ struct Args {
     command: Option<Command>,
     /// Scene file (TOML); without one, a built-in Kerr scene.
     scene: Option<PathBuf>,
-    /// Output image (PNG, or JPEG by extension).
+    /// Output image: PNG for .png, JPEG for .jpg or .jpeg (other extensions are refused).
     #[arg(short, long, required = true)]
     output: Option<PathBuf>,
     /// Also write the per-pixel ray map as NumPy .npy, shape (height, width, 5).
@@ -59,8 +61,9 @@ enum Study {
     /// Accuracy against time for each integrator and tolerance: accuracy.md, accuracy.csv and
     /// accuracy.png.
     Accuracy {
-        /// Directory to write into.
-        #[arg(long, default_value = "docs/study")]
+        /// Directory to write into (created if need be); `--out docs/study` regenerates the
+        /// committed tables.
+        #[arg(long, default_value = "target/study")]
         out: PathBuf,
         /// A small version that takes seconds (a check that the study runs).
         #[arg(long)]
