@@ -17,6 +17,11 @@
 //! counted as Riemann evaluations). At the camera all the bundle's rays start at one event:
 //! `J = 0` and `W = dJ/dλ = δk`, the change of the initial tangent.
 //!
+//! The adaptive step controls the whole bundle ([`BundleNorm`]): the photon as
+//! [`crate::trace::PhotonNorm`] does, and each field relative to its own size. (With the photon
+//! alone controlled the footprints at the default tolerance 1e-8 are off by 7e-8 to 5e-7 away
+//! from the shadow's edge; with the fields too, by 3e-9 to 2e-8, for ~25% more steps.)
+//!
 //! At the escape sphere `dJ^i/dλ` is the change of the coordinate velocity across the bundle,
 //! hence the change `δn_sky` of the sky direction (DESIGN.md: the direction of `dx^i/dλ`
 //! there): the pixel's [`Footprint`] on the sky. Its magnification is the ratio of solid angles
@@ -25,7 +30,8 @@
 //! is multiplied (the sky at infinity is where the renderer's light comes from).
 
 use crate::camera::Camera;
-use crate::trace::{trace_state, TraceSettings, Traced};
+use crate::ode::Norm;
+use crate::trace::{dist2, p2, trace_state_with, PhotonNorm, TraceSettings, Traced};
 use kernels::Spacetime;
 
 /// The size of the traced state: the photon `(x^a, p_a)`, then `(J_1, W_1, J_2, W_2)`.
@@ -65,7 +71,8 @@ pub fn rhs<S: Spacetime>(st: &S, y: &[f64; STATE]) -> [f64; STATE] {
     out
 }
 
-/// Geodesic-deviation (Riemann) evaluations per call of [`rhs`].
+/// Geodesic-deviation (Riemann) evaluations per call of [`rhs`] (what
+/// [`BundleTraced::riemann_evaluations`] is computed from).
 pub const RIEMANN_PER_RHS: u64 = 2;
 
 /// The start of a pixel's bundle: the photon of viewing direction `n` (camera frame: forward,
@@ -159,12 +166,15 @@ pub struct BundleTraced {
     pub traced: Traced,
     /// The pixel's footprint on the sky, when the ray escaped.
     pub footprint: Option<Footprint>,
-    /// Geodesic-deviation kernel evaluations.
+    /// Geodesic-deviation kernel evaluations, computed as [`RIEMANN_PER_RHS`] times the
+    /// right-hand sides evaluated (bookkeeping, not an observation: `tests/intensity.rs` counts
+    /// the kernel's actual calls and checks this against them).
     pub riemann_evaluations: u64,
 }
 
 /// Traces the bundle of the pixel with viewing direction `n` and sides `sides` (camera frame,
-/// see [`crate::camera::pixel_span`]).
+/// see [`crate::camera::pixel_span`]), the step controlled by [`BundleNorm`]: the photon and
+/// both Jacobi fields are held to the tolerance.
 pub fn trace_pixel<S: Spacetime>(
     st: &S,
     camera: &Camera,
@@ -172,11 +182,94 @@ pub fn trace_pixel<S: Spacetime>(
     sides: &[[f64; 3]; 2],
     settings: &TraceSettings,
 ) -> BundleTraced {
+    trace_pixel_with(st, camera, n, sides, settings, &BundleNorm::new(settings))
+}
+
+/// [`trace_pixel`] with the step controlled by the error norm `error` instead of
+/// [`BundleNorm`] (for experiments: [`crate::trace::PhotonNorm`] controls the photon alone and
+/// leaves the Jacobi fields to ride along unchecked).
+pub fn trace_pixel_with<S: Spacetime>(
+    st: &S,
+    camera: &Camera,
+    n: &[f64; 3],
+    sides: &[[f64; 3]; 2],
+    settings: &TraceSettings,
+    error: &impl Norm<STATE>,
+) -> BundleTraced {
     let y0 = start(camera, n, sides);
-    let (traced, end) = trace_state(st, |y: &[f64; STATE]| rhs(st, y), y0, settings);
+    let (traced, end) = trace_state_with(st, |y: &[f64; STATE]| rhs(st, y), y0, settings, error);
     BundleTraced {
         traced,
         footprint: end.map(|f| Footprint::from_derivative(&f)),
         riemann_evaluations: RIEMANN_PER_RHS * traced.rhs_evaluations,
+    }
+}
+
+/// The error norm of a bundle's state: the larger of [`PhotonNorm`] on the photon and the same
+/// kind of measure on each Jacobi field, so a step is accepted only when the photon and both
+/// fields are within the tolerance.
+///
+/// A field `(J, W)` is measured relative to its own size (it is linear in the pixel's size, so
+/// only relative errors mean anything): Hairer's root mean square over its eight components with
+/// `sc = tol m rho / |p|` for `J` and `sc = tol m` for `W`, where
+/// `m^2 = |J|^2 |p|^2 / rho^2 + |W|^2` (the larger at the two ends of the step), `rho` and `|p|`
+/// as in [`PhotonNorm`] (distance from the hole with the mass as its absolute part, Euclidean
+/// length of `p_a`). `rho / |p|` is the affine time the ray takes to cross its distance from
+/// the hole, over which `J` changes by about `W` times it (`dJ/dλ ≈ W`): so `J` and `W` weigh
+/// alike, and at the camera, where `J = 0`, the field is measured by its `W = δk`.
+///
+/// Cartesian charts only (the intensity effect needs one).
+#[derive(Clone, Copy, Debug)]
+pub struct BundleNorm {
+    photon: PhotonNorm,
+    centre: [f64; 3],
+    length2: f64,
+    /// `1 / (8 tol^2)`.
+    inv8tol2: f64,
+}
+
+impl BundleNorm {
+    /// The norm for the tolerance, hole centre and length scale of `settings`.
+    pub fn new(settings: &TraceSettings) -> Self {
+        BundleNorm {
+            photon: PhotonNorm::new(settings.tolerance, settings.centre, settings.length_scale),
+            centre: settings.centre,
+            length2: settings.length_scale * settings.length_scale,
+            inv8tol2: 1.0 / (8.0 * settings.tolerance * settings.tolerance),
+        }
+    }
+}
+
+/// `|v[o..o+4]|^2` and `|v[o+4..o+8]|^2`.
+#[inline]
+fn field2(v: &[f64; STATE], o: usize) -> (f64, f64) {
+    let j = v[o] * v[o] + v[o + 1] * v[o + 1] + v[o + 2] * v[o + 2] + v[o + 3] * v[o + 3];
+    let w = v[o + 4] * v[o + 4] + v[o + 5] * v[o + 5] + v[o + 6] * v[o + 6] + v[o + 7] * v[o + 7];
+    (j, w)
+}
+
+impl Norm<STATE> for BundleNorm {
+    #[inline]
+    fn scaled(&self, v: &[f64; STATE], y0: &[f64; STATE], y1: &[f64; STATE]) -> f64 {
+        self.scaled2(v, y0, y1).sqrt()
+    }
+
+    #[inline]
+    fn scaled2(&self, v: &[f64; STATE], y0: &[f64; STATE], y1: &[f64; STATE]) -> f64 {
+        let mut worst = self.photon.scaled2(v, y0, y1);
+        let rho2 = dist2(y0, &self.centre).max(dist2(y1, &self.centre)) + self.length2;
+        let pp2 = p2(y0).max(p2(y1));
+        // |J|^2 is weighed by |p|^2 / rho^2 to make it a |W|^2.
+        let q = pp2 / rho2;
+        for o in [8, 16] {
+            let m2 = |y: &[f64; STATE]| {
+                let (j, w) = field2(y, o);
+                j * q + w
+            };
+            let m2 = m2(y0).max(m2(y1)).max(f64::MIN_POSITIVE);
+            let (ej, ew) = field2(v, o);
+            worst = worst.max((ej * q + ew) / m2 * self.inv8tol2);
+        }
+        worst
     }
 }

@@ -107,7 +107,8 @@ pub struct RayRecord {
     /// Largest growth of `|dx^0/dλ|` along the ray, see [`trace::Traced::max_rate`] (0 in flat space).
     pub max_rate: f64,
     /// Evaluations of the geodesic-deviation (Riemann) kernel (0 unless the scene asked for
-    /// intensity).
+    /// intensity), as [`bundle::BundleTraced::riemann_evaluations`] computes them (checked
+    /// against the kernel's observed calls in `tests/intensity.rs`).
     pub riemann_evaluations: u64,
     /// With the intensity effect, the escaped ray's image of the pixel on the sky.
     pub footprint: Option<bundle::Footprint>,
@@ -222,7 +223,8 @@ pub struct Summary {
     pub effects: Vec<String>,
     /// Calls of `hamiltonian_rhs` over all rays.
     pub rhs_evaluations: u64,
-    /// Geodesic-deviation (Riemann) kernel evaluations over all rays (0 without intensity).
+    /// Geodesic-deviation (Riemann) kernel evaluations over all rays (0 without intensity),
+    /// computed per ray by [`bundle::BundleTraced::riemann_evaluations`].
     pub riemann_evaluations: u64,
     /// Largest null-constraint violation of any ray (relative, see [`trace::Traced::max_constraint`]).
     pub constraint_max: f64,

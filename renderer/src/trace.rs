@@ -222,7 +222,8 @@ pub(crate) fn p2<const N: usize>(y: &[f64; N]) -> f64 {
 }
 
 /// The photon's eight components are measured; any further ones (fields carried along with
-/// the ray, such as [`crate::bundle`]'s Jacobi fields) are not error-controlled.
+/// the ray) are not error-controlled by this norm ([`crate::bundle::BundleNorm`] adds
+/// [`crate::bundle`]'s Jacobi fields).
 impl<const N: usize> Norm<N> for PhotonNorm {
     #[inline]
     fn scaled(&self, v: &[f64; N], y0: &[f64; N], y1: &[f64; N]) -> f64 {
@@ -444,6 +445,7 @@ impl<const N: usize> Ray<N> {
         index: usize,
         y0: [f64; N],
         norm: &PhotonNorm,
+        error: &impl Norm<N>,
     ) -> Ray<N> {
         // The ray's own time scale: the affine time to cross its distance from the hole at its
         // initial coordinate speed (see `Dopri5::new`).
@@ -461,7 +463,7 @@ impl<const N: usize> Ray<N> {
         } else {
             1.0
         };
-        let ig = Dopri5::starting(f, y0, k, norm, tau);
+        let ig = Dopri5::starting(f, y0, k, error, tau);
         let rate0 = ig.f[0].abs().max(p0[0].abs()).max(f64::MIN_POSITIVE);
         let e2 = (p0[0] * p0[0]).max(f64::MIN_POSITIVE);
         let mut ray = Ray {
@@ -627,9 +629,12 @@ impl<const N: usize> Ray<N> {
 /// with it after that) with the right-hand side `f` by the rules of [`trace`], one ray alone.
 /// Returns the photon's result and, when it escaped, the derivative `f(y)` of the whole state
 /// at the escape crossing.
+///
+/// The step is controlled by [`PhotonNorm`] on the photon alone; [`trace_state_with`] takes
+/// another error norm (one that measures the fields too).
 pub fn trace_state<S: Spacetime, const N: usize>(
     st: &S,
-    mut f: impl FnMut(&[f64; N]) -> [f64; N],
+    f: impl FnMut(&[f64; N]) -> [f64; N],
     y0: [f64; N],
     settings: &TraceSettings,
 ) -> (Traced, Option<[f64; N]>) {
@@ -639,7 +644,26 @@ pub fn trace_state<S: Spacetime, const N: usize>(
         settings.centre,
         settings.length_scale,
     );
-    let mut ray = Ray::start(&mut f, 0, y0, &norm);
+    trace_state_with(st, f, y0, settings, &norm)
+}
+
+/// [`trace_state`] with the adaptive step controlled by the error norm `error` (over the whole
+/// state, `N` components) instead of [`PhotonNorm`] on the photon alone. The initial step's
+/// time scale and the rules of [`trace`] are the same.
+pub fn trace_state_with<S: Spacetime, const N: usize>(
+    st: &S,
+    mut f: impl FnMut(&[f64; N]) -> [f64; N],
+    y0: [f64; N],
+    settings: &TraceSettings,
+    error: &impl Norm<N>,
+) -> (Traced, Option<[f64; N]>) {
+    let norm = PhotonNorm::in_chart(
+        st.chart(),
+        settings.tolerance,
+        settings.centre,
+        settings.length_scale,
+    );
+    let mut ray = Ray::start(&mut f, 0, y0, &norm, error);
     if ray.ig.y.iter().chain(&ray.ig.f).any(|v| !v.is_finite()) {
         return (ray.done(Fate::Nan, None, None, 0), None);
     }
@@ -647,7 +671,7 @@ pub fn trace_state<S: Spacetime, const N: usize>(
         if ray.ig.underflow() {
             return (ray.done(Fate::Undecided, None, None, 0), None);
         }
-        match ray.ig.advance(&mut f, &norm) {
+        match ray.ig.advance(&mut f, error) {
             Ok(()) => {
                 if let Some(out) = ray.after_step(st, &mut f, settings) {
                     return out;
@@ -736,7 +760,7 @@ pub fn trace_lanes<S: Spacetime, const L: usize>(
         for lane in lanes.iter_mut() {
             while lane.is_none() && next < rays.len() {
                 let mut f = |y: &[f64; 8]| rhs(st, y);
-                let ray = Ray::start(&mut f, next, join(rays[next].0, rays[next].1), &norm);
+                let ray = Ray::start(&mut f, next, join(rays[next].0, rays[next].1), &norm, &norm);
                 let (y, f) = (&ray.ig.y, &ray.ig.f);
                 if y.iter().chain(f).any(|v| !v.is_finite()) {
                     sink(next, ray.done(Fate::Nan, None, None, 0));
