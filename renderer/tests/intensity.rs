@@ -7,15 +7,21 @@
 //!   magnification times the source's flux.
 //! - Kerr, near the hole: the bundle's footprint on the sky equals finite differences of the
 //!   sky directions of neighbouring rays traced on their own.
-//! - Without the effect the Riemann kernel is never called.
+//! - Kerr, at the default tolerance 1e-8: the footprints are within a few times the tolerance
+//!   of finite differences of rays traced at 1e-12 (the Jacobi fields are error-controlled).
+//! - Counted calls of a real kernel: without the effect the Riemann kernel is never called;
+//!   redshift adds no call of any kernel method.
 
 use rayon::prelude::*;
-use renderer::bundle::{magnification, trace_pixel};
+use renderer::bundle::{magnification, trace_pixel, trace_pixel_with, Footprint};
 use renderer::camera::image_direction;
 use renderer::effects::footprint_average;
 use renderer::scene::{BlackHole, CameraSettings, ImageSettings, Projection};
-use renderer::trace::{trace, TraceSettings};
-use renderer::{pixel_span, render_scene, Camera, Fate, RenderOptions, Scene, Sky};
+use renderer::trace::{trace, PhotonNorm, TraceSettings};
+use renderer::{
+    pixel_span, render, render_scene, Camera, Chart, Fate, RenderOptions, Scene, Spacetime, Sky,
+};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use kernels::kerr::{Kerr, KerrParams};
 use kernels::schwarzschild_ks::{SchwarzschildKs, SchwarzschildKsParams};
@@ -203,7 +209,6 @@ fn footprints_match_neighbouring_rays() {
     ] {
         let (n, sides) = pixel_span(&image, i, j);
         let b = trace_pixel(&kerr, &camera, &n, &sides, &settings);
-        assert!(b.riemann_evaluations > 0);
         let Some(fp) = b.footprint else {
             assert_ne!(b.traced.fate, Fate::Escaped);
             continue;
@@ -236,8 +241,212 @@ fn footprints_match_neighbouring_rays() {
     assert!(checked >= 5, "most sample pixels should escape");
 }
 
+/// The Kerr test camera of the footprint tests: 64 x 64 pixels over 60 degrees from
+/// `(30, 0, 6)`, about a hole of spin 0.9.
+fn kerr_test_camera() -> (Kerr, ImageSettings, Camera) {
+    let kerr = Kerr {
+        params: KerrParams { M: 1.0, a: 0.9 },
+    };
+    let image = ImageSettings {
+        width: 64,
+        height: 64,
+        projection: Projection::Pinhole,
+        fov_deg: 60.0,
+    };
+    let cam = CameraSettings {
+        position: [30.0, 0.0, 6.0],
+        ..CameraSettings::default()
+    };
+    let camera = Camera::new(&kerr, &cam).unwrap();
+    (kerr, image, camera)
+}
+
+/// The largest relative error of a footprint's two sides against `want`.
+fn side_error(fp: &Footprint, want: &[[f64; 3]; 2]) -> f64 {
+    (0..2)
+        .map(|s| {
+            let e = [0, 1, 2].map(|k| fp.sides[s][k] - want[s][k]);
+            (dot(&e, &e) / dot(&want[s], &want[s])).sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// What it proves: at the default tolerance 1e-8 the footprint's sides (the Jacobi fields at
+/// the sky) are accurate to a few times the tolerance, because the adaptive step controls the
+/// fields too ([`renderer::bundle::BundleNorm`]).
+///
+/// The reference is independent of the deviation equation: fourth-order central differences
+/// of the sky directions of neighbouring rays traced alone at 1e-12 (the Jacobi field is the
+/// derivative of the ray map), good to ~1.5e-8 (the bundle at 1e-12 agrees with them that
+/// well). The sample pixels are on the middle row, off the shadow's critical curve (there the
+/// photon's own error dominates, 1e-7 to 1e-5 relative whatever the norm, and
+/// `footprints_match_neighbouring_rays` covers it at 1e-11).
+///
+/// Measured (relative error of the sides): with the fields error-controlled 3e-9 to 1.7e-8 on
+/// these pixels; with the photon alone controlled ([`PhotonNorm`], the fields riding along
+/// unchecked) 7e-8 to 5e-7 (the fields take ~25% fewer steps). The bound 4e-8 passes the
+/// first and fails the second, and the test checks that it does: a wrong answer of that size
+/// (let alone a sign error in the deviation term) breaks it.
 #[test]
-fn riemann_is_evaluated_only_for_intensity() {
+fn footprints_at_the_default_tolerance_match_neighbouring_rays() {
+    let (kerr, image, camera) = kerr_test_camera();
+    let default = Scene::default().integrator.tolerance;
+    assert_eq!(default, 1e-8);
+    let settings = TraceSettings::new(default, 100_000, 1000.0, [0.0; 3], 1.0);
+    let fine = TraceSettings::new(1e-12, 100_000, 1000.0, [0.0; 3], 1.0);
+    let sky_at = |c: f64, r: f64| {
+        let n = image_direction(&image, c, r);
+        let t = trace(&kerr, camera.x, camera.covariant(&camera.ray(&n)), &fine);
+        t.crossing.unwrap().direction()
+    };
+    let photon_only = PhotonNorm::new(default, [0.0; 3], 1.0);
+    let bound = 4e-8;
+    let (mut worst, mut worst_photon_only) = (0.0f64, 0.0f64);
+    let j = 32;
+    for i in [0, 2, 4, 6, 8, 59, 61, 63] {
+        let (n, sides) = pixel_span(&image, i, j);
+        let (c, r) = (i as f64 + 0.5, j as f64 + 0.5);
+        let h = 0.01;
+        let fd = |at: &dyn Fn(f64) -> [f64; 3]| {
+            let (p1, m1, p2, m2) = (at(h), at(-h), at(2.0 * h), at(-2.0 * h));
+            [0, 1, 2].map(|k| (8.0 * (p1[k] - m1[k]) - (p2[k] - m2[k])) / (12.0 * h))
+        };
+        let want = [fd(&|d| sky_at(c + d, r)), fd(&|d| sky_at(c, r + d))];
+        let footprint = |s: &TraceSettings| trace_pixel(&kerr, &camera, &n, &sides, s).footprint;
+        let reference = side_error(&footprint(&fine).unwrap(), &want);
+        assert!(
+            reference < bound,
+            "pixel ({i}, {j}): the bundle at 1e-12 is off the neighbours by {reference:.1e}"
+        );
+        let err = side_error(&footprint(&settings).unwrap(), &want);
+        assert!(
+            err < bound,
+            "pixel ({i}, {j}): footprint at 1e-8 off the neighbours by {err:.1e}"
+        );
+        worst = worst.max(err);
+        let unchecked = trace_pixel_with(&kerr, &camera, &n, &sides, &settings, &photon_only);
+        worst_photon_only = worst_photon_only.max(side_error(&unchecked.footprint.unwrap(), &want));
+    }
+    assert!(
+        worst_photon_only > bound,
+        "the bound {bound:.0e} no longer tells error-controlled fields ({worst:.1e}) from \
+         unchecked ones ({worst_photon_only:.1e})"
+    );
+}
+
+/// The trait's methods, for [`Counting`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Method {
+    Metric,
+    InverseMetric,
+    MetricDerivatives,
+    Christoffel,
+    GeodesicAcceleration,
+    HamiltonianRhs,
+    HamiltonianRhsX4,
+    GeodesicDeviation,
+    IsCaptured,
+    Escaped,
+    Chart,
+}
+
+const METHODS: usize = 11;
+
+/// A spacetime that forwards every [`Spacetime`] method to `inner` and counts the calls of
+/// each (atomics: the renderer traces rows in parallel).
+struct Counting<S> {
+    inner: S,
+    calls: [AtomicU64; METHODS],
+}
+
+impl<S> Counting<S> {
+    fn new(inner: S) -> Self {
+        Counting {
+            inner,
+            calls: std::array::from_fn(|_| AtomicU64::new(0)),
+        }
+    }
+
+    #[inline]
+    fn count(&self, m: Method) {
+        self.calls[m as usize].fetch_add(1, Ordering::Relaxed);
+    }
+
+    fn calls(&self, m: Method) -> u64 {
+        self.calls[m as usize].load(Ordering::Relaxed)
+    }
+
+    fn all(&self) -> [u64; METHODS] {
+        std::array::from_fn(|i| self.calls[i].load(Ordering::Relaxed))
+    }
+}
+
+impl<S: Spacetime> Spacetime for Counting<S> {
+    fn metric(&self, x: &[f64; 4]) -> [[f64; 4]; 4] {
+        self.count(Method::Metric);
+        self.inner.metric(x)
+    }
+    fn inverse_metric(&self, x: &[f64; 4]) -> [[f64; 4]; 4] {
+        self.count(Method::InverseMetric);
+        self.inner.inverse_metric(x)
+    }
+    fn metric_derivatives(&self, x: &[f64; 4]) -> [[[f64; 4]; 4]; 4] {
+        self.count(Method::MetricDerivatives);
+        self.inner.metric_derivatives(x)
+    }
+    fn christoffel(&self, x: &[f64; 4]) -> [[[f64; 4]; 4]; 4] {
+        self.count(Method::Christoffel);
+        self.inner.christoffel(x)
+    }
+    fn geodesic_acceleration(&self, x: &[f64; 4], k: &[f64; 4]) -> [f64; 4] {
+        self.count(Method::GeodesicAcceleration);
+        self.inner.geodesic_acceleration(x, k)
+    }
+    fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
+        self.count(Method::HamiltonianRhs);
+        self.inner.hamiltonian_rhs(x, p)
+    }
+    fn hamiltonian_rhs_x4(
+        &self,
+        x: &[[f64; 4]; 4],
+        p: &[[f64; 4]; 4],
+    ) -> [([f64; 4], [f64; 4]); 4] {
+        self.count(Method::HamiltonianRhsX4);
+        self.inner.hamiltonian_rhs_x4(x, p)
+    }
+    fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4] {
+        self.count(Method::GeodesicDeviation);
+        self.inner.geodesic_deviation(x, k, j)
+    }
+    fn is_captured(&self, x: &[f64; 4]) -> bool {
+        self.count(Method::IsCaptured);
+        self.inner.is_captured(x)
+    }
+    fn escaped(&self, x: &[f64; 4]) -> Option<usize> {
+        self.count(Method::Escaped);
+        self.inner.escaped(x)
+    }
+    fn chart(&self) -> Chart {
+        self.count(Method::Chart);
+        self.inner.chart()
+    }
+}
+
+/// What it proves, by observation rather than by the renderer's own bookkeeping: a generated
+/// Kerr kernel (spin 0.7), wrapped in [`Counting`] and rendered through the public
+/// [`render`] (12 x 12 pixels) with each combination of `[effects] redshift` and `intensity`,
+///
+/// - without intensity, `geodesic_deviation` (the Riemann kernel) and `christoffel` are
+///   called zero times, while the photons are traced (`hamiltonian_rhs_x4` is called);
+/// - with intensity, `geodesic_deviation` is called, twice per `christoffel` call (one per
+///   Jacobi field per right-hand side), and exactly as often as the summary's
+///   `riemann_evaluations` claims;
+/// - redshift does no work in the spacetime: every method's count is the same with and
+///   without it (the trait has no redshift method; `g` comes from the momentum the trace has
+///   anyway), with and without intensity;
+/// - the central rays follow the same fates with and without the fields riding along.
+#[test]
+fn kernel_calls_observed_per_effect() {
     let mut scene = Scene::builtin();
     scene.image.width = 12;
     scene.image.height = 12;
@@ -246,18 +455,37 @@ fn riemann_is_evaluated_only_for_intensity() {
         spin: 0.7,
         position: [0.0; 3],
     }];
-    let plain = render_scene(&scene, &Sky::Procedural, &RenderOptions::default()).unwrap();
-    assert_eq!(plain.summary.riemann_evaluations, 0);
-    assert!(plain.rays.iter().all(|r| r.magnification.is_nan()));
-    scene.effects.intensity = true;
-    let out = render_scene(&scene, &Sky::Procedural, &RenderOptions::default()).unwrap();
+    let observe = |redshift: bool, intensity: bool| {
+        let mut scene = scene.clone();
+        scene.effects.redshift = redshift;
+        scene.effects.intensity = intensity;
+        let st = Counting::new(Kerr {
+            params: KerrParams { M: 1.0, a: 0.7 },
+        });
+        let out = render(&st, &scene, &Sky::Procedural, &RenderOptions::default()).unwrap();
+        (st, out)
+    };
+    use Method::*;
+    let (plain, plain_out) = observe(false, false);
+    assert_eq!(plain.calls(GeodesicDeviation), 0, "Riemann without intensity");
+    assert_eq!(plain.calls(Christoffel), 0, "Christoffel without intensity");
+    assert!(plain.calls(HamiltonianRhsX4) > 0);
+    assert!(plain_out.summary.escaped > 0 && plain_out.summary.captured > 0);
+    assert!(plain_out.rays.iter().all(|r| r.magnification.is_nan()));
+
+    let (red, _) = observe(true, false);
+    assert_eq!(red.all(), plain.all(), "redshift called the spacetime: {:?}", red.all());
+
+    let (bundle, out) = observe(false, true);
     assert_eq!(out.summary.effects, vec!["intensity"]);
-    assert_eq!(
-        out.summary.riemann_evaluations,
-        2 * out.summary.rhs_evaluations
-    );
-    // The central rays follow the same fates with and without the fields riding along.
-    for (a, b) in plain.rays.iter().zip(&out.rays) {
+    let riemann = bundle.calls(GeodesicDeviation);
+    assert!(riemann > 0);
+    assert_eq!(riemann, 2 * bundle.calls(Christoffel));
+    assert_eq!(riemann, out.summary.riemann_evaluations);
+    let (both, _) = observe(true, true);
+    assert_eq!(both.all(), bundle.all(), "redshift called the spacetime: {:?}", both.all());
+
+    for (a, b) in plain_out.rays.iter().zip(&out.rays) {
         assert_eq!(a.fate, b.fate);
         if a.fate == Fate::Escaped {
             let (da, db) = (a.direction.unwrap(), b.direction.unwrap());
