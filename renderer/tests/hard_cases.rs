@@ -235,19 +235,19 @@ impl Critical {
 /// Proves: (1) the rays at the edge carry Bardeen's critical constants: on the row
 /// `xi = xi(r_ph±)` exactly (`Q = 0` there by symmetry), and on the columns `(xi, eta)` lies on
 /// the curve `eta(r(xi))`, with no distant-observer approximation (the constants are exact
-/// at any distance); errors within `1e-6` of the scale `27`, where the edge's own resolution
-/// gives `~1e-7`: a tracer that captured or released near-critical rays wrongly (freeze rule,
+/// at any distance); errors within `1e-6` of the scale `27` (measured: up to 6.4e-7 at the top,
+/// 5e-9 to 5e-8 on the row; the edge's own resolution, 1e-10 in the image, is ~1e-7 M): a tracer that captured or released near-critical rays wrongly (freeze rule,
 /// loosened capture, wrong frame dragging) moves the edge by far more. (2) The shadow's width,
 /// centre offset and height in the camera's image, converted to impact parameters with the
 /// static observer's `b = r sin(angle) / sqrt(1 - 2/r)`, match Bardeen's within `2e-3`
-/// relative (the conversion is exact for Schwarzschild and good to `O(a/r)` = 1e-3 here):
+/// relative (the conversion is exact for Schwarzschild and good to `O(a/r)` = 1e-3 here;
+/// measured: width 2e-9, height 4.3e-4, centre 1.6e-3):
 /// this is what a wrong camera frame breaks.
 #[test]
 fn near_extremal_spins() {
     let r_obs = 1000.0;
     let s = settings(1e-10, 10.0 * r_obs);
     let b_of = |u: f64| r_obs * u.atan().sin() / (1.0 - 2.0 / r_obs).sqrt();
-    let u_of = |b: f64| (b * (1.0 - 2.0 / r_obs).sqrt() / r_obs).asin().tan();
     for a in [0.998, 0.9999] {
         let st = kerr(a);
         let cam = camera(&st, [r_obs, 0.0, 0.0], [0.0; 3], Frame::Static);
@@ -311,7 +311,6 @@ fn near_extremal_spins() {
             eprintln!("spin {a} {what}: {m:.6} vs Bardeen {w:.6}: {rel:.2e} relative");
             assert!(rel < 2e-3, "spin {a} {what}: {m} vs Bardeen {w}");
         }
-        let _ = u_of;
     }
 }
 
@@ -427,11 +426,9 @@ fn cameras_close_to_the_hole() {
             }
         };
         let k = critical_photons(a, &cam.x);
-        let (k1, k2) = (raise(&gi, &k[0]), raise(&gi, &k[1]));
         let dot = |p: &[f64; 4], v: &[f64; 4]| (0..4).map(|i| p[i] * v[i]).sum::<f64>();
         let want_arc =
             (1.0 + contract(&gi, &k[0], &k[1]) / (dot(&k[0], &u) * dot(&k[1], &u))).acos();
-        let _ = (k1, k2);
         let (right, left, edge_rays) = equatorial_edges(&st, &cam, &s, precision);
         // The angle between the two edge directions (acos gives the smaller of the two arcs).
         let captured_arc = right - left;
@@ -711,12 +708,8 @@ fn rays_along_the_spin_axis() {
 /// Rays skimming the prograde edge of a spin-0.99 shadow, some of which escape after crossing
 /// the equator inside r = 2 M (the ergosphere).
 ///
-/// Proves: such rays exist in the tracer (at least 2), and every ray conserves `L_z`, Carter's
-/// `Q` and the null constraint at `1e3 tol` through the ergosphere; each escaped ray's
-/// `(xi, eta)` lies outside Bardeen's critical curve (`eta < eta(r(xi))` or `xi` beyond the
-/// curve), each captured ray's inside, as the exact radial potential demands for a distant
-/// camera... up to the camera's finite distance (30 M), so only rays 1e-3 from the curve are
-/// judged.
+/// Proves: such rays exist in the tracer (at least 2), and every escaped ray conserves `L_z`,
+/// Carter's `Q` and the null constraint (`1e3 tol` of their scales) through the ergosphere.
 #[test]
 fn rays_crossing_the_equator_inside_the_ergosphere() {
     let a = 0.99;
