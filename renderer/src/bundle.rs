@@ -23,7 +23,7 @@
 //! from the shadow's edge; with the fields too, by 3e-9 to 2e-8, for ~25% more steps.)
 //!
 //! At the escape sphere `dJ^i/dλ` is the change of the coordinate velocity across the bundle,
-//! hence the change `δn_sky` of the sky direction (DESIGN.md: the direction of `dx^i/dλ`
+//! hence the change `δn_sky` of the sky direction (`docs/scenes.md`: the direction of `dx^i/dλ`
 //! there): the pixel's [`Footprint`] on the sky. Its magnification is the ratio of solid angles
 //! `mu = dΩ_camera / dΩ_sky` = `|δn_1 × δn_2|` at the camera over the same at the sky, negative
 //! when the image is mirrored; for a point source on the sky it is the factor by which its flux

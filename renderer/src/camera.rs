@@ -3,7 +3,7 @@
 //! Invariant: `e0, forward, right, up` are orthonormal in the metric at the camera
 //! (`g(e0, e0) = -1`, the others `+1`, all mutually orthogonal), `e0` future-directed.
 //!
-//! Construction (DESIGN.md "Camera frame"): the reference observer's 4-velocity `u`
+//! Construction (`docs/scenes.md`, "The camera"): the reference observer's 4-velocity `u`
 //! ("static": `u ∝ ∂_t`; "normal": `u_a = -alpha ∂_a t`), then the coordinate vectors
 //! `look_at - position`, `forward x up` and `right x forward` (Euclidean cross products of the
 //! given 3-vectors) made orthonormal by Gram-Schmidt against `u` and each other; then the whole
@@ -252,7 +252,7 @@ impl Camera {
 }
 
 /// The unit viewing direction of pixel `(i, j)` (column, row; row 0 at the top) as components
-/// along the camera's (forward, right, up), per DESIGN.md's pinhole and equirectangular rules.
+/// along the camera's (forward, right, up), by the pinhole and equirectangular rules of `docs/scenes.md`.
 pub fn pixel_direction(image: &ImageSettings, i: u32, j: u32) -> [f64; 3] {
     image_direction(image, i as f64 + 0.5, j as f64 + 0.5)
 }

@@ -1,7 +1,7 @@
 //! Ray tracing through curved spacetimes.
 //!
 //! The renderer knows metrics only through [`kernels::Spacetime`]; everything here is generic
-//! over it. A [`Scene`] (DESIGN.md "Scenes (TOML) and the `render` command") fixes the image,
+//! over it. A [`Scene`] (`docs/scenes.md`) fixes the image,
 //! the camera, at most one black hole, the sky and the integrator; [`render`] traces one photon
 //! per pixel backwards in time from the camera and returns the image, a record per ray and a
 //! [`Summary`].
@@ -189,7 +189,7 @@ impl RayRecord {
     }
 }
 
-/// Counts over a whole render (DESIGN.md `--summary`), plus `captured_frozen`,
+/// Counts over a whole render (`--summary`, `docs/scenes.md`), plus `captured_frozen`,
 /// `steps_mean_escaped`, `steps_mean_captured`, `constraint_max` and `rate_max_escaped`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Summary {

@@ -1,4 +1,4 @@
-//! Scenes: the TOML format of DESIGN.md ("Scenes (TOML) and the `render` command"), its
+//! Scenes: the TOML format of `docs/scenes.md`, its
 //! defaults and its validation.
 //!
 //! Invariant: a [`Scene`] that passed [`Scene::validate`] has an image of 1 to 32768 pixels

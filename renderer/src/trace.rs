@@ -18,7 +18,7 @@
 //!    not seen: the regions are meant to be the far ends of the chart, like the sphere.)
 //!
 //!    Either way the sky direction is the direction of the coordinate velocity `dx^i/dλ`
-//!    where the ray escaped ([`Crossing::direction`]; DESIGN.md "Sky lookup"), converted to a
+//!    where the ray escaped ([`Crossing::direction`]; `docs/scenes.md`, "What a pixel shows"), converted to a
 //!    Cartesian direction in a spherical chart: `(dr, dθ, dφ)` at `(r, θ, φ)` is
 //!    `dr r̂ + r dθ θ̂ + r sin θ dφ φ̂`.
 //! 4. The spacetime's `is_captured` holds at the end of the step: [`Fate::Captured`] by
@@ -97,7 +97,7 @@ pub enum Fate {
 }
 
 impl Fate {
-    /// The ray-map code: 0 escaped, 1 captured, 2 undecided, 3 NaN (an extension of DESIGN.md).
+    /// The ray-map code: 0 escaped, 1 captured, 2 undecided, 3 NaN (`docs/scenes.md`, "Outputs").
     pub fn code(self) -> u8 {
         match self {
             Fate::Escaped => 0,

@@ -1,10 +1,10 @@
-//! An independent test oracle for the generated Kerr kernel: the hand-written Kerr-Schild Kerr
-//! the renderer used before `kernels::kerr` existed, kept here (and only here: no production
-//! code uses it) to cross-check the generated `metric`, `inverse_metric`, `hamiltonian_rhs` and
+//! An independent test oracle for the generated Kerr kernel: a hand-written Kerr-Schild Kerr,
+//! kept here (and only here: no production code uses it) to cross-check the generated `metric`, `inverse_metric`, `hamiltonian_rhs` and
 //! `is_captured` against formulas derived by hand, and to check those formulas themselves
 //! against finite differences.
 //!
-//! The formulas are those of DESIGN.md ("Kerr-Schild Kerr"), spin along +z, hole at the origin:
+//! The formulas are those of `kernels/metrics/kerr.metric`, written out by hand, spin along
+//! +z, hole at the origin:
 //!
 //! ```text
 //! g_ab = eta_ab + 2 H l_a l_b,   g^ab = eta^ab - 2 H l^a l^b,   l^a = eta^ab l_b
