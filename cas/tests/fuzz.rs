@@ -147,5 +147,7 @@ fn division_by_exact_zero_is_an_error_at_the_divisor() {
             "`{body}`: {e:?}"
         );
         assert_eq!((e.span().line, e.span().col), (line, col), "`{body}`");
+        // A definition whose value is refused is still a name: its uses add no errors.
+        assert_eq!(errors.len(), 1, "`{body}`: {errors:?}");
     }
 }

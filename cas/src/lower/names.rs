@@ -184,10 +184,22 @@ impl Lowerer<'_> {
             }
             return self.tensor_let(id, indices, value);
         }
-        let Some(v) = self.scalar(value) else { return };
+        let value = self.scalar(value);
         if !self.check_fresh(id) {
             return;
         }
+        let Some(v) = value else {
+            // The value's error is recorded; the name is still declared (as zero, which no
+            // kernel will see: the file does not load), so that its uses add no errors of
+            // their own.
+            let zero = self.arena.int(0);
+            let kind = SymKind::Def {
+                value: zero,
+                relation: None,
+            };
+            self.declare_scalar(id, kind, HeadKind::Field);
+            return;
+        };
         let kind = SymKind::Def {
             value: v,
             relation: None,
