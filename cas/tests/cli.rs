@@ -257,8 +257,14 @@ fn opaque_functions_are_located_errors_where_a_number_is_needed() {
     let file = path.to_str().unwrap();
     let (ok, _, err) = metricgen(&[file]);
     assert!(!ok);
-    assert!(err.starts_with("opaque.metric:3:10: error: `f` is a function with no explicit form"), "{err}");
-    assert!(err.contains("`f_drr` (needed by `riemann`, `geodesic_deviation`)"), "{err}");
+    assert!(
+        err.starts_with("opaque.metric:3:10: error: `f` is a function with no explicit form"),
+        "{err}"
+    );
+    assert!(
+        err.contains("`f_drr` (needed by `riemann`, `geodesic_deviation`)"),
+        "{err}"
+    );
     let (ok, _, err) = metricgen(&["eval", file, "--quantity", "christoffel", "--at", "0,3,1,0"]);
     assert!(!ok);
     assert!(err.starts_with("opaque.metric:3:10: error: `f"), "{err}");

@@ -126,12 +126,15 @@ fn division_by_exact_zero_is_an_error_at_the_divisor() {
         ("let q = 1/(2-2)\ng[t,t] = -1 + q x", 3, 12),
         ("g[t,t] = -exp(0^-1 x)", 3, 15),
         ("g[t,t] = -1 + x^2/(y - y)", 3, 20),
-        ("let l_a = [1, 0, 0, 0]\ng_ab = eta_ab + (1/(x - x)) l_a l_b", 4, 21),
+        (
+            "let l_a = [1, 0, 0, 0]\ng_ab = eta_ab + (1/(x - x)) l_a l_b",
+            4,
+            21,
+        ),
     ];
     for (body, line, col) in cases {
-        let src = format!(
-            "metric m\ncoordinates t x y z\n{body}\ng[x,x] = 1\ng[y,y] = 1\ng[z,z] = 1\n"
-        );
+        let src =
+            format!("metric m\ncoordinates t x y z\n{body}\ng[x,x] = 1\ng[y,y] = 1\ng[z,z] = 1\n");
         let src = if body.contains("g_ab") {
             format!("metric m\ncoordinates t x y z\n{body}\n")
         } else {

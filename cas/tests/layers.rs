@@ -128,5 +128,8 @@ fn the_check_sees_an_upward_use() {
     let bad = violations(&dir);
     let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(bad.len(), 1, "{bad:?}");
-    assert!(bad[0].contains("expr/arena.rs: `expr` uses `crate::derive`"), "{bad:?}");
+    assert!(
+        bad[0].contains("expr/arena.rs: `expr` uses `crate::derive`"),
+        "{bad:?}"
+    );
 }

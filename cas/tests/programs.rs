@@ -91,7 +91,10 @@ fn programs_match_expressions() {
 #[test]
 fn programs_match_expressions_on_unusual_metrics() {
     let kerr = include_str!("../../kernels/metrics/kerr.metric");
-    let mutated = kerr.replace("let H = M r^3 / (r^4 + a^2 z^2)", "let H = M r^3 / (r^4  a^2 z^2)");
+    let mutated = kerr.replace(
+        "let H = M r^3 / (r^4 + a^2 z^2)",
+        "let H = M r^3 / (r^4  a^2 z^2)",
+    );
     assert_ne!(mutated, kerr);
     check_programs(cas::load(&mutated).unwrap());
 }

@@ -1,10 +1,10 @@
 //! Rational simplification and the placement of numeric factors: they keep values exactly
 //! and shorten what they are meant to shorten.
-use cas::optimize::simplify::RationalSimplifier;
 use cas::expr::rational::Q;
 use cas::expr::{Arena, Func, SymKind};
 use cas::optimize::cse::{compile, CseOptions};
 use cas::optimize::program::{Inst, Program, Reg};
+use cas::optimize::simplify::RationalSimplifier;
 
 #[test]
 fn common_factors_cancel_with_the_pythagorean_identity() {

@@ -90,11 +90,23 @@ fn inconsistent_expressions_give_located_errors() {
     assert!(e.message().contains("two upper indices"), "{}", e.message());
     let e = error("Q_ab + S_ab", &c);
     assert_eq!(e.span().col, 1);
-    assert!(e.message().starts_with("unknown tensor `Q`"), "{}", e.message());
+    assert!(
+        e.message().starts_with("unknown tensor `Q`"),
+        "{}",
+        e.message()
+    );
     let e = error("Q^ab", &c);
-    assert!(e.message().starts_with("unknown tensor `Q`"), "{}", e.message());
+    assert!(
+        e.message().starts_with("unknown tensor `Q`"),
+        "{}",
+        e.message()
+    );
     let e = error("S^ab", &c);
-    assert!(e.message().contains("declared as `S_ab`"), "{}", e.message());
+    assert!(
+        e.message().contains("declared as `S_ab`"),
+        "{}",
+        e.message()
+    );
     let e = error("S_a", &c);
     assert!(e.message().contains("with 1 indices"), "{}", e.message());
     let e = error("f / V^a", &c);

@@ -206,7 +206,12 @@ fn load(source: &Source, item: &syn::ItemStruct, errors: &mut Vec<syn::Error>) -
                 rel,
                 text,
             };
-            Some(Loaded { lowered, source_name: name, include, origin })
+            Some(Loaded {
+                lowered,
+                source_name: name,
+                include,
+                origin,
+            })
         }
         Source::Inline(args) => {
             let ident = item.ident.to_string();
@@ -255,7 +260,12 @@ fn file_error(e: &dyn Located, lit: &syn::LitStr, file: &str, text: &str) -> syn
     let snippet = rendered.split_once('\n').map_or("", |(_, s)| s);
     syn::Error::new(
         lit.span(),
-        format!("{file}:{}:{}: {}\n{snippet}", span.line, span.col, e.message()),
+        format!(
+            "{file}:{}:{}: {}\n{snippet}",
+            span.line,
+            span.col,
+            e.message()
+        ),
     )
 }
 

@@ -13,7 +13,7 @@ use codegen_macros::metric;
          g[t,self] = x y / 10
          g[self,self] = 1 + p z^2
          g[y,y] = 1 + params self^2
-         g[z,z] = 1 + x y^2 + k0 z^2 / 7",
+         g[z,z] = 1 + x y^2 + k0 z^2 / 7"
 )]
 pub struct Clashing;
 
@@ -24,7 +24,7 @@ pub struct Clashing;
          g[t,u] = b y / 10
          g[u,u] = 1 + c z^2
          g[y,y] = 1 + e u^2
-         g[z,z] = 1 + b y^2 + a z^2 / 7",
+         g[z,z] = 1 + b y^2 + a z^2 / 7"
 )]
 pub struct Harmless;
 
@@ -35,7 +35,7 @@ pub struct Harmless;
          g[crate,crate] = 1 / (1 - 2 tmp3 / crate) + CHART^2
          g[theta,theta] = crate^2 + None
          g[phi,phi] = (crate^2 + type) sin(theta)^2",
-    capture = "crate < 2 tmp3",
+    capture = "crate < 2 tmp3"
 )]
 pub struct Keywords;
 
@@ -46,7 +46,7 @@ pub struct Keywords;
          g[r,r] = 1 / (1 - 2 M / r) + A^2
          g[theta,theta] = r^2 + B
          g[phi,phi] = (r^2 + C) sin(theta)^2",
-    capture = "r < 2 M",
+    capture = "r < 2 M"
 )]
 pub struct Plain;
 
@@ -137,7 +137,12 @@ fn keyword_and_reserved_names_compute_the_plain_kernels() {
             B: b,
             C: c,
         };
-        let x = [rng.next(-5.0, 5.0), rng.next(3.0, 30.0), rng.next(0.2, 2.9), rng.next(-3.0, 3.0)];
+        let x = [
+            rng.next(-5.0, 5.0),
+            rng.next(3.0, 30.0),
+            rng.next(0.2, 2.9),
+            rng.next(-3.0, 3.0),
+        ];
         let k = rng.vec4(-1.0, 1.0);
         let g = (keywords::metric(&x, &ours), plain::metric(&x, &theirs));
         let gamma = (
@@ -213,7 +218,10 @@ g[z,z] = 1 + x y^2 + k0 z^2 / 7
                 assert!(close(compiled_g[i][j], g[i * 4 + j]), "g[{i}][{j}]");
                 for l in 0..4 {
                     let v = gamma[(i * 4 + j) * 4 + l];
-                    assert!(close(compiled_gamma[i][j][l], v), "christoffel[{i}][{j}][{l}]");
+                    assert!(
+                        close(compiled_gamma[i][j][l], v),
+                        "christoffel[{i}][{j}][{l}]"
+                    );
                 }
             }
         }

@@ -23,7 +23,7 @@ pub fn ddf(r: f64) -> f64 {
          g[r,r] = 1 / f
          g[theta,theta] = r^2
          g[phi,phi] = r^2 sin(theta)^2",
-    numeric = "f = crate::f, f_dr = crate::df, f_drr = crate::ddf",
+    numeric = "f = crate::f, f_dr = crate::df, f_drr = crate::ddf"
 )]
 pub struct Opaque;
 
@@ -33,7 +33,7 @@ pub struct Opaque;
     g = "g[t,t] = -(1 - 2 M / r)
          g[r,r] = 1 / (1 - 2 M / r)
          g[theta,theta] = r^2
-         g[phi,phi] = r^2 sin(theta)^2",
+         g[phi,phi] = r^2 sin(theta)^2"
 )]
 pub struct Written;
 
@@ -47,7 +47,10 @@ fn numeric_forms_give_the_kernels_of_the_written_out_metric() {
     let ours = opaque::OpaqueParams::default();
     for (i, r) in [2.5, 3.0, 7.0, 40.0].into_iter().enumerate() {
         let x = [0.3 * i as f64, r, 0.4 + 0.5 * i as f64, 1.1];
-        let (a, b) = (opaque::christoffel(&x, &ours), written::christoffel(&x, &theirs));
+        let (a, b) = (
+            opaque::christoffel(&x, &ours),
+            written::christoffel(&x, &theirs),
+        );
         for p in 0..4 {
             for q in 0..4 {
                 for s in 0..4 {

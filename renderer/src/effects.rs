@@ -127,8 +127,8 @@ pub fn colour_temperature(rgb: [f64; 3]) -> f64 {
     // Safeguarded Newton in u: the root stays bracketed by [lo, hi], a step leaving the
     // bracket bisects instead. Wien's law gives the start.
     let [kr, _, kb] = channel_kelvin();
-    let wien = (3.0 * (CHANNEL_WAVELENGTH_NM[0] / CHANNEL_WAVELENGTH_NM[2]).ln() - target)
-        / (kb - kr);
+    let wien =
+        (3.0 * (CHANNEL_WAVELENGTH_NM[0] / CHANNEL_WAVELENGTH_NM[2]).ln() - target) / (kb - kr);
     let (mut lo, mut hi) = (u_lo, u_hi);
     let mut u = wien.clamp(lo, hi);
     for _ in 0..60 {
@@ -167,7 +167,11 @@ pub fn shift_linear(rgb: [f64; 3], g: f64) -> [f64; 3] {
     let k = channel_kelvin();
     std::array::from_fn(|c| {
         let x = k[c] * u;
-        let v = if rgb[c] >= LINEAR_FLOOR { rgb[c] } else { LINEAR_FLOOR };
+        let v = if rgb[c] >= LINEAR_FLOOR {
+            rgb[c]
+        } else {
+            LINEAR_FLOOR
+        };
         v * (ln_expm1(x) - ln_expm1(x / g)).exp()
     })
 }
@@ -261,7 +265,11 @@ mod tests {
                     }
                     let err = (out[c] - want).abs() / want;
                     worst = worst.max(err);
-                    assert!(err < 1e-9, "T = {t}, g = {g}, channel {c}: {} vs {want}", out[c]);
+                    assert!(
+                        err < 1e-9,
+                        "T = {t}, g = {g}, channel {c}: {} vs {want}",
+                        out[c]
+                    );
                 }
             }
         }
@@ -306,7 +314,10 @@ mod tests {
             let mut prev: Option<([f64; 3], f64)> = None;
             for &g in &gs {
                 let out = shift_linear(rgb, g);
-                assert!(out.iter().all(|v| v.is_finite() && *v >= 0.0), "{c8:?} g = {g}: {out:?}");
+                assert!(
+                    out.iter().all(|v| v.is_finite() && *v >= 0.0),
+                    "{c8:?} g = {g}: {out:?}"
+                );
                 // Each channel, hence any brightness, rises with g; the blue-to-red ratio too
                 // (compared where neither channel has underflowed to 0).
                 if let Some((p, p_ratio)) = prev {

@@ -48,11 +48,14 @@ pub fn image_format(dest: &Path) -> Result<image::ImageFormat, OutputError> {
         Some("png") => Ok(image::ImageFormat::Png),
         Some("jpg" | "jpeg") => Ok(image::ImageFormat::Jpeg),
         other => {
-            let allowed = "the image format follows the extension: expected .png (PNG), .jpg or .jpeg (JPEG)";
+            let allowed =
+                "the image format follows the extension: expected .png (PNG), .jpg or .jpeg (JPEG)";
             Err(output_error(
                 dest,
                 match other {
-                    Some(e) => format!("`.{e}` is not an image format this renderer writes; {allowed}"),
+                    Some(e) => {
+                        format!("`.{e}` is not an image format this renderer writes; {allowed}")
+                    }
                     None => format!("no extension; {allowed}"),
                 },
             ))
@@ -97,7 +100,10 @@ fn landing(dest: &Path) -> Result<PathBuf, OutputError> {
         }
     }
     let dir = std::fs::canonicalize(dir).map_err(|e| {
-        output_error(dest, format!("cannot resolve the directory `{}`: {e}", dir.display()))
+        output_error(
+            dest,
+            format!("cannot resolve the directory `{}`: {e}", dir.display()),
+        )
     })?;
     Ok(dir.join(name))
 }

@@ -385,7 +385,9 @@ impl Scene {
             return Err(invalid(
                 "image",
                 format!("{} x {}", im.width, im.height),
-                format!("expected at most {MAX_PIXELS} pixels in all (8192 x 8192); this is {pixels}"),
+                format!(
+                    "expected at most {MAX_PIXELS} pixels in all (8192 x 8192); this is {pixels}"
+                ),
             ));
         }
         if !(im.fov_deg > 0.0 && im.fov_deg < 180.0) {

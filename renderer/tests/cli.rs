@@ -446,7 +446,8 @@ fn rejects_scene_values_out_of_range() {
 #[test]
 fn scene_values_at_the_edges_render() {
     let dir = tempdir("edges");
-    let scene = "[image]\nwidth = 3\nheight = 2\nfov_deg = 179.0\n[camera]\nposition = [20.0, 0.0, 0.0]\n\
+    let scene =
+        "[image]\nwidth = 3\nheight = 2\nfov_deg = 179.0\n[camera]\nposition = [20.0, 0.0, 0.0]\n\
                  [[black_hole]]\nmass = 1.0\nspin = 0.99\n\
                  [integrator]\ntolerance = 1e-2\nmax_steps = 10000000\nescape_radius = 20.5\n";
     std::fs::write(dir.join("scene.toml"), scene).unwrap();
@@ -494,11 +495,18 @@ fn rejects_outputs(
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{name}: should fail: {stderr}");
-    assert!(stderr.starts_with("error: cannot write `"), "{name}: {stderr}");
+    assert!(
+        stderr.starts_with("error: cannot write `"),
+        "{name}: {stderr}"
+    );
     for e in expect {
         assert!(stderr.contains(e), "{name}: message lacks {e:?}: {stderr}");
     }
-    assert_eq!(snapshot(&dir), before, "{name}: no file may be written or changed");
+    assert_eq!(
+        snapshot(&dir),
+        before,
+        "{name}: no file may be written or changed"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -632,7 +640,11 @@ fn rejects_an_output_that_is_an_input() {
 
 #[test]
 fn rejects_image_extensions_it_cannot_write() {
-    for (name, file) in [("out-gif", "out.gif"), ("out-noext", "out"), ("out-npy", "out.npy")] {
+    for (name, file) in [
+        ("out-gif", "out.gif"),
+        ("out-noext", "out"),
+        ("out-npy", "out.npy"),
+    ] {
         rejects_outputs(
             name,
             |_| {},
@@ -702,7 +714,10 @@ fn accuracy_study_writes_into_target_study_by_default() {
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{stderr}");
         assert!(stderr.contains(bad), "{stderr}");
-        assert!(!stderr.contains("measuring"), "fails before measuring: {stderr}");
+        assert!(
+            !stderr.contains("measuring"),
+            "fails before measuring: {stderr}"
+        );
     }
     assert_eq!(files_in(&dir), ["d", "file"]);
     assert_eq!(files_in(&dir.join("d")), ["accuracy.md"]);

@@ -49,7 +49,10 @@ fn radius(a: f64, x: &[f64]) -> f64 {
 /// (both ratios are the same for the ray and its time reverse).
 fn xi_eta(a: f64, x: &[f64; 4], p: &[f64; 4]) -> (f64, f64) {
     let k = KerrChart { a }.constants(x, p);
-    (k.angular_momentum / k.energy, k.carter / (k.energy * k.energy))
+    (
+        k.angular_momentum / k.energy,
+        k.carter / (k.energy * k.energy),
+    )
 }
 
 /// The Kerr-Schild metric of Kerr (M = 1, spin `a` along +z) and its inverse in closed form,
@@ -78,7 +81,9 @@ fn ks_metric(a: f64, x: &[f64; 4]) -> ([[f64; 4]; 4], [[f64; 4]; 4]) {
 }
 
 fn contract(m: &[[f64; 4]; 4], u: &[f64; 4], v: &[f64; 4]) -> f64 {
-    (0..4).map(|i| (0..4).map(|j| m[i][j] * u[i] * v[j]).sum::<f64>()).sum()
+    (0..4)
+        .map(|i| (0..4).map(|j| m[i][j] * u[i] * v[j]).sum::<f64>())
+        .sum()
 }
 
 fn raise(gi: &[[f64; 4]; 4], p: &[f64; 4]) -> [f64; 4] {
@@ -122,7 +127,10 @@ fn conserved_within<S: Spacetime>(
         t.steps
     );
     let p2: f64 = p0.iter().map(|c| c * c).sum::<f64>().max(1.0);
-    assert!(hamiltonian(st, x0, p0).abs() < 1e-13 * p2, "{what}: not null");
+    assert!(
+        hamiltonian(st, x0, p0).abs() < 1e-13 * p2,
+        "{what}: not null"
+    );
     assert!(
         t.max_constraint < running * tol,
         "{what}: null constraint {} at tolerance {tol}",
@@ -139,7 +147,12 @@ fn conserved_within<S: Spacetime>(
     let dl = (k1.angular_momentum - k0.angular_momentum).abs() / scale.sqrt();
     let h = hamiltonian(st, &c.x, &c.p).abs() / e2;
     let end = 0.1 * running * tol;
-    assert!(dq < end, "{what}: Q {} -> {} at tolerance {tol}", k0.carter, k1.carter);
+    assert!(
+        dq < end,
+        "{what}: Q {} -> {} at tolerance {tol}",
+        k0.carter,
+        k1.carter
+    );
     if a != 0.0 {
         assert!(
             dl < end,
@@ -178,7 +191,11 @@ fn photon(cam: &Camera, n: [f64; 3]) -> ([f64; 4], [f64; 4]) {
 /// Bisection of `fate(s)` between `lo` (captured) and `hi` (escaped) to `precision`: the edge
 /// and the escaped ray's parameter closest to it.
 fn bisect(fate: impl Fn(f64) -> Fate, mut lo: f64, mut hi: f64, precision: f64) -> (f64, f64) {
-    assert_eq!(fate(lo), Fate::Captured, "bisection start {lo} must be captured");
+    assert_eq!(
+        fate(lo),
+        Fate::Captured,
+        "bisection start {lo} must be captured"
+    );
     assert_eq!(fate(hi), Fate::Escaped, "bisection end {hi} must escape");
     while (hi - lo).abs() > precision {
         let mid = 0.5 * (lo + hi);
@@ -286,7 +303,10 @@ fn near_extremal_spins() {
             };
             eprintln!("spin {a} {what}: xi {xi:.9} eta {eta:.9}; off the curve by {err:.2e}");
             worst = worst.max(err);
-            assert!(err < 1e-6 * 27.0, "spin {a} {what}: off Bardeen's curve by {err:e}");
+            assert!(
+                err < 1e-6 * 27.0,
+                "spin {a} {what}: off Bardeen's curve by {err:e}"
+            );
         }
         // Halfway to the left edge, up: a point of the curve with xi != 0.
         let u_half = -0.5 * left;
@@ -295,7 +315,10 @@ fn near_extremal_spins() {
         let (xi, eta) = xi_eta(a, &x, &pp);
         let err = (eta - curve.eta(curve.r_of_xi(xi))).abs();
         eprintln!("spin {a} upper left: xi {xi:.9} eta {eta:.9}; off the curve by {err:.2e}");
-        assert!(err < 1e-6 * 27.0, "spin {a} upper left: off the curve by {err:e}");
+        assert!(
+            err < 1e-6 * 27.0,
+            "spin {a} upper left: off the curve by {err:e}"
+        );
 
         // The image: width, offset and height in impact parameters.
         let (al, ar) = (-b_of(left), b_of(right));
@@ -393,11 +416,23 @@ fn cameras_close_to_the_hole() {
             let (x, p) = photon(&cam, n);
             trace(&st, x, p, &s).fate
         };
-        let (right, _) = bisect(|c: f64| fate_in([c.cos(), c.sin(), 0.0]), 0.0, PI, precision);
-        let (up, _) = bisect(|c: f64| fate_in([c.cos(), 0.0, c.sin()]), 0.0, PI, precision);
+        let (right, _) = bisect(
+            |c: f64| fate_in([c.cos(), c.sin(), 0.0]),
+            0.0,
+            PI,
+            precision,
+        );
+        let (up, _) = bisect(
+            |c: f64| fate_in([c.cos(), 0.0, c.sin()]),
+            0.0,
+            PI,
+            precision,
+        );
         for (what, m) in [("right", right), ("up", up)] {
             let err = (m - want).abs();
-            eprintln!("schwarzschild r = {r}: edge {what} {m:.12} vs Synge {want:.12}: {err:.2e} rad");
+            eprintln!(
+                "schwarzschild r = {r}: edge {what} {m:.12} vs Synge {want:.12}: {err:.2e} rad"
+            );
             assert!(err < 1e-8, "r = {r} {what}: edge {m} vs Synge {want}");
         }
     }
@@ -437,7 +472,10 @@ fn cameras_close_to_the_hole() {
         eprintln!(
             "kerr r = {r} {frame:?}: edges {right:.10} {left:.10}, arc between edges {arc:.10} (captured arc {captured_arc:.10}) vs exact {want_arc:.10}: {err:.2e} rad"
         );
-        assert!(err < 1e-8, "kerr r = {r} {frame:?}: escape arc {arc} vs {want_arc}");
+        assert!(
+            err < 1e-8,
+            "kerr r = {r} {frame:?}: escape arc {arc} vs {want_arc}"
+        );
         let curve = Critical { a };
         let (r1, r2) = curve.radii();
         for ((x, p), want) in edge_rays.iter().zip([curve.xi(r2), curve.xi(r1)]) {
@@ -585,8 +623,8 @@ fn cameras_near_the_speed_of_light() {
                 .static_ray(r, PI - theta_s)
                 .escape_angle(big_r)
                 .unwrap();
-            let g_n_exact =
-                g_exact * (1.0 - 2.0 / big_r).sqrt() * (1.0 - v_n * v_n).sqrt() / (1.0 - v_n * chi.cos());
+            let g_n_exact = g_exact * (1.0 - 2.0 / big_r).sqrt() * (1.0 - v_n * v_n).sqrt()
+                / (1.0 - v_n * chi.cos());
             let e2 = (g_n - g_n_exact).abs() / g_n_exact;
             worst = (worst.0.max(e1), worst.1.max(e2));
             assert!(e1 < 1e-9, "v = {v}: g {g} vs {g_exact}");
@@ -689,8 +727,14 @@ fn rays_along_the_spin_axis() {
                 // axis, at the Boyer-Lindquist r of the sample nearest the axis.
                 let r_pass = radius(a, &[0.0, 0.0, 0.0, z_pass]);
                 let d_exact = (r_pass * r_pass + a * a).sqrt() * lz.abs() / (qc + a * a).sqrt();
-                assert!(d_exact < 1e-6, "elev {elevation}: exact closest approach {d_exact}");
-                assert!(lz.abs() <= 1e-7 * (1.0 + 1e-9), "elev {elevation}: L_z {lz}");
+                assert!(
+                    d_exact < 1e-6,
+                    "elev {elevation}: exact closest approach {d_exact}"
+                );
+                assert!(
+                    lz.abs() <= 1e-7 * (1.0 + 1e-9),
+                    "elev {elevation}: L_z {lz}"
+                );
                 // The tangent line misses the curved path by ~ kappa q^2 / 2 (q ~ 1e-2 M).
                 assert!(
                     (d - d_exact).abs() < 1e-5,
@@ -787,7 +831,10 @@ fn distant_camera_and_huge_escape_sphere() {
         conserved(&kerr, a, &x, &p, &far, 1e-10, "R = 1e6");
         assert_eq!(near.fate, Fate::Escaped);
         assert_eq!(far.fate, Fate::Escaped);
-        let (d0, d1) = (near.crossing.unwrap().direction(), far.crossing.unwrap().direction());
+        let (d0, d1) = (
+            near.crossing.unwrap().direction(),
+            far.crossing.unwrap().direction(),
+        );
         let err = (0..3).map(|i| (d0[i] - d1[i]).powi(2)).sum::<f64>().sqrt();
         assert!(err < 4.0 * 20.0 / 1e6, "direction moved by {err}");
         assert!(

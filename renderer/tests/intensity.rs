@@ -19,7 +19,7 @@ use renderer::effects::footprint_average;
 use renderer::scene::{BlackHole, CameraSettings, ImageSettings, Projection};
 use renderer::trace::{trace, PhotonNorm, TraceSettings};
 use renderer::{
-    pixel_span, render, render_scene, Camera, Chart, Fate, RenderOptions, Scene, Spacetime, Sky,
+    pixel_span, render, render_scene, Camera, Chart, Fate, RenderOptions, Scene, Sky, Spacetime,
 };
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -467,14 +467,23 @@ fn kernel_calls_observed_per_effect() {
     };
     use Method::*;
     let (plain, plain_out) = observe(false, false);
-    assert_eq!(plain.calls(GeodesicDeviation), 0, "Riemann without intensity");
+    assert_eq!(
+        plain.calls(GeodesicDeviation),
+        0,
+        "Riemann without intensity"
+    );
     assert_eq!(plain.calls(Christoffel), 0, "Christoffel without intensity");
     assert!(plain.calls(HamiltonianRhsX4) > 0);
     assert!(plain_out.summary.escaped > 0 && plain_out.summary.captured > 0);
     assert!(plain_out.rays.iter().all(|r| r.magnification.is_nan()));
 
     let (red, _) = observe(true, false);
-    assert_eq!(red.all(), plain.all(), "redshift called the spacetime: {:?}", red.all());
+    assert_eq!(
+        red.all(),
+        plain.all(),
+        "redshift called the spacetime: {:?}",
+        red.all()
+    );
 
     let (bundle, out) = observe(false, true);
     assert_eq!(out.summary.effects, vec!["intensity"]);
@@ -483,7 +492,12 @@ fn kernel_calls_observed_per_effect() {
     assert_eq!(riemann, 2 * bundle.calls(Christoffel));
     assert_eq!(riemann, out.summary.riemann_evaluations);
     let (both, _) = observe(true, true);
-    assert_eq!(both.all(), bundle.all(), "redshift called the spacetime: {:?}", both.all());
+    assert_eq!(
+        both.all(),
+        bundle.all(),
+        "redshift called the spacetime: {:?}",
+        both.all()
+    );
 
     for (a, b) in plain_out.rays.iter().zip(&out.rays) {
         assert_eq!(a.fate, b.fate);

@@ -7,8 +7,8 @@
 //!   evaluates a quantity by running the same optimised programs that are emitted.
 
 use cas::derive::kernels::Kernels;
-use cas::kernels;
 use cas::emit::{emit_file, EmitOptions};
+use cas::kernels;
 use cas::optimize::cse::{compile, raw_counts, CompileError, CseOptions};
 use cas::{load_file, Lowered};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -377,7 +377,10 @@ fn eval(args: EvalArgs) -> Result<String, String> {
     let ks = derive_kernels(&mut arena, &metric, &args.file)?;
     let nested = |flat: &[f64], dims: &[usize]| -> serde_json::Value { nest(flat, dims) };
     let value = match args.quantity {
-        Quantity::Metric => nested(&run(&arena, &metric, &ks, "metric", &inputs, &args.file)?, &[n, n]),
+        Quantity::Metric => nested(
+            &run(&arena, &metric, &ks, "metric", &inputs, &args.file)?,
+            &[n, n],
+        ),
         Quantity::InverseMetric => nested(
             &run(&arena, &metric, &ks, "inverse_metric", &inputs, &args.file)?,
             &[n, n],

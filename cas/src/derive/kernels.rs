@@ -5,12 +5,12 @@
 //! above) chooses equal, cheaper roots and compiles each function into one straight-line
 //! program, which `metricgen eval` runs and the emitter writes as Rust.
 
+use super::error::DeriveError;
 use super::layout::{riemann_independent, riemann_lookup};
 use super::{Derivation, Stored};
 use crate::expr::rational::Q;
 use crate::expr::{Arena, NodeId, SymId, SymKind};
 use crate::model::{Cmp, Condition, Metric};
-use super::error::DeriveError;
 use crate::symmetry::Basis;
 
 /// How a function's independent values fill its return value.

@@ -322,4 +322,3 @@ pub(super) fn array_type(dims: &[usize], elem: &TokenStream) -> TokenStream {
         }
     }
 }
-

@@ -188,7 +188,10 @@ pub fn emit_module(
     let mut report = EmitReport::default();
     let compiled = compiled_functions(arena, metric, kernels, opts, &mut report)?;
     let (names, calls) = numeric_names(arena, metric, kernels, &compiled, opts)?;
-    let mut items = vec![params_item(arena, metric, &names, opts), constant_items(arena, metric, opts)];
+    let mut items = vec![
+        params_item(arena, metric, &names, opts),
+        constant_items(arena, metric, opts),
+    ];
     for c in &compiled {
         items.extend(function_items(arena, metric, &names, &calls, c, opts));
     }
@@ -215,8 +218,7 @@ fn compiled_functions<'k>(
         let prog = prog?;
         let inputs = kernels.inputs_with_opaque(arena, metric, f);
         if opts.raw {
-            let raw = crate::optimize::cse::raw_counts(arena, f.derived_roots(), &inputs)?
-                .total();
+            let raw = crate::optimize::cse::raw_counts(arena, f.derived_roots(), &inputs)?.total();
             let limit = if opts.raw_limit == 0 {
                 50_000
             } else {

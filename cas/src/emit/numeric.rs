@@ -85,7 +85,9 @@ impl NumericForms {
                 .ok_or_else(|| syntax("expected `NAME = PATH`, such as `f_dr = crate::df`"))?;
             let (name, path) = (name.trim(), path.trim());
             if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-                return Err(syntax("expected the name of a function or derivative before `=`"));
+                return Err(syntax(
+                    "expected the name of a function or derivative before `=`",
+                ));
             }
             syn::parse_str::<syn::Path>(path)
                 .map_err(|_| syntax("expected a Rust path after `=`, such as `crate::df`"))?;
@@ -123,9 +125,11 @@ impl NumericForms {
                 entry: format!("{name} = {path}"),
                 message: "expected a Rust path after `=`".into(),
             })?;
-            let found = arena.symbols().iter().enumerate().find(|(_, s)| {
-                s.name == *name && matches!(s.kind, SymKind::Opaque { .. })
-            });
+            let found = arena
+                .symbols()
+                .iter()
+                .enumerate()
+                .find(|(_, s)| s.name == *name && matches!(s.kind, SymKind::Opaque { .. }));
             match found {
                 Some((i, _)) => out.push((SymId(i as u32), path)),
                 None => {

@@ -537,12 +537,14 @@ impl Arena {
     /// Whether an expression reachable from `roots` divides by exact zero: a factor `0^e`
     /// with `e < 0`, which the arena keeps symbolic instead of folding to a number.
     pub fn divides_by_zero(&self, roots: &[NodeId]) -> bool {
-        self.reachable(roots).into_iter().any(|id| match self.node(id) {
-            Node::Mul(_, fs) => fs
-                .iter()
-                .any(|(b, e)| e.is_negative() && self.as_num(*b).is_some_and(Q::is_zero)),
-            _ => false,
-        })
+        self.reachable(roots)
+            .into_iter()
+            .any(|id| match self.node(id) {
+                Node::Mul(_, fs) => fs
+                    .iter()
+                    .any(|(b, e)| e.is_negative() && self.as_num(*b).is_some_and(Q::is_zero)),
+                _ => false,
+            })
     }
 
     /// Whether `id` depends on symbol `s` (directly or through definitions).

@@ -286,7 +286,13 @@ pub(crate) const SQRT_BASE: u32 = 1 << 29;
 /// Conversions already made, failures included (`None`).
 pub(crate) type Memo = BTreeMap<NodeId, Option<RatFn>>;
 
-pub(crate) fn convert(arena: &Arena, id: NodeId, memo: &mut Memo, atoms: bool, limit: usize) -> Option<RatFn> {
+pub(crate) fn convert(
+    arena: &Arena,
+    id: NodeId,
+    memo: &mut Memo,
+    atoms: bool,
+    limit: usize,
+) -> Option<RatFn> {
     if let Some(r) = memo.get(&id) {
         return r.clone();
     }

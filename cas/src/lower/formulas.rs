@@ -6,9 +6,9 @@
 
 use super::{err, LowerError, Lowerer, MAX_COMPONENTS};
 use crate::expr::matrix::block_inverse;
+use crate::expr::rational::Q;
 use crate::expr::NodeId;
 use crate::model::KerrSchild;
-use crate::expr::rational::Q;
 use crate::parse::ast::{Expr, Ident, Index, MulOp, Span};
 use crate::tensor::{expand, Components, HeadSymmetry, Idx, Slot, TensorExpr, Tree};
 
@@ -94,7 +94,9 @@ impl Lowerer<'_> {
                 .filter(|(op, _)| *op == MulOp::Div)
                 .map(|(_, f)| f)
                 .collect(),
-            Expr::Pow { base, exp, .. } if self.exact_value(exp).is_some_and(|q| q.is_negative()) => {
+            Expr::Pow { base, exp, .. }
+                if self.exact_value(exp).is_some_and(|q| q.is_negative()) =>
+            {
                 vec![&**base]
             }
             _ => vec![],
@@ -141,11 +143,7 @@ impl Lowerer<'_> {
 
     /// Explicit components (row-major in the order of `lhs`) of a value whose free indices
     /// must be `lhs`, and the checked expression (none for a vector literal).
-    fn components(
-        &mut self,
-        lhs: &[Index],
-        e: &Expr,
-    ) -> Option<(Option<TensorExpr>, Vec<NodeId>)> {
+    fn components(&mut self, lhs: &[Index], e: &Expr) -> Option<(Option<TensorExpr>, Vec<NodeId>)> {
         if let Expr::Vector { elements, span } = e {
             if lhs.len() != 1 {
                 self.errors.push(err(
@@ -194,7 +192,8 @@ impl Lowerer<'_> {
         let order = self.lhs_indices(lhs)?;
         let t = t.with_free_order(&order).ok()?;
         let c = self.expanded(&t)?;
-        self.no_zero_divisor(e, &c.data).then_some((Some(t), c.data))
+        self.no_zero_divisor(e, &c.data)
+            .then_some((Some(t), c.data))
     }
 
     /// `let NAME_ab = ...`: a tensor head with these slots and components.
@@ -222,9 +221,7 @@ impl Lowerer<'_> {
             .ctx
             .add_head(&id.text, slots, HeadSymmetry::none(), kind)
         {
-            Ok(h) => self
-                .bindings
-                .set(h, Components::new(shape, upper, comps)),
+            Ok(h) => self.bindings.set(h, Components::new(shape, upper, comps)),
             Err(e) => self.errors.push(err(id.span, e.message())),
         }
     }

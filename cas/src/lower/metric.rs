@@ -4,7 +4,7 @@
 //! Invariant: a lowered [`Metric`] has a name, coordinates, a symmetric `g` with a determinant
 //! that is not identically zero, and a chart with the number of coordinates it needs.
 
-use super::{err, LowerError, Error, Lowered, Lowerer};
+use super::{err, Error, LowerError, Lowered, Lowerer};
 use crate::expr::matrix::determinant;
 use crate::expr::NodeId;
 use crate::model::{Chart, Cmp, Condition, KerrSchild, Metric};
@@ -91,10 +91,8 @@ impl<'f> Lowerer<'f> {
             return;
         }
         if self.parts.formula.is_some() {
-            self.errors.push(err(
-                span,
-                "the metric is already given by an index formula",
-            ));
+            self.errors
+                .push(err(span, "the metric is already given by an index formula"));
             return;
         }
         self.parts.first_component.get_or_insert(span);
@@ -240,18 +238,16 @@ impl<'f> Lowerer<'f> {
     /// `metric` and `coordinates` must be there.
     fn check_required(&mut self) {
         if self.parts.name.is_none() {
-            self.errors
-                .push(LowerError::Missing {
-                    span: FILE_START,
-                    message: "missing `metric NAME` statement".into(),
-                });
+            self.errors.push(LowerError::Missing {
+                span: FILE_START,
+                message: "missing `metric NAME` statement".into(),
+            });
         }
         if self.coords.is_empty() {
-            self.errors
-                .push(LowerError::Missing {
-                    span: FILE_START,
-                    message: "missing `coordinates` statement".into(),
-                });
+            self.errors.push(LowerError::Missing {
+                span: FILE_START,
+                message: "missing `coordinates` statement".into(),
+            });
         }
     }
 

@@ -25,8 +25,8 @@ mod names;
 use crate::expr::{Arena, SymId};
 use crate::model::Metric;
 use crate::parse::ast::{MetricFile, Span, Statement, StatementKind};
-pub use error::{LoadError, LowerError};
 use crate::tensor::{Bindings, Context};
+pub use error::{LoadError, LowerError};
 use indexmap::IndexMap;
 
 /// A located error of this layer.

@@ -4,7 +4,7 @@
 //! both an arena symbol (for scalars) and a head of the lowering's context with its
 //! components bound, so that expressions after it can use it.
 
-use super::{err, LowerError, Flow, Lowerer, MAX_COORDINATES};
+use super::{err, Flow, LowerError, Lowerer, MAX_COORDINATES};
 use crate::expr::{SymId, SymKind};
 use crate::parse::ast::{Expr, Ident, Index, Span};
 use crate::tensor::{Components, HeadKind, HeadSymmetry, Role};
@@ -42,11 +42,10 @@ impl Lowerer<'_> {
             return false;
         }
         if self.declared.contains_key(&id.text) {
-            self.errors
-                .push(LowerError::Duplicate {
-                    span: id.span,
-                    message: format!("`{}` is already declared", id.text),
-                });
+            self.errors.push(LowerError::Duplicate {
+                span: id.span,
+                message: format!("`{}` is already declared", id.text),
+            });
             return false;
         }
         self.declared.insert(id.text.clone(), id.span);
@@ -62,9 +61,7 @@ impl Lowerer<'_> {
             .ctx
             .add_head(&id.text, vec![], HeadSymmetry::none(), head)
         {
-            Ok(h) => self
-                .bindings
-                .set(h, Components::scalar(self.arena.sym(s))),
+            Ok(h) => self.bindings.set(h, Components::scalar(self.arena.sym(s))),
             Err(e) => self.errors.push(err(id.span, e.message())),
         }
         s
@@ -163,7 +160,9 @@ impl Lowerer<'_> {
             orders,
         };
         let s = self.declare_scalar(id, kind, HeadKind::Function);
-        debug_assert!(matches!(self.arena.symbol(s).kind, SymKind::Opaque { base, .. } if base == s));
+        debug_assert!(
+            matches!(self.arena.symbol(s).kind, SymKind::Opaque { base, .. } if base == s)
+        );
     }
 
     /// `let NAME = ...` (with an optional `such that`) or `let NAME_ab = ...`.
@@ -211,7 +210,14 @@ impl Lowerer<'_> {
     }
 
     /// Attaches the implicit relation `lhs = rhs` to the definition `s`.
-    fn such_that(&mut self, id: &Ident, s: SymId, value: crate::expr::NodeId, lhs: &Expr, rhs: &Expr) {
+    fn such_that(
+        &mut self,
+        id: &Ident,
+        s: SymId,
+        value: crate::expr::NodeId,
+        lhs: &Expr,
+        rhs: &Expr,
+    ) {
         let (Some(l), Some(r)) = (self.scalar(lhs), self.scalar(rhs)) else {
             return;
         };

@@ -48,14 +48,9 @@ fn with_implicit_reductions(arena: &mut Arena, metric: &Metric, mut ks: Kernels)
         };
         let inputs = ks.inputs(metric, f);
         let cost = |roots: &[NodeId]| {
-            compile(
-                arena,
-                roots,
-                &inputs,
-                &CseOptions::default(),
-            )
-            .map(|p| p.weighted_cost() as i64)
-            .unwrap_or(i64::MAX / 4)
+            compile(arena, roots, &inputs, &CseOptions::default())
+                .map(|p| p.weighted_cost() as i64)
+                .unwrap_or(i64::MAX / 4)
         };
         gain += cost(&f.roots) - cost(r);
         probed = true;
@@ -80,17 +75,12 @@ const SIMPLIFY_BUDGET_NODES: usize = 150;
 /// time, until no single change helps.
 fn simplified_roots(arena: &mut Arena, roots: Vec<NodeId>, inputs: &[SymId]) -> Vec<NodeId> {
     let cost = |arena: &Arena, roots: &[NodeId]| {
-        compile(
-            arena,
-            roots,
-            inputs,
-            &CseOptions::default(),
-        )
-        .map(|p| {
-            let (b, pre) = p.counts();
-            (p.weighted_cost(), b.total() + pre.total())
-        })
-        .unwrap_or((u64::MAX, u64::MAX))
+        compile(arena, roots, inputs, &CseOptions::default())
+            .map(|p| {
+                let (b, pre) = p.counts();
+                (p.weighted_cost(), b.total() + pre.total())
+            })
+            .unwrap_or((u64::MAX, u64::MAX))
     };
     // Every trial is a full compile: only worth it for small functions.
     if arena.reachable(&roots).len() > SIMPLIFY_BUDGET_NODES {
@@ -165,4 +155,3 @@ fn descend_roots(
     }
     (current, out)
 }
-

@@ -4,8 +4,8 @@
 //! [`super::roots`] keeps a candidate where the compiled program gets shorter.
 
 use crate::expr::poly::{
-    convert, definition_polys, divide_out, split_content, to_expr, to_factored_expr, trig_pairs,
-    exp_of, var_factor, Memo, Monomial, Poly, ATOM_BASE, SQRT_BASE,
+    convert, definition_polys, divide_out, exp_of, split_content, to_expr, to_factored_expr,
+    trig_pairs, var_factor, Memo, Monomial, Poly, ATOM_BASE, SQRT_BASE,
 };
 use crate::expr::rational::Q;
 use crate::expr::{Arena, Node, NodeId, SymId, SymKind};

@@ -19,10 +19,10 @@
 
 use crate::expr::rational::Q;
 use crate::expr::{Arena, Node, NodeId};
-use crate::tensor::TensorError;
 use crate::tensor::canon::{Canon, Label};
 use crate::tensor::explicit::Components;
 use crate::tensor::perm::{Group, SignedPerm};
+use crate::tensor::TensorError;
 use crate::tensor::{Context, HeadId, TensorExpr};
 use rustc_hash::FxHashSet;
 use std::collections::BTreeMap;

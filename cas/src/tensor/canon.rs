@@ -15,11 +15,11 @@
 //! by the sibling module `expansion`, and the search over factor orders is in `search`.
 
 use super::context::{Context, HeadId, KindId};
+use super::error::TensorError;
 use super::expansion::expand_tree;
 use super::expr::{Idx, TensorExpr, Tree};
 use crate::expr::rational::Q;
 use crate::expr::Func;
-use super::error::TensorError;
 use rustc_hash::FxHashMap;
 use std::fmt;
 

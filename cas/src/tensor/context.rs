@@ -4,9 +4,9 @@
 //! only exchanges slots of the same kind and position; heads are looked up by name *and* slot
 //! pattern, so `g_ab` and `g^ab` are two heads (the metric and its inverse).
 
+use super::error::{declaration, TensorError};
 use super::expr::TensorExpr;
 use super::perm::{Group, SignedPerm};
-use super::error::{declaration, TensorError};
 
 /// Index of an [`IndexKind`] in a [`Context`].
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
@@ -204,7 +204,6 @@ impl Default for Context {
     }
 }
 
-
 impl Context {
     /// A context with no kinds and no heads.
     pub fn new() -> Context {
@@ -370,7 +369,11 @@ impl Context {
     /// let f = ctx.declare("F_ab", HeadSymmetry::antisymmetric(2, &[0, 1])).unwrap();
     /// assert_eq!(ctx.head(f).rank(), 2);
     /// ```
-    pub fn declare(&mut self, pattern: &str, symmetry: HeadSymmetry) -> Result<HeadId, TensorError> {
+    pub fn declare(
+        &mut self,
+        pattern: &str,
+        symmetry: HeadSymmetry,
+    ) -> Result<HeadId, TensorError> {
         let (name, slots) = self.pattern(pattern)?;
         self.add_head(&name, slots, symmetry, HeadKind::Field)
     }
@@ -418,7 +421,11 @@ impl Context {
     }
 
     /// Replaces a head's declared symmetry.
-    pub fn set_symmetry(&mut self, head: HeadId, symmetry: HeadSymmetry) -> Result<(), TensorError> {
+    pub fn set_symmetry(
+        &mut self,
+        head: HeadId,
+        symmetry: HeadSymmetry,
+    ) -> Result<(), TensorError> {
         let h = &self.heads[head.0 as usize];
         check_symmetry(&h.name, &h.slots, &symmetry)?;
         let group = Group::generate(h.slots.len(), &symmetry.generators);

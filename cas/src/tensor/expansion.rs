@@ -7,10 +7,10 @@
 use super::canon::{finish, Base, CSlot, Canon, Label, Mono, MAX_TERMS};
 use super::context::{Context, HeadId, HeadKind};
 use super::error::limit;
+use super::error::TensorError;
 use super::expr::{Idx, Tree};
 use crate::expr::rational::Q;
 use crate::expr::Func;
-use super::error::TensorError;
 use rustc_hash::FxHashMap;
 
 /// The state of one expansion.

@@ -37,7 +37,7 @@ pub use canon::{Canon, Label};
 pub use context::{
     Context, HeadId, HeadKind, HeadSymmetry, IndexKind, KindId, Position, Role, Slot, TensorHead,
 };
-pub use explicit::{expand, expand_at, Bindings, Components};
 pub use error::TensorError;
+pub use explicit::{expand, expand_at, Bindings, Components};
 pub use expr::{Formula, Idx, TensorExpr, Tree};
 pub use perm::{Group, SignedPerm};
