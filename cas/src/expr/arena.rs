@@ -534,17 +534,28 @@ impl Arena {
             .collect()
     }
 
-    /// Whether an expression reachable from `roots` divides by exact zero: a factor `0^e`
-    /// with `e < 0`, which the arena keeps symbolic instead of folding to a number.
+    /// Whether the expressions `roots` divide by exact zero: a factor `0^e` with `e < 0`, which
+    /// the arena keeps symbolic instead of folding to a number. Definitions' values are not
+    /// followed (each is checked when it is defined), so the walk visits only the nodes of
+    /// `roots` themselves.
     pub fn divides_by_zero(&self, roots: &[NodeId]) -> bool {
-        self.reachable(roots)
-            .into_iter()
-            .any(|id| match self.node(id) {
-                Node::Mul(_, fs) => fs
+        let mut seen = rustc_hash::FxHashSet::default();
+        let mut stack: Vec<NodeId> = roots.to_vec();
+        while let Some(id) = stack.pop() {
+            if !seen.insert(id) {
+                continue;
+            }
+            if let Node::Mul(_, fs) = self.node(id) {
+                if fs
                     .iter()
-                    .any(|(b, e)| e.is_negative() && self.as_num(*b).is_some_and(Q::is_zero)),
-                _ => false,
-            })
+                    .any(|(b, e)| e.is_negative() && self.as_num(*b).is_some_and(Q::is_zero))
+                {
+                    return true;
+                }
+            }
+            stack.extend(self.children(id));
+        }
+        false
     }
 
     /// Whether `id` depends on symbol `s` (directly or through definitions).
