@@ -10,7 +10,7 @@ use cas::derive::kernels::Kernels;
 use cas::emit::{emit_file, EmitOptions};
 use cas::kernels;
 use cas::optimize::cse::{compile, raw_counts, CompileError, CseOptions};
-use cas::{load_file, Lowered};
+use cas::{load_file, Lowered, SymKind};
 use clap::{Parser, Subcommand, ValueEnum};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -254,26 +254,28 @@ fn run(
     cas::optimize::evaluate(arena, metric, ks, name, inputs)
         .ok_or_else(|| format!("error: no `{name}` kernel"))?
         .map_err(|e| match e {
-            CompileError::NoValue(symbol) => no_value(metric, &symbol, file),
+            CompileError::NoValue(symbol) => no_value(arena, metric, &symbol, file),
         })
 }
 
 /// A symbol with no value (an opaque function or one of its derivatives), located at the
 /// function's declaration.
-fn no_value(metric: &cas::Metric, symbol: &str, file: &Path) -> String {
-    let declared = metric.declared.iter().find(|(name, _)| {
-        symbol == name.as_str()
-            || symbol
-                .strip_prefix(name.as_str())
-                .is_some_and(|rest| rest.starts_with("_d"))
-    });
+fn no_value(arena: &cas::Arena, metric: &cas::Metric, symbol: &str, file: &Path) -> String {
+    // The function the symbol belongs to (itself, or the function it is a derivative of).
+    let function = arena
+        .symbol_by_name(symbol)
+        .and_then(|s| match arena.symbol(s).kind {
+            SymKind::Opaque { base, .. } => Some(arena.symbol(base).name.as_str()),
+            _ => None,
+        });
+    let declared = function.and_then(|f| metric.declared.get(f));
     let message = format!(
         "`{symbol}` belongs to a function with no explicit form, which `metricgen eval` cannot \
          compute; write the function out in the file, or use the kernels from `#[metric(..., \
          numeric = \"...\")]` with a Rust function for it"
     );
     match declared {
-        Some((_, span)) => {
+        Some(span) => {
             let src = std::fs::read_to_string(file).unwrap_or_default();
             cas::source::render(*span, &message, &file_name(file), &src)
         }
