@@ -27,6 +27,7 @@ const PINS: &[(&str, &[(&str, u64, u64)])] = &[
             ("riemann", 2053, 10),
             ("geodesic_deviation", 2296, 6),
             ("is_captured", 4, 0),
+            ("kerr_schild_term", 92, 4),
         ],
     ),
     (
@@ -55,6 +56,7 @@ const PINS: &[(&str, &[(&str, u64, u64)])] = &[
             ("riemann", 2046, 4),
             ("geodesic_deviation", 2309, 4),
             ("is_captured", 6, 0),
+            ("kerr_schild_term", 94, 5),
         ],
     ),
     (
@@ -110,6 +112,7 @@ const PINS: &[(&str, &[(&str, u64, u64)])] = &[
             ("riemann", 583, 2),
             ("geodesic_deviation", 783, 2),
             ("is_captured", 7, 0),
+            ("kerr_schild_term", 36, 1),
         ],
     ),
     (

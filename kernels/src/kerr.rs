@@ -5494,6 +5494,82 @@ pub fn is_captured(x: &[f64; 4], params: &KerrParams) -> bool {
         )
         .sqrt() < M + (-::kernels::lanes::fma(-M, M, tmp1)).sqrt()
 }
+/// The Kerr-Schild form `g_ab = η_ab + s l_a l_b` of the metric with first derivatives: `term[0] = [s, l_0, l_1, l_2, l_3]`, `term[1 + c] = ∂_c term[0]`. Computes 17 independent component(s) in 92 operations (plus 4 in the prelude).
+#[inline]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn kerr_schild_term(x: &[f64; 4], params: &KerrParams) -> [[f64; 5]; 5] {
+    let KerrParams { M, a } = *params;
+    let [t, x, y, z] = *x;
+    let tmp0 = x * x;
+    let tmp1 = y * y;
+    let tmp2 = z * z;
+    let tmp3 = a * a;
+    let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
+    let tmp5 = ::kernels::lanes::fma(tmp4 * tmp4, 0.25, tmp2 * tmp3).sqrt();
+    let tmp6 = 1.0 / tmp5;
+    let tmp7 = ::kernels::lanes::fma(tmp4, 0.5, tmp5);
+    let tmp8 = tmp7.sqrt();
+    let tmp9 = x * tmp8;
+    let tmp10 = ::kernels::lanes::fma(y, a, tmp9);
+    let tmp11 = tmp3 + tmp7;
+    let tmp12 = 1.0 / tmp11;
+    let tmp13 = tmp10 * tmp12;
+    let tmp14 = y * tmp8;
+    let tmp15 = ::kernels::lanes::fma(-x, a, tmp14);
+    let tmp16 = tmp12 * tmp15;
+    let tmp17 = 1.0 / tmp8;
+    let tmp18 = tmp6 * tmp7;
+    let tmp19 = M * (tmp6 * tmp6);
+    let tmp20 = (1.5 - tmp18) * tmp19;
+    let tmp21 = 1.0 / (tmp5 * tmp11);
+    let tmp22 = tmp7 * tmp21;
+    let tmp23 = x * tmp22;
+    let tmp24 = 0.5 * (tmp9 * (y * tmp6));
+    let tmp25 = z * tmp6;
+    let tmp26 = tmp17 * tmp25;
+    let tmp27 = y * tmp22;
+    let tmp28 = z * tmp11;
+    let tmp29 = tmp21 * tmp28;
+    [
+        [tmp8 * (M * tmp6), 1.0, tmp13, tmp16, z * tmp17],
+        [0.0, 0.0, 0.0, 0.0, 0.0],
+        [
+            tmp9 * tmp20,
+            0.0,
+            tmp12
+                * ::kernels::lanes::fma(
+                    -tmp10,
+                    tmp23,
+                    tmp8 * ::kernels::lanes::fma(0.5, tmp0 * tmp6, 1.0),
+                ),
+            -(tmp12 * (::kernels::lanes::fma(tmp15, tmp23, a) - tmp24)),
+            -(0.5 * (x * tmp26)),
+        ],
+        [
+            tmp14 * tmp20,
+            0.0,
+            tmp12 * (tmp24 + ::kernels::lanes::fma(-tmp10, tmp27, a)),
+            tmp12
+                * ::kernels::lanes::fma(
+                    -tmp15,
+                    tmp27,
+                    tmp8 * ::kernels::lanes::fma(0.5, tmp1 * tmp6, 1.0),
+                ),
+            -(0.5 * (y * tmp26)),
+        ],
+        [
+            -(::kernels::lanes::fma(
+                -1.5,
+                tmp28,
+                ::kernels::lanes::fma(tmp18, tmp28, z * tmp3),
+            ) * (tmp17 * tmp19)),
+            0.0,
+            -(::kernels::lanes::fma(-0.5, x * tmp17, tmp13) * tmp29),
+            -(tmp29 * ::kernels::lanes::fma(-0.5, y * tmp17, tmp16)),
+            tmp17 * ::kernels::lanes::fma(-0.5, tmp17 * tmp17 * (tmp25 * tmp28), 1.0),
+        ],
+    ]
+}
 /// Index tuples `(a, b, c, d)` of the independent `R_abcd` returned by [`riemann`].
 pub const RIEMANN_INDICES: [[usize; 4]; 20] = [
     [0, 1, 0, 1],
@@ -5578,5 +5654,12 @@ impl ::kernels::Spacetime for Kerr {
     #[inline]
     fn chart(&self) -> ::kernels::Chart {
         CHART
+    }
+}
+#[automatically_derived]
+impl ::kernels::KerrSchildTerm for Kerr {
+    #[inline]
+    fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5] {
+        kerr_schild_term(x, &self.params)
     }
 }

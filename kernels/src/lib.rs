@@ -25,6 +25,8 @@
 extern crate self as kernels;
 
 pub mod lanes;
+pub mod shifted;
+pub mod superposition;
 
 #[rustfmt::skip]
 pub mod kerr;
@@ -118,5 +120,74 @@ pub trait Spacetime: Sync {
     #[inline(always)]
     fn chart(&self) -> Chart {
         Chart::Cartesian
+    }
+}
+
+/// A metric in Kerr-Schild form `g_ab = η_ab + s l_a l_b` (Cartesian coordinates, `η` the
+/// Minkowski metric): the generated kernels of such a metric file implement it, and
+/// [`superposition::Superposition`] adds any number of them.
+pub trait KerrSchildTerm: Spacetime {
+    /// The scale and covector with their first derivatives: `term[0] = [s, l_0, l_1, l_2, l_3]`
+    /// and `term[1 + c] = ∂_c term[0]`.
+    fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5];
+}
+
+/// A reference to a spacetime is the spacetime (so wrappers such as [`shifted::Shifted`] can
+/// hold either).
+impl<S: Spacetime + ?Sized> Spacetime for &S {
+    #[inline(always)]
+    fn metric(&self, x: &[f64; 4]) -> [[f64; 4]; 4] {
+        (**self).metric(x)
+    }
+    #[inline(always)]
+    fn inverse_metric(&self, x: &[f64; 4]) -> [[f64; 4]; 4] {
+        (**self).inverse_metric(x)
+    }
+    #[inline(always)]
+    fn metric_derivatives(&self, x: &[f64; 4]) -> [[[f64; 4]; 4]; 4] {
+        (**self).metric_derivatives(x)
+    }
+    #[inline(always)]
+    fn christoffel(&self, x: &[f64; 4]) -> [[[f64; 4]; 4]; 4] {
+        (**self).christoffel(x)
+    }
+    #[inline(always)]
+    fn geodesic_acceleration(&self, x: &[f64; 4], k: &[f64; 4]) -> [f64; 4] {
+        (**self).geodesic_acceleration(x, k)
+    }
+    #[inline(always)]
+    fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
+        (**self).hamiltonian_rhs(x, p)
+    }
+    #[inline(always)]
+    fn hamiltonian_rhs_x4(
+        &self,
+        x: &[[f64; 4]; 4],
+        p: &[[f64; 4]; 4],
+    ) -> [([f64; 4], [f64; 4]); 4] {
+        (**self).hamiltonian_rhs_x4(x, p)
+    }
+    #[inline(always)]
+    fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4] {
+        (**self).geodesic_deviation(x, k, j)
+    }
+    #[inline(always)]
+    fn is_captured(&self, x: &[f64; 4]) -> bool {
+        (**self).is_captured(x)
+    }
+    #[inline(always)]
+    fn escaped(&self, x: &[f64; 4]) -> Option<usize> {
+        (**self).escaped(x)
+    }
+    #[inline(always)]
+    fn chart(&self) -> Chart {
+        (**self).chart()
+    }
+}
+
+impl<S: KerrSchildTerm + ?Sized> KerrSchildTerm for &S {
+    #[inline(always)]
+    fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5] {
+        (**self).kerr_schild_term(x)
     }
 }

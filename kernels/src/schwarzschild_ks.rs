@@ -2024,6 +2024,48 @@ pub fn is_captured(x: &[f64; 4], params: &SchwarzschildKsParams) -> bool {
     let [t, x, y, z] = *x;
     ::kernels::lanes::fma(z, z, ::kernels::lanes::fma(y, y, x * x)).sqrt() < M * 2.0
 }
+/// The Kerr-Schild form `g_ab = η_ab + s l_a l_b` of the metric with first derivatives: `term[0] = [s, l_0, l_1, l_2, l_3]`, `term[1 + c] = ∂_c term[0]`. Computes 17 independent component(s) in 36 operations (plus 0 in the prelude).
+#[inline]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn kerr_schild_term(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[f64; 5]; 5] {
+    let SchwarzschildKsParams { M } = *params;
+    let [t, x, y, z] = *x;
+    let tmp0 = x * x;
+    let tmp1 = y * y;
+    let tmp2 = z * z;
+    let tmp3 = 1.0 / (tmp2 + (tmp0 + tmp1)).sqrt();
+    let tmp4 = tmp3 * tmp3;
+    let tmp5 = tmp3 * tmp4;
+    let tmp6 = M * tmp5;
+    let tmp7 = -(tmp5 * (x * y));
+    let tmp8 = -(tmp5 * (x * z));
+    let tmp9 = -(tmp5 * (y * z));
+    [
+        [M * tmp3 * 2.0, 1.0, x * tmp3, y * tmp3, z * tmp3],
+        [0.0, 0.0, 0.0, 0.0, 0.0],
+        [
+            -(2.0 * (x * tmp6)),
+            0.0,
+            tmp3 * ::kernels::lanes::fma(-tmp0, tmp4, 1.0),
+            tmp7,
+            tmp8,
+        ],
+        [
+            -(2.0 * (y * tmp6)),
+            0.0,
+            tmp7,
+            tmp3 * ::kernels::lanes::fma(-tmp1, tmp4, 1.0),
+            tmp9,
+        ],
+        [
+            -(2.0 * (z * tmp6)),
+            0.0,
+            tmp8,
+            tmp9,
+            tmp3 * ::kernels::lanes::fma(-tmp2, tmp4, 1.0),
+        ],
+    ]
+}
 /// Index tuples `(a, b, c, d)` of the independent `R_abcd` returned by [`riemann`].
 pub const RIEMANN_INDICES: [[usize; 4]; 18] = [
     [0, 1, 0, 1],
@@ -2106,5 +2148,12 @@ impl ::kernels::Spacetime for SchwarzschildKs {
     #[inline]
     fn chart(&self) -> ::kernels::Chart {
         CHART
+    }
+}
+#[automatically_derived]
+impl ::kernels::KerrSchildTerm for SchwarzschildKs {
+    #[inline]
+    fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5] {
+        kerr_schild_term(x, &self.params)
     }
 }

@@ -203,6 +203,10 @@ fn assemble_unplaced(arena: &mut Arena, metric: &Metric) -> Result<Kernels, Deri
     functions.push(riemann);
     functions.push(geodesic_deviation_function(arena, &derivation, &kn, &jn));
     functions.extend(condition_functions(metric));
+    // Last, so that every function above is numbered (and emitted) as it was without it.
+    if let Some(f) = kerr_schild_term_function(arena, metric) {
+        functions.push(f);
+    }
     let kernels = Kernels {
         functions,
         extra_symbols: vec![("k", k), ("j", j), ("p", p)],
@@ -462,6 +466,52 @@ fn geodesic_deviation_function(
         lanes: false,
         derived: Vec::new(),
     }
+}
+
+/// `kerr_schild_term`, for a metric written `g_ab = eta_ab + s l_a l_b` in four coordinates:
+/// the scale and covector with their first derivatives, `term[0] = [s, l_0, l_1, l_2, l_3]`
+/// and `term[1 + c] = ∂_c term[0]`. Metrics of this form add: the sum of several holes'
+/// terms is `η + Σ_i s_i l_i l_i`, and this is all that sum needs of each (`kernels::superposition`).
+fn kerr_schild_term_function(arena: &mut Arena, metric: &Metric) -> Option<KernelFn> {
+    let ks = metric.kerr_schild.as_ref()?;
+    let n = metric.coords.len();
+    if n != 4 {
+        return None;
+    }
+    let eta = |arena: &mut Arena, a: usize, b: usize| match (a == b, a) {
+        (false, _) => arena.int(0),
+        (true, 0) => arena.int(-1),
+        (true, _) => arena.int(1),
+    };
+    for a in 0..n {
+        for b in 0..n {
+            if ks.flat[a][b] != eta(arena, a, b) {
+                return None;
+            }
+        }
+    }
+    let row: Vec<NodeId> = std::iter::once(ks.scale)
+        .chain(ks.l.iter().copied())
+        .collect();
+    let mut roots = row.clone();
+    for &c in &metric.coords {
+        for &v in &row {
+            roots.push(arena.diff(v, c));
+        }
+    }
+    Some(KernelFn {
+        name: "kerr_schild_term",
+        doc:
+            "The Kerr-Schild form `g_ab = η_ab + s l_a l_b` of the metric with first derivatives: \
+              `term[0] = [s, l_0, l_1, l_2, l_3]`, `term[1 + c] = ∂_c term[0]`."
+                .into(),
+        extra: vec![],
+        shape: Shape::Array(vec![n + 1, n + 1]),
+        fill: (0..roots.len()).map(Fill::Value).collect(),
+        roots,
+        lanes: false,
+        derived: Vec::new(),
+    })
 }
 
 /// `is_captured` and `escaped`, for the metric file's `capture` and `escape` conditions

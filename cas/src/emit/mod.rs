@@ -652,6 +652,20 @@ fn spacetime_items(metric: &Metric, kernels: &Kernels, names: &Names) -> TokenSt
     } else {
         quote!()
     };
+    // Kerr-Schild metrics also say how they add (`kernels::superposition`).
+    let term = if kernels.get("kerr_schild_term").is_some() {
+        quote! {
+            #[automatically_derived]
+            impl ::kernels::KerrSchildTerm for #struct_ty {
+                #[inline]
+                fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5] {
+                    kerr_schild_term(x, &self.params)
+                }
+            }
+        }
+    } else {
+        quote!()
+    };
     quote! {
         #[doc = #struct_doc]
         #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -704,6 +718,8 @@ fn spacetime_items(metric: &Metric, kernels: &Kernels, names: &Names) -> TokenSt
                 CHART
             }
         }
+
+        #term
     }
 }
 

@@ -20856,3 +20856,176 @@ pub fn is_captured(x: &[f64; 4], params: &SchwarzschildKsParams) -> bool {
     (opaque(&z) * opaque(&z) + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
         .sqrt() < opaque(&M) * 2.0
 }
+/// The Kerr-Schild form `g_ab = η_ab + s l_a l_b` of the metric with first derivatives: `term[0] = [s, l_0, l_1, l_2, l_3]`, `term[1 + c] = ∂_c term[0]`. Computes 17 independent component(s) in 35 operations (plus 0 in the prelude).
+#[inline]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn kerr_schild_term(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[f64; 5]; 5] {
+    let SchwarzschildKsParams { M } = *params;
+    let [t, x, y, z] = *x;
+    [
+        [
+            opaque(&M)
+                / (opaque(&z) * opaque(&z)
+                    + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                    .sqrt() * 2.0,
+            1.0,
+            opaque(&x)
+                / (opaque(&z) * opaque(&z)
+                    + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                    .sqrt(),
+            opaque(&y)
+                / (opaque(&z) * opaque(&z)
+                    + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                    .sqrt(),
+            opaque(&z)
+                / (opaque(&z) * opaque(&z)
+                    + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                    .sqrt(),
+        ],
+        [0.0, 0.0, 0.0, 0.0, 0.0],
+        [
+            -(2.0
+                * (opaque(&M) * opaque(&x)
+                    / ((opaque(&z) * opaque(&z)
+                        + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                        .sqrt()
+                        * ((opaque(&z) * opaque(&z)
+                            + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                            .sqrt()
+                            * (opaque(&z) * opaque(&z)
+                                + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                                .sqrt())))),
+            0.0,
+            1.0
+                / (opaque(&z) * opaque(&z)
+                    + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                    .sqrt()
+                - opaque(&x) * opaque(&x)
+                    / ((opaque(&z) * opaque(&z)
+                        + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                        .sqrt()
+                        * ((opaque(&z) * opaque(&z)
+                            + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                            .sqrt()
+                            * (opaque(&z) * opaque(&z)
+                                + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                                .sqrt())),
+            -(opaque(&x) * opaque(&y)
+                / ((opaque(&z) * opaque(&z)
+                    + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                    .sqrt()
+                    * ((opaque(&z) * opaque(&z)
+                        + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                        .sqrt()
+                        * (opaque(&z) * opaque(&z)
+                            + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                            .sqrt()))),
+            -(opaque(&x) * opaque(&z)
+                / ((opaque(&z) * opaque(&z)
+                    + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                    .sqrt()
+                    * ((opaque(&z) * opaque(&z)
+                        + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                        .sqrt()
+                        * (opaque(&z) * opaque(&z)
+                            + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                            .sqrt()))),
+        ],
+        [
+            -(2.0
+                * (opaque(&M) * opaque(&y)
+                    / ((opaque(&z) * opaque(&z)
+                        + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                        .sqrt()
+                        * ((opaque(&z) * opaque(&z)
+                            + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                            .sqrt()
+                            * (opaque(&z) * opaque(&z)
+                                + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                                .sqrt())))),
+            0.0,
+            -(opaque(&x) * opaque(&y)
+                / ((opaque(&z) * opaque(&z)
+                    + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                    .sqrt()
+                    * ((opaque(&z) * opaque(&z)
+                        + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                        .sqrt()
+                        * (opaque(&z) * opaque(&z)
+                            + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                            .sqrt()))),
+            1.0
+                / (opaque(&z) * opaque(&z)
+                    + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                    .sqrt()
+                - opaque(&y) * opaque(&y)
+                    / ((opaque(&z) * opaque(&z)
+                        + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                        .sqrt()
+                        * ((opaque(&z) * opaque(&z)
+                            + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                            .sqrt()
+                            * (opaque(&z) * opaque(&z)
+                                + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                                .sqrt())),
+            -(opaque(&y) * opaque(&z)
+                / ((opaque(&z) * opaque(&z)
+                    + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                    .sqrt()
+                    * ((opaque(&z) * opaque(&z)
+                        + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                        .sqrt()
+                        * (opaque(&z) * opaque(&z)
+                            + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                            .sqrt()))),
+        ],
+        [
+            -(2.0
+                * (opaque(&M) * opaque(&z)
+                    / ((opaque(&z) * opaque(&z)
+                        + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                        .sqrt()
+                        * ((opaque(&z) * opaque(&z)
+                            + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                            .sqrt()
+                            * (opaque(&z) * opaque(&z)
+                                + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                                .sqrt())))),
+            0.0,
+            -(opaque(&x) * opaque(&z)
+                / ((opaque(&z) * opaque(&z)
+                    + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                    .sqrt()
+                    * ((opaque(&z) * opaque(&z)
+                        + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                        .sqrt()
+                        * (opaque(&z) * opaque(&z)
+                            + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                            .sqrt()))),
+            -(opaque(&y) * opaque(&z)
+                / ((opaque(&z) * opaque(&z)
+                    + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                    .sqrt()
+                    * ((opaque(&z) * opaque(&z)
+                        + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                        .sqrt()
+                        * (opaque(&z) * opaque(&z)
+                            + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                            .sqrt()))),
+            1.0
+                / (opaque(&z) * opaque(&z)
+                    + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                    .sqrt()
+                - opaque(&z) * opaque(&z)
+                    / ((opaque(&z) * opaque(&z)
+                        + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                        .sqrt()
+                        * ((opaque(&z) * opaque(&z)
+                            + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                            .sqrt()
+                            * (opaque(&z) * opaque(&z)
+                                + (opaque(&x) * opaque(&x) + opaque(&y) * opaque(&y)))
+                                .sqrt())),
+        ],
+    ]
+}
