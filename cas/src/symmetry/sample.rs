@@ -1,7 +1,8 @@
 //! Numeric and exact evidence: components evaluated at random points with a first-order bound
 //! on their rounding error, and once in exact rational arithmetic where that is possible.
 //!
-//! Invariant: points are dyadic rationals in `[0.55, 1.95]`, exact in both `f64` and
+//! Invariant: points are dyadic rationals in `[0.55, 1.95]` (or that range halved, see
+//! [`sample`]), exact in both `f64` and
 //! [`Q`]; a relation holds numerically when `|Σ k v| <= tol · Σ |k| m` at every point, `m` the
 //! rounding bound of each value.
 
@@ -17,6 +18,17 @@ pub(super) struct Samples {
     pub(super) mags: Vec<Vec<f64>>,
     pub(super) exact: Option<Vec<Option<Q>>>,
     pub(super) tol: f64,
+}
+
+/// The fewest finite sample points that count as evidence: with fewer (the components are
+/// not finite at the points tried) nothing is found to vanish or to be related, and every
+/// component is computed.
+const MIN_POINTS: usize = 3;
+
+impl Samples {
+    fn enough(&self) -> bool {
+        self.vals.len() >= MIN_POINTS
+    }
 }
 
 /// Whether `Σ coeff · T[f] = 0`, by exact values where available and by samples.
@@ -41,6 +53,9 @@ pub(super) fn relation_sum(s: &Samples, live: &[(usize, i64)]) -> Option<Evidenc
 
 /// Whether `Σ k · T[f]` vanishes at every sample within rounding.
 pub(super) fn numeric_zero(s: &Samples, terms: &[(usize, f64)]) -> bool {
+    if !s.enough() {
+        return false;
+    }
     for (vals, mags) in s.vals.iter().zip(&s.mags) {
         let mut sum = 0.0;
         let mut bound = 0.0;
@@ -57,6 +72,9 @@ pub(super) fn numeric_zero(s: &Samples, terms: &[(usize, f64)]) -> bool {
 
 /// Whether `Σ w_kl T[f_kl]` vanishes at every sample (`None` weight: 1).
 pub(super) fn trace_vanishes(s: &Samples, terms: &[(usize, Option<usize>)]) -> bool {
+    if !s.enough() {
+        return false;
+    }
     for (vals, mags) in s.vals.iter().zip(&s.mags) {
         let mut sum = 0.0;
         let mut bound = 0.0;
@@ -107,25 +125,30 @@ pub(super) fn sample(arena: &Arena, roots: &[NodeId], opts: &DetectOptions) -> S
     let mut vals = Vec::new();
     let mut mags = Vec::new();
     let mut exact = None;
-    let mut tries = 0;
-    while vals.len() < want && tries < want + 20 {
+    let (mut tries, mut failed) = (0, 0u32);
+    while vals.len() < want && tries < want + 40 {
         tries += 1;
-        // Dyadic values in [0.55, 1.95], exact in both f64 and Q.
+        // Dyadic values in [0.55, 1.95], exact in both f64 and Q; after every four points
+        // where a value is not finite (a square root of a negative number: `sqrt(1 - v^2)`
+        // with every velocity component near 1), the range shrinks by half.
+        let shift = (failed / 4).min(8);
+        let den = 256i64 << shift;
         let point: Vec<(SymId, i64)> = syms
             .iter()
             .map(|&s| (s, 141 + (rng.next() % 359) as i64))
             .collect();
         let mut env = Env::new();
         for &(s, k) in &point {
-            env.set(s, k as f64 / 256.0);
+            env.set(s, k as f64 / den as f64);
         }
         let (v, m) = evaluate(arena, &nodes, roots, env);
         if v.iter().chain(&m).any(|x| !x.is_finite()) {
+            failed += 1;
             continue;
         }
         if exact.is_none() && opts.exact {
             let map: FxHashMap<SymId, Q> =
-                point.iter().map(|&(s, k)| (s, Q::new(k, 256))).collect();
+                point.iter().map(|&(s, k)| (s, Q::new(k, den))).collect();
             let mut ev = ExactEvaluator::new(arena, map, FxHashMap::default());
             exact = Some(roots.iter().map(|&r| ev.eval(r)).collect::<Vec<_>>());
         }
