@@ -33,7 +33,13 @@ pub mod kerr;
 #[rustfmt::skip]
 pub mod kerr_bl;
 #[rustfmt::skip]
+pub mod kerr_moving;
+#[rustfmt::skip]
 pub mod kerr_newman;
+#[rustfmt::skip]
+pub mod kerr_orbit;
+#[rustfmt::skip]
+pub mod kerr_tilted;
 #[rustfmt::skip]
 pub mod minkowski;
 #[rustfmt::skip]
@@ -42,6 +48,10 @@ pub mod reissner_nordstrom;
 pub mod schwarzschild;
 #[rustfmt::skip]
 pub mod schwarzschild_ks;
+#[rustfmt::skip]
+pub mod schwarzschild_moving;
+#[rustfmt::skip]
+pub mod schwarzschild_orbit;
 
 /// The raw expression trees without common-subexpression elimination (benchmarks only).
 #[cfg(feature = "raw")]

@@ -5,7 +5,7 @@ use crate::{Chart, KerrSchildTerm, Spacetime};
 /// A spacetime moved in space: `Shifted { inner, offset }` at `x` is `inner` at `x - offset`
 /// (a black hole's position). Time is not shifted. Only Cartesian charts can be
 /// moved so.
-#[derive(Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Shifted<S> {
     /// The spacetime with its hole at the origin (a reference works too: `&S` is a
     /// spacetime when `S` is).

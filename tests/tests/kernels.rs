@@ -184,6 +184,264 @@ check_kernels!(schwarzschild_kernels, "schwarzschild", schwarzschild, |p: &[f64]
 check_kernels!(kerr_newman_kernels, "kerr_newman", kerr_newman, |p: &[f64]| kernels::kerr_newman::KerrNewmanParams { M: p[0], a: p[1], Q: p[2] }, kerr_newman_point, raw: []);
 check_kernels!(reissner_nordstrom_kernels, "reissner_nordstrom", reissner_nordstrom, |p: &[f64]| kernels::reissner_nordstrom::ReissnerNordstromParams { M: p[0], Q: p[1] }, rn_point, raw: [christoffel, riemann]);
 
+/// Every kernel of a module without raw variants (the boosted holes) against the CAS.
+macro_rules! check_cse_kernels {
+    ($test:ident, $name:literal, $module:ident, $params:expr, $point:expr) => {
+        #[test]
+        fn $test() {
+            use kernels::$module as k;
+            let mut rng = Rng::new(19);
+            for _ in 0..12 {
+                let (x, pv): ([f64; 4], Vec<f64>) = $point(&mut rng);
+                let params = $params(&pv);
+                let mut inputs = x.to_vec();
+                inputs.extend(&pv);
+                let kv: [f64; 4] = [
+                    1.0,
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                ];
+                let jv: [f64; 4] = [
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                ];
+                let with = |extra: &[&[f64; 4]]| {
+                    let mut v = inputs.clone();
+                    for e in extra {
+                        v.extend(e.iter());
+                    }
+                    v
+                };
+                close(
+                    "metric",
+                    &flat2(k::metric(&x, &params)),
+                    &truth($name, "metric", &inputs),
+                    1e-12,
+                );
+                close(
+                    "inverse_metric",
+                    &flat2(k::inverse_metric(&x, &params)),
+                    &truth($name, "inverse_metric", &inputs),
+                    1e-12,
+                );
+                close(
+                    "metric_derivatives",
+                    &flat3(k::metric_derivatives(&x, &params)),
+                    &truth($name, "metric_derivatives", &inputs),
+                    1e-12,
+                );
+                close(
+                    "christoffel",
+                    &flat3(k::christoffel(&x, &params)),
+                    &truth($name, "christoffel", &inputs),
+                    1e-12,
+                );
+                let (dx, dp) = k::hamiltonian_rhs(&x, &params, &jv);
+                let ham: Vec<f64> = dx.iter().chain(&dp).copied().collect();
+                close(
+                    "hamiltonian_rhs",
+                    &ham,
+                    &truth($name, "hamiltonian_rhs", &with(&[&jv])),
+                    1e-12,
+                );
+                close(
+                    "riemann",
+                    &k::riemann(&x, &params),
+                    &truth($name, "riemann", &inputs),
+                    1e-12,
+                );
+                close(
+                    "geodesic_deviation",
+                    &k::geodesic_deviation(&x, &params, &kv, &jv),
+                    &truth($name, "geodesic_deviation", &with(&[&kv, &jv])),
+                    1e-12,
+                );
+                let term: Vec<f64> = k::kerr_schild_term(&x, &params)
+                    .iter()
+                    .flatten()
+                    .copied()
+                    .collect();
+                close(
+                    "kerr_schild_term",
+                    &term,
+                    &truth($name, "kerr_schild_term", &inputs),
+                    1e-12,
+                );
+            }
+        }
+    };
+}
+
+/// A point 3 to 30 from the hole's position at the point's time, and the hole's mass, spin
+/// parameter and unit axis.
+fn boosted_point(rng: &mut Rng, hole: impl Fn(f64) -> [f64; 3]) -> ([f64; 4], f64, f64, [f64; 3]) {
+    let t = rng.range(-20.0, 20.0);
+    let c = hole(t);
+    let d = [
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+    ];
+    let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let r = rng.range(3.0, 30.0);
+    let x = [
+        t,
+        c[0] + r * d[0] / len,
+        c[1] + r * d[1] / len,
+        c[2] + r * d[2] / len,
+    ];
+    let n = [
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+        rng.range(0.2, 1.0),
+    ];
+    let nl = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    (
+        x,
+        1.0,
+        rng.range(0.0, 0.99),
+        [n[0] / nl, n[1] / nl, n[2] / nl],
+    )
+}
+const P0: [f64; 3] = [1.5, -2.0, 0.5];
+const V: [f64; 3] = [0.5, -0.3, 0.6];
+fn moving_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
+    let (x, m, a, n) = boosted_point(rng, |t| [0, 1, 2].map(|i| P0[i] + V[i] * t));
+    (
+        x,
+        vec![
+            m, a, n[0], n[1], n[2], P0[0], P0[1], P0[2], V[0], V[1], V[2],
+        ],
+    )
+}
+fn schwarzschild_moving_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
+    let (x, m, _, _) = boosted_point(rng, |t| [0, 1, 2].map(|i| P0[i] + V[i] * t));
+    (x, vec![m, P0[0], P0[1], P0[2], V[0], V[1], V[2]])
+}
+/// An orbit of radius 5 at ω = 0.15 (0.75 c) in the plane spanned by `U` and `W`.
+const U: [f64; 3] = [0.6, 0.8, 0.0];
+const W: [f64; 3] = [0.0, 0.0, 1.0];
+fn orbit_at(t: f64) -> [f64; 3] {
+    let ph = 0.15 * t + 0.3;
+    [0, 1, 2].map(|i| P0[i] + 5.0 * (ph.cos() * U[i] + ph.sin() * W[i]))
+}
+fn orbit_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
+    let (x, m, a, n) = boosted_point(rng, orbit_at);
+    let mut p = vec![m, a, n[0], n[1], n[2], P0[0], P0[1], P0[2], 5.0, 0.15, 0.3];
+    p.extend(U.iter().chain(&W));
+    (x, p)
+}
+fn schwarzschild_orbit_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
+    let (x, m, _, _) = boosted_point(rng, orbit_at);
+    let mut p = vec![m, P0[0], P0[1], P0[2], 5.0, 0.15, 0.3];
+    p.extend(U.iter().chain(&W));
+    (x, p)
+}
+fn tilted_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
+    let (x, m, a, n) = boosted_point(rng, |_| P0);
+    (x, vec![m, a, n[0], n[1], n[2], P0[0], P0[1], P0[2]])
+}
+
+check_cse_kernels!(
+    kerr_moving_kernels,
+    "kerr_moving",
+    kerr_moving,
+    |p: &[f64]| kernels::kerr_moving::KerrMovingParams {
+        M: p[0],
+        a: p[1],
+        nx: p[2],
+        ny: p[3],
+        nz: p[4],
+        px: p[5],
+        py: p[6],
+        pz: p[7],
+        vx: p[8],
+        vy: p[9],
+        vz: p[10]
+    },
+    moving_point
+);
+check_cse_kernels!(
+    schwarzschild_moving_kernels,
+    "schwarzschild_moving",
+    schwarzschild_moving,
+    |p: &[f64]| kernels::schwarzschild_moving::SchwarzschildMovingParams {
+        M: p[0],
+        px: p[1],
+        py: p[2],
+        pz: p[3],
+        vx: p[4],
+        vy: p[5],
+        vz: p[6]
+    },
+    schwarzschild_moving_point
+);
+check_cse_kernels!(
+    kerr_orbit_kernels,
+    "kerr_orbit",
+    kerr_orbit,
+    |p: &[f64]| kernels::kerr_orbit::KerrOrbitParams {
+        M: p[0],
+        a: p[1],
+        nx: p[2],
+        ny: p[3],
+        nz: p[4],
+        cx: p[5],
+        cy: p[6],
+        cz: p[7],
+        rho: p[8],
+        omega: p[9],
+        phase: p[10],
+        ux: p[11],
+        uy: p[12],
+        uz: p[13],
+        wx: p[14],
+        wy: p[15],
+        wz: p[16]
+    },
+    orbit_point
+);
+check_cse_kernels!(
+    schwarzschild_orbit_kernels,
+    "schwarzschild_orbit",
+    schwarzschild_orbit,
+    |p: &[f64]| kernels::schwarzschild_orbit::SchwarzschildOrbitParams {
+        M: p[0],
+        cx: p[1],
+        cy: p[2],
+        cz: p[3],
+        rho: p[4],
+        omega: p[5],
+        phase: p[6],
+        ux: p[7],
+        uy: p[8],
+        uz: p[9],
+        wx: p[10],
+        wy: p[11],
+        wz: p[12]
+    },
+    schwarzschild_orbit_point
+);
+check_cse_kernels!(
+    kerr_tilted_kernels,
+    "kerr_tilted",
+    kerr_tilted,
+    |p: &[f64]| kernels::kerr_tilted::KerrTiltedParams {
+        M: p[0],
+        a: p[1],
+        nx: p[2],
+        ny: p[3],
+        nz: p[4],
+        px: p[5],
+        py: p[6],
+        pz: p[7]
+    },
+    tilted_point
+);
+
 /// The four-lane `hamiltonian_rhs_x4` of every generated module gives, lane by lane, exactly
 /// the bits of the scalar `hamiltonian_rhs` (the same operations in the same order), through
 /// the module function and through `Spacetime`, compiled for the baseline instruction set and

@@ -4,6 +4,18 @@
 use cas::emit::{emit_file, EmitOptions};
 use std::path::PathBuf;
 
+/// The metrics whose raw variants ship (`kernels/src/raw/`, for the raw-against-CSE
+/// benchmarks); the others have CSE'd modules only.
+const WITH_RAW: [&str; 7] = [
+    "kerr",
+    "kerr_bl",
+    "kerr_newman",
+    "minkowski",
+    "reissner_nordstrom",
+    "schwarzschild",
+    "schwarzschild_ks",
+];
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
@@ -22,6 +34,9 @@ fn committed_kernels_are_fresh() {
     for path in &metrics {
         let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
         for raw in [false, true] {
+            if raw && !WITH_RAW.contains(&stem.as_str()) {
+                continue;
+            }
             let mut l = cas::load_file(path).unwrap();
             let ks = cas::kernels(&mut l.arena, &l.metric).unwrap();
             let opts = EmitOptions {

@@ -554,8 +554,21 @@ fn every_shipped_metric_is_checked() {
         .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
         .collect();
     shipped.sort();
+    // The boosted and tilted holes take a unit axis, a velocity below c and an orthonormal
+    // orbit plane, which the seeded (M, a, Q) cases here do not give: their compiled kernels
+    // are checked against the CAS in `kernels.rs` and as sums in `superposition.rs`, their
+    // formulas against Kerr boosted and rotated numerically in `cas/tests/boosted.rs`.
+    let boosted = [
+        "kerr_moving",
+        "kerr_orbit",
+        "kerr_tilted",
+        "schwarzschild_moving",
+        "schwarzschild_orbit",
+    ];
+    let mut listed: Vec<&str> = METRICS.iter().chain(&boosted).copied().collect();
+    listed.sort();
     assert_eq!(
-        shipped, METRICS,
+        shipped, listed,
         "add new metrics to METRICS (and to VACUUM or their own Ricci check)"
     );
 }
