@@ -502,6 +502,7 @@ impl<const N: usize> GenericTraced<N> {
             crossing: self.crossing(),
             max_constraint: self.max_constraint,
             max_rate: self.max_rate,
+            end: [self.y[0], self.y[1], self.y[2], self.y[3]],
         }
     }
 }

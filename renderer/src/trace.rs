@@ -316,6 +316,10 @@ pub struct Traced {
     /// The largest `|dx^0/dλ|` over the accepted steps, relative to the reference rate of the
     /// freeze rule (the quantity [`FREEZE_FACTOR`] bounds).
     pub max_rate: f64,
+    /// The event where the ray was decided: its position after the last accepted step (for a
+    /// captured ray, which says which hole took it and, when frozen, where that hole's horizon
+    /// is).
+    pub end: [f64; 4],
 }
 
 #[inline(always)]
@@ -509,6 +513,7 @@ impl<const N: usize> Ray<N> {
             crossing,
             max_constraint: self.max_constraint,
             max_rate: self.max_rate,
+            end: [self.ig.y[0], self.ig.y[1], self.ig.y[2], self.ig.y[3]],
         }
     }
 
