@@ -335,6 +335,7 @@ mod tests {
             for velocity in [[0.0; 3], [0.3, -0.2, 0.5], [0.0, 0.0, 0.97]] {
                 let s = CameraSettings {
                     position: [7.0, 2.0, 1.5],
+                    time: 0.0,
                     look_at: [0.0, 1.0, 0.0],
                     up: [0.1, 0.0, 1.0],
                     velocity,

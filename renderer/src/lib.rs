@@ -47,6 +47,7 @@ pub mod scene;
 pub mod sky;
 pub mod study;
 pub mod trace;
+pub mod worldline;
 
 pub use camera::{pixel_direction, pixel_span, Camera};
 pub use kernels::{Chart, Spacetime};
@@ -350,8 +351,9 @@ pub fn render_skies<S: Spacetime>(
         Some(bh) => {
             // A Cartesian chart is moved to the hole; a spherical one stays at the origin (a
             // zero offset changes no bit) and the camera is moved instead.
+            let hole = bh.position_at(scene.camera.time);
             let (offset, camera_settings) = match spacetime.chart() {
-                Chart::Cartesian => (bh.position, scene.camera.clone()),
+                Chart::Cartesian => (hole, scene.camera.clone()),
                 Chart::Spherical => {
                     if intensity {
                         return Err(SceneError::Unsupported {
@@ -362,7 +364,7 @@ pub fn render_skies<S: Spacetime>(
                         });
                     }
                     let c = &scene.camera;
-                    let rel = |p: &[f64; 3]| [0, 1, 2].map(|i| p[i] - bh.position[i]);
+                    let rel = |p: &[f64; 3]| [0, 1, 2].map(|i| p[i] - hole[i]);
                     let settings = scene::CameraSettings {
                         position: rel(&c.position),
                         look_at: rel(&c.look_at),

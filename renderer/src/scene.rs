@@ -3,12 +3,18 @@
 //!
 //! Invariant: a [`Scene`] that passed [`Scene::validate`] has an image of 1 to 32768 pixels
 //! each way and at most [`MAX_PIXELS`] in all, a pinhole field of view strictly between 0 and
-//! 180 degrees, a finite camera with `|velocity| < 1`, at most one black hole with `mass > 0`
-//! and `0 <= spin < 1`, `0 < tolerance <= 1e-2`, `1 <= max_steps <= 1e7` and an escape radius
-//! beyond the horizon and the camera. Checks that need the metric (camera inside the capture
-//! region, a static observer inside an ergoregion) are made by [`crate::camera::Camera::new`].
-//! Every field is optional; unknown fields are errors, so typos are reported.
+//! 180 degrees, a finite camera with `|velocity| < 1` at a finite time, black holes with
+//! `mass > 0`, `0 <= spin < 1`, a nonzero spin axis and a worldline slower than light (at rest,
+//! uniform with `|velocity| < 1`, or a circular orbit with `|omega| radius < 1`,
+//! [`crate::worldline`]), `0 < tolerance <= 1e-2`, `1 <= max_steps <= 1e7` and an escape sphere
+//! ([`Scene::escape_sphere`]) beyond every horizon and the camera that holds every hole for as
+//! long as a ray is traced. On top of that it passed [`Scene::check_supported`]: at most one
+//! hole, at rest, spinning about +z, and the camera at `time = 0`. Checks that need the metric
+//! (camera inside the capture region, a static observer inside an ergoregion) are made by
+//! [`crate::camera::Camera::new`]. Every field is optional (but an orbit's `radius` and
+//! `omega`); unknown fields are errors, so typos are reported.
 
+use crate::worldline::{self, Motion};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -83,8 +89,11 @@ pub enum Frame {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CameraSettings {
-    /// Kerr-Schild Cartesian `x, y, z` at `t = 0` (default 100, 0, 0).
+    /// Kerr-Schild Cartesian `x, y, z` at `t = time` (default 100, 0, 0).
     pub position: [f64; 3],
+    /// Coordinate time `t` of the camera event (default 0): where moving holes are when the
+    /// picture is taken.
+    pub time: f64,
     /// The point the image centre looks at (default 0, 0, 0).
     pub look_at: [f64; 3],
     /// Roughly up in the image (default 0, 0, 1).
@@ -99,6 +108,7 @@ impl Default for CameraSettings {
     fn default() -> Self {
         CameraSettings {
             position: [100.0, 0.0, 0.0],
+            time: 0.0,
             look_at: [0.0; 3],
             up: [0.0, 0.0, 1.0],
             velocity: [0.0; 3],
@@ -107,7 +117,8 @@ impl Default for CameraSettings {
     }
 }
 
-/// One `[[black_hole]]`.
+/// One `[[black_hole]]`. Its worldline ([`BlackHole::motion`]) is `orbit` if given, otherwise
+/// `position + velocity t`; at the origin and at rest when neither is given.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BlackHole {
@@ -115,8 +126,18 @@ pub struct BlackHole {
     pub mass: f64,
     /// Dimensionless spin `a/M`, `0 <= spin < 1` (default 0).
     pub spin: f64,
-    /// Centre (default 0, 0, 0).
-    pub position: [f64; 3],
+    /// Direction of the spin in the hole's rest frame, normalised when used
+    /// ([`BlackHole::spin_direction`]; default 0, 0, 1).
+    pub spin_axis: [f64; 3],
+    /// Centre at `t = 0` (`None`: the origin). Not with `orbit`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub position: Option<[f64; 3]>,
+    /// Uniform 3-velocity in units of c, `|velocity| < 1` (`None`: at rest). Not with `orbit`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f64; 3]>,
+    /// A circular orbit, instead of `position` and `velocity`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub orbit: Option<Orbit>,
 }
 
 impl Default for BlackHole {
@@ -124,8 +145,94 @@ impl Default for BlackHole {
         BlackHole {
             mass: 1.0,
             spin: 0.0,
-            position: [0.0; 3],
+            spin_axis: [0.0, 0.0, 1.0],
+            position: None,
+            velocity: None,
+            orbit: None,
         }
+    }
+}
+
+fn plus_z() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+
+/// `black_hole.orbit`: the circle `center + radius (cos(omega t + phase) e1 + sin(omega t +
+/// phase) e2)`, `phase = phase_deg` in radians, in the plane normal to `axis` with the in-plane
+/// pair of [`worldline::orbit_plane`] (for `axis` +z: `e1` = +x, `e2` = +y, counter-clockwise
+/// seen from +z for `omega > 0`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Orbit {
+    /// The circle's centre (default 0, 0, 0).
+    #[serde(default)]
+    pub center: [f64; 3],
+    /// The circle's radius, `>= 0` (required).
+    pub radius: f64,
+    /// Angular velocity in radians per unit coordinate time, `|omega| radius < 1` (required).
+    pub omega: f64,
+    /// The angle at `t = 0` in degrees, from `e1` toward `e2` (default 0).
+    #[serde(default)]
+    pub phase_deg: f64,
+    /// Normal of the orbit's plane; the hole goes counter-clockwise about it for `omega > 0`
+    /// (default 0, 0, 1).
+    #[serde(default = "plus_z")]
+    pub axis: [f64; 3],
+}
+
+impl Default for Orbit {
+    /// A circle of radius 0 about the origin: at rest there.
+    fn default() -> Self {
+        Orbit {
+            center: [0.0; 3],
+            radius: 0.0,
+            omega: 0.0,
+            phase_deg: 0.0,
+            axis: plus_z(),
+        }
+    }
+}
+
+impl BlackHole {
+    /// A hole of mass `mass` and spin `spin` about +z, at rest at `position`.
+    pub fn at_rest(mass: f64, spin: f64, position: [f64; 3]) -> BlackHole {
+        BlackHole {
+            mass,
+            spin,
+            position: Some(position),
+            ..BlackHole::default()
+        }
+    }
+
+    /// The worldline: [`Motion::Orbit`] with `orbit`, [`Motion::Uniform`] with a nonzero
+    /// `velocity`, [`Motion::Rest`] otherwise (a missing `position` is the origin).
+    pub fn motion(&self) -> Motion {
+        if let Some(o) = &self.orbit {
+            return Motion::orbit(o.center, o.radius, o.omega, o.phase_deg, &o.axis);
+        }
+        let position = self.position.unwrap_or([0.0; 3]);
+        match self.velocity {
+            Some(velocity) if velocity.iter().any(|&v| v != 0.0) => {
+                Motion::Uniform { position, velocity }
+            }
+            _ => Motion::Rest { position },
+        }
+    }
+
+    /// The centre at coordinate time `t` ([`BlackHole::motion`]); for a hole at rest its
+    /// `position` (or the origin), bit for bit.
+    pub fn position_at(&self, t: f64) -> [f64; 3] {
+        self.motion().position(t)
+    }
+
+    /// `spin_axis` normalised (+z for a zero or non-finite one, which validation rejects).
+    pub fn spin_direction(&self) -> [f64; 3] {
+        worldline::normalise(&self.spin_axis).unwrap_or(plus_z())
+    }
+
+    /// The outer horizon's radius `M (1 + sqrt(1 - spin²))`.
+    pub fn horizon_radius(&self) -> f64 {
+        self.mass * (1.0 + (1.0 - self.spin * self.spin).sqrt())
     }
 }
 
@@ -284,6 +391,87 @@ fn finite3(field: &str, v: &[f64; 3]) -> Result<(), SceneError> {
     }
 }
 
+/// The checks of one hole's `spin_axis`, `position`, `velocity` and `orbit`.
+fn check_worldline(i: usize, bh: &BlackHole) -> Result<(), SceneError> {
+    let field = |name: &str| format!("black_hole[{i}].{name}");
+    if worldline::normalise(&bh.spin_axis).is_none() {
+        return Err(invalid(
+            field("spin_axis"),
+            bh.spin_axis,
+            "expected a nonzero direction of three finite numbers",
+        ));
+    }
+    if let Some(p) = &bh.position {
+        finite3(&field("position"), p)?;
+    }
+    if let Some(v) = &bh.velocity {
+        finite3(&field("velocity"), v)?;
+        let speed = norm(v);
+        if speed >= 1.0 {
+            return Err(invalid(
+                field("velocity"),
+                v,
+                format!("expected a speed below 1 (units of c); its length is {speed}"),
+            ));
+        }
+    }
+    let Some(o) = &bh.orbit else {
+        return Ok(());
+    };
+    for (name, given) in [("position", bh.position), ("velocity", bh.velocity)] {
+        if let Some(v) = given {
+            return Err(invalid(
+                field(name),
+                v,
+                "expected no position or velocity with an orbit: the orbit's center, radius, \
+                 omega and phase_deg place the hole at every time",
+            ));
+        }
+    }
+    finite3(&field("orbit.center"), &o.center)?;
+    if !(o.radius >= 0.0 && o.radius.is_finite()) {
+        return Err(invalid(
+            field("orbit.radius"),
+            o.radius,
+            "expected a finite radius >= 0",
+        ));
+    }
+    if !o.omega.is_finite() {
+        return Err(invalid(
+            field("orbit.omega"),
+            o.omega,
+            "expected a finite angular velocity (radians per unit time)",
+        ));
+    }
+    if !o.phase_deg.is_finite() {
+        return Err(invalid(
+            field("orbit.phase_deg"),
+            o.phase_deg,
+            "expected a finite angle in degrees",
+        ));
+    }
+    if worldline::normalise(&o.axis).is_none() {
+        return Err(invalid(
+            field("orbit.axis"),
+            o.axis,
+            "expected a nonzero direction of three finite numbers",
+        ));
+    }
+    let speed = o.omega.abs() * o.radius;
+    if speed >= 1.0 {
+        return Err(invalid(
+            field("orbit.omega"),
+            o.omega,
+            format!(
+                "expected |omega| < 1 / radius = {} so that the orbital speed |omega| radius \
+                 stays below 1 (units of c); it is {speed}",
+                1.0 / o.radius
+            ),
+        ));
+    }
+    Ok(())
+}
+
 impl Scene {
     /// Parses scene TOML. Relative `sky.image` paths stay as written (see [`Scene::from_file`]).
     pub fn from_toml(text: &str) -> Result<Scene, SceneError> {
@@ -330,34 +518,73 @@ impl Scene {
                 position: [30.0 * inc.sin(), 0.0, 30.0 * inc.cos()],
                 ..CameraSettings::default()
             },
-            black_holes: vec![BlackHole {
-                mass: 1.0,
-                spin: 0.9,
-                position: [0.0; 3],
-            }],
+            black_holes: vec![BlackHole::at_rest(1.0, 0.9, [0.0; 3])],
             ..Scene::default()
         }
     }
 
-    /// The escape radius: the given one or `max(1000 M, 10 x the camera's distance from the
-    /// hole)` (1000 in flat space, where it is unused).
+    /// The escape radius, [`Scene::escape_sphere`]'s second half.
     pub fn escape_radius(&self) -> f64 {
-        if let Some(r) = self.integrator.escape_radius {
-            return r;
-        }
-        match self.black_holes.first() {
-            None => 1000.0,
-            Some(bh) => (1000.0 * bh.mass).max(10.0 * self.camera_distance(bh)),
+        self.escape_sphere().1
+    }
+
+    /// The escape sphere `(centre, radius)`.
+    ///
+    /// The centre is the holes' centre of mass at the camera's time,
+    /// `sum_i M_i x_i(camera.time) / sum_i M_i` (the origin without holes; for one hole its
+    /// position there, bit for bit). The radius is `integrator.escape_radius` if given, else
+    /// `max(1000 M, 10 d, 1.5 R_min)` with `M` the total mass, `d` the camera's distance from
+    /// the centre and `R_min` the largest of the holes' [`Motion::min_escape_radius`] (the
+    /// smallest radius that holds the hole's worldline over the coordinate time `radius + d` a
+    /// ray traced back from the camera takes to leave; 0 for one hole at rest). Without holes
+    /// the radius is 1000 (flat space does not use it).
+    pub fn escape_sphere(&self) -> ([f64; 3], f64) {
+        let centre = self.mass_centre();
+        let radius = match self.integrator.escape_radius {
+            Some(r) => r,
+            None if self.black_holes.is_empty() => 1000.0,
+            None => {
+                let mass: f64 = self.black_holes.iter().map(|bh| bh.mass).sum();
+                let d = self.camera_distance(&centre);
+                let (r_min, _) = self.worldline_radius(&centre);
+                (1000.0 * mass).max(10.0 * d).max(1.5 * r_min)
+            }
+        };
+        (centre, radius)
+    }
+
+    /// The holes' centre of mass at the camera's time (see [`Scene::escape_sphere`]).
+    fn mass_centre(&self) -> [f64; 3] {
+        let t = self.camera.time;
+        let mass: f64 = self.black_holes.iter().map(|bh| bh.mass).sum();
+        let mut holes = self.black_holes.iter().map(|bh| {
+            let w = bh.mass / mass; // exactly 1 for a single hole
+            bh.position_at(t).map(|x| w * x)
+        });
+        match holes.next() {
+            None => [0.0; 3],
+            Some(first) => holes.fold(first, |c, p| [c[0] + p[0], c[1] + p[1], c[2] + p[2]]),
         }
     }
 
-    fn camera_distance(&self, bh: &BlackHole) -> f64 {
+    /// The camera's distance from `centre`.
+    fn camera_distance(&self, centre: &[f64; 3]) -> f64 {
         let c = &self.camera.position;
-        norm(&[
-            c[0] - bh.position[0],
-            c[1] - bh.position[1],
-            c[2] - bh.position[2],
-        ])
+        norm(&[c[0] - centre[0], c[1] - centre[1], c[2] - centre[2]])
+    }
+
+    /// The largest [`Motion::min_escape_radius`] of the holes about `centre` and the index of
+    /// the hole that sets it (`(0, None)` without holes).
+    fn worldline_radius(&self, centre: &[f64; 3]) -> (f64, Option<usize>) {
+        let d = self.camera_distance(centre);
+        let mut out = (0.0, None);
+        for (i, bh) in self.black_holes.iter().enumerate() {
+            let r = bh.motion().min_escape_radius(centre, self.camera.time, d);
+            if out.1.is_none() || r > out.0 {
+                out = (r, Some(i));
+            }
+        }
+        out
     }
 
     /// The effects asked for, as named in the summary.
@@ -372,8 +599,63 @@ impl Scene {
         out
     }
 
-    /// Checks every field that can be judged without the metric.
+    /// Checks every field that can be judged without the metric, then
+    /// [`Scene::check_supported`].
     pub fn validate(&self) -> Result<(), SceneError> {
+        self.check_values()?;
+        self.check_supported()
+    }
+
+    /// Rejects what the scene format describes but the renderer does not draw yet: more than
+    /// one hole, a moving hole, a spinning hole whose spin axis is not +z, and a camera at a
+    /// time other than 0. Called by [`Scene::validate`] after every value was checked.
+    pub fn check_supported(&self) -> Result<(), SceneError> {
+        if self.black_holes.len() > 1 {
+            return Err(invalid(
+                "black_hole",
+                format!("{} holes", self.black_holes.len()),
+                "expected at most one [[black_hole]]: several holes need superposed metrics, not supported yet",
+            ));
+        }
+        for (i, bh) in self.black_holes.iter().enumerate() {
+            if !bh.motion().is_at_rest() {
+                let field = if bh.orbit.is_some() {
+                    "orbit"
+                } else {
+                    "velocity"
+                };
+                return Err(SceneError::Unsupported {
+                    field: format!("black_hole[{i}].{field}"),
+                    reason: "a moving hole needs a time-dependent metric; the renderer draws \
+                             holes at rest"
+                        .to_owned(),
+                });
+            }
+            if bh.spin != 0.0 && bh.spin_direction() != plus_z() {
+                return Err(SceneError::Unsupported {
+                    field: format!("black_hole[{i}].spin_axis"),
+                    reason: format!(
+                        "the renderer's spinning hole spins about +z (spin_axis = [0, 0, 1]); \
+                         this is {:?}",
+                        bh.spin_axis
+                    ),
+                });
+            }
+        }
+        if self.camera.time != 0.0 {
+            return Err(SceneError::Unsupported {
+                field: "camera.time".to_owned(),
+                reason: format!(
+                    "the renderer places the camera at time 0; this is {:?}",
+                    self.camera.time
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Every check of [`Scene::validate`] but [`Scene::check_supported`].
+    fn check_values(&self) -> Result<(), SceneError> {
         let im = &self.image;
         for (field, v) in [("image.width", im.width), ("image.height", im.height)] {
             if v == 0 || v > 1 << 15 {
@@ -403,6 +685,9 @@ impl Scene {
         finite3("camera.look_at", &cam.look_at)?;
         finite3("camera.up", &cam.up)?;
         finite3("camera.velocity", &cam.velocity)?;
+        if !cam.time.is_finite() {
+            return Err(invalid("camera.time", cam.time, "expected a finite time"));
+        }
         let fwd = [
             cam.look_at[0] - cam.position[0],
             cam.look_at[1] - cam.position[1],
@@ -437,13 +722,6 @@ impl Scene {
             ));
         }
 
-        if self.black_holes.len() > 1 {
-            return Err(invalid(
-                "black_hole",
-                format!("{} holes", self.black_holes.len()),
-                "expected at most one [[black_hole]]: several holes need superposed metrics, not supported yet",
-            ));
-        }
         for (i, bh) in self.black_holes.iter().enumerate() {
             if !(bh.mass > 0.0 && bh.mass.is_finite()) {
                 return Err(invalid(
@@ -459,7 +737,7 @@ impl Scene {
                     "expected 0 <= spin < 1 (spin is a/M)",
                 ));
             }
-            finite3(&format!("black_hole[{i}].position"), &bh.position)?;
+            check_worldline(i, bh)?;
         }
 
         let ig = &self.integrator;
@@ -485,21 +763,43 @@ impl Scene {
                     "expected a finite radius > 0",
                 ));
             }
-            if let Some(bh) = self.black_holes.first() {
-                let horizon = bh.mass * (1.0 + (1.0 - bh.spin * bh.spin).sqrt());
+            for (i, bh) in self.black_holes.iter().enumerate() {
+                let horizon = bh.horizon_radius();
                 if r <= horizon {
                     return Err(invalid(
                         "integrator.escape_radius",
                         r,
-                        format!("expected more than the horizon radius ({horizon})"),
+                        format!(
+                            "expected more than the horizon radius of black_hole[{i}] ({horizon})"
+                        ),
                     ));
                 }
-                let d = self.camera_distance(bh);
+            }
+            if !self.black_holes.is_empty() {
+                let (centre, _) = self.escape_sphere();
+                let d = self.camera_distance(&centre);
+                let (r_min, hole) = self.worldline_radius(&centre);
+                if r <= r_min {
+                    let i = hole.unwrap_or(0);
+                    return Err(invalid(
+                        "integrator.escape_radius",
+                        r,
+                        format!(
+                            "expected more than {r_min}, the smallest radius about the holes' \
+                             centre of mass {centre:?} that holds black_hole[{i}] for the \
+                             coordinate time radius + d a ray takes to leave the sphere (d = \
+                             {d}, the camera's distance from that centre)"
+                        ),
+                    ));
+                }
                 if r <= d {
                     return Err(invalid(
                         "integrator.escape_radius",
                         r,
-                        format!("expected more than the camera's distance from the hole ({d})"),
+                        format!(
+                            "expected more than the camera's distance from the escape sphere's \
+                             centre, the holes' centre of mass ({d})"
+                        ),
                     ));
                 }
             }
@@ -562,11 +862,7 @@ mod tests {
         assert_eq!(s.camera.frame, Frame::Normal);
         assert_eq!(
             s.black_holes[0],
-            BlackHole {
-                mass: 2.0,
-                spin: 0.5,
-                position: [1.0, 0.0, 0.0]
-            }
+            BlackHole::at_rest(2.0, 0.5, [1.0, 0.0, 0.0])
         );
         assert_eq!(s.escape_radius(), 800.0);
         assert_eq!(s.effect_names(), vec!["redshift"]);
@@ -600,5 +896,532 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("frame") && e.contains("static"), "{e}");
+    }
+
+    /// The first failing check of the values (not of what is supported): field and message.
+    fn value_error(s: &Scene) -> (String, String) {
+        match s.check_values() {
+            Err(e @ SceneError::Invalid { .. }) => {
+                let SceneError::Invalid { field, .. } = &e else {
+                    unreachable!()
+                };
+                (field.clone(), e.to_string())
+            }
+            other => panic!("expected an invalid value, got {other:?}"),
+        }
+    }
+
+    fn hole_scene(extra: &str) -> Scene {
+        Scene::from_toml(&format!("[[black_hole]]\nmass = 1.0\n{extra}\n")).unwrap()
+    }
+
+    #[test]
+    fn moving_hole_fields_parse() {
+        let s = Scene::from_toml(
+            r#"
+            [camera]
+            position = [0.0, 80.0, 0.0]
+            time = -12.5
+            [[black_hole]]
+            mass = 1.0
+            spin = 0.3
+            spin_axis = [0.0, 1.0, 1.0]
+            position = [1.0, 2.0, 3.0]
+            velocity = [0.1, 0.0, -0.2]
+            [[black_hole]]
+            mass = 0.5
+            orbit = { center = [1.0, 0.0, 0.0], radius = 5.0, omega = 0.0316, phase_deg = 30.0, axis = [0.0, 0.0, 2.0] }
+            [[black_hole]]
+            [black_hole.orbit]
+            radius = 2.0
+            omega = -0.1
+            "#,
+        )
+        .unwrap();
+        assert_eq!(s.camera.time, -12.5);
+        let [a, b, c] = &s.black_holes[..] else {
+            panic!("three holes")
+        };
+        assert_eq!(a.spin_axis, [0.0, 1.0, 1.0]);
+        let h = 0.5f64.sqrt();
+        assert!(
+            (a.spin_direction()[1] - h).abs() < 1e-15 && (a.spin_direction()[2] - h).abs() < 1e-15
+        );
+        assert_eq!(a.position, Some([1.0, 2.0, 3.0]));
+        assert_eq!(a.velocity, Some([0.1, 0.0, -0.2]));
+        assert_eq!(a.position_at(10.0), [2.0, 2.0, 1.0]);
+        assert_eq!(
+            b.orbit,
+            Some(Orbit {
+                center: [1.0, 0.0, 0.0],
+                radius: 5.0,
+                omega: 0.0316,
+                phase_deg: 30.0,
+                axis: [0.0, 0.0, 2.0],
+            })
+        );
+        let p = b.position_at(0.0);
+        let (c30, s30) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+        assert!((p[0] - (1.0 + 5.0 * c30)).abs() < 1e-14 && (p[1] - 5.0 * s30).abs() < 1e-14);
+        assert_eq!(
+            c.orbit,
+            Some(Orbit {
+                radius: 2.0,
+                omega: -0.1,
+                ..Orbit::default()
+            })
+        );
+        assert_eq!(c.position_at(0.0), [2.0, 0.0, 0.0]);
+        assert_eq!(c.spin_axis, [0.0, 0.0, 1.0]);
+        // Every value is fine; the renderer does not draw it yet.
+        s.check_values().unwrap();
+        assert!(s.validate().is_err());
+        // A hole with nothing given is at rest at the origin.
+        let bh = BlackHole::default();
+        assert_eq!(bh.motion(), Motion::Rest { position: [0.0; 3] });
+        assert_eq!(bh.position_at(1e6), [0.0; 3]);
+        // Round trip through TOML keeps which fields were given.
+        let text = toml::to_string(&s).unwrap();
+        assert_eq!(Scene::from_toml(&text).unwrap(), s, "{text}");
+        let text = toml::to_string(&Scene::builtin()).unwrap();
+        assert_eq!(Scene::from_toml(&text).unwrap(), Scene::builtin(), "{text}");
+    }
+
+    #[test]
+    fn orbit_needs_radius_and_omega() {
+        for (toml, missing) in [
+            ("orbit = { omega = 0.1 }", "radius"),
+            ("orbit = { radius = 3.0 }", "omega"),
+        ] {
+            let e = Scene::from_toml(&format!("[[black_hole]]\n{toml}\n"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(missing), "{e}");
+        }
+        let e =
+            Scene::from_toml("[[black_hole]]\norbit = { radius = 3.0, omega = 0.1, phase = 2 }\n")
+                .unwrap_err()
+                .to_string();
+        assert!(e.contains("phase"), "{e}");
+    }
+
+    #[test]
+    fn camera_time_must_be_finite() {
+        for t in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut s = Scene::builtin();
+            s.camera.time = t;
+            let (field, e) = value_error(&s);
+            assert_eq!(field, "camera.time", "{e}");
+            assert!(e.contains("finite"), "{e}");
+        }
+        let s = Scene::from_toml("[camera]\ntime = -inf\n").unwrap();
+        assert_eq!(value_error(&s).0, "camera.time");
+        let mut s = Scene::builtin();
+        s.camera.time = -1e9;
+        s.check_values().unwrap();
+    }
+
+    #[test]
+    fn spin_axis_must_be_a_direction() {
+        for axis in ["[0.0, 0.0, 0.0]", "[0.0, nan, 1.0]", "[inf, 0.0, 0.0]"] {
+            let s = hole_scene(&format!("spin = 0.5\nspin_axis = {axis}"));
+            let (field, e) = value_error(&s);
+            assert_eq!(field, "black_hole[0].spin_axis", "{e}");
+            assert!(e.contains("nonzero direction"), "{e}");
+        }
+        // Normalised by the code: any length along +z is +z and renders.
+        let s = hole_scene("spin = 0.5\nspin_axis = [0.0, 0.0, 2.5]");
+        assert_eq!(s.black_holes[0].spin_direction(), [0.0, 0.0, 1.0]);
+        s.validate().unwrap();
+        let s = hole_scene("spin = 0.5\nspin_axis = [1e-300, 0.0, -0.0]");
+        assert_eq!(s.black_holes[0].spin_direction(), [1.0, 0.0, 0.0]);
+        s.check_values().unwrap();
+    }
+
+    #[test]
+    fn hole_velocity_is_below_light() {
+        for v in ["[1.0, 0.0, 0.0]", "[0.6, 0.8, 0.0]", "[0.0, 0.0, -3.0]"] {
+            let s = hole_scene(&format!("velocity = {v}"));
+            let (field, e) = value_error(&s);
+            assert_eq!(field, "black_hole[0].velocity", "{e}");
+            assert!(e.contains("speed below 1"), "{e}");
+        }
+        let s = hole_scene("velocity = [nan, 0.0, 0.0]");
+        let (field, e) = value_error(&s);
+        assert_eq!(field, "black_hole[0].velocity", "{e}");
+        assert!(e.contains("finite"), "{e}");
+        let s = hole_scene("velocity = [0.6, 0.79, 0.0]");
+        s.check_values().unwrap();
+        let s = hole_scene("position = [0.0, inf, 0.0]");
+        assert_eq!(value_error(&s).0, "black_hole[0].position");
+    }
+
+    #[test]
+    fn orbit_excludes_position_and_velocity() {
+        let orbit = "orbit = { radius = 5.0, omega = 0.01 }";
+        for (given, field) in [
+            ("position = [0.0, 0.0, 0.0]", "black_hole[0].position"),
+            ("position = [3.0, 0.0, 0.0]", "black_hole[0].position"),
+            ("velocity = [0.0, 0.0, 0.0]", "black_hole[0].velocity"),
+            ("velocity = [0.1, 0.0, 0.0]", "black_hole[0].velocity"),
+        ] {
+            let s = hole_scene(&format!("{given}\n{orbit}"));
+            let (f, e) = value_error(&s);
+            assert_eq!(f, field, "{e}");
+            assert!(e.contains("with an orbit"), "{e}");
+        }
+        hole_scene(orbit).check_values().unwrap();
+    }
+
+    #[test]
+    fn orbit_values_are_checked() {
+        for (orbit, field, says) in [
+            ("radius = -1.0, omega = 0.01", "radius", ">= 0"),
+            ("radius = inf, omega = 0.0", "radius", "finite"),
+            ("radius = nan, omega = 0.0", "radius", "finite"),
+            ("radius = 5.0, omega = nan", "omega", "finite"),
+            ("radius = 5.0, omega = inf", "omega", "finite"),
+            ("radius = 5.0, omega = 0.2", "omega", "1 / radius = 0.2"),
+            ("radius = 5.0, omega = -0.25", "omega", "below 1"),
+            (
+                "radius = 5.0, omega = 0.1, axis = [0.0, 0.0, 0.0]",
+                "axis",
+                "nonzero",
+            ),
+            (
+                "radius = 5.0, omega = 0.1, axis = [nan, 0.0, 1.0]",
+                "axis",
+                "nonzero",
+            ),
+            (
+                "radius = 5.0, omega = 0.1, center = [0.0, inf, 0.0]",
+                "center",
+                "finite",
+            ),
+            (
+                "radius = 5.0, omega = 0.1, phase_deg = nan",
+                "phase_deg",
+                "finite",
+            ),
+        ] {
+            let s = hole_scene(&format!("orbit = {{ {orbit} }}"));
+            let (f, e) = value_error(&s);
+            assert_eq!(f, format!("black_hole[0].orbit.{field}"), "{orbit}: {e}");
+            assert!(e.contains(says), "{orbit}: {e}");
+        }
+        for ok in [
+            "radius = 5.0, omega = 0.1999",
+            "radius = 5.0, omega = -0.1999, axis = [1.0, 1.0, 0.0]",
+            "radius = 0.0, omega = 1e6",
+            "radius = 1e6, omega = 0.0, phase_deg = -720.0",
+        ] {
+            hole_scene(&format!("orbit = {{ {ok} }}"))
+                .check_values()
+                .unwrap();
+        }
+    }
+
+    #[test]
+    fn check_supported_rejects_several_moving_and_tilted_holes_and_later_times() {
+        let two = Scene::from_toml(
+            "[[black_hole]]\nmass = 1.0\n[[black_hole]]\nmass = 2.0\nposition = [0.0, 10.0, 0.0]\n",
+        )
+        .unwrap();
+        two.check_values().unwrap();
+        let e = two.validate().unwrap_err();
+        assert_eq!(e, two.check_supported().unwrap_err());
+        assert!(
+            matches!(&e, SceneError::Invalid { field, allowed, .. }
+                if field == "black_hole" && allowed.contains("at most one")),
+            "{e}"
+        );
+        for (extra, field) in [
+            ("velocity = [0.1, 0.0, 0.0]", "black_hole[0].velocity"),
+            (
+                "orbit = { radius = 5.0, omega = 0.01 }",
+                "black_hole[0].orbit",
+            ),
+            (
+                "spin = 0.5\nspin_axis = [0.0, 1.0, 0.0]",
+                "black_hole[0].spin_axis",
+            ),
+        ] {
+            let s = hole_scene(extra);
+            s.check_values().unwrap();
+            let e = s.validate().unwrap_err();
+            assert!(
+                matches!(&e, SceneError::Unsupported { field: f, .. } if f == field),
+                "{extra}: {e}"
+            );
+        }
+        let mut later = Scene::builtin();
+        later.camera.time = 5.0;
+        later.check_values().unwrap();
+        let e = later.validate().unwrap_err();
+        assert!(
+            matches!(&e, SceneError::Unsupported { field, .. } if field == "camera.time"),
+            "{e}"
+        );
+        // Holes that do not move, and a tilted axis without spin, are drawn.
+        for extra in [
+            "velocity = [0.0, 0.0, 0.0]",
+            "position = [3.0, 0.0, 0.0]\nvelocity = [0.0, -0.0, 0.0]",
+            "orbit = { radius = 5.0, omega = 0.0, phase_deg = 90.0 }",
+            "orbit = { radius = 0.0, omega = 0.3, center = [1.0, 2.0, 3.0] }",
+            "spin = 0.0\nspin_axis = [1.0, 0.0, 0.0]",
+        ] {
+            hole_scene(extra).validate().unwrap();
+        }
+    }
+
+    /// Today's rule for one hole at rest: centre the hole, radius max(1000 M, 10 d).
+    fn old_escape_sphere(s: &Scene) -> ([f64; 3], f64) {
+        let bh = &s.black_holes[0];
+        let p = bh.position.unwrap_or([0.0; 3]);
+        let c = &s.camera.position;
+        let d = norm(&[c[0] - p[0], c[1] - p[1], c[2] - p[2]]);
+        (p, (1000.0 * bh.mass).max(10.0 * d))
+    }
+
+    #[test]
+    fn escape_sphere_of_one_hole_at_rest_is_unchanged() {
+        let bits = |(c, r): ([f64; 3], f64)| (c.map(f64::to_bits), r.to_bits());
+        for (mass, position, camera) in [
+            (1.0, [0.0; 3], [30.0, 0.0, 3.0]),
+            (0.01, [0.0, -0.0, 0.0], [0.0, 300.0, 0.0]),
+            (3.7, [0.1, -7.3, 1e-3], [123.456, -0.7, 9.0]),
+            (1e-3, [-40.0, 3.0, 7.0], [-43.0, 1e3, 1e-9]),
+            (0.3, [1.0 / 3.0, 2.0 / 7.0, -5.0 / 11.0], [0.1, 0.2, 0.3]),
+        ] {
+            let mut s = Scene::builtin();
+            s.black_holes[0] = BlackHole::at_rest(mass, 0.5, position);
+            s.camera.position = camera;
+            assert_eq!(
+                bits(s.escape_sphere()),
+                bits(old_escape_sphere(&s)),
+                "{s:?}"
+            );
+            assert_eq!(s.escape_radius(), s.escape_sphere().1);
+            s.black_holes[0].velocity = Some([0.0; 3]);
+            assert_eq!(
+                bits(s.escape_sphere()),
+                bits(old_escape_sphere(&s)),
+                "{s:?}"
+            );
+            s.black_holes[0].position = None;
+            assert_eq!(
+                bits(s.escape_sphere()),
+                bits(old_escape_sphere(&s)),
+                "{s:?}"
+            );
+        }
+        let mut s = Scene::default();
+        assert_eq!(s.escape_sphere(), ([0.0; 3], 1000.0));
+        s.integrator.escape_radius = Some(77.0);
+        assert_eq!(s.escape_sphere(), ([0.0; 3], 77.0));
+    }
+
+    #[test]
+    fn escape_sphere_centre_is_the_centre_of_mass_at_the_camera_time() {
+        let mut s = Scene::from_toml(
+            r#"
+            [camera]
+            position = [0.0, 0.0, 400.0]
+            up = [0.0, 1.0, 0.0]
+            time = 10.0
+            [[black_hole]]
+            mass = 1.0
+            position = [-6.0, 0.0, 0.0]
+            [[black_hole]]
+            mass = 3.0
+            position = [0.0, 2.0, 0.0]
+            velocity = [0.2, 0.0, 0.0]
+            "#,
+        )
+        .unwrap();
+        // At t = 10 the second hole is at (2, 2, 0): centre (1/4)(-6, 0, 0) + (3/4)(2, 2, 0).
+        let (c, r) = s.escape_sphere();
+        assert_eq!(c, [0.0, 1.5, 0.0]);
+        let d = norm(&[0.0, -1.5, 400.0]);
+        assert_eq!(r, (1000.0 * 4.0f64).max(10.0 * d));
+        s.check_values().unwrap();
+        // A hole on an orbit counts where it is at the camera's time.
+        s.black_holes[1].position = None;
+        s.black_holes[1].velocity = None;
+        s.black_holes[1].orbit = Some(Orbit {
+            radius: 4.0,
+            omega: std::f64::consts::PI / 20.0,
+            ..Orbit::default()
+        });
+        // A quarter turn at t = 10: (0, 4, 0).
+        let (c, _) = s.escape_sphere();
+        assert!(
+            (c[0] + 1.5).abs() < 1e-15 && (c[1] - 3.0).abs() < 1e-14 && c[2] == 0.0,
+            "{c:?}"
+        );
+    }
+
+    /// Whether every hole stays strictly inside the escape sphere at every time
+    /// `camera.time - s`, `0 <= s <= radius + d`, sampled.
+    fn sphere_holds_the_holes(s: &Scene) -> bool {
+        let (centre, r) = s.escape_sphere();
+        let d = s.camera_distance(&centre);
+        s.black_holes.iter().all(|bh| {
+            (0..=10_000).all(|k| {
+                let t = s.camera.time - (r + d) * k as f64 / 10_000.0;
+                let p = bh.position_at(t);
+                norm(&[p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]]) < r
+            })
+        })
+    }
+
+    #[test]
+    fn default_escape_radius_holds_moving_holes() {
+        let fast = Scene::from_toml(
+            r#"
+            [camera]
+            position = [0.0, 50.0, 0.0]
+            [[black_hole]]
+            mass = 0.1
+            velocity = [0.9, 0.0, 0.0]
+            "#,
+        )
+        .unwrap();
+        let far_orbit = Scene::from_toml(
+            r#"
+            [camera]
+            position = [0.0, 30.0, 0.0]
+            time = 3.0
+            [[black_hole]]
+            mass = 1.0
+            [[black_hole]]
+            mass = 1e-3
+            orbit = { center = [2000.0, 0.0, 0.0], radius = 100.0, omega = 0.005 }
+            "#,
+        )
+        .unwrap();
+        let binary = Scene::from_toml(
+            r#"
+            [camera]
+            position = [0.0, 0.0, 60.0]
+            up = [0.0, 1.0, 0.0]
+            [[black_hole]]
+            orbit = { radius = 5.0, omega = 0.0316 }
+            [[black_hole]]
+            orbit = { radius = 5.0, omega = 0.0316, phase_deg = 180.0 }
+            "#,
+        )
+        .unwrap();
+        for s in [&fast, &far_orbit, &binary] {
+            s.check_values().unwrap();
+            assert!(sphere_holds_the_holes(s), "{s:?}");
+            // The default passes the check of a given radius.
+            let mut given = s.clone();
+            given.integrator.escape_radius = Some(s.escape_radius());
+            given.check_values().unwrap();
+        }
+        // Moving holes made the sphere larger than the old rule where they need it: the fast
+        // hole needs 1.5 R* with R* the root of |-0.9 * 50 x - 0.9 R x| = ... see min_escape_radius.
+        let r_star = Motion::Uniform {
+            position: [0.0; 3],
+            velocity: [0.9, 0.0, 0.0],
+        }
+        .min_escape_radius(&[0.0; 3], 0.0, 50.0);
+        assert_eq!(
+            fast.escape_radius(),
+            (100.0f64).max(500.0).max(1.5 * r_star)
+        );
+        assert!(fast.escape_radius() > 500.0);
+        let (c, r) = far_orbit.escape_sphere();
+        assert!(r >= 1.5 * (norm(&[2000.0 - c[0], -c[1], -c[2]]) + 100.0));
+        // The binary about its centre of mass: 1000 M = 2000 holds it easily.
+        assert_eq!(binary.escape_radius(), 2000.0);
+    }
+
+    #[test]
+    fn given_escape_radius_must_hold_the_worldlines() {
+        let mut s = Scene::from_toml(
+            r#"
+            [camera]
+            position = [0.0, 50.0, 0.0]
+            [[black_hole]]
+            mass = 0.1
+            velocity = [0.9, 0.0, 0.0]
+            "#,
+        )
+        .unwrap();
+        let r_min = Motion::Uniform {
+            position: [0.0; 3],
+            velocity: [0.9, 0.0, 0.0],
+        }
+        .min_escape_radius(&[0.0; 3], 0.0, 50.0);
+        s.integrator.escape_radius = Some(r_min * 0.999);
+        let (field, e) = value_error(&s);
+        assert_eq!(field, "integrator.escape_radius", "{e}");
+        assert!(e.contains(&format!("expected more than {r_min}")), "{e}");
+        assert!(e.contains("black_hole[0]"), "{e}");
+        s.integrator.escape_radius = Some(r_min);
+        assert_eq!(value_error(&s).0, "integrator.escape_radius");
+        s.integrator.escape_radius = Some(r_min * 1.001);
+        s.check_values().unwrap();
+        assert!(sphere_holds_the_holes(&s));
+
+        // An orbit: |center - centre| + radius. At t = 0 the orbiting hole is at (10, 15, 0),
+        // the centre of mass at (0, 7.5, 0), so the smallest radius is 12.5 + 15 = 27.5.
+        let mut s = Scene::from_toml(
+            r#"
+            [camera]
+            position = [0.0, 0.0, 20.0]
+            up = [0.0, 1.0, 0.0]
+            [[black_hole]]
+            mass = 1.0
+            position = [-10.0, 0.0, 0.0]
+            [[black_hole]]
+            mass = 1.0
+            orbit = { center = [10.0, 0.0, 0.0], radius = 15.0, omega = 0.01, phase_deg = 90.0 }
+            [integrator]
+            escape_radius = 25.0
+            "#,
+        )
+        .unwrap();
+        let (field, e) = value_error(&s);
+        assert_eq!(field, "integrator.escape_radius", "{e}");
+        assert!(
+            e.contains("black_hole[1]") && e.contains("more than 27.5,"),
+            "{e}"
+        );
+        s.integrator.escape_radius = Some(27.500001);
+        s.check_values().unwrap();
+    }
+
+    #[test]
+    fn given_escape_radius_is_beyond_every_horizon_and_the_camera() {
+        let mut s = Scene::from_toml(
+            r#"
+            [camera]
+            position = [0.0, 0.0, 100.0]
+            up = [0.0, 1.0, 0.0]
+            [[black_hole]]
+            mass = 1.0
+            position = [-10.0, 0.0, 0.0]
+            [[black_hole]]
+            mass = 90.0
+            position = [10.0, 0.0, 0.0]
+            [integrator]
+            escape_radius = 150.0
+            "#,
+        )
+        .unwrap();
+        let (field, e) = value_error(&s);
+        assert_eq!(field, "integrator.escape_radius", "{e}");
+        assert!(e.contains("horizon radius of black_hole[1] (180)"), "{e}");
+        // The camera's distance is measured from the centre of mass (490 / 51, 0, 0).
+        s.black_holes[1].mass = 50.0;
+        s.integrator.escape_radius = Some(100.3);
+        let (field, e) = value_error(&s);
+        assert_eq!(field, "integrator.escape_radius", "{e}");
+        assert!(e.contains("camera's distance"), "{e}");
+        s.integrator.escape_radius = Some(100.5);
+        s.check_values().unwrap();
     }
 }

@@ -128,11 +128,7 @@ pub fn picture_scene(size: u32, tolerance: f64) -> Scene {
             position: [100.0, 0.0, 8.0],
             ..CameraSettings::default()
         },
-        black_holes: vec![BlackHole {
-            mass: 1.0,
-            spin: 0.99,
-            position: [0.0; 3],
-        }],
+        black_holes: vec![BlackHole::at_rest(1.0, 0.99, [0.0; 3])],
         ..Scene::default()
     };
     scene.integrator.tolerance = tolerance;

@@ -39,11 +39,7 @@ fn scene(hole: [f64; 3]) -> Scene {
             look_at: hole,
             ..CameraSettings::default()
         },
-        black_holes: vec![BlackHole {
-            mass: 1.0,
-            spin: 0.0,
-            position: hole,
-        }],
+        black_holes: vec![BlackHole::at_rest(1.0, 0.0, hole)],
         ..Scene::default()
     };
     scene.integrator.tolerance = 1e-10;

@@ -450,11 +450,7 @@ fn kernel_calls_observed_per_effect() {
     let mut scene = Scene::builtin();
     scene.image.width = 12;
     scene.image.height = 12;
-    scene.black_holes = vec![BlackHole {
-        mass: 1.0,
-        spin: 0.7,
-        position: [0.0; 3],
-    }];
+    scene.black_holes = vec![BlackHole::at_rest(1.0, 0.7, [0.0; 3])];
     let observe = |redshift: bool, intensity: bool| {
         let mut scene = scene.clone();
         scene.effects.redshift = redshift;

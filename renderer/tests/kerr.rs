@@ -160,11 +160,7 @@ fn small_kerr_scene(tolerance: f64, n: u32) -> Scene {
             position: [20.0, 0.0, 3.0],
             ..CameraSettings::default()
         },
-        black_holes: vec![BlackHole {
-            mass: 1.0,
-            spin: 0.9,
-            position: [0.0; 3],
-        }],
+        black_holes: vec![BlackHole::at_rest(1.0, 0.9, [0.0; 3])],
         ..Scene::default()
     };
     scene.integrator.tolerance = tolerance;
@@ -292,7 +288,7 @@ fn hole_position_translates_the_picture() {
     let base = small_kerr_scene(1e-8, 6);
     let mut moved = base.clone();
     let shift = [3.0, -40.0, 7.0];
-    moved.black_holes[0].position = shift;
+    moved.black_holes[0].position = Some(shift);
     for (k, s) in shift.iter().enumerate() {
         moved.camera.position[k] += s;
         moved.camera.look_at[k] += s;

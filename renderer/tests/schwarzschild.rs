@@ -22,11 +22,7 @@ fn central_row(mass: f64, up: [f64; 3], fov_deg: f64) -> renderer::RenderOutput 
             up,
             ..CameraSettings::default()
         },
-        black_holes: vec![BlackHole {
-            mass,
-            spin: 0.0,
-            position: [0.0; 3],
-        }],
+        black_holes: vec![BlackHole::at_rest(mass, 0.0, [0.0; 3])],
         ..Scene::default()
     };
     scene.effects.redshift = true;
@@ -133,11 +129,7 @@ fn spin_zero_uses_the_schwarzschild_kernel() {
             position: [R_CAM * 0.6, 0.0, R_CAM * 0.8],
             ..CameraSettings::default()
         },
-        black_holes: vec![BlackHole {
-            mass: 1.5,
-            spin: 0.0,
-            position: [0.0; 3],
-        }],
+        black_holes: vec![BlackHole::at_rest(1.5, 0.0, [0.0; 3])],
         ..Scene::default()
     };
     scene.integrator.tolerance = 1e-9;
