@@ -1103,6 +1103,11 @@ mod tests {
                 "phase_deg",
                 "finite",
             ),
+            (
+                "radius = 5.0, omega = 0.1, phase_deg = -inf",
+                "phase_deg",
+                "finite",
+            ),
         ] {
             let s = hole_scene(&format!("orbit = {{ {orbit} }}"));
             let (f, e) = value_error(&s);
@@ -1154,14 +1159,16 @@ mod tests {
                 "{extra}: {e}"
             );
         }
-        let mut later = Scene::builtin();
-        later.camera.time = 5.0;
-        later.check_values().unwrap();
-        let e = later.validate().unwrap_err();
-        assert!(
-            matches!(&e, SceneError::Unsupported { field, .. } if field == "camera.time"),
-            "{e}"
-        );
+        for time in [5.0, -1e-300] {
+            let mut later = Scene::builtin();
+            later.camera.time = time;
+            later.check_values().unwrap();
+            let e = later.validate().unwrap_err();
+            assert!(
+                matches!(&e, SceneError::Unsupported { field, .. } if field == "camera.time"),
+                "{e}"
+            );
+        }
         // Holes that do not move, and a tilted axis without spin, are drawn.
         for extra in [
             "velocity = [0.0, 0.0, 0.0]",
