@@ -87,7 +87,7 @@ impl Camera {
         };
         let chart = spacetime.chart();
         let x = match chart {
-            Chart::Cartesian => [0.0, p[0], p[1], p[2]],
+            Chart::Cartesian => [settings.time, p[0], p[1], p[2]],
             Chart::Spherical => {
                 if p[0] == 0.0 && p[1] == 0.0 {
                     return Err(bad(
@@ -98,7 +98,7 @@ impl Camera {
                     ));
                 }
                 let s = spherical_point(p);
-                [0.0, s[0], s[1], s[2]]
+                [settings.time, s[0], s[1], s[2]]
             }
         };
         // A Cartesian vector at the camera as chart components.

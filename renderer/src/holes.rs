@@ -49,18 +49,13 @@ pub enum HoleKernel {
     KerrOrbit(KerrOrbit),
 }
 
-fn unit(v: &[f64; 3]) -> [f64; 3] {
-    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    [v[0] / n, v[1] / n, v[2] / n]
-}
-
 impl HoleKernel {
     /// The kernel for `hole` (validated: positive mass, spin in `[0, 1)`, a nonzero spin axis,
     /// speeds below `c`).
     pub fn of(hole: &BlackHole) -> HoleKernel {
         let m = hole.mass;
         let a = hole.spin * m;
-        let [nx, ny, nz] = unit(&hole.spin_axis);
+        let [nx, ny, nz] = hole.spin_direction();
         let spinless = hole.spin == 0.0;
         match hole.motion() {
             Motion::Rest { position } if spinless => HoleKernel::Schwarzschild(Shifted {

@@ -39,6 +39,7 @@ pub mod camera;
 pub mod effects;
 pub mod exact;
 pub mod geometry;
+pub mod holes;
 pub mod methods;
 pub mod npy;
 pub mod ode;
@@ -56,10 +57,10 @@ pub use sky::Sky;
 pub use trace::{CaptureRule, Fate};
 
 use geometry::Shifted;
+use holes::HoleKernel;
 use image::RgbImage;
-use kernels::kerr::{Kerr, KerrParams};
 use kernels::minkowski::Minkowski;
-use kernels::schwarzschild_ks::{SchwarzschildKs, SchwarzschildKsParams};
+use kernels::superposition::Superposition;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::io::IsTerminal;
@@ -232,6 +233,10 @@ pub struct Summary {
     /// Largest growth of `|dx^0/dλ|` on any escaped ray (what [`trace::FREEZE_FACTOR`] must
     /// exceed).
     pub rate_max_escaped: f64,
+    /// The generated kernels that ran: one per black hole, by module name (`kerr`,
+    /// `schwarzschild_moving`, ...; `minkowski` for flat space), or the Rust type of the
+    /// spacetime given to [`render`].
+    pub kernels: Vec<String>,
 }
 
 impl Summary {
@@ -268,6 +273,12 @@ pub struct RenderOutput {
 }
 
 impl RenderOutput {
+    /// The output with `summary.kernels` set.
+    fn with_kernels(mut self, kernels: Vec<String>) -> RenderOutput {
+        self.summary.kernels = kernels;
+        self
+    }
+
     /// The record of pixel `(i, j)` (column, row).
     pub fn ray(&self, i: u32, j: u32) -> &RayRecord {
         &self.rays[(j * self.image.width() + i) as usize]
@@ -377,76 +388,102 @@ pub fn render_skies<S: Spacetime>(
                 inner: spacetime,
                 offset,
             };
-            let camera = Camera::new(&st, &camera_settings)?;
-            let ig = &scene.integrator;
-            let settings = TraceSettings::new(
-                ig.tolerance,
-                ig.max_steps,
-                scene.escape_radius(),
-                offset,
-                bh.mass,
-            );
-            if intensity {
-                return Ok(run(scene, skies, opts, |j, row| {
-                    for (i, out) in row.iter_mut().enumerate() {
-                        let (n, sides) = pixel_span(&scene.image, i as u32, j);
-                        let b = bundle::trace_pixel(&st, &camera, &n, &sides, &settings);
-                        *out = RayRecord::traced(&b.traced, redshift);
-                        out.riemann_evaluations = b.riemann_evaluations;
-                        if let Some(fp) = b.footprint {
-                            out.magnification = bundle::magnification(&n, &sides, &fp);
-                            out.footprint = Some(fp);
-                        }
-                    }
-                }));
-            }
-            Ok(run(scene, skies, opts, |j, row| {
-                let starts: Vec<([f64; 4], [f64; 4])> = (0..scene.image.width)
-                    .map(|i| {
-                        (
-                            camera.x,
-                            camera.covariant(&camera.ray(&pixel_direction(&scene.image, i, j))),
-                        )
-                    })
-                    .collect();
-                trace_each(&st, &starts, &settings, |i, t| {
-                    row[i] = RayRecord::traced(&t, redshift)
-                });
-            }))
+            let sphere = (offset, scene.escape_radius());
+            let out = trace_scene(&st, &camera_settings, sphere, bh.mass, scene, skies, opts)?;
+            Ok(out.with_kernels(vec![std::any::type_name::<S>().to_owned()]))
         }
     }
 }
 
-/// [`render`] with the generated kernel of the scene's black hole: `SchwarzschildKs` for spin
-/// 0, `Kerr` with `a = spin * mass` otherwise; flat space when there is no hole.
+/// Traces every pixel of `scene` through `st` (which already holds the holes where they are)
+/// from the camera of `camera_settings`: escape sphere `sphere = (centre, radius)`, the error
+/// norm's length scale `length` (a mass).
+fn trace_scene<S: Spacetime>(
+    st: &S,
+    camera_settings: &scene::CameraSettings,
+    sphere: ([f64; 3], f64),
+    length: f64,
+    scene: &Scene,
+    skies: &[Sky],
+    opts: &RenderOptions,
+) -> Result<RenderOutput, SceneError> {
+    let redshift = scene.effects.redshift;
+    let camera = Camera::new(st, camera_settings)?;
+    let ig = &scene.integrator;
+    let settings = TraceSettings::new(ig.tolerance, ig.max_steps, sphere.1, sphere.0, length);
+    if scene.effects.intensity {
+        return Ok(run(scene, skies, opts, |j, row| {
+            for (i, out) in row.iter_mut().enumerate() {
+                let (n, sides) = pixel_span(&scene.image, i as u32, j);
+                let b = bundle::trace_pixel(st, &camera, &n, &sides, &settings);
+                *out = RayRecord::traced(&b.traced, redshift);
+                out.riemann_evaluations = b.riemann_evaluations;
+                if let Some(fp) = b.footprint {
+                    out.magnification = bundle::magnification(&n, &sides, &fp);
+                    out.footprint = Some(fp);
+                }
+            }
+        }));
+    }
+    Ok(run(scene, skies, opts, |j, row| {
+        let starts: Vec<([f64; 4], [f64; 4])> = (0..scene.image.width)
+            .map(|i| {
+                (
+                    camera.x,
+                    camera.covariant(&camera.ray(&pixel_direction(&scene.image, i, j))),
+                )
+            })
+            .collect();
+        trace_each(st, &starts, &settings, |i, t| {
+            row[i] = RayRecord::traced(&t, redshift)
+        });
+    }))
+}
+
+/// Renders `scene` with the generated kernels of its black holes ([`holes`]): each hole's
+/// kernel is chosen by what it does (at rest or moving, spinning or not), one hole is traced
+/// with its kernel alone, several with their [`kernels::superposition::Superposition`]; flat
+/// space when there is no hole. The summary's `kernels` names the kernels that ran.
 pub fn render_scene(
     scene: &Scene,
     sky: &Sky,
     opts: &RenderOptions,
 ) -> Result<RenderOutput, SceneError> {
     scene.validate()?;
-    match scene.black_holes.first() {
-        None => render(&Minkowski::default(), scene, sky, opts),
-        Some(bh) if bh.spin == 0.0 => render(
-            &SchwarzschildKs {
-                params: SchwarzschildKsParams { M: bh.mass },
-            },
-            scene,
-            sky,
-            opts,
-        ),
-        Some(bh) => render(
-            &Kerr {
-                params: KerrParams {
-                    M: bh.mass,
-                    a: bh.spin * bh.mass,
-                },
-            },
-            scene,
-            sky,
-            opts,
-        ),
-    }
+    let skies = std::slice::from_ref(sky);
+    let sphere = scene.escape_sphere();
+    let mass: f64 = scene.black_holes.iter().map(|h| h.mass).sum();
+    let out = match scene.black_holes.as_slice() {
+        [] => render(&Minkowski::default(), scene, sky, opts)?
+            .with_kernels(vec!["minkowski".to_owned()]),
+        [hole] => {
+            let kernel = HoleKernel::of(hole);
+            let cam = &scene.camera;
+            let out = match &kernel {
+                HoleKernel::Schwarzschild(k) => {
+                    trace_scene(k, cam, sphere, mass, scene, skies, opts)
+                }
+                HoleKernel::Kerr(k) => trace_scene(k, cam, sphere, mass, scene, skies, opts),
+                HoleKernel::KerrTilted(k) => trace_scene(k, cam, sphere, mass, scene, skies, opts),
+                HoleKernel::SchwarzschildMoving(k) => {
+                    trace_scene(k, cam, sphere, mass, scene, skies, opts)
+                }
+                HoleKernel::KerrMoving(k) => trace_scene(k, cam, sphere, mass, scene, skies, opts),
+                HoleKernel::SchwarzschildOrbit(k) => {
+                    trace_scene(k, cam, sphere, mass, scene, skies, opts)
+                }
+                HoleKernel::KerrOrbit(k) => trace_scene(k, cam, sphere, mass, scene, skies, opts),
+            }?;
+            out.with_kernels(vec![kernel.name().to_owned()])
+        }
+        several => {
+            let kernels: Vec<HoleKernel> = several.iter().map(HoleKernel::of).collect();
+            let names = kernels.iter().map(|k| k.name().to_owned()).collect();
+            let sum = Superposition::new(kernels.into_iter().map(HoleKernel::boxed).collect());
+            trace_scene(&sum, &scene.camera, sphere, mass, scene, skies, opts)?.with_kernels(names)
+        }
+    };
+    Ok(out)
 }
 
 /// The colour of a ray: its sky where it escaped (averaged over its footprint with the
@@ -556,6 +593,7 @@ fn run(
         riemann_evaluations: riemann,
         constraint_max,
         rate_max_escaped,
+        kernels: Vec::new(),
     };
     RenderOutput {
         image,

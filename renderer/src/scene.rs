@@ -19,6 +19,9 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+/// The most `[[black_hole]]` a scene may have.
+pub const MAX_HOLES: usize = kernels::superposition::MAX_TERMS;
+
 /// A scene file, field for field.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -606,49 +609,26 @@ impl Scene {
         self.check_supported()
     }
 
-    /// Rejects what the scene format describes but the renderer does not draw yet: more than
-    /// one hole, a moving hole, a spinning hole whose spin axis is not +z, and a camera at a
-    /// time other than 0. Called by [`Scene::validate`] after every value was checked.
+    /// Rejects what the scene format describes but the renderer does not draw: more than
+    /// [`MAX_HOLES`] holes, and the intensity effect with several holes (it needs the Riemann
+    /// tensor, which the superposition's terms do not carry). Called by [`Scene::validate`]
+    /// after every value was checked.
     pub fn check_supported(&self) -> Result<(), SceneError> {
-        if self.black_holes.len() > 1 {
+        let n = self.black_holes.len();
+        if n > MAX_HOLES {
             return Err(invalid(
                 "black_hole",
-                format!("{} holes", self.black_holes.len()),
-                "expected at most one [[black_hole]]: several holes need superposed metrics, not supported yet",
+                format!("{n} holes"),
+                format!("expected at most {MAX_HOLES} [[black_hole]]"),
             ));
         }
-        for (i, bh) in self.black_holes.iter().enumerate() {
-            if !bh.motion().is_at_rest() {
-                let field = if bh.orbit.is_some() {
-                    "orbit"
-                } else {
-                    "velocity"
-                };
-                return Err(SceneError::Unsupported {
-                    field: format!("black_hole[{i}].{field}"),
-                    reason: "a moving hole needs a time-dependent metric; the renderer draws \
-                             holes at rest"
-                        .to_owned(),
-                });
-            }
-            if bh.spin != 0.0 && bh.spin_direction() != plus_z() {
-                return Err(SceneError::Unsupported {
-                    field: format!("black_hole[{i}].spin_axis"),
-                    reason: format!(
-                        "the renderer's spinning hole spins about +z (spin_axis = [0, 0, 1]); \
-                         this is {:?}",
-                        bh.spin_axis
-                    ),
-                });
-            }
-        }
-        if self.camera.time != 0.0 {
+        if n > 1 && self.effects.intensity {
             return Err(SceneError::Unsupported {
-                field: "camera.time".to_owned(),
-                reason: format!(
-                    "the renderer places the camera at time 0; this is {:?}",
-                    self.camera.time
-                ),
+                field: "effects.intensity".to_owned(),
+                reason: "the intensity effect needs the Riemann tensor, and the sum of several \
+                         holes' metrics is built from their first derivatives only; it works \
+                         with one hole"
+                    .to_owned(),
             });
         }
         Ok(())
@@ -973,9 +953,7 @@ mod tests {
         );
         assert_eq!(c.position_at(0.0), [2.0, 0.0, 0.0]);
         assert_eq!(c.spin_axis, [0.0, 0.0, 1.0]);
-        // Every value is fine; the renderer does not draw it yet.
-        s.check_values().unwrap();
-        assert!(s.validate().is_err());
+        s.validate().unwrap();
         // A hole with nothing given is at rest at the origin.
         let bh = BlackHole::default();
         assert_eq!(bh.motion(), Motion::Rest { position: [0.0; 3] });
@@ -1127,58 +1105,48 @@ mod tests {
     }
 
     #[test]
-    fn check_supported_rejects_several_moving_and_tilted_holes_and_later_times() {
+    fn check_supported_rejects_too_many_holes_and_intensity_with_several() {
         let two = Scene::from_toml(
             "[[black_hole]]\nmass = 1.0\n[[black_hole]]\nmass = 2.0\nposition = [0.0, 10.0, 0.0]\n",
         )
         .unwrap();
-        two.check_values().unwrap();
-        let e = two.validate().unwrap_err();
-        assert_eq!(e, two.check_supported().unwrap_err());
+        two.validate().unwrap();
+        let mut lit = two.clone();
+        lit.effects.intensity = true;
+        lit.check_values().unwrap();
+        let e = lit.validate().unwrap_err();
         assert!(
-            matches!(&e, SceneError::Invalid { field, allowed, .. }
-                if field == "black_hole" && allowed.contains("at most one")),
+            matches!(&e, SceneError::Unsupported { field, .. } if field == "effects.intensity"),
             "{e}"
         );
-        for (extra, field) in [
-            ("velocity = [0.1, 0.0, 0.0]", "black_hole[0].velocity"),
-            (
-                "orbit = { radius = 5.0, omega = 0.01 }",
-                "black_hole[0].orbit",
-            ),
-            (
-                "spin = 0.5\nspin_axis = [0.0, 1.0, 0.0]",
-                "black_hole[0].spin_axis",
-            ),
-        ] {
-            let s = hole_scene(extra);
-            s.check_values().unwrap();
-            let e = s.validate().unwrap_err();
-            assert!(
-                matches!(&e, SceneError::Unsupported { field: f, .. } if f == field),
-                "{extra}: {e}"
-            );
-        }
-        for time in [5.0, -1e-300] {
-            let mut later = Scene::builtin();
-            later.camera.time = time;
-            later.check_values().unwrap();
-            let e = later.validate().unwrap_err();
-            assert!(
-                matches!(&e, SceneError::Unsupported { field, .. } if field == "camera.time"),
-                "{e}"
-            );
-        }
-        // Holes that do not move, and a tilted axis without spin, are drawn.
+        let mut one = hole_scene("velocity = [0.5, 0.0, 0.0]");
+        one.effects.intensity = true;
+        one.validate().unwrap();
+        let mut many = Scene::builtin();
+        many.black_holes = (0..=MAX_HOLES)
+            .map(|i| BlackHole::at_rest(1.0, 0.0, [0.0, 10.0 * i as f64, 0.0]))
+            .collect();
+        many.camera.position = [500.0, 0.0, 0.0];
+        many.check_values().unwrap();
+        let e = many.validate().unwrap_err();
+        assert!(
+            matches!(&e, SceneError::Invalid { field, allowed, .. }
+                if field == "black_hole" && allowed.contains("at most 16")),
+            "{e}"
+        );
+        many.black_holes.pop();
+        many.validate().unwrap();
+        // Moving, orbiting, tilted holes and later camera times are drawn.
         for extra in [
-            "velocity = [0.0, 0.0, 0.0]",
-            "position = [3.0, 0.0, 0.0]\nvelocity = [0.0, -0.0, 0.0]",
-            "orbit = { radius = 5.0, omega = 0.0, phase_deg = 90.0 }",
-            "orbit = { radius = 0.0, omega = 0.3, center = [1.0, 2.0, 3.0] }",
-            "spin = 0.0\nspin_axis = [1.0, 0.0, 0.0]",
+            "velocity = [0.1, 0.0, 0.0]",
+            "orbit = { radius = 5.0, omega = 0.01 }",
+            "spin = 0.5\nspin_axis = [0.0, 1.0, 0.0]",
         ] {
             hole_scene(extra).validate().unwrap();
         }
+        let mut later = Scene::builtin();
+        later.camera.time = 5.0;
+        later.validate().unwrap();
     }
 
     /// Today's rule for one hole at rest: centre the hole, radius max(1000 M, 10 d).

@@ -168,11 +168,16 @@ fn rejects_bad_black_holes() {
         &["black_hole[0].mass", "-2.0"],
     );
     rejects(
-        "two-holes",
+        "two-holes-intensity",
         Some(
-            "[[black_hole]]\nmass = 1.0\n[[black_hole]]\nmass = 2.0\nposition = [0.0, 10.0, 0.0]\n",
+            "[effects]\nintensity = true\n[[black_hole]]\nmass = 1.0\n[[black_hole]]\nmass = 2.0\nposition = [0.0, 10.0, 0.0]\n",
         ),
-        &["`black_hole`", "at most one"],
+        &["effects.intensity", "Riemann"],
+    );
+    rejects(
+        "too-fast",
+        Some(&with_hole("velocity = [0.6, 0.0, 0.8]")),
+        &["black_hole[0].velocity", "speed below 1"],
     );
 }
 
