@@ -182,6 +182,68 @@ impl<'a> Superposition<'a> {
     }
 }
 
+impl Superposition<'_> {
+    /// [`Spacetime::hamiltonian_rhs`] with `N` terms (`N == self.len()`).
+    #[inline(always)]
+    fn rhs_n<const N: usize>(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
+        let t: [[[f64; 5]; 5]; N] = std::array::from_fn(|i| self.terms[i].kerr_schild_term(x));
+        let s: [f64; N] = std::array::from_fn(|i| t[i][0][0]);
+        let l: [[f64; 4]; N] = std::array::from_fn(|i| {
+            let r = &t[i][0];
+            [r[1], r[2], r[3], r[4]]
+        });
+        let u: [[f64; 4]; N] = std::array::from_fn(|i| [-l[i][0], l[i][1], l[i][2], l[i][3]]);
+        // A y = S Uᵀ p, A = I + S G (module documentation), by elimination with partial
+        // pivoting.
+        let mut a = [[0.0; N]; N];
+        let mut y = [0.0; N];
+        for i in 0..N {
+            for j in 0..N {
+                a[i][j] = f64::from(u8::from(i == j)) + s[i] * dot(&u[i], &l[j]);
+            }
+            y[i] = s[i] * dot(&u[i], p);
+        }
+        for col in 0..N {
+            let piv = (col..N)
+                .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
+                .unwrap_or(col);
+            a.swap(col, piv);
+            y.swap(col, piv);
+            let d = 1.0 / a[col][col];
+            for row in col + 1..N {
+                let f = a[row][col] * d;
+                for c in col..N {
+                    a[row][c] -= f * a[col][c];
+                }
+                y[row] -= f * y[col];
+            }
+        }
+        for row in (0..N).rev() {
+            let mut v = y[row];
+            for c in row + 1..N {
+                v -= a[row][c] * y[c];
+            }
+            y[row] = v / a[row][row];
+        }
+        let mut k = [-p[0], p[1], p[2], p[3]];
+        for i in 0..N {
+            for c in 0..4 {
+                k[c] -= y[i] * u[i][c];
+            }
+        }
+        let mut f = [0.0; 4];
+        for i in 0..N {
+            let lambda = dot(&l[i], &k);
+            for (c, fc) in f.iter_mut().enumerate() {
+                let row = &t[i][1 + c];
+                let dl_k = row[1] * k[0] + row[2] * k[1] + row[3] * k[2] + row[4] * k[3];
+                *fc += lambda * (0.5 * row[0] * lambda + s[i] * dl_k);
+            }
+        }
+        (k, f)
+    }
+}
+
 impl Spacetime for Superposition<'_> {
     fn metric(&self, x: &[f64; 4]) -> [[f64; 4]; 4] {
         let terms = self.terms_at(x);
@@ -262,19 +324,16 @@ impl Spacetime for Superposition<'_> {
     }
 
     fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
-        let terms = self.terms_at(x);
-        let [k] = Self::raise_all(&terms, &[*p]);
-        let mut f = [0.0; 4];
-        for i in 0..terms.n {
-            let (s, l) = (terms.s(i), terms.l(i));
-            let lambda = dot(&l, &k);
-            for (c, fc) in f.iter_mut().enumerate() {
-                let row = &terms.t[i][1 + c];
-                let dl_k = row[1] * k[0] + row[2] * k[1] + row[3] * k[2] + row[4] * k[3];
-                *fc += lambda * (0.5 * row[0] * lambda + s * dl_k);
-            }
+        // Scratch space of exactly the terms' number (the right-hand side is the hot path).
+        macro_rules! by_count {
+            ($($n:literal)*) => {
+                match self.terms.len() {
+                    $($n => self.rhs_n::<$n>(x, p),)*
+                    _ => unreachable!("at most MAX_TERMS terms"),
+                }
+            };
         }
-        (k, f)
+        by_count!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
     }
 
     /// Not available from first-derivative terms: NaN (see the module documentation).
