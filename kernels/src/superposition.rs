@@ -5,6 +5,9 @@
 //! derivatives included). Nothing here knows a metric's formula; this module only adds the
 //! terms and inverts the sum.
 //!
+//! The sum is not a solution of Einstein's equations: its Ricci tensor is not zero, about `M / d`
+//! of the curvature for holes `d` apart (`docs/superposition.md`).
+//!
 //! The inverse. A single term's covector is null (`η^ab l_a l_b = 0`), which makes its inverse
 //! `η − s l l`; two holes' covectors are not null for each other, so the sum is a rank-`N`
 //! update of `η` and is inverted as one (Woodbury): with `u_i = η l_i` (the raised covectors),
