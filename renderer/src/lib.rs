@@ -2,7 +2,8 @@
 //!
 //! The renderer knows metrics only through [`kernels::Spacetime`]; everything here is generic
 //! over it. A [`Scene`] (`docs/scenes.md`) fixes the image,
-//! the camera, at most one black hole, the sky and the integrator; [`render`] traces one photon
+//! the camera, the black holes (any number up to 16, at rest or moving), the sky and the
+//! integrator; [`render`] traces one photon
 //! per pixel backwards in time from the camera and returns the image, a record per ray and a
 //! [`Summary`].
 //!
@@ -13,12 +14,14 @@
 //! enters the region of the `i`-th `escape` statement first shows sky `i`
 //! ([`trace`] for the rules and the sky direction).
 //!
-//! [`render_scene`] picks the generated kernel for the scene's hole once, before any ray is
-//! traced, and [`render`] is monomorphised for it: spin 0 is
-//! [`kernels::schwarzschild_ks::SchwarzschildKs`] (no Kerr terms paid for), spin > 0
-//! [`kernels::kerr::Kerr`], and a scene without a hole is flat space, drawn with straight lines
-//! and no integration (its camera tetrad uses [`kernels::minkowski::Minkowski`]). The renderer
-//! itself contains no metric formula.
+//! [`render_scene`] picks each hole's generated kernel once, before any ray is traced
+//! ([`holes`]: a hole at rest without spin is [`kernels::schwarzschild_ks::SchwarzschildKs`],
+//! no Kerr terms paid for; spinning about +z [`kernels::kerr::Kerr`]; moving, orbiting or
+//! tilted holes their own kernels, with time derivatives only when they move), and the tracer
+//! is monomorphised for it; several holes are traced through the sum of their Kerr-Schild
+//! terms ([`kernels::superposition::Superposition`]). A scene without a hole is flat space,
+//! drawn with straight lines and no integration (its camera tetrad uses
+//! [`kernels::minkowski::Minkowski`]). The renderer itself contains no metric formula.
 //!
 //! ```
 //! use renderer::{render_scene, RenderOptions, Scene, Sky};
