@@ -239,12 +239,24 @@ fn helical_energy_is_conserved_along_rays() {
                 ig.steps,
                 change / drift
             );
-            assert!(drift <= 1e-9 && drift_end <= 1e-9, "spin {spin} ray {k}: {drift:e}, {drift_end:e}");
-            assert!(change >= 1e-2 && change >= 1e5 * drift, "spin {spin} ray {k}: {change:e}");
-            assert!(change_end >= 5e-4 && change_end >= 1e5 * drift_end, "{change_end:e}");
+            assert!(
+                drift <= 1e-9 && drift_end <= 1e-9,
+                "spin {spin} ray {k}: {drift:e}, {drift_end:e}"
+            );
+            assert!(
+                change >= 1e-2 && change >= 1e5 * drift,
+                "spin {spin} ray {k}: {change:e}"
+            );
+            assert!(
+                change_end >= 5e-4 && change_end >= 1e5 * drift_end,
+                "{change_end:e}"
+            );
             close += (nearest < 4.0) as u32;
         }
-        assert!(close >= 6, "spin {spin}: only {close} rays came within 4 M of a hole");
+        assert!(
+            close >= 6,
+            "spin {spin}: only {close} rays came within 4 M of a hole"
+        );
     }
 }
 
@@ -259,9 +271,11 @@ fn helical_energy_is_conserved_along_rays() {
 /// on the image plane is not isotropic: the orbital velocities give it a `g_xy`), so the
 /// cameras with `up = a` and `up = R⁻¹ a` are turned by exactly 90 degrees against each other
 /// only for `a` along a principal axis of that metric, which the test picks. (With `up = +y`
-/// the frames differ by a roll of ~4e-4 rad, far more than the bound on the directions.)
-/// Unequal masses and spins, so that the picture has no symmetry that would hide a rotation
-/// the wrong way.
+/// the frames differ by a roll of ~4e-4 rad, which near the shadow's edge turns sky
+/// directions by up to ~1 rad.) So the two ray maps agree to rounding, amplified by the
+/// lensing: at most 2 of the 2304 fates may differ, the directions by 1e-9. Unequal masses
+/// and spins, so that the picture has no symmetry that would hide a rotation the wrong way;
+/// the same comparison turned the wrong way must fail.
 #[test]
 fn axis_view_a_quarter_period_later_is_the_picture_turned() {
     const W: u32 = 48;
@@ -284,7 +298,9 @@ fn axis_view_a_quarter_period_later_is_the_picture_turned() {
     let st = superposition(&probe.black_holes);
     let cam = Camera::new(&st, &probe.camera).unwrap();
     let dot = |u: &[f64; 4], v: &[f64; 4]| -> f64 {
-        (0..4).map(|a| (0..4).map(|b| cam.g[a][b] * u[a] * v[b]).sum::<f64>()).sum()
+        (0..4)
+            .map(|a| (0..4).map(|b| cam.g[a][b] * u[a] * v[b]).sum::<f64>())
+            .sum()
     };
     let project = |v: [f64; 4]| -> [f64; 4] {
         let (a, b) = (dot(&v, &cam.e0), dot(&v, &cam.forward));
@@ -334,7 +350,10 @@ fn axis_view_a_quarter_period_later_is_the_picture_turned() {
          turned the wrong way: {wrong_fates} fates differ, directions within {wrong_worst:.2e}"
     );
     assert!(fates <= 2, "{fates} fates differ");
-    assert!(both > 2000 && worst <= 1e-9, "directions differ by {worst:e}");
+    assert!(
+        both > 2000 && worst <= 1e-9,
+        "directions differ by {worst:e}"
+    );
     assert!(wrong_fates > 20 && wrong_worst > 1e-2);
 }
 
@@ -352,7 +371,10 @@ fn shadow_edge<S: Spacetime>(
     let captured = |a: f64| {
         let n = [a.cos(), a.sin() * psi.cos(), a.sin() * psi.sin()];
         let fate = trace(st, cam.x, cam.covariant(&cam.ray(&n)), settings).fate;
-        assert!(fate == Fate::Captured || fate == Fate::Escaped, "{fate:?} at {a}");
+        assert!(
+            fate == Fate::Captured || fate == Fate::Escaped,
+            "{fate:?} at {a}"
+        );
         fate == Fate::Captured
     };
     let (mut lo, mut hi) = (0.9 * guess, 1.1 * guess);
@@ -368,23 +390,24 @@ fn shadow_edge<S: Spacetime>(
     0.5 * (lo + hi)
 }
 
-/// Two Schwarzschild holes of mass 1, 1000 M apart, and a static camera 30 M from the first,
-/// looking at it across the line between them (`right` toward the second hole): the first
-/// hole's shadow is the lone hole's, `sin α = 3 sqrt(3) M sqrt(1 - 2M / r) / r` at `r = 30`
-/// ([`Schwarzschild::shadow_angle`]), up to the other hole's influence of order `M / d` = 1e-3,
-/// toward the second hole, away from it and across. The same measurement on the lone hole
+/// Two Schwarzschild holes of mass 1, `d` = 1000 M apart, and a static camera 30 M from the
+/// first, looking at it across the line between them (`right` toward the second hole): the
+/// first hole's shadow is the lone hole's, `sin α = 3 sqrt(3) M sqrt(1 - 2M / r) / r` at
+/// `r = 30` ([`Schwarzschild::shadow_angle`]), up to the other hole's influence, of order
+/// `M / d` = 1e-3: each edge (toward the second hole, away from it, across) within 2 M / d rad
+/// of the lone hole's, the size within 3e-3 relative. The same measurement on the lone hole
 /// (its own kernel, as `render` draws one hole, and the same kernel as the one term of a sum)
-/// gives the exact angle to 1e-9, so the bisection resolves the far hole's effect, which the
-/// test requires to be there (above 1e-7) and below 3e-3.
+/// gives the exact angle to 1e-9, so the far hole's effect is resolved, and it must be there
+/// (1e-5 rad at least) and be of first order in `M / d`: half as large at `d` = 2000.
 #[test]
 fn far_apart_holes_each_cast_nearly_a_lone_holes_shadow() {
     let r_cam = 30.0;
     let exact = Schwarzschild { mass: 1.0 }.shadow_angle(r_cam);
-    let scene = |second: bool| {
-        let other = if second {
-            "[[black_hole]]\nposition = [1000.0, 0.0, 0.0]"
-        } else {
-            ""
+    // The lone hole, or with the second one at (d, 0, 0).
+    let scene = |d: Option<f64>| {
+        let other = match d {
+            Some(d) => format!("[[black_hole]]\nposition = [{d:?}, 0.0, 0.0]"),
+            None => String::new(),
         };
         Scene::from_toml(&format!(
             r#"
@@ -403,10 +426,16 @@ fn far_apart_holes_each_cast_nearly_a_lone_holes_shadow() {
     let settings = |s: &Scene| {
         let (centre, radius) = s.escape_sphere();
         let mass: f64 = s.black_holes.iter().map(|h| h.mass).sum();
-        TraceSettings::new(s.integrator.tolerance, s.integrator.max_steps, radius, centre, mass)
+        TraceSettings::new(
+            s.integrator.tolerance,
+            s.integrator.max_steps,
+            radius,
+            centre,
+            mass,
+        )
     };
 
-    let lone = scene(false);
+    let lone = scene(None);
     let HoleKernel::Schwarzschild(kernel) = HoleKernel::of(&lone.black_holes[0]) else {
         panic!("a hole at rest without spin has the schwarzschild_ks kernel");
     };
@@ -423,31 +452,55 @@ fn far_apart_holes_each_cast_nearly_a_lone_holes_shadow() {
     assert!((alone / exact - 1.0).abs() <= 1e-9);
     assert!((one_term / exact - 1.0).abs() <= 1e-9);
 
-    let pair = scene(true);
-    let sum = superposition(&pair.black_holes);
-    let cam = Camera::new(&sum, &pair.camera).unwrap();
-    let edge = |psi_deg: f64| shadow_edge(&sum, &cam, &settings(&pair), psi_deg.to_radians(), exact);
-    let (toward, across, away, across_down) = (edge(0.0), edge(90.0), edge(180.0), edge(270.0));
+    // The edges toward the second hole, across (up), away from it and across (down).
+    let edges = |d: f64| {
+        let pair = scene(Some(d));
+        let sum = superposition(&pair.black_holes);
+        let cam = Camera::new(&sum, &pair.camera).unwrap();
+        [0.0f64, 90.0, 180.0, 270.0]
+            .map(|psi| shadow_edge(&sum, &cam, &settings(&pair), psi.to_radians(), exact))
+    };
+    let [toward, across, away, across_down] = edges(1000.0);
+    let far = edges(2000.0);
     let radius = 0.5 * (toward + away);
     let shift = 0.5 * (toward - away);
     println!(
-        "with the second hole: toward it {toward} ({:+.2e} rad), away {away} ({:+.2e}), across \
-         {across} ({:+.2e}) and {across_down}; radius {:+.2e} relative, shift {shift:.2e} rad \
-         toward the second hole",
+        "with the second hole 1000 M away: toward it {toward} ({:+.2e} rad), away {away} \
+         ({:+.2e}), across {across} ({:+.2e}) and {across_down}; radius {:+.2e} relative, shift \
+         {shift:.2e} rad toward the second hole; 2000 M away: {far:?}, effect {:?} of that at 1000 M",
         toward - exact,
         away - exact,
         across - exact,
-        radius / exact - 1.0
+        radius / exact - 1.0,
+        [0, 1, 2].map(|k| (far[k] - exact) / ([toward, across, away][k] - exact))
     );
     // The other hole's effect, of order M / d = 1e-3 in angle and in relative size ...
     let d = 1000.0;
     for (name, e) in [("toward", toward), ("away", away), ("across", across)] {
         assert!((e - exact).abs() <= 2.0 / d, "{name}: {e} against {exact}");
-        // ... resolved: far above the 5e-11 rad the lone hole's edge is off by.
+        // ... resolved: far above the 5e-11 rad the lone hole's edge is off by ...
         assert!((e - exact).abs() >= 1e-5, "{name}: {e} against {exact}");
     }
     assert!((radius / exact - 1.0).abs() <= 3e-3 && (across / exact - 1.0).abs() <= 3e-3);
-    assert!(shift > 0.0 && shift <= 1.0 / d);
+    assert!(shift.abs() <= 1.0 / d);
+    // ... and of first order in it: half as large twice as far, to 1% for the size; the shift,
+    // which follows the field's gradient across the 30 M between camera and hole, to 10%.
+    let half = |now: f64, then: f64| (now - exact) / (then - exact) - 0.5;
+    let far_radius = 0.5 * (far[0] + far[2]);
+    assert!(
+        half(far_radius, radius).abs() <= 0.01,
+        "{far_radius} {radius}"
+    );
+    assert!(half(far[1], across).abs() <= 0.01, "{} {across}", far[1]);
+    let far_shift = 0.5 * (far[0] - far[2]);
+    assert!(
+        (far_shift / shift - 0.5).abs() <= 0.1,
+        "{far_shift} {shift}"
+    );
     // The scene is symmetric under y -> -y, which turns the camera's `up` over.
-    assert!((across - across_down).abs() <= 1e-10, "{across} {across_down}");
+    assert!(
+        (across - across_down).abs() <= 1e-10,
+        "{across} {across_down}"
+    );
+    assert!((far[1] - far[3]).abs() <= 1e-10, "{far:?}");
 }
