@@ -91,11 +91,7 @@ fn scene(view: &View, radius: f64, length: f64) -> Scene {
             position: [radius * inc.sin(), 0.0, radius * inc.cos()],
             ..CameraSettings::default()
         },
-        black_holes: vec![BlackHole {
-            mass: length,
-            spin: 0.0,
-            position: [0.0; 3],
-        }],
+        black_holes: vec![BlackHole::at_rest(length, 0.0, [0.0; 3])],
         ..Scene::default()
     };
     scene.integrator.tolerance = view.tolerance;
