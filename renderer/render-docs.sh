@@ -3,7 +3,9 @@
 #   sh renderer/render-docs.sh
 # Each scene is rendered at half its own `width` and `height` (so a 512 x 512 pinhole scene
 # gives a 256 x 256 picture and a 1024 x 512 panorama a 512 x 256 one). The summaries go to
-# docs/renders/*.json.
+# docs/renders/*.json. A scene with one hole takes a second or two; the scenes with several
+# (panorama_ring_*, perspective_*, binary_*) take 20 to 60 s each on two cores, and all of them
+# together some seven minutes.
 set -e
 cargo build -q --release -p renderer --bin render
 out=docs/renders
