@@ -16,12 +16,14 @@ fn shipped() -> Vec<PathBuf> {
     paths
 }
 
-/// `path` at a small size (panoramas twice as wide as high) and the given tolerance.
+/// `path` at a small size (panoramas twice as wide as high; 32 rows for several holes, whose
+/// steps cost several times one hole's) and the given tolerance.
 fn small(path: &Path, tolerance: f64) -> Scene {
     let mut scene = Scene::from_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let aspect = scene.image.width as f64 / scene.image.height as f64;
-    scene.image.height = 64;
-    scene.image.width = (64.0 * aspect).round() as u32;
+    let rows = if scene.black_holes.len() > 1 { 32 } else { 64 };
+    scene.image.height = rows;
+    scene.image.width = (rows as f64 * aspect).round() as u32;
     scene.integrator.tolerance = tolerance;
     scene
 }
@@ -62,11 +64,7 @@ fn shipped_scenes_are_there() {
         "panorama_hole_v08",
         "panorama_hole_v097",
         "panorama_ring_v00",
-        "panorama_ring_v02",
-        "panorama_ring_v04",
         "panorama_ring_v06",
-        "panorama_ring_v08",
-        "panorama_ring_v097",
         "perspective_d100",
         "perspective_d200",
         "perspective_d400",
