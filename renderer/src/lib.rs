@@ -120,6 +120,9 @@ pub struct RayRecord {
     /// With the intensity effect, the magnification `dΩ_camera / dΩ_sky` of the pixel's
     /// bundle (negative for a mirrored image; NaN otherwise).
     pub magnification: f64,
+    /// The event `(t, x, y, z)` where the ray was decided: after its last step (NaN in flat
+    /// space). For a captured ray, next to the horizon that took it.
+    pub end: [f64; 4],
 }
 
 impl RayRecord {
@@ -139,6 +142,7 @@ impl RayRecord {
         riemann_evaluations: 0,
         footprint: None,
         magnification: f64::NAN,
+        end: [f64::NAN; 4],
     };
 
     /// The ray-map row `[fate, theta, phi, redshift, steps]`.
@@ -177,6 +181,7 @@ impl RayRecord {
             rhs_evaluations: t.rhs_evaluations,
             max_constraint: t.max_constraint,
             max_rate: t.max_rate,
+            end: t.end,
             ..RayRecord::PENDING
         };
         if let Some(c) = &t.crossing {
@@ -240,6 +245,10 @@ pub struct Summary {
     /// `schwarzschild_moving`, ...; `minkowski` for flat space), or the Rust type of the
     /// spacetime given to [`render`].
     pub kernels: Vec<String>,
+    /// Captured rays by black hole (from [`render_scene`] with holes; empty otherwise): the
+    /// hole whose horizon a ray ended at, the nearest in units of the holes' masses to the
+    /// ray's last event, measured from that hole's position at the event's own time.
+    pub captured_by_hole: Vec<u64>,
 }
 
 impl Summary {
@@ -276,6 +285,25 @@ pub struct RenderOutput {
 }
 
 impl RenderOutput {
+    /// The output with `summary.captured_by_hole` counted for `holes`.
+    fn with_captures(mut self, holes: &[scene::BlackHole]) -> RenderOutput {
+        let mut counts = vec![0u64; holes.len()];
+        for r in self.rays.iter().filter(|r| r.fate == Fate::Captured) {
+            let [t, x, y, z] = r.end;
+            let distance = |h: &scene::BlackHole| {
+                let c = h.position_at(t);
+                ((x - c[0]).powi(2) + (y - c[1]).powi(2) + (z - c[2]).powi(2)).sqrt() / h.mass
+            };
+            let nearest = (0..holes.len())
+                .min_by(|&i, &j| distance(&holes[i]).total_cmp(&distance(&holes[j])));
+            if let Some(i) = nearest {
+                counts[i] += 1;
+            }
+        }
+        self.summary.captured_by_hole = counts;
+        self
+    }
+
     /// The output with `summary.kernels` set.
     fn with_kernels(mut self, kernels: Vec<String>) -> RenderOutput {
         self.summary.kernels = kernels;
@@ -486,7 +514,7 @@ pub fn render_scene(
             trace_scene(&sum, &scene.camera, sphere, mass, scene, skies, opts)?.with_kernels(names)
         }
     };
-    Ok(out)
+    Ok(out.with_captures(&scene.black_holes))
 }
 
 /// The colour of a ray: its sky where it escaped (averaged over its footprint with the
@@ -597,6 +625,7 @@ fn run(
         constraint_max,
         rate_max_escaped,
         kernels: Vec::new(),
+        captured_by_hole: Vec::new(),
     };
     RenderOutput {
         image,

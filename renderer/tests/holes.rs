@@ -200,3 +200,35 @@ fn rays_toward_two_holes_stop_at_the_horizon_of_their_sum() {
         );
     }
 }
+
+#[test]
+fn captured_rays_are_counted_by_the_hole_that_took_them() {
+    // Two holes side by side, the lighter one moving: each shadow's rays end at its own hole,
+    // where that hole was when the light passed.
+    let s = scene(
+        "[image]\nwidth = 64\nheight = 32\nfov_deg = 60.0\n\
+         [camera]\nposition = [0.0, 0.0, 40.0]\nup = [0.0, 1.0, 0.0]\n\
+         [[black_hole]]\nmass = 2.0\nposition = [-10.0, 0.0, 0.0]\n\
+         [[black_hole]]\nmass = 1.0\nposition = [10.0, 15.0, 0.0]\nvelocity = [0.0, 0.5, 0.0]\n",
+    );
+    let out = render_scene(&s, &Sky::Procedural, &RenderOptions::default()).unwrap();
+    assert_eq!(
+        out.summary.kernels,
+        ["schwarzschild_ks", "schwarzschild_moving"]
+    );
+    let by = &out.summary.captured_by_hole;
+    assert_eq!(by.iter().sum::<u64>(), out.summary.captured);
+    assert!(by[0] > 2 * by[1] && by[1] > 10, "{by:?}");
+    for r in out.rays.iter().filter(|r| r.fate == Fate::Captured) {
+        let [t, x, y, z] = r.end;
+        let near = |h: &BlackHole| {
+            let c = h.position_at(t);
+            ((x - c[0]).powi(2) + (y - c[1]).powi(2) + (z - c[2]).powi(2)).sqrt()
+        };
+        // Frozen just outside the horizon of the sum, a few tenths of a mass beyond 2 M; the
+        // moving hole's horizon is contracted along its motion to 2 M / γ = 1.73 M. In units
+        // of half the heavier hole's mass:
+        let d = near(&s.black_holes[0]).min(near(&s.black_holes[1]) * 2.0);
+        assert!(d > 3.4 && d < 5.0, "ended {d} from the nearest hole");
+    }
+}
