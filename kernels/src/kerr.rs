@@ -5505,17 +5505,17 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrParams) -> [[f64; 5]; 5] {
     let tmp2 = z * z;
     let tmp3 = a * a;
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
-    let tmp5 = ::kernels::lanes::fma(tmp4 * tmp4, 0.25, tmp2 * tmp3).sqrt();
+    let tmp5 = (tmp2 * tmp3 + tmp4 * tmp4 * 0.25).sqrt();
     let tmp6 = 1.0 / tmp5;
-    let tmp7 = ::kernels::lanes::fma(tmp4, 0.5, tmp5);
+    let tmp7 = tmp5 + tmp4 * 0.5;
     let tmp8 = tmp7.sqrt();
     let tmp9 = x * tmp8;
-    let tmp10 = ::kernels::lanes::fma(y, a, tmp9);
+    let tmp10 = tmp9 + y * a;
     let tmp11 = tmp3 + tmp7;
     let tmp12 = 1.0 / tmp11;
     let tmp13 = tmp10 * tmp12;
     let tmp14 = y * tmp8;
-    let tmp15 = ::kernels::lanes::fma(-x, a, tmp14);
+    let tmp15 = tmp14 - x * a;
     let tmp16 = tmp12 * tmp15;
     let tmp17 = 1.0 / tmp8;
     let tmp18 = tmp6 * tmp7;
@@ -5540,33 +5540,118 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrParams) -> [[f64; 5]; 5] {
                 * ::kernels::lanes::fma(
                     -tmp10,
                     tmp23,
-                    tmp8 * ::kernels::lanes::fma(0.5, tmp0 * tmp6, 1.0),
+                    tmp8 * (1.0 + 0.5 * (tmp0 * tmp6)),
                 ),
-            -(tmp12 * (::kernels::lanes::fma(tmp15, tmp23, a) - tmp24)),
+            -(tmp12 * (a + tmp15 * tmp23 - tmp24)),
             -(0.5 * (x * tmp26)),
         ],
         [
             tmp14 * tmp20,
             0.0,
-            tmp12 * (tmp24 + ::kernels::lanes::fma(-tmp10, tmp27, a)),
+            tmp12 * (tmp24 + (a - tmp10 * tmp27)),
             tmp12
                 * ::kernels::lanes::fma(
                     -tmp15,
                     tmp27,
-                    tmp8 * ::kernels::lanes::fma(0.5, tmp1 * tmp6, 1.0),
+                    tmp8 * (1.0 + 0.5 * (tmp1 * tmp6)),
                 ),
             -(0.5 * (y * tmp26)),
         ],
         [
-            -(::kernels::lanes::fma(
-                -1.5,
-                tmp28,
-                ::kernels::lanes::fma(tmp18, tmp28, z * tmp3),
-            ) * (tmp17 * tmp19)),
+            -((::kernels::lanes::fma(tmp18, tmp28, z * tmp3) - 1.5 * tmp28)
+                * (tmp17 * tmp19)),
             0.0,
-            -(::kernels::lanes::fma(-0.5, x * tmp17, tmp13) * tmp29),
-            -(tmp29 * ::kernels::lanes::fma(-0.5, y * tmp17, tmp16)),
-            tmp17 * ::kernels::lanes::fma(-0.5, tmp17 * tmp17 * (tmp25 * tmp28), 1.0),
+            -((tmp13 - 0.5 * (x * tmp17)) * tmp29),
+            -(tmp29 * (tmp16 - 0.5 * (y * tmp17))),
+            tmp17 * (1.0 - 0.5 * (tmp17 * tmp17 * (tmp25 * tmp28))),
+        ],
+    ]
+}
+/// [`kerr_schild_term`] at four independent points at once, one per lane of `kernels::lanes::F64x4` (`x[a].0[l]` is coordinate `a` of point `l`): lane by lane the same operations in the same order, so the same bits. The coordinates and vectors are lane values, the parameters scalars.
+#[inline(always)]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn kerr_schild_term_x4(
+    x: &[::kernels::lanes::F64x4; 4],
+    params: &KerrParams,
+) -> [[::kernels::lanes::F64x4; 5]; 5] {
+    let KerrParams { M, a } = *params;
+    let [t, x, y, z] = *x;
+    let tmp0 = x * x;
+    let tmp1 = y * y;
+    let tmp2 = z * z;
+    let tmp3 = a * a;
+    let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
+    let tmp5 = (tmp2 * tmp3 + tmp4 * tmp4 * 0.25).sqrt();
+    let tmp6 = 1.0 / tmp5;
+    let tmp7 = tmp5 + tmp4 * 0.5;
+    let tmp8 = tmp7.sqrt();
+    let tmp9 = x * tmp8;
+    let tmp10 = tmp9 + y * a;
+    let tmp11 = tmp3 + tmp7;
+    let tmp12 = 1.0 / tmp11;
+    let tmp13 = tmp10 * tmp12;
+    let tmp14 = y * tmp8;
+    let tmp15 = tmp14 - x * a;
+    let tmp16 = tmp12 * tmp15;
+    let tmp17 = 1.0 / tmp8;
+    let tmp18 = tmp6 * tmp7;
+    let tmp19 = M * (tmp6 * tmp6);
+    let tmp20 = (1.5 - tmp18) * tmp19;
+    let tmp21 = 1.0 / (tmp5 * tmp11);
+    let tmp22 = tmp7 * tmp21;
+    let tmp23 = x * tmp22;
+    let tmp24 = 0.5 * (tmp9 * (y * tmp6));
+    let tmp25 = z * tmp6;
+    let tmp26 = tmp17 * tmp25;
+    let tmp27 = y * tmp22;
+    let tmp28 = z * tmp11;
+    let tmp29 = tmp21 * tmp28;
+    [
+        [
+            tmp8 * (M * tmp6),
+            ::kernels::lanes::F64x4::splat(1.0),
+            tmp13,
+            tmp16,
+            z * tmp17,
+        ],
+        [
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+        ],
+        [
+            tmp9 * tmp20,
+            ::kernels::lanes::F64x4::splat(0.0),
+            tmp12
+                * ::kernels::lanes::fma(
+                    -tmp10,
+                    tmp23,
+                    tmp8 * (1.0 + 0.5 * (tmp0 * tmp6)),
+                ),
+            -(tmp12 * (a + tmp15 * tmp23 - tmp24)),
+            -(0.5 * (x * tmp26)),
+        ],
+        [
+            tmp14 * tmp20,
+            ::kernels::lanes::F64x4::splat(0.0),
+            tmp12 * (tmp24 + (a - tmp10 * tmp27)),
+            tmp12
+                * ::kernels::lanes::fma(
+                    -tmp15,
+                    tmp27,
+                    tmp8 * (1.0 + 0.5 * (tmp1 * tmp6)),
+                ),
+            -(0.5 * (y * tmp26)),
+        ],
+        [
+            -((::kernels::lanes::fma(tmp18, tmp28, z * tmp3) - 1.5 * tmp28)
+                * (tmp17 * tmp19)),
+            ::kernels::lanes::F64x4::splat(0.0),
+            -((tmp13 - 0.5 * (x * tmp17)) * tmp29),
+            -(tmp29 * (tmp16 - 0.5 * (y * tmp17))),
+            tmp17 * (1.0 - 0.5 * (tmp17 * tmp17 * (tmp25 * tmp28))),
         ],
     ]
 }
@@ -5661,5 +5746,12 @@ impl ::kernels::KerrSchildTerm for Kerr {
     #[inline]
     fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5] {
         kerr_schild_term(x, &self.params)
+    }
+    #[inline(always)]
+    fn kerr_schild_term_lanes(
+        &self,
+        x: &[::kernels::lanes::F64x4; 4],
+    ) -> [[::kernels::lanes::F64x4; 5]; 5] {
+        kerr_schild_term_x4(x, &self.params)
     }
 }

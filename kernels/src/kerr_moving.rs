@@ -9770,14 +9770,10 @@ pub fn is_captured(x: &[f64; 4], params: &KerrMovingParams) -> bool {
 pub fn kerr_schild_term(x: &[f64; 4], params: &KerrMovingParams) -> [[f64; 5]; 5] {
     let KerrMovingParams { M, a, nx, ny, nz, px, py, pz, vx, vy, vz } = *params;
     let [t, x, y, z] = *x;
-    let tmp0 = x - ::kernels::lanes::fma(t, vx, px);
-    let tmp1 = y - ::kernels::lanes::fma(t, vy, py);
-    let tmp2 = z - ::kernels::lanes::fma(t, vz, pz);
-    let tmp3 = ::kernels::lanes::fma(
-        vz,
-        tmp2,
-        ::kernels::lanes::fma(vy, tmp1, vx * tmp0),
-    );
+    let tmp0 = x - (px + t * vx);
+    let tmp1 = y - (py + t * vy);
+    let tmp2 = z - (pz + t * vz);
+    let tmp3 = vz * tmp2 + (vx * tmp0 + vy * tmp1);
     let tmp4 = vz * vz;
     let tmp5 = vx * vx;
     let tmp6 = vy * vy;
@@ -9785,57 +9781,37 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrMovingParams) -> [[f64; 5]; 5
     let tmp8 = 1.0 / (1.0 - tmp7).sqrt();
     let tmp9 = tmp8 * tmp8 / (1.0 + tmp8);
     let tmp10 = vx * tmp9;
-    let tmp11 = ::kernels::lanes::fma(tmp3, tmp10, tmp0);
-    let tmp12 = ::kernels::lanes::fma(tmp9, vy * tmp3, tmp1);
-    let tmp13 = ::kernels::lanes::fma(tmp9, vz * tmp3, tmp2);
+    let tmp11 = tmp0 + tmp3 * tmp10;
+    let tmp12 = tmp1 + tmp9 * (vy * tmp3);
+    let tmp13 = tmp2 + tmp9 * (vz * tmp3);
     let tmp14 = a * a;
     let tmp15 = ::kernels::lanes::fma(
         tmp13,
         tmp13,
         ::kernels::lanes::fma(tmp12, tmp12, tmp11 * tmp11),
     ) - tmp14;
-    let tmp16 = ::kernels::lanes::fma(
-        tmp13,
-        nz,
-        ::kernels::lanes::fma(tmp12, ny, tmp11 * nx),
-    );
+    let tmp16 = tmp13 * nz + (tmp11 * nx + tmp12 * ny);
     let tmp17 = tmp14 * (tmp16 * tmp16);
     let tmp18 = tmp15 * 0.5;
-    let tmp19 = ::kernels::lanes::fma(tmp15 * tmp15, 0.25, tmp17).sqrt() + tmp18;
+    let tmp19 = (tmp17 + tmp15 * tmp15 * 0.25).sqrt() + tmp18;
     let tmp20 = M * tmp19;
     let tmp21 = tmp19.sqrt();
     let tmp22 = 1.0 / tmp21;
     let tmp23 = 1.0 / ::kernels::lanes::fma(tmp19, tmp19, tmp17);
     let tmp24 = tmp21 * tmp23;
-    let tmp25 = ::kernels::lanes::fma(-nx, tmp16, tmp11);
-    let tmp26 = ::kernels::lanes::fma(
-        a,
-        ::kernels::lanes::fma(-tmp13, ny, tmp12 * nz),
-        tmp21 * tmp25,
-    );
+    let tmp25 = tmp11 - nx * tmp16;
+    let tmp26 = ::kernels::lanes::fma(tmp21, tmp25, a * (tmp12 * nz - tmp13 * ny));
     let tmp27 = 1.0 / (tmp14 + tmp19);
     let tmp28 = tmp16 * tmp22;
-    let tmp29 = ::kernels::lanes::fma(nx, tmp28, tmp26 * tmp27);
-    let tmp30 = ::kernels::lanes::fma(-ny, tmp16, tmp12);
-    let tmp31 = ::kernels::lanes::fma(
-        a,
-        ::kernels::lanes::fma(-tmp11, nz, tmp13 * nx),
-        tmp21 * tmp30,
-    );
-    let tmp32 = ::kernels::lanes::fma(ny, tmp28, tmp27 * tmp31);
-    let tmp33 = ::kernels::lanes::fma(-nz, tmp16, tmp13);
-    let tmp34 = ::kernels::lanes::fma(
-        a,
-        ::kernels::lanes::fma(-tmp12, nx, tmp11 * ny),
-        tmp21 * tmp33,
-    );
-    let tmp35 = ::kernels::lanes::fma(nz, tmp28, tmp27 * tmp34);
-    let tmp36 = ::kernels::lanes::fma(
-        vz,
-        tmp35,
-        ::kernels::lanes::fma(vy, tmp32, vx * tmp29),
-    );
-    let tmp37 = ::kernels::lanes::fma(-tmp9, tmp36, tmp8);
+    let tmp29 = ::kernels::lanes::fma(tmp26, tmp27, nx * tmp28);
+    let tmp30 = tmp12 - ny * tmp16;
+    let tmp31 = ::kernels::lanes::fma(tmp21, tmp30, a * (tmp13 * nx - tmp11 * nz));
+    let tmp32 = ::kernels::lanes::fma(tmp27, tmp31, ny * tmp28);
+    let tmp33 = tmp13 - nz * tmp16;
+    let tmp34 = ::kernels::lanes::fma(tmp21, tmp33, a * (tmp11 * ny - tmp12 * nx));
+    let tmp35 = ::kernels::lanes::fma(tmp27, tmp34, nz * tmp28);
+    let tmp36 = vz * tmp35 + (vx * tmp29 + vy * tmp32);
+    let tmp37 = tmp8 - tmp9 * tmp36;
     let tmp38 = ::kernels::lanes::fma(tmp7, tmp9, 1.0);
     let tmp39 = vx * tmp38;
     let tmp40 = vy * tmp38;
@@ -9849,11 +9825,7 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrMovingParams) -> [[f64; 5]; 5
     let tmp44 = tmp42 * tmp43;
     let tmp45 = ::kernels::lanes::fma(
         tmp19,
-        ::kernels::lanes::fma(
-            tmp13,
-            tmp41,
-            ::kernels::lanes::fma(tmp12, tmp40, tmp11 * tmp39),
-        ),
+        tmp13 * tmp41 + (tmp11 * tmp39 + tmp12 * tmp40),
         tmp44,
     ) * 2.0;
     let tmp46 = 1.0 / -(tmp21 * (tmp18 - tmp19));
@@ -9861,70 +9833,39 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrMovingParams) -> [[f64; 5]; 5
     let tmp48 = tmp19 * tmp47;
     let tmp49 = tmp20 * tmp23;
     let tmp50 = tmp28 * tmp46;
-    let tmp51 = tmp22 * ::kernels::lanes::fma(0.25, tmp45 * tmp50, -tmp42);
+    let tmp51 = tmp22 * (0.25 * (tmp45 * tmp50) - tmp42);
     let tmp52 = tmp25 * tmp46;
     let tmp53 = tmp27 * tmp47;
     let tmp54 = tmp26 * tmp53;
     let tmp55 = ::kernels::lanes::fma(
         tmp27,
-        ::kernels::lanes::fma(
-            -0.25,
-            tmp45 * tmp52,
-            ::kernels::lanes::fma(
-                0.5,
-                tmp45 * tmp54,
-                -::kernels::lanes::fma(
-                    a,
-                    ::kernels::lanes::fma(-ny, tmp41, nz * tmp40),
-                    tmp21 * ::kernels::lanes::fma(-nx, tmp42, tmp39),
-                ),
-            ),
-        ),
+        0.5 * (tmp45 * tmp54)
+            - (tmp21 * ::kernels::lanes::fma(-nx, tmp42, tmp39)
+                + a * ::kernels::lanes::fma(-ny, tmp41, nz * tmp40))
+            - 0.25 * (tmp45 * tmp52),
         nx * tmp51,
     );
     let tmp56 = tmp30 * tmp46;
     let tmp57 = tmp31 * tmp53;
     let tmp58 = ::kernels::lanes::fma(
         tmp27,
-        ::kernels::lanes::fma(
-            -0.25,
-            tmp45 * tmp56,
-            ::kernels::lanes::fma(
-                0.5,
-                tmp45 * tmp57,
-                -::kernels::lanes::fma(
-                    a,
-                    ::kernels::lanes::fma(-nz, tmp39, nx * tmp41),
-                    tmp21 * ::kernels::lanes::fma(-ny, tmp42, tmp40),
-                ),
-            ),
-        ),
+        0.5 * (tmp45 * tmp57)
+            - (tmp21 * ::kernels::lanes::fma(-ny, tmp42, tmp40)
+                + a * ::kernels::lanes::fma(-nz, tmp39, nx * tmp41))
+            - 0.25 * (tmp45 * tmp56),
         ny * tmp51,
     );
     let tmp59 = tmp33 * tmp46;
     let tmp60 = tmp34 * tmp53;
     let tmp61 = ::kernels::lanes::fma(
         tmp27,
-        ::kernels::lanes::fma(
-            -0.25,
-            tmp45 * tmp59,
-            ::kernels::lanes::fma(
-                0.5,
-                tmp45 * tmp60,
-                -::kernels::lanes::fma(
-                    a,
-                    ::kernels::lanes::fma(-nx, tmp40, ny * tmp39),
-                    tmp21 * ::kernels::lanes::fma(-nz, tmp42, tmp41),
-                ),
-            ),
-        ),
+        0.5 * (tmp45 * tmp60)
+            - (tmp21 * ::kernels::lanes::fma(-nz, tmp42, tmp41)
+                + a * ::kernels::lanes::fma(-nx, tmp40, ny * tmp39))
+            - 0.25 * (tmp45 * tmp59),
         nz * tmp51,
     );
-    let tmp62 = ::kernels::lanes::fma(
-        vz,
-        tmp61,
-        ::kernels::lanes::fma(vy, tmp58, vx * tmp55),
-    );
+    let tmp62 = vz * tmp61 + (vx * tmp55 + vy * tmp58);
     let tmp63 = vy * tmp9;
     let tmp64 = vz * tmp9;
     let tmp65 = tmp5 * tmp9;
@@ -9936,70 +9877,32 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrMovingParams) -> [[f64; 5]; 5
     let tmp71 = vy * tmp12;
     let tmp72 = vz * tmp13;
     let tmp73 = 2.0
-        * ::kernels::lanes::fma(
-            tmp19,
-            ::kernels::lanes::fma(tmp10, tmp71 + tmp72, tmp11 * tmp66),
-            tmp70,
-        );
-    let tmp74 = tmp22 * ::kernels::lanes::fma(-0.25, tmp50 * tmp73, tmp69);
+        * ::kernels::lanes::fma(tmp19, tmp11 * tmp66 + tmp10 * (tmp71 + tmp72), tmp70);
+    let tmp74 = tmp22 * (tmp69 - 0.25 * (tmp50 * tmp73));
     let tmp75 = ::kernels::lanes::fma(
         tmp27,
-        ::kernels::lanes::fma(
-            -0.5,
-            tmp54 * tmp73,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp52 * tmp73,
-                ::kernels::lanes::fma(
-                    ::kernels::lanes::fma(-vz, ny, vy * nz),
-                    tmp10 * a,
-                    tmp21 * (1.0 + ::kernels::lanes::fma(-nx, tmp69, tmp65)),
-                ),
-            ),
-        ),
+        tmp21 * (1.0 + ::kernels::lanes::fma(-nx, tmp69, tmp65))
+            + ::kernels::lanes::fma(-vz, ny, vy * nz) * (tmp10 * a)
+            + 0.25 * (tmp52 * tmp73) - 0.5 * (tmp54 * tmp73),
         nx * tmp74,
     );
     let tmp76 = vy * tmp10;
     let tmp77 = vz * tmp10;
     let tmp78 = ::kernels::lanes::fma(
         tmp27,
-        ::kernels::lanes::fma(
-            -0.5,
-            tmp57 * tmp73,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp56 * tmp73,
-                ::kernels::lanes::fma(
-                    a,
-                    ::kernels::lanes::fma(-nz, tmp66, nx * tmp77),
-                    tmp21 * ::kernels::lanes::fma(-ny, tmp69, tmp76),
-                ),
-            ),
-        ),
+        tmp21 * ::kernels::lanes::fma(-ny, tmp69, tmp76)
+            + a * ::kernels::lanes::fma(-nz, tmp66, nx * tmp77) + 0.25 * (tmp56 * tmp73)
+            - 0.5 * (tmp57 * tmp73),
         ny * tmp74,
     );
     let tmp79 = ::kernels::lanes::fma(
         tmp27,
-        ::kernels::lanes::fma(
-            -0.5,
-            tmp60 * tmp73,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp59 * tmp73,
-                ::kernels::lanes::fma(
-                    a,
-                    ::kernels::lanes::fma(-nx, tmp76, ny * tmp66),
-                    tmp21 * ::kernels::lanes::fma(-nz, tmp69, tmp77),
-                ),
-            ),
-        ),
+        tmp21 * ::kernels::lanes::fma(-nz, tmp69, tmp77)
+            + a * ::kernels::lanes::fma(-nx, tmp76, ny * tmp66) + 0.25 * (tmp59 * tmp73)
+            - 0.5 * (tmp60 * tmp73),
         nz * tmp74,
     );
-    let tmp80 = ::kernels::lanes::fma(
-        vz,
-        tmp79,
-        ::kernels::lanes::fma(vy, tmp78, vx * tmp75),
-    );
+    let tmp80 = vz * tmp79 + (vx * tmp75 + vy * tmp78);
     let tmp81 = tmp6 * tmp9;
     let tmp82 = 1.0 + tmp81;
     let tmp83 = vx * nx;
@@ -10007,209 +9910,374 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrMovingParams) -> [[f64; 5]; 5
     let tmp85 = tmp43 * tmp84;
     let tmp86 = vx * tmp11;
     let tmp87 = 2.0
-        * ::kernels::lanes::fma(
-            tmp19,
-            ::kernels::lanes::fma(tmp63, tmp72 + tmp86, tmp12 * tmp82),
-            tmp85,
-        );
-    let tmp88 = tmp22 * ::kernels::lanes::fma(-0.25, tmp50 * tmp87, tmp84);
+        * ::kernels::lanes::fma(tmp19, tmp12 * tmp82 + tmp63 * (tmp72 + tmp86), tmp85);
+    let tmp88 = tmp22 * (tmp84 - 0.25 * (tmp50 * tmp87));
     let tmp89 = tmp9 * (vy * vz);
     let tmp90 = ::kernels::lanes::fma(
         tmp27,
-        ::kernels::lanes::fma(
-            -0.5,
-            tmp54 * tmp87,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp52 * tmp87,
-                ::kernels::lanes::fma(
-                    a,
-                    ::kernels::lanes::fma(-ny, tmp89, nz * tmp82),
-                    tmp21 * ::kernels::lanes::fma(-nx, tmp84, tmp76),
-                ),
-            ),
-        ),
+        tmp21 * ::kernels::lanes::fma(-nx, tmp84, tmp76)
+            + a * ::kernels::lanes::fma(-ny, tmp89, nz * tmp82) + 0.25 * (tmp52 * tmp87)
+            - 0.5 * (tmp54 * tmp87),
         nx * tmp88,
     );
     let tmp91 = ::kernels::lanes::fma(
         tmp27,
-        ::kernels::lanes::fma(
-            -0.5,
-            tmp57 * tmp87,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp56 * tmp87,
-                ::kernels::lanes::fma(
-                    -::kernels::lanes::fma(-vz, nx, vx * nz),
-                    a * tmp63,
-                    tmp21 * (1.0 + ::kernels::lanes::fma(-ny, tmp84, tmp81)),
-                ),
-            ),
-        ),
+        tmp21 * (1.0 + ::kernels::lanes::fma(-ny, tmp84, tmp81))
+            - ::kernels::lanes::fma(-vz, nx, vx * nz) * (a * tmp63)
+            + 0.25 * (tmp56 * tmp87) - 0.5 * (tmp57 * tmp87),
         ny * tmp88,
     );
     let tmp92 = ::kernels::lanes::fma(
         tmp27,
-        ::kernels::lanes::fma(
-            -0.5,
-            tmp60 * tmp87,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp59 * tmp87,
-                ::kernels::lanes::fma(
-                    a,
-                    ::kernels::lanes::fma(-nx, tmp82, ny * tmp76),
-                    tmp21 * ::kernels::lanes::fma(-nz, tmp84, tmp89),
-                ),
-            ),
-        ),
+        tmp21 * ::kernels::lanes::fma(-nz, tmp84, tmp89)
+            + a * ::kernels::lanes::fma(-nx, tmp82, ny * tmp76) + 0.25 * (tmp59 * tmp87)
+            - 0.5 * (tmp60 * tmp87),
         nz * tmp88,
     );
-    let tmp93 = ::kernels::lanes::fma(
-        vz,
-        tmp92,
-        ::kernels::lanes::fma(vy, tmp91, vx * tmp90),
-    );
+    let tmp93 = vz * tmp92 + (vx * tmp90 + vy * tmp91);
     let tmp94 = tmp4 * tmp9;
     let tmp95 = 1.0 + tmp94;
     let tmp96 = ::kernels::lanes::fma(tmp64, tmp67 + tmp83, nz * tmp95);
     let tmp97 = tmp43 * tmp96;
     let tmp98 = 2.0
-        * ::kernels::lanes::fma(
-            tmp19,
-            ::kernels::lanes::fma(tmp64, tmp71 + tmp86, tmp13 * tmp95),
-            tmp97,
-        );
-    let tmp99 = tmp22 * ::kernels::lanes::fma(-0.25, tmp50 * tmp98, tmp96);
+        * ::kernels::lanes::fma(tmp19, tmp13 * tmp95 + tmp64 * (tmp71 + tmp86), tmp97);
+    let tmp99 = tmp22 * (tmp96 - 0.25 * (tmp50 * tmp98));
     let tmp100 = ::kernels::lanes::fma(
         tmp27,
-        ::kernels::lanes::fma(
-            -0.5,
-            tmp54 * tmp98,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp52 * tmp98,
-                ::kernels::lanes::fma(
-                    a,
-                    ::kernels::lanes::fma(-ny, tmp95, nz * tmp89),
-                    tmp21 * ::kernels::lanes::fma(-nx, tmp96, tmp77),
-                ),
-            ),
-        ),
+        tmp21 * ::kernels::lanes::fma(-nx, tmp96, tmp77)
+            + a * ::kernels::lanes::fma(-ny, tmp95, nz * tmp89) + 0.25 * (tmp52 * tmp98)
+            - 0.5 * (tmp54 * tmp98),
         nx * tmp99,
     );
     let tmp101 = ::kernels::lanes::fma(
         tmp27,
-        ::kernels::lanes::fma(
-            -0.5,
-            tmp57 * tmp98,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp56 * tmp98,
-                ::kernels::lanes::fma(
-                    -a,
-                    ::kernels::lanes::fma(-nx, tmp95, nz * tmp77),
-                    tmp21 * ::kernels::lanes::fma(-ny, tmp96, tmp89),
-                ),
-            ),
-        ),
+        tmp21 * ::kernels::lanes::fma(-ny, tmp96, tmp89)
+            - a * ::kernels::lanes::fma(-nx, tmp95, nz * tmp77) + 0.25 * (tmp56 * tmp98)
+            - 0.5 * (tmp57 * tmp98),
         ny * tmp99,
     );
     let tmp102 = ::kernels::lanes::fma(
         tmp27,
-        ::kernels::lanes::fma(
-            -0.5,
-            tmp60 * tmp98,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp59 * tmp98,
-                ::kernels::lanes::fma(
-                    ::kernels::lanes::fma(-vy, nx, vx * ny),
-                    a * tmp64,
-                    tmp21 * (1.0 + ::kernels::lanes::fma(-nz, tmp96, tmp94)),
-                ),
-            ),
-        ),
+        tmp21 * (1.0 + ::kernels::lanes::fma(-nz, tmp96, tmp94))
+            + ::kernels::lanes::fma(-vy, nx, vx * ny) * (a * tmp64)
+            + 0.25 * (tmp59 * tmp98) - 0.5 * (tmp60 * tmp98),
         nz * tmp99,
     );
-    let tmp103 = ::kernels::lanes::fma(
-        vz,
-        tmp102,
-        ::kernels::lanes::fma(vy, tmp101, vx * tmp100),
-    );
+    let tmp103 = vz * tmp102 + (vx * tmp100 + vy * tmp101);
     [
         [
             tmp20 * tmp24 * 2.0,
             tmp8 * (1.0 - tmp36),
-            ::kernels::lanes::fma(-vx, tmp37, tmp29),
-            ::kernels::lanes::fma(-vy, tmp37, tmp32),
-            ::kernels::lanes::fma(-vz, tmp37, tmp35),
+            tmp29 - vx * tmp37,
+            tmp32 - vy * tmp37,
+            tmp35 - vz * tmp37,
         ],
         [
             -(::kernels::lanes::fma(
                 -tmp24,
-                ::kernels::lanes::fma(
-                    tmp45 * tmp48,
-                    0.3333333333333333,
-                    tmp44 * 0.6666666666666666,
-                ),
+                tmp44 * 0.6666666666666666 + tmp45 * tmp48 * 0.3333333333333333,
                 0.25 * (tmp45 * tmp46),
             ) * tmp49) * 6.0,
             -(tmp8 * tmp62),
-            ::kernels::lanes::fma(tmp10, tmp62, tmp55),
-            ::kernels::lanes::fma(tmp62, tmp63, tmp58),
-            ::kernels::lanes::fma(tmp62, tmp64, tmp61),
+            tmp55 + tmp10 * tmp62,
+            tmp58 + tmp62 * tmp63,
+            tmp61 + tmp62 * tmp64,
         ],
         [
             -(tmp49
                 * ::kernels::lanes::fma(
-                    -0.25,
-                    tmp46 * tmp73,
-                    tmp24
-                        * ::kernels::lanes::fma(
-                            0.3333333333333333,
-                            tmp48 * tmp73,
-                            0.6666666666666666 * tmp70,
-                        ),
+                    tmp24,
+                    0.6666666666666666 * tmp70 + 0.3333333333333333 * (tmp48 * tmp73),
+                    -(0.25 * (tmp46 * tmp73)),
                 )) * 6.0,
             -(tmp8 * tmp80),
-            ::kernels::lanes::fma(tmp10, tmp80, tmp75),
-            ::kernels::lanes::fma(tmp63, tmp80, tmp78),
-            ::kernels::lanes::fma(tmp64, tmp80, tmp79),
+            tmp75 + tmp10 * tmp80,
+            tmp78 + tmp63 * tmp80,
+            tmp79 + tmp64 * tmp80,
         ],
         [
             -(tmp49
                 * ::kernels::lanes::fma(
-                    -0.25,
-                    tmp46 * tmp87,
-                    tmp24
-                        * ::kernels::lanes::fma(
-                            0.3333333333333333,
-                            tmp48 * tmp87,
-                            0.6666666666666666 * tmp85,
-                        ),
+                    tmp24,
+                    0.6666666666666666 * tmp85 + 0.3333333333333333 * (tmp48 * tmp87),
+                    -(0.25 * (tmp46 * tmp87)),
                 )) * 6.0,
             -(tmp8 * tmp93),
-            ::kernels::lanes::fma(tmp10, tmp93, tmp90),
-            ::kernels::lanes::fma(tmp63, tmp93, tmp91),
-            ::kernels::lanes::fma(tmp64, tmp93, tmp92),
+            tmp90 + tmp10 * tmp93,
+            tmp91 + tmp63 * tmp93,
+            tmp92 + tmp64 * tmp93,
         ],
         [
             -(tmp49
                 * ::kernels::lanes::fma(
-                    -0.25,
-                    tmp46 * tmp98,
-                    tmp24
-                        * ::kernels::lanes::fma(
-                            0.3333333333333333,
-                            tmp48 * tmp98,
-                            0.6666666666666666 * tmp97,
-                        ),
+                    tmp24,
+                    0.6666666666666666 * tmp97 + 0.3333333333333333 * (tmp48 * tmp98),
+                    -(0.25 * (tmp46 * tmp98)),
                 ) * 6.0),
             -(tmp8 * tmp103),
-            ::kernels::lanes::fma(tmp10, tmp103, tmp100),
-            ::kernels::lanes::fma(tmp63, tmp103, tmp101),
-            ::kernels::lanes::fma(tmp64, tmp103, tmp102),
+            tmp100 + tmp10 * tmp103,
+            tmp101 + tmp63 * tmp103,
+            tmp102 + tmp64 * tmp103,
+        ],
+    ]
+}
+/// [`kerr_schild_term`] at four independent points at once, one per lane of `kernels::lanes::F64x4` (`x[a].0[l]` is coordinate `a` of point `l`): lane by lane the same operations in the same order, so the same bits. The coordinates and vectors are lane values, the parameters scalars.
+#[inline(always)]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn kerr_schild_term_x4(
+    x: &[::kernels::lanes::F64x4; 4],
+    params: &KerrMovingParams,
+) -> [[::kernels::lanes::F64x4; 5]; 5] {
+    let KerrMovingParams { M, a, nx, ny, nz, px, py, pz, vx, vy, vz } = *params;
+    let [t, x, y, z] = *x;
+    let tmp0 = x - (px + t * vx);
+    let tmp1 = y - (py + t * vy);
+    let tmp2 = z - (pz + t * vz);
+    let tmp3 = vz * tmp2 + (vx * tmp0 + vy * tmp1);
+    let tmp4 = vz * vz;
+    let tmp5 = vx * vx;
+    let tmp6 = vy * vy;
+    let tmp7 = tmp4 + (tmp5 + tmp6);
+    let tmp8 = 1.0 / (1.0 - tmp7).sqrt();
+    let tmp9 = tmp8 * tmp8 / (1.0 + tmp8);
+    let tmp10 = vx * tmp9;
+    let tmp11 = tmp0 + tmp3 * tmp10;
+    let tmp12 = tmp1 + tmp9 * (vy * tmp3);
+    let tmp13 = tmp2 + tmp9 * (vz * tmp3);
+    let tmp14 = a * a;
+    let tmp15 = ::kernels::lanes::fma(
+        tmp13,
+        tmp13,
+        ::kernels::lanes::fma(tmp12, tmp12, tmp11 * tmp11),
+    ) - tmp14;
+    let tmp16 = tmp13 * nz + (tmp11 * nx + tmp12 * ny);
+    let tmp17 = tmp14 * (tmp16 * tmp16);
+    let tmp18 = tmp15 * 0.5;
+    let tmp19 = (tmp17 + tmp15 * tmp15 * 0.25).sqrt() + tmp18;
+    let tmp20 = M * tmp19;
+    let tmp21 = tmp19.sqrt();
+    let tmp22 = 1.0 / tmp21;
+    let tmp23 = 1.0 / ::kernels::lanes::fma(tmp19, tmp19, tmp17);
+    let tmp24 = tmp21 * tmp23;
+    let tmp25 = tmp11 - nx * tmp16;
+    let tmp26 = ::kernels::lanes::fma(tmp21, tmp25, a * (tmp12 * nz - tmp13 * ny));
+    let tmp27 = 1.0 / (tmp14 + tmp19);
+    let tmp28 = tmp16 * tmp22;
+    let tmp29 = ::kernels::lanes::fma(tmp26, tmp27, nx * tmp28);
+    let tmp30 = tmp12 - ny * tmp16;
+    let tmp31 = ::kernels::lanes::fma(tmp21, tmp30, a * (tmp13 * nx - tmp11 * nz));
+    let tmp32 = ::kernels::lanes::fma(tmp27, tmp31, ny * tmp28);
+    let tmp33 = tmp13 - nz * tmp16;
+    let tmp34 = ::kernels::lanes::fma(tmp21, tmp33, a * (tmp11 * ny - tmp12 * nx));
+    let tmp35 = ::kernels::lanes::fma(tmp27, tmp34, nz * tmp28);
+    let tmp36 = vz * tmp35 + (vx * tmp29 + vy * tmp32);
+    let tmp37 = tmp8 - tmp9 * tmp36;
+    let tmp38 = ::kernels::lanes::fma(tmp7, tmp9, 1.0);
+    let tmp39 = vx * tmp38;
+    let tmp40 = vy * tmp38;
+    let tmp41 = vz * tmp38;
+    let tmp42 = ::kernels::lanes::fma(
+        nz,
+        tmp41,
+        ::kernels::lanes::fma(ny, tmp40, nx * tmp39),
+    );
+    let tmp43 = tmp14 * tmp16;
+    let tmp44 = tmp42 * tmp43;
+    let tmp45 = ::kernels::lanes::fma(
+        tmp19,
+        tmp13 * tmp41 + (tmp11 * tmp39 + tmp12 * tmp40),
+        tmp44,
+    ) * 2.0;
+    let tmp46 = 1.0 / -(tmp21 * (tmp18 - tmp19));
+    let tmp47 = tmp21 * tmp46;
+    let tmp48 = tmp19 * tmp47;
+    let tmp49 = tmp20 * tmp23;
+    let tmp50 = tmp28 * tmp46;
+    let tmp51 = tmp22 * (0.25 * (tmp45 * tmp50) - tmp42);
+    let tmp52 = tmp25 * tmp46;
+    let tmp53 = tmp27 * tmp47;
+    let tmp54 = tmp26 * tmp53;
+    let tmp55 = ::kernels::lanes::fma(
+        tmp27,
+        0.5 * (tmp45 * tmp54)
+            - (tmp21 * ::kernels::lanes::fma(-nx, tmp42, tmp39)
+                + a * ::kernels::lanes::fma(-ny, tmp41, nz * tmp40))
+            - 0.25 * (tmp45 * tmp52),
+        nx * tmp51,
+    );
+    let tmp56 = tmp30 * tmp46;
+    let tmp57 = tmp31 * tmp53;
+    let tmp58 = ::kernels::lanes::fma(
+        tmp27,
+        0.5 * (tmp45 * tmp57)
+            - (tmp21 * ::kernels::lanes::fma(-ny, tmp42, tmp40)
+                + a * ::kernels::lanes::fma(-nz, tmp39, nx * tmp41))
+            - 0.25 * (tmp45 * tmp56),
+        ny * tmp51,
+    );
+    let tmp59 = tmp33 * tmp46;
+    let tmp60 = tmp34 * tmp53;
+    let tmp61 = ::kernels::lanes::fma(
+        tmp27,
+        0.5 * (tmp45 * tmp60)
+            - (tmp21 * ::kernels::lanes::fma(-nz, tmp42, tmp41)
+                + a * ::kernels::lanes::fma(-nx, tmp40, ny * tmp39))
+            - 0.25 * (tmp45 * tmp59),
+        nz * tmp51,
+    );
+    let tmp62 = vz * tmp61 + (vx * tmp55 + vy * tmp58);
+    let tmp63 = vy * tmp9;
+    let tmp64 = vz * tmp9;
+    let tmp65 = tmp5 * tmp9;
+    let tmp66 = 1.0 + tmp65;
+    let tmp67 = vy * ny;
+    let tmp68 = vz * nz;
+    let tmp69 = ::kernels::lanes::fma(tmp10, tmp67 + tmp68, nx * tmp66);
+    let tmp70 = tmp43 * tmp69;
+    let tmp71 = vy * tmp12;
+    let tmp72 = vz * tmp13;
+    let tmp73 = 2.0
+        * ::kernels::lanes::fma(tmp19, tmp11 * tmp66 + tmp10 * (tmp71 + tmp72), tmp70);
+    let tmp74 = tmp22 * (tmp69 - 0.25 * (tmp50 * tmp73));
+    let tmp75 = ::kernels::lanes::fma(
+        tmp27,
+        tmp21 * (1.0 + ::kernels::lanes::fma(-nx, tmp69, tmp65))
+            + ::kernels::lanes::fma(-vz, ny, vy * nz) * (tmp10 * a)
+            + 0.25 * (tmp52 * tmp73) - 0.5 * (tmp54 * tmp73),
+        nx * tmp74,
+    );
+    let tmp76 = vy * tmp10;
+    let tmp77 = vz * tmp10;
+    let tmp78 = ::kernels::lanes::fma(
+        tmp27,
+        tmp21 * ::kernels::lanes::fma(-ny, tmp69, tmp76)
+            + a * ::kernels::lanes::fma(-nz, tmp66, nx * tmp77) + 0.25 * (tmp56 * tmp73)
+            - 0.5 * (tmp57 * tmp73),
+        ny * tmp74,
+    );
+    let tmp79 = ::kernels::lanes::fma(
+        tmp27,
+        tmp21 * ::kernels::lanes::fma(-nz, tmp69, tmp77)
+            + a * ::kernels::lanes::fma(-nx, tmp76, ny * tmp66) + 0.25 * (tmp59 * tmp73)
+            - 0.5 * (tmp60 * tmp73),
+        nz * tmp74,
+    );
+    let tmp80 = vz * tmp79 + (vx * tmp75 + vy * tmp78);
+    let tmp81 = tmp6 * tmp9;
+    let tmp82 = 1.0 + tmp81;
+    let tmp83 = vx * nx;
+    let tmp84 = ::kernels::lanes::fma(tmp63, tmp68 + tmp83, ny * tmp82);
+    let tmp85 = tmp43 * tmp84;
+    let tmp86 = vx * tmp11;
+    let tmp87 = 2.0
+        * ::kernels::lanes::fma(tmp19, tmp12 * tmp82 + tmp63 * (tmp72 + tmp86), tmp85);
+    let tmp88 = tmp22 * (tmp84 - 0.25 * (tmp50 * tmp87));
+    let tmp89 = tmp9 * (vy * vz);
+    let tmp90 = ::kernels::lanes::fma(
+        tmp27,
+        tmp21 * ::kernels::lanes::fma(-nx, tmp84, tmp76)
+            + a * ::kernels::lanes::fma(-ny, tmp89, nz * tmp82) + 0.25 * (tmp52 * tmp87)
+            - 0.5 * (tmp54 * tmp87),
+        nx * tmp88,
+    );
+    let tmp91 = ::kernels::lanes::fma(
+        tmp27,
+        tmp21 * (1.0 + ::kernels::lanes::fma(-ny, tmp84, tmp81))
+            - ::kernels::lanes::fma(-vz, nx, vx * nz) * (a * tmp63)
+            + 0.25 * (tmp56 * tmp87) - 0.5 * (tmp57 * tmp87),
+        ny * tmp88,
+    );
+    let tmp92 = ::kernels::lanes::fma(
+        tmp27,
+        tmp21 * ::kernels::lanes::fma(-nz, tmp84, tmp89)
+            + a * ::kernels::lanes::fma(-nx, tmp82, ny * tmp76) + 0.25 * (tmp59 * tmp87)
+            - 0.5 * (tmp60 * tmp87),
+        nz * tmp88,
+    );
+    let tmp93 = vz * tmp92 + (vx * tmp90 + vy * tmp91);
+    let tmp94 = tmp4 * tmp9;
+    let tmp95 = 1.0 + tmp94;
+    let tmp96 = ::kernels::lanes::fma(tmp64, tmp67 + tmp83, nz * tmp95);
+    let tmp97 = tmp43 * tmp96;
+    let tmp98 = 2.0
+        * ::kernels::lanes::fma(tmp19, tmp13 * tmp95 + tmp64 * (tmp71 + tmp86), tmp97);
+    let tmp99 = tmp22 * (tmp96 - 0.25 * (tmp50 * tmp98));
+    let tmp100 = ::kernels::lanes::fma(
+        tmp27,
+        tmp21 * ::kernels::lanes::fma(-nx, tmp96, tmp77)
+            + a * ::kernels::lanes::fma(-ny, tmp95, nz * tmp89) + 0.25 * (tmp52 * tmp98)
+            - 0.5 * (tmp54 * tmp98),
+        nx * tmp99,
+    );
+    let tmp101 = ::kernels::lanes::fma(
+        tmp27,
+        tmp21 * ::kernels::lanes::fma(-ny, tmp96, tmp89)
+            - a * ::kernels::lanes::fma(-nx, tmp95, nz * tmp77) + 0.25 * (tmp56 * tmp98)
+            - 0.5 * (tmp57 * tmp98),
+        ny * tmp99,
+    );
+    let tmp102 = ::kernels::lanes::fma(
+        tmp27,
+        tmp21 * (1.0 + ::kernels::lanes::fma(-nz, tmp96, tmp94))
+            + ::kernels::lanes::fma(-vy, nx, vx * ny) * (a * tmp64)
+            + 0.25 * (tmp59 * tmp98) - 0.5 * (tmp60 * tmp98),
+        nz * tmp99,
+    );
+    let tmp103 = vz * tmp102 + (vx * tmp100 + vy * tmp101);
+    [
+        [
+            tmp20 * tmp24 * 2.0,
+            tmp8 * (1.0 - tmp36),
+            tmp29 - vx * tmp37,
+            tmp32 - vy * tmp37,
+            tmp35 - vz * tmp37,
+        ],
+        [
+            -(::kernels::lanes::fma(
+                -tmp24,
+                tmp44 * 0.6666666666666666 + tmp45 * tmp48 * 0.3333333333333333,
+                0.25 * (tmp45 * tmp46),
+            ) * tmp49) * 6.0,
+            -(tmp8 * tmp62),
+            tmp55 + tmp10 * tmp62,
+            tmp58 + tmp62 * tmp63,
+            tmp61 + tmp62 * tmp64,
+        ],
+        [
+            -(tmp49
+                * ::kernels::lanes::fma(
+                    tmp24,
+                    0.6666666666666666 * tmp70 + 0.3333333333333333 * (tmp48 * tmp73),
+                    -(0.25 * (tmp46 * tmp73)),
+                )) * 6.0,
+            -(tmp8 * tmp80),
+            tmp75 + tmp10 * tmp80,
+            tmp78 + tmp63 * tmp80,
+            tmp79 + tmp64 * tmp80,
+        ],
+        [
+            -(tmp49
+                * ::kernels::lanes::fma(
+                    tmp24,
+                    0.6666666666666666 * tmp85 + 0.3333333333333333 * (tmp48 * tmp87),
+                    -(0.25 * (tmp46 * tmp87)),
+                )) * 6.0,
+            -(tmp8 * tmp93),
+            tmp90 + tmp10 * tmp93,
+            tmp91 + tmp63 * tmp93,
+            tmp92 + tmp64 * tmp93,
+        ],
+        [
+            -(tmp49
+                * ::kernels::lanes::fma(
+                    tmp24,
+                    0.6666666666666666 * tmp97 + 0.3333333333333333 * (tmp48 * tmp98),
+                    -(0.25 * (tmp46 * tmp98)),
+                ) * 6.0),
+            -(tmp8 * tmp103),
+            tmp100 + tmp10 * tmp103,
+            tmp101 + tmp63 * tmp103,
+            tmp102 + tmp64 * tmp103,
         ],
     ]
 }
@@ -10304,5 +10372,12 @@ impl ::kernels::KerrSchildTerm for KerrMoving {
     #[inline]
     fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5] {
         kerr_schild_term(x, &self.params)
+    }
+    #[inline(always)]
+    fn kerr_schild_term_lanes(
+        &self,
+        x: &[::kernels::lanes::F64x4; 4],
+    ) -> [[::kernels::lanes::F64x4; 5]; 5] {
+        kerr_schild_term_x4(x, &self.params)
     }
 }

@@ -5507,26 +5507,23 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 5]; 5
     let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
     let tmp5 = tmp2 * tmp3;
     let tmp6 = tmp4 * 0.5;
-    let tmp7 = ::kernels::lanes::fma(tmp4 * tmp4, 0.25, tmp5).sqrt() + tmp6;
+    let tmp7 = (tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6;
     let tmp8 = tmp7.sqrt();
     let tmp9 = 1.0 / tmp8;
-    let tmp10 = ::kernels::lanes::fma(-Q, Q, tmp8 * M * 2.0);
+    let tmp10 = tmp8 * M * 2.0 - Q * Q;
     let tmp11 = 1.0 / ::kernels::lanes::fma(tmp7, tmp7, tmp5);
     let tmp12 = tmp10 * tmp11;
     let tmp13 = tmp7 * tmp12;
-    let tmp14 = ::kernels::lanes::fma(y, a, x * tmp8);
+    let tmp14 = ::kernels::lanes::fma(x, tmp8, y * a);
     let tmp15 = tmp3 + tmp7;
     let tmp16 = 1.0 / tmp15;
-    let tmp17 = ::kernels::lanes::fma(-x, a, y * tmp8);
+    let tmp17 = ::kernels::lanes::fma(y, tmp8, -(x * a));
     let tmp18 = tmp8 * (tmp6 - tmp7);
     let tmp19 = 1.0 / tmp18;
     let tmp20 = tmp7 * tmp19;
     let tmp21 = x * tmp20;
-    let tmp22 = ::kernels::lanes::fma(
-        tmp7,
-        ::kernels::lanes::fma(-2.0, tmp8 * tmp13, M),
-        tmp8 * tmp10,
-    ) * tmp11;
+    let tmp22 = ::kernels::lanes::fma(tmp7, M - 2.0 * (tmp8 * tmp13), tmp8 * tmp10)
+        * tmp11;
     let tmp23 = tmp8 * tmp16;
     let tmp24 = tmp14 * tmp23;
     let tmp25 = tmp17 * tmp23;
@@ -5542,39 +5539,119 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrNewmanParams) -> [[f64; 5]; 5
         [
             -(tmp21 * tmp22),
             0.0,
-            ::kernels::lanes::fma(
-                -0.5,
-                tmp0 * tmp20,
-                ::kernels::lanes::fma(tmp21, tmp24, tmp8),
-            ) * tmp16,
-            -((::kernels::lanes::fma(-tmp21, tmp25, a) + tmp26) * tmp16),
+            (::kernels::lanes::fma(tmp21, tmp24, tmp8) - 0.5 * (tmp0 * tmp20)) * tmp16,
+            -((a - tmp21 * tmp25 + tmp26) * tmp16),
             0.5 * (x * tmp27),
         ],
         [
             -(tmp22 * tmp28),
             0.0,
-            (::kernels::lanes::fma(tmp24, tmp28, a) - tmp26) * tmp16,
-            ::kernels::lanes::fma(
-                -0.5,
-                tmp1 * tmp20,
-                ::kernels::lanes::fma(tmp25, tmp28, tmp8),
-            ) * tmp16,
+            (a + tmp24 * tmp28 - tmp26) * tmp16,
+            (::kernels::lanes::fma(tmp25, tmp28, tmp8) - 0.5 * (tmp1 * tmp20)) * tmp16,
             0.5 * (y * tmp27),
         ],
         [
             -(::kernels::lanes::fma(
                 tmp7,
                 ::kernels::lanes::fma(
-                    2.0,
-                    tmp12 * ::kernels::lanes::fma(-tmp20, tmp30, z * tmp3),
-                    M * tmp29 * tmp19,
+                    M * tmp29,
+                    tmp19,
+                    2.0 * (tmp12 * ::kernels::lanes::fma(-tmp20, tmp30, z * tmp3)),
                 ),
                 tmp10 * tmp30 * tmp19,
             ) * tmp11),
             0.0,
-            -(::kernels::lanes::fma(x, 0.5, -tmp24) * tmp31),
-            -(::kernels::lanes::fma(y, 0.5, -tmp25) * tmp31),
-            ::kernels::lanes::fma(0.5, tmp27 * tmp29 * tmp9, 1.0) * tmp9,
+            -((x * 0.5 - tmp24) * tmp31),
+            -((y * 0.5 - tmp25) * tmp31),
+            (1.0 + 0.5 * (tmp27 * tmp29 * tmp9)) * tmp9,
+        ],
+    ]
+}
+/// [`kerr_schild_term`] at four independent points at once, one per lane of `kernels::lanes::F64x4` (`x[a].0[l]` is coordinate `a` of point `l`): lane by lane the same operations in the same order, so the same bits. The coordinates and vectors are lane values, the parameters scalars.
+#[inline(always)]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn kerr_schild_term_x4(
+    x: &[::kernels::lanes::F64x4; 4],
+    params: &KerrNewmanParams,
+) -> [[::kernels::lanes::F64x4; 5]; 5] {
+    let KerrNewmanParams { M, a, Q } = *params;
+    let [t, x, y, z] = *x;
+    let tmp0 = x * x;
+    let tmp1 = y * y;
+    let tmp2 = z * z;
+    let tmp3 = a * a;
+    let tmp4 = tmp2 + (tmp0 + tmp1) - tmp3;
+    let tmp5 = tmp2 * tmp3;
+    let tmp6 = tmp4 * 0.5;
+    let tmp7 = (tmp5 + tmp4 * tmp4 * 0.25).sqrt() + tmp6;
+    let tmp8 = tmp7.sqrt();
+    let tmp9 = 1.0 / tmp8;
+    let tmp10 = tmp8 * M * 2.0 - Q * Q;
+    let tmp11 = 1.0 / ::kernels::lanes::fma(tmp7, tmp7, tmp5);
+    let tmp12 = tmp10 * tmp11;
+    let tmp13 = tmp7 * tmp12;
+    let tmp14 = ::kernels::lanes::fma(x, tmp8, y * a);
+    let tmp15 = tmp3 + tmp7;
+    let tmp16 = 1.0 / tmp15;
+    let tmp17 = ::kernels::lanes::fma(y, tmp8, -(x * a));
+    let tmp18 = tmp8 * (tmp6 - tmp7);
+    let tmp19 = 1.0 / tmp18;
+    let tmp20 = tmp7 * tmp19;
+    let tmp21 = x * tmp20;
+    let tmp22 = ::kernels::lanes::fma(tmp7, M - 2.0 * (tmp8 * tmp13), tmp8 * tmp10)
+        * tmp11;
+    let tmp23 = tmp8 * tmp16;
+    let tmp24 = tmp14 * tmp23;
+    let tmp25 = tmp17 * tmp23;
+    let tmp26 = 0.5 * (y * tmp21);
+    let tmp27 = z * tmp19;
+    let tmp28 = y * tmp20;
+    let tmp29 = z * tmp15;
+    let tmp30 = tmp8 * tmp29;
+    let tmp31 = 1.0 / (tmp18 * (tmp15 / tmp29));
+    [
+        [
+            tmp13,
+            ::kernels::lanes::F64x4::splat(1.0),
+            tmp14 * tmp16,
+            tmp17 * tmp16,
+            z * tmp9,
+        ],
+        [
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+        ],
+        [
+            -(tmp21 * tmp22),
+            ::kernels::lanes::F64x4::splat(0.0),
+            (::kernels::lanes::fma(tmp21, tmp24, tmp8) - 0.5 * (tmp0 * tmp20)) * tmp16,
+            -((a - tmp21 * tmp25 + tmp26) * tmp16),
+            0.5 * (x * tmp27),
+        ],
+        [
+            -(tmp22 * tmp28),
+            ::kernels::lanes::F64x4::splat(0.0),
+            (a + tmp24 * tmp28 - tmp26) * tmp16,
+            (::kernels::lanes::fma(tmp25, tmp28, tmp8) - 0.5 * (tmp1 * tmp20)) * tmp16,
+            0.5 * (y * tmp27),
+        ],
+        [
+            -(::kernels::lanes::fma(
+                tmp7,
+                ::kernels::lanes::fma(
+                    M * tmp29,
+                    tmp19,
+                    2.0 * (tmp12 * ::kernels::lanes::fma(-tmp20, tmp30, z * tmp3)),
+                ),
+                tmp10 * tmp30 * tmp19,
+            ) * tmp11),
+            ::kernels::lanes::F64x4::splat(0.0),
+            -((x * 0.5 - tmp24) * tmp31),
+            -((y * 0.5 - tmp25) * tmp31),
+            (1.0 + 0.5 * (tmp27 * tmp29 * tmp9)) * tmp9,
         ],
     ]
 }
@@ -5669,5 +5746,12 @@ impl ::kernels::KerrSchildTerm for KerrNewman {
     #[inline]
     fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5] {
         kerr_schild_term(x, &self.params)
+    }
+    #[inline(always)]
+    fn kerr_schild_term_lanes(
+        &self,
+        x: &[::kernels::lanes::F64x4; 4],
+    ) -> [[::kernels::lanes::F64x4; 5]; 5] {
+        kerr_schild_term_x4(x, &self.params)
     }
 }

@@ -12517,22 +12517,22 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrOrbitParams) -> [[f64; 5]; 5]
         wz,
     } = *params;
     let [t, x, y, z] = *x;
-    let tmp0 = ::kernels::lanes::fma(t, omega, phase);
+    let tmp0 = phase + t * omega;
     let tmp1 = tmp0.cos();
     let tmp2 = tmp0.sin();
-    let tmp3 = ::kernels::lanes::fma(wx, tmp2, ux * tmp1);
-    let tmp4 = x - ::kernels::lanes::fma(rho, tmp3, cx);
-    let tmp5 = ::kernels::lanes::fma(-ux, tmp2, tmp1 * wx);
+    let tmp3 = ux * tmp1 + wx * tmp2;
+    let tmp4 = x - (cx + rho * tmp3);
+    let tmp5 = tmp1 * wx - ux * tmp2;
     let tmp6 = rho * omega;
     let tmp7 = tmp5 * tmp6;
-    let tmp8 = ::kernels::lanes::fma(-tmp2, uy, tmp1 * wy);
+    let tmp8 = tmp1 * wy - tmp2 * uy;
     let tmp9 = tmp6 * tmp8;
-    let tmp10 = ::kernels::lanes::fma(tmp2, wy, tmp1 * uy);
-    let tmp11 = y - ::kernels::lanes::fma(rho, tmp10, cy);
-    let tmp12 = ::kernels::lanes::fma(-tmp2, uz, tmp1 * wz);
+    let tmp10 = tmp1 * uy + tmp2 * wy;
+    let tmp11 = y - (cy + rho * tmp10);
+    let tmp12 = tmp1 * wz - tmp2 * uz;
     let tmp13 = tmp6 * tmp12;
-    let tmp14 = ::kernels::lanes::fma(tmp2, wz, tmp1 * uz);
-    let tmp15 = z - ::kernels::lanes::fma(rho, tmp14, cz);
+    let tmp14 = tmp1 * uz + tmp2 * wz;
+    let tmp15 = z - (cz + rho * tmp14);
     let tmp16 = ::kernels::lanes::fma(
         tmp13,
         tmp15,
@@ -12542,56 +12542,40 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrOrbitParams) -> [[f64; 5]; 5]
     let tmp18 = tmp17 * tmp17 / (1.0 + tmp17);
     let tmp19 = tmp7 * tmp18;
     let tmp20 = ::kernels::lanes::fma(tmp16, tmp19, tmp4);
-    let tmp21 = ::kernels::lanes::fma(tmp18, tmp9 * tmp16, tmp11);
-    let tmp22 = ::kernels::lanes::fma(tmp18, tmp13 * tmp16, tmp15);
+    let tmp21 = tmp11 + tmp18 * (tmp9 * tmp16);
+    let tmp22 = tmp15 + tmp18 * (tmp13 * tmp16);
     let tmp23 = a * a;
     let tmp24 = ::kernels::lanes::fma(
         tmp22,
         tmp22,
         ::kernels::lanes::fma(tmp21, tmp21, tmp20 * tmp20),
     ) - tmp23;
-    let tmp25 = ::kernels::lanes::fma(
-        tmp22,
-        nz,
-        ::kernels::lanes::fma(tmp21, ny, tmp20 * nx),
-    );
+    let tmp25 = tmp22 * nz + (tmp20 * nx + tmp21 * ny);
     let tmp26 = tmp23 * (tmp25 * tmp25);
     let tmp27 = tmp24 * 0.5;
-    let tmp28 = ::kernels::lanes::fma(tmp24 * tmp24, 0.25, tmp26).sqrt() + tmp27;
+    let tmp28 = (tmp26 + tmp24 * tmp24 * 0.25).sqrt() + tmp27;
     let tmp29 = M * tmp28;
     let tmp30 = tmp28.sqrt();
     let tmp31 = 1.0 / tmp30;
     let tmp32 = 1.0 / ::kernels::lanes::fma(tmp28, tmp28, tmp26);
     let tmp33 = tmp30 * tmp32;
-    let tmp34 = ::kernels::lanes::fma(-nx, tmp25, tmp20);
-    let tmp35 = ::kernels::lanes::fma(
-        a,
-        ::kernels::lanes::fma(-tmp22, ny, tmp21 * nz),
-        tmp30 * tmp34,
-    );
+    let tmp34 = tmp20 - nx * tmp25;
+    let tmp35 = ::kernels::lanes::fma(tmp30, tmp34, a * (tmp21 * nz - tmp22 * ny));
     let tmp36 = 1.0 / (tmp23 + tmp28);
     let tmp37 = tmp25 * tmp31;
-    let tmp38 = ::kernels::lanes::fma(nx, tmp37, tmp35 * tmp36);
-    let tmp39 = ::kernels::lanes::fma(-ny, tmp25, tmp21);
-    let tmp40 = ::kernels::lanes::fma(
-        a,
-        ::kernels::lanes::fma(-tmp20, nz, tmp22 * nx),
-        tmp30 * tmp39,
-    );
-    let tmp41 = ::kernels::lanes::fma(ny, tmp37, tmp36 * tmp40);
-    let tmp42 = ::kernels::lanes::fma(-nz, tmp25, tmp22);
-    let tmp43 = ::kernels::lanes::fma(
-        a,
-        ::kernels::lanes::fma(-tmp21, nx, tmp20 * ny),
-        tmp30 * tmp42,
-    );
-    let tmp44 = ::kernels::lanes::fma(nz, tmp37, tmp36 * tmp43);
+    let tmp38 = ::kernels::lanes::fma(tmp35, tmp36, nx * tmp37);
+    let tmp39 = tmp21 - ny * tmp25;
+    let tmp40 = ::kernels::lanes::fma(tmp30, tmp39, a * (tmp22 * nx - tmp20 * nz));
+    let tmp41 = ::kernels::lanes::fma(tmp36, tmp40, ny * tmp37);
+    let tmp42 = tmp22 - nz * tmp25;
+    let tmp43 = ::kernels::lanes::fma(tmp30, tmp42, a * (tmp20 * ny - tmp21 * nx));
+    let tmp44 = ::kernels::lanes::fma(tmp36, tmp43, nz * tmp37);
     let tmp45 = ::kernels::lanes::fma(
         tmp13,
         tmp44,
         ::kernels::lanes::fma(tmp9, tmp41, tmp7 * tmp38),
     );
-    let tmp46 = ::kernels::lanes::fma(-tmp18, tmp45, tmp17);
+    let tmp46 = tmp17 - tmp18 * tmp45;
     let tmp47 = omega * tmp3;
     let tmp48 = tmp16 * (omega * tmp18);
     let tmp49 = omega * tmp5;
@@ -12600,19 +12584,17 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrOrbitParams) -> [[f64; 5]; 5]
     let tmp52 = omega * tmp8;
     let tmp53 = omega * tmp12;
     let tmp54 = rho
-        * ::kernels::lanes::fma(
-            omega,
-            ::kernels::lanes::fma(
+        * (omega
+            * ::kernels::lanes::fma(
                 tmp15,
                 tmp51,
                 ::kernels::lanes::fma(tmp11, tmp50, tmp4 * tmp47),
-            ),
-            ::kernels::lanes::fma(
+            )
+            + ::kernels::lanes::fma(
                 tmp13,
                 tmp53,
                 ::kernels::lanes::fma(tmp9, tmp52, tmp7 * tmp49),
-            ),
-        );
+            ));
     let tmp55 = ::kernels::lanes::fma(
         tmp19,
         tmp54,
@@ -12630,11 +12612,7 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrOrbitParams) -> [[f64; 5]; 5]
         tmp58,
         rho * ::kernels::lanes::fma(tmp48, tmp51, tmp53),
     );
-    let tmp60 = ::kernels::lanes::fma(
-        nz,
-        tmp59,
-        ::kernels::lanes::fma(ny, tmp57, nx * tmp55),
-    );
+    let tmp60 = nz * tmp59 + (nx * tmp55 + ny * tmp57);
     let tmp61 = tmp23 * tmp25;
     let tmp62 = tmp60 * tmp61;
     let tmp63 = ::kernels::lanes::fma(
@@ -12651,78 +12629,43 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrOrbitParams) -> [[f64; 5]; 5]
     let tmp66 = tmp28 * tmp65;
     let tmp67 = tmp29 * tmp32;
     let tmp68 = tmp37 * tmp64;
-    let tmp69 = tmp31 * ::kernels::lanes::fma(0.25, tmp63 * tmp68, -tmp60);
+    let tmp69 = tmp31 * (0.25 * (tmp63 * tmp68) - tmp60);
     let tmp70 = tmp34 * tmp64;
     let tmp71 = tmp36 * tmp65;
     let tmp72 = tmp35 * tmp71;
     let tmp73 = ::kernels::lanes::fma(
         tmp36,
-        ::kernels::lanes::fma(
-            -0.25,
-            tmp63 * tmp70,
-            ::kernels::lanes::fma(
-                0.5,
-                tmp63 * tmp72,
-                ::kernels::lanes::fma(
-                    -tmp30,
-                    ::kernels::lanes::fma(-nx, tmp60, tmp55),
-                    a * ::kernels::lanes::fma(-nz, tmp57, ny * tmp59),
-                ),
-            ),
-        ),
+        ::kernels::lanes::fma(-tmp30, tmp55 - nx * tmp60, a * (ny * tmp59 - nz * tmp57))
+            + 0.5 * (tmp63 * tmp72) - 0.25 * (tmp63 * tmp70),
         nx * tmp69,
     );
     let tmp74 = tmp39 * tmp64;
     let tmp75 = tmp40 * tmp71;
     let tmp76 = ::kernels::lanes::fma(
         tmp36,
-        ::kernels::lanes::fma(
-            -0.25,
-            tmp63 * tmp74,
-            ::kernels::lanes::fma(
-                0.5,
-                tmp63 * tmp75,
-                ::kernels::lanes::fma(
-                    -tmp30,
-                    ::kernels::lanes::fma(-ny, tmp60, tmp57),
-                    a * ::kernels::lanes::fma(-nx, tmp59, nz * tmp55),
-                ),
-            ),
-        ),
+        ::kernels::lanes::fma(-tmp30, tmp57 - ny * tmp60, a * (nz * tmp55 - nx * tmp59))
+            + 0.5 * (tmp63 * tmp75) - 0.25 * (tmp63 * tmp74),
         ny * tmp69,
     );
     let tmp77 = tmp42 * tmp64;
     let tmp78 = tmp43 * tmp71;
     let tmp79 = ::kernels::lanes::fma(
         tmp36,
-        ::kernels::lanes::fma(
-            -0.25,
-            tmp63 * tmp77,
-            ::kernels::lanes::fma(
-                0.5,
-                tmp63 * tmp78,
-                ::kernels::lanes::fma(
-                    -tmp30,
-                    ::kernels::lanes::fma(-nz, tmp60, tmp59),
-                    a * ::kernels::lanes::fma(-ny, tmp55, nx * tmp57),
-                ),
-            ),
-        ),
+        ::kernels::lanes::fma(-tmp30, tmp59 - nz * tmp60, a * (nx * tmp57 - ny * tmp55))
+            + 0.5 * (tmp63 * tmp78) - 0.25 * (tmp63 * tmp77),
         nz * tmp69,
     );
     let tmp80 = ::kernels::lanes::fma(
-        -tmp6,
-        ::kernels::lanes::fma(
-            tmp44,
-            tmp51,
-            ::kernels::lanes::fma(tmp41, tmp50, tmp38 * tmp47),
-        ),
-        ::kernels::lanes::fma(
-            tmp13,
-            tmp79,
-            ::kernels::lanes::fma(tmp9, tmp76, tmp7 * tmp73),
-        ),
-    );
+        tmp13,
+        tmp79,
+        ::kernels::lanes::fma(tmp9, tmp76, tmp7 * tmp73),
+    )
+        - tmp6
+            * ::kernels::lanes::fma(
+                tmp44,
+                tmp51,
+                ::kernels::lanes::fma(tmp41, tmp50, tmp38 * tmp47),
+            );
     let tmp81 = tmp6 * tmp46;
     let tmp82 = tmp18 * (tmp7 * tmp7);
     let tmp83 = 1.0 + tmp82;
@@ -12738,58 +12681,28 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrOrbitParams) -> [[f64; 5]; 5]
             ::kernels::lanes::fma(tmp19, tmp88 + tmp89, tmp20 * tmp83),
             tmp87,
         );
-    let tmp91 = tmp31 * ::kernels::lanes::fma(-0.25, tmp68 * tmp90, tmp86);
+    let tmp91 = tmp31 * (tmp86 - 0.25 * (tmp68 * tmp90));
     let tmp92 = ::kernels::lanes::fma(
         tmp36,
         ::kernels::lanes::fma(
-            -0.5,
-            tmp72 * tmp90,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp70 * tmp90,
-                ::kernels::lanes::fma(
-                    ::kernels::lanes::fma(-tmp13, ny, tmp9 * nz),
-                    tmp19 * a,
-                    tmp30 * (1.0 + ::kernels::lanes::fma(-nx, tmp86, tmp82)),
-                ),
-            ),
-        ),
+            tmp9 * nz - tmp13 * ny,
+            tmp19 * a,
+            tmp30 * (1.0 + (tmp82 - nx * tmp86)),
+        ) + 0.25 * (tmp70 * tmp90) - 0.5 * (tmp72 * tmp90),
         nx * tmp91,
     );
     let tmp93 = tmp9 * tmp19;
     let tmp94 = tmp13 * tmp19;
     let tmp95 = ::kernels::lanes::fma(
         tmp36,
-        ::kernels::lanes::fma(
-            -0.5,
-            tmp75 * tmp90,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp74 * tmp90,
-                ::kernels::lanes::fma(
-                    a,
-                    ::kernels::lanes::fma(-nz, tmp83, nx * tmp94),
-                    tmp30 * ::kernels::lanes::fma(-ny, tmp86, tmp93),
-                ),
-            ),
-        ),
+        ::kernels::lanes::fma(tmp30, tmp93 - ny * tmp86, a * (nx * tmp94 - nz * tmp83))
+            + 0.25 * (tmp74 * tmp90) - 0.5 * (tmp75 * tmp90),
         ny * tmp91,
     );
     let tmp96 = ::kernels::lanes::fma(
         tmp36,
-        ::kernels::lanes::fma(
-            -0.5,
-            tmp78 * tmp90,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp77 * tmp90,
-                ::kernels::lanes::fma(
-                    a,
-                    ::kernels::lanes::fma(-nx, tmp93, ny * tmp83),
-                    tmp30 * ::kernels::lanes::fma(-nz, tmp86, tmp94),
-                ),
-            ),
-        ),
+        ::kernels::lanes::fma(tmp30, tmp94 - nz * tmp86, a * (ny * tmp83 - nx * tmp93))
+            + 0.25 * (tmp77 * tmp90) - 0.5 * (tmp78 * tmp90),
         nz * tmp91,
     );
     let tmp97 = ::kernels::lanes::fma(
@@ -12809,57 +12722,27 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrOrbitParams) -> [[f64; 5]; 5]
             ::kernels::lanes::fma(tmp56, tmp89 + tmp103, tmp21 * tmp99),
             tmp102,
         );
-    let tmp105 = tmp31 * ::kernels::lanes::fma(-0.25, tmp68 * tmp104, tmp101);
+    let tmp105 = tmp31 * (tmp101 - 0.25 * (tmp68 * tmp104));
     let tmp106 = tmp18 * (tmp9 * tmp13);
     let tmp107 = ::kernels::lanes::fma(
         tmp36,
-        ::kernels::lanes::fma(
-            -0.5,
-            tmp72 * tmp104,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp70 * tmp104,
-                ::kernels::lanes::fma(
-                    a,
-                    ::kernels::lanes::fma(-ny, tmp106, nz * tmp99),
-                    tmp30 * ::kernels::lanes::fma(-nx, tmp101, tmp93),
-                ),
-            ),
-        ),
+        ::kernels::lanes::fma(tmp30, tmp93 - nx * tmp101, a * (nz * tmp99 - ny * tmp106))
+            + 0.25 * (tmp70 * tmp104) - 0.5 * (tmp72 * tmp104),
         nx * tmp105,
     );
     let tmp108 = ::kernels::lanes::fma(
         tmp36,
         ::kernels::lanes::fma(
-            -0.5,
-            tmp75 * tmp104,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp74 * tmp104,
-                ::kernels::lanes::fma(
-                    -::kernels::lanes::fma(-tmp13, nx, tmp7 * nz),
-                    a * tmp56,
-                    tmp30 * (1.0 + ::kernels::lanes::fma(-ny, tmp101, tmp98)),
-                ),
-            ),
-        ),
+            -(tmp7 * nz - tmp13 * nx),
+            a * tmp56,
+            tmp30 * (1.0 + (tmp98 - ny * tmp101)),
+        ) + 0.25 * (tmp74 * tmp104) - 0.5 * (tmp75 * tmp104),
         ny * tmp105,
     );
     let tmp109 = ::kernels::lanes::fma(
         tmp36,
-        ::kernels::lanes::fma(
-            -0.5,
-            tmp78 * tmp104,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp77 * tmp104,
-                ::kernels::lanes::fma(
-                    a,
-                    ::kernels::lanes::fma(-nx, tmp99, ny * tmp93),
-                    tmp30 * ::kernels::lanes::fma(-nz, tmp101, tmp106),
-                ),
-            ),
-        ),
+        ::kernels::lanes::fma(tmp30, tmp106 - nz * tmp101, a * (ny * tmp93 - nx * tmp99))
+            + 0.25 * (tmp77 * tmp104) - 0.5 * (tmp78 * tmp104),
         nz * tmp105,
     );
     let tmp110 = ::kernels::lanes::fma(
@@ -12877,56 +12760,32 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrOrbitParams) -> [[f64; 5]; 5]
             ::kernels::lanes::fma(tmp58, tmp88 + tmp103, tmp22 * tmp112),
             tmp114,
         );
-    let tmp116 = tmp31 * ::kernels::lanes::fma(-0.25, tmp68 * tmp115, tmp113);
+    let tmp116 = tmp31 * (tmp113 - 0.25 * (tmp68 * tmp115));
     let tmp117 = ::kernels::lanes::fma(
         tmp36,
         ::kernels::lanes::fma(
-            -0.5,
-            tmp72 * tmp115,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp70 * tmp115,
-                ::kernels::lanes::fma(
-                    a,
-                    ::kernels::lanes::fma(-ny, tmp112, nz * tmp106),
-                    tmp30 * ::kernels::lanes::fma(-nx, tmp113, tmp94),
-                ),
-            ),
-        ),
+            tmp30,
+            tmp94 - nx * tmp113,
+            a * (nz * tmp106 - ny * tmp112),
+        ) + 0.25 * (tmp70 * tmp115) - 0.5 * (tmp72 * tmp115),
         nx * tmp116,
     );
     let tmp118 = ::kernels::lanes::fma(
         tmp36,
         ::kernels::lanes::fma(
-            -0.5,
-            tmp75 * tmp115,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp74 * tmp115,
-                ::kernels::lanes::fma(
-                    -a,
-                    ::kernels::lanes::fma(-nx, tmp112, nz * tmp94),
-                    tmp30 * ::kernels::lanes::fma(-ny, tmp113, tmp106),
-                ),
-            ),
-        ),
+            tmp30,
+            tmp106 - ny * tmp113,
+            -(a * (nz * tmp94 - nx * tmp112)),
+        ) + 0.25 * (tmp74 * tmp115) - 0.5 * (tmp75 * tmp115),
         ny * tmp116,
     );
     let tmp119 = ::kernels::lanes::fma(
         tmp36,
         ::kernels::lanes::fma(
-            -0.5,
-            tmp78 * tmp115,
-            ::kernels::lanes::fma(
-                0.25,
-                tmp77 * tmp115,
-                ::kernels::lanes::fma(
-                    ::kernels::lanes::fma(-tmp9, nx, tmp7 * ny),
-                    a * tmp58,
-                    tmp30 * (1.0 + ::kernels::lanes::fma(-nz, tmp113, tmp111)),
-                ),
-            ),
-        ),
+            tmp7 * ny - tmp9 * nx,
+            a * tmp58,
+            tmp30 * (1.0 + (tmp111 - nz * tmp113)),
+        ) + 0.25 * (tmp77 * tmp115) - 0.5 * (tmp78 * tmp115),
         nz * tmp116,
     );
     let tmp120 = ::kernels::lanes::fma(
@@ -12945,11 +12804,7 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrOrbitParams) -> [[f64; 5]; 5]
         [
             -(::kernels::lanes::fma(
                 -tmp33,
-                ::kernels::lanes::fma(
-                    tmp63 * tmp66,
-                    0.3333333333333333,
-                    tmp62 * 0.6666666666666666,
-                ),
+                tmp62 * 0.6666666666666666 + tmp63 * tmp66 * 0.3333333333333333,
                 0.25 * (tmp63 * tmp64),
             ) * tmp67) * 6.0,
             -(tmp17 * tmp80),
@@ -12972,14 +12827,9 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrOrbitParams) -> [[f64; 5]; 5]
         [
             -(tmp67
                 * ::kernels::lanes::fma(
-                    -0.25,
-                    tmp64 * tmp90,
-                    tmp33
-                        * ::kernels::lanes::fma(
-                            0.3333333333333333,
-                            tmp66 * tmp90,
-                            0.6666666666666666 * tmp87,
-                        ),
+                    tmp33,
+                    0.6666666666666666 * tmp87 + 0.3333333333333333 * (tmp66 * tmp90),
+                    -(0.25 * (tmp64 * tmp90)),
                 )) * 6.0,
             -(tmp17 * tmp97),
             ::kernels::lanes::fma(tmp19, tmp97, tmp92),
@@ -12989,14 +12839,9 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrOrbitParams) -> [[f64; 5]; 5]
         [
             -(tmp67
                 * ::kernels::lanes::fma(
-                    -0.25,
-                    tmp64 * tmp104,
-                    tmp33
-                        * ::kernels::lanes::fma(
-                            0.3333333333333333,
-                            tmp66 * tmp104,
-                            0.6666666666666666 * tmp102,
-                        ),
+                    tmp33,
+                    0.6666666666666666 * tmp102 + 0.3333333333333333 * (tmp66 * tmp104),
+                    -(0.25 * (tmp64 * tmp104)),
                 )) * 6.0,
             -(tmp17 * tmp110),
             ::kernels::lanes::fma(tmp19, tmp110, tmp107),
@@ -13006,14 +12851,381 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrOrbitParams) -> [[f64; 5]; 5]
         [
             -(tmp67
                 * ::kernels::lanes::fma(
-                    -0.25,
-                    tmp64 * tmp115,
-                    tmp33
-                        * ::kernels::lanes::fma(
-                            0.3333333333333333,
-                            tmp66 * tmp115,
-                            0.6666666666666666 * tmp114,
-                        ),
+                    tmp33,
+                    0.6666666666666666 * tmp114 + 0.3333333333333333 * (tmp66 * tmp115),
+                    -(0.25 * (tmp64 * tmp115)),
+                ) * 6.0),
+            -(tmp17 * tmp120),
+            ::kernels::lanes::fma(tmp19, tmp120, tmp117),
+            ::kernels::lanes::fma(tmp56, tmp120, tmp118),
+            ::kernels::lanes::fma(tmp58, tmp120, tmp119),
+        ],
+    ]
+}
+/// [`kerr_schild_term`] at four independent points at once, one per lane of `kernels::lanes::F64x4` (`x[a].0[l]` is coordinate `a` of point `l`): lane by lane the same operations in the same order, so the same bits. The coordinates and vectors are lane values, the parameters scalars.
+#[inline(always)]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn kerr_schild_term_x4(
+    x: &[::kernels::lanes::F64x4; 4],
+    params: &KerrOrbitParams,
+) -> [[::kernels::lanes::F64x4; 5]; 5] {
+    let KerrOrbitParams {
+        M,
+        a,
+        nx,
+        ny,
+        nz,
+        cx,
+        cy,
+        cz,
+        rho,
+        omega,
+        phase,
+        ux,
+        uy,
+        uz,
+        wx,
+        wy,
+        wz,
+    } = *params;
+    let [t, x, y, z] = *x;
+    let tmp0 = phase + t * omega;
+    let tmp1 = tmp0.cos();
+    let tmp2 = tmp0.sin();
+    let tmp3 = ux * tmp1 + wx * tmp2;
+    let tmp4 = x - (cx + rho * tmp3);
+    let tmp5 = tmp1 * wx - ux * tmp2;
+    let tmp6 = rho * omega;
+    let tmp7 = tmp5 * tmp6;
+    let tmp8 = tmp1 * wy - tmp2 * uy;
+    let tmp9 = tmp6 * tmp8;
+    let tmp10 = tmp1 * uy + tmp2 * wy;
+    let tmp11 = y - (cy + rho * tmp10);
+    let tmp12 = tmp1 * wz - tmp2 * uz;
+    let tmp13 = tmp6 * tmp12;
+    let tmp14 = tmp1 * uz + tmp2 * wz;
+    let tmp15 = z - (cz + rho * tmp14);
+    let tmp16 = ::kernels::lanes::fma(
+        tmp13,
+        tmp15,
+        ::kernels::lanes::fma(tmp9, tmp11, tmp4 * tmp7),
+    );
+    let tmp17 = 1.0 / ::kernels::lanes::fma(-(rho * rho), omega * omega, 1.0).sqrt();
+    let tmp18 = tmp17 * tmp17 / (1.0 + tmp17);
+    let tmp19 = tmp7 * tmp18;
+    let tmp20 = ::kernels::lanes::fma(tmp16, tmp19, tmp4);
+    let tmp21 = tmp11 + tmp18 * (tmp9 * tmp16);
+    let tmp22 = tmp15 + tmp18 * (tmp13 * tmp16);
+    let tmp23 = a * a;
+    let tmp24 = ::kernels::lanes::fma(
+        tmp22,
+        tmp22,
+        ::kernels::lanes::fma(tmp21, tmp21, tmp20 * tmp20),
+    ) - tmp23;
+    let tmp25 = tmp22 * nz + (tmp20 * nx + tmp21 * ny);
+    let tmp26 = tmp23 * (tmp25 * tmp25);
+    let tmp27 = tmp24 * 0.5;
+    let tmp28 = (tmp26 + tmp24 * tmp24 * 0.25).sqrt() + tmp27;
+    let tmp29 = M * tmp28;
+    let tmp30 = tmp28.sqrt();
+    let tmp31 = 1.0 / tmp30;
+    let tmp32 = 1.0 / ::kernels::lanes::fma(tmp28, tmp28, tmp26);
+    let tmp33 = tmp30 * tmp32;
+    let tmp34 = tmp20 - nx * tmp25;
+    let tmp35 = ::kernels::lanes::fma(tmp30, tmp34, a * (tmp21 * nz - tmp22 * ny));
+    let tmp36 = 1.0 / (tmp23 + tmp28);
+    let tmp37 = tmp25 * tmp31;
+    let tmp38 = ::kernels::lanes::fma(tmp35, tmp36, nx * tmp37);
+    let tmp39 = tmp21 - ny * tmp25;
+    let tmp40 = ::kernels::lanes::fma(tmp30, tmp39, a * (tmp22 * nx - tmp20 * nz));
+    let tmp41 = ::kernels::lanes::fma(tmp36, tmp40, ny * tmp37);
+    let tmp42 = tmp22 - nz * tmp25;
+    let tmp43 = ::kernels::lanes::fma(tmp30, tmp42, a * (tmp20 * ny - tmp21 * nx));
+    let tmp44 = ::kernels::lanes::fma(tmp36, tmp43, nz * tmp37);
+    let tmp45 = ::kernels::lanes::fma(
+        tmp13,
+        tmp44,
+        ::kernels::lanes::fma(tmp9, tmp41, tmp7 * tmp38),
+    );
+    let tmp46 = tmp17 - tmp18 * tmp45;
+    let tmp47 = omega * tmp3;
+    let tmp48 = tmp16 * (omega * tmp18);
+    let tmp49 = omega * tmp5;
+    let tmp50 = omega * tmp10;
+    let tmp51 = omega * tmp14;
+    let tmp52 = omega * tmp8;
+    let tmp53 = omega * tmp12;
+    let tmp54 = rho
+        * (omega
+            * ::kernels::lanes::fma(
+                tmp15,
+                tmp51,
+                ::kernels::lanes::fma(tmp11, tmp50, tmp4 * tmp47),
+            )
+            + ::kernels::lanes::fma(
+                tmp13,
+                tmp53,
+                ::kernels::lanes::fma(tmp9, tmp52, tmp7 * tmp49),
+            ));
+    let tmp55 = ::kernels::lanes::fma(
+        tmp19,
+        tmp54,
+        rho * ::kernels::lanes::fma(tmp47, tmp48, tmp49),
+    );
+    let tmp56 = tmp9 * tmp18;
+    let tmp57 = ::kernels::lanes::fma(
+        tmp54,
+        tmp56,
+        rho * ::kernels::lanes::fma(tmp48, tmp50, tmp52),
+    );
+    let tmp58 = tmp13 * tmp18;
+    let tmp59 = ::kernels::lanes::fma(
+        tmp54,
+        tmp58,
+        rho * ::kernels::lanes::fma(tmp48, tmp51, tmp53),
+    );
+    let tmp60 = nz * tmp59 + (nx * tmp55 + ny * tmp57);
+    let tmp61 = tmp23 * tmp25;
+    let tmp62 = tmp60 * tmp61;
+    let tmp63 = ::kernels::lanes::fma(
+        tmp28,
+        ::kernels::lanes::fma(
+            tmp22,
+            tmp59,
+            ::kernels::lanes::fma(tmp21, tmp57, tmp20 * tmp55),
+        ),
+        tmp62,
+    ) * 2.0;
+    let tmp64 = 1.0 / -(tmp30 * (tmp27 - tmp28));
+    let tmp65 = tmp30 * tmp64;
+    let tmp66 = tmp28 * tmp65;
+    let tmp67 = tmp29 * tmp32;
+    let tmp68 = tmp37 * tmp64;
+    let tmp69 = tmp31 * (0.25 * (tmp63 * tmp68) - tmp60);
+    let tmp70 = tmp34 * tmp64;
+    let tmp71 = tmp36 * tmp65;
+    let tmp72 = tmp35 * tmp71;
+    let tmp73 = ::kernels::lanes::fma(
+        tmp36,
+        ::kernels::lanes::fma(-tmp30, tmp55 - nx * tmp60, a * (ny * tmp59 - nz * tmp57))
+            + 0.5 * (tmp63 * tmp72) - 0.25 * (tmp63 * tmp70),
+        nx * tmp69,
+    );
+    let tmp74 = tmp39 * tmp64;
+    let tmp75 = tmp40 * tmp71;
+    let tmp76 = ::kernels::lanes::fma(
+        tmp36,
+        ::kernels::lanes::fma(-tmp30, tmp57 - ny * tmp60, a * (nz * tmp55 - nx * tmp59))
+            + 0.5 * (tmp63 * tmp75) - 0.25 * (tmp63 * tmp74),
+        ny * tmp69,
+    );
+    let tmp77 = tmp42 * tmp64;
+    let tmp78 = tmp43 * tmp71;
+    let tmp79 = ::kernels::lanes::fma(
+        tmp36,
+        ::kernels::lanes::fma(-tmp30, tmp59 - nz * tmp60, a * (nx * tmp57 - ny * tmp55))
+            + 0.5 * (tmp63 * tmp78) - 0.25 * (tmp63 * tmp77),
+        nz * tmp69,
+    );
+    let tmp80 = ::kernels::lanes::fma(
+        tmp13,
+        tmp79,
+        ::kernels::lanes::fma(tmp9, tmp76, tmp7 * tmp73),
+    )
+        - tmp6
+            * ::kernels::lanes::fma(
+                tmp44,
+                tmp51,
+                ::kernels::lanes::fma(tmp41, tmp50, tmp38 * tmp47),
+            );
+    let tmp81 = tmp6 * tmp46;
+    let tmp82 = tmp18 * (tmp7 * tmp7);
+    let tmp83 = 1.0 + tmp82;
+    let tmp84 = tmp9 * ny;
+    let tmp85 = tmp13 * nz;
+    let tmp86 = ::kernels::lanes::fma(tmp19, tmp84 + tmp85, nx * tmp83);
+    let tmp87 = tmp61 * tmp86;
+    let tmp88 = tmp9 * tmp21;
+    let tmp89 = tmp13 * tmp22;
+    let tmp90 = 2.0
+        * ::kernels::lanes::fma(
+            tmp28,
+            ::kernels::lanes::fma(tmp19, tmp88 + tmp89, tmp20 * tmp83),
+            tmp87,
+        );
+    let tmp91 = tmp31 * (tmp86 - 0.25 * (tmp68 * tmp90));
+    let tmp92 = ::kernels::lanes::fma(
+        tmp36,
+        ::kernels::lanes::fma(
+            tmp9 * nz - tmp13 * ny,
+            tmp19 * a,
+            tmp30 * (1.0 + (tmp82 - nx * tmp86)),
+        ) + 0.25 * (tmp70 * tmp90) - 0.5 * (tmp72 * tmp90),
+        nx * tmp91,
+    );
+    let tmp93 = tmp9 * tmp19;
+    let tmp94 = tmp13 * tmp19;
+    let tmp95 = ::kernels::lanes::fma(
+        tmp36,
+        ::kernels::lanes::fma(tmp30, tmp93 - ny * tmp86, a * (nx * tmp94 - nz * tmp83))
+            + 0.25 * (tmp74 * tmp90) - 0.5 * (tmp75 * tmp90),
+        ny * tmp91,
+    );
+    let tmp96 = ::kernels::lanes::fma(
+        tmp36,
+        ::kernels::lanes::fma(tmp30, tmp94 - nz * tmp86, a * (ny * tmp83 - nx * tmp93))
+            + 0.25 * (tmp77 * tmp90) - 0.5 * (tmp78 * tmp90),
+        nz * tmp91,
+    );
+    let tmp97 = ::kernels::lanes::fma(
+        tmp13,
+        tmp96,
+        ::kernels::lanes::fma(tmp9, tmp95, tmp7 * tmp92),
+    );
+    let tmp98 = tmp18 * (tmp9 * tmp9);
+    let tmp99 = 1.0 + tmp98;
+    let tmp100 = tmp7 * nx;
+    let tmp101 = ::kernels::lanes::fma(tmp56, tmp85 + tmp100, ny * tmp99);
+    let tmp102 = tmp61 * tmp101;
+    let tmp103 = tmp7 * tmp20;
+    let tmp104 = 2.0
+        * ::kernels::lanes::fma(
+            tmp28,
+            ::kernels::lanes::fma(tmp56, tmp89 + tmp103, tmp21 * tmp99),
+            tmp102,
+        );
+    let tmp105 = tmp31 * (tmp101 - 0.25 * (tmp68 * tmp104));
+    let tmp106 = tmp18 * (tmp9 * tmp13);
+    let tmp107 = ::kernels::lanes::fma(
+        tmp36,
+        ::kernels::lanes::fma(tmp30, tmp93 - nx * tmp101, a * (nz * tmp99 - ny * tmp106))
+            + 0.25 * (tmp70 * tmp104) - 0.5 * (tmp72 * tmp104),
+        nx * tmp105,
+    );
+    let tmp108 = ::kernels::lanes::fma(
+        tmp36,
+        ::kernels::lanes::fma(
+            -(tmp7 * nz - tmp13 * nx),
+            a * tmp56,
+            tmp30 * (1.0 + (tmp98 - ny * tmp101)),
+        ) + 0.25 * (tmp74 * tmp104) - 0.5 * (tmp75 * tmp104),
+        ny * tmp105,
+    );
+    let tmp109 = ::kernels::lanes::fma(
+        tmp36,
+        ::kernels::lanes::fma(tmp30, tmp106 - nz * tmp101, a * (ny * tmp93 - nx * tmp99))
+            + 0.25 * (tmp77 * tmp104) - 0.5 * (tmp78 * tmp104),
+        nz * tmp105,
+    );
+    let tmp110 = ::kernels::lanes::fma(
+        tmp13,
+        tmp109,
+        ::kernels::lanes::fma(tmp9, tmp108, tmp7 * tmp107),
+    );
+    let tmp111 = tmp18 * (tmp13 * tmp13);
+    let tmp112 = 1.0 + tmp111;
+    let tmp113 = ::kernels::lanes::fma(tmp58, tmp84 + tmp100, nz * tmp112);
+    let tmp114 = tmp61 * tmp113;
+    let tmp115 = 2.0
+        * ::kernels::lanes::fma(
+            tmp28,
+            ::kernels::lanes::fma(tmp58, tmp88 + tmp103, tmp22 * tmp112),
+            tmp114,
+        );
+    let tmp116 = tmp31 * (tmp113 - 0.25 * (tmp68 * tmp115));
+    let tmp117 = ::kernels::lanes::fma(
+        tmp36,
+        ::kernels::lanes::fma(
+            tmp30,
+            tmp94 - nx * tmp113,
+            a * (nz * tmp106 - ny * tmp112),
+        ) + 0.25 * (tmp70 * tmp115) - 0.5 * (tmp72 * tmp115),
+        nx * tmp116,
+    );
+    let tmp118 = ::kernels::lanes::fma(
+        tmp36,
+        ::kernels::lanes::fma(
+            tmp30,
+            tmp106 - ny * tmp113,
+            -(a * (nz * tmp94 - nx * tmp112)),
+        ) + 0.25 * (tmp74 * tmp115) - 0.5 * (tmp75 * tmp115),
+        ny * tmp116,
+    );
+    let tmp119 = ::kernels::lanes::fma(
+        tmp36,
+        ::kernels::lanes::fma(
+            tmp7 * ny - tmp9 * nx,
+            a * tmp58,
+            tmp30 * (1.0 + (tmp111 - nz * tmp113)),
+        ) + 0.25 * (tmp77 * tmp115) - 0.5 * (tmp78 * tmp115),
+        nz * tmp116,
+    );
+    let tmp120 = ::kernels::lanes::fma(
+        tmp13,
+        tmp119,
+        ::kernels::lanes::fma(tmp9, tmp118, tmp7 * tmp117),
+    );
+    [
+        [
+            tmp29 * tmp33 * 2.0,
+            tmp17 * (1.0 - tmp45),
+            ::kernels::lanes::fma(-tmp7, tmp46, tmp38),
+            ::kernels::lanes::fma(-tmp9, tmp46, tmp41),
+            ::kernels::lanes::fma(-tmp13, tmp46, tmp44),
+        ],
+        [
+            -(::kernels::lanes::fma(
+                -tmp33,
+                tmp62 * 0.6666666666666666 + tmp63 * tmp66 * 0.3333333333333333,
+                0.25 * (tmp63 * tmp64),
+            ) * tmp67) * 6.0,
+            -(tmp17 * tmp80),
+            ::kernels::lanes::fma(
+                tmp47,
+                tmp81,
+                ::kernels::lanes::fma(tmp19, tmp80, tmp73),
+            ),
+            ::kernels::lanes::fma(
+                tmp50,
+                tmp81,
+                ::kernels::lanes::fma(tmp56, tmp80, tmp76),
+            ),
+            ::kernels::lanes::fma(
+                tmp51,
+                tmp81,
+                ::kernels::lanes::fma(tmp58, tmp80, tmp79),
+            ),
+        ],
+        [
+            -(tmp67
+                * ::kernels::lanes::fma(
+                    tmp33,
+                    0.6666666666666666 * tmp87 + 0.3333333333333333 * (tmp66 * tmp90),
+                    -(0.25 * (tmp64 * tmp90)),
+                )) * 6.0,
+            -(tmp17 * tmp97),
+            ::kernels::lanes::fma(tmp19, tmp97, tmp92),
+            ::kernels::lanes::fma(tmp56, tmp97, tmp95),
+            ::kernels::lanes::fma(tmp58, tmp97, tmp96),
+        ],
+        [
+            -(tmp67
+                * ::kernels::lanes::fma(
+                    tmp33,
+                    0.6666666666666666 * tmp102 + 0.3333333333333333 * (tmp66 * tmp104),
+                    -(0.25 * (tmp64 * tmp104)),
+                )) * 6.0,
+            -(tmp17 * tmp110),
+            ::kernels::lanes::fma(tmp19, tmp110, tmp107),
+            ::kernels::lanes::fma(tmp56, tmp110, tmp108),
+            ::kernels::lanes::fma(tmp58, tmp110, tmp109),
+        ],
+        [
+            -(tmp67
+                * ::kernels::lanes::fma(
+                    tmp33,
+                    0.6666666666666666 * tmp114 + 0.3333333333333333 * (tmp66 * tmp115),
+                    -(0.25 * (tmp64 * tmp115)),
                 ) * 6.0),
             -(tmp17 * tmp120),
             ::kernels::lanes::fma(tmp19, tmp120, tmp117),
@@ -13113,5 +13325,12 @@ impl ::kernels::KerrSchildTerm for KerrOrbit {
     #[inline]
     fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5] {
         kerr_schild_term(x, &self.params)
+    }
+    #[inline(always)]
+    fn kerr_schild_term_lanes(
+        &self,
+        x: &[::kernels::lanes::F64x4; 4],
+    ) -> [[::kernels::lanes::F64x4; 5]; 5] {
+        kerr_schild_term_x4(x, &self.params)
     }
 }

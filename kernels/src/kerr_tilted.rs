@@ -5346,39 +5346,23 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrTiltedParams) -> [[f64; 5]; 5
         tmp2,
         ::kernels::lanes::fma(tmp1, tmp1, tmp0 * tmp0),
     ) - tmp3;
-    let tmp5 = ::kernels::lanes::fma(
-        tmp2,
-        nz,
-        ::kernels::lanes::fma(tmp1, ny, tmp0 * nx),
-    );
+    let tmp5 = tmp2 * nz + (tmp0 * nx + tmp1 * ny);
     let tmp6 = tmp3 * (tmp5 * tmp5);
     let tmp7 = tmp4 * 0.5;
-    let tmp8 = ::kernels::lanes::fma(tmp4 * tmp4, 0.25, tmp6).sqrt() + tmp7;
+    let tmp8 = (tmp6 + tmp4 * tmp4 * 0.25).sqrt() + tmp7;
     let tmp9 = M * tmp8;
     let tmp10 = tmp8.sqrt();
     let tmp11 = 1.0 / tmp10;
     let tmp12 = 1.0 / ::kernels::lanes::fma(tmp8, tmp8, tmp6);
     let tmp13 = tmp10 * tmp12;
-    let tmp14 = ::kernels::lanes::fma(-nx, tmp5, tmp0);
-    let tmp15 = ::kernels::lanes::fma(
-        a,
-        ::kernels::lanes::fma(-tmp2, ny, tmp1 * nz),
-        tmp10 * tmp14,
-    );
+    let tmp14 = tmp0 - nx * tmp5;
+    let tmp15 = ::kernels::lanes::fma(tmp10, tmp14, a * (tmp1 * nz - tmp2 * ny));
     let tmp16 = 1.0 / (tmp3 + tmp8);
     let tmp17 = tmp5 * tmp11;
-    let tmp18 = ::kernels::lanes::fma(-ny, tmp5, tmp1);
-    let tmp19 = ::kernels::lanes::fma(
-        a,
-        ::kernels::lanes::fma(-tmp0, nz, tmp2 * nx),
-        tmp10 * tmp18,
-    );
-    let tmp20 = ::kernels::lanes::fma(-nz, tmp5, tmp2);
-    let tmp21 = ::kernels::lanes::fma(
-        a,
-        ::kernels::lanes::fma(-tmp1, nx, tmp0 * ny),
-        tmp10 * tmp20,
-    );
+    let tmp18 = tmp1 - ny * tmp5;
+    let tmp19 = ::kernels::lanes::fma(tmp10, tmp18, a * (tmp2 * nx - tmp0 * nz));
+    let tmp20 = tmp2 - nz * tmp5;
+    let tmp21 = ::kernels::lanes::fma(tmp10, tmp20, a * (tmp0 * ny - tmp1 * nx));
     let tmp22 = tmp3 * tmp5;
     let tmp23 = nx * tmp22;
     let tmp24 = 2.0 * ::kernels::lanes::fma(tmp0, tmp8, tmp23);
@@ -5387,7 +5371,7 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrTiltedParams) -> [[f64; 5]; 5
     let tmp27 = tmp10 * tmp25;
     let tmp28 = tmp8 * tmp27;
     let tmp29 = tmp9 * tmp12;
-    let tmp30 = ::kernels::lanes::fma(0.25, tmp17 * tmp26, nx) * tmp11;
+    let tmp30 = (nx + 0.25 * (tmp17 * tmp26)) * tmp11;
     let tmp31 = tmp27 * tmp16;
     let tmp32 = tmp15 * tmp31;
     let tmp33 = nx * tmp10;
@@ -5400,62 +5384,42 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrTiltedParams) -> [[f64; 5]; 5
     let tmp40 = ny * tmp22;
     let tmp41 = 2.0 * ::kernels::lanes::fma(tmp1, tmp8, tmp40);
     let tmp42 = tmp41 * tmp25;
-    let tmp43 = ::kernels::lanes::fma(0.25, tmp17 * tmp42, ny) * tmp11;
+    let tmp43 = (ny + 0.25 * (tmp17 * tmp42)) * tmp11;
     let tmp44 = tmp10 * (ny * nz);
     let tmp45 = a * nx;
     let tmp46 = nz * tmp22;
     let tmp47 = 2.0 * ::kernels::lanes::fma(tmp2, tmp8, tmp46);
     let tmp48 = tmp47 * tmp25;
-    let tmp49 = ::kernels::lanes::fma(0.25, tmp17 * tmp48, nz) * tmp11;
+    let tmp49 = (nz + 0.25 * (tmp17 * tmp48)) * tmp11;
     [
         [
             tmp9 * tmp13 * 2.0,
             1.0,
-            ::kernels::lanes::fma(nx, tmp17, tmp15 * tmp16),
-            ::kernels::lanes::fma(ny, tmp17, tmp19 * tmp16),
-            ::kernels::lanes::fma(nz, tmp17, tmp21 * tmp16),
+            ::kernels::lanes::fma(tmp15, tmp16, nx * tmp17),
+            ::kernels::lanes::fma(tmp19, tmp16, ny * tmp17),
+            ::kernels::lanes::fma(tmp21, tmp16, nz * tmp17),
         ],
         [0.0, 0.0, 0.0, 0.0, 0.0],
         [
             -(::kernels::lanes::fma(
-                0.25,
-                tmp26,
-                tmp13
-                    * ::kernels::lanes::fma(
-                        -(tmp24 * tmp28),
-                        0.3333333333333333,
-                        tmp23 * 0.6666666666666666,
-                    ),
+                tmp13,
+                tmp23 * 0.6666666666666666 - tmp24 * tmp28 * 0.3333333333333333,
+                0.25 * tmp26,
             ) * tmp29 * 6.0),
             0.0,
             ::kernels::lanes::fma(
-                ::kernels::lanes::fma(
-                    -0.25,
-                    tmp14 * tmp26,
-                    ::kernels::lanes::fma(
-                        0.5,
-                        tmp24 * tmp32,
-                        tmp10 * ::kernels::lanes::fma(-nx, nx, 1.0),
-                    ),
-                ),
+                tmp10 * ::kernels::lanes::fma(-nx, nx, 1.0) + 0.5 * (tmp24 * tmp32)
+                    - 0.25 * (tmp14 * tmp26),
                 tmp16,
                 nx * tmp30,
             ),
             ::kernels::lanes::fma(
-                -::kernels::lanes::fma(
-                    -0.5,
-                    tmp24 * tmp36,
-                    ::kernels::lanes::fma(0.25, tmp18 * tmp26, tmp34 + tmp35),
-                ),
+                -(tmp34 + tmp35 + 0.25 * (tmp18 * tmp26) - 0.5 * (tmp24 * tmp36)),
                 tmp16,
                 ny * tmp30,
             ),
             ::kernels::lanes::fma(
-                -::kernels::lanes::fma(
-                    -0.5,
-                    tmp24 * tmp39,
-                    ::kernels::lanes::fma(0.25, tmp20 * tmp26, tmp37 - tmp38),
-                ),
+                -(tmp37 - tmp38 + 0.25 * (tmp20 * tmp26) - 0.5 * (tmp24 * tmp39)),
                 tmp16,
                 nz * tmp30,
             ),
@@ -5464,44 +5428,25 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrTiltedParams) -> [[f64; 5]; 5
             -(6.0
                 * (tmp29
                     * ::kernels::lanes::fma(
-                        0.25,
-                        tmp42,
-                        tmp13
-                            * ::kernels::lanes::fma(
-                                -0.3333333333333333,
-                                tmp28 * tmp41,
-                                0.6666666666666666 * tmp40,
-                            ),
+                        tmp13,
+                        0.6666666666666666 * tmp40
+                            - 0.3333333333333333 * (tmp28 * tmp41),
+                        0.25 * tmp42,
                     ))),
             0.0,
             ::kernels::lanes::fma(
-                -::kernels::lanes::fma(
-                    -0.5,
-                    tmp32 * tmp41,
-                    ::kernels::lanes::fma(0.25, tmp14 * tmp42, tmp34 - tmp35),
-                ),
+                -(tmp34 - tmp35 + 0.25 * (tmp14 * tmp42) - 0.5 * (tmp32 * tmp41)),
                 tmp16,
                 nx * tmp43,
             ),
             ::kernels::lanes::fma(
-                ::kernels::lanes::fma(
-                    -0.25,
-                    tmp18 * tmp42,
-                    ::kernels::lanes::fma(
-                        0.5,
-                        tmp36 * tmp41,
-                        tmp10 * ::kernels::lanes::fma(-ny, ny, 1.0),
-                    ),
-                ),
+                tmp10 * ::kernels::lanes::fma(-ny, ny, 1.0) + 0.5 * (tmp36 * tmp41)
+                    - 0.25 * (tmp18 * tmp42),
                 tmp16,
                 ny * tmp43,
             ),
             ::kernels::lanes::fma(
-                -::kernels::lanes::fma(
-                    -0.5,
-                    tmp39 * tmp41,
-                    ::kernels::lanes::fma(0.25, tmp20 * tmp42, tmp44 + tmp45),
-                ),
+                -(tmp44 + tmp45 + 0.25 * (tmp20 * tmp42) - 0.5 * (tmp39 * tmp41)),
                 tmp16,
                 nz * tmp43,
             ),
@@ -5510,44 +5455,183 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &KerrTiltedParams) -> [[f64; 5]; 5
             -(6.0
                 * (tmp29
                     * ::kernels::lanes::fma(
-                        0.25,
-                        tmp48,
-                        tmp13
-                            * ::kernels::lanes::fma(
-                                -0.3333333333333333,
-                                tmp28 * tmp47,
-                                0.6666666666666666 * tmp46,
-                            ),
+                        tmp13,
+                        0.6666666666666666 * tmp46
+                            - 0.3333333333333333 * (tmp28 * tmp47),
+                        0.25 * tmp48,
                     ))),
             0.0,
             ::kernels::lanes::fma(
-                -::kernels::lanes::fma(
-                    -0.5,
-                    tmp32 * tmp47,
-                    ::kernels::lanes::fma(0.25, tmp14 * tmp48, tmp37 + tmp38),
-                ),
+                -(tmp37 + tmp38 + 0.25 * (tmp14 * tmp48) - 0.5 * (tmp32 * tmp47)),
                 tmp16,
                 nx * tmp49,
             ),
             ::kernels::lanes::fma(
-                -::kernels::lanes::fma(
-                    -0.5,
-                    tmp36 * tmp47,
-                    ::kernels::lanes::fma(0.25, tmp18 * tmp48, tmp44 - tmp45),
-                ),
+                -(tmp44 - tmp45 + 0.25 * (tmp18 * tmp48) - 0.5 * (tmp36 * tmp47)),
                 tmp16,
                 ny * tmp49,
             ),
             ::kernels::lanes::fma(
-                ::kernels::lanes::fma(
-                    -0.25,
-                    tmp20 * tmp48,
-                    ::kernels::lanes::fma(
-                        0.5,
-                        tmp39 * tmp47,
-                        tmp10 * ::kernels::lanes::fma(-nz, nz, 1.0),
-                    ),
-                ),
+                tmp10 * ::kernels::lanes::fma(-nz, nz, 1.0) + 0.5 * (tmp39 * tmp47)
+                    - 0.25 * (tmp20 * tmp48),
+                tmp16,
+                nz * tmp49,
+            ),
+        ],
+    ]
+}
+/// [`kerr_schild_term`] at four independent points at once, one per lane of `kernels::lanes::F64x4` (`x[a].0[l]` is coordinate `a` of point `l`): lane by lane the same operations in the same order, so the same bits. The coordinates and vectors are lane values, the parameters scalars.
+#[inline(always)]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn kerr_schild_term_x4(
+    x: &[::kernels::lanes::F64x4; 4],
+    params: &KerrTiltedParams,
+) -> [[::kernels::lanes::F64x4; 5]; 5] {
+    let KerrTiltedParams { M, a, nx, ny, nz, px, py, pz } = *params;
+    let [t, x, y, z] = *x;
+    let tmp0 = x - px;
+    let tmp1 = y - py;
+    let tmp2 = z - pz;
+    let tmp3 = a * a;
+    let tmp4 = ::kernels::lanes::fma(
+        tmp2,
+        tmp2,
+        ::kernels::lanes::fma(tmp1, tmp1, tmp0 * tmp0),
+    ) - tmp3;
+    let tmp5 = tmp2 * nz + (tmp0 * nx + tmp1 * ny);
+    let tmp6 = tmp3 * (tmp5 * tmp5);
+    let tmp7 = tmp4 * 0.5;
+    let tmp8 = (tmp6 + tmp4 * tmp4 * 0.25).sqrt() + tmp7;
+    let tmp9 = M * tmp8;
+    let tmp10 = tmp8.sqrt();
+    let tmp11 = 1.0 / tmp10;
+    let tmp12 = 1.0 / ::kernels::lanes::fma(tmp8, tmp8, tmp6);
+    let tmp13 = tmp10 * tmp12;
+    let tmp14 = tmp0 - nx * tmp5;
+    let tmp15 = ::kernels::lanes::fma(tmp10, tmp14, a * (tmp1 * nz - tmp2 * ny));
+    let tmp16 = 1.0 / (tmp3 + tmp8);
+    let tmp17 = tmp5 * tmp11;
+    let tmp18 = tmp1 - ny * tmp5;
+    let tmp19 = ::kernels::lanes::fma(tmp10, tmp18, a * (tmp2 * nx - tmp0 * nz));
+    let tmp20 = tmp2 - nz * tmp5;
+    let tmp21 = ::kernels::lanes::fma(tmp10, tmp20, a * (tmp0 * ny - tmp1 * nx));
+    let tmp22 = tmp3 * tmp5;
+    let tmp23 = nx * tmp22;
+    let tmp24 = 2.0 * ::kernels::lanes::fma(tmp0, tmp8, tmp23);
+    let tmp25 = 1.0 / (tmp10 * (tmp7 - tmp8));
+    let tmp26 = tmp24 * tmp25;
+    let tmp27 = tmp10 * tmp25;
+    let tmp28 = tmp8 * tmp27;
+    let tmp29 = tmp9 * tmp12;
+    let tmp30 = (nx + 0.25 * (tmp17 * tmp26)) * tmp11;
+    let tmp31 = tmp27 * tmp16;
+    let tmp32 = tmp15 * tmp31;
+    let tmp33 = nx * tmp10;
+    let tmp34 = ny * tmp33;
+    let tmp35 = a * nz;
+    let tmp36 = tmp19 * tmp31;
+    let tmp37 = nz * tmp33;
+    let tmp38 = a * ny;
+    let tmp39 = tmp21 * tmp31;
+    let tmp40 = ny * tmp22;
+    let tmp41 = 2.0 * ::kernels::lanes::fma(tmp1, tmp8, tmp40);
+    let tmp42 = tmp41 * tmp25;
+    let tmp43 = (ny + 0.25 * (tmp17 * tmp42)) * tmp11;
+    let tmp44 = tmp10 * (ny * nz);
+    let tmp45 = a * nx;
+    let tmp46 = nz * tmp22;
+    let tmp47 = 2.0 * ::kernels::lanes::fma(tmp2, tmp8, tmp46);
+    let tmp48 = tmp47 * tmp25;
+    let tmp49 = (nz + 0.25 * (tmp17 * tmp48)) * tmp11;
+    [
+        [
+            tmp9 * tmp13 * 2.0,
+            ::kernels::lanes::F64x4::splat(1.0),
+            ::kernels::lanes::fma(tmp15, tmp16, nx * tmp17),
+            ::kernels::lanes::fma(tmp19, tmp16, ny * tmp17),
+            ::kernels::lanes::fma(tmp21, tmp16, nz * tmp17),
+        ],
+        [
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+        ],
+        [
+            -(::kernels::lanes::fma(
+                tmp13,
+                tmp23 * 0.6666666666666666 - tmp24 * tmp28 * 0.3333333333333333,
+                0.25 * tmp26,
+            ) * tmp29 * 6.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::fma(
+                tmp10 * ::kernels::lanes::fma(-nx, nx, 1.0) + 0.5 * (tmp24 * tmp32)
+                    - 0.25 * (tmp14 * tmp26),
+                tmp16,
+                nx * tmp30,
+            ),
+            ::kernels::lanes::fma(
+                -(tmp34 + tmp35 + 0.25 * (tmp18 * tmp26) - 0.5 * (tmp24 * tmp36)),
+                tmp16,
+                ny * tmp30,
+            ),
+            ::kernels::lanes::fma(
+                -(tmp37 - tmp38 + 0.25 * (tmp20 * tmp26) - 0.5 * (tmp24 * tmp39)),
+                tmp16,
+                nz * tmp30,
+            ),
+        ],
+        [
+            -(6.0
+                * (tmp29
+                    * ::kernels::lanes::fma(
+                        tmp13,
+                        0.6666666666666666 * tmp40
+                            - 0.3333333333333333 * (tmp28 * tmp41),
+                        0.25 * tmp42,
+                    ))),
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::fma(
+                -(tmp34 - tmp35 + 0.25 * (tmp14 * tmp42) - 0.5 * (tmp32 * tmp41)),
+                tmp16,
+                nx * tmp43,
+            ),
+            ::kernels::lanes::fma(
+                tmp10 * ::kernels::lanes::fma(-ny, ny, 1.0) + 0.5 * (tmp36 * tmp41)
+                    - 0.25 * (tmp18 * tmp42),
+                tmp16,
+                ny * tmp43,
+            ),
+            ::kernels::lanes::fma(
+                -(tmp44 + tmp45 + 0.25 * (tmp20 * tmp42) - 0.5 * (tmp39 * tmp41)),
+                tmp16,
+                nz * tmp43,
+            ),
+        ],
+        [
+            -(6.0
+                * (tmp29
+                    * ::kernels::lanes::fma(
+                        tmp13,
+                        0.6666666666666666 * tmp46
+                            - 0.3333333333333333 * (tmp28 * tmp47),
+                        0.25 * tmp48,
+                    ))),
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::fma(
+                -(tmp37 + tmp38 + 0.25 * (tmp14 * tmp48) - 0.5 * (tmp32 * tmp47)),
+                tmp16,
+                nx * tmp49,
+            ),
+            ::kernels::lanes::fma(
+                -(tmp44 - tmp45 + 0.25 * (tmp18 * tmp48) - 0.5 * (tmp36 * tmp47)),
+                tmp16,
+                ny * tmp49,
+            ),
+            ::kernels::lanes::fma(
+                tmp10 * ::kernels::lanes::fma(-nz, nz, 1.0) + 0.5 * (tmp39 * tmp47)
+                    - 0.25 * (tmp20 * tmp48),
                 tmp16,
                 nz * tmp49,
             ),
@@ -5645,5 +5729,12 @@ impl ::kernels::KerrSchildTerm for KerrTilted {
     #[inline]
     fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5] {
         kerr_schild_term(x, &self.params)
+    }
+    #[inline(always)]
+    fn kerr_schild_term_lanes(
+        &self,
+        x: &[::kernels::lanes::F64x4; 4],
+    ) -> [[::kernels::lanes::F64x4; 5]; 5] {
+        kerr_schild_term_x4(x, &self.params)
     }
 }

@@ -140,6 +140,17 @@ pub trait KerrSchildTerm: Spacetime {
     /// The scale and covector with their first derivatives: `term[0] = [s, l_0, l_1, l_2, l_3]`
     /// and `term[1 + c] = ∂_c term[0]`.
     fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5];
+    /// [`KerrSchildTerm::kerr_schild_term`] at four points at once, in lanes (`x[c].0[l]` is
+    /// coordinate `c` of point `l`): lane by lane bit for bit what the scalar call returns.
+    /// The default makes four scalar calls; generated kernels run their four-lane variant.
+    #[inline]
+    fn kerr_schild_term_lanes(&self, x: &[lanes::F64x4; 4]) -> [[lanes::F64x4; 5]; 5] {
+        let pts = lanes::untranspose(x);
+        let t: [[[f64; 5]; 5]; 4] = core::array::from_fn(|l| self.kerr_schild_term(&pts[l]));
+        core::array::from_fn(|r| {
+            core::array::from_fn(|c| lanes::F64x4([t[0][r][c], t[1][r][c], t[2][r][c], t[3][r][c]]))
+        })
+    }
 }
 
 /// A reference to a spacetime is the spacetime (so wrappers such as [`shifted::Shifted`] can
@@ -199,5 +210,9 @@ impl<S: KerrSchildTerm + ?Sized> KerrSchildTerm for &S {
     #[inline(always)]
     fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5] {
         (**self).kerr_schild_term(x)
+    }
+    #[inline(always)]
+    fn kerr_schild_term_lanes(&self, x: &[lanes::F64x4; 4]) -> [[lanes::F64x4; 5]; 5] {
+        (**self).kerr_schild_term_lanes(x)
     }
 }

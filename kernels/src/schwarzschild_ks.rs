@@ -2043,26 +2043,65 @@ pub fn kerr_schild_term(x: &[f64; 4], params: &SchwarzschildKsParams) -> [[f64; 
     [
         [M * tmp3 * 2.0, 1.0, x * tmp3, y * tmp3, z * tmp3],
         [0.0, 0.0, 0.0, 0.0, 0.0],
+        [-(2.0 * (x * tmp6)), 0.0, tmp3 * (1.0 - tmp0 * tmp4), tmp7, tmp8],
+        [-(2.0 * (y * tmp6)), 0.0, tmp7, tmp3 * (1.0 - tmp1 * tmp4), tmp9],
+        [-(2.0 * (z * tmp6)), 0.0, tmp8, tmp9, tmp3 * (1.0 - tmp2 * tmp4)],
+    ]
+}
+/// [`kerr_schild_term`] at four independent points at once, one per lane of `kernels::lanes::F64x4` (`x[a].0[l]` is coordinate `a` of point `l`): lane by lane the same operations in the same order, so the same bits. The coordinates and vectors are lane values, the parameters scalars.
+#[inline(always)]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn kerr_schild_term_x4(
+    x: &[::kernels::lanes::F64x4; 4],
+    params: &SchwarzschildKsParams,
+) -> [[::kernels::lanes::F64x4; 5]; 5] {
+    let SchwarzschildKsParams { M } = *params;
+    let [t, x, y, z] = *x;
+    let tmp0 = x * x;
+    let tmp1 = y * y;
+    let tmp2 = z * z;
+    let tmp3 = 1.0 / (tmp2 + (tmp0 + tmp1)).sqrt();
+    let tmp4 = tmp3 * tmp3;
+    let tmp5 = tmp3 * tmp4;
+    let tmp6 = M * tmp5;
+    let tmp7 = -(tmp5 * (x * y));
+    let tmp8 = -(tmp5 * (x * z));
+    let tmp9 = -(tmp5 * (y * z));
+    [
+        [
+            M * tmp3 * 2.0,
+            ::kernels::lanes::F64x4::splat(1.0),
+            x * tmp3,
+            y * tmp3,
+            z * tmp3,
+        ],
+        [
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+        ],
         [
             -(2.0 * (x * tmp6)),
-            0.0,
-            tmp3 * ::kernels::lanes::fma(-tmp0, tmp4, 1.0),
+            ::kernels::lanes::F64x4::splat(0.0),
+            tmp3 * (1.0 - tmp0 * tmp4),
             tmp7,
             tmp8,
         ],
         [
             -(2.0 * (y * tmp6)),
-            0.0,
+            ::kernels::lanes::F64x4::splat(0.0),
             tmp7,
-            tmp3 * ::kernels::lanes::fma(-tmp1, tmp4, 1.0),
+            tmp3 * (1.0 - tmp1 * tmp4),
             tmp9,
         ],
         [
             -(2.0 * (z * tmp6)),
-            0.0,
+            ::kernels::lanes::F64x4::splat(0.0),
             tmp8,
             tmp9,
-            tmp3 * ::kernels::lanes::fma(-tmp2, tmp4, 1.0),
+            tmp3 * (1.0 - tmp2 * tmp4),
         ],
     ]
 }
@@ -2155,5 +2194,12 @@ impl ::kernels::KerrSchildTerm for SchwarzschildKs {
     #[inline]
     fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5] {
         kerr_schild_term(x, &self.params)
+    }
+    #[inline(always)]
+    fn kerr_schild_term_lanes(
+        &self,
+        x: &[::kernels::lanes::F64x4; 4],
+    ) -> [[::kernels::lanes::F64x4; 5]; 5] {
+        kerr_schild_term_x4(x, &self.params)
     }
 }

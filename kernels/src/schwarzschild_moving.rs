@@ -6939,14 +6939,10 @@ pub fn kerr_schild_term(
 ) -> [[f64; 5]; 5] {
     let SchwarzschildMovingParams { M, px, py, pz, vx, vy, vz } = *params;
     let [t, x, y, z] = *x;
-    let tmp0 = x - ::kernels::lanes::fma(t, vx, px);
-    let tmp1 = y - ::kernels::lanes::fma(t, vy, py);
-    let tmp2 = z - ::kernels::lanes::fma(t, vz, pz);
-    let tmp3 = ::kernels::lanes::fma(
-        vz,
-        tmp2,
-        ::kernels::lanes::fma(vy, tmp1, vx * tmp0),
-    );
+    let tmp0 = x - (px + t * vx);
+    let tmp1 = y - (py + t * vy);
+    let tmp2 = z - (pz + t * vz);
+    let tmp3 = vz * tmp2 + (vx * tmp0 + vy * tmp1);
     let tmp4 = vz * vz;
     let tmp5 = vx * vx;
     let tmp6 = vy * vy;
@@ -6954,9 +6950,9 @@ pub fn kerr_schild_term(
     let tmp8 = 1.0 / (1.0 - tmp7).sqrt();
     let tmp9 = tmp8 * tmp8 / (1.0 + tmp8);
     let tmp10 = vx * tmp9;
-    let tmp11 = ::kernels::lanes::fma(tmp3, tmp10, tmp0);
-    let tmp12 = ::kernels::lanes::fma(tmp9, vy * tmp3, tmp1);
-    let tmp13 = ::kernels::lanes::fma(tmp9, vz * tmp3, tmp2);
+    let tmp11 = tmp0 + tmp3 * tmp10;
+    let tmp12 = tmp1 + tmp9 * (vy * tmp3);
+    let tmp13 = tmp2 + tmp9 * (vz * tmp3);
     let tmp14 = 1.0
         / ::kernels::lanes::fma(
                 tmp13,
@@ -6967,33 +6963,24 @@ pub fn kerr_schild_term(
     let tmp15 = tmp11 * tmp14;
     let tmp16 = tmp12 * tmp14;
     let tmp17 = tmp13 * tmp14;
-    let tmp18 = ::kernels::lanes::fma(
-        vz,
-        tmp17,
-        ::kernels::lanes::fma(vy, tmp16, vx * tmp15),
-    );
-    let tmp19 = ::kernels::lanes::fma(-tmp9, tmp18, tmp8);
+    let tmp18 = vz * tmp17 + (vx * tmp15 + vy * tmp16);
+    let tmp19 = tmp8 - tmp9 * tmp18;
     let tmp20 = ::kernels::lanes::fma(tmp7, tmp9, 1.0);
     let tmp21 = vx * tmp20;
     let tmp22 = vy * tmp20;
     let tmp23 = vz * tmp20;
-    let tmp24 = 2.0
-        * ::kernels::lanes::fma(
-            tmp13,
-            tmp23,
-            ::kernels::lanes::fma(tmp12, tmp22, tmp11 * tmp21),
-        );
+    let tmp24 = 2.0 * (tmp13 * tmp23 + (tmp11 * tmp21 + tmp12 * tmp22));
     let tmp25 = tmp14 * tmp14;
     let tmp26 = tmp14 * tmp25;
     let tmp27 = M * tmp26;
     let tmp28 = tmp11 * tmp25;
-    let tmp29 = ::kernels::lanes::fma(-(tmp24 * tmp28), 0.5, tmp21);
+    let tmp29 = tmp21 - tmp24 * tmp28 * 0.5;
     let tmp30 = vx * tmp14;
     let tmp31 = tmp12 * tmp25;
-    let tmp32 = ::kernels::lanes::fma(-0.5, tmp24 * tmp31, tmp22);
+    let tmp32 = tmp22 - 0.5 * (tmp24 * tmp31);
     let tmp33 = vy * tmp14;
     let tmp34 = tmp13 * tmp25;
-    let tmp35 = ::kernels::lanes::fma(-0.5, tmp24 * tmp34, tmp23);
+    let tmp35 = tmp23 - 0.5 * (tmp24 * tmp34);
     let tmp36 = vz * tmp14;
     let tmp37 = ::kernels::lanes::fma(
         tmp35,
@@ -7005,48 +6992,40 @@ pub fn kerr_schild_term(
     let tmp40 = ::kernels::lanes::fma(tmp5, tmp9, 1.0);
     let tmp41 = vy * tmp12;
     let tmp42 = vz * tmp13;
-    let tmp43 = 2.0 * ::kernels::lanes::fma(tmp10, tmp41 + tmp42, tmp11 * tmp40);
-    let tmp44 = ::kernels::lanes::fma(-0.5, tmp28 * tmp43, tmp40);
+    let tmp43 = 2.0 * (tmp11 * tmp40 + tmp10 * (tmp41 + tmp42));
+    let tmp44 = tmp40 - 0.5 * (tmp28 * tmp43);
     let tmp45 = vy * tmp10;
     let tmp46 = vz * tmp10;
     let tmp47 = ::kernels::lanes::fma(
         tmp36,
-        ::kernels::lanes::fma(-0.5, tmp34 * tmp43, tmp46),
-        ::kernels::lanes::fma(
-            tmp33,
-            ::kernels::lanes::fma(-0.5, tmp31 * tmp43, tmp45),
-            tmp30 * tmp44,
-        ),
+        tmp46 - 0.5 * (tmp34 * tmp43),
+        ::kernels::lanes::fma(tmp33, tmp45 - 0.5 * (tmp31 * tmp43), tmp30 * tmp44),
     );
     let tmp48 = tmp12 * tmp26;
     let tmp49 = tmp9 * (tmp30 + tmp47);
     let tmp50 = tmp13 * tmp26;
     let tmp51 = ::kernels::lanes::fma(tmp6, tmp9, 1.0);
     let tmp52 = vx * tmp11;
-    let tmp53 = 2.0 * ::kernels::lanes::fma(tmp38, tmp42 + tmp52, tmp12 * tmp51);
-    let tmp54 = ::kernels::lanes::fma(-0.5, tmp31 * tmp53, tmp51);
+    let tmp53 = 2.0 * (tmp12 * tmp51 + tmp38 * (tmp42 + tmp52));
+    let tmp54 = tmp51 - 0.5 * (tmp31 * tmp53);
     let tmp55 = tmp9 * (vy * vz);
     let tmp56 = ::kernels::lanes::fma(
         tmp36,
-        ::kernels::lanes::fma(-0.5, tmp34 * tmp53, tmp55),
-        ::kernels::lanes::fma(
-            tmp33,
-            tmp54,
-            tmp30 * ::kernels::lanes::fma(-0.5, tmp28 * tmp53, tmp45),
-        ),
+        tmp55 - 0.5 * (tmp34 * tmp53),
+        ::kernels::lanes::fma(tmp33, tmp54, tmp30 * (tmp45 - 0.5 * (tmp28 * tmp53))),
     );
     let tmp57 = tmp11 * tmp26;
     let tmp58 = tmp33 + tmp56;
     let tmp59 = ::kernels::lanes::fma(tmp4, tmp9, 1.0);
-    let tmp60 = 2.0 * ::kernels::lanes::fma(tmp39, tmp41 + tmp52, tmp13 * tmp59);
-    let tmp61 = ::kernels::lanes::fma(-0.5, tmp34 * tmp60, tmp59);
+    let tmp60 = 2.0 * (tmp13 * tmp59 + tmp39 * (tmp41 + tmp52));
+    let tmp61 = tmp59 - 0.5 * (tmp34 * tmp60);
     let tmp62 = ::kernels::lanes::fma(
         tmp36,
         tmp61,
         ::kernels::lanes::fma(
             tmp33,
-            ::kernels::lanes::fma(-0.5, tmp31 * tmp60, tmp55),
-            tmp30 * ::kernels::lanes::fma(-0.5, tmp28 * tmp60, tmp46),
+            tmp55 - 0.5 * (tmp31 * tmp60),
+            tmp30 * (tmp46 - 0.5 * (tmp28 * tmp60)),
         ),
     );
     let tmp63 = tmp36 + tmp62;
@@ -7054,9 +7033,9 @@ pub fn kerr_schild_term(
         [
             M * tmp14 * 2.0,
             tmp8 * (1.0 - tmp18),
-            ::kernels::lanes::fma(-vx, tmp19, tmp15),
-            ::kernels::lanes::fma(-vy, tmp19, tmp16),
-            ::kernels::lanes::fma(-vz, tmp19, tmp17),
+            tmp15 - vx * tmp19,
+            tmp16 - vy * tmp19,
+            tmp17 - vz * tmp19,
         ],
         [
             tmp24 * tmp27,
@@ -7069,21 +7048,158 @@ pub fn kerr_schild_term(
             -(tmp27 * tmp43),
             -(tmp8 * tmp47),
             ::kernels::lanes::fma(tmp14, tmp44, tmp10 * tmp47),
-            -::kernels::lanes::fma(-vy, tmp49, 0.5 * (tmp43 * tmp48)),
-            -::kernels::lanes::fma(-vz, tmp49, 0.5 * (tmp43 * tmp50)),
+            -(0.5 * (tmp43 * tmp48) - vy * tmp49),
+            -(0.5 * (tmp43 * tmp50) - vz * tmp49),
         ],
         [
             -(tmp27 * tmp53),
             -(tmp8 * tmp56),
-            -::kernels::lanes::fma(-tmp10, tmp58, 0.5 * (tmp53 * tmp57)),
+            -(0.5 * (tmp53 * tmp57) - tmp10 * tmp58),
             ::kernels::lanes::fma(tmp14, tmp54, tmp38 * tmp56),
-            -::kernels::lanes::fma(-tmp39, tmp58, 0.5 * (tmp50 * tmp53)),
+            -(0.5 * (tmp50 * tmp53) - tmp39 * tmp58),
         ],
         [
             -(tmp27 * tmp60),
             -(tmp8 * tmp62),
-            -::kernels::lanes::fma(-tmp10, tmp63, 0.5 * (tmp57 * tmp60)),
-            -::kernels::lanes::fma(-tmp38, tmp63, 0.5 * (tmp48 * tmp60)),
+            -(0.5 * (tmp57 * tmp60) - tmp10 * tmp63),
+            -(0.5 * (tmp48 * tmp60) - tmp38 * tmp63),
+            ::kernels::lanes::fma(tmp14, tmp61, tmp39 * tmp62),
+        ],
+    ]
+}
+/// [`kerr_schild_term`] at four independent points at once, one per lane of `kernels::lanes::F64x4` (`x[a].0[l]` is coordinate `a` of point `l`): lane by lane the same operations in the same order, so the same bits. The coordinates and vectors are lane values, the parameters scalars.
+#[inline(always)]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn kerr_schild_term_x4(
+    x: &[::kernels::lanes::F64x4; 4],
+    params: &SchwarzschildMovingParams,
+) -> [[::kernels::lanes::F64x4; 5]; 5] {
+    let SchwarzschildMovingParams { M, px, py, pz, vx, vy, vz } = *params;
+    let [t, x, y, z] = *x;
+    let tmp0 = x - (px + t * vx);
+    let tmp1 = y - (py + t * vy);
+    let tmp2 = z - (pz + t * vz);
+    let tmp3 = vz * tmp2 + (vx * tmp0 + vy * tmp1);
+    let tmp4 = vz * vz;
+    let tmp5 = vx * vx;
+    let tmp6 = vy * vy;
+    let tmp7 = tmp4 + (tmp5 + tmp6);
+    let tmp8 = 1.0 / (1.0 - tmp7).sqrt();
+    let tmp9 = tmp8 * tmp8 / (1.0 + tmp8);
+    let tmp10 = vx * tmp9;
+    let tmp11 = tmp0 + tmp3 * tmp10;
+    let tmp12 = tmp1 + tmp9 * (vy * tmp3);
+    let tmp13 = tmp2 + tmp9 * (vz * tmp3);
+    let tmp14 = 1.0
+        / ::kernels::lanes::fma(
+                tmp13,
+                tmp13,
+                ::kernels::lanes::fma(tmp12, tmp12, tmp11 * tmp11),
+            )
+            .sqrt();
+    let tmp15 = tmp11 * tmp14;
+    let tmp16 = tmp12 * tmp14;
+    let tmp17 = tmp13 * tmp14;
+    let tmp18 = vz * tmp17 + (vx * tmp15 + vy * tmp16);
+    let tmp19 = tmp8 - tmp9 * tmp18;
+    let tmp20 = ::kernels::lanes::fma(tmp7, tmp9, 1.0);
+    let tmp21 = vx * tmp20;
+    let tmp22 = vy * tmp20;
+    let tmp23 = vz * tmp20;
+    let tmp24 = 2.0 * (tmp13 * tmp23 + (tmp11 * tmp21 + tmp12 * tmp22));
+    let tmp25 = tmp14 * tmp14;
+    let tmp26 = tmp14 * tmp25;
+    let tmp27 = M * tmp26;
+    let tmp28 = tmp11 * tmp25;
+    let tmp29 = tmp21 - tmp24 * tmp28 * 0.5;
+    let tmp30 = vx * tmp14;
+    let tmp31 = tmp12 * tmp25;
+    let tmp32 = tmp22 - 0.5 * (tmp24 * tmp31);
+    let tmp33 = vy * tmp14;
+    let tmp34 = tmp13 * tmp25;
+    let tmp35 = tmp23 - 0.5 * (tmp24 * tmp34);
+    let tmp36 = vz * tmp14;
+    let tmp37 = ::kernels::lanes::fma(
+        tmp35,
+        tmp36,
+        ::kernels::lanes::fma(tmp32, tmp33, tmp29 * tmp30),
+    );
+    let tmp38 = vy * tmp9;
+    let tmp39 = vz * tmp9;
+    let tmp40 = ::kernels::lanes::fma(tmp5, tmp9, 1.0);
+    let tmp41 = vy * tmp12;
+    let tmp42 = vz * tmp13;
+    let tmp43 = 2.0 * (tmp11 * tmp40 + tmp10 * (tmp41 + tmp42));
+    let tmp44 = tmp40 - 0.5 * (tmp28 * tmp43);
+    let tmp45 = vy * tmp10;
+    let tmp46 = vz * tmp10;
+    let tmp47 = ::kernels::lanes::fma(
+        tmp36,
+        tmp46 - 0.5 * (tmp34 * tmp43),
+        ::kernels::lanes::fma(tmp33, tmp45 - 0.5 * (tmp31 * tmp43), tmp30 * tmp44),
+    );
+    let tmp48 = tmp12 * tmp26;
+    let tmp49 = tmp9 * (tmp30 + tmp47);
+    let tmp50 = tmp13 * tmp26;
+    let tmp51 = ::kernels::lanes::fma(tmp6, tmp9, 1.0);
+    let tmp52 = vx * tmp11;
+    let tmp53 = 2.0 * (tmp12 * tmp51 + tmp38 * (tmp42 + tmp52));
+    let tmp54 = tmp51 - 0.5 * (tmp31 * tmp53);
+    let tmp55 = tmp9 * (vy * vz);
+    let tmp56 = ::kernels::lanes::fma(
+        tmp36,
+        tmp55 - 0.5 * (tmp34 * tmp53),
+        ::kernels::lanes::fma(tmp33, tmp54, tmp30 * (tmp45 - 0.5 * (tmp28 * tmp53))),
+    );
+    let tmp57 = tmp11 * tmp26;
+    let tmp58 = tmp33 + tmp56;
+    let tmp59 = ::kernels::lanes::fma(tmp4, tmp9, 1.0);
+    let tmp60 = 2.0 * (tmp13 * tmp59 + tmp39 * (tmp41 + tmp52));
+    let tmp61 = tmp59 - 0.5 * (tmp34 * tmp60);
+    let tmp62 = ::kernels::lanes::fma(
+        tmp36,
+        tmp61,
+        ::kernels::lanes::fma(
+            tmp33,
+            tmp55 - 0.5 * (tmp31 * tmp60),
+            tmp30 * (tmp46 - 0.5 * (tmp28 * tmp60)),
+        ),
+    );
+    let tmp63 = tmp36 + tmp62;
+    [
+        [
+            M * tmp14 * 2.0,
+            tmp8 * (1.0 - tmp18),
+            tmp15 - vx * tmp19,
+            tmp16 - vy * tmp19,
+            tmp17 - vz * tmp19,
+        ],
+        [
+            tmp24 * tmp27,
+            tmp8 * tmp37,
+            -::kernels::lanes::fma(tmp14, tmp29, tmp10 * tmp37),
+            -::kernels::lanes::fma(tmp14, tmp32, tmp37 * tmp38),
+            -::kernels::lanes::fma(tmp14, tmp35, tmp37 * tmp39),
+        ],
+        [
+            -(tmp27 * tmp43),
+            -(tmp8 * tmp47),
+            ::kernels::lanes::fma(tmp14, tmp44, tmp10 * tmp47),
+            -(0.5 * (tmp43 * tmp48) - vy * tmp49),
+            -(0.5 * (tmp43 * tmp50) - vz * tmp49),
+        ],
+        [
+            -(tmp27 * tmp53),
+            -(tmp8 * tmp56),
+            -(0.5 * (tmp53 * tmp57) - tmp10 * tmp58),
+            ::kernels::lanes::fma(tmp14, tmp54, tmp38 * tmp56),
+            -(0.5 * (tmp50 * tmp53) - tmp39 * tmp58),
+        ],
+        [
+            -(tmp27 * tmp60),
+            -(tmp8 * tmp62),
+            -(0.5 * (tmp57 * tmp60) - tmp10 * tmp63),
+            -(0.5 * (tmp48 * tmp60) - tmp38 * tmp63),
             ::kernels::lanes::fma(tmp14, tmp61, tmp39 * tmp62),
         ],
     ]
@@ -7179,5 +7295,12 @@ impl ::kernels::KerrSchildTerm for SchwarzschildMoving {
     #[inline]
     fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5] {
         kerr_schild_term(x, &self.params)
+    }
+    #[inline(always)]
+    fn kerr_schild_term_lanes(
+        &self,
+        x: &[::kernels::lanes::F64x4; 4],
+    ) -> [[::kernels::lanes::F64x4; 5]; 5] {
+        kerr_schild_term_x4(x, &self.params)
     }
 }

@@ -8842,22 +8842,22 @@ pub fn kerr_schild_term(
         wz,
     } = *params;
     let [t, x, y, z] = *x;
-    let tmp0 = ::kernels::lanes::fma(t, omega, phase);
+    let tmp0 = phase + t * omega;
     let tmp1 = tmp0.cos();
     let tmp2 = tmp0.sin();
-    let tmp3 = ::kernels::lanes::fma(wx, tmp2, ux * tmp1);
-    let tmp4 = x - ::kernels::lanes::fma(rho, tmp3, cx);
-    let tmp5 = ::kernels::lanes::fma(-ux, tmp2, tmp1 * wx);
+    let tmp3 = ux * tmp1 + wx * tmp2;
+    let tmp4 = x - (cx + rho * tmp3);
+    let tmp5 = tmp1 * wx - ux * tmp2;
     let tmp6 = rho * omega;
     let tmp7 = tmp5 * tmp6;
-    let tmp8 = ::kernels::lanes::fma(-tmp2, uy, tmp1 * wy);
+    let tmp8 = tmp1 * wy - tmp2 * uy;
     let tmp9 = tmp6 * tmp8;
-    let tmp10 = ::kernels::lanes::fma(tmp2, wy, tmp1 * uy);
-    let tmp11 = y - ::kernels::lanes::fma(rho, tmp10, cy);
-    let tmp12 = ::kernels::lanes::fma(-tmp2, uz, tmp1 * wz);
+    let tmp10 = tmp1 * uy + tmp2 * wy;
+    let tmp11 = y - (cy + rho * tmp10);
+    let tmp12 = tmp1 * wz - tmp2 * uz;
     let tmp13 = tmp6 * tmp12;
-    let tmp14 = ::kernels::lanes::fma(tmp2, wz, tmp1 * uz);
-    let tmp15 = z - ::kernels::lanes::fma(rho, tmp14, cz);
+    let tmp14 = tmp1 * uz + tmp2 * wz;
+    let tmp15 = z - (cz + rho * tmp14);
     let tmp16 = ::kernels::lanes::fma(
         tmp13,
         tmp15,
@@ -8867,8 +8867,8 @@ pub fn kerr_schild_term(
     let tmp18 = tmp17 * tmp17 / (1.0 + tmp17);
     let tmp19 = tmp7 * tmp18;
     let tmp20 = ::kernels::lanes::fma(tmp16, tmp19, tmp4);
-    let tmp21 = ::kernels::lanes::fma(tmp18, tmp9 * tmp16, tmp11);
-    let tmp22 = ::kernels::lanes::fma(tmp18, tmp13 * tmp16, tmp15);
+    let tmp21 = tmp11 + tmp18 * (tmp9 * tmp16);
+    let tmp22 = tmp15 + tmp18 * (tmp13 * tmp16);
     let tmp23 = 1.0
         / ::kernels::lanes::fma(
                 tmp22,
@@ -8884,7 +8884,7 @@ pub fn kerr_schild_term(
         tmp26,
         ::kernels::lanes::fma(tmp9, tmp25, tmp7 * tmp24),
     );
-    let tmp28 = ::kernels::lanes::fma(-tmp18, tmp27, tmp17);
+    let tmp28 = tmp17 - tmp18 * tmp27;
     let tmp29 = omega * tmp3;
     let tmp30 = tmp16 * (omega * tmp18);
     let tmp31 = omega * tmp5;
@@ -8893,19 +8893,17 @@ pub fn kerr_schild_term(
     let tmp34 = omega * tmp8;
     let tmp35 = omega * tmp12;
     let tmp36 = rho
-        * ::kernels::lanes::fma(
-            omega,
-            ::kernels::lanes::fma(
+        * (omega
+            * ::kernels::lanes::fma(
                 tmp15,
                 tmp33,
                 ::kernels::lanes::fma(tmp11, tmp32, tmp4 * tmp29),
-            ),
-            ::kernels::lanes::fma(
+            )
+            + ::kernels::lanes::fma(
                 tmp13,
                 tmp35,
                 ::kernels::lanes::fma(tmp9, tmp34, tmp7 * tmp31),
-            ),
-        );
+            ));
     let tmp37 = ::kernels::lanes::fma(
         tmp19,
         tmp36,
@@ -8933,73 +8931,285 @@ pub fn kerr_schild_term(
     let tmp44 = tmp23 * tmp43;
     let tmp45 = M * tmp44;
     let tmp46 = tmp20 * tmp43;
-    let tmp47 = ::kernels::lanes::fma(tmp42 * tmp46, 0.5, -tmp37);
+    let tmp47 = tmp42 * tmp46 * 0.5 - tmp37;
     let tmp48 = tmp7 * tmp23;
     let tmp49 = tmp21 * tmp43;
-    let tmp50 = ::kernels::lanes::fma(0.5, tmp42 * tmp49, -tmp39);
+    let tmp50 = 0.5 * (tmp42 * tmp49) - tmp39;
     let tmp51 = tmp9 * tmp23;
     let tmp52 = tmp22 * tmp43;
-    let tmp53 = ::kernels::lanes::fma(0.5, tmp42 * tmp52, -tmp41);
+    let tmp53 = 0.5 * (tmp42 * tmp52) - tmp41;
     let tmp54 = tmp13 * tmp23;
     let tmp55 = ::kernels::lanes::fma(
-        -tmp6,
-        ::kernels::lanes::fma(
-            tmp26,
-            tmp33,
-            ::kernels::lanes::fma(tmp25, tmp32, tmp24 * tmp29),
-        ),
-        ::kernels::lanes::fma(
-            tmp53,
-            tmp54,
-            ::kernels::lanes::fma(tmp50, tmp51, tmp47 * tmp48),
-        ),
-    );
+        tmp53,
+        tmp54,
+        ::kernels::lanes::fma(tmp50, tmp51, tmp47 * tmp48),
+    )
+        - tmp6
+            * ::kernels::lanes::fma(
+                tmp26,
+                tmp33,
+                ::kernels::lanes::fma(tmp25, tmp32, tmp24 * tmp29),
+            );
     let tmp56 = tmp6 * tmp28;
-    let tmp57 = ::kernels::lanes::fma(tmp18, tmp7 * tmp7, 1.0);
+    let tmp57 = 1.0 + tmp18 * (tmp7 * tmp7);
     let tmp58 = tmp9 * tmp21;
     let tmp59 = tmp13 * tmp22;
     let tmp60 = 2.0 * ::kernels::lanes::fma(tmp19, tmp58 + tmp59, tmp20 * tmp57);
-    let tmp61 = ::kernels::lanes::fma(-0.5, tmp46 * tmp60, tmp57);
+    let tmp61 = tmp57 - 0.5 * (tmp46 * tmp60);
     let tmp62 = tmp9 * tmp19;
     let tmp63 = tmp13 * tmp19;
     let tmp64 = ::kernels::lanes::fma(
         tmp54,
-        ::kernels::lanes::fma(-0.5, tmp52 * tmp60, tmp63),
-        ::kernels::lanes::fma(
-            tmp51,
-            ::kernels::lanes::fma(-0.5, tmp49 * tmp60, tmp62),
-            tmp48 * tmp61,
-        ),
+        tmp63 - 0.5 * (tmp52 * tmp60),
+        ::kernels::lanes::fma(tmp51, tmp62 - 0.5 * (tmp49 * tmp60), tmp48 * tmp61),
     );
     let tmp65 = tmp21 * tmp44;
     let tmp66 = tmp18 * (tmp48 + tmp64);
     let tmp67 = tmp22 * tmp44;
-    let tmp68 = ::kernels::lanes::fma(tmp18, tmp9 * tmp9, 1.0);
+    let tmp68 = 1.0 + tmp18 * (tmp9 * tmp9);
     let tmp69 = tmp7 * tmp20;
     let tmp70 = 2.0 * ::kernels::lanes::fma(tmp38, tmp59 + tmp69, tmp21 * tmp68);
-    let tmp71 = ::kernels::lanes::fma(-0.5, tmp49 * tmp70, tmp68);
+    let tmp71 = tmp68 - 0.5 * (tmp49 * tmp70);
     let tmp72 = tmp18 * (tmp9 * tmp13);
     let tmp73 = ::kernels::lanes::fma(
         tmp54,
-        ::kernels::lanes::fma(-0.5, tmp52 * tmp70, tmp72),
-        ::kernels::lanes::fma(
-            tmp51,
-            tmp71,
-            tmp48 * ::kernels::lanes::fma(-0.5, tmp46 * tmp70, tmp62),
-        ),
+        tmp72 - 0.5 * (tmp52 * tmp70),
+        ::kernels::lanes::fma(tmp51, tmp71, tmp48 * (tmp62 - 0.5 * (tmp46 * tmp70))),
     );
     let tmp74 = tmp20 * tmp44;
     let tmp75 = tmp51 + tmp73;
-    let tmp76 = ::kernels::lanes::fma(tmp18, tmp13 * tmp13, 1.0);
+    let tmp76 = 1.0 + tmp18 * (tmp13 * tmp13);
     let tmp77 = 2.0 * ::kernels::lanes::fma(tmp40, tmp58 + tmp69, tmp22 * tmp76);
-    let tmp78 = ::kernels::lanes::fma(-0.5, tmp52 * tmp77, tmp76);
+    let tmp78 = tmp76 - 0.5 * (tmp52 * tmp77);
     let tmp79 = ::kernels::lanes::fma(
         tmp54,
         tmp78,
         ::kernels::lanes::fma(
             tmp51,
-            ::kernels::lanes::fma(-0.5, tmp49 * tmp77, tmp72),
-            tmp48 * ::kernels::lanes::fma(-0.5, tmp46 * tmp77, tmp63),
+            tmp72 - 0.5 * (tmp49 * tmp77),
+            tmp48 * (tmp63 - 0.5 * (tmp46 * tmp77)),
+        ),
+    );
+    let tmp80 = tmp54 + tmp79;
+    [
+        [
+            M * tmp23 * 2.0,
+            tmp17 * (1.0 - tmp27),
+            ::kernels::lanes::fma(-tmp7, tmp28, tmp24),
+            ::kernels::lanes::fma(-tmp9, tmp28, tmp25),
+            ::kernels::lanes::fma(-tmp13, tmp28, tmp26),
+        ],
+        [
+            tmp42 * tmp45,
+            -(tmp17 * tmp55),
+            ::kernels::lanes::fma(
+                tmp29,
+                tmp56,
+                ::kernels::lanes::fma(tmp23, tmp47, tmp19 * tmp55),
+            ),
+            ::kernels::lanes::fma(
+                tmp32,
+                tmp56,
+                ::kernels::lanes::fma(tmp23, tmp50, tmp38 * tmp55),
+            ),
+            ::kernels::lanes::fma(
+                tmp33,
+                tmp56,
+                ::kernels::lanes::fma(tmp23, tmp53, tmp40 * tmp55),
+            ),
+        ],
+        [
+            -(tmp45 * tmp60),
+            -(tmp17 * tmp64),
+            ::kernels::lanes::fma(tmp23, tmp61, tmp19 * tmp64),
+            -::kernels::lanes::fma(-tmp9, tmp66, 0.5 * (tmp60 * tmp65)),
+            -::kernels::lanes::fma(-tmp13, tmp66, 0.5 * (tmp60 * tmp67)),
+        ],
+        [
+            -(tmp45 * tmp70),
+            -(tmp17 * tmp73),
+            -::kernels::lanes::fma(-tmp19, tmp75, 0.5 * (tmp70 * tmp74)),
+            ::kernels::lanes::fma(tmp23, tmp71, tmp38 * tmp73),
+            -::kernels::lanes::fma(-tmp40, tmp75, 0.5 * (tmp67 * tmp70)),
+        ],
+        [
+            -(tmp45 * tmp77),
+            -(tmp17 * tmp79),
+            -::kernels::lanes::fma(-tmp19, tmp80, 0.5 * (tmp74 * tmp77)),
+            -::kernels::lanes::fma(-tmp38, tmp80, 0.5 * (tmp65 * tmp77)),
+            ::kernels::lanes::fma(tmp23, tmp78, tmp40 * tmp79),
+        ],
+    ]
+}
+/// [`kerr_schild_term`] at four independent points at once, one per lane of `kernels::lanes::F64x4` (`x[a].0[l]` is coordinate `a` of point `l`): lane by lane the same operations in the same order, so the same bits. The coordinates and vectors are lane values, the parameters scalars.
+#[inline(always)]
+#[allow(unused_variables, non_snake_case, clippy::all)]
+pub fn kerr_schild_term_x4(
+    x: &[::kernels::lanes::F64x4; 4],
+    params: &SchwarzschildOrbitParams,
+) -> [[::kernels::lanes::F64x4; 5]; 5] {
+    let SchwarzschildOrbitParams {
+        M,
+        cx,
+        cy,
+        cz,
+        rho,
+        omega,
+        phase,
+        ux,
+        uy,
+        uz,
+        wx,
+        wy,
+        wz,
+    } = *params;
+    let [t, x, y, z] = *x;
+    let tmp0 = phase + t * omega;
+    let tmp1 = tmp0.cos();
+    let tmp2 = tmp0.sin();
+    let tmp3 = ux * tmp1 + wx * tmp2;
+    let tmp4 = x - (cx + rho * tmp3);
+    let tmp5 = tmp1 * wx - ux * tmp2;
+    let tmp6 = rho * omega;
+    let tmp7 = tmp5 * tmp6;
+    let tmp8 = tmp1 * wy - tmp2 * uy;
+    let tmp9 = tmp6 * tmp8;
+    let tmp10 = tmp1 * uy + tmp2 * wy;
+    let tmp11 = y - (cy + rho * tmp10);
+    let tmp12 = tmp1 * wz - tmp2 * uz;
+    let tmp13 = tmp6 * tmp12;
+    let tmp14 = tmp1 * uz + tmp2 * wz;
+    let tmp15 = z - (cz + rho * tmp14);
+    let tmp16 = ::kernels::lanes::fma(
+        tmp13,
+        tmp15,
+        ::kernels::lanes::fma(tmp9, tmp11, tmp4 * tmp7),
+    );
+    let tmp17 = 1.0 / ::kernels::lanes::fma(-(rho * rho), omega * omega, 1.0).sqrt();
+    let tmp18 = tmp17 * tmp17 / (1.0 + tmp17);
+    let tmp19 = tmp7 * tmp18;
+    let tmp20 = ::kernels::lanes::fma(tmp16, tmp19, tmp4);
+    let tmp21 = tmp11 + tmp18 * (tmp9 * tmp16);
+    let tmp22 = tmp15 + tmp18 * (tmp13 * tmp16);
+    let tmp23 = 1.0
+        / ::kernels::lanes::fma(
+                tmp22,
+                tmp22,
+                ::kernels::lanes::fma(tmp21, tmp21, tmp20 * tmp20),
+            )
+            .sqrt();
+    let tmp24 = tmp20 * tmp23;
+    let tmp25 = tmp21 * tmp23;
+    let tmp26 = tmp22 * tmp23;
+    let tmp27 = ::kernels::lanes::fma(
+        tmp13,
+        tmp26,
+        ::kernels::lanes::fma(tmp9, tmp25, tmp7 * tmp24),
+    );
+    let tmp28 = tmp17 - tmp18 * tmp27;
+    let tmp29 = omega * tmp3;
+    let tmp30 = tmp16 * (omega * tmp18);
+    let tmp31 = omega * tmp5;
+    let tmp32 = omega * tmp10;
+    let tmp33 = omega * tmp14;
+    let tmp34 = omega * tmp8;
+    let tmp35 = omega * tmp12;
+    let tmp36 = rho
+        * (omega
+            * ::kernels::lanes::fma(
+                tmp15,
+                tmp33,
+                ::kernels::lanes::fma(tmp11, tmp32, tmp4 * tmp29),
+            )
+            + ::kernels::lanes::fma(
+                tmp13,
+                tmp35,
+                ::kernels::lanes::fma(tmp9, tmp34, tmp7 * tmp31),
+            ));
+    let tmp37 = ::kernels::lanes::fma(
+        tmp19,
+        tmp36,
+        rho * ::kernels::lanes::fma(tmp29, tmp30, tmp31),
+    );
+    let tmp38 = tmp9 * tmp18;
+    let tmp39 = ::kernels::lanes::fma(
+        tmp36,
+        tmp38,
+        rho * ::kernels::lanes::fma(tmp30, tmp32, tmp34),
+    );
+    let tmp40 = tmp13 * tmp18;
+    let tmp41 = ::kernels::lanes::fma(
+        tmp36,
+        tmp40,
+        rho * ::kernels::lanes::fma(tmp30, tmp33, tmp35),
+    );
+    let tmp42 = 2.0
+        * ::kernels::lanes::fma(
+            tmp22,
+            tmp41,
+            ::kernels::lanes::fma(tmp21, tmp39, tmp20 * tmp37),
+        );
+    let tmp43 = tmp23 * tmp23;
+    let tmp44 = tmp23 * tmp43;
+    let tmp45 = M * tmp44;
+    let tmp46 = tmp20 * tmp43;
+    let tmp47 = tmp42 * tmp46 * 0.5 - tmp37;
+    let tmp48 = tmp7 * tmp23;
+    let tmp49 = tmp21 * tmp43;
+    let tmp50 = 0.5 * (tmp42 * tmp49) - tmp39;
+    let tmp51 = tmp9 * tmp23;
+    let tmp52 = tmp22 * tmp43;
+    let tmp53 = 0.5 * (tmp42 * tmp52) - tmp41;
+    let tmp54 = tmp13 * tmp23;
+    let tmp55 = ::kernels::lanes::fma(
+        tmp53,
+        tmp54,
+        ::kernels::lanes::fma(tmp50, tmp51, tmp47 * tmp48),
+    )
+        - tmp6
+            * ::kernels::lanes::fma(
+                tmp26,
+                tmp33,
+                ::kernels::lanes::fma(tmp25, tmp32, tmp24 * tmp29),
+            );
+    let tmp56 = tmp6 * tmp28;
+    let tmp57 = 1.0 + tmp18 * (tmp7 * tmp7);
+    let tmp58 = tmp9 * tmp21;
+    let tmp59 = tmp13 * tmp22;
+    let tmp60 = 2.0 * ::kernels::lanes::fma(tmp19, tmp58 + tmp59, tmp20 * tmp57);
+    let tmp61 = tmp57 - 0.5 * (tmp46 * tmp60);
+    let tmp62 = tmp9 * tmp19;
+    let tmp63 = tmp13 * tmp19;
+    let tmp64 = ::kernels::lanes::fma(
+        tmp54,
+        tmp63 - 0.5 * (tmp52 * tmp60),
+        ::kernels::lanes::fma(tmp51, tmp62 - 0.5 * (tmp49 * tmp60), tmp48 * tmp61),
+    );
+    let tmp65 = tmp21 * tmp44;
+    let tmp66 = tmp18 * (tmp48 + tmp64);
+    let tmp67 = tmp22 * tmp44;
+    let tmp68 = 1.0 + tmp18 * (tmp9 * tmp9);
+    let tmp69 = tmp7 * tmp20;
+    let tmp70 = 2.0 * ::kernels::lanes::fma(tmp38, tmp59 + tmp69, tmp21 * tmp68);
+    let tmp71 = tmp68 - 0.5 * (tmp49 * tmp70);
+    let tmp72 = tmp18 * (tmp9 * tmp13);
+    let tmp73 = ::kernels::lanes::fma(
+        tmp54,
+        tmp72 - 0.5 * (tmp52 * tmp70),
+        ::kernels::lanes::fma(tmp51, tmp71, tmp48 * (tmp62 - 0.5 * (tmp46 * tmp70))),
+    );
+    let tmp74 = tmp20 * tmp44;
+    let tmp75 = tmp51 + tmp73;
+    let tmp76 = 1.0 + tmp18 * (tmp13 * tmp13);
+    let tmp77 = 2.0 * ::kernels::lanes::fma(tmp40, tmp58 + tmp69, tmp22 * tmp76);
+    let tmp78 = tmp76 - 0.5 * (tmp52 * tmp77);
+    let tmp79 = ::kernels::lanes::fma(
+        tmp54,
+        tmp78,
+        ::kernels::lanes::fma(
+            tmp51,
+            tmp72 - 0.5 * (tmp49 * tmp77),
+            tmp48 * (tmp63 - 0.5 * (tmp46 * tmp77)),
         ),
     );
     let tmp80 = tmp54 + tmp79;
@@ -9144,5 +9354,12 @@ impl ::kernels::KerrSchildTerm for SchwarzschildOrbit {
     #[inline]
     fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5] {
         kerr_schild_term(x, &self.params)
+    }
+    #[inline(always)]
+    fn kerr_schild_term_lanes(
+        &self,
+        x: &[::kernels::lanes::F64x4; 4],
+    ) -> [[::kernels::lanes::F64x4; 5]; 5] {
+        kerr_schild_term_x4(x, &self.params)
     }
 }

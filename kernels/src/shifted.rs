@@ -1,5 +1,6 @@
 //! A spacetime moved in space by a constant offset.
 
+use crate::lanes::F64x4;
 use crate::{Chart, KerrSchildTerm, Spacetime};
 
 /// A spacetime moved in space: `Shifted { inner, offset }` at `x` is `inner` at `x - offset`
@@ -84,5 +85,11 @@ impl<S: KerrSchildTerm> KerrSchildTerm for Shifted<S> {
     #[inline]
     fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5] {
         self.inner.kerr_schild_term(&self.local(x))
+    }
+    #[inline]
+    fn kerr_schild_term_lanes(&self, x: &[F64x4; 4]) -> [[F64x4; 5]; 5] {
+        let o = self.offset;
+        self.inner
+            .kerr_schild_term_lanes(&[x[0], x[1] - o[0], x[2] - o[1], x[3] - o[2]])
     }
 }

@@ -15,8 +15,12 @@
 //!
 //! `g^-1 = η − U (I + S G)^-1 S Uᵀ`.
 //!
-//! Only the `N × N` matrix `A = I + S G` is inverted, by Gaussian elimination with partial
-//! pivoting; for one null term `A = 1` and this is the single-hole inverse. `det g = det η ·
+//! Only the `N × N` matrix `A = I + S G` is inverted: in closed form for one or two terms
+//! (Cramer's rule), by Gaussian elimination with partial pivoting for more; for one null term
+//! `A = 1` and this is the single-hole inverse. With one or two terms four rays are advanced at
+//! once ([`Spacetime::hamiltonian_rhs_x4`]): each term's four-lane kernel
+//! ([`KerrSchildTerm::kerr_schild_term_lanes`]) and the closed form over lane vectors, the
+//! scalar path's operations, so each lane has the scalar bits. `det g = det η ·
 //! det A`, so `A` is singular exactly where the metric is, and the photon's momentum is
 //! raised without forming `g^-1`: `k = g^-1 p = η p − Σ_j y_j u_j` with `A y = S Uᵀ p`.
 //!
@@ -28,6 +32,7 @@
 //! symbols but not the Riemann tensor: [`Spacetime::geodesic_deviation`] returns NaN, and a
 //! caller that needs it (the renderer's intensity effect) must refuse such a spacetime first.
 
+use crate::lanes::{transpose, unzip_rhs, F64x4};
 use crate::{KerrSchildTerm, Spacetime};
 
 /// The most terms a [`Superposition`] takes (its scratch space lives on the stack).
@@ -190,6 +195,9 @@ impl Superposition<'_> {
     #[inline(always)]
     fn rhs_n<const N: usize>(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
         let t: [[[f64; 5]; 5]; N] = std::array::from_fn(|i| self.terms[i].kerr_schild_term(x));
+        if N <= 2 {
+            return combine_small(&t, p);
+        }
         let s: [f64; N] = std::array::from_fn(|i| t[i][0][0]);
         let l: [[f64; 4]; N] = std::array::from_fn(|i| {
             let r = &t[i][0];
@@ -245,6 +253,93 @@ impl Superposition<'_> {
         }
         (k, f)
     }
+}
+
+impl Superposition<'_> {
+    /// [`Spacetime::hamiltonian_rhs_x4`] with `N <= 2` terms, in lanes: each term's four-lane
+    /// kernel and [`combine_small`] over lane vectors, the operations of the scalar path.
+    #[inline(always)]
+    fn rhs_lanes<const N: usize>(
+        &self,
+        x: &[[f64; 4]; 4],
+        p: &[[f64; 4]; 4],
+    ) -> [([f64; 4], [f64; 4]); 4] {
+        let (xl, pl) = (transpose(x), transpose(p));
+        let t: [[[F64x4; 5]; 5]; N] =
+            std::array::from_fn(|i| self.terms[i].kerr_schild_term_lanes(&xl));
+        unzip_rhs(combine_small(&t, &pl))
+    }
+}
+
+/// The values the small combination works on: `f64` and [`F64x4`].
+trait Lane:
+    Copy
+    + From<f64>
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+    + std::ops::Neg<Output = Self>
+{
+}
+impl Lane for f64 {}
+impl Lane for F64x4 {}
+
+#[inline(always)]
+fn dot_l<T: Lane>(a: &[T; 4], b: &[T; 4]) -> T {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+}
+
+/// The right-hand side from one or two terms `t` (`N <= 2`): `A y = S Uᵀ p` solved in closed
+/// form (`y = b / A` for one term, Cramer's rule for two; `det A = -det g` is positive where
+/// the metric is Lorentzian), then `k` and the force as in [`combine`]. Generic over the lane
+/// type, so the four-lane path performs the scalar path's operations.
+#[inline(always)]
+fn combine_small<T: Lane, const N: usize>(t: &[[[T; 5]; 5]; N], p: &[T; 4]) -> ([T; 4], [T; 4]) {
+    let s: [T; N] = std::array::from_fn(|i| t[i][0][0]);
+    let l: [[T; 4]; N] = std::array::from_fn(|i| {
+        let r = &t[i][0];
+        [r[1], r[2], r[3], r[4]]
+    });
+    let u: [[T; 4]; N] = std::array::from_fn(|i| [-l[i][0], l[i][1], l[i][2], l[i][3]]);
+    let one = T::from(1.0);
+    let a = |i: usize, j: usize| {
+        let g = s[i] * dot_l(&u[i], &l[j]);
+        if i == j {
+            one + g
+        } else {
+            g
+        }
+    };
+    let b: [T; N] = std::array::from_fn(|i| s[i] * dot_l(&u[i], p));
+    let y: [T; N] = match N {
+        0 => std::array::from_fn(|_| T::from(0.0)),
+        1 => std::array::from_fn(|_| b[0] / a(0, 0)),
+        _ => {
+            let (a00, a01, a10, a11) = (a(0, 0), a(0, 1), a(1, 0), a(1, 1));
+            let det = a00 * a11 - a01 * a10;
+            let y0 = (b[0] * a11 - a01 * b[1]) / det;
+            let y1 = (a00 * b[1] - a10 * b[0]) / det;
+            std::array::from_fn(|i| if i == 0 { y0 } else { y1 })
+        }
+    };
+    let mut k = [-p[0], p[1], p[2], p[3]];
+    for i in 0..N {
+        for c in 0..4 {
+            k[c] = k[c] - y[i] * u[i][c];
+        }
+    }
+    let half = T::from(0.5);
+    let mut f = [T::from(0.0); 4];
+    for i in 0..N {
+        let lambda = dot_l(&l[i], &k);
+        for (c, fc) in f.iter_mut().enumerate() {
+            let row = &t[i][1 + c];
+            let dl_k = row[1] * k[0] + row[2] * k[1] + row[3] * k[2] + row[4] * k[3];
+            *fc = *fc + lambda * (half * row[0] * lambda + s[i] * dl_k);
+        }
+    }
+    (k, f)
 }
 
 impl Spacetime for Superposition<'_> {
@@ -337,6 +432,18 @@ impl Spacetime for Superposition<'_> {
             };
         }
         by_count!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+    }
+
+    fn hamiltonian_rhs_x4(
+        &self,
+        x: &[[f64; 4]; 4],
+        p: &[[f64; 4]; 4],
+    ) -> [([f64; 4], [f64; 4]); 4] {
+        match self.terms.len() {
+            1 => self.rhs_lanes::<1>(x, p),
+            2 => self.rhs_lanes::<2>(x, p),
+            _ => std::array::from_fn(|l| self.hamiltonian_rhs(&x[l], &p[l])),
+        }
     }
 
     /// Not available from first-derivative terms: NaN (see the module documentation).

@@ -250,3 +250,40 @@ fn two_holes_apart_agree_with_numeric_truth() {
     }
     assert!(checked >= 50, "only {checked} points checked");
 }
+
+#[test]
+fn four_lanes_give_the_scalar_bits() {
+    let (k1, k2) = (kerr(1.0, 0.7), schwarzschild(0.5));
+    let one = Superposition::new(vec![boxed(k1)]);
+    let two = Superposition::new(vec![
+        boxed(k1),
+        boxed(Shifted {
+            inner: k2,
+            offset: [6.0, 1.0, -2.0],
+        }),
+    ]);
+    let three = Superposition::new(vec![
+        boxed(k1),
+        boxed(Shifted {
+            inner: k2,
+            offset: [6.0, 1.0, -2.0],
+        }),
+        boxed(Shifted {
+            inner: k1,
+            offset: [-9.0, 3.0, 2.0],
+        }),
+    ]);
+    let pts = points(21, 40, 3.0, 30.0);
+    for sup in [&one, &two, &three] {
+        for c in pts.chunks_exact(4) {
+            let x: [[f64; 4]; 4] = std::array::from_fn(|l| c[l].0);
+            let p: [[f64; 4]; 4] = std::array::from_fn(|l| c[l].1);
+            let four = sup.hamiltonian_rhs_x4(&x, &p);
+            for l in 0..4 {
+                let (dx, dp) = sup.hamiltonian_rhs(&x[l], &p[l]);
+                assert_eq!(four[l].0.map(f64::to_bits), dx.map(f64::to_bits));
+                assert_eq!(four[l].1.map(f64::to_bits), dp.map(f64::to_bits));
+            }
+        }
+    }
+}

@@ -509,7 +509,8 @@ fn kerr_schild_term_function(arena: &mut Arena, metric: &Metric) -> Option<Kerne
         shape: Shape::Array(vec![n + 1, n + 1]),
         fill: (0..roots.len()).map(Fill::Value).collect(),
         roots,
-        lanes: false,
+        // Four lanes: the renderer traces four rays at a time through sums of terms.
+        lanes: true,
         derived: Vec::new(),
     })
 }

@@ -653,7 +653,20 @@ fn spacetime_items(metric: &Metric, kernels: &Kernels, names: &Names) -> TokenSt
         quote!()
     };
     // Kerr-Schild metrics also say how they add (`kernels::superposition`).
-    let term = if kernels.get("kerr_schild_term").is_some() {
+    let term = if let Some(f) = kernels.get("kerr_schild_term") {
+        let lanes = if f.lanes {
+            quote! {
+                #[inline(always)]
+                fn kerr_schild_term_lanes(
+                    &self,
+                    x: &[::kernels::lanes::F64x4; 4],
+                ) -> [[::kernels::lanes::F64x4; 5]; 5] {
+                    kerr_schild_term_x4(x, &self.params)
+                }
+            }
+        } else {
+            quote!()
+        };
         quote! {
             #[automatically_derived]
             impl ::kernels::KerrSchildTerm for #struct_ty {
@@ -661,6 +674,7 @@ fn spacetime_items(metric: &Metric, kernels: &Kernels, names: &Names) -> TokenSt
                 fn kerr_schild_term(&self, x: &[f64; 4]) -> [[f64; 5]; 5] {
                     kerr_schild_term(x, &self.params)
                 }
+                #lanes
             }
         }
     } else {
