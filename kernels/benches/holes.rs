@@ -1,6 +1,7 @@
 //! Nanoseconds per Hamiltonian right-hand side for one hole and for the sum of two, each kind
 //! of hole with its own generated kernel (`cargo bench -p kernels --bench holes`): what a
-//! second hole costs ([`kernels::superposition`]), and what motion costs a hole.
+//! second hole costs ([`kernels::superposition`]), and what motion costs a hole; one ray per
+//! call, and four per call (`NAME/x4-per-ray`, the time per ray), as the renderer traces them.
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use kernels::kerr::{Kerr, KerrParams};
 use kernels::kerr_orbit::{KerrOrbit, KerrOrbitParams};
@@ -44,6 +45,18 @@ fn bench_rhs(
         b.iter(|| {
             i = (i + 1) & 63;
             black_box(st.hamiltonian_rhs(black_box(&pts[i]), black_box(&p)))
+        })
+    });
+    // Four rays per call (`hamiltonian_rhs_x4`), reported per ray.
+    g.bench_function(format!("{name}/x4-per-ray"), |b| {
+        b.iter_custom(|iters| {
+            let start = std::time::Instant::now();
+            for n in 0..iters.div_ceil(4) {
+                let j = (n as usize * 4) & 63;
+                let x = [pts[j], pts[j + 1], pts[j + 2], pts[j + 3]];
+                black_box(st.hamiltonian_rhs_x4(black_box(&x), black_box(&[p; 4])));
+            }
+            start.elapsed()
         })
     });
 }
