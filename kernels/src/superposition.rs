@@ -140,37 +140,7 @@ impl<'a> Superposition<'a> {
                 bk[i] = si * dot(&ui, pk);
             }
         }
-        // Gaussian elimination with partial pivoting; `A = I` for one null term.
-        for col in 0..n {
-            let piv = (col..n)
-                .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
-                .unwrap_or(col);
-            a.swap(col, piv);
-            for bk in b.iter_mut() {
-                bk.swap(col, piv);
-            }
-            let d = 1.0 / a[col][col];
-            for row in col + 1..n {
-                let f = a[row][col] * d;
-                if f != 0.0 {
-                    for c in col..n {
-                        a[row][c] -= f * a[col][c];
-                    }
-                    for bk in b.iter_mut() {
-                        bk[row] -= f * bk[col];
-                    }
-                }
-            }
-        }
-        for bk in b.iter_mut() {
-            for row in (0..n).rev() {
-                let mut v = bk[row];
-                for c in row + 1..n {
-                    v -= a[row][c] * bk[c];
-                }
-                bk[row] = v / a[row][row];
-            }
-        }
+        eliminate(&mut a, &mut b, n);
         b
     }
 
@@ -198,60 +168,58 @@ impl Superposition<'_> {
         if N <= 2 {
             return combine_small(&t, p);
         }
-        let s: [f64; N] = std::array::from_fn(|i| t[i][0][0]);
-        let l: [[f64; 4]; N] = std::array::from_fn(|i| {
-            let r = &t[i][0];
-            [r[1], r[2], r[3], r[4]]
-        });
-        let u: [[f64; 4]; N] = std::array::from_fn(|i| [-l[i][0], l[i][1], l[i][2], l[i][3]]);
+        let (sc, l, u) = unpack(&t);
         // A y = S Uᵀ p, A = I + S G (module documentation), by elimination with partial
         // pivoting.
         let mut a = [[0.0; N]; N];
-        let mut y = [0.0; N];
+        let mut y = [[0.0; N]];
         for i in 0..N {
             for j in 0..N {
-                a[i][j] = f64::from(u8::from(i == j)) + s[i] * dot(&u[i], &l[j]);
+                a[i][j] = f64::from(u8::from(i == j)) + sc[i] * dot(&u[i], &l[j]);
             }
-            y[i] = s[i] * dot(&u[i], p);
+            y[0][i] = sc[i] * dot(&u[i], p);
         }
-        for col in 0..N {
-            let piv = (col..N)
-                .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
-                .unwrap_or(col);
-            a.swap(col, piv);
-            y.swap(col, piv);
-            let d = 1.0 / a[col][col];
-            for row in col + 1..N {
-                let f = a[row][col] * d;
-                for c in col..N {
+        eliminate(&mut a, &mut y, N);
+        raise_and_force(&t, &sc, &l, &u, &y[0], p)
+    }
+}
+
+/// Solves `a y = b` for each right-hand side `b[k]` in place (`b[k]` becomes `y`), on the
+/// leading `n × n` block: Gaussian elimination with partial pivoting, then back substitution.
+fn eliminate<const M: usize, const R: usize>(
+    a: &mut [[f64; M]; M],
+    b: &mut [[f64; M]; R],
+    n: usize,
+) {
+    for col in 0..n {
+        let piv = (col..n)
+            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
+            .unwrap_or(col);
+        a.swap(col, piv);
+        for bk in b.iter_mut() {
+            bk.swap(col, piv);
+        }
+        let d = 1.0 / a[col][col];
+        for row in col + 1..n {
+            let f = a[row][col] * d;
+            if f != 0.0 {
+                for c in col..n {
                     a[row][c] -= f * a[col][c];
                 }
-                y[row] -= f * y[col];
+                for bk in b.iter_mut() {
+                    bk[row] -= f * bk[col];
+                }
             }
         }
-        for row in (0..N).rev() {
-            let mut v = y[row];
-            for c in row + 1..N {
-                v -= a[row][c] * y[c];
+    }
+    for bk in b.iter_mut() {
+        for row in (0..n).rev() {
+            let mut v = bk[row];
+            for c in row + 1..n {
+                v -= a[row][c] * bk[c];
             }
-            y[row] = v / a[row][row];
+            bk[row] = v / a[row][row];
         }
-        let mut k = [-p[0], p[1], p[2], p[3]];
-        for i in 0..N {
-            for c in 0..4 {
-                k[c] -= y[i] * u[i][c];
-            }
-        }
-        let mut f = [0.0; 4];
-        for i in 0..N {
-            let lambda = dot(&l[i], &k);
-            for (c, fc) in f.iter_mut().enumerate() {
-                let row = &t[i][1 + c];
-                let dl_k = row[1] * k[0] + row[2] * k[1] + row[3] * k[2] + row[4] * k[3];
-                *fc += lambda * (0.5 * row[0] * lambda + s[i] * dl_k);
-            }
-        }
-        (k, f)
     }
 }
 
@@ -296,12 +264,7 @@ fn dot_l<T: Lane>(a: &[T; 4], b: &[T; 4]) -> T {
 /// type, so the four-lane path performs the scalar path's operations.
 #[inline(always)]
 fn combine_small<T: Lane, const N: usize>(t: &[[[T; 5]; 5]; N], p: &[T; 4]) -> ([T; 4], [T; 4]) {
-    let s: [T; N] = std::array::from_fn(|i| t[i][0][0]);
-    let l: [[T; 4]; N] = std::array::from_fn(|i| {
-        let r = &t[i][0];
-        [r[1], r[2], r[3], r[4]]
-    });
-    let u: [[T; 4]; N] = std::array::from_fn(|i| [-l[i][0], l[i][1], l[i][2], l[i][3]]);
+    let (s, l, u) = unpack(t);
     let one = T::from(1.0);
     let a = |i: usize, j: usize| {
         let g = s[i] * dot_l(&u[i], &l[j]);
@@ -323,6 +286,32 @@ fn combine_small<T: Lane, const N: usize>(t: &[[[T; 5]; 5]; N], p: &[T; 4]) -> (
             std::array::from_fn(|i| if i == 0 { y0 } else { y1 })
         }
     };
+    raise_and_force(t, &s, &l, &u, &y, p)
+}
+
+/// The scales `s_i`, covectors `l_i` and raised covectors `u_i = η l_i` of the terms `t`.
+#[inline(always)]
+fn unpack<T: Lane, const N: usize>(t: &[[[T; 5]; 5]; N]) -> ([T; N], [[T; 4]; N], [[T; 4]; N]) {
+    let s: [T; N] = std::array::from_fn(|i| t[i][0][0]);
+    let l: [[T; 4]; N] = std::array::from_fn(|i| {
+        let r = &t[i][0];
+        [r[1], r[2], r[3], r[4]]
+    });
+    let u: [[T; 4]; N] = std::array::from_fn(|i| [-l[i][0], l[i][1], l[i][2], l[i][3]]);
+    (s, l, u)
+}
+
+/// `k = η p − Σ_i y_i u_i` and the force `Σ_i λ_i (½ ∂s_i λ_i + s_i ∂l_i · k)`,
+/// `λ_i = l_i · k`, from the solution `y` of `A y = S Uᵀ p`.
+#[inline(always)]
+fn raise_and_force<T: Lane, const N: usize>(
+    t: &[[[T; 5]; 5]; N],
+    s: &[T; N],
+    l: &[[T; 4]; N],
+    u: &[[T; 4]; N],
+    y: &[T; N],
+    p: &[T; 4],
+) -> ([T; 4], [T; 4]) {
     let mut k = [-p[0], p[1], p[2], p[3]];
     for i in 0..N {
         for c in 0..4 {
