@@ -23,6 +23,9 @@ pub struct Metric {
     pub g: Vec<Vec<NodeId>>,
     /// The Kerr-Schild structure `g_ab = flat_ab + c l_a l_b`, when the metric was written so.
     pub kerr_schild: Option<KerrSchild>,
+    /// The Kerr-Schild terms `g_ab = flat_ab + Σ_i c_i l_ia l_ib` when the metric was written
+    /// as a sum of two or more of them (empty otherwise; one term is `kerr_schild`).
+    pub kerr_schild_sum: Vec<KerrSchild>,
     /// When a ray counts as captured: `lhs < rhs` (or the other comparisons).
     pub capture: Option<Condition>,
     /// When a ray counts as escaped, one condition per `escape` statement in source order

@@ -98,6 +98,7 @@ fn kerr(a: &mut Arena) -> Metric {
         params: vec![m, sp],
         g,
         kerr_schild: Some(KerrSchild { flat, scale, l }),
+        kerr_schild_sum: Vec::new(),
         capture: None,
         escape: vec![],
         chart: cas::model::Chart::Cartesian,

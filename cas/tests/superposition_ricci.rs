@@ -311,8 +311,8 @@ const CHECKED: [[f64; 4]; 3] = [[0.0; 4], [0.0, 1.3, 0.7, -0.4], [0.3, -2.0, -1.
 #[test]
 fn the_metric_file_is_the_superposition_and_its_christoffels_are_its_own() {
     let bin = Kern::load("binary");
-    // A sum of two Kerr-Schild terms is not the single null term the CAS inverts in closed form.
-    assert_eq!(bin.inverse_method(), InverseMethod::Blocks);
+    // A sum of two Kerr-Schild terms: inverted as a rank-two update of η (Woodbury).
+    assert_eq!(bin.inverse_method(), InverseMethod::RankTwo);
     let (m1, m2, s) = (MASS, 0.7 * MASS, 10.0);
     let p = bin.params(&[("M1", m1), ("M2", m2), ("s", s)]);
     for x in CHECKED {
@@ -357,6 +357,63 @@ fn the_metric_file_is_the_superposition_and_its_christoffels_are_its_own() {
         for a in 0..4 {
             for b in 0..4 {
                 assert!((gi[a][b] - cas_gi[a][b]).abs() < 1e-13, "{x:?} g^{a}{b}");
+            }
+        }
+    }
+}
+
+/// The CAS's right-hand side for the sum of two terms (derived from the rank-two inverse
+/// without differentiating it) against Hamilton's equations by finite differences of
+/// `H = ½ g^ab p_a p_b`, with `g` the superposition written out here and inverted by LU.
+#[test]
+fn the_two_term_hamiltonian_is_hamiltons_equations() {
+    let hamiltonian = |y: [f64; 4], k: [f64; 4], m1: f64, m2: f64, s: f64| -> f64 {
+        let gi = invert(&superposed(y, m1, m2, s));
+        let mut h = 0.0;
+        for a in 0..4 {
+            for b in 0..4 {
+                h += 0.5 * gi[a][b] * k[a] * k[b];
+            }
+        }
+        h
+    };
+    for kern in ["binary", "binary_kerr"] {
+        let bin = Kern::load(kern);
+        let spin = kern == "binary_kerr";
+        for (m1, m2, s) in [(MASS, 0.7 * MASS, 10.0), (MASS, MASS, 3.0)] {
+            let p = if spin {
+                bin.params(&[("M1", m1), ("M2", m2), ("s", s), ("a1", 0.0), ("a2", 0.0)])
+            } else {
+                bin.params(&[("M1", m1), ("M2", m2), ("s", s)])
+            };
+            for x in CHECKED {
+                let k = [-1.0, 0.3, -0.8, 0.5];
+                let rhs = bin.hamiltonian_rhs(x, &p, k);
+                let h = 1e-4;
+                for a in 0..4 {
+                    let shift = |v: [f64; 4], d: f64| {
+                        let mut w = v;
+                        w[a] += d;
+                        w
+                    };
+                    // Fourth-order central differences.
+                    let fd = |f: &dyn Fn(f64) -> f64| {
+                        (8.0 * (f(h) - f(-h)) - (f(2.0 * h) - f(-2.0 * h))) / (12.0 * h)
+                    };
+                    let dhdp = fd(&|d| hamiltonian(x, shift(k, d), m1, m2, s));
+                    let dhdx = fd(&|d| hamiltonian(shift(x, d), k, m1, m2, s));
+                    assert!(
+                        (rhs[a] - dhdp).abs() <= 1e-9,
+                        "{kern} {x:?}: dx^{a}/dλ {} vs {dhdp}",
+                        rhs[a]
+                    );
+                    assert!(
+                        (rhs[4 + a] + dhdx).abs() <= 1e-9,
+                        "{kern} {x:?}: dp_{a}/dλ {} vs {}",
+                        rhs[4 + a],
+                        -dhdx
+                    );
+                }
             }
         }
     }

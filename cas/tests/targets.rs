@@ -90,6 +90,20 @@ const PINS: &[(&str, &[(&str, u64, u64)])] = &[
         ],
     ),
     (
+        "kernels/metrics/kerr_pair.metric",
+        &[
+            ("metric", 84, 6),
+            ("inverse_metric", 154, 7),
+            ("metric_derivatives", 555, 8),
+            ("christoffel", 1080, 9),
+            ("geodesic_acceleration", 799, 9),
+            ("hamiltonian_rhs", 291, 9),
+            ("riemann", 3831, 9),
+            ("geodesic_deviation", 4080, 9),
+            ("is_captured", 15, 0),
+        ],
+    ),
+    (
         "kernels/metrics/kerr_tilted.metric",
         &[
             ("metric", 67, 3),
@@ -188,6 +202,20 @@ const PINS: &[(&str, &[(&str, u64, u64)])] = &[
             ("geodesic_deviation", 3185, 2),
             ("is_captured", 1, 0),
             ("kerr_schild_term", 234, 1),
+        ],
+    ),
+    (
+        "kernels/metrics/schwarzschild_pair.metric",
+        &[
+            ("metric", 76, 2),
+            ("inverse_metric", 159, 3),
+            ("metric_derivatives", 169, 2),
+            ("christoffel", 514, 3),
+            ("geodesic_acceleration", 410, 3),
+            ("hamiltonian_rhs", 207, 3),
+            ("riemann", 775, 3),
+            ("geodesic_deviation", 1036, 3),
+            ("is_captured", 27, 0),
         ],
     ),
     (

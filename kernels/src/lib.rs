@@ -39,6 +39,8 @@ pub mod kerr_newman;
 #[rustfmt::skip]
 pub mod kerr_orbit;
 #[rustfmt::skip]
+pub mod kerr_pair;
+#[rustfmt::skip]
 pub mod kerr_tilted;
 #[rustfmt::skip]
 pub mod minkowski;
@@ -52,6 +54,8 @@ pub mod schwarzschild_ks;
 pub mod schwarzschild_moving;
 #[rustfmt::skip]
 pub mod schwarzschild_orbit;
+#[rustfmt::skip]
+pub mod schwarzschild_pair;
 
 /// The raw expression trees without common-subexpression elimination (benchmarks only).
 #[cfg(feature = "raw")]

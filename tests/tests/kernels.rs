@@ -187,6 +187,9 @@ check_kernels!(reissner_nordstrom_kernels, "reissner_nordstrom", reissner_nordst
 /// Every kernel of a module without raw variants (the boosted holes) against the CAS.
 macro_rules! check_cse_kernels {
     ($test:ident, $name:literal, $module:ident, $params:expr, $point:expr) => {
+        check_cse_kernels!($test, $name, $module, $params, $point, term);
+    };
+    ($test:ident, $name:literal, $module:ident, $params:expr, $point:expr, $($term:ident)?) => {
         #[test]
         fn $test() {
             use kernels::$module as k;
@@ -259,17 +262,20 @@ macro_rules! check_cse_kernels {
                     &truth($name, "geodesic_deviation", &with(&[&kv, &jv])),
                     1e-12,
                 );
-                let term: Vec<f64> = k::kerr_schild_term(&x, &params)
-                    .iter()
-                    .flatten()
-                    .copied()
-                    .collect();
-                close(
-                    "kerr_schild_term",
-                    &term,
-                    &truth($name, "kerr_schild_term", &inputs),
-                    1e-12,
-                );
+                $(
+                    // A single Kerr-Schild term: its scale and covector too.
+                    let $term: Vec<f64> = k::kerr_schild_term(&x, &params)
+                        .iter()
+                        .flatten()
+                        .copied()
+                        .collect();
+                    close(
+                        "kerr_schild_term",
+                        &$term,
+                        &truth($name, "kerr_schild_term", &inputs),
+                        1e-12,
+                    );
+                )?
             }
         }
     };
@@ -442,6 +448,58 @@ check_cse_kernels!(
     tilted_point
 );
 
+/// Two holes at rest at `P0` and `P1`, the point anywhere around them.
+const P1: [f64; 3] = [-3.0, 1.0, -1.5];
+fn pair_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
+    let (x, m, a, _) = boosted_point(rng, |_| P0);
+    let p = vec![m, a, P0[0], P0[1], P0[2], 0.7, -0.4, P1[0], P1[1], P1[2]];
+    (x, p)
+}
+fn schwarzschild_pair_point(rng: &mut Rng) -> ([f64; 4], Vec<f64>) {
+    let (x, m, _, _) = boosted_point(rng, |_| P0);
+    (x, vec![m, P0[0], P0[1], P0[2], 0.7, P1[0], P1[1], P1[2]])
+}
+fn kerr_pair_params(p: &[f64]) -> kernels::kerr_pair::KerrPairParams {
+    kernels::kerr_pair::KerrPairParams {
+        M1: p[0],
+        a1: p[1],
+        px1: p[2],
+        py1: p[3],
+        pz1: p[4],
+        M2: p[5],
+        a2: p[6],
+        px2: p[7],
+        py2: p[8],
+        pz2: p[9],
+    }
+}
+fn schwarzschild_pair_params(p: &[f64]) -> kernels::schwarzschild_pair::SchwarzschildPairParams {
+    kernels::schwarzschild_pair::SchwarzschildPairParams {
+        M1: p[0],
+        px1: p[1],
+        py1: p[2],
+        pz1: p[3],
+        M2: p[4],
+        px2: p[5],
+        py2: p[6],
+        pz2: p[7],
+    }
+}
+check_cse_kernels!(
+    kerr_pair_kernels,
+    "kerr_pair",
+    kerr_pair,
+    kerr_pair_params,
+    pair_point,
+);
+check_cse_kernels!(
+    schwarzschild_pair_kernels,
+    "schwarzschild_pair",
+    schwarzschild_pair,
+    schwarzschild_pair_params,
+    schwarzschild_pair_point,
+);
+
 /// The four-lane `hamiltonian_rhs_x4` of every generated module gives, lane by lane, exactly
 /// the bits of the scalar `hamiltonian_rhs` (the same operations in the same order), through
 /// the module function and through `Spacetime`, compiled for the baseline instruction set and
@@ -580,6 +638,20 @@ check_lanes!(
     ReissnerNordstrom,
     |p: &[f64]| kernels::reissner_nordstrom::ReissnerNordstromParams { M: p[0], Q: p[1] },
     rn_point
+);
+check_lanes!(
+    kerr_pair_lanes,
+    kerr_pair,
+    KerrPair,
+    kerr_pair_params,
+    pair_point
+);
+check_lanes!(
+    schwarzschild_pair_lanes,
+    schwarzschild_pair,
+    SchwarzschildPair,
+    schwarzschild_pair_params,
+    schwarzschild_pair_point
 );
 check_lanes!(
     minkowski_lanes,

@@ -558,12 +558,16 @@ fn every_shipped_metric_is_checked() {
     // orbit plane, which the seeded (M, a, Q) cases here do not give: their compiled kernels
     // are checked against the CAS in `kernels.rs` and as sums in `superposition.rs`, their
     // formulas against Kerr boosted and rotated numerically in `cas/tests/boosted.rs`.
+    // The two-hole sums are not vacuum; they are checked against the sum of their terms in
+    // `superposition.rs` and against Hamilton's equations in `cas/tests/superposition_ricci.rs`.
     let boosted = [
         "kerr_moving",
         "kerr_orbit",
+        "kerr_pair",
         "kerr_tilted",
         "schwarzschild_moving",
         "schwarzschild_orbit",
+        "schwarzschild_pair",
     ];
     let mut listed: Vec<&str> = METRICS.iter().chain(&boosted).copied().collect();
     listed.sort();

@@ -251,6 +251,109 @@ fn two_holes_apart_agree_with_numeric_truth() {
     assert!(checked >= 50, "only {checked} points checked");
 }
 
+/// The fused two-hole kernels (`kerr_pair`, `schwarzschild_pair`: one metric file each, the
+/// CAS's rank-two inverse and right-hand side) are the superposition of the two holes' own
+/// kernels, which the test above checks against numeric truth.
+#[test]
+fn pair_kernels_are_the_sum_of_their_two_terms() {
+    use kernels::kerr_pair::{KerrPair, KerrPairParams};
+    use kernels::schwarzschild_pair::{SchwarzschildPair, SchwarzschildPairParams};
+    let (p1, p2) = ([0.0, 0.0, 9.0], [4.0, -3.0, -7.0]);
+    let shifted = |k, offset| boxed(Shifted { inner: k, offset });
+    let kerr_sum = Superposition::new(vec![
+        shifted(kerr(3.0, 2.7), p1),
+        shifted(kerr(1.5, -0.6), p2),
+    ]);
+    let kerr_pair = KerrPair {
+        params: KerrPairParams {
+            M1: 3.0,
+            a1: 2.7,
+            px1: p1[0],
+            py1: p1[1],
+            pz1: p1[2],
+            M2: 1.5,
+            a2: -0.6,
+            px2: p2[0],
+            py2: p2[1],
+            pz2: p2[2],
+        },
+    };
+    let schwarzschild_sum = Superposition::new(vec![
+        boxed(Shifted {
+            inner: schwarzschild(3.0),
+            offset: p1,
+        }),
+        boxed(Shifted {
+            inner: schwarzschild(1.5),
+            offset: p2,
+        }),
+    ]);
+    let schwarzschild_pair = SchwarzschildPair {
+        params: SchwarzschildPairParams {
+            M1: 3.0,
+            px1: p1[0],
+            py1: p1[1],
+            pz1: p1[2],
+            M2: 1.5,
+            px2: p2[0],
+            py2: p2[1],
+            pz2: p2[2],
+        },
+    };
+    let pairs: [(&dyn Spacetime, &Superposition); 2] = [
+        (&kerr_pair, &kerr_sum),
+        (&schwarzschild_pair, &schwarzschild_sum),
+    ];
+    let (mut inside, mut outside) = (0, 0);
+    // Points all around, and points within 1.2 M of each hole's centre (inside or near its
+    // horizon, where the capture rules must agree too).
+    let mut pts = points(29, 200, 0.0, 30.0);
+    for (i, (centre, m)) in [(p1, 3.0), (p2, 1.5)].into_iter().enumerate() {
+        for (x, p) in points(31 + i as u64, 40, 0.1, 1.2 * m) {
+            pts.push((
+                [x[0], x[1] + centre[0], x[2] + centre[1], x[3] + centre[2]],
+                p,
+            ));
+        }
+    }
+    for (pair, sum) in pairs {
+        for &(x, p) in &pts {
+            if sum.is_captured(&x) {
+                inside += 1;
+            } else {
+                outside += 1;
+            }
+            assert_eq!(pair.is_captured(&x), sum.is_captured(&x), "{x:?}");
+            close(
+                "metric",
+                &flat2(&pair.metric(&x)),
+                &flat2(&sum.metric(&x)),
+                1e-13,
+            );
+            close(
+                "inverse",
+                &flat2(&pair.inverse_metric(&x)),
+                &flat2(&sum.inverse_metric(&x)),
+                1e-11,
+            );
+            close(
+                "christoffel",
+                &flat3(&pair.christoffel(&x)),
+                &flat3(&sum.christoffel(&x)),
+                1e-10,
+            );
+            let (dx, dp) = pair.hamiltonian_rhs(&x, &p);
+            let (sx, sp) = sum.hamiltonian_rhs(&x, &p);
+            let both = |a: [f64; 4], b: [f64; 4]| -> Vec<f64> { a.into_iter().chain(b).collect() };
+            close("hamiltonian_rhs", &both(dx, dp), &both(sx, sp), 1e-11);
+        }
+    }
+    assert!(
+        inside >= 60 && outside >= 300,
+        "{inside} inside, {outside} outside"
+    );
+}
+
 #[test]
 fn four_lanes_give_the_scalar_bits() {
     let (k1, k2) = (kerr(1.0, 0.7), schwarzschild(0.5));

@@ -346,15 +346,21 @@ fn hamiltonian_function(
     pn: &[NodeId],
 ) -> KernelFn {
     let n = p.len();
-    let ham = hamiltonian(arena, derivation, pn);
-    let mut roots = Vec::new();
-    for &ps in p {
-        roots.push(arena.diff(ham, ps));
-    }
-    for &c in &metric.coords {
-        let d = arena.diff(ham, c);
-        roots.push(arena.neg(d));
-    }
+    let roots = match &derivation.inverse.rank_two {
+        Some(rt) => rank_two_rhs(arena, metric, rt, pn),
+        None => {
+            let ham = hamiltonian(arena, derivation, pn);
+            let mut roots = Vec::new();
+            for &ps in p {
+                roots.push(arena.diff(ham, ps));
+            }
+            for &c in &metric.coords {
+                let d = arena.diff(ham, c);
+                roots.push(arena.neg(d));
+            }
+            roots
+        }
+    };
     KernelFn {
         name: "hamiltonian_rhs",
         doc: "Hamilton's equations for null geodesics with `H = ½ g^ab p_a p_b` in the covariant momentum `p_a`: \
@@ -368,6 +374,63 @@ fn hamiltonian_function(
         lanes: true,
         derived: Vec::new(),
     }
+}
+
+/// Hamilton's equations for a sum of two Kerr-Schild terms over a constant `F`, without
+/// differentiating the inverse: `k^a = g^ab p_b = F^ab p_b − Σ_i y_i u_i^a`
+/// ([`RankTwoInverse::coefficients`]) and, since `∂g^-1 = −g^-1 ∂g g^-1`,
+/// `−½ ∂_c g^ab p_a p_b = ½ k^a k^b ∂_c g_ab = Σ_i (½ ∂_c s_i λ_i² + s_i λ_i k^a ∂_c l_ia)`
+/// with `λ_i = l_i · k = w_i − Σ_j G_ij y_j`. Each term's derivatives are those of its own
+/// scale and covector, so the cost is about twice one term's.
+fn rank_two_rhs(
+    arena: &mut Arena,
+    metric: &Metric,
+    rt: &crate::derive::RankTwoInverse,
+    pn: &[NodeId],
+) -> Vec<NodeId> {
+    let n = pn.len();
+    let (w, y) = rt.coefficients(arena, pn);
+    let k: Vec<NodeId> = (0..n)
+        .map(|a| {
+            let mut t: Vec<NodeId> = (0..n)
+                .map(|b| arena.mul(&[rt.flat_inv[a][b], pn[b]]))
+                .collect();
+            for i in 0..2 {
+                let r = arena.mul(&[y[i], rt.up[i][a]]);
+                t.push(arena.neg(r));
+            }
+            arena.add(&t)
+        })
+        .collect();
+    let lambda: [NodeId; 2] = std::array::from_fn(|i| {
+        let mut t = vec![w[i]];
+        for j in 0..2 {
+            let r = arena.mul(&[rt.gram[i][j], y[j]]);
+            t.push(arena.neg(r));
+        }
+        arena.add(&t)
+    });
+    let half = Q::new(1, 2);
+    let mut roots = k.clone();
+    for &c in &metric.coords {
+        let mut force = Vec::new();
+        for i in 0..2 {
+            let ds = arena.diff(rt.scale[i], c);
+            let l2 = arena.powi(lambda[i], 2);
+            let a = arena.mul(&[ds, l2]);
+            force.push(arena.scale(half.clone(), a));
+            let dl: Vec<NodeId> = (0..n)
+                .map(|a| {
+                    let d = arena.diff(rt.low[i][a], c);
+                    arena.mul(&[d, k[a]])
+                })
+                .collect();
+            let dl = arena.add(&dl);
+            force.push(arena.mul(&[rt.scale[i], lambda[i], dl]));
+        }
+        roots.push(arena.add(&force));
+    }
+    roots
 }
 
 /// The Hamiltonian `H = ½ g^ab p_a p_b` in the momenta `pn`, with the rank-one structure of

@@ -24,7 +24,7 @@ pub mod kernels;
 pub mod layout;
 
 pub use error::DeriveError;
-pub use inverse::{Inverse, InverseMethod, RankOneInverse};
+pub use inverse::{Inverse, InverseMethod, RankOneInverse, RankTwoInverse};
 
 use crate::expr::{Arena, NodeId};
 use crate::model::Metric;

@@ -226,79 +226,97 @@ impl Lowerer<'_> {
         }
     }
 
-    /// The metric's index formula: its components as a matrix, and the Kerr-Schild structure
-    /// if it has one.
+    /// The metric's index formula: its components as a matrix, and its Kerr-Schild terms if it
+    /// is written as a sum of them (empty otherwise).
     pub(super) fn metric_formula(
         &mut self,
         lhs: &[Index],
         e: &Expr,
-    ) -> Option<(Vec<Vec<NodeId>>, Option<KerrSchild>)> {
+    ) -> Option<(Vec<Vec<NodeId>>, Vec<KerrSchild>)> {
         let (t, comps) = self.components(lhs, e)?;
         let n = self.n;
         let m: Vec<Vec<NodeId>> = (0..n).map(|i| comps[i * n..(i + 1) * n].to_vec()).collect();
-        let ks = t.and_then(|t| self.kerr_schild(&t));
+        let ks = t.and_then(|t| self.kerr_schild(&t)).unwrap_or_default();
         Some((m, ks))
     }
 
-    /// Recognises `g_ab = F_ab + S l_a l_b` (either term first, the factors of the second in
-    /// any order) with `F` a constant tensor with a constant inverse.
-    fn kerr_schild(&mut self, e: &TensorExpr) -> Option<KerrSchild> {
+    /// Recognises `g_ab = F_ab + S_1 l_a l_b + S_2 m_a m_b + ...` (the constant term anywhere
+    /// in the sum, the factors of each other term in any order) with `F` a constant tensor
+    /// with a constant inverse: one [`KerrSchild`] per term, each with the same `F`.
+    fn kerr_schild(&mut self, e: &TensorExpr) -> Option<Vec<KerrSchild>> {
         let Tree::Sum(terms) = e.tree() else {
             return None;
         };
-        if terms.len() != 2 || terms.iter().any(|(sub, _)| *sub) {
+        if terms.len() < 2 || terms.iter().any(|(sub, _)| *sub) {
             return None;
         }
         let n = self.n;
-        for (flat_i, prod_i) in [(0, 1), (1, 0)] {
-            let Tree::Product(factors) = &terms[prod_i].1 else {
-                continue;
-            };
-            // Exactly two factors carrying indices: one vector, with the formula's two letters.
-            let mut vecs = vec![];
-            let mut scalars = vec![];
-            for (div, f) in factors {
-                match f {
-                    Tree::Atom { head, indices, .. } if indices.len() == 1 && !*div => {
-                        vecs.push((*head, indices[0]))
+        let free = [e.free()[0].key(), e.free()[1].key()];
+        // Each term as `(scalar factors, vector)` when it is `S v_a v_b`.
+        let mut products = Vec::with_capacity(terms.len());
+        for (_, term) in terms {
+            let mut split = None;
+            if let Tree::Product(factors) = term {
+                // Exactly two factors carrying indices: one vector, with the formula's two
+                // letters.
+                let mut vecs = vec![];
+                let mut scalars = vec![];
+                for (div, f) in factors {
+                    match f {
+                        Tree::Atom { head, indices, .. } if indices.len() == 1 && !*div => {
+                            vecs.push((*head, indices[0]))
+                        }
+                        _ => scalars.push((*div, f.clone())),
                     }
-                    _ => scalars.push((*div, f.clone())),
+                }
+                let letters = vecs.iter().map(|v| v.1.key()).collect::<Vec<_>>();
+                if vecs.len() == 2
+                    && vecs[0].0 == vecs[1].0
+                    && (letters == free || letters == [free[1], free[0]])
+                {
+                    split = Some((scalars, vecs[0].0));
                 }
             }
-            if vecs.len() != 2 || vecs[0].0 != vecs[1].0 {
-                continue;
-            }
-            let letters = [vecs[0].1.key(), vecs[1].1.key()];
-            let free = [e.free()[0].key(), e.free()[1].key()];
-            if letters != free && letters != [free[1], free[0]] {
-                continue;
-            }
-            let flat = TensorExpr::from_tree(terms[flat_i].1.clone(), &self.ctx).ok()?;
-            let flat = flat.with_free_order(e.free()).ok()?;
-            let flat_c = self.expanded(&flat)?.data;
-            if flat_c.iter().any(|&c| self.arena.as_num(c).is_none()) {
-                continue;
-            }
+            products.push(split);
+        }
+        // Exactly one term is not of that form: the constant part.
+        let mut flat_terms = products.iter().enumerate().filter(|(_, p)| p.is_none());
+        let (flat_i, _) = flat_terms.next()?;
+        if flat_terms.next().is_some() {
+            return None;
+        }
+        let flat = TensorExpr::from_tree(terms[flat_i].1.clone(), &self.ctx).ok()?;
+        let flat = flat.with_free_order(e.free()).ok()?;
+        let flat_c = self.expanded(&flat)?.data;
+        if flat_c.iter().any(|&c| self.arena.as_num(c).is_none()) {
+            return None;
+        }
+        let flat: Vec<Vec<NodeId>> = (0..n)
+            .map(|i| flat_c[i * n..(i + 1) * n].to_vec())
+            .collect();
+        // The flat part must be invertible for the shortcut to apply.
+        let inv = block_inverse(&mut self.arena, &flat);
+        if inv
+            .iter()
+            .flatten()
+            .any(|&c| self.arena.as_num(c).is_none())
+        {
+            return None;
+        }
+        let mut out = Vec::with_capacity(terms.len() - 1);
+        for (scalars, head) in products.into_iter().flatten() {
             let scale = TensorExpr::from_tree(Tree::Product(scalars), &self.ctx).ok()?;
             if scale.rank() != 0 {
                 return None;
             }
             let scale = self.expanded(&scale)?.data[0];
-            let l = self.bindings.get(vecs[0].0)?.data.clone();
-            let flat: Vec<Vec<NodeId>> = (0..n)
-                .map(|i| flat_c[i * n..(i + 1) * n].to_vec())
-                .collect();
-            // The flat part must be invertible for the shortcut to apply.
-            let inv = block_inverse(&mut self.arena, &flat);
-            if inv
-                .iter()
-                .flatten()
-                .any(|&c| self.arena.as_num(c).is_none())
-            {
-                return None;
-            }
-            return Some(KerrSchild { flat, scale, l });
+            let l = self.bindings.get(head)?.data.clone();
+            out.push(KerrSchild {
+                flat: flat.clone(),
+                scale,
+                l,
+            });
         }
-        None
+        Some(out)
     }
 }

@@ -16,8 +16,8 @@ use indexmap::IndexMap;
 pub(super) struct Parts<'f> {
     /// The `metric NAME`.
     pub name: Option<String>,
-    /// The index formula's matrix and Kerr-Schild structure, and where it was given.
-    pub formula: Option<(Vec<Vec<NodeId>>, Option<KerrSchild>, Span)>,
+    /// The index formula's matrix and Kerr-Schild terms, and where it was given.
+    pub formula: Option<(Vec<Vec<NodeId>>, Vec<KerrSchild>, Span)>,
     /// Components given one by one, `(i, j)` with `i <= j`.
     pub components: IndexMap<(usize, usize), (NodeId, Span)>,
     /// The first component statement.
@@ -206,7 +206,7 @@ impl<'f> Lowerer<'f> {
         self.check_required();
         let chart = self.resolve_chart();
         let end = file.statements.last().map(|s| s.span).unwrap_or_default();
-        let Some((g, kerr_schild, gspan)) = self.assemble_g(end) else {
+        let Some((g, mut kerr_schild_sum, gspan)) = self.assemble_g(end) else {
             return Err(self.errors);
         };
         if !self.errors.is_empty() {
@@ -217,12 +217,17 @@ impl<'f> Lowerer<'f> {
         if !self.errors.is_empty() {
             return Err(self.errors);
         }
+        let kerr_schild = match kerr_schild_sum.len() {
+            1 => kerr_schild_sum.pop(),
+            _ => None,
+        };
         let metric = Metric {
             name: self.parts.name.unwrap_or_default(),
             coords: self.coords,
             params: self.params,
             g,
             kerr_schild,
+            kerr_schild_sum,
             capture: self.parts.capture,
             escape: self.parts.escape,
             chart,
@@ -282,7 +287,7 @@ impl<'f> Lowerer<'f> {
     /// `g` from the index formula or the components (zero where none was given), with its
     /// Kerr-Schild structure and where it was given; `None` (with an error unless there are
     /// others) when the file gives no metric.
-    fn assemble_g(&mut self, end: Span) -> Option<(Vec<Vec<NodeId>>, Option<KerrSchild>, Span)> {
+    fn assemble_g(&mut self, end: Span) -> Option<(Vec<Vec<NodeId>>, Vec<KerrSchild>, Span)> {
         if let Some(f) = self.parts.formula.take() {
             return Some(f);
         }
@@ -302,7 +307,7 @@ impl<'f> Lowerer<'f> {
             m[i][j] = v;
             m[j][i] = v;
         }
-        Some((m, None, self.parts.first_component.unwrap_or(end)))
+        Some((m, Vec::new(), self.parts.first_component.unwrap_or(end)))
     }
 
     fn check_symmetric(&mut self, g: &[Vec<NodeId>], gspan: Span) {

@@ -33,7 +33,13 @@ pub struct Kern {
     programs: Vec<(&'static str, Program, Vec<Fill>)>,
 }
 
-const FUNCTIONS: [&str; 4] = ["metric", "inverse_metric", "christoffel", "riemann"];
+const FUNCTIONS: [&str; 5] = [
+    "metric",
+    "inverse_metric",
+    "christoffel",
+    "riemann",
+    "hamiltonian_rhs",
+];
 
 impl Kern {
     pub fn load(stem: &str) -> Kern {
@@ -91,6 +97,14 @@ impl Kern {
                 Fill::Neg(i) => -v[*i],
             })
             .collect()
+    }
+
+    /// `hamiltonian_rhs` at `x` with the parameters `p` and the covariant momentum `k`:
+    /// `(dx^a/dλ, dp_a/dλ)`.
+    pub fn hamiltonian_rhs(&self, x: [f64; 4], p: &[f64], k: [f64; 4]) -> Vec<f64> {
+        let mut q = p.to_vec();
+        q.extend(k);
+        self.run("hamiltonian_rhs", x, &q)
     }
 
     /// How the CAS inverted the metric.
