@@ -2,11 +2,15 @@
 //! of hole with its own generated kernel (`cargo bench -p kernels --bench holes`): what a
 //! second hole costs ([`kernels::superposition`]), and what motion costs a hole; one ray per
 //! call, and four per call (`NAME/x4-per-ray`, the time per ray), as the renderer traces them.
+//! Two holes at rest are timed both ways: as the sum of two kernels (`two`) and with the pair
+//! kernel whose metric file writes the sum (`pair`, what the renderer uses for them).
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use kernels::kerr::{Kerr, KerrParams};
 use kernels::kerr_orbit::{KerrOrbit, KerrOrbitParams};
+use kernels::kerr_pair::{KerrPair, KerrPairParams};
 use kernels::schwarzschild_ks::{SchwarzschildKs, SchwarzschildKsParams};
 use kernels::schwarzschild_orbit::{SchwarzschildOrbit, SchwarzschildOrbitParams};
+use kernels::schwarzschild_pair::{SchwarzschildPair, SchwarzschildPairParams};
 use kernels::shifted::Shifted;
 use kernels::superposition::Superposition;
 use kernels::{KerrSchildTerm, Spacetime};
@@ -133,8 +137,36 @@ fn holes(c: &mut Criterion) {
         &Superposition::new(vec![Box::new(kerr)]),
     );
     bench_rhs(&mut g, "kerr/two", &pair(kerr, far(kerr)));
+    let kerr_pair = KerrPair {
+        params: KerrPairParams {
+            M1: 1.0,
+            a1: 0.5,
+            px1: 0.0,
+            py1: 0.0,
+            pz1: 0.0,
+            M2: 1.0,
+            a2: 0.5,
+            px2: 0.0,
+            py2: 0.0,
+            pz2: 50.0,
+        },
+    };
+    bench_rhs(&mut g, "kerr/pair", &kerr_pair);
     bench_rhs(&mut g, "schwarzschild_ks/one", &schw);
     bench_rhs(&mut g, "schwarzschild_ks/two", &pair(schw, far(schw)));
+    let schwarzschild_pair = SchwarzschildPair {
+        params: SchwarzschildPairParams {
+            M1: 1.0,
+            px1: 0.0,
+            py1: 0.0,
+            pz1: 0.0,
+            M2: 1.0,
+            px2: 0.0,
+            py2: 0.0,
+            pz2: 50.0,
+        },
+    };
+    bench_rhs(&mut g, "schwarzschild_ks/pair", &schwarzschild_pair);
     bench_rhs(&mut g, "kerr_orbit/one", &orbit_kerr(0.0));
     bench_rhs(
         &mut g,

@@ -16,16 +16,23 @@
 //! for them); moving holes carry their worldline in the kernel's parameters. One hole is
 //! rendered with its kernel alone (its own CAS-derived Hamiltonian right-hand side); several
 //! are added by [`Superposition`], `g = η + Σ_i 2 H_i l_i l_i`, inverted as a rank-`N` update.
+//!
+//! Two holes at rest with spins along +z (or none) have a kernel of their own, the sum written
+//! in one metric file ([`PairKernel`]: `kerr_pair`, or `schwarzschild_pair` when neither
+//! spins), which the CAS inverts as a rank-two update in closed form: its right-hand side costs
+//! about twice one hole's, where the sum of two separate kernels costs three to four times.
 
 use crate::scene::BlackHole;
 use crate::worldline::Motion;
 use kernels::kerr::{Kerr, KerrParams};
 use kernels::kerr_moving::{KerrMoving, KerrMovingParams};
 use kernels::kerr_orbit::{KerrOrbit, KerrOrbitParams};
+use kernels::kerr_pair::{KerrPair, KerrPairParams};
 use kernels::kerr_tilted::{KerrTilted, KerrTiltedParams};
 use kernels::schwarzschild_ks::{SchwarzschildKs, SchwarzschildKsParams};
 use kernels::schwarzschild_moving::{SchwarzschildMoving, SchwarzschildMovingParams};
 use kernels::schwarzschild_orbit::{SchwarzschildOrbit, SchwarzschildOrbitParams};
+use kernels::schwarzschild_pair::{SchwarzschildPair, SchwarzschildPairParams};
 use kernels::shifted::Shifted;
 use kernels::superposition::Superposition;
 use kernels::KerrSchildTerm;
@@ -204,4 +211,66 @@ impl HoleKernel {
 /// The sum of the holes' terms.
 pub fn superposition(holes: &[BlackHole]) -> Superposition<'static> {
     Superposition::new(holes.iter().map(|h| HoleKernel::of(h).boxed()).collect())
+}
+
+/// The generated kernel of two holes at rest, spins along +z or none: the sum of their terms in
+/// one metric file.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PairKernel {
+    /// Neither spins.
+    Schwarzschild(SchwarzschildPair),
+    /// At least one spins.
+    Kerr(KerrPair),
+}
+
+impl PairKernel {
+    /// The kernel for `a` and `b` when both are at rest with spins along +z (or none); `None`
+    /// otherwise (the two are then added as separate terms).
+    pub fn of(a: &BlackHole, b: &BlackHole) -> Option<PairKernel> {
+        let rest = |h: &BlackHole| match h.motion() {
+            Motion::Rest { position } if h.spin == 0.0 || h.spin_direction() == [0.0, 0.0, 1.0] => {
+                Some(position)
+            }
+            _ => None,
+        };
+        let ([px1, py1, pz1], [px2, py2, pz2]) = (rest(a)?, rest(b)?);
+        let (m1, m2) = (a.mass, b.mass);
+        Some(if a.spin == 0.0 && b.spin == 0.0 {
+            PairKernel::Schwarzschild(SchwarzschildPair {
+                params: SchwarzschildPairParams {
+                    M1: m1,
+                    px1,
+                    py1,
+                    pz1,
+                    M2: m2,
+                    px2,
+                    py2,
+                    pz2,
+                },
+            })
+        } else {
+            PairKernel::Kerr(KerrPair {
+                params: KerrPairParams {
+                    M1: m1,
+                    a1: a.spin * m1,
+                    px1,
+                    py1,
+                    pz1,
+                    M2: m2,
+                    a2: b.spin * m2,
+                    px2,
+                    py2,
+                    pz2,
+                },
+            })
+        })
+    }
+
+    /// The generated module's name (what the summary reports).
+    pub fn name(&self) -> &'static str {
+        match self {
+            PairKernel::Schwarzschild(_) => "schwarzschild_pair",
+            PairKernel::Kerr(_) => "kerr_pair",
+        }
+    }
 }

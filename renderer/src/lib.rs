@@ -60,7 +60,7 @@ pub use sky::Sky;
 pub use trace::{CaptureRule, Fate};
 
 use geometry::Shifted;
-use holes::HoleKernel;
+use holes::{HoleKernel, PairKernel};
 use image::RgbImage;
 use kernels::minkowski::Minkowski;
 use kernels::superposition::Superposition;
@@ -473,8 +473,9 @@ fn trace_scene<S: Spacetime>(
 
 /// Renders `scene` with the generated kernels of its black holes ([`holes`]): each hole's
 /// kernel is chosen by what it does (at rest or moving, spinning or not), one hole is traced
-/// with its kernel alone, several with their [`kernels::superposition::Superposition`]; flat
-/// space when there is no hole. The summary's `kernels` names the kernels that ran.
+/// with its kernel alone, two at rest with spins along +z with their pair kernel
+/// ([`holes::PairKernel`]), any others with their
+/// [`kernels::superposition::Superposition`]; flat space when there is no hole. The summary's `kernels` names the kernels that ran.
 pub fn render_scene(
     scene: &Scene,
     sky: &Sky,
@@ -504,6 +505,17 @@ pub fn render_scene(
                     trace_scene(k, cam, sphere, mass, scene, skies, opts)
                 }
                 HoleKernel::KerrOrbit(k) => trace_scene(k, cam, sphere, mass, scene, skies, opts),
+            }?;
+            out.with_kernels(vec![kernel.name().to_owned()])
+        }
+        [a, b] if PairKernel::of(a, b).is_some() => {
+            let kernel = PairKernel::of(a, b).expect("checked by the guard");
+            let cam = &scene.camera;
+            let out = match &kernel {
+                PairKernel::Schwarzschild(k) => {
+                    trace_scene(k, cam, sphere, mass, scene, skies, opts)
+                }
+                PairKernel::Kerr(k) => trace_scene(k, cam, sphere, mass, scene, skies, opts),
             }?;
             out.with_kernels(vec![kernel.name().to_owned()])
         }

@@ -3,7 +3,7 @@
 //! fall toward two holes stop at the horizon of their sum, not at either hole's own.
 use kernels::schwarzschild_ks::{SchwarzschildKs, SchwarzschildKsParams};
 use kernels::Spacetime;
-use renderer::holes::{superposition, HoleKernel};
+use renderer::holes::{superposition, HoleKernel, PairKernel};
 use renderer::scene::BlackHole;
 use renderer::trace::{trace, TraceSettings};
 use renderer::{pixel_direction, render_scene, Camera, Fate, RenderOptions, Scene, Sky};
@@ -29,7 +29,7 @@ fn holes_at_one_place_with_one_spin_parameter_render_as_one_hole() {
     let opts = RenderOptions::default();
     let a = render_scene(&two, &Sky::Procedural, &opts).unwrap();
     let b = render_scene(&one, &Sky::Procedural, &opts).unwrap();
-    assert_eq!(a.summary.kernels, ["kerr", "kerr"]);
+    assert_eq!(a.summary.kernels, ["kerr_pair"]);
     assert_eq!(b.summary.kernels, ["kerr"]);
     assert!(b.summary.captured > 100 && b.summary.escaped > 100);
     let (mut fates_differ, mut worst) = (0, 0.0f64);
@@ -179,15 +179,23 @@ fn rays_toward_two_holes_stop_at_the_horizon_of_their_sum() {
     s.camera.look_at = [0.0, 0.0, 0.0];
     s.camera.up = [1.0, 0.0, 0.0];
     s.black_holes = holes.to_vec();
-    let camera = Camera::new(&sum, &s.camera).unwrap();
+    // The sum of the two holes' kernels, and the pair kernel `render_scene` traces them with.
+    let pair = match PairKernel::of(&holes[0], &holes[1]) {
+        Some(PairKernel::Schwarzschild(k)) => k,
+        other => panic!("{other:?}"),
+    };
     let (centre, radius) = s.escape_sphere();
     let settings = TraceSettings::new(1e-9, 100_000, radius, centre, 6.0);
-    for offset in [0.0, 1e-3, 3e-3] {
+    for (spacetime, offset) in [&sum as &dyn Spacetime, &pair]
+        .into_iter()
+        .flat_map(|st| [0.0, 1e-3, 3e-3].map(|o| (st, o)))
+    {
         // Straight down the axis, and a little off it.
+        let camera = Camera::new(&spacetime, &s.camera).unwrap();
         let mut n = pixel_direction(&s.image, 0, 0);
         n[1] += offset;
         let k = camera.ray(&n);
-        let t = trace(&sum, camera.x, camera.covariant(&k), &settings);
+        let t = trace(&spacetime, camera.x, camera.covariant(&k), &settings);
         assert_eq!(t.fate, Fate::Captured, "offset {offset}");
         let [_, x, y, z] = t.end;
         let rho = ((x * x + y * y).sqrt()).max(0.0);
