@@ -622,12 +622,16 @@ impl Scene {
                 format!("expected at most {MAX_HOLES} [[black_hole]]"),
             ));
         }
-        if n > 1 && self.effects.intensity {
+        let pair = match self.black_holes.as_slice() {
+            [a, b] => crate::holes::PairKernel::of(a, b).is_some(),
+            _ => false,
+        };
+        if n > 1 && !pair && self.effects.intensity {
             return Err(SceneError::Unsupported {
                 field: "effects.intensity".to_owned(),
                 reason: "the intensity effect needs the Riemann tensor, and the sum of several \
                          holes' metrics is built from their first derivatives only; it works \
-                         with one hole"
+                         with one hole, or with two at rest whose spins are along +z (or zero)"
                     .to_owned(),
             });
         }

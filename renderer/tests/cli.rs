@@ -170,7 +170,7 @@ fn rejects_bad_black_holes() {
     rejects(
         "two-holes-intensity",
         Some(
-            "[effects]\nintensity = true\n[[black_hole]]\nmass = 1.0\n[[black_hole]]\nmass = 2.0\nposition = [0.0, 10.0, 0.0]\n",
+            "[effects]\nintensity = true\n[[black_hole]]\nmass = 1.0\n[[black_hole]]\nmass = 2.0\nposition = [0.0, 10.0, 0.0]\nspin = 0.5\nspin_axis = [1.0, 0.0, 0.0]\n",
         ),
         &["effects.intensity", "Riemann"],
     );

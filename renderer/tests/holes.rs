@@ -27,11 +27,28 @@ fn holes_at_one_place_with_one_spin_parameter_render_as_one_hole() {
         "{IMAGE}{camera}[[black_hole]]\nmass = 1.0\nspin = 0.3\nposition = [1.0, 2.0, 0.0]\n"
     ));
     let opts = RenderOptions::default();
-    let a = render_scene(&two, &Sky::Procedural, &opts).unwrap();
-    let b = render_scene(&one, &Sky::Procedural, &opts).unwrap();
+    // Plain, and with the intensity effect (the pair kernel has the Riemann tensor too).
+    for intensity in [false, true] {
+        let (mut two, mut one) = (two.clone(), one.clone());
+        two.effects.intensity = intensity;
+        one.effects.intensity = intensity;
+        same_render(&two, &one, &opts);
+    }
+}
+
+fn same_render(two: &Scene, one: &Scene, opts: &RenderOptions) {
+    let a = render_scene(two, &Sky::Procedural, opts).unwrap();
+    let b = render_scene(one, &Sky::Procedural, opts).unwrap();
     assert_eq!(a.summary.kernels, ["kerr_pair"]);
     assert_eq!(b.summary.kernels, ["kerr"]);
     assert!(b.summary.captured > 100 && b.summary.escaped > 100);
+    assert_eq!(a.summary.nan, 0);
+    assert_eq!(
+        a.summary.riemann_evaluations > 0,
+        two.effects.intensity,
+        "{:?}",
+        a.summary
+    );
     let (mut fates_differ, mut worst) = (0, 0.0f64);
     for (ra, rb) in a.rays.iter().zip(&b.rays) {
         if ra.fate != rb.fate {

@@ -312,8 +312,17 @@ fn orbit_values_are_checked() {
 
 #[test]
 fn check_supported_rejects_too_many_holes_and_intensity_with_several() {
-    let two = Scene::from_toml(
+    // Two holes at rest have a kernel of their own, with the Riemann tensor.
+    let mut pair = Scene::from_toml(
         "[[black_hole]]\nmass = 1.0\n[[black_hole]]\nmass = 2.0\nposition = [0.0, 10.0, 0.0]\n",
+    )
+    .unwrap();
+    pair.effects.intensity = true;
+    pair.validate().unwrap();
+    // One of them moving: the sum of two kernels, first derivatives only.
+    let two = Scene::from_toml(
+        "[[black_hole]]\nmass = 1.0\n[[black_hole]]\nmass = 2.0\nposition = [0.0, 10.0, 0.0]\n\
+         velocity = [0.1, 0.0, 0.0]\n",
     )
     .unwrap();
     two.validate().unwrap();
