@@ -4,12 +4,15 @@
 //!   (`--no-cse` for the raw expression trees, `-o FILE` to write a file atomically);
 //! - `metricgen stats kerr.metric [--json]` prints operation counts per function;
 //! - `metricgen eval kerr.metric --at 0,3,4,5 --set M=1 --set a=0.9 --quantity riemann --json`
-//!   evaluates a quantity by running the same optimised programs that are emitted.
+//!   evaluates a quantity by running the same optimised programs that are emitted;
+//! - `metricgen show kerr.metric --quantity christoffel [--latex] [--expand]` prints a
+//!   quantity's independent components as formulas.
 
 use cas::derive::kernels::Kernels;
 use cas::emit::{emit_file, EmitOptions};
 use cas::kernels;
 use cas::optimize::cse::{compile, raw_counts, CompileError, CseOptions};
+use cas::optimize::show::{show, ShowOptions, ShowQuantity};
 use cas::{load_file, Lowered, SymKind};
 use clap::{Parser, Subcommand, ValueEnum};
 use std::io::Write;
@@ -43,6 +46,23 @@ enum Command {
     Eval(EvalArgs),
     /// Operation counts per generated function, raw and CSE'd.
     Stats(StatsArgs),
+    /// Print a quantity's nonzero independent components as formulas.
+    Show(ShowArgs),
+}
+
+#[derive(clap::Args)]
+struct ShowArgs {
+    /// The metric file.
+    file: PathBuf,
+    /// What to print (index positions as in `eval`).
+    #[arg(long, value_enum)]
+    quantity: Quantity,
+    /// LaTeX instead of the metric-file language.
+    #[arg(long)]
+    latex: bool,
+    /// Substitute the file's named definitions (`let`), leaving coordinates and parameters.
+    #[arg(long)]
+    expand: bool,
 }
 
 #[derive(clap::Args)]
@@ -76,25 +96,48 @@ struct EvalArgs {
     allow_nonfinite: bool,
 }
 
+/// The quantities of `eval` and `show`, with their index positions.
 #[derive(Clone, Copy, ValueEnum)]
 enum Quantity {
+    /// `g_ab`.
     Metric,
+    /// `g^ab`.
     InverseMetric,
+    /// `Γ^a_bc`.
     Christoffel,
+    /// `R^a_bcd` (one index up).
     Riemann,
+    /// `R_abcd` (all down).
+    RiemannDown,
+    /// `R_bd = R^a_bad`.
     Ricci,
+    /// `R = g^bd R_bd`.
+    RicciScalar,
+    /// `G_ab = R_ab - R g_ab / 2`.
+    Einstein,
+    /// `C_abcd` (all down).
+    Weyl,
+    /// `K = R_abcd R^abcd`.
     Kretschmann,
 }
 
 impl Quantity {
     fn name(self) -> &'static str {
+        self.show().name()
+    }
+
+    fn show(self) -> ShowQuantity {
         match self {
-            Quantity::Metric => "metric",
-            Quantity::InverseMetric => "inverse-metric",
-            Quantity::Christoffel => "christoffel",
-            Quantity::Riemann => "riemann",
-            Quantity::Ricci => "ricci",
-            Quantity::Kretschmann => "kretschmann",
+            Quantity::Metric => ShowQuantity::Metric,
+            Quantity::InverseMetric => ShowQuantity::InverseMetric,
+            Quantity::Christoffel => ShowQuantity::Christoffel,
+            Quantity::Riemann => ShowQuantity::Riemann,
+            Quantity::RiemannDown => ShowQuantity::RiemannDown,
+            Quantity::Ricci => ShowQuantity::Ricci,
+            Quantity::RicciScalar => ShowQuantity::RicciScalar,
+            Quantity::Einstein => ShowQuantity::Einstein,
+            Quantity::Weyl => ShowQuantity::Weyl,
+            Quantity::Kretschmann => ShowQuantity::Kretschmann,
         }
     }
 }
@@ -104,6 +147,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Some(Command::Eval(args)) => eval(args),
         Some(Command::Stats(args)) => stats(args),
+        Some(Command::Show(args)) => show_formulas(args),
         None => match cli.file {
             Some(file) => generate(&file, cli.no_cse, cli.output.as_deref()),
             None => Err("error: no metric file given; try `metricgen --help`".into()),
@@ -369,6 +413,17 @@ fn parse_params(
     Ok(params.into_iter().flatten().collect())
 }
 
+fn show_formulas(args: ShowArgs) -> Result<String, String> {
+    let Lowered { mut arena, metric } = load_file(&args.file).map_err(|e| e.to_string())?;
+    let opts = ShowOptions {
+        latex: args.latex,
+        expand: args.expand,
+    };
+    show(&mut arena, &metric, args.quantity.show(), opts)
+        .map(|s| s.text)
+        .map_err(|e| located(&e.at(metric.g_span), &args.file))
+}
+
 fn eval(args: EvalArgs) -> Result<String, String> {
     let Lowered { mut arena, metric } = load_file(&args.file).map_err(|e| e.to_string())?;
     let n = metric.coords.len();
@@ -406,22 +461,53 @@ fn eval(args: EvalArgs) -> Result<String, String> {
             }
             let at = |a: usize, b: usize, c: usize, d: usize| r_low[((a * n + b) * n + c) * n + d];
             let gi = |a: usize, b: usize| g_inv[a * n + b];
-            match q {
-                Quantity::Riemann => nested(&raise_index(&r_low, &g_inv, n, 0), &[n, n, n, n]),
-                Quantity::Ricci => {
-                    let mut ric = vec![0.0; n * n];
-                    for b in 0..n {
-                        for d in 0..n {
-                            let mut s = 0.0;
-                            for a in 0..n {
-                                for c in 0..n {
-                                    s += gi(a, c) * at(a, b, c, d);
-                                }
-                            }
-                            ric[b * n + d] = s;
+            let mut ric = vec![0.0; n * n];
+            for b in 0..n {
+                for d in 0..n {
+                    let mut s = 0.0;
+                    for a in 0..n {
+                        for c in 0..n {
+                            s += gi(a, c) * at(a, b, c, d);
                         }
                     }
-                    nested(&ric, &[n, n])
+                    ric[b * n + d] = s;
+                }
+            }
+            let scalar: f64 = (0..n * n).map(|i| g_inv[i] * ric[i]).sum();
+            match q {
+                Quantity::Riemann => nested(&raise_index(&r_low, &g_inv, n, 0), &[n, n, n, n]),
+                Quantity::RiemannDown => nested(&r_low, &[n, n, n, n]),
+                Quantity::Ricci => nested(&ric, &[n, n]),
+                Quantity::RicciScalar => json_number(scalar),
+                Quantity::Einstein => {
+                    let g = run(&arena, &metric, &ks, "metric", &inputs, &args.file)?;
+                    let ein: Vec<f64> = (0..n * n).map(|i| ric[i] - 0.5 * scalar * g[i]).collect();
+                    nested(&ein, &[n, n])
+                }
+                Quantity::Weyl => {
+                    let g = run(&arena, &metric, &ks, "metric", &inputs, &args.file)?;
+                    let (p, q) = (
+                        (n as f64 - 2.0).max(1.0),
+                        ((n as f64 - 1.0) * (n as f64 - 2.0)).max(1.0),
+                    );
+                    let gg = |a: usize, b: usize| g[a * n + b];
+                    let rc = |a: usize, b: usize| ric[a * n + b];
+                    let mut w = vec![0.0; n * n * n * n];
+                    for a in 0..n {
+                        for b in 0..n {
+                            for c in 0..n {
+                                for d in 0..n {
+                                    w[((a * n + b) * n + c) * n + d] = at(a, b, c, d)
+                                        - (gg(a, c) * rc(b, d) - gg(a, d) * rc(b, c)
+                                            + gg(b, d) * rc(a, c)
+                                            - gg(b, c) * rc(a, d))
+                                            / p
+                                        + scalar * (gg(a, c) * gg(b, d) - gg(a, d) * gg(b, c)) / q;
+                                }
+                            }
+                        }
+                    }
+                    nested(&w, &[n, n, n, n])
                 }
                 _ => {
                     // K = R_abcd R^abcd with all indices raised numerically.

@@ -56,6 +56,8 @@ pub const RIEMANN_BIVECTOR: &str = "Rb^ab_cd = g^ae g^bf R_efcd";
 pub const RICCI: &str = "Ric_bd = g^ac R_abcd";
 /// `R = g^bd R_bd`.
 pub const RICCI_SCALAR: &str = "RicciScalar = g^bd Ric_bd";
+/// `G_ab = R_ab − ½ g_ab R`, the Einstein tensor.
+pub const EINSTEIN: &str = "Ein_ab = Ric_ab - 1/2 g_ab RicciScalar";
 /// `K = R_abcd R^abcd = R^ab_cd R^cd_ab`.
 pub const KRETSCHMANN: &str = "Kretschmann = Rb^ab_cd Rb^cd_ab";
 
@@ -294,6 +296,12 @@ impl Derivation {
         self.ricci(arena)?;
         let s = self.ensure(arena, "RicciScalar", RICCI_SCALAR)?.clone();
         Ok(s.scalar(arena))
+    }
+
+    /// The Einstein tensor `G_ab = R_ab − ½ g_ab R` (head `Ein`).
+    pub fn einstein(&mut self, arena: &mut Arena) -> Result<&Stored, DeriveError> {
+        self.ricci_scalar(arena)?;
+        self.ensure(arena, "Ein", EINSTEIN)
     }
 
     /// The Kretschmann scalar `R_abcd R^abcd`.

@@ -8,6 +8,7 @@ pub mod diff;
 pub mod eval;
 pub mod matrix;
 pub mod poly;
+pub mod print;
 pub mod rational;
 
 pub use arena::*;

@@ -10,6 +10,7 @@ pub mod fma;
 pub mod program;
 pub mod roots;
 pub mod scales;
+pub mod show;
 pub mod simplify;
 
 use crate::derive::kernels::{assemble, Fill, Kernels};
