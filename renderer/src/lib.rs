@@ -47,6 +47,7 @@ pub mod methods;
 pub mod npy;
 pub mod ode;
 pub mod output;
+pub mod path;
 pub mod scene;
 pub mod sky;
 pub mod study;

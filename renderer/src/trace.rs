@@ -657,10 +657,23 @@ pub fn trace_state<S: Spacetime, const N: usize>(
 /// time scale and the rules of [`trace`] are the same.
 pub fn trace_state_with<S: Spacetime, const N: usize>(
     st: &S,
+    f: impl FnMut(&[f64; N]) -> [f64; N],
+    y0: [f64; N],
+    settings: &TraceSettings,
+    error: &impl Norm<N>,
+) -> (Traced, Option<[f64; N]>) {
+    trace_state_observed(st, f, y0, settings, error, |_| {})
+}
+
+/// [`trace_state_with`], calling `observe` with the integrator after every accepted step
+/// (its [`Dopri5::dense`] output covers that step), before the step's tests decide the ray.
+pub fn trace_state_observed<S: Spacetime, const N: usize>(
+    st: &S,
     mut f: impl FnMut(&[f64; N]) -> [f64; N],
     y0: [f64; N],
     settings: &TraceSettings,
     error: &impl Norm<N>,
+    mut observe: impl FnMut(&Dopri5<N>),
 ) -> (Traced, Option<[f64; N]>) {
     let norm = PhotonNorm::in_chart(
         st.chart(),
@@ -678,6 +691,7 @@ pub fn trace_state_with<S: Spacetime, const N: usize>(
         }
         match ray.ig.advance(&mut f, error) {
             Ok(()) => {
+                observe(&ray.ig);
                 if let Some(out) = ray.after_step(st, &mut f, settings) {
                     return out;
                 }
