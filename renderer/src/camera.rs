@@ -340,6 +340,7 @@ mod tests {
                     up: [0.1, 0.0, 1.0],
                     velocity,
                     frame,
+                    ..CameraSettings::default()
                 };
                 check_orthonormal(&Camera::new(&kerr, &s).unwrap());
                 check_orthonormal(&Camera::new(&Minkowski::default(), &s).unwrap());

@@ -41,9 +41,11 @@ pub mod bundle;
 pub mod camera;
 pub mod effects;
 pub mod exact;
+pub mod frames;
 pub mod geometry;
 pub mod holes;
 pub mod methods;
+pub mod movie;
 pub mod npy;
 pub mod ode;
 pub mod output;
@@ -83,6 +85,9 @@ pub const NAN_COLOUR: [u8; 3] = [255, 0, 255];
 pub struct RenderOptions {
     /// Show a progress bar on stderr, if stderr is a terminal.
     pub progress: bool,
+    /// A progress bar to advance by one per ray instead (one bar over all the frames of an
+    /// animation); `progress` is then ignored.
+    pub bar: Option<indicatif::ProgressBar>,
 }
 
 /// What happened to one pixel's ray.
@@ -282,6 +287,8 @@ pub struct RenderOutput {
     pub rays: Vec<RayRecord>,
     /// Counts.
     pub summary: Summary,
+    /// The camera the rays started from: its event and tetrad, in the spacetime's chart.
+    pub camera: Camera,
 }
 
 impl RenderOutput {
@@ -369,7 +376,7 @@ pub fn render_skies<S: Spacetime>(
     match scene.black_holes.first() {
         None => {
             let camera = Camera::new(&Minkowski::default(), &scene.camera)?;
-            Ok(run(scene, skies, opts, |j, row| {
+            Ok(run(scene, &camera, skies, opts, |j, row| {
                 for (i, out) in row.iter_mut().enumerate() {
                     let (n, sides) = pixel_span(&scene.image, i as u32, j);
                     let k = camera.ray(&n);
@@ -443,7 +450,7 @@ fn trace_scene<S: Spacetime>(
     let ig = &scene.integrator;
     let settings = TraceSettings::new(ig.tolerance, ig.max_steps, sphere.1, sphere.0, length);
     if scene.effects.intensity {
-        return Ok(run(scene, skies, opts, |j, row| {
+        return Ok(run(scene, &camera, skies, opts, |j, row| {
             for (i, out) in row.iter_mut().enumerate() {
                 let (n, sides) = pixel_span(&scene.image, i as u32, j);
                 let b = bundle::trace_pixel(st, &camera, &n, &sides, &settings);
@@ -456,7 +463,7 @@ fn trace_scene<S: Spacetime>(
             }
         }));
     }
-    Ok(run(scene, skies, opts, |j, row| {
+    Ok(run(scene, &camera, skies, opts, |j, row| {
         let starts: Vec<([f64; 4], [f64; 4])> = (0..scene.image.width)
             .map(|i| {
                 (
@@ -517,6 +524,17 @@ pub fn render_scene(
     Ok(out.with_captures(&scene.black_holes))
 }
 
+/// The camera of `scene` as [`render_scene`] builds it, without tracing a ray: its errors
+/// (camera inside a horizon, no static observer there) are those of the render. Holes are
+/// summed ([`holes::superposition`]) even when there is one, so the tetrad may differ from the
+/// render's in the last bits; use it to check a camera, not to draw with it.
+pub fn scene_camera(scene: &Scene) -> Result<Camera, SceneError> {
+    match scene.black_holes.as_slice() {
+        [] => Camera::new(&Minkowski::default(), &scene.camera),
+        holes => Camera::new(&holes::superposition(holes), &scene.camera),
+    }
+}
+
 /// The colour of a ray: its sky where it escaped (averaged over its footprint with the
 /// intensity effect, shifted by `g` with the redshift effect), or its fate's colour.
 fn colour(skies: &[Sky], effects: &scene::Effects, r: &RayRecord) -> [u8; 3] {
@@ -545,13 +563,15 @@ fn colour(skies: &[Sky], effects: &scene::Effects, r: &RayRecord) -> [u8; 3] {
 /// through the shadow do not hold the others up.
 fn run(
     scene: &Scene,
+    camera: &Camera,
     skies: &[Sky],
     opts: &RenderOptions,
     shade_row: impl Fn(u32, &mut [RayRecord]) + Sync,
 ) -> RenderOutput {
     let (w, h) = (scene.image.width, scene.image.height);
     let start = Instant::now();
-    let bar = (opts.progress && std::io::stderr().is_terminal()).then(|| {
+    let own_bar = opts.progress && opts.bar.is_none() && std::io::stderr().is_terminal();
+    let bar = own_bar.then(|| {
         let bar = indicatif::ProgressBar::new(h as u64);
         bar.set_style(
             indicatif::ProgressStyle::with_template(
@@ -575,6 +595,9 @@ fn run(
             }
             if let Some(b) = &bar {
                 b.inc(1);
+            }
+            if let Some(b) = &opts.bar {
+                b.inc(u64::from(w));
             }
         });
     if let Some(b) = bar {
@@ -631,5 +654,6 @@ fn run(
         image,
         rays,
         summary,
+        camera: camera.clone(),
     }
 }

@@ -179,6 +179,31 @@ fn temp_path(dest: &Path) -> PathBuf {
     dest.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
+impl Staged {
+    /// The temporary file.
+    pub fn temp(&self) -> &Path {
+        &self.tmp
+    }
+}
+
+/// Creates the (empty) temporary file of `dest` to be written bit by bit, as a large output
+/// written while it is computed (a movie); [`commit`] renames it into place, dropping the
+/// [`Staged`] removes it.
+pub fn create_staged(dest: &Path) -> io::Result<(Staged, std::fs::File)> {
+    if dest.file_name().is_none() {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("`{}` is not a file name", dest.display()),
+        ));
+    }
+    let staged = Staged {
+        tmp: temp_path(dest),
+        dest: dest.to_owned(),
+    };
+    let file = std::fs::File::create(&staged.tmp)?;
+    Ok((staged, file))
+}
+
 /// Writes `bytes` to a temporary file next to `dest`.
 pub fn stage(dest: &Path, bytes: &[u8]) -> io::Result<Staged> {
     if dest.file_name().is_none() {

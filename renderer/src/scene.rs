@@ -8,11 +8,16 @@
 //! uniform with `|velocity| < 1`, or a circular orbit with `|omega| radius < 1`,
 //! [`crate::worldline`]), `0 < tolerance <= 1e-2`, `1 <= max_steps <= 1e7` and an escape sphere
 //! ([`Scene::escape_sphere`]) beyond every horizon and the camera that holds every hole for as
-//! long as a ray is traced. On top of that it passed [`Scene::check_supported`]: at most one
-//! hole, at rest, spinning about +z, and the camera at `time = 0`. Checks that need the metric
+//! long as a ray is traced; each frame of an animated scene passed the same checks
+//! ([`animation`]). On top of that it passed [`Scene::check_supported`]: at most
+//! [`MAX_HOLES`] holes, and the intensity effect only with one. Checks that need the metric
 //! (camera inside the capture region, a static observer inside an ergoregion) are made by
 //! [`crate::camera::Camera::new`]. Every field is optional (but an orbit's `radius` and
 //! `omega`); unknown fields are errors, so typos are reported.
+
+pub mod animation;
+
+pub use animation::{AnimationSettings, CameraMotion, FrameScene, Keyframe};
 
 use crate::worldline::{self, Motion};
 use serde::{Deserialize, Serialize};
@@ -39,6 +44,9 @@ pub struct Scene {
     pub integrator: IntegratorSettings,
     /// `[effects]`.
     pub effects: Effects,
+    /// `[animation]`; `None`: one picture.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub animation: Option<AnimationSettings>,
 }
 
 /// How pixels map to directions.
@@ -105,6 +113,11 @@ pub struct CameraSettings {
     pub velocity: [f64; 3],
     /// Reference observer (default "static").
     pub frame: Frame,
+    /// How the camera moves from frame to frame of an animation (default "fixed").
+    pub motion: CameraMotion,
+    /// `[[camera.keyframe]]`, for `motion = "keyframes"`.
+    #[serde(rename = "keyframe", skip_serializing_if = "Vec::is_empty")]
+    pub keyframes: Vec<Keyframe>,
 }
 
 impl Default for CameraSettings {
@@ -116,6 +129,8 @@ impl Default for CameraSettings {
             up: [0.0, 0.0, 1.0],
             velocity: [0.0; 3],
             frame: Frame::Static,
+            motion: CameraMotion::Fixed,
+            keyframes: Vec::new(),
         }
     }
 }
@@ -602,10 +617,12 @@ impl Scene {
         out
     }
 
-    /// Checks every field that can be judged without the metric, then
+    /// Checks every field that can be judged without the metric, those of `[animation]` and
+    /// the camera's keyframes and of every frame's own scene ([`Scene::frame`]), then
     /// [`Scene::check_supported`].
     pub fn validate(&self) -> Result<(), SceneError> {
         self.check_values()?;
+        self.check_animation()?;
         self.check_supported()
     }
 
@@ -634,7 +651,8 @@ impl Scene {
         Ok(())
     }
 
-    /// Every check of [`Scene::validate`] but [`Scene::check_supported`].
+    /// Every check of [`Scene::validate`] but [`Scene::check_supported`] and those of the
+    /// animation.
     fn check_values(&self) -> Result<(), SceneError> {
         let im = &self.image;
         for (field, v) in [("image.width", im.width), ("image.height", im.height)] {
