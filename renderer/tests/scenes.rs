@@ -1,6 +1,7 @@
 //! Every shipped scene in `scenes/` parses, validates and renders; at reduced resolution each
-//! one is rendered at tolerance 1e-8 (no NaN, no undecided pixel) and at 1e-6 and 1e-10, whose
-//! fates must agree everywhere except within one pixel of the shadow's edge.
+//! one (an animated one: its first frame) is rendered at tolerance 1e-8 (no NaN, no undecided
+//! pixel) and at 1e-6 and 1e-10, whose fates must agree everywhere except within one pixel of
+//! the shadow's edge.
 
 use renderer::{render_scene, Fate, RenderOptions, RenderOutput, Scene, Sky};
 use std::path::{Path, PathBuf};
@@ -16,10 +17,11 @@ fn shipped() -> Vec<PathBuf> {
     paths
 }
 
-/// `path` at a small size (panoramas twice as wide as high; 32 rows for several holes, whose
-/// steps cost several times one hole's) and the given tolerance.
+/// `path` (its first frame) at a small size (panoramas twice as wide as high; 32 rows for
+/// several holes, whose steps cost several times one hole's) and the given tolerance.
 fn small(path: &Path, tolerance: f64) -> Scene {
-    let mut scene = Scene::from_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let animated = Scene::from_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut scene = animated.frame(0).unwrap().scene;
     let aspect = scene.image.width as f64 / scene.image.height as f64;
     let rows = if scene.black_holes.len() > 1 { 32 } else { 64 };
     scene.image.height = rows;
@@ -75,6 +77,10 @@ fn shipped_scenes_are_there() {
         "camera_moving_v09",
         "binary_face_on",
         "binary_edge_on",
+        "binary_face_on_movie",
+        "binary_incl60_movie",
+        "perspective_dolly_movie",
+        "kerr_approach_movie",
     ] {
         assert!(
             names.iter().any(|n| n == want),
