@@ -23,6 +23,11 @@
 //! drawn with straight lines and no integration (its camera tetrad uses
 //! [`kernels::minkowski::Minkowski`]). The renderer itself contains no metric formula.
 //!
+//! An animated scene (`[animation]`) is a sequence of such pictures: [`Scene::frame`] gives
+//! frame `k` as a scene of its own (the camera's motion is decided there), [`frames`] renders
+//! it and sums the frames' summaries, and [`movie`] assembles the frames into a GIF, APNG or
+//! MP4.
+//!
 //! ```
 //! use renderer::{render_scene, RenderOptions, Scene, Sky};
 //! let mut scene = Scene::builtin();
@@ -478,8 +483,10 @@ fn trace_scene<S: Spacetime>(
     }))
 }
 
-/// Renders `scene` with the generated kernels of its black holes ([`holes`]): each hole's
-/// kernel is chosen by what it does (at rest or moving, spinning or not), one hole is traced
+/// Renders `scene` as one picture from `scene.camera` as written (`[animation]` and keyframes
+/// are not looked at: frame `k` of an animation is `render_scene` of [`Scene::frame`]`(k)`,
+/// [`frames::render_frame`]) with the generated kernels of its black holes ([`holes`]): each
+/// hole's kernel is chosen by what it does (at rest or moving, spinning or not), one hole is traced
 /// with its kernel alone, several with their [`kernels::superposition::Superposition`]; flat
 /// space when there is no hole. The summary's `kernels` names the kernels that ran.
 pub fn render_scene(

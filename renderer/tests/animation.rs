@@ -424,7 +424,8 @@ fn bad_animations_ranges_and_movies_are_refused_before_anything_is_written() {
         ),
         (
             "camera-in-the-horizon",
-            ORBITING.replace("time = 10.0", "time = 10.0\nmotion = \"keyframes\"\n[[camera.keyframe]]\nframe = 3\nposition = [-3.996, 0.166, 0.3]\n"),
+            // Where the hole is at frame 3, t = 31.
+            keyed("frame = 3\nposition = [-3.996, 0.166, 0.3]"),
             &[],
             &["camera.position", "horizon", "at frame 3"],
         ),

@@ -10,9 +10,9 @@
 //! as the frame is done, the summary after every frame, and the movie at the end, each
 //! atomically, so an error or a kill loses no finished frame; every frame's camera is checked
 //! before the first is rendered. `render movie` assembles the movie from frame files already
-//! written, without rendering. `render study accuracy` measures what accuracy costs in time (`renderer::study`) and
-//! writes its tables and plot into DIR (default `target/study`, untracked; the committed
-//! tables are regenerated with `--out docs/study`).
+//! written, without rendering. `render study accuracy` measures what accuracy costs in time
+//! (`renderer::study`) and writes its tables and plot into DIR (default `target/study`,
+//! untracked; the committed tables are regenerated with `--out docs/study`).
 
 use clap::{Parser, Subcommand};
 use renderer::frames::{self, frame_path, AnimationSummary};
