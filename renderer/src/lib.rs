@@ -26,7 +26,8 @@
 //! An animated scene (`[animation]`) is a sequence of such pictures: [`Scene::frame`] gives
 //! frame `k` as a scene of its own (the camera's motion is decided there), [`frames`] renders
 //! it and sums the frames' summaries, and [`movie`] assembles the frames into a GIF, APNG or
-//! MP4.
+//! MP4. [`render_scene`] itself draws one picture from `scene.camera` as written, without
+//! looking at `[animation]` or the keyframes.
 //!
 //! ```
 //! use renderer::{render_scene, RenderOptions, Scene, Sky};
@@ -483,10 +484,8 @@ fn trace_scene<S: Spacetime>(
     }))
 }
 
-/// Renders `scene` as one picture from `scene.camera` as written (`[animation]` and keyframes
-/// are not looked at: frame `k` of an animation is `render_scene` of [`Scene::frame`]`(k)`,
-/// [`frames::render_frame`]) with the generated kernels of its black holes ([`holes`]): each
-/// hole's kernel is chosen by what it does (at rest or moving, spinning or not), one hole is traced
+/// Renders `scene` with the generated kernels of its black holes ([`holes`]): each hole's
+/// kernel is chosen by what it does (at rest or moving, spinning or not), one hole is traced
 /// with its kernel alone, several with their [`kernels::superposition::Superposition`]; flat
 /// space when there is no hole. The summary's `kernels` names the kernels that ran.
 pub fn render_scene(
