@@ -589,3 +589,61 @@ echo 7
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Killed in the middle of an animation, `render` leaves every frame it finished whole (and
+/// the summary of the frames before), each written as soon as it was done.
+#[test]
+fn a_killed_run_keeps_every_finished_frame_whole() {
+    let dir = tempdir("killed");
+    // Many tiny frames: the run is still going when it is killed after its third.
+    let long = ORBITING
+        .replace("frames = 4", "frames = 600")
+        .replace("dt = 7.0", "dt = 0.5")
+        .replace("width = 16\nheight = 12", "width = 8\nheight = 6");
+    std::fs::write(dir.join("scene.toml"), long).unwrap();
+    let mut child = Command::new(BIN)
+        .current_dir(&dir)
+        .args(["scene.toml", "-o", "f.png", "--raymap", "r.npy"])
+        .args(["--summary", "s.json", "--movie", "m.apng", "--quiet"])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let third = dir.join("f_0002.png");
+    let started = std::time::Instant::now();
+    while !third.exists() && started.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(third.exists(), "no third frame after two minutes");
+
+    let names = files_in(&dir);
+    let frames: Vec<&String> = names
+        .iter()
+        .filter(|n| n.starts_with("f_") && n.ends_with(".png"))
+        .collect();
+    assert!(frames.len() >= 3 && frames.len() < 600, "{names:?}");
+    for (k, name) in frames.iter().enumerate() {
+        assert_eq!(**name, format!("f_{k:04}.png"), "frames 0 to n - 1 only");
+        let img = image::open(dir.join(name)).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (8, 6), "{name} is whole");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("s.json")).unwrap()).unwrap();
+    let listed = summary["frames"].as_array().unwrap().len();
+    assert!(
+        listed + 1 >= frames.len() && listed <= frames.len(),
+        "{listed} frames listed"
+    );
+    for k in 0..listed {
+        let (shape, _) =
+            renderer::npy::decode(&std::fs::read(dir.join(format!("r_{k:04}.npy"))).unwrap())
+                .unwrap();
+        assert_eq!(shape, [6, 8, 5]);
+    }
+    assert!(
+        !names.iter().any(|n| n == "m.apng"),
+        "no half-written movie"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
