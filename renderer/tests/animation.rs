@@ -610,12 +610,18 @@ fn a_killed_run_keeps_every_finished_frame_whole() {
         .unwrap();
     let third = dir.join("f_0002.png");
     let started = std::time::Instant::now();
-    while !third.exists() && started.elapsed().as_secs() < 120 {
+    while !third.exists()
+        && child.try_wait().unwrap().is_none()
+        && started.elapsed().as_secs() < 120
+    {
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
     child.kill().unwrap();
     child.wait().unwrap();
-    assert!(third.exists(), "no third frame after two minutes");
+    assert!(
+        third.exists(),
+        "no third frame (the run stopped, or took two minutes)"
+    );
 
     let names = files_in(&dir);
     let frames: Vec<&String> = names
