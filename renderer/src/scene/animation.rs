@@ -381,6 +381,20 @@ mod tests {
     }
 
     #[test]
+    fn a_scene_of_one_picture_is_its_own_frame_0() {
+        for s in [
+            Scene::builtin(),
+            Scene::default(),
+            animated("").frame(2).unwrap().scene,
+        ] {
+            assert!(!s.is_animated());
+            assert_eq!(s.frame_count(), 1);
+            assert_eq!(s.frame(0).unwrap().scene, s);
+            assert!(s.frame(1).is_err());
+        }
+    }
+
+    #[test]
     fn keyframes_fill_the_fields_they_give() {
         let s = animated(
             "motion = \"keyframes\"\n\
