@@ -23,6 +23,12 @@
 //! drawn with straight lines and no integration (its camera tetrad uses
 //! [`kernels::minkowski::Minkowski`]). The renderer itself contains no metric formula.
 //!
+//! An animated scene (`[animation]`) is a sequence of such pictures: [`Scene::frame`] gives
+//! frame `k` as a scene of its own (the camera's motion is decided there), [`frames`] renders
+//! it and sums the frames' summaries, and [`movie`] assembles the frames into a GIF, APNG or
+//! MP4. [`render_scene`] itself draws one picture from `scene.camera` as written, without
+//! looking at `[animation]` or the keyframes.
+//!
 //! ```
 //! use renderer::{render_scene, RenderOptions, Scene, Sky};
 //! let mut scene = Scene::builtin();
@@ -41,9 +47,11 @@ pub mod bundle;
 pub mod camera;
 pub mod effects;
 pub mod exact;
+pub mod frames;
 pub mod geometry;
 pub mod holes;
 pub mod methods;
+pub mod movie;
 pub mod npy;
 pub mod ode;
 pub mod output;
@@ -84,6 +92,9 @@ pub const NAN_COLOUR: [u8; 3] = [255, 0, 255];
 pub struct RenderOptions {
     /// Show a progress bar on stderr, if stderr is a terminal.
     pub progress: bool,
+    /// A progress bar to advance by one per ray instead (one bar over all the frames of an
+    /// animation); `progress` is then ignored.
+    pub bar: Option<indicatif::ProgressBar>,
 }
 
 /// What happened to one pixel's ray.
@@ -283,6 +294,8 @@ pub struct RenderOutput {
     pub rays: Vec<RayRecord>,
     /// Counts.
     pub summary: Summary,
+    /// The camera the rays started from: its event and tetrad, in the spacetime's chart.
+    pub camera: Camera,
 }
 
 impl RenderOutput {
@@ -370,7 +383,7 @@ pub fn render_skies<S: Spacetime>(
     match scene.black_holes.first() {
         None => {
             let camera = Camera::new(&Minkowski::default(), &scene.camera)?;
-            Ok(run(scene, skies, opts, |j, row| {
+            Ok(run(scene, &camera, skies, opts, |j, row| {
                 for (i, out) in row.iter_mut().enumerate() {
                     let (n, sides) = pixel_span(&scene.image, i as u32, j);
                     let k = camera.ray(&n);
@@ -444,7 +457,7 @@ fn trace_scene<S: Spacetime>(
     let ig = &scene.integrator;
     let settings = TraceSettings::new(ig.tolerance, ig.max_steps, sphere.1, sphere.0, length);
     if scene.effects.intensity {
-        return Ok(run(scene, skies, opts, |j, row| {
+        return Ok(run(scene, &camera, skies, opts, |j, row| {
             for (i, out) in row.iter_mut().enumerate() {
                 let (n, sides) = pixel_span(&scene.image, i as u32, j);
                 let b = bundle::trace_pixel(st, &camera, &n, &sides, &settings);
@@ -457,7 +470,7 @@ fn trace_scene<S: Spacetime>(
             }
         }));
     }
-    Ok(run(scene, skies, opts, |j, row| {
+    Ok(run(scene, &camera, skies, opts, |j, row| {
         let starts: Vec<([f64; 4], [f64; 4])> = (0..scene.image.width)
             .map(|i| {
                 (
@@ -530,6 +543,17 @@ pub fn render_scene(
     Ok(out.with_captures(&scene.black_holes))
 }
 
+/// The camera of `scene` as [`render_scene`] builds it, without tracing a ray: its errors
+/// (camera inside a horizon, no static observer there) are those of the render. Holes are
+/// summed ([`holes::superposition`]) even when there is one, so the tetrad may differ from the
+/// render's in the last bits; use it to check a camera, not to draw with it.
+pub fn scene_camera(scene: &Scene) -> Result<Camera, SceneError> {
+    match scene.black_holes.as_slice() {
+        [] => Camera::new(&Minkowski::default(), &scene.camera),
+        holes => Camera::new(&holes::superposition(holes), &scene.camera),
+    }
+}
+
 /// The colour of a ray: its sky where it escaped (averaged over its footprint with the
 /// intensity effect, shifted by `g` with the redshift effect), or its fate's colour.
 fn colour(skies: &[Sky], effects: &scene::Effects, r: &RayRecord) -> [u8; 3] {
@@ -558,13 +582,15 @@ fn colour(skies: &[Sky], effects: &scene::Effects, r: &RayRecord) -> [u8; 3] {
 /// through the shadow do not hold the others up.
 fn run(
     scene: &Scene,
+    camera: &Camera,
     skies: &[Sky],
     opts: &RenderOptions,
     shade_row: impl Fn(u32, &mut [RayRecord]) + Sync,
 ) -> RenderOutput {
     let (w, h) = (scene.image.width, scene.image.height);
     let start = Instant::now();
-    let bar = (opts.progress && std::io::stderr().is_terminal()).then(|| {
+    let own_bar = opts.progress && opts.bar.is_none() && std::io::stderr().is_terminal();
+    let bar = own_bar.then(|| {
         let bar = indicatif::ProgressBar::new(h as u64);
         bar.set_style(
             indicatif::ProgressStyle::with_template(
@@ -588,6 +614,9 @@ fn run(
             }
             if let Some(b) = &bar {
                 b.inc(1);
+            }
+            if let Some(b) = &opts.bar {
+                b.inc(u64::from(w));
             }
         });
     if let Some(b) = bar {
@@ -644,5 +673,6 @@ fn run(
         image,
         rays,
         summary,
+        camera: camera.clone(),
     }
 }
