@@ -274,3 +274,27 @@ impl PairKernel {
         }
     }
 }
+
+/// The spacetime of `holes` behind one trait object: the kernel a render of them uses (one
+/// hole's own, a pair's, or the sum of their terms; Minkowski for none), for work on a few rays
+/// where dynamic dispatch costs nothing that matters (`render trace`).
+pub fn spacetime(holes: &[BlackHole]) -> Box<dyn kernels::Spacetime> {
+    match holes {
+        [] => Box::new(kernels::minkowski::Minkowski::default()),
+        [hole] => match HoleKernel::of(hole) {
+            HoleKernel::Schwarzschild(k) => Box::new(k),
+            HoleKernel::Kerr(k) => Box::new(k),
+            HoleKernel::KerrTilted(k) => Box::new(k),
+            HoleKernel::SchwarzschildMoving(k) => Box::new(k),
+            HoleKernel::KerrMoving(k) => Box::new(k),
+            HoleKernel::SchwarzschildOrbit(k) => Box::new(k),
+            HoleKernel::KerrOrbit(k) => Box::new(k),
+        },
+        [a, b] if PairKernel::of(a, b).is_some() => match PairKernel::of(a, b) {
+            Some(PairKernel::Schwarzschild(k)) => Box::new(k),
+            Some(PairKernel::Kerr(k)) => Box::new(k),
+            None => Box::new(superposition(holes)),
+        },
+        several => Box::new(superposition(several)),
+    }
+}

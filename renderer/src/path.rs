@@ -6,8 +6,10 @@
 //! between, `samples` points per accepted step, so the path is as accurate as the integration.
 //! An escaped ray's path ends exactly on the escape sphere.
 
+use crate::camera::{pixel_direction, Camera};
 use crate::geometry::chart_to_cartesian;
 use crate::ode::Dopri5;
+use crate::scene::{Scene, SceneError};
 use crate::trace::{
     crossing_fraction, crossing_fraction_spherical, trace_state_observed, PhotonNorm,
     TraceSettings, Traced,
@@ -78,6 +80,49 @@ pub fn null_path<S: Spacetime>(
     }
 }
 
+/// The path of pixel `(i, j)` (column, row) of `scene`'s first frame: the ray a render traces
+/// for it, with the scene's camera, integrator settings and escape sphere, `samples` points
+/// per step. Also returns the holes as `(centre, horizon radius)` at the camera's time, for
+/// [`plot`].
+pub fn pixel_path(
+    scene: &Scene,
+    i: u32,
+    j: u32,
+    samples: usize,
+) -> Result<(Path, Vec<([f64; 3], f64)>), SceneError> {
+    scene.validate()?;
+    let scene = scene.frame(0)?.scene;
+    let (w, h) = (scene.image.width, scene.image.height);
+    if i >= w || j >= h {
+        return Err(SceneError::Invalid {
+            field: "--pixel".to_owned(),
+            value: format!("{i},{j}"),
+            allowed: format!("expected a column below {w} and a row below {h}"),
+        });
+    }
+    let boxed = crate::holes::spacetime(&scene.black_holes);
+    let st: &dyn Spacetime = &*boxed;
+    let camera = Camera::new(&st, &scene.camera)?;
+    let (centre, radius) = scene.escape_sphere();
+    let mass: f64 = scene.black_holes.iter().map(|b| b.mass).sum();
+    let ig = &scene.integrator;
+    let length = if mass > 0.0 { mass } else { 1.0 };
+    let settings = TraceSettings::new(ig.tolerance, ig.max_steps, radius, centre, length);
+    let n = pixel_direction(&scene.image, i, j);
+    let p = camera.covariant(&camera.ray(&n));
+    let path = null_path(&st, camera.x, p, &settings, samples);
+    let t = scene.camera.time;
+    let holes = scene
+        .black_holes
+        .iter()
+        .map(|b| {
+            let a = b.spin * b.mass;
+            (b.position_at(t), b.mass + (b.mass * b.mass - a * a).sqrt())
+        })
+        .collect();
+    Ok((path, holes))
+}
+
 fn row(lambda: f64, y: &[f64; 8]) -> [f64; 9] {
     [lambda, y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7]]
 }
@@ -134,8 +179,8 @@ impl Path {
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
 /// Draws `path` in the x-y and x-z planes side by side, with the holes (`(centre, radius)`,
-/// drawn as black disks at their horizon radius) and the escape sphere's scale cut to the
-/// path's extent. PNG bytes.
+/// drawn as black disks at their horizon radius), in a window about the holes and the path's
+/// start (without holes, about the whole path). PNG bytes.
 pub fn plot(path: &Path, holes: &[([f64; 3], f64)], title: &str) -> Result<Vec<u8>, String> {
     use plotters::prelude::*;
     let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
@@ -150,23 +195,23 @@ pub fn plot(path: &Path, holes: &[([f64; 3], f64)], title: &str) -> Result<Vec<u
             .map_err(|e| e.to_string())?;
         let panels = root.split_evenly((1, 2));
         for (panel, (axis, name)) in panels.iter().zip([(1usize, "y"), (2usize, "z")]) {
-            // A square window around the path and the holes.
-            let mut lo = [f64::INFINITY; 2];
-            let mut hi = [f64::NEG_INFINITY; 2];
-            let mut grow = |p: [f64; 2]| {
-                for i in 0..2 {
-                    lo[i] = lo[i].min(p[i]);
-                    hi[i] = hi[i].max(p[i]);
-                }
-            };
-            for p in &pts {
-                grow([p[0], p[axis]]);
-            }
+            // A square window about the holes that holds the path's start (the camera) and
+            // the holes with room around them: the far part of an escaping ray runs off it.
+            let first = pts.first().copied().unwrap_or([0.0; 3]);
+            let (mut lo, mut hi) = ([first[0], first[axis]], [first[0], first[axis]]);
             for (c, r) in holes {
-                grow([c[0] - r, c[axis] - r]);
-                grow([c[0] + r, c[axis] + r]);
+                for (q, d) in [(c[0], 4.0 * r), (c[axis], 4.0 * r)].iter().zip([0, 1]) {
+                    lo[d] = lo[d].min(q.0 - q.1);
+                    hi[d] = hi[d].max(q.0 + q.1);
+                }
             }
-            let half = 0.55 * (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-9);
+            if holes.is_empty() {
+                for p in &pts {
+                    lo = [lo[0].min(p[0]), lo[1].min(p[axis])];
+                    hi = [hi[0].max(p[0]), hi[1].max(p[axis])];
+                }
+            }
+            let half = 0.6 * (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-9);
             let mid = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
             let mut chart = ChartBuilder::on(panel)
                 .margin(15)
@@ -193,12 +238,20 @@ pub fn plot(path: &Path, holes: &[([f64; 3], f64)], title: &str) -> Result<Vec<u
                     .draw_series(std::iter::once(Polygon::new(disk, BLACK.filled())))
                     .map_err(|e| e.to_string())?;
             }
-            chart
-                .draw_series(LineSeries::new(
-                    pts.iter().map(|p| (p[0], p[axis])),
-                    RED.stroke_width(2),
-                ))
-                .map_err(|e| e.to_string())?;
+            // The path in pieces inside the window (a line to a point outside would be drawn
+            // along the border).
+            let inside =
+                |p: &[f64; 3]| (p[0] - mid[0]).abs() <= half && (p[axis] - mid[1]).abs() <= half;
+            let mut run: Vec<(f64, f64)> = Vec::new();
+            for p in pts.iter().chain(std::iter::once(&[f64::INFINITY; 3])) {
+                if inside(p) {
+                    run.push((p[0], p[axis]));
+                } else if !run.is_empty() {
+                    chart
+                        .draw_series(LineSeries::new(run.drain(..), RED.stroke_width(2)))
+                        .map_err(|e| e.to_string())?;
+                }
+            }
             if let Some(p) = pts.first() {
                 chart
                     .draw_series(std::iter::once(Circle::new(

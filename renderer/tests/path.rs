@@ -105,3 +105,45 @@ fn csv_and_npy_read_back() {
         path.rows.iter().flatten().copied().collect::<Vec<_>>()
     );
 }
+
+/// `render trace` writes the path and its plot, each atomically, and refuses a pixel outside
+/// the image before writing anything.
+#[test]
+fn render_trace_writes_the_path_and_refuses_a_pixel_outside_the_image() {
+    let dir = std::env::temp_dir().join(format!("render-trace-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[image]\nwidth = 40\nheight = 30\nfov_deg = 40.0\n[camera]\nposition = [30.0, 0.0, 2.0]\n\
+         [[black_hole]]\nmass = 1.0\nspin = 0.5\n",
+    )
+    .unwrap();
+    let (csv, png) = (dir.join("p.csv"), dir.join("p.png"));
+    let run = |pixel: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_render"))
+            .args(["trace", scene.to_str().unwrap(), "--pixel", pixel, "-o"])
+            .arg(&csv)
+            .arg("--plot")
+            .arg(&png)
+            .output()
+            .unwrap()
+    };
+    let bad = run("40,3");
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("--pixel") && err.contains("below 40"), "{err}");
+    assert!(!csv.exists() && !png.exists());
+    let ok = run("30,15");
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("lambda,t,x,y,z,p_t,p_x,p_y,p_z\n"));
+    assert!(text.lines().count() > 100);
+    let img = image::open(&png).unwrap();
+    assert_eq!((img.width(), img.height()), (1200, 600));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -2,6 +2,7 @@
 //! [--frames A..B] [--movie out.gif]`
 //! `render movie SCENE.toml -o out.png --movie out.gif [--frames A..B]`
 //! `render study accuracy [--out DIR] [--quick]`
+//! `render trace [SCENE.toml] --pixel I,J -o path.csv|path.npy [--plot path.png]`
 //!
 //! Parses and validates the scene (or takes the built-in one), checks every output path
 //! (`renderer::output::check`, and the image's extension), renders it on all cores and writes
@@ -12,7 +13,8 @@
 //! before the first is rendered. `render movie` assembles the movie from frame files already
 //! written, without rendering. `render study accuracy` measures what accuracy costs in time
 //! (`renderer::study`) and writes its tables and plot into DIR (default `target/study`,
-//! untracked; the committed tables are regenerated with `--out docs/study`).
+//! untracked; the committed tables are regenerated with `--out docs/study`). `render trace`
+//! writes one pixel's ray, sampled from the integrator's dense output (`renderer::path`).
 
 use clap::{Parser, Subcommand};
 use renderer::frames::{self, frame_path, AnimationSummary};
@@ -67,6 +69,24 @@ struct Args {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Write one pixel's backward null ray as CSV (or .npy): columns
+    /// lambda,t,x,y,z,p_t,p_x,p_y,p_z, sampled from the integrator's dense output.
+    Trace {
+        /// Scene file (TOML); without one, the built-in Kerr scene.
+        scene: Option<PathBuf>,
+        /// The pixel `I,J`: column I from the left, row J from the top.
+        #[arg(long, value_name = "I,J")]
+        pixel: String,
+        /// The path: CSV for .csv, NumPy for .npy.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Also draw the path in the x-y and x-z planes (PNG).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Samples per integrator step.
+        #[arg(long, default_value_t = 16)]
+        samples: usize,
+    },
     /// Assemble the movie of an animated scene from its frame images, already rendered (by
     /// one run or several, with `--frames`), without rendering.
     Movie {
@@ -198,6 +218,77 @@ fn assemble(
     ))
 }
 
+/// `render trace`: one pixel's path, every output checked before the ray is traced and
+/// written atomically.
+fn trace_pixel(
+    scene_path: Option<&Path>,
+    pixel: &str,
+    out: &Path,
+    plot: Option<&Path>,
+    samples: usize,
+) -> Result<String, String> {
+    let bad_pixel =
+        || format!("invalid `--pixel {pixel}`: expected two whole numbers `I,J` (column, row)");
+    let (i, j) = pixel.split_once(',').ok_or_else(bad_pixel)?;
+    let (i, j): (u32, u32) = (
+        i.trim().parse().map_err(|_| bad_pixel())?,
+        j.trim().parse().map_err(|_| bad_pixel())?,
+    );
+    if !(1..=10_000).contains(&samples) {
+        return Err(format!(
+            "invalid `--samples {samples}`: expected 1 to 10000 samples per step"
+        ));
+    }
+    let npy = match out.extension().and_then(|e| e.to_str()) {
+        Some("csv") => false,
+        Some("npy") => true,
+        _ => {
+            return Err(format!(
+                "cannot write the path to `{}`: expected a .csv or .npy file",
+                out.display()
+            ))
+        }
+    };
+    let mut outputs = vec![out];
+    if let Some(p) = plot {
+        if p.extension().and_then(|e| e.to_str()) != Some("png") {
+            return Err(format!(
+                "cannot write the plot to `{}`: expected a .png file",
+                p.display()
+            ));
+        }
+        outputs.push(p);
+    }
+    let inputs: Vec<&Path> = scene_path.into_iter().collect();
+    output::check(&outputs, &inputs).map_err(|e| e.to_string())?;
+    let scene = match scene_path {
+        Some(p) => Scene::from_file(p).map_err(|e| e.to_string())?,
+        None => Scene::builtin(),
+    };
+    let (path, holes) =
+        renderer::path::pixel_path(&scene, i, j, samples).map_err(|e| e.to_string())?;
+    let bytes = if npy {
+        path.npy()
+    } else {
+        path.csv().into_bytes()
+    };
+    let mut writes = vec![(out, bytes)];
+    if let Some(p) = plot {
+        let title = format!(
+            "pixel {i},{j}: {:?} after {} steps",
+            path.traced.fate, path.traced.steps
+        );
+        writes.push((p, renderer::path::plot(&path, &holes, &title)?));
+    }
+    output::write_all(&writes).map_err(|e| format!("cannot write the path: {e}"))?;
+    Ok(format!(
+        "pixel {i},{j}: {:?} after {} steps, {} samples",
+        path.traced.fate,
+        path.traced.steps,
+        path.rows.len()
+    ))
+}
+
 fn run(args: &Args) -> Result<String, String> {
     match &args.command {
         Some(Command::Study { study: s }) => return study(s),
@@ -207,6 +298,13 @@ fn run(args: &Args) -> Result<String, String> {
             movie,
             frames,
         }) => return assemble(scene, output, movie, frames.as_deref()),
+        Some(Command::Trace {
+            scene,
+            pixel,
+            output,
+            plot,
+            samples,
+        }) => return trace_pixel(scene.as_deref(), pixel, output, plot.as_deref(), *samples),
         None => {}
     }
     let output_path = args
