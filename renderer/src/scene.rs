@@ -96,9 +96,10 @@ pub enum Frame {
     Normal,
 }
 
-/// `[camera]`.
+/// `[camera]`. The position is given either as `position` or, as astronomers set an
+/// observer, by `distance`, `inclination_deg` and `azimuth_deg` ([`CameraSettings::position`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(try_from = "CameraFields")]
 pub struct CameraSettings {
     /// Kerr-Schild Cartesian `x, y, z` at `t = time` (default 100, 0, 0).
     pub position: [f64; 3],
@@ -118,6 +119,110 @@ pub struct CameraSettings {
     /// `[[camera.keyframe]]`, for `motion = "keyframes"`.
     #[serde(rename = "keyframe", skip_serializing_if = "Vec::is_empty")]
     pub keyframes: Vec<Keyframe>,
+}
+
+/// `[camera]` as written: `position`, or the observer's distance and angles.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct CameraFields {
+    position: Option<[f64; 3]>,
+    distance: Option<f64>,
+    inclination_deg: Option<f64>,
+    azimuth_deg: Option<f64>,
+    time: f64,
+    look_at: [f64; 3],
+    up: [f64; 3],
+    velocity: [f64; 3],
+    frame: Frame,
+    motion: CameraMotion,
+    #[serde(rename = "keyframe")]
+    keyframes: Vec<Keyframe>,
+}
+
+impl Default for CameraFields {
+    fn default() -> Self {
+        let c = CameraSettings::default();
+        CameraFields {
+            position: None,
+            distance: None,
+            inclination_deg: None,
+            azimuth_deg: None,
+            time: c.time,
+            look_at: c.look_at,
+            up: c.up,
+            velocity: c.velocity,
+            frame: c.frame,
+            motion: c.motion,
+            keyframes: c.keyframes,
+        }
+    }
+}
+
+impl TryFrom<CameraFields> for CameraSettings {
+    type Error = String;
+
+    /// `distance = D`, `inclination_deg = i` (from +z, default 90) and `azimuth_deg = az` (from
+    /// +x toward +y, default 0) put the camera at `D (sin i cos az, sin i sin az, cos i)`;
+    /// giving them and `position` is an error, as are the angles without a distance.
+    fn try_from(f: CameraFields) -> Result<Self, String> {
+        let position = match (f.position, f.distance) {
+            (Some(_), Some(_)) => {
+                return Err(
+                    "camera.position and camera.distance: give one of them (distance, \
+                            inclination_deg and azimuth_deg place the camera instead of position)"
+                        .to_owned(),
+                )
+            }
+            (Some(p), None) => {
+                if f.inclination_deg.is_some() || f.azimuth_deg.is_some() {
+                    return Err("camera.inclination_deg and camera.azimuth_deg go with \
+                                camera.distance, not with camera.position"
+                        .to_owned());
+                }
+                p
+            }
+            (None, Some(d)) => {
+                if !(d.is_finite() && d > 0.0) {
+                    return Err(format!(
+                        "camera.distance = {d}: expected a finite distance above 0"
+                    ));
+                }
+                let i = f.inclination_deg.unwrap_or(90.0);
+                if !(0.0..=180.0).contains(&i) {
+                    return Err(format!(
+                        "camera.inclination_deg = {i}: expected an angle from 0 to 180 degrees \
+                         (from +z)"
+                    ));
+                }
+                let az = f.azimuth_deg.unwrap_or(0.0);
+                if !az.is_finite() {
+                    return Err(format!(
+                        "camera.azimuth_deg = {az}: expected a finite angle in degrees"
+                    ));
+                }
+                let (i, az) = (i.to_radians(), az.to_radians());
+                [d * i.sin() * az.cos(), d * i.sin() * az.sin(), d * i.cos()]
+            }
+            (None, None) => {
+                if f.inclination_deg.is_some() || f.azimuth_deg.is_some() {
+                    return Err("camera.inclination_deg and camera.azimuth_deg need \
+                                camera.distance"
+                        .to_owned());
+                }
+                CameraSettings::default().position
+            }
+        };
+        Ok(CameraSettings {
+            position,
+            time: f.time,
+            look_at: f.look_at,
+            up: f.up,
+            velocity: f.velocity,
+            frame: f.frame,
+            motion: f.motion,
+            keyframes: f.keyframes,
+        })
+    }
 }
 
 impl Default for CameraSettings {

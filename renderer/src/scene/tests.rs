@@ -614,3 +614,42 @@ fn given_escape_radius_is_beyond_every_horizon_and_the_camera() {
     s.integrator.escape_radius = Some(100.5);
     s.check_values().unwrap();
 }
+
+#[test]
+fn an_observer_by_distance_and_inclination_is_the_position_it_names() {
+    let s =
+        Scene::from_toml("[camera]\ndistance = 50.0\ninclination_deg = 60.0\nazimuth_deg = 90.0\n")
+            .unwrap();
+    let (i, az) = (60f64.to_radians(), 90f64.to_radians());
+    let want = [
+        50.0 * i.sin() * az.cos(),
+        50.0 * i.sin() * az.sin(),
+        50.0 * i.cos(),
+    ];
+    assert_eq!(s.camera.position, want);
+    assert_eq!(s.camera.look_at, [0.0; 3]);
+    // Inclination 90 and azimuth 0 by default: on the +x axis.
+    let s = Scene::from_toml("[camera]\ndistance = 30.0\n").unwrap();
+    assert_eq!(
+        s.camera.position,
+        [30.0, 0.0, 30.0 * 90f64.to_radians().cos()]
+    );
+    for (text, needle) in [
+        (
+            "position = [1.0, 2.0, 3.0]\ndistance = 5.0",
+            "give one of them",
+        ),
+        ("inclination_deg = 30.0", "need camera.distance"),
+        (
+            "position = [1.0, 2.0, 3.0]\nazimuth_deg = 30.0",
+            "go with camera.distance",
+        ),
+        ("distance = -1.0", "above 0"),
+        ("distance = 10.0\ninclination_deg = 200.0", "0 to 180"),
+    ] {
+        let e = Scene::from_toml(&format!("[camera]\n{text}\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(needle), "{text}: {e}");
+    }
+}
