@@ -281,15 +281,7 @@ impl PairKernel {
 pub fn spacetime(holes: &[BlackHole]) -> Box<dyn kernels::Spacetime> {
     match holes {
         [] => Box::new(kernels::minkowski::Minkowski::default()),
-        [hole] => match HoleKernel::of(hole) {
-            HoleKernel::Schwarzschild(k) => Box::new(k),
-            HoleKernel::Kerr(k) => Box::new(k),
-            HoleKernel::KerrTilted(k) => Box::new(k),
-            HoleKernel::SchwarzschildMoving(k) => Box::new(k),
-            HoleKernel::KerrMoving(k) => Box::new(k),
-            HoleKernel::SchwarzschildOrbit(k) => Box::new(k),
-            HoleKernel::KerrOrbit(k) => Box::new(k),
-        },
+        [hole] => HoleKernel::of(hole).boxed(),
         [a, b] if PairKernel::of(a, b).is_some() => match PairKernel::of(a, b) {
             Some(PairKernel::Schwarzschild(k)) => Box::new(k),
             Some(PairKernel::Kerr(k)) => Box::new(k),
