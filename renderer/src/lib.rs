@@ -41,6 +41,7 @@ pub mod bundle;
 pub mod camera;
 pub mod effects;
 pub mod exact;
+pub mod freefall;
 pub mod geometry;
 pub mod holes;
 pub mod methods;
