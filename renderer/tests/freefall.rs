@@ -20,9 +20,11 @@
 //! `t = t_S + 2M ln(r/2M - 1)` (ingoing: regular at the future horizon).
 //!
 //! Conservation of `E = -u_t` is exact here, not tolerance-limited: in a stationary spacetime the
-//! kernel's `dp_t/dτ` is identically 0, so `p_t` keeps its first value to rounding. Checking it
-//! to 1e-13 therefore tests that nothing rescales the 4-velocity along the way (the worldline
-//! must not be renormalised: its drift `g(u, u) + 1` is a diagnostic, reported per frame).
+//! kernel's `dp_t/dτ` is identically 0, so `p_t` keeps its first value to rounding (measured
+//! 3e-16). Checking it to 1e-14 therefore tests that nothing rescales the 4-velocity along the
+//! way (the worldline must not be renormalised: its drift `g(u, u) + 1` is a diagnostic,
+//! reported per frame); renormalising it after every step moves `E` by 1e-13 to 3e-13 in these
+//! tests.
 
 use kernels::kerr::Kerr;
 use kernels::schwarzschild_ks::SchwarzschildKs;
@@ -136,7 +138,7 @@ fn common_checks(a: f64, path: &CameraPath, dt: f64, energy: f64) -> (f64, f64) 
         let c = &fr.camera;
         let g = ks_metric(a, &c.x);
         let e = -lower(&g, &c.e0)[0];
-        assert_close(&format!("frame {k}: E"), e, energy, 1e-13);
+        assert_close(&format!("frame {k}: E"), e, energy, 1e-14);
         let n = dot(&g, &c.e0, &c.e0) + 1.0;
         assert_close(
             &format!("frame {k}: reported g(u,u)+1"),
@@ -171,7 +173,7 @@ fn common_checks(a: f64, path: &CameraPath, dt: f64, energy: f64) -> (f64, f64) 
 ///
 /// Checked at every frame, at tolerance 1e-10 (measured errors in brackets): `r(τ)` to 3e-9
 /// relative (7.9e-10), `t(τ)` to 2e-8 (5.6e-9), every tetrad component to 1e-8 (7.1e-10), `E`
-/// to 1e-13, `|g(u,u) + 1|` and the orthonormality to 3e-9 (9.1e-10); the path stops at the
+/// to 1e-14, `|g(u,u) + 1|` and the orthonormality to 3e-9 (9.1e-10); the path stops at the
 /// first frame past the horizon (41) with the entry's proper time to 1e-8 (1.6e-9).
 #[test]
 fn radial_free_fall_from_rest_at_infinity() {
@@ -244,6 +246,40 @@ fn radial_free_fall_from_rest_at_infinity() {
     );
 }
 
+/// The 4-velocity is not renormalised, at any tolerance: at a loose one (1e-6) the radial fall
+/// of [`radial_free_fall_from_rest_at_infinity`] takes 7 steps, its frames (read off the
+/// continuous extension between them) are off `g(u, u) = -1` by up to 6.8e-6, which is what
+/// each frame reports, and `r(τ)` by 8.3e-6 relative (bound 3e-5); yet `E = -u_t` stays exact
+/// to rounding (bound 1e-14), since the kernel's `dp_t/dτ` is identically 0 and nothing
+/// rescales the momentum (a rescaling to `g(u, u) = -1` after every step moves it by 2e-13
+/// here).
+#[test]
+fn the_drift_of_the_4_velocity_is_reported_not_corrected() {
+    let st = schwarzschild();
+    let r0: f64 = 20.0;
+    let settings = CameraSettings {
+        position: [r0, 0.0, 0.0],
+        velocity: [-(2.0 / r0).sqrt(), 0.0, 0.0],
+        ..CameraSettings::default()
+    };
+    let first = Camera::new(&st, &settings).unwrap();
+    let dt = 1.0;
+    let path = camera_path(&st, &first, dt, 40, 1e-6).unwrap();
+    assert!(path.stop.is_none());
+    let (norm, _) = common_checks(0.0, &path, dt, 1.0);
+    let mut er = 0.0f64;
+    for (k, fr) in path.frames.iter().enumerate() {
+        let r = (r0.powf(1.5) - 1.5 * 2f64.sqrt() * k as f64 * dt).powf(2.0 / 3.0);
+        er = er.max((radius(&fr.camera.x) - r).abs() / r);
+    }
+    eprintln!(
+        "tolerance 1e-6: |g(u,u)+1| up to {norm:.1e}, r {er:.1e} rel, E exact; {} steps",
+        path.steps
+    );
+    assert!(er < 3e-5, "r off by {er:e}");
+    assert!(norm < 1e-4, "g(u,u)+1 = {norm:e}");
+}
+
 /// The ISCO plunge in Schwarzschild: `E² = 8/9`, `L = 2 sqrt(3) M`.
 ///
 /// With `u = 1/r`, `(du/dφ)² = (E² - 1)/L² + 2Mu/L² - u² + 2Mu³ = 2 (u - 1/6)³`, and with `ψ` the
@@ -267,7 +303,7 @@ fn radial_free_fall_from_rest_at_infinity() {
 /// Checked at every frame, with bounds about 3 times the measured errors: `r` against the
 /// azimuth swept (unwrapped `atan2(y, x)`: the orbit's shape, `r(φ)`) to 5e-9 relative, `r`
 /// and the azimuth against `τ`'s `ψ` to 2e-8 relative and 4e-8 rad, `L_z = x u_y - y u_x` to
-/// 2e-10, `E` to 1e-13, `|g(u,u) + 1|` to 1e-10; the stop at the horizon `ψ = sqrt(6)` with
+/// 2e-10, `E` to 1e-14, `|g(u,u) + 1|` to 1e-10; the stop at the horizon `ψ = sqrt(6)` with
 /// its proper time to 2e-7.
 #[test]
 fn isco_plunge() {
@@ -542,7 +578,7 @@ fn falling_camera_sees_the_aberrated_shadow() {
 /// Parallel transport keeps the tetrad orthonormal, `g(e_a, e_b) = η_ab`, in the closed-form
 /// metric.
 ///
-/// Checked at every frame: `E` to 1e-13, `L_z` and `Q` to 1e-9 of their scale,
+/// Checked at every frame: `E` to 1e-14, `L_z` and `Q` to 1e-9 of their scale,
 /// `|g(e_a, e_b) - η_ab| <= 1e-9`.
 #[test]
 fn kerr_constants_and_an_orthonormal_tetrad() {
