@@ -12,7 +12,8 @@
 //! - the shadow seen by a camera falling from rest at infinity: the static observer's (Synge's)
 //!   angle, aberrated ([`falling_camera_sees_the_aberrated_shadow`]);
 //! - Kerr: energy, axial angular momentum and Carter's constant of a timelike geodesic, and an
-//!   orthonormal tetrad ([`kerr_constants_and_an_orthonormal_tetrad`]).
+//!   orthonormal tetrad ([`kerr_constants_and_an_orthonormal_tetrad`]);
+//! - a hole in uniform motion: the radial fall, Lorentz-boosted ([`falling_into_a_moving_hole`]).
 //!
 //! Units `G = c = 1`, `M = 1`, signature `(-, +, +, +)`. Kerr-Schild Cartesian coordinates
 //! `(t, x, y, z)`; for spin 0, `r = sqrt(x² + y² + z²)` is the areal radius and
@@ -29,12 +30,13 @@
 use kernels::kerr::Kerr;
 use kernels::schwarzschild_ks::SchwarzschildKs;
 use kernels::shifted::Shifted;
+use kernels::Spacetime;
 use renderer::exact::KerrChart;
-use renderer::freefall::{camera_path, CameraPath, StopReason};
+use renderer::freefall::{camera_path, scene_path, CameraPath, StopReason};
 use renderer::holes::HoleKernel;
 use renderer::scene::{BlackHole, CameraSettings, Frame};
 use renderer::trace::{trace, TraceSettings};
-use renderer::{Camera, Fate};
+use renderer::{Camera, Fate, Scene};
 use std::f64::consts::PI;
 
 /// The kernel a scene's hole of mass 1 at rest at the origin with spin 0 is rendered with.
@@ -627,4 +629,162 @@ fn kerr_constants_and_an_orthonormal_tetrad() {
         norm < 1e-9 && ortho < 1e-9,
         "g(u,u)+1 {norm:e}, orthonormality {ortho:e}"
     );
+}
+
+/// A hole moving at `V = 0.6` along +x (`schwarzschild_moving`, a time-dependent metric) and a
+/// camera falling into it from rest at infinity, radially along -y in the hole's rest frame,
+/// from 20 M.
+///
+/// The scene's coordinates are the Lorentz boost of the hole's rest-frame Kerr-Schild ones
+/// (`t' = γ (t - V x)`, `x' = γ (x - V t)`, `y' = y`, `z' = z`; `γ = 1.25`), and the camera
+/// starts at `t = t' = 0` on the y axis, so in the rest frame it is the fall of
+/// [`radial_free_fall_from_rest_at_infinity`] turned onto the y axis: `y' = r(τ)`, `x' = 0`,
+/// `t'(τ) = T(v(τ)) - T(v0)`, with tetrad `u' = ((1 + v + v²)/(1 + v), 0, -v, 0)`,
+/// `forward' = (v/(1 + v), 0, -1, 0)` and the transverse `∂_x'`, `∂_z`. In scene coordinates:
+/// `t = γ t'`, `x = γ V t'`, `y = r`, and each leg `w'` becomes `(γ (w'^t + V w'^x),
+/// γ (w'^x + V w'^t), w'^y, w'^z)`.
+///
+/// Checked at every frame (tolerance 1e-10; measured in brackets): the event to 2e-8 (9e-9),
+/// every tetrad component to 1e-8 (1.1e-9), the reported `|g(u,u) + 1|` and orthonormality (in
+/// the kernel's metric) to 3e-9 (1.2e-9); the stop after frame 40 with the horizon's proper
+/// time (the rest frame's, 40.83 M) to 1e-8 (1e-9).
+#[test]
+fn falling_into_a_moving_hole() {
+    let big_v: f64 = 0.6;
+    let gamma = 1.0 / (1.0 - big_v * big_v).sqrt();
+    let hole = BlackHole {
+        velocity: Some([big_v, 0.0, 0.0]),
+        ..BlackHole::at_rest(1.0, 0.0, [0.0; 3])
+    };
+    let st = match HoleKernel::of(&hole) {
+        HoleKernel::SchwarzschildMoving(k) => k,
+        other => panic!("a moving hole without spin gets {other:?}"),
+    };
+    let r0: f64 = 20.0;
+    let boost = |w: [f64; 4]| {
+        [
+            gamma * (w[0] + big_v * w[1]),
+            gamma * (w[1] + big_v * w[0]),
+            w[2],
+            w[3],
+        ]
+    };
+    let legs = |v: f64| {
+        [
+            boost([(1.0 + v + v * v) / (1.0 + v), 0.0, -v, 0.0]),
+            boost([v / (1.0 + v), 0.0, -1.0, 0.0]),
+            boost([0.0, 1.0, 0.0, 0.0]),
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    };
+    let v0 = (2.0 / r0).sqrt();
+    let [u, fwd, right, up] = legs(v0);
+    let x = [0.0, 0.0, r0, 0.0];
+    let first = Camera {
+        x,
+        g: st.metric(&x),
+        e0: u,
+        forward: fwd,
+        right,
+        up,
+    };
+    let dt = 1.0;
+    let path = camera_path(&st, &first, dt, 45, 1e-10).unwrap();
+    let stop = path.stop.expect("the camera falls in");
+    assert_eq!((stop.frame, stop.reason), (41, StopReason::Captured));
+    let tau_h = (2.0 / 3.0) * (r0.powf(1.5) - 2f64.powf(1.5)) / 2f64.sqrt();
+    assert_close("proper time at the horizon", stop.proper_time, tau_h, 1e-8);
+    let t_of = |v: f64| 4.0 * (-1.0 / (3.0 * v.powi(3)) - 1.0 / v + ((1.0 + v) / v).ln());
+    let (mut ex, mut ee, mut diag) = (0.0f64, 0.0f64, 0.0f64);
+    for (k, fr) in path.frames.iter().enumerate() {
+        assert_eq!(fr.proper_time, k as f64 * dt);
+        let c = &fr.camera;
+        let r = (r0.powf(1.5) - 1.5 * 2f64.sqrt() * k as f64 * dt).powf(2.0 / 3.0);
+        let v = (2.0 / r).sqrt();
+        let t_rest = t_of(v) - t_of(v0);
+        let want = [gamma * t_rest, gamma * big_v * t_rest, r, 0.0];
+        for i in 0..4 {
+            ex = ex.max((c.x[i] - want[i]).abs());
+            assert!(
+                (c.x[i] - want[i]).abs() < 2e-8,
+                "frame {k}: {:?} vs {want:?}",
+                c.x
+            );
+        }
+        for (leg, w) in [c.e0, c.forward, c.right, c.up].iter().zip(&legs(v)) {
+            for i in 0..4 {
+                ee = ee.max((leg[i] - w[i]).abs());
+                assert!((leg[i] - w[i]).abs() < 1e-8, "frame {k}: {leg:?} vs {w:?}");
+            }
+        }
+        diag = diag.max(fr.norm_error.abs()).max(fr.orthonormality_error);
+    }
+    eprintln!(
+        "moving hole: event {ex:.1e}, tetrad {ee:.1e}, reported drift {diag:.1e}, horizon at \
+         tau {:.12} vs {tau_h:.12}; {} steps",
+        stop.proper_time, path.steps
+    );
+    assert!(diag < 3e-9, "reported drift {diag:e}");
+}
+
+/// [`scene_path`] integrates in the kernel [`renderer::render_scene`] would render the scene
+/// with, from the scene's camera, at the scene's tolerance: for one hole at rest it is
+/// [`camera_path`] with that kernel and the scene's camera, bit for bit; without holes a
+/// straight line; scene and path errors come back as scene errors naming the field.
+#[test]
+fn scene_path_follows_the_scene() {
+    let camera = CameraSettings {
+        position: [20.0, 0.0, 0.0],
+        velocity: [-0.1f64.sqrt(), 0.0, 0.0],
+        ..CameraSettings::default()
+    };
+    let mut scene = Scene {
+        camera: camera.clone(),
+        black_holes: vec![BlackHole::at_rest(1.0, 0.0, [0.0; 3])],
+        ..Scene::default()
+    };
+    scene.integrator.tolerance = 1e-10;
+    let got = scene_path(&scene, 1.0, 45).unwrap();
+    let st = schwarzschild();
+    let want = camera_path(&st, &Camera::new(&st, &camera).unwrap(), 1.0, 45, 1e-10).unwrap();
+    assert_eq!(got.stop, want.stop);
+    assert_eq!(got.frames.len(), want.frames.len());
+    for (a, b) in got.frames.iter().zip(&want.frames) {
+        assert_eq!(a.camera.x, b.camera.x);
+        assert_eq!(a.camera.forward, b.camera.forward);
+    }
+    let stop = got.stop.unwrap();
+    let message = renderer::freefall::FreefallError::Stopped(stop).to_string();
+    assert!(
+        message.contains("capture region") && message.contains("frame 41"),
+        "{message}"
+    );
+
+    let flat = Scene {
+        camera: camera.clone(),
+        ..Scene::default()
+    };
+    let path = scene_path(&flat, 2.0, 4).unwrap();
+    assert!(path.stop.is_none());
+    let last = &path.frames[3].camera;
+    let gamma = 1.0 / 0.9f64.sqrt();
+    assert_close("flat: t", last.x[0], 6.0 * gamma, 1e-12);
+    assert_close(
+        "flat: x",
+        last.x[1],
+        20.0 - 6.0 * gamma * 0.1f64.sqrt(),
+        1e-12,
+    );
+
+    let e = scene_path(&scene, -1.0, 3).unwrap_err().to_string();
+    assert!(e.contains("animation.dt"), "{e}");
+    let inside = Scene {
+        camera: CameraSettings {
+            position: [1.5, 0.0, 0.0],
+            ..camera
+        },
+        ..scene
+    };
+    let e = scene_path(&inside, 1.0, 3).unwrap_err().to_string();
+    assert!(e.contains("camera.position"), "{e}");
 }
