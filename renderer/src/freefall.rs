@@ -404,9 +404,9 @@ fn forbidden<S: Spacetime>(st: &S, x: &[f64; 4]) -> Option<StopReason> {
     }
 }
 
-/// Times an attempt that went NaN or infinite is retried with a quarter of the step before the
-/// path stops (a trial step that overshoots into a singularity says nothing about the
-/// worldline).
+/// Times in a row an attempt that went NaN or infinite is retried with a quarter of the step
+/// before the path stops (a trial step that overshoots into a singularity says nothing about
+/// the worldline; a worldline that runs into one ends when its steps underflow there).
 const NONFINITE_RETRIES: u32 = 8;
 
 /// The freely falling camera through `first`'s event with 4-velocity `first.e0`: `frames`
@@ -515,6 +515,9 @@ pub fn camera_path_with<S: Spacetime>(
     let mut ig = Dopri5::new(&mut f, y0, &norm, time_scale);
     let mut steps_since_frame = 0u64;
     let mut retries = 0u32;
+    // Whether a trial step went NaN or infinite since the last frame: steps that keep shrinking
+    // toward a point where the spacetime is not finite end in an underflow, reported as NaN.
+    let mut nonfinite = false;
     while path.frames.len() < frames {
         let k = path.frames.len();
         if steps_since_frame >= max_steps {
@@ -522,13 +525,19 @@ pub fn camera_path_with<S: Spacetime>(
             break;
         }
         if ig.underflow() {
-            path.stop = stop(k, ig.lambda, StopReason::Failed(StepFailure::Underflow));
+            let failure = if nonfinite {
+                StepFailure::NonFinite
+            } else {
+                StepFailure::Underflow
+            };
+            path.stop = stop(k, ig.lambda, StopReason::Failed(failure));
             break;
         }
         let start = ig.lambda;
         match ig.attempt(&mut f, &norm) {
             Outcome::Rejected => continue,
             Outcome::Failed(failure) => {
+                nonfinite = true;
                 if retries < NONFINITE_RETRIES {
                     retries += 1;
                     ig.h *= 0.25;
@@ -571,6 +580,7 @@ pub fn camera_path_with<S: Spacetime>(
             }
             path.frames.push(frame_of(spacetime, &y, tau));
             steps_since_frame = 0;
+            nonfinite = false;
         }
         if path.stop.is_some() {
             break;
@@ -694,6 +704,103 @@ mod tests {
         assert_eq!(e, FreefallError::SphericalChart);
         let e: SceneError = e.into();
         assert!(e.to_string().contains("camera.motion"), "{e}");
+    }
+
+    /// Flat space that goes NaN after coordinate time `nan_after` and whose half `x < 0` is an
+    /// escape region (sky 1).
+    struct Trap {
+        flat: Minkowski,
+        nan_after: f64,
+    }
+
+    impl Trap {
+        fn poison<T>(&self, x: &[f64; 4], v: T, nan: T) -> T {
+            if x[0] > self.nan_after {
+                nan
+            } else {
+                v
+            }
+        }
+    }
+
+    impl Spacetime for Trap {
+        fn metric(&self, x: &[f64; 4]) -> [[f64; 4]; 4] {
+            self.flat.metric(x)
+        }
+        fn inverse_metric(&self, x: &[f64; 4]) -> [[f64; 4]; 4] {
+            self.flat.inverse_metric(x)
+        }
+        fn metric_derivatives(&self, x: &[f64; 4]) -> [[[f64; 4]; 4]; 4] {
+            self.flat.metric_derivatives(x)
+        }
+        fn christoffel(&self, x: &[f64; 4]) -> [[[f64; 4]; 4]; 4] {
+            let nan = [[[f64::NAN; 4]; 4]; 4];
+            self.poison(x, self.flat.christoffel(x), nan)
+        }
+        fn geodesic_acceleration(&self, x: &[f64; 4], k: &[f64; 4]) -> [f64; 4] {
+            self.flat.geodesic_acceleration(x, k)
+        }
+        fn hamiltonian_rhs(&self, x: &[f64; 4], p: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
+            self.flat.hamiltonian_rhs(x, p)
+        }
+        fn geodesic_deviation(&self, x: &[f64; 4], k: &[f64; 4], j: &[f64; 4]) -> [f64; 4] {
+            self.flat.geodesic_deviation(x, k, j)
+        }
+        fn is_captured(&self, _: &[f64; 4]) -> bool {
+            false
+        }
+        fn escaped(&self, x: &[f64; 4]) -> Option<usize> {
+            (x[1] < 0.0).then_some(1)
+        }
+    }
+
+    /// A camera at x = 3 moving at 0.6 c toward -x (so `dx/dτ = -0.75`, `dt/dτ = 1.25`).
+    fn trap_path(nan_after: f64, settings: &PathSettings) -> CameraPath {
+        let st = Trap {
+            flat: Minkowski::default(),
+            nan_after,
+        };
+        let cs = CameraSettings {
+            position: [3.0, 0.0, 0.0],
+            velocity: [-0.6, 0.0, 0.0],
+            ..CameraSettings::default()
+        };
+        let first = Camera::new(&st, &cs).unwrap();
+        camera_path_with(&st, &first, settings).unwrap()
+    }
+
+    #[test]
+    fn stops_cleanly() {
+        // Into the escape region at x = 0: proper time 3 / 0.75 = 4, so frames 0..=3 at dt 1.
+        let path = trap_path(f64::INFINITY, &PathSettings::new(1.0, 10, 1e-10));
+        let stop = path.stop.unwrap();
+        assert_eq!((stop.frame, stop.reason), (4, StopReason::EscapeRegion(1)));
+        assert!((stop.proper_time - 4.0).abs() < 1e-9, "{stop:?}");
+        assert_eq!(path.frames.len(), 4);
+        assert!(
+            stop.to_string().contains("escape region of sky 1"),
+            "{stop}"
+        );
+        // NaN after t = 2.5, i.e. tau = 2: the frames before it stay, and the path ends there.
+        let path = trap_path(2.5, &PathSettings::new(0.5, 10, 1e-10));
+        let stop = path.stop.unwrap();
+        assert_eq!(stop.reason, StopReason::Failed(StepFailure::NonFinite));
+        assert!(
+            stop.frame >= 4 && stop.frame == path.frames.len(),
+            "{stop:?}"
+        );
+        assert!(path.frames.iter().all(|f| f.camera.x[0] <= 2.5));
+        assert!((stop.proper_time - 2.0).abs() < 1e-6, "{stop:?}");
+        // Too few steps allowed per frame.
+        let settings = PathSettings {
+            max_steps: 1,
+            ..PathSettings::new(3.9, 2, 1e-12)
+        };
+        let path = trap_path(f64::INFINITY, &settings);
+        assert_eq!(path.stop.unwrap().reason, StopReason::StepLimit(1));
+        assert_eq!(path.frames.len(), 1);
+        let e = path.complete().unwrap_err().to_string();
+        assert!(e.contains("more than 1 steps"), "{e}");
     }
 
     #[test]

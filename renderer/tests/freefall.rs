@@ -27,6 +27,9 @@
 //! reported per frame); renormalising it after every step moves `E` by 1e-13 to 3e-13 in these
 //! tests.
 
+// Tensor components are clearest indexed as in the formulas.
+#![allow(clippy::needless_range_loop)]
+
 use kernels::kerr::Kerr;
 use kernels::schwarzschild_ks::SchwarzschildKs;
 use kernels::shifted::Shifted;
