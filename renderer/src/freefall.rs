@@ -34,7 +34,7 @@
 
 use crate::camera::Camera;
 use crate::geometry::{dot, lower};
-use crate::holes::HoleKernel;
+use crate::holes::{HoleKernel, PairKernel};
 use crate::ode::{Dopri5, Norm, Outcome, StepFailure};
 use crate::scene::{Scene, SceneError};
 use kernels::minkowski::Minkowski;
@@ -598,7 +598,8 @@ pub fn camera_path_with<S: Spacetime>(
 /// The freely falling camera of `scene` (`motion = "geodesic"`): `frames` frames `dt` apart in
 /// proper time, from the camera of `scene.camera` (its tetrad as for a still picture), in the
 /// spacetime [`crate::render_scene`] renders the scene's holes with ([`crate::holes`]: one hole
-/// its kernel alone, several their superposition, none flat space), integrated to
+/// its kernel alone, two at rest their pair kernel, others their superposition, none flat
+/// space), integrated to
 /// `integrator.tolerance` about the holes' centre of mass with their total mass as the length
 /// scale. Errors: the scene's ([`Scene::validate`]), the camera's ([`Camera::new`]) and
 /// [`FreefallError`]'s, as scene errors.
@@ -630,8 +631,18 @@ pub fn scene_path(scene: &Scene, dt: f64, frames: usize) -> Result<CameraPath, S
             HoleKernel::KerrOrbit(k) => path(&k, scene, &settings),
         },
         several => {
-            let terms = several.iter().map(|h| HoleKernel::of(h).boxed()).collect();
-            path(&Superposition::new(terms), scene, &settings)
+            let pair = match several {
+                [a, b] => PairKernel::of(a, b),
+                _ => None,
+            };
+            match pair {
+                Some(PairKernel::Schwarzschild(k)) => path(&k, scene, &settings),
+                Some(PairKernel::Kerr(k)) => path(&k, scene, &settings),
+                None => {
+                    let terms = several.iter().map(|h| HoleKernel::of(h).boxed()).collect();
+                    path(&Superposition::new(terms), scene, &settings)
+                }
+            }
         }
     }
 }

@@ -35,8 +35,10 @@ use kernels::schwarzschild_ks::SchwarzschildKs;
 use kernels::shifted::Shifted;
 use kernels::Spacetime;
 use renderer::exact::KerrChart;
-use renderer::freefall::{camera_path, scene_path, CameraPath, StopReason};
-use renderer::holes::HoleKernel;
+use renderer::freefall::{
+    camera_path, camera_path_with, scene_path, CameraPath, PathSettings, StopReason,
+};
+use renderer::holes::{HoleKernel, PairKernel};
 use renderer::scene::{BlackHole, CameraSettings, Frame};
 use renderer::trace::{trace, TraceSettings};
 use renderer::{Camera, Fate, Scene};
@@ -732,7 +734,9 @@ fn falling_into_a_moving_hole() {
 
 /// [`scene_path`] integrates in the kernel [`renderer::render_scene`] would render the scene
 /// with, from the scene's camera, at the scene's tolerance: for one hole at rest it is
-/// [`camera_path`] with that kernel and the scene's camera, bit for bit; without holes a
+/// [`camera_path`] with that kernel and the scene's camera, bit for bit, and for two holes at
+/// rest [`camera_path_with`] in their pair kernel (about their centre of mass, their total mass
+/// the length scale); without holes a
 /// straight line; scene and path errors come back as scene errors naming the field.
 #[test]
 fn scene_path_follows_the_scene() {
@@ -762,6 +766,32 @@ fn scene_path_follows_the_scene() {
         message.contains("capture region") && message.contains("frame 41"),
         "{message}"
     );
+
+    // Two holes at rest: their pair kernel, as render_scene uses.
+    let holes = vec![
+        BlackHole::at_rest(1.0, 0.0, [0.0, 8.0, 0.0]),
+        BlackHole::at_rest(0.5, 0.0, [0.0, -8.0, 0.0]),
+    ];
+    let pair = Scene {
+        black_holes: holes.clone(),
+        ..scene.clone()
+    };
+    let got = scene_path(&pair, 2.0, 6).unwrap();
+    let Some(PairKernel::Schwarzschild(st)) = PairKernel::of(&holes[0], &holes[1]) else {
+        panic!("two holes at rest without spin get a pair kernel");
+    };
+    let settings = PathSettings {
+        length_scale: 1.5,
+        centre: pair.escape_sphere().0,
+        ..PathSettings::new(2.0, 6, 1e-10)
+    };
+    let first = Camera::new(&st, &camera).unwrap();
+    let want = camera_path_with(&st, &first, &settings).unwrap();
+    assert!(got.stop.is_none() && want.stop.is_none());
+    for (a, b) in got.frames.iter().zip(&want.frames) {
+        assert_eq!(a.camera.x, b.camera.x);
+        assert_eq!(a.camera.up, b.camera.up);
+    }
 
     let flat = Scene {
         camera: camera.clone(),
