@@ -48,6 +48,7 @@ pub mod camera;
 pub mod effects;
 pub mod exact;
 pub mod frames;
+pub mod freefall;
 pub mod geometry;
 pub mod holes;
 pub mod methods;
