@@ -29,7 +29,7 @@ use kernels::{Chart, Spacetime};
 use std::f64::consts::PI;
 
 /// The camera's event and orthonormal frame.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Camera {
     /// Event `[t, x, y, z]` with `t = 0` (`[t, r, θ, φ]` in a spherical chart).
     pub x: [f64; 4],

@@ -34,11 +34,8 @@
 
 use crate::camera::Camera;
 use crate::geometry::{dot, lower};
-use crate::holes::{HoleKernel, PairKernel};
 use crate::ode::{Dopri5, Norm, Outcome, StepFailure};
 use crate::scene::{Scene, SceneError};
-use kernels::minkowski::Minkowski;
-use kernels::superposition::Superposition;
 use kernels::{Chart, Spacetime};
 use std::fmt;
 
@@ -611,46 +608,17 @@ pub fn scene_path(scene: &Scene, dt: f64, frames: usize) -> Result<CameraPath, S
         centre: scene.escape_sphere().0,
         ..PathSettings::new(dt, frames, scene.integrator.tolerance)
     };
-    fn path<S: Spacetime>(
-        st: &S,
-        scene: &Scene,
-        settings: &PathSettings,
-    ) -> Result<CameraPath, SceneError> {
-        let first = Camera::new(st, &scene.camera)?;
-        Ok(camera_path_with(st, &first, settings)?)
-    }
-    match scene.black_holes.as_slice() {
-        [] => path(&Minkowski::default(), scene, &settings),
-        [hole] => match HoleKernel::of(hole) {
-            HoleKernel::Schwarzschild(k) => path(&k, scene, &settings),
-            HoleKernel::Kerr(k) => path(&k, scene, &settings),
-            HoleKernel::KerrTilted(k) => path(&k, scene, &settings),
-            HoleKernel::SchwarzschildMoving(k) => path(&k, scene, &settings),
-            HoleKernel::KerrMoving(k) => path(&k, scene, &settings),
-            HoleKernel::SchwarzschildOrbit(k) => path(&k, scene, &settings),
-            HoleKernel::KerrOrbit(k) => path(&k, scene, &settings),
-        },
-        several => {
-            let pair = match several {
-                [a, b] => PairKernel::of(a, b),
-                _ => None,
-            };
-            match pair {
-                Some(PairKernel::Schwarzschild(k)) => path(&k, scene, &settings),
-                Some(PairKernel::Kerr(k)) => path(&k, scene, &settings),
-                None => {
-                    let terms = several.iter().map(|h| HoleKernel::of(h).boxed()).collect();
-                    path(&Superposition::new(terms), scene, &settings)
-                }
-            }
-        }
-    }
+    let boxed = crate::holes::spacetime(&scene.black_holes);
+    let st: &dyn Spacetime = &*boxed;
+    let first = Camera::new(&st, &scene.camera)?;
+    Ok(camera_path_with(&st, &first, &settings)?)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::scene::CameraSettings;
+    use kernels::minkowski::Minkowski;
 
     #[test]
     fn flat_space_is_a_straight_line_with_fixed_axes() {

@@ -383,7 +383,7 @@ pub fn render_skies<S: Spacetime>(
     let intensity = scene.effects.intensity;
     match scene.black_holes.first() {
         None => {
-            let camera = Camera::new(&Minkowski::default(), &scene.camera)?;
+            let camera = camera_in(&Minkowski::default(), scene)?;
             Ok(run(scene, &camera, skies, opts, |j, row| {
                 for (i, out) in row.iter_mut().enumerate() {
                     let (n, sides) = pixel_span(&scene.image, i as u32, j);
@@ -454,7 +454,10 @@ fn trace_scene<S: Spacetime>(
     opts: &RenderOptions,
 ) -> Result<RenderOutput, SceneError> {
     let redshift = scene.effects.redshift;
-    let camera = Camera::new(st, camera_settings)?;
+    let camera = match &scene.camera_frame {
+        Some(c) => c.clone(),
+        None => Camera::new(st, camera_settings)?,
+    };
     let ig = &scene.integrator;
     let settings = TraceSettings::new(ig.tolerance, ig.max_steps, sphere.1, sphere.0, length);
     if scene.effects.intensity {
@@ -550,8 +553,17 @@ pub fn render_scene(
 /// render's in the last bits; use it to check a camera, not to draw with it.
 pub fn scene_camera(scene: &Scene) -> Result<Camera, SceneError> {
     match scene.black_holes.as_slice() {
-        [] => Camera::new(&Minkowski::default(), &scene.camera),
-        holes => Camera::new(&holes::superposition(holes), &scene.camera),
+        [] => camera_in(&Minkowski::default(), scene),
+        holes => camera_in(&holes::superposition(holes), scene),
+    }
+}
+
+/// The camera of `scene` in `st`: its prepared frame if it has one (a falling camera's,
+/// [`Scene::camera_frame`]), else built from `scene.camera`.
+fn camera_in<S: Spacetime>(st: &S, scene: &Scene) -> Result<Camera, SceneError> {
+    match &scene.camera_frame {
+        Some(c) => Ok(c.clone()),
+        None => Camera::new(st, &scene.camera),
     }
 }
 

@@ -102,7 +102,10 @@ pub fn pixel_path(
     }
     let boxed = crate::holes::spacetime(&scene.black_holes);
     let st: &dyn Spacetime = &*boxed;
-    let camera = Camera::new(&st, &scene.camera)?;
+    let camera = match &scene.camera_frame {
+        Some(c) => c.clone(),
+        None => Camera::new(&st, &scene.camera)?,
+    };
     let (centre, radius) = scene.escape_sphere();
     let mass: f64 = scene.black_holes.iter().map(|b| b.mass).sum();
     let ig = &scene.integrator;

@@ -47,6 +47,12 @@ pub struct Scene {
     /// `[animation]`; `None`: one picture.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub animation: Option<AnimationSettings>,
+    /// A camera already built (event and tetrad) that this picture is taken with instead of
+    /// the one `camera` describes: a freely falling camera's frame ([`Scene::frame`]), whose
+    /// axes are carried along its worldline rather than aimed at `look_at`. Not part of the
+    /// scene file.
+    #[serde(skip)]
+    pub camera_frame: Option<crate::camera::Camera>,
 }
 
 /// How pixels map to directions.

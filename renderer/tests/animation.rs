@@ -381,10 +381,13 @@ fn bad_animations_ranges_and_movies_are_refused_before_anything_is_written() {
             &["animation.fps", "0 < fps <= 100"],
         ),
         (
-            "geodesic",
-            ORBITING.replace("time = 10.0", "time = 10.0\nmotion = \"geodesic\""),
+            "geodesic-into-the-horizon",
+            "[image]\nwidth = 8\nheight = 6\n[camera]\nposition = [6.0, 0.0, 0.0]\n\
+             motion = \"geodesic\"\n[animation]\nframes = 5\ndt = 5.0\n\
+             [[black_hole]]\nmass = 1.0\n"
+                .to_owned(),
             &[],
-            &["camera.motion", "not supported yet"],
+            &["animation.frames", "horizon"],
         ),
         (
             "range-reversed",

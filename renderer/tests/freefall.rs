@@ -821,3 +821,55 @@ fn scene_path_follows_the_scene() {
     let e = scene_path(&inside, 1.0, 3).unwrap_err().to_string();
     assert!(e.contains("camera.position"), "{e}");
 }
+
+/// A `motion = "geodesic"` scene renders each frame from the falling camera's own event and
+/// transported axes: a camera dropped from rest at infinity (E = 1, met at 20 M with the
+/// static observer's infall speed √(2M/r)) sees at 6 M the shadow its aberration predicts,
+/// 24.20°, not the 45° a static camera there sees.
+#[test]
+fn a_geodesic_scene_renders_from_the_falling_camera() {
+    use renderer::frames::render_frame;
+    use renderer::{Fate, RenderOptions, Scene, Sky};
+    let (r0, r) = (20.0f64, 6.0f64);
+    let tau = 2.0 / 3.0 * (r0.powf(1.5) - r.powf(1.5)) / 2f64.sqrt();
+    let v = (2.0 / r0).sqrt();
+    let (w, fov) = (241u32, 70.0f64);
+    let scene = Scene::from_toml(&format!(
+        "[image]\nwidth = {w}\nheight = 1\nfov_deg = {fov}\n\
+         [camera]\nposition = [{r0}, 0.0, 0.0]\nvelocity = [-{v}, 0.0, 0.0]\nmotion = \"geodesic\"\n\
+         [animation]\nframes = 3\ndt = {}\n\
+         [integrator]\ntolerance = 1e-10\n[[black_hole]]\nmass = 1.0\n",
+        tau / 2.0
+    ))
+    .unwrap();
+    let frame = scene.frame(2).unwrap();
+    assert!((frame.proper_time - tau).abs() < 1e-12);
+    let fc = frame.scene.camera_frame.clone().unwrap();
+    let at = (fc.x[1].powi(2) + fc.x[2].powi(2) + fc.x[3].powi(2)).sqrt();
+    assert!((at - r).abs() < 1e-7, "frame 2 at r = {at}");
+    let (out, record) =
+        render_frame(&scene, 2, &Sky::Procedural, &RenderOptions::default()).unwrap();
+    assert_eq!(out.camera, fc);
+    assert_eq!(record.camera_event, fc.x);
+    assert_eq!(record.proper_time, frame.proper_time);
+    let captured: Vec<u32> = (0..w)
+        .filter(|&i| out.ray(i, 0).fate == Fate::Captured)
+        .collect();
+    let (first, last) = (captured[0], *captured.last().unwrap());
+    assert_eq!(captured.len() as u32, last - first + 1, "one interval");
+    // The shadow's half-width from its edge pixels' boundaries.
+    let half = (0.5 * fov.to_radians()).tan();
+    let angle = |edge: f64| {
+        ((edge / w as f64 * 2.0 - 1.0) * half)
+            .atan()
+            .abs()
+            .to_degrees()
+    };
+    let (lo, hi) = (angle(first as f64), angle(last as f64 + 1.0));
+    let step = angle(w as f64 / 2.0 + 1.0);
+    let want = 24.2034;
+    assert!(
+        (lo - want).abs() <= step && (hi - want).abs() <= step,
+        "shadow edges at {lo:.3}° and {hi:.3}°, want {want}° (pixel {step:.3}°)"
+    );
+}

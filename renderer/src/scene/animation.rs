@@ -7,9 +7,11 @@
 //! that scene, so it is bit for bit the picture of a scene file with those camera fields. The
 //! camera's motion is decided in [`Scene::frame`] alone: `"fixed"` shifts the event by `dt` in
 //! coordinate time per frame, `"keyframes"` also interpolates the keyframed fields linearly in
-//! the frame number, and `"geodesic"` (free fall) is not drawn yet.
+//! the frame number, and `"geodesic"` (free fall) follows the camera's timelike geodesic
+//! ([`crate::freefall`]), each frame taken with the transported camera.
 
 use super::{finite3, invalid, norm, Scene, SceneError};
+use crate::freefall::FrameCamera;
 use serde::{Deserialize, Serialize};
 
 /// The most frames an animation may have.
@@ -48,7 +50,8 @@ pub enum CameraMotion {
     /// The same place, look and velocity; the event `dt` later in coordinate time each frame.
     #[default]
     Fixed,
-    /// Free fall along the timelike geodesic through the first frame's event (not drawn yet).
+    /// Free fall along the timelike geodesic through the first frame's event, the axes
+    /// parallel-transported; frame `k` at proper time `k dt`.
     Geodesic,
     /// As `Fixed`, with the fields of `[[camera.keyframe]]` interpolated in the frame number.
     Keyframes,
@@ -160,10 +163,46 @@ impl Scene {
 
     /// Frame `k` as a scene of its own (see the module's invariant). With `motion = "fixed"`
     /// the camera's time is `time + k dt` and nothing else changes (frame 0 is the scene as
-    /// given); with `"keyframes"` each keyframed field is also [`interpolate`]d at `k`.
-    /// Errors: `k` not below `frames` (naming `frame`), and `motion = "geodesic"` (naming
-    /// `camera.motion`: not drawn yet).
+    /// given); with `"keyframes"` each keyframed field is also [`interpolate`]d at `k`; with
+    /// `"geodesic"` the frame is taken with the falling camera at proper time `k dt`
+    /// ([`Scene::camera_frame`], its event also written into `camera.time` and
+    /// `camera.position`). Errors: `k` not below `frames` (naming `frame`), and a falling
+    /// camera that enters a horizon by frame `k` (naming `animation.frames`: a camera inside a
+    /// horizon is not supported).
     pub fn frame(&self, k: u32) -> Result<FrameScene, SceneError> {
+        let fall = match self.camera.motion {
+            CameraMotion::Geodesic if k < self.frame_count() => self.geodesic_frames(k + 1)?.pop(),
+            _ => None,
+        };
+        self.frame_with(k, fall)
+    }
+
+    /// The freely falling camera's first `frames` frames ([`crate::freefall::scene_path`]
+    /// from the scene's camera, `animation.dt` apart in proper time); an error naming
+    /// `animation.frames` when the camera enters a horizon (or stops otherwise) before the
+    /// last of them.
+    fn geodesic_frames(&self, frames: u32) -> Result<Vec<FrameCamera>, SceneError> {
+        let mut first = self.clone();
+        first.animation = None;
+        first.camera.motion = CameraMotion::Fixed;
+        first.camera.keyframes = Vec::new();
+        first.camera_frame = None;
+        let dt = self.animation.as_ref().map_or(1.0, |a| a.dt);
+        let path = crate::freefall::scene_path(&first, dt, frames as usize)?;
+        if let Some(stop) = path.stop {
+            return Err(SceneError::Unsupported {
+                field: "animation.frames".to_owned(),
+                reason: format!(
+                    "{stop}; render frames before it (at most animation.frames = {})",
+                    stop.frame
+                ),
+            });
+        }
+        Ok(path.frames)
+    }
+
+    /// [`Scene::frame`] with the freely falling camera's frame `fall` (for `"geodesic"`).
+    fn frame_with(&self, k: u32, fall: Option<FrameCamera>) -> Result<FrameScene, SceneError> {
         let frames = self.frame_count();
         if k >= frames {
             return Err(invalid(
@@ -208,11 +247,20 @@ impl Scene {
                 }
             }
             CameraMotion::Geodesic => {
-                return Err(SceneError::Unsupported {
-                    field: "camera.motion".to_owned(),
-                    reason: "motion = \"geodesic\", a freely falling camera; use \"fixed\" or \
-                             \"keyframes\""
-                        .to_owned(),
+                let Some(fall) = fall else {
+                    return Err(SceneError::Unsupported {
+                        field: "camera.motion".to_owned(),
+                        reason: format!("the freely falling camera has no frame {k}"),
+                    });
+                };
+                let x = fall.camera.x;
+                scene.camera.time = x[0];
+                scene.camera.position = [x[1], x[2], x[3]];
+                scene.camera_frame = Some(fall.camera);
+                return Ok(FrameScene {
+                    frame: k,
+                    scene,
+                    proper_time: fall.proper_time,
                 });
             }
         }
@@ -253,8 +301,14 @@ impl Scene {
         if !self.is_animated() && self.camera.motion == CameraMotion::Fixed {
             return Ok(());
         }
+        // A falling camera's worldline once for all frames.
+        let mut fall = match self.camera.motion {
+            CameraMotion::Geodesic => self.geodesic_frames(self.frame_count())?,
+            _ => Vec::new(),
+        }
+        .into_iter();
         for k in 0..self.frame_count() {
-            let frame = self.frame(k)?;
+            let frame = self.frame_with(k, fall.next())?;
             frame.scene.check_values().map_err(|e| e.at_frame(k))?;
         }
         Ok(())
@@ -450,11 +504,20 @@ mod tests {
             "camera.keyframe",
             "motion = \"keyframes\"",
         );
-        rejects(
-            "motion = \"geodesic\"",
-            "camera.motion",
-            "not supported yet",
+        // A camera dropped from rest at 6 M crosses the horizon at a proper time of about 14 M:
+        // frames 5 M apart, the fourth is inside.
+        let falls_in = Scene::from_toml(
+            "[animation]\nframes = 5\ndt = 5.0\n[camera]\nposition = [6.0, 0.0, 0.0]\n\
+             motion = \"geodesic\"\n[[black_hole]]\nmass = 1.0\n",
+        )
+        .unwrap();
+        let e = falls_in.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("animation.frames") && e.contains("horizon") && e.contains("at most"),
+            "{e}"
         );
+        assert!(falls_in.frame(2).is_ok());
+        assert!(falls_in.frame(3).is_err());
         let mut s = animated("");
         s.animation.as_mut().unwrap().frames = 0;
         assert!(s
