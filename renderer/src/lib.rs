@@ -47,6 +47,7 @@ pub mod methods;
 pub mod npy;
 pub mod ode;
 pub mod output;
+pub mod runtime_metric;
 pub mod scene;
 pub mod sky;
 pub mod study;
@@ -249,6 +250,9 @@ pub struct Summary {
     /// hole whose horizon a ray ended at, the nearest in units of the holes' masses to the
     /// ray's last event, measured from that hole's position at the event's own time.
     pub captured_by_hole: Vec<u64>,
+    /// The `[metric]` scene's metric, by its name (absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub metric: Option<String>,
 }
 
 impl Summary {
@@ -482,6 +486,9 @@ pub fn render_scene(
     opts: &RenderOptions,
 ) -> Result<RenderOutput, SceneError> {
     scene.validate()?;
+    if let Some(m) = &scene.metric {
+        return runtime_metric::render(scene, m, sky, opts);
+    }
     let skies = std::slice::from_ref(sky);
     let sphere = scene.escape_sphere();
     let mass: f64 = scene.black_holes.iter().map(|h| h.mass).sum();
@@ -638,6 +645,7 @@ fn run(
         rate_max_escaped,
         kernels: Vec::new(),
         captured_by_hole: Vec::new(),
+        metric: None,
     };
     RenderOutput {
         image,

@@ -39,6 +39,10 @@ pub struct Scene {
     pub integrator: IntegratorSettings,
     /// `[effects]`.
     pub effects: Effects,
+    /// `[metric]`: a metric file compiled at run time ([`crate::runtime_metric`]), instead of
+    /// `[[black_hole]]`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub metric: Option<crate::runtime_metric::MetricSettings>,
 }
 
 /// How pixels map to directions.
@@ -323,6 +327,14 @@ pub enum SceneError {
         /// Why.
         reason: String,
     },
+    /// The `[metric]` file cannot be read, compiled or given its parameters.
+    Metric {
+        /// `metric.file` as resolved.
+        file: String,
+        /// Why: errors in the file are located as `file:line:col: error: ...` with the line
+        /// and a caret, as `metricgen` prints them.
+        message: String,
+    },
 }
 
 impl fmt::Display for SceneError {
@@ -353,6 +365,12 @@ impl fmt::Display for SceneError {
                     "cannot use `sky.image` = {:?}: {reason}",
                     path.display().to_string()
                 )
+            }
+            SceneError::Metric { file, message } if message.contains('\n') => {
+                write!(f, "cannot use `metric.file` = {file:?}:\n{message}")
+            }
+            SceneError::Metric { file, message } => {
+                write!(f, "cannot use `metric.file` = {file:?}: {message}")
             }
         }
     }
@@ -503,6 +521,9 @@ impl Scene {
                 scene.sky.image = Some(base.join(img));
             }
         }
+        if let Some(m) = &mut scene.metric {
+            m.resolve_relative_to(path.parent().unwrap_or(Path::new("")));
+        }
         scene.validate()?;
         Ok(scene)
     }
@@ -605,6 +626,7 @@ impl Scene {
     /// Checks every field that can be judged without the metric, then
     /// [`Scene::check_supported`].
     pub fn validate(&self) -> Result<(), SceneError> {
+        crate::runtime_metric::check(self)?;
         self.check_values()?;
         self.check_supported()
     }
