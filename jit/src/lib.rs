@@ -277,7 +277,7 @@ impl JitSpacetime {
     /// naming the file by its name as `metricgen` does).
     pub fn from_file(path: &Path, params: &[(String, f64)]) -> Result<JitSpacetime, JitError> {
         let text = std::fs::read_to_string(path).map_err(|e| {
-            JitError::Read(format!("error: cannot read `{}`: {e}", path.display()))
+            JitError::Read(format!("cannot read `{}`: {e}", path.display()))
         })?;
         JitSpacetime::from_source(&file_name(path), &text, params)
     }
@@ -303,7 +303,7 @@ impl JitSpacetime {
         let values = parameter_values(&metric.name, &param_names, params)?;
         if metric.coords.len() != 4 {
             return Err(JitError::Unsupported(format!(
-                "error: metric `{}` has {} coordinates; the renderer traces four-dimensional \
+                "metric `{}` has {} coordinates; the renderer traces four-dimensional \
                  spacetimes (four coordinates)",
                 metric.name,
                 metric.coords.len()
@@ -311,7 +311,7 @@ impl JitSpacetime {
         }
         if 4 + values.len() + 8 > MAX_INPUTS {
             return Err(JitError::Unsupported(format!(
-                "error: metric `{}` has {} parameters; at most {} can be compiled",
+                "metric `{}` has {} parameters; at most {} can be compiled",
                 metric.name,
                 values.len(),
                 MAX_INPUTS - 12
@@ -319,7 +319,7 @@ impl JitSpacetime {
         }
         if metric.escape.len() > MAX_ESCAPES {
             return Err(JitError::Unsupported(format!(
-                "error: metric `{}` has {} `escape` statements; at most {MAX_ESCAPES} can be \
+                "metric `{}` has {} `escape` statements; at most {MAX_ESCAPES} can be \
                  compiled",
                 metric.name,
                 metric.escape.len()
@@ -389,7 +389,7 @@ impl JitSpacetime {
         };
         let need = |n: &str, lanes: bool| -> Result<Compiled, JitError> {
             get(n, lanes).ok_or_else(|| {
-                JitError::Codegen(format!("error: the CAS derived no `{n}` kernel"))
+                JitError::Codegen(format!("the CAS derived no `{n}` kernel"))
             })
         };
         let is_captured = match ks.get("is_captured").map(|f| &f.shape) {
@@ -483,17 +483,17 @@ fn parameter_values(
     for (i, (n, v)) in given.iter().enumerate() {
         if !names.contains(n) {
             return Err(JitError::Parameter(format!(
-                "error: unknown parameter `{n}` for metric `{metric}`: {list}"
+                "unknown parameter `{n}` for metric `{metric}`: {list}"
             )));
         }
         if given[..i].iter().any(|(m, _)| m == n) {
             return Err(JitError::Parameter(format!(
-                "error: parameter `{n}` of metric `{metric}` is given twice"
+                "parameter `{n}` of metric `{metric}` is given twice"
             )));
         }
         if !v.is_finite() {
             return Err(JitError::Parameter(format!(
-                "error: parameter `{n}` of metric `{metric}` is {v}: expected a finite number"
+                "parameter `{n}` of metric `{metric}` is {v}: expected a finite number"
             )));
         }
     }
@@ -506,7 +506,7 @@ fn parameter_values(
                 .map(|(_, v)| *v)
                 .ok_or_else(|| {
                     JitError::Parameter(format!(
-                        "error: missing parameter `{n}` for metric `{metric}`: {list}; give \
+                        "missing parameter `{n}` for metric `{metric}`: {list}; give \
                          each a value"
                     ))
                 })
@@ -538,8 +538,8 @@ fn optimise(
         jobs.into_iter()
             .zip(fns)
             .map(|(j, f)| match j.join() {
-                Ok(r) => r.map_err(|e| format!("error: cannot compile `{}`: {e}", f.name)),
-                Err(_) => Err(format!("error: compiling `{}` panicked", f.name)),
+                Ok(r) => r.map_err(|e| format!("cannot compile `{}`: {e}", f.name)),
+                Err(_) => Err(format!("compiling `{}` panicked", f.name)),
             })
             .collect()
     });
