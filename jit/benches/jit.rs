@@ -80,7 +80,12 @@ fn points() -> Vec<([f64; 4], [f64; 4])> {
             let th = 0.3 + 2.5 * ((s * 0.377).fract());
             let ph = 6.28 * ((s * 0.853).fract());
             (
-                [0.0, r * th.sin() * ph.cos(), r * th.sin() * ph.sin(), r * th.cos()],
+                [
+                    0.0,
+                    r * th.sin() * ph.cos(),
+                    r * th.sin() * ph.sin(),
+                    r * th.cos(),
+                ],
                 [-1.0, 0.3 * ph.cos(), 0.2, -0.4 * th.cos()],
             )
         })
@@ -127,8 +132,9 @@ fn rhs(c: &mut Criterion) {
     g.bench_function("jit x4 as four scalar calls", |b| {
         b.iter(|| {
             for (x, p) in &quads {
-                let r: [([f64; 4], [f64; 4]); 4] =
-                    std::array::from_fn(|l| jit.hamiltonian_rhs(black_box(&x[l]), black_box(&p[l])));
+                let r: [([f64; 4], [f64; 4]); 4] = std::array::from_fn(|l| {
+                    jit.hamiltonian_rhs(black_box(&x[l]), black_box(&p[l]))
+                });
                 black_box(r);
             }
         })
@@ -151,7 +157,12 @@ fn median(v: &mut [f64]) -> f64 {
 /// The built-in Kerr scene with the built-in kernel and with `kerr.metric` at run time.
 fn render_comparison() {
     let (n, repeat) = if benchmarking() {
-        let env = |k: &str, d: u32| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
+        let env = |k: &str, d: u32| {
+            std::env::var(k)
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(d)
+        };
         (env("JIT_BENCH_SIZE", 192), env("JIT_BENCH_REPEAT", 5))
     } else {
         (16, 1)

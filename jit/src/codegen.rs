@@ -284,7 +284,13 @@ impl Emitter<'_> {
         self.b.ins().insertlane(v, y1, 1)
     }
 
-    fn inst(&mut self, inst: &Inst, inp: Value, width: usize, flags: MemFlagsData) -> Result<Value, String> {
+    fn inst(
+        &mut self,
+        inst: &Inst,
+        inp: Value,
+        width: usize,
+        flags: MemFlagsData,
+    ) -> Result<Value, String> {
         let v = match inst {
             Inst::Input(k) => {
                 let off = i32::try_from(k * width).map_err(|_| "too many inputs".to_string())?;

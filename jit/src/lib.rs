@@ -72,7 +72,10 @@ use std::time::{Duration, Instant};
 /// binary: a scene can name them bare (`file = "kerr_newman"`) from any directory.
 pub const SHIPPED: [(&str, &str); 14] = [
     ("kerr", include_str!("../../kernels/metrics/kerr.metric")),
-    ("kerr_bl", include_str!("../../kernels/metrics/kerr_bl.metric")),
+    (
+        "kerr_bl",
+        include_str!("../../kernels/metrics/kerr_bl.metric"),
+    ),
     (
         "kerr_moving",
         include_str!("../../kernels/metrics/kerr_moving.metric"),
@@ -85,7 +88,10 @@ pub const SHIPPED: [(&str, &str); 14] = [
         "kerr_orbit",
         include_str!("../../kernels/metrics/kerr_orbit.metric"),
     ),
-    ("kerr_pair", include_str!("../../kernels/metrics/kerr_pair.metric")),
+    (
+        "kerr_pair",
+        include_str!("../../kernels/metrics/kerr_pair.metric"),
+    ),
     (
         "kerr_tilted",
         include_str!("../../kernels/metrics/kerr_tilted.metric"),
@@ -276,9 +282,8 @@ impl JitSpacetime {
     /// Reads the metric file at `path` and compiles it ([`JitSpacetime::from_source`], errors
     /// naming the file by its name as `metricgen` does).
     pub fn from_file(path: &Path, params: &[(String, f64)]) -> Result<JitSpacetime, JitError> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            JitError::Read(format!("cannot read `{}`: {e}", path.display()))
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| JitError::Read(format!("cannot read `{}`: {e}", path.display())))?;
         JitSpacetime::from_source(&file_name(path), &text, params)
     }
 
@@ -388,9 +393,8 @@ impl JitSpacetime {
                 .map(|i| Compiled { f: ptrs[i] })
         };
         let need = |n: &str, lanes: bool| -> Result<Compiled, JitError> {
-            get(n, lanes).ok_or_else(|| {
-                JitError::Codegen(format!("the CAS derived no `{n}` kernel"))
-            })
+            get(n, lanes)
+                .ok_or_else(|| JitError::Codegen(format!("the CAS derived no `{n}` kernel")))
         };
         let is_captured = match ks.get("is_captured").map(|f| &f.shape) {
             Some(Shape::Bool(op)) => Some((need("is_captured", false)?, *op)),
@@ -614,7 +618,9 @@ fn uses_with_fill(prog: &Program, f: &KernelFn) -> Vec<u32> {
 /// predicates, the compared values in order.
 fn slots(prog: &Program, f: &KernelFn) -> Vec<Slot> {
     match f.shape {
-        Shape::Bool(_) | Shape::FirstOf(_) => prog.outputs.iter().map(|&r| Slot::Value(r)).collect(),
+        Shape::Bool(_) | Shape::FirstOf(_) => {
+            prog.outputs.iter().map(|&r| Slot::Value(r)).collect()
+        }
         Shape::Array(_) | Shape::Pair(_) => f
             .fill
             .iter()

@@ -30,7 +30,12 @@ fn table() -> Vec<(&'static str, &'static [&'static str], Build)> {
     vec![
         case!(kerr, Kerr, KerrParams, [M, a]),
         case!(kerr_bl, KerrBl, KerrBlParams, [M, a]),
-        case!(kerr_moving, KerrMoving, KerrMovingParams, [M, a, nx, ny, nz, px, py, pz, vx, vy, vz]),
+        case!(
+            kerr_moving,
+            KerrMoving,
+            KerrMovingParams,
+            [M, a, nx, ny, nz, px, py, pz, vx, vy, vz]
+        ),
         case!(kerr_newman, KerrNewman, KerrNewmanParams, [M, a, Q]),
         case!(
             kerr_orbit,
@@ -38,12 +43,32 @@ fn table() -> Vec<(&'static str, &'static [&'static str], Build)> {
             KerrOrbitParams,
             [M, a, nx, ny, nz, cx, cy, cz, rho, omega, phase, ux, uy, uz, wx, wy, wz]
         ),
-        case!(kerr_pair, KerrPair, KerrPairParams, [M1, a1, px1, py1, pz1, M2, a2, px2, py2, pz2]),
-        case!(kerr_tilted, KerrTilted, KerrTiltedParams, [M, a, nx, ny, nz, px, py, pz]),
+        case!(
+            kerr_pair,
+            KerrPair,
+            KerrPairParams,
+            [M1, a1, px1, py1, pz1, M2, a2, px2, py2, pz2]
+        ),
+        case!(
+            kerr_tilted,
+            KerrTilted,
+            KerrTiltedParams,
+            [M, a, nx, ny, nz, px, py, pz]
+        ),
         case!(minkowski, Minkowski, MinkowskiParams, []),
-        case!(reissner_nordstrom, ReissnerNordstrom, ReissnerNordstromParams, [M, Q]),
+        case!(
+            reissner_nordstrom,
+            ReissnerNordstrom,
+            ReissnerNordstromParams,
+            [M, Q]
+        ),
         case!(schwarzschild, Schwarzschild, SchwarzschildParams, [M]),
-        case!(schwarzschild_ks, SchwarzschildKs, SchwarzschildKsParams, [M]),
+        case!(
+            schwarzschild_ks,
+            SchwarzschildKs,
+            SchwarzschildKsParams,
+            [M]
+        ),
         case!(
             schwarzschild_moving,
             SchwarzschildMoving,
@@ -186,11 +211,19 @@ fn table_covers_every_shipped_metric() {
         .unwrap()
         .filter_map(|e| {
             let p = e.ok()?.path();
-            (p.extension()? == "metric").then(|| p.file_stem().unwrap_or_default().to_string_lossy().into_owned())
+            (p.extension()? == "metric").then(|| {
+                p.file_stem()
+                    .unwrap_or_default()
+                    .to_string_lossy()
+                    .into_owned()
+            })
         })
         .collect();
     files.sort();
-    assert_eq!(files, shipped, "SHIPPED lists every file of kernels/metrics/");
+    assert_eq!(
+        files, shipped,
+        "SHIPPED lists every file of kernels/metrics/"
+    );
 }
 
 #[test]
@@ -215,7 +248,11 @@ fn jit_equals_compiled_kernels() {
             let x = point(spherical, &mut rng);
             let (k, j, p) = (vector(&mut rng), vector(&mut rng), vector(&mut rng));
             let w = &mut worst;
-            w.check(&format!("{stem} metric"), &flat2(jit.metric(&x)), &flat2(compiled.metric(&x)));
+            w.check(
+                &format!("{stem} metric"),
+                &flat2(jit.metric(&x)),
+                &flat2(compiled.metric(&x)),
+            );
             w.check(
                 &format!("{stem} inverse_metric"),
                 &flat2(jit.inverse_metric(&x)),
@@ -238,17 +275,29 @@ fn jit_equals_compiled_kernels() {
             );
             let (a, b) = jit.hamiltonian_rhs(&x, &p);
             let (c, d) = compiled.hamiltonian_rhs(&x, &p);
-            w.check(&format!("{stem} hamiltonian_rhs"), &[a, b].concat(), &[c, d].concat());
+            w.check(
+                &format!("{stem} hamiltonian_rhs"),
+                &[a, b].concat(),
+                &[c, d].concat(),
+            );
             w.check(
                 &format!("{stem} geodesic_deviation"),
                 &jit.geodesic_deviation(&x, &k, &j),
                 &compiled.geodesic_deviation(&x, &k, &j),
             );
-            assert_eq!(jit.is_captured(&x), compiled.is_captured(&x), "{stem} is_captured");
+            assert_eq!(
+                jit.is_captured(&x),
+                compiled.is_captured(&x),
+                "{stem} is_captured"
+            );
             assert_eq!(jit.escaped(&x), compiled.escaped(&x), "{stem} escaped");
             // Inside the horizon too, where the capture predicate holds.
             let inner = [x[0], 0.3 * x[1], 0.3 * x[2], 0.3 * x[3]];
-            let inner = if spherical { [x[0], 1.2, x[2], x[3]] } else { inner };
+            let inner = if spherical {
+                [x[0], 1.2, x[2], x[3]]
+            } else {
+                inner
+            };
             assert_eq!(
                 jit.is_captured(&inner),
                 compiled.is_captured(&inner),
@@ -263,15 +312,27 @@ fn jit_equals_compiled_kernels() {
             for l in 0..4 {
                 let one = jit.hamiltonian_rhs(&xs[l], &ps[l]);
                 let bits = |v: ([f64; 4], [f64; 4])| {
-                    [v.0, v.1].concat().iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+                    [v.0, v.1]
+                        .concat()
+                        .iter()
+                        .map(|x| x.to_bits())
+                        .collect::<Vec<_>>()
                 };
-                assert_eq!(bits(four[l]), bits(one), "{stem} hamiltonian_rhs_x4 lane {l}");
+                assert_eq!(
+                    bits(four[l]),
+                    bits(one),
+                    "{stem} hamiltonian_rhs_x4 lane {l}"
+                );
             }
             let compiled4 = compiled.hamiltonian_rhs_x4(&xs, &ps);
             for l in 0..4 {
                 let (a, b) = four[l];
                 let (c, d) = compiled4[l];
-                worst.check(&format!("{stem} hamiltonian_rhs_x4"), &[a, b].concat(), &[c, d].concat());
+                worst.check(
+                    &format!("{stem} hamiltonian_rhs_x4"),
+                    &[a, b].concat(),
+                    &[c, d].concat(),
+                );
             }
         }
         report.push(format!(

@@ -42,7 +42,11 @@ fn runtime_kerr_renders_the_built_in_kerr_ray_map() {
     // The same camera, with kernels/metrics/kerr.metric beside the scene file, named relative
     // to it.
     let dir = scratch("kerr");
-    std::fs::copy(repo().join("kernels/metrics/kerr.metric"), dir.join("kerr.metric")).unwrap();
+    std::fs::copy(
+        repo().join("kernels/metrics/kerr.metric"),
+        dir.join("kerr.metric"),
+    )
+    .unwrap();
     let p = builtin.camera.position;
     let body = format!(
         "[metric]\nfile = \"kerr.metric\"\nparameters = {{ M = 1, a = 0.9 }}\n\
@@ -146,7 +150,10 @@ fn parameters_are_checked_by_name() {
         "{unknown}"
     );
     let nan = with("M = nan, a = 0.5");
-    assert!(nan.contains("parameter `M`") && nan.contains("finite"), "{nan}");
+    assert!(
+        nan.contains("parameter `M`") && nan.contains("finite"),
+        "{nan}"
+    );
 }
 
 #[test]
@@ -161,8 +168,13 @@ fn metric_and_black_holes_together_are_an_error() {
 fn a_missing_metric_file_and_a_function_without_form_are_errors() {
     let dir = scratch("missing");
     let body = format!("[metric]\nfile = \"nowhere.metric\"\n{SMALL}");
-    let e = render(&scene_file(&dir, &body).unwrap()).unwrap_err().to_string();
-    assert!(e.contains("nowhere.metric") && e.contains("cannot read"), "{e}");
+    let e = render(&scene_file(&dir, &body).unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("nowhere.metric") && e.contains("cannot read"),
+        "{e}"
+    );
 
     std::fs::write(
         dir.join("opaque.metric"),
@@ -170,9 +182,16 @@ fn a_missing_metric_file_and_a_function_without_form_are_errors() {
          g[t,t] = -1\ng[r,r] = 1\ng[theta,theta] = b^2 + r^2\ng[phi,phi] = (b^2 + r^2) sin(theta)^2\n",
     )
     .unwrap();
-    let body = format!("[metric]\nfile = \"opaque.metric\"\n{SMALL}[camera]\nposition = [10.0, 1.0, 0.0]\n");
-    let e = render(&scene_file(&dir, &body).unwrap()).unwrap_err().to_string();
-    assert!(e.contains("no explicit form") && e.contains("opaque.metric:4:"), "{e}");
+    let body = format!(
+        "[metric]\nfile = \"opaque.metric\"\n{SMALL}[camera]\nposition = [10.0, 1.0, 0.0]\n"
+    );
+    let e = render(&scene_file(&dir, &body).unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no explicit form") && e.contains("opaque.metric:4:"),
+        "{e}"
+    );
 }
 
 /// The angle of pixel `i` of a one-row pinhole image from the image centre, in radians.
@@ -186,7 +205,11 @@ fn pixel_angle(scene: &Scene, i: u32) -> f64 {
 fn shadow_radius(scene: &Scene, out: &RenderOutput) -> (f64, f64) {
     let w = scene.image.width;
     let mid = w / 2;
-    assert_eq!(out.ray(mid, 0).fate, Fate::Captured, "the centre is in the shadow");
+    assert_eq!(
+        out.ray(mid, 0).fate,
+        Fate::Captured,
+        "the centre is in the shadow"
+    );
     let mut i = mid;
     while i + 1 < w && out.ray(i + 1, 0).fate == Fate::Captured {
         i += 1;
@@ -209,7 +232,9 @@ fn reissner_nordstrom_shadow_has_its_exact_size() {
         scene.camera.position = [r_o, 0.0, 0.0];
         scene.metric = Some(MetricSettings {
             file: file.clone(),
-            parameters: [("M".to_owned(), m), ("Q".to_owned(), q)].into_iter().collect(),
+            parameters: [("M".to_owned(), m), ("Q".to_owned(), q)]
+                .into_iter()
+                .collect(),
         });
         let out = render(&scene).unwrap();
         assert_eq!(out.summary.kernels, ["jit:reissner_nordstrom_ks"]);
@@ -228,7 +253,12 @@ fn reissner_nordstrom_shadow_has_its_exact_size() {
             inside.to_degrees(),
             outside.to_degrees()
         );
-        sizes.push((q, alpha.to_degrees(), inside.to_degrees(), outside.to_degrees()));
+        sizes.push((
+            q,
+            alpha.to_degrees(),
+            inside.to_degrees(),
+            outside.to_degrees(),
+        ));
     }
     // The charge shrinks the shadow by far more than a pixel.
     assert!(sizes[1].3 < sizes[0].2, "{sizes:?}");

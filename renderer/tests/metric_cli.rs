@@ -14,14 +14,18 @@ fn tempdir(name: &str) -> PathBuf {
     dir
 }
 
-const SMALL: &str = "[image]\nwidth = 8\nheight = 6\nfov_deg = 60.0\n[camera]\nposition = [20.0, 0.0, 2.0]\n";
+const SMALL: &str =
+    "[image]\nwidth = 8\nheight = 6\nfov_deg = 60.0\n[camera]\nposition = [20.0, 0.0, 2.0]\n";
 
 #[test]
 fn renders_a_metric_file_and_names_it_in_the_summary() {
     let dir = tempdir("ok");
-    let metric = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../kernels/metrics/kerr.metric");
+    let metric =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../kernels/metrics/kerr.metric");
     std::fs::copy(metric, dir.join("spinning.metric")).unwrap();
-    let scene = format!("[metric]\nfile = \"spinning.metric\"\nparameters = {{ M = 1.0, a = 0.7 }}\n{SMALL}");
+    let scene = format!(
+        "[metric]\nfile = \"spinning.metric\"\nparameters = {{ M = 1.0, a = 0.7 }}\n{SMALL}"
+    );
     std::fs::write(dir.join("scene.toml"), scene).unwrap();
     // From another folder: the file is found beside the scene.
     let out = Command::new(BIN)
@@ -50,7 +54,11 @@ fn an_error_in_the_metric_file_is_located_with_a_caret() {
         "metric bad\ncoordinates t x y z\nlet r = sqrt(x^2 + y^2 +)\ng_ab = eta_ab\n",
     )
     .unwrap();
-    std::fs::write(dir.join("scene.toml"), format!("[metric]\nfile = \"bad.metric\"\n{SMALL}")).unwrap();
+    std::fs::write(
+        dir.join("scene.toml"),
+        format!("[metric]\nfile = \"bad.metric\"\n{SMALL}"),
+    )
+    .unwrap();
     let out = Command::new(BIN)
         .arg(dir.join("scene.toml"))
         .arg("-o")
@@ -65,7 +73,12 @@ fn an_error_in_the_metric_file_is_located_with_a_caret() {
         .iter()
         .position(|l| l.starts_with("bad.metric:3:") && l.contains(": error: "))
         .unwrap_or_else(|| panic!("no located error in:\n{stderr}"));
-    let col: usize = lines[at]["bad.metric:3:".len()..].split(':').next().unwrap().parse().unwrap();
+    let col: usize = lines[at]["bad.metric:3:".len()..]
+        .split(':')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
     assert_eq!(lines[at + 1], "let r = sqrt(x^2 + y^2 +)", "{stderr}");
     assert_eq!(lines[at + 2].find('^'), Some(col - 1), "{stderr}");
 }
