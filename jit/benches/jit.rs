@@ -61,10 +61,12 @@ fn startup(c: &mut Criterion) {
     g.finish();
     let t = kerr_jit().startup_times();
     println!(
-        "start-up stages of kerr.metric: load {:.1} ms, derive {:.1} ms, optimise {:.1} ms, \
-         Cranelift {:.1} ms, total {:.1} ms",
+        "start-up stages of kerr.metric: load {:.1} ms, derive {:.1} ms, optimise and compile \
+         {:.1} ms (a thread per function: optimisation {:.1} ms and Cranelift {:.1} ms of CPU \
+         in all), total {:.1} ms",
         t.load.as_secs_f64() * 1e3,
         t.derive.as_secs_f64() * 1e3,
+        t.compile.as_secs_f64() * 1e3,
         t.optimise.as_secs_f64() * 1e3,
         t.jit.as_secs_f64() * 1e3,
         t.total().as_secs_f64() * 1e3

@@ -22,9 +22,10 @@ use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 use cranelift_jit::{JITBuilder, JITModule};
 use cranelift_module::{default_libcall_names, FuncId, Linkage, Module};
 
-/// The signature of every compiled function: `inputs` holds the program's inputs in order
-/// (in a lane variant, input `k` of lane `l` at `inputs[2 k + l]`), `out` receives the outputs
-/// (likewise interleaved).
+/// The signature of every compiled function: `inputs` holds the program's inputs in order but
+/// the parameters, which are compiled in as constants (so: the coordinates, then the extra
+/// vectors; in a lane variant, value `k` of lane `l` at `inputs[2 k + l]`), `out` receives the
+/// outputs (likewise interleaved).
 pub type RawFn = unsafe extern "C" fn(inputs: *const f64, out: *mut f64);
 
 /// Where one value of a compiled function's output comes from.
@@ -151,7 +152,9 @@ impl Jit {
     }
 
     /// Compiles `prog` as a function that writes `slots` to `out`, fusing the additions of
-    /// `fuse` (`fuse[i]` for register `i`). With `lanes`, over two lanes (`F64X2`).
+    /// `fuse` (`fuse[i]` for register `i`). With `lanes`, over two lanes (`F64X2`). The
+    /// program's inputs are four coordinates, then the parameters, which are compiled in as
+    /// the constants `params`, then the rest: `inputs` holds the coordinates and the rest.
     pub fn define(
         &mut self,
         name: &str,
@@ -159,6 +162,7 @@ impl Jit {
         slots: &[Slot],
         fuse: &[Option<Fma>],
         lanes: bool,
+        params: &[f64],
     ) -> Result<FuncId, String> {
         let sig = self.signature();
         let symbol = format!("metric_jit_{}_{}", self.defined, name);
@@ -183,6 +187,7 @@ impl Jit {
             let (inp, out) = (b.block_params(block)[0], b.block_params(block)[1]);
             let mut e = Emitter {
                 b,
+                params,
                 refs,
                 lanes,
                 ty: if lanes { types::F64X2 } else { types::F64 },
@@ -242,6 +247,8 @@ impl Jit {
 
 struct Emitter<'a> {
     b: FunctionBuilder<'a>,
+    /// The parameter values, compiled in as constants (program inputs `4..4 + len`).
+    params: &'a [f64],
     refs: Vec<FuncRef>,
     lanes: bool,
     ty: Type,
@@ -292,8 +299,12 @@ impl Emitter<'_> {
         flags: MemFlagsData,
     ) -> Result<Value, String> {
         let v = match inst {
+            Inst::Input(k) if (4..4 + self.params.len()).contains(k) => {
+                self.constant(self.params[k - 4])
+            }
             Inst::Input(k) => {
-                let off = i32::try_from(k * width).map_err(|_| "too many inputs".to_string())?;
+                let slot = if *k < 4 { *k } else { k - self.params.len() };
+                let off = i32::try_from(slot * width).map_err(|_| "too many inputs".to_string())?;
                 self.b.ins().load(self.ty, flags, inp, off)
             }
             Inst::Const(q) => self.constant(q.to_f64()),

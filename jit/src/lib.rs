@@ -26,9 +26,12 @@
 //! `geodesic_deviation`, and `is_captured` and `escaped` where the file has `capture` and
 //! `escape` statements (otherwise `false` and `None`, as the generated kernels do). The
 //! `riemann` and `kerr_schild_term` programs are not compiled: the trait does not call them.
-//! Each compiled function is `extern "C" fn(inputs: *const f64, out: *mut f64)` over the
-//! program's inputs in order (coordinates, parameters, then the extra vectors `k`, `j` or
-//! `p`) and writes the function's whole row-major output, filled by symmetry.
+//! Each compiled function is `extern "C" fn(inputs: *const f64, out: *mut f64)`
+//! ([`codegen::RawFn`]) over the program's registers in order, and writes the function's
+//! whole row-major output, filled by symmetry. The program's inputs are the coordinates, the
+//! parameters and the extra vectors `k`, `j` or `p`; the parameters are fixed per spacetime, so
+//! they are compiled in as constants and `inputs` holds the coordinates and the vectors (a
+//! call copies no parameters, and a metric may have any number of them).
 //!
 //! The four-lane right-hand side runs the program twice over Cranelift's widest `f64` vector,
 //! `F64X2` (SSE2 on x86_64; Cranelift has no 256-bit vectors), two rays per call, with
@@ -131,9 +134,9 @@ pub fn shipped(name: &str) -> Option<&'static str> {
     SHIPPED.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
 }
 
-/// The most inputs (coordinates, parameters and extra vectors together) a compiled function
-/// takes: parameters beyond 4 + 52 + 8 are refused.
-pub const MAX_INPUTS: usize = 64;
+/// The most values a compiled function reads from its `inputs`: four coordinates and two
+/// extra vectors (the parameters are compiled in).
+const MAX_INPUTS: usize = 12;
 
 /// The most `escape` statements a metric may have here.
 pub const MAX_ESCAPES: usize = 32;
@@ -178,26 +181,29 @@ pub struct StartupTimes {
     pub load: Duration,
     /// Deriving every kernel (`cas::kernels`).
     pub derive: Duration,
-    /// Optimising the needed functions into programs.
+    /// Optimising the needed functions into programs and compiling those to machine code,
+    /// a thread per function (wall time).
+    pub compile: Duration,
+    /// Of `compile`, the optimisation's time summed over the functions (CPU time).
     pub optimise: Duration,
-    /// Cranelift: programs to linked machine code.
+    /// Of `compile`, Cranelift's time summed over the functions (CPU time).
     pub jit: Duration,
 }
 
 impl StartupTimes {
-    /// All stages.
+    /// All stages (wall time).
     pub fn total(&self) -> Duration {
-        self.load + self.derive + self.optimise + self.jit
+        self.load + self.derive + self.compile
     }
 }
 
-/// The machine code, freed with the spacetime.
-struct Code(Option<JITModule>);
+/// The machine code (a module per function), freed with the spacetime.
+struct Code(Vec<JITModule>);
 
 impl Drop for Code {
     fn drop(&mut self) {
-        if let Some(m) = self.0.take() {
-            // SAFETY: the function pointers into this module live in the same
+        for m in self.0.drain(..) {
+            // SAFETY: the function pointers into these modules live in the same
             // `JitSpacetime` and are dropped with it; none is called after this.
             unsafe { m.free_memory() };
         }
@@ -314,14 +320,6 @@ impl JitSpacetime {
                 metric.coords.len()
             )));
         }
-        if 4 + values.len() + 8 > MAX_INPUTS {
-            return Err(JitError::Unsupported(format!(
-                "metric `{}` has {} parameters; at most {} can be compiled",
-                metric.name,
-                values.len(),
-                MAX_INPUTS - 12
-            )));
-        }
         if metric.escape.len() > MAX_ESCAPES {
             return Err(JitError::Unsupported(format!(
                 "metric `{}` has {} `escape` statements; at most {MAX_ESCAPES} can be \
@@ -335,62 +333,35 @@ impl JitSpacetime {
             .map_err(|e| JitError::Metric(e.render(name, text)))?;
         times.derive = t1.elapsed();
 
+        // Each function is optimised and compiled to machine code on a thread of its own, into
+        // a module of its own: the longest function (the geodesic deviation) sets the time.
         let t2 = Instant::now();
         let fns: Vec<&KernelFn> = NEEDED.iter().filter_map(|n| ks.get(n)).collect();
-        let programs = optimise(&arena, &metric, &ks, &fns)?;
-        check_opaque(&arena, &metric, &ks, &fns, &programs, name, text)?;
-        times.optimise = t2.elapsed();
-
-        let t3 = Instant::now();
-        let mut jit = Jit::new().map_err(JitError::Codegen)?;
-        let mut ids = Vec::new();
-        let mut kinds: Vec<(&'static str, bool)> = Vec::new();
-        for (f, prog) in fns.iter().zip(&programs) {
-            let inputs = ks.inputs_with_opaque(&arena, &metric, f);
-            let varying: Vec<bool> = inputs
-                .iter()
-                .enumerate()
-                .map(|(k, &s)| {
-                    if k < 4 {
-                        true
-                    } else if k < 4 + metric.params.len() {
-                        false
-                    } else {
-                        match &arena.symbol(s).kind {
-                            SymKind::Opaque { deps, .. } => !deps.is_empty(),
-                            _ => true,
-                        }
-                    }
-                })
-                .collect();
-            let dep = prog.depends_on(&varying);
-            let fuse = if cfg!(target_feature = "fma") {
-                fma::select(prog, &uses_with_fill(prog, f), f.lanes.then_some(&dep[..]))
-            } else {
-                vec![None; prog.insts.len()]
-            };
-            let slots = slots(prog, f);
-            let variants: &[bool] = if f.name == "hamiltonian_rhs" {
-                &[false, true]
-            } else {
-                &[false]
-            };
-            for &lanes in variants {
-                let id = jit
-                    .define(f.name, prog, &slots, &fuse, lanes)
-                    .map_err(JitError::Codegen)?;
-                ids.push(id);
-                kinds.push((f.name, lanes));
-            }
+        let built = build_all(&arena, &metric, &ks, &fns, &values)?;
+        if built.iter().any(|b| b.code.is_none()) {
+            let programs: Vec<Program> = built.iter().map(|b| b.prog.clone()).collect();
+            check_opaque(&arena, &metric, &ks, &fns, &programs, name, text)?;
         }
-        let (module, ptrs) = jit.finish(&ids).map_err(JitError::Codegen)?;
-        times.jit = t3.elapsed();
+        times.compile = t2.elapsed();
+        let mut modules = Vec::new();
+        let mut kinds: Vec<(&'static str, bool, RawFn)> = Vec::new();
+        for (f, b) in fns.iter().zip(built) {
+            times.optimise += b.optimise;
+            times.jit += b.jit;
+            let Some((module, ptrs)) = b.code else {
+                return Err(JitError::Codegen(format!("`{}` was not compiled", f.name)));
+            };
+            for (lanes, p) in [false, true].into_iter().zip(ptrs) {
+                kinds.push((f.name, lanes, p));
+            }
+            modules.push(module);
+        }
 
         let get = |n: &str, lanes: bool| -> Option<Compiled> {
             kinds
                 .iter()
-                .position(|&(k, l)| k == n && l == lanes)
-                .map(|i| Compiled { f: ptrs[i] })
+                .find(|&&(k, l, _)| k == n && l == lanes)
+                .map(|&(_, _, f)| Compiled { f })
         };
         let need = |n: &str, lanes: bool| -> Result<Compiled, JitError> {
             get(n, lanes)
@@ -420,7 +391,7 @@ impl JitSpacetime {
             is_captured,
             escaped,
             times,
-            _code: Code(Some(module)),
+            _code: Code(modules),
         })
     }
 
@@ -449,13 +420,11 @@ impl JitSpacetime {
     fn call(&self, f: Compiled, x: &[f64; 4], extra: &[&[f64; 4]], out: &mut [f64]) {
         let mut inp = [0.0f64; MAX_INPUTS];
         inp[..4].copy_from_slice(x);
-        let np = self.params.len();
-        inp[4..4 + np].copy_from_slice(&self.params);
         for (i, v) in extra.iter().enumerate() {
-            inp[4 + np + 4 * i..8 + np + 4 * i].copy_from_slice(*v);
+            inp[4 + 4 * i..8 + 4 * i].copy_from_slice(*v);
         }
-        // SAFETY: `f` reads at most its program's inputs (4 + np + 4 per extra vector, all
-        // within `inp`, checked against MAX_INPUTS at construction) and writes exactly its
+        // SAFETY: `f` reads its program's inputs but the parameters (4 coordinates and 4 per
+        // extra vector, at most two: within `inp`) and writes exactly its
         // output's length, which every caller's `out` has.
         unsafe { (f.f)(inp.as_ptr(), out.as_mut_ptr()) }
     }
@@ -518,39 +487,121 @@ fn parameter_values(
         .collect()
 }
 
-/// The optimised program of each function, compiled side by side as
-/// `cas::optimize::compile_kernels` compiles them.
-fn optimise(
+/// One function's program and, unless it reads a function with no explicit form, its machine
+/// code (the scalar function, and for `hamiltonian_rhs` the two-lane one after it).
+struct Built {
+    prog: Program,
+    code: Option<(JITModule, Vec<RawFn>)>,
+    optimise: Duration,
+    jit: Duration,
+}
+
+/// Every function of `fns` optimised (`cas::optimize::cse::compile` with the options of
+/// `cas::optimize::compile_kernels`, so the program `metricgen` emits) and compiled, a thread
+/// per function.
+fn build_all(
     arena: &Arena,
     metric: &Metric,
     ks: &Kernels,
     fns: &[&KernelFn],
-) -> Result<Vec<Program>, JitError> {
-    let opts = CseOptions {
-        enable_cse: true,
-        refine_implicit: 0,
-    };
-    let results: Vec<Result<Program, String>> = std::thread::scope(|scope| {
+    values: &[f64],
+) -> Result<Vec<Built>, JitError> {
+    let results: Vec<Result<Built, JitError>> = std::thread::scope(|scope| {
         let jobs: Vec<_> = fns
             .iter()
-            .map(|f| {
-                let inputs = ks.inputs_with_opaque(arena, metric, f);
-                let opts = opts.clone();
-                scope.spawn(move || compile(arena, &f.roots, &inputs, &opts))
-            })
+            .map(|f| scope.spawn(move || build(arena, metric, ks, f, values)))
             .collect();
         jobs.into_iter()
             .zip(fns)
             .map(|(j, f)| match j.join() {
-                Ok(r) => r.map_err(|e| format!("cannot compile `{}`: {e}", f.name)),
-                Err(_) => Err(format!("compiling `{}` panicked", f.name)),
+                Ok(r) => r,
+                Err(_) => Err(JitError::Codegen(format!(
+                    "compiling `{}` panicked",
+                    f.name
+                ))),
             })
             .collect()
     });
-    results
-        .into_iter()
-        .map(|r| r.map_err(JitError::Unsupported))
-        .collect()
+    results.into_iter().collect()
+}
+
+fn build(
+    arena: &Arena,
+    metric: &Metric,
+    ks: &Kernels,
+    f: &KernelFn,
+    values: &[f64],
+) -> Result<Built, JitError> {
+    let t0 = Instant::now();
+    let opts = CseOptions {
+        enable_cse: true,
+        refine_implicit: 0,
+    };
+    let inputs = ks.inputs_with_opaque(arena, metric, f);
+    let prog = compile(arena, &f.roots, &inputs, &opts)
+        .map_err(|e| JitError::Unsupported(format!("cannot compile `{}`: {e}", f.name)))?;
+    let optimise = t0.elapsed();
+    let regular = 4 + metric.params.len() + 4 * f.extra.len();
+    if prog
+        .insts
+        .iter()
+        .any(|i| matches!(i, Inst::Input(k) if *k >= regular))
+    {
+        return Ok(Built {
+            prog,
+            code: None,
+            optimise,
+            jit: Duration::ZERO,
+        });
+    }
+    let t1 = Instant::now();
+    let varying: Vec<bool> = inputs
+        .iter()
+        .enumerate()
+        .map(|(k, &s)| {
+            if k < 4 {
+                true
+            } else if k < 4 + metric.params.len() {
+                false
+            } else {
+                match &arena.symbol(s).kind {
+                    SymKind::Opaque { deps, .. } => !deps.is_empty(),
+                    _ => true,
+                }
+            }
+        })
+        .collect();
+    let dep = prog.depends_on(&varying);
+    let fuse = if cfg!(target_feature = "fma") {
+        fma::select(
+            &prog,
+            &uses_with_fill(&prog, f),
+            f.lanes.then_some(&dep[..]),
+        )
+    } else {
+        vec![None; prog.insts.len()]
+    };
+    let slots = slots(&prog, f);
+    let variants: &[bool] = if f.name == "hamiltonian_rhs" {
+        &[false, true]
+    } else {
+        &[false]
+    };
+    let mut jit = Jit::new().map_err(JitError::Codegen)?;
+    let mut ids = Vec::new();
+    for &lanes in variants {
+        let id = jit
+            .define(f.name, &prog, &slots, &fuse, lanes, values)
+            .map_err(JitError::Codegen)?;
+        ids.push(id);
+    }
+    let code = jit.finish(&ids).map_err(JitError::Codegen)?;
+    Ok(Built {
+        prog,
+        code: Some(code),
+        optimise,
+        jit: t1.elapsed(),
+    })
 }
 
 /// Refuses programs that read a function with no explicit form: the generated kernels take
@@ -691,24 +742,19 @@ impl Spacetime for JitSpacetime {
         x: &[[f64; 4]; 4],
         p: &[[f64; 4]; 4],
     ) -> [([f64; 4], [f64; 4]); 4] {
-        let np = self.params.len();
-        let mut inp = Lanes([0.0f64; 2 * MAX_INPUTS]);
-        for (k, &v) in self.params.iter().enumerate() {
-            inp.0[2 * (4 + k)] = v;
-            inp.0[2 * (4 + k) + 1] = v;
-        }
+        let mut inp = Lanes([0.0f64; 16]);
         let mut res = [([0.0; 4], [0.0; 4]); 4];
         for half in 0..2 {
             for l in 0..2 {
                 let ray = 2 * half + l;
                 for a in 0..4 {
                     inp.0[2 * a + l] = x[ray][a];
-                    inp.0[2 * (4 + np + a) + l] = p[ray][a];
+                    inp.0[2 * (4 + a) + l] = p[ray][a];
                 }
             }
             let mut out = Lanes([0.0f64; 16]);
-            // SAFETY: the two-lane program reads 2 values per input (4 + np + 4 inputs, within
-            // the buffer), 16-byte aligned, and writes 2 per output (8), which `out` holds.
+            // SAFETY: the two-lane program reads 2 values per input but the parameters (4
+            // coordinates and 4 momenta: the buffer), 16-byte aligned, and writes 2 per output (8), which `out` holds.
             unsafe { (self.hamiltonian_rhs_x2.f)(inp.0.as_ptr(), out.0.as_mut_ptr()) };
             for l in 0..2 {
                 let ray = 2 * half + l;
