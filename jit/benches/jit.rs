@@ -179,29 +179,34 @@ fn render_comparison() {
         parameters: params().into_iter().collect(),
     });
     let (mut cpu_b, mut cpu_j, mut wall_b, mut wall_j) = (vec![], vec![], vec![], vec![]);
+    let (mut trace_b, mut trace_j) = (vec![], vec![]);
     let opts = RenderOptions::default();
     for _ in 0..repeat {
-        for (scene, cpu, wall) in [
-            (&builtin, &mut cpu_b, &mut wall_b),
-            (&jit, &mut cpu_j, &mut wall_j),
+        for (scene, cpu, wall, trace) in [
+            (&builtin, &mut cpu_b, &mut wall_b, &mut trace_b),
+            (&jit, &mut cpu_j, &mut wall_j, &mut trace_j),
         ] {
             let (c0, w0) = (cpu_seconds(), Instant::now());
             let out = render_scene(scene, &Sky::Procedural, &opts).expect("renders");
             cpu.push(cpu_seconds() - c0);
             wall.push(w0.elapsed().as_secs_f64());
+            trace.push(out.summary.seconds);
             black_box(out);
         }
     }
     let (cb, cj) = (median(&mut cpu_b), median(&mut cpu_j));
     let (wb, wj) = (median(&mut wall_b), median(&mut wall_j));
+    let (tb, tj) = (median(&mut trace_b), median(&mut trace_j));
     println!(
-        "render {n}x{n} built-in Kerr scene, median of {repeat} (the JIT's includes its start-up):\n\
-         | kernel | CPU s | wall s |\n| --- | --- | --- |\n\
-         | built-in kernels::kerr | {cb:.3} | {wb:.3} |\n\
-         | jit:kerr | {cj:.3} | {wj:.3} |\n\
-         | ratio jit / built-in | {:.2} | {:.2} |",
+        "render {n}x{n} built-in Kerr scene, median of {repeat} (CPU and wall: the whole \
+         render_scene call, the JIT's start-up included; trace: the tracing alone, wall):\n\
+         | kernel | CPU s | wall s | trace s |\n| --- | --- | --- | --- |\n\
+         | built-in kernels::kerr | {cb:.3} | {wb:.3} | {tb:.3} |\n\
+         | jit:kerr | {cj:.3} | {wj:.3} | {tj:.3} |\n\
+         | ratio jit / built-in | {:.2} | {:.2} | {:.2} |",
         cj / cb.max(1e-9),
-        wj / wb.max(1e-9)
+        wj / wb.max(1e-9),
+        tj / tb.max(1e-9)
     );
 }
 
