@@ -164,6 +164,7 @@ pub fn total(frames: &[&Summary]) -> Summary {
         rate_max_escaped: max(|s| s.rate_max_escaped),
         kernels: first.map(|s| s.kernels.clone()).unwrap_or_default(),
         captured_by_hole,
+        metric: first.and_then(|s| s.metric.clone()),
     }
 }
 

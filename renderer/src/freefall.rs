@@ -602,13 +602,12 @@ pub fn camera_path_with<S: Spacetime>(
 /// [`FreefallError`]'s, as scene errors.
 pub fn scene_path(scene: &Scene, dt: f64, frames: usize) -> Result<CameraPath, SceneError> {
     scene.validate()?;
-    let mass: f64 = scene.black_holes.iter().map(|h| h.mass).sum();
+    let (boxed, (centre, _), length) = crate::scene_spacetime(scene)?;
     let settings = PathSettings {
-        length_scale: if mass > 0.0 { mass } else { 1.0 },
-        centre: scene.escape_sphere().0,
+        length_scale: length,
+        centre,
         ..PathSettings::new(dt, frames, scene.integrator.tolerance)
     };
-    let boxed = crate::holes::spacetime(&scene.black_holes);
     let st: &dyn Spacetime = &*boxed;
     let first = Camera::new(&st, &scene.camera)?;
     Ok(camera_path_with(&st, &first, &settings)?)

@@ -57,6 +57,7 @@ pub mod npy;
 pub mod ode;
 pub mod output;
 pub mod path;
+pub mod runtime_metric;
 pub mod scene;
 pub mod sky;
 pub mod study;
@@ -262,6 +263,9 @@ pub struct Summary {
     /// hole whose horizon a ray ended at, the nearest in units of the holes' masses to the
     /// ray's last event, measured from that hole's position at the event's own time.
     pub captured_by_hole: Vec<u64>,
+    /// The `[metric]` scene's metric, by its name (absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub metric: Option<String>,
 }
 
 impl Summary {
@@ -500,6 +504,9 @@ pub fn render_scene(
     opts: &RenderOptions,
 ) -> Result<RenderOutput, SceneError> {
     scene.validate()?;
+    if let Some(m) = &scene.metric {
+        return runtime_metric::render(scene, m, sky, opts);
+    }
     let skies = std::slice::from_ref(sky);
     let sphere = scene.escape_sphere();
     let mass: f64 = scene.black_holes.iter().map(|h| h.mass).sum();
@@ -556,6 +563,25 @@ pub fn scene_camera(scene: &Scene) -> Result<Camera, SceneError> {
         [] => camera_in(&Minkowski::default(), scene),
         holes => camera_in(&holes::superposition(holes), scene),
     }
+}
+
+/// The spacetime of `scene` behind one trait object, with its escape sphere and length scale:
+/// its `[metric]` compiled at run time, or its holes' kernels ([`holes::spacetime`]), for
+/// work on a few rays or one worldline (`render trace`, a falling camera).
+pub fn scene_spacetime(
+    scene: &Scene,
+) -> Result<(Box<dyn Spacetime>, ([f64; 3], f64), f64), SceneError> {
+    if let Some(m) = &scene.metric {
+        let sphere = runtime_metric::escape_sphere(scene)?;
+        return Ok((Box::new(m.compile()?), sphere, 1.0));
+    }
+    let mass: f64 = scene.black_holes.iter().map(|b| b.mass).sum();
+    let length = if mass > 0.0 { mass } else { 1.0 };
+    Ok((
+        holes::spacetime(&scene.black_holes),
+        scene.escape_sphere(),
+        length,
+    ))
 }
 
 /// The camera of `scene` in `st`: its prepared frame if it has one (a falling camera's,
@@ -681,6 +707,7 @@ fn run(
         rate_max_escaped,
         kernels: Vec::new(),
         captured_by_hole: Vec::new(),
+        metric: None,
     };
     RenderOutput {
         image,

@@ -100,16 +100,13 @@ pub fn pixel_path(
             allowed: format!("expected a column below {w} and a row below {h}"),
         });
     }
-    let boxed = crate::holes::spacetime(&scene.black_holes);
+    let (boxed, (centre, radius), length) = crate::scene_spacetime(&scene)?;
     let st: &dyn Spacetime = &*boxed;
     let camera = match &scene.camera_frame {
         Some(c) => c.clone(),
         None => Camera::new(&st, &scene.camera)?,
     };
-    let (centre, radius) = scene.escape_sphere();
-    let mass: f64 = scene.black_holes.iter().map(|b| b.mass).sum();
     let ig = &scene.integrator;
-    let length = if mass > 0.0 { mass } else { 1.0 };
     let settings = TraceSettings::new(ig.tolerance, ig.max_steps, radius, centre, length);
     let n = pixel_direction(&scene.image, i, j);
     let p = camera.covariant(&camera.ray(&n));
