@@ -9,6 +9,9 @@ use std::collections::{BTreeMap, BTreeSet};
 
 const PROBE: &str = "zz_not_a_key";
 
+/// Inline tables whose keys are the user's, not the format's: a metric file's parameters.
+const FREE_FORM: [&str; 1] = ["metric.parameters"];
+
 /// How a table is written in the reference.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Kind {
@@ -40,7 +43,11 @@ fn documented() -> (BTreeMap<String, BTreeSet<String>>, BTreeMap<String, Kind>) 
         if !in_block {
             continue;
         }
-        let t = line.trim();
+        let mut t = line.trim();
+        // A commented-out table header (`# [metric]`, an alternative to another table) counts.
+        if let Some(h) = t.strip_prefix('#').map(str::trim).filter(|h| h.starts_with('[')) {
+            t = h;
+        }
         if let Some(h) = t.strip_prefix("[[").and_then(|h| h.split("]]").next()) {
             table = h.trim().to_owned();
             arrays.insert(table.clone(), Kind::Array);
@@ -68,6 +75,9 @@ fn documented() -> (BTreeMap<String, BTreeSet<String>>, BTreeMap<String, Kind>) 
             .insert(key.to_owned());
         if let Some(inner) = value.trim().strip_prefix('{') {
             let path = join(&table, key);
+            if FREE_FORM.contains(&path.as_str()) {
+                continue;
+            }
             let set = keys.entry(path.clone()).or_default();
             for part in inner.split(',') {
                 if let Some((k, _)) = part.split_once('=') {

@@ -129,7 +129,10 @@ pub fn render(view: &View, near: Sky) -> Result<RenderOutput, SceneError> {
     let st = WormholeIso {
         params: wormhole_iso::WormholeIsoParams { b0: view.b0 },
     };
-    let opts = RenderOptions { progress: true };
+    let opts = RenderOptions {
+        progress: true,
+        ..RenderOptions::default()
+    };
     renderer::render_skies(&st, &iso_scene(view), &skies(near), &opts)
 }
 
@@ -138,6 +141,9 @@ pub fn render_spherical(view: &View, near: Sky) -> Result<RenderOutput, SceneErr
     let st = Wormhole {
         params: wormhole::WormholeParams { b0: view.b0 },
     };
-    let opts = RenderOptions { progress: true };
+    let opts = RenderOptions {
+        progress: true,
+        ..RenderOptions::default()
+    };
     renderer::render_skies(&st, &spherical_scene(view), &skies(near), &opts)
 }
