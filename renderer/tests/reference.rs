@@ -45,7 +45,11 @@ fn documented() -> (BTreeMap<String, BTreeSet<String>>, BTreeMap<String, Kind>) 
         }
         let mut t = line.trim();
         // A commented-out table header (`# [metric]`, an alternative to another table) counts.
-        if let Some(h) = t.strip_prefix('#').map(str::trim).filter(|h| h.starts_with('[')) {
+        if let Some(h) = t
+            .strip_prefix('#')
+            .map(str::trim)
+            .filter(|h| h.starts_with('['))
+        {
             t = h;
         }
         if let Some(h) = t.strip_prefix("[[").and_then(|h| h.split("]]").next()) {
