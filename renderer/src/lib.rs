@@ -586,7 +586,7 @@ pub fn scene_spacetime(
 
 /// The camera of `scene` in `st`: its prepared frame if it has one (a falling camera's,
 /// [`Scene::camera_frame`]), else built from `scene.camera`.
-fn camera_in<S: Spacetime>(st: &S, scene: &Scene) -> Result<Camera, SceneError> {
+pub(crate) fn camera_in<S: Spacetime>(st: &S, scene: &Scene) -> Result<Camera, SceneError> {
     match &scene.camera_frame {
         Some(c) => Ok(c.clone()),
         None => Camera::new(st, &scene.camera),

@@ -6,7 +6,7 @@
 //! between, `samples` points per accepted step, so the path is as accurate as the integration.
 //! An escaped ray's path ends exactly on the escape sphere.
 
-use crate::camera::{pixel_direction, Camera};
+use crate::camera::pixel_direction;
 use crate::geometry::chart_to_cartesian;
 use crate::ode::Dopri5;
 use crate::scene::{Scene, SceneError};
@@ -57,7 +57,7 @@ pub fn null_path<S: Spacetime>(
         let dense = ig.dense();
         let start = ig.lambda - dense.h;
         // A step that leaves the escape sphere is the ray's last: it ends on the sphere.
-        let end = if outside(chart, &ig.y, settings) {
+        let end = if crate::trace::outside(chart, &ig.y, settings) {
             match chart {
                 Chart::Cartesian => {
                     crossing_fraction(&dense, &settings.centre, settings.escape_radius)
@@ -102,10 +102,7 @@ pub fn pixel_path(
     }
     let (boxed, (centre, radius), length) = crate::scene_spacetime(&scene)?;
     let st: &dyn Spacetime = &*boxed;
-    let camera = match &scene.camera_frame {
-        Some(c) => c.clone(),
-        None => Camera::new(&st, &scene.camera)?,
-    };
+    let camera = crate::camera_in(&st, &scene)?;
     let ig = &scene.integrator;
     let settings = TraceSettings::new(ig.tolerance, ig.max_steps, radius, centre, length);
     let n = pixel_direction(&scene.image, i, j);
@@ -125,16 +122,6 @@ pub fn pixel_path(
 
 fn row(lambda: f64, y: &[f64; 8]) -> [f64; 9] {
     [lambda, y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7]]
-}
-
-fn outside(chart: Chart, y: &[f64; 8], settings: &TraceSettings) -> bool {
-    let r2 = match chart {
-        Chart::Cartesian => (0..3)
-            .map(|i| (y[1 + i] - settings.centre[i]).powi(2))
-            .sum::<f64>(),
-        Chart::Spherical => y[1] * y[1],
-    };
-    r2 > settings.escape_radius * settings.escape_radius
 }
 
 impl Path {

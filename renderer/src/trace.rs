@@ -261,7 +261,11 @@ fn distance<const N: usize>(chart: Chart, y: &[f64; N], centre: &[f64; 3]) -> f6
 
 /// Whether the state is outside the escape sphere.
 #[inline]
-fn outside<const N: usize>(chart: Chart, y: &[f64; N], settings: &TraceSettings) -> bool {
+pub(crate) fn outside<const N: usize>(
+    chart: Chart,
+    y: &[f64; N],
+    settings: &TraceSettings,
+) -> bool {
     match chart {
         Chart::Cartesian => {
             dist2(y, &settings.centre) >= settings.escape_radius * settings.escape_radius

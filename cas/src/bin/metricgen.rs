@@ -14,7 +14,7 @@ use cas::kernels;
 use cas::optimize::cse::{compile, raw_counts, CompileError, CseOptions};
 use cas::optimize::show::{show, ShowOptions, ShowQuantity};
 use cas::{load_file, Lowered, SymKind};
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -56,7 +56,7 @@ struct ShowArgs {
     file: PathBuf,
     /// What to print (index positions as in `eval`).
     #[arg(long, value_enum)]
-    quantity: Quantity,
+    quantity: ShowQuantity,
     /// LaTeX instead of the metric-file language.
     #[arg(long)]
     latex: bool,
@@ -86,7 +86,7 @@ struct EvalArgs {
     set: Vec<String>,
     /// What to evaluate.
     #[arg(long, value_enum)]
-    quantity: Quantity,
+    quantity: ShowQuantity,
     /// Print JSON `{"quantity": Q, "value": V}` (the only format).
     #[arg(long)]
     json: bool,
@@ -94,52 +94,6 @@ struct EvalArgs {
     /// "-inf" instead of failing.
     #[arg(long)]
     allow_nonfinite: bool,
-}
-
-/// The quantities of `eval` and `show`, with their index positions.
-#[derive(Clone, Copy, ValueEnum)]
-enum Quantity {
-    /// `g_ab`.
-    Metric,
-    /// `g^ab`.
-    InverseMetric,
-    /// `Γ^a_bc`.
-    Christoffel,
-    /// `R^a_bcd` (one index up).
-    Riemann,
-    /// `R_abcd` (all down).
-    RiemannDown,
-    /// `R_bd = R^a_bad`.
-    Ricci,
-    /// `R = g^bd R_bd`.
-    RicciScalar,
-    /// `G_ab = R_ab - R g_ab / 2`.
-    Einstein,
-    /// `C_abcd` (all down).
-    Weyl,
-    /// `K = R_abcd R^abcd`.
-    Kretschmann,
-}
-
-impl Quantity {
-    fn name(self) -> &'static str {
-        self.show().name()
-    }
-
-    fn show(self) -> ShowQuantity {
-        match self {
-            Quantity::Metric => ShowQuantity::Metric,
-            Quantity::InverseMetric => ShowQuantity::InverseMetric,
-            Quantity::Christoffel => ShowQuantity::Christoffel,
-            Quantity::Riemann => ShowQuantity::Riemann,
-            Quantity::RiemannDown => ShowQuantity::RiemannDown,
-            Quantity::Ricci => ShowQuantity::Ricci,
-            Quantity::RicciScalar => ShowQuantity::RicciScalar,
-            Quantity::Einstein => ShowQuantity::Einstein,
-            Quantity::Weyl => ShowQuantity::Weyl,
-            Quantity::Kretschmann => ShowQuantity::Kretschmann,
-        }
-    }
 }
 
 fn main() -> ExitCode {
@@ -419,7 +373,7 @@ fn show_formulas(args: ShowArgs) -> Result<String, String> {
         latex: args.latex,
         expand: args.expand,
     };
-    show(&mut arena, &metric, args.quantity.show(), opts)
+    show(&mut arena, &metric, args.quantity, opts)
         .map(|s| s.text)
         .map_err(|e| located(&e.at(metric.g_span), &args.file))
 }
@@ -434,15 +388,15 @@ fn eval(args: EvalArgs) -> Result<String, String> {
     let ks = derive_kernels(&mut arena, &metric, &args.file)?;
     let nested = |flat: &[f64], dims: &[usize]| -> serde_json::Value { nest(flat, dims) };
     let value = match args.quantity {
-        Quantity::Metric => nested(
+        ShowQuantity::Metric => nested(
             &run(&arena, &metric, &ks, "metric", &inputs, &args.file)?,
             &[n, n],
         ),
-        Quantity::InverseMetric => nested(
+        ShowQuantity::InverseMetric => nested(
             &run(&arena, &metric, &ks, "inverse_metric", &inputs, &args.file)?,
             &[n, n],
         ),
-        Quantity::Christoffel => nested(
+        ShowQuantity::Christoffel => nested(
             &run(&arena, &metric, &ks, "christoffel", &inputs, &args.file)?,
             &[n, n, n],
         ),
@@ -475,16 +429,16 @@ fn eval(args: EvalArgs) -> Result<String, String> {
             }
             let scalar: f64 = (0..n * n).map(|i| g_inv[i] * ric[i]).sum();
             match q {
-                Quantity::Riemann => nested(&raise_index(&r_low, &g_inv, n, 0), &[n, n, n, n]),
-                Quantity::RiemannDown => nested(&r_low, &[n, n, n, n]),
-                Quantity::Ricci => nested(&ric, &[n, n]),
-                Quantity::RicciScalar => json_number(scalar),
-                Quantity::Einstein => {
+                ShowQuantity::Riemann => nested(&raise_index(&r_low, &g_inv, n, 0), &[n, n, n, n]),
+                ShowQuantity::RiemannDown => nested(&r_low, &[n, n, n, n]),
+                ShowQuantity::Ricci => nested(&ric, &[n, n]),
+                ShowQuantity::RicciScalar => json_number(scalar),
+                ShowQuantity::Einstein => {
                     let g = run(&arena, &metric, &ks, "metric", &inputs, &args.file)?;
                     let ein: Vec<f64> = (0..n * n).map(|i| ric[i] - 0.5 * scalar * g[i]).collect();
                     nested(&ein, &[n, n])
                 }
-                Quantity::Weyl => {
+                ShowQuantity::Weyl => {
                     let g = run(&arena, &metric, &ks, "metric", &inputs, &args.file)?;
                     let (p, q) = (
                         (n as f64 - 2.0).max(1.0),

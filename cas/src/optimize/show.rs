@@ -13,8 +13,9 @@ use crate::expr::{Arena, NodeId};
 use crate::model::Metric;
 use crate::symmetry::Symmetry;
 
-/// What `metricgen show` prints.
+/// What `metricgen show` prints (and `metricgen eval` evaluates), with its index positions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum ShowQuantity {
     /// `g_ab`.
     Metric,
